@@ -1,8 +1,9 @@
 //! The derivation: everything a model's generated code is made of, assembled in one arena
-//! (paper eq. 33 and what is built on it). The energies and Lagrange's equations come from
-//! [`crate::lagrange`], the recursions from [`crate::composite`] and [`crate::newton_euler`],
-//! the task space, derivatives and regressor from their modules; [`derive`] puts them together
-//! in the order the emitted code needs.
+//! (paper eq. 33 and what is built on it). The energies come from [`crate::lagrange`], the
+//! recursions from [`crate::composite`] and [`crate::newton_euler`], the task space,
+//! derivatives and regressor from their modules; [`derive`] puts them together in the order the
+//! emitted code needs. Lagrange's equations themselves, which differentiate the kinetic energy
+//! once per coordinate, are the recursions' cross-check: [`lagrangian`] adds them on request.
 
 use crate::diff::gradient;
 use crate::expr::{Arena, Id, Symbol};
@@ -27,14 +28,10 @@ pub struct Derivation {
     pub corners: usize,
     /// Mass matrix H (paper eq. 34), N x N, symmetric: `[i][j]` and `[j][i]` are the same node.
     pub mass_matrix: Vec<Vec<Id>>,
-    /// The same mass matrix as the Hessian of `T` in `qd`, kept to check the composite-body
-    /// recursion against.
-    pub lagrangian_mass_matrix: Vec<Vec<Id>>,
     /// Velocity terms C = C1 qd + C2 including the dampers (paper eqs 35-37).
     pub velocity_terms: Vec<Id>,
-    /// The same velocity terms by differentiating `T` through Lagrange's equation; equal to
-    /// `velocity_terms`, kept to check the recursion against.
-    pub lagrangian_velocity_terms: Vec<Id>,
+    /// The Coulomb friction of each coordinate's drive (part of `velocity_terms`).
+    pub drive_friction: Vec<Id>,
     /// Gravity and spring terms G (paper eq. 38).
     pub gravity_terms: Vec<Id>,
     /// Platform Jacobian J_b, 6 x N (paper eq. 32).
@@ -91,34 +88,14 @@ pub fn derive(model: &Model) -> Derivation {
 
     let coordinates: Vec<Symbol> = (0..n).map(Symbol::Coordinate).collect();
     let speeds: Vec<Symbol> = (0..n).map(Symbol::Speed).collect();
-    let wrt: Vec<Symbol> = coordinates.iter().chain(&speeds).copied().collect();
-    let grad_t = gradient(&mut arena, kinetic_energy, &wrt);
-    let (dt_dq, momenta) = grad_t.split_at(n);
-    let names = model.coordinate_names();
-    for (p, name) in momenta.iter().zip(&names) {
-        arena.hint(*p, format!("p_{name}"));
-    }
-
-    // H by differentiating the momenta (kept as a cross-check), and by composite bodies (emitted).
-    let lagrangian_mass_matrix = mass_matrix(&mut arena, momenta);
+    // H by composite bodies, C and the inverse dynamics by Newton–Euler: linear in the size of
+    // the tree. Lagrange's equations, which differentiate T once per coordinate, are the
+    // cross-check ([`lagrangian`]), built only where it is checked.
     let mut mass_matrix = crate::composite::mass_matrix(&mut arena, &kin, n);
     for &(i, armature) in &drives.diagonal {
         mass_matrix[i][i] = arena.add(mass_matrix[i][i], armature);
     }
-    let mut along_motion = motion_tangent(&mut arena, n, kin.corner_heights.len());
     let dd_dqd = gradient(&mut arena, dissipation, &speeds);
-    // C by differentiating T (kept as a cross-check of the recursion, which is what is emitted).
-    let lagrangian_velocity_terms: Vec<Id> = (0..n)
-        .map(|i| {
-            let dp_dt = along_motion.apply(&mut arena, momenta[i]);
-            arena.linear_combination(&[
-                (dp_dt, 1.0),
-                (dt_dq[i], -1.0),
-                (dd_dqd[i], 1.0),
-                (drives.friction[i], 1.0),
-            ])
-        })
-        .collect();
     let rigid = crate::newton_euler::velocity_terms(&mut arena, &kin, n);
     let velocity_terms: Vec<Id> = (0..n)
         .map(|i| arena.sum(&[rigid[i], dd_dqd[i], drives.friction[i]]))
@@ -183,9 +160,8 @@ pub fn derive(model: &Model) -> Derivation {
         kinematics_time,
         corners: kin.corner_heights.len(),
         mass_matrix,
-        lagrangian_mass_matrix,
         velocity_terms,
-        lagrangian_velocity_terms,
+        drive_friction: drives.friction.clone(),
         gravity_terms,
         platform_jacobian: kin.platform_jacobian,
         kinetic_energy,
@@ -201,6 +177,39 @@ pub fn derive(model: &Model) -> Derivation {
         corner_derivatives,
         closed_chains: model.closed_chains,
     }
+}
+
+/// `H` and `C` by Lagrange's equations (paper eqs 4-38): `H` as the Hessian of `T` in the rates,
+/// `C = d/dt(∂T/∂qd) - ∂T/∂q + ∂D/∂qd` plus the drives' friction, added to `d`'s arena. The
+/// cross-check of the recursions `derive` emits: equal to `mass_matrix` and `velocity_terms`.
+/// It differentiates `T` once per coordinate, so it grows faster than the recursions; only the
+/// tests build it.
+pub fn lagrangian(d: &mut Derivation, model: &Model) -> (Vec<Vec<Id>>, Vec<Id>) {
+    let n = d.dof;
+    let arena = &mut d.arena;
+    let coordinates: Vec<Symbol> = (0..n).map(Symbol::Coordinate).collect();
+    let speeds: Vec<Symbol> = (0..n).map(Symbol::Speed).collect();
+    let wrt: Vec<Symbol> = coordinates.iter().chain(&speeds).copied().collect();
+    let grad_t = gradient(arena, d.kinetic_energy, &wrt);
+    let (dt_dq, momenta) = grad_t.split_at(n);
+    for (p, name) in momenta.iter().zip(model.coordinate_names()) {
+        arena.hint(*p, format!("p_{name}"));
+    }
+    let h = mass_matrix(arena, momenta);
+    let mut along_motion = motion_tangent(arena, n, d.corners);
+    let dd_dqd = gradient(arena, d.dissipation, &speeds);
+    let c = (0..n)
+        .map(|i| {
+            let dp_dt = along_motion.apply(arena, momenta[i]);
+            arena.linear_combination(&[
+                (dp_dt, 1.0),
+                (dt_dq[i], -1.0),
+                (dd_dqd[i], 1.0),
+                (d.drive_friction[i], 1.0),
+            ])
+        })
+        .collect();
+    (h, c)
 }
 
 /// `a + b`, exactly `a` when `b` is zero (so that models without drives keep their nodes).

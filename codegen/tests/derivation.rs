@@ -1,6 +1,6 @@
 //! Properties of the derivation itself, before any code is emitted.
 
-use codegen::derivation::{Derivation, derive};
+use codegen::derivation::{Derivation, derive, lagrangian};
 use codegen::expr::Symbol;
 use codegen::model::{self, Model};
 
@@ -126,14 +126,15 @@ fn the_newton_euler_velocity_terms_equal_the_differentiated_lagrangian() {
         },
         panda(),
     ] {
-        let d = derive(&model);
+        let mut d = derive(&model);
+        let (_, lagrangian_velocity_terms) = lagrangian(&mut d, &model);
         let n = d.dof;
         for k in 0..5 {
             let q: Vec<f64> = (0..n).map(|i| 0.4 * ((k * n + i) as f64).sin()).collect();
             let qd: Vec<f64> = (0..n).map(|i| 1.3 * ((k + 2 * i) as f64).cos()).collect();
             for i in 0..n {
                 let a = eval(&d, d.velocity_terms[i], &q, &qd);
-                let b = eval(&d, d.lagrangian_velocity_terms[i], &q, &qd);
+                let b = eval(&d, lagrangian_velocity_terms[i], &q, &qd);
                 assert!(
                     (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
                     "C[{i}]: recursion {a}, Lagrangian {b}"
@@ -154,7 +155,8 @@ fn the_composite_body_mass_matrix_equals_the_hessian_of_the_kinetic_energy() {
         },
         panda(),
     ] {
-        let d = derive(&model);
+        let mut d = derive(&model);
+        let (lagrangian_mass_matrix, _) = lagrangian(&mut d, &model);
         let n = d.dof;
         for k in 0..5 {
             let q: Vec<f64> = (0..n)
@@ -163,7 +165,7 @@ fn the_composite_body_mass_matrix_equals_the_hessian_of_the_kinetic_energy() {
             for i in 0..n {
                 for j in 0..n {
                     let a = eval(&d, d.mass_matrix[i][j], &q, &q);
-                    let b = eval(&d, d.lagrangian_mass_matrix[i][j], &q, &q);
+                    let b = eval(&d, lagrangian_mass_matrix[i][j], &q, &q);
                     assert!(
                         (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
                         "H[{i}][{j}]: composite {a}, Lagrangian {b}"

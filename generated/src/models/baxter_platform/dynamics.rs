@@ -20,7 +20,7 @@
 //   forward_dynamics             4883 add  5918 mul  21 div  34 sin/cos
 //   forward_dynamics_and_factor  4883 add  5918 mul  21 div  34 sin/cos
 //   suspension                     60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 6e268371cc656429baafc1ad443e19606a75a774cfce5f3e5825b7810d8e9221
+// Content sha256: 8b12ecfcdf23f148f8f396e9a5955a4c843a3489776de3b4b64beb39a7364609
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -35,9 +35,9 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         s_right_right_s1, c_right_right_s1, s_right_right_e0, c_right_right_e0, t66, t67, t68, t69,
         s_right_right_e1, c_right_right_e1, t74, t75, t76, s_right_right_w0, c_right_right_w0, t82,
         t83, t84, t85, s_right_right_w1, c_right_right_w1, t90, t91, t92, s_right_right_w2,
-        c_right_right_w2, t96, t99, t100, t101, t102, t103, t108, t110, t115, t117, t177, t181,
-        t188, t196, t202, t203, t215, t216, t218, t221, t226, t229, t230, t242, t243, t251, t257,
-        t258, t898, t901, t902, t903, t904, t905, t906,
+        c_right_right_w2, t96, t99, t100, t101, t102, t103, t108, t110, t115, t117, t148, t152,
+        t159, t167, t173, t174, t186, t187, t189, t192, t197, t200, t201, t213, t214, t222, t228,
+        t229, t898, t901, t902, t903, t904, t905, t906,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         h[0][1] = 0.0;
@@ -366,65 +366,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t117 = t100 * p.right_r_gripper_r_finger_joint_mass;
         let t118 = p.right_r_gripper_r_finger_joint_mass * p.right_r_gripper_r_finger_joint_com_y;
         let t119 = p.right_r_gripper_r_finger_joint_mass * p.right_r_gripper_r_finger_joint_com_z;
-        let t120 = t54;
-        let t121 = mul_add(s_left_left_w2, -t53, c_left_left_w2 * t52);
-        let t122 = mul_add(t49, -t53, t50 * t52);
-        let t123 = mul_add(t47, -t53, t48 * t52);
-        let t124 = mul_add(
-            t40,
-            t123,
-            mul_add(t41, t122, 0.000000000000000000000023976582465313225 * t121),
-        );
-        let t125 = 0.0000000000048965888601467475 * t124;
-        let t126 = mul_add(
-            0.0000000000048965888601467475,
-            mul_add(s_left_left_w1, t123, c_left_left_w1 * t122),
-            t121,
-        );
-        let t127 = mul_add(t39, t123, mul_add(t40, t122, -0.0000000000048965888601467475 * t121));
-        let t128 = mul_add(s_left_left_w0, t127, mul_add(c_left_left_w0, t126, t125));
-        let t129 = mul_add(t33, t127, mul_add(t34, t126, -t125));
-        let t130 = mul_add(t31, t127, mul_add(t32, t126, t124));
-        let t131 = mul_add(
-            t24,
-            t130,
-            mul_add(t25, t129, 0.000000000000000000000023976582465313225 * t128),
-        );
-        let t132 = 0.0000000000048965888601467475 * t131;
-        let t133 = mul_add(
-            0.0000000000048965888601467475,
-            mul_add(s_left_left_e1, t130, c_left_left_e1 * t129),
-            t128,
-        );
-        let t134 = mul_add(t23, t130, mul_add(t24, t129, -0.0000000000048965888601467475 * t128));
-        let t135 = mul_add(s_left_left_e0, t134, mul_add(c_left_left_e0, t133, t132));
-        let t136 = mul_add(t17, t134, mul_add(t18, t133, -t132));
-        let t137 = c_left_left_s1 * t136;
-        let t138 = mul_add(t15, t134, mul_add(t16, t133, t131));
-        let t139 = s_left_left_s1 * t138;
-        let t140 = mul_add(0.0000000000048965888601467475, t135, -t137) - t139;
-        let t141 = mul_add(0.0000000000048965888601467475, t137 + t139, t135);
-        let t142 = mul_add(s_left_left_s1, -t136, c_left_left_s1 * t138);
-        let t143 = mul_add(s_left_left_s0, t142, c_left_left_s0 * t141);
-        let t144 = mul_add(s_left_left_s0, -t141, c_left_left_s0 * t142);
-        let t145 = mul_add(0.7071054825112363, t144, -0.7071080798594735 * t143);
-        let t146 = mul_add(c_pitch, t145, s_pitch * t140);
-        let t147 = mul_add(0.7071080798594735, t144, 0.7071054825112363 * t143);
-        let t148 = mul_add(s_pitch, -t145, c_pitch * t140);
-        let h_2_12 = mul_add(s_roll, t147, c_roll * t148);
-        h[2][12] = h_2_12;
-        h[12][2] = h_2_12;
-        let t149 = mul_add(s_roll, -t148, c_roll * t147);
-        let h_0_12 = mul_add(s_yaw, -t149, c_yaw * t146);
-        h[0][12] = h_0_12;
-        h[12][0] = h_0_12;
-        let h_1_12 = mul_add(s_yaw, t146, c_yaw * t149);
-        h[1][12] = h_1_12;
-        h[12][1] = h_1_12;
-        let t150 = mul_add(p.left_left_w2_com_z, -t53, p.left_left_w2_inertia_yz);
-        let t151 = mul_add(p.left_left_w2_com_z, -t52, p.left_left_w2_inertia_xz);
-        let t152 = mul_add(p.right_right_w2_com_z, -t103, p.right_right_w2_inertia_xz);
-        let t153 = p.left_left_s0_mass * mul_add(
+        let t120 = p.left_left_s0_mass * mul_add(
             p.left_left_s0_com_z,
             p.left_left_s0_com_z,
             mul_add(
@@ -433,7 +375,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.left_left_s0_com_x * p.left_left_s0_com_x,
             ),
         );
-        let t154 = p.left_left_s1_mass * mul_add(
+        let t121 = p.left_left_s1_mass * mul_add(
             p.left_left_s1_com_z,
             p.left_left_s1_com_z,
             mul_add(
@@ -442,7 +384,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.left_left_s1_com_x * p.left_left_s1_com_x,
             ),
         );
-        let t155 = p.left_left_e0_mass * mul_add(
+        let t122 = p.left_left_e0_mass * mul_add(
             p.left_left_e0_com_z,
             p.left_left_e0_com_z,
             mul_add(
@@ -451,7 +393,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.left_left_e0_com_x * p.left_left_e0_com_x,
             ),
         );
-        let t156 = p.left_left_e1_mass * mul_add(
+        let t123 = p.left_left_e1_mass * mul_add(
             p.left_left_e1_com_z,
             p.left_left_e1_com_z,
             mul_add(
@@ -460,7 +402,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.left_left_e1_com_x * p.left_left_e1_com_x,
             ),
         );
-        let t157 = p.left_left_w0_mass * mul_add(
+        let t124 = p.left_left_w0_mass * mul_add(
             p.left_left_w0_com_z,
             p.left_left_w0_com_z,
             mul_add(
@@ -469,7 +411,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.left_left_w0_com_x * p.left_left_w0_com_x,
             ),
         );
-        let t158 = p.left_left_w1_mass * mul_add(
+        let t125 = p.left_left_w1_mass * mul_add(
             p.left_left_w1_com_z,
             p.left_left_w1_com_z,
             mul_add(
@@ -478,7 +420,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.left_left_w1_com_x * p.left_left_w1_com_x,
             ),
         );
-        let t159 = p.left_left_w2_mass * mul_add(
+        let t126 = t54;
+        let t127 = p.left_left_w2_mass * mul_add(
             p.left_left_w2_com_z,
             p.left_left_w2_com_z,
             mul_add(
@@ -487,12 +430,14 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.left_left_w2_com_x * p.left_left_w2_com_x,
             ),
         );
-        let t160 = mul_add(p.left_left_w2_com_x, -t52, p.left_left_w2_inertia_xx) + t159;
-        let t161 = mul_add(p.left_left_w2_com_y, -t52, p.left_left_w2_inertia_xy);
-        let t162 = mul_add(p.left_left_w2_com_y, -t53, p.left_left_w2_inertia_yy) + t159;
-        let t163 = mul_add(p.left_left_w2_com_z, -t54, p.left_left_w2_inertia_zz + t159);
-        h[12][12] = t163;
-        let t164 = p.right_right_s0_mass * mul_add(
+        let t128 = mul_add(p.left_left_w2_com_x, -t52, p.left_left_w2_inertia_xx) + t127;
+        let t129 = mul_add(p.left_left_w2_com_y, -t52, p.left_left_w2_inertia_xy);
+        let t130 = mul_add(p.left_left_w2_com_z, -t52, p.left_left_w2_inertia_xz);
+        let t131 = mul_add(p.left_left_w2_com_y, -t53, p.left_left_w2_inertia_yy + t127);
+        let t132 = mul_add(p.left_left_w2_com_z, -t53, p.left_left_w2_inertia_yz);
+        let t133 = mul_add(p.left_left_w2_com_z, -t54, p.left_left_w2_inertia_zz + t127);
+        h[12][12] = t133;
+        let t134 = p.right_right_s0_mass * mul_add(
             p.right_right_s0_com_z,
             p.right_right_s0_com_z,
             mul_add(
@@ -501,7 +446,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.right_right_s0_com_x * p.right_right_s0_com_x,
             ),
         );
-        let t165 = p.right_right_s1_mass * mul_add(
+        let t135 = p.right_right_s1_mass * mul_add(
             p.right_right_s1_com_z,
             p.right_right_s1_com_z,
             mul_add(
@@ -510,7 +455,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.right_right_s1_com_x * p.right_right_s1_com_x,
             ),
         );
-        let t166 = p.right_right_e0_mass * mul_add(
+        let t136 = p.right_right_e0_mass * mul_add(
             p.right_right_e0_com_z,
             p.right_right_e0_com_z,
             mul_add(
@@ -519,7 +464,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.right_right_e0_com_x * p.right_right_e0_com_x,
             ),
         );
-        let t167 = p.right_right_e1_mass * mul_add(
+        let t137 = p.right_right_e1_mass * mul_add(
             p.right_right_e1_com_z,
             p.right_right_e1_com_z,
             mul_add(
@@ -528,7 +473,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.right_right_e1_com_x * p.right_right_e1_com_x,
             ),
         );
-        let t168 = p.right_right_w0_mass * mul_add(
+        let t138 = p.right_right_w0_mass * mul_add(
             p.right_right_w0_com_z,
             p.right_right_w0_com_z,
             mul_add(
@@ -537,7 +482,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.right_right_w0_com_x * p.right_right_w0_com_x,
             ),
         );
-        let t169 = p.right_right_w1_mass * mul_add(
+        let t139 = p.right_right_w1_mass * mul_add(
             p.right_right_w1_com_z,
             p.right_right_w1_com_z,
             mul_add(
@@ -546,7 +491,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.right_right_w1_com_x * p.right_right_w1_com_x,
             ),
         );
-        let t170 = p.right_right_w2_mass * mul_add(
+        let t140 = p.right_right_w2_mass * mul_add(
             p.right_right_w2_com_z,
             p.right_right_w2_com_z,
             mul_add(
@@ -555,74 +500,75 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.right_right_w2_com_x * p.right_right_w2_com_x,
             ),
         );
-        let t171 = mul_add(p.right_right_w2_com_y, -t103, p.right_right_w2_inertia_xy);
-        let t172 = p.right_r_gripper_l_finger_joint_mass * mul_add(
+        let t141 = mul_add(p.right_right_w2_com_y, -t103, p.right_right_w2_inertia_xy);
+        let t142 = mul_add(p.right_right_w2_com_z, -t103, p.right_right_w2_inertia_xz);
+        let t143 = p.right_r_gripper_l_finger_joint_mass * mul_add(
             p.right_r_gripper_l_finger_joint_com_z,
             p.right_r_gripper_l_finger_joint_com_z,
             p.right_r_gripper_l_finger_joint_com_y * p.right_r_gripper_l_finger_joint_com_y,
         );
-        let t173 = p.right_r_gripper_r_finger_joint_mass * mul_add(
+        let t144 = p.right_r_gripper_r_finger_joint_mass * mul_add(
             p.right_r_gripper_r_finger_joint_com_z,
             p.right_r_gripper_r_finger_joint_com_z,
             p.right_r_gripper_r_finger_joint_com_y * p.right_r_gripper_r_finger_joint_com_y,
         );
-        let t174 = p.right_r_gripper_r_finger_joint_com_y * t116;
-        let t175 = p.right_r_gripper_r_finger_joint_com_z * t114;
-        let t176 = mul_add(
+        let t145 = p.right_r_gripper_r_finger_joint_com_y * t116;
+        let t146 = p.right_r_gripper_r_finger_joint_com_z * t114;
+        let t147 = mul_add(
             2.0,
-            t174 + t175,
+            t145 + t146,
             p.right_r_gripper_r_finger_joint_mass * mul_add(
                 p.right_r_gripper_r_finger_joint_origin_z,
                 p.right_r_gripper_r_finger_joint_origin_z,
                 t113 * t113,
             ),
         );
-        let t177 = t119 + t114;
-        let t178 = p.right_r_gripper_l_finger_joint_com_y * t109;
-        let t179 = p.right_r_gripper_l_finger_joint_com_z * t107;
-        let t180 = mul_add(
+        let t148 = t119 + t114;
+        let t149 = p.right_r_gripper_l_finger_joint_com_y * t109;
+        let t150 = p.right_r_gripper_l_finger_joint_com_z * t107;
+        let t151 = mul_add(
             2.0,
-            t178 + t179,
+            t149 + t150,
             p.right_r_gripper_l_finger_joint_mass * mul_add(
                 p.right_r_gripper_l_finger_joint_origin_z,
                 p.right_r_gripper_l_finger_joint_origin_z,
                 t106 * t106,
             ),
         );
-        let t181 = t112 + t107;
-        let t182 = ((mul_add(p.right_right_w2_com_x, -t103, p.right_right_w2_inertia_xx) + t170)
-                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t173) + t176))
-            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t172) + t180);
-        let t183 = ((mul_add(p.right_right_w2_com_y, -t104, p.right_right_w2_inertia_yy) + t170)
+        let t152 = t112 + t107;
+        let t153 = ((mul_add(p.right_right_w2_com_x, -t103, p.right_right_w2_inertia_xx) + t140)
+                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t144) + t147))
+            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t143) + t151);
+        let t154 = (mul_add(p.right_right_w2_com_y, -t104, p.right_right_w2_inertia_yy + t140)
                 + (mul_add(
                         2.0,
-                        -t174,
+                        -t145,
                         mul_add(
                             t113,
                             -t116,
                             mul_add(
                                 p.right_r_gripper_r_finger_joint_com_y,
                                 -t118,
-                                p.right_r_gripper_r_finger_joint_inertia_yy + t173,
+                                p.right_r_gripper_r_finger_joint_inertia_yy + t144,
                             ),
                         ),
                     )
-                        + t176))
+                        + t147))
             + (mul_add(
                     2.0,
-                    -t178,
+                    -t149,
                     mul_add(
                         t106,
                         -t109,
                         mul_add(
                             p.right_r_gripper_l_finger_joint_com_y,
                             -t111,
-                            p.right_r_gripper_l_finger_joint_inertia_yy + t172,
+                            p.right_r_gripper_l_finger_joint_inertia_yy + t143,
                         ),
                     ),
                 )
-                    + t180);
-        let t184 = (mul_add(p.right_right_w2_com_z, -t104, p.right_right_w2_inertia_yz)
+                    + t151);
+        let t155 = (mul_add(p.right_right_w2_com_z, -t104, p.right_right_w2_inertia_yz)
                 + mul_add(
                     p.right_r_gripper_r_finger_joint_com_y,
                     -t114,
@@ -657,2061 +603,2115 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     ),
                 ),
             );
-        let t185 = (mul_add(p.right_right_w2_com_z, -t105, p.right_right_w2_inertia_zz + t170)
+        let t156 = (mul_add(p.right_right_w2_com_z, -t105, p.right_right_w2_inertia_zz + t140)
                 + (mul_add(
                         2.0,
-                        -t175,
+                        -t146,
                         mul_add(
                             p.right_r_gripper_r_finger_joint_origin_z,
                             -t114,
                             mul_add(
                                 p.right_r_gripper_r_finger_joint_com_z,
                                 -t119,
-                                p.right_r_gripper_r_finger_joint_inertia_zz + t173,
+                                p.right_r_gripper_r_finger_joint_inertia_zz + t144,
                             ),
                         ),
                     )
-                        + t176))
+                        + t147))
             + (mul_add(
                     2.0,
-                    -t179,
+                    -t150,
                     mul_add(
                         p.right_r_gripper_l_finger_joint_origin_z,
                         -t107,
                         mul_add(
                             p.right_r_gripper_l_finger_joint_com_z,
                             -t112,
-                            p.right_r_gripper_l_finger_joint_inertia_zz + t172,
+                            p.right_r_gripper_l_finger_joint_inertia_zz + t143,
                         ),
                     ),
                 )
-                    + t180);
-        h[19][19] = t185;
-        let t186 = p.right_r_gripper_l_finger_joint_mass
+                    + t151);
+        h[19][19] = t156;
+        let t157 = p.right_r_gripper_l_finger_joint_mass
             + (p.right_right_w2_mass + p.right_r_gripper_r_finger_joint_mass);
-        let t187 = p.right_right_w2_origin_x * t186;
-        let t188 = (t104 + (t118 + t116)) + (t111 + t109);
-        let t189 = (t105 + t177) + t181;
-        let t190 = mul_add(t100, t188, mul_add(t99, t103, t189));
-        let t191 = 0.0000000000048965888601467475 * t189;
-        let t192 = mul_add(t102, t188, mul_add(t101, t103, -t191));
-        let t193 = mul_add(c_right_right_w2, t188, mul_add(s_right_right_w2, t103, t191));
-        let t194 = mul_add(t100, t171, mul_add(t99, t182, t152));
-        let t195 = mul_add(t100, t183, mul_add(t99, t171, t184));
-        let t196 = mul_add(t100, t184, mul_add(t99, t152, t185));
-        let t197 = 0.0000000000048965888601467475 * t152;
-        let t198 = mul_add(t102, t171, mul_add(t101, t182, -t197));
-        let t199 = 0.0000000000048965888601467475 * t184;
-        let t200 = mul_add(t102, t183, mul_add(t101, t171, -t199));
-        let t201 = 0.0000000000048965888601467475 * t185;
-        let t202 = mul_add(t102, t184, mul_add(t101, t152, -t201));
-        let t203 = mul_add(c_right_right_w2, t184, mul_add(s_right_right_w2, t152, t201));
-        let t204 = 0.0000000000048965888601467475 * t196;
-        let t205 = 0.0000000000048965888601467475 * t202;
-        let t206 = mul_add(2.0 * p.right_right_w2_origin_x, t190, p.right_right_w2_origin_x * t187);
-        let t207 = (mul_add(p.right_right_w1_com_x, -t93, p.right_right_w1_inertia_xx) + t169)
-            + mul_add(t100, t195, mul_add(t99, t194, t196));
-        let t208 = mul_add(p.right_right_w1_com_y, -t93, p.right_right_w1_inertia_xy)
+        let t158 = p.right_right_w2_origin_x * t157;
+        let t159 = (t104 + (t118 + t116)) + (t111 + t109);
+        let t160 = (t105 + t148) + t152;
+        let t161 = mul_add(t100, t159, mul_add(t99, t103, t160));
+        let t162 = 0.0000000000048965888601467475 * t160;
+        let t163 = mul_add(t102, t159, mul_add(t101, t103, -t162));
+        let t164 = mul_add(c_right_right_w2, t159, mul_add(s_right_right_w2, t103, t162));
+        let t165 = mul_add(t100, t141, mul_add(t99, t153, t142));
+        let t166 = mul_add(t100, t154, mul_add(t99, t141, t155));
+        let t167 = mul_add(t100, t155, mul_add(t99, t142, t156));
+        let t168 = 0.0000000000048965888601467475 * t142;
+        let t169 = mul_add(t102, t141, mul_add(t101, t153, -t168));
+        let t170 = 0.0000000000048965888601467475 * t155;
+        let t171 = mul_add(t102, t154, mul_add(t101, t141, -t170));
+        let t172 = 0.0000000000048965888601467475 * t156;
+        let t173 = mul_add(t102, t155, mul_add(t101, t142, -t172));
+        let t174 = mul_add(c_right_right_w2, t155, mul_add(s_right_right_w2, t142, t172));
+        let t175 = 0.0000000000048965888601467475 * t167;
+        let t176 = 0.0000000000048965888601467475 * t173;
+        let t177 = mul_add(2.0 * p.right_right_w2_origin_x, t161, p.right_right_w2_origin_x * t158);
+        let t178 = (mul_add(p.right_right_w1_com_x, -t93, p.right_right_w1_inertia_xx) + t139)
+            + mul_add(t100, t166, mul_add(t99, t165, t167));
+        let t179 = mul_add(p.right_right_w1_com_y, -t93, p.right_right_w1_inertia_xy)
             + mul_add(
                 p.right_right_w2_origin_x,
-                -t192,
-                mul_add(t102, t195, mul_add(t101, t194, -t204)),
+                -t163,
+                mul_add(t102, t166, mul_add(t101, t165, -t175)),
             );
-        let t209 = mul_add(p.right_right_w1_com_z, -t93, p.right_right_w1_inertia_xz)
+        let t180 = mul_add(p.right_right_w1_com_z, -t93, p.right_right_w1_inertia_xz)
             + mul_add(
                 p.right_right_w2_origin_x,
-                -t193,
-                mul_add(c_right_right_w2, t195, mul_add(s_right_right_w2, t194, t204)),
+                -t164,
+                mul_add(c_right_right_w2, t166, mul_add(s_right_right_w2, t165, t175)),
             );
-        let t210 = (mul_add(p.right_right_w1_com_y, -t94, p.right_right_w1_inertia_yy) + t169)
-            + (mul_add(t102, t200, mul_add(t101, t198, -t205)) + t206);
-        let t211 = mul_add(p.right_right_w1_com_z, -t94, p.right_right_w1_inertia_yz)
-            + mul_add(c_right_right_w2, t200, mul_add(s_right_right_w2, t198, t205));
-        let t212 = mul_add(p.right_right_w1_com_z, -t95, p.right_right_w1_inertia_zz + t169)
+        let t181 = mul_add(p.right_right_w1_com_y, -t94, p.right_right_w1_inertia_yy + t139)
+            + (mul_add(t102, t171, mul_add(t101, t169, -t176)) + t177);
+        let t182 = mul_add(p.right_right_w1_com_z, -t94, p.right_right_w1_inertia_yz)
+            + mul_add(c_right_right_w2, t171, mul_add(s_right_right_w2, t169, t176));
+        let t183 = mul_add(p.right_right_w1_com_z, -t95, p.right_right_w1_inertia_zz + t139)
             + (mul_add(
                     c_right_right_w2,
-                    mul_add(c_right_right_w2, t183, mul_add(s_right_right_w2, t171, t199)),
+                    mul_add(c_right_right_w2, t154, mul_add(s_right_right_w2, t141, t170)),
                     mul_add(
                         s_right_right_w2,
-                        mul_add(c_right_right_w2, t171, mul_add(s_right_right_w2, t182, t197)),
-                        0.0000000000048965888601467475 * t203,
+                        mul_add(c_right_right_w2, t141, mul_add(s_right_right_w2, t153, t168)),
+                        0.0000000000048965888601467475 * t174,
                     ),
                 )
-                    + t206);
-        h[18][18] = t212;
-        let t213 = p.right_right_w1_mass + t186;
-        let t214 = p.right_right_w1_origin_x * t213;
-        let t215 = t93 + (t190 + t187);
-        let t216 = t94 + t192;
-        let t217 = t95 + t193;
-        let t218 = t91 * t216;
-        let t219 = mul_add(t90, t215, mul_add(-0.0000000000048965888601467475, t217, t218));
-        let t220 = mul_add(
+                    + t177);
+        h[18][18] = t183;
+        let t184 = p.right_right_w1_mass + t157;
+        let t185 = p.right_right_w1_origin_x * t184;
+        let t186 = t93 + (t161 + t158);
+        let t187 = t94 + t163;
+        let t188 = t95 + t164;
+        let t189 = t91 * t187;
+        let t190 = mul_add(t90, t186, mul_add(-0.0000000000048965888601467475, t188, t189));
+        let t191 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t216, s_right_right_w1 * t215),
-            t217,
+            mul_add(c_right_right_w1, t187, s_right_right_w1 * t186),
+            t188,
         );
-        let t221 = t91 * t215;
-        let t222 = mul_add(
+        let t192 = t91 * t186;
+        let t193 = mul_add(
             t92,
-            t216,
-            mul_add(0.000000000000000000000023976582465313225, t217, t221),
+            t187,
+            mul_add(0.000000000000000000000023976582465313225, t188, t192),
         );
-        let t223 = t91 * t208;
-        let t224 = mul_add(t90, t207, mul_add(-0.0000000000048965888601467475, t209, t223));
-        let t225 = mul_add(t91, t210, mul_add(t90, t208, -0.0000000000048965888601467475 * t211));
-        let t226 = mul_add(t91, t211, mul_add(t90, t209, -0.0000000000048965888601467475 * t212));
-        let t227 = mul_add(
+        let t194 = t91 * t179;
+        let t195 = mul_add(t90, t178, mul_add(-0.0000000000048965888601467475, t180, t194));
+        let t196 = mul_add(t91, t181, mul_add(t90, t179, -0.0000000000048965888601467475 * t182));
+        let t197 = mul_add(t91, t182, mul_add(t90, t180, -0.0000000000048965888601467475 * t183));
+        let t198 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t208, s_right_right_w1 * t207),
-            t209,
+            mul_add(c_right_right_w1, t179, s_right_right_w1 * t178),
+            t180,
         );
-        let t228 = mul_add(
+        let t199 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t210, s_right_right_w1 * t208),
-            t211,
+            mul_add(c_right_right_w1, t181, s_right_right_w1 * t179),
+            t182,
         );
-        let t229 = mul_add(
+        let t200 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t211, s_right_right_w1 * t209),
-            t212,
+            mul_add(c_right_right_w1, t182, s_right_right_w1 * t180),
+            t183,
         );
-        let t230 = mul_add(
+        let t201 = mul_add(
             t92,
-            t211,
-            mul_add(t91, t209, 0.000000000000000000000023976582465313225 * t212),
+            t182,
+            mul_add(t91, t180, 0.000000000000000000000023976582465313225 * t183),
         );
-        let t231 = p.right_right_w1_origin_x * t219;
-        let t232 = p.right_right_w1_origin_z * t222;
-        let t233 = mul_add(
+        let t202 = p.right_right_w1_origin_x * t190;
+        let t203 = p.right_right_w1_origin_z * t193;
+        let t204 = mul_add(
             2.0,
-            t231 + t232,
-            t213 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t89),
+            t202 + t203,
+            t184 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t89),
         );
-        let t234 = (mul_add(p.right_right_w0_com_x, -t86, p.right_right_w0_inertia_xx) + t168)
+        let t205 = (mul_add(p.right_right_w0_com_x, -t86, p.right_right_w0_inertia_xx) + t138)
             + (mul_add(
                     2.0,
-                    -t231,
+                    -t202,
                     mul_add(
                         p.right_right_w1_origin_x,
-                        -t214,
+                        -t185,
                         mul_add(
                             t91,
-                            t225,
-                            mul_add(t90, t224, -0.0000000000048965888601467475 * t226),
+                            t196,
+                            mul_add(t90, t195, -0.0000000000048965888601467475 * t197),
                         ),
                     ),
                 )
-                    + t233);
-        let t235 = mul_add(p.right_right_w0_com_y, -t86, p.right_right_w0_inertia_xy)
+                    + t204);
+        let t206 = mul_add(p.right_right_w0_com_y, -t86, p.right_right_w0_inertia_xy)
             + mul_add(
                 p.right_right_w1_origin_x,
-                -t220,
+                -t191,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_w1, t225, s_right_right_w1 * t224),
-                    t226,
+                    mul_add(c_right_right_w1, t196, s_right_right_w1 * t195),
+                    t197,
                 ),
             );
-        let t236 = mul_add(p.right_right_w0_com_z, -t86, p.right_right_w0_inertia_xz)
+        let t207 = mul_add(p.right_right_w0_com_z, -t86, p.right_right_w0_inertia_xz)
             + mul_add(
                 p.right_right_w1_origin_z,
-                -t219,
+                -t190,
                 mul_add(
                     p.right_right_w1_origin_x,
-                    -t222,
+                    -t193,
                     mul_add(
                         p.right_right_w1_origin_z,
-                        -t214,
+                        -t185,
                         mul_add(
                             t92,
-                            t225,
-                            mul_add(t91, t224, 0.000000000000000000000023976582465313225 * t226),
+                            t196,
+                            mul_add(t91, t195, 0.000000000000000000000023976582465313225 * t197),
                         ),
                     ),
                 ),
             );
-        let t237 = (mul_add(p.right_right_w0_com_y, -t87, p.right_right_w0_inertia_yy) + t168)
+        let t208 = mul_add(p.right_right_w0_com_y, -t87, p.right_right_w0_inertia_yy + t138)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_w1, t228, s_right_right_w1 * t227),
-                    t229,
+                    mul_add(c_right_right_w1, t199, s_right_right_w1 * t198),
+                    t200,
                 )
-                    + t233);
-        let t238 = mul_add(p.right_right_w0_com_z, -t87, p.right_right_w0_inertia_yz)
+                    + t204);
+        let t209 = mul_add(p.right_right_w0_com_z, -t87, p.right_right_w0_inertia_yz)
             + mul_add(
                 p.right_right_w1_origin_z,
-                -t220,
+                -t191,
                 mul_add(
                     t92,
-                    t228,
-                    mul_add(t91, t227, 0.000000000000000000000023976582465313225 * t229),
+                    t199,
+                    mul_add(t91, t198, 0.000000000000000000000023976582465313225 * t200),
                 ),
             );
-        let t239 = mul_add(p.right_right_w0_com_z, -t88, p.right_right_w0_inertia_zz + t168)
+        let t210 = mul_add(p.right_right_w0_com_z, -t88, p.right_right_w0_inertia_zz + t138)
             + (mul_add(
                     2.0,
-                    -t232,
+                    -t203,
                     mul_add(
-                        t213,
+                        t184,
                         -t89,
                         mul_add(
                             t92,
                             mul_add(
                                 t92,
-                                t210,
-                                mul_add(0.000000000000000000000023976582465313225, t211, t223),
+                                t181,
+                                mul_add(0.000000000000000000000023976582465313225, t182, t194),
                             ),
                             mul_add(
                                 t91,
                                 mul_add(
                                     t92,
-                                    t208,
+                                    t179,
                                     mul_add(
                                         t91,
-                                        t207,
-                                        0.000000000000000000000023976582465313225 * t209,
+                                        t178,
+                                        0.000000000000000000000023976582465313225 * t180,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t230,
+                                0.000000000000000000000023976582465313225 * t201,
                             ),
                         ),
                     ),
                 )
-                    + t233);
-        h[17][17] = t239;
-        let t240 = p.right_right_w0_mass + t213;
-        let t241 = p.right_right_w0_origin_x * t240;
-        let t242 = t86 + (t219 + t214);
-        let t243 = t87 + t220;
-        let t244 = t88 + mul_add(p.right_right_w1_origin_z, t213, t222);
-        let t245 = mul_add(t83, t243, mul_add(t82, t242, t244));
-        let t246 = 0.0000000000048965888601467475 * t244;
-        let t247 = mul_add(t85, t243, mul_add(t84, t242, -t246));
-        let t248 = mul_add(c_right_right_w0, t243, mul_add(s_right_right_w0, t242, t246));
-        let t249 = mul_add(t83, t235, mul_add(t82, t234, t236));
-        let t250 = mul_add(t83, t237, mul_add(t82, t235, t238));
-        let t251 = mul_add(t83, t238, mul_add(t82, t236, t239));
-        let t252 = 0.0000000000048965888601467475 * t236;
-        let t253 = mul_add(t85, t235, mul_add(t84, t234, -t252));
-        let t254 = 0.0000000000048965888601467475 * t238;
-        let t255 = mul_add(t85, t237, mul_add(t84, t235, -t254));
-        let t256 = 0.0000000000048965888601467475 * t239;
-        let t257 = mul_add(t85, t238, mul_add(t84, t236, -t256));
-        let t258 = mul_add(c_right_right_w0, t238, mul_add(s_right_right_w0, t236, t256));
-        let t259 = 0.0000000000048965888601467475 * t251;
-        let t260 = 0.0000000000048965888601467475 * t257;
-        let t261 = mul_add(2.0 * p.right_right_w0_origin_x, t245, p.right_right_w0_origin_x * t241);
-        let t262 = (mul_add(p.right_right_e1_com_x, -t77, p.right_right_e1_inertia_xx) + t167)
-            + mul_add(t83, t250, mul_add(t82, t249, t251));
-        let t263 = mul_add(p.right_right_e1_com_y, -t77, p.right_right_e1_inertia_xy)
+                    + t204);
+        h[17][17] = t210;
+        let t211 = p.right_right_w0_mass + t184;
+        let t212 = p.right_right_w0_origin_x * t211;
+        let t213 = t86 + (t190 + t185);
+        let t214 = t87 + t191;
+        let t215 = t88 + mul_add(p.right_right_w1_origin_z, t184, t193);
+        let t216 = mul_add(t83, t214, mul_add(t82, t213, t215));
+        let t217 = 0.0000000000048965888601467475 * t215;
+        let t218 = mul_add(t85, t214, mul_add(t84, t213, -t217));
+        let t219 = mul_add(c_right_right_w0, t214, mul_add(s_right_right_w0, t213, t217));
+        let t220 = mul_add(t83, t206, mul_add(t82, t205, t207));
+        let t221 = mul_add(t83, t208, mul_add(t82, t206, t209));
+        let t222 = mul_add(t83, t209, mul_add(t82, t207, t210));
+        let t223 = 0.0000000000048965888601467475 * t207;
+        let t224 = mul_add(t85, t206, mul_add(t84, t205, -t223));
+        let t225 = 0.0000000000048965888601467475 * t209;
+        let t226 = mul_add(t85, t208, mul_add(t84, t206, -t225));
+        let t227 = 0.0000000000048965888601467475 * t210;
+        let t228 = mul_add(t85, t209, mul_add(t84, t207, -t227));
+        let t229 = mul_add(c_right_right_w0, t209, mul_add(s_right_right_w0, t207, t227));
+        let t230 = 0.0000000000048965888601467475 * t222;
+        let t231 = 0.0000000000048965888601467475 * t228;
+        let t232 = mul_add(2.0 * p.right_right_w0_origin_x, t216, p.right_right_w0_origin_x * t212);
+        let t233 = (mul_add(p.right_right_e1_com_x, -t77, p.right_right_e1_inertia_xx) + t137)
+            + mul_add(t83, t221, mul_add(t82, t220, t222));
+        let t234 = mul_add(p.right_right_e1_com_y, -t77, p.right_right_e1_inertia_xy)
             + mul_add(
                 p.right_right_w0_origin_x,
-                -t247,
-                mul_add(t85, t250, mul_add(t84, t249, -t259)),
+                -t218,
+                mul_add(t85, t221, mul_add(t84, t220, -t230)),
             );
-        let t264 = mul_add(p.right_right_e1_com_z, -t77, p.right_right_e1_inertia_xz)
+        let t235 = mul_add(p.right_right_e1_com_z, -t77, p.right_right_e1_inertia_xz)
             + mul_add(
                 p.right_right_w0_origin_x,
-                -t248,
-                mul_add(c_right_right_w0, t250, mul_add(s_right_right_w0, t249, t259)),
+                -t219,
+                mul_add(c_right_right_w0, t221, mul_add(s_right_right_w0, t220, t230)),
             );
-        let t265 = (mul_add(p.right_right_e1_com_y, -t78, p.right_right_e1_inertia_yy) + t167)
-            + (mul_add(t85, t255, mul_add(t84, t253, -t260)) + t261);
-        let t266 = mul_add(p.right_right_e1_com_z, -t78, p.right_right_e1_inertia_yz)
-            + mul_add(c_right_right_w0, t255, mul_add(s_right_right_w0, t253, t260));
-        let t267 = mul_add(p.right_right_e1_com_z, -t79, p.right_right_e1_inertia_zz + t167)
+        let t236 = mul_add(p.right_right_e1_com_y, -t78, p.right_right_e1_inertia_yy + t137)
+            + (mul_add(t85, t226, mul_add(t84, t224, -t231)) + t232);
+        let t237 = mul_add(p.right_right_e1_com_z, -t78, p.right_right_e1_inertia_yz)
+            + mul_add(c_right_right_w0, t226, mul_add(s_right_right_w0, t224, t231));
+        let t238 = mul_add(p.right_right_e1_com_z, -t79, p.right_right_e1_inertia_zz + t137)
             + (mul_add(
                     c_right_right_w0,
-                    mul_add(c_right_right_w0, t237, mul_add(s_right_right_w0, t235, t254)),
+                    mul_add(c_right_right_w0, t208, mul_add(s_right_right_w0, t206, t225)),
                     mul_add(
                         s_right_right_w0,
-                        mul_add(c_right_right_w0, t235, mul_add(s_right_right_w0, t234, t252)),
-                        0.0000000000048965888601467475 * t258,
+                        mul_add(c_right_right_w0, t206, mul_add(s_right_right_w0, t205, t223)),
+                        0.0000000000048965888601467475 * t229,
                     ),
                 )
-                    + t261);
-        h[16][16] = t267;
-        let t268 = p.right_right_e1_mass + t240;
-        let t269 = p.right_right_e1_origin_x * t268;
-        let t270 = t77 + (t245 + t241);
-        let t271 = t78 + t247;
-        let t272 = t79 + t248;
-        let t273 = t75 * t271;
-        let t274 = mul_add(t74, t270, mul_add(-0.0000000000048965888601467475, t272, t273));
-        let t275 = mul_add(
+                    + t232);
+        h[16][16] = t238;
+        let t239 = p.right_right_e1_mass + t211;
+        let t240 = p.right_right_e1_origin_x * t239;
+        let t241 = t77 + (t216 + t212);
+        let t242 = t78 + t218;
+        let t243 = t79 + t219;
+        let t244 = t75 * t242;
+        let t245 = mul_add(t74, t241, mul_add(-0.0000000000048965888601467475, t243, t244));
+        let t246 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t271, s_right_right_e1 * t270),
-            t272,
+            mul_add(c_right_right_e1, t242, s_right_right_e1 * t241),
+            t243,
         );
-        let t276 = t75 * t270;
-        let t277 = mul_add(
+        let t247 = t75 * t241;
+        let t248 = mul_add(
             t76,
-            t271,
-            mul_add(0.000000000000000000000023976582465313225, t272, t276),
+            t242,
+            mul_add(0.000000000000000000000023976582465313225, t243, t247),
         );
-        let t278 = t75 * t263;
-        let t279 = mul_add(t74, t262, mul_add(-0.0000000000048965888601467475, t264, t278));
-        let t280 = mul_add(t75, t265, mul_add(t74, t263, -0.0000000000048965888601467475 * t266));
-        let t281 = mul_add(t75, t266, mul_add(t74, t264, -0.0000000000048965888601467475 * t267));
-        let t282 = mul_add(
+        let t249 = t75 * t234;
+        let t250 = mul_add(t74, t233, mul_add(-0.0000000000048965888601467475, t235, t249));
+        let t251 = mul_add(t75, t236, mul_add(t74, t234, -0.0000000000048965888601467475 * t237));
+        let t252 = mul_add(t75, t237, mul_add(t74, t235, -0.0000000000048965888601467475 * t238));
+        let t253 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t263, s_right_right_e1 * t262),
-            t264,
+            mul_add(c_right_right_e1, t234, s_right_right_e1 * t233),
+            t235,
         );
-        let t283 = mul_add(
+        let t254 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t265, s_right_right_e1 * t263),
-            t266,
+            mul_add(c_right_right_e1, t236, s_right_right_e1 * t234),
+            t237,
         );
-        let t284 = mul_add(
+        let t255 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t266, s_right_right_e1 * t264),
-            t267,
+            mul_add(c_right_right_e1, t237, s_right_right_e1 * t235),
+            t238,
         );
-        let t285 = mul_add(
+        let t256 = mul_add(
             t76,
-            t266,
-            mul_add(t75, t264, 0.000000000000000000000023976582465313225 * t267),
+            t237,
+            mul_add(t75, t235, 0.000000000000000000000023976582465313225 * t238),
         );
-        let t286 = p.right_right_e1_origin_x * t274;
-        let t287 = p.right_right_e1_origin_z * t277;
-        let t288 = mul_add(
+        let t257 = p.right_right_e1_origin_x * t245;
+        let t258 = p.right_right_e1_origin_z * t248;
+        let t259 = mul_add(
             2.0,
-            t286 + t287,
-            t268 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t73),
+            t257 + t258,
+            t239 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t73),
         );
-        let t289 = (mul_add(p.right_right_e0_com_x, -t70, p.right_right_e0_inertia_xx) + t166)
+        let t260 = (mul_add(p.right_right_e0_com_x, -t70, p.right_right_e0_inertia_xx) + t136)
             + (mul_add(
                     2.0,
-                    -t286,
+                    -t257,
                     mul_add(
                         p.right_right_e1_origin_x,
-                        -t269,
+                        -t240,
                         mul_add(
                             t75,
-                            t280,
-                            mul_add(t74, t279, -0.0000000000048965888601467475 * t281),
+                            t251,
+                            mul_add(t74, t250, -0.0000000000048965888601467475 * t252),
                         ),
                     ),
                 )
-                    + t288);
-        let t290 = mul_add(p.right_right_e0_com_y, -t70, p.right_right_e0_inertia_xy)
+                    + t259);
+        let t261 = mul_add(p.right_right_e0_com_y, -t70, p.right_right_e0_inertia_xy)
             + mul_add(
                 p.right_right_e1_origin_x,
-                -t275,
+                -t246,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_e1, t280, s_right_right_e1 * t279),
-                    t281,
+                    mul_add(c_right_right_e1, t251, s_right_right_e1 * t250),
+                    t252,
                 ),
             );
-        let t291 = mul_add(p.right_right_e0_com_z, -t70, p.right_right_e0_inertia_xz)
+        let t262 = mul_add(p.right_right_e0_com_z, -t70, p.right_right_e0_inertia_xz)
             + mul_add(
                 p.right_right_e1_origin_z,
-                -t274,
+                -t245,
                 mul_add(
                     p.right_right_e1_origin_x,
-                    -t277,
+                    -t248,
                     mul_add(
                         p.right_right_e1_origin_z,
-                        -t269,
+                        -t240,
                         mul_add(
                             t76,
-                            t280,
-                            mul_add(t75, t279, 0.000000000000000000000023976582465313225 * t281),
+                            t251,
+                            mul_add(t75, t250, 0.000000000000000000000023976582465313225 * t252),
                         ),
                     ),
                 ),
             );
-        let t292 = (mul_add(p.right_right_e0_com_y, -t71, p.right_right_e0_inertia_yy) + t166)
+        let t263 = mul_add(p.right_right_e0_com_y, -t71, p.right_right_e0_inertia_yy + t136)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_e1, t283, s_right_right_e1 * t282),
-                    t284,
+                    mul_add(c_right_right_e1, t254, s_right_right_e1 * t253),
+                    t255,
                 )
-                    + t288);
-        let t293 = mul_add(p.right_right_e0_com_z, -t71, p.right_right_e0_inertia_yz)
+                    + t259);
+        let t264 = mul_add(p.right_right_e0_com_z, -t71, p.right_right_e0_inertia_yz)
             + mul_add(
                 p.right_right_e1_origin_z,
-                -t275,
+                -t246,
                 mul_add(
                     t76,
-                    t283,
-                    mul_add(t75, t282, 0.000000000000000000000023976582465313225 * t284),
+                    t254,
+                    mul_add(t75, t253, 0.000000000000000000000023976582465313225 * t255),
                 ),
             );
-        let t294 = mul_add(p.right_right_e0_com_z, -t72, p.right_right_e0_inertia_zz + t166)
+        let t265 = mul_add(p.right_right_e0_com_z, -t72, p.right_right_e0_inertia_zz + t136)
             + (mul_add(
                     2.0,
-                    -t287,
+                    -t258,
                     mul_add(
-                        t268,
+                        t239,
                         -t73,
                         mul_add(
                             t76,
                             mul_add(
                                 t76,
-                                t265,
-                                mul_add(0.000000000000000000000023976582465313225, t266, t278),
+                                t236,
+                                mul_add(0.000000000000000000000023976582465313225, t237, t249),
                             ),
                             mul_add(
                                 t75,
                                 mul_add(
                                     t76,
-                                    t263,
+                                    t234,
                                     mul_add(
                                         t75,
-                                        t262,
-                                        0.000000000000000000000023976582465313225 * t264,
+                                        t233,
+                                        0.000000000000000000000023976582465313225 * t235,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t285,
+                                0.000000000000000000000023976582465313225 * t256,
                             ),
                         ),
+                    ),
+                )
+                    + t259);
+        h[15][15] = t265;
+        let t266 = p.right_right_e0_mass + t239;
+        let t267 = p.right_right_e0_origin_x * t266;
+        let t268 = t70 + (t245 + t240);
+        let t269 = t71 + t246;
+        let t270 = t72 + mul_add(p.right_right_e1_origin_z, t239, t248);
+        let t271 = mul_add(t67, t269, mul_add(t66, t268, t270));
+        let t272 = 0.0000000000048965888601467475 * t270;
+        let t273 = mul_add(t69, t269, mul_add(t68, t268, -t272));
+        let t274 = mul_add(c_right_right_e0, t269, mul_add(s_right_right_e0, t268, t272));
+        let t275 = mul_add(t67, t261, mul_add(t66, t260, t262));
+        let t276 = mul_add(t67, t263, mul_add(t66, t261, t264));
+        let t277 = mul_add(t67, t264, mul_add(t66, t262, t265));
+        let t278 = s_right_right_s1 * t277;
+        let t279 = 0.0000000000048965888601467475 * t262;
+        let t280 = mul_add(t69, t261, mul_add(t68, t260, -t279));
+        let t281 = 0.0000000000048965888601467475 * t264;
+        let t282 = mul_add(t69, t263, mul_add(t68, t261, -t281));
+        let t283 = 0.0000000000048965888601467475 * t265;
+        let t284 = mul_add(t69, t264, mul_add(t68, t262, -t283));
+        let t285 = mul_add(c_right_right_e0, t264, mul_add(s_right_right_e0, t262, t283));
+        let t286 = 0.0000000000048965888601467475 * t277;
+        let t287 = 0.0000000000048965888601467475 * t284;
+        let t288 = mul_add(2.0 * p.right_right_e0_origin_x, t271, p.right_right_e0_origin_x * t267);
+        let t289 = (mul_add(p.right_right_s1_com_x, -t61, p.right_right_s1_inertia_xx) + t135)
+            + mul_add(t67, t276, mul_add(t66, t275, t277));
+        let t290 = s_right_right_s1 * t289;
+        let t291 = mul_add(p.right_right_s1_com_y, -t61, p.right_right_s1_inertia_xy)
+            + mul_add(
+                p.right_right_e0_origin_x,
+                -t273,
+                mul_add(t69, t276, mul_add(t68, t275, -t286)),
+            );
+        let t292 = mul_add(p.right_right_s1_com_z, -t61, p.right_right_s1_inertia_xz)
+            + mul_add(
+                p.right_right_e0_origin_x,
+                -t274,
+                mul_add(c_right_right_e0, t276, mul_add(s_right_right_e0, t275, t286)),
+            );
+        let t293 = s_right_right_s1 * t292;
+        let t294 = mul_add(p.right_right_s1_com_y, -t62, p.right_right_s1_inertia_yy + t135)
+            + (mul_add(t69, t282, mul_add(t68, t280, -t287)) + t288);
+        let t295 = c_right_right_s1 * t294;
+        let t296 = mul_add(p.right_right_s1_com_z, -t62, p.right_right_s1_inertia_yz)
+            + mul_add(c_right_right_e0, t282, mul_add(s_right_right_e0, t280, t287));
+        let t297 = c_right_right_s1 * t296;
+        let t298 = mul_add(p.right_right_s1_com_z, -t63, p.right_right_s1_inertia_zz + t135)
+            + (mul_add(
+                    c_right_right_e0,
+                    mul_add(c_right_right_e0, t263, mul_add(s_right_right_e0, t261, t281)),
+                    mul_add(
+                        s_right_right_e0,
+                        mul_add(c_right_right_e0, t261, mul_add(s_right_right_e0, t260, t279)),
+                        0.0000000000048965888601467475 * t285,
                     ),
                 )
                     + t288);
-        h[15][15] = t294;
-        let t295 = p.right_right_e0_mass + t268;
-        let t296 = p.right_right_e0_origin_x * t295;
-        let t297 = t70 + (t274 + t269);
-        let t298 = t71 + t275;
-        let t299 = t72 + mul_add(p.right_right_e1_origin_z, t268, t277);
-        let t300 = mul_add(t67, t298, mul_add(t66, t297, t299));
-        let t301 = 0.0000000000048965888601467475 * t299;
-        let t302 = mul_add(t69, t298, mul_add(t68, t297, -t301));
-        let t303 = mul_add(c_right_right_e0, t298, mul_add(s_right_right_e0, t297, t301));
-        let t304 = mul_add(t67, t290, mul_add(t66, t289, t291));
-        let t305 = mul_add(t67, t292, mul_add(t66, t290, t293));
-        let t306 = mul_add(t67, t293, mul_add(t66, t291, t294));
-        let t307 = s_right_right_s1 * t306;
-        let t308 = 0.0000000000048965888601467475 * t291;
-        let t309 = mul_add(t69, t290, mul_add(t68, t289, -t308));
-        let t310 = 0.0000000000048965888601467475 * t293;
-        let t311 = mul_add(t69, t292, mul_add(t68, t290, -t310));
-        let t312 = 0.0000000000048965888601467475 * t294;
-        let t313 = mul_add(t69, t293, mul_add(t68, t291, -t312));
-        let t314 = mul_add(c_right_right_e0, t293, mul_add(s_right_right_e0, t291, t312));
-        let t315 = 0.0000000000048965888601467475 * t306;
-        let t316 = 0.0000000000048965888601467475 * t313;
-        let t317 = mul_add(2.0 * p.right_right_e0_origin_x, t300, p.right_right_e0_origin_x * t296);
-        let t318 = (mul_add(p.right_right_s1_com_x, -t61, p.right_right_s1_inertia_xx) + t165)
-            + mul_add(t67, t305, mul_add(t66, t304, t306));
-        let t319 = s_right_right_s1 * t318;
-        let t320 = mul_add(p.right_right_s1_com_y, -t61, p.right_right_s1_inertia_xy)
-            + mul_add(
-                p.right_right_e0_origin_x,
-                -t302,
-                mul_add(t69, t305, mul_add(t68, t304, -t315)),
-            );
-        let t321 = mul_add(p.right_right_s1_com_z, -t61, p.right_right_s1_inertia_xz)
-            + mul_add(
-                p.right_right_e0_origin_x,
-                -t303,
-                mul_add(c_right_right_e0, t305, mul_add(s_right_right_e0, t304, t315)),
-            );
-        let t322 = s_right_right_s1 * t321;
-        let t323 = (mul_add(p.right_right_s1_com_y, -t62, p.right_right_s1_inertia_yy) + t165)
-            + (mul_add(t69, t311, mul_add(t68, t309, -t316)) + t317);
-        let t324 = c_right_right_s1 * t323;
-        let t325 = mul_add(p.right_right_s1_com_z, -t62, p.right_right_s1_inertia_yz)
-            + mul_add(c_right_right_e0, t311, mul_add(s_right_right_e0, t309, t316));
-        let t326 = c_right_right_s1 * t325;
-        let t327 = mul_add(p.right_right_s1_com_z, -t63, p.right_right_s1_inertia_zz + t165)
-            + (mul_add(
-                    c_right_right_e0,
-                    mul_add(c_right_right_e0, t292, mul_add(s_right_right_e0, t290, t310)),
-                    mul_add(
-                        s_right_right_e0,
-                        mul_add(c_right_right_e0, t290, mul_add(s_right_right_e0, t289, t308)),
-                        0.0000000000048965888601467475 * t314,
-                    ),
-                )
-                    + t317);
-        h[14][14] = t327;
-        let t328 = p.right_right_s1_mass + t295;
-        let t329 = p.right_right_s1_origin_x * t328;
-        let t330 = t61 + (t300 + t296);
-        let t331 = s_right_right_s1 * t330;
-        let t332 = t62 + t302;
-        let t333 = c_right_right_s1 * t332;
-        let t334 = t63 + t303;
-        let t335 = c_right_right_s1 * t330;
-        let t336 = s_right_right_s1 * t332;
-        let t337 = t335 - t336;
-        let t338 = t331 + t333;
-        let t339 = mul_add(0.0000000000048965888601467475, t331 + t333, t334);
-        let t340 = mul_add(0.0000000000048965888601467475, t334, -t338);
-        let t341 = s_right_right_s1 * t320;
-        let t342 = mul_add(c_right_right_s1, t318, -t341);
-        let t343 = s_right_right_s1 * t342;
-        let t344 = c_right_right_s1 * t320;
-        let t345 = mul_add(s_right_right_s1, -t323, t344);
-        let t346 = c_right_right_s1 * t345;
-        let t347 = mul_add(s_right_right_s1, -t325, c_right_right_s1 * t321);
-        let t348 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t344 + t319, t321);
-        let t349 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t341 + t324, t325);
-        let t350 = mul_add(0.0000000000048965888601467475, t322 + t326, t327);
-        let t351 = mul_add(0.0000000000048965888601467475, t327, -t322) - t326;
-        let t352 = p.right_right_s1_origin_x * t337;
-        let t353 = p.right_right_s1_origin_z * t340;
-        let t354 = mul_add(
+        h[14][14] = t298;
+        let t299 = p.right_right_s1_mass + t266;
+        let t300 = p.right_right_s1_origin_x * t299;
+        let t301 = t61 + (t271 + t267);
+        let t302 = s_right_right_s1 * t301;
+        let t303 = t62 + t273;
+        let t304 = c_right_right_s1 * t303;
+        let t305 = t63 + t274;
+        let t306 = c_right_right_s1 * t301;
+        let t307 = s_right_right_s1 * t303;
+        let t308 = t306 - t307;
+        let t309 = t302 + t304;
+        let t310 = mul_add(0.0000000000048965888601467475, t302 + t304, t305);
+        let t311 = mul_add(0.0000000000048965888601467475, t305, -t309);
+        let t312 = s_right_right_s1 * t291;
+        let t313 = mul_add(c_right_right_s1, t289, -t312);
+        let t314 = s_right_right_s1 * t313;
+        let t315 = c_right_right_s1 * t291;
+        let t316 = mul_add(s_right_right_s1, -t294, t315);
+        let t317 = c_right_right_s1 * t316;
+        let t318 = mul_add(s_right_right_s1, -t296, c_right_right_s1 * t292);
+        let t319 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t315 + t290, t292);
+        let t320 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t312 + t295, t296);
+        let t321 = mul_add(0.0000000000048965888601467475, t293 + t297, t298);
+        let t322 = mul_add(0.0000000000048965888601467475, t298, -t293) - t297;
+        let t323 = p.right_right_s1_origin_x * t308;
+        let t324 = p.right_right_s1_origin_z * t311;
+        let t325 = mul_add(
             2.0,
-            t352 + t353,
-            t328 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t60),
+            t323 + t324,
+            t299 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t60),
         );
-        let t355 = (mul_add(p.right_right_s0_com_x, -t57, p.right_right_s0_inertia_xx) + t164)
+        let t326 = (mul_add(p.right_right_s0_com_x, -t57, p.right_right_s0_inertia_xx) + t134)
             + (mul_add(
                     2.0,
-                    -t352,
+                    -t323,
                     mul_add(
                         p.right_right_s1_origin_x,
-                        -t329,
-                        mul_add(s_right_right_s1, -t345, c_right_right_s1 * t342),
+                        -t300,
+                        mul_add(s_right_right_s1, -t316, c_right_right_s1 * t313),
                     ),
                 )
-                    + t354);
-        let t356 = mul_add(p.right_right_s0_com_y, -t57, p.right_right_s0_inertia_xy)
+                    + t325);
+        let t327 = mul_add(p.right_right_s0_com_y, -t57, p.right_right_s0_inertia_xy)
             + mul_add(
                 p.right_right_s1_origin_x,
-                -t339,
-                mul_add(0.0000000000048965888601467475, t343 + t346, t347),
+                -t310,
+                mul_add(0.0000000000048965888601467475, t314 + t317, t318),
             );
-        let t357 = mul_add(p.right_right_s0_com_z, -t57, p.right_right_s0_inertia_xz)
+        let t328 = mul_add(p.right_right_s0_com_z, -t57, p.right_right_s0_inertia_xz)
             + mul_add(
                 p.right_right_s1_origin_z,
-                -t337,
+                -t308,
                 mul_add(
                     p.right_right_s1_origin_x,
-                    -t340,
+                    -t311,
                     mul_add(
                         p.right_right_s1_origin_z,
-                        -t329,
-                        mul_add(0.0000000000048965888601467475, t347, -t343) - t346,
+                        -t300,
+                        mul_add(0.0000000000048965888601467475, t318, -t314) - t317,
                     ),
                 ),
             );
-        let t358 = (mul_add(p.right_right_s0_com_y, -t58, p.right_right_s0_inertia_yy) + t164)
-            + (mul_add(0.0000000000048965888601467475, t348 + t349, t350) + t354);
-        let t359 = mul_add(p.right_right_s0_com_z, -t58, p.right_right_s0_inertia_yz)
+        let t329 = mul_add(p.right_right_s0_com_y, -t58, p.right_right_s0_inertia_yy + t134)
+            + (mul_add(0.0000000000048965888601467475, t319 + t320, t321) + t325);
+        let t330 = mul_add(p.right_right_s0_com_z, -t58, p.right_right_s0_inertia_yz)
             + mul_add(
                 p.right_right_s1_origin_z,
-                -t339,
-                mul_add(0.0000000000048965888601467475, t350, -t348) - t349,
+                -t310,
+                mul_add(0.0000000000048965888601467475, t321, -t319) - t320,
             );
-        let t360 = mul_add(p.right_right_s0_com_z, -t59, p.right_right_s0_inertia_zz + t164)
+        let t331 = mul_add(p.right_right_s0_com_z, -t59, p.right_right_s0_inertia_zz + t134)
             + (mul_add(
                     2.0,
-                    -t353,
+                    -t324,
                     mul_add(
-                        t328,
+                        t299,
                         -t60,
                         mul_add(
                             c_right_right_s1,
-                            -(mul_add(0.0000000000048965888601467475, t325, -t341) - t324),
+                            -(mul_add(0.0000000000048965888601467475, t296, -t312) - t295),
                             mul_add(
                                 s_right_right_s1,
-                                -(mul_add(0.0000000000048965888601467475, t321, -t344) - t319),
-                                0.0000000000048965888601467475 * t351,
+                                -(mul_add(0.0000000000048965888601467475, t292, -t315) - t290),
+                                0.0000000000048965888601467475 * t322,
                             ),
                         ),
                     ),
                 )
-                    + t354);
-        h[13][13] = t360;
-        let t361 = p.right_right_s0_mass + t328;
-        let t362 = p.right_mount_x * t361;
-        let t363 = p.right_mount_y * t361;
-        let t364 = p.right_right_s0_origin_x * t361;
-        let t365 = t57 + (t337 + t329);
-        let t366 = t58 + t339;
-        let t367 = t59 + mul_add(p.right_right_s1_origin_z, t328, t340);
-        let t368 = mul_add(s_right_right_s0, -t366, c_right_right_s0 * t365);
-        let t369 = mul_add(c_right_right_s0, t366, s_right_right_s0 * t365);
-        let t370 = s_right_right_s0 * t356;
-        let t371 = mul_add(c_right_right_s0, t355, -t370);
-        let t372 = c_right_right_s0 * t356;
-        let t373 = mul_add(s_right_right_s0, -t358, t372);
-        let t374 = mul_add(c_right_right_s0, t359, s_right_right_s0 * t357);
-        let t375 = p.right_right_s0_origin_x * t368;
-        let t376 = p.right_right_s0_origin_z * t367;
-        let t377 = mul_add(
+                    + t325);
+        h[13][13] = t331;
+        let t332 = p.right_right_s0_mass + t299;
+        let t333 = p.right_mount_x * t332;
+        let t334 = p.right_mount_y * t332;
+        let t335 = p.right_right_s0_origin_x * t332;
+        let t336 = t57 + (t308 + t300);
+        let t337 = t58 + t310;
+        let t338 = t59 + mul_add(p.right_right_s1_origin_z, t299, t311);
+        let t339 = mul_add(s_right_right_s0, -t337, c_right_right_s0 * t336);
+        let t340 = mul_add(c_right_right_s0, t337, s_right_right_s0 * t336);
+        let t341 = s_right_right_s0 * t327;
+        let t342 = mul_add(c_right_right_s0, t326, -t341);
+        let t343 = c_right_right_s0 * t327;
+        let t344 = mul_add(s_right_right_s0, -t329, t343);
+        let t345 = mul_add(c_right_right_s0, t330, s_right_right_s0 * t328);
+        let t346 = p.right_right_s0_origin_x * t339;
+        let t347 = p.right_right_s0_origin_z * t338;
+        let t348 = mul_add(
             2.0,
-            t375 + t376,
-            t361 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t56),
+            t346 + t347,
+            t332 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t56),
         );
-        let t378 = mul_add(
+        let t349 = mul_add(
             2.0,
-            -t375,
+            -t346,
             mul_add(
                 p.right_right_s0_origin_x,
-                -t364,
-                mul_add(s_right_right_s0, -t373, c_right_right_s0 * t371),
+                -t335,
+                mul_add(s_right_right_s0, -t344, c_right_right_s0 * t342),
             ),
         )
-            + t377;
-        let t379 = mul_add(
+            + t348;
+        let t350 = mul_add(
             p.right_right_s0_origin_x,
-            -t369,
-            mul_add(c_right_right_s0, t373, s_right_right_s0 * t371),
+            -t340,
+            mul_add(c_right_right_s0, t344, s_right_right_s0 * t342),
         );
-        let t380 = mul_add(
+        let t351 = mul_add(
             p.right_right_s0_origin_z,
-            -t368,
-            mul_add(s_right_right_s0, -t359, c_right_right_s0 * t357),
+            -t339,
+            mul_add(s_right_right_s0, -t330, c_right_right_s0 * t328),
         );
-        let t381 = mul_add(
+        let t352 = mul_add(
             p.right_right_s0_origin_x,
-            -t367,
-            mul_add(-p.right_right_s0_origin_z, t364, t380),
+            -t338,
+            mul_add(-p.right_right_s0_origin_z, t335, t351),
         );
-        let t382 = mul_add(
+        let t353 = mul_add(
             c_right_right_s0,
-            mul_add(c_right_right_s0, t358, t370),
-            s_right_right_s0 * mul_add(s_right_right_s0, t355, t372),
+            mul_add(c_right_right_s0, t329, t341),
+            s_right_right_s0 * mul_add(s_right_right_s0, t326, t343),
         )
-            + t377;
-        let t383 = mul_add(p.right_right_s0_origin_z, -t369, t374);
-        let t384 = t368 + t364;
-        let t385 = mul_add(p.right_right_s0_origin_z, t361, t367);
-        let t386 = mul_add(0.7071054825112363, t384, 0.7071080798594735 * t369);
-        let t387 = mul_add(0.7071080798594735, -t384, 0.7071054825112363 * t369);
-        let t388 = 0.7071080798594735 * t379;
-        let t389 = mul_add(0.7071054825112363, t378, t388);
-        let t390 = 0.7071054825112363 * t379;
-        let t391 = mul_add(0.7071080798594735, t382, t390);
-        let t392 = p.right_mount_x * t386;
-        let t393 = p.right_mount_y * t387;
-        let t394 = p.right_mount_z * t385;
-        let t395 = mul_add(
+            + t348;
+        let t354 = mul_add(p.right_right_s0_origin_z, -t340, t345);
+        let t355 = t339 + t335;
+        let t356 = mul_add(p.right_right_s0_origin_z, t332, t338);
+        let t357 = mul_add(0.7071054825112363, t355, 0.7071080798594735 * t340);
+        let t358 = mul_add(0.7071080798594735, -t355, 0.7071054825112363 * t340);
+        let t359 = 0.7071080798594735 * t350;
+        let t360 = mul_add(0.7071054825112363, t349, t359);
+        let t361 = 0.7071054825112363 * t350;
+        let t362 = mul_add(0.7071080798594735, t353, t361);
+        let t363 = p.right_mount_x * t357;
+        let t364 = p.right_mount_y * t358;
+        let t365 = p.right_mount_z * t356;
+        let t366 = mul_add(
             2.0,
-            t392 + t393 + t394,
-            t361 * mul_add(
+            t363 + t364 + t365,
+            t332 * mul_add(
                 p.right_mount_y,
                 p.right_mount_y,
                 mul_add(p.right_mount_x, p.right_mount_x, t55),
             ),
         );
-        let t396 = mul_add(t48, t53, mul_add(t47, t52, t120));
-        let t397 = 0.0000000000048965888601467475 * t120;
-        let t398 = mul_add(t50, t53, mul_add(t49, t52, -t397));
-        let t399 = mul_add(c_left_left_w2, t53, mul_add(s_left_left_w2, t52, t397));
-        let t400 = mul_add(t48, t161, mul_add(t47, t160, t151));
-        let t401 = mul_add(t48, t162, mul_add(t47, t161, t150));
-        let t402 = mul_add(t47, t151, mul_add(t48, t150, t163));
-        let t403 = 0.0000000000048965888601467475 * t151;
-        let t404 = mul_add(t50, t161, mul_add(t49, t160, -t403));
-        let t405 = 0.0000000000048965888601467475 * t150;
-        let t406 = mul_add(t50, t162, mul_add(t49, t161, -t405));
-        let t407 = 0.0000000000048965888601467475 * t163;
-        let t408 = mul_add(t49, t151, mul_add(t50, t150, -t407));
-        let t409 = mul_add(s_left_left_w2, t151, mul_add(c_left_left_w2, t150, t407));
-        let t410 = 0.0000000000048965888601467475 * t402;
-        let t411 = 0.0000000000048965888601467475 * t408;
-        let t412 = mul_add(2.0 * p.left_left_w2_origin_x, t396, p.left_left_w2_origin_x * t51);
-        let t413 = (mul_add(p.left_left_w1_com_x, -t42, p.left_left_w1_inertia_xx) + t158)
-            + mul_add(t48, t401, mul_add(t47, t400, t402));
-        let t414 = mul_add(p.left_left_w1_com_y, -t42, p.left_left_w1_inertia_xy)
+        let t367 = mul_add(t48, t53, mul_add(t47, t52, t126));
+        let t368 = 0.0000000000048965888601467475 * t126;
+        let t369 = mul_add(t50, t53, mul_add(t49, t52, -t368));
+        let t370 = mul_add(c_left_left_w2, t53, mul_add(s_left_left_w2, t52, t368));
+        let t371 = mul_add(t48, t129, mul_add(t47, t128, t130));
+        let t372 = mul_add(t48, t131, mul_add(t47, t129, t132));
+        let t373 = mul_add(t48, t132, mul_add(t47, t130, t133));
+        let t374 = 0.0000000000048965888601467475 * t130;
+        let t375 = mul_add(t50, t129, mul_add(t49, t128, -t374));
+        let t376 = 0.0000000000048965888601467475 * t132;
+        let t377 = mul_add(t50, t131, mul_add(t49, t129, -t376));
+        let t378 = 0.0000000000048965888601467475 * t133;
+        let t379 = mul_add(t50, t132, mul_add(t49, t130, -t378));
+        let t380 = mul_add(c_left_left_w2, t132, mul_add(s_left_left_w2, t130, t378));
+        let t381 = 0.0000000000048965888601467475 * t373;
+        let t382 = 0.0000000000048965888601467475 * t379;
+        let t383 = mul_add(2.0 * p.left_left_w2_origin_x, t367, p.left_left_w2_origin_x * t51);
+        let t384 = (mul_add(p.left_left_w1_com_x, -t42, p.left_left_w1_inertia_xx) + t125)
+            + mul_add(t48, t372, mul_add(t47, t371, t373));
+        let t385 = mul_add(p.left_left_w1_com_y, -t42, p.left_left_w1_inertia_xy)
             + mul_add(
                 p.left_left_w2_origin_x,
-                -t398,
-                mul_add(t50, t401, mul_add(t49, t400, -t410)),
+                -t369,
+                mul_add(t50, t372, mul_add(t49, t371, -t381)),
             );
-        let t415 = mul_add(p.left_left_w1_com_z, -t42, p.left_left_w1_inertia_xz)
+        let t386 = mul_add(p.left_left_w1_com_z, -t42, p.left_left_w1_inertia_xz)
             + mul_add(
                 p.left_left_w2_origin_x,
-                -t399,
-                mul_add(c_left_left_w2, t401, mul_add(s_left_left_w2, t400, t410)),
+                -t370,
+                mul_add(c_left_left_w2, t372, mul_add(s_left_left_w2, t371, t381)),
             );
-        let t416 = (mul_add(p.left_left_w1_com_y, -t43, p.left_left_w1_inertia_yy) + t158)
-            + (mul_add(t50, t406, mul_add(t49, t404, -t411)) + t412);
-        let t417 = mul_add(p.left_left_w1_com_z, -t43, p.left_left_w1_inertia_yz)
-            + mul_add(c_left_left_w2, t406, mul_add(s_left_left_w2, t404, t411));
-        let t418 = mul_add(p.left_left_w1_com_z, -t44, p.left_left_w1_inertia_zz + t158)
+        let t387 = mul_add(p.left_left_w1_com_y, -t43, p.left_left_w1_inertia_yy + t125)
+            + (mul_add(t50, t377, mul_add(t49, t375, -t382)) + t383);
+        let t388 = mul_add(p.left_left_w1_com_z, -t43, p.left_left_w1_inertia_yz)
+            + mul_add(c_left_left_w2, t377, mul_add(s_left_left_w2, t375, t382));
+        let t389 = mul_add(p.left_left_w1_com_z, -t44, p.left_left_w1_inertia_zz + t125)
             + (mul_add(
                     c_left_left_w2,
-                    mul_add(c_left_left_w2, t162, mul_add(s_left_left_w2, t161, t405)),
+                    mul_add(c_left_left_w2, t131, mul_add(s_left_left_w2, t129, t376)),
                     mul_add(
                         s_left_left_w2,
-                        mul_add(c_left_left_w2, t161, mul_add(s_left_left_w2, t160, t403)),
-                        0.0000000000048965888601467475 * t409,
+                        mul_add(c_left_left_w2, t129, mul_add(s_left_left_w2, t128, t374)),
+                        0.0000000000048965888601467475 * t380,
                     ),
                 )
-                    + t412);
-        h[11][11] = t418;
-        let t419 = p.left_left_w1_mass + p.left_left_w2_mass;
-        let t420 = p.left_left_w1_origin_x * t419;
-        let t421 = t42 + (t396 + t51);
-        let t422 = t43 + t398;
-        let t423 = t44 + t399;
-        let t424 = t40 * t422;
-        let t425 = mul_add(t39, t421, mul_add(-0.0000000000048965888601467475, t423, t424));
-        let t426 = mul_add(
+                    + t383);
+        h[11][11] = t389;
+        let t390 = p.left_left_w1_mass + p.left_left_w2_mass;
+        let t391 = p.left_left_w1_origin_x * t390;
+        let t392 = t42 + (t367 + t51);
+        let t393 = t43 + t369;
+        let t394 = t44 + t370;
+        let t395 = t40 * t393;
+        let t396 = mul_add(t39, t392, mul_add(-0.0000000000048965888601467475, t394, t395));
+        let t397 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t422, s_left_left_w1 * t421),
-            t423,
+            mul_add(c_left_left_w1, t393, s_left_left_w1 * t392),
+            t394,
         );
-        let t427 = t40 * t421;
-        let t428 = mul_add(
+        let t398 = t40 * t392;
+        let t399 = mul_add(
             t41,
-            t422,
-            mul_add(0.000000000000000000000023976582465313225, t423, t427),
+            t393,
+            mul_add(0.000000000000000000000023976582465313225, t394, t398),
         );
-        let t429 = t40 * t414;
-        let t430 = mul_add(t39, t413, mul_add(-0.0000000000048965888601467475, t415, t429));
-        let t431 = mul_add(t40, t416, mul_add(t39, t414, -0.0000000000048965888601467475 * t417));
-        let t432 = mul_add(t40, t417, mul_add(t39, t415, -0.0000000000048965888601467475 * t418));
-        let t433 = mul_add(
+        let t400 = t40 * t385;
+        let t401 = mul_add(t39, t384, mul_add(-0.0000000000048965888601467475, t386, t400));
+        let t402 = mul_add(t40, t387, mul_add(t39, t385, -0.0000000000048965888601467475 * t388));
+        let t403 = mul_add(t40, t388, mul_add(t39, t386, -0.0000000000048965888601467475 * t389));
+        let t404 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t414, s_left_left_w1 * t413),
-            t415,
+            mul_add(c_left_left_w1, t385, s_left_left_w1 * t384),
+            t386,
         );
-        let t434 = mul_add(
+        let t405 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t416, s_left_left_w1 * t414),
-            t417,
+            mul_add(c_left_left_w1, t387, s_left_left_w1 * t385),
+            t388,
         );
-        let t435 = mul_add(
+        let t406 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t417, s_left_left_w1 * t415),
-            t418,
+            mul_add(c_left_left_w1, t388, s_left_left_w1 * t386),
+            t389,
         );
-        let t436 = mul_add(
+        let t407 = mul_add(
             t41,
-            t417,
-            mul_add(t40, t415, 0.000000000000000000000023976582465313225 * t418),
+            t388,
+            mul_add(t40, t386, 0.000000000000000000000023976582465313225 * t389),
         );
-        let t437 = p.left_left_w1_origin_x * t425;
-        let t438 = p.left_left_w1_origin_z * t428;
-        let t439 = mul_add(
+        let t408 = p.left_left_w1_origin_x * t396;
+        let t409 = p.left_left_w1_origin_z * t399;
+        let t410 = mul_add(
             2.0,
-            t437 + t438,
-            t419 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t38),
+            t408 + t409,
+            t390 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t38),
         );
-        let t440 = (mul_add(p.left_left_w0_com_x, -t35, p.left_left_w0_inertia_xx) + t157)
+        let t411 = (mul_add(p.left_left_w0_com_x, -t35, p.left_left_w0_inertia_xx) + t124)
             + (mul_add(
                     2.0,
-                    -t437,
+                    -t408,
                     mul_add(
                         p.left_left_w1_origin_x,
-                        -t420,
+                        -t391,
                         mul_add(
                             t40,
-                            t431,
-                            mul_add(t39, t430, -0.0000000000048965888601467475 * t432),
+                            t402,
+                            mul_add(t39, t401, -0.0000000000048965888601467475 * t403),
                         ),
                     ),
                 )
-                    + t439);
-        let t441 = mul_add(p.left_left_w0_com_y, -t35, p.left_left_w0_inertia_xy)
+                    + t410);
+        let t412 = mul_add(p.left_left_w0_com_y, -t35, p.left_left_w0_inertia_xy)
             + mul_add(
                 p.left_left_w1_origin_x,
-                -t426,
+                -t397,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_w1, t431, s_left_left_w1 * t430),
-                    t432,
+                    mul_add(c_left_left_w1, t402, s_left_left_w1 * t401),
+                    t403,
                 ),
             );
-        let t442 = mul_add(p.left_left_w0_com_z, -t35, p.left_left_w0_inertia_xz)
+        let t413 = mul_add(p.left_left_w0_com_z, -t35, p.left_left_w0_inertia_xz)
             + mul_add(
                 p.left_left_w1_origin_z,
-                -t425,
+                -t396,
                 mul_add(
                     p.left_left_w1_origin_x,
-                    -t428,
+                    -t399,
                     mul_add(
                         p.left_left_w1_origin_z,
-                        -t420,
+                        -t391,
                         mul_add(
                             t41,
-                            t431,
-                            mul_add(t40, t430, 0.000000000000000000000023976582465313225 * t432),
+                            t402,
+                            mul_add(t40, t401, 0.000000000000000000000023976582465313225 * t403),
                         ),
                     ),
                 ),
             );
-        let t443 = (mul_add(p.left_left_w0_com_y, -t36, p.left_left_w0_inertia_yy) + t157)
+        let t414 = mul_add(p.left_left_w0_com_y, -t36, p.left_left_w0_inertia_yy + t124)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_w1, t434, s_left_left_w1 * t433),
-                    t435,
+                    mul_add(c_left_left_w1, t405, s_left_left_w1 * t404),
+                    t406,
                 )
-                    + t439);
-        let t444 = mul_add(p.left_left_w0_com_z, -t36, p.left_left_w0_inertia_yz)
+                    + t410);
+        let t415 = mul_add(p.left_left_w0_com_z, -t36, p.left_left_w0_inertia_yz)
             + mul_add(
                 p.left_left_w1_origin_z,
-                -t426,
+                -t397,
                 mul_add(
                     t41,
-                    t434,
-                    mul_add(t40, t433, 0.000000000000000000000023976582465313225 * t435),
+                    t405,
+                    mul_add(t40, t404, 0.000000000000000000000023976582465313225 * t406),
                 ),
             );
-        let t445 = mul_add(p.left_left_w0_com_z, -t37, p.left_left_w0_inertia_zz + t157)
+        let t416 = mul_add(p.left_left_w0_com_z, -t37, p.left_left_w0_inertia_zz + t124)
             + (mul_add(
                     2.0,
-                    -t438,
+                    -t409,
                     mul_add(
-                        t419,
+                        t390,
                         -t38,
                         mul_add(
                             t41,
                             mul_add(
                                 t41,
-                                t416,
-                                mul_add(0.000000000000000000000023976582465313225, t417, t429),
+                                t387,
+                                mul_add(0.000000000000000000000023976582465313225, t388, t400),
                             ),
                             mul_add(
                                 t40,
                                 mul_add(
                                     t41,
-                                    t414,
+                                    t385,
                                     mul_add(
                                         t40,
-                                        t413,
-                                        0.000000000000000000000023976582465313225 * t415,
+                                        t384,
+                                        0.000000000000000000000023976582465313225 * t386,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t436,
+                                0.000000000000000000000023976582465313225 * t407,
                             ),
                         ),
                     ),
                 )
-                    + t439);
-        h[10][10] = t445;
-        let t446 = p.left_left_w0_mass + t419;
-        let t447 = p.left_left_w0_origin_x * t446;
-        let t448 = t35 + (t425 + t420);
-        let t449 = t36 + t426;
-        let t450 = t37 + mul_add(p.left_left_w1_origin_z, t419, t428);
-        let t451 = mul_add(t32, t449, mul_add(t31, t448, t450));
-        let t452 = 0.0000000000048965888601467475 * t450;
-        let t453 = mul_add(t34, t449, mul_add(t33, t448, -t452));
-        let t454 = mul_add(c_left_left_w0, t449, mul_add(s_left_left_w0, t448, t452));
-        let t455 = mul_add(t32, t441, mul_add(t31, t440, t442));
-        let t456 = mul_add(t32, t443, mul_add(t31, t441, t444));
-        let t457 = mul_add(t32, t444, mul_add(t31, t442, t445));
-        let t458 = 0.0000000000048965888601467475 * t442;
-        let t459 = mul_add(t34, t441, mul_add(t33, t440, -t458));
-        let t460 = 0.0000000000048965888601467475 * t444;
-        let t461 = mul_add(t34, t443, mul_add(t33, t441, -t460));
-        let t462 = 0.0000000000048965888601467475 * t445;
-        let t463 = mul_add(t34, t444, mul_add(t33, t442, -t462));
-        let t464 = mul_add(c_left_left_w0, t444, mul_add(s_left_left_w0, t442, t462));
-        let t465 = 0.0000000000048965888601467475 * t457;
-        let t466 = 0.0000000000048965888601467475 * t463;
-        let t467 = mul_add(2.0 * p.left_left_w0_origin_x, t451, p.left_left_w0_origin_x * t447);
-        let t468 = (mul_add(p.left_left_e1_com_x, -t26, p.left_left_e1_inertia_xx) + t156)
-            + mul_add(t32, t456, mul_add(t31, t455, t457));
-        let t469 = mul_add(p.left_left_e1_com_y, -t26, p.left_left_e1_inertia_xy)
+                    + t410);
+        h[10][10] = t416;
+        let t417 = p.left_left_w0_mass + t390;
+        let t418 = p.left_left_w0_origin_x * t417;
+        let t419 = t35 + (t396 + t391);
+        let t420 = t36 + t397;
+        let t421 = t37 + mul_add(p.left_left_w1_origin_z, t390, t399);
+        let t422 = mul_add(t32, t420, mul_add(t31, t419, t421));
+        let t423 = 0.0000000000048965888601467475 * t421;
+        let t424 = mul_add(t34, t420, mul_add(t33, t419, -t423));
+        let t425 = mul_add(c_left_left_w0, t420, mul_add(s_left_left_w0, t419, t423));
+        let t426 = mul_add(t32, t412, mul_add(t31, t411, t413));
+        let t427 = mul_add(t32, t414, mul_add(t31, t412, t415));
+        let t428 = mul_add(t32, t415, mul_add(t31, t413, t416));
+        let t429 = 0.0000000000048965888601467475 * t413;
+        let t430 = mul_add(t34, t412, mul_add(t33, t411, -t429));
+        let t431 = 0.0000000000048965888601467475 * t415;
+        let t432 = mul_add(t34, t414, mul_add(t33, t412, -t431));
+        let t433 = 0.0000000000048965888601467475 * t416;
+        let t434 = mul_add(t34, t415, mul_add(t33, t413, -t433));
+        let t435 = mul_add(c_left_left_w0, t415, mul_add(s_left_left_w0, t413, t433));
+        let t436 = 0.0000000000048965888601467475 * t428;
+        let t437 = 0.0000000000048965888601467475 * t434;
+        let t438 = mul_add(2.0 * p.left_left_w0_origin_x, t422, p.left_left_w0_origin_x * t418);
+        let t439 = (mul_add(p.left_left_e1_com_x, -t26, p.left_left_e1_inertia_xx) + t123)
+            + mul_add(t32, t427, mul_add(t31, t426, t428));
+        let t440 = mul_add(p.left_left_e1_com_y, -t26, p.left_left_e1_inertia_xy)
             + mul_add(
                 p.left_left_w0_origin_x,
-                -t453,
-                mul_add(t34, t456, mul_add(t33, t455, -t465)),
+                -t424,
+                mul_add(t34, t427, mul_add(t33, t426, -t436)),
             );
-        let t470 = mul_add(p.left_left_e1_com_z, -t26, p.left_left_e1_inertia_xz)
+        let t441 = mul_add(p.left_left_e1_com_z, -t26, p.left_left_e1_inertia_xz)
             + mul_add(
                 p.left_left_w0_origin_x,
-                -t454,
-                mul_add(c_left_left_w0, t456, mul_add(s_left_left_w0, t455, t465)),
+                -t425,
+                mul_add(c_left_left_w0, t427, mul_add(s_left_left_w0, t426, t436)),
             );
-        let t471 = (mul_add(p.left_left_e1_com_y, -t27, p.left_left_e1_inertia_yy) + t156)
-            + (mul_add(t34, t461, mul_add(t33, t459, -t466)) + t467);
-        let t472 = mul_add(p.left_left_e1_com_z, -t27, p.left_left_e1_inertia_yz)
-            + mul_add(c_left_left_w0, t461, mul_add(s_left_left_w0, t459, t466));
-        let t473 = mul_add(p.left_left_e1_com_z, -t28, p.left_left_e1_inertia_zz + t156)
+        let t442 = mul_add(p.left_left_e1_com_y, -t27, p.left_left_e1_inertia_yy + t123)
+            + (mul_add(t34, t432, mul_add(t33, t430, -t437)) + t438);
+        let t443 = mul_add(p.left_left_e1_com_z, -t27, p.left_left_e1_inertia_yz)
+            + mul_add(c_left_left_w0, t432, mul_add(s_left_left_w0, t430, t437));
+        let t444 = mul_add(p.left_left_e1_com_z, -t28, p.left_left_e1_inertia_zz + t123)
             + (mul_add(
                     c_left_left_w0,
-                    mul_add(c_left_left_w0, t443, mul_add(s_left_left_w0, t441, t460)),
+                    mul_add(c_left_left_w0, t414, mul_add(s_left_left_w0, t412, t431)),
                     mul_add(
                         s_left_left_w0,
-                        mul_add(c_left_left_w0, t441, mul_add(s_left_left_w0, t440, t458)),
-                        0.0000000000048965888601467475 * t464,
+                        mul_add(c_left_left_w0, t412, mul_add(s_left_left_w0, t411, t429)),
+                        0.0000000000048965888601467475 * t435,
                     ),
                 )
-                    + t467);
-        h[9][9] = t473;
-        let t474 = p.left_left_e1_mass + t446;
-        let t475 = p.left_left_e1_origin_x * t474;
-        let t476 = t26 + (t451 + t447);
-        let t477 = t27 + t453;
-        let t478 = t28 + t454;
-        let t479 = t24 * t477;
-        let t480 = mul_add(t23, t476, mul_add(-0.0000000000048965888601467475, t478, t479));
-        let t481 = mul_add(
+                    + t438);
+        h[9][9] = t444;
+        let t445 = p.left_left_e1_mass + t417;
+        let t446 = p.left_left_e1_origin_x * t445;
+        let t447 = t26 + (t422 + t418);
+        let t448 = t27 + t424;
+        let t449 = t28 + t425;
+        let t450 = t24 * t448;
+        let t451 = mul_add(t23, t447, mul_add(-0.0000000000048965888601467475, t449, t450));
+        let t452 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t477, s_left_left_e1 * t476),
-            t478,
+            mul_add(c_left_left_e1, t448, s_left_left_e1 * t447),
+            t449,
         );
-        let t482 = t24 * t476;
-        let t483 = mul_add(
+        let t453 = t24 * t447;
+        let t454 = mul_add(
             t25,
-            t477,
-            mul_add(0.000000000000000000000023976582465313225, t478, t482),
+            t448,
+            mul_add(0.000000000000000000000023976582465313225, t449, t453),
         );
-        let t484 = t24 * t469;
-        let t485 = mul_add(t23, t468, mul_add(-0.0000000000048965888601467475, t470, t484));
-        let t486 = mul_add(t24, t471, mul_add(t23, t469, -0.0000000000048965888601467475 * t472));
-        let t487 = mul_add(t24, t472, mul_add(t23, t470, -0.0000000000048965888601467475 * t473));
-        let t488 = mul_add(
+        let t455 = t24 * t440;
+        let t456 = mul_add(t23, t439, mul_add(-0.0000000000048965888601467475, t441, t455));
+        let t457 = mul_add(t24, t442, mul_add(t23, t440, -0.0000000000048965888601467475 * t443));
+        let t458 = mul_add(t24, t443, mul_add(t23, t441, -0.0000000000048965888601467475 * t444));
+        let t459 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t469, s_left_left_e1 * t468),
-            t470,
+            mul_add(c_left_left_e1, t440, s_left_left_e1 * t439),
+            t441,
         );
-        let t489 = mul_add(
+        let t460 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t471, s_left_left_e1 * t469),
-            t472,
+            mul_add(c_left_left_e1, t442, s_left_left_e1 * t440),
+            t443,
         );
-        let t490 = mul_add(
+        let t461 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t472, s_left_left_e1 * t470),
-            t473,
+            mul_add(c_left_left_e1, t443, s_left_left_e1 * t441),
+            t444,
         );
-        let t491 = mul_add(
+        let t462 = mul_add(
             t25,
-            t472,
-            mul_add(t24, t470, 0.000000000000000000000023976582465313225 * t473),
+            t443,
+            mul_add(t24, t441, 0.000000000000000000000023976582465313225 * t444),
         );
-        let t492 = p.left_left_e1_origin_x * t480;
-        let t493 = p.left_left_e1_origin_z * t483;
-        let t494 = mul_add(
+        let t463 = p.left_left_e1_origin_x * t451;
+        let t464 = p.left_left_e1_origin_z * t454;
+        let t465 = mul_add(
             2.0,
-            t492 + t493,
-            t474 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t22),
+            t463 + t464,
+            t445 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t22),
         );
-        let t495 = (mul_add(p.left_left_e0_com_x, -t19, p.left_left_e0_inertia_xx) + t155)
+        let t466 = (mul_add(p.left_left_e0_com_x, -t19, p.left_left_e0_inertia_xx) + t122)
             + (mul_add(
                     2.0,
-                    -t492,
+                    -t463,
                     mul_add(
                         p.left_left_e1_origin_x,
-                        -t475,
+                        -t446,
                         mul_add(
                             t24,
-                            t486,
-                            mul_add(t23, t485, -0.0000000000048965888601467475 * t487),
+                            t457,
+                            mul_add(t23, t456, -0.0000000000048965888601467475 * t458),
                         ),
                     ),
                 )
-                    + t494);
-        let t496 = mul_add(p.left_left_e0_com_y, -t19, p.left_left_e0_inertia_xy)
+                    + t465);
+        let t467 = mul_add(p.left_left_e0_com_y, -t19, p.left_left_e0_inertia_xy)
             + mul_add(
                 p.left_left_e1_origin_x,
-                -t481,
+                -t452,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_e1, t486, s_left_left_e1 * t485),
-                    t487,
+                    mul_add(c_left_left_e1, t457, s_left_left_e1 * t456),
+                    t458,
                 ),
             );
-        let t497 = mul_add(p.left_left_e0_com_z, -t19, p.left_left_e0_inertia_xz)
+        let t468 = mul_add(p.left_left_e0_com_z, -t19, p.left_left_e0_inertia_xz)
             + mul_add(
                 p.left_left_e1_origin_z,
-                -t480,
+                -t451,
                 mul_add(
                     p.left_left_e1_origin_x,
-                    -t483,
+                    -t454,
                     mul_add(
                         p.left_left_e1_origin_z,
-                        -t475,
+                        -t446,
                         mul_add(
                             t25,
-                            t486,
-                            mul_add(t24, t485, 0.000000000000000000000023976582465313225 * t487),
+                            t457,
+                            mul_add(t24, t456, 0.000000000000000000000023976582465313225 * t458),
                         ),
                     ),
                 ),
             );
-        let t498 = (mul_add(p.left_left_e0_com_y, -t20, p.left_left_e0_inertia_yy) + t155)
+        let t469 = mul_add(p.left_left_e0_com_y, -t20, p.left_left_e0_inertia_yy + t122)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_e1, t489, s_left_left_e1 * t488),
-                    t490,
+                    mul_add(c_left_left_e1, t460, s_left_left_e1 * t459),
+                    t461,
                 )
-                    + t494);
-        let t499 = mul_add(p.left_left_e0_com_z, -t20, p.left_left_e0_inertia_yz)
+                    + t465);
+        let t470 = mul_add(p.left_left_e0_com_z, -t20, p.left_left_e0_inertia_yz)
             + mul_add(
                 p.left_left_e1_origin_z,
-                -t481,
+                -t452,
                 mul_add(
                     t25,
-                    t489,
-                    mul_add(t24, t488, 0.000000000000000000000023976582465313225 * t490),
+                    t460,
+                    mul_add(t24, t459, 0.000000000000000000000023976582465313225 * t461),
                 ),
             );
-        let t500 = mul_add(p.left_left_e0_com_z, -t21, p.left_left_e0_inertia_zz + t155)
+        let t471 = mul_add(p.left_left_e0_com_z, -t21, p.left_left_e0_inertia_zz + t122)
             + (mul_add(
                     2.0,
-                    -t493,
+                    -t464,
                     mul_add(
-                        t474,
+                        t445,
                         -t22,
                         mul_add(
                             t25,
                             mul_add(
                                 t25,
-                                t471,
-                                mul_add(0.000000000000000000000023976582465313225, t472, t484),
+                                t442,
+                                mul_add(0.000000000000000000000023976582465313225, t443, t455),
                             ),
                             mul_add(
                                 t24,
                                 mul_add(
                                     t25,
-                                    t469,
+                                    t440,
                                     mul_add(
                                         t24,
-                                        t468,
-                                        0.000000000000000000000023976582465313225 * t470,
+                                        t439,
+                                        0.000000000000000000000023976582465313225 * t441,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t491,
+                                0.000000000000000000000023976582465313225 * t462,
                             ),
                         ),
+                    ),
+                )
+                    + t465);
+        h[8][8] = t471;
+        let t472 = p.left_left_e0_mass + t445;
+        let t473 = p.left_left_e0_origin_x * t472;
+        let t474 = t19 + (t451 + t446);
+        let t475 = t20 + t452;
+        let t476 = t21 + mul_add(p.left_left_e1_origin_z, t445, t454);
+        let t477 = mul_add(t16, t475, mul_add(t15, t474, t476));
+        let t478 = 0.0000000000048965888601467475 * t476;
+        let t479 = mul_add(t18, t475, mul_add(t17, t474, -t478));
+        let t480 = mul_add(c_left_left_e0, t475, mul_add(s_left_left_e0, t474, t478));
+        let t481 = mul_add(t16, t467, mul_add(t15, t466, t468));
+        let t482 = mul_add(t16, t469, mul_add(t15, t467, t470));
+        let t483 = mul_add(t16, t470, mul_add(t15, t468, t471));
+        let t484 = s_left_left_s1 * t483;
+        let t485 = 0.0000000000048965888601467475 * t468;
+        let t486 = mul_add(t18, t467, mul_add(t17, t466, -t485));
+        let t487 = 0.0000000000048965888601467475 * t470;
+        let t488 = mul_add(t18, t469, mul_add(t17, t467, -t487));
+        let t489 = 0.0000000000048965888601467475 * t471;
+        let t490 = mul_add(t18, t470, mul_add(t17, t468, -t489));
+        let t491 = mul_add(c_left_left_e0, t470, mul_add(s_left_left_e0, t468, t489));
+        let t492 = 0.0000000000048965888601467475 * t483;
+        let t493 = 0.0000000000048965888601467475 * t490;
+        let t494 = mul_add(2.0 * p.left_left_e0_origin_x, t477, p.left_left_e0_origin_x * t473);
+        let t495 = (mul_add(p.left_left_s1_com_x, -t10, p.left_left_s1_inertia_xx) + t121)
+            + mul_add(t16, t482, mul_add(t15, t481, t483));
+        let t496 = s_left_left_s1 * t495;
+        let t497 = mul_add(p.left_left_s1_com_y, -t10, p.left_left_s1_inertia_xy)
+            + mul_add(
+                p.left_left_e0_origin_x,
+                -t479,
+                mul_add(t18, t482, mul_add(t17, t481, -t492)),
+            );
+        let t498 = mul_add(p.left_left_s1_com_z, -t10, p.left_left_s1_inertia_xz)
+            + mul_add(
+                p.left_left_e0_origin_x,
+                -t480,
+                mul_add(c_left_left_e0, t482, mul_add(s_left_left_e0, t481, t492)),
+            );
+        let t499 = s_left_left_s1 * t498;
+        let t500 = mul_add(p.left_left_s1_com_y, -t11, p.left_left_s1_inertia_yy + t121)
+            + (mul_add(t18, t488, mul_add(t17, t486, -t493)) + t494);
+        let t501 = c_left_left_s1 * t500;
+        let t502 = mul_add(p.left_left_s1_com_z, -t11, p.left_left_s1_inertia_yz)
+            + mul_add(c_left_left_e0, t488, mul_add(s_left_left_e0, t486, t493));
+        let t503 = c_left_left_s1 * t502;
+        let t504 = mul_add(p.left_left_s1_com_z, -t12, p.left_left_s1_inertia_zz + t121)
+            + (mul_add(
+                    c_left_left_e0,
+                    mul_add(c_left_left_e0, t469, mul_add(s_left_left_e0, t467, t487)),
+                    mul_add(
+                        s_left_left_e0,
+                        mul_add(c_left_left_e0, t467, mul_add(s_left_left_e0, t466, t485)),
+                        0.0000000000048965888601467475 * t491,
                     ),
                 )
                     + t494);
-        h[8][8] = t500;
-        let t501 = p.left_left_e0_mass + t474;
-        let t502 = p.left_left_e0_origin_x * t501;
-        let t503 = t19 + (t480 + t475);
-        let t504 = t20 + t481;
-        let t505 = t21 + mul_add(p.left_left_e1_origin_z, t474, t483);
-        let t506 = mul_add(t16, t504, mul_add(t15, t503, t505));
-        let t507 = 0.0000000000048965888601467475 * t505;
-        let t508 = mul_add(t18, t504, mul_add(t17, t503, -t507));
-        let t509 = mul_add(c_left_left_e0, t504, mul_add(s_left_left_e0, t503, t507));
-        let t510 = mul_add(t16, t496, mul_add(t15, t495, t497));
-        let t511 = mul_add(t16, t498, mul_add(t15, t496, t499));
-        let t512 = mul_add(t16, t499, mul_add(t15, t497, t500));
-        let t513 = s_left_left_s1 * t512;
-        let t514 = 0.0000000000048965888601467475 * t497;
-        let t515 = mul_add(t18, t496, mul_add(t17, t495, -t514));
-        let t516 = 0.0000000000048965888601467475 * t499;
-        let t517 = mul_add(t18, t498, mul_add(t17, t496, -t516));
-        let t518 = 0.0000000000048965888601467475 * t500;
-        let t519 = mul_add(t18, t499, mul_add(t17, t497, -t518));
-        let t520 = mul_add(c_left_left_e0, t499, mul_add(s_left_left_e0, t497, t518));
-        let t521 = 0.0000000000048965888601467475 * t512;
-        let t522 = 0.0000000000048965888601467475 * t519;
-        let t523 = mul_add(2.0 * p.left_left_e0_origin_x, t506, p.left_left_e0_origin_x * t502);
-        let t524 = (mul_add(p.left_left_s1_com_x, -t10, p.left_left_s1_inertia_xx) + t154)
-            + mul_add(t16, t511, mul_add(t15, t510, t512));
-        let t525 = s_left_left_s1 * t524;
-        let t526 = mul_add(p.left_left_s1_com_y, -t10, p.left_left_s1_inertia_xy)
-            + mul_add(
-                p.left_left_e0_origin_x,
-                -t508,
-                mul_add(t18, t511, mul_add(t17, t510, -t521)),
-            );
-        let t527 = mul_add(p.left_left_s1_com_z, -t10, p.left_left_s1_inertia_xz)
-            + mul_add(
-                p.left_left_e0_origin_x,
-                -t509,
-                mul_add(c_left_left_e0, t511, mul_add(s_left_left_e0, t510, t521)),
-            );
-        let t528 = s_left_left_s1 * t527;
-        let t529 = (mul_add(p.left_left_s1_com_y, -t11, p.left_left_s1_inertia_yy) + t154)
-            + (mul_add(t18, t517, mul_add(t17, t515, -t522)) + t523);
-        let t530 = c_left_left_s1 * t529;
-        let t531 = mul_add(p.left_left_s1_com_z, -t11, p.left_left_s1_inertia_yz)
-            + mul_add(c_left_left_e0, t517, mul_add(s_left_left_e0, t515, t522));
-        let t532 = c_left_left_s1 * t531;
-        let t533 = mul_add(p.left_left_s1_com_z, -t12, p.left_left_s1_inertia_zz + t154)
-            + (mul_add(
-                    c_left_left_e0,
-                    mul_add(c_left_left_e0, t498, mul_add(s_left_left_e0, t496, t516)),
-                    mul_add(
-                        s_left_left_e0,
-                        mul_add(c_left_left_e0, t496, mul_add(s_left_left_e0, t495, t514)),
-                        0.0000000000048965888601467475 * t520,
-                    ),
-                )
-                    + t523);
-        h[7][7] = t533;
-        let t534 = p.left_left_s1_mass + t501;
-        let t535 = p.left_left_s1_origin_x * t534;
-        let t536 = t10 + (t506 + t502);
-        let t537 = s_left_left_s1 * t536;
-        let t538 = t11 + t508;
-        let t539 = c_left_left_s1 * t538;
-        let t540 = t12 + t509;
-        let t541 = c_left_left_s1 * t536;
-        let t542 = s_left_left_s1 * t538;
-        let t543 = t541 - t542;
-        let t544 = t537 + t539;
-        let t545 = mul_add(0.0000000000048965888601467475, t537 + t539, t540);
-        let t546 = mul_add(0.0000000000048965888601467475, t540, -t544);
-        let t547 = s_left_left_s1 * t526;
-        let t548 = mul_add(c_left_left_s1, t524, -t547);
-        let t549 = s_left_left_s1 * t548;
-        let t550 = c_left_left_s1 * t526;
-        let t551 = mul_add(s_left_left_s1, -t529, t550);
-        let t552 = c_left_left_s1 * t551;
-        let t553 = mul_add(s_left_left_s1, -t531, c_left_left_s1 * t527);
-        let t554 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t550 + t525, t527);
-        let t555 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t547 + t530, t531);
-        let t556 = mul_add(0.0000000000048965888601467475, t528 + t532, t533);
-        let t557 = mul_add(0.0000000000048965888601467475, t533, -t528) - t532;
-        let t558 = p.left_left_s1_origin_x * t543;
-        let t559 = p.left_left_s1_origin_z * t546;
-        let t560 = mul_add(
+        h[7][7] = t504;
+        let t505 = p.left_left_s1_mass + t472;
+        let t506 = p.left_left_s1_origin_x * t505;
+        let t507 = t10 + (t477 + t473);
+        let t508 = s_left_left_s1 * t507;
+        let t509 = t11 + t479;
+        let t510 = c_left_left_s1 * t509;
+        let t511 = t12 + t480;
+        let t512 = c_left_left_s1 * t507;
+        let t513 = s_left_left_s1 * t509;
+        let t514 = t512 - t513;
+        let t515 = t508 + t510;
+        let t516 = mul_add(0.0000000000048965888601467475, t508 + t510, t511);
+        let t517 = mul_add(0.0000000000048965888601467475, t511, -t515);
+        let t518 = s_left_left_s1 * t497;
+        let t519 = mul_add(c_left_left_s1, t495, -t518);
+        let t520 = s_left_left_s1 * t519;
+        let t521 = c_left_left_s1 * t497;
+        let t522 = mul_add(s_left_left_s1, -t500, t521);
+        let t523 = c_left_left_s1 * t522;
+        let t524 = mul_add(s_left_left_s1, -t502, c_left_left_s1 * t498);
+        let t525 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t521 + t496, t498);
+        let t526 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t518 + t501, t502);
+        let t527 = mul_add(0.0000000000048965888601467475, t499 + t503, t504);
+        let t528 = mul_add(0.0000000000048965888601467475, t504, -t499) - t503;
+        let t529 = p.left_left_s1_origin_x * t514;
+        let t530 = p.left_left_s1_origin_z * t517;
+        let t531 = mul_add(
             2.0,
-            t558 + t559,
-            t534 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t9),
+            t529 + t530,
+            t505 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t9),
         );
-        let t561 = (mul_add(p.left_left_s0_com_x, -t6, p.left_left_s0_inertia_xx) + t153)
+        let t532 = (mul_add(p.left_left_s0_com_x, -t6, p.left_left_s0_inertia_xx) + t120)
             + (mul_add(
                     2.0,
-                    -t558,
+                    -t529,
                     mul_add(
                         p.left_left_s1_origin_x,
-                        -t535,
-                        mul_add(s_left_left_s1, -t551, c_left_left_s1 * t548),
+                        -t506,
+                        mul_add(s_left_left_s1, -t522, c_left_left_s1 * t519),
                     ),
                 )
-                    + t560);
-        let t562 = mul_add(p.left_left_s0_com_y, -t6, p.left_left_s0_inertia_xy)
+                    + t531);
+        let t533 = mul_add(p.left_left_s0_com_y, -t6, p.left_left_s0_inertia_xy)
             + mul_add(
                 p.left_left_s1_origin_x,
-                -t545,
-                mul_add(0.0000000000048965888601467475, t549 + t552, t553),
+                -t516,
+                mul_add(0.0000000000048965888601467475, t520 + t523, t524),
             );
-        let t563 = mul_add(p.left_left_s0_com_z, -t6, p.left_left_s0_inertia_xz)
+        let t534 = mul_add(p.left_left_s0_com_z, -t6, p.left_left_s0_inertia_xz)
             + mul_add(
                 p.left_left_s1_origin_z,
-                -t543,
+                -t514,
                 mul_add(
                     p.left_left_s1_origin_x,
-                    -t546,
+                    -t517,
                     mul_add(
                         p.left_left_s1_origin_z,
-                        -t535,
-                        mul_add(0.0000000000048965888601467475, t553, -t549) - t552,
+                        -t506,
+                        mul_add(0.0000000000048965888601467475, t524, -t520) - t523,
                     ),
                 ),
             );
-        let t564 = (mul_add(p.left_left_s0_com_y, -t7, p.left_left_s0_inertia_yy) + t153)
-            + (mul_add(0.0000000000048965888601467475, t554 + t555, t556) + t560);
-        let t565 = mul_add(p.left_left_s0_com_z, -t7, p.left_left_s0_inertia_yz)
+        let t535 = mul_add(p.left_left_s0_com_y, -t7, p.left_left_s0_inertia_yy + t120)
+            + (mul_add(0.0000000000048965888601467475, t525 + t526, t527) + t531);
+        let t536 = mul_add(p.left_left_s0_com_z, -t7, p.left_left_s0_inertia_yz)
             + mul_add(
                 p.left_left_s1_origin_z,
-                -t545,
-                mul_add(0.0000000000048965888601467475, t556, -t554) - t555,
+                -t516,
+                mul_add(0.0000000000048965888601467475, t527, -t525) - t526,
             );
-        let t566 = mul_add(p.left_left_s0_com_z, -t8, p.left_left_s0_inertia_zz + t153)
+        let t537 = mul_add(p.left_left_s0_com_z, -t8, p.left_left_s0_inertia_zz + t120)
             + (mul_add(
                     2.0,
-                    -t559,
+                    -t530,
                     mul_add(
-                        t534,
+                        t505,
                         -t9,
                         mul_add(
                             c_left_left_s1,
-                            -(mul_add(0.0000000000048965888601467475, t531, -t547) - t530),
+                            -(mul_add(0.0000000000048965888601467475, t502, -t518) - t501),
                             mul_add(
                                 s_left_left_s1,
-                                -(mul_add(0.0000000000048965888601467475, t527, -t550) - t525),
-                                0.0000000000048965888601467475 * t557,
+                                -(mul_add(0.0000000000048965888601467475, t498, -t521) - t496),
+                                0.0000000000048965888601467475 * t528,
                             ),
                         ),
                     ),
                 )
-                    + t560);
-        h[6][6] = t566;
-        let t567 = p.left_left_s0_mass + t534;
-        let t568 = p.left_left_s0_origin_x * t567;
-        let t569 = t6 + (t543 + t535);
-        let t570 = t7 + t545;
-        let t571 = t8 + mul_add(p.left_left_s1_origin_z, t534, t546);
-        let t572 = mul_add(s_left_left_s0, -t570, c_left_left_s0 * t569);
-        let t573 = mul_add(c_left_left_s0, t570, s_left_left_s0 * t569);
-        let t574 = s_left_left_s0 * t562;
-        let t575 = mul_add(c_left_left_s0, t561, -t574);
-        let t576 = c_left_left_s0 * t562;
-        let t577 = mul_add(s_left_left_s0, -t564, t576);
-        let t578 = mul_add(c_left_left_s0, t565, s_left_left_s0 * t563);
-        let t579 = p.left_left_s0_origin_x * t572;
-        let t580 = p.left_left_s0_origin_z * t571;
-        let t581 = mul_add(
+                    + t531);
+        h[6][6] = t537;
+        let t538 = p.left_left_s0_mass + t505;
+        let t539 = p.left_left_s0_origin_x * t538;
+        let t540 = t6 + (t514 + t506);
+        let t541 = t7 + t516;
+        let t542 = t8 + mul_add(p.left_left_s1_origin_z, t505, t517);
+        let t543 = mul_add(s_left_left_s0, -t541, c_left_left_s0 * t540);
+        let t544 = mul_add(c_left_left_s0, t541, s_left_left_s0 * t540);
+        let t545 = s_left_left_s0 * t533;
+        let t546 = mul_add(c_left_left_s0, t532, -t545);
+        let t547 = c_left_left_s0 * t533;
+        let t548 = mul_add(s_left_left_s0, -t535, t547);
+        let t549 = mul_add(c_left_left_s0, t536, s_left_left_s0 * t534);
+        let t550 = p.left_left_s0_origin_x * t543;
+        let t551 = p.left_left_s0_origin_z * t542;
+        let t552 = mul_add(
             2.0,
-            t579 + t580,
-            t567 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t5),
+            t550 + t551,
+            t538 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t5),
         );
-        let t582 = mul_add(
+        let t553 = mul_add(
             p.left_left_s0_origin_x,
-            -t573,
-            mul_add(c_left_left_s0, t577, s_left_left_s0 * t575),
+            -t544,
+            mul_add(c_left_left_s0, t548, s_left_left_s0 * t546),
         );
-        let t583 = mul_add(
+        let t554 = mul_add(
             p.left_left_s0_origin_z,
-            -t572,
-            mul_add(s_left_left_s0, -t565, c_left_left_s0 * t563),
+            -t543,
+            mul_add(s_left_left_s0, -t536, c_left_left_s0 * t534),
         );
-        let t584 = mul_add(
+        let t555 = mul_add(
             p.left_left_s0_origin_x,
-            -t571,
-            mul_add(-p.left_left_s0_origin_z, t568, t583),
+            -t542,
+            mul_add(-p.left_left_s0_origin_z, t539, t554),
         );
-        let t585 = mul_add(p.left_left_s0_origin_z, -t573, t578);
-        let t586 = t572 + t568;
-        let t587 = mul_add(p.left_left_s0_origin_z, t567, t571);
-        let t588 = p.left_base_inertia_xx
+        let t556 = mul_add(p.left_left_s0_origin_z, -t544, t549);
+        let t557 = t543 + t539;
+        let t558 = mul_add(p.left_left_s0_origin_z, t538, t542);
+        let t559 = p.left_base_inertia_xx
             + (mul_add(
                     2.0,
-                    -t579,
+                    -t550,
                     mul_add(
                         p.left_left_s0_origin_x,
-                        -t568,
-                        mul_add(s_left_left_s0, -t577, c_left_left_s0 * t575),
+                        -t539,
+                        mul_add(s_left_left_s0, -t548, c_left_left_s0 * t546),
                     ),
                 )
-                    + t581);
-        let t589 = p.left_base_inertia_yy
+                    + t552);
+        let t560 = p.left_base_inertia_yy
             + (mul_add(
                     c_left_left_s0,
-                    mul_add(c_left_left_s0, t564, t574),
-                    s_left_left_s0 * mul_add(s_left_left_s0, t561, t576),
+                    mul_add(c_left_left_s0, t535, t545),
+                    s_left_left_s0 * mul_add(s_left_left_s0, t532, t547),
                 )
-                    + t581);
-        let t590 = p.left_base_mass + t567;
-        let t591 = p.left_mount_x * t590;
-        let t592 = p.left_mount_y * t590;
-        let t593 = mul_add(0.7071054825112363, t586, -0.7071080798594735 * t573);
-        let t594 = mul_add(0.7071080798594735, t586, 0.7071054825112363 * t573);
-        let t595 = 0.7071080798594735 * t582;
-        let t596 = mul_add(0.7071054825112363, t588, -t595);
-        let t597 = 0.7071054825112363 * t582;
-        let t598 = mul_add(0.7071080798594735, -t589, t597);
-        let t599 = p.left_mount_x * t593;
-        let t600 = p.left_mount_y * t594;
-        let t601 = p.left_mount_z * t587;
-        let t602 = mul_add(
+                    + t552);
+        let t561 = p.left_base_mass + t538;
+        let t562 = p.left_mount_x * t561;
+        let t563 = p.left_mount_y * t561;
+        let t564 = mul_add(0.7071054825112363, t557, -0.7071080798594735 * t544);
+        let t565 = mul_add(0.7071080798594735, t557, 0.7071054825112363 * t544);
+        let t566 = 0.7071080798594735 * t553;
+        let t567 = mul_add(0.7071054825112363, t559, -t566);
+        let t568 = 0.7071054825112363 * t553;
+        let t569 = mul_add(0.7071080798594735, -t560, t568);
+        let t570 = p.left_mount_x * t564;
+        let t571 = p.left_mount_y * t565;
+        let t572 = p.left_mount_z * t558;
+        let t573 = mul_add(
             2.0,
-            t599 + t600 + t601,
-            t590 * mul_add(
+            t570 + t571 + t572,
+            t561 * mul_add(
                 p.left_mount_y,
                 p.left_mount_y,
                 mul_add(p.left_mount_x, p.left_mount_x, t4),
             ),
         );
-        let t603 = (p.platform_inertia_xx
+        let t574 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t392,
+                        -t363,
                         mul_add(
                             p.right_mount_x,
-                            -t362,
-                            mul_add(0.7071080798594735, t391, 0.7071054825112363 * t389),
+                            -t333,
+                            mul_add(0.7071080798594735, t362, 0.7071054825112363 * t360),
                         ),
                     )
-                        + t395))
+                        + t366))
             + (mul_add(
                     2.0,
-                    -t599,
+                    -t570,
                     mul_add(
                         p.left_mount_x,
-                        -t591,
-                        mul_add(0.7071080798594735, -t598, 0.7071054825112363 * t596),
+                        -t562,
+                        mul_add(0.7071080798594735, -t569, 0.7071054825112363 * t567),
                     ),
                 )
-                    + t602);
-        let t604 = mul_add(
+                    + t573);
+        let t575 = mul_add(
             p.right_mount_y,
-            -t386,
+            -t357,
             mul_add(
                 p.right_mount_x,
-                -t387,
+                -t358,
                 mul_add(
                     p.right_mount_y,
-                    -t362,
-                    mul_add(0.7071054825112363, t391, -0.7071080798594735 * t389),
+                    -t333,
+                    mul_add(0.7071054825112363, t362, -0.7071080798594735 * t360),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_y,
-                -t593,
+                -t564,
                 mul_add(
                     p.left_mount_x,
-                    -t594,
+                    -t565,
                     mul_add(
                         p.left_mount_y,
-                        -t591,
-                        mul_add(0.7071054825112363, t598, 0.7071080798594735 * t596),
+                        -t562,
+                        mul_add(0.7071054825112363, t569, 0.7071080798594735 * t567),
                     ),
                 ),
             );
-        let t605 = mul_add(
+        let t576 = mul_add(
             p.right_mount_z,
-            -t386,
+            -t357,
             mul_add(
                 p.right_mount_x,
-                -t385,
+                -t356,
                 mul_add(
                     p.right_mount_z,
-                    -t362,
-                    mul_add(0.7071080798594735, t383, 0.7071054825112363 * t381),
+                    -t333,
+                    mul_add(0.7071080798594735, t354, 0.7071054825112363 * t352),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                -t593,
+                -t564,
                 mul_add(
                     p.left_mount_x,
-                    -t587,
+                    -t558,
                     mul_add(
                         p.left_mount_z,
-                        -t591,
-                        mul_add(0.7071080798594735, -t585, 0.7071054825112363 * t584),
+                        -t562,
+                        mul_add(0.7071080798594735, -t556, 0.7071054825112363 * t555),
                     ),
                 ),
             );
-        let t606 = (p.platform_inertia_yy
+        let t577 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t393,
+                        -t364,
                         mul_add(
                             p.right_mount_y,
-                            -t363,
+                            -t334,
                             mul_add(
                                 0.7071054825112363,
-                                mul_add(0.7071054825112363, t382, -t388),
-                                -0.7071080798594735 * mul_add(-0.7071080798594735, t378, t390),
+                                mul_add(0.7071054825112363, t353, -t359),
+                                -0.7071080798594735 * mul_add(-0.7071080798594735, t349, t361),
                             ),
                         ),
                     )
-                        + t395))
+                        + t366))
             + (mul_add(
                     2.0,
-                    -t600,
+                    -t571,
                     mul_add(
                         p.left_mount_y,
-                        -t592,
+                        -t563,
                         mul_add(
                             0.7071054825112363,
-                            mul_add(0.7071054825112363, t589, t595),
-                            0.7071080798594735 * mul_add(0.7071080798594735, t588, t597),
+                            mul_add(0.7071054825112363, t560, t566),
+                            0.7071080798594735 * mul_add(0.7071080798594735, t559, t568),
                         ),
                     ),
                 )
-                    + t602);
-        h[5][5] = t606;
-        let t607 = mul_add(
+                    + t573);
+        h[5][5] = t577;
+        let t578 = mul_add(
             p.right_mount_z,
-            -t387,
+            -t358,
             mul_add(
                 p.right_mount_y,
-                -t385,
+                -t356,
                 mul_add(
                     p.right_mount_z,
-                    -t363,
-                    mul_add(0.7071054825112363, t383, -0.7071080798594735 * t381),
+                    -t334,
+                    mul_add(0.7071054825112363, t354, -0.7071080798594735 * t352),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                -t594,
+                -t565,
                 mul_add(
                     p.left_mount_y,
-                    -t587,
+                    -t558,
                     mul_add(
                         p.left_mount_z,
-                        -t592,
-                        mul_add(0.7071054825112363, t585, 0.7071080798594735 * t584),
+                        -t563,
+                        mul_add(0.7071054825112363, t556, 0.7071080798594735 * t555),
                     ),
                 ),
             );
-        let t608 = (p.platform_inertia_zz
+        let t579 = (p.platform_inertia_zz
                 + (mul_add(
                         2.0,
-                        -t394,
-                        mul_add(t361, -t55, mul_add(2.0, -t376, mul_add(t361, -t56, t360)) + t377),
+                        -t365,
+                        mul_add(t332, -t55, mul_add(2.0, -t347, mul_add(t332, -t56, t331)) + t348),
                     )
-                        + t395))
+                        + t366))
             + (mul_add(
                     2.0,
-                    -t601,
+                    -t572,
                     mul_add(
-                        t590,
+                        t561,
                         -t4,
                         p.left_base_inertia_zz
-                            + (mul_add(2.0, -t580, mul_add(t567, -t5, t566)) + t581),
+                            + (mul_add(2.0, -t551, mul_add(t538, -t5, t537)) + t552),
                     ),
                 )
-                    + t602);
-        let t609 = (p.platform_mass + t361) + t590;
-        h[0][0] = t609;
-        h[1][1] = t609;
-        h[2][2] = t609;
-        let t610 = (t386 + t362) + (t593 + t591);
-        let t611 = (t387 + t363) + (t594 + t592);
-        let t612 = mul_add(p.right_mount_z, t361, t385) + mul_add(p.left_mount_z, t590, t587);
-        let t613 = mul_add(s_pitch, t612, c_pitch * t610);
-        let t614 = mul_add(s_pitch, -t610, c_pitch * t612);
-        let t615 = s_pitch * t605;
-        let t616 = mul_add(c_pitch, t603, t615);
-        let t617 = mul_add(s_pitch, t607, c_pitch * t604);
-        h[4][5] = t617;
-        h[5][4] = t617;
-        let t618 = c_pitch * t605;
-        let t619 = mul_add(s_pitch, t608, t618);
-        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t616, c_pitch * t619), s_roll * t617);
+                    + t573);
+        let t580 = (p.platform_mass + t332) + t561;
+        h[0][0] = t580;
+        h[1][1] = t580;
+        h[2][2] = t580;
+        let t581 = (t357 + t333) + (t564 + t562);
+        let t582 = (t358 + t334) + (t565 + t563);
+        let t583 = mul_add(p.right_mount_z, t332, t356) + mul_add(p.left_mount_z, t561, t558);
+        let t584 = mul_add(s_pitch, t583, c_pitch * t581);
+        let t585 = mul_add(s_pitch, -t581, c_pitch * t583);
+        let t586 = s_pitch * t576;
+        let t587 = mul_add(c_pitch, t574, t586);
+        let t588 = mul_add(s_pitch, t578, c_pitch * t575);
+        h[4][5] = t588;
+        h[5][4] = t588;
+        let t589 = c_pitch * t576;
+        let t590 = mul_add(s_pitch, t579, t589);
+        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t587, c_pitch * t590), s_roll * t588);
         h[3][4] = h_3_4;
         h[4][3] = h_3_4;
-        h[4][4] = mul_add(s_pitch, t619, c_pitch * t616);
-        let t620 = mul_add(s_pitch, -t604, c_pitch * t607);
-        let t621 = mul_add(s_roll, -t614, c_roll * t611);
-        let h_0_3 = mul_add(c_yaw, -t621, -s_yaw * t613);
+        h[4][4] = mul_add(s_pitch, t590, c_pitch * t587);
+        let t591 = mul_add(s_pitch, -t575, c_pitch * t578);
+        let t592 = mul_add(s_roll, -t585, c_roll * t582);
+        let h_0_3 = mul_add(c_yaw, -t592, -s_yaw * t584);
         h[0][3] = h_0_3;
         h[3][0] = h_0_3;
-        let h_1_3 = mul_add(s_yaw, -t621, c_yaw * t613);
+        let h_1_3 = mul_add(s_yaw, -t592, c_yaw * t584);
         h[1][3] = h_1_3;
         h[3][1] = h_1_3;
-        h[2][4] = t621;
-        h[4][2] = t621;
-        let t622 = mul_add(s_roll, t606, c_roll * t620);
+        h[2][4] = t592;
+        h[4][2] = t592;
+        let t593 = mul_add(s_roll, t577, c_roll * t591);
         h[3][3] = mul_add(
             c_roll,
             mul_add(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t603, t618),
-                    c_pitch * mul_add(c_pitch, t608, -t615),
+                    -mul_add(s_pitch, -t574, t589),
+                    c_pitch * mul_add(c_pitch, t579, -t586),
                 ),
-                s_roll * t620,
+                s_roll * t591,
             ),
-            s_roll * t622,
+            s_roll * t593,
         );
-        h[3][5] = t622;
-        h[5][3] = t622;
-        let t623 = mul_add(c_roll, -t614, -s_roll * t611);
-        let h_0_4 = -s_yaw * t623;
+        h[3][5] = t593;
+        h[5][3] = t593;
+        let t594 = mul_add(c_roll, -t585, -s_roll * t582);
+        let h_0_4 = -s_yaw * t594;
         h[0][4] = h_0_4;
         h[4][0] = h_0_4;
-        let h_1_4 = c_yaw * t623;
+        let h_1_4 = c_yaw * t594;
         h[1][4] = h_1_4;
         h[4][1] = h_1_4;
-        let t624 = -t613;
-        let h_2_5 = c_roll * t624;
+        let t595 = -t584;
+        let h_2_5 = c_roll * t595;
         h[2][5] = h_2_5;
         h[5][2] = h_2_5;
-        let t625 = s_roll * t624;
-        let h_0_5 = mul_add(s_yaw, t625, c_yaw * t614);
+        let t596 = s_roll * t595;
+        let h_0_5 = mul_add(s_yaw, t596, c_yaw * t585);
         h[0][5] = h_0_5;
         h[5][0] = h_0_5;
-        let h_1_5 = mul_add(c_yaw, -t625, s_yaw * t614);
+        let h_1_5 = mul_add(c_yaw, -t596, s_yaw * t585);
         h[1][5] = h_1_5;
         h[5][1] = h_1_5;
-        let t626 = -t573;
-        let t627 = t583;
-        let t628 = mul_add(p.left_left_s0_origin_z, t626, t578);
-        let t629 = mul_add(0.7071054825112363, t626, -0.7071080798594735 * t572);
-        let t630 = mul_add(0.7071080798594735, t626, 0.7071054825112363 * t572);
-        let h_2_6 = mul_add(t629, -t2, s_roll * t630);
+        let t597 = -t544;
+        let t598 = t554;
+        let t599 = mul_add(p.left_left_s0_origin_z, t597, t549);
+        let t600 = mul_add(0.7071054825112363, t597, -0.7071080798594735 * t543);
+        let t601 = mul_add(0.7071080798594735, t597, 0.7071054825112363 * t543);
+        let h_2_6 = mul_add(t600, -t2, s_roll * t601);
         h[2][6] = h_2_6;
         h[6][2] = h_2_6;
-        let t631 = mul_add(
+        let t602 = mul_add(
             p.left_mount_z,
-            -t630,
-            mul_add(0.7071080798594735, -t628, 0.7071054825112363 * t627),
+            -t601,
+            mul_add(0.7071080798594735, -t599, 0.7071054825112363 * t598),
         );
-        let t632 = mul_add(
+        let t603 = mul_add(
             p.left_mount_z,
-            t629,
-            mul_add(0.7071054825112363, t628, 0.7071080798594735 * t627),
+            t600,
+            mul_add(0.7071054825112363, t599, 0.7071080798594735 * t598),
         );
-        h[5][6] = t632;
-        h[6][5] = t632;
-        let t633 = (t566 + t579) + mul_add(p.left_mount_y, -t629, p.left_mount_x * t630);
-        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t631, c_pitch * t633), s_roll * t632);
+        h[5][6] = t603;
+        h[6][5] = t603;
+        let t604 = (t537 + t550) + mul_add(p.left_mount_y, -t600, p.left_mount_x * t601);
+        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t602, c_pitch * t604), s_roll * t603);
         h[3][6] = h_3_6;
         h[6][3] = h_3_6;
-        let h_4_6 = mul_add(s_pitch, t633, c_pitch * t631);
+        let h_4_6 = mul_add(s_pitch, t604, c_pitch * t602);
         h[4][6] = h_4_6;
         h[6][4] = h_4_6;
-        let t634 = mul_add(t629, t3, c_roll * t630);
-        let h_0_6 = mul_add(s_yaw, -t634, t629 * t0);
+        let t605 = mul_add(t600, t3, c_roll * t601);
+        let h_0_6 = mul_add(s_yaw, -t605, t600 * t0);
         h[0][6] = h_0_6;
         h[6][0] = h_0_6;
-        let h_1_6 = mul_add(c_yaw, t634, t629 * t1);
+        let h_1_6 = mul_add(c_yaw, t605, t600 * t1);
         h[1][6] = h_1_6;
         h[6][1] = h_1_6;
-        let t635 = -t544;
-        let t636 = 0.0000000000048965888601467475 * (t541 - t542);
-        let t637 = -t543;
-        let t638 = mul_add(p.left_left_s1_origin_z, -t636, t553);
-        let t639 = t556 + mul_add(p.left_left_s1_origin_x, -t637, p.left_left_s1_origin_z * t635);
-        let t640 = mul_add(p.left_left_s1_origin_x, t636, t557);
-        h[6][7] = t640;
-        h[7][6] = t640;
-        let t641 = mul_add(s_left_left_s0, -t636, c_left_left_s0 * t635);
-        let t642 = mul_add(c_left_left_s0, t636, s_left_left_s0 * t635);
-        let t643 = mul_add(
+        let t606 = -t515;
+        let t607 = 0.0000000000048965888601467475 * (t512 - t513);
+        let t608 = -t514;
+        let t609 = mul_add(p.left_left_s1_origin_z, -t607, t524);
+        let t610 = t527 + mul_add(p.left_left_s1_origin_x, -t608, p.left_left_s1_origin_z * t606);
+        let t611 = mul_add(p.left_left_s1_origin_x, t607, t528);
+        h[6][7] = t611;
+        h[7][6] = t611;
+        let t612 = mul_add(s_left_left_s0, -t607, c_left_left_s0 * t606);
+        let t613 = mul_add(c_left_left_s0, t607, s_left_left_s0 * t606);
+        let t614 = mul_add(
             p.left_left_s0_origin_z,
-            -t642,
-            mul_add(s_left_left_s0, -t639, c_left_left_s0 * t638),
+            -t613,
+            mul_add(s_left_left_s0, -t610, c_left_left_s0 * t609),
         );
-        let t644 = mul_add(c_left_left_s0, t639, s_left_left_s0 * t638)
-            + mul_add(p.left_left_s0_origin_x, -t637, p.left_left_s0_origin_z * t641);
-        let t645 = mul_add(0.7071080798594735, -t642, 0.7071054825112363 * t641);
-        let t646 = mul_add(0.7071054825112363, t642, 0.7071080798594735 * t641);
-        let t647 = mul_add(0.7071080798594735, -t644, 0.7071054825112363 * t643)
-            + mul_add(p.left_mount_z, -t646, p.left_mount_y * t637);
-        let t648 = mul_add(0.7071054825112363, t644, 0.7071080798594735 * t643)
-            + mul_add(p.left_mount_x, -t637, p.left_mount_z * t645);
-        h[5][7] = t648;
-        h[7][5] = t648;
-        let t649 = mul_add(p.left_left_s0_origin_x, t642, t640)
-            + mul_add(p.left_mount_y, -t645, p.left_mount_x * t646);
-        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t647, c_pitch * t649), s_roll * t648);
+        let t615 = mul_add(c_left_left_s0, t610, s_left_left_s0 * t609)
+            + mul_add(p.left_left_s0_origin_x, -t608, p.left_left_s0_origin_z * t612);
+        let t616 = mul_add(0.7071080798594735, -t613, 0.7071054825112363 * t612);
+        let t617 = mul_add(0.7071054825112363, t613, 0.7071080798594735 * t612);
+        let t618 = mul_add(0.7071080798594735, -t615, 0.7071054825112363 * t614)
+            + mul_add(p.left_mount_z, -t617, p.left_mount_y * t608);
+        let t619 = mul_add(0.7071054825112363, t615, 0.7071080798594735 * t614)
+            + mul_add(p.left_mount_x, -t608, p.left_mount_z * t616);
+        h[5][7] = t619;
+        h[7][5] = t619;
+        let t620 = mul_add(p.left_left_s0_origin_x, t613, t611)
+            + mul_add(p.left_mount_y, -t616, p.left_mount_x * t617);
+        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t618, c_pitch * t620), s_roll * t619);
         h[3][7] = h_3_7;
         h[7][3] = h_3_7;
-        let h_4_7 = mul_add(s_pitch, t649, c_pitch * t647);
+        let h_4_7 = mul_add(s_pitch, t620, c_pitch * t618);
         h[4][7] = h_4_7;
         h[7][4] = h_4_7;
-        let t650 = mul_add(s_pitch, t637, c_pitch * t645);
-        let t651 = mul_add(s_pitch, -t645, c_pitch * t637);
-        let h_2_7 = mul_add(c_roll, t651, s_roll * t646);
+        let t621 = mul_add(s_pitch, t608, c_pitch * t616);
+        let t622 = mul_add(s_pitch, -t616, c_pitch * t608);
+        let h_2_7 = mul_add(c_roll, t622, s_roll * t617);
         h[2][7] = h_2_7;
         h[7][2] = h_2_7;
-        let t652 = mul_add(s_roll, -t651, c_roll * t646);
-        let h_0_7 = mul_add(s_yaw, -t652, c_yaw * t650);
+        let t623 = mul_add(s_roll, -t622, c_roll * t617);
+        let h_0_7 = mul_add(s_yaw, -t623, c_yaw * t621);
         h[0][7] = h_0_7;
         h[7][0] = h_0_7;
-        let h_1_7 = mul_add(c_yaw, t652, s_yaw * t650);
+        let h_1_7 = mul_add(c_yaw, t623, s_yaw * t621);
         h[1][7] = h_1_7;
         h[7][1] = h_1_7;
-        let t653 = mul_add(t15, -t504, t16 * t503);
-        let t654 = s_left_left_s1 * t653;
-        let t655 = mul_add(t17, -t504, t18 * t503);
-        let t656 = c_left_left_s1 * t655;
-        let t657 = mul_add(s_left_left_e0, -t504, c_left_left_e0 * t503);
-        let t658 = mul_add(p.left_left_e0_origin_x, -t657, t519);
-        let t659 = c_left_left_s1 * t658;
-        let t660 = mul_add(p.left_left_e0_origin_x, t655, t520);
-        h[7][8] = t660;
-        h[8][7] = t660;
-        let t661 = mul_add(s_left_left_s1, -t655, c_left_left_s1 * t653);
-        let t662 = mul_add(0.0000000000048965888601467475, t654 + t656, t657);
-        let t663 = mul_add(0.0000000000048965888601467475, t657, -t654) - t656;
-        let t664 = mul_add(
+        let t624 = mul_add(t15, -t475, t16 * t474);
+        let t625 = s_left_left_s1 * t624;
+        let t626 = mul_add(t17, -t475, t18 * t474);
+        let t627 = c_left_left_s1 * t626;
+        let t628 = mul_add(s_left_left_e0, -t475, c_left_left_e0 * t474);
+        let t629 = mul_add(p.left_left_e0_origin_x, -t628, t490);
+        let t630 = c_left_left_s1 * t629;
+        let t631 = mul_add(p.left_left_e0_origin_x, t626, t491);
+        h[7][8] = t631;
+        h[8][7] = t631;
+        let t632 = mul_add(s_left_left_s1, -t626, c_left_left_s1 * t624);
+        let t633 = mul_add(0.0000000000048965888601467475, t625 + t627, t628);
+        let t634 = mul_add(0.0000000000048965888601467475, t628, -t625) - t627;
+        let t635 = mul_add(
             p.left_left_s1_origin_z,
-            -t662,
-            mul_add(s_left_left_s1, -t658, c_left_left_s1 * t512),
+            -t633,
+            mul_add(s_left_left_s1, -t629, c_left_left_s1 * t483),
         );
-        let t665 = mul_add(0.0000000000048965888601467475, t513 + t659, t660)
-            + mul_add(p.left_left_s1_origin_x, -t663, p.left_left_s1_origin_z * t661);
-        let t666 = mul_add(
+        let t636 = mul_add(0.0000000000048965888601467475, t484 + t630, t631)
+            + mul_add(p.left_left_s1_origin_x, -t634, p.left_left_s1_origin_z * t632);
+        let t637 = mul_add(
             p.left_left_s1_origin_x,
-            t662,
-            mul_add(0.0000000000048965888601467475, t660, -t513) - t659,
+            t633,
+            mul_add(0.0000000000048965888601467475, t631, -t484) - t630,
         );
-        h[6][8] = t666;
-        h[8][6] = t666;
-        let t667 = mul_add(s_left_left_s0, -t662, c_left_left_s0 * t661);
-        let t668 = mul_add(c_left_left_s0, t662, s_left_left_s0 * t661);
-        let t669 = mul_add(
+        h[6][8] = t637;
+        h[8][6] = t637;
+        let t638 = mul_add(s_left_left_s0, -t633, c_left_left_s0 * t632);
+        let t639 = mul_add(c_left_left_s0, t633, s_left_left_s0 * t632);
+        let t640 = mul_add(
             p.left_left_s0_origin_z,
-            -t668,
-            mul_add(s_left_left_s0, -t665, c_left_left_s0 * t664),
+            -t639,
+            mul_add(s_left_left_s0, -t636, c_left_left_s0 * t635),
         );
-        let t670 = mul_add(c_left_left_s0, t665, s_left_left_s0 * t664)
-            + mul_add(p.left_left_s0_origin_x, -t663, p.left_left_s0_origin_z * t667);
-        let t671 = mul_add(0.7071080798594735, -t668, 0.7071054825112363 * t667);
-        let t672 = mul_add(0.7071054825112363, t668, 0.7071080798594735 * t667);
-        let t673 = mul_add(0.7071080798594735, -t670, 0.7071054825112363 * t669)
-            + mul_add(p.left_mount_z, -t672, p.left_mount_y * t663);
-        let t674 = mul_add(0.7071054825112363, t670, 0.7071080798594735 * t669)
-            + mul_add(p.left_mount_x, -t663, p.left_mount_z * t671);
-        h[5][8] = t674;
-        h[8][5] = t674;
-        let t675 = mul_add(p.left_left_s0_origin_x, t668, t666)
-            + mul_add(p.left_mount_y, -t671, p.left_mount_x * t672);
-        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t673, c_pitch * t675), s_roll * t674);
+        let t641 = mul_add(c_left_left_s0, t636, s_left_left_s0 * t635)
+            + mul_add(p.left_left_s0_origin_x, -t634, p.left_left_s0_origin_z * t638);
+        let t642 = mul_add(0.7071080798594735, -t639, 0.7071054825112363 * t638);
+        let t643 = mul_add(0.7071054825112363, t639, 0.7071080798594735 * t638);
+        let t644 = mul_add(0.7071080798594735, -t641, 0.7071054825112363 * t640)
+            + mul_add(p.left_mount_z, -t643, p.left_mount_y * t634);
+        let t645 = mul_add(0.7071054825112363, t641, 0.7071080798594735 * t640)
+            + mul_add(p.left_mount_x, -t634, p.left_mount_z * t642);
+        h[5][8] = t645;
+        h[8][5] = t645;
+        let t646 = mul_add(p.left_left_s0_origin_x, t639, t637)
+            + mul_add(p.left_mount_y, -t642, p.left_mount_x * t643);
+        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t644, c_pitch * t646), s_roll * t645);
         h[3][8] = h_3_8;
         h[8][3] = h_3_8;
-        let h_4_8 = mul_add(s_pitch, t675, c_pitch * t673);
+        let h_4_8 = mul_add(s_pitch, t646, c_pitch * t644);
         h[4][8] = h_4_8;
         h[8][4] = h_4_8;
-        let t676 = mul_add(s_pitch, t663, c_pitch * t671);
-        let t677 = mul_add(s_pitch, -t671, c_pitch * t663);
-        let h_2_8 = mul_add(c_roll, t677, s_roll * t672);
+        let t647 = mul_add(s_pitch, t634, c_pitch * t642);
+        let t648 = mul_add(s_pitch, -t642, c_pitch * t634);
+        let h_2_8 = mul_add(c_roll, t648, s_roll * t643);
         h[2][8] = h_2_8;
         h[8][2] = h_2_8;
-        let t678 = mul_add(s_roll, -t677, c_roll * t672);
-        let h_0_8 = mul_add(s_yaw, -t678, c_yaw * t676);
+        let t649 = mul_add(s_roll, -t648, c_roll * t643);
+        let h_0_8 = mul_add(s_yaw, -t649, c_yaw * t647);
         h[0][8] = h_0_8;
         h[8][0] = h_0_8;
-        let h_1_8 = mul_add(c_yaw, t678, s_yaw * t676);
+        let h_1_8 = mul_add(c_yaw, t649, s_yaw * t647);
         h[1][8] = h_1_8;
         h[8][1] = h_1_8;
-        let t679 = mul_add(t23, -t477, t482);
-        let t680 = -0.0000000000048965888601467475 * mul_add(
+        let t650 = mul_add(t23, -t448, t453);
+        let t651 = -0.0000000000048965888601467475 * mul_add(
             c_left_left_e1,
-            -t476,
-            s_left_left_e1 * t477,
+            -t447,
+            s_left_left_e1 * t448,
         );
-        let t681 = mul_add(t25, t476, -t479);
-        let t682 = mul_add(p.left_left_e1_origin_z, -t680, t487);
-        let t683 = t490 + mul_add(p.left_left_e1_origin_x, -t681, p.left_left_e1_origin_z * t679);
-        let t684 = mul_add(p.left_left_e1_origin_x, t680, t491);
-        h[8][9] = t684;
-        h[9][8] = t684;
-        let t685 = mul_add(t16, t680, mul_add(t15, t679, t681));
-        let t686 = s_left_left_s1 * t685;
-        let t687 = 0.0000000000048965888601467475 * t681;
-        let t688 = mul_add(t18, t680, mul_add(t17, t679, -t687));
-        let t689 = c_left_left_s1 * t688;
-        let t690 = mul_add(c_left_left_e0, t680, mul_add(s_left_left_e0, t679, t687));
-        let t691 = mul_add(t16, t683, mul_add(t15, t682, t684));
-        let t692 = s_left_left_s1 * t691;
-        let t693 = 0.0000000000048965888601467475 * t684;
-        let t694 = mul_add(
+        let t652 = mul_add(t25, t447, -t450);
+        let t653 = mul_add(p.left_left_e1_origin_z, -t651, t458);
+        let t654 = t461 + mul_add(p.left_left_e1_origin_x, -t652, p.left_left_e1_origin_z * t650);
+        let t655 = mul_add(p.left_left_e1_origin_x, t651, t462);
+        h[8][9] = t655;
+        h[9][8] = t655;
+        let t656 = mul_add(t16, t651, mul_add(t15, t650, t652));
+        let t657 = s_left_left_s1 * t656;
+        let t658 = 0.0000000000048965888601467475 * t652;
+        let t659 = mul_add(t18, t651, mul_add(t17, t650, -t658));
+        let t660 = c_left_left_s1 * t659;
+        let t661 = mul_add(c_left_left_e0, t651, mul_add(s_left_left_e0, t650, t658));
+        let t662 = mul_add(t16, t654, mul_add(t15, t653, t655));
+        let t663 = s_left_left_s1 * t662;
+        let t664 = 0.0000000000048965888601467475 * t655;
+        let t665 = mul_add(
             p.left_left_e0_origin_x,
-            -t690,
-            mul_add(t18, t683, mul_add(t17, t682, -t693)),
+            -t661,
+            mul_add(t18, t654, mul_add(t17, t653, -t664)),
         );
-        let t695 = c_left_left_s1 * t694;
-        let t696 = mul_add(
+        let t666 = c_left_left_s1 * t665;
+        let t667 = mul_add(
             p.left_left_e0_origin_x,
-            t688,
-            mul_add(c_left_left_e0, t683, mul_add(s_left_left_e0, t682, t693)),
+            t659,
+            mul_add(c_left_left_e0, t654, mul_add(s_left_left_e0, t653, t664)),
         );
-        h[7][9] = t696;
-        h[9][7] = t696;
-        let t697 = mul_add(s_left_left_s1, -t688, c_left_left_s1 * t685);
-        let t698 = mul_add(0.0000000000048965888601467475, t686 + t689, t690);
-        let t699 = mul_add(0.0000000000048965888601467475, t690, -t686) - t689;
-        let t700 = mul_add(
+        h[7][9] = t667;
+        h[9][7] = t667;
+        let t668 = mul_add(s_left_left_s1, -t659, c_left_left_s1 * t656);
+        let t669 = mul_add(0.0000000000048965888601467475, t657 + t660, t661);
+        let t670 = mul_add(0.0000000000048965888601467475, t661, -t657) - t660;
+        let t671 = mul_add(
             p.left_left_s1_origin_z,
-            -t698,
-            mul_add(s_left_left_s1, -t694, c_left_left_s1 * t691),
+            -t669,
+            mul_add(s_left_left_s1, -t665, c_left_left_s1 * t662),
         );
-        let t701 = mul_add(0.0000000000048965888601467475, t692 + t695, t696)
-            + mul_add(p.left_left_s1_origin_x, -t699, p.left_left_s1_origin_z * t697);
-        let t702 = mul_add(
+        let t672 = mul_add(0.0000000000048965888601467475, t663 + t666, t667)
+            + mul_add(p.left_left_s1_origin_x, -t670, p.left_left_s1_origin_z * t668);
+        let t673 = mul_add(
             p.left_left_s1_origin_x,
-            t698,
-            mul_add(0.0000000000048965888601467475, t696, -t692) - t695,
+            t669,
+            mul_add(0.0000000000048965888601467475, t667, -t663) - t666,
         );
-        h[6][9] = t702;
-        h[9][6] = t702;
-        let t703 = mul_add(s_left_left_s0, -t698, c_left_left_s0 * t697);
-        let t704 = mul_add(c_left_left_s0, t698, s_left_left_s0 * t697);
-        let t705 = mul_add(
+        h[6][9] = t673;
+        h[9][6] = t673;
+        let t674 = mul_add(s_left_left_s0, -t669, c_left_left_s0 * t668);
+        let t675 = mul_add(c_left_left_s0, t669, s_left_left_s0 * t668);
+        let t676 = mul_add(
             p.left_left_s0_origin_z,
-            -t704,
-            mul_add(s_left_left_s0, -t701, c_left_left_s0 * t700),
+            -t675,
+            mul_add(s_left_left_s0, -t672, c_left_left_s0 * t671),
         );
-        let t706 = mul_add(c_left_left_s0, t701, s_left_left_s0 * t700)
-            + mul_add(p.left_left_s0_origin_x, -t699, p.left_left_s0_origin_z * t703);
-        let t707 = mul_add(0.7071080798594735, -t704, 0.7071054825112363 * t703);
-        let t708 = mul_add(0.7071054825112363, t704, 0.7071080798594735 * t703);
-        let t709 = mul_add(0.7071080798594735, -t706, 0.7071054825112363 * t705)
-            + mul_add(p.left_mount_z, -t708, p.left_mount_y * t699);
-        let t710 = mul_add(0.7071054825112363, t706, 0.7071080798594735 * t705)
-            + mul_add(p.left_mount_x, -t699, p.left_mount_z * t707);
-        h[5][9] = t710;
-        h[9][5] = t710;
-        let t711 = mul_add(p.left_left_s0_origin_x, t704, t702)
-            + mul_add(p.left_mount_y, -t707, p.left_mount_x * t708);
-        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t709, c_pitch * t711), s_roll * t710);
+        let t677 = mul_add(c_left_left_s0, t672, s_left_left_s0 * t671)
+            + mul_add(p.left_left_s0_origin_x, -t670, p.left_left_s0_origin_z * t674);
+        let t678 = mul_add(0.7071080798594735, -t675, 0.7071054825112363 * t674);
+        let t679 = mul_add(0.7071054825112363, t675, 0.7071080798594735 * t674);
+        let t680 = mul_add(0.7071080798594735, -t677, 0.7071054825112363 * t676)
+            + mul_add(p.left_mount_z, -t679, p.left_mount_y * t670);
+        let t681 = mul_add(0.7071054825112363, t677, 0.7071080798594735 * t676)
+            + mul_add(p.left_mount_x, -t670, p.left_mount_z * t678);
+        h[5][9] = t681;
+        h[9][5] = t681;
+        let t682 = mul_add(p.left_left_s0_origin_x, t675, t673)
+            + mul_add(p.left_mount_y, -t678, p.left_mount_x * t679);
+        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t680, c_pitch * t682), s_roll * t681);
         h[3][9] = h_3_9;
         h[9][3] = h_3_9;
-        let h_4_9 = mul_add(s_pitch, t711, c_pitch * t709);
+        let h_4_9 = mul_add(s_pitch, t682, c_pitch * t680);
         h[4][9] = h_4_9;
         h[9][4] = h_4_9;
-        let t712 = mul_add(s_pitch, t699, c_pitch * t707);
-        let t713 = mul_add(s_pitch, -t707, c_pitch * t699);
-        let h_2_9 = mul_add(c_roll, t713, s_roll * t708);
+        let t683 = mul_add(s_pitch, t670, c_pitch * t678);
+        let t684 = mul_add(s_pitch, -t678, c_pitch * t670);
+        let h_2_9 = mul_add(c_roll, t684, s_roll * t679);
         h[2][9] = h_2_9;
         h[9][2] = h_2_9;
-        let t714 = mul_add(s_roll, -t713, c_roll * t708);
-        let h_0_9 = mul_add(s_yaw, -t714, c_yaw * t712);
+        let t685 = mul_add(s_roll, -t684, c_roll * t679);
+        let h_0_9 = mul_add(s_yaw, -t685, c_yaw * t683);
         h[0][9] = h_0_9;
         h[9][0] = h_0_9;
-        let h_1_9 = mul_add(c_yaw, t714, s_yaw * t712);
+        let h_1_9 = mul_add(c_yaw, t685, s_yaw * t683);
         h[1][9] = h_1_9;
         h[9][1] = h_1_9;
-        let t715 = mul_add(t31, -t449, t32 * t448);
-        let t716 = mul_add(t33, -t449, t34 * t448);
-        let t717 = mul_add(s_left_left_w0, -t449, c_left_left_w0 * t448);
-        let t718 = mul_add(p.left_left_w0_origin_x, -t717, t463);
-        let t719 = mul_add(p.left_left_w0_origin_x, t716, t464);
-        h[9][10] = t719;
-        h[10][9] = t719;
-        let t720 = mul_add(t24, t716, mul_add(t23, t715, -0.0000000000048965888601467475 * t717));
-        let t721 = mul_add(
+        let t686 = mul_add(t31, -t420, t32 * t419);
+        let t687 = mul_add(t33, -t420, t34 * t419);
+        let t688 = mul_add(s_left_left_w0, -t420, c_left_left_w0 * t419);
+        let t689 = mul_add(p.left_left_w0_origin_x, -t688, t434);
+        let t690 = mul_add(p.left_left_w0_origin_x, t687, t435);
+        h[9][10] = t690;
+        h[10][9] = t690;
+        let t691 = mul_add(t24, t687, mul_add(t23, t686, -0.0000000000048965888601467475 * t688));
+        let t692 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t716, s_left_left_e1 * t715),
-            t717,
+            mul_add(c_left_left_e1, t687, s_left_left_e1 * t686),
+            t688,
         );
-        let t722 = mul_add(
+        let t693 = mul_add(
             t25,
-            t716,
-            mul_add(t24, t715, 0.000000000000000000000023976582465313225 * t717),
+            t687,
+            mul_add(t24, t686, 0.000000000000000000000023976582465313225 * t688),
         );
-        let t723 = mul_add(
+        let t694 = mul_add(
             p.left_left_e1_origin_z,
-            -t721,
-            mul_add(t24, t718, mul_add(t23, t457, -0.0000000000048965888601467475 * t719)),
+            -t692,
+            mul_add(t24, t689, mul_add(t23, t428, -0.0000000000048965888601467475 * t690)),
         );
-        let t724 = mul_add(
+        let t695 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t718, s_left_left_e1 * t457),
-            t719,
+            mul_add(c_left_left_e1, t689, s_left_left_e1 * t428),
+            t690,
         )
-            + mul_add(p.left_left_e1_origin_x, -t722, p.left_left_e1_origin_z * t720);
-        let t725 = mul_add(
+            + mul_add(p.left_left_e1_origin_x, -t693, p.left_left_e1_origin_z * t691);
+        let t696 = mul_add(
             p.left_left_e1_origin_x,
-            t721,
+            t692,
             mul_add(
                 t25,
-                t718,
-                mul_add(t24, t457, 0.000000000000000000000023976582465313225 * t719),
+                t689,
+                mul_add(t24, t428, 0.000000000000000000000023976582465313225 * t690),
             ),
         );
-        h[8][10] = t725;
-        h[10][8] = t725;
-        let t726 = mul_add(t16, t721, mul_add(t15, t720, t722));
-        let t727 = s_left_left_s1 * t726;
-        let t728 = 0.0000000000048965888601467475 * t722;
-        let t729 = mul_add(t18, t721, mul_add(t17, t720, -t728));
-        let t730 = c_left_left_s1 * t729;
-        let t731 = mul_add(c_left_left_e0, t721, mul_add(s_left_left_e0, t720, t728));
-        let t732 = mul_add(t16, t724, mul_add(t15, t723, t725));
-        let t733 = s_left_left_s1 * t732;
-        let t734 = 0.0000000000048965888601467475 * t725;
-        let t735 = mul_add(
+        h[8][10] = t696;
+        h[10][8] = t696;
+        let t697 = mul_add(t16, t692, mul_add(t15, t691, t693));
+        let t698 = s_left_left_s1 * t697;
+        let t699 = 0.0000000000048965888601467475 * t693;
+        let t700 = mul_add(t18, t692, mul_add(t17, t691, -t699));
+        let t701 = c_left_left_s1 * t700;
+        let t702 = mul_add(c_left_left_e0, t692, mul_add(s_left_left_e0, t691, t699));
+        let t703 = mul_add(t16, t695, mul_add(t15, t694, t696));
+        let t704 = s_left_left_s1 * t703;
+        let t705 = 0.0000000000048965888601467475 * t696;
+        let t706 = mul_add(
             p.left_left_e0_origin_x,
-            -t731,
-            mul_add(t18, t724, mul_add(t17, t723, -t734)),
+            -t702,
+            mul_add(t18, t695, mul_add(t17, t694, -t705)),
         );
-        let t736 = c_left_left_s1 * t735;
-        let t737 = mul_add(
+        let t707 = c_left_left_s1 * t706;
+        let t708 = mul_add(
             p.left_left_e0_origin_x,
-            t729,
-            mul_add(c_left_left_e0, t724, mul_add(s_left_left_e0, t723, t734)),
+            t700,
+            mul_add(c_left_left_e0, t695, mul_add(s_left_left_e0, t694, t705)),
         );
-        h[7][10] = t737;
-        h[10][7] = t737;
-        let t738 = mul_add(s_left_left_s1, -t729, c_left_left_s1 * t726);
-        let t739 = mul_add(0.0000000000048965888601467475, t727 + t730, t731);
-        let t740 = mul_add(0.0000000000048965888601467475, t731, -t727) - t730;
-        let t741 = mul_add(
+        h[7][10] = t708;
+        h[10][7] = t708;
+        let t709 = mul_add(s_left_left_s1, -t700, c_left_left_s1 * t697);
+        let t710 = mul_add(0.0000000000048965888601467475, t698 + t701, t702);
+        let t711 = mul_add(0.0000000000048965888601467475, t702, -t698) - t701;
+        let t712 = mul_add(
             p.left_left_s1_origin_z,
-            -t739,
-            mul_add(s_left_left_s1, -t735, c_left_left_s1 * t732),
+            -t710,
+            mul_add(s_left_left_s1, -t706, c_left_left_s1 * t703),
         );
-        let t742 = mul_add(0.0000000000048965888601467475, t733 + t736, t737)
-            + mul_add(p.left_left_s1_origin_x, -t740, p.left_left_s1_origin_z * t738);
-        let t743 = mul_add(
+        let t713 = mul_add(0.0000000000048965888601467475, t704 + t707, t708)
+            + mul_add(p.left_left_s1_origin_x, -t711, p.left_left_s1_origin_z * t709);
+        let t714 = mul_add(
             p.left_left_s1_origin_x,
-            t739,
-            mul_add(0.0000000000048965888601467475, t737, -t733) - t736,
+            t710,
+            mul_add(0.0000000000048965888601467475, t708, -t704) - t707,
         );
-        h[6][10] = t743;
-        h[10][6] = t743;
-        let t744 = mul_add(s_left_left_s0, -t739, c_left_left_s0 * t738);
-        let t745 = mul_add(c_left_left_s0, t739, s_left_left_s0 * t738);
-        let t746 = mul_add(
+        h[6][10] = t714;
+        h[10][6] = t714;
+        let t715 = mul_add(s_left_left_s0, -t710, c_left_left_s0 * t709);
+        let t716 = mul_add(c_left_left_s0, t710, s_left_left_s0 * t709);
+        let t717 = mul_add(
             p.left_left_s0_origin_z,
-            -t745,
-            mul_add(s_left_left_s0, -t742, c_left_left_s0 * t741),
+            -t716,
+            mul_add(s_left_left_s0, -t713, c_left_left_s0 * t712),
         );
-        let t747 = mul_add(c_left_left_s0, t742, s_left_left_s0 * t741)
-            + mul_add(p.left_left_s0_origin_x, -t740, p.left_left_s0_origin_z * t744);
-        let t748 = mul_add(0.7071080798594735, -t745, 0.7071054825112363 * t744);
-        let t749 = mul_add(0.7071054825112363, t745, 0.7071080798594735 * t744);
-        let t750 = mul_add(0.7071080798594735, -t747, 0.7071054825112363 * t746)
-            + mul_add(p.left_mount_z, -t749, p.left_mount_y * t740);
-        let t751 = mul_add(0.7071054825112363, t747, 0.7071080798594735 * t746)
-            + mul_add(p.left_mount_x, -t740, p.left_mount_z * t748);
-        h[5][10] = t751;
-        h[10][5] = t751;
-        let t752 = mul_add(p.left_left_s0_origin_x, t745, t743)
-            + mul_add(p.left_mount_y, -t748, p.left_mount_x * t749);
-        let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t750, c_pitch * t752), s_roll * t751);
+        let t718 = mul_add(c_left_left_s0, t713, s_left_left_s0 * t712)
+            + mul_add(p.left_left_s0_origin_x, -t711, p.left_left_s0_origin_z * t715);
+        let t719 = mul_add(0.7071080798594735, -t716, 0.7071054825112363 * t715);
+        let t720 = mul_add(0.7071054825112363, t716, 0.7071080798594735 * t715);
+        let t721 = mul_add(0.7071080798594735, -t718, 0.7071054825112363 * t717)
+            + mul_add(p.left_mount_z, -t720, p.left_mount_y * t711);
+        let t722 = mul_add(0.7071054825112363, t718, 0.7071080798594735 * t717)
+            + mul_add(p.left_mount_x, -t711, p.left_mount_z * t719);
+        h[5][10] = t722;
+        h[10][5] = t722;
+        let t723 = mul_add(p.left_left_s0_origin_x, t716, t714)
+            + mul_add(p.left_mount_y, -t719, p.left_mount_x * t720);
+        let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t721, c_pitch * t723), s_roll * t722);
         h[3][10] = h_3_10;
         h[10][3] = h_3_10;
-        let h_4_10 = mul_add(s_pitch, t752, c_pitch * t750);
+        let h_4_10 = mul_add(s_pitch, t723, c_pitch * t721);
         h[4][10] = h_4_10;
         h[10][4] = h_4_10;
-        let t753 = mul_add(s_pitch, t740, c_pitch * t748);
-        let t754 = mul_add(s_pitch, -t748, c_pitch * t740);
-        let h_2_10 = mul_add(c_roll, t754, s_roll * t749);
+        let t724 = mul_add(s_pitch, t711, c_pitch * t719);
+        let t725 = mul_add(s_pitch, -t719, c_pitch * t711);
+        let h_2_10 = mul_add(c_roll, t725, s_roll * t720);
         h[2][10] = h_2_10;
         h[10][2] = h_2_10;
-        let t755 = mul_add(s_roll, -t754, c_roll * t749);
-        let h_0_10 = mul_add(s_yaw, -t755, c_yaw * t753);
+        let t726 = mul_add(s_roll, -t725, c_roll * t720);
+        let h_0_10 = mul_add(s_yaw, -t726, c_yaw * t724);
         h[0][10] = h_0_10;
         h[10][0] = h_0_10;
-        let h_1_10 = mul_add(c_yaw, t755, s_yaw * t753);
+        let h_1_10 = mul_add(c_yaw, t726, s_yaw * t724);
         h[1][10] = h_1_10;
         h[10][1] = h_1_10;
-        let t756 = mul_add(t39, -t422, t427);
-        let t757 = -0.0000000000048965888601467475 * mul_add(
+        let t727 = mul_add(t39, -t393, t398);
+        let t728 = -0.0000000000048965888601467475 * mul_add(
             c_left_left_w1,
-            -t421,
-            s_left_left_w1 * t422,
+            -t392,
+            s_left_left_w1 * t393,
         );
-        let t758 = mul_add(t41, t421, -t424);
-        let t759 = mul_add(p.left_left_w1_origin_z, -t757, t432);
-        let t760 = t435 + mul_add(p.left_left_w1_origin_x, -t758, p.left_left_w1_origin_z * t756);
-        let t761 = mul_add(p.left_left_w1_origin_x, t757, t436);
-        h[10][11] = t761;
-        h[11][10] = t761;
-        let t762 = mul_add(t32, t757, mul_add(t31, t756, t758));
-        let t763 = 0.0000000000048965888601467475 * t758;
-        let t764 = mul_add(t34, t757, mul_add(t33, t756, -t763));
-        let t765 = mul_add(c_left_left_w0, t757, mul_add(s_left_left_w0, t756, t763));
-        let t766 = mul_add(t32, t760, mul_add(t31, t759, t761));
-        let t767 = 0.0000000000048965888601467475 * t761;
-        let t768 = mul_add(
+        let t729 = mul_add(t41, t392, -t395);
+        let t730 = mul_add(p.left_left_w1_origin_z, -t728, t403);
+        let t731 = t406 + mul_add(p.left_left_w1_origin_x, -t729, p.left_left_w1_origin_z * t727);
+        let t732 = mul_add(p.left_left_w1_origin_x, t728, t407);
+        h[10][11] = t732;
+        h[11][10] = t732;
+        let t733 = mul_add(t32, t728, mul_add(t31, t727, t729));
+        let t734 = 0.0000000000048965888601467475 * t729;
+        let t735 = mul_add(t34, t728, mul_add(t33, t727, -t734));
+        let t736 = mul_add(c_left_left_w0, t728, mul_add(s_left_left_w0, t727, t734));
+        let t737 = mul_add(t32, t731, mul_add(t31, t730, t732));
+        let t738 = 0.0000000000048965888601467475 * t732;
+        let t739 = mul_add(
             p.left_left_w0_origin_x,
-            -t765,
-            mul_add(t34, t760, mul_add(t33, t759, -t767)),
+            -t736,
+            mul_add(t34, t731, mul_add(t33, t730, -t738)),
         );
-        let t769 = mul_add(
+        let t740 = mul_add(
             p.left_left_w0_origin_x,
-            t764,
-            mul_add(c_left_left_w0, t760, mul_add(s_left_left_w0, t759, t767)),
+            t735,
+            mul_add(c_left_left_w0, t731, mul_add(s_left_left_w0, t730, t738)),
         );
-        h[9][11] = t769;
-        h[11][9] = t769;
-        let t770 = mul_add(t24, t764, mul_add(t23, t762, -0.0000000000048965888601467475 * t765));
-        let t771 = mul_add(
+        h[9][11] = t740;
+        h[11][9] = t740;
+        let t741 = mul_add(t24, t735, mul_add(t23, t733, -0.0000000000048965888601467475 * t736));
+        let t742 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t764, s_left_left_e1 * t762),
-            t765,
+            mul_add(c_left_left_e1, t735, s_left_left_e1 * t733),
+            t736,
         );
-        let t772 = mul_add(
+        let t743 = mul_add(
             t25,
-            t764,
-            mul_add(t24, t762, 0.000000000000000000000023976582465313225 * t765),
+            t735,
+            mul_add(t24, t733, 0.000000000000000000000023976582465313225 * t736),
         );
-        let t773 = mul_add(
+        let t744 = mul_add(
             p.left_left_e1_origin_z,
-            -t771,
-            mul_add(t24, t768, mul_add(t23, t766, -0.0000000000048965888601467475 * t769)),
+            -t742,
+            mul_add(t24, t739, mul_add(t23, t737, -0.0000000000048965888601467475 * t740)),
         );
-        let t774 = mul_add(
+        let t745 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t768, s_left_left_e1 * t766),
-            t769,
+            mul_add(c_left_left_e1, t739, s_left_left_e1 * t737),
+            t740,
         )
-            + mul_add(p.left_left_e1_origin_x, -t772, p.left_left_e1_origin_z * t770);
-        let t775 = mul_add(
+            + mul_add(p.left_left_e1_origin_x, -t743, p.left_left_e1_origin_z * t741);
+        let t746 = mul_add(
             p.left_left_e1_origin_x,
-            t771,
+            t742,
             mul_add(
                 t25,
-                t768,
-                mul_add(t24, t766, 0.000000000000000000000023976582465313225 * t769),
+                t739,
+                mul_add(t24, t737, 0.000000000000000000000023976582465313225 * t740),
             ),
         );
-        h[8][11] = t775;
-        h[11][8] = t775;
-        let t776 = mul_add(t16, t771, mul_add(t15, t770, t772));
-        let t777 = s_left_left_s1 * t776;
-        let t778 = 0.0000000000048965888601467475 * t772;
-        let t779 = mul_add(t18, t771, mul_add(t17, t770, -t778));
-        let t780 = c_left_left_s1 * t779;
-        let t781 = mul_add(c_left_left_e0, t771, mul_add(s_left_left_e0, t770, t778));
-        let t782 = mul_add(t16, t774, mul_add(t15, t773, t775));
-        let t783 = s_left_left_s1 * t782;
-        let t784 = 0.0000000000048965888601467475 * t775;
-        let t785 = mul_add(
+        h[8][11] = t746;
+        h[11][8] = t746;
+        let t747 = mul_add(t16, t742, mul_add(t15, t741, t743));
+        let t748 = s_left_left_s1 * t747;
+        let t749 = 0.0000000000048965888601467475 * t743;
+        let t750 = mul_add(t18, t742, mul_add(t17, t741, -t749));
+        let t751 = c_left_left_s1 * t750;
+        let t752 = mul_add(c_left_left_e0, t742, mul_add(s_left_left_e0, t741, t749));
+        let t753 = mul_add(t16, t745, mul_add(t15, t744, t746));
+        let t754 = s_left_left_s1 * t753;
+        let t755 = 0.0000000000048965888601467475 * t746;
+        let t756 = mul_add(
             p.left_left_e0_origin_x,
-            -t781,
-            mul_add(t18, t774, mul_add(t17, t773, -t784)),
+            -t752,
+            mul_add(t18, t745, mul_add(t17, t744, -t755)),
         );
-        let t786 = c_left_left_s1 * t785;
-        let t787 = mul_add(
+        let t757 = c_left_left_s1 * t756;
+        let t758 = mul_add(
             p.left_left_e0_origin_x,
-            t779,
-            mul_add(c_left_left_e0, t774, mul_add(s_left_left_e0, t773, t784)),
+            t750,
+            mul_add(c_left_left_e0, t745, mul_add(s_left_left_e0, t744, t755)),
         );
-        h[7][11] = t787;
-        h[11][7] = t787;
-        let t788 = mul_add(s_left_left_s1, -t779, c_left_left_s1 * t776);
-        let t789 = mul_add(0.0000000000048965888601467475, t777 + t780, t781);
-        let t790 = mul_add(0.0000000000048965888601467475, t781, -t777) - t780;
-        let t791 = mul_add(
+        h[7][11] = t758;
+        h[11][7] = t758;
+        let t759 = mul_add(s_left_left_s1, -t750, c_left_left_s1 * t747);
+        let t760 = mul_add(0.0000000000048965888601467475, t748 + t751, t752);
+        let t761 = mul_add(0.0000000000048965888601467475, t752, -t748) - t751;
+        let t762 = mul_add(
             p.left_left_s1_origin_z,
-            -t789,
-            mul_add(s_left_left_s1, -t785, c_left_left_s1 * t782),
+            -t760,
+            mul_add(s_left_left_s1, -t756, c_left_left_s1 * t753),
         );
-        let t792 = mul_add(0.0000000000048965888601467475, t783 + t786, t787)
-            + mul_add(p.left_left_s1_origin_x, -t790, p.left_left_s1_origin_z * t788);
-        let t793 = mul_add(
+        let t763 = mul_add(0.0000000000048965888601467475, t754 + t757, t758)
+            + mul_add(p.left_left_s1_origin_x, -t761, p.left_left_s1_origin_z * t759);
+        let t764 = mul_add(
             p.left_left_s1_origin_x,
-            t789,
-            mul_add(0.0000000000048965888601467475, t787, -t783) - t786,
+            t760,
+            mul_add(0.0000000000048965888601467475, t758, -t754) - t757,
         );
-        h[6][11] = t793;
-        h[11][6] = t793;
-        let t794 = mul_add(s_left_left_s0, -t789, c_left_left_s0 * t788);
-        let t795 = mul_add(c_left_left_s0, t789, s_left_left_s0 * t788);
-        let t796 = mul_add(
+        h[6][11] = t764;
+        h[11][6] = t764;
+        let t765 = mul_add(s_left_left_s0, -t760, c_left_left_s0 * t759);
+        let t766 = mul_add(c_left_left_s0, t760, s_left_left_s0 * t759);
+        let t767 = mul_add(
             p.left_left_s0_origin_z,
-            -t795,
-            mul_add(s_left_left_s0, -t792, c_left_left_s0 * t791),
+            -t766,
+            mul_add(s_left_left_s0, -t763, c_left_left_s0 * t762),
         );
-        let t797 = mul_add(c_left_left_s0, t792, s_left_left_s0 * t791)
-            + mul_add(p.left_left_s0_origin_x, -t790, p.left_left_s0_origin_z * t794);
-        let t798 = mul_add(0.7071080798594735, -t795, 0.7071054825112363 * t794);
-        let t799 = mul_add(0.7071054825112363, t795, 0.7071080798594735 * t794);
-        let t800 = mul_add(0.7071080798594735, -t797, 0.7071054825112363 * t796)
-            + mul_add(p.left_mount_z, -t799, p.left_mount_y * t790);
-        let t801 = mul_add(0.7071054825112363, t797, 0.7071080798594735 * t796)
-            + mul_add(p.left_mount_x, -t790, p.left_mount_z * t798);
-        h[5][11] = t801;
-        h[11][5] = t801;
-        let t802 = mul_add(p.left_left_s0_origin_x, t795, t793)
-            + mul_add(p.left_mount_y, -t798, p.left_mount_x * t799);
-        let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t800, c_pitch * t802), s_roll * t801);
+        let t768 = mul_add(c_left_left_s0, t763, s_left_left_s0 * t762)
+            + mul_add(p.left_left_s0_origin_x, -t761, p.left_left_s0_origin_z * t765);
+        let t769 = mul_add(0.7071080798594735, -t766, 0.7071054825112363 * t765);
+        let t770 = mul_add(0.7071054825112363, t766, 0.7071080798594735 * t765);
+        let t771 = mul_add(0.7071080798594735, -t768, 0.7071054825112363 * t767)
+            + mul_add(p.left_mount_z, -t770, p.left_mount_y * t761);
+        let t772 = mul_add(0.7071054825112363, t768, 0.7071080798594735 * t767)
+            + mul_add(p.left_mount_x, -t761, p.left_mount_z * t769);
+        h[5][11] = t772;
+        h[11][5] = t772;
+        let t773 = mul_add(p.left_left_s0_origin_x, t766, t764)
+            + mul_add(p.left_mount_y, -t769, p.left_mount_x * t770);
+        let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t771, c_pitch * t773), s_roll * t772);
         h[3][11] = h_3_11;
         h[11][3] = h_3_11;
-        let h_4_11 = mul_add(s_pitch, t802, c_pitch * t800);
+        let h_4_11 = mul_add(s_pitch, t773, c_pitch * t771);
         h[4][11] = h_4_11;
         h[11][4] = h_4_11;
-        let t803 = mul_add(s_pitch, t790, c_pitch * t798);
-        let t804 = mul_add(s_pitch, -t798, c_pitch * t790);
-        let h_2_11 = mul_add(c_roll, t804, s_roll * t799);
+        let t774 = mul_add(s_pitch, t761, c_pitch * t769);
+        let t775 = mul_add(s_pitch, -t769, c_pitch * t761);
+        let h_2_11 = mul_add(c_roll, t775, s_roll * t770);
         h[2][11] = h_2_11;
         h[11][2] = h_2_11;
-        let t805 = mul_add(s_roll, -t804, c_roll * t799);
-        let h_0_11 = mul_add(s_yaw, -t805, c_yaw * t803);
+        let t776 = mul_add(s_roll, -t775, c_roll * t770);
+        let h_0_11 = mul_add(s_yaw, -t776, c_yaw * t774);
         h[0][11] = h_0_11;
         h[11][0] = h_0_11;
-        let h_1_11 = mul_add(c_yaw, t805, s_yaw * t803);
+        let h_1_11 = mul_add(c_yaw, t776, s_yaw * t774);
         h[1][11] = h_1_11;
         h[11][1] = h_1_11;
-        let t806 = mul_add(-p.left_left_w2_origin_x, t121, t408);
-        let t807 = mul_add(p.left_left_w2_origin_x, t122, t409);
-        h[11][12] = t807;
-        h[12][11] = t807;
-        let t808 = mul_add(
-            -p.left_left_w1_origin_z,
-            t126,
-            mul_add(t40, t806, mul_add(t39, t402, -0.0000000000048965888601467475 * t807)),
-        );
-        let t809 = mul_add(
+        let t777 = mul_add(t47, -t53, t48 * t52);
+        let t778 = mul_add(t49, -t53, t50 * t52);
+        let t779 = mul_add(s_left_left_w2, -t53, c_left_left_w2 * t52);
+        let t780 = mul_add(p.left_left_w2_origin_x, -t779, t379);
+        let t781 = mul_add(p.left_left_w2_origin_x, t778, t380);
+        h[11][12] = t781;
+        h[12][11] = t781;
+        let t782 = mul_add(t40, t778, mul_add(t39, t777, -0.0000000000048965888601467475 * t779));
+        let t783 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t806, s_left_left_w1 * t402),
-            t807,
+            mul_add(c_left_left_w1, t778, s_left_left_w1 * t777),
+            t779,
+        );
+        let t784 = mul_add(
+            t41,
+            t778,
+            mul_add(t40, t777, 0.000000000000000000000023976582465313225 * t779),
+        );
+        let t785 = mul_add(
+            p.left_left_w1_origin_z,
+            -t783,
+            mul_add(t40, t780, mul_add(t39, t373, -0.0000000000048965888601467475 * t781)),
+        );
+        let t786 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_w1, t780, s_left_left_w1 * t373),
+            t781,
         )
-            + mul_add(p.left_left_w1_origin_x, -t124, p.left_left_w1_origin_z * t127);
-        let t810 = mul_add(
+            + mul_add(p.left_left_w1_origin_x, -t784, p.left_left_w1_origin_z * t782);
+        let t787 = mul_add(
             p.left_left_w1_origin_x,
-            t126,
+            t783,
             mul_add(
                 t41,
-                t806,
-                mul_add(t40, t402, 0.000000000000000000000023976582465313225 * t807),
+                t780,
+                mul_add(t40, t373, 0.000000000000000000000023976582465313225 * t781),
             ),
         );
-        h[10][12] = t810;
-        h[12][10] = t810;
-        let t811 = mul_add(t32, t809, mul_add(t31, t808, t810));
-        let t812 = 0.0000000000048965888601467475 * t810;
-        let t813 = mul_add(
-            -p.left_left_w0_origin_x,
-            t128,
-            mul_add(t34, t809, mul_add(t33, t808, -t812)),
-        );
-        let t814 = mul_add(
+        h[10][12] = t787;
+        h[12][10] = t787;
+        let t788 = mul_add(t32, t783, mul_add(t31, t782, t784));
+        let t789 = 0.0000000000048965888601467475 * t784;
+        let t790 = mul_add(t34, t783, mul_add(t33, t782, -t789));
+        let t791 = mul_add(c_left_left_w0, t783, mul_add(s_left_left_w0, t782, t789));
+        let t792 = mul_add(t32, t786, mul_add(t31, t785, t787));
+        let t793 = 0.0000000000048965888601467475 * t787;
+        let t794 = mul_add(
             p.left_left_w0_origin_x,
-            t129,
-            mul_add(c_left_left_w0, t809, mul_add(s_left_left_w0, t808, t812)),
+            -t791,
+            mul_add(t34, t786, mul_add(t33, t785, -t793)),
         );
-        h[9][12] = t814;
-        h[12][9] = t814;
-        let t815 = mul_add(
-            -p.left_left_e1_origin_z,
-            t133,
-            mul_add(t24, t813, mul_add(t23, t811, -0.0000000000048965888601467475 * t814)),
+        let t795 = mul_add(
+            p.left_left_w0_origin_x,
+            t790,
+            mul_add(c_left_left_w0, t786, mul_add(s_left_left_w0, t785, t793)),
         );
-        let t816 = mul_add(
+        h[9][12] = t795;
+        h[12][9] = t795;
+        let t796 = mul_add(t24, t790, mul_add(t23, t788, -0.0000000000048965888601467475 * t791));
+        let t797 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t813, s_left_left_e1 * t811),
-            t814,
+            mul_add(c_left_left_e1, t790, s_left_left_e1 * t788),
+            t791,
+        );
+        let t798 = mul_add(
+            t25,
+            t790,
+            mul_add(t24, t788, 0.000000000000000000000023976582465313225 * t791),
+        );
+        let t799 = mul_add(
+            p.left_left_e1_origin_z,
+            -t797,
+            mul_add(t24, t794, mul_add(t23, t792, -0.0000000000048965888601467475 * t795)),
+        );
+        let t800 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t794, s_left_left_e1 * t792),
+            t795,
         )
-            + mul_add(p.left_left_e1_origin_x, -t131, p.left_left_e1_origin_z * t134);
-        let t817 = mul_add(
+            + mul_add(p.left_left_e1_origin_x, -t798, p.left_left_e1_origin_z * t796);
+        let t801 = mul_add(
             p.left_left_e1_origin_x,
-            t133,
+            t797,
             mul_add(
                 t25,
-                t813,
-                mul_add(t24, t811, 0.000000000000000000000023976582465313225 * t814),
+                t794,
+                mul_add(t24, t792, 0.000000000000000000000023976582465313225 * t795),
             ),
         );
-        h[8][12] = t817;
-        h[12][8] = t817;
-        let t818 = mul_add(t16, t816, mul_add(t15, t815, t817));
-        let t819 = s_left_left_s1 * t818;
-        let t820 = 0.0000000000048965888601467475 * t817;
-        let t821 = mul_add(
-            -p.left_left_e0_origin_x,
-            t135,
-            mul_add(t18, t816, mul_add(t17, t815, -t820)),
-        );
-        let t822 = c_left_left_s1 * t821;
-        let t823 = mul_add(
+        h[8][12] = t801;
+        h[12][8] = t801;
+        let t802 = mul_add(t16, t797, mul_add(t15, t796, t798));
+        let t803 = s_left_left_s1 * t802;
+        let t804 = 0.0000000000048965888601467475 * t798;
+        let t805 = mul_add(t18, t797, mul_add(t17, t796, -t804));
+        let t806 = c_left_left_s1 * t805;
+        let t807 = mul_add(c_left_left_e0, t797, mul_add(s_left_left_e0, t796, t804));
+        let t808 = mul_add(t16, t800, mul_add(t15, t799, t801));
+        let t809 = s_left_left_s1 * t808;
+        let t810 = 0.0000000000048965888601467475 * t801;
+        let t811 = mul_add(
             p.left_left_e0_origin_x,
-            t136,
-            mul_add(c_left_left_e0, t816, mul_add(s_left_left_e0, t815, t820)),
+            -t807,
+            mul_add(t18, t800, mul_add(t17, t799, -t810)),
         );
-        h[7][12] = t823;
-        h[12][7] = t823;
-        let t824 = mul_add(
-            -p.left_left_s1_origin_z,
-            t141,
-            mul_add(s_left_left_s1, -t821, c_left_left_s1 * t818),
+        let t812 = c_left_left_s1 * t811;
+        let t813 = mul_add(
+            p.left_left_e0_origin_x,
+            t805,
+            mul_add(c_left_left_e0, t800, mul_add(s_left_left_e0, t799, t810)),
         );
-        let t825 = mul_add(0.0000000000048965888601467475, t819 + t822, t823)
-            + mul_add(p.left_left_s1_origin_x, -t140, p.left_left_s1_origin_z * t142);
-        let t826 = mul_add(
+        h[7][12] = t813;
+        h[12][7] = t813;
+        let t814 = mul_add(s_left_left_s1, -t805, c_left_left_s1 * t802);
+        let t815 = mul_add(0.0000000000048965888601467475, t803 + t806, t807);
+        let t816 = mul_add(0.0000000000048965888601467475, t807, -t803) - t806;
+        let t817 = mul_add(
+            p.left_left_s1_origin_z,
+            -t815,
+            mul_add(s_left_left_s1, -t811, c_left_left_s1 * t808),
+        );
+        let t818 = mul_add(0.0000000000048965888601467475, t809 + t812, t813)
+            + mul_add(p.left_left_s1_origin_x, -t816, p.left_left_s1_origin_z * t814);
+        let t819 = mul_add(
             p.left_left_s1_origin_x,
-            t141,
-            mul_add(0.0000000000048965888601467475, t823, -t819) - t822,
+            t815,
+            mul_add(0.0000000000048965888601467475, t813, -t809) - t812,
         );
-        h[6][12] = t826;
-        h[12][6] = t826;
-        let t827 = mul_add(
-            -p.left_left_s0_origin_z,
-            t143,
-            mul_add(s_left_left_s0, -t825, c_left_left_s0 * t824),
+        h[6][12] = t819;
+        h[12][6] = t819;
+        let t820 = mul_add(s_left_left_s0, -t815, c_left_left_s0 * t814);
+        let t821 = mul_add(c_left_left_s0, t815, s_left_left_s0 * t814);
+        let t822 = mul_add(
+            p.left_left_s0_origin_z,
+            -t821,
+            mul_add(s_left_left_s0, -t818, c_left_left_s0 * t817),
         );
-        let t828 = mul_add(c_left_left_s0, t825, s_left_left_s0 * t824)
-            + mul_add(p.left_left_s0_origin_x, -t140, p.left_left_s0_origin_z * t144);
-        let t829 = mul_add(0.7071080798594735, -t828, 0.7071054825112363 * t827)
-            + mul_add(p.left_mount_z, -t147, p.left_mount_y * t140);
-        let t830 = mul_add(0.7071054825112363, t828, 0.7071080798594735 * t827)
-            + mul_add(p.left_mount_x, -t140, p.left_mount_z * t145);
-        h[5][12] = t830;
-        h[12][5] = t830;
-        let t831 = mul_add(p.left_left_s0_origin_x, t143, t826)
-            + mul_add(p.left_mount_y, -t145, p.left_mount_x * t147);
-        let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t829, c_pitch * t831), s_roll * t830);
+        let t823 = mul_add(c_left_left_s0, t818, s_left_left_s0 * t817)
+            + mul_add(p.left_left_s0_origin_x, -t816, p.left_left_s0_origin_z * t820);
+        let t824 = mul_add(0.7071080798594735, -t821, 0.7071054825112363 * t820);
+        let t825 = mul_add(0.7071054825112363, t821, 0.7071080798594735 * t820);
+        let t826 = mul_add(0.7071080798594735, -t823, 0.7071054825112363 * t822)
+            + mul_add(p.left_mount_z, -t825, p.left_mount_y * t816);
+        let t827 = mul_add(0.7071054825112363, t823, 0.7071080798594735 * t822)
+            + mul_add(p.left_mount_x, -t816, p.left_mount_z * t824);
+        h[5][12] = t827;
+        h[12][5] = t827;
+        let t828 = mul_add(p.left_left_s0_origin_x, t821, t819)
+            + mul_add(p.left_mount_y, -t824, p.left_mount_x * t825);
+        let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t826, c_pitch * t828), s_roll * t827);
         h[3][12] = h_3_12;
         h[12][3] = h_3_12;
-        let h_4_12 = mul_add(s_pitch, t831, c_pitch * t829);
+        let h_4_12 = mul_add(s_pitch, t828, c_pitch * t826);
         h[4][12] = h_4_12;
         h[12][4] = h_4_12;
-        let t832 = -t369;
-        let t833 = t380;
-        let t834 = mul_add(p.right_right_s0_origin_z, t832, t374);
-        let t835 = mul_add(0.7071054825112363, t832, 0.7071080798594735 * t368);
-        let t836 = mul_add(0.7071080798594735, -t832, 0.7071054825112363 * t368);
+        let t829 = mul_add(s_pitch, t816, c_pitch * t824);
+        let t830 = mul_add(s_pitch, -t824, c_pitch * t816);
+        let h_2_12 = mul_add(c_roll, t830, s_roll * t825);
+        h[2][12] = h_2_12;
+        h[12][2] = h_2_12;
+        let t831 = mul_add(s_roll, -t830, c_roll * t825);
+        let h_0_12 = mul_add(s_yaw, -t831, c_yaw * t829);
+        h[0][12] = h_0_12;
+        h[12][0] = h_0_12;
+        let h_1_12 = mul_add(c_yaw, t831, s_yaw * t829);
+        h[1][12] = h_1_12;
+        h[12][1] = h_1_12;
+        let t832 = -t340;
+        let t833 = t351;
+        let t834 = mul_add(p.right_right_s0_origin_z, t832, t345);
+        let t835 = mul_add(0.7071054825112363, t832, 0.7071080798594735 * t339);
+        let t836 = mul_add(0.7071080798594735, -t832, 0.7071054825112363 * t339);
         let h_2_13 = mul_add(t835, -t2, s_roll * t836);
         h[2][13] = h_2_13;
         h[13][2] = h_2_13;
@@ -2727,7 +2727,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         );
         h[5][13] = t838;
         h[13][5] = t838;
-        let t839 = (t360 + t375) + mul_add(p.right_mount_y, -t835, p.right_mount_x * t836);
+        let t839 = (t331 + t346) + mul_add(p.right_mount_y, -t835, p.right_mount_x * t836);
         let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t837, c_pitch * t839), s_roll * t838);
         h[3][13] = h_3_13;
         h[13][3] = h_3_13;
@@ -2741,13 +2741,13 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let h_1_13 = mul_add(c_yaw, t840, t835 * t1);
         h[1][13] = h_1_13;
         h[13][1] = h_1_13;
-        let t841 = -t338;
-        let t842 = 0.0000000000048965888601467475 * (t335 - t336);
-        let t843 = -t337;
-        let t844 = mul_add(p.right_right_s1_origin_z, -t842, t347);
-        let t845 = t350
+        let t841 = -t309;
+        let t842 = 0.0000000000048965888601467475 * (t306 - t307);
+        let t843 = -t308;
+        let t844 = mul_add(p.right_right_s1_origin_z, -t842, t318);
+        let t845 = t321
             + mul_add(p.right_right_s1_origin_x, -t843, p.right_right_s1_origin_z * t841);
-        let t846 = mul_add(p.right_right_s1_origin_x, t842, t351);
+        let t846 = mul_add(p.right_right_s1_origin_x, t842, t322);
         h[13][14] = t846;
         h[14][13] = t846;
         let t847 = mul_add(s_right_right_s0, -t842, c_right_right_s0 * t841);
@@ -2787,14 +2787,14 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let h_1_14 = mul_add(c_yaw, t858, s_yaw * t856);
         h[1][14] = h_1_14;
         h[14][1] = h_1_14;
-        let t859 = mul_add(t66, -t298, t67 * t297);
+        let t859 = mul_add(t66, -t269, t67 * t268);
         let t860 = s_right_right_s1 * t859;
-        let t861 = mul_add(t68, -t298, t69 * t297);
+        let t861 = mul_add(t68, -t269, t69 * t268);
         let t862 = c_right_right_s1 * t861;
-        let t863 = mul_add(s_right_right_e0, -t298, c_right_right_e0 * t297);
-        let t864 = mul_add(p.right_right_e0_origin_x, -t863, t313);
+        let t863 = mul_add(s_right_right_e0, -t269, c_right_right_e0 * t268);
+        let t864 = mul_add(p.right_right_e0_origin_x, -t863, t284);
         let t865 = c_right_right_s1 * t864;
-        let t866 = mul_add(p.right_right_e0_origin_x, t861, t314);
+        let t866 = mul_add(p.right_right_e0_origin_x, t861, t285);
         h[14][15] = t866;
         h[15][14] = t866;
         let t867 = mul_add(s_right_right_s1, -t861, c_right_right_s1 * t859);
@@ -2803,14 +2803,14 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t870 = mul_add(
             p.right_right_s1_origin_z,
             -t868,
-            mul_add(s_right_right_s1, -t864, c_right_right_s1 * t306),
+            mul_add(s_right_right_s1, -t864, c_right_right_s1 * t277),
         );
-        let t871 = mul_add(0.0000000000048965888601467475, t307 + t865, t866)
+        let t871 = mul_add(0.0000000000048965888601467475, t278 + t865, t866)
             + mul_add(p.right_right_s1_origin_x, -t869, p.right_right_s1_origin_z * t867);
         let t872 = mul_add(
             p.right_right_s1_origin_x,
             t868,
-            mul_add(0.0000000000048965888601467475, t866, -t307) - t865,
+            mul_add(0.0000000000048965888601467475, t866, -t278) - t865,
         );
         h[13][15] = t872;
         h[15][13] = t872;
@@ -2851,17 +2851,17 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let h_1_15 = mul_add(c_yaw, t884, s_yaw * t882);
         h[1][15] = h_1_15;
         h[15][1] = h_1_15;
-        let t885 = mul_add(t74, -t271, t276);
+        let t885 = mul_add(t74, -t242, t247);
         let t886 = -0.0000000000048965888601467475 * mul_add(
             c_right_right_e1,
-            -t270,
-            s_right_right_e1 * t271,
+            -t241,
+            s_right_right_e1 * t242,
         );
-        let t887 = mul_add(t76, t270, -t273);
-        let t888 = mul_add(p.right_right_e1_origin_z, -t886, t281);
-        let t889 = t284
+        let t887 = mul_add(t76, t241, -t244);
+        let t888 = mul_add(p.right_right_e1_origin_z, -t886, t252);
+        let t889 = t255
             + mul_add(p.right_right_e1_origin_x, -t887, p.right_right_e1_origin_z * t885);
-        let t890 = mul_add(p.right_right_e1_origin_x, t886, t285);
+        let t890 = mul_add(p.right_right_e1_origin_x, t886, t256);
         h[15][16] = t890;
         h[16][15] = t890;
         let t891 = mul_add(t67, t886, mul_add(t66, t885, t887));
@@ -2900,8 +2900,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             t69, s_right_right_e1, c_right_right_e1, t74, t75, t76, s_right_right_w0,
             c_right_right_w0, t82, t83, t84, t85, s_right_right_w1, c_right_right_w1, t90, t91, t92,
             s_right_right_w2, c_right_right_w2, t96, t99, t100, t101, t102, t103, t108, t110, t115,
-            t117, t177, t181, t188, t196, t202, t203, t215, t216, t218, t221, t226, t229, t230,
-            t242, t243, t251, t257, t258, t898, t901, t902, t903, t904, t905, t906,
+            t117, t148, t152, t159, t167, t173, t174, t186, t187, t189, t192, t197, t200, t201,
+            t213, t214, t222, t228, t229, t898, t901, t902, t903, t904, t905, t906,
         )
     };
     let t907 = mul_add(0.0000000000048965888601467475, t898 + t901, t902)
@@ -2950,11 +2950,11 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let h_1_16 = mul_add(c_yaw, t920, s_yaw * t918);
     h[1][16] = h_1_16;
     h[16][1] = h_1_16;
-    let t921 = mul_add(t82, -t243, t83 * t242);
-    let t922 = mul_add(t84, -t243, t85 * t242);
-    let t923 = mul_add(s_right_right_w0, -t243, c_right_right_w0 * t242);
-    let t924 = mul_add(p.right_right_w0_origin_x, -t923, t257);
-    let t925 = mul_add(p.right_right_w0_origin_x, t922, t258);
+    let t921 = mul_add(t82, -t214, t83 * t213);
+    let t922 = mul_add(t84, -t214, t85 * t213);
+    let t923 = mul_add(s_right_right_w0, -t214, c_right_right_w0 * t213);
+    let t924 = mul_add(p.right_right_w0_origin_x, -t923, t228);
+    let t925 = mul_add(p.right_right_w0_origin_x, t922, t229);
     h[16][17] = t925;
     h[17][16] = t925;
     let t926 = mul_add(t75, t922, mul_add(t74, t921, -0.0000000000048965888601467475 * t923));
@@ -2971,18 +2971,18 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t929 = mul_add(
         p.right_right_e1_origin_z,
         -t927,
-        mul_add(t75, t924, mul_add(t74, t251, -0.0000000000048965888601467475 * t925)),
+        mul_add(t75, t924, mul_add(t74, t222, -0.0000000000048965888601467475 * t925)),
     );
     let t930 = mul_add(
         0.0000000000048965888601467475,
-        mul_add(c_right_right_e1, t924, s_right_right_e1 * t251),
+        mul_add(c_right_right_e1, t924, s_right_right_e1 * t222),
         t925,
     )
         + mul_add(p.right_right_e1_origin_x, -t928, p.right_right_e1_origin_z * t926);
     let t931 = mul_add(
         p.right_right_e1_origin_x,
         t927,
-        mul_add(t76, t924, mul_add(t75, t251, 0.000000000000000000000023976582465313225 * t925)),
+        mul_add(t76, t924, mul_add(t75, t222, 0.000000000000000000000023976582465313225 * t925)),
     );
     h[15][17] = t931;
     h[17][15] = t931;
@@ -3062,16 +3062,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let h_1_17 = mul_add(c_yaw, t961, s_yaw * t959);
     h[1][17] = h_1_17;
     h[17][1] = h_1_17;
-    let t962 = mul_add(t90, -t216, t221);
+    let t962 = mul_add(t90, -t187, t192);
     let t963 = -0.0000000000048965888601467475 * mul_add(
         c_right_right_w1,
-        -t215,
-        s_right_right_w1 * t216,
+        -t186,
+        s_right_right_w1 * t187,
     );
-    let t964 = mul_add(t92, t215, -t218);
-    let t965 = mul_add(p.right_right_w1_origin_z, -t963, t226);
-    let t966 = t229 + mul_add(p.right_right_w1_origin_x, -t964, p.right_right_w1_origin_z * t962);
-    let t967 = mul_add(p.right_right_w1_origin_x, t963, t230);
+    let t964 = mul_add(t92, t186, -t189);
+    let t965 = mul_add(p.right_right_w1_origin_z, -t963, t197);
+    let t966 = t200 + mul_add(p.right_right_w1_origin_x, -t964, p.right_right_w1_origin_z * t962);
+    let t967 = mul_add(p.right_right_w1_origin_x, t963, t201);
     h[17][18] = t967;
     h[18][17] = t967;
     let t968 = mul_add(t83, t963, mul_add(t82, t962, t964));
@@ -3197,11 +3197,11 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let h_1_18 = mul_add(c_yaw, t1011, s_yaw * t1009);
     h[1][18] = h_1_18;
     h[18][1] = h_1_18;
-    let t1012 = mul_add(t99, -t188, t100 * t103);
-    let t1013 = mul_add(t101, -t188, t102 * t103);
-    let t1014 = mul_add(s_right_right_w2, -t188, c_right_right_w2 * t103);
-    let t1015 = mul_add(p.right_right_w2_origin_x, -t1014, t202);
-    let t1016 = mul_add(p.right_right_w2_origin_x, t1013, t203);
+    let t1012 = mul_add(t99, -t159, t100 * t103);
+    let t1013 = mul_add(t101, -t159, t102 * t103);
+    let t1014 = mul_add(s_right_right_w2, -t159, c_right_right_w2 * t103);
+    let t1015 = mul_add(p.right_right_w2_origin_x, -t1014, t173);
+    let t1016 = mul_add(p.right_right_w2_origin_x, t1013, t174);
     h[18][19] = t1016;
     h[19][18] = t1016;
     let t1017 = mul_add(t91, t1013, mul_add(t90, t1012, -0.0000000000048965888601467475 * t1014));
@@ -3218,18 +3218,18 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t1020 = mul_add(
         p.right_right_w1_origin_z,
         -t1018,
-        mul_add(t91, t1015, mul_add(t90, t196, -0.0000000000048965888601467475 * t1016)),
+        mul_add(t91, t1015, mul_add(t90, t167, -0.0000000000048965888601467475 * t1016)),
     );
     let t1021 = mul_add(
         0.0000000000048965888601467475,
-        mul_add(c_right_right_w1, t1015, s_right_right_w1 * t196),
+        mul_add(c_right_right_w1, t1015, s_right_right_w1 * t167),
         t1016,
     )
         + mul_add(p.right_right_w1_origin_x, -t1019, p.right_right_w1_origin_z * t1017);
     let t1022 = mul_add(
         p.right_right_w1_origin_x,
         t1018,
-        mul_add(t92, t1015, mul_add(t91, t196, 0.000000000000000000000023976582465313225 * t1016)),
+        mul_add(t92, t1015, mul_add(t91, t167, 0.000000000000000000000023976582465313225 * t1016)),
     );
     h[17][19] = t1022;
     h[19][17] = t1022;
@@ -3356,7 +3356,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let h_1_19 = mul_add(c_yaw, t1066, s_yaw * t1064);
     h[1][19] = h_1_19;
     h[19][1] = h_1_19;
-    let t1067 = -t181;
+    let t1067 = -t152;
     let t1068 = t99 * t1067;
     let t1069 = c_right_right_w2 * p.right_r_gripper_l_finger_joint_mass;
     let t1070 = mul_add(p.right_r_gripper_l_finger_joint_mass, -t96, t101 * t1067);
@@ -3486,7 +3486,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t1119 = mul_add(s_pitch, t1106, c_pitch * t1114);
     let t1120 = mul_add(s_pitch, -t1114, c_pitch * t1106);
     let t1121 = mul_add(s_roll, -t1120, c_roll * t1115);
-    let t1122 = -t177;
+    let t1122 = -t148;
     let t1123 = t99 * t1122;
     let t1124 = c_right_right_w2 * p.right_r_gripper_r_finger_joint_mass;
     let t1125 = mul_add(p.right_r_gripper_r_finger_joint_mass, -t96, t101 * t1122);
@@ -4376,38 +4376,38 @@ pub fn velocity_terms(
                                 pitch_dot * p.rear_right_point_x * t2,
                             ))));
     let t151 = yaw_dot * t0;
-    let t152 = 0.7071054825112363 * t151;
-    let t153 = 0.7071080798594735 * t151;
-    let t154 = yaw_dot * t1;
-    let t155 = mul_add(pitch_dot, -w_platform_z, s_pitch * t154);
-    let t156 = mul_add(pitch_dot, w_platform_x, -c_pitch * t154);
-    let t157 = mul_add(p.left_mount_y, -t156, p.left_mount_z * t151)
+    let t152 = yaw_dot * t1;
+    let t153 = mul_add(pitch_dot, -w_platform_z, s_pitch * t152);
+    let t154 = mul_add(pitch_dot, w_platform_x, -c_pitch * t152);
+    let t155 = mul_add(p.left_mount_y, -t154, p.left_mount_z * t151)
         + mul_add(w_platform_z, -t20, w_platform_y * t21);
-    let t158 = mul_add(p.left_mount_z, -t155, p.left_mount_x * t156)
+    let t156 = mul_add(p.left_mount_z, -t153, p.left_mount_x * t154)
         + mul_add(w_platform_x, -t21, w_platform_z * t19);
-    let t159 = mul_add(p.left_mount_y, t155, -p.left_mount_x * t151)
+    let t157 = mul_add(p.left_mount_x, -t151, p.left_mount_y * t153)
         + mul_add(w_platform_y, -t19, w_platform_x * t20);
-    let t160 = 0.7071054825112363 * t155;
-    let t161 = t153 + t160;
-    let t162 = 0.7071080798594735 * t155;
-    let t163 = t152 - t162;
-    let t164 = mul_add(0.7071080798594735, t158, 0.7071054825112363 * t157);
-    let t165 = mul_add(0.7071054825112363, t158, -0.7071080798594735 * t157);
+    let t158 = 0.7071054825112363 * t153;
+    let t159 = 0.7071080798594735 * t151;
+    let t160 = t159 + t158;
+    let t161 = 0.7071054825112363 * t151;
+    let t162 = 0.7071080798594735 * t153;
+    let t163 = t161 - t162;
+    let t164 = mul_add(0.7071080798594735, t156, 0.7071054825112363 * t155);
+    let t165 = mul_add(0.7071054825112363, t156, -0.7071080798594735 * t155);
     let t166 = mul_add(p.left_left_s0_origin_x, -t18, -w_platform_z * t23)
         + mul_add(p.left_left_s0_origin_z, t163, t164);
     let t167 = mul_add(p.left_left_s0_origin_x, t17, p.left_left_s0_origin_z * t16)
-        + (t165 + mul_add(p.left_left_s0_origin_z, -t161, p.left_left_s0_origin_x * t156));
+        + (t165 + mul_add(p.left_left_s0_origin_z, -t160, p.left_left_s0_origin_x * t154));
     let t168 = mul_add(p.left_left_s0_origin_z, -t18, t11 * t23)
-        + mul_add(p.left_left_s0_origin_x, -t163, t159);
+        + mul_add(p.left_left_s0_origin_x, -t163, t157);
     let t169 = mul_add(
         left_left_s0_dot,
         w_left_left_s0_y,
-        mul_add(s_left_left_s0, t163, c_left_left_s0 * t161),
+        mul_add(s_left_left_s0, t163, c_left_left_s0 * t160),
     );
     let t170 = mul_add(
         left_left_s0_dot,
         -w_left_left_s0_x,
-        mul_add(s_left_left_s0, -t161, c_left_left_s0 * t163),
+        mul_add(s_left_left_s0, -t160, c_left_left_s0 * t163),
     );
     let t171 = mul_add(s_left_left_s0, t167, c_left_left_s0 * t166);
     let t172 = mul_add(s_left_left_s0, -t166, c_left_left_s0 * t167);
@@ -4418,17 +4418,17 @@ pub fn velocity_terms(
         p.left_left_s1_origin_x,
         w_left_left_s0_y * w_left_left_s0_z * p.left_left_s1_origin_z,
     )
-        + (t172 + mul_add(p.left_left_s1_origin_z, -t169, p.left_left_s1_origin_x * t156));
+        + (t172 + mul_add(p.left_left_s1_origin_z, -t169, p.left_left_s1_origin_x * t154));
     let t175 = mul_add(p.left_left_s1_origin_z, -t22, w_left_left_s0_x * t24)
         + mul_add(p.left_left_s1_origin_x, -t170, t168);
-    let t176 = 0.0000000000048965888601467475 * t156;
+    let t176 = 0.0000000000048965888601467475 * t154;
     let t177 = t176 + t170;
     let t178 = mul_add(
         left_left_s1_dot,
         w_left_left_s1_y,
         mul_add(
             s_left_left_s1,
-            -t156,
+            -t154,
             mul_add(0.0000000000048965888601467475 * s_left_left_s1, t170, c_left_left_s1 * t169),
         ),
     );
@@ -4437,7 +4437,7 @@ pub fn velocity_terms(
         -w_left_left_s1_x,
         mul_add(
             c_left_left_s1,
-            -t156,
+            -t154,
             mul_add(0.0000000000048965888601467475 * c_left_left_s1, t170, -s_left_left_s1 * t169),
         ),
     );
@@ -4611,12 +4611,12 @@ pub fn velocity_terms(
         -w_left_left_w2_x,
         mul_add(c_left_left_w2, t213, mul_add(t55, t215, t53 * t214)),
     );
-    let t225 = mul_add(p.right_mount_y, -t156, p.right_mount_z * t151)
+    let t225 = mul_add(p.right_mount_y, -t154, p.right_mount_z * t151)
         + mul_add(w_platform_z, -t60, w_platform_y * t61);
-    let t226 = mul_add(p.right_mount_z, -t155, p.right_mount_x * t156)
+    let t226 = mul_add(p.right_mount_z, -t153, p.right_mount_x * t154)
         + mul_add(w_platform_x, -t61, w_platform_z * t59);
-    let t227 = -t153 + t160;
-    let t228 = t152 + t162;
+    let t227 = -t159 + t158;
+    let t228 = t161 + t162;
     let t229 = mul_add(p.right_right_s0_origin_x, -t58, -w_platform_z * t63)
         + mul_add(
             p.right_right_s0_origin_z,
@@ -4629,12 +4629,12 @@ pub fn velocity_terms(
         w_platform_z * t57 * p.right_right_s0_origin_z,
     )
         + (mul_add(0.7071054825112363, t226, 0.7071080798594735 * t225)
-                + mul_add(p.right_right_s0_origin_z, -t227, p.right_right_s0_origin_x * t156));
+                + mul_add(p.right_right_s0_origin_z, -t227, p.right_right_s0_origin_x * t154));
     let t231 = mul_add(p.right_right_s0_origin_z, -t58, t56 * t63)
         + mul_add(
             p.right_right_s0_origin_x,
             -t228,
-            mul_add(p.right_mount_y, t155, -p.right_mount_x * t151)
+            mul_add(p.right_mount_x, -t151, p.right_mount_y * t153)
                 + mul_add(w_platform_y, -t59, w_platform_x * t60),
         );
     let t232 = mul_add(
@@ -4656,7 +4656,7 @@ pub fn velocity_terms(
         p.right_right_s1_origin_x,
         w_right_right_s0_y * w_right_right_s0_z * p.right_right_s1_origin_z,
     )
-        + (t235 + mul_add(p.right_right_s1_origin_z, -t232, p.right_right_s1_origin_x * t156));
+        + (t235 + mul_add(p.right_right_s1_origin_z, -t232, p.right_right_s1_origin_x * t154));
     let t238 = mul_add(p.right_right_s1_origin_z, -t62, w_right_right_s0_x * t64)
         + mul_add(p.right_right_s1_origin_x, -t233, t231);
     let t239 = t176 + t233;
@@ -4665,7 +4665,7 @@ pub fn velocity_terms(
         w_right_right_s1_y,
         mul_add(
             s_right_right_s1,
-            -t156,
+            -t154,
             mul_add(
                 0.0000000000048965888601467475 * s_right_right_s1,
                 t233,
@@ -4678,7 +4678,7 @@ pub fn velocity_terms(
         -w_right_right_s1_x,
         mul_add(
             c_right_right_s1,
-            -t156,
+            -t154,
             mul_add(
                 0.0000000000048965888601467475 * c_right_right_s1,
                 t233,
@@ -4862,36 +4862,36 @@ pub fn velocity_terms(
     let t290 = 2.0 * w_right_right_w2_x * right_r_gripper_l_finger_joint_dot;
     let t291 = 2.0 * w_right_right_w2_z * right_r_gripper_l_finger_joint_dot;
     let t292 = p.left_left_s0_mass * (mul_add(w_left_left_s0_z, -t104, w_left_left_s0_y * t105)
-            + (t171 + mul_add(p.left_left_s0_com_y, -t156, p.left_left_s0_com_z * t170)));
+            + (t171 + mul_add(p.left_left_s0_com_y, -t154, p.left_left_s0_com_z * t170)));
     let t293 = p.left_left_s0_mass * (mul_add(w_left_left_s0_x, -t105, w_left_left_s0_z * t103)
-            + (t172 + mul_add(p.left_left_s0_com_z, -t169, p.left_left_s0_com_x * t156)));
+            + (t172 + mul_add(p.left_left_s0_com_z, -t169, p.left_left_s0_com_x * t154)));
     let t294 = p.left_left_s0_mass * (mul_add(w_left_left_s0_y, -t103, w_left_left_s0_x * t104)
             + (t168 + mul_add(p.left_left_s0_com_x, -t170, p.left_left_s0_com_y * t169)));
     let t295 = mul_add(
-        w_left_left_s0_x,
-        p.left_left_s0_inertia_xx,
-        mul_add(
-            w_left_left_s0_y,
-            p.left_left_s0_inertia_xy,
-            w_left_left_s0_z * p.left_left_s0_inertia_xz,
-        ),
-    );
-    let t296 = mul_add(
-        w_left_left_s0_x,
-        p.left_left_s0_inertia_xy,
-        mul_add(
-            w_left_left_s0_y,
-            p.left_left_s0_inertia_yy,
-            w_left_left_s0_z * p.left_left_s0_inertia_yz,
-        ),
-    );
-    let t297 = mul_add(
-        w_left_left_s0_x,
+        w_left_left_s0_z,
         p.left_left_s0_inertia_xz,
         mul_add(
             w_left_left_s0_y,
+            p.left_left_s0_inertia_xy,
+            w_left_left_s0_x * p.left_left_s0_inertia_xx,
+        ),
+    );
+    let t296 = mul_add(
+        w_left_left_s0_z,
+        p.left_left_s0_inertia_yz,
+        mul_add(
+            w_left_left_s0_y,
+            p.left_left_s0_inertia_yy,
+            w_left_left_s0_x * p.left_left_s0_inertia_xy,
+        ),
+    );
+    let t297 = mul_add(
+        w_left_left_s0_z,
+        p.left_left_s0_inertia_zz,
+        mul_add(
+            w_left_left_s0_y,
             p.left_left_s0_inertia_yz,
-            w_left_left_s0_z * p.left_left_s0_inertia_zz,
+            w_left_left_s0_x * p.left_left_s0_inertia_xz,
         ),
     );
     let t298 = p.left_left_s1_mass * (mul_add(w_left_left_s1_z, -t107, w_left_left_s1_y * t108)
@@ -4901,30 +4901,30 @@ pub fn velocity_terms(
     let t300 = p.left_left_s1_mass * (mul_add(w_left_left_s1_y, -t106, w_left_left_s1_x * t107)
             + (t182 + mul_add(p.left_left_s1_com_x, -t179, p.left_left_s1_com_y * t178)));
     let t301 = mul_add(
-        w_left_left_s1_x,
-        p.left_left_s1_inertia_xx,
-        mul_add(
-            w_left_left_s1_y,
-            p.left_left_s1_inertia_xy,
-            w_left_left_s1_z * p.left_left_s1_inertia_xz,
-        ),
-    );
-    let t302 = mul_add(
-        w_left_left_s1_x,
-        p.left_left_s1_inertia_xy,
-        mul_add(
-            w_left_left_s1_y,
-            p.left_left_s1_inertia_yy,
-            w_left_left_s1_z * p.left_left_s1_inertia_yz,
-        ),
-    );
-    let t303 = mul_add(
-        w_left_left_s1_x,
+        w_left_left_s1_z,
         p.left_left_s1_inertia_xz,
         mul_add(
             w_left_left_s1_y,
+            p.left_left_s1_inertia_xy,
+            w_left_left_s1_x * p.left_left_s1_inertia_xx,
+        ),
+    );
+    let t302 = mul_add(
+        w_left_left_s1_z,
+        p.left_left_s1_inertia_yz,
+        mul_add(
+            w_left_left_s1_y,
+            p.left_left_s1_inertia_yy,
+            w_left_left_s1_x * p.left_left_s1_inertia_xy,
+        ),
+    );
+    let t303 = mul_add(
+        w_left_left_s1_z,
+        p.left_left_s1_inertia_zz,
+        mul_add(
+            w_left_left_s1_y,
             p.left_left_s1_inertia_yz,
-            w_left_left_s1_z * p.left_left_s1_inertia_zz,
+            w_left_left_s1_x * p.left_left_s1_inertia_xz,
         ),
     );
     let t304 = p.left_left_e0_mass * (mul_add(w_left_left_e0_z, -t110, w_left_left_e0_y * t111)
@@ -4934,30 +4934,30 @@ pub fn velocity_terms(
     let t306 = p.left_left_e0_mass * (mul_add(w_left_left_e0_y, -t109, w_left_left_e0_x * t110)
             + (t191 + mul_add(p.left_left_e0_com_x, -t188, p.left_left_e0_com_y * t187)));
     let t307 = mul_add(
-        w_left_left_e0_x,
-        p.left_left_e0_inertia_xx,
-        mul_add(
-            w_left_left_e0_y,
-            p.left_left_e0_inertia_xy,
-            w_left_left_e0_z * p.left_left_e0_inertia_xz,
-        ),
-    );
-    let t308 = mul_add(
-        w_left_left_e0_x,
-        p.left_left_e0_inertia_xy,
-        mul_add(
-            w_left_left_e0_y,
-            p.left_left_e0_inertia_yy,
-            w_left_left_e0_z * p.left_left_e0_inertia_yz,
-        ),
-    );
-    let t309 = mul_add(
-        w_left_left_e0_x,
+        w_left_left_e0_z,
         p.left_left_e0_inertia_xz,
         mul_add(
             w_left_left_e0_y,
+            p.left_left_e0_inertia_xy,
+            w_left_left_e0_x * p.left_left_e0_inertia_xx,
+        ),
+    );
+    let t308 = mul_add(
+        w_left_left_e0_z,
+        p.left_left_e0_inertia_yz,
+        mul_add(
+            w_left_left_e0_y,
+            p.left_left_e0_inertia_yy,
+            w_left_left_e0_x * p.left_left_e0_inertia_xy,
+        ),
+    );
+    let t309 = mul_add(
+        w_left_left_e0_z,
+        p.left_left_e0_inertia_zz,
+        mul_add(
+            w_left_left_e0_y,
             p.left_left_e0_inertia_yz,
-            w_left_left_e0_z * p.left_left_e0_inertia_zz,
+            w_left_left_e0_x * p.left_left_e0_inertia_xz,
         ),
     );
     let t310 = p.left_left_e1_mass * (mul_add(w_left_left_e1_z, -t113, w_left_left_e1_y * t114)
@@ -4967,30 +4967,30 @@ pub fn velocity_terms(
     let t312 = p.left_left_e1_mass * (mul_add(w_left_left_e1_y, -t112, w_left_left_e1_x * t113)
             + (t200 + mul_add(p.left_left_e1_com_x, -t197, p.left_left_e1_com_y * t196)));
     let t313 = mul_add(
-        w_left_left_e1_x,
-        p.left_left_e1_inertia_xx,
-        mul_add(
-            w_left_left_e1_y,
-            p.left_left_e1_inertia_xy,
-            w_left_left_e1_z * p.left_left_e1_inertia_xz,
-        ),
-    );
-    let t314 = mul_add(
-        w_left_left_e1_x,
-        p.left_left_e1_inertia_xy,
-        mul_add(
-            w_left_left_e1_y,
-            p.left_left_e1_inertia_yy,
-            w_left_left_e1_z * p.left_left_e1_inertia_yz,
-        ),
-    );
-    let t315 = mul_add(
-        w_left_left_e1_x,
+        w_left_left_e1_z,
         p.left_left_e1_inertia_xz,
         mul_add(
             w_left_left_e1_y,
+            p.left_left_e1_inertia_xy,
+            w_left_left_e1_x * p.left_left_e1_inertia_xx,
+        ),
+    );
+    let t314 = mul_add(
+        w_left_left_e1_z,
+        p.left_left_e1_inertia_yz,
+        mul_add(
+            w_left_left_e1_y,
+            p.left_left_e1_inertia_yy,
+            w_left_left_e1_x * p.left_left_e1_inertia_xy,
+        ),
+    );
+    let t315 = mul_add(
+        w_left_left_e1_z,
+        p.left_left_e1_inertia_zz,
+        mul_add(
+            w_left_left_e1_y,
             p.left_left_e1_inertia_yz,
-            w_left_left_e1_z * p.left_left_e1_inertia_zz,
+            w_left_left_e1_x * p.left_left_e1_inertia_xz,
         ),
     );
     let t316 = p.left_left_w0_mass * (mul_add(w_left_left_w0_z, -t116, w_left_left_w0_y * t117)
@@ -5000,30 +5000,30 @@ pub fn velocity_terms(
     let t318 = p.left_left_w0_mass * (mul_add(w_left_left_w0_y, -t115, w_left_left_w0_x * t116)
             + (t209 + mul_add(p.left_left_w0_com_x, -t206, p.left_left_w0_com_y * t205)));
     let t319 = mul_add(
-        w_left_left_w0_x,
-        p.left_left_w0_inertia_xx,
-        mul_add(
-            w_left_left_w0_y,
-            p.left_left_w0_inertia_xy,
-            w_left_left_w0_z * p.left_left_w0_inertia_xz,
-        ),
-    );
-    let t320 = mul_add(
-        w_left_left_w0_x,
-        p.left_left_w0_inertia_xy,
-        mul_add(
-            w_left_left_w0_y,
-            p.left_left_w0_inertia_yy,
-            w_left_left_w0_z * p.left_left_w0_inertia_yz,
-        ),
-    );
-    let t321 = mul_add(
-        w_left_left_w0_x,
+        w_left_left_w0_z,
         p.left_left_w0_inertia_xz,
         mul_add(
             w_left_left_w0_y,
+            p.left_left_w0_inertia_xy,
+            w_left_left_w0_x * p.left_left_w0_inertia_xx,
+        ),
+    );
+    let t320 = mul_add(
+        w_left_left_w0_z,
+        p.left_left_w0_inertia_yz,
+        mul_add(
+            w_left_left_w0_y,
+            p.left_left_w0_inertia_yy,
+            w_left_left_w0_x * p.left_left_w0_inertia_xy,
+        ),
+    );
+    let t321 = mul_add(
+        w_left_left_w0_z,
+        p.left_left_w0_inertia_zz,
+        mul_add(
+            w_left_left_w0_y,
             p.left_left_w0_inertia_yz,
-            w_left_left_w0_z * p.left_left_w0_inertia_zz,
+            w_left_left_w0_x * p.left_left_w0_inertia_xz,
         ),
     );
     let t322 = p.left_left_w1_mass * (mul_add(w_left_left_w1_z, -t119, w_left_left_w1_y * t120)
@@ -5033,30 +5033,30 @@ pub fn velocity_terms(
     let t324 = p.left_left_w1_mass * (mul_add(w_left_left_w1_y, -t118, w_left_left_w1_x * t119)
             + (t218 + mul_add(p.left_left_w1_com_x, -t215, p.left_left_w1_com_y * t214)));
     let t325 = mul_add(
-        w_left_left_w1_x,
-        p.left_left_w1_inertia_xx,
-        mul_add(
-            w_left_left_w1_y,
-            p.left_left_w1_inertia_xy,
-            w_left_left_w1_z * p.left_left_w1_inertia_xz,
-        ),
-    );
-    let t326 = mul_add(
-        w_left_left_w1_x,
-        p.left_left_w1_inertia_xy,
-        mul_add(
-            w_left_left_w1_y,
-            p.left_left_w1_inertia_yy,
-            w_left_left_w1_z * p.left_left_w1_inertia_yz,
-        ),
-    );
-    let t327 = mul_add(
-        w_left_left_w1_x,
+        w_left_left_w1_z,
         p.left_left_w1_inertia_xz,
         mul_add(
             w_left_left_w1_y,
+            p.left_left_w1_inertia_xy,
+            w_left_left_w1_x * p.left_left_w1_inertia_xx,
+        ),
+    );
+    let t326 = mul_add(
+        w_left_left_w1_z,
+        p.left_left_w1_inertia_yz,
+        mul_add(
+            w_left_left_w1_y,
+            p.left_left_w1_inertia_yy,
+            w_left_left_w1_x * p.left_left_w1_inertia_xy,
+        ),
+    );
+    let t327 = mul_add(
+        w_left_left_w1_z,
+        p.left_left_w1_inertia_zz,
+        mul_add(
+            w_left_left_w1_y,
             p.left_left_w1_inertia_yz,
-            w_left_left_w1_z * p.left_left_w1_inertia_zz,
+            w_left_left_w1_x * p.left_left_w1_inertia_xz,
         ),
     );
     let t328 = p.left_left_w2_mass * (mul_add(w_left_left_w2_z, -t122, w_left_left_w2_y * t123)
@@ -5070,30 +5070,30 @@ pub fn velocity_terms(
                     + mul_add(p.left_left_w2_com_x, -t224, p.left_left_w2_com_y * t223)));
     let t331 = t330;
     let t332 = mul_add(
-        w_left_left_w2_x,
-        p.left_left_w2_inertia_xx,
-        mul_add(
-            w_left_left_w2_y,
-            p.left_left_w2_inertia_xy,
-            w_left_left_w2_z * p.left_left_w2_inertia_xz,
-        ),
-    );
-    let t333 = mul_add(
-        w_left_left_w2_x,
-        p.left_left_w2_inertia_xy,
-        mul_add(
-            w_left_left_w2_y,
-            p.left_left_w2_inertia_yy,
-            w_left_left_w2_z * p.left_left_w2_inertia_yz,
-        ),
-    );
-    let t334 = mul_add(
-        w_left_left_w2_x,
+        w_left_left_w2_z,
         p.left_left_w2_inertia_xz,
         mul_add(
             w_left_left_w2_y,
+            p.left_left_w2_inertia_xy,
+            w_left_left_w2_x * p.left_left_w2_inertia_xx,
+        ),
+    );
+    let t333 = mul_add(
+        w_left_left_w2_z,
+        p.left_left_w2_inertia_yz,
+        mul_add(
+            w_left_left_w2_y,
+            p.left_left_w2_inertia_yy,
+            w_left_left_w2_x * p.left_left_w2_inertia_xy,
+        ),
+    );
+    let t334 = mul_add(
+        w_left_left_w2_z,
+        p.left_left_w2_inertia_zz,
+        mul_add(
+            w_left_left_w2_y,
             p.left_left_w2_inertia_yz,
-            w_left_left_w2_z * p.left_left_w2_inertia_zz,
+            w_left_left_w2_x * p.left_left_w2_inertia_xz,
         ),
     );
     let t335 = mul_add(p.left_left_w2_com_z, -t329, p.left_left_w2_com_y * t330)
@@ -5123,13 +5123,13 @@ pub fn velocity_terms(
             -t125,
             w_right_right_s0_y * t126,
         )
-            + (t234 + mul_add(p.right_right_s0_com_y, -t156, p.right_right_s0_com_z * t233)));
+            + (t234 + mul_add(p.right_right_s0_com_y, -t154, p.right_right_s0_com_z * t233)));
     let t339 = p.right_right_s0_mass * (mul_add(
             w_right_right_s0_x,
             -t126,
             w_right_right_s0_z * t124,
         )
-            + (t235 + mul_add(p.right_right_s0_com_z, -t232, p.right_right_s0_com_x * t156)));
+            + (t235 + mul_add(p.right_right_s0_com_z, -t232, p.right_right_s0_com_x * t154)));
     let t340 = p.right_right_s0_mass * (mul_add(
             w_right_right_s0_y,
             -t124,
@@ -5137,30 +5137,30 @@ pub fn velocity_terms(
         )
             + (t231 + mul_add(p.right_right_s0_com_x, -t233, p.right_right_s0_com_y * t232)));
     let t341 = mul_add(
-        w_right_right_s0_x,
-        p.right_right_s0_inertia_xx,
-        mul_add(
-            w_right_right_s0_y,
-            p.right_right_s0_inertia_xy,
-            w_right_right_s0_z * p.right_right_s0_inertia_xz,
-        ),
-    );
-    let t342 = mul_add(
-        w_right_right_s0_x,
-        p.right_right_s0_inertia_xy,
-        mul_add(
-            w_right_right_s0_y,
-            p.right_right_s0_inertia_yy,
-            w_right_right_s0_z * p.right_right_s0_inertia_yz,
-        ),
-    );
-    let t343 = mul_add(
-        w_right_right_s0_x,
+        w_right_right_s0_z,
         p.right_right_s0_inertia_xz,
         mul_add(
             w_right_right_s0_y,
+            p.right_right_s0_inertia_xy,
+            w_right_right_s0_x * p.right_right_s0_inertia_xx,
+        ),
+    );
+    let t342 = mul_add(
+        w_right_right_s0_z,
+        p.right_right_s0_inertia_yz,
+        mul_add(
+            w_right_right_s0_y,
+            p.right_right_s0_inertia_yy,
+            w_right_right_s0_x * p.right_right_s0_inertia_xy,
+        ),
+    );
+    let t343 = mul_add(
+        w_right_right_s0_z,
+        p.right_right_s0_inertia_zz,
+        mul_add(
+            w_right_right_s0_y,
             p.right_right_s0_inertia_yz,
-            w_right_right_s0_z * p.right_right_s0_inertia_zz,
+            w_right_right_s0_x * p.right_right_s0_inertia_xz,
         ),
     );
     let t344 = p.right_right_s1_mass * (mul_add(
@@ -5182,30 +5182,30 @@ pub fn velocity_terms(
         )
             + (t244 + mul_add(p.right_right_s1_com_x, -t241, p.right_right_s1_com_y * t240)));
     let t347 = mul_add(
-        w_right_right_s1_x,
-        p.right_right_s1_inertia_xx,
-        mul_add(
-            w_right_right_s1_y,
-            p.right_right_s1_inertia_xy,
-            w_right_right_s1_z * p.right_right_s1_inertia_xz,
-        ),
-    );
-    let t348 = mul_add(
-        w_right_right_s1_x,
-        p.right_right_s1_inertia_xy,
-        mul_add(
-            w_right_right_s1_y,
-            p.right_right_s1_inertia_yy,
-            w_right_right_s1_z * p.right_right_s1_inertia_yz,
-        ),
-    );
-    let t349 = mul_add(
-        w_right_right_s1_x,
+        w_right_right_s1_z,
         p.right_right_s1_inertia_xz,
         mul_add(
             w_right_right_s1_y,
+            p.right_right_s1_inertia_xy,
+            w_right_right_s1_x * p.right_right_s1_inertia_xx,
+        ),
+    );
+    let t348 = mul_add(
+        w_right_right_s1_z,
+        p.right_right_s1_inertia_yz,
+        mul_add(
+            w_right_right_s1_y,
+            p.right_right_s1_inertia_yy,
+            w_right_right_s1_x * p.right_right_s1_inertia_xy,
+        ),
+    );
+    let t349 = mul_add(
+        w_right_right_s1_z,
+        p.right_right_s1_inertia_zz,
+        mul_add(
+            w_right_right_s1_y,
             p.right_right_s1_inertia_yz,
-            w_right_right_s1_z * p.right_right_s1_inertia_zz,
+            w_right_right_s1_x * p.right_right_s1_inertia_xz,
         ),
     );
     let t350 = p.right_right_e0_mass * (mul_add(
@@ -5227,30 +5227,30 @@ pub fn velocity_terms(
         )
             + (t253 + mul_add(p.right_right_e0_com_x, -t250, p.right_right_e0_com_y * t249)));
     let t353 = mul_add(
-        w_right_right_e0_x,
-        p.right_right_e0_inertia_xx,
-        mul_add(
-            w_right_right_e0_y,
-            p.right_right_e0_inertia_xy,
-            w_right_right_e0_z * p.right_right_e0_inertia_xz,
-        ),
-    );
-    let t354 = mul_add(
-        w_right_right_e0_x,
-        p.right_right_e0_inertia_xy,
-        mul_add(
-            w_right_right_e0_y,
-            p.right_right_e0_inertia_yy,
-            w_right_right_e0_z * p.right_right_e0_inertia_yz,
-        ),
-    );
-    let t355 = mul_add(
-        w_right_right_e0_x,
+        w_right_right_e0_z,
         p.right_right_e0_inertia_xz,
         mul_add(
             w_right_right_e0_y,
+            p.right_right_e0_inertia_xy,
+            w_right_right_e0_x * p.right_right_e0_inertia_xx,
+        ),
+    );
+    let t354 = mul_add(
+        w_right_right_e0_z,
+        p.right_right_e0_inertia_yz,
+        mul_add(
+            w_right_right_e0_y,
+            p.right_right_e0_inertia_yy,
+            w_right_right_e0_x * p.right_right_e0_inertia_xy,
+        ),
+    );
+    let t355 = mul_add(
+        w_right_right_e0_z,
+        p.right_right_e0_inertia_zz,
+        mul_add(
+            w_right_right_e0_y,
             p.right_right_e0_inertia_yz,
-            w_right_right_e0_z * p.right_right_e0_inertia_zz,
+            w_right_right_e0_x * p.right_right_e0_inertia_xz,
         ),
     );
     let t356 = p.right_right_e1_mass * (mul_add(
@@ -5272,30 +5272,30 @@ pub fn velocity_terms(
         )
             + (t262 + mul_add(p.right_right_e1_com_x, -t259, p.right_right_e1_com_y * t258)));
     let t359 = mul_add(
-        w_right_right_e1_x,
-        p.right_right_e1_inertia_xx,
-        mul_add(
-            w_right_right_e1_y,
-            p.right_right_e1_inertia_xy,
-            w_right_right_e1_z * p.right_right_e1_inertia_xz,
-        ),
-    );
-    let t360 = mul_add(
-        w_right_right_e1_x,
-        p.right_right_e1_inertia_xy,
-        mul_add(
-            w_right_right_e1_y,
-            p.right_right_e1_inertia_yy,
-            w_right_right_e1_z * p.right_right_e1_inertia_yz,
-        ),
-    );
-    let t361 = mul_add(
-        w_right_right_e1_x,
+        w_right_right_e1_z,
         p.right_right_e1_inertia_xz,
         mul_add(
             w_right_right_e1_y,
+            p.right_right_e1_inertia_xy,
+            w_right_right_e1_x * p.right_right_e1_inertia_xx,
+        ),
+    );
+    let t360 = mul_add(
+        w_right_right_e1_z,
+        p.right_right_e1_inertia_yz,
+        mul_add(
+            w_right_right_e1_y,
+            p.right_right_e1_inertia_yy,
+            w_right_right_e1_x * p.right_right_e1_inertia_xy,
+        ),
+    );
+    let t361 = mul_add(
+        w_right_right_e1_z,
+        p.right_right_e1_inertia_zz,
+        mul_add(
+            w_right_right_e1_y,
             p.right_right_e1_inertia_yz,
-            w_right_right_e1_z * p.right_right_e1_inertia_zz,
+            w_right_right_e1_x * p.right_right_e1_inertia_xz,
         ),
     );
     let t362 = p.right_right_w0_mass * (mul_add(
@@ -5317,30 +5317,30 @@ pub fn velocity_terms(
         )
             + (t271 + mul_add(p.right_right_w0_com_x, -t268, p.right_right_w0_com_y * t267)));
     let t365 = mul_add(
-        w_right_right_w0_x,
-        p.right_right_w0_inertia_xx,
-        mul_add(
-            w_right_right_w0_y,
-            p.right_right_w0_inertia_xy,
-            w_right_right_w0_z * p.right_right_w0_inertia_xz,
-        ),
-    );
-    let t366 = mul_add(
-        w_right_right_w0_x,
-        p.right_right_w0_inertia_xy,
-        mul_add(
-            w_right_right_w0_y,
-            p.right_right_w0_inertia_yy,
-            w_right_right_w0_z * p.right_right_w0_inertia_yz,
-        ),
-    );
-    let t367 = mul_add(
-        w_right_right_w0_x,
+        w_right_right_w0_z,
         p.right_right_w0_inertia_xz,
         mul_add(
             w_right_right_w0_y,
+            p.right_right_w0_inertia_xy,
+            w_right_right_w0_x * p.right_right_w0_inertia_xx,
+        ),
+    );
+    let t366 = mul_add(
+        w_right_right_w0_z,
+        p.right_right_w0_inertia_yz,
+        mul_add(
+            w_right_right_w0_y,
+            p.right_right_w0_inertia_yy,
+            w_right_right_w0_x * p.right_right_w0_inertia_xy,
+        ),
+    );
+    let t367 = mul_add(
+        w_right_right_w0_z,
+        p.right_right_w0_inertia_zz,
+        mul_add(
+            w_right_right_w0_y,
             p.right_right_w0_inertia_yz,
-            w_right_right_w0_z * p.right_right_w0_inertia_zz,
+            w_right_right_w0_x * p.right_right_w0_inertia_xz,
         ),
     );
     let t368 = p.right_right_w1_mass * (mul_add(
@@ -5362,30 +5362,30 @@ pub fn velocity_terms(
         )
             + (t280 + mul_add(p.right_right_w1_com_x, -t277, p.right_right_w1_com_y * t276)));
     let t371 = mul_add(
-        w_right_right_w1_x,
-        p.right_right_w1_inertia_xx,
-        mul_add(
-            w_right_right_w1_y,
-            p.right_right_w1_inertia_xy,
-            w_right_right_w1_z * p.right_right_w1_inertia_xz,
-        ),
-    );
-    let t372 = mul_add(
-        w_right_right_w1_x,
-        p.right_right_w1_inertia_xy,
-        mul_add(
-            w_right_right_w1_y,
-            p.right_right_w1_inertia_yy,
-            w_right_right_w1_z * p.right_right_w1_inertia_yz,
-        ),
-    );
-    let t373 = mul_add(
-        w_right_right_w1_x,
+        w_right_right_w1_z,
         p.right_right_w1_inertia_xz,
         mul_add(
             w_right_right_w1_y,
+            p.right_right_w1_inertia_xy,
+            w_right_right_w1_x * p.right_right_w1_inertia_xx,
+        ),
+    );
+    let t372 = mul_add(
+        w_right_right_w1_z,
+        p.right_right_w1_inertia_yz,
+        mul_add(
+            w_right_right_w1_y,
+            p.right_right_w1_inertia_yy,
+            w_right_right_w1_x * p.right_right_w1_inertia_xy,
+        ),
+    );
+    let t373 = mul_add(
+        w_right_right_w1_z,
+        p.right_right_w1_inertia_zz,
+        mul_add(
+            w_right_right_w1_y,
             p.right_right_w1_inertia_yz,
-            w_right_right_w1_z * p.right_right_w1_inertia_zz,
+            w_right_right_w1_x * p.right_right_w1_inertia_xz,
         ),
     );
     let t374 = p.right_right_w2_mass * (mul_add(
@@ -5407,30 +5407,30 @@ pub fn velocity_terms(
         )
             + (t289 + mul_add(p.right_right_w2_com_x, -t286, p.right_right_w2_com_y * t285)));
     let t377 = mul_add(
-        w_right_right_w2_x,
-        p.right_right_w2_inertia_xx,
-        mul_add(
-            w_right_right_w2_y,
-            p.right_right_w2_inertia_xy,
-            w_right_right_w2_z * p.right_right_w2_inertia_xz,
-        ),
-    );
-    let t378 = mul_add(
-        w_right_right_w2_x,
-        p.right_right_w2_inertia_xy,
-        mul_add(
-            w_right_right_w2_y,
-            p.right_right_w2_inertia_yy,
-            w_right_right_w2_z * p.right_right_w2_inertia_yz,
-        ),
-    );
-    let t379 = mul_add(
-        w_right_right_w2_x,
+        w_right_right_w2_z,
         p.right_right_w2_inertia_xz,
         mul_add(
             w_right_right_w2_y,
+            p.right_right_w2_inertia_xy,
+            w_right_right_w2_x * p.right_right_w2_inertia_xx,
+        ),
+    );
+    let t378 = mul_add(
+        w_right_right_w2_z,
+        p.right_right_w2_inertia_yz,
+        mul_add(
+            w_right_right_w2_y,
+            p.right_right_w2_inertia_yy,
+            w_right_right_w2_x * p.right_right_w2_inertia_xy,
+        ),
+    );
+    let t379 = mul_add(
+        w_right_right_w2_z,
+        p.right_right_w2_inertia_zz,
+        mul_add(
+            w_right_right_w2_y,
             p.right_right_w2_inertia_yz,
-            w_right_right_w2_z * p.right_right_w2_inertia_zz,
+            w_right_right_w2_x * p.right_right_w2_inertia_xz,
         ),
     );
     let t380 = p.right_r_gripper_l_finger_joint_mass * (mul_add(
@@ -5438,14 +5438,14 @@ pub fn velocity_terms(
             t98,
             p.right_r_gripper_l_finger_joint_com_y * t97,
         )
-            + ((-t291
-                        + (mul_add(p.right_r_gripper_l_finger_joint_origin_z, t98, t99 * t97)
-                                + (t287
-                                        + mul_add(
-                                            t99,
-                                            -t284,
-                                            p.right_r_gripper_l_finger_joint_origin_z * t286,
-                                        ))))
+            + (((mul_add(p.right_r_gripper_l_finger_joint_origin_z, t98, t99 * t97)
+                            + (t287
+                                    + mul_add(
+                                        t99,
+                                        -t284,
+                                        p.right_r_gripper_l_finger_joint_origin_z * t286,
+                                    )))
+                        - t291)
                     + mul_add(
                         p.right_r_gripper_l_finger_joint_com_y,
                         -t284,
@@ -5470,24 +5470,24 @@ pub fn velocity_terms(
             + mul_add(
                 p.right_r_gripper_l_finger_joint_com_y,
                 t285,
-                t290
-                    + (mul_add(
-                            p.right_r_gripper_l_finger_joint_origin_z,
-                            -t96,
-                            -w_right_right_w2_y * t100,
-                        )
-                            + mul_add(t99, t285, t289)),
+                (mul_add(
+                        p.right_r_gripper_l_finger_joint_origin_z,
+                        -t96,
+                        -w_right_right_w2_y * t100,
+                    )
+                        + mul_add(t99, t285, t289))
+                    + t290,
             ));
     let t383 = t381;
     let t384 = mul_add(
-        w_right_right_w2_y,
-        p.right_r_gripper_l_finger_joint_inertia_yy,
-        w_right_right_w2_z * p.right_r_gripper_l_finger_joint_inertia_yz,
+        w_right_right_w2_z,
+        p.right_r_gripper_l_finger_joint_inertia_yz,
+        w_right_right_w2_y * p.right_r_gripper_l_finger_joint_inertia_yy,
     );
     let t385 = mul_add(
-        w_right_right_w2_y,
-        p.right_r_gripper_l_finger_joint_inertia_yz,
-        w_right_right_w2_z * p.right_r_gripper_l_finger_joint_inertia_zz,
+        w_right_right_w2_z,
+        p.right_r_gripper_l_finger_joint_inertia_zz,
+        w_right_right_w2_y * p.right_r_gripper_l_finger_joint_inertia_yz,
     );
     let t386 = p.right_r_gripper_r_finger_joint_mass * (mul_add(
             p.right_r_gripper_r_finger_joint_com_z,
@@ -5542,14 +5542,14 @@ pub fn velocity_terms(
     )
         + (t383 - t389);
     let t390 = mul_add(
-        w_right_right_w2_y,
-        p.right_r_gripper_r_finger_joint_inertia_yy,
-        w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_yz,
+        w_right_right_w2_z,
+        p.right_r_gripper_r_finger_joint_inertia_yz,
+        w_right_right_w2_y * p.right_r_gripper_r_finger_joint_inertia_yy,
     );
     let t391 = mul_add(
-        w_right_right_w2_y,
-        p.right_r_gripper_r_finger_joint_inertia_yz,
-        w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_zz,
+        w_right_right_w2_z,
+        p.right_r_gripper_r_finger_joint_inertia_zz,
+        w_right_right_w2_y * p.right_r_gripper_r_finger_joint_inertia_yz,
     );
     let t392 = t380 + (t374 + t386);
     let t393 = t383 + (t375 + t389);
@@ -5915,7 +5915,7 @@ pub fn velocity_terms(
     let t456 = (mul_add(p.right_right_s0_com_z, -t339, p.right_right_s0_com_y * t340)
             + (mul_add(
                     p.right_right_s0_inertia_xz,
-                    t156,
+                    t154,
                     mul_add(p.right_right_s0_inertia_xy, t233, p.right_right_s0_inertia_xx * t232),
                 )
                     + mul_add(w_right_right_s0_z, -t342, w_right_right_s0_y * t343)))
@@ -5927,7 +5927,7 @@ pub fn velocity_terms(
     let t457 = (mul_add(p.right_right_s0_com_x, -t340, p.right_right_s0_com_z * t338)
             + (mul_add(
                     p.right_right_s0_inertia_yz,
-                    t156,
+                    t154,
                     mul_add(p.right_right_s0_inertia_yy, t233, p.right_right_s0_inertia_xy * t232),
                 )
                     + mul_add(w_right_right_s0_x, -t343, w_right_right_s0_z * t341)))
@@ -5936,7 +5936,7 @@ pub fn velocity_terms(
     let t458 = (mul_add(p.right_right_s0_com_y, -t338, p.right_right_s0_com_x * t339)
             + (mul_add(
                     p.right_right_s0_inertia_zz,
-                    t156,
+                    t154,
                     mul_add(p.right_right_s0_inertia_yz, t233, p.right_right_s0_inertia_xz * t232),
                 )
                     + mul_add(w_right_right_s0_y, -t341, w_right_right_s0_x * t342)))
@@ -6190,7 +6190,7 @@ pub fn velocity_terms(
     let t523 = (mul_add(p.left_left_s0_com_z, -t293, p.left_left_s0_com_y * t294)
             + (mul_add(
                     p.left_left_s0_inertia_xz,
-                    t156,
+                    t154,
                     mul_add(p.left_left_s0_inertia_xy, t170, p.left_left_s0_inertia_xx * t169),
                 )
                     + mul_add(w_left_left_s0_z, -t296, w_left_left_s0_y * t297)))
@@ -6202,7 +6202,7 @@ pub fn velocity_terms(
     let t524 = (mul_add(p.left_left_s0_com_x, -t294, p.left_left_s0_com_z * t292)
             + (mul_add(
                     p.left_left_s0_inertia_yz,
-                    t156,
+                    t154,
                     mul_add(p.left_left_s0_inertia_yy, t170, p.left_left_s0_inertia_xy * t169),
                 )
                     + mul_add(w_left_left_s0_x, -t297, w_left_left_s0_z * t295)))
@@ -6211,7 +6211,7 @@ pub fn velocity_terms(
     let t525 = (mul_add(p.left_left_s0_com_y, -t292, p.left_left_s0_com_x * t293)
             + (mul_add(
                     p.left_left_s0_inertia_zz,
-                    t156,
+                    t154,
                     mul_add(p.left_left_s0_inertia_yz, t170, p.left_left_s0_inertia_xz * t169),
                 )
                     + mul_add(w_left_left_s0_y, -t295, w_left_left_s0_x * t296)))
@@ -6225,10 +6225,10 @@ pub fn velocity_terms(
     let t527 = mul_add(c_left_left_s0, t521, s_left_left_s0 * t520);
     let t528 = mul_add(p.left_base_mass, t164, t526);
     let t529 = mul_add(p.left_base_mass, t165, t527);
-    let t530 = mul_add(p.left_base_mass, t159, t522);
+    let t530 = mul_add(p.left_base_mass, t157, t522);
     let t531 = mul_add(
         p.left_base_inertia_xx,
-        t161,
+        t160,
         mul_add(p.left_base_inertia_yy, -t16, p.left_base_inertia_zz * t16),
     )
         + mul_add(
@@ -6250,7 +6250,7 @@ pub fn velocity_terms(
     let t537 = t455 + t530;
     let t538 = (mul_add(
             p.platform_inertia_xx,
-            t155,
+            t153,
             mul_add(p.platform_inertia_yy, -t8, p.platform_inertia_zz * t8),
         )
             + (mul_add(0.7071080798594735, t462, 0.7071054825112363 * t461)
@@ -6287,14 +6287,14 @@ pub fn velocity_terms(
         + t539;
     let t540 = (mul_add(
             p.platform_inertia_zz,
-            t156,
+            t154,
             mul_add(p.platform_inertia_xx, -t7, p.platform_inertia_yy * t7),
         )
             + (mul_add(p.right_right_s0_origin_x, t460, t458)
                     + mul_add(p.right_mount_y, -t463, p.right_mount_x * t464)))
         + ((mul_add(
                     p.left_base_inertia_zz,
-                    t156,
+                    t154,
                     mul_add(p.left_base_inertia_xx, -t17, p.left_base_inertia_yy * t17),
                 )
                     + mul_add(p.left_left_s0_origin_x, t527, t525))
@@ -9137,12 +9137,11 @@ pub fn dynamics_terms(
         t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233, t234,
         t235, t236, t237, t238, t239, t240, t241, t242, t243, t244, t245, t246, t247, t248, t249,
         t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260, t261, t263, t265, t267,
-        t269, t271, t272, t274, t276, t277, t278, t279, t281, t283, t284, t285, t286, t290, t291,
-        t292, t293, t294, t295, t297, t327, t331, t338, t346, t352, t353, t365, t366, t368, t371,
-        t376, t379, t380, t392, t393, t401, t407, t408, t420, t421, t423, t426, t431, t434, t435,
-        t447, t448, t456, t457, t463, t464, t485, t486, t487, t488, t497, t500, t501, t510, t518,
-        t519, t524, t525, t530, t552, t558, t559, t571, t572, t574, t577, t582, t585, t586, t598,
-        t599, t607, t613, t614, t850, t858, t859, t863,
+        t269, t298, t302, t309, t317, t323, t324, t336, t337, t339, t342, t347, t350, t351, t363,
+        t364, t372, t378, t379, t391, t392, t394, t397, t402, t405, t406, t418, t419, t427, t428,
+        t434, t435, t456, t457, t458, t459, t468, t471, t472, t481, t489, t490, t495, t496, t501,
+        t523, t529, t530, t542, t543, t545, t548, t553, t556, t557, t855, t858, t859, t860, t861,
+        t862, t863,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         h[0][1] = 0.0;
@@ -10239,65 +10238,7 @@ pub fn dynamics_terms(
                                     -t8,
                                     pitch_dot * p.rear_right_point_x * t3,
                                 ))));
-        let t270 = t111;
-        let t271 = mul_add(s_left_left_w2, -t110, c_left_left_w2 * t109);
-        let t272 = mul_add(t106, -t110, t107 * t109);
-        let t273 = mul_add(t104, -t110, t105 * t109);
-        let t274 = mul_add(
-            t92,
-            t273,
-            mul_add(t93, t272, 0.000000000000000000000023976582465313225 * t271),
-        );
-        let t275 = 0.0000000000048965888601467475 * t274;
-        let t276 = mul_add(
-            0.0000000000048965888601467475,
-            mul_add(s_left_left_w1, t273, c_left_left_w1 * t272),
-            t271,
-        );
-        let t277 = mul_add(t91, t273, mul_add(t92, t272, -0.0000000000048965888601467475 * t271));
-        let t278 = mul_add(s_left_left_w0, t277, mul_add(c_left_left_w0, t276, t275));
-        let t279 = mul_add(t81, t277, mul_add(t82, t276, -t275));
-        let t280 = mul_add(t79, t277, mul_add(t80, t276, t274));
-        let t281 = mul_add(
-            t67,
-            t280,
-            mul_add(t68, t279, 0.000000000000000000000023976582465313225 * t278),
-        );
-        let t282 = 0.0000000000048965888601467475 * t281;
-        let t283 = mul_add(
-            0.0000000000048965888601467475,
-            mul_add(s_left_left_e1, t280, c_left_left_e1 * t279),
-            t278,
-        );
-        let t284 = mul_add(t66, t280, mul_add(t67, t279, -0.0000000000048965888601467475 * t278));
-        let t285 = mul_add(s_left_left_e0, t284, mul_add(c_left_left_e0, t283, t282));
-        let t286 = mul_add(t56, t284, mul_add(t57, t283, -t282));
-        let t287 = c_left_left_s1 * t286;
-        let t288 = mul_add(t54, t284, mul_add(t55, t283, t281));
-        let t289 = s_left_left_s1 * t288;
-        let t290 = mul_add(0.0000000000048965888601467475, t285, -t287) - t289;
-        let t291 = mul_add(0.0000000000048965888601467475, t287 + t289, t285);
-        let t292 = mul_add(s_left_left_s1, -t286, c_left_left_s1 * t288);
-        let t293 = mul_add(s_left_left_s0, t292, c_left_left_s0 * t291);
-        let t294 = mul_add(s_left_left_s0, -t291, c_left_left_s0 * t292);
-        let t295 = mul_add(0.7071054825112363, t294, -0.7071080798594735 * t293);
-        let t296 = mul_add(c_pitch, t295, s_pitch * t290);
-        let t297 = mul_add(0.7071080798594735, t294, 0.7071054825112363 * t293);
-        let t298 = mul_add(s_pitch, -t295, c_pitch * t290);
-        let h_2_12 = mul_add(s_roll, t297, c_roll * t298);
-        h[2][12] = h_2_12;
-        h[12][2] = h_2_12;
-        let t299 = mul_add(s_roll, -t298, c_roll * t297);
-        let h_0_12 = mul_add(s_yaw, -t299, c_yaw * t296);
-        h[0][12] = h_0_12;
-        h[12][0] = h_0_12;
-        let h_1_12 = mul_add(s_yaw, t296, c_yaw * t299);
-        h[1][12] = h_1_12;
-        h[12][1] = h_1_12;
-        let t300 = mul_add(p.left_left_w2_com_z, -t110, p.left_left_w2_inertia_yz);
-        let t301 = mul_add(p.left_left_w2_com_z, -t109, p.left_left_w2_inertia_xz);
-        let t302 = mul_add(p.right_right_w2_com_z, -t199, p.right_right_w2_inertia_xz);
-        let t303 = p.left_left_s0_mass * mul_add(
+        let t270 = p.left_left_s0_mass * mul_add(
             p.left_left_s0_com_z,
             p.left_left_s0_com_z,
             mul_add(
@@ -10306,7 +10247,7 @@ pub fn dynamics_terms(
                 p.left_left_s0_com_x * p.left_left_s0_com_x,
             ),
         );
-        let t304 = p.left_left_s1_mass * mul_add(
+        let t271 = p.left_left_s1_mass * mul_add(
             p.left_left_s1_com_z,
             p.left_left_s1_com_z,
             mul_add(
@@ -10315,7 +10256,7 @@ pub fn dynamics_terms(
                 p.left_left_s1_com_x * p.left_left_s1_com_x,
             ),
         );
-        let t305 = p.left_left_e0_mass * mul_add(
+        let t272 = p.left_left_e0_mass * mul_add(
             p.left_left_e0_com_z,
             p.left_left_e0_com_z,
             mul_add(
@@ -10324,7 +10265,7 @@ pub fn dynamics_terms(
                 p.left_left_e0_com_x * p.left_left_e0_com_x,
             ),
         );
-        let t306 = p.left_left_e1_mass * mul_add(
+        let t273 = p.left_left_e1_mass * mul_add(
             p.left_left_e1_com_z,
             p.left_left_e1_com_z,
             mul_add(
@@ -10333,7 +10274,7 @@ pub fn dynamics_terms(
                 p.left_left_e1_com_x * p.left_left_e1_com_x,
             ),
         );
-        let t307 = p.left_left_w0_mass * mul_add(
+        let t274 = p.left_left_w0_mass * mul_add(
             p.left_left_w0_com_z,
             p.left_left_w0_com_z,
             mul_add(
@@ -10342,7 +10283,7 @@ pub fn dynamics_terms(
                 p.left_left_w0_com_x * p.left_left_w0_com_x,
             ),
         );
-        let t308 = p.left_left_w1_mass * mul_add(
+        let t275 = p.left_left_w1_mass * mul_add(
             p.left_left_w1_com_z,
             p.left_left_w1_com_z,
             mul_add(
@@ -10351,7 +10292,8 @@ pub fn dynamics_terms(
                 p.left_left_w1_com_x * p.left_left_w1_com_x,
             ),
         );
-        let t309 = p.left_left_w2_mass * mul_add(
+        let t276 = t111;
+        let t277 = p.left_left_w2_mass * mul_add(
             p.left_left_w2_com_z,
             p.left_left_w2_com_z,
             mul_add(
@@ -10360,12 +10302,14 @@ pub fn dynamics_terms(
                 p.left_left_w2_com_x * p.left_left_w2_com_x,
             ),
         );
-        let t310 = mul_add(p.left_left_w2_com_x, -t109, p.left_left_w2_inertia_xx) + t309;
-        let t311 = mul_add(p.left_left_w2_com_y, -t109, p.left_left_w2_inertia_xy);
-        let t312 = mul_add(p.left_left_w2_com_y, -t110, p.left_left_w2_inertia_yy) + t309;
-        let t313 = mul_add(p.left_left_w2_com_z, -t111, p.left_left_w2_inertia_zz + t309);
-        h[12][12] = t313;
-        let t314 = p.right_right_s0_mass * mul_add(
+        let t278 = mul_add(p.left_left_w2_com_x, -t109, p.left_left_w2_inertia_xx) + t277;
+        let t279 = mul_add(p.left_left_w2_com_y, -t109, p.left_left_w2_inertia_xy);
+        let t280 = mul_add(p.left_left_w2_com_z, -t109, p.left_left_w2_inertia_xz);
+        let t281 = mul_add(p.left_left_w2_com_y, -t110, p.left_left_w2_inertia_yy + t277);
+        let t282 = mul_add(p.left_left_w2_com_z, -t110, p.left_left_w2_inertia_yz);
+        let t283 = mul_add(p.left_left_w2_com_z, -t111, p.left_left_w2_inertia_zz + t277);
+        h[12][12] = t283;
+        let t284 = p.right_right_s0_mass * mul_add(
             p.right_right_s0_com_z,
             p.right_right_s0_com_z,
             mul_add(
@@ -10374,7 +10318,7 @@ pub fn dynamics_terms(
                 p.right_right_s0_com_x * p.right_right_s0_com_x,
             ),
         );
-        let t315 = p.right_right_s1_mass * mul_add(
+        let t285 = p.right_right_s1_mass * mul_add(
             p.right_right_s1_com_z,
             p.right_right_s1_com_z,
             mul_add(
@@ -10383,7 +10327,7 @@ pub fn dynamics_terms(
                 p.right_right_s1_com_x * p.right_right_s1_com_x,
             ),
         );
-        let t316 = p.right_right_e0_mass * mul_add(
+        let t286 = p.right_right_e0_mass * mul_add(
             p.right_right_e0_com_z,
             p.right_right_e0_com_z,
             mul_add(
@@ -10392,7 +10336,7 @@ pub fn dynamics_terms(
                 p.right_right_e0_com_x * p.right_right_e0_com_x,
             ),
         );
-        let t317 = p.right_right_e1_mass * mul_add(
+        let t287 = p.right_right_e1_mass * mul_add(
             p.right_right_e1_com_z,
             p.right_right_e1_com_z,
             mul_add(
@@ -10401,7 +10345,7 @@ pub fn dynamics_terms(
                 p.right_right_e1_com_x * p.right_right_e1_com_x,
             ),
         );
-        let t318 = p.right_right_w0_mass * mul_add(
+        let t288 = p.right_right_w0_mass * mul_add(
             p.right_right_w0_com_z,
             p.right_right_w0_com_z,
             mul_add(
@@ -10410,7 +10354,7 @@ pub fn dynamics_terms(
                 p.right_right_w0_com_x * p.right_right_w0_com_x,
             ),
         );
-        let t319 = p.right_right_w1_mass * mul_add(
+        let t289 = p.right_right_w1_mass * mul_add(
             p.right_right_w1_com_z,
             p.right_right_w1_com_z,
             mul_add(
@@ -10419,7 +10363,7 @@ pub fn dynamics_terms(
                 p.right_right_w1_com_x * p.right_right_w1_com_x,
             ),
         );
-        let t320 = p.right_right_w2_mass * mul_add(
+        let t290 = p.right_right_w2_mass * mul_add(
             p.right_right_w2_com_z,
             p.right_right_w2_com_z,
             mul_add(
@@ -10428,74 +10372,75 @@ pub fn dynamics_terms(
                 p.right_right_w2_com_x * p.right_right_w2_com_x,
             ),
         );
-        let t321 = mul_add(p.right_right_w2_com_y, -t199, p.right_right_w2_inertia_xy);
-        let t322 = p.right_r_gripper_l_finger_joint_mass * mul_add(
+        let t291 = mul_add(p.right_right_w2_com_y, -t199, p.right_right_w2_inertia_xy);
+        let t292 = mul_add(p.right_right_w2_com_z, -t199, p.right_right_w2_inertia_xz);
+        let t293 = p.right_r_gripper_l_finger_joint_mass * mul_add(
             p.right_r_gripper_l_finger_joint_com_z,
             p.right_r_gripper_l_finger_joint_com_z,
             p.right_r_gripper_l_finger_joint_com_y * p.right_r_gripper_l_finger_joint_com_y,
         );
-        let t323 = p.right_r_gripper_r_finger_joint_mass * mul_add(
+        let t294 = p.right_r_gripper_r_finger_joint_mass * mul_add(
             p.right_r_gripper_r_finger_joint_com_z,
             p.right_r_gripper_r_finger_joint_com_z,
             p.right_r_gripper_r_finger_joint_com_y * p.right_r_gripper_r_finger_joint_com_y,
         );
-        let t324 = p.right_r_gripper_r_finger_joint_com_y * t213;
-        let t325 = p.right_r_gripper_r_finger_joint_com_z * t212;
-        let t326 = mul_add(
+        let t295 = p.right_r_gripper_r_finger_joint_com_y * t213;
+        let t296 = p.right_r_gripper_r_finger_joint_com_z * t212;
+        let t297 = mul_add(
             2.0,
-            t324 + t325,
+            t295 + t296,
             p.right_r_gripper_r_finger_joint_mass * mul_add(
                 p.right_r_gripper_r_finger_joint_origin_z,
                 p.right_r_gripper_r_finger_joint_origin_z,
                 t210 * t210,
             ),
         );
-        let t327 = t217 + t212;
-        let t328 = p.right_r_gripper_l_finger_joint_com_y * t205;
-        let t329 = p.right_r_gripper_l_finger_joint_com_z * t204;
-        let t330 = mul_add(
+        let t298 = t217 + t212;
+        let t299 = p.right_r_gripper_l_finger_joint_com_y * t205;
+        let t300 = p.right_r_gripper_l_finger_joint_com_z * t204;
+        let t301 = mul_add(
             2.0,
-            t328 + t329,
+            t299 + t300,
             p.right_r_gripper_l_finger_joint_mass * mul_add(
                 p.right_r_gripper_l_finger_joint_origin_z,
                 p.right_r_gripper_l_finger_joint_origin_z,
                 t202 * t202,
             ),
         );
-        let t331 = t209 + t204;
-        let t332 = ((mul_add(p.right_right_w2_com_x, -t199, p.right_right_w2_inertia_xx) + t320)
-                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t323) + t326))
-            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t322) + t330);
-        let t333 = ((mul_add(p.right_right_w2_com_y, -t200, p.right_right_w2_inertia_yy) + t320)
+        let t302 = t209 + t204;
+        let t303 = ((mul_add(p.right_right_w2_com_x, -t199, p.right_right_w2_inertia_xx) + t290)
+                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t294) + t297))
+            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t293) + t301);
+        let t304 = (mul_add(p.right_right_w2_com_y, -t200, p.right_right_w2_inertia_yy + t290)
                 + (mul_add(
                         2.0,
-                        -t324,
+                        -t295,
                         mul_add(
                             t210,
                             -t213,
                             mul_add(
                                 p.right_r_gripper_r_finger_joint_com_y,
                                 -t216,
-                                p.right_r_gripper_r_finger_joint_inertia_yy + t323,
+                                p.right_r_gripper_r_finger_joint_inertia_yy + t294,
                             ),
                         ),
                     )
-                        + t326))
+                        + t297))
             + (mul_add(
                     2.0,
-                    -t328,
+                    -t299,
                     mul_add(
                         t202,
                         -t205,
                         mul_add(
                             p.right_r_gripper_l_finger_joint_com_y,
                             -t208,
-                            p.right_r_gripper_l_finger_joint_inertia_yy + t322,
+                            p.right_r_gripper_l_finger_joint_inertia_yy + t293,
                         ),
                     ),
                 )
-                    + t330);
-        let t334 = (mul_add(p.right_right_w2_com_z, -t200, p.right_right_w2_inertia_yz)
+                    + t301);
+        let t305 = (mul_add(p.right_right_w2_com_z, -t200, p.right_right_w2_inertia_yz)
                 + mul_add(
                     p.right_r_gripper_r_finger_joint_com_y,
                     -t212,
@@ -10530,1424 +10475,1424 @@ pub fn dynamics_terms(
                     ),
                 ),
             );
-        let t335 = (mul_add(p.right_right_w2_com_z, -t201, p.right_right_w2_inertia_zz + t320)
+        let t306 = (mul_add(p.right_right_w2_com_z, -t201, p.right_right_w2_inertia_zz + t290)
                 + (mul_add(
                         2.0,
-                        -t325,
+                        -t296,
                         mul_add(
                             p.right_r_gripper_r_finger_joint_origin_z,
                             -t212,
                             mul_add(
                                 p.right_r_gripper_r_finger_joint_com_z,
                                 -t217,
-                                p.right_r_gripper_r_finger_joint_inertia_zz + t323,
+                                p.right_r_gripper_r_finger_joint_inertia_zz + t294,
                             ),
                         ),
                     )
-                        + t326))
+                        + t297))
             + (mul_add(
                     2.0,
-                    -t329,
+                    -t300,
                     mul_add(
                         p.right_r_gripper_l_finger_joint_origin_z,
                         -t204,
                         mul_add(
                             p.right_r_gripper_l_finger_joint_com_z,
                             -t209,
-                            p.right_r_gripper_l_finger_joint_inertia_zz + t322,
+                            p.right_r_gripper_l_finger_joint_inertia_zz + t293,
                         ),
                     ),
                 )
-                    + t330);
-        h[19][19] = t335;
-        let t336 = p.right_r_gripper_l_finger_joint_mass
+                    + t301);
+        h[19][19] = t306;
+        let t307 = p.right_r_gripper_l_finger_joint_mass
             + (p.right_right_w2_mass + p.right_r_gripper_r_finger_joint_mass);
-        let t337 = p.right_right_w2_origin_x * t336;
-        let t338 = (t200 + (t216 + t213)) + (t208 + t205);
+        let t308 = p.right_right_w2_origin_x * t307;
+        let t309 = (t200 + (t216 + t213)) + (t208 + t205);
         g[19] = -mul_add(
             mul_add(t183, s_right_right_w2, mul_add(t182, t193, t181 * t191)),
-            -t338,
+            -t309,
             t198 * t199,
         );
-        let t339 = (t201 + t327) + t331;
-        let t340 = mul_add(t192, t338, mul_add(t191, t199, t339));
-        let t341 = 0.0000000000048965888601467475 * t339;
-        let t342 = mul_add(t194, t338, mul_add(t193, t199, -t341));
-        let t343 = mul_add(c_right_right_w2, t338, mul_add(s_right_right_w2, t199, t341));
-        let t344 = mul_add(t192, t321, mul_add(t191, t332, t302));
-        let t345 = mul_add(t192, t333, mul_add(t191, t321, t334));
-        let t346 = mul_add(t192, t334, mul_add(t191, t302, t335));
-        let t347 = 0.0000000000048965888601467475 * t302;
-        let t348 = mul_add(t194, t321, mul_add(t193, t332, -t347));
-        let t349 = 0.0000000000048965888601467475 * t334;
-        let t350 = mul_add(t194, t333, mul_add(t193, t321, -t349));
-        let t351 = 0.0000000000048965888601467475 * t335;
-        let t352 = mul_add(t194, t334, mul_add(t193, t302, -t351));
-        let t353 = mul_add(c_right_right_w2, t334, mul_add(s_right_right_w2, t302, t351));
-        let t354 = 0.0000000000048965888601467475 * t346;
-        let t355 = 0.0000000000048965888601467475 * t352;
-        let t356 = mul_add(2.0 * p.right_right_w2_origin_x, t340, p.right_right_w2_origin_x * t337);
-        let t357 = (mul_add(p.right_right_w1_com_x, -t184, p.right_right_w1_inertia_xx) + t319)
-            + mul_add(t192, t345, mul_add(t191, t344, t346));
-        let t358 = mul_add(p.right_right_w1_com_y, -t184, p.right_right_w1_inertia_xy)
+        let t310 = (t201 + t298) + t302;
+        let t311 = mul_add(t192, t309, mul_add(t191, t199, t310));
+        let t312 = 0.0000000000048965888601467475 * t310;
+        let t313 = mul_add(t194, t309, mul_add(t193, t199, -t312));
+        let t314 = mul_add(c_right_right_w2, t309, mul_add(s_right_right_w2, t199, t312));
+        let t315 = mul_add(t192, t291, mul_add(t191, t303, t292));
+        let t316 = mul_add(t192, t304, mul_add(t191, t291, t305));
+        let t317 = mul_add(t192, t305, mul_add(t191, t292, t306));
+        let t318 = 0.0000000000048965888601467475 * t292;
+        let t319 = mul_add(t194, t291, mul_add(t193, t303, -t318));
+        let t320 = 0.0000000000048965888601467475 * t305;
+        let t321 = mul_add(t194, t304, mul_add(t193, t291, -t320));
+        let t322 = 0.0000000000048965888601467475 * t306;
+        let t323 = mul_add(t194, t305, mul_add(t193, t292, -t322));
+        let t324 = mul_add(c_right_right_w2, t305, mul_add(s_right_right_w2, t292, t322));
+        let t325 = 0.0000000000048965888601467475 * t317;
+        let t326 = 0.0000000000048965888601467475 * t323;
+        let t327 = mul_add(2.0 * p.right_right_w2_origin_x, t311, p.right_right_w2_origin_x * t308);
+        let t328 = (mul_add(p.right_right_w1_com_x, -t184, p.right_right_w1_inertia_xx) + t289)
+            + mul_add(t192, t316, mul_add(t191, t315, t317));
+        let t329 = mul_add(p.right_right_w1_com_y, -t184, p.right_right_w1_inertia_xy)
             + mul_add(
                 p.right_right_w2_origin_x,
-                -t342,
-                mul_add(t194, t345, mul_add(t193, t344, -t354)),
+                -t313,
+                mul_add(t194, t316, mul_add(t193, t315, -t325)),
             );
-        let t359 = mul_add(p.right_right_w1_com_z, -t184, p.right_right_w1_inertia_xz)
+        let t330 = mul_add(p.right_right_w1_com_z, -t184, p.right_right_w1_inertia_xz)
             + mul_add(
                 p.right_right_w2_origin_x,
-                -t343,
-                mul_add(c_right_right_w2, t345, mul_add(s_right_right_w2, t344, t354)),
+                -t314,
+                mul_add(c_right_right_w2, t316, mul_add(s_right_right_w2, t315, t325)),
             );
-        let t360 = (mul_add(p.right_right_w1_com_y, -t185, p.right_right_w1_inertia_yy) + t319)
-            + (mul_add(t194, t350, mul_add(t193, t348, -t355)) + t356);
-        let t361 = mul_add(p.right_right_w1_com_z, -t185, p.right_right_w1_inertia_yz)
-            + mul_add(c_right_right_w2, t350, mul_add(s_right_right_w2, t348, t355));
-        let t362 = mul_add(p.right_right_w1_com_z, -t186, p.right_right_w1_inertia_zz + t319)
+        let t331 = mul_add(p.right_right_w1_com_y, -t185, p.right_right_w1_inertia_yy + t289)
+            + (mul_add(t194, t321, mul_add(t193, t319, -t326)) + t327);
+        let t332 = mul_add(p.right_right_w1_com_z, -t185, p.right_right_w1_inertia_yz)
+            + mul_add(c_right_right_w2, t321, mul_add(s_right_right_w2, t319, t326));
+        let t333 = mul_add(p.right_right_w1_com_z, -t186, p.right_right_w1_inertia_zz + t289)
             + (mul_add(
                     c_right_right_w2,
-                    mul_add(c_right_right_w2, t333, mul_add(s_right_right_w2, t321, t349)),
+                    mul_add(c_right_right_w2, t304, mul_add(s_right_right_w2, t291, t320)),
                     mul_add(
                         s_right_right_w2,
-                        mul_add(c_right_right_w2, t321, mul_add(s_right_right_w2, t332, t347)),
-                        0.0000000000048965888601467475 * t353,
+                        mul_add(c_right_right_w2, t291, mul_add(s_right_right_w2, t303, t318)),
+                        0.0000000000048965888601467475 * t324,
                     ),
                 )
-                    + t356);
-        h[18][18] = t362;
-        let t363 = p.right_right_w1_mass + t336;
-        let t364 = p.right_right_w1_origin_x * t363;
-        let t365 = t184 + (t340 + t337);
-        let t366 = t185 + t342;
-        g[18] = -mul_add(t181, -t366, t182 * t365);
-        let t367 = t186 + t343;
-        let t368 = t178 * t366;
-        let t369 = mul_add(t177, t365, mul_add(-0.0000000000048965888601467475, t367, t368));
-        let t370 = mul_add(
+                    + t327);
+        h[18][18] = t333;
+        let t334 = p.right_right_w1_mass + t307;
+        let t335 = p.right_right_w1_origin_x * t334;
+        let t336 = t184 + (t311 + t308);
+        let t337 = t185 + t313;
+        g[18] = -mul_add(t181, -t337, t182 * t336);
+        let t338 = t186 + t314;
+        let t339 = t178 * t337;
+        let t340 = mul_add(t177, t336, mul_add(-0.0000000000048965888601467475, t338, t339));
+        let t341 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t366, s_right_right_w1 * t365),
-            t367,
+            mul_add(c_right_right_w1, t337, s_right_right_w1 * t336),
+            t338,
         );
-        let t371 = t178 * t365;
-        let t372 = mul_add(
+        let t342 = t178 * t336;
+        let t343 = mul_add(
             t179,
-            t366,
-            mul_add(0.000000000000000000000023976582465313225, t367, t371),
+            t337,
+            mul_add(0.000000000000000000000023976582465313225, t338, t342),
         );
-        let t373 = t178 * t358;
-        let t374 = mul_add(t177, t357, mul_add(-0.0000000000048965888601467475, t359, t373));
-        let t375 = mul_add(t178, t360, mul_add(t177, t358, -0.0000000000048965888601467475 * t361));
-        let t376 = mul_add(t178, t361, mul_add(t177, t359, -0.0000000000048965888601467475 * t362));
-        let t377 = mul_add(
+        let t344 = t178 * t329;
+        let t345 = mul_add(t177, t328, mul_add(-0.0000000000048965888601467475, t330, t344));
+        let t346 = mul_add(t178, t331, mul_add(t177, t329, -0.0000000000048965888601467475 * t332));
+        let t347 = mul_add(t178, t332, mul_add(t177, t330, -0.0000000000048965888601467475 * t333));
+        let t348 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t358, s_right_right_w1 * t357),
-            t359,
+            mul_add(c_right_right_w1, t329, s_right_right_w1 * t328),
+            t330,
         );
-        let t378 = mul_add(
+        let t349 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t360, s_right_right_w1 * t358),
-            t361,
+            mul_add(c_right_right_w1, t331, s_right_right_w1 * t329),
+            t332,
         );
-        let t379 = mul_add(
+        let t350 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t361, s_right_right_w1 * t359),
-            t362,
+            mul_add(c_right_right_w1, t332, s_right_right_w1 * t330),
+            t333,
         );
-        let t380 = mul_add(
+        let t351 = mul_add(
             t179,
-            t361,
-            mul_add(t178, t359, 0.000000000000000000000023976582465313225 * t362),
+            t332,
+            mul_add(t178, t330, 0.000000000000000000000023976582465313225 * t333),
         );
-        let t381 = p.right_right_w1_origin_x * t369;
-        let t382 = p.right_right_w1_origin_z * t372;
-        let t383 = mul_add(
+        let t352 = p.right_right_w1_origin_x * t340;
+        let t353 = p.right_right_w1_origin_z * t343;
+        let t354 = mul_add(
             2.0,
-            t381 + t382,
-            t363 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t176),
+            t352 + t353,
+            t334 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t176),
         );
-        let t384 = (mul_add(p.right_right_w0_com_x, -t173, p.right_right_w0_inertia_xx) + t318)
+        let t355 = (mul_add(p.right_right_w0_com_x, -t173, p.right_right_w0_inertia_xx) + t288)
             + (mul_add(
                     2.0,
-                    -t381,
+                    -t352,
                     mul_add(
                         p.right_right_w1_origin_x,
-                        -t364,
+                        -t335,
                         mul_add(
                             t178,
-                            t375,
-                            mul_add(t177, t374, -0.0000000000048965888601467475 * t376),
+                            t346,
+                            mul_add(t177, t345, -0.0000000000048965888601467475 * t347),
                         ),
                     ),
                 )
-                    + t383);
-        let t385 = mul_add(p.right_right_w0_com_y, -t173, p.right_right_w0_inertia_xy)
+                    + t354);
+        let t356 = mul_add(p.right_right_w0_com_y, -t173, p.right_right_w0_inertia_xy)
             + mul_add(
                 p.right_right_w1_origin_x,
-                -t370,
+                -t341,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_w1, t375, s_right_right_w1 * t374),
-                    t376,
+                    mul_add(c_right_right_w1, t346, s_right_right_w1 * t345),
+                    t347,
                 ),
             );
-        let t386 = mul_add(p.right_right_w0_com_z, -t173, p.right_right_w0_inertia_xz)
+        let t357 = mul_add(p.right_right_w0_com_z, -t173, p.right_right_w0_inertia_xz)
             + mul_add(
                 p.right_right_w1_origin_z,
-                -t369,
+                -t340,
                 mul_add(
                     p.right_right_w1_origin_x,
-                    -t372,
+                    -t343,
                     mul_add(
                         p.right_right_w1_origin_z,
-                        -t364,
+                        -t335,
                         mul_add(
                             t179,
-                            t375,
-                            mul_add(t178, t374, 0.000000000000000000000023976582465313225 * t376),
+                            t346,
+                            mul_add(t178, t345, 0.000000000000000000000023976582465313225 * t347),
                         ),
                     ),
                 ),
             );
-        let t387 = (mul_add(p.right_right_w0_com_y, -t174, p.right_right_w0_inertia_yy) + t318)
+        let t358 = mul_add(p.right_right_w0_com_y, -t174, p.right_right_w0_inertia_yy + t288)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_w1, t378, s_right_right_w1 * t377),
-                    t379,
+                    mul_add(c_right_right_w1, t349, s_right_right_w1 * t348),
+                    t350,
                 )
-                    + t383);
-        let t388 = mul_add(p.right_right_w0_com_z, -t174, p.right_right_w0_inertia_yz)
+                    + t354);
+        let t359 = mul_add(p.right_right_w0_com_z, -t174, p.right_right_w0_inertia_yz)
             + mul_add(
                 p.right_right_w1_origin_z,
-                -t370,
+                -t341,
                 mul_add(
                     t179,
-                    t378,
-                    mul_add(t178, t377, 0.000000000000000000000023976582465313225 * t379),
+                    t349,
+                    mul_add(t178, t348, 0.000000000000000000000023976582465313225 * t350),
                 ),
             );
-        let t389 = mul_add(p.right_right_w0_com_z, -t175, p.right_right_w0_inertia_zz + t318)
+        let t360 = mul_add(p.right_right_w0_com_z, -t175, p.right_right_w0_inertia_zz + t288)
             + (mul_add(
                     2.0,
-                    -t382,
+                    -t353,
                     mul_add(
-                        t363,
+                        t334,
                         -t176,
                         mul_add(
                             t179,
                             mul_add(
                                 t179,
-                                t360,
-                                mul_add(0.000000000000000000000023976582465313225, t361, t373),
+                                t331,
+                                mul_add(0.000000000000000000000023976582465313225, t332, t344),
                             ),
                             mul_add(
                                 t178,
                                 mul_add(
                                     t179,
-                                    t358,
+                                    t329,
                                     mul_add(
                                         t178,
-                                        t357,
-                                        0.000000000000000000000023976582465313225 * t359,
+                                        t328,
+                                        0.000000000000000000000023976582465313225 * t330,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t380,
+                                0.000000000000000000000023976582465313225 * t351,
                             ),
                         ),
                     ),
                 )
-                    + t383);
-        h[17][17] = t389;
-        let t390 = p.right_right_w0_mass + t363;
-        let t391 = p.right_right_w0_origin_x * t390;
-        let t392 = t173 + (t369 + t364);
-        let t393 = t174 + t370;
-        g[17] = -mul_add(t170, -t393, t171 * t392);
-        let t394 = t175 + mul_add(p.right_right_w1_origin_z, t363, t372);
-        let t395 = mul_add(t166, t393, mul_add(t165, t392, t394));
-        let t396 = 0.0000000000048965888601467475 * t394;
-        let t397 = mul_add(t168, t393, mul_add(t167, t392, -t396));
-        let t398 = mul_add(c_right_right_w0, t393, mul_add(s_right_right_w0, t392, t396));
-        let t399 = mul_add(t166, t385, mul_add(t165, t384, t386));
-        let t400 = mul_add(t166, t387, mul_add(t165, t385, t388));
-        let t401 = mul_add(t166, t388, mul_add(t165, t386, t389));
-        let t402 = 0.0000000000048965888601467475 * t386;
-        let t403 = mul_add(t168, t385, mul_add(t167, t384, -t402));
-        let t404 = 0.0000000000048965888601467475 * t388;
-        let t405 = mul_add(t168, t387, mul_add(t167, t385, -t404));
-        let t406 = 0.0000000000048965888601467475 * t389;
-        let t407 = mul_add(t168, t388, mul_add(t167, t386, -t406));
-        let t408 = mul_add(c_right_right_w0, t388, mul_add(s_right_right_w0, t386, t406));
-        let t409 = 0.0000000000048965888601467475 * t401;
-        let t410 = 0.0000000000048965888601467475 * t407;
-        let t411 = mul_add(2.0 * p.right_right_w0_origin_x, t395, p.right_right_w0_origin_x * t391);
-        let t412 = (mul_add(p.right_right_e1_com_x, -t159, p.right_right_e1_inertia_xx) + t317)
-            + mul_add(t166, t400, mul_add(t165, t399, t401));
-        let t413 = mul_add(p.right_right_e1_com_y, -t159, p.right_right_e1_inertia_xy)
+                    + t354);
+        h[17][17] = t360;
+        let t361 = p.right_right_w0_mass + t334;
+        let t362 = p.right_right_w0_origin_x * t361;
+        let t363 = t173 + (t340 + t335);
+        let t364 = t174 + t341;
+        g[17] = -mul_add(t170, -t364, t171 * t363);
+        let t365 = t175 + mul_add(p.right_right_w1_origin_z, t334, t343);
+        let t366 = mul_add(t166, t364, mul_add(t165, t363, t365));
+        let t367 = 0.0000000000048965888601467475 * t365;
+        let t368 = mul_add(t168, t364, mul_add(t167, t363, -t367));
+        let t369 = mul_add(c_right_right_w0, t364, mul_add(s_right_right_w0, t363, t367));
+        let t370 = mul_add(t166, t356, mul_add(t165, t355, t357));
+        let t371 = mul_add(t166, t358, mul_add(t165, t356, t359));
+        let t372 = mul_add(t166, t359, mul_add(t165, t357, t360));
+        let t373 = 0.0000000000048965888601467475 * t357;
+        let t374 = mul_add(t168, t356, mul_add(t167, t355, -t373));
+        let t375 = 0.0000000000048965888601467475 * t359;
+        let t376 = mul_add(t168, t358, mul_add(t167, t356, -t375));
+        let t377 = 0.0000000000048965888601467475 * t360;
+        let t378 = mul_add(t168, t359, mul_add(t167, t357, -t377));
+        let t379 = mul_add(c_right_right_w0, t359, mul_add(s_right_right_w0, t357, t377));
+        let t380 = 0.0000000000048965888601467475 * t372;
+        let t381 = 0.0000000000048965888601467475 * t378;
+        let t382 = mul_add(2.0 * p.right_right_w0_origin_x, t366, p.right_right_w0_origin_x * t362);
+        let t383 = (mul_add(p.right_right_e1_com_x, -t159, p.right_right_e1_inertia_xx) + t287)
+            + mul_add(t166, t371, mul_add(t165, t370, t372));
+        let t384 = mul_add(p.right_right_e1_com_y, -t159, p.right_right_e1_inertia_xy)
             + mul_add(
                 p.right_right_w0_origin_x,
-                -t397,
-                mul_add(t168, t400, mul_add(t167, t399, -t409)),
+                -t368,
+                mul_add(t168, t371, mul_add(t167, t370, -t380)),
             );
-        let t414 = mul_add(p.right_right_e1_com_z, -t159, p.right_right_e1_inertia_xz)
+        let t385 = mul_add(p.right_right_e1_com_z, -t159, p.right_right_e1_inertia_xz)
             + mul_add(
                 p.right_right_w0_origin_x,
-                -t398,
-                mul_add(c_right_right_w0, t400, mul_add(s_right_right_w0, t399, t409)),
+                -t369,
+                mul_add(c_right_right_w0, t371, mul_add(s_right_right_w0, t370, t380)),
             );
-        let t415 = (mul_add(p.right_right_e1_com_y, -t160, p.right_right_e1_inertia_yy) + t317)
-            + (mul_add(t168, t405, mul_add(t167, t403, -t410)) + t411);
-        let t416 = mul_add(p.right_right_e1_com_z, -t160, p.right_right_e1_inertia_yz)
-            + mul_add(c_right_right_w0, t405, mul_add(s_right_right_w0, t403, t410));
-        let t417 = mul_add(p.right_right_e1_com_z, -t161, p.right_right_e1_inertia_zz + t317)
+        let t386 = mul_add(p.right_right_e1_com_y, -t160, p.right_right_e1_inertia_yy + t287)
+            + (mul_add(t168, t376, mul_add(t167, t374, -t381)) + t382);
+        let t387 = mul_add(p.right_right_e1_com_z, -t160, p.right_right_e1_inertia_yz)
+            + mul_add(c_right_right_w0, t376, mul_add(s_right_right_w0, t374, t381));
+        let t388 = mul_add(p.right_right_e1_com_z, -t161, p.right_right_e1_inertia_zz + t287)
             + (mul_add(
                     c_right_right_w0,
-                    mul_add(c_right_right_w0, t387, mul_add(s_right_right_w0, t385, t404)),
+                    mul_add(c_right_right_w0, t358, mul_add(s_right_right_w0, t356, t375)),
                     mul_add(
                         s_right_right_w0,
-                        mul_add(c_right_right_w0, t385, mul_add(s_right_right_w0, t384, t402)),
-                        0.0000000000048965888601467475 * t408,
+                        mul_add(c_right_right_w0, t356, mul_add(s_right_right_w0, t355, t373)),
+                        0.0000000000048965888601467475 * t379,
                     ),
                 )
-                    + t411);
-        h[16][16] = t417;
-        let t418 = p.right_right_e1_mass + t390;
-        let t419 = p.right_right_e1_origin_x * t418;
-        let t420 = t159 + (t395 + t391);
-        let t421 = t160 + t397;
-        g[16] = -mul_add(t156, -t421, t157 * t420);
-        let t422 = t161 + t398;
-        let t423 = t153 * t421;
-        let t424 = mul_add(t152, t420, mul_add(-0.0000000000048965888601467475, t422, t423));
-        let t425 = mul_add(
+                    + t382);
+        h[16][16] = t388;
+        let t389 = p.right_right_e1_mass + t361;
+        let t390 = p.right_right_e1_origin_x * t389;
+        let t391 = t159 + (t366 + t362);
+        let t392 = t160 + t368;
+        g[16] = -mul_add(t156, -t392, t157 * t391);
+        let t393 = t161 + t369;
+        let t394 = t153 * t392;
+        let t395 = mul_add(t152, t391, mul_add(-0.0000000000048965888601467475, t393, t394));
+        let t396 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t421, s_right_right_e1 * t420),
-            t422,
+            mul_add(c_right_right_e1, t392, s_right_right_e1 * t391),
+            t393,
         );
-        let t426 = t153 * t420;
-        let t427 = mul_add(
+        let t397 = t153 * t391;
+        let t398 = mul_add(
             t154,
-            t421,
-            mul_add(0.000000000000000000000023976582465313225, t422, t426),
+            t392,
+            mul_add(0.000000000000000000000023976582465313225, t393, t397),
         );
-        let t428 = t153 * t413;
-        let t429 = mul_add(t152, t412, mul_add(-0.0000000000048965888601467475, t414, t428));
-        let t430 = mul_add(t153, t415, mul_add(t152, t413, -0.0000000000048965888601467475 * t416));
-        let t431 = mul_add(t153, t416, mul_add(t152, t414, -0.0000000000048965888601467475 * t417));
-        let t432 = mul_add(
+        let t399 = t153 * t384;
+        let t400 = mul_add(t152, t383, mul_add(-0.0000000000048965888601467475, t385, t399));
+        let t401 = mul_add(t153, t386, mul_add(t152, t384, -0.0000000000048965888601467475 * t387));
+        let t402 = mul_add(t153, t387, mul_add(t152, t385, -0.0000000000048965888601467475 * t388));
+        let t403 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t413, s_right_right_e1 * t412),
-            t414,
+            mul_add(c_right_right_e1, t384, s_right_right_e1 * t383),
+            t385,
         );
-        let t433 = mul_add(
+        let t404 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t415, s_right_right_e1 * t413),
-            t416,
+            mul_add(c_right_right_e1, t386, s_right_right_e1 * t384),
+            t387,
         );
-        let t434 = mul_add(
+        let t405 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t416, s_right_right_e1 * t414),
-            t417,
+            mul_add(c_right_right_e1, t387, s_right_right_e1 * t385),
+            t388,
         );
-        let t435 = mul_add(
+        let t406 = mul_add(
             t154,
-            t416,
-            mul_add(t153, t414, 0.000000000000000000000023976582465313225 * t417),
+            t387,
+            mul_add(t153, t385, 0.000000000000000000000023976582465313225 * t388),
         );
-        let t436 = p.right_right_e1_origin_x * t424;
-        let t437 = p.right_right_e1_origin_z * t427;
-        let t438 = mul_add(
+        let t407 = p.right_right_e1_origin_x * t395;
+        let t408 = p.right_right_e1_origin_z * t398;
+        let t409 = mul_add(
             2.0,
-            t436 + t437,
-            t418 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t151),
+            t407 + t408,
+            t389 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t151),
         );
-        let t439 = (mul_add(p.right_right_e0_com_x, -t148, p.right_right_e0_inertia_xx) + t316)
+        let t410 = (mul_add(p.right_right_e0_com_x, -t148, p.right_right_e0_inertia_xx) + t286)
             + (mul_add(
                     2.0,
-                    -t436,
+                    -t407,
                     mul_add(
                         p.right_right_e1_origin_x,
-                        -t419,
+                        -t390,
                         mul_add(
                             t153,
-                            t430,
-                            mul_add(t152, t429, -0.0000000000048965888601467475 * t431),
+                            t401,
+                            mul_add(t152, t400, -0.0000000000048965888601467475 * t402),
                         ),
                     ),
                 )
-                    + t438);
-        let t440 = mul_add(p.right_right_e0_com_y, -t148, p.right_right_e0_inertia_xy)
+                    + t409);
+        let t411 = mul_add(p.right_right_e0_com_y, -t148, p.right_right_e0_inertia_xy)
             + mul_add(
                 p.right_right_e1_origin_x,
-                -t425,
+                -t396,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_e1, t430, s_right_right_e1 * t429),
-                    t431,
+                    mul_add(c_right_right_e1, t401, s_right_right_e1 * t400),
+                    t402,
                 ),
             );
-        let t441 = mul_add(p.right_right_e0_com_z, -t148, p.right_right_e0_inertia_xz)
+        let t412 = mul_add(p.right_right_e0_com_z, -t148, p.right_right_e0_inertia_xz)
             + mul_add(
                 p.right_right_e1_origin_z,
-                -t424,
+                -t395,
                 mul_add(
                     p.right_right_e1_origin_x,
-                    -t427,
+                    -t398,
                     mul_add(
                         p.right_right_e1_origin_z,
-                        -t419,
+                        -t390,
                         mul_add(
                             t154,
-                            t430,
-                            mul_add(t153, t429, 0.000000000000000000000023976582465313225 * t431),
+                            t401,
+                            mul_add(t153, t400, 0.000000000000000000000023976582465313225 * t402),
                         ),
                     ),
                 ),
             );
-        let t442 = (mul_add(p.right_right_e0_com_y, -t149, p.right_right_e0_inertia_yy) + t316)
+        let t413 = mul_add(p.right_right_e0_com_y, -t149, p.right_right_e0_inertia_yy + t286)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_e1, t433, s_right_right_e1 * t432),
-                    t434,
+                    mul_add(c_right_right_e1, t404, s_right_right_e1 * t403),
+                    t405,
                 )
-                    + t438);
-        let t443 = mul_add(p.right_right_e0_com_z, -t149, p.right_right_e0_inertia_yz)
+                    + t409);
+        let t414 = mul_add(p.right_right_e0_com_z, -t149, p.right_right_e0_inertia_yz)
             + mul_add(
                 p.right_right_e1_origin_z,
-                -t425,
+                -t396,
                 mul_add(
                     t154,
-                    t433,
-                    mul_add(t153, t432, 0.000000000000000000000023976582465313225 * t434),
+                    t404,
+                    mul_add(t153, t403, 0.000000000000000000000023976582465313225 * t405),
                 ),
             );
-        let t444 = mul_add(p.right_right_e0_com_z, -t150, p.right_right_e0_inertia_zz + t316)
+        let t415 = mul_add(p.right_right_e0_com_z, -t150, p.right_right_e0_inertia_zz + t286)
             + (mul_add(
                     2.0,
-                    -t437,
+                    -t408,
                     mul_add(
-                        t418,
+                        t389,
                         -t151,
                         mul_add(
                             t154,
                             mul_add(
                                 t154,
-                                t415,
-                                mul_add(0.000000000000000000000023976582465313225, t416, t428),
+                                t386,
+                                mul_add(0.000000000000000000000023976582465313225, t387, t399),
                             ),
                             mul_add(
                                 t153,
                                 mul_add(
                                     t154,
-                                    t413,
+                                    t384,
                                     mul_add(
                                         t153,
-                                        t412,
-                                        0.000000000000000000000023976582465313225 * t414,
+                                        t383,
+                                        0.000000000000000000000023976582465313225 * t385,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t435,
+                                0.000000000000000000000023976582465313225 * t406,
                             ),
                         ),
+                    ),
+                )
+                    + t409);
+        h[15][15] = t415;
+        let t416 = p.right_right_e0_mass + t389;
+        let t417 = p.right_right_e0_origin_x * t416;
+        let t418 = t148 + (t395 + t390);
+        let t419 = t149 + t396;
+        g[15] = -mul_add(t145, -t419, t146 * t418);
+        let t420 = t150 + mul_add(p.right_right_e1_origin_z, t389, t398);
+        let t421 = mul_add(t141, t419, mul_add(t140, t418, t420));
+        let t422 = 0.0000000000048965888601467475 * t420;
+        let t423 = mul_add(t143, t419, mul_add(t142, t418, -t422));
+        let t424 = mul_add(c_right_right_e0, t419, mul_add(s_right_right_e0, t418, t422));
+        let t425 = mul_add(t141, t411, mul_add(t140, t410, t412));
+        let t426 = mul_add(t141, t413, mul_add(t140, t411, t414));
+        let t427 = mul_add(t141, t414, mul_add(t140, t412, t415));
+        let t428 = s_right_right_s1 * t427;
+        let t429 = 0.0000000000048965888601467475 * t412;
+        let t430 = mul_add(t143, t411, mul_add(t142, t410, -t429));
+        let t431 = 0.0000000000048965888601467475 * t414;
+        let t432 = mul_add(t143, t413, mul_add(t142, t411, -t431));
+        let t433 = 0.0000000000048965888601467475 * t415;
+        let t434 = mul_add(t143, t414, mul_add(t142, t412, -t433));
+        let t435 = mul_add(c_right_right_e0, t414, mul_add(s_right_right_e0, t412, t433));
+        let t436 = 0.0000000000048965888601467475 * t427;
+        let t437 = 0.0000000000048965888601467475 * t434;
+        let t438 = mul_add(2.0 * p.right_right_e0_origin_x, t421, p.right_right_e0_origin_x * t417);
+        let t439 = (mul_add(p.right_right_s1_com_x, -t134, p.right_right_s1_inertia_xx) + t285)
+            + mul_add(t141, t426, mul_add(t140, t425, t427));
+        let t440 = s_right_right_s1 * t439;
+        let t441 = mul_add(p.right_right_s1_com_y, -t134, p.right_right_s1_inertia_xy)
+            + mul_add(
+                p.right_right_e0_origin_x,
+                -t423,
+                mul_add(t143, t426, mul_add(t142, t425, -t436)),
+            );
+        let t442 = mul_add(p.right_right_s1_com_z, -t134, p.right_right_s1_inertia_xz)
+            + mul_add(
+                p.right_right_e0_origin_x,
+                -t424,
+                mul_add(c_right_right_e0, t426, mul_add(s_right_right_e0, t425, t436)),
+            );
+        let t443 = s_right_right_s1 * t442;
+        let t444 = mul_add(p.right_right_s1_com_y, -t135, p.right_right_s1_inertia_yy + t285)
+            + (mul_add(t143, t432, mul_add(t142, t430, -t437)) + t438);
+        let t445 = c_right_right_s1 * t444;
+        let t446 = mul_add(p.right_right_s1_com_z, -t135, p.right_right_s1_inertia_yz)
+            + mul_add(c_right_right_e0, t432, mul_add(s_right_right_e0, t430, t437));
+        let t447 = c_right_right_s1 * t446;
+        let t448 = mul_add(p.right_right_s1_com_z, -t136, p.right_right_s1_inertia_zz + t285)
+            + (mul_add(
+                    c_right_right_e0,
+                    mul_add(c_right_right_e0, t413, mul_add(s_right_right_e0, t411, t431)),
+                    mul_add(
+                        s_right_right_e0,
+                        mul_add(c_right_right_e0, t411, mul_add(s_right_right_e0, t410, t429)),
+                        0.0000000000048965888601467475 * t435,
                     ),
                 )
                     + t438);
-        h[15][15] = t444;
-        let t445 = p.right_right_e0_mass + t418;
-        let t446 = p.right_right_e0_origin_x * t445;
-        let t447 = t148 + (t424 + t419);
-        let t448 = t149 + t425;
-        g[15] = -mul_add(t145, -t448, t146 * t447);
-        let t449 = t150 + mul_add(p.right_right_e1_origin_z, t418, t427);
-        let t450 = mul_add(t141, t448, mul_add(t140, t447, t449));
-        let t451 = 0.0000000000048965888601467475 * t449;
-        let t452 = mul_add(t143, t448, mul_add(t142, t447, -t451));
-        let t453 = mul_add(c_right_right_e0, t448, mul_add(s_right_right_e0, t447, t451));
-        let t454 = mul_add(t141, t440, mul_add(t140, t439, t441));
-        let t455 = mul_add(t141, t442, mul_add(t140, t440, t443));
-        let t456 = mul_add(t141, t443, mul_add(t140, t441, t444));
-        let t457 = s_right_right_s1 * t456;
-        let t458 = 0.0000000000048965888601467475 * t441;
-        let t459 = mul_add(t143, t440, mul_add(t142, t439, -t458));
-        let t460 = 0.0000000000048965888601467475 * t443;
-        let t461 = mul_add(t143, t442, mul_add(t142, t440, -t460));
-        let t462 = 0.0000000000048965888601467475 * t444;
-        let t463 = mul_add(t143, t443, mul_add(t142, t441, -t462));
-        let t464 = mul_add(c_right_right_e0, t443, mul_add(s_right_right_e0, t441, t462));
-        let t465 = 0.0000000000048965888601467475 * t456;
-        let t466 = 0.0000000000048965888601467475 * t463;
-        let t467 = mul_add(2.0 * p.right_right_e0_origin_x, t450, p.right_right_e0_origin_x * t446);
-        let t468 = (mul_add(p.right_right_s1_com_x, -t134, p.right_right_s1_inertia_xx) + t315)
-            + mul_add(t141, t455, mul_add(t140, t454, t456));
-        let t469 = s_right_right_s1 * t468;
-        let t470 = mul_add(p.right_right_s1_com_y, -t134, p.right_right_s1_inertia_xy)
-            + mul_add(
-                p.right_right_e0_origin_x,
-                -t452,
-                mul_add(t143, t455, mul_add(t142, t454, -t465)),
-            );
-        let t471 = mul_add(p.right_right_s1_com_z, -t134, p.right_right_s1_inertia_xz)
-            + mul_add(
-                p.right_right_e0_origin_x,
-                -t453,
-                mul_add(c_right_right_e0, t455, mul_add(s_right_right_e0, t454, t465)),
-            );
-        let t472 = s_right_right_s1 * t471;
-        let t473 = (mul_add(p.right_right_s1_com_y, -t135, p.right_right_s1_inertia_yy) + t315)
-            + (mul_add(t143, t461, mul_add(t142, t459, -t466)) + t467);
-        let t474 = c_right_right_s1 * t473;
-        let t475 = mul_add(p.right_right_s1_com_z, -t135, p.right_right_s1_inertia_yz)
-            + mul_add(c_right_right_e0, t461, mul_add(s_right_right_e0, t459, t466));
-        let t476 = c_right_right_s1 * t475;
-        let t477 = mul_add(p.right_right_s1_com_z, -t136, p.right_right_s1_inertia_zz + t315)
-            + (mul_add(
-                    c_right_right_e0,
-                    mul_add(c_right_right_e0, t442, mul_add(s_right_right_e0, t440, t460)),
-                    mul_add(
-                        s_right_right_e0,
-                        mul_add(c_right_right_e0, t440, mul_add(s_right_right_e0, t439, t458)),
-                        0.0000000000048965888601467475 * t464,
-                    ),
-                )
-                    + t467);
-        h[14][14] = t477;
-        let t478 = p.right_right_s1_mass + t445;
-        let t479 = p.right_right_s1_origin_x * t478;
-        let t480 = t134 + (t450 + t446);
-        let t481 = s_right_right_s1 * t480;
-        let t482 = t135 + t452;
-        g[14] = -mul_add(t131, -t482, t132 * t480);
-        let t483 = c_right_right_s1 * t482;
-        let t484 = t136 + t453;
-        let t485 = c_right_right_s1 * t480;
-        let t486 = s_right_right_s1 * t482;
-        let t487 = t485 - t486;
-        let t488 = t481 + t483;
-        let t489 = mul_add(0.0000000000048965888601467475, t481 + t483, t484);
-        let t490 = mul_add(0.0000000000048965888601467475, t484, -t488);
-        let t491 = s_right_right_s1 * t470;
-        let t492 = mul_add(c_right_right_s1, t468, -t491);
-        let t493 = s_right_right_s1 * t492;
-        let t494 = c_right_right_s1 * t470;
-        let t495 = mul_add(s_right_right_s1, -t473, t494);
-        let t496 = c_right_right_s1 * t495;
-        let t497 = mul_add(s_right_right_s1, -t475, c_right_right_s1 * t471);
-        let t498 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t494 + t469, t471);
-        let t499 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t491 + t474, t475);
-        let t500 = mul_add(0.0000000000048965888601467475, t472 + t476, t477);
-        let t501 = mul_add(0.0000000000048965888601467475, t477, -t472) - t476;
-        let t502 = p.right_right_s1_origin_x * t487;
-        let t503 = p.right_right_s1_origin_z * t490;
-        let t504 = mul_add(
+        h[14][14] = t448;
+        let t449 = p.right_right_s1_mass + t416;
+        let t450 = p.right_right_s1_origin_x * t449;
+        let t451 = t134 + (t421 + t417);
+        let t452 = s_right_right_s1 * t451;
+        let t453 = t135 + t423;
+        g[14] = -mul_add(t131, -t453, t132 * t451);
+        let t454 = c_right_right_s1 * t453;
+        let t455 = t136 + t424;
+        let t456 = c_right_right_s1 * t451;
+        let t457 = s_right_right_s1 * t453;
+        let t458 = t456 - t457;
+        let t459 = t452 + t454;
+        let t460 = mul_add(0.0000000000048965888601467475, t452 + t454, t455);
+        let t461 = mul_add(0.0000000000048965888601467475, t455, -t459);
+        let t462 = s_right_right_s1 * t441;
+        let t463 = mul_add(c_right_right_s1, t439, -t462);
+        let t464 = s_right_right_s1 * t463;
+        let t465 = c_right_right_s1 * t441;
+        let t466 = mul_add(s_right_right_s1, -t444, t465);
+        let t467 = c_right_right_s1 * t466;
+        let t468 = mul_add(s_right_right_s1, -t446, c_right_right_s1 * t442);
+        let t469 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t465 + t440, t442);
+        let t470 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t462 + t445, t446);
+        let t471 = mul_add(0.0000000000048965888601467475, t443 + t447, t448);
+        let t472 = mul_add(0.0000000000048965888601467475, t448, -t443) - t447;
+        let t473 = p.right_right_s1_origin_x * t458;
+        let t474 = p.right_right_s1_origin_z * t461;
+        let t475 = mul_add(
             2.0,
-            t502 + t503,
-            t478 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t129),
+            t473 + t474,
+            t449 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t129),
         );
-        let t505 = (mul_add(p.right_right_s0_com_x, -t126, p.right_right_s0_inertia_xx) + t314)
+        let t476 = (mul_add(p.right_right_s0_com_x, -t126, p.right_right_s0_inertia_xx) + t284)
             + (mul_add(
                     2.0,
-                    -t502,
+                    -t473,
                     mul_add(
                         p.right_right_s1_origin_x,
-                        -t479,
-                        mul_add(s_right_right_s1, -t495, c_right_right_s1 * t492),
+                        -t450,
+                        mul_add(s_right_right_s1, -t466, c_right_right_s1 * t463),
                     ),
                 )
-                    + t504);
-        let t506 = mul_add(p.right_right_s0_com_y, -t126, p.right_right_s0_inertia_xy)
+                    + t475);
+        let t477 = mul_add(p.right_right_s0_com_y, -t126, p.right_right_s0_inertia_xy)
             + mul_add(
                 p.right_right_s1_origin_x,
-                -t489,
-                mul_add(0.0000000000048965888601467475, t493 + t496, t497),
+                -t460,
+                mul_add(0.0000000000048965888601467475, t464 + t467, t468),
             );
-        let t507 = mul_add(p.right_right_s0_com_z, -t126, p.right_right_s0_inertia_xz)
+        let t478 = mul_add(p.right_right_s0_com_z, -t126, p.right_right_s0_inertia_xz)
             + mul_add(
                 p.right_right_s1_origin_z,
-                -t487,
+                -t458,
                 mul_add(
                     p.right_right_s1_origin_x,
-                    -t490,
+                    -t461,
                     mul_add(
                         p.right_right_s1_origin_z,
-                        -t479,
-                        mul_add(0.0000000000048965888601467475, t497, -t493) - t496,
+                        -t450,
+                        mul_add(0.0000000000048965888601467475, t468, -t464) - t467,
                     ),
                 ),
             );
-        let t508 = (mul_add(p.right_right_s0_com_y, -t127, p.right_right_s0_inertia_yy) + t314)
-            + (mul_add(0.0000000000048965888601467475, t498 + t499, t500) + t504);
-        let t509 = mul_add(p.right_right_s0_com_z, -t127, p.right_right_s0_inertia_yz)
+        let t479 = mul_add(p.right_right_s0_com_y, -t127, p.right_right_s0_inertia_yy + t284)
+            + (mul_add(0.0000000000048965888601467475, t469 + t470, t471) + t475);
+        let t480 = mul_add(p.right_right_s0_com_z, -t127, p.right_right_s0_inertia_yz)
             + mul_add(
                 p.right_right_s1_origin_z,
-                -t489,
-                mul_add(0.0000000000048965888601467475, t500, -t498) - t499,
+                -t460,
+                mul_add(0.0000000000048965888601467475, t471, -t469) - t470,
             );
-        let t510 = mul_add(p.right_right_s0_com_z, -t128, p.right_right_s0_inertia_zz + t314)
+        let t481 = mul_add(p.right_right_s0_com_z, -t128, p.right_right_s0_inertia_zz + t284)
             + (mul_add(
                     2.0,
-                    -t503,
+                    -t474,
                     mul_add(
-                        t478,
+                        t449,
                         -t129,
                         mul_add(
                             c_right_right_s1,
-                            -(mul_add(0.0000000000048965888601467475, t475, -t491) - t474),
+                            -(mul_add(0.0000000000048965888601467475, t446, -t462) - t445),
                             mul_add(
                                 s_right_right_s1,
-                                -(mul_add(0.0000000000048965888601467475, t471, -t494) - t469),
-                                0.0000000000048965888601467475 * t501,
+                                -(mul_add(0.0000000000048965888601467475, t442, -t465) - t440),
+                                0.0000000000048965888601467475 * t472,
                             ),
                         ),
                     ),
                 )
-                    + t504);
-        h[13][13] = t510;
-        let t511 = p.right_right_s0_mass + t478;
-        let t512 = p.right_mount_x * t511;
-        let t513 = p.right_mount_y * t511;
-        let t514 = p.right_right_s0_origin_x * t511;
-        let t515 = t126 + (t487 + t479);
-        let t516 = t127 + t489;
-        g[13] = -mul_add(t124, -t516, t125 * t515);
-        let t517 = t128 + mul_add(p.right_right_s1_origin_z, t478, t490);
-        let t518 = mul_add(s_right_right_s0, -t516, c_right_right_s0 * t515);
-        let t519 = mul_add(c_right_right_s0, t516, s_right_right_s0 * t515);
-        let t520 = s_right_right_s0 * t506;
-        let t521 = mul_add(c_right_right_s0, t505, -t520);
-        let t522 = c_right_right_s0 * t506;
-        let t523 = mul_add(s_right_right_s0, -t508, t522);
-        let t524 = mul_add(c_right_right_s0, t509, s_right_right_s0 * t507);
-        let t525 = p.right_right_s0_origin_x * t518;
-        let t526 = p.right_right_s0_origin_z * t517;
-        let t527 = mul_add(
+                    + t475);
+        h[13][13] = t481;
+        let t482 = p.right_right_s0_mass + t449;
+        let t483 = p.right_mount_x * t482;
+        let t484 = p.right_mount_y * t482;
+        let t485 = p.right_right_s0_origin_x * t482;
+        let t486 = t126 + (t458 + t450);
+        let t487 = t127 + t460;
+        g[13] = -mul_add(t124, -t487, t125 * t486);
+        let t488 = t128 + mul_add(p.right_right_s1_origin_z, t449, t461);
+        let t489 = mul_add(s_right_right_s0, -t487, c_right_right_s0 * t486);
+        let t490 = mul_add(c_right_right_s0, t487, s_right_right_s0 * t486);
+        let t491 = s_right_right_s0 * t477;
+        let t492 = mul_add(c_right_right_s0, t476, -t491);
+        let t493 = c_right_right_s0 * t477;
+        let t494 = mul_add(s_right_right_s0, -t479, t493);
+        let t495 = mul_add(c_right_right_s0, t480, s_right_right_s0 * t478);
+        let t496 = p.right_right_s0_origin_x * t489;
+        let t497 = p.right_right_s0_origin_z * t488;
+        let t498 = mul_add(
             2.0,
-            t525 + t526,
-            t511 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t121),
+            t496 + t497,
+            t482 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t121),
         );
-        let t528 = mul_add(
+        let t499 = mul_add(
             2.0,
-            -t525,
+            -t496,
             mul_add(
                 p.right_right_s0_origin_x,
-                -t514,
-                mul_add(s_right_right_s0, -t523, c_right_right_s0 * t521),
+                -t485,
+                mul_add(s_right_right_s0, -t494, c_right_right_s0 * t492),
             ),
         )
-            + t527;
-        let t529 = mul_add(
+            + t498;
+        let t500 = mul_add(
             p.right_right_s0_origin_x,
-            -t519,
-            mul_add(c_right_right_s0, t523, s_right_right_s0 * t521),
+            -t490,
+            mul_add(c_right_right_s0, t494, s_right_right_s0 * t492),
         );
-        let t530 = mul_add(
+        let t501 = mul_add(
             p.right_right_s0_origin_z,
-            -t518,
-            mul_add(s_right_right_s0, -t509, c_right_right_s0 * t507),
+            -t489,
+            mul_add(s_right_right_s0, -t480, c_right_right_s0 * t478),
         );
-        let t531 = mul_add(
+        let t502 = mul_add(
             p.right_right_s0_origin_x,
-            -t517,
-            mul_add(-p.right_right_s0_origin_z, t514, t530),
+            -t488,
+            mul_add(-p.right_right_s0_origin_z, t485, t501),
         );
-        let t532 = mul_add(
+        let t503 = mul_add(
             c_right_right_s0,
-            mul_add(c_right_right_s0, t508, t520),
-            s_right_right_s0 * mul_add(s_right_right_s0, t505, t522),
+            mul_add(c_right_right_s0, t479, t491),
+            s_right_right_s0 * mul_add(s_right_right_s0, t476, t493),
         )
-            + t527;
-        let t533 = mul_add(p.right_right_s0_origin_z, -t519, t524);
-        let t534 = t518 + t514;
-        let t535 = mul_add(p.right_right_s0_origin_z, t511, t517);
-        let t536 = mul_add(0.7071054825112363, t534, 0.7071080798594735 * t519);
-        let t537 = mul_add(0.7071080798594735, -t534, 0.7071054825112363 * t519);
-        let t538 = 0.7071080798594735 * t529;
-        let t539 = mul_add(0.7071054825112363, t528, t538);
-        let t540 = 0.7071054825112363 * t529;
-        let t541 = mul_add(0.7071080798594735, t532, t540);
-        let t542 = p.right_mount_x * t536;
-        let t543 = p.right_mount_y * t537;
-        let t544 = p.right_mount_z * t535;
-        let t545 = mul_add(
+            + t498;
+        let t504 = mul_add(p.right_right_s0_origin_z, -t490, t495);
+        let t505 = t489 + t485;
+        let t506 = mul_add(p.right_right_s0_origin_z, t482, t488);
+        let t507 = mul_add(0.7071054825112363, t505, 0.7071080798594735 * t490);
+        let t508 = mul_add(0.7071080798594735, -t505, 0.7071054825112363 * t490);
+        let t509 = 0.7071080798594735 * t500;
+        let t510 = mul_add(0.7071054825112363, t499, t509);
+        let t511 = 0.7071054825112363 * t500;
+        let t512 = mul_add(0.7071080798594735, t503, t511);
+        let t513 = p.right_mount_x * t507;
+        let t514 = p.right_mount_y * t508;
+        let t515 = p.right_mount_z * t506;
+        let t516 = mul_add(
             2.0,
-            t542 + t543 + t544,
-            t511 * mul_add(
+            t513 + t514 + t515,
+            t482 * mul_add(
                 p.right_mount_y,
                 p.right_mount_y,
                 mul_add(p.right_mount_x, p.right_mount_x, t112),
             ),
         );
-        let t546 = mul_add(t105, t110, mul_add(t104, t109, t270));
-        let t547 = 0.0000000000048965888601467475 * t270;
-        let t548 = mul_add(t107, t110, mul_add(t106, t109, -t547));
-        let t549 = mul_add(c_left_left_w2, t110, mul_add(s_left_left_w2, t109, t547));
-        let t550 = mul_add(t105, t311, mul_add(t104, t310, t301));
-        let t551 = mul_add(t105, t312, mul_add(t104, t311, t300));
-        let t552 = mul_add(t104, t301, mul_add(t105, t300, t313));
-        let t553 = 0.0000000000048965888601467475 * t301;
-        let t554 = mul_add(t107, t311, mul_add(t106, t310, -t553));
-        let t555 = 0.0000000000048965888601467475 * t300;
-        let t556 = mul_add(t107, t312, mul_add(t106, t311, -t555));
-        let t557 = 0.0000000000048965888601467475 * t313;
-        let t558 = mul_add(t106, t301, mul_add(t107, t300, -t557));
-        let t559 = mul_add(s_left_left_w2, t301, mul_add(c_left_left_w2, t300, t557));
-        let t560 = 0.0000000000048965888601467475 * t552;
-        let t561 = 0.0000000000048965888601467475 * t558;
-        let t562 = mul_add(2.0 * p.left_left_w2_origin_x, t546, p.left_left_w2_origin_x * t108);
-        let t563 = (mul_add(p.left_left_w1_com_x, -t98, p.left_left_w1_inertia_xx) + t308)
-            + mul_add(t105, t551, mul_add(t104, t550, t552));
-        let t564 = mul_add(p.left_left_w1_com_y, -t98, p.left_left_w1_inertia_xy)
+        let t517 = mul_add(t105, t110, mul_add(t104, t109, t276));
+        let t518 = 0.0000000000048965888601467475 * t276;
+        let t519 = mul_add(t107, t110, mul_add(t106, t109, -t518));
+        let t520 = mul_add(c_left_left_w2, t110, mul_add(s_left_left_w2, t109, t518));
+        let t521 = mul_add(t105, t279, mul_add(t104, t278, t280));
+        let t522 = mul_add(t105, t281, mul_add(t104, t279, t282));
+        let t523 = mul_add(t105, t282, mul_add(t104, t280, t283));
+        let t524 = 0.0000000000048965888601467475 * t280;
+        let t525 = mul_add(t107, t279, mul_add(t106, t278, -t524));
+        let t526 = 0.0000000000048965888601467475 * t282;
+        let t527 = mul_add(t107, t281, mul_add(t106, t279, -t526));
+        let t528 = 0.0000000000048965888601467475 * t283;
+        let t529 = mul_add(t107, t282, mul_add(t106, t280, -t528));
+        let t530 = mul_add(c_left_left_w2, t282, mul_add(s_left_left_w2, t280, t528));
+        let t531 = 0.0000000000048965888601467475 * t523;
+        let t532 = 0.0000000000048965888601467475 * t529;
+        let t533 = mul_add(2.0 * p.left_left_w2_origin_x, t517, p.left_left_w2_origin_x * t108);
+        let t534 = (mul_add(p.left_left_w1_com_x, -t98, p.left_left_w1_inertia_xx) + t275)
+            + mul_add(t105, t522, mul_add(t104, t521, t523));
+        let t535 = mul_add(p.left_left_w1_com_y, -t98, p.left_left_w1_inertia_xy)
             + mul_add(
                 p.left_left_w2_origin_x,
-                -t548,
-                mul_add(t107, t551, mul_add(t106, t550, -t560)),
+                -t519,
+                mul_add(t107, t522, mul_add(t106, t521, -t531)),
             );
-        let t565 = mul_add(p.left_left_w1_com_z, -t98, p.left_left_w1_inertia_xz)
+        let t536 = mul_add(p.left_left_w1_com_z, -t98, p.left_left_w1_inertia_xz)
             + mul_add(
                 p.left_left_w2_origin_x,
-                -t549,
-                mul_add(c_left_left_w2, t551, mul_add(s_left_left_w2, t550, t560)),
+                -t520,
+                mul_add(c_left_left_w2, t522, mul_add(s_left_left_w2, t521, t531)),
             );
-        let t566 = (mul_add(p.left_left_w1_com_y, -t99, p.left_left_w1_inertia_yy) + t308)
-            + (mul_add(t107, t556, mul_add(t106, t554, -t561)) + t562);
-        let t567 = mul_add(p.left_left_w1_com_z, -t99, p.left_left_w1_inertia_yz)
-            + mul_add(c_left_left_w2, t556, mul_add(s_left_left_w2, t554, t561));
-        let t568 = mul_add(p.left_left_w1_com_z, -t100, p.left_left_w1_inertia_zz + t308)
+        let t537 = mul_add(p.left_left_w1_com_y, -t99, p.left_left_w1_inertia_yy + t275)
+            + (mul_add(t107, t527, mul_add(t106, t525, -t532)) + t533);
+        let t538 = mul_add(p.left_left_w1_com_z, -t99, p.left_left_w1_inertia_yz)
+            + mul_add(c_left_left_w2, t527, mul_add(s_left_left_w2, t525, t532));
+        let t539 = mul_add(p.left_left_w1_com_z, -t100, p.left_left_w1_inertia_zz + t275)
             + (mul_add(
                     c_left_left_w2,
-                    mul_add(c_left_left_w2, t312, mul_add(s_left_left_w2, t311, t555)),
+                    mul_add(c_left_left_w2, t281, mul_add(s_left_left_w2, t279, t526)),
                     mul_add(
                         s_left_left_w2,
-                        mul_add(c_left_left_w2, t311, mul_add(s_left_left_w2, t310, t553)),
-                        0.0000000000048965888601467475 * t559,
+                        mul_add(c_left_left_w2, t279, mul_add(s_left_left_w2, t278, t524)),
+                        0.0000000000048965888601467475 * t530,
                     ),
                 )
-                    + t562);
-        h[11][11] = t568;
-        let t569 = p.left_left_w1_mass + p.left_left_w2_mass;
-        let t570 = p.left_left_w1_origin_x * t569;
-        let t571 = t98 + (t546 + t108);
-        let t572 = t99 + t548;
-        g[11] = -mul_add(t95, -t572, t96 * t571);
-        let t573 = t100 + t549;
-        let t574 = t92 * t572;
-        let t575 = mul_add(t91, t571, mul_add(-0.0000000000048965888601467475, t573, t574));
-        let t576 = mul_add(
+                    + t533);
+        h[11][11] = t539;
+        let t540 = p.left_left_w1_mass + p.left_left_w2_mass;
+        let t541 = p.left_left_w1_origin_x * t540;
+        let t542 = t98 + (t517 + t108);
+        let t543 = t99 + t519;
+        g[11] = -mul_add(t95, -t543, t96 * t542);
+        let t544 = t100 + t520;
+        let t545 = t92 * t543;
+        let t546 = mul_add(t91, t542, mul_add(-0.0000000000048965888601467475, t544, t545));
+        let t547 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t572, s_left_left_w1 * t571),
-            t573,
+            mul_add(c_left_left_w1, t543, s_left_left_w1 * t542),
+            t544,
         );
-        let t577 = t92 * t571;
-        let t578 = mul_add(
+        let t548 = t92 * t542;
+        let t549 = mul_add(
             t93,
-            t572,
-            mul_add(0.000000000000000000000023976582465313225, t573, t577),
+            t543,
+            mul_add(0.000000000000000000000023976582465313225, t544, t548),
         );
-        let t579 = t92 * t564;
-        let t580 = mul_add(t91, t563, mul_add(-0.0000000000048965888601467475, t565, t579));
-        let t581 = mul_add(t92, t566, mul_add(t91, t564, -0.0000000000048965888601467475 * t567));
-        let t582 = mul_add(t92, t567, mul_add(t91, t565, -0.0000000000048965888601467475 * t568));
-        let t583 = mul_add(
+        let t550 = t92 * t535;
+        let t551 = mul_add(t91, t534, mul_add(-0.0000000000048965888601467475, t536, t550));
+        let t552 = mul_add(t92, t537, mul_add(t91, t535, -0.0000000000048965888601467475 * t538));
+        let t553 = mul_add(t92, t538, mul_add(t91, t536, -0.0000000000048965888601467475 * t539));
+        let t554 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t564, s_left_left_w1 * t563),
-            t565,
+            mul_add(c_left_left_w1, t535, s_left_left_w1 * t534),
+            t536,
         );
-        let t584 = mul_add(
+        let t555 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t566, s_left_left_w1 * t564),
-            t567,
+            mul_add(c_left_left_w1, t537, s_left_left_w1 * t535),
+            t538,
         );
-        let t585 = mul_add(
+        let t556 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t567, s_left_left_w1 * t565),
-            t568,
+            mul_add(c_left_left_w1, t538, s_left_left_w1 * t536),
+            t539,
         );
-        let t586 = mul_add(
+        let t557 = mul_add(
             t93,
-            t567,
-            mul_add(t92, t565, 0.000000000000000000000023976582465313225 * t568),
+            t538,
+            mul_add(t92, t536, 0.000000000000000000000023976582465313225 * t539),
         );
-        let t587 = p.left_left_w1_origin_x * t575;
-        let t588 = p.left_left_w1_origin_z * t578;
-        let t589 = mul_add(
+        let t558 = p.left_left_w1_origin_x * t546;
+        let t559 = p.left_left_w1_origin_z * t549;
+        let t560 = mul_add(
             2.0,
-            t587 + t588,
-            t569 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t90),
+            t558 + t559,
+            t540 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t90),
         );
-        let t590 = (mul_add(p.left_left_w0_com_x, -t87, p.left_left_w0_inertia_xx) + t307)
+        let t561 = (mul_add(p.left_left_w0_com_x, -t87, p.left_left_w0_inertia_xx) + t274)
             + (mul_add(
                     2.0,
-                    -t587,
+                    -t558,
                     mul_add(
                         p.left_left_w1_origin_x,
-                        -t570,
+                        -t541,
                         mul_add(
                             t92,
-                            t581,
-                            mul_add(t91, t580, -0.0000000000048965888601467475 * t582),
+                            t552,
+                            mul_add(t91, t551, -0.0000000000048965888601467475 * t553),
                         ),
                     ),
                 )
-                    + t589);
-        let t591 = mul_add(p.left_left_w0_com_y, -t87, p.left_left_w0_inertia_xy)
+                    + t560);
+        let t562 = mul_add(p.left_left_w0_com_y, -t87, p.left_left_w0_inertia_xy)
             + mul_add(
                 p.left_left_w1_origin_x,
-                -t576,
+                -t547,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_w1, t581, s_left_left_w1 * t580),
-                    t582,
+                    mul_add(c_left_left_w1, t552, s_left_left_w1 * t551),
+                    t553,
                 ),
             );
-        let t592 = mul_add(p.left_left_w0_com_z, -t87, p.left_left_w0_inertia_xz)
+        let t563 = mul_add(p.left_left_w0_com_z, -t87, p.left_left_w0_inertia_xz)
             + mul_add(
                 p.left_left_w1_origin_z,
-                -t575,
+                -t546,
                 mul_add(
                     p.left_left_w1_origin_x,
-                    -t578,
+                    -t549,
                     mul_add(
                         p.left_left_w1_origin_z,
-                        -t570,
+                        -t541,
                         mul_add(
                             t93,
-                            t581,
-                            mul_add(t92, t580, 0.000000000000000000000023976582465313225 * t582),
+                            t552,
+                            mul_add(t92, t551, 0.000000000000000000000023976582465313225 * t553),
                         ),
                     ),
                 ),
             );
-        let t593 = (mul_add(p.left_left_w0_com_y, -t88, p.left_left_w0_inertia_yy) + t307)
+        let t564 = mul_add(p.left_left_w0_com_y, -t88, p.left_left_w0_inertia_yy + t274)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_w1, t584, s_left_left_w1 * t583),
-                    t585,
+                    mul_add(c_left_left_w1, t555, s_left_left_w1 * t554),
+                    t556,
                 )
-                    + t589);
-        let t594 = mul_add(p.left_left_w0_com_z, -t88, p.left_left_w0_inertia_yz)
+                    + t560);
+        let t565 = mul_add(p.left_left_w0_com_z, -t88, p.left_left_w0_inertia_yz)
             + mul_add(
                 p.left_left_w1_origin_z,
-                -t576,
+                -t547,
                 mul_add(
                     t93,
-                    t584,
-                    mul_add(t92, t583, 0.000000000000000000000023976582465313225 * t585),
+                    t555,
+                    mul_add(t92, t554, 0.000000000000000000000023976582465313225 * t556),
                 ),
             );
-        let t595 = mul_add(p.left_left_w0_com_z, -t89, p.left_left_w0_inertia_zz + t307)
+        let t566 = mul_add(p.left_left_w0_com_z, -t89, p.left_left_w0_inertia_zz + t274)
             + (mul_add(
                     2.0,
-                    -t588,
+                    -t559,
                     mul_add(
-                        t569,
+                        t540,
                         -t90,
                         mul_add(
                             t93,
                             mul_add(
                                 t93,
-                                t566,
-                                mul_add(0.000000000000000000000023976582465313225, t567, t579),
+                                t537,
+                                mul_add(0.000000000000000000000023976582465313225, t538, t550),
                             ),
                             mul_add(
                                 t92,
                                 mul_add(
                                     t93,
-                                    t564,
+                                    t535,
                                     mul_add(
                                         t92,
-                                        t563,
-                                        0.000000000000000000000023976582465313225 * t565,
+                                        t534,
+                                        0.000000000000000000000023976582465313225 * t536,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t586,
+                                0.000000000000000000000023976582465313225 * t557,
                             ),
                         ),
                     ),
                 )
-                    + t589);
-        h[10][10] = t595;
-        let t596 = p.left_left_w0_mass + t569;
-        let t597 = p.left_left_w0_origin_x * t596;
-        let t598 = t87 + (t575 + t570);
-        let t599 = t88 + t576;
-        g[10] = -mul_add(t84, -t599, t85 * t598);
-        let t600 = t89 + mul_add(p.left_left_w1_origin_z, t569, t578);
-        let t601 = mul_add(t80, t599, mul_add(t79, t598, t600));
-        let t602 = 0.0000000000048965888601467475 * t600;
-        let t603 = mul_add(t82, t599, mul_add(t81, t598, -t602));
-        let t604 = mul_add(c_left_left_w0, t599, mul_add(s_left_left_w0, t598, t602));
-        let t605 = mul_add(t80, t591, mul_add(t79, t590, t592));
-        let t606 = mul_add(t80, t593, mul_add(t79, t591, t594));
-        let t607 = mul_add(t80, t594, mul_add(t79, t592, t595));
-        let t608 = 0.0000000000048965888601467475 * t592;
-        let t609 = mul_add(t82, t591, mul_add(t81, t590, -t608));
-        let t610 = 0.0000000000048965888601467475 * t594;
-        let t611 = mul_add(t82, t593, mul_add(t81, t591, -t610));
-        let t612 = 0.0000000000048965888601467475 * t595;
-        let t613 = mul_add(t82, t594, mul_add(t81, t592, -t612));
-        let t614 = mul_add(c_left_left_w0, t594, mul_add(s_left_left_w0, t592, t612));
-        let t615 = 0.0000000000048965888601467475 * t607;
-        let t616 = 0.0000000000048965888601467475 * t613;
-        let t617 = mul_add(2.0 * p.left_left_w0_origin_x, t601, p.left_left_w0_origin_x * t597);
-        let t618 = (mul_add(p.left_left_e1_com_x, -t73, p.left_left_e1_inertia_xx) + t306)
-            + mul_add(t80, t606, mul_add(t79, t605, t607));
-        let t619 = mul_add(p.left_left_e1_com_y, -t73, p.left_left_e1_inertia_xy)
+                    + t560);
+        h[10][10] = t566;
+        let t567 = p.left_left_w0_mass + t540;
+        let t568 = p.left_left_w0_origin_x * t567;
+        let t569 = t87 + (t546 + t541);
+        let t570 = t88 + t547;
+        g[10] = -mul_add(t84, -t570, t85 * t569);
+        let t571 = t89 + mul_add(p.left_left_w1_origin_z, t540, t549);
+        let t572 = mul_add(t80, t570, mul_add(t79, t569, t571));
+        let t573 = 0.0000000000048965888601467475 * t571;
+        let t574 = mul_add(t82, t570, mul_add(t81, t569, -t573));
+        let t575 = mul_add(c_left_left_w0, t570, mul_add(s_left_left_w0, t569, t573));
+        let t576 = mul_add(t80, t562, mul_add(t79, t561, t563));
+        let t577 = mul_add(t80, t564, mul_add(t79, t562, t565));
+        let t578 = mul_add(t80, t565, mul_add(t79, t563, t566));
+        let t579 = 0.0000000000048965888601467475 * t563;
+        let t580 = mul_add(t82, t562, mul_add(t81, t561, -t579));
+        let t581 = 0.0000000000048965888601467475 * t565;
+        let t582 = mul_add(t82, t564, mul_add(t81, t562, -t581));
+        let t583 = 0.0000000000048965888601467475 * t566;
+        let t584 = mul_add(t82, t565, mul_add(t81, t563, -t583));
+        let t585 = mul_add(c_left_left_w0, t565, mul_add(s_left_left_w0, t563, t583));
+        let t586 = 0.0000000000048965888601467475 * t578;
+        let t587 = 0.0000000000048965888601467475 * t584;
+        let t588 = mul_add(2.0 * p.left_left_w0_origin_x, t572, p.left_left_w0_origin_x * t568);
+        let t589 = (mul_add(p.left_left_e1_com_x, -t73, p.left_left_e1_inertia_xx) + t273)
+            + mul_add(t80, t577, mul_add(t79, t576, t578));
+        let t590 = mul_add(p.left_left_e1_com_y, -t73, p.left_left_e1_inertia_xy)
             + mul_add(
                 p.left_left_w0_origin_x,
-                -t603,
-                mul_add(t82, t606, mul_add(t81, t605, -t615)),
+                -t574,
+                mul_add(t82, t577, mul_add(t81, t576, -t586)),
             );
-        let t620 = mul_add(p.left_left_e1_com_z, -t73, p.left_left_e1_inertia_xz)
+        let t591 = mul_add(p.left_left_e1_com_z, -t73, p.left_left_e1_inertia_xz)
             + mul_add(
                 p.left_left_w0_origin_x,
-                -t604,
-                mul_add(c_left_left_w0, t606, mul_add(s_left_left_w0, t605, t615)),
+                -t575,
+                mul_add(c_left_left_w0, t577, mul_add(s_left_left_w0, t576, t586)),
             );
-        let t621 = (mul_add(p.left_left_e1_com_y, -t74, p.left_left_e1_inertia_yy) + t306)
-            + (mul_add(t82, t611, mul_add(t81, t609, -t616)) + t617);
-        let t622 = mul_add(p.left_left_e1_com_z, -t74, p.left_left_e1_inertia_yz)
-            + mul_add(c_left_left_w0, t611, mul_add(s_left_left_w0, t609, t616));
-        let t623 = mul_add(p.left_left_e1_com_z, -t75, p.left_left_e1_inertia_zz + t306)
+        let t592 = mul_add(p.left_left_e1_com_y, -t74, p.left_left_e1_inertia_yy + t273)
+            + (mul_add(t82, t582, mul_add(t81, t580, -t587)) + t588);
+        let t593 = mul_add(p.left_left_e1_com_z, -t74, p.left_left_e1_inertia_yz)
+            + mul_add(c_left_left_w0, t582, mul_add(s_left_left_w0, t580, t587));
+        let t594 = mul_add(p.left_left_e1_com_z, -t75, p.left_left_e1_inertia_zz + t273)
             + (mul_add(
                     c_left_left_w0,
-                    mul_add(c_left_left_w0, t593, mul_add(s_left_left_w0, t591, t610)),
+                    mul_add(c_left_left_w0, t564, mul_add(s_left_left_w0, t562, t581)),
                     mul_add(
                         s_left_left_w0,
-                        mul_add(c_left_left_w0, t591, mul_add(s_left_left_w0, t590, t608)),
-                        0.0000000000048965888601467475 * t614,
+                        mul_add(c_left_left_w0, t562, mul_add(s_left_left_w0, t561, t579)),
+                        0.0000000000048965888601467475 * t585,
                     ),
                 )
-                    + t617);
-        h[9][9] = t623;
-        let t624 = p.left_left_e1_mass + t596;
-        let t625 = p.left_left_e1_origin_x * t624;
-        let t626 = t73 + (t601 + t597);
-        let t627 = t74 + t603;
-        g[9] = -mul_add(t70, -t627, t71 * t626);
-        let t628 = t75 + t604;
-        let t629 = t67 * t627;
-        let t630 = mul_add(t66, t626, mul_add(-0.0000000000048965888601467475, t628, t629));
-        let t631 = mul_add(
+                    + t588);
+        h[9][9] = t594;
+        let t595 = p.left_left_e1_mass + t567;
+        let t596 = p.left_left_e1_origin_x * t595;
+        let t597 = t73 + (t572 + t568);
+        let t598 = t74 + t574;
+        g[9] = -mul_add(t70, -t598, t71 * t597);
+        let t599 = t75 + t575;
+        let t600 = t67 * t598;
+        let t601 = mul_add(t66, t597, mul_add(-0.0000000000048965888601467475, t599, t600));
+        let t602 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t627, s_left_left_e1 * t626),
-            t628,
+            mul_add(c_left_left_e1, t598, s_left_left_e1 * t597),
+            t599,
         );
-        let t632 = t67 * t626;
-        let t633 = mul_add(
+        let t603 = t67 * t597;
+        let t604 = mul_add(
             t68,
-            t627,
-            mul_add(0.000000000000000000000023976582465313225, t628, t632),
+            t598,
+            mul_add(0.000000000000000000000023976582465313225, t599, t603),
         );
-        let t634 = t67 * t619;
-        let t635 = mul_add(t66, t618, mul_add(-0.0000000000048965888601467475, t620, t634));
-        let t636 = mul_add(t67, t621, mul_add(t66, t619, -0.0000000000048965888601467475 * t622));
-        let t637 = mul_add(t67, t622, mul_add(t66, t620, -0.0000000000048965888601467475 * t623));
-        let t638 = mul_add(
+        let t605 = t67 * t590;
+        let t606 = mul_add(t66, t589, mul_add(-0.0000000000048965888601467475, t591, t605));
+        let t607 = mul_add(t67, t592, mul_add(t66, t590, -0.0000000000048965888601467475 * t593));
+        let t608 = mul_add(t67, t593, mul_add(t66, t591, -0.0000000000048965888601467475 * t594));
+        let t609 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t619, s_left_left_e1 * t618),
-            t620,
+            mul_add(c_left_left_e1, t590, s_left_left_e1 * t589),
+            t591,
         );
-        let t639 = mul_add(
+        let t610 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t621, s_left_left_e1 * t619),
-            t622,
+            mul_add(c_left_left_e1, t592, s_left_left_e1 * t590),
+            t593,
         );
-        let t640 = mul_add(
+        let t611 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t622, s_left_left_e1 * t620),
-            t623,
+            mul_add(c_left_left_e1, t593, s_left_left_e1 * t591),
+            t594,
         );
-        let t641 = mul_add(
+        let t612 = mul_add(
             t68,
-            t622,
-            mul_add(t67, t620, 0.000000000000000000000023976582465313225 * t623),
+            t593,
+            mul_add(t67, t591, 0.000000000000000000000023976582465313225 * t594),
         );
-        let t642 = p.left_left_e1_origin_x * t630;
-        let t643 = p.left_left_e1_origin_z * t633;
-        let t644 = mul_add(
+        let t613 = p.left_left_e1_origin_x * t601;
+        let t614 = p.left_left_e1_origin_z * t604;
+        let t615 = mul_add(
             2.0,
-            t642 + t643,
-            t624 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t65),
+            t613 + t614,
+            t595 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t65),
         );
-        let t645 = (mul_add(p.left_left_e0_com_x, -t62, p.left_left_e0_inertia_xx) + t305)
+        let t616 = (mul_add(p.left_left_e0_com_x, -t62, p.left_left_e0_inertia_xx) + t272)
             + (mul_add(
                     2.0,
-                    -t642,
+                    -t613,
                     mul_add(
                         p.left_left_e1_origin_x,
-                        -t625,
+                        -t596,
                         mul_add(
                             t67,
-                            t636,
-                            mul_add(t66, t635, -0.0000000000048965888601467475 * t637),
+                            t607,
+                            mul_add(t66, t606, -0.0000000000048965888601467475 * t608),
                         ),
                     ),
                 )
-                    + t644);
-        let t646 = mul_add(p.left_left_e0_com_y, -t62, p.left_left_e0_inertia_xy)
+                    + t615);
+        let t617 = mul_add(p.left_left_e0_com_y, -t62, p.left_left_e0_inertia_xy)
             + mul_add(
                 p.left_left_e1_origin_x,
-                -t631,
+                -t602,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_e1, t636, s_left_left_e1 * t635),
-                    t637,
+                    mul_add(c_left_left_e1, t607, s_left_left_e1 * t606),
+                    t608,
                 ),
             );
-        let t647 = mul_add(p.left_left_e0_com_z, -t62, p.left_left_e0_inertia_xz)
+        let t618 = mul_add(p.left_left_e0_com_z, -t62, p.left_left_e0_inertia_xz)
             + mul_add(
                 p.left_left_e1_origin_z,
-                -t630,
+                -t601,
                 mul_add(
                     p.left_left_e1_origin_x,
-                    -t633,
+                    -t604,
                     mul_add(
                         p.left_left_e1_origin_z,
-                        -t625,
+                        -t596,
                         mul_add(
                             t68,
-                            t636,
-                            mul_add(t67, t635, 0.000000000000000000000023976582465313225 * t637),
+                            t607,
+                            mul_add(t67, t606, 0.000000000000000000000023976582465313225 * t608),
                         ),
                     ),
                 ),
             );
-        let t648 = (mul_add(p.left_left_e0_com_y, -t63, p.left_left_e0_inertia_yy) + t305)
+        let t619 = mul_add(p.left_left_e0_com_y, -t63, p.left_left_e0_inertia_yy + t272)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_e1, t639, s_left_left_e1 * t638),
-                    t640,
+                    mul_add(c_left_left_e1, t610, s_left_left_e1 * t609),
+                    t611,
                 )
-                    + t644);
-        let t649 = mul_add(p.left_left_e0_com_z, -t63, p.left_left_e0_inertia_yz)
+                    + t615);
+        let t620 = mul_add(p.left_left_e0_com_z, -t63, p.left_left_e0_inertia_yz)
             + mul_add(
                 p.left_left_e1_origin_z,
-                -t631,
+                -t602,
                 mul_add(
                     t68,
-                    t639,
-                    mul_add(t67, t638, 0.000000000000000000000023976582465313225 * t640),
+                    t610,
+                    mul_add(t67, t609, 0.000000000000000000000023976582465313225 * t611),
                 ),
             );
-        let t650 = mul_add(p.left_left_e0_com_z, -t64, p.left_left_e0_inertia_zz + t305)
+        let t621 = mul_add(p.left_left_e0_com_z, -t64, p.left_left_e0_inertia_zz + t272)
             + (mul_add(
                     2.0,
-                    -t643,
+                    -t614,
                     mul_add(
-                        t624,
+                        t595,
                         -t65,
                         mul_add(
                             t68,
                             mul_add(
                                 t68,
-                                t621,
-                                mul_add(0.000000000000000000000023976582465313225, t622, t634),
+                                t592,
+                                mul_add(0.000000000000000000000023976582465313225, t593, t605),
                             ),
                             mul_add(
                                 t67,
                                 mul_add(
                                     t68,
-                                    t619,
+                                    t590,
                                     mul_add(
                                         t67,
-                                        t618,
-                                        0.000000000000000000000023976582465313225 * t620,
+                                        t589,
+                                        0.000000000000000000000023976582465313225 * t591,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t641,
+                                0.000000000000000000000023976582465313225 * t612,
                             ),
                         ),
+                    ),
+                )
+                    + t615);
+        h[8][8] = t621;
+        let t622 = p.left_left_e0_mass + t595;
+        let t623 = p.left_left_e0_origin_x * t622;
+        let t624 = t62 + (t601 + t596);
+        let t625 = t63 + t602;
+        g[8] = -mul_add(t59, -t625, t60 * t624);
+        let t626 = t64 + mul_add(p.left_left_e1_origin_z, t595, t604);
+        let t627 = mul_add(t55, t625, mul_add(t54, t624, t626));
+        let t628 = 0.0000000000048965888601467475 * t626;
+        let t629 = mul_add(t57, t625, mul_add(t56, t624, -t628));
+        let t630 = mul_add(c_left_left_e0, t625, mul_add(s_left_left_e0, t624, t628));
+        let t631 = mul_add(t55, t617, mul_add(t54, t616, t618));
+        let t632 = mul_add(t55, t619, mul_add(t54, t617, t620));
+        let t633 = mul_add(t55, t620, mul_add(t54, t618, t621));
+        let t634 = s_left_left_s1 * t633;
+        let t635 = 0.0000000000048965888601467475 * t618;
+        let t636 = mul_add(t57, t617, mul_add(t56, t616, -t635));
+        let t637 = 0.0000000000048965888601467475 * t620;
+        let t638 = mul_add(t57, t619, mul_add(t56, t617, -t637));
+        let t639 = 0.0000000000048965888601467475 * t621;
+        let t640 = mul_add(t57, t620, mul_add(t56, t618, -t639));
+        let t641 = mul_add(c_left_left_e0, t620, mul_add(s_left_left_e0, t618, t639));
+        let t642 = 0.0000000000048965888601467475 * t633;
+        let t643 = 0.0000000000048965888601467475 * t640;
+        let t644 = mul_add(2.0 * p.left_left_e0_origin_x, t627, p.left_left_e0_origin_x * t623);
+        let t645 = (mul_add(p.left_left_s1_com_x, -t48, p.left_left_s1_inertia_xx) + t271)
+            + mul_add(t55, t632, mul_add(t54, t631, t633));
+        let t646 = s_left_left_s1 * t645;
+        let t647 = mul_add(p.left_left_s1_com_y, -t48, p.left_left_s1_inertia_xy)
+            + mul_add(
+                p.left_left_e0_origin_x,
+                -t629,
+                mul_add(t57, t632, mul_add(t56, t631, -t642)),
+            );
+        let t648 = mul_add(p.left_left_s1_com_z, -t48, p.left_left_s1_inertia_xz)
+            + mul_add(
+                p.left_left_e0_origin_x,
+                -t630,
+                mul_add(c_left_left_e0, t632, mul_add(s_left_left_e0, t631, t642)),
+            );
+        let t649 = s_left_left_s1 * t648;
+        let t650 = mul_add(p.left_left_s1_com_y, -t49, p.left_left_s1_inertia_yy + t271)
+            + (mul_add(t57, t638, mul_add(t56, t636, -t643)) + t644);
+        let t651 = c_left_left_s1 * t650;
+        let t652 = mul_add(p.left_left_s1_com_z, -t49, p.left_left_s1_inertia_yz)
+            + mul_add(c_left_left_e0, t638, mul_add(s_left_left_e0, t636, t643));
+        let t653 = c_left_left_s1 * t652;
+        let t654 = mul_add(p.left_left_s1_com_z, -t50, p.left_left_s1_inertia_zz + t271)
+            + (mul_add(
+                    c_left_left_e0,
+                    mul_add(c_left_left_e0, t619, mul_add(s_left_left_e0, t617, t637)),
+                    mul_add(
+                        s_left_left_e0,
+                        mul_add(c_left_left_e0, t617, mul_add(s_left_left_e0, t616, t635)),
+                        0.0000000000048965888601467475 * t641,
                     ),
                 )
                     + t644);
-        h[8][8] = t650;
-        let t651 = p.left_left_e0_mass + t624;
-        let t652 = p.left_left_e0_origin_x * t651;
-        let t653 = t62 + (t630 + t625);
-        let t654 = t63 + t631;
-        g[8] = -mul_add(t59, -t654, t60 * t653);
-        let t655 = t64 + mul_add(p.left_left_e1_origin_z, t624, t633);
-        let t656 = mul_add(t55, t654, mul_add(t54, t653, t655));
-        let t657 = 0.0000000000048965888601467475 * t655;
-        let t658 = mul_add(t57, t654, mul_add(t56, t653, -t657));
-        let t659 = mul_add(c_left_left_e0, t654, mul_add(s_left_left_e0, t653, t657));
-        let t660 = mul_add(t55, t646, mul_add(t54, t645, t647));
-        let t661 = mul_add(t55, t648, mul_add(t54, t646, t649));
-        let t662 = mul_add(t55, t649, mul_add(t54, t647, t650));
-        let t663 = s_left_left_s1 * t662;
-        let t664 = 0.0000000000048965888601467475 * t647;
-        let t665 = mul_add(t57, t646, mul_add(t56, t645, -t664));
-        let t666 = 0.0000000000048965888601467475 * t649;
-        let t667 = mul_add(t57, t648, mul_add(t56, t646, -t666));
-        let t668 = 0.0000000000048965888601467475 * t650;
-        let t669 = mul_add(t57, t649, mul_add(t56, t647, -t668));
-        let t670 = mul_add(c_left_left_e0, t649, mul_add(s_left_left_e0, t647, t668));
-        let t671 = 0.0000000000048965888601467475 * t662;
-        let t672 = 0.0000000000048965888601467475 * t669;
-        let t673 = mul_add(2.0 * p.left_left_e0_origin_x, t656, p.left_left_e0_origin_x * t652);
-        let t674 = (mul_add(p.left_left_s1_com_x, -t48, p.left_left_s1_inertia_xx) + t304)
-            + mul_add(t55, t661, mul_add(t54, t660, t662));
-        let t675 = s_left_left_s1 * t674;
-        let t676 = mul_add(p.left_left_s1_com_y, -t48, p.left_left_s1_inertia_xy)
-            + mul_add(
-                p.left_left_e0_origin_x,
-                -t658,
-                mul_add(t57, t661, mul_add(t56, t660, -t671)),
-            );
-        let t677 = mul_add(p.left_left_s1_com_z, -t48, p.left_left_s1_inertia_xz)
-            + mul_add(
-                p.left_left_e0_origin_x,
-                -t659,
-                mul_add(c_left_left_e0, t661, mul_add(s_left_left_e0, t660, t671)),
-            );
-        let t678 = s_left_left_s1 * t677;
-        let t679 = (mul_add(p.left_left_s1_com_y, -t49, p.left_left_s1_inertia_yy) + t304)
-            + (mul_add(t57, t667, mul_add(t56, t665, -t672)) + t673);
-        let t680 = c_left_left_s1 * t679;
-        let t681 = mul_add(p.left_left_s1_com_z, -t49, p.left_left_s1_inertia_yz)
-            + mul_add(c_left_left_e0, t667, mul_add(s_left_left_e0, t665, t672));
-        let t682 = c_left_left_s1 * t681;
-        let t683 = mul_add(p.left_left_s1_com_z, -t50, p.left_left_s1_inertia_zz + t304)
-            + (mul_add(
-                    c_left_left_e0,
-                    mul_add(c_left_left_e0, t648, mul_add(s_left_left_e0, t646, t666)),
-                    mul_add(
-                        s_left_left_e0,
-                        mul_add(c_left_left_e0, t646, mul_add(s_left_left_e0, t645, t664)),
-                        0.0000000000048965888601467475 * t670,
-                    ),
-                )
-                    + t673);
-        h[7][7] = t683;
-        let t684 = p.left_left_s1_mass + t651;
-        let t685 = p.left_left_s1_origin_x * t684;
-        let t686 = t48 + (t656 + t652);
-        let t687 = s_left_left_s1 * t686;
-        let t688 = t49 + t658;
-        g[7] = -mul_add(t44, -t688, t45 * t686);
-        let t689 = c_left_left_s1 * t688;
-        let t690 = t50 + t659;
-        let t691 = c_left_left_s1 * t686;
-        let t692 = s_left_left_s1 * t688;
-        let t693 = t691 - t692;
-        let t694 = t687 + t689;
-        let t695 = mul_add(0.0000000000048965888601467475, t687 + t689, t690);
-        let t696 = mul_add(0.0000000000048965888601467475, t690, -t694);
-        let t697 = s_left_left_s1 * t676;
-        let t698 = mul_add(c_left_left_s1, t674, -t697);
-        let t699 = s_left_left_s1 * t698;
-        let t700 = c_left_left_s1 * t676;
-        let t701 = mul_add(s_left_left_s1, -t679, t700);
-        let t702 = c_left_left_s1 * t701;
-        let t703 = mul_add(s_left_left_s1, -t681, c_left_left_s1 * t677);
-        let t704 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t700 + t675, t677);
-        let t705 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t697 + t680, t681);
-        let t706 = mul_add(0.0000000000048965888601467475, t678 + t682, t683);
-        let t707 = mul_add(0.0000000000048965888601467475, t683, -t678) - t682;
-        let t708 = p.left_left_s1_origin_x * t693;
-        let t709 = p.left_left_s1_origin_z * t696;
-        let t710 = mul_add(
+        h[7][7] = t654;
+        let t655 = p.left_left_s1_mass + t622;
+        let t656 = p.left_left_s1_origin_x * t655;
+        let t657 = t48 + (t627 + t623);
+        let t658 = s_left_left_s1 * t657;
+        let t659 = t49 + t629;
+        g[7] = -mul_add(t44, -t659, t45 * t657);
+        let t660 = c_left_left_s1 * t659;
+        let t661 = t50 + t630;
+        let t662 = c_left_left_s1 * t657;
+        let t663 = s_left_left_s1 * t659;
+        let t664 = t662 - t663;
+        let t665 = t658 + t660;
+        let t666 = mul_add(0.0000000000048965888601467475, t658 + t660, t661);
+        let t667 = mul_add(0.0000000000048965888601467475, t661, -t665);
+        let t668 = s_left_left_s1 * t647;
+        let t669 = mul_add(c_left_left_s1, t645, -t668);
+        let t670 = s_left_left_s1 * t669;
+        let t671 = c_left_left_s1 * t647;
+        let t672 = mul_add(s_left_left_s1, -t650, t671);
+        let t673 = c_left_left_s1 * t672;
+        let t674 = mul_add(s_left_left_s1, -t652, c_left_left_s1 * t648);
+        let t675 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t671 + t646, t648);
+        let t676 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t668 + t651, t652);
+        let t677 = mul_add(0.0000000000048965888601467475, t649 + t653, t654);
+        let t678 = mul_add(0.0000000000048965888601467475, t654, -t649) - t653;
+        let t679 = p.left_left_s1_origin_x * t664;
+        let t680 = p.left_left_s1_origin_z * t667;
+        let t681 = mul_add(
             2.0,
-            t708 + t709,
-            t684 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t42),
+            t679 + t680,
+            t655 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t42),
         );
-        let t711 = (mul_add(p.left_left_s0_com_x, -t39, p.left_left_s0_inertia_xx) + t303)
+        let t682 = (mul_add(p.left_left_s0_com_x, -t39, p.left_left_s0_inertia_xx) + t270)
             + (mul_add(
                     2.0,
-                    -t708,
+                    -t679,
                     mul_add(
                         p.left_left_s1_origin_x,
-                        -t685,
-                        mul_add(s_left_left_s1, -t701, c_left_left_s1 * t698),
+                        -t656,
+                        mul_add(s_left_left_s1, -t672, c_left_left_s1 * t669),
                     ),
                 )
-                    + t710);
-        let t712 = mul_add(p.left_left_s0_com_y, -t39, p.left_left_s0_inertia_xy)
+                    + t681);
+        let t683 = mul_add(p.left_left_s0_com_y, -t39, p.left_left_s0_inertia_xy)
             + mul_add(
                 p.left_left_s1_origin_x,
-                -t695,
-                mul_add(0.0000000000048965888601467475, t699 + t702, t703),
+                -t666,
+                mul_add(0.0000000000048965888601467475, t670 + t673, t674),
             );
-        let t713 = mul_add(p.left_left_s0_com_z, -t39, p.left_left_s0_inertia_xz)
+        let t684 = mul_add(p.left_left_s0_com_z, -t39, p.left_left_s0_inertia_xz)
             + mul_add(
                 p.left_left_s1_origin_z,
-                -t693,
+                -t664,
                 mul_add(
                     p.left_left_s1_origin_x,
-                    -t696,
+                    -t667,
                     mul_add(
                         p.left_left_s1_origin_z,
-                        -t685,
-                        mul_add(0.0000000000048965888601467475, t703, -t699) - t702,
+                        -t656,
+                        mul_add(0.0000000000048965888601467475, t674, -t670) - t673,
                     ),
                 ),
             );
-        let t714 = (mul_add(p.left_left_s0_com_y, -t40, p.left_left_s0_inertia_yy) + t303)
-            + (mul_add(0.0000000000048965888601467475, t704 + t705, t706) + t710);
-        let t715 = mul_add(p.left_left_s0_com_z, -t40, p.left_left_s0_inertia_yz)
+        let t685 = mul_add(p.left_left_s0_com_y, -t40, p.left_left_s0_inertia_yy + t270)
+            + (mul_add(0.0000000000048965888601467475, t675 + t676, t677) + t681);
+        let t686 = mul_add(p.left_left_s0_com_z, -t40, p.left_left_s0_inertia_yz)
             + mul_add(
                 p.left_left_s1_origin_z,
-                -t695,
-                mul_add(0.0000000000048965888601467475, t706, -t704) - t705,
+                -t666,
+                mul_add(0.0000000000048965888601467475, t677, -t675) - t676,
             );
-        let t716 = mul_add(p.left_left_s0_com_z, -t41, p.left_left_s0_inertia_zz + t303)
+        let t687 = mul_add(p.left_left_s0_com_z, -t41, p.left_left_s0_inertia_zz + t270)
             + (mul_add(
                     2.0,
-                    -t709,
+                    -t680,
                     mul_add(
-                        t684,
+                        t655,
                         -t42,
                         mul_add(
                             c_left_left_s1,
-                            -(mul_add(0.0000000000048965888601467475, t681, -t697) - t680),
+                            -(mul_add(0.0000000000048965888601467475, t652, -t668) - t651),
                             mul_add(
                                 s_left_left_s1,
-                                -(mul_add(0.0000000000048965888601467475, t677, -t700) - t675),
-                                0.0000000000048965888601467475 * t707,
+                                -(mul_add(0.0000000000048965888601467475, t648, -t671) - t646),
+                                0.0000000000048965888601467475 * t678,
                             ),
                         ),
                     ),
                 )
-                    + t710);
-        h[6][6] = t716;
-        let t717 = p.left_left_s0_mass + t684;
-        let t718 = p.left_left_s0_origin_x * t717;
-        let t719 = t39 + (t693 + t685);
-        let t720 = t40 + t695;
-        g[6] = -mul_add(t37, -t720, t38 * t719);
-        let t721 = t41 + mul_add(p.left_left_s1_origin_z, t684, t696);
-        let t722 = mul_add(s_left_left_s0, -t720, c_left_left_s0 * t719);
-        let t723 = mul_add(c_left_left_s0, t720, s_left_left_s0 * t719);
-        let t724 = s_left_left_s0 * t712;
-        let t725 = mul_add(c_left_left_s0, t711, -t724);
-        let t726 = c_left_left_s0 * t712;
-        let t727 = mul_add(s_left_left_s0, -t714, t726);
-        let t728 = mul_add(c_left_left_s0, t715, s_left_left_s0 * t713);
-        let t729 = p.left_left_s0_origin_x * t722;
-        let t730 = p.left_left_s0_origin_z * t721;
-        let t731 = mul_add(
+                    + t681);
+        h[6][6] = t687;
+        let t688 = p.left_left_s0_mass + t655;
+        let t689 = p.left_left_s0_origin_x * t688;
+        let t690 = t39 + (t664 + t656);
+        let t691 = t40 + t666;
+        g[6] = -mul_add(t37, -t691, t38 * t690);
+        let t692 = t41 + mul_add(p.left_left_s1_origin_z, t655, t667);
+        let t693 = mul_add(s_left_left_s0, -t691, c_left_left_s0 * t690);
+        let t694 = mul_add(c_left_left_s0, t691, s_left_left_s0 * t690);
+        let t695 = s_left_left_s0 * t683;
+        let t696 = mul_add(c_left_left_s0, t682, -t695);
+        let t697 = c_left_left_s0 * t683;
+        let t698 = mul_add(s_left_left_s0, -t685, t697);
+        let t699 = mul_add(c_left_left_s0, t686, s_left_left_s0 * t684);
+        let t700 = p.left_left_s0_origin_x * t693;
+        let t701 = p.left_left_s0_origin_z * t692;
+        let t702 = mul_add(
             2.0,
-            t729 + t730,
-            t717 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t34),
+            t700 + t701,
+            t688 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t34),
         );
-        let t732 = mul_add(
+        let t703 = mul_add(
             p.left_left_s0_origin_x,
-            -t723,
-            mul_add(c_left_left_s0, t727, s_left_left_s0 * t725),
+            -t694,
+            mul_add(c_left_left_s0, t698, s_left_left_s0 * t696),
         );
-        let t733 = mul_add(
+        let t704 = mul_add(
             p.left_left_s0_origin_z,
-            -t722,
-            mul_add(s_left_left_s0, -t715, c_left_left_s0 * t713),
+            -t693,
+            mul_add(s_left_left_s0, -t686, c_left_left_s0 * t684),
         );
-        let t734 = mul_add(
+        let t705 = mul_add(
             p.left_left_s0_origin_x,
-            -t721,
-            mul_add(-p.left_left_s0_origin_z, t718, t733),
+            -t692,
+            mul_add(-p.left_left_s0_origin_z, t689, t704),
         );
-        let t735 = mul_add(p.left_left_s0_origin_z, -t723, t728);
-        let t736 = t722 + t718;
-        let t737 = mul_add(p.left_left_s0_origin_z, t717, t721);
-        let t738 = p.left_base_inertia_xx
+        let t706 = mul_add(p.left_left_s0_origin_z, -t694, t699);
+        let t707 = t693 + t689;
+        let t708 = mul_add(p.left_left_s0_origin_z, t688, t692);
+        let t709 = p.left_base_inertia_xx
             + (mul_add(
                     2.0,
-                    -t729,
+                    -t700,
                     mul_add(
                         p.left_left_s0_origin_x,
-                        -t718,
-                        mul_add(s_left_left_s0, -t727, c_left_left_s0 * t725),
+                        -t689,
+                        mul_add(s_left_left_s0, -t698, c_left_left_s0 * t696),
                     ),
                 )
-                    + t731);
-        let t739 = p.left_base_inertia_yy
+                    + t702);
+        let t710 = p.left_base_inertia_yy
             + (mul_add(
                     c_left_left_s0,
-                    mul_add(c_left_left_s0, t714, t724),
-                    s_left_left_s0 * mul_add(s_left_left_s0, t711, t726),
+                    mul_add(c_left_left_s0, t685, t695),
+                    s_left_left_s0 * mul_add(s_left_left_s0, t682, t697),
                 )
-                    + t731);
-        let t740 = p.left_base_mass + t717;
-        let t741 = p.left_mount_x * t740;
-        let t742 = p.left_mount_y * t740;
-        let t743 = mul_add(0.7071054825112363, t736, -0.7071080798594735 * t723);
-        let t744 = mul_add(0.7071080798594735, t736, 0.7071054825112363 * t723);
-        let t745 = 0.7071080798594735 * t732;
-        let t746 = mul_add(0.7071054825112363, t738, -t745);
-        let t747 = 0.7071054825112363 * t732;
-        let t748 = mul_add(0.7071080798594735, -t739, t747);
-        let t749 = p.left_mount_x * t743;
-        let t750 = p.left_mount_y * t744;
-        let t751 = p.left_mount_z * t737;
-        let t752 = mul_add(
+                    + t702);
+        let t711 = p.left_base_mass + t688;
+        let t712 = p.left_mount_x * t711;
+        let t713 = p.left_mount_y * t711;
+        let t714 = mul_add(0.7071054825112363, t707, -0.7071080798594735 * t694);
+        let t715 = mul_add(0.7071080798594735, t707, 0.7071054825112363 * t694);
+        let t716 = 0.7071080798594735 * t703;
+        let t717 = mul_add(0.7071054825112363, t709, -t716);
+        let t718 = 0.7071054825112363 * t703;
+        let t719 = mul_add(0.7071080798594735, -t710, t718);
+        let t720 = p.left_mount_x * t714;
+        let t721 = p.left_mount_y * t715;
+        let t722 = p.left_mount_z * t708;
+        let t723 = mul_add(
             2.0,
-            t749 + t750 + t751,
-            t740 * mul_add(
+            t720 + t721 + t722,
+            t711 * mul_add(
                 p.left_mount_y,
                 p.left_mount_y,
                 mul_add(p.left_mount_x, p.left_mount_x, t14),
             ),
         );
-        let t753 = (p.platform_inertia_xx
+        let t724 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t542,
+                        -t513,
                         mul_add(
                             p.right_mount_x,
-                            -t512,
-                            mul_add(0.7071080798594735, t541, 0.7071054825112363 * t539),
+                            -t483,
+                            mul_add(0.7071080798594735, t512, 0.7071054825112363 * t510),
                         ),
                     )
-                        + t545))
+                        + t516))
             + (mul_add(
                     2.0,
-                    -t749,
+                    -t720,
                     mul_add(
                         p.left_mount_x,
-                        -t741,
-                        mul_add(0.7071080798594735, -t748, 0.7071054825112363 * t746),
+                        -t712,
+                        mul_add(0.7071080798594735, -t719, 0.7071054825112363 * t717),
                     ),
                 )
-                    + t752);
-        let t754 = mul_add(
+                    + t723);
+        let t725 = mul_add(
             p.right_mount_y,
-            -t536,
+            -t507,
             mul_add(
                 p.right_mount_x,
-                -t537,
+                -t508,
                 mul_add(
                     p.right_mount_y,
-                    -t512,
-                    mul_add(0.7071054825112363, t541, -0.7071080798594735 * t539),
+                    -t483,
+                    mul_add(0.7071054825112363, t512, -0.7071080798594735 * t510),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_y,
-                -t743,
+                -t714,
                 mul_add(
                     p.left_mount_x,
-                    -t744,
+                    -t715,
                     mul_add(
                         p.left_mount_y,
-                        -t741,
-                        mul_add(0.7071054825112363, t748, 0.7071080798594735 * t746),
+                        -t712,
+                        mul_add(0.7071054825112363, t719, 0.7071080798594735 * t717),
                     ),
                 ),
             );
-        let t755 = mul_add(
+        let t726 = mul_add(
             p.right_mount_z,
-            -t536,
+            -t507,
             mul_add(
                 p.right_mount_x,
-                -t535,
+                -t506,
                 mul_add(
                     p.right_mount_z,
-                    -t512,
-                    mul_add(0.7071080798594735, t533, 0.7071054825112363 * t531),
+                    -t483,
+                    mul_add(0.7071080798594735, t504, 0.7071054825112363 * t502),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                -t743,
+                -t714,
                 mul_add(
                     p.left_mount_x,
-                    -t737,
+                    -t708,
                     mul_add(
                         p.left_mount_z,
-                        -t741,
-                        mul_add(0.7071080798594735, -t735, 0.7071054825112363 * t734),
+                        -t712,
+                        mul_add(0.7071080798594735, -t706, 0.7071054825112363 * t705),
                     ),
                 ),
             );
-        let t756 = (p.platform_inertia_yy
+        let t727 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t543,
+                        -t514,
                         mul_add(
                             p.right_mount_y,
-                            -t513,
+                            -t484,
                             mul_add(
                                 0.7071054825112363,
-                                mul_add(0.7071054825112363, t532, -t538),
-                                -0.7071080798594735 * mul_add(-0.7071080798594735, t528, t540),
+                                mul_add(0.7071054825112363, t503, -t509),
+                                -0.7071080798594735 * mul_add(-0.7071080798594735, t499, t511),
                             ),
                         ),
                     )
-                        + t545))
+                        + t516))
             + (mul_add(
                     2.0,
-                    -t750,
+                    -t721,
                     mul_add(
                         p.left_mount_y,
-                        -t742,
+                        -t713,
                         mul_add(
                             0.7071054825112363,
-                            mul_add(0.7071054825112363, t739, t745),
-                            0.7071080798594735 * mul_add(0.7071080798594735, t738, t747),
+                            mul_add(0.7071054825112363, t710, t716),
+                            0.7071080798594735 * mul_add(0.7071080798594735, t709, t718),
                         ),
                     ),
                 )
-                    + t752);
-        h[5][5] = t756;
-        let t757 = mul_add(
+                    + t723);
+        h[5][5] = t727;
+        let t728 = mul_add(
             p.right_mount_z,
-            -t537,
+            -t508,
             mul_add(
                 p.right_mount_y,
-                -t535,
+                -t506,
                 mul_add(
                     p.right_mount_z,
-                    -t513,
-                    mul_add(0.7071054825112363, t533, -0.7071080798594735 * t531),
+                    -t484,
+                    mul_add(0.7071054825112363, t504, -0.7071080798594735 * t502),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                -t744,
+                -t715,
                 mul_add(
                     p.left_mount_y,
-                    -t737,
+                    -t708,
                     mul_add(
                         p.left_mount_z,
-                        -t742,
-                        mul_add(0.7071054825112363, t735, 0.7071080798594735 * t734),
+                        -t713,
+                        mul_add(0.7071054825112363, t706, 0.7071080798594735 * t705),
                     ),
                 ),
             );
-        let t758 = (p.platform_inertia_zz
+        let t729 = (p.platform_inertia_zz
                 + (mul_add(
                         2.0,
-                        -t544,
+                        -t515,
                         mul_add(
-                            t511,
+                            t482,
                             -t112,
-                            mul_add(2.0, -t526, mul_add(t511, -t121, t510)) + t527,
+                            mul_add(2.0, -t497, mul_add(t482, -t121, t481)) + t498,
                         ),
                     )
-                        + t545))
+                        + t516))
             + (mul_add(
                     2.0,
-                    -t751,
+                    -t722,
                     mul_add(
-                        t740,
+                        t711,
                         -t14,
                         p.left_base_inertia_zz
-                            + (mul_add(2.0, -t730, mul_add(t717, -t34, t716)) + t731),
+                            + (mul_add(2.0, -t701, mul_add(t688, -t34, t687)) + t702),
                     ),
                 )
-                    + t752);
-        let t759 = (p.platform_mass + t511) + t740;
-        h[0][0] = t759;
-        h[1][1] = t759;
-        h[2][2] = t759;
-        g[2] = mul_add(-p.gravity_z, t759, -t268 - t266 - t264 - t262);
-        let t760 = (t536 + t512) + (t743 + t741);
-        let t761 = (t537 + t513) + (t744 + t742);
-        let t762 = c_roll * t761;
-        let t763 = mul_add(p.right_mount_z, t511, t535) + mul_add(p.left_mount_z, t740, t737);
-        g[5] = -mul_add(t12, -t763, -t13 * t760)
+                    + t723);
+        let t730 = (p.platform_mass + t482) + t711;
+        h[0][0] = t730;
+        h[1][1] = t730;
+        h[2][2] = t730;
+        g[2] = mul_add(-p.gravity_z, t730, -t268 - t266 - t264 - t262);
+        let t731 = (t507 + t483) + (t714 + t712);
+        let t732 = (t508 + t484) + (t715 + t713);
+        let t733 = c_roll * t732;
+        let t734 = mul_add(p.right_mount_z, t482, t506) + mul_add(p.left_mount_z, t711, t708);
+        g[5] = -mul_add(t12, -t734, -t13 * t731)
             + mul_add(
                 s_pitch,
                 -mul_add(
@@ -11977,9 +11922,9 @@ pub fn dynamics_terms(
                     ),
                 ),
             );
-        let t764 = mul_add(s_pitch, t763, c_pitch * t760);
-        let t765 = mul_add(s_pitch, -t760, c_pitch * t763);
-        g[4] = -mul_add(t765, -t1, p.gravity_z * t762)
+        let t735 = mul_add(s_pitch, t734, c_pitch * t731);
+        let t736 = mul_add(s_pitch, -t731, c_pitch * t734);
+        g[4] = -mul_add(t736, -t1, p.gravity_z * t733)
             + mul_add(
                 s_roll,
                 -(mul_add(
@@ -12018,281 +11963,362 @@ pub fn dynamics_terms(
                     ),
                 ),
             );
-        let t766 = s_pitch * t755;
-        let t767 = mul_add(c_pitch, t753, t766);
-        let t768 = mul_add(s_pitch, t757, c_pitch * t754);
-        h[4][5] = t768;
-        h[5][4] = t768;
-        let t769 = c_pitch * t755;
-        let t770 = mul_add(s_pitch, t758, t769);
-        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t767, c_pitch * t770), s_roll * t768);
+        let t737 = s_pitch * t726;
+        let t738 = mul_add(c_pitch, t724, t737);
+        let t739 = mul_add(s_pitch, t728, c_pitch * t725);
+        h[4][5] = t739;
+        h[5][4] = t739;
+        let t740 = c_pitch * t726;
+        let t741 = mul_add(s_pitch, t729, t740);
+        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t738, c_pitch * t741), s_roll * t739);
         h[3][4] = h_3_4;
         h[4][3] = h_3_4;
-        h[4][4] = mul_add(s_pitch, t770, c_pitch * t767);
-        let t771 = mul_add(s_pitch, -t754, c_pitch * t757);
-        let t772 = mul_add(s_roll, -t765, t762);
-        let h_0_3 = mul_add(c_yaw, -t772, -s_yaw * t764);
+        h[4][4] = mul_add(s_pitch, t741, c_pitch * t738);
+        let t742 = mul_add(s_pitch, -t725, c_pitch * t728);
+        let t743 = mul_add(s_roll, -t736, t733);
+        let h_0_3 = mul_add(c_yaw, -t743, -s_yaw * t735);
         h[0][3] = h_0_3;
         h[3][0] = h_0_3;
-        let h_1_3 = mul_add(s_yaw, -t772, c_yaw * t764);
+        let h_1_3 = mul_add(s_yaw, -t743, c_yaw * t735);
         h[1][3] = h_1_3;
         h[3][1] = h_1_3;
-        h[2][4] = t772;
-        h[4][2] = t772;
-        let t773 = mul_add(s_roll, t756, c_roll * t771);
+        h[2][4] = t743;
+        h[4][2] = t743;
+        let t744 = mul_add(s_roll, t727, c_roll * t742);
         h[3][3] = mul_add(
             c_roll,
             mul_add(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t753, t769),
-                    c_pitch * mul_add(c_pitch, t758, -t766),
+                    -mul_add(s_pitch, -t724, t740),
+                    c_pitch * mul_add(c_pitch, t729, -t737),
                 ),
-                s_roll * t771,
+                s_roll * t742,
             ),
-            s_roll * t773,
+            s_roll * t744,
         );
-        h[3][5] = t773;
-        h[5][3] = t773;
-        let t774 = mul_add(c_roll, -t765, -s_roll * t761);
-        let h_0_4 = -s_yaw * t774;
+        h[3][5] = t744;
+        h[5][3] = t744;
+        let t745 = mul_add(c_roll, -t736, -s_roll * t732);
+        let h_0_4 = -s_yaw * t745;
         h[0][4] = h_0_4;
         h[4][0] = h_0_4;
-        let h_1_4 = c_yaw * t774;
+        let h_1_4 = c_yaw * t745;
         h[1][4] = h_1_4;
         h[4][1] = h_1_4;
-        let t775 = -t764;
-        let h_2_5 = c_roll * t775;
+        let t746 = -t735;
+        let h_2_5 = c_roll * t746;
         h[2][5] = h_2_5;
         h[5][2] = h_2_5;
-        let t776 = s_roll * t775;
-        let h_0_5 = mul_add(s_yaw, t776, c_yaw * t765);
+        let t747 = s_roll * t746;
+        let h_0_5 = mul_add(s_yaw, t747, c_yaw * t736);
         h[0][5] = h_0_5;
         h[5][0] = h_0_5;
-        let h_1_5 = mul_add(c_yaw, -t776, s_yaw * t765);
+        let h_1_5 = mul_add(c_yaw, -t747, s_yaw * t736);
         h[1][5] = h_1_5;
         h[5][1] = h_1_5;
-        let t777 = -t723;
-        let t778 = t733;
-        let t779 = mul_add(p.left_left_s0_origin_z, t777, t728);
-        let t780 = mul_add(0.7071054825112363, t777, -0.7071080798594735 * t722);
-        let t781 = mul_add(0.7071080798594735, t777, 0.7071054825112363 * t722);
-        let h_2_6 = mul_add(t780, -t7, s_roll * t781);
+        let t748 = -t694;
+        let t749 = t704;
+        let t750 = mul_add(p.left_left_s0_origin_z, t748, t699);
+        let t751 = mul_add(0.7071054825112363, t748, -0.7071080798594735 * t693);
+        let t752 = mul_add(0.7071080798594735, t748, 0.7071054825112363 * t693);
+        let h_2_6 = mul_add(t751, -t7, s_roll * t752);
         h[2][6] = h_2_6;
         h[6][2] = h_2_6;
-        let t782 = mul_add(
+        let t753 = mul_add(
             p.left_mount_z,
-            -t781,
-            mul_add(0.7071080798594735, -t779, 0.7071054825112363 * t778),
+            -t752,
+            mul_add(0.7071080798594735, -t750, 0.7071054825112363 * t749),
         );
-        let t783 = mul_add(
+        let t754 = mul_add(
             p.left_mount_z,
-            t780,
-            mul_add(0.7071054825112363, t779, 0.7071080798594735 * t778),
+            t751,
+            mul_add(0.7071054825112363, t750, 0.7071080798594735 * t749),
         );
-        h[5][6] = t783;
-        h[6][5] = t783;
-        let t784 = (t716 + t729) + mul_add(p.left_mount_y, -t780, p.left_mount_x * t781);
-        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t782, c_pitch * t784), s_roll * t783);
+        h[5][6] = t754;
+        h[6][5] = t754;
+        let t755 = (t687 + t700) + mul_add(p.left_mount_y, -t751, p.left_mount_x * t752);
+        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t753, c_pitch * t755), s_roll * t754);
         h[3][6] = h_3_6;
         h[6][3] = h_3_6;
-        let h_4_6 = mul_add(s_pitch, t784, c_pitch * t782);
+        let h_4_6 = mul_add(s_pitch, t755, c_pitch * t753);
         h[4][6] = h_4_6;
         h[6][4] = h_4_6;
-        let t785 = mul_add(t780, t8, c_roll * t781);
-        let h_0_6 = mul_add(s_yaw, -t785, t780 * t5);
+        let t756 = mul_add(t751, t8, c_roll * t752);
+        let h_0_6 = mul_add(s_yaw, -t756, t751 * t5);
         h[0][6] = h_0_6;
         h[6][0] = h_0_6;
-        let h_1_6 = mul_add(c_yaw, t785, t780 * t6);
+        let h_1_6 = mul_add(c_yaw, t756, t751 * t6);
         h[1][6] = h_1_6;
         h[6][1] = h_1_6;
-        let t786 = -t694;
-        let t787 = 0.0000000000048965888601467475 * (t691 - t692);
-        let t788 = -t693;
-        let t789 = mul_add(p.left_left_s1_origin_z, -t787, t703);
-        let t790 = t706 + mul_add(p.left_left_s1_origin_x, -t788, p.left_left_s1_origin_z * t786);
-        let t791 = mul_add(p.left_left_s1_origin_x, t787, t707);
-        h[6][7] = t791;
-        h[7][6] = t791;
-        let t792 = mul_add(s_left_left_s0, -t787, c_left_left_s0 * t786);
-        let t793 = mul_add(c_left_left_s0, t787, s_left_left_s0 * t786);
-        let t794 = mul_add(
+        let t757 = -t665;
+        let t758 = 0.0000000000048965888601467475 * (t662 - t663);
+        let t759 = -t664;
+        let t760 = mul_add(p.left_left_s1_origin_z, -t758, t674);
+        let t761 = t677 + mul_add(p.left_left_s1_origin_x, -t759, p.left_left_s1_origin_z * t757);
+        let t762 = mul_add(p.left_left_s1_origin_x, t758, t678);
+        h[6][7] = t762;
+        h[7][6] = t762;
+        let t763 = mul_add(s_left_left_s0, -t758, c_left_left_s0 * t757);
+        let t764 = mul_add(c_left_left_s0, t758, s_left_left_s0 * t757);
+        let t765 = mul_add(
             p.left_left_s0_origin_z,
-            -t793,
-            mul_add(s_left_left_s0, -t790, c_left_left_s0 * t789),
+            -t764,
+            mul_add(s_left_left_s0, -t761, c_left_left_s0 * t760),
         );
-        let t795 = mul_add(c_left_left_s0, t790, s_left_left_s0 * t789)
-            + mul_add(p.left_left_s0_origin_x, -t788, p.left_left_s0_origin_z * t792);
-        let t796 = mul_add(0.7071080798594735, -t793, 0.7071054825112363 * t792);
-        let t797 = mul_add(0.7071054825112363, t793, 0.7071080798594735 * t792);
-        let t798 = mul_add(0.7071080798594735, -t795, 0.7071054825112363 * t794)
-            + mul_add(p.left_mount_z, -t797, p.left_mount_y * t788);
-        let t799 = mul_add(0.7071054825112363, t795, 0.7071080798594735 * t794)
-            + mul_add(p.left_mount_x, -t788, p.left_mount_z * t796);
-        h[5][7] = t799;
-        h[7][5] = t799;
-        let t800 = mul_add(p.left_left_s0_origin_x, t793, t791)
-            + mul_add(p.left_mount_y, -t796, p.left_mount_x * t797);
-        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t798, c_pitch * t800), s_roll * t799);
+        let t766 = mul_add(c_left_left_s0, t761, s_left_left_s0 * t760)
+            + mul_add(p.left_left_s0_origin_x, -t759, p.left_left_s0_origin_z * t763);
+        let t767 = mul_add(0.7071080798594735, -t764, 0.7071054825112363 * t763);
+        let t768 = mul_add(0.7071054825112363, t764, 0.7071080798594735 * t763);
+        let t769 = mul_add(0.7071080798594735, -t766, 0.7071054825112363 * t765)
+            + mul_add(p.left_mount_z, -t768, p.left_mount_y * t759);
+        let t770 = mul_add(0.7071054825112363, t766, 0.7071080798594735 * t765)
+            + mul_add(p.left_mount_x, -t759, p.left_mount_z * t767);
+        h[5][7] = t770;
+        h[7][5] = t770;
+        let t771 = mul_add(p.left_left_s0_origin_x, t764, t762)
+            + mul_add(p.left_mount_y, -t767, p.left_mount_x * t768);
+        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t769, c_pitch * t771), s_roll * t770);
         h[3][7] = h_3_7;
         h[7][3] = h_3_7;
-        let h_4_7 = mul_add(s_pitch, t800, c_pitch * t798);
+        let h_4_7 = mul_add(s_pitch, t771, c_pitch * t769);
         h[4][7] = h_4_7;
         h[7][4] = h_4_7;
-        let t801 = mul_add(s_pitch, t788, c_pitch * t796);
-        let t802 = mul_add(s_pitch, -t796, c_pitch * t788);
-        let h_2_7 = mul_add(c_roll, t802, s_roll * t797);
+        let t772 = mul_add(s_pitch, t759, c_pitch * t767);
+        let t773 = mul_add(s_pitch, -t767, c_pitch * t759);
+        let h_2_7 = mul_add(c_roll, t773, s_roll * t768);
         h[2][7] = h_2_7;
         h[7][2] = h_2_7;
-        let t803 = mul_add(s_roll, -t802, c_roll * t797);
-        let h_0_7 = mul_add(s_yaw, -t803, c_yaw * t801);
+        let t774 = mul_add(s_roll, -t773, c_roll * t768);
+        let h_0_7 = mul_add(s_yaw, -t774, c_yaw * t772);
         h[0][7] = h_0_7;
         h[7][0] = h_0_7;
-        let h_1_7 = mul_add(c_yaw, t803, s_yaw * t801);
+        let h_1_7 = mul_add(c_yaw, t774, s_yaw * t772);
         h[1][7] = h_1_7;
         h[7][1] = h_1_7;
-        let t804 = mul_add(t54, -t654, t55 * t653);
-        let t805 = s_left_left_s1 * t804;
-        let t806 = mul_add(t56, -t654, t57 * t653);
-        let t807 = c_left_left_s1 * t806;
-        let t808 = mul_add(s_left_left_e0, -t654, c_left_left_e0 * t653);
-        let t809 = mul_add(p.left_left_e0_origin_x, -t808, t669);
-        let t810 = c_left_left_s1 * t809;
-        let t811 = mul_add(p.left_left_e0_origin_x, t806, t670);
-        h[7][8] = t811;
-        h[8][7] = t811;
-        let t812 = mul_add(s_left_left_s1, -t806, c_left_left_s1 * t804);
-        let t813 = mul_add(0.0000000000048965888601467475, t805 + t807, t808);
-        let t814 = mul_add(0.0000000000048965888601467475, t808, -t805) - t807;
-        let t815 = mul_add(
+        let t775 = mul_add(t54, -t625, t55 * t624);
+        let t776 = s_left_left_s1 * t775;
+        let t777 = mul_add(t56, -t625, t57 * t624);
+        let t778 = c_left_left_s1 * t777;
+        let t779 = mul_add(s_left_left_e0, -t625, c_left_left_e0 * t624);
+        let t780 = mul_add(p.left_left_e0_origin_x, -t779, t640);
+        let t781 = c_left_left_s1 * t780;
+        let t782 = mul_add(p.left_left_e0_origin_x, t777, t641);
+        h[7][8] = t782;
+        h[8][7] = t782;
+        let t783 = mul_add(s_left_left_s1, -t777, c_left_left_s1 * t775);
+        let t784 = mul_add(0.0000000000048965888601467475, t776 + t778, t779);
+        let t785 = mul_add(0.0000000000048965888601467475, t779, -t776) - t778;
+        let t786 = mul_add(
             p.left_left_s1_origin_z,
-            -t813,
-            mul_add(s_left_left_s1, -t809, c_left_left_s1 * t662),
+            -t784,
+            mul_add(s_left_left_s1, -t780, c_left_left_s1 * t633),
         );
-        let t816 = mul_add(0.0000000000048965888601467475, t663 + t810, t811)
-            + mul_add(p.left_left_s1_origin_x, -t814, p.left_left_s1_origin_z * t812);
-        let t817 = mul_add(
+        let t787 = mul_add(0.0000000000048965888601467475, t634 + t781, t782)
+            + mul_add(p.left_left_s1_origin_x, -t785, p.left_left_s1_origin_z * t783);
+        let t788 = mul_add(
             p.left_left_s1_origin_x,
-            t813,
-            mul_add(0.0000000000048965888601467475, t811, -t663) - t810,
+            t784,
+            mul_add(0.0000000000048965888601467475, t782, -t634) - t781,
         );
-        h[6][8] = t817;
-        h[8][6] = t817;
-        let t818 = mul_add(s_left_left_s0, -t813, c_left_left_s0 * t812);
-        let t819 = mul_add(c_left_left_s0, t813, s_left_left_s0 * t812);
-        let t820 = mul_add(
+        h[6][8] = t788;
+        h[8][6] = t788;
+        let t789 = mul_add(s_left_left_s0, -t784, c_left_left_s0 * t783);
+        let t790 = mul_add(c_left_left_s0, t784, s_left_left_s0 * t783);
+        let t791 = mul_add(
             p.left_left_s0_origin_z,
-            -t819,
-            mul_add(s_left_left_s0, -t816, c_left_left_s0 * t815),
+            -t790,
+            mul_add(s_left_left_s0, -t787, c_left_left_s0 * t786),
         );
-        let t821 = mul_add(c_left_left_s0, t816, s_left_left_s0 * t815)
-            + mul_add(p.left_left_s0_origin_x, -t814, p.left_left_s0_origin_z * t818);
-        let t822 = mul_add(0.7071080798594735, -t819, 0.7071054825112363 * t818);
-        let t823 = mul_add(0.7071054825112363, t819, 0.7071080798594735 * t818);
-        let t824 = mul_add(0.7071080798594735, -t821, 0.7071054825112363 * t820)
-            + mul_add(p.left_mount_z, -t823, p.left_mount_y * t814);
-        let t825 = mul_add(0.7071054825112363, t821, 0.7071080798594735 * t820)
-            + mul_add(p.left_mount_x, -t814, p.left_mount_z * t822);
-        h[5][8] = t825;
-        h[8][5] = t825;
-        let t826 = mul_add(p.left_left_s0_origin_x, t819, t817)
-            + mul_add(p.left_mount_y, -t822, p.left_mount_x * t823);
-        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t824, c_pitch * t826), s_roll * t825);
+        let t792 = mul_add(c_left_left_s0, t787, s_left_left_s0 * t786)
+            + mul_add(p.left_left_s0_origin_x, -t785, p.left_left_s0_origin_z * t789);
+        let t793 = mul_add(0.7071080798594735, -t790, 0.7071054825112363 * t789);
+        let t794 = mul_add(0.7071054825112363, t790, 0.7071080798594735 * t789);
+        let t795 = mul_add(0.7071080798594735, -t792, 0.7071054825112363 * t791)
+            + mul_add(p.left_mount_z, -t794, p.left_mount_y * t785);
+        let t796 = mul_add(0.7071054825112363, t792, 0.7071080798594735 * t791)
+            + mul_add(p.left_mount_x, -t785, p.left_mount_z * t793);
+        h[5][8] = t796;
+        h[8][5] = t796;
+        let t797 = mul_add(p.left_left_s0_origin_x, t790, t788)
+            + mul_add(p.left_mount_y, -t793, p.left_mount_x * t794);
+        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t795, c_pitch * t797), s_roll * t796);
         h[3][8] = h_3_8;
         h[8][3] = h_3_8;
-        let h_4_8 = mul_add(s_pitch, t826, c_pitch * t824);
+        let h_4_8 = mul_add(s_pitch, t797, c_pitch * t795);
         h[4][8] = h_4_8;
         h[8][4] = h_4_8;
-        let t827 = mul_add(s_pitch, t814, c_pitch * t822);
-        let t828 = mul_add(s_pitch, -t822, c_pitch * t814);
-        let h_2_8 = mul_add(c_roll, t828, s_roll * t823);
+        let t798 = mul_add(s_pitch, t785, c_pitch * t793);
+        let t799 = mul_add(s_pitch, -t793, c_pitch * t785);
+        let h_2_8 = mul_add(c_roll, t799, s_roll * t794);
         h[2][8] = h_2_8;
         h[8][2] = h_2_8;
-        let t829 = mul_add(s_roll, -t828, c_roll * t823);
-        let h_0_8 = mul_add(s_yaw, -t829, c_yaw * t827);
+        let t800 = mul_add(s_roll, -t799, c_roll * t794);
+        let h_0_8 = mul_add(s_yaw, -t800, c_yaw * t798);
         h[0][8] = h_0_8;
         h[8][0] = h_0_8;
-        let h_1_8 = mul_add(c_yaw, t829, s_yaw * t827);
+        let h_1_8 = mul_add(c_yaw, t800, s_yaw * t798);
         h[1][8] = h_1_8;
         h[8][1] = h_1_8;
-        let t830 = mul_add(t66, -t627, t632);
-        let t831 = -0.0000000000048965888601467475 * mul_add(
+        let t801 = mul_add(t66, -t598, t603);
+        let t802 = -0.0000000000048965888601467475 * mul_add(
             c_left_left_e1,
-            -t626,
-            s_left_left_e1 * t627,
+            -t597,
+            s_left_left_e1 * t598,
         );
-        let t832 = mul_add(t68, t626, -t629);
-        let t833 = mul_add(p.left_left_e1_origin_z, -t831, t637);
-        let t834 = t640 + mul_add(p.left_left_e1_origin_x, -t832, p.left_left_e1_origin_z * t830);
-        let t835 = mul_add(p.left_left_e1_origin_x, t831, t641);
-        h[8][9] = t835;
-        h[9][8] = t835;
-        let t836 = mul_add(t55, t831, mul_add(t54, t830, t832));
-        let t837 = s_left_left_s1 * t836;
-        let t838 = 0.0000000000048965888601467475 * t832;
-        let t839 = mul_add(t57, t831, mul_add(t56, t830, -t838));
-        let t840 = c_left_left_s1 * t839;
-        let t841 = mul_add(c_left_left_e0, t831, mul_add(s_left_left_e0, t830, t838));
-        let t842 = mul_add(t55, t834, mul_add(t54, t833, t835));
-        let t843 = s_left_left_s1 * t842;
-        let t844 = 0.0000000000048965888601467475 * t835;
-        let t845 = mul_add(
+        let t803 = mul_add(t68, t597, -t600);
+        let t804 = mul_add(p.left_left_e1_origin_z, -t802, t608);
+        let t805 = t611 + mul_add(p.left_left_e1_origin_x, -t803, p.left_left_e1_origin_z * t801);
+        let t806 = mul_add(p.left_left_e1_origin_x, t802, t612);
+        h[8][9] = t806;
+        h[9][8] = t806;
+        let t807 = mul_add(t55, t802, mul_add(t54, t801, t803));
+        let t808 = s_left_left_s1 * t807;
+        let t809 = 0.0000000000048965888601467475 * t803;
+        let t810 = mul_add(t57, t802, mul_add(t56, t801, -t809));
+        let t811 = c_left_left_s1 * t810;
+        let t812 = mul_add(c_left_left_e0, t802, mul_add(s_left_left_e0, t801, t809));
+        let t813 = mul_add(t55, t805, mul_add(t54, t804, t806));
+        let t814 = s_left_left_s1 * t813;
+        let t815 = 0.0000000000048965888601467475 * t806;
+        let t816 = mul_add(
             p.left_left_e0_origin_x,
-            -t841,
-            mul_add(t57, t834, mul_add(t56, t833, -t844)),
+            -t812,
+            mul_add(t57, t805, mul_add(t56, t804, -t815)),
         );
-        let t846 = c_left_left_s1 * t845;
-        let t847 = mul_add(
+        let t817 = c_left_left_s1 * t816;
+        let t818 = mul_add(
             p.left_left_e0_origin_x,
-            t839,
-            mul_add(c_left_left_e0, t834, mul_add(s_left_left_e0, t833, t844)),
+            t810,
+            mul_add(c_left_left_e0, t805, mul_add(s_left_left_e0, t804, t815)),
         );
-        h[7][9] = t847;
-        h[9][7] = t847;
-        let t848 = mul_add(s_left_left_s1, -t839, c_left_left_s1 * t836);
-        let t849 = mul_add(0.0000000000048965888601467475, t837 + t840, t841);
-        let t850 = mul_add(0.0000000000048965888601467475, t841, -t837) - t840;
-        let t851 = mul_add(
+        h[7][9] = t818;
+        h[9][7] = t818;
+        let t819 = mul_add(s_left_left_s1, -t810, c_left_left_s1 * t807);
+        let t820 = mul_add(0.0000000000048965888601467475, t808 + t811, t812);
+        let t821 = mul_add(0.0000000000048965888601467475, t812, -t808) - t811;
+        let t822 = mul_add(
             p.left_left_s1_origin_z,
-            -t849,
-            mul_add(s_left_left_s1, -t845, c_left_left_s1 * t842),
+            -t820,
+            mul_add(s_left_left_s1, -t816, c_left_left_s1 * t813),
         );
-        let t852 = mul_add(0.0000000000048965888601467475, t843 + t846, t847)
-            + mul_add(p.left_left_s1_origin_x, -t850, p.left_left_s1_origin_z * t848);
-        let t853 = mul_add(
+        let t823 = mul_add(0.0000000000048965888601467475, t814 + t817, t818)
+            + mul_add(p.left_left_s1_origin_x, -t821, p.left_left_s1_origin_z * t819);
+        let t824 = mul_add(
             p.left_left_s1_origin_x,
-            t849,
-            mul_add(0.0000000000048965888601467475, t847, -t843) - t846,
+            t820,
+            mul_add(0.0000000000048965888601467475, t818, -t814) - t817,
         );
-        h[6][9] = t853;
-        h[9][6] = t853;
-        let t854 = mul_add(s_left_left_s0, -t849, c_left_left_s0 * t848);
-        let t855 = mul_add(c_left_left_s0, t849, s_left_left_s0 * t848);
-        let t856 = mul_add(
+        h[6][9] = t824;
+        h[9][6] = t824;
+        let t825 = mul_add(s_left_left_s0, -t820, c_left_left_s0 * t819);
+        let t826 = mul_add(c_left_left_s0, t820, s_left_left_s0 * t819);
+        let t827 = mul_add(
             p.left_left_s0_origin_z,
-            -t855,
-            mul_add(s_left_left_s0, -t852, c_left_left_s0 * t851),
+            -t826,
+            mul_add(s_left_left_s0, -t823, c_left_left_s0 * t822),
         );
-        let t857 = mul_add(c_left_left_s0, t852, s_left_left_s0 * t851)
-            + mul_add(p.left_left_s0_origin_x, -t850, p.left_left_s0_origin_z * t854);
-        let t858 = mul_add(0.7071080798594735, -t855, 0.7071054825112363 * t854);
-        let t859 = mul_add(0.7071054825112363, t855, 0.7071080798594735 * t854);
-        let t860 = mul_add(0.7071080798594735, -t857, 0.7071054825112363 * t856)
-            + mul_add(p.left_mount_z, -t859, p.left_mount_y * t850);
-        let t861 = mul_add(0.7071054825112363, t857, 0.7071080798594735 * t856)
-            + mul_add(p.left_mount_x, -t850, p.left_mount_z * t858);
-        h[5][9] = t861;
-        h[9][5] = t861;
-        let t862 = mul_add(p.left_left_s0_origin_x, t855, t853)
-            + mul_add(p.left_mount_y, -t858, p.left_mount_x * t859);
-        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t860, c_pitch * t862), s_roll * t861);
+        let t828 = mul_add(c_left_left_s0, t823, s_left_left_s0 * t822)
+            + mul_add(p.left_left_s0_origin_x, -t821, p.left_left_s0_origin_z * t825);
+        let t829 = mul_add(0.7071080798594735, -t826, 0.7071054825112363 * t825);
+        let t830 = mul_add(0.7071054825112363, t826, 0.7071080798594735 * t825);
+        let t831 = mul_add(0.7071080798594735, -t828, 0.7071054825112363 * t827)
+            + mul_add(p.left_mount_z, -t830, p.left_mount_y * t821);
+        let t832 = mul_add(0.7071054825112363, t828, 0.7071080798594735 * t827)
+            + mul_add(p.left_mount_x, -t821, p.left_mount_z * t829);
+        h[5][9] = t832;
+        h[9][5] = t832;
+        let t833 = mul_add(p.left_left_s0_origin_x, t826, t824)
+            + mul_add(p.left_mount_y, -t829, p.left_mount_x * t830);
+        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t831, c_pitch * t833), s_roll * t832);
         h[3][9] = h_3_9;
         h[9][3] = h_3_9;
-        let h_4_9 = mul_add(s_pitch, t862, c_pitch * t860);
+        let h_4_9 = mul_add(s_pitch, t833, c_pitch * t831);
         h[4][9] = h_4_9;
         h[9][4] = h_4_9;
-        let t863 = mul_add(s_pitch, t850, c_pitch * t858);
+        let t834 = mul_add(s_pitch, t821, c_pitch * t829);
+        let t835 = mul_add(s_pitch, -t829, c_pitch * t821);
+        let h_2_9 = mul_add(c_roll, t835, s_roll * t830);
+        h[2][9] = h_2_9;
+        h[9][2] = h_2_9;
+        let t836 = mul_add(s_roll, -t835, c_roll * t830);
+        let h_0_9 = mul_add(s_yaw, -t836, c_yaw * t834);
+        h[0][9] = h_0_9;
+        h[9][0] = h_0_9;
+        let h_1_9 = mul_add(c_yaw, t836, s_yaw * t834);
+        h[1][9] = h_1_9;
+        h[9][1] = h_1_9;
+        let t837 = mul_add(t79, -t570, t80 * t569);
+        let t838 = mul_add(t81, -t570, t82 * t569);
+        let t839 = mul_add(s_left_left_w0, -t570, c_left_left_w0 * t569);
+        let t840 = mul_add(p.left_left_w0_origin_x, -t839, t584);
+        let t841 = mul_add(p.left_left_w0_origin_x, t838, t585);
+        h[9][10] = t841;
+        h[10][9] = t841;
+        let t842 = mul_add(t67, t838, mul_add(t66, t837, -0.0000000000048965888601467475 * t839));
+        let t843 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t838, s_left_left_e1 * t837),
+            t839,
+        );
+        let t844 = mul_add(
+            t68,
+            t838,
+            mul_add(t67, t837, 0.000000000000000000000023976582465313225 * t839),
+        );
+        let t845 = mul_add(
+            p.left_left_e1_origin_z,
+            -t843,
+            mul_add(t67, t840, mul_add(t66, t578, -0.0000000000048965888601467475 * t841)),
+        );
+        let t846 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t840, s_left_left_e1 * t578),
+            t841,
+        )
+            + mul_add(p.left_left_e1_origin_x, -t844, p.left_left_e1_origin_z * t842);
+        let t847 = mul_add(
+            p.left_left_e1_origin_x,
+            t843,
+            mul_add(
+                t68,
+                t840,
+                mul_add(t67, t578, 0.000000000000000000000023976582465313225 * t841),
+            ),
+        );
+        h[8][10] = t847;
+        h[10][8] = t847;
+        let t848 = mul_add(t55, t843, mul_add(t54, t842, t844));
+        let t849 = s_left_left_s1 * t848;
+        let t850 = 0.0000000000048965888601467475 * t844;
+        let t851 = mul_add(t57, t843, mul_add(t56, t842, -t850));
+        let t852 = c_left_left_s1 * t851;
+        let t853 = mul_add(c_left_left_e0, t843, mul_add(s_left_left_e0, t842, t850));
+        let t854 = mul_add(t55, t846, mul_add(t54, t845, t847));
+        let t855 = s_left_left_s1 * t854;
+        let t856 = 0.0000000000048965888601467475 * t847;
+        let t857 = mul_add(
+            p.left_left_e0_origin_x,
+            -t853,
+            mul_add(t57, t846, mul_add(t56, t845, -t856)),
+        );
+        let t858 = c_left_left_s1 * t857;
+        let t859 = mul_add(
+            p.left_left_e0_origin_x,
+            t851,
+            mul_add(c_left_left_e0, t846, mul_add(s_left_left_e0, t845, t856)),
+        );
+        h[7][10] = t859;
+        h[10][7] = t859;
+        let t860 = mul_add(s_left_left_s1, -t851, c_left_left_s1 * t848);
+        let t861 = mul_add(0.0000000000048965888601467475, t849 + t852, t853);
+        let t862 = mul_add(0.0000000000048965888601467475, t853, -t849) - t852;
+        let t863 = mul_add(
+            p.left_left_s1_origin_z,
+            -t861,
+            mul_add(s_left_left_s1, -t857, c_left_left_s1 * t854),
+        );
         (
             yaw_dot, roll_dot, pitch_dot, left_left_s0_dot, left_left_s1_dot, left_left_e0_dot,
             left_left_e1_dot, left_left_w0_dot, left_left_w1_dot, left_left_w2_dot,
@@ -12328,383 +12354,358 @@ pub fn dynamics_terms(
             t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232,
             t233, t234, t235, t236, t237, t238, t239, t240, t241, t242, t243, t244, t245, t246,
             t247, t248, t249, t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260,
-            t261, t263, t265, t267, t269, t271, t272, t274, t276, t277, t278, t279, t281, t283,
-            t284, t285, t286, t290, t291, t292, t293, t294, t295, t297, t327, t331, t338, t346,
-            t352, t353, t365, t366, t368, t371, t376, t379, t380, t392, t393, t401, t407, t408,
-            t420, t421, t423, t426, t431, t434, t435, t447, t448, t456, t457, t463, t464, t485,
-            t486, t487, t488, t497, t500, t501, t510, t518, t519, t524, t525, t530, t552, t558,
-            t559, t571, t572, t574, t577, t582, t585, t586, t598, t599, t607, t613, t614, t850,
-            t858, t859, t863,
+            t261, t263, t265, t267, t269, t298, t302, t309, t317, t323, t324, t336, t337, t339,
+            t342, t347, t350, t351, t363, t364, t372, t378, t379, t391, t392, t394, t397, t402,
+            t405, t406, t418, t419, t427, t428, t434, t435, t456, t457, t458, t459, t468, t471,
+            t472, t481, t489, t490, t495, t496, t501, t523, t529, t530, t542, t543, t545, t548,
+            t553, t556, t557, t855, t858, t859, t860, t861, t862, t863,
         )
     };
-    let t864 = mul_add(s_pitch, -t858, c_pitch * t850);
-    let h_2_9 = mul_add(c_roll, t864, s_roll * t859);
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let t865 = mul_add(s_roll, -t864, c_roll * t859);
-    let h_0_9 = mul_add(s_yaw, -t865, c_yaw * t863);
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_1_9 = mul_add(c_yaw, t865, s_yaw * t863);
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let t866 = mul_add(t79, -t599, t80 * t598);
-    let t867 = mul_add(t81, -t599, t82 * t598);
-    let t868 = mul_add(s_left_left_w0, -t599, c_left_left_w0 * t598);
-    let t869 = mul_add(p.left_left_w0_origin_x, -t868, t613);
-    let t870 = mul_add(p.left_left_w0_origin_x, t867, t614);
-    h[9][10] = t870;
-    h[10][9] = t870;
-    let t871 = mul_add(t67, t867, mul_add(t66, t866, -0.0000000000048965888601467475 * t868));
-    let t872 = mul_add(
-        0.0000000000048965888601467475,
-        mul_add(c_left_left_e1, t867, s_left_left_e1 * t866),
-        t868,
-    );
-    let t873 = mul_add(
-        t68,
-        t867,
-        mul_add(t67, t866, 0.000000000000000000000023976582465313225 * t868),
-    );
-    let t874 = mul_add(
-        p.left_left_e1_origin_z,
-        -t872,
-        mul_add(t67, t869, mul_add(t66, t607, -0.0000000000048965888601467475 * t870)),
-    );
-    let t875 = mul_add(
-        0.0000000000048965888601467475,
-        mul_add(c_left_left_e1, t869, s_left_left_e1 * t607),
-        t870,
-    )
-        + mul_add(p.left_left_e1_origin_x, -t873, p.left_left_e1_origin_z * t871);
-    let t876 = mul_add(
-        p.left_left_e1_origin_x,
-        t872,
-        mul_add(t68, t869, mul_add(t67, t607, 0.000000000000000000000023976582465313225 * t870)),
-    );
-    h[8][10] = t876;
-    h[10][8] = t876;
-    let t877 = mul_add(t55, t872, mul_add(t54, t871, t873));
-    let t878 = s_left_left_s1 * t877;
-    let t879 = 0.0000000000048965888601467475 * t873;
-    let t880 = mul_add(t57, t872, mul_add(t56, t871, -t879));
-    let t881 = c_left_left_s1 * t880;
-    let t882 = mul_add(c_left_left_e0, t872, mul_add(s_left_left_e0, t871, t879));
-    let t883 = mul_add(t55, t875, mul_add(t54, t874, t876));
-    let t884 = s_left_left_s1 * t883;
-    let t885 = 0.0000000000048965888601467475 * t876;
-    let t886 = mul_add(
-        p.left_left_e0_origin_x,
-        -t882,
-        mul_add(t57, t875, mul_add(t56, t874, -t885)),
-    );
-    let t887 = c_left_left_s1 * t886;
-    let t888 = mul_add(
-        p.left_left_e0_origin_x,
-        t880,
-        mul_add(c_left_left_e0, t875, mul_add(s_left_left_e0, t874, t885)),
-    );
-    h[7][10] = t888;
-    h[10][7] = t888;
-    let t889 = mul_add(s_left_left_s1, -t880, c_left_left_s1 * t877);
-    let t890 = mul_add(0.0000000000048965888601467475, t878 + t881, t882);
-    let t891 = mul_add(0.0000000000048965888601467475, t882, -t878) - t881;
-    let t892 = mul_add(
-        p.left_left_s1_origin_z,
-        -t890,
-        mul_add(s_left_left_s1, -t886, c_left_left_s1 * t883),
-    );
-    let t893 = mul_add(0.0000000000048965888601467475, t884 + t887, t888)
-        + mul_add(p.left_left_s1_origin_x, -t891, p.left_left_s1_origin_z * t889);
-    let t894 = mul_add(
+    let t864 = mul_add(0.0000000000048965888601467475, t855 + t858, t859)
+        + mul_add(p.left_left_s1_origin_x, -t862, p.left_left_s1_origin_z * t860);
+    let t865 = mul_add(
         p.left_left_s1_origin_x,
-        t890,
-        mul_add(0.0000000000048965888601467475, t888, -t884) - t887,
+        t861,
+        mul_add(0.0000000000048965888601467475, t859, -t855) - t858,
     );
-    h[6][10] = t894;
-    h[10][6] = t894;
-    let t895 = mul_add(s_left_left_s0, -t890, c_left_left_s0 * t889);
-    let t896 = mul_add(c_left_left_s0, t890, s_left_left_s0 * t889);
-    let t897 = mul_add(
+    h[6][10] = t865;
+    h[10][6] = t865;
+    let t866 = mul_add(s_left_left_s0, -t861, c_left_left_s0 * t860);
+    let t867 = mul_add(c_left_left_s0, t861, s_left_left_s0 * t860);
+    let t868 = mul_add(
         p.left_left_s0_origin_z,
-        -t896,
-        mul_add(s_left_left_s0, -t893, c_left_left_s0 * t892),
+        -t867,
+        mul_add(s_left_left_s0, -t864, c_left_left_s0 * t863),
     );
-    let t898 = mul_add(c_left_left_s0, t893, s_left_left_s0 * t892)
-        + mul_add(p.left_left_s0_origin_x, -t891, p.left_left_s0_origin_z * t895);
-    let t899 = mul_add(0.7071080798594735, -t896, 0.7071054825112363 * t895);
-    let t900 = mul_add(0.7071054825112363, t896, 0.7071080798594735 * t895);
-    let t901 = mul_add(0.7071080798594735, -t898, 0.7071054825112363 * t897)
-        + mul_add(p.left_mount_z, -t900, p.left_mount_y * t891);
-    let t902 = mul_add(0.7071054825112363, t898, 0.7071080798594735 * t897)
-        + mul_add(p.left_mount_x, -t891, p.left_mount_z * t899);
-    h[5][10] = t902;
-    h[10][5] = t902;
-    let t903 = mul_add(p.left_left_s0_origin_x, t896, t894)
-        + mul_add(p.left_mount_y, -t899, p.left_mount_x * t900);
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t901, c_pitch * t903), s_roll * t902);
+    let t869 = mul_add(c_left_left_s0, t864, s_left_left_s0 * t863)
+        + mul_add(p.left_left_s0_origin_x, -t862, p.left_left_s0_origin_z * t866);
+    let t870 = mul_add(0.7071080798594735, -t867, 0.7071054825112363 * t866);
+    let t871 = mul_add(0.7071054825112363, t867, 0.7071080798594735 * t866);
+    let t872 = mul_add(0.7071080798594735, -t869, 0.7071054825112363 * t868)
+        + mul_add(p.left_mount_z, -t871, p.left_mount_y * t862);
+    let t873 = mul_add(0.7071054825112363, t869, 0.7071080798594735 * t868)
+        + mul_add(p.left_mount_x, -t862, p.left_mount_z * t870);
+    h[5][10] = t873;
+    h[10][5] = t873;
+    let t874 = mul_add(p.left_left_s0_origin_x, t867, t865)
+        + mul_add(p.left_mount_y, -t870, p.left_mount_x * t871);
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t872, c_pitch * t874), s_roll * t873);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = mul_add(s_pitch, t903, c_pitch * t901);
+    let h_4_10 = mul_add(s_pitch, t874, c_pitch * t872);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t904 = mul_add(s_pitch, t891, c_pitch * t899);
-    let t905 = mul_add(s_pitch, -t899, c_pitch * t891);
-    let h_2_10 = mul_add(c_roll, t905, s_roll * t900);
+    let t875 = mul_add(s_pitch, t862, c_pitch * t870);
+    let t876 = mul_add(s_pitch, -t870, c_pitch * t862);
+    let h_2_10 = mul_add(c_roll, t876, s_roll * t871);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t906 = mul_add(s_roll, -t905, c_roll * t900);
-    let h_0_10 = mul_add(s_yaw, -t906, c_yaw * t904);
+    let t877 = mul_add(s_roll, -t876, c_roll * t871);
+    let h_0_10 = mul_add(s_yaw, -t877, c_yaw * t875);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = mul_add(c_yaw, t906, s_yaw * t904);
+    let h_1_10 = mul_add(c_yaw, t877, s_yaw * t875);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t907 = mul_add(t91, -t572, t577);
-    let t908 = -0.0000000000048965888601467475 * mul_add(
+    let t878 = mul_add(t91, -t543, t548);
+    let t879 = -0.0000000000048965888601467475 * mul_add(
         c_left_left_w1,
-        -t571,
-        s_left_left_w1 * t572,
+        -t542,
+        s_left_left_w1 * t543,
     );
-    let t909 = mul_add(t93, t571, -t574);
-    let t910 = mul_add(p.left_left_w1_origin_z, -t908, t582);
-    let t911 = t585 + mul_add(p.left_left_w1_origin_x, -t909, p.left_left_w1_origin_z * t907);
-    let t912 = mul_add(p.left_left_w1_origin_x, t908, t586);
-    h[10][11] = t912;
-    h[11][10] = t912;
-    let t913 = mul_add(t80, t908, mul_add(t79, t907, t909));
-    let t914 = 0.0000000000048965888601467475 * t909;
-    let t915 = mul_add(t82, t908, mul_add(t81, t907, -t914));
-    let t916 = mul_add(c_left_left_w0, t908, mul_add(s_left_left_w0, t907, t914));
-    let t917 = mul_add(t80, t911, mul_add(t79, t910, t912));
-    let t918 = 0.0000000000048965888601467475 * t912;
-    let t919 = mul_add(
+    let t880 = mul_add(t93, t542, -t545);
+    let t881 = mul_add(p.left_left_w1_origin_z, -t879, t553);
+    let t882 = t556 + mul_add(p.left_left_w1_origin_x, -t880, p.left_left_w1_origin_z * t878);
+    let t883 = mul_add(p.left_left_w1_origin_x, t879, t557);
+    h[10][11] = t883;
+    h[11][10] = t883;
+    let t884 = mul_add(t80, t879, mul_add(t79, t878, t880));
+    let t885 = 0.0000000000048965888601467475 * t880;
+    let t886 = mul_add(t82, t879, mul_add(t81, t878, -t885));
+    let t887 = mul_add(c_left_left_w0, t879, mul_add(s_left_left_w0, t878, t885));
+    let t888 = mul_add(t80, t882, mul_add(t79, t881, t883));
+    let t889 = 0.0000000000048965888601467475 * t883;
+    let t890 = mul_add(
         p.left_left_w0_origin_x,
-        -t916,
-        mul_add(t82, t911, mul_add(t81, t910, -t918)),
+        -t887,
+        mul_add(t82, t882, mul_add(t81, t881, -t889)),
     );
-    let t920 = mul_add(
+    let t891 = mul_add(
         p.left_left_w0_origin_x,
-        t915,
-        mul_add(c_left_left_w0, t911, mul_add(s_left_left_w0, t910, t918)),
+        t886,
+        mul_add(c_left_left_w0, t882, mul_add(s_left_left_w0, t881, t889)),
     );
-    h[9][11] = t920;
-    h[11][9] = t920;
-    let t921 = mul_add(t67, t915, mul_add(t66, t913, -0.0000000000048965888601467475 * t916));
-    let t922 = mul_add(
+    h[9][11] = t891;
+    h[11][9] = t891;
+    let t892 = mul_add(t67, t886, mul_add(t66, t884, -0.0000000000048965888601467475 * t887));
+    let t893 = mul_add(
         0.0000000000048965888601467475,
-        mul_add(c_left_left_e1, t915, s_left_left_e1 * t913),
-        t916,
+        mul_add(c_left_left_e1, t886, s_left_left_e1 * t884),
+        t887,
     );
-    let t923 = mul_add(
+    let t894 = mul_add(
         t68,
-        t915,
-        mul_add(t67, t913, 0.000000000000000000000023976582465313225 * t916),
+        t886,
+        mul_add(t67, t884, 0.000000000000000000000023976582465313225 * t887),
     );
-    let t924 = mul_add(
+    let t895 = mul_add(
         p.left_left_e1_origin_z,
-        -t922,
-        mul_add(t67, t919, mul_add(t66, t917, -0.0000000000048965888601467475 * t920)),
+        -t893,
+        mul_add(t67, t890, mul_add(t66, t888, -0.0000000000048965888601467475 * t891)),
     );
-    let t925 = mul_add(
+    let t896 = mul_add(
         0.0000000000048965888601467475,
-        mul_add(c_left_left_e1, t919, s_left_left_e1 * t917),
-        t920,
+        mul_add(c_left_left_e1, t890, s_left_left_e1 * t888),
+        t891,
     )
-        + mul_add(p.left_left_e1_origin_x, -t923, p.left_left_e1_origin_z * t921);
-    let t926 = mul_add(
+        + mul_add(p.left_left_e1_origin_x, -t894, p.left_left_e1_origin_z * t892);
+    let t897 = mul_add(
         p.left_left_e1_origin_x,
-        t922,
-        mul_add(t68, t919, mul_add(t67, t917, 0.000000000000000000000023976582465313225 * t920)),
+        t893,
+        mul_add(t68, t890, mul_add(t67, t888, 0.000000000000000000000023976582465313225 * t891)),
     );
-    h[8][11] = t926;
-    h[11][8] = t926;
-    let t927 = mul_add(t55, t922, mul_add(t54, t921, t923));
-    let t928 = s_left_left_s1 * t927;
-    let t929 = 0.0000000000048965888601467475 * t923;
-    let t930 = mul_add(t57, t922, mul_add(t56, t921, -t929));
-    let t931 = c_left_left_s1 * t930;
-    let t932 = mul_add(c_left_left_e0, t922, mul_add(s_left_left_e0, t921, t929));
-    let t933 = mul_add(t55, t925, mul_add(t54, t924, t926));
-    let t934 = s_left_left_s1 * t933;
-    let t935 = 0.0000000000048965888601467475 * t926;
-    let t936 = mul_add(
+    h[8][11] = t897;
+    h[11][8] = t897;
+    let t898 = mul_add(t55, t893, mul_add(t54, t892, t894));
+    let t899 = s_left_left_s1 * t898;
+    let t900 = 0.0000000000048965888601467475 * t894;
+    let t901 = mul_add(t57, t893, mul_add(t56, t892, -t900));
+    let t902 = c_left_left_s1 * t901;
+    let t903 = mul_add(c_left_left_e0, t893, mul_add(s_left_left_e0, t892, t900));
+    let t904 = mul_add(t55, t896, mul_add(t54, t895, t897));
+    let t905 = s_left_left_s1 * t904;
+    let t906 = 0.0000000000048965888601467475 * t897;
+    let t907 = mul_add(
         p.left_left_e0_origin_x,
-        -t932,
-        mul_add(t57, t925, mul_add(t56, t924, -t935)),
+        -t903,
+        mul_add(t57, t896, mul_add(t56, t895, -t906)),
     );
-    let t937 = c_left_left_s1 * t936;
-    let t938 = mul_add(
+    let t908 = c_left_left_s1 * t907;
+    let t909 = mul_add(
         p.left_left_e0_origin_x,
-        t930,
-        mul_add(c_left_left_e0, t925, mul_add(s_left_left_e0, t924, t935)),
+        t901,
+        mul_add(c_left_left_e0, t896, mul_add(s_left_left_e0, t895, t906)),
     );
-    h[7][11] = t938;
-    h[11][7] = t938;
-    let t939 = mul_add(s_left_left_s1, -t930, c_left_left_s1 * t927);
-    let t940 = mul_add(0.0000000000048965888601467475, t928 + t931, t932);
-    let t941 = mul_add(0.0000000000048965888601467475, t932, -t928) - t931;
-    let t942 = mul_add(
+    h[7][11] = t909;
+    h[11][7] = t909;
+    let t910 = mul_add(s_left_left_s1, -t901, c_left_left_s1 * t898);
+    let t911 = mul_add(0.0000000000048965888601467475, t899 + t902, t903);
+    let t912 = mul_add(0.0000000000048965888601467475, t903, -t899) - t902;
+    let t913 = mul_add(
         p.left_left_s1_origin_z,
-        -t940,
-        mul_add(s_left_left_s1, -t936, c_left_left_s1 * t933),
+        -t911,
+        mul_add(s_left_left_s1, -t907, c_left_left_s1 * t904),
     );
-    let t943 = mul_add(0.0000000000048965888601467475, t934 + t937, t938)
-        + mul_add(p.left_left_s1_origin_x, -t941, p.left_left_s1_origin_z * t939);
-    let t944 = mul_add(
+    let t914 = mul_add(0.0000000000048965888601467475, t905 + t908, t909)
+        + mul_add(p.left_left_s1_origin_x, -t912, p.left_left_s1_origin_z * t910);
+    let t915 = mul_add(
         p.left_left_s1_origin_x,
-        t940,
-        mul_add(0.0000000000048965888601467475, t938, -t934) - t937,
+        t911,
+        mul_add(0.0000000000048965888601467475, t909, -t905) - t908,
     );
-    h[6][11] = t944;
-    h[11][6] = t944;
-    let t945 = mul_add(s_left_left_s0, -t940, c_left_left_s0 * t939);
-    let t946 = mul_add(c_left_left_s0, t940, s_left_left_s0 * t939);
-    let t947 = mul_add(
+    h[6][11] = t915;
+    h[11][6] = t915;
+    let t916 = mul_add(s_left_left_s0, -t911, c_left_left_s0 * t910);
+    let t917 = mul_add(c_left_left_s0, t911, s_left_left_s0 * t910);
+    let t918 = mul_add(
         p.left_left_s0_origin_z,
-        -t946,
-        mul_add(s_left_left_s0, -t943, c_left_left_s0 * t942),
+        -t917,
+        mul_add(s_left_left_s0, -t914, c_left_left_s0 * t913),
     );
-    let t948 = mul_add(c_left_left_s0, t943, s_left_left_s0 * t942)
-        + mul_add(p.left_left_s0_origin_x, -t941, p.left_left_s0_origin_z * t945);
-    let t949 = mul_add(0.7071080798594735, -t946, 0.7071054825112363 * t945);
-    let t950 = mul_add(0.7071054825112363, t946, 0.7071080798594735 * t945);
-    let t951 = mul_add(0.7071080798594735, -t948, 0.7071054825112363 * t947)
-        + mul_add(p.left_mount_z, -t950, p.left_mount_y * t941);
-    let t952 = mul_add(0.7071054825112363, t948, 0.7071080798594735 * t947)
-        + mul_add(p.left_mount_x, -t941, p.left_mount_z * t949);
-    h[5][11] = t952;
-    h[11][5] = t952;
-    let t953 = mul_add(p.left_left_s0_origin_x, t946, t944)
-        + mul_add(p.left_mount_y, -t949, p.left_mount_x * t950);
-    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t951, c_pitch * t953), s_roll * t952);
+    let t919 = mul_add(c_left_left_s0, t914, s_left_left_s0 * t913)
+        + mul_add(p.left_left_s0_origin_x, -t912, p.left_left_s0_origin_z * t916);
+    let t920 = mul_add(0.7071080798594735, -t917, 0.7071054825112363 * t916);
+    let t921 = mul_add(0.7071054825112363, t917, 0.7071080798594735 * t916);
+    let t922 = mul_add(0.7071080798594735, -t919, 0.7071054825112363 * t918)
+        + mul_add(p.left_mount_z, -t921, p.left_mount_y * t912);
+    let t923 = mul_add(0.7071054825112363, t919, 0.7071080798594735 * t918)
+        + mul_add(p.left_mount_x, -t912, p.left_mount_z * t920);
+    h[5][11] = t923;
+    h[11][5] = t923;
+    let t924 = mul_add(p.left_left_s0_origin_x, t917, t915)
+        + mul_add(p.left_mount_y, -t920, p.left_mount_x * t921);
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t922, c_pitch * t924), s_roll * t923);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    let h_4_11 = mul_add(s_pitch, t953, c_pitch * t951);
+    let h_4_11 = mul_add(s_pitch, t924, c_pitch * t922);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t954 = mul_add(s_pitch, t941, c_pitch * t949);
-    let t955 = mul_add(s_pitch, -t949, c_pitch * t941);
-    let h_2_11 = mul_add(c_roll, t955, s_roll * t950);
+    let t925 = mul_add(s_pitch, t912, c_pitch * t920);
+    let t926 = mul_add(s_pitch, -t920, c_pitch * t912);
+    let h_2_11 = mul_add(c_roll, t926, s_roll * t921);
     h[2][11] = h_2_11;
     h[11][2] = h_2_11;
-    let t956 = mul_add(s_roll, -t955, c_roll * t950);
-    let h_0_11 = mul_add(s_yaw, -t956, c_yaw * t954);
+    let t927 = mul_add(s_roll, -t926, c_roll * t921);
+    let h_0_11 = mul_add(s_yaw, -t927, c_yaw * t925);
     h[0][11] = h_0_11;
     h[11][0] = h_0_11;
-    let h_1_11 = mul_add(c_yaw, t956, s_yaw * t954);
+    let h_1_11 = mul_add(c_yaw, t927, s_yaw * t925);
     h[1][11] = h_1_11;
     h[11][1] = h_1_11;
-    let t957 = mul_add(-p.left_left_w2_origin_x, t271, t558);
-    let t958 = mul_add(p.left_left_w2_origin_x, t272, t559);
-    h[11][12] = t958;
-    h[12][11] = t958;
-    let t959 = mul_add(
-        -p.left_left_w1_origin_z,
-        t276,
-        mul_add(t92, t957, mul_add(t91, t552, -0.0000000000048965888601467475 * t958)),
-    );
-    let t960 = mul_add(
+    let t928 = mul_add(t104, -t110, t105 * t109);
+    let t929 = mul_add(t106, -t110, t107 * t109);
+    let t930 = mul_add(s_left_left_w2, -t110, c_left_left_w2 * t109);
+    let t931 = mul_add(p.left_left_w2_origin_x, -t930, t529);
+    let t932 = mul_add(p.left_left_w2_origin_x, t929, t530);
+    h[11][12] = t932;
+    h[12][11] = t932;
+    let t933 = mul_add(t92, t929, mul_add(t91, t928, -0.0000000000048965888601467475 * t930));
+    let t934 = mul_add(
         0.0000000000048965888601467475,
-        mul_add(c_left_left_w1, t957, s_left_left_w1 * t552),
-        t958,
+        mul_add(c_left_left_w1, t929, s_left_left_w1 * t928),
+        t930,
+    );
+    let t935 = mul_add(
+        t93,
+        t929,
+        mul_add(t92, t928, 0.000000000000000000000023976582465313225 * t930),
+    );
+    let t936 = mul_add(
+        p.left_left_w1_origin_z,
+        -t934,
+        mul_add(t92, t931, mul_add(t91, t523, -0.0000000000048965888601467475 * t932)),
+    );
+    let t937 = mul_add(
+        0.0000000000048965888601467475,
+        mul_add(c_left_left_w1, t931, s_left_left_w1 * t523),
+        t932,
     )
-        + mul_add(p.left_left_w1_origin_x, -t274, p.left_left_w1_origin_z * t277);
-    let t961 = mul_add(
+        + mul_add(p.left_left_w1_origin_x, -t935, p.left_left_w1_origin_z * t933);
+    let t938 = mul_add(
         p.left_left_w1_origin_x,
-        t276,
-        mul_add(t93, t957, mul_add(t92, t552, 0.000000000000000000000023976582465313225 * t958)),
+        t934,
+        mul_add(t93, t931, mul_add(t92, t523, 0.000000000000000000000023976582465313225 * t932)),
     );
-    h[10][12] = t961;
-    h[12][10] = t961;
-    let t962 = mul_add(t80, t960, mul_add(t79, t959, t961));
-    let t963 = 0.0000000000048965888601467475 * t961;
-    let t964 = mul_add(
-        -p.left_left_w0_origin_x,
-        t278,
-        mul_add(t82, t960, mul_add(t81, t959, -t963)),
-    );
-    let t965 = mul_add(
+    h[10][12] = t938;
+    h[12][10] = t938;
+    let t939 = mul_add(t80, t934, mul_add(t79, t933, t935));
+    let t940 = 0.0000000000048965888601467475 * t935;
+    let t941 = mul_add(t82, t934, mul_add(t81, t933, -t940));
+    let t942 = mul_add(c_left_left_w0, t934, mul_add(s_left_left_w0, t933, t940));
+    let t943 = mul_add(t80, t937, mul_add(t79, t936, t938));
+    let t944 = 0.0000000000048965888601467475 * t938;
+    let t945 = mul_add(
         p.left_left_w0_origin_x,
-        t279,
-        mul_add(c_left_left_w0, t960, mul_add(s_left_left_w0, t959, t963)),
+        -t942,
+        mul_add(t82, t937, mul_add(t81, t936, -t944)),
     );
-    h[9][12] = t965;
-    h[12][9] = t965;
-    let t966 = mul_add(
-        -p.left_left_e1_origin_z,
-        t283,
-        mul_add(t67, t964, mul_add(t66, t962, -0.0000000000048965888601467475 * t965)),
+    let t946 = mul_add(
+        p.left_left_w0_origin_x,
+        t941,
+        mul_add(c_left_left_w0, t937, mul_add(s_left_left_w0, t936, t944)),
     );
-    let t967 = mul_add(
+    h[9][12] = t946;
+    h[12][9] = t946;
+    let t947 = mul_add(t67, t941, mul_add(t66, t939, -0.0000000000048965888601467475 * t942));
+    let t948 = mul_add(
         0.0000000000048965888601467475,
-        mul_add(c_left_left_e1, t964, s_left_left_e1 * t962),
-        t965,
+        mul_add(c_left_left_e1, t941, s_left_left_e1 * t939),
+        t942,
+    );
+    let t949 = mul_add(
+        t68,
+        t941,
+        mul_add(t67, t939, 0.000000000000000000000023976582465313225 * t942),
+    );
+    let t950 = mul_add(
+        p.left_left_e1_origin_z,
+        -t948,
+        mul_add(t67, t945, mul_add(t66, t943, -0.0000000000048965888601467475 * t946)),
+    );
+    let t951 = mul_add(
+        0.0000000000048965888601467475,
+        mul_add(c_left_left_e1, t945, s_left_left_e1 * t943),
+        t946,
     )
-        + mul_add(p.left_left_e1_origin_x, -t281, p.left_left_e1_origin_z * t284);
-    let t968 = mul_add(
+        + mul_add(p.left_left_e1_origin_x, -t949, p.left_left_e1_origin_z * t947);
+    let t952 = mul_add(
         p.left_left_e1_origin_x,
-        t283,
-        mul_add(t68, t964, mul_add(t67, t962, 0.000000000000000000000023976582465313225 * t965)),
+        t948,
+        mul_add(t68, t945, mul_add(t67, t943, 0.000000000000000000000023976582465313225 * t946)),
     );
-    h[8][12] = t968;
-    h[12][8] = t968;
-    let t969 = mul_add(t55, t967, mul_add(t54, t966, t968));
-    let t970 = s_left_left_s1 * t969;
-    let t971 = 0.0000000000048965888601467475 * t968;
-    let t972 = mul_add(
-        -p.left_left_e0_origin_x,
-        t285,
-        mul_add(t57, t967, mul_add(t56, t966, -t971)),
-    );
-    let t973 = c_left_left_s1 * t972;
-    let t974 = mul_add(
+    h[8][12] = t952;
+    h[12][8] = t952;
+    let t953 = mul_add(t55, t948, mul_add(t54, t947, t949));
+    let t954 = s_left_left_s1 * t953;
+    let t955 = 0.0000000000048965888601467475 * t949;
+    let t956 = mul_add(t57, t948, mul_add(t56, t947, -t955));
+    let t957 = c_left_left_s1 * t956;
+    let t958 = mul_add(c_left_left_e0, t948, mul_add(s_left_left_e0, t947, t955));
+    let t959 = mul_add(t55, t951, mul_add(t54, t950, t952));
+    let t960 = s_left_left_s1 * t959;
+    let t961 = 0.0000000000048965888601467475 * t952;
+    let t962 = mul_add(
         p.left_left_e0_origin_x,
-        t286,
-        mul_add(c_left_left_e0, t967, mul_add(s_left_left_e0, t966, t971)),
+        -t958,
+        mul_add(t57, t951, mul_add(t56, t950, -t961)),
     );
-    h[7][12] = t974;
-    h[12][7] = t974;
-    let t975 = mul_add(
-        -p.left_left_s1_origin_z,
-        t291,
-        mul_add(s_left_left_s1, -t972, c_left_left_s1 * t969),
+    let t963 = c_left_left_s1 * t962;
+    let t964 = mul_add(
+        p.left_left_e0_origin_x,
+        t956,
+        mul_add(c_left_left_e0, t951, mul_add(s_left_left_e0, t950, t961)),
     );
-    let t976 = mul_add(0.0000000000048965888601467475, t970 + t973, t974)
-        + mul_add(p.left_left_s1_origin_x, -t290, p.left_left_s1_origin_z * t292);
-    let t977 = mul_add(
+    h[7][12] = t964;
+    h[12][7] = t964;
+    let t965 = mul_add(s_left_left_s1, -t956, c_left_left_s1 * t953);
+    let t966 = mul_add(0.0000000000048965888601467475, t954 + t957, t958);
+    let t967 = mul_add(0.0000000000048965888601467475, t958, -t954) - t957;
+    let t968 = mul_add(
+        p.left_left_s1_origin_z,
+        -t966,
+        mul_add(s_left_left_s1, -t962, c_left_left_s1 * t959),
+    );
+    let t969 = mul_add(0.0000000000048965888601467475, t960 + t963, t964)
+        + mul_add(p.left_left_s1_origin_x, -t967, p.left_left_s1_origin_z * t965);
+    let t970 = mul_add(
         p.left_left_s1_origin_x,
-        t291,
-        mul_add(0.0000000000048965888601467475, t974, -t970) - t973,
+        t966,
+        mul_add(0.0000000000048965888601467475, t964, -t960) - t963,
     );
-    h[6][12] = t977;
-    h[12][6] = t977;
-    let t978 = mul_add(
-        -p.left_left_s0_origin_z,
-        t293,
-        mul_add(s_left_left_s0, -t976, c_left_left_s0 * t975),
+    h[6][12] = t970;
+    h[12][6] = t970;
+    let t971 = mul_add(s_left_left_s0, -t966, c_left_left_s0 * t965);
+    let t972 = mul_add(c_left_left_s0, t966, s_left_left_s0 * t965);
+    let t973 = mul_add(
+        p.left_left_s0_origin_z,
+        -t972,
+        mul_add(s_left_left_s0, -t969, c_left_left_s0 * t968),
     );
-    let t979 = mul_add(c_left_left_s0, t976, s_left_left_s0 * t975)
-        + mul_add(p.left_left_s0_origin_x, -t290, p.left_left_s0_origin_z * t294);
-    let t980 = mul_add(0.7071080798594735, -t979, 0.7071054825112363 * t978)
-        + mul_add(p.left_mount_z, -t297, p.left_mount_y * t290);
-    let t981 = mul_add(0.7071054825112363, t979, 0.7071080798594735 * t978)
-        + mul_add(p.left_mount_x, -t290, p.left_mount_z * t295);
-    h[5][12] = t981;
-    h[12][5] = t981;
-    let t982 = mul_add(p.left_left_s0_origin_x, t293, t977)
-        + mul_add(p.left_mount_y, -t295, p.left_mount_x * t297);
-    let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t980, c_pitch * t982), s_roll * t981);
+    let t974 = mul_add(c_left_left_s0, t969, s_left_left_s0 * t968)
+        + mul_add(p.left_left_s0_origin_x, -t967, p.left_left_s0_origin_z * t971);
+    let t975 = mul_add(0.7071080798594735, -t972, 0.7071054825112363 * t971);
+    let t976 = mul_add(0.7071054825112363, t972, 0.7071080798594735 * t971);
+    let t977 = mul_add(0.7071080798594735, -t974, 0.7071054825112363 * t973)
+        + mul_add(p.left_mount_z, -t976, p.left_mount_y * t967);
+    let t978 = mul_add(0.7071054825112363, t974, 0.7071080798594735 * t973)
+        + mul_add(p.left_mount_x, -t967, p.left_mount_z * t975);
+    h[5][12] = t978;
+    h[12][5] = t978;
+    let t979 = mul_add(p.left_left_s0_origin_x, t972, t970)
+        + mul_add(p.left_mount_y, -t975, p.left_mount_x * t976);
+    let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t977, c_pitch * t979), s_roll * t978);
     h[3][12] = h_3_12;
     h[12][3] = h_3_12;
-    let h_4_12 = mul_add(s_pitch, t982, c_pitch * t980);
+    let h_4_12 = mul_add(s_pitch, t979, c_pitch * t977);
     h[4][12] = h_4_12;
     h[12][4] = h_4_12;
-    let t983 = -t519;
-    let t984 = t530;
-    let t985 = mul_add(p.right_right_s0_origin_z, t983, t524);
-    let t986 = mul_add(0.7071054825112363, t983, 0.7071080798594735 * t518);
-    let t987 = mul_add(0.7071080798594735, -t983, 0.7071054825112363 * t518);
+    let t980 = mul_add(s_pitch, t967, c_pitch * t975);
+    let t981 = mul_add(s_pitch, -t975, c_pitch * t967);
+    let h_2_12 = mul_add(c_roll, t981, s_roll * t976);
+    h[2][12] = h_2_12;
+    h[12][2] = h_2_12;
+    let t982 = mul_add(s_roll, -t981, c_roll * t976);
+    let h_0_12 = mul_add(s_yaw, -t982, c_yaw * t980);
+    h[0][12] = h_0_12;
+    h[12][0] = h_0_12;
+    let h_1_12 = mul_add(c_yaw, t982, s_yaw * t980);
+    h[1][12] = h_1_12;
+    h[12][1] = h_1_12;
+    let t983 = -t490;
+    let t984 = t501;
+    let t985 = mul_add(p.right_right_s0_origin_z, t983, t495);
+    let t986 = mul_add(0.7071054825112363, t983, 0.7071080798594735 * t489);
+    let t987 = mul_add(0.7071080798594735, -t983, 0.7071054825112363 * t489);
     let h_2_13 = mul_add(t986, -t7, s_roll * t987);
     h[2][13] = h_2_13;
     h[13][2] = h_2_13;
@@ -12720,7 +12721,7 @@ pub fn dynamics_terms(
     );
     h[5][13] = t989;
     h[13][5] = t989;
-    let t990 = (t510 + t525) + mul_add(p.right_mount_y, -t986, p.right_mount_x * t987);
+    let t990 = (t481 + t496) + mul_add(p.right_mount_y, -t986, p.right_mount_x * t987);
     let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t988, c_pitch * t990), s_roll * t989);
     h[3][13] = h_3_13;
     h[13][3] = h_3_13;
@@ -12734,12 +12735,12 @@ pub fn dynamics_terms(
     let h_1_13 = mul_add(c_yaw, t991, t986 * t6);
     h[1][13] = h_1_13;
     h[13][1] = h_1_13;
-    let t992 = -t488;
-    let t993 = 0.0000000000048965888601467475 * (t485 - t486);
-    let t994 = -t487;
-    let t995 = mul_add(p.right_right_s1_origin_z, -t993, t497);
-    let t996 = t500 + mul_add(p.right_right_s1_origin_x, -t994, p.right_right_s1_origin_z * t992);
-    let t997 = mul_add(p.right_right_s1_origin_x, t993, t501);
+    let t992 = -t459;
+    let t993 = 0.0000000000048965888601467475 * (t456 - t457);
+    let t994 = -t458;
+    let t995 = mul_add(p.right_right_s1_origin_z, -t993, t468);
+    let t996 = t471 + mul_add(p.right_right_s1_origin_x, -t994, p.right_right_s1_origin_z * t992);
+    let t997 = mul_add(p.right_right_s1_origin_x, t993, t472);
     h[13][14] = t997;
     h[14][13] = t997;
     let t998 = mul_add(s_right_right_s0, -t993, c_right_right_s0 * t992);
@@ -12779,14 +12780,14 @@ pub fn dynamics_terms(
     let h_1_14 = mul_add(c_yaw, t1009, s_yaw * t1007);
     h[1][14] = h_1_14;
     h[14][1] = h_1_14;
-    let t1010 = mul_add(t140, -t448, t141 * t447);
+    let t1010 = mul_add(t140, -t419, t141 * t418);
     let t1011 = s_right_right_s1 * t1010;
-    let t1012 = mul_add(t142, -t448, t143 * t447);
+    let t1012 = mul_add(t142, -t419, t143 * t418);
     let t1013 = c_right_right_s1 * t1012;
-    let t1014 = mul_add(s_right_right_e0, -t448, c_right_right_e0 * t447);
-    let t1015 = mul_add(p.right_right_e0_origin_x, -t1014, t463);
+    let t1014 = mul_add(s_right_right_e0, -t419, c_right_right_e0 * t418);
+    let t1015 = mul_add(p.right_right_e0_origin_x, -t1014, t434);
     let t1016 = c_right_right_s1 * t1015;
-    let t1017 = mul_add(p.right_right_e0_origin_x, t1012, t464);
+    let t1017 = mul_add(p.right_right_e0_origin_x, t1012, t435);
     h[14][15] = t1017;
     h[15][14] = t1017;
     let t1018 = mul_add(s_right_right_s1, -t1012, c_right_right_s1 * t1010);
@@ -12795,14 +12796,14 @@ pub fn dynamics_terms(
     let t1021 = mul_add(
         p.right_right_s1_origin_z,
         -t1019,
-        mul_add(s_right_right_s1, -t1015, c_right_right_s1 * t456),
+        mul_add(s_right_right_s1, -t1015, c_right_right_s1 * t427),
     );
-    let t1022 = mul_add(0.0000000000048965888601467475, t457 + t1016, t1017)
+    let t1022 = mul_add(0.0000000000048965888601467475, t428 + t1016, t1017)
         + mul_add(p.right_right_s1_origin_x, -t1020, p.right_right_s1_origin_z * t1018);
     let t1023 = mul_add(
         p.right_right_s1_origin_x,
         t1019,
-        mul_add(0.0000000000048965888601467475, t1017, -t457) - t1016,
+        mul_add(0.0000000000048965888601467475, t1017, -t428) - t1016,
     );
     h[13][15] = t1023;
     h[15][13] = t1023;
@@ -12843,17 +12844,17 @@ pub fn dynamics_terms(
     let h_1_15 = mul_add(c_yaw, t1035, s_yaw * t1033);
     h[1][15] = h_1_15;
     h[15][1] = h_1_15;
-    let t1036 = mul_add(t152, -t421, t426);
+    let t1036 = mul_add(t152, -t392, t397);
     let t1037 = -0.0000000000048965888601467475 * mul_add(
         c_right_right_e1,
-        -t420,
-        s_right_right_e1 * t421,
+        -t391,
+        s_right_right_e1 * t392,
     );
-    let t1038 = mul_add(t154, t420, -t423);
-    let t1039 = mul_add(p.right_right_e1_origin_z, -t1037, t431);
-    let t1040 = t434
+    let t1038 = mul_add(t154, t391, -t394);
+    let t1039 = mul_add(p.right_right_e1_origin_z, -t1037, t402);
+    let t1040 = t405
         + mul_add(p.right_right_e1_origin_x, -t1038, p.right_right_e1_origin_z * t1036);
-    let t1041 = mul_add(p.right_right_e1_origin_x, t1037, t435);
+    let t1041 = mul_add(p.right_right_e1_origin_x, t1037, t406);
     h[15][16] = t1041;
     h[16][15] = t1041;
     let t1042 = mul_add(t141, t1037, mul_add(t140, t1036, t1038));
@@ -12932,11 +12933,11 @@ pub fn dynamics_terms(
     let h_1_16 = mul_add(c_yaw, t1071, s_yaw * t1069);
     h[1][16] = h_1_16;
     h[16][1] = h_1_16;
-    let t1072 = mul_add(t165, -t393, t166 * t392);
-    let t1073 = mul_add(t167, -t393, t168 * t392);
-    let t1074 = mul_add(s_right_right_w0, -t393, c_right_right_w0 * t392);
-    let t1075 = mul_add(p.right_right_w0_origin_x, -t1074, t407);
-    let t1076 = mul_add(p.right_right_w0_origin_x, t1073, t408);
+    let t1072 = mul_add(t165, -t364, t166 * t363);
+    let t1073 = mul_add(t167, -t364, t168 * t363);
+    let t1074 = mul_add(s_right_right_w0, -t364, c_right_right_w0 * t363);
+    let t1075 = mul_add(p.right_right_w0_origin_x, -t1074, t378);
+    let t1076 = mul_add(p.right_right_w0_origin_x, t1073, t379);
     h[16][17] = t1076;
     h[17][16] = t1076;
     let t1077 = mul_add(t153, t1073, mul_add(t152, t1072, -0.0000000000048965888601467475 * t1074));
@@ -12953,11 +12954,11 @@ pub fn dynamics_terms(
     let t1080 = mul_add(
         p.right_right_e1_origin_z,
         -t1078,
-        mul_add(t153, t1075, mul_add(t152, t401, -0.0000000000048965888601467475 * t1076)),
+        mul_add(t153, t1075, mul_add(t152, t372, -0.0000000000048965888601467475 * t1076)),
     );
     let t1081 = mul_add(
         0.0000000000048965888601467475,
-        mul_add(c_right_right_e1, t1075, s_right_right_e1 * t401),
+        mul_add(c_right_right_e1, t1075, s_right_right_e1 * t372),
         t1076,
     )
         + mul_add(p.right_right_e1_origin_x, -t1079, p.right_right_e1_origin_z * t1077);
@@ -12967,7 +12968,7 @@ pub fn dynamics_terms(
         mul_add(
             t154,
             t1075,
-            mul_add(t153, t401, 0.000000000000000000000023976582465313225 * t1076),
+            mul_add(t153, t372, 0.000000000000000000000023976582465313225 * t1076),
         ),
     );
     h[15][17] = t1082;
@@ -13048,17 +13049,17 @@ pub fn dynamics_terms(
     let h_1_17 = mul_add(c_yaw, t1112, s_yaw * t1110);
     h[1][17] = h_1_17;
     h[17][1] = h_1_17;
-    let t1113 = mul_add(t177, -t366, t371);
+    let t1113 = mul_add(t177, -t337, t342);
     let t1114 = -0.0000000000048965888601467475 * mul_add(
         c_right_right_w1,
-        -t365,
-        s_right_right_w1 * t366,
+        -t336,
+        s_right_right_w1 * t337,
     );
-    let t1115 = mul_add(t179, t365, -t368);
-    let t1116 = mul_add(p.right_right_w1_origin_z, -t1114, t376);
-    let t1117 = t379
+    let t1115 = mul_add(t179, t336, -t339);
+    let t1116 = mul_add(p.right_right_w1_origin_z, -t1114, t347);
+    let t1117 = t350
         + mul_add(p.right_right_w1_origin_x, -t1115, p.right_right_w1_origin_z * t1113);
-    let t1118 = mul_add(p.right_right_w1_origin_x, t1114, t380);
+    let t1118 = mul_add(p.right_right_w1_origin_x, t1114, t351);
     h[17][18] = t1118;
     h[18][17] = t1118;
     let t1119 = mul_add(t166, t1114, mul_add(t165, t1113, t1115));
@@ -13188,11 +13189,11 @@ pub fn dynamics_terms(
     let h_1_18 = mul_add(c_yaw, t1162, s_yaw * t1160);
     h[1][18] = h_1_18;
     h[18][1] = h_1_18;
-    let t1163 = mul_add(t191, -t338, t192 * t199);
-    let t1164 = mul_add(t193, -t338, t194 * t199);
-    let t1165 = mul_add(s_right_right_w2, -t338, c_right_right_w2 * t199);
-    let t1166 = mul_add(p.right_right_w2_origin_x, -t1165, t352);
-    let t1167 = mul_add(p.right_right_w2_origin_x, t1164, t353);
+    let t1163 = mul_add(t191, -t309, t192 * t199);
+    let t1164 = mul_add(t193, -t309, t194 * t199);
+    let t1165 = mul_add(s_right_right_w2, -t309, c_right_right_w2 * t199);
+    let t1166 = mul_add(p.right_right_w2_origin_x, -t1165, t323);
+    let t1167 = mul_add(p.right_right_w2_origin_x, t1164, t324);
     h[18][19] = t1167;
     h[19][18] = t1167;
     let t1168 = mul_add(t178, t1164, mul_add(t177, t1163, -0.0000000000048965888601467475 * t1165));
@@ -13209,11 +13210,11 @@ pub fn dynamics_terms(
     let t1171 = mul_add(
         p.right_right_w1_origin_z,
         -t1169,
-        mul_add(t178, t1166, mul_add(t177, t346, -0.0000000000048965888601467475 * t1167)),
+        mul_add(t178, t1166, mul_add(t177, t317, -0.0000000000048965888601467475 * t1167)),
     );
     let t1172 = mul_add(
         0.0000000000048965888601467475,
-        mul_add(c_right_right_w1, t1166, s_right_right_w1 * t346),
+        mul_add(c_right_right_w1, t1166, s_right_right_w1 * t317),
         t1167,
     )
         + mul_add(p.right_right_w1_origin_x, -t1170, p.right_right_w1_origin_z * t1168);
@@ -13223,7 +13224,7 @@ pub fn dynamics_terms(
         mul_add(
             t179,
             t1166,
-            mul_add(t178, t346, 0.000000000000000000000023976582465313225 * t1167),
+            mul_add(t178, t317, 0.000000000000000000000023976582465313225 * t1167),
         ),
     );
     h[17][19] = t1173;
@@ -13355,7 +13356,7 @@ pub fn dynamics_terms(
     let h_1_19 = mul_add(c_yaw, t1217, s_yaw * t1215);
     h[1][19] = h_1_19;
     h[19][1] = h_1_19;
-    let t1218 = -t331;
+    let t1218 = -t302;
     let t1219 = t191 * t1218;
     let t1220 = c_right_right_w2 * p.right_r_gripper_l_finger_joint_mass;
     let t1221 = mul_add(p.right_r_gripper_l_finger_joint_mass, -t188, t193 * t1218);
@@ -13493,7 +13494,7 @@ pub fn dynamics_terms(
     let t1270 = mul_add(s_pitch, t1257, c_pitch * t1265);
     let t1271 = mul_add(s_pitch, -t1265, c_pitch * t1257);
     let t1272 = mul_add(s_roll, -t1271, c_roll * t1266);
-    let t1273 = -t327;
+    let t1273 = -t298;
     let t1274 = t191 * t1273;
     let t1275 = c_right_right_w2 * p.right_r_gripper_r_finger_joint_mass;
     let t1276 = mul_add(p.right_r_gripper_r_finger_joint_mass, -t188, t193 * t1273);
@@ -13670,38 +13671,38 @@ pub fn dynamics_terms(
     h[1][20] = h_1_20;
     h[20][1] = h_1_20;
     let t1328 = yaw_dot * t0;
-    let t1329 = 0.7071054825112363 * t1328;
-    let t1330 = 0.7071080798594735 * t1328;
-    let t1331 = roll_dot * t2;
-    let t1332 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1331);
-    let t1333 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1331);
-    let t1334 = mul_add(p.left_mount_y, -t1333, p.left_mount_z * t1328)
+    let t1329 = roll_dot * t2;
+    let t1330 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1329);
+    let t1331 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1329);
+    let t1332 = mul_add(p.left_mount_y, -t1331, p.left_mount_z * t1328)
         + mul_add(w_platform_z, -t26, w_platform_y * t27);
-    let t1335 = mul_add(p.left_mount_z, -t1332, p.left_mount_x * t1333)
+    let t1333 = mul_add(p.left_mount_z, -t1330, p.left_mount_x * t1331)
         + mul_add(w_platform_x, -t27, w_platform_z * t25);
-    let t1336 = mul_add(p.left_mount_y, t1332, -p.left_mount_x * t1328)
+    let t1334 = mul_add(p.left_mount_x, -t1328, p.left_mount_y * t1330)
         + mul_add(w_platform_y, -t25, w_platform_x * t26);
-    let t1337 = 0.7071054825112363 * t1332;
-    let t1338 = t1330 + t1337;
-    let t1339 = 0.7071080798594735 * t1332;
-    let t1340 = t1329 - t1339;
-    let t1341 = mul_add(0.7071080798594735, t1335, 0.7071054825112363 * t1334);
-    let t1342 = mul_add(0.7071054825112363, t1335, -0.7071080798594735 * t1334);
+    let t1335 = 0.7071054825112363 * t1330;
+    let t1336 = 0.7071080798594735 * t1328;
+    let t1337 = t1336 + t1335;
+    let t1338 = 0.7071054825112363 * t1328;
+    let t1339 = 0.7071080798594735 * t1330;
+    let t1340 = t1338 - t1339;
+    let t1341 = mul_add(0.7071080798594735, t1333, 0.7071054825112363 * t1332);
+    let t1342 = mul_add(0.7071054825112363, t1333, -0.7071080798594735 * t1332);
     let t1343 = mul_add(p.left_left_s0_origin_x, -t24, -w_platform_z * t36)
         + mul_add(p.left_left_s0_origin_z, t1340, t1341);
     let t1344 = mul_add(p.left_left_s0_origin_x, t23, p.left_left_s0_origin_z * t22)
-        + (t1342 + mul_add(p.left_left_s0_origin_z, -t1338, p.left_left_s0_origin_x * t1333));
+        + (t1342 + mul_add(p.left_left_s0_origin_z, -t1337, p.left_left_s0_origin_x * t1331));
     let t1345 = mul_add(p.left_left_s0_origin_z, -t24, t17 * t36)
-        + mul_add(p.left_left_s0_origin_x, -t1340, t1336);
+        + mul_add(p.left_left_s0_origin_x, -t1340, t1334);
     let t1346 = mul_add(
         left_left_s0_dot,
         w_left_left_s0_y,
-        mul_add(s_left_left_s0, t1340, c_left_left_s0 * t1338),
+        mul_add(s_left_left_s0, t1340, c_left_left_s0 * t1337),
     );
     let t1347 = mul_add(
         left_left_s0_dot,
         -w_left_left_s0_x,
-        mul_add(s_left_left_s0, -t1338, c_left_left_s0 * t1340),
+        mul_add(s_left_left_s0, -t1337, c_left_left_s0 * t1340),
     );
     let t1348 = mul_add(s_left_left_s0, t1344, c_left_left_s0 * t1343);
     let t1349 = mul_add(s_left_left_s0, -t1343, c_left_left_s0 * t1344);
@@ -13712,17 +13713,17 @@ pub fn dynamics_terms(
         p.left_left_s1_origin_x,
         w_left_left_s0_y * w_left_left_s0_z * p.left_left_s1_origin_z,
     )
-        + (t1349 + mul_add(p.left_left_s1_origin_z, -t1346, p.left_left_s1_origin_x * t1333));
+        + (t1349 + mul_add(p.left_left_s1_origin_z, -t1346, p.left_left_s1_origin_x * t1331));
     let t1352 = mul_add(p.left_left_s1_origin_z, -t35, w_left_left_s0_x * t43)
         + mul_add(p.left_left_s1_origin_x, -t1347, t1345);
-    let t1353 = 0.0000000000048965888601467475 * t1333;
+    let t1353 = 0.0000000000048965888601467475 * t1331;
     let t1354 = t1353 + t1347;
     let t1355 = mul_add(
         left_left_s1_dot,
         w_left_left_s1_y,
         mul_add(
             s_left_left_s1,
-            -t1333,
+            -t1331,
             mul_add(0.0000000000048965888601467475 * s_left_left_s1, t1347, c_left_left_s1 * t1346),
         ),
     );
@@ -13731,7 +13732,7 @@ pub fn dynamics_terms(
         -w_left_left_s1_x,
         mul_add(
             c_left_left_s1,
-            -t1333,
+            -t1331,
             mul_add(
                 0.0000000000048965888601467475 * c_left_left_s1,
                 t1347,
@@ -13909,12 +13910,12 @@ pub fn dynamics_terms(
         -w_left_left_w2_x,
         mul_add(c_left_left_w2, t1390, mul_add(t107, t1392, t105 * t1391)),
     );
-    let t1402 = mul_add(p.right_mount_y, -t1333, p.right_mount_z * t1328)
+    let t1402 = mul_add(p.right_mount_y, -t1331, p.right_mount_z * t1328)
         + mul_add(w_platform_z, -t117, w_platform_y * t118);
-    let t1403 = mul_add(p.right_mount_z, -t1332, p.right_mount_x * t1333)
+    let t1403 = mul_add(p.right_mount_z, -t1330, p.right_mount_x * t1331)
         + mul_add(w_platform_x, -t118, w_platform_z * t116);
-    let t1404 = -t1330 + t1337;
-    let t1405 = t1329 + t1339;
+    let t1404 = -t1336 + t1335;
+    let t1405 = t1338 + t1339;
     let t1406 = mul_add(p.right_right_s0_origin_x, -t115, -w_platform_z * t123)
         + mul_add(
             p.right_right_s0_origin_z,
@@ -13927,12 +13928,12 @@ pub fn dynamics_terms(
         w_platform_z * t114 * p.right_right_s0_origin_z,
     )
         + (mul_add(0.7071054825112363, t1403, 0.7071080798594735 * t1402)
-                + mul_add(p.right_right_s0_origin_z, -t1404, p.right_right_s0_origin_x * t1333));
+                + mul_add(p.right_right_s0_origin_z, -t1404, p.right_right_s0_origin_x * t1331));
     let t1408 = mul_add(p.right_right_s0_origin_z, -t115, t113 * t123)
         + mul_add(
             p.right_right_s0_origin_x,
             -t1405,
-            mul_add(p.right_mount_y, t1332, -p.right_mount_x * t1328)
+            mul_add(p.right_mount_x, -t1328, p.right_mount_y * t1330)
                 + mul_add(w_platform_y, -t116, w_platform_x * t117),
         );
     let t1409 = mul_add(
@@ -13954,7 +13955,7 @@ pub fn dynamics_terms(
         p.right_right_s1_origin_x,
         w_right_right_s0_y * w_right_right_s0_z * p.right_right_s1_origin_z,
     )
-        + (t1412 + mul_add(p.right_right_s1_origin_z, -t1409, p.right_right_s1_origin_x * t1333));
+        + (t1412 + mul_add(p.right_right_s1_origin_z, -t1409, p.right_right_s1_origin_x * t1331));
     let t1415 = mul_add(p.right_right_s1_origin_z, -t122, w_right_right_s0_x * t130)
         + mul_add(p.right_right_s1_origin_x, -t1410, t1408);
     let t1416 = t1353 + t1410;
@@ -13963,7 +13964,7 @@ pub fn dynamics_terms(
         w_right_right_s1_y,
         mul_add(
             s_right_right_s1,
-            -t1333,
+            -t1331,
             mul_add(
                 0.0000000000048965888601467475 * s_right_right_s1,
                 t1410,
@@ -13976,7 +13977,7 @@ pub fn dynamics_terms(
         -w_right_right_s1_x,
         mul_add(
             c_right_right_s1,
-            -t1333,
+            -t1331,
             mul_add(
                 0.0000000000048965888601467475 * c_right_right_s1,
                 t1410,
@@ -14176,36 +14177,36 @@ pub fn dynamics_terms(
     let t1467 = 2.0 * w_right_right_w2_x * right_r_gripper_l_finger_joint_dot;
     let t1468 = 2.0 * w_right_right_w2_z * right_r_gripper_l_finger_joint_dot;
     let t1469 = mul_add(w_left_left_s0_z, -t219, w_left_left_s0_y * t220)
-        + (t1348 + mul_add(p.left_left_s0_com_y, -t1333, p.left_left_s0_com_z * t1347));
+        + (t1348 + mul_add(p.left_left_s0_com_y, -t1331, p.left_left_s0_com_z * t1347));
     let t1470 = mul_add(w_left_left_s0_x, -t220, w_left_left_s0_z * t218)
-        + (t1349 + mul_add(p.left_left_s0_com_z, -t1346, p.left_left_s0_com_x * t1333));
+        + (t1349 + mul_add(p.left_left_s0_com_z, -t1346, p.left_left_s0_com_x * t1331));
     let t1471 = mul_add(w_left_left_s0_y, -t218, w_left_left_s0_x * t219)
         + (t1345 + mul_add(p.left_left_s0_com_x, -t1347, p.left_left_s0_com_y * t1346));
     let t1472 = mul_add(
-        w_left_left_s0_x,
-        p.left_left_s0_inertia_xx,
-        mul_add(
-            w_left_left_s0_y,
-            p.left_left_s0_inertia_xy,
-            w_left_left_s0_z * p.left_left_s0_inertia_xz,
-        ),
-    );
-    let t1473 = mul_add(
-        w_left_left_s0_x,
-        p.left_left_s0_inertia_xy,
-        mul_add(
-            w_left_left_s0_y,
-            p.left_left_s0_inertia_yy,
-            w_left_left_s0_z * p.left_left_s0_inertia_yz,
-        ),
-    );
-    let t1474 = mul_add(
-        w_left_left_s0_x,
+        w_left_left_s0_z,
         p.left_left_s0_inertia_xz,
         mul_add(
             w_left_left_s0_y,
+            p.left_left_s0_inertia_xy,
+            w_left_left_s0_x * p.left_left_s0_inertia_xx,
+        ),
+    );
+    let t1473 = mul_add(
+        w_left_left_s0_z,
+        p.left_left_s0_inertia_yz,
+        mul_add(
+            w_left_left_s0_y,
+            p.left_left_s0_inertia_yy,
+            w_left_left_s0_x * p.left_left_s0_inertia_xy,
+        ),
+    );
+    let t1474 = mul_add(
+        w_left_left_s0_z,
+        p.left_left_s0_inertia_zz,
+        mul_add(
+            w_left_left_s0_y,
             p.left_left_s0_inertia_yz,
-            w_left_left_s0_z * p.left_left_s0_inertia_zz,
+            w_left_left_s0_x * p.left_left_s0_inertia_xz,
         ),
     );
     let t1475 = mul_add(w_left_left_s1_z, -t222, w_left_left_s1_y * t223)
@@ -14215,30 +14216,30 @@ pub fn dynamics_terms(
     let t1477 = mul_add(w_left_left_s1_y, -t221, w_left_left_s1_x * t222)
         + (t1359 + mul_add(p.left_left_s1_com_x, -t1356, p.left_left_s1_com_y * t1355));
     let t1478 = mul_add(
-        w_left_left_s1_x,
-        p.left_left_s1_inertia_xx,
-        mul_add(
-            w_left_left_s1_y,
-            p.left_left_s1_inertia_xy,
-            w_left_left_s1_z * p.left_left_s1_inertia_xz,
-        ),
-    );
-    let t1479 = mul_add(
-        w_left_left_s1_x,
-        p.left_left_s1_inertia_xy,
-        mul_add(
-            w_left_left_s1_y,
-            p.left_left_s1_inertia_yy,
-            w_left_left_s1_z * p.left_left_s1_inertia_yz,
-        ),
-    );
-    let t1480 = mul_add(
-        w_left_left_s1_x,
+        w_left_left_s1_z,
         p.left_left_s1_inertia_xz,
         mul_add(
             w_left_left_s1_y,
+            p.left_left_s1_inertia_xy,
+            w_left_left_s1_x * p.left_left_s1_inertia_xx,
+        ),
+    );
+    let t1479 = mul_add(
+        w_left_left_s1_z,
+        p.left_left_s1_inertia_yz,
+        mul_add(
+            w_left_left_s1_y,
+            p.left_left_s1_inertia_yy,
+            w_left_left_s1_x * p.left_left_s1_inertia_xy,
+        ),
+    );
+    let t1480 = mul_add(
+        w_left_left_s1_z,
+        p.left_left_s1_inertia_zz,
+        mul_add(
+            w_left_left_s1_y,
             p.left_left_s1_inertia_yz,
-            w_left_left_s1_z * p.left_left_s1_inertia_zz,
+            w_left_left_s1_x * p.left_left_s1_inertia_xz,
         ),
     );
     let t1481 = mul_add(w_left_left_e0_z, -t225, w_left_left_e0_y * t226)
@@ -14248,30 +14249,30 @@ pub fn dynamics_terms(
     let t1483 = mul_add(w_left_left_e0_y, -t224, w_left_left_e0_x * t225)
         + (t1368 + mul_add(p.left_left_e0_com_x, -t1365, p.left_left_e0_com_y * t1364));
     let t1484 = mul_add(
-        w_left_left_e0_x,
-        p.left_left_e0_inertia_xx,
-        mul_add(
-            w_left_left_e0_y,
-            p.left_left_e0_inertia_xy,
-            w_left_left_e0_z * p.left_left_e0_inertia_xz,
-        ),
-    );
-    let t1485 = mul_add(
-        w_left_left_e0_x,
-        p.left_left_e0_inertia_xy,
-        mul_add(
-            w_left_left_e0_y,
-            p.left_left_e0_inertia_yy,
-            w_left_left_e0_z * p.left_left_e0_inertia_yz,
-        ),
-    );
-    let t1486 = mul_add(
-        w_left_left_e0_x,
+        w_left_left_e0_z,
         p.left_left_e0_inertia_xz,
         mul_add(
             w_left_left_e0_y,
+            p.left_left_e0_inertia_xy,
+            w_left_left_e0_x * p.left_left_e0_inertia_xx,
+        ),
+    );
+    let t1485 = mul_add(
+        w_left_left_e0_z,
+        p.left_left_e0_inertia_yz,
+        mul_add(
+            w_left_left_e0_y,
+            p.left_left_e0_inertia_yy,
+            w_left_left_e0_x * p.left_left_e0_inertia_xy,
+        ),
+    );
+    let t1486 = mul_add(
+        w_left_left_e0_z,
+        p.left_left_e0_inertia_zz,
+        mul_add(
+            w_left_left_e0_y,
             p.left_left_e0_inertia_yz,
-            w_left_left_e0_z * p.left_left_e0_inertia_zz,
+            w_left_left_e0_x * p.left_left_e0_inertia_xz,
         ),
     );
     let t1487 = mul_add(w_left_left_e1_z, -t228, w_left_left_e1_y * t229)
@@ -14281,30 +14282,30 @@ pub fn dynamics_terms(
     let t1489 = mul_add(w_left_left_e1_y, -t227, w_left_left_e1_x * t228)
         + (t1377 + mul_add(p.left_left_e1_com_x, -t1374, p.left_left_e1_com_y * t1373));
     let t1490 = mul_add(
-        w_left_left_e1_x,
-        p.left_left_e1_inertia_xx,
-        mul_add(
-            w_left_left_e1_y,
-            p.left_left_e1_inertia_xy,
-            w_left_left_e1_z * p.left_left_e1_inertia_xz,
-        ),
-    );
-    let t1491 = mul_add(
-        w_left_left_e1_x,
-        p.left_left_e1_inertia_xy,
-        mul_add(
-            w_left_left_e1_y,
-            p.left_left_e1_inertia_yy,
-            w_left_left_e1_z * p.left_left_e1_inertia_yz,
-        ),
-    );
-    let t1492 = mul_add(
-        w_left_left_e1_x,
+        w_left_left_e1_z,
         p.left_left_e1_inertia_xz,
         mul_add(
             w_left_left_e1_y,
+            p.left_left_e1_inertia_xy,
+            w_left_left_e1_x * p.left_left_e1_inertia_xx,
+        ),
+    );
+    let t1491 = mul_add(
+        w_left_left_e1_z,
+        p.left_left_e1_inertia_yz,
+        mul_add(
+            w_left_left_e1_y,
+            p.left_left_e1_inertia_yy,
+            w_left_left_e1_x * p.left_left_e1_inertia_xy,
+        ),
+    );
+    let t1492 = mul_add(
+        w_left_left_e1_z,
+        p.left_left_e1_inertia_zz,
+        mul_add(
+            w_left_left_e1_y,
             p.left_left_e1_inertia_yz,
-            w_left_left_e1_z * p.left_left_e1_inertia_zz,
+            w_left_left_e1_x * p.left_left_e1_inertia_xz,
         ),
     );
     let t1493 = mul_add(w_left_left_w0_z, -t231, w_left_left_w0_y * t232)
@@ -14314,30 +14315,30 @@ pub fn dynamics_terms(
     let t1495 = mul_add(w_left_left_w0_y, -t230, w_left_left_w0_x * t231)
         + (t1386 + mul_add(p.left_left_w0_com_x, -t1383, p.left_left_w0_com_y * t1382));
     let t1496 = mul_add(
-        w_left_left_w0_x,
-        p.left_left_w0_inertia_xx,
-        mul_add(
-            w_left_left_w0_y,
-            p.left_left_w0_inertia_xy,
-            w_left_left_w0_z * p.left_left_w0_inertia_xz,
-        ),
-    );
-    let t1497 = mul_add(
-        w_left_left_w0_x,
-        p.left_left_w0_inertia_xy,
-        mul_add(
-            w_left_left_w0_y,
-            p.left_left_w0_inertia_yy,
-            w_left_left_w0_z * p.left_left_w0_inertia_yz,
-        ),
-    );
-    let t1498 = mul_add(
-        w_left_left_w0_x,
+        w_left_left_w0_z,
         p.left_left_w0_inertia_xz,
         mul_add(
             w_left_left_w0_y,
+            p.left_left_w0_inertia_xy,
+            w_left_left_w0_x * p.left_left_w0_inertia_xx,
+        ),
+    );
+    let t1497 = mul_add(
+        w_left_left_w0_z,
+        p.left_left_w0_inertia_yz,
+        mul_add(
+            w_left_left_w0_y,
+            p.left_left_w0_inertia_yy,
+            w_left_left_w0_x * p.left_left_w0_inertia_xy,
+        ),
+    );
+    let t1498 = mul_add(
+        w_left_left_w0_z,
+        p.left_left_w0_inertia_zz,
+        mul_add(
+            w_left_left_w0_y,
             p.left_left_w0_inertia_yz,
-            w_left_left_w0_z * p.left_left_w0_inertia_zz,
+            w_left_left_w0_x * p.left_left_w0_inertia_xz,
         ),
     );
     let t1499 = mul_add(w_left_left_w1_z, -t234, w_left_left_w1_y * t235)
@@ -14347,30 +14348,30 @@ pub fn dynamics_terms(
     let t1501 = mul_add(w_left_left_w1_y, -t233, w_left_left_w1_x * t234)
         + (t1395 + mul_add(p.left_left_w1_com_x, -t1392, p.left_left_w1_com_y * t1391));
     let t1502 = mul_add(
-        w_left_left_w1_x,
-        p.left_left_w1_inertia_xx,
-        mul_add(
-            w_left_left_w1_y,
-            p.left_left_w1_inertia_xy,
-            w_left_left_w1_z * p.left_left_w1_inertia_xz,
-        ),
-    );
-    let t1503 = mul_add(
-        w_left_left_w1_x,
-        p.left_left_w1_inertia_xy,
-        mul_add(
-            w_left_left_w1_y,
-            p.left_left_w1_inertia_yy,
-            w_left_left_w1_z * p.left_left_w1_inertia_yz,
-        ),
-    );
-    let t1504 = mul_add(
-        w_left_left_w1_x,
+        w_left_left_w1_z,
         p.left_left_w1_inertia_xz,
         mul_add(
             w_left_left_w1_y,
+            p.left_left_w1_inertia_xy,
+            w_left_left_w1_x * p.left_left_w1_inertia_xx,
+        ),
+    );
+    let t1503 = mul_add(
+        w_left_left_w1_z,
+        p.left_left_w1_inertia_yz,
+        mul_add(
+            w_left_left_w1_y,
+            p.left_left_w1_inertia_yy,
+            w_left_left_w1_x * p.left_left_w1_inertia_xy,
+        ),
+    );
+    let t1504 = mul_add(
+        w_left_left_w1_z,
+        p.left_left_w1_inertia_zz,
+        mul_add(
+            w_left_left_w1_y,
             p.left_left_w1_inertia_yz,
-            w_left_left_w1_z * p.left_left_w1_inertia_zz,
+            w_left_left_w1_x * p.left_left_w1_inertia_xz,
         ),
     );
     let t1505 = mul_add(w_left_left_w2_z, -t237, w_left_left_w2_y * t238)
@@ -14386,30 +14387,30 @@ pub fn dynamics_terms(
                 + mul_add(p.left_left_w2_com_x, -t1401, p.left_left_w2_com_y * t1400));
     let t1510 = p.left_left_w2_mass * t1509;
     let t1511 = mul_add(
-        w_left_left_w2_x,
-        p.left_left_w2_inertia_xx,
-        mul_add(
-            w_left_left_w2_y,
-            p.left_left_w2_inertia_xy,
-            w_left_left_w2_z * p.left_left_w2_inertia_xz,
-        ),
-    );
-    let t1512 = mul_add(
-        w_left_left_w2_x,
-        p.left_left_w2_inertia_xy,
-        mul_add(
-            w_left_left_w2_y,
-            p.left_left_w2_inertia_yy,
-            w_left_left_w2_z * p.left_left_w2_inertia_yz,
-        ),
-    );
-    let t1513 = mul_add(
-        w_left_left_w2_x,
+        w_left_left_w2_z,
         p.left_left_w2_inertia_xz,
         mul_add(
             w_left_left_w2_y,
+            p.left_left_w2_inertia_xy,
+            w_left_left_w2_x * p.left_left_w2_inertia_xx,
+        ),
+    );
+    let t1512 = mul_add(
+        w_left_left_w2_z,
+        p.left_left_w2_inertia_yz,
+        mul_add(
+            w_left_left_w2_y,
+            p.left_left_w2_inertia_yy,
+            w_left_left_w2_x * p.left_left_w2_inertia_xy,
+        ),
+    );
+    let t1513 = mul_add(
+        w_left_left_w2_z,
+        p.left_left_w2_inertia_zz,
+        mul_add(
+            w_left_left_w2_y,
             p.left_left_w2_inertia_yz,
-            w_left_left_w2_z * p.left_left_w2_inertia_zz,
+            w_left_left_w2_x * p.left_left_w2_inertia_xz,
         ),
     );
     let t1514 = mul_add(t1507, -t111, t1509 * t110)
@@ -14435,36 +14436,36 @@ pub fn dynamics_terms(
                 + mul_add(w_left_left_w2_y, -t1511, w_left_left_w2_x * t1512));
     c[12] = mul_add(left_left_w2_dot, p.left_left_w2_damping, t1516);
     let t1517 = mul_add(w_right_right_s0_z, -t240, w_right_right_s0_y * t241)
-        + (t1411 + mul_add(p.right_right_s0_com_y, -t1333, p.right_right_s0_com_z * t1410));
+        + (t1411 + mul_add(p.right_right_s0_com_y, -t1331, p.right_right_s0_com_z * t1410));
     let t1518 = mul_add(w_right_right_s0_x, -t241, w_right_right_s0_z * t239)
-        + (t1412 + mul_add(p.right_right_s0_com_z, -t1409, p.right_right_s0_com_x * t1333));
+        + (t1412 + mul_add(p.right_right_s0_com_z, -t1409, p.right_right_s0_com_x * t1331));
     let t1519 = mul_add(w_right_right_s0_y, -t239, w_right_right_s0_x * t240)
         + (t1408 + mul_add(p.right_right_s0_com_x, -t1410, p.right_right_s0_com_y * t1409));
     let t1520 = mul_add(
-        w_right_right_s0_x,
-        p.right_right_s0_inertia_xx,
-        mul_add(
-            w_right_right_s0_y,
-            p.right_right_s0_inertia_xy,
-            w_right_right_s0_z * p.right_right_s0_inertia_xz,
-        ),
-    );
-    let t1521 = mul_add(
-        w_right_right_s0_x,
-        p.right_right_s0_inertia_xy,
-        mul_add(
-            w_right_right_s0_y,
-            p.right_right_s0_inertia_yy,
-            w_right_right_s0_z * p.right_right_s0_inertia_yz,
-        ),
-    );
-    let t1522 = mul_add(
-        w_right_right_s0_x,
+        w_right_right_s0_z,
         p.right_right_s0_inertia_xz,
         mul_add(
             w_right_right_s0_y,
+            p.right_right_s0_inertia_xy,
+            w_right_right_s0_x * p.right_right_s0_inertia_xx,
+        ),
+    );
+    let t1521 = mul_add(
+        w_right_right_s0_z,
+        p.right_right_s0_inertia_yz,
+        mul_add(
+            w_right_right_s0_y,
+            p.right_right_s0_inertia_yy,
+            w_right_right_s0_x * p.right_right_s0_inertia_xy,
+        ),
+    );
+    let t1522 = mul_add(
+        w_right_right_s0_z,
+        p.right_right_s0_inertia_zz,
+        mul_add(
+            w_right_right_s0_y,
             p.right_right_s0_inertia_yz,
-            w_right_right_s0_z * p.right_right_s0_inertia_zz,
+            w_right_right_s0_x * p.right_right_s0_inertia_xz,
         ),
     );
     let t1523 = mul_add(w_right_right_s1_z, -t243, w_right_right_s1_y * t244)
@@ -14474,30 +14475,30 @@ pub fn dynamics_terms(
     let t1525 = mul_add(w_right_right_s1_y, -t242, w_right_right_s1_x * t243)
         + (t1421 + mul_add(p.right_right_s1_com_x, -t1418, p.right_right_s1_com_y * t1417));
     let t1526 = mul_add(
-        w_right_right_s1_x,
-        p.right_right_s1_inertia_xx,
-        mul_add(
-            w_right_right_s1_y,
-            p.right_right_s1_inertia_xy,
-            w_right_right_s1_z * p.right_right_s1_inertia_xz,
-        ),
-    );
-    let t1527 = mul_add(
-        w_right_right_s1_x,
-        p.right_right_s1_inertia_xy,
-        mul_add(
-            w_right_right_s1_y,
-            p.right_right_s1_inertia_yy,
-            w_right_right_s1_z * p.right_right_s1_inertia_yz,
-        ),
-    );
-    let t1528 = mul_add(
-        w_right_right_s1_x,
+        w_right_right_s1_z,
         p.right_right_s1_inertia_xz,
         mul_add(
             w_right_right_s1_y,
+            p.right_right_s1_inertia_xy,
+            w_right_right_s1_x * p.right_right_s1_inertia_xx,
+        ),
+    );
+    let t1527 = mul_add(
+        w_right_right_s1_z,
+        p.right_right_s1_inertia_yz,
+        mul_add(
+            w_right_right_s1_y,
+            p.right_right_s1_inertia_yy,
+            w_right_right_s1_x * p.right_right_s1_inertia_xy,
+        ),
+    );
+    let t1528 = mul_add(
+        w_right_right_s1_z,
+        p.right_right_s1_inertia_zz,
+        mul_add(
+            w_right_right_s1_y,
             p.right_right_s1_inertia_yz,
-            w_right_right_s1_z * p.right_right_s1_inertia_zz,
+            w_right_right_s1_x * p.right_right_s1_inertia_xz,
         ),
     );
     let t1529 = mul_add(w_right_right_e0_z, -t246, w_right_right_e0_y * t247)
@@ -14507,30 +14508,30 @@ pub fn dynamics_terms(
     let t1531 = mul_add(w_right_right_e0_y, -t245, w_right_right_e0_x * t246)
         + (t1430 + mul_add(p.right_right_e0_com_x, -t1427, p.right_right_e0_com_y * t1426));
     let t1532 = mul_add(
-        w_right_right_e0_x,
-        p.right_right_e0_inertia_xx,
-        mul_add(
-            w_right_right_e0_y,
-            p.right_right_e0_inertia_xy,
-            w_right_right_e0_z * p.right_right_e0_inertia_xz,
-        ),
-    );
-    let t1533 = mul_add(
-        w_right_right_e0_x,
-        p.right_right_e0_inertia_xy,
-        mul_add(
-            w_right_right_e0_y,
-            p.right_right_e0_inertia_yy,
-            w_right_right_e0_z * p.right_right_e0_inertia_yz,
-        ),
-    );
-    let t1534 = mul_add(
-        w_right_right_e0_x,
+        w_right_right_e0_z,
         p.right_right_e0_inertia_xz,
         mul_add(
             w_right_right_e0_y,
+            p.right_right_e0_inertia_xy,
+            w_right_right_e0_x * p.right_right_e0_inertia_xx,
+        ),
+    );
+    let t1533 = mul_add(
+        w_right_right_e0_z,
+        p.right_right_e0_inertia_yz,
+        mul_add(
+            w_right_right_e0_y,
+            p.right_right_e0_inertia_yy,
+            w_right_right_e0_x * p.right_right_e0_inertia_xy,
+        ),
+    );
+    let t1534 = mul_add(
+        w_right_right_e0_z,
+        p.right_right_e0_inertia_zz,
+        mul_add(
+            w_right_right_e0_y,
             p.right_right_e0_inertia_yz,
-            w_right_right_e0_z * p.right_right_e0_inertia_zz,
+            w_right_right_e0_x * p.right_right_e0_inertia_xz,
         ),
     );
     let t1535 = mul_add(w_right_right_e1_z, -t249, w_right_right_e1_y * t250)
@@ -14540,30 +14541,30 @@ pub fn dynamics_terms(
     let t1537 = mul_add(w_right_right_e1_y, -t248, w_right_right_e1_x * t249)
         + (t1439 + mul_add(p.right_right_e1_com_x, -t1436, p.right_right_e1_com_y * t1435));
     let t1538 = mul_add(
-        w_right_right_e1_x,
-        p.right_right_e1_inertia_xx,
-        mul_add(
-            w_right_right_e1_y,
-            p.right_right_e1_inertia_xy,
-            w_right_right_e1_z * p.right_right_e1_inertia_xz,
-        ),
-    );
-    let t1539 = mul_add(
-        w_right_right_e1_x,
-        p.right_right_e1_inertia_xy,
-        mul_add(
-            w_right_right_e1_y,
-            p.right_right_e1_inertia_yy,
-            w_right_right_e1_z * p.right_right_e1_inertia_yz,
-        ),
-    );
-    let t1540 = mul_add(
-        w_right_right_e1_x,
+        w_right_right_e1_z,
         p.right_right_e1_inertia_xz,
         mul_add(
             w_right_right_e1_y,
+            p.right_right_e1_inertia_xy,
+            w_right_right_e1_x * p.right_right_e1_inertia_xx,
+        ),
+    );
+    let t1539 = mul_add(
+        w_right_right_e1_z,
+        p.right_right_e1_inertia_yz,
+        mul_add(
+            w_right_right_e1_y,
+            p.right_right_e1_inertia_yy,
+            w_right_right_e1_x * p.right_right_e1_inertia_xy,
+        ),
+    );
+    let t1540 = mul_add(
+        w_right_right_e1_z,
+        p.right_right_e1_inertia_zz,
+        mul_add(
+            w_right_right_e1_y,
             p.right_right_e1_inertia_yz,
-            w_right_right_e1_z * p.right_right_e1_inertia_zz,
+            w_right_right_e1_x * p.right_right_e1_inertia_xz,
         ),
     );
     let t1541 = mul_add(w_right_right_w0_z, -t252, w_right_right_w0_y * t253)
@@ -14573,30 +14574,30 @@ pub fn dynamics_terms(
     let t1543 = mul_add(w_right_right_w0_y, -t251, w_right_right_w0_x * t252)
         + (t1448 + mul_add(p.right_right_w0_com_x, -t1445, p.right_right_w0_com_y * t1444));
     let t1544 = mul_add(
-        w_right_right_w0_x,
-        p.right_right_w0_inertia_xx,
-        mul_add(
-            w_right_right_w0_y,
-            p.right_right_w0_inertia_xy,
-            w_right_right_w0_z * p.right_right_w0_inertia_xz,
-        ),
-    );
-    let t1545 = mul_add(
-        w_right_right_w0_x,
-        p.right_right_w0_inertia_xy,
-        mul_add(
-            w_right_right_w0_y,
-            p.right_right_w0_inertia_yy,
-            w_right_right_w0_z * p.right_right_w0_inertia_yz,
-        ),
-    );
-    let t1546 = mul_add(
-        w_right_right_w0_x,
+        w_right_right_w0_z,
         p.right_right_w0_inertia_xz,
         mul_add(
             w_right_right_w0_y,
+            p.right_right_w0_inertia_xy,
+            w_right_right_w0_x * p.right_right_w0_inertia_xx,
+        ),
+    );
+    let t1545 = mul_add(
+        w_right_right_w0_z,
+        p.right_right_w0_inertia_yz,
+        mul_add(
+            w_right_right_w0_y,
+            p.right_right_w0_inertia_yy,
+            w_right_right_w0_x * p.right_right_w0_inertia_xy,
+        ),
+    );
+    let t1546 = mul_add(
+        w_right_right_w0_z,
+        p.right_right_w0_inertia_zz,
+        mul_add(
+            w_right_right_w0_y,
             p.right_right_w0_inertia_yz,
-            w_right_right_w0_z * p.right_right_w0_inertia_zz,
+            w_right_right_w0_x * p.right_right_w0_inertia_xz,
         ),
     );
     let t1547 = mul_add(w_right_right_w1_z, -t255, w_right_right_w1_y * t256)
@@ -14606,30 +14607,30 @@ pub fn dynamics_terms(
     let t1549 = mul_add(w_right_right_w1_y, -t254, w_right_right_w1_x * t255)
         + (t1457 + mul_add(p.right_right_w1_com_x, -t1454, p.right_right_w1_com_y * t1453));
     let t1550 = mul_add(
-        w_right_right_w1_x,
-        p.right_right_w1_inertia_xx,
-        mul_add(
-            w_right_right_w1_y,
-            p.right_right_w1_inertia_xy,
-            w_right_right_w1_z * p.right_right_w1_inertia_xz,
-        ),
-    );
-    let t1551 = mul_add(
-        w_right_right_w1_x,
-        p.right_right_w1_inertia_xy,
-        mul_add(
-            w_right_right_w1_y,
-            p.right_right_w1_inertia_yy,
-            w_right_right_w1_z * p.right_right_w1_inertia_yz,
-        ),
-    );
-    let t1552 = mul_add(
-        w_right_right_w1_x,
+        w_right_right_w1_z,
         p.right_right_w1_inertia_xz,
         mul_add(
             w_right_right_w1_y,
+            p.right_right_w1_inertia_xy,
+            w_right_right_w1_x * p.right_right_w1_inertia_xx,
+        ),
+    );
+    let t1551 = mul_add(
+        w_right_right_w1_z,
+        p.right_right_w1_inertia_yz,
+        mul_add(
+            w_right_right_w1_y,
+            p.right_right_w1_inertia_yy,
+            w_right_right_w1_x * p.right_right_w1_inertia_xy,
+        ),
+    );
+    let t1552 = mul_add(
+        w_right_right_w1_z,
+        p.right_right_w1_inertia_zz,
+        mul_add(
+            w_right_right_w1_y,
             p.right_right_w1_inertia_yz,
-            w_right_right_w1_z * p.right_right_w1_inertia_zz,
+            w_right_right_w1_x * p.right_right_w1_inertia_xz,
         ),
     );
     let t1553 = mul_add(w_right_right_w2_z, -t258, w_right_right_w2_y * t259)
@@ -14639,30 +14640,30 @@ pub fn dynamics_terms(
     let t1555 = mul_add(w_right_right_w2_y, -t257, w_right_right_w2_x * t258)
         + (t1466 + mul_add(p.right_right_w2_com_x, -t1463, p.right_right_w2_com_y * t1462));
     let t1556 = mul_add(
-        w_right_right_w2_x,
-        p.right_right_w2_inertia_xx,
-        mul_add(
-            w_right_right_w2_y,
-            p.right_right_w2_inertia_xy,
-            w_right_right_w2_z * p.right_right_w2_inertia_xz,
-        ),
-    );
-    let t1557 = mul_add(
-        w_right_right_w2_x,
-        p.right_right_w2_inertia_xy,
-        mul_add(
-            w_right_right_w2_y,
-            p.right_right_w2_inertia_yy,
-            w_right_right_w2_z * p.right_right_w2_inertia_yz,
-        ),
-    );
-    let t1558 = mul_add(
-        w_right_right_w2_x,
+        w_right_right_w2_z,
         p.right_right_w2_inertia_xz,
         mul_add(
             w_right_right_w2_y,
+            p.right_right_w2_inertia_xy,
+            w_right_right_w2_x * p.right_right_w2_inertia_xx,
+        ),
+    );
+    let t1557 = mul_add(
+        w_right_right_w2_z,
+        p.right_right_w2_inertia_yz,
+        mul_add(
+            w_right_right_w2_y,
+            p.right_right_w2_inertia_yy,
+            w_right_right_w2_x * p.right_right_w2_inertia_xy,
+        ),
+    );
+    let t1558 = mul_add(
+        w_right_right_w2_z,
+        p.right_right_w2_inertia_zz,
+        mul_add(
+            w_right_right_w2_y,
             p.right_right_w2_inertia_yz,
-            w_right_right_w2_z * p.right_right_w2_inertia_zz,
+            w_right_right_w2_x * p.right_right_w2_inertia_xz,
         ),
     );
     let t1559 = mul_add(
@@ -14670,14 +14671,14 @@ pub fn dynamics_terms(
         t197,
         p.right_r_gripper_l_finger_joint_com_y * t196,
     )
-        + ((-t1468
-                    + (mul_add(p.right_r_gripper_l_finger_joint_origin_z, t197, t202 * t196)
-                            + (t1464
-                                    + mul_add(
-                                        t202,
-                                        -t1461,
-                                        p.right_r_gripper_l_finger_joint_origin_z * t1463,
-                                    ))))
+        + (((mul_add(p.right_r_gripper_l_finger_joint_origin_z, t197, t202 * t196)
+                        + (t1464
+                                + mul_add(
+                                    t202,
+                                    -t1461,
+                                    p.right_r_gripper_l_finger_joint_origin_z * t1463,
+                                )))
+                    - t1468)
                 + mul_add(
                     p.right_r_gripper_l_finger_joint_com_y,
                     -t1461,
@@ -14694,24 +14695,24 @@ pub fn dynamics_terms(
         + mul_add(
             p.right_r_gripper_l_finger_joint_com_y,
             t1462,
-            t1467
-                + (mul_add(
-                        p.right_r_gripper_l_finger_joint_origin_z,
-                        -t195,
-                        -w_right_right_w2_y * t203,
-                    )
-                        + mul_add(t202, t1462, t1466)),
+            (mul_add(
+                    p.right_r_gripper_l_finger_joint_origin_z,
+                    -t195,
+                    -w_right_right_w2_y * t203,
+                )
+                    + mul_add(t202, t1462, t1466))
+                + t1467,
         );
     let t1562 = p.right_r_gripper_l_finger_joint_mass * t1560;
     let t1563 = mul_add(
-        w_right_right_w2_y,
-        p.right_r_gripper_l_finger_joint_inertia_yy,
-        w_right_right_w2_z * p.right_r_gripper_l_finger_joint_inertia_yz,
+        w_right_right_w2_z,
+        p.right_r_gripper_l_finger_joint_inertia_yz,
+        w_right_right_w2_y * p.right_r_gripper_l_finger_joint_inertia_yy,
     );
     let t1564 = mul_add(
-        w_right_right_w2_y,
-        p.right_r_gripper_l_finger_joint_inertia_yz,
-        w_right_right_w2_z * p.right_r_gripper_l_finger_joint_inertia_zz,
+        w_right_right_w2_z,
+        p.right_r_gripper_l_finger_joint_inertia_zz,
+        w_right_right_w2_y * p.right_r_gripper_l_finger_joint_inertia_yz,
     );
     let t1565 = mul_add(
         p.right_r_gripper_r_finger_joint_com_z,
@@ -14758,14 +14759,14 @@ pub fn dynamics_terms(
     )
         + (t1562 - t1568);
     let t1569 = mul_add(
-        w_right_right_w2_y,
-        p.right_r_gripper_r_finger_joint_inertia_yy,
-        w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_yz,
+        w_right_right_w2_z,
+        p.right_r_gripper_r_finger_joint_inertia_yz,
+        w_right_right_w2_y * p.right_r_gripper_r_finger_joint_inertia_yy,
     );
     let t1570 = mul_add(
-        w_right_right_w2_y,
-        p.right_r_gripper_r_finger_joint_inertia_yz,
-        w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_zz,
+        w_right_right_w2_z,
+        p.right_r_gripper_r_finger_joint_inertia_zz,
+        w_right_right_w2_y * p.right_r_gripper_r_finger_joint_inertia_yz,
     );
     let t1571 = mul_add(
         p.right_r_gripper_l_finger_joint_mass,
@@ -15215,7 +15216,7 @@ pub fn dynamics_terms(
     let t1635 = (mul_add(t1518, -t128, t1519 * t127)
             + (mul_add(
                     p.right_right_s0_inertia_xz,
-                    t1333,
+                    t1331,
                     mul_add(
                         p.right_right_s0_inertia_xy,
                         t1410,
@@ -15231,7 +15232,7 @@ pub fn dynamics_terms(
     let t1636 = (mul_add(t1519, -t126, t1517 * t128)
             + (mul_add(
                     p.right_right_s0_inertia_yz,
-                    t1333,
+                    t1331,
                     mul_add(
                         p.right_right_s0_inertia_yy,
                         t1410,
@@ -15244,7 +15245,7 @@ pub fn dynamics_terms(
     let t1637 = (mul_add(t1517, -t127, t1518 * t126)
             + (mul_add(
                     p.right_right_s0_inertia_zz,
-                    t1333,
+                    t1331,
                     mul_add(
                         p.right_right_s0_inertia_yz,
                         t1410,
@@ -15526,7 +15527,7 @@ pub fn dynamics_terms(
     let t1702 = (mul_add(t1470, -t41, t1471 * t40)
             + (mul_add(
                     p.left_left_s0_inertia_xz,
-                    t1333,
+                    t1331,
                     mul_add(p.left_left_s0_inertia_xy, t1347, p.left_left_s0_inertia_xx * t1346),
                 )
                     + mul_add(w_left_left_s0_z, -t1473, w_left_left_s0_y * t1474)))
@@ -15538,7 +15539,7 @@ pub fn dynamics_terms(
     let t1703 = (mul_add(t1471, -t39, t1469 * t41)
             + (mul_add(
                     p.left_left_s0_inertia_yz,
-                    t1333,
+                    t1331,
                     mul_add(p.left_left_s0_inertia_yy, t1347, p.left_left_s0_inertia_xy * t1346),
                 )
                     + mul_add(w_left_left_s0_x, -t1474, w_left_left_s0_z * t1472)))
@@ -15547,7 +15548,7 @@ pub fn dynamics_terms(
     let t1704 = (mul_add(t1469, -t40, t1470 * t39)
             + (mul_add(
                     p.left_left_s0_inertia_zz,
-                    t1333,
+                    t1331,
                     mul_add(p.left_left_s0_inertia_yz, t1347, p.left_left_s0_inertia_xz * t1346),
                 )
                     + mul_add(w_left_left_s0_y, -t1472, w_left_left_s0_x * t1473)))
@@ -15561,10 +15562,10 @@ pub fn dynamics_terms(
     let t1706 = mul_add(c_left_left_s0, t1700, s_left_left_s0 * t1699);
     let t1707 = mul_add(p.left_base_mass, t1341, t1705);
     let t1708 = mul_add(p.left_base_mass, t1342, t1706);
-    let t1709 = mul_add(p.left_base_mass, t1336, t1701);
+    let t1709 = mul_add(p.left_base_mass, t1334, t1701);
     let t1710 = mul_add(
         p.left_base_inertia_xx,
-        t1338,
+        t1337,
         mul_add(p.left_base_inertia_yy, -t22, p.left_base_inertia_zz * t22),
     )
         + mul_add(
@@ -15586,7 +15587,7 @@ pub fn dynamics_terms(
     let t1716 = t1634 + t1709;
     let t1717 = (mul_add(
             p.platform_inertia_xx,
-            t1332,
+            t1330,
             mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
         )
             + (mul_add(0.7071080798594735, t1641, 0.7071054825112363 * t1640)
@@ -15623,14 +15624,14 @@ pub fn dynamics_terms(
         + t1718;
     let t1719 = (mul_add(
             p.platform_inertia_zz,
-            t1333,
+            t1331,
             mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
         )
             + (mul_add(p.right_right_s0_origin_x, t1639, t1637)
                     + mul_add(p.right_mount_y, -t1642, p.right_mount_x * t1643)))
         + ((mul_add(
                     p.left_base_inertia_zz,
-                    t1333,
+                    t1331,
                     mul_add(p.left_base_inertia_xx, -t23, p.left_base_inertia_yy * t23),
                 )
                     + mul_add(p.left_left_s0_origin_x, t1706, t1704))
@@ -16430,402 +16431,402 @@ pub fn inverse_dynamics(
     let t163 = 2.0 * w_right_right_w2_x * right_r_gripper_l_finger_joint_dot;
     let t164 = 2.0 * w_right_right_w2_z * right_r_gripper_l_finger_joint_dot;
     let t165 = mul_add(
-        w_left_left_s0_x,
-        p.left_left_s0_inertia_xx,
-        mul_add(
-            w_left_left_s0_y,
-            p.left_left_s0_inertia_xy,
-            w_left_left_s0_z * p.left_left_s0_inertia_xz,
-        ),
-    );
-    let t166 = mul_add(
-        w_left_left_s0_x,
-        p.left_left_s0_inertia_xy,
-        mul_add(
-            w_left_left_s0_y,
-            p.left_left_s0_inertia_yy,
-            w_left_left_s0_z * p.left_left_s0_inertia_yz,
-        ),
-    );
-    let t167 = mul_add(
-        w_left_left_s0_x,
+        w_left_left_s0_z,
         p.left_left_s0_inertia_xz,
         mul_add(
             w_left_left_s0_y,
+            p.left_left_s0_inertia_xy,
+            w_left_left_s0_x * p.left_left_s0_inertia_xx,
+        ),
+    );
+    let t166 = mul_add(
+        w_left_left_s0_z,
+        p.left_left_s0_inertia_yz,
+        mul_add(
+            w_left_left_s0_y,
+            p.left_left_s0_inertia_yy,
+            w_left_left_s0_x * p.left_left_s0_inertia_xy,
+        ),
+    );
+    let t167 = mul_add(
+        w_left_left_s0_z,
+        p.left_left_s0_inertia_zz,
+        mul_add(
+            w_left_left_s0_y,
             p.left_left_s0_inertia_yz,
-            w_left_left_s0_z * p.left_left_s0_inertia_zz,
+            w_left_left_s0_x * p.left_left_s0_inertia_xz,
         ),
     );
     let t168 = mul_add(
-        w_left_left_s1_x,
-        p.left_left_s1_inertia_xx,
-        mul_add(
-            w_left_left_s1_y,
-            p.left_left_s1_inertia_xy,
-            w_left_left_s1_z * p.left_left_s1_inertia_xz,
-        ),
-    );
-    let t169 = mul_add(
-        w_left_left_s1_x,
-        p.left_left_s1_inertia_xy,
-        mul_add(
-            w_left_left_s1_y,
-            p.left_left_s1_inertia_yy,
-            w_left_left_s1_z * p.left_left_s1_inertia_yz,
-        ),
-    );
-    let t170 = mul_add(
-        w_left_left_s1_x,
+        w_left_left_s1_z,
         p.left_left_s1_inertia_xz,
         mul_add(
             w_left_left_s1_y,
+            p.left_left_s1_inertia_xy,
+            w_left_left_s1_x * p.left_left_s1_inertia_xx,
+        ),
+    );
+    let t169 = mul_add(
+        w_left_left_s1_z,
+        p.left_left_s1_inertia_yz,
+        mul_add(
+            w_left_left_s1_y,
+            p.left_left_s1_inertia_yy,
+            w_left_left_s1_x * p.left_left_s1_inertia_xy,
+        ),
+    );
+    let t170 = mul_add(
+        w_left_left_s1_z,
+        p.left_left_s1_inertia_zz,
+        mul_add(
+            w_left_left_s1_y,
             p.left_left_s1_inertia_yz,
-            w_left_left_s1_z * p.left_left_s1_inertia_zz,
+            w_left_left_s1_x * p.left_left_s1_inertia_xz,
         ),
     );
     let t171 = mul_add(
-        w_left_left_e0_x,
-        p.left_left_e0_inertia_xx,
-        mul_add(
-            w_left_left_e0_y,
-            p.left_left_e0_inertia_xy,
-            w_left_left_e0_z * p.left_left_e0_inertia_xz,
-        ),
-    );
-    let t172 = mul_add(
-        w_left_left_e0_x,
-        p.left_left_e0_inertia_xy,
-        mul_add(
-            w_left_left_e0_y,
-            p.left_left_e0_inertia_yy,
-            w_left_left_e0_z * p.left_left_e0_inertia_yz,
-        ),
-    );
-    let t173 = mul_add(
-        w_left_left_e0_x,
+        w_left_left_e0_z,
         p.left_left_e0_inertia_xz,
         mul_add(
             w_left_left_e0_y,
+            p.left_left_e0_inertia_xy,
+            w_left_left_e0_x * p.left_left_e0_inertia_xx,
+        ),
+    );
+    let t172 = mul_add(
+        w_left_left_e0_z,
+        p.left_left_e0_inertia_yz,
+        mul_add(
+            w_left_left_e0_y,
+            p.left_left_e0_inertia_yy,
+            w_left_left_e0_x * p.left_left_e0_inertia_xy,
+        ),
+    );
+    let t173 = mul_add(
+        w_left_left_e0_z,
+        p.left_left_e0_inertia_zz,
+        mul_add(
+            w_left_left_e0_y,
             p.left_left_e0_inertia_yz,
-            w_left_left_e0_z * p.left_left_e0_inertia_zz,
+            w_left_left_e0_x * p.left_left_e0_inertia_xz,
         ),
     );
     let t174 = mul_add(
-        w_left_left_e1_x,
-        p.left_left_e1_inertia_xx,
-        mul_add(
-            w_left_left_e1_y,
-            p.left_left_e1_inertia_xy,
-            w_left_left_e1_z * p.left_left_e1_inertia_xz,
-        ),
-    );
-    let t175 = mul_add(
-        w_left_left_e1_x,
-        p.left_left_e1_inertia_xy,
-        mul_add(
-            w_left_left_e1_y,
-            p.left_left_e1_inertia_yy,
-            w_left_left_e1_z * p.left_left_e1_inertia_yz,
-        ),
-    );
-    let t176 = mul_add(
-        w_left_left_e1_x,
+        w_left_left_e1_z,
         p.left_left_e1_inertia_xz,
         mul_add(
             w_left_left_e1_y,
+            p.left_left_e1_inertia_xy,
+            w_left_left_e1_x * p.left_left_e1_inertia_xx,
+        ),
+    );
+    let t175 = mul_add(
+        w_left_left_e1_z,
+        p.left_left_e1_inertia_yz,
+        mul_add(
+            w_left_left_e1_y,
+            p.left_left_e1_inertia_yy,
+            w_left_left_e1_x * p.left_left_e1_inertia_xy,
+        ),
+    );
+    let t176 = mul_add(
+        w_left_left_e1_z,
+        p.left_left_e1_inertia_zz,
+        mul_add(
+            w_left_left_e1_y,
             p.left_left_e1_inertia_yz,
-            w_left_left_e1_z * p.left_left_e1_inertia_zz,
+            w_left_left_e1_x * p.left_left_e1_inertia_xz,
         ),
     );
     let t177 = mul_add(
-        w_left_left_w0_x,
-        p.left_left_w0_inertia_xx,
-        mul_add(
-            w_left_left_w0_y,
-            p.left_left_w0_inertia_xy,
-            w_left_left_w0_z * p.left_left_w0_inertia_xz,
-        ),
-    );
-    let t178 = mul_add(
-        w_left_left_w0_x,
-        p.left_left_w0_inertia_xy,
-        mul_add(
-            w_left_left_w0_y,
-            p.left_left_w0_inertia_yy,
-            w_left_left_w0_z * p.left_left_w0_inertia_yz,
-        ),
-    );
-    let t179 = mul_add(
-        w_left_left_w0_x,
+        w_left_left_w0_z,
         p.left_left_w0_inertia_xz,
         mul_add(
             w_left_left_w0_y,
+            p.left_left_w0_inertia_xy,
+            w_left_left_w0_x * p.left_left_w0_inertia_xx,
+        ),
+    );
+    let t178 = mul_add(
+        w_left_left_w0_z,
+        p.left_left_w0_inertia_yz,
+        mul_add(
+            w_left_left_w0_y,
+            p.left_left_w0_inertia_yy,
+            w_left_left_w0_x * p.left_left_w0_inertia_xy,
+        ),
+    );
+    let t179 = mul_add(
+        w_left_left_w0_z,
+        p.left_left_w0_inertia_zz,
+        mul_add(
+            w_left_left_w0_y,
             p.left_left_w0_inertia_yz,
-            w_left_left_w0_z * p.left_left_w0_inertia_zz,
+            w_left_left_w0_x * p.left_left_w0_inertia_xz,
         ),
     );
     let t180 = mul_add(
-        w_left_left_w1_x,
-        p.left_left_w1_inertia_xx,
-        mul_add(
-            w_left_left_w1_y,
-            p.left_left_w1_inertia_xy,
-            w_left_left_w1_z * p.left_left_w1_inertia_xz,
-        ),
-    );
-    let t181 = mul_add(
-        w_left_left_w1_x,
-        p.left_left_w1_inertia_xy,
-        mul_add(
-            w_left_left_w1_y,
-            p.left_left_w1_inertia_yy,
-            w_left_left_w1_z * p.left_left_w1_inertia_yz,
-        ),
-    );
-    let t182 = mul_add(
-        w_left_left_w1_x,
+        w_left_left_w1_z,
         p.left_left_w1_inertia_xz,
         mul_add(
             w_left_left_w1_y,
+            p.left_left_w1_inertia_xy,
+            w_left_left_w1_x * p.left_left_w1_inertia_xx,
+        ),
+    );
+    let t181 = mul_add(
+        w_left_left_w1_z,
+        p.left_left_w1_inertia_yz,
+        mul_add(
+            w_left_left_w1_y,
+            p.left_left_w1_inertia_yy,
+            w_left_left_w1_x * p.left_left_w1_inertia_xy,
+        ),
+    );
+    let t182 = mul_add(
+        w_left_left_w1_z,
+        p.left_left_w1_inertia_zz,
+        mul_add(
+            w_left_left_w1_y,
             p.left_left_w1_inertia_yz,
-            w_left_left_w1_z * p.left_left_w1_inertia_zz,
+            w_left_left_w1_x * p.left_left_w1_inertia_xz,
         ),
     );
     let t183 = mul_add(
-        w_left_left_w2_x,
-        p.left_left_w2_inertia_xx,
-        mul_add(
-            w_left_left_w2_y,
-            p.left_left_w2_inertia_xy,
-            w_left_left_w2_z * p.left_left_w2_inertia_xz,
-        ),
-    );
-    let t184 = mul_add(
-        w_left_left_w2_x,
-        p.left_left_w2_inertia_xy,
-        mul_add(
-            w_left_left_w2_y,
-            p.left_left_w2_inertia_yy,
-            w_left_left_w2_z * p.left_left_w2_inertia_yz,
-        ),
-    );
-    let t185 = mul_add(
-        w_left_left_w2_x,
+        w_left_left_w2_z,
         p.left_left_w2_inertia_xz,
         mul_add(
             w_left_left_w2_y,
+            p.left_left_w2_inertia_xy,
+            w_left_left_w2_x * p.left_left_w2_inertia_xx,
+        ),
+    );
+    let t184 = mul_add(
+        w_left_left_w2_z,
+        p.left_left_w2_inertia_yz,
+        mul_add(
+            w_left_left_w2_y,
+            p.left_left_w2_inertia_yy,
+            w_left_left_w2_x * p.left_left_w2_inertia_xy,
+        ),
+    );
+    let t185 = mul_add(
+        w_left_left_w2_z,
+        p.left_left_w2_inertia_zz,
+        mul_add(
+            w_left_left_w2_y,
             p.left_left_w2_inertia_yz,
-            w_left_left_w2_z * p.left_left_w2_inertia_zz,
+            w_left_left_w2_x * p.left_left_w2_inertia_xz,
         ),
     );
     let t186 = mul_add(
-        w_right_right_s0_x,
-        p.right_right_s0_inertia_xx,
-        mul_add(
-            w_right_right_s0_y,
-            p.right_right_s0_inertia_xy,
-            w_right_right_s0_z * p.right_right_s0_inertia_xz,
-        ),
-    );
-    let t187 = mul_add(
-        w_right_right_s0_x,
-        p.right_right_s0_inertia_xy,
-        mul_add(
-            w_right_right_s0_y,
-            p.right_right_s0_inertia_yy,
-            w_right_right_s0_z * p.right_right_s0_inertia_yz,
-        ),
-    );
-    let t188 = mul_add(
-        w_right_right_s0_x,
+        w_right_right_s0_z,
         p.right_right_s0_inertia_xz,
         mul_add(
             w_right_right_s0_y,
+            p.right_right_s0_inertia_xy,
+            w_right_right_s0_x * p.right_right_s0_inertia_xx,
+        ),
+    );
+    let t187 = mul_add(
+        w_right_right_s0_z,
+        p.right_right_s0_inertia_yz,
+        mul_add(
+            w_right_right_s0_y,
+            p.right_right_s0_inertia_yy,
+            w_right_right_s0_x * p.right_right_s0_inertia_xy,
+        ),
+    );
+    let t188 = mul_add(
+        w_right_right_s0_z,
+        p.right_right_s0_inertia_zz,
+        mul_add(
+            w_right_right_s0_y,
             p.right_right_s0_inertia_yz,
-            w_right_right_s0_z * p.right_right_s0_inertia_zz,
+            w_right_right_s0_x * p.right_right_s0_inertia_xz,
         ),
     );
     let t189 = mul_add(
-        w_right_right_s1_x,
-        p.right_right_s1_inertia_xx,
-        mul_add(
-            w_right_right_s1_y,
-            p.right_right_s1_inertia_xy,
-            w_right_right_s1_z * p.right_right_s1_inertia_xz,
-        ),
-    );
-    let t190 = mul_add(
-        w_right_right_s1_x,
-        p.right_right_s1_inertia_xy,
-        mul_add(
-            w_right_right_s1_y,
-            p.right_right_s1_inertia_yy,
-            w_right_right_s1_z * p.right_right_s1_inertia_yz,
-        ),
-    );
-    let t191 = mul_add(
-        w_right_right_s1_x,
+        w_right_right_s1_z,
         p.right_right_s1_inertia_xz,
         mul_add(
             w_right_right_s1_y,
+            p.right_right_s1_inertia_xy,
+            w_right_right_s1_x * p.right_right_s1_inertia_xx,
+        ),
+    );
+    let t190 = mul_add(
+        w_right_right_s1_z,
+        p.right_right_s1_inertia_yz,
+        mul_add(
+            w_right_right_s1_y,
+            p.right_right_s1_inertia_yy,
+            w_right_right_s1_x * p.right_right_s1_inertia_xy,
+        ),
+    );
+    let t191 = mul_add(
+        w_right_right_s1_z,
+        p.right_right_s1_inertia_zz,
+        mul_add(
+            w_right_right_s1_y,
             p.right_right_s1_inertia_yz,
-            w_right_right_s1_z * p.right_right_s1_inertia_zz,
+            w_right_right_s1_x * p.right_right_s1_inertia_xz,
         ),
     );
     let t192 = mul_add(
-        w_right_right_e0_x,
-        p.right_right_e0_inertia_xx,
-        mul_add(
-            w_right_right_e0_y,
-            p.right_right_e0_inertia_xy,
-            w_right_right_e0_z * p.right_right_e0_inertia_xz,
-        ),
-    );
-    let t193 = mul_add(
-        w_right_right_e0_x,
-        p.right_right_e0_inertia_xy,
-        mul_add(
-            w_right_right_e0_y,
-            p.right_right_e0_inertia_yy,
-            w_right_right_e0_z * p.right_right_e0_inertia_yz,
-        ),
-    );
-    let t194 = mul_add(
-        w_right_right_e0_x,
+        w_right_right_e0_z,
         p.right_right_e0_inertia_xz,
         mul_add(
             w_right_right_e0_y,
+            p.right_right_e0_inertia_xy,
+            w_right_right_e0_x * p.right_right_e0_inertia_xx,
+        ),
+    );
+    let t193 = mul_add(
+        w_right_right_e0_z,
+        p.right_right_e0_inertia_yz,
+        mul_add(
+            w_right_right_e0_y,
+            p.right_right_e0_inertia_yy,
+            w_right_right_e0_x * p.right_right_e0_inertia_xy,
+        ),
+    );
+    let t194 = mul_add(
+        w_right_right_e0_z,
+        p.right_right_e0_inertia_zz,
+        mul_add(
+            w_right_right_e0_y,
             p.right_right_e0_inertia_yz,
-            w_right_right_e0_z * p.right_right_e0_inertia_zz,
+            w_right_right_e0_x * p.right_right_e0_inertia_xz,
         ),
     );
     let t195 = mul_add(
-        w_right_right_e1_x,
-        p.right_right_e1_inertia_xx,
-        mul_add(
-            w_right_right_e1_y,
-            p.right_right_e1_inertia_xy,
-            w_right_right_e1_z * p.right_right_e1_inertia_xz,
-        ),
-    );
-    let t196 = mul_add(
-        w_right_right_e1_x,
-        p.right_right_e1_inertia_xy,
-        mul_add(
-            w_right_right_e1_y,
-            p.right_right_e1_inertia_yy,
-            w_right_right_e1_z * p.right_right_e1_inertia_yz,
-        ),
-    );
-    let t197 = mul_add(
-        w_right_right_e1_x,
+        w_right_right_e1_z,
         p.right_right_e1_inertia_xz,
         mul_add(
             w_right_right_e1_y,
+            p.right_right_e1_inertia_xy,
+            w_right_right_e1_x * p.right_right_e1_inertia_xx,
+        ),
+    );
+    let t196 = mul_add(
+        w_right_right_e1_z,
+        p.right_right_e1_inertia_yz,
+        mul_add(
+            w_right_right_e1_y,
+            p.right_right_e1_inertia_yy,
+            w_right_right_e1_x * p.right_right_e1_inertia_xy,
+        ),
+    );
+    let t197 = mul_add(
+        w_right_right_e1_z,
+        p.right_right_e1_inertia_zz,
+        mul_add(
+            w_right_right_e1_y,
             p.right_right_e1_inertia_yz,
-            w_right_right_e1_z * p.right_right_e1_inertia_zz,
+            w_right_right_e1_x * p.right_right_e1_inertia_xz,
         ),
     );
     let t198 = mul_add(
-        w_right_right_w0_x,
-        p.right_right_w0_inertia_xx,
-        mul_add(
-            w_right_right_w0_y,
-            p.right_right_w0_inertia_xy,
-            w_right_right_w0_z * p.right_right_w0_inertia_xz,
-        ),
-    );
-    let t199 = mul_add(
-        w_right_right_w0_x,
-        p.right_right_w0_inertia_xy,
-        mul_add(
-            w_right_right_w0_y,
-            p.right_right_w0_inertia_yy,
-            w_right_right_w0_z * p.right_right_w0_inertia_yz,
-        ),
-    );
-    let t200 = mul_add(
-        w_right_right_w0_x,
+        w_right_right_w0_z,
         p.right_right_w0_inertia_xz,
         mul_add(
             w_right_right_w0_y,
+            p.right_right_w0_inertia_xy,
+            w_right_right_w0_x * p.right_right_w0_inertia_xx,
+        ),
+    );
+    let t199 = mul_add(
+        w_right_right_w0_z,
+        p.right_right_w0_inertia_yz,
+        mul_add(
+            w_right_right_w0_y,
+            p.right_right_w0_inertia_yy,
+            w_right_right_w0_x * p.right_right_w0_inertia_xy,
+        ),
+    );
+    let t200 = mul_add(
+        w_right_right_w0_z,
+        p.right_right_w0_inertia_zz,
+        mul_add(
+            w_right_right_w0_y,
             p.right_right_w0_inertia_yz,
-            w_right_right_w0_z * p.right_right_w0_inertia_zz,
+            w_right_right_w0_x * p.right_right_w0_inertia_xz,
         ),
     );
     let t201 = mul_add(
-        w_right_right_w1_x,
-        p.right_right_w1_inertia_xx,
-        mul_add(
-            w_right_right_w1_y,
-            p.right_right_w1_inertia_xy,
-            w_right_right_w1_z * p.right_right_w1_inertia_xz,
-        ),
-    );
-    let t202 = mul_add(
-        w_right_right_w1_x,
-        p.right_right_w1_inertia_xy,
-        mul_add(
-            w_right_right_w1_y,
-            p.right_right_w1_inertia_yy,
-            w_right_right_w1_z * p.right_right_w1_inertia_yz,
-        ),
-    );
-    let t203 = mul_add(
-        w_right_right_w1_x,
+        w_right_right_w1_z,
         p.right_right_w1_inertia_xz,
         mul_add(
             w_right_right_w1_y,
+            p.right_right_w1_inertia_xy,
+            w_right_right_w1_x * p.right_right_w1_inertia_xx,
+        ),
+    );
+    let t202 = mul_add(
+        w_right_right_w1_z,
+        p.right_right_w1_inertia_yz,
+        mul_add(
+            w_right_right_w1_y,
+            p.right_right_w1_inertia_yy,
+            w_right_right_w1_x * p.right_right_w1_inertia_xy,
+        ),
+    );
+    let t203 = mul_add(
+        w_right_right_w1_z,
+        p.right_right_w1_inertia_zz,
+        mul_add(
+            w_right_right_w1_y,
             p.right_right_w1_inertia_yz,
-            w_right_right_w1_z * p.right_right_w1_inertia_zz,
+            w_right_right_w1_x * p.right_right_w1_inertia_xz,
         ),
     );
     let t204 = mul_add(
-        w_right_right_w2_x,
-        p.right_right_w2_inertia_xx,
-        mul_add(
-            w_right_right_w2_y,
-            p.right_right_w2_inertia_xy,
-            w_right_right_w2_z * p.right_right_w2_inertia_xz,
-        ),
-    );
-    let t205 = mul_add(
-        w_right_right_w2_x,
-        p.right_right_w2_inertia_xy,
-        mul_add(
-            w_right_right_w2_y,
-            p.right_right_w2_inertia_yy,
-            w_right_right_w2_z * p.right_right_w2_inertia_yz,
-        ),
-    );
-    let t206 = mul_add(
-        w_right_right_w2_x,
+        w_right_right_w2_z,
         p.right_right_w2_inertia_xz,
         mul_add(
             w_right_right_w2_y,
+            p.right_right_w2_inertia_xy,
+            w_right_right_w2_x * p.right_right_w2_inertia_xx,
+        ),
+    );
+    let t205 = mul_add(
+        w_right_right_w2_z,
+        p.right_right_w2_inertia_yz,
+        mul_add(
+            w_right_right_w2_y,
+            p.right_right_w2_inertia_yy,
+            w_right_right_w2_x * p.right_right_w2_inertia_xy,
+        ),
+    );
+    let t206 = mul_add(
+        w_right_right_w2_z,
+        p.right_right_w2_inertia_zz,
+        mul_add(
+            w_right_right_w2_y,
             p.right_right_w2_inertia_yz,
-            w_right_right_w2_z * p.right_right_w2_inertia_zz,
+            w_right_right_w2_x * p.right_right_w2_inertia_xz,
         ),
     );
     let t207 = mul_add(
-        w_right_right_w2_y,
-        p.right_r_gripper_l_finger_joint_inertia_yy,
-        w_right_right_w2_z * p.right_r_gripper_l_finger_joint_inertia_yz,
+        w_right_right_w2_z,
+        p.right_r_gripper_l_finger_joint_inertia_yz,
+        w_right_right_w2_y * p.right_r_gripper_l_finger_joint_inertia_yy,
     );
     let t208 = mul_add(
-        w_right_right_w2_y,
-        p.right_r_gripper_l_finger_joint_inertia_yz,
-        w_right_right_w2_z * p.right_r_gripper_l_finger_joint_inertia_zz,
+        w_right_right_w2_z,
+        p.right_r_gripper_l_finger_joint_inertia_zz,
+        w_right_right_w2_y * p.right_r_gripper_l_finger_joint_inertia_yz,
     );
     let t209 = mul_add(
-        w_right_right_w2_y,
-        p.right_r_gripper_r_finger_joint_inertia_yy,
-        w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_yz,
+        w_right_right_w2_z,
+        p.right_r_gripper_r_finger_joint_inertia_yz,
+        w_right_right_w2_y * p.right_r_gripper_r_finger_joint_inertia_yy,
     );
     let t210 = mul_add(
-        w_right_right_w2_y,
-        p.right_r_gripper_r_finger_joint_inertia_yz,
-        w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_zz,
+        w_right_right_w2_z,
+        p.right_r_gripper_r_finger_joint_inertia_zz,
+        w_right_right_w2_y * p.right_r_gripper_r_finger_joint_inertia_yz,
     );
     let t211 = -p.gravity_z + z_ddot;
     let t212 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
@@ -18576,18 +18577,16 @@ pub fn forward_dynamics(
         t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233,
         t234, t235, t236, t237, t238, t239, t240, t241, t242, t243, t244, t245, t246, t247, t248,
         t249, t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260, t261, t262, t263,
-        t264, t265, t266, t267, t268, t269, t271, t272, t274, t276, t277, t278, t279, t281, t283,
-        t284, t285, t286, t290, t291, t292, t293, t294, t295, t296, t297, t298, t299, t313, t327,
-        t331, t335, t338, t346, t352, t353, t362, t365, t366, t368, t371, t376, t379, t380, t389,
-        t392, t393, t401, t407, t408, t417, t420, t421, t423, t426, t431, t434, t435, t444, t447,
-        t448, t456, t457, t463, t464, t477, t480, t482, t485, t486, t487, t488, t497, t500, t501,
-        t510, t515, t516, t518, t519, t524, t525, t530, t552, t558, t559, t568, t571, t572, t574,
-        t577, t582, t585, t586, t595, t598, t599, t607, t623, t626, t627, t650, t653, t654, t683,
-        t686, t688, t716, t719, t720, t753, t756, t758, t759, t760, t762, t763, t764, t765, t766,
-        t767, t768, t769, t770, t771, t772, t773, t774, t775, t776, t780, t781, t782, t783, t784,
-        t785, t791, t797, t798, t799, t800, t801, t802, t803, t811, t817, t823, t824, t825, t826,
-        t827, t828, t829, t835, t847, t853, t859, t860, t861, t862, t863, t864, t865, t866, t867,
-        t868, t869, t870,
+        t264, t265, t266, t267, t268, t269, t283, t298, t302, t306, t309, t317, t323, t324, t333,
+        t336, t337, t339, t342, t347, t350, t351, t360, t363, t364, t372, t378, t379, t388, t391,
+        t392, t394, t397, t402, t405, t406, t415, t418, t419, t427, t428, t434, t435, t448, t451,
+        t453, t456, t457, t458, t459, t468, t471, t472, t481, t486, t487, t489, t490, t495, t496,
+        t501, t523, t529, t530, t539, t542, t543, t545, t548, t553, t556, t557, t566, t569, t570,
+        t594, t597, t598, t621, t624, t625, t654, t657, t659, t687, t690, t691, t724, t727, t729,
+        t730, t731, t733, t734, t735, t736, t737, t738, t739, t740, t741, t742, t743, t744, t745,
+        t746, t747, t751, t752, t753, t754, t755, t756, t762, t768, t769, t770, t771, t772, t773,
+        t774, t782, t788, t794, t795, t796, t797, t798, t799, t800, t806, t818, t824, t830, t831,
+        t832, t833, t834, t835, t836, t841, t847, t859, t862, t865, t866, t867, t868, t869, t870,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let z = q[2];
@@ -19569,56 +19568,7 @@ pub fn forward_dynamics(
                                     -t8,
                                     pitch_dot * p.rear_right_point_x * t3,
                                 ))));
-        let t270 = t111;
-        let t271 = mul_add(s_left_left_w2, -t110, c_left_left_w2 * t109);
-        let t272 = mul_add(t106, -t110, t107 * t109);
-        let t273 = mul_add(t104, -t110, t105 * t109);
-        let t274 = mul_add(
-            t92,
-            t273,
-            mul_add(t93, t272, 0.000000000000000000000023976582465313225 * t271),
-        );
-        let t275 = 0.0000000000048965888601467475 * t274;
-        let t276 = mul_add(
-            0.0000000000048965888601467475,
-            mul_add(s_left_left_w1, t273, c_left_left_w1 * t272),
-            t271,
-        );
-        let t277 = mul_add(t91, t273, mul_add(t92, t272, -0.0000000000048965888601467475 * t271));
-        let t278 = mul_add(s_left_left_w0, t277, mul_add(c_left_left_w0, t276, t275));
-        let t279 = mul_add(t81, t277, mul_add(t82, t276, -t275));
-        let t280 = mul_add(t79, t277, mul_add(t80, t276, t274));
-        let t281 = mul_add(
-            t67,
-            t280,
-            mul_add(t68, t279, 0.000000000000000000000023976582465313225 * t278),
-        );
-        let t282 = 0.0000000000048965888601467475 * t281;
-        let t283 = mul_add(
-            0.0000000000048965888601467475,
-            mul_add(s_left_left_e1, t280, c_left_left_e1 * t279),
-            t278,
-        );
-        let t284 = mul_add(t66, t280, mul_add(t67, t279, -0.0000000000048965888601467475 * t278));
-        let t285 = mul_add(s_left_left_e0, t284, mul_add(c_left_left_e0, t283, t282));
-        let t286 = mul_add(t56, t284, mul_add(t57, t283, -t282));
-        let t287 = c_left_left_s1 * t286;
-        let t288 = mul_add(t54, t284, mul_add(t55, t283, t281));
-        let t289 = s_left_left_s1 * t288;
-        let t290 = mul_add(0.0000000000048965888601467475, t285, -t287) - t289;
-        let t291 = mul_add(0.0000000000048965888601467475, t287 + t289, t285);
-        let t292 = mul_add(s_left_left_s1, -t286, c_left_left_s1 * t288);
-        let t293 = mul_add(s_left_left_s0, t292, c_left_left_s0 * t291);
-        let t294 = mul_add(s_left_left_s0, -t291, c_left_left_s0 * t292);
-        let t295 = mul_add(0.7071054825112363, t294, -0.7071080798594735 * t293);
-        let t296 = mul_add(c_pitch, t295, s_pitch * t290);
-        let t297 = mul_add(0.7071080798594735, t294, 0.7071054825112363 * t293);
-        let t298 = mul_add(s_pitch, -t295, c_pitch * t290);
-        let t299 = mul_add(s_roll, -t298, c_roll * t297);
-        let t300 = mul_add(p.left_left_w2_com_z, -t110, p.left_left_w2_inertia_yz);
-        let t301 = mul_add(p.left_left_w2_com_z, -t109, p.left_left_w2_inertia_xz);
-        let t302 = mul_add(p.right_right_w2_com_z, -t199, p.right_right_w2_inertia_xz);
-        let t303 = p.left_left_s0_mass * mul_add(
+        let t270 = p.left_left_s0_mass * mul_add(
             p.left_left_s0_com_z,
             p.left_left_s0_com_z,
             mul_add(
@@ -19627,7 +19577,7 @@ pub fn forward_dynamics(
                 p.left_left_s0_com_x * p.left_left_s0_com_x,
             ),
         );
-        let t304 = p.left_left_s1_mass * mul_add(
+        let t271 = p.left_left_s1_mass * mul_add(
             p.left_left_s1_com_z,
             p.left_left_s1_com_z,
             mul_add(
@@ -19636,7 +19586,7 @@ pub fn forward_dynamics(
                 p.left_left_s1_com_x * p.left_left_s1_com_x,
             ),
         );
-        let t305 = p.left_left_e0_mass * mul_add(
+        let t272 = p.left_left_e0_mass * mul_add(
             p.left_left_e0_com_z,
             p.left_left_e0_com_z,
             mul_add(
@@ -19645,7 +19595,7 @@ pub fn forward_dynamics(
                 p.left_left_e0_com_x * p.left_left_e0_com_x,
             ),
         );
-        let t306 = p.left_left_e1_mass * mul_add(
+        let t273 = p.left_left_e1_mass * mul_add(
             p.left_left_e1_com_z,
             p.left_left_e1_com_z,
             mul_add(
@@ -19654,7 +19604,7 @@ pub fn forward_dynamics(
                 p.left_left_e1_com_x * p.left_left_e1_com_x,
             ),
         );
-        let t307 = p.left_left_w0_mass * mul_add(
+        let t274 = p.left_left_w0_mass * mul_add(
             p.left_left_w0_com_z,
             p.left_left_w0_com_z,
             mul_add(
@@ -19663,7 +19613,7 @@ pub fn forward_dynamics(
                 p.left_left_w0_com_x * p.left_left_w0_com_x,
             ),
         );
-        let t308 = p.left_left_w1_mass * mul_add(
+        let t275 = p.left_left_w1_mass * mul_add(
             p.left_left_w1_com_z,
             p.left_left_w1_com_z,
             mul_add(
@@ -19672,7 +19622,8 @@ pub fn forward_dynamics(
                 p.left_left_w1_com_x * p.left_left_w1_com_x,
             ),
         );
-        let t309 = p.left_left_w2_mass * mul_add(
+        let t276 = t111;
+        let t277 = p.left_left_w2_mass * mul_add(
             p.left_left_w2_com_z,
             p.left_left_w2_com_z,
             mul_add(
@@ -19681,11 +19632,13 @@ pub fn forward_dynamics(
                 p.left_left_w2_com_x * p.left_left_w2_com_x,
             ),
         );
-        let t310 = mul_add(p.left_left_w2_com_x, -t109, p.left_left_w2_inertia_xx) + t309;
-        let t311 = mul_add(p.left_left_w2_com_y, -t109, p.left_left_w2_inertia_xy);
-        let t312 = mul_add(p.left_left_w2_com_y, -t110, p.left_left_w2_inertia_yy) + t309;
-        let t313 = mul_add(p.left_left_w2_com_z, -t111, p.left_left_w2_inertia_zz + t309);
-        let t314 = p.right_right_s0_mass * mul_add(
+        let t278 = mul_add(p.left_left_w2_com_x, -t109, p.left_left_w2_inertia_xx) + t277;
+        let t279 = mul_add(p.left_left_w2_com_y, -t109, p.left_left_w2_inertia_xy);
+        let t280 = mul_add(p.left_left_w2_com_z, -t109, p.left_left_w2_inertia_xz);
+        let t281 = mul_add(p.left_left_w2_com_y, -t110, p.left_left_w2_inertia_yy + t277);
+        let t282 = mul_add(p.left_left_w2_com_z, -t110, p.left_left_w2_inertia_yz);
+        let t283 = mul_add(p.left_left_w2_com_z, -t111, p.left_left_w2_inertia_zz + t277);
+        let t284 = p.right_right_s0_mass * mul_add(
             p.right_right_s0_com_z,
             p.right_right_s0_com_z,
             mul_add(
@@ -19694,7 +19647,7 @@ pub fn forward_dynamics(
                 p.right_right_s0_com_x * p.right_right_s0_com_x,
             ),
         );
-        let t315 = p.right_right_s1_mass * mul_add(
+        let t285 = p.right_right_s1_mass * mul_add(
             p.right_right_s1_com_z,
             p.right_right_s1_com_z,
             mul_add(
@@ -19703,7 +19656,7 @@ pub fn forward_dynamics(
                 p.right_right_s1_com_x * p.right_right_s1_com_x,
             ),
         );
-        let t316 = p.right_right_e0_mass * mul_add(
+        let t286 = p.right_right_e0_mass * mul_add(
             p.right_right_e0_com_z,
             p.right_right_e0_com_z,
             mul_add(
@@ -19712,7 +19665,7 @@ pub fn forward_dynamics(
                 p.right_right_e0_com_x * p.right_right_e0_com_x,
             ),
         );
-        let t317 = p.right_right_e1_mass * mul_add(
+        let t287 = p.right_right_e1_mass * mul_add(
             p.right_right_e1_com_z,
             p.right_right_e1_com_z,
             mul_add(
@@ -19721,7 +19674,7 @@ pub fn forward_dynamics(
                 p.right_right_e1_com_x * p.right_right_e1_com_x,
             ),
         );
-        let t318 = p.right_right_w0_mass * mul_add(
+        let t288 = p.right_right_w0_mass * mul_add(
             p.right_right_w0_com_z,
             p.right_right_w0_com_z,
             mul_add(
@@ -19730,7 +19683,7 @@ pub fn forward_dynamics(
                 p.right_right_w0_com_x * p.right_right_w0_com_x,
             ),
         );
-        let t319 = p.right_right_w1_mass * mul_add(
+        let t289 = p.right_right_w1_mass * mul_add(
             p.right_right_w1_com_z,
             p.right_right_w1_com_z,
             mul_add(
@@ -19739,7 +19692,7 @@ pub fn forward_dynamics(
                 p.right_right_w1_com_x * p.right_right_w1_com_x,
             ),
         );
-        let t320 = p.right_right_w2_mass * mul_add(
+        let t290 = p.right_right_w2_mass * mul_add(
             p.right_right_w2_com_z,
             p.right_right_w2_com_z,
             mul_add(
@@ -19748,74 +19701,75 @@ pub fn forward_dynamics(
                 p.right_right_w2_com_x * p.right_right_w2_com_x,
             ),
         );
-        let t321 = mul_add(p.right_right_w2_com_y, -t199, p.right_right_w2_inertia_xy);
-        let t322 = p.right_r_gripper_l_finger_joint_mass * mul_add(
+        let t291 = mul_add(p.right_right_w2_com_y, -t199, p.right_right_w2_inertia_xy);
+        let t292 = mul_add(p.right_right_w2_com_z, -t199, p.right_right_w2_inertia_xz);
+        let t293 = p.right_r_gripper_l_finger_joint_mass * mul_add(
             p.right_r_gripper_l_finger_joint_com_z,
             p.right_r_gripper_l_finger_joint_com_z,
             p.right_r_gripper_l_finger_joint_com_y * p.right_r_gripper_l_finger_joint_com_y,
         );
-        let t323 = p.right_r_gripper_r_finger_joint_mass * mul_add(
+        let t294 = p.right_r_gripper_r_finger_joint_mass * mul_add(
             p.right_r_gripper_r_finger_joint_com_z,
             p.right_r_gripper_r_finger_joint_com_z,
             p.right_r_gripper_r_finger_joint_com_y * p.right_r_gripper_r_finger_joint_com_y,
         );
-        let t324 = p.right_r_gripper_r_finger_joint_com_y * t213;
-        let t325 = p.right_r_gripper_r_finger_joint_com_z * t212;
-        let t326 = mul_add(
+        let t295 = p.right_r_gripper_r_finger_joint_com_y * t213;
+        let t296 = p.right_r_gripper_r_finger_joint_com_z * t212;
+        let t297 = mul_add(
             2.0,
-            t324 + t325,
+            t295 + t296,
             p.right_r_gripper_r_finger_joint_mass * mul_add(
                 p.right_r_gripper_r_finger_joint_origin_z,
                 p.right_r_gripper_r_finger_joint_origin_z,
                 t210 * t210,
             ),
         );
-        let t327 = t217 + t212;
-        let t328 = p.right_r_gripper_l_finger_joint_com_y * t205;
-        let t329 = p.right_r_gripper_l_finger_joint_com_z * t204;
-        let t330 = mul_add(
+        let t298 = t217 + t212;
+        let t299 = p.right_r_gripper_l_finger_joint_com_y * t205;
+        let t300 = p.right_r_gripper_l_finger_joint_com_z * t204;
+        let t301 = mul_add(
             2.0,
-            t328 + t329,
+            t299 + t300,
             p.right_r_gripper_l_finger_joint_mass * mul_add(
                 p.right_r_gripper_l_finger_joint_origin_z,
                 p.right_r_gripper_l_finger_joint_origin_z,
                 t202 * t202,
             ),
         );
-        let t331 = t209 + t204;
-        let t332 = ((mul_add(p.right_right_w2_com_x, -t199, p.right_right_w2_inertia_xx) + t320)
-                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t323) + t326))
-            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t322) + t330);
-        let t333 = ((mul_add(p.right_right_w2_com_y, -t200, p.right_right_w2_inertia_yy) + t320)
+        let t302 = t209 + t204;
+        let t303 = ((mul_add(p.right_right_w2_com_x, -t199, p.right_right_w2_inertia_xx) + t290)
+                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t294) + t297))
+            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t293) + t301);
+        let t304 = (mul_add(p.right_right_w2_com_y, -t200, p.right_right_w2_inertia_yy + t290)
                 + (mul_add(
                         2.0,
-                        -t324,
+                        -t295,
                         mul_add(
                             t210,
                             -t213,
                             mul_add(
                                 p.right_r_gripper_r_finger_joint_com_y,
                                 -t216,
-                                p.right_r_gripper_r_finger_joint_inertia_yy + t323,
+                                p.right_r_gripper_r_finger_joint_inertia_yy + t294,
                             ),
                         ),
                     )
-                        + t326))
+                        + t297))
             + (mul_add(
                     2.0,
-                    -t328,
+                    -t299,
                     mul_add(
                         t202,
                         -t205,
                         mul_add(
                             p.right_r_gripper_l_finger_joint_com_y,
                             -t208,
-                            p.right_r_gripper_l_finger_joint_inertia_yy + t322,
+                            p.right_r_gripper_l_finger_joint_inertia_yy + t293,
                         ),
                     ),
                 )
-                    + t330);
-        let t334 = (mul_add(p.right_right_w2_com_z, -t200, p.right_right_w2_inertia_yz)
+                    + t301);
+        let t305 = (mul_add(p.right_right_w2_com_z, -t200, p.right_right_w2_inertia_yz)
                 + mul_add(
                     p.right_r_gripper_r_finger_joint_com_y,
                     -t212,
@@ -19850,1557 +19804,1633 @@ pub fn forward_dynamics(
                     ),
                 ),
             );
-        let t335 = (mul_add(p.right_right_w2_com_z, -t201, p.right_right_w2_inertia_zz + t320)
+        let t306 = (mul_add(p.right_right_w2_com_z, -t201, p.right_right_w2_inertia_zz + t290)
                 + (mul_add(
                         2.0,
-                        -t325,
+                        -t296,
                         mul_add(
                             p.right_r_gripper_r_finger_joint_origin_z,
                             -t212,
                             mul_add(
                                 p.right_r_gripper_r_finger_joint_com_z,
                                 -t217,
-                                p.right_r_gripper_r_finger_joint_inertia_zz + t323,
+                                p.right_r_gripper_r_finger_joint_inertia_zz + t294,
                             ),
                         ),
                     )
-                        + t326))
+                        + t297))
             + (mul_add(
                     2.0,
-                    -t329,
+                    -t300,
                     mul_add(
                         p.right_r_gripper_l_finger_joint_origin_z,
                         -t204,
                         mul_add(
                             p.right_r_gripper_l_finger_joint_com_z,
                             -t209,
-                            p.right_r_gripper_l_finger_joint_inertia_zz + t322,
+                            p.right_r_gripper_l_finger_joint_inertia_zz + t293,
                         ),
                     ),
                 )
-                    + t330);
-        let t336 = p.right_r_gripper_l_finger_joint_mass
+                    + t301);
+        let t307 = p.right_r_gripper_l_finger_joint_mass
             + (p.right_right_w2_mass + p.right_r_gripper_r_finger_joint_mass);
-        let t337 = p.right_right_w2_origin_x * t336;
-        let t338 = (t200 + (t216 + t213)) + (t208 + t205);
-        let t339 = (t201 + t327) + t331;
-        let t340 = mul_add(t192, t338, mul_add(t191, t199, t339));
-        let t341 = 0.0000000000048965888601467475 * t339;
-        let t342 = mul_add(t194, t338, mul_add(t193, t199, -t341));
-        let t343 = mul_add(c_right_right_w2, t338, mul_add(s_right_right_w2, t199, t341));
-        let t344 = mul_add(t192, t321, mul_add(t191, t332, t302));
-        let t345 = mul_add(t192, t333, mul_add(t191, t321, t334));
-        let t346 = mul_add(t192, t334, mul_add(t191, t302, t335));
-        let t347 = 0.0000000000048965888601467475 * t302;
-        let t348 = mul_add(t194, t321, mul_add(t193, t332, -t347));
-        let t349 = 0.0000000000048965888601467475 * t334;
-        let t350 = mul_add(t194, t333, mul_add(t193, t321, -t349));
-        let t351 = 0.0000000000048965888601467475 * t335;
-        let t352 = mul_add(t194, t334, mul_add(t193, t302, -t351));
-        let t353 = mul_add(c_right_right_w2, t334, mul_add(s_right_right_w2, t302, t351));
-        let t354 = 0.0000000000048965888601467475 * t346;
-        let t355 = 0.0000000000048965888601467475 * t352;
-        let t356 = mul_add(2.0 * p.right_right_w2_origin_x, t340, p.right_right_w2_origin_x * t337);
-        let t357 = (mul_add(p.right_right_w1_com_x, -t184, p.right_right_w1_inertia_xx) + t319)
-            + mul_add(t192, t345, mul_add(t191, t344, t346));
-        let t358 = mul_add(p.right_right_w1_com_y, -t184, p.right_right_w1_inertia_xy)
+        let t308 = p.right_right_w2_origin_x * t307;
+        let t309 = (t200 + (t216 + t213)) + (t208 + t205);
+        let t310 = (t201 + t298) + t302;
+        let t311 = mul_add(t192, t309, mul_add(t191, t199, t310));
+        let t312 = 0.0000000000048965888601467475 * t310;
+        let t313 = mul_add(t194, t309, mul_add(t193, t199, -t312));
+        let t314 = mul_add(c_right_right_w2, t309, mul_add(s_right_right_w2, t199, t312));
+        let t315 = mul_add(t192, t291, mul_add(t191, t303, t292));
+        let t316 = mul_add(t192, t304, mul_add(t191, t291, t305));
+        let t317 = mul_add(t192, t305, mul_add(t191, t292, t306));
+        let t318 = 0.0000000000048965888601467475 * t292;
+        let t319 = mul_add(t194, t291, mul_add(t193, t303, -t318));
+        let t320 = 0.0000000000048965888601467475 * t305;
+        let t321 = mul_add(t194, t304, mul_add(t193, t291, -t320));
+        let t322 = 0.0000000000048965888601467475 * t306;
+        let t323 = mul_add(t194, t305, mul_add(t193, t292, -t322));
+        let t324 = mul_add(c_right_right_w2, t305, mul_add(s_right_right_w2, t292, t322));
+        let t325 = 0.0000000000048965888601467475 * t317;
+        let t326 = 0.0000000000048965888601467475 * t323;
+        let t327 = mul_add(2.0 * p.right_right_w2_origin_x, t311, p.right_right_w2_origin_x * t308);
+        let t328 = (mul_add(p.right_right_w1_com_x, -t184, p.right_right_w1_inertia_xx) + t289)
+            + mul_add(t192, t316, mul_add(t191, t315, t317));
+        let t329 = mul_add(p.right_right_w1_com_y, -t184, p.right_right_w1_inertia_xy)
             + mul_add(
                 p.right_right_w2_origin_x,
-                -t342,
-                mul_add(t194, t345, mul_add(t193, t344, -t354)),
+                -t313,
+                mul_add(t194, t316, mul_add(t193, t315, -t325)),
             );
-        let t359 = mul_add(p.right_right_w1_com_z, -t184, p.right_right_w1_inertia_xz)
+        let t330 = mul_add(p.right_right_w1_com_z, -t184, p.right_right_w1_inertia_xz)
             + mul_add(
                 p.right_right_w2_origin_x,
-                -t343,
-                mul_add(c_right_right_w2, t345, mul_add(s_right_right_w2, t344, t354)),
+                -t314,
+                mul_add(c_right_right_w2, t316, mul_add(s_right_right_w2, t315, t325)),
             );
-        let t360 = (mul_add(p.right_right_w1_com_y, -t185, p.right_right_w1_inertia_yy) + t319)
-            + (mul_add(t194, t350, mul_add(t193, t348, -t355)) + t356);
-        let t361 = mul_add(p.right_right_w1_com_z, -t185, p.right_right_w1_inertia_yz)
-            + mul_add(c_right_right_w2, t350, mul_add(s_right_right_w2, t348, t355));
-        let t362 = mul_add(p.right_right_w1_com_z, -t186, p.right_right_w1_inertia_zz + t319)
+        let t331 = mul_add(p.right_right_w1_com_y, -t185, p.right_right_w1_inertia_yy + t289)
+            + (mul_add(t194, t321, mul_add(t193, t319, -t326)) + t327);
+        let t332 = mul_add(p.right_right_w1_com_z, -t185, p.right_right_w1_inertia_yz)
+            + mul_add(c_right_right_w2, t321, mul_add(s_right_right_w2, t319, t326));
+        let t333 = mul_add(p.right_right_w1_com_z, -t186, p.right_right_w1_inertia_zz + t289)
             + (mul_add(
                     c_right_right_w2,
-                    mul_add(c_right_right_w2, t333, mul_add(s_right_right_w2, t321, t349)),
+                    mul_add(c_right_right_w2, t304, mul_add(s_right_right_w2, t291, t320)),
                     mul_add(
                         s_right_right_w2,
-                        mul_add(c_right_right_w2, t321, mul_add(s_right_right_w2, t332, t347)),
-                        0.0000000000048965888601467475 * t353,
+                        mul_add(c_right_right_w2, t291, mul_add(s_right_right_w2, t303, t318)),
+                        0.0000000000048965888601467475 * t324,
                     ),
                 )
-                    + t356);
-        let t363 = p.right_right_w1_mass + t336;
-        let t364 = p.right_right_w1_origin_x * t363;
-        let t365 = t184 + (t340 + t337);
-        let t366 = t185 + t342;
-        let t367 = t186 + t343;
-        let t368 = t178 * t366;
-        let t369 = mul_add(t177, t365, mul_add(-0.0000000000048965888601467475, t367, t368));
-        let t370 = mul_add(
+                    + t327);
+        let t334 = p.right_right_w1_mass + t307;
+        let t335 = p.right_right_w1_origin_x * t334;
+        let t336 = t184 + (t311 + t308);
+        let t337 = t185 + t313;
+        let t338 = t186 + t314;
+        let t339 = t178 * t337;
+        let t340 = mul_add(t177, t336, mul_add(-0.0000000000048965888601467475, t338, t339));
+        let t341 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t366, s_right_right_w1 * t365),
-            t367,
+            mul_add(c_right_right_w1, t337, s_right_right_w1 * t336),
+            t338,
         );
-        let t371 = t178 * t365;
-        let t372 = mul_add(
+        let t342 = t178 * t336;
+        let t343 = mul_add(
             t179,
-            t366,
-            mul_add(0.000000000000000000000023976582465313225, t367, t371),
+            t337,
+            mul_add(0.000000000000000000000023976582465313225, t338, t342),
         );
-        let t373 = t178 * t358;
-        let t374 = mul_add(t177, t357, mul_add(-0.0000000000048965888601467475, t359, t373));
-        let t375 = mul_add(t178, t360, mul_add(t177, t358, -0.0000000000048965888601467475 * t361));
-        let t376 = mul_add(t178, t361, mul_add(t177, t359, -0.0000000000048965888601467475 * t362));
-        let t377 = mul_add(
+        let t344 = t178 * t329;
+        let t345 = mul_add(t177, t328, mul_add(-0.0000000000048965888601467475, t330, t344));
+        let t346 = mul_add(t178, t331, mul_add(t177, t329, -0.0000000000048965888601467475 * t332));
+        let t347 = mul_add(t178, t332, mul_add(t177, t330, -0.0000000000048965888601467475 * t333));
+        let t348 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t358, s_right_right_w1 * t357),
-            t359,
+            mul_add(c_right_right_w1, t329, s_right_right_w1 * t328),
+            t330,
         );
-        let t378 = mul_add(
+        let t349 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t360, s_right_right_w1 * t358),
-            t361,
+            mul_add(c_right_right_w1, t331, s_right_right_w1 * t329),
+            t332,
         );
-        let t379 = mul_add(
+        let t350 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t361, s_right_right_w1 * t359),
-            t362,
+            mul_add(c_right_right_w1, t332, s_right_right_w1 * t330),
+            t333,
         );
-        let t380 = mul_add(
+        let t351 = mul_add(
             t179,
-            t361,
-            mul_add(t178, t359, 0.000000000000000000000023976582465313225 * t362),
+            t332,
+            mul_add(t178, t330, 0.000000000000000000000023976582465313225 * t333),
         );
-        let t381 = p.right_right_w1_origin_x * t369;
-        let t382 = p.right_right_w1_origin_z * t372;
-        let t383 = mul_add(
+        let t352 = p.right_right_w1_origin_x * t340;
+        let t353 = p.right_right_w1_origin_z * t343;
+        let t354 = mul_add(
             2.0,
-            t381 + t382,
-            t363 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t176),
+            t352 + t353,
+            t334 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t176),
         );
-        let t384 = (mul_add(p.right_right_w0_com_x, -t173, p.right_right_w0_inertia_xx) + t318)
+        let t355 = (mul_add(p.right_right_w0_com_x, -t173, p.right_right_w0_inertia_xx) + t288)
             + (mul_add(
                     2.0,
-                    -t381,
+                    -t352,
                     mul_add(
                         p.right_right_w1_origin_x,
-                        -t364,
+                        -t335,
                         mul_add(
                             t178,
-                            t375,
-                            mul_add(t177, t374, -0.0000000000048965888601467475 * t376),
+                            t346,
+                            mul_add(t177, t345, -0.0000000000048965888601467475 * t347),
                         ),
                     ),
                 )
-                    + t383);
-        let t385 = mul_add(p.right_right_w0_com_y, -t173, p.right_right_w0_inertia_xy)
+                    + t354);
+        let t356 = mul_add(p.right_right_w0_com_y, -t173, p.right_right_w0_inertia_xy)
             + mul_add(
                 p.right_right_w1_origin_x,
-                -t370,
+                -t341,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_w1, t375, s_right_right_w1 * t374),
-                    t376,
+                    mul_add(c_right_right_w1, t346, s_right_right_w1 * t345),
+                    t347,
                 ),
             );
-        let t386 = mul_add(p.right_right_w0_com_z, -t173, p.right_right_w0_inertia_xz)
+        let t357 = mul_add(p.right_right_w0_com_z, -t173, p.right_right_w0_inertia_xz)
             + mul_add(
                 p.right_right_w1_origin_z,
-                -t369,
+                -t340,
                 mul_add(
                     p.right_right_w1_origin_x,
-                    -t372,
+                    -t343,
                     mul_add(
                         p.right_right_w1_origin_z,
-                        -t364,
+                        -t335,
                         mul_add(
                             t179,
-                            t375,
-                            mul_add(t178, t374, 0.000000000000000000000023976582465313225 * t376),
+                            t346,
+                            mul_add(t178, t345, 0.000000000000000000000023976582465313225 * t347),
                         ),
                     ),
                 ),
             );
-        let t387 = (mul_add(p.right_right_w0_com_y, -t174, p.right_right_w0_inertia_yy) + t318)
+        let t358 = mul_add(p.right_right_w0_com_y, -t174, p.right_right_w0_inertia_yy + t288)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_w1, t378, s_right_right_w1 * t377),
-                    t379,
+                    mul_add(c_right_right_w1, t349, s_right_right_w1 * t348),
+                    t350,
                 )
-                    + t383);
-        let t388 = mul_add(p.right_right_w0_com_z, -t174, p.right_right_w0_inertia_yz)
+                    + t354);
+        let t359 = mul_add(p.right_right_w0_com_z, -t174, p.right_right_w0_inertia_yz)
             + mul_add(
                 p.right_right_w1_origin_z,
-                -t370,
+                -t341,
                 mul_add(
                     t179,
-                    t378,
-                    mul_add(t178, t377, 0.000000000000000000000023976582465313225 * t379),
+                    t349,
+                    mul_add(t178, t348, 0.000000000000000000000023976582465313225 * t350),
                 ),
             );
-        let t389 = mul_add(p.right_right_w0_com_z, -t175, p.right_right_w0_inertia_zz + t318)
+        let t360 = mul_add(p.right_right_w0_com_z, -t175, p.right_right_w0_inertia_zz + t288)
             + (mul_add(
                     2.0,
-                    -t382,
+                    -t353,
                     mul_add(
-                        t363,
+                        t334,
                         -t176,
                         mul_add(
                             t179,
                             mul_add(
                                 t179,
-                                t360,
-                                mul_add(0.000000000000000000000023976582465313225, t361, t373),
+                                t331,
+                                mul_add(0.000000000000000000000023976582465313225, t332, t344),
                             ),
                             mul_add(
                                 t178,
                                 mul_add(
                                     t179,
-                                    t358,
+                                    t329,
                                     mul_add(
                                         t178,
-                                        t357,
-                                        0.000000000000000000000023976582465313225 * t359,
+                                        t328,
+                                        0.000000000000000000000023976582465313225 * t330,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t380,
+                                0.000000000000000000000023976582465313225 * t351,
                             ),
                         ),
                     ),
                 )
-                    + t383);
-        let t390 = p.right_right_w0_mass + t363;
-        let t391 = p.right_right_w0_origin_x * t390;
-        let t392 = t173 + (t369 + t364);
-        let t393 = t174 + t370;
-        let t394 = t175 + mul_add(p.right_right_w1_origin_z, t363, t372);
-        let t395 = mul_add(t166, t393, mul_add(t165, t392, t394));
-        let t396 = 0.0000000000048965888601467475 * t394;
-        let t397 = mul_add(t168, t393, mul_add(t167, t392, -t396));
-        let t398 = mul_add(c_right_right_w0, t393, mul_add(s_right_right_w0, t392, t396));
-        let t399 = mul_add(t166, t385, mul_add(t165, t384, t386));
-        let t400 = mul_add(t166, t387, mul_add(t165, t385, t388));
-        let t401 = mul_add(t166, t388, mul_add(t165, t386, t389));
-        let t402 = 0.0000000000048965888601467475 * t386;
-        let t403 = mul_add(t168, t385, mul_add(t167, t384, -t402));
-        let t404 = 0.0000000000048965888601467475 * t388;
-        let t405 = mul_add(t168, t387, mul_add(t167, t385, -t404));
-        let t406 = 0.0000000000048965888601467475 * t389;
-        let t407 = mul_add(t168, t388, mul_add(t167, t386, -t406));
-        let t408 = mul_add(c_right_right_w0, t388, mul_add(s_right_right_w0, t386, t406));
-        let t409 = 0.0000000000048965888601467475 * t401;
-        let t410 = 0.0000000000048965888601467475 * t407;
-        let t411 = mul_add(2.0 * p.right_right_w0_origin_x, t395, p.right_right_w0_origin_x * t391);
-        let t412 = (mul_add(p.right_right_e1_com_x, -t159, p.right_right_e1_inertia_xx) + t317)
-            + mul_add(t166, t400, mul_add(t165, t399, t401));
-        let t413 = mul_add(p.right_right_e1_com_y, -t159, p.right_right_e1_inertia_xy)
+                    + t354);
+        let t361 = p.right_right_w0_mass + t334;
+        let t362 = p.right_right_w0_origin_x * t361;
+        let t363 = t173 + (t340 + t335);
+        let t364 = t174 + t341;
+        let t365 = t175 + mul_add(p.right_right_w1_origin_z, t334, t343);
+        let t366 = mul_add(t166, t364, mul_add(t165, t363, t365));
+        let t367 = 0.0000000000048965888601467475 * t365;
+        let t368 = mul_add(t168, t364, mul_add(t167, t363, -t367));
+        let t369 = mul_add(c_right_right_w0, t364, mul_add(s_right_right_w0, t363, t367));
+        let t370 = mul_add(t166, t356, mul_add(t165, t355, t357));
+        let t371 = mul_add(t166, t358, mul_add(t165, t356, t359));
+        let t372 = mul_add(t166, t359, mul_add(t165, t357, t360));
+        let t373 = 0.0000000000048965888601467475 * t357;
+        let t374 = mul_add(t168, t356, mul_add(t167, t355, -t373));
+        let t375 = 0.0000000000048965888601467475 * t359;
+        let t376 = mul_add(t168, t358, mul_add(t167, t356, -t375));
+        let t377 = 0.0000000000048965888601467475 * t360;
+        let t378 = mul_add(t168, t359, mul_add(t167, t357, -t377));
+        let t379 = mul_add(c_right_right_w0, t359, mul_add(s_right_right_w0, t357, t377));
+        let t380 = 0.0000000000048965888601467475 * t372;
+        let t381 = 0.0000000000048965888601467475 * t378;
+        let t382 = mul_add(2.0 * p.right_right_w0_origin_x, t366, p.right_right_w0_origin_x * t362);
+        let t383 = (mul_add(p.right_right_e1_com_x, -t159, p.right_right_e1_inertia_xx) + t287)
+            + mul_add(t166, t371, mul_add(t165, t370, t372));
+        let t384 = mul_add(p.right_right_e1_com_y, -t159, p.right_right_e1_inertia_xy)
             + mul_add(
                 p.right_right_w0_origin_x,
-                -t397,
-                mul_add(t168, t400, mul_add(t167, t399, -t409)),
+                -t368,
+                mul_add(t168, t371, mul_add(t167, t370, -t380)),
             );
-        let t414 = mul_add(p.right_right_e1_com_z, -t159, p.right_right_e1_inertia_xz)
+        let t385 = mul_add(p.right_right_e1_com_z, -t159, p.right_right_e1_inertia_xz)
             + mul_add(
                 p.right_right_w0_origin_x,
-                -t398,
-                mul_add(c_right_right_w0, t400, mul_add(s_right_right_w0, t399, t409)),
+                -t369,
+                mul_add(c_right_right_w0, t371, mul_add(s_right_right_w0, t370, t380)),
             );
-        let t415 = (mul_add(p.right_right_e1_com_y, -t160, p.right_right_e1_inertia_yy) + t317)
-            + (mul_add(t168, t405, mul_add(t167, t403, -t410)) + t411);
-        let t416 = mul_add(p.right_right_e1_com_z, -t160, p.right_right_e1_inertia_yz)
-            + mul_add(c_right_right_w0, t405, mul_add(s_right_right_w0, t403, t410));
-        let t417 = mul_add(p.right_right_e1_com_z, -t161, p.right_right_e1_inertia_zz + t317)
+        let t386 = mul_add(p.right_right_e1_com_y, -t160, p.right_right_e1_inertia_yy + t287)
+            + (mul_add(t168, t376, mul_add(t167, t374, -t381)) + t382);
+        let t387 = mul_add(p.right_right_e1_com_z, -t160, p.right_right_e1_inertia_yz)
+            + mul_add(c_right_right_w0, t376, mul_add(s_right_right_w0, t374, t381));
+        let t388 = mul_add(p.right_right_e1_com_z, -t161, p.right_right_e1_inertia_zz + t287)
             + (mul_add(
                     c_right_right_w0,
-                    mul_add(c_right_right_w0, t387, mul_add(s_right_right_w0, t385, t404)),
+                    mul_add(c_right_right_w0, t358, mul_add(s_right_right_w0, t356, t375)),
                     mul_add(
                         s_right_right_w0,
-                        mul_add(c_right_right_w0, t385, mul_add(s_right_right_w0, t384, t402)),
-                        0.0000000000048965888601467475 * t408,
+                        mul_add(c_right_right_w0, t356, mul_add(s_right_right_w0, t355, t373)),
+                        0.0000000000048965888601467475 * t379,
                     ),
                 )
-                    + t411);
-        let t418 = p.right_right_e1_mass + t390;
-        let t419 = p.right_right_e1_origin_x * t418;
-        let t420 = t159 + (t395 + t391);
-        let t421 = t160 + t397;
-        let t422 = t161 + t398;
-        let t423 = t153 * t421;
-        let t424 = mul_add(t152, t420, mul_add(-0.0000000000048965888601467475, t422, t423));
-        let t425 = mul_add(
+                    + t382);
+        let t389 = p.right_right_e1_mass + t361;
+        let t390 = p.right_right_e1_origin_x * t389;
+        let t391 = t159 + (t366 + t362);
+        let t392 = t160 + t368;
+        let t393 = t161 + t369;
+        let t394 = t153 * t392;
+        let t395 = mul_add(t152, t391, mul_add(-0.0000000000048965888601467475, t393, t394));
+        let t396 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t421, s_right_right_e1 * t420),
-            t422,
+            mul_add(c_right_right_e1, t392, s_right_right_e1 * t391),
+            t393,
         );
-        let t426 = t153 * t420;
-        let t427 = mul_add(
+        let t397 = t153 * t391;
+        let t398 = mul_add(
             t154,
-            t421,
-            mul_add(0.000000000000000000000023976582465313225, t422, t426),
+            t392,
+            mul_add(0.000000000000000000000023976582465313225, t393, t397),
         );
-        let t428 = t153 * t413;
-        let t429 = mul_add(t152, t412, mul_add(-0.0000000000048965888601467475, t414, t428));
-        let t430 = mul_add(t153, t415, mul_add(t152, t413, -0.0000000000048965888601467475 * t416));
-        let t431 = mul_add(t153, t416, mul_add(t152, t414, -0.0000000000048965888601467475 * t417));
-        let t432 = mul_add(
+        let t399 = t153 * t384;
+        let t400 = mul_add(t152, t383, mul_add(-0.0000000000048965888601467475, t385, t399));
+        let t401 = mul_add(t153, t386, mul_add(t152, t384, -0.0000000000048965888601467475 * t387));
+        let t402 = mul_add(t153, t387, mul_add(t152, t385, -0.0000000000048965888601467475 * t388));
+        let t403 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t413, s_right_right_e1 * t412),
-            t414,
+            mul_add(c_right_right_e1, t384, s_right_right_e1 * t383),
+            t385,
         );
-        let t433 = mul_add(
+        let t404 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t415, s_right_right_e1 * t413),
-            t416,
+            mul_add(c_right_right_e1, t386, s_right_right_e1 * t384),
+            t387,
         );
-        let t434 = mul_add(
+        let t405 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t416, s_right_right_e1 * t414),
-            t417,
+            mul_add(c_right_right_e1, t387, s_right_right_e1 * t385),
+            t388,
         );
-        let t435 = mul_add(
+        let t406 = mul_add(
             t154,
-            t416,
-            mul_add(t153, t414, 0.000000000000000000000023976582465313225 * t417),
+            t387,
+            mul_add(t153, t385, 0.000000000000000000000023976582465313225 * t388),
         );
-        let t436 = p.right_right_e1_origin_x * t424;
-        let t437 = p.right_right_e1_origin_z * t427;
-        let t438 = mul_add(
+        let t407 = p.right_right_e1_origin_x * t395;
+        let t408 = p.right_right_e1_origin_z * t398;
+        let t409 = mul_add(
             2.0,
-            t436 + t437,
-            t418 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t151),
+            t407 + t408,
+            t389 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t151),
         );
-        let t439 = (mul_add(p.right_right_e0_com_x, -t148, p.right_right_e0_inertia_xx) + t316)
+        let t410 = (mul_add(p.right_right_e0_com_x, -t148, p.right_right_e0_inertia_xx) + t286)
             + (mul_add(
                     2.0,
-                    -t436,
+                    -t407,
                     mul_add(
                         p.right_right_e1_origin_x,
-                        -t419,
+                        -t390,
                         mul_add(
                             t153,
-                            t430,
-                            mul_add(t152, t429, -0.0000000000048965888601467475 * t431),
+                            t401,
+                            mul_add(t152, t400, -0.0000000000048965888601467475 * t402),
                         ),
                     ),
                 )
-                    + t438);
-        let t440 = mul_add(p.right_right_e0_com_y, -t148, p.right_right_e0_inertia_xy)
+                    + t409);
+        let t411 = mul_add(p.right_right_e0_com_y, -t148, p.right_right_e0_inertia_xy)
             + mul_add(
                 p.right_right_e1_origin_x,
-                -t425,
+                -t396,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_e1, t430, s_right_right_e1 * t429),
-                    t431,
+                    mul_add(c_right_right_e1, t401, s_right_right_e1 * t400),
+                    t402,
                 ),
             );
-        let t441 = mul_add(p.right_right_e0_com_z, -t148, p.right_right_e0_inertia_xz)
+        let t412 = mul_add(p.right_right_e0_com_z, -t148, p.right_right_e0_inertia_xz)
             + mul_add(
                 p.right_right_e1_origin_z,
-                -t424,
+                -t395,
                 mul_add(
                     p.right_right_e1_origin_x,
-                    -t427,
+                    -t398,
                     mul_add(
                         p.right_right_e1_origin_z,
-                        -t419,
+                        -t390,
                         mul_add(
                             t154,
-                            t430,
-                            mul_add(t153, t429, 0.000000000000000000000023976582465313225 * t431),
+                            t401,
+                            mul_add(t153, t400, 0.000000000000000000000023976582465313225 * t402),
                         ),
                     ),
                 ),
             );
-        let t442 = (mul_add(p.right_right_e0_com_y, -t149, p.right_right_e0_inertia_yy) + t316)
+        let t413 = mul_add(p.right_right_e0_com_y, -t149, p.right_right_e0_inertia_yy + t286)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_e1, t433, s_right_right_e1 * t432),
-                    t434,
+                    mul_add(c_right_right_e1, t404, s_right_right_e1 * t403),
+                    t405,
                 )
-                    + t438);
-        let t443 = mul_add(p.right_right_e0_com_z, -t149, p.right_right_e0_inertia_yz)
+                    + t409);
+        let t414 = mul_add(p.right_right_e0_com_z, -t149, p.right_right_e0_inertia_yz)
             + mul_add(
                 p.right_right_e1_origin_z,
-                -t425,
+                -t396,
                 mul_add(
                     t154,
-                    t433,
-                    mul_add(t153, t432, 0.000000000000000000000023976582465313225 * t434),
+                    t404,
+                    mul_add(t153, t403, 0.000000000000000000000023976582465313225 * t405),
                 ),
             );
-        let t444 = mul_add(p.right_right_e0_com_z, -t150, p.right_right_e0_inertia_zz + t316)
+        let t415 = mul_add(p.right_right_e0_com_z, -t150, p.right_right_e0_inertia_zz + t286)
             + (mul_add(
                     2.0,
-                    -t437,
+                    -t408,
                     mul_add(
-                        t418,
+                        t389,
                         -t151,
                         mul_add(
                             t154,
                             mul_add(
                                 t154,
-                                t415,
-                                mul_add(0.000000000000000000000023976582465313225, t416, t428),
+                                t386,
+                                mul_add(0.000000000000000000000023976582465313225, t387, t399),
                             ),
                             mul_add(
                                 t153,
                                 mul_add(
                                     t154,
-                                    t413,
+                                    t384,
                                     mul_add(
                                         t153,
-                                        t412,
-                                        0.000000000000000000000023976582465313225 * t414,
+                                        t383,
+                                        0.000000000000000000000023976582465313225 * t385,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t435,
+                                0.000000000000000000000023976582465313225 * t406,
                             ),
                         ),
+                    ),
+                )
+                    + t409);
+        let t416 = p.right_right_e0_mass + t389;
+        let t417 = p.right_right_e0_origin_x * t416;
+        let t418 = t148 + (t395 + t390);
+        let t419 = t149 + t396;
+        let t420 = t150 + mul_add(p.right_right_e1_origin_z, t389, t398);
+        let t421 = mul_add(t141, t419, mul_add(t140, t418, t420));
+        let t422 = 0.0000000000048965888601467475 * t420;
+        let t423 = mul_add(t143, t419, mul_add(t142, t418, -t422));
+        let t424 = mul_add(c_right_right_e0, t419, mul_add(s_right_right_e0, t418, t422));
+        let t425 = mul_add(t141, t411, mul_add(t140, t410, t412));
+        let t426 = mul_add(t141, t413, mul_add(t140, t411, t414));
+        let t427 = mul_add(t141, t414, mul_add(t140, t412, t415));
+        let t428 = s_right_right_s1 * t427;
+        let t429 = 0.0000000000048965888601467475 * t412;
+        let t430 = mul_add(t143, t411, mul_add(t142, t410, -t429));
+        let t431 = 0.0000000000048965888601467475 * t414;
+        let t432 = mul_add(t143, t413, mul_add(t142, t411, -t431));
+        let t433 = 0.0000000000048965888601467475 * t415;
+        let t434 = mul_add(t143, t414, mul_add(t142, t412, -t433));
+        let t435 = mul_add(c_right_right_e0, t414, mul_add(s_right_right_e0, t412, t433));
+        let t436 = 0.0000000000048965888601467475 * t427;
+        let t437 = 0.0000000000048965888601467475 * t434;
+        let t438 = mul_add(2.0 * p.right_right_e0_origin_x, t421, p.right_right_e0_origin_x * t417);
+        let t439 = (mul_add(p.right_right_s1_com_x, -t134, p.right_right_s1_inertia_xx) + t285)
+            + mul_add(t141, t426, mul_add(t140, t425, t427));
+        let t440 = s_right_right_s1 * t439;
+        let t441 = mul_add(p.right_right_s1_com_y, -t134, p.right_right_s1_inertia_xy)
+            + mul_add(
+                p.right_right_e0_origin_x,
+                -t423,
+                mul_add(t143, t426, mul_add(t142, t425, -t436)),
+            );
+        let t442 = mul_add(p.right_right_s1_com_z, -t134, p.right_right_s1_inertia_xz)
+            + mul_add(
+                p.right_right_e0_origin_x,
+                -t424,
+                mul_add(c_right_right_e0, t426, mul_add(s_right_right_e0, t425, t436)),
+            );
+        let t443 = s_right_right_s1 * t442;
+        let t444 = mul_add(p.right_right_s1_com_y, -t135, p.right_right_s1_inertia_yy + t285)
+            + (mul_add(t143, t432, mul_add(t142, t430, -t437)) + t438);
+        let t445 = c_right_right_s1 * t444;
+        let t446 = mul_add(p.right_right_s1_com_z, -t135, p.right_right_s1_inertia_yz)
+            + mul_add(c_right_right_e0, t432, mul_add(s_right_right_e0, t430, t437));
+        let t447 = c_right_right_s1 * t446;
+        let t448 = mul_add(p.right_right_s1_com_z, -t136, p.right_right_s1_inertia_zz + t285)
+            + (mul_add(
+                    c_right_right_e0,
+                    mul_add(c_right_right_e0, t413, mul_add(s_right_right_e0, t411, t431)),
+                    mul_add(
+                        s_right_right_e0,
+                        mul_add(c_right_right_e0, t411, mul_add(s_right_right_e0, t410, t429)),
+                        0.0000000000048965888601467475 * t435,
                     ),
                 )
                     + t438);
-        let t445 = p.right_right_e0_mass + t418;
-        let t446 = p.right_right_e0_origin_x * t445;
-        let t447 = t148 + (t424 + t419);
-        let t448 = t149 + t425;
-        let t449 = t150 + mul_add(p.right_right_e1_origin_z, t418, t427);
-        let t450 = mul_add(t141, t448, mul_add(t140, t447, t449));
-        let t451 = 0.0000000000048965888601467475 * t449;
-        let t452 = mul_add(t143, t448, mul_add(t142, t447, -t451));
-        let t453 = mul_add(c_right_right_e0, t448, mul_add(s_right_right_e0, t447, t451));
-        let t454 = mul_add(t141, t440, mul_add(t140, t439, t441));
-        let t455 = mul_add(t141, t442, mul_add(t140, t440, t443));
-        let t456 = mul_add(t141, t443, mul_add(t140, t441, t444));
-        let t457 = s_right_right_s1 * t456;
-        let t458 = 0.0000000000048965888601467475 * t441;
-        let t459 = mul_add(t143, t440, mul_add(t142, t439, -t458));
-        let t460 = 0.0000000000048965888601467475 * t443;
-        let t461 = mul_add(t143, t442, mul_add(t142, t440, -t460));
-        let t462 = 0.0000000000048965888601467475 * t444;
-        let t463 = mul_add(t143, t443, mul_add(t142, t441, -t462));
-        let t464 = mul_add(c_right_right_e0, t443, mul_add(s_right_right_e0, t441, t462));
-        let t465 = 0.0000000000048965888601467475 * t456;
-        let t466 = 0.0000000000048965888601467475 * t463;
-        let t467 = mul_add(2.0 * p.right_right_e0_origin_x, t450, p.right_right_e0_origin_x * t446);
-        let t468 = (mul_add(p.right_right_s1_com_x, -t134, p.right_right_s1_inertia_xx) + t315)
-            + mul_add(t141, t455, mul_add(t140, t454, t456));
-        let t469 = s_right_right_s1 * t468;
-        let t470 = mul_add(p.right_right_s1_com_y, -t134, p.right_right_s1_inertia_xy)
-            + mul_add(
-                p.right_right_e0_origin_x,
-                -t452,
-                mul_add(t143, t455, mul_add(t142, t454, -t465)),
-            );
-        let t471 = mul_add(p.right_right_s1_com_z, -t134, p.right_right_s1_inertia_xz)
-            + mul_add(
-                p.right_right_e0_origin_x,
-                -t453,
-                mul_add(c_right_right_e0, t455, mul_add(s_right_right_e0, t454, t465)),
-            );
-        let t472 = s_right_right_s1 * t471;
-        let t473 = (mul_add(p.right_right_s1_com_y, -t135, p.right_right_s1_inertia_yy) + t315)
-            + (mul_add(t143, t461, mul_add(t142, t459, -t466)) + t467);
-        let t474 = c_right_right_s1 * t473;
-        let t475 = mul_add(p.right_right_s1_com_z, -t135, p.right_right_s1_inertia_yz)
-            + mul_add(c_right_right_e0, t461, mul_add(s_right_right_e0, t459, t466));
-        let t476 = c_right_right_s1 * t475;
-        let t477 = mul_add(p.right_right_s1_com_z, -t136, p.right_right_s1_inertia_zz + t315)
-            + (mul_add(
-                    c_right_right_e0,
-                    mul_add(c_right_right_e0, t442, mul_add(s_right_right_e0, t440, t460)),
-                    mul_add(
-                        s_right_right_e0,
-                        mul_add(c_right_right_e0, t440, mul_add(s_right_right_e0, t439, t458)),
-                        0.0000000000048965888601467475 * t464,
-                    ),
-                )
-                    + t467);
-        let t478 = p.right_right_s1_mass + t445;
-        let t479 = p.right_right_s1_origin_x * t478;
-        let t480 = t134 + (t450 + t446);
-        let t481 = s_right_right_s1 * t480;
-        let t482 = t135 + t452;
-        let t483 = c_right_right_s1 * t482;
-        let t484 = t136 + t453;
-        let t485 = c_right_right_s1 * t480;
-        let t486 = s_right_right_s1 * t482;
-        let t487 = t485 - t486;
-        let t488 = t481 + t483;
-        let t489 = mul_add(0.0000000000048965888601467475, t481 + t483, t484);
-        let t490 = mul_add(0.0000000000048965888601467475, t484, -t488);
-        let t491 = s_right_right_s1 * t470;
-        let t492 = mul_add(c_right_right_s1, t468, -t491);
-        let t493 = s_right_right_s1 * t492;
-        let t494 = c_right_right_s1 * t470;
-        let t495 = mul_add(s_right_right_s1, -t473, t494);
-        let t496 = c_right_right_s1 * t495;
-        let t497 = mul_add(s_right_right_s1, -t475, c_right_right_s1 * t471);
-        let t498 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t494 + t469, t471);
-        let t499 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t491 + t474, t475);
-        let t500 = mul_add(0.0000000000048965888601467475, t472 + t476, t477);
-        let t501 = mul_add(0.0000000000048965888601467475, t477, -t472) - t476;
-        let t502 = p.right_right_s1_origin_x * t487;
-        let t503 = p.right_right_s1_origin_z * t490;
-        let t504 = mul_add(
+        let t449 = p.right_right_s1_mass + t416;
+        let t450 = p.right_right_s1_origin_x * t449;
+        let t451 = t134 + (t421 + t417);
+        let t452 = s_right_right_s1 * t451;
+        let t453 = t135 + t423;
+        let t454 = c_right_right_s1 * t453;
+        let t455 = t136 + t424;
+        let t456 = c_right_right_s1 * t451;
+        let t457 = s_right_right_s1 * t453;
+        let t458 = t456 - t457;
+        let t459 = t452 + t454;
+        let t460 = mul_add(0.0000000000048965888601467475, t452 + t454, t455);
+        let t461 = mul_add(0.0000000000048965888601467475, t455, -t459);
+        let t462 = s_right_right_s1 * t441;
+        let t463 = mul_add(c_right_right_s1, t439, -t462);
+        let t464 = s_right_right_s1 * t463;
+        let t465 = c_right_right_s1 * t441;
+        let t466 = mul_add(s_right_right_s1, -t444, t465);
+        let t467 = c_right_right_s1 * t466;
+        let t468 = mul_add(s_right_right_s1, -t446, c_right_right_s1 * t442);
+        let t469 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t465 + t440, t442);
+        let t470 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t462 + t445, t446);
+        let t471 = mul_add(0.0000000000048965888601467475, t443 + t447, t448);
+        let t472 = mul_add(0.0000000000048965888601467475, t448, -t443) - t447;
+        let t473 = p.right_right_s1_origin_x * t458;
+        let t474 = p.right_right_s1_origin_z * t461;
+        let t475 = mul_add(
             2.0,
-            t502 + t503,
-            t478 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t129),
+            t473 + t474,
+            t449 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t129),
         );
-        let t505 = (mul_add(p.right_right_s0_com_x, -t126, p.right_right_s0_inertia_xx) + t314)
+        let t476 = (mul_add(p.right_right_s0_com_x, -t126, p.right_right_s0_inertia_xx) + t284)
             + (mul_add(
                     2.0,
-                    -t502,
+                    -t473,
                     mul_add(
                         p.right_right_s1_origin_x,
-                        -t479,
-                        mul_add(s_right_right_s1, -t495, c_right_right_s1 * t492),
+                        -t450,
+                        mul_add(s_right_right_s1, -t466, c_right_right_s1 * t463),
                     ),
                 )
-                    + t504);
-        let t506 = mul_add(p.right_right_s0_com_y, -t126, p.right_right_s0_inertia_xy)
+                    + t475);
+        let t477 = mul_add(p.right_right_s0_com_y, -t126, p.right_right_s0_inertia_xy)
             + mul_add(
                 p.right_right_s1_origin_x,
-                -t489,
-                mul_add(0.0000000000048965888601467475, t493 + t496, t497),
+                -t460,
+                mul_add(0.0000000000048965888601467475, t464 + t467, t468),
             );
-        let t507 = mul_add(p.right_right_s0_com_z, -t126, p.right_right_s0_inertia_xz)
+        let t478 = mul_add(p.right_right_s0_com_z, -t126, p.right_right_s0_inertia_xz)
             + mul_add(
                 p.right_right_s1_origin_z,
-                -t487,
+                -t458,
                 mul_add(
                     p.right_right_s1_origin_x,
-                    -t490,
+                    -t461,
                     mul_add(
                         p.right_right_s1_origin_z,
-                        -t479,
-                        mul_add(0.0000000000048965888601467475, t497, -t493) - t496,
+                        -t450,
+                        mul_add(0.0000000000048965888601467475, t468, -t464) - t467,
                     ),
                 ),
             );
-        let t508 = (mul_add(p.right_right_s0_com_y, -t127, p.right_right_s0_inertia_yy) + t314)
-            + (mul_add(0.0000000000048965888601467475, t498 + t499, t500) + t504);
-        let t509 = mul_add(p.right_right_s0_com_z, -t127, p.right_right_s0_inertia_yz)
+        let t479 = mul_add(p.right_right_s0_com_y, -t127, p.right_right_s0_inertia_yy + t284)
+            + (mul_add(0.0000000000048965888601467475, t469 + t470, t471) + t475);
+        let t480 = mul_add(p.right_right_s0_com_z, -t127, p.right_right_s0_inertia_yz)
             + mul_add(
                 p.right_right_s1_origin_z,
-                -t489,
-                mul_add(0.0000000000048965888601467475, t500, -t498) - t499,
+                -t460,
+                mul_add(0.0000000000048965888601467475, t471, -t469) - t470,
             );
-        let t510 = mul_add(p.right_right_s0_com_z, -t128, p.right_right_s0_inertia_zz + t314)
+        let t481 = mul_add(p.right_right_s0_com_z, -t128, p.right_right_s0_inertia_zz + t284)
             + (mul_add(
                     2.0,
-                    -t503,
+                    -t474,
                     mul_add(
-                        t478,
+                        t449,
                         -t129,
                         mul_add(
                             c_right_right_s1,
-                            -(mul_add(0.0000000000048965888601467475, t475, -t491) - t474),
+                            -(mul_add(0.0000000000048965888601467475, t446, -t462) - t445),
                             mul_add(
                                 s_right_right_s1,
-                                -(mul_add(0.0000000000048965888601467475, t471, -t494) - t469),
-                                0.0000000000048965888601467475 * t501,
+                                -(mul_add(0.0000000000048965888601467475, t442, -t465) - t440),
+                                0.0000000000048965888601467475 * t472,
                             ),
                         ),
                     ),
                 )
-                    + t504);
-        let t511 = p.right_right_s0_mass + t478;
-        let t512 = p.right_mount_x * t511;
-        let t513 = p.right_mount_y * t511;
-        let t514 = p.right_right_s0_origin_x * t511;
-        let t515 = t126 + (t487 + t479);
-        let t516 = t127 + t489;
-        let t517 = t128 + mul_add(p.right_right_s1_origin_z, t478, t490);
-        let t518 = mul_add(s_right_right_s0, -t516, c_right_right_s0 * t515);
-        let t519 = mul_add(c_right_right_s0, t516, s_right_right_s0 * t515);
-        let t520 = s_right_right_s0 * t506;
-        let t521 = mul_add(c_right_right_s0, t505, -t520);
-        let t522 = c_right_right_s0 * t506;
-        let t523 = mul_add(s_right_right_s0, -t508, t522);
-        let t524 = mul_add(c_right_right_s0, t509, s_right_right_s0 * t507);
-        let t525 = p.right_right_s0_origin_x * t518;
-        let t526 = p.right_right_s0_origin_z * t517;
-        let t527 = mul_add(
+                    + t475);
+        let t482 = p.right_right_s0_mass + t449;
+        let t483 = p.right_mount_x * t482;
+        let t484 = p.right_mount_y * t482;
+        let t485 = p.right_right_s0_origin_x * t482;
+        let t486 = t126 + (t458 + t450);
+        let t487 = t127 + t460;
+        let t488 = t128 + mul_add(p.right_right_s1_origin_z, t449, t461);
+        let t489 = mul_add(s_right_right_s0, -t487, c_right_right_s0 * t486);
+        let t490 = mul_add(c_right_right_s0, t487, s_right_right_s0 * t486);
+        let t491 = s_right_right_s0 * t477;
+        let t492 = mul_add(c_right_right_s0, t476, -t491);
+        let t493 = c_right_right_s0 * t477;
+        let t494 = mul_add(s_right_right_s0, -t479, t493);
+        let t495 = mul_add(c_right_right_s0, t480, s_right_right_s0 * t478);
+        let t496 = p.right_right_s0_origin_x * t489;
+        let t497 = p.right_right_s0_origin_z * t488;
+        let t498 = mul_add(
             2.0,
-            t525 + t526,
-            t511 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t121),
+            t496 + t497,
+            t482 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t121),
         );
-        let t528 = mul_add(
+        let t499 = mul_add(
             2.0,
-            -t525,
+            -t496,
             mul_add(
                 p.right_right_s0_origin_x,
-                -t514,
-                mul_add(s_right_right_s0, -t523, c_right_right_s0 * t521),
+                -t485,
+                mul_add(s_right_right_s0, -t494, c_right_right_s0 * t492),
             ),
         )
-            + t527;
-        let t529 = mul_add(
+            + t498;
+        let t500 = mul_add(
             p.right_right_s0_origin_x,
-            -t519,
-            mul_add(c_right_right_s0, t523, s_right_right_s0 * t521),
+            -t490,
+            mul_add(c_right_right_s0, t494, s_right_right_s0 * t492),
         );
-        let t530 = mul_add(
+        let t501 = mul_add(
             p.right_right_s0_origin_z,
-            -t518,
-            mul_add(s_right_right_s0, -t509, c_right_right_s0 * t507),
+            -t489,
+            mul_add(s_right_right_s0, -t480, c_right_right_s0 * t478),
         );
-        let t531 = mul_add(
+        let t502 = mul_add(
             p.right_right_s0_origin_x,
-            -t517,
-            mul_add(-p.right_right_s0_origin_z, t514, t530),
+            -t488,
+            mul_add(-p.right_right_s0_origin_z, t485, t501),
         );
-        let t532 = mul_add(
+        let t503 = mul_add(
             c_right_right_s0,
-            mul_add(c_right_right_s0, t508, t520),
-            s_right_right_s0 * mul_add(s_right_right_s0, t505, t522),
+            mul_add(c_right_right_s0, t479, t491),
+            s_right_right_s0 * mul_add(s_right_right_s0, t476, t493),
         )
-            + t527;
-        let t533 = mul_add(p.right_right_s0_origin_z, -t519, t524);
-        let t534 = t518 + t514;
-        let t535 = mul_add(p.right_right_s0_origin_z, t511, t517);
-        let t536 = mul_add(0.7071054825112363, t534, 0.7071080798594735 * t519);
-        let t537 = mul_add(0.7071080798594735, -t534, 0.7071054825112363 * t519);
-        let t538 = 0.7071080798594735 * t529;
-        let t539 = mul_add(0.7071054825112363, t528, t538);
-        let t540 = 0.7071054825112363 * t529;
-        let t541 = mul_add(0.7071080798594735, t532, t540);
-        let t542 = p.right_mount_x * t536;
-        let t543 = p.right_mount_y * t537;
-        let t544 = p.right_mount_z * t535;
-        let t545 = mul_add(
+            + t498;
+        let t504 = mul_add(p.right_right_s0_origin_z, -t490, t495);
+        let t505 = t489 + t485;
+        let t506 = mul_add(p.right_right_s0_origin_z, t482, t488);
+        let t507 = mul_add(0.7071054825112363, t505, 0.7071080798594735 * t490);
+        let t508 = mul_add(0.7071080798594735, -t505, 0.7071054825112363 * t490);
+        let t509 = 0.7071080798594735 * t500;
+        let t510 = mul_add(0.7071054825112363, t499, t509);
+        let t511 = 0.7071054825112363 * t500;
+        let t512 = mul_add(0.7071080798594735, t503, t511);
+        let t513 = p.right_mount_x * t507;
+        let t514 = p.right_mount_y * t508;
+        let t515 = p.right_mount_z * t506;
+        let t516 = mul_add(
             2.0,
-            t542 + t543 + t544,
-            t511 * mul_add(
+            t513 + t514 + t515,
+            t482 * mul_add(
                 p.right_mount_y,
                 p.right_mount_y,
                 mul_add(p.right_mount_x, p.right_mount_x, t112),
             ),
         );
-        let t546 = mul_add(t105, t110, mul_add(t104, t109, t270));
-        let t547 = 0.0000000000048965888601467475 * t270;
-        let t548 = mul_add(t107, t110, mul_add(t106, t109, -t547));
-        let t549 = mul_add(c_left_left_w2, t110, mul_add(s_left_left_w2, t109, t547));
-        let t550 = mul_add(t105, t311, mul_add(t104, t310, t301));
-        let t551 = mul_add(t105, t312, mul_add(t104, t311, t300));
-        let t552 = mul_add(t104, t301, mul_add(t105, t300, t313));
-        let t553 = 0.0000000000048965888601467475 * t301;
-        let t554 = mul_add(t107, t311, mul_add(t106, t310, -t553));
-        let t555 = 0.0000000000048965888601467475 * t300;
-        let t556 = mul_add(t107, t312, mul_add(t106, t311, -t555));
-        let t557 = 0.0000000000048965888601467475 * t313;
-        let t558 = mul_add(t106, t301, mul_add(t107, t300, -t557));
-        let t559 = mul_add(s_left_left_w2, t301, mul_add(c_left_left_w2, t300, t557));
-        let t560 = 0.0000000000048965888601467475 * t552;
-        let t561 = 0.0000000000048965888601467475 * t558;
-        let t562 = mul_add(2.0 * p.left_left_w2_origin_x, t546, p.left_left_w2_origin_x * t108);
-        let t563 = (mul_add(p.left_left_w1_com_x, -t98, p.left_left_w1_inertia_xx) + t308)
-            + mul_add(t105, t551, mul_add(t104, t550, t552));
-        let t564 = mul_add(p.left_left_w1_com_y, -t98, p.left_left_w1_inertia_xy)
+        let t517 = mul_add(t105, t110, mul_add(t104, t109, t276));
+        let t518 = 0.0000000000048965888601467475 * t276;
+        let t519 = mul_add(t107, t110, mul_add(t106, t109, -t518));
+        let t520 = mul_add(c_left_left_w2, t110, mul_add(s_left_left_w2, t109, t518));
+        let t521 = mul_add(t105, t279, mul_add(t104, t278, t280));
+        let t522 = mul_add(t105, t281, mul_add(t104, t279, t282));
+        let t523 = mul_add(t105, t282, mul_add(t104, t280, t283));
+        let t524 = 0.0000000000048965888601467475 * t280;
+        let t525 = mul_add(t107, t279, mul_add(t106, t278, -t524));
+        let t526 = 0.0000000000048965888601467475 * t282;
+        let t527 = mul_add(t107, t281, mul_add(t106, t279, -t526));
+        let t528 = 0.0000000000048965888601467475 * t283;
+        let t529 = mul_add(t107, t282, mul_add(t106, t280, -t528));
+        let t530 = mul_add(c_left_left_w2, t282, mul_add(s_left_left_w2, t280, t528));
+        let t531 = 0.0000000000048965888601467475 * t523;
+        let t532 = 0.0000000000048965888601467475 * t529;
+        let t533 = mul_add(2.0 * p.left_left_w2_origin_x, t517, p.left_left_w2_origin_x * t108);
+        let t534 = (mul_add(p.left_left_w1_com_x, -t98, p.left_left_w1_inertia_xx) + t275)
+            + mul_add(t105, t522, mul_add(t104, t521, t523));
+        let t535 = mul_add(p.left_left_w1_com_y, -t98, p.left_left_w1_inertia_xy)
             + mul_add(
                 p.left_left_w2_origin_x,
-                -t548,
-                mul_add(t107, t551, mul_add(t106, t550, -t560)),
+                -t519,
+                mul_add(t107, t522, mul_add(t106, t521, -t531)),
             );
-        let t565 = mul_add(p.left_left_w1_com_z, -t98, p.left_left_w1_inertia_xz)
+        let t536 = mul_add(p.left_left_w1_com_z, -t98, p.left_left_w1_inertia_xz)
             + mul_add(
                 p.left_left_w2_origin_x,
-                -t549,
-                mul_add(c_left_left_w2, t551, mul_add(s_left_left_w2, t550, t560)),
+                -t520,
+                mul_add(c_left_left_w2, t522, mul_add(s_left_left_w2, t521, t531)),
             );
-        let t566 = (mul_add(p.left_left_w1_com_y, -t99, p.left_left_w1_inertia_yy) + t308)
-            + (mul_add(t107, t556, mul_add(t106, t554, -t561)) + t562);
-        let t567 = mul_add(p.left_left_w1_com_z, -t99, p.left_left_w1_inertia_yz)
-            + mul_add(c_left_left_w2, t556, mul_add(s_left_left_w2, t554, t561));
-        let t568 = mul_add(p.left_left_w1_com_z, -t100, p.left_left_w1_inertia_zz + t308)
+        let t537 = mul_add(p.left_left_w1_com_y, -t99, p.left_left_w1_inertia_yy + t275)
+            + (mul_add(t107, t527, mul_add(t106, t525, -t532)) + t533);
+        let t538 = mul_add(p.left_left_w1_com_z, -t99, p.left_left_w1_inertia_yz)
+            + mul_add(c_left_left_w2, t527, mul_add(s_left_left_w2, t525, t532));
+        let t539 = mul_add(p.left_left_w1_com_z, -t100, p.left_left_w1_inertia_zz + t275)
             + (mul_add(
                     c_left_left_w2,
-                    mul_add(c_left_left_w2, t312, mul_add(s_left_left_w2, t311, t555)),
+                    mul_add(c_left_left_w2, t281, mul_add(s_left_left_w2, t279, t526)),
                     mul_add(
                         s_left_left_w2,
-                        mul_add(c_left_left_w2, t311, mul_add(s_left_left_w2, t310, t553)),
-                        0.0000000000048965888601467475 * t559,
+                        mul_add(c_left_left_w2, t279, mul_add(s_left_left_w2, t278, t524)),
+                        0.0000000000048965888601467475 * t530,
                     ),
                 )
-                    + t562);
-        let t569 = p.left_left_w1_mass + p.left_left_w2_mass;
-        let t570 = p.left_left_w1_origin_x * t569;
-        let t571 = t98 + (t546 + t108);
-        let t572 = t99 + t548;
-        let t573 = t100 + t549;
-        let t574 = t92 * t572;
-        let t575 = mul_add(t91, t571, mul_add(-0.0000000000048965888601467475, t573, t574));
-        let t576 = mul_add(
+                    + t533);
+        let t540 = p.left_left_w1_mass + p.left_left_w2_mass;
+        let t541 = p.left_left_w1_origin_x * t540;
+        let t542 = t98 + (t517 + t108);
+        let t543 = t99 + t519;
+        let t544 = t100 + t520;
+        let t545 = t92 * t543;
+        let t546 = mul_add(t91, t542, mul_add(-0.0000000000048965888601467475, t544, t545));
+        let t547 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t572, s_left_left_w1 * t571),
-            t573,
+            mul_add(c_left_left_w1, t543, s_left_left_w1 * t542),
+            t544,
         );
-        let t577 = t92 * t571;
-        let t578 = mul_add(
+        let t548 = t92 * t542;
+        let t549 = mul_add(
             t93,
-            t572,
-            mul_add(0.000000000000000000000023976582465313225, t573, t577),
+            t543,
+            mul_add(0.000000000000000000000023976582465313225, t544, t548),
         );
-        let t579 = t92 * t564;
-        let t580 = mul_add(t91, t563, mul_add(-0.0000000000048965888601467475, t565, t579));
-        let t581 = mul_add(t92, t566, mul_add(t91, t564, -0.0000000000048965888601467475 * t567));
-        let t582 = mul_add(t92, t567, mul_add(t91, t565, -0.0000000000048965888601467475 * t568));
-        let t583 = mul_add(
+        let t550 = t92 * t535;
+        let t551 = mul_add(t91, t534, mul_add(-0.0000000000048965888601467475, t536, t550));
+        let t552 = mul_add(t92, t537, mul_add(t91, t535, -0.0000000000048965888601467475 * t538));
+        let t553 = mul_add(t92, t538, mul_add(t91, t536, -0.0000000000048965888601467475 * t539));
+        let t554 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t564, s_left_left_w1 * t563),
-            t565,
+            mul_add(c_left_left_w1, t535, s_left_left_w1 * t534),
+            t536,
         );
-        let t584 = mul_add(
+        let t555 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t566, s_left_left_w1 * t564),
-            t567,
+            mul_add(c_left_left_w1, t537, s_left_left_w1 * t535),
+            t538,
         );
-        let t585 = mul_add(
+        let t556 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t567, s_left_left_w1 * t565),
-            t568,
+            mul_add(c_left_left_w1, t538, s_left_left_w1 * t536),
+            t539,
         );
-        let t586 = mul_add(
+        let t557 = mul_add(
             t93,
-            t567,
-            mul_add(t92, t565, 0.000000000000000000000023976582465313225 * t568),
+            t538,
+            mul_add(t92, t536, 0.000000000000000000000023976582465313225 * t539),
         );
-        let t587 = p.left_left_w1_origin_x * t575;
-        let t588 = p.left_left_w1_origin_z * t578;
-        let t589 = mul_add(
+        let t558 = p.left_left_w1_origin_x * t546;
+        let t559 = p.left_left_w1_origin_z * t549;
+        let t560 = mul_add(
             2.0,
-            t587 + t588,
-            t569 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t90),
+            t558 + t559,
+            t540 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t90),
         );
-        let t590 = (mul_add(p.left_left_w0_com_x, -t87, p.left_left_w0_inertia_xx) + t307)
+        let t561 = (mul_add(p.left_left_w0_com_x, -t87, p.left_left_w0_inertia_xx) + t274)
             + (mul_add(
                     2.0,
-                    -t587,
+                    -t558,
                     mul_add(
                         p.left_left_w1_origin_x,
-                        -t570,
+                        -t541,
                         mul_add(
                             t92,
-                            t581,
-                            mul_add(t91, t580, -0.0000000000048965888601467475 * t582),
+                            t552,
+                            mul_add(t91, t551, -0.0000000000048965888601467475 * t553),
                         ),
                     ),
                 )
-                    + t589);
-        let t591 = mul_add(p.left_left_w0_com_y, -t87, p.left_left_w0_inertia_xy)
+                    + t560);
+        let t562 = mul_add(p.left_left_w0_com_y, -t87, p.left_left_w0_inertia_xy)
             + mul_add(
                 p.left_left_w1_origin_x,
-                -t576,
+                -t547,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_w1, t581, s_left_left_w1 * t580),
-                    t582,
+                    mul_add(c_left_left_w1, t552, s_left_left_w1 * t551),
+                    t553,
                 ),
             );
-        let t592 = mul_add(p.left_left_w0_com_z, -t87, p.left_left_w0_inertia_xz)
+        let t563 = mul_add(p.left_left_w0_com_z, -t87, p.left_left_w0_inertia_xz)
             + mul_add(
                 p.left_left_w1_origin_z,
-                -t575,
+                -t546,
                 mul_add(
                     p.left_left_w1_origin_x,
-                    -t578,
+                    -t549,
                     mul_add(
                         p.left_left_w1_origin_z,
-                        -t570,
+                        -t541,
                         mul_add(
                             t93,
-                            t581,
-                            mul_add(t92, t580, 0.000000000000000000000023976582465313225 * t582),
+                            t552,
+                            mul_add(t92, t551, 0.000000000000000000000023976582465313225 * t553),
                         ),
                     ),
                 ),
             );
-        let t593 = (mul_add(p.left_left_w0_com_y, -t88, p.left_left_w0_inertia_yy) + t307)
+        let t564 = mul_add(p.left_left_w0_com_y, -t88, p.left_left_w0_inertia_yy + t274)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_w1, t584, s_left_left_w1 * t583),
-                    t585,
+                    mul_add(c_left_left_w1, t555, s_left_left_w1 * t554),
+                    t556,
                 )
-                    + t589);
-        let t594 = mul_add(p.left_left_w0_com_z, -t88, p.left_left_w0_inertia_yz)
+                    + t560);
+        let t565 = mul_add(p.left_left_w0_com_z, -t88, p.left_left_w0_inertia_yz)
             + mul_add(
                 p.left_left_w1_origin_z,
-                -t576,
+                -t547,
                 mul_add(
                     t93,
-                    t584,
-                    mul_add(t92, t583, 0.000000000000000000000023976582465313225 * t585),
+                    t555,
+                    mul_add(t92, t554, 0.000000000000000000000023976582465313225 * t556),
                 ),
             );
-        let t595 = mul_add(p.left_left_w0_com_z, -t89, p.left_left_w0_inertia_zz + t307)
+        let t566 = mul_add(p.left_left_w0_com_z, -t89, p.left_left_w0_inertia_zz + t274)
             + (mul_add(
                     2.0,
-                    -t588,
+                    -t559,
                     mul_add(
-                        t569,
+                        t540,
                         -t90,
                         mul_add(
                             t93,
                             mul_add(
                                 t93,
-                                t566,
-                                mul_add(0.000000000000000000000023976582465313225, t567, t579),
+                                t537,
+                                mul_add(0.000000000000000000000023976582465313225, t538, t550),
                             ),
                             mul_add(
                                 t92,
                                 mul_add(
                                     t93,
-                                    t564,
+                                    t535,
                                     mul_add(
                                         t92,
-                                        t563,
-                                        0.000000000000000000000023976582465313225 * t565,
+                                        t534,
+                                        0.000000000000000000000023976582465313225 * t536,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t586,
+                                0.000000000000000000000023976582465313225 * t557,
                             ),
                         ),
                     ),
                 )
-                    + t589);
-        let t596 = p.left_left_w0_mass + t569;
-        let t597 = p.left_left_w0_origin_x * t596;
-        let t598 = t87 + (t575 + t570);
-        let t599 = t88 + t576;
-        let t600 = t89 + mul_add(p.left_left_w1_origin_z, t569, t578);
-        let t601 = mul_add(t80, t599, mul_add(t79, t598, t600));
-        let t602 = 0.0000000000048965888601467475 * t600;
-        let t603 = mul_add(t82, t599, mul_add(t81, t598, -t602));
-        let t604 = mul_add(c_left_left_w0, t599, mul_add(s_left_left_w0, t598, t602));
-        let t605 = mul_add(t80, t591, mul_add(t79, t590, t592));
-        let t606 = mul_add(t80, t593, mul_add(t79, t591, t594));
-        let t607 = mul_add(t80, t594, mul_add(t79, t592, t595));
-        let t608 = 0.0000000000048965888601467475 * t592;
-        let t609 = mul_add(t82, t591, mul_add(t81, t590, -t608));
-        let t610 = 0.0000000000048965888601467475 * t594;
-        let t611 = mul_add(t82, t593, mul_add(t81, t591, -t610));
-        let t612 = 0.0000000000048965888601467475 * t595;
-        let t613 = mul_add(t82, t594, mul_add(t81, t592, -t612));
-        let t614 = mul_add(c_left_left_w0, t594, mul_add(s_left_left_w0, t592, t612));
-        let t615 = 0.0000000000048965888601467475 * t607;
-        let t616 = 0.0000000000048965888601467475 * t613;
-        let t617 = mul_add(2.0 * p.left_left_w0_origin_x, t601, p.left_left_w0_origin_x * t597);
-        let t618 = (mul_add(p.left_left_e1_com_x, -t73, p.left_left_e1_inertia_xx) + t306)
-            + mul_add(t80, t606, mul_add(t79, t605, t607));
-        let t619 = mul_add(p.left_left_e1_com_y, -t73, p.left_left_e1_inertia_xy)
+                    + t560);
+        let t567 = p.left_left_w0_mass + t540;
+        let t568 = p.left_left_w0_origin_x * t567;
+        let t569 = t87 + (t546 + t541);
+        let t570 = t88 + t547;
+        let t571 = t89 + mul_add(p.left_left_w1_origin_z, t540, t549);
+        let t572 = mul_add(t80, t570, mul_add(t79, t569, t571));
+        let t573 = 0.0000000000048965888601467475 * t571;
+        let t574 = mul_add(t82, t570, mul_add(t81, t569, -t573));
+        let t575 = mul_add(c_left_left_w0, t570, mul_add(s_left_left_w0, t569, t573));
+        let t576 = mul_add(t80, t562, mul_add(t79, t561, t563));
+        let t577 = mul_add(t80, t564, mul_add(t79, t562, t565));
+        let t578 = mul_add(t80, t565, mul_add(t79, t563, t566));
+        let t579 = 0.0000000000048965888601467475 * t563;
+        let t580 = mul_add(t82, t562, mul_add(t81, t561, -t579));
+        let t581 = 0.0000000000048965888601467475 * t565;
+        let t582 = mul_add(t82, t564, mul_add(t81, t562, -t581));
+        let t583 = 0.0000000000048965888601467475 * t566;
+        let t584 = mul_add(t82, t565, mul_add(t81, t563, -t583));
+        let t585 = mul_add(c_left_left_w0, t565, mul_add(s_left_left_w0, t563, t583));
+        let t586 = 0.0000000000048965888601467475 * t578;
+        let t587 = 0.0000000000048965888601467475 * t584;
+        let t588 = mul_add(2.0 * p.left_left_w0_origin_x, t572, p.left_left_w0_origin_x * t568);
+        let t589 = (mul_add(p.left_left_e1_com_x, -t73, p.left_left_e1_inertia_xx) + t273)
+            + mul_add(t80, t577, mul_add(t79, t576, t578));
+        let t590 = mul_add(p.left_left_e1_com_y, -t73, p.left_left_e1_inertia_xy)
             + mul_add(
                 p.left_left_w0_origin_x,
-                -t603,
-                mul_add(t82, t606, mul_add(t81, t605, -t615)),
+                -t574,
+                mul_add(t82, t577, mul_add(t81, t576, -t586)),
             );
-        let t620 = mul_add(p.left_left_e1_com_z, -t73, p.left_left_e1_inertia_xz)
+        let t591 = mul_add(p.left_left_e1_com_z, -t73, p.left_left_e1_inertia_xz)
             + mul_add(
                 p.left_left_w0_origin_x,
-                -t604,
-                mul_add(c_left_left_w0, t606, mul_add(s_left_left_w0, t605, t615)),
+                -t575,
+                mul_add(c_left_left_w0, t577, mul_add(s_left_left_w0, t576, t586)),
             );
-        let t621 = (mul_add(p.left_left_e1_com_y, -t74, p.left_left_e1_inertia_yy) + t306)
-            + (mul_add(t82, t611, mul_add(t81, t609, -t616)) + t617);
-        let t622 = mul_add(p.left_left_e1_com_z, -t74, p.left_left_e1_inertia_yz)
-            + mul_add(c_left_left_w0, t611, mul_add(s_left_left_w0, t609, t616));
-        let t623 = mul_add(p.left_left_e1_com_z, -t75, p.left_left_e1_inertia_zz + t306)
+        let t592 = mul_add(p.left_left_e1_com_y, -t74, p.left_left_e1_inertia_yy + t273)
+            + (mul_add(t82, t582, mul_add(t81, t580, -t587)) + t588);
+        let t593 = mul_add(p.left_left_e1_com_z, -t74, p.left_left_e1_inertia_yz)
+            + mul_add(c_left_left_w0, t582, mul_add(s_left_left_w0, t580, t587));
+        let t594 = mul_add(p.left_left_e1_com_z, -t75, p.left_left_e1_inertia_zz + t273)
             + (mul_add(
                     c_left_left_w0,
-                    mul_add(c_left_left_w0, t593, mul_add(s_left_left_w0, t591, t610)),
+                    mul_add(c_left_left_w0, t564, mul_add(s_left_left_w0, t562, t581)),
                     mul_add(
                         s_left_left_w0,
-                        mul_add(c_left_left_w0, t591, mul_add(s_left_left_w0, t590, t608)),
-                        0.0000000000048965888601467475 * t614,
+                        mul_add(c_left_left_w0, t562, mul_add(s_left_left_w0, t561, t579)),
+                        0.0000000000048965888601467475 * t585,
                     ),
                 )
-                    + t617);
-        let t624 = p.left_left_e1_mass + t596;
-        let t625 = p.left_left_e1_origin_x * t624;
-        let t626 = t73 + (t601 + t597);
-        let t627 = t74 + t603;
-        let t628 = t75 + t604;
-        let t629 = t67 * t627;
-        let t630 = mul_add(t66, t626, mul_add(-0.0000000000048965888601467475, t628, t629));
-        let t631 = mul_add(
+                    + t588);
+        let t595 = p.left_left_e1_mass + t567;
+        let t596 = p.left_left_e1_origin_x * t595;
+        let t597 = t73 + (t572 + t568);
+        let t598 = t74 + t574;
+        let t599 = t75 + t575;
+        let t600 = t67 * t598;
+        let t601 = mul_add(t66, t597, mul_add(-0.0000000000048965888601467475, t599, t600));
+        let t602 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t627, s_left_left_e1 * t626),
-            t628,
+            mul_add(c_left_left_e1, t598, s_left_left_e1 * t597),
+            t599,
         );
-        let t632 = t67 * t626;
-        let t633 = mul_add(
+        let t603 = t67 * t597;
+        let t604 = mul_add(
             t68,
-            t627,
-            mul_add(0.000000000000000000000023976582465313225, t628, t632),
+            t598,
+            mul_add(0.000000000000000000000023976582465313225, t599, t603),
         );
-        let t634 = t67 * t619;
-        let t635 = mul_add(t66, t618, mul_add(-0.0000000000048965888601467475, t620, t634));
-        let t636 = mul_add(t67, t621, mul_add(t66, t619, -0.0000000000048965888601467475 * t622));
-        let t637 = mul_add(t67, t622, mul_add(t66, t620, -0.0000000000048965888601467475 * t623));
-        let t638 = mul_add(
+        let t605 = t67 * t590;
+        let t606 = mul_add(t66, t589, mul_add(-0.0000000000048965888601467475, t591, t605));
+        let t607 = mul_add(t67, t592, mul_add(t66, t590, -0.0000000000048965888601467475 * t593));
+        let t608 = mul_add(t67, t593, mul_add(t66, t591, -0.0000000000048965888601467475 * t594));
+        let t609 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t619, s_left_left_e1 * t618),
-            t620,
+            mul_add(c_left_left_e1, t590, s_left_left_e1 * t589),
+            t591,
         );
-        let t639 = mul_add(
+        let t610 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t621, s_left_left_e1 * t619),
-            t622,
+            mul_add(c_left_left_e1, t592, s_left_left_e1 * t590),
+            t593,
         );
-        let t640 = mul_add(
+        let t611 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t622, s_left_left_e1 * t620),
-            t623,
+            mul_add(c_left_left_e1, t593, s_left_left_e1 * t591),
+            t594,
         );
-        let t641 = mul_add(
+        let t612 = mul_add(
             t68,
-            t622,
-            mul_add(t67, t620, 0.000000000000000000000023976582465313225 * t623),
+            t593,
+            mul_add(t67, t591, 0.000000000000000000000023976582465313225 * t594),
         );
-        let t642 = p.left_left_e1_origin_x * t630;
-        let t643 = p.left_left_e1_origin_z * t633;
-        let t644 = mul_add(
+        let t613 = p.left_left_e1_origin_x * t601;
+        let t614 = p.left_left_e1_origin_z * t604;
+        let t615 = mul_add(
             2.0,
-            t642 + t643,
-            t624 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t65),
+            t613 + t614,
+            t595 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t65),
         );
-        let t645 = (mul_add(p.left_left_e0_com_x, -t62, p.left_left_e0_inertia_xx) + t305)
+        let t616 = (mul_add(p.left_left_e0_com_x, -t62, p.left_left_e0_inertia_xx) + t272)
             + (mul_add(
                     2.0,
-                    -t642,
+                    -t613,
                     mul_add(
                         p.left_left_e1_origin_x,
-                        -t625,
+                        -t596,
                         mul_add(
                             t67,
-                            t636,
-                            mul_add(t66, t635, -0.0000000000048965888601467475 * t637),
+                            t607,
+                            mul_add(t66, t606, -0.0000000000048965888601467475 * t608),
                         ),
                     ),
                 )
-                    + t644);
-        let t646 = mul_add(p.left_left_e0_com_y, -t62, p.left_left_e0_inertia_xy)
+                    + t615);
+        let t617 = mul_add(p.left_left_e0_com_y, -t62, p.left_left_e0_inertia_xy)
             + mul_add(
                 p.left_left_e1_origin_x,
-                -t631,
+                -t602,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_e1, t636, s_left_left_e1 * t635),
-                    t637,
+                    mul_add(c_left_left_e1, t607, s_left_left_e1 * t606),
+                    t608,
                 ),
             );
-        let t647 = mul_add(p.left_left_e0_com_z, -t62, p.left_left_e0_inertia_xz)
+        let t618 = mul_add(p.left_left_e0_com_z, -t62, p.left_left_e0_inertia_xz)
             + mul_add(
                 p.left_left_e1_origin_z,
-                -t630,
+                -t601,
                 mul_add(
                     p.left_left_e1_origin_x,
-                    -t633,
+                    -t604,
                     mul_add(
                         p.left_left_e1_origin_z,
-                        -t625,
+                        -t596,
                         mul_add(
                             t68,
-                            t636,
-                            mul_add(t67, t635, 0.000000000000000000000023976582465313225 * t637),
+                            t607,
+                            mul_add(t67, t606, 0.000000000000000000000023976582465313225 * t608),
                         ),
                     ),
                 ),
             );
-        let t648 = (mul_add(p.left_left_e0_com_y, -t63, p.left_left_e0_inertia_yy) + t305)
+        let t619 = mul_add(p.left_left_e0_com_y, -t63, p.left_left_e0_inertia_yy + t272)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_e1, t639, s_left_left_e1 * t638),
-                    t640,
+                    mul_add(c_left_left_e1, t610, s_left_left_e1 * t609),
+                    t611,
                 )
-                    + t644);
-        let t649 = mul_add(p.left_left_e0_com_z, -t63, p.left_left_e0_inertia_yz)
+                    + t615);
+        let t620 = mul_add(p.left_left_e0_com_z, -t63, p.left_left_e0_inertia_yz)
             + mul_add(
                 p.left_left_e1_origin_z,
-                -t631,
+                -t602,
                 mul_add(
                     t68,
-                    t639,
-                    mul_add(t67, t638, 0.000000000000000000000023976582465313225 * t640),
+                    t610,
+                    mul_add(t67, t609, 0.000000000000000000000023976582465313225 * t611),
                 ),
             );
-        let t650 = mul_add(p.left_left_e0_com_z, -t64, p.left_left_e0_inertia_zz + t305)
+        let t621 = mul_add(p.left_left_e0_com_z, -t64, p.left_left_e0_inertia_zz + t272)
             + (mul_add(
                     2.0,
-                    -t643,
+                    -t614,
                     mul_add(
-                        t624,
+                        t595,
                         -t65,
                         mul_add(
                             t68,
                             mul_add(
                                 t68,
-                                t621,
-                                mul_add(0.000000000000000000000023976582465313225, t622, t634),
+                                t592,
+                                mul_add(0.000000000000000000000023976582465313225, t593, t605),
                             ),
                             mul_add(
                                 t67,
                                 mul_add(
                                     t68,
-                                    t619,
+                                    t590,
                                     mul_add(
                                         t67,
-                                        t618,
-                                        0.000000000000000000000023976582465313225 * t620,
+                                        t589,
+                                        0.000000000000000000000023976582465313225 * t591,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t641,
+                                0.000000000000000000000023976582465313225 * t612,
                             ),
                         ),
+                    ),
+                )
+                    + t615);
+        let t622 = p.left_left_e0_mass + t595;
+        let t623 = p.left_left_e0_origin_x * t622;
+        let t624 = t62 + (t601 + t596);
+        let t625 = t63 + t602;
+        let t626 = t64 + mul_add(p.left_left_e1_origin_z, t595, t604);
+        let t627 = mul_add(t55, t625, mul_add(t54, t624, t626));
+        let t628 = 0.0000000000048965888601467475 * t626;
+        let t629 = mul_add(t57, t625, mul_add(t56, t624, -t628));
+        let t630 = mul_add(c_left_left_e0, t625, mul_add(s_left_left_e0, t624, t628));
+        let t631 = mul_add(t55, t617, mul_add(t54, t616, t618));
+        let t632 = mul_add(t55, t619, mul_add(t54, t617, t620));
+        let t633 = mul_add(t55, t620, mul_add(t54, t618, t621));
+        let t634 = s_left_left_s1 * t633;
+        let t635 = 0.0000000000048965888601467475 * t618;
+        let t636 = mul_add(t57, t617, mul_add(t56, t616, -t635));
+        let t637 = 0.0000000000048965888601467475 * t620;
+        let t638 = mul_add(t57, t619, mul_add(t56, t617, -t637));
+        let t639 = 0.0000000000048965888601467475 * t621;
+        let t640 = mul_add(t57, t620, mul_add(t56, t618, -t639));
+        let t641 = mul_add(c_left_left_e0, t620, mul_add(s_left_left_e0, t618, t639));
+        let t642 = 0.0000000000048965888601467475 * t633;
+        let t643 = 0.0000000000048965888601467475 * t640;
+        let t644 = mul_add(2.0 * p.left_left_e0_origin_x, t627, p.left_left_e0_origin_x * t623);
+        let t645 = (mul_add(p.left_left_s1_com_x, -t48, p.left_left_s1_inertia_xx) + t271)
+            + mul_add(t55, t632, mul_add(t54, t631, t633));
+        let t646 = s_left_left_s1 * t645;
+        let t647 = mul_add(p.left_left_s1_com_y, -t48, p.left_left_s1_inertia_xy)
+            + mul_add(
+                p.left_left_e0_origin_x,
+                -t629,
+                mul_add(t57, t632, mul_add(t56, t631, -t642)),
+            );
+        let t648 = mul_add(p.left_left_s1_com_z, -t48, p.left_left_s1_inertia_xz)
+            + mul_add(
+                p.left_left_e0_origin_x,
+                -t630,
+                mul_add(c_left_left_e0, t632, mul_add(s_left_left_e0, t631, t642)),
+            );
+        let t649 = s_left_left_s1 * t648;
+        let t650 = mul_add(p.left_left_s1_com_y, -t49, p.left_left_s1_inertia_yy + t271)
+            + (mul_add(t57, t638, mul_add(t56, t636, -t643)) + t644);
+        let t651 = c_left_left_s1 * t650;
+        let t652 = mul_add(p.left_left_s1_com_z, -t49, p.left_left_s1_inertia_yz)
+            + mul_add(c_left_left_e0, t638, mul_add(s_left_left_e0, t636, t643));
+        let t653 = c_left_left_s1 * t652;
+        let t654 = mul_add(p.left_left_s1_com_z, -t50, p.left_left_s1_inertia_zz + t271)
+            + (mul_add(
+                    c_left_left_e0,
+                    mul_add(c_left_left_e0, t619, mul_add(s_left_left_e0, t617, t637)),
+                    mul_add(
+                        s_left_left_e0,
+                        mul_add(c_left_left_e0, t617, mul_add(s_left_left_e0, t616, t635)),
+                        0.0000000000048965888601467475 * t641,
                     ),
                 )
                     + t644);
-        let t651 = p.left_left_e0_mass + t624;
-        let t652 = p.left_left_e0_origin_x * t651;
-        let t653 = t62 + (t630 + t625);
-        let t654 = t63 + t631;
-        let t655 = t64 + mul_add(p.left_left_e1_origin_z, t624, t633);
-        let t656 = mul_add(t55, t654, mul_add(t54, t653, t655));
-        let t657 = 0.0000000000048965888601467475 * t655;
-        let t658 = mul_add(t57, t654, mul_add(t56, t653, -t657));
-        let t659 = mul_add(c_left_left_e0, t654, mul_add(s_left_left_e0, t653, t657));
-        let t660 = mul_add(t55, t646, mul_add(t54, t645, t647));
-        let t661 = mul_add(t55, t648, mul_add(t54, t646, t649));
-        let t662 = mul_add(t55, t649, mul_add(t54, t647, t650));
-        let t663 = s_left_left_s1 * t662;
-        let t664 = 0.0000000000048965888601467475 * t647;
-        let t665 = mul_add(t57, t646, mul_add(t56, t645, -t664));
-        let t666 = 0.0000000000048965888601467475 * t649;
-        let t667 = mul_add(t57, t648, mul_add(t56, t646, -t666));
-        let t668 = 0.0000000000048965888601467475 * t650;
-        let t669 = mul_add(t57, t649, mul_add(t56, t647, -t668));
-        let t670 = mul_add(c_left_left_e0, t649, mul_add(s_left_left_e0, t647, t668));
-        let t671 = 0.0000000000048965888601467475 * t662;
-        let t672 = 0.0000000000048965888601467475 * t669;
-        let t673 = mul_add(2.0 * p.left_left_e0_origin_x, t656, p.left_left_e0_origin_x * t652);
-        let t674 = (mul_add(p.left_left_s1_com_x, -t48, p.left_left_s1_inertia_xx) + t304)
-            + mul_add(t55, t661, mul_add(t54, t660, t662));
-        let t675 = s_left_left_s1 * t674;
-        let t676 = mul_add(p.left_left_s1_com_y, -t48, p.left_left_s1_inertia_xy)
-            + mul_add(
-                p.left_left_e0_origin_x,
-                -t658,
-                mul_add(t57, t661, mul_add(t56, t660, -t671)),
-            );
-        let t677 = mul_add(p.left_left_s1_com_z, -t48, p.left_left_s1_inertia_xz)
-            + mul_add(
-                p.left_left_e0_origin_x,
-                -t659,
-                mul_add(c_left_left_e0, t661, mul_add(s_left_left_e0, t660, t671)),
-            );
-        let t678 = s_left_left_s1 * t677;
-        let t679 = (mul_add(p.left_left_s1_com_y, -t49, p.left_left_s1_inertia_yy) + t304)
-            + (mul_add(t57, t667, mul_add(t56, t665, -t672)) + t673);
-        let t680 = c_left_left_s1 * t679;
-        let t681 = mul_add(p.left_left_s1_com_z, -t49, p.left_left_s1_inertia_yz)
-            + mul_add(c_left_left_e0, t667, mul_add(s_left_left_e0, t665, t672));
-        let t682 = c_left_left_s1 * t681;
-        let t683 = mul_add(p.left_left_s1_com_z, -t50, p.left_left_s1_inertia_zz + t304)
-            + (mul_add(
-                    c_left_left_e0,
-                    mul_add(c_left_left_e0, t648, mul_add(s_left_left_e0, t646, t666)),
-                    mul_add(
-                        s_left_left_e0,
-                        mul_add(c_left_left_e0, t646, mul_add(s_left_left_e0, t645, t664)),
-                        0.0000000000048965888601467475 * t670,
-                    ),
-                )
-                    + t673);
-        let t684 = p.left_left_s1_mass + t651;
-        let t685 = p.left_left_s1_origin_x * t684;
-        let t686 = t48 + (t656 + t652);
-        let t687 = s_left_left_s1 * t686;
-        let t688 = t49 + t658;
-        let t689 = c_left_left_s1 * t688;
-        let t690 = t50 + t659;
-        let t691 = c_left_left_s1 * t686;
-        let t692 = s_left_left_s1 * t688;
-        let t693 = t691 - t692;
-        let t694 = t687 + t689;
-        let t695 = mul_add(0.0000000000048965888601467475, t687 + t689, t690);
-        let t696 = mul_add(0.0000000000048965888601467475, t690, -t694);
-        let t697 = s_left_left_s1 * t676;
-        let t698 = mul_add(c_left_left_s1, t674, -t697);
-        let t699 = s_left_left_s1 * t698;
-        let t700 = c_left_left_s1 * t676;
-        let t701 = mul_add(s_left_left_s1, -t679, t700);
-        let t702 = c_left_left_s1 * t701;
-        let t703 = mul_add(s_left_left_s1, -t681, c_left_left_s1 * t677);
-        let t704 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t700 + t675, t677);
-        let t705 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t697 + t680, t681);
-        let t706 = mul_add(0.0000000000048965888601467475, t678 + t682, t683);
-        let t707 = mul_add(0.0000000000048965888601467475, t683, -t678) - t682;
-        let t708 = p.left_left_s1_origin_x * t693;
-        let t709 = p.left_left_s1_origin_z * t696;
-        let t710 = mul_add(
+        let t655 = p.left_left_s1_mass + t622;
+        let t656 = p.left_left_s1_origin_x * t655;
+        let t657 = t48 + (t627 + t623);
+        let t658 = s_left_left_s1 * t657;
+        let t659 = t49 + t629;
+        let t660 = c_left_left_s1 * t659;
+        let t661 = t50 + t630;
+        let t662 = c_left_left_s1 * t657;
+        let t663 = s_left_left_s1 * t659;
+        let t664 = t662 - t663;
+        let t665 = t658 + t660;
+        let t666 = mul_add(0.0000000000048965888601467475, t658 + t660, t661);
+        let t667 = mul_add(0.0000000000048965888601467475, t661, -t665);
+        let t668 = s_left_left_s1 * t647;
+        let t669 = mul_add(c_left_left_s1, t645, -t668);
+        let t670 = s_left_left_s1 * t669;
+        let t671 = c_left_left_s1 * t647;
+        let t672 = mul_add(s_left_left_s1, -t650, t671);
+        let t673 = c_left_left_s1 * t672;
+        let t674 = mul_add(s_left_left_s1, -t652, c_left_left_s1 * t648);
+        let t675 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t671 + t646, t648);
+        let t676 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t668 + t651, t652);
+        let t677 = mul_add(0.0000000000048965888601467475, t649 + t653, t654);
+        let t678 = mul_add(0.0000000000048965888601467475, t654, -t649) - t653;
+        let t679 = p.left_left_s1_origin_x * t664;
+        let t680 = p.left_left_s1_origin_z * t667;
+        let t681 = mul_add(
             2.0,
-            t708 + t709,
-            t684 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t42),
+            t679 + t680,
+            t655 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t42),
         );
-        let t711 = (mul_add(p.left_left_s0_com_x, -t39, p.left_left_s0_inertia_xx) + t303)
+        let t682 = (mul_add(p.left_left_s0_com_x, -t39, p.left_left_s0_inertia_xx) + t270)
             + (mul_add(
                     2.0,
-                    -t708,
+                    -t679,
                     mul_add(
                         p.left_left_s1_origin_x,
-                        -t685,
-                        mul_add(s_left_left_s1, -t701, c_left_left_s1 * t698),
+                        -t656,
+                        mul_add(s_left_left_s1, -t672, c_left_left_s1 * t669),
                     ),
                 )
-                    + t710);
-        let t712 = mul_add(p.left_left_s0_com_y, -t39, p.left_left_s0_inertia_xy)
+                    + t681);
+        let t683 = mul_add(p.left_left_s0_com_y, -t39, p.left_left_s0_inertia_xy)
             + mul_add(
                 p.left_left_s1_origin_x,
-                -t695,
-                mul_add(0.0000000000048965888601467475, t699 + t702, t703),
+                -t666,
+                mul_add(0.0000000000048965888601467475, t670 + t673, t674),
             );
-        let t713 = mul_add(p.left_left_s0_com_z, -t39, p.left_left_s0_inertia_xz)
+        let t684 = mul_add(p.left_left_s0_com_z, -t39, p.left_left_s0_inertia_xz)
             + mul_add(
                 p.left_left_s1_origin_z,
-                -t693,
+                -t664,
                 mul_add(
                     p.left_left_s1_origin_x,
-                    -t696,
+                    -t667,
                     mul_add(
                         p.left_left_s1_origin_z,
-                        -t685,
-                        mul_add(0.0000000000048965888601467475, t703, -t699) - t702,
+                        -t656,
+                        mul_add(0.0000000000048965888601467475, t674, -t670) - t673,
                     ),
                 ),
             );
-        let t714 = (mul_add(p.left_left_s0_com_y, -t40, p.left_left_s0_inertia_yy) + t303)
-            + (mul_add(0.0000000000048965888601467475, t704 + t705, t706) + t710);
-        let t715 = mul_add(p.left_left_s0_com_z, -t40, p.left_left_s0_inertia_yz)
+        let t685 = mul_add(p.left_left_s0_com_y, -t40, p.left_left_s0_inertia_yy + t270)
+            + (mul_add(0.0000000000048965888601467475, t675 + t676, t677) + t681);
+        let t686 = mul_add(p.left_left_s0_com_z, -t40, p.left_left_s0_inertia_yz)
             + mul_add(
                 p.left_left_s1_origin_z,
-                -t695,
-                mul_add(0.0000000000048965888601467475, t706, -t704) - t705,
+                -t666,
+                mul_add(0.0000000000048965888601467475, t677, -t675) - t676,
             );
-        let t716 = mul_add(p.left_left_s0_com_z, -t41, p.left_left_s0_inertia_zz + t303)
+        let t687 = mul_add(p.left_left_s0_com_z, -t41, p.left_left_s0_inertia_zz + t270)
             + (mul_add(
                     2.0,
-                    -t709,
+                    -t680,
                     mul_add(
-                        t684,
+                        t655,
                         -t42,
                         mul_add(
                             c_left_left_s1,
-                            -(mul_add(0.0000000000048965888601467475, t681, -t697) - t680),
+                            -(mul_add(0.0000000000048965888601467475, t652, -t668) - t651),
                             mul_add(
                                 s_left_left_s1,
-                                -(mul_add(0.0000000000048965888601467475, t677, -t700) - t675),
-                                0.0000000000048965888601467475 * t707,
+                                -(mul_add(0.0000000000048965888601467475, t648, -t671) - t646),
+                                0.0000000000048965888601467475 * t678,
                             ),
                         ),
                     ),
                 )
-                    + t710);
-        let t717 = p.left_left_s0_mass + t684;
-        let t718 = p.left_left_s0_origin_x * t717;
-        let t719 = t39 + (t693 + t685);
-        let t720 = t40 + t695;
-        let t721 = t41 + mul_add(p.left_left_s1_origin_z, t684, t696);
-        let t722 = mul_add(s_left_left_s0, -t720, c_left_left_s0 * t719);
-        let t723 = mul_add(c_left_left_s0, t720, s_left_left_s0 * t719);
-        let t724 = s_left_left_s0 * t712;
-        let t725 = mul_add(c_left_left_s0, t711, -t724);
-        let t726 = c_left_left_s0 * t712;
-        let t727 = mul_add(s_left_left_s0, -t714, t726);
-        let t728 = mul_add(c_left_left_s0, t715, s_left_left_s0 * t713);
-        let t729 = p.left_left_s0_origin_x * t722;
-        let t730 = p.left_left_s0_origin_z * t721;
-        let t731 = mul_add(
+                    + t681);
+        let t688 = p.left_left_s0_mass + t655;
+        let t689 = p.left_left_s0_origin_x * t688;
+        let t690 = t39 + (t664 + t656);
+        let t691 = t40 + t666;
+        let t692 = t41 + mul_add(p.left_left_s1_origin_z, t655, t667);
+        let t693 = mul_add(s_left_left_s0, -t691, c_left_left_s0 * t690);
+        let t694 = mul_add(c_left_left_s0, t691, s_left_left_s0 * t690);
+        let t695 = s_left_left_s0 * t683;
+        let t696 = mul_add(c_left_left_s0, t682, -t695);
+        let t697 = c_left_left_s0 * t683;
+        let t698 = mul_add(s_left_left_s0, -t685, t697);
+        let t699 = mul_add(c_left_left_s0, t686, s_left_left_s0 * t684);
+        let t700 = p.left_left_s0_origin_x * t693;
+        let t701 = p.left_left_s0_origin_z * t692;
+        let t702 = mul_add(
             2.0,
-            t729 + t730,
-            t717 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t34),
+            t700 + t701,
+            t688 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t34),
         );
-        let t732 = mul_add(
+        let t703 = mul_add(
             p.left_left_s0_origin_x,
-            -t723,
-            mul_add(c_left_left_s0, t727, s_left_left_s0 * t725),
+            -t694,
+            mul_add(c_left_left_s0, t698, s_left_left_s0 * t696),
         );
-        let t733 = mul_add(
+        let t704 = mul_add(
             p.left_left_s0_origin_z,
-            -t722,
-            mul_add(s_left_left_s0, -t715, c_left_left_s0 * t713),
+            -t693,
+            mul_add(s_left_left_s0, -t686, c_left_left_s0 * t684),
         );
-        let t734 = mul_add(
+        let t705 = mul_add(
             p.left_left_s0_origin_x,
-            -t721,
-            mul_add(-p.left_left_s0_origin_z, t718, t733),
+            -t692,
+            mul_add(-p.left_left_s0_origin_z, t689, t704),
         );
-        let t735 = mul_add(p.left_left_s0_origin_z, -t723, t728);
-        let t736 = t722 + t718;
-        let t737 = mul_add(p.left_left_s0_origin_z, t717, t721);
-        let t738 = p.left_base_inertia_xx
+        let t706 = mul_add(p.left_left_s0_origin_z, -t694, t699);
+        let t707 = t693 + t689;
+        let t708 = mul_add(p.left_left_s0_origin_z, t688, t692);
+        let t709 = p.left_base_inertia_xx
             + (mul_add(
                     2.0,
-                    -t729,
+                    -t700,
                     mul_add(
                         p.left_left_s0_origin_x,
-                        -t718,
-                        mul_add(s_left_left_s0, -t727, c_left_left_s0 * t725),
+                        -t689,
+                        mul_add(s_left_left_s0, -t698, c_left_left_s0 * t696),
                     ),
                 )
-                    + t731);
-        let t739 = p.left_base_inertia_yy
+                    + t702);
+        let t710 = p.left_base_inertia_yy
             + (mul_add(
                     c_left_left_s0,
-                    mul_add(c_left_left_s0, t714, t724),
-                    s_left_left_s0 * mul_add(s_left_left_s0, t711, t726),
+                    mul_add(c_left_left_s0, t685, t695),
+                    s_left_left_s0 * mul_add(s_left_left_s0, t682, t697),
                 )
-                    + t731);
-        let t740 = p.left_base_mass + t717;
-        let t741 = p.left_mount_x * t740;
-        let t742 = p.left_mount_y * t740;
-        let t743 = mul_add(0.7071054825112363, t736, -0.7071080798594735 * t723);
-        let t744 = mul_add(0.7071080798594735, t736, 0.7071054825112363 * t723);
-        let t745 = 0.7071080798594735 * t732;
-        let t746 = mul_add(0.7071054825112363, t738, -t745);
-        let t747 = 0.7071054825112363 * t732;
-        let t748 = mul_add(0.7071080798594735, -t739, t747);
-        let t749 = p.left_mount_x * t743;
-        let t750 = p.left_mount_y * t744;
-        let t751 = p.left_mount_z * t737;
-        let t752 = mul_add(
+                    + t702);
+        let t711 = p.left_base_mass + t688;
+        let t712 = p.left_mount_x * t711;
+        let t713 = p.left_mount_y * t711;
+        let t714 = mul_add(0.7071054825112363, t707, -0.7071080798594735 * t694);
+        let t715 = mul_add(0.7071080798594735, t707, 0.7071054825112363 * t694);
+        let t716 = 0.7071080798594735 * t703;
+        let t717 = mul_add(0.7071054825112363, t709, -t716);
+        let t718 = 0.7071054825112363 * t703;
+        let t719 = mul_add(0.7071080798594735, -t710, t718);
+        let t720 = p.left_mount_x * t714;
+        let t721 = p.left_mount_y * t715;
+        let t722 = p.left_mount_z * t708;
+        let t723 = mul_add(
             2.0,
-            t749 + t750 + t751,
-            t740 * mul_add(
+            t720 + t721 + t722,
+            t711 * mul_add(
                 p.left_mount_y,
                 p.left_mount_y,
                 mul_add(p.left_mount_x, p.left_mount_x, t14),
             ),
         );
-        let t753 = (p.platform_inertia_xx
+        let t724 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t542,
+                        -t513,
                         mul_add(
                             p.right_mount_x,
-                            -t512,
-                            mul_add(0.7071080798594735, t541, 0.7071054825112363 * t539),
+                            -t483,
+                            mul_add(0.7071080798594735, t512, 0.7071054825112363 * t510),
                         ),
                     )
-                        + t545))
+                        + t516))
             + (mul_add(
                     2.0,
-                    -t749,
+                    -t720,
                     mul_add(
                         p.left_mount_x,
-                        -t741,
-                        mul_add(0.7071080798594735, -t748, 0.7071054825112363 * t746),
+                        -t712,
+                        mul_add(0.7071080798594735, -t719, 0.7071054825112363 * t717),
                     ),
                 )
-                    + t752);
-        let t754 = mul_add(
+                    + t723);
+        let t725 = mul_add(
             p.right_mount_y,
-            -t536,
+            -t507,
             mul_add(
                 p.right_mount_x,
-                -t537,
+                -t508,
                 mul_add(
                     p.right_mount_y,
-                    -t512,
-                    mul_add(0.7071054825112363, t541, -0.7071080798594735 * t539),
+                    -t483,
+                    mul_add(0.7071054825112363, t512, -0.7071080798594735 * t510),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_y,
-                -t743,
+                -t714,
                 mul_add(
                     p.left_mount_x,
-                    -t744,
+                    -t715,
                     mul_add(
                         p.left_mount_y,
-                        -t741,
-                        mul_add(0.7071054825112363, t748, 0.7071080798594735 * t746),
+                        -t712,
+                        mul_add(0.7071054825112363, t719, 0.7071080798594735 * t717),
                     ),
                 ),
             );
-        let t755 = mul_add(
+        let t726 = mul_add(
             p.right_mount_z,
-            -t536,
+            -t507,
             mul_add(
                 p.right_mount_x,
-                -t535,
+                -t506,
                 mul_add(
                     p.right_mount_z,
-                    -t512,
-                    mul_add(0.7071080798594735, t533, 0.7071054825112363 * t531),
+                    -t483,
+                    mul_add(0.7071080798594735, t504, 0.7071054825112363 * t502),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                -t743,
+                -t714,
                 mul_add(
                     p.left_mount_x,
-                    -t737,
+                    -t708,
                     mul_add(
                         p.left_mount_z,
-                        -t741,
-                        mul_add(0.7071080798594735, -t735, 0.7071054825112363 * t734),
+                        -t712,
+                        mul_add(0.7071080798594735, -t706, 0.7071054825112363 * t705),
                     ),
                 ),
             );
-        let t756 = (p.platform_inertia_yy
+        let t727 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t543,
+                        -t514,
                         mul_add(
                             p.right_mount_y,
-                            -t513,
+                            -t484,
                             mul_add(
                                 0.7071054825112363,
-                                mul_add(0.7071054825112363, t532, -t538),
-                                -0.7071080798594735 * mul_add(-0.7071080798594735, t528, t540),
+                                mul_add(0.7071054825112363, t503, -t509),
+                                -0.7071080798594735 * mul_add(-0.7071080798594735, t499, t511),
                             ),
                         ),
                     )
-                        + t545))
+                        + t516))
             + (mul_add(
                     2.0,
-                    -t750,
+                    -t721,
                     mul_add(
                         p.left_mount_y,
-                        -t742,
+                        -t713,
                         mul_add(
                             0.7071054825112363,
-                            mul_add(0.7071054825112363, t739, t745),
-                            0.7071080798594735 * mul_add(0.7071080798594735, t738, t747),
+                            mul_add(0.7071054825112363, t710, t716),
+                            0.7071080798594735 * mul_add(0.7071080798594735, t709, t718),
                         ),
                     ),
                 )
-                    + t752);
-        let t757 = mul_add(
+                    + t723);
+        let t728 = mul_add(
             p.right_mount_z,
-            -t537,
+            -t508,
             mul_add(
                 p.right_mount_y,
-                -t535,
+                -t506,
                 mul_add(
                     p.right_mount_z,
-                    -t513,
-                    mul_add(0.7071054825112363, t533, -0.7071080798594735 * t531),
+                    -t484,
+                    mul_add(0.7071054825112363, t504, -0.7071080798594735 * t502),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                -t744,
+                -t715,
                 mul_add(
                     p.left_mount_y,
-                    -t737,
+                    -t708,
                     mul_add(
                         p.left_mount_z,
-                        -t742,
-                        mul_add(0.7071054825112363, t735, 0.7071080798594735 * t734),
+                        -t713,
+                        mul_add(0.7071054825112363, t706, 0.7071080798594735 * t705),
                     ),
                 ),
             );
-        let t758 = (p.platform_inertia_zz
+        let t729 = (p.platform_inertia_zz
                 + (mul_add(
                         2.0,
-                        -t544,
+                        -t515,
                         mul_add(
-                            t511,
+                            t482,
                             -t112,
-                            mul_add(2.0, -t526, mul_add(t511, -t121, t510)) + t527,
+                            mul_add(2.0, -t497, mul_add(t482, -t121, t481)) + t498,
                         ),
                     )
-                        + t545))
+                        + t516))
             + (mul_add(
                     2.0,
-                    -t751,
+                    -t722,
                     mul_add(
-                        t740,
+                        t711,
                         -t14,
                         p.left_base_inertia_zz
-                            + (mul_add(2.0, -t730, mul_add(t717, -t34, t716)) + t731),
+                            + (mul_add(2.0, -t701, mul_add(t688, -t34, t687)) + t702),
                     ),
                 )
-                    + t752);
-        let t759 = (p.platform_mass + t511) + t740;
-        let t760 = (t536 + t512) + (t743 + t741);
-        let t761 = (t537 + t513) + (t744 + t742);
-        let t762 = c_roll * t761;
-        let t763 = mul_add(p.right_mount_z, t511, t535) + mul_add(p.left_mount_z, t740, t737);
-        let t764 = mul_add(s_pitch, t763, c_pitch * t760);
-        let t765 = mul_add(s_pitch, -t760, c_pitch * t763);
-        let t766 = s_pitch * t755;
-        let t767 = mul_add(c_pitch, t753, t766);
-        let t768 = mul_add(s_pitch, t757, c_pitch * t754);
-        let t769 = c_pitch * t755;
-        let t770 = mul_add(s_pitch, t758, t769);
-        let t771 = mul_add(s_pitch, -t754, c_pitch * t757);
-        let t772 = mul_add(s_roll, -t765, t762);
-        let t773 = mul_add(s_roll, t756, c_roll * t771);
-        let t774 = mul_add(c_roll, -t765, -s_roll * t761);
-        let t775 = -t764;
-        let t776 = s_roll * t775;
-        let t777 = -t723;
-        let t778 = t733;
-        let t779 = mul_add(p.left_left_s0_origin_z, t777, t728);
-        let t780 = mul_add(0.7071054825112363, t777, -0.7071080798594735 * t722);
-        let t781 = mul_add(0.7071080798594735, t777, 0.7071054825112363 * t722);
-        let t782 = mul_add(
+                    + t723);
+        let t730 = (p.platform_mass + t482) + t711;
+        let t731 = (t507 + t483) + (t714 + t712);
+        let t732 = (t508 + t484) + (t715 + t713);
+        let t733 = c_roll * t732;
+        let t734 = mul_add(p.right_mount_z, t482, t506) + mul_add(p.left_mount_z, t711, t708);
+        let t735 = mul_add(s_pitch, t734, c_pitch * t731);
+        let t736 = mul_add(s_pitch, -t731, c_pitch * t734);
+        let t737 = s_pitch * t726;
+        let t738 = mul_add(c_pitch, t724, t737);
+        let t739 = mul_add(s_pitch, t728, c_pitch * t725);
+        let t740 = c_pitch * t726;
+        let t741 = mul_add(s_pitch, t729, t740);
+        let t742 = mul_add(s_pitch, -t725, c_pitch * t728);
+        let t743 = mul_add(s_roll, -t736, t733);
+        let t744 = mul_add(s_roll, t727, c_roll * t742);
+        let t745 = mul_add(c_roll, -t736, -s_roll * t732);
+        let t746 = -t735;
+        let t747 = s_roll * t746;
+        let t748 = -t694;
+        let t749 = t704;
+        let t750 = mul_add(p.left_left_s0_origin_z, t748, t699);
+        let t751 = mul_add(0.7071054825112363, t748, -0.7071080798594735 * t693);
+        let t752 = mul_add(0.7071080798594735, t748, 0.7071054825112363 * t693);
+        let t753 = mul_add(
             p.left_mount_z,
-            -t781,
-            mul_add(0.7071080798594735, -t779, 0.7071054825112363 * t778),
+            -t752,
+            mul_add(0.7071080798594735, -t750, 0.7071054825112363 * t749),
         );
-        let t783 = mul_add(
+        let t754 = mul_add(
             p.left_mount_z,
-            t780,
-            mul_add(0.7071054825112363, t779, 0.7071080798594735 * t778),
+            t751,
+            mul_add(0.7071054825112363, t750, 0.7071080798594735 * t749),
         );
-        let t784 = (t716 + t729) + mul_add(p.left_mount_y, -t780, p.left_mount_x * t781);
-        let t785 = mul_add(t780, t8, c_roll * t781);
-        let t786 = -t694;
-        let t787 = 0.0000000000048965888601467475 * (t691 - t692);
-        let t788 = -t693;
-        let t789 = mul_add(p.left_left_s1_origin_z, -t787, t703);
-        let t790 = t706 + mul_add(p.left_left_s1_origin_x, -t788, p.left_left_s1_origin_z * t786);
-        let t791 = mul_add(p.left_left_s1_origin_x, t787, t707);
-        let t792 = mul_add(s_left_left_s0, -t787, c_left_left_s0 * t786);
-        let t793 = mul_add(c_left_left_s0, t787, s_left_left_s0 * t786);
-        let t794 = mul_add(
+        let t755 = (t687 + t700) + mul_add(p.left_mount_y, -t751, p.left_mount_x * t752);
+        let t756 = mul_add(t751, t8, c_roll * t752);
+        let t757 = -t665;
+        let t758 = 0.0000000000048965888601467475 * (t662 - t663);
+        let t759 = -t664;
+        let t760 = mul_add(p.left_left_s1_origin_z, -t758, t674);
+        let t761 = t677 + mul_add(p.left_left_s1_origin_x, -t759, p.left_left_s1_origin_z * t757);
+        let t762 = mul_add(p.left_left_s1_origin_x, t758, t678);
+        let t763 = mul_add(s_left_left_s0, -t758, c_left_left_s0 * t757);
+        let t764 = mul_add(c_left_left_s0, t758, s_left_left_s0 * t757);
+        let t765 = mul_add(
             p.left_left_s0_origin_z,
-            -t793,
-            mul_add(s_left_left_s0, -t790, c_left_left_s0 * t789),
+            -t764,
+            mul_add(s_left_left_s0, -t761, c_left_left_s0 * t760),
         );
-        let t795 = mul_add(c_left_left_s0, t790, s_left_left_s0 * t789)
-            + mul_add(p.left_left_s0_origin_x, -t788, p.left_left_s0_origin_z * t792);
-        let t796 = mul_add(0.7071080798594735, -t793, 0.7071054825112363 * t792);
-        let t797 = mul_add(0.7071054825112363, t793, 0.7071080798594735 * t792);
-        let t798 = mul_add(0.7071080798594735, -t795, 0.7071054825112363 * t794)
-            + mul_add(p.left_mount_z, -t797, p.left_mount_y * t788);
-        let t799 = mul_add(0.7071054825112363, t795, 0.7071080798594735 * t794)
-            + mul_add(p.left_mount_x, -t788, p.left_mount_z * t796);
-        let t800 = mul_add(p.left_left_s0_origin_x, t793, t791)
-            + mul_add(p.left_mount_y, -t796, p.left_mount_x * t797);
-        let t801 = mul_add(s_pitch, t788, c_pitch * t796);
-        let t802 = mul_add(s_pitch, -t796, c_pitch * t788);
-        let t803 = mul_add(s_roll, -t802, c_roll * t797);
-        let t804 = mul_add(t54, -t654, t55 * t653);
-        let t805 = s_left_left_s1 * t804;
-        let t806 = mul_add(t56, -t654, t57 * t653);
-        let t807 = c_left_left_s1 * t806;
-        let t808 = mul_add(s_left_left_e0, -t654, c_left_left_e0 * t653);
-        let t809 = mul_add(p.left_left_e0_origin_x, -t808, t669);
-        let t810 = c_left_left_s1 * t809;
-        let t811 = mul_add(p.left_left_e0_origin_x, t806, t670);
-        let t812 = mul_add(s_left_left_s1, -t806, c_left_left_s1 * t804);
-        let t813 = mul_add(0.0000000000048965888601467475, t805 + t807, t808);
-        let t814 = mul_add(0.0000000000048965888601467475, t808, -t805) - t807;
-        let t815 = mul_add(
+        let t766 = mul_add(c_left_left_s0, t761, s_left_left_s0 * t760)
+            + mul_add(p.left_left_s0_origin_x, -t759, p.left_left_s0_origin_z * t763);
+        let t767 = mul_add(0.7071080798594735, -t764, 0.7071054825112363 * t763);
+        let t768 = mul_add(0.7071054825112363, t764, 0.7071080798594735 * t763);
+        let t769 = mul_add(0.7071080798594735, -t766, 0.7071054825112363 * t765)
+            + mul_add(p.left_mount_z, -t768, p.left_mount_y * t759);
+        let t770 = mul_add(0.7071054825112363, t766, 0.7071080798594735 * t765)
+            + mul_add(p.left_mount_x, -t759, p.left_mount_z * t767);
+        let t771 = mul_add(p.left_left_s0_origin_x, t764, t762)
+            + mul_add(p.left_mount_y, -t767, p.left_mount_x * t768);
+        let t772 = mul_add(s_pitch, t759, c_pitch * t767);
+        let t773 = mul_add(s_pitch, -t767, c_pitch * t759);
+        let t774 = mul_add(s_roll, -t773, c_roll * t768);
+        let t775 = mul_add(t54, -t625, t55 * t624);
+        let t776 = s_left_left_s1 * t775;
+        let t777 = mul_add(t56, -t625, t57 * t624);
+        let t778 = c_left_left_s1 * t777;
+        let t779 = mul_add(s_left_left_e0, -t625, c_left_left_e0 * t624);
+        let t780 = mul_add(p.left_left_e0_origin_x, -t779, t640);
+        let t781 = c_left_left_s1 * t780;
+        let t782 = mul_add(p.left_left_e0_origin_x, t777, t641);
+        let t783 = mul_add(s_left_left_s1, -t777, c_left_left_s1 * t775);
+        let t784 = mul_add(0.0000000000048965888601467475, t776 + t778, t779);
+        let t785 = mul_add(0.0000000000048965888601467475, t779, -t776) - t778;
+        let t786 = mul_add(
             p.left_left_s1_origin_z,
-            -t813,
-            mul_add(s_left_left_s1, -t809, c_left_left_s1 * t662),
+            -t784,
+            mul_add(s_left_left_s1, -t780, c_left_left_s1 * t633),
         );
-        let t816 = mul_add(0.0000000000048965888601467475, t663 + t810, t811)
-            + mul_add(p.left_left_s1_origin_x, -t814, p.left_left_s1_origin_z * t812);
-        let t817 = mul_add(
+        let t787 = mul_add(0.0000000000048965888601467475, t634 + t781, t782)
+            + mul_add(p.left_left_s1_origin_x, -t785, p.left_left_s1_origin_z * t783);
+        let t788 = mul_add(
             p.left_left_s1_origin_x,
-            t813,
-            mul_add(0.0000000000048965888601467475, t811, -t663) - t810,
+            t784,
+            mul_add(0.0000000000048965888601467475, t782, -t634) - t781,
         );
-        let t818 = mul_add(s_left_left_s0, -t813, c_left_left_s0 * t812);
-        let t819 = mul_add(c_left_left_s0, t813, s_left_left_s0 * t812);
-        let t820 = mul_add(
+        let t789 = mul_add(s_left_left_s0, -t784, c_left_left_s0 * t783);
+        let t790 = mul_add(c_left_left_s0, t784, s_left_left_s0 * t783);
+        let t791 = mul_add(
             p.left_left_s0_origin_z,
-            -t819,
-            mul_add(s_left_left_s0, -t816, c_left_left_s0 * t815),
+            -t790,
+            mul_add(s_left_left_s0, -t787, c_left_left_s0 * t786),
         );
-        let t821 = mul_add(c_left_left_s0, t816, s_left_left_s0 * t815)
-            + mul_add(p.left_left_s0_origin_x, -t814, p.left_left_s0_origin_z * t818);
-        let t822 = mul_add(0.7071080798594735, -t819, 0.7071054825112363 * t818);
-        let t823 = mul_add(0.7071054825112363, t819, 0.7071080798594735 * t818);
-        let t824 = mul_add(0.7071080798594735, -t821, 0.7071054825112363 * t820)
-            + mul_add(p.left_mount_z, -t823, p.left_mount_y * t814);
-        let t825 = mul_add(0.7071054825112363, t821, 0.7071080798594735 * t820)
-            + mul_add(p.left_mount_x, -t814, p.left_mount_z * t822);
-        let t826 = mul_add(p.left_left_s0_origin_x, t819, t817)
-            + mul_add(p.left_mount_y, -t822, p.left_mount_x * t823);
-        let t827 = mul_add(s_pitch, t814, c_pitch * t822);
-        let t828 = mul_add(s_pitch, -t822, c_pitch * t814);
-        let t829 = mul_add(s_roll, -t828, c_roll * t823);
-        let t830 = mul_add(t66, -t627, t632);
-        let t831 = -0.0000000000048965888601467475 * mul_add(
+        let t792 = mul_add(c_left_left_s0, t787, s_left_left_s0 * t786)
+            + mul_add(p.left_left_s0_origin_x, -t785, p.left_left_s0_origin_z * t789);
+        let t793 = mul_add(0.7071080798594735, -t790, 0.7071054825112363 * t789);
+        let t794 = mul_add(0.7071054825112363, t790, 0.7071080798594735 * t789);
+        let t795 = mul_add(0.7071080798594735, -t792, 0.7071054825112363 * t791)
+            + mul_add(p.left_mount_z, -t794, p.left_mount_y * t785);
+        let t796 = mul_add(0.7071054825112363, t792, 0.7071080798594735 * t791)
+            + mul_add(p.left_mount_x, -t785, p.left_mount_z * t793);
+        let t797 = mul_add(p.left_left_s0_origin_x, t790, t788)
+            + mul_add(p.left_mount_y, -t793, p.left_mount_x * t794);
+        let t798 = mul_add(s_pitch, t785, c_pitch * t793);
+        let t799 = mul_add(s_pitch, -t793, c_pitch * t785);
+        let t800 = mul_add(s_roll, -t799, c_roll * t794);
+        let t801 = mul_add(t66, -t598, t603);
+        let t802 = -0.0000000000048965888601467475 * mul_add(
             c_left_left_e1,
-            -t626,
-            s_left_left_e1 * t627,
+            -t597,
+            s_left_left_e1 * t598,
         );
-        let t832 = mul_add(t68, t626, -t629);
-        let t833 = mul_add(p.left_left_e1_origin_z, -t831, t637);
-        let t834 = t640 + mul_add(p.left_left_e1_origin_x, -t832, p.left_left_e1_origin_z * t830);
-        let t835 = mul_add(p.left_left_e1_origin_x, t831, t641);
-        let t836 = mul_add(t55, t831, mul_add(t54, t830, t832));
-        let t837 = s_left_left_s1 * t836;
-        let t838 = 0.0000000000048965888601467475 * t832;
-        let t839 = mul_add(t57, t831, mul_add(t56, t830, -t838));
-        let t840 = c_left_left_s1 * t839;
-        let t841 = mul_add(c_left_left_e0, t831, mul_add(s_left_left_e0, t830, t838));
-        let t842 = mul_add(t55, t834, mul_add(t54, t833, t835));
-        let t843 = s_left_left_s1 * t842;
-        let t844 = 0.0000000000048965888601467475 * t835;
-        let t845 = mul_add(
+        let t803 = mul_add(t68, t597, -t600);
+        let t804 = mul_add(p.left_left_e1_origin_z, -t802, t608);
+        let t805 = t611 + mul_add(p.left_left_e1_origin_x, -t803, p.left_left_e1_origin_z * t801);
+        let t806 = mul_add(p.left_left_e1_origin_x, t802, t612);
+        let t807 = mul_add(t55, t802, mul_add(t54, t801, t803));
+        let t808 = s_left_left_s1 * t807;
+        let t809 = 0.0000000000048965888601467475 * t803;
+        let t810 = mul_add(t57, t802, mul_add(t56, t801, -t809));
+        let t811 = c_left_left_s1 * t810;
+        let t812 = mul_add(c_left_left_e0, t802, mul_add(s_left_left_e0, t801, t809));
+        let t813 = mul_add(t55, t805, mul_add(t54, t804, t806));
+        let t814 = s_left_left_s1 * t813;
+        let t815 = 0.0000000000048965888601467475 * t806;
+        let t816 = mul_add(
             p.left_left_e0_origin_x,
-            -t841,
-            mul_add(t57, t834, mul_add(t56, t833, -t844)),
+            -t812,
+            mul_add(t57, t805, mul_add(t56, t804, -t815)),
         );
-        let t846 = c_left_left_s1 * t845;
-        let t847 = mul_add(
+        let t817 = c_left_left_s1 * t816;
+        let t818 = mul_add(
             p.left_left_e0_origin_x,
-            t839,
-            mul_add(c_left_left_e0, t834, mul_add(s_left_left_e0, t833, t844)),
+            t810,
+            mul_add(c_left_left_e0, t805, mul_add(s_left_left_e0, t804, t815)),
         );
-        let t848 = mul_add(s_left_left_s1, -t839, c_left_left_s1 * t836);
-        let t849 = mul_add(0.0000000000048965888601467475, t837 + t840, t841);
-        let t850 = mul_add(0.0000000000048965888601467475, t841, -t837) - t840;
-        let t851 = mul_add(
+        let t819 = mul_add(s_left_left_s1, -t810, c_left_left_s1 * t807);
+        let t820 = mul_add(0.0000000000048965888601467475, t808 + t811, t812);
+        let t821 = mul_add(0.0000000000048965888601467475, t812, -t808) - t811;
+        let t822 = mul_add(
             p.left_left_s1_origin_z,
-            -t849,
-            mul_add(s_left_left_s1, -t845, c_left_left_s1 * t842),
+            -t820,
+            mul_add(s_left_left_s1, -t816, c_left_left_s1 * t813),
         );
-        let t852 = mul_add(0.0000000000048965888601467475, t843 + t846, t847)
-            + mul_add(p.left_left_s1_origin_x, -t850, p.left_left_s1_origin_z * t848);
-        let t853 = mul_add(
+        let t823 = mul_add(0.0000000000048965888601467475, t814 + t817, t818)
+            + mul_add(p.left_left_s1_origin_x, -t821, p.left_left_s1_origin_z * t819);
+        let t824 = mul_add(
             p.left_left_s1_origin_x,
-            t849,
-            mul_add(0.0000000000048965888601467475, t847, -t843) - t846,
+            t820,
+            mul_add(0.0000000000048965888601467475, t818, -t814) - t817,
         );
-        let t854 = mul_add(s_left_left_s0, -t849, c_left_left_s0 * t848);
-        let t855 = mul_add(c_left_left_s0, t849, s_left_left_s0 * t848);
-        let t856 = mul_add(
+        let t825 = mul_add(s_left_left_s0, -t820, c_left_left_s0 * t819);
+        let t826 = mul_add(c_left_left_s0, t820, s_left_left_s0 * t819);
+        let t827 = mul_add(
             p.left_left_s0_origin_z,
-            -t855,
-            mul_add(s_left_left_s0, -t852, c_left_left_s0 * t851),
+            -t826,
+            mul_add(s_left_left_s0, -t823, c_left_left_s0 * t822),
         );
-        let t857 = mul_add(c_left_left_s0, t852, s_left_left_s0 * t851)
-            + mul_add(p.left_left_s0_origin_x, -t850, p.left_left_s0_origin_z * t854);
-        let t858 = mul_add(0.7071080798594735, -t855, 0.7071054825112363 * t854);
-        let t859 = mul_add(0.7071054825112363, t855, 0.7071080798594735 * t854);
-        let t860 = mul_add(0.7071080798594735, -t857, 0.7071054825112363 * t856)
-            + mul_add(p.left_mount_z, -t859, p.left_mount_y * t850);
-        let t861 = mul_add(0.7071054825112363, t857, 0.7071080798594735 * t856)
-            + mul_add(p.left_mount_x, -t850, p.left_mount_z * t858);
-        let t862 = mul_add(p.left_left_s0_origin_x, t855, t853)
-            + mul_add(p.left_mount_y, -t858, p.left_mount_x * t859);
-        let t863 = mul_add(s_pitch, t850, c_pitch * t858);
-        let t864 = mul_add(s_pitch, -t858, c_pitch * t850);
-        let t865 = mul_add(s_roll, -t864, c_roll * t859);
-        let t866 = mul_add(t79, -t599, t80 * t598);
-        let t867 = mul_add(t81, -t599, t82 * t598);
-        let t868 = mul_add(s_left_left_w0, -t599, c_left_left_w0 * t598);
-        let t869 = mul_add(p.left_left_w0_origin_x, -t868, t613);
-        let t870 = mul_add(p.left_left_w0_origin_x, t867, t614);
+        let t828 = mul_add(c_left_left_s0, t823, s_left_left_s0 * t822)
+            + mul_add(p.left_left_s0_origin_x, -t821, p.left_left_s0_origin_z * t825);
+        let t829 = mul_add(0.7071080798594735, -t826, 0.7071054825112363 * t825);
+        let t830 = mul_add(0.7071054825112363, t826, 0.7071080798594735 * t825);
+        let t831 = mul_add(0.7071080798594735, -t828, 0.7071054825112363 * t827)
+            + mul_add(p.left_mount_z, -t830, p.left_mount_y * t821);
+        let t832 = mul_add(0.7071054825112363, t828, 0.7071080798594735 * t827)
+            + mul_add(p.left_mount_x, -t821, p.left_mount_z * t829);
+        let t833 = mul_add(p.left_left_s0_origin_x, t826, t824)
+            + mul_add(p.left_mount_y, -t829, p.left_mount_x * t830);
+        let t834 = mul_add(s_pitch, t821, c_pitch * t829);
+        let t835 = mul_add(s_pitch, -t829, c_pitch * t821);
+        let t836 = mul_add(s_roll, -t835, c_roll * t830);
+        let t837 = mul_add(t79, -t570, t80 * t569);
+        let t838 = mul_add(t81, -t570, t82 * t569);
+        let t839 = mul_add(s_left_left_w0, -t570, c_left_left_w0 * t569);
+        let t840 = mul_add(p.left_left_w0_origin_x, -t839, t584);
+        let t841 = mul_add(p.left_left_w0_origin_x, t838, t585);
+        let t842 = mul_add(t67, t838, mul_add(t66, t837, -0.0000000000048965888601467475 * t839));
+        let t843 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t838, s_left_left_e1 * t837),
+            t839,
+        );
+        let t844 = mul_add(
+            t68,
+            t838,
+            mul_add(t67, t837, 0.000000000000000000000023976582465313225 * t839),
+        );
+        let t845 = mul_add(
+            p.left_left_e1_origin_z,
+            -t843,
+            mul_add(t67, t840, mul_add(t66, t578, -0.0000000000048965888601467475 * t841)),
+        );
+        let t846 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t840, s_left_left_e1 * t578),
+            t841,
+        )
+            + mul_add(p.left_left_e1_origin_x, -t844, p.left_left_e1_origin_z * t842);
+        let t847 = mul_add(
+            p.left_left_e1_origin_x,
+            t843,
+            mul_add(
+                t68,
+                t840,
+                mul_add(t67, t578, 0.000000000000000000000023976582465313225 * t841),
+            ),
+        );
+        let t848 = mul_add(t55, t843, mul_add(t54, t842, t844));
+        let t849 = s_left_left_s1 * t848;
+        let t850 = 0.0000000000048965888601467475 * t844;
+        let t851 = mul_add(t57, t843, mul_add(t56, t842, -t850));
+        let t852 = c_left_left_s1 * t851;
+        let t853 = mul_add(c_left_left_e0, t843, mul_add(s_left_left_e0, t842, t850));
+        let t854 = mul_add(t55, t846, mul_add(t54, t845, t847));
+        let t855 = s_left_left_s1 * t854;
+        let t856 = 0.0000000000048965888601467475 * t847;
+        let t857 = mul_add(
+            p.left_left_e0_origin_x,
+            -t853,
+            mul_add(t57, t846, mul_add(t56, t845, -t856)),
+        );
+        let t858 = c_left_left_s1 * t857;
+        let t859 = mul_add(
+            p.left_left_e0_origin_x,
+            t851,
+            mul_add(c_left_left_e0, t846, mul_add(s_left_left_e0, t845, t856)),
+        );
+        let t860 = mul_add(s_left_left_s1, -t851, c_left_left_s1 * t848);
+        let t861 = mul_add(0.0000000000048965888601467475, t849 + t852, t853);
+        let t862 = mul_add(0.0000000000048965888601467475, t853, -t849) - t852;
+        let t863 = mul_add(
+            p.left_left_s1_origin_z,
+            -t861,
+            mul_add(s_left_left_s1, -t857, c_left_left_s1 * t854),
+        );
+        let t864 = mul_add(0.0000000000048965888601467475, t855 + t858, t859)
+            + mul_add(p.left_left_s1_origin_x, -t862, p.left_left_s1_origin_z * t860);
+        let t865 = mul_add(
+            p.left_left_s1_origin_x,
+            t861,
+            mul_add(0.0000000000048965888601467475, t859, -t855) - t858,
+        );
+        let t866 = mul_add(s_left_left_s0, -t861, c_left_left_s0 * t860);
+        let t867 = mul_add(c_left_left_s0, t861, s_left_left_s0 * t860);
+        let t868 = mul_add(
+            p.left_left_s0_origin_z,
+            -t867,
+            mul_add(s_left_left_s0, -t864, c_left_left_s0 * t863),
+        );
+        let t869 = mul_add(c_left_left_s0, t864, s_left_left_s0 * t863)
+            + mul_add(p.left_left_s0_origin_x, -t862, p.left_left_s0_origin_z * t866);
+        let t870 = mul_add(0.7071080798594735, -t867, 0.7071054825112363 * t866);
         (
             yaw_dot, roll_dot, pitch_dot, left_left_s0_dot, left_left_s1_dot, left_left_e0_dot,
             left_left_e1_dot, left_left_w0_dot, left_left_w1_dot, left_left_w2_dot,
@@ -21442,19 +21472,18 @@ pub fn forward_dynamics(
             t217, t218, t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230,
             t231, t232, t233, t234, t235, t236, t237, t238, t239, t240, t241, t242, t243, t244,
             t245, t246, t247, t248, t249, t250, t251, t252, t253, t254, t255, t256, t257, t258,
-            t259, t260, t261, t262, t263, t264, t265, t266, t267, t268, t269, t271, t272, t274,
-            t276, t277, t278, t279, t281, t283, t284, t285, t286, t290, t291, t292, t293, t294,
-            t295, t296, t297, t298, t299, t313, t327, t331, t335, t338, t346, t352, t353, t362,
-            t365, t366, t368, t371, t376, t379, t380, t389, t392, t393, t401, t407, t408, t417,
-            t420, t421, t423, t426, t431, t434, t435, t444, t447, t448, t456, t457, t463, t464,
-            t477, t480, t482, t485, t486, t487, t488, t497, t500, t501, t510, t515, t516, t518,
-            t519, t524, t525, t530, t552, t558, t559, t568, t571, t572, t574, t577, t582, t585,
-            t586, t595, t598, t599, t607, t623, t626, t627, t650, t653, t654, t683, t686, t688,
-            t716, t719, t720, t753, t756, t758, t759, t760, t762, t763, t764, t765, t766, t767,
-            t768, t769, t770, t771, t772, t773, t774, t775, t776, t780, t781, t782, t783, t784,
-            t785, t791, t797, t798, t799, t800, t801, t802, t803, t811, t817, t823, t824, t825,
-            t826, t827, t828, t829, t835, t847, t853, t859, t860, t861, t862, t863, t864, t865,
-            t866, t867, t868, t869, t870,
+            t259, t260, t261, t262, t263, t264, t265, t266, t267, t268, t269, t283, t298, t302,
+            t306, t309, t317, t323, t324, t333, t336, t337, t339, t342, t347, t350, t351, t360,
+            t363, t364, t372, t378, t379, t388, t391, t392, t394, t397, t402, t405, t406, t415,
+            t418, t419, t427, t428, t434, t435, t448, t451, t453, t456, t457, t458, t459, t468,
+            t471, t472, t481, t486, t487, t489, t490, t495, t496, t501, t523, t529, t530, t539,
+            t542, t543, t545, t548, t553, t556, t557, t566, t569, t570, t594, t597, t598, t621,
+            t624, t625, t654, t657, t659, t687, t690, t691, t724, t727, t729, t730, t731, t733,
+            t734, t735, t736, t737, t738, t739, t740, t741, t742, t743, t744, t745, t746, t747,
+            t751, t752, t753, t754, t755, t756, t762, t768, t769, t770, t771, t772, t773, t774,
+            t782, t788, t794, t795, t796, t797, t798, t799, t800, t806, t818, t824, t830, t831,
+            t832, t833, t834, t835, t836, t841, t847, t859, t862, t865, t866, t867, t868, t869,
+            t870,
         )
     };
     let (
@@ -21485,302 +21514,271 @@ pub fn forward_dynamics(
         mut h_18_18,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
-        let t871 = mul_add(t67, t867, mul_add(t66, t866, -0.0000000000048965888601467475 * t868));
-        let t872 = mul_add(
-            0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t867, s_left_left_e1 * t866),
-            t868,
-        );
-        let t873 = mul_add(
-            t68,
-            t867,
-            mul_add(t67, t866, 0.000000000000000000000023976582465313225 * t868),
-        );
-        let t874 = mul_add(
-            p.left_left_e1_origin_z,
-            -t872,
-            mul_add(t67, t869, mul_add(t66, t607, -0.0000000000048965888601467475 * t870)),
-        );
-        let t875 = mul_add(
-            0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t869, s_left_left_e1 * t607),
-            t870,
-        )
-            + mul_add(p.left_left_e1_origin_x, -t873, p.left_left_e1_origin_z * t871);
-        let t876 = mul_add(
-            p.left_left_e1_origin_x,
-            t872,
-            mul_add(
-                t68,
-                t869,
-                mul_add(t67, t607, 0.000000000000000000000023976582465313225 * t870),
-            ),
-        );
-        let t877 = mul_add(t55, t872, mul_add(t54, t871, t873));
-        let t878 = s_left_left_s1 * t877;
-        let t879 = 0.0000000000048965888601467475 * t873;
-        let t880 = mul_add(t57, t872, mul_add(t56, t871, -t879));
-        let t881 = c_left_left_s1 * t880;
-        let t882 = mul_add(c_left_left_e0, t872, mul_add(s_left_left_e0, t871, t879));
-        let t883 = mul_add(t55, t875, mul_add(t54, t874, t876));
-        let t884 = s_left_left_s1 * t883;
-        let t885 = 0.0000000000048965888601467475 * t876;
-        let t886 = mul_add(
-            p.left_left_e0_origin_x,
-            -t882,
-            mul_add(t57, t875, mul_add(t56, t874, -t885)),
-        );
-        let t887 = c_left_left_s1 * t886;
-        let t888 = mul_add(
-            p.left_left_e0_origin_x,
-            t880,
-            mul_add(c_left_left_e0, t875, mul_add(s_left_left_e0, t874, t885)),
-        );
-        let t889 = mul_add(s_left_left_s1, -t880, c_left_left_s1 * t877);
-        let t890 = mul_add(0.0000000000048965888601467475, t878 + t881, t882);
-        let t891 = mul_add(0.0000000000048965888601467475, t882, -t878) - t881;
-        let t892 = mul_add(
-            p.left_left_s1_origin_z,
-            -t890,
-            mul_add(s_left_left_s1, -t886, c_left_left_s1 * t883),
-        );
-        let t893 = mul_add(0.0000000000048965888601467475, t884 + t887, t888)
-            + mul_add(p.left_left_s1_origin_x, -t891, p.left_left_s1_origin_z * t889);
-        let t894 = mul_add(
-            p.left_left_s1_origin_x,
-            t890,
-            mul_add(0.0000000000048965888601467475, t888, -t884) - t887,
-        );
-        let t895 = mul_add(s_left_left_s0, -t890, c_left_left_s0 * t889);
-        let t896 = mul_add(c_left_left_s0, t890, s_left_left_s0 * t889);
-        let t897 = mul_add(
-            p.left_left_s0_origin_z,
-            -t896,
-            mul_add(s_left_left_s0, -t893, c_left_left_s0 * t892),
-        );
-        let t898 = mul_add(c_left_left_s0, t893, s_left_left_s0 * t892)
-            + mul_add(p.left_left_s0_origin_x, -t891, p.left_left_s0_origin_z * t895);
-        let t899 = mul_add(0.7071080798594735, -t896, 0.7071054825112363 * t895);
-        let t900 = mul_add(0.7071054825112363, t896, 0.7071080798594735 * t895);
-        let t901 = mul_add(0.7071080798594735, -t898, 0.7071054825112363 * t897)
-            + mul_add(p.left_mount_z, -t900, p.left_mount_y * t891);
-        let t902 = mul_add(0.7071054825112363, t898, 0.7071080798594735 * t897)
-            + mul_add(p.left_mount_x, -t891, p.left_mount_z * t899);
-        let t903 = mul_add(p.left_left_s0_origin_x, t896, t894)
-            + mul_add(p.left_mount_y, -t899, p.left_mount_x * t900);
-        let t904 = mul_add(s_pitch, t891, c_pitch * t899);
-        let t905 = mul_add(s_pitch, -t899, c_pitch * t891);
-        let t906 = mul_add(s_roll, -t905, c_roll * t900);
-        let t907 = mul_add(t91, -t572, t577);
-        let t908 = -0.0000000000048965888601467475 * mul_add(
+        let t871 = mul_add(0.7071054825112363, t867, 0.7071080798594735 * t866);
+        let t872 = mul_add(0.7071080798594735, -t869, 0.7071054825112363 * t868)
+            + mul_add(p.left_mount_z, -t871, p.left_mount_y * t862);
+        let t873 = mul_add(0.7071054825112363, t869, 0.7071080798594735 * t868)
+            + mul_add(p.left_mount_x, -t862, p.left_mount_z * t870);
+        let t874 = mul_add(p.left_left_s0_origin_x, t867, t865)
+            + mul_add(p.left_mount_y, -t870, p.left_mount_x * t871);
+        let t875 = mul_add(s_pitch, t862, c_pitch * t870);
+        let t876 = mul_add(s_pitch, -t870, c_pitch * t862);
+        let t877 = mul_add(s_roll, -t876, c_roll * t871);
+        let t878 = mul_add(t91, -t543, t548);
+        let t879 = -0.0000000000048965888601467475 * mul_add(
             c_left_left_w1,
-            -t571,
-            s_left_left_w1 * t572,
+            -t542,
+            s_left_left_w1 * t543,
         );
-        let t909 = mul_add(t93, t571, -t574);
-        let t910 = mul_add(p.left_left_w1_origin_z, -t908, t582);
-        let t911 = t585 + mul_add(p.left_left_w1_origin_x, -t909, p.left_left_w1_origin_z * t907);
-        let t912 = mul_add(p.left_left_w1_origin_x, t908, t586);
-        let t913 = mul_add(t80, t908, mul_add(t79, t907, t909));
-        let t914 = 0.0000000000048965888601467475 * t909;
-        let t915 = mul_add(t82, t908, mul_add(t81, t907, -t914));
-        let t916 = mul_add(c_left_left_w0, t908, mul_add(s_left_left_w0, t907, t914));
-        let t917 = mul_add(t80, t911, mul_add(t79, t910, t912));
-        let t918 = 0.0000000000048965888601467475 * t912;
-        let t919 = mul_add(
+        let t880 = mul_add(t93, t542, -t545);
+        let t881 = mul_add(p.left_left_w1_origin_z, -t879, t553);
+        let t882 = t556 + mul_add(p.left_left_w1_origin_x, -t880, p.left_left_w1_origin_z * t878);
+        let t883 = mul_add(p.left_left_w1_origin_x, t879, t557);
+        let t884 = mul_add(t80, t879, mul_add(t79, t878, t880));
+        let t885 = 0.0000000000048965888601467475 * t880;
+        let t886 = mul_add(t82, t879, mul_add(t81, t878, -t885));
+        let t887 = mul_add(c_left_left_w0, t879, mul_add(s_left_left_w0, t878, t885));
+        let t888 = mul_add(t80, t882, mul_add(t79, t881, t883));
+        let t889 = 0.0000000000048965888601467475 * t883;
+        let t890 = mul_add(
             p.left_left_w0_origin_x,
-            -t916,
-            mul_add(t82, t911, mul_add(t81, t910, -t918)),
+            -t887,
+            mul_add(t82, t882, mul_add(t81, t881, -t889)),
         );
-        let t920 = mul_add(
+        let t891 = mul_add(
             p.left_left_w0_origin_x,
-            t915,
-            mul_add(c_left_left_w0, t911, mul_add(s_left_left_w0, t910, t918)),
+            t886,
+            mul_add(c_left_left_w0, t882, mul_add(s_left_left_w0, t881, t889)),
         );
-        let t921 = mul_add(t67, t915, mul_add(t66, t913, -0.0000000000048965888601467475 * t916));
-        let t922 = mul_add(
+        let t892 = mul_add(t67, t886, mul_add(t66, t884, -0.0000000000048965888601467475 * t887));
+        let t893 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t915, s_left_left_e1 * t913),
-            t916,
+            mul_add(c_left_left_e1, t886, s_left_left_e1 * t884),
+            t887,
         );
-        let t923 = mul_add(
+        let t894 = mul_add(
             t68,
-            t915,
-            mul_add(t67, t913, 0.000000000000000000000023976582465313225 * t916),
+            t886,
+            mul_add(t67, t884, 0.000000000000000000000023976582465313225 * t887),
         );
-        let t924 = mul_add(
+        let t895 = mul_add(
             p.left_left_e1_origin_z,
-            -t922,
-            mul_add(t67, t919, mul_add(t66, t917, -0.0000000000048965888601467475 * t920)),
+            -t893,
+            mul_add(t67, t890, mul_add(t66, t888, -0.0000000000048965888601467475 * t891)),
         );
-        let t925 = mul_add(
+        let t896 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t919, s_left_left_e1 * t917),
-            t920,
+            mul_add(c_left_left_e1, t890, s_left_left_e1 * t888),
+            t891,
         )
-            + mul_add(p.left_left_e1_origin_x, -t923, p.left_left_e1_origin_z * t921);
-        let t926 = mul_add(
+            + mul_add(p.left_left_e1_origin_x, -t894, p.left_left_e1_origin_z * t892);
+        let t897 = mul_add(
             p.left_left_e1_origin_x,
-            t922,
+            t893,
             mul_add(
                 t68,
-                t919,
-                mul_add(t67, t917, 0.000000000000000000000023976582465313225 * t920),
+                t890,
+                mul_add(t67, t888, 0.000000000000000000000023976582465313225 * t891),
             ),
         );
-        let t927 = mul_add(t55, t922, mul_add(t54, t921, t923));
-        let t928 = s_left_left_s1 * t927;
-        let t929 = 0.0000000000048965888601467475 * t923;
-        let t930 = mul_add(t57, t922, mul_add(t56, t921, -t929));
-        let t931 = c_left_left_s1 * t930;
-        let t932 = mul_add(c_left_left_e0, t922, mul_add(s_left_left_e0, t921, t929));
-        let t933 = mul_add(t55, t925, mul_add(t54, t924, t926));
-        let t934 = s_left_left_s1 * t933;
-        let t935 = 0.0000000000048965888601467475 * t926;
-        let t936 = mul_add(
+        let t898 = mul_add(t55, t893, mul_add(t54, t892, t894));
+        let t899 = s_left_left_s1 * t898;
+        let t900 = 0.0000000000048965888601467475 * t894;
+        let t901 = mul_add(t57, t893, mul_add(t56, t892, -t900));
+        let t902 = c_left_left_s1 * t901;
+        let t903 = mul_add(c_left_left_e0, t893, mul_add(s_left_left_e0, t892, t900));
+        let t904 = mul_add(t55, t896, mul_add(t54, t895, t897));
+        let t905 = s_left_left_s1 * t904;
+        let t906 = 0.0000000000048965888601467475 * t897;
+        let t907 = mul_add(
             p.left_left_e0_origin_x,
-            -t932,
-            mul_add(t57, t925, mul_add(t56, t924, -t935)),
+            -t903,
+            mul_add(t57, t896, mul_add(t56, t895, -t906)),
         );
-        let t937 = c_left_left_s1 * t936;
-        let t938 = mul_add(
+        let t908 = c_left_left_s1 * t907;
+        let t909 = mul_add(
             p.left_left_e0_origin_x,
-            t930,
-            mul_add(c_left_left_e0, t925, mul_add(s_left_left_e0, t924, t935)),
+            t901,
+            mul_add(c_left_left_e0, t896, mul_add(s_left_left_e0, t895, t906)),
         );
-        let t939 = mul_add(s_left_left_s1, -t930, c_left_left_s1 * t927);
-        let t940 = mul_add(0.0000000000048965888601467475, t928 + t931, t932);
-        let t941 = mul_add(0.0000000000048965888601467475, t932, -t928) - t931;
-        let t942 = mul_add(
+        let t910 = mul_add(s_left_left_s1, -t901, c_left_left_s1 * t898);
+        let t911 = mul_add(0.0000000000048965888601467475, t899 + t902, t903);
+        let t912 = mul_add(0.0000000000048965888601467475, t903, -t899) - t902;
+        let t913 = mul_add(
             p.left_left_s1_origin_z,
-            -t940,
-            mul_add(s_left_left_s1, -t936, c_left_left_s1 * t933),
+            -t911,
+            mul_add(s_left_left_s1, -t907, c_left_left_s1 * t904),
         );
-        let t943 = mul_add(0.0000000000048965888601467475, t934 + t937, t938)
-            + mul_add(p.left_left_s1_origin_x, -t941, p.left_left_s1_origin_z * t939);
-        let t944 = mul_add(
+        let t914 = mul_add(0.0000000000048965888601467475, t905 + t908, t909)
+            + mul_add(p.left_left_s1_origin_x, -t912, p.left_left_s1_origin_z * t910);
+        let t915 = mul_add(
             p.left_left_s1_origin_x,
-            t940,
-            mul_add(0.0000000000048965888601467475, t938, -t934) - t937,
+            t911,
+            mul_add(0.0000000000048965888601467475, t909, -t905) - t908,
         );
-        let t945 = mul_add(s_left_left_s0, -t940, c_left_left_s0 * t939);
-        let t946 = mul_add(c_left_left_s0, t940, s_left_left_s0 * t939);
-        let t947 = mul_add(
+        let t916 = mul_add(s_left_left_s0, -t911, c_left_left_s0 * t910);
+        let t917 = mul_add(c_left_left_s0, t911, s_left_left_s0 * t910);
+        let t918 = mul_add(
             p.left_left_s0_origin_z,
-            -t946,
-            mul_add(s_left_left_s0, -t943, c_left_left_s0 * t942),
+            -t917,
+            mul_add(s_left_left_s0, -t914, c_left_left_s0 * t913),
         );
-        let t948 = mul_add(c_left_left_s0, t943, s_left_left_s0 * t942)
-            + mul_add(p.left_left_s0_origin_x, -t941, p.left_left_s0_origin_z * t945);
-        let t949 = mul_add(0.7071080798594735, -t946, 0.7071054825112363 * t945);
-        let t950 = mul_add(0.7071054825112363, t946, 0.7071080798594735 * t945);
-        let t951 = mul_add(0.7071080798594735, -t948, 0.7071054825112363 * t947)
-            + mul_add(p.left_mount_z, -t950, p.left_mount_y * t941);
-        let t952 = mul_add(0.7071054825112363, t948, 0.7071080798594735 * t947)
-            + mul_add(p.left_mount_x, -t941, p.left_mount_z * t949);
-        let t953 = mul_add(p.left_left_s0_origin_x, t946, t944)
-            + mul_add(p.left_mount_y, -t949, p.left_mount_x * t950);
-        let t954 = mul_add(s_pitch, t941, c_pitch * t949);
-        let t955 = mul_add(s_pitch, -t949, c_pitch * t941);
-        let t956 = mul_add(s_roll, -t955, c_roll * t950);
-        let t957 = mul_add(-p.left_left_w2_origin_x, t271, t558);
-        let t958 = mul_add(p.left_left_w2_origin_x, t272, t559);
-        let t959 = mul_add(
-            -p.left_left_w1_origin_z,
-            t276,
-            mul_add(t92, t957, mul_add(t91, t552, -0.0000000000048965888601467475 * t958)),
-        );
-        let t960 = mul_add(
+        let t919 = mul_add(c_left_left_s0, t914, s_left_left_s0 * t913)
+            + mul_add(p.left_left_s0_origin_x, -t912, p.left_left_s0_origin_z * t916);
+        let t920 = mul_add(0.7071080798594735, -t917, 0.7071054825112363 * t916);
+        let t921 = mul_add(0.7071054825112363, t917, 0.7071080798594735 * t916);
+        let t922 = mul_add(0.7071080798594735, -t919, 0.7071054825112363 * t918)
+            + mul_add(p.left_mount_z, -t921, p.left_mount_y * t912);
+        let t923 = mul_add(0.7071054825112363, t919, 0.7071080798594735 * t918)
+            + mul_add(p.left_mount_x, -t912, p.left_mount_z * t920);
+        let t924 = mul_add(p.left_left_s0_origin_x, t917, t915)
+            + mul_add(p.left_mount_y, -t920, p.left_mount_x * t921);
+        let t925 = mul_add(s_pitch, t912, c_pitch * t920);
+        let t926 = mul_add(s_pitch, -t920, c_pitch * t912);
+        let t927 = mul_add(s_roll, -t926, c_roll * t921);
+        let t928 = mul_add(t104, -t110, t105 * t109);
+        let t929 = mul_add(t106, -t110, t107 * t109);
+        let t930 = mul_add(s_left_left_w2, -t110, c_left_left_w2 * t109);
+        let t931 = mul_add(p.left_left_w2_origin_x, -t930, t529);
+        let t932 = mul_add(p.left_left_w2_origin_x, t929, t530);
+        let t933 = mul_add(t92, t929, mul_add(t91, t928, -0.0000000000048965888601467475 * t930));
+        let t934 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t957, s_left_left_w1 * t552),
-            t958,
+            mul_add(c_left_left_w1, t929, s_left_left_w1 * t928),
+            t930,
+        );
+        let t935 = mul_add(
+            t93,
+            t929,
+            mul_add(t92, t928, 0.000000000000000000000023976582465313225 * t930),
+        );
+        let t936 = mul_add(
+            p.left_left_w1_origin_z,
+            -t934,
+            mul_add(t92, t931, mul_add(t91, t523, -0.0000000000048965888601467475 * t932)),
+        );
+        let t937 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_w1, t931, s_left_left_w1 * t523),
+            t932,
         )
-            + mul_add(p.left_left_w1_origin_x, -t274, p.left_left_w1_origin_z * t277);
-        let t961 = mul_add(
+            + mul_add(p.left_left_w1_origin_x, -t935, p.left_left_w1_origin_z * t933);
+        let t938 = mul_add(
             p.left_left_w1_origin_x,
-            t276,
+            t934,
             mul_add(
                 t93,
-                t957,
-                mul_add(t92, t552, 0.000000000000000000000023976582465313225 * t958),
+                t931,
+                mul_add(t92, t523, 0.000000000000000000000023976582465313225 * t932),
             ),
         );
-        let t962 = mul_add(t80, t960, mul_add(t79, t959, t961));
-        let t963 = 0.0000000000048965888601467475 * t961;
-        let t964 = mul_add(
-            -p.left_left_w0_origin_x,
-            t278,
-            mul_add(t82, t960, mul_add(t81, t959, -t963)),
-        );
-        let t965 = mul_add(
+        let t939 = mul_add(t80, t934, mul_add(t79, t933, t935));
+        let t940 = 0.0000000000048965888601467475 * t935;
+        let t941 = mul_add(t82, t934, mul_add(t81, t933, -t940));
+        let t942 = mul_add(c_left_left_w0, t934, mul_add(s_left_left_w0, t933, t940));
+        let t943 = mul_add(t80, t937, mul_add(t79, t936, t938));
+        let t944 = 0.0000000000048965888601467475 * t938;
+        let t945 = mul_add(
             p.left_left_w0_origin_x,
-            t279,
-            mul_add(c_left_left_w0, t960, mul_add(s_left_left_w0, t959, t963)),
+            -t942,
+            mul_add(t82, t937, mul_add(t81, t936, -t944)),
         );
-        let t966 = mul_add(
-            -p.left_left_e1_origin_z,
-            t283,
-            mul_add(t67, t964, mul_add(t66, t962, -0.0000000000048965888601467475 * t965)),
+        let t946 = mul_add(
+            p.left_left_w0_origin_x,
+            t941,
+            mul_add(c_left_left_w0, t937, mul_add(s_left_left_w0, t936, t944)),
         );
-        let t967 = mul_add(
+        let t947 = mul_add(t67, t941, mul_add(t66, t939, -0.0000000000048965888601467475 * t942));
+        let t948 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t964, s_left_left_e1 * t962),
-            t965,
+            mul_add(c_left_left_e1, t941, s_left_left_e1 * t939),
+            t942,
+        );
+        let t949 = mul_add(
+            t68,
+            t941,
+            mul_add(t67, t939, 0.000000000000000000000023976582465313225 * t942),
+        );
+        let t950 = mul_add(
+            p.left_left_e1_origin_z,
+            -t948,
+            mul_add(t67, t945, mul_add(t66, t943, -0.0000000000048965888601467475 * t946)),
+        );
+        let t951 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t945, s_left_left_e1 * t943),
+            t946,
         )
-            + mul_add(p.left_left_e1_origin_x, -t281, p.left_left_e1_origin_z * t284);
-        let t968 = mul_add(
+            + mul_add(p.left_left_e1_origin_x, -t949, p.left_left_e1_origin_z * t947);
+        let t952 = mul_add(
             p.left_left_e1_origin_x,
-            t283,
+            t948,
             mul_add(
                 t68,
-                t964,
-                mul_add(t67, t962, 0.000000000000000000000023976582465313225 * t965),
+                t945,
+                mul_add(t67, t943, 0.000000000000000000000023976582465313225 * t946),
             ),
         );
-        let t969 = mul_add(t55, t967, mul_add(t54, t966, t968));
-        let t970 = s_left_left_s1 * t969;
-        let t971 = 0.0000000000048965888601467475 * t968;
-        let t972 = mul_add(
-            -p.left_left_e0_origin_x,
-            t285,
-            mul_add(t57, t967, mul_add(t56, t966, -t971)),
-        );
-        let t973 = c_left_left_s1 * t972;
-        let t974 = mul_add(
+        let t953 = mul_add(t55, t948, mul_add(t54, t947, t949));
+        let t954 = s_left_left_s1 * t953;
+        let t955 = 0.0000000000048965888601467475 * t949;
+        let t956 = mul_add(t57, t948, mul_add(t56, t947, -t955));
+        let t957 = c_left_left_s1 * t956;
+        let t958 = mul_add(c_left_left_e0, t948, mul_add(s_left_left_e0, t947, t955));
+        let t959 = mul_add(t55, t951, mul_add(t54, t950, t952));
+        let t960 = s_left_left_s1 * t959;
+        let t961 = 0.0000000000048965888601467475 * t952;
+        let t962 = mul_add(
             p.left_left_e0_origin_x,
-            t286,
-            mul_add(c_left_left_e0, t967, mul_add(s_left_left_e0, t966, t971)),
+            -t958,
+            mul_add(t57, t951, mul_add(t56, t950, -t961)),
         );
-        let t975 = mul_add(
-            -p.left_left_s1_origin_z,
-            t291,
-            mul_add(s_left_left_s1, -t972, c_left_left_s1 * t969),
+        let t963 = c_left_left_s1 * t962;
+        let t964 = mul_add(
+            p.left_left_e0_origin_x,
+            t956,
+            mul_add(c_left_left_e0, t951, mul_add(s_left_left_e0, t950, t961)),
         );
-        let t976 = mul_add(0.0000000000048965888601467475, t970 + t973, t974)
-            + mul_add(p.left_left_s1_origin_x, -t290, p.left_left_s1_origin_z * t292);
-        let t977 = mul_add(
+        let t965 = mul_add(s_left_left_s1, -t956, c_left_left_s1 * t953);
+        let t966 = mul_add(0.0000000000048965888601467475, t954 + t957, t958);
+        let t967 = mul_add(0.0000000000048965888601467475, t958, -t954) - t957;
+        let t968 = mul_add(
+            p.left_left_s1_origin_z,
+            -t966,
+            mul_add(s_left_left_s1, -t962, c_left_left_s1 * t959),
+        );
+        let t969 = mul_add(0.0000000000048965888601467475, t960 + t963, t964)
+            + mul_add(p.left_left_s1_origin_x, -t967, p.left_left_s1_origin_z * t965);
+        let t970 = mul_add(
             p.left_left_s1_origin_x,
-            t291,
-            mul_add(0.0000000000048965888601467475, t974, -t970) - t973,
+            t966,
+            mul_add(0.0000000000048965888601467475, t964, -t960) - t963,
         );
-        let t978 = mul_add(
-            -p.left_left_s0_origin_z,
-            t293,
-            mul_add(s_left_left_s0, -t976, c_left_left_s0 * t975),
+        let t971 = mul_add(s_left_left_s0, -t966, c_left_left_s0 * t965);
+        let t972 = mul_add(c_left_left_s0, t966, s_left_left_s0 * t965);
+        let t973 = mul_add(
+            p.left_left_s0_origin_z,
+            -t972,
+            mul_add(s_left_left_s0, -t969, c_left_left_s0 * t968),
         );
-        let t979 = mul_add(c_left_left_s0, t976, s_left_left_s0 * t975)
-            + mul_add(p.left_left_s0_origin_x, -t290, p.left_left_s0_origin_z * t294);
-        let t980 = mul_add(0.7071080798594735, -t979, 0.7071054825112363 * t978)
-            + mul_add(p.left_mount_z, -t297, p.left_mount_y * t290);
-        let t981 = mul_add(0.7071054825112363, t979, 0.7071080798594735 * t978)
-            + mul_add(p.left_mount_x, -t290, p.left_mount_z * t295);
-        let t982 = mul_add(p.left_left_s0_origin_x, t293, t977)
-            + mul_add(p.left_mount_y, -t295, p.left_mount_x * t297);
-        let t983 = -t519;
-        let t984 = t530;
-        let t985 = mul_add(p.right_right_s0_origin_z, t983, t524);
-        let t986 = mul_add(0.7071054825112363, t983, 0.7071080798594735 * t518);
-        let t987 = mul_add(0.7071080798594735, -t983, 0.7071054825112363 * t518);
+        let t974 = mul_add(c_left_left_s0, t969, s_left_left_s0 * t968)
+            + mul_add(p.left_left_s0_origin_x, -t967, p.left_left_s0_origin_z * t971);
+        let t975 = mul_add(0.7071080798594735, -t972, 0.7071054825112363 * t971);
+        let t976 = mul_add(0.7071054825112363, t972, 0.7071080798594735 * t971);
+        let t977 = mul_add(0.7071080798594735, -t974, 0.7071054825112363 * t973)
+            + mul_add(p.left_mount_z, -t976, p.left_mount_y * t967);
+        let t978 = mul_add(0.7071054825112363, t974, 0.7071080798594735 * t973)
+            + mul_add(p.left_mount_x, -t967, p.left_mount_z * t975);
+        let t979 = mul_add(p.left_left_s0_origin_x, t972, t970)
+            + mul_add(p.left_mount_y, -t975, p.left_mount_x * t976);
+        let t980 = mul_add(s_pitch, t967, c_pitch * t975);
+        let t981 = mul_add(s_pitch, -t975, c_pitch * t967);
+        let t982 = mul_add(s_roll, -t981, c_roll * t976);
+        let t983 = -t490;
+        let t984 = t501;
+        let t985 = mul_add(p.right_right_s0_origin_z, t983, t495);
+        let t986 = mul_add(0.7071054825112363, t983, 0.7071080798594735 * t489);
+        let t987 = mul_add(0.7071080798594735, -t983, 0.7071054825112363 * t489);
         let t988 = mul_add(
             p.right_mount_z,
             -t987,
@@ -21791,15 +21789,15 @@ pub fn forward_dynamics(
             t986,
             mul_add(0.7071054825112363, t985, -0.7071080798594735 * t984),
         );
-        let t990 = (t510 + t525) + mul_add(p.right_mount_y, -t986, p.right_mount_x * t987);
+        let t990 = (t481 + t496) + mul_add(p.right_mount_y, -t986, p.right_mount_x * t987);
         let t991 = mul_add(t986, t8, c_roll * t987);
-        let t992 = -t488;
-        let t993 = 0.0000000000048965888601467475 * (t485 - t486);
-        let t994 = -t487;
-        let t995 = mul_add(p.right_right_s1_origin_z, -t993, t497);
-        let t996 = t500
+        let t992 = -t459;
+        let t993 = 0.0000000000048965888601467475 * (t456 - t457);
+        let t994 = -t458;
+        let t995 = mul_add(p.right_right_s1_origin_z, -t993, t468);
+        let t996 = t471
             + mul_add(p.right_right_s1_origin_x, -t994, p.right_right_s1_origin_z * t992);
-        let t997 = mul_add(p.right_right_s1_origin_x, t993, t501);
+        let t997 = mul_add(p.right_right_s1_origin_x, t993, t472);
         let t998 = mul_add(s_right_right_s0, -t993, c_right_right_s0 * t992);
         let t999 = mul_add(c_right_right_s0, t993, s_right_right_s0 * t992);
         let t1000 = mul_add(
@@ -21820,28 +21818,28 @@ pub fn forward_dynamics(
         let t1007 = mul_add(s_pitch, t994, c_pitch * t1002);
         let t1008 = mul_add(s_pitch, -t1002, c_pitch * t994);
         let t1009 = mul_add(s_roll, -t1008, c_roll * t1003);
-        let t1010 = mul_add(t140, -t448, t141 * t447);
+        let t1010 = mul_add(t140, -t419, t141 * t418);
         let t1011 = s_right_right_s1 * t1010;
-        let t1012 = mul_add(t142, -t448, t143 * t447);
+        let t1012 = mul_add(t142, -t419, t143 * t418);
         let t1013 = c_right_right_s1 * t1012;
-        let t1014 = mul_add(s_right_right_e0, -t448, c_right_right_e0 * t447);
-        let t1015 = mul_add(p.right_right_e0_origin_x, -t1014, t463);
+        let t1014 = mul_add(s_right_right_e0, -t419, c_right_right_e0 * t418);
+        let t1015 = mul_add(p.right_right_e0_origin_x, -t1014, t434);
         let t1016 = c_right_right_s1 * t1015;
-        let t1017 = mul_add(p.right_right_e0_origin_x, t1012, t464);
+        let t1017 = mul_add(p.right_right_e0_origin_x, t1012, t435);
         let t1018 = mul_add(s_right_right_s1, -t1012, c_right_right_s1 * t1010);
         let t1019 = mul_add(0.0000000000048965888601467475, t1011 + t1013, t1014);
         let t1020 = mul_add(0.0000000000048965888601467475, t1014, -t1011) - t1013;
         let t1021 = mul_add(
             p.right_right_s1_origin_z,
             -t1019,
-            mul_add(s_right_right_s1, -t1015, c_right_right_s1 * t456),
+            mul_add(s_right_right_s1, -t1015, c_right_right_s1 * t427),
         );
-        let t1022 = mul_add(0.0000000000048965888601467475, t457 + t1016, t1017)
+        let t1022 = mul_add(0.0000000000048965888601467475, t428 + t1016, t1017)
             + mul_add(p.right_right_s1_origin_x, -t1020, p.right_right_s1_origin_z * t1018);
         let t1023 = mul_add(
             p.right_right_s1_origin_x,
             t1019,
-            mul_add(0.0000000000048965888601467475, t1017, -t457) - t1016,
+            mul_add(0.0000000000048965888601467475, t1017, -t428) - t1016,
         );
         let t1024 = mul_add(s_right_right_s0, -t1019, c_right_right_s0 * t1018);
         let t1025 = mul_add(c_right_right_s0, t1019, s_right_right_s0 * t1018);
@@ -21863,17 +21861,17 @@ pub fn forward_dynamics(
         let t1033 = mul_add(s_pitch, t1020, c_pitch * t1028);
         let t1034 = mul_add(s_pitch, -t1028, c_pitch * t1020);
         let t1035 = mul_add(s_roll, -t1034, c_roll * t1029);
-        let t1036 = mul_add(t152, -t421, t426);
+        let t1036 = mul_add(t152, -t392, t397);
         let t1037 = -0.0000000000048965888601467475 * mul_add(
             c_right_right_e1,
-            -t420,
-            s_right_right_e1 * t421,
+            -t391,
+            s_right_right_e1 * t392,
         );
-        let t1038 = mul_add(t154, t420, -t423);
-        let t1039 = mul_add(p.right_right_e1_origin_z, -t1037, t431);
-        let t1040 = t434
+        let t1038 = mul_add(t154, t391, -t394);
+        let t1039 = mul_add(p.right_right_e1_origin_z, -t1037, t402);
+        let t1040 = t405
             + mul_add(p.right_right_e1_origin_x, -t1038, p.right_right_e1_origin_z * t1036);
-        let t1041 = mul_add(p.right_right_e1_origin_x, t1037, t435);
+        let t1041 = mul_add(p.right_right_e1_origin_x, t1037, t406);
         let t1042 = mul_add(t141, t1037, mul_add(t140, t1036, t1038));
         let t1043 = s_right_right_s1 * t1042;
         let t1044 = 0.0000000000048965888601467475 * t1038;
@@ -21929,11 +21927,11 @@ pub fn forward_dynamics(
         let t1069 = mul_add(s_pitch, t1056, c_pitch * t1064);
         let t1070 = mul_add(s_pitch, -t1064, c_pitch * t1056);
         let t1071 = mul_add(s_roll, -t1070, c_roll * t1065);
-        let t1072 = mul_add(t165, -t393, t166 * t392);
-        let t1073 = mul_add(t167, -t393, t168 * t392);
-        let t1074 = mul_add(s_right_right_w0, -t393, c_right_right_w0 * t392);
-        let t1075 = mul_add(p.right_right_w0_origin_x, -t1074, t407);
-        let t1076 = mul_add(p.right_right_w0_origin_x, t1073, t408);
+        let t1072 = mul_add(t165, -t364, t166 * t363);
+        let t1073 = mul_add(t167, -t364, t168 * t363);
+        let t1074 = mul_add(s_right_right_w0, -t364, c_right_right_w0 * t363);
+        let t1075 = mul_add(p.right_right_w0_origin_x, -t1074, t378);
+        let t1076 = mul_add(p.right_right_w0_origin_x, t1073, t379);
         let t1077 = mul_add(
             t153,
             t1073,
@@ -21952,11 +21950,11 @@ pub fn forward_dynamics(
         let t1080 = mul_add(
             p.right_right_e1_origin_z,
             -t1078,
-            mul_add(t153, t1075, mul_add(t152, t401, -0.0000000000048965888601467475 * t1076)),
+            mul_add(t153, t1075, mul_add(t152, t372, -0.0000000000048965888601467475 * t1076)),
         );
         let t1081 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t1075, s_right_right_e1 * t401),
+            mul_add(c_right_right_e1, t1075, s_right_right_e1 * t372),
             t1076,
         )
             + mul_add(p.right_right_e1_origin_x, -t1079, p.right_right_e1_origin_z * t1077);
@@ -21966,7 +21964,7 @@ pub fn forward_dynamics(
             mul_add(
                 t154,
                 t1075,
-                mul_add(t153, t401, 0.000000000000000000000023976582465313225 * t1076),
+                mul_add(t153, t372, 0.000000000000000000000023976582465313225 * t1076),
             ),
         );
         let t1083 = mul_add(t141, t1078, mul_add(t140, t1077, t1079));
@@ -22024,17 +22022,17 @@ pub fn forward_dynamics(
         let t1110 = mul_add(s_pitch, t1097, c_pitch * t1105);
         let t1111 = mul_add(s_pitch, -t1105, c_pitch * t1097);
         let t1112 = mul_add(s_roll, -t1111, c_roll * t1106);
-        let t1113 = mul_add(t177, -t366, t371);
+        let t1113 = mul_add(t177, -t337, t342);
         let t1114 = -0.0000000000048965888601467475 * mul_add(
             c_right_right_w1,
-            -t365,
-            s_right_right_w1 * t366,
+            -t336,
+            s_right_right_w1 * t337,
         );
-        let t1115 = mul_add(t179, t365, -t368);
-        let t1116 = mul_add(p.right_right_w1_origin_z, -t1114, t376);
-        let t1117 = t379
+        let t1115 = mul_add(t179, t336, -t339);
+        let t1116 = mul_add(p.right_right_w1_origin_z, -t1114, t347);
+        let t1117 = t350
             + mul_add(p.right_right_w1_origin_x, -t1115, p.right_right_w1_origin_z * t1113);
-        let t1118 = mul_add(p.right_right_w1_origin_x, t1114, t380);
+        let t1118 = mul_add(p.right_right_w1_origin_x, t1114, t351);
         let t1119 = mul_add(t166, t1114, mul_add(t165, t1113, t1115));
         let t1120 = 0.0000000000048965888601467475 * t1115;
         let t1121 = mul_add(t168, t1114, mul_add(t167, t1113, -t1120));
@@ -22141,11 +22139,11 @@ pub fn forward_dynamics(
         let t1160 = mul_add(s_pitch, t1147, c_pitch * t1155);
         let t1161 = mul_add(s_pitch, -t1155, c_pitch * t1147);
         let t1162 = mul_add(s_roll, -t1161, c_roll * t1156);
-        let t1163 = mul_add(t191, -t338, t192 * t199);
-        let t1164 = mul_add(t193, -t338, t194 * t199);
-        let t1165 = mul_add(s_right_right_w2, -t338, c_right_right_w2 * t199);
-        let t1166 = mul_add(p.right_right_w2_origin_x, -t1165, t352);
-        let t1167 = mul_add(p.right_right_w2_origin_x, t1164, t353);
+        let t1163 = mul_add(t191, -t309, t192 * t199);
+        let t1164 = mul_add(t193, -t309, t194 * t199);
+        let t1165 = mul_add(s_right_right_w2, -t309, c_right_right_w2 * t199);
+        let t1166 = mul_add(p.right_right_w2_origin_x, -t1165, t323);
+        let t1167 = mul_add(p.right_right_w2_origin_x, t1164, t324);
         let t1168 = mul_add(
             t178,
             t1164,
@@ -22164,11 +22162,11 @@ pub fn forward_dynamics(
         let t1171 = mul_add(
             p.right_right_w1_origin_z,
             -t1169,
-            mul_add(t178, t1166, mul_add(t177, t346, -0.0000000000048965888601467475 * t1167)),
+            mul_add(t178, t1166, mul_add(t177, t317, -0.0000000000048965888601467475 * t1167)),
         );
         let t1172 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t1166, s_right_right_w1 * t346),
+            mul_add(c_right_right_w1, t1166, s_right_right_w1 * t317),
             t1167,
         )
             + mul_add(p.right_right_w1_origin_x, -t1170, p.right_right_w1_origin_z * t1168);
@@ -22178,7 +22176,7 @@ pub fn forward_dynamics(
             mul_add(
                 t179,
                 t1166,
-                mul_add(t178, t346, 0.000000000000000000000023976582465313225 * t1167),
+                mul_add(t178, t317, 0.000000000000000000000023976582465313225 * t1167),
             ),
         );
         let t1174 = mul_add(t166, t1169, mul_add(t165, t1168, t1170));
@@ -22287,7 +22285,7 @@ pub fn forward_dynamics(
         let t1215 = mul_add(s_pitch, t1202, c_pitch * t1210);
         let t1216 = mul_add(s_pitch, -t1210, c_pitch * t1202);
         let t1217 = mul_add(s_roll, -t1216, c_roll * t1211);
-        let t1218 = -t331;
+        let t1218 = -t302;
         let t1219 = t191 * t1218;
         let t1220 = c_right_right_w2 * p.right_r_gripper_l_finger_joint_mass;
         let t1221 = mul_add(p.right_r_gripper_l_finger_joint_mass, -t188, t193 * t1218);
@@ -22433,7 +22431,7 @@ pub fn forward_dynamics(
         let t1270 = mul_add(s_pitch, t1257, c_pitch * t1265);
         let t1271 = mul_add(s_pitch, -t1265, c_pitch * t1257);
         let t1272 = mul_add(s_roll, -t1271, c_roll * t1266);
-        let t1273 = -t327;
+        let t1273 = -t298;
         let t1274 = t191 * t1273;
         let t1275 = c_right_right_w2 * p.right_r_gripper_r_finger_joint_mass;
         let t1276 = mul_add(p.right_r_gripper_r_finger_joint_mass, -t188, t193 * t1273);
@@ -22580,38 +22578,38 @@ pub fn forward_dynamics(
         let t1326 = mul_add(s_pitch, -t1320, c_pitch * t1312);
         let t1327 = mul_add(s_roll, -t1326, c_roll * t1321);
         let t1328 = yaw_dot * t0;
-        let t1329 = 0.7071054825112363 * t1328;
-        let t1330 = 0.7071080798594735 * t1328;
-        let t1331 = roll_dot * t2;
-        let t1332 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1331);
-        let t1333 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1331);
-        let t1334 = mul_add(p.left_mount_y, -t1333, p.left_mount_z * t1328)
+        let t1329 = roll_dot * t2;
+        let t1330 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1329);
+        let t1331 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1329);
+        let t1332 = mul_add(p.left_mount_y, -t1331, p.left_mount_z * t1328)
             + mul_add(w_platform_z, -t26, w_platform_y * t27);
-        let t1335 = mul_add(p.left_mount_z, -t1332, p.left_mount_x * t1333)
+        let t1333 = mul_add(p.left_mount_z, -t1330, p.left_mount_x * t1331)
             + mul_add(w_platform_x, -t27, w_platform_z * t25);
-        let t1336 = mul_add(p.left_mount_y, t1332, -p.left_mount_x * t1328)
+        let t1334 = mul_add(p.left_mount_x, -t1328, p.left_mount_y * t1330)
             + mul_add(w_platform_y, -t25, w_platform_x * t26);
-        let t1337 = 0.7071054825112363 * t1332;
-        let t1338 = t1330 + t1337;
-        let t1339 = 0.7071080798594735 * t1332;
-        let t1340 = t1329 - t1339;
-        let t1341 = mul_add(0.7071080798594735, t1335, 0.7071054825112363 * t1334);
-        let t1342 = mul_add(0.7071054825112363, t1335, -0.7071080798594735 * t1334);
+        let t1335 = 0.7071054825112363 * t1330;
+        let t1336 = 0.7071080798594735 * t1328;
+        let t1337 = t1336 + t1335;
+        let t1338 = 0.7071054825112363 * t1328;
+        let t1339 = 0.7071080798594735 * t1330;
+        let t1340 = t1338 - t1339;
+        let t1341 = mul_add(0.7071080798594735, t1333, 0.7071054825112363 * t1332);
+        let t1342 = mul_add(0.7071054825112363, t1333, -0.7071080798594735 * t1332);
         let t1343 = mul_add(p.left_left_s0_origin_x, -t24, -w_platform_z * t36)
             + mul_add(p.left_left_s0_origin_z, t1340, t1341);
         let t1344 = mul_add(p.left_left_s0_origin_x, t23, p.left_left_s0_origin_z * t22)
-            + (t1342 + mul_add(p.left_left_s0_origin_z, -t1338, p.left_left_s0_origin_x * t1333));
+            + (t1342 + mul_add(p.left_left_s0_origin_z, -t1337, p.left_left_s0_origin_x * t1331));
         let t1345 = mul_add(p.left_left_s0_origin_z, -t24, t17 * t36)
-            + mul_add(p.left_left_s0_origin_x, -t1340, t1336);
+            + mul_add(p.left_left_s0_origin_x, -t1340, t1334);
         let t1346 = mul_add(
             left_left_s0_dot,
             w_left_left_s0_y,
-            mul_add(s_left_left_s0, t1340, c_left_left_s0 * t1338),
+            mul_add(s_left_left_s0, t1340, c_left_left_s0 * t1337),
         );
         let t1347 = mul_add(
             left_left_s0_dot,
             -w_left_left_s0_x,
-            mul_add(s_left_left_s0, -t1338, c_left_left_s0 * t1340),
+            mul_add(s_left_left_s0, -t1337, c_left_left_s0 * t1340),
         );
         let t1348 = mul_add(s_left_left_s0, t1344, c_left_left_s0 * t1343);
         let t1349 = mul_add(s_left_left_s0, -t1343, c_left_left_s0 * t1344);
@@ -22622,17 +22620,17 @@ pub fn forward_dynamics(
             p.left_left_s1_origin_x,
             w_left_left_s0_y * w_left_left_s0_z * p.left_left_s1_origin_z,
         )
-            + (t1349 + mul_add(p.left_left_s1_origin_z, -t1346, p.left_left_s1_origin_x * t1333));
+            + (t1349 + mul_add(p.left_left_s1_origin_z, -t1346, p.left_left_s1_origin_x * t1331));
         let t1352 = mul_add(p.left_left_s1_origin_z, -t35, w_left_left_s0_x * t43)
             + mul_add(p.left_left_s1_origin_x, -t1347, t1345);
-        let t1353 = 0.0000000000048965888601467475 * t1333;
+        let t1353 = 0.0000000000048965888601467475 * t1331;
         let t1354 = t1353 + t1347;
         let t1355 = mul_add(
             left_left_s1_dot,
             w_left_left_s1_y,
             mul_add(
                 s_left_left_s1,
-                -t1333,
+                -t1331,
                 mul_add(
                     0.0000000000048965888601467475 * s_left_left_s1,
                     t1347,
@@ -22645,7 +22643,7 @@ pub fn forward_dynamics(
             -w_left_left_s1_x,
             mul_add(
                 c_left_left_s1,
-                -t1333,
+                -t1331,
                 mul_add(
                     0.0000000000048965888601467475 * c_left_left_s1,
                     t1347,
@@ -22831,12 +22829,12 @@ pub fn forward_dynamics(
             -w_left_left_w2_x,
             mul_add(c_left_left_w2, t1390, mul_add(t107, t1392, t105 * t1391)),
         );
-        let t1402 = mul_add(p.right_mount_y, -t1333, p.right_mount_z * t1328)
+        let t1402 = mul_add(p.right_mount_y, -t1331, p.right_mount_z * t1328)
             + mul_add(w_platform_z, -t117, w_platform_y * t118);
-        let t1403 = mul_add(p.right_mount_z, -t1332, p.right_mount_x * t1333)
+        let t1403 = mul_add(p.right_mount_z, -t1330, p.right_mount_x * t1331)
             + mul_add(w_platform_x, -t118, w_platform_z * t116);
-        let t1404 = -t1330 + t1337;
-        let t1405 = t1329 + t1339;
+        let t1404 = -t1336 + t1335;
+        let t1405 = t1338 + t1339;
         let t1406 = mul_add(p.right_right_s0_origin_x, -t115, -w_platform_z * t123)
             + mul_add(
                 p.right_right_s0_origin_z,
@@ -22849,12 +22847,12 @@ pub fn forward_dynamics(
             w_platform_z * t114 * p.right_right_s0_origin_z,
         )
             + (mul_add(0.7071054825112363, t1403, 0.7071080798594735 * t1402)
-                    + mul_add(p.right_right_s0_origin_z, -t1404, p.right_right_s0_origin_x * t1333));
+                    + mul_add(p.right_right_s0_origin_z, -t1404, p.right_right_s0_origin_x * t1331));
         let t1408 = mul_add(p.right_right_s0_origin_z, -t115, t113 * t123)
             + mul_add(
                 p.right_right_s0_origin_x,
                 -t1405,
-                mul_add(p.right_mount_y, t1332, -p.right_mount_x * t1328)
+                mul_add(p.right_mount_x, -t1328, p.right_mount_y * t1330)
                     + mul_add(w_platform_y, -t116, w_platform_x * t117),
             );
         let t1409 = mul_add(
@@ -22877,7 +22875,7 @@ pub fn forward_dynamics(
             w_right_right_s0_y * w_right_right_s0_z * p.right_right_s1_origin_z,
         )
             + (t1412
-                    + mul_add(p.right_right_s1_origin_z, -t1409, p.right_right_s1_origin_x * t1333));
+                    + mul_add(p.right_right_s1_origin_z, -t1409, p.right_right_s1_origin_x * t1331));
         let t1415 = mul_add(p.right_right_s1_origin_z, -t122, w_right_right_s0_x * t130)
             + mul_add(p.right_right_s1_origin_x, -t1410, t1408);
         let t1416 = t1353 + t1410;
@@ -22886,7 +22884,7 @@ pub fn forward_dynamics(
             w_right_right_s1_y,
             mul_add(
                 s_right_right_s1,
-                -t1333,
+                -t1331,
                 mul_add(
                     0.0000000000048965888601467475 * s_right_right_s1,
                     t1410,
@@ -22899,7 +22897,7 @@ pub fn forward_dynamics(
             -w_right_right_s1_x,
             mul_add(
                 c_right_right_s1,
-                -t1333,
+                -t1331,
                 mul_add(
                     0.0000000000048965888601467475 * c_right_right_s1,
                     t1410,
@@ -23117,36 +23115,36 @@ pub fn forward_dynamics(
         let t1467 = 2.0 * w_right_right_w2_x * right_r_gripper_l_finger_joint_dot;
         let t1468 = 2.0 * w_right_right_w2_z * right_r_gripper_l_finger_joint_dot;
         let t1469 = mul_add(w_left_left_s0_z, -t219, w_left_left_s0_y * t220)
-            + (t1348 + mul_add(p.left_left_s0_com_y, -t1333, p.left_left_s0_com_z * t1347));
+            + (t1348 + mul_add(p.left_left_s0_com_y, -t1331, p.left_left_s0_com_z * t1347));
         let t1470 = mul_add(w_left_left_s0_x, -t220, w_left_left_s0_z * t218)
-            + (t1349 + mul_add(p.left_left_s0_com_z, -t1346, p.left_left_s0_com_x * t1333));
+            + (t1349 + mul_add(p.left_left_s0_com_z, -t1346, p.left_left_s0_com_x * t1331));
         let t1471 = mul_add(w_left_left_s0_y, -t218, w_left_left_s0_x * t219)
             + (t1345 + mul_add(p.left_left_s0_com_x, -t1347, p.left_left_s0_com_y * t1346));
         let t1472 = mul_add(
-            w_left_left_s0_x,
-            p.left_left_s0_inertia_xx,
-            mul_add(
-                w_left_left_s0_y,
-                p.left_left_s0_inertia_xy,
-                w_left_left_s0_z * p.left_left_s0_inertia_xz,
-            ),
-        );
-        let t1473 = mul_add(
-            w_left_left_s0_x,
-            p.left_left_s0_inertia_xy,
-            mul_add(
-                w_left_left_s0_y,
-                p.left_left_s0_inertia_yy,
-                w_left_left_s0_z * p.left_left_s0_inertia_yz,
-            ),
-        );
-        let t1474 = mul_add(
-            w_left_left_s0_x,
+            w_left_left_s0_z,
             p.left_left_s0_inertia_xz,
             mul_add(
                 w_left_left_s0_y,
+                p.left_left_s0_inertia_xy,
+                w_left_left_s0_x * p.left_left_s0_inertia_xx,
+            ),
+        );
+        let t1473 = mul_add(
+            w_left_left_s0_z,
+            p.left_left_s0_inertia_yz,
+            mul_add(
+                w_left_left_s0_y,
+                p.left_left_s0_inertia_yy,
+                w_left_left_s0_x * p.left_left_s0_inertia_xy,
+            ),
+        );
+        let t1474 = mul_add(
+            w_left_left_s0_z,
+            p.left_left_s0_inertia_zz,
+            mul_add(
+                w_left_left_s0_y,
                 p.left_left_s0_inertia_yz,
-                w_left_left_s0_z * p.left_left_s0_inertia_zz,
+                w_left_left_s0_x * p.left_left_s0_inertia_xz,
             ),
         );
         let t1475 = mul_add(w_left_left_s1_z, -t222, w_left_left_s1_y * t223)
@@ -23156,30 +23154,30 @@ pub fn forward_dynamics(
         let t1477 = mul_add(w_left_left_s1_y, -t221, w_left_left_s1_x * t222)
             + (t1359 + mul_add(p.left_left_s1_com_x, -t1356, p.left_left_s1_com_y * t1355));
         let t1478 = mul_add(
-            w_left_left_s1_x,
-            p.left_left_s1_inertia_xx,
-            mul_add(
-                w_left_left_s1_y,
-                p.left_left_s1_inertia_xy,
-                w_left_left_s1_z * p.left_left_s1_inertia_xz,
-            ),
-        );
-        let t1479 = mul_add(
-            w_left_left_s1_x,
-            p.left_left_s1_inertia_xy,
-            mul_add(
-                w_left_left_s1_y,
-                p.left_left_s1_inertia_yy,
-                w_left_left_s1_z * p.left_left_s1_inertia_yz,
-            ),
-        );
-        let t1480 = mul_add(
-            w_left_left_s1_x,
+            w_left_left_s1_z,
             p.left_left_s1_inertia_xz,
             mul_add(
                 w_left_left_s1_y,
+                p.left_left_s1_inertia_xy,
+                w_left_left_s1_x * p.left_left_s1_inertia_xx,
+            ),
+        );
+        let t1479 = mul_add(
+            w_left_left_s1_z,
+            p.left_left_s1_inertia_yz,
+            mul_add(
+                w_left_left_s1_y,
+                p.left_left_s1_inertia_yy,
+                w_left_left_s1_x * p.left_left_s1_inertia_xy,
+            ),
+        );
+        let t1480 = mul_add(
+            w_left_left_s1_z,
+            p.left_left_s1_inertia_zz,
+            mul_add(
+                w_left_left_s1_y,
                 p.left_left_s1_inertia_yz,
-                w_left_left_s1_z * p.left_left_s1_inertia_zz,
+                w_left_left_s1_x * p.left_left_s1_inertia_xz,
             ),
         );
         let t1481 = mul_add(w_left_left_e0_z, -t225, w_left_left_e0_y * t226)
@@ -23189,30 +23187,30 @@ pub fn forward_dynamics(
         let t1483 = mul_add(w_left_left_e0_y, -t224, w_left_left_e0_x * t225)
             + (t1368 + mul_add(p.left_left_e0_com_x, -t1365, p.left_left_e0_com_y * t1364));
         let t1484 = mul_add(
-            w_left_left_e0_x,
-            p.left_left_e0_inertia_xx,
-            mul_add(
-                w_left_left_e0_y,
-                p.left_left_e0_inertia_xy,
-                w_left_left_e0_z * p.left_left_e0_inertia_xz,
-            ),
-        );
-        let t1485 = mul_add(
-            w_left_left_e0_x,
-            p.left_left_e0_inertia_xy,
-            mul_add(
-                w_left_left_e0_y,
-                p.left_left_e0_inertia_yy,
-                w_left_left_e0_z * p.left_left_e0_inertia_yz,
-            ),
-        );
-        let t1486 = mul_add(
-            w_left_left_e0_x,
+            w_left_left_e0_z,
             p.left_left_e0_inertia_xz,
             mul_add(
                 w_left_left_e0_y,
+                p.left_left_e0_inertia_xy,
+                w_left_left_e0_x * p.left_left_e0_inertia_xx,
+            ),
+        );
+        let t1485 = mul_add(
+            w_left_left_e0_z,
+            p.left_left_e0_inertia_yz,
+            mul_add(
+                w_left_left_e0_y,
+                p.left_left_e0_inertia_yy,
+                w_left_left_e0_x * p.left_left_e0_inertia_xy,
+            ),
+        );
+        let t1486 = mul_add(
+            w_left_left_e0_z,
+            p.left_left_e0_inertia_zz,
+            mul_add(
+                w_left_left_e0_y,
                 p.left_left_e0_inertia_yz,
-                w_left_left_e0_z * p.left_left_e0_inertia_zz,
+                w_left_left_e0_x * p.left_left_e0_inertia_xz,
             ),
         );
         let t1487 = mul_add(w_left_left_e1_z, -t228, w_left_left_e1_y * t229)
@@ -23222,30 +23220,30 @@ pub fn forward_dynamics(
         let t1489 = mul_add(w_left_left_e1_y, -t227, w_left_left_e1_x * t228)
             + (t1377 + mul_add(p.left_left_e1_com_x, -t1374, p.left_left_e1_com_y * t1373));
         let t1490 = mul_add(
-            w_left_left_e1_x,
-            p.left_left_e1_inertia_xx,
-            mul_add(
-                w_left_left_e1_y,
-                p.left_left_e1_inertia_xy,
-                w_left_left_e1_z * p.left_left_e1_inertia_xz,
-            ),
-        );
-        let t1491 = mul_add(
-            w_left_left_e1_x,
-            p.left_left_e1_inertia_xy,
-            mul_add(
-                w_left_left_e1_y,
-                p.left_left_e1_inertia_yy,
-                w_left_left_e1_z * p.left_left_e1_inertia_yz,
-            ),
-        );
-        let t1492 = mul_add(
-            w_left_left_e1_x,
+            w_left_left_e1_z,
             p.left_left_e1_inertia_xz,
             mul_add(
                 w_left_left_e1_y,
+                p.left_left_e1_inertia_xy,
+                w_left_left_e1_x * p.left_left_e1_inertia_xx,
+            ),
+        );
+        let t1491 = mul_add(
+            w_left_left_e1_z,
+            p.left_left_e1_inertia_yz,
+            mul_add(
+                w_left_left_e1_y,
+                p.left_left_e1_inertia_yy,
+                w_left_left_e1_x * p.left_left_e1_inertia_xy,
+            ),
+        );
+        let t1492 = mul_add(
+            w_left_left_e1_z,
+            p.left_left_e1_inertia_zz,
+            mul_add(
+                w_left_left_e1_y,
                 p.left_left_e1_inertia_yz,
-                w_left_left_e1_z * p.left_left_e1_inertia_zz,
+                w_left_left_e1_x * p.left_left_e1_inertia_xz,
             ),
         );
         let t1493 = mul_add(w_left_left_w0_z, -t231, w_left_left_w0_y * t232)
@@ -23255,30 +23253,30 @@ pub fn forward_dynamics(
         let t1495 = mul_add(w_left_left_w0_y, -t230, w_left_left_w0_x * t231)
             + (t1386 + mul_add(p.left_left_w0_com_x, -t1383, p.left_left_w0_com_y * t1382));
         let t1496 = mul_add(
-            w_left_left_w0_x,
-            p.left_left_w0_inertia_xx,
-            mul_add(
-                w_left_left_w0_y,
-                p.left_left_w0_inertia_xy,
-                w_left_left_w0_z * p.left_left_w0_inertia_xz,
-            ),
-        );
-        let t1497 = mul_add(
-            w_left_left_w0_x,
-            p.left_left_w0_inertia_xy,
-            mul_add(
-                w_left_left_w0_y,
-                p.left_left_w0_inertia_yy,
-                w_left_left_w0_z * p.left_left_w0_inertia_yz,
-            ),
-        );
-        let t1498 = mul_add(
-            w_left_left_w0_x,
+            w_left_left_w0_z,
             p.left_left_w0_inertia_xz,
             mul_add(
                 w_left_left_w0_y,
+                p.left_left_w0_inertia_xy,
+                w_left_left_w0_x * p.left_left_w0_inertia_xx,
+            ),
+        );
+        let t1497 = mul_add(
+            w_left_left_w0_z,
+            p.left_left_w0_inertia_yz,
+            mul_add(
+                w_left_left_w0_y,
+                p.left_left_w0_inertia_yy,
+                w_left_left_w0_x * p.left_left_w0_inertia_xy,
+            ),
+        );
+        let t1498 = mul_add(
+            w_left_left_w0_z,
+            p.left_left_w0_inertia_zz,
+            mul_add(
+                w_left_left_w0_y,
                 p.left_left_w0_inertia_yz,
-                w_left_left_w0_z * p.left_left_w0_inertia_zz,
+                w_left_left_w0_x * p.left_left_w0_inertia_xz,
             ),
         );
         let t1499 = mul_add(w_left_left_w1_z, -t234, w_left_left_w1_y * t235)
@@ -23288,30 +23286,30 @@ pub fn forward_dynamics(
         let t1501 = mul_add(w_left_left_w1_y, -t233, w_left_left_w1_x * t234)
             + (t1395 + mul_add(p.left_left_w1_com_x, -t1392, p.left_left_w1_com_y * t1391));
         let t1502 = mul_add(
-            w_left_left_w1_x,
-            p.left_left_w1_inertia_xx,
-            mul_add(
-                w_left_left_w1_y,
-                p.left_left_w1_inertia_xy,
-                w_left_left_w1_z * p.left_left_w1_inertia_xz,
-            ),
-        );
-        let t1503 = mul_add(
-            w_left_left_w1_x,
-            p.left_left_w1_inertia_xy,
-            mul_add(
-                w_left_left_w1_y,
-                p.left_left_w1_inertia_yy,
-                w_left_left_w1_z * p.left_left_w1_inertia_yz,
-            ),
-        );
-        let t1504 = mul_add(
-            w_left_left_w1_x,
+            w_left_left_w1_z,
             p.left_left_w1_inertia_xz,
             mul_add(
                 w_left_left_w1_y,
+                p.left_left_w1_inertia_xy,
+                w_left_left_w1_x * p.left_left_w1_inertia_xx,
+            ),
+        );
+        let t1503 = mul_add(
+            w_left_left_w1_z,
+            p.left_left_w1_inertia_yz,
+            mul_add(
+                w_left_left_w1_y,
+                p.left_left_w1_inertia_yy,
+                w_left_left_w1_x * p.left_left_w1_inertia_xy,
+            ),
+        );
+        let t1504 = mul_add(
+            w_left_left_w1_z,
+            p.left_left_w1_inertia_zz,
+            mul_add(
+                w_left_left_w1_y,
                 p.left_left_w1_inertia_yz,
-                w_left_left_w1_z * p.left_left_w1_inertia_zz,
+                w_left_left_w1_x * p.left_left_w1_inertia_xz,
             ),
         );
         let t1505 = mul_add(w_left_left_w2_z, -t237, w_left_left_w2_y * t238)
@@ -23327,30 +23325,30 @@ pub fn forward_dynamics(
                     + mul_add(p.left_left_w2_com_x, -t1401, p.left_left_w2_com_y * t1400));
         let t1510 = p.left_left_w2_mass * t1509;
         let t1511 = mul_add(
-            w_left_left_w2_x,
-            p.left_left_w2_inertia_xx,
-            mul_add(
-                w_left_left_w2_y,
-                p.left_left_w2_inertia_xy,
-                w_left_left_w2_z * p.left_left_w2_inertia_xz,
-            ),
-        );
-        let t1512 = mul_add(
-            w_left_left_w2_x,
-            p.left_left_w2_inertia_xy,
-            mul_add(
-                w_left_left_w2_y,
-                p.left_left_w2_inertia_yy,
-                w_left_left_w2_z * p.left_left_w2_inertia_yz,
-            ),
-        );
-        let t1513 = mul_add(
-            w_left_left_w2_x,
+            w_left_left_w2_z,
             p.left_left_w2_inertia_xz,
             mul_add(
                 w_left_left_w2_y,
+                p.left_left_w2_inertia_xy,
+                w_left_left_w2_x * p.left_left_w2_inertia_xx,
+            ),
+        );
+        let t1512 = mul_add(
+            w_left_left_w2_z,
+            p.left_left_w2_inertia_yz,
+            mul_add(
+                w_left_left_w2_y,
+                p.left_left_w2_inertia_yy,
+                w_left_left_w2_x * p.left_left_w2_inertia_xy,
+            ),
+        );
+        let t1513 = mul_add(
+            w_left_left_w2_z,
+            p.left_left_w2_inertia_zz,
+            mul_add(
+                w_left_left_w2_y,
                 p.left_left_w2_inertia_yz,
-                w_left_left_w2_z * p.left_left_w2_inertia_zz,
+                w_left_left_w2_x * p.left_left_w2_inertia_xz,
             ),
         );
         let t1514 = mul_add(t1507, -t111, t1509 * t110)
@@ -23375,36 +23373,36 @@ pub fn forward_dynamics(
                 )
                     + mul_add(w_left_left_w2_y, -t1511, w_left_left_w2_x * t1512));
         let t1517 = mul_add(w_right_right_s0_z, -t240, w_right_right_s0_y * t241)
-            + (t1411 + mul_add(p.right_right_s0_com_y, -t1333, p.right_right_s0_com_z * t1410));
+            + (t1411 + mul_add(p.right_right_s0_com_y, -t1331, p.right_right_s0_com_z * t1410));
         let t1518 = mul_add(w_right_right_s0_x, -t241, w_right_right_s0_z * t239)
-            + (t1412 + mul_add(p.right_right_s0_com_z, -t1409, p.right_right_s0_com_x * t1333));
+            + (t1412 + mul_add(p.right_right_s0_com_z, -t1409, p.right_right_s0_com_x * t1331));
         let t1519 = mul_add(w_right_right_s0_y, -t239, w_right_right_s0_x * t240)
             + (t1408 + mul_add(p.right_right_s0_com_x, -t1410, p.right_right_s0_com_y * t1409));
         let t1520 = mul_add(
-            w_right_right_s0_x,
-            p.right_right_s0_inertia_xx,
-            mul_add(
-                w_right_right_s0_y,
-                p.right_right_s0_inertia_xy,
-                w_right_right_s0_z * p.right_right_s0_inertia_xz,
-            ),
-        );
-        let t1521 = mul_add(
-            w_right_right_s0_x,
-            p.right_right_s0_inertia_xy,
-            mul_add(
-                w_right_right_s0_y,
-                p.right_right_s0_inertia_yy,
-                w_right_right_s0_z * p.right_right_s0_inertia_yz,
-            ),
-        );
-        let t1522 = mul_add(
-            w_right_right_s0_x,
+            w_right_right_s0_z,
             p.right_right_s0_inertia_xz,
             mul_add(
                 w_right_right_s0_y,
+                p.right_right_s0_inertia_xy,
+                w_right_right_s0_x * p.right_right_s0_inertia_xx,
+            ),
+        );
+        let t1521 = mul_add(
+            w_right_right_s0_z,
+            p.right_right_s0_inertia_yz,
+            mul_add(
+                w_right_right_s0_y,
+                p.right_right_s0_inertia_yy,
+                w_right_right_s0_x * p.right_right_s0_inertia_xy,
+            ),
+        );
+        let t1522 = mul_add(
+            w_right_right_s0_z,
+            p.right_right_s0_inertia_zz,
+            mul_add(
+                w_right_right_s0_y,
                 p.right_right_s0_inertia_yz,
-                w_right_right_s0_z * p.right_right_s0_inertia_zz,
+                w_right_right_s0_x * p.right_right_s0_inertia_xz,
             ),
         );
         let t1523 = mul_add(w_right_right_s1_z, -t243, w_right_right_s1_y * t244)
@@ -23414,30 +23412,30 @@ pub fn forward_dynamics(
         let t1525 = mul_add(w_right_right_s1_y, -t242, w_right_right_s1_x * t243)
             + (t1421 + mul_add(p.right_right_s1_com_x, -t1418, p.right_right_s1_com_y * t1417));
         let t1526 = mul_add(
-            w_right_right_s1_x,
-            p.right_right_s1_inertia_xx,
-            mul_add(
-                w_right_right_s1_y,
-                p.right_right_s1_inertia_xy,
-                w_right_right_s1_z * p.right_right_s1_inertia_xz,
-            ),
-        );
-        let t1527 = mul_add(
-            w_right_right_s1_x,
-            p.right_right_s1_inertia_xy,
-            mul_add(
-                w_right_right_s1_y,
-                p.right_right_s1_inertia_yy,
-                w_right_right_s1_z * p.right_right_s1_inertia_yz,
-            ),
-        );
-        let t1528 = mul_add(
-            w_right_right_s1_x,
+            w_right_right_s1_z,
             p.right_right_s1_inertia_xz,
             mul_add(
                 w_right_right_s1_y,
+                p.right_right_s1_inertia_xy,
+                w_right_right_s1_x * p.right_right_s1_inertia_xx,
+            ),
+        );
+        let t1527 = mul_add(
+            w_right_right_s1_z,
+            p.right_right_s1_inertia_yz,
+            mul_add(
+                w_right_right_s1_y,
+                p.right_right_s1_inertia_yy,
+                w_right_right_s1_x * p.right_right_s1_inertia_xy,
+            ),
+        );
+        let t1528 = mul_add(
+            w_right_right_s1_z,
+            p.right_right_s1_inertia_zz,
+            mul_add(
+                w_right_right_s1_y,
                 p.right_right_s1_inertia_yz,
-                w_right_right_s1_z * p.right_right_s1_inertia_zz,
+                w_right_right_s1_x * p.right_right_s1_inertia_xz,
             ),
         );
         let t1529 = mul_add(w_right_right_e0_z, -t246, w_right_right_e0_y * t247)
@@ -23447,30 +23445,30 @@ pub fn forward_dynamics(
         let t1531 = mul_add(w_right_right_e0_y, -t245, w_right_right_e0_x * t246)
             + (t1430 + mul_add(p.right_right_e0_com_x, -t1427, p.right_right_e0_com_y * t1426));
         let t1532 = mul_add(
-            w_right_right_e0_x,
-            p.right_right_e0_inertia_xx,
-            mul_add(
-                w_right_right_e0_y,
-                p.right_right_e0_inertia_xy,
-                w_right_right_e0_z * p.right_right_e0_inertia_xz,
-            ),
-        );
-        let t1533 = mul_add(
-            w_right_right_e0_x,
-            p.right_right_e0_inertia_xy,
-            mul_add(
-                w_right_right_e0_y,
-                p.right_right_e0_inertia_yy,
-                w_right_right_e0_z * p.right_right_e0_inertia_yz,
-            ),
-        );
-        let t1534 = mul_add(
-            w_right_right_e0_x,
+            w_right_right_e0_z,
             p.right_right_e0_inertia_xz,
             mul_add(
                 w_right_right_e0_y,
+                p.right_right_e0_inertia_xy,
+                w_right_right_e0_x * p.right_right_e0_inertia_xx,
+            ),
+        );
+        let t1533 = mul_add(
+            w_right_right_e0_z,
+            p.right_right_e0_inertia_yz,
+            mul_add(
+                w_right_right_e0_y,
+                p.right_right_e0_inertia_yy,
+                w_right_right_e0_x * p.right_right_e0_inertia_xy,
+            ),
+        );
+        let t1534 = mul_add(
+            w_right_right_e0_z,
+            p.right_right_e0_inertia_zz,
+            mul_add(
+                w_right_right_e0_y,
                 p.right_right_e0_inertia_yz,
-                w_right_right_e0_z * p.right_right_e0_inertia_zz,
+                w_right_right_e0_x * p.right_right_e0_inertia_xz,
             ),
         );
         let t1535 = mul_add(w_right_right_e1_z, -t249, w_right_right_e1_y * t250)
@@ -23480,30 +23478,30 @@ pub fn forward_dynamics(
         let t1537 = mul_add(w_right_right_e1_y, -t248, w_right_right_e1_x * t249)
             + (t1439 + mul_add(p.right_right_e1_com_x, -t1436, p.right_right_e1_com_y * t1435));
         let t1538 = mul_add(
-            w_right_right_e1_x,
-            p.right_right_e1_inertia_xx,
-            mul_add(
-                w_right_right_e1_y,
-                p.right_right_e1_inertia_xy,
-                w_right_right_e1_z * p.right_right_e1_inertia_xz,
-            ),
-        );
-        let t1539 = mul_add(
-            w_right_right_e1_x,
-            p.right_right_e1_inertia_xy,
-            mul_add(
-                w_right_right_e1_y,
-                p.right_right_e1_inertia_yy,
-                w_right_right_e1_z * p.right_right_e1_inertia_yz,
-            ),
-        );
-        let t1540 = mul_add(
-            w_right_right_e1_x,
+            w_right_right_e1_z,
             p.right_right_e1_inertia_xz,
             mul_add(
                 w_right_right_e1_y,
+                p.right_right_e1_inertia_xy,
+                w_right_right_e1_x * p.right_right_e1_inertia_xx,
+            ),
+        );
+        let t1539 = mul_add(
+            w_right_right_e1_z,
+            p.right_right_e1_inertia_yz,
+            mul_add(
+                w_right_right_e1_y,
+                p.right_right_e1_inertia_yy,
+                w_right_right_e1_x * p.right_right_e1_inertia_xy,
+            ),
+        );
+        let t1540 = mul_add(
+            w_right_right_e1_z,
+            p.right_right_e1_inertia_zz,
+            mul_add(
+                w_right_right_e1_y,
                 p.right_right_e1_inertia_yz,
-                w_right_right_e1_z * p.right_right_e1_inertia_zz,
+                w_right_right_e1_x * p.right_right_e1_inertia_xz,
             ),
         );
         let t1541 = mul_add(w_right_right_w0_z, -t252, w_right_right_w0_y * t253)
@@ -23513,30 +23511,30 @@ pub fn forward_dynamics(
         let t1543 = mul_add(w_right_right_w0_y, -t251, w_right_right_w0_x * t252)
             + (t1448 + mul_add(p.right_right_w0_com_x, -t1445, p.right_right_w0_com_y * t1444));
         let t1544 = mul_add(
-            w_right_right_w0_x,
-            p.right_right_w0_inertia_xx,
-            mul_add(
-                w_right_right_w0_y,
-                p.right_right_w0_inertia_xy,
-                w_right_right_w0_z * p.right_right_w0_inertia_xz,
-            ),
-        );
-        let t1545 = mul_add(
-            w_right_right_w0_x,
-            p.right_right_w0_inertia_xy,
-            mul_add(
-                w_right_right_w0_y,
-                p.right_right_w0_inertia_yy,
-                w_right_right_w0_z * p.right_right_w0_inertia_yz,
-            ),
-        );
-        let t1546 = mul_add(
-            w_right_right_w0_x,
+            w_right_right_w0_z,
             p.right_right_w0_inertia_xz,
             mul_add(
                 w_right_right_w0_y,
+                p.right_right_w0_inertia_xy,
+                w_right_right_w0_x * p.right_right_w0_inertia_xx,
+            ),
+        );
+        let t1545 = mul_add(
+            w_right_right_w0_z,
+            p.right_right_w0_inertia_yz,
+            mul_add(
+                w_right_right_w0_y,
+                p.right_right_w0_inertia_yy,
+                w_right_right_w0_x * p.right_right_w0_inertia_xy,
+            ),
+        );
+        let t1546 = mul_add(
+            w_right_right_w0_z,
+            p.right_right_w0_inertia_zz,
+            mul_add(
+                w_right_right_w0_y,
                 p.right_right_w0_inertia_yz,
-                w_right_right_w0_z * p.right_right_w0_inertia_zz,
+                w_right_right_w0_x * p.right_right_w0_inertia_xz,
             ),
         );
         let t1547 = mul_add(w_right_right_w1_z, -t255, w_right_right_w1_y * t256)
@@ -23546,30 +23544,30 @@ pub fn forward_dynamics(
         let t1549 = mul_add(w_right_right_w1_y, -t254, w_right_right_w1_x * t255)
             + (t1457 + mul_add(p.right_right_w1_com_x, -t1454, p.right_right_w1_com_y * t1453));
         let t1550 = mul_add(
-            w_right_right_w1_x,
-            p.right_right_w1_inertia_xx,
-            mul_add(
-                w_right_right_w1_y,
-                p.right_right_w1_inertia_xy,
-                w_right_right_w1_z * p.right_right_w1_inertia_xz,
-            ),
-        );
-        let t1551 = mul_add(
-            w_right_right_w1_x,
-            p.right_right_w1_inertia_xy,
-            mul_add(
-                w_right_right_w1_y,
-                p.right_right_w1_inertia_yy,
-                w_right_right_w1_z * p.right_right_w1_inertia_yz,
-            ),
-        );
-        let t1552 = mul_add(
-            w_right_right_w1_x,
+            w_right_right_w1_z,
             p.right_right_w1_inertia_xz,
             mul_add(
                 w_right_right_w1_y,
+                p.right_right_w1_inertia_xy,
+                w_right_right_w1_x * p.right_right_w1_inertia_xx,
+            ),
+        );
+        let t1551 = mul_add(
+            w_right_right_w1_z,
+            p.right_right_w1_inertia_yz,
+            mul_add(
+                w_right_right_w1_y,
+                p.right_right_w1_inertia_yy,
+                w_right_right_w1_x * p.right_right_w1_inertia_xy,
+            ),
+        );
+        let t1552 = mul_add(
+            w_right_right_w1_z,
+            p.right_right_w1_inertia_zz,
+            mul_add(
+                w_right_right_w1_y,
                 p.right_right_w1_inertia_yz,
-                w_right_right_w1_z * p.right_right_w1_inertia_zz,
+                w_right_right_w1_x * p.right_right_w1_inertia_xz,
             ),
         );
         let t1553 = mul_add(w_right_right_w2_z, -t258, w_right_right_w2_y * t259)
@@ -23579,30 +23577,30 @@ pub fn forward_dynamics(
         let t1555 = mul_add(w_right_right_w2_y, -t257, w_right_right_w2_x * t258)
             + (t1466 + mul_add(p.right_right_w2_com_x, -t1463, p.right_right_w2_com_y * t1462));
         let t1556 = mul_add(
-            w_right_right_w2_x,
-            p.right_right_w2_inertia_xx,
-            mul_add(
-                w_right_right_w2_y,
-                p.right_right_w2_inertia_xy,
-                w_right_right_w2_z * p.right_right_w2_inertia_xz,
-            ),
-        );
-        let t1557 = mul_add(
-            w_right_right_w2_x,
-            p.right_right_w2_inertia_xy,
-            mul_add(
-                w_right_right_w2_y,
-                p.right_right_w2_inertia_yy,
-                w_right_right_w2_z * p.right_right_w2_inertia_yz,
-            ),
-        );
-        let t1558 = mul_add(
-            w_right_right_w2_x,
+            w_right_right_w2_z,
             p.right_right_w2_inertia_xz,
             mul_add(
                 w_right_right_w2_y,
+                p.right_right_w2_inertia_xy,
+                w_right_right_w2_x * p.right_right_w2_inertia_xx,
+            ),
+        );
+        let t1557 = mul_add(
+            w_right_right_w2_z,
+            p.right_right_w2_inertia_yz,
+            mul_add(
+                w_right_right_w2_y,
+                p.right_right_w2_inertia_yy,
+                w_right_right_w2_x * p.right_right_w2_inertia_xy,
+            ),
+        );
+        let t1558 = mul_add(
+            w_right_right_w2_z,
+            p.right_right_w2_inertia_zz,
+            mul_add(
+                w_right_right_w2_y,
                 p.right_right_w2_inertia_yz,
-                w_right_right_w2_z * p.right_right_w2_inertia_zz,
+                w_right_right_w2_x * p.right_right_w2_inertia_xz,
             ),
         );
         let t1559 = mul_add(
@@ -23610,14 +23608,14 @@ pub fn forward_dynamics(
             t197,
             p.right_r_gripper_l_finger_joint_com_y * t196,
         )
-            + ((-t1468
-                        + (mul_add(p.right_r_gripper_l_finger_joint_origin_z, t197, t202 * t196)
-                                + (t1464
-                                        + mul_add(
-                                            t202,
-                                            -t1461,
-                                            p.right_r_gripper_l_finger_joint_origin_z * t1463,
-                                        ))))
+            + (((mul_add(p.right_r_gripper_l_finger_joint_origin_z, t197, t202 * t196)
+                            + (t1464
+                                    + mul_add(
+                                        t202,
+                                        -t1461,
+                                        p.right_r_gripper_l_finger_joint_origin_z * t1463,
+                                    )))
+                        - t1468)
                     + mul_add(
                         p.right_r_gripper_l_finger_joint_com_y,
                         -t1461,
@@ -23642,24 +23640,24 @@ pub fn forward_dynamics(
             + mul_add(
                 p.right_r_gripper_l_finger_joint_com_y,
                 t1462,
-                t1467
-                    + (mul_add(
-                            p.right_r_gripper_l_finger_joint_origin_z,
-                            -t195,
-                            -w_right_right_w2_y * t203,
-                        )
-                            + mul_add(t202, t1462, t1466)),
+                (mul_add(
+                        p.right_r_gripper_l_finger_joint_origin_z,
+                        -t195,
+                        -w_right_right_w2_y * t203,
+                    )
+                        + mul_add(t202, t1462, t1466))
+                    + t1467,
             );
         let t1562 = p.right_r_gripper_l_finger_joint_mass * t1560;
         let t1563 = mul_add(
-            w_right_right_w2_y,
-            p.right_r_gripper_l_finger_joint_inertia_yy,
-            w_right_right_w2_z * p.right_r_gripper_l_finger_joint_inertia_yz,
+            w_right_right_w2_z,
+            p.right_r_gripper_l_finger_joint_inertia_yz,
+            w_right_right_w2_y * p.right_r_gripper_l_finger_joint_inertia_yy,
         );
         let t1564 = mul_add(
-            w_right_right_w2_y,
-            p.right_r_gripper_l_finger_joint_inertia_yz,
-            w_right_right_w2_z * p.right_r_gripper_l_finger_joint_inertia_zz,
+            w_right_right_w2_z,
+            p.right_r_gripper_l_finger_joint_inertia_zz,
+            w_right_right_w2_y * p.right_r_gripper_l_finger_joint_inertia_yz,
         );
         let t1565 = mul_add(
             p.right_r_gripper_r_finger_joint_com_z,
@@ -23708,14 +23706,14 @@ pub fn forward_dynamics(
             );
         let t1568 = p.right_r_gripper_r_finger_joint_mass * t1566;
         let t1569 = mul_add(
-            w_right_right_w2_y,
-            p.right_r_gripper_r_finger_joint_inertia_yy,
-            w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_yz,
+            w_right_right_w2_z,
+            p.right_r_gripper_r_finger_joint_inertia_yz,
+            w_right_right_w2_y * p.right_r_gripper_r_finger_joint_inertia_yy,
         );
         let t1570 = mul_add(
-            w_right_right_w2_y,
-            p.right_r_gripper_r_finger_joint_inertia_yz,
-            w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_zz,
+            w_right_right_w2_z,
+            p.right_r_gripper_r_finger_joint_inertia_zz,
+            w_right_right_w2_y * p.right_r_gripper_r_finger_joint_inertia_yz,
         );
         let t1571 = mul_add(
             p.right_r_gripper_l_finger_joint_mass,
@@ -24167,7 +24165,7 @@ pub fn forward_dynamics(
         let t1635 = (mul_add(t1518, -t128, t1519 * t127)
                 + (mul_add(
                         p.right_right_s0_inertia_xz,
-                        t1333,
+                        t1331,
                         mul_add(
                             p.right_right_s0_inertia_xy,
                             t1410,
@@ -24183,7 +24181,7 @@ pub fn forward_dynamics(
         let t1636 = (mul_add(t1519, -t126, t1517 * t128)
                 + (mul_add(
                         p.right_right_s0_inertia_yz,
-                        t1333,
+                        t1331,
                         mul_add(
                             p.right_right_s0_inertia_yy,
                             t1410,
@@ -24196,7 +24194,7 @@ pub fn forward_dynamics(
         let t1637 = (mul_add(t1517, -t127, t1518 * t126)
                 + (mul_add(
                         p.right_right_s0_inertia_zz,
-                        t1333,
+                        t1331,
                         mul_add(
                             p.right_right_s0_inertia_yz,
                             t1410,
@@ -24540,7 +24538,7 @@ pub fn forward_dynamics(
         let t1702 = (mul_add(t1470, -t41, t1471 * t40)
                 + (mul_add(
                         p.left_left_s0_inertia_xz,
-                        t1333,
+                        t1331,
                         mul_add(
                             p.left_left_s0_inertia_xy,
                             t1347,
@@ -24556,7 +24554,7 @@ pub fn forward_dynamics(
         let t1703 = (mul_add(t1471, -t39, t1469 * t41)
                 + (mul_add(
                         p.left_left_s0_inertia_yz,
-                        t1333,
+                        t1331,
                         mul_add(
                             p.left_left_s0_inertia_yy,
                             t1347,
@@ -24569,7 +24567,7 @@ pub fn forward_dynamics(
         let t1704 = (mul_add(t1469, -t40, t1470 * t39)
                 + (mul_add(
                         p.left_left_s0_inertia_zz,
-                        t1333,
+                        t1331,
                         mul_add(
                             p.left_left_s0_inertia_yz,
                             t1347,
@@ -24586,10 +24584,10 @@ pub fn forward_dynamics(
         let t1706 = mul_add(c_left_left_s0, t1700, s_left_left_s0 * t1699);
         let t1707 = mul_add(p.left_base_mass, t1341, t1705);
         let t1708 = mul_add(p.left_base_mass, t1342, t1706);
-        let t1709 = mul_add(p.left_base_mass, t1336, t1701);
+        let t1709 = mul_add(p.left_base_mass, t1334, t1701);
         let t1710 = mul_add(
             p.left_base_inertia_xx,
-            t1338,
+            t1337,
             mul_add(p.left_base_inertia_yy, -t22, p.left_base_inertia_zz * t22),
         )
             + mul_add(
@@ -24611,7 +24609,7 @@ pub fn forward_dynamics(
         let t1716 = t1634 + t1709;
         let t1717 = (mul_add(
                 p.platform_inertia_xx,
-                t1332,
+                t1330,
                 mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
             )
                 + (mul_add(0.7071080798594735, t1641, 0.7071054825112363 * t1640)
@@ -24629,14 +24627,14 @@ pub fn forward_dynamics(
                     + mul_add(p.left_mount_x, -t1709, p.left_mount_z * t1712));
         let t1719 = (mul_add(
                 p.platform_inertia_zz,
-                t1333,
+                t1331,
                 mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
             )
                 + (mul_add(p.right_right_s0_origin_x, t1639, t1637)
                         + mul_add(p.right_mount_y, -t1642, p.right_mount_x * t1643)))
             + ((mul_add(
                         p.left_base_inertia_zz,
-                        t1333,
+                        t1331,
                         mul_add(p.left_base_inertia_xx, -t23, p.left_base_inertia_yy * t23),
                     )
                         + mul_add(p.left_left_s0_origin_x, t1706, t1704))
@@ -24644,14 +24642,14 @@ pub fn forward_dynamics(
         let t1720 = mul_add(s_pitch, t1716, c_pitch * t1714);
         let t1721 = mul_add(s_pitch, -t1714, c_pitch * t1716);
         let t1722 = mul_add(s_roll, -t1721, c_roll * t1715);
-        let h_0_0 = t759;
+        let h_0_0 = t730;
         let h_1_0 = 0.0;
-        let h_1_1 = t759;
+        let h_1_1 = t730;
         let h_2_0 = 0.0;
         let h_2_1 = 0.0;
-        let h_2_2 = t759;
-        let h_3_0 = mul_add(c_yaw, -t772, -s_yaw * t764);
-        let h_3_1 = mul_add(s_yaw, -t772, c_yaw * t764);
+        let h_2_2 = t730;
+        let h_3_0 = mul_add(c_yaw, -t743, -s_yaw * t735);
+        let h_3_1 = mul_add(s_yaw, -t743, c_yaw * t735);
         let h_3_2 = 0.0;
         let h_3_3 = mul_add(
             c_roll,
@@ -24659,101 +24657,101 @@ pub fn forward_dynamics(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t753, t769),
-                    c_pitch * mul_add(c_pitch, t758, -t766),
+                    -mul_add(s_pitch, -t724, t740),
+                    c_pitch * mul_add(c_pitch, t729, -t737),
                 ),
-                s_roll * t771,
+                s_roll * t742,
             ),
-            s_roll * t773,
+            s_roll * t744,
         );
-        let h_4_0 = -s_yaw * t774;
-        let h_4_1 = c_yaw * t774;
-        let h_4_2 = t772;
-        let h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t767, c_pitch * t770), s_roll * t768);
-        let h_4_4 = mul_add(s_pitch, t770, c_pitch * t767);
-        let h_5_0 = mul_add(s_yaw, t776, c_yaw * t765);
-        let h_5_1 = mul_add(c_yaw, -t776, s_yaw * t765);
-        let h_5_2 = c_roll * t775;
-        let h_5_3 = t773;
-        let h_5_4 = t768;
-        let h_5_5 = t756;
-        let h_6_0 = mul_add(s_yaw, -t785, t780 * t5);
-        let h_6_1 = mul_add(c_yaw, t785, t780 * t6);
-        let h_6_2 = mul_add(t780, -t7, s_roll * t781);
-        let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t782, c_pitch * t784), s_roll * t783);
-        let h_6_4 = mul_add(s_pitch, t784, c_pitch * t782);
-        let h_6_5 = t783;
-        let h_6_6 = t716;
-        let h_7_0 = mul_add(s_yaw, -t803, c_yaw * t801);
-        let h_7_1 = mul_add(c_yaw, t803, s_yaw * t801);
-        let h_7_2 = mul_add(c_roll, t802, s_roll * t797);
-        let h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t798, c_pitch * t800), s_roll * t799);
-        let h_7_4 = mul_add(s_pitch, t800, c_pitch * t798);
-        let h_7_5 = t799;
-        let h_7_6 = t791;
-        let h_7_7 = t683;
-        let h_8_0 = mul_add(s_yaw, -t829, c_yaw * t827);
-        let h_8_1 = mul_add(c_yaw, t829, s_yaw * t827);
-        let h_8_2 = mul_add(c_roll, t828, s_roll * t823);
-        let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t824, c_pitch * t826), s_roll * t825);
-        let h_8_4 = mul_add(s_pitch, t826, c_pitch * t824);
-        let h_8_5 = t825;
-        let h_8_6 = t817;
-        let h_8_7 = t811;
-        let h_8_8 = t650;
-        let h_9_0 = mul_add(s_yaw, -t865, c_yaw * t863);
-        let h_9_1 = mul_add(c_yaw, t865, s_yaw * t863);
-        let h_9_2 = mul_add(c_roll, t864, s_roll * t859);
-        let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t860, c_pitch * t862), s_roll * t861);
-        let h_9_4 = mul_add(s_pitch, t862, c_pitch * t860);
-        let h_9_5 = t861;
-        let h_9_6 = t853;
-        let h_9_7 = t847;
-        let h_9_8 = t835;
-        let h_9_9 = t623;
-        let h_10_0 = mul_add(s_yaw, -t906, c_yaw * t904);
-        let h_10_1 = mul_add(c_yaw, t906, s_yaw * t904);
-        let h_10_2 = mul_add(c_roll, t905, s_roll * t900);
-        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t901, c_pitch * t903), s_roll * t902);
-        let h_10_4 = mul_add(s_pitch, t903, c_pitch * t901);
-        let h_10_5 = t902;
-        let h_10_6 = t894;
-        let h_10_7 = t888;
-        let h_10_8 = t876;
-        let h_10_9 = t870;
-        let h_10_10 = t595;
-        let h_11_0 = mul_add(s_yaw, -t956, c_yaw * t954);
-        let h_11_1 = mul_add(c_yaw, t956, s_yaw * t954);
-        let h_11_2 = mul_add(c_roll, t955, s_roll * t950);
-        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t951, c_pitch * t953), s_roll * t952);
-        let h_11_4 = mul_add(s_pitch, t953, c_pitch * t951);
-        let h_11_5 = t952;
-        let h_11_6 = t944;
-        let h_11_7 = t938;
-        let h_11_8 = t926;
-        let h_11_9 = t920;
-        let h_11_10 = t912;
-        let h_11_11 = t568;
-        let h_12_0 = mul_add(s_yaw, -t299, c_yaw * t296);
-        let h_12_1 = mul_add(s_yaw, t296, c_yaw * t299);
-        let h_12_2 = mul_add(s_roll, t297, c_roll * t298);
-        let h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t980, c_pitch * t982), s_roll * t981);
-        let h_12_4 = mul_add(s_pitch, t982, c_pitch * t980);
-        let h_12_5 = t981;
-        let h_12_6 = t977;
-        let h_12_7 = t974;
-        let h_12_8 = t968;
-        let h_12_9 = t965;
-        let h_12_10 = t961;
-        let h_12_11 = t958;
-        let h_12_12 = t313;
+        let h_4_0 = -s_yaw * t745;
+        let h_4_1 = c_yaw * t745;
+        let h_4_2 = t743;
+        let h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t738, c_pitch * t741), s_roll * t739);
+        let h_4_4 = mul_add(s_pitch, t741, c_pitch * t738);
+        let h_5_0 = mul_add(s_yaw, t747, c_yaw * t736);
+        let h_5_1 = mul_add(c_yaw, -t747, s_yaw * t736);
+        let h_5_2 = c_roll * t746;
+        let h_5_3 = t744;
+        let h_5_4 = t739;
+        let h_5_5 = t727;
+        let h_6_0 = mul_add(s_yaw, -t756, t751 * t5);
+        let h_6_1 = mul_add(c_yaw, t756, t751 * t6);
+        let h_6_2 = mul_add(t751, -t7, s_roll * t752);
+        let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t753, c_pitch * t755), s_roll * t754);
+        let h_6_4 = mul_add(s_pitch, t755, c_pitch * t753);
+        let h_6_5 = t754;
+        let h_6_6 = t687;
+        let h_7_0 = mul_add(s_yaw, -t774, c_yaw * t772);
+        let h_7_1 = mul_add(c_yaw, t774, s_yaw * t772);
+        let h_7_2 = mul_add(c_roll, t773, s_roll * t768);
+        let h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t769, c_pitch * t771), s_roll * t770);
+        let h_7_4 = mul_add(s_pitch, t771, c_pitch * t769);
+        let h_7_5 = t770;
+        let h_7_6 = t762;
+        let h_7_7 = t654;
+        let h_8_0 = mul_add(s_yaw, -t800, c_yaw * t798);
+        let h_8_1 = mul_add(c_yaw, t800, s_yaw * t798);
+        let h_8_2 = mul_add(c_roll, t799, s_roll * t794);
+        let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t795, c_pitch * t797), s_roll * t796);
+        let h_8_4 = mul_add(s_pitch, t797, c_pitch * t795);
+        let h_8_5 = t796;
+        let h_8_6 = t788;
+        let h_8_7 = t782;
+        let h_8_8 = t621;
+        let h_9_0 = mul_add(s_yaw, -t836, c_yaw * t834);
+        let h_9_1 = mul_add(c_yaw, t836, s_yaw * t834);
+        let h_9_2 = mul_add(c_roll, t835, s_roll * t830);
+        let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t831, c_pitch * t833), s_roll * t832);
+        let h_9_4 = mul_add(s_pitch, t833, c_pitch * t831);
+        let h_9_5 = t832;
+        let h_9_6 = t824;
+        let h_9_7 = t818;
+        let h_9_8 = t806;
+        let h_9_9 = t594;
+        let h_10_0 = mul_add(s_yaw, -t877, c_yaw * t875);
+        let h_10_1 = mul_add(c_yaw, t877, s_yaw * t875);
+        let h_10_2 = mul_add(c_roll, t876, s_roll * t871);
+        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t872, c_pitch * t874), s_roll * t873);
+        let h_10_4 = mul_add(s_pitch, t874, c_pitch * t872);
+        let h_10_5 = t873;
+        let h_10_6 = t865;
+        let h_10_7 = t859;
+        let h_10_8 = t847;
+        let h_10_9 = t841;
+        let h_10_10 = t566;
+        let h_11_0 = mul_add(s_yaw, -t927, c_yaw * t925);
+        let h_11_1 = mul_add(c_yaw, t927, s_yaw * t925);
+        let h_11_2 = mul_add(c_roll, t926, s_roll * t921);
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t922, c_pitch * t924), s_roll * t923);
+        let h_11_4 = mul_add(s_pitch, t924, c_pitch * t922);
+        let h_11_5 = t923;
+        let h_11_6 = t915;
+        let h_11_7 = t909;
+        let h_11_8 = t897;
+        let h_11_9 = t891;
+        let h_11_10 = t883;
+        let h_11_11 = t539;
+        let h_12_0 = mul_add(s_yaw, -t982, c_yaw * t980);
+        let h_12_1 = mul_add(c_yaw, t982, s_yaw * t980);
+        let h_12_2 = mul_add(c_roll, t981, s_roll * t976);
+        let h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t977, c_pitch * t979), s_roll * t978);
+        let h_12_4 = mul_add(s_pitch, t979, c_pitch * t977);
+        let h_12_5 = t978;
+        let h_12_6 = t970;
+        let h_12_7 = t964;
+        let h_12_8 = t952;
+        let h_12_9 = t946;
+        let h_12_10 = t938;
+        let h_12_11 = t932;
+        let h_12_12 = t283;
         let h_13_0 = mul_add(s_yaw, -t991, t986 * t5);
         let h_13_1 = mul_add(c_yaw, t991, t986 * t6);
         let h_13_2 = mul_add(t986, -t7, s_roll * t987);
         let h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t988, c_pitch * t990), s_roll * t989);
         let h_13_4 = mul_add(s_pitch, t990, c_pitch * t988);
         let h_13_5 = t989;
-        let h_13_13 = t510;
+        let h_13_13 = t481;
         let h_14_0 = mul_add(s_yaw, -t1009, c_yaw * t1007);
         let h_14_1 = mul_add(c_yaw, t1009, s_yaw * t1007);
         let h_14_2 = mul_add(c_roll, t1008, s_roll * t1003);
@@ -24761,7 +24759,7 @@ pub fn forward_dynamics(
         let h_14_4 = mul_add(s_pitch, t1006, c_pitch * t1004);
         let h_14_5 = t1005;
         let h_14_13 = t997;
-        let h_14_14 = t477;
+        let h_14_14 = t448;
         let h_15_0 = mul_add(s_yaw, -t1035, c_yaw * t1033);
         let h_15_1 = mul_add(c_yaw, t1035, s_yaw * t1033);
         let h_15_2 = mul_add(c_roll, t1034, s_roll * t1029);
@@ -24770,7 +24768,7 @@ pub fn forward_dynamics(
         let h_15_5 = t1031;
         let h_15_13 = t1023;
         let h_15_14 = t1017;
-        let h_15_15 = t444;
+        let h_15_15 = t415;
         let h_16_0 = mul_add(s_yaw, -t1071, c_yaw * t1069);
         let h_16_1 = mul_add(c_yaw, t1071, s_yaw * t1069);
         let h_16_2 = mul_add(c_roll, t1070, s_roll * t1065);
@@ -24780,7 +24778,7 @@ pub fn forward_dynamics(
         let h_16_13 = t1059;
         let h_16_14 = t1053;
         let h_16_15 = t1041;
-        let h_16_16 = t417;
+        let h_16_16 = t388;
         let h_17_0 = mul_add(s_yaw, -t1112, c_yaw * t1110);
         let h_17_1 = mul_add(c_yaw, t1112, s_yaw * t1110);
         let h_17_2 = mul_add(c_roll, t1111, s_roll * t1106);
@@ -24791,7 +24789,7 @@ pub fn forward_dynamics(
         let h_17_14 = t1094;
         let h_17_15 = t1082;
         let h_17_16 = t1076;
-        let h_17_17 = t389;
+        let h_17_17 = t360;
         let h_18_0 = mul_add(s_yaw, -t1162, c_yaw * t1160);
         let h_18_1 = mul_add(c_yaw, t1162, s_yaw * t1160);
         let h_18_2 = mul_add(c_roll, t1161, s_roll * t1156);
@@ -24803,7 +24801,7 @@ pub fn forward_dynamics(
         let h_18_15 = t1132;
         let h_18_16 = t1126;
         let h_18_17 = t1118;
-        let h_18_18 = t362;
+        let h_18_18 = t333;
         (
             t1167, t1173, t1181, t1187, t1199, t1205, t1211, t1212, t1213, t1214, t1215, t1216,
             t1217, t1222, t1228, t1236, t1242, t1254, t1260, t1266, t1267, t1268, t1269, t1270,
@@ -24838,7 +24836,7 @@ pub fn forward_dynamics(
     let h_19_16 = t1181;
     let h_19_17 = t1173;
     let h_19_18 = t1167;
-    let h_19_19 = t335;
+    let h_19_19 = t306;
     let h_20_0 = mul_add(s_yaw, -t1272, c_yaw * t1270) - mul_add(s_yaw, -t1327, c_yaw * t1325);
     let h_20_1 = mul_add(c_yaw, t1272, s_yaw * t1270) - mul_add(c_yaw, t1327, s_yaw * t1325);
     let h_20_2 = mul_add(c_roll, t1271, s_roll * t1266) - mul_add(c_roll, t1326, s_roll * t1321);
@@ -25802,7 +25800,7 @@ pub fn forward_dynamics(
     let mut x_0 = -mul_add(s_yaw, -t1722, c_yaw * t1720) + tau_x;
     let mut x_1 = -mul_add(c_yaw, t1722, s_yaw * t1720) + tau_y;
     let mut x_2 = -((-t269 - t267 - t265 - t263) + mul_add(c_roll, t1721, s_roll * t1715))
-        - mul_add(-p.gravity_z, t759, -t268 - t266 - t264 - t262) + tau_z;
+        - mul_add(-p.gravity_z, t730, -t268 - t266 - t264 - t262) + tau_z;
     let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t1717, c_pitch * t1719), s_roll * t1718)
         + tau_yaw;
     let mut x_4 = -((mul_add(
@@ -25841,7 +25839,7 @@ pub fn forward_dynamics(
                     ),
                 ))
             + mul_add(s_pitch, t1719, c_pitch * t1717))
-        - (-mul_add(t765, -t1, p.gravity_z * t762)
+        - (-mul_add(t736, -t1, p.gravity_z * t733)
                 + mul_add(
                     s_roll,
                     -(mul_add(
@@ -25904,7 +25902,7 @@ pub fn forward_dynamics(
                     ),
                 ))
             + t1718)
-        - (-mul_add(t12, -t763, -t13 * t760)
+        - (-mul_add(t12, -t734, -t13 * t731)
                 + mul_add(
                     s_pitch,
                     -mul_add(
@@ -25936,17 +25934,17 @@ pub fn forward_dynamics(
                 ))
         + tau_pitch;
     let mut x_6 = -mul_add(left_left_s0_dot, p.left_left_s0_damping, t1704)
-        + mul_add(t37, -t720, t38 * t719) + tau_left_left_s0;
+        + mul_add(t37, -t691, t38 * t690) + tau_left_left_s0;
     let mut x_7 = -mul_add(left_left_s1_dot, p.left_left_s1_damping, t1695)
-        + mul_add(t44, -t688, t45 * t686) + tau_left_left_s1;
+        + mul_add(t44, -t659, t45 * t657) + tau_left_left_s1;
     let mut x_8 = -mul_add(left_left_e0_dot, p.left_left_e0_damping, t1681)
-        + mul_add(t59, -t654, t60 * t653) + tau_left_left_e0;
+        + mul_add(t59, -t625, t60 * t624) + tau_left_left_e0;
     let mut x_9 = -mul_add(left_left_e1_dot, p.left_left_e1_damping, t1672)
-        + mul_add(t70, -t627, t71 * t626) + tau_left_left_e1;
+        + mul_add(t70, -t598, t71 * t597) + tau_left_left_e1;
     let mut x_10 = -mul_add(left_left_w0_dot, p.left_left_w0_damping, t1662)
-        + mul_add(t84, -t599, t85 * t598) + tau_left_left_w0;
+        + mul_add(t84, -t570, t85 * t569) + tau_left_left_w0;
     let mut x_11 = -mul_add(left_left_w1_dot, p.left_left_w1_damping, t1653)
-        + mul_add(t95, -t572, t96 * t571) + tau_left_left_w1;
+        + mul_add(t95, -t543, t96 * t542) + tau_left_left_w1;
     let mut x_12 = -mul_add(left_left_w2_dot, p.left_left_w2_damping, t1516)
         + mul_add(
             mul_add(t97, s_left_left_w2, mul_add(t96, t106, t95 * t104)),
@@ -25955,21 +25953,21 @@ pub fn forward_dynamics(
         )
         + tau_left_left_w2;
     let mut x_13 = -mul_add(right_right_s0_dot, p.right_right_s0_damping, t1637)
-        + mul_add(t124, -t516, t125 * t515) + tau_right_right_s0;
+        + mul_add(t124, -t487, t125 * t486) + tau_right_right_s0;
     let mut x_14 = -mul_add(right_right_s1_dot, p.right_right_s1_damping, t1628)
-        + mul_add(t131, -t482, t132 * t480) + tau_right_right_s1;
+        + mul_add(t131, -t453, t132 * t451) + tau_right_right_s1;
     let mut x_15 = -mul_add(right_right_e0_dot, p.right_right_e0_damping, t1614)
-        + mul_add(t145, -t448, t146 * t447) + tau_right_right_e0;
+        + mul_add(t145, -t419, t146 * t418) + tau_right_right_e0;
     let mut x_16 = -mul_add(right_right_e1_dot, p.right_right_e1_damping, t1605)
-        + mul_add(t156, -t421, t157 * t420) + tau_right_right_e1;
+        + mul_add(t156, -t392, t157 * t391) + tau_right_right_e1;
     let mut x_17 = -mul_add(right_right_w0_dot, p.right_right_w0_damping, t1595)
-        + mul_add(t170, -t393, t171 * t392) + tau_right_right_w0;
+        + mul_add(t170, -t364, t171 * t363) + tau_right_right_w0;
     let mut x_18 = -mul_add(right_right_w1_dot, p.right_right_w1_damping, t1586)
-        + mul_add(t181, -t366, t182 * t365) + tau_right_right_w1;
+        + mul_add(t181, -t337, t182 * t336) + tau_right_right_w1;
     let mut x_19 = -mul_add(right_right_w2_dot, p.right_right_w2_damping, t1576)
         + mul_add(
             mul_add(t183, s_right_right_w2, mul_add(t182, t193, t181 * t191)),
-            -t338,
+            -t309,
             t198 * t199,
         )
         + tau_right_right_w2;
@@ -26387,18 +26385,16 @@ pub fn forward_dynamics_and_factor(
         t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233,
         t234, t235, t236, t237, t238, t239, t240, t241, t242, t243, t244, t245, t246, t247, t248,
         t249, t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260, t261, t262, t263,
-        t264, t265, t266, t267, t268, t269, t271, t272, t274, t276, t277, t278, t279, t281, t283,
-        t284, t285, t286, t290, t291, t292, t293, t294, t295, t296, t297, t298, t299, t313, t327,
-        t331, t335, t338, t346, t352, t353, t362, t365, t366, t368, t371, t376, t379, t380, t389,
-        t392, t393, t401, t407, t408, t417, t420, t421, t423, t426, t431, t434, t435, t444, t447,
-        t448, t456, t457, t463, t464, t477, t480, t482, t485, t486, t487, t488, t497, t500, t501,
-        t510, t515, t516, t518, t519, t524, t525, t530, t552, t558, t559, t568, t571, t572, t574,
-        t577, t582, t585, t586, t595, t598, t599, t607, t623, t626, t627, t650, t653, t654, t683,
-        t686, t688, t716, t719, t720, t753, t756, t758, t759, t760, t762, t763, t764, t765, t766,
-        t767, t768, t769, t770, t771, t772, t773, t774, t775, t776, t780, t781, t782, t783, t784,
-        t785, t791, t797, t798, t799, t800, t801, t802, t803, t811, t817, t823, t824, t825, t826,
-        t827, t828, t829, t835, t847, t853, t859, t860, t861, t862, t863, t864, t865, t866, t867,
-        t868, t869, t870,
+        t264, t265, t266, t267, t268, t269, t283, t298, t302, t306, t309, t317, t323, t324, t333,
+        t336, t337, t339, t342, t347, t350, t351, t360, t363, t364, t372, t378, t379, t388, t391,
+        t392, t394, t397, t402, t405, t406, t415, t418, t419, t427, t428, t434, t435, t448, t451,
+        t453, t456, t457, t458, t459, t468, t471, t472, t481, t486, t487, t489, t490, t495, t496,
+        t501, t523, t529, t530, t539, t542, t543, t545, t548, t553, t556, t557, t566, t569, t570,
+        t594, t597, t598, t621, t624, t625, t654, t657, t659, t687, t690, t691, t724, t727, t729,
+        t730, t731, t733, t734, t735, t736, t737, t738, t739, t740, t741, t742, t743, t744, t745,
+        t746, t747, t751, t752, t753, t754, t755, t756, t762, t768, t769, t770, t771, t772, t773,
+        t774, t782, t788, t794, t795, t796, t797, t798, t799, t800, t806, t818, t824, t830, t831,
+        t832, t833, t834, t835, t836, t841, t847, t859, t862, t865, t866, t867, t868, t869, t870,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let z = q[2];
@@ -27380,56 +27376,7 @@ pub fn forward_dynamics_and_factor(
                                     -t8,
                                     pitch_dot * p.rear_right_point_x * t3,
                                 ))));
-        let t270 = t111;
-        let t271 = mul_add(s_left_left_w2, -t110, c_left_left_w2 * t109);
-        let t272 = mul_add(t106, -t110, t107 * t109);
-        let t273 = mul_add(t104, -t110, t105 * t109);
-        let t274 = mul_add(
-            t92,
-            t273,
-            mul_add(t93, t272, 0.000000000000000000000023976582465313225 * t271),
-        );
-        let t275 = 0.0000000000048965888601467475 * t274;
-        let t276 = mul_add(
-            0.0000000000048965888601467475,
-            mul_add(s_left_left_w1, t273, c_left_left_w1 * t272),
-            t271,
-        );
-        let t277 = mul_add(t91, t273, mul_add(t92, t272, -0.0000000000048965888601467475 * t271));
-        let t278 = mul_add(s_left_left_w0, t277, mul_add(c_left_left_w0, t276, t275));
-        let t279 = mul_add(t81, t277, mul_add(t82, t276, -t275));
-        let t280 = mul_add(t79, t277, mul_add(t80, t276, t274));
-        let t281 = mul_add(
-            t67,
-            t280,
-            mul_add(t68, t279, 0.000000000000000000000023976582465313225 * t278),
-        );
-        let t282 = 0.0000000000048965888601467475 * t281;
-        let t283 = mul_add(
-            0.0000000000048965888601467475,
-            mul_add(s_left_left_e1, t280, c_left_left_e1 * t279),
-            t278,
-        );
-        let t284 = mul_add(t66, t280, mul_add(t67, t279, -0.0000000000048965888601467475 * t278));
-        let t285 = mul_add(s_left_left_e0, t284, mul_add(c_left_left_e0, t283, t282));
-        let t286 = mul_add(t56, t284, mul_add(t57, t283, -t282));
-        let t287 = c_left_left_s1 * t286;
-        let t288 = mul_add(t54, t284, mul_add(t55, t283, t281));
-        let t289 = s_left_left_s1 * t288;
-        let t290 = mul_add(0.0000000000048965888601467475, t285, -t287) - t289;
-        let t291 = mul_add(0.0000000000048965888601467475, t287 + t289, t285);
-        let t292 = mul_add(s_left_left_s1, -t286, c_left_left_s1 * t288);
-        let t293 = mul_add(s_left_left_s0, t292, c_left_left_s0 * t291);
-        let t294 = mul_add(s_left_left_s0, -t291, c_left_left_s0 * t292);
-        let t295 = mul_add(0.7071054825112363, t294, -0.7071080798594735 * t293);
-        let t296 = mul_add(c_pitch, t295, s_pitch * t290);
-        let t297 = mul_add(0.7071080798594735, t294, 0.7071054825112363 * t293);
-        let t298 = mul_add(s_pitch, -t295, c_pitch * t290);
-        let t299 = mul_add(s_roll, -t298, c_roll * t297);
-        let t300 = mul_add(p.left_left_w2_com_z, -t110, p.left_left_w2_inertia_yz);
-        let t301 = mul_add(p.left_left_w2_com_z, -t109, p.left_left_w2_inertia_xz);
-        let t302 = mul_add(p.right_right_w2_com_z, -t199, p.right_right_w2_inertia_xz);
-        let t303 = p.left_left_s0_mass * mul_add(
+        let t270 = p.left_left_s0_mass * mul_add(
             p.left_left_s0_com_z,
             p.left_left_s0_com_z,
             mul_add(
@@ -27438,7 +27385,7 @@ pub fn forward_dynamics_and_factor(
                 p.left_left_s0_com_x * p.left_left_s0_com_x,
             ),
         );
-        let t304 = p.left_left_s1_mass * mul_add(
+        let t271 = p.left_left_s1_mass * mul_add(
             p.left_left_s1_com_z,
             p.left_left_s1_com_z,
             mul_add(
@@ -27447,7 +27394,7 @@ pub fn forward_dynamics_and_factor(
                 p.left_left_s1_com_x * p.left_left_s1_com_x,
             ),
         );
-        let t305 = p.left_left_e0_mass * mul_add(
+        let t272 = p.left_left_e0_mass * mul_add(
             p.left_left_e0_com_z,
             p.left_left_e0_com_z,
             mul_add(
@@ -27456,7 +27403,7 @@ pub fn forward_dynamics_and_factor(
                 p.left_left_e0_com_x * p.left_left_e0_com_x,
             ),
         );
-        let t306 = p.left_left_e1_mass * mul_add(
+        let t273 = p.left_left_e1_mass * mul_add(
             p.left_left_e1_com_z,
             p.left_left_e1_com_z,
             mul_add(
@@ -27465,7 +27412,7 @@ pub fn forward_dynamics_and_factor(
                 p.left_left_e1_com_x * p.left_left_e1_com_x,
             ),
         );
-        let t307 = p.left_left_w0_mass * mul_add(
+        let t274 = p.left_left_w0_mass * mul_add(
             p.left_left_w0_com_z,
             p.left_left_w0_com_z,
             mul_add(
@@ -27474,7 +27421,7 @@ pub fn forward_dynamics_and_factor(
                 p.left_left_w0_com_x * p.left_left_w0_com_x,
             ),
         );
-        let t308 = p.left_left_w1_mass * mul_add(
+        let t275 = p.left_left_w1_mass * mul_add(
             p.left_left_w1_com_z,
             p.left_left_w1_com_z,
             mul_add(
@@ -27483,7 +27430,8 @@ pub fn forward_dynamics_and_factor(
                 p.left_left_w1_com_x * p.left_left_w1_com_x,
             ),
         );
-        let t309 = p.left_left_w2_mass * mul_add(
+        let t276 = t111;
+        let t277 = p.left_left_w2_mass * mul_add(
             p.left_left_w2_com_z,
             p.left_left_w2_com_z,
             mul_add(
@@ -27492,11 +27440,13 @@ pub fn forward_dynamics_and_factor(
                 p.left_left_w2_com_x * p.left_left_w2_com_x,
             ),
         );
-        let t310 = mul_add(p.left_left_w2_com_x, -t109, p.left_left_w2_inertia_xx) + t309;
-        let t311 = mul_add(p.left_left_w2_com_y, -t109, p.left_left_w2_inertia_xy);
-        let t312 = mul_add(p.left_left_w2_com_y, -t110, p.left_left_w2_inertia_yy) + t309;
-        let t313 = mul_add(p.left_left_w2_com_z, -t111, p.left_left_w2_inertia_zz + t309);
-        let t314 = p.right_right_s0_mass * mul_add(
+        let t278 = mul_add(p.left_left_w2_com_x, -t109, p.left_left_w2_inertia_xx) + t277;
+        let t279 = mul_add(p.left_left_w2_com_y, -t109, p.left_left_w2_inertia_xy);
+        let t280 = mul_add(p.left_left_w2_com_z, -t109, p.left_left_w2_inertia_xz);
+        let t281 = mul_add(p.left_left_w2_com_y, -t110, p.left_left_w2_inertia_yy + t277);
+        let t282 = mul_add(p.left_left_w2_com_z, -t110, p.left_left_w2_inertia_yz);
+        let t283 = mul_add(p.left_left_w2_com_z, -t111, p.left_left_w2_inertia_zz + t277);
+        let t284 = p.right_right_s0_mass * mul_add(
             p.right_right_s0_com_z,
             p.right_right_s0_com_z,
             mul_add(
@@ -27505,7 +27455,7 @@ pub fn forward_dynamics_and_factor(
                 p.right_right_s0_com_x * p.right_right_s0_com_x,
             ),
         );
-        let t315 = p.right_right_s1_mass * mul_add(
+        let t285 = p.right_right_s1_mass * mul_add(
             p.right_right_s1_com_z,
             p.right_right_s1_com_z,
             mul_add(
@@ -27514,7 +27464,7 @@ pub fn forward_dynamics_and_factor(
                 p.right_right_s1_com_x * p.right_right_s1_com_x,
             ),
         );
-        let t316 = p.right_right_e0_mass * mul_add(
+        let t286 = p.right_right_e0_mass * mul_add(
             p.right_right_e0_com_z,
             p.right_right_e0_com_z,
             mul_add(
@@ -27523,7 +27473,7 @@ pub fn forward_dynamics_and_factor(
                 p.right_right_e0_com_x * p.right_right_e0_com_x,
             ),
         );
-        let t317 = p.right_right_e1_mass * mul_add(
+        let t287 = p.right_right_e1_mass * mul_add(
             p.right_right_e1_com_z,
             p.right_right_e1_com_z,
             mul_add(
@@ -27532,7 +27482,7 @@ pub fn forward_dynamics_and_factor(
                 p.right_right_e1_com_x * p.right_right_e1_com_x,
             ),
         );
-        let t318 = p.right_right_w0_mass * mul_add(
+        let t288 = p.right_right_w0_mass * mul_add(
             p.right_right_w0_com_z,
             p.right_right_w0_com_z,
             mul_add(
@@ -27541,7 +27491,7 @@ pub fn forward_dynamics_and_factor(
                 p.right_right_w0_com_x * p.right_right_w0_com_x,
             ),
         );
-        let t319 = p.right_right_w1_mass * mul_add(
+        let t289 = p.right_right_w1_mass * mul_add(
             p.right_right_w1_com_z,
             p.right_right_w1_com_z,
             mul_add(
@@ -27550,7 +27500,7 @@ pub fn forward_dynamics_and_factor(
                 p.right_right_w1_com_x * p.right_right_w1_com_x,
             ),
         );
-        let t320 = p.right_right_w2_mass * mul_add(
+        let t290 = p.right_right_w2_mass * mul_add(
             p.right_right_w2_com_z,
             p.right_right_w2_com_z,
             mul_add(
@@ -27559,74 +27509,75 @@ pub fn forward_dynamics_and_factor(
                 p.right_right_w2_com_x * p.right_right_w2_com_x,
             ),
         );
-        let t321 = mul_add(p.right_right_w2_com_y, -t199, p.right_right_w2_inertia_xy);
-        let t322 = p.right_r_gripper_l_finger_joint_mass * mul_add(
+        let t291 = mul_add(p.right_right_w2_com_y, -t199, p.right_right_w2_inertia_xy);
+        let t292 = mul_add(p.right_right_w2_com_z, -t199, p.right_right_w2_inertia_xz);
+        let t293 = p.right_r_gripper_l_finger_joint_mass * mul_add(
             p.right_r_gripper_l_finger_joint_com_z,
             p.right_r_gripper_l_finger_joint_com_z,
             p.right_r_gripper_l_finger_joint_com_y * p.right_r_gripper_l_finger_joint_com_y,
         );
-        let t323 = p.right_r_gripper_r_finger_joint_mass * mul_add(
+        let t294 = p.right_r_gripper_r_finger_joint_mass * mul_add(
             p.right_r_gripper_r_finger_joint_com_z,
             p.right_r_gripper_r_finger_joint_com_z,
             p.right_r_gripper_r_finger_joint_com_y * p.right_r_gripper_r_finger_joint_com_y,
         );
-        let t324 = p.right_r_gripper_r_finger_joint_com_y * t213;
-        let t325 = p.right_r_gripper_r_finger_joint_com_z * t212;
-        let t326 = mul_add(
+        let t295 = p.right_r_gripper_r_finger_joint_com_y * t213;
+        let t296 = p.right_r_gripper_r_finger_joint_com_z * t212;
+        let t297 = mul_add(
             2.0,
-            t324 + t325,
+            t295 + t296,
             p.right_r_gripper_r_finger_joint_mass * mul_add(
                 p.right_r_gripper_r_finger_joint_origin_z,
                 p.right_r_gripper_r_finger_joint_origin_z,
                 t210 * t210,
             ),
         );
-        let t327 = t217 + t212;
-        let t328 = p.right_r_gripper_l_finger_joint_com_y * t205;
-        let t329 = p.right_r_gripper_l_finger_joint_com_z * t204;
-        let t330 = mul_add(
+        let t298 = t217 + t212;
+        let t299 = p.right_r_gripper_l_finger_joint_com_y * t205;
+        let t300 = p.right_r_gripper_l_finger_joint_com_z * t204;
+        let t301 = mul_add(
             2.0,
-            t328 + t329,
+            t299 + t300,
             p.right_r_gripper_l_finger_joint_mass * mul_add(
                 p.right_r_gripper_l_finger_joint_origin_z,
                 p.right_r_gripper_l_finger_joint_origin_z,
                 t202 * t202,
             ),
         );
-        let t331 = t209 + t204;
-        let t332 = ((mul_add(p.right_right_w2_com_x, -t199, p.right_right_w2_inertia_xx) + t320)
-                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t323) + t326))
-            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t322) + t330);
-        let t333 = ((mul_add(p.right_right_w2_com_y, -t200, p.right_right_w2_inertia_yy) + t320)
+        let t302 = t209 + t204;
+        let t303 = ((mul_add(p.right_right_w2_com_x, -t199, p.right_right_w2_inertia_xx) + t290)
+                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t294) + t297))
+            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t293) + t301);
+        let t304 = (mul_add(p.right_right_w2_com_y, -t200, p.right_right_w2_inertia_yy + t290)
                 + (mul_add(
                         2.0,
-                        -t324,
+                        -t295,
                         mul_add(
                             t210,
                             -t213,
                             mul_add(
                                 p.right_r_gripper_r_finger_joint_com_y,
                                 -t216,
-                                p.right_r_gripper_r_finger_joint_inertia_yy + t323,
+                                p.right_r_gripper_r_finger_joint_inertia_yy + t294,
                             ),
                         ),
                     )
-                        + t326))
+                        + t297))
             + (mul_add(
                     2.0,
-                    -t328,
+                    -t299,
                     mul_add(
                         t202,
                         -t205,
                         mul_add(
                             p.right_r_gripper_l_finger_joint_com_y,
                             -t208,
-                            p.right_r_gripper_l_finger_joint_inertia_yy + t322,
+                            p.right_r_gripper_l_finger_joint_inertia_yy + t293,
                         ),
                     ),
                 )
-                    + t330);
-        let t334 = (mul_add(p.right_right_w2_com_z, -t200, p.right_right_w2_inertia_yz)
+                    + t301);
+        let t305 = (mul_add(p.right_right_w2_com_z, -t200, p.right_right_w2_inertia_yz)
                 + mul_add(
                     p.right_r_gripper_r_finger_joint_com_y,
                     -t212,
@@ -27661,1557 +27612,1633 @@ pub fn forward_dynamics_and_factor(
                     ),
                 ),
             );
-        let t335 = (mul_add(p.right_right_w2_com_z, -t201, p.right_right_w2_inertia_zz + t320)
+        let t306 = (mul_add(p.right_right_w2_com_z, -t201, p.right_right_w2_inertia_zz + t290)
                 + (mul_add(
                         2.0,
-                        -t325,
+                        -t296,
                         mul_add(
                             p.right_r_gripper_r_finger_joint_origin_z,
                             -t212,
                             mul_add(
                                 p.right_r_gripper_r_finger_joint_com_z,
                                 -t217,
-                                p.right_r_gripper_r_finger_joint_inertia_zz + t323,
+                                p.right_r_gripper_r_finger_joint_inertia_zz + t294,
                             ),
                         ),
                     )
-                        + t326))
+                        + t297))
             + (mul_add(
                     2.0,
-                    -t329,
+                    -t300,
                     mul_add(
                         p.right_r_gripper_l_finger_joint_origin_z,
                         -t204,
                         mul_add(
                             p.right_r_gripper_l_finger_joint_com_z,
                             -t209,
-                            p.right_r_gripper_l_finger_joint_inertia_zz + t322,
+                            p.right_r_gripper_l_finger_joint_inertia_zz + t293,
                         ),
                     ),
                 )
-                    + t330);
-        let t336 = p.right_r_gripper_l_finger_joint_mass
+                    + t301);
+        let t307 = p.right_r_gripper_l_finger_joint_mass
             + (p.right_right_w2_mass + p.right_r_gripper_r_finger_joint_mass);
-        let t337 = p.right_right_w2_origin_x * t336;
-        let t338 = (t200 + (t216 + t213)) + (t208 + t205);
-        let t339 = (t201 + t327) + t331;
-        let t340 = mul_add(t192, t338, mul_add(t191, t199, t339));
-        let t341 = 0.0000000000048965888601467475 * t339;
-        let t342 = mul_add(t194, t338, mul_add(t193, t199, -t341));
-        let t343 = mul_add(c_right_right_w2, t338, mul_add(s_right_right_w2, t199, t341));
-        let t344 = mul_add(t192, t321, mul_add(t191, t332, t302));
-        let t345 = mul_add(t192, t333, mul_add(t191, t321, t334));
-        let t346 = mul_add(t192, t334, mul_add(t191, t302, t335));
-        let t347 = 0.0000000000048965888601467475 * t302;
-        let t348 = mul_add(t194, t321, mul_add(t193, t332, -t347));
-        let t349 = 0.0000000000048965888601467475 * t334;
-        let t350 = mul_add(t194, t333, mul_add(t193, t321, -t349));
-        let t351 = 0.0000000000048965888601467475 * t335;
-        let t352 = mul_add(t194, t334, mul_add(t193, t302, -t351));
-        let t353 = mul_add(c_right_right_w2, t334, mul_add(s_right_right_w2, t302, t351));
-        let t354 = 0.0000000000048965888601467475 * t346;
-        let t355 = 0.0000000000048965888601467475 * t352;
-        let t356 = mul_add(2.0 * p.right_right_w2_origin_x, t340, p.right_right_w2_origin_x * t337);
-        let t357 = (mul_add(p.right_right_w1_com_x, -t184, p.right_right_w1_inertia_xx) + t319)
-            + mul_add(t192, t345, mul_add(t191, t344, t346));
-        let t358 = mul_add(p.right_right_w1_com_y, -t184, p.right_right_w1_inertia_xy)
+        let t308 = p.right_right_w2_origin_x * t307;
+        let t309 = (t200 + (t216 + t213)) + (t208 + t205);
+        let t310 = (t201 + t298) + t302;
+        let t311 = mul_add(t192, t309, mul_add(t191, t199, t310));
+        let t312 = 0.0000000000048965888601467475 * t310;
+        let t313 = mul_add(t194, t309, mul_add(t193, t199, -t312));
+        let t314 = mul_add(c_right_right_w2, t309, mul_add(s_right_right_w2, t199, t312));
+        let t315 = mul_add(t192, t291, mul_add(t191, t303, t292));
+        let t316 = mul_add(t192, t304, mul_add(t191, t291, t305));
+        let t317 = mul_add(t192, t305, mul_add(t191, t292, t306));
+        let t318 = 0.0000000000048965888601467475 * t292;
+        let t319 = mul_add(t194, t291, mul_add(t193, t303, -t318));
+        let t320 = 0.0000000000048965888601467475 * t305;
+        let t321 = mul_add(t194, t304, mul_add(t193, t291, -t320));
+        let t322 = 0.0000000000048965888601467475 * t306;
+        let t323 = mul_add(t194, t305, mul_add(t193, t292, -t322));
+        let t324 = mul_add(c_right_right_w2, t305, mul_add(s_right_right_w2, t292, t322));
+        let t325 = 0.0000000000048965888601467475 * t317;
+        let t326 = 0.0000000000048965888601467475 * t323;
+        let t327 = mul_add(2.0 * p.right_right_w2_origin_x, t311, p.right_right_w2_origin_x * t308);
+        let t328 = (mul_add(p.right_right_w1_com_x, -t184, p.right_right_w1_inertia_xx) + t289)
+            + mul_add(t192, t316, mul_add(t191, t315, t317));
+        let t329 = mul_add(p.right_right_w1_com_y, -t184, p.right_right_w1_inertia_xy)
             + mul_add(
                 p.right_right_w2_origin_x,
-                -t342,
-                mul_add(t194, t345, mul_add(t193, t344, -t354)),
+                -t313,
+                mul_add(t194, t316, mul_add(t193, t315, -t325)),
             );
-        let t359 = mul_add(p.right_right_w1_com_z, -t184, p.right_right_w1_inertia_xz)
+        let t330 = mul_add(p.right_right_w1_com_z, -t184, p.right_right_w1_inertia_xz)
             + mul_add(
                 p.right_right_w2_origin_x,
-                -t343,
-                mul_add(c_right_right_w2, t345, mul_add(s_right_right_w2, t344, t354)),
+                -t314,
+                mul_add(c_right_right_w2, t316, mul_add(s_right_right_w2, t315, t325)),
             );
-        let t360 = (mul_add(p.right_right_w1_com_y, -t185, p.right_right_w1_inertia_yy) + t319)
-            + (mul_add(t194, t350, mul_add(t193, t348, -t355)) + t356);
-        let t361 = mul_add(p.right_right_w1_com_z, -t185, p.right_right_w1_inertia_yz)
-            + mul_add(c_right_right_w2, t350, mul_add(s_right_right_w2, t348, t355));
-        let t362 = mul_add(p.right_right_w1_com_z, -t186, p.right_right_w1_inertia_zz + t319)
+        let t331 = mul_add(p.right_right_w1_com_y, -t185, p.right_right_w1_inertia_yy + t289)
+            + (mul_add(t194, t321, mul_add(t193, t319, -t326)) + t327);
+        let t332 = mul_add(p.right_right_w1_com_z, -t185, p.right_right_w1_inertia_yz)
+            + mul_add(c_right_right_w2, t321, mul_add(s_right_right_w2, t319, t326));
+        let t333 = mul_add(p.right_right_w1_com_z, -t186, p.right_right_w1_inertia_zz + t289)
             + (mul_add(
                     c_right_right_w2,
-                    mul_add(c_right_right_w2, t333, mul_add(s_right_right_w2, t321, t349)),
+                    mul_add(c_right_right_w2, t304, mul_add(s_right_right_w2, t291, t320)),
                     mul_add(
                         s_right_right_w2,
-                        mul_add(c_right_right_w2, t321, mul_add(s_right_right_w2, t332, t347)),
-                        0.0000000000048965888601467475 * t353,
+                        mul_add(c_right_right_w2, t291, mul_add(s_right_right_w2, t303, t318)),
+                        0.0000000000048965888601467475 * t324,
                     ),
                 )
-                    + t356);
-        let t363 = p.right_right_w1_mass + t336;
-        let t364 = p.right_right_w1_origin_x * t363;
-        let t365 = t184 + (t340 + t337);
-        let t366 = t185 + t342;
-        let t367 = t186 + t343;
-        let t368 = t178 * t366;
-        let t369 = mul_add(t177, t365, mul_add(-0.0000000000048965888601467475, t367, t368));
-        let t370 = mul_add(
+                    + t327);
+        let t334 = p.right_right_w1_mass + t307;
+        let t335 = p.right_right_w1_origin_x * t334;
+        let t336 = t184 + (t311 + t308);
+        let t337 = t185 + t313;
+        let t338 = t186 + t314;
+        let t339 = t178 * t337;
+        let t340 = mul_add(t177, t336, mul_add(-0.0000000000048965888601467475, t338, t339));
+        let t341 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t366, s_right_right_w1 * t365),
-            t367,
+            mul_add(c_right_right_w1, t337, s_right_right_w1 * t336),
+            t338,
         );
-        let t371 = t178 * t365;
-        let t372 = mul_add(
+        let t342 = t178 * t336;
+        let t343 = mul_add(
             t179,
-            t366,
-            mul_add(0.000000000000000000000023976582465313225, t367, t371),
+            t337,
+            mul_add(0.000000000000000000000023976582465313225, t338, t342),
         );
-        let t373 = t178 * t358;
-        let t374 = mul_add(t177, t357, mul_add(-0.0000000000048965888601467475, t359, t373));
-        let t375 = mul_add(t178, t360, mul_add(t177, t358, -0.0000000000048965888601467475 * t361));
-        let t376 = mul_add(t178, t361, mul_add(t177, t359, -0.0000000000048965888601467475 * t362));
-        let t377 = mul_add(
+        let t344 = t178 * t329;
+        let t345 = mul_add(t177, t328, mul_add(-0.0000000000048965888601467475, t330, t344));
+        let t346 = mul_add(t178, t331, mul_add(t177, t329, -0.0000000000048965888601467475 * t332));
+        let t347 = mul_add(t178, t332, mul_add(t177, t330, -0.0000000000048965888601467475 * t333));
+        let t348 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t358, s_right_right_w1 * t357),
-            t359,
+            mul_add(c_right_right_w1, t329, s_right_right_w1 * t328),
+            t330,
         );
-        let t378 = mul_add(
+        let t349 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t360, s_right_right_w1 * t358),
-            t361,
+            mul_add(c_right_right_w1, t331, s_right_right_w1 * t329),
+            t332,
         );
-        let t379 = mul_add(
+        let t350 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t361, s_right_right_w1 * t359),
-            t362,
+            mul_add(c_right_right_w1, t332, s_right_right_w1 * t330),
+            t333,
         );
-        let t380 = mul_add(
+        let t351 = mul_add(
             t179,
-            t361,
-            mul_add(t178, t359, 0.000000000000000000000023976582465313225 * t362),
+            t332,
+            mul_add(t178, t330, 0.000000000000000000000023976582465313225 * t333),
         );
-        let t381 = p.right_right_w1_origin_x * t369;
-        let t382 = p.right_right_w1_origin_z * t372;
-        let t383 = mul_add(
+        let t352 = p.right_right_w1_origin_x * t340;
+        let t353 = p.right_right_w1_origin_z * t343;
+        let t354 = mul_add(
             2.0,
-            t381 + t382,
-            t363 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t176),
+            t352 + t353,
+            t334 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t176),
         );
-        let t384 = (mul_add(p.right_right_w0_com_x, -t173, p.right_right_w0_inertia_xx) + t318)
+        let t355 = (mul_add(p.right_right_w0_com_x, -t173, p.right_right_w0_inertia_xx) + t288)
             + (mul_add(
                     2.0,
-                    -t381,
+                    -t352,
                     mul_add(
                         p.right_right_w1_origin_x,
-                        -t364,
+                        -t335,
                         mul_add(
                             t178,
-                            t375,
-                            mul_add(t177, t374, -0.0000000000048965888601467475 * t376),
+                            t346,
+                            mul_add(t177, t345, -0.0000000000048965888601467475 * t347),
                         ),
                     ),
                 )
-                    + t383);
-        let t385 = mul_add(p.right_right_w0_com_y, -t173, p.right_right_w0_inertia_xy)
+                    + t354);
+        let t356 = mul_add(p.right_right_w0_com_y, -t173, p.right_right_w0_inertia_xy)
             + mul_add(
                 p.right_right_w1_origin_x,
-                -t370,
+                -t341,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_w1, t375, s_right_right_w1 * t374),
-                    t376,
+                    mul_add(c_right_right_w1, t346, s_right_right_w1 * t345),
+                    t347,
                 ),
             );
-        let t386 = mul_add(p.right_right_w0_com_z, -t173, p.right_right_w0_inertia_xz)
+        let t357 = mul_add(p.right_right_w0_com_z, -t173, p.right_right_w0_inertia_xz)
             + mul_add(
                 p.right_right_w1_origin_z,
-                -t369,
+                -t340,
                 mul_add(
                     p.right_right_w1_origin_x,
-                    -t372,
+                    -t343,
                     mul_add(
                         p.right_right_w1_origin_z,
-                        -t364,
+                        -t335,
                         mul_add(
                             t179,
-                            t375,
-                            mul_add(t178, t374, 0.000000000000000000000023976582465313225 * t376),
+                            t346,
+                            mul_add(t178, t345, 0.000000000000000000000023976582465313225 * t347),
                         ),
                     ),
                 ),
             );
-        let t387 = (mul_add(p.right_right_w0_com_y, -t174, p.right_right_w0_inertia_yy) + t318)
+        let t358 = mul_add(p.right_right_w0_com_y, -t174, p.right_right_w0_inertia_yy + t288)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_w1, t378, s_right_right_w1 * t377),
-                    t379,
+                    mul_add(c_right_right_w1, t349, s_right_right_w1 * t348),
+                    t350,
                 )
-                    + t383);
-        let t388 = mul_add(p.right_right_w0_com_z, -t174, p.right_right_w0_inertia_yz)
+                    + t354);
+        let t359 = mul_add(p.right_right_w0_com_z, -t174, p.right_right_w0_inertia_yz)
             + mul_add(
                 p.right_right_w1_origin_z,
-                -t370,
+                -t341,
                 mul_add(
                     t179,
-                    t378,
-                    mul_add(t178, t377, 0.000000000000000000000023976582465313225 * t379),
+                    t349,
+                    mul_add(t178, t348, 0.000000000000000000000023976582465313225 * t350),
                 ),
             );
-        let t389 = mul_add(p.right_right_w0_com_z, -t175, p.right_right_w0_inertia_zz + t318)
+        let t360 = mul_add(p.right_right_w0_com_z, -t175, p.right_right_w0_inertia_zz + t288)
             + (mul_add(
                     2.0,
-                    -t382,
+                    -t353,
                     mul_add(
-                        t363,
+                        t334,
                         -t176,
                         mul_add(
                             t179,
                             mul_add(
                                 t179,
-                                t360,
-                                mul_add(0.000000000000000000000023976582465313225, t361, t373),
+                                t331,
+                                mul_add(0.000000000000000000000023976582465313225, t332, t344),
                             ),
                             mul_add(
                                 t178,
                                 mul_add(
                                     t179,
-                                    t358,
+                                    t329,
                                     mul_add(
                                         t178,
-                                        t357,
-                                        0.000000000000000000000023976582465313225 * t359,
+                                        t328,
+                                        0.000000000000000000000023976582465313225 * t330,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t380,
+                                0.000000000000000000000023976582465313225 * t351,
                             ),
                         ),
                     ),
                 )
-                    + t383);
-        let t390 = p.right_right_w0_mass + t363;
-        let t391 = p.right_right_w0_origin_x * t390;
-        let t392 = t173 + (t369 + t364);
-        let t393 = t174 + t370;
-        let t394 = t175 + mul_add(p.right_right_w1_origin_z, t363, t372);
-        let t395 = mul_add(t166, t393, mul_add(t165, t392, t394));
-        let t396 = 0.0000000000048965888601467475 * t394;
-        let t397 = mul_add(t168, t393, mul_add(t167, t392, -t396));
-        let t398 = mul_add(c_right_right_w0, t393, mul_add(s_right_right_w0, t392, t396));
-        let t399 = mul_add(t166, t385, mul_add(t165, t384, t386));
-        let t400 = mul_add(t166, t387, mul_add(t165, t385, t388));
-        let t401 = mul_add(t166, t388, mul_add(t165, t386, t389));
-        let t402 = 0.0000000000048965888601467475 * t386;
-        let t403 = mul_add(t168, t385, mul_add(t167, t384, -t402));
-        let t404 = 0.0000000000048965888601467475 * t388;
-        let t405 = mul_add(t168, t387, mul_add(t167, t385, -t404));
-        let t406 = 0.0000000000048965888601467475 * t389;
-        let t407 = mul_add(t168, t388, mul_add(t167, t386, -t406));
-        let t408 = mul_add(c_right_right_w0, t388, mul_add(s_right_right_w0, t386, t406));
-        let t409 = 0.0000000000048965888601467475 * t401;
-        let t410 = 0.0000000000048965888601467475 * t407;
-        let t411 = mul_add(2.0 * p.right_right_w0_origin_x, t395, p.right_right_w0_origin_x * t391);
-        let t412 = (mul_add(p.right_right_e1_com_x, -t159, p.right_right_e1_inertia_xx) + t317)
-            + mul_add(t166, t400, mul_add(t165, t399, t401));
-        let t413 = mul_add(p.right_right_e1_com_y, -t159, p.right_right_e1_inertia_xy)
+                    + t354);
+        let t361 = p.right_right_w0_mass + t334;
+        let t362 = p.right_right_w0_origin_x * t361;
+        let t363 = t173 + (t340 + t335);
+        let t364 = t174 + t341;
+        let t365 = t175 + mul_add(p.right_right_w1_origin_z, t334, t343);
+        let t366 = mul_add(t166, t364, mul_add(t165, t363, t365));
+        let t367 = 0.0000000000048965888601467475 * t365;
+        let t368 = mul_add(t168, t364, mul_add(t167, t363, -t367));
+        let t369 = mul_add(c_right_right_w0, t364, mul_add(s_right_right_w0, t363, t367));
+        let t370 = mul_add(t166, t356, mul_add(t165, t355, t357));
+        let t371 = mul_add(t166, t358, mul_add(t165, t356, t359));
+        let t372 = mul_add(t166, t359, mul_add(t165, t357, t360));
+        let t373 = 0.0000000000048965888601467475 * t357;
+        let t374 = mul_add(t168, t356, mul_add(t167, t355, -t373));
+        let t375 = 0.0000000000048965888601467475 * t359;
+        let t376 = mul_add(t168, t358, mul_add(t167, t356, -t375));
+        let t377 = 0.0000000000048965888601467475 * t360;
+        let t378 = mul_add(t168, t359, mul_add(t167, t357, -t377));
+        let t379 = mul_add(c_right_right_w0, t359, mul_add(s_right_right_w0, t357, t377));
+        let t380 = 0.0000000000048965888601467475 * t372;
+        let t381 = 0.0000000000048965888601467475 * t378;
+        let t382 = mul_add(2.0 * p.right_right_w0_origin_x, t366, p.right_right_w0_origin_x * t362);
+        let t383 = (mul_add(p.right_right_e1_com_x, -t159, p.right_right_e1_inertia_xx) + t287)
+            + mul_add(t166, t371, mul_add(t165, t370, t372));
+        let t384 = mul_add(p.right_right_e1_com_y, -t159, p.right_right_e1_inertia_xy)
             + mul_add(
                 p.right_right_w0_origin_x,
-                -t397,
-                mul_add(t168, t400, mul_add(t167, t399, -t409)),
+                -t368,
+                mul_add(t168, t371, mul_add(t167, t370, -t380)),
             );
-        let t414 = mul_add(p.right_right_e1_com_z, -t159, p.right_right_e1_inertia_xz)
+        let t385 = mul_add(p.right_right_e1_com_z, -t159, p.right_right_e1_inertia_xz)
             + mul_add(
                 p.right_right_w0_origin_x,
-                -t398,
-                mul_add(c_right_right_w0, t400, mul_add(s_right_right_w0, t399, t409)),
+                -t369,
+                mul_add(c_right_right_w0, t371, mul_add(s_right_right_w0, t370, t380)),
             );
-        let t415 = (mul_add(p.right_right_e1_com_y, -t160, p.right_right_e1_inertia_yy) + t317)
-            + (mul_add(t168, t405, mul_add(t167, t403, -t410)) + t411);
-        let t416 = mul_add(p.right_right_e1_com_z, -t160, p.right_right_e1_inertia_yz)
-            + mul_add(c_right_right_w0, t405, mul_add(s_right_right_w0, t403, t410));
-        let t417 = mul_add(p.right_right_e1_com_z, -t161, p.right_right_e1_inertia_zz + t317)
+        let t386 = mul_add(p.right_right_e1_com_y, -t160, p.right_right_e1_inertia_yy + t287)
+            + (mul_add(t168, t376, mul_add(t167, t374, -t381)) + t382);
+        let t387 = mul_add(p.right_right_e1_com_z, -t160, p.right_right_e1_inertia_yz)
+            + mul_add(c_right_right_w0, t376, mul_add(s_right_right_w0, t374, t381));
+        let t388 = mul_add(p.right_right_e1_com_z, -t161, p.right_right_e1_inertia_zz + t287)
             + (mul_add(
                     c_right_right_w0,
-                    mul_add(c_right_right_w0, t387, mul_add(s_right_right_w0, t385, t404)),
+                    mul_add(c_right_right_w0, t358, mul_add(s_right_right_w0, t356, t375)),
                     mul_add(
                         s_right_right_w0,
-                        mul_add(c_right_right_w0, t385, mul_add(s_right_right_w0, t384, t402)),
-                        0.0000000000048965888601467475 * t408,
+                        mul_add(c_right_right_w0, t356, mul_add(s_right_right_w0, t355, t373)),
+                        0.0000000000048965888601467475 * t379,
                     ),
                 )
-                    + t411);
-        let t418 = p.right_right_e1_mass + t390;
-        let t419 = p.right_right_e1_origin_x * t418;
-        let t420 = t159 + (t395 + t391);
-        let t421 = t160 + t397;
-        let t422 = t161 + t398;
-        let t423 = t153 * t421;
-        let t424 = mul_add(t152, t420, mul_add(-0.0000000000048965888601467475, t422, t423));
-        let t425 = mul_add(
+                    + t382);
+        let t389 = p.right_right_e1_mass + t361;
+        let t390 = p.right_right_e1_origin_x * t389;
+        let t391 = t159 + (t366 + t362);
+        let t392 = t160 + t368;
+        let t393 = t161 + t369;
+        let t394 = t153 * t392;
+        let t395 = mul_add(t152, t391, mul_add(-0.0000000000048965888601467475, t393, t394));
+        let t396 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t421, s_right_right_e1 * t420),
-            t422,
+            mul_add(c_right_right_e1, t392, s_right_right_e1 * t391),
+            t393,
         );
-        let t426 = t153 * t420;
-        let t427 = mul_add(
+        let t397 = t153 * t391;
+        let t398 = mul_add(
             t154,
-            t421,
-            mul_add(0.000000000000000000000023976582465313225, t422, t426),
+            t392,
+            mul_add(0.000000000000000000000023976582465313225, t393, t397),
         );
-        let t428 = t153 * t413;
-        let t429 = mul_add(t152, t412, mul_add(-0.0000000000048965888601467475, t414, t428));
-        let t430 = mul_add(t153, t415, mul_add(t152, t413, -0.0000000000048965888601467475 * t416));
-        let t431 = mul_add(t153, t416, mul_add(t152, t414, -0.0000000000048965888601467475 * t417));
-        let t432 = mul_add(
+        let t399 = t153 * t384;
+        let t400 = mul_add(t152, t383, mul_add(-0.0000000000048965888601467475, t385, t399));
+        let t401 = mul_add(t153, t386, mul_add(t152, t384, -0.0000000000048965888601467475 * t387));
+        let t402 = mul_add(t153, t387, mul_add(t152, t385, -0.0000000000048965888601467475 * t388));
+        let t403 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t413, s_right_right_e1 * t412),
-            t414,
+            mul_add(c_right_right_e1, t384, s_right_right_e1 * t383),
+            t385,
         );
-        let t433 = mul_add(
+        let t404 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t415, s_right_right_e1 * t413),
-            t416,
+            mul_add(c_right_right_e1, t386, s_right_right_e1 * t384),
+            t387,
         );
-        let t434 = mul_add(
+        let t405 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t416, s_right_right_e1 * t414),
-            t417,
+            mul_add(c_right_right_e1, t387, s_right_right_e1 * t385),
+            t388,
         );
-        let t435 = mul_add(
+        let t406 = mul_add(
             t154,
-            t416,
-            mul_add(t153, t414, 0.000000000000000000000023976582465313225 * t417),
+            t387,
+            mul_add(t153, t385, 0.000000000000000000000023976582465313225 * t388),
         );
-        let t436 = p.right_right_e1_origin_x * t424;
-        let t437 = p.right_right_e1_origin_z * t427;
-        let t438 = mul_add(
+        let t407 = p.right_right_e1_origin_x * t395;
+        let t408 = p.right_right_e1_origin_z * t398;
+        let t409 = mul_add(
             2.0,
-            t436 + t437,
-            t418 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t151),
+            t407 + t408,
+            t389 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t151),
         );
-        let t439 = (mul_add(p.right_right_e0_com_x, -t148, p.right_right_e0_inertia_xx) + t316)
+        let t410 = (mul_add(p.right_right_e0_com_x, -t148, p.right_right_e0_inertia_xx) + t286)
             + (mul_add(
                     2.0,
-                    -t436,
+                    -t407,
                     mul_add(
                         p.right_right_e1_origin_x,
-                        -t419,
+                        -t390,
                         mul_add(
                             t153,
-                            t430,
-                            mul_add(t152, t429, -0.0000000000048965888601467475 * t431),
+                            t401,
+                            mul_add(t152, t400, -0.0000000000048965888601467475 * t402),
                         ),
                     ),
                 )
-                    + t438);
-        let t440 = mul_add(p.right_right_e0_com_y, -t148, p.right_right_e0_inertia_xy)
+                    + t409);
+        let t411 = mul_add(p.right_right_e0_com_y, -t148, p.right_right_e0_inertia_xy)
             + mul_add(
                 p.right_right_e1_origin_x,
-                -t425,
+                -t396,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_e1, t430, s_right_right_e1 * t429),
-                    t431,
+                    mul_add(c_right_right_e1, t401, s_right_right_e1 * t400),
+                    t402,
                 ),
             );
-        let t441 = mul_add(p.right_right_e0_com_z, -t148, p.right_right_e0_inertia_xz)
+        let t412 = mul_add(p.right_right_e0_com_z, -t148, p.right_right_e0_inertia_xz)
             + mul_add(
                 p.right_right_e1_origin_z,
-                -t424,
+                -t395,
                 mul_add(
                     p.right_right_e1_origin_x,
-                    -t427,
+                    -t398,
                     mul_add(
                         p.right_right_e1_origin_z,
-                        -t419,
+                        -t390,
                         mul_add(
                             t154,
-                            t430,
-                            mul_add(t153, t429, 0.000000000000000000000023976582465313225 * t431),
+                            t401,
+                            mul_add(t153, t400, 0.000000000000000000000023976582465313225 * t402),
                         ),
                     ),
                 ),
             );
-        let t442 = (mul_add(p.right_right_e0_com_y, -t149, p.right_right_e0_inertia_yy) + t316)
+        let t413 = mul_add(p.right_right_e0_com_y, -t149, p.right_right_e0_inertia_yy + t286)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_e1, t433, s_right_right_e1 * t432),
-                    t434,
+                    mul_add(c_right_right_e1, t404, s_right_right_e1 * t403),
+                    t405,
                 )
-                    + t438);
-        let t443 = mul_add(p.right_right_e0_com_z, -t149, p.right_right_e0_inertia_yz)
+                    + t409);
+        let t414 = mul_add(p.right_right_e0_com_z, -t149, p.right_right_e0_inertia_yz)
             + mul_add(
                 p.right_right_e1_origin_z,
-                -t425,
+                -t396,
                 mul_add(
                     t154,
-                    t433,
-                    mul_add(t153, t432, 0.000000000000000000000023976582465313225 * t434),
+                    t404,
+                    mul_add(t153, t403, 0.000000000000000000000023976582465313225 * t405),
                 ),
             );
-        let t444 = mul_add(p.right_right_e0_com_z, -t150, p.right_right_e0_inertia_zz + t316)
+        let t415 = mul_add(p.right_right_e0_com_z, -t150, p.right_right_e0_inertia_zz + t286)
             + (mul_add(
                     2.0,
-                    -t437,
+                    -t408,
                     mul_add(
-                        t418,
+                        t389,
                         -t151,
                         mul_add(
                             t154,
                             mul_add(
                                 t154,
-                                t415,
-                                mul_add(0.000000000000000000000023976582465313225, t416, t428),
+                                t386,
+                                mul_add(0.000000000000000000000023976582465313225, t387, t399),
                             ),
                             mul_add(
                                 t153,
                                 mul_add(
                                     t154,
-                                    t413,
+                                    t384,
                                     mul_add(
                                         t153,
-                                        t412,
-                                        0.000000000000000000000023976582465313225 * t414,
+                                        t383,
+                                        0.000000000000000000000023976582465313225 * t385,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t435,
+                                0.000000000000000000000023976582465313225 * t406,
                             ),
                         ),
+                    ),
+                )
+                    + t409);
+        let t416 = p.right_right_e0_mass + t389;
+        let t417 = p.right_right_e0_origin_x * t416;
+        let t418 = t148 + (t395 + t390);
+        let t419 = t149 + t396;
+        let t420 = t150 + mul_add(p.right_right_e1_origin_z, t389, t398);
+        let t421 = mul_add(t141, t419, mul_add(t140, t418, t420));
+        let t422 = 0.0000000000048965888601467475 * t420;
+        let t423 = mul_add(t143, t419, mul_add(t142, t418, -t422));
+        let t424 = mul_add(c_right_right_e0, t419, mul_add(s_right_right_e0, t418, t422));
+        let t425 = mul_add(t141, t411, mul_add(t140, t410, t412));
+        let t426 = mul_add(t141, t413, mul_add(t140, t411, t414));
+        let t427 = mul_add(t141, t414, mul_add(t140, t412, t415));
+        let t428 = s_right_right_s1 * t427;
+        let t429 = 0.0000000000048965888601467475 * t412;
+        let t430 = mul_add(t143, t411, mul_add(t142, t410, -t429));
+        let t431 = 0.0000000000048965888601467475 * t414;
+        let t432 = mul_add(t143, t413, mul_add(t142, t411, -t431));
+        let t433 = 0.0000000000048965888601467475 * t415;
+        let t434 = mul_add(t143, t414, mul_add(t142, t412, -t433));
+        let t435 = mul_add(c_right_right_e0, t414, mul_add(s_right_right_e0, t412, t433));
+        let t436 = 0.0000000000048965888601467475 * t427;
+        let t437 = 0.0000000000048965888601467475 * t434;
+        let t438 = mul_add(2.0 * p.right_right_e0_origin_x, t421, p.right_right_e0_origin_x * t417);
+        let t439 = (mul_add(p.right_right_s1_com_x, -t134, p.right_right_s1_inertia_xx) + t285)
+            + mul_add(t141, t426, mul_add(t140, t425, t427));
+        let t440 = s_right_right_s1 * t439;
+        let t441 = mul_add(p.right_right_s1_com_y, -t134, p.right_right_s1_inertia_xy)
+            + mul_add(
+                p.right_right_e0_origin_x,
+                -t423,
+                mul_add(t143, t426, mul_add(t142, t425, -t436)),
+            );
+        let t442 = mul_add(p.right_right_s1_com_z, -t134, p.right_right_s1_inertia_xz)
+            + mul_add(
+                p.right_right_e0_origin_x,
+                -t424,
+                mul_add(c_right_right_e0, t426, mul_add(s_right_right_e0, t425, t436)),
+            );
+        let t443 = s_right_right_s1 * t442;
+        let t444 = mul_add(p.right_right_s1_com_y, -t135, p.right_right_s1_inertia_yy + t285)
+            + (mul_add(t143, t432, mul_add(t142, t430, -t437)) + t438);
+        let t445 = c_right_right_s1 * t444;
+        let t446 = mul_add(p.right_right_s1_com_z, -t135, p.right_right_s1_inertia_yz)
+            + mul_add(c_right_right_e0, t432, mul_add(s_right_right_e0, t430, t437));
+        let t447 = c_right_right_s1 * t446;
+        let t448 = mul_add(p.right_right_s1_com_z, -t136, p.right_right_s1_inertia_zz + t285)
+            + (mul_add(
+                    c_right_right_e0,
+                    mul_add(c_right_right_e0, t413, mul_add(s_right_right_e0, t411, t431)),
+                    mul_add(
+                        s_right_right_e0,
+                        mul_add(c_right_right_e0, t411, mul_add(s_right_right_e0, t410, t429)),
+                        0.0000000000048965888601467475 * t435,
                     ),
                 )
                     + t438);
-        let t445 = p.right_right_e0_mass + t418;
-        let t446 = p.right_right_e0_origin_x * t445;
-        let t447 = t148 + (t424 + t419);
-        let t448 = t149 + t425;
-        let t449 = t150 + mul_add(p.right_right_e1_origin_z, t418, t427);
-        let t450 = mul_add(t141, t448, mul_add(t140, t447, t449));
-        let t451 = 0.0000000000048965888601467475 * t449;
-        let t452 = mul_add(t143, t448, mul_add(t142, t447, -t451));
-        let t453 = mul_add(c_right_right_e0, t448, mul_add(s_right_right_e0, t447, t451));
-        let t454 = mul_add(t141, t440, mul_add(t140, t439, t441));
-        let t455 = mul_add(t141, t442, mul_add(t140, t440, t443));
-        let t456 = mul_add(t141, t443, mul_add(t140, t441, t444));
-        let t457 = s_right_right_s1 * t456;
-        let t458 = 0.0000000000048965888601467475 * t441;
-        let t459 = mul_add(t143, t440, mul_add(t142, t439, -t458));
-        let t460 = 0.0000000000048965888601467475 * t443;
-        let t461 = mul_add(t143, t442, mul_add(t142, t440, -t460));
-        let t462 = 0.0000000000048965888601467475 * t444;
-        let t463 = mul_add(t143, t443, mul_add(t142, t441, -t462));
-        let t464 = mul_add(c_right_right_e0, t443, mul_add(s_right_right_e0, t441, t462));
-        let t465 = 0.0000000000048965888601467475 * t456;
-        let t466 = 0.0000000000048965888601467475 * t463;
-        let t467 = mul_add(2.0 * p.right_right_e0_origin_x, t450, p.right_right_e0_origin_x * t446);
-        let t468 = (mul_add(p.right_right_s1_com_x, -t134, p.right_right_s1_inertia_xx) + t315)
-            + mul_add(t141, t455, mul_add(t140, t454, t456));
-        let t469 = s_right_right_s1 * t468;
-        let t470 = mul_add(p.right_right_s1_com_y, -t134, p.right_right_s1_inertia_xy)
-            + mul_add(
-                p.right_right_e0_origin_x,
-                -t452,
-                mul_add(t143, t455, mul_add(t142, t454, -t465)),
-            );
-        let t471 = mul_add(p.right_right_s1_com_z, -t134, p.right_right_s1_inertia_xz)
-            + mul_add(
-                p.right_right_e0_origin_x,
-                -t453,
-                mul_add(c_right_right_e0, t455, mul_add(s_right_right_e0, t454, t465)),
-            );
-        let t472 = s_right_right_s1 * t471;
-        let t473 = (mul_add(p.right_right_s1_com_y, -t135, p.right_right_s1_inertia_yy) + t315)
-            + (mul_add(t143, t461, mul_add(t142, t459, -t466)) + t467);
-        let t474 = c_right_right_s1 * t473;
-        let t475 = mul_add(p.right_right_s1_com_z, -t135, p.right_right_s1_inertia_yz)
-            + mul_add(c_right_right_e0, t461, mul_add(s_right_right_e0, t459, t466));
-        let t476 = c_right_right_s1 * t475;
-        let t477 = mul_add(p.right_right_s1_com_z, -t136, p.right_right_s1_inertia_zz + t315)
-            + (mul_add(
-                    c_right_right_e0,
-                    mul_add(c_right_right_e0, t442, mul_add(s_right_right_e0, t440, t460)),
-                    mul_add(
-                        s_right_right_e0,
-                        mul_add(c_right_right_e0, t440, mul_add(s_right_right_e0, t439, t458)),
-                        0.0000000000048965888601467475 * t464,
-                    ),
-                )
-                    + t467);
-        let t478 = p.right_right_s1_mass + t445;
-        let t479 = p.right_right_s1_origin_x * t478;
-        let t480 = t134 + (t450 + t446);
-        let t481 = s_right_right_s1 * t480;
-        let t482 = t135 + t452;
-        let t483 = c_right_right_s1 * t482;
-        let t484 = t136 + t453;
-        let t485 = c_right_right_s1 * t480;
-        let t486 = s_right_right_s1 * t482;
-        let t487 = t485 - t486;
-        let t488 = t481 + t483;
-        let t489 = mul_add(0.0000000000048965888601467475, t481 + t483, t484);
-        let t490 = mul_add(0.0000000000048965888601467475, t484, -t488);
-        let t491 = s_right_right_s1 * t470;
-        let t492 = mul_add(c_right_right_s1, t468, -t491);
-        let t493 = s_right_right_s1 * t492;
-        let t494 = c_right_right_s1 * t470;
-        let t495 = mul_add(s_right_right_s1, -t473, t494);
-        let t496 = c_right_right_s1 * t495;
-        let t497 = mul_add(s_right_right_s1, -t475, c_right_right_s1 * t471);
-        let t498 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t494 + t469, t471);
-        let t499 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t491 + t474, t475);
-        let t500 = mul_add(0.0000000000048965888601467475, t472 + t476, t477);
-        let t501 = mul_add(0.0000000000048965888601467475, t477, -t472) - t476;
-        let t502 = p.right_right_s1_origin_x * t487;
-        let t503 = p.right_right_s1_origin_z * t490;
-        let t504 = mul_add(
+        let t449 = p.right_right_s1_mass + t416;
+        let t450 = p.right_right_s1_origin_x * t449;
+        let t451 = t134 + (t421 + t417);
+        let t452 = s_right_right_s1 * t451;
+        let t453 = t135 + t423;
+        let t454 = c_right_right_s1 * t453;
+        let t455 = t136 + t424;
+        let t456 = c_right_right_s1 * t451;
+        let t457 = s_right_right_s1 * t453;
+        let t458 = t456 - t457;
+        let t459 = t452 + t454;
+        let t460 = mul_add(0.0000000000048965888601467475, t452 + t454, t455);
+        let t461 = mul_add(0.0000000000048965888601467475, t455, -t459);
+        let t462 = s_right_right_s1 * t441;
+        let t463 = mul_add(c_right_right_s1, t439, -t462);
+        let t464 = s_right_right_s1 * t463;
+        let t465 = c_right_right_s1 * t441;
+        let t466 = mul_add(s_right_right_s1, -t444, t465);
+        let t467 = c_right_right_s1 * t466;
+        let t468 = mul_add(s_right_right_s1, -t446, c_right_right_s1 * t442);
+        let t469 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t465 + t440, t442);
+        let t470 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t462 + t445, t446);
+        let t471 = mul_add(0.0000000000048965888601467475, t443 + t447, t448);
+        let t472 = mul_add(0.0000000000048965888601467475, t448, -t443) - t447;
+        let t473 = p.right_right_s1_origin_x * t458;
+        let t474 = p.right_right_s1_origin_z * t461;
+        let t475 = mul_add(
             2.0,
-            t502 + t503,
-            t478 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t129),
+            t473 + t474,
+            t449 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t129),
         );
-        let t505 = (mul_add(p.right_right_s0_com_x, -t126, p.right_right_s0_inertia_xx) + t314)
+        let t476 = (mul_add(p.right_right_s0_com_x, -t126, p.right_right_s0_inertia_xx) + t284)
             + (mul_add(
                     2.0,
-                    -t502,
+                    -t473,
                     mul_add(
                         p.right_right_s1_origin_x,
-                        -t479,
-                        mul_add(s_right_right_s1, -t495, c_right_right_s1 * t492),
+                        -t450,
+                        mul_add(s_right_right_s1, -t466, c_right_right_s1 * t463),
                     ),
                 )
-                    + t504);
-        let t506 = mul_add(p.right_right_s0_com_y, -t126, p.right_right_s0_inertia_xy)
+                    + t475);
+        let t477 = mul_add(p.right_right_s0_com_y, -t126, p.right_right_s0_inertia_xy)
             + mul_add(
                 p.right_right_s1_origin_x,
-                -t489,
-                mul_add(0.0000000000048965888601467475, t493 + t496, t497),
+                -t460,
+                mul_add(0.0000000000048965888601467475, t464 + t467, t468),
             );
-        let t507 = mul_add(p.right_right_s0_com_z, -t126, p.right_right_s0_inertia_xz)
+        let t478 = mul_add(p.right_right_s0_com_z, -t126, p.right_right_s0_inertia_xz)
             + mul_add(
                 p.right_right_s1_origin_z,
-                -t487,
+                -t458,
                 mul_add(
                     p.right_right_s1_origin_x,
-                    -t490,
+                    -t461,
                     mul_add(
                         p.right_right_s1_origin_z,
-                        -t479,
-                        mul_add(0.0000000000048965888601467475, t497, -t493) - t496,
+                        -t450,
+                        mul_add(0.0000000000048965888601467475, t468, -t464) - t467,
                     ),
                 ),
             );
-        let t508 = (mul_add(p.right_right_s0_com_y, -t127, p.right_right_s0_inertia_yy) + t314)
-            + (mul_add(0.0000000000048965888601467475, t498 + t499, t500) + t504);
-        let t509 = mul_add(p.right_right_s0_com_z, -t127, p.right_right_s0_inertia_yz)
+        let t479 = mul_add(p.right_right_s0_com_y, -t127, p.right_right_s0_inertia_yy + t284)
+            + (mul_add(0.0000000000048965888601467475, t469 + t470, t471) + t475);
+        let t480 = mul_add(p.right_right_s0_com_z, -t127, p.right_right_s0_inertia_yz)
             + mul_add(
                 p.right_right_s1_origin_z,
-                -t489,
-                mul_add(0.0000000000048965888601467475, t500, -t498) - t499,
+                -t460,
+                mul_add(0.0000000000048965888601467475, t471, -t469) - t470,
             );
-        let t510 = mul_add(p.right_right_s0_com_z, -t128, p.right_right_s0_inertia_zz + t314)
+        let t481 = mul_add(p.right_right_s0_com_z, -t128, p.right_right_s0_inertia_zz + t284)
             + (mul_add(
                     2.0,
-                    -t503,
+                    -t474,
                     mul_add(
-                        t478,
+                        t449,
                         -t129,
                         mul_add(
                             c_right_right_s1,
-                            -(mul_add(0.0000000000048965888601467475, t475, -t491) - t474),
+                            -(mul_add(0.0000000000048965888601467475, t446, -t462) - t445),
                             mul_add(
                                 s_right_right_s1,
-                                -(mul_add(0.0000000000048965888601467475, t471, -t494) - t469),
-                                0.0000000000048965888601467475 * t501,
+                                -(mul_add(0.0000000000048965888601467475, t442, -t465) - t440),
+                                0.0000000000048965888601467475 * t472,
                             ),
                         ),
                     ),
                 )
-                    + t504);
-        let t511 = p.right_right_s0_mass + t478;
-        let t512 = p.right_mount_x * t511;
-        let t513 = p.right_mount_y * t511;
-        let t514 = p.right_right_s0_origin_x * t511;
-        let t515 = t126 + (t487 + t479);
-        let t516 = t127 + t489;
-        let t517 = t128 + mul_add(p.right_right_s1_origin_z, t478, t490);
-        let t518 = mul_add(s_right_right_s0, -t516, c_right_right_s0 * t515);
-        let t519 = mul_add(c_right_right_s0, t516, s_right_right_s0 * t515);
-        let t520 = s_right_right_s0 * t506;
-        let t521 = mul_add(c_right_right_s0, t505, -t520);
-        let t522 = c_right_right_s0 * t506;
-        let t523 = mul_add(s_right_right_s0, -t508, t522);
-        let t524 = mul_add(c_right_right_s0, t509, s_right_right_s0 * t507);
-        let t525 = p.right_right_s0_origin_x * t518;
-        let t526 = p.right_right_s0_origin_z * t517;
-        let t527 = mul_add(
+                    + t475);
+        let t482 = p.right_right_s0_mass + t449;
+        let t483 = p.right_mount_x * t482;
+        let t484 = p.right_mount_y * t482;
+        let t485 = p.right_right_s0_origin_x * t482;
+        let t486 = t126 + (t458 + t450);
+        let t487 = t127 + t460;
+        let t488 = t128 + mul_add(p.right_right_s1_origin_z, t449, t461);
+        let t489 = mul_add(s_right_right_s0, -t487, c_right_right_s0 * t486);
+        let t490 = mul_add(c_right_right_s0, t487, s_right_right_s0 * t486);
+        let t491 = s_right_right_s0 * t477;
+        let t492 = mul_add(c_right_right_s0, t476, -t491);
+        let t493 = c_right_right_s0 * t477;
+        let t494 = mul_add(s_right_right_s0, -t479, t493);
+        let t495 = mul_add(c_right_right_s0, t480, s_right_right_s0 * t478);
+        let t496 = p.right_right_s0_origin_x * t489;
+        let t497 = p.right_right_s0_origin_z * t488;
+        let t498 = mul_add(
             2.0,
-            t525 + t526,
-            t511 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t121),
+            t496 + t497,
+            t482 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t121),
         );
-        let t528 = mul_add(
+        let t499 = mul_add(
             2.0,
-            -t525,
+            -t496,
             mul_add(
                 p.right_right_s0_origin_x,
-                -t514,
-                mul_add(s_right_right_s0, -t523, c_right_right_s0 * t521),
+                -t485,
+                mul_add(s_right_right_s0, -t494, c_right_right_s0 * t492),
             ),
         )
-            + t527;
-        let t529 = mul_add(
+            + t498;
+        let t500 = mul_add(
             p.right_right_s0_origin_x,
-            -t519,
-            mul_add(c_right_right_s0, t523, s_right_right_s0 * t521),
+            -t490,
+            mul_add(c_right_right_s0, t494, s_right_right_s0 * t492),
         );
-        let t530 = mul_add(
+        let t501 = mul_add(
             p.right_right_s0_origin_z,
-            -t518,
-            mul_add(s_right_right_s0, -t509, c_right_right_s0 * t507),
+            -t489,
+            mul_add(s_right_right_s0, -t480, c_right_right_s0 * t478),
         );
-        let t531 = mul_add(
+        let t502 = mul_add(
             p.right_right_s0_origin_x,
-            -t517,
-            mul_add(-p.right_right_s0_origin_z, t514, t530),
+            -t488,
+            mul_add(-p.right_right_s0_origin_z, t485, t501),
         );
-        let t532 = mul_add(
+        let t503 = mul_add(
             c_right_right_s0,
-            mul_add(c_right_right_s0, t508, t520),
-            s_right_right_s0 * mul_add(s_right_right_s0, t505, t522),
+            mul_add(c_right_right_s0, t479, t491),
+            s_right_right_s0 * mul_add(s_right_right_s0, t476, t493),
         )
-            + t527;
-        let t533 = mul_add(p.right_right_s0_origin_z, -t519, t524);
-        let t534 = t518 + t514;
-        let t535 = mul_add(p.right_right_s0_origin_z, t511, t517);
-        let t536 = mul_add(0.7071054825112363, t534, 0.7071080798594735 * t519);
-        let t537 = mul_add(0.7071080798594735, -t534, 0.7071054825112363 * t519);
-        let t538 = 0.7071080798594735 * t529;
-        let t539 = mul_add(0.7071054825112363, t528, t538);
-        let t540 = 0.7071054825112363 * t529;
-        let t541 = mul_add(0.7071080798594735, t532, t540);
-        let t542 = p.right_mount_x * t536;
-        let t543 = p.right_mount_y * t537;
-        let t544 = p.right_mount_z * t535;
-        let t545 = mul_add(
+            + t498;
+        let t504 = mul_add(p.right_right_s0_origin_z, -t490, t495);
+        let t505 = t489 + t485;
+        let t506 = mul_add(p.right_right_s0_origin_z, t482, t488);
+        let t507 = mul_add(0.7071054825112363, t505, 0.7071080798594735 * t490);
+        let t508 = mul_add(0.7071080798594735, -t505, 0.7071054825112363 * t490);
+        let t509 = 0.7071080798594735 * t500;
+        let t510 = mul_add(0.7071054825112363, t499, t509);
+        let t511 = 0.7071054825112363 * t500;
+        let t512 = mul_add(0.7071080798594735, t503, t511);
+        let t513 = p.right_mount_x * t507;
+        let t514 = p.right_mount_y * t508;
+        let t515 = p.right_mount_z * t506;
+        let t516 = mul_add(
             2.0,
-            t542 + t543 + t544,
-            t511 * mul_add(
+            t513 + t514 + t515,
+            t482 * mul_add(
                 p.right_mount_y,
                 p.right_mount_y,
                 mul_add(p.right_mount_x, p.right_mount_x, t112),
             ),
         );
-        let t546 = mul_add(t105, t110, mul_add(t104, t109, t270));
-        let t547 = 0.0000000000048965888601467475 * t270;
-        let t548 = mul_add(t107, t110, mul_add(t106, t109, -t547));
-        let t549 = mul_add(c_left_left_w2, t110, mul_add(s_left_left_w2, t109, t547));
-        let t550 = mul_add(t105, t311, mul_add(t104, t310, t301));
-        let t551 = mul_add(t105, t312, mul_add(t104, t311, t300));
-        let t552 = mul_add(t104, t301, mul_add(t105, t300, t313));
-        let t553 = 0.0000000000048965888601467475 * t301;
-        let t554 = mul_add(t107, t311, mul_add(t106, t310, -t553));
-        let t555 = 0.0000000000048965888601467475 * t300;
-        let t556 = mul_add(t107, t312, mul_add(t106, t311, -t555));
-        let t557 = 0.0000000000048965888601467475 * t313;
-        let t558 = mul_add(t106, t301, mul_add(t107, t300, -t557));
-        let t559 = mul_add(s_left_left_w2, t301, mul_add(c_left_left_w2, t300, t557));
-        let t560 = 0.0000000000048965888601467475 * t552;
-        let t561 = 0.0000000000048965888601467475 * t558;
-        let t562 = mul_add(2.0 * p.left_left_w2_origin_x, t546, p.left_left_w2_origin_x * t108);
-        let t563 = (mul_add(p.left_left_w1_com_x, -t98, p.left_left_w1_inertia_xx) + t308)
-            + mul_add(t105, t551, mul_add(t104, t550, t552));
-        let t564 = mul_add(p.left_left_w1_com_y, -t98, p.left_left_w1_inertia_xy)
+        let t517 = mul_add(t105, t110, mul_add(t104, t109, t276));
+        let t518 = 0.0000000000048965888601467475 * t276;
+        let t519 = mul_add(t107, t110, mul_add(t106, t109, -t518));
+        let t520 = mul_add(c_left_left_w2, t110, mul_add(s_left_left_w2, t109, t518));
+        let t521 = mul_add(t105, t279, mul_add(t104, t278, t280));
+        let t522 = mul_add(t105, t281, mul_add(t104, t279, t282));
+        let t523 = mul_add(t105, t282, mul_add(t104, t280, t283));
+        let t524 = 0.0000000000048965888601467475 * t280;
+        let t525 = mul_add(t107, t279, mul_add(t106, t278, -t524));
+        let t526 = 0.0000000000048965888601467475 * t282;
+        let t527 = mul_add(t107, t281, mul_add(t106, t279, -t526));
+        let t528 = 0.0000000000048965888601467475 * t283;
+        let t529 = mul_add(t107, t282, mul_add(t106, t280, -t528));
+        let t530 = mul_add(c_left_left_w2, t282, mul_add(s_left_left_w2, t280, t528));
+        let t531 = 0.0000000000048965888601467475 * t523;
+        let t532 = 0.0000000000048965888601467475 * t529;
+        let t533 = mul_add(2.0 * p.left_left_w2_origin_x, t517, p.left_left_w2_origin_x * t108);
+        let t534 = (mul_add(p.left_left_w1_com_x, -t98, p.left_left_w1_inertia_xx) + t275)
+            + mul_add(t105, t522, mul_add(t104, t521, t523));
+        let t535 = mul_add(p.left_left_w1_com_y, -t98, p.left_left_w1_inertia_xy)
             + mul_add(
                 p.left_left_w2_origin_x,
-                -t548,
-                mul_add(t107, t551, mul_add(t106, t550, -t560)),
+                -t519,
+                mul_add(t107, t522, mul_add(t106, t521, -t531)),
             );
-        let t565 = mul_add(p.left_left_w1_com_z, -t98, p.left_left_w1_inertia_xz)
+        let t536 = mul_add(p.left_left_w1_com_z, -t98, p.left_left_w1_inertia_xz)
             + mul_add(
                 p.left_left_w2_origin_x,
-                -t549,
-                mul_add(c_left_left_w2, t551, mul_add(s_left_left_w2, t550, t560)),
+                -t520,
+                mul_add(c_left_left_w2, t522, mul_add(s_left_left_w2, t521, t531)),
             );
-        let t566 = (mul_add(p.left_left_w1_com_y, -t99, p.left_left_w1_inertia_yy) + t308)
-            + (mul_add(t107, t556, mul_add(t106, t554, -t561)) + t562);
-        let t567 = mul_add(p.left_left_w1_com_z, -t99, p.left_left_w1_inertia_yz)
-            + mul_add(c_left_left_w2, t556, mul_add(s_left_left_w2, t554, t561));
-        let t568 = mul_add(p.left_left_w1_com_z, -t100, p.left_left_w1_inertia_zz + t308)
+        let t537 = mul_add(p.left_left_w1_com_y, -t99, p.left_left_w1_inertia_yy + t275)
+            + (mul_add(t107, t527, mul_add(t106, t525, -t532)) + t533);
+        let t538 = mul_add(p.left_left_w1_com_z, -t99, p.left_left_w1_inertia_yz)
+            + mul_add(c_left_left_w2, t527, mul_add(s_left_left_w2, t525, t532));
+        let t539 = mul_add(p.left_left_w1_com_z, -t100, p.left_left_w1_inertia_zz + t275)
             + (mul_add(
                     c_left_left_w2,
-                    mul_add(c_left_left_w2, t312, mul_add(s_left_left_w2, t311, t555)),
+                    mul_add(c_left_left_w2, t281, mul_add(s_left_left_w2, t279, t526)),
                     mul_add(
                         s_left_left_w2,
-                        mul_add(c_left_left_w2, t311, mul_add(s_left_left_w2, t310, t553)),
-                        0.0000000000048965888601467475 * t559,
+                        mul_add(c_left_left_w2, t279, mul_add(s_left_left_w2, t278, t524)),
+                        0.0000000000048965888601467475 * t530,
                     ),
                 )
-                    + t562);
-        let t569 = p.left_left_w1_mass + p.left_left_w2_mass;
-        let t570 = p.left_left_w1_origin_x * t569;
-        let t571 = t98 + (t546 + t108);
-        let t572 = t99 + t548;
-        let t573 = t100 + t549;
-        let t574 = t92 * t572;
-        let t575 = mul_add(t91, t571, mul_add(-0.0000000000048965888601467475, t573, t574));
-        let t576 = mul_add(
+                    + t533);
+        let t540 = p.left_left_w1_mass + p.left_left_w2_mass;
+        let t541 = p.left_left_w1_origin_x * t540;
+        let t542 = t98 + (t517 + t108);
+        let t543 = t99 + t519;
+        let t544 = t100 + t520;
+        let t545 = t92 * t543;
+        let t546 = mul_add(t91, t542, mul_add(-0.0000000000048965888601467475, t544, t545));
+        let t547 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t572, s_left_left_w1 * t571),
-            t573,
+            mul_add(c_left_left_w1, t543, s_left_left_w1 * t542),
+            t544,
         );
-        let t577 = t92 * t571;
-        let t578 = mul_add(
+        let t548 = t92 * t542;
+        let t549 = mul_add(
             t93,
-            t572,
-            mul_add(0.000000000000000000000023976582465313225, t573, t577),
+            t543,
+            mul_add(0.000000000000000000000023976582465313225, t544, t548),
         );
-        let t579 = t92 * t564;
-        let t580 = mul_add(t91, t563, mul_add(-0.0000000000048965888601467475, t565, t579));
-        let t581 = mul_add(t92, t566, mul_add(t91, t564, -0.0000000000048965888601467475 * t567));
-        let t582 = mul_add(t92, t567, mul_add(t91, t565, -0.0000000000048965888601467475 * t568));
-        let t583 = mul_add(
+        let t550 = t92 * t535;
+        let t551 = mul_add(t91, t534, mul_add(-0.0000000000048965888601467475, t536, t550));
+        let t552 = mul_add(t92, t537, mul_add(t91, t535, -0.0000000000048965888601467475 * t538));
+        let t553 = mul_add(t92, t538, mul_add(t91, t536, -0.0000000000048965888601467475 * t539));
+        let t554 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t564, s_left_left_w1 * t563),
-            t565,
+            mul_add(c_left_left_w1, t535, s_left_left_w1 * t534),
+            t536,
         );
-        let t584 = mul_add(
+        let t555 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t566, s_left_left_w1 * t564),
-            t567,
+            mul_add(c_left_left_w1, t537, s_left_left_w1 * t535),
+            t538,
         );
-        let t585 = mul_add(
+        let t556 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t567, s_left_left_w1 * t565),
-            t568,
+            mul_add(c_left_left_w1, t538, s_left_left_w1 * t536),
+            t539,
         );
-        let t586 = mul_add(
+        let t557 = mul_add(
             t93,
-            t567,
-            mul_add(t92, t565, 0.000000000000000000000023976582465313225 * t568),
+            t538,
+            mul_add(t92, t536, 0.000000000000000000000023976582465313225 * t539),
         );
-        let t587 = p.left_left_w1_origin_x * t575;
-        let t588 = p.left_left_w1_origin_z * t578;
-        let t589 = mul_add(
+        let t558 = p.left_left_w1_origin_x * t546;
+        let t559 = p.left_left_w1_origin_z * t549;
+        let t560 = mul_add(
             2.0,
-            t587 + t588,
-            t569 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t90),
+            t558 + t559,
+            t540 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t90),
         );
-        let t590 = (mul_add(p.left_left_w0_com_x, -t87, p.left_left_w0_inertia_xx) + t307)
+        let t561 = (mul_add(p.left_left_w0_com_x, -t87, p.left_left_w0_inertia_xx) + t274)
             + (mul_add(
                     2.0,
-                    -t587,
+                    -t558,
                     mul_add(
                         p.left_left_w1_origin_x,
-                        -t570,
+                        -t541,
                         mul_add(
                             t92,
-                            t581,
-                            mul_add(t91, t580, -0.0000000000048965888601467475 * t582),
+                            t552,
+                            mul_add(t91, t551, -0.0000000000048965888601467475 * t553),
                         ),
                     ),
                 )
-                    + t589);
-        let t591 = mul_add(p.left_left_w0_com_y, -t87, p.left_left_w0_inertia_xy)
+                    + t560);
+        let t562 = mul_add(p.left_left_w0_com_y, -t87, p.left_left_w0_inertia_xy)
             + mul_add(
                 p.left_left_w1_origin_x,
-                -t576,
+                -t547,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_w1, t581, s_left_left_w1 * t580),
-                    t582,
+                    mul_add(c_left_left_w1, t552, s_left_left_w1 * t551),
+                    t553,
                 ),
             );
-        let t592 = mul_add(p.left_left_w0_com_z, -t87, p.left_left_w0_inertia_xz)
+        let t563 = mul_add(p.left_left_w0_com_z, -t87, p.left_left_w0_inertia_xz)
             + mul_add(
                 p.left_left_w1_origin_z,
-                -t575,
+                -t546,
                 mul_add(
                     p.left_left_w1_origin_x,
-                    -t578,
+                    -t549,
                     mul_add(
                         p.left_left_w1_origin_z,
-                        -t570,
+                        -t541,
                         mul_add(
                             t93,
-                            t581,
-                            mul_add(t92, t580, 0.000000000000000000000023976582465313225 * t582),
+                            t552,
+                            mul_add(t92, t551, 0.000000000000000000000023976582465313225 * t553),
                         ),
                     ),
                 ),
             );
-        let t593 = (mul_add(p.left_left_w0_com_y, -t88, p.left_left_w0_inertia_yy) + t307)
+        let t564 = mul_add(p.left_left_w0_com_y, -t88, p.left_left_w0_inertia_yy + t274)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_w1, t584, s_left_left_w1 * t583),
-                    t585,
+                    mul_add(c_left_left_w1, t555, s_left_left_w1 * t554),
+                    t556,
                 )
-                    + t589);
-        let t594 = mul_add(p.left_left_w0_com_z, -t88, p.left_left_w0_inertia_yz)
+                    + t560);
+        let t565 = mul_add(p.left_left_w0_com_z, -t88, p.left_left_w0_inertia_yz)
             + mul_add(
                 p.left_left_w1_origin_z,
-                -t576,
+                -t547,
                 mul_add(
                     t93,
-                    t584,
-                    mul_add(t92, t583, 0.000000000000000000000023976582465313225 * t585),
+                    t555,
+                    mul_add(t92, t554, 0.000000000000000000000023976582465313225 * t556),
                 ),
             );
-        let t595 = mul_add(p.left_left_w0_com_z, -t89, p.left_left_w0_inertia_zz + t307)
+        let t566 = mul_add(p.left_left_w0_com_z, -t89, p.left_left_w0_inertia_zz + t274)
             + (mul_add(
                     2.0,
-                    -t588,
+                    -t559,
                     mul_add(
-                        t569,
+                        t540,
                         -t90,
                         mul_add(
                             t93,
                             mul_add(
                                 t93,
-                                t566,
-                                mul_add(0.000000000000000000000023976582465313225, t567, t579),
+                                t537,
+                                mul_add(0.000000000000000000000023976582465313225, t538, t550),
                             ),
                             mul_add(
                                 t92,
                                 mul_add(
                                     t93,
-                                    t564,
+                                    t535,
                                     mul_add(
                                         t92,
-                                        t563,
-                                        0.000000000000000000000023976582465313225 * t565,
+                                        t534,
+                                        0.000000000000000000000023976582465313225 * t536,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t586,
+                                0.000000000000000000000023976582465313225 * t557,
                             ),
                         ),
                     ),
                 )
-                    + t589);
-        let t596 = p.left_left_w0_mass + t569;
-        let t597 = p.left_left_w0_origin_x * t596;
-        let t598 = t87 + (t575 + t570);
-        let t599 = t88 + t576;
-        let t600 = t89 + mul_add(p.left_left_w1_origin_z, t569, t578);
-        let t601 = mul_add(t80, t599, mul_add(t79, t598, t600));
-        let t602 = 0.0000000000048965888601467475 * t600;
-        let t603 = mul_add(t82, t599, mul_add(t81, t598, -t602));
-        let t604 = mul_add(c_left_left_w0, t599, mul_add(s_left_left_w0, t598, t602));
-        let t605 = mul_add(t80, t591, mul_add(t79, t590, t592));
-        let t606 = mul_add(t80, t593, mul_add(t79, t591, t594));
-        let t607 = mul_add(t80, t594, mul_add(t79, t592, t595));
-        let t608 = 0.0000000000048965888601467475 * t592;
-        let t609 = mul_add(t82, t591, mul_add(t81, t590, -t608));
-        let t610 = 0.0000000000048965888601467475 * t594;
-        let t611 = mul_add(t82, t593, mul_add(t81, t591, -t610));
-        let t612 = 0.0000000000048965888601467475 * t595;
-        let t613 = mul_add(t82, t594, mul_add(t81, t592, -t612));
-        let t614 = mul_add(c_left_left_w0, t594, mul_add(s_left_left_w0, t592, t612));
-        let t615 = 0.0000000000048965888601467475 * t607;
-        let t616 = 0.0000000000048965888601467475 * t613;
-        let t617 = mul_add(2.0 * p.left_left_w0_origin_x, t601, p.left_left_w0_origin_x * t597);
-        let t618 = (mul_add(p.left_left_e1_com_x, -t73, p.left_left_e1_inertia_xx) + t306)
-            + mul_add(t80, t606, mul_add(t79, t605, t607));
-        let t619 = mul_add(p.left_left_e1_com_y, -t73, p.left_left_e1_inertia_xy)
+                    + t560);
+        let t567 = p.left_left_w0_mass + t540;
+        let t568 = p.left_left_w0_origin_x * t567;
+        let t569 = t87 + (t546 + t541);
+        let t570 = t88 + t547;
+        let t571 = t89 + mul_add(p.left_left_w1_origin_z, t540, t549);
+        let t572 = mul_add(t80, t570, mul_add(t79, t569, t571));
+        let t573 = 0.0000000000048965888601467475 * t571;
+        let t574 = mul_add(t82, t570, mul_add(t81, t569, -t573));
+        let t575 = mul_add(c_left_left_w0, t570, mul_add(s_left_left_w0, t569, t573));
+        let t576 = mul_add(t80, t562, mul_add(t79, t561, t563));
+        let t577 = mul_add(t80, t564, mul_add(t79, t562, t565));
+        let t578 = mul_add(t80, t565, mul_add(t79, t563, t566));
+        let t579 = 0.0000000000048965888601467475 * t563;
+        let t580 = mul_add(t82, t562, mul_add(t81, t561, -t579));
+        let t581 = 0.0000000000048965888601467475 * t565;
+        let t582 = mul_add(t82, t564, mul_add(t81, t562, -t581));
+        let t583 = 0.0000000000048965888601467475 * t566;
+        let t584 = mul_add(t82, t565, mul_add(t81, t563, -t583));
+        let t585 = mul_add(c_left_left_w0, t565, mul_add(s_left_left_w0, t563, t583));
+        let t586 = 0.0000000000048965888601467475 * t578;
+        let t587 = 0.0000000000048965888601467475 * t584;
+        let t588 = mul_add(2.0 * p.left_left_w0_origin_x, t572, p.left_left_w0_origin_x * t568);
+        let t589 = (mul_add(p.left_left_e1_com_x, -t73, p.left_left_e1_inertia_xx) + t273)
+            + mul_add(t80, t577, mul_add(t79, t576, t578));
+        let t590 = mul_add(p.left_left_e1_com_y, -t73, p.left_left_e1_inertia_xy)
             + mul_add(
                 p.left_left_w0_origin_x,
-                -t603,
-                mul_add(t82, t606, mul_add(t81, t605, -t615)),
+                -t574,
+                mul_add(t82, t577, mul_add(t81, t576, -t586)),
             );
-        let t620 = mul_add(p.left_left_e1_com_z, -t73, p.left_left_e1_inertia_xz)
+        let t591 = mul_add(p.left_left_e1_com_z, -t73, p.left_left_e1_inertia_xz)
             + mul_add(
                 p.left_left_w0_origin_x,
-                -t604,
-                mul_add(c_left_left_w0, t606, mul_add(s_left_left_w0, t605, t615)),
+                -t575,
+                mul_add(c_left_left_w0, t577, mul_add(s_left_left_w0, t576, t586)),
             );
-        let t621 = (mul_add(p.left_left_e1_com_y, -t74, p.left_left_e1_inertia_yy) + t306)
-            + (mul_add(t82, t611, mul_add(t81, t609, -t616)) + t617);
-        let t622 = mul_add(p.left_left_e1_com_z, -t74, p.left_left_e1_inertia_yz)
-            + mul_add(c_left_left_w0, t611, mul_add(s_left_left_w0, t609, t616));
-        let t623 = mul_add(p.left_left_e1_com_z, -t75, p.left_left_e1_inertia_zz + t306)
+        let t592 = mul_add(p.left_left_e1_com_y, -t74, p.left_left_e1_inertia_yy + t273)
+            + (mul_add(t82, t582, mul_add(t81, t580, -t587)) + t588);
+        let t593 = mul_add(p.left_left_e1_com_z, -t74, p.left_left_e1_inertia_yz)
+            + mul_add(c_left_left_w0, t582, mul_add(s_left_left_w0, t580, t587));
+        let t594 = mul_add(p.left_left_e1_com_z, -t75, p.left_left_e1_inertia_zz + t273)
             + (mul_add(
                     c_left_left_w0,
-                    mul_add(c_left_left_w0, t593, mul_add(s_left_left_w0, t591, t610)),
+                    mul_add(c_left_left_w0, t564, mul_add(s_left_left_w0, t562, t581)),
                     mul_add(
                         s_left_left_w0,
-                        mul_add(c_left_left_w0, t591, mul_add(s_left_left_w0, t590, t608)),
-                        0.0000000000048965888601467475 * t614,
+                        mul_add(c_left_left_w0, t562, mul_add(s_left_left_w0, t561, t579)),
+                        0.0000000000048965888601467475 * t585,
                     ),
                 )
-                    + t617);
-        let t624 = p.left_left_e1_mass + t596;
-        let t625 = p.left_left_e1_origin_x * t624;
-        let t626 = t73 + (t601 + t597);
-        let t627 = t74 + t603;
-        let t628 = t75 + t604;
-        let t629 = t67 * t627;
-        let t630 = mul_add(t66, t626, mul_add(-0.0000000000048965888601467475, t628, t629));
-        let t631 = mul_add(
+                    + t588);
+        let t595 = p.left_left_e1_mass + t567;
+        let t596 = p.left_left_e1_origin_x * t595;
+        let t597 = t73 + (t572 + t568);
+        let t598 = t74 + t574;
+        let t599 = t75 + t575;
+        let t600 = t67 * t598;
+        let t601 = mul_add(t66, t597, mul_add(-0.0000000000048965888601467475, t599, t600));
+        let t602 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t627, s_left_left_e1 * t626),
-            t628,
+            mul_add(c_left_left_e1, t598, s_left_left_e1 * t597),
+            t599,
         );
-        let t632 = t67 * t626;
-        let t633 = mul_add(
+        let t603 = t67 * t597;
+        let t604 = mul_add(
             t68,
-            t627,
-            mul_add(0.000000000000000000000023976582465313225, t628, t632),
+            t598,
+            mul_add(0.000000000000000000000023976582465313225, t599, t603),
         );
-        let t634 = t67 * t619;
-        let t635 = mul_add(t66, t618, mul_add(-0.0000000000048965888601467475, t620, t634));
-        let t636 = mul_add(t67, t621, mul_add(t66, t619, -0.0000000000048965888601467475 * t622));
-        let t637 = mul_add(t67, t622, mul_add(t66, t620, -0.0000000000048965888601467475 * t623));
-        let t638 = mul_add(
+        let t605 = t67 * t590;
+        let t606 = mul_add(t66, t589, mul_add(-0.0000000000048965888601467475, t591, t605));
+        let t607 = mul_add(t67, t592, mul_add(t66, t590, -0.0000000000048965888601467475 * t593));
+        let t608 = mul_add(t67, t593, mul_add(t66, t591, -0.0000000000048965888601467475 * t594));
+        let t609 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t619, s_left_left_e1 * t618),
-            t620,
+            mul_add(c_left_left_e1, t590, s_left_left_e1 * t589),
+            t591,
         );
-        let t639 = mul_add(
+        let t610 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t621, s_left_left_e1 * t619),
-            t622,
+            mul_add(c_left_left_e1, t592, s_left_left_e1 * t590),
+            t593,
         );
-        let t640 = mul_add(
+        let t611 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t622, s_left_left_e1 * t620),
-            t623,
+            mul_add(c_left_left_e1, t593, s_left_left_e1 * t591),
+            t594,
         );
-        let t641 = mul_add(
+        let t612 = mul_add(
             t68,
-            t622,
-            mul_add(t67, t620, 0.000000000000000000000023976582465313225 * t623),
+            t593,
+            mul_add(t67, t591, 0.000000000000000000000023976582465313225 * t594),
         );
-        let t642 = p.left_left_e1_origin_x * t630;
-        let t643 = p.left_left_e1_origin_z * t633;
-        let t644 = mul_add(
+        let t613 = p.left_left_e1_origin_x * t601;
+        let t614 = p.left_left_e1_origin_z * t604;
+        let t615 = mul_add(
             2.0,
-            t642 + t643,
-            t624 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t65),
+            t613 + t614,
+            t595 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t65),
         );
-        let t645 = (mul_add(p.left_left_e0_com_x, -t62, p.left_left_e0_inertia_xx) + t305)
+        let t616 = (mul_add(p.left_left_e0_com_x, -t62, p.left_left_e0_inertia_xx) + t272)
             + (mul_add(
                     2.0,
-                    -t642,
+                    -t613,
                     mul_add(
                         p.left_left_e1_origin_x,
-                        -t625,
+                        -t596,
                         mul_add(
                             t67,
-                            t636,
-                            mul_add(t66, t635, -0.0000000000048965888601467475 * t637),
+                            t607,
+                            mul_add(t66, t606, -0.0000000000048965888601467475 * t608),
                         ),
                     ),
                 )
-                    + t644);
-        let t646 = mul_add(p.left_left_e0_com_y, -t62, p.left_left_e0_inertia_xy)
+                    + t615);
+        let t617 = mul_add(p.left_left_e0_com_y, -t62, p.left_left_e0_inertia_xy)
             + mul_add(
                 p.left_left_e1_origin_x,
-                -t631,
+                -t602,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_e1, t636, s_left_left_e1 * t635),
-                    t637,
+                    mul_add(c_left_left_e1, t607, s_left_left_e1 * t606),
+                    t608,
                 ),
             );
-        let t647 = mul_add(p.left_left_e0_com_z, -t62, p.left_left_e0_inertia_xz)
+        let t618 = mul_add(p.left_left_e0_com_z, -t62, p.left_left_e0_inertia_xz)
             + mul_add(
                 p.left_left_e1_origin_z,
-                -t630,
+                -t601,
                 mul_add(
                     p.left_left_e1_origin_x,
-                    -t633,
+                    -t604,
                     mul_add(
                         p.left_left_e1_origin_z,
-                        -t625,
+                        -t596,
                         mul_add(
                             t68,
-                            t636,
-                            mul_add(t67, t635, 0.000000000000000000000023976582465313225 * t637),
+                            t607,
+                            mul_add(t67, t606, 0.000000000000000000000023976582465313225 * t608),
                         ),
                     ),
                 ),
             );
-        let t648 = (mul_add(p.left_left_e0_com_y, -t63, p.left_left_e0_inertia_yy) + t305)
+        let t619 = mul_add(p.left_left_e0_com_y, -t63, p.left_left_e0_inertia_yy + t272)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_e1, t639, s_left_left_e1 * t638),
-                    t640,
+                    mul_add(c_left_left_e1, t610, s_left_left_e1 * t609),
+                    t611,
                 )
-                    + t644);
-        let t649 = mul_add(p.left_left_e0_com_z, -t63, p.left_left_e0_inertia_yz)
+                    + t615);
+        let t620 = mul_add(p.left_left_e0_com_z, -t63, p.left_left_e0_inertia_yz)
             + mul_add(
                 p.left_left_e1_origin_z,
-                -t631,
+                -t602,
                 mul_add(
                     t68,
-                    t639,
-                    mul_add(t67, t638, 0.000000000000000000000023976582465313225 * t640),
+                    t610,
+                    mul_add(t67, t609, 0.000000000000000000000023976582465313225 * t611),
                 ),
             );
-        let t650 = mul_add(p.left_left_e0_com_z, -t64, p.left_left_e0_inertia_zz + t305)
+        let t621 = mul_add(p.left_left_e0_com_z, -t64, p.left_left_e0_inertia_zz + t272)
             + (mul_add(
                     2.0,
-                    -t643,
+                    -t614,
                     mul_add(
-                        t624,
+                        t595,
                         -t65,
                         mul_add(
                             t68,
                             mul_add(
                                 t68,
-                                t621,
-                                mul_add(0.000000000000000000000023976582465313225, t622, t634),
+                                t592,
+                                mul_add(0.000000000000000000000023976582465313225, t593, t605),
                             ),
                             mul_add(
                                 t67,
                                 mul_add(
                                     t68,
-                                    t619,
+                                    t590,
                                     mul_add(
                                         t67,
-                                        t618,
-                                        0.000000000000000000000023976582465313225 * t620,
+                                        t589,
+                                        0.000000000000000000000023976582465313225 * t591,
                                     ),
                                 ),
-                                0.000000000000000000000023976582465313225 * t641,
+                                0.000000000000000000000023976582465313225 * t612,
                             ),
                         ),
+                    ),
+                )
+                    + t615);
+        let t622 = p.left_left_e0_mass + t595;
+        let t623 = p.left_left_e0_origin_x * t622;
+        let t624 = t62 + (t601 + t596);
+        let t625 = t63 + t602;
+        let t626 = t64 + mul_add(p.left_left_e1_origin_z, t595, t604);
+        let t627 = mul_add(t55, t625, mul_add(t54, t624, t626));
+        let t628 = 0.0000000000048965888601467475 * t626;
+        let t629 = mul_add(t57, t625, mul_add(t56, t624, -t628));
+        let t630 = mul_add(c_left_left_e0, t625, mul_add(s_left_left_e0, t624, t628));
+        let t631 = mul_add(t55, t617, mul_add(t54, t616, t618));
+        let t632 = mul_add(t55, t619, mul_add(t54, t617, t620));
+        let t633 = mul_add(t55, t620, mul_add(t54, t618, t621));
+        let t634 = s_left_left_s1 * t633;
+        let t635 = 0.0000000000048965888601467475 * t618;
+        let t636 = mul_add(t57, t617, mul_add(t56, t616, -t635));
+        let t637 = 0.0000000000048965888601467475 * t620;
+        let t638 = mul_add(t57, t619, mul_add(t56, t617, -t637));
+        let t639 = 0.0000000000048965888601467475 * t621;
+        let t640 = mul_add(t57, t620, mul_add(t56, t618, -t639));
+        let t641 = mul_add(c_left_left_e0, t620, mul_add(s_left_left_e0, t618, t639));
+        let t642 = 0.0000000000048965888601467475 * t633;
+        let t643 = 0.0000000000048965888601467475 * t640;
+        let t644 = mul_add(2.0 * p.left_left_e0_origin_x, t627, p.left_left_e0_origin_x * t623);
+        let t645 = (mul_add(p.left_left_s1_com_x, -t48, p.left_left_s1_inertia_xx) + t271)
+            + mul_add(t55, t632, mul_add(t54, t631, t633));
+        let t646 = s_left_left_s1 * t645;
+        let t647 = mul_add(p.left_left_s1_com_y, -t48, p.left_left_s1_inertia_xy)
+            + mul_add(
+                p.left_left_e0_origin_x,
+                -t629,
+                mul_add(t57, t632, mul_add(t56, t631, -t642)),
+            );
+        let t648 = mul_add(p.left_left_s1_com_z, -t48, p.left_left_s1_inertia_xz)
+            + mul_add(
+                p.left_left_e0_origin_x,
+                -t630,
+                mul_add(c_left_left_e0, t632, mul_add(s_left_left_e0, t631, t642)),
+            );
+        let t649 = s_left_left_s1 * t648;
+        let t650 = mul_add(p.left_left_s1_com_y, -t49, p.left_left_s1_inertia_yy + t271)
+            + (mul_add(t57, t638, mul_add(t56, t636, -t643)) + t644);
+        let t651 = c_left_left_s1 * t650;
+        let t652 = mul_add(p.left_left_s1_com_z, -t49, p.left_left_s1_inertia_yz)
+            + mul_add(c_left_left_e0, t638, mul_add(s_left_left_e0, t636, t643));
+        let t653 = c_left_left_s1 * t652;
+        let t654 = mul_add(p.left_left_s1_com_z, -t50, p.left_left_s1_inertia_zz + t271)
+            + (mul_add(
+                    c_left_left_e0,
+                    mul_add(c_left_left_e0, t619, mul_add(s_left_left_e0, t617, t637)),
+                    mul_add(
+                        s_left_left_e0,
+                        mul_add(c_left_left_e0, t617, mul_add(s_left_left_e0, t616, t635)),
+                        0.0000000000048965888601467475 * t641,
                     ),
                 )
                     + t644);
-        let t651 = p.left_left_e0_mass + t624;
-        let t652 = p.left_left_e0_origin_x * t651;
-        let t653 = t62 + (t630 + t625);
-        let t654 = t63 + t631;
-        let t655 = t64 + mul_add(p.left_left_e1_origin_z, t624, t633);
-        let t656 = mul_add(t55, t654, mul_add(t54, t653, t655));
-        let t657 = 0.0000000000048965888601467475 * t655;
-        let t658 = mul_add(t57, t654, mul_add(t56, t653, -t657));
-        let t659 = mul_add(c_left_left_e0, t654, mul_add(s_left_left_e0, t653, t657));
-        let t660 = mul_add(t55, t646, mul_add(t54, t645, t647));
-        let t661 = mul_add(t55, t648, mul_add(t54, t646, t649));
-        let t662 = mul_add(t55, t649, mul_add(t54, t647, t650));
-        let t663 = s_left_left_s1 * t662;
-        let t664 = 0.0000000000048965888601467475 * t647;
-        let t665 = mul_add(t57, t646, mul_add(t56, t645, -t664));
-        let t666 = 0.0000000000048965888601467475 * t649;
-        let t667 = mul_add(t57, t648, mul_add(t56, t646, -t666));
-        let t668 = 0.0000000000048965888601467475 * t650;
-        let t669 = mul_add(t57, t649, mul_add(t56, t647, -t668));
-        let t670 = mul_add(c_left_left_e0, t649, mul_add(s_left_left_e0, t647, t668));
-        let t671 = 0.0000000000048965888601467475 * t662;
-        let t672 = 0.0000000000048965888601467475 * t669;
-        let t673 = mul_add(2.0 * p.left_left_e0_origin_x, t656, p.left_left_e0_origin_x * t652);
-        let t674 = (mul_add(p.left_left_s1_com_x, -t48, p.left_left_s1_inertia_xx) + t304)
-            + mul_add(t55, t661, mul_add(t54, t660, t662));
-        let t675 = s_left_left_s1 * t674;
-        let t676 = mul_add(p.left_left_s1_com_y, -t48, p.left_left_s1_inertia_xy)
-            + mul_add(
-                p.left_left_e0_origin_x,
-                -t658,
-                mul_add(t57, t661, mul_add(t56, t660, -t671)),
-            );
-        let t677 = mul_add(p.left_left_s1_com_z, -t48, p.left_left_s1_inertia_xz)
-            + mul_add(
-                p.left_left_e0_origin_x,
-                -t659,
-                mul_add(c_left_left_e0, t661, mul_add(s_left_left_e0, t660, t671)),
-            );
-        let t678 = s_left_left_s1 * t677;
-        let t679 = (mul_add(p.left_left_s1_com_y, -t49, p.left_left_s1_inertia_yy) + t304)
-            + (mul_add(t57, t667, mul_add(t56, t665, -t672)) + t673);
-        let t680 = c_left_left_s1 * t679;
-        let t681 = mul_add(p.left_left_s1_com_z, -t49, p.left_left_s1_inertia_yz)
-            + mul_add(c_left_left_e0, t667, mul_add(s_left_left_e0, t665, t672));
-        let t682 = c_left_left_s1 * t681;
-        let t683 = mul_add(p.left_left_s1_com_z, -t50, p.left_left_s1_inertia_zz + t304)
-            + (mul_add(
-                    c_left_left_e0,
-                    mul_add(c_left_left_e0, t648, mul_add(s_left_left_e0, t646, t666)),
-                    mul_add(
-                        s_left_left_e0,
-                        mul_add(c_left_left_e0, t646, mul_add(s_left_left_e0, t645, t664)),
-                        0.0000000000048965888601467475 * t670,
-                    ),
-                )
-                    + t673);
-        let t684 = p.left_left_s1_mass + t651;
-        let t685 = p.left_left_s1_origin_x * t684;
-        let t686 = t48 + (t656 + t652);
-        let t687 = s_left_left_s1 * t686;
-        let t688 = t49 + t658;
-        let t689 = c_left_left_s1 * t688;
-        let t690 = t50 + t659;
-        let t691 = c_left_left_s1 * t686;
-        let t692 = s_left_left_s1 * t688;
-        let t693 = t691 - t692;
-        let t694 = t687 + t689;
-        let t695 = mul_add(0.0000000000048965888601467475, t687 + t689, t690);
-        let t696 = mul_add(0.0000000000048965888601467475, t690, -t694);
-        let t697 = s_left_left_s1 * t676;
-        let t698 = mul_add(c_left_left_s1, t674, -t697);
-        let t699 = s_left_left_s1 * t698;
-        let t700 = c_left_left_s1 * t676;
-        let t701 = mul_add(s_left_left_s1, -t679, t700);
-        let t702 = c_left_left_s1 * t701;
-        let t703 = mul_add(s_left_left_s1, -t681, c_left_left_s1 * t677);
-        let t704 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t700 + t675, t677);
-        let t705 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t697 + t680, t681);
-        let t706 = mul_add(0.0000000000048965888601467475, t678 + t682, t683);
-        let t707 = mul_add(0.0000000000048965888601467475, t683, -t678) - t682;
-        let t708 = p.left_left_s1_origin_x * t693;
-        let t709 = p.left_left_s1_origin_z * t696;
-        let t710 = mul_add(
+        let t655 = p.left_left_s1_mass + t622;
+        let t656 = p.left_left_s1_origin_x * t655;
+        let t657 = t48 + (t627 + t623);
+        let t658 = s_left_left_s1 * t657;
+        let t659 = t49 + t629;
+        let t660 = c_left_left_s1 * t659;
+        let t661 = t50 + t630;
+        let t662 = c_left_left_s1 * t657;
+        let t663 = s_left_left_s1 * t659;
+        let t664 = t662 - t663;
+        let t665 = t658 + t660;
+        let t666 = mul_add(0.0000000000048965888601467475, t658 + t660, t661);
+        let t667 = mul_add(0.0000000000048965888601467475, t661, -t665);
+        let t668 = s_left_left_s1 * t647;
+        let t669 = mul_add(c_left_left_s1, t645, -t668);
+        let t670 = s_left_left_s1 * t669;
+        let t671 = c_left_left_s1 * t647;
+        let t672 = mul_add(s_left_left_s1, -t650, t671);
+        let t673 = c_left_left_s1 * t672;
+        let t674 = mul_add(s_left_left_s1, -t652, c_left_left_s1 * t648);
+        let t675 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t671 + t646, t648);
+        let t676 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t668 + t651, t652);
+        let t677 = mul_add(0.0000000000048965888601467475, t649 + t653, t654);
+        let t678 = mul_add(0.0000000000048965888601467475, t654, -t649) - t653;
+        let t679 = p.left_left_s1_origin_x * t664;
+        let t680 = p.left_left_s1_origin_z * t667;
+        let t681 = mul_add(
             2.0,
-            t708 + t709,
-            t684 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t42),
+            t679 + t680,
+            t655 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t42),
         );
-        let t711 = (mul_add(p.left_left_s0_com_x, -t39, p.left_left_s0_inertia_xx) + t303)
+        let t682 = (mul_add(p.left_left_s0_com_x, -t39, p.left_left_s0_inertia_xx) + t270)
             + (mul_add(
                     2.0,
-                    -t708,
+                    -t679,
                     mul_add(
                         p.left_left_s1_origin_x,
-                        -t685,
-                        mul_add(s_left_left_s1, -t701, c_left_left_s1 * t698),
+                        -t656,
+                        mul_add(s_left_left_s1, -t672, c_left_left_s1 * t669),
                     ),
                 )
-                    + t710);
-        let t712 = mul_add(p.left_left_s0_com_y, -t39, p.left_left_s0_inertia_xy)
+                    + t681);
+        let t683 = mul_add(p.left_left_s0_com_y, -t39, p.left_left_s0_inertia_xy)
             + mul_add(
                 p.left_left_s1_origin_x,
-                -t695,
-                mul_add(0.0000000000048965888601467475, t699 + t702, t703),
+                -t666,
+                mul_add(0.0000000000048965888601467475, t670 + t673, t674),
             );
-        let t713 = mul_add(p.left_left_s0_com_z, -t39, p.left_left_s0_inertia_xz)
+        let t684 = mul_add(p.left_left_s0_com_z, -t39, p.left_left_s0_inertia_xz)
             + mul_add(
                 p.left_left_s1_origin_z,
-                -t693,
+                -t664,
                 mul_add(
                     p.left_left_s1_origin_x,
-                    -t696,
+                    -t667,
                     mul_add(
                         p.left_left_s1_origin_z,
-                        -t685,
-                        mul_add(0.0000000000048965888601467475, t703, -t699) - t702,
+                        -t656,
+                        mul_add(0.0000000000048965888601467475, t674, -t670) - t673,
                     ),
                 ),
             );
-        let t714 = (mul_add(p.left_left_s0_com_y, -t40, p.left_left_s0_inertia_yy) + t303)
-            + (mul_add(0.0000000000048965888601467475, t704 + t705, t706) + t710);
-        let t715 = mul_add(p.left_left_s0_com_z, -t40, p.left_left_s0_inertia_yz)
+        let t685 = mul_add(p.left_left_s0_com_y, -t40, p.left_left_s0_inertia_yy + t270)
+            + (mul_add(0.0000000000048965888601467475, t675 + t676, t677) + t681);
+        let t686 = mul_add(p.left_left_s0_com_z, -t40, p.left_left_s0_inertia_yz)
             + mul_add(
                 p.left_left_s1_origin_z,
-                -t695,
-                mul_add(0.0000000000048965888601467475, t706, -t704) - t705,
+                -t666,
+                mul_add(0.0000000000048965888601467475, t677, -t675) - t676,
             );
-        let t716 = mul_add(p.left_left_s0_com_z, -t41, p.left_left_s0_inertia_zz + t303)
+        let t687 = mul_add(p.left_left_s0_com_z, -t41, p.left_left_s0_inertia_zz + t270)
             + (mul_add(
                     2.0,
-                    -t709,
+                    -t680,
                     mul_add(
-                        t684,
+                        t655,
                         -t42,
                         mul_add(
                             c_left_left_s1,
-                            -(mul_add(0.0000000000048965888601467475, t681, -t697) - t680),
+                            -(mul_add(0.0000000000048965888601467475, t652, -t668) - t651),
                             mul_add(
                                 s_left_left_s1,
-                                -(mul_add(0.0000000000048965888601467475, t677, -t700) - t675),
-                                0.0000000000048965888601467475 * t707,
+                                -(mul_add(0.0000000000048965888601467475, t648, -t671) - t646),
+                                0.0000000000048965888601467475 * t678,
                             ),
                         ),
                     ),
                 )
-                    + t710);
-        let t717 = p.left_left_s0_mass + t684;
-        let t718 = p.left_left_s0_origin_x * t717;
-        let t719 = t39 + (t693 + t685);
-        let t720 = t40 + t695;
-        let t721 = t41 + mul_add(p.left_left_s1_origin_z, t684, t696);
-        let t722 = mul_add(s_left_left_s0, -t720, c_left_left_s0 * t719);
-        let t723 = mul_add(c_left_left_s0, t720, s_left_left_s0 * t719);
-        let t724 = s_left_left_s0 * t712;
-        let t725 = mul_add(c_left_left_s0, t711, -t724);
-        let t726 = c_left_left_s0 * t712;
-        let t727 = mul_add(s_left_left_s0, -t714, t726);
-        let t728 = mul_add(c_left_left_s0, t715, s_left_left_s0 * t713);
-        let t729 = p.left_left_s0_origin_x * t722;
-        let t730 = p.left_left_s0_origin_z * t721;
-        let t731 = mul_add(
+                    + t681);
+        let t688 = p.left_left_s0_mass + t655;
+        let t689 = p.left_left_s0_origin_x * t688;
+        let t690 = t39 + (t664 + t656);
+        let t691 = t40 + t666;
+        let t692 = t41 + mul_add(p.left_left_s1_origin_z, t655, t667);
+        let t693 = mul_add(s_left_left_s0, -t691, c_left_left_s0 * t690);
+        let t694 = mul_add(c_left_left_s0, t691, s_left_left_s0 * t690);
+        let t695 = s_left_left_s0 * t683;
+        let t696 = mul_add(c_left_left_s0, t682, -t695);
+        let t697 = c_left_left_s0 * t683;
+        let t698 = mul_add(s_left_left_s0, -t685, t697);
+        let t699 = mul_add(c_left_left_s0, t686, s_left_left_s0 * t684);
+        let t700 = p.left_left_s0_origin_x * t693;
+        let t701 = p.left_left_s0_origin_z * t692;
+        let t702 = mul_add(
             2.0,
-            t729 + t730,
-            t717 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t34),
+            t700 + t701,
+            t688 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t34),
         );
-        let t732 = mul_add(
+        let t703 = mul_add(
             p.left_left_s0_origin_x,
-            -t723,
-            mul_add(c_left_left_s0, t727, s_left_left_s0 * t725),
+            -t694,
+            mul_add(c_left_left_s0, t698, s_left_left_s0 * t696),
         );
-        let t733 = mul_add(
+        let t704 = mul_add(
             p.left_left_s0_origin_z,
-            -t722,
-            mul_add(s_left_left_s0, -t715, c_left_left_s0 * t713),
+            -t693,
+            mul_add(s_left_left_s0, -t686, c_left_left_s0 * t684),
         );
-        let t734 = mul_add(
+        let t705 = mul_add(
             p.left_left_s0_origin_x,
-            -t721,
-            mul_add(-p.left_left_s0_origin_z, t718, t733),
+            -t692,
+            mul_add(-p.left_left_s0_origin_z, t689, t704),
         );
-        let t735 = mul_add(p.left_left_s0_origin_z, -t723, t728);
-        let t736 = t722 + t718;
-        let t737 = mul_add(p.left_left_s0_origin_z, t717, t721);
-        let t738 = p.left_base_inertia_xx
+        let t706 = mul_add(p.left_left_s0_origin_z, -t694, t699);
+        let t707 = t693 + t689;
+        let t708 = mul_add(p.left_left_s0_origin_z, t688, t692);
+        let t709 = p.left_base_inertia_xx
             + (mul_add(
                     2.0,
-                    -t729,
+                    -t700,
                     mul_add(
                         p.left_left_s0_origin_x,
-                        -t718,
-                        mul_add(s_left_left_s0, -t727, c_left_left_s0 * t725),
+                        -t689,
+                        mul_add(s_left_left_s0, -t698, c_left_left_s0 * t696),
                     ),
                 )
-                    + t731);
-        let t739 = p.left_base_inertia_yy
+                    + t702);
+        let t710 = p.left_base_inertia_yy
             + (mul_add(
                     c_left_left_s0,
-                    mul_add(c_left_left_s0, t714, t724),
-                    s_left_left_s0 * mul_add(s_left_left_s0, t711, t726),
+                    mul_add(c_left_left_s0, t685, t695),
+                    s_left_left_s0 * mul_add(s_left_left_s0, t682, t697),
                 )
-                    + t731);
-        let t740 = p.left_base_mass + t717;
-        let t741 = p.left_mount_x * t740;
-        let t742 = p.left_mount_y * t740;
-        let t743 = mul_add(0.7071054825112363, t736, -0.7071080798594735 * t723);
-        let t744 = mul_add(0.7071080798594735, t736, 0.7071054825112363 * t723);
-        let t745 = 0.7071080798594735 * t732;
-        let t746 = mul_add(0.7071054825112363, t738, -t745);
-        let t747 = 0.7071054825112363 * t732;
-        let t748 = mul_add(0.7071080798594735, -t739, t747);
-        let t749 = p.left_mount_x * t743;
-        let t750 = p.left_mount_y * t744;
-        let t751 = p.left_mount_z * t737;
-        let t752 = mul_add(
+                    + t702);
+        let t711 = p.left_base_mass + t688;
+        let t712 = p.left_mount_x * t711;
+        let t713 = p.left_mount_y * t711;
+        let t714 = mul_add(0.7071054825112363, t707, -0.7071080798594735 * t694);
+        let t715 = mul_add(0.7071080798594735, t707, 0.7071054825112363 * t694);
+        let t716 = 0.7071080798594735 * t703;
+        let t717 = mul_add(0.7071054825112363, t709, -t716);
+        let t718 = 0.7071054825112363 * t703;
+        let t719 = mul_add(0.7071080798594735, -t710, t718);
+        let t720 = p.left_mount_x * t714;
+        let t721 = p.left_mount_y * t715;
+        let t722 = p.left_mount_z * t708;
+        let t723 = mul_add(
             2.0,
-            t749 + t750 + t751,
-            t740 * mul_add(
+            t720 + t721 + t722,
+            t711 * mul_add(
                 p.left_mount_y,
                 p.left_mount_y,
                 mul_add(p.left_mount_x, p.left_mount_x, t14),
             ),
         );
-        let t753 = (p.platform_inertia_xx
+        let t724 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t542,
+                        -t513,
                         mul_add(
                             p.right_mount_x,
-                            -t512,
-                            mul_add(0.7071080798594735, t541, 0.7071054825112363 * t539),
+                            -t483,
+                            mul_add(0.7071080798594735, t512, 0.7071054825112363 * t510),
                         ),
                     )
-                        + t545))
+                        + t516))
             + (mul_add(
                     2.0,
-                    -t749,
+                    -t720,
                     mul_add(
                         p.left_mount_x,
-                        -t741,
-                        mul_add(0.7071080798594735, -t748, 0.7071054825112363 * t746),
+                        -t712,
+                        mul_add(0.7071080798594735, -t719, 0.7071054825112363 * t717),
                     ),
                 )
-                    + t752);
-        let t754 = mul_add(
+                    + t723);
+        let t725 = mul_add(
             p.right_mount_y,
-            -t536,
+            -t507,
             mul_add(
                 p.right_mount_x,
-                -t537,
+                -t508,
                 mul_add(
                     p.right_mount_y,
-                    -t512,
-                    mul_add(0.7071054825112363, t541, -0.7071080798594735 * t539),
+                    -t483,
+                    mul_add(0.7071054825112363, t512, -0.7071080798594735 * t510),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_y,
-                -t743,
+                -t714,
                 mul_add(
                     p.left_mount_x,
-                    -t744,
+                    -t715,
                     mul_add(
                         p.left_mount_y,
-                        -t741,
-                        mul_add(0.7071054825112363, t748, 0.7071080798594735 * t746),
+                        -t712,
+                        mul_add(0.7071054825112363, t719, 0.7071080798594735 * t717),
                     ),
                 ),
             );
-        let t755 = mul_add(
+        let t726 = mul_add(
             p.right_mount_z,
-            -t536,
+            -t507,
             mul_add(
                 p.right_mount_x,
-                -t535,
+                -t506,
                 mul_add(
                     p.right_mount_z,
-                    -t512,
-                    mul_add(0.7071080798594735, t533, 0.7071054825112363 * t531),
+                    -t483,
+                    mul_add(0.7071080798594735, t504, 0.7071054825112363 * t502),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                -t743,
+                -t714,
                 mul_add(
                     p.left_mount_x,
-                    -t737,
+                    -t708,
                     mul_add(
                         p.left_mount_z,
-                        -t741,
-                        mul_add(0.7071080798594735, -t735, 0.7071054825112363 * t734),
+                        -t712,
+                        mul_add(0.7071080798594735, -t706, 0.7071054825112363 * t705),
                     ),
                 ),
             );
-        let t756 = (p.platform_inertia_yy
+        let t727 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t543,
+                        -t514,
                         mul_add(
                             p.right_mount_y,
-                            -t513,
+                            -t484,
                             mul_add(
                                 0.7071054825112363,
-                                mul_add(0.7071054825112363, t532, -t538),
-                                -0.7071080798594735 * mul_add(-0.7071080798594735, t528, t540),
+                                mul_add(0.7071054825112363, t503, -t509),
+                                -0.7071080798594735 * mul_add(-0.7071080798594735, t499, t511),
                             ),
                         ),
                     )
-                        + t545))
+                        + t516))
             + (mul_add(
                     2.0,
-                    -t750,
+                    -t721,
                     mul_add(
                         p.left_mount_y,
-                        -t742,
+                        -t713,
                         mul_add(
                             0.7071054825112363,
-                            mul_add(0.7071054825112363, t739, t745),
-                            0.7071080798594735 * mul_add(0.7071080798594735, t738, t747),
+                            mul_add(0.7071054825112363, t710, t716),
+                            0.7071080798594735 * mul_add(0.7071080798594735, t709, t718),
                         ),
                     ),
                 )
-                    + t752);
-        let t757 = mul_add(
+                    + t723);
+        let t728 = mul_add(
             p.right_mount_z,
-            -t537,
+            -t508,
             mul_add(
                 p.right_mount_y,
-                -t535,
+                -t506,
                 mul_add(
                     p.right_mount_z,
-                    -t513,
-                    mul_add(0.7071054825112363, t533, -0.7071080798594735 * t531),
+                    -t484,
+                    mul_add(0.7071054825112363, t504, -0.7071080798594735 * t502),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                -t744,
+                -t715,
                 mul_add(
                     p.left_mount_y,
-                    -t737,
+                    -t708,
                     mul_add(
                         p.left_mount_z,
-                        -t742,
-                        mul_add(0.7071054825112363, t735, 0.7071080798594735 * t734),
+                        -t713,
+                        mul_add(0.7071054825112363, t706, 0.7071080798594735 * t705),
                     ),
                 ),
             );
-        let t758 = (p.platform_inertia_zz
+        let t729 = (p.platform_inertia_zz
                 + (mul_add(
                         2.0,
-                        -t544,
+                        -t515,
                         mul_add(
-                            t511,
+                            t482,
                             -t112,
-                            mul_add(2.0, -t526, mul_add(t511, -t121, t510)) + t527,
+                            mul_add(2.0, -t497, mul_add(t482, -t121, t481)) + t498,
                         ),
                     )
-                        + t545))
+                        + t516))
             + (mul_add(
                     2.0,
-                    -t751,
+                    -t722,
                     mul_add(
-                        t740,
+                        t711,
                         -t14,
                         p.left_base_inertia_zz
-                            + (mul_add(2.0, -t730, mul_add(t717, -t34, t716)) + t731),
+                            + (mul_add(2.0, -t701, mul_add(t688, -t34, t687)) + t702),
                     ),
                 )
-                    + t752);
-        let t759 = (p.platform_mass + t511) + t740;
-        let t760 = (t536 + t512) + (t743 + t741);
-        let t761 = (t537 + t513) + (t744 + t742);
-        let t762 = c_roll * t761;
-        let t763 = mul_add(p.right_mount_z, t511, t535) + mul_add(p.left_mount_z, t740, t737);
-        let t764 = mul_add(s_pitch, t763, c_pitch * t760);
-        let t765 = mul_add(s_pitch, -t760, c_pitch * t763);
-        let t766 = s_pitch * t755;
-        let t767 = mul_add(c_pitch, t753, t766);
-        let t768 = mul_add(s_pitch, t757, c_pitch * t754);
-        let t769 = c_pitch * t755;
-        let t770 = mul_add(s_pitch, t758, t769);
-        let t771 = mul_add(s_pitch, -t754, c_pitch * t757);
-        let t772 = mul_add(s_roll, -t765, t762);
-        let t773 = mul_add(s_roll, t756, c_roll * t771);
-        let t774 = mul_add(c_roll, -t765, -s_roll * t761);
-        let t775 = -t764;
-        let t776 = s_roll * t775;
-        let t777 = -t723;
-        let t778 = t733;
-        let t779 = mul_add(p.left_left_s0_origin_z, t777, t728);
-        let t780 = mul_add(0.7071054825112363, t777, -0.7071080798594735 * t722);
-        let t781 = mul_add(0.7071080798594735, t777, 0.7071054825112363 * t722);
-        let t782 = mul_add(
+                    + t723);
+        let t730 = (p.platform_mass + t482) + t711;
+        let t731 = (t507 + t483) + (t714 + t712);
+        let t732 = (t508 + t484) + (t715 + t713);
+        let t733 = c_roll * t732;
+        let t734 = mul_add(p.right_mount_z, t482, t506) + mul_add(p.left_mount_z, t711, t708);
+        let t735 = mul_add(s_pitch, t734, c_pitch * t731);
+        let t736 = mul_add(s_pitch, -t731, c_pitch * t734);
+        let t737 = s_pitch * t726;
+        let t738 = mul_add(c_pitch, t724, t737);
+        let t739 = mul_add(s_pitch, t728, c_pitch * t725);
+        let t740 = c_pitch * t726;
+        let t741 = mul_add(s_pitch, t729, t740);
+        let t742 = mul_add(s_pitch, -t725, c_pitch * t728);
+        let t743 = mul_add(s_roll, -t736, t733);
+        let t744 = mul_add(s_roll, t727, c_roll * t742);
+        let t745 = mul_add(c_roll, -t736, -s_roll * t732);
+        let t746 = -t735;
+        let t747 = s_roll * t746;
+        let t748 = -t694;
+        let t749 = t704;
+        let t750 = mul_add(p.left_left_s0_origin_z, t748, t699);
+        let t751 = mul_add(0.7071054825112363, t748, -0.7071080798594735 * t693);
+        let t752 = mul_add(0.7071080798594735, t748, 0.7071054825112363 * t693);
+        let t753 = mul_add(
             p.left_mount_z,
-            -t781,
-            mul_add(0.7071080798594735, -t779, 0.7071054825112363 * t778),
+            -t752,
+            mul_add(0.7071080798594735, -t750, 0.7071054825112363 * t749),
         );
-        let t783 = mul_add(
+        let t754 = mul_add(
             p.left_mount_z,
-            t780,
-            mul_add(0.7071054825112363, t779, 0.7071080798594735 * t778),
+            t751,
+            mul_add(0.7071054825112363, t750, 0.7071080798594735 * t749),
         );
-        let t784 = (t716 + t729) + mul_add(p.left_mount_y, -t780, p.left_mount_x * t781);
-        let t785 = mul_add(t780, t8, c_roll * t781);
-        let t786 = -t694;
-        let t787 = 0.0000000000048965888601467475 * (t691 - t692);
-        let t788 = -t693;
-        let t789 = mul_add(p.left_left_s1_origin_z, -t787, t703);
-        let t790 = t706 + mul_add(p.left_left_s1_origin_x, -t788, p.left_left_s1_origin_z * t786);
-        let t791 = mul_add(p.left_left_s1_origin_x, t787, t707);
-        let t792 = mul_add(s_left_left_s0, -t787, c_left_left_s0 * t786);
-        let t793 = mul_add(c_left_left_s0, t787, s_left_left_s0 * t786);
-        let t794 = mul_add(
+        let t755 = (t687 + t700) + mul_add(p.left_mount_y, -t751, p.left_mount_x * t752);
+        let t756 = mul_add(t751, t8, c_roll * t752);
+        let t757 = -t665;
+        let t758 = 0.0000000000048965888601467475 * (t662 - t663);
+        let t759 = -t664;
+        let t760 = mul_add(p.left_left_s1_origin_z, -t758, t674);
+        let t761 = t677 + mul_add(p.left_left_s1_origin_x, -t759, p.left_left_s1_origin_z * t757);
+        let t762 = mul_add(p.left_left_s1_origin_x, t758, t678);
+        let t763 = mul_add(s_left_left_s0, -t758, c_left_left_s0 * t757);
+        let t764 = mul_add(c_left_left_s0, t758, s_left_left_s0 * t757);
+        let t765 = mul_add(
             p.left_left_s0_origin_z,
-            -t793,
-            mul_add(s_left_left_s0, -t790, c_left_left_s0 * t789),
+            -t764,
+            mul_add(s_left_left_s0, -t761, c_left_left_s0 * t760),
         );
-        let t795 = mul_add(c_left_left_s0, t790, s_left_left_s0 * t789)
-            + mul_add(p.left_left_s0_origin_x, -t788, p.left_left_s0_origin_z * t792);
-        let t796 = mul_add(0.7071080798594735, -t793, 0.7071054825112363 * t792);
-        let t797 = mul_add(0.7071054825112363, t793, 0.7071080798594735 * t792);
-        let t798 = mul_add(0.7071080798594735, -t795, 0.7071054825112363 * t794)
-            + mul_add(p.left_mount_z, -t797, p.left_mount_y * t788);
-        let t799 = mul_add(0.7071054825112363, t795, 0.7071080798594735 * t794)
-            + mul_add(p.left_mount_x, -t788, p.left_mount_z * t796);
-        let t800 = mul_add(p.left_left_s0_origin_x, t793, t791)
-            + mul_add(p.left_mount_y, -t796, p.left_mount_x * t797);
-        let t801 = mul_add(s_pitch, t788, c_pitch * t796);
-        let t802 = mul_add(s_pitch, -t796, c_pitch * t788);
-        let t803 = mul_add(s_roll, -t802, c_roll * t797);
-        let t804 = mul_add(t54, -t654, t55 * t653);
-        let t805 = s_left_left_s1 * t804;
-        let t806 = mul_add(t56, -t654, t57 * t653);
-        let t807 = c_left_left_s1 * t806;
-        let t808 = mul_add(s_left_left_e0, -t654, c_left_left_e0 * t653);
-        let t809 = mul_add(p.left_left_e0_origin_x, -t808, t669);
-        let t810 = c_left_left_s1 * t809;
-        let t811 = mul_add(p.left_left_e0_origin_x, t806, t670);
-        let t812 = mul_add(s_left_left_s1, -t806, c_left_left_s1 * t804);
-        let t813 = mul_add(0.0000000000048965888601467475, t805 + t807, t808);
-        let t814 = mul_add(0.0000000000048965888601467475, t808, -t805) - t807;
-        let t815 = mul_add(
+        let t766 = mul_add(c_left_left_s0, t761, s_left_left_s0 * t760)
+            + mul_add(p.left_left_s0_origin_x, -t759, p.left_left_s0_origin_z * t763);
+        let t767 = mul_add(0.7071080798594735, -t764, 0.7071054825112363 * t763);
+        let t768 = mul_add(0.7071054825112363, t764, 0.7071080798594735 * t763);
+        let t769 = mul_add(0.7071080798594735, -t766, 0.7071054825112363 * t765)
+            + mul_add(p.left_mount_z, -t768, p.left_mount_y * t759);
+        let t770 = mul_add(0.7071054825112363, t766, 0.7071080798594735 * t765)
+            + mul_add(p.left_mount_x, -t759, p.left_mount_z * t767);
+        let t771 = mul_add(p.left_left_s0_origin_x, t764, t762)
+            + mul_add(p.left_mount_y, -t767, p.left_mount_x * t768);
+        let t772 = mul_add(s_pitch, t759, c_pitch * t767);
+        let t773 = mul_add(s_pitch, -t767, c_pitch * t759);
+        let t774 = mul_add(s_roll, -t773, c_roll * t768);
+        let t775 = mul_add(t54, -t625, t55 * t624);
+        let t776 = s_left_left_s1 * t775;
+        let t777 = mul_add(t56, -t625, t57 * t624);
+        let t778 = c_left_left_s1 * t777;
+        let t779 = mul_add(s_left_left_e0, -t625, c_left_left_e0 * t624);
+        let t780 = mul_add(p.left_left_e0_origin_x, -t779, t640);
+        let t781 = c_left_left_s1 * t780;
+        let t782 = mul_add(p.left_left_e0_origin_x, t777, t641);
+        let t783 = mul_add(s_left_left_s1, -t777, c_left_left_s1 * t775);
+        let t784 = mul_add(0.0000000000048965888601467475, t776 + t778, t779);
+        let t785 = mul_add(0.0000000000048965888601467475, t779, -t776) - t778;
+        let t786 = mul_add(
             p.left_left_s1_origin_z,
-            -t813,
-            mul_add(s_left_left_s1, -t809, c_left_left_s1 * t662),
+            -t784,
+            mul_add(s_left_left_s1, -t780, c_left_left_s1 * t633),
         );
-        let t816 = mul_add(0.0000000000048965888601467475, t663 + t810, t811)
-            + mul_add(p.left_left_s1_origin_x, -t814, p.left_left_s1_origin_z * t812);
-        let t817 = mul_add(
+        let t787 = mul_add(0.0000000000048965888601467475, t634 + t781, t782)
+            + mul_add(p.left_left_s1_origin_x, -t785, p.left_left_s1_origin_z * t783);
+        let t788 = mul_add(
             p.left_left_s1_origin_x,
-            t813,
-            mul_add(0.0000000000048965888601467475, t811, -t663) - t810,
+            t784,
+            mul_add(0.0000000000048965888601467475, t782, -t634) - t781,
         );
-        let t818 = mul_add(s_left_left_s0, -t813, c_left_left_s0 * t812);
-        let t819 = mul_add(c_left_left_s0, t813, s_left_left_s0 * t812);
-        let t820 = mul_add(
+        let t789 = mul_add(s_left_left_s0, -t784, c_left_left_s0 * t783);
+        let t790 = mul_add(c_left_left_s0, t784, s_left_left_s0 * t783);
+        let t791 = mul_add(
             p.left_left_s0_origin_z,
-            -t819,
-            mul_add(s_left_left_s0, -t816, c_left_left_s0 * t815),
+            -t790,
+            mul_add(s_left_left_s0, -t787, c_left_left_s0 * t786),
         );
-        let t821 = mul_add(c_left_left_s0, t816, s_left_left_s0 * t815)
-            + mul_add(p.left_left_s0_origin_x, -t814, p.left_left_s0_origin_z * t818);
-        let t822 = mul_add(0.7071080798594735, -t819, 0.7071054825112363 * t818);
-        let t823 = mul_add(0.7071054825112363, t819, 0.7071080798594735 * t818);
-        let t824 = mul_add(0.7071080798594735, -t821, 0.7071054825112363 * t820)
-            + mul_add(p.left_mount_z, -t823, p.left_mount_y * t814);
-        let t825 = mul_add(0.7071054825112363, t821, 0.7071080798594735 * t820)
-            + mul_add(p.left_mount_x, -t814, p.left_mount_z * t822);
-        let t826 = mul_add(p.left_left_s0_origin_x, t819, t817)
-            + mul_add(p.left_mount_y, -t822, p.left_mount_x * t823);
-        let t827 = mul_add(s_pitch, t814, c_pitch * t822);
-        let t828 = mul_add(s_pitch, -t822, c_pitch * t814);
-        let t829 = mul_add(s_roll, -t828, c_roll * t823);
-        let t830 = mul_add(t66, -t627, t632);
-        let t831 = -0.0000000000048965888601467475 * mul_add(
+        let t792 = mul_add(c_left_left_s0, t787, s_left_left_s0 * t786)
+            + mul_add(p.left_left_s0_origin_x, -t785, p.left_left_s0_origin_z * t789);
+        let t793 = mul_add(0.7071080798594735, -t790, 0.7071054825112363 * t789);
+        let t794 = mul_add(0.7071054825112363, t790, 0.7071080798594735 * t789);
+        let t795 = mul_add(0.7071080798594735, -t792, 0.7071054825112363 * t791)
+            + mul_add(p.left_mount_z, -t794, p.left_mount_y * t785);
+        let t796 = mul_add(0.7071054825112363, t792, 0.7071080798594735 * t791)
+            + mul_add(p.left_mount_x, -t785, p.left_mount_z * t793);
+        let t797 = mul_add(p.left_left_s0_origin_x, t790, t788)
+            + mul_add(p.left_mount_y, -t793, p.left_mount_x * t794);
+        let t798 = mul_add(s_pitch, t785, c_pitch * t793);
+        let t799 = mul_add(s_pitch, -t793, c_pitch * t785);
+        let t800 = mul_add(s_roll, -t799, c_roll * t794);
+        let t801 = mul_add(t66, -t598, t603);
+        let t802 = -0.0000000000048965888601467475 * mul_add(
             c_left_left_e1,
-            -t626,
-            s_left_left_e1 * t627,
+            -t597,
+            s_left_left_e1 * t598,
         );
-        let t832 = mul_add(t68, t626, -t629);
-        let t833 = mul_add(p.left_left_e1_origin_z, -t831, t637);
-        let t834 = t640 + mul_add(p.left_left_e1_origin_x, -t832, p.left_left_e1_origin_z * t830);
-        let t835 = mul_add(p.left_left_e1_origin_x, t831, t641);
-        let t836 = mul_add(t55, t831, mul_add(t54, t830, t832));
-        let t837 = s_left_left_s1 * t836;
-        let t838 = 0.0000000000048965888601467475 * t832;
-        let t839 = mul_add(t57, t831, mul_add(t56, t830, -t838));
-        let t840 = c_left_left_s1 * t839;
-        let t841 = mul_add(c_left_left_e0, t831, mul_add(s_left_left_e0, t830, t838));
-        let t842 = mul_add(t55, t834, mul_add(t54, t833, t835));
-        let t843 = s_left_left_s1 * t842;
-        let t844 = 0.0000000000048965888601467475 * t835;
-        let t845 = mul_add(
+        let t803 = mul_add(t68, t597, -t600);
+        let t804 = mul_add(p.left_left_e1_origin_z, -t802, t608);
+        let t805 = t611 + mul_add(p.left_left_e1_origin_x, -t803, p.left_left_e1_origin_z * t801);
+        let t806 = mul_add(p.left_left_e1_origin_x, t802, t612);
+        let t807 = mul_add(t55, t802, mul_add(t54, t801, t803));
+        let t808 = s_left_left_s1 * t807;
+        let t809 = 0.0000000000048965888601467475 * t803;
+        let t810 = mul_add(t57, t802, mul_add(t56, t801, -t809));
+        let t811 = c_left_left_s1 * t810;
+        let t812 = mul_add(c_left_left_e0, t802, mul_add(s_left_left_e0, t801, t809));
+        let t813 = mul_add(t55, t805, mul_add(t54, t804, t806));
+        let t814 = s_left_left_s1 * t813;
+        let t815 = 0.0000000000048965888601467475 * t806;
+        let t816 = mul_add(
             p.left_left_e0_origin_x,
-            -t841,
-            mul_add(t57, t834, mul_add(t56, t833, -t844)),
+            -t812,
+            mul_add(t57, t805, mul_add(t56, t804, -t815)),
         );
-        let t846 = c_left_left_s1 * t845;
-        let t847 = mul_add(
+        let t817 = c_left_left_s1 * t816;
+        let t818 = mul_add(
             p.left_left_e0_origin_x,
-            t839,
-            mul_add(c_left_left_e0, t834, mul_add(s_left_left_e0, t833, t844)),
+            t810,
+            mul_add(c_left_left_e0, t805, mul_add(s_left_left_e0, t804, t815)),
         );
-        let t848 = mul_add(s_left_left_s1, -t839, c_left_left_s1 * t836);
-        let t849 = mul_add(0.0000000000048965888601467475, t837 + t840, t841);
-        let t850 = mul_add(0.0000000000048965888601467475, t841, -t837) - t840;
-        let t851 = mul_add(
+        let t819 = mul_add(s_left_left_s1, -t810, c_left_left_s1 * t807);
+        let t820 = mul_add(0.0000000000048965888601467475, t808 + t811, t812);
+        let t821 = mul_add(0.0000000000048965888601467475, t812, -t808) - t811;
+        let t822 = mul_add(
             p.left_left_s1_origin_z,
-            -t849,
-            mul_add(s_left_left_s1, -t845, c_left_left_s1 * t842),
+            -t820,
+            mul_add(s_left_left_s1, -t816, c_left_left_s1 * t813),
         );
-        let t852 = mul_add(0.0000000000048965888601467475, t843 + t846, t847)
-            + mul_add(p.left_left_s1_origin_x, -t850, p.left_left_s1_origin_z * t848);
-        let t853 = mul_add(
+        let t823 = mul_add(0.0000000000048965888601467475, t814 + t817, t818)
+            + mul_add(p.left_left_s1_origin_x, -t821, p.left_left_s1_origin_z * t819);
+        let t824 = mul_add(
             p.left_left_s1_origin_x,
-            t849,
-            mul_add(0.0000000000048965888601467475, t847, -t843) - t846,
+            t820,
+            mul_add(0.0000000000048965888601467475, t818, -t814) - t817,
         );
-        let t854 = mul_add(s_left_left_s0, -t849, c_left_left_s0 * t848);
-        let t855 = mul_add(c_left_left_s0, t849, s_left_left_s0 * t848);
-        let t856 = mul_add(
+        let t825 = mul_add(s_left_left_s0, -t820, c_left_left_s0 * t819);
+        let t826 = mul_add(c_left_left_s0, t820, s_left_left_s0 * t819);
+        let t827 = mul_add(
             p.left_left_s0_origin_z,
-            -t855,
-            mul_add(s_left_left_s0, -t852, c_left_left_s0 * t851),
+            -t826,
+            mul_add(s_left_left_s0, -t823, c_left_left_s0 * t822),
         );
-        let t857 = mul_add(c_left_left_s0, t852, s_left_left_s0 * t851)
-            + mul_add(p.left_left_s0_origin_x, -t850, p.left_left_s0_origin_z * t854);
-        let t858 = mul_add(0.7071080798594735, -t855, 0.7071054825112363 * t854);
-        let t859 = mul_add(0.7071054825112363, t855, 0.7071080798594735 * t854);
-        let t860 = mul_add(0.7071080798594735, -t857, 0.7071054825112363 * t856)
-            + mul_add(p.left_mount_z, -t859, p.left_mount_y * t850);
-        let t861 = mul_add(0.7071054825112363, t857, 0.7071080798594735 * t856)
-            + mul_add(p.left_mount_x, -t850, p.left_mount_z * t858);
-        let t862 = mul_add(p.left_left_s0_origin_x, t855, t853)
-            + mul_add(p.left_mount_y, -t858, p.left_mount_x * t859);
-        let t863 = mul_add(s_pitch, t850, c_pitch * t858);
-        let t864 = mul_add(s_pitch, -t858, c_pitch * t850);
-        let t865 = mul_add(s_roll, -t864, c_roll * t859);
-        let t866 = mul_add(t79, -t599, t80 * t598);
-        let t867 = mul_add(t81, -t599, t82 * t598);
-        let t868 = mul_add(s_left_left_w0, -t599, c_left_left_w0 * t598);
-        let t869 = mul_add(p.left_left_w0_origin_x, -t868, t613);
-        let t870 = mul_add(p.left_left_w0_origin_x, t867, t614);
+        let t828 = mul_add(c_left_left_s0, t823, s_left_left_s0 * t822)
+            + mul_add(p.left_left_s0_origin_x, -t821, p.left_left_s0_origin_z * t825);
+        let t829 = mul_add(0.7071080798594735, -t826, 0.7071054825112363 * t825);
+        let t830 = mul_add(0.7071054825112363, t826, 0.7071080798594735 * t825);
+        let t831 = mul_add(0.7071080798594735, -t828, 0.7071054825112363 * t827)
+            + mul_add(p.left_mount_z, -t830, p.left_mount_y * t821);
+        let t832 = mul_add(0.7071054825112363, t828, 0.7071080798594735 * t827)
+            + mul_add(p.left_mount_x, -t821, p.left_mount_z * t829);
+        let t833 = mul_add(p.left_left_s0_origin_x, t826, t824)
+            + mul_add(p.left_mount_y, -t829, p.left_mount_x * t830);
+        let t834 = mul_add(s_pitch, t821, c_pitch * t829);
+        let t835 = mul_add(s_pitch, -t829, c_pitch * t821);
+        let t836 = mul_add(s_roll, -t835, c_roll * t830);
+        let t837 = mul_add(t79, -t570, t80 * t569);
+        let t838 = mul_add(t81, -t570, t82 * t569);
+        let t839 = mul_add(s_left_left_w0, -t570, c_left_left_w0 * t569);
+        let t840 = mul_add(p.left_left_w0_origin_x, -t839, t584);
+        let t841 = mul_add(p.left_left_w0_origin_x, t838, t585);
+        let t842 = mul_add(t67, t838, mul_add(t66, t837, -0.0000000000048965888601467475 * t839));
+        let t843 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t838, s_left_left_e1 * t837),
+            t839,
+        );
+        let t844 = mul_add(
+            t68,
+            t838,
+            mul_add(t67, t837, 0.000000000000000000000023976582465313225 * t839),
+        );
+        let t845 = mul_add(
+            p.left_left_e1_origin_z,
+            -t843,
+            mul_add(t67, t840, mul_add(t66, t578, -0.0000000000048965888601467475 * t841)),
+        );
+        let t846 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t840, s_left_left_e1 * t578),
+            t841,
+        )
+            + mul_add(p.left_left_e1_origin_x, -t844, p.left_left_e1_origin_z * t842);
+        let t847 = mul_add(
+            p.left_left_e1_origin_x,
+            t843,
+            mul_add(
+                t68,
+                t840,
+                mul_add(t67, t578, 0.000000000000000000000023976582465313225 * t841),
+            ),
+        );
+        let t848 = mul_add(t55, t843, mul_add(t54, t842, t844));
+        let t849 = s_left_left_s1 * t848;
+        let t850 = 0.0000000000048965888601467475 * t844;
+        let t851 = mul_add(t57, t843, mul_add(t56, t842, -t850));
+        let t852 = c_left_left_s1 * t851;
+        let t853 = mul_add(c_left_left_e0, t843, mul_add(s_left_left_e0, t842, t850));
+        let t854 = mul_add(t55, t846, mul_add(t54, t845, t847));
+        let t855 = s_left_left_s1 * t854;
+        let t856 = 0.0000000000048965888601467475 * t847;
+        let t857 = mul_add(
+            p.left_left_e0_origin_x,
+            -t853,
+            mul_add(t57, t846, mul_add(t56, t845, -t856)),
+        );
+        let t858 = c_left_left_s1 * t857;
+        let t859 = mul_add(
+            p.left_left_e0_origin_x,
+            t851,
+            mul_add(c_left_left_e0, t846, mul_add(s_left_left_e0, t845, t856)),
+        );
+        let t860 = mul_add(s_left_left_s1, -t851, c_left_left_s1 * t848);
+        let t861 = mul_add(0.0000000000048965888601467475, t849 + t852, t853);
+        let t862 = mul_add(0.0000000000048965888601467475, t853, -t849) - t852;
+        let t863 = mul_add(
+            p.left_left_s1_origin_z,
+            -t861,
+            mul_add(s_left_left_s1, -t857, c_left_left_s1 * t854),
+        );
+        let t864 = mul_add(0.0000000000048965888601467475, t855 + t858, t859)
+            + mul_add(p.left_left_s1_origin_x, -t862, p.left_left_s1_origin_z * t860);
+        let t865 = mul_add(
+            p.left_left_s1_origin_x,
+            t861,
+            mul_add(0.0000000000048965888601467475, t859, -t855) - t858,
+        );
+        let t866 = mul_add(s_left_left_s0, -t861, c_left_left_s0 * t860);
+        let t867 = mul_add(c_left_left_s0, t861, s_left_left_s0 * t860);
+        let t868 = mul_add(
+            p.left_left_s0_origin_z,
+            -t867,
+            mul_add(s_left_left_s0, -t864, c_left_left_s0 * t863),
+        );
+        let t869 = mul_add(c_left_left_s0, t864, s_left_left_s0 * t863)
+            + mul_add(p.left_left_s0_origin_x, -t862, p.left_left_s0_origin_z * t866);
+        let t870 = mul_add(0.7071080798594735, -t867, 0.7071054825112363 * t866);
         (
             yaw_dot, roll_dot, pitch_dot, left_left_s0_dot, left_left_s1_dot, left_left_e0_dot,
             left_left_e1_dot, left_left_w0_dot, left_left_w1_dot, left_left_w2_dot,
@@ -29253,19 +29280,18 @@ pub fn forward_dynamics_and_factor(
             t217, t218, t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230,
             t231, t232, t233, t234, t235, t236, t237, t238, t239, t240, t241, t242, t243, t244,
             t245, t246, t247, t248, t249, t250, t251, t252, t253, t254, t255, t256, t257, t258,
-            t259, t260, t261, t262, t263, t264, t265, t266, t267, t268, t269, t271, t272, t274,
-            t276, t277, t278, t279, t281, t283, t284, t285, t286, t290, t291, t292, t293, t294,
-            t295, t296, t297, t298, t299, t313, t327, t331, t335, t338, t346, t352, t353, t362,
-            t365, t366, t368, t371, t376, t379, t380, t389, t392, t393, t401, t407, t408, t417,
-            t420, t421, t423, t426, t431, t434, t435, t444, t447, t448, t456, t457, t463, t464,
-            t477, t480, t482, t485, t486, t487, t488, t497, t500, t501, t510, t515, t516, t518,
-            t519, t524, t525, t530, t552, t558, t559, t568, t571, t572, t574, t577, t582, t585,
-            t586, t595, t598, t599, t607, t623, t626, t627, t650, t653, t654, t683, t686, t688,
-            t716, t719, t720, t753, t756, t758, t759, t760, t762, t763, t764, t765, t766, t767,
-            t768, t769, t770, t771, t772, t773, t774, t775, t776, t780, t781, t782, t783, t784,
-            t785, t791, t797, t798, t799, t800, t801, t802, t803, t811, t817, t823, t824, t825,
-            t826, t827, t828, t829, t835, t847, t853, t859, t860, t861, t862, t863, t864, t865,
-            t866, t867, t868, t869, t870,
+            t259, t260, t261, t262, t263, t264, t265, t266, t267, t268, t269, t283, t298, t302,
+            t306, t309, t317, t323, t324, t333, t336, t337, t339, t342, t347, t350, t351, t360,
+            t363, t364, t372, t378, t379, t388, t391, t392, t394, t397, t402, t405, t406, t415,
+            t418, t419, t427, t428, t434, t435, t448, t451, t453, t456, t457, t458, t459, t468,
+            t471, t472, t481, t486, t487, t489, t490, t495, t496, t501, t523, t529, t530, t539,
+            t542, t543, t545, t548, t553, t556, t557, t566, t569, t570, t594, t597, t598, t621,
+            t624, t625, t654, t657, t659, t687, t690, t691, t724, t727, t729, t730, t731, t733,
+            t734, t735, t736, t737, t738, t739, t740, t741, t742, t743, t744, t745, t746, t747,
+            t751, t752, t753, t754, t755, t756, t762, t768, t769, t770, t771, t772, t773, t774,
+            t782, t788, t794, t795, t796, t797, t798, t799, t800, t806, t818, t824, t830, t831,
+            t832, t833, t834, t835, t836, t841, t847, t859, t862, t865, t866, t867, t868, t869,
+            t870,
         )
     };
     let (
@@ -29296,302 +29322,271 @@ pub fn forward_dynamics_and_factor(
         mut h_18_18,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
-        let t871 = mul_add(t67, t867, mul_add(t66, t866, -0.0000000000048965888601467475 * t868));
-        let t872 = mul_add(
-            0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t867, s_left_left_e1 * t866),
-            t868,
-        );
-        let t873 = mul_add(
-            t68,
-            t867,
-            mul_add(t67, t866, 0.000000000000000000000023976582465313225 * t868),
-        );
-        let t874 = mul_add(
-            p.left_left_e1_origin_z,
-            -t872,
-            mul_add(t67, t869, mul_add(t66, t607, -0.0000000000048965888601467475 * t870)),
-        );
-        let t875 = mul_add(
-            0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t869, s_left_left_e1 * t607),
-            t870,
-        )
-            + mul_add(p.left_left_e1_origin_x, -t873, p.left_left_e1_origin_z * t871);
-        let t876 = mul_add(
-            p.left_left_e1_origin_x,
-            t872,
-            mul_add(
-                t68,
-                t869,
-                mul_add(t67, t607, 0.000000000000000000000023976582465313225 * t870),
-            ),
-        );
-        let t877 = mul_add(t55, t872, mul_add(t54, t871, t873));
-        let t878 = s_left_left_s1 * t877;
-        let t879 = 0.0000000000048965888601467475 * t873;
-        let t880 = mul_add(t57, t872, mul_add(t56, t871, -t879));
-        let t881 = c_left_left_s1 * t880;
-        let t882 = mul_add(c_left_left_e0, t872, mul_add(s_left_left_e0, t871, t879));
-        let t883 = mul_add(t55, t875, mul_add(t54, t874, t876));
-        let t884 = s_left_left_s1 * t883;
-        let t885 = 0.0000000000048965888601467475 * t876;
-        let t886 = mul_add(
-            p.left_left_e0_origin_x,
-            -t882,
-            mul_add(t57, t875, mul_add(t56, t874, -t885)),
-        );
-        let t887 = c_left_left_s1 * t886;
-        let t888 = mul_add(
-            p.left_left_e0_origin_x,
-            t880,
-            mul_add(c_left_left_e0, t875, mul_add(s_left_left_e0, t874, t885)),
-        );
-        let t889 = mul_add(s_left_left_s1, -t880, c_left_left_s1 * t877);
-        let t890 = mul_add(0.0000000000048965888601467475, t878 + t881, t882);
-        let t891 = mul_add(0.0000000000048965888601467475, t882, -t878) - t881;
-        let t892 = mul_add(
-            p.left_left_s1_origin_z,
-            -t890,
-            mul_add(s_left_left_s1, -t886, c_left_left_s1 * t883),
-        );
-        let t893 = mul_add(0.0000000000048965888601467475, t884 + t887, t888)
-            + mul_add(p.left_left_s1_origin_x, -t891, p.left_left_s1_origin_z * t889);
-        let t894 = mul_add(
-            p.left_left_s1_origin_x,
-            t890,
-            mul_add(0.0000000000048965888601467475, t888, -t884) - t887,
-        );
-        let t895 = mul_add(s_left_left_s0, -t890, c_left_left_s0 * t889);
-        let t896 = mul_add(c_left_left_s0, t890, s_left_left_s0 * t889);
-        let t897 = mul_add(
-            p.left_left_s0_origin_z,
-            -t896,
-            mul_add(s_left_left_s0, -t893, c_left_left_s0 * t892),
-        );
-        let t898 = mul_add(c_left_left_s0, t893, s_left_left_s0 * t892)
-            + mul_add(p.left_left_s0_origin_x, -t891, p.left_left_s0_origin_z * t895);
-        let t899 = mul_add(0.7071080798594735, -t896, 0.7071054825112363 * t895);
-        let t900 = mul_add(0.7071054825112363, t896, 0.7071080798594735 * t895);
-        let t901 = mul_add(0.7071080798594735, -t898, 0.7071054825112363 * t897)
-            + mul_add(p.left_mount_z, -t900, p.left_mount_y * t891);
-        let t902 = mul_add(0.7071054825112363, t898, 0.7071080798594735 * t897)
-            + mul_add(p.left_mount_x, -t891, p.left_mount_z * t899);
-        let t903 = mul_add(p.left_left_s0_origin_x, t896, t894)
-            + mul_add(p.left_mount_y, -t899, p.left_mount_x * t900);
-        let t904 = mul_add(s_pitch, t891, c_pitch * t899);
-        let t905 = mul_add(s_pitch, -t899, c_pitch * t891);
-        let t906 = mul_add(s_roll, -t905, c_roll * t900);
-        let t907 = mul_add(t91, -t572, t577);
-        let t908 = -0.0000000000048965888601467475 * mul_add(
+        let t871 = mul_add(0.7071054825112363, t867, 0.7071080798594735 * t866);
+        let t872 = mul_add(0.7071080798594735, -t869, 0.7071054825112363 * t868)
+            + mul_add(p.left_mount_z, -t871, p.left_mount_y * t862);
+        let t873 = mul_add(0.7071054825112363, t869, 0.7071080798594735 * t868)
+            + mul_add(p.left_mount_x, -t862, p.left_mount_z * t870);
+        let t874 = mul_add(p.left_left_s0_origin_x, t867, t865)
+            + mul_add(p.left_mount_y, -t870, p.left_mount_x * t871);
+        let t875 = mul_add(s_pitch, t862, c_pitch * t870);
+        let t876 = mul_add(s_pitch, -t870, c_pitch * t862);
+        let t877 = mul_add(s_roll, -t876, c_roll * t871);
+        let t878 = mul_add(t91, -t543, t548);
+        let t879 = -0.0000000000048965888601467475 * mul_add(
             c_left_left_w1,
-            -t571,
-            s_left_left_w1 * t572,
+            -t542,
+            s_left_left_w1 * t543,
         );
-        let t909 = mul_add(t93, t571, -t574);
-        let t910 = mul_add(p.left_left_w1_origin_z, -t908, t582);
-        let t911 = t585 + mul_add(p.left_left_w1_origin_x, -t909, p.left_left_w1_origin_z * t907);
-        let t912 = mul_add(p.left_left_w1_origin_x, t908, t586);
-        let t913 = mul_add(t80, t908, mul_add(t79, t907, t909));
-        let t914 = 0.0000000000048965888601467475 * t909;
-        let t915 = mul_add(t82, t908, mul_add(t81, t907, -t914));
-        let t916 = mul_add(c_left_left_w0, t908, mul_add(s_left_left_w0, t907, t914));
-        let t917 = mul_add(t80, t911, mul_add(t79, t910, t912));
-        let t918 = 0.0000000000048965888601467475 * t912;
-        let t919 = mul_add(
+        let t880 = mul_add(t93, t542, -t545);
+        let t881 = mul_add(p.left_left_w1_origin_z, -t879, t553);
+        let t882 = t556 + mul_add(p.left_left_w1_origin_x, -t880, p.left_left_w1_origin_z * t878);
+        let t883 = mul_add(p.left_left_w1_origin_x, t879, t557);
+        let t884 = mul_add(t80, t879, mul_add(t79, t878, t880));
+        let t885 = 0.0000000000048965888601467475 * t880;
+        let t886 = mul_add(t82, t879, mul_add(t81, t878, -t885));
+        let t887 = mul_add(c_left_left_w0, t879, mul_add(s_left_left_w0, t878, t885));
+        let t888 = mul_add(t80, t882, mul_add(t79, t881, t883));
+        let t889 = 0.0000000000048965888601467475 * t883;
+        let t890 = mul_add(
             p.left_left_w0_origin_x,
-            -t916,
-            mul_add(t82, t911, mul_add(t81, t910, -t918)),
+            -t887,
+            mul_add(t82, t882, mul_add(t81, t881, -t889)),
         );
-        let t920 = mul_add(
+        let t891 = mul_add(
             p.left_left_w0_origin_x,
-            t915,
-            mul_add(c_left_left_w0, t911, mul_add(s_left_left_w0, t910, t918)),
+            t886,
+            mul_add(c_left_left_w0, t882, mul_add(s_left_left_w0, t881, t889)),
         );
-        let t921 = mul_add(t67, t915, mul_add(t66, t913, -0.0000000000048965888601467475 * t916));
-        let t922 = mul_add(
+        let t892 = mul_add(t67, t886, mul_add(t66, t884, -0.0000000000048965888601467475 * t887));
+        let t893 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t915, s_left_left_e1 * t913),
-            t916,
+            mul_add(c_left_left_e1, t886, s_left_left_e1 * t884),
+            t887,
         );
-        let t923 = mul_add(
+        let t894 = mul_add(
             t68,
-            t915,
-            mul_add(t67, t913, 0.000000000000000000000023976582465313225 * t916),
+            t886,
+            mul_add(t67, t884, 0.000000000000000000000023976582465313225 * t887),
         );
-        let t924 = mul_add(
+        let t895 = mul_add(
             p.left_left_e1_origin_z,
-            -t922,
-            mul_add(t67, t919, mul_add(t66, t917, -0.0000000000048965888601467475 * t920)),
+            -t893,
+            mul_add(t67, t890, mul_add(t66, t888, -0.0000000000048965888601467475 * t891)),
         );
-        let t925 = mul_add(
+        let t896 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t919, s_left_left_e1 * t917),
-            t920,
+            mul_add(c_left_left_e1, t890, s_left_left_e1 * t888),
+            t891,
         )
-            + mul_add(p.left_left_e1_origin_x, -t923, p.left_left_e1_origin_z * t921);
-        let t926 = mul_add(
+            + mul_add(p.left_left_e1_origin_x, -t894, p.left_left_e1_origin_z * t892);
+        let t897 = mul_add(
             p.left_left_e1_origin_x,
-            t922,
+            t893,
             mul_add(
                 t68,
-                t919,
-                mul_add(t67, t917, 0.000000000000000000000023976582465313225 * t920),
+                t890,
+                mul_add(t67, t888, 0.000000000000000000000023976582465313225 * t891),
             ),
         );
-        let t927 = mul_add(t55, t922, mul_add(t54, t921, t923));
-        let t928 = s_left_left_s1 * t927;
-        let t929 = 0.0000000000048965888601467475 * t923;
-        let t930 = mul_add(t57, t922, mul_add(t56, t921, -t929));
-        let t931 = c_left_left_s1 * t930;
-        let t932 = mul_add(c_left_left_e0, t922, mul_add(s_left_left_e0, t921, t929));
-        let t933 = mul_add(t55, t925, mul_add(t54, t924, t926));
-        let t934 = s_left_left_s1 * t933;
-        let t935 = 0.0000000000048965888601467475 * t926;
-        let t936 = mul_add(
+        let t898 = mul_add(t55, t893, mul_add(t54, t892, t894));
+        let t899 = s_left_left_s1 * t898;
+        let t900 = 0.0000000000048965888601467475 * t894;
+        let t901 = mul_add(t57, t893, mul_add(t56, t892, -t900));
+        let t902 = c_left_left_s1 * t901;
+        let t903 = mul_add(c_left_left_e0, t893, mul_add(s_left_left_e0, t892, t900));
+        let t904 = mul_add(t55, t896, mul_add(t54, t895, t897));
+        let t905 = s_left_left_s1 * t904;
+        let t906 = 0.0000000000048965888601467475 * t897;
+        let t907 = mul_add(
             p.left_left_e0_origin_x,
-            -t932,
-            mul_add(t57, t925, mul_add(t56, t924, -t935)),
+            -t903,
+            mul_add(t57, t896, mul_add(t56, t895, -t906)),
         );
-        let t937 = c_left_left_s1 * t936;
-        let t938 = mul_add(
+        let t908 = c_left_left_s1 * t907;
+        let t909 = mul_add(
             p.left_left_e0_origin_x,
-            t930,
-            mul_add(c_left_left_e0, t925, mul_add(s_left_left_e0, t924, t935)),
+            t901,
+            mul_add(c_left_left_e0, t896, mul_add(s_left_left_e0, t895, t906)),
         );
-        let t939 = mul_add(s_left_left_s1, -t930, c_left_left_s1 * t927);
-        let t940 = mul_add(0.0000000000048965888601467475, t928 + t931, t932);
-        let t941 = mul_add(0.0000000000048965888601467475, t932, -t928) - t931;
-        let t942 = mul_add(
+        let t910 = mul_add(s_left_left_s1, -t901, c_left_left_s1 * t898);
+        let t911 = mul_add(0.0000000000048965888601467475, t899 + t902, t903);
+        let t912 = mul_add(0.0000000000048965888601467475, t903, -t899) - t902;
+        let t913 = mul_add(
             p.left_left_s1_origin_z,
-            -t940,
-            mul_add(s_left_left_s1, -t936, c_left_left_s1 * t933),
+            -t911,
+            mul_add(s_left_left_s1, -t907, c_left_left_s1 * t904),
         );
-        let t943 = mul_add(0.0000000000048965888601467475, t934 + t937, t938)
-            + mul_add(p.left_left_s1_origin_x, -t941, p.left_left_s1_origin_z * t939);
-        let t944 = mul_add(
+        let t914 = mul_add(0.0000000000048965888601467475, t905 + t908, t909)
+            + mul_add(p.left_left_s1_origin_x, -t912, p.left_left_s1_origin_z * t910);
+        let t915 = mul_add(
             p.left_left_s1_origin_x,
-            t940,
-            mul_add(0.0000000000048965888601467475, t938, -t934) - t937,
+            t911,
+            mul_add(0.0000000000048965888601467475, t909, -t905) - t908,
         );
-        let t945 = mul_add(s_left_left_s0, -t940, c_left_left_s0 * t939);
-        let t946 = mul_add(c_left_left_s0, t940, s_left_left_s0 * t939);
-        let t947 = mul_add(
+        let t916 = mul_add(s_left_left_s0, -t911, c_left_left_s0 * t910);
+        let t917 = mul_add(c_left_left_s0, t911, s_left_left_s0 * t910);
+        let t918 = mul_add(
             p.left_left_s0_origin_z,
-            -t946,
-            mul_add(s_left_left_s0, -t943, c_left_left_s0 * t942),
+            -t917,
+            mul_add(s_left_left_s0, -t914, c_left_left_s0 * t913),
         );
-        let t948 = mul_add(c_left_left_s0, t943, s_left_left_s0 * t942)
-            + mul_add(p.left_left_s0_origin_x, -t941, p.left_left_s0_origin_z * t945);
-        let t949 = mul_add(0.7071080798594735, -t946, 0.7071054825112363 * t945);
-        let t950 = mul_add(0.7071054825112363, t946, 0.7071080798594735 * t945);
-        let t951 = mul_add(0.7071080798594735, -t948, 0.7071054825112363 * t947)
-            + mul_add(p.left_mount_z, -t950, p.left_mount_y * t941);
-        let t952 = mul_add(0.7071054825112363, t948, 0.7071080798594735 * t947)
-            + mul_add(p.left_mount_x, -t941, p.left_mount_z * t949);
-        let t953 = mul_add(p.left_left_s0_origin_x, t946, t944)
-            + mul_add(p.left_mount_y, -t949, p.left_mount_x * t950);
-        let t954 = mul_add(s_pitch, t941, c_pitch * t949);
-        let t955 = mul_add(s_pitch, -t949, c_pitch * t941);
-        let t956 = mul_add(s_roll, -t955, c_roll * t950);
-        let t957 = mul_add(-p.left_left_w2_origin_x, t271, t558);
-        let t958 = mul_add(p.left_left_w2_origin_x, t272, t559);
-        let t959 = mul_add(
-            -p.left_left_w1_origin_z,
-            t276,
-            mul_add(t92, t957, mul_add(t91, t552, -0.0000000000048965888601467475 * t958)),
-        );
-        let t960 = mul_add(
+        let t919 = mul_add(c_left_left_s0, t914, s_left_left_s0 * t913)
+            + mul_add(p.left_left_s0_origin_x, -t912, p.left_left_s0_origin_z * t916);
+        let t920 = mul_add(0.7071080798594735, -t917, 0.7071054825112363 * t916);
+        let t921 = mul_add(0.7071054825112363, t917, 0.7071080798594735 * t916);
+        let t922 = mul_add(0.7071080798594735, -t919, 0.7071054825112363 * t918)
+            + mul_add(p.left_mount_z, -t921, p.left_mount_y * t912);
+        let t923 = mul_add(0.7071054825112363, t919, 0.7071080798594735 * t918)
+            + mul_add(p.left_mount_x, -t912, p.left_mount_z * t920);
+        let t924 = mul_add(p.left_left_s0_origin_x, t917, t915)
+            + mul_add(p.left_mount_y, -t920, p.left_mount_x * t921);
+        let t925 = mul_add(s_pitch, t912, c_pitch * t920);
+        let t926 = mul_add(s_pitch, -t920, c_pitch * t912);
+        let t927 = mul_add(s_roll, -t926, c_roll * t921);
+        let t928 = mul_add(t104, -t110, t105 * t109);
+        let t929 = mul_add(t106, -t110, t107 * t109);
+        let t930 = mul_add(s_left_left_w2, -t110, c_left_left_w2 * t109);
+        let t931 = mul_add(p.left_left_w2_origin_x, -t930, t529);
+        let t932 = mul_add(p.left_left_w2_origin_x, t929, t530);
+        let t933 = mul_add(t92, t929, mul_add(t91, t928, -0.0000000000048965888601467475 * t930));
+        let t934 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t957, s_left_left_w1 * t552),
-            t958,
+            mul_add(c_left_left_w1, t929, s_left_left_w1 * t928),
+            t930,
+        );
+        let t935 = mul_add(
+            t93,
+            t929,
+            mul_add(t92, t928, 0.000000000000000000000023976582465313225 * t930),
+        );
+        let t936 = mul_add(
+            p.left_left_w1_origin_z,
+            -t934,
+            mul_add(t92, t931, mul_add(t91, t523, -0.0000000000048965888601467475 * t932)),
+        );
+        let t937 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_w1, t931, s_left_left_w1 * t523),
+            t932,
         )
-            + mul_add(p.left_left_w1_origin_x, -t274, p.left_left_w1_origin_z * t277);
-        let t961 = mul_add(
+            + mul_add(p.left_left_w1_origin_x, -t935, p.left_left_w1_origin_z * t933);
+        let t938 = mul_add(
             p.left_left_w1_origin_x,
-            t276,
+            t934,
             mul_add(
                 t93,
-                t957,
-                mul_add(t92, t552, 0.000000000000000000000023976582465313225 * t958),
+                t931,
+                mul_add(t92, t523, 0.000000000000000000000023976582465313225 * t932),
             ),
         );
-        let t962 = mul_add(t80, t960, mul_add(t79, t959, t961));
-        let t963 = 0.0000000000048965888601467475 * t961;
-        let t964 = mul_add(
-            -p.left_left_w0_origin_x,
-            t278,
-            mul_add(t82, t960, mul_add(t81, t959, -t963)),
-        );
-        let t965 = mul_add(
+        let t939 = mul_add(t80, t934, mul_add(t79, t933, t935));
+        let t940 = 0.0000000000048965888601467475 * t935;
+        let t941 = mul_add(t82, t934, mul_add(t81, t933, -t940));
+        let t942 = mul_add(c_left_left_w0, t934, mul_add(s_left_left_w0, t933, t940));
+        let t943 = mul_add(t80, t937, mul_add(t79, t936, t938));
+        let t944 = 0.0000000000048965888601467475 * t938;
+        let t945 = mul_add(
             p.left_left_w0_origin_x,
-            t279,
-            mul_add(c_left_left_w0, t960, mul_add(s_left_left_w0, t959, t963)),
+            -t942,
+            mul_add(t82, t937, mul_add(t81, t936, -t944)),
         );
-        let t966 = mul_add(
-            -p.left_left_e1_origin_z,
-            t283,
-            mul_add(t67, t964, mul_add(t66, t962, -0.0000000000048965888601467475 * t965)),
+        let t946 = mul_add(
+            p.left_left_w0_origin_x,
+            t941,
+            mul_add(c_left_left_w0, t937, mul_add(s_left_left_w0, t936, t944)),
         );
-        let t967 = mul_add(
+        let t947 = mul_add(t67, t941, mul_add(t66, t939, -0.0000000000048965888601467475 * t942));
+        let t948 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t964, s_left_left_e1 * t962),
-            t965,
+            mul_add(c_left_left_e1, t941, s_left_left_e1 * t939),
+            t942,
+        );
+        let t949 = mul_add(
+            t68,
+            t941,
+            mul_add(t67, t939, 0.000000000000000000000023976582465313225 * t942),
+        );
+        let t950 = mul_add(
+            p.left_left_e1_origin_z,
+            -t948,
+            mul_add(t67, t945, mul_add(t66, t943, -0.0000000000048965888601467475 * t946)),
+        );
+        let t951 = mul_add(
+            0.0000000000048965888601467475,
+            mul_add(c_left_left_e1, t945, s_left_left_e1 * t943),
+            t946,
         )
-            + mul_add(p.left_left_e1_origin_x, -t281, p.left_left_e1_origin_z * t284);
-        let t968 = mul_add(
+            + mul_add(p.left_left_e1_origin_x, -t949, p.left_left_e1_origin_z * t947);
+        let t952 = mul_add(
             p.left_left_e1_origin_x,
-            t283,
+            t948,
             mul_add(
                 t68,
-                t964,
-                mul_add(t67, t962, 0.000000000000000000000023976582465313225 * t965),
+                t945,
+                mul_add(t67, t943, 0.000000000000000000000023976582465313225 * t946),
             ),
         );
-        let t969 = mul_add(t55, t967, mul_add(t54, t966, t968));
-        let t970 = s_left_left_s1 * t969;
-        let t971 = 0.0000000000048965888601467475 * t968;
-        let t972 = mul_add(
-            -p.left_left_e0_origin_x,
-            t285,
-            mul_add(t57, t967, mul_add(t56, t966, -t971)),
-        );
-        let t973 = c_left_left_s1 * t972;
-        let t974 = mul_add(
+        let t953 = mul_add(t55, t948, mul_add(t54, t947, t949));
+        let t954 = s_left_left_s1 * t953;
+        let t955 = 0.0000000000048965888601467475 * t949;
+        let t956 = mul_add(t57, t948, mul_add(t56, t947, -t955));
+        let t957 = c_left_left_s1 * t956;
+        let t958 = mul_add(c_left_left_e0, t948, mul_add(s_left_left_e0, t947, t955));
+        let t959 = mul_add(t55, t951, mul_add(t54, t950, t952));
+        let t960 = s_left_left_s1 * t959;
+        let t961 = 0.0000000000048965888601467475 * t952;
+        let t962 = mul_add(
             p.left_left_e0_origin_x,
-            t286,
-            mul_add(c_left_left_e0, t967, mul_add(s_left_left_e0, t966, t971)),
+            -t958,
+            mul_add(t57, t951, mul_add(t56, t950, -t961)),
         );
-        let t975 = mul_add(
-            -p.left_left_s1_origin_z,
-            t291,
-            mul_add(s_left_left_s1, -t972, c_left_left_s1 * t969),
+        let t963 = c_left_left_s1 * t962;
+        let t964 = mul_add(
+            p.left_left_e0_origin_x,
+            t956,
+            mul_add(c_left_left_e0, t951, mul_add(s_left_left_e0, t950, t961)),
         );
-        let t976 = mul_add(0.0000000000048965888601467475, t970 + t973, t974)
-            + mul_add(p.left_left_s1_origin_x, -t290, p.left_left_s1_origin_z * t292);
-        let t977 = mul_add(
+        let t965 = mul_add(s_left_left_s1, -t956, c_left_left_s1 * t953);
+        let t966 = mul_add(0.0000000000048965888601467475, t954 + t957, t958);
+        let t967 = mul_add(0.0000000000048965888601467475, t958, -t954) - t957;
+        let t968 = mul_add(
+            p.left_left_s1_origin_z,
+            -t966,
+            mul_add(s_left_left_s1, -t962, c_left_left_s1 * t959),
+        );
+        let t969 = mul_add(0.0000000000048965888601467475, t960 + t963, t964)
+            + mul_add(p.left_left_s1_origin_x, -t967, p.left_left_s1_origin_z * t965);
+        let t970 = mul_add(
             p.left_left_s1_origin_x,
-            t291,
-            mul_add(0.0000000000048965888601467475, t974, -t970) - t973,
+            t966,
+            mul_add(0.0000000000048965888601467475, t964, -t960) - t963,
         );
-        let t978 = mul_add(
-            -p.left_left_s0_origin_z,
-            t293,
-            mul_add(s_left_left_s0, -t976, c_left_left_s0 * t975),
+        let t971 = mul_add(s_left_left_s0, -t966, c_left_left_s0 * t965);
+        let t972 = mul_add(c_left_left_s0, t966, s_left_left_s0 * t965);
+        let t973 = mul_add(
+            p.left_left_s0_origin_z,
+            -t972,
+            mul_add(s_left_left_s0, -t969, c_left_left_s0 * t968),
         );
-        let t979 = mul_add(c_left_left_s0, t976, s_left_left_s0 * t975)
-            + mul_add(p.left_left_s0_origin_x, -t290, p.left_left_s0_origin_z * t294);
-        let t980 = mul_add(0.7071080798594735, -t979, 0.7071054825112363 * t978)
-            + mul_add(p.left_mount_z, -t297, p.left_mount_y * t290);
-        let t981 = mul_add(0.7071054825112363, t979, 0.7071080798594735 * t978)
-            + mul_add(p.left_mount_x, -t290, p.left_mount_z * t295);
-        let t982 = mul_add(p.left_left_s0_origin_x, t293, t977)
-            + mul_add(p.left_mount_y, -t295, p.left_mount_x * t297);
-        let t983 = -t519;
-        let t984 = t530;
-        let t985 = mul_add(p.right_right_s0_origin_z, t983, t524);
-        let t986 = mul_add(0.7071054825112363, t983, 0.7071080798594735 * t518);
-        let t987 = mul_add(0.7071080798594735, -t983, 0.7071054825112363 * t518);
+        let t974 = mul_add(c_left_left_s0, t969, s_left_left_s0 * t968)
+            + mul_add(p.left_left_s0_origin_x, -t967, p.left_left_s0_origin_z * t971);
+        let t975 = mul_add(0.7071080798594735, -t972, 0.7071054825112363 * t971);
+        let t976 = mul_add(0.7071054825112363, t972, 0.7071080798594735 * t971);
+        let t977 = mul_add(0.7071080798594735, -t974, 0.7071054825112363 * t973)
+            + mul_add(p.left_mount_z, -t976, p.left_mount_y * t967);
+        let t978 = mul_add(0.7071054825112363, t974, 0.7071080798594735 * t973)
+            + mul_add(p.left_mount_x, -t967, p.left_mount_z * t975);
+        let t979 = mul_add(p.left_left_s0_origin_x, t972, t970)
+            + mul_add(p.left_mount_y, -t975, p.left_mount_x * t976);
+        let t980 = mul_add(s_pitch, t967, c_pitch * t975);
+        let t981 = mul_add(s_pitch, -t975, c_pitch * t967);
+        let t982 = mul_add(s_roll, -t981, c_roll * t976);
+        let t983 = -t490;
+        let t984 = t501;
+        let t985 = mul_add(p.right_right_s0_origin_z, t983, t495);
+        let t986 = mul_add(0.7071054825112363, t983, 0.7071080798594735 * t489);
+        let t987 = mul_add(0.7071080798594735, -t983, 0.7071054825112363 * t489);
         let t988 = mul_add(
             p.right_mount_z,
             -t987,
@@ -29602,15 +29597,15 @@ pub fn forward_dynamics_and_factor(
             t986,
             mul_add(0.7071054825112363, t985, -0.7071080798594735 * t984),
         );
-        let t990 = (t510 + t525) + mul_add(p.right_mount_y, -t986, p.right_mount_x * t987);
+        let t990 = (t481 + t496) + mul_add(p.right_mount_y, -t986, p.right_mount_x * t987);
         let t991 = mul_add(t986, t8, c_roll * t987);
-        let t992 = -t488;
-        let t993 = 0.0000000000048965888601467475 * (t485 - t486);
-        let t994 = -t487;
-        let t995 = mul_add(p.right_right_s1_origin_z, -t993, t497);
-        let t996 = t500
+        let t992 = -t459;
+        let t993 = 0.0000000000048965888601467475 * (t456 - t457);
+        let t994 = -t458;
+        let t995 = mul_add(p.right_right_s1_origin_z, -t993, t468);
+        let t996 = t471
             + mul_add(p.right_right_s1_origin_x, -t994, p.right_right_s1_origin_z * t992);
-        let t997 = mul_add(p.right_right_s1_origin_x, t993, t501);
+        let t997 = mul_add(p.right_right_s1_origin_x, t993, t472);
         let t998 = mul_add(s_right_right_s0, -t993, c_right_right_s0 * t992);
         let t999 = mul_add(c_right_right_s0, t993, s_right_right_s0 * t992);
         let t1000 = mul_add(
@@ -29631,28 +29626,28 @@ pub fn forward_dynamics_and_factor(
         let t1007 = mul_add(s_pitch, t994, c_pitch * t1002);
         let t1008 = mul_add(s_pitch, -t1002, c_pitch * t994);
         let t1009 = mul_add(s_roll, -t1008, c_roll * t1003);
-        let t1010 = mul_add(t140, -t448, t141 * t447);
+        let t1010 = mul_add(t140, -t419, t141 * t418);
         let t1011 = s_right_right_s1 * t1010;
-        let t1012 = mul_add(t142, -t448, t143 * t447);
+        let t1012 = mul_add(t142, -t419, t143 * t418);
         let t1013 = c_right_right_s1 * t1012;
-        let t1014 = mul_add(s_right_right_e0, -t448, c_right_right_e0 * t447);
-        let t1015 = mul_add(p.right_right_e0_origin_x, -t1014, t463);
+        let t1014 = mul_add(s_right_right_e0, -t419, c_right_right_e0 * t418);
+        let t1015 = mul_add(p.right_right_e0_origin_x, -t1014, t434);
         let t1016 = c_right_right_s1 * t1015;
-        let t1017 = mul_add(p.right_right_e0_origin_x, t1012, t464);
+        let t1017 = mul_add(p.right_right_e0_origin_x, t1012, t435);
         let t1018 = mul_add(s_right_right_s1, -t1012, c_right_right_s1 * t1010);
         let t1019 = mul_add(0.0000000000048965888601467475, t1011 + t1013, t1014);
         let t1020 = mul_add(0.0000000000048965888601467475, t1014, -t1011) - t1013;
         let t1021 = mul_add(
             p.right_right_s1_origin_z,
             -t1019,
-            mul_add(s_right_right_s1, -t1015, c_right_right_s1 * t456),
+            mul_add(s_right_right_s1, -t1015, c_right_right_s1 * t427),
         );
-        let t1022 = mul_add(0.0000000000048965888601467475, t457 + t1016, t1017)
+        let t1022 = mul_add(0.0000000000048965888601467475, t428 + t1016, t1017)
             + mul_add(p.right_right_s1_origin_x, -t1020, p.right_right_s1_origin_z * t1018);
         let t1023 = mul_add(
             p.right_right_s1_origin_x,
             t1019,
-            mul_add(0.0000000000048965888601467475, t1017, -t457) - t1016,
+            mul_add(0.0000000000048965888601467475, t1017, -t428) - t1016,
         );
         let t1024 = mul_add(s_right_right_s0, -t1019, c_right_right_s0 * t1018);
         let t1025 = mul_add(c_right_right_s0, t1019, s_right_right_s0 * t1018);
@@ -29674,17 +29669,17 @@ pub fn forward_dynamics_and_factor(
         let t1033 = mul_add(s_pitch, t1020, c_pitch * t1028);
         let t1034 = mul_add(s_pitch, -t1028, c_pitch * t1020);
         let t1035 = mul_add(s_roll, -t1034, c_roll * t1029);
-        let t1036 = mul_add(t152, -t421, t426);
+        let t1036 = mul_add(t152, -t392, t397);
         let t1037 = -0.0000000000048965888601467475 * mul_add(
             c_right_right_e1,
-            -t420,
-            s_right_right_e1 * t421,
+            -t391,
+            s_right_right_e1 * t392,
         );
-        let t1038 = mul_add(t154, t420, -t423);
-        let t1039 = mul_add(p.right_right_e1_origin_z, -t1037, t431);
-        let t1040 = t434
+        let t1038 = mul_add(t154, t391, -t394);
+        let t1039 = mul_add(p.right_right_e1_origin_z, -t1037, t402);
+        let t1040 = t405
             + mul_add(p.right_right_e1_origin_x, -t1038, p.right_right_e1_origin_z * t1036);
-        let t1041 = mul_add(p.right_right_e1_origin_x, t1037, t435);
+        let t1041 = mul_add(p.right_right_e1_origin_x, t1037, t406);
         let t1042 = mul_add(t141, t1037, mul_add(t140, t1036, t1038));
         let t1043 = s_right_right_s1 * t1042;
         let t1044 = 0.0000000000048965888601467475 * t1038;
@@ -29740,11 +29735,11 @@ pub fn forward_dynamics_and_factor(
         let t1069 = mul_add(s_pitch, t1056, c_pitch * t1064);
         let t1070 = mul_add(s_pitch, -t1064, c_pitch * t1056);
         let t1071 = mul_add(s_roll, -t1070, c_roll * t1065);
-        let t1072 = mul_add(t165, -t393, t166 * t392);
-        let t1073 = mul_add(t167, -t393, t168 * t392);
-        let t1074 = mul_add(s_right_right_w0, -t393, c_right_right_w0 * t392);
-        let t1075 = mul_add(p.right_right_w0_origin_x, -t1074, t407);
-        let t1076 = mul_add(p.right_right_w0_origin_x, t1073, t408);
+        let t1072 = mul_add(t165, -t364, t166 * t363);
+        let t1073 = mul_add(t167, -t364, t168 * t363);
+        let t1074 = mul_add(s_right_right_w0, -t364, c_right_right_w0 * t363);
+        let t1075 = mul_add(p.right_right_w0_origin_x, -t1074, t378);
+        let t1076 = mul_add(p.right_right_w0_origin_x, t1073, t379);
         let t1077 = mul_add(
             t153,
             t1073,
@@ -29763,11 +29758,11 @@ pub fn forward_dynamics_and_factor(
         let t1080 = mul_add(
             p.right_right_e1_origin_z,
             -t1078,
-            mul_add(t153, t1075, mul_add(t152, t401, -0.0000000000048965888601467475 * t1076)),
+            mul_add(t153, t1075, mul_add(t152, t372, -0.0000000000048965888601467475 * t1076)),
         );
         let t1081 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t1075, s_right_right_e1 * t401),
+            mul_add(c_right_right_e1, t1075, s_right_right_e1 * t372),
             t1076,
         )
             + mul_add(p.right_right_e1_origin_x, -t1079, p.right_right_e1_origin_z * t1077);
@@ -29777,7 +29772,7 @@ pub fn forward_dynamics_and_factor(
             mul_add(
                 t154,
                 t1075,
-                mul_add(t153, t401, 0.000000000000000000000023976582465313225 * t1076),
+                mul_add(t153, t372, 0.000000000000000000000023976582465313225 * t1076),
             ),
         );
         let t1083 = mul_add(t141, t1078, mul_add(t140, t1077, t1079));
@@ -29835,17 +29830,17 @@ pub fn forward_dynamics_and_factor(
         let t1110 = mul_add(s_pitch, t1097, c_pitch * t1105);
         let t1111 = mul_add(s_pitch, -t1105, c_pitch * t1097);
         let t1112 = mul_add(s_roll, -t1111, c_roll * t1106);
-        let t1113 = mul_add(t177, -t366, t371);
+        let t1113 = mul_add(t177, -t337, t342);
         let t1114 = -0.0000000000048965888601467475 * mul_add(
             c_right_right_w1,
-            -t365,
-            s_right_right_w1 * t366,
+            -t336,
+            s_right_right_w1 * t337,
         );
-        let t1115 = mul_add(t179, t365, -t368);
-        let t1116 = mul_add(p.right_right_w1_origin_z, -t1114, t376);
-        let t1117 = t379
+        let t1115 = mul_add(t179, t336, -t339);
+        let t1116 = mul_add(p.right_right_w1_origin_z, -t1114, t347);
+        let t1117 = t350
             + mul_add(p.right_right_w1_origin_x, -t1115, p.right_right_w1_origin_z * t1113);
-        let t1118 = mul_add(p.right_right_w1_origin_x, t1114, t380);
+        let t1118 = mul_add(p.right_right_w1_origin_x, t1114, t351);
         let t1119 = mul_add(t166, t1114, mul_add(t165, t1113, t1115));
         let t1120 = 0.0000000000048965888601467475 * t1115;
         let t1121 = mul_add(t168, t1114, mul_add(t167, t1113, -t1120));
@@ -29952,11 +29947,11 @@ pub fn forward_dynamics_and_factor(
         let t1160 = mul_add(s_pitch, t1147, c_pitch * t1155);
         let t1161 = mul_add(s_pitch, -t1155, c_pitch * t1147);
         let t1162 = mul_add(s_roll, -t1161, c_roll * t1156);
-        let t1163 = mul_add(t191, -t338, t192 * t199);
-        let t1164 = mul_add(t193, -t338, t194 * t199);
-        let t1165 = mul_add(s_right_right_w2, -t338, c_right_right_w2 * t199);
-        let t1166 = mul_add(p.right_right_w2_origin_x, -t1165, t352);
-        let t1167 = mul_add(p.right_right_w2_origin_x, t1164, t353);
+        let t1163 = mul_add(t191, -t309, t192 * t199);
+        let t1164 = mul_add(t193, -t309, t194 * t199);
+        let t1165 = mul_add(s_right_right_w2, -t309, c_right_right_w2 * t199);
+        let t1166 = mul_add(p.right_right_w2_origin_x, -t1165, t323);
+        let t1167 = mul_add(p.right_right_w2_origin_x, t1164, t324);
         let t1168 = mul_add(
             t178,
             t1164,
@@ -29975,11 +29970,11 @@ pub fn forward_dynamics_and_factor(
         let t1171 = mul_add(
             p.right_right_w1_origin_z,
             -t1169,
-            mul_add(t178, t1166, mul_add(t177, t346, -0.0000000000048965888601467475 * t1167)),
+            mul_add(t178, t1166, mul_add(t177, t317, -0.0000000000048965888601467475 * t1167)),
         );
         let t1172 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t1166, s_right_right_w1 * t346),
+            mul_add(c_right_right_w1, t1166, s_right_right_w1 * t317),
             t1167,
         )
             + mul_add(p.right_right_w1_origin_x, -t1170, p.right_right_w1_origin_z * t1168);
@@ -29989,7 +29984,7 @@ pub fn forward_dynamics_and_factor(
             mul_add(
                 t179,
                 t1166,
-                mul_add(t178, t346, 0.000000000000000000000023976582465313225 * t1167),
+                mul_add(t178, t317, 0.000000000000000000000023976582465313225 * t1167),
             ),
         );
         let t1174 = mul_add(t166, t1169, mul_add(t165, t1168, t1170));
@@ -30098,7 +30093,7 @@ pub fn forward_dynamics_and_factor(
         let t1215 = mul_add(s_pitch, t1202, c_pitch * t1210);
         let t1216 = mul_add(s_pitch, -t1210, c_pitch * t1202);
         let t1217 = mul_add(s_roll, -t1216, c_roll * t1211);
-        let t1218 = -t331;
+        let t1218 = -t302;
         let t1219 = t191 * t1218;
         let t1220 = c_right_right_w2 * p.right_r_gripper_l_finger_joint_mass;
         let t1221 = mul_add(p.right_r_gripper_l_finger_joint_mass, -t188, t193 * t1218);
@@ -30244,7 +30239,7 @@ pub fn forward_dynamics_and_factor(
         let t1270 = mul_add(s_pitch, t1257, c_pitch * t1265);
         let t1271 = mul_add(s_pitch, -t1265, c_pitch * t1257);
         let t1272 = mul_add(s_roll, -t1271, c_roll * t1266);
-        let t1273 = -t327;
+        let t1273 = -t298;
         let t1274 = t191 * t1273;
         let t1275 = c_right_right_w2 * p.right_r_gripper_r_finger_joint_mass;
         let t1276 = mul_add(p.right_r_gripper_r_finger_joint_mass, -t188, t193 * t1273);
@@ -30391,38 +30386,38 @@ pub fn forward_dynamics_and_factor(
         let t1326 = mul_add(s_pitch, -t1320, c_pitch * t1312);
         let t1327 = mul_add(s_roll, -t1326, c_roll * t1321);
         let t1328 = yaw_dot * t0;
-        let t1329 = 0.7071054825112363 * t1328;
-        let t1330 = 0.7071080798594735 * t1328;
-        let t1331 = roll_dot * t2;
-        let t1332 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1331);
-        let t1333 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1331);
-        let t1334 = mul_add(p.left_mount_y, -t1333, p.left_mount_z * t1328)
+        let t1329 = roll_dot * t2;
+        let t1330 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1329);
+        let t1331 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1329);
+        let t1332 = mul_add(p.left_mount_y, -t1331, p.left_mount_z * t1328)
             + mul_add(w_platform_z, -t26, w_platform_y * t27);
-        let t1335 = mul_add(p.left_mount_z, -t1332, p.left_mount_x * t1333)
+        let t1333 = mul_add(p.left_mount_z, -t1330, p.left_mount_x * t1331)
             + mul_add(w_platform_x, -t27, w_platform_z * t25);
-        let t1336 = mul_add(p.left_mount_y, t1332, -p.left_mount_x * t1328)
+        let t1334 = mul_add(p.left_mount_x, -t1328, p.left_mount_y * t1330)
             + mul_add(w_platform_y, -t25, w_platform_x * t26);
-        let t1337 = 0.7071054825112363 * t1332;
-        let t1338 = t1330 + t1337;
-        let t1339 = 0.7071080798594735 * t1332;
-        let t1340 = t1329 - t1339;
-        let t1341 = mul_add(0.7071080798594735, t1335, 0.7071054825112363 * t1334);
-        let t1342 = mul_add(0.7071054825112363, t1335, -0.7071080798594735 * t1334);
+        let t1335 = 0.7071054825112363 * t1330;
+        let t1336 = 0.7071080798594735 * t1328;
+        let t1337 = t1336 + t1335;
+        let t1338 = 0.7071054825112363 * t1328;
+        let t1339 = 0.7071080798594735 * t1330;
+        let t1340 = t1338 - t1339;
+        let t1341 = mul_add(0.7071080798594735, t1333, 0.7071054825112363 * t1332);
+        let t1342 = mul_add(0.7071054825112363, t1333, -0.7071080798594735 * t1332);
         let t1343 = mul_add(p.left_left_s0_origin_x, -t24, -w_platform_z * t36)
             + mul_add(p.left_left_s0_origin_z, t1340, t1341);
         let t1344 = mul_add(p.left_left_s0_origin_x, t23, p.left_left_s0_origin_z * t22)
-            + (t1342 + mul_add(p.left_left_s0_origin_z, -t1338, p.left_left_s0_origin_x * t1333));
+            + (t1342 + mul_add(p.left_left_s0_origin_z, -t1337, p.left_left_s0_origin_x * t1331));
         let t1345 = mul_add(p.left_left_s0_origin_z, -t24, t17 * t36)
-            + mul_add(p.left_left_s0_origin_x, -t1340, t1336);
+            + mul_add(p.left_left_s0_origin_x, -t1340, t1334);
         let t1346 = mul_add(
             left_left_s0_dot,
             w_left_left_s0_y,
-            mul_add(s_left_left_s0, t1340, c_left_left_s0 * t1338),
+            mul_add(s_left_left_s0, t1340, c_left_left_s0 * t1337),
         );
         let t1347 = mul_add(
             left_left_s0_dot,
             -w_left_left_s0_x,
-            mul_add(s_left_left_s0, -t1338, c_left_left_s0 * t1340),
+            mul_add(s_left_left_s0, -t1337, c_left_left_s0 * t1340),
         );
         let t1348 = mul_add(s_left_left_s0, t1344, c_left_left_s0 * t1343);
         let t1349 = mul_add(s_left_left_s0, -t1343, c_left_left_s0 * t1344);
@@ -30433,17 +30428,17 @@ pub fn forward_dynamics_and_factor(
             p.left_left_s1_origin_x,
             w_left_left_s0_y * w_left_left_s0_z * p.left_left_s1_origin_z,
         )
-            + (t1349 + mul_add(p.left_left_s1_origin_z, -t1346, p.left_left_s1_origin_x * t1333));
+            + (t1349 + mul_add(p.left_left_s1_origin_z, -t1346, p.left_left_s1_origin_x * t1331));
         let t1352 = mul_add(p.left_left_s1_origin_z, -t35, w_left_left_s0_x * t43)
             + mul_add(p.left_left_s1_origin_x, -t1347, t1345);
-        let t1353 = 0.0000000000048965888601467475 * t1333;
+        let t1353 = 0.0000000000048965888601467475 * t1331;
         let t1354 = t1353 + t1347;
         let t1355 = mul_add(
             left_left_s1_dot,
             w_left_left_s1_y,
             mul_add(
                 s_left_left_s1,
-                -t1333,
+                -t1331,
                 mul_add(
                     0.0000000000048965888601467475 * s_left_left_s1,
                     t1347,
@@ -30456,7 +30451,7 @@ pub fn forward_dynamics_and_factor(
             -w_left_left_s1_x,
             mul_add(
                 c_left_left_s1,
-                -t1333,
+                -t1331,
                 mul_add(
                     0.0000000000048965888601467475 * c_left_left_s1,
                     t1347,
@@ -30642,12 +30637,12 @@ pub fn forward_dynamics_and_factor(
             -w_left_left_w2_x,
             mul_add(c_left_left_w2, t1390, mul_add(t107, t1392, t105 * t1391)),
         );
-        let t1402 = mul_add(p.right_mount_y, -t1333, p.right_mount_z * t1328)
+        let t1402 = mul_add(p.right_mount_y, -t1331, p.right_mount_z * t1328)
             + mul_add(w_platform_z, -t117, w_platform_y * t118);
-        let t1403 = mul_add(p.right_mount_z, -t1332, p.right_mount_x * t1333)
+        let t1403 = mul_add(p.right_mount_z, -t1330, p.right_mount_x * t1331)
             + mul_add(w_platform_x, -t118, w_platform_z * t116);
-        let t1404 = -t1330 + t1337;
-        let t1405 = t1329 + t1339;
+        let t1404 = -t1336 + t1335;
+        let t1405 = t1338 + t1339;
         let t1406 = mul_add(p.right_right_s0_origin_x, -t115, -w_platform_z * t123)
             + mul_add(
                 p.right_right_s0_origin_z,
@@ -30660,12 +30655,12 @@ pub fn forward_dynamics_and_factor(
             w_platform_z * t114 * p.right_right_s0_origin_z,
         )
             + (mul_add(0.7071054825112363, t1403, 0.7071080798594735 * t1402)
-                    + mul_add(p.right_right_s0_origin_z, -t1404, p.right_right_s0_origin_x * t1333));
+                    + mul_add(p.right_right_s0_origin_z, -t1404, p.right_right_s0_origin_x * t1331));
         let t1408 = mul_add(p.right_right_s0_origin_z, -t115, t113 * t123)
             + mul_add(
                 p.right_right_s0_origin_x,
                 -t1405,
-                mul_add(p.right_mount_y, t1332, -p.right_mount_x * t1328)
+                mul_add(p.right_mount_x, -t1328, p.right_mount_y * t1330)
                     + mul_add(w_platform_y, -t116, w_platform_x * t117),
             );
         let t1409 = mul_add(
@@ -30688,7 +30683,7 @@ pub fn forward_dynamics_and_factor(
             w_right_right_s0_y * w_right_right_s0_z * p.right_right_s1_origin_z,
         )
             + (t1412
-                    + mul_add(p.right_right_s1_origin_z, -t1409, p.right_right_s1_origin_x * t1333));
+                    + mul_add(p.right_right_s1_origin_z, -t1409, p.right_right_s1_origin_x * t1331));
         let t1415 = mul_add(p.right_right_s1_origin_z, -t122, w_right_right_s0_x * t130)
             + mul_add(p.right_right_s1_origin_x, -t1410, t1408);
         let t1416 = t1353 + t1410;
@@ -30697,7 +30692,7 @@ pub fn forward_dynamics_and_factor(
             w_right_right_s1_y,
             mul_add(
                 s_right_right_s1,
-                -t1333,
+                -t1331,
                 mul_add(
                     0.0000000000048965888601467475 * s_right_right_s1,
                     t1410,
@@ -30710,7 +30705,7 @@ pub fn forward_dynamics_and_factor(
             -w_right_right_s1_x,
             mul_add(
                 c_right_right_s1,
-                -t1333,
+                -t1331,
                 mul_add(
                     0.0000000000048965888601467475 * c_right_right_s1,
                     t1410,
@@ -30928,36 +30923,36 @@ pub fn forward_dynamics_and_factor(
         let t1467 = 2.0 * w_right_right_w2_x * right_r_gripper_l_finger_joint_dot;
         let t1468 = 2.0 * w_right_right_w2_z * right_r_gripper_l_finger_joint_dot;
         let t1469 = mul_add(w_left_left_s0_z, -t219, w_left_left_s0_y * t220)
-            + (t1348 + mul_add(p.left_left_s0_com_y, -t1333, p.left_left_s0_com_z * t1347));
+            + (t1348 + mul_add(p.left_left_s0_com_y, -t1331, p.left_left_s0_com_z * t1347));
         let t1470 = mul_add(w_left_left_s0_x, -t220, w_left_left_s0_z * t218)
-            + (t1349 + mul_add(p.left_left_s0_com_z, -t1346, p.left_left_s0_com_x * t1333));
+            + (t1349 + mul_add(p.left_left_s0_com_z, -t1346, p.left_left_s0_com_x * t1331));
         let t1471 = mul_add(w_left_left_s0_y, -t218, w_left_left_s0_x * t219)
             + (t1345 + mul_add(p.left_left_s0_com_x, -t1347, p.left_left_s0_com_y * t1346));
         let t1472 = mul_add(
-            w_left_left_s0_x,
-            p.left_left_s0_inertia_xx,
-            mul_add(
-                w_left_left_s0_y,
-                p.left_left_s0_inertia_xy,
-                w_left_left_s0_z * p.left_left_s0_inertia_xz,
-            ),
-        );
-        let t1473 = mul_add(
-            w_left_left_s0_x,
-            p.left_left_s0_inertia_xy,
-            mul_add(
-                w_left_left_s0_y,
-                p.left_left_s0_inertia_yy,
-                w_left_left_s0_z * p.left_left_s0_inertia_yz,
-            ),
-        );
-        let t1474 = mul_add(
-            w_left_left_s0_x,
+            w_left_left_s0_z,
             p.left_left_s0_inertia_xz,
             mul_add(
                 w_left_left_s0_y,
+                p.left_left_s0_inertia_xy,
+                w_left_left_s0_x * p.left_left_s0_inertia_xx,
+            ),
+        );
+        let t1473 = mul_add(
+            w_left_left_s0_z,
+            p.left_left_s0_inertia_yz,
+            mul_add(
+                w_left_left_s0_y,
+                p.left_left_s0_inertia_yy,
+                w_left_left_s0_x * p.left_left_s0_inertia_xy,
+            ),
+        );
+        let t1474 = mul_add(
+            w_left_left_s0_z,
+            p.left_left_s0_inertia_zz,
+            mul_add(
+                w_left_left_s0_y,
                 p.left_left_s0_inertia_yz,
-                w_left_left_s0_z * p.left_left_s0_inertia_zz,
+                w_left_left_s0_x * p.left_left_s0_inertia_xz,
             ),
         );
         let t1475 = mul_add(w_left_left_s1_z, -t222, w_left_left_s1_y * t223)
@@ -30967,30 +30962,30 @@ pub fn forward_dynamics_and_factor(
         let t1477 = mul_add(w_left_left_s1_y, -t221, w_left_left_s1_x * t222)
             + (t1359 + mul_add(p.left_left_s1_com_x, -t1356, p.left_left_s1_com_y * t1355));
         let t1478 = mul_add(
-            w_left_left_s1_x,
-            p.left_left_s1_inertia_xx,
-            mul_add(
-                w_left_left_s1_y,
-                p.left_left_s1_inertia_xy,
-                w_left_left_s1_z * p.left_left_s1_inertia_xz,
-            ),
-        );
-        let t1479 = mul_add(
-            w_left_left_s1_x,
-            p.left_left_s1_inertia_xy,
-            mul_add(
-                w_left_left_s1_y,
-                p.left_left_s1_inertia_yy,
-                w_left_left_s1_z * p.left_left_s1_inertia_yz,
-            ),
-        );
-        let t1480 = mul_add(
-            w_left_left_s1_x,
+            w_left_left_s1_z,
             p.left_left_s1_inertia_xz,
             mul_add(
                 w_left_left_s1_y,
+                p.left_left_s1_inertia_xy,
+                w_left_left_s1_x * p.left_left_s1_inertia_xx,
+            ),
+        );
+        let t1479 = mul_add(
+            w_left_left_s1_z,
+            p.left_left_s1_inertia_yz,
+            mul_add(
+                w_left_left_s1_y,
+                p.left_left_s1_inertia_yy,
+                w_left_left_s1_x * p.left_left_s1_inertia_xy,
+            ),
+        );
+        let t1480 = mul_add(
+            w_left_left_s1_z,
+            p.left_left_s1_inertia_zz,
+            mul_add(
+                w_left_left_s1_y,
                 p.left_left_s1_inertia_yz,
-                w_left_left_s1_z * p.left_left_s1_inertia_zz,
+                w_left_left_s1_x * p.left_left_s1_inertia_xz,
             ),
         );
         let t1481 = mul_add(w_left_left_e0_z, -t225, w_left_left_e0_y * t226)
@@ -31000,30 +30995,30 @@ pub fn forward_dynamics_and_factor(
         let t1483 = mul_add(w_left_left_e0_y, -t224, w_left_left_e0_x * t225)
             + (t1368 + mul_add(p.left_left_e0_com_x, -t1365, p.left_left_e0_com_y * t1364));
         let t1484 = mul_add(
-            w_left_left_e0_x,
-            p.left_left_e0_inertia_xx,
-            mul_add(
-                w_left_left_e0_y,
-                p.left_left_e0_inertia_xy,
-                w_left_left_e0_z * p.left_left_e0_inertia_xz,
-            ),
-        );
-        let t1485 = mul_add(
-            w_left_left_e0_x,
-            p.left_left_e0_inertia_xy,
-            mul_add(
-                w_left_left_e0_y,
-                p.left_left_e0_inertia_yy,
-                w_left_left_e0_z * p.left_left_e0_inertia_yz,
-            ),
-        );
-        let t1486 = mul_add(
-            w_left_left_e0_x,
+            w_left_left_e0_z,
             p.left_left_e0_inertia_xz,
             mul_add(
                 w_left_left_e0_y,
+                p.left_left_e0_inertia_xy,
+                w_left_left_e0_x * p.left_left_e0_inertia_xx,
+            ),
+        );
+        let t1485 = mul_add(
+            w_left_left_e0_z,
+            p.left_left_e0_inertia_yz,
+            mul_add(
+                w_left_left_e0_y,
+                p.left_left_e0_inertia_yy,
+                w_left_left_e0_x * p.left_left_e0_inertia_xy,
+            ),
+        );
+        let t1486 = mul_add(
+            w_left_left_e0_z,
+            p.left_left_e0_inertia_zz,
+            mul_add(
+                w_left_left_e0_y,
                 p.left_left_e0_inertia_yz,
-                w_left_left_e0_z * p.left_left_e0_inertia_zz,
+                w_left_left_e0_x * p.left_left_e0_inertia_xz,
             ),
         );
         let t1487 = mul_add(w_left_left_e1_z, -t228, w_left_left_e1_y * t229)
@@ -31033,30 +31028,30 @@ pub fn forward_dynamics_and_factor(
         let t1489 = mul_add(w_left_left_e1_y, -t227, w_left_left_e1_x * t228)
             + (t1377 + mul_add(p.left_left_e1_com_x, -t1374, p.left_left_e1_com_y * t1373));
         let t1490 = mul_add(
-            w_left_left_e1_x,
-            p.left_left_e1_inertia_xx,
-            mul_add(
-                w_left_left_e1_y,
-                p.left_left_e1_inertia_xy,
-                w_left_left_e1_z * p.left_left_e1_inertia_xz,
-            ),
-        );
-        let t1491 = mul_add(
-            w_left_left_e1_x,
-            p.left_left_e1_inertia_xy,
-            mul_add(
-                w_left_left_e1_y,
-                p.left_left_e1_inertia_yy,
-                w_left_left_e1_z * p.left_left_e1_inertia_yz,
-            ),
-        );
-        let t1492 = mul_add(
-            w_left_left_e1_x,
+            w_left_left_e1_z,
             p.left_left_e1_inertia_xz,
             mul_add(
                 w_left_left_e1_y,
+                p.left_left_e1_inertia_xy,
+                w_left_left_e1_x * p.left_left_e1_inertia_xx,
+            ),
+        );
+        let t1491 = mul_add(
+            w_left_left_e1_z,
+            p.left_left_e1_inertia_yz,
+            mul_add(
+                w_left_left_e1_y,
+                p.left_left_e1_inertia_yy,
+                w_left_left_e1_x * p.left_left_e1_inertia_xy,
+            ),
+        );
+        let t1492 = mul_add(
+            w_left_left_e1_z,
+            p.left_left_e1_inertia_zz,
+            mul_add(
+                w_left_left_e1_y,
                 p.left_left_e1_inertia_yz,
-                w_left_left_e1_z * p.left_left_e1_inertia_zz,
+                w_left_left_e1_x * p.left_left_e1_inertia_xz,
             ),
         );
         let t1493 = mul_add(w_left_left_w0_z, -t231, w_left_left_w0_y * t232)
@@ -31066,30 +31061,30 @@ pub fn forward_dynamics_and_factor(
         let t1495 = mul_add(w_left_left_w0_y, -t230, w_left_left_w0_x * t231)
             + (t1386 + mul_add(p.left_left_w0_com_x, -t1383, p.left_left_w0_com_y * t1382));
         let t1496 = mul_add(
-            w_left_left_w0_x,
-            p.left_left_w0_inertia_xx,
-            mul_add(
-                w_left_left_w0_y,
-                p.left_left_w0_inertia_xy,
-                w_left_left_w0_z * p.left_left_w0_inertia_xz,
-            ),
-        );
-        let t1497 = mul_add(
-            w_left_left_w0_x,
-            p.left_left_w0_inertia_xy,
-            mul_add(
-                w_left_left_w0_y,
-                p.left_left_w0_inertia_yy,
-                w_left_left_w0_z * p.left_left_w0_inertia_yz,
-            ),
-        );
-        let t1498 = mul_add(
-            w_left_left_w0_x,
+            w_left_left_w0_z,
             p.left_left_w0_inertia_xz,
             mul_add(
                 w_left_left_w0_y,
+                p.left_left_w0_inertia_xy,
+                w_left_left_w0_x * p.left_left_w0_inertia_xx,
+            ),
+        );
+        let t1497 = mul_add(
+            w_left_left_w0_z,
+            p.left_left_w0_inertia_yz,
+            mul_add(
+                w_left_left_w0_y,
+                p.left_left_w0_inertia_yy,
+                w_left_left_w0_x * p.left_left_w0_inertia_xy,
+            ),
+        );
+        let t1498 = mul_add(
+            w_left_left_w0_z,
+            p.left_left_w0_inertia_zz,
+            mul_add(
+                w_left_left_w0_y,
                 p.left_left_w0_inertia_yz,
-                w_left_left_w0_z * p.left_left_w0_inertia_zz,
+                w_left_left_w0_x * p.left_left_w0_inertia_xz,
             ),
         );
         let t1499 = mul_add(w_left_left_w1_z, -t234, w_left_left_w1_y * t235)
@@ -31099,30 +31094,30 @@ pub fn forward_dynamics_and_factor(
         let t1501 = mul_add(w_left_left_w1_y, -t233, w_left_left_w1_x * t234)
             + (t1395 + mul_add(p.left_left_w1_com_x, -t1392, p.left_left_w1_com_y * t1391));
         let t1502 = mul_add(
-            w_left_left_w1_x,
-            p.left_left_w1_inertia_xx,
-            mul_add(
-                w_left_left_w1_y,
-                p.left_left_w1_inertia_xy,
-                w_left_left_w1_z * p.left_left_w1_inertia_xz,
-            ),
-        );
-        let t1503 = mul_add(
-            w_left_left_w1_x,
-            p.left_left_w1_inertia_xy,
-            mul_add(
-                w_left_left_w1_y,
-                p.left_left_w1_inertia_yy,
-                w_left_left_w1_z * p.left_left_w1_inertia_yz,
-            ),
-        );
-        let t1504 = mul_add(
-            w_left_left_w1_x,
+            w_left_left_w1_z,
             p.left_left_w1_inertia_xz,
             mul_add(
                 w_left_left_w1_y,
+                p.left_left_w1_inertia_xy,
+                w_left_left_w1_x * p.left_left_w1_inertia_xx,
+            ),
+        );
+        let t1503 = mul_add(
+            w_left_left_w1_z,
+            p.left_left_w1_inertia_yz,
+            mul_add(
+                w_left_left_w1_y,
+                p.left_left_w1_inertia_yy,
+                w_left_left_w1_x * p.left_left_w1_inertia_xy,
+            ),
+        );
+        let t1504 = mul_add(
+            w_left_left_w1_z,
+            p.left_left_w1_inertia_zz,
+            mul_add(
+                w_left_left_w1_y,
                 p.left_left_w1_inertia_yz,
-                w_left_left_w1_z * p.left_left_w1_inertia_zz,
+                w_left_left_w1_x * p.left_left_w1_inertia_xz,
             ),
         );
         let t1505 = mul_add(w_left_left_w2_z, -t237, w_left_left_w2_y * t238)
@@ -31138,30 +31133,30 @@ pub fn forward_dynamics_and_factor(
                     + mul_add(p.left_left_w2_com_x, -t1401, p.left_left_w2_com_y * t1400));
         let t1510 = p.left_left_w2_mass * t1509;
         let t1511 = mul_add(
-            w_left_left_w2_x,
-            p.left_left_w2_inertia_xx,
-            mul_add(
-                w_left_left_w2_y,
-                p.left_left_w2_inertia_xy,
-                w_left_left_w2_z * p.left_left_w2_inertia_xz,
-            ),
-        );
-        let t1512 = mul_add(
-            w_left_left_w2_x,
-            p.left_left_w2_inertia_xy,
-            mul_add(
-                w_left_left_w2_y,
-                p.left_left_w2_inertia_yy,
-                w_left_left_w2_z * p.left_left_w2_inertia_yz,
-            ),
-        );
-        let t1513 = mul_add(
-            w_left_left_w2_x,
+            w_left_left_w2_z,
             p.left_left_w2_inertia_xz,
             mul_add(
                 w_left_left_w2_y,
+                p.left_left_w2_inertia_xy,
+                w_left_left_w2_x * p.left_left_w2_inertia_xx,
+            ),
+        );
+        let t1512 = mul_add(
+            w_left_left_w2_z,
+            p.left_left_w2_inertia_yz,
+            mul_add(
+                w_left_left_w2_y,
+                p.left_left_w2_inertia_yy,
+                w_left_left_w2_x * p.left_left_w2_inertia_xy,
+            ),
+        );
+        let t1513 = mul_add(
+            w_left_left_w2_z,
+            p.left_left_w2_inertia_zz,
+            mul_add(
+                w_left_left_w2_y,
                 p.left_left_w2_inertia_yz,
-                w_left_left_w2_z * p.left_left_w2_inertia_zz,
+                w_left_left_w2_x * p.left_left_w2_inertia_xz,
             ),
         );
         let t1514 = mul_add(t1507, -t111, t1509 * t110)
@@ -31186,36 +31181,36 @@ pub fn forward_dynamics_and_factor(
                 )
                     + mul_add(w_left_left_w2_y, -t1511, w_left_left_w2_x * t1512));
         let t1517 = mul_add(w_right_right_s0_z, -t240, w_right_right_s0_y * t241)
-            + (t1411 + mul_add(p.right_right_s0_com_y, -t1333, p.right_right_s0_com_z * t1410));
+            + (t1411 + mul_add(p.right_right_s0_com_y, -t1331, p.right_right_s0_com_z * t1410));
         let t1518 = mul_add(w_right_right_s0_x, -t241, w_right_right_s0_z * t239)
-            + (t1412 + mul_add(p.right_right_s0_com_z, -t1409, p.right_right_s0_com_x * t1333));
+            + (t1412 + mul_add(p.right_right_s0_com_z, -t1409, p.right_right_s0_com_x * t1331));
         let t1519 = mul_add(w_right_right_s0_y, -t239, w_right_right_s0_x * t240)
             + (t1408 + mul_add(p.right_right_s0_com_x, -t1410, p.right_right_s0_com_y * t1409));
         let t1520 = mul_add(
-            w_right_right_s0_x,
-            p.right_right_s0_inertia_xx,
-            mul_add(
-                w_right_right_s0_y,
-                p.right_right_s0_inertia_xy,
-                w_right_right_s0_z * p.right_right_s0_inertia_xz,
-            ),
-        );
-        let t1521 = mul_add(
-            w_right_right_s0_x,
-            p.right_right_s0_inertia_xy,
-            mul_add(
-                w_right_right_s0_y,
-                p.right_right_s0_inertia_yy,
-                w_right_right_s0_z * p.right_right_s0_inertia_yz,
-            ),
-        );
-        let t1522 = mul_add(
-            w_right_right_s0_x,
+            w_right_right_s0_z,
             p.right_right_s0_inertia_xz,
             mul_add(
                 w_right_right_s0_y,
+                p.right_right_s0_inertia_xy,
+                w_right_right_s0_x * p.right_right_s0_inertia_xx,
+            ),
+        );
+        let t1521 = mul_add(
+            w_right_right_s0_z,
+            p.right_right_s0_inertia_yz,
+            mul_add(
+                w_right_right_s0_y,
+                p.right_right_s0_inertia_yy,
+                w_right_right_s0_x * p.right_right_s0_inertia_xy,
+            ),
+        );
+        let t1522 = mul_add(
+            w_right_right_s0_z,
+            p.right_right_s0_inertia_zz,
+            mul_add(
+                w_right_right_s0_y,
                 p.right_right_s0_inertia_yz,
-                w_right_right_s0_z * p.right_right_s0_inertia_zz,
+                w_right_right_s0_x * p.right_right_s0_inertia_xz,
             ),
         );
         let t1523 = mul_add(w_right_right_s1_z, -t243, w_right_right_s1_y * t244)
@@ -31225,30 +31220,30 @@ pub fn forward_dynamics_and_factor(
         let t1525 = mul_add(w_right_right_s1_y, -t242, w_right_right_s1_x * t243)
             + (t1421 + mul_add(p.right_right_s1_com_x, -t1418, p.right_right_s1_com_y * t1417));
         let t1526 = mul_add(
-            w_right_right_s1_x,
-            p.right_right_s1_inertia_xx,
-            mul_add(
-                w_right_right_s1_y,
-                p.right_right_s1_inertia_xy,
-                w_right_right_s1_z * p.right_right_s1_inertia_xz,
-            ),
-        );
-        let t1527 = mul_add(
-            w_right_right_s1_x,
-            p.right_right_s1_inertia_xy,
-            mul_add(
-                w_right_right_s1_y,
-                p.right_right_s1_inertia_yy,
-                w_right_right_s1_z * p.right_right_s1_inertia_yz,
-            ),
-        );
-        let t1528 = mul_add(
-            w_right_right_s1_x,
+            w_right_right_s1_z,
             p.right_right_s1_inertia_xz,
             mul_add(
                 w_right_right_s1_y,
+                p.right_right_s1_inertia_xy,
+                w_right_right_s1_x * p.right_right_s1_inertia_xx,
+            ),
+        );
+        let t1527 = mul_add(
+            w_right_right_s1_z,
+            p.right_right_s1_inertia_yz,
+            mul_add(
+                w_right_right_s1_y,
+                p.right_right_s1_inertia_yy,
+                w_right_right_s1_x * p.right_right_s1_inertia_xy,
+            ),
+        );
+        let t1528 = mul_add(
+            w_right_right_s1_z,
+            p.right_right_s1_inertia_zz,
+            mul_add(
+                w_right_right_s1_y,
                 p.right_right_s1_inertia_yz,
-                w_right_right_s1_z * p.right_right_s1_inertia_zz,
+                w_right_right_s1_x * p.right_right_s1_inertia_xz,
             ),
         );
         let t1529 = mul_add(w_right_right_e0_z, -t246, w_right_right_e0_y * t247)
@@ -31258,30 +31253,30 @@ pub fn forward_dynamics_and_factor(
         let t1531 = mul_add(w_right_right_e0_y, -t245, w_right_right_e0_x * t246)
             + (t1430 + mul_add(p.right_right_e0_com_x, -t1427, p.right_right_e0_com_y * t1426));
         let t1532 = mul_add(
-            w_right_right_e0_x,
-            p.right_right_e0_inertia_xx,
-            mul_add(
-                w_right_right_e0_y,
-                p.right_right_e0_inertia_xy,
-                w_right_right_e0_z * p.right_right_e0_inertia_xz,
-            ),
-        );
-        let t1533 = mul_add(
-            w_right_right_e0_x,
-            p.right_right_e0_inertia_xy,
-            mul_add(
-                w_right_right_e0_y,
-                p.right_right_e0_inertia_yy,
-                w_right_right_e0_z * p.right_right_e0_inertia_yz,
-            ),
-        );
-        let t1534 = mul_add(
-            w_right_right_e0_x,
+            w_right_right_e0_z,
             p.right_right_e0_inertia_xz,
             mul_add(
                 w_right_right_e0_y,
+                p.right_right_e0_inertia_xy,
+                w_right_right_e0_x * p.right_right_e0_inertia_xx,
+            ),
+        );
+        let t1533 = mul_add(
+            w_right_right_e0_z,
+            p.right_right_e0_inertia_yz,
+            mul_add(
+                w_right_right_e0_y,
+                p.right_right_e0_inertia_yy,
+                w_right_right_e0_x * p.right_right_e0_inertia_xy,
+            ),
+        );
+        let t1534 = mul_add(
+            w_right_right_e0_z,
+            p.right_right_e0_inertia_zz,
+            mul_add(
+                w_right_right_e0_y,
                 p.right_right_e0_inertia_yz,
-                w_right_right_e0_z * p.right_right_e0_inertia_zz,
+                w_right_right_e0_x * p.right_right_e0_inertia_xz,
             ),
         );
         let t1535 = mul_add(w_right_right_e1_z, -t249, w_right_right_e1_y * t250)
@@ -31291,30 +31286,30 @@ pub fn forward_dynamics_and_factor(
         let t1537 = mul_add(w_right_right_e1_y, -t248, w_right_right_e1_x * t249)
             + (t1439 + mul_add(p.right_right_e1_com_x, -t1436, p.right_right_e1_com_y * t1435));
         let t1538 = mul_add(
-            w_right_right_e1_x,
-            p.right_right_e1_inertia_xx,
-            mul_add(
-                w_right_right_e1_y,
-                p.right_right_e1_inertia_xy,
-                w_right_right_e1_z * p.right_right_e1_inertia_xz,
-            ),
-        );
-        let t1539 = mul_add(
-            w_right_right_e1_x,
-            p.right_right_e1_inertia_xy,
-            mul_add(
-                w_right_right_e1_y,
-                p.right_right_e1_inertia_yy,
-                w_right_right_e1_z * p.right_right_e1_inertia_yz,
-            ),
-        );
-        let t1540 = mul_add(
-            w_right_right_e1_x,
+            w_right_right_e1_z,
             p.right_right_e1_inertia_xz,
             mul_add(
                 w_right_right_e1_y,
+                p.right_right_e1_inertia_xy,
+                w_right_right_e1_x * p.right_right_e1_inertia_xx,
+            ),
+        );
+        let t1539 = mul_add(
+            w_right_right_e1_z,
+            p.right_right_e1_inertia_yz,
+            mul_add(
+                w_right_right_e1_y,
+                p.right_right_e1_inertia_yy,
+                w_right_right_e1_x * p.right_right_e1_inertia_xy,
+            ),
+        );
+        let t1540 = mul_add(
+            w_right_right_e1_z,
+            p.right_right_e1_inertia_zz,
+            mul_add(
+                w_right_right_e1_y,
                 p.right_right_e1_inertia_yz,
-                w_right_right_e1_z * p.right_right_e1_inertia_zz,
+                w_right_right_e1_x * p.right_right_e1_inertia_xz,
             ),
         );
         let t1541 = mul_add(w_right_right_w0_z, -t252, w_right_right_w0_y * t253)
@@ -31324,30 +31319,30 @@ pub fn forward_dynamics_and_factor(
         let t1543 = mul_add(w_right_right_w0_y, -t251, w_right_right_w0_x * t252)
             + (t1448 + mul_add(p.right_right_w0_com_x, -t1445, p.right_right_w0_com_y * t1444));
         let t1544 = mul_add(
-            w_right_right_w0_x,
-            p.right_right_w0_inertia_xx,
-            mul_add(
-                w_right_right_w0_y,
-                p.right_right_w0_inertia_xy,
-                w_right_right_w0_z * p.right_right_w0_inertia_xz,
-            ),
-        );
-        let t1545 = mul_add(
-            w_right_right_w0_x,
-            p.right_right_w0_inertia_xy,
-            mul_add(
-                w_right_right_w0_y,
-                p.right_right_w0_inertia_yy,
-                w_right_right_w0_z * p.right_right_w0_inertia_yz,
-            ),
-        );
-        let t1546 = mul_add(
-            w_right_right_w0_x,
+            w_right_right_w0_z,
             p.right_right_w0_inertia_xz,
             mul_add(
                 w_right_right_w0_y,
+                p.right_right_w0_inertia_xy,
+                w_right_right_w0_x * p.right_right_w0_inertia_xx,
+            ),
+        );
+        let t1545 = mul_add(
+            w_right_right_w0_z,
+            p.right_right_w0_inertia_yz,
+            mul_add(
+                w_right_right_w0_y,
+                p.right_right_w0_inertia_yy,
+                w_right_right_w0_x * p.right_right_w0_inertia_xy,
+            ),
+        );
+        let t1546 = mul_add(
+            w_right_right_w0_z,
+            p.right_right_w0_inertia_zz,
+            mul_add(
+                w_right_right_w0_y,
                 p.right_right_w0_inertia_yz,
-                w_right_right_w0_z * p.right_right_w0_inertia_zz,
+                w_right_right_w0_x * p.right_right_w0_inertia_xz,
             ),
         );
         let t1547 = mul_add(w_right_right_w1_z, -t255, w_right_right_w1_y * t256)
@@ -31357,30 +31352,30 @@ pub fn forward_dynamics_and_factor(
         let t1549 = mul_add(w_right_right_w1_y, -t254, w_right_right_w1_x * t255)
             + (t1457 + mul_add(p.right_right_w1_com_x, -t1454, p.right_right_w1_com_y * t1453));
         let t1550 = mul_add(
-            w_right_right_w1_x,
-            p.right_right_w1_inertia_xx,
-            mul_add(
-                w_right_right_w1_y,
-                p.right_right_w1_inertia_xy,
-                w_right_right_w1_z * p.right_right_w1_inertia_xz,
-            ),
-        );
-        let t1551 = mul_add(
-            w_right_right_w1_x,
-            p.right_right_w1_inertia_xy,
-            mul_add(
-                w_right_right_w1_y,
-                p.right_right_w1_inertia_yy,
-                w_right_right_w1_z * p.right_right_w1_inertia_yz,
-            ),
-        );
-        let t1552 = mul_add(
-            w_right_right_w1_x,
+            w_right_right_w1_z,
             p.right_right_w1_inertia_xz,
             mul_add(
                 w_right_right_w1_y,
+                p.right_right_w1_inertia_xy,
+                w_right_right_w1_x * p.right_right_w1_inertia_xx,
+            ),
+        );
+        let t1551 = mul_add(
+            w_right_right_w1_z,
+            p.right_right_w1_inertia_yz,
+            mul_add(
+                w_right_right_w1_y,
+                p.right_right_w1_inertia_yy,
+                w_right_right_w1_x * p.right_right_w1_inertia_xy,
+            ),
+        );
+        let t1552 = mul_add(
+            w_right_right_w1_z,
+            p.right_right_w1_inertia_zz,
+            mul_add(
+                w_right_right_w1_y,
                 p.right_right_w1_inertia_yz,
-                w_right_right_w1_z * p.right_right_w1_inertia_zz,
+                w_right_right_w1_x * p.right_right_w1_inertia_xz,
             ),
         );
         let t1553 = mul_add(w_right_right_w2_z, -t258, w_right_right_w2_y * t259)
@@ -31390,30 +31385,30 @@ pub fn forward_dynamics_and_factor(
         let t1555 = mul_add(w_right_right_w2_y, -t257, w_right_right_w2_x * t258)
             + (t1466 + mul_add(p.right_right_w2_com_x, -t1463, p.right_right_w2_com_y * t1462));
         let t1556 = mul_add(
-            w_right_right_w2_x,
-            p.right_right_w2_inertia_xx,
-            mul_add(
-                w_right_right_w2_y,
-                p.right_right_w2_inertia_xy,
-                w_right_right_w2_z * p.right_right_w2_inertia_xz,
-            ),
-        );
-        let t1557 = mul_add(
-            w_right_right_w2_x,
-            p.right_right_w2_inertia_xy,
-            mul_add(
-                w_right_right_w2_y,
-                p.right_right_w2_inertia_yy,
-                w_right_right_w2_z * p.right_right_w2_inertia_yz,
-            ),
-        );
-        let t1558 = mul_add(
-            w_right_right_w2_x,
+            w_right_right_w2_z,
             p.right_right_w2_inertia_xz,
             mul_add(
                 w_right_right_w2_y,
+                p.right_right_w2_inertia_xy,
+                w_right_right_w2_x * p.right_right_w2_inertia_xx,
+            ),
+        );
+        let t1557 = mul_add(
+            w_right_right_w2_z,
+            p.right_right_w2_inertia_yz,
+            mul_add(
+                w_right_right_w2_y,
+                p.right_right_w2_inertia_yy,
+                w_right_right_w2_x * p.right_right_w2_inertia_xy,
+            ),
+        );
+        let t1558 = mul_add(
+            w_right_right_w2_z,
+            p.right_right_w2_inertia_zz,
+            mul_add(
+                w_right_right_w2_y,
                 p.right_right_w2_inertia_yz,
-                w_right_right_w2_z * p.right_right_w2_inertia_zz,
+                w_right_right_w2_x * p.right_right_w2_inertia_xz,
             ),
         );
         let t1559 = mul_add(
@@ -31421,14 +31416,14 @@ pub fn forward_dynamics_and_factor(
             t197,
             p.right_r_gripper_l_finger_joint_com_y * t196,
         )
-            + ((-t1468
-                        + (mul_add(p.right_r_gripper_l_finger_joint_origin_z, t197, t202 * t196)
-                                + (t1464
-                                        + mul_add(
-                                            t202,
-                                            -t1461,
-                                            p.right_r_gripper_l_finger_joint_origin_z * t1463,
-                                        ))))
+            + (((mul_add(p.right_r_gripper_l_finger_joint_origin_z, t197, t202 * t196)
+                            + (t1464
+                                    + mul_add(
+                                        t202,
+                                        -t1461,
+                                        p.right_r_gripper_l_finger_joint_origin_z * t1463,
+                                    )))
+                        - t1468)
                     + mul_add(
                         p.right_r_gripper_l_finger_joint_com_y,
                         -t1461,
@@ -31453,24 +31448,24 @@ pub fn forward_dynamics_and_factor(
             + mul_add(
                 p.right_r_gripper_l_finger_joint_com_y,
                 t1462,
-                t1467
-                    + (mul_add(
-                            p.right_r_gripper_l_finger_joint_origin_z,
-                            -t195,
-                            -w_right_right_w2_y * t203,
-                        )
-                            + mul_add(t202, t1462, t1466)),
+                (mul_add(
+                        p.right_r_gripper_l_finger_joint_origin_z,
+                        -t195,
+                        -w_right_right_w2_y * t203,
+                    )
+                        + mul_add(t202, t1462, t1466))
+                    + t1467,
             );
         let t1562 = p.right_r_gripper_l_finger_joint_mass * t1560;
         let t1563 = mul_add(
-            w_right_right_w2_y,
-            p.right_r_gripper_l_finger_joint_inertia_yy,
-            w_right_right_w2_z * p.right_r_gripper_l_finger_joint_inertia_yz,
+            w_right_right_w2_z,
+            p.right_r_gripper_l_finger_joint_inertia_yz,
+            w_right_right_w2_y * p.right_r_gripper_l_finger_joint_inertia_yy,
         );
         let t1564 = mul_add(
-            w_right_right_w2_y,
-            p.right_r_gripper_l_finger_joint_inertia_yz,
-            w_right_right_w2_z * p.right_r_gripper_l_finger_joint_inertia_zz,
+            w_right_right_w2_z,
+            p.right_r_gripper_l_finger_joint_inertia_zz,
+            w_right_right_w2_y * p.right_r_gripper_l_finger_joint_inertia_yz,
         );
         let t1565 = mul_add(
             p.right_r_gripper_r_finger_joint_com_z,
@@ -31519,14 +31514,14 @@ pub fn forward_dynamics_and_factor(
             );
         let t1568 = p.right_r_gripper_r_finger_joint_mass * t1566;
         let t1569 = mul_add(
-            w_right_right_w2_y,
-            p.right_r_gripper_r_finger_joint_inertia_yy,
-            w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_yz,
+            w_right_right_w2_z,
+            p.right_r_gripper_r_finger_joint_inertia_yz,
+            w_right_right_w2_y * p.right_r_gripper_r_finger_joint_inertia_yy,
         );
         let t1570 = mul_add(
-            w_right_right_w2_y,
-            p.right_r_gripper_r_finger_joint_inertia_yz,
-            w_right_right_w2_z * p.right_r_gripper_r_finger_joint_inertia_zz,
+            w_right_right_w2_z,
+            p.right_r_gripper_r_finger_joint_inertia_zz,
+            w_right_right_w2_y * p.right_r_gripper_r_finger_joint_inertia_yz,
         );
         let t1571 = mul_add(
             p.right_r_gripper_l_finger_joint_mass,
@@ -31978,7 +31973,7 @@ pub fn forward_dynamics_and_factor(
         let t1635 = (mul_add(t1518, -t128, t1519 * t127)
                 + (mul_add(
                         p.right_right_s0_inertia_xz,
-                        t1333,
+                        t1331,
                         mul_add(
                             p.right_right_s0_inertia_xy,
                             t1410,
@@ -31994,7 +31989,7 @@ pub fn forward_dynamics_and_factor(
         let t1636 = (mul_add(t1519, -t126, t1517 * t128)
                 + (mul_add(
                         p.right_right_s0_inertia_yz,
-                        t1333,
+                        t1331,
                         mul_add(
                             p.right_right_s0_inertia_yy,
                             t1410,
@@ -32007,7 +32002,7 @@ pub fn forward_dynamics_and_factor(
         let t1637 = (mul_add(t1517, -t127, t1518 * t126)
                 + (mul_add(
                         p.right_right_s0_inertia_zz,
-                        t1333,
+                        t1331,
                         mul_add(
                             p.right_right_s0_inertia_yz,
                             t1410,
@@ -32351,7 +32346,7 @@ pub fn forward_dynamics_and_factor(
         let t1702 = (mul_add(t1470, -t41, t1471 * t40)
                 + (mul_add(
                         p.left_left_s0_inertia_xz,
-                        t1333,
+                        t1331,
                         mul_add(
                             p.left_left_s0_inertia_xy,
                             t1347,
@@ -32367,7 +32362,7 @@ pub fn forward_dynamics_and_factor(
         let t1703 = (mul_add(t1471, -t39, t1469 * t41)
                 + (mul_add(
                         p.left_left_s0_inertia_yz,
-                        t1333,
+                        t1331,
                         mul_add(
                             p.left_left_s0_inertia_yy,
                             t1347,
@@ -32380,7 +32375,7 @@ pub fn forward_dynamics_and_factor(
         let t1704 = (mul_add(t1469, -t40, t1470 * t39)
                 + (mul_add(
                         p.left_left_s0_inertia_zz,
-                        t1333,
+                        t1331,
                         mul_add(
                             p.left_left_s0_inertia_yz,
                             t1347,
@@ -32397,10 +32392,10 @@ pub fn forward_dynamics_and_factor(
         let t1706 = mul_add(c_left_left_s0, t1700, s_left_left_s0 * t1699);
         let t1707 = mul_add(p.left_base_mass, t1341, t1705);
         let t1708 = mul_add(p.left_base_mass, t1342, t1706);
-        let t1709 = mul_add(p.left_base_mass, t1336, t1701);
+        let t1709 = mul_add(p.left_base_mass, t1334, t1701);
         let t1710 = mul_add(
             p.left_base_inertia_xx,
-            t1338,
+            t1337,
             mul_add(p.left_base_inertia_yy, -t22, p.left_base_inertia_zz * t22),
         )
             + mul_add(
@@ -32422,7 +32417,7 @@ pub fn forward_dynamics_and_factor(
         let t1716 = t1634 + t1709;
         let t1717 = (mul_add(
                 p.platform_inertia_xx,
-                t1332,
+                t1330,
                 mul_add(p.platform_inertia_yy, -t11, p.platform_inertia_zz * t11),
             )
                 + (mul_add(0.7071080798594735, t1641, 0.7071054825112363 * t1640)
@@ -32440,14 +32435,14 @@ pub fn forward_dynamics_and_factor(
                     + mul_add(p.left_mount_x, -t1709, p.left_mount_z * t1712));
         let t1719 = (mul_add(
                 p.platform_inertia_zz,
-                t1333,
+                t1331,
                 mul_add(p.platform_inertia_xx, -t10, p.platform_inertia_yy * t10),
             )
                 + (mul_add(p.right_right_s0_origin_x, t1639, t1637)
                         + mul_add(p.right_mount_y, -t1642, p.right_mount_x * t1643)))
             + ((mul_add(
                         p.left_base_inertia_zz,
-                        t1333,
+                        t1331,
                         mul_add(p.left_base_inertia_xx, -t23, p.left_base_inertia_yy * t23),
                     )
                         + mul_add(p.left_left_s0_origin_x, t1706, t1704))
@@ -32455,14 +32450,14 @@ pub fn forward_dynamics_and_factor(
         let t1720 = mul_add(s_pitch, t1716, c_pitch * t1714);
         let t1721 = mul_add(s_pitch, -t1714, c_pitch * t1716);
         let t1722 = mul_add(s_roll, -t1721, c_roll * t1715);
-        let h_0_0 = t759;
+        let h_0_0 = t730;
         let h_1_0 = 0.0;
-        let h_1_1 = t759;
+        let h_1_1 = t730;
         let h_2_0 = 0.0;
         let h_2_1 = 0.0;
-        let h_2_2 = t759;
-        let h_3_0 = mul_add(c_yaw, -t772, -s_yaw * t764);
-        let h_3_1 = mul_add(s_yaw, -t772, c_yaw * t764);
+        let h_2_2 = t730;
+        let h_3_0 = mul_add(c_yaw, -t743, -s_yaw * t735);
+        let h_3_1 = mul_add(s_yaw, -t743, c_yaw * t735);
         let h_3_2 = 0.0;
         let h_3_3 = mul_add(
             c_roll,
@@ -32470,101 +32465,101 @@ pub fn forward_dynamics_and_factor(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t753, t769),
-                    c_pitch * mul_add(c_pitch, t758, -t766),
+                    -mul_add(s_pitch, -t724, t740),
+                    c_pitch * mul_add(c_pitch, t729, -t737),
                 ),
-                s_roll * t771,
+                s_roll * t742,
             ),
-            s_roll * t773,
+            s_roll * t744,
         );
-        let h_4_0 = -s_yaw * t774;
-        let h_4_1 = c_yaw * t774;
-        let h_4_2 = t772;
-        let h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t767, c_pitch * t770), s_roll * t768);
-        let h_4_4 = mul_add(s_pitch, t770, c_pitch * t767);
-        let h_5_0 = mul_add(s_yaw, t776, c_yaw * t765);
-        let h_5_1 = mul_add(c_yaw, -t776, s_yaw * t765);
-        let h_5_2 = c_roll * t775;
-        let h_5_3 = t773;
-        let h_5_4 = t768;
-        let h_5_5 = t756;
-        let h_6_0 = mul_add(s_yaw, -t785, t780 * t5);
-        let h_6_1 = mul_add(c_yaw, t785, t780 * t6);
-        let h_6_2 = mul_add(t780, -t7, s_roll * t781);
-        let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t782, c_pitch * t784), s_roll * t783);
-        let h_6_4 = mul_add(s_pitch, t784, c_pitch * t782);
-        let h_6_5 = t783;
-        let h_6_6 = t716;
-        let h_7_0 = mul_add(s_yaw, -t803, c_yaw * t801);
-        let h_7_1 = mul_add(c_yaw, t803, s_yaw * t801);
-        let h_7_2 = mul_add(c_roll, t802, s_roll * t797);
-        let h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t798, c_pitch * t800), s_roll * t799);
-        let h_7_4 = mul_add(s_pitch, t800, c_pitch * t798);
-        let h_7_5 = t799;
-        let h_7_6 = t791;
-        let h_7_7 = t683;
-        let h_8_0 = mul_add(s_yaw, -t829, c_yaw * t827);
-        let h_8_1 = mul_add(c_yaw, t829, s_yaw * t827);
-        let h_8_2 = mul_add(c_roll, t828, s_roll * t823);
-        let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t824, c_pitch * t826), s_roll * t825);
-        let h_8_4 = mul_add(s_pitch, t826, c_pitch * t824);
-        let h_8_5 = t825;
-        let h_8_6 = t817;
-        let h_8_7 = t811;
-        let h_8_8 = t650;
-        let h_9_0 = mul_add(s_yaw, -t865, c_yaw * t863);
-        let h_9_1 = mul_add(c_yaw, t865, s_yaw * t863);
-        let h_9_2 = mul_add(c_roll, t864, s_roll * t859);
-        let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t860, c_pitch * t862), s_roll * t861);
-        let h_9_4 = mul_add(s_pitch, t862, c_pitch * t860);
-        let h_9_5 = t861;
-        let h_9_6 = t853;
-        let h_9_7 = t847;
-        let h_9_8 = t835;
-        let h_9_9 = t623;
-        let h_10_0 = mul_add(s_yaw, -t906, c_yaw * t904);
-        let h_10_1 = mul_add(c_yaw, t906, s_yaw * t904);
-        let h_10_2 = mul_add(c_roll, t905, s_roll * t900);
-        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t901, c_pitch * t903), s_roll * t902);
-        let h_10_4 = mul_add(s_pitch, t903, c_pitch * t901);
-        let h_10_5 = t902;
-        let h_10_6 = t894;
-        let h_10_7 = t888;
-        let h_10_8 = t876;
-        let h_10_9 = t870;
-        let h_10_10 = t595;
-        let h_11_0 = mul_add(s_yaw, -t956, c_yaw * t954);
-        let h_11_1 = mul_add(c_yaw, t956, s_yaw * t954);
-        let h_11_2 = mul_add(c_roll, t955, s_roll * t950);
-        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t951, c_pitch * t953), s_roll * t952);
-        let h_11_4 = mul_add(s_pitch, t953, c_pitch * t951);
-        let h_11_5 = t952;
-        let h_11_6 = t944;
-        let h_11_7 = t938;
-        let h_11_8 = t926;
-        let h_11_9 = t920;
-        let h_11_10 = t912;
-        let h_11_11 = t568;
-        let h_12_0 = mul_add(s_yaw, -t299, c_yaw * t296);
-        let h_12_1 = mul_add(s_yaw, t296, c_yaw * t299);
-        let h_12_2 = mul_add(s_roll, t297, c_roll * t298);
-        let h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t980, c_pitch * t982), s_roll * t981);
-        let h_12_4 = mul_add(s_pitch, t982, c_pitch * t980);
-        let h_12_5 = t981;
-        let h_12_6 = t977;
-        let h_12_7 = t974;
-        let h_12_8 = t968;
-        let h_12_9 = t965;
-        let h_12_10 = t961;
-        let h_12_11 = t958;
-        let h_12_12 = t313;
+        let h_4_0 = -s_yaw * t745;
+        let h_4_1 = c_yaw * t745;
+        let h_4_2 = t743;
+        let h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t738, c_pitch * t741), s_roll * t739);
+        let h_4_4 = mul_add(s_pitch, t741, c_pitch * t738);
+        let h_5_0 = mul_add(s_yaw, t747, c_yaw * t736);
+        let h_5_1 = mul_add(c_yaw, -t747, s_yaw * t736);
+        let h_5_2 = c_roll * t746;
+        let h_5_3 = t744;
+        let h_5_4 = t739;
+        let h_5_5 = t727;
+        let h_6_0 = mul_add(s_yaw, -t756, t751 * t5);
+        let h_6_1 = mul_add(c_yaw, t756, t751 * t6);
+        let h_6_2 = mul_add(t751, -t7, s_roll * t752);
+        let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t753, c_pitch * t755), s_roll * t754);
+        let h_6_4 = mul_add(s_pitch, t755, c_pitch * t753);
+        let h_6_5 = t754;
+        let h_6_6 = t687;
+        let h_7_0 = mul_add(s_yaw, -t774, c_yaw * t772);
+        let h_7_1 = mul_add(c_yaw, t774, s_yaw * t772);
+        let h_7_2 = mul_add(c_roll, t773, s_roll * t768);
+        let h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t769, c_pitch * t771), s_roll * t770);
+        let h_7_4 = mul_add(s_pitch, t771, c_pitch * t769);
+        let h_7_5 = t770;
+        let h_7_6 = t762;
+        let h_7_7 = t654;
+        let h_8_0 = mul_add(s_yaw, -t800, c_yaw * t798);
+        let h_8_1 = mul_add(c_yaw, t800, s_yaw * t798);
+        let h_8_2 = mul_add(c_roll, t799, s_roll * t794);
+        let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t795, c_pitch * t797), s_roll * t796);
+        let h_8_4 = mul_add(s_pitch, t797, c_pitch * t795);
+        let h_8_5 = t796;
+        let h_8_6 = t788;
+        let h_8_7 = t782;
+        let h_8_8 = t621;
+        let h_9_0 = mul_add(s_yaw, -t836, c_yaw * t834);
+        let h_9_1 = mul_add(c_yaw, t836, s_yaw * t834);
+        let h_9_2 = mul_add(c_roll, t835, s_roll * t830);
+        let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t831, c_pitch * t833), s_roll * t832);
+        let h_9_4 = mul_add(s_pitch, t833, c_pitch * t831);
+        let h_9_5 = t832;
+        let h_9_6 = t824;
+        let h_9_7 = t818;
+        let h_9_8 = t806;
+        let h_9_9 = t594;
+        let h_10_0 = mul_add(s_yaw, -t877, c_yaw * t875);
+        let h_10_1 = mul_add(c_yaw, t877, s_yaw * t875);
+        let h_10_2 = mul_add(c_roll, t876, s_roll * t871);
+        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t872, c_pitch * t874), s_roll * t873);
+        let h_10_4 = mul_add(s_pitch, t874, c_pitch * t872);
+        let h_10_5 = t873;
+        let h_10_6 = t865;
+        let h_10_7 = t859;
+        let h_10_8 = t847;
+        let h_10_9 = t841;
+        let h_10_10 = t566;
+        let h_11_0 = mul_add(s_yaw, -t927, c_yaw * t925);
+        let h_11_1 = mul_add(c_yaw, t927, s_yaw * t925);
+        let h_11_2 = mul_add(c_roll, t926, s_roll * t921);
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t922, c_pitch * t924), s_roll * t923);
+        let h_11_4 = mul_add(s_pitch, t924, c_pitch * t922);
+        let h_11_5 = t923;
+        let h_11_6 = t915;
+        let h_11_7 = t909;
+        let h_11_8 = t897;
+        let h_11_9 = t891;
+        let h_11_10 = t883;
+        let h_11_11 = t539;
+        let h_12_0 = mul_add(s_yaw, -t982, c_yaw * t980);
+        let h_12_1 = mul_add(c_yaw, t982, s_yaw * t980);
+        let h_12_2 = mul_add(c_roll, t981, s_roll * t976);
+        let h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t977, c_pitch * t979), s_roll * t978);
+        let h_12_4 = mul_add(s_pitch, t979, c_pitch * t977);
+        let h_12_5 = t978;
+        let h_12_6 = t970;
+        let h_12_7 = t964;
+        let h_12_8 = t952;
+        let h_12_9 = t946;
+        let h_12_10 = t938;
+        let h_12_11 = t932;
+        let h_12_12 = t283;
         let h_13_0 = mul_add(s_yaw, -t991, t986 * t5);
         let h_13_1 = mul_add(c_yaw, t991, t986 * t6);
         let h_13_2 = mul_add(t986, -t7, s_roll * t987);
         let h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t988, c_pitch * t990), s_roll * t989);
         let h_13_4 = mul_add(s_pitch, t990, c_pitch * t988);
         let h_13_5 = t989;
-        let h_13_13 = t510;
+        let h_13_13 = t481;
         let h_14_0 = mul_add(s_yaw, -t1009, c_yaw * t1007);
         let h_14_1 = mul_add(c_yaw, t1009, s_yaw * t1007);
         let h_14_2 = mul_add(c_roll, t1008, s_roll * t1003);
@@ -32572,7 +32567,7 @@ pub fn forward_dynamics_and_factor(
         let h_14_4 = mul_add(s_pitch, t1006, c_pitch * t1004);
         let h_14_5 = t1005;
         let h_14_13 = t997;
-        let h_14_14 = t477;
+        let h_14_14 = t448;
         let h_15_0 = mul_add(s_yaw, -t1035, c_yaw * t1033);
         let h_15_1 = mul_add(c_yaw, t1035, s_yaw * t1033);
         let h_15_2 = mul_add(c_roll, t1034, s_roll * t1029);
@@ -32581,7 +32576,7 @@ pub fn forward_dynamics_and_factor(
         let h_15_5 = t1031;
         let h_15_13 = t1023;
         let h_15_14 = t1017;
-        let h_15_15 = t444;
+        let h_15_15 = t415;
         let h_16_0 = mul_add(s_yaw, -t1071, c_yaw * t1069);
         let h_16_1 = mul_add(c_yaw, t1071, s_yaw * t1069);
         let h_16_2 = mul_add(c_roll, t1070, s_roll * t1065);
@@ -32591,7 +32586,7 @@ pub fn forward_dynamics_and_factor(
         let h_16_13 = t1059;
         let h_16_14 = t1053;
         let h_16_15 = t1041;
-        let h_16_16 = t417;
+        let h_16_16 = t388;
         let h_17_0 = mul_add(s_yaw, -t1112, c_yaw * t1110);
         let h_17_1 = mul_add(c_yaw, t1112, s_yaw * t1110);
         let h_17_2 = mul_add(c_roll, t1111, s_roll * t1106);
@@ -32602,7 +32597,7 @@ pub fn forward_dynamics_and_factor(
         let h_17_14 = t1094;
         let h_17_15 = t1082;
         let h_17_16 = t1076;
-        let h_17_17 = t389;
+        let h_17_17 = t360;
         let h_18_0 = mul_add(s_yaw, -t1162, c_yaw * t1160);
         let h_18_1 = mul_add(c_yaw, t1162, s_yaw * t1160);
         let h_18_2 = mul_add(c_roll, t1161, s_roll * t1156);
@@ -32614,7 +32609,7 @@ pub fn forward_dynamics_and_factor(
         let h_18_15 = t1132;
         let h_18_16 = t1126;
         let h_18_17 = t1118;
-        let h_18_18 = t362;
+        let h_18_18 = t333;
         (
             t1167, t1173, t1181, t1187, t1199, t1205, t1211, t1212, t1213, t1214, t1215, t1216,
             t1217, t1222, t1228, t1236, t1242, t1254, t1260, t1266, t1267, t1268, t1269, t1270,
@@ -32649,7 +32644,7 @@ pub fn forward_dynamics_and_factor(
     let h_19_16 = t1181;
     let h_19_17 = t1173;
     let h_19_18 = t1167;
-    let h_19_19 = t335;
+    let h_19_19 = t306;
     let h_20_0 = mul_add(s_yaw, -t1272, c_yaw * t1270) - mul_add(s_yaw, -t1327, c_yaw * t1325);
     let h_20_1 = mul_add(c_yaw, t1272, s_yaw * t1270) - mul_add(c_yaw, t1327, s_yaw * t1325);
     let h_20_2 = mul_add(c_roll, t1271, s_roll * t1266) - mul_add(c_roll, t1326, s_roll * t1321);
@@ -33613,7 +33608,7 @@ pub fn forward_dynamics_and_factor(
     let mut x_0 = -mul_add(s_yaw, -t1722, c_yaw * t1720) + tau_x;
     let mut x_1 = -mul_add(c_yaw, t1722, s_yaw * t1720) + tau_y;
     let mut x_2 = -((-t269 - t267 - t265 - t263) + mul_add(c_roll, t1721, s_roll * t1715))
-        - mul_add(-p.gravity_z, t759, -t268 - t266 - t264 - t262) + tau_z;
+        - mul_add(-p.gravity_z, t730, -t268 - t266 - t264 - t262) + tau_z;
     let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t1717, c_pitch * t1719), s_roll * t1718)
         + tau_yaw;
     let mut x_4 = -((mul_add(
@@ -33652,7 +33647,7 @@ pub fn forward_dynamics_and_factor(
                     ),
                 ))
             + mul_add(s_pitch, t1719, c_pitch * t1717))
-        - (-mul_add(t765, -t1, p.gravity_z * t762)
+        - (-mul_add(t736, -t1, p.gravity_z * t733)
                 + mul_add(
                     s_roll,
                     -(mul_add(
@@ -33715,7 +33710,7 @@ pub fn forward_dynamics_and_factor(
                     ),
                 ))
             + t1718)
-        - (-mul_add(t12, -t763, -t13 * t760)
+        - (-mul_add(t12, -t734, -t13 * t731)
                 + mul_add(
                     s_pitch,
                     -mul_add(
@@ -33747,17 +33742,17 @@ pub fn forward_dynamics_and_factor(
                 ))
         + tau_pitch;
     let mut x_6 = -mul_add(left_left_s0_dot, p.left_left_s0_damping, t1704)
-        + mul_add(t37, -t720, t38 * t719) + tau_left_left_s0;
+        + mul_add(t37, -t691, t38 * t690) + tau_left_left_s0;
     let mut x_7 = -mul_add(left_left_s1_dot, p.left_left_s1_damping, t1695)
-        + mul_add(t44, -t688, t45 * t686) + tau_left_left_s1;
+        + mul_add(t44, -t659, t45 * t657) + tau_left_left_s1;
     let mut x_8 = -mul_add(left_left_e0_dot, p.left_left_e0_damping, t1681)
-        + mul_add(t59, -t654, t60 * t653) + tau_left_left_e0;
+        + mul_add(t59, -t625, t60 * t624) + tau_left_left_e0;
     let mut x_9 = -mul_add(left_left_e1_dot, p.left_left_e1_damping, t1672)
-        + mul_add(t70, -t627, t71 * t626) + tau_left_left_e1;
+        + mul_add(t70, -t598, t71 * t597) + tau_left_left_e1;
     let mut x_10 = -mul_add(left_left_w0_dot, p.left_left_w0_damping, t1662)
-        + mul_add(t84, -t599, t85 * t598) + tau_left_left_w0;
+        + mul_add(t84, -t570, t85 * t569) + tau_left_left_w0;
     let mut x_11 = -mul_add(left_left_w1_dot, p.left_left_w1_damping, t1653)
-        + mul_add(t95, -t572, t96 * t571) + tau_left_left_w1;
+        + mul_add(t95, -t543, t96 * t542) + tau_left_left_w1;
     let mut x_12 = -mul_add(left_left_w2_dot, p.left_left_w2_damping, t1516)
         + mul_add(
             mul_add(t97, s_left_left_w2, mul_add(t96, t106, t95 * t104)),
@@ -33766,21 +33761,21 @@ pub fn forward_dynamics_and_factor(
         )
         + tau_left_left_w2;
     let mut x_13 = -mul_add(right_right_s0_dot, p.right_right_s0_damping, t1637)
-        + mul_add(t124, -t516, t125 * t515) + tau_right_right_s0;
+        + mul_add(t124, -t487, t125 * t486) + tau_right_right_s0;
     let mut x_14 = -mul_add(right_right_s1_dot, p.right_right_s1_damping, t1628)
-        + mul_add(t131, -t482, t132 * t480) + tau_right_right_s1;
+        + mul_add(t131, -t453, t132 * t451) + tau_right_right_s1;
     let mut x_15 = -mul_add(right_right_e0_dot, p.right_right_e0_damping, t1614)
-        + mul_add(t145, -t448, t146 * t447) + tau_right_right_e0;
+        + mul_add(t145, -t419, t146 * t418) + tau_right_right_e0;
     let mut x_16 = -mul_add(right_right_e1_dot, p.right_right_e1_damping, t1605)
-        + mul_add(t156, -t421, t157 * t420) + tau_right_right_e1;
+        + mul_add(t156, -t392, t157 * t391) + tau_right_right_e1;
     let mut x_17 = -mul_add(right_right_w0_dot, p.right_right_w0_damping, t1595)
-        + mul_add(t170, -t393, t171 * t392) + tau_right_right_w0;
+        + mul_add(t170, -t364, t171 * t363) + tau_right_right_w0;
     let mut x_18 = -mul_add(right_right_w1_dot, p.right_right_w1_damping, t1586)
-        + mul_add(t181, -t366, t182 * t365) + tau_right_right_w1;
+        + mul_add(t181, -t337, t182 * t336) + tau_right_right_w1;
     let mut x_19 = -mul_add(right_right_w2_dot, p.right_right_w2_damping, t1576)
         + mul_add(
             mul_add(t183, s_right_right_w2, mul_add(t182, t193, t181 * t191)),
-            -t338,
+            -t309,
             t198 * t199,
         )
         + tau_right_right_w2;

@@ -19,7 +19,7 @@
 //   balance_terms                3857 add  4433 mul  62 div  34 sin/cos
 //   total_mass                     17 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 753b384a77e743fe2dde51ee0dd13f7ec9e2edf519053e0f44fc190cba025910
+// Content sha256: 208086d06e426c26411d2a4004482a0310b7cbf47c84697e3dead33d4dad2c9d
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -333,75 +333,310 @@ pub fn frame_poses(
         )
             + mul_add(t106, p.right_r_gripper_l_finger_joint_origin_z, t105 * t107))
         + mul_add(t106, p.right_fingertip_position_z, t105 * p.right_fingertip_position_y);
-    let t108 = 0.7071080798594735 * t6;
-    let t109 = 0.7071054825112363 * t1;
+    let t108 = 0.7071054825112363 * t6;
+    let t109 = 0.7071080798594735 * t1;
     let t110 = -t109 + t108;
-    let t111 = 0.7071054825112363 * t6;
-    let t112 = 0.7071080798594735 * t1;
-    let t113 = t112 + t111;
-    let t114 = mul_add(s_right_right_s0, -t113, c_right_right_s0 * t110);
-    let t115 = 0.0000000000048965888601467475 * t7;
+    let t111 = 0.7071054825112363 * t1;
+    let t112 = 0.7071080798594735 * t6;
+    let t113 = -t111 - t112;
+    let t114 = 0.7071054825112363 * t8;
+    let t115 = 0.7071080798594735 * t0;
     let t116 = t115 + t114;
-    let t117 = mul_add(s_right_right_s0, t110, c_right_right_s0 * t113);
-    let t118 = mul_add(
-        t7,
-        -s_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t114, c_right_right_s1 * t117),
-    );
-    let t119 = mul_add(
-        t7,
-        -c_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t114, -s_right_right_s1 * t117),
-    );
-    let t120 = mul_add(0.0000000000048965888601467475, t116 - t119, t118);
-    let t121 = mul_add(s_right_right_e0, t116, mul_add(t73, t119, t71 * t118));
-    let t122 = mul_add(c_right_right_e0, t116, mul_add(t74, t119, t72 * t118));
-    let t123 = mul_add(
-        0.0000000000048965888601467475,
-        -t121,
-        mul_add(0.000000000000000000000023976582465313225, t120, t122),
-    );
+    let t117 = 0.7071054825112363 * t0;
+    let t118 = 0.7071080798594735 * t8;
+    let t119 = t117 - t118;
+    let t120 = mul_add(s_left_left_s0, t113, c_left_left_s0 * t110);
+    let t121 = mul_add(s_left_left_s0, -t110, c_left_left_s0 * t113);
+    let t122 = mul_add(s_left_left_s0, t119, c_left_left_s0 * t116);
+    let t123 = mul_add(s_left_left_s0, -t116, c_left_left_s0 * t119);
     let t124 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_e1,
-        t122,
-        mul_add(t79, t120, t78 * t121),
+        t7,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t121, c_left_left_s1 * t120),
     );
     let t125 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_e1,
-        t122,
-        mul_add(t80, t120, t79 * t121),
+        t7,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t121, -s_left_left_s1 * t120),
     );
-    let t126 = mul_add(0.0000000000048965888601467475, t123 - t125, t124);
-    let t127 = mul_add(s_right_right_w0, t123, mul_add(t88, t125, t86 * t124));
-    let t128 = mul_add(c_right_right_w0, t123, mul_add(t89, t125, t87 * t124));
+    let t126 = 0.0000000000048965888601467475 * t7;
+    let t127 = t126 + t121;
+    let t128 = mul_add(
+        t9,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t123, c_left_left_s1 * t122),
+    );
     let t129 = mul_add(
-        0.0000000000048965888601467475,
-        -t127,
-        mul_add(0.000000000000000000000023976582465313225, t126, t128),
+        t9,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t123, -s_left_left_s1 * t122),
     );
-    let t130 = mul_add(
+    let t130 = 0.0000000000048965888601467475 * t9;
+    let t131 = t130 + t123;
+    let t132 = mul_add(s_left_left_e0, t127, mul_add(t26, t125, t24 * t124));
+    let t133 = mul_add(c_left_left_e0, t127, mul_add(t27, t125, t25 * t124));
+    let t134 = mul_add(0.0000000000048965888601467475, -(t125 - t127), t124);
+    let t135 = mul_add(s_left_left_e0, t131, mul_add(t26, t129, t24 * t128));
+    let t136 = mul_add(c_left_left_e0, t131, mul_add(t27, t129, t25 * t128));
+    let t137 = mul_add(0.0000000000048965888601467475, -(t129 - t131), t128);
+    let t138 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t133,
+        mul_add(t32, t134, t31 * t132),
+    );
+    let t139 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t133,
+        mul_add(t33, t134, t32 * t132),
+    );
+    let t140 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t134,
+        mul_add(-0.0000000000048965888601467475, t132, t133),
+    );
+    let t141 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t136,
+        mul_add(t32, t137, t31 * t135),
+    );
+    let t142 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t136,
+        mul_add(t33, t137, t32 * t135),
+    );
+    let t143 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t137,
+        mul_add(-0.0000000000048965888601467475, t135, t136),
+    );
+    let t144 = mul_add(s_left_left_w0, t140, mul_add(t41, t139, t39 * t138));
+    let t145 = mul_add(c_left_left_w0, t140, mul_add(t42, t139, t40 * t138));
+    let t146 = mul_add(0.0000000000048965888601467475, -(t139 - t140), t138);
+    let t147 = mul_add(s_left_left_w0, t143, mul_add(t41, t142, t39 * t141));
+    let t148 = mul_add(c_left_left_w0, t143, mul_add(t42, t142, t40 * t141));
+    let t149 = mul_add(0.0000000000048965888601467475, -(t142 - t143), t141);
+    let t150 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t145,
+        mul_add(t47, t146, t46 * t144),
+    );
+    let t151 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t145,
+        mul_add(t48, t146, t47 * t144),
+    );
+    let t152 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t146,
+        mul_add(-0.0000000000048965888601467475, t144, t145),
+    );
+    let t153 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t148,
+        mul_add(t47, t149, t46 * t147),
+    );
+    let t154 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t148,
+        mul_add(t48, t149, t47 * t147),
+    );
+    let t155 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t149,
+        mul_add(-0.0000000000048965888601467475, t147, t148),
+    );
+    let t156 = mul_add(s_left_left_w2, t152, mul_add(t56, t151, t54 * t150));
+    rotation[0][0][0] = t156;
+    let t157 = mul_add(c_left_left_w2, t152, mul_add(t57, t151, t55 * t150));
+    rotation[0][0][1] = t157;
+    rotation[2][0][0] = mul_add(-0.000000003205103454691839, t156, -t157);
+    rotation[2][0][1] = mul_add(0.000000003205103454691839, -t157, t156);
+    let t158 = mul_add(0.0000000000048965888601467475, -(t151 - t152), t150);
+    rotation[0][0][2] = t158;
+    rotation[2][0][2] = t158;
+    let t159 = mul_add(s_left_left_w2, t155, mul_add(t56, t154, t54 * t153));
+    rotation[0][1][0] = t159;
+    let t160 = mul_add(c_left_left_w2, t155, mul_add(t57, t154, t55 * t153));
+    rotation[0][1][1] = t160;
+    rotation[2][1][0] = mul_add(-0.000000003205103454691839, t159, -t160);
+    rotation[2][1][1] = mul_add(0.000000003205103454691839, -t160, t159);
+    let t161 = mul_add(0.0000000000048965888601467475, -(t154 - t155), t153);
+    rotation[0][1][2] = t161;
+    rotation[2][1][2] = t161;
+    let t162 = mul_add(
+        p.left_left_w2_origin_x,
+        t150,
+        mul_add(
+            p.left_left_w0_origin_x,
+            t138,
+            mul_add(
+                p.left_left_e0_origin_x,
+                t124,
+                ((x
+                            + mul_add(
+                                p.left_mount_y,
+                                -t1,
+                                mul_add(t7, p.left_mount_z, t6 * p.left_mount_x),
+                            ))
+                        + mul_add(t7, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t110))
+                    + mul_add(t7, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t120),
+            )
+                + mul_add(p.left_left_e1_origin_z, t134, p.left_left_e1_origin_x * t132),
+        )
+            + mul_add(p.left_left_w1_origin_z, t146, p.left_left_w1_origin_x * t144),
+    );
+    position[0][0] = mul_add(t158, p.left_tool_position_z, t162);
+    position[2][0] = t162
+        + mul_add(
+            t158,
+            p.left_camera_position_z,
+            mul_add(t157, p.left_camera_position_y, t156 * p.left_camera_position_x),
+        );
+    let t163 = mul_add(
+        p.left_left_w2_origin_x,
+        t153,
+        mul_add(
+            p.left_left_w0_origin_x,
+            t141,
+            mul_add(
+                p.left_left_e0_origin_x,
+                t128,
+                ((y
+                            + mul_add(
+                                t9,
+                                p.left_mount_z,
+                                mul_add(p.left_mount_y, t0, t8 * p.left_mount_x),
+                            ))
+                        + mul_add(t9, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t116))
+                    + mul_add(t9, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t122),
+            )
+                + mul_add(p.left_left_e1_origin_z, t137, p.left_left_e1_origin_x * t135),
+        )
+            + mul_add(p.left_left_w1_origin_z, t149, p.left_left_w1_origin_x * t147),
+    );
+    position[0][1] = mul_add(t161, p.left_tool_position_z, t163);
+    position[2][1] = t163
+        + mul_add(
+            t161,
+            p.left_camera_position_z,
+            mul_add(t160, p.left_camera_position_y, t159 * p.left_camera_position_x),
+        );
+    let t164 = t109 + t108;
+    let t165 = -t111 + t112;
+    let t166 = -t115 + t114;
+    let t167 = t117 + t118;
+    let t168 = mul_add(s_right_right_s0, t165, c_right_right_s0 * t164);
+    let t169 = mul_add(s_right_right_s0, -t164, c_right_right_s0 * t165);
+    let t170 = mul_add(s_right_right_s0, t167, c_right_right_s0 * t166);
+    let t171 = mul_add(s_right_right_s0, -t166, c_right_right_s0 * t167);
+    let t172 = mul_add(
+        t7,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t169, c_right_right_s1 * t168),
+    );
+    let t173 = mul_add(
+        t7,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t169, -s_right_right_s1 * t168),
+    );
+    let t174 = t126 + t169;
+    let t175 = mul_add(
+        t9,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t171, c_right_right_s1 * t170),
+    );
+    let t176 = mul_add(
+        t9,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t171, -s_right_right_s1 * t170),
+    );
+    let t177 = t130 + t171;
+    let t178 = mul_add(s_right_right_e0, t174, mul_add(t73, t173, t71 * t172));
+    let t179 = mul_add(c_right_right_e0, t174, mul_add(t74, t173, t72 * t172));
+    let t180 = mul_add(0.0000000000048965888601467475, -(t173 - t174), t172);
+    let t181 = mul_add(s_right_right_e0, t177, mul_add(t73, t176, t71 * t175));
+    let t182 = mul_add(c_right_right_e0, t177, mul_add(t74, t176, t72 * t175));
+    let t183 = mul_add(0.0000000000048965888601467475, -(t176 - t177), t175);
+    let t184 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t179,
+        mul_add(t79, t180, t78 * t178),
+    );
+    let t185 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t179,
+        mul_add(t80, t180, t79 * t178),
+    );
+    let t186 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t180,
+        mul_add(-0.0000000000048965888601467475, t178, t179),
+    );
+    let t187 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t182,
+        mul_add(t79, t183, t78 * t181),
+    );
+    let t188 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t182,
+        mul_add(t80, t183, t79 * t181),
+    );
+    let t189 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t183,
+        mul_add(-0.0000000000048965888601467475, t181, t182),
+    );
+    let t190 = mul_add(s_right_right_w0, t186, mul_add(t88, t185, t86 * t184));
+    let t191 = mul_add(c_right_right_w0, t186, mul_add(t89, t185, t87 * t184));
+    let t192 = mul_add(0.0000000000048965888601467475, -(t185 - t186), t184);
+    let t193 = mul_add(s_right_right_w0, t189, mul_add(t88, t188, t86 * t187));
+    let t194 = mul_add(c_right_right_w0, t189, mul_add(t89, t188, t87 * t187));
+    let t195 = mul_add(0.0000000000048965888601467475, -(t188 - t189), t187);
+    let t196 = mul_add(
         0.0000000000048965888601467475 * s_right_right_w1,
-        t128,
-        mul_add(t94, t126, t93 * t127),
+        t191,
+        mul_add(t94, t192, t93 * t190),
     );
-    let t131 = mul_add(
+    let t197 = mul_add(
         0.0000000000048965888601467475 * c_right_right_w1,
-        t128,
-        mul_add(t95, t126, t94 * t127),
+        t191,
+        mul_add(t95, t192, t94 * t190),
     );
-    rotation[1][0][0] = mul_add(s_right_right_w2, t129, mul_add(t103, t131, t101 * t130));
-    let t132 = mul_add(0.0000000000048965888601467475, t129 - t131, t130);
-    rotation[1][0][2] = t132;
-    let t133 = mul_add(c_right_right_w2, t129, mul_add(t104, t131, t102 * t130));
+    let t198 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t192,
+        mul_add(-0.0000000000048965888601467475, t190, t191),
+    );
+    rotation[1][0][0] = mul_add(s_right_right_w2, t198, mul_add(t103, t197, t101 * t196));
+    let t199 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t194,
+        mul_add(t94, t195, t93 * t193),
+    );
+    let t200 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t194,
+        mul_add(t95, t195, t94 * t193),
+    );
+    let t201 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t195,
+        mul_add(-0.0000000000048965888601467475, t193, t194),
+    );
+    rotation[1][1][0] = mul_add(s_right_right_w2, t201, mul_add(t103, t200, t101 * t199));
+    let t202 = mul_add(c_right_right_w2, t198, mul_add(t104, t197, t102 * t196));
+    rotation[1][0][1] = t202;
+    let t203 = mul_add(0.0000000000048965888601467475, -(t197 - t198), t196);
     position[1][0] = (mul_add(
             p.right_right_w2_origin_x,
-            t130,
+            t196,
             mul_add(
                 p.right_right_w0_origin_x,
-                t124,
+                t184,
                 mul_add(
                     p.right_right_e0_origin_x,
-                    t118,
+                    t172,
                     ((x
                                 + mul_add(
                                     p.right_mount_y,
@@ -411,146 +646,29 @@ pub fn frame_poses(
                             + mul_add(
                                 t7,
                                 p.right_right_s0_origin_z,
-                                p.right_right_s0_origin_x * t113,
+                                p.right_right_s0_origin_x * t164,
                             ))
-                        + mul_add(t7, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t117),
+                        + mul_add(t7, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t168),
                 )
-                    + mul_add(p.right_right_e1_origin_z, t120, p.right_right_e1_origin_x * t121),
+                    + mul_add(p.right_right_e1_origin_z, t180, p.right_right_e1_origin_x * t178),
             )
-                + mul_add(p.right_right_w1_origin_z, t126, p.right_right_w1_origin_x * t127),
+                + mul_add(p.right_right_w1_origin_z, t192, p.right_right_w1_origin_x * t190),
         )
-            + mul_add(p.right_r_gripper_l_finger_joint_origin_z, t132, t107 * t133))
-        + mul_add(t132, p.right_fingertip_position_z, t133 * p.right_fingertip_position_y);
-    rotation[1][0][1] = t133;
-    let t134 = -t109 - t108;
-    let t135 = -t112 + t111;
-    let t136 = mul_add(s_left_left_s0, -t135, c_left_left_s0 * t134);
-    let t137 = t115 + t136;
-    let t138 = mul_add(s_left_left_s0, t134, c_left_left_s0 * t135);
-    let t139 = mul_add(
-        t7,
-        -s_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t136, c_left_left_s1 * t138),
-    );
-    let t140 = mul_add(
-        t7,
-        -c_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t136, -s_left_left_s1 * t138),
-    );
-    let t141 = mul_add(0.0000000000048965888601467475, t137 - t140, t139);
-    let t142 = mul_add(s_left_left_e0, t137, mul_add(t26, t140, t24 * t139));
-    let t143 = mul_add(c_left_left_e0, t137, mul_add(t27, t140, t25 * t139));
-    let t144 = mul_add(
-        0.0000000000048965888601467475,
-        -t142,
-        mul_add(0.000000000000000000000023976582465313225, t141, t143),
-    );
-    let t145 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_e1,
-        t143,
-        mul_add(t32, t141, t31 * t142),
-    );
-    let t146 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_e1,
-        t143,
-        mul_add(t33, t141, t32 * t142),
-    );
-    let t147 = mul_add(0.0000000000048965888601467475, t144 - t146, t145);
-    let t148 = mul_add(s_left_left_w0, t144, mul_add(t41, t146, t39 * t145));
-    let t149 = mul_add(c_left_left_w0, t144, mul_add(t42, t146, t40 * t145));
-    let t150 = mul_add(
-        0.0000000000048965888601467475,
-        -t148,
-        mul_add(0.000000000000000000000023976582465313225, t147, t149),
-    );
-    let t151 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_w1,
-        t149,
-        mul_add(t47, t147, t46 * t148),
-    );
-    let t152 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_w1,
-        t149,
-        mul_add(t48, t147, t47 * t148),
-    );
-    let t153 = mul_add(0.0000000000048965888601467475, t150 - t152, t151);
-    rotation[0][0][2] = t153;
-    rotation[2][0][2] = t153;
-    let t154 = mul_add(c_left_left_w2, t150, mul_add(t57, t152, t55 * t151));
-    rotation[0][0][1] = t154;
-    let t155 = mul_add(s_left_left_w2, t150, mul_add(t56, t152, t54 * t151));
-    rotation[0][0][0] = t155;
-    rotation[2][0][0] = mul_add(0.000000003205103454691839, -t155, -t154);
-    rotation[2][0][1] = mul_add(-0.000000003205103454691839, t154, t155);
-    let t156 = 0.7071080798594735 * t8;
-    let t157 = 0.7071054825112363 * t0;
-    let t158 = t157 + t156;
-    let t159 = 0.7071054825112363 * t8;
-    let t160 = 0.7071080798594735 * t0;
-    let t161 = -t160 + t159;
-    let t162 = mul_add(s_right_right_s0, -t161, c_right_right_s0 * t158);
-    let t163 = 0.0000000000048965888601467475 * t9;
-    let t164 = t163 + t162;
-    let t165 = mul_add(s_right_right_s0, t158, c_right_right_s0 * t161);
-    let t166 = mul_add(
-        t9,
-        -s_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t162, c_right_right_s1 * t165),
-    );
-    let t167 = mul_add(
-        t9,
-        -c_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t162, -s_right_right_s1 * t165),
-    );
-    let t168 = mul_add(0.0000000000048965888601467475, t164 - t167, t166);
-    let t169 = mul_add(s_right_right_e0, t164, mul_add(t73, t167, t71 * t166));
-    let t170 = mul_add(c_right_right_e0, t164, mul_add(t74, t167, t72 * t166));
-    let t171 = mul_add(
-        0.0000000000048965888601467475,
-        -t169,
-        mul_add(0.000000000000000000000023976582465313225, t168, t170),
-    );
-    let t172 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_e1,
-        t170,
-        mul_add(t79, t168, t78 * t169),
-    );
-    let t173 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_e1,
-        t170,
-        mul_add(t80, t168, t79 * t169),
-    );
-    let t174 = mul_add(0.0000000000048965888601467475, t171 - t173, t172);
-    let t175 = mul_add(s_right_right_w0, t171, mul_add(t88, t173, t86 * t172));
-    let t176 = mul_add(c_right_right_w0, t171, mul_add(t89, t173, t87 * t172));
-    let t177 = mul_add(
-        0.0000000000048965888601467475,
-        -t175,
-        mul_add(0.000000000000000000000023976582465313225, t174, t176),
-    );
-    let t178 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_w1,
-        t176,
-        mul_add(t94, t174, t93 * t175),
-    );
-    let t179 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_w1,
-        t176,
-        mul_add(t95, t174, t94 * t175),
-    );
-    rotation[1][1][0] = mul_add(s_right_right_w2, t177, mul_add(t103, t179, t101 * t178));
-    let t180 = mul_add(0.0000000000048965888601467475, t177 - t179, t178);
-    rotation[1][1][2] = t180;
-    let t181 = mul_add(c_right_right_w2, t177, mul_add(t104, t179, t102 * t178));
+            + mul_add(p.right_r_gripper_l_finger_joint_origin_z, t203, t107 * t202))
+        + mul_add(t203, p.right_fingertip_position_z, t202 * p.right_fingertip_position_y);
+    rotation[1][0][2] = t203;
+    let t204 = mul_add(c_right_right_w2, t201, mul_add(t104, t200, t102 * t199));
+    rotation[1][1][1] = t204;
+    let t205 = mul_add(0.0000000000048965888601467475, -(t200 - t201), t199);
     position[1][1] = (mul_add(
             p.right_right_w2_origin_x,
-            t178,
+            t199,
             mul_add(
                 p.right_right_w0_origin_x,
-                t172,
+                t187,
                 mul_add(
                     p.right_right_e0_origin_x,
-                    t166,
+                    t175,
                     ((y
                                 + mul_add(
                                     t9,
@@ -560,135 +678,17 @@ pub fn frame_poses(
                             + mul_add(
                                 t9,
                                 p.right_right_s0_origin_z,
-                                p.right_right_s0_origin_x * t161,
+                                p.right_right_s0_origin_x * t166,
                             ))
-                        + mul_add(t9, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t165),
+                        + mul_add(t9, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t170),
                 )
-                    + mul_add(p.right_right_e1_origin_z, t168, p.right_right_e1_origin_x * t169),
+                    + mul_add(p.right_right_e1_origin_z, t183, p.right_right_e1_origin_x * t181),
             )
-                + mul_add(p.right_right_w1_origin_z, t174, p.right_right_w1_origin_x * t175),
+                + mul_add(p.right_right_w1_origin_z, t195, p.right_right_w1_origin_x * t193),
         )
-            + mul_add(p.right_r_gripper_l_finger_joint_origin_z, t180, t107 * t181))
-        + mul_add(t180, p.right_fingertip_position_z, t181 * p.right_fingertip_position_y);
-    rotation[1][1][1] = t181;
-    let t182 = t157 - t156;
-    let t183 = t160 + t159;
-    let t184 = mul_add(s_left_left_s0, -t183, c_left_left_s0 * t182);
-    let t185 = t163 + t184;
-    let t186 = mul_add(s_left_left_s0, t182, c_left_left_s0 * t183);
-    let t187 = mul_add(
-        t9,
-        -s_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t184, c_left_left_s1 * t186),
-    );
-    let t188 = mul_add(
-        t9,
-        -c_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t184, -s_left_left_s1 * t186),
-    );
-    let t189 = mul_add(0.0000000000048965888601467475, t185 - t188, t187);
-    let t190 = mul_add(s_left_left_e0, t185, mul_add(t26, t188, t24 * t187));
-    let t191 = mul_add(c_left_left_e0, t185, mul_add(t27, t188, t25 * t187));
-    let t192 = mul_add(
-        0.0000000000048965888601467475,
-        -t190,
-        mul_add(0.000000000000000000000023976582465313225, t189, t191),
-    );
-    let t193 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_e1,
-        t191,
-        mul_add(t32, t189, t31 * t190),
-    );
-    let t194 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_e1,
-        t191,
-        mul_add(t33, t189, t32 * t190),
-    );
-    let t195 = mul_add(0.0000000000048965888601467475, t192 - t194, t193);
-    let t196 = mul_add(s_left_left_w0, t192, mul_add(t41, t194, t39 * t193));
-    let t197 = mul_add(c_left_left_w0, t192, mul_add(t42, t194, t40 * t193));
-    let t198 = mul_add(
-        0.0000000000048965888601467475,
-        -t196,
-        mul_add(0.000000000000000000000023976582465313225, t195, t197),
-    );
-    let t199 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_w1,
-        t197,
-        mul_add(t47, t195, t46 * t196),
-    );
-    let t200 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_w1,
-        t197,
-        mul_add(t48, t195, t47 * t196),
-    );
-    let t201 = mul_add(0.0000000000048965888601467475, t198 - t200, t199);
-    rotation[0][1][2] = t201;
-    rotation[2][1][2] = t201;
-    let t202 = mul_add(c_left_left_w2, t198, mul_add(t57, t200, t55 * t199));
-    rotation[0][1][1] = t202;
-    let t203 = mul_add(s_left_left_w2, t198, mul_add(t56, t200, t54 * t199));
-    rotation[0][1][0] = t203;
-    rotation[2][1][0] = mul_add(0.000000003205103454691839, -t203, -t202);
-    rotation[2][1][1] = mul_add(-0.000000003205103454691839, t202, t203);
-    let t204 = mul_add(
-        p.left_left_w2_origin_x,
-        t151,
-        mul_add(
-            p.left_left_w0_origin_x,
-            t145,
-            mul_add(
-                p.left_left_e0_origin_x,
-                t139,
-                ((x
-                            + mul_add(
-                                p.left_mount_y,
-                                -t1,
-                                mul_add(t7, p.left_mount_z, t6 * p.left_mount_x),
-                            ))
-                        + mul_add(t7, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t135))
-                    + mul_add(t7, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t138),
-            )
-                + mul_add(p.left_left_e1_origin_z, t141, p.left_left_e1_origin_x * t142),
-        )
-            + mul_add(p.left_left_w1_origin_z, t147, p.left_left_w1_origin_x * t148),
-    );
-    position[0][0] = mul_add(t153, p.left_tool_position_z, t204);
-    position[2][0] = t204
-        + mul_add(
-            t153,
-            p.left_camera_position_z,
-            mul_add(t154, p.left_camera_position_y, t155 * p.left_camera_position_x),
-        );
-    let t205 = mul_add(
-        p.left_left_w2_origin_x,
-        t199,
-        mul_add(
-            p.left_left_w0_origin_x,
-            t193,
-            mul_add(
-                p.left_left_e0_origin_x,
-                t187,
-                ((y
-                            + mul_add(
-                                t9,
-                                p.left_mount_z,
-                                mul_add(p.left_mount_y, t0, t8 * p.left_mount_x),
-                            ))
-                        + mul_add(t9, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t183))
-                    + mul_add(t9, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t186),
-            )
-                + mul_add(p.left_left_e1_origin_z, t189, p.left_left_e1_origin_x * t190),
-        )
-            + mul_add(p.left_left_w1_origin_z, t195, p.left_left_w1_origin_x * t196),
-    );
-    position[0][1] = mul_add(t201, p.left_tool_position_z, t205);
-    position[2][1] = t205
-        + mul_add(
-            t201,
-            p.left_camera_position_z,
-            mul_add(t202, p.left_camera_position_y, t203 * p.left_camera_position_x),
-        );
+            + mul_add(p.right_r_gripper_l_finger_joint_origin_z, t205, t107 * t204))
+        + mul_add(t205, p.right_fingertip_position_z, t204 * p.right_fingertip_position_y);
+    rotation[1][1][2] = t205;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -1191,339 +1191,339 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[1][5][19] = t115;
     let t116 = mul_add(t108, p.right_right_w2_origin_x, t111);
     let t117 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
-    let t118 = 0.7071080798594735 * t8;
-    let t119 = 0.7071054825112363 * t0;
+    let t118 = 0.7071054825112363 * t8;
+    let t119 = 0.7071080798594735 * t0;
     let t120 = -t119 + t118;
-    let t121 = 0.7071054825112363 * t8;
-    let t122 = 0.7071080798594735 * t0;
-    let t123 = t122 + t121;
-    let t124 = mul_add(s_right_right_s0, -t123, c_right_right_s0 * t120);
-    let t125 = 0.0000000000048965888601467475 * t9;
+    let t121 = 0.7071054825112363 * t0;
+    let t122 = 0.7071080798594735 * t8;
+    let t123 = -t121 - t122;
+    let t124 = 0.7071054825112363 * t10;
+    let t125 = 0.7071080798594735 * t5;
     let t126 = t125 + t124;
-    jacobian[1][3][14] = t126;
-    let t127 = mul_add(s_right_right_s0, t120, c_right_right_s0 * t123);
-    let t128 = mul_add(
-        t9,
-        -s_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t124, c_right_right_s1 * t127),
-    );
-    let t129 = mul_add(
-        t9,
-        -c_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t124, -s_right_right_s1 * t127),
-    );
-    let t130 = mul_add(0.0000000000048965888601467475, t126 - t129, t128);
-    jacobian[1][3][15] = t130;
-    let t131 = mul_add(s_right_right_e0, t126, mul_add(t82, t129, t80 * t128));
-    let t132 = mul_add(c_right_right_e0, t126, mul_add(t83, t129, t81 * t128));
-    let t133 = mul_add(
-        0.0000000000048965888601467475,
-        -t131,
-        mul_add(0.000000000000000000000023976582465313225, t130, t132),
-    );
-    jacobian[1][3][16] = t133;
-    let t134 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_e1,
-        t132,
-        mul_add(t89, t130, t88 * t131),
-    );
-    let t135 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_e1,
-        t132,
-        mul_add(t90, t130, t89 * t131),
-    );
-    let t136 = mul_add(0.0000000000048965888601467475, t133 - t135, t134);
-    jacobian[1][3][17] = t136;
-    let t137 = mul_add(s_right_right_w0, t133, mul_add(t99, t135, t97 * t134));
-    let t138 = mul_add(c_right_right_w0, t133, mul_add(t100, t135, t98 * t134));
-    let t139 = mul_add(
-        0.0000000000048965888601467475,
-        -t137,
-        mul_add(0.000000000000000000000023976582465313225, t136, t138),
-    );
-    jacobian[1][3][18] = t139;
-    let t140 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_w1,
-        t138,
-        mul_add(t106, t136, t105 * t137),
-    );
-    let t141 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_w1,
-        t138,
-        mul_add(t107, t136, t106 * t137),
-    );
-    let t142 = mul_add(0.0000000000048965888601467475, t139 - t141, t140);
-    jacobian[1][3][19] = t142;
-    let t143 = mul_add(c_right_right_w2, t139, mul_add(t113, t141, t112 * t140));
-    jacobian[1][0][20] = t143;
-    let t144 = -t119 - t118;
-    let t145 = -t122 + t121;
-    let t146 = mul_add(s_left_left_s0, -t145, c_left_left_s0 * t144);
-    let t147 = t125 + t146;
-    jacobian[0][3][7] = t147;
-    jacobian[2][3][7] = t147;
-    let t148 = mul_add(s_left_left_s0, t144, c_left_left_s0 * t145);
-    let t149 = mul_add(
+    let t127 = 0.7071054825112363 * t5;
+    let t128 = 0.7071080798594735 * t10;
+    let t129 = t127 - t128;
+    let t130 = mul_add(s_left_left_s0, t123, c_left_left_s0 * t120);
+    let t131 = mul_add(s_left_left_s0, -t120, c_left_left_s0 * t123);
+    let t132 = mul_add(s_left_left_s0, t129, c_left_left_s0 * t126);
+    let t133 = mul_add(s_left_left_s0, -t126, c_left_left_s0 * t129);
+    let t134 = (x + mul_add(p.left_mount_y, -t0, mul_add(t9, p.left_mount_z, t8 * p.left_mount_x)))
+        + mul_add(t9, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t120);
+    let t135 = (y + mul_add(t11, p.left_mount_z, mul_add(p.left_mount_y, t1, t10 * p.left_mount_x)))
+        + mul_add(t11, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t126);
+    let t136 = mul_add(
         t9,
         -s_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t146, c_left_left_s1 * t148),
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t131, c_left_left_s1 * t130),
     );
-    let t150 = mul_add(
+    let t137 = mul_add(
         t9,
         -c_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t146, -s_left_left_s1 * t148),
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t131, -s_left_left_s1 * t130),
     );
-    let t151 = mul_add(0.0000000000048965888601467475, t147 - t150, t149);
-    jacobian[0][3][8] = t151;
-    jacobian[2][3][8] = t151;
-    let t152 = mul_add(s_left_left_e0, t147, mul_add(t31, t150, t29 * t149));
-    let t153 = mul_add(c_left_left_e0, t147, mul_add(t32, t150, t30 * t149));
-    let t154 = mul_add(
-        0.0000000000048965888601467475,
-        -t152,
-        mul_add(0.000000000000000000000023976582465313225, t151, t153),
-    );
-    jacobian[0][3][9] = t154;
-    jacobian[2][3][9] = t154;
-    let t155 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_e1,
-        t153,
-        mul_add(t38, t151, t37 * t152),
-    );
-    let t156 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_e1,
-        t153,
-        mul_add(t39, t151, t38 * t152),
-    );
-    let t157 = mul_add(0.0000000000048965888601467475, t154 - t156, t155);
-    jacobian[0][3][10] = t157;
-    jacobian[2][3][10] = t157;
-    let t158 = mul_add(s_left_left_w0, t154, mul_add(t48, t156, t46 * t155));
-    let t159 = mul_add(c_left_left_w0, t154, mul_add(t49, t156, t47 * t155));
-    let t160 = mul_add(
-        0.0000000000048965888601467475,
-        -t158,
-        mul_add(0.000000000000000000000023976582465313225, t157, t159),
-    );
-    jacobian[0][3][11] = t160;
-    jacobian[2][3][11] = t160;
-    let t161 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_w1,
-        t159,
-        mul_add(t55, t157, t54 * t158),
-    );
-    let t162 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_w1,
-        t159,
-        mul_add(t56, t157, t55 * t158),
-    );
-    let t163 = mul_add(0.0000000000048965888601467475, t160 - t162, t161);
-    jacobian[0][3][12] = t163;
-    jacobian[2][3][12] = t163;
-    let t164 = 0.7071080798594735 * t10;
-    let t165 = 0.7071054825112363 * t5;
-    let t166 = t165 + t164;
-    let t167 = 0.7071054825112363 * t10;
-    let t168 = 0.7071080798594735 * t5;
-    let t169 = -t168 + t167;
-    let t170 = mul_add(s_right_right_s0, -t169, c_right_right_s0 * t166);
-    let t171 = 0.0000000000048965888601467475 * t11;
-    let t172 = t171 + t170;
-    jacobian[1][4][14] = t172;
-    let t173 = mul_add(s_right_right_s0, t166, c_right_right_s0 * t169);
-    let t174 = mul_add(
-        t11,
-        -s_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t170, c_right_right_s1 * t173),
-    );
-    let t175 = mul_add(
-        t11,
-        -c_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t170, -s_right_right_s1 * t173),
-    );
-    let t176 = mul_add(0.0000000000048965888601467475, t172 - t175, t174);
-    jacobian[1][4][15] = t176;
-    let t177 = mul_add(s_right_right_e0, t172, mul_add(t82, t175, t80 * t174));
-    let t178 = mul_add(c_right_right_e0, t172, mul_add(t83, t175, t81 * t174));
-    let t179 = mul_add(
-        0.0000000000048965888601467475,
-        -t177,
-        mul_add(0.000000000000000000000023976582465313225, t176, t178),
-    );
-    jacobian[1][4][16] = t179;
-    let t180 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_e1,
-        t178,
-        mul_add(t89, t176, t88 * t177),
-    );
-    let t181 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_e1,
-        t178,
-        mul_add(t90, t176, t89 * t177),
-    );
-    let t182 = mul_add(0.0000000000048965888601467475, t179 - t181, t180);
-    jacobian[1][4][17] = t182;
-    let t183 = mul_add(s_right_right_w0, t179, mul_add(t99, t181, t97 * t180));
-    let t184 = mul_add(c_right_right_w0, t179, mul_add(t100, t181, t98 * t180));
-    let t185 = mul_add(
-        0.0000000000048965888601467475,
-        -t183,
-        mul_add(0.000000000000000000000023976582465313225, t182, t184),
-    );
-    jacobian[1][4][18] = t185;
-    let t186 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_w1,
-        t184,
-        mul_add(t106, t182, t105 * t183),
-    );
-    let t187 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_w1,
-        t184,
-        mul_add(t107, t182, t106 * t183),
-    );
-    let t188 = mul_add(0.0000000000048965888601467475, t185 - t187, t186);
-    jacobian[1][4][19] = t188;
-    let t189 = mul_add(c_right_right_w2, t185, mul_add(t113, t187, t112 * t186));
-    jacobian[1][1][20] = t189;
-    let t190 = t165 - t164;
-    let t191 = t168 + t167;
-    let t192 = mul_add(s_left_left_s0, -t191, c_left_left_s0 * t190);
-    let t193 = t171 + t192;
-    jacobian[0][4][7] = t193;
-    jacobian[2][4][7] = t193;
-    let t194 = mul_add(s_left_left_s0, t190, c_left_left_s0 * t191);
-    let t195 = mul_add(
+    let t138 = 0.0000000000048965888601467475 * t9;
+    let t139 = t138 + t131;
+    jacobian[0][3][7] = t139;
+    jacobian[2][3][7] = t139;
+    let t140 = mul_add(
         t11,
         -s_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t192, c_left_left_s1 * t194),
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t133, c_left_left_s1 * t132),
+    );
+    let t141 = mul_add(
+        t11,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t133, -s_left_left_s1 * t132),
+    );
+    let t142 = 0.0000000000048965888601467475 * t11;
+    let t143 = t142 + t133;
+    jacobian[0][4][7] = t143;
+    jacobian[2][4][7] = t143;
+    let t144 = t134 + mul_add(t9, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t130);
+    let t145 = t135 + mul_add(t11, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t132);
+    let t146 = mul_add(s_left_left_e0, t139, mul_add(t31, t137, t29 * t136));
+    let t147 = mul_add(c_left_left_e0, t139, mul_add(t32, t137, t30 * t136));
+    let t148 = mul_add(0.0000000000048965888601467475, -(t137 - t139), t136);
+    jacobian[0][3][8] = t148;
+    jacobian[2][3][8] = t148;
+    let t149 = mul_add(s_left_left_e0, t143, mul_add(t31, t141, t29 * t140));
+    let t150 = mul_add(c_left_left_e0, t143, mul_add(t32, t141, t30 * t140));
+    let t151 = mul_add(0.0000000000048965888601467475, -(t141 - t143), t140);
+    jacobian[0][4][8] = t151;
+    jacobian[2][4][8] = t151;
+    let t152 = mul_add(p.left_left_e0_origin_x, t136, t144);
+    let t153 = mul_add(p.left_left_e0_origin_x, t140, t145);
+    let t154 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t147,
+        mul_add(t38, t148, t37 * t146),
+    );
+    let t155 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t147,
+        mul_add(t39, t148, t38 * t146),
+    );
+    let t156 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t148,
+        mul_add(-0.0000000000048965888601467475, t146, t147),
+    );
+    jacobian[0][3][9] = t156;
+    jacobian[2][3][9] = t156;
+    let t157 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t150,
+        mul_add(t38, t151, t37 * t149),
+    );
+    let t158 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t150,
+        mul_add(t39, t151, t38 * t149),
+    );
+    let t159 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t151,
+        mul_add(-0.0000000000048965888601467475, t149, t150),
+    );
+    jacobian[0][4][9] = t159;
+    jacobian[2][4][9] = t159;
+    let t160 = t152 + mul_add(p.left_left_e1_origin_z, t148, p.left_left_e1_origin_x * t146);
+    let t161 = t153 + mul_add(p.left_left_e1_origin_z, t151, p.left_left_e1_origin_x * t149);
+    let t162 = mul_add(s_left_left_w0, t156, mul_add(t48, t155, t46 * t154));
+    let t163 = mul_add(c_left_left_w0, t156, mul_add(t49, t155, t47 * t154));
+    let t164 = mul_add(0.0000000000048965888601467475, -(t155 - t156), t154);
+    jacobian[0][3][10] = t164;
+    jacobian[2][3][10] = t164;
+    let t165 = mul_add(s_left_left_w0, t159, mul_add(t48, t158, t46 * t157));
+    let t166 = mul_add(c_left_left_w0, t159, mul_add(t49, t158, t47 * t157));
+    let t167 = mul_add(0.0000000000048965888601467475, -(t158 - t159), t157);
+    jacobian[0][4][10] = t167;
+    jacobian[2][4][10] = t167;
+    let t168 = mul_add(p.left_left_w0_origin_x, t154, t160);
+    let t169 = mul_add(p.left_left_w0_origin_x, t157, t161);
+    let t170 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t163,
+        mul_add(t55, t164, t54 * t162),
+    );
+    let t171 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t163,
+        mul_add(t56, t164, t55 * t162),
+    );
+    let t172 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t164,
+        mul_add(-0.0000000000048965888601467475, t162, t163),
+    );
+    jacobian[0][3][11] = t172;
+    jacobian[2][3][11] = t172;
+    let t173 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t166,
+        mul_add(t55, t167, t54 * t165),
+    );
+    let t174 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t166,
+        mul_add(t56, t167, t55 * t165),
+    );
+    let t175 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t167,
+        mul_add(-0.0000000000048965888601467475, t165, t166),
+    );
+    jacobian[0][4][11] = t175;
+    jacobian[2][4][11] = t175;
+    let t176 = t168 + mul_add(p.left_left_w1_origin_z, t164, p.left_left_w1_origin_x * t162);
+    let t177 = t169 + mul_add(p.left_left_w1_origin_z, t167, p.left_left_w1_origin_x * t165);
+    let t178 = mul_add(0.0000000000048965888601467475, -(t171 - t172), t170);
+    jacobian[0][3][12] = t178;
+    jacobian[2][3][12] = t178;
+    let t179 = mul_add(0.0000000000048965888601467475, -(t174 - t175), t173);
+    jacobian[0][4][12] = t179;
+    jacobian[2][4][12] = t179;
+    let t180 = mul_add(p.left_left_w2_origin_x, t170, t176);
+    let t181 = mul_add(p.left_left_w2_origin_x, t173, t177);
+    let t182 = t119 + t118;
+    let t183 = -t121 + t122;
+    let t184 = -t125 + t124;
+    let t185 = t127 + t128;
+    let t186 = mul_add(s_right_right_s0, t183, c_right_right_s0 * t182);
+    let t187 = mul_add(s_right_right_s0, -t182, c_right_right_s0 * t183);
+    let t188 = mul_add(s_right_right_s0, t185, c_right_right_s0 * t184);
+    let t189 = mul_add(s_right_right_s0, -t184, c_right_right_s0 * t185);
+    let t190 = (x
+            + mul_add(p.right_mount_y, -t0, mul_add(t9, p.right_mount_z, t8 * p.right_mount_x)))
+        + mul_add(t9, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t182);
+    let t191 = (y
+            + mul_add(t11, p.right_mount_z, mul_add(p.right_mount_y, t1, t10 * p.right_mount_x)))
+        + mul_add(t11, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t184);
+    let t192 = mul_add(
+        t9,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t187, c_right_right_s1 * t186),
+    );
+    let t193 = mul_add(
+        t9,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t187, -s_right_right_s1 * t186),
+    );
+    let t194 = t138 + t187;
+    jacobian[1][3][14] = t194;
+    let t195 = mul_add(
+        t11,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t189, c_right_right_s1 * t188),
     );
     let t196 = mul_add(
         t11,
-        -c_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t192, -s_left_left_s1 * t194),
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t189, -s_right_right_s1 * t188),
     );
-    let t197 = mul_add(0.0000000000048965888601467475, t193 - t196, t195);
-    jacobian[0][4][8] = t197;
-    jacobian[2][4][8] = t197;
-    let t198 = mul_add(s_left_left_e0, t193, mul_add(t31, t196, t29 * t195));
-    let t199 = mul_add(c_left_left_e0, t193, mul_add(t32, t196, t30 * t195));
-    let t200 = mul_add(
-        0.0000000000048965888601467475,
-        -t198,
-        mul_add(0.000000000000000000000023976582465313225, t197, t199),
-    );
-    jacobian[0][4][9] = t200;
-    jacobian[2][4][9] = t200;
-    let t201 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_e1,
-        t199,
-        mul_add(t38, t197, t37 * t198),
-    );
-    let t202 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_e1,
-        t199,
-        mul_add(t39, t197, t38 * t198),
-    );
-    let t203 = mul_add(0.0000000000048965888601467475, t200 - t202, t201);
-    jacobian[0][4][10] = t203;
-    jacobian[2][4][10] = t203;
-    let t204 = mul_add(s_left_left_w0, t200, mul_add(t48, t202, t46 * t201));
-    let t205 = mul_add(c_left_left_w0, t200, mul_add(t49, t202, t47 * t201));
-    let t206 = mul_add(
-        0.0000000000048965888601467475,
-        -t204,
-        mul_add(0.000000000000000000000023976582465313225, t203, t205),
-    );
-    jacobian[0][4][11] = t206;
-    jacobian[2][4][11] = t206;
-    let t207 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_w1,
-        t205,
-        mul_add(t55, t203, t54 * t204),
-    );
+    let t197 = t142 + t189;
+    jacobian[1][4][14] = t197;
+    let t198 = t190 + mul_add(t9, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t186);
+    let t199 = t191 + mul_add(t11, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t188);
+    let t200 = mul_add(s_right_right_e0, t194, mul_add(t82, t193, t80 * t192));
+    let t201 = mul_add(c_right_right_e0, t194, mul_add(t83, t193, t81 * t192));
+    let t202 = mul_add(0.0000000000048965888601467475, -(t193 - t194), t192);
+    jacobian[1][3][15] = t202;
+    let t203 = mul_add(s_right_right_e0, t197, mul_add(t82, t196, t80 * t195));
+    let t204 = mul_add(c_right_right_e0, t197, mul_add(t83, t196, t81 * t195));
+    let t205 = mul_add(0.0000000000048965888601467475, -(t196 - t197), t195);
+    jacobian[1][4][15] = t205;
+    let t206 = mul_add(p.right_right_e0_origin_x, t192, t198);
+    let t207 = mul_add(p.right_right_e0_origin_x, t195, t199);
     let t208 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_w1,
-        t205,
-        mul_add(t56, t203, t55 * t204),
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t201,
+        mul_add(t89, t202, t88 * t200),
     );
-    let t209 = mul_add(0.0000000000048965888601467475, t206 - t208, t207);
-    jacobian[0][4][12] = t209;
-    jacobian[2][4][12] = t209;
-    let t210 = (x + mul_add(p.left_mount_y, -t0, mul_add(t9, p.left_mount_z, t8 * p.left_mount_x)))
-        + mul_add(t9, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t145);
-    let t211 = (y + mul_add(t11, p.left_mount_z, mul_add(p.left_mount_y, t1, t10 * p.left_mount_x)))
-        + mul_add(t11, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t191);
-    let t212 = t210 + mul_add(t9, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t148);
-    let t213 = t211 + mul_add(t11, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t194);
-    let t214 = mul_add(p.left_left_e0_origin_x, t149, t212);
-    let t215 = mul_add(p.left_left_e0_origin_x, t195, t213);
-    let t216 = t214 + mul_add(p.left_left_e1_origin_z, t151, p.left_left_e1_origin_x * t152);
-    let t217 = t215 + mul_add(p.left_left_e1_origin_z, t197, p.left_left_e1_origin_x * t198);
-    let t218 = mul_add(p.left_left_w0_origin_x, t155, t216);
-    let t219 = mul_add(p.left_left_w0_origin_x, t201, t217);
-    let t220 = t218 + mul_add(p.left_left_w1_origin_z, t157, p.left_left_w1_origin_x * t158);
-    let t221 = t219 + mul_add(p.left_left_w1_origin_z, t203, p.left_left_w1_origin_x * t204);
-    let t222 = mul_add(p.left_left_w2_origin_x, t161, t220);
-    let t223 = mul_add(p.left_left_w2_origin_x, t207, t221);
-    let t224 = (x
-            + mul_add(p.right_mount_y, -t0, mul_add(t9, p.right_mount_z, t8 * p.right_mount_x)))
-        + mul_add(t9, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t123);
-    let t225 = (y
-            + mul_add(t11, p.right_mount_z, mul_add(p.right_mount_y, t1, t10 * p.right_mount_x)))
-        + mul_add(t11, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t169);
-    let t226 = t224 + mul_add(t9, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t127);
-    let t227 = t225 + mul_add(t11, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t173);
-    let t228 = mul_add(p.right_right_e0_origin_x, t128, t226);
-    let t229 = mul_add(p.right_right_e0_origin_x, t174, t227);
-    let t230 = t228 + mul_add(p.right_right_e1_origin_z, t130, p.right_right_e1_origin_x * t131);
-    let t231 = t229 + mul_add(p.right_right_e1_origin_z, t176, p.right_right_e1_origin_x * t177);
-    let t232 = mul_add(p.right_right_w0_origin_x, t134, t230);
-    let t233 = mul_add(p.right_right_w0_origin_x, t180, t231);
-    let t234 = t232 + mul_add(p.right_right_w1_origin_z, t136, p.right_right_w1_origin_x * t137);
-    let t235 = t233 + mul_add(p.right_right_w1_origin_z, t182, p.right_right_w1_origin_x * t183);
-    let t236 = mul_add(p.right_right_w2_origin_x, t140, t234);
-    let t237 = mul_add(p.right_right_w2_origin_x, t186, t235);
-    let t238 = mul_add(t163, p.left_tool_position_z, t222);
-    let t239 = mul_add(t209, p.left_tool_position_z, t223);
+    let t209 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t201,
+        mul_add(t90, t202, t89 * t200),
+    );
+    let t210 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t202,
+        mul_add(-0.0000000000048965888601467475, t200, t201),
+    );
+    jacobian[1][3][16] = t210;
+    let t211 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t204,
+        mul_add(t89, t205, t88 * t203),
+    );
+    let t212 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t204,
+        mul_add(t90, t205, t89 * t203),
+    );
+    let t213 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t205,
+        mul_add(-0.0000000000048965888601467475, t203, t204),
+    );
+    jacobian[1][4][16] = t213;
+    let t214 = t206 + mul_add(p.right_right_e1_origin_z, t202, p.right_right_e1_origin_x * t200);
+    let t215 = t207 + mul_add(p.right_right_e1_origin_z, t205, p.right_right_e1_origin_x * t203);
+    let t216 = mul_add(s_right_right_w0, t210, mul_add(t99, t209, t97 * t208));
+    let t217 = mul_add(c_right_right_w0, t210, mul_add(t100, t209, t98 * t208));
+    let t218 = mul_add(0.0000000000048965888601467475, -(t209 - t210), t208);
+    jacobian[1][3][17] = t218;
+    let t219 = mul_add(s_right_right_w0, t213, mul_add(t99, t212, t97 * t211));
+    let t220 = mul_add(c_right_right_w0, t213, mul_add(t100, t212, t98 * t211));
+    let t221 = mul_add(0.0000000000048965888601467475, -(t212 - t213), t211);
+    jacobian[1][4][17] = t221;
+    let t222 = mul_add(p.right_right_w0_origin_x, t208, t214);
+    let t223 = mul_add(p.right_right_w0_origin_x, t211, t215);
+    let t224 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t217,
+        mul_add(t106, t218, t105 * t216),
+    );
+    let t225 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t217,
+        mul_add(t107, t218, t106 * t216),
+    );
+    let t226 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t218,
+        mul_add(-0.0000000000048965888601467475, t216, t217),
+    );
+    jacobian[1][3][18] = t226;
+    let t227 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t220,
+        mul_add(t106, t221, t105 * t219),
+    );
+    let t228 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t220,
+        mul_add(t107, t221, t106 * t219),
+    );
+    let t229 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t221,
+        mul_add(-0.0000000000048965888601467475, t219, t220),
+    );
+    jacobian[1][4][18] = t229;
+    let t230 = t222 + mul_add(p.right_right_w1_origin_z, t218, p.right_right_w1_origin_x * t216);
+    let t231 = t223 + mul_add(p.right_right_w1_origin_z, t221, p.right_right_w1_origin_x * t219);
+    let t232 = mul_add(c_right_right_w2, t226, mul_add(t113, t225, t112 * t224));
+    jacobian[1][0][20] = t232;
+    let t233 = mul_add(0.0000000000048965888601467475, -(t225 - t226), t224);
+    jacobian[1][3][19] = t233;
+    let t234 = mul_add(c_right_right_w2, t229, mul_add(t113, t228, t112 * t227));
+    jacobian[1][1][20] = t234;
+    let t235 = mul_add(0.0000000000048965888601467475, -(t228 - t229), t227);
+    jacobian[1][4][19] = t235;
+    let t236 = mul_add(p.right_right_w2_origin_x, t224, t230);
+    let t237 = mul_add(p.right_right_w2_origin_x, t227, t231);
+    let t238 = mul_add(t178, p.left_tool_position_z, t180);
+    let t239 = mul_add(t179, p.left_tool_position_z, t181);
     let t240 = mul_add(t67, p.left_tool_position_z, t68);
-    let t241 = -t222 + t238;
-    let t242 = -t223 + t239;
-    jacobian[0][2][12] = mul_add(t209, -t241, t163 * t242);
+    let t241 = -t180 + t238;
+    let t242 = -t181 + t239;
+    jacobian[0][2][12] = mul_add(t179, -t241, t178 * t242);
     let t243 = -t68 + t240;
-    jacobian[0][0][12] = mul_add(t67, -t242, t209 * t243);
-    jacobian[0][1][12] = mul_add(t163, -t243, t67 * t241);
-    let t244 = -t220 + t238;
-    let t245 = -t221 + t239;
-    jacobian[0][2][11] = mul_add(t206, -t244, t160 * t245);
+    jacobian[0][0][12] = mul_add(t67, -t242, t179 * t243);
+    jacobian[0][1][12] = mul_add(t178, -t243, t67 * t241);
+    let t244 = -t176 + t238;
+    let t245 = -t177 + t239;
+    jacobian[0][2][11] = mul_add(t175, -t244, t172 * t245);
     let t246 = -t60 + t240;
-    jacobian[0][0][11] = mul_add(t59, -t245, t206 * t246);
-    jacobian[0][1][11] = mul_add(t160, -t246, t59 * t244);
-    let t247 = -t218 + t238;
-    let t248 = -t219 + t239;
-    jacobian[0][2][10] = mul_add(t203, -t247, t157 * t248);
+    jacobian[0][0][11] = mul_add(t59, -t245, t175 * t246);
+    jacobian[0][1][11] = mul_add(t172, -t246, t59 * t244);
+    let t247 = -t168 + t238;
+    let t248 = -t169 + t239;
+    jacobian[0][2][10] = mul_add(t167, -t247, t164 * t248);
     let t249 = -t53 + t240;
-    jacobian[0][0][10] = mul_add(t52, -t248, t203 * t249);
-    jacobian[0][1][10] = mul_add(t157, -t249, t52 * t247);
-    let t250 = -t216 + t238;
-    let t251 = -t217 + t239;
-    jacobian[0][2][9] = mul_add(t200, -t250, t154 * t251);
+    jacobian[0][0][10] = mul_add(t52, -t248, t167 * t249);
+    jacobian[0][1][10] = mul_add(t164, -t249, t52 * t247);
+    let t250 = -t160 + t238;
+    let t251 = -t161 + t239;
+    jacobian[0][2][9] = mul_add(t159, -t250, t156 * t251);
     let t252 = -t43 + t240;
-    jacobian[0][0][9] = mul_add(t42, -t251, t200 * t252);
-    jacobian[0][1][9] = mul_add(t154, -t252, t42 * t250);
-    let t253 = -t214 + t238;
-    let t254 = -t215 + t239;
-    jacobian[0][2][8] = mul_add(t197, -t253, t151 * t254);
+    jacobian[0][0][9] = mul_add(t42, -t251, t159 * t252);
+    jacobian[0][1][9] = mul_add(t156, -t252, t42 * t250);
+    let t253 = -t152 + t238;
+    let t254 = -t153 + t239;
+    jacobian[0][2][8] = mul_add(t151, -t253, t148 * t254);
     let t255 = -t36 + t240;
-    jacobian[0][0][8] = mul_add(t35, -t254, t197 * t255);
-    jacobian[0][1][8] = mul_add(t151, -t255, t35 * t253);
-    let t256 = -t212 + t238;
-    let t257 = -t213 + t239;
-    jacobian[0][2][7] = mul_add(t193, -t256, t147 * t257);
+    jacobian[0][0][8] = mul_add(t35, -t254, t151 * t255);
+    jacobian[0][1][8] = mul_add(t148, -t255, t35 * t253);
+    let t256 = -t144 + t238;
+    let t257 = -t145 + t239;
+    jacobian[0][2][7] = mul_add(t143, -t256, t139 * t257);
     let t258 = -t26 + t240;
-    jacobian[0][0][7] = mul_add(t25, -t257, t193 * t258);
-    jacobian[0][1][7] = mul_add(t147, -t258, t25 * t256);
-    let t259 = -t210 + t238;
-    let t260 = -t211 + t239;
+    jacobian[0][0][7] = mul_add(t25, -t257, t143 * t258);
+    jacobian[0][1][7] = mul_add(t139, -t258, t25 * t256);
+    let t259 = -t134 + t238;
+    let t260 = -t135 + t239;
     jacobian[0][2][6] = mul_add(t11, -t259, t9 * t260);
     let t261 = -t21 + t240;
     jacobian[0][0][6] = mul_add(t260, -t6, t11 * t261);
@@ -1539,50 +1539,50 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][0][5] = mul_add(s_roll, -t263, t264 * t1);
     jacobian[0][1][4] = -c_yaw * t264;
     jacobian[0][1][5] = mul_add(t264, t0, s_roll * t262);
-    let t265 = (t236 + mul_add(p.right_r_gripper_l_finger_joint_origin_z, t142, t117 * t143))
-        + mul_add(t142, p.right_fingertip_position_z, t143 * p.right_fingertip_position_y);
-    let t266 = (t237 + mul_add(p.right_r_gripper_l_finger_joint_origin_z, t188, t117 * t189))
-        + mul_add(t188, p.right_fingertip_position_z, t189 * p.right_fingertip_position_y);
+    let t265 = (t236 + mul_add(p.right_r_gripper_l_finger_joint_origin_z, t233, t117 * t232))
+        + mul_add(t233, p.right_fingertip_position_z, t232 * p.right_fingertip_position_y);
+    let t266 = (t237 + mul_add(p.right_r_gripper_l_finger_joint_origin_z, t235, t117 * t234))
+        + mul_add(t235, p.right_fingertip_position_z, t234 * p.right_fingertip_position_y);
     let t267 = (t116 + mul_add(t115, p.right_r_gripper_l_finger_joint_origin_z, t114 * t117))
         + mul_add(t115, p.right_fingertip_position_z, t114 * p.right_fingertip_position_y);
     let t268 = -t236 + t265;
     let t269 = -t237 + t266;
-    jacobian[1][2][19] = mul_add(t188, -t268, t142 * t269);
+    jacobian[1][2][19] = mul_add(t235, -t268, t233 * t269);
     let t270 = -t116 + t267;
-    jacobian[1][0][19] = mul_add(t115, -t269, t188 * t270);
-    jacobian[1][1][19] = mul_add(t142, -t270, t115 * t268);
-    let t271 = -t234 + t265;
-    let t272 = -t235 + t266;
-    jacobian[1][2][18] = mul_add(t185, -t271, t139 * t272);
+    jacobian[1][0][19] = mul_add(t115, -t269, t235 * t270);
+    jacobian[1][1][19] = mul_add(t233, -t270, t115 * t268);
+    let t271 = -t230 + t265;
+    let t272 = -t231 + t266;
+    jacobian[1][2][18] = mul_add(t229, -t271, t226 * t272);
     let t273 = -t111 + t267;
-    jacobian[1][0][18] = mul_add(t110, -t272, t185 * t273);
-    jacobian[1][1][18] = mul_add(t139, -t273, t110 * t271);
-    let t274 = -t232 + t265;
-    let t275 = -t233 + t266;
-    jacobian[1][2][17] = mul_add(t182, -t274, t136 * t275);
+    jacobian[1][0][18] = mul_add(t110, -t272, t229 * t273);
+    jacobian[1][1][18] = mul_add(t226, -t273, t110 * t271);
+    let t274 = -t222 + t265;
+    let t275 = -t223 + t266;
+    jacobian[1][2][17] = mul_add(t221, -t274, t218 * t275);
     let t276 = -t104 + t267;
-    jacobian[1][0][17] = mul_add(t103, -t275, t182 * t276);
-    jacobian[1][1][17] = mul_add(t136, -t276, t103 * t274);
-    let t277 = -t230 + t265;
-    let t278 = -t231 + t266;
-    jacobian[1][2][16] = mul_add(t179, -t277, t133 * t278);
+    jacobian[1][0][17] = mul_add(t103, -t275, t221 * t276);
+    jacobian[1][1][17] = mul_add(t218, -t276, t103 * t274);
+    let t277 = -t214 + t265;
+    let t278 = -t215 + t266;
+    jacobian[1][2][16] = mul_add(t213, -t277, t210 * t278);
     let t279 = -t94 + t267;
-    jacobian[1][0][16] = mul_add(t93, -t278, t179 * t279);
-    jacobian[1][1][16] = mul_add(t133, -t279, t93 * t277);
-    let t280 = -t228 + t265;
-    let t281 = -t229 + t266;
-    jacobian[1][2][15] = mul_add(t176, -t280, t130 * t281);
+    jacobian[1][0][16] = mul_add(t93, -t278, t213 * t279);
+    jacobian[1][1][16] = mul_add(t210, -t279, t93 * t277);
+    let t280 = -t206 + t265;
+    let t281 = -t207 + t266;
+    jacobian[1][2][15] = mul_add(t205, -t280, t202 * t281);
     let t282 = -t87 + t267;
-    jacobian[1][0][15] = mul_add(t86, -t281, t176 * t282);
-    jacobian[1][1][15] = mul_add(t130, -t282, t86 * t280);
-    let t283 = -t226 + t265;
-    let t284 = -t227 + t266;
-    jacobian[1][2][14] = mul_add(t172, -t283, t126 * t284);
+    jacobian[1][0][15] = mul_add(t86, -t281, t205 * t282);
+    jacobian[1][1][15] = mul_add(t202, -t282, t86 * t280);
+    let t283 = -t198 + t265;
+    let t284 = -t199 + t266;
+    jacobian[1][2][14] = mul_add(t197, -t283, t194 * t284);
     let t285 = -t77 + t267;
-    jacobian[1][0][14] = mul_add(t76, -t284, t172 * t285);
-    jacobian[1][1][14] = mul_add(t126, -t285, t76 * t283);
-    let t286 = -t224 + t265;
-    let t287 = -t225 + t266;
+    jacobian[1][0][14] = mul_add(t76, -t284, t197 * t285);
+    jacobian[1][1][14] = mul_add(t194, -t285, t76 * t283);
+    let t286 = -t190 + t265;
+    let t287 = -t191 + t266;
     jacobian[1][2][13] = mul_add(t11, -t286, t9 * t287);
     let t288 = -t73 + t267;
     jacobian[1][0][13] = mul_add(t287, -t6, t11 * t288);
@@ -1598,31 +1598,31 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[1][0][5] = mul_add(s_roll, -t290, t291 * t1);
     jacobian[1][1][4] = -c_yaw * t291;
     jacobian[1][1][5] = mul_add(t291, t0, s_roll * t289);
-    let t292 = t222
+    let t292 = t180
         + mul_add(
-            t163,
+            t178,
             p.left_camera_position_z,
             mul_add(
-                mul_add(c_left_left_w2, t160, mul_add(t66, t162, t64 * t161)),
+                mul_add(c_left_left_w2, t172, mul_add(t66, t171, t64 * t170)),
                 p.left_camera_position_y,
                 mul_add(
                     s_left_left_w2,
-                    t160,
-                    mul_add(t65, t162, t63 * t161),
+                    t172,
+                    mul_add(t65, t171, t63 * t170),
                 ) * p.left_camera_position_x,
             ),
         );
-    let t293 = t223
+    let t293 = t181
         + mul_add(
-            t209,
+            t179,
             p.left_camera_position_z,
             mul_add(
-                mul_add(c_left_left_w2, t206, mul_add(t66, t208, t64 * t207)),
+                mul_add(c_left_left_w2, t175, mul_add(t66, t174, t64 * t173)),
                 p.left_camera_position_y,
                 mul_add(
                     s_left_left_w2,
-                    t206,
-                    mul_add(t65, t208, t63 * t207),
+                    t175,
+                    mul_add(t65, t174, t63 * t173),
                 ) * p.left_camera_position_x,
             ),
         );
@@ -1640,44 +1640,44 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
                 ) * p.left_camera_position_x,
             ),
         );
-    let t295 = -t222 + t292;
-    let t296 = -t223 + t293;
-    jacobian[2][2][12] = mul_add(t209, -t295, t163 * t296);
+    let t295 = -t180 + t292;
+    let t296 = -t181 + t293;
+    jacobian[2][2][12] = mul_add(t179, -t295, t178 * t296);
     let t297 = -t68 + t294;
-    jacobian[2][0][12] = mul_add(t67, -t296, t209 * t297);
-    jacobian[2][1][12] = mul_add(t163, -t297, t67 * t295);
-    let t298 = -t220 + t292;
-    let t299 = -t221 + t293;
-    jacobian[2][2][11] = mul_add(t206, -t298, t160 * t299);
+    jacobian[2][0][12] = mul_add(t67, -t296, t179 * t297);
+    jacobian[2][1][12] = mul_add(t178, -t297, t67 * t295);
+    let t298 = -t176 + t292;
+    let t299 = -t177 + t293;
+    jacobian[2][2][11] = mul_add(t175, -t298, t172 * t299);
     let t300 = -t60 + t294;
-    jacobian[2][0][11] = mul_add(t59, -t299, t206 * t300);
-    jacobian[2][1][11] = mul_add(t160, -t300, t59 * t298);
-    let t301 = -t218 + t292;
-    let t302 = -t219 + t293;
-    jacobian[2][2][10] = mul_add(t203, -t301, t157 * t302);
+    jacobian[2][0][11] = mul_add(t59, -t299, t175 * t300);
+    jacobian[2][1][11] = mul_add(t172, -t300, t59 * t298);
+    let t301 = -t168 + t292;
+    let t302 = -t169 + t293;
+    jacobian[2][2][10] = mul_add(t167, -t301, t164 * t302);
     let t303 = -t53 + t294;
-    jacobian[2][0][10] = mul_add(t52, -t302, t203 * t303);
-    jacobian[2][1][10] = mul_add(t157, -t303, t52 * t301);
-    let t304 = -t216 + t292;
-    let t305 = -t217 + t293;
-    jacobian[2][2][9] = mul_add(t200, -t304, t154 * t305);
+    jacobian[2][0][10] = mul_add(t52, -t302, t167 * t303);
+    jacobian[2][1][10] = mul_add(t164, -t303, t52 * t301);
+    let t304 = -t160 + t292;
+    let t305 = -t161 + t293;
+    jacobian[2][2][9] = mul_add(t159, -t304, t156 * t305);
     let t306 = -t43 + t294;
-    jacobian[2][0][9] = mul_add(t42, -t305, t200 * t306);
-    jacobian[2][1][9] = mul_add(t154, -t306, t42 * t304);
-    let t307 = -t214 + t292;
-    let t308 = -t215 + t293;
-    jacobian[2][2][8] = mul_add(t197, -t307, t151 * t308);
+    jacobian[2][0][9] = mul_add(t42, -t305, t159 * t306);
+    jacobian[2][1][9] = mul_add(t156, -t306, t42 * t304);
+    let t307 = -t152 + t292;
+    let t308 = -t153 + t293;
+    jacobian[2][2][8] = mul_add(t151, -t307, t148 * t308);
     let t309 = -t36 + t294;
-    jacobian[2][0][8] = mul_add(t35, -t308, t197 * t309);
-    jacobian[2][1][8] = mul_add(t151, -t309, t35 * t307);
-    let t310 = -t212 + t292;
-    let t311 = -t213 + t293;
-    jacobian[2][2][7] = mul_add(t193, -t310, t147 * t311);
+    jacobian[2][0][8] = mul_add(t35, -t308, t151 * t309);
+    jacobian[2][1][8] = mul_add(t148, -t309, t35 * t307);
+    let t310 = -t144 + t292;
+    let t311 = -t145 + t293;
+    jacobian[2][2][7] = mul_add(t143, -t310, t139 * t311);
     let t312 = -t26 + t294;
-    jacobian[2][0][7] = mul_add(t25, -t311, t193 * t312);
-    jacobian[2][1][7] = mul_add(t147, -t312, t25 * t310);
-    let t313 = -t210 + t292;
-    let t314 = -t211 + t293;
+    jacobian[2][0][7] = mul_add(t25, -t311, t143 * t312);
+    jacobian[2][1][7] = mul_add(t139, -t312, t25 * t310);
+    let t313 = -t134 + t292;
+    let t314 = -t135 + t293;
     jacobian[2][2][6] = mul_add(t11, -t313, t9 * t314);
     let t315 = -t21 + t294;
     jacobian[2][0][6] = mul_add(t314, -t6, t11 * t315);
@@ -1961,309 +1961,309 @@ pub fn frame_velocities(
     let t115 = mul_add(0.0000000000048965888601467475, -(t108 - t109), t107);
     let t116 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
     let t117 = mul_add(t115, p.right_r_gripper_l_finger_joint_origin_z, t114 * t116);
-    let t118 = 0.7071080798594735 * t6;
-    let t119 = 0.7071054825112363 * t1;
+    let t118 = 0.7071054825112363 * t6;
+    let t119 = 0.7071080798594735 * t1;
     let t120 = -t119 + t118;
-    let t121 = 0.7071054825112363 * t6;
-    let t122 = 0.7071080798594735 * t1;
-    let t123 = t122 + t121;
-    let t124 = mul_add(s_right_right_s0, -t123, c_right_right_s0 * t120);
-    let t125 = 0.0000000000048965888601467475 * t7;
+    let t121 = 0.7071054825112363 * t1;
+    let t122 = 0.7071080798594735 * t6;
+    let t123 = -t121 - t122;
+    let t124 = 0.7071054825112363 * t8;
+    let t125 = 0.7071080798594735 * t0;
     let t126 = t125 + t124;
-    let t127 = mul_add(s_right_right_s0, t120, c_right_right_s0 * t123);
-    let t128 = mul_add(
-        t7,
-        -s_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t124, c_right_right_s1 * t127),
-    );
-    let t129 = p.right_right_e0_origin_x * t128;
-    let t130 = mul_add(
-        t7,
-        -c_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t124, -s_right_right_s1 * t127),
-    );
-    let t131 = mul_add(0.0000000000048965888601467475, t126 - t130, t128);
-    let t132 = mul_add(s_right_right_e0, t126, mul_add(t82, t130, t80 * t128));
-    let t133 = mul_add(c_right_right_e0, t126, mul_add(t83, t130, t81 * t128));
-    let t134 = mul_add(
-        0.0000000000048965888601467475,
-        -t132,
-        mul_add(0.000000000000000000000023976582465313225, t131, t133),
-    );
-    let t135 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_e1,
-        t133,
-        mul_add(t88, t131, t87 * t132),
-    );
-    let t136 = p.right_right_w0_origin_x * t135;
-    let t137 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_e1,
-        t133,
-        mul_add(t89, t131, t88 * t132),
-    );
-    let t138 = mul_add(0.0000000000048965888601467475, t134 - t137, t135);
-    let t139 = mul_add(s_right_right_w0, t134, mul_add(t99, t137, t97 * t135));
-    let t140 = mul_add(c_right_right_w0, t134, mul_add(t100, t137, t98 * t135));
-    let t141 = mul_add(
-        0.0000000000048965888601467475,
-        -t139,
-        mul_add(0.000000000000000000000023976582465313225, t138, t140),
-    );
-    let t142 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_w1,
-        t140,
-        mul_add(t105, t138, t104 * t139),
-    );
-    let t143 = p.right_right_w2_origin_x * t142;
-    let t144 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_w1,
-        t140,
-        mul_add(t106, t138, t105 * t139),
-    );
-    let t145 = mul_add(0.0000000000048965888601467475, t141 - t144, t142);
-    let t146 = mul_add(c_right_right_w2, t141, mul_add(t113, t144, t112 * t142));
-    let t147 = -t119 - t118;
-    let t148 = -t122 + t121;
-    let t149 = mul_add(s_left_left_s0, -t148, c_left_left_s0 * t147);
-    let t150 = t125 + t149;
-    let t151 = mul_add(s_left_left_s0, t147, c_left_left_s0 * t148);
-    let t152 = mul_add(
+    let t127 = 0.7071054825112363 * t0;
+    let t128 = 0.7071080798594735 * t8;
+    let t129 = t127 - t128;
+    let t130 = mul_add(p.left_mount_y, -t1, mul_add(t7, p.left_mount_z, t6 * p.left_mount_x));
+    let t131 = mul_add(t9, p.left_mount_z, mul_add(p.left_mount_y, t0, t8 * p.left_mount_x));
+    let t132 = mul_add(s_left_left_s0, t123, c_left_left_s0 * t120);
+    let t133 = mul_add(s_left_left_s0, -t120, c_left_left_s0 * t123);
+    let t134 = mul_add(s_left_left_s0, t129, c_left_left_s0 * t126);
+    let t135 = mul_add(s_left_left_s0, -t126, c_left_left_s0 * t129);
+    let t136 = mul_add(t7, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t120);
+    let t137 = mul_add(t9, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t126);
+    let t138 = mul_add(
         t7,
         -s_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t149, c_left_left_s1 * t151),
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t133, c_left_left_s1 * t132),
     );
-    let t153 = p.left_left_e0_origin_x * t152;
-    let t154 = mul_add(
+    let t139 = p.left_left_e0_origin_x * t138;
+    let t140 = mul_add(
         t7,
         -c_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t149, -s_left_left_s1 * t151),
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t133, -s_left_left_s1 * t132),
     );
-    let t155 = mul_add(0.0000000000048965888601467475, t150 - t154, t152);
-    let t156 = mul_add(s_left_left_e0, t150, mul_add(t30, t154, t28 * t152));
-    let t157 = mul_add(c_left_left_e0, t150, mul_add(t31, t154, t29 * t152));
+    let t141 = 0.0000000000048965888601467475 * t7;
+    let t142 = t141 + t133;
+    let t143 = mul_add(
+        t9,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t135, c_left_left_s1 * t134),
+    );
+    let t144 = p.left_left_e0_origin_x * t143;
+    let t145 = mul_add(
+        t9,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t135, -s_left_left_s1 * t134),
+    );
+    let t146 = 0.0000000000048965888601467475 * t9;
+    let t147 = t146 + t135;
+    let t148 = mul_add(t7, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t132);
+    let t149 = mul_add(t9, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t134);
+    let t150 = mul_add(s_left_left_e0, t142, mul_add(t30, t140, t28 * t138));
+    let t151 = mul_add(c_left_left_e0, t142, mul_add(t31, t140, t29 * t138));
+    let t152 = mul_add(0.0000000000048965888601467475, -(t140 - t142), t138);
+    let t153 = mul_add(s_left_left_e0, t147, mul_add(t30, t145, t28 * t143));
+    let t154 = mul_add(c_left_left_e0, t147, mul_add(t31, t145, t29 * t143));
+    let t155 = mul_add(0.0000000000048965888601467475, -(t145 - t147), t143);
+    let t156 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t151,
+        mul_add(t36, t152, t35 * t150),
+    );
+    let t157 = p.left_left_w0_origin_x * t156;
     let t158 = mul_add(
-        0.0000000000048965888601467475,
-        -t156,
-        mul_add(0.000000000000000000000023976582465313225, t155, t157),
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t151,
+        mul_add(t37, t152, t36 * t150),
     );
     let t159 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t152,
+        mul_add(-0.0000000000048965888601467475, t150, t151),
+    );
+    let t160 = mul_add(
         0.0000000000048965888601467475 * s_left_left_e1,
-        t157,
-        mul_add(t36, t155, t35 * t156),
+        t154,
+        mul_add(t36, t155, t35 * t153),
     );
-    let t160 = p.left_left_w0_origin_x * t159;
-    let t161 = mul_add(
+    let t161 = p.left_left_w0_origin_x * t160;
+    let t162 = mul_add(
         0.0000000000048965888601467475 * c_left_left_e1,
-        t157,
-        mul_add(t37, t155, t36 * t156),
+        t154,
+        mul_add(t37, t155, t36 * t153),
     );
-    let t162 = mul_add(0.0000000000048965888601467475, t158 - t161, t159);
-    let t163 = mul_add(s_left_left_w0, t158, mul_add(t47, t161, t45 * t159));
-    let t164 = mul_add(c_left_left_w0, t158, mul_add(t48, t161, t46 * t159));
-    let t165 = mul_add(
-        0.0000000000048965888601467475,
-        -t163,
-        mul_add(0.000000000000000000000023976582465313225, t162, t164),
+    let t163 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t155,
+        mul_add(-0.0000000000048965888601467475, t153, t154),
     );
-    let t166 = mul_add(
+    let t164 = mul_add(p.left_left_e1_origin_z, t152, p.left_left_e1_origin_x * t150);
+    let t165 = mul_add(p.left_left_e1_origin_z, t155, p.left_left_e1_origin_x * t153);
+    let t166 = mul_add(s_left_left_w0, t159, mul_add(t47, t158, t45 * t156));
+    let t167 = mul_add(c_left_left_w0, t159, mul_add(t48, t158, t46 * t156));
+    let t168 = mul_add(0.0000000000048965888601467475, -(t158 - t159), t156);
+    let t169 = mul_add(s_left_left_w0, t163, mul_add(t47, t162, t45 * t160));
+    let t170 = mul_add(c_left_left_w0, t163, mul_add(t48, t162, t46 * t160));
+    let t171 = mul_add(0.0000000000048965888601467475, -(t162 - t163), t160);
+    let t172 = mul_add(
         0.0000000000048965888601467475 * s_left_left_w1,
-        t164,
-        mul_add(t53, t162, t52 * t163),
+        t167,
+        mul_add(t53, t168, t52 * t166),
     );
-    let t167 = p.left_left_w2_origin_x * t166;
-    let t168 = mul_add(
+    let t173 = p.left_left_w2_origin_x * t172;
+    let t174 = mul_add(
         0.0000000000048965888601467475 * c_left_left_w1,
-        t164,
-        mul_add(t54, t162, t53 * t163),
+        t167,
+        mul_add(t54, t168, t53 * t166),
     );
-    let t169 = mul_add(0.0000000000048965888601467475, t165 - t168, t166);
-    let t170 = 0.7071080798594735 * t8;
-    let t171 = 0.7071054825112363 * t0;
-    let t172 = t171 + t170;
-    let t173 = 0.7071054825112363 * t8;
-    let t174 = 0.7071080798594735 * t0;
-    let t175 = -t174 + t173;
-    let t176 = mul_add(s_right_right_s0, -t175, c_right_right_s0 * t172);
-    let t177 = 0.0000000000048965888601467475 * t9;
-    let t178 = t177 + t176;
-    let t179 = mul_add(s_right_right_s0, t172, c_right_right_s0 * t175);
-    let t180 = mul_add(
+    let t175 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t168,
+        mul_add(-0.0000000000048965888601467475, t166, t167),
+    );
+    let t176 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t170,
+        mul_add(t53, t171, t52 * t169),
+    );
+    let t177 = p.left_left_w2_origin_x * t176;
+    let t178 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t170,
+        mul_add(t54, t171, t53 * t169),
+    );
+    let t179 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t171,
+        mul_add(-0.0000000000048965888601467475, t169, t170),
+    );
+    let t180 = mul_add(p.left_left_w1_origin_z, t168, p.left_left_w1_origin_x * t166);
+    let t181 = mul_add(p.left_left_w1_origin_z, t171, p.left_left_w1_origin_x * t169);
+    let t182 = mul_add(0.0000000000048965888601467475, -(t174 - t175), t172);
+    let t183 = mul_add(0.0000000000048965888601467475, -(t178 - t179), t176);
+    let t184 = t119 + t118;
+    let t185 = -t121 + t122;
+    let t186 = -t125 + t124;
+    let t187 = t127 + t128;
+    let t188 = mul_add(p.right_mount_y, -t1, mul_add(t7, p.right_mount_z, t6 * p.right_mount_x));
+    let t189 = mul_add(t9, p.right_mount_z, mul_add(p.right_mount_y, t0, t8 * p.right_mount_x));
+    let t190 = mul_add(s_right_right_s0, t185, c_right_right_s0 * t184);
+    let t191 = mul_add(s_right_right_s0, -t184, c_right_right_s0 * t185);
+    let t192 = mul_add(s_right_right_s0, t187, c_right_right_s0 * t186);
+    let t193 = mul_add(s_right_right_s0, -t186, c_right_right_s0 * t187);
+    let t194 = mul_add(t7, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t184);
+    let t195 = mul_add(t9, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t186);
+    let t196 = mul_add(
+        t7,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t191, c_right_right_s1 * t190),
+    );
+    let t197 = p.right_right_e0_origin_x * t196;
+    let t198 = mul_add(
+        t7,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t191, -s_right_right_s1 * t190),
+    );
+    let t199 = t141 + t191;
+    let t200 = mul_add(
         t9,
         -s_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t176, c_right_right_s1 * t179),
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t193, c_right_right_s1 * t192),
     );
-    let t181 = p.right_right_e0_origin_x * t180;
-    let t182 = mul_add(
+    let t201 = p.right_right_e0_origin_x * t200;
+    let t202 = mul_add(
         t9,
         -c_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t176, -s_right_right_s1 * t179),
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t193, -s_right_right_s1 * t192),
     );
-    let t183 = mul_add(0.0000000000048965888601467475, t178 - t182, t180);
-    let t184 = mul_add(s_right_right_e0, t178, mul_add(t82, t182, t80 * t180));
-    let t185 = mul_add(c_right_right_e0, t178, mul_add(t83, t182, t81 * t180));
-    let t186 = mul_add(
-        0.0000000000048965888601467475,
-        -t184,
-        mul_add(0.000000000000000000000023976582465313225, t183, t185),
-    );
-    let t187 = mul_add(
+    let t203 = t146 + t193;
+    let t204 = mul_add(t7, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t190);
+    let t205 = mul_add(t9, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t192);
+    let t206 = mul_add(s_right_right_e0, t199, mul_add(t82, t198, t80 * t196));
+    let t207 = mul_add(c_right_right_e0, t199, mul_add(t83, t198, t81 * t196));
+    let t208 = mul_add(0.0000000000048965888601467475, -(t198 - t199), t196);
+    let t209 = mul_add(s_right_right_e0, t203, mul_add(t82, t202, t80 * t200));
+    let t210 = mul_add(c_right_right_e0, t203, mul_add(t83, t202, t81 * t200));
+    let t211 = mul_add(0.0000000000048965888601467475, -(t202 - t203), t200);
+    let t212 = mul_add(
         0.0000000000048965888601467475 * s_right_right_e1,
-        t185,
-        mul_add(t88, t183, t87 * t184),
+        t207,
+        mul_add(t88, t208, t87 * t206),
     );
-    let t188 = p.right_right_w0_origin_x * t187;
-    let t189 = mul_add(
+    let t213 = p.right_right_w0_origin_x * t212;
+    let t214 = mul_add(
         0.0000000000048965888601467475 * c_right_right_e1,
-        t185,
-        mul_add(t89, t183, t88 * t184),
+        t207,
+        mul_add(t89, t208, t88 * t206),
     );
-    let t190 = mul_add(0.0000000000048965888601467475, t186 - t189, t187);
-    let t191 = mul_add(s_right_right_w0, t186, mul_add(t99, t189, t97 * t187));
-    let t192 = mul_add(c_right_right_w0, t186, mul_add(t100, t189, t98 * t187));
-    let t193 = mul_add(
-        0.0000000000048965888601467475,
-        -t191,
-        mul_add(0.000000000000000000000023976582465313225, t190, t192),
+    let t215 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t208,
+        mul_add(-0.0000000000048965888601467475, t206, t207),
     );
-    let t194 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_w1,
-        t192,
-        mul_add(t105, t190, t104 * t191),
+    let t216 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t210,
+        mul_add(t88, t211, t87 * t209),
     );
-    let t195 = p.right_right_w2_origin_x * t194;
-    let t196 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_w1,
-        t192,
-        mul_add(t106, t190, t105 * t191),
-    );
-    let t197 = mul_add(0.0000000000048965888601467475, t193 - t196, t194);
-    let t198 = mul_add(c_right_right_w2, t193, mul_add(t113, t196, t112 * t194));
-    let t199 = t171 - t170;
-    let t200 = t174 + t173;
-    let t201 = mul_add(s_left_left_s0, -t200, c_left_left_s0 * t199);
-    let t202 = t177 + t201;
-    let t203 = mul_add(s_left_left_s0, t199, c_left_left_s0 * t200);
-    let t204 = mul_add(
-        t9,
-        -s_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t201, c_left_left_s1 * t203),
-    );
-    let t205 = p.left_left_e0_origin_x * t204;
-    let t206 = mul_add(
-        t9,
-        -c_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t201, -s_left_left_s1 * t203),
-    );
-    let t207 = mul_add(0.0000000000048965888601467475, t202 - t206, t204);
-    let t208 = mul_add(s_left_left_e0, t202, mul_add(t30, t206, t28 * t204));
-    let t209 = mul_add(c_left_left_e0, t202, mul_add(t31, t206, t29 * t204));
-    let t210 = mul_add(
-        0.0000000000048965888601467475,
-        -t208,
-        mul_add(0.000000000000000000000023976582465313225, t207, t209),
-    );
-    let t211 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_e1,
-        t209,
-        mul_add(t36, t207, t35 * t208),
-    );
-    let t212 = p.left_left_w0_origin_x * t211;
-    let t213 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_e1,
-        t209,
-        mul_add(t37, t207, t36 * t208),
-    );
-    let t214 = mul_add(0.0000000000048965888601467475, t210 - t213, t211);
-    let t215 = mul_add(s_left_left_w0, t210, mul_add(t47, t213, t45 * t211));
-    let t216 = mul_add(c_left_left_w0, t210, mul_add(t48, t213, t46 * t211));
-    let t217 = mul_add(
-        0.0000000000048965888601467475,
-        -t215,
-        mul_add(0.000000000000000000000023976582465313225, t214, t216),
-    );
+    let t217 = p.right_right_w0_origin_x * t216;
     let t218 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_w1,
-        t216,
-        mul_add(t53, t214, t52 * t215),
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t210,
+        mul_add(t89, t211, t88 * t209),
     );
-    let t219 = p.left_left_w2_origin_x * t218;
-    let t220 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_w1,
-        t216,
-        mul_add(t54, t214, t53 * t215),
+    let t219 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t211,
+        mul_add(-0.0000000000048965888601467475, t209, t210),
     );
-    let t221 = mul_add(0.0000000000048965888601467475, t217 - t220, t218);
-    let t222 = mul_add(p.left_mount_y, -t1, mul_add(t7, p.left_mount_z, t6 * p.left_mount_x));
-    let t223 = mul_add(t9, p.left_mount_z, mul_add(p.left_mount_y, t0, t8 * p.left_mount_x));
-    let t224 = mul_add(t7, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t148);
-    let t225 = mul_add(t9, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t200);
-    let t226 = mul_add(t7, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t151);
-    let t227 = mul_add(t9, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t203);
-    let t228 = mul_add(p.left_left_e1_origin_z, t155, p.left_left_e1_origin_x * t156);
-    let t229 = mul_add(p.left_left_e1_origin_z, t207, p.left_left_e1_origin_x * t208);
-    let t230 = mul_add(p.left_left_w1_origin_z, t162, p.left_left_w1_origin_x * t163);
-    let t231 = mul_add(p.left_left_w1_origin_z, t214, p.left_left_w1_origin_x * t215);
-    let t232 = mul_add(p.right_mount_y, -t1, mul_add(t7, p.right_mount_z, t6 * p.right_mount_x));
-    let t233 = mul_add(t9, p.right_mount_z, mul_add(p.right_mount_y, t0, t8 * p.right_mount_x));
-    let t234 = mul_add(t7, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t123);
-    let t235 = mul_add(t9, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t175);
-    let t236 = mul_add(t7, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t127);
-    let t237 = mul_add(t9, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t179);
-    let t238 = mul_add(p.right_right_e1_origin_z, t131, p.right_right_e1_origin_x * t132);
-    let t239 = mul_add(p.right_right_e1_origin_z, t183, p.right_right_e1_origin_x * t184);
-    let t240 = mul_add(p.right_right_w1_origin_z, t138, p.right_right_w1_origin_x * t139);
-    let t241 = mul_add(p.right_right_w1_origin_z, t190, p.right_right_w1_origin_x * t191);
-    let t242 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t145, t116 * t146);
-    let t243 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t197, t116 * t198);
+    let t220 = mul_add(p.right_right_e1_origin_z, t208, p.right_right_e1_origin_x * t206);
+    let t221 = mul_add(p.right_right_e1_origin_z, t211, p.right_right_e1_origin_x * t209);
+    let t222 = mul_add(s_right_right_w0, t215, mul_add(t99, t214, t97 * t212));
+    let t223 = mul_add(c_right_right_w0, t215, mul_add(t100, t214, t98 * t212));
+    let t224 = mul_add(0.0000000000048965888601467475, -(t214 - t215), t212);
+    let t225 = mul_add(s_right_right_w0, t219, mul_add(t99, t218, t97 * t216));
+    let t226 = mul_add(c_right_right_w0, t219, mul_add(t100, t218, t98 * t216));
+    let t227 = mul_add(0.0000000000048965888601467475, -(t218 - t219), t216);
+    let t228 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t223,
+        mul_add(t105, t224, t104 * t222),
+    );
+    let t229 = p.right_right_w2_origin_x * t228;
+    let t230 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t223,
+        mul_add(t106, t224, t105 * t222),
+    );
+    let t231 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t224,
+        mul_add(-0.0000000000048965888601467475, t222, t223),
+    );
+    let t232 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t226,
+        mul_add(t105, t227, t104 * t225),
+    );
+    let t233 = p.right_right_w2_origin_x * t232;
+    let t234 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t226,
+        mul_add(t106, t227, t105 * t225),
+    );
+    let t235 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t227,
+        mul_add(-0.0000000000048965888601467475, t225, t226),
+    );
+    let t236 = mul_add(p.right_right_w1_origin_z, t224, p.right_right_w1_origin_x * t222);
+    let t237 = mul_add(p.right_right_w1_origin_z, t227, p.right_right_w1_origin_x * t225);
+    let t238 = mul_add(c_right_right_w2, t231, mul_add(t113, t230, t112 * t228));
+    let t239 = mul_add(0.0000000000048965888601467475, -(t230 - t231), t228);
+    let t240 = mul_add(c_right_right_w2, t235, mul_add(t113, t234, t112 * t232));
+    let t241 = mul_add(0.0000000000048965888601467475, -(t234 - t235), t232);
+    let t242 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t239, t116 * t238);
+    let t243 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t241, t116 * t240);
     let t244 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     let t245 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
     let t246 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t247 = mul_add(t7, left_left_s0_dot, t244);
     let t248 = mul_add(t9, left_left_s0_dot, t245);
     let t249 = mul_add(left_left_s0_dot, t4, t246);
-    let t250 = mul_add(left_left_s1_dot, t150, t247);
-    let t251 = mul_add(left_left_s1_dot, t202, t248);
+    let t250 = mul_add(left_left_s1_dot, t142, t247);
+    let t251 = mul_add(left_left_s1_dot, t147, t248);
     let t252 = mul_add(left_left_s1_dot, t23, t249);
-    let t253 = mul_add(left_left_e0_dot, t155, t250);
-    let t254 = mul_add(left_left_e0_dot, t207, t251);
+    let t253 = mul_add(left_left_e0_dot, t152, t250);
+    let t254 = mul_add(left_left_e0_dot, t155, t251);
     let t255 = mul_add(left_left_e0_dot, t34, t252);
-    let t256 = mul_add(left_left_e1_dot, t158, t253);
-    let t257 = mul_add(left_left_e1_dot, t210, t254);
+    let t256 = mul_add(left_left_e1_dot, t159, t253);
+    let t257 = mul_add(left_left_e1_dot, t163, t254);
     let t258 = mul_add(left_left_e1_dot, t40, t255);
-    let t259 = mul_add(left_left_w0_dot, t162, t256);
-    let t260 = mul_add(left_left_w0_dot, t214, t257);
+    let t259 = mul_add(left_left_w0_dot, t168, t256);
+    let t260 = mul_add(left_left_w0_dot, t171, t257);
     let t261 = mul_add(left_left_w0_dot, t51, t258);
-    let t262 = mul_add(left_left_w1_dot, t165, t259);
-    let t263 = mul_add(left_left_w1_dot, t217, t260);
+    let t262 = mul_add(left_left_w1_dot, t175, t259);
+    let t263 = mul_add(left_left_w1_dot, t179, t260);
     let t264 = mul_add(left_left_w1_dot, t57, t261);
-    let t265 = (((((((x_dot + mul_add(t223, -t246, t16 * t245))
-                                + mul_add(t225, -t246, t19 * t245))
-                            + mul_add(t227, -t249, t24 * t248))
-                        + mul_add(t252, -t205, t251 * t25))
-                    + mul_add(t229, -t255, t41 * t254))
-                + mul_add(t258, -t212, t257 * t42))
-            + mul_add(t231, -t261, t58 * t260))
-        + mul_add(t264, -t219, t263 * t59);
-    let t266 = (((((((y_dot + mul_add(t16, -t244, t222 * t246))
-                                + mul_add(t19, -t244, t224 * t246))
-                            + mul_add(t24, -t247, t226 * t249))
-                        + mul_add(t250, -t25, t252 * t153))
-                    + mul_add(t41, -t253, t228 * t255))
-                + mul_add(t256, -t42, t258 * t160))
-            + mul_add(t58, -t259, t230 * t261))
-        + mul_add(t262, -t59, t264 * t167);
-    let t267 = (((((((z_dot + mul_add(t222, -t245, t223 * t244))
-                                + mul_add(t224, -t245, t225 * t244))
-                            + mul_add(t226, -t248, t227 * t247))
-                        + mul_add(t251, -t153, t250 * t205))
-                    + mul_add(t228, -t254, t229 * t253))
-                + mul_add(t257, -t160, t256 * t212))
-            + mul_add(t230, -t260, t231 * t259))
-        + mul_add(t263, -t167, t262 * t219);
-    let t268 = mul_add(left_left_w2_dot, t169, t262);
+    let t265 = (((((((x_dot + mul_add(t131, -t246, t16 * t245))
+                                + mul_add(t137, -t246, t19 * t245))
+                            + mul_add(t149, -t249, t24 * t248))
+                        + mul_add(t252, -t144, t251 * t25))
+                    + mul_add(t165, -t255, t41 * t254))
+                + mul_add(t258, -t161, t257 * t42))
+            + mul_add(t181, -t261, t58 * t260))
+        + mul_add(t264, -t177, t263 * t59);
+    let t266 = (((((((y_dot + mul_add(t16, -t244, t130 * t246))
+                                + mul_add(t19, -t244, t136 * t246))
+                            + mul_add(t24, -t247, t148 * t249))
+                        + mul_add(t250, -t25, t252 * t139))
+                    + mul_add(t41, -t253, t164 * t255))
+                + mul_add(t256, -t42, t258 * t157))
+            + mul_add(t58, -t259, t180 * t261))
+        + mul_add(t262, -t59, t264 * t173);
+    let t267 = (((((((z_dot + mul_add(t130, -t245, t131 * t244))
+                                + mul_add(t136, -t245, t137 * t244))
+                            + mul_add(t148, -t248, t149 * t247))
+                        + mul_add(t251, -t139, t250 * t144))
+                    + mul_add(t164, -t254, t165 * t253))
+                + mul_add(t257, -t157, t256 * t161))
+            + mul_add(t180, -t260, t181 * t259))
+        + mul_add(t263, -t173, t262 * t177);
+    let t268 = mul_add(left_left_w2_dot, t182, t262);
     velocity[0][3] = t268;
     velocity[2][3] = t268;
-    let t269 = mul_add(left_left_w2_dot, t221, t263);
+    let t269 = mul_add(left_left_w2_dot, t183, t263);
     velocity[0][4] = t269;
     velocity[2][4] = t269;
     let t270 = mul_add(left_left_w2_dot, t66, t264);
@@ -2272,101 +2272,101 @@ pub fn frame_velocities(
     let t271 = mul_add(t7, right_right_s0_dot, t244);
     let t272 = mul_add(t9, right_right_s0_dot, t245);
     let t273 = mul_add(right_right_s0_dot, t4, t246);
-    let t274 = mul_add(right_right_s1_dot, t126, t271);
-    let t275 = mul_add(right_right_s1_dot, t178, t272);
+    let t274 = mul_add(right_right_s1_dot, t199, t271);
+    let t275 = mul_add(right_right_s1_dot, t203, t272);
     let t276 = mul_add(right_right_s1_dot, t75, t273);
-    let t277 = mul_add(right_right_e0_dot, t131, t274);
-    let t278 = mul_add(right_right_e0_dot, t183, t275);
+    let t277 = mul_add(right_right_e0_dot, t208, t274);
+    let t278 = mul_add(right_right_e0_dot, t211, t275);
     let t279 = mul_add(right_right_e0_dot, t86, t276);
-    let t280 = mul_add(right_right_e1_dot, t134, t277);
-    let t281 = mul_add(right_right_e1_dot, t186, t278);
+    let t280 = mul_add(right_right_e1_dot, t215, t277);
+    let t281 = mul_add(right_right_e1_dot, t219, t278);
     let t282 = mul_add(right_right_e1_dot, t92, t279);
-    let t283 = mul_add(right_right_w0_dot, t138, t280);
-    let t284 = mul_add(right_right_w0_dot, t190, t281);
+    let t283 = mul_add(right_right_w0_dot, t224, t280);
+    let t284 = mul_add(right_right_w0_dot, t227, t281);
     let t285 = mul_add(right_right_w0_dot, t103, t282);
-    let t286 = mul_add(right_right_w1_dot, t141, t283);
-    let t287 = mul_add(right_right_w1_dot, t193, t284);
+    let t286 = mul_add(right_right_w1_dot, t231, t283);
+    let t287 = mul_add(right_right_w1_dot, t235, t284);
     let t288 = mul_add(right_right_w1_dot, t109, t285);
-    let t289 = mul_add(right_right_w2_dot, t145, t286);
+    let t289 = mul_add(right_right_w2_dot, t239, t286);
     velocity[1][3] = t289;
-    let t290 = mul_add(right_right_w2_dot, t197, t287);
+    let t290 = mul_add(right_right_w2_dot, t241, t287);
     velocity[1][4] = t290;
     let t291 = mul_add(right_right_w2_dot, t115, t288);
     velocity[1][5] = t291;
     let t292 = t66 * p.left_tool_position_z;
-    let t293 = t169 * p.left_tool_position_z;
+    let t293 = t182 * p.left_tool_position_z;
     velocity[0][1] = t266 + mul_add(t268, -t292, t270 * t293);
-    let t294 = t221 * p.left_tool_position_z;
+    let t294 = t183 * p.left_tool_position_z;
     velocity[0][0] = t265 + mul_add(t270, -t294, t269 * t292);
     velocity[0][2] = t267 + mul_add(t269, -t293, t268 * t294);
-    let t295 = mul_add(t145, p.right_fingertip_position_z, t146 * p.right_fingertip_position_y);
-    let t296 = mul_add(t197, p.right_fingertip_position_z, t198 * p.right_fingertip_position_y);
+    let t295 = mul_add(t239, p.right_fingertip_position_z, t238 * p.right_fingertip_position_y);
+    let t296 = mul_add(t241, p.right_fingertip_position_z, t240 * p.right_fingertip_position_y);
     velocity[1][2] = mul_add(
         t114,
         right_r_gripper_l_finger_joint_dot,
-        ((((((((z_dot + mul_add(t232, -t245, t233 * t244))
-                                        + mul_add(t234, -t245, t235 * t244))
-                                    + mul_add(t236, -t272, t237 * t271))
-                                + mul_add(t275, -t129, t274 * t181))
-                            + mul_add(t238, -t278, t239 * t277))
-                        + mul_add(t281, -t136, t280 * t188))
-                    + mul_add(t240, -t284, t241 * t283))
-                + mul_add(t287, -t143, t286 * t195))
+        ((((((((z_dot + mul_add(t188, -t245, t189 * t244))
+                                        + mul_add(t194, -t245, t195 * t244))
+                                    + mul_add(t204, -t272, t205 * t271))
+                                + mul_add(t275, -t197, t274 * t201))
+                            + mul_add(t220, -t278, t221 * t277))
+                        + mul_add(t281, -t213, t280 * t217))
+                    + mul_add(t236, -t284, t237 * t283))
+                + mul_add(t287, -t229, t286 * t233))
             + mul_add(t242, -t290, t243 * t289),
     )
         + mul_add(t290, -t295, t289 * t296);
     let t297 = mul_add(t115, p.right_fingertip_position_z, t114 * p.right_fingertip_position_y);
     velocity[1][0] = mul_add(
         right_r_gripper_l_finger_joint_dot,
-        t146,
-        ((((((((x_dot + mul_add(t233, -t246, t69 * t245))
-                                        + mul_add(t235, -t246, t72 * t245))
-                                    + mul_add(t237, -t273, t76 * t272))
-                                + mul_add(t276, -t181, t275 * t77))
-                            + mul_add(t239, -t279, t93 * t278))
-                        + mul_add(t282, -t188, t281 * t94))
-                    + mul_add(t241, -t285, t110 * t284))
-                + mul_add(t288, -t195, t287 * t111))
+        t238,
+        ((((((((x_dot + mul_add(t189, -t246, t69 * t245))
+                                        + mul_add(t195, -t246, t72 * t245))
+                                    + mul_add(t205, -t273, t76 * t272))
+                                + mul_add(t276, -t201, t275 * t77))
+                            + mul_add(t221, -t279, t93 * t278))
+                        + mul_add(t282, -t217, t281 * t94))
+                    + mul_add(t237, -t285, t110 * t284))
+                + mul_add(t288, -t233, t287 * t111))
             + mul_add(t243, -t291, t117 * t290),
     )
         + mul_add(t291, -t296, t290 * t297);
     velocity[1][1] = mul_add(
         right_r_gripper_l_finger_joint_dot,
-        t198,
-        ((((((((y_dot + mul_add(t69, -t244, t232 * t246))
-                                        + mul_add(t72, -t244, t234 * t246))
-                                    + mul_add(t76, -t271, t236 * t273))
-                                + mul_add(t274, -t77, t276 * t129))
-                            + mul_add(t93, -t277, t238 * t279))
-                        + mul_add(t280, -t94, t282 * t136))
-                    + mul_add(t110, -t283, t240 * t285))
-                + mul_add(t286, -t111, t288 * t143))
+        t240,
+        ((((((((y_dot + mul_add(t69, -t244, t188 * t246))
+                                        + mul_add(t72, -t244, t194 * t246))
+                                    + mul_add(t76, -t271, t204 * t273))
+                                + mul_add(t274, -t77, t276 * t197))
+                            + mul_add(t93, -t277, t220 * t279))
+                        + mul_add(t280, -t94, t282 * t213))
+                    + mul_add(t110, -t283, t236 * t285))
+                + mul_add(t286, -t111, t288 * t229))
             + mul_add(t117, -t289, t242 * t291),
     )
         + mul_add(t289, -t297, t291 * t295);
     let t298 = mul_add(
-        t169,
+        t182,
         p.left_camera_position_z,
         mul_add(
-            mul_add(c_left_left_w2, t165, mul_add(t65, t168, t63 * t166)),
+            mul_add(c_left_left_w2, t175, mul_add(t65, t174, t63 * t172)),
             p.left_camera_position_y,
             mul_add(
                 s_left_left_w2,
-                t165,
-                mul_add(t64, t168, t62 * t166),
+                t175,
+                mul_add(t64, t174, t62 * t172),
             ) * p.left_camera_position_x,
         ),
     );
     let t299 = mul_add(
-        t221,
+        t183,
         p.left_camera_position_z,
         mul_add(
-            mul_add(c_left_left_w2, t217, mul_add(t65, t220, t63 * t218)),
+            mul_add(c_left_left_w2, t179, mul_add(t65, t178, t63 * t176)),
             p.left_camera_position_y,
             mul_add(
                 s_left_left_w2,
-                t217,
-                mul_add(t64, t220, t62 * t218),
+                t179,
+                mul_add(t64, t178, t62 * t176),
             ) * p.left_camera_position_x,
         ),
     );
@@ -2667,286 +2667,286 @@ pub fn frame_bias_accelerations(
     let t135 = t132 * right_r_gripper_l_finger_joint_dot;
     let t136 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
     let t137 = mul_add(t133, p.right_r_gripper_l_finger_joint_origin_z, t132 * t136);
-    let t138 = 0.7071080798594735 * t9;
-    let t139 = 0.7071054825112363 * t3;
+    let t138 = 0.7071054825112363 * t9;
+    let t139 = 0.7071080798594735 * t3;
     let t140 = -t139 + t138;
-    let t141 = 0.7071054825112363 * t9;
-    let t142 = 0.7071080798594735 * t3;
-    let t143 = t142 + t141;
-    let t144 = mul_add(s_right_right_s0, -t143, c_right_right_s0 * t140);
-    let t145 = 0.0000000000048965888601467475 * t10;
+    let t141 = 0.7071054825112363 * t3;
+    let t142 = 0.7071080798594735 * t9;
+    let t143 = -t141 - t142;
+    let t144 = 0.7071054825112363 * t11;
+    let t145 = 0.7071080798594735 * t2;
     let t146 = t145 + t144;
-    let t147 = right_right_s1_dot * t146;
-    let t148 = mul_add(s_right_right_s0, t140, c_right_right_s0 * t143);
-    let t149 = mul_add(
-        t10,
-        -s_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t144, c_right_right_s1 * t148),
-    );
-    let t150 = p.right_right_e0_origin_x * t149;
-    let t151 = mul_add(
-        t10,
-        -c_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t144, -s_right_right_s1 * t148),
-    );
-    let t152 = mul_add(0.0000000000048965888601467475, t146 - t151, t149);
-    let t153 = right_right_e0_dot * t152;
-    let t154 = mul_add(s_right_right_e0, t146, mul_add(t96, t151, t94 * t149));
-    let t155 = mul_add(c_right_right_e0, t146, mul_add(t97, t151, t95 * t149));
-    let t156 = mul_add(
-        0.0000000000048965888601467475,
-        -t154,
-        mul_add(0.000000000000000000000023976582465313225, t152, t155),
-    );
-    let t157 = right_right_e1_dot * t156;
+    let t147 = 0.7071054825112363 * t2;
+    let t148 = 0.7071080798594735 * t11;
+    let t149 = t147 - t148;
+    let t150 = mul_add(p.left_mount_y, -t3, mul_add(t10, p.left_mount_z, t9 * p.left_mount_x));
+    let t151 = mul_add(t12, p.left_mount_z, mul_add(p.left_mount_y, t2, t11 * p.left_mount_x));
+    let t152 = mul_add(s_left_left_s0, t143, c_left_left_s0 * t140);
+    let t153 = mul_add(s_left_left_s0, -t140, c_left_left_s0 * t143);
+    let t154 = mul_add(s_left_left_s0, t149, c_left_left_s0 * t146);
+    let t155 = mul_add(s_left_left_s0, -t146, c_left_left_s0 * t149);
+    let t156 = mul_add(t10, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t140);
+    let t157 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t146);
     let t158 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_e1,
-        t155,
-        mul_add(t103, t152, t102 * t154),
-    );
-    let t159 = p.right_right_w0_origin_x * t158;
-    let t160 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_e1,
-        t155,
-        mul_add(t104, t152, t103 * t154),
-    );
-    let t161 = mul_add(0.0000000000048965888601467475, t156 - t160, t158);
-    let t162 = right_right_w0_dot * t161;
-    let t163 = mul_add(s_right_right_w0, t156, mul_add(t115, t160, t113 * t158));
-    let t164 = mul_add(c_right_right_w0, t156, mul_add(t116, t160, t114 * t158));
-    let t165 = mul_add(
-        0.0000000000048965888601467475,
-        -t163,
-        mul_add(0.000000000000000000000023976582465313225, t161, t164),
-    );
-    let t166 = right_right_w1_dot * t165;
-    let t167 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_w1,
-        t164,
-        mul_add(t122, t161, t121 * t163),
-    );
-    let t168 = p.right_right_w2_origin_x * t167;
-    let t169 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_w1,
-        t164,
-        mul_add(t123, t161, t122 * t163),
-    );
-    let t170 = mul_add(0.0000000000048965888601467475, t165 - t169, t167);
-    let t171 = right_right_w2_dot * t170;
-    let t172 = mul_add(c_right_right_w2, t165, mul_add(t131, t169, t130 * t167));
-    let t173 = right_r_gripper_l_finger_joint_dot * t172;
-    let t174 = -t139 - t138;
-    let t175 = -t142 + t141;
-    let t176 = mul_add(s_left_left_s0, -t175, c_left_left_s0 * t174);
-    let t177 = t145 + t176;
-    let t178 = left_left_s1_dot * t177;
-    let t179 = mul_add(s_left_left_s0, t174, c_left_left_s0 * t175);
-    let t180 = mul_add(
         t10,
         -s_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t176, c_left_left_s1 * t179),
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t153, c_left_left_s1 * t152),
     );
-    let t181 = p.left_left_e0_origin_x * t180;
-    let t182 = mul_add(
+    let t159 = p.left_left_e0_origin_x * t158;
+    let t160 = mul_add(
         t10,
         -c_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t176, -s_left_left_s1 * t179),
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t153, -s_left_left_s1 * t152),
     );
-    let t183 = mul_add(0.0000000000048965888601467475, t177 - t182, t180);
-    let t184 = left_left_e0_dot * t183;
-    let t185 = mul_add(s_left_left_e0, t177, mul_add(t36, t182, t34 * t180));
-    let t186 = mul_add(c_left_left_e0, t177, mul_add(t37, t182, t35 * t180));
-    let t187 = mul_add(
-        0.0000000000048965888601467475,
-        -t185,
-        mul_add(0.000000000000000000000023976582465313225, t183, t186),
+    let t161 = 0.0000000000048965888601467475 * t10;
+    let t162 = t161 + t153;
+    let t163 = left_left_s1_dot * t162;
+    let t164 = mul_add(
+        t12,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t155, c_left_left_s1 * t154),
     );
-    let t188 = left_left_e1_dot * t187;
-    let t189 = mul_add(
+    let t165 = p.left_left_e0_origin_x * t164;
+    let t166 = mul_add(
+        t12,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t155, -s_left_left_s1 * t154),
+    );
+    let t167 = 0.0000000000048965888601467475 * t12;
+    let t168 = t167 + t155;
+    let t169 = left_left_s1_dot * t168;
+    let t170 = mul_add(t10, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t152);
+    let t171 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t154);
+    let t172 = mul_add(s_left_left_e0, t162, mul_add(t36, t160, t34 * t158));
+    let t173 = mul_add(c_left_left_e0, t162, mul_add(t37, t160, t35 * t158));
+    let t174 = mul_add(0.0000000000048965888601467475, -(t160 - t162), t158);
+    let t175 = left_left_e0_dot * t174;
+    let t176 = mul_add(s_left_left_e0, t168, mul_add(t36, t166, t34 * t164));
+    let t177 = mul_add(c_left_left_e0, t168, mul_add(t37, t166, t35 * t164));
+    let t178 = mul_add(0.0000000000048965888601467475, -(t166 - t168), t164);
+    let t179 = left_left_e0_dot * t178;
+    let t180 = mul_add(
         0.0000000000048965888601467475 * s_left_left_e1,
-        t186,
-        mul_add(t43, t183, t42 * t185),
+        t173,
+        mul_add(t43, t174, t42 * t172),
     );
-    let t190 = p.left_left_w0_origin_x * t189;
-    let t191 = mul_add(
+    let t181 = p.left_left_w0_origin_x * t180;
+    let t182 = mul_add(
         0.0000000000048965888601467475 * c_left_left_e1,
-        t186,
-        mul_add(t44, t183, t43 * t185),
+        t173,
+        mul_add(t44, t174, t43 * t172),
     );
-    let t192 = mul_add(0.0000000000048965888601467475, t187 - t191, t189);
-    let t193 = left_left_w0_dot * t192;
-    let t194 = mul_add(s_left_left_w0, t187, mul_add(t55, t191, t53 * t189));
-    let t195 = mul_add(c_left_left_w0, t187, mul_add(t56, t191, t54 * t189));
-    let t196 = mul_add(
-        0.0000000000048965888601467475,
-        -t194,
-        mul_add(0.000000000000000000000023976582465313225, t192, t195),
+    let t183 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t174,
+        mul_add(-0.0000000000048965888601467475, t172, t173),
     );
-    let t197 = left_left_w1_dot * t196;
-    let t198 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_w1,
-        t195,
-        mul_add(t62, t192, t61 * t194),
+    let t184 = left_left_e1_dot * t183;
+    let t185 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t177,
+        mul_add(t43, t178, t42 * t176),
     );
-    let t199 = p.left_left_w2_origin_x * t198;
+    let t186 = p.left_left_w0_origin_x * t185;
+    let t187 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t177,
+        mul_add(t44, t178, t43 * t176),
+    );
+    let t188 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t178,
+        mul_add(-0.0000000000048965888601467475, t176, t177),
+    );
+    let t189 = left_left_e1_dot * t188;
+    let t190 = mul_add(p.left_left_e1_origin_z, t174, p.left_left_e1_origin_x * t172);
+    let t191 = mul_add(p.left_left_e1_origin_z, t178, p.left_left_e1_origin_x * t176);
+    let t192 = mul_add(s_left_left_w0, t183, mul_add(t55, t182, t53 * t180));
+    let t193 = mul_add(c_left_left_w0, t183, mul_add(t56, t182, t54 * t180));
+    let t194 = mul_add(0.0000000000048965888601467475, -(t182 - t183), t180);
+    let t195 = left_left_w0_dot * t194;
+    let t196 = mul_add(s_left_left_w0, t188, mul_add(t55, t187, t53 * t185));
+    let t197 = mul_add(c_left_left_w0, t188, mul_add(t56, t187, t54 * t185));
+    let t198 = mul_add(0.0000000000048965888601467475, -(t187 - t188), t185);
+    let t199 = left_left_w0_dot * t198;
     let t200 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_w1,
-        t195,
-        mul_add(t63, t192, t62 * t194),
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t193,
+        mul_add(t62, t194, t61 * t192),
     );
-    let t201 = mul_add(0.0000000000048965888601467475, t196 - t200, t198);
-    let t202 = left_left_w2_dot * t201;
-    let t203 = 0.7071080798594735 * t11;
-    let t204 = 0.7071054825112363 * t2;
-    let t205 = t204 + t203;
-    let t206 = 0.7071054825112363 * t11;
-    let t207 = 0.7071080798594735 * t2;
-    let t208 = -t207 + t206;
-    let t209 = mul_add(s_right_right_s0, -t208, c_right_right_s0 * t205);
-    let t210 = 0.0000000000048965888601467475 * t12;
-    let t211 = t210 + t209;
-    let t212 = right_right_s1_dot * t211;
-    let t213 = mul_add(s_right_right_s0, t205, c_right_right_s0 * t208);
-    let t214 = mul_add(
+    let t201 = p.left_left_w2_origin_x * t200;
+    let t202 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t193,
+        mul_add(t63, t194, t62 * t192),
+    );
+    let t203 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t194,
+        mul_add(-0.0000000000048965888601467475, t192, t193),
+    );
+    let t204 = left_left_w1_dot * t203;
+    let t205 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t197,
+        mul_add(t62, t198, t61 * t196),
+    );
+    let t206 = p.left_left_w2_origin_x * t205;
+    let t207 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t197,
+        mul_add(t63, t198, t62 * t196),
+    );
+    let t208 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t198,
+        mul_add(-0.0000000000048965888601467475, t196, t197),
+    );
+    let t209 = left_left_w1_dot * t208;
+    let t210 = mul_add(p.left_left_w1_origin_z, t194, p.left_left_w1_origin_x * t192);
+    let t211 = mul_add(p.left_left_w1_origin_z, t198, p.left_left_w1_origin_x * t196);
+    let t212 = mul_add(0.0000000000048965888601467475, -(t202 - t203), t200);
+    let t213 = left_left_w2_dot * t212;
+    let t214 = mul_add(0.0000000000048965888601467475, -(t207 - t208), t205);
+    let t215 = left_left_w2_dot * t214;
+    let t216 = t139 + t138;
+    let t217 = -t141 + t142;
+    let t218 = -t145 + t144;
+    let t219 = t147 + t148;
+    let t220 = mul_add(p.right_mount_y, -t3, mul_add(t10, p.right_mount_z, t9 * p.right_mount_x));
+    let t221 = mul_add(t12, p.right_mount_z, mul_add(p.right_mount_y, t2, t11 * p.right_mount_x));
+    let t222 = mul_add(s_right_right_s0, t217, c_right_right_s0 * t216);
+    let t223 = mul_add(s_right_right_s0, -t216, c_right_right_s0 * t217);
+    let t224 = mul_add(s_right_right_s0, t219, c_right_right_s0 * t218);
+    let t225 = mul_add(s_right_right_s0, -t218, c_right_right_s0 * t219);
+    let t226 = mul_add(t10, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t216);
+    let t227 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t218);
+    let t228 = mul_add(
+        t10,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t223, c_right_right_s1 * t222),
+    );
+    let t229 = p.right_right_e0_origin_x * t228;
+    let t230 = mul_add(
+        t10,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t223, -s_right_right_s1 * t222),
+    );
+    let t231 = t161 + t223;
+    let t232 = right_right_s1_dot * t231;
+    let t233 = mul_add(
         t12,
         -s_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t209, c_right_right_s1 * t213),
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t225, c_right_right_s1 * t224),
     );
-    let t215 = p.right_right_e0_origin_x * t214;
-    let t216 = mul_add(
+    let t234 = p.right_right_e0_origin_x * t233;
+    let t235 = mul_add(
         t12,
         -c_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t209, -s_right_right_s1 * t213),
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t225, -s_right_right_s1 * t224),
     );
-    let t217 = mul_add(0.0000000000048965888601467475, t211 - t216, t214);
-    let t218 = right_right_e0_dot * t217;
-    let t219 = mul_add(s_right_right_e0, t211, mul_add(t96, t216, t94 * t214));
-    let t220 = mul_add(c_right_right_e0, t211, mul_add(t97, t216, t95 * t214));
-    let t221 = mul_add(
-        0.0000000000048965888601467475,
-        -t219,
-        mul_add(0.000000000000000000000023976582465313225, t217, t220),
-    );
-    let t222 = right_right_e1_dot * t221;
-    let t223 = mul_add(
+    let t236 = t167 + t225;
+    let t237 = right_right_s1_dot * t236;
+    let t238 = mul_add(t10, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t222);
+    let t239 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t224);
+    let t240 = mul_add(s_right_right_e0, t231, mul_add(t96, t230, t94 * t228));
+    let t241 = mul_add(c_right_right_e0, t231, mul_add(t97, t230, t95 * t228));
+    let t242 = mul_add(0.0000000000048965888601467475, -(t230 - t231), t228);
+    let t243 = right_right_e0_dot * t242;
+    let t244 = mul_add(s_right_right_e0, t236, mul_add(t96, t235, t94 * t233));
+    let t245 = mul_add(c_right_right_e0, t236, mul_add(t97, t235, t95 * t233));
+    let t246 = mul_add(0.0000000000048965888601467475, -(t235 - t236), t233);
+    let t247 = right_right_e0_dot * t246;
+    let t248 = mul_add(
         0.0000000000048965888601467475 * s_right_right_e1,
-        t220,
-        mul_add(t103, t217, t102 * t219),
+        t241,
+        mul_add(t103, t242, t102 * t240),
     );
-    let t224 = p.right_right_w0_origin_x * t223;
-    let t225 = mul_add(
+    let t249 = p.right_right_w0_origin_x * t248;
+    let t250 = mul_add(
         0.0000000000048965888601467475 * c_right_right_e1,
-        t220,
-        mul_add(t104, t217, t103 * t219),
+        t241,
+        mul_add(t104, t242, t103 * t240),
     );
-    let t226 = mul_add(0.0000000000048965888601467475, t221 - t225, t223);
-    let t227 = right_right_w0_dot * t226;
-    let t228 = mul_add(s_right_right_w0, t221, mul_add(t115, t225, t113 * t223));
-    let t229 = mul_add(c_right_right_w0, t221, mul_add(t116, t225, t114 * t223));
-    let t230 = mul_add(
-        0.0000000000048965888601467475,
-        -t228,
-        mul_add(0.000000000000000000000023976582465313225, t226, t229),
+    let t251 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t242,
+        mul_add(-0.0000000000048965888601467475, t240, t241),
     );
-    let t231 = right_right_w1_dot * t230;
-    let t232 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_w1,
-        t229,
-        mul_add(t122, t226, t121 * t228),
+    let t252 = right_right_e1_dot * t251;
+    let t253 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t245,
+        mul_add(t103, t246, t102 * t244),
     );
-    let t233 = p.right_right_w2_origin_x * t232;
-    let t234 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_w1,
-        t229,
-        mul_add(t123, t226, t122 * t228),
+    let t254 = p.right_right_w0_origin_x * t253;
+    let t255 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t245,
+        mul_add(t104, t246, t103 * t244),
     );
-    let t235 = mul_add(0.0000000000048965888601467475, t230 - t234, t232);
-    let t236 = right_right_w2_dot * t235;
-    let t237 = mul_add(c_right_right_w2, t230, mul_add(t131, t234, t130 * t232));
-    let t238 = right_r_gripper_l_finger_joint_dot * t237;
-    let t239 = t204 - t203;
-    let t240 = t207 + t206;
-    let t241 = mul_add(s_left_left_s0, -t240, c_left_left_s0 * t239);
-    let t242 = t210 + t241;
-    let t243 = left_left_s1_dot * t242;
-    let t244 = mul_add(s_left_left_s0, t239, c_left_left_s0 * t240);
-    let t245 = mul_add(
-        t12,
-        -s_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t241, c_left_left_s1 * t244),
-    );
-    let t246 = p.left_left_e0_origin_x * t245;
-    let t247 = mul_add(
-        t12,
-        -c_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t241, -s_left_left_s1 * t244),
-    );
-    let t248 = mul_add(0.0000000000048965888601467475, t242 - t247, t245);
-    let t249 = left_left_e0_dot * t248;
-    let t250 = mul_add(s_left_left_e0, t242, mul_add(t36, t247, t34 * t245));
-    let t251 = mul_add(c_left_left_e0, t242, mul_add(t37, t247, t35 * t245));
-    let t252 = mul_add(
-        0.0000000000048965888601467475,
-        -t250,
-        mul_add(0.000000000000000000000023976582465313225, t248, t251),
-    );
-    let t253 = left_left_e1_dot * t252;
-    let t254 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_e1,
-        t251,
-        mul_add(t43, t248, t42 * t250),
-    );
-    let t255 = p.left_left_w0_origin_x * t254;
     let t256 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_e1,
-        t251,
-        mul_add(t44, t248, t43 * t250),
+        0.000000000000000000000023976582465313225,
+        t246,
+        mul_add(-0.0000000000048965888601467475, t244, t245),
     );
-    let t257 = mul_add(0.0000000000048965888601467475, t252 - t256, t254);
-    let t258 = left_left_w0_dot * t257;
-    let t259 = mul_add(s_left_left_w0, t252, mul_add(t55, t256, t53 * t254));
-    let t260 = mul_add(c_left_left_w0, t252, mul_add(t56, t256, t54 * t254));
-    let t261 = mul_add(
-        0.0000000000048965888601467475,
-        -t259,
-        mul_add(0.000000000000000000000023976582465313225, t257, t260),
+    let t257 = right_right_e1_dot * t256;
+    let t258 = mul_add(p.right_right_e1_origin_z, t242, p.right_right_e1_origin_x * t240);
+    let t259 = mul_add(p.right_right_e1_origin_z, t246, p.right_right_e1_origin_x * t244);
+    let t260 = mul_add(s_right_right_w0, t251, mul_add(t115, t250, t113 * t248));
+    let t261 = mul_add(c_right_right_w0, t251, mul_add(t116, t250, t114 * t248));
+    let t262 = mul_add(0.0000000000048965888601467475, -(t250 - t251), t248);
+    let t263 = right_right_w0_dot * t262;
+    let t264 = mul_add(s_right_right_w0, t256, mul_add(t115, t255, t113 * t253));
+    let t265 = mul_add(c_right_right_w0, t256, mul_add(t116, t255, t114 * t253));
+    let t266 = mul_add(0.0000000000048965888601467475, -(t255 - t256), t253);
+    let t267 = right_right_w0_dot * t266;
+    let t268 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t261,
+        mul_add(t122, t262, t121 * t260),
     );
-    let t262 = left_left_w1_dot * t261;
-    let t263 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_w1,
-        t260,
-        mul_add(t62, t257, t61 * t259),
+    let t269 = p.right_right_w2_origin_x * t268;
+    let t270 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t261,
+        mul_add(t123, t262, t122 * t260),
     );
-    let t264 = p.left_left_w2_origin_x * t263;
-    let t265 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_w1,
-        t260,
-        mul_add(t63, t257, t62 * t259),
+    let t271 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t262,
+        mul_add(-0.0000000000048965888601467475, t260, t261),
     );
-    let t266 = mul_add(0.0000000000048965888601467475, t261 - t265, t263);
-    let t267 = left_left_w2_dot * t266;
-    let t268 = mul_add(p.left_mount_y, -t3, mul_add(t10, p.left_mount_z, t9 * p.left_mount_x));
-    let t269 = mul_add(t12, p.left_mount_z, mul_add(p.left_mount_y, t2, t11 * p.left_mount_x));
-    let t270 = mul_add(t10, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t175);
-    let t271 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t240);
-    let t272 = mul_add(t10, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t179);
-    let t273 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t244);
-    let t274 = mul_add(p.left_left_e1_origin_z, t183, p.left_left_e1_origin_x * t185);
-    let t275 = mul_add(p.left_left_e1_origin_z, t248, p.left_left_e1_origin_x * t250);
-    let t276 = mul_add(p.left_left_w1_origin_z, t192, p.left_left_w1_origin_x * t194);
-    let t277 = mul_add(p.left_left_w1_origin_z, t257, p.left_left_w1_origin_x * t259);
-    let t278 = mul_add(p.right_mount_y, -t3, mul_add(t10, p.right_mount_z, t9 * p.right_mount_x));
-    let t279 = mul_add(t12, p.right_mount_z, mul_add(p.right_mount_y, t2, t11 * p.right_mount_x));
-    let t280 = mul_add(t10, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t143);
-    let t281 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t208);
-    let t282 = mul_add(t10, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t148);
-    let t283 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t213);
-    let t284 = mul_add(p.right_right_e1_origin_z, t152, p.right_right_e1_origin_x * t154);
-    let t285 = mul_add(p.right_right_e1_origin_z, t217, p.right_right_e1_origin_x * t219);
-    let t286 = mul_add(p.right_right_w1_origin_z, t161, p.right_right_w1_origin_x * t163);
-    let t287 = mul_add(p.right_right_w1_origin_z, t226, p.right_right_w1_origin_x * t228);
-    let t288 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t170, t136 * t172);
-    let t289 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t235, t136 * t237);
+    let t272 = right_right_w1_dot * t271;
+    let t273 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t265,
+        mul_add(t122, t266, t121 * t264),
+    );
+    let t274 = p.right_right_w2_origin_x * t273;
+    let t275 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t265,
+        mul_add(t123, t266, t122 * t264),
+    );
+    let t276 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t266,
+        mul_add(-0.0000000000048965888601467475, t264, t265),
+    );
+    let t277 = right_right_w1_dot * t276;
+    let t278 = mul_add(p.right_right_w1_origin_z, t262, p.right_right_w1_origin_x * t260);
+    let t279 = mul_add(p.right_right_w1_origin_z, t266, p.right_right_w1_origin_x * t264);
+    let t280 = mul_add(c_right_right_w2, t271, mul_add(t131, t270, t130 * t268));
+    let t281 = right_r_gripper_l_finger_joint_dot * t280;
+    let t282 = mul_add(0.0000000000048965888601467475, -(t270 - t271), t268);
+    let t283 = right_right_w2_dot * t282;
+    let t284 = mul_add(c_right_right_w2, t276, mul_add(t131, t275, t130 * t273));
+    let t285 = right_r_gripper_l_finger_joint_dot * t284;
+    let t286 = mul_add(0.0000000000048965888601467475, -(t275 - t276), t273);
+    let t287 = right_right_w2_dot * t286;
+    let t288 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t282, t136 * t280);
+    let t289 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t286, t136 * t284);
     let t290 = pitch_dot * t2;
     let t291 = pitch_dot * t3;
     let t292 = mul_add(t291, t1, t290 * t0);
@@ -2955,12 +2955,12 @@ pub fn frame_bias_accelerations(
     let t295 = yaw_dot + t6;
     let t296 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t290, t1 * t6));
     let t297 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t291, -t0 * t6));
-    let t298 = mul_add(t269, -t295, t19 * t294);
-    let t299 = mul_add(t19, -t293, t268 * t295);
-    let t300 = mul_add(t268, -t294, t269 * t293);
-    let t301 = mul_add(t271, -t295, t24 * t294);
-    let t302 = mul_add(t24, -t293, t270 * t295);
-    let t303 = mul_add(t270, -t294, t271 * t293);
+    let t298 = mul_add(t151, -t295, t19 * t294);
+    let t299 = mul_add(t19, -t293, t150 * t295);
+    let t300 = mul_add(t150, -t294, t151 * t293);
+    let t301 = mul_add(t157, -t295, t24 * t294);
+    let t302 = mul_add(t24, -t293, t156 * t295);
+    let t303 = mul_add(t156, -t294, t157 * t293);
     let t304 = left_left_s0_dot * t7;
     let t305 = t293 + t20;
     let t306 = t294 + t21;
@@ -2968,100 +2968,100 @@ pub fn frame_bias_accelerations(
     let t308 = t296 + mul_add(t295, -t21, t294 * t304);
     let t309 = t297 + mul_add(t293, -t304, t295 * t20);
     let t310 = t292 + mul_add(t294, -t20, t293 * t21);
-    let t311 = mul_add(t273, -t307, t30 * t306);
-    let t312 = mul_add(t30, -t305, t272 * t307);
-    let t313 = mul_add(t272, -t306, t273 * t305);
-    let t314 = t305 + t178;
-    let t315 = t306 + t243;
+    let t311 = mul_add(t171, -t307, t30 * t306);
+    let t312 = mul_add(t30, -t305, t170 * t307);
+    let t313 = mul_add(t170, -t306, t171 * t305);
+    let t314 = t305 + t163;
+    let t315 = t306 + t169;
     let t316 = t307 + t29;
-    let t317 = t308 + mul_add(t307, -t243, t306 * t29);
-    let t318 = t309 + mul_add(t305, -t29, t307 * t178);
-    let t319 = t310 + mul_add(t306, -t178, t305 * t243);
-    let t320 = mul_add(t316, -t246, t315 * t31);
-    let t321 = mul_add(t314, -t31, t316 * t181);
-    let t322 = mul_add(t315, -t181, t314 * t246);
-    let t323 = t314 + t184;
-    let t324 = t315 + t249;
+    let t317 = t308 + mul_add(t307, -t169, t306 * t29);
+    let t318 = t309 + mul_add(t305, -t29, t307 * t163);
+    let t319 = t310 + mul_add(t306, -t163, t305 * t169);
+    let t320 = mul_add(t316, -t165, t315 * t31);
+    let t321 = mul_add(t314, -t31, t316 * t159);
+    let t322 = mul_add(t315, -t159, t314 * t165);
+    let t323 = t314 + t175;
+    let t324 = t315 + t179;
     let t325 = t316 + t41;
-    let t326 = t317 + mul_add(t316, -t249, t315 * t41);
-    let t327 = t318 + mul_add(t314, -t41, t316 * t184);
-    let t328 = t319 + mul_add(t315, -t184, t314 * t249);
-    let t329 = mul_add(t275, -t325, t49 * t324);
-    let t330 = mul_add(t49, -t323, t274 * t325);
-    let t331 = mul_add(t274, -t324, t275 * t323);
-    let t332 = t323 + t188;
-    let t333 = t324 + t253;
+    let t326 = t317 + mul_add(t316, -t179, t315 * t41);
+    let t327 = t318 + mul_add(t314, -t41, t316 * t175);
+    let t328 = t319 + mul_add(t315, -t175, t314 * t179);
+    let t329 = mul_add(t191, -t325, t49 * t324);
+    let t330 = mul_add(t49, -t323, t190 * t325);
+    let t331 = mul_add(t190, -t324, t191 * t323);
+    let t332 = t323 + t184;
+    let t333 = t324 + t189;
     let t334 = t325 + t48;
-    let t335 = t326 + mul_add(t325, -t253, t324 * t48);
-    let t336 = t327 + mul_add(t323, -t48, t325 * t188);
-    let t337 = t328 + mul_add(t324, -t188, t323 * t253);
-    let t338 = mul_add(t334, -t255, t333 * t50);
-    let t339 = mul_add(t332, -t50, t334 * t190);
-    let t340 = mul_add(t333, -t190, t332 * t255);
-    let t341 = t332 + t193;
-    let t342 = t333 + t258;
+    let t335 = t326 + mul_add(t325, -t189, t324 * t48);
+    let t336 = t327 + mul_add(t323, -t48, t325 * t184);
+    let t337 = t328 + mul_add(t324, -t184, t323 * t189);
+    let t338 = mul_add(t334, -t186, t333 * t50);
+    let t339 = mul_add(t332, -t50, t334 * t181);
+    let t340 = mul_add(t333, -t181, t332 * t186);
+    let t341 = t332 + t195;
+    let t342 = t333 + t199;
     let t343 = t334 + t60;
-    let t344 = t335 + mul_add(t334, -t258, t333 * t60);
-    let t345 = t336 + mul_add(t332, -t60, t334 * t193);
-    let t346 = t337 + mul_add(t333, -t193, t332 * t258);
-    let t347 = mul_add(t277, -t343, t68 * t342);
-    let t348 = mul_add(t68, -t341, t276 * t343);
-    let t349 = mul_add(t276, -t342, t277 * t341);
-    let t350 = t341 + t197;
-    let t351 = t342 + t262;
+    let t344 = t335 + mul_add(t334, -t199, t333 * t60);
+    let t345 = t336 + mul_add(t332, -t60, t334 * t195);
+    let t346 = t337 + mul_add(t333, -t195, t332 * t199);
+    let t347 = mul_add(t211, -t343, t68 * t342);
+    let t348 = mul_add(t68, -t341, t210 * t343);
+    let t349 = mul_add(t210, -t342, t211 * t341);
+    let t350 = t341 + t204;
+    let t351 = t342 + t209;
     let t352 = t343 + t67;
-    let t353 = t344 + mul_add(t343, -t262, t342 * t67);
-    let t354 = t345 + mul_add(t341, -t67, t343 * t197);
-    let t355 = t346 + mul_add(t342, -t197, t341 * t262);
-    let t356 = mul_add(t352, -t264, t351 * t69);
-    let t357 = mul_add(t350, -t69, t352 * t199);
-    let t358 = mul_add(t351, -t199, t350 * t264);
-    let t359 = (((((((mul_add(t269, -t292, t19 * t297) + mul_add(t295, -t299, t294 * t300))
-                                + (mul_add(t271, -t292, t24 * t297)
+    let t353 = t344 + mul_add(t343, -t209, t342 * t67);
+    let t354 = t345 + mul_add(t341, -t67, t343 * t204);
+    let t355 = t346 + mul_add(t342, -t204, t341 * t209);
+    let t356 = mul_add(t352, -t206, t351 * t69);
+    let t357 = mul_add(t350, -t69, t352 * t201);
+    let t358 = mul_add(t351, -t201, t350 * t206);
+    let t359 = (((((((mul_add(t151, -t292, t19 * t297) + mul_add(t295, -t299, t294 * t300))
+                                + (mul_add(t157, -t292, t24 * t297)
                                         + mul_add(t295, -t302, t294 * t303)))
-                            + (mul_add(t273, -t310, t30 * t309) + mul_add(t307, -t312, t306 * t313)))
-                        + (mul_add(t319, -t246, t318 * t31) + mul_add(t316, -t321, t315 * t322)))
-                    + (mul_add(t275, -t328, t49 * t327) + mul_add(t325, -t330, t324 * t331)))
-                + (mul_add(t337, -t255, t336 * t50) + mul_add(t334, -t339, t333 * t340)))
-            + (mul_add(t277, -t346, t68 * t345) + mul_add(t343, -t348, t342 * t349)))
-        + (mul_add(t355, -t264, t354 * t69) + mul_add(t352, -t357, t351 * t358));
-    let t360 = (((((((mul_add(t19, -t296, t268 * t292) + mul_add(t293, -t300, t295 * t298))
-                                + (mul_add(t24, -t296, t270 * t292)
+                            + (mul_add(t171, -t310, t30 * t309) + mul_add(t307, -t312, t306 * t313)))
+                        + (mul_add(t319, -t165, t318 * t31) + mul_add(t316, -t321, t315 * t322)))
+                    + (mul_add(t191, -t328, t49 * t327) + mul_add(t325, -t330, t324 * t331)))
+                + (mul_add(t337, -t186, t336 * t50) + mul_add(t334, -t339, t333 * t340)))
+            + (mul_add(t211, -t346, t68 * t345) + mul_add(t343, -t348, t342 * t349)))
+        + (mul_add(t355, -t206, t354 * t69) + mul_add(t352, -t357, t351 * t358));
+    let t360 = (((((((mul_add(t19, -t296, t150 * t292) + mul_add(t293, -t300, t295 * t298))
+                                + (mul_add(t24, -t296, t156 * t292)
                                         + mul_add(t293, -t303, t295 * t301)))
-                            + (mul_add(t30, -t308, t272 * t310) + mul_add(t305, -t313, t307 * t311)))
-                        + (mul_add(t317, -t31, t319 * t181) + mul_add(t314, -t322, t316 * t320)))
-                    + (mul_add(t49, -t326, t274 * t328) + mul_add(t323, -t331, t325 * t329)))
-                + (mul_add(t335, -t50, t337 * t190) + mul_add(t332, -t340, t334 * t338)))
-            + (mul_add(t68, -t344, t276 * t346) + mul_add(t341, -t349, t343 * t347)))
-        + (mul_add(t353, -t69, t355 * t199) + mul_add(t350, -t358, t352 * t356));
-    let t361 = (((((((mul_add(t268, -t297, t269 * t296) + mul_add(t294, -t298, t293 * t299))
-                                + (mul_add(t270, -t297, t271 * t296)
+                            + (mul_add(t30, -t308, t170 * t310) + mul_add(t305, -t313, t307 * t311)))
+                        + (mul_add(t317, -t31, t319 * t159) + mul_add(t314, -t322, t316 * t320)))
+                    + (mul_add(t49, -t326, t190 * t328) + mul_add(t323, -t331, t325 * t329)))
+                + (mul_add(t335, -t50, t337 * t181) + mul_add(t332, -t340, t334 * t338)))
+            + (mul_add(t68, -t344, t210 * t346) + mul_add(t341, -t349, t343 * t347)))
+        + (mul_add(t353, -t69, t355 * t201) + mul_add(t350, -t358, t352 * t356));
+    let t361 = (((((((mul_add(t150, -t297, t151 * t296) + mul_add(t294, -t298, t293 * t299))
+                                + (mul_add(t156, -t297, t157 * t296)
                                         + mul_add(t294, -t301, t293 * t302)))
-                            + (mul_add(t272, -t309, t273 * t308)
+                            + (mul_add(t170, -t309, t171 * t308)
                                     + mul_add(t306, -t311, t305 * t312)))
-                        + (mul_add(t318, -t181, t317 * t246) + mul_add(t315, -t320, t314 * t321)))
-                    + (mul_add(t274, -t327, t275 * t326) + mul_add(t324, -t329, t323 * t330)))
-                + (mul_add(t336, -t190, t335 * t255) + mul_add(t333, -t338, t332 * t339)))
-            + (mul_add(t276, -t345, t277 * t344) + mul_add(t342, -t347, t341 * t348)))
-        + (mul_add(t354, -t199, t353 * t264) + mul_add(t351, -t356, t350 * t357));
-    let t362 = t350 + t202;
-    let t363 = t351 + t267;
+                        + (mul_add(t318, -t159, t317 * t165) + mul_add(t315, -t320, t314 * t321)))
+                    + (mul_add(t190, -t327, t191 * t326) + mul_add(t324, -t329, t323 * t330)))
+                + (mul_add(t336, -t181, t335 * t186) + mul_add(t333, -t338, t332 * t339)))
+            + (mul_add(t210, -t345, t211 * t344) + mul_add(t342, -t347, t341 * t348)))
+        + (mul_add(t354, -t201, t353 * t206) + mul_add(t351, -t356, t350 * t357));
+    let t362 = t350 + t213;
+    let t363 = t351 + t215;
     let t364 = t352 + t77;
-    let t365 = t353 + mul_add(t352, -t267, t351 * t77);
+    let t365 = t353 + mul_add(t352, -t215, t351 * t77);
     bias[0][3] = t365;
     bias[2][3] = t365;
-    let t366 = t354 + mul_add(t350, -t77, t352 * t202);
+    let t366 = t354 + mul_add(t350, -t77, t352 * t213);
     bias[0][4] = t366;
     bias[2][4] = t366;
-    let t367 = t355 + mul_add(t351, -t202, t350 * t267);
+    let t367 = t355 + mul_add(t351, -t213, t350 * t215);
     bias[0][5] = t367;
     bias[2][5] = t367;
-    let t368 = mul_add(t279, -t295, t80 * t294);
-    let t369 = mul_add(t80, -t293, t278 * t295);
-    let t370 = mul_add(t278, -t294, t279 * t293);
-    let t371 = mul_add(t281, -t295, t85 * t294);
-    let t372 = mul_add(t85, -t293, t280 * t295);
-    let t373 = mul_add(t280, -t294, t281 * t293);
+    let t368 = mul_add(t221, -t295, t80 * t294);
+    let t369 = mul_add(t80, -t293, t220 * t295);
+    let t370 = mul_add(t220, -t294, t221 * t293);
+    let t371 = mul_add(t227, -t295, t85 * t294);
+    let t372 = mul_add(t85, -t293, t226 * t295);
+    let t373 = mul_add(t226, -t294, t227 * t293);
     let t374 = right_right_s0_dot * t7;
     let t375 = t293 + t81;
     let t376 = t294 + t82;
@@ -3069,161 +3069,161 @@ pub fn frame_bias_accelerations(
     let t378 = t296 + mul_add(t295, -t82, t294 * t374);
     let t379 = t297 + mul_add(t293, -t374, t295 * t81);
     let t380 = t292 + mul_add(t294, -t81, t293 * t82);
-    let t381 = mul_add(t283, -t377, t90 * t376);
-    let t382 = mul_add(t90, -t375, t282 * t377);
-    let t383 = mul_add(t282, -t376, t283 * t375);
-    let t384 = t375 + t147;
-    let t385 = t376 + t212;
+    let t381 = mul_add(t239, -t377, t90 * t376);
+    let t382 = mul_add(t90, -t375, t238 * t377);
+    let t383 = mul_add(t238, -t376, t239 * t375);
+    let t384 = t375 + t232;
+    let t385 = t376 + t237;
     let t386 = t377 + t89;
-    let t387 = t378 + mul_add(t377, -t212, t376 * t89);
-    let t388 = t379 + mul_add(t375, -t89, t377 * t147);
-    let t389 = t380 + mul_add(t376, -t147, t375 * t212);
-    let t390 = mul_add(t386, -t215, t385 * t91);
-    let t391 = mul_add(t384, -t91, t386 * t150);
-    let t392 = mul_add(t385, -t150, t384 * t215);
-    let t393 = t384 + t153;
-    let t394 = t385 + t218;
+    let t387 = t378 + mul_add(t377, -t237, t376 * t89);
+    let t388 = t379 + mul_add(t375, -t89, t377 * t232);
+    let t389 = t380 + mul_add(t376, -t232, t375 * t237);
+    let t390 = mul_add(t386, -t234, t385 * t91);
+    let t391 = mul_add(t384, -t91, t386 * t229);
+    let t392 = mul_add(t385, -t229, t384 * t234);
+    let t393 = t384 + t243;
+    let t394 = t385 + t247;
     let t395 = t386 + t101;
-    let t396 = t387 + mul_add(t386, -t218, t385 * t101);
-    let t397 = t388 + mul_add(t384, -t101, t386 * t153);
-    let t398 = t389 + mul_add(t385, -t153, t384 * t218);
-    let t399 = mul_add(t285, -t395, t109 * t394);
-    let t400 = mul_add(t109, -t393, t284 * t395);
-    let t401 = mul_add(t284, -t394, t285 * t393);
-    let t402 = t393 + t157;
-    let t403 = t394 + t222;
+    let t396 = t387 + mul_add(t386, -t247, t385 * t101);
+    let t397 = t388 + mul_add(t384, -t101, t386 * t243);
+    let t398 = t389 + mul_add(t385, -t243, t384 * t247);
+    let t399 = mul_add(t259, -t395, t109 * t394);
+    let t400 = mul_add(t109, -t393, t258 * t395);
+    let t401 = mul_add(t258, -t394, t259 * t393);
+    let t402 = t393 + t252;
+    let t403 = t394 + t257;
     let t404 = t395 + t108;
-    let t405 = t396 + mul_add(t395, -t222, t394 * t108);
-    let t406 = t397 + mul_add(t393, -t108, t395 * t157);
-    let t407 = t398 + mul_add(t394, -t157, t393 * t222);
-    let t408 = mul_add(t404, -t224, t403 * t110);
-    let t409 = mul_add(t402, -t110, t404 * t159);
-    let t410 = mul_add(t403, -t159, t402 * t224);
-    let t411 = t402 + t162;
-    let t412 = t403 + t227;
+    let t405 = t396 + mul_add(t395, -t257, t394 * t108);
+    let t406 = t397 + mul_add(t393, -t108, t395 * t252);
+    let t407 = t398 + mul_add(t394, -t252, t393 * t257);
+    let t408 = mul_add(t404, -t254, t403 * t110);
+    let t409 = mul_add(t402, -t110, t404 * t249);
+    let t410 = mul_add(t403, -t249, t402 * t254);
+    let t411 = t402 + t263;
+    let t412 = t403 + t267;
     let t413 = t404 + t120;
-    let t414 = t405 + mul_add(t404, -t227, t403 * t120);
-    let t415 = t406 + mul_add(t402, -t120, t404 * t162);
-    let t416 = t407 + mul_add(t403, -t162, t402 * t227);
-    let t417 = mul_add(t287, -t413, t128 * t412);
-    let t418 = mul_add(t128, -t411, t286 * t413);
-    let t419 = mul_add(t286, -t412, t287 * t411);
-    let t420 = t411 + t166;
-    let t421 = t412 + t231;
+    let t414 = t405 + mul_add(t404, -t267, t403 * t120);
+    let t415 = t406 + mul_add(t402, -t120, t404 * t263);
+    let t416 = t407 + mul_add(t403, -t263, t402 * t267);
+    let t417 = mul_add(t279, -t413, t128 * t412);
+    let t418 = mul_add(t128, -t411, t278 * t413);
+    let t419 = mul_add(t278, -t412, t279 * t411);
+    let t420 = t411 + t272;
+    let t421 = t412 + t277;
     let t422 = t413 + t127;
-    let t423 = t414 + mul_add(t413, -t231, t412 * t127);
-    let t424 = t415 + mul_add(t411, -t127, t413 * t166);
-    let t425 = t416 + mul_add(t412, -t166, t411 * t231);
-    let t426 = mul_add(t422, -t233, t421 * t129);
-    let t427 = mul_add(t420, -t129, t422 * t168);
-    let t428 = mul_add(t421, -t168, t420 * t233);
-    let t429 = t420 + t171;
-    let t430 = t421 + t236;
+    let t423 = t414 + mul_add(t413, -t277, t412 * t127);
+    let t424 = t415 + mul_add(t411, -t127, t413 * t272);
+    let t425 = t416 + mul_add(t412, -t272, t411 * t277);
+    let t426 = mul_add(t422, -t274, t421 * t129);
+    let t427 = mul_add(t420, -t129, t422 * t269);
+    let t428 = mul_add(t421, -t269, t420 * t274);
+    let t429 = t420 + t283;
+    let t430 = t421 + t287;
     let t431 = t422 + t134;
-    let t432 = t423 + mul_add(t422, -t236, t421 * t134);
+    let t432 = t423 + mul_add(t422, -t287, t421 * t134);
     bias[1][3] = t432;
-    let t433 = t424 + mul_add(t420, -t134, t422 * t171);
+    let t433 = t424 + mul_add(t420, -t134, t422 * t283);
     bias[1][4] = t433;
-    let t434 = t425 + mul_add(t421, -t171, t420 * t236);
+    let t434 = t425 + mul_add(t421, -t283, t420 * t287);
     bias[1][5] = t434;
     let t435 = mul_add(t289, -t431, t137 * t430);
     let t436 = mul_add(t137, -t429, t288 * t431);
     let t437 = mul_add(t288, -t430, t289 * t429);
     let t438 = t76 * p.left_tool_position_z;
-    let t439 = t201 * p.left_tool_position_z;
-    let t440 = t266 * p.left_tool_position_z;
+    let t439 = t212 * p.left_tool_position_z;
+    let t440 = t214 * p.left_tool_position_z;
     let t441 = mul_add(t364, -t440, t363 * t438);
     let t442 = mul_add(t362, -t438, t364 * t439);
     bias[0][2] = t361 + (mul_add(t366, -t439, t365 * t440) + mul_add(t363, -t441, t362 * t442));
     let t443 = mul_add(t363, -t439, t362 * t440);
     bias[0][0] = t359 + (mul_add(t367, -t440, t366 * t438) + mul_add(t364, -t442, t363 * t443));
     bias[0][1] = t360 + (mul_add(t365, -t438, t367 * t439) + mul_add(t362, -t443, t364 * t441));
-    let t444 = mul_add(t170, p.right_fingertip_position_z, t172 * p.right_fingertip_position_y);
-    let t445 = mul_add(t235, p.right_fingertip_position_z, t237 * p.right_fingertip_position_y);
+    let t444 = mul_add(t282, p.right_fingertip_position_z, t280 * p.right_fingertip_position_y);
+    let t445 = mul_add(t286, p.right_fingertip_position_z, t284 * p.right_fingertip_position_y);
     let t446 = mul_add(t133, p.right_fingertip_position_z, t132 * p.right_fingertip_position_y);
     let t447 = mul_add(t431, -t445, t430 * t446);
     let t448 = mul_add(t429, -t446, t431 * t444);
     bias[1][2] = mul_add(
         2.0,
-        mul_add(t430, -t173, t429 * t238),
-        ((((((((mul_add(t278, -t297, t279 * t296)
+        mul_add(t430, -t281, t429 * t285),
+        ((((((((mul_add(t220, -t297, t221 * t296)
                                             + mul_add(t294, -t368, t293 * t369))
-                                        + (mul_add(t280, -t297, t281 * t296)
+                                        + (mul_add(t226, -t297, t227 * t296)
                                                 + mul_add(t294, -t371, t293 * t372)))
-                                    + (mul_add(t282, -t379, t283 * t378)
+                                    + (mul_add(t238, -t379, t239 * t378)
                                             + mul_add(t376, -t381, t375 * t382)))
-                                + (mul_add(t388, -t150, t387 * t215)
+                                + (mul_add(t388, -t229, t387 * t234)
                                         + mul_add(t385, -t390, t384 * t391)))
-                            + (mul_add(t284, -t397, t285 * t396)
+                            + (mul_add(t258, -t397, t259 * t396)
                                     + mul_add(t394, -t399, t393 * t400)))
-                        + (mul_add(t406, -t159, t405 * t224) + mul_add(t403, -t408, t402 * t409)))
-                    + (mul_add(t286, -t415, t287 * t414) + mul_add(t412, -t417, t411 * t418)))
-                + (mul_add(t424, -t168, t423 * t233) + mul_add(t421, -t426, t420 * t427)))
+                        + (mul_add(t406, -t249, t405 * t254) + mul_add(t403, -t408, t402 * t409)))
+                    + (mul_add(t278, -t415, t279 * t414) + mul_add(t412, -t417, t411 * t418)))
+                + (mul_add(t424, -t269, t423 * t274) + mul_add(t421, -t426, t420 * t427)))
             + (mul_add(t288, -t433, t289 * t432) + mul_add(t430, -t435, t429 * t436)),
     )
         + (mul_add(t433, -t444, t432 * t445) + mul_add(t430, -t447, t429 * t448));
     let t449 = mul_add(t430, -t444, t429 * t445);
     bias[1][0] = mul_add(
         2.0,
-        mul_add(t431, -t238, t430 * t135),
-        ((((((((mul_add(t279, -t292, t80 * t297)
+        mul_add(t431, -t285, t430 * t135),
+        ((((((((mul_add(t221, -t292, t80 * t297)
                                             + mul_add(t295, -t369, t294 * t370))
-                                        + (mul_add(t281, -t292, t85 * t297)
+                                        + (mul_add(t227, -t292, t85 * t297)
                                                 + mul_add(t295, -t372, t294 * t373)))
-                                    + (mul_add(t283, -t380, t90 * t379)
+                                    + (mul_add(t239, -t380, t90 * t379)
                                             + mul_add(t377, -t382, t376 * t383)))
-                                + (mul_add(t389, -t215, t388 * t91)
+                                + (mul_add(t389, -t234, t388 * t91)
                                         + mul_add(t386, -t391, t385 * t392)))
-                            + (mul_add(t285, -t398, t109 * t397)
+                            + (mul_add(t259, -t398, t109 * t397)
                                     + mul_add(t395, -t400, t394 * t401)))
-                        + (mul_add(t407, -t224, t406 * t110) + mul_add(t404, -t409, t403 * t410)))
-                    + (mul_add(t287, -t416, t128 * t415) + mul_add(t413, -t418, t412 * t419)))
-                + (mul_add(t425, -t233, t424 * t129) + mul_add(t422, -t427, t421 * t428)))
+                        + (mul_add(t407, -t254, t406 * t110) + mul_add(t404, -t409, t403 * t410)))
+                    + (mul_add(t279, -t416, t128 * t415) + mul_add(t413, -t418, t412 * t419)))
+                + (mul_add(t425, -t274, t424 * t129) + mul_add(t422, -t427, t421 * t428)))
             + (mul_add(t289, -t434, t137 * t433) + mul_add(t431, -t436, t430 * t437)),
     )
         + (mul_add(t434, -t445, t433 * t446) + mul_add(t431, -t448, t430 * t449));
     bias[1][1] = mul_add(
         2.0,
-        mul_add(t429, -t135, t431 * t173),
-        ((((((((mul_add(t80, -t296, t278 * t292)
+        mul_add(t429, -t135, t431 * t281),
+        ((((((((mul_add(t80, -t296, t220 * t292)
                                             + mul_add(t293, -t370, t295 * t368))
-                                        + (mul_add(t85, -t296, t280 * t292)
+                                        + (mul_add(t85, -t296, t226 * t292)
                                                 + mul_add(t293, -t373, t295 * t371)))
-                                    + (mul_add(t90, -t378, t282 * t380)
+                                    + (mul_add(t90, -t378, t238 * t380)
                                             + mul_add(t375, -t383, t377 * t381)))
-                                + (mul_add(t387, -t91, t389 * t150)
+                                + (mul_add(t387, -t91, t389 * t229)
                                         + mul_add(t384, -t392, t386 * t390)))
-                            + (mul_add(t109, -t396, t284 * t398)
+                            + (mul_add(t109, -t396, t258 * t398)
                                     + mul_add(t393, -t401, t395 * t399)))
-                        + (mul_add(t405, -t110, t407 * t159) + mul_add(t402, -t410, t404 * t408)))
-                    + (mul_add(t128, -t414, t286 * t416) + mul_add(t411, -t419, t413 * t417)))
-                + (mul_add(t423, -t129, t425 * t168) + mul_add(t420, -t428, t422 * t426)))
+                        + (mul_add(t405, -t110, t407 * t249) + mul_add(t402, -t410, t404 * t408)))
+                    + (mul_add(t128, -t414, t278 * t416) + mul_add(t411, -t419, t413 * t417)))
+                + (mul_add(t423, -t129, t425 * t269) + mul_add(t420, -t428, t422 * t426)))
             + (mul_add(t137, -t432, t288 * t434) + mul_add(t429, -t437, t431 * t435)),
     )
         + (mul_add(t432, -t446, t434 * t444) + mul_add(t429, -t449, t431 * t447));
     let t450 = mul_add(
-        t201,
+        t212,
         p.left_camera_position_z,
         mul_add(
-            mul_add(c_left_left_w2, t196, mul_add(t75, t200, t73 * t198)),
+            mul_add(c_left_left_w2, t203, mul_add(t75, t202, t73 * t200)),
             p.left_camera_position_y,
             mul_add(
                 s_left_left_w2,
-                t196,
-                mul_add(t74, t200, t72 * t198),
+                t203,
+                mul_add(t74, t202, t72 * t200),
             ) * p.left_camera_position_x,
         ),
     );
     let t451 = mul_add(
-        t266,
+        t214,
         p.left_camera_position_z,
         mul_add(
-            mul_add(c_left_left_w2, t261, mul_add(t75, t265, t73 * t263)),
+            mul_add(c_left_left_w2, t208, mul_add(t75, t207, t73 * t205)),
             p.left_camera_position_y,
             mul_add(
                 s_left_left_w2,
-                t261,
-                mul_add(t74, t265, t72 * t263),
+                t208,
+                mul_add(t74, t207, t72 * t205),
             ) * p.left_camera_position_x,
         ),
     );
@@ -3826,374 +3826,374 @@ pub fn frame_kinematics(
     let t158 = t154 * right_r_gripper_l_finger_joint_dot;
     let t159 = right_r_gripper_l_finger_joint + p.right_r_gripper_l_finger_joint_origin_y;
     let t160 = mul_add(t155, p.right_r_gripper_l_finger_joint_origin_z, t154 * t159);
-    let t161 = 0.7071080798594735 * t11;
-    let t162 = 0.7071054825112363 * t2;
+    let t161 = 0.7071054825112363 * t11;
+    let t162 = 0.7071080798594735 * t2;
     let t163 = -t162 + t161;
-    let t164 = 0.7071054825112363 * t11;
-    let t165 = 0.7071080798594735 * t2;
-    let t166 = t165 + t164;
-    let t167 = mul_add(s_right_right_s0, -t166, c_right_right_s0 * t163);
-    let t168 = 0.0000000000048965888601467475 * t12;
+    let t164 = 0.7071054825112363 * t2;
+    let t165 = 0.7071080798594735 * t11;
+    let t166 = -t164 - t165;
+    let t167 = 0.7071054825112363 * t13;
+    let t168 = 0.7071080798594735 * t7;
     let t169 = t168 + t167;
-    jacobian[1][3][14] = t169;
-    let t170 = right_right_s1_dot * t169;
-    let t171 = mul_add(s_right_right_s0, t163, c_right_right_s0 * t166);
-    let t172 = mul_add(
-        t12,
-        -s_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t167, c_right_right_s1 * t171),
-    );
-    let t173 = p.right_right_e0_origin_x * t172;
-    let t174 = mul_add(
-        t12,
-        -c_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t167, -s_right_right_s1 * t171),
-    );
-    let t175 = mul_add(0.0000000000048965888601467475, t169 - t174, t172);
-    jacobian[1][3][15] = t175;
-    let t176 = right_right_e0_dot * t175;
-    let t177 = mul_add(s_right_right_e0, t169, mul_add(t110, t174, t108 * t172));
-    let t178 = mul_add(c_right_right_e0, t169, mul_add(t111, t174, t109 * t172));
-    let t179 = mul_add(
-        0.0000000000048965888601467475,
-        -t177,
-        mul_add(0.000000000000000000000023976582465313225, t175, t178),
-    );
-    jacobian[1][3][16] = t179;
-    let t180 = right_right_e1_dot * t179;
-    let t181 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_e1,
-        t178,
-        mul_add(t118, t175, t117 * t177),
-    );
-    let t182 = p.right_right_w0_origin_x * t181;
+    let t170 = 0.7071054825112363 * t7;
+    let t171 = 0.7071080798594735 * t13;
+    let t172 = t170 - t171;
+    let t173 = mul_add(p.left_mount_y, -t2, mul_add(t12, p.left_mount_z, t11 * p.left_mount_x));
+    let t174 = mul_add(t14, p.left_mount_z, mul_add(p.left_mount_y, t3, t13 * p.left_mount_x));
+    let t175 = mul_add(s_left_left_s0, t166, c_left_left_s0 * t163);
+    let t176 = mul_add(s_left_left_s0, -t163, c_left_left_s0 * t166);
+    let t177 = mul_add(s_left_left_s0, t172, c_left_left_s0 * t169);
+    let t178 = mul_add(s_left_left_s0, -t169, c_left_left_s0 * t172);
+    let t179 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t163);
+    let t180 = mul_add(t14, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t169);
+    let t181 = (x + t173) + t179;
+    let t182 = (y + t174) + t180;
     let t183 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_e1,
-        t178,
-        mul_add(t119, t175, t118 * t177),
-    );
-    let t184 = mul_add(0.0000000000048965888601467475, t179 - t183, t181);
-    jacobian[1][3][17] = t184;
-    let t185 = right_right_w0_dot * t184;
-    let t186 = mul_add(s_right_right_w0, t179, mul_add(t131, t183, t129 * t181));
-    let t187 = mul_add(c_right_right_w0, t179, mul_add(t132, t183, t130 * t181));
-    let t188 = mul_add(
-        0.0000000000048965888601467475,
-        -t186,
-        mul_add(0.000000000000000000000023976582465313225, t184, t187),
-    );
-    jacobian[1][3][18] = t188;
-    let t189 = right_right_w1_dot * t188;
-    let t190 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_w1,
-        t187,
-        mul_add(t139, t184, t138 * t186),
-    );
-    let t191 = p.right_right_w2_origin_x * t190;
-    let t192 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_w1,
-        t187,
-        mul_add(t140, t184, t139 * t186),
-    );
-    rotation[1][0][0] = mul_add(s_right_right_w2, t188, mul_add(t152, t192, t150 * t190));
-    let t193 = mul_add(0.0000000000048965888601467475, t188 - t192, t190);
-    rotation[1][0][2] = t193;
-    jacobian[1][3][19] = t193;
-    let t194 = right_right_w2_dot * t193;
-    let t195 = mul_add(c_right_right_w2, t188, mul_add(t153, t192, t151 * t190));
-    rotation[1][0][1] = t195;
-    jacobian[1][0][20] = t195;
-    let t196 = right_r_gripper_l_finger_joint_dot * t195;
-    let t197 = -t162 - t161;
-    let t198 = -t165 + t164;
-    let t199 = mul_add(s_left_left_s0, -t198, c_left_left_s0 * t197);
-    let t200 = t168 + t199;
-    jacobian[0][3][7] = t200;
-    jacobian[2][3][7] = t200;
-    let t201 = left_left_s1_dot * t200;
-    let t202 = mul_add(s_left_left_s0, t197, c_left_left_s0 * t198);
-    let t203 = mul_add(
         t12,
         -s_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t199, c_left_left_s1 * t202),
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t176, c_left_left_s1 * t175),
     );
-    let t204 = p.left_left_e0_origin_x * t203;
-    let t205 = mul_add(
+    let t184 = p.left_left_e0_origin_x * t183;
+    let t185 = mul_add(
         t12,
         -c_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t199, -s_left_left_s1 * t202),
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t176, -s_left_left_s1 * t175),
     );
-    let t206 = mul_add(0.0000000000048965888601467475, t200 - t205, t203);
-    jacobian[0][3][8] = t206;
-    jacobian[2][3][8] = t206;
-    let t207 = left_left_e0_dot * t206;
-    let t208 = mul_add(s_left_left_e0, t200, mul_add(t41, t205, t39 * t203));
-    let t209 = mul_add(c_left_left_e0, t200, mul_add(t42, t205, t40 * t203));
-    let t210 = mul_add(
-        0.0000000000048965888601467475,
-        -t208,
-        mul_add(0.000000000000000000000023976582465313225, t206, t209),
+    let t186 = 0.0000000000048965888601467475 * t12;
+    let t187 = t186 + t176;
+    jacobian[0][3][7] = t187;
+    jacobian[2][3][7] = t187;
+    let t188 = left_left_s1_dot * t187;
+    let t189 = mul_add(
+        t14,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t178, c_left_left_s1 * t177),
     );
-    jacobian[0][3][9] = t210;
-    jacobian[2][3][9] = t210;
-    let t211 = left_left_e1_dot * t210;
-    let t212 = mul_add(
+    let t190 = p.left_left_e0_origin_x * t189;
+    let t191 = mul_add(
+        t14,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t178, -s_left_left_s1 * t177),
+    );
+    let t192 = 0.0000000000048965888601467475 * t14;
+    let t193 = t192 + t178;
+    jacobian[0][4][7] = t193;
+    jacobian[2][4][7] = t193;
+    let t194 = left_left_s1_dot * t193;
+    let t195 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t175);
+    let t196 = mul_add(t14, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t177);
+    let t197 = t181 + t195;
+    let t198 = t182 + t196;
+    let t199 = mul_add(s_left_left_e0, t187, mul_add(t41, t185, t39 * t183));
+    let t200 = mul_add(c_left_left_e0, t187, mul_add(t42, t185, t40 * t183));
+    let t201 = mul_add(0.0000000000048965888601467475, -(t185 - t187), t183);
+    jacobian[0][3][8] = t201;
+    jacobian[2][3][8] = t201;
+    let t202 = left_left_e0_dot * t201;
+    let t203 = mul_add(s_left_left_e0, t193, mul_add(t41, t191, t39 * t189));
+    let t204 = mul_add(c_left_left_e0, t193, mul_add(t42, t191, t40 * t189));
+    let t205 = mul_add(0.0000000000048965888601467475, -(t191 - t193), t189);
+    jacobian[0][4][8] = t205;
+    jacobian[2][4][8] = t205;
+    let t206 = left_left_e0_dot * t205;
+    let t207 = t197 + t184;
+    let t208 = t198 + t190;
+    let t209 = mul_add(
         0.0000000000048965888601467475 * s_left_left_e1,
-        t209,
-        mul_add(t49, t206, t48 * t208),
+        t200,
+        mul_add(t49, t201, t48 * t199),
     );
-    let t213 = p.left_left_w0_origin_x * t212;
-    let t214 = mul_add(
+    let t210 = p.left_left_w0_origin_x * t209;
+    let t211 = mul_add(
         0.0000000000048965888601467475 * c_left_left_e1,
-        t209,
-        mul_add(t50, t206, t49 * t208),
+        t200,
+        mul_add(t50, t201, t49 * t199),
     );
-    let t215 = mul_add(0.0000000000048965888601467475, t210 - t214, t212);
-    jacobian[0][3][10] = t215;
-    jacobian[2][3][10] = t215;
-    let t216 = left_left_w0_dot * t215;
-    let t217 = mul_add(s_left_left_w0, t210, mul_add(t62, t214, t60 * t212));
-    let t218 = mul_add(c_left_left_w0, t210, mul_add(t63, t214, t61 * t212));
-    let t219 = mul_add(
-        0.0000000000048965888601467475,
-        -t217,
-        mul_add(0.000000000000000000000023976582465313225, t215, t218),
+    let t212 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t201,
+        mul_add(-0.0000000000048965888601467475, t199, t200),
     );
-    jacobian[0][3][11] = t219;
-    jacobian[2][3][11] = t219;
-    let t220 = left_left_w1_dot * t219;
-    let t221 = mul_add(
+    jacobian[0][3][9] = t212;
+    jacobian[2][3][9] = t212;
+    let t213 = left_left_e1_dot * t212;
+    let t214 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t204,
+        mul_add(t49, t205, t48 * t203),
+    );
+    let t215 = p.left_left_w0_origin_x * t214;
+    let t216 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t204,
+        mul_add(t50, t205, t49 * t203),
+    );
+    let t217 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t205,
+        mul_add(-0.0000000000048965888601467475, t203, t204),
+    );
+    jacobian[0][4][9] = t217;
+    jacobian[2][4][9] = t217;
+    let t218 = left_left_e1_dot * t217;
+    let t219 = mul_add(p.left_left_e1_origin_z, t201, p.left_left_e1_origin_x * t199);
+    let t220 = mul_add(p.left_left_e1_origin_z, t205, p.left_left_e1_origin_x * t203);
+    let t221 = t207 + t219;
+    let t222 = t208 + t220;
+    let t223 = mul_add(s_left_left_w0, t212, mul_add(t62, t211, t60 * t209));
+    let t224 = mul_add(c_left_left_w0, t212, mul_add(t63, t211, t61 * t209));
+    let t225 = mul_add(0.0000000000048965888601467475, -(t211 - t212), t209);
+    jacobian[0][3][10] = t225;
+    jacobian[2][3][10] = t225;
+    let t226 = left_left_w0_dot * t225;
+    let t227 = mul_add(s_left_left_w0, t217, mul_add(t62, t216, t60 * t214));
+    let t228 = mul_add(c_left_left_w0, t217, mul_add(t63, t216, t61 * t214));
+    let t229 = mul_add(0.0000000000048965888601467475, -(t216 - t217), t214);
+    jacobian[0][4][10] = t229;
+    jacobian[2][4][10] = t229;
+    let t230 = left_left_w0_dot * t229;
+    let t231 = t221 + t210;
+    let t232 = t222 + t215;
+    let t233 = mul_add(
         0.0000000000048965888601467475 * s_left_left_w1,
-        t218,
-        mul_add(t70, t215, t69 * t217),
+        t224,
+        mul_add(t70, t225, t69 * t223),
     );
-    let t222 = p.left_left_w2_origin_x * t221;
-    let t223 = mul_add(
+    let t234 = p.left_left_w2_origin_x * t233;
+    let t235 = mul_add(
         0.0000000000048965888601467475 * c_left_left_w1,
-        t218,
-        mul_add(t71, t215, t70 * t217),
+        t224,
+        mul_add(t71, t225, t70 * t223),
     );
-    let t224 = mul_add(0.0000000000048965888601467475, t219 - t223, t221);
-    rotation[0][0][2] = t224;
-    rotation[2][0][2] = t224;
-    jacobian[0][3][12] = t224;
-    jacobian[2][3][12] = t224;
-    let t225 = left_left_w2_dot * t224;
-    let t226 = mul_add(c_left_left_w2, t219, mul_add(t84, t223, t82 * t221));
-    rotation[0][0][1] = t226;
-    let t227 = mul_add(s_left_left_w2, t219, mul_add(t83, t223, t81 * t221));
-    rotation[0][0][0] = t227;
-    rotation[2][0][0] = mul_add(0.000000003205103454691839, -t227, -t226);
-    rotation[2][0][1] = mul_add(-0.000000003205103454691839, t226, t227);
-    let t228 = 0.7071080798594735 * t13;
-    let t229 = 0.7071054825112363 * t7;
-    let t230 = t229 + t228;
-    let t231 = 0.7071054825112363 * t13;
-    let t232 = 0.7071080798594735 * t7;
-    let t233 = -t232 + t231;
-    let t234 = mul_add(s_right_right_s0, -t233, c_right_right_s0 * t230);
-    let t235 = 0.0000000000048965888601467475 * t14;
-    let t236 = t235 + t234;
-    jacobian[1][4][14] = t236;
-    let t237 = right_right_s1_dot * t236;
-    let t238 = mul_add(s_right_right_s0, t230, c_right_right_s0 * t233);
-    let t239 = mul_add(
+    let t236 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t225,
+        mul_add(-0.0000000000048965888601467475, t223, t224),
+    );
+    jacobian[0][3][11] = t236;
+    jacobian[2][3][11] = t236;
+    let t237 = left_left_w1_dot * t236;
+    let t238 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t228,
+        mul_add(t70, t229, t69 * t227),
+    );
+    let t239 = p.left_left_w2_origin_x * t238;
+    let t240 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t228,
+        mul_add(t71, t229, t70 * t227),
+    );
+    let t241 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t229,
+        mul_add(-0.0000000000048965888601467475, t227, t228),
+    );
+    jacobian[0][4][11] = t241;
+    jacobian[2][4][11] = t241;
+    let t242 = left_left_w1_dot * t241;
+    let t243 = mul_add(p.left_left_w1_origin_z, t225, p.left_left_w1_origin_x * t223);
+    let t244 = mul_add(p.left_left_w1_origin_z, t229, p.left_left_w1_origin_x * t227);
+    let t245 = t231 + t243;
+    let t246 = t232 + t244;
+    let t247 = mul_add(s_left_left_w2, t236, mul_add(t83, t235, t81 * t233));
+    rotation[0][0][0] = t247;
+    let t248 = mul_add(c_left_left_w2, t236, mul_add(t84, t235, t82 * t233));
+    rotation[0][0][1] = t248;
+    rotation[2][0][0] = mul_add(-0.000000003205103454691839, t247, -t248);
+    rotation[2][0][1] = mul_add(0.000000003205103454691839, -t248, t247);
+    let t249 = mul_add(0.0000000000048965888601467475, -(t235 - t236), t233);
+    rotation[0][0][2] = t249;
+    rotation[2][0][2] = t249;
+    jacobian[0][3][12] = t249;
+    jacobian[2][3][12] = t249;
+    let t250 = left_left_w2_dot * t249;
+    let t251 = mul_add(s_left_left_w2, t241, mul_add(t83, t240, t81 * t238));
+    rotation[0][1][0] = t251;
+    let t252 = mul_add(c_left_left_w2, t241, mul_add(t84, t240, t82 * t238));
+    rotation[0][1][1] = t252;
+    rotation[2][1][0] = mul_add(-0.000000003205103454691839, t251, -t252);
+    rotation[2][1][1] = mul_add(0.000000003205103454691839, -t252, t251);
+    let t253 = mul_add(0.0000000000048965888601467475, -(t240 - t241), t238);
+    rotation[0][1][2] = t253;
+    rotation[2][1][2] = t253;
+    jacobian[0][4][12] = t253;
+    jacobian[2][4][12] = t253;
+    let t254 = left_left_w2_dot * t253;
+    let t255 = t245 + t234;
+    let t256 = t246 + t239;
+    let t257 = t162 + t161;
+    let t258 = -t164 + t165;
+    let t259 = -t168 + t167;
+    let t260 = t170 + t171;
+    let t261 = mul_add(p.right_mount_y, -t2, mul_add(t12, p.right_mount_z, t11 * p.right_mount_x));
+    let t262 = mul_add(t14, p.right_mount_z, mul_add(p.right_mount_y, t3, t13 * p.right_mount_x));
+    let t263 = mul_add(s_right_right_s0, t258, c_right_right_s0 * t257);
+    let t264 = mul_add(s_right_right_s0, -t257, c_right_right_s0 * t258);
+    let t265 = mul_add(s_right_right_s0, t260, c_right_right_s0 * t259);
+    let t266 = mul_add(s_right_right_s0, -t259, c_right_right_s0 * t260);
+    let t267 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t257);
+    let t268 = mul_add(t14, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t259);
+    let t269 = (x + t261) + t267;
+    let t270 = (y + t262) + t268;
+    let t271 = mul_add(
+        t12,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t264, c_right_right_s1 * t263),
+    );
+    let t272 = p.right_right_e0_origin_x * t271;
+    let t273 = mul_add(
+        t12,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t264, -s_right_right_s1 * t263),
+    );
+    let t274 = t186 + t264;
+    jacobian[1][3][14] = t274;
+    let t275 = right_right_s1_dot * t274;
+    let t276 = mul_add(
         t14,
         -s_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t234, c_right_right_s1 * t238),
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t266, c_right_right_s1 * t265),
     );
-    let t240 = p.right_right_e0_origin_x * t239;
-    let t241 = mul_add(
+    let t277 = p.right_right_e0_origin_x * t276;
+    let t278 = mul_add(
         t14,
         -c_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t234, -s_right_right_s1 * t238),
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t266, -s_right_right_s1 * t265),
     );
-    let t242 = mul_add(0.0000000000048965888601467475, t236 - t241, t239);
-    jacobian[1][4][15] = t242;
-    let t243 = right_right_e0_dot * t242;
-    let t244 = mul_add(s_right_right_e0, t236, mul_add(t110, t241, t108 * t239));
-    let t245 = mul_add(c_right_right_e0, t236, mul_add(t111, t241, t109 * t239));
-    let t246 = mul_add(
-        0.0000000000048965888601467475,
-        -t244,
-        mul_add(0.000000000000000000000023976582465313225, t242, t245),
-    );
-    jacobian[1][4][16] = t246;
-    let t247 = right_right_e1_dot * t246;
-    let t248 = mul_add(
+    let t279 = t192 + t266;
+    jacobian[1][4][14] = t279;
+    let t280 = right_right_s1_dot * t279;
+    let t281 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t263);
+    let t282 = mul_add(t14, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t265);
+    let t283 = t269 + t281;
+    let t284 = t270 + t282;
+    let t285 = mul_add(s_right_right_e0, t274, mul_add(t110, t273, t108 * t271));
+    let t286 = mul_add(c_right_right_e0, t274, mul_add(t111, t273, t109 * t271));
+    let t287 = mul_add(0.0000000000048965888601467475, -(t273 - t274), t271);
+    jacobian[1][3][15] = t287;
+    let t288 = right_right_e0_dot * t287;
+    let t289 = mul_add(s_right_right_e0, t279, mul_add(t110, t278, t108 * t276));
+    let t290 = mul_add(c_right_right_e0, t279, mul_add(t111, t278, t109 * t276));
+    let t291 = mul_add(0.0000000000048965888601467475, -(t278 - t279), t276);
+    jacobian[1][4][15] = t291;
+    let t292 = right_right_e0_dot * t291;
+    let t293 = t283 + t272;
+    let t294 = t284 + t277;
+    let t295 = mul_add(
         0.0000000000048965888601467475 * s_right_right_e1,
-        t245,
-        mul_add(t118, t242, t117 * t244),
+        t286,
+        mul_add(t118, t287, t117 * t285),
     );
-    let t249 = p.right_right_w0_origin_x * t248;
-    let t250 = mul_add(
+    let t296 = p.right_right_w0_origin_x * t295;
+    let t297 = mul_add(
         0.0000000000048965888601467475 * c_right_right_e1,
-        t245,
-        mul_add(t119, t242, t118 * t244),
+        t286,
+        mul_add(t119, t287, t118 * t285),
     );
-    let t251 = mul_add(0.0000000000048965888601467475, t246 - t250, t248);
-    jacobian[1][4][17] = t251;
-    let t252 = right_right_w0_dot * t251;
-    let t253 = mul_add(s_right_right_w0, t246, mul_add(t131, t250, t129 * t248));
-    let t254 = mul_add(c_right_right_w0, t246, mul_add(t132, t250, t130 * t248));
-    let t255 = mul_add(
-        0.0000000000048965888601467475,
-        -t253,
-        mul_add(0.000000000000000000000023976582465313225, t251, t254),
+    let t298 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t287,
+        mul_add(-0.0000000000048965888601467475, t285, t286),
     );
-    jacobian[1][4][18] = t255;
-    let t256 = right_right_w1_dot * t255;
-    let t257 = mul_add(
+    jacobian[1][3][16] = t298;
+    let t299 = right_right_e1_dot * t298;
+    let t300 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t290,
+        mul_add(t118, t291, t117 * t289),
+    );
+    let t301 = p.right_right_w0_origin_x * t300;
+    let t302 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t290,
+        mul_add(t119, t291, t118 * t289),
+    );
+    let t303 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t291,
+        mul_add(-0.0000000000048965888601467475, t289, t290),
+    );
+    jacobian[1][4][16] = t303;
+    let t304 = right_right_e1_dot * t303;
+    let t305 = mul_add(p.right_right_e1_origin_z, t287, p.right_right_e1_origin_x * t285);
+    let t306 = mul_add(p.right_right_e1_origin_z, t291, p.right_right_e1_origin_x * t289);
+    let t307 = t293 + t305;
+    let t308 = t294 + t306;
+    let t309 = mul_add(s_right_right_w0, t298, mul_add(t131, t297, t129 * t295));
+    let t310 = mul_add(c_right_right_w0, t298, mul_add(t132, t297, t130 * t295));
+    let t311 = mul_add(0.0000000000048965888601467475, -(t297 - t298), t295);
+    jacobian[1][3][17] = t311;
+    let t312 = right_right_w0_dot * t311;
+    let t313 = mul_add(s_right_right_w0, t303, mul_add(t131, t302, t129 * t300));
+    let t314 = mul_add(c_right_right_w0, t303, mul_add(t132, t302, t130 * t300));
+    let t315 = mul_add(0.0000000000048965888601467475, -(t302 - t303), t300);
+    jacobian[1][4][17] = t315;
+    let t316 = right_right_w0_dot * t315;
+    let t317 = t307 + t296;
+    let t318 = t308 + t301;
+    let t319 = mul_add(
         0.0000000000048965888601467475 * s_right_right_w1,
-        t254,
-        mul_add(t139, t251, t138 * t253),
+        t310,
+        mul_add(t139, t311, t138 * t309),
     );
-    let t258 = p.right_right_w2_origin_x * t257;
-    let t259 = mul_add(
+    let t320 = p.right_right_w2_origin_x * t319;
+    let t321 = mul_add(
         0.0000000000048965888601467475 * c_right_right_w1,
-        t254,
-        mul_add(t140, t251, t139 * t253),
+        t310,
+        mul_add(t140, t311, t139 * t309),
     );
-    rotation[1][1][0] = mul_add(s_right_right_w2, t255, mul_add(t152, t259, t150 * t257));
-    let t260 = mul_add(0.0000000000048965888601467475, t255 - t259, t257);
-    rotation[1][1][2] = t260;
-    jacobian[1][4][19] = t260;
-    let t261 = right_right_w2_dot * t260;
-    let t262 = mul_add(c_right_right_w2, t255, mul_add(t153, t259, t151 * t257));
-    rotation[1][1][1] = t262;
-    jacobian[1][1][20] = t262;
-    let t263 = right_r_gripper_l_finger_joint_dot * t262;
-    let t264 = t229 - t228;
-    let t265 = t232 + t231;
-    let t266 = mul_add(s_left_left_s0, -t265, c_left_left_s0 * t264);
-    let t267 = t235 + t266;
-    jacobian[0][4][7] = t267;
-    jacobian[2][4][7] = t267;
-    let t268 = left_left_s1_dot * t267;
-    let t269 = mul_add(s_left_left_s0, t264, c_left_left_s0 * t265);
-    let t270 = mul_add(
-        t14,
-        -s_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t266, c_left_left_s1 * t269),
+    let t322 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t311,
+        mul_add(-0.0000000000048965888601467475, t309, t310),
     );
-    let t271 = p.left_left_e0_origin_x * t270;
-    let t272 = mul_add(
-        t14,
-        -c_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t266, -s_left_left_s1 * t269),
+    rotation[1][0][0] = mul_add(s_right_right_w2, t322, mul_add(t152, t321, t150 * t319));
+    jacobian[1][3][18] = t322;
+    let t323 = right_right_w1_dot * t322;
+    let t324 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t314,
+        mul_add(t139, t315, t138 * t313),
     );
-    let t273 = mul_add(0.0000000000048965888601467475, t267 - t272, t270);
-    jacobian[0][4][8] = t273;
-    jacobian[2][4][8] = t273;
-    let t274 = left_left_e0_dot * t273;
-    let t275 = mul_add(s_left_left_e0, t267, mul_add(t41, t272, t39 * t270));
-    let t276 = mul_add(c_left_left_e0, t267, mul_add(t42, t272, t40 * t270));
-    let t277 = mul_add(
-        0.0000000000048965888601467475,
-        -t275,
-        mul_add(0.000000000000000000000023976582465313225, t273, t276),
+    let t325 = p.right_right_w2_origin_x * t324;
+    let t326 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t314,
+        mul_add(t140, t315, t139 * t313),
     );
-    jacobian[0][4][9] = t277;
-    jacobian[2][4][9] = t277;
-    let t278 = left_left_e1_dot * t277;
-    let t279 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_e1,
-        t276,
-        mul_add(t49, t273, t48 * t275),
+    let t327 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t315,
+        mul_add(-0.0000000000048965888601467475, t313, t314),
     );
-    let t280 = p.left_left_w0_origin_x * t279;
-    let t281 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_e1,
-        t276,
-        mul_add(t50, t273, t49 * t275),
-    );
-    let t282 = mul_add(0.0000000000048965888601467475, t277 - t281, t279);
-    jacobian[0][4][10] = t282;
-    jacobian[2][4][10] = t282;
-    let t283 = left_left_w0_dot * t282;
-    let t284 = mul_add(s_left_left_w0, t277, mul_add(t62, t281, t60 * t279));
-    let t285 = mul_add(c_left_left_w0, t277, mul_add(t63, t281, t61 * t279));
-    let t286 = mul_add(
-        0.0000000000048965888601467475,
-        -t284,
-        mul_add(0.000000000000000000000023976582465313225, t282, t285),
-    );
-    jacobian[0][4][11] = t286;
-    jacobian[2][4][11] = t286;
-    let t287 = left_left_w1_dot * t286;
-    let t288 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_w1,
-        t285,
-        mul_add(t70, t282, t69 * t284),
-    );
-    let t289 = p.left_left_w2_origin_x * t288;
-    let t290 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_w1,
-        t285,
-        mul_add(t71, t282, t70 * t284),
-    );
-    let t291 = mul_add(0.0000000000048965888601467475, t286 - t290, t288);
-    rotation[0][1][2] = t291;
-    rotation[2][1][2] = t291;
-    jacobian[0][4][12] = t291;
-    jacobian[2][4][12] = t291;
-    let t292 = left_left_w2_dot * t291;
-    let t293 = mul_add(c_left_left_w2, t286, mul_add(t84, t290, t82 * t288));
-    rotation[0][1][1] = t293;
-    let t294 = mul_add(s_left_left_w2, t286, mul_add(t83, t290, t81 * t288));
-    rotation[0][1][0] = t294;
-    rotation[2][1][0] = mul_add(0.000000003205103454691839, -t294, -t293);
-    rotation[2][1][1] = mul_add(-0.000000003205103454691839, t293, t294);
-    let t295 = mul_add(p.left_mount_y, -t2, mul_add(t12, p.left_mount_z, t11 * p.left_mount_x));
-    let t296 = mul_add(t14, p.left_mount_z, mul_add(p.left_mount_y, t3, t13 * p.left_mount_x));
-    let t297 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t198);
-    let t298 = mul_add(t14, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t265);
-    let t299 = (x + t295) + t297;
-    let t300 = (y + t296) + t298;
-    let t301 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t202);
-    let t302 = mul_add(t14, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t269);
-    let t303 = t299 + t301;
-    let t304 = t300 + t302;
-    let t305 = t303 + t204;
-    let t306 = t304 + t271;
-    let t307 = mul_add(p.left_left_e1_origin_z, t206, p.left_left_e1_origin_x * t208);
-    let t308 = mul_add(p.left_left_e1_origin_z, t273, p.left_left_e1_origin_x * t275);
-    let t309 = t305 + t307;
-    let t310 = t306 + t308;
-    let t311 = t309 + t213;
-    let t312 = t310 + t280;
-    let t313 = mul_add(p.left_left_w1_origin_z, t215, p.left_left_w1_origin_x * t217);
-    let t314 = mul_add(p.left_left_w1_origin_z, t282, p.left_left_w1_origin_x * t284);
-    let t315 = t311 + t313;
-    let t316 = t312 + t314;
-    let t317 = t315 + t222;
-    let t318 = t316 + t289;
-    let t319 = mul_add(p.right_mount_y, -t2, mul_add(t12, p.right_mount_z, t11 * p.right_mount_x));
-    let t320 = mul_add(t14, p.right_mount_z, mul_add(p.right_mount_y, t3, t13 * p.right_mount_x));
-    let t321 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t166);
-    let t322 = mul_add(t14, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t233);
-    let t323 = (x + t319) + t321;
-    let t324 = (y + t320) + t322;
-    let t325 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t171);
-    let t326 = mul_add(t14, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t238);
-    let t327 = t323 + t325;
-    let t328 = t324 + t326;
-    let t329 = t327 + t173;
-    let t330 = t328 + t240;
-    let t331 = mul_add(p.right_right_e1_origin_z, t175, p.right_right_e1_origin_x * t177);
-    let t332 = mul_add(p.right_right_e1_origin_z, t242, p.right_right_e1_origin_x * t244);
-    let t333 = t329 + t331;
-    let t334 = t330 + t332;
-    let t335 = t333 + t182;
-    let t336 = t334 + t249;
-    let t337 = mul_add(p.right_right_w1_origin_z, t184, p.right_right_w1_origin_x * t186);
-    let t338 = mul_add(p.right_right_w1_origin_z, t251, p.right_right_w1_origin_x * t253);
-    let t339 = t335 + t337;
-    let t340 = t336 + t338;
-    let t341 = t339 + t191;
-    let t342 = t340 + t258;
-    let t343 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t193, t159 * t195);
-    let t344 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t260, t159 * t262);
+    rotation[1][1][0] = mul_add(s_right_right_w2, t327, mul_add(t152, t326, t150 * t324));
+    jacobian[1][4][18] = t327;
+    let t328 = right_right_w1_dot * t327;
+    let t329 = mul_add(p.right_right_w1_origin_z, t311, p.right_right_w1_origin_x * t309);
+    let t330 = mul_add(p.right_right_w1_origin_z, t315, p.right_right_w1_origin_x * t313);
+    let t331 = t317 + t329;
+    let t332 = t318 + t330;
+    let t333 = mul_add(c_right_right_w2, t322, mul_add(t153, t321, t151 * t319));
+    rotation[1][0][1] = t333;
+    jacobian[1][0][20] = t333;
+    let t334 = right_r_gripper_l_finger_joint_dot * t333;
+    let t335 = mul_add(0.0000000000048965888601467475, -(t321 - t322), t319);
+    rotation[1][0][2] = t335;
+    jacobian[1][3][19] = t335;
+    let t336 = right_right_w2_dot * t335;
+    let t337 = mul_add(c_right_right_w2, t327, mul_add(t153, t326, t151 * t324));
+    rotation[1][1][1] = t337;
+    jacobian[1][1][20] = t337;
+    let t338 = right_r_gripper_l_finger_joint_dot * t337;
+    let t339 = mul_add(0.0000000000048965888601467475, -(t326 - t327), t324);
+    rotation[1][1][2] = t339;
+    jacobian[1][4][19] = t339;
+    let t340 = right_right_w2_dot * t339;
+    let t341 = t331 + t320;
+    let t342 = t332 + t325;
+    let t343 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t335, t159 * t333);
+    let t344 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t339, t159 * t337);
     let t345 = pitch_dot * t3;
     let t346 = pitch_dot * t2;
     let t347 = mul_add(t346, t1, t345 * t0);
@@ -4202,12 +4202,12 @@ pub fn frame_kinematics(
     let t350 = yaw_dot + t8;
     let t351 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t345, t1 * t8));
     let t352 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t346, -t0 * t8));
-    let t353 = mul_add(t296, -t350, t22 * t349);
-    let t354 = mul_add(t22, -t348, t295 * t350);
-    let t355 = mul_add(t295, -t349, t296 * t348);
-    let t356 = mul_add(t298, -t350, t27 * t349);
-    let t357 = mul_add(t27, -t348, t297 * t350);
-    let t358 = mul_add(t297, -t349, t298 * t348);
+    let t353 = mul_add(t174, -t350, t22 * t349);
+    let t354 = mul_add(t22, -t348, t173 * t350);
+    let t355 = mul_add(t173, -t349, t174 * t348);
+    let t356 = mul_add(t180, -t350, t27 * t349);
+    let t357 = mul_add(t27, -t348, t179 * t350);
+    let t358 = mul_add(t179, -t349, t180 * t348);
     let t359 = left_left_s0_dot * t9;
     let t360 = t348 + t23;
     let t361 = t349 + t24;
@@ -4215,100 +4215,100 @@ pub fn frame_kinematics(
     let t363 = t351 + mul_add(t350, -t24, t349 * t359);
     let t364 = t352 + mul_add(t348, -t359, t350 * t23);
     let t365 = t347 + mul_add(t349, -t23, t348 * t24);
-    let t366 = mul_add(t302, -t362, t34 * t361);
-    let t367 = mul_add(t34, -t360, t301 * t362);
-    let t368 = mul_add(t301, -t361, t302 * t360);
-    let t369 = t360 + t201;
-    let t370 = t361 + t268;
+    let t366 = mul_add(t196, -t362, t34 * t361);
+    let t367 = mul_add(t34, -t360, t195 * t362);
+    let t368 = mul_add(t195, -t361, t196 * t360);
+    let t369 = t360 + t188;
+    let t370 = t361 + t194;
     let t371 = t362 + t33;
-    let t372 = t363 + mul_add(t362, -t268, t361 * t33);
-    let t373 = t364 + mul_add(t360, -t33, t362 * t201);
-    let t374 = t365 + mul_add(t361, -t201, t360 * t268);
-    let t375 = mul_add(t371, -t271, t370 * t36);
-    let t376 = mul_add(t369, -t36, t371 * t204);
-    let t377 = mul_add(t370, -t204, t369 * t271);
-    let t378 = t369 + t207;
-    let t379 = t370 + t274;
+    let t372 = t363 + mul_add(t362, -t194, t361 * t33);
+    let t373 = t364 + mul_add(t360, -t33, t362 * t188);
+    let t374 = t365 + mul_add(t361, -t188, t360 * t194);
+    let t375 = mul_add(t371, -t190, t370 * t36);
+    let t376 = mul_add(t369, -t36, t371 * t184);
+    let t377 = mul_add(t370, -t184, t369 * t190);
+    let t378 = t369 + t202;
+    let t379 = t370 + t206;
     let t380 = t371 + t46;
-    let t381 = t372 + mul_add(t371, -t274, t370 * t46);
-    let t382 = t373 + mul_add(t369, -t46, t371 * t207);
-    let t383 = t374 + mul_add(t370, -t207, t369 * t274);
-    let t384 = mul_add(t308, -t380, t55 * t379);
-    let t385 = mul_add(t55, -t378, t307 * t380);
-    let t386 = mul_add(t307, -t379, t308 * t378);
-    let t387 = t378 + t211;
-    let t388 = t379 + t278;
+    let t381 = t372 + mul_add(t371, -t206, t370 * t46);
+    let t382 = t373 + mul_add(t369, -t46, t371 * t202);
+    let t383 = t374 + mul_add(t370, -t202, t369 * t206);
+    let t384 = mul_add(t220, -t380, t55 * t379);
+    let t385 = mul_add(t55, -t378, t219 * t380);
+    let t386 = mul_add(t219, -t379, t220 * t378);
+    let t387 = t378 + t213;
+    let t388 = t379 + t218;
     let t389 = t380 + t54;
-    let t390 = t381 + mul_add(t380, -t278, t379 * t54);
-    let t391 = t382 + mul_add(t378, -t54, t380 * t211);
-    let t392 = t383 + mul_add(t379, -t211, t378 * t278);
-    let t393 = mul_add(t389, -t280, t388 * t57);
-    let t394 = mul_add(t387, -t57, t389 * t213);
-    let t395 = mul_add(t388, -t213, t387 * t280);
-    let t396 = t387 + t216;
-    let t397 = t388 + t283;
+    let t390 = t381 + mul_add(t380, -t218, t379 * t54);
+    let t391 = t382 + mul_add(t378, -t54, t380 * t213);
+    let t392 = t383 + mul_add(t379, -t213, t378 * t218);
+    let t393 = mul_add(t389, -t215, t388 * t57);
+    let t394 = mul_add(t387, -t57, t389 * t210);
+    let t395 = mul_add(t388, -t210, t387 * t215);
+    let t396 = t387 + t226;
+    let t397 = t388 + t230;
     let t398 = t389 + t67;
-    let t399 = t390 + mul_add(t389, -t283, t388 * t67);
-    let t400 = t391 + mul_add(t387, -t67, t389 * t216);
-    let t401 = t392 + mul_add(t388, -t216, t387 * t283);
-    let t402 = mul_add(t314, -t398, t76 * t397);
-    let t403 = mul_add(t76, -t396, t313 * t398);
-    let t404 = mul_add(t313, -t397, t314 * t396);
-    let t405 = t396 + t220;
-    let t406 = t397 + t287;
+    let t399 = t390 + mul_add(t389, -t230, t388 * t67);
+    let t400 = t391 + mul_add(t387, -t67, t389 * t226);
+    let t401 = t392 + mul_add(t388, -t226, t387 * t230);
+    let t402 = mul_add(t244, -t398, t76 * t397);
+    let t403 = mul_add(t76, -t396, t243 * t398);
+    let t404 = mul_add(t243, -t397, t244 * t396);
+    let t405 = t396 + t237;
+    let t406 = t397 + t242;
     let t407 = t398 + t75;
-    let t408 = t399 + mul_add(t398, -t287, t397 * t75);
-    let t409 = t400 + mul_add(t396, -t75, t398 * t220);
-    let t410 = t401 + mul_add(t397, -t220, t396 * t287);
-    let t411 = mul_add(t407, -t289, t406 * t78);
-    let t412 = mul_add(t405, -t78, t407 * t222);
-    let t413 = mul_add(t406, -t222, t405 * t289);
-    let t414 = (((((((mul_add(t296, -t347, t22 * t352) + mul_add(t350, -t354, t349 * t355))
-                                + (mul_add(t298, -t347, t27 * t352)
+    let t408 = t399 + mul_add(t398, -t242, t397 * t75);
+    let t409 = t400 + mul_add(t396, -t75, t398 * t237);
+    let t410 = t401 + mul_add(t397, -t237, t396 * t242);
+    let t411 = mul_add(t407, -t239, t406 * t78);
+    let t412 = mul_add(t405, -t78, t407 * t234);
+    let t413 = mul_add(t406, -t234, t405 * t239);
+    let t414 = (((((((mul_add(t174, -t347, t22 * t352) + mul_add(t350, -t354, t349 * t355))
+                                + (mul_add(t180, -t347, t27 * t352)
                                         + mul_add(t350, -t357, t349 * t358)))
-                            + (mul_add(t302, -t365, t34 * t364) + mul_add(t362, -t367, t361 * t368)))
-                        + (mul_add(t374, -t271, t373 * t36) + mul_add(t371, -t376, t370 * t377)))
-                    + (mul_add(t308, -t383, t55 * t382) + mul_add(t380, -t385, t379 * t386)))
-                + (mul_add(t392, -t280, t391 * t57) + mul_add(t389, -t394, t388 * t395)))
-            + (mul_add(t314, -t401, t76 * t400) + mul_add(t398, -t403, t397 * t404)))
-        + (mul_add(t410, -t289, t409 * t78) + mul_add(t407, -t412, t406 * t413));
-    let t415 = (((((((mul_add(t22, -t351, t295 * t347) + mul_add(t348, -t355, t350 * t353))
-                                + (mul_add(t27, -t351, t297 * t347)
+                            + (mul_add(t196, -t365, t34 * t364) + mul_add(t362, -t367, t361 * t368)))
+                        + (mul_add(t374, -t190, t373 * t36) + mul_add(t371, -t376, t370 * t377)))
+                    + (mul_add(t220, -t383, t55 * t382) + mul_add(t380, -t385, t379 * t386)))
+                + (mul_add(t392, -t215, t391 * t57) + mul_add(t389, -t394, t388 * t395)))
+            + (mul_add(t244, -t401, t76 * t400) + mul_add(t398, -t403, t397 * t404)))
+        + (mul_add(t410, -t239, t409 * t78) + mul_add(t407, -t412, t406 * t413));
+    let t415 = (((((((mul_add(t22, -t351, t173 * t347) + mul_add(t348, -t355, t350 * t353))
+                                + (mul_add(t27, -t351, t179 * t347)
                                         + mul_add(t348, -t358, t350 * t356)))
-                            + (mul_add(t34, -t363, t301 * t365) + mul_add(t360, -t368, t362 * t366)))
-                        + (mul_add(t372, -t36, t374 * t204) + mul_add(t369, -t377, t371 * t375)))
-                    + (mul_add(t55, -t381, t307 * t383) + mul_add(t378, -t386, t380 * t384)))
-                + (mul_add(t390, -t57, t392 * t213) + mul_add(t387, -t395, t389 * t393)))
-            + (mul_add(t76, -t399, t313 * t401) + mul_add(t396, -t404, t398 * t402)))
-        + (mul_add(t408, -t78, t410 * t222) + mul_add(t405, -t413, t407 * t411));
-    let t416 = (((((((mul_add(t295, -t352, t296 * t351) + mul_add(t349, -t353, t348 * t354))
-                                + (mul_add(t297, -t352, t298 * t351)
+                            + (mul_add(t34, -t363, t195 * t365) + mul_add(t360, -t368, t362 * t366)))
+                        + (mul_add(t372, -t36, t374 * t184) + mul_add(t369, -t377, t371 * t375)))
+                    + (mul_add(t55, -t381, t219 * t383) + mul_add(t378, -t386, t380 * t384)))
+                + (mul_add(t390, -t57, t392 * t210) + mul_add(t387, -t395, t389 * t393)))
+            + (mul_add(t76, -t399, t243 * t401) + mul_add(t396, -t404, t398 * t402)))
+        + (mul_add(t408, -t78, t410 * t234) + mul_add(t405, -t413, t407 * t411));
+    let t416 = (((((((mul_add(t173, -t352, t174 * t351) + mul_add(t349, -t353, t348 * t354))
+                                + (mul_add(t179, -t352, t180 * t351)
                                         + mul_add(t349, -t356, t348 * t357)))
-                            + (mul_add(t301, -t364, t302 * t363)
+                            + (mul_add(t195, -t364, t196 * t363)
                                     + mul_add(t361, -t366, t360 * t367)))
-                        + (mul_add(t373, -t204, t372 * t271) + mul_add(t370, -t375, t369 * t376)))
-                    + (mul_add(t307, -t382, t308 * t381) + mul_add(t379, -t384, t378 * t385)))
-                + (mul_add(t391, -t213, t390 * t280) + mul_add(t388, -t393, t387 * t394)))
-            + (mul_add(t313, -t400, t314 * t399) + mul_add(t397, -t402, t396 * t403)))
-        + (mul_add(t409, -t222, t408 * t289) + mul_add(t406, -t411, t405 * t412));
-    let t417 = t405 + t225;
-    let t418 = t406 + t292;
+                        + (mul_add(t373, -t184, t372 * t190) + mul_add(t370, -t375, t369 * t376)))
+                    + (mul_add(t219, -t382, t220 * t381) + mul_add(t379, -t384, t378 * t385)))
+                + (mul_add(t391, -t210, t390 * t215) + mul_add(t388, -t393, t387 * t394)))
+            + (mul_add(t243, -t400, t244 * t399) + mul_add(t397, -t402, t396 * t403)))
+        + (mul_add(t409, -t234, t408 * t239) + mul_add(t406, -t411, t405 * t412));
+    let t417 = t405 + t250;
+    let t418 = t406 + t254;
     let t419 = t407 + t88;
-    let t420 = t408 + mul_add(t407, -t292, t406 * t88);
+    let t420 = t408 + mul_add(t407, -t254, t406 * t88);
     bias[0][3] = t420;
     bias[2][3] = t420;
-    let t421 = t409 + mul_add(t405, -t88, t407 * t225);
+    let t421 = t409 + mul_add(t405, -t88, t407 * t250);
     bias[0][4] = t421;
     bias[2][4] = t421;
-    let t422 = t410 + mul_add(t406, -t225, t405 * t292);
+    let t422 = t410 + mul_add(t406, -t250, t405 * t254);
     bias[0][5] = t422;
     bias[2][5] = t422;
-    let t423 = mul_add(t320, -t350, t92 * t349);
-    let t424 = mul_add(t92, -t348, t319 * t350);
-    let t425 = mul_add(t319, -t349, t320 * t348);
-    let t426 = mul_add(t322, -t350, t97 * t349);
-    let t427 = mul_add(t97, -t348, t321 * t350);
-    let t428 = mul_add(t321, -t349, t322 * t348);
+    let t423 = mul_add(t262, -t350, t92 * t349);
+    let t424 = mul_add(t92, -t348, t261 * t350);
+    let t425 = mul_add(t261, -t349, t262 * t348);
+    let t426 = mul_add(t268, -t350, t97 * t349);
+    let t427 = mul_add(t97, -t348, t267 * t350);
+    let t428 = mul_add(t267, -t349, t268 * t348);
     let t429 = right_right_s0_dot * t9;
     let t430 = t348 + t93;
     let t431 = t349 + t94;
@@ -4316,72 +4316,72 @@ pub fn frame_kinematics(
     let t433 = t351 + mul_add(t350, -t94, t349 * t429);
     let t434 = t352 + mul_add(t348, -t429, t350 * t93);
     let t435 = t347 + mul_add(t349, -t93, t348 * t94);
-    let t436 = mul_add(t326, -t432, t103 * t431);
-    let t437 = mul_add(t103, -t430, t325 * t432);
-    let t438 = mul_add(t325, -t431, t326 * t430);
-    let t439 = t430 + t170;
-    let t440 = t431 + t237;
+    let t436 = mul_add(t282, -t432, t103 * t431);
+    let t437 = mul_add(t103, -t430, t281 * t432);
+    let t438 = mul_add(t281, -t431, t282 * t430);
+    let t439 = t430 + t275;
+    let t440 = t431 + t280;
     let t441 = t432 + t102;
-    let t442 = t433 + mul_add(t432, -t237, t431 * t102);
-    let t443 = t434 + mul_add(t430, -t102, t432 * t170);
-    let t444 = t435 + mul_add(t431, -t170, t430 * t237);
-    let t445 = mul_add(t441, -t240, t440 * t105);
-    let t446 = mul_add(t439, -t105, t441 * t173);
-    let t447 = mul_add(t440, -t173, t439 * t240);
-    let t448 = t439 + t176;
-    let t449 = t440 + t243;
+    let t442 = t433 + mul_add(t432, -t280, t431 * t102);
+    let t443 = t434 + mul_add(t430, -t102, t432 * t275);
+    let t444 = t435 + mul_add(t431, -t275, t430 * t280);
+    let t445 = mul_add(t441, -t277, t440 * t105);
+    let t446 = mul_add(t439, -t105, t441 * t272);
+    let t447 = mul_add(t440, -t272, t439 * t277);
+    let t448 = t439 + t288;
+    let t449 = t440 + t292;
     let t450 = t441 + t115;
-    let t451 = t442 + mul_add(t441, -t243, t440 * t115);
-    let t452 = t443 + mul_add(t439, -t115, t441 * t176);
-    let t453 = t444 + mul_add(t440, -t176, t439 * t243);
-    let t454 = mul_add(t332, -t450, t124 * t449);
-    let t455 = mul_add(t124, -t448, t331 * t450);
-    let t456 = mul_add(t331, -t449, t332 * t448);
-    let t457 = t448 + t180;
-    let t458 = t449 + t247;
+    let t451 = t442 + mul_add(t441, -t292, t440 * t115);
+    let t452 = t443 + mul_add(t439, -t115, t441 * t288);
+    let t453 = t444 + mul_add(t440, -t288, t439 * t292);
+    let t454 = mul_add(t306, -t450, t124 * t449);
+    let t455 = mul_add(t124, -t448, t305 * t450);
+    let t456 = mul_add(t305, -t449, t306 * t448);
+    let t457 = t448 + t299;
+    let t458 = t449 + t304;
     let t459 = t450 + t123;
-    let t460 = t451 + mul_add(t450, -t247, t449 * t123);
-    let t461 = t452 + mul_add(t448, -t123, t450 * t180);
-    let t462 = t453 + mul_add(t449, -t180, t448 * t247);
-    let t463 = mul_add(t459, -t249, t458 * t126);
-    let t464 = mul_add(t457, -t126, t459 * t182);
-    let t465 = mul_add(t458, -t182, t457 * t249);
-    let t466 = t457 + t185;
-    let t467 = t458 + t252;
+    let t460 = t451 + mul_add(t450, -t304, t449 * t123);
+    let t461 = t452 + mul_add(t448, -t123, t450 * t299);
+    let t462 = t453 + mul_add(t449, -t299, t448 * t304);
+    let t463 = mul_add(t459, -t301, t458 * t126);
+    let t464 = mul_add(t457, -t126, t459 * t296);
+    let t465 = mul_add(t458, -t296, t457 * t301);
+    let t466 = t457 + t312;
+    let t467 = t458 + t316;
     let t468 = t459 + t136;
-    let t469 = t460 + mul_add(t459, -t252, t458 * t136);
-    let t470 = t461 + mul_add(t457, -t136, t459 * t185);
-    let t471 = t462 + mul_add(t458, -t185, t457 * t252);
-    let t472 = mul_add(t338, -t468, t145 * t467);
-    let t473 = mul_add(t145, -t466, t337 * t468);
-    let t474 = mul_add(t337, -t467, t338 * t466);
-    let t475 = t466 + t189;
-    let t476 = t467 + t256;
+    let t469 = t460 + mul_add(t459, -t316, t458 * t136);
+    let t470 = t461 + mul_add(t457, -t136, t459 * t312);
+    let t471 = t462 + mul_add(t458, -t312, t457 * t316);
+    let t472 = mul_add(t330, -t468, t145 * t467);
+    let t473 = mul_add(t145, -t466, t329 * t468);
+    let t474 = mul_add(t329, -t467, t330 * t466);
+    let t475 = t466 + t323;
+    let t476 = t467 + t328;
     let t477 = t468 + t144;
-    let t478 = t469 + mul_add(t468, -t256, t467 * t144);
-    let t479 = t470 + mul_add(t466, -t144, t468 * t189);
-    let t480 = t471 + mul_add(t467, -t189, t466 * t256);
-    let t481 = mul_add(t477, -t258, t476 * t147);
-    let t482 = mul_add(t475, -t147, t477 * t191);
-    let t483 = mul_add(t476, -t191, t475 * t258);
-    let t484 = t475 + t194;
-    let t485 = t476 + t261;
+    let t478 = t469 + mul_add(t468, -t328, t467 * t144);
+    let t479 = t470 + mul_add(t466, -t144, t468 * t323);
+    let t480 = t471 + mul_add(t467, -t323, t466 * t328);
+    let t481 = mul_add(t477, -t325, t476 * t147);
+    let t482 = mul_add(t475, -t147, t477 * t320);
+    let t483 = mul_add(t476, -t320, t475 * t325);
+    let t484 = t475 + t336;
+    let t485 = t476 + t340;
     let t486 = t477 + t156;
-    let t487 = t478 + mul_add(t477, -t261, t476 * t156);
+    let t487 = t478 + mul_add(t477, -t340, t476 * t156);
     bias[1][3] = t487;
-    let t488 = t479 + mul_add(t475, -t156, t477 * t194);
+    let t488 = t479 + mul_add(t475, -t156, t477 * t336);
     bias[1][4] = t488;
-    let t489 = t480 + mul_add(t476, -t194, t475 * t261);
+    let t489 = t480 + mul_add(t476, -t336, t475 * t340);
     bias[1][5] = t489;
     let t490 = mul_add(t344, -t486, t160 * t485);
     let t491 = mul_add(t160, -t484, t343 * t486);
     let t492 = mul_add(t343, -t485, t344 * t484);
     let t493 = t87 * p.left_tool_position_z;
-    let t494 = t224 * p.left_tool_position_z;
-    let t495 = t291 * p.left_tool_position_z;
-    let t496 = t317 + t494;
+    let t494 = t249 * p.left_tool_position_z;
+    let t495 = t253 * p.left_tool_position_z;
+    let t496 = t255 + t494;
     position[0][0] = t496;
-    let t497 = t318 + t495;
+    let t497 = t256 + t495;
     position[0][1] = t497;
     let t498 = t89 + t493;
     position[0][2] = t498;
@@ -4391,44 +4391,44 @@ pub fn frame_kinematics(
     let t501 = mul_add(t418, -t494, t417 * t495);
     bias[0][0] = t414 + (mul_add(t422, -t495, t421 * t493) + mul_add(t419, -t500, t418 * t501));
     bias[0][1] = t415 + (mul_add(t420, -t493, t422 * t494) + mul_add(t417, -t501, t419 * t499));
-    let t502 = -t317 + t496;
-    let t503 = -t318 + t497;
-    jacobian[0][2][12] = mul_add(t291, -t502, t224 * t503);
+    let t502 = -t255 + t496;
+    let t503 = -t256 + t497;
+    jacobian[0][2][12] = mul_add(t253, -t502, t249 * t503);
     let t504 = -t89 + t498;
-    jacobian[0][0][12] = mul_add(t87, -t503, t291 * t504);
-    jacobian[0][1][12] = mul_add(t224, -t504, t87 * t502);
-    let t505 = -t315 + t496;
-    let t506 = -t316 + t497;
-    jacobian[0][2][11] = mul_add(t286, -t505, t219 * t506);
+    jacobian[0][0][12] = mul_add(t87, -t503, t253 * t504);
+    jacobian[0][1][12] = mul_add(t249, -t504, t87 * t502);
+    let t505 = -t245 + t496;
+    let t506 = -t246 + t497;
+    jacobian[0][2][11] = mul_add(t241, -t505, t236 * t506);
     let t507 = -t77 + t498;
-    jacobian[0][0][11] = mul_add(t74, -t506, t286 * t507);
-    jacobian[0][1][11] = mul_add(t219, -t507, t74 * t505);
-    let t508 = -t311 + t496;
-    let t509 = -t312 + t497;
-    jacobian[0][2][10] = mul_add(t282, -t508, t215 * t509);
+    jacobian[0][0][11] = mul_add(t74, -t506, t241 * t507);
+    jacobian[0][1][11] = mul_add(t236, -t507, t74 * t505);
+    let t508 = -t231 + t496;
+    let t509 = -t232 + t497;
+    jacobian[0][2][10] = mul_add(t229, -t508, t225 * t509);
     let t510 = -t68 + t498;
-    jacobian[0][0][10] = mul_add(t66, -t509, t282 * t510);
-    jacobian[0][1][10] = mul_add(t215, -t510, t66 * t508);
-    let t511 = -t309 + t496;
-    let t512 = -t310 + t497;
-    jacobian[0][2][9] = mul_add(t277, -t511, t210 * t512);
+    jacobian[0][0][10] = mul_add(t66, -t509, t229 * t510);
+    jacobian[0][1][10] = mul_add(t225, -t510, t66 * t508);
+    let t511 = -t221 + t496;
+    let t512 = -t222 + t497;
+    jacobian[0][2][9] = mul_add(t217, -t511, t212 * t512);
     let t513 = -t56 + t498;
-    jacobian[0][0][9] = mul_add(t53, -t512, t277 * t513);
-    jacobian[0][1][9] = mul_add(t210, -t513, t53 * t511);
-    let t514 = -t305 + t496;
-    let t515 = -t306 + t497;
-    jacobian[0][2][8] = mul_add(t273, -t514, t206 * t515);
+    jacobian[0][0][9] = mul_add(t53, -t512, t217 * t513);
+    jacobian[0][1][9] = mul_add(t212, -t513, t53 * t511);
+    let t514 = -t207 + t496;
+    let t515 = -t208 + t497;
+    jacobian[0][2][8] = mul_add(t205, -t514, t201 * t515);
     let t516 = -t47 + t498;
-    jacobian[0][0][8] = mul_add(t45, -t515, t273 * t516);
-    jacobian[0][1][8] = mul_add(t206, -t516, t45 * t514);
-    let t517 = -t303 + t496;
-    let t518 = -t304 + t497;
-    jacobian[0][2][7] = mul_add(t267, -t517, t200 * t518);
+    jacobian[0][0][8] = mul_add(t45, -t515, t205 * t516);
+    jacobian[0][1][8] = mul_add(t201, -t516, t45 * t514);
+    let t517 = -t197 + t496;
+    let t518 = -t198 + t497;
+    jacobian[0][2][7] = mul_add(t193, -t517, t187 * t518);
     let t519 = -t35 + t498;
-    jacobian[0][0][7] = mul_add(t32, -t518, t267 * t519);
-    jacobian[0][1][7] = mul_add(t200, -t519, t32 * t517);
-    let t520 = -t299 + t496;
-    let t521 = -t300 + t497;
+    jacobian[0][0][7] = mul_add(t32, -t518, t193 * t519);
+    jacobian[0][1][7] = mul_add(t187, -t519, t32 * t517);
+    let t520 = -t181 + t496;
+    let t521 = -t182 + t497;
     jacobian[0][2][6] = mul_add(t14, -t520, t12 * t521);
     let t522 = -t28 + t498;
     jacobian[0][0][6] = mul_add(t521, -t9, t14 * t522);
@@ -4444,8 +4444,8 @@ pub fn frame_kinematics(
     jacobian[0][0][5] = mul_add(s_roll, -t524, t525 * t3);
     jacobian[0][1][4] = -c_yaw * t525;
     jacobian[0][1][5] = mul_add(t525, t2, s_roll * t523);
-    let t526 = mul_add(t193, p.right_fingertip_position_z, t195 * p.right_fingertip_position_y);
-    let t527 = mul_add(t260, p.right_fingertip_position_z, t262 * p.right_fingertip_position_y);
+    let t526 = mul_add(t335, p.right_fingertip_position_z, t333 * p.right_fingertip_position_y);
+    let t527 = mul_add(t339, p.right_fingertip_position_z, t337 * p.right_fingertip_position_y);
     let t528 = mul_add(t155, p.right_fingertip_position_z, t154 * p.right_fingertip_position_y);
     let t529 = (t341 + t343) + t526;
     position[1][0] = t529;
@@ -4457,100 +4457,100 @@ pub fn frame_kinematics(
     let t533 = mul_add(t484, -t528, t486 * t526);
     bias[1][2] = mul_add(
         2.0,
-        mul_add(t485, -t196, t484 * t263),
-        ((((((((mul_add(t319, -t352, t320 * t351)
+        mul_add(t485, -t334, t484 * t338),
+        ((((((((mul_add(t261, -t352, t262 * t351)
                                             + mul_add(t349, -t423, t348 * t424))
-                                        + (mul_add(t321, -t352, t322 * t351)
+                                        + (mul_add(t267, -t352, t268 * t351)
                                                 + mul_add(t349, -t426, t348 * t427)))
-                                    + (mul_add(t325, -t434, t326 * t433)
+                                    + (mul_add(t281, -t434, t282 * t433)
                                             + mul_add(t431, -t436, t430 * t437)))
-                                + (mul_add(t443, -t173, t442 * t240)
+                                + (mul_add(t443, -t272, t442 * t277)
                                         + mul_add(t440, -t445, t439 * t446)))
-                            + (mul_add(t331, -t452, t332 * t451)
+                            + (mul_add(t305, -t452, t306 * t451)
                                     + mul_add(t449, -t454, t448 * t455)))
-                        + (mul_add(t461, -t182, t460 * t249) + mul_add(t458, -t463, t457 * t464)))
-                    + (mul_add(t337, -t470, t338 * t469) + mul_add(t467, -t472, t466 * t473)))
-                + (mul_add(t479, -t191, t478 * t258) + mul_add(t476, -t481, t475 * t482)))
+                        + (mul_add(t461, -t296, t460 * t301) + mul_add(t458, -t463, t457 * t464)))
+                    + (mul_add(t329, -t470, t330 * t469) + mul_add(t467, -t472, t466 * t473)))
+                + (mul_add(t479, -t320, t478 * t325) + mul_add(t476, -t481, t475 * t482)))
             + (mul_add(t343, -t488, t344 * t487) + mul_add(t485, -t490, t484 * t491)),
     )
         + (mul_add(t488, -t526, t487 * t527) + mul_add(t485, -t532, t484 * t533));
     let t534 = mul_add(t485, -t526, t484 * t527);
     bias[1][0] = mul_add(
         2.0,
-        mul_add(t486, -t263, t485 * t158),
-        ((((((((mul_add(t320, -t347, t92 * t352)
+        mul_add(t486, -t338, t485 * t158),
+        ((((((((mul_add(t262, -t347, t92 * t352)
                                             + mul_add(t350, -t424, t349 * t425))
-                                        + (mul_add(t322, -t347, t97 * t352)
+                                        + (mul_add(t268, -t347, t97 * t352)
                                                 + mul_add(t350, -t427, t349 * t428)))
-                                    + (mul_add(t326, -t435, t103 * t434)
+                                    + (mul_add(t282, -t435, t103 * t434)
                                             + mul_add(t432, -t437, t431 * t438)))
-                                + (mul_add(t444, -t240, t443 * t105)
+                                + (mul_add(t444, -t277, t443 * t105)
                                         + mul_add(t441, -t446, t440 * t447)))
-                            + (mul_add(t332, -t453, t124 * t452)
+                            + (mul_add(t306, -t453, t124 * t452)
                                     + mul_add(t450, -t455, t449 * t456)))
-                        + (mul_add(t462, -t249, t461 * t126) + mul_add(t459, -t464, t458 * t465)))
-                    + (mul_add(t338, -t471, t145 * t470) + mul_add(t468, -t473, t467 * t474)))
-                + (mul_add(t480, -t258, t479 * t147) + mul_add(t477, -t482, t476 * t483)))
+                        + (mul_add(t462, -t301, t461 * t126) + mul_add(t459, -t464, t458 * t465)))
+                    + (mul_add(t330, -t471, t145 * t470) + mul_add(t468, -t473, t467 * t474)))
+                + (mul_add(t480, -t325, t479 * t147) + mul_add(t477, -t482, t476 * t483)))
             + (mul_add(t344, -t489, t160 * t488) + mul_add(t486, -t491, t485 * t492)),
     )
         + (mul_add(t489, -t527, t488 * t528) + mul_add(t486, -t533, t485 * t534));
     bias[1][1] = mul_add(
         2.0,
-        mul_add(t484, -t158, t486 * t196),
-        ((((((((mul_add(t92, -t351, t319 * t347)
+        mul_add(t484, -t158, t486 * t334),
+        ((((((((mul_add(t92, -t351, t261 * t347)
                                             + mul_add(t348, -t425, t350 * t423))
-                                        + (mul_add(t97, -t351, t321 * t347)
+                                        + (mul_add(t97, -t351, t267 * t347)
                                                 + mul_add(t348, -t428, t350 * t426)))
-                                    + (mul_add(t103, -t433, t325 * t435)
+                                    + (mul_add(t103, -t433, t281 * t435)
                                             + mul_add(t430, -t438, t432 * t436)))
-                                + (mul_add(t442, -t105, t444 * t173)
+                                + (mul_add(t442, -t105, t444 * t272)
                                         + mul_add(t439, -t447, t441 * t445)))
-                            + (mul_add(t124, -t451, t331 * t453)
+                            + (mul_add(t124, -t451, t305 * t453)
                                     + mul_add(t448, -t456, t450 * t454)))
-                        + (mul_add(t460, -t126, t462 * t182) + mul_add(t457, -t465, t459 * t463)))
-                    + (mul_add(t145, -t469, t337 * t471) + mul_add(t466, -t474, t468 * t472)))
-                + (mul_add(t478, -t147, t480 * t191) + mul_add(t475, -t483, t477 * t481)))
+                        + (mul_add(t460, -t126, t462 * t296) + mul_add(t457, -t465, t459 * t463)))
+                    + (mul_add(t145, -t469, t329 * t471) + mul_add(t466, -t474, t468 * t472)))
+                + (mul_add(t478, -t147, t480 * t320) + mul_add(t475, -t483, t477 * t481)))
             + (mul_add(t160, -t487, t343 * t489) + mul_add(t484, -t492, t486 * t490)),
     )
         + (mul_add(t487, -t528, t489 * t526) + mul_add(t484, -t534, t486 * t532));
     let t535 = -t341 + t529;
     let t536 = -t342 + t530;
-    jacobian[1][2][19] = mul_add(t260, -t535, t193 * t536);
+    jacobian[1][2][19] = mul_add(t339, -t535, t335 * t536);
     let t537 = -t157 + t531;
-    jacobian[1][0][19] = mul_add(t155, -t536, t260 * t537);
-    jacobian[1][1][19] = mul_add(t193, -t537, t155 * t535);
-    let t538 = -t339 + t529;
-    let t539 = -t340 + t530;
-    jacobian[1][2][18] = mul_add(t255, -t538, t188 * t539);
+    jacobian[1][0][19] = mul_add(t155, -t536, t339 * t537);
+    jacobian[1][1][19] = mul_add(t335, -t537, t155 * t535);
+    let t538 = -t331 + t529;
+    let t539 = -t332 + t530;
+    jacobian[1][2][18] = mul_add(t327, -t538, t322 * t539);
     let t540 = -t146 + t531;
-    jacobian[1][0][18] = mul_add(t143, -t539, t255 * t540);
-    jacobian[1][1][18] = mul_add(t188, -t540, t143 * t538);
-    let t541 = -t335 + t529;
-    let t542 = -t336 + t530;
-    jacobian[1][2][17] = mul_add(t251, -t541, t184 * t542);
+    jacobian[1][0][18] = mul_add(t143, -t539, t327 * t540);
+    jacobian[1][1][18] = mul_add(t322, -t540, t143 * t538);
+    let t541 = -t317 + t529;
+    let t542 = -t318 + t530;
+    jacobian[1][2][17] = mul_add(t315, -t541, t311 * t542);
     let t543 = -t137 + t531;
-    jacobian[1][0][17] = mul_add(t135, -t542, t251 * t543);
-    jacobian[1][1][17] = mul_add(t184, -t543, t135 * t541);
-    let t544 = -t333 + t529;
-    let t545 = -t334 + t530;
-    jacobian[1][2][16] = mul_add(t246, -t544, t179 * t545);
+    jacobian[1][0][17] = mul_add(t135, -t542, t315 * t543);
+    jacobian[1][1][17] = mul_add(t311, -t543, t135 * t541);
+    let t544 = -t307 + t529;
+    let t545 = -t308 + t530;
+    jacobian[1][2][16] = mul_add(t303, -t544, t298 * t545);
     let t546 = -t125 + t531;
-    jacobian[1][0][16] = mul_add(t122, -t545, t246 * t546);
-    jacobian[1][1][16] = mul_add(t179, -t546, t122 * t544);
-    let t547 = -t329 + t529;
-    let t548 = -t330 + t530;
-    jacobian[1][2][15] = mul_add(t242, -t547, t175 * t548);
+    jacobian[1][0][16] = mul_add(t122, -t545, t303 * t546);
+    jacobian[1][1][16] = mul_add(t298, -t546, t122 * t544);
+    let t547 = -t293 + t529;
+    let t548 = -t294 + t530;
+    jacobian[1][2][15] = mul_add(t291, -t547, t287 * t548);
     let t549 = -t116 + t531;
-    jacobian[1][0][15] = mul_add(t114, -t548, t242 * t549);
-    jacobian[1][1][15] = mul_add(t175, -t549, t114 * t547);
-    let t550 = -t327 + t529;
-    let t551 = -t328 + t530;
-    jacobian[1][2][14] = mul_add(t236, -t550, t169 * t551);
+    jacobian[1][0][15] = mul_add(t114, -t548, t291 * t549);
+    jacobian[1][1][15] = mul_add(t287, -t549, t114 * t547);
+    let t550 = -t283 + t529;
+    let t551 = -t284 + t530;
+    jacobian[1][2][14] = mul_add(t279, -t550, t274 * t551);
     let t552 = -t104 + t531;
-    jacobian[1][0][14] = mul_add(t101, -t551, t236 * t552);
-    jacobian[1][1][14] = mul_add(t169, -t552, t101 * t550);
-    let t553 = -t323 + t529;
-    let t554 = -t324 + t530;
+    jacobian[1][0][14] = mul_add(t101, -t551, t279 * t552);
+    jacobian[1][1][14] = mul_add(t274, -t552, t101 * t550);
+    let t553 = -t269 + t529;
+    let t554 = -t270 + t530;
     jacobian[1][2][13] = mul_add(t14, -t553, t12 * t554);
     let t555 = -t98 + t531;
     jacobian[1][0][13] = mul_add(t554, -t9, t14 * t555);
@@ -4567,23 +4567,23 @@ pub fn frame_kinematics(
     jacobian[1][1][4] = -c_yaw * t558;
     jacobian[1][1][5] = mul_add(t558, t2, s_roll * t556);
     let t559 = mul_add(
-        t224,
+        t249,
         p.left_camera_position_z,
-        mul_add(t226, p.left_camera_position_y, t227 * p.left_camera_position_x),
+        mul_add(t248, p.left_camera_position_y, t247 * p.left_camera_position_x),
     );
     let t560 = mul_add(
-        t291,
+        t253,
         p.left_camera_position_z,
-        mul_add(t293, p.left_camera_position_y, t294 * p.left_camera_position_x),
+        mul_add(t252, p.left_camera_position_y, t251 * p.left_camera_position_x),
     );
     let t561 = mul_add(
         t87,
         p.left_camera_position_z,
         mul_add(t86, p.left_camera_position_y, t85 * p.left_camera_position_x),
     );
-    let t562 = t317 + t559;
+    let t562 = t255 + t559;
     position[2][0] = t562;
-    let t563 = t318 + t560;
+    let t563 = t256 + t560;
     position[2][1] = t563;
     let t564 = t89 + t561;
     position[2][2] = t564;
@@ -4593,44 +4593,44 @@ pub fn frame_kinematics(
     let t567 = mul_add(t418, -t559, t417 * t560);
     bias[2][0] = t414 + (mul_add(t422, -t560, t421 * t561) + mul_add(t419, -t566, t418 * t567));
     bias[2][1] = t415 + (mul_add(t420, -t561, t422 * t559) + mul_add(t417, -t567, t419 * t565));
-    let t568 = -t317 + t562;
-    let t569 = -t318 + t563;
-    jacobian[2][2][12] = mul_add(t291, -t568, t224 * t569);
+    let t568 = -t255 + t562;
+    let t569 = -t256 + t563;
+    jacobian[2][2][12] = mul_add(t253, -t568, t249 * t569);
     let t570 = -t89 + t564;
-    jacobian[2][0][12] = mul_add(t87, -t569, t291 * t570);
-    jacobian[2][1][12] = mul_add(t224, -t570, t87 * t568);
-    let t571 = -t315 + t562;
-    let t572 = -t316 + t563;
-    jacobian[2][2][11] = mul_add(t286, -t571, t219 * t572);
+    jacobian[2][0][12] = mul_add(t87, -t569, t253 * t570);
+    jacobian[2][1][12] = mul_add(t249, -t570, t87 * t568);
+    let t571 = -t245 + t562;
+    let t572 = -t246 + t563;
+    jacobian[2][2][11] = mul_add(t241, -t571, t236 * t572);
     let t573 = -t77 + t564;
-    jacobian[2][0][11] = mul_add(t74, -t572, t286 * t573);
-    jacobian[2][1][11] = mul_add(t219, -t573, t74 * t571);
-    let t574 = -t311 + t562;
-    let t575 = -t312 + t563;
-    jacobian[2][2][10] = mul_add(t282, -t574, t215 * t575);
+    jacobian[2][0][11] = mul_add(t74, -t572, t241 * t573);
+    jacobian[2][1][11] = mul_add(t236, -t573, t74 * t571);
+    let t574 = -t231 + t562;
+    let t575 = -t232 + t563;
+    jacobian[2][2][10] = mul_add(t229, -t574, t225 * t575);
     let t576 = -t68 + t564;
-    jacobian[2][0][10] = mul_add(t66, -t575, t282 * t576);
-    jacobian[2][1][10] = mul_add(t215, -t576, t66 * t574);
-    let t577 = -t309 + t562;
-    let t578 = -t310 + t563;
-    jacobian[2][2][9] = mul_add(t277, -t577, t210 * t578);
+    jacobian[2][0][10] = mul_add(t66, -t575, t229 * t576);
+    jacobian[2][1][10] = mul_add(t225, -t576, t66 * t574);
+    let t577 = -t221 + t562;
+    let t578 = -t222 + t563;
+    jacobian[2][2][9] = mul_add(t217, -t577, t212 * t578);
     let t579 = -t56 + t564;
-    jacobian[2][0][9] = mul_add(t53, -t578, t277 * t579);
-    jacobian[2][1][9] = mul_add(t210, -t579, t53 * t577);
-    let t580 = -t305 + t562;
-    let t581 = -t306 + t563;
-    jacobian[2][2][8] = mul_add(t273, -t580, t206 * t581);
+    jacobian[2][0][9] = mul_add(t53, -t578, t217 * t579);
+    jacobian[2][1][9] = mul_add(t212, -t579, t53 * t577);
+    let t580 = -t207 + t562;
+    let t581 = -t208 + t563;
+    jacobian[2][2][8] = mul_add(t205, -t580, t201 * t581);
     let t582 = -t47 + t564;
-    jacobian[2][0][8] = mul_add(t45, -t581, t273 * t582);
-    jacobian[2][1][8] = mul_add(t206, -t582, t45 * t580);
-    let t583 = -t303 + t562;
-    let t584 = -t304 + t563;
-    jacobian[2][2][7] = mul_add(t267, -t583, t200 * t584);
+    jacobian[2][0][8] = mul_add(t45, -t581, t205 * t582);
+    jacobian[2][1][8] = mul_add(t201, -t582, t45 * t580);
+    let t583 = -t197 + t562;
+    let t584 = -t198 + t563;
+    jacobian[2][2][7] = mul_add(t193, -t583, t187 * t584);
     let t585 = -t35 + t564;
-    jacobian[2][0][7] = mul_add(t32, -t584, t267 * t585);
-    jacobian[2][1][7] = mul_add(t200, -t585, t32 * t583);
-    let t586 = -t299 + t562;
-    let t587 = -t300 + t563;
+    jacobian[2][0][7] = mul_add(t32, -t584, t193 * t585);
+    jacobian[2][1][7] = mul_add(t187, -t585, t32 * t583);
+    let t586 = -t181 + t562;
+    let t587 = -t182 + t563;
     jacobian[2][2][6] = mul_add(t14, -t586, t12 * t587);
     let t588 = -t28 + t564;
     jacobian[2][0][6] = mul_add(t587, -t9, t14 * t588);
@@ -4978,319 +4978,319 @@ pub fn center_of_mass(
     let t163 = -right_r_gripper_l_finger_joint + p.right_r_gripper_r_finger_joint_origin_y;
     let t164 = mul_add(t156, p.right_r_gripper_r_finger_joint_origin_z, t155 * t163);
     let t165 = p.right_right_w1_mass + p.right_r_gripper_r_finger_joint_mass;
-    let t166 = 0.7071080798594735 * t9;
-    let t167 = 0.7071054825112363 * t3;
-    let t168 = -t167 + t166;
-    let t169 = 0.7071054825112363 * t9;
-    let t170 = 0.7071080798594735 * t3;
-    let t171 = t170 + t169;
-    let t172 = mul_add(s_right_right_s0, -t171, c_right_right_s0 * t168);
-    let t173 = 0.0000000000048965888601467475 * t10;
-    let t174 = t173 + t172;
-    let t175 = right_right_s1_dot * t174;
-    let t176 = mul_add(s_right_right_s0, t168, c_right_right_s0 * t171);
-    let t177 = mul_add(
-        t10,
-        -s_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t172, c_right_right_s1 * t176),
-    );
-    let t178 = p.right_right_e0_origin_x * t177;
-    let t179 = mul_add(
-        t10,
-        -c_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t172, -s_right_right_s1 * t176),
-    );
-    let t180 = mul_add(0.0000000000048965888601467475, t174 - t179, t177);
-    let t181 = right_right_e0_dot * t180;
-    let t182 = mul_add(s_right_right_e0, t174, mul_add(t109, t179, t107 * t177));
-    let t183 = mul_add(c_right_right_e0, t174, mul_add(t110, t179, t108 * t177));
-    let t184 = mul_add(
-        0.0000000000048965888601467475,
-        -t182,
-        mul_add(0.000000000000000000000023976582465313225, t180, t183),
-    );
-    let t185 = right_right_e1_dot * t184;
-    let t186 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_e1,
-        t183,
-        mul_add(t118, t180, t117 * t182),
-    );
-    let t187 = p.right_right_w0_origin_x * t186;
-    let t188 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_e1,
-        t183,
-        mul_add(t119, t180, t118 * t182),
-    );
-    let t189 = mul_add(0.0000000000048965888601467475, t184 - t188, t186);
-    let t190 = right_right_w0_dot * t189;
-    let t191 = mul_add(s_right_right_w0, t184, mul_add(t131, t188, t129 * t186));
-    let t192 = mul_add(c_right_right_w0, t184, mul_add(t132, t188, t130 * t186));
-    let t193 = mul_add(
-        0.0000000000048965888601467475,
-        -t191,
-        mul_add(0.000000000000000000000023976582465313225, t189, t192),
-    );
-    let t194 = right_right_w1_dot * t193;
-    let t195 = mul_add(
-        0.0000000000048965888601467475 * s_right_right_w1,
-        t192,
-        mul_add(t140, t189, t139 * t191),
-    );
-    let t196 = p.right_right_w2_origin_x * t195;
-    let t197 = mul_add(
-        0.0000000000048965888601467475 * c_right_right_w1,
-        t192,
-        mul_add(t141, t189, t140 * t191),
-    );
-    let t198 = mul_add(0.0000000000048965888601467475, t193 - t197, t195);
-    let t199 = right_right_w2_dot * t198;
-    let t200 = mul_add(c_right_right_w2, t193, mul_add(t154, t197, t152 * t195));
-    let t201 = right_r_gripper_l_finger_joint_dot * t200;
-    let t202 = -t167 - t166;
-    let t203 = -t170 + t169;
-    let t204 = mul_add(s_left_left_s0, -t203, c_left_left_s0 * t202);
-    let t205 = t173 + t204;
-    let t206 = left_left_s1_dot * t205;
-    let t207 = mul_add(s_left_left_s0, t202, c_left_left_s0 * t203);
-    let t208 = mul_add(
+    let t166 = t88;
+    let t167 = 0.7071054825112363 * t9;
+    let t168 = 0.7071080798594735 * t3;
+    let t169 = -t168 + t167;
+    let t170 = 0.7071054825112363 * t3;
+    let t171 = 0.7071080798594735 * t9;
+    let t172 = -t170 - t171;
+    let t173 = 0.7071054825112363 * t11;
+    let t174 = 0.7071080798594735 * t2;
+    let t175 = t174 + t173;
+    let t176 = 0.7071054825112363 * t2;
+    let t177 = 0.7071080798594735 * t11;
+    let t178 = t176 - t177;
+    let t179 = mul_add(p.left_mount_y, -t3, mul_add(t10, p.left_mount_z, t9 * p.left_mount_x));
+    let t180 = mul_add(t12, p.left_mount_z, mul_add(p.left_mount_y, t2, t11 * p.left_mount_x));
+    let t181 = x + t179;
+    let t182 = y + t180;
+    let t183 = mul_add(s_left_left_s0, t172, c_left_left_s0 * t169);
+    let t184 = mul_add(s_left_left_s0, -t169, c_left_left_s0 * t172);
+    let t185 = mul_add(s_left_left_s0, t178, c_left_left_s0 * t175);
+    let t186 = mul_add(s_left_left_s0, -t175, c_left_left_s0 * t178);
+    let t187 = mul_add(t10, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t169);
+    let t188 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t175);
+    let t189 = t181 + t187;
+    let t190 = t182 + t188;
+    let t191 = mul_add(
         t10,
         -s_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t204, c_left_left_s1 * t207),
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t184, c_left_left_s1 * t183),
     );
-    let t209 = p.left_left_e0_origin_x * t208;
-    let t210 = mul_add(
+    let t192 = p.left_left_e0_origin_x * t191;
+    let t193 = mul_add(
         t10,
         -c_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t204, -s_left_left_s1 * t207),
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t184, -s_left_left_s1 * t183),
     );
-    let t211 = mul_add(0.0000000000048965888601467475, t205 - t210, t208);
-    let t212 = left_left_e0_dot * t211;
-    let t213 = mul_add(s_left_left_e0, t205, mul_add(t39, t210, t37 * t208));
-    let t214 = mul_add(c_left_left_e0, t205, mul_add(t40, t210, t38 * t208));
-    let t215 = mul_add(
-        0.0000000000048965888601467475,
-        -t213,
-        mul_add(0.000000000000000000000023976582465313225, t211, t214),
+    let t194 = 0.0000000000048965888601467475 * t10;
+    let t195 = t194 + t184;
+    let t196 = left_left_s1_dot * t195;
+    let t197 = mul_add(
+        t12,
+        -s_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t186, c_left_left_s1 * t185),
     );
-    let t216 = left_left_e1_dot * t215;
+    let t198 = p.left_left_e0_origin_x * t197;
+    let t199 = mul_add(
+        t12,
+        -c_left_left_s1,
+        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t186, -s_left_left_s1 * t185),
+    );
+    let t200 = 0.0000000000048965888601467475 * t12;
+    let t201 = t200 + t186;
+    let t202 = left_left_s1_dot * t201;
+    let t203 = mul_add(t10, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t183);
+    let t204 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t185);
+    let t205 = t189 + t203;
+    let t206 = t190 + t204;
+    let t207 = mul_add(s_left_left_e0, t195, mul_add(t39, t193, t37 * t191));
+    let t208 = mul_add(c_left_left_e0, t195, mul_add(t40, t193, t38 * t191));
+    let t209 = mul_add(0.0000000000048965888601467475, -(t193 - t195), t191);
+    let t210 = left_left_e0_dot * t209;
+    let t211 = mul_add(s_left_left_e0, t201, mul_add(t39, t199, t37 * t197));
+    let t212 = mul_add(c_left_left_e0, t201, mul_add(t40, t199, t38 * t197));
+    let t213 = mul_add(0.0000000000048965888601467475, -(t199 - t201), t197);
+    let t214 = left_left_e0_dot * t213;
+    let t215 = t205 + t192;
+    let t216 = t206 + t198;
     let t217 = mul_add(
         0.0000000000048965888601467475 * s_left_left_e1,
-        t214,
-        mul_add(t48, t211, t47 * t213),
+        t208,
+        mul_add(t48, t209, t47 * t207),
     );
     let t218 = p.left_left_w0_origin_x * t217;
     let t219 = mul_add(
         0.0000000000048965888601467475 * c_left_left_e1,
-        t214,
-        mul_add(t49, t211, t48 * t213),
+        t208,
+        mul_add(t49, t209, t48 * t207),
     );
-    let t220 = mul_add(0.0000000000048965888601467475, t215 - t219, t217);
-    let t221 = left_left_w0_dot * t220;
-    let t222 = mul_add(s_left_left_w0, t215, mul_add(t61, t219, t59 * t217));
-    let t223 = mul_add(c_left_left_w0, t215, mul_add(t62, t219, t60 * t217));
+    let t220 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t209,
+        mul_add(-0.0000000000048965888601467475, t207, t208),
+    );
+    let t221 = left_left_e1_dot * t220;
+    let t222 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_e1,
+        t212,
+        mul_add(t48, t213, t47 * t211),
+    );
+    let t223 = p.left_left_w0_origin_x * t222;
     let t224 = mul_add(
-        0.0000000000048965888601467475,
-        -t222,
-        mul_add(0.000000000000000000000023976582465313225, t220, t223),
+        0.0000000000048965888601467475 * c_left_left_e1,
+        t212,
+        mul_add(t49, t213, t48 * t211),
     );
-    let t225 = left_left_w1_dot * t224;
-    let t226 = mul_add(
+    let t225 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t213,
+        mul_add(-0.0000000000048965888601467475, t211, t212),
+    );
+    let t226 = left_left_e1_dot * t225;
+    let t227 = mul_add(p.left_left_e1_origin_z, t209, p.left_left_e1_origin_x * t207);
+    let t228 = mul_add(p.left_left_e1_origin_z, t213, p.left_left_e1_origin_x * t211);
+    let t229 = t215 + t227;
+    let t230 = t216 + t228;
+    let t231 = mul_add(s_left_left_w0, t220, mul_add(t61, t219, t59 * t217));
+    let t232 = mul_add(c_left_left_w0, t220, mul_add(t62, t219, t60 * t217));
+    let t233 = mul_add(0.0000000000048965888601467475, -(t219 - t220), t217);
+    let t234 = left_left_w0_dot * t233;
+    let t235 = mul_add(s_left_left_w0, t225, mul_add(t61, t224, t59 * t222));
+    let t236 = mul_add(c_left_left_w0, t225, mul_add(t62, t224, t60 * t222));
+    let t237 = mul_add(0.0000000000048965888601467475, -(t224 - t225), t222);
+    let t238 = left_left_w0_dot * t237;
+    let t239 = t229 + t218;
+    let t240 = t230 + t223;
+    let t241 = mul_add(
         0.0000000000048965888601467475 * s_left_left_w1,
-        t223,
-        mul_add(t70, t220, t69 * t222),
+        t232,
+        mul_add(t70, t233, t69 * t231),
     );
-    let t227 = p.left_left_w2_origin_x * t226;
-    let t228 = mul_add(
+    let t242 = p.left_left_w2_origin_x * t241;
+    let t243 = mul_add(
         0.0000000000048965888601467475 * c_left_left_w1,
-        t223,
-        mul_add(t71, t220, t70 * t222),
+        t232,
+        mul_add(t71, t233, t70 * t231),
     );
-    let t229 = mul_add(0.0000000000048965888601467475, t224 - t228, t226);
-    let t230 = left_left_w2_dot * t229;
-    let t231 = 0.7071080798594735 * t11;
-    let t232 = 0.7071054825112363 * t2;
-    let t233 = t232 + t231;
-    let t234 = 0.7071054825112363 * t11;
-    let t235 = 0.7071080798594735 * t2;
-    let t236 = -t235 + t234;
-    let t237 = mul_add(s_right_right_s0, -t236, c_right_right_s0 * t233);
-    let t238 = 0.0000000000048965888601467475 * t12;
-    let t239 = t238 + t237;
-    let t240 = right_right_s1_dot * t239;
-    let t241 = mul_add(s_right_right_s0, t233, c_right_right_s0 * t236);
-    let t242 = mul_add(
+    let t244 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t233,
+        mul_add(-0.0000000000048965888601467475, t231, t232),
+    );
+    let t245 = left_left_w1_dot * t244;
+    let t246 = mul_add(
+        0.0000000000048965888601467475 * s_left_left_w1,
+        t236,
+        mul_add(t70, t237, t69 * t235),
+    );
+    let t247 = p.left_left_w2_origin_x * t246;
+    let t248 = mul_add(
+        0.0000000000048965888601467475 * c_left_left_w1,
+        t236,
+        mul_add(t71, t237, t70 * t235),
+    );
+    let t249 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t237,
+        mul_add(-0.0000000000048965888601467475, t235, t236),
+    );
+    let t250 = left_left_w1_dot * t249;
+    let t251 = mul_add(p.left_left_w1_origin_z, t233, p.left_left_w1_origin_x * t231);
+    let t252 = mul_add(p.left_left_w1_origin_z, t237, p.left_left_w1_origin_x * t235);
+    let t253 = t239 + t251;
+    let t254 = t240 + t252;
+    let t255 = mul_add(0.0000000000048965888601467475, -(t243 - t244), t241);
+    let t256 = left_left_w2_dot * t255;
+    let t257 = mul_add(0.0000000000048965888601467475, -(t248 - t249), t246);
+    let t258 = left_left_w2_dot * t257;
+    let t259 = t253 + t242;
+    let t260 = t254 + t247;
+    let t261 = t168 + t167;
+    let t262 = -t170 + t171;
+    let t263 = -t174 + t173;
+    let t264 = t176 + t177;
+    let t265 = mul_add(p.right_mount_y, -t3, mul_add(t10, p.right_mount_z, t9 * p.right_mount_x));
+    let t266 = mul_add(t12, p.right_mount_z, mul_add(p.right_mount_y, t2, t11 * p.right_mount_x));
+    let t267 = mul_add(s_right_right_s0, t262, c_right_right_s0 * t261);
+    let t268 = mul_add(s_right_right_s0, -t261, c_right_right_s0 * t262);
+    let t269 = mul_add(s_right_right_s0, t264, c_right_right_s0 * t263);
+    let t270 = mul_add(s_right_right_s0, -t263, c_right_right_s0 * t264);
+    let t271 = mul_add(t10, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t261);
+    let t272 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t263);
+    let t273 = (x + t265) + t271;
+    let t274 = (y + t266) + t272;
+    let t275 = mul_add(
+        t10,
+        -s_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t268, c_right_right_s1 * t267),
+    );
+    let t276 = p.right_right_e0_origin_x * t275;
+    let t277 = mul_add(
+        t10,
+        -c_right_right_s1,
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t268, -s_right_right_s1 * t267),
+    );
+    let t278 = t194 + t268;
+    let t279 = right_right_s1_dot * t278;
+    let t280 = mul_add(
         t12,
         -s_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t237, c_right_right_s1 * t241),
+        mul_add(0.0000000000048965888601467475 * s_right_right_s1, t270, c_right_right_s1 * t269),
     );
-    let t243 = p.right_right_e0_origin_x * t242;
-    let t244 = mul_add(
+    let t281 = p.right_right_e0_origin_x * t280;
+    let t282 = mul_add(
         t12,
         -c_right_right_s1,
-        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t237, -s_right_right_s1 * t241),
+        mul_add(0.0000000000048965888601467475 * c_right_right_s1, t270, -s_right_right_s1 * t269),
     );
-    let t245 = mul_add(0.0000000000048965888601467475, t239 - t244, t242);
-    let t246 = right_right_e0_dot * t245;
-    let t247 = mul_add(s_right_right_e0, t239, mul_add(t109, t244, t107 * t242));
-    let t248 = mul_add(c_right_right_e0, t239, mul_add(t110, t244, t108 * t242));
-    let t249 = mul_add(
-        0.0000000000048965888601467475,
-        -t247,
-        mul_add(0.000000000000000000000023976582465313225, t245, t248),
-    );
-    let t250 = right_right_e1_dot * t249;
-    let t251 = mul_add(
+    let t283 = t200 + t270;
+    let t284 = right_right_s1_dot * t283;
+    let t285 = mul_add(t10, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t267);
+    let t286 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t269);
+    let t287 = t273 + t285;
+    let t288 = t274 + t286;
+    let t289 = mul_add(s_right_right_e0, t278, mul_add(t109, t277, t107 * t275));
+    let t290 = mul_add(c_right_right_e0, t278, mul_add(t110, t277, t108 * t275));
+    let t291 = mul_add(0.0000000000048965888601467475, -(t277 - t278), t275);
+    let t292 = right_right_e0_dot * t291;
+    let t293 = mul_add(s_right_right_e0, t283, mul_add(t109, t282, t107 * t280));
+    let t294 = mul_add(c_right_right_e0, t283, mul_add(t110, t282, t108 * t280));
+    let t295 = mul_add(0.0000000000048965888601467475, -(t282 - t283), t280);
+    let t296 = right_right_e0_dot * t295;
+    let t297 = t287 + t276;
+    let t298 = t288 + t281;
+    let t299 = mul_add(
         0.0000000000048965888601467475 * s_right_right_e1,
-        t248,
-        mul_add(t118, t245, t117 * t247),
+        t290,
+        mul_add(t118, t291, t117 * t289),
     );
-    let t252 = p.right_right_w0_origin_x * t251;
-    let t253 = mul_add(
+    let t300 = p.right_right_w0_origin_x * t299;
+    let t301 = mul_add(
         0.0000000000048965888601467475 * c_right_right_e1,
-        t248,
-        mul_add(t119, t245, t118 * t247),
+        t290,
+        mul_add(t119, t291, t118 * t289),
     );
-    let t254 = mul_add(0.0000000000048965888601467475, t249 - t253, t251);
-    let t255 = right_right_w0_dot * t254;
-    let t256 = mul_add(s_right_right_w0, t249, mul_add(t131, t253, t129 * t251));
-    let t257 = mul_add(c_right_right_w0, t249, mul_add(t132, t253, t130 * t251));
-    let t258 = mul_add(
-        0.0000000000048965888601467475,
-        -t256,
-        mul_add(0.000000000000000000000023976582465313225, t254, t257),
+    let t302 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t291,
+        mul_add(-0.0000000000048965888601467475, t289, t290),
     );
-    let t259 = right_right_w1_dot * t258;
-    let t260 = mul_add(
+    let t303 = right_right_e1_dot * t302;
+    let t304 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_e1,
+        t294,
+        mul_add(t118, t295, t117 * t293),
+    );
+    let t305 = p.right_right_w0_origin_x * t304;
+    let t306 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_e1,
+        t294,
+        mul_add(t119, t295, t118 * t293),
+    );
+    let t307 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t295,
+        mul_add(-0.0000000000048965888601467475, t293, t294),
+    );
+    let t308 = right_right_e1_dot * t307;
+    let t309 = mul_add(p.right_right_e1_origin_z, t291, p.right_right_e1_origin_x * t289);
+    let t310 = mul_add(p.right_right_e1_origin_z, t295, p.right_right_e1_origin_x * t293);
+    let t311 = t297 + t309;
+    let t312 = t298 + t310;
+    let t313 = mul_add(s_right_right_w0, t302, mul_add(t131, t301, t129 * t299));
+    let t314 = mul_add(c_right_right_w0, t302, mul_add(t132, t301, t130 * t299));
+    let t315 = mul_add(0.0000000000048965888601467475, -(t301 - t302), t299);
+    let t316 = right_right_w0_dot * t315;
+    let t317 = mul_add(s_right_right_w0, t307, mul_add(t131, t306, t129 * t304));
+    let t318 = mul_add(c_right_right_w0, t307, mul_add(t132, t306, t130 * t304));
+    let t319 = mul_add(0.0000000000048965888601467475, -(t306 - t307), t304);
+    let t320 = right_right_w0_dot * t319;
+    let t321 = t311 + t300;
+    let t322 = t312 + t305;
+    let t323 = mul_add(
         0.0000000000048965888601467475 * s_right_right_w1,
-        t257,
-        mul_add(t140, t254, t139 * t256),
+        t314,
+        mul_add(t140, t315, t139 * t313),
     );
-    let t261 = p.right_right_w2_origin_x * t260;
-    let t262 = mul_add(
+    let t324 = p.right_right_w2_origin_x * t323;
+    let t325 = mul_add(
         0.0000000000048965888601467475 * c_right_right_w1,
-        t257,
-        mul_add(t141, t254, t140 * t256),
+        t314,
+        mul_add(t141, t315, t140 * t313),
     );
-    let t263 = mul_add(0.0000000000048965888601467475, t258 - t262, t260);
-    let t264 = right_right_w2_dot * t263;
-    let t265 = mul_add(c_right_right_w2, t258, mul_add(t154, t262, t152 * t260));
-    let t266 = right_r_gripper_l_finger_joint_dot * t265;
-    let t267 = t232 - t231;
-    let t268 = t235 + t234;
-    let t269 = mul_add(s_left_left_s0, -t268, c_left_left_s0 * t267);
-    let t270 = t238 + t269;
-    let t271 = left_left_s1_dot * t270;
-    let t272 = mul_add(s_left_left_s0, t267, c_left_left_s0 * t268);
-    let t273 = mul_add(
-        t12,
-        -s_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * s_left_left_s1, t269, c_left_left_s1 * t272),
+    let t326 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t315,
+        mul_add(-0.0000000000048965888601467475, t313, t314),
     );
-    let t274 = p.left_left_e0_origin_x * t273;
-    let t275 = mul_add(
-        t12,
-        -c_left_left_s1,
-        mul_add(0.0000000000048965888601467475 * c_left_left_s1, t269, -s_left_left_s1 * t272),
+    let t327 = right_right_w1_dot * t326;
+    let t328 = mul_add(
+        0.0000000000048965888601467475 * s_right_right_w1,
+        t318,
+        mul_add(t140, t319, t139 * t317),
     );
-    let t276 = mul_add(0.0000000000048965888601467475, t270 - t275, t273);
-    let t277 = left_left_e0_dot * t276;
-    let t278 = mul_add(s_left_left_e0, t270, mul_add(t39, t275, t37 * t273));
-    let t279 = mul_add(c_left_left_e0, t270, mul_add(t40, t275, t38 * t273));
-    let t280 = mul_add(
-        0.0000000000048965888601467475,
-        -t278,
-        mul_add(0.000000000000000000000023976582465313225, t276, t279),
+    let t329 = p.right_right_w2_origin_x * t328;
+    let t330 = mul_add(
+        0.0000000000048965888601467475 * c_right_right_w1,
+        t318,
+        mul_add(t141, t319, t140 * t317),
     );
-    let t281 = left_left_e1_dot * t280;
-    let t282 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_e1,
-        t279,
-        mul_add(t48, t276, t47 * t278),
+    let t331 = mul_add(
+        0.000000000000000000000023976582465313225,
+        t319,
+        mul_add(-0.0000000000048965888601467475, t317, t318),
     );
-    let t283 = p.left_left_w0_origin_x * t282;
-    let t284 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_e1,
-        t279,
-        mul_add(t49, t276, t48 * t278),
-    );
-    let t285 = mul_add(0.0000000000048965888601467475, t280 - t284, t282);
-    let t286 = left_left_w0_dot * t285;
-    let t287 = mul_add(s_left_left_w0, t280, mul_add(t61, t284, t59 * t282));
-    let t288 = mul_add(c_left_left_w0, t280, mul_add(t62, t284, t60 * t282));
-    let t289 = mul_add(
-        0.0000000000048965888601467475,
-        -t287,
-        mul_add(0.000000000000000000000023976582465313225, t285, t288),
-    );
-    let t290 = left_left_w1_dot * t289;
-    let t291 = mul_add(
-        0.0000000000048965888601467475 * s_left_left_w1,
-        t288,
-        mul_add(t70, t285, t69 * t287),
-    );
-    let t292 = p.left_left_w2_origin_x * t291;
-    let t293 = mul_add(
-        0.0000000000048965888601467475 * c_left_left_w1,
-        t288,
-        mul_add(t71, t285, t70 * t287),
-    );
-    let t294 = mul_add(0.0000000000048965888601467475, t289 - t293, t291);
-    let t295 = left_left_w2_dot * t294;
-    let t296 = t88;
-    let t297 = mul_add(p.left_mount_y, -t3, mul_add(t10, p.left_mount_z, t9 * p.left_mount_x));
-    let t298 = mul_add(t12, p.left_mount_z, mul_add(p.left_mount_y, t2, t11 * p.left_mount_x));
-    let t299 = x + t297;
-    let t300 = y + t298;
-    let t301 = mul_add(t10, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t203);
-    let t302 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t268);
-    let t303 = t299 + t301;
-    let t304 = t300 + t302;
-    let t305 = mul_add(t10, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t207);
-    let t306 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t272);
-    let t307 = t303 + t305;
-    let t308 = t304 + t306;
-    let t309 = t307 + t209;
-    let t310 = t308 + t274;
-    let t311 = mul_add(p.left_left_e1_origin_z, t211, p.left_left_e1_origin_x * t213);
-    let t312 = mul_add(p.left_left_e1_origin_z, t276, p.left_left_e1_origin_x * t278);
-    let t313 = t309 + t311;
-    let t314 = t310 + t312;
-    let t315 = t313 + t218;
-    let t316 = t314 + t283;
-    let t317 = mul_add(p.left_left_w1_origin_z, t220, p.left_left_w1_origin_x * t222);
-    let t318 = mul_add(p.left_left_w1_origin_z, t285, p.left_left_w1_origin_x * t287);
-    let t319 = t315 + t317;
-    let t320 = t316 + t318;
-    let t321 = t319 + t227;
-    let t322 = t320 + t292;
-    let t323 = mul_add(p.right_mount_y, -t3, mul_add(t10, p.right_mount_z, t9 * p.right_mount_x));
-    let t324 = mul_add(t12, p.right_mount_z, mul_add(p.right_mount_y, t2, t11 * p.right_mount_x));
-    let t325 = mul_add(t10, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t171);
-    let t326 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t236);
-    let t327 = (x + t323) + t325;
-    let t328 = (y + t324) + t326;
-    let t329 = mul_add(t10, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t176);
-    let t330 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t241);
-    let t331 = t327 + t329;
-    let t332 = t328 + t330;
-    let t333 = t331 + t178;
-    let t334 = t332 + t243;
-    let t335 = mul_add(p.right_right_e1_origin_z, t180, p.right_right_e1_origin_x * t182);
-    let t336 = mul_add(p.right_right_e1_origin_z, t245, p.right_right_e1_origin_x * t247);
-    let t337 = t333 + t335;
-    let t338 = t334 + t336;
-    let t339 = t337 + t187;
-    let t340 = t338 + t252;
-    let t341 = mul_add(p.right_right_w1_origin_z, t189, p.right_right_w1_origin_x * t191);
-    let t342 = mul_add(p.right_right_w1_origin_z, t254, p.right_right_w1_origin_x * t256);
-    let t343 = t339 + t341;
-    let t344 = t340 + t342;
-    let t345 = t343 + t196;
-    let t346 = t344 + t261;
-    let t347 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t198, t160 * t200);
-    let t348 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t263, t160 * t265);
-    let t349 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t198, t163 * t200);
-    let t350 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t263, t163 * t265);
+    let t332 = right_right_w1_dot * t331;
+    let t333 = mul_add(p.right_right_w1_origin_z, t315, p.right_right_w1_origin_x * t313);
+    let t334 = mul_add(p.right_right_w1_origin_z, t319, p.right_right_w1_origin_x * t317);
+    let t335 = t321 + t333;
+    let t336 = t322 + t334;
+    let t337 = mul_add(c_right_right_w2, t326, mul_add(t154, t325, t152 * t323));
+    let t338 = right_r_gripper_l_finger_joint_dot * t337;
+    let t339 = mul_add(0.0000000000048965888601467475, -(t325 - t326), t323);
+    let t340 = right_right_w2_dot * t339;
+    let t341 = mul_add(c_right_right_w2, t331, mul_add(t154, t330, t152 * t328));
+    let t342 = right_r_gripper_l_finger_joint_dot * t341;
+    let t343 = mul_add(0.0000000000048965888601467475, -(t330 - t331), t328);
+    let t344 = right_right_w2_dot * t343;
+    let t345 = t335 + t324;
+    let t346 = t336 + t329;
+    let t347 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t339, t160 * t337);
+    let t348 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t343, t160 * t341);
+    let t349 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t339, t163 * t337);
+    let t350 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t343, t163 * t341);
     let t351 = pitch_dot * t2;
     let t352 = pitch_dot * t3;
     let t353 = mul_add(t352, t1, t351 * t0);
@@ -5299,18 +5299,18 @@ pub fn center_of_mass(
     let t356 = yaw_dot + t6;
     let t357 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t351, t1 * t6));
     let t358 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t352, -t0 * t6));
-    let t359 = mul_add(t298, -t356, t19 * t355);
-    let t360 = mul_add(t19, -t354, t297 * t356);
-    let t361 = mul_add(t297, -t355, t298 * t354);
-    let t362 = mul_add(t298, -t353, t19 * t358) + mul_add(t356, -t360, t355 * t361);
-    let t363 = mul_add(t19, -t357, t297 * t353) + mul_add(t354, -t361, t356 * t359);
-    let t364 = mul_add(t297, -t358, t298 * t357) + mul_add(t355, -t359, t354 * t360);
-    let t365 = mul_add(t302, -t356, t25 * t355);
-    let t366 = mul_add(t25, -t354, t301 * t356);
-    let t367 = mul_add(t301, -t355, t302 * t354);
-    let t368 = t362 + (mul_add(t302, -t353, t25 * t358) + mul_add(t356, -t366, t355 * t367));
-    let t369 = t363 + (mul_add(t25, -t357, t301 * t353) + mul_add(t354, -t367, t356 * t365));
-    let t370 = t364 + (mul_add(t301, -t358, t302 * t357) + mul_add(t355, -t365, t354 * t366));
+    let t359 = mul_add(t180, -t356, t19 * t355);
+    let t360 = mul_add(t19, -t354, t179 * t356);
+    let t361 = mul_add(t179, -t355, t180 * t354);
+    let t362 = mul_add(t180, -t353, t19 * t358) + mul_add(t356, -t360, t355 * t361);
+    let t363 = mul_add(t19, -t357, t179 * t353) + mul_add(t354, -t361, t356 * t359);
+    let t364 = mul_add(t179, -t358, t180 * t357) + mul_add(t355, -t359, t354 * t360);
+    let t365 = mul_add(t188, -t356, t25 * t355);
+    let t366 = mul_add(t25, -t354, t187 * t356);
+    let t367 = mul_add(t187, -t355, t188 * t354);
+    let t368 = t362 + (mul_add(t188, -t353, t25 * t358) + mul_add(t356, -t366, t355 * t367));
+    let t369 = t363 + (mul_add(t25, -t357, t187 * t353) + mul_add(t354, -t367, t356 * t365));
+    let t370 = t364 + (mul_add(t187, -t358, t188 * t357) + mul_add(t355, -t365, t354 * t366));
     let t371 = left_left_s0_dot * t7;
     let t372 = t354 + t21;
     let t373 = t355 + t22;
@@ -5318,87 +5318,87 @@ pub fn center_of_mass(
     let t375 = t357 + mul_add(t356, -t22, t355 * t371);
     let t376 = t358 + mul_add(t354, -t371, t356 * t21);
     let t377 = t353 + mul_add(t355, -t21, t354 * t22);
-    let t378 = mul_add(t306, -t374, t32 * t373);
-    let t379 = mul_add(t32, -t372, t305 * t374);
-    let t380 = mul_add(t305, -t373, t306 * t372);
-    let t381 = t368 + (mul_add(t306, -t377, t32 * t376) + mul_add(t374, -t379, t373 * t380));
-    let t382 = t369 + (mul_add(t32, -t375, t305 * t377) + mul_add(t372, -t380, t374 * t378));
-    let t383 = t370 + (mul_add(t305, -t376, t306 * t375) + mul_add(t373, -t378, t372 * t379));
-    let t384 = t372 + t206;
-    let t385 = t373 + t271;
+    let t378 = mul_add(t204, -t374, t32 * t373);
+    let t379 = mul_add(t32, -t372, t203 * t374);
+    let t380 = mul_add(t203, -t373, t204 * t372);
+    let t381 = t368 + (mul_add(t204, -t377, t32 * t376) + mul_add(t374, -t379, t373 * t380));
+    let t382 = t369 + (mul_add(t32, -t375, t203 * t377) + mul_add(t372, -t380, t374 * t378));
+    let t383 = t370 + (mul_add(t203, -t376, t204 * t375) + mul_add(t373, -t378, t372 * t379));
+    let t384 = t372 + t196;
+    let t385 = t373 + t202;
     let t386 = t374 + t31;
-    let t387 = t375 + mul_add(t374, -t271, t373 * t31);
-    let t388 = t376 + mul_add(t372, -t31, t374 * t206);
-    let t389 = t377 + mul_add(t373, -t206, t372 * t271);
-    let t390 = mul_add(t386, -t274, t385 * t34);
-    let t391 = mul_add(t384, -t34, t386 * t209);
-    let t392 = mul_add(t385, -t209, t384 * t274);
-    let t393 = t381 + (mul_add(t389, -t274, t388 * t34) + mul_add(t386, -t391, t385 * t392));
-    let t394 = t382 + (mul_add(t387, -t34, t389 * t209) + mul_add(t384, -t392, t386 * t390));
-    let t395 = t383 + (mul_add(t388, -t209, t387 * t274) + mul_add(t385, -t390, t384 * t391));
-    let t396 = t384 + t212;
-    let t397 = t385 + t277;
+    let t387 = t375 + mul_add(t374, -t202, t373 * t31);
+    let t388 = t376 + mul_add(t372, -t31, t374 * t196);
+    let t389 = t377 + mul_add(t373, -t196, t372 * t202);
+    let t390 = mul_add(t386, -t198, t385 * t34);
+    let t391 = mul_add(t384, -t34, t386 * t192);
+    let t392 = mul_add(t385, -t192, t384 * t198);
+    let t393 = t381 + (mul_add(t389, -t198, t388 * t34) + mul_add(t386, -t391, t385 * t392));
+    let t394 = t382 + (mul_add(t387, -t34, t389 * t192) + mul_add(t384, -t392, t386 * t390));
+    let t395 = t383 + (mul_add(t388, -t192, t387 * t198) + mul_add(t385, -t390, t384 * t391));
+    let t396 = t384 + t210;
+    let t397 = t385 + t214;
     let t398 = t386 + t44;
-    let t399 = t387 + mul_add(t386, -t277, t385 * t44);
-    let t400 = t388 + mul_add(t384, -t44, t386 * t212);
-    let t401 = t389 + mul_add(t385, -t212, t384 * t277);
-    let t402 = mul_add(t312, -t398, t54 * t397);
-    let t403 = mul_add(t54, -t396, t311 * t398);
-    let t404 = mul_add(t311, -t397, t312 * t396);
-    let t405 = t393 + (mul_add(t312, -t401, t54 * t400) + mul_add(t398, -t403, t397 * t404));
-    let t406 = t394 + (mul_add(t54, -t399, t311 * t401) + mul_add(t396, -t404, t398 * t402));
-    let t407 = t395 + (mul_add(t311, -t400, t312 * t399) + mul_add(t397, -t402, t396 * t403));
-    let t408 = t396 + t216;
-    let t409 = t397 + t281;
+    let t399 = t387 + mul_add(t386, -t214, t385 * t44);
+    let t400 = t388 + mul_add(t384, -t44, t386 * t210);
+    let t401 = t389 + mul_add(t385, -t210, t384 * t214);
+    let t402 = mul_add(t228, -t398, t54 * t397);
+    let t403 = mul_add(t54, -t396, t227 * t398);
+    let t404 = mul_add(t227, -t397, t228 * t396);
+    let t405 = t393 + (mul_add(t228, -t401, t54 * t400) + mul_add(t398, -t403, t397 * t404));
+    let t406 = t394 + (mul_add(t54, -t399, t227 * t401) + mul_add(t396, -t404, t398 * t402));
+    let t407 = t395 + (mul_add(t227, -t400, t228 * t399) + mul_add(t397, -t402, t396 * t403));
+    let t408 = t396 + t221;
+    let t409 = t397 + t226;
     let t410 = t398 + t53;
-    let t411 = t399 + mul_add(t398, -t281, t397 * t53);
-    let t412 = t400 + mul_add(t396, -t53, t398 * t216);
-    let t413 = t401 + mul_add(t397, -t216, t396 * t281);
-    let t414 = mul_add(t410, -t283, t409 * t56);
+    let t411 = t399 + mul_add(t398, -t226, t397 * t53);
+    let t412 = t400 + mul_add(t396, -t53, t398 * t221);
+    let t413 = t401 + mul_add(t397, -t221, t396 * t226);
+    let t414 = mul_add(t410, -t223, t409 * t56);
     let t415 = mul_add(t408, -t56, t410 * t218);
-    let t416 = mul_add(t409, -t218, t408 * t283);
-    let t417 = t405 + (mul_add(t413, -t283, t412 * t56) + mul_add(t410, -t415, t409 * t416));
+    let t416 = mul_add(t409, -t218, t408 * t223);
+    let t417 = t405 + (mul_add(t413, -t223, t412 * t56) + mul_add(t410, -t415, t409 * t416));
     let t418 = t406 + (mul_add(t411, -t56, t413 * t218) + mul_add(t408, -t416, t410 * t414));
-    let t419 = t407 + (mul_add(t412, -t218, t411 * t283) + mul_add(t409, -t414, t408 * t415));
-    let t420 = t408 + t221;
-    let t421 = t409 + t286;
+    let t419 = t407 + (mul_add(t412, -t218, t411 * t223) + mul_add(t409, -t414, t408 * t415));
+    let t420 = t408 + t234;
+    let t421 = t409 + t238;
     let t422 = t410 + t66;
-    let t423 = t411 + mul_add(t410, -t286, t409 * t66);
-    let t424 = t412 + mul_add(t408, -t66, t410 * t221);
-    let t425 = t413 + mul_add(t409, -t221, t408 * t286);
-    let t426 = mul_add(t318, -t422, t76 * t421);
-    let t427 = mul_add(t76, -t420, t317 * t422);
-    let t428 = mul_add(t317, -t421, t318 * t420);
-    let t429 = t417 + (mul_add(t318, -t425, t76 * t424) + mul_add(t422, -t427, t421 * t428));
-    let t430 = t418 + (mul_add(t76, -t423, t317 * t425) + mul_add(t420, -t428, t422 * t426));
-    let t431 = t419 + (mul_add(t317, -t424, t318 * t423) + mul_add(t421, -t426, t420 * t427));
-    let t432 = t420 + t225;
-    let t433 = t421 + t290;
+    let t423 = t411 + mul_add(t410, -t238, t409 * t66);
+    let t424 = t412 + mul_add(t408, -t66, t410 * t234);
+    let t425 = t413 + mul_add(t409, -t234, t408 * t238);
+    let t426 = mul_add(t252, -t422, t76 * t421);
+    let t427 = mul_add(t76, -t420, t251 * t422);
+    let t428 = mul_add(t251, -t421, t252 * t420);
+    let t429 = t417 + (mul_add(t252, -t425, t76 * t424) + mul_add(t422, -t427, t421 * t428));
+    let t430 = t418 + (mul_add(t76, -t423, t251 * t425) + mul_add(t420, -t428, t422 * t426));
+    let t431 = t419 + (mul_add(t251, -t424, t252 * t423) + mul_add(t421, -t426, t420 * t427));
+    let t432 = t420 + t245;
+    let t433 = t421 + t250;
     let t434 = t422 + t75;
-    let t435 = t423 + mul_add(t422, -t290, t421 * t75);
-    let t436 = t424 + mul_add(t420, -t75, t422 * t225);
-    let t437 = t425 + mul_add(t421, -t225, t420 * t290);
-    let t438 = mul_add(t434, -t292, t433 * t78);
-    let t439 = mul_add(t432, -t78, t434 * t227);
-    let t440 = mul_add(t433, -t227, t432 * t292);
-    let t441 = t432 + t230;
-    let t442 = t433 + t295;
+    let t435 = t423 + mul_add(t422, -t250, t421 * t75);
+    let t436 = t424 + mul_add(t420, -t75, t422 * t245);
+    let t437 = t425 + mul_add(t421, -t245, t420 * t250);
+    let t438 = mul_add(t434, -t247, t433 * t78);
+    let t439 = mul_add(t432, -t78, t434 * t242);
+    let t440 = mul_add(t433, -t242, t432 * t247);
+    let t441 = t432 + t256;
+    let t442 = t433 + t258;
     let t443 = t434 + t86;
-    let t444 = t435 + mul_add(t434, -t295, t433 * t86);
-    let t445 = t436 + mul_add(t432, -t86, t434 * t230);
-    let t446 = t437 + mul_add(t433, -t230, t432 * t295);
-    let t447 = mul_add(t324, -t356, t91 * t355);
-    let t448 = mul_add(t91, -t354, t323 * t356);
-    let t449 = mul_add(t323, -t355, t324 * t354);
-    let t450 = mul_add(t326, -t356, t96 * t355);
-    let t451 = mul_add(t96, -t354, t325 * t356);
-    let t452 = mul_add(t325, -t355, t326 * t354);
-    let t453 = (mul_add(t324, -t353, t91 * t358) + mul_add(t356, -t448, t355 * t449))
-        + (mul_add(t326, -t353, t96 * t358) + mul_add(t356, -t451, t355 * t452));
-    let t454 = (mul_add(t91, -t357, t323 * t353) + mul_add(t354, -t449, t356 * t447))
-        + (mul_add(t96, -t357, t325 * t353) + mul_add(t354, -t452, t356 * t450));
-    let t455 = (mul_add(t323, -t358, t324 * t357) + mul_add(t355, -t447, t354 * t448))
-        + (mul_add(t325, -t358, t326 * t357) + mul_add(t355, -t450, t354 * t451));
+    let t444 = t435 + mul_add(t434, -t258, t433 * t86);
+    let t445 = t436 + mul_add(t432, -t86, t434 * t256);
+    let t446 = t437 + mul_add(t433, -t256, t432 * t258);
+    let t447 = mul_add(t266, -t356, t91 * t355);
+    let t448 = mul_add(t91, -t354, t265 * t356);
+    let t449 = mul_add(t265, -t355, t266 * t354);
+    let t450 = mul_add(t272, -t356, t96 * t355);
+    let t451 = mul_add(t96, -t354, t271 * t356);
+    let t452 = mul_add(t271, -t355, t272 * t354);
+    let t453 = (mul_add(t266, -t353, t91 * t358) + mul_add(t356, -t448, t355 * t449))
+        + (mul_add(t272, -t353, t96 * t358) + mul_add(t356, -t451, t355 * t452));
+    let t454 = (mul_add(t91, -t357, t265 * t353) + mul_add(t354, -t449, t356 * t447))
+        + (mul_add(t96, -t357, t271 * t353) + mul_add(t354, -t452, t356 * t450));
+    let t455 = (mul_add(t265, -t358, t266 * t357) + mul_add(t355, -t447, t354 * t448))
+        + (mul_add(t271, -t358, t272 * t357) + mul_add(t355, -t450, t354 * t451));
     let t456 = right_right_s0_dot * t7;
     let t457 = t354 + t92;
     let t458 = t355 + t93;
@@ -5406,117 +5406,117 @@ pub fn center_of_mass(
     let t460 = t357 + mul_add(t356, -t93, t355 * t456);
     let t461 = t358 + mul_add(t354, -t456, t356 * t92);
     let t462 = t353 + mul_add(t355, -t92, t354 * t93);
-    let t463 = mul_add(t330, -t459, t102 * t458);
-    let t464 = mul_add(t102, -t457, t329 * t459);
-    let t465 = mul_add(t329, -t458, t330 * t457);
-    let t466 = t453 + (mul_add(t330, -t462, t102 * t461) + mul_add(t459, -t464, t458 * t465));
-    let t467 = t454 + (mul_add(t102, -t460, t329 * t462) + mul_add(t457, -t465, t459 * t463));
-    let t468 = t455 + (mul_add(t329, -t461, t330 * t460) + mul_add(t458, -t463, t457 * t464));
-    let t469 = t457 + t175;
-    let t470 = t458 + t240;
+    let t463 = mul_add(t286, -t459, t102 * t458);
+    let t464 = mul_add(t102, -t457, t285 * t459);
+    let t465 = mul_add(t285, -t458, t286 * t457);
+    let t466 = t453 + (mul_add(t286, -t462, t102 * t461) + mul_add(t459, -t464, t458 * t465));
+    let t467 = t454 + (mul_add(t102, -t460, t285 * t462) + mul_add(t457, -t465, t459 * t463));
+    let t468 = t455 + (mul_add(t285, -t461, t286 * t460) + mul_add(t458, -t463, t457 * t464));
+    let t469 = t457 + t279;
+    let t470 = t458 + t284;
     let t471 = t459 + t101;
-    let t472 = t460 + mul_add(t459, -t240, t458 * t101);
-    let t473 = t461 + mul_add(t457, -t101, t459 * t175);
-    let t474 = t462 + mul_add(t458, -t175, t457 * t240);
-    let t475 = mul_add(t471, -t243, t470 * t104);
-    let t476 = mul_add(t469, -t104, t471 * t178);
-    let t477 = mul_add(t470, -t178, t469 * t243);
-    let t478 = t466 + (mul_add(t474, -t243, t473 * t104) + mul_add(t471, -t476, t470 * t477));
-    let t479 = t467 + (mul_add(t472, -t104, t474 * t178) + mul_add(t469, -t477, t471 * t475));
-    let t480 = t468 + (mul_add(t473, -t178, t472 * t243) + mul_add(t470, -t475, t469 * t476));
-    let t481 = t469 + t181;
-    let t482 = t470 + t246;
+    let t472 = t460 + mul_add(t459, -t284, t458 * t101);
+    let t473 = t461 + mul_add(t457, -t101, t459 * t279);
+    let t474 = t462 + mul_add(t458, -t279, t457 * t284);
+    let t475 = mul_add(t471, -t281, t470 * t104);
+    let t476 = mul_add(t469, -t104, t471 * t276);
+    let t477 = mul_add(t470, -t276, t469 * t281);
+    let t478 = t466 + (mul_add(t474, -t281, t473 * t104) + mul_add(t471, -t476, t470 * t477));
+    let t479 = t467 + (mul_add(t472, -t104, t474 * t276) + mul_add(t469, -t477, t471 * t475));
+    let t480 = t468 + (mul_add(t473, -t276, t472 * t281) + mul_add(t470, -t475, t469 * t476));
+    let t481 = t469 + t292;
+    let t482 = t470 + t296;
     let t483 = t471 + t114;
-    let t484 = t472 + mul_add(t471, -t246, t470 * t114);
-    let t485 = t473 + mul_add(t469, -t114, t471 * t181);
-    let t486 = t474 + mul_add(t470, -t181, t469 * t246);
-    let t487 = mul_add(t336, -t483, t124 * t482);
-    let t488 = mul_add(t124, -t481, t335 * t483);
-    let t489 = mul_add(t335, -t482, t336 * t481);
-    let t490 = t478 + (mul_add(t336, -t486, t124 * t485) + mul_add(t483, -t488, t482 * t489));
-    let t491 = t479 + (mul_add(t124, -t484, t335 * t486) + mul_add(t481, -t489, t483 * t487));
-    let t492 = t480 + (mul_add(t335, -t485, t336 * t484) + mul_add(t482, -t487, t481 * t488));
-    let t493 = t481 + t185;
-    let t494 = t482 + t250;
+    let t484 = t472 + mul_add(t471, -t296, t470 * t114);
+    let t485 = t473 + mul_add(t469, -t114, t471 * t292);
+    let t486 = t474 + mul_add(t470, -t292, t469 * t296);
+    let t487 = mul_add(t310, -t483, t124 * t482);
+    let t488 = mul_add(t124, -t481, t309 * t483);
+    let t489 = mul_add(t309, -t482, t310 * t481);
+    let t490 = t478 + (mul_add(t310, -t486, t124 * t485) + mul_add(t483, -t488, t482 * t489));
+    let t491 = t479 + (mul_add(t124, -t484, t309 * t486) + mul_add(t481, -t489, t483 * t487));
+    let t492 = t480 + (mul_add(t309, -t485, t310 * t484) + mul_add(t482, -t487, t481 * t488));
+    let t493 = t481 + t303;
+    let t494 = t482 + t308;
     let t495 = t483 + t123;
-    let t496 = t484 + mul_add(t483, -t250, t482 * t123);
-    let t497 = t485 + mul_add(t481, -t123, t483 * t185);
-    let t498 = t486 + mul_add(t482, -t185, t481 * t250);
-    let t499 = mul_add(t495, -t252, t494 * t126);
-    let t500 = mul_add(t493, -t126, t495 * t187);
-    let t501 = mul_add(t494, -t187, t493 * t252);
-    let t502 = t490 + (mul_add(t498, -t252, t497 * t126) + mul_add(t495, -t500, t494 * t501));
-    let t503 = t491 + (mul_add(t496, -t126, t498 * t187) + mul_add(t493, -t501, t495 * t499));
-    let t504 = t492 + (mul_add(t497, -t187, t496 * t252) + mul_add(t494, -t499, t493 * t500));
-    let t505 = t493 + t190;
-    let t506 = t494 + t255;
+    let t496 = t484 + mul_add(t483, -t308, t482 * t123);
+    let t497 = t485 + mul_add(t481, -t123, t483 * t303);
+    let t498 = t486 + mul_add(t482, -t303, t481 * t308);
+    let t499 = mul_add(t495, -t305, t494 * t126);
+    let t500 = mul_add(t493, -t126, t495 * t300);
+    let t501 = mul_add(t494, -t300, t493 * t305);
+    let t502 = t490 + (mul_add(t498, -t305, t497 * t126) + mul_add(t495, -t500, t494 * t501));
+    let t503 = t491 + (mul_add(t496, -t126, t498 * t300) + mul_add(t493, -t501, t495 * t499));
+    let t504 = t492 + (mul_add(t497, -t300, t496 * t305) + mul_add(t494, -t499, t493 * t500));
+    let t505 = t493 + t316;
+    let t506 = t494 + t320;
     let t507 = t495 + t136;
-    let t508 = t496 + mul_add(t495, -t255, t494 * t136);
-    let t509 = t497 + mul_add(t493, -t136, t495 * t190);
-    let t510 = t498 + mul_add(t494, -t190, t493 * t255);
-    let t511 = mul_add(t342, -t507, t146 * t506);
-    let t512 = mul_add(t146, -t505, t341 * t507);
-    let t513 = mul_add(t341, -t506, t342 * t505);
-    let t514 = t502 + (mul_add(t342, -t510, t146 * t509) + mul_add(t507, -t512, t506 * t513));
-    let t515 = t503 + (mul_add(t146, -t508, t341 * t510) + mul_add(t505, -t513, t507 * t511));
-    let t516 = t504 + (mul_add(t341, -t509, t342 * t508) + mul_add(t506, -t511, t505 * t512));
-    let t517 = t505 + t194;
-    let t518 = t506 + t259;
+    let t508 = t496 + mul_add(t495, -t320, t494 * t136);
+    let t509 = t497 + mul_add(t493, -t136, t495 * t316);
+    let t510 = t498 + mul_add(t494, -t316, t493 * t320);
+    let t511 = mul_add(t334, -t507, t146 * t506);
+    let t512 = mul_add(t146, -t505, t333 * t507);
+    let t513 = mul_add(t333, -t506, t334 * t505);
+    let t514 = t502 + (mul_add(t334, -t510, t146 * t509) + mul_add(t507, -t512, t506 * t513));
+    let t515 = t503 + (mul_add(t146, -t508, t333 * t510) + mul_add(t505, -t513, t507 * t511));
+    let t516 = t504 + (mul_add(t333, -t509, t334 * t508) + mul_add(t506, -t511, t505 * t512));
+    let t517 = t505 + t327;
+    let t518 = t506 + t332;
     let t519 = t507 + t145;
-    let t520 = t508 + mul_add(t507, -t259, t506 * t145);
-    let t521 = t509 + mul_add(t505, -t145, t507 * t194);
-    let t522 = t510 + mul_add(t506, -t194, t505 * t259);
-    let t523 = mul_add(t519, -t261, t518 * t148);
-    let t524 = mul_add(t517, -t148, t519 * t196);
-    let t525 = mul_add(t518, -t196, t517 * t261);
-    let t526 = t514 + (mul_add(t522, -t261, t521 * t148) + mul_add(t519, -t524, t518 * t525));
-    let t527 = t515 + (mul_add(t520, -t148, t522 * t196) + mul_add(t517, -t525, t519 * t523));
-    let t528 = t516 + (mul_add(t521, -t196, t520 * t261) + mul_add(t518, -t523, t517 * t524));
-    let t529 = t517 + t199;
-    let t530 = t518 + t264;
+    let t520 = t508 + mul_add(t507, -t332, t506 * t145);
+    let t521 = t509 + mul_add(t505, -t145, t507 * t327);
+    let t522 = t510 + mul_add(t506, -t327, t505 * t332);
+    let t523 = mul_add(t519, -t329, t518 * t148);
+    let t524 = mul_add(t517, -t148, t519 * t324);
+    let t525 = mul_add(t518, -t324, t517 * t329);
+    let t526 = t514 + (mul_add(t522, -t329, t521 * t148) + mul_add(t519, -t524, t518 * t525));
+    let t527 = t515 + (mul_add(t520, -t148, t522 * t324) + mul_add(t517, -t525, t519 * t523));
+    let t528 = t516 + (mul_add(t521, -t324, t520 * t329) + mul_add(t518, -t523, t517 * t524));
+    let t529 = t517 + t340;
+    let t530 = t518 + t344;
     let t531 = t519 + t157;
-    let t532 = t520 + mul_add(t519, -t264, t518 * t157);
-    let t533 = t521 + mul_add(t517, -t157, t519 * t199);
-    let t534 = t522 + mul_add(t518, -t199, t517 * t264);
+    let t532 = t520 + mul_add(t519, -t344, t518 * t157);
+    let t533 = t521 + mul_add(t517, -t157, t519 * t340);
+    let t534 = t522 + mul_add(t518, -t340, t517 * t344);
     let t535 = mul_add(t348, -t531, t161 * t530);
     let t536 = mul_add(t161, -t529, t347 * t531);
     let t537 = mul_add(t347, -t530, t348 * t529);
-    let t538 = mul_add(t531, -t266, t530 * t159);
-    let t539 = mul_add(t529, -t159, t531 * t201);
-    let t540 = mul_add(t530, -t201, t529 * t266);
+    let t538 = mul_add(t531, -t342, t530 * t159);
+    let t539 = mul_add(t529, -t159, t531 * t338);
+    let t540 = mul_add(t530, -t338, t529 * t342);
     let t541 = mul_add(t350, -t531, t164 * t530);
     let t542 = mul_add(t164, -t529, t349 * t531);
     let t543 = mul_add(t349, -t530, t350 * t529);
     let t544 = mul_add(
         t10,
         p.left_left_s0_com_z,
-        mul_add(p.left_left_s0_com_y, t204, p.left_left_s0_com_x * t207),
+        mul_add(p.left_left_s0_com_y, t184, p.left_left_s0_com_x * t183),
     );
     let t545 = mul_add(
         t12,
         p.left_left_s0_com_z,
-        mul_add(p.left_left_s0_com_y, t269, p.left_left_s0_com_x * t272),
+        mul_add(p.left_left_s0_com_y, t186, p.left_left_s0_com_x * t185),
     );
     let t546 = mul_add(
         p.left_left_s0_com_z,
         t7,
         mul_add(t24, p.left_left_s0_com_y, t23 * p.left_left_s0_com_x),
     );
-    let t547 = p.left_left_s0_mass * (t303 + t544);
-    let t548 = p.left_left_s0_mass * (t304 + t545);
+    let t547 = p.left_left_s0_mass * (t189 + t544);
+    let t548 = p.left_left_s0_mass * (t190 + t545);
     let t549 = p.left_left_s0_mass * (t26 + t546);
     let t550 = mul_add(t374, -t545, t373 * t546);
     let t551 = mul_add(t372, -t546, t374 * t544);
     let t552 = mul_add(t373, -t544, t372 * t545);
     let t553 = mul_add(
         p.left_left_s1_com_z,
-        t205,
-        mul_add(p.left_left_s1_com_y, t210, p.left_left_s1_com_x * t208),
+        t195,
+        mul_add(p.left_left_s1_com_y, t193, p.left_left_s1_com_x * t191),
     );
     let t554 = mul_add(
         p.left_left_s1_com_z,
-        t270,
-        mul_add(p.left_left_s1_com_y, t275, p.left_left_s1_com_x * t273),
+        t201,
+        mul_add(p.left_left_s1_com_y, t199, p.left_left_s1_com_x * t197),
     );
     let t555 = mul_add(
         t30,
@@ -5528,23 +5528,23 @@ pub fn center_of_mass(
     let t558 = mul_add(t385, -t553, t384 * t554);
     let t559 = mul_add(
         p.left_left_e0_com_z,
-        t211,
-        mul_add(p.left_left_e0_com_y, t214, p.left_left_e0_com_x * t213),
+        t209,
+        mul_add(p.left_left_e0_com_y, t208, p.left_left_e0_com_x * t207),
     );
     let t560 = mul_add(
         p.left_left_e0_com_z,
-        t276,
-        mul_add(p.left_left_e0_com_y, t279, p.left_left_e0_com_x * t278),
+        t213,
+        mul_add(p.left_left_e0_com_y, t212, p.left_left_e0_com_x * t211),
     );
     let t561 = mul_add(
         t43,
         p.left_left_e0_com_z,
         mul_add(t42, p.left_left_e0_com_y, t41 * p.left_left_e0_com_x),
     );
-    let t562 = p.left_left_e0_mass * (t309 + t559);
-    let t563 = mul_add(p.left_left_s1_mass, t307 + t553, t562);
-    let t564 = p.left_left_e0_mass * (t310 + t560);
-    let t565 = mul_add(p.left_left_s1_mass, t308 + t554, t564);
+    let t562 = p.left_left_e0_mass * (t215 + t559);
+    let t563 = mul_add(p.left_left_s1_mass, t205 + t553, t562);
+    let t564 = p.left_left_e0_mass * (t216 + t560);
+    let t565 = mul_add(p.left_left_s1_mass, t206 + t554, t564);
     let t566 = p.left_left_e0_mass * (t45 + t561);
     let t567 = mul_add(p.left_left_s1_mass, t33 + t555, t566);
     let t568 = mul_add(t398, -t560, t397 * t561);
@@ -5552,13 +5552,13 @@ pub fn center_of_mass(
     let t570 = mul_add(t397, -t559, t396 * t560);
     let t571 = mul_add(
         p.left_left_e1_com_z,
-        t215,
+        t220,
         mul_add(p.left_left_e1_com_y, t219, p.left_left_e1_com_x * t217),
     );
     let t572 = mul_add(
         p.left_left_e1_com_z,
-        t280,
-        mul_add(p.left_left_e1_com_y, t284, p.left_left_e1_com_x * t282),
+        t225,
+        mul_add(p.left_left_e1_com_y, t224, p.left_left_e1_com_x * t222),
     );
     let t573 = mul_add(
         t52,
@@ -5570,23 +5570,23 @@ pub fn center_of_mass(
     let t576 = mul_add(t409, -t571, t408 * t572);
     let t577 = mul_add(
         p.left_left_w0_com_z,
-        t220,
-        mul_add(p.left_left_w0_com_y, t223, p.left_left_w0_com_x * t222),
+        t233,
+        mul_add(p.left_left_w0_com_y, t232, p.left_left_w0_com_x * t231),
     );
     let t578 = mul_add(
         p.left_left_w0_com_z,
-        t285,
-        mul_add(p.left_left_w0_com_y, t288, p.left_left_w0_com_x * t287),
+        t237,
+        mul_add(p.left_left_w0_com_y, t236, p.left_left_w0_com_x * t235),
     );
     let t579 = mul_add(
         t65,
         p.left_left_w0_com_z,
         mul_add(t64, p.left_left_w0_com_y, t63 * p.left_left_w0_com_x),
     );
-    let t580 = p.left_left_w0_mass * (t315 + t577);
-    let t581 = mul_add(p.left_left_e1_mass, t313 + t571, t580);
-    let t582 = p.left_left_w0_mass * (t316 + t578);
-    let t583 = mul_add(p.left_left_e1_mass, t314 + t572, t582);
+    let t580 = p.left_left_w0_mass * (t239 + t577);
+    let t581 = mul_add(p.left_left_e1_mass, t229 + t571, t580);
+    let t582 = p.left_left_w0_mass * (t240 + t578);
+    let t583 = mul_add(p.left_left_e1_mass, t230 + t572, t582);
     let t584 = p.left_left_w0_mass * (t67 + t579);
     let t585 = mul_add(p.left_left_e1_mass, t55 + t573, t584);
     let t586 = mul_add(t422, -t578, t421 * t579);
@@ -5594,13 +5594,13 @@ pub fn center_of_mass(
     let t588 = mul_add(t421, -t577, t420 * t578);
     let t589 = mul_add(
         p.left_left_w1_com_z,
-        t224,
-        mul_add(p.left_left_w1_com_y, t228, p.left_left_w1_com_x * t226),
+        t244,
+        mul_add(p.left_left_w1_com_y, t243, p.left_left_w1_com_x * t241),
     );
     let t590 = mul_add(
         p.left_left_w1_com_z,
-        t289,
-        mul_add(p.left_left_w1_com_y, t293, p.left_left_w1_com_x * t291),
+        t249,
+        mul_add(p.left_left_w1_com_y, t248, p.left_left_w1_com_x * t246),
     );
     let t591 = mul_add(
         t74,
@@ -5612,20 +5612,20 @@ pub fn center_of_mass(
     let t594 = mul_add(t433, -t589, t432 * t590);
     let t595 = mul_add(
         p.left_left_w2_com_z,
-        t229,
+        t255,
         mul_add(
             p.left_left_w2_com_y,
-            mul_add(c_left_left_w2, t224, mul_add(t84, t228, t82 * t226)),
-            p.left_left_w2_com_x * mul_add(s_left_left_w2, t224, mul_add(t83, t228, t81 * t226)),
+            mul_add(c_left_left_w2, t244, mul_add(t84, t243, t82 * t241)),
+            p.left_left_w2_com_x * mul_add(s_left_left_w2, t244, mul_add(t83, t243, t81 * t241)),
         ),
     );
     let t596 = mul_add(
         p.left_left_w2_com_z,
-        t294,
+        t257,
         mul_add(
             p.left_left_w2_com_y,
-            mul_add(c_left_left_w2, t289, mul_add(t84, t293, t82 * t291)),
-            p.left_left_w2_com_x * mul_add(s_left_left_w2, t289, mul_add(t83, t293, t81 * t291)),
+            mul_add(c_left_left_w2, t249, mul_add(t84, t248, t82 * t246)),
+            p.left_left_w2_com_x * mul_add(s_left_left_w2, t249, mul_add(t83, t248, t81 * t246)),
         ),
     );
     let t597 = mul_add(
@@ -5637,10 +5637,10 @@ pub fn center_of_mass(
             mul_add(t74, s_left_left_w2, mul_add(t73, t83, t72 * t81)) * p.left_left_w2_com_x,
         ),
     );
-    let t598 = p.left_left_w2_mass * (t321 + t595);
-    let t599 = mul_add(p.left_left_w1_mass, t319 + t589, t598);
-    let t600 = p.left_left_w2_mass * (t322 + t596);
-    let t601 = mul_add(p.left_left_w1_mass, t320 + t590, t600);
+    let t598 = p.left_left_w2_mass * (t259 + t595);
+    let t599 = mul_add(p.left_left_w1_mass, t253 + t589, t598);
+    let t600 = p.left_left_w2_mass * (t260 + t596);
+    let t601 = mul_add(p.left_left_w1_mass, t254 + t590, t600);
     let t602 = p.left_left_w2_mass * (t87 + t597);
     let t603 = mul_add(p.left_left_w1_mass, t77 + t591, t602);
     let t604 = mul_add(t443, -t596, t442 * t597);
@@ -5649,33 +5649,33 @@ pub fn center_of_mass(
     let t607 = mul_add(
         t10,
         p.right_right_s0_com_z,
-        mul_add(p.right_right_s0_com_y, t172, p.right_right_s0_com_x * t176),
+        mul_add(p.right_right_s0_com_y, t268, p.right_right_s0_com_x * t267),
     );
     let t608 = mul_add(
         t12,
         p.right_right_s0_com_z,
-        mul_add(p.right_right_s0_com_y, t237, p.right_right_s0_com_x * t241),
+        mul_add(p.right_right_s0_com_y, t270, p.right_right_s0_com_x * t269),
     );
     let t609 = mul_add(
         p.right_right_s0_com_z,
         t7,
         mul_add(t95, p.right_right_s0_com_y, t94 * p.right_right_s0_com_x),
     );
-    let t610 = p.right_right_s0_mass * (t327 + t607);
-    let t611 = p.right_right_s0_mass * (t328 + t608);
+    let t610 = p.right_right_s0_mass * (t273 + t607);
+    let t611 = p.right_right_s0_mass * (t274 + t608);
     let t612 = p.right_right_s0_mass * (t97 + t609);
     let t613 = mul_add(t459, -t608, t458 * t609);
     let t614 = mul_add(t457, -t609, t459 * t607);
     let t615 = mul_add(t458, -t607, t457 * t608);
     let t616 = mul_add(
         p.right_right_s1_com_z,
-        t174,
-        mul_add(p.right_right_s1_com_y, t179, p.right_right_s1_com_x * t177),
+        t278,
+        mul_add(p.right_right_s1_com_y, t277, p.right_right_s1_com_x * t275),
     );
     let t617 = mul_add(
         p.right_right_s1_com_z,
-        t239,
-        mul_add(p.right_right_s1_com_y, t244, p.right_right_s1_com_x * t242),
+        t283,
+        mul_add(p.right_right_s1_com_y, t282, p.right_right_s1_com_x * t280),
     );
     let t618 = mul_add(
         t100,
@@ -5687,23 +5687,23 @@ pub fn center_of_mass(
     let t621 = mul_add(t470, -t616, t469 * t617);
     let t622 = mul_add(
         p.right_right_e0_com_z,
-        t180,
-        mul_add(p.right_right_e0_com_y, t183, p.right_right_e0_com_x * t182),
+        t291,
+        mul_add(p.right_right_e0_com_y, t290, p.right_right_e0_com_x * t289),
     );
     let t623 = mul_add(
         p.right_right_e0_com_z,
-        t245,
-        mul_add(p.right_right_e0_com_y, t248, p.right_right_e0_com_x * t247),
+        t295,
+        mul_add(p.right_right_e0_com_y, t294, p.right_right_e0_com_x * t293),
     );
     let t624 = mul_add(
         t113,
         p.right_right_e0_com_z,
         mul_add(t112, p.right_right_e0_com_y, t111 * p.right_right_e0_com_x),
     );
-    let t625 = p.right_right_e0_mass * (t333 + t622);
-    let t626 = mul_add(p.right_right_s1_mass, t331 + t616, t625);
-    let t627 = p.right_right_e0_mass * (t334 + t623);
-    let t628 = mul_add(p.right_right_s1_mass, t332 + t617, t627);
+    let t625 = p.right_right_e0_mass * (t297 + t622);
+    let t626 = mul_add(p.right_right_s1_mass, t287 + t616, t625);
+    let t627 = p.right_right_e0_mass * (t298 + t623);
+    let t628 = mul_add(p.right_right_s1_mass, t288 + t617, t627);
     let t629 = p.right_right_e0_mass * (t115 + t624);
     let t630 = mul_add(p.right_right_s1_mass, t103 + t618, t629);
     let t631 = mul_add(t483, -t623, t482 * t624);
@@ -5711,13 +5711,13 @@ pub fn center_of_mass(
     let t633 = mul_add(t482, -t622, t481 * t623);
     let t634 = mul_add(
         p.right_right_e1_com_z,
-        t184,
-        mul_add(p.right_right_e1_com_y, t188, p.right_right_e1_com_x * t186),
+        t302,
+        mul_add(p.right_right_e1_com_y, t301, p.right_right_e1_com_x * t299),
     );
     let t635 = mul_add(
         p.right_right_e1_com_z,
-        t249,
-        mul_add(p.right_right_e1_com_y, t253, p.right_right_e1_com_x * t251),
+        t307,
+        mul_add(p.right_right_e1_com_y, t306, p.right_right_e1_com_x * t304),
     );
     let t636 = mul_add(
         t122,
@@ -5729,23 +5729,23 @@ pub fn center_of_mass(
     let t639 = mul_add(t494, -t634, t493 * t635);
     let t640 = mul_add(
         p.right_right_w0_com_z,
-        t189,
-        mul_add(p.right_right_w0_com_y, t192, p.right_right_w0_com_x * t191),
+        t315,
+        mul_add(p.right_right_w0_com_y, t314, p.right_right_w0_com_x * t313),
     );
     let t641 = mul_add(
         p.right_right_w0_com_z,
-        t254,
-        mul_add(p.right_right_w0_com_y, t257, p.right_right_w0_com_x * t256),
+        t319,
+        mul_add(p.right_right_w0_com_y, t318, p.right_right_w0_com_x * t317),
     );
     let t642 = mul_add(
         t135,
         p.right_right_w0_com_z,
         mul_add(t134, p.right_right_w0_com_y, t133 * p.right_right_w0_com_x),
     );
-    let t643 = p.right_right_w0_mass * (t339 + t640);
-    let t644 = mul_add(p.right_right_e1_mass, t337 + t634, t643);
-    let t645 = p.right_right_w0_mass * (t340 + t641);
-    let t646 = mul_add(p.right_right_e1_mass, t338 + t635, t645);
+    let t643 = p.right_right_w0_mass * (t321 + t640);
+    let t644 = mul_add(p.right_right_e1_mass, t311 + t634, t643);
+    let t645 = p.right_right_w0_mass * (t322 + t641);
+    let t646 = mul_add(p.right_right_e1_mass, t312 + t635, t645);
     let t647 = p.right_right_w0_mass * (t137 + t642);
     let t648 = mul_add(p.right_right_e1_mass, t125 + t636, t647);
     let t649 = mul_add(t507, -t641, t506 * t642);
@@ -5753,13 +5753,13 @@ pub fn center_of_mass(
     let t651 = mul_add(t506, -t640, t505 * t641);
     let t652 = mul_add(
         p.right_right_w1_com_z,
-        t193,
-        mul_add(p.right_right_w1_com_y, t197, p.right_right_w1_com_x * t195),
+        t326,
+        mul_add(p.right_right_w1_com_y, t325, p.right_right_w1_com_x * t323),
     );
     let t653 = mul_add(
         p.right_right_w1_com_z,
-        t258,
-        mul_add(p.right_right_w1_com_y, t262, p.right_right_w1_com_x * t260),
+        t331,
+        mul_add(p.right_right_w1_com_y, t330, p.right_right_w1_com_x * t328),
     );
     let t654 = mul_add(
         t144,
@@ -5771,27 +5771,27 @@ pub fn center_of_mass(
     let t657 = mul_add(t518, -t652, t517 * t653);
     let t658 = mul_add(
         p.right_right_w2_com_z,
-        t198,
+        t339,
         mul_add(
             p.right_right_w2_com_y,
-            t200,
+            t337,
             p.right_right_w2_com_x * mul_add(
                 s_right_right_w2,
-                t193,
-                mul_add(t153, t197, t151 * t195),
+                t326,
+                mul_add(t153, t325, t151 * t323),
             ),
         ),
     );
     let t659 = mul_add(
         p.right_right_w2_com_z,
-        t263,
+        t343,
         mul_add(
             p.right_right_w2_com_y,
-            t265,
+            t341,
             p.right_right_w2_com_x * mul_add(
                 s_right_right_w2,
-                t258,
-                mul_add(t153, t262, t151 * t260),
+                t331,
+                mul_add(t153, t330, t151 * t328),
             ),
         ),
     );
@@ -5813,13 +5813,13 @@ pub fn center_of_mass(
     let t663 = mul_add(t530, -t658, t529 * t659);
     let t664 = mul_add(
         p.right_r_gripper_l_finger_joint_com_z,
-        t198,
-        p.right_r_gripper_l_finger_joint_com_y * t200,
+        t339,
+        p.right_r_gripper_l_finger_joint_com_y * t337,
     );
     let t665 = mul_add(
         p.right_r_gripper_l_finger_joint_com_z,
-        t263,
-        p.right_r_gripper_l_finger_joint_com_y * t265,
+        t343,
+        p.right_r_gripper_l_finger_joint_com_y * t341,
     );
     let t666 = mul_add(
         t156,
@@ -5846,13 +5846,13 @@ pub fn center_of_mass(
     let t672 = mul_add(t530, -t664, t529 * t665);
     let t673 = mul_add(
         p.right_r_gripper_r_finger_joint_com_z,
-        t198,
-        p.right_r_gripper_r_finger_joint_com_y * t200,
+        t339,
+        p.right_r_gripper_r_finger_joint_com_y * t337,
     );
     let t674 = mul_add(
         p.right_r_gripper_r_finger_joint_com_z,
-        t263,
-        p.right_r_gripper_r_finger_joint_com_y * t265,
+        t343,
+        p.right_r_gripper_r_finger_joint_com_y * t341,
     );
     let t675 = mul_add(
         t156,
@@ -5860,9 +5860,9 @@ pub fn center_of_mass(
         t155 * p.right_r_gripper_r_finger_joint_com_y,
     );
     let t676 = p.right_r_gripper_r_finger_joint_mass * ((t345 + t349) + t673);
-    let t677 = mul_add(p.right_right_w1_mass, t343 + t652, t676);
+    let t677 = mul_add(p.right_right_w1_mass, t335 + t652, t676);
     let t678 = p.right_r_gripper_r_finger_joint_mass * ((t346 + t350) + t674);
-    let t679 = mul_add(p.right_right_w1_mass, t344 + t653, t678);
+    let t679 = mul_add(p.right_right_w1_mass, t336 + t653, t678);
     let t680 = p.right_r_gripper_r_finger_joint_mass * ((t158 + t164) + t675);
     let t681 = mul_add(p.right_right_w1_mass, t147 + t654, t680);
     let t682 = mul_add(t531, -t674, t530 * t675);
@@ -5870,10 +5870,10 @@ pub fn center_of_mass(
     let t684 = mul_add(t530, -t673, t529 * t674);
     let t685 = p.platform_mass + p.left_base_mass + p.left_left_s0_mass + p.right_right_s0_mass
         + t162 + t88 + t165 + t68 + t138 + t46 + t116;
-    com_jacobian[0][20] = p.right_r_gripper_l_finger_joint_mass * t200 / t685
-        - p.right_r_gripper_r_finger_joint_mass * t200 / t685;
-    com_jacobian[1][20] = p.right_r_gripper_l_finger_joint_mass * t265 / t685
-        - p.right_r_gripper_r_finger_joint_mass * t265 / t685;
+    com_jacobian[0][20] = p.right_r_gripper_l_finger_joint_mass * t337 / t685
+        - p.right_r_gripper_r_finger_joint_mass * t337 / t685;
+    com_jacobian[1][20] = p.right_r_gripper_l_finger_joint_mass * t341 / t685
+        - p.right_r_gripper_r_finger_joint_mass * t341 / t685;
     com_jacobian[2][20] = t155 * p.right_r_gripper_l_finger_joint_mass / t685
         - t155 * p.right_r_gripper_r_finger_joint_mass / t685;
     com_bias[0] = (mul_add(
@@ -5891,7 +5891,7 @@ pub fn center_of_mass(
         )
             + mul_add(
                 p.left_left_w2_mass,
-                (t429 + (mul_add(t437, -t292, t436 * t78) + mul_add(t434, -t439, t433 * t440)))
+                (t429 + (mul_add(t437, -t247, t436 * t78) + mul_add(t434, -t439, t433 * t440)))
                     + (mul_add(t446, -t596, t445 * t597) + mul_add(t443, -t605, t442 * t606)),
                 mul_add(
                     p.left_left_w1_mass,
@@ -5967,7 +5967,7 @@ pub fn center_of_mass(
         )
             + mul_add(
                 p.left_left_w2_mass,
-                (t430 + (mul_add(t435, -t78, t437 * t227) + mul_add(t432, -t440, t434 * t438)))
+                (t430 + (mul_add(t435, -t78, t437 * t242) + mul_add(t432, -t440, t434 * t438)))
                     + (mul_add(t444, -t597, t446 * t595) + mul_add(t441, -t606, t443 * t604)),
                 mul_add(
                     p.left_left_w1_mass,
@@ -6043,7 +6043,7 @@ pub fn center_of_mass(
         )
             + mul_add(
                 p.left_left_w2_mass,
-                (t431 + (mul_add(t436, -t227, t435 * t292) + mul_add(t433, -t438, t432 * t439)))
+                (t431 + (mul_add(t436, -t242, t435 * t247) + mul_add(t433, -t438, t432 * t439)))
                     + (mul_add(t445, -t595, t444 * t596) + mul_add(t442, -t604, t441 * t605)),
                 mul_add(
                     p.left_left_w1_mass,
@@ -6104,10 +6104,10 @@ pub fn center_of_mass(
                     t528 + (mul_add(t349, -t533, t350 * t532) + mul_add(t530, -t541, t529 * t542)),
                 )
                     + (mul_add(t533, -t673, t532 * t674) + mul_add(t530, -t682, t529 * t683)))) / t685;
-    let t686 = mul_add(p.left_base_mass, t299, mul_add(x, p.platform_mass, t547)) + t610
+    let t686 = mul_add(p.left_base_mass, t181, mul_add(x, p.platform_mass, t547)) + t610
         + (t667 + t599 + t677 + t581) + (t644 + t563 + t626);
     com[0] = t686 / t685;
-    let t687 = mul_add(p.left_base_mass, t300, mul_add(y, p.platform_mass, t548)) + t611
+    let t687 = mul_add(p.left_base_mass, t182, mul_add(y, p.platform_mass, t548)) + t611
         + (t668 + t601 + t679 + t583) + (t646 + t565 + t628);
     com[1] = t687 / t685;
     let t688 = mul_add(t20, p.left_base_mass, mul_add(z, p.platform_mass, t549)) + t612
@@ -6125,101 +6125,101 @@ pub fn center_of_mass(
     com_jacobian[1][4] = -c_yaw * t691 / t685;
     com_jacobian[1][5] = mul_add(t691, t3, s_roll * t689) / t685;
     let t692 = p.left_left_s0_mass + t88 + t68 + t46;
-    let t693 = mul_add(t303, -t692, t547 + t599 + t581 + t563);
-    let t694 = mul_add(t304, -t692, t548 + t601 + t583 + t565);
+    let t693 = mul_add(t189, -t692, t547 + t599 + t581 + t563);
+    let t694 = mul_add(t190, -t692, t548 + t601 + t583 + t565);
     com_jacobian[2][6] = mul_add(t12, -t693, t10 * t694) / t685;
     let t695 = mul_add(t26, -t692, t549 + t603 + t585 + t567);
     com_jacobian[0][6] = mul_add(t694, -t7, t12 * t695) / t685;
     com_jacobian[1][6] = mul_add(t10, -t695, t693 * t7) / t685;
     let t696 = t88 + t68 + t46;
-    let t697 = mul_add(t307, -t696, t599 + t581 + t563);
-    let t698 = mul_add(t308, -t696, t601 + t583 + t565);
-    com_jacobian[2][7] = mul_add(t270, -t697, t205 * t698) / t685;
+    let t697 = mul_add(t205, -t696, t599 + t581 + t563);
+    let t698 = mul_add(t206, -t696, t601 + t583 + t565);
+    com_jacobian[2][7] = mul_add(t201, -t697, t195 * t698) / t685;
     let t699 = mul_add(t33, -t696, t603 + t585 + t567);
-    com_jacobian[0][7] = mul_add(t30, -t698, t270 * t699) / t685;
-    com_jacobian[1][7] = mul_add(t205, -t699, t30 * t697) / t685;
+    com_jacobian[0][7] = mul_add(t30, -t698, t201 * t699) / t685;
+    com_jacobian[1][7] = mul_add(t195, -t699, t30 * t697) / t685;
     let t700 = p.left_left_e0_mass + t88 + t68;
-    let t701 = mul_add(t309, -t700, t562 + t599 + t581);
-    let t702 = mul_add(t310, -t700, t564 + t601 + t583);
-    com_jacobian[2][8] = mul_add(t276, -t701, t211 * t702) / t685;
+    let t701 = mul_add(t215, -t700, t562 + t599 + t581);
+    let t702 = mul_add(t216, -t700, t564 + t601 + t583);
+    com_jacobian[2][8] = mul_add(t213, -t701, t209 * t702) / t685;
     let t703 = mul_add(t45, -t700, t566 + t603 + t585);
-    com_jacobian[0][8] = mul_add(t43, -t702, t276 * t703) / t685;
-    com_jacobian[1][8] = mul_add(t211, -t703, t43 * t701) / t685;
+    com_jacobian[0][8] = mul_add(t43, -t702, t213 * t703) / t685;
+    com_jacobian[1][8] = mul_add(t209, -t703, t43 * t701) / t685;
     let t704 = t88 + t68;
-    let t705 = mul_add(t313, -t704, t599 + t581);
-    let t706 = mul_add(t314, -t704, t601 + t583);
-    com_jacobian[2][9] = mul_add(t280, -t705, t215 * t706) / t685;
+    let t705 = mul_add(t229, -t704, t599 + t581);
+    let t706 = mul_add(t230, -t704, t601 + t583);
+    com_jacobian[2][9] = mul_add(t225, -t705, t220 * t706) / t685;
     let t707 = mul_add(t55, -t704, t603 + t585);
-    com_jacobian[0][9] = mul_add(t52, -t706, t280 * t707) / t685;
-    com_jacobian[1][9] = mul_add(t215, -t707, t52 * t705) / t685;
+    com_jacobian[0][9] = mul_add(t52, -t706, t225 * t707) / t685;
+    com_jacobian[1][9] = mul_add(t220, -t707, t52 * t705) / t685;
     let t708 = p.left_left_w0_mass + t88;
-    let t709 = mul_add(t315, -t708, t580 + t599);
-    let t710 = mul_add(t316, -t708, t582 + t601);
-    com_jacobian[2][10] = mul_add(t285, -t709, t220 * t710) / t685;
+    let t709 = mul_add(t239, -t708, t580 + t599);
+    let t710 = mul_add(t240, -t708, t582 + t601);
+    com_jacobian[2][10] = mul_add(t237, -t709, t233 * t710) / t685;
     let t711 = mul_add(t67, -t708, t584 + t603);
-    com_jacobian[0][10] = mul_add(t65, -t710, t285 * t711) / t685;
-    com_jacobian[1][10] = mul_add(t220, -t711, t65 * t709) / t685;
-    let t712 = mul_add(t296, -t319, t599);
-    let t713 = mul_add(t296, -t320, t601);
-    com_jacobian[2][11] = mul_add(t289, -t712, t224 * t713) / t685;
-    let t714 = mul_add(t77, -t296, t603);
-    com_jacobian[0][11] = mul_add(t74, -t713, t289 * t714) / t685;
-    com_jacobian[1][11] = mul_add(t224, -t714, t74 * t712) / t685;
-    let t715 = mul_add(p.left_left_w2_mass, -t321, t598);
-    let t716 = mul_add(p.left_left_w2_mass, -t322, t600);
-    com_jacobian[2][12] = mul_add(t294, -t715, t229 * t716) / t685;
+    com_jacobian[0][10] = mul_add(t65, -t710, t237 * t711) / t685;
+    com_jacobian[1][10] = mul_add(t233, -t711, t65 * t709) / t685;
+    let t712 = mul_add(t166, -t253, t599);
+    let t713 = mul_add(t166, -t254, t601);
+    com_jacobian[2][11] = mul_add(t249, -t712, t244 * t713) / t685;
+    let t714 = mul_add(t77, -t166, t603);
+    com_jacobian[0][11] = mul_add(t74, -t713, t249 * t714) / t685;
+    com_jacobian[1][11] = mul_add(t244, -t714, t74 * t712) / t685;
+    let t715 = mul_add(p.left_left_w2_mass, -t259, t598);
+    let t716 = mul_add(p.left_left_w2_mass, -t260, t600);
+    com_jacobian[2][12] = mul_add(t257, -t715, t255 * t716) / t685;
     let t717 = mul_add(t87, -p.left_left_w2_mass, t602);
-    com_jacobian[0][12] = mul_add(t85, -t716, t294 * t717) / t685;
-    com_jacobian[1][12] = mul_add(t229, -t717, t85 * t715) / t685;
+    com_jacobian[0][12] = mul_add(t85, -t716, t257 * t717) / t685;
+    com_jacobian[1][12] = mul_add(t255, -t717, t85 * t715) / t685;
     let t718 = p.right_right_s0_mass + t162 + t165 + t138 + t116;
-    let t719 = mul_add(t327, -t718, t610 + t667 + t677 + t644 + t626);
-    let t720 = mul_add(t328, -t718, t611 + t668 + t679 + t646 + t628);
+    let t719 = mul_add(t273, -t718, t610 + t667 + t677 + t644 + t626);
+    let t720 = mul_add(t274, -t718, t611 + t668 + t679 + t646 + t628);
     com_jacobian[2][13] = mul_add(t12, -t719, t10 * t720) / t685;
     let t721 = mul_add(t97, -t718, t612 + t669 + t681 + t648 + t630);
     com_jacobian[0][13] = mul_add(t720, -t7, t12 * t721) / t685;
     com_jacobian[1][13] = mul_add(t10, -t721, t719 * t7) / t685;
     let t722 = t162 + t165 + t138 + t116;
-    let t723 = mul_add(t331, -t722, t667 + t677 + t644 + t626);
-    let t724 = mul_add(t332, -t722, t668 + t679 + t646 + t628);
-    com_jacobian[2][14] = mul_add(t239, -t723, t174 * t724) / t685;
+    let t723 = mul_add(t287, -t722, t667 + t677 + t644 + t626);
+    let t724 = mul_add(t288, -t722, t668 + t679 + t646 + t628);
+    com_jacobian[2][14] = mul_add(t283, -t723, t278 * t724) / t685;
     let t725 = mul_add(t103, -t722, t669 + t681 + t648 + t630);
-    com_jacobian[0][14] = mul_add(t100, -t724, t239 * t725) / t685;
-    com_jacobian[1][14] = mul_add(t174, -t725, t100 * t723) / t685;
+    com_jacobian[0][14] = mul_add(t100, -t724, t283 * t725) / t685;
+    com_jacobian[1][14] = mul_add(t278, -t725, t100 * t723) / t685;
     let t726 = p.right_right_e0_mass + t162 + t165 + t138;
-    let t727 = mul_add(t333, -t726, t625 + t667 + t677 + t644);
-    let t728 = mul_add(t334, -t726, t627 + t668 + t679 + t646);
-    com_jacobian[2][15] = mul_add(t245, -t727, t180 * t728) / t685;
+    let t727 = mul_add(t297, -t726, t625 + t667 + t677 + t644);
+    let t728 = mul_add(t298, -t726, t627 + t668 + t679 + t646);
+    com_jacobian[2][15] = mul_add(t295, -t727, t291 * t728) / t685;
     let t729 = mul_add(t115, -t726, t629 + t669 + t681 + t648);
-    com_jacobian[0][15] = mul_add(t113, -t728, t245 * t729) / t685;
-    com_jacobian[1][15] = mul_add(t180, -t729, t113 * t727) / t685;
+    com_jacobian[0][15] = mul_add(t113, -t728, t295 * t729) / t685;
+    com_jacobian[1][15] = mul_add(t291, -t729, t113 * t727) / t685;
     let t730 = t162 + t165 + t138;
-    let t731 = mul_add(t337, -t730, t667 + t677 + t644);
-    let t732 = mul_add(t338, -t730, t668 + t679 + t646);
-    com_jacobian[2][16] = mul_add(t249, -t731, t184 * t732) / t685;
+    let t731 = mul_add(t311, -t730, t667 + t677 + t644);
+    let t732 = mul_add(t312, -t730, t668 + t679 + t646);
+    com_jacobian[2][16] = mul_add(t307, -t731, t302 * t732) / t685;
     let t733 = mul_add(t125, -t730, t669 + t681 + t648);
-    com_jacobian[0][16] = mul_add(t122, -t732, t249 * t733) / t685;
-    com_jacobian[1][16] = mul_add(t184, -t733, t122 * t731) / t685;
+    com_jacobian[0][16] = mul_add(t122, -t732, t307 * t733) / t685;
+    com_jacobian[1][16] = mul_add(t302, -t733, t122 * t731) / t685;
     let t734 = p.right_right_w0_mass + t162 + t165;
-    let t735 = mul_add(t339, -t734, t643 + t667 + t677);
-    let t736 = mul_add(t340, -t734, t645 + t668 + t679);
-    com_jacobian[2][17] = mul_add(t254, -t735, t189 * t736) / t685;
+    let t735 = mul_add(t321, -t734, t643 + t667 + t677);
+    let t736 = mul_add(t322, -t734, t645 + t668 + t679);
+    com_jacobian[2][17] = mul_add(t319, -t735, t315 * t736) / t685;
     let t737 = mul_add(t137, -t734, t647 + t669 + t681);
-    com_jacobian[0][17] = mul_add(t135, -t736, t254 * t737) / t685;
-    com_jacobian[1][17] = mul_add(t189, -t737, t135 * t735) / t685;
+    com_jacobian[0][17] = mul_add(t135, -t736, t319 * t737) / t685;
+    com_jacobian[1][17] = mul_add(t315, -t737, t135 * t735) / t685;
     let t738 = t162 + t165;
-    let t739 = mul_add(t343, -t738, t667 + t677);
-    let t740 = mul_add(t344, -t738, t668 + t679);
-    com_jacobian[2][18] = mul_add(t258, -t739, t193 * t740) / t685;
+    let t739 = mul_add(t335, -t738, t667 + t677);
+    let t740 = mul_add(t336, -t738, t668 + t679);
+    com_jacobian[2][18] = mul_add(t331, -t739, t326 * t740) / t685;
     let t741 = mul_add(t147, -t738, t669 + t681);
-    com_jacobian[0][18] = mul_add(t144, -t740, t258 * t741) / t685;
-    com_jacobian[1][18] = mul_add(t193, -t741, t144 * t739) / t685;
+    com_jacobian[0][18] = mul_add(t144, -t740, t331 * t741) / t685;
+    com_jacobian[1][18] = mul_add(t326, -t741, t144 * t739) / t685;
     let t742 = p.right_r_gripper_r_finger_joint_mass + t162;
     let t743 = mul_add(t345, -t742, t676 + t667);
     let t744 = mul_add(t346, -t742, t678 + t668);
-    com_jacobian[2][19] = mul_add(t263, -t743, t198 * t744) / t685;
+    com_jacobian[2][19] = mul_add(t343, -t743, t339 * t744) / t685;
     let t745 = mul_add(t158, -t742, t680 + t669);
-    com_jacobian[0][19] = mul_add(t156, -t744, t263 * t745) / t685;
-    com_jacobian[1][19] = mul_add(t198, -t745, t156 * t743) / t685;
+    com_jacobian[0][19] = mul_add(t156, -t744, t343 * t745) / t685;
+    com_jacobian[1][19] = mul_add(t339, -t745, t156 * t743) / t685;
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -6238,22 +6238,22 @@ pub fn centroidal_angular_momentum(
         t110, t112, t113, t114, t115, t119, t120, t121, t123, t124, t125, t126, t131, t132, t133,
         t134, t135, t136, t140, t147, t148, t149, t150, t151, t159, t160, t161, t162, t163, t164,
         t168, t175, t176, t177, t178, t179, t187, t188, t189, t190, t191, t192, t196, t203, t204,
-        t205, t206, t207, t208, t211, t214, t215, t217, t218, t221, t222, t224, t225, t226, t233,
-        t235, t236, t237, t238, t239, t240, t241, t242, t243, t244, t245, t246, t247, t248, t249,
-        t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260, t261, t262, t263, t264,
-        t265, t266, t267, t269, t270, t272, t273, t275, t276, t277, t279, t281, t282, t284, t285,
-        t286, t287, t288, t289, t290, t291, t292, t293, t294, t301, t303, t304, t305, t306, t307,
-        t308, t309, t310, t311, t312, t313, t314, t315, t316, t317, t318, t319, t320, t321, t322,
-        t323, t324, t325, t326, t327, t328, t329, t330, t331, t332, t333, t334, t335, t337, t338,
-        t340, t341, t343, t344, t345, t347, t349, t350, t352, t353, t354, t355, t356, t357, t358,
-        t359, t360, t361, t362, t364, t365, t366, t377, t396, t397, t400, t401, t419, t421, t422,
-        t425, t426, t427, t443, t445, t446, t449, t450, t451, t469, t471, t472, t475, t476, t477,
-        t493, t495, t496, t499, t500, t501, t520, t524, t526, t529, t531, t533, t552, t554, t555,
-        t560, t561, t562, t606, t608, t609, t612, t613, t614, t630, t632, t633, t636, t637, t638,
-        t656, t658, t659, t662, t663, t664, t680, t682, t683, t686, t687, t688, t707, t711, t713,
-        t716, t718, t720, t739, t741, t742, t745, t746, t747, t778, t780, t781, t783, t784, t785,
-        t787, t790, t794, t795, t796, t798, t800, t801, t802, t803, t804, t805, t806, t807, t808,
-        t809, t810, t813, t814, t817, t818, t821, t822, t823, t824, t827, t828, t829, t830, t831,
+        t205, t206, t207, t208, t211, t214, t215, t217, t218, t221, t222, t224, t225, t226, t237,
+        t239, t240, t249, t260, t261, t264, t265, t283, t285, t286, t289, t290, t291, t307, t309,
+        t310, t313, t314, t315, t333, t335, t336, t339, t340, t341, t357, t359, t360, t363, t364,
+        t365, t384, t388, t390, t393, t395, t397, t416, t418, t419, t424, t425, t426, t470, t472,
+        t473, t476, t477, t478, t494, t496, t497, t500, t501, t502, t520, t522, t523, t526, t527,
+        t528, t544, t546, t547, t550, t551, t552, t571, t575, t577, t580, t582, t584, t603, t605,
+        t606, t609, t610, t611, t642, t644, t645, t647, t648, t649, t651, t654, t658, t659, t660,
+        t662, t664, t665, t666, t667, t668, t669, t670, t671, t672, t673, t674, t677, t680, t683,
+        t686, t689, t690, t691, t692, t693, t694, t697, t698, t699, t701, t703, t705, t707, t709,
+        t713, t714, t715, t716, t717, t719, t720, t721, t723, t724, t725, t727, t728, t730, t732,
+        t733, t737, t738, t739, t740, t741, t743, t744, t745, t747, t748, t749, t750, t751, t752,
+        t753, t754, t755, t756, t757, t758, t759, t760, t761, t762, t763, t764, t765, t766, t767,
+        t768, t769, t770, t771, t772, t777, t778, t779, t780, t781, t782, t783, t784, t785, t786,
+        t787, t788, t789, t790, t791, t792, t793, t794, t795, t796, t797, t798, t799, t800, t801,
+        t802, t803, t804, t805, t806, t807, t808, t809, t810, t811, t812, t813, t814, t815, t816,
+        t817, t818, t819, t820, t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t831,
         t832, t833, t834, t835, t836, t837, t838, t839, t840, t841, t842, t843, t844, t845, t846,
         t847, t848, t849, t850, t851, t852, t853, t854, t855, t856, t857, t858, t859, t860, t861,
         t862, t863, t864, t865, t866, t867, t868, t871, t872, t873, t874, t875, t876, t880, t881,
@@ -6683,291 +6683,7 @@ pub fn centroidal_angular_momentum(
         let t224 = p.right_right_w2_mass + p.right_r_gripper_r_finger_joint_mass;
         let t225 = p.right_r_gripper_r_finger_joint_mass * p.right_r_gripper_r_finger_joint_com_y;
         let t226 = p.right_r_gripper_r_finger_joint_mass * p.right_r_gripper_r_finger_joint_com_z;
-        let t227 = 0.7071080798594735 * t9;
-        let t228 = 0.7071054825112363 * t3;
-        let t229 = -t228 + t227;
-        let t230 = 0.7071054825112363 * t9;
-        let t231 = 0.7071080798594735 * t3;
-        let t232 = t231 + t230;
-        let t233 = mul_add(s_right_right_s0, -t232, c_right_right_s0 * t229);
-        let t234 = 0.0000000000048965888601467475 * t10;
-        let t235 = t234 + t233;
-        let t236 = right_right_s1_dot * t235;
-        let t237 = mul_add(s_right_right_s0, t229, c_right_right_s0 * t232);
-        let t238 = mul_add(
-            t10,
-            -s_right_right_s1,
-            mul_add(
-                0.0000000000048965888601467475 * s_right_right_s1,
-                t233,
-                c_right_right_s1 * t237,
-            ),
-        );
-        let t239 = p.right_right_e0_origin_x * t238;
-        let t240 = mul_add(
-            t10,
-            -c_right_right_s1,
-            mul_add(
-                0.0000000000048965888601467475 * c_right_right_s1,
-                t233,
-                -s_right_right_s1 * t237,
-            ),
-        );
-        let t241 = mul_add(0.0000000000048965888601467475, t235 - t240, t238);
-        let t242 = right_right_e0_dot * t241;
-        let t243 = mul_add(s_right_right_e0, t235, mul_add(t145, t240, t143 * t238));
-        let t244 = mul_add(c_right_right_e0, t235, mul_add(t146, t240, t144 * t238));
-        let t245 = mul_add(
-            0.0000000000048965888601467475,
-            -t243,
-            mul_add(0.000000000000000000000023976582465313225, t241, t244),
-        );
-        let t246 = right_right_e1_dot * t245;
-        let t247 = mul_add(
-            0.0000000000048965888601467475 * s_right_right_e1,
-            t244,
-            mul_add(t157, t241, t156 * t243),
-        );
-        let t248 = p.right_right_w0_origin_x * t247;
-        let t249 = mul_add(
-            0.0000000000048965888601467475 * c_right_right_e1,
-            t244,
-            mul_add(t158, t241, t157 * t243),
-        );
-        let t250 = mul_add(0.0000000000048965888601467475, t245 - t249, t247);
-        let t251 = right_right_w0_dot * t250;
-        let t252 = mul_add(s_right_right_w0, t245, mul_add(t173, t249, t171 * t247));
-        let t253 = mul_add(c_right_right_w0, t245, mul_add(t174, t249, t172 * t247));
-        let t254 = mul_add(
-            0.0000000000048965888601467475,
-            -t252,
-            mul_add(0.000000000000000000000023976582465313225, t250, t253),
-        );
-        let t255 = right_right_w1_dot * t254;
-        let t256 = mul_add(
-            0.0000000000048965888601467475 * s_right_right_w1,
-            t253,
-            mul_add(t185, t250, t184 * t252),
-        );
-        let t257 = p.right_right_w2_origin_x * t256;
-        let t258 = mul_add(
-            0.0000000000048965888601467475 * c_right_right_w1,
-            t253,
-            mul_add(t186, t250, t185 * t252),
-        );
-        let t259 = mul_add(0.0000000000048965888601467475, t254 - t258, t256);
-        let t260 = right_right_w2_dot * t259;
-        let t261 = mul_add(c_right_right_w2, t254, mul_add(t202, t258, t200 * t256));
-        let t262 = right_r_gripper_l_finger_joint_dot * t261;
-        let t263 = mul_add(s_right_right_w2, t254, mul_add(t201, t258, t199 * t256));
-        let t264 = -t228 - t227;
-        let t265 = -t231 + t230;
-        let t266 = mul_add(s_left_left_s0, -t265, c_left_left_s0 * t264);
-        let t267 = t234 + t266;
-        let t268 = left_left_s1_dot * t267;
-        let t269 = mul_add(s_left_left_s0, t264, c_left_left_s0 * t265);
-        let t270 = mul_add(
-            t10,
-            -s_left_left_s1,
-            mul_add(0.0000000000048965888601467475 * s_left_left_s1, t266, c_left_left_s1 * t269),
-        );
-        let t271 = p.left_left_e0_origin_x * t270;
-        let t272 = mul_add(
-            t10,
-            -c_left_left_s1,
-            mul_add(0.0000000000048965888601467475 * c_left_left_s1, t266, -s_left_left_s1 * t269),
-        );
-        let t273 = mul_add(0.0000000000048965888601467475, t267 - t272, t270);
-        let t274 = left_left_e0_dot * t273;
-        let t275 = mul_add(s_left_left_e0, t267, mul_add(t48, t272, t46 * t270));
-        let t276 = mul_add(c_left_left_e0, t267, mul_add(t49, t272, t47 * t270));
-        let t277 = mul_add(
-            0.0000000000048965888601467475,
-            -t275,
-            mul_add(0.000000000000000000000023976582465313225, t273, t276),
-        );
-        let t278 = left_left_e1_dot * t277;
-        let t279 = mul_add(
-            0.0000000000048965888601467475 * s_left_left_e1,
-            t276,
-            mul_add(t60, t273, t59 * t275),
-        );
-        let t280 = p.left_left_w0_origin_x * t279;
-        let t281 = mul_add(
-            0.0000000000048965888601467475 * c_left_left_e1,
-            t276,
-            mul_add(t61, t273, t60 * t275),
-        );
-        let t282 = mul_add(0.0000000000048965888601467475, t277 - t281, t279);
-        let t283 = left_left_w0_dot * t282;
-        let t284 = mul_add(s_left_left_w0, t277, mul_add(t76, t281, t74 * t279));
-        let t285 = mul_add(c_left_left_w0, t277, mul_add(t77, t281, t75 * t279));
-        let t286 = mul_add(
-            0.0000000000048965888601467475,
-            -t284,
-            mul_add(0.000000000000000000000023976582465313225, t282, t285),
-        );
-        let t287 = left_left_w1_dot * t286;
-        let t288 = mul_add(
-            0.0000000000048965888601467475 * s_left_left_w1,
-            t285,
-            mul_add(t88, t282, t87 * t284),
-        );
-        let t289 = p.left_left_w2_origin_x * t288;
-        let t290 = mul_add(
-            0.0000000000048965888601467475 * c_left_left_w1,
-            t285,
-            mul_add(t89, t282, t88 * t284),
-        );
-        let t291 = mul_add(0.0000000000048965888601467475, t286 - t290, t288);
-        let t292 = left_left_w2_dot * t291;
-        let t293 = mul_add(c_left_left_w2, t286, mul_add(t105, t290, t103 * t288));
-        let t294 = mul_add(s_left_left_w2, t286, mul_add(t104, t290, t102 * t288));
-        let t295 = 0.7071080798594735 * t11;
-        let t296 = 0.7071054825112363 * t2;
-        let t297 = t296 + t295;
-        let t298 = 0.7071054825112363 * t11;
-        let t299 = 0.7071080798594735 * t2;
-        let t300 = -t299 + t298;
-        let t301 = mul_add(s_right_right_s0, -t300, c_right_right_s0 * t297);
-        let t302 = 0.0000000000048965888601467475 * t12;
-        let t303 = t302 + t301;
-        let t304 = right_right_s1_dot * t303;
-        let t305 = mul_add(s_right_right_s0, t297, c_right_right_s0 * t300);
-        let t306 = mul_add(
-            t12,
-            -s_right_right_s1,
-            mul_add(
-                0.0000000000048965888601467475 * s_right_right_s1,
-                t301,
-                c_right_right_s1 * t305,
-            ),
-        );
-        let t307 = p.right_right_e0_origin_x * t306;
-        let t308 = mul_add(
-            t12,
-            -c_right_right_s1,
-            mul_add(
-                0.0000000000048965888601467475 * c_right_right_s1,
-                t301,
-                -s_right_right_s1 * t305,
-            ),
-        );
-        let t309 = mul_add(0.0000000000048965888601467475, t303 - t308, t306);
-        let t310 = right_right_e0_dot * t309;
-        let t311 = mul_add(s_right_right_e0, t303, mul_add(t145, t308, t143 * t306));
-        let t312 = mul_add(c_right_right_e0, t303, mul_add(t146, t308, t144 * t306));
-        let t313 = mul_add(
-            0.0000000000048965888601467475,
-            -t311,
-            mul_add(0.000000000000000000000023976582465313225, t309, t312),
-        );
-        let t314 = right_right_e1_dot * t313;
-        let t315 = mul_add(
-            0.0000000000048965888601467475 * s_right_right_e1,
-            t312,
-            mul_add(t157, t309, t156 * t311),
-        );
-        let t316 = p.right_right_w0_origin_x * t315;
-        let t317 = mul_add(
-            0.0000000000048965888601467475 * c_right_right_e1,
-            t312,
-            mul_add(t158, t309, t157 * t311),
-        );
-        let t318 = mul_add(0.0000000000048965888601467475, t313 - t317, t315);
-        let t319 = right_right_w0_dot * t318;
-        let t320 = mul_add(s_right_right_w0, t313, mul_add(t173, t317, t171 * t315));
-        let t321 = mul_add(c_right_right_w0, t313, mul_add(t174, t317, t172 * t315));
-        let t322 = mul_add(
-            0.0000000000048965888601467475,
-            -t320,
-            mul_add(0.000000000000000000000023976582465313225, t318, t321),
-        );
-        let t323 = right_right_w1_dot * t322;
-        let t324 = mul_add(
-            0.0000000000048965888601467475 * s_right_right_w1,
-            t321,
-            mul_add(t185, t318, t184 * t320),
-        );
-        let t325 = p.right_right_w2_origin_x * t324;
-        let t326 = mul_add(
-            0.0000000000048965888601467475 * c_right_right_w1,
-            t321,
-            mul_add(t186, t318, t185 * t320),
-        );
-        let t327 = mul_add(0.0000000000048965888601467475, t322 - t326, t324);
-        let t328 = right_right_w2_dot * t327;
-        let t329 = mul_add(c_right_right_w2, t322, mul_add(t202, t326, t200 * t324));
-        let t330 = right_r_gripper_l_finger_joint_dot * t329;
-        let t331 = mul_add(s_right_right_w2, t322, mul_add(t201, t326, t199 * t324));
-        let t332 = t296 - t295;
-        let t333 = t299 + t298;
-        let t334 = mul_add(s_left_left_s0, -t333, c_left_left_s0 * t332);
-        let t335 = t302 + t334;
-        let t336 = left_left_s1_dot * t335;
-        let t337 = mul_add(s_left_left_s0, t332, c_left_left_s0 * t333);
-        let t338 = mul_add(
-            t12,
-            -s_left_left_s1,
-            mul_add(0.0000000000048965888601467475 * s_left_left_s1, t334, c_left_left_s1 * t337),
-        );
-        let t339 = p.left_left_e0_origin_x * t338;
-        let t340 = mul_add(
-            t12,
-            -c_left_left_s1,
-            mul_add(0.0000000000048965888601467475 * c_left_left_s1, t334, -s_left_left_s1 * t337),
-        );
-        let t341 = mul_add(0.0000000000048965888601467475, t335 - t340, t338);
-        let t342 = left_left_e0_dot * t341;
-        let t343 = mul_add(s_left_left_e0, t335, mul_add(t48, t340, t46 * t338));
-        let t344 = mul_add(c_left_left_e0, t335, mul_add(t49, t340, t47 * t338));
-        let t345 = mul_add(
-            0.0000000000048965888601467475,
-            -t343,
-            mul_add(0.000000000000000000000023976582465313225, t341, t344),
-        );
-        let t346 = left_left_e1_dot * t345;
-        let t347 = mul_add(
-            0.0000000000048965888601467475 * s_left_left_e1,
-            t344,
-            mul_add(t60, t341, t59 * t343),
-        );
-        let t348 = p.left_left_w0_origin_x * t347;
-        let t349 = mul_add(
-            0.0000000000048965888601467475 * c_left_left_e1,
-            t344,
-            mul_add(t61, t341, t60 * t343),
-        );
-        let t350 = mul_add(0.0000000000048965888601467475, t345 - t349, t347);
-        let t351 = left_left_w0_dot * t350;
-        let t352 = mul_add(s_left_left_w0, t345, mul_add(t76, t349, t74 * t347));
-        let t353 = mul_add(c_left_left_w0, t345, mul_add(t77, t349, t75 * t347));
-        let t354 = mul_add(
-            0.0000000000048965888601467475,
-            -t352,
-            mul_add(0.000000000000000000000023976582465313225, t350, t353),
-        );
-        let t355 = left_left_w1_dot * t354;
-        let t356 = mul_add(
-            0.0000000000048965888601467475 * s_left_left_w1,
-            t353,
-            mul_add(t88, t350, t87 * t352),
-        );
-        let t357 = p.left_left_w2_origin_x * t356;
-        let t358 = mul_add(
-            0.0000000000048965888601467475 * c_left_left_w1,
-            t353,
-            mul_add(t89, t350, t88 * t352),
-        );
-        let t359 = mul_add(0.0000000000048965888601467475, t354 - t358, t356);
-        let t360 = left_left_w2_dot * t359;
-        let t361 = mul_add(c_left_left_w2, t354, mul_add(t105, t358, t103 * t356));
-        let t362 = mul_add(s_left_left_w2, t354, mul_add(t104, t358, t102 * t356));
-        let t363 = t115;
-        let t364 = mul_add(p.left_left_w2_com_z, -t114, p.left_left_w2_inertia_yz);
-        let t365 = mul_add(p.left_left_w2_com_z, -t113, p.left_left_w2_inertia_xz);
-        let t366 = mul_add(p.right_right_w2_com_z, -t208, p.right_right_w2_inertia_xz);
-        let t367 = p.left_left_s0_mass * mul_add(
+        let t227 = p.left_left_s0_mass * mul_add(
             p.left_left_s0_com_z,
             p.left_left_s0_com_z,
             mul_add(
@@ -6976,7 +6692,7 @@ pub fn centroidal_angular_momentum(
                 p.left_left_s0_com_x * p.left_left_s0_com_x,
             ),
         );
-        let t368 = p.left_left_s1_mass * mul_add(
+        let t228 = p.left_left_s1_mass * mul_add(
             p.left_left_s1_com_z,
             p.left_left_s1_com_z,
             mul_add(
@@ -6985,7 +6701,7 @@ pub fn centroidal_angular_momentum(
                 p.left_left_s1_com_x * p.left_left_s1_com_x,
             ),
         );
-        let t369 = p.left_left_e0_mass * mul_add(
+        let t229 = p.left_left_e0_mass * mul_add(
             p.left_left_e0_com_z,
             p.left_left_e0_com_z,
             mul_add(
@@ -6994,7 +6710,7 @@ pub fn centroidal_angular_momentum(
                 p.left_left_e0_com_x * p.left_left_e0_com_x,
             ),
         );
-        let t370 = p.left_left_e1_mass * mul_add(
+        let t230 = p.left_left_e1_mass * mul_add(
             p.left_left_e1_com_z,
             p.left_left_e1_com_z,
             mul_add(
@@ -7003,7 +6719,7 @@ pub fn centroidal_angular_momentum(
                 p.left_left_e1_com_x * p.left_left_e1_com_x,
             ),
         );
-        let t371 = p.left_left_w0_mass * mul_add(
+        let t231 = p.left_left_w0_mass * mul_add(
             p.left_left_w0_com_z,
             p.left_left_w0_com_z,
             mul_add(
@@ -7012,7 +6728,7 @@ pub fn centroidal_angular_momentum(
                 p.left_left_w0_com_x * p.left_left_w0_com_x,
             ),
         );
-        let t372 = p.left_left_w1_mass * mul_add(
+        let t232 = p.left_left_w1_mass * mul_add(
             p.left_left_w1_com_z,
             p.left_left_w1_com_z,
             mul_add(
@@ -7021,7 +6737,8 @@ pub fn centroidal_angular_momentum(
                 p.left_left_w1_com_x * p.left_left_w1_com_x,
             ),
         );
-        let t373 = p.left_left_w2_mass * mul_add(
+        let t233 = t115;
+        let t234 = p.left_left_w2_mass * mul_add(
             p.left_left_w2_com_z,
             p.left_left_w2_com_z,
             mul_add(
@@ -7030,11 +6747,13 @@ pub fn centroidal_angular_momentum(
                 p.left_left_w2_com_x * p.left_left_w2_com_x,
             ),
         );
-        let t374 = mul_add(p.left_left_w2_com_x, -t113, p.left_left_w2_inertia_xx) + t373;
-        let t375 = mul_add(p.left_left_w2_com_y, -t113, p.left_left_w2_inertia_xy);
-        let t376 = mul_add(p.left_left_w2_com_y, -t114, p.left_left_w2_inertia_yy) + t373;
-        let t377 = mul_add(p.left_left_w2_com_z, -t115, p.left_left_w2_inertia_zz + t373);
-        let t378 = p.right_right_s0_mass * mul_add(
+        let t235 = mul_add(p.left_left_w2_com_x, -t113, p.left_left_w2_inertia_xx) + t234;
+        let t236 = mul_add(p.left_left_w2_com_y, -t113, p.left_left_w2_inertia_xy);
+        let t237 = mul_add(p.left_left_w2_com_z, -t113, p.left_left_w2_inertia_xz);
+        let t238 = mul_add(p.left_left_w2_com_y, -t114, p.left_left_w2_inertia_yy + t234);
+        let t239 = mul_add(p.left_left_w2_com_z, -t114, p.left_left_w2_inertia_yz);
+        let t240 = mul_add(p.left_left_w2_com_z, -t115, p.left_left_w2_inertia_zz + t234);
+        let t241 = p.right_right_s0_mass * mul_add(
             p.right_right_s0_com_z,
             p.right_right_s0_com_z,
             mul_add(
@@ -7043,7 +6762,7 @@ pub fn centroidal_angular_momentum(
                 p.right_right_s0_com_x * p.right_right_s0_com_x,
             ),
         );
-        let t379 = p.right_right_s1_mass * mul_add(
+        let t242 = p.right_right_s1_mass * mul_add(
             p.right_right_s1_com_z,
             p.right_right_s1_com_z,
             mul_add(
@@ -7052,7 +6771,7 @@ pub fn centroidal_angular_momentum(
                 p.right_right_s1_com_x * p.right_right_s1_com_x,
             ),
         );
-        let t380 = p.right_right_e0_mass * mul_add(
+        let t243 = p.right_right_e0_mass * mul_add(
             p.right_right_e0_com_z,
             p.right_right_e0_com_z,
             mul_add(
@@ -7061,7 +6780,7 @@ pub fn centroidal_angular_momentum(
                 p.right_right_e0_com_x * p.right_right_e0_com_x,
             ),
         );
-        let t381 = p.right_right_e1_mass * mul_add(
+        let t244 = p.right_right_e1_mass * mul_add(
             p.right_right_e1_com_z,
             p.right_right_e1_com_z,
             mul_add(
@@ -7070,7 +6789,7 @@ pub fn centroidal_angular_momentum(
                 p.right_right_e1_com_x * p.right_right_e1_com_x,
             ),
         );
-        let t382 = p.right_right_w0_mass * mul_add(
+        let t245 = p.right_right_w0_mass * mul_add(
             p.right_right_w0_com_z,
             p.right_right_w0_com_z,
             mul_add(
@@ -7079,7 +6798,7 @@ pub fn centroidal_angular_momentum(
                 p.right_right_w0_com_x * p.right_right_w0_com_x,
             ),
         );
-        let t383 = p.right_right_w1_mass * mul_add(
+        let t246 = p.right_right_w1_mass * mul_add(
             p.right_right_w1_com_z,
             p.right_right_w1_com_z,
             mul_add(
@@ -7088,7 +6807,7 @@ pub fn centroidal_angular_momentum(
                 p.right_right_w1_com_x * p.right_right_w1_com_x,
             ),
         );
-        let t384 = p.right_right_w2_mass * mul_add(
+        let t247 = p.right_right_w2_mass * mul_add(
             p.right_right_w2_com_z,
             p.right_right_w2_com_z,
             mul_add(
@@ -7097,72 +6816,73 @@ pub fn centroidal_angular_momentum(
                 p.right_right_w2_com_x * p.right_right_w2_com_x,
             ),
         );
-        let t385 = mul_add(p.right_right_w2_com_y, -t208, p.right_right_w2_inertia_xy);
-        let t386 = p.right_r_gripper_l_finger_joint_mass * mul_add(
+        let t248 = mul_add(p.right_right_w2_com_y, -t208, p.right_right_w2_inertia_xy);
+        let t249 = mul_add(p.right_right_w2_com_z, -t208, p.right_right_w2_inertia_xz);
+        let t250 = p.right_r_gripper_l_finger_joint_mass * mul_add(
             p.right_r_gripper_l_finger_joint_com_z,
             p.right_r_gripper_l_finger_joint_com_z,
             p.right_r_gripper_l_finger_joint_com_y * p.right_r_gripper_l_finger_joint_com_y,
         );
-        let t387 = p.right_r_gripper_r_finger_joint_mass * mul_add(
+        let t251 = p.right_r_gripper_r_finger_joint_mass * mul_add(
             p.right_r_gripper_r_finger_joint_com_z,
             p.right_r_gripper_r_finger_joint_com_z,
             p.right_r_gripper_r_finger_joint_com_y * p.right_r_gripper_r_finger_joint_com_y,
         );
-        let t388 = t219 * t225;
-        let t389 = p.right_r_gripper_r_finger_joint_origin_z * t226;
-        let t390 = mul_add(
+        let t252 = t219 * t225;
+        let t253 = p.right_r_gripper_r_finger_joint_origin_z * t226;
+        let t254 = mul_add(
             2.0,
-            t388 + t389,
+            t252 + t253,
             p.right_r_gripper_r_finger_joint_mass * mul_add(
                 p.right_r_gripper_r_finger_joint_origin_z,
                 p.right_r_gripper_r_finger_joint_origin_z,
                 t220,
             ),
         );
-        let t391 = t212 * t217;
-        let t392 = p.right_r_gripper_l_finger_joint_origin_z * t218;
-        let t393 = mul_add(
+        let t255 = t212 * t217;
+        let t256 = p.right_r_gripper_l_finger_joint_origin_z * t218;
+        let t257 = mul_add(
             2.0,
-            t391 + t392,
+            t255 + t256,
             p.right_r_gripper_l_finger_joint_mass * mul_add(
                 p.right_r_gripper_l_finger_joint_origin_z,
                 p.right_r_gripper_l_finger_joint_origin_z,
                 t213,
             ),
         );
-        let t394 = ((mul_add(p.right_right_w2_com_x, -t208, p.right_right_w2_inertia_xx) + t384)
-                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t387) + t390))
-            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t386) + t393);
-        let t395 = ((mul_add(p.right_right_w2_com_y, -t209, p.right_right_w2_inertia_yy) + t384)
+        let t258 = ((mul_add(p.right_right_w2_com_x, -t208, p.right_right_w2_inertia_xx) + t247)
+                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t251) + t254))
+            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t250) + t257);
+        let t259 = (mul_add(p.right_right_w2_com_y, -t209, p.right_right_w2_inertia_yy + t247)
                 + (mul_add(
                         2.0,
-                        -t388,
+                        -t252,
                         mul_add(
                             p.right_r_gripper_r_finger_joint_mass,
                             -t220,
                             mul_add(
                                 p.right_r_gripper_r_finger_joint_com_y,
                                 -t225,
-                                p.right_r_gripper_r_finger_joint_inertia_yy + t387,
+                                p.right_r_gripper_r_finger_joint_inertia_yy + t251,
                             ),
                         ),
                     )
-                        + t390))
+                        + t254))
             + (mul_add(
                     2.0,
-                    -t391,
+                    -t255,
                     mul_add(
                         p.right_r_gripper_l_finger_joint_mass,
                         -t213,
                         mul_add(
                             p.right_r_gripper_l_finger_joint_com_y,
                             -t217,
-                            p.right_r_gripper_l_finger_joint_inertia_yy + t386,
+                            p.right_r_gripper_l_finger_joint_inertia_yy + t250,
                         ),
                     ),
                 )
-                    + t393);
-        let t396 = (mul_add(p.right_right_w2_com_z, -t209, p.right_right_w2_inertia_yz)
+                    + t257);
+        let t260 = (mul_add(p.right_right_w2_com_z, -t209, p.right_right_w2_inertia_yz)
                 + mul_add(
                     p.right_r_gripper_r_finger_joint_origin_z,
                     -t225,
@@ -7197,1511 +6917,1791 @@ pub fn centroidal_angular_momentum(
                     ),
                 ),
             );
-        let t397 = (mul_add(p.right_right_w2_com_z, -t210, p.right_right_w2_inertia_zz + t384)
+        let t261 = (mul_add(p.right_right_w2_com_z, -t210, p.right_right_w2_inertia_zz + t247)
                 + (mul_add(
                         2.0,
-                        -t389,
+                        -t253,
                         mul_add(
                             p.right_r_gripper_r_finger_joint_origin_z,
                             -t223,
                             mul_add(
                                 p.right_r_gripper_r_finger_joint_com_z,
                                 -t226,
-                                p.right_r_gripper_r_finger_joint_inertia_zz + t387,
+                                p.right_r_gripper_r_finger_joint_inertia_zz + t251,
                             ),
                         ),
                     )
-                        + t390))
+                        + t254))
             + (mul_add(
                     2.0,
-                    -t392,
+                    -t256,
                     mul_add(
                         p.right_r_gripper_l_finger_joint_origin_z,
                         -t216,
                         mul_add(
                             p.right_r_gripper_l_finger_joint_com_z,
                             -t218,
-                            p.right_r_gripper_l_finger_joint_inertia_zz + t386,
+                            p.right_r_gripper_l_finger_joint_inertia_zz + t250,
                         ),
                     ),
                 )
-                    + t393);
-        let t398 = p.right_r_gripper_l_finger_joint_mass + (t224);
-        let t399 = p.right_right_w2_origin_x * t398;
-        let t400 = (t209 + mul_add(t219, p.right_r_gripper_r_finger_joint_mass, t225))
+                    + t257);
+        let t262 = p.right_r_gripper_l_finger_joint_mass + (t224);
+        let t263 = p.right_right_w2_origin_x * t262;
+        let t264 = (t209 + mul_add(t219, p.right_r_gripper_r_finger_joint_mass, t225))
             + mul_add(t212, p.right_r_gripper_l_finger_joint_mass, t217);
-        let t401 = (t210 + (t226 + t223)) + (t218 + t216);
-        let t402 = mul_add(t200, t400, mul_add(t199, t208, t401));
-        let t403 = 0.0000000000048965888601467475 * t401;
-        let t404 = mul_add(t202, t400, mul_add(t201, t208, -t403));
-        let t405 = mul_add(c_right_right_w2, t400, mul_add(s_right_right_w2, t208, t403));
-        let t406 = mul_add(t200, t385, mul_add(t199, t394, t366));
-        let t407 = mul_add(t200, t395, mul_add(t199, t385, t396));
-        let t408 = mul_add(t200, t396, mul_add(t199, t366, t397));
-        let t409 = 0.0000000000048965888601467475 * t366;
-        let t410 = mul_add(t202, t385, mul_add(t201, t394, -t409));
-        let t411 = 0.0000000000048965888601467475 * t396;
-        let t412 = mul_add(t202, t395, mul_add(t201, t385, -t411));
-        let t413 = 0.0000000000048965888601467475 * t397;
-        let t414 = 0.0000000000048965888601467475 * t408;
-        let t415 = 0.0000000000048965888601467475 * mul_add(t202, t396, mul_add(t201, t366, -t413));
-        let t416 = mul_add(2.0 * p.right_right_w2_origin_x, t402, p.right_right_w2_origin_x * t399);
-        let t417 = (mul_add(p.right_right_w1_com_x, -t193, p.right_right_w1_inertia_xx) + t383)
-            + mul_add(t200, t407, mul_add(t199, t406, t408));
-        let t418 = mul_add(p.right_right_w1_com_y, -t193, p.right_right_w1_inertia_xy)
+        let t265 = (t210 + (t226 + t223)) + (t218 + t216);
+        let t266 = mul_add(t200, t264, mul_add(t199, t208, t265));
+        let t267 = 0.0000000000048965888601467475 * t265;
+        let t268 = mul_add(t202, t264, mul_add(t201, t208, -t267));
+        let t269 = mul_add(c_right_right_w2, t264, mul_add(s_right_right_w2, t208, t267));
+        let t270 = mul_add(t200, t248, mul_add(t199, t258, t249));
+        let t271 = mul_add(t200, t259, mul_add(t199, t248, t260));
+        let t272 = mul_add(t200, t260, mul_add(t199, t249, t261));
+        let t273 = 0.0000000000048965888601467475 * t249;
+        let t274 = mul_add(t202, t248, mul_add(t201, t258, -t273));
+        let t275 = 0.0000000000048965888601467475 * t260;
+        let t276 = mul_add(t202, t259, mul_add(t201, t248, -t275));
+        let t277 = 0.0000000000048965888601467475 * t261;
+        let t278 = 0.0000000000048965888601467475 * t272;
+        let t279 = 0.0000000000048965888601467475 * mul_add(t202, t260, mul_add(t201, t249, -t277));
+        let t280 = mul_add(2.0 * p.right_right_w2_origin_x, t266, p.right_right_w2_origin_x * t263);
+        let t281 = (mul_add(p.right_right_w1_com_x, -t193, p.right_right_w1_inertia_xx) + t246)
+            + mul_add(t200, t271, mul_add(t199, t270, t272));
+        let t282 = mul_add(p.right_right_w1_com_y, -t193, p.right_right_w1_inertia_xy)
             + mul_add(
                 p.right_right_w2_origin_x,
-                -t404,
-                mul_add(t202, t407, mul_add(t201, t406, -t414)),
+                -t268,
+                mul_add(t202, t271, mul_add(t201, t270, -t278)),
             );
-        let t419 = mul_add(p.right_right_w1_com_z, -t193, p.right_right_w1_inertia_xz)
+        let t283 = mul_add(p.right_right_w1_com_z, -t193, p.right_right_w1_inertia_xz)
             + mul_add(
                 p.right_right_w2_origin_x,
-                -t405,
-                mul_add(c_right_right_w2, t407, mul_add(s_right_right_w2, t406, t414)),
+                -t269,
+                mul_add(c_right_right_w2, t271, mul_add(s_right_right_w2, t270, t278)),
             );
-        let t420 = (mul_add(p.right_right_w1_com_y, -t194, p.right_right_w1_inertia_yy) + t383)
-            + (mul_add(t202, t412, mul_add(t201, t410, -t415)) + t416);
-        let t421 = mul_add(p.right_right_w1_com_z, -t194, p.right_right_w1_inertia_yz)
-            + mul_add(c_right_right_w2, t412, mul_add(s_right_right_w2, t410, t415));
-        let t422 = mul_add(p.right_right_w1_com_z, -t195, p.right_right_w1_inertia_zz + t383)
+        let t284 = mul_add(p.right_right_w1_com_y, -t194, p.right_right_w1_inertia_yy + t246)
+            + (mul_add(t202, t276, mul_add(t201, t274, -t279)) + t280);
+        let t285 = mul_add(p.right_right_w1_com_z, -t194, p.right_right_w1_inertia_yz)
+            + mul_add(c_right_right_w2, t276, mul_add(s_right_right_w2, t274, t279));
+        let t286 = mul_add(p.right_right_w1_com_z, -t195, p.right_right_w1_inertia_zz + t246)
             + (mul_add(
                     c_right_right_w2,
-                    mul_add(c_right_right_w2, t395, mul_add(s_right_right_w2, t385, t411)),
+                    mul_add(c_right_right_w2, t259, mul_add(s_right_right_w2, t248, t275)),
                     mul_add(
                         s_right_right_w2,
-                        mul_add(c_right_right_w2, t385, mul_add(s_right_right_w2, t394, t409)),
+                        mul_add(c_right_right_w2, t248, mul_add(s_right_right_w2, t258, t273)),
                         0.0000000000048965888601467475 * mul_add(
                             c_right_right_w2,
-                            t396,
-                            mul_add(s_right_right_w2, t366, t413),
+                            t260,
+                            mul_add(s_right_right_w2, t249, t277),
                         ),
                     ),
                 )
-                    + t416);
-        let t423 = p.right_right_w1_mass + t398;
-        let t424 = p.right_right_w1_origin_x * t423;
-        let t425 = t193 + (t402 + t399);
-        let t426 = t194 + t404;
-        let t427 = t195 + t405;
-        let t428 = mul_add(t185, t426, mul_add(t184, t425, -0.0000000000048965888601467475 * t427));
-        let t429 = mul_add(
+                    + t280);
+        let t287 = p.right_right_w1_mass + t262;
+        let t288 = p.right_right_w1_origin_x * t287;
+        let t289 = t193 + (t266 + t263);
+        let t290 = t194 + t268;
+        let t291 = t195 + t269;
+        let t292 = mul_add(t185, t290, mul_add(t184, t289, -0.0000000000048965888601467475 * t291));
+        let t293 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t426, s_right_right_w1 * t425),
-            t427,
+            mul_add(c_right_right_w1, t290, s_right_right_w1 * t289),
+            t291,
         );
-        let t430 = mul_add(
+        let t294 = mul_add(
             t186,
-            t426,
-            mul_add(t185, t425, 0.000000000000000000000023976582465313225 * t427),
+            t290,
+            mul_add(t185, t289, 0.000000000000000000000023976582465313225 * t291),
         );
-        let t431 = t185 * t418;
-        let t432 = mul_add(t184, t417, mul_add(-0.0000000000048965888601467475, t419, t431));
-        let t433 = mul_add(t185, t420, mul_add(t184, t418, -0.0000000000048965888601467475 * t421));
-        let t434 = mul_add(t185, t421, mul_add(t184, t419, -0.0000000000048965888601467475 * t422));
-        let t435 = mul_add(
+        let t295 = t185 * t282;
+        let t296 = mul_add(t184, t281, mul_add(-0.0000000000048965888601467475, t283, t295));
+        let t297 = mul_add(t185, t284, mul_add(t184, t282, -0.0000000000048965888601467475 * t285));
+        let t298 = mul_add(t185, t285, mul_add(t184, t283, -0.0000000000048965888601467475 * t286));
+        let t299 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t418, s_right_right_w1 * t417),
-            t419,
+            mul_add(c_right_right_w1, t282, s_right_right_w1 * t281),
+            t283,
         );
-        let t436 = mul_add(
+        let t300 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t420, s_right_right_w1 * t418),
-            t421,
+            mul_add(c_right_right_w1, t284, s_right_right_w1 * t282),
+            t285,
         );
-        let t437 = mul_add(
+        let t301 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t421, s_right_right_w1 * t419),
-            t422,
+            mul_add(c_right_right_w1, t285, s_right_right_w1 * t283),
+            t286,
         );
-        let t438 = p.right_right_w1_origin_x * t428;
-        let t439 = p.right_right_w1_origin_z * t430;
-        let t440 = mul_add(
+        let t302 = p.right_right_w1_origin_x * t292;
+        let t303 = p.right_right_w1_origin_z * t294;
+        let t304 = mul_add(
             2.0,
-            t438 + t439,
-            t423 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t183),
+            t302 + t303,
+            t287 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t183),
         );
-        let t441 = (mul_add(p.right_right_w0_com_x, -t180, p.right_right_w0_inertia_xx) + t382)
+        let t305 = (mul_add(p.right_right_w0_com_x, -t180, p.right_right_w0_inertia_xx) + t245)
             + (mul_add(
                     2.0,
-                    -t438,
+                    -t302,
                     mul_add(
                         p.right_right_w1_origin_x,
-                        -t424,
+                        -t288,
                         mul_add(
                             t185,
-                            t433,
-                            mul_add(t184, t432, -0.0000000000048965888601467475 * t434),
+                            t297,
+                            mul_add(t184, t296, -0.0000000000048965888601467475 * t298),
                         ),
                     ),
                 )
-                    + t440);
-        let t442 = mul_add(p.right_right_w0_com_y, -t180, p.right_right_w0_inertia_xy)
+                    + t304);
+        let t306 = mul_add(p.right_right_w0_com_y, -t180, p.right_right_w0_inertia_xy)
             + mul_add(
                 p.right_right_w1_origin_x,
-                -t429,
+                -t293,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_w1, t433, s_right_right_w1 * t432),
-                    t434,
+                    mul_add(c_right_right_w1, t297, s_right_right_w1 * t296),
+                    t298,
                 ),
             );
-        let t443 = mul_add(p.right_right_w0_com_z, -t180, p.right_right_w0_inertia_xz)
+        let t307 = mul_add(p.right_right_w0_com_z, -t180, p.right_right_w0_inertia_xz)
             + mul_add(
                 p.right_right_w1_origin_z,
-                -t428,
+                -t292,
                 mul_add(
                     p.right_right_w1_origin_x,
-                    -t430,
+                    -t294,
                     mul_add(
                         p.right_right_w1_origin_z,
-                        -t424,
+                        -t288,
                         mul_add(
                             t186,
-                            t433,
-                            mul_add(t185, t432, 0.000000000000000000000023976582465313225 * t434),
+                            t297,
+                            mul_add(t185, t296, 0.000000000000000000000023976582465313225 * t298),
                         ),
                     ),
                 ),
             );
-        let t444 = (mul_add(p.right_right_w0_com_y, -t181, p.right_right_w0_inertia_yy) + t382)
+        let t308 = mul_add(p.right_right_w0_com_y, -t181, p.right_right_w0_inertia_yy + t245)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_w1, t436, s_right_right_w1 * t435),
-                    t437,
+                    mul_add(c_right_right_w1, t300, s_right_right_w1 * t299),
+                    t301,
                 )
-                    + t440);
-        let t445 = mul_add(p.right_right_w0_com_z, -t181, p.right_right_w0_inertia_yz)
+                    + t304);
+        let t309 = mul_add(p.right_right_w0_com_z, -t181, p.right_right_w0_inertia_yz)
             + mul_add(
                 p.right_right_w1_origin_z,
-                -t429,
+                -t293,
                 mul_add(
                     t186,
-                    t436,
-                    mul_add(t185, t435, 0.000000000000000000000023976582465313225 * t437),
+                    t300,
+                    mul_add(t185, t299, 0.000000000000000000000023976582465313225 * t301),
                 ),
             );
-        let t446 = mul_add(p.right_right_w0_com_z, -t182, p.right_right_w0_inertia_zz + t382)
+        let t310 = mul_add(p.right_right_w0_com_z, -t182, p.right_right_w0_inertia_zz + t245)
             + (mul_add(
                     2.0,
-                    -t439,
+                    -t303,
                     mul_add(
-                        t423,
+                        t287,
                         -t183,
                         mul_add(
                             t186,
                             mul_add(
                                 t186,
-                                t420,
-                                mul_add(0.000000000000000000000023976582465313225, t421, t431),
+                                t284,
+                                mul_add(0.000000000000000000000023976582465313225, t285, t295),
                             ),
                             mul_add(
                                 t185,
                                 mul_add(
                                     t186,
-                                    t418,
+                                    t282,
                                     mul_add(
                                         t185,
-                                        t417,
-                                        0.000000000000000000000023976582465313225 * t419,
+                                        t281,
+                                        0.000000000000000000000023976582465313225 * t283,
                                     ),
                                 ),
                                 0.000000000000000000000023976582465313225 * mul_add(
                                     t186,
-                                    t421,
+                                    t285,
                                     mul_add(
                                         t185,
-                                        t419,
-                                        0.000000000000000000000023976582465313225 * t422,
+                                        t283,
+                                        0.000000000000000000000023976582465313225 * t286,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t440);
-        let t447 = p.right_right_w0_mass + t423;
-        let t448 = p.right_right_w0_origin_x * t447;
-        let t449 = t180 + (t428 + t424);
-        let t450 = t181 + t429;
-        let t451 = t182 + mul_add(p.right_right_w1_origin_z, t423, t430);
-        let t452 = mul_add(t172, t450, mul_add(t171, t449, t451));
-        let t453 = 0.0000000000048965888601467475 * t451;
-        let t454 = mul_add(t174, t450, mul_add(t173, t449, -t453));
-        let t455 = mul_add(c_right_right_w0, t450, mul_add(s_right_right_w0, t449, t453));
-        let t456 = mul_add(t172, t442, mul_add(t171, t441, t443));
-        let t457 = mul_add(t172, t444, mul_add(t171, t442, t445));
-        let t458 = mul_add(t172, t445, mul_add(t171, t443, t446));
-        let t459 = 0.0000000000048965888601467475 * t443;
-        let t460 = mul_add(t174, t442, mul_add(t173, t441, -t459));
-        let t461 = 0.0000000000048965888601467475 * t445;
-        let t462 = mul_add(t174, t444, mul_add(t173, t442, -t461));
-        let t463 = 0.0000000000048965888601467475 * t446;
-        let t464 = 0.0000000000048965888601467475 * t458;
-        let t465 = 0.0000000000048965888601467475 * mul_add(t174, t445, mul_add(t173, t443, -t463));
-        let t466 = mul_add(2.0 * p.right_right_w0_origin_x, t452, p.right_right_w0_origin_x * t448);
-        let t467 = (mul_add(p.right_right_e1_com_x, -t165, p.right_right_e1_inertia_xx) + t381)
-            + mul_add(t172, t457, mul_add(t171, t456, t458));
-        let t468 = mul_add(p.right_right_e1_com_y, -t165, p.right_right_e1_inertia_xy)
+                    + t304);
+        let t311 = p.right_right_w0_mass + t287;
+        let t312 = p.right_right_w0_origin_x * t311;
+        let t313 = t180 + (t292 + t288);
+        let t314 = t181 + t293;
+        let t315 = t182 + mul_add(p.right_right_w1_origin_z, t287, t294);
+        let t316 = mul_add(t172, t314, mul_add(t171, t313, t315));
+        let t317 = 0.0000000000048965888601467475 * t315;
+        let t318 = mul_add(t174, t314, mul_add(t173, t313, -t317));
+        let t319 = mul_add(c_right_right_w0, t314, mul_add(s_right_right_w0, t313, t317));
+        let t320 = mul_add(t172, t306, mul_add(t171, t305, t307));
+        let t321 = mul_add(t172, t308, mul_add(t171, t306, t309));
+        let t322 = mul_add(t172, t309, mul_add(t171, t307, t310));
+        let t323 = 0.0000000000048965888601467475 * t307;
+        let t324 = mul_add(t174, t306, mul_add(t173, t305, -t323));
+        let t325 = 0.0000000000048965888601467475 * t309;
+        let t326 = mul_add(t174, t308, mul_add(t173, t306, -t325));
+        let t327 = 0.0000000000048965888601467475 * t310;
+        let t328 = 0.0000000000048965888601467475 * t322;
+        let t329 = 0.0000000000048965888601467475 * mul_add(t174, t309, mul_add(t173, t307, -t327));
+        let t330 = mul_add(2.0 * p.right_right_w0_origin_x, t316, p.right_right_w0_origin_x * t312);
+        let t331 = (mul_add(p.right_right_e1_com_x, -t165, p.right_right_e1_inertia_xx) + t244)
+            + mul_add(t172, t321, mul_add(t171, t320, t322));
+        let t332 = mul_add(p.right_right_e1_com_y, -t165, p.right_right_e1_inertia_xy)
             + mul_add(
                 p.right_right_w0_origin_x,
-                -t454,
-                mul_add(t174, t457, mul_add(t173, t456, -t464)),
+                -t318,
+                mul_add(t174, t321, mul_add(t173, t320, -t328)),
             );
-        let t469 = mul_add(p.right_right_e1_com_z, -t165, p.right_right_e1_inertia_xz)
+        let t333 = mul_add(p.right_right_e1_com_z, -t165, p.right_right_e1_inertia_xz)
             + mul_add(
                 p.right_right_w0_origin_x,
-                -t455,
-                mul_add(c_right_right_w0, t457, mul_add(s_right_right_w0, t456, t464)),
+                -t319,
+                mul_add(c_right_right_w0, t321, mul_add(s_right_right_w0, t320, t328)),
             );
-        let t470 = (mul_add(p.right_right_e1_com_y, -t166, p.right_right_e1_inertia_yy) + t381)
-            + (mul_add(t174, t462, mul_add(t173, t460, -t465)) + t466);
-        let t471 = mul_add(p.right_right_e1_com_z, -t166, p.right_right_e1_inertia_yz)
-            + mul_add(c_right_right_w0, t462, mul_add(s_right_right_w0, t460, t465));
-        let t472 = mul_add(p.right_right_e1_com_z, -t167, p.right_right_e1_inertia_zz + t381)
+        let t334 = mul_add(p.right_right_e1_com_y, -t166, p.right_right_e1_inertia_yy + t244)
+            + (mul_add(t174, t326, mul_add(t173, t324, -t329)) + t330);
+        let t335 = mul_add(p.right_right_e1_com_z, -t166, p.right_right_e1_inertia_yz)
+            + mul_add(c_right_right_w0, t326, mul_add(s_right_right_w0, t324, t329));
+        let t336 = mul_add(p.right_right_e1_com_z, -t167, p.right_right_e1_inertia_zz + t244)
             + (mul_add(
                     c_right_right_w0,
-                    mul_add(c_right_right_w0, t444, mul_add(s_right_right_w0, t442, t461)),
+                    mul_add(c_right_right_w0, t308, mul_add(s_right_right_w0, t306, t325)),
                     mul_add(
                         s_right_right_w0,
-                        mul_add(c_right_right_w0, t442, mul_add(s_right_right_w0, t441, t459)),
+                        mul_add(c_right_right_w0, t306, mul_add(s_right_right_w0, t305, t323)),
                         0.0000000000048965888601467475 * mul_add(
                             c_right_right_w0,
-                            t445,
-                            mul_add(s_right_right_w0, t443, t463),
+                            t309,
+                            mul_add(s_right_right_w0, t307, t327),
                         ),
                     ),
                 )
-                    + t466);
-        let t473 = p.right_right_e1_mass + t447;
-        let t474 = p.right_right_e1_origin_x * t473;
-        let t475 = t165 + (t452 + t448);
-        let t476 = t166 + t454;
-        let t477 = t167 + t455;
-        let t478 = mul_add(t157, t476, mul_add(t156, t475, -0.0000000000048965888601467475 * t477));
-        let t479 = mul_add(
+                    + t330);
+        let t337 = p.right_right_e1_mass + t311;
+        let t338 = p.right_right_e1_origin_x * t337;
+        let t339 = t165 + (t316 + t312);
+        let t340 = t166 + t318;
+        let t341 = t167 + t319;
+        let t342 = mul_add(t157, t340, mul_add(t156, t339, -0.0000000000048965888601467475 * t341));
+        let t343 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t476, s_right_right_e1 * t475),
-            t477,
+            mul_add(c_right_right_e1, t340, s_right_right_e1 * t339),
+            t341,
         );
-        let t480 = mul_add(
+        let t344 = mul_add(
             t158,
-            t476,
-            mul_add(t157, t475, 0.000000000000000000000023976582465313225 * t477),
+            t340,
+            mul_add(t157, t339, 0.000000000000000000000023976582465313225 * t341),
         );
-        let t481 = t157 * t468;
-        let t482 = mul_add(t156, t467, mul_add(-0.0000000000048965888601467475, t469, t481));
-        let t483 = mul_add(t157, t470, mul_add(t156, t468, -0.0000000000048965888601467475 * t471));
-        let t484 = mul_add(t157, t471, mul_add(t156, t469, -0.0000000000048965888601467475 * t472));
-        let t485 = mul_add(
+        let t345 = t157 * t332;
+        let t346 = mul_add(t156, t331, mul_add(-0.0000000000048965888601467475, t333, t345));
+        let t347 = mul_add(t157, t334, mul_add(t156, t332, -0.0000000000048965888601467475 * t335));
+        let t348 = mul_add(t157, t335, mul_add(t156, t333, -0.0000000000048965888601467475 * t336));
+        let t349 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t468, s_right_right_e1 * t467),
-            t469,
+            mul_add(c_right_right_e1, t332, s_right_right_e1 * t331),
+            t333,
         );
-        let t486 = mul_add(
+        let t350 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t470, s_right_right_e1 * t468),
-            t471,
+            mul_add(c_right_right_e1, t334, s_right_right_e1 * t332),
+            t335,
         );
-        let t487 = mul_add(
+        let t351 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t471, s_right_right_e1 * t469),
-            t472,
+            mul_add(c_right_right_e1, t335, s_right_right_e1 * t333),
+            t336,
         );
-        let t488 = p.right_right_e1_origin_x * t478;
-        let t489 = p.right_right_e1_origin_z * t480;
-        let t490 = mul_add(
+        let t352 = p.right_right_e1_origin_x * t342;
+        let t353 = p.right_right_e1_origin_z * t344;
+        let t354 = mul_add(
             2.0,
-            t488 + t489,
-            t473 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t155),
+            t352 + t353,
+            t337 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t155),
         );
-        let t491 = (mul_add(p.right_right_e0_com_x, -t152, p.right_right_e0_inertia_xx) + t380)
+        let t355 = (mul_add(p.right_right_e0_com_x, -t152, p.right_right_e0_inertia_xx) + t243)
             + (mul_add(
                     2.0,
-                    -t488,
+                    -t352,
                     mul_add(
                         p.right_right_e1_origin_x,
-                        -t474,
+                        -t338,
                         mul_add(
                             t157,
-                            t483,
-                            mul_add(t156, t482, -0.0000000000048965888601467475 * t484),
+                            t347,
+                            mul_add(t156, t346, -0.0000000000048965888601467475 * t348),
                         ),
                     ),
                 )
-                    + t490);
-        let t492 = mul_add(p.right_right_e0_com_y, -t152, p.right_right_e0_inertia_xy)
+                    + t354);
+        let t356 = mul_add(p.right_right_e0_com_y, -t152, p.right_right_e0_inertia_xy)
             + mul_add(
                 p.right_right_e1_origin_x,
-                -t479,
+                -t343,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_e1, t483, s_right_right_e1 * t482),
-                    t484,
+                    mul_add(c_right_right_e1, t347, s_right_right_e1 * t346),
+                    t348,
                 ),
             );
-        let t493 = mul_add(p.right_right_e0_com_z, -t152, p.right_right_e0_inertia_xz)
+        let t357 = mul_add(p.right_right_e0_com_z, -t152, p.right_right_e0_inertia_xz)
             + mul_add(
                 p.right_right_e1_origin_z,
-                -t478,
+                -t342,
                 mul_add(
                     p.right_right_e1_origin_x,
-                    -t480,
+                    -t344,
                     mul_add(
                         p.right_right_e1_origin_z,
-                        -t474,
+                        -t338,
                         mul_add(
                             t158,
-                            t483,
-                            mul_add(t157, t482, 0.000000000000000000000023976582465313225 * t484),
+                            t347,
+                            mul_add(t157, t346, 0.000000000000000000000023976582465313225 * t348),
                         ),
                     ),
                 ),
             );
-        let t494 = (mul_add(p.right_right_e0_com_y, -t153, p.right_right_e0_inertia_yy) + t380)
+        let t358 = mul_add(p.right_right_e0_com_y, -t153, p.right_right_e0_inertia_yy + t243)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_e1, t486, s_right_right_e1 * t485),
-                    t487,
+                    mul_add(c_right_right_e1, t350, s_right_right_e1 * t349),
+                    t351,
                 )
-                    + t490);
-        let t495 = mul_add(p.right_right_e0_com_z, -t153, p.right_right_e0_inertia_yz)
+                    + t354);
+        let t359 = mul_add(p.right_right_e0_com_z, -t153, p.right_right_e0_inertia_yz)
             + mul_add(
                 p.right_right_e1_origin_z,
-                -t479,
+                -t343,
                 mul_add(
                     t158,
-                    t486,
-                    mul_add(t157, t485, 0.000000000000000000000023976582465313225 * t487),
+                    t350,
+                    mul_add(t157, t349, 0.000000000000000000000023976582465313225 * t351),
                 ),
             );
-        let t496 = mul_add(p.right_right_e0_com_z, -t154, p.right_right_e0_inertia_zz + t380)
+        let t360 = mul_add(p.right_right_e0_com_z, -t154, p.right_right_e0_inertia_zz + t243)
             + (mul_add(
                     2.0,
-                    -t489,
+                    -t353,
                     mul_add(
-                        t473,
+                        t337,
                         -t155,
                         mul_add(
                             t158,
                             mul_add(
                                 t158,
-                                t470,
-                                mul_add(0.000000000000000000000023976582465313225, t471, t481),
+                                t334,
+                                mul_add(0.000000000000000000000023976582465313225, t335, t345),
                             ),
                             mul_add(
                                 t157,
                                 mul_add(
                                     t158,
-                                    t468,
+                                    t332,
                                     mul_add(
                                         t157,
-                                        t467,
-                                        0.000000000000000000000023976582465313225 * t469,
+                                        t331,
+                                        0.000000000000000000000023976582465313225 * t333,
                                     ),
                                 ),
                                 0.000000000000000000000023976582465313225 * mul_add(
                                     t158,
-                                    t471,
+                                    t335,
                                     mul_add(
                                         t157,
-                                        t469,
-                                        0.000000000000000000000023976582465313225 * t472,
+                                        t333,
+                                        0.000000000000000000000023976582465313225 * t336,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t490);
-        let t497 = p.right_right_e0_mass + t473;
-        let t498 = p.right_right_e0_origin_x * t497;
-        let t499 = t152 + (t478 + t474);
-        let t500 = t153 + t479;
-        let t501 = t154 + mul_add(p.right_right_e1_origin_z, t473, t480);
-        let t502 = mul_add(t144, t500, mul_add(t143, t499, t501));
-        let t503 = 0.0000000000048965888601467475 * t501;
-        let t504 = mul_add(t146, t500, mul_add(t145, t499, -t503));
-        let t505 = mul_add(c_right_right_e0, t500, mul_add(s_right_right_e0, t499, t503));
-        let t506 = mul_add(t144, t492, mul_add(t143, t491, t493));
-        let t507 = mul_add(t144, t494, mul_add(t143, t492, t495));
-        let t508 = mul_add(t144, t495, mul_add(t143, t493, t496));
-        let t509 = 0.0000000000048965888601467475 * t493;
-        let t510 = mul_add(t146, t492, mul_add(t145, t491, -t509));
-        let t511 = 0.0000000000048965888601467475 * t495;
-        let t512 = mul_add(t146, t494, mul_add(t145, t492, -t511));
-        let t513 = 0.0000000000048965888601467475 * t496;
-        let t514 = 0.0000000000048965888601467475 * t508;
-        let t515 = 0.0000000000048965888601467475 * mul_add(t146, t495, mul_add(t145, t493, -t513));
-        let t516 = mul_add(2.0 * p.right_right_e0_origin_x, t502, p.right_right_e0_origin_x * t498);
-        let t517 = (mul_add(p.right_right_s1_com_x, -t137, p.right_right_s1_inertia_xx) + t379)
-            + mul_add(t144, t507, mul_add(t143, t506, t508));
-        let t518 = s_right_right_s1 * t517;
-        let t519 = mul_add(p.right_right_s1_com_y, -t137, p.right_right_s1_inertia_xy)
+                    + t354);
+        let t361 = p.right_right_e0_mass + t337;
+        let t362 = p.right_right_e0_origin_x * t361;
+        let t363 = t152 + (t342 + t338);
+        let t364 = t153 + t343;
+        let t365 = t154 + mul_add(p.right_right_e1_origin_z, t337, t344);
+        let t366 = mul_add(t144, t364, mul_add(t143, t363, t365));
+        let t367 = 0.0000000000048965888601467475 * t365;
+        let t368 = mul_add(t146, t364, mul_add(t145, t363, -t367));
+        let t369 = mul_add(c_right_right_e0, t364, mul_add(s_right_right_e0, t363, t367));
+        let t370 = mul_add(t144, t356, mul_add(t143, t355, t357));
+        let t371 = mul_add(t144, t358, mul_add(t143, t356, t359));
+        let t372 = mul_add(t144, t359, mul_add(t143, t357, t360));
+        let t373 = 0.0000000000048965888601467475 * t357;
+        let t374 = mul_add(t146, t356, mul_add(t145, t355, -t373));
+        let t375 = 0.0000000000048965888601467475 * t359;
+        let t376 = mul_add(t146, t358, mul_add(t145, t356, -t375));
+        let t377 = 0.0000000000048965888601467475 * t360;
+        let t378 = 0.0000000000048965888601467475 * t372;
+        let t379 = 0.0000000000048965888601467475 * mul_add(t146, t359, mul_add(t145, t357, -t377));
+        let t380 = mul_add(2.0 * p.right_right_e0_origin_x, t366, p.right_right_e0_origin_x * t362);
+        let t381 = (mul_add(p.right_right_s1_com_x, -t137, p.right_right_s1_inertia_xx) + t242)
+            + mul_add(t144, t371, mul_add(t143, t370, t372));
+        let t382 = s_right_right_s1 * t381;
+        let t383 = mul_add(p.right_right_s1_com_y, -t137, p.right_right_s1_inertia_xy)
             + mul_add(
                 p.right_right_e0_origin_x,
-                -t504,
-                mul_add(t146, t507, mul_add(t145, t506, -t514)),
+                -t368,
+                mul_add(t146, t371, mul_add(t145, t370, -t378)),
             );
-        let t520 = mul_add(p.right_right_s1_com_z, -t137, p.right_right_s1_inertia_xz)
+        let t384 = mul_add(p.right_right_s1_com_z, -t137, p.right_right_s1_inertia_xz)
             + mul_add(
                 p.right_right_e0_origin_x,
-                -t505,
-                mul_add(c_right_right_e0, t507, mul_add(s_right_right_e0, t506, t514)),
+                -t369,
+                mul_add(c_right_right_e0, t371, mul_add(s_right_right_e0, t370, t378)),
             );
-        let t521 = s_right_right_s1 * t520;
-        let t522 = (mul_add(p.right_right_s1_com_y, -t138, p.right_right_s1_inertia_yy) + t379)
-            + (mul_add(t146, t512, mul_add(t145, t510, -t515)) + t516);
-        let t523 = c_right_right_s1 * t522;
-        let t524 = mul_add(p.right_right_s1_com_z, -t138, p.right_right_s1_inertia_yz)
-            + mul_add(c_right_right_e0, t512, mul_add(s_right_right_e0, t510, t515));
-        let t525 = c_right_right_s1 * t524;
-        let t526 = mul_add(p.right_right_s1_com_z, -t139, p.right_right_s1_inertia_zz + t379)
+        let t385 = s_right_right_s1 * t384;
+        let t386 = mul_add(p.right_right_s1_com_y, -t138, p.right_right_s1_inertia_yy + t242)
+            + (mul_add(t146, t376, mul_add(t145, t374, -t379)) + t380);
+        let t387 = c_right_right_s1 * t386;
+        let t388 = mul_add(p.right_right_s1_com_z, -t138, p.right_right_s1_inertia_yz)
+            + mul_add(c_right_right_e0, t376, mul_add(s_right_right_e0, t374, t379));
+        let t389 = c_right_right_s1 * t388;
+        let t390 = mul_add(p.right_right_s1_com_z, -t139, p.right_right_s1_inertia_zz + t242)
             + (mul_add(
                     c_right_right_e0,
-                    mul_add(c_right_right_e0, t494, mul_add(s_right_right_e0, t492, t511)),
+                    mul_add(c_right_right_e0, t358, mul_add(s_right_right_e0, t356, t375)),
                     mul_add(
                         s_right_right_e0,
-                        mul_add(c_right_right_e0, t492, mul_add(s_right_right_e0, t491, t509)),
+                        mul_add(c_right_right_e0, t356, mul_add(s_right_right_e0, t355, t373)),
                         0.0000000000048965888601467475 * mul_add(
                             c_right_right_e0,
-                            t495,
-                            mul_add(s_right_right_e0, t493, t513),
+                            t359,
+                            mul_add(s_right_right_e0, t357, t377),
                         ),
                     ),
                 )
-                    + t516);
-        let t527 = p.right_right_s1_mass + t497;
-        let t528 = p.right_right_s1_origin_x * t527;
-        let t529 = t137 + (t502 + t498);
-        let t530 = s_right_right_s1 * t529;
-        let t531 = t138 + t504;
-        let t532 = c_right_right_s1 * t531;
-        let t533 = t139 + t505;
-        let t534 = mul_add(s_right_right_s1, -t531, c_right_right_s1 * t529);
-        let t535 = mul_add(0.0000000000048965888601467475, t530 + t532, t533);
-        let t536 = mul_add(0.0000000000048965888601467475, t533, -t530) - t532;
-        let t537 = s_right_right_s1 * t519;
-        let t538 = mul_add(c_right_right_s1, t517, -t537);
-        let t539 = s_right_right_s1 * t538;
-        let t540 = c_right_right_s1 * t519;
-        let t541 = mul_add(s_right_right_s1, -t522, t540);
-        let t542 = c_right_right_s1 * t541;
-        let t543 = mul_add(s_right_right_s1, -t524, c_right_right_s1 * t520);
-        let t544 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t540 + t518, t520);
-        let t545 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t537 + t523, t524);
-        let t546 = mul_add(0.0000000000048965888601467475, t521 + t525, t526);
-        let t547 = p.right_right_s1_origin_x * t534;
-        let t548 = p.right_right_s1_origin_z * t536;
-        let t549 = mul_add(
+                    + t380);
+        let t391 = p.right_right_s1_mass + t361;
+        let t392 = p.right_right_s1_origin_x * t391;
+        let t393 = t137 + (t366 + t362);
+        let t394 = s_right_right_s1 * t393;
+        let t395 = t138 + t368;
+        let t396 = c_right_right_s1 * t395;
+        let t397 = t139 + t369;
+        let t398 = mul_add(s_right_right_s1, -t395, c_right_right_s1 * t393);
+        let t399 = mul_add(0.0000000000048965888601467475, t394 + t396, t397);
+        let t400 = mul_add(0.0000000000048965888601467475, t397, -t394) - t396;
+        let t401 = s_right_right_s1 * t383;
+        let t402 = mul_add(c_right_right_s1, t381, -t401);
+        let t403 = s_right_right_s1 * t402;
+        let t404 = c_right_right_s1 * t383;
+        let t405 = mul_add(s_right_right_s1, -t386, t404);
+        let t406 = c_right_right_s1 * t405;
+        let t407 = mul_add(s_right_right_s1, -t388, c_right_right_s1 * t384);
+        let t408 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t404 + t382, t384);
+        let t409 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t401 + t387, t388);
+        let t410 = mul_add(0.0000000000048965888601467475, t385 + t389, t390);
+        let t411 = p.right_right_s1_origin_x * t398;
+        let t412 = p.right_right_s1_origin_z * t400;
+        let t413 = mul_add(
             2.0,
-            t547 + t548,
-            t527 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t130),
+            t411 + t412,
+            t391 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t130),
         );
-        let t550 = (mul_add(p.right_right_s0_com_x, -t127, p.right_right_s0_inertia_xx) + t378)
+        let t414 = (mul_add(p.right_right_s0_com_x, -t127, p.right_right_s0_inertia_xx) + t241)
             + (mul_add(
                     2.0,
-                    -t547,
+                    -t411,
                     mul_add(
                         p.right_right_s1_origin_x,
-                        -t528,
-                        mul_add(s_right_right_s1, -t541, c_right_right_s1 * t538),
+                        -t392,
+                        mul_add(s_right_right_s1, -t405, c_right_right_s1 * t402),
                     ),
                 )
-                    + t549);
-        let t551 = mul_add(p.right_right_s0_com_y, -t127, p.right_right_s0_inertia_xy)
+                    + t413);
+        let t415 = mul_add(p.right_right_s0_com_y, -t127, p.right_right_s0_inertia_xy)
             + mul_add(
                 p.right_right_s1_origin_x,
-                -t535,
-                mul_add(0.0000000000048965888601467475, t539 + t542, t543),
+                -t399,
+                mul_add(0.0000000000048965888601467475, t403 + t406, t407),
             );
-        let t552 = mul_add(p.right_right_s0_com_z, -t127, p.right_right_s0_inertia_xz)
+        let t416 = mul_add(p.right_right_s0_com_z, -t127, p.right_right_s0_inertia_xz)
             + mul_add(
                 p.right_right_s1_origin_z,
-                -t534,
+                -t398,
                 mul_add(
                     p.right_right_s1_origin_x,
-                    -t536,
+                    -t400,
                     mul_add(
                         p.right_right_s1_origin_z,
-                        -t528,
-                        mul_add(0.0000000000048965888601467475, t543, -t539) - t542,
+                        -t392,
+                        mul_add(0.0000000000048965888601467475, t407, -t403) - t406,
                     ),
                 ),
             );
-        let t553 = (mul_add(p.right_right_s0_com_y, -t128, p.right_right_s0_inertia_yy) + t378)
-            + (mul_add(0.0000000000048965888601467475, t544 + t545, t546) + t549);
-        let t554 = mul_add(p.right_right_s0_com_z, -t128, p.right_right_s0_inertia_yz)
+        let t417 = mul_add(p.right_right_s0_com_y, -t128, p.right_right_s0_inertia_yy + t241)
+            + (mul_add(0.0000000000048965888601467475, t408 + t409, t410) + t413);
+        let t418 = mul_add(p.right_right_s0_com_z, -t128, p.right_right_s0_inertia_yz)
             + mul_add(
                 p.right_right_s1_origin_z,
-                -t535,
-                mul_add(0.0000000000048965888601467475, t546, -t544) - t545,
+                -t399,
+                mul_add(0.0000000000048965888601467475, t410, -t408) - t409,
             );
-        let t555 = mul_add(p.right_right_s0_com_z, -t129, p.right_right_s0_inertia_zz + t378)
+        let t419 = mul_add(p.right_right_s0_com_z, -t129, p.right_right_s0_inertia_zz + t241)
             + (mul_add(
                     2.0,
-                    -t548,
+                    -t412,
                     mul_add(
-                        t527,
+                        t391,
                         -t130,
                         mul_add(
                             c_right_right_s1,
-                            -(mul_add(0.0000000000048965888601467475, t524, -t537) - t523),
+                            -(mul_add(0.0000000000048965888601467475, t388, -t401) - t387),
                             mul_add(
                                 s_right_right_s1,
-                                -(mul_add(0.0000000000048965888601467475, t520, -t540) - t518),
+                                -(mul_add(0.0000000000048965888601467475, t384, -t404) - t382),
                                 0.0000000000048965888601467475 * (mul_add(
                                         0.0000000000048965888601467475,
-                                        t526,
-                                        -t521,
+                                        t390,
+                                        -t385,
                                     )
-                                        - t525),
+                                        - t389),
                             ),
                         ),
                     ),
                 )
-                    + t549);
-        let t556 = p.right_right_s0_mass + t527;
-        let t557 = p.right_mount_x * t556;
-        let t558 = p.right_mount_y * t556;
-        let t559 = p.right_right_s0_origin_x * t556;
-        let t560 = t127 + (t534 + t528);
-        let t561 = t128 + t535;
-        let t562 = t129 + mul_add(p.right_right_s1_origin_z, t527, t536);
-        let t563 = mul_add(s_right_right_s0, -t561, c_right_right_s0 * t560);
-        let t564 = mul_add(c_right_right_s0, t561, s_right_right_s0 * t560);
-        let t565 = s_right_right_s0 * t551;
-        let t566 = mul_add(c_right_right_s0, t550, -t565);
-        let t567 = c_right_right_s0 * t551;
-        let t568 = mul_add(s_right_right_s0, -t553, t567);
-        let t569 = p.right_right_s0_origin_x * t563;
-        let t570 = p.right_right_s0_origin_z * t562;
-        let t571 = mul_add(
+                    + t413);
+        let t420 = p.right_right_s0_mass + t391;
+        let t421 = p.right_mount_x * t420;
+        let t422 = p.right_mount_y * t420;
+        let t423 = p.right_right_s0_origin_x * t420;
+        let t424 = t127 + (t398 + t392);
+        let t425 = t128 + t399;
+        let t426 = t129 + mul_add(p.right_right_s1_origin_z, t391, t400);
+        let t427 = mul_add(s_right_right_s0, -t425, c_right_right_s0 * t424);
+        let t428 = mul_add(c_right_right_s0, t425, s_right_right_s0 * t424);
+        let t429 = s_right_right_s0 * t415;
+        let t430 = mul_add(c_right_right_s0, t414, -t429);
+        let t431 = c_right_right_s0 * t415;
+        let t432 = mul_add(s_right_right_s0, -t417, t431);
+        let t433 = p.right_right_s0_origin_x * t427;
+        let t434 = p.right_right_s0_origin_z * t426;
+        let t435 = mul_add(
             2.0,
-            t569 + t570,
-            t556 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t122),
+            t433 + t434,
+            t420 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t122),
         );
-        let t572 = mul_add(
+        let t436 = mul_add(
             2.0,
-            -t569,
+            -t433,
             mul_add(
                 p.right_right_s0_origin_x,
-                -t559,
-                mul_add(s_right_right_s0, -t568, c_right_right_s0 * t566),
+                -t423,
+                mul_add(s_right_right_s0, -t432, c_right_right_s0 * t430),
             ),
         )
-            + t571;
-        let t573 = mul_add(
+            + t435;
+        let t437 = mul_add(
             p.right_right_s0_origin_x,
-            -t564,
-            mul_add(c_right_right_s0, t568, s_right_right_s0 * t566),
+            -t428,
+            mul_add(c_right_right_s0, t432, s_right_right_s0 * t430),
         );
-        let t574 = mul_add(
+        let t438 = mul_add(
             p.right_right_s0_origin_z,
-            -t563,
+            -t427,
             mul_add(
                 p.right_right_s0_origin_x,
-                -t562,
+                -t426,
                 mul_add(
                     p.right_right_s0_origin_z,
-                    -t559,
-                    mul_add(s_right_right_s0, -t554, c_right_right_s0 * t552),
+                    -t423,
+                    mul_add(s_right_right_s0, -t418, c_right_right_s0 * t416),
                 ),
             ),
         );
-        let t575 = mul_add(
+        let t439 = mul_add(
             c_right_right_s0,
-            mul_add(c_right_right_s0, t553, t565),
-            s_right_right_s0 * mul_add(s_right_right_s0, t550, t567),
+            mul_add(c_right_right_s0, t417, t429),
+            s_right_right_s0 * mul_add(s_right_right_s0, t414, t431),
         )
-            + t571;
-        let t576 = mul_add(
+            + t435;
+        let t440 = mul_add(
             p.right_right_s0_origin_z,
-            -t564,
-            mul_add(c_right_right_s0, t554, s_right_right_s0 * t552),
+            -t428,
+            mul_add(c_right_right_s0, t418, s_right_right_s0 * t416),
         );
-        let t577 = t563 + t559;
-        let t578 = mul_add(p.right_right_s0_origin_z, t556, t562);
-        let t579 = mul_add(0.7071054825112363, t577, 0.7071080798594735 * t564);
-        let t580 = mul_add(0.7071080798594735, -t577, 0.7071054825112363 * t564);
-        let t581 = 0.7071080798594735 * t573;
-        let t582 = mul_add(0.7071054825112363, t572, t581);
-        let t583 = 0.7071054825112363 * t573;
-        let t584 = mul_add(0.7071080798594735, t575, t583);
-        let t585 = p.right_mount_x * t579;
-        let t586 = p.right_mount_y * t580;
-        let t587 = p.right_mount_z * t578;
-        let t588 = mul_add(
+        let t441 = t427 + t423;
+        let t442 = mul_add(p.right_right_s0_origin_z, t420, t426);
+        let t443 = mul_add(0.7071054825112363, t441, 0.7071080798594735 * t428);
+        let t444 = mul_add(0.7071080798594735, -t441, 0.7071054825112363 * t428);
+        let t445 = 0.7071080798594735 * t437;
+        let t446 = mul_add(0.7071054825112363, t436, t445);
+        let t447 = 0.7071054825112363 * t437;
+        let t448 = mul_add(0.7071080798594735, t439, t447);
+        let t449 = p.right_mount_x * t443;
+        let t450 = p.right_mount_y * t444;
+        let t451 = p.right_mount_z * t442;
+        let t452 = mul_add(
             2.0,
-            t585 + t586 + t587,
-            t556 * mul_add(
+            t449 + t450 + t451,
+            t420 * mul_add(
                 p.right_mount_y,
                 p.right_mount_y,
                 mul_add(p.right_mount_x, p.right_mount_x, t116),
             ),
         );
-        let t589 = mul_add(t103, t114, mul_add(t102, t113, t363));
-        let t590 = 0.0000000000048965888601467475 * t363;
-        let t591 = mul_add(t105, t114, mul_add(t104, t113, -t590));
-        let t592 = mul_add(c_left_left_w2, t114, mul_add(s_left_left_w2, t113, t590));
-        let t593 = mul_add(t103, t375, mul_add(t102, t374, t365));
-        let t594 = mul_add(t103, t376, mul_add(t102, t375, t364));
-        let t595 = mul_add(t102, t365, mul_add(t103, t364, t377));
-        let t596 = 0.0000000000048965888601467475 * t365;
-        let t597 = mul_add(t105, t375, mul_add(t104, t374, -t596));
-        let t598 = 0.0000000000048965888601467475 * t364;
-        let t599 = mul_add(t105, t376, mul_add(t104, t375, -t598));
-        let t600 = 0.0000000000048965888601467475 * t377;
-        let t601 = 0.0000000000048965888601467475 * t595;
-        let t602 = 0.0000000000048965888601467475 * mul_add(t104, t365, mul_add(t105, t364, -t600));
-        let t603 = mul_add(2.0 * p.left_left_w2_origin_x, t589, p.left_left_w2_origin_x * t111);
-        let t604 = (mul_add(p.left_left_w1_com_x, -t96, p.left_left_w1_inertia_xx) + t372)
-            + mul_add(t103, t594, mul_add(t102, t593, t595));
-        let t605 = mul_add(p.left_left_w1_com_y, -t96, p.left_left_w1_inertia_xy)
+        let t453 = mul_add(t103, t114, mul_add(t102, t113, t233));
+        let t454 = 0.0000000000048965888601467475 * t233;
+        let t455 = mul_add(t105, t114, mul_add(t104, t113, -t454));
+        let t456 = mul_add(c_left_left_w2, t114, mul_add(s_left_left_w2, t113, t454));
+        let t457 = mul_add(t103, t236, mul_add(t102, t235, t237));
+        let t458 = mul_add(t103, t238, mul_add(t102, t236, t239));
+        let t459 = mul_add(t103, t239, mul_add(t102, t237, t240));
+        let t460 = 0.0000000000048965888601467475 * t237;
+        let t461 = mul_add(t105, t236, mul_add(t104, t235, -t460));
+        let t462 = 0.0000000000048965888601467475 * t239;
+        let t463 = mul_add(t105, t238, mul_add(t104, t236, -t462));
+        let t464 = 0.0000000000048965888601467475 * t240;
+        let t465 = 0.0000000000048965888601467475 * t459;
+        let t466 = 0.0000000000048965888601467475 * mul_add(t105, t239, mul_add(t104, t237, -t464));
+        let t467 = mul_add(2.0 * p.left_left_w2_origin_x, t453, p.left_left_w2_origin_x * t111);
+        let t468 = (mul_add(p.left_left_w1_com_x, -t96, p.left_left_w1_inertia_xx) + t232)
+            + mul_add(t103, t458, mul_add(t102, t457, t459));
+        let t469 = mul_add(p.left_left_w1_com_y, -t96, p.left_left_w1_inertia_xy)
             + mul_add(
                 p.left_left_w2_origin_x,
-                -t591,
-                mul_add(t105, t594, mul_add(t104, t593, -t601)),
+                -t455,
+                mul_add(t105, t458, mul_add(t104, t457, -t465)),
             );
-        let t606 = mul_add(p.left_left_w1_com_z, -t96, p.left_left_w1_inertia_xz)
+        let t470 = mul_add(p.left_left_w1_com_z, -t96, p.left_left_w1_inertia_xz)
             + mul_add(
                 p.left_left_w2_origin_x,
-                -t592,
-                mul_add(c_left_left_w2, t594, mul_add(s_left_left_w2, t593, t601)),
+                -t456,
+                mul_add(c_left_left_w2, t458, mul_add(s_left_left_w2, t457, t465)),
             );
-        let t607 = (mul_add(p.left_left_w1_com_y, -t97, p.left_left_w1_inertia_yy) + t372)
-            + (mul_add(t105, t599, mul_add(t104, t597, -t602)) + t603);
-        let t608 = mul_add(p.left_left_w1_com_z, -t97, p.left_left_w1_inertia_yz)
-            + mul_add(c_left_left_w2, t599, mul_add(s_left_left_w2, t597, t602));
-        let t609 = mul_add(p.left_left_w1_com_z, -t98, p.left_left_w1_inertia_zz + t372)
+        let t471 = mul_add(p.left_left_w1_com_y, -t97, p.left_left_w1_inertia_yy + t232)
+            + (mul_add(t105, t463, mul_add(t104, t461, -t466)) + t467);
+        let t472 = mul_add(p.left_left_w1_com_z, -t97, p.left_left_w1_inertia_yz)
+            + mul_add(c_left_left_w2, t463, mul_add(s_left_left_w2, t461, t466));
+        let t473 = mul_add(p.left_left_w1_com_z, -t98, p.left_left_w1_inertia_zz + t232)
             + (mul_add(
                     c_left_left_w2,
-                    mul_add(c_left_left_w2, t376, mul_add(s_left_left_w2, t375, t598)),
+                    mul_add(c_left_left_w2, t238, mul_add(s_left_left_w2, t236, t462)),
                     mul_add(
                         s_left_left_w2,
-                        mul_add(c_left_left_w2, t375, mul_add(s_left_left_w2, t374, t596)),
+                        mul_add(c_left_left_w2, t236, mul_add(s_left_left_w2, t235, t460)),
                         0.0000000000048965888601467475 * mul_add(
-                            s_left_left_w2,
-                            t365,
-                            mul_add(c_left_left_w2, t364, t600),
+                            c_left_left_w2,
+                            t239,
+                            mul_add(s_left_left_w2, t237, t464),
                         ),
                     ),
                 )
-                    + t603);
-        let t610 = t112;
-        let t611 = p.left_left_w1_origin_x * t610;
-        let t612 = t96 + (t589 + t111);
-        let t613 = t97 + t591;
-        let t614 = t98 + t592;
-        let t615 = mul_add(t88, t613, mul_add(t87, t612, -0.0000000000048965888601467475 * t614));
-        let t616 = mul_add(
+                    + t467);
+        let t474 = t112;
+        let t475 = p.left_left_w1_origin_x * t474;
+        let t476 = t96 + (t453 + t111);
+        let t477 = t97 + t455;
+        let t478 = t98 + t456;
+        let t479 = mul_add(t88, t477, mul_add(t87, t476, -0.0000000000048965888601467475 * t478));
+        let t480 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t613, s_left_left_w1 * t612),
-            t614,
+            mul_add(c_left_left_w1, t477, s_left_left_w1 * t476),
+            t478,
         );
-        let t617 = mul_add(
+        let t481 = mul_add(
             t89,
-            t613,
-            mul_add(t88, t612, 0.000000000000000000000023976582465313225 * t614),
+            t477,
+            mul_add(t88, t476, 0.000000000000000000000023976582465313225 * t478),
         );
-        let t618 = t88 * t605;
-        let t619 = mul_add(t87, t604, mul_add(-0.0000000000048965888601467475, t606, t618));
-        let t620 = mul_add(t88, t607, mul_add(t87, t605, -0.0000000000048965888601467475 * t608));
-        let t621 = mul_add(t88, t608, mul_add(t87, t606, -0.0000000000048965888601467475 * t609));
-        let t622 = mul_add(
+        let t482 = t88 * t469;
+        let t483 = mul_add(t87, t468, mul_add(-0.0000000000048965888601467475, t470, t482));
+        let t484 = mul_add(t88, t471, mul_add(t87, t469, -0.0000000000048965888601467475 * t472));
+        let t485 = mul_add(t88, t472, mul_add(t87, t470, -0.0000000000048965888601467475 * t473));
+        let t486 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t605, s_left_left_w1 * t604),
-            t606,
+            mul_add(c_left_left_w1, t469, s_left_left_w1 * t468),
+            t470,
         );
-        let t623 = mul_add(
+        let t487 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t607, s_left_left_w1 * t605),
-            t608,
+            mul_add(c_left_left_w1, t471, s_left_left_w1 * t469),
+            t472,
         );
-        let t624 = mul_add(
+        let t488 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t608, s_left_left_w1 * t606),
-            t609,
+            mul_add(c_left_left_w1, t472, s_left_left_w1 * t470),
+            t473,
         );
-        let t625 = p.left_left_w1_origin_x * t615;
-        let t626 = p.left_left_w1_origin_z * t617;
-        let t627 = mul_add(
+        let t489 = p.left_left_w1_origin_x * t479;
+        let t490 = p.left_left_w1_origin_z * t481;
+        let t491 = mul_add(
             2.0,
-            t625 + t626,
-            t610 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t86),
+            t489 + t490,
+            t474 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t86),
         );
-        let t628 = (mul_add(p.left_left_w0_com_x, -t83, p.left_left_w0_inertia_xx) + t371)
+        let t492 = (mul_add(p.left_left_w0_com_x, -t83, p.left_left_w0_inertia_xx) + t231)
             + (mul_add(
                     2.0,
-                    -t625,
+                    -t489,
                     mul_add(
                         p.left_left_w1_origin_x,
-                        -t611,
+                        -t475,
                         mul_add(
                             t88,
-                            t620,
-                            mul_add(t87, t619, -0.0000000000048965888601467475 * t621),
+                            t484,
+                            mul_add(t87, t483, -0.0000000000048965888601467475 * t485),
                         ),
                     ),
                 )
-                    + t627);
-        let t629 = mul_add(p.left_left_w0_com_y, -t83, p.left_left_w0_inertia_xy)
+                    + t491);
+        let t493 = mul_add(p.left_left_w0_com_y, -t83, p.left_left_w0_inertia_xy)
             + mul_add(
                 p.left_left_w1_origin_x,
-                -t616,
+                -t480,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_w1, t620, s_left_left_w1 * t619),
-                    t621,
+                    mul_add(c_left_left_w1, t484, s_left_left_w1 * t483),
+                    t485,
                 ),
             );
-        let t630 = mul_add(p.left_left_w0_com_z, -t83, p.left_left_w0_inertia_xz)
+        let t494 = mul_add(p.left_left_w0_com_z, -t83, p.left_left_w0_inertia_xz)
             + mul_add(
                 p.left_left_w1_origin_z,
-                -t615,
+                -t479,
                 mul_add(
                     p.left_left_w1_origin_x,
-                    -t617,
+                    -t481,
                     mul_add(
                         p.left_left_w1_origin_z,
-                        -t611,
+                        -t475,
                         mul_add(
                             t89,
-                            t620,
-                            mul_add(t88, t619, 0.000000000000000000000023976582465313225 * t621),
+                            t484,
+                            mul_add(t88, t483, 0.000000000000000000000023976582465313225 * t485),
                         ),
                     ),
                 ),
             );
-        let t631 = (mul_add(p.left_left_w0_com_y, -t84, p.left_left_w0_inertia_yy) + t371)
+        let t495 = mul_add(p.left_left_w0_com_y, -t84, p.left_left_w0_inertia_yy + t231)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_w1, t623, s_left_left_w1 * t622),
-                    t624,
+                    mul_add(c_left_left_w1, t487, s_left_left_w1 * t486),
+                    t488,
                 )
-                    + t627);
-        let t632 = mul_add(p.left_left_w0_com_z, -t84, p.left_left_w0_inertia_yz)
+                    + t491);
+        let t496 = mul_add(p.left_left_w0_com_z, -t84, p.left_left_w0_inertia_yz)
             + mul_add(
                 p.left_left_w1_origin_z,
-                -t616,
+                -t480,
                 mul_add(
                     t89,
-                    t623,
-                    mul_add(t88, t622, 0.000000000000000000000023976582465313225 * t624),
+                    t487,
+                    mul_add(t88, t486, 0.000000000000000000000023976582465313225 * t488),
                 ),
             );
-        let t633 = mul_add(p.left_left_w0_com_z, -t85, p.left_left_w0_inertia_zz + t371)
+        let t497 = mul_add(p.left_left_w0_com_z, -t85, p.left_left_w0_inertia_zz + t231)
             + (mul_add(
                     2.0,
-                    -t626,
+                    -t490,
                     mul_add(
-                        t610,
+                        t474,
                         -t86,
                         mul_add(
                             t89,
                             mul_add(
                                 t89,
-                                t607,
-                                mul_add(0.000000000000000000000023976582465313225, t608, t618),
+                                t471,
+                                mul_add(0.000000000000000000000023976582465313225, t472, t482),
                             ),
                             mul_add(
                                 t88,
                                 mul_add(
                                     t89,
-                                    t605,
+                                    t469,
                                     mul_add(
                                         t88,
-                                        t604,
-                                        0.000000000000000000000023976582465313225 * t606,
+                                        t468,
+                                        0.000000000000000000000023976582465313225 * t470,
                                     ),
                                 ),
                                 0.000000000000000000000023976582465313225 * mul_add(
                                     t89,
-                                    t608,
+                                    t472,
                                     mul_add(
                                         t88,
-                                        t606,
-                                        0.000000000000000000000023976582465313225 * t609,
+                                        t470,
+                                        0.000000000000000000000023976582465313225 * t473,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t627);
-        let t634 = p.left_left_w0_mass + t610;
-        let t635 = p.left_left_w0_origin_x * t634;
-        let t636 = t83 + (t615 + t611);
-        let t637 = t84 + t616;
-        let t638 = t85 + mul_add(p.left_left_w1_origin_z, t610, t617);
-        let t639 = mul_add(t75, t637, mul_add(t74, t636, t638));
-        let t640 = 0.0000000000048965888601467475 * t638;
-        let t641 = mul_add(t77, t637, mul_add(t76, t636, -t640));
-        let t642 = mul_add(c_left_left_w0, t637, mul_add(s_left_left_w0, t636, t640));
-        let t643 = mul_add(t75, t629, mul_add(t74, t628, t630));
-        let t644 = mul_add(t75, t631, mul_add(t74, t629, t632));
-        let t645 = mul_add(t75, t632, mul_add(t74, t630, t633));
-        let t646 = 0.0000000000048965888601467475 * t630;
-        let t647 = mul_add(t77, t629, mul_add(t76, t628, -t646));
-        let t648 = 0.0000000000048965888601467475 * t632;
-        let t649 = mul_add(t77, t631, mul_add(t76, t629, -t648));
-        let t650 = 0.0000000000048965888601467475 * t633;
-        let t651 = 0.0000000000048965888601467475 * t645;
-        let t652 = 0.0000000000048965888601467475 * mul_add(t77, t632, mul_add(t76, t630, -t650));
-        let t653 = mul_add(2.0 * p.left_left_w0_origin_x, t639, p.left_left_w0_origin_x * t635);
-        let t654 = (mul_add(p.left_left_e1_com_x, -t68, p.left_left_e1_inertia_xx) + t370)
-            + mul_add(t75, t644, mul_add(t74, t643, t645));
-        let t655 = mul_add(p.left_left_e1_com_y, -t68, p.left_left_e1_inertia_xy)
+                    + t491);
+        let t498 = p.left_left_w0_mass + t474;
+        let t499 = p.left_left_w0_origin_x * t498;
+        let t500 = t83 + (t479 + t475);
+        let t501 = t84 + t480;
+        let t502 = t85 + mul_add(p.left_left_w1_origin_z, t474, t481);
+        let t503 = mul_add(t75, t501, mul_add(t74, t500, t502));
+        let t504 = 0.0000000000048965888601467475 * t502;
+        let t505 = mul_add(t77, t501, mul_add(t76, t500, -t504));
+        let t506 = mul_add(c_left_left_w0, t501, mul_add(s_left_left_w0, t500, t504));
+        let t507 = mul_add(t75, t493, mul_add(t74, t492, t494));
+        let t508 = mul_add(t75, t495, mul_add(t74, t493, t496));
+        let t509 = mul_add(t75, t496, mul_add(t74, t494, t497));
+        let t510 = 0.0000000000048965888601467475 * t494;
+        let t511 = mul_add(t77, t493, mul_add(t76, t492, -t510));
+        let t512 = 0.0000000000048965888601467475 * t496;
+        let t513 = mul_add(t77, t495, mul_add(t76, t493, -t512));
+        let t514 = 0.0000000000048965888601467475 * t497;
+        let t515 = 0.0000000000048965888601467475 * t509;
+        let t516 = 0.0000000000048965888601467475 * mul_add(t77, t496, mul_add(t76, t494, -t514));
+        let t517 = mul_add(2.0 * p.left_left_w0_origin_x, t503, p.left_left_w0_origin_x * t499);
+        let t518 = (mul_add(p.left_left_e1_com_x, -t68, p.left_left_e1_inertia_xx) + t230)
+            + mul_add(t75, t508, mul_add(t74, t507, t509));
+        let t519 = mul_add(p.left_left_e1_com_y, -t68, p.left_left_e1_inertia_xy)
             + mul_add(
                 p.left_left_w0_origin_x,
-                -t641,
-                mul_add(t77, t644, mul_add(t76, t643, -t651)),
+                -t505,
+                mul_add(t77, t508, mul_add(t76, t507, -t515)),
             );
-        let t656 = mul_add(p.left_left_e1_com_z, -t68, p.left_left_e1_inertia_xz)
+        let t520 = mul_add(p.left_left_e1_com_z, -t68, p.left_left_e1_inertia_xz)
             + mul_add(
                 p.left_left_w0_origin_x,
-                -t642,
-                mul_add(c_left_left_w0, t644, mul_add(s_left_left_w0, t643, t651)),
+                -t506,
+                mul_add(c_left_left_w0, t508, mul_add(s_left_left_w0, t507, t515)),
             );
-        let t657 = (mul_add(p.left_left_e1_com_y, -t69, p.left_left_e1_inertia_yy) + t370)
-            + (mul_add(t77, t649, mul_add(t76, t647, -t652)) + t653);
-        let t658 = mul_add(p.left_left_e1_com_z, -t69, p.left_left_e1_inertia_yz)
-            + mul_add(c_left_left_w0, t649, mul_add(s_left_left_w0, t647, t652));
-        let t659 = mul_add(p.left_left_e1_com_z, -t70, p.left_left_e1_inertia_zz + t370)
+        let t521 = mul_add(p.left_left_e1_com_y, -t69, p.left_left_e1_inertia_yy + t230)
+            + (mul_add(t77, t513, mul_add(t76, t511, -t516)) + t517);
+        let t522 = mul_add(p.left_left_e1_com_z, -t69, p.left_left_e1_inertia_yz)
+            + mul_add(c_left_left_w0, t513, mul_add(s_left_left_w0, t511, t516));
+        let t523 = mul_add(p.left_left_e1_com_z, -t70, p.left_left_e1_inertia_zz + t230)
             + (mul_add(
                     c_left_left_w0,
-                    mul_add(c_left_left_w0, t631, mul_add(s_left_left_w0, t629, t648)),
+                    mul_add(c_left_left_w0, t495, mul_add(s_left_left_w0, t493, t512)),
                     mul_add(
                         s_left_left_w0,
-                        mul_add(c_left_left_w0, t629, mul_add(s_left_left_w0, t628, t646)),
+                        mul_add(c_left_left_w0, t493, mul_add(s_left_left_w0, t492, t510)),
                         0.0000000000048965888601467475 * mul_add(
                             c_left_left_w0,
-                            t632,
-                            mul_add(s_left_left_w0, t630, t650),
+                            t496,
+                            mul_add(s_left_left_w0, t494, t514),
                         ),
                     ),
                 )
-                    + t653);
-        let t660 = p.left_left_e1_mass + t634;
-        let t661 = p.left_left_e1_origin_x * t660;
-        let t662 = t68 + (t639 + t635);
-        let t663 = t69 + t641;
-        let t664 = t70 + t642;
-        let t665 = mul_add(t60, t663, mul_add(t59, t662, -0.0000000000048965888601467475 * t664));
-        let t666 = mul_add(
+                    + t517);
+        let t524 = p.left_left_e1_mass + t498;
+        let t525 = p.left_left_e1_origin_x * t524;
+        let t526 = t68 + (t503 + t499);
+        let t527 = t69 + t505;
+        let t528 = t70 + t506;
+        let t529 = mul_add(t60, t527, mul_add(t59, t526, -0.0000000000048965888601467475 * t528));
+        let t530 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t663, s_left_left_e1 * t662),
-            t664,
+            mul_add(c_left_left_e1, t527, s_left_left_e1 * t526),
+            t528,
         );
-        let t667 = mul_add(
+        let t531 = mul_add(
             t61,
-            t663,
-            mul_add(t60, t662, 0.000000000000000000000023976582465313225 * t664),
+            t527,
+            mul_add(t60, t526, 0.000000000000000000000023976582465313225 * t528),
         );
-        let t668 = t60 * t655;
-        let t669 = mul_add(t59, t654, mul_add(-0.0000000000048965888601467475, t656, t668));
-        let t670 = mul_add(t60, t657, mul_add(t59, t655, -0.0000000000048965888601467475 * t658));
-        let t671 = mul_add(t60, t658, mul_add(t59, t656, -0.0000000000048965888601467475 * t659));
-        let t672 = mul_add(
+        let t532 = t60 * t519;
+        let t533 = mul_add(t59, t518, mul_add(-0.0000000000048965888601467475, t520, t532));
+        let t534 = mul_add(t60, t521, mul_add(t59, t519, -0.0000000000048965888601467475 * t522));
+        let t535 = mul_add(t60, t522, mul_add(t59, t520, -0.0000000000048965888601467475 * t523));
+        let t536 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t655, s_left_left_e1 * t654),
-            t656,
+            mul_add(c_left_left_e1, t519, s_left_left_e1 * t518),
+            t520,
         );
-        let t673 = mul_add(
+        let t537 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t657, s_left_left_e1 * t655),
-            t658,
+            mul_add(c_left_left_e1, t521, s_left_left_e1 * t519),
+            t522,
         );
-        let t674 = mul_add(
+        let t538 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t658, s_left_left_e1 * t656),
-            t659,
+            mul_add(c_left_left_e1, t522, s_left_left_e1 * t520),
+            t523,
         );
-        let t675 = p.left_left_e1_origin_x * t665;
-        let t676 = p.left_left_e1_origin_z * t667;
-        let t677 = mul_add(
+        let t539 = p.left_left_e1_origin_x * t529;
+        let t540 = p.left_left_e1_origin_z * t531;
+        let t541 = mul_add(
             2.0,
-            t675 + t676,
-            t660 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t58),
+            t539 + t540,
+            t524 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t58),
         );
-        let t678 = (mul_add(p.left_left_e0_com_x, -t55, p.left_left_e0_inertia_xx) + t369)
+        let t542 = (mul_add(p.left_left_e0_com_x, -t55, p.left_left_e0_inertia_xx) + t229)
             + (mul_add(
                     2.0,
-                    -t675,
+                    -t539,
                     mul_add(
                         p.left_left_e1_origin_x,
-                        -t661,
+                        -t525,
                         mul_add(
                             t60,
-                            t670,
-                            mul_add(t59, t669, -0.0000000000048965888601467475 * t671),
+                            t534,
+                            mul_add(t59, t533, -0.0000000000048965888601467475 * t535),
                         ),
                     ),
                 )
-                    + t677);
-        let t679 = mul_add(p.left_left_e0_com_y, -t55, p.left_left_e0_inertia_xy)
+                    + t541);
+        let t543 = mul_add(p.left_left_e0_com_y, -t55, p.left_left_e0_inertia_xy)
             + mul_add(
                 p.left_left_e1_origin_x,
-                -t666,
+                -t530,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_e1, t670, s_left_left_e1 * t669),
-                    t671,
+                    mul_add(c_left_left_e1, t534, s_left_left_e1 * t533),
+                    t535,
                 ),
             );
-        let t680 = mul_add(p.left_left_e0_com_z, -t55, p.left_left_e0_inertia_xz)
+        let t544 = mul_add(p.left_left_e0_com_z, -t55, p.left_left_e0_inertia_xz)
             + mul_add(
                 p.left_left_e1_origin_z,
-                -t665,
+                -t529,
                 mul_add(
                     p.left_left_e1_origin_x,
-                    -t667,
+                    -t531,
                     mul_add(
                         p.left_left_e1_origin_z,
-                        -t661,
+                        -t525,
                         mul_add(
                             t61,
-                            t670,
-                            mul_add(t60, t669, 0.000000000000000000000023976582465313225 * t671),
+                            t534,
+                            mul_add(t60, t533, 0.000000000000000000000023976582465313225 * t535),
                         ),
                     ),
                 ),
             );
-        let t681 = (mul_add(p.left_left_e0_com_y, -t56, p.left_left_e0_inertia_yy) + t369)
+        let t545 = mul_add(p.left_left_e0_com_y, -t56, p.left_left_e0_inertia_yy + t229)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_e1, t673, s_left_left_e1 * t672),
-                    t674,
+                    mul_add(c_left_left_e1, t537, s_left_left_e1 * t536),
+                    t538,
                 )
-                    + t677);
-        let t682 = mul_add(p.left_left_e0_com_z, -t56, p.left_left_e0_inertia_yz)
+                    + t541);
+        let t546 = mul_add(p.left_left_e0_com_z, -t56, p.left_left_e0_inertia_yz)
             + mul_add(
                 p.left_left_e1_origin_z,
-                -t666,
+                -t530,
                 mul_add(
                     t61,
-                    t673,
-                    mul_add(t60, t672, 0.000000000000000000000023976582465313225 * t674),
+                    t537,
+                    mul_add(t60, t536, 0.000000000000000000000023976582465313225 * t538),
                 ),
             );
-        let t683 = mul_add(p.left_left_e0_com_z, -t57, p.left_left_e0_inertia_zz + t369)
+        let t547 = mul_add(p.left_left_e0_com_z, -t57, p.left_left_e0_inertia_zz + t229)
             + (mul_add(
                     2.0,
-                    -t676,
+                    -t540,
                     mul_add(
-                        t660,
+                        t524,
                         -t58,
                         mul_add(
                             t61,
                             mul_add(
                                 t61,
-                                t657,
-                                mul_add(0.000000000000000000000023976582465313225, t658, t668),
+                                t521,
+                                mul_add(0.000000000000000000000023976582465313225, t522, t532),
                             ),
                             mul_add(
                                 t60,
                                 mul_add(
                                     t61,
-                                    t655,
+                                    t519,
                                     mul_add(
                                         t60,
-                                        t654,
-                                        0.000000000000000000000023976582465313225 * t656,
+                                        t518,
+                                        0.000000000000000000000023976582465313225 * t520,
                                     ),
                                 ),
                                 0.000000000000000000000023976582465313225 * mul_add(
                                     t61,
-                                    t658,
+                                    t522,
                                     mul_add(
                                         t60,
-                                        t656,
-                                        0.000000000000000000000023976582465313225 * t659,
+                                        t520,
+                                        0.000000000000000000000023976582465313225 * t523,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t677);
-        let t684 = p.left_left_e0_mass + t660;
-        let t685 = p.left_left_e0_origin_x * t684;
-        let t686 = t55 + (t665 + t661);
-        let t687 = t56 + t666;
-        let t688 = t57 + mul_add(p.left_left_e1_origin_z, t660, t667);
-        let t689 = mul_add(t47, t687, mul_add(t46, t686, t688));
-        let t690 = 0.0000000000048965888601467475 * t688;
-        let t691 = mul_add(t49, t687, mul_add(t48, t686, -t690));
-        let t692 = mul_add(c_left_left_e0, t687, mul_add(s_left_left_e0, t686, t690));
-        let t693 = mul_add(t47, t679, mul_add(t46, t678, t680));
-        let t694 = mul_add(t47, t681, mul_add(t46, t679, t682));
-        let t695 = mul_add(t47, t682, mul_add(t46, t680, t683));
-        let t696 = 0.0000000000048965888601467475 * t680;
-        let t697 = mul_add(t49, t679, mul_add(t48, t678, -t696));
-        let t698 = 0.0000000000048965888601467475 * t682;
-        let t699 = mul_add(t49, t681, mul_add(t48, t679, -t698));
-        let t700 = 0.0000000000048965888601467475 * t683;
-        let t701 = 0.0000000000048965888601467475 * t695;
-        let t702 = 0.0000000000048965888601467475 * mul_add(t49, t682, mul_add(t48, t680, -t700));
-        let t703 = mul_add(2.0 * p.left_left_e0_origin_x, t689, p.left_left_e0_origin_x * t685);
-        let t704 = (mul_add(p.left_left_s1_com_x, -t40, p.left_left_s1_inertia_xx) + t368)
-            + mul_add(t47, t694, mul_add(t46, t693, t695));
-        let t705 = s_left_left_s1 * t704;
-        let t706 = mul_add(p.left_left_s1_com_y, -t40, p.left_left_s1_inertia_xy)
+                    + t541);
+        let t548 = p.left_left_e0_mass + t524;
+        let t549 = p.left_left_e0_origin_x * t548;
+        let t550 = t55 + (t529 + t525);
+        let t551 = t56 + t530;
+        let t552 = t57 + mul_add(p.left_left_e1_origin_z, t524, t531);
+        let t553 = mul_add(t47, t551, mul_add(t46, t550, t552));
+        let t554 = 0.0000000000048965888601467475 * t552;
+        let t555 = mul_add(t49, t551, mul_add(t48, t550, -t554));
+        let t556 = mul_add(c_left_left_e0, t551, mul_add(s_left_left_e0, t550, t554));
+        let t557 = mul_add(t47, t543, mul_add(t46, t542, t544));
+        let t558 = mul_add(t47, t545, mul_add(t46, t543, t546));
+        let t559 = mul_add(t47, t546, mul_add(t46, t544, t547));
+        let t560 = 0.0000000000048965888601467475 * t544;
+        let t561 = mul_add(t49, t543, mul_add(t48, t542, -t560));
+        let t562 = 0.0000000000048965888601467475 * t546;
+        let t563 = mul_add(t49, t545, mul_add(t48, t543, -t562));
+        let t564 = 0.0000000000048965888601467475 * t547;
+        let t565 = 0.0000000000048965888601467475 * t559;
+        let t566 = 0.0000000000048965888601467475 * mul_add(t49, t546, mul_add(t48, t544, -t564));
+        let t567 = mul_add(2.0 * p.left_left_e0_origin_x, t553, p.left_left_e0_origin_x * t549);
+        let t568 = (mul_add(p.left_left_s1_com_x, -t40, p.left_left_s1_inertia_xx) + t228)
+            + mul_add(t47, t558, mul_add(t46, t557, t559));
+        let t569 = s_left_left_s1 * t568;
+        let t570 = mul_add(p.left_left_s1_com_y, -t40, p.left_left_s1_inertia_xy)
             + mul_add(
                 p.left_left_e0_origin_x,
-                -t691,
-                mul_add(t49, t694, mul_add(t48, t693, -t701)),
+                -t555,
+                mul_add(t49, t558, mul_add(t48, t557, -t565)),
             );
-        let t707 = mul_add(p.left_left_s1_com_z, -t40, p.left_left_s1_inertia_xz)
+        let t571 = mul_add(p.left_left_s1_com_z, -t40, p.left_left_s1_inertia_xz)
             + mul_add(
                 p.left_left_e0_origin_x,
-                -t692,
-                mul_add(c_left_left_e0, t694, mul_add(s_left_left_e0, t693, t701)),
+                -t556,
+                mul_add(c_left_left_e0, t558, mul_add(s_left_left_e0, t557, t565)),
             );
-        let t708 = s_left_left_s1 * t707;
-        let t709 = (mul_add(p.left_left_s1_com_y, -t41, p.left_left_s1_inertia_yy) + t368)
-            + (mul_add(t49, t699, mul_add(t48, t697, -t702)) + t703);
-        let t710 = c_left_left_s1 * t709;
-        let t711 = mul_add(p.left_left_s1_com_z, -t41, p.left_left_s1_inertia_yz)
-            + mul_add(c_left_left_e0, t699, mul_add(s_left_left_e0, t697, t702));
-        let t712 = c_left_left_s1 * t711;
-        let t713 = mul_add(p.left_left_s1_com_z, -t42, p.left_left_s1_inertia_zz + t368)
+        let t572 = s_left_left_s1 * t571;
+        let t573 = mul_add(p.left_left_s1_com_y, -t41, p.left_left_s1_inertia_yy + t228)
+            + (mul_add(t49, t563, mul_add(t48, t561, -t566)) + t567);
+        let t574 = c_left_left_s1 * t573;
+        let t575 = mul_add(p.left_left_s1_com_z, -t41, p.left_left_s1_inertia_yz)
+            + mul_add(c_left_left_e0, t563, mul_add(s_left_left_e0, t561, t566));
+        let t576 = c_left_left_s1 * t575;
+        let t577 = mul_add(p.left_left_s1_com_z, -t42, p.left_left_s1_inertia_zz + t228)
             + (mul_add(
                     c_left_left_e0,
-                    mul_add(c_left_left_e0, t681, mul_add(s_left_left_e0, t679, t698)),
+                    mul_add(c_left_left_e0, t545, mul_add(s_left_left_e0, t543, t562)),
                     mul_add(
                         s_left_left_e0,
-                        mul_add(c_left_left_e0, t679, mul_add(s_left_left_e0, t678, t696)),
+                        mul_add(c_left_left_e0, t543, mul_add(s_left_left_e0, t542, t560)),
                         0.0000000000048965888601467475 * mul_add(
                             c_left_left_e0,
-                            t682,
-                            mul_add(s_left_left_e0, t680, t700),
+                            t546,
+                            mul_add(s_left_left_e0, t544, t564),
                         ),
                     ),
                 )
-                    + t703);
-        let t714 = p.left_left_s1_mass + t684;
-        let t715 = p.left_left_s1_origin_x * t714;
-        let t716 = t40 + (t689 + t685);
-        let t717 = s_left_left_s1 * t716;
-        let t718 = t41 + t691;
-        let t719 = c_left_left_s1 * t718;
-        let t720 = t42 + t692;
-        let t721 = mul_add(s_left_left_s1, -t718, c_left_left_s1 * t716);
-        let t722 = mul_add(0.0000000000048965888601467475, t717 + t719, t720);
-        let t723 = mul_add(0.0000000000048965888601467475, t720, -t717) - t719;
-        let t724 = s_left_left_s1 * t706;
-        let t725 = mul_add(c_left_left_s1, t704, -t724);
-        let t726 = s_left_left_s1 * t725;
-        let t727 = c_left_left_s1 * t706;
-        let t728 = mul_add(s_left_left_s1, -t709, t727);
-        let t729 = c_left_left_s1 * t728;
-        let t730 = mul_add(s_left_left_s1, -t711, c_left_left_s1 * t707);
-        let t731 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t727 + t705, t707);
-        let t732 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t724 + t710, t711);
-        let t733 = mul_add(0.0000000000048965888601467475, t708 + t712, t713);
-        let t734 = p.left_left_s1_origin_x * t721;
-        let t735 = p.left_left_s1_origin_z * t723;
-        let t736 = mul_add(
+                    + t567);
+        let t578 = p.left_left_s1_mass + t548;
+        let t579 = p.left_left_s1_origin_x * t578;
+        let t580 = t40 + (t553 + t549);
+        let t581 = s_left_left_s1 * t580;
+        let t582 = t41 + t555;
+        let t583 = c_left_left_s1 * t582;
+        let t584 = t42 + t556;
+        let t585 = mul_add(s_left_left_s1, -t582, c_left_left_s1 * t580);
+        let t586 = mul_add(0.0000000000048965888601467475, t581 + t583, t584);
+        let t587 = mul_add(0.0000000000048965888601467475, t584, -t581) - t583;
+        let t588 = s_left_left_s1 * t570;
+        let t589 = mul_add(c_left_left_s1, t568, -t588);
+        let t590 = s_left_left_s1 * t589;
+        let t591 = c_left_left_s1 * t570;
+        let t592 = mul_add(s_left_left_s1, -t573, t591);
+        let t593 = c_left_left_s1 * t592;
+        let t594 = mul_add(s_left_left_s1, -t575, c_left_left_s1 * t571);
+        let t595 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t591 + t569, t571);
+        let t596 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t588 + t574, t575);
+        let t597 = mul_add(0.0000000000048965888601467475, t572 + t576, t577);
+        let t598 = p.left_left_s1_origin_x * t585;
+        let t599 = p.left_left_s1_origin_z * t587;
+        let t600 = mul_add(
             2.0,
-            t734 + t735,
-            t714 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t32),
+            t598 + t599,
+            t578 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t32),
         );
-        let t737 = (mul_add(p.left_left_s0_com_x, -t29, p.left_left_s0_inertia_xx) + t367)
+        let t601 = (mul_add(p.left_left_s0_com_x, -t29, p.left_left_s0_inertia_xx) + t227)
             + (mul_add(
                     2.0,
-                    -t734,
+                    -t598,
                     mul_add(
                         p.left_left_s1_origin_x,
-                        -t715,
-                        mul_add(s_left_left_s1, -t728, c_left_left_s1 * t725),
+                        -t579,
+                        mul_add(s_left_left_s1, -t592, c_left_left_s1 * t589),
                     ),
                 )
-                    + t736);
-        let t738 = mul_add(p.left_left_s0_com_y, -t29, p.left_left_s0_inertia_xy)
+                    + t600);
+        let t602 = mul_add(p.left_left_s0_com_y, -t29, p.left_left_s0_inertia_xy)
             + mul_add(
                 p.left_left_s1_origin_x,
-                -t722,
-                mul_add(0.0000000000048965888601467475, t726 + t729, t730),
+                -t586,
+                mul_add(0.0000000000048965888601467475, t590 + t593, t594),
             );
-        let t739 = mul_add(p.left_left_s0_com_z, -t29, p.left_left_s0_inertia_xz)
+        let t603 = mul_add(p.left_left_s0_com_z, -t29, p.left_left_s0_inertia_xz)
             + mul_add(
                 p.left_left_s1_origin_z,
-                -t721,
+                -t585,
                 mul_add(
                     p.left_left_s1_origin_x,
-                    -t723,
+                    -t587,
                     mul_add(
                         p.left_left_s1_origin_z,
-                        -t715,
-                        mul_add(0.0000000000048965888601467475, t730, -t726) - t729,
+                        -t579,
+                        mul_add(0.0000000000048965888601467475, t594, -t590) - t593,
                     ),
                 ),
             );
-        let t740 = (mul_add(p.left_left_s0_com_y, -t30, p.left_left_s0_inertia_yy) + t367)
-            + (mul_add(0.0000000000048965888601467475, t731 + t732, t733) + t736);
-        let t741 = mul_add(p.left_left_s0_com_z, -t30, p.left_left_s0_inertia_yz)
+        let t604 = mul_add(p.left_left_s0_com_y, -t30, p.left_left_s0_inertia_yy + t227)
+            + (mul_add(0.0000000000048965888601467475, t595 + t596, t597) + t600);
+        let t605 = mul_add(p.left_left_s0_com_z, -t30, p.left_left_s0_inertia_yz)
             + mul_add(
                 p.left_left_s1_origin_z,
-                -t722,
-                mul_add(0.0000000000048965888601467475, t733, -t731) - t732,
+                -t586,
+                mul_add(0.0000000000048965888601467475, t597, -t595) - t596,
             );
-        let t742 = mul_add(p.left_left_s0_com_z, -t31, p.left_left_s0_inertia_zz + t367)
+        let t606 = mul_add(p.left_left_s0_com_z, -t31, p.left_left_s0_inertia_zz + t227)
             + (mul_add(
                     2.0,
-                    -t735,
+                    -t599,
                     mul_add(
-                        t714,
+                        t578,
                         -t32,
                         mul_add(
                             c_left_left_s1,
-                            -(mul_add(0.0000000000048965888601467475, t711, -t724) - t710),
+                            -(mul_add(0.0000000000048965888601467475, t575, -t588) - t574),
                             mul_add(
                                 s_left_left_s1,
-                                -(mul_add(0.0000000000048965888601467475, t707, -t727) - t705),
+                                -(mul_add(0.0000000000048965888601467475, t571, -t591) - t569),
                                 0.0000000000048965888601467475 * (mul_add(
                                         0.0000000000048965888601467475,
-                                        t713,
-                                        -t708,
+                                        t577,
+                                        -t572,
                                     )
-                                        - t712),
+                                        - t576),
                             ),
                         ),
                     ),
                 )
-                    + t736);
-        let t743 = p.left_left_s0_mass + t714;
-        let t744 = p.left_left_s0_origin_x * t743;
-        let t745 = t29 + (t721 + t715);
-        let t746 = t30 + t722;
-        let t747 = t31 + mul_add(p.left_left_s1_origin_z, t714, t723);
-        let t748 = mul_add(s_left_left_s0, -t746, c_left_left_s0 * t745);
-        let t749 = mul_add(c_left_left_s0, t746, s_left_left_s0 * t745);
-        let t750 = s_left_left_s0 * t738;
-        let t751 = mul_add(c_left_left_s0, t737, -t750);
-        let t752 = c_left_left_s0 * t738;
-        let t753 = mul_add(s_left_left_s0, -t740, t752);
-        let t754 = p.left_left_s0_origin_x * t748;
-        let t755 = p.left_left_s0_origin_z * t747;
-        let t756 = mul_add(
+                    + t600);
+        let t607 = p.left_left_s0_mass + t578;
+        let t608 = p.left_left_s0_origin_x * t607;
+        let t609 = t29 + (t585 + t579);
+        let t610 = t30 + t586;
+        let t611 = t31 + mul_add(p.left_left_s1_origin_z, t578, t587);
+        let t612 = mul_add(s_left_left_s0, -t610, c_left_left_s0 * t609);
+        let t613 = mul_add(c_left_left_s0, t610, s_left_left_s0 * t609);
+        let t614 = s_left_left_s0 * t602;
+        let t615 = mul_add(c_left_left_s0, t601, -t614);
+        let t616 = c_left_left_s0 * t602;
+        let t617 = mul_add(s_left_left_s0, -t604, t616);
+        let t618 = p.left_left_s0_origin_x * t612;
+        let t619 = p.left_left_s0_origin_z * t611;
+        let t620 = mul_add(
             2.0,
-            t754 + t755,
-            t743 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t24),
+            t618 + t619,
+            t607 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t24),
         );
-        let t757 = mul_add(
+        let t621 = mul_add(
             p.left_left_s0_origin_x,
-            -t749,
-            mul_add(c_left_left_s0, t753, s_left_left_s0 * t751),
+            -t613,
+            mul_add(c_left_left_s0, t617, s_left_left_s0 * t615),
         );
-        let t758 = mul_add(
+        let t622 = mul_add(
             p.left_left_s0_origin_z,
-            -t748,
+            -t612,
             mul_add(
                 p.left_left_s0_origin_x,
-                -t747,
+                -t611,
                 mul_add(
                     p.left_left_s0_origin_z,
-                    -t744,
-                    mul_add(s_left_left_s0, -t741, c_left_left_s0 * t739),
+                    -t608,
+                    mul_add(s_left_left_s0, -t605, c_left_left_s0 * t603),
                 ),
             ),
         );
-        let t759 = mul_add(
+        let t623 = mul_add(
             p.left_left_s0_origin_z,
-            -t749,
-            mul_add(c_left_left_s0, t741, s_left_left_s0 * t739),
+            -t613,
+            mul_add(c_left_left_s0, t605, s_left_left_s0 * t603),
         );
-        let t760 = t748 + t744;
-        let t761 = mul_add(p.left_left_s0_origin_z, t743, t747);
-        let t762 = p.left_base_inertia_xx
+        let t624 = t612 + t608;
+        let t625 = mul_add(p.left_left_s0_origin_z, t607, t611);
+        let t626 = p.left_base_inertia_xx
             + (mul_add(
                     2.0,
-                    -t754,
+                    -t618,
                     mul_add(
                         p.left_left_s0_origin_x,
-                        -t744,
-                        mul_add(s_left_left_s0, -t753, c_left_left_s0 * t751),
+                        -t608,
+                        mul_add(s_left_left_s0, -t617, c_left_left_s0 * t615),
                     ),
                 )
-                    + t756);
-        let t763 = p.left_base_inertia_yy
+                    + t620);
+        let t627 = p.left_base_inertia_yy
             + (mul_add(
                     c_left_left_s0,
-                    mul_add(c_left_left_s0, t740, t750),
-                    s_left_left_s0 * mul_add(s_left_left_s0, t737, t752),
+                    mul_add(c_left_left_s0, t604, t614),
+                    s_left_left_s0 * mul_add(s_left_left_s0, t601, t616),
                 )
-                    + t756);
-        let t764 = p.left_base_mass + t743;
-        let t765 = p.left_mount_x * t764;
-        let t766 = p.left_mount_y * t764;
-        let t767 = mul_add(0.7071054825112363, t760, -0.7071080798594735 * t749);
-        let t768 = mul_add(0.7071080798594735, t760, 0.7071054825112363 * t749);
-        let t769 = 0.7071080798594735 * t757;
-        let t770 = mul_add(0.7071054825112363, t762, -t769);
-        let t771 = 0.7071054825112363 * t757;
-        let t772 = mul_add(0.7071080798594735, -t763, t771);
-        let t773 = p.left_mount_x * t767;
-        let t774 = p.left_mount_y * t768;
-        let t775 = p.left_mount_z * t761;
-        let t776 = mul_add(
+                    + t620);
+        let t628 = p.left_base_mass + t607;
+        let t629 = p.left_mount_x * t628;
+        let t630 = p.left_mount_y * t628;
+        let t631 = mul_add(0.7071054825112363, t624, -0.7071080798594735 * t613);
+        let t632 = mul_add(0.7071080798594735, t624, 0.7071054825112363 * t613);
+        let t633 = 0.7071080798594735 * t621;
+        let t634 = mul_add(0.7071054825112363, t626, -t633);
+        let t635 = 0.7071054825112363 * t621;
+        let t636 = mul_add(0.7071080798594735, -t627, t635);
+        let t637 = p.left_mount_x * t631;
+        let t638 = p.left_mount_y * t632;
+        let t639 = p.left_mount_z * t625;
+        let t640 = mul_add(
             2.0,
-            t773 + t774 + t775,
-            t764 * mul_add(
+            t637 + t638 + t639,
+            t628 * mul_add(
                 p.left_mount_y,
                 p.left_mount_y,
                 mul_add(p.left_mount_x, p.left_mount_x, t13),
             ),
         );
-        let t777 = (p.platform_inertia_xx
+        let t641 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t585,
+                        -t449,
                         mul_add(
                             p.right_mount_x,
-                            -t557,
-                            mul_add(0.7071080798594735, t584, 0.7071054825112363 * t582),
+                            -t421,
+                            mul_add(0.7071080798594735, t448, 0.7071054825112363 * t446),
                         ),
                     )
-                        + t588))
+                        + t452))
             + (mul_add(
                     2.0,
-                    -t773,
+                    -t637,
                     mul_add(
                         p.left_mount_x,
-                        -t765,
-                        mul_add(0.7071080798594735, -t772, 0.7071054825112363 * t770),
+                        -t629,
+                        mul_add(0.7071080798594735, -t636, 0.7071054825112363 * t634),
                     ),
                 )
-                    + t776);
-        let t778 = mul_add(
+                    + t640);
+        let t642 = mul_add(
             p.right_mount_y,
-            -t579,
+            -t443,
             mul_add(
                 p.right_mount_x,
-                -t580,
+                -t444,
                 mul_add(
                     p.right_mount_y,
-                    -t557,
-                    mul_add(0.7071054825112363, t584, -0.7071080798594735 * t582),
+                    -t421,
+                    mul_add(0.7071054825112363, t448, -0.7071080798594735 * t446),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_y,
-                -t767,
+                -t631,
                 mul_add(
                     p.left_mount_x,
-                    -t768,
+                    -t632,
                     mul_add(
                         p.left_mount_y,
-                        -t765,
-                        mul_add(0.7071054825112363, t772, 0.7071080798594735 * t770),
+                        -t629,
+                        mul_add(0.7071054825112363, t636, 0.7071080798594735 * t634),
                     ),
                 ),
             );
-        let t779 = mul_add(
+        let t643 = mul_add(
             p.right_mount_z,
-            -t579,
+            -t443,
             mul_add(
                 p.right_mount_x,
-                -t578,
+                -t442,
                 mul_add(
                     p.right_mount_z,
-                    -t557,
-                    mul_add(0.7071080798594735, t576, 0.7071054825112363 * t574),
+                    -t421,
+                    mul_add(0.7071080798594735, t440, 0.7071054825112363 * t438),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                -t767,
+                -t631,
                 mul_add(
                     p.left_mount_x,
-                    -t761,
+                    -t625,
                     mul_add(
                         p.left_mount_z,
-                        -t765,
-                        mul_add(0.7071080798594735, -t759, 0.7071054825112363 * t758),
+                        -t629,
+                        mul_add(0.7071080798594735, -t623, 0.7071054825112363 * t622),
                     ),
                 ),
             );
-        let t780 = (p.platform_inertia_yy
+        let t644 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t586,
+                        -t450,
                         mul_add(
                             p.right_mount_y,
-                            -t558,
+                            -t422,
                             mul_add(
                                 0.7071054825112363,
-                                mul_add(0.7071054825112363, t575, -t581),
-                                -0.7071080798594735 * mul_add(-0.7071080798594735, t572, t583),
+                                mul_add(0.7071054825112363, t439, -t445),
+                                -0.7071080798594735 * mul_add(-0.7071080798594735, t436, t447),
                             ),
                         ),
                     )
-                        + t588))
+                        + t452))
             + (mul_add(
                     2.0,
-                    -t774,
+                    -t638,
                     mul_add(
                         p.left_mount_y,
-                        -t766,
+                        -t630,
                         mul_add(
                             0.7071054825112363,
-                            mul_add(0.7071054825112363, t763, t769),
-                            0.7071080798594735 * mul_add(0.7071080798594735, t762, t771),
+                            mul_add(0.7071054825112363, t627, t633),
+                            0.7071080798594735 * mul_add(0.7071080798594735, t626, t635),
                         ),
                     ),
                 )
-                    + t776);
-        let t781 = mul_add(
+                    + t640);
+        let t645 = mul_add(
             p.right_mount_z,
-            -t580,
+            -t444,
             mul_add(
                 p.right_mount_y,
-                -t578,
+                -t442,
                 mul_add(
                     p.right_mount_z,
-                    -t558,
-                    mul_add(0.7071054825112363, t576, -0.7071080798594735 * t574),
+                    -t422,
+                    mul_add(0.7071054825112363, t440, -0.7071080798594735 * t438),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                -t768,
+                -t632,
                 mul_add(
                     p.left_mount_y,
-                    -t761,
+                    -t625,
                     mul_add(
                         p.left_mount_z,
-                        -t766,
-                        mul_add(0.7071054825112363, t759, 0.7071080798594735 * t758),
+                        -t630,
+                        mul_add(0.7071054825112363, t623, 0.7071080798594735 * t622),
                     ),
                 ),
             );
-        let t782 = (p.platform_inertia_zz
+        let t646 = (p.platform_inertia_zz
                 + (mul_add(
                         2.0,
-                        -t587,
+                        -t451,
                         mul_add(
-                            t556,
+                            t420,
                             -t116,
-                            mul_add(2.0, -t570, mul_add(t556, -t122, t555)) + t571,
+                            mul_add(2.0, -t434, mul_add(t420, -t122, t419)) + t435,
                         ),
                     )
-                        + t588))
+                        + t452))
             + (mul_add(
                     2.0,
-                    -t775,
+                    -t639,
                     mul_add(
-                        t764,
+                        t628,
                         -t13,
                         p.left_base_inertia_zz
-                            + (mul_add(2.0, -t755, mul_add(t743, -t24, t742)) + t756),
+                            + (mul_add(2.0, -t619, mul_add(t607, -t24, t606)) + t620),
                     ),
                 )
-                    + t776);
-        let t783 = (t579 + t557) + (t767 + t765);
-        let t784 = (t580 + t558) + (t768 + t766);
-        let t785 = mul_add(p.right_mount_z, t556, t578) + mul_add(p.left_mount_z, t764, t761);
-        let t786 = mul_add(s_pitch, t785, c_pitch * t783);
-        let t787 = mul_add(s_pitch, -t783, c_pitch * t785);
-        let t788 = s_pitch * t779;
-        let t789 = mul_add(c_pitch, t777, t788);
-        let t790 = mul_add(s_pitch, t781, c_pitch * t778);
-        let t791 = c_pitch * t779;
-        let t792 = mul_add(s_pitch, t782, t791);
-        let t793 = mul_add(s_pitch, -t778, c_pitch * t781);
-        let t794 = mul_add(s_pitch, t792, c_pitch * t789);
-        let t795 = mul_add(s_pitch, -t789, c_pitch * t792);
-        let t796 = mul_add(
+                    + t640);
+        let t647 = (t443 + t421) + (t631 + t629);
+        let t648 = (t444 + t422) + (t632 + t630);
+        let t649 = mul_add(p.right_mount_z, t420, t442) + mul_add(p.left_mount_z, t628, t625);
+        let t650 = mul_add(s_pitch, t649, c_pitch * t647);
+        let t651 = mul_add(s_pitch, -t647, c_pitch * t649);
+        let t652 = s_pitch * t643;
+        let t653 = mul_add(c_pitch, t641, t652);
+        let t654 = mul_add(s_pitch, t645, c_pitch * t642);
+        let t655 = c_pitch * t643;
+        let t656 = mul_add(s_pitch, t646, t655);
+        let t657 = mul_add(s_pitch, -t642, c_pitch * t645);
+        let t658 = mul_add(s_pitch, t656, c_pitch * t653);
+        let t659 = mul_add(s_pitch, -t653, c_pitch * t656);
+        let t660 = mul_add(
             s_pitch,
-            -mul_add(s_pitch, -t777, t791),
-            c_pitch * mul_add(c_pitch, t782, -t788),
+            -mul_add(s_pitch, -t641, t655),
+            c_pitch * mul_add(c_pitch, t646, -t652),
         );
-        let t797 = mul_add(s_roll, -t787, c_roll * t784);
-        let t798 = s_roll * t784;
-        let t799 = mul_add(c_roll, t787, t798);
-        let t800 = c_yaw * t799;
-        let t801 = s_yaw * t799;
-        let t802 = s_roll * t793;
-        let t803 = c_roll * t793;
-        let t804 = mul_add(c_roll, t795, s_roll * t790);
-        let t805 = s_roll * t780;
-        let t806 = mul_add(
+        let t661 = mul_add(s_roll, -t651, c_roll * t648);
+        let t662 = s_roll * t648;
+        let t663 = mul_add(c_roll, t651, t662);
+        let t664 = c_yaw * t663;
+        let t665 = s_yaw * t663;
+        let t666 = s_roll * t657;
+        let t667 = c_roll * t657;
+        let t668 = mul_add(c_roll, t659, s_roll * t654);
+        let t669 = s_roll * t644;
+        let t670 = mul_add(
             c_roll,
-            mul_add(s_roll, -t796, t803),
-            s_roll * mul_add(c_roll, t780, -t802),
+            mul_add(s_roll, -t660, t667),
+            s_roll * mul_add(c_roll, t644, -t666),
         );
-        let t807 = c_yaw * t786;
-        let t808 = mul_add(s_yaw, -t797, t807);
-        let t809 = s_yaw * t786;
-        let t810 = mul_add(c_yaw, t797, t809);
-        let t811 = mul_add(p.left_mount_y, -t3, mul_add(t10, p.left_mount_z, t9 * p.left_mount_x));
-        let t812 = mul_add(t12, p.left_mount_z, mul_add(p.left_mount_y, t2, t11 * p.left_mount_x));
-        let t813 = x + t811;
-        let t814 = y + t812;
-        let t815 = mul_add(t10, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t265);
-        let t816 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t333);
-        let t817 = t813 + t815;
-        let t818 = t814 + t816;
-        let t819 = mul_add(t10, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t269);
-        let t820 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t337);
-        let t821 = t817 + t819;
-        let t822 = t818 + t820;
-        let t823 = t821 + t271;
-        let t824 = t822 + t339;
-        let t825 = mul_add(p.left_left_e1_origin_z, t273, p.left_left_e1_origin_x * t275);
-        let t826 = mul_add(p.left_left_e1_origin_z, t341, p.left_left_e1_origin_x * t343);
-        let t827 = t823 + t825;
-        let t828 = t824 + t826;
-        let t829 = t827 + t280;
-        let t830 = t828 + t348;
-        let t831 = mul_add(p.left_left_w1_origin_z, t282, p.left_left_w1_origin_x * t284);
-        let t832 = mul_add(p.left_left_w1_origin_z, t350, p.left_left_w1_origin_x * t352);
-        let t833 = t829 + t831;
-        let t834 = t830 + t832;
-        let t835 = t833 + t289;
-        let t836 = t834 + t357;
-        let t837 = mul_add(
+        let t671 = c_yaw * t650;
+        let t672 = mul_add(s_yaw, -t661, t671);
+        let t673 = s_yaw * t650;
+        let t674 = mul_add(c_yaw, t661, t673);
+        let t675 = 0.7071054825112363 * t9;
+        let t676 = 0.7071080798594735 * t3;
+        let t677 = -t676 + t675;
+        let t678 = 0.7071054825112363 * t3;
+        let t679 = 0.7071080798594735 * t9;
+        let t680 = -t678 - t679;
+        let t681 = 0.7071054825112363 * t11;
+        let t682 = 0.7071080798594735 * t2;
+        let t683 = t682 + t681;
+        let t684 = 0.7071054825112363 * t2;
+        let t685 = 0.7071080798594735 * t11;
+        let t686 = t684 - t685;
+        let t687 = mul_add(p.left_mount_y, -t3, mul_add(t10, p.left_mount_z, t9 * p.left_mount_x));
+        let t688 = mul_add(t12, p.left_mount_z, mul_add(p.left_mount_y, t2, t11 * p.left_mount_x));
+        let t689 = x + t687;
+        let t690 = y + t688;
+        let t691 = mul_add(s_left_left_s0, t680, c_left_left_s0 * t677);
+        let t692 = mul_add(s_left_left_s0, -t677, c_left_left_s0 * t680);
+        let t693 = mul_add(s_left_left_s0, t686, c_left_left_s0 * t683);
+        let t694 = mul_add(s_left_left_s0, -t683, c_left_left_s0 * t686);
+        let t695 = mul_add(t10, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t677);
+        let t696 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t683);
+        let t697 = t689 + t695;
+        let t698 = t690 + t696;
+        let t699 = mul_add(
+            t10,
+            -s_left_left_s1,
+            mul_add(0.0000000000048965888601467475 * s_left_left_s1, t692, c_left_left_s1 * t691),
+        );
+        let t700 = p.left_left_e0_origin_x * t699;
+        let t701 = mul_add(
+            t10,
+            -c_left_left_s1,
+            mul_add(0.0000000000048965888601467475 * c_left_left_s1, t692, -s_left_left_s1 * t691),
+        );
+        let t702 = 0.0000000000048965888601467475 * t10;
+        let t703 = t702 + t692;
+        let t704 = left_left_s1_dot * t703;
+        let t705 = mul_add(
+            t12,
+            -s_left_left_s1,
+            mul_add(0.0000000000048965888601467475 * s_left_left_s1, t694, c_left_left_s1 * t693),
+        );
+        let t706 = p.left_left_e0_origin_x * t705;
+        let t707 = mul_add(
+            t12,
+            -c_left_left_s1,
+            mul_add(0.0000000000048965888601467475 * c_left_left_s1, t694, -s_left_left_s1 * t693),
+        );
+        let t708 = 0.0000000000048965888601467475 * t12;
+        let t709 = t708 + t694;
+        let t710 = left_left_s1_dot * t709;
+        let t711 = mul_add(t10, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t691);
+        let t712 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t693);
+        let t713 = t697 + t711;
+        let t714 = t698 + t712;
+        let t715 = mul_add(s_left_left_e0, t703, mul_add(t48, t701, t46 * t699));
+        let t716 = mul_add(c_left_left_e0, t703, mul_add(t49, t701, t47 * t699));
+        let t717 = mul_add(0.0000000000048965888601467475, -(t701 - t703), t699);
+        let t718 = left_left_e0_dot * t717;
+        let t719 = mul_add(s_left_left_e0, t709, mul_add(t48, t707, t46 * t705));
+        let t720 = mul_add(c_left_left_e0, t709, mul_add(t49, t707, t47 * t705));
+        let t721 = mul_add(0.0000000000048965888601467475, -(t707 - t709), t705);
+        let t722 = left_left_e0_dot * t721;
+        let t723 = t713 + t700;
+        let t724 = t714 + t706;
+        let t725 = mul_add(
+            0.0000000000048965888601467475 * s_left_left_e1,
+            t716,
+            mul_add(t60, t717, t59 * t715),
+        );
+        let t726 = p.left_left_w0_origin_x * t725;
+        let t727 = mul_add(
+            0.0000000000048965888601467475 * c_left_left_e1,
+            t716,
+            mul_add(t61, t717, t60 * t715),
+        );
+        let t728 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t717,
+            mul_add(-0.0000000000048965888601467475, t715, t716),
+        );
+        let t729 = left_left_e1_dot * t728;
+        let t730 = mul_add(
+            0.0000000000048965888601467475 * s_left_left_e1,
+            t720,
+            mul_add(t60, t721, t59 * t719),
+        );
+        let t731 = p.left_left_w0_origin_x * t730;
+        let t732 = mul_add(
+            0.0000000000048965888601467475 * c_left_left_e1,
+            t720,
+            mul_add(t61, t721, t60 * t719),
+        );
+        let t733 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t721,
+            mul_add(-0.0000000000048965888601467475, t719, t720),
+        );
+        let t734 = left_left_e1_dot * t733;
+        let t735 = mul_add(p.left_left_e1_origin_z, t717, p.left_left_e1_origin_x * t715);
+        let t736 = mul_add(p.left_left_e1_origin_z, t721, p.left_left_e1_origin_x * t719);
+        let t737 = t723 + t735;
+        let t738 = t724 + t736;
+        let t739 = mul_add(s_left_left_w0, t728, mul_add(t76, t727, t74 * t725));
+        let t740 = mul_add(c_left_left_w0, t728, mul_add(t77, t727, t75 * t725));
+        let t741 = mul_add(0.0000000000048965888601467475, -(t727 - t728), t725);
+        let t742 = left_left_w0_dot * t741;
+        let t743 = mul_add(s_left_left_w0, t733, mul_add(t76, t732, t74 * t730));
+        let t744 = mul_add(c_left_left_w0, t733, mul_add(t77, t732, t75 * t730));
+        let t745 = mul_add(0.0000000000048965888601467475, -(t732 - t733), t730);
+        let t746 = left_left_w0_dot * t745;
+        let t747 = t737 + t726;
+        let t748 = t738 + t731;
+        let t749 = mul_add(
+            0.0000000000048965888601467475 * s_left_left_w1,
+            t740,
+            mul_add(t88, t741, t87 * t739),
+        );
+        let t750 = p.left_left_w2_origin_x * t749;
+        let t751 = mul_add(
+            0.0000000000048965888601467475 * c_left_left_w1,
+            t740,
+            mul_add(t89, t741, t88 * t739),
+        );
+        let t752 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t741,
+            mul_add(-0.0000000000048965888601467475, t739, t740),
+        );
+        let t753 = left_left_w1_dot * t752;
+        let t754 = mul_add(
+            0.0000000000048965888601467475 * s_left_left_w1,
+            t744,
+            mul_add(t88, t745, t87 * t743),
+        );
+        let t755 = p.left_left_w2_origin_x * t754;
+        let t756 = mul_add(
+            0.0000000000048965888601467475 * c_left_left_w1,
+            t744,
+            mul_add(t89, t745, t88 * t743),
+        );
+        let t757 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t745,
+            mul_add(-0.0000000000048965888601467475, t743, t744),
+        );
+        let t758 = left_left_w1_dot * t757;
+        let t759 = mul_add(p.left_left_w1_origin_z, t741, p.left_left_w1_origin_x * t739);
+        let t760 = mul_add(p.left_left_w1_origin_z, t745, p.left_left_w1_origin_x * t743);
+        let t761 = t747 + t759;
+        let t762 = t748 + t760;
+        let t763 = mul_add(s_left_left_w2, t752, mul_add(t104, t751, t102 * t749));
+        let t764 = mul_add(c_left_left_w2, t752, mul_add(t105, t751, t103 * t749));
+        let t765 = mul_add(0.0000000000048965888601467475, -(t751 - t752), t749);
+        let t766 = left_left_w2_dot * t765;
+        let t767 = mul_add(s_left_left_w2, t757, mul_add(t104, t756, t102 * t754));
+        let t768 = mul_add(c_left_left_w2, t757, mul_add(t105, t756, t103 * t754));
+        let t769 = mul_add(0.0000000000048965888601467475, -(t756 - t757), t754);
+        let t770 = left_left_w2_dot * t769;
+        let t771 = t761 + t750;
+        let t772 = t762 + t755;
+        let t773 = t676 + t675;
+        let t774 = -t678 + t679;
+        let t775 = -t682 + t681;
+        let t776 = t684 + t685;
+        let t777 = mul_add(
             p.right_mount_y,
             -t3,
             mul_add(t10, p.right_mount_z, t9 * p.right_mount_x),
         );
-        let t838 = mul_add(
+        let t778 = mul_add(
             t12,
             p.right_mount_z,
             mul_add(p.right_mount_y, t2, t11 * p.right_mount_x),
         );
-        let t839 = mul_add(t10, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t232);
-        let t840 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t300);
-        let t841 = (x + t837) + t839;
-        let t842 = (y + t838) + t840;
-        let t843 = mul_add(t10, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t237);
-        let t844 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t305);
-        let t845 = t841 + t843;
-        let t846 = t842 + t844;
-        let t847 = t845 + t239;
-        let t848 = t846 + t307;
-        let t849 = mul_add(p.right_right_e1_origin_z, t241, p.right_right_e1_origin_x * t243);
-        let t850 = mul_add(p.right_right_e1_origin_z, t309, p.right_right_e1_origin_x * t311);
-        let t851 = t847 + t849;
-        let t852 = t848 + t850;
-        let t853 = t851 + t248;
-        let t854 = t852 + t316;
-        let t855 = mul_add(p.right_right_w1_origin_z, t250, p.right_right_w1_origin_x * t252);
-        let t856 = mul_add(p.right_right_w1_origin_z, t318, p.right_right_w1_origin_x * t320);
-        let t857 = t853 + t855;
-        let t858 = t854 + t856;
-        let t859 = t857 + t257;
-        let t860 = t858 + t325;
-        let t861 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t259, t212 * t261);
-        let t862 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t327, t212 * t329);
+        let t779 = mul_add(s_right_right_s0, t774, c_right_right_s0 * t773);
+        let t780 = mul_add(s_right_right_s0, -t773, c_right_right_s0 * t774);
+        let t781 = mul_add(s_right_right_s0, t776, c_right_right_s0 * t775);
+        let t782 = mul_add(s_right_right_s0, -t775, c_right_right_s0 * t776);
+        let t783 = mul_add(t10, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t773);
+        let t784 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t775);
+        let t785 = (x + t777) + t783;
+        let t786 = (y + t778) + t784;
+        let t787 = mul_add(
+            t10,
+            -s_right_right_s1,
+            mul_add(
+                0.0000000000048965888601467475 * s_right_right_s1,
+                t780,
+                c_right_right_s1 * t779,
+            ),
+        );
+        let t788 = p.right_right_e0_origin_x * t787;
+        let t789 = mul_add(
+            t10,
+            -c_right_right_s1,
+            mul_add(
+                0.0000000000048965888601467475 * c_right_right_s1,
+                t780,
+                -s_right_right_s1 * t779,
+            ),
+        );
+        let t790 = t702 + t780;
+        let t791 = right_right_s1_dot * t790;
+        let t792 = mul_add(
+            t12,
+            -s_right_right_s1,
+            mul_add(
+                0.0000000000048965888601467475 * s_right_right_s1,
+                t782,
+                c_right_right_s1 * t781,
+            ),
+        );
+        let t793 = p.right_right_e0_origin_x * t792;
+        let t794 = mul_add(
+            t12,
+            -c_right_right_s1,
+            mul_add(
+                0.0000000000048965888601467475 * c_right_right_s1,
+                t782,
+                -s_right_right_s1 * t781,
+            ),
+        );
+        let t795 = t708 + t782;
+        let t796 = right_right_s1_dot * t795;
+        let t797 = mul_add(t10, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t779);
+        let t798 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t781);
+        let t799 = t785 + t797;
+        let t800 = t786 + t798;
+        let t801 = mul_add(s_right_right_e0, t790, mul_add(t145, t789, t143 * t787));
+        let t802 = mul_add(c_right_right_e0, t790, mul_add(t146, t789, t144 * t787));
+        let t803 = mul_add(0.0000000000048965888601467475, -(t789 - t790), t787);
+        let t804 = right_right_e0_dot * t803;
+        let t805 = mul_add(s_right_right_e0, t795, mul_add(t145, t794, t143 * t792));
+        let t806 = mul_add(c_right_right_e0, t795, mul_add(t146, t794, t144 * t792));
+        let t807 = mul_add(0.0000000000048965888601467475, -(t794 - t795), t792);
+        let t808 = right_right_e0_dot * t807;
+        let t809 = t799 + t788;
+        let t810 = t800 + t793;
+        let t811 = mul_add(
+            0.0000000000048965888601467475 * s_right_right_e1,
+            t802,
+            mul_add(t157, t803, t156 * t801),
+        );
+        let t812 = p.right_right_w0_origin_x * t811;
+        let t813 = mul_add(
+            0.0000000000048965888601467475 * c_right_right_e1,
+            t802,
+            mul_add(t158, t803, t157 * t801),
+        );
+        let t814 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t803,
+            mul_add(-0.0000000000048965888601467475, t801, t802),
+        );
+        let t815 = right_right_e1_dot * t814;
+        let t816 = mul_add(
+            0.0000000000048965888601467475 * s_right_right_e1,
+            t806,
+            mul_add(t157, t807, t156 * t805),
+        );
+        let t817 = p.right_right_w0_origin_x * t816;
+        let t818 = mul_add(
+            0.0000000000048965888601467475 * c_right_right_e1,
+            t806,
+            mul_add(t158, t807, t157 * t805),
+        );
+        let t819 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t807,
+            mul_add(-0.0000000000048965888601467475, t805, t806),
+        );
+        let t820 = right_right_e1_dot * t819;
+        let t821 = mul_add(p.right_right_e1_origin_z, t803, p.right_right_e1_origin_x * t801);
+        let t822 = mul_add(p.right_right_e1_origin_z, t807, p.right_right_e1_origin_x * t805);
+        let t823 = t809 + t821;
+        let t824 = t810 + t822;
+        let t825 = mul_add(s_right_right_w0, t814, mul_add(t173, t813, t171 * t811));
+        let t826 = mul_add(c_right_right_w0, t814, mul_add(t174, t813, t172 * t811));
+        let t827 = mul_add(0.0000000000048965888601467475, -(t813 - t814), t811);
+        let t828 = right_right_w0_dot * t827;
+        let t829 = mul_add(s_right_right_w0, t819, mul_add(t173, t818, t171 * t816));
+        let t830 = mul_add(c_right_right_w0, t819, mul_add(t174, t818, t172 * t816));
+        let t831 = mul_add(0.0000000000048965888601467475, -(t818 - t819), t816);
+        let t832 = right_right_w0_dot * t831;
+        let t833 = t823 + t812;
+        let t834 = t824 + t817;
+        let t835 = mul_add(
+            0.0000000000048965888601467475 * s_right_right_w1,
+            t826,
+            mul_add(t185, t827, t184 * t825),
+        );
+        let t836 = p.right_right_w2_origin_x * t835;
+        let t837 = mul_add(
+            0.0000000000048965888601467475 * c_right_right_w1,
+            t826,
+            mul_add(t186, t827, t185 * t825),
+        );
+        let t838 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t827,
+            mul_add(-0.0000000000048965888601467475, t825, t826),
+        );
+        let t839 = right_right_w1_dot * t838;
+        let t840 = mul_add(
+            0.0000000000048965888601467475 * s_right_right_w1,
+            t830,
+            mul_add(t185, t831, t184 * t829),
+        );
+        let t841 = p.right_right_w2_origin_x * t840;
+        let t842 = mul_add(
+            0.0000000000048965888601467475 * c_right_right_w1,
+            t830,
+            mul_add(t186, t831, t185 * t829),
+        );
+        let t843 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t831,
+            mul_add(-0.0000000000048965888601467475, t829, t830),
+        );
+        let t844 = right_right_w1_dot * t843;
+        let t845 = mul_add(p.right_right_w1_origin_z, t827, p.right_right_w1_origin_x * t825);
+        let t846 = mul_add(p.right_right_w1_origin_z, t831, p.right_right_w1_origin_x * t829);
+        let t847 = t833 + t845;
+        let t848 = t834 + t846;
+        let t849 = mul_add(s_right_right_w2, t838, mul_add(t201, t837, t199 * t835));
+        let t850 = mul_add(c_right_right_w2, t838, mul_add(t202, t837, t200 * t835));
+        let t851 = right_r_gripper_l_finger_joint_dot * t850;
+        let t852 = mul_add(0.0000000000048965888601467475, -(t837 - t838), t835);
+        let t853 = right_right_w2_dot * t852;
+        let t854 = mul_add(s_right_right_w2, t843, mul_add(t201, t842, t199 * t840));
+        let t855 = mul_add(c_right_right_w2, t843, mul_add(t202, t842, t200 * t840));
+        let t856 = right_r_gripper_l_finger_joint_dot * t855;
+        let t857 = mul_add(0.0000000000048965888601467475, -(t842 - t843), t840);
+        let t858 = right_right_w2_dot * t857;
+        let t859 = t847 + t836;
+        let t860 = t848 + t841;
+        let t861 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t852, t212 * t850);
+        let t862 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t857, t212 * t855);
         let t863 = t859 + t861;
         let t864 = t860 + t862;
-        let t865 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t259, t219 * t261);
-        let t866 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t327, t219 * t329);
+        let t865 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t852, t219 * t850);
+        let t866 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t857, t219 * t855);
         let t867 = t859 + t865;
         let t868 = t860 + t866;
         let t869 = pitch_dot * t2;
@@ -8712,18 +8712,18 @@ pub fn centroidal_angular_momentum(
         let t874 = mul_add(s_roll, pitch_dot, yaw_dot);
         let t875 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t869, t5 * t6));
         let t876 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t870, -t4 * t6));
-        let t877 = mul_add(t812, -t874, t20 * t873);
-        let t878 = mul_add(t20, -t872, t811 * t874);
-        let t879 = mul_add(t811, -t873, t812 * t872);
-        let t880 = mul_add(t812, -t871, t20 * t876) + mul_add(t874, -t878, t873 * t879);
-        let t881 = mul_add(t20, -t875, t811 * t871) + mul_add(t872, -t879, t874 * t877);
-        let t882 = mul_add(t811, -t876, t812 * t875) + mul_add(t873, -t877, t872 * t878);
-        let t883 = mul_add(t816, -t874, t27 * t873);
-        let t884 = mul_add(t27, -t872, t815 * t874);
-        let t885 = mul_add(t815, -t873, t816 * t872);
-        let t886 = t880 + (mul_add(t816, -t871, t27 * t876) + mul_add(t874, -t884, t873 * t885));
-        let t887 = t881 + (mul_add(t27, -t875, t815 * t871) + mul_add(t872, -t885, t874 * t883));
-        let t888 = t882 + (mul_add(t815, -t876, t816 * t875) + mul_add(t873, -t883, t872 * t884));
+        let t877 = mul_add(t688, -t874, t20 * t873);
+        let t878 = mul_add(t20, -t872, t687 * t874);
+        let t879 = mul_add(t687, -t873, t688 * t872);
+        let t880 = mul_add(t688, -t871, t20 * t876) + mul_add(t874, -t878, t873 * t879);
+        let t881 = mul_add(t20, -t875, t687 * t871) + mul_add(t872, -t879, t874 * t877);
+        let t882 = mul_add(t687, -t876, t688 * t875) + mul_add(t873, -t877, t872 * t878);
+        let t883 = mul_add(t696, -t874, t27 * t873);
+        let t884 = mul_add(t27, -t872, t695 * t874);
+        let t885 = mul_add(t695, -t873, t696 * t872);
+        let t886 = t880 + (mul_add(t696, -t871, t27 * t876) + mul_add(t874, -t884, t873 * t885));
+        let t887 = t881 + (mul_add(t27, -t875, t695 * t871) + mul_add(t872, -t885, t874 * t883));
+        let t888 = t882 + (mul_add(t695, -t876, t696 * t875) + mul_add(t873, -t883, t872 * t884));
         let t889 = left_left_s0_dot * t7;
         let t890 = t872 + t22;
         let t891 = t873 + t23;
@@ -8731,54 +8731,54 @@ pub fn centroidal_angular_momentum(
         let t893 = t875 + mul_add(t874, -t23, t873 * t889);
         let t894 = t876 + mul_add(t872, -t889, t874 * t22);
         let t895 = t871 + mul_add(t873, -t22, t872 * t23);
-        let t896 = mul_add(t820, -t892, t38 * t891);
-        let t897 = mul_add(t38, -t890, t819 * t892);
-        let t898 = mul_add(t819, -t891, t820 * t890);
-        let t899 = t886 + (mul_add(t820, -t895, t38 * t894) + mul_add(t892, -t897, t891 * t898));
-        let t900 = t887 + (mul_add(t38, -t893, t819 * t895) + mul_add(t890, -t898, t892 * t896));
-        let t901 = t888 + (mul_add(t819, -t894, t820 * t893) + mul_add(t891, -t896, t890 * t897));
-        let t902 = t890 + t268;
-        let t903 = t891 + t336;
+        let t896 = mul_add(t712, -t892, t38 * t891);
+        let t897 = mul_add(t38, -t890, t711 * t892);
+        let t898 = mul_add(t711, -t891, t712 * t890);
+        let t899 = t886 + (mul_add(t712, -t895, t38 * t894) + mul_add(t892, -t897, t891 * t898));
+        let t900 = t887 + (mul_add(t38, -t893, t711 * t895) + mul_add(t890, -t898, t892 * t896));
+        let t901 = t888 + (mul_add(t711, -t894, t712 * t893) + mul_add(t891, -t896, t890 * t897));
+        let t902 = t890 + t704;
+        let t903 = t891 + t710;
         let t904 = t892 + t37;
-        let t905 = t893 + mul_add(t892, -t336, t891 * t37);
-        let t906 = t894 + mul_add(t890, -t37, t892 * t268);
-        let t907 = t895 + mul_add(t891, -t268, t890 * t336);
-        let t908 = mul_add(t904, -t339, t903 * t43);
-        let t909 = mul_add(t902, -t43, t904 * t271);
-        let t910 = mul_add(t903, -t271, t902 * t339);
-        let t911 = t899 + (mul_add(t907, -t339, t906 * t43) + mul_add(t904, -t909, t903 * t910));
-        let t912 = t900 + (mul_add(t905, -t43, t907 * t271) + mul_add(t902, -t910, t904 * t908));
-        let t913 = t901 + (mul_add(t906, -t271, t905 * t339) + mul_add(t903, -t908, t902 * t909));
-        let t914 = t902 + t274;
-        let t915 = t903 + t342;
+        let t905 = t893 + mul_add(t892, -t710, t891 * t37);
+        let t906 = t894 + mul_add(t890, -t37, t892 * t704);
+        let t907 = t895 + mul_add(t891, -t704, t890 * t710);
+        let t908 = mul_add(t904, -t706, t903 * t43);
+        let t909 = mul_add(t902, -t43, t904 * t700);
+        let t910 = mul_add(t903, -t700, t902 * t706);
+        let t911 = t899 + (mul_add(t907, -t706, t906 * t43) + mul_add(t904, -t909, t903 * t910));
+        let t912 = t900 + (mul_add(t905, -t43, t907 * t700) + mul_add(t902, -t910, t904 * t908));
+        let t913 = t901 + (mul_add(t906, -t700, t905 * t706) + mul_add(t903, -t908, t902 * t909));
+        let t914 = t902 + t718;
+        let t915 = t903 + t722;
         let t916 = t904 + t53;
-        let t917 = t905 + mul_add(t904, -t342, t903 * t53);
-        let t918 = t906 + mul_add(t902, -t53, t904 * t274);
-        let t919 = t907 + mul_add(t903, -t274, t902 * t342);
-        let t920 = mul_add(t826, -t916, t66 * t915);
-        let t921 = mul_add(t66, -t914, t825 * t916);
-        let t922 = mul_add(t825, -t915, t826 * t914);
-        let t923 = t911 + (mul_add(t826, -t919, t66 * t918) + mul_add(t916, -t921, t915 * t922));
-        let t924 = t912 + (mul_add(t66, -t917, t825 * t919) + mul_add(t914, -t922, t916 * t920));
-        let t925 = t913 + (mul_add(t825, -t918, t826 * t917) + mul_add(t915, -t920, t914 * t921));
-        let t926 = t914 + t278;
-        let t927 = t915 + t346;
+        let t917 = t905 + mul_add(t904, -t722, t903 * t53);
+        let t918 = t906 + mul_add(t902, -t53, t904 * t718);
+        let t919 = t907 + mul_add(t903, -t718, t902 * t722);
+        let t920 = mul_add(t736, -t916, t66 * t915);
+        let t921 = mul_add(t66, -t914, t735 * t916);
+        let t922 = mul_add(t735, -t915, t736 * t914);
+        let t923 = t911 + (mul_add(t736, -t919, t66 * t918) + mul_add(t916, -t921, t915 * t922));
+        let t924 = t912 + (mul_add(t66, -t917, t735 * t919) + mul_add(t914, -t922, t916 * t920));
+        let t925 = t913 + (mul_add(t735, -t918, t736 * t917) + mul_add(t915, -t920, t914 * t921));
+        let t926 = t914 + t729;
+        let t927 = t915 + t734;
         let t928 = t916 + t65;
-        let t929 = t917 + mul_add(t916, -t346, t915 * t65);
-        let t930 = t918 + mul_add(t914, -t65, t916 * t278);
-        let t931 = t919 + mul_add(t915, -t278, t914 * t346);
-        let t932 = mul_add(t928, -t348, t927 * t71);
-        let t933 = mul_add(t926, -t71, t928 * t280);
-        let t934 = mul_add(t927, -t280, t926 * t348);
-        let t935 = t923 + (mul_add(t931, -t348, t930 * t71) + mul_add(t928, -t933, t927 * t934));
-        let t936 = t924 + (mul_add(t929, -t71, t931 * t280) + mul_add(t926, -t934, t928 * t932));
-        let t937 = t925 + (mul_add(t930, -t280, t929 * t348) + mul_add(t927, -t932, t926 * t933));
-        let t938 = t926 + t283;
-        let t939 = t927 + t351;
+        let t929 = t917 + mul_add(t916, -t734, t915 * t65);
+        let t930 = t918 + mul_add(t914, -t65, t916 * t729);
+        let t931 = t919 + mul_add(t915, -t729, t914 * t734);
+        let t932 = mul_add(t928, -t731, t927 * t71);
+        let t933 = mul_add(t926, -t71, t928 * t726);
+        let t934 = mul_add(t927, -t726, t926 * t731);
+        let t935 = t923 + (mul_add(t931, -t731, t930 * t71) + mul_add(t928, -t933, t927 * t934));
+        let t936 = t924 + (mul_add(t929, -t71, t931 * t726) + mul_add(t926, -t934, t928 * t932));
+        let t937 = t925 + (mul_add(t930, -t726, t929 * t731) + mul_add(t927, -t932, t926 * t933));
+        let t938 = t926 + t742;
+        let t939 = t927 + t746;
         let t940 = t928 + t81;
-        let t941 = t929 + mul_add(t928, -t351, t927 * t81);
-        let t942 = t930 + mul_add(t926, -t81, t928 * t283);
-        let t943 = t931 + mul_add(t927, -t283, t926 * t351);
+        let t941 = t929 + mul_add(t928, -t746, t927 * t81);
+        let t942 = t930 + mul_add(t926, -t81, t928 * t742);
+        let t943 = t931 + mul_add(t927, -t742, t926 * t746);
         (
             x, y, z, right_right_s0_dot, s_yaw, c_yaw, s_roll, c_roll, t2, t3, t4, t5, t7, t8, t9,
             t10, t11, t12, t16, t19, t21, t25, t26, t28, t33, t34, t36, t39, t50, t51, t52, t54,
@@ -8787,23 +8787,23 @@ pub fn centroidal_angular_momentum(
             t131, t132, t133, t134, t135, t136, t140, t147, t148, t149, t150, t151, t159, t160,
             t161, t162, t163, t164, t168, t175, t176, t177, t178, t179, t187, t188, t189, t190,
             t191, t192, t196, t203, t204, t205, t206, t207, t208, t211, t214, t215, t217, t218,
-            t221, t222, t224, t225, t226, t233, t235, t236, t237, t238, t239, t240, t241, t242,
-            t243, t244, t245, t246, t247, t248, t249, t250, t251, t252, t253, t254, t255, t256,
-            t257, t258, t259, t260, t261, t262, t263, t264, t265, t266, t267, t269, t270, t272,
-            t273, t275, t276, t277, t279, t281, t282, t284, t285, t286, t287, t288, t289, t290,
-            t291, t292, t293, t294, t301, t303, t304, t305, t306, t307, t308, t309, t310, t311,
-            t312, t313, t314, t315, t316, t317, t318, t319, t320, t321, t322, t323, t324, t325,
-            t326, t327, t328, t329, t330, t331, t332, t333, t334, t335, t337, t338, t340, t341,
-            t343, t344, t345, t347, t349, t350, t352, t353, t354, t355, t356, t357, t358, t359,
-            t360, t361, t362, t364, t365, t366, t377, t396, t397, t400, t401, t419, t421, t422,
-            t425, t426, t427, t443, t445, t446, t449, t450, t451, t469, t471, t472, t475, t476,
-            t477, t493, t495, t496, t499, t500, t501, t520, t524, t526, t529, t531, t533, t552,
-            t554, t555, t560, t561, t562, t606, t608, t609, t612, t613, t614, t630, t632, t633,
-            t636, t637, t638, t656, t658, t659, t662, t663, t664, t680, t682, t683, t686, t687,
-            t688, t707, t711, t713, t716, t718, t720, t739, t741, t742, t745, t746, t747, t778,
-            t780, t781, t783, t784, t785, t787, t790, t794, t795, t796, t798, t800, t801, t802,
-            t803, t804, t805, t806, t807, t808, t809, t810, t813, t814, t817, t818, t821, t822,
-            t823, t824, t827, t828, t829, t830, t831, t832, t833, t834, t835, t836, t837, t838,
+            t221, t222, t224, t225, t226, t237, t239, t240, t249, t260, t261, t264, t265, t283,
+            t285, t286, t289, t290, t291, t307, t309, t310, t313, t314, t315, t333, t335, t336,
+            t339, t340, t341, t357, t359, t360, t363, t364, t365, t384, t388, t390, t393, t395,
+            t397, t416, t418, t419, t424, t425, t426, t470, t472, t473, t476, t477, t478, t494,
+            t496, t497, t500, t501, t502, t520, t522, t523, t526, t527, t528, t544, t546, t547,
+            t550, t551, t552, t571, t575, t577, t580, t582, t584, t603, t605, t606, t609, t610,
+            t611, t642, t644, t645, t647, t648, t649, t651, t654, t658, t659, t660, t662, t664,
+            t665, t666, t667, t668, t669, t670, t671, t672, t673, t674, t677, t680, t683, t686,
+            t689, t690, t691, t692, t693, t694, t697, t698, t699, t701, t703, t705, t707, t709,
+            t713, t714, t715, t716, t717, t719, t720, t721, t723, t724, t725, t727, t728, t730,
+            t732, t733, t737, t738, t739, t740, t741, t743, t744, t745, t747, t748, t749, t750,
+            t751, t752, t753, t754, t755, t756, t757, t758, t759, t760, t761, t762, t763, t764,
+            t765, t766, t767, t768, t769, t770, t771, t772, t777, t778, t779, t780, t781, t782,
+            t783, t784, t785, t786, t787, t788, t789, t790, t791, t792, t793, t794, t795, t796,
+            t797, t798, t799, t800, t801, t802, t803, t804, t805, t806, t807, t808, t809, t810,
+            t811, t812, t813, t814, t815, t816, t817, t818, t819, t820, t821, t822, t823, t824,
+            t825, t826, t827, t828, t829, t830, t831, t832, t833, t834, t835, t836, t837, t838,
             t839, t840, t841, t842, t843, t844, t845, t846, t847, t848, t849, t850, t851, t852,
             t853, t854, t855, t856, t857, t858, t859, t860, t861, t862, t863, t864, t865, t866,
             t867, t868, t871, t872, t873, t874, t875, t876, t880, t881, t882, t886, t887, t888,
@@ -8812,39 +8812,39 @@ pub fn centroidal_angular_momentum(
             t927, t928, t929, t930, t931, t935, t936, t937, t938, t939, t940, t941, t942, t943,
         )
     };
-    let t944 = mul_add(t832, -t940, t94 * t939);
-    let t945 = mul_add(t94, -t938, t831 * t940);
-    let t946 = mul_add(t831, -t939, t832 * t938);
-    let t947 = t935 + (mul_add(t832, -t943, t94 * t942) + mul_add(t940, -t945, t939 * t946));
-    let t948 = t936 + (mul_add(t94, -t941, t831 * t943) + mul_add(t938, -t946, t940 * t944));
-    let t949 = t937 + (mul_add(t831, -t942, t832 * t941) + mul_add(t939, -t944, t938 * t945));
-    let t950 = t938 + t287;
-    let t951 = t939 + t355;
+    let t944 = mul_add(t760, -t940, t94 * t939);
+    let t945 = mul_add(t94, -t938, t759 * t940);
+    let t946 = mul_add(t759, -t939, t760 * t938);
+    let t947 = t935 + (mul_add(t760, -t943, t94 * t942) + mul_add(t940, -t945, t939 * t946));
+    let t948 = t936 + (mul_add(t94, -t941, t759 * t943) + mul_add(t938, -t946, t940 * t944));
+    let t949 = t937 + (mul_add(t759, -t942, t760 * t941) + mul_add(t939, -t944, t938 * t945));
+    let t950 = t938 + t753;
+    let t951 = t939 + t758;
     let t952 = t940 + t93;
-    let t953 = t941 + mul_add(t940, -t355, t939 * t93);
-    let t954 = t942 + mul_add(t938, -t93, t940 * t287);
-    let t955 = t943 + mul_add(t939, -t287, t938 * t355);
-    let t956 = mul_add(t952, -t357, t951 * t99);
-    let t957 = mul_add(t950, -t99, t952 * t289);
-    let t958 = mul_add(t951, -t289, t950 * t357);
-    let t959 = t950 + t292;
-    let t960 = t951 + t360;
+    let t953 = t941 + mul_add(t940, -t758, t939 * t93);
+    let t954 = t942 + mul_add(t938, -t93, t940 * t753);
+    let t955 = t943 + mul_add(t939, -t753, t938 * t758);
+    let t956 = mul_add(t952, -t755, t951 * t99);
+    let t957 = mul_add(t950, -t99, t952 * t750);
+    let t958 = mul_add(t951, -t750, t950 * t755);
+    let t959 = t950 + t766;
+    let t960 = t951 + t770;
     let t961 = t952 + t109;
-    let t962 = t953 + mul_add(t952, -t360, t951 * t109);
-    let t963 = t954 + mul_add(t950, -t109, t952 * t292);
-    let t964 = t955 + mul_add(t951, -t292, t950 * t360);
-    let t965 = mul_add(t838, -t874, t119 * t873);
-    let t966 = mul_add(t119, -t872, t837 * t874);
-    let t967 = mul_add(t837, -t873, t838 * t872);
-    let t968 = mul_add(t840, -t874, t125 * t873);
-    let t969 = mul_add(t125, -t872, t839 * t874);
-    let t970 = mul_add(t839, -t873, t840 * t872);
-    let t971 = (mul_add(t838, -t871, t119 * t876) + mul_add(t874, -t966, t873 * t967))
-        + (mul_add(t840, -t871, t125 * t876) + mul_add(t874, -t969, t873 * t970));
-    let t972 = (mul_add(t119, -t875, t837 * t871) + mul_add(t872, -t967, t874 * t965))
-        + (mul_add(t125, -t875, t839 * t871) + mul_add(t872, -t970, t874 * t968));
-    let t973 = (mul_add(t837, -t876, t838 * t875) + mul_add(t873, -t965, t872 * t966))
-        + (mul_add(t839, -t876, t840 * t875) + mul_add(t873, -t968, t872 * t969));
+    let t962 = t953 + mul_add(t952, -t770, t951 * t109);
+    let t963 = t954 + mul_add(t950, -t109, t952 * t766);
+    let t964 = t955 + mul_add(t951, -t766, t950 * t770);
+    let t965 = mul_add(t778, -t874, t119 * t873);
+    let t966 = mul_add(t119, -t872, t777 * t874);
+    let t967 = mul_add(t777, -t873, t778 * t872);
+    let t968 = mul_add(t784, -t874, t125 * t873);
+    let t969 = mul_add(t125, -t872, t783 * t874);
+    let t970 = mul_add(t783, -t873, t784 * t872);
+    let t971 = (mul_add(t778, -t871, t119 * t876) + mul_add(t874, -t966, t873 * t967))
+        + (mul_add(t784, -t871, t125 * t876) + mul_add(t874, -t969, t873 * t970));
+    let t972 = (mul_add(t119, -t875, t777 * t871) + mul_add(t872, -t967, t874 * t965))
+        + (mul_add(t125, -t875, t783 * t871) + mul_add(t872, -t970, t874 * t968));
+    let t973 = (mul_add(t777, -t876, t778 * t875) + mul_add(t873, -t965, t872 * t966))
+        + (mul_add(t783, -t876, t784 * t875) + mul_add(t873, -t968, t872 * t969));
     let t974 = right_right_s0_dot * t7;
     let t975 = t872 + t120;
     let t976 = t873 + t121;
@@ -8852,114 +8852,114 @@ pub fn centroidal_angular_momentum(
     let t978 = t875 + mul_add(t874, -t121, t873 * t974);
     let t979 = t876 + mul_add(t872, -t974, t874 * t120);
     let t980 = t871 + mul_add(t873, -t120, t872 * t121);
-    let t981 = mul_add(t844, -t977, t135 * t976);
-    let t982 = mul_add(t135, -t975, t843 * t977);
-    let t983 = mul_add(t843, -t976, t844 * t975);
-    let t984 = t971 + (mul_add(t844, -t980, t135 * t979) + mul_add(t977, -t982, t976 * t983));
-    let t985 = t972 + (mul_add(t135, -t978, t843 * t980) + mul_add(t975, -t983, t977 * t981));
-    let t986 = t973 + (mul_add(t843, -t979, t844 * t978) + mul_add(t976, -t981, t975 * t982));
-    let t987 = t975 + t236;
-    let t988 = t976 + t304;
+    let t981 = mul_add(t798, -t977, t135 * t976);
+    let t982 = mul_add(t135, -t975, t797 * t977);
+    let t983 = mul_add(t797, -t976, t798 * t975);
+    let t984 = t971 + (mul_add(t798, -t980, t135 * t979) + mul_add(t977, -t982, t976 * t983));
+    let t985 = t972 + (mul_add(t135, -t978, t797 * t980) + mul_add(t975, -t983, t977 * t981));
+    let t986 = t973 + (mul_add(t797, -t979, t798 * t978) + mul_add(t976, -t981, t975 * t982));
+    let t987 = t975 + t791;
+    let t988 = t976 + t796;
     let t989 = t977 + t134;
-    let t990 = t978 + mul_add(t977, -t304, t976 * t134);
-    let t991 = t979 + mul_add(t975, -t134, t977 * t236);
-    let t992 = t980 + mul_add(t976, -t236, t975 * t304);
-    let t993 = mul_add(t989, -t307, t988 * t140);
-    let t994 = mul_add(t987, -t140, t989 * t239);
-    let t995 = mul_add(t988, -t239, t987 * t307);
-    let t996 = t984 + (mul_add(t992, -t307, t991 * t140) + mul_add(t989, -t994, t988 * t995));
-    let t997 = t985 + (mul_add(t990, -t140, t992 * t239) + mul_add(t987, -t995, t989 * t993));
-    let t998 = t986 + (mul_add(t991, -t239, t990 * t307) + mul_add(t988, -t993, t987 * t994));
-    let t999 = t987 + t242;
-    let t1000 = t988 + t310;
+    let t990 = t978 + mul_add(t977, -t796, t976 * t134);
+    let t991 = t979 + mul_add(t975, -t134, t977 * t791);
+    let t992 = t980 + mul_add(t976, -t791, t975 * t796);
+    let t993 = mul_add(t989, -t793, t988 * t140);
+    let t994 = mul_add(t987, -t140, t989 * t788);
+    let t995 = mul_add(t988, -t788, t987 * t793);
+    let t996 = t984 + (mul_add(t992, -t793, t991 * t140) + mul_add(t989, -t994, t988 * t995));
+    let t997 = t985 + (mul_add(t990, -t140, t992 * t788) + mul_add(t987, -t995, t989 * t993));
+    let t998 = t986 + (mul_add(t991, -t788, t990 * t793) + mul_add(t988, -t993, t987 * t994));
+    let t999 = t987 + t804;
+    let t1000 = t988 + t808;
     let t1001 = t989 + t150;
-    let t1002 = t990 + mul_add(t989, -t310, t988 * t150);
-    let t1003 = t991 + mul_add(t987, -t150, t989 * t242);
-    let t1004 = t992 + mul_add(t988, -t242, t987 * t310);
-    let t1005 = mul_add(t850, -t1001, t163 * t1000);
-    let t1006 = mul_add(t163, -t999, t849 * t1001);
-    let t1007 = mul_add(t849, -t1000, t850 * t999);
+    let t1002 = t990 + mul_add(t989, -t808, t988 * t150);
+    let t1003 = t991 + mul_add(t987, -t150, t989 * t804);
+    let t1004 = t992 + mul_add(t988, -t804, t987 * t808);
+    let t1005 = mul_add(t822, -t1001, t163 * t1000);
+    let t1006 = mul_add(t163, -t999, t821 * t1001);
+    let t1007 = mul_add(t821, -t1000, t822 * t999);
     let t1008 = t996
-        + (mul_add(t850, -t1004, t163 * t1003) + mul_add(t1001, -t1006, t1000 * t1007));
-    let t1009 = t997 + (mul_add(t163, -t1002, t849 * t1004) + mul_add(t999, -t1007, t1001 * t1005));
-    let t1010 = t998 + (mul_add(t849, -t1003, t850 * t1002) + mul_add(t1000, -t1005, t999 * t1006));
-    let t1011 = t999 + t246;
-    let t1012 = t1000 + t314;
+        + (mul_add(t822, -t1004, t163 * t1003) + mul_add(t1001, -t1006, t1000 * t1007));
+    let t1009 = t997 + (mul_add(t163, -t1002, t821 * t1004) + mul_add(t999, -t1007, t1001 * t1005));
+    let t1010 = t998 + (mul_add(t821, -t1003, t822 * t1002) + mul_add(t1000, -t1005, t999 * t1006));
+    let t1011 = t999 + t815;
+    let t1012 = t1000 + t820;
     let t1013 = t1001 + t162;
-    let t1014 = t1002 + mul_add(t1001, -t314, t1000 * t162);
-    let t1015 = t1003 + mul_add(t999, -t162, t1001 * t246);
-    let t1016 = t1004 + mul_add(t1000, -t246, t999 * t314);
-    let t1017 = mul_add(t1013, -t316, t1012 * t168);
-    let t1018 = mul_add(t1011, -t168, t1013 * t248);
-    let t1019 = mul_add(t1012, -t248, t1011 * t316);
+    let t1014 = t1002 + mul_add(t1001, -t820, t1000 * t162);
+    let t1015 = t1003 + mul_add(t999, -t162, t1001 * t815);
+    let t1016 = t1004 + mul_add(t1000, -t815, t999 * t820);
+    let t1017 = mul_add(t1013, -t817, t1012 * t168);
+    let t1018 = mul_add(t1011, -t168, t1013 * t812);
+    let t1019 = mul_add(t1012, -t812, t1011 * t817);
     let t1020 = t1008
-        + (mul_add(t1016, -t316, t1015 * t168) + mul_add(t1013, -t1018, t1012 * t1019));
+        + (mul_add(t1016, -t817, t1015 * t168) + mul_add(t1013, -t1018, t1012 * t1019));
     let t1021 = t1009
-        + (mul_add(t1014, -t168, t1016 * t248) + mul_add(t1011, -t1019, t1013 * t1017));
+        + (mul_add(t1014, -t168, t1016 * t812) + mul_add(t1011, -t1019, t1013 * t1017));
     let t1022 = t1010
-        + (mul_add(t1015, -t248, t1014 * t316) + mul_add(t1012, -t1017, t1011 * t1018));
-    let t1023 = t1011 + t251;
-    let t1024 = t1012 + t319;
+        + (mul_add(t1015, -t812, t1014 * t817) + mul_add(t1012, -t1017, t1011 * t1018));
+    let t1023 = t1011 + t828;
+    let t1024 = t1012 + t832;
     let t1025 = t1013 + t178;
-    let t1026 = t1014 + mul_add(t1013, -t319, t1012 * t178);
-    let t1027 = t1015 + mul_add(t1011, -t178, t1013 * t251);
-    let t1028 = t1016 + mul_add(t1012, -t251, t1011 * t319);
-    let t1029 = mul_add(t856, -t1025, t191 * t1024);
-    let t1030 = mul_add(t191, -t1023, t855 * t1025);
-    let t1031 = mul_add(t855, -t1024, t856 * t1023);
+    let t1026 = t1014 + mul_add(t1013, -t832, t1012 * t178);
+    let t1027 = t1015 + mul_add(t1011, -t178, t1013 * t828);
+    let t1028 = t1016 + mul_add(t1012, -t828, t1011 * t832);
+    let t1029 = mul_add(t846, -t1025, t191 * t1024);
+    let t1030 = mul_add(t191, -t1023, t845 * t1025);
+    let t1031 = mul_add(t845, -t1024, t846 * t1023);
     let t1032 = t1020
-        + (mul_add(t856, -t1028, t191 * t1027) + mul_add(t1025, -t1030, t1024 * t1031));
+        + (mul_add(t846, -t1028, t191 * t1027) + mul_add(t1025, -t1030, t1024 * t1031));
     let t1033 = t1021
-        + (mul_add(t191, -t1026, t855 * t1028) + mul_add(t1023, -t1031, t1025 * t1029));
+        + (mul_add(t191, -t1026, t845 * t1028) + mul_add(t1023, -t1031, t1025 * t1029));
     let t1034 = t1022
-        + (mul_add(t855, -t1027, t856 * t1026) + mul_add(t1024, -t1029, t1023 * t1030));
-    let t1035 = t1023 + t255;
-    let t1036 = t1024 + t323;
+        + (mul_add(t845, -t1027, t846 * t1026) + mul_add(t1024, -t1029, t1023 * t1030));
+    let t1035 = t1023 + t839;
+    let t1036 = t1024 + t844;
     let t1037 = t1025 + t190;
-    let t1038 = t1026 + mul_add(t1025, -t323, t1024 * t190);
-    let t1039 = t1027 + mul_add(t1023, -t190, t1025 * t255);
-    let t1040 = t1028 + mul_add(t1024, -t255, t1023 * t323);
-    let t1041 = mul_add(t1037, -t325, t1036 * t196);
-    let t1042 = mul_add(t1035, -t196, t1037 * t257);
-    let t1043 = mul_add(t1036, -t257, t1035 * t325);
+    let t1038 = t1026 + mul_add(t1025, -t844, t1024 * t190);
+    let t1039 = t1027 + mul_add(t1023, -t190, t1025 * t839);
+    let t1040 = t1028 + mul_add(t1024, -t839, t1023 * t844);
+    let t1041 = mul_add(t1037, -t841, t1036 * t196);
+    let t1042 = mul_add(t1035, -t196, t1037 * t836);
+    let t1043 = mul_add(t1036, -t836, t1035 * t841);
     let t1044 = t1032
-        + (mul_add(t1040, -t325, t1039 * t196) + mul_add(t1037, -t1042, t1036 * t1043));
+        + (mul_add(t1040, -t841, t1039 * t196) + mul_add(t1037, -t1042, t1036 * t1043));
     let t1045 = t1033
-        + (mul_add(t1038, -t196, t1040 * t257) + mul_add(t1035, -t1043, t1037 * t1041));
+        + (mul_add(t1038, -t196, t1040 * t836) + mul_add(t1035, -t1043, t1037 * t1041));
     let t1046 = t1034
-        + (mul_add(t1039, -t257, t1038 * t325) + mul_add(t1036, -t1041, t1035 * t1042));
-    let t1047 = t1035 + t260;
-    let t1048 = t1036 + t328;
+        + (mul_add(t1039, -t836, t1038 * t841) + mul_add(t1036, -t1041, t1035 * t1042));
+    let t1047 = t1035 + t853;
+    let t1048 = t1036 + t858;
     let t1049 = t1037 + t206;
-    let t1050 = t1038 + mul_add(t1037, -t328, t1036 * t206);
-    let t1051 = t1039 + mul_add(t1035, -t206, t1037 * t260);
-    let t1052 = t1040 + mul_add(t1036, -t260, t1035 * t328);
+    let t1050 = t1038 + mul_add(t1037, -t858, t1036 * t206);
+    let t1051 = t1039 + mul_add(t1035, -t206, t1037 * t853);
+    let t1052 = t1040 + mul_add(t1036, -t853, t1035 * t858);
     let t1053 = mul_add(t862, -t1049, t214 * t1048);
     let t1054 = mul_add(t214, -t1047, t861 * t1049);
     let t1055 = mul_add(t861, -t1048, t862 * t1047);
-    let t1056 = mul_add(t1049, -t330, t1048 * t211);
-    let t1057 = mul_add(t1047, -t211, t1049 * t262);
-    let t1058 = mul_add(t1048, -t262, t1047 * t330);
+    let t1056 = mul_add(t1049, -t856, t1048 * t211);
+    let t1057 = mul_add(t1047, -t211, t1049 * t851);
+    let t1058 = mul_add(t1048, -t851, t1047 * t856);
     let t1059 = mul_add(t866, -t1049, t221 * t1048);
     let t1060 = mul_add(t221, -t1047, t865 * t1049);
     let t1061 = mul_add(t865, -t1048, t866 * t1047);
     let t1062 = mul_add(
         t10,
         p.left_left_s0_com_z,
-        mul_add(p.left_left_s0_com_y, t266, p.left_left_s0_com_x * t269),
+        mul_add(p.left_left_s0_com_y, t692, p.left_left_s0_com_x * t691),
     );
     let t1063 = mul_add(
         t12,
         p.left_left_s0_com_z,
-        mul_add(p.left_left_s0_com_y, t334, p.left_left_s0_com_x * t337),
+        mul_add(p.left_left_s0_com_y, t694, p.left_left_s0_com_x * t693),
     );
     let t1064 = mul_add(
         p.left_left_s0_com_z,
         t7,
         mul_add(t26, p.left_left_s0_com_y, t25 * p.left_left_s0_com_x),
     );
-    let t1065 = t817 + t1062;
-    let t1066 = t818 + t1063;
+    let t1065 = t697 + t1062;
+    let t1066 = t698 + t1063;
     let t1067 = t28 + t1064;
     let t1068 = mul_add(t892, -t1063, t891 * t1064);
     let t1069 = mul_add(t890, -t1064, t892 * t1062);
@@ -8969,21 +8969,21 @@ pub fn centroidal_angular_momentum(
     let t1073 = t888 + (mul_add(t894, -t1062, t893 * t1063) + mul_add(t891, -t1068, t890 * t1069));
     let t1074 = mul_add(
         p.left_left_s1_com_z,
-        t267,
-        mul_add(p.left_left_s1_com_y, t272, p.left_left_s1_com_x * t270),
+        t703,
+        mul_add(p.left_left_s1_com_y, t701, p.left_left_s1_com_x * t699),
     );
     let t1075 = mul_add(
         p.left_left_s1_com_z,
-        t335,
-        mul_add(p.left_left_s1_com_y, t340, p.left_left_s1_com_x * t338),
+        t709,
+        mul_add(p.left_left_s1_com_y, t707, p.left_left_s1_com_x * t705),
     );
     let t1076 = mul_add(
         t36,
         p.left_left_s1_com_z,
         mul_add(t34, p.left_left_s1_com_y, t33 * p.left_left_s1_com_x),
     );
-    let t1077 = t821 + t1074;
-    let t1078 = t822 + t1075;
+    let t1077 = t713 + t1074;
+    let t1078 = t714 + t1075;
     let t1079 = t39 + t1076;
     let t1080 = mul_add(t904, -t1075, t903 * t1076);
     let t1081 = mul_add(t902, -t1076, t904 * t1074);
@@ -8993,21 +8993,21 @@ pub fn centroidal_angular_momentum(
     let t1085 = t901 + (mul_add(t906, -t1074, t905 * t1075) + mul_add(t903, -t1080, t902 * t1081));
     let t1086 = mul_add(
         p.left_left_e0_com_z,
-        t273,
-        mul_add(p.left_left_e0_com_y, t276, p.left_left_e0_com_x * t275),
+        t717,
+        mul_add(p.left_left_e0_com_y, t716, p.left_left_e0_com_x * t715),
     );
     let t1087 = mul_add(
         p.left_left_e0_com_z,
-        t341,
-        mul_add(p.left_left_e0_com_y, t344, p.left_left_e0_com_x * t343),
+        t721,
+        mul_add(p.left_left_e0_com_y, t720, p.left_left_e0_com_x * t719),
     );
     let t1088 = mul_add(
         t52,
         p.left_left_e0_com_z,
         mul_add(t51, p.left_left_e0_com_y, t50 * p.left_left_e0_com_x),
     );
-    let t1089 = t823 + t1086;
-    let t1090 = t824 + t1087;
+    let t1089 = t723 + t1086;
+    let t1090 = t724 + t1087;
     let t1091 = t54 + t1088;
     let t1092 = mul_add(t916, -t1087, t915 * t1088);
     let t1093 = mul_add(t914, -t1088, t916 * t1086);
@@ -9017,21 +9017,21 @@ pub fn centroidal_angular_momentum(
     let t1097 = t913 + (mul_add(t918, -t1086, t917 * t1087) + mul_add(t915, -t1092, t914 * t1093));
     let t1098 = mul_add(
         p.left_left_e1_com_z,
-        t277,
-        mul_add(p.left_left_e1_com_y, t281, p.left_left_e1_com_x * t279),
+        t728,
+        mul_add(p.left_left_e1_com_y, t727, p.left_left_e1_com_x * t725),
     );
     let t1099 = mul_add(
         p.left_left_e1_com_z,
-        t345,
-        mul_add(p.left_left_e1_com_y, t349, p.left_left_e1_com_x * t347),
+        t733,
+        mul_add(p.left_left_e1_com_y, t732, p.left_left_e1_com_x * t730),
     );
     let t1100 = mul_add(
         t64,
         p.left_left_e1_com_z,
         mul_add(t63, p.left_left_e1_com_y, t62 * p.left_left_e1_com_x),
     );
-    let t1101 = t827 + t1098;
-    let t1102 = t828 + t1099;
+    let t1101 = t737 + t1098;
+    let t1102 = t738 + t1099;
     let t1103 = t67 + t1100;
     let t1104 = mul_add(t928, -t1099, t927 * t1100);
     let t1105 = mul_add(t926, -t1100, t928 * t1098);
@@ -9041,21 +9041,21 @@ pub fn centroidal_angular_momentum(
     let t1109 = t925 + (mul_add(t930, -t1098, t929 * t1099) + mul_add(t927, -t1104, t926 * t1105));
     let t1110 = mul_add(
         p.left_left_w0_com_z,
-        t282,
-        mul_add(p.left_left_w0_com_y, t285, p.left_left_w0_com_x * t284),
+        t741,
+        mul_add(p.left_left_w0_com_y, t740, p.left_left_w0_com_x * t739),
     );
     let t1111 = mul_add(
         p.left_left_w0_com_z,
-        t350,
-        mul_add(p.left_left_w0_com_y, t353, p.left_left_w0_com_x * t352),
+        t745,
+        mul_add(p.left_left_w0_com_y, t744, p.left_left_w0_com_x * t743),
     );
     let t1112 = mul_add(
         t80,
         p.left_left_w0_com_z,
         mul_add(t79, p.left_left_w0_com_y, t78 * p.left_left_w0_com_x),
     );
-    let t1113 = t829 + t1110;
-    let t1114 = t830 + t1111;
+    let t1113 = t747 + t1110;
+    let t1114 = t748 + t1111;
     let t1115 = t82 + t1112;
     let t1116 = mul_add(t940, -t1111, t939 * t1112);
     let t1117 = mul_add(t938, -t1112, t940 * t1110);
@@ -9065,21 +9065,21 @@ pub fn centroidal_angular_momentum(
     let t1121 = t937 + (mul_add(t942, -t1110, t941 * t1111) + mul_add(t939, -t1116, t938 * t1117));
     let t1122 = mul_add(
         p.left_left_w1_com_z,
-        t286,
-        mul_add(p.left_left_w1_com_y, t290, p.left_left_w1_com_x * t288),
+        t752,
+        mul_add(p.left_left_w1_com_y, t751, p.left_left_w1_com_x * t749),
     );
     let t1123 = mul_add(
         p.left_left_w1_com_z,
-        t354,
-        mul_add(p.left_left_w1_com_y, t358, p.left_left_w1_com_x * t356),
+        t757,
+        mul_add(p.left_left_w1_com_y, t756, p.left_left_w1_com_x * t754),
     );
     let t1124 = mul_add(
         t92,
         p.left_left_w1_com_z,
         mul_add(t91, p.left_left_w1_com_y, t90 * p.left_left_w1_com_x),
     );
-    let t1125 = t833 + t1122;
-    let t1126 = t834 + t1123;
+    let t1125 = t761 + t1122;
+    let t1126 = t762 + t1123;
     let t1127 = t95 + t1124;
     let t1128 = mul_add(t952, -t1123, t951 * t1124);
     let t1129 = mul_add(t950, -t1124, t952 * t1122);
@@ -9089,48 +9089,48 @@ pub fn centroidal_angular_momentum(
     let t1133 = t949 + (mul_add(t954, -t1122, t953 * t1123) + mul_add(t951, -t1128, t950 * t1129));
     let t1134 = mul_add(
         p.left_left_w2_com_z,
-        t291,
-        mul_add(p.left_left_w2_com_y, t293, p.left_left_w2_com_x * t294),
+        t765,
+        mul_add(p.left_left_w2_com_y, t764, p.left_left_w2_com_x * t763),
     );
     let t1135 = mul_add(
         p.left_left_w2_com_z,
-        t359,
-        mul_add(p.left_left_w2_com_y, t361, p.left_left_w2_com_x * t362),
+        t769,
+        mul_add(p.left_left_w2_com_y, t768, p.left_left_w2_com_x * t767),
     );
     let t1136 = mul_add(
         t108,
         p.left_left_w2_com_z,
         mul_add(t107, p.left_left_w2_com_y, t106 * p.left_left_w2_com_x),
     );
-    let t1137 = t835 + t1134;
-    let t1138 = t836 + t1135;
+    let t1137 = t771 + t1134;
+    let t1138 = t772 + t1135;
     let t1139 = t110 + t1136;
     let t1140 = mul_add(t961, -t1135, t960 * t1136);
     let t1141 = mul_add(t959, -t1136, t961 * t1134);
     let t1142 = mul_add(t960, -t1134, t959 * t1135);
-    let t1143 = (t947 + (mul_add(t955, -t357, t954 * t99) + mul_add(t952, -t957, t951 * t958)))
+    let t1143 = (t947 + (mul_add(t955, -t755, t954 * t99) + mul_add(t952, -t957, t951 * t958)))
         + (mul_add(t964, -t1135, t963 * t1136) + mul_add(t961, -t1141, t960 * t1142));
-    let t1144 = (t948 + (mul_add(t953, -t99, t955 * t289) + mul_add(t950, -t958, t952 * t956)))
+    let t1144 = (t948 + (mul_add(t953, -t99, t955 * t750) + mul_add(t950, -t958, t952 * t956)))
         + (mul_add(t962, -t1136, t964 * t1134) + mul_add(t959, -t1142, t961 * t1140));
-    let t1145 = (t949 + (mul_add(t954, -t289, t953 * t357) + mul_add(t951, -t956, t950 * t957)))
+    let t1145 = (t949 + (mul_add(t954, -t750, t953 * t755) + mul_add(t951, -t956, t950 * t957)))
         + (mul_add(t963, -t1134, t962 * t1135) + mul_add(t960, -t1140, t959 * t1141));
     let t1146 = mul_add(
         t10,
         p.right_right_s0_com_z,
-        mul_add(p.right_right_s0_com_y, t233, p.right_right_s0_com_x * t237),
+        mul_add(p.right_right_s0_com_y, t780, p.right_right_s0_com_x * t779),
     );
     let t1147 = mul_add(
         t12,
         p.right_right_s0_com_z,
-        mul_add(p.right_right_s0_com_y, t301, p.right_right_s0_com_x * t305),
+        mul_add(p.right_right_s0_com_y, t782, p.right_right_s0_com_x * t781),
     );
     let t1148 = mul_add(
         p.right_right_s0_com_z,
         t7,
         mul_add(t124, p.right_right_s0_com_y, t123 * p.right_right_s0_com_x),
     );
-    let t1149 = t841 + t1146;
-    let t1150 = t842 + t1147;
+    let t1149 = t785 + t1146;
+    let t1150 = t786 + t1147;
     let t1151 = t126 + t1148;
     let t1152 = mul_add(t977, -t1147, t976 * t1148);
     let t1153 = mul_add(t975, -t1148, t977 * t1146);
@@ -9140,21 +9140,21 @@ pub fn centroidal_angular_momentum(
     let t1157 = t973 + (mul_add(t979, -t1146, t978 * t1147) + mul_add(t976, -t1152, t975 * t1153));
     let t1158 = mul_add(
         p.right_right_s1_com_z,
-        t235,
-        mul_add(p.right_right_s1_com_y, t240, p.right_right_s1_com_x * t238),
+        t790,
+        mul_add(p.right_right_s1_com_y, t789, p.right_right_s1_com_x * t787),
     );
     let t1159 = mul_add(
         p.right_right_s1_com_z,
-        t303,
-        mul_add(p.right_right_s1_com_y, t308, p.right_right_s1_com_x * t306),
+        t795,
+        mul_add(p.right_right_s1_com_y, t794, p.right_right_s1_com_x * t792),
     );
     let t1160 = mul_add(
         t133,
         p.right_right_s1_com_z,
         mul_add(t132, p.right_right_s1_com_y, t131 * p.right_right_s1_com_x),
     );
-    let t1161 = t845 + t1158;
-    let t1162 = t846 + t1159;
+    let t1161 = t799 + t1158;
+    let t1162 = t800 + t1159;
     let t1163 = t136 + t1160;
     let t1164 = mul_add(t989, -t1159, t988 * t1160);
     let t1165 = mul_add(t987, -t1160, t989 * t1158);
@@ -9164,21 +9164,21 @@ pub fn centroidal_angular_momentum(
     let t1169 = t986 + (mul_add(t991, -t1158, t990 * t1159) + mul_add(t988, -t1164, t987 * t1165));
     let t1170 = mul_add(
         p.right_right_e0_com_z,
-        t241,
-        mul_add(p.right_right_e0_com_y, t244, p.right_right_e0_com_x * t243),
+        t803,
+        mul_add(p.right_right_e0_com_y, t802, p.right_right_e0_com_x * t801),
     );
     let t1171 = mul_add(
         p.right_right_e0_com_z,
-        t309,
-        mul_add(p.right_right_e0_com_y, t312, p.right_right_e0_com_x * t311),
+        t807,
+        mul_add(p.right_right_e0_com_y, t806, p.right_right_e0_com_x * t805),
     );
     let t1172 = mul_add(
         t149,
         p.right_right_e0_com_z,
         mul_add(t148, p.right_right_e0_com_y, t147 * p.right_right_e0_com_x),
     );
-    let t1173 = t847 + t1170;
-    let t1174 = t848 + t1171;
+    let t1173 = t809 + t1170;
+    let t1174 = t810 + t1171;
     let t1175 = t151 + t1172;
     let t1176 = mul_add(t1001, -t1171, t1000 * t1172);
     let t1177 = mul_add(t999, -t1172, t1001 * t1170);
@@ -9191,21 +9191,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1003, -t1170, t1002 * t1171) + mul_add(t1000, -t1176, t999 * t1177));
     let t1182 = mul_add(
         p.right_right_e1_com_z,
-        t245,
-        mul_add(p.right_right_e1_com_y, t249, p.right_right_e1_com_x * t247),
+        t814,
+        mul_add(p.right_right_e1_com_y, t813, p.right_right_e1_com_x * t811),
     );
     let t1183 = mul_add(
         p.right_right_e1_com_z,
-        t313,
-        mul_add(p.right_right_e1_com_y, t317, p.right_right_e1_com_x * t315),
+        t819,
+        mul_add(p.right_right_e1_com_y, t818, p.right_right_e1_com_x * t816),
     );
     let t1184 = mul_add(
         t161,
         p.right_right_e1_com_z,
         mul_add(t160, p.right_right_e1_com_y, t159 * p.right_right_e1_com_x),
     );
-    let t1185 = t851 + t1182;
-    let t1186 = t852 + t1183;
+    let t1185 = t823 + t1182;
+    let t1186 = t824 + t1183;
     let t1187 = t164 + t1184;
     let t1188 = mul_add(t1013, -t1183, t1012 * t1184);
     let t1189 = mul_add(t1011, -t1184, t1013 * t1182);
@@ -9218,21 +9218,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1015, -t1182, t1014 * t1183) + mul_add(t1012, -t1188, t1011 * t1189));
     let t1194 = mul_add(
         p.right_right_w0_com_z,
-        t250,
-        mul_add(p.right_right_w0_com_y, t253, p.right_right_w0_com_x * t252),
+        t827,
+        mul_add(p.right_right_w0_com_y, t826, p.right_right_w0_com_x * t825),
     );
     let t1195 = mul_add(
         p.right_right_w0_com_z,
-        t318,
-        mul_add(p.right_right_w0_com_y, t321, p.right_right_w0_com_x * t320),
+        t831,
+        mul_add(p.right_right_w0_com_y, t830, p.right_right_w0_com_x * t829),
     );
     let t1196 = mul_add(
         t177,
         p.right_right_w0_com_z,
         mul_add(t176, p.right_right_w0_com_y, t175 * p.right_right_w0_com_x),
     );
-    let t1197 = t853 + t1194;
-    let t1198 = t854 + t1195;
+    let t1197 = t833 + t1194;
+    let t1198 = t834 + t1195;
     let t1199 = t179 + t1196;
     let t1200 = mul_add(t1025, -t1195, t1024 * t1196);
     let t1201 = mul_add(t1023, -t1196, t1025 * t1194);
@@ -9245,21 +9245,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1027, -t1194, t1026 * t1195) + mul_add(t1024, -t1200, t1023 * t1201));
     let t1206 = mul_add(
         p.right_right_w1_com_z,
-        t254,
-        mul_add(p.right_right_w1_com_y, t258, p.right_right_w1_com_x * t256),
+        t838,
+        mul_add(p.right_right_w1_com_y, t837, p.right_right_w1_com_x * t835),
     );
     let t1207 = mul_add(
         p.right_right_w1_com_z,
-        t322,
-        mul_add(p.right_right_w1_com_y, t326, p.right_right_w1_com_x * t324),
+        t843,
+        mul_add(p.right_right_w1_com_y, t842, p.right_right_w1_com_x * t840),
     );
     let t1208 = mul_add(
         t189,
         p.right_right_w1_com_z,
         mul_add(t188, p.right_right_w1_com_y, t187 * p.right_right_w1_com_x),
     );
-    let t1209 = t857 + t1206;
-    let t1210 = t858 + t1207;
+    let t1209 = t847 + t1206;
+    let t1210 = t848 + t1207;
     let t1211 = t192 + t1208;
     let t1212 = mul_add(t1037, -t1207, t1036 * t1208);
     let t1213 = mul_add(t1035, -t1208, t1037 * t1206);
@@ -9272,13 +9272,13 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1039, -t1206, t1038 * t1207) + mul_add(t1036, -t1212, t1035 * t1213));
     let t1218 = mul_add(
         p.right_right_w2_com_z,
-        t259,
-        mul_add(p.right_right_w2_com_y, t261, p.right_right_w2_com_x * t263),
+        t852,
+        mul_add(p.right_right_w2_com_y, t850, p.right_right_w2_com_x * t849),
     );
     let t1219 = mul_add(
         p.right_right_w2_com_z,
-        t327,
-        mul_add(p.right_right_w2_com_y, t329, p.right_right_w2_com_x * t331),
+        t857,
+        mul_add(p.right_right_w2_com_y, t855, p.right_right_w2_com_x * t854),
     );
     let t1220 = mul_add(
         t205,
@@ -9299,13 +9299,13 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1051, -t1218, t1050 * t1219) + mul_add(t1048, -t1224, t1047 * t1225));
     let t1230 = mul_add(
         p.right_r_gripper_l_finger_joint_com_z,
-        t259,
-        p.right_r_gripper_l_finger_joint_com_y * t261,
+        t852,
+        p.right_r_gripper_l_finger_joint_com_y * t850,
     );
     let t1231 = mul_add(
         p.right_r_gripper_l_finger_joint_com_z,
-        t327,
-        p.right_r_gripper_l_finger_joint_com_y * t329,
+        t857,
+        p.right_r_gripper_l_finger_joint_com_y * t855,
     );
     let t1232 = mul_add(
         t205,
@@ -9338,13 +9338,13 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1051, -t1230, t1050 * t1231) + mul_add(t1048, -t1236, t1047 * t1237));
     let t1242 = mul_add(
         p.right_r_gripper_r_finger_joint_com_z,
-        t259,
-        p.right_r_gripper_r_finger_joint_com_y * t261,
+        t852,
+        p.right_r_gripper_r_finger_joint_com_y * t850,
     );
     let t1243 = mul_add(
         p.right_r_gripper_r_finger_joint_com_z,
-        t327,
-        p.right_r_gripper_r_finger_joint_com_y * t329,
+        t857,
+        p.right_r_gripper_r_finger_joint_com_y * t855,
     );
     let t1244 = mul_add(
         t205,
@@ -9386,7 +9386,7 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.left_left_s0_mass,
                 t1065,
-                mul_add(p.left_base_mass, t813, x * p.platform_mass),
+                mul_add(p.left_base_mass, t689, x * p.platform_mass),
             ),
         )
             + mul_add(
@@ -9427,7 +9427,7 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.left_left_s0_mass,
                 t1066,
-                mul_add(p.left_base_mass, t814, y * p.platform_mass),
+                mul_add(p.left_base_mass, t690, y * p.platform_mass),
             ),
         )
             + mul_add(
@@ -9518,24 +9518,24 @@ pub fn centroidal_angular_momentum(
     let t1270 = p.left_base_inertia_zz * t1268;
     let t1271 = x - t1255;
     let t1272 = y - t1256;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t796, t802), s_roll * (t803 + t805))
-        + mul_add(t810, t1272, t808 * t1271);
-    momentum_jacobian[2][4] = t804 + mul_add(t1271, -t800, -t1272 * t801);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t660, t666), s_roll * (t667 + t669))
+        + mul_add(t674, t1272, t672 * t1271);
+    momentum_jacobian[2][4] = t668 + mul_add(t1271, -t664, -t1272 * t665);
     let t1273 = z - t1257;
-    momentum_jacobian[0][3] = mul_add(t808, -t1273, mul_add(s_yaw, -t806, c_yaw * t804));
-    momentum_jacobian[1][3] = mul_add(t810, -t1273, mul_add(c_yaw, t806, s_yaw * t804));
-    let t1274 = p.left_base_inertia_xx * mul_add(t16, t874, mul_add(t333, t873, t265 * t872));
-    let t1275 = p.left_base_inertia_yy * mul_add(t19, t874, mul_add(t332, t873, t264 * t872));
-    let t1276 = mul_add(t10, t1262, mul_add(t264, t1275, t265 * t1274));
-    let t1277 = mul_add(t12, t1262, mul_add(t332, t1275, t333 * t1274));
+    momentum_jacobian[0][3] = mul_add(t672, -t1273, mul_add(s_yaw, -t670, c_yaw * t668));
+    momentum_jacobian[1][3] = mul_add(t674, -t1273, mul_add(c_yaw, t670, s_yaw * t668));
+    let t1274 = p.left_base_inertia_xx * mul_add(t16, t874, mul_add(t683, t873, t677 * t872));
+    let t1275 = p.left_base_inertia_yy * mul_add(t19, t874, mul_add(t686, t873, t680 * t872));
+    let t1276 = mul_add(t10, t1262, mul_add(t680, t1275, t677 * t1274));
+    let t1277 = mul_add(t12, t1262, mul_add(t686, t1275, t683 * t1274));
     let t1278 = mul_add(t7, t1262, mul_add(t19, t1275, t16 * t1274));
-    let t1279 = p.left_base_inertia_xx * mul_add(t16, t871, mul_add(t333, t876, t265 * t875));
-    let t1280 = p.left_base_inertia_yy * mul_add(t19, t871, mul_add(t332, t876, t264 * t875));
-    let t1281 = t813 - t1255;
-    let t1282 = t814 - t1256;
+    let t1279 = p.left_base_inertia_xx * mul_add(t16, t871, mul_add(t683, t876, t677 * t875));
+    let t1280 = p.left_base_inertia_yy * mul_add(t19, t871, mul_add(t686, t876, t680 * t875));
+    let t1281 = t689 - t1255;
+    let t1282 = t690 - t1256;
     let t1283 = t21 - t1257;
-    let t1284 = mul_add(t25, t892, mul_add(t337, t891, t269 * t890));
-    let t1285 = mul_add(t26, t892, mul_add(t334, t891, t266 * t890));
+    let t1284 = mul_add(t25, t892, mul_add(t693, t891, t691 * t890));
+    let t1285 = mul_add(t26, t892, mul_add(t694, t891, t692 * t890));
     let t1286 = mul_add(t892, t7, mul_add(t12, t891, t10 * t890));
     let t1287 = mul_add(
         p.left_left_s0_inertia_xz,
@@ -9552,11 +9552,11 @@ pub fn centroidal_angular_momentum(
         t1286,
         mul_add(p.left_left_s0_inertia_yz, t1285, p.left_left_s0_inertia_xz * t1284),
     );
-    let t1290 = mul_add(t10, t1289, mul_add(t266, t1288, t269 * t1287));
-    let t1291 = mul_add(t12, t1289, mul_add(t334, t1288, t337 * t1287));
+    let t1290 = mul_add(t10, t1289, mul_add(t692, t1288, t691 * t1287));
+    let t1291 = mul_add(t12, t1289, mul_add(t694, t1288, t693 * t1287));
     let t1292 = mul_add(t1289, t7, mul_add(t26, t1288, t25 * t1287));
-    let t1293 = mul_add(t25, t895, mul_add(t337, t894, t269 * t893));
-    let t1294 = mul_add(t26, t895, mul_add(t334, t894, t266 * t893));
+    let t1293 = mul_add(t25, t895, mul_add(t693, t894, t691 * t893));
+    let t1294 = mul_add(t26, t895, mul_add(t694, t894, t692 * t893));
     let t1295 = mul_add(t895, t7, mul_add(t12, t894, t10 * t893));
     let t1296 = mul_add(
         p.left_left_s0_inertia_xz,
@@ -9576,9 +9576,9 @@ pub fn centroidal_angular_momentum(
     let t1299 = t1065 - t1255;
     let t1300 = t1066 - t1256;
     let t1301 = t1067 - t1257;
-    let t1302 = mul_add(t33, t904, mul_add(t338, t903, t270 * t902));
-    let t1303 = mul_add(t34, t904, mul_add(t340, t903, t272 * t902));
-    let t1304 = mul_add(t36, t904, mul_add(t335, t903, t267 * t902));
+    let t1302 = mul_add(t33, t904, mul_add(t705, t903, t699 * t902));
+    let t1303 = mul_add(t34, t904, mul_add(t707, t903, t701 * t902));
+    let t1304 = mul_add(t36, t904, mul_add(t709, t903, t703 * t902));
     let t1305 = mul_add(
         p.left_left_s1_inertia_xz,
         t1304,
@@ -9594,12 +9594,12 @@ pub fn centroidal_angular_momentum(
         t1304,
         mul_add(p.left_left_s1_inertia_yz, t1303, p.left_left_s1_inertia_xz * t1302),
     );
-    let t1308 = mul_add(t267, t1307, mul_add(t272, t1306, t270 * t1305));
-    let t1309 = mul_add(t335, t1307, mul_add(t340, t1306, t338 * t1305));
+    let t1308 = mul_add(t703, t1307, mul_add(t701, t1306, t699 * t1305));
+    let t1309 = mul_add(t709, t1307, mul_add(t707, t1306, t705 * t1305));
     let t1310 = mul_add(t36, t1307, mul_add(t34, t1306, t33 * t1305));
-    let t1311 = mul_add(t33, t907, mul_add(t338, t906, t270 * t905));
-    let t1312 = mul_add(t34, t907, mul_add(t340, t906, t272 * t905));
-    let t1313 = mul_add(t36, t907, mul_add(t335, t906, t267 * t905));
+    let t1311 = mul_add(t33, t907, mul_add(t705, t906, t699 * t905));
+    let t1312 = mul_add(t34, t907, mul_add(t707, t906, t701 * t905));
+    let t1313 = mul_add(t36, t907, mul_add(t709, t906, t703 * t905));
     let t1314 = mul_add(
         p.left_left_s1_inertia_xz,
         t1313,
@@ -9618,9 +9618,9 @@ pub fn centroidal_angular_momentum(
     let t1317 = t1077 - t1255;
     let t1318 = t1078 - t1256;
     let t1319 = t1079 - t1257;
-    let t1320 = mul_add(t50, t916, mul_add(t343, t915, t275 * t914));
-    let t1321 = mul_add(t51, t916, mul_add(t344, t915, t276 * t914));
-    let t1322 = mul_add(t52, t916, mul_add(t341, t915, t273 * t914));
+    let t1320 = mul_add(t50, t916, mul_add(t719, t915, t715 * t914));
+    let t1321 = mul_add(t51, t916, mul_add(t720, t915, t716 * t914));
+    let t1322 = mul_add(t52, t916, mul_add(t721, t915, t717 * t914));
     let t1323 = mul_add(
         p.left_left_e0_inertia_xz,
         t1322,
@@ -9636,12 +9636,12 @@ pub fn centroidal_angular_momentum(
         t1322,
         mul_add(p.left_left_e0_inertia_yz, t1321, p.left_left_e0_inertia_xz * t1320),
     );
-    let t1326 = mul_add(t273, t1325, mul_add(t276, t1324, t275 * t1323));
-    let t1327 = mul_add(t341, t1325, mul_add(t344, t1324, t343 * t1323));
+    let t1326 = mul_add(t717, t1325, mul_add(t716, t1324, t715 * t1323));
+    let t1327 = mul_add(t721, t1325, mul_add(t720, t1324, t719 * t1323));
     let t1328 = mul_add(t52, t1325, mul_add(t51, t1324, t50 * t1323));
-    let t1329 = mul_add(t50, t919, mul_add(t343, t918, t275 * t917));
-    let t1330 = mul_add(t51, t919, mul_add(t344, t918, t276 * t917));
-    let t1331 = mul_add(t52, t919, mul_add(t341, t918, t273 * t917));
+    let t1329 = mul_add(t50, t919, mul_add(t719, t918, t715 * t917));
+    let t1330 = mul_add(t51, t919, mul_add(t720, t918, t716 * t917));
+    let t1331 = mul_add(t52, t919, mul_add(t721, t918, t717 * t917));
     let t1332 = mul_add(
         p.left_left_e0_inertia_xz,
         t1331,
@@ -9660,9 +9660,9 @@ pub fn centroidal_angular_momentum(
     let t1335 = t1089 - t1255;
     let t1336 = t1090 - t1256;
     let t1337 = t1091 - t1257;
-    let t1338 = mul_add(t62, t928, mul_add(t347, t927, t279 * t926));
-    let t1339 = mul_add(t63, t928, mul_add(t349, t927, t281 * t926));
-    let t1340 = mul_add(t64, t928, mul_add(t345, t927, t277 * t926));
+    let t1338 = mul_add(t62, t928, mul_add(t730, t927, t725 * t926));
+    let t1339 = mul_add(t63, t928, mul_add(t732, t927, t727 * t926));
+    let t1340 = mul_add(t64, t928, mul_add(t733, t927, t728 * t926));
     let t1341 = mul_add(
         p.left_left_e1_inertia_xz,
         t1340,
@@ -9678,12 +9678,12 @@ pub fn centroidal_angular_momentum(
         t1340,
         mul_add(p.left_left_e1_inertia_yz, t1339, p.left_left_e1_inertia_xz * t1338),
     );
-    let t1344 = mul_add(t277, t1343, mul_add(t281, t1342, t279 * t1341));
-    let t1345 = mul_add(t345, t1343, mul_add(t349, t1342, t347 * t1341));
+    let t1344 = mul_add(t728, t1343, mul_add(t727, t1342, t725 * t1341));
+    let t1345 = mul_add(t733, t1343, mul_add(t732, t1342, t730 * t1341));
     let t1346 = mul_add(t64, t1343, mul_add(t63, t1342, t62 * t1341));
-    let t1347 = mul_add(t62, t931, mul_add(t347, t930, t279 * t929));
-    let t1348 = mul_add(t63, t931, mul_add(t349, t930, t281 * t929));
-    let t1349 = mul_add(t64, t931, mul_add(t345, t930, t277 * t929));
+    let t1347 = mul_add(t62, t931, mul_add(t730, t930, t725 * t929));
+    let t1348 = mul_add(t63, t931, mul_add(t732, t930, t727 * t929));
+    let t1349 = mul_add(t64, t931, mul_add(t733, t930, t728 * t929));
     let t1350 = mul_add(
         p.left_left_e1_inertia_xz,
         t1349,
@@ -9702,9 +9702,9 @@ pub fn centroidal_angular_momentum(
     let t1353 = t1101 - t1255;
     let t1354 = t1102 - t1256;
     let t1355 = t1103 - t1257;
-    let t1356 = mul_add(t78, t940, mul_add(t352, t939, t284 * t938));
-    let t1357 = mul_add(t79, t940, mul_add(t353, t939, t285 * t938));
-    let t1358 = mul_add(t80, t940, mul_add(t350, t939, t282 * t938));
+    let t1356 = mul_add(t78, t940, mul_add(t743, t939, t739 * t938));
+    let t1357 = mul_add(t79, t940, mul_add(t744, t939, t740 * t938));
+    let t1358 = mul_add(t80, t940, mul_add(t745, t939, t741 * t938));
     let t1359 = mul_add(
         p.left_left_w0_inertia_xz,
         t1358,
@@ -9720,12 +9720,12 @@ pub fn centroidal_angular_momentum(
         t1358,
         mul_add(p.left_left_w0_inertia_yz, t1357, p.left_left_w0_inertia_xz * t1356),
     );
-    let t1362 = mul_add(t282, t1361, mul_add(t285, t1360, t284 * t1359));
-    let t1363 = mul_add(t350, t1361, mul_add(t353, t1360, t352 * t1359));
+    let t1362 = mul_add(t741, t1361, mul_add(t740, t1360, t739 * t1359));
+    let t1363 = mul_add(t745, t1361, mul_add(t744, t1360, t743 * t1359));
     let t1364 = mul_add(t80, t1361, mul_add(t79, t1360, t78 * t1359));
-    let t1365 = mul_add(t78, t943, mul_add(t352, t942, t284 * t941));
-    let t1366 = mul_add(t79, t943, mul_add(t353, t942, t285 * t941));
-    let t1367 = mul_add(t80, t943, mul_add(t350, t942, t282 * t941));
+    let t1365 = mul_add(t78, t943, mul_add(t743, t942, t739 * t941));
+    let t1366 = mul_add(t79, t943, mul_add(t744, t942, t740 * t941));
+    let t1367 = mul_add(t80, t943, mul_add(t745, t942, t741 * t941));
     let t1368 = mul_add(
         p.left_left_w0_inertia_xz,
         t1367,
@@ -9744,9 +9744,9 @@ pub fn centroidal_angular_momentum(
     let t1371 = t1113 - t1255;
     let t1372 = t1114 - t1256;
     let t1373 = t1115 - t1257;
-    let t1374 = mul_add(t90, t952, mul_add(t356, t951, t288 * t950));
-    let t1375 = mul_add(t91, t952, mul_add(t358, t951, t290 * t950));
-    let t1376 = mul_add(t92, t952, mul_add(t354, t951, t286 * t950));
+    let t1374 = mul_add(t90, t952, mul_add(t754, t951, t749 * t950));
+    let t1375 = mul_add(t91, t952, mul_add(t756, t951, t751 * t950));
+    let t1376 = mul_add(t92, t952, mul_add(t757, t951, t752 * t950));
     let t1377 = mul_add(
         p.left_left_w1_inertia_xz,
         t1376,
@@ -9762,12 +9762,12 @@ pub fn centroidal_angular_momentum(
         t1376,
         mul_add(p.left_left_w1_inertia_yz, t1375, p.left_left_w1_inertia_xz * t1374),
     );
-    let t1380 = mul_add(t286, t1379, mul_add(t290, t1378, t288 * t1377));
-    let t1381 = mul_add(t354, t1379, mul_add(t358, t1378, t356 * t1377));
+    let t1380 = mul_add(t752, t1379, mul_add(t751, t1378, t749 * t1377));
+    let t1381 = mul_add(t757, t1379, mul_add(t756, t1378, t754 * t1377));
     let t1382 = mul_add(t92, t1379, mul_add(t91, t1378, t90 * t1377));
-    let t1383 = mul_add(t90, t955, mul_add(t356, t954, t288 * t953));
-    let t1384 = mul_add(t91, t955, mul_add(t358, t954, t290 * t953));
-    let t1385 = mul_add(t92, t955, mul_add(t354, t954, t286 * t953));
+    let t1383 = mul_add(t90, t955, mul_add(t754, t954, t749 * t953));
+    let t1384 = mul_add(t91, t955, mul_add(t756, t954, t751 * t953));
+    let t1385 = mul_add(t92, t955, mul_add(t757, t954, t752 * t953));
     let t1386 = mul_add(
         p.left_left_w1_inertia_xz,
         t1385,
@@ -9786,9 +9786,9 @@ pub fn centroidal_angular_momentum(
     let t1389 = t1125 - t1255;
     let t1390 = t1126 - t1256;
     let t1391 = t1127 - t1257;
-    let t1392 = mul_add(t106, t961, mul_add(t362, t960, t294 * t959));
-    let t1393 = mul_add(t107, t961, mul_add(t361, t960, t293 * t959));
-    let t1394 = mul_add(t108, t961, mul_add(t359, t960, t291 * t959));
+    let t1392 = mul_add(t106, t961, mul_add(t767, t960, t763 * t959));
+    let t1393 = mul_add(t107, t961, mul_add(t768, t960, t764 * t959));
+    let t1394 = mul_add(t108, t961, mul_add(t769, t960, t765 * t959));
     let t1395 = mul_add(
         p.left_left_w2_inertia_xz,
         t1394,
@@ -9804,12 +9804,12 @@ pub fn centroidal_angular_momentum(
         t1394,
         mul_add(p.left_left_w2_inertia_yz, t1393, p.left_left_w2_inertia_xz * t1392),
     );
-    let t1398 = mul_add(t291, t1397, mul_add(t293, t1396, t294 * t1395));
-    let t1399 = mul_add(t359, t1397, mul_add(t361, t1396, t362 * t1395));
+    let t1398 = mul_add(t765, t1397, mul_add(t764, t1396, t763 * t1395));
+    let t1399 = mul_add(t769, t1397, mul_add(t768, t1396, t767 * t1395));
     let t1400 = mul_add(t108, t1397, mul_add(t107, t1396, t106 * t1395));
-    let t1401 = mul_add(t106, t964, mul_add(t362, t963, t294 * t962));
-    let t1402 = mul_add(t107, t964, mul_add(t361, t963, t293 * t962));
-    let t1403 = mul_add(t108, t964, mul_add(t359, t963, t291 * t962));
+    let t1401 = mul_add(t106, t964, mul_add(t767, t963, t763 * t962));
+    let t1402 = mul_add(t107, t964, mul_add(t768, t963, t764 * t962));
+    let t1403 = mul_add(t108, t964, mul_add(t769, t963, t765 * t962));
     let t1404 = mul_add(
         p.left_left_w2_inertia_xz,
         t1403,
@@ -9828,8 +9828,8 @@ pub fn centroidal_angular_momentum(
     let t1407 = t1137 - t1255;
     let t1408 = t1138 - t1256;
     let t1409 = t1139 - t1257;
-    let t1410 = mul_add(t123, t977, mul_add(t305, t976, t237 * t975));
-    let t1411 = mul_add(t124, t977, mul_add(t301, t976, t233 * t975));
+    let t1410 = mul_add(t123, t977, mul_add(t781, t976, t779 * t975));
+    let t1411 = mul_add(t124, t977, mul_add(t782, t976, t780 * t975));
     let t1412 = mul_add(t977, t7, mul_add(t12, t976, t10 * t975));
     let t1413 = mul_add(
         p.right_right_s0_inertia_xz,
@@ -9846,11 +9846,11 @@ pub fn centroidal_angular_momentum(
         t1412,
         mul_add(p.right_right_s0_inertia_yz, t1411, p.right_right_s0_inertia_xz * t1410),
     );
-    let t1416 = mul_add(t10, t1415, mul_add(t233, t1414, t237 * t1413));
-    let t1417 = mul_add(t12, t1415, mul_add(t301, t1414, t305 * t1413));
+    let t1416 = mul_add(t10, t1415, mul_add(t780, t1414, t779 * t1413));
+    let t1417 = mul_add(t12, t1415, mul_add(t782, t1414, t781 * t1413));
     let t1418 = mul_add(t1415, t7, mul_add(t124, t1414, t123 * t1413));
-    let t1419 = mul_add(t123, t980, mul_add(t305, t979, t237 * t978));
-    let t1420 = mul_add(t124, t980, mul_add(t301, t979, t233 * t978));
+    let t1419 = mul_add(t123, t980, mul_add(t781, t979, t779 * t978));
+    let t1420 = mul_add(t124, t980, mul_add(t782, t979, t780 * t978));
     let t1421 = mul_add(t980, t7, mul_add(t12, t979, t10 * t978));
     let t1422 = mul_add(
         p.right_right_s0_inertia_xz,
@@ -9870,9 +9870,9 @@ pub fn centroidal_angular_momentum(
     let t1425 = t1149 - t1255;
     let t1426 = t1150 - t1256;
     let t1427 = t1151 - t1257;
-    let t1428 = mul_add(t131, t989, mul_add(t306, t988, t238 * t987));
-    let t1429 = mul_add(t132, t989, mul_add(t308, t988, t240 * t987));
-    let t1430 = mul_add(t133, t989, mul_add(t303, t988, t235 * t987));
+    let t1428 = mul_add(t131, t989, mul_add(t792, t988, t787 * t987));
+    let t1429 = mul_add(t132, t989, mul_add(t794, t988, t789 * t987));
+    let t1430 = mul_add(t133, t989, mul_add(t795, t988, t790 * t987));
     let t1431 = mul_add(
         p.right_right_s1_inertia_xz,
         t1430,
@@ -9888,12 +9888,12 @@ pub fn centroidal_angular_momentum(
         t1430,
         mul_add(p.right_right_s1_inertia_yz, t1429, p.right_right_s1_inertia_xz * t1428),
     );
-    let t1434 = mul_add(t235, t1433, mul_add(t240, t1432, t238 * t1431));
-    let t1435 = mul_add(t303, t1433, mul_add(t308, t1432, t306 * t1431));
+    let t1434 = mul_add(t790, t1433, mul_add(t789, t1432, t787 * t1431));
+    let t1435 = mul_add(t795, t1433, mul_add(t794, t1432, t792 * t1431));
     let t1436 = mul_add(t133, t1433, mul_add(t132, t1432, t131 * t1431));
-    let t1437 = mul_add(t131, t992, mul_add(t306, t991, t238 * t990));
-    let t1438 = mul_add(t132, t992, mul_add(t308, t991, t240 * t990));
-    let t1439 = mul_add(t133, t992, mul_add(t303, t991, t235 * t990));
+    let t1437 = mul_add(t131, t992, mul_add(t792, t991, t787 * t990));
+    let t1438 = mul_add(t132, t992, mul_add(t794, t991, t789 * t990));
+    let t1439 = mul_add(t133, t992, mul_add(t795, t991, t790 * t990));
     let t1440 = mul_add(
         p.right_right_s1_inertia_xz,
         t1439,
@@ -9912,9 +9912,9 @@ pub fn centroidal_angular_momentum(
     let t1443 = t1161 - t1255;
     let t1444 = t1162 - t1256;
     let t1445 = t1163 - t1257;
-    let t1446 = mul_add(t147, t1001, mul_add(t311, t1000, t243 * t999));
-    let t1447 = mul_add(t148, t1001, mul_add(t312, t1000, t244 * t999));
-    let t1448 = mul_add(t149, t1001, mul_add(t309, t1000, t241 * t999));
+    let t1446 = mul_add(t147, t1001, mul_add(t805, t1000, t801 * t999));
+    let t1447 = mul_add(t148, t1001, mul_add(t806, t1000, t802 * t999));
+    let t1448 = mul_add(t149, t1001, mul_add(t807, t1000, t803 * t999));
     let t1449 = mul_add(
         p.right_right_e0_inertia_xz,
         t1448,
@@ -9930,12 +9930,12 @@ pub fn centroidal_angular_momentum(
         t1448,
         mul_add(p.right_right_e0_inertia_yz, t1447, p.right_right_e0_inertia_xz * t1446),
     );
-    let t1452 = mul_add(t241, t1451, mul_add(t244, t1450, t243 * t1449));
-    let t1453 = mul_add(t309, t1451, mul_add(t312, t1450, t311 * t1449));
+    let t1452 = mul_add(t803, t1451, mul_add(t802, t1450, t801 * t1449));
+    let t1453 = mul_add(t807, t1451, mul_add(t806, t1450, t805 * t1449));
     let t1454 = mul_add(t149, t1451, mul_add(t148, t1450, t147 * t1449));
-    let t1455 = mul_add(t147, t1004, mul_add(t311, t1003, t243 * t1002));
-    let t1456 = mul_add(t148, t1004, mul_add(t312, t1003, t244 * t1002));
-    let t1457 = mul_add(t149, t1004, mul_add(t309, t1003, t241 * t1002));
+    let t1455 = mul_add(t147, t1004, mul_add(t805, t1003, t801 * t1002));
+    let t1456 = mul_add(t148, t1004, mul_add(t806, t1003, t802 * t1002));
+    let t1457 = mul_add(t149, t1004, mul_add(t807, t1003, t803 * t1002));
     let t1458 = mul_add(
         p.right_right_e0_inertia_xz,
         t1457,
@@ -9954,9 +9954,9 @@ pub fn centroidal_angular_momentum(
     let t1461 = t1173 - t1255;
     let t1462 = t1174 - t1256;
     let t1463 = t1175 - t1257;
-    let t1464 = mul_add(t159, t1013, mul_add(t315, t1012, t247 * t1011));
-    let t1465 = mul_add(t160, t1013, mul_add(t317, t1012, t249 * t1011));
-    let t1466 = mul_add(t161, t1013, mul_add(t313, t1012, t245 * t1011));
+    let t1464 = mul_add(t159, t1013, mul_add(t816, t1012, t811 * t1011));
+    let t1465 = mul_add(t160, t1013, mul_add(t818, t1012, t813 * t1011));
+    let t1466 = mul_add(t161, t1013, mul_add(t819, t1012, t814 * t1011));
     let t1467 = mul_add(
         p.right_right_e1_inertia_xz,
         t1466,
@@ -9972,12 +9972,12 @@ pub fn centroidal_angular_momentum(
         t1466,
         mul_add(p.right_right_e1_inertia_yz, t1465, p.right_right_e1_inertia_xz * t1464),
     );
-    let t1470 = mul_add(t245, t1469, mul_add(t249, t1468, t247 * t1467));
-    let t1471 = mul_add(t313, t1469, mul_add(t317, t1468, t315 * t1467));
+    let t1470 = mul_add(t814, t1469, mul_add(t813, t1468, t811 * t1467));
+    let t1471 = mul_add(t819, t1469, mul_add(t818, t1468, t816 * t1467));
     let t1472 = mul_add(t161, t1469, mul_add(t160, t1468, t159 * t1467));
-    let t1473 = mul_add(t159, t1016, mul_add(t315, t1015, t247 * t1014));
-    let t1474 = mul_add(t160, t1016, mul_add(t317, t1015, t249 * t1014));
-    let t1475 = mul_add(t161, t1016, mul_add(t313, t1015, t245 * t1014));
+    let t1473 = mul_add(t159, t1016, mul_add(t816, t1015, t811 * t1014));
+    let t1474 = mul_add(t160, t1016, mul_add(t818, t1015, t813 * t1014));
+    let t1475 = mul_add(t161, t1016, mul_add(t819, t1015, t814 * t1014));
     let t1476 = mul_add(
         p.right_right_e1_inertia_xz,
         t1475,
@@ -9996,9 +9996,9 @@ pub fn centroidal_angular_momentum(
     let t1479 = t1185 - t1255;
     let t1480 = t1186 - t1256;
     let t1481 = t1187 - t1257;
-    let t1482 = mul_add(t175, t1025, mul_add(t320, t1024, t252 * t1023));
-    let t1483 = mul_add(t176, t1025, mul_add(t321, t1024, t253 * t1023));
-    let t1484 = mul_add(t177, t1025, mul_add(t318, t1024, t250 * t1023));
+    let t1482 = mul_add(t175, t1025, mul_add(t829, t1024, t825 * t1023));
+    let t1483 = mul_add(t176, t1025, mul_add(t830, t1024, t826 * t1023));
+    let t1484 = mul_add(t177, t1025, mul_add(t831, t1024, t827 * t1023));
     let t1485 = mul_add(
         p.right_right_w0_inertia_xz,
         t1484,
@@ -10014,12 +10014,12 @@ pub fn centroidal_angular_momentum(
         t1484,
         mul_add(p.right_right_w0_inertia_yz, t1483, p.right_right_w0_inertia_xz * t1482),
     );
-    let t1488 = mul_add(t250, t1487, mul_add(t253, t1486, t252 * t1485));
-    let t1489 = mul_add(t318, t1487, mul_add(t321, t1486, t320 * t1485));
+    let t1488 = mul_add(t827, t1487, mul_add(t826, t1486, t825 * t1485));
+    let t1489 = mul_add(t831, t1487, mul_add(t830, t1486, t829 * t1485));
     let t1490 = mul_add(t177, t1487, mul_add(t176, t1486, t175 * t1485));
-    let t1491 = mul_add(t175, t1028, mul_add(t320, t1027, t252 * t1026));
-    let t1492 = mul_add(t176, t1028, mul_add(t321, t1027, t253 * t1026));
-    let t1493 = mul_add(t177, t1028, mul_add(t318, t1027, t250 * t1026));
+    let t1491 = mul_add(t175, t1028, mul_add(t829, t1027, t825 * t1026));
+    let t1492 = mul_add(t176, t1028, mul_add(t830, t1027, t826 * t1026));
+    let t1493 = mul_add(t177, t1028, mul_add(t831, t1027, t827 * t1026));
     let t1494 = mul_add(
         p.right_right_w0_inertia_xz,
         t1493,
@@ -10038,9 +10038,9 @@ pub fn centroidal_angular_momentum(
     let t1497 = t1197 - t1255;
     let t1498 = t1198 - t1256;
     let t1499 = t1199 - t1257;
-    let t1500 = mul_add(t187, t1037, mul_add(t324, t1036, t256 * t1035));
-    let t1501 = mul_add(t188, t1037, mul_add(t326, t1036, t258 * t1035));
-    let t1502 = mul_add(t189, t1037, mul_add(t322, t1036, t254 * t1035));
+    let t1500 = mul_add(t187, t1037, mul_add(t840, t1036, t835 * t1035));
+    let t1501 = mul_add(t188, t1037, mul_add(t842, t1036, t837 * t1035));
+    let t1502 = mul_add(t189, t1037, mul_add(t843, t1036, t838 * t1035));
     let t1503 = mul_add(
         p.right_right_w1_inertia_xz,
         t1502,
@@ -10056,12 +10056,12 @@ pub fn centroidal_angular_momentum(
         t1502,
         mul_add(p.right_right_w1_inertia_yz, t1501, p.right_right_w1_inertia_xz * t1500),
     );
-    let t1506 = mul_add(t254, t1505, mul_add(t258, t1504, t256 * t1503));
-    let t1507 = mul_add(t322, t1505, mul_add(t326, t1504, t324 * t1503));
+    let t1506 = mul_add(t838, t1505, mul_add(t837, t1504, t835 * t1503));
+    let t1507 = mul_add(t843, t1505, mul_add(t842, t1504, t840 * t1503));
     let t1508 = mul_add(t189, t1505, mul_add(t188, t1504, t187 * t1503));
-    let t1509 = mul_add(t187, t1040, mul_add(t324, t1039, t256 * t1038));
-    let t1510 = mul_add(t188, t1040, mul_add(t326, t1039, t258 * t1038));
-    let t1511 = mul_add(t189, t1040, mul_add(t322, t1039, t254 * t1038));
+    let t1509 = mul_add(t187, t1040, mul_add(t840, t1039, t835 * t1038));
+    let t1510 = mul_add(t188, t1040, mul_add(t842, t1039, t837 * t1038));
+    let t1511 = mul_add(t189, t1040, mul_add(t843, t1039, t838 * t1038));
     let t1512 = mul_add(
         p.right_right_w1_inertia_xz,
         t1511,
@@ -10080,11 +10080,11 @@ pub fn centroidal_angular_momentum(
     let t1515 = t1209 - t1255;
     let t1516 = t1210 - t1256;
     let t1517 = t1211 - t1257;
-    let t1518 = mul_add(t203, t1049, mul_add(t331, t1048, t263 * t1047));
+    let t1518 = mul_add(t203, t1049, mul_add(t854, t1048, t849 * t1047));
     let t1519 = p.right_r_gripper_l_finger_joint_inertia_xx * t1518;
     let t1520 = p.right_r_gripper_r_finger_joint_inertia_xx * t1518;
-    let t1521 = mul_add(t204, t1049, mul_add(t329, t1048, t261 * t1047));
-    let t1522 = mul_add(t205, t1049, mul_add(t327, t1048, t259 * t1047));
+    let t1521 = mul_add(t204, t1049, mul_add(t855, t1048, t850 * t1047));
+    let t1522 = mul_add(t205, t1049, mul_add(t857, t1048, t852 * t1047));
     let t1523 = mul_add(
         p.right_right_w2_inertia_xz,
         t1522,
@@ -10100,14 +10100,14 @@ pub fn centroidal_angular_momentum(
         t1522,
         mul_add(p.right_right_w2_inertia_yz, t1521, p.right_right_w2_inertia_xz * t1518),
     );
-    let t1526 = mul_add(t259, t1525, mul_add(t261, t1524, t263 * t1523));
-    let t1527 = mul_add(t327, t1525, mul_add(t329, t1524, t331 * t1523));
+    let t1526 = mul_add(t852, t1525, mul_add(t850, t1524, t849 * t1523));
+    let t1527 = mul_add(t857, t1525, mul_add(t855, t1524, t854 * t1523));
     let t1528 = mul_add(t205, t1525, mul_add(t204, t1524, t203 * t1523));
-    let t1529 = mul_add(t203, t1052, mul_add(t331, t1051, t263 * t1050));
+    let t1529 = mul_add(t203, t1052, mul_add(t854, t1051, t849 * t1050));
     let t1530 = p.right_r_gripper_l_finger_joint_inertia_xx * t1529;
     let t1531 = p.right_r_gripper_r_finger_joint_inertia_xx * t1529;
-    let t1532 = mul_add(t204, t1052, mul_add(t329, t1051, t261 * t1050));
-    let t1533 = mul_add(t205, t1052, mul_add(t327, t1051, t259 * t1050));
+    let t1532 = mul_add(t204, t1052, mul_add(t855, t1051, t850 * t1050));
+    let t1533 = mul_add(t205, t1052, mul_add(t857, t1051, t852 * t1050));
     let t1534 = mul_add(
         p.right_right_w2_inertia_xz,
         t1533,
@@ -10136,8 +10136,8 @@ pub fn centroidal_angular_momentum(
         t1522,
         p.right_r_gripper_l_finger_joint_inertia_yz * t1521,
     );
-    let t1542 = mul_add(t259, t1541, mul_add(t261, t1540, t263 * t1519));
-    let t1543 = mul_add(t327, t1541, mul_add(t329, t1540, t331 * t1519));
+    let t1542 = mul_add(t852, t1541, mul_add(t850, t1540, t849 * t1519));
+    let t1543 = mul_add(t857, t1541, mul_add(t855, t1540, t854 * t1519));
     let t1544 = mul_add(t205, t1541, mul_add(t204, t1540, t203 * t1519));
     let t1545 = mul_add(
         p.right_r_gripper_l_finger_joint_inertia_yz,
@@ -10162,8 +10162,8 @@ pub fn centroidal_angular_momentum(
         t1522,
         p.right_r_gripper_r_finger_joint_inertia_yz * t1521,
     );
-    let t1552 = mul_add(t259, t1551, mul_add(t261, t1550, t263 * t1520));
-    let t1553 = mul_add(t327, t1551, mul_add(t329, t1550, t331 * t1520));
+    let t1552 = mul_add(t852, t1551, mul_add(t850, t1550, t849 * t1520));
+    let t1553 = mul_add(t857, t1551, mul_add(t855, t1550, t854 * t1520));
     let t1554 = mul_add(t205, t1551, mul_add(t204, t1550, t203 * t1520));
     let t1555 = mul_add(
         p.right_r_gripper_r_finger_joint_inertia_yz,
@@ -10280,7 +10280,7 @@ pub fn centroidal_angular_momentum(
     let t1559 = t1247 - t1257;
     momentum_bias[0] = mul_add(t3, -t1267, mul_add(t10, t1269, t9 * t1266))
         + mul_add(t874, -t1264, t873 * t1265)
-        + mul_add(t10, t1270, mul_add(t264, t1280, t265 * t1279))
+        + mul_add(t10, t1270, mul_add(t680, t1280, t677 * t1279))
         + mul_add(t874, -t1277, t873 * t1278)
         + mul_add(
             p.left_left_s0_mass,
@@ -10288,23 +10288,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.left_base_mass,
                 mul_add(t881, -t1283, t882 * t1282),
-                mul_add(t10, t1298, mul_add(t266, t1297, t269 * t1296)),
+                mul_add(t10, t1298, mul_add(t692, t1297, t691 * t1296)),
             )
                 + mul_add(t892, -t1291, t891 * t1292),
         )
         + (mul_add(
                 p.left_left_s1_mass,
                 mul_add(t1084, -t1319, t1085 * t1318),
-                mul_add(t267, t1316, mul_add(t272, t1315, t270 * t1314))
+                mul_add(t703, t1316, mul_add(t701, t1315, t699 * t1314))
                     + mul_add(t904, -t1309, t903 * t1310),
             )
-                + mul_add(t273, t1334, mul_add(t276, t1333, t275 * t1332)))
+                + mul_add(t717, t1334, mul_add(t716, t1333, t715 * t1332)))
         + (mul_add(
                 p.left_left_e0_mass,
                 mul_add(t1096, -t1337, t1097 * t1336),
                 mul_add(t916, -t1327, t915 * t1328),
             )
-                + mul_add(t277, t1352, mul_add(t281, t1351, t279 * t1350))
+                + mul_add(t728, t1352, mul_add(t727, t1351, t725 * t1350))
                 + mul_add(t928, -t1345, t927 * t1346))
         + mul_add(
             p.left_left_w0_mass,
@@ -10312,23 +10312,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.left_left_e1_mass,
                 mul_add(t1108, -t1355, t1109 * t1354),
-                mul_add(t282, t1370, mul_add(t285, t1369, t284 * t1368)),
+                mul_add(t741, t1370, mul_add(t740, t1369, t739 * t1368)),
             )
                 + mul_add(t940, -t1363, t939 * t1364),
         )
         + (mul_add(
                 p.left_left_w1_mass,
                 mul_add(t1132, -t1391, t1133 * t1390),
-                mul_add(t286, t1388, mul_add(t290, t1387, t288 * t1386))
+                mul_add(t752, t1388, mul_add(t751, t1387, t749 * t1386))
                     + mul_add(t952, -t1381, t951 * t1382),
             )
-                + mul_add(t291, t1406, mul_add(t293, t1405, t294 * t1404)))
+                + mul_add(t765, t1406, mul_add(t764, t1405, t763 * t1404)))
         + (mul_add(
                 p.left_left_w2_mass,
                 mul_add(t1144, -t1409, t1145 * t1408),
                 mul_add(t961, -t1399, t960 * t1400),
             )
-                + mul_add(t10, t1424, mul_add(t233, t1423, t237 * t1422))
+                + mul_add(t10, t1424, mul_add(t780, t1423, t779 * t1422))
                 + mul_add(t977, -t1417, t976 * t1418))
         + mul_add(
             p.right_right_s1_mass,
@@ -10336,23 +10336,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.right_right_s0_mass,
                 mul_add(t1156, -t1427, t1157 * t1426),
-                mul_add(t235, t1442, mul_add(t240, t1441, t238 * t1440)),
+                mul_add(t790, t1442, mul_add(t789, t1441, t787 * t1440)),
             )
                 + mul_add(t989, -t1435, t988 * t1436),
         )
         + (mul_add(
                 p.right_right_e0_mass,
                 mul_add(t1180, -t1463, t1181 * t1462),
-                mul_add(t241, t1460, mul_add(t244, t1459, t243 * t1458))
+                mul_add(t803, t1460, mul_add(t802, t1459, t801 * t1458))
                     + mul_add(t1001, -t1453, t1000 * t1454),
             )
-                + mul_add(t245, t1478, mul_add(t249, t1477, t247 * t1476)))
+                + mul_add(t814, t1478, mul_add(t813, t1477, t811 * t1476)))
         + (mul_add(
                 p.right_right_e1_mass,
                 mul_add(t1192, -t1481, t1193 * t1480),
                 mul_add(t1013, -t1471, t1012 * t1472),
             )
-                + mul_add(t250, t1496, mul_add(t253, t1495, t252 * t1494))
+                + mul_add(t827, t1496, mul_add(t826, t1495, t825 * t1494))
                 + mul_add(t1025, -t1489, t1024 * t1490))
         + mul_add(
             p.right_right_w1_mass,
@@ -10360,28 +10360,28 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.right_right_w0_mass,
                 mul_add(t1204, -t1499, t1205 * t1498),
-                mul_add(t254, t1514, mul_add(t258, t1513, t256 * t1512)),
+                mul_add(t838, t1514, mul_add(t837, t1513, t835 * t1512)),
             )
                 + mul_add(t1037, -t1507, t1036 * t1508),
         )
         + (mul_add(
                 p.right_right_w2_mass,
                 mul_add(t1228, -t1539, t1229 * t1538),
-                mul_add(t259, t1536, mul_add(t261, t1535, t263 * t1534))
+                mul_add(t852, t1536, mul_add(t850, t1535, t849 * t1534))
                     + mul_add(t1049, -t1527, t1048 * t1528),
             )
-                + mul_add(t259, t1546, mul_add(t261, t1545, t263 * t1530)))
+                + mul_add(t852, t1546, mul_add(t850, t1545, t849 * t1530)))
         + (mul_add(
                 p.right_r_gripper_l_finger_joint_mass,
                 mul_add(t1240, -t1549, t1241 * t1548),
                 mul_add(t1049, -t1543, t1048 * t1544),
             )
-                + mul_add(t259, t1556, mul_add(t261, t1555, t263 * t1531))
+                + mul_add(t852, t1556, mul_add(t850, t1555, t849 * t1531))
                 + mul_add(t1049, -t1553, t1048 * t1554))
         + p.right_r_gripper_r_finger_joint_mass * mul_add(t1252, -t1559, t1253 * t1558);
     momentum_bias[1] = mul_add(t12, t1269, mul_add(t2, t1267, t11 * t1266))
         + mul_add(t872, -t1265, t874 * t1263)
-        + mul_add(t12, t1270, mul_add(t332, t1280, t333 * t1279))
+        + mul_add(t12, t1270, mul_add(t686, t1280, t683 * t1279))
         + mul_add(t872, -t1278, t874 * t1276)
         + mul_add(
             p.left_left_s0_mass,
@@ -10389,23 +10389,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.left_base_mass,
                 mul_add(t882, -t1281, t880 * t1283),
-                mul_add(t12, t1298, mul_add(t334, t1297, t337 * t1296)),
+                mul_add(t12, t1298, mul_add(t694, t1297, t693 * t1296)),
             )
                 + mul_add(t890, -t1292, t892 * t1290),
         )
         + (mul_add(
                 p.left_left_s1_mass,
                 mul_add(t1085, -t1317, t1083 * t1319),
-                mul_add(t335, t1316, mul_add(t340, t1315, t338 * t1314))
+                mul_add(t709, t1316, mul_add(t707, t1315, t705 * t1314))
                     + mul_add(t902, -t1310, t904 * t1308),
             )
-                + mul_add(t341, t1334, mul_add(t344, t1333, t343 * t1332)))
+                + mul_add(t721, t1334, mul_add(t720, t1333, t719 * t1332)))
         + (mul_add(
                 p.left_left_e0_mass,
                 mul_add(t1097, -t1335, t1095 * t1337),
                 mul_add(t914, -t1328, t916 * t1326),
             )
-                + mul_add(t345, t1352, mul_add(t349, t1351, t347 * t1350))
+                + mul_add(t733, t1352, mul_add(t732, t1351, t730 * t1350))
                 + mul_add(t926, -t1346, t928 * t1344))
         + mul_add(
             p.left_left_w0_mass,
@@ -10413,23 +10413,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.left_left_e1_mass,
                 mul_add(t1109, -t1353, t1107 * t1355),
-                mul_add(t350, t1370, mul_add(t353, t1369, t352 * t1368)),
+                mul_add(t745, t1370, mul_add(t744, t1369, t743 * t1368)),
             )
                 + mul_add(t938, -t1364, t940 * t1362),
         )
         + (mul_add(
                 p.left_left_w1_mass,
                 mul_add(t1133, -t1389, t1131 * t1391),
-                mul_add(t354, t1388, mul_add(t358, t1387, t356 * t1386))
+                mul_add(t757, t1388, mul_add(t756, t1387, t754 * t1386))
                     + mul_add(t950, -t1382, t952 * t1380),
             )
-                + mul_add(t359, t1406, mul_add(t361, t1405, t362 * t1404)))
+                + mul_add(t769, t1406, mul_add(t768, t1405, t767 * t1404)))
         + (mul_add(
                 p.left_left_w2_mass,
                 mul_add(t1145, -t1407, t1143 * t1409),
                 mul_add(t959, -t1400, t961 * t1398),
             )
-                + mul_add(t12, t1424, mul_add(t301, t1423, t305 * t1422))
+                + mul_add(t12, t1424, mul_add(t782, t1423, t781 * t1422))
                 + mul_add(t975, -t1418, t977 * t1416))
         + mul_add(
             p.right_right_s1_mass,
@@ -10437,23 +10437,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.right_right_s0_mass,
                 mul_add(t1157, -t1425, t1155 * t1427),
-                mul_add(t303, t1442, mul_add(t308, t1441, t306 * t1440)),
+                mul_add(t795, t1442, mul_add(t794, t1441, t792 * t1440)),
             )
                 + mul_add(t987, -t1436, t989 * t1434),
         )
         + (mul_add(
                 p.right_right_e0_mass,
                 mul_add(t1181, -t1461, t1179 * t1463),
-                mul_add(t309, t1460, mul_add(t312, t1459, t311 * t1458))
+                mul_add(t807, t1460, mul_add(t806, t1459, t805 * t1458))
                     + mul_add(t999, -t1454, t1001 * t1452),
             )
-                + mul_add(t313, t1478, mul_add(t317, t1477, t315 * t1476)))
+                + mul_add(t819, t1478, mul_add(t818, t1477, t816 * t1476)))
         + (mul_add(
                 p.right_right_e1_mass,
                 mul_add(t1193, -t1479, t1191 * t1481),
                 mul_add(t1011, -t1472, t1013 * t1470),
             )
-                + mul_add(t318, t1496, mul_add(t321, t1495, t320 * t1494))
+                + mul_add(t831, t1496, mul_add(t830, t1495, t829 * t1494))
                 + mul_add(t1023, -t1490, t1025 * t1488))
         + mul_add(
             p.right_right_w1_mass,
@@ -10461,267 +10461,267 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.right_right_w0_mass,
                 mul_add(t1205, -t1497, t1203 * t1499),
-                mul_add(t322, t1514, mul_add(t326, t1513, t324 * t1512)),
+                mul_add(t843, t1514, mul_add(t842, t1513, t840 * t1512)),
             )
                 + mul_add(t1035, -t1508, t1037 * t1506),
         )
         + (mul_add(
                 p.right_right_w2_mass,
                 mul_add(t1229, -t1537, t1227 * t1539),
-                mul_add(t327, t1536, mul_add(t329, t1535, t331 * t1534))
+                mul_add(t857, t1536, mul_add(t855, t1535, t854 * t1534))
                     + mul_add(t1047, -t1528, t1049 * t1526),
             )
-                + mul_add(t327, t1546, mul_add(t329, t1545, t331 * t1530)))
+                + mul_add(t857, t1546, mul_add(t855, t1545, t854 * t1530)))
         + (mul_add(
                 p.right_r_gripper_l_finger_joint_mass,
                 mul_add(t1241, -t1547, t1239 * t1549),
                 mul_add(t1047, -t1544, t1049 * t1542),
             )
-                + mul_add(t327, t1556, mul_add(t329, t1555, t331 * t1531))
+                + mul_add(t857, t1556, mul_add(t855, t1555, t854 * t1531))
                 + mul_add(t1047, -t1554, t1049 * t1552))
         + p.right_r_gripper_r_finger_joint_mass * mul_add(t1253, -t1557, t1251 * t1559);
-    let t1560 = t784 * t3;
-    let t1561 = t784 * t2;
+    let t1560 = t648 * t3;
+    let t1561 = t648 * t2;
     let t1562 = mul_add(
         s_yaw,
-        -(mul_add(t787, t5, t807) - t1560),
-        c_yaw * mul_add(t787, -t4, t809 + t1561),
+        -(mul_add(t651, t5, t671) - t1560),
+        c_yaw * mul_add(t651, -t4, t673 + t1561),
     );
-    momentum_jacobian[0][4] = mul_add(t790, -t3, mul_add(t795, t5, c_yaw * t794))
-        + mul_add(t1273, t800, t1272 * t1562);
-    momentum_jacobian[1][4] = mul_add(t795, -t4, mul_add(t790, t2, s_yaw * t794))
-        + mul_add(t1271, -t1562, t1273 * t801);
-    let t1563 = mul_add(t10, t785, mul_add(t9, t783, -t1560));
-    let t1564 = mul_add(t12, t785, mul_add(t11, t783, t1561));
-    let t1565 = mul_add(t783, -t8, mul_add(t785, t7, t798));
+    momentum_jacobian[0][4] = mul_add(t654, -t3, mul_add(t659, t5, c_yaw * t658))
+        + mul_add(t1273, t664, t1272 * t1562);
+    momentum_jacobian[1][4] = mul_add(t659, -t4, mul_add(t654, t2, s_yaw * t658))
+        + mul_add(t1271, -t1562, t1273 * t665);
+    let t1563 = mul_add(t10, t649, mul_add(t9, t647, -t1560));
+    let t1564 = mul_add(t12, t649, mul_add(t11, t647, t1561));
+    let t1565 = mul_add(t647, -t8, mul_add(t649, t7, t662));
     let t1566 = mul_add(s_roll, -t1564, t1565 * t2);
     let t1567 = mul_add(t1565, t3, s_roll * t1563);
-    momentum_jacobian[2][5] = mul_add(t778, -t8, mul_add(t781, t7, t805))
+    momentum_jacobian[2][5] = mul_add(t642, -t8, mul_add(t645, t7, t669))
         + mul_add(t1272, -t1566, t1271 * t1567);
     let t1568 = mul_add(t1564, -t3, -t1563 * t2);
-    momentum_jacobian[0][5] = mul_add(t780, -t3, mul_add(t10, t781, t9 * t778))
+    momentum_jacobian[0][5] = mul_add(t644, -t3, mul_add(t10, t645, t9 * t642))
         + mul_add(t1273, -t1567, t1272 * t1568);
-    momentum_jacobian[1][5] = mul_add(t12, t781, mul_add(t780, t2, t11 * t778))
+    momentum_jacobian[1][5] = mul_add(t12, t645, mul_add(t644, t2, t11 * t642))
         + mul_add(t1271, -t1568, t1273 * t1566);
-    let t1569 = mul_add(t10, t747, mul_add(t266, t746, t269 * t745));
-    let t1570 = mul_add(t12, t747, mul_add(t334, t746, t337 * t745));
-    let t1571 = mul_add(t747, t7, mul_add(t26, t746, t25 * t745));
-    let t1572 = t817 - t1255;
-    let t1573 = t818 - t1256;
+    let t1569 = mul_add(t10, t611, mul_add(t610, t692, t609 * t691));
+    let t1570 = mul_add(t12, t611, mul_add(t610, t694, t609 * t693));
+    let t1571 = mul_add(t611, t7, mul_add(t26, t610, t25 * t609));
+    let t1572 = t697 - t1255;
+    let t1573 = t698 - t1256;
     let t1574 = t28 - t1257;
     let t1575 = mul_add(t1570, -t7, t12 * t1571);
     let t1576 = mul_add(t10, -t1571, t1569 * t7);
-    momentum_jacobian[2][6] = mul_add(t742, t7, mul_add(t26, t741, t25 * t739))
+    momentum_jacobian[2][6] = mul_add(t606, t7, mul_add(t26, t605, t25 * t603))
         + mul_add(t1573, -t1575, t1572 * t1576);
     let t1577 = mul_add(t12, -t1569, t10 * t1570);
-    momentum_jacobian[0][6] = mul_add(t10, t742, mul_add(t266, t741, t269 * t739))
+    momentum_jacobian[0][6] = mul_add(t10, t606, mul_add(t605, t692, t603 * t691))
         + mul_add(t1574, -t1576, t1573 * t1577);
-    momentum_jacobian[1][6] = mul_add(t12, t742, mul_add(t334, t741, t337 * t739))
+    momentum_jacobian[1][6] = mul_add(t12, t606, mul_add(t605, t694, t603 * t693))
         + mul_add(t1572, -t1577, t1574 * t1575);
-    let t1578 = mul_add(t267, t720, mul_add(t272, t718, t270 * t716));
-    let t1579 = mul_add(t335, t720, mul_add(t340, t718, t338 * t716));
-    let t1580 = mul_add(t36, t720, mul_add(t34, t718, t33 * t716));
-    let t1581 = t821 - t1255;
-    let t1582 = t822 - t1256;
+    let t1578 = mul_add(t584, t703, mul_add(t582, t701, t580 * t699));
+    let t1579 = mul_add(t584, t709, mul_add(t582, t707, t580 * t705));
+    let t1580 = mul_add(t36, t584, mul_add(t34, t582, t33 * t580));
+    let t1581 = t713 - t1255;
+    let t1582 = t714 - t1256;
     let t1583 = t39 - t1257;
-    let t1584 = mul_add(t36, -t1579, t335 * t1580);
-    let t1585 = mul_add(t267, -t1580, t36 * t1578);
-    momentum_jacobian[2][7] = mul_add(t36, t713, mul_add(t34, t711, t33 * t707))
+    let t1584 = mul_add(t36, -t1579, t709 * t1580);
+    let t1585 = mul_add(t703, -t1580, t36 * t1578);
+    momentum_jacobian[2][7] = mul_add(t36, t577, mul_add(t34, t575, t33 * t571))
         + mul_add(t1582, -t1584, t1581 * t1585);
-    let t1586 = mul_add(t335, -t1578, t267 * t1579);
-    momentum_jacobian[0][7] = mul_add(t267, t713, mul_add(t272, t711, t270 * t707))
+    let t1586 = mul_add(t709, -t1578, t703 * t1579);
+    momentum_jacobian[0][7] = mul_add(t577, t703, mul_add(t575, t701, t571 * t699))
         + mul_add(t1583, -t1585, t1582 * t1586);
-    momentum_jacobian[1][7] = mul_add(t335, t713, mul_add(t340, t711, t338 * t707))
+    momentum_jacobian[1][7] = mul_add(t577, t709, mul_add(t575, t707, t571 * t705))
         + mul_add(t1581, -t1586, t1583 * t1584);
-    let t1587 = mul_add(t273, t688, mul_add(t276, t687, t275 * t686));
-    let t1588 = mul_add(t341, t688, mul_add(t344, t687, t343 * t686));
-    let t1589 = mul_add(t52, t688, mul_add(t51, t687, t50 * t686));
-    let t1590 = t823 - t1255;
-    let t1591 = t824 - t1256;
+    let t1587 = mul_add(t552, t717, mul_add(t551, t716, t550 * t715));
+    let t1588 = mul_add(t552, t721, mul_add(t551, t720, t550 * t719));
+    let t1589 = mul_add(t52, t552, mul_add(t51, t551, t50 * t550));
+    let t1590 = t723 - t1255;
+    let t1591 = t724 - t1256;
     let t1592 = t54 - t1257;
-    let t1593 = mul_add(t52, -t1588, t341 * t1589);
-    let t1594 = mul_add(t273, -t1589, t52 * t1587);
-    momentum_jacobian[2][8] = mul_add(t52, t683, mul_add(t51, t682, t50 * t680))
+    let t1593 = mul_add(t52, -t1588, t721 * t1589);
+    let t1594 = mul_add(t717, -t1589, t52 * t1587);
+    momentum_jacobian[2][8] = mul_add(t52, t547, mul_add(t51, t546, t50 * t544))
         + mul_add(t1591, -t1593, t1590 * t1594);
-    let t1595 = mul_add(t341, -t1587, t273 * t1588);
-    momentum_jacobian[0][8] = mul_add(t273, t683, mul_add(t276, t682, t275 * t680))
+    let t1595 = mul_add(t721, -t1587, t717 * t1588);
+    momentum_jacobian[0][8] = mul_add(t547, t717, mul_add(t546, t716, t544 * t715))
         + mul_add(t1592, -t1594, t1591 * t1595);
-    momentum_jacobian[1][8] = mul_add(t341, t683, mul_add(t344, t682, t343 * t680))
+    momentum_jacobian[1][8] = mul_add(t547, t721, mul_add(t546, t720, t544 * t719))
         + mul_add(t1590, -t1595, t1592 * t1593);
-    let t1596 = mul_add(t277, t664, mul_add(t281, t663, t279 * t662));
-    let t1597 = mul_add(t345, t664, mul_add(t349, t663, t347 * t662));
-    let t1598 = mul_add(t64, t664, mul_add(t63, t663, t62 * t662));
-    let t1599 = t827 - t1255;
-    let t1600 = t828 - t1256;
+    let t1596 = mul_add(t528, t728, mul_add(t527, t727, t526 * t725));
+    let t1597 = mul_add(t528, t733, mul_add(t527, t732, t526 * t730));
+    let t1598 = mul_add(t64, t528, mul_add(t63, t527, t62 * t526));
+    let t1599 = t737 - t1255;
+    let t1600 = t738 - t1256;
     let t1601 = t67 - t1257;
-    let t1602 = mul_add(t64, -t1597, t345 * t1598);
-    let t1603 = mul_add(t277, -t1598, t64 * t1596);
-    momentum_jacobian[2][9] = mul_add(t64, t659, mul_add(t63, t658, t62 * t656))
+    let t1602 = mul_add(t64, -t1597, t733 * t1598);
+    let t1603 = mul_add(t728, -t1598, t64 * t1596);
+    momentum_jacobian[2][9] = mul_add(t64, t523, mul_add(t63, t522, t62 * t520))
         + mul_add(t1600, -t1602, t1599 * t1603);
-    let t1604 = mul_add(t345, -t1596, t277 * t1597);
-    momentum_jacobian[0][9] = mul_add(t277, t659, mul_add(t281, t658, t279 * t656))
+    let t1604 = mul_add(t733, -t1596, t728 * t1597);
+    momentum_jacobian[0][9] = mul_add(t523, t728, mul_add(t522, t727, t520 * t725))
         + mul_add(t1601, -t1603, t1600 * t1604);
-    momentum_jacobian[1][9] = mul_add(t345, t659, mul_add(t349, t658, t347 * t656))
+    momentum_jacobian[1][9] = mul_add(t523, t733, mul_add(t522, t732, t520 * t730))
         + mul_add(t1599, -t1604, t1601 * t1602);
-    let t1605 = mul_add(t282, t638, mul_add(t285, t637, t284 * t636));
-    let t1606 = mul_add(t350, t638, mul_add(t353, t637, t352 * t636));
-    let t1607 = mul_add(t80, t638, mul_add(t79, t637, t78 * t636));
-    let t1608 = t829 - t1255;
-    let t1609 = t830 - t1256;
+    let t1605 = mul_add(t502, t741, mul_add(t501, t740, t500 * t739));
+    let t1606 = mul_add(t502, t745, mul_add(t501, t744, t500 * t743));
+    let t1607 = mul_add(t80, t502, mul_add(t79, t501, t78 * t500));
+    let t1608 = t747 - t1255;
+    let t1609 = t748 - t1256;
     let t1610 = t82 - t1257;
-    let t1611 = mul_add(t80, -t1606, t350 * t1607);
-    let t1612 = mul_add(t282, -t1607, t80 * t1605);
-    momentum_jacobian[2][10] = mul_add(t80, t633, mul_add(t79, t632, t78 * t630))
+    let t1611 = mul_add(t80, -t1606, t745 * t1607);
+    let t1612 = mul_add(t741, -t1607, t80 * t1605);
+    momentum_jacobian[2][10] = mul_add(t80, t497, mul_add(t79, t496, t78 * t494))
         + mul_add(t1609, -t1611, t1608 * t1612);
-    let t1613 = mul_add(t350, -t1605, t282 * t1606);
-    momentum_jacobian[0][10] = mul_add(t282, t633, mul_add(t285, t632, t284 * t630))
+    let t1613 = mul_add(t745, -t1605, t741 * t1606);
+    momentum_jacobian[0][10] = mul_add(t497, t741, mul_add(t496, t740, t494 * t739))
         + mul_add(t1610, -t1612, t1609 * t1613);
-    momentum_jacobian[1][10] = mul_add(t350, t633, mul_add(t353, t632, t352 * t630))
+    momentum_jacobian[1][10] = mul_add(t497, t745, mul_add(t496, t744, t494 * t743))
         + mul_add(t1608, -t1613, t1610 * t1611);
-    let t1614 = mul_add(t286, t614, mul_add(t290, t613, t288 * t612));
-    let t1615 = mul_add(t354, t614, mul_add(t358, t613, t356 * t612));
-    let t1616 = mul_add(t92, t614, mul_add(t91, t613, t90 * t612));
-    let t1617 = t833 - t1255;
-    let t1618 = t834 - t1256;
+    let t1614 = mul_add(t478, t752, mul_add(t477, t751, t476 * t749));
+    let t1615 = mul_add(t478, t757, mul_add(t477, t756, t476 * t754));
+    let t1616 = mul_add(t92, t478, mul_add(t91, t477, t90 * t476));
+    let t1617 = t761 - t1255;
+    let t1618 = t762 - t1256;
     let t1619 = t95 - t1257;
-    let t1620 = mul_add(t92, -t1615, t354 * t1616);
-    let t1621 = mul_add(t286, -t1616, t92 * t1614);
-    momentum_jacobian[2][11] = mul_add(t92, t609, mul_add(t91, t608, t90 * t606))
+    let t1620 = mul_add(t92, -t1615, t757 * t1616);
+    let t1621 = mul_add(t752, -t1616, t92 * t1614);
+    momentum_jacobian[2][11] = mul_add(t92, t473, mul_add(t91, t472, t90 * t470))
         + mul_add(t1618, -t1620, t1617 * t1621);
-    let t1622 = mul_add(t354, -t1614, t286 * t1615);
-    momentum_jacobian[0][11] = mul_add(t286, t609, mul_add(t290, t608, t288 * t606))
+    let t1622 = mul_add(t757, -t1614, t752 * t1615);
+    momentum_jacobian[0][11] = mul_add(t473, t752, mul_add(t472, t751, t470 * t749))
         + mul_add(t1619, -t1621, t1618 * t1622);
-    momentum_jacobian[1][11] = mul_add(t354, t609, mul_add(t358, t608, t356 * t606))
+    momentum_jacobian[1][11] = mul_add(t473, t757, mul_add(t472, t756, t470 * t754))
         + mul_add(t1617, -t1622, t1619 * t1620);
-    let t1623 = mul_add(t291, t115, mul_add(t293, t114, t294 * t113));
-    let t1624 = mul_add(t359, t115, mul_add(t361, t114, t362 * t113));
+    let t1623 = mul_add(t765, t115, mul_add(t764, t114, t763 * t113));
+    let t1624 = mul_add(t769, t115, mul_add(t768, t114, t767 * t113));
     let t1625 = mul_add(t108, t115, mul_add(t107, t114, t106 * t113));
-    let t1626 = t835 - t1255;
-    let t1627 = t836 - t1256;
+    let t1626 = t771 - t1255;
+    let t1627 = t772 - t1256;
     let t1628 = t110 - t1257;
-    let t1629 = mul_add(t108, -t1624, t359 * t1625);
-    let t1630 = mul_add(t291, -t1625, t108 * t1623);
-    momentum_jacobian[2][12] = mul_add(t108, t377, mul_add(t107, t364, t106 * t365))
+    let t1629 = mul_add(t108, -t1624, t769 * t1625);
+    let t1630 = mul_add(t765, -t1625, t108 * t1623);
+    momentum_jacobian[2][12] = mul_add(t108, t240, mul_add(t107, t239, t106 * t237))
         + mul_add(t1627, -t1629, t1626 * t1630);
-    let t1631 = mul_add(t359, -t1623, t291 * t1624);
-    momentum_jacobian[0][12] = mul_add(t291, t377, mul_add(t293, t364, t294 * t365))
+    let t1631 = mul_add(t769, -t1623, t765 * t1624);
+    momentum_jacobian[0][12] = mul_add(t240, t765, mul_add(t239, t764, t237 * t763))
         + mul_add(t1628, -t1630, t1627 * t1631);
-    momentum_jacobian[1][12] = mul_add(t359, t377, mul_add(t361, t364, t362 * t365))
+    momentum_jacobian[1][12] = mul_add(t240, t769, mul_add(t239, t768, t237 * t767))
         + mul_add(t1626, -t1631, t1628 * t1629);
-    let t1632 = mul_add(t10, t562, mul_add(t233, t561, t237 * t560));
-    let t1633 = mul_add(t12, t562, mul_add(t301, t561, t305 * t560));
-    let t1634 = mul_add(t562, t7, mul_add(t124, t561, t123 * t560));
-    let t1635 = t841 - t1255;
-    let t1636 = t842 - t1256;
+    let t1632 = mul_add(t10, t426, mul_add(t425, t780, t424 * t779));
+    let t1633 = mul_add(t12, t426, mul_add(t425, t782, t424 * t781));
+    let t1634 = mul_add(t426, t7, mul_add(t124, t425, t123 * t424));
+    let t1635 = t785 - t1255;
+    let t1636 = t786 - t1256;
     let t1637 = t126 - t1257;
     let t1638 = mul_add(t1633, -t7, t12 * t1634);
     let t1639 = mul_add(t10, -t1634, t1632 * t7);
-    momentum_jacobian[2][13] = mul_add(t555, t7, mul_add(t124, t554, t123 * t552))
+    momentum_jacobian[2][13] = mul_add(t419, t7, mul_add(t124, t418, t123 * t416))
         + mul_add(t1636, -t1638, t1635 * t1639);
     let t1640 = mul_add(t12, -t1632, t10 * t1633);
-    momentum_jacobian[0][13] = mul_add(t10, t555, mul_add(t233, t554, t237 * t552))
+    momentum_jacobian[0][13] = mul_add(t10, t419, mul_add(t418, t780, t416 * t779))
         + mul_add(t1637, -t1639, t1636 * t1640);
-    momentum_jacobian[1][13] = mul_add(t12, t555, mul_add(t301, t554, t305 * t552))
+    momentum_jacobian[1][13] = mul_add(t12, t419, mul_add(t418, t782, t416 * t781))
         + mul_add(t1635, -t1640, t1637 * t1638);
-    let t1641 = mul_add(t235, t533, mul_add(t240, t531, t238 * t529));
-    let t1642 = mul_add(t303, t533, mul_add(t308, t531, t306 * t529));
-    let t1643 = mul_add(t133, t533, mul_add(t132, t531, t131 * t529));
-    let t1644 = t845 - t1255;
-    let t1645 = t846 - t1256;
+    let t1641 = mul_add(t397, t790, mul_add(t395, t789, t393 * t787));
+    let t1642 = mul_add(t397, t795, mul_add(t395, t794, t393 * t792));
+    let t1643 = mul_add(t133, t397, mul_add(t132, t395, t131 * t393));
+    let t1644 = t799 - t1255;
+    let t1645 = t800 - t1256;
     let t1646 = t136 - t1257;
-    let t1647 = mul_add(t133, -t1642, t303 * t1643);
-    let t1648 = mul_add(t235, -t1643, t133 * t1641);
-    momentum_jacobian[2][14] = mul_add(t133, t526, mul_add(t132, t524, t131 * t520))
+    let t1647 = mul_add(t133, -t1642, t795 * t1643);
+    let t1648 = mul_add(t790, -t1643, t133 * t1641);
+    momentum_jacobian[2][14] = mul_add(t133, t390, mul_add(t132, t388, t131 * t384))
         + mul_add(t1645, -t1647, t1644 * t1648);
-    let t1649 = mul_add(t303, -t1641, t235 * t1642);
-    momentum_jacobian[0][14] = mul_add(t235, t526, mul_add(t240, t524, t238 * t520))
+    let t1649 = mul_add(t795, -t1641, t790 * t1642);
+    momentum_jacobian[0][14] = mul_add(t390, t790, mul_add(t388, t789, t384 * t787))
         + mul_add(t1646, -t1648, t1645 * t1649);
-    momentum_jacobian[1][14] = mul_add(t303, t526, mul_add(t308, t524, t306 * t520))
+    momentum_jacobian[1][14] = mul_add(t390, t795, mul_add(t388, t794, t384 * t792))
         + mul_add(t1644, -t1649, t1646 * t1647);
-    let t1650 = mul_add(t241, t501, mul_add(t244, t500, t243 * t499));
-    let t1651 = mul_add(t309, t501, mul_add(t312, t500, t311 * t499));
-    let t1652 = mul_add(t149, t501, mul_add(t148, t500, t147 * t499));
-    let t1653 = t847 - t1255;
-    let t1654 = t848 - t1256;
+    let t1650 = mul_add(t365, t803, mul_add(t364, t802, t363 * t801));
+    let t1651 = mul_add(t365, t807, mul_add(t364, t806, t363 * t805));
+    let t1652 = mul_add(t149, t365, mul_add(t148, t364, t147 * t363));
+    let t1653 = t809 - t1255;
+    let t1654 = t810 - t1256;
     let t1655 = t151 - t1257;
-    let t1656 = mul_add(t149, -t1651, t309 * t1652);
-    let t1657 = mul_add(t241, -t1652, t149 * t1650);
-    momentum_jacobian[2][15] = mul_add(t149, t496, mul_add(t148, t495, t147 * t493))
+    let t1656 = mul_add(t149, -t1651, t807 * t1652);
+    let t1657 = mul_add(t803, -t1652, t149 * t1650);
+    momentum_jacobian[2][15] = mul_add(t149, t360, mul_add(t148, t359, t147 * t357))
         + mul_add(t1654, -t1656, t1653 * t1657);
-    let t1658 = mul_add(t309, -t1650, t241 * t1651);
-    momentum_jacobian[0][15] = mul_add(t241, t496, mul_add(t244, t495, t243 * t493))
+    let t1658 = mul_add(t807, -t1650, t803 * t1651);
+    momentum_jacobian[0][15] = mul_add(t360, t803, mul_add(t359, t802, t357 * t801))
         + mul_add(t1655, -t1657, t1654 * t1658);
-    momentum_jacobian[1][15] = mul_add(t309, t496, mul_add(t312, t495, t311 * t493))
+    momentum_jacobian[1][15] = mul_add(t360, t807, mul_add(t359, t806, t357 * t805))
         + mul_add(t1653, -t1658, t1655 * t1656);
-    let t1659 = mul_add(t245, t477, mul_add(t249, t476, t247 * t475));
-    let t1660 = mul_add(t313, t477, mul_add(t317, t476, t315 * t475));
-    let t1661 = mul_add(t161, t477, mul_add(t160, t476, t159 * t475));
-    let t1662 = t851 - t1255;
-    let t1663 = t852 - t1256;
+    let t1659 = mul_add(t341, t814, mul_add(t340, t813, t339 * t811));
+    let t1660 = mul_add(t341, t819, mul_add(t340, t818, t339 * t816));
+    let t1661 = mul_add(t161, t341, mul_add(t160, t340, t159 * t339));
+    let t1662 = t823 - t1255;
+    let t1663 = t824 - t1256;
     let t1664 = t164 - t1257;
-    let t1665 = mul_add(t161, -t1660, t313 * t1661);
-    let t1666 = mul_add(t245, -t1661, t161 * t1659);
-    momentum_jacobian[2][16] = mul_add(t161, t472, mul_add(t160, t471, t159 * t469))
+    let t1665 = mul_add(t161, -t1660, t819 * t1661);
+    let t1666 = mul_add(t814, -t1661, t161 * t1659);
+    momentum_jacobian[2][16] = mul_add(t161, t336, mul_add(t160, t335, t159 * t333))
         + mul_add(t1663, -t1665, t1662 * t1666);
-    let t1667 = mul_add(t313, -t1659, t245 * t1660);
-    momentum_jacobian[0][16] = mul_add(t245, t472, mul_add(t249, t471, t247 * t469))
+    let t1667 = mul_add(t819, -t1659, t814 * t1660);
+    momentum_jacobian[0][16] = mul_add(t336, t814, mul_add(t335, t813, t333 * t811))
         + mul_add(t1664, -t1666, t1663 * t1667);
-    momentum_jacobian[1][16] = mul_add(t313, t472, mul_add(t317, t471, t315 * t469))
+    momentum_jacobian[1][16] = mul_add(t336, t819, mul_add(t335, t818, t333 * t816))
         + mul_add(t1662, -t1667, t1664 * t1665);
-    let t1668 = mul_add(t250, t451, mul_add(t253, t450, t252 * t449));
-    let t1669 = mul_add(t318, t451, mul_add(t321, t450, t320 * t449));
-    let t1670 = mul_add(t177, t451, mul_add(t176, t450, t175 * t449));
-    let t1671 = t853 - t1255;
-    let t1672 = t854 - t1256;
+    let t1668 = mul_add(t315, t827, mul_add(t314, t826, t313 * t825));
+    let t1669 = mul_add(t315, t831, mul_add(t314, t830, t313 * t829));
+    let t1670 = mul_add(t177, t315, mul_add(t176, t314, t175 * t313));
+    let t1671 = t833 - t1255;
+    let t1672 = t834 - t1256;
     let t1673 = t179 - t1257;
-    let t1674 = mul_add(t177, -t1669, t318 * t1670);
-    let t1675 = mul_add(t250, -t1670, t177 * t1668);
-    momentum_jacobian[2][17] = mul_add(t177, t446, mul_add(t176, t445, t175 * t443))
+    let t1674 = mul_add(t177, -t1669, t831 * t1670);
+    let t1675 = mul_add(t827, -t1670, t177 * t1668);
+    momentum_jacobian[2][17] = mul_add(t177, t310, mul_add(t176, t309, t175 * t307))
         + mul_add(t1672, -t1674, t1671 * t1675);
-    let t1676 = mul_add(t318, -t1668, t250 * t1669);
-    momentum_jacobian[0][17] = mul_add(t250, t446, mul_add(t253, t445, t252 * t443))
+    let t1676 = mul_add(t831, -t1668, t827 * t1669);
+    momentum_jacobian[0][17] = mul_add(t310, t827, mul_add(t309, t826, t307 * t825))
         + mul_add(t1673, -t1675, t1672 * t1676);
-    momentum_jacobian[1][17] = mul_add(t318, t446, mul_add(t321, t445, t320 * t443))
+    momentum_jacobian[1][17] = mul_add(t310, t831, mul_add(t309, t830, t307 * t829))
         + mul_add(t1671, -t1676, t1673 * t1674);
-    let t1677 = mul_add(t254, t427, mul_add(t258, t426, t256 * t425));
-    let t1678 = mul_add(t322, t427, mul_add(t326, t426, t324 * t425));
-    let t1679 = mul_add(t189, t427, mul_add(t188, t426, t187 * t425));
-    let t1680 = t857 - t1255;
-    let t1681 = t858 - t1256;
+    let t1677 = mul_add(t291, t838, mul_add(t290, t837, t289 * t835));
+    let t1678 = mul_add(t291, t843, mul_add(t290, t842, t289 * t840));
+    let t1679 = mul_add(t189, t291, mul_add(t188, t290, t187 * t289));
+    let t1680 = t847 - t1255;
+    let t1681 = t848 - t1256;
     let t1682 = t192 - t1257;
-    let t1683 = mul_add(t189, -t1678, t322 * t1679);
-    let t1684 = mul_add(t254, -t1679, t189 * t1677);
-    momentum_jacobian[2][18] = mul_add(t189, t422, mul_add(t188, t421, t187 * t419))
+    let t1683 = mul_add(t189, -t1678, t843 * t1679);
+    let t1684 = mul_add(t838, -t1679, t189 * t1677);
+    momentum_jacobian[2][18] = mul_add(t189, t286, mul_add(t188, t285, t187 * t283))
         + mul_add(t1681, -t1683, t1680 * t1684);
-    let t1685 = mul_add(t322, -t1677, t254 * t1678);
-    momentum_jacobian[0][18] = mul_add(t254, t422, mul_add(t258, t421, t256 * t419))
+    let t1685 = mul_add(t843, -t1677, t838 * t1678);
+    momentum_jacobian[0][18] = mul_add(t286, t838, mul_add(t285, t837, t283 * t835))
         + mul_add(t1682, -t1684, t1681 * t1685);
-    momentum_jacobian[1][18] = mul_add(t322, t422, mul_add(t326, t421, t324 * t419))
+    momentum_jacobian[1][18] = mul_add(t286, t843, mul_add(t285, t842, t283 * t840))
         + mul_add(t1680, -t1685, t1682 * t1683);
-    let t1686 = mul_add(t259, t401, mul_add(t261, t400, t263 * t208));
-    let t1687 = mul_add(t327, t401, mul_add(t329, t400, t331 * t208));
-    let t1688 = mul_add(t205, t401, mul_add(t204, t400, t203 * t208));
+    let t1686 = mul_add(t265, t852, mul_add(t264, t850, t849 * t208));
+    let t1687 = mul_add(t265, t857, mul_add(t264, t855, t854 * t208));
+    let t1688 = mul_add(t205, t265, mul_add(t204, t264, t203 * t208));
     let t1689 = t859 - t1255;
     let t1690 = t860 - t1256;
     let t1691 = t207 - t1257;
-    let t1692 = mul_add(t205, -t1687, t327 * t1688);
-    let t1693 = mul_add(t259, -t1688, t205 * t1686);
-    momentum_jacobian[2][19] = mul_add(t205, t397, mul_add(t204, t396, t203 * t366))
+    let t1692 = mul_add(t205, -t1687, t857 * t1688);
+    let t1693 = mul_add(t852, -t1688, t205 * t1686);
+    momentum_jacobian[2][19] = mul_add(t205, t261, mul_add(t204, t260, t203 * t249))
         + mul_add(t1690, -t1692, t1689 * t1693);
-    let t1694 = mul_add(t327, -t1686, t259 * t1687);
-    momentum_jacobian[0][19] = mul_add(t259, t397, mul_add(t261, t396, t263 * t366))
+    let t1694 = mul_add(t857, -t1686, t852 * t1687);
+    momentum_jacobian[0][19] = mul_add(t261, t852, mul_add(t260, t850, t249 * t849))
         + mul_add(t1691, -t1693, t1690 * t1694);
-    momentum_jacobian[1][19] = mul_add(t327, t397, mul_add(t329, t396, t331 * t366))
+    momentum_jacobian[1][19] = mul_add(t261, t857, mul_add(t260, t855, t249 * t854))
         + mul_add(t1689, -t1694, t1691 * t1692);
     let t1695 = mul_add(
         p.right_r_gripper_l_finger_joint_mass,
         t863 - t1255,
-        mul_add(t259, t218, t261 * t217),
+        mul_add(t852, t218, t850 * t217),
     );
     let t1696 = mul_add(
         p.right_r_gripper_l_finger_joint_mass,
         t864 - t1256,
-        mul_add(t327, t218, t329 * t217),
+        mul_add(t857, t218, t855 * t217),
     );
     let t1697 = mul_add(
         p.right_r_gripper_l_finger_joint_mass,
@@ -10731,24 +10731,24 @@ pub fn centroidal_angular_momentum(
     let t1698 = mul_add(
         p.right_r_gripper_r_finger_joint_mass,
         t867 - t1255,
-        mul_add(t259, t226, t261 * t225),
+        mul_add(t852, t226, t850 * t225),
     );
     let t1699 = mul_add(
         p.right_r_gripper_r_finger_joint_mass,
         t868 - t1256,
-        mul_add(t327, t226, t329 * t225),
+        mul_add(t857, t226, t855 * t225),
     );
-    momentum_jacobian[2][20] = mul_add(t261, -t1696, t329 * t1695)
-        - mul_add(t261, -t1699, t329 * t1698);
+    momentum_jacobian[2][20] = mul_add(t850, -t1696, t855 * t1695)
+        - mul_add(t850, -t1699, t855 * t1698);
     let t1700 = mul_add(
         p.right_r_gripper_r_finger_joint_mass,
         t222 - t1257,
         mul_add(t205, t226, t204 * t225),
     );
-    momentum_jacobian[0][20] = mul_add(t329, -t1697, t204 * t1696)
-        - mul_add(t329, -t1700, t204 * t1699);
-    momentum_jacobian[1][20] = mul_add(t204, -t1695, t261 * t1697)
-        - mul_add(t204, -t1698, t261 * t1700);
+    momentum_jacobian[0][20] = mul_add(t855, -t1697, t204 * t1696)
+        - mul_add(t855, -t1700, t204 * t1699);
+    momentum_jacobian[1][20] = mul_add(t204, -t1695, t850 * t1697)
+        - mul_add(t204, -t1698, t850 * t1700);
 }
 
 /// Each suspension corner's upper point in the inertial frame, m. Its spring-damper is vertical: the wheel touches the road straight below it, at the road's height.
@@ -10870,22 +10870,22 @@ pub fn balance_terms(
         t134, t135, t136, t137, t138, t142, t149, t150, t151, t152, t153, t154, t162, t163, t164,
         t165, t166, t167, t171, t178, t179, t180, t181, t182, t183, t191, t192, t193, t194, t195,
         t196, t200, t207, t208, t209, t210, t211, t212, t215, t218, t219, t221, t222, t223, t226,
-        t227, t229, t230, t231, t238, t240, t241, t242, t243, t244, t245, t246, t247, t248, t249,
-        t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260, t261, t262, t263, t264,
-        t265, t266, t267, t268, t269, t270, t271, t272, t274, t275, t277, t278, t280, t281, t282,
-        t284, t286, t287, t288, t289, t290, t291, t292, t293, t294, t295, t296, t297, t298, t299,
-        t306, t308, t309, t310, t311, t312, t313, t314, t315, t316, t317, t318, t319, t320, t321,
-        t322, t323, t324, t325, t326, t327, t328, t329, t330, t331, t332, t333, t334, t335, t336,
-        t337, t338, t339, t340, t342, t343, t345, t346, t348, t349, t350, t352, t354, t355, t356,
-        t357, t358, t359, t360, t361, t362, t363, t364, t365, t366, t367, t369, t370, t371, t382,
-        t401, t402, t405, t406, t424, t426, t427, t430, t431, t432, t448, t450, t451, t454, t455,
-        t456, t474, t476, t477, t480, t481, t482, t498, t500, t501, t504, t505, t506, t525, t529,
-        t531, t534, t536, t538, t557, t559, t560, t565, t566, t567, t611, t613, t614, t615, t617,
-        t618, t619, t635, t637, t638, t641, t642, t643, t661, t663, t664, t667, t668, t669, t685,
-        t687, t688, t691, t692, t693, t712, t716, t718, t721, t723, t725, t744, t746, t747, t750,
-        t751, t752, t783, t785, t786, t788, t789, t790, t792, t795, t799, t800, t801, t803, t805,
-        t806, t807, t808, t809, t810, t811, t812, t813, t814, t815, t818, t819, t822, t823, t826,
-        t827, t828, t829, t832, t833, t834, t835, t836, t837, t838, t839, t840, t841, t842, t843,
+        t227, t229, t230, t231, t242, t244, t245, t254, t265, t266, t269, t270, t288, t290, t291,
+        t294, t295, t296, t312, t314, t315, t318, t319, t320, t338, t340, t341, t344, t345, t346,
+        t362, t364, t365, t368, t369, t370, t389, t393, t395, t398, t400, t402, t421, t423, t424,
+        t429, t430, t431, t475, t477, t478, t479, t481, t482, t483, t499, t501, t502, t505, t506,
+        t507, t525, t527, t528, t531, t532, t533, t549, t551, t552, t555, t556, t557, t576, t580,
+        t582, t585, t587, t589, t608, t610, t611, t614, t615, t616, t647, t649, t650, t652, t653,
+        t654, t656, t659, t663, t664, t665, t667, t669, t670, t671, t672, t673, t674, t675, t676,
+        t677, t678, t679, t682, t685, t688, t691, t694, t695, t696, t697, t698, t699, t702, t703,
+        t704, t706, t708, t710, t712, t714, t718, t719, t720, t721, t722, t724, t725, t726, t728,
+        t729, t730, t732, t733, t735, t737, t738, t742, t743, t744, t745, t746, t747, t748, t749,
+        t750, t751, t752, t753, t754, t755, t756, t757, t758, t759, t760, t761, t762, t763, t764,
+        t765, t766, t767, t768, t769, t770, t771, t772, t773, t774, t775, t776, t777, t782, t783,
+        t784, t785, t786, t787, t788, t789, t790, t791, t792, t793, t794, t795, t796, t797, t798,
+        t799, t800, t801, t802, t803, t804, t805, t806, t807, t808, t809, t810, t811, t812, t813,
+        t814, t815, t816, t817, t818, t819, t820, t821, t822, t823, t824, t825, t826, t827, t828,
+        t829, t830, t831, t832, t833, t834, t835, t836, t837, t838, t839, t840, t841, t842, t843,
         t844, t845, t846, t847, t848, t849, t850, t851, t852, t853, t854, t855, t856, t857, t858,
         t859, t860, t861, t862, t863, t864, t865, t866, t867, t868, t869, t870, t871, t872, t873,
         t876, t877, t878, t879, t880, t881, t885, t886, t887, t891, t892, t893, t895, t896, t897,
@@ -11404,291 +11404,7 @@ pub fn balance_terms(
         let t229 = p.right_right_w2_mass + p.right_r_gripper_r_finger_joint_mass;
         let t230 = p.right_r_gripper_r_finger_joint_mass * p.right_r_gripper_r_finger_joint_com_y;
         let t231 = p.right_r_gripper_r_finger_joint_mass * p.right_r_gripper_r_finger_joint_com_z;
-        let t232 = 0.7071080798594735 * t9;
-        let t233 = 0.7071054825112363 * t3;
-        let t234 = -t233 + t232;
-        let t235 = 0.7071054825112363 * t9;
-        let t236 = 0.7071080798594735 * t3;
-        let t237 = t236 + t235;
-        let t238 = mul_add(s_right_right_s0, -t237, c_right_right_s0 * t234);
-        let t239 = 0.0000000000048965888601467475 * t10;
-        let t240 = t239 + t238;
-        let t241 = right_right_s1_dot * t240;
-        let t242 = mul_add(s_right_right_s0, t234, c_right_right_s0 * t237);
-        let t243 = mul_add(
-            t10,
-            -s_right_right_s1,
-            mul_add(
-                0.0000000000048965888601467475 * s_right_right_s1,
-                t238,
-                c_right_right_s1 * t242,
-            ),
-        );
-        let t244 = p.right_right_e0_origin_x * t243;
-        let t245 = mul_add(
-            t10,
-            -c_right_right_s1,
-            mul_add(
-                0.0000000000048965888601467475 * c_right_right_s1,
-                t238,
-                -s_right_right_s1 * t242,
-            ),
-        );
-        let t246 = mul_add(0.0000000000048965888601467475, t240 - t245, t243);
-        let t247 = right_right_e0_dot * t246;
-        let t248 = mul_add(s_right_right_e0, t240, mul_add(t147, t245, t145 * t243));
-        let t249 = mul_add(c_right_right_e0, t240, mul_add(t148, t245, t146 * t243));
-        let t250 = mul_add(
-            0.0000000000048965888601467475,
-            -t248,
-            mul_add(0.000000000000000000000023976582465313225, t246, t249),
-        );
-        let t251 = right_right_e1_dot * t250;
-        let t252 = mul_add(
-            0.0000000000048965888601467475 * s_right_right_e1,
-            t249,
-            mul_add(t160, t246, t159 * t248),
-        );
-        let t253 = p.right_right_w0_origin_x * t252;
-        let t254 = mul_add(
-            0.0000000000048965888601467475 * c_right_right_e1,
-            t249,
-            mul_add(t161, t246, t160 * t248),
-        );
-        let t255 = mul_add(0.0000000000048965888601467475, t250 - t254, t252);
-        let t256 = right_right_w0_dot * t255;
-        let t257 = mul_add(s_right_right_w0, t250, mul_add(t176, t254, t174 * t252));
-        let t258 = mul_add(c_right_right_w0, t250, mul_add(t177, t254, t175 * t252));
-        let t259 = mul_add(
-            0.0000000000048965888601467475,
-            -t257,
-            mul_add(0.000000000000000000000023976582465313225, t255, t258),
-        );
-        let t260 = right_right_w1_dot * t259;
-        let t261 = mul_add(
-            0.0000000000048965888601467475 * s_right_right_w1,
-            t258,
-            mul_add(t189, t255, t188 * t257),
-        );
-        let t262 = p.right_right_w2_origin_x * t261;
-        let t263 = mul_add(
-            0.0000000000048965888601467475 * c_right_right_w1,
-            t258,
-            mul_add(t190, t255, t189 * t257),
-        );
-        let t264 = mul_add(0.0000000000048965888601467475, t259 - t263, t261);
-        let t265 = right_right_w2_dot * t264;
-        let t266 = mul_add(c_right_right_w2, t259, mul_add(t206, t263, t204 * t261));
-        let t267 = right_r_gripper_l_finger_joint_dot * t266;
-        let t268 = mul_add(s_right_right_w2, t259, mul_add(t205, t263, t203 * t261));
-        let t269 = -t233 - t232;
-        let t270 = -t236 + t235;
-        let t271 = mul_add(s_left_left_s0, -t270, c_left_left_s0 * t269);
-        let t272 = t239 + t271;
-        let t273 = left_left_s1_dot * t272;
-        let t274 = mul_add(s_left_left_s0, t269, c_left_left_s0 * t270);
-        let t275 = mul_add(
-            t10,
-            -s_left_left_s1,
-            mul_add(0.0000000000048965888601467475 * s_left_left_s1, t271, c_left_left_s1 * t274),
-        );
-        let t276 = p.left_left_e0_origin_x * t275;
-        let t277 = mul_add(
-            t10,
-            -c_left_left_s1,
-            mul_add(0.0000000000048965888601467475 * c_left_left_s1, t271, -s_left_left_s1 * t274),
-        );
-        let t278 = mul_add(0.0000000000048965888601467475, t272 - t277, t275);
-        let t279 = left_left_e0_dot * t278;
-        let t280 = mul_add(s_left_left_e0, t272, mul_add(t48, t277, t46 * t275));
-        let t281 = mul_add(c_left_left_e0, t272, mul_add(t49, t277, t47 * t275));
-        let t282 = mul_add(
-            0.0000000000048965888601467475,
-            -t280,
-            mul_add(0.000000000000000000000023976582465313225, t278, t281),
-        );
-        let t283 = left_left_e1_dot * t282;
-        let t284 = mul_add(
-            0.0000000000048965888601467475 * s_left_left_e1,
-            t281,
-            mul_add(t61, t278, t60 * t280),
-        );
-        let t285 = p.left_left_w0_origin_x * t284;
-        let t286 = mul_add(
-            0.0000000000048965888601467475 * c_left_left_e1,
-            t281,
-            mul_add(t62, t278, t61 * t280),
-        );
-        let t287 = mul_add(0.0000000000048965888601467475, t282 - t286, t284);
-        let t288 = left_left_w0_dot * t287;
-        let t289 = mul_add(s_left_left_w0, t282, mul_add(t77, t286, t75 * t284));
-        let t290 = mul_add(c_left_left_w0, t282, mul_add(t78, t286, t76 * t284));
-        let t291 = mul_add(
-            0.0000000000048965888601467475,
-            -t289,
-            mul_add(0.000000000000000000000023976582465313225, t287, t290),
-        );
-        let t292 = left_left_w1_dot * t291;
-        let t293 = mul_add(
-            0.0000000000048965888601467475 * s_left_left_w1,
-            t290,
-            mul_add(t90, t287, t89 * t289),
-        );
-        let t294 = p.left_left_w2_origin_x * t293;
-        let t295 = mul_add(
-            0.0000000000048965888601467475 * c_left_left_w1,
-            t290,
-            mul_add(t91, t287, t90 * t289),
-        );
-        let t296 = mul_add(0.0000000000048965888601467475, t291 - t295, t293);
-        let t297 = left_left_w2_dot * t296;
-        let t298 = mul_add(c_left_left_w2, t291, mul_add(t107, t295, t105 * t293));
-        let t299 = mul_add(s_left_left_w2, t291, mul_add(t106, t295, t104 * t293));
-        let t300 = 0.7071080798594735 * t11;
-        let t301 = 0.7071054825112363 * t2;
-        let t302 = t301 + t300;
-        let t303 = 0.7071054825112363 * t11;
-        let t304 = 0.7071080798594735 * t2;
-        let t305 = -t304 + t303;
-        let t306 = mul_add(s_right_right_s0, -t305, c_right_right_s0 * t302);
-        let t307 = 0.0000000000048965888601467475 * t12;
-        let t308 = t307 + t306;
-        let t309 = right_right_s1_dot * t308;
-        let t310 = mul_add(s_right_right_s0, t302, c_right_right_s0 * t305);
-        let t311 = mul_add(
-            t12,
-            -s_right_right_s1,
-            mul_add(
-                0.0000000000048965888601467475 * s_right_right_s1,
-                t306,
-                c_right_right_s1 * t310,
-            ),
-        );
-        let t312 = p.right_right_e0_origin_x * t311;
-        let t313 = mul_add(
-            t12,
-            -c_right_right_s1,
-            mul_add(
-                0.0000000000048965888601467475 * c_right_right_s1,
-                t306,
-                -s_right_right_s1 * t310,
-            ),
-        );
-        let t314 = mul_add(0.0000000000048965888601467475, t308 - t313, t311);
-        let t315 = right_right_e0_dot * t314;
-        let t316 = mul_add(s_right_right_e0, t308, mul_add(t147, t313, t145 * t311));
-        let t317 = mul_add(c_right_right_e0, t308, mul_add(t148, t313, t146 * t311));
-        let t318 = mul_add(
-            0.0000000000048965888601467475,
-            -t316,
-            mul_add(0.000000000000000000000023976582465313225, t314, t317),
-        );
-        let t319 = right_right_e1_dot * t318;
-        let t320 = mul_add(
-            0.0000000000048965888601467475 * s_right_right_e1,
-            t317,
-            mul_add(t160, t314, t159 * t316),
-        );
-        let t321 = p.right_right_w0_origin_x * t320;
-        let t322 = mul_add(
-            0.0000000000048965888601467475 * c_right_right_e1,
-            t317,
-            mul_add(t161, t314, t160 * t316),
-        );
-        let t323 = mul_add(0.0000000000048965888601467475, t318 - t322, t320);
-        let t324 = right_right_w0_dot * t323;
-        let t325 = mul_add(s_right_right_w0, t318, mul_add(t176, t322, t174 * t320));
-        let t326 = mul_add(c_right_right_w0, t318, mul_add(t177, t322, t175 * t320));
-        let t327 = mul_add(
-            0.0000000000048965888601467475,
-            -t325,
-            mul_add(0.000000000000000000000023976582465313225, t323, t326),
-        );
-        let t328 = right_right_w1_dot * t327;
-        let t329 = mul_add(
-            0.0000000000048965888601467475 * s_right_right_w1,
-            t326,
-            mul_add(t189, t323, t188 * t325),
-        );
-        let t330 = p.right_right_w2_origin_x * t329;
-        let t331 = mul_add(
-            0.0000000000048965888601467475 * c_right_right_w1,
-            t326,
-            mul_add(t190, t323, t189 * t325),
-        );
-        let t332 = mul_add(0.0000000000048965888601467475, t327 - t331, t329);
-        let t333 = right_right_w2_dot * t332;
-        let t334 = mul_add(c_right_right_w2, t327, mul_add(t206, t331, t204 * t329));
-        let t335 = right_r_gripper_l_finger_joint_dot * t334;
-        let t336 = mul_add(s_right_right_w2, t327, mul_add(t205, t331, t203 * t329));
-        let t337 = t301 - t300;
-        let t338 = t304 + t303;
-        let t339 = mul_add(s_left_left_s0, -t338, c_left_left_s0 * t337);
-        let t340 = t307 + t339;
-        let t341 = left_left_s1_dot * t340;
-        let t342 = mul_add(s_left_left_s0, t337, c_left_left_s0 * t338);
-        let t343 = mul_add(
-            t12,
-            -s_left_left_s1,
-            mul_add(0.0000000000048965888601467475 * s_left_left_s1, t339, c_left_left_s1 * t342),
-        );
-        let t344 = p.left_left_e0_origin_x * t343;
-        let t345 = mul_add(
-            t12,
-            -c_left_left_s1,
-            mul_add(0.0000000000048965888601467475 * c_left_left_s1, t339, -s_left_left_s1 * t342),
-        );
-        let t346 = mul_add(0.0000000000048965888601467475, t340 - t345, t343);
-        let t347 = left_left_e0_dot * t346;
-        let t348 = mul_add(s_left_left_e0, t340, mul_add(t48, t345, t46 * t343));
-        let t349 = mul_add(c_left_left_e0, t340, mul_add(t49, t345, t47 * t343));
-        let t350 = mul_add(
-            0.0000000000048965888601467475,
-            -t348,
-            mul_add(0.000000000000000000000023976582465313225, t346, t349),
-        );
-        let t351 = left_left_e1_dot * t350;
-        let t352 = mul_add(
-            0.0000000000048965888601467475 * s_left_left_e1,
-            t349,
-            mul_add(t61, t346, t60 * t348),
-        );
-        let t353 = p.left_left_w0_origin_x * t352;
-        let t354 = mul_add(
-            0.0000000000048965888601467475 * c_left_left_e1,
-            t349,
-            mul_add(t62, t346, t61 * t348),
-        );
-        let t355 = mul_add(0.0000000000048965888601467475, t350 - t354, t352);
-        let t356 = left_left_w0_dot * t355;
-        let t357 = mul_add(s_left_left_w0, t350, mul_add(t77, t354, t75 * t352));
-        let t358 = mul_add(c_left_left_w0, t350, mul_add(t78, t354, t76 * t352));
-        let t359 = mul_add(
-            0.0000000000048965888601467475,
-            -t357,
-            mul_add(0.000000000000000000000023976582465313225, t355, t358),
-        );
-        let t360 = left_left_w1_dot * t359;
-        let t361 = mul_add(
-            0.0000000000048965888601467475 * s_left_left_w1,
-            t358,
-            mul_add(t90, t355, t89 * t357),
-        );
-        let t362 = p.left_left_w2_origin_x * t361;
-        let t363 = mul_add(
-            0.0000000000048965888601467475 * c_left_left_w1,
-            t358,
-            mul_add(t91, t355, t90 * t357),
-        );
-        let t364 = mul_add(0.0000000000048965888601467475, t359 - t363, t361);
-        let t365 = left_left_w2_dot * t364;
-        let t366 = mul_add(c_left_left_w2, t359, mul_add(t107, t363, t105 * t361));
-        let t367 = mul_add(s_left_left_w2, t359, mul_add(t106, t363, t104 * t361));
-        let t368 = t117;
-        let t369 = mul_add(p.left_left_w2_com_z, -t116, p.left_left_w2_inertia_yz);
-        let t370 = mul_add(p.left_left_w2_com_z, -t115, p.left_left_w2_inertia_xz);
-        let t371 = mul_add(p.right_right_w2_com_z, -t212, p.right_right_w2_inertia_xz);
-        let t372 = p.left_left_s0_mass * mul_add(
+        let t232 = p.left_left_s0_mass * mul_add(
             p.left_left_s0_com_z,
             p.left_left_s0_com_z,
             mul_add(
@@ -11697,7 +11413,7 @@ pub fn balance_terms(
                 p.left_left_s0_com_x * p.left_left_s0_com_x,
             ),
         );
-        let t373 = p.left_left_s1_mass * mul_add(
+        let t233 = p.left_left_s1_mass * mul_add(
             p.left_left_s1_com_z,
             p.left_left_s1_com_z,
             mul_add(
@@ -11706,7 +11422,7 @@ pub fn balance_terms(
                 p.left_left_s1_com_x * p.left_left_s1_com_x,
             ),
         );
-        let t374 = p.left_left_e0_mass * mul_add(
+        let t234 = p.left_left_e0_mass * mul_add(
             p.left_left_e0_com_z,
             p.left_left_e0_com_z,
             mul_add(
@@ -11715,7 +11431,7 @@ pub fn balance_terms(
                 p.left_left_e0_com_x * p.left_left_e0_com_x,
             ),
         );
-        let t375 = p.left_left_e1_mass * mul_add(
+        let t235 = p.left_left_e1_mass * mul_add(
             p.left_left_e1_com_z,
             p.left_left_e1_com_z,
             mul_add(
@@ -11724,7 +11440,7 @@ pub fn balance_terms(
                 p.left_left_e1_com_x * p.left_left_e1_com_x,
             ),
         );
-        let t376 = p.left_left_w0_mass * mul_add(
+        let t236 = p.left_left_w0_mass * mul_add(
             p.left_left_w0_com_z,
             p.left_left_w0_com_z,
             mul_add(
@@ -11733,7 +11449,7 @@ pub fn balance_terms(
                 p.left_left_w0_com_x * p.left_left_w0_com_x,
             ),
         );
-        let t377 = p.left_left_w1_mass * mul_add(
+        let t237 = p.left_left_w1_mass * mul_add(
             p.left_left_w1_com_z,
             p.left_left_w1_com_z,
             mul_add(
@@ -11742,7 +11458,8 @@ pub fn balance_terms(
                 p.left_left_w1_com_x * p.left_left_w1_com_x,
             ),
         );
-        let t378 = p.left_left_w2_mass * mul_add(
+        let t238 = t117;
+        let t239 = p.left_left_w2_mass * mul_add(
             p.left_left_w2_com_z,
             p.left_left_w2_com_z,
             mul_add(
@@ -11751,11 +11468,13 @@ pub fn balance_terms(
                 p.left_left_w2_com_x * p.left_left_w2_com_x,
             ),
         );
-        let t379 = mul_add(p.left_left_w2_com_x, -t115, p.left_left_w2_inertia_xx) + t378;
-        let t380 = mul_add(p.left_left_w2_com_y, -t115, p.left_left_w2_inertia_xy);
-        let t381 = mul_add(p.left_left_w2_com_y, -t116, p.left_left_w2_inertia_yy) + t378;
-        let t382 = mul_add(p.left_left_w2_com_z, -t117, p.left_left_w2_inertia_zz + t378);
-        let t383 = p.right_right_s0_mass * mul_add(
+        let t240 = mul_add(p.left_left_w2_com_x, -t115, p.left_left_w2_inertia_xx) + t239;
+        let t241 = mul_add(p.left_left_w2_com_y, -t115, p.left_left_w2_inertia_xy);
+        let t242 = mul_add(p.left_left_w2_com_z, -t115, p.left_left_w2_inertia_xz);
+        let t243 = mul_add(p.left_left_w2_com_y, -t116, p.left_left_w2_inertia_yy + t239);
+        let t244 = mul_add(p.left_left_w2_com_z, -t116, p.left_left_w2_inertia_yz);
+        let t245 = mul_add(p.left_left_w2_com_z, -t117, p.left_left_w2_inertia_zz + t239);
+        let t246 = p.right_right_s0_mass * mul_add(
             p.right_right_s0_com_z,
             p.right_right_s0_com_z,
             mul_add(
@@ -11764,7 +11483,7 @@ pub fn balance_terms(
                 p.right_right_s0_com_x * p.right_right_s0_com_x,
             ),
         );
-        let t384 = p.right_right_s1_mass * mul_add(
+        let t247 = p.right_right_s1_mass * mul_add(
             p.right_right_s1_com_z,
             p.right_right_s1_com_z,
             mul_add(
@@ -11773,7 +11492,7 @@ pub fn balance_terms(
                 p.right_right_s1_com_x * p.right_right_s1_com_x,
             ),
         );
-        let t385 = p.right_right_e0_mass * mul_add(
+        let t248 = p.right_right_e0_mass * mul_add(
             p.right_right_e0_com_z,
             p.right_right_e0_com_z,
             mul_add(
@@ -11782,7 +11501,7 @@ pub fn balance_terms(
                 p.right_right_e0_com_x * p.right_right_e0_com_x,
             ),
         );
-        let t386 = p.right_right_e1_mass * mul_add(
+        let t249 = p.right_right_e1_mass * mul_add(
             p.right_right_e1_com_z,
             p.right_right_e1_com_z,
             mul_add(
@@ -11791,7 +11510,7 @@ pub fn balance_terms(
                 p.right_right_e1_com_x * p.right_right_e1_com_x,
             ),
         );
-        let t387 = p.right_right_w0_mass * mul_add(
+        let t250 = p.right_right_w0_mass * mul_add(
             p.right_right_w0_com_z,
             p.right_right_w0_com_z,
             mul_add(
@@ -11800,7 +11519,7 @@ pub fn balance_terms(
                 p.right_right_w0_com_x * p.right_right_w0_com_x,
             ),
         );
-        let t388 = p.right_right_w1_mass * mul_add(
+        let t251 = p.right_right_w1_mass * mul_add(
             p.right_right_w1_com_z,
             p.right_right_w1_com_z,
             mul_add(
@@ -11809,7 +11528,7 @@ pub fn balance_terms(
                 p.right_right_w1_com_x * p.right_right_w1_com_x,
             ),
         );
-        let t389 = p.right_right_w2_mass * mul_add(
+        let t252 = p.right_right_w2_mass * mul_add(
             p.right_right_w2_com_z,
             p.right_right_w2_com_z,
             mul_add(
@@ -11818,72 +11537,73 @@ pub fn balance_terms(
                 p.right_right_w2_com_x * p.right_right_w2_com_x,
             ),
         );
-        let t390 = mul_add(p.right_right_w2_com_y, -t212, p.right_right_w2_inertia_xy);
-        let t391 = p.right_r_gripper_l_finger_joint_mass * mul_add(
+        let t253 = mul_add(p.right_right_w2_com_y, -t212, p.right_right_w2_inertia_xy);
+        let t254 = mul_add(p.right_right_w2_com_z, -t212, p.right_right_w2_inertia_xz);
+        let t255 = p.right_r_gripper_l_finger_joint_mass * mul_add(
             p.right_r_gripper_l_finger_joint_com_z,
             p.right_r_gripper_l_finger_joint_com_z,
             p.right_r_gripper_l_finger_joint_com_y * p.right_r_gripper_l_finger_joint_com_y,
         );
-        let t392 = p.right_r_gripper_r_finger_joint_mass * mul_add(
+        let t256 = p.right_r_gripper_r_finger_joint_mass * mul_add(
             p.right_r_gripper_r_finger_joint_com_z,
             p.right_r_gripper_r_finger_joint_com_z,
             p.right_r_gripper_r_finger_joint_com_y * p.right_r_gripper_r_finger_joint_com_y,
         );
-        let t393 = t224 * t230;
-        let t394 = p.right_r_gripper_r_finger_joint_origin_z * t231;
-        let t395 = mul_add(
+        let t257 = t224 * t230;
+        let t258 = p.right_r_gripper_r_finger_joint_origin_z * t231;
+        let t259 = mul_add(
             2.0,
-            t393 + t394,
+            t257 + t258,
             p.right_r_gripper_r_finger_joint_mass * mul_add(
                 p.right_r_gripper_r_finger_joint_origin_z,
                 p.right_r_gripper_r_finger_joint_origin_z,
                 t225,
             ),
         );
-        let t396 = t216 * t222;
-        let t397 = p.right_r_gripper_l_finger_joint_origin_z * t223;
-        let t398 = mul_add(
+        let t260 = t216 * t222;
+        let t261 = p.right_r_gripper_l_finger_joint_origin_z * t223;
+        let t262 = mul_add(
             2.0,
-            t396 + t397,
+            t260 + t261,
             p.right_r_gripper_l_finger_joint_mass * mul_add(
                 p.right_r_gripper_l_finger_joint_origin_z,
                 p.right_r_gripper_l_finger_joint_origin_z,
                 t217,
             ),
         );
-        let t399 = ((mul_add(p.right_right_w2_com_x, -t212, p.right_right_w2_inertia_xx) + t389)
-                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t392) + t395))
-            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t391) + t398);
-        let t400 = ((mul_add(p.right_right_w2_com_y, -t213, p.right_right_w2_inertia_yy) + t389)
+        let t263 = ((mul_add(p.right_right_w2_com_x, -t212, p.right_right_w2_inertia_xx) + t252)
+                + ((p.right_r_gripper_r_finger_joint_inertia_xx + t256) + t259))
+            + ((p.right_r_gripper_l_finger_joint_inertia_xx + t255) + t262);
+        let t264 = (mul_add(p.right_right_w2_com_y, -t213, p.right_right_w2_inertia_yy + t252)
                 + (mul_add(
                         2.0,
-                        -t393,
+                        -t257,
                         mul_add(
                             p.right_r_gripper_r_finger_joint_mass,
                             -t225,
                             mul_add(
                                 p.right_r_gripper_r_finger_joint_com_y,
                                 -t230,
-                                p.right_r_gripper_r_finger_joint_inertia_yy + t392,
+                                p.right_r_gripper_r_finger_joint_inertia_yy + t256,
                             ),
                         ),
                     )
-                        + t395))
+                        + t259))
             + (mul_add(
                     2.0,
-                    -t396,
+                    -t260,
                     mul_add(
                         p.right_r_gripper_l_finger_joint_mass,
                         -t217,
                         mul_add(
                             p.right_r_gripper_l_finger_joint_com_y,
                             -t222,
-                            p.right_r_gripper_l_finger_joint_inertia_yy + t391,
+                            p.right_r_gripper_l_finger_joint_inertia_yy + t255,
                         ),
                     ),
                 )
-                    + t398);
-        let t401 = (mul_add(p.right_right_w2_com_z, -t213, p.right_right_w2_inertia_yz)
+                    + t262);
+        let t265 = (mul_add(p.right_right_w2_com_z, -t213, p.right_right_w2_inertia_yz)
                 + mul_add(
                     p.right_r_gripper_r_finger_joint_origin_z,
                     -t230,
@@ -11918,1511 +11638,1791 @@ pub fn balance_terms(
                     ),
                 ),
             );
-        let t402 = (mul_add(p.right_right_w2_com_z, -t214, p.right_right_w2_inertia_zz + t389)
+        let t266 = (mul_add(p.right_right_w2_com_z, -t214, p.right_right_w2_inertia_zz + t252)
                 + (mul_add(
                         2.0,
-                        -t394,
+                        -t258,
                         mul_add(
                             p.right_r_gripper_r_finger_joint_origin_z,
                             -t228,
                             mul_add(
                                 p.right_r_gripper_r_finger_joint_com_z,
                                 -t231,
-                                p.right_r_gripper_r_finger_joint_inertia_zz + t392,
+                                p.right_r_gripper_r_finger_joint_inertia_zz + t256,
                             ),
                         ),
                     )
-                        + t395))
+                        + t259))
             + (mul_add(
                     2.0,
-                    -t397,
+                    -t261,
                     mul_add(
                         p.right_r_gripper_l_finger_joint_origin_z,
                         -t220,
                         mul_add(
                             p.right_r_gripper_l_finger_joint_com_z,
                             -t223,
-                            p.right_r_gripper_l_finger_joint_inertia_zz + t391,
+                            p.right_r_gripper_l_finger_joint_inertia_zz + t255,
                         ),
                     ),
                 )
-                    + t398);
-        let t403 = p.right_r_gripper_l_finger_joint_mass + (t229);
-        let t404 = p.right_right_w2_origin_x * t403;
-        let t405 = (t213 + mul_add(t224, p.right_r_gripper_r_finger_joint_mass, t230))
+                    + t262);
+        let t267 = p.right_r_gripper_l_finger_joint_mass + (t229);
+        let t268 = p.right_right_w2_origin_x * t267;
+        let t269 = (t213 + mul_add(t224, p.right_r_gripper_r_finger_joint_mass, t230))
             + mul_add(t216, p.right_r_gripper_l_finger_joint_mass, t222);
-        let t406 = (t214 + (t231 + t228)) + (t223 + t220);
-        let t407 = mul_add(t204, t405, mul_add(t203, t212, t406));
-        let t408 = 0.0000000000048965888601467475 * t406;
-        let t409 = mul_add(t206, t405, mul_add(t205, t212, -t408));
-        let t410 = mul_add(c_right_right_w2, t405, mul_add(s_right_right_w2, t212, t408));
-        let t411 = mul_add(t204, t390, mul_add(t203, t399, t371));
-        let t412 = mul_add(t204, t400, mul_add(t203, t390, t401));
-        let t413 = mul_add(t204, t401, mul_add(t203, t371, t402));
-        let t414 = 0.0000000000048965888601467475 * t371;
-        let t415 = mul_add(t206, t390, mul_add(t205, t399, -t414));
-        let t416 = 0.0000000000048965888601467475 * t401;
-        let t417 = mul_add(t206, t400, mul_add(t205, t390, -t416));
-        let t418 = 0.0000000000048965888601467475 * t402;
-        let t419 = 0.0000000000048965888601467475 * t413;
-        let t420 = 0.0000000000048965888601467475 * mul_add(t206, t401, mul_add(t205, t371, -t418));
-        let t421 = mul_add(2.0 * p.right_right_w2_origin_x, t407, p.right_right_w2_origin_x * t404);
-        let t422 = (mul_add(p.right_right_w1_com_x, -t197, p.right_right_w1_inertia_xx) + t388)
-            + mul_add(t204, t412, mul_add(t203, t411, t413));
-        let t423 = mul_add(p.right_right_w1_com_y, -t197, p.right_right_w1_inertia_xy)
+        let t270 = (t214 + (t231 + t228)) + (t223 + t220);
+        let t271 = mul_add(t204, t269, mul_add(t203, t212, t270));
+        let t272 = 0.0000000000048965888601467475 * t270;
+        let t273 = mul_add(t206, t269, mul_add(t205, t212, -t272));
+        let t274 = mul_add(c_right_right_w2, t269, mul_add(s_right_right_w2, t212, t272));
+        let t275 = mul_add(t204, t253, mul_add(t203, t263, t254));
+        let t276 = mul_add(t204, t264, mul_add(t203, t253, t265));
+        let t277 = mul_add(t204, t265, mul_add(t203, t254, t266));
+        let t278 = 0.0000000000048965888601467475 * t254;
+        let t279 = mul_add(t206, t253, mul_add(t205, t263, -t278));
+        let t280 = 0.0000000000048965888601467475 * t265;
+        let t281 = mul_add(t206, t264, mul_add(t205, t253, -t280));
+        let t282 = 0.0000000000048965888601467475 * t266;
+        let t283 = 0.0000000000048965888601467475 * t277;
+        let t284 = 0.0000000000048965888601467475 * mul_add(t206, t265, mul_add(t205, t254, -t282));
+        let t285 = mul_add(2.0 * p.right_right_w2_origin_x, t271, p.right_right_w2_origin_x * t268);
+        let t286 = (mul_add(p.right_right_w1_com_x, -t197, p.right_right_w1_inertia_xx) + t251)
+            + mul_add(t204, t276, mul_add(t203, t275, t277));
+        let t287 = mul_add(p.right_right_w1_com_y, -t197, p.right_right_w1_inertia_xy)
             + mul_add(
                 p.right_right_w2_origin_x,
-                -t409,
-                mul_add(t206, t412, mul_add(t205, t411, -t419)),
+                -t273,
+                mul_add(t206, t276, mul_add(t205, t275, -t283)),
             );
-        let t424 = mul_add(p.right_right_w1_com_z, -t197, p.right_right_w1_inertia_xz)
+        let t288 = mul_add(p.right_right_w1_com_z, -t197, p.right_right_w1_inertia_xz)
             + mul_add(
                 p.right_right_w2_origin_x,
-                -t410,
-                mul_add(c_right_right_w2, t412, mul_add(s_right_right_w2, t411, t419)),
+                -t274,
+                mul_add(c_right_right_w2, t276, mul_add(s_right_right_w2, t275, t283)),
             );
-        let t425 = (mul_add(p.right_right_w1_com_y, -t198, p.right_right_w1_inertia_yy) + t388)
-            + (mul_add(t206, t417, mul_add(t205, t415, -t420)) + t421);
-        let t426 = mul_add(p.right_right_w1_com_z, -t198, p.right_right_w1_inertia_yz)
-            + mul_add(c_right_right_w2, t417, mul_add(s_right_right_w2, t415, t420));
-        let t427 = mul_add(p.right_right_w1_com_z, -t199, p.right_right_w1_inertia_zz + t388)
+        let t289 = mul_add(p.right_right_w1_com_y, -t198, p.right_right_w1_inertia_yy + t251)
+            + (mul_add(t206, t281, mul_add(t205, t279, -t284)) + t285);
+        let t290 = mul_add(p.right_right_w1_com_z, -t198, p.right_right_w1_inertia_yz)
+            + mul_add(c_right_right_w2, t281, mul_add(s_right_right_w2, t279, t284));
+        let t291 = mul_add(p.right_right_w1_com_z, -t199, p.right_right_w1_inertia_zz + t251)
             + (mul_add(
                     c_right_right_w2,
-                    mul_add(c_right_right_w2, t400, mul_add(s_right_right_w2, t390, t416)),
+                    mul_add(c_right_right_w2, t264, mul_add(s_right_right_w2, t253, t280)),
                     mul_add(
                         s_right_right_w2,
-                        mul_add(c_right_right_w2, t390, mul_add(s_right_right_w2, t399, t414)),
+                        mul_add(c_right_right_w2, t253, mul_add(s_right_right_w2, t263, t278)),
                         0.0000000000048965888601467475 * mul_add(
                             c_right_right_w2,
-                            t401,
-                            mul_add(s_right_right_w2, t371, t418),
+                            t265,
+                            mul_add(s_right_right_w2, t254, t282),
                         ),
                     ),
                 )
-                    + t421);
-        let t428 = p.right_right_w1_mass + t403;
-        let t429 = p.right_right_w1_origin_x * t428;
-        let t430 = t197 + (t407 + t404);
-        let t431 = t198 + t409;
-        let t432 = t199 + t410;
-        let t433 = mul_add(t189, t431, mul_add(t188, t430, -0.0000000000048965888601467475 * t432));
-        let t434 = mul_add(
+                    + t285);
+        let t292 = p.right_right_w1_mass + t267;
+        let t293 = p.right_right_w1_origin_x * t292;
+        let t294 = t197 + (t271 + t268);
+        let t295 = t198 + t273;
+        let t296 = t199 + t274;
+        let t297 = mul_add(t189, t295, mul_add(t188, t294, -0.0000000000048965888601467475 * t296));
+        let t298 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t431, s_right_right_w1 * t430),
-            t432,
+            mul_add(c_right_right_w1, t295, s_right_right_w1 * t294),
+            t296,
         );
-        let t435 = mul_add(
+        let t299 = mul_add(
             t190,
-            t431,
-            mul_add(t189, t430, 0.000000000000000000000023976582465313225 * t432),
+            t295,
+            mul_add(t189, t294, 0.000000000000000000000023976582465313225 * t296),
         );
-        let t436 = t189 * t423;
-        let t437 = mul_add(t188, t422, mul_add(-0.0000000000048965888601467475, t424, t436));
-        let t438 = mul_add(t189, t425, mul_add(t188, t423, -0.0000000000048965888601467475 * t426));
-        let t439 = mul_add(t189, t426, mul_add(t188, t424, -0.0000000000048965888601467475 * t427));
-        let t440 = mul_add(
+        let t300 = t189 * t287;
+        let t301 = mul_add(t188, t286, mul_add(-0.0000000000048965888601467475, t288, t300));
+        let t302 = mul_add(t189, t289, mul_add(t188, t287, -0.0000000000048965888601467475 * t290));
+        let t303 = mul_add(t189, t290, mul_add(t188, t288, -0.0000000000048965888601467475 * t291));
+        let t304 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t423, s_right_right_w1 * t422),
-            t424,
+            mul_add(c_right_right_w1, t287, s_right_right_w1 * t286),
+            t288,
         );
-        let t441 = mul_add(
+        let t305 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t425, s_right_right_w1 * t423),
-            t426,
+            mul_add(c_right_right_w1, t289, s_right_right_w1 * t287),
+            t290,
         );
-        let t442 = mul_add(
+        let t306 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_w1, t426, s_right_right_w1 * t424),
-            t427,
+            mul_add(c_right_right_w1, t290, s_right_right_w1 * t288),
+            t291,
         );
-        let t443 = p.right_right_w1_origin_x * t433;
-        let t444 = p.right_right_w1_origin_z * t435;
-        let t445 = mul_add(
+        let t307 = p.right_right_w1_origin_x * t297;
+        let t308 = p.right_right_w1_origin_z * t299;
+        let t309 = mul_add(
             2.0,
-            t443 + t444,
-            t428 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t187),
+            t307 + t308,
+            t292 * mul_add(p.right_right_w1_origin_x, p.right_right_w1_origin_x, t187),
         );
-        let t446 = (mul_add(p.right_right_w0_com_x, -t184, p.right_right_w0_inertia_xx) + t387)
+        let t310 = (mul_add(p.right_right_w0_com_x, -t184, p.right_right_w0_inertia_xx) + t250)
             + (mul_add(
                     2.0,
-                    -t443,
+                    -t307,
                     mul_add(
                         p.right_right_w1_origin_x,
-                        -t429,
+                        -t293,
                         mul_add(
                             t189,
-                            t438,
-                            mul_add(t188, t437, -0.0000000000048965888601467475 * t439),
+                            t302,
+                            mul_add(t188, t301, -0.0000000000048965888601467475 * t303),
                         ),
                     ),
                 )
-                    + t445);
-        let t447 = mul_add(p.right_right_w0_com_y, -t184, p.right_right_w0_inertia_xy)
+                    + t309);
+        let t311 = mul_add(p.right_right_w0_com_y, -t184, p.right_right_w0_inertia_xy)
             + mul_add(
                 p.right_right_w1_origin_x,
-                -t434,
+                -t298,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_w1, t438, s_right_right_w1 * t437),
-                    t439,
+                    mul_add(c_right_right_w1, t302, s_right_right_w1 * t301),
+                    t303,
                 ),
             );
-        let t448 = mul_add(p.right_right_w0_com_z, -t184, p.right_right_w0_inertia_xz)
+        let t312 = mul_add(p.right_right_w0_com_z, -t184, p.right_right_w0_inertia_xz)
             + mul_add(
                 p.right_right_w1_origin_z,
-                -t433,
+                -t297,
                 mul_add(
                     p.right_right_w1_origin_x,
-                    -t435,
+                    -t299,
                     mul_add(
                         p.right_right_w1_origin_z,
-                        -t429,
+                        -t293,
                         mul_add(
                             t190,
-                            t438,
-                            mul_add(t189, t437, 0.000000000000000000000023976582465313225 * t439),
+                            t302,
+                            mul_add(t189, t301, 0.000000000000000000000023976582465313225 * t303),
                         ),
                     ),
                 ),
             );
-        let t449 = (mul_add(p.right_right_w0_com_y, -t185, p.right_right_w0_inertia_yy) + t387)
+        let t313 = mul_add(p.right_right_w0_com_y, -t185, p.right_right_w0_inertia_yy + t250)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_w1, t441, s_right_right_w1 * t440),
-                    t442,
+                    mul_add(c_right_right_w1, t305, s_right_right_w1 * t304),
+                    t306,
                 )
-                    + t445);
-        let t450 = mul_add(p.right_right_w0_com_z, -t185, p.right_right_w0_inertia_yz)
+                    + t309);
+        let t314 = mul_add(p.right_right_w0_com_z, -t185, p.right_right_w0_inertia_yz)
             + mul_add(
                 p.right_right_w1_origin_z,
-                -t434,
+                -t298,
                 mul_add(
                     t190,
-                    t441,
-                    mul_add(t189, t440, 0.000000000000000000000023976582465313225 * t442),
+                    t305,
+                    mul_add(t189, t304, 0.000000000000000000000023976582465313225 * t306),
                 ),
             );
-        let t451 = mul_add(p.right_right_w0_com_z, -t186, p.right_right_w0_inertia_zz + t387)
+        let t315 = mul_add(p.right_right_w0_com_z, -t186, p.right_right_w0_inertia_zz + t250)
             + (mul_add(
                     2.0,
-                    -t444,
+                    -t308,
                     mul_add(
-                        t428,
+                        t292,
                         -t187,
                         mul_add(
                             t190,
                             mul_add(
                                 t190,
-                                t425,
-                                mul_add(0.000000000000000000000023976582465313225, t426, t436),
+                                t289,
+                                mul_add(0.000000000000000000000023976582465313225, t290, t300),
                             ),
                             mul_add(
                                 t189,
                                 mul_add(
                                     t190,
-                                    t423,
+                                    t287,
                                     mul_add(
                                         t189,
-                                        t422,
-                                        0.000000000000000000000023976582465313225 * t424,
+                                        t286,
+                                        0.000000000000000000000023976582465313225 * t288,
                                     ),
                                 ),
                                 0.000000000000000000000023976582465313225 * mul_add(
                                     t190,
-                                    t426,
+                                    t290,
                                     mul_add(
                                         t189,
-                                        t424,
-                                        0.000000000000000000000023976582465313225 * t427,
+                                        t288,
+                                        0.000000000000000000000023976582465313225 * t291,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t445);
-        let t452 = p.right_right_w0_mass + t428;
-        let t453 = p.right_right_w0_origin_x * t452;
-        let t454 = t184 + (t433 + t429);
-        let t455 = t185 + t434;
-        let t456 = t186 + mul_add(p.right_right_w1_origin_z, t428, t435);
-        let t457 = mul_add(t175, t455, mul_add(t174, t454, t456));
-        let t458 = 0.0000000000048965888601467475 * t456;
-        let t459 = mul_add(t177, t455, mul_add(t176, t454, -t458));
-        let t460 = mul_add(c_right_right_w0, t455, mul_add(s_right_right_w0, t454, t458));
-        let t461 = mul_add(t175, t447, mul_add(t174, t446, t448));
-        let t462 = mul_add(t175, t449, mul_add(t174, t447, t450));
-        let t463 = mul_add(t175, t450, mul_add(t174, t448, t451));
-        let t464 = 0.0000000000048965888601467475 * t448;
-        let t465 = mul_add(t177, t447, mul_add(t176, t446, -t464));
-        let t466 = 0.0000000000048965888601467475 * t450;
-        let t467 = mul_add(t177, t449, mul_add(t176, t447, -t466));
-        let t468 = 0.0000000000048965888601467475 * t451;
-        let t469 = 0.0000000000048965888601467475 * t463;
-        let t470 = 0.0000000000048965888601467475 * mul_add(t177, t450, mul_add(t176, t448, -t468));
-        let t471 = mul_add(2.0 * p.right_right_w0_origin_x, t457, p.right_right_w0_origin_x * t453);
-        let t472 = (mul_add(p.right_right_e1_com_x, -t168, p.right_right_e1_inertia_xx) + t386)
-            + mul_add(t175, t462, mul_add(t174, t461, t463));
-        let t473 = mul_add(p.right_right_e1_com_y, -t168, p.right_right_e1_inertia_xy)
+                    + t309);
+        let t316 = p.right_right_w0_mass + t292;
+        let t317 = p.right_right_w0_origin_x * t316;
+        let t318 = t184 + (t297 + t293);
+        let t319 = t185 + t298;
+        let t320 = t186 + mul_add(p.right_right_w1_origin_z, t292, t299);
+        let t321 = mul_add(t175, t319, mul_add(t174, t318, t320));
+        let t322 = 0.0000000000048965888601467475 * t320;
+        let t323 = mul_add(t177, t319, mul_add(t176, t318, -t322));
+        let t324 = mul_add(c_right_right_w0, t319, mul_add(s_right_right_w0, t318, t322));
+        let t325 = mul_add(t175, t311, mul_add(t174, t310, t312));
+        let t326 = mul_add(t175, t313, mul_add(t174, t311, t314));
+        let t327 = mul_add(t175, t314, mul_add(t174, t312, t315));
+        let t328 = 0.0000000000048965888601467475 * t312;
+        let t329 = mul_add(t177, t311, mul_add(t176, t310, -t328));
+        let t330 = 0.0000000000048965888601467475 * t314;
+        let t331 = mul_add(t177, t313, mul_add(t176, t311, -t330));
+        let t332 = 0.0000000000048965888601467475 * t315;
+        let t333 = 0.0000000000048965888601467475 * t327;
+        let t334 = 0.0000000000048965888601467475 * mul_add(t177, t314, mul_add(t176, t312, -t332));
+        let t335 = mul_add(2.0 * p.right_right_w0_origin_x, t321, p.right_right_w0_origin_x * t317);
+        let t336 = (mul_add(p.right_right_e1_com_x, -t168, p.right_right_e1_inertia_xx) + t249)
+            + mul_add(t175, t326, mul_add(t174, t325, t327));
+        let t337 = mul_add(p.right_right_e1_com_y, -t168, p.right_right_e1_inertia_xy)
             + mul_add(
                 p.right_right_w0_origin_x,
-                -t459,
-                mul_add(t177, t462, mul_add(t176, t461, -t469)),
+                -t323,
+                mul_add(t177, t326, mul_add(t176, t325, -t333)),
             );
-        let t474 = mul_add(p.right_right_e1_com_z, -t168, p.right_right_e1_inertia_xz)
+        let t338 = mul_add(p.right_right_e1_com_z, -t168, p.right_right_e1_inertia_xz)
             + mul_add(
                 p.right_right_w0_origin_x,
-                -t460,
-                mul_add(c_right_right_w0, t462, mul_add(s_right_right_w0, t461, t469)),
+                -t324,
+                mul_add(c_right_right_w0, t326, mul_add(s_right_right_w0, t325, t333)),
             );
-        let t475 = (mul_add(p.right_right_e1_com_y, -t169, p.right_right_e1_inertia_yy) + t386)
-            + (mul_add(t177, t467, mul_add(t176, t465, -t470)) + t471);
-        let t476 = mul_add(p.right_right_e1_com_z, -t169, p.right_right_e1_inertia_yz)
-            + mul_add(c_right_right_w0, t467, mul_add(s_right_right_w0, t465, t470));
-        let t477 = mul_add(p.right_right_e1_com_z, -t170, p.right_right_e1_inertia_zz + t386)
+        let t339 = mul_add(p.right_right_e1_com_y, -t169, p.right_right_e1_inertia_yy + t249)
+            + (mul_add(t177, t331, mul_add(t176, t329, -t334)) + t335);
+        let t340 = mul_add(p.right_right_e1_com_z, -t169, p.right_right_e1_inertia_yz)
+            + mul_add(c_right_right_w0, t331, mul_add(s_right_right_w0, t329, t334));
+        let t341 = mul_add(p.right_right_e1_com_z, -t170, p.right_right_e1_inertia_zz + t249)
             + (mul_add(
                     c_right_right_w0,
-                    mul_add(c_right_right_w0, t449, mul_add(s_right_right_w0, t447, t466)),
+                    mul_add(c_right_right_w0, t313, mul_add(s_right_right_w0, t311, t330)),
                     mul_add(
                         s_right_right_w0,
-                        mul_add(c_right_right_w0, t447, mul_add(s_right_right_w0, t446, t464)),
+                        mul_add(c_right_right_w0, t311, mul_add(s_right_right_w0, t310, t328)),
                         0.0000000000048965888601467475 * mul_add(
                             c_right_right_w0,
-                            t450,
-                            mul_add(s_right_right_w0, t448, t468),
+                            t314,
+                            mul_add(s_right_right_w0, t312, t332),
                         ),
                     ),
                 )
-                    + t471);
-        let t478 = p.right_right_e1_mass + t452;
-        let t479 = p.right_right_e1_origin_x * t478;
-        let t480 = t168 + (t457 + t453);
-        let t481 = t169 + t459;
-        let t482 = t170 + t460;
-        let t483 = mul_add(t160, t481, mul_add(t159, t480, -0.0000000000048965888601467475 * t482));
-        let t484 = mul_add(
+                    + t335);
+        let t342 = p.right_right_e1_mass + t316;
+        let t343 = p.right_right_e1_origin_x * t342;
+        let t344 = t168 + (t321 + t317);
+        let t345 = t169 + t323;
+        let t346 = t170 + t324;
+        let t347 = mul_add(t160, t345, mul_add(t159, t344, -0.0000000000048965888601467475 * t346));
+        let t348 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t481, s_right_right_e1 * t480),
-            t482,
+            mul_add(c_right_right_e1, t345, s_right_right_e1 * t344),
+            t346,
         );
-        let t485 = mul_add(
+        let t349 = mul_add(
             t161,
-            t481,
-            mul_add(t160, t480, 0.000000000000000000000023976582465313225 * t482),
+            t345,
+            mul_add(t160, t344, 0.000000000000000000000023976582465313225 * t346),
         );
-        let t486 = t160 * t473;
-        let t487 = mul_add(t159, t472, mul_add(-0.0000000000048965888601467475, t474, t486));
-        let t488 = mul_add(t160, t475, mul_add(t159, t473, -0.0000000000048965888601467475 * t476));
-        let t489 = mul_add(t160, t476, mul_add(t159, t474, -0.0000000000048965888601467475 * t477));
-        let t490 = mul_add(
+        let t350 = t160 * t337;
+        let t351 = mul_add(t159, t336, mul_add(-0.0000000000048965888601467475, t338, t350));
+        let t352 = mul_add(t160, t339, mul_add(t159, t337, -0.0000000000048965888601467475 * t340));
+        let t353 = mul_add(t160, t340, mul_add(t159, t338, -0.0000000000048965888601467475 * t341));
+        let t354 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t473, s_right_right_e1 * t472),
-            t474,
+            mul_add(c_right_right_e1, t337, s_right_right_e1 * t336),
+            t338,
         );
-        let t491 = mul_add(
+        let t355 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t475, s_right_right_e1 * t473),
-            t476,
+            mul_add(c_right_right_e1, t339, s_right_right_e1 * t337),
+            t340,
         );
-        let t492 = mul_add(
+        let t356 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_right_right_e1, t476, s_right_right_e1 * t474),
-            t477,
+            mul_add(c_right_right_e1, t340, s_right_right_e1 * t338),
+            t341,
         );
-        let t493 = p.right_right_e1_origin_x * t483;
-        let t494 = p.right_right_e1_origin_z * t485;
-        let t495 = mul_add(
+        let t357 = p.right_right_e1_origin_x * t347;
+        let t358 = p.right_right_e1_origin_z * t349;
+        let t359 = mul_add(
             2.0,
-            t493 + t494,
-            t478 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t158),
+            t357 + t358,
+            t342 * mul_add(p.right_right_e1_origin_x, p.right_right_e1_origin_x, t158),
         );
-        let t496 = (mul_add(p.right_right_e0_com_x, -t155, p.right_right_e0_inertia_xx) + t385)
+        let t360 = (mul_add(p.right_right_e0_com_x, -t155, p.right_right_e0_inertia_xx) + t248)
             + (mul_add(
                     2.0,
-                    -t493,
+                    -t357,
                     mul_add(
                         p.right_right_e1_origin_x,
-                        -t479,
+                        -t343,
                         mul_add(
                             t160,
-                            t488,
-                            mul_add(t159, t487, -0.0000000000048965888601467475 * t489),
+                            t352,
+                            mul_add(t159, t351, -0.0000000000048965888601467475 * t353),
                         ),
                     ),
                 )
-                    + t495);
-        let t497 = mul_add(p.right_right_e0_com_y, -t155, p.right_right_e0_inertia_xy)
+                    + t359);
+        let t361 = mul_add(p.right_right_e0_com_y, -t155, p.right_right_e0_inertia_xy)
             + mul_add(
                 p.right_right_e1_origin_x,
-                -t484,
+                -t348,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_e1, t488, s_right_right_e1 * t487),
-                    t489,
+                    mul_add(c_right_right_e1, t352, s_right_right_e1 * t351),
+                    t353,
                 ),
             );
-        let t498 = mul_add(p.right_right_e0_com_z, -t155, p.right_right_e0_inertia_xz)
+        let t362 = mul_add(p.right_right_e0_com_z, -t155, p.right_right_e0_inertia_xz)
             + mul_add(
                 p.right_right_e1_origin_z,
-                -t483,
+                -t347,
                 mul_add(
                     p.right_right_e1_origin_x,
-                    -t485,
+                    -t349,
                     mul_add(
                         p.right_right_e1_origin_z,
-                        -t479,
+                        -t343,
                         mul_add(
                             t161,
-                            t488,
-                            mul_add(t160, t487, 0.000000000000000000000023976582465313225 * t489),
+                            t352,
+                            mul_add(t160, t351, 0.000000000000000000000023976582465313225 * t353),
                         ),
                     ),
                 ),
             );
-        let t499 = (mul_add(p.right_right_e0_com_y, -t156, p.right_right_e0_inertia_yy) + t385)
+        let t363 = mul_add(p.right_right_e0_com_y, -t156, p.right_right_e0_inertia_yy + t248)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_right_right_e1, t491, s_right_right_e1 * t490),
-                    t492,
+                    mul_add(c_right_right_e1, t355, s_right_right_e1 * t354),
+                    t356,
                 )
-                    + t495);
-        let t500 = mul_add(p.right_right_e0_com_z, -t156, p.right_right_e0_inertia_yz)
+                    + t359);
+        let t364 = mul_add(p.right_right_e0_com_z, -t156, p.right_right_e0_inertia_yz)
             + mul_add(
                 p.right_right_e1_origin_z,
-                -t484,
+                -t348,
                 mul_add(
                     t161,
-                    t491,
-                    mul_add(t160, t490, 0.000000000000000000000023976582465313225 * t492),
+                    t355,
+                    mul_add(t160, t354, 0.000000000000000000000023976582465313225 * t356),
                 ),
             );
-        let t501 = mul_add(p.right_right_e0_com_z, -t157, p.right_right_e0_inertia_zz + t385)
+        let t365 = mul_add(p.right_right_e0_com_z, -t157, p.right_right_e0_inertia_zz + t248)
             + (mul_add(
                     2.0,
-                    -t494,
+                    -t358,
                     mul_add(
-                        t478,
+                        t342,
                         -t158,
                         mul_add(
                             t161,
                             mul_add(
                                 t161,
-                                t475,
-                                mul_add(0.000000000000000000000023976582465313225, t476, t486),
+                                t339,
+                                mul_add(0.000000000000000000000023976582465313225, t340, t350),
                             ),
                             mul_add(
                                 t160,
                                 mul_add(
                                     t161,
-                                    t473,
+                                    t337,
                                     mul_add(
                                         t160,
-                                        t472,
-                                        0.000000000000000000000023976582465313225 * t474,
+                                        t336,
+                                        0.000000000000000000000023976582465313225 * t338,
                                     ),
                                 ),
                                 0.000000000000000000000023976582465313225 * mul_add(
                                     t161,
-                                    t476,
+                                    t340,
                                     mul_add(
                                         t160,
-                                        t474,
-                                        0.000000000000000000000023976582465313225 * t477,
+                                        t338,
+                                        0.000000000000000000000023976582465313225 * t341,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t495);
-        let t502 = p.right_right_e0_mass + t478;
-        let t503 = p.right_right_e0_origin_x * t502;
-        let t504 = t155 + (t483 + t479);
-        let t505 = t156 + t484;
-        let t506 = t157 + mul_add(p.right_right_e1_origin_z, t478, t485);
-        let t507 = mul_add(t146, t505, mul_add(t145, t504, t506));
-        let t508 = 0.0000000000048965888601467475 * t506;
-        let t509 = mul_add(t148, t505, mul_add(t147, t504, -t508));
-        let t510 = mul_add(c_right_right_e0, t505, mul_add(s_right_right_e0, t504, t508));
-        let t511 = mul_add(t146, t497, mul_add(t145, t496, t498));
-        let t512 = mul_add(t146, t499, mul_add(t145, t497, t500));
-        let t513 = mul_add(t146, t500, mul_add(t145, t498, t501));
-        let t514 = 0.0000000000048965888601467475 * t498;
-        let t515 = mul_add(t148, t497, mul_add(t147, t496, -t514));
-        let t516 = 0.0000000000048965888601467475 * t500;
-        let t517 = mul_add(t148, t499, mul_add(t147, t497, -t516));
-        let t518 = 0.0000000000048965888601467475 * t501;
-        let t519 = 0.0000000000048965888601467475 * t513;
-        let t520 = 0.0000000000048965888601467475 * mul_add(t148, t500, mul_add(t147, t498, -t518));
-        let t521 = mul_add(2.0 * p.right_right_e0_origin_x, t507, p.right_right_e0_origin_x * t503);
-        let t522 = (mul_add(p.right_right_s1_com_x, -t139, p.right_right_s1_inertia_xx) + t384)
-            + mul_add(t146, t512, mul_add(t145, t511, t513));
-        let t523 = s_right_right_s1 * t522;
-        let t524 = mul_add(p.right_right_s1_com_y, -t139, p.right_right_s1_inertia_xy)
+                    + t359);
+        let t366 = p.right_right_e0_mass + t342;
+        let t367 = p.right_right_e0_origin_x * t366;
+        let t368 = t155 + (t347 + t343);
+        let t369 = t156 + t348;
+        let t370 = t157 + mul_add(p.right_right_e1_origin_z, t342, t349);
+        let t371 = mul_add(t146, t369, mul_add(t145, t368, t370));
+        let t372 = 0.0000000000048965888601467475 * t370;
+        let t373 = mul_add(t148, t369, mul_add(t147, t368, -t372));
+        let t374 = mul_add(c_right_right_e0, t369, mul_add(s_right_right_e0, t368, t372));
+        let t375 = mul_add(t146, t361, mul_add(t145, t360, t362));
+        let t376 = mul_add(t146, t363, mul_add(t145, t361, t364));
+        let t377 = mul_add(t146, t364, mul_add(t145, t362, t365));
+        let t378 = 0.0000000000048965888601467475 * t362;
+        let t379 = mul_add(t148, t361, mul_add(t147, t360, -t378));
+        let t380 = 0.0000000000048965888601467475 * t364;
+        let t381 = mul_add(t148, t363, mul_add(t147, t361, -t380));
+        let t382 = 0.0000000000048965888601467475 * t365;
+        let t383 = 0.0000000000048965888601467475 * t377;
+        let t384 = 0.0000000000048965888601467475 * mul_add(t148, t364, mul_add(t147, t362, -t382));
+        let t385 = mul_add(2.0 * p.right_right_e0_origin_x, t371, p.right_right_e0_origin_x * t367);
+        let t386 = (mul_add(p.right_right_s1_com_x, -t139, p.right_right_s1_inertia_xx) + t247)
+            + mul_add(t146, t376, mul_add(t145, t375, t377));
+        let t387 = s_right_right_s1 * t386;
+        let t388 = mul_add(p.right_right_s1_com_y, -t139, p.right_right_s1_inertia_xy)
             + mul_add(
                 p.right_right_e0_origin_x,
-                -t509,
-                mul_add(t148, t512, mul_add(t147, t511, -t519)),
+                -t373,
+                mul_add(t148, t376, mul_add(t147, t375, -t383)),
             );
-        let t525 = mul_add(p.right_right_s1_com_z, -t139, p.right_right_s1_inertia_xz)
+        let t389 = mul_add(p.right_right_s1_com_z, -t139, p.right_right_s1_inertia_xz)
             + mul_add(
                 p.right_right_e0_origin_x,
-                -t510,
-                mul_add(c_right_right_e0, t512, mul_add(s_right_right_e0, t511, t519)),
+                -t374,
+                mul_add(c_right_right_e0, t376, mul_add(s_right_right_e0, t375, t383)),
             );
-        let t526 = s_right_right_s1 * t525;
-        let t527 = (mul_add(p.right_right_s1_com_y, -t140, p.right_right_s1_inertia_yy) + t384)
-            + (mul_add(t148, t517, mul_add(t147, t515, -t520)) + t521);
-        let t528 = c_right_right_s1 * t527;
-        let t529 = mul_add(p.right_right_s1_com_z, -t140, p.right_right_s1_inertia_yz)
-            + mul_add(c_right_right_e0, t517, mul_add(s_right_right_e0, t515, t520));
-        let t530 = c_right_right_s1 * t529;
-        let t531 = mul_add(p.right_right_s1_com_z, -t141, p.right_right_s1_inertia_zz + t384)
+        let t390 = s_right_right_s1 * t389;
+        let t391 = mul_add(p.right_right_s1_com_y, -t140, p.right_right_s1_inertia_yy + t247)
+            + (mul_add(t148, t381, mul_add(t147, t379, -t384)) + t385);
+        let t392 = c_right_right_s1 * t391;
+        let t393 = mul_add(p.right_right_s1_com_z, -t140, p.right_right_s1_inertia_yz)
+            + mul_add(c_right_right_e0, t381, mul_add(s_right_right_e0, t379, t384));
+        let t394 = c_right_right_s1 * t393;
+        let t395 = mul_add(p.right_right_s1_com_z, -t141, p.right_right_s1_inertia_zz + t247)
             + (mul_add(
                     c_right_right_e0,
-                    mul_add(c_right_right_e0, t499, mul_add(s_right_right_e0, t497, t516)),
+                    mul_add(c_right_right_e0, t363, mul_add(s_right_right_e0, t361, t380)),
                     mul_add(
                         s_right_right_e0,
-                        mul_add(c_right_right_e0, t497, mul_add(s_right_right_e0, t496, t514)),
+                        mul_add(c_right_right_e0, t361, mul_add(s_right_right_e0, t360, t378)),
                         0.0000000000048965888601467475 * mul_add(
                             c_right_right_e0,
-                            t500,
-                            mul_add(s_right_right_e0, t498, t518),
+                            t364,
+                            mul_add(s_right_right_e0, t362, t382),
                         ),
                     ),
                 )
-                    + t521);
-        let t532 = p.right_right_s1_mass + t502;
-        let t533 = p.right_right_s1_origin_x * t532;
-        let t534 = t139 + (t507 + t503);
-        let t535 = s_right_right_s1 * t534;
-        let t536 = t140 + t509;
-        let t537 = c_right_right_s1 * t536;
-        let t538 = t141 + t510;
-        let t539 = mul_add(s_right_right_s1, -t536, c_right_right_s1 * t534);
-        let t540 = mul_add(0.0000000000048965888601467475, t535 + t537, t538);
-        let t541 = mul_add(0.0000000000048965888601467475, t538, -t535) - t537;
-        let t542 = s_right_right_s1 * t524;
-        let t543 = mul_add(c_right_right_s1, t522, -t542);
-        let t544 = s_right_right_s1 * t543;
-        let t545 = c_right_right_s1 * t524;
-        let t546 = mul_add(s_right_right_s1, -t527, t545);
-        let t547 = c_right_right_s1 * t546;
-        let t548 = mul_add(s_right_right_s1, -t529, c_right_right_s1 * t525);
-        let t549 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t545 + t523, t525);
-        let t550 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t542 + t528, t529);
-        let t551 = mul_add(0.0000000000048965888601467475, t526 + t530, t531);
-        let t552 = p.right_right_s1_origin_x * t539;
-        let t553 = p.right_right_s1_origin_z * t541;
-        let t554 = mul_add(
+                    + t385);
+        let t396 = p.right_right_s1_mass + t366;
+        let t397 = p.right_right_s1_origin_x * t396;
+        let t398 = t139 + (t371 + t367);
+        let t399 = s_right_right_s1 * t398;
+        let t400 = t140 + t373;
+        let t401 = c_right_right_s1 * t400;
+        let t402 = t141 + t374;
+        let t403 = mul_add(s_right_right_s1, -t400, c_right_right_s1 * t398);
+        let t404 = mul_add(0.0000000000048965888601467475, t399 + t401, t402);
+        let t405 = mul_add(0.0000000000048965888601467475, t402, -t399) - t401;
+        let t406 = s_right_right_s1 * t388;
+        let t407 = mul_add(c_right_right_s1, t386, -t406);
+        let t408 = s_right_right_s1 * t407;
+        let t409 = c_right_right_s1 * t388;
+        let t410 = mul_add(s_right_right_s1, -t391, t409);
+        let t411 = c_right_right_s1 * t410;
+        let t412 = mul_add(s_right_right_s1, -t393, c_right_right_s1 * t389);
+        let t413 = s_right_right_s1 * mul_add(0.0000000000048965888601467475, t409 + t387, t389);
+        let t414 = c_right_right_s1 * mul_add(0.0000000000048965888601467475, t406 + t392, t393);
+        let t415 = mul_add(0.0000000000048965888601467475, t390 + t394, t395);
+        let t416 = p.right_right_s1_origin_x * t403;
+        let t417 = p.right_right_s1_origin_z * t405;
+        let t418 = mul_add(
             2.0,
-            t552 + t553,
-            t532 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t132),
+            t416 + t417,
+            t396 * mul_add(p.right_right_s1_origin_x, p.right_right_s1_origin_x, t132),
         );
-        let t555 = (mul_add(p.right_right_s0_com_x, -t129, p.right_right_s0_inertia_xx) + t383)
+        let t419 = (mul_add(p.right_right_s0_com_x, -t129, p.right_right_s0_inertia_xx) + t246)
             + (mul_add(
                     2.0,
-                    -t552,
+                    -t416,
                     mul_add(
                         p.right_right_s1_origin_x,
-                        -t533,
-                        mul_add(s_right_right_s1, -t546, c_right_right_s1 * t543),
+                        -t397,
+                        mul_add(s_right_right_s1, -t410, c_right_right_s1 * t407),
                     ),
                 )
-                    + t554);
-        let t556 = mul_add(p.right_right_s0_com_y, -t129, p.right_right_s0_inertia_xy)
+                    + t418);
+        let t420 = mul_add(p.right_right_s0_com_y, -t129, p.right_right_s0_inertia_xy)
             + mul_add(
                 p.right_right_s1_origin_x,
-                -t540,
-                mul_add(0.0000000000048965888601467475, t544 + t547, t548),
+                -t404,
+                mul_add(0.0000000000048965888601467475, t408 + t411, t412),
             );
-        let t557 = mul_add(p.right_right_s0_com_z, -t129, p.right_right_s0_inertia_xz)
+        let t421 = mul_add(p.right_right_s0_com_z, -t129, p.right_right_s0_inertia_xz)
             + mul_add(
                 p.right_right_s1_origin_z,
-                -t539,
+                -t403,
                 mul_add(
                     p.right_right_s1_origin_x,
-                    -t541,
+                    -t405,
                     mul_add(
                         p.right_right_s1_origin_z,
-                        -t533,
-                        mul_add(0.0000000000048965888601467475, t548, -t544) - t547,
+                        -t397,
+                        mul_add(0.0000000000048965888601467475, t412, -t408) - t411,
                     ),
                 ),
             );
-        let t558 = (mul_add(p.right_right_s0_com_y, -t130, p.right_right_s0_inertia_yy) + t383)
-            + (mul_add(0.0000000000048965888601467475, t549 + t550, t551) + t554);
-        let t559 = mul_add(p.right_right_s0_com_z, -t130, p.right_right_s0_inertia_yz)
+        let t422 = mul_add(p.right_right_s0_com_y, -t130, p.right_right_s0_inertia_yy + t246)
+            + (mul_add(0.0000000000048965888601467475, t413 + t414, t415) + t418);
+        let t423 = mul_add(p.right_right_s0_com_z, -t130, p.right_right_s0_inertia_yz)
             + mul_add(
                 p.right_right_s1_origin_z,
-                -t540,
-                mul_add(0.0000000000048965888601467475, t551, -t549) - t550,
+                -t404,
+                mul_add(0.0000000000048965888601467475, t415, -t413) - t414,
             );
-        let t560 = mul_add(p.right_right_s0_com_z, -t131, p.right_right_s0_inertia_zz + t383)
+        let t424 = mul_add(p.right_right_s0_com_z, -t131, p.right_right_s0_inertia_zz + t246)
             + (mul_add(
                     2.0,
-                    -t553,
+                    -t417,
                     mul_add(
-                        t532,
+                        t396,
                         -t132,
                         mul_add(
                             c_right_right_s1,
-                            -(mul_add(0.0000000000048965888601467475, t529, -t542) - t528),
+                            -(mul_add(0.0000000000048965888601467475, t393, -t406) - t392),
                             mul_add(
                                 s_right_right_s1,
-                                -(mul_add(0.0000000000048965888601467475, t525, -t545) - t523),
+                                -(mul_add(0.0000000000048965888601467475, t389, -t409) - t387),
                                 0.0000000000048965888601467475 * (mul_add(
                                         0.0000000000048965888601467475,
-                                        t531,
-                                        -t526,
+                                        t395,
+                                        -t390,
                                     )
-                                        - t530),
+                                        - t394),
                             ),
                         ),
                     ),
                 )
-                    + t554);
-        let t561 = p.right_right_s0_mass + t532;
-        let t562 = p.right_mount_x * t561;
-        let t563 = p.right_mount_y * t561;
-        let t564 = p.right_right_s0_origin_x * t561;
-        let t565 = t129 + (t539 + t533);
-        let t566 = t130 + t540;
-        let t567 = t131 + mul_add(p.right_right_s1_origin_z, t532, t541);
-        let t568 = mul_add(s_right_right_s0, -t566, c_right_right_s0 * t565);
-        let t569 = mul_add(c_right_right_s0, t566, s_right_right_s0 * t565);
-        let t570 = s_right_right_s0 * t556;
-        let t571 = mul_add(c_right_right_s0, t555, -t570);
-        let t572 = c_right_right_s0 * t556;
-        let t573 = mul_add(s_right_right_s0, -t558, t572);
-        let t574 = p.right_right_s0_origin_x * t568;
-        let t575 = p.right_right_s0_origin_z * t567;
-        let t576 = mul_add(
+                    + t418);
+        let t425 = p.right_right_s0_mass + t396;
+        let t426 = p.right_mount_x * t425;
+        let t427 = p.right_mount_y * t425;
+        let t428 = p.right_right_s0_origin_x * t425;
+        let t429 = t129 + (t403 + t397);
+        let t430 = t130 + t404;
+        let t431 = t131 + mul_add(p.right_right_s1_origin_z, t396, t405);
+        let t432 = mul_add(s_right_right_s0, -t430, c_right_right_s0 * t429);
+        let t433 = mul_add(c_right_right_s0, t430, s_right_right_s0 * t429);
+        let t434 = s_right_right_s0 * t420;
+        let t435 = mul_add(c_right_right_s0, t419, -t434);
+        let t436 = c_right_right_s0 * t420;
+        let t437 = mul_add(s_right_right_s0, -t422, t436);
+        let t438 = p.right_right_s0_origin_x * t432;
+        let t439 = p.right_right_s0_origin_z * t431;
+        let t440 = mul_add(
             2.0,
-            t574 + t575,
-            t561 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t124),
+            t438 + t439,
+            t425 * mul_add(p.right_right_s0_origin_x, p.right_right_s0_origin_x, t124),
         );
-        let t577 = mul_add(
+        let t441 = mul_add(
             2.0,
-            -t574,
+            -t438,
             mul_add(
                 p.right_right_s0_origin_x,
-                -t564,
-                mul_add(s_right_right_s0, -t573, c_right_right_s0 * t571),
+                -t428,
+                mul_add(s_right_right_s0, -t437, c_right_right_s0 * t435),
             ),
         )
-            + t576;
-        let t578 = mul_add(
+            + t440;
+        let t442 = mul_add(
             p.right_right_s0_origin_x,
-            -t569,
-            mul_add(c_right_right_s0, t573, s_right_right_s0 * t571),
+            -t433,
+            mul_add(c_right_right_s0, t437, s_right_right_s0 * t435),
         );
-        let t579 = mul_add(
+        let t443 = mul_add(
             p.right_right_s0_origin_z,
-            -t568,
+            -t432,
             mul_add(
                 p.right_right_s0_origin_x,
-                -t567,
+                -t431,
                 mul_add(
                     p.right_right_s0_origin_z,
-                    -t564,
-                    mul_add(s_right_right_s0, -t559, c_right_right_s0 * t557),
+                    -t428,
+                    mul_add(s_right_right_s0, -t423, c_right_right_s0 * t421),
                 ),
             ),
         );
-        let t580 = mul_add(
+        let t444 = mul_add(
             c_right_right_s0,
-            mul_add(c_right_right_s0, t558, t570),
-            s_right_right_s0 * mul_add(s_right_right_s0, t555, t572),
+            mul_add(c_right_right_s0, t422, t434),
+            s_right_right_s0 * mul_add(s_right_right_s0, t419, t436),
         )
-            + t576;
-        let t581 = mul_add(
+            + t440;
+        let t445 = mul_add(
             p.right_right_s0_origin_z,
-            -t569,
-            mul_add(c_right_right_s0, t559, s_right_right_s0 * t557),
+            -t433,
+            mul_add(c_right_right_s0, t423, s_right_right_s0 * t421),
         );
-        let t582 = t568 + t564;
-        let t583 = mul_add(p.right_right_s0_origin_z, t561, t567);
-        let t584 = mul_add(0.7071054825112363, t582, 0.7071080798594735 * t569);
-        let t585 = mul_add(0.7071080798594735, -t582, 0.7071054825112363 * t569);
-        let t586 = 0.7071080798594735 * t578;
-        let t587 = mul_add(0.7071054825112363, t577, t586);
-        let t588 = 0.7071054825112363 * t578;
-        let t589 = mul_add(0.7071080798594735, t580, t588);
-        let t590 = p.right_mount_x * t584;
-        let t591 = p.right_mount_y * t585;
-        let t592 = p.right_mount_z * t583;
-        let t593 = mul_add(
+        let t446 = t432 + t428;
+        let t447 = mul_add(p.right_right_s0_origin_z, t425, t431);
+        let t448 = mul_add(0.7071054825112363, t446, 0.7071080798594735 * t433);
+        let t449 = mul_add(0.7071080798594735, -t446, 0.7071054825112363 * t433);
+        let t450 = 0.7071080798594735 * t442;
+        let t451 = mul_add(0.7071054825112363, t441, t450);
+        let t452 = 0.7071054825112363 * t442;
+        let t453 = mul_add(0.7071080798594735, t444, t452);
+        let t454 = p.right_mount_x * t448;
+        let t455 = p.right_mount_y * t449;
+        let t456 = p.right_mount_z * t447;
+        let t457 = mul_add(
             2.0,
-            t590 + t591 + t592,
-            t561 * mul_add(
+            t454 + t455 + t456,
+            t425 * mul_add(
                 p.right_mount_y,
                 p.right_mount_y,
                 mul_add(p.right_mount_x, p.right_mount_x, t118),
             ),
         );
-        let t594 = mul_add(t105, t116, mul_add(t104, t115, t368));
-        let t595 = 0.0000000000048965888601467475 * t368;
-        let t596 = mul_add(t107, t116, mul_add(t106, t115, -t595));
-        let t597 = mul_add(c_left_left_w2, t116, mul_add(s_left_left_w2, t115, t595));
-        let t598 = mul_add(t105, t380, mul_add(t104, t379, t370));
-        let t599 = mul_add(t105, t381, mul_add(t104, t380, t369));
-        let t600 = mul_add(t104, t370, mul_add(t105, t369, t382));
-        let t601 = 0.0000000000048965888601467475 * t370;
-        let t602 = mul_add(t107, t380, mul_add(t106, t379, -t601));
-        let t603 = 0.0000000000048965888601467475 * t369;
-        let t604 = mul_add(t107, t381, mul_add(t106, t380, -t603));
-        let t605 = 0.0000000000048965888601467475 * t382;
-        let t606 = 0.0000000000048965888601467475 * t600;
-        let t607 = 0.0000000000048965888601467475 * mul_add(t106, t370, mul_add(t107, t369, -t605));
-        let t608 = mul_add(2.0 * p.left_left_w2_origin_x, t594, p.left_left_w2_origin_x * t113);
-        let t609 = (mul_add(p.left_left_w1_com_x, -t98, p.left_left_w1_inertia_xx) + t377)
-            + mul_add(t105, t599, mul_add(t104, t598, t600));
-        let t610 = mul_add(p.left_left_w1_com_y, -t98, p.left_left_w1_inertia_xy)
+        let t458 = mul_add(t105, t116, mul_add(t104, t115, t238));
+        let t459 = 0.0000000000048965888601467475 * t238;
+        let t460 = mul_add(t107, t116, mul_add(t106, t115, -t459));
+        let t461 = mul_add(c_left_left_w2, t116, mul_add(s_left_left_w2, t115, t459));
+        let t462 = mul_add(t105, t241, mul_add(t104, t240, t242));
+        let t463 = mul_add(t105, t243, mul_add(t104, t241, t244));
+        let t464 = mul_add(t105, t244, mul_add(t104, t242, t245));
+        let t465 = 0.0000000000048965888601467475 * t242;
+        let t466 = mul_add(t107, t241, mul_add(t106, t240, -t465));
+        let t467 = 0.0000000000048965888601467475 * t244;
+        let t468 = mul_add(t107, t243, mul_add(t106, t241, -t467));
+        let t469 = 0.0000000000048965888601467475 * t245;
+        let t470 = 0.0000000000048965888601467475 * t464;
+        let t471 = 0.0000000000048965888601467475 * mul_add(t107, t244, mul_add(t106, t242, -t469));
+        let t472 = mul_add(2.0 * p.left_left_w2_origin_x, t458, p.left_left_w2_origin_x * t113);
+        let t473 = (mul_add(p.left_left_w1_com_x, -t98, p.left_left_w1_inertia_xx) + t237)
+            + mul_add(t105, t463, mul_add(t104, t462, t464));
+        let t474 = mul_add(p.left_left_w1_com_y, -t98, p.left_left_w1_inertia_xy)
             + mul_add(
                 p.left_left_w2_origin_x,
-                -t596,
-                mul_add(t107, t599, mul_add(t106, t598, -t606)),
+                -t460,
+                mul_add(t107, t463, mul_add(t106, t462, -t470)),
             );
-        let t611 = mul_add(p.left_left_w1_com_z, -t98, p.left_left_w1_inertia_xz)
+        let t475 = mul_add(p.left_left_w1_com_z, -t98, p.left_left_w1_inertia_xz)
             + mul_add(
                 p.left_left_w2_origin_x,
-                -t597,
-                mul_add(c_left_left_w2, t599, mul_add(s_left_left_w2, t598, t606)),
+                -t461,
+                mul_add(c_left_left_w2, t463, mul_add(s_left_left_w2, t462, t470)),
             );
-        let t612 = (mul_add(p.left_left_w1_com_y, -t99, p.left_left_w1_inertia_yy) + t377)
-            + (mul_add(t107, t604, mul_add(t106, t602, -t607)) + t608);
-        let t613 = mul_add(p.left_left_w1_com_z, -t99, p.left_left_w1_inertia_yz)
-            + mul_add(c_left_left_w2, t604, mul_add(s_left_left_w2, t602, t607));
-        let t614 = mul_add(p.left_left_w1_com_z, -t100, p.left_left_w1_inertia_zz + t377)
+        let t476 = mul_add(p.left_left_w1_com_y, -t99, p.left_left_w1_inertia_yy + t237)
+            + (mul_add(t107, t468, mul_add(t106, t466, -t471)) + t472);
+        let t477 = mul_add(p.left_left_w1_com_z, -t99, p.left_left_w1_inertia_yz)
+            + mul_add(c_left_left_w2, t468, mul_add(s_left_left_w2, t466, t471));
+        let t478 = mul_add(p.left_left_w1_com_z, -t100, p.left_left_w1_inertia_zz + t237)
             + (mul_add(
                     c_left_left_w2,
-                    mul_add(c_left_left_w2, t381, mul_add(s_left_left_w2, t380, t603)),
+                    mul_add(c_left_left_w2, t243, mul_add(s_left_left_w2, t241, t467)),
                     mul_add(
                         s_left_left_w2,
-                        mul_add(c_left_left_w2, t380, mul_add(s_left_left_w2, t379, t601)),
+                        mul_add(c_left_left_w2, t241, mul_add(s_left_left_w2, t240, t465)),
                         0.0000000000048965888601467475 * mul_add(
-                            s_left_left_w2,
-                            t370,
-                            mul_add(c_left_left_w2, t369, t605),
+                            c_left_left_w2,
+                            t244,
+                            mul_add(s_left_left_w2, t242, t469),
                         ),
                     ),
                 )
-                    + t608);
-        let t615 = t114;
-        let t616 = p.left_left_w1_origin_x * t615;
-        let t617 = t98 + (t594 + t113);
-        let t618 = t99 + t596;
-        let t619 = t100 + t597;
-        let t620 = mul_add(t90, t618, mul_add(t89, t617, -0.0000000000048965888601467475 * t619));
-        let t621 = mul_add(
+                    + t472);
+        let t479 = t114;
+        let t480 = p.left_left_w1_origin_x * t479;
+        let t481 = t98 + (t458 + t113);
+        let t482 = t99 + t460;
+        let t483 = t100 + t461;
+        let t484 = mul_add(t90, t482, mul_add(t89, t481, -0.0000000000048965888601467475 * t483));
+        let t485 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t618, s_left_left_w1 * t617),
-            t619,
+            mul_add(c_left_left_w1, t482, s_left_left_w1 * t481),
+            t483,
         );
-        let t622 = mul_add(
+        let t486 = mul_add(
             t91,
-            t618,
-            mul_add(t90, t617, 0.000000000000000000000023976582465313225 * t619),
+            t482,
+            mul_add(t90, t481, 0.000000000000000000000023976582465313225 * t483),
         );
-        let t623 = t90 * t610;
-        let t624 = mul_add(t89, t609, mul_add(-0.0000000000048965888601467475, t611, t623));
-        let t625 = mul_add(t90, t612, mul_add(t89, t610, -0.0000000000048965888601467475 * t613));
-        let t626 = mul_add(t90, t613, mul_add(t89, t611, -0.0000000000048965888601467475 * t614));
-        let t627 = mul_add(
+        let t487 = t90 * t474;
+        let t488 = mul_add(t89, t473, mul_add(-0.0000000000048965888601467475, t475, t487));
+        let t489 = mul_add(t90, t476, mul_add(t89, t474, -0.0000000000048965888601467475 * t477));
+        let t490 = mul_add(t90, t477, mul_add(t89, t475, -0.0000000000048965888601467475 * t478));
+        let t491 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t610, s_left_left_w1 * t609),
-            t611,
+            mul_add(c_left_left_w1, t474, s_left_left_w1 * t473),
+            t475,
         );
-        let t628 = mul_add(
+        let t492 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t612, s_left_left_w1 * t610),
-            t613,
+            mul_add(c_left_left_w1, t476, s_left_left_w1 * t474),
+            t477,
         );
-        let t629 = mul_add(
+        let t493 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_w1, t613, s_left_left_w1 * t611),
-            t614,
+            mul_add(c_left_left_w1, t477, s_left_left_w1 * t475),
+            t478,
         );
-        let t630 = p.left_left_w1_origin_x * t620;
-        let t631 = p.left_left_w1_origin_z * t622;
-        let t632 = mul_add(
+        let t494 = p.left_left_w1_origin_x * t484;
+        let t495 = p.left_left_w1_origin_z * t486;
+        let t496 = mul_add(
             2.0,
-            t630 + t631,
-            t615 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t88),
+            t494 + t495,
+            t479 * mul_add(p.left_left_w1_origin_x, p.left_left_w1_origin_x, t88),
         );
-        let t633 = (mul_add(p.left_left_w0_com_x, -t85, p.left_left_w0_inertia_xx) + t376)
+        let t497 = (mul_add(p.left_left_w0_com_x, -t85, p.left_left_w0_inertia_xx) + t236)
             + (mul_add(
                     2.0,
-                    -t630,
+                    -t494,
                     mul_add(
                         p.left_left_w1_origin_x,
-                        -t616,
+                        -t480,
                         mul_add(
                             t90,
-                            t625,
-                            mul_add(t89, t624, -0.0000000000048965888601467475 * t626),
+                            t489,
+                            mul_add(t89, t488, -0.0000000000048965888601467475 * t490),
                         ),
                     ),
                 )
-                    + t632);
-        let t634 = mul_add(p.left_left_w0_com_y, -t85, p.left_left_w0_inertia_xy)
+                    + t496);
+        let t498 = mul_add(p.left_left_w0_com_y, -t85, p.left_left_w0_inertia_xy)
             + mul_add(
                 p.left_left_w1_origin_x,
-                -t621,
+                -t485,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_w1, t625, s_left_left_w1 * t624),
-                    t626,
+                    mul_add(c_left_left_w1, t489, s_left_left_w1 * t488),
+                    t490,
                 ),
             );
-        let t635 = mul_add(p.left_left_w0_com_z, -t85, p.left_left_w0_inertia_xz)
+        let t499 = mul_add(p.left_left_w0_com_z, -t85, p.left_left_w0_inertia_xz)
             + mul_add(
                 p.left_left_w1_origin_z,
-                -t620,
+                -t484,
                 mul_add(
                     p.left_left_w1_origin_x,
-                    -t622,
+                    -t486,
                     mul_add(
                         p.left_left_w1_origin_z,
-                        -t616,
+                        -t480,
                         mul_add(
                             t91,
-                            t625,
-                            mul_add(t90, t624, 0.000000000000000000000023976582465313225 * t626),
+                            t489,
+                            mul_add(t90, t488, 0.000000000000000000000023976582465313225 * t490),
                         ),
                     ),
                 ),
             );
-        let t636 = (mul_add(p.left_left_w0_com_y, -t86, p.left_left_w0_inertia_yy) + t376)
+        let t500 = mul_add(p.left_left_w0_com_y, -t86, p.left_left_w0_inertia_yy + t236)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_w1, t628, s_left_left_w1 * t627),
-                    t629,
+                    mul_add(c_left_left_w1, t492, s_left_left_w1 * t491),
+                    t493,
                 )
-                    + t632);
-        let t637 = mul_add(p.left_left_w0_com_z, -t86, p.left_left_w0_inertia_yz)
+                    + t496);
+        let t501 = mul_add(p.left_left_w0_com_z, -t86, p.left_left_w0_inertia_yz)
             + mul_add(
                 p.left_left_w1_origin_z,
-                -t621,
+                -t485,
                 mul_add(
                     t91,
-                    t628,
-                    mul_add(t90, t627, 0.000000000000000000000023976582465313225 * t629),
+                    t492,
+                    mul_add(t90, t491, 0.000000000000000000000023976582465313225 * t493),
                 ),
             );
-        let t638 = mul_add(p.left_left_w0_com_z, -t87, p.left_left_w0_inertia_zz + t376)
+        let t502 = mul_add(p.left_left_w0_com_z, -t87, p.left_left_w0_inertia_zz + t236)
             + (mul_add(
                     2.0,
-                    -t631,
+                    -t495,
                     mul_add(
-                        t615,
+                        t479,
                         -t88,
                         mul_add(
                             t91,
                             mul_add(
                                 t91,
-                                t612,
-                                mul_add(0.000000000000000000000023976582465313225, t613, t623),
+                                t476,
+                                mul_add(0.000000000000000000000023976582465313225, t477, t487),
                             ),
                             mul_add(
                                 t90,
                                 mul_add(
                                     t91,
-                                    t610,
+                                    t474,
                                     mul_add(
                                         t90,
-                                        t609,
-                                        0.000000000000000000000023976582465313225 * t611,
+                                        t473,
+                                        0.000000000000000000000023976582465313225 * t475,
                                     ),
                                 ),
                                 0.000000000000000000000023976582465313225 * mul_add(
                                     t91,
-                                    t613,
+                                    t477,
                                     mul_add(
                                         t90,
-                                        t611,
-                                        0.000000000000000000000023976582465313225 * t614,
+                                        t475,
+                                        0.000000000000000000000023976582465313225 * t478,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t632);
-        let t639 = p.left_left_w0_mass + t615;
-        let t640 = p.left_left_w0_origin_x * t639;
-        let t641 = t85 + (t620 + t616);
-        let t642 = t86 + t621;
-        let t643 = t87 + mul_add(p.left_left_w1_origin_z, t615, t622);
-        let t644 = mul_add(t76, t642, mul_add(t75, t641, t643));
-        let t645 = 0.0000000000048965888601467475 * t643;
-        let t646 = mul_add(t78, t642, mul_add(t77, t641, -t645));
-        let t647 = mul_add(c_left_left_w0, t642, mul_add(s_left_left_w0, t641, t645));
-        let t648 = mul_add(t76, t634, mul_add(t75, t633, t635));
-        let t649 = mul_add(t76, t636, mul_add(t75, t634, t637));
-        let t650 = mul_add(t76, t637, mul_add(t75, t635, t638));
-        let t651 = 0.0000000000048965888601467475 * t635;
-        let t652 = mul_add(t78, t634, mul_add(t77, t633, -t651));
-        let t653 = 0.0000000000048965888601467475 * t637;
-        let t654 = mul_add(t78, t636, mul_add(t77, t634, -t653));
-        let t655 = 0.0000000000048965888601467475 * t638;
-        let t656 = 0.0000000000048965888601467475 * t650;
-        let t657 = 0.0000000000048965888601467475 * mul_add(t78, t637, mul_add(t77, t635, -t655));
-        let t658 = mul_add(2.0 * p.left_left_w0_origin_x, t644, p.left_left_w0_origin_x * t640);
-        let t659 = (mul_add(p.left_left_e1_com_x, -t69, p.left_left_e1_inertia_xx) + t375)
-            + mul_add(t76, t649, mul_add(t75, t648, t650));
-        let t660 = mul_add(p.left_left_e1_com_y, -t69, p.left_left_e1_inertia_xy)
+                    + t496);
+        let t503 = p.left_left_w0_mass + t479;
+        let t504 = p.left_left_w0_origin_x * t503;
+        let t505 = t85 + (t484 + t480);
+        let t506 = t86 + t485;
+        let t507 = t87 + mul_add(p.left_left_w1_origin_z, t479, t486);
+        let t508 = mul_add(t76, t506, mul_add(t75, t505, t507));
+        let t509 = 0.0000000000048965888601467475 * t507;
+        let t510 = mul_add(t78, t506, mul_add(t77, t505, -t509));
+        let t511 = mul_add(c_left_left_w0, t506, mul_add(s_left_left_w0, t505, t509));
+        let t512 = mul_add(t76, t498, mul_add(t75, t497, t499));
+        let t513 = mul_add(t76, t500, mul_add(t75, t498, t501));
+        let t514 = mul_add(t76, t501, mul_add(t75, t499, t502));
+        let t515 = 0.0000000000048965888601467475 * t499;
+        let t516 = mul_add(t78, t498, mul_add(t77, t497, -t515));
+        let t517 = 0.0000000000048965888601467475 * t501;
+        let t518 = mul_add(t78, t500, mul_add(t77, t498, -t517));
+        let t519 = 0.0000000000048965888601467475 * t502;
+        let t520 = 0.0000000000048965888601467475 * t514;
+        let t521 = 0.0000000000048965888601467475 * mul_add(t78, t501, mul_add(t77, t499, -t519));
+        let t522 = mul_add(2.0 * p.left_left_w0_origin_x, t508, p.left_left_w0_origin_x * t504);
+        let t523 = (mul_add(p.left_left_e1_com_x, -t69, p.left_left_e1_inertia_xx) + t235)
+            + mul_add(t76, t513, mul_add(t75, t512, t514));
+        let t524 = mul_add(p.left_left_e1_com_y, -t69, p.left_left_e1_inertia_xy)
             + mul_add(
                 p.left_left_w0_origin_x,
-                -t646,
-                mul_add(t78, t649, mul_add(t77, t648, -t656)),
+                -t510,
+                mul_add(t78, t513, mul_add(t77, t512, -t520)),
             );
-        let t661 = mul_add(p.left_left_e1_com_z, -t69, p.left_left_e1_inertia_xz)
+        let t525 = mul_add(p.left_left_e1_com_z, -t69, p.left_left_e1_inertia_xz)
             + mul_add(
                 p.left_left_w0_origin_x,
-                -t647,
-                mul_add(c_left_left_w0, t649, mul_add(s_left_left_w0, t648, t656)),
+                -t511,
+                mul_add(c_left_left_w0, t513, mul_add(s_left_left_w0, t512, t520)),
             );
-        let t662 = (mul_add(p.left_left_e1_com_y, -t70, p.left_left_e1_inertia_yy) + t375)
-            + (mul_add(t78, t654, mul_add(t77, t652, -t657)) + t658);
-        let t663 = mul_add(p.left_left_e1_com_z, -t70, p.left_left_e1_inertia_yz)
-            + mul_add(c_left_left_w0, t654, mul_add(s_left_left_w0, t652, t657));
-        let t664 = mul_add(p.left_left_e1_com_z, -t71, p.left_left_e1_inertia_zz + t375)
+        let t526 = mul_add(p.left_left_e1_com_y, -t70, p.left_left_e1_inertia_yy + t235)
+            + (mul_add(t78, t518, mul_add(t77, t516, -t521)) + t522);
+        let t527 = mul_add(p.left_left_e1_com_z, -t70, p.left_left_e1_inertia_yz)
+            + mul_add(c_left_left_w0, t518, mul_add(s_left_left_w0, t516, t521));
+        let t528 = mul_add(p.left_left_e1_com_z, -t71, p.left_left_e1_inertia_zz + t235)
             + (mul_add(
                     c_left_left_w0,
-                    mul_add(c_left_left_w0, t636, mul_add(s_left_left_w0, t634, t653)),
+                    mul_add(c_left_left_w0, t500, mul_add(s_left_left_w0, t498, t517)),
                     mul_add(
                         s_left_left_w0,
-                        mul_add(c_left_left_w0, t634, mul_add(s_left_left_w0, t633, t651)),
+                        mul_add(c_left_left_w0, t498, mul_add(s_left_left_w0, t497, t515)),
                         0.0000000000048965888601467475 * mul_add(
                             c_left_left_w0,
-                            t637,
-                            mul_add(s_left_left_w0, t635, t655),
+                            t501,
+                            mul_add(s_left_left_w0, t499, t519),
                         ),
                     ),
                 )
-                    + t658);
-        let t665 = p.left_left_e1_mass + t639;
-        let t666 = p.left_left_e1_origin_x * t665;
-        let t667 = t69 + (t644 + t640);
-        let t668 = t70 + t646;
-        let t669 = t71 + t647;
-        let t670 = mul_add(t61, t668, mul_add(t60, t667, -0.0000000000048965888601467475 * t669));
-        let t671 = mul_add(
+                    + t522);
+        let t529 = p.left_left_e1_mass + t503;
+        let t530 = p.left_left_e1_origin_x * t529;
+        let t531 = t69 + (t508 + t504);
+        let t532 = t70 + t510;
+        let t533 = t71 + t511;
+        let t534 = mul_add(t61, t532, mul_add(t60, t531, -0.0000000000048965888601467475 * t533));
+        let t535 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t668, s_left_left_e1 * t667),
-            t669,
+            mul_add(c_left_left_e1, t532, s_left_left_e1 * t531),
+            t533,
         );
-        let t672 = mul_add(
+        let t536 = mul_add(
             t62,
-            t668,
-            mul_add(t61, t667, 0.000000000000000000000023976582465313225 * t669),
+            t532,
+            mul_add(t61, t531, 0.000000000000000000000023976582465313225 * t533),
         );
-        let t673 = t61 * t660;
-        let t674 = mul_add(t60, t659, mul_add(-0.0000000000048965888601467475, t661, t673));
-        let t675 = mul_add(t61, t662, mul_add(t60, t660, -0.0000000000048965888601467475 * t663));
-        let t676 = mul_add(t61, t663, mul_add(t60, t661, -0.0000000000048965888601467475 * t664));
-        let t677 = mul_add(
+        let t537 = t61 * t524;
+        let t538 = mul_add(t60, t523, mul_add(-0.0000000000048965888601467475, t525, t537));
+        let t539 = mul_add(t61, t526, mul_add(t60, t524, -0.0000000000048965888601467475 * t527));
+        let t540 = mul_add(t61, t527, mul_add(t60, t525, -0.0000000000048965888601467475 * t528));
+        let t541 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t660, s_left_left_e1 * t659),
-            t661,
+            mul_add(c_left_left_e1, t524, s_left_left_e1 * t523),
+            t525,
         );
-        let t678 = mul_add(
+        let t542 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t662, s_left_left_e1 * t660),
-            t663,
+            mul_add(c_left_left_e1, t526, s_left_left_e1 * t524),
+            t527,
         );
-        let t679 = mul_add(
+        let t543 = mul_add(
             0.0000000000048965888601467475,
-            mul_add(c_left_left_e1, t663, s_left_left_e1 * t661),
-            t664,
+            mul_add(c_left_left_e1, t527, s_left_left_e1 * t525),
+            t528,
         );
-        let t680 = p.left_left_e1_origin_x * t670;
-        let t681 = p.left_left_e1_origin_z * t672;
-        let t682 = mul_add(
+        let t544 = p.left_left_e1_origin_x * t534;
+        let t545 = p.left_left_e1_origin_z * t536;
+        let t546 = mul_add(
             2.0,
-            t680 + t681,
-            t665 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t59),
+            t544 + t545,
+            t529 * mul_add(p.left_left_e1_origin_x, p.left_left_e1_origin_x, t59),
         );
-        let t683 = (mul_add(p.left_left_e0_com_x, -t56, p.left_left_e0_inertia_xx) + t374)
+        let t547 = (mul_add(p.left_left_e0_com_x, -t56, p.left_left_e0_inertia_xx) + t234)
             + (mul_add(
                     2.0,
-                    -t680,
+                    -t544,
                     mul_add(
                         p.left_left_e1_origin_x,
-                        -t666,
+                        -t530,
                         mul_add(
                             t61,
-                            t675,
-                            mul_add(t60, t674, -0.0000000000048965888601467475 * t676),
+                            t539,
+                            mul_add(t60, t538, -0.0000000000048965888601467475 * t540),
                         ),
                     ),
                 )
-                    + t682);
-        let t684 = mul_add(p.left_left_e0_com_y, -t56, p.left_left_e0_inertia_xy)
+                    + t546);
+        let t548 = mul_add(p.left_left_e0_com_y, -t56, p.left_left_e0_inertia_xy)
             + mul_add(
                 p.left_left_e1_origin_x,
-                -t671,
+                -t535,
                 mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_e1, t675, s_left_left_e1 * t674),
-                    t676,
+                    mul_add(c_left_left_e1, t539, s_left_left_e1 * t538),
+                    t540,
                 ),
             );
-        let t685 = mul_add(p.left_left_e0_com_z, -t56, p.left_left_e0_inertia_xz)
+        let t549 = mul_add(p.left_left_e0_com_z, -t56, p.left_left_e0_inertia_xz)
             + mul_add(
                 p.left_left_e1_origin_z,
-                -t670,
+                -t534,
                 mul_add(
                     p.left_left_e1_origin_x,
-                    -t672,
+                    -t536,
                     mul_add(
                         p.left_left_e1_origin_z,
-                        -t666,
+                        -t530,
                         mul_add(
                             t62,
-                            t675,
-                            mul_add(t61, t674, 0.000000000000000000000023976582465313225 * t676),
+                            t539,
+                            mul_add(t61, t538, 0.000000000000000000000023976582465313225 * t540),
                         ),
                     ),
                 ),
             );
-        let t686 = (mul_add(p.left_left_e0_com_y, -t57, p.left_left_e0_inertia_yy) + t374)
+        let t550 = mul_add(p.left_left_e0_com_y, -t57, p.left_left_e0_inertia_yy + t234)
             + (mul_add(
                     0.0000000000048965888601467475,
-                    mul_add(c_left_left_e1, t678, s_left_left_e1 * t677),
-                    t679,
+                    mul_add(c_left_left_e1, t542, s_left_left_e1 * t541),
+                    t543,
                 )
-                    + t682);
-        let t687 = mul_add(p.left_left_e0_com_z, -t57, p.left_left_e0_inertia_yz)
+                    + t546);
+        let t551 = mul_add(p.left_left_e0_com_z, -t57, p.left_left_e0_inertia_yz)
             + mul_add(
                 p.left_left_e1_origin_z,
-                -t671,
+                -t535,
                 mul_add(
                     t62,
-                    t678,
-                    mul_add(t61, t677, 0.000000000000000000000023976582465313225 * t679),
+                    t542,
+                    mul_add(t61, t541, 0.000000000000000000000023976582465313225 * t543),
                 ),
             );
-        let t688 = mul_add(p.left_left_e0_com_z, -t58, p.left_left_e0_inertia_zz + t374)
+        let t552 = mul_add(p.left_left_e0_com_z, -t58, p.left_left_e0_inertia_zz + t234)
             + (mul_add(
                     2.0,
-                    -t681,
+                    -t545,
                     mul_add(
-                        t665,
+                        t529,
                         -t59,
                         mul_add(
                             t62,
                             mul_add(
                                 t62,
-                                t662,
-                                mul_add(0.000000000000000000000023976582465313225, t663, t673),
+                                t526,
+                                mul_add(0.000000000000000000000023976582465313225, t527, t537),
                             ),
                             mul_add(
                                 t61,
                                 mul_add(
                                     t62,
-                                    t660,
+                                    t524,
                                     mul_add(
                                         t61,
-                                        t659,
-                                        0.000000000000000000000023976582465313225 * t661,
+                                        t523,
+                                        0.000000000000000000000023976582465313225 * t525,
                                     ),
                                 ),
                                 0.000000000000000000000023976582465313225 * mul_add(
                                     t62,
-                                    t663,
+                                    t527,
                                     mul_add(
                                         t61,
-                                        t661,
-                                        0.000000000000000000000023976582465313225 * t664,
+                                        t525,
+                                        0.000000000000000000000023976582465313225 * t528,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t682);
-        let t689 = p.left_left_e0_mass + t665;
-        let t690 = p.left_left_e0_origin_x * t689;
-        let t691 = t56 + (t670 + t666);
-        let t692 = t57 + t671;
-        let t693 = t58 + mul_add(p.left_left_e1_origin_z, t665, t672);
-        let t694 = mul_add(t47, t692, mul_add(t46, t691, t693));
-        let t695 = 0.0000000000048965888601467475 * t693;
-        let t696 = mul_add(t49, t692, mul_add(t48, t691, -t695));
-        let t697 = mul_add(c_left_left_e0, t692, mul_add(s_left_left_e0, t691, t695));
-        let t698 = mul_add(t47, t684, mul_add(t46, t683, t685));
-        let t699 = mul_add(t47, t686, mul_add(t46, t684, t687));
-        let t700 = mul_add(t47, t687, mul_add(t46, t685, t688));
-        let t701 = 0.0000000000048965888601467475 * t685;
-        let t702 = mul_add(t49, t684, mul_add(t48, t683, -t701));
-        let t703 = 0.0000000000048965888601467475 * t687;
-        let t704 = mul_add(t49, t686, mul_add(t48, t684, -t703));
-        let t705 = 0.0000000000048965888601467475 * t688;
-        let t706 = 0.0000000000048965888601467475 * t700;
-        let t707 = 0.0000000000048965888601467475 * mul_add(t49, t687, mul_add(t48, t685, -t705));
-        let t708 = mul_add(2.0 * p.left_left_e0_origin_x, t694, p.left_left_e0_origin_x * t690);
-        let t709 = (mul_add(p.left_left_s1_com_x, -t40, p.left_left_s1_inertia_xx) + t373)
-            + mul_add(t47, t699, mul_add(t46, t698, t700));
-        let t710 = s_left_left_s1 * t709;
-        let t711 = mul_add(p.left_left_s1_com_y, -t40, p.left_left_s1_inertia_xy)
+                    + t546);
+        let t553 = p.left_left_e0_mass + t529;
+        let t554 = p.left_left_e0_origin_x * t553;
+        let t555 = t56 + (t534 + t530);
+        let t556 = t57 + t535;
+        let t557 = t58 + mul_add(p.left_left_e1_origin_z, t529, t536);
+        let t558 = mul_add(t47, t556, mul_add(t46, t555, t557));
+        let t559 = 0.0000000000048965888601467475 * t557;
+        let t560 = mul_add(t49, t556, mul_add(t48, t555, -t559));
+        let t561 = mul_add(c_left_left_e0, t556, mul_add(s_left_left_e0, t555, t559));
+        let t562 = mul_add(t47, t548, mul_add(t46, t547, t549));
+        let t563 = mul_add(t47, t550, mul_add(t46, t548, t551));
+        let t564 = mul_add(t47, t551, mul_add(t46, t549, t552));
+        let t565 = 0.0000000000048965888601467475 * t549;
+        let t566 = mul_add(t49, t548, mul_add(t48, t547, -t565));
+        let t567 = 0.0000000000048965888601467475 * t551;
+        let t568 = mul_add(t49, t550, mul_add(t48, t548, -t567));
+        let t569 = 0.0000000000048965888601467475 * t552;
+        let t570 = 0.0000000000048965888601467475 * t564;
+        let t571 = 0.0000000000048965888601467475 * mul_add(t49, t551, mul_add(t48, t549, -t569));
+        let t572 = mul_add(2.0 * p.left_left_e0_origin_x, t558, p.left_left_e0_origin_x * t554);
+        let t573 = (mul_add(p.left_left_s1_com_x, -t40, p.left_left_s1_inertia_xx) + t233)
+            + mul_add(t47, t563, mul_add(t46, t562, t564));
+        let t574 = s_left_left_s1 * t573;
+        let t575 = mul_add(p.left_left_s1_com_y, -t40, p.left_left_s1_inertia_xy)
             + mul_add(
                 p.left_left_e0_origin_x,
-                -t696,
-                mul_add(t49, t699, mul_add(t48, t698, -t706)),
+                -t560,
+                mul_add(t49, t563, mul_add(t48, t562, -t570)),
             );
-        let t712 = mul_add(p.left_left_s1_com_z, -t40, p.left_left_s1_inertia_xz)
+        let t576 = mul_add(p.left_left_s1_com_z, -t40, p.left_left_s1_inertia_xz)
             + mul_add(
                 p.left_left_e0_origin_x,
-                -t697,
-                mul_add(c_left_left_e0, t699, mul_add(s_left_left_e0, t698, t706)),
+                -t561,
+                mul_add(c_left_left_e0, t563, mul_add(s_left_left_e0, t562, t570)),
             );
-        let t713 = s_left_left_s1 * t712;
-        let t714 = (mul_add(p.left_left_s1_com_y, -t41, p.left_left_s1_inertia_yy) + t373)
-            + (mul_add(t49, t704, mul_add(t48, t702, -t707)) + t708);
-        let t715 = c_left_left_s1 * t714;
-        let t716 = mul_add(p.left_left_s1_com_z, -t41, p.left_left_s1_inertia_yz)
-            + mul_add(c_left_left_e0, t704, mul_add(s_left_left_e0, t702, t707));
-        let t717 = c_left_left_s1 * t716;
-        let t718 = mul_add(p.left_left_s1_com_z, -t42, p.left_left_s1_inertia_zz + t373)
+        let t577 = s_left_left_s1 * t576;
+        let t578 = mul_add(p.left_left_s1_com_y, -t41, p.left_left_s1_inertia_yy + t233)
+            + (mul_add(t49, t568, mul_add(t48, t566, -t571)) + t572);
+        let t579 = c_left_left_s1 * t578;
+        let t580 = mul_add(p.left_left_s1_com_z, -t41, p.left_left_s1_inertia_yz)
+            + mul_add(c_left_left_e0, t568, mul_add(s_left_left_e0, t566, t571));
+        let t581 = c_left_left_s1 * t580;
+        let t582 = mul_add(p.left_left_s1_com_z, -t42, p.left_left_s1_inertia_zz + t233)
             + (mul_add(
                     c_left_left_e0,
-                    mul_add(c_left_left_e0, t686, mul_add(s_left_left_e0, t684, t703)),
+                    mul_add(c_left_left_e0, t550, mul_add(s_left_left_e0, t548, t567)),
                     mul_add(
                         s_left_left_e0,
-                        mul_add(c_left_left_e0, t684, mul_add(s_left_left_e0, t683, t701)),
+                        mul_add(c_left_left_e0, t548, mul_add(s_left_left_e0, t547, t565)),
                         0.0000000000048965888601467475 * mul_add(
                             c_left_left_e0,
-                            t687,
-                            mul_add(s_left_left_e0, t685, t705),
+                            t551,
+                            mul_add(s_left_left_e0, t549, t569),
                         ),
                     ),
                 )
-                    + t708);
-        let t719 = p.left_left_s1_mass + t689;
-        let t720 = p.left_left_s1_origin_x * t719;
-        let t721 = t40 + (t694 + t690);
-        let t722 = s_left_left_s1 * t721;
-        let t723 = t41 + t696;
-        let t724 = c_left_left_s1 * t723;
-        let t725 = t42 + t697;
-        let t726 = mul_add(s_left_left_s1, -t723, c_left_left_s1 * t721);
-        let t727 = mul_add(0.0000000000048965888601467475, t722 + t724, t725);
-        let t728 = mul_add(0.0000000000048965888601467475, t725, -t722) - t724;
-        let t729 = s_left_left_s1 * t711;
-        let t730 = mul_add(c_left_left_s1, t709, -t729);
-        let t731 = s_left_left_s1 * t730;
-        let t732 = c_left_left_s1 * t711;
-        let t733 = mul_add(s_left_left_s1, -t714, t732);
-        let t734 = c_left_left_s1 * t733;
-        let t735 = mul_add(s_left_left_s1, -t716, c_left_left_s1 * t712);
-        let t736 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t732 + t710, t712);
-        let t737 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t729 + t715, t716);
-        let t738 = mul_add(0.0000000000048965888601467475, t713 + t717, t718);
-        let t739 = p.left_left_s1_origin_x * t726;
-        let t740 = p.left_left_s1_origin_z * t728;
-        let t741 = mul_add(
+                    + t572);
+        let t583 = p.left_left_s1_mass + t553;
+        let t584 = p.left_left_s1_origin_x * t583;
+        let t585 = t40 + (t558 + t554);
+        let t586 = s_left_left_s1 * t585;
+        let t587 = t41 + t560;
+        let t588 = c_left_left_s1 * t587;
+        let t589 = t42 + t561;
+        let t590 = mul_add(s_left_left_s1, -t587, c_left_left_s1 * t585);
+        let t591 = mul_add(0.0000000000048965888601467475, t586 + t588, t589);
+        let t592 = mul_add(0.0000000000048965888601467475, t589, -t586) - t588;
+        let t593 = s_left_left_s1 * t575;
+        let t594 = mul_add(c_left_left_s1, t573, -t593);
+        let t595 = s_left_left_s1 * t594;
+        let t596 = c_left_left_s1 * t575;
+        let t597 = mul_add(s_left_left_s1, -t578, t596);
+        let t598 = c_left_left_s1 * t597;
+        let t599 = mul_add(s_left_left_s1, -t580, c_left_left_s1 * t576);
+        let t600 = s_left_left_s1 * mul_add(0.0000000000048965888601467475, t596 + t574, t576);
+        let t601 = c_left_left_s1 * mul_add(0.0000000000048965888601467475, t593 + t579, t580);
+        let t602 = mul_add(0.0000000000048965888601467475, t577 + t581, t582);
+        let t603 = p.left_left_s1_origin_x * t590;
+        let t604 = p.left_left_s1_origin_z * t592;
+        let t605 = mul_add(
             2.0,
-            t739 + t740,
-            t719 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t32),
+            t603 + t604,
+            t583 * mul_add(p.left_left_s1_origin_x, p.left_left_s1_origin_x, t32),
         );
-        let t742 = (mul_add(p.left_left_s0_com_x, -t29, p.left_left_s0_inertia_xx) + t372)
+        let t606 = (mul_add(p.left_left_s0_com_x, -t29, p.left_left_s0_inertia_xx) + t232)
             + (mul_add(
                     2.0,
-                    -t739,
+                    -t603,
                     mul_add(
                         p.left_left_s1_origin_x,
-                        -t720,
-                        mul_add(s_left_left_s1, -t733, c_left_left_s1 * t730),
+                        -t584,
+                        mul_add(s_left_left_s1, -t597, c_left_left_s1 * t594),
                     ),
                 )
-                    + t741);
-        let t743 = mul_add(p.left_left_s0_com_y, -t29, p.left_left_s0_inertia_xy)
+                    + t605);
+        let t607 = mul_add(p.left_left_s0_com_y, -t29, p.left_left_s0_inertia_xy)
             + mul_add(
                 p.left_left_s1_origin_x,
-                -t727,
-                mul_add(0.0000000000048965888601467475, t731 + t734, t735),
+                -t591,
+                mul_add(0.0000000000048965888601467475, t595 + t598, t599),
             );
-        let t744 = mul_add(p.left_left_s0_com_z, -t29, p.left_left_s0_inertia_xz)
+        let t608 = mul_add(p.left_left_s0_com_z, -t29, p.left_left_s0_inertia_xz)
             + mul_add(
                 p.left_left_s1_origin_z,
-                -t726,
+                -t590,
                 mul_add(
                     p.left_left_s1_origin_x,
-                    -t728,
+                    -t592,
                     mul_add(
                         p.left_left_s1_origin_z,
-                        -t720,
-                        mul_add(0.0000000000048965888601467475, t735, -t731) - t734,
+                        -t584,
+                        mul_add(0.0000000000048965888601467475, t599, -t595) - t598,
                     ),
                 ),
             );
-        let t745 = (mul_add(p.left_left_s0_com_y, -t30, p.left_left_s0_inertia_yy) + t372)
-            + (mul_add(0.0000000000048965888601467475, t736 + t737, t738) + t741);
-        let t746 = mul_add(p.left_left_s0_com_z, -t30, p.left_left_s0_inertia_yz)
+        let t609 = mul_add(p.left_left_s0_com_y, -t30, p.left_left_s0_inertia_yy + t232)
+            + (mul_add(0.0000000000048965888601467475, t600 + t601, t602) + t605);
+        let t610 = mul_add(p.left_left_s0_com_z, -t30, p.left_left_s0_inertia_yz)
             + mul_add(
                 p.left_left_s1_origin_z,
-                -t727,
-                mul_add(0.0000000000048965888601467475, t738, -t736) - t737,
+                -t591,
+                mul_add(0.0000000000048965888601467475, t602, -t600) - t601,
             );
-        let t747 = mul_add(p.left_left_s0_com_z, -t31, p.left_left_s0_inertia_zz + t372)
+        let t611 = mul_add(p.left_left_s0_com_z, -t31, p.left_left_s0_inertia_zz + t232)
             + (mul_add(
                     2.0,
-                    -t740,
+                    -t604,
                     mul_add(
-                        t719,
+                        t583,
                         -t32,
                         mul_add(
                             c_left_left_s1,
-                            -(mul_add(0.0000000000048965888601467475, t716, -t729) - t715),
+                            -(mul_add(0.0000000000048965888601467475, t580, -t593) - t579),
                             mul_add(
                                 s_left_left_s1,
-                                -(mul_add(0.0000000000048965888601467475, t712, -t732) - t710),
+                                -(mul_add(0.0000000000048965888601467475, t576, -t596) - t574),
                                 0.0000000000048965888601467475 * (mul_add(
                                         0.0000000000048965888601467475,
-                                        t718,
-                                        -t713,
+                                        t582,
+                                        -t577,
                                     )
-                                        - t717),
+                                        - t581),
                             ),
                         ),
                     ),
                 )
-                    + t741);
-        let t748 = p.left_left_s0_mass + t719;
-        let t749 = p.left_left_s0_origin_x * t748;
-        let t750 = t29 + (t726 + t720);
-        let t751 = t30 + t727;
-        let t752 = t31 + mul_add(p.left_left_s1_origin_z, t719, t728);
-        let t753 = mul_add(s_left_left_s0, -t751, c_left_left_s0 * t750);
-        let t754 = mul_add(c_left_left_s0, t751, s_left_left_s0 * t750);
-        let t755 = s_left_left_s0 * t743;
-        let t756 = mul_add(c_left_left_s0, t742, -t755);
-        let t757 = c_left_left_s0 * t743;
-        let t758 = mul_add(s_left_left_s0, -t745, t757);
-        let t759 = p.left_left_s0_origin_x * t753;
-        let t760 = p.left_left_s0_origin_z * t752;
-        let t761 = mul_add(
+                    + t605);
+        let t612 = p.left_left_s0_mass + t583;
+        let t613 = p.left_left_s0_origin_x * t612;
+        let t614 = t29 + (t590 + t584);
+        let t615 = t30 + t591;
+        let t616 = t31 + mul_add(p.left_left_s1_origin_z, t583, t592);
+        let t617 = mul_add(s_left_left_s0, -t615, c_left_left_s0 * t614);
+        let t618 = mul_add(c_left_left_s0, t615, s_left_left_s0 * t614);
+        let t619 = s_left_left_s0 * t607;
+        let t620 = mul_add(c_left_left_s0, t606, -t619);
+        let t621 = c_left_left_s0 * t607;
+        let t622 = mul_add(s_left_left_s0, -t609, t621);
+        let t623 = p.left_left_s0_origin_x * t617;
+        let t624 = p.left_left_s0_origin_z * t616;
+        let t625 = mul_add(
             2.0,
-            t759 + t760,
-            t748 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t24),
+            t623 + t624,
+            t612 * mul_add(p.left_left_s0_origin_x, p.left_left_s0_origin_x, t24),
         );
-        let t762 = mul_add(
+        let t626 = mul_add(
             p.left_left_s0_origin_x,
-            -t754,
-            mul_add(c_left_left_s0, t758, s_left_left_s0 * t756),
+            -t618,
+            mul_add(c_left_left_s0, t622, s_left_left_s0 * t620),
         );
-        let t763 = mul_add(
+        let t627 = mul_add(
             p.left_left_s0_origin_z,
-            -t753,
+            -t617,
             mul_add(
                 p.left_left_s0_origin_x,
-                -t752,
+                -t616,
                 mul_add(
                     p.left_left_s0_origin_z,
-                    -t749,
-                    mul_add(s_left_left_s0, -t746, c_left_left_s0 * t744),
+                    -t613,
+                    mul_add(s_left_left_s0, -t610, c_left_left_s0 * t608),
                 ),
             ),
         );
-        let t764 = mul_add(
+        let t628 = mul_add(
             p.left_left_s0_origin_z,
-            -t754,
-            mul_add(c_left_left_s0, t746, s_left_left_s0 * t744),
+            -t618,
+            mul_add(c_left_left_s0, t610, s_left_left_s0 * t608),
         );
-        let t765 = t753 + t749;
-        let t766 = mul_add(p.left_left_s0_origin_z, t748, t752);
-        let t767 = p.left_base_inertia_xx
+        let t629 = t617 + t613;
+        let t630 = mul_add(p.left_left_s0_origin_z, t612, t616);
+        let t631 = p.left_base_inertia_xx
             + (mul_add(
                     2.0,
-                    -t759,
+                    -t623,
                     mul_add(
                         p.left_left_s0_origin_x,
-                        -t749,
-                        mul_add(s_left_left_s0, -t758, c_left_left_s0 * t756),
+                        -t613,
+                        mul_add(s_left_left_s0, -t622, c_left_left_s0 * t620),
                     ),
                 )
-                    + t761);
-        let t768 = p.left_base_inertia_yy
+                    + t625);
+        let t632 = p.left_base_inertia_yy
             + (mul_add(
                     c_left_left_s0,
-                    mul_add(c_left_left_s0, t745, t755),
-                    s_left_left_s0 * mul_add(s_left_left_s0, t742, t757),
+                    mul_add(c_left_left_s0, t609, t619),
+                    s_left_left_s0 * mul_add(s_left_left_s0, t606, t621),
                 )
-                    + t761);
-        let t769 = p.left_base_mass + t748;
-        let t770 = p.left_mount_x * t769;
-        let t771 = p.left_mount_y * t769;
-        let t772 = mul_add(0.7071054825112363, t765, -0.7071080798594735 * t754);
-        let t773 = mul_add(0.7071080798594735, t765, 0.7071054825112363 * t754);
-        let t774 = 0.7071080798594735 * t762;
-        let t775 = mul_add(0.7071054825112363, t767, -t774);
-        let t776 = 0.7071054825112363 * t762;
-        let t777 = mul_add(0.7071080798594735, -t768, t776);
-        let t778 = p.left_mount_x * t772;
-        let t779 = p.left_mount_y * t773;
-        let t780 = p.left_mount_z * t766;
-        let t781 = mul_add(
+                    + t625);
+        let t633 = p.left_base_mass + t612;
+        let t634 = p.left_mount_x * t633;
+        let t635 = p.left_mount_y * t633;
+        let t636 = mul_add(0.7071054825112363, t629, -0.7071080798594735 * t618);
+        let t637 = mul_add(0.7071080798594735, t629, 0.7071054825112363 * t618);
+        let t638 = 0.7071080798594735 * t626;
+        let t639 = mul_add(0.7071054825112363, t631, -t638);
+        let t640 = 0.7071054825112363 * t626;
+        let t641 = mul_add(0.7071080798594735, -t632, t640);
+        let t642 = p.left_mount_x * t636;
+        let t643 = p.left_mount_y * t637;
+        let t644 = p.left_mount_z * t630;
+        let t645 = mul_add(
             2.0,
-            t778 + t779 + t780,
-            t769 * mul_add(
+            t642 + t643 + t644,
+            t633 * mul_add(
                 p.left_mount_y,
                 p.left_mount_y,
                 mul_add(p.left_mount_x, p.left_mount_x, t13),
             ),
         );
-        let t782 = (p.platform_inertia_xx
+        let t646 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t590,
+                        -t454,
                         mul_add(
                             p.right_mount_x,
-                            -t562,
-                            mul_add(0.7071080798594735, t589, 0.7071054825112363 * t587),
+                            -t426,
+                            mul_add(0.7071080798594735, t453, 0.7071054825112363 * t451),
                         ),
                     )
-                        + t593))
+                        + t457))
             + (mul_add(
                     2.0,
-                    -t778,
+                    -t642,
                     mul_add(
                         p.left_mount_x,
-                        -t770,
-                        mul_add(0.7071080798594735, -t777, 0.7071054825112363 * t775),
+                        -t634,
+                        mul_add(0.7071080798594735, -t641, 0.7071054825112363 * t639),
                     ),
                 )
-                    + t781);
-        let t783 = mul_add(
+                    + t645);
+        let t647 = mul_add(
             p.right_mount_y,
-            -t584,
+            -t448,
             mul_add(
                 p.right_mount_x,
-                -t585,
+                -t449,
                 mul_add(
                     p.right_mount_y,
-                    -t562,
-                    mul_add(0.7071054825112363, t589, -0.7071080798594735 * t587),
+                    -t426,
+                    mul_add(0.7071054825112363, t453, -0.7071080798594735 * t451),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_y,
-                -t772,
+                -t636,
                 mul_add(
                     p.left_mount_x,
-                    -t773,
+                    -t637,
                     mul_add(
                         p.left_mount_y,
-                        -t770,
-                        mul_add(0.7071054825112363, t777, 0.7071080798594735 * t775),
+                        -t634,
+                        mul_add(0.7071054825112363, t641, 0.7071080798594735 * t639),
                     ),
                 ),
             );
-        let t784 = mul_add(
+        let t648 = mul_add(
             p.right_mount_z,
-            -t584,
+            -t448,
             mul_add(
                 p.right_mount_x,
-                -t583,
+                -t447,
                 mul_add(
                     p.right_mount_z,
-                    -t562,
-                    mul_add(0.7071080798594735, t581, 0.7071054825112363 * t579),
+                    -t426,
+                    mul_add(0.7071080798594735, t445, 0.7071054825112363 * t443),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                -t772,
+                -t636,
                 mul_add(
                     p.left_mount_x,
-                    -t766,
+                    -t630,
                     mul_add(
                         p.left_mount_z,
-                        -t770,
-                        mul_add(0.7071080798594735, -t764, 0.7071054825112363 * t763),
+                        -t634,
+                        mul_add(0.7071080798594735, -t628, 0.7071054825112363 * t627),
                     ),
                 ),
             );
-        let t785 = (p.platform_inertia_yy
+        let t649 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t591,
+                        -t455,
                         mul_add(
                             p.right_mount_y,
-                            -t563,
+                            -t427,
                             mul_add(
                                 0.7071054825112363,
-                                mul_add(0.7071054825112363, t580, -t586),
-                                -0.7071080798594735 * mul_add(-0.7071080798594735, t577, t588),
+                                mul_add(0.7071054825112363, t444, -t450),
+                                -0.7071080798594735 * mul_add(-0.7071080798594735, t441, t452),
                             ),
                         ),
                     )
-                        + t593))
+                        + t457))
             + (mul_add(
                     2.0,
-                    -t779,
+                    -t643,
                     mul_add(
                         p.left_mount_y,
-                        -t771,
+                        -t635,
                         mul_add(
                             0.7071054825112363,
-                            mul_add(0.7071054825112363, t768, t774),
-                            0.7071080798594735 * mul_add(0.7071080798594735, t767, t776),
+                            mul_add(0.7071054825112363, t632, t638),
+                            0.7071080798594735 * mul_add(0.7071080798594735, t631, t640),
                         ),
                     ),
                 )
-                    + t781);
-        let t786 = mul_add(
+                    + t645);
+        let t650 = mul_add(
             p.right_mount_z,
-            -t585,
+            -t449,
             mul_add(
                 p.right_mount_y,
-                -t583,
+                -t447,
                 mul_add(
                     p.right_mount_z,
-                    -t563,
-                    mul_add(0.7071054825112363, t581, -0.7071080798594735 * t579),
+                    -t427,
+                    mul_add(0.7071054825112363, t445, -0.7071080798594735 * t443),
                 ),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                -t773,
+                -t637,
                 mul_add(
                     p.left_mount_y,
-                    -t766,
+                    -t630,
                     mul_add(
                         p.left_mount_z,
-                        -t771,
-                        mul_add(0.7071054825112363, t764, 0.7071080798594735 * t763),
+                        -t635,
+                        mul_add(0.7071054825112363, t628, 0.7071080798594735 * t627),
                     ),
                 ),
             );
-        let t787 = (p.platform_inertia_zz
+        let t651 = (p.platform_inertia_zz
                 + (mul_add(
                         2.0,
-                        -t592,
+                        -t456,
                         mul_add(
-                            t561,
+                            t425,
                             -t118,
-                            mul_add(2.0, -t575, mul_add(t561, -t124, t560)) + t576,
+                            mul_add(2.0, -t439, mul_add(t425, -t124, t424)) + t440,
                         ),
                     )
-                        + t593))
+                        + t457))
             + (mul_add(
                     2.0,
-                    -t780,
+                    -t644,
                     mul_add(
-                        t769,
+                        t633,
                         -t13,
                         p.left_base_inertia_zz
-                            + (mul_add(2.0, -t760, mul_add(t748, -t24, t747)) + t761),
+                            + (mul_add(2.0, -t624, mul_add(t612, -t24, t611)) + t625),
                     ),
                 )
-                    + t781);
-        let t788 = (t584 + t562) + (t772 + t770);
-        let t789 = (t585 + t563) + (t773 + t771);
-        let t790 = mul_add(p.right_mount_z, t561, t583) + mul_add(p.left_mount_z, t769, t766);
-        let t791 = mul_add(s_pitch, t790, c_pitch * t788);
-        let t792 = mul_add(s_pitch, -t788, c_pitch * t790);
-        let t793 = s_pitch * t784;
-        let t794 = mul_add(c_pitch, t782, t793);
-        let t795 = mul_add(s_pitch, t786, c_pitch * t783);
-        let t796 = c_pitch * t784;
-        let t797 = mul_add(s_pitch, t787, t796);
-        let t798 = mul_add(s_pitch, -t783, c_pitch * t786);
-        let t799 = mul_add(s_pitch, t797, c_pitch * t794);
-        let t800 = mul_add(s_pitch, -t794, c_pitch * t797);
-        let t801 = mul_add(
+                    + t645);
+        let t652 = (t448 + t426) + (t636 + t634);
+        let t653 = (t449 + t427) + (t637 + t635);
+        let t654 = mul_add(p.right_mount_z, t425, t447) + mul_add(p.left_mount_z, t633, t630);
+        let t655 = mul_add(s_pitch, t654, c_pitch * t652);
+        let t656 = mul_add(s_pitch, -t652, c_pitch * t654);
+        let t657 = s_pitch * t648;
+        let t658 = mul_add(c_pitch, t646, t657);
+        let t659 = mul_add(s_pitch, t650, c_pitch * t647);
+        let t660 = c_pitch * t648;
+        let t661 = mul_add(s_pitch, t651, t660);
+        let t662 = mul_add(s_pitch, -t647, c_pitch * t650);
+        let t663 = mul_add(s_pitch, t661, c_pitch * t658);
+        let t664 = mul_add(s_pitch, -t658, c_pitch * t661);
+        let t665 = mul_add(
             s_pitch,
-            -mul_add(s_pitch, -t782, t796),
-            c_pitch * mul_add(c_pitch, t787, -t793),
+            -mul_add(s_pitch, -t646, t660),
+            c_pitch * mul_add(c_pitch, t651, -t657),
         );
-        let t802 = mul_add(s_roll, -t792, c_roll * t789);
-        let t803 = s_roll * t789;
-        let t804 = mul_add(c_roll, t792, t803);
-        let t805 = c_yaw * t804;
-        let t806 = s_yaw * t804;
-        let t807 = s_roll * t798;
-        let t808 = c_roll * t798;
-        let t809 = mul_add(c_roll, t800, s_roll * t795);
-        let t810 = s_roll * t785;
-        let t811 = mul_add(
+        let t666 = mul_add(s_roll, -t656, c_roll * t653);
+        let t667 = s_roll * t653;
+        let t668 = mul_add(c_roll, t656, t667);
+        let t669 = c_yaw * t668;
+        let t670 = s_yaw * t668;
+        let t671 = s_roll * t662;
+        let t672 = c_roll * t662;
+        let t673 = mul_add(c_roll, t664, s_roll * t659);
+        let t674 = s_roll * t649;
+        let t675 = mul_add(
             c_roll,
-            mul_add(s_roll, -t801, t808),
-            s_roll * mul_add(c_roll, t785, -t807),
+            mul_add(s_roll, -t665, t672),
+            s_roll * mul_add(c_roll, t649, -t671),
         );
-        let t812 = c_yaw * t791;
-        let t813 = mul_add(s_yaw, -t802, t812);
-        let t814 = s_yaw * t791;
-        let t815 = mul_add(c_yaw, t802, t814);
-        let t816 = mul_add(p.left_mount_y, -t3, mul_add(t10, p.left_mount_z, t9 * p.left_mount_x));
-        let t817 = mul_add(t12, p.left_mount_z, mul_add(p.left_mount_y, t2, t11 * p.left_mount_x));
-        let t818 = x + t816;
-        let t819 = y + t817;
-        let t820 = mul_add(t10, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t270);
-        let t821 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t338);
-        let t822 = t818 + t820;
-        let t823 = t819 + t821;
-        let t824 = mul_add(t10, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t274);
-        let t825 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t342);
-        let t826 = t822 + t824;
-        let t827 = t823 + t825;
-        let t828 = t826 + t276;
-        let t829 = t827 + t344;
-        let t830 = mul_add(p.left_left_e1_origin_z, t278, p.left_left_e1_origin_x * t280);
-        let t831 = mul_add(p.left_left_e1_origin_z, t346, p.left_left_e1_origin_x * t348);
-        let t832 = t828 + t830;
-        let t833 = t829 + t831;
-        let t834 = t832 + t285;
-        let t835 = t833 + t353;
-        let t836 = mul_add(p.left_left_w1_origin_z, t287, p.left_left_w1_origin_x * t289);
-        let t837 = mul_add(p.left_left_w1_origin_z, t355, p.left_left_w1_origin_x * t357);
-        let t838 = t834 + t836;
-        let t839 = t835 + t837;
-        let t840 = t838 + t294;
-        let t841 = t839 + t362;
-        let t842 = mul_add(
+        let t676 = c_yaw * t655;
+        let t677 = mul_add(s_yaw, -t666, t676);
+        let t678 = s_yaw * t655;
+        let t679 = mul_add(c_yaw, t666, t678);
+        let t680 = 0.7071054825112363 * t9;
+        let t681 = 0.7071080798594735 * t3;
+        let t682 = -t681 + t680;
+        let t683 = 0.7071054825112363 * t3;
+        let t684 = 0.7071080798594735 * t9;
+        let t685 = -t683 - t684;
+        let t686 = 0.7071054825112363 * t11;
+        let t687 = 0.7071080798594735 * t2;
+        let t688 = t687 + t686;
+        let t689 = 0.7071054825112363 * t2;
+        let t690 = 0.7071080798594735 * t11;
+        let t691 = t689 - t690;
+        let t692 = mul_add(p.left_mount_y, -t3, mul_add(t10, p.left_mount_z, t9 * p.left_mount_x));
+        let t693 = mul_add(t12, p.left_mount_z, mul_add(p.left_mount_y, t2, t11 * p.left_mount_x));
+        let t694 = x + t692;
+        let t695 = y + t693;
+        let t696 = mul_add(s_left_left_s0, t685, c_left_left_s0 * t682);
+        let t697 = mul_add(s_left_left_s0, -t682, c_left_left_s0 * t685);
+        let t698 = mul_add(s_left_left_s0, t691, c_left_left_s0 * t688);
+        let t699 = mul_add(s_left_left_s0, -t688, c_left_left_s0 * t691);
+        let t700 = mul_add(t10, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t682);
+        let t701 = mul_add(t12, p.left_left_s0_origin_z, p.left_left_s0_origin_x * t688);
+        let t702 = t694 + t700;
+        let t703 = t695 + t701;
+        let t704 = mul_add(
+            t10,
+            -s_left_left_s1,
+            mul_add(0.0000000000048965888601467475 * s_left_left_s1, t697, c_left_left_s1 * t696),
+        );
+        let t705 = p.left_left_e0_origin_x * t704;
+        let t706 = mul_add(
+            t10,
+            -c_left_left_s1,
+            mul_add(0.0000000000048965888601467475 * c_left_left_s1, t697, -s_left_left_s1 * t696),
+        );
+        let t707 = 0.0000000000048965888601467475 * t10;
+        let t708 = t707 + t697;
+        let t709 = left_left_s1_dot * t708;
+        let t710 = mul_add(
+            t12,
+            -s_left_left_s1,
+            mul_add(0.0000000000048965888601467475 * s_left_left_s1, t699, c_left_left_s1 * t698),
+        );
+        let t711 = p.left_left_e0_origin_x * t710;
+        let t712 = mul_add(
+            t12,
+            -c_left_left_s1,
+            mul_add(0.0000000000048965888601467475 * c_left_left_s1, t699, -s_left_left_s1 * t698),
+        );
+        let t713 = 0.0000000000048965888601467475 * t12;
+        let t714 = t713 + t699;
+        let t715 = left_left_s1_dot * t714;
+        let t716 = mul_add(t10, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t696);
+        let t717 = mul_add(t12, p.left_left_s1_origin_z, p.left_left_s1_origin_x * t698);
+        let t718 = t702 + t716;
+        let t719 = t703 + t717;
+        let t720 = mul_add(s_left_left_e0, t708, mul_add(t48, t706, t46 * t704));
+        let t721 = mul_add(c_left_left_e0, t708, mul_add(t49, t706, t47 * t704));
+        let t722 = mul_add(0.0000000000048965888601467475, -(t706 - t708), t704);
+        let t723 = left_left_e0_dot * t722;
+        let t724 = mul_add(s_left_left_e0, t714, mul_add(t48, t712, t46 * t710));
+        let t725 = mul_add(c_left_left_e0, t714, mul_add(t49, t712, t47 * t710));
+        let t726 = mul_add(0.0000000000048965888601467475, -(t712 - t714), t710);
+        let t727 = left_left_e0_dot * t726;
+        let t728 = t718 + t705;
+        let t729 = t719 + t711;
+        let t730 = mul_add(
+            0.0000000000048965888601467475 * s_left_left_e1,
+            t721,
+            mul_add(t61, t722, t60 * t720),
+        );
+        let t731 = p.left_left_w0_origin_x * t730;
+        let t732 = mul_add(
+            0.0000000000048965888601467475 * c_left_left_e1,
+            t721,
+            mul_add(t62, t722, t61 * t720),
+        );
+        let t733 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t722,
+            mul_add(-0.0000000000048965888601467475, t720, t721),
+        );
+        let t734 = left_left_e1_dot * t733;
+        let t735 = mul_add(
+            0.0000000000048965888601467475 * s_left_left_e1,
+            t725,
+            mul_add(t61, t726, t60 * t724),
+        );
+        let t736 = p.left_left_w0_origin_x * t735;
+        let t737 = mul_add(
+            0.0000000000048965888601467475 * c_left_left_e1,
+            t725,
+            mul_add(t62, t726, t61 * t724),
+        );
+        let t738 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t726,
+            mul_add(-0.0000000000048965888601467475, t724, t725),
+        );
+        let t739 = left_left_e1_dot * t738;
+        let t740 = mul_add(p.left_left_e1_origin_z, t722, p.left_left_e1_origin_x * t720);
+        let t741 = mul_add(p.left_left_e1_origin_z, t726, p.left_left_e1_origin_x * t724);
+        let t742 = t728 + t740;
+        let t743 = t729 + t741;
+        let t744 = mul_add(s_left_left_w0, t733, mul_add(t77, t732, t75 * t730));
+        let t745 = mul_add(c_left_left_w0, t733, mul_add(t78, t732, t76 * t730));
+        let t746 = mul_add(0.0000000000048965888601467475, -(t732 - t733), t730);
+        let t747 = left_left_w0_dot * t746;
+        let t748 = mul_add(s_left_left_w0, t738, mul_add(t77, t737, t75 * t735));
+        let t749 = mul_add(c_left_left_w0, t738, mul_add(t78, t737, t76 * t735));
+        let t750 = mul_add(0.0000000000048965888601467475, -(t737 - t738), t735);
+        let t751 = left_left_w0_dot * t750;
+        let t752 = t742 + t731;
+        let t753 = t743 + t736;
+        let t754 = mul_add(
+            0.0000000000048965888601467475 * s_left_left_w1,
+            t745,
+            mul_add(t90, t746, t89 * t744),
+        );
+        let t755 = p.left_left_w2_origin_x * t754;
+        let t756 = mul_add(
+            0.0000000000048965888601467475 * c_left_left_w1,
+            t745,
+            mul_add(t91, t746, t90 * t744),
+        );
+        let t757 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t746,
+            mul_add(-0.0000000000048965888601467475, t744, t745),
+        );
+        let t758 = left_left_w1_dot * t757;
+        let t759 = mul_add(
+            0.0000000000048965888601467475 * s_left_left_w1,
+            t749,
+            mul_add(t90, t750, t89 * t748),
+        );
+        let t760 = p.left_left_w2_origin_x * t759;
+        let t761 = mul_add(
+            0.0000000000048965888601467475 * c_left_left_w1,
+            t749,
+            mul_add(t91, t750, t90 * t748),
+        );
+        let t762 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t750,
+            mul_add(-0.0000000000048965888601467475, t748, t749),
+        );
+        let t763 = left_left_w1_dot * t762;
+        let t764 = mul_add(p.left_left_w1_origin_z, t746, p.left_left_w1_origin_x * t744);
+        let t765 = mul_add(p.left_left_w1_origin_z, t750, p.left_left_w1_origin_x * t748);
+        let t766 = t752 + t764;
+        let t767 = t753 + t765;
+        let t768 = mul_add(s_left_left_w2, t757, mul_add(t106, t756, t104 * t754));
+        let t769 = mul_add(c_left_left_w2, t757, mul_add(t107, t756, t105 * t754));
+        let t770 = mul_add(0.0000000000048965888601467475, -(t756 - t757), t754);
+        let t771 = left_left_w2_dot * t770;
+        let t772 = mul_add(s_left_left_w2, t762, mul_add(t106, t761, t104 * t759));
+        let t773 = mul_add(c_left_left_w2, t762, mul_add(t107, t761, t105 * t759));
+        let t774 = mul_add(0.0000000000048965888601467475, -(t761 - t762), t759);
+        let t775 = left_left_w2_dot * t774;
+        let t776 = t766 + t755;
+        let t777 = t767 + t760;
+        let t778 = t681 + t680;
+        let t779 = -t683 + t684;
+        let t780 = -t687 + t686;
+        let t781 = t689 + t690;
+        let t782 = mul_add(
             p.right_mount_y,
             -t3,
             mul_add(t10, p.right_mount_z, t9 * p.right_mount_x),
         );
-        let t843 = mul_add(
+        let t783 = mul_add(
             t12,
             p.right_mount_z,
             mul_add(p.right_mount_y, t2, t11 * p.right_mount_x),
         );
-        let t844 = mul_add(t10, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t237);
-        let t845 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t305);
-        let t846 = (x + t842) + t844;
-        let t847 = (y + t843) + t845;
-        let t848 = mul_add(t10, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t242);
-        let t849 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t310);
-        let t850 = t846 + t848;
-        let t851 = t847 + t849;
-        let t852 = t850 + t244;
-        let t853 = t851 + t312;
-        let t854 = mul_add(p.right_right_e1_origin_z, t246, p.right_right_e1_origin_x * t248);
-        let t855 = mul_add(p.right_right_e1_origin_z, t314, p.right_right_e1_origin_x * t316);
-        let t856 = t852 + t854;
-        let t857 = t853 + t855;
-        let t858 = t856 + t253;
-        let t859 = t857 + t321;
-        let t860 = mul_add(p.right_right_w1_origin_z, t255, p.right_right_w1_origin_x * t257);
-        let t861 = mul_add(p.right_right_w1_origin_z, t323, p.right_right_w1_origin_x * t325);
-        let t862 = t858 + t860;
-        let t863 = t859 + t861;
-        let t864 = t862 + t262;
-        let t865 = t863 + t330;
-        let t866 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t264, t216 * t266);
-        let t867 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t332, t216 * t334);
+        let t784 = mul_add(s_right_right_s0, t779, c_right_right_s0 * t778);
+        let t785 = mul_add(s_right_right_s0, -t778, c_right_right_s0 * t779);
+        let t786 = mul_add(s_right_right_s0, t781, c_right_right_s0 * t780);
+        let t787 = mul_add(s_right_right_s0, -t780, c_right_right_s0 * t781);
+        let t788 = mul_add(t10, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t778);
+        let t789 = mul_add(t12, p.right_right_s0_origin_z, p.right_right_s0_origin_x * t780);
+        let t790 = (x + t782) + t788;
+        let t791 = (y + t783) + t789;
+        let t792 = mul_add(
+            t10,
+            -s_right_right_s1,
+            mul_add(
+                0.0000000000048965888601467475 * s_right_right_s1,
+                t785,
+                c_right_right_s1 * t784,
+            ),
+        );
+        let t793 = p.right_right_e0_origin_x * t792;
+        let t794 = mul_add(
+            t10,
+            -c_right_right_s1,
+            mul_add(
+                0.0000000000048965888601467475 * c_right_right_s1,
+                t785,
+                -s_right_right_s1 * t784,
+            ),
+        );
+        let t795 = t707 + t785;
+        let t796 = right_right_s1_dot * t795;
+        let t797 = mul_add(
+            t12,
+            -s_right_right_s1,
+            mul_add(
+                0.0000000000048965888601467475 * s_right_right_s1,
+                t787,
+                c_right_right_s1 * t786,
+            ),
+        );
+        let t798 = p.right_right_e0_origin_x * t797;
+        let t799 = mul_add(
+            t12,
+            -c_right_right_s1,
+            mul_add(
+                0.0000000000048965888601467475 * c_right_right_s1,
+                t787,
+                -s_right_right_s1 * t786,
+            ),
+        );
+        let t800 = t713 + t787;
+        let t801 = right_right_s1_dot * t800;
+        let t802 = mul_add(t10, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t784);
+        let t803 = mul_add(t12, p.right_right_s1_origin_z, p.right_right_s1_origin_x * t786);
+        let t804 = t790 + t802;
+        let t805 = t791 + t803;
+        let t806 = mul_add(s_right_right_e0, t795, mul_add(t147, t794, t145 * t792));
+        let t807 = mul_add(c_right_right_e0, t795, mul_add(t148, t794, t146 * t792));
+        let t808 = mul_add(0.0000000000048965888601467475, -(t794 - t795), t792);
+        let t809 = right_right_e0_dot * t808;
+        let t810 = mul_add(s_right_right_e0, t800, mul_add(t147, t799, t145 * t797));
+        let t811 = mul_add(c_right_right_e0, t800, mul_add(t148, t799, t146 * t797));
+        let t812 = mul_add(0.0000000000048965888601467475, -(t799 - t800), t797);
+        let t813 = right_right_e0_dot * t812;
+        let t814 = t804 + t793;
+        let t815 = t805 + t798;
+        let t816 = mul_add(
+            0.0000000000048965888601467475 * s_right_right_e1,
+            t807,
+            mul_add(t160, t808, t159 * t806),
+        );
+        let t817 = p.right_right_w0_origin_x * t816;
+        let t818 = mul_add(
+            0.0000000000048965888601467475 * c_right_right_e1,
+            t807,
+            mul_add(t161, t808, t160 * t806),
+        );
+        let t819 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t808,
+            mul_add(-0.0000000000048965888601467475, t806, t807),
+        );
+        let t820 = right_right_e1_dot * t819;
+        let t821 = mul_add(
+            0.0000000000048965888601467475 * s_right_right_e1,
+            t811,
+            mul_add(t160, t812, t159 * t810),
+        );
+        let t822 = p.right_right_w0_origin_x * t821;
+        let t823 = mul_add(
+            0.0000000000048965888601467475 * c_right_right_e1,
+            t811,
+            mul_add(t161, t812, t160 * t810),
+        );
+        let t824 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t812,
+            mul_add(-0.0000000000048965888601467475, t810, t811),
+        );
+        let t825 = right_right_e1_dot * t824;
+        let t826 = mul_add(p.right_right_e1_origin_z, t808, p.right_right_e1_origin_x * t806);
+        let t827 = mul_add(p.right_right_e1_origin_z, t812, p.right_right_e1_origin_x * t810);
+        let t828 = t814 + t826;
+        let t829 = t815 + t827;
+        let t830 = mul_add(s_right_right_w0, t819, mul_add(t176, t818, t174 * t816));
+        let t831 = mul_add(c_right_right_w0, t819, mul_add(t177, t818, t175 * t816));
+        let t832 = mul_add(0.0000000000048965888601467475, -(t818 - t819), t816);
+        let t833 = right_right_w0_dot * t832;
+        let t834 = mul_add(s_right_right_w0, t824, mul_add(t176, t823, t174 * t821));
+        let t835 = mul_add(c_right_right_w0, t824, mul_add(t177, t823, t175 * t821));
+        let t836 = mul_add(0.0000000000048965888601467475, -(t823 - t824), t821);
+        let t837 = right_right_w0_dot * t836;
+        let t838 = t828 + t817;
+        let t839 = t829 + t822;
+        let t840 = mul_add(
+            0.0000000000048965888601467475 * s_right_right_w1,
+            t831,
+            mul_add(t189, t832, t188 * t830),
+        );
+        let t841 = p.right_right_w2_origin_x * t840;
+        let t842 = mul_add(
+            0.0000000000048965888601467475 * c_right_right_w1,
+            t831,
+            mul_add(t190, t832, t189 * t830),
+        );
+        let t843 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t832,
+            mul_add(-0.0000000000048965888601467475, t830, t831),
+        );
+        let t844 = right_right_w1_dot * t843;
+        let t845 = mul_add(
+            0.0000000000048965888601467475 * s_right_right_w1,
+            t835,
+            mul_add(t189, t836, t188 * t834),
+        );
+        let t846 = p.right_right_w2_origin_x * t845;
+        let t847 = mul_add(
+            0.0000000000048965888601467475 * c_right_right_w1,
+            t835,
+            mul_add(t190, t836, t189 * t834),
+        );
+        let t848 = mul_add(
+            0.000000000000000000000023976582465313225,
+            t836,
+            mul_add(-0.0000000000048965888601467475, t834, t835),
+        );
+        let t849 = right_right_w1_dot * t848;
+        let t850 = mul_add(p.right_right_w1_origin_z, t832, p.right_right_w1_origin_x * t830);
+        let t851 = mul_add(p.right_right_w1_origin_z, t836, p.right_right_w1_origin_x * t834);
+        let t852 = t838 + t850;
+        let t853 = t839 + t851;
+        let t854 = mul_add(s_right_right_w2, t843, mul_add(t205, t842, t203 * t840));
+        let t855 = mul_add(c_right_right_w2, t843, mul_add(t206, t842, t204 * t840));
+        let t856 = right_r_gripper_l_finger_joint_dot * t855;
+        let t857 = mul_add(0.0000000000048965888601467475, -(t842 - t843), t840);
+        let t858 = right_right_w2_dot * t857;
+        let t859 = mul_add(s_right_right_w2, t848, mul_add(t205, t847, t203 * t845));
+        let t860 = mul_add(c_right_right_w2, t848, mul_add(t206, t847, t204 * t845));
+        let t861 = right_r_gripper_l_finger_joint_dot * t860;
+        let t862 = mul_add(0.0000000000048965888601467475, -(t847 - t848), t845);
+        let t863 = right_right_w2_dot * t862;
+        let t864 = t852 + t841;
+        let t865 = t853 + t846;
+        let t866 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t857, t216 * t855);
+        let t867 = mul_add(p.right_r_gripper_l_finger_joint_origin_z, t862, t216 * t860);
         let t868 = t864 + t866;
         let t869 = t865 + t867;
-        let t870 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t264, t224 * t266);
-        let t871 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t332, t224 * t334);
+        let t870 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t857, t224 * t855);
+        let t871 = mul_add(p.right_r_gripper_r_finger_joint_origin_z, t862, t224 * t860);
         let t872 = t864 + t870;
         let t873 = t865 + t871;
         let t874 = pitch_dot * t2;
@@ -13433,18 +13433,18 @@ pub fn balance_terms(
         let t879 = mul_add(s_roll, pitch_dot, yaw_dot);
         let t880 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t874, t5 * t6));
         let t881 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t875, -t4 * t6));
-        let t882 = mul_add(t817, -t879, t20 * t878);
-        let t883 = mul_add(t20, -t877, t816 * t879);
-        let t884 = mul_add(t816, -t878, t817 * t877);
-        let t885 = mul_add(t817, -t876, t20 * t881) + mul_add(t879, -t883, t878 * t884);
-        let t886 = mul_add(t20, -t880, t816 * t876) + mul_add(t877, -t884, t879 * t882);
-        let t887 = mul_add(t816, -t881, t817 * t880) + mul_add(t878, -t882, t877 * t883);
-        let t888 = mul_add(t821, -t879, t27 * t878);
-        let t889 = mul_add(t27, -t877, t820 * t879);
-        let t890 = mul_add(t820, -t878, t821 * t877);
-        let t891 = t885 + (mul_add(t821, -t876, t27 * t881) + mul_add(t879, -t889, t878 * t890));
-        let t892 = t886 + (mul_add(t27, -t880, t820 * t876) + mul_add(t877, -t890, t879 * t888));
-        let t893 = t887 + (mul_add(t820, -t881, t821 * t880) + mul_add(t878, -t888, t877 * t889));
+        let t882 = mul_add(t693, -t879, t20 * t878);
+        let t883 = mul_add(t20, -t877, t692 * t879);
+        let t884 = mul_add(t692, -t878, t693 * t877);
+        let t885 = mul_add(t693, -t876, t20 * t881) + mul_add(t879, -t883, t878 * t884);
+        let t886 = mul_add(t20, -t880, t692 * t876) + mul_add(t877, -t884, t879 * t882);
+        let t887 = mul_add(t692, -t881, t693 * t880) + mul_add(t878, -t882, t877 * t883);
+        let t888 = mul_add(t701, -t879, t27 * t878);
+        let t889 = mul_add(t27, -t877, t700 * t879);
+        let t890 = mul_add(t700, -t878, t701 * t877);
+        let t891 = t885 + (mul_add(t701, -t876, t27 * t881) + mul_add(t879, -t889, t878 * t890));
+        let t892 = t886 + (mul_add(t27, -t880, t700 * t876) + mul_add(t877, -t890, t879 * t888));
+        let t893 = t887 + (mul_add(t700, -t881, t701 * t880) + mul_add(t878, -t888, t877 * t889));
         let t894 = left_left_s0_dot * t7;
         let t895 = t877 + t22;
         let t896 = t878 + t23;
@@ -13452,49 +13452,49 @@ pub fn balance_terms(
         let t898 = t880 + mul_add(t879, -t23, t878 * t894);
         let t899 = t881 + mul_add(t877, -t894, t879 * t22);
         let t900 = t876 + mul_add(t878, -t22, t877 * t23);
-        let t901 = mul_add(t825, -t897, t38 * t896);
-        let t902 = mul_add(t38, -t895, t824 * t897);
-        let t903 = mul_add(t824, -t896, t825 * t895);
-        let t904 = t891 + (mul_add(t825, -t900, t38 * t899) + mul_add(t897, -t902, t896 * t903));
-        let t905 = t892 + (mul_add(t38, -t898, t824 * t900) + mul_add(t895, -t903, t897 * t901));
-        let t906 = t893 + (mul_add(t824, -t899, t825 * t898) + mul_add(t896, -t901, t895 * t902));
-        let t907 = t895 + t273;
-        let t908 = t896 + t341;
+        let t901 = mul_add(t717, -t897, t38 * t896);
+        let t902 = mul_add(t38, -t895, t716 * t897);
+        let t903 = mul_add(t716, -t896, t717 * t895);
+        let t904 = t891 + (mul_add(t717, -t900, t38 * t899) + mul_add(t897, -t902, t896 * t903));
+        let t905 = t892 + (mul_add(t38, -t898, t716 * t900) + mul_add(t895, -t903, t897 * t901));
+        let t906 = t893 + (mul_add(t716, -t899, t717 * t898) + mul_add(t896, -t901, t895 * t902));
+        let t907 = t895 + t709;
+        let t908 = t896 + t715;
         let t909 = t897 + t37;
-        let t910 = t898 + mul_add(t897, -t341, t896 * t37);
-        let t911 = t899 + mul_add(t895, -t37, t897 * t273);
-        let t912 = t900 + mul_add(t896, -t273, t895 * t341);
-        let t913 = mul_add(t909, -t344, t908 * t43);
-        let t914 = mul_add(t907, -t43, t909 * t276);
-        let t915 = mul_add(t908, -t276, t907 * t344);
-        let t916 = t904 + (mul_add(t912, -t344, t911 * t43) + mul_add(t909, -t914, t908 * t915));
-        let t917 = t905 + (mul_add(t910, -t43, t912 * t276) + mul_add(t907, -t915, t909 * t913));
-        let t918 = t906 + (mul_add(t911, -t276, t910 * t344) + mul_add(t908, -t913, t907 * t914));
-        let t919 = t907 + t279;
-        let t920 = t908 + t347;
+        let t910 = t898 + mul_add(t897, -t715, t896 * t37);
+        let t911 = t899 + mul_add(t895, -t37, t897 * t709);
+        let t912 = t900 + mul_add(t896, -t709, t895 * t715);
+        let t913 = mul_add(t909, -t711, t908 * t43);
+        let t914 = mul_add(t907, -t43, t909 * t705);
+        let t915 = mul_add(t908, -t705, t907 * t711);
+        let t916 = t904 + (mul_add(t912, -t711, t911 * t43) + mul_add(t909, -t914, t908 * t915));
+        let t917 = t905 + (mul_add(t910, -t43, t912 * t705) + mul_add(t907, -t915, t909 * t913));
+        let t918 = t906 + (mul_add(t911, -t705, t910 * t711) + mul_add(t908, -t913, t907 * t914));
+        let t919 = t907 + t723;
+        let t920 = t908 + t727;
         let t921 = t909 + t53;
-        let t922 = t910 + mul_add(t909, -t347, t908 * t53);
-        let t923 = t911 + mul_add(t907, -t53, t909 * t279);
-        let t924 = t912 + mul_add(t908, -t279, t907 * t347);
-        let t925 = mul_add(t831, -t921, t67 * t920);
-        let t926 = mul_add(t67, -t919, t830 * t921);
-        let t927 = mul_add(t830, -t920, t831 * t919);
-        let t928 = t916 + (mul_add(t831, -t924, t67 * t923) + mul_add(t921, -t926, t920 * t927));
-        let t929 = t917 + (mul_add(t67, -t922, t830 * t924) + mul_add(t919, -t927, t921 * t925));
-        let t930 = t918 + (mul_add(t830, -t923, t831 * t922) + mul_add(t920, -t925, t919 * t926));
-        let t931 = t919 + t283;
-        let t932 = t920 + t351;
+        let t922 = t910 + mul_add(t909, -t727, t908 * t53);
+        let t923 = t911 + mul_add(t907, -t53, t909 * t723);
+        let t924 = t912 + mul_add(t908, -t723, t907 * t727);
+        let t925 = mul_add(t741, -t921, t67 * t920);
+        let t926 = mul_add(t67, -t919, t740 * t921);
+        let t927 = mul_add(t740, -t920, t741 * t919);
+        let t928 = t916 + (mul_add(t741, -t924, t67 * t923) + mul_add(t921, -t926, t920 * t927));
+        let t929 = t917 + (mul_add(t67, -t922, t740 * t924) + mul_add(t919, -t927, t921 * t925));
+        let t930 = t918 + (mul_add(t740, -t923, t741 * t922) + mul_add(t920, -t925, t919 * t926));
+        let t931 = t919 + t734;
+        let t932 = t920 + t739;
         let t933 = t921 + t66;
-        let t934 = t922 + mul_add(t921, -t351, t920 * t66);
-        let t935 = t923 + mul_add(t919, -t66, t921 * t283);
-        let t936 = t924 + mul_add(t920, -t283, t919 * t351);
-        let t937 = mul_add(t933, -t353, t932 * t72);
-        let t938 = mul_add(t931, -t72, t933 * t285);
-        let t939 = mul_add(t932, -t285, t931 * t353);
-        let t940 = t928 + (mul_add(t936, -t353, t935 * t72) + mul_add(t933, -t938, t932 * t939));
-        let t941 = t929 + (mul_add(t934, -t72, t936 * t285) + mul_add(t931, -t939, t933 * t937));
-        let t942 = t930 + (mul_add(t935, -t285, t934 * t353) + mul_add(t932, -t937, t931 * t938));
-        let t943 = t931 + t288;
+        let t934 = t922 + mul_add(t921, -t739, t920 * t66);
+        let t935 = t923 + mul_add(t919, -t66, t921 * t734);
+        let t936 = t924 + mul_add(t920, -t734, t919 * t739);
+        let t937 = mul_add(t933, -t736, t932 * t72);
+        let t938 = mul_add(t931, -t72, t933 * t731);
+        let t939 = mul_add(t932, -t731, t931 * t736);
+        let t940 = t928 + (mul_add(t936, -t736, t935 * t72) + mul_add(t933, -t938, t932 * t939));
+        let t941 = t929 + (mul_add(t934, -t72, t936 * t731) + mul_add(t931, -t939, t933 * t937));
+        let t942 = t930 + (mul_add(t935, -t731, t934 * t736) + mul_add(t932, -t937, t931 * t938));
+        let t943 = t931 + t747;
         (
             x, y, z, right_right_s0_dot, s_yaw, c_yaw, s_roll, c_roll, t2, t3, t4, t5, t7, t8, t9,
             t10, t11, t12, t16, t19, t21, t25, t26, t28, t33, t34, t36, t39, t50, t51, t52, t54,
@@ -13503,23 +13503,23 @@ pub fn balance_terms(
             t126, t127, t128, t133, t134, t135, t136, t137, t138, t142, t149, t150, t151, t152,
             t153, t154, t162, t163, t164, t165, t166, t167, t171, t178, t179, t180, t181, t182,
             t183, t191, t192, t193, t194, t195, t196, t200, t207, t208, t209, t210, t211, t212,
-            t215, t218, t219, t221, t222, t223, t226, t227, t229, t230, t231, t238, t240, t241,
-            t242, t243, t244, t245, t246, t247, t248, t249, t250, t251, t252, t253, t254, t255,
-            t256, t257, t258, t259, t260, t261, t262, t263, t264, t265, t266, t267, t268, t269,
-            t270, t271, t272, t274, t275, t277, t278, t280, t281, t282, t284, t286, t287, t288,
-            t289, t290, t291, t292, t293, t294, t295, t296, t297, t298, t299, t306, t308, t309,
-            t310, t311, t312, t313, t314, t315, t316, t317, t318, t319, t320, t321, t322, t323,
-            t324, t325, t326, t327, t328, t329, t330, t331, t332, t333, t334, t335, t336, t337,
-            t338, t339, t340, t342, t343, t345, t346, t348, t349, t350, t352, t354, t355, t356,
-            t357, t358, t359, t360, t361, t362, t363, t364, t365, t366, t367, t369, t370, t371,
-            t382, t401, t402, t405, t406, t424, t426, t427, t430, t431, t432, t448, t450, t451,
-            t454, t455, t456, t474, t476, t477, t480, t481, t482, t498, t500, t501, t504, t505,
-            t506, t525, t529, t531, t534, t536, t538, t557, t559, t560, t565, t566, t567, t611,
-            t613, t614, t615, t617, t618, t619, t635, t637, t638, t641, t642, t643, t661, t663,
-            t664, t667, t668, t669, t685, t687, t688, t691, t692, t693, t712, t716, t718, t721,
-            t723, t725, t744, t746, t747, t750, t751, t752, t783, t785, t786, t788, t789, t790,
-            t792, t795, t799, t800, t801, t803, t805, t806, t807, t808, t809, t810, t811, t812,
-            t813, t814, t815, t818, t819, t822, t823, t826, t827, t828, t829, t832, t833, t834,
+            t215, t218, t219, t221, t222, t223, t226, t227, t229, t230, t231, t242, t244, t245,
+            t254, t265, t266, t269, t270, t288, t290, t291, t294, t295, t296, t312, t314, t315,
+            t318, t319, t320, t338, t340, t341, t344, t345, t346, t362, t364, t365, t368, t369,
+            t370, t389, t393, t395, t398, t400, t402, t421, t423, t424, t429, t430, t431, t475,
+            t477, t478, t479, t481, t482, t483, t499, t501, t502, t505, t506, t507, t525, t527,
+            t528, t531, t532, t533, t549, t551, t552, t555, t556, t557, t576, t580, t582, t585,
+            t587, t589, t608, t610, t611, t614, t615, t616, t647, t649, t650, t652, t653, t654,
+            t656, t659, t663, t664, t665, t667, t669, t670, t671, t672, t673, t674, t675, t676,
+            t677, t678, t679, t682, t685, t688, t691, t694, t695, t696, t697, t698, t699, t702,
+            t703, t704, t706, t708, t710, t712, t714, t718, t719, t720, t721, t722, t724, t725,
+            t726, t728, t729, t730, t732, t733, t735, t737, t738, t742, t743, t744, t745, t746,
+            t747, t748, t749, t750, t751, t752, t753, t754, t755, t756, t757, t758, t759, t760,
+            t761, t762, t763, t764, t765, t766, t767, t768, t769, t770, t771, t772, t773, t774,
+            t775, t776, t777, t782, t783, t784, t785, t786, t787, t788, t789, t790, t791, t792,
+            t793, t794, t795, t796, t797, t798, t799, t800, t801, t802, t803, t804, t805, t806,
+            t807, t808, t809, t810, t811, t812, t813, t814, t815, t816, t817, t818, t819, t820,
+            t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t831, t832, t833, t834,
             t835, t836, t837, t838, t839, t840, t841, t842, t843, t844, t845, t846, t847, t848,
             t849, t850, t851, t852, t853, t854, t855, t856, t857, t858, t859, t860, t861, t862,
             t863, t864, t865, t866, t867, t868, t869, t870, t871, t872, t873, t876, t877, t878,
@@ -13529,44 +13529,44 @@ pub fn balance_terms(
             t940, t941, t942, t943,
         )
     };
-    let t944 = t932 + t356;
+    let t944 = t932 + t751;
     let t945 = t933 + t82;
-    let t946 = t934 + mul_add(t933, -t356, t932 * t82);
-    let t947 = t935 + mul_add(t931, -t82, t933 * t288);
-    let t948 = t936 + mul_add(t932, -t288, t931 * t356);
-    let t949 = mul_add(t837, -t945, t96 * t944);
-    let t950 = mul_add(t96, -t943, t836 * t945);
-    let t951 = mul_add(t836, -t944, t837 * t943);
-    let t952 = t940 + (mul_add(t837, -t948, t96 * t947) + mul_add(t945, -t950, t944 * t951));
-    let t953 = t941 + (mul_add(t96, -t946, t836 * t948) + mul_add(t943, -t951, t945 * t949));
-    let t954 = t942 + (mul_add(t836, -t947, t837 * t946) + mul_add(t944, -t949, t943 * t950));
-    let t955 = t943 + t292;
-    let t956 = t944 + t360;
+    let t946 = t934 + mul_add(t933, -t751, t932 * t82);
+    let t947 = t935 + mul_add(t931, -t82, t933 * t747);
+    let t948 = t936 + mul_add(t932, -t747, t931 * t751);
+    let t949 = mul_add(t765, -t945, t96 * t944);
+    let t950 = mul_add(t96, -t943, t764 * t945);
+    let t951 = mul_add(t764, -t944, t765 * t943);
+    let t952 = t940 + (mul_add(t765, -t948, t96 * t947) + mul_add(t945, -t950, t944 * t951));
+    let t953 = t941 + (mul_add(t96, -t946, t764 * t948) + mul_add(t943, -t951, t945 * t949));
+    let t954 = t942 + (mul_add(t764, -t947, t765 * t946) + mul_add(t944, -t949, t943 * t950));
+    let t955 = t943 + t758;
+    let t956 = t944 + t763;
     let t957 = t945 + t95;
-    let t958 = t946 + mul_add(t945, -t360, t944 * t95);
-    let t959 = t947 + mul_add(t943, -t95, t945 * t292);
-    let t960 = t948 + mul_add(t944, -t292, t943 * t360);
-    let t961 = mul_add(t957, -t362, t956 * t101);
-    let t962 = mul_add(t955, -t101, t957 * t294);
-    let t963 = mul_add(t956, -t294, t955 * t362);
-    let t964 = t955 + t297;
-    let t965 = t956 + t365;
+    let t958 = t946 + mul_add(t945, -t763, t944 * t95);
+    let t959 = t947 + mul_add(t943, -t95, t945 * t758);
+    let t960 = t948 + mul_add(t944, -t758, t943 * t763);
+    let t961 = mul_add(t957, -t760, t956 * t101);
+    let t962 = mul_add(t955, -t101, t957 * t755);
+    let t963 = mul_add(t956, -t755, t955 * t760);
+    let t964 = t955 + t771;
+    let t965 = t956 + t775;
     let t966 = t957 + t111;
-    let t967 = t958 + mul_add(t957, -t365, t956 * t111);
-    let t968 = t959 + mul_add(t955, -t111, t957 * t297);
-    let t969 = t960 + mul_add(t956, -t297, t955 * t365);
-    let t970 = mul_add(t843, -t879, t121 * t878);
-    let t971 = mul_add(t121, -t877, t842 * t879);
-    let t972 = mul_add(t842, -t878, t843 * t877);
-    let t973 = mul_add(t845, -t879, t127 * t878);
-    let t974 = mul_add(t127, -t877, t844 * t879);
-    let t975 = mul_add(t844, -t878, t845 * t877);
-    let t976 = (mul_add(t843, -t876, t121 * t881) + mul_add(t879, -t971, t878 * t972))
-        + (mul_add(t845, -t876, t127 * t881) + mul_add(t879, -t974, t878 * t975));
-    let t977 = (mul_add(t121, -t880, t842 * t876) + mul_add(t877, -t972, t879 * t970))
-        + (mul_add(t127, -t880, t844 * t876) + mul_add(t877, -t975, t879 * t973));
-    let t978 = (mul_add(t842, -t881, t843 * t880) + mul_add(t878, -t970, t877 * t971))
-        + (mul_add(t844, -t881, t845 * t880) + mul_add(t878, -t973, t877 * t974));
+    let t967 = t958 + mul_add(t957, -t775, t956 * t111);
+    let t968 = t959 + mul_add(t955, -t111, t957 * t771);
+    let t969 = t960 + mul_add(t956, -t771, t955 * t775);
+    let t970 = mul_add(t783, -t879, t121 * t878);
+    let t971 = mul_add(t121, -t877, t782 * t879);
+    let t972 = mul_add(t782, -t878, t783 * t877);
+    let t973 = mul_add(t789, -t879, t127 * t878);
+    let t974 = mul_add(t127, -t877, t788 * t879);
+    let t975 = mul_add(t788, -t878, t789 * t877);
+    let t976 = (mul_add(t783, -t876, t121 * t881) + mul_add(t879, -t971, t878 * t972))
+        + (mul_add(t789, -t876, t127 * t881) + mul_add(t879, -t974, t878 * t975));
+    let t977 = (mul_add(t121, -t880, t782 * t876) + mul_add(t877, -t972, t879 * t970))
+        + (mul_add(t127, -t880, t788 * t876) + mul_add(t877, -t975, t879 * t973));
+    let t978 = (mul_add(t782, -t881, t783 * t880) + mul_add(t878, -t970, t877 * t971))
+        + (mul_add(t788, -t881, t789 * t880) + mul_add(t878, -t973, t877 * t974));
     let t979 = right_right_s0_dot * t7;
     let t980 = t877 + t122;
     let t981 = t878 + t123;
@@ -13574,116 +13574,116 @@ pub fn balance_terms(
     let t983 = t880 + mul_add(t879, -t123, t878 * t979);
     let t984 = t881 + mul_add(t877, -t979, t879 * t122);
     let t985 = t876 + mul_add(t878, -t122, t877 * t123);
-    let t986 = mul_add(t849, -t982, t137 * t981);
-    let t987 = mul_add(t137, -t980, t848 * t982);
-    let t988 = mul_add(t848, -t981, t849 * t980);
-    let t989 = t976 + (mul_add(t849, -t985, t137 * t984) + mul_add(t982, -t987, t981 * t988));
-    let t990 = t977 + (mul_add(t137, -t983, t848 * t985) + mul_add(t980, -t988, t982 * t986));
-    let t991 = t978 + (mul_add(t848, -t984, t849 * t983) + mul_add(t981, -t986, t980 * t987));
-    let t992 = t980 + t241;
-    let t993 = t981 + t309;
+    let t986 = mul_add(t803, -t982, t137 * t981);
+    let t987 = mul_add(t137, -t980, t802 * t982);
+    let t988 = mul_add(t802, -t981, t803 * t980);
+    let t989 = t976 + (mul_add(t803, -t985, t137 * t984) + mul_add(t982, -t987, t981 * t988));
+    let t990 = t977 + (mul_add(t137, -t983, t802 * t985) + mul_add(t980, -t988, t982 * t986));
+    let t991 = t978 + (mul_add(t802, -t984, t803 * t983) + mul_add(t981, -t986, t980 * t987));
+    let t992 = t980 + t796;
+    let t993 = t981 + t801;
     let t994 = t982 + t136;
-    let t995 = t983 + mul_add(t982, -t309, t981 * t136);
-    let t996 = t984 + mul_add(t980, -t136, t982 * t241);
-    let t997 = t985 + mul_add(t981, -t241, t980 * t309);
-    let t998 = mul_add(t994, -t312, t993 * t142);
-    let t999 = mul_add(t992, -t142, t994 * t244);
-    let t1000 = mul_add(t993, -t244, t992 * t312);
-    let t1001 = t989 + (mul_add(t997, -t312, t996 * t142) + mul_add(t994, -t999, t993 * t1000));
-    let t1002 = t990 + (mul_add(t995, -t142, t997 * t244) + mul_add(t992, -t1000, t994 * t998));
-    let t1003 = t991 + (mul_add(t996, -t244, t995 * t312) + mul_add(t993, -t998, t992 * t999));
-    let t1004 = t992 + t247;
-    let t1005 = t993 + t315;
+    let t995 = t983 + mul_add(t982, -t801, t981 * t136);
+    let t996 = t984 + mul_add(t980, -t136, t982 * t796);
+    let t997 = t985 + mul_add(t981, -t796, t980 * t801);
+    let t998 = mul_add(t994, -t798, t993 * t142);
+    let t999 = mul_add(t992, -t142, t994 * t793);
+    let t1000 = mul_add(t993, -t793, t992 * t798);
+    let t1001 = t989 + (mul_add(t997, -t798, t996 * t142) + mul_add(t994, -t999, t993 * t1000));
+    let t1002 = t990 + (mul_add(t995, -t142, t997 * t793) + mul_add(t992, -t1000, t994 * t998));
+    let t1003 = t991 + (mul_add(t996, -t793, t995 * t798) + mul_add(t993, -t998, t992 * t999));
+    let t1004 = t992 + t809;
+    let t1005 = t993 + t813;
     let t1006 = t994 + t152;
-    let t1007 = t995 + mul_add(t994, -t315, t993 * t152);
-    let t1008 = t996 + mul_add(t992, -t152, t994 * t247);
-    let t1009 = t997 + mul_add(t993, -t247, t992 * t315);
-    let t1010 = mul_add(t855, -t1006, t166 * t1005);
-    let t1011 = mul_add(t166, -t1004, t854 * t1006);
-    let t1012 = mul_add(t854, -t1005, t855 * t1004);
+    let t1007 = t995 + mul_add(t994, -t813, t993 * t152);
+    let t1008 = t996 + mul_add(t992, -t152, t994 * t809);
+    let t1009 = t997 + mul_add(t993, -t809, t992 * t813);
+    let t1010 = mul_add(t827, -t1006, t166 * t1005);
+    let t1011 = mul_add(t166, -t1004, t826 * t1006);
+    let t1012 = mul_add(t826, -t1005, t827 * t1004);
     let t1013 = t1001
-        + (mul_add(t855, -t1009, t166 * t1008) + mul_add(t1006, -t1011, t1005 * t1012));
+        + (mul_add(t827, -t1009, t166 * t1008) + mul_add(t1006, -t1011, t1005 * t1012));
     let t1014 = t1002
-        + (mul_add(t166, -t1007, t854 * t1009) + mul_add(t1004, -t1012, t1006 * t1010));
+        + (mul_add(t166, -t1007, t826 * t1009) + mul_add(t1004, -t1012, t1006 * t1010));
     let t1015 = t1003
-        + (mul_add(t854, -t1008, t855 * t1007) + mul_add(t1005, -t1010, t1004 * t1011));
-    let t1016 = t1004 + t251;
-    let t1017 = t1005 + t319;
+        + (mul_add(t826, -t1008, t827 * t1007) + mul_add(t1005, -t1010, t1004 * t1011));
+    let t1016 = t1004 + t820;
+    let t1017 = t1005 + t825;
     let t1018 = t1006 + t165;
-    let t1019 = t1007 + mul_add(t1006, -t319, t1005 * t165);
-    let t1020 = t1008 + mul_add(t1004, -t165, t1006 * t251);
-    let t1021 = t1009 + mul_add(t1005, -t251, t1004 * t319);
-    let t1022 = mul_add(t1018, -t321, t1017 * t171);
-    let t1023 = mul_add(t1016, -t171, t1018 * t253);
-    let t1024 = mul_add(t1017, -t253, t1016 * t321);
+    let t1019 = t1007 + mul_add(t1006, -t825, t1005 * t165);
+    let t1020 = t1008 + mul_add(t1004, -t165, t1006 * t820);
+    let t1021 = t1009 + mul_add(t1005, -t820, t1004 * t825);
+    let t1022 = mul_add(t1018, -t822, t1017 * t171);
+    let t1023 = mul_add(t1016, -t171, t1018 * t817);
+    let t1024 = mul_add(t1017, -t817, t1016 * t822);
     let t1025 = t1013
-        + (mul_add(t1021, -t321, t1020 * t171) + mul_add(t1018, -t1023, t1017 * t1024));
+        + (mul_add(t1021, -t822, t1020 * t171) + mul_add(t1018, -t1023, t1017 * t1024));
     let t1026 = t1014
-        + (mul_add(t1019, -t171, t1021 * t253) + mul_add(t1016, -t1024, t1018 * t1022));
+        + (mul_add(t1019, -t171, t1021 * t817) + mul_add(t1016, -t1024, t1018 * t1022));
     let t1027 = t1015
-        + (mul_add(t1020, -t253, t1019 * t321) + mul_add(t1017, -t1022, t1016 * t1023));
-    let t1028 = t1016 + t256;
-    let t1029 = t1017 + t324;
+        + (mul_add(t1020, -t817, t1019 * t822) + mul_add(t1017, -t1022, t1016 * t1023));
+    let t1028 = t1016 + t833;
+    let t1029 = t1017 + t837;
     let t1030 = t1018 + t181;
-    let t1031 = t1019 + mul_add(t1018, -t324, t1017 * t181);
-    let t1032 = t1020 + mul_add(t1016, -t181, t1018 * t256);
-    let t1033 = t1021 + mul_add(t1017, -t256, t1016 * t324);
-    let t1034 = mul_add(t861, -t1030, t195 * t1029);
-    let t1035 = mul_add(t195, -t1028, t860 * t1030);
-    let t1036 = mul_add(t860, -t1029, t861 * t1028);
+    let t1031 = t1019 + mul_add(t1018, -t837, t1017 * t181);
+    let t1032 = t1020 + mul_add(t1016, -t181, t1018 * t833);
+    let t1033 = t1021 + mul_add(t1017, -t833, t1016 * t837);
+    let t1034 = mul_add(t851, -t1030, t195 * t1029);
+    let t1035 = mul_add(t195, -t1028, t850 * t1030);
+    let t1036 = mul_add(t850, -t1029, t851 * t1028);
     let t1037 = t1025
-        + (mul_add(t861, -t1033, t195 * t1032) + mul_add(t1030, -t1035, t1029 * t1036));
+        + (mul_add(t851, -t1033, t195 * t1032) + mul_add(t1030, -t1035, t1029 * t1036));
     let t1038 = t1026
-        + (mul_add(t195, -t1031, t860 * t1033) + mul_add(t1028, -t1036, t1030 * t1034));
+        + (mul_add(t195, -t1031, t850 * t1033) + mul_add(t1028, -t1036, t1030 * t1034));
     let t1039 = t1027
-        + (mul_add(t860, -t1032, t861 * t1031) + mul_add(t1029, -t1034, t1028 * t1035));
-    let t1040 = t1028 + t260;
-    let t1041 = t1029 + t328;
+        + (mul_add(t850, -t1032, t851 * t1031) + mul_add(t1029, -t1034, t1028 * t1035));
+    let t1040 = t1028 + t844;
+    let t1041 = t1029 + t849;
     let t1042 = t1030 + t194;
-    let t1043 = t1031 + mul_add(t1030, -t328, t1029 * t194);
-    let t1044 = t1032 + mul_add(t1028, -t194, t1030 * t260);
-    let t1045 = t1033 + mul_add(t1029, -t260, t1028 * t328);
-    let t1046 = mul_add(t1042, -t330, t1041 * t200);
-    let t1047 = mul_add(t1040, -t200, t1042 * t262);
-    let t1048 = mul_add(t1041, -t262, t1040 * t330);
+    let t1043 = t1031 + mul_add(t1030, -t849, t1029 * t194);
+    let t1044 = t1032 + mul_add(t1028, -t194, t1030 * t844);
+    let t1045 = t1033 + mul_add(t1029, -t844, t1028 * t849);
+    let t1046 = mul_add(t1042, -t846, t1041 * t200);
+    let t1047 = mul_add(t1040, -t200, t1042 * t841);
+    let t1048 = mul_add(t1041, -t841, t1040 * t846);
     let t1049 = t1037
-        + (mul_add(t1045, -t330, t1044 * t200) + mul_add(t1042, -t1047, t1041 * t1048));
+        + (mul_add(t1045, -t846, t1044 * t200) + mul_add(t1042, -t1047, t1041 * t1048));
     let t1050 = t1038
-        + (mul_add(t1043, -t200, t1045 * t262) + mul_add(t1040, -t1048, t1042 * t1046));
+        + (mul_add(t1043, -t200, t1045 * t841) + mul_add(t1040, -t1048, t1042 * t1046));
     let t1051 = t1039
-        + (mul_add(t1044, -t262, t1043 * t330) + mul_add(t1041, -t1046, t1040 * t1047));
-    let t1052 = t1040 + t265;
-    let t1053 = t1041 + t333;
+        + (mul_add(t1044, -t841, t1043 * t846) + mul_add(t1041, -t1046, t1040 * t1047));
+    let t1052 = t1040 + t858;
+    let t1053 = t1041 + t863;
     let t1054 = t1042 + t210;
-    let t1055 = t1043 + mul_add(t1042, -t333, t1041 * t210);
-    let t1056 = t1044 + mul_add(t1040, -t210, t1042 * t265);
-    let t1057 = t1045 + mul_add(t1041, -t265, t1040 * t333);
+    let t1055 = t1043 + mul_add(t1042, -t863, t1041 * t210);
+    let t1056 = t1044 + mul_add(t1040, -t210, t1042 * t858);
+    let t1057 = t1045 + mul_add(t1041, -t858, t1040 * t863);
     let t1058 = mul_add(t867, -t1054, t218 * t1053);
     let t1059 = mul_add(t218, -t1052, t866 * t1054);
     let t1060 = mul_add(t866, -t1053, t867 * t1052);
-    let t1061 = mul_add(t1054, -t335, t1053 * t215);
-    let t1062 = mul_add(t1052, -t215, t1054 * t267);
-    let t1063 = mul_add(t1053, -t267, t1052 * t335);
+    let t1061 = mul_add(t1054, -t861, t1053 * t215);
+    let t1062 = mul_add(t1052, -t215, t1054 * t856);
+    let t1063 = mul_add(t1053, -t856, t1052 * t861);
     let t1064 = mul_add(t871, -t1054, t226 * t1053);
     let t1065 = mul_add(t226, -t1052, t870 * t1054);
     let t1066 = mul_add(t870, -t1053, t871 * t1052);
     let t1067 = mul_add(
         t10,
         p.left_left_s0_com_z,
-        mul_add(p.left_left_s0_com_y, t271, p.left_left_s0_com_x * t274),
+        mul_add(p.left_left_s0_com_y, t697, p.left_left_s0_com_x * t696),
     );
     let t1068 = mul_add(
         t12,
         p.left_left_s0_com_z,
-        mul_add(p.left_left_s0_com_y, t339, p.left_left_s0_com_x * t342),
+        mul_add(p.left_left_s0_com_y, t699, p.left_left_s0_com_x * t698),
     );
     let t1069 = mul_add(
         p.left_left_s0_com_z,
         t7,
         mul_add(t26, p.left_left_s0_com_y, t25 * p.left_left_s0_com_x),
     );
-    let t1070 = t822 + t1067;
-    let t1071 = t823 + t1068;
+    let t1070 = t702 + t1067;
+    let t1071 = t703 + t1068;
     let t1072 = t28 + t1069;
     let t1073 = p.left_left_s0_mass * t1070;
     let t1074 = p.left_left_s0_mass * t1071;
@@ -13696,21 +13696,21 @@ pub fn balance_terms(
     let t1081 = t893 + (mul_add(t899, -t1067, t898 * t1068) + mul_add(t896, -t1076, t895 * t1077));
     let t1082 = mul_add(
         p.left_left_s1_com_z,
-        t272,
-        mul_add(p.left_left_s1_com_y, t277, p.left_left_s1_com_x * t275),
+        t708,
+        mul_add(p.left_left_s1_com_y, t706, p.left_left_s1_com_x * t704),
     );
     let t1083 = mul_add(
         p.left_left_s1_com_z,
-        t340,
-        mul_add(p.left_left_s1_com_y, t345, p.left_left_s1_com_x * t343),
+        t714,
+        mul_add(p.left_left_s1_com_y, t712, p.left_left_s1_com_x * t710),
     );
     let t1084 = mul_add(
         t36,
         p.left_left_s1_com_z,
         mul_add(t34, p.left_left_s1_com_y, t33 * p.left_left_s1_com_x),
     );
-    let t1085 = t826 + t1082;
-    let t1086 = t827 + t1083;
+    let t1085 = t718 + t1082;
+    let t1086 = t719 + t1083;
     let t1087 = t39 + t1084;
     let t1088 = mul_add(t909, -t1083, t908 * t1084);
     let t1089 = mul_add(t907, -t1084, t909 * t1082);
@@ -13720,21 +13720,21 @@ pub fn balance_terms(
     let t1093 = t906 + (mul_add(t911, -t1082, t910 * t1083) + mul_add(t908, -t1088, t907 * t1089));
     let t1094 = mul_add(
         p.left_left_e0_com_z,
-        t278,
-        mul_add(p.left_left_e0_com_y, t281, p.left_left_e0_com_x * t280),
+        t722,
+        mul_add(p.left_left_e0_com_y, t721, p.left_left_e0_com_x * t720),
     );
     let t1095 = mul_add(
         p.left_left_e0_com_z,
-        t346,
-        mul_add(p.left_left_e0_com_y, t349, p.left_left_e0_com_x * t348),
+        t726,
+        mul_add(p.left_left_e0_com_y, t725, p.left_left_e0_com_x * t724),
     );
     let t1096 = mul_add(
         t52,
         p.left_left_e0_com_z,
         mul_add(t51, p.left_left_e0_com_y, t50 * p.left_left_e0_com_x),
     );
-    let t1097 = t828 + t1094;
-    let t1098 = t829 + t1095;
+    let t1097 = t728 + t1094;
+    let t1098 = t729 + t1095;
     let t1099 = t54 + t1096;
     let t1100 = p.left_left_e0_mass * t1097;
     let t1101 = mul_add(p.left_left_s1_mass, t1085, t1100);
@@ -13750,21 +13750,21 @@ pub fn balance_terms(
     let t1111 = t918 + (mul_add(t923, -t1094, t922 * t1095) + mul_add(t920, -t1106, t919 * t1107));
     let t1112 = mul_add(
         p.left_left_e1_com_z,
-        t282,
-        mul_add(p.left_left_e1_com_y, t286, p.left_left_e1_com_x * t284),
+        t733,
+        mul_add(p.left_left_e1_com_y, t732, p.left_left_e1_com_x * t730),
     );
     let t1113 = mul_add(
         p.left_left_e1_com_z,
-        t350,
-        mul_add(p.left_left_e1_com_y, t354, p.left_left_e1_com_x * t352),
+        t738,
+        mul_add(p.left_left_e1_com_y, t737, p.left_left_e1_com_x * t735),
     );
     let t1114 = mul_add(
         t65,
         p.left_left_e1_com_z,
         mul_add(t64, p.left_left_e1_com_y, t63 * p.left_left_e1_com_x),
     );
-    let t1115 = t832 + t1112;
-    let t1116 = t833 + t1113;
+    let t1115 = t742 + t1112;
+    let t1116 = t743 + t1113;
     let t1117 = t68 + t1114;
     let t1118 = mul_add(t933, -t1113, t932 * t1114);
     let t1119 = mul_add(t931, -t1114, t933 * t1112);
@@ -13774,21 +13774,21 @@ pub fn balance_terms(
     let t1123 = t930 + (mul_add(t935, -t1112, t934 * t1113) + mul_add(t932, -t1118, t931 * t1119));
     let t1124 = mul_add(
         p.left_left_w0_com_z,
-        t287,
-        mul_add(p.left_left_w0_com_y, t290, p.left_left_w0_com_x * t289),
+        t746,
+        mul_add(p.left_left_w0_com_y, t745, p.left_left_w0_com_x * t744),
     );
     let t1125 = mul_add(
         p.left_left_w0_com_z,
-        t355,
-        mul_add(p.left_left_w0_com_y, t358, p.left_left_w0_com_x * t357),
+        t750,
+        mul_add(p.left_left_w0_com_y, t749, p.left_left_w0_com_x * t748),
     );
     let t1126 = mul_add(
         t81,
         p.left_left_w0_com_z,
         mul_add(t80, p.left_left_w0_com_y, t79 * p.left_left_w0_com_x),
     );
-    let t1127 = t834 + t1124;
-    let t1128 = t835 + t1125;
+    let t1127 = t752 + t1124;
+    let t1128 = t753 + t1125;
     let t1129 = t83 + t1126;
     let t1130 = p.left_left_w0_mass * t1127;
     let t1131 = mul_add(p.left_left_e1_mass, t1115, t1130);
@@ -13804,21 +13804,21 @@ pub fn balance_terms(
     let t1141 = t942 + (mul_add(t947, -t1124, t946 * t1125) + mul_add(t944, -t1136, t943 * t1137));
     let t1142 = mul_add(
         p.left_left_w1_com_z,
-        t291,
-        mul_add(p.left_left_w1_com_y, t295, p.left_left_w1_com_x * t293),
+        t757,
+        mul_add(p.left_left_w1_com_y, t756, p.left_left_w1_com_x * t754),
     );
     let t1143 = mul_add(
         p.left_left_w1_com_z,
-        t359,
-        mul_add(p.left_left_w1_com_y, t363, p.left_left_w1_com_x * t361),
+        t762,
+        mul_add(p.left_left_w1_com_y, t761, p.left_left_w1_com_x * t759),
     );
     let t1144 = mul_add(
         t94,
         p.left_left_w1_com_z,
         mul_add(t93, p.left_left_w1_com_y, t92 * p.left_left_w1_com_x),
     );
-    let t1145 = t838 + t1142;
-    let t1146 = t839 + t1143;
+    let t1145 = t766 + t1142;
+    let t1146 = t767 + t1143;
     let t1147 = t97 + t1144;
     let t1148 = mul_add(t957, -t1143, t956 * t1144);
     let t1149 = mul_add(t955, -t1144, t957 * t1142);
@@ -13828,21 +13828,21 @@ pub fn balance_terms(
     let t1153 = t954 + (mul_add(t959, -t1142, t958 * t1143) + mul_add(t956, -t1148, t955 * t1149));
     let t1154 = mul_add(
         p.left_left_w2_com_z,
-        t296,
-        mul_add(p.left_left_w2_com_y, t298, p.left_left_w2_com_x * t299),
+        t770,
+        mul_add(p.left_left_w2_com_y, t769, p.left_left_w2_com_x * t768),
     );
     let t1155 = mul_add(
         p.left_left_w2_com_z,
-        t364,
-        mul_add(p.left_left_w2_com_y, t366, p.left_left_w2_com_x * t367),
+        t774,
+        mul_add(p.left_left_w2_com_y, t773, p.left_left_w2_com_x * t772),
     );
     let t1156 = mul_add(
         t110,
         p.left_left_w2_com_z,
         mul_add(t109, p.left_left_w2_com_y, t108 * p.left_left_w2_com_x),
     );
-    let t1157 = t840 + t1154;
-    let t1158 = t841 + t1155;
+    let t1157 = t776 + t1154;
+    let t1158 = t777 + t1155;
     let t1159 = t112 + t1156;
     let t1160 = p.left_left_w2_mass * t1157;
     let t1161 = mul_add(p.left_left_w1_mass, t1145, t1160);
@@ -13853,29 +13853,29 @@ pub fn balance_terms(
     let t1166 = mul_add(t966, -t1155, t965 * t1156);
     let t1167 = mul_add(t964, -t1156, t966 * t1154);
     let t1168 = mul_add(t965, -t1154, t964 * t1155);
-    let t1169 = (t952 + (mul_add(t960, -t362, t959 * t101) + mul_add(t957, -t962, t956 * t963)))
+    let t1169 = (t952 + (mul_add(t960, -t760, t959 * t101) + mul_add(t957, -t962, t956 * t963)))
         + (mul_add(t969, -t1155, t968 * t1156) + mul_add(t966, -t1167, t965 * t1168));
-    let t1170 = (t953 + (mul_add(t958, -t101, t960 * t294) + mul_add(t955, -t963, t957 * t961)))
+    let t1170 = (t953 + (mul_add(t958, -t101, t960 * t755) + mul_add(t955, -t963, t957 * t961)))
         + (mul_add(t967, -t1156, t969 * t1154) + mul_add(t964, -t1168, t966 * t1166));
-    let t1171 = (t954 + (mul_add(t959, -t294, t958 * t362) + mul_add(t956, -t961, t955 * t962)))
+    let t1171 = (t954 + (mul_add(t959, -t755, t958 * t760) + mul_add(t956, -t961, t955 * t962)))
         + (mul_add(t968, -t1154, t967 * t1155) + mul_add(t965, -t1166, t964 * t1167));
     let t1172 = mul_add(
         t10,
         p.right_right_s0_com_z,
-        mul_add(p.right_right_s0_com_y, t238, p.right_right_s0_com_x * t242),
+        mul_add(p.right_right_s0_com_y, t785, p.right_right_s0_com_x * t784),
     );
     let t1173 = mul_add(
         t12,
         p.right_right_s0_com_z,
-        mul_add(p.right_right_s0_com_y, t306, p.right_right_s0_com_x * t310),
+        mul_add(p.right_right_s0_com_y, t787, p.right_right_s0_com_x * t786),
     );
     let t1174 = mul_add(
         p.right_right_s0_com_z,
         t7,
         mul_add(t126, p.right_right_s0_com_y, t125 * p.right_right_s0_com_x),
     );
-    let t1175 = t846 + t1172;
-    let t1176 = t847 + t1173;
+    let t1175 = t790 + t1172;
+    let t1176 = t791 + t1173;
     let t1177 = t128 + t1174;
     let t1178 = p.right_right_s0_mass * t1175;
     let t1179 = p.right_right_s0_mass * t1176;
@@ -13888,21 +13888,21 @@ pub fn balance_terms(
     let t1186 = t978 + (mul_add(t984, -t1172, t983 * t1173) + mul_add(t981, -t1181, t980 * t1182));
     let t1187 = mul_add(
         p.right_right_s1_com_z,
-        t240,
-        mul_add(p.right_right_s1_com_y, t245, p.right_right_s1_com_x * t243),
+        t795,
+        mul_add(p.right_right_s1_com_y, t794, p.right_right_s1_com_x * t792),
     );
     let t1188 = mul_add(
         p.right_right_s1_com_z,
-        t308,
-        mul_add(p.right_right_s1_com_y, t313, p.right_right_s1_com_x * t311),
+        t800,
+        mul_add(p.right_right_s1_com_y, t799, p.right_right_s1_com_x * t797),
     );
     let t1189 = mul_add(
         t135,
         p.right_right_s1_com_z,
         mul_add(t134, p.right_right_s1_com_y, t133 * p.right_right_s1_com_x),
     );
-    let t1190 = t850 + t1187;
-    let t1191 = t851 + t1188;
+    let t1190 = t804 + t1187;
+    let t1191 = t805 + t1188;
     let t1192 = t138 + t1189;
     let t1193 = mul_add(t994, -t1188, t993 * t1189);
     let t1194 = mul_add(t992, -t1189, t994 * t1187);
@@ -13912,21 +13912,21 @@ pub fn balance_terms(
     let t1198 = t991 + (mul_add(t996, -t1187, t995 * t1188) + mul_add(t993, -t1193, t992 * t1194));
     let t1199 = mul_add(
         p.right_right_e0_com_z,
-        t246,
-        mul_add(p.right_right_e0_com_y, t249, p.right_right_e0_com_x * t248),
+        t808,
+        mul_add(p.right_right_e0_com_y, t807, p.right_right_e0_com_x * t806),
     );
     let t1200 = mul_add(
         p.right_right_e0_com_z,
-        t314,
-        mul_add(p.right_right_e0_com_y, t317, p.right_right_e0_com_x * t316),
+        t812,
+        mul_add(p.right_right_e0_com_y, t811, p.right_right_e0_com_x * t810),
     );
     let t1201 = mul_add(
         t151,
         p.right_right_e0_com_z,
         mul_add(t150, p.right_right_e0_com_y, t149 * p.right_right_e0_com_x),
     );
-    let t1202 = t852 + t1199;
-    let t1203 = t853 + t1200;
+    let t1202 = t814 + t1199;
+    let t1203 = t815 + t1200;
     let t1204 = t153 + t1201;
     let t1205 = p.right_right_e0_mass * t1202;
     let t1206 = mul_add(p.right_right_s1_mass, t1190, t1205);
@@ -13945,21 +13945,21 @@ pub fn balance_terms(
         + (mul_add(t1008, -t1199, t1007 * t1200) + mul_add(t1005, -t1211, t1004 * t1212));
     let t1217 = mul_add(
         p.right_right_e1_com_z,
-        t250,
-        mul_add(p.right_right_e1_com_y, t254, p.right_right_e1_com_x * t252),
+        t819,
+        mul_add(p.right_right_e1_com_y, t818, p.right_right_e1_com_x * t816),
     );
     let t1218 = mul_add(
         p.right_right_e1_com_z,
-        t318,
-        mul_add(p.right_right_e1_com_y, t322, p.right_right_e1_com_x * t320),
+        t824,
+        mul_add(p.right_right_e1_com_y, t823, p.right_right_e1_com_x * t821),
     );
     let t1219 = mul_add(
         t164,
         p.right_right_e1_com_z,
         mul_add(t163, p.right_right_e1_com_y, t162 * p.right_right_e1_com_x),
     );
-    let t1220 = t856 + t1217;
-    let t1221 = t857 + t1218;
+    let t1220 = t828 + t1217;
+    let t1221 = t829 + t1218;
     let t1222 = t167 + t1219;
     let t1223 = mul_add(t1018, -t1218, t1017 * t1219);
     let t1224 = mul_add(t1016, -t1219, t1018 * t1217);
@@ -13972,21 +13972,21 @@ pub fn balance_terms(
         + (mul_add(t1020, -t1217, t1019 * t1218) + mul_add(t1017, -t1223, t1016 * t1224));
     let t1229 = mul_add(
         p.right_right_w0_com_z,
-        t255,
-        mul_add(p.right_right_w0_com_y, t258, p.right_right_w0_com_x * t257),
+        t832,
+        mul_add(p.right_right_w0_com_y, t831, p.right_right_w0_com_x * t830),
     );
     let t1230 = mul_add(
         p.right_right_w0_com_z,
-        t323,
-        mul_add(p.right_right_w0_com_y, t326, p.right_right_w0_com_x * t325),
+        t836,
+        mul_add(p.right_right_w0_com_y, t835, p.right_right_w0_com_x * t834),
     );
     let t1231 = mul_add(
         t180,
         p.right_right_w0_com_z,
         mul_add(t179, p.right_right_w0_com_y, t178 * p.right_right_w0_com_x),
     );
-    let t1232 = t858 + t1229;
-    let t1233 = t859 + t1230;
+    let t1232 = t838 + t1229;
+    let t1233 = t839 + t1230;
     let t1234 = t182 + t1231;
     let t1235 = p.right_right_w0_mass * t1232;
     let t1236 = mul_add(p.right_right_e1_mass, t1220, t1235);
@@ -14005,21 +14005,21 @@ pub fn balance_terms(
         + (mul_add(t1032, -t1229, t1031 * t1230) + mul_add(t1029, -t1241, t1028 * t1242));
     let t1247 = mul_add(
         p.right_right_w1_com_z,
-        t259,
-        mul_add(p.right_right_w1_com_y, t263, p.right_right_w1_com_x * t261),
+        t843,
+        mul_add(p.right_right_w1_com_y, t842, p.right_right_w1_com_x * t840),
     );
     let t1248 = mul_add(
         p.right_right_w1_com_z,
-        t327,
-        mul_add(p.right_right_w1_com_y, t331, p.right_right_w1_com_x * t329),
+        t848,
+        mul_add(p.right_right_w1_com_y, t847, p.right_right_w1_com_x * t845),
     );
     let t1249 = mul_add(
         t193,
         p.right_right_w1_com_z,
         mul_add(t192, p.right_right_w1_com_y, t191 * p.right_right_w1_com_x),
     );
-    let t1250 = t862 + t1247;
-    let t1251 = t863 + t1248;
+    let t1250 = t852 + t1247;
+    let t1251 = t853 + t1248;
     let t1252 = t196 + t1249;
     let t1253 = mul_add(t1042, -t1248, t1041 * t1249);
     let t1254 = mul_add(t1040, -t1249, t1042 * t1247);
@@ -14032,13 +14032,13 @@ pub fn balance_terms(
         + (mul_add(t1044, -t1247, t1043 * t1248) + mul_add(t1041, -t1253, t1040 * t1254));
     let t1259 = mul_add(
         p.right_right_w2_com_z,
-        t264,
-        mul_add(p.right_right_w2_com_y, t266, p.right_right_w2_com_x * t268),
+        t857,
+        mul_add(p.right_right_w2_com_y, t855, p.right_right_w2_com_x * t854),
     );
     let t1260 = mul_add(
         p.right_right_w2_com_z,
-        t332,
-        mul_add(p.right_right_w2_com_y, t334, p.right_right_w2_com_x * t336),
+        t862,
+        mul_add(p.right_right_w2_com_y, t860, p.right_right_w2_com_x * t859),
     );
     let t1261 = mul_add(
         t209,
@@ -14059,13 +14059,13 @@ pub fn balance_terms(
         + (mul_add(t1056, -t1259, t1055 * t1260) + mul_add(t1053, -t1265, t1052 * t1266));
     let t1271 = mul_add(
         p.right_r_gripper_l_finger_joint_com_z,
-        t264,
-        p.right_r_gripper_l_finger_joint_com_y * t266,
+        t857,
+        p.right_r_gripper_l_finger_joint_com_y * t855,
     );
     let t1272 = mul_add(
         p.right_r_gripper_l_finger_joint_com_z,
-        t332,
-        p.right_r_gripper_l_finger_joint_com_y * t334,
+        t862,
+        p.right_r_gripper_l_finger_joint_com_y * t860,
     );
     let t1273 = mul_add(
         t209,
@@ -14113,13 +14113,13 @@ pub fn balance_terms(
         + (mul_add(t1056, -t1271, t1055 * t1272) + mul_add(t1053, -t1280, t1052 * t1281));
     let t1286 = mul_add(
         p.right_r_gripper_r_finger_joint_com_z,
-        t264,
-        p.right_r_gripper_r_finger_joint_com_y * t266,
+        t857,
+        p.right_r_gripper_r_finger_joint_com_y * t855,
     );
     let t1287 = mul_add(
         p.right_r_gripper_r_finger_joint_com_z,
-        t332,
-        p.right_r_gripper_r_finger_joint_com_y * t334,
+        t862,
+        p.right_r_gripper_r_finger_joint_com_y * t860,
     );
     let t1288 = mul_add(
         t209,
@@ -14158,10 +14158,10 @@ pub fn balance_terms(
         + (mul_add(t1056, -t1286, t1055 * t1287) + mul_add(t1053, -t1298, t1052 * t1299));
     let t1304 = p.platform_mass + p.left_base_mass + p.left_left_s0_mass + p.right_right_s0_mass
         + t229 + t114 + t221 + t84 + t183 + t55 + t154;
-    com_jacobian[0][20] = p.right_r_gripper_l_finger_joint_mass * t266 / t1304
-        - p.right_r_gripper_r_finger_joint_mass * t266 / t1304;
-    com_jacobian[1][20] = p.right_r_gripper_l_finger_joint_mass * t334 / t1304
-        - p.right_r_gripper_r_finger_joint_mass * t334 / t1304;
+    com_jacobian[0][20] = p.right_r_gripper_l_finger_joint_mass * t855 / t1304
+        - p.right_r_gripper_r_finger_joint_mass * t855 / t1304;
+    com_jacobian[1][20] = p.right_r_gripper_l_finger_joint_mass * t860 / t1304
+        - p.right_r_gripper_r_finger_joint_mass * t860 / t1304;
     com_jacobian[2][20] = t208 * p.right_r_gripper_l_finger_joint_mass / t1304
         - t208 * p.right_r_gripper_r_finger_joint_mass / t1304;
     com_bias[0] = (mul_add(
@@ -14275,9 +14275,9 @@ pub fn balance_terms(
                 ),
             )
             + p.right_r_gripper_r_finger_joint_mass * t1303) / t1304;
-    let t1305 = mul_add(p.left_base_mass, t818, mul_add(x, p.platform_mass, t1073)) + t1178
+    let t1305 = mul_add(p.left_base_mass, t694, mul_add(x, p.platform_mass, t1073)) + t1178
         + (t1277 + t1161 + t1293 + t1131) + (t1236 + t1101 + t1206);
-    let t1306 = mul_add(p.left_base_mass, t819, mul_add(y, p.platform_mass, t1074)) + t1179
+    let t1306 = mul_add(p.left_base_mass, t695, mul_add(y, p.platform_mass, t1074)) + t1179
         + (t1278 + t1163 + t1295 + t1133) + (t1238 + t1103 + t1208);
     let t1307 = mul_add(t21, p.left_base_mass, mul_add(z, p.platform_mass, t1075)) + t1180
         + (t1279 + t1165 + t1297 + t1135) + (t1240 + t1105 + t1210);
@@ -14299,101 +14299,101 @@ pub fn balance_terms(
     com_jacobian[1][4] = -c_yaw * t1313 / t1304;
     com_jacobian[1][5] = mul_add(t1313, t3, s_roll * t1311) / t1304;
     let t1314 = p.left_left_s0_mass + t114 + t84 + t55;
-    let t1315 = mul_add(t822, -t1314, t1073 + t1161 + t1131 + t1101);
-    let t1316 = mul_add(t823, -t1314, t1074 + t1163 + t1133 + t1103);
+    let t1315 = mul_add(t702, -t1314, t1073 + t1161 + t1131 + t1101);
+    let t1316 = mul_add(t703, -t1314, t1074 + t1163 + t1133 + t1103);
     com_jacobian[2][6] = mul_add(t12, -t1315, t10 * t1316) / t1304;
     let t1317 = mul_add(t28, -t1314, t1075 + t1165 + t1135 + t1105);
     com_jacobian[0][6] = mul_add(t1316, -t7, t12 * t1317) / t1304;
     com_jacobian[1][6] = mul_add(t10, -t1317, t1315 * t7) / t1304;
     let t1318 = t114 + t84 + t55;
-    let t1319 = mul_add(t826, -t1318, t1161 + t1131 + t1101);
-    let t1320 = mul_add(t827, -t1318, t1163 + t1133 + t1103);
-    com_jacobian[2][7] = mul_add(t340, -t1319, t272 * t1320) / t1304;
+    let t1319 = mul_add(t718, -t1318, t1161 + t1131 + t1101);
+    let t1320 = mul_add(t719, -t1318, t1163 + t1133 + t1103);
+    com_jacobian[2][7] = mul_add(t714, -t1319, t708 * t1320) / t1304;
     let t1321 = mul_add(t39, -t1318, t1165 + t1135 + t1105);
-    com_jacobian[0][7] = mul_add(t36, -t1320, t340 * t1321) / t1304;
-    com_jacobian[1][7] = mul_add(t272, -t1321, t36 * t1319) / t1304;
+    com_jacobian[0][7] = mul_add(t36, -t1320, t714 * t1321) / t1304;
+    com_jacobian[1][7] = mul_add(t708, -t1321, t36 * t1319) / t1304;
     let t1322 = p.left_left_e0_mass + t114 + t84;
-    let t1323 = mul_add(t828, -t1322, t1100 + t1161 + t1131);
-    let t1324 = mul_add(t829, -t1322, t1102 + t1163 + t1133);
-    com_jacobian[2][8] = mul_add(t346, -t1323, t278 * t1324) / t1304;
+    let t1323 = mul_add(t728, -t1322, t1100 + t1161 + t1131);
+    let t1324 = mul_add(t729, -t1322, t1102 + t1163 + t1133);
+    com_jacobian[2][8] = mul_add(t726, -t1323, t722 * t1324) / t1304;
     let t1325 = mul_add(t54, -t1322, t1104 + t1165 + t1135);
-    com_jacobian[0][8] = mul_add(t52, -t1324, t346 * t1325) / t1304;
-    com_jacobian[1][8] = mul_add(t278, -t1325, t52 * t1323) / t1304;
+    com_jacobian[0][8] = mul_add(t52, -t1324, t726 * t1325) / t1304;
+    com_jacobian[1][8] = mul_add(t722, -t1325, t52 * t1323) / t1304;
     let t1326 = t114 + t84;
-    let t1327 = mul_add(t832, -t1326, t1161 + t1131);
-    let t1328 = mul_add(t833, -t1326, t1163 + t1133);
-    com_jacobian[2][9] = mul_add(t350, -t1327, t282 * t1328) / t1304;
+    let t1327 = mul_add(t742, -t1326, t1161 + t1131);
+    let t1328 = mul_add(t743, -t1326, t1163 + t1133);
+    com_jacobian[2][9] = mul_add(t738, -t1327, t733 * t1328) / t1304;
     let t1329 = mul_add(t68, -t1326, t1165 + t1135);
-    com_jacobian[0][9] = mul_add(t65, -t1328, t350 * t1329) / t1304;
-    com_jacobian[1][9] = mul_add(t282, -t1329, t65 * t1327) / t1304;
+    com_jacobian[0][9] = mul_add(t65, -t1328, t738 * t1329) / t1304;
+    com_jacobian[1][9] = mul_add(t733, -t1329, t65 * t1327) / t1304;
     let t1330 = p.left_left_w0_mass + t114;
-    let t1331 = mul_add(t834, -t1330, t1130 + t1161);
-    let t1332 = mul_add(t835, -t1330, t1132 + t1163);
-    com_jacobian[2][10] = mul_add(t355, -t1331, t287 * t1332) / t1304;
+    let t1331 = mul_add(t752, -t1330, t1130 + t1161);
+    let t1332 = mul_add(t753, -t1330, t1132 + t1163);
+    com_jacobian[2][10] = mul_add(t750, -t1331, t746 * t1332) / t1304;
     let t1333 = mul_add(t83, -t1330, t1134 + t1165);
-    com_jacobian[0][10] = mul_add(t81, -t1332, t355 * t1333) / t1304;
-    com_jacobian[1][10] = mul_add(t287, -t1333, t81 * t1331) / t1304;
-    let t1334 = mul_add(t615, -t838, t1161);
-    let t1335 = mul_add(t615, -t839, t1163);
-    com_jacobian[2][11] = mul_add(t359, -t1334, t291 * t1335) / t1304;
-    let t1336 = mul_add(t97, -t615, t1165);
-    com_jacobian[0][11] = mul_add(t94, -t1335, t359 * t1336) / t1304;
-    com_jacobian[1][11] = mul_add(t291, -t1336, t94 * t1334) / t1304;
-    let t1337 = mul_add(p.left_left_w2_mass, -t840, t1160);
-    let t1338 = mul_add(p.left_left_w2_mass, -t841, t1162);
-    com_jacobian[2][12] = mul_add(t364, -t1337, t296 * t1338) / t1304;
+    com_jacobian[0][10] = mul_add(t81, -t1332, t750 * t1333) / t1304;
+    com_jacobian[1][10] = mul_add(t746, -t1333, t81 * t1331) / t1304;
+    let t1334 = mul_add(t479, -t766, t1161);
+    let t1335 = mul_add(t479, -t767, t1163);
+    com_jacobian[2][11] = mul_add(t762, -t1334, t757 * t1335) / t1304;
+    let t1336 = mul_add(t97, -t479, t1165);
+    com_jacobian[0][11] = mul_add(t94, -t1335, t762 * t1336) / t1304;
+    com_jacobian[1][11] = mul_add(t757, -t1336, t94 * t1334) / t1304;
+    let t1337 = mul_add(p.left_left_w2_mass, -t776, t1160);
+    let t1338 = mul_add(p.left_left_w2_mass, -t777, t1162);
+    com_jacobian[2][12] = mul_add(t774, -t1337, t770 * t1338) / t1304;
     let t1339 = mul_add(t112, -p.left_left_w2_mass, t1164);
-    com_jacobian[0][12] = mul_add(t110, -t1338, t364 * t1339) / t1304;
-    com_jacobian[1][12] = mul_add(t296, -t1339, t110 * t1337) / t1304;
+    com_jacobian[0][12] = mul_add(t110, -t1338, t774 * t1339) / t1304;
+    com_jacobian[1][12] = mul_add(t770, -t1339, t110 * t1337) / t1304;
     let t1340 = p.right_right_s0_mass + t229 + t221 + t183 + t154;
-    let t1341 = mul_add(t846, -t1340, t1178 + t1277 + t1293 + t1236 + t1206);
-    let t1342 = mul_add(t847, -t1340, t1179 + t1278 + t1295 + t1238 + t1208);
+    let t1341 = mul_add(t790, -t1340, t1178 + t1277 + t1293 + t1236 + t1206);
+    let t1342 = mul_add(t791, -t1340, t1179 + t1278 + t1295 + t1238 + t1208);
     com_jacobian[2][13] = mul_add(t12, -t1341, t10 * t1342) / t1304;
     let t1343 = mul_add(t128, -t1340, t1180 + t1279 + t1297 + t1240 + t1210);
     com_jacobian[0][13] = mul_add(t1342, -t7, t12 * t1343) / t1304;
     com_jacobian[1][13] = mul_add(t10, -t1343, t1341 * t7) / t1304;
     let t1344 = t229 + t221 + t183 + t154;
-    let t1345 = mul_add(t850, -t1344, t1277 + t1293 + t1236 + t1206);
-    let t1346 = mul_add(t851, -t1344, t1278 + t1295 + t1238 + t1208);
-    com_jacobian[2][14] = mul_add(t308, -t1345, t240 * t1346) / t1304;
+    let t1345 = mul_add(t804, -t1344, t1277 + t1293 + t1236 + t1206);
+    let t1346 = mul_add(t805, -t1344, t1278 + t1295 + t1238 + t1208);
+    com_jacobian[2][14] = mul_add(t800, -t1345, t795 * t1346) / t1304;
     let t1347 = mul_add(t138, -t1344, t1279 + t1297 + t1240 + t1210);
-    com_jacobian[0][14] = mul_add(t135, -t1346, t308 * t1347) / t1304;
-    com_jacobian[1][14] = mul_add(t240, -t1347, t135 * t1345) / t1304;
+    com_jacobian[0][14] = mul_add(t135, -t1346, t800 * t1347) / t1304;
+    com_jacobian[1][14] = mul_add(t795, -t1347, t135 * t1345) / t1304;
     let t1348 = p.right_right_e0_mass + t229 + t221 + t183;
-    let t1349 = mul_add(t852, -t1348, t1205 + t1277 + t1293 + t1236);
-    let t1350 = mul_add(t853, -t1348, t1207 + t1278 + t1295 + t1238);
-    com_jacobian[2][15] = mul_add(t314, -t1349, t246 * t1350) / t1304;
+    let t1349 = mul_add(t814, -t1348, t1205 + t1277 + t1293 + t1236);
+    let t1350 = mul_add(t815, -t1348, t1207 + t1278 + t1295 + t1238);
+    com_jacobian[2][15] = mul_add(t812, -t1349, t808 * t1350) / t1304;
     let t1351 = mul_add(t153, -t1348, t1209 + t1279 + t1297 + t1240);
-    com_jacobian[0][15] = mul_add(t151, -t1350, t314 * t1351) / t1304;
-    com_jacobian[1][15] = mul_add(t246, -t1351, t151 * t1349) / t1304;
+    com_jacobian[0][15] = mul_add(t151, -t1350, t812 * t1351) / t1304;
+    com_jacobian[1][15] = mul_add(t808, -t1351, t151 * t1349) / t1304;
     let t1352 = t229 + t221 + t183;
-    let t1353 = mul_add(t856, -t1352, t1277 + t1293 + t1236);
-    let t1354 = mul_add(t857, -t1352, t1278 + t1295 + t1238);
-    com_jacobian[2][16] = mul_add(t318, -t1353, t250 * t1354) / t1304;
+    let t1353 = mul_add(t828, -t1352, t1277 + t1293 + t1236);
+    let t1354 = mul_add(t829, -t1352, t1278 + t1295 + t1238);
+    com_jacobian[2][16] = mul_add(t824, -t1353, t819 * t1354) / t1304;
     let t1355 = mul_add(t167, -t1352, t1279 + t1297 + t1240);
-    com_jacobian[0][16] = mul_add(t164, -t1354, t318 * t1355) / t1304;
-    com_jacobian[1][16] = mul_add(t250, -t1355, t164 * t1353) / t1304;
+    com_jacobian[0][16] = mul_add(t164, -t1354, t824 * t1355) / t1304;
+    com_jacobian[1][16] = mul_add(t819, -t1355, t164 * t1353) / t1304;
     let t1356 = p.right_right_w0_mass + t229 + t221;
-    let t1357 = mul_add(t858, -t1356, t1235 + t1277 + t1293);
-    let t1358 = mul_add(t859, -t1356, t1237 + t1278 + t1295);
-    com_jacobian[2][17] = mul_add(t323, -t1357, t255 * t1358) / t1304;
+    let t1357 = mul_add(t838, -t1356, t1235 + t1277 + t1293);
+    let t1358 = mul_add(t839, -t1356, t1237 + t1278 + t1295);
+    com_jacobian[2][17] = mul_add(t836, -t1357, t832 * t1358) / t1304;
     let t1359 = mul_add(t182, -t1356, t1239 + t1279 + t1297);
-    com_jacobian[0][17] = mul_add(t180, -t1358, t323 * t1359) / t1304;
-    com_jacobian[1][17] = mul_add(t255, -t1359, t180 * t1357) / t1304;
+    com_jacobian[0][17] = mul_add(t180, -t1358, t836 * t1359) / t1304;
+    com_jacobian[1][17] = mul_add(t832, -t1359, t180 * t1357) / t1304;
     let t1360 = t229 + t221;
-    let t1361 = mul_add(t862, -t1360, t1277 + t1293);
-    let t1362 = mul_add(t863, -t1360, t1278 + t1295);
-    com_jacobian[2][18] = mul_add(t327, -t1361, t259 * t1362) / t1304;
+    let t1361 = mul_add(t852, -t1360, t1277 + t1293);
+    let t1362 = mul_add(t853, -t1360, t1278 + t1295);
+    com_jacobian[2][18] = mul_add(t848, -t1361, t843 * t1362) / t1304;
     let t1363 = mul_add(t196, -t1360, t1279 + t1297);
-    com_jacobian[0][18] = mul_add(t193, -t1362, t327 * t1363) / t1304;
-    com_jacobian[1][18] = mul_add(t259, -t1363, t193 * t1361) / t1304;
+    com_jacobian[0][18] = mul_add(t193, -t1362, t848 * t1363) / t1304;
+    com_jacobian[1][18] = mul_add(t843, -t1363, t193 * t1361) / t1304;
     let t1364 = p.right_r_gripper_l_finger_joint_mass + t229;
     let t1365 = mul_add(t864, -t1364, t1292 + t1277);
     let t1366 = mul_add(t865, -t1364, t1294 + t1278);
-    com_jacobian[2][19] = mul_add(t332, -t1365, t264 * t1366) / t1304;
+    com_jacobian[2][19] = mul_add(t862, -t1365, t857 * t1366) / t1304;
     let t1367 = mul_add(t211, -t1364, t1296 + t1279);
-    com_jacobian[0][19] = mul_add(t209, -t1366, t332 * t1367) / t1304;
-    com_jacobian[1][19] = mul_add(t264, -t1367, t209 * t1365) / t1304;
+    com_jacobian[0][19] = mul_add(t209, -t1366, t862 * t1367) / t1304;
+    com_jacobian[1][19] = mul_add(t857, -t1367, t209 * t1365) / t1304;
     let t1368 = p.platform_inertia_xx * mul_add(t879, -t8, mul_add(t11, t878, t9 * t877));
     let t1369 = p.platform_inertia_yy * mul_add(t877, -t3, mul_add(s_roll, t879, t878 * t2));
     let t1370 = mul_add(t879, t7, mul_add(t12, t878, t10 * t877));
@@ -14409,24 +14409,24 @@ pub fn balance_terms(
     let t1380 = p.left_base_inertia_zz * t1378;
     let t1381 = x - t1308;
     let t1382 = y - t1309;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t801, t807), s_roll * (t808 + t810))
-        + mul_add(t815, t1382, t813 * t1381);
-    momentum_jacobian[2][4] = t809 + mul_add(t1381, -t805, -t1382 * t806);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t665, t671), s_roll * (t672 + t674))
+        + mul_add(t679, t1382, t677 * t1381);
+    momentum_jacobian[2][4] = t673 + mul_add(t1381, -t669, -t1382 * t670);
     let t1383 = z - t1310;
-    momentum_jacobian[0][3] = mul_add(t813, -t1383, mul_add(s_yaw, -t811, c_yaw * t809));
-    momentum_jacobian[1][3] = mul_add(t815, -t1383, mul_add(c_yaw, t811, s_yaw * t809));
-    let t1384 = p.left_base_inertia_xx * mul_add(t16, t879, mul_add(t338, t878, t270 * t877));
-    let t1385 = p.left_base_inertia_yy * mul_add(t19, t879, mul_add(t337, t878, t269 * t877));
-    let t1386 = mul_add(t10, t1372, mul_add(t269, t1385, t270 * t1384));
-    let t1387 = mul_add(t12, t1372, mul_add(t337, t1385, t338 * t1384));
+    momentum_jacobian[0][3] = mul_add(t677, -t1383, mul_add(s_yaw, -t675, c_yaw * t673));
+    momentum_jacobian[1][3] = mul_add(t679, -t1383, mul_add(c_yaw, t675, s_yaw * t673));
+    let t1384 = p.left_base_inertia_xx * mul_add(t16, t879, mul_add(t688, t878, t682 * t877));
+    let t1385 = p.left_base_inertia_yy * mul_add(t19, t879, mul_add(t691, t878, t685 * t877));
+    let t1386 = mul_add(t10, t1372, mul_add(t685, t1385, t682 * t1384));
+    let t1387 = mul_add(t12, t1372, mul_add(t691, t1385, t688 * t1384));
     let t1388 = mul_add(t7, t1372, mul_add(t19, t1385, t16 * t1384));
-    let t1389 = p.left_base_inertia_xx * mul_add(t16, t876, mul_add(t338, t881, t270 * t880));
-    let t1390 = p.left_base_inertia_yy * mul_add(t19, t876, mul_add(t337, t881, t269 * t880));
-    let t1391 = t818 - t1308;
-    let t1392 = t819 - t1309;
+    let t1389 = p.left_base_inertia_xx * mul_add(t16, t876, mul_add(t688, t881, t682 * t880));
+    let t1390 = p.left_base_inertia_yy * mul_add(t19, t876, mul_add(t691, t881, t685 * t880));
+    let t1391 = t694 - t1308;
+    let t1392 = t695 - t1309;
     let t1393 = t21 - t1310;
-    let t1394 = mul_add(t25, t897, mul_add(t342, t896, t274 * t895));
-    let t1395 = mul_add(t26, t897, mul_add(t339, t896, t271 * t895));
+    let t1394 = mul_add(t25, t897, mul_add(t698, t896, t696 * t895));
+    let t1395 = mul_add(t26, t897, mul_add(t699, t896, t697 * t895));
     let t1396 = mul_add(t897, t7, mul_add(t12, t896, t10 * t895));
     let t1397 = mul_add(
         p.left_left_s0_inertia_xz,
@@ -14443,11 +14443,11 @@ pub fn balance_terms(
         t1396,
         mul_add(p.left_left_s0_inertia_yz, t1395, p.left_left_s0_inertia_xz * t1394),
     );
-    let t1400 = mul_add(t10, t1399, mul_add(t271, t1398, t274 * t1397));
-    let t1401 = mul_add(t12, t1399, mul_add(t339, t1398, t342 * t1397));
+    let t1400 = mul_add(t10, t1399, mul_add(t697, t1398, t696 * t1397));
+    let t1401 = mul_add(t12, t1399, mul_add(t699, t1398, t698 * t1397));
     let t1402 = mul_add(t1399, t7, mul_add(t26, t1398, t25 * t1397));
-    let t1403 = mul_add(t25, t900, mul_add(t342, t899, t274 * t898));
-    let t1404 = mul_add(t26, t900, mul_add(t339, t899, t271 * t898));
+    let t1403 = mul_add(t25, t900, mul_add(t698, t899, t696 * t898));
+    let t1404 = mul_add(t26, t900, mul_add(t699, t899, t697 * t898));
     let t1405 = mul_add(t900, t7, mul_add(t12, t899, t10 * t898));
     let t1406 = mul_add(
         p.left_left_s0_inertia_xz,
@@ -14467,9 +14467,9 @@ pub fn balance_terms(
     let t1409 = t1070 - t1308;
     let t1410 = t1071 - t1309;
     let t1411 = t1072 - t1310;
-    let t1412 = mul_add(t33, t909, mul_add(t343, t908, t275 * t907));
-    let t1413 = mul_add(t34, t909, mul_add(t345, t908, t277 * t907));
-    let t1414 = mul_add(t36, t909, mul_add(t340, t908, t272 * t907));
+    let t1412 = mul_add(t33, t909, mul_add(t710, t908, t704 * t907));
+    let t1413 = mul_add(t34, t909, mul_add(t712, t908, t706 * t907));
+    let t1414 = mul_add(t36, t909, mul_add(t714, t908, t708 * t907));
     let t1415 = mul_add(
         p.left_left_s1_inertia_xz,
         t1414,
@@ -14485,12 +14485,12 @@ pub fn balance_terms(
         t1414,
         mul_add(p.left_left_s1_inertia_yz, t1413, p.left_left_s1_inertia_xz * t1412),
     );
-    let t1418 = mul_add(t272, t1417, mul_add(t277, t1416, t275 * t1415));
-    let t1419 = mul_add(t340, t1417, mul_add(t345, t1416, t343 * t1415));
+    let t1418 = mul_add(t708, t1417, mul_add(t706, t1416, t704 * t1415));
+    let t1419 = mul_add(t714, t1417, mul_add(t712, t1416, t710 * t1415));
     let t1420 = mul_add(t36, t1417, mul_add(t34, t1416, t33 * t1415));
-    let t1421 = mul_add(t33, t912, mul_add(t343, t911, t275 * t910));
-    let t1422 = mul_add(t34, t912, mul_add(t345, t911, t277 * t910));
-    let t1423 = mul_add(t36, t912, mul_add(t340, t911, t272 * t910));
+    let t1421 = mul_add(t33, t912, mul_add(t710, t911, t704 * t910));
+    let t1422 = mul_add(t34, t912, mul_add(t712, t911, t706 * t910));
+    let t1423 = mul_add(t36, t912, mul_add(t714, t911, t708 * t910));
     let t1424 = mul_add(
         p.left_left_s1_inertia_xz,
         t1423,
@@ -14509,9 +14509,9 @@ pub fn balance_terms(
     let t1427 = t1085 - t1308;
     let t1428 = t1086 - t1309;
     let t1429 = t1087 - t1310;
-    let t1430 = mul_add(t50, t921, mul_add(t348, t920, t280 * t919));
-    let t1431 = mul_add(t51, t921, mul_add(t349, t920, t281 * t919));
-    let t1432 = mul_add(t52, t921, mul_add(t346, t920, t278 * t919));
+    let t1430 = mul_add(t50, t921, mul_add(t724, t920, t720 * t919));
+    let t1431 = mul_add(t51, t921, mul_add(t725, t920, t721 * t919));
+    let t1432 = mul_add(t52, t921, mul_add(t726, t920, t722 * t919));
     let t1433 = mul_add(
         p.left_left_e0_inertia_xz,
         t1432,
@@ -14527,12 +14527,12 @@ pub fn balance_terms(
         t1432,
         mul_add(p.left_left_e0_inertia_yz, t1431, p.left_left_e0_inertia_xz * t1430),
     );
-    let t1436 = mul_add(t278, t1435, mul_add(t281, t1434, t280 * t1433));
-    let t1437 = mul_add(t346, t1435, mul_add(t349, t1434, t348 * t1433));
+    let t1436 = mul_add(t722, t1435, mul_add(t721, t1434, t720 * t1433));
+    let t1437 = mul_add(t726, t1435, mul_add(t725, t1434, t724 * t1433));
     let t1438 = mul_add(t52, t1435, mul_add(t51, t1434, t50 * t1433));
-    let t1439 = mul_add(t50, t924, mul_add(t348, t923, t280 * t922));
-    let t1440 = mul_add(t51, t924, mul_add(t349, t923, t281 * t922));
-    let t1441 = mul_add(t52, t924, mul_add(t346, t923, t278 * t922));
+    let t1439 = mul_add(t50, t924, mul_add(t724, t923, t720 * t922));
+    let t1440 = mul_add(t51, t924, mul_add(t725, t923, t721 * t922));
+    let t1441 = mul_add(t52, t924, mul_add(t726, t923, t722 * t922));
     let t1442 = mul_add(
         p.left_left_e0_inertia_xz,
         t1441,
@@ -14551,9 +14551,9 @@ pub fn balance_terms(
     let t1445 = t1097 - t1308;
     let t1446 = t1098 - t1309;
     let t1447 = t1099 - t1310;
-    let t1448 = mul_add(t63, t933, mul_add(t352, t932, t284 * t931));
-    let t1449 = mul_add(t64, t933, mul_add(t354, t932, t286 * t931));
-    let t1450 = mul_add(t65, t933, mul_add(t350, t932, t282 * t931));
+    let t1448 = mul_add(t63, t933, mul_add(t735, t932, t730 * t931));
+    let t1449 = mul_add(t64, t933, mul_add(t737, t932, t732 * t931));
+    let t1450 = mul_add(t65, t933, mul_add(t738, t932, t733 * t931));
     let t1451 = mul_add(
         p.left_left_e1_inertia_xz,
         t1450,
@@ -14569,12 +14569,12 @@ pub fn balance_terms(
         t1450,
         mul_add(p.left_left_e1_inertia_yz, t1449, p.left_left_e1_inertia_xz * t1448),
     );
-    let t1454 = mul_add(t282, t1453, mul_add(t286, t1452, t284 * t1451));
-    let t1455 = mul_add(t350, t1453, mul_add(t354, t1452, t352 * t1451));
+    let t1454 = mul_add(t733, t1453, mul_add(t732, t1452, t730 * t1451));
+    let t1455 = mul_add(t738, t1453, mul_add(t737, t1452, t735 * t1451));
     let t1456 = mul_add(t65, t1453, mul_add(t64, t1452, t63 * t1451));
-    let t1457 = mul_add(t63, t936, mul_add(t352, t935, t284 * t934));
-    let t1458 = mul_add(t64, t936, mul_add(t354, t935, t286 * t934));
-    let t1459 = mul_add(t65, t936, mul_add(t350, t935, t282 * t934));
+    let t1457 = mul_add(t63, t936, mul_add(t735, t935, t730 * t934));
+    let t1458 = mul_add(t64, t936, mul_add(t737, t935, t732 * t934));
+    let t1459 = mul_add(t65, t936, mul_add(t738, t935, t733 * t934));
     let t1460 = mul_add(
         p.left_left_e1_inertia_xz,
         t1459,
@@ -14593,9 +14593,9 @@ pub fn balance_terms(
     let t1463 = t1115 - t1308;
     let t1464 = t1116 - t1309;
     let t1465 = t1117 - t1310;
-    let t1466 = mul_add(t79, t945, mul_add(t357, t944, t289 * t943));
-    let t1467 = mul_add(t80, t945, mul_add(t358, t944, t290 * t943));
-    let t1468 = mul_add(t81, t945, mul_add(t355, t944, t287 * t943));
+    let t1466 = mul_add(t79, t945, mul_add(t748, t944, t744 * t943));
+    let t1467 = mul_add(t80, t945, mul_add(t749, t944, t745 * t943));
+    let t1468 = mul_add(t81, t945, mul_add(t750, t944, t746 * t943));
     let t1469 = mul_add(
         p.left_left_w0_inertia_xz,
         t1468,
@@ -14611,12 +14611,12 @@ pub fn balance_terms(
         t1468,
         mul_add(p.left_left_w0_inertia_yz, t1467, p.left_left_w0_inertia_xz * t1466),
     );
-    let t1472 = mul_add(t287, t1471, mul_add(t290, t1470, t289 * t1469));
-    let t1473 = mul_add(t355, t1471, mul_add(t358, t1470, t357 * t1469));
+    let t1472 = mul_add(t746, t1471, mul_add(t745, t1470, t744 * t1469));
+    let t1473 = mul_add(t750, t1471, mul_add(t749, t1470, t748 * t1469));
     let t1474 = mul_add(t81, t1471, mul_add(t80, t1470, t79 * t1469));
-    let t1475 = mul_add(t79, t948, mul_add(t357, t947, t289 * t946));
-    let t1476 = mul_add(t80, t948, mul_add(t358, t947, t290 * t946));
-    let t1477 = mul_add(t81, t948, mul_add(t355, t947, t287 * t946));
+    let t1475 = mul_add(t79, t948, mul_add(t748, t947, t744 * t946));
+    let t1476 = mul_add(t80, t948, mul_add(t749, t947, t745 * t946));
+    let t1477 = mul_add(t81, t948, mul_add(t750, t947, t746 * t946));
     let t1478 = mul_add(
         p.left_left_w0_inertia_xz,
         t1477,
@@ -14635,9 +14635,9 @@ pub fn balance_terms(
     let t1481 = t1127 - t1308;
     let t1482 = t1128 - t1309;
     let t1483 = t1129 - t1310;
-    let t1484 = mul_add(t92, t957, mul_add(t361, t956, t293 * t955));
-    let t1485 = mul_add(t93, t957, mul_add(t363, t956, t295 * t955));
-    let t1486 = mul_add(t94, t957, mul_add(t359, t956, t291 * t955));
+    let t1484 = mul_add(t92, t957, mul_add(t759, t956, t754 * t955));
+    let t1485 = mul_add(t93, t957, mul_add(t761, t956, t756 * t955));
+    let t1486 = mul_add(t94, t957, mul_add(t762, t956, t757 * t955));
     let t1487 = mul_add(
         p.left_left_w1_inertia_xz,
         t1486,
@@ -14653,12 +14653,12 @@ pub fn balance_terms(
         t1486,
         mul_add(p.left_left_w1_inertia_yz, t1485, p.left_left_w1_inertia_xz * t1484),
     );
-    let t1490 = mul_add(t291, t1489, mul_add(t295, t1488, t293 * t1487));
-    let t1491 = mul_add(t359, t1489, mul_add(t363, t1488, t361 * t1487));
+    let t1490 = mul_add(t757, t1489, mul_add(t756, t1488, t754 * t1487));
+    let t1491 = mul_add(t762, t1489, mul_add(t761, t1488, t759 * t1487));
     let t1492 = mul_add(t94, t1489, mul_add(t93, t1488, t92 * t1487));
-    let t1493 = mul_add(t92, t960, mul_add(t361, t959, t293 * t958));
-    let t1494 = mul_add(t93, t960, mul_add(t363, t959, t295 * t958));
-    let t1495 = mul_add(t94, t960, mul_add(t359, t959, t291 * t958));
+    let t1493 = mul_add(t92, t960, mul_add(t759, t959, t754 * t958));
+    let t1494 = mul_add(t93, t960, mul_add(t761, t959, t756 * t958));
+    let t1495 = mul_add(t94, t960, mul_add(t762, t959, t757 * t958));
     let t1496 = mul_add(
         p.left_left_w1_inertia_xz,
         t1495,
@@ -14677,9 +14677,9 @@ pub fn balance_terms(
     let t1499 = t1145 - t1308;
     let t1500 = t1146 - t1309;
     let t1501 = t1147 - t1310;
-    let t1502 = mul_add(t108, t966, mul_add(t367, t965, t299 * t964));
-    let t1503 = mul_add(t109, t966, mul_add(t366, t965, t298 * t964));
-    let t1504 = mul_add(t110, t966, mul_add(t364, t965, t296 * t964));
+    let t1502 = mul_add(t108, t966, mul_add(t772, t965, t768 * t964));
+    let t1503 = mul_add(t109, t966, mul_add(t773, t965, t769 * t964));
+    let t1504 = mul_add(t110, t966, mul_add(t774, t965, t770 * t964));
     let t1505 = mul_add(
         p.left_left_w2_inertia_xz,
         t1504,
@@ -14695,12 +14695,12 @@ pub fn balance_terms(
         t1504,
         mul_add(p.left_left_w2_inertia_yz, t1503, p.left_left_w2_inertia_xz * t1502),
     );
-    let t1508 = mul_add(t296, t1507, mul_add(t298, t1506, t299 * t1505));
-    let t1509 = mul_add(t364, t1507, mul_add(t366, t1506, t367 * t1505));
+    let t1508 = mul_add(t770, t1507, mul_add(t769, t1506, t768 * t1505));
+    let t1509 = mul_add(t774, t1507, mul_add(t773, t1506, t772 * t1505));
     let t1510 = mul_add(t110, t1507, mul_add(t109, t1506, t108 * t1505));
-    let t1511 = mul_add(t108, t969, mul_add(t367, t968, t299 * t967));
-    let t1512 = mul_add(t109, t969, mul_add(t366, t968, t298 * t967));
-    let t1513 = mul_add(t110, t969, mul_add(t364, t968, t296 * t967));
+    let t1511 = mul_add(t108, t969, mul_add(t772, t968, t768 * t967));
+    let t1512 = mul_add(t109, t969, mul_add(t773, t968, t769 * t967));
+    let t1513 = mul_add(t110, t969, mul_add(t774, t968, t770 * t967));
     let t1514 = mul_add(
         p.left_left_w2_inertia_xz,
         t1513,
@@ -14719,8 +14719,8 @@ pub fn balance_terms(
     let t1517 = t1157 - t1308;
     let t1518 = t1158 - t1309;
     let t1519 = t1159 - t1310;
-    let t1520 = mul_add(t125, t982, mul_add(t310, t981, t242 * t980));
-    let t1521 = mul_add(t126, t982, mul_add(t306, t981, t238 * t980));
+    let t1520 = mul_add(t125, t982, mul_add(t786, t981, t784 * t980));
+    let t1521 = mul_add(t126, t982, mul_add(t787, t981, t785 * t980));
     let t1522 = mul_add(t982, t7, mul_add(t12, t981, t10 * t980));
     let t1523 = mul_add(
         p.right_right_s0_inertia_xz,
@@ -14737,11 +14737,11 @@ pub fn balance_terms(
         t1522,
         mul_add(p.right_right_s0_inertia_yz, t1521, p.right_right_s0_inertia_xz * t1520),
     );
-    let t1526 = mul_add(t10, t1525, mul_add(t238, t1524, t242 * t1523));
-    let t1527 = mul_add(t12, t1525, mul_add(t306, t1524, t310 * t1523));
+    let t1526 = mul_add(t10, t1525, mul_add(t785, t1524, t784 * t1523));
+    let t1527 = mul_add(t12, t1525, mul_add(t787, t1524, t786 * t1523));
     let t1528 = mul_add(t1525, t7, mul_add(t126, t1524, t125 * t1523));
-    let t1529 = mul_add(t125, t985, mul_add(t310, t984, t242 * t983));
-    let t1530 = mul_add(t126, t985, mul_add(t306, t984, t238 * t983));
+    let t1529 = mul_add(t125, t985, mul_add(t786, t984, t784 * t983));
+    let t1530 = mul_add(t126, t985, mul_add(t787, t984, t785 * t983));
     let t1531 = mul_add(t985, t7, mul_add(t12, t984, t10 * t983));
     let t1532 = mul_add(
         p.right_right_s0_inertia_xz,
@@ -14761,9 +14761,9 @@ pub fn balance_terms(
     let t1535 = t1175 - t1308;
     let t1536 = t1176 - t1309;
     let t1537 = t1177 - t1310;
-    let t1538 = mul_add(t133, t994, mul_add(t311, t993, t243 * t992));
-    let t1539 = mul_add(t134, t994, mul_add(t313, t993, t245 * t992));
-    let t1540 = mul_add(t135, t994, mul_add(t308, t993, t240 * t992));
+    let t1538 = mul_add(t133, t994, mul_add(t797, t993, t792 * t992));
+    let t1539 = mul_add(t134, t994, mul_add(t799, t993, t794 * t992));
+    let t1540 = mul_add(t135, t994, mul_add(t800, t993, t795 * t992));
     let t1541 = mul_add(
         p.right_right_s1_inertia_xz,
         t1540,
@@ -14779,12 +14779,12 @@ pub fn balance_terms(
         t1540,
         mul_add(p.right_right_s1_inertia_yz, t1539, p.right_right_s1_inertia_xz * t1538),
     );
-    let t1544 = mul_add(t240, t1543, mul_add(t245, t1542, t243 * t1541));
-    let t1545 = mul_add(t308, t1543, mul_add(t313, t1542, t311 * t1541));
+    let t1544 = mul_add(t795, t1543, mul_add(t794, t1542, t792 * t1541));
+    let t1545 = mul_add(t800, t1543, mul_add(t799, t1542, t797 * t1541));
     let t1546 = mul_add(t135, t1543, mul_add(t134, t1542, t133 * t1541));
-    let t1547 = mul_add(t133, t997, mul_add(t311, t996, t243 * t995));
-    let t1548 = mul_add(t134, t997, mul_add(t313, t996, t245 * t995));
-    let t1549 = mul_add(t135, t997, mul_add(t308, t996, t240 * t995));
+    let t1547 = mul_add(t133, t997, mul_add(t797, t996, t792 * t995));
+    let t1548 = mul_add(t134, t997, mul_add(t799, t996, t794 * t995));
+    let t1549 = mul_add(t135, t997, mul_add(t800, t996, t795 * t995));
     let t1550 = mul_add(
         p.right_right_s1_inertia_xz,
         t1549,
@@ -14803,9 +14803,9 @@ pub fn balance_terms(
     let t1553 = t1190 - t1308;
     let t1554 = t1191 - t1309;
     let t1555 = t1192 - t1310;
-    let t1556 = mul_add(t149, t1006, mul_add(t316, t1005, t248 * t1004));
-    let t1557 = mul_add(t150, t1006, mul_add(t317, t1005, t249 * t1004));
-    let t1558 = mul_add(t151, t1006, mul_add(t314, t1005, t246 * t1004));
+    let t1556 = mul_add(t149, t1006, mul_add(t810, t1005, t806 * t1004));
+    let t1557 = mul_add(t150, t1006, mul_add(t811, t1005, t807 * t1004));
+    let t1558 = mul_add(t151, t1006, mul_add(t812, t1005, t808 * t1004));
     let t1559 = mul_add(
         p.right_right_e0_inertia_xz,
         t1558,
@@ -14821,12 +14821,12 @@ pub fn balance_terms(
         t1558,
         mul_add(p.right_right_e0_inertia_yz, t1557, p.right_right_e0_inertia_xz * t1556),
     );
-    let t1562 = mul_add(t246, t1561, mul_add(t249, t1560, t248 * t1559));
-    let t1563 = mul_add(t314, t1561, mul_add(t317, t1560, t316 * t1559));
+    let t1562 = mul_add(t808, t1561, mul_add(t807, t1560, t806 * t1559));
+    let t1563 = mul_add(t812, t1561, mul_add(t811, t1560, t810 * t1559));
     let t1564 = mul_add(t151, t1561, mul_add(t150, t1560, t149 * t1559));
-    let t1565 = mul_add(t149, t1009, mul_add(t316, t1008, t248 * t1007));
-    let t1566 = mul_add(t150, t1009, mul_add(t317, t1008, t249 * t1007));
-    let t1567 = mul_add(t151, t1009, mul_add(t314, t1008, t246 * t1007));
+    let t1565 = mul_add(t149, t1009, mul_add(t810, t1008, t806 * t1007));
+    let t1566 = mul_add(t150, t1009, mul_add(t811, t1008, t807 * t1007));
+    let t1567 = mul_add(t151, t1009, mul_add(t812, t1008, t808 * t1007));
     let t1568 = mul_add(
         p.right_right_e0_inertia_xz,
         t1567,
@@ -14845,9 +14845,9 @@ pub fn balance_terms(
     let t1571 = t1202 - t1308;
     let t1572 = t1203 - t1309;
     let t1573 = t1204 - t1310;
-    let t1574 = mul_add(t162, t1018, mul_add(t320, t1017, t252 * t1016));
-    let t1575 = mul_add(t163, t1018, mul_add(t322, t1017, t254 * t1016));
-    let t1576 = mul_add(t164, t1018, mul_add(t318, t1017, t250 * t1016));
+    let t1574 = mul_add(t162, t1018, mul_add(t821, t1017, t816 * t1016));
+    let t1575 = mul_add(t163, t1018, mul_add(t823, t1017, t818 * t1016));
+    let t1576 = mul_add(t164, t1018, mul_add(t824, t1017, t819 * t1016));
     let t1577 = mul_add(
         p.right_right_e1_inertia_xz,
         t1576,
@@ -14863,12 +14863,12 @@ pub fn balance_terms(
         t1576,
         mul_add(p.right_right_e1_inertia_yz, t1575, p.right_right_e1_inertia_xz * t1574),
     );
-    let t1580 = mul_add(t250, t1579, mul_add(t254, t1578, t252 * t1577));
-    let t1581 = mul_add(t318, t1579, mul_add(t322, t1578, t320 * t1577));
+    let t1580 = mul_add(t819, t1579, mul_add(t818, t1578, t816 * t1577));
+    let t1581 = mul_add(t824, t1579, mul_add(t823, t1578, t821 * t1577));
     let t1582 = mul_add(t164, t1579, mul_add(t163, t1578, t162 * t1577));
-    let t1583 = mul_add(t162, t1021, mul_add(t320, t1020, t252 * t1019));
-    let t1584 = mul_add(t163, t1021, mul_add(t322, t1020, t254 * t1019));
-    let t1585 = mul_add(t164, t1021, mul_add(t318, t1020, t250 * t1019));
+    let t1583 = mul_add(t162, t1021, mul_add(t821, t1020, t816 * t1019));
+    let t1584 = mul_add(t163, t1021, mul_add(t823, t1020, t818 * t1019));
+    let t1585 = mul_add(t164, t1021, mul_add(t824, t1020, t819 * t1019));
     let t1586 = mul_add(
         p.right_right_e1_inertia_xz,
         t1585,
@@ -14887,9 +14887,9 @@ pub fn balance_terms(
     let t1589 = t1220 - t1308;
     let t1590 = t1221 - t1309;
     let t1591 = t1222 - t1310;
-    let t1592 = mul_add(t178, t1030, mul_add(t325, t1029, t257 * t1028));
-    let t1593 = mul_add(t179, t1030, mul_add(t326, t1029, t258 * t1028));
-    let t1594 = mul_add(t180, t1030, mul_add(t323, t1029, t255 * t1028));
+    let t1592 = mul_add(t178, t1030, mul_add(t834, t1029, t830 * t1028));
+    let t1593 = mul_add(t179, t1030, mul_add(t835, t1029, t831 * t1028));
+    let t1594 = mul_add(t180, t1030, mul_add(t836, t1029, t832 * t1028));
     let t1595 = mul_add(
         p.right_right_w0_inertia_xz,
         t1594,
@@ -14905,12 +14905,12 @@ pub fn balance_terms(
         t1594,
         mul_add(p.right_right_w0_inertia_yz, t1593, p.right_right_w0_inertia_xz * t1592),
     );
-    let t1598 = mul_add(t255, t1597, mul_add(t258, t1596, t257 * t1595));
-    let t1599 = mul_add(t323, t1597, mul_add(t326, t1596, t325 * t1595));
+    let t1598 = mul_add(t832, t1597, mul_add(t831, t1596, t830 * t1595));
+    let t1599 = mul_add(t836, t1597, mul_add(t835, t1596, t834 * t1595));
     let t1600 = mul_add(t180, t1597, mul_add(t179, t1596, t178 * t1595));
-    let t1601 = mul_add(t178, t1033, mul_add(t325, t1032, t257 * t1031));
-    let t1602 = mul_add(t179, t1033, mul_add(t326, t1032, t258 * t1031));
-    let t1603 = mul_add(t180, t1033, mul_add(t323, t1032, t255 * t1031));
+    let t1601 = mul_add(t178, t1033, mul_add(t834, t1032, t830 * t1031));
+    let t1602 = mul_add(t179, t1033, mul_add(t835, t1032, t831 * t1031));
+    let t1603 = mul_add(t180, t1033, mul_add(t836, t1032, t832 * t1031));
     let t1604 = mul_add(
         p.right_right_w0_inertia_xz,
         t1603,
@@ -14929,9 +14929,9 @@ pub fn balance_terms(
     let t1607 = t1232 - t1308;
     let t1608 = t1233 - t1309;
     let t1609 = t1234 - t1310;
-    let t1610 = mul_add(t191, t1042, mul_add(t329, t1041, t261 * t1040));
-    let t1611 = mul_add(t192, t1042, mul_add(t331, t1041, t263 * t1040));
-    let t1612 = mul_add(t193, t1042, mul_add(t327, t1041, t259 * t1040));
+    let t1610 = mul_add(t191, t1042, mul_add(t845, t1041, t840 * t1040));
+    let t1611 = mul_add(t192, t1042, mul_add(t847, t1041, t842 * t1040));
+    let t1612 = mul_add(t193, t1042, mul_add(t848, t1041, t843 * t1040));
     let t1613 = mul_add(
         p.right_right_w1_inertia_xz,
         t1612,
@@ -14947,12 +14947,12 @@ pub fn balance_terms(
         t1612,
         mul_add(p.right_right_w1_inertia_yz, t1611, p.right_right_w1_inertia_xz * t1610),
     );
-    let t1616 = mul_add(t259, t1615, mul_add(t263, t1614, t261 * t1613));
-    let t1617 = mul_add(t327, t1615, mul_add(t331, t1614, t329 * t1613));
+    let t1616 = mul_add(t843, t1615, mul_add(t842, t1614, t840 * t1613));
+    let t1617 = mul_add(t848, t1615, mul_add(t847, t1614, t845 * t1613));
     let t1618 = mul_add(t193, t1615, mul_add(t192, t1614, t191 * t1613));
-    let t1619 = mul_add(t191, t1045, mul_add(t329, t1044, t261 * t1043));
-    let t1620 = mul_add(t192, t1045, mul_add(t331, t1044, t263 * t1043));
-    let t1621 = mul_add(t193, t1045, mul_add(t327, t1044, t259 * t1043));
+    let t1619 = mul_add(t191, t1045, mul_add(t845, t1044, t840 * t1043));
+    let t1620 = mul_add(t192, t1045, mul_add(t847, t1044, t842 * t1043));
+    let t1621 = mul_add(t193, t1045, mul_add(t848, t1044, t843 * t1043));
     let t1622 = mul_add(
         p.right_right_w1_inertia_xz,
         t1621,
@@ -14971,11 +14971,11 @@ pub fn balance_terms(
     let t1625 = t1250 - t1308;
     let t1626 = t1251 - t1309;
     let t1627 = t1252 - t1310;
-    let t1628 = mul_add(t207, t1054, mul_add(t336, t1053, t268 * t1052));
+    let t1628 = mul_add(t207, t1054, mul_add(t859, t1053, t854 * t1052));
     let t1629 = p.right_r_gripper_l_finger_joint_inertia_xx * t1628;
     let t1630 = p.right_r_gripper_r_finger_joint_inertia_xx * t1628;
-    let t1631 = mul_add(t208, t1054, mul_add(t334, t1053, t266 * t1052));
-    let t1632 = mul_add(t209, t1054, mul_add(t332, t1053, t264 * t1052));
+    let t1631 = mul_add(t208, t1054, mul_add(t860, t1053, t855 * t1052));
+    let t1632 = mul_add(t209, t1054, mul_add(t862, t1053, t857 * t1052));
     let t1633 = mul_add(
         p.right_right_w2_inertia_xz,
         t1632,
@@ -14991,14 +14991,14 @@ pub fn balance_terms(
         t1632,
         mul_add(p.right_right_w2_inertia_yz, t1631, p.right_right_w2_inertia_xz * t1628),
     );
-    let t1636 = mul_add(t264, t1635, mul_add(t266, t1634, t268 * t1633));
-    let t1637 = mul_add(t332, t1635, mul_add(t334, t1634, t336 * t1633));
+    let t1636 = mul_add(t857, t1635, mul_add(t855, t1634, t854 * t1633));
+    let t1637 = mul_add(t862, t1635, mul_add(t860, t1634, t859 * t1633));
     let t1638 = mul_add(t209, t1635, mul_add(t208, t1634, t207 * t1633));
-    let t1639 = mul_add(t207, t1057, mul_add(t336, t1056, t268 * t1055));
+    let t1639 = mul_add(t207, t1057, mul_add(t859, t1056, t854 * t1055));
     let t1640 = p.right_r_gripper_l_finger_joint_inertia_xx * t1639;
     let t1641 = p.right_r_gripper_r_finger_joint_inertia_xx * t1639;
-    let t1642 = mul_add(t208, t1057, mul_add(t334, t1056, t266 * t1055));
-    let t1643 = mul_add(t209, t1057, mul_add(t332, t1056, t264 * t1055));
+    let t1642 = mul_add(t208, t1057, mul_add(t860, t1056, t855 * t1055));
+    let t1643 = mul_add(t209, t1057, mul_add(t862, t1056, t857 * t1055));
     let t1644 = mul_add(
         p.right_right_w2_inertia_xz,
         t1643,
@@ -15027,8 +15027,8 @@ pub fn balance_terms(
         t1632,
         p.right_r_gripper_l_finger_joint_inertia_yz * t1631,
     );
-    let t1652 = mul_add(t264, t1651, mul_add(t266, t1650, t268 * t1629));
-    let t1653 = mul_add(t332, t1651, mul_add(t334, t1650, t336 * t1629));
+    let t1652 = mul_add(t857, t1651, mul_add(t855, t1650, t854 * t1629));
+    let t1653 = mul_add(t862, t1651, mul_add(t860, t1650, t859 * t1629));
     let t1654 = mul_add(t209, t1651, mul_add(t208, t1650, t207 * t1629));
     let t1655 = mul_add(
         p.right_r_gripper_l_finger_joint_inertia_yz,
@@ -15053,8 +15053,8 @@ pub fn balance_terms(
         t1632,
         p.right_r_gripper_r_finger_joint_inertia_yz * t1631,
     );
-    let t1662 = mul_add(t264, t1661, mul_add(t266, t1660, t268 * t1630));
-    let t1663 = mul_add(t332, t1661, mul_add(t334, t1660, t336 * t1630));
+    let t1662 = mul_add(t857, t1661, mul_add(t855, t1660, t854 * t1630));
+    let t1663 = mul_add(t862, t1661, mul_add(t860, t1660, t859 * t1630));
     let t1664 = mul_add(t209, t1661, mul_add(t208, t1660, t207 * t1630));
     let t1665 = mul_add(
         p.right_r_gripper_r_finger_joint_inertia_yz,
@@ -15171,7 +15171,7 @@ pub fn balance_terms(
     let t1669 = t1291 - t1310;
     momentum_bias[0] = mul_add(t3, -t1377, mul_add(t10, t1379, t9 * t1376))
         + mul_add(t879, -t1374, t878 * t1375)
-        + mul_add(t10, t1380, mul_add(t269, t1390, t270 * t1389))
+        + mul_add(t10, t1380, mul_add(t685, t1390, t682 * t1389))
         + mul_add(t879, -t1387, t878 * t1388)
         + mul_add(
             p.left_left_s0_mass,
@@ -15179,23 +15179,23 @@ pub fn balance_terms(
             mul_add(
                 p.left_base_mass,
                 mul_add(t886, -t1393, t887 * t1392),
-                mul_add(t10, t1408, mul_add(t271, t1407, t274 * t1406)),
+                mul_add(t10, t1408, mul_add(t697, t1407, t696 * t1406)),
             )
                 + mul_add(t897, -t1401, t896 * t1402),
         )
         + (mul_add(
                 p.left_left_s1_mass,
                 mul_add(t1092, -t1429, t1093 * t1428),
-                mul_add(t272, t1426, mul_add(t277, t1425, t275 * t1424))
+                mul_add(t708, t1426, mul_add(t706, t1425, t704 * t1424))
                     + mul_add(t909, -t1419, t908 * t1420),
             )
-                + mul_add(t278, t1444, mul_add(t281, t1443, t280 * t1442)))
+                + mul_add(t722, t1444, mul_add(t721, t1443, t720 * t1442)))
         + (mul_add(
                 p.left_left_e0_mass,
                 mul_add(t1110, -t1447, t1111 * t1446),
                 mul_add(t921, -t1437, t920 * t1438),
             )
-                + mul_add(t282, t1462, mul_add(t286, t1461, t284 * t1460))
+                + mul_add(t733, t1462, mul_add(t732, t1461, t730 * t1460))
                 + mul_add(t933, -t1455, t932 * t1456))
         + mul_add(
             p.left_left_w0_mass,
@@ -15203,23 +15203,23 @@ pub fn balance_terms(
             mul_add(
                 p.left_left_e1_mass,
                 mul_add(t1122, -t1465, t1123 * t1464),
-                mul_add(t287, t1480, mul_add(t290, t1479, t289 * t1478)),
+                mul_add(t746, t1480, mul_add(t745, t1479, t744 * t1478)),
             )
                 + mul_add(t945, -t1473, t944 * t1474),
         )
         + (mul_add(
                 p.left_left_w1_mass,
                 mul_add(t1152, -t1501, t1153 * t1500),
-                mul_add(t291, t1498, mul_add(t295, t1497, t293 * t1496))
+                mul_add(t757, t1498, mul_add(t756, t1497, t754 * t1496))
                     + mul_add(t957, -t1491, t956 * t1492),
             )
-                + mul_add(t296, t1516, mul_add(t298, t1515, t299 * t1514)))
+                + mul_add(t770, t1516, mul_add(t769, t1515, t768 * t1514)))
         + (mul_add(
                 p.left_left_w2_mass,
                 mul_add(t1170, -t1519, t1171 * t1518),
                 mul_add(t966, -t1509, t965 * t1510),
             )
-                + mul_add(t10, t1534, mul_add(t238, t1533, t242 * t1532))
+                + mul_add(t10, t1534, mul_add(t785, t1533, t784 * t1532))
                 + mul_add(t982, -t1527, t981 * t1528))
         + mul_add(
             p.right_right_s1_mass,
@@ -15227,23 +15227,23 @@ pub fn balance_terms(
             mul_add(
                 p.right_right_s0_mass,
                 mul_add(t1185, -t1537, t1186 * t1536),
-                mul_add(t240, t1552, mul_add(t245, t1551, t243 * t1550)),
+                mul_add(t795, t1552, mul_add(t794, t1551, t792 * t1550)),
             )
                 + mul_add(t994, -t1545, t993 * t1546),
         )
         + (mul_add(
                 p.right_right_e0_mass,
                 mul_add(t1215, -t1573, t1216 * t1572),
-                mul_add(t246, t1570, mul_add(t249, t1569, t248 * t1568))
+                mul_add(t808, t1570, mul_add(t807, t1569, t806 * t1568))
                     + mul_add(t1006, -t1563, t1005 * t1564),
             )
-                + mul_add(t250, t1588, mul_add(t254, t1587, t252 * t1586)))
+                + mul_add(t819, t1588, mul_add(t818, t1587, t816 * t1586)))
         + (mul_add(
                 p.right_right_e1_mass,
                 mul_add(t1227, -t1591, t1228 * t1590),
                 mul_add(t1018, -t1581, t1017 * t1582),
             )
-                + mul_add(t255, t1606, mul_add(t258, t1605, t257 * t1604))
+                + mul_add(t832, t1606, mul_add(t831, t1605, t830 * t1604))
                 + mul_add(t1030, -t1599, t1029 * t1600))
         + mul_add(
             p.right_right_w1_mass,
@@ -15251,28 +15251,28 @@ pub fn balance_terms(
             mul_add(
                 p.right_right_w0_mass,
                 mul_add(t1245, -t1609, t1246 * t1608),
-                mul_add(t259, t1624, mul_add(t263, t1623, t261 * t1622)),
+                mul_add(t843, t1624, mul_add(t842, t1623, t840 * t1622)),
             )
                 + mul_add(t1042, -t1617, t1041 * t1618),
         )
         + (mul_add(
                 p.right_right_w2_mass,
                 mul_add(t1269, -t1649, t1270 * t1648),
-                mul_add(t264, t1646, mul_add(t266, t1645, t268 * t1644))
+                mul_add(t857, t1646, mul_add(t855, t1645, t854 * t1644))
                     + mul_add(t1054, -t1637, t1053 * t1638),
             )
-                + mul_add(t264, t1656, mul_add(t266, t1655, t268 * t1640)))
+                + mul_add(t857, t1656, mul_add(t855, t1655, t854 * t1640)))
         + (mul_add(
                 p.right_r_gripper_l_finger_joint_mass,
                 mul_add(t1284, -t1659, t1285 * t1658),
                 mul_add(t1054, -t1653, t1053 * t1654),
             )
-                + mul_add(t264, t1666, mul_add(t266, t1665, t268 * t1641))
+                + mul_add(t857, t1666, mul_add(t855, t1665, t854 * t1641))
                 + mul_add(t1054, -t1663, t1053 * t1664))
         + p.right_r_gripper_r_finger_joint_mass * mul_add(t1302, -t1669, t1303 * t1668);
     momentum_bias[1] = mul_add(t12, t1379, mul_add(t2, t1377, t11 * t1376))
         + mul_add(t877, -t1375, t879 * t1373)
-        + mul_add(t12, t1380, mul_add(t337, t1390, t338 * t1389))
+        + mul_add(t12, t1380, mul_add(t691, t1390, t688 * t1389))
         + mul_add(t877, -t1388, t879 * t1386)
         + mul_add(
             p.left_left_s0_mass,
@@ -15280,23 +15280,23 @@ pub fn balance_terms(
             mul_add(
                 p.left_base_mass,
                 mul_add(t887, -t1391, t885 * t1393),
-                mul_add(t12, t1408, mul_add(t339, t1407, t342 * t1406)),
+                mul_add(t12, t1408, mul_add(t699, t1407, t698 * t1406)),
             )
                 + mul_add(t895, -t1402, t897 * t1400),
         )
         + (mul_add(
                 p.left_left_s1_mass,
                 mul_add(t1093, -t1427, t1091 * t1429),
-                mul_add(t340, t1426, mul_add(t345, t1425, t343 * t1424))
+                mul_add(t714, t1426, mul_add(t712, t1425, t710 * t1424))
                     + mul_add(t907, -t1420, t909 * t1418),
             )
-                + mul_add(t346, t1444, mul_add(t349, t1443, t348 * t1442)))
+                + mul_add(t726, t1444, mul_add(t725, t1443, t724 * t1442)))
         + (mul_add(
                 p.left_left_e0_mass,
                 mul_add(t1111, -t1445, t1109 * t1447),
                 mul_add(t919, -t1438, t921 * t1436),
             )
-                + mul_add(t350, t1462, mul_add(t354, t1461, t352 * t1460))
+                + mul_add(t738, t1462, mul_add(t737, t1461, t735 * t1460))
                 + mul_add(t931, -t1456, t933 * t1454))
         + mul_add(
             p.left_left_w0_mass,
@@ -15304,23 +15304,23 @@ pub fn balance_terms(
             mul_add(
                 p.left_left_e1_mass,
                 mul_add(t1123, -t1463, t1121 * t1465),
-                mul_add(t355, t1480, mul_add(t358, t1479, t357 * t1478)),
+                mul_add(t750, t1480, mul_add(t749, t1479, t748 * t1478)),
             )
                 + mul_add(t943, -t1474, t945 * t1472),
         )
         + (mul_add(
                 p.left_left_w1_mass,
                 mul_add(t1153, -t1499, t1151 * t1501),
-                mul_add(t359, t1498, mul_add(t363, t1497, t361 * t1496))
+                mul_add(t762, t1498, mul_add(t761, t1497, t759 * t1496))
                     + mul_add(t955, -t1492, t957 * t1490),
             )
-                + mul_add(t364, t1516, mul_add(t366, t1515, t367 * t1514)))
+                + mul_add(t774, t1516, mul_add(t773, t1515, t772 * t1514)))
         + (mul_add(
                 p.left_left_w2_mass,
                 mul_add(t1171, -t1517, t1169 * t1519),
                 mul_add(t964, -t1510, t966 * t1508),
             )
-                + mul_add(t12, t1534, mul_add(t306, t1533, t310 * t1532))
+                + mul_add(t12, t1534, mul_add(t787, t1533, t786 * t1532))
                 + mul_add(t980, -t1528, t982 * t1526))
         + mul_add(
             p.right_right_s1_mass,
@@ -15328,23 +15328,23 @@ pub fn balance_terms(
             mul_add(
                 p.right_right_s0_mass,
                 mul_add(t1186, -t1535, t1184 * t1537),
-                mul_add(t308, t1552, mul_add(t313, t1551, t311 * t1550)),
+                mul_add(t800, t1552, mul_add(t799, t1551, t797 * t1550)),
             )
                 + mul_add(t992, -t1546, t994 * t1544),
         )
         + (mul_add(
                 p.right_right_e0_mass,
                 mul_add(t1216, -t1571, t1214 * t1573),
-                mul_add(t314, t1570, mul_add(t317, t1569, t316 * t1568))
+                mul_add(t812, t1570, mul_add(t811, t1569, t810 * t1568))
                     + mul_add(t1004, -t1564, t1006 * t1562),
             )
-                + mul_add(t318, t1588, mul_add(t322, t1587, t320 * t1586)))
+                + mul_add(t824, t1588, mul_add(t823, t1587, t821 * t1586)))
         + (mul_add(
                 p.right_right_e1_mass,
                 mul_add(t1228, -t1589, t1226 * t1591),
                 mul_add(t1016, -t1582, t1018 * t1580),
             )
-                + mul_add(t323, t1606, mul_add(t326, t1605, t325 * t1604))
+                + mul_add(t836, t1606, mul_add(t835, t1605, t834 * t1604))
                 + mul_add(t1028, -t1600, t1030 * t1598))
         + mul_add(
             p.right_right_w1_mass,
@@ -15352,267 +15352,267 @@ pub fn balance_terms(
             mul_add(
                 p.right_right_w0_mass,
                 mul_add(t1246, -t1607, t1244 * t1609),
-                mul_add(t327, t1624, mul_add(t331, t1623, t329 * t1622)),
+                mul_add(t848, t1624, mul_add(t847, t1623, t845 * t1622)),
             )
                 + mul_add(t1040, -t1618, t1042 * t1616),
         )
         + (mul_add(
                 p.right_right_w2_mass,
                 mul_add(t1270, -t1647, t1268 * t1649),
-                mul_add(t332, t1646, mul_add(t334, t1645, t336 * t1644))
+                mul_add(t862, t1646, mul_add(t860, t1645, t859 * t1644))
                     + mul_add(t1052, -t1638, t1054 * t1636),
             )
-                + mul_add(t332, t1656, mul_add(t334, t1655, t336 * t1640)))
+                + mul_add(t862, t1656, mul_add(t860, t1655, t859 * t1640)))
         + (mul_add(
                 p.right_r_gripper_l_finger_joint_mass,
                 mul_add(t1285, -t1657, t1283 * t1659),
                 mul_add(t1052, -t1654, t1054 * t1652),
             )
-                + mul_add(t332, t1666, mul_add(t334, t1665, t336 * t1641))
+                + mul_add(t862, t1666, mul_add(t860, t1665, t859 * t1641))
                 + mul_add(t1052, -t1664, t1054 * t1662))
         + p.right_r_gripper_r_finger_joint_mass * mul_add(t1303, -t1667, t1301 * t1669);
-    let t1670 = t789 * t3;
-    let t1671 = t789 * t2;
+    let t1670 = t653 * t3;
+    let t1671 = t653 * t2;
     let t1672 = mul_add(
         s_yaw,
-        -(mul_add(t792, t5, t812) - t1670),
-        c_yaw * mul_add(t792, -t4, t814 + t1671),
+        -(mul_add(t656, t5, t676) - t1670),
+        c_yaw * mul_add(t656, -t4, t678 + t1671),
     );
-    momentum_jacobian[0][4] = mul_add(t795, -t3, mul_add(t800, t5, c_yaw * t799))
-        + mul_add(t1383, t805, t1382 * t1672);
-    momentum_jacobian[1][4] = mul_add(t800, -t4, mul_add(t795, t2, s_yaw * t799))
-        + mul_add(t1381, -t1672, t1383 * t806);
-    let t1673 = mul_add(t10, t790, mul_add(t9, t788, -t1670));
-    let t1674 = mul_add(t12, t790, mul_add(t11, t788, t1671));
-    let t1675 = mul_add(t788, -t8, mul_add(t790, t7, t803));
+    momentum_jacobian[0][4] = mul_add(t659, -t3, mul_add(t664, t5, c_yaw * t663))
+        + mul_add(t1383, t669, t1382 * t1672);
+    momentum_jacobian[1][4] = mul_add(t664, -t4, mul_add(t659, t2, s_yaw * t663))
+        + mul_add(t1381, -t1672, t1383 * t670);
+    let t1673 = mul_add(t10, t654, mul_add(t9, t652, -t1670));
+    let t1674 = mul_add(t12, t654, mul_add(t11, t652, t1671));
+    let t1675 = mul_add(t652, -t8, mul_add(t654, t7, t667));
     let t1676 = mul_add(s_roll, -t1674, t1675 * t2);
     let t1677 = mul_add(t1675, t3, s_roll * t1673);
-    momentum_jacobian[2][5] = mul_add(t783, -t8, mul_add(t786, t7, t810))
+    momentum_jacobian[2][5] = mul_add(t647, -t8, mul_add(t650, t7, t674))
         + mul_add(t1382, -t1676, t1381 * t1677);
     let t1678 = mul_add(t1674, -t3, -t1673 * t2);
-    momentum_jacobian[0][5] = mul_add(t785, -t3, mul_add(t10, t786, t9 * t783))
+    momentum_jacobian[0][5] = mul_add(t649, -t3, mul_add(t10, t650, t9 * t647))
         + mul_add(t1383, -t1677, t1382 * t1678);
-    momentum_jacobian[1][5] = mul_add(t12, t786, mul_add(t785, t2, t11 * t783))
+    momentum_jacobian[1][5] = mul_add(t12, t650, mul_add(t649, t2, t11 * t647))
         + mul_add(t1381, -t1678, t1383 * t1676);
-    let t1679 = mul_add(t10, t752, mul_add(t271, t751, t274 * t750));
-    let t1680 = mul_add(t12, t752, mul_add(t339, t751, t342 * t750));
-    let t1681 = mul_add(t752, t7, mul_add(t26, t751, t25 * t750));
-    let t1682 = t822 - t1308;
-    let t1683 = t823 - t1309;
+    let t1679 = mul_add(t10, t616, mul_add(t615, t697, t614 * t696));
+    let t1680 = mul_add(t12, t616, mul_add(t615, t699, t614 * t698));
+    let t1681 = mul_add(t616, t7, mul_add(t26, t615, t25 * t614));
+    let t1682 = t702 - t1308;
+    let t1683 = t703 - t1309;
     let t1684 = t28 - t1310;
     let t1685 = mul_add(t1680, -t7, t12 * t1681);
     let t1686 = mul_add(t10, -t1681, t1679 * t7);
-    momentum_jacobian[2][6] = mul_add(t747, t7, mul_add(t26, t746, t25 * t744))
+    momentum_jacobian[2][6] = mul_add(t611, t7, mul_add(t26, t610, t25 * t608))
         + mul_add(t1683, -t1685, t1682 * t1686);
     let t1687 = mul_add(t12, -t1679, t10 * t1680);
-    momentum_jacobian[0][6] = mul_add(t10, t747, mul_add(t271, t746, t274 * t744))
+    momentum_jacobian[0][6] = mul_add(t10, t611, mul_add(t610, t697, t608 * t696))
         + mul_add(t1684, -t1686, t1683 * t1687);
-    momentum_jacobian[1][6] = mul_add(t12, t747, mul_add(t339, t746, t342 * t744))
+    momentum_jacobian[1][6] = mul_add(t12, t611, mul_add(t610, t699, t608 * t698))
         + mul_add(t1682, -t1687, t1684 * t1685);
-    let t1688 = mul_add(t272, t725, mul_add(t277, t723, t275 * t721));
-    let t1689 = mul_add(t340, t725, mul_add(t345, t723, t343 * t721));
-    let t1690 = mul_add(t36, t725, mul_add(t34, t723, t33 * t721));
-    let t1691 = t826 - t1308;
-    let t1692 = t827 - t1309;
+    let t1688 = mul_add(t589, t708, mul_add(t587, t706, t585 * t704));
+    let t1689 = mul_add(t589, t714, mul_add(t587, t712, t585 * t710));
+    let t1690 = mul_add(t36, t589, mul_add(t34, t587, t33 * t585));
+    let t1691 = t718 - t1308;
+    let t1692 = t719 - t1309;
     let t1693 = t39 - t1310;
-    let t1694 = mul_add(t36, -t1689, t340 * t1690);
-    let t1695 = mul_add(t272, -t1690, t36 * t1688);
-    momentum_jacobian[2][7] = mul_add(t36, t718, mul_add(t34, t716, t33 * t712))
+    let t1694 = mul_add(t36, -t1689, t714 * t1690);
+    let t1695 = mul_add(t708, -t1690, t36 * t1688);
+    momentum_jacobian[2][7] = mul_add(t36, t582, mul_add(t34, t580, t33 * t576))
         + mul_add(t1692, -t1694, t1691 * t1695);
-    let t1696 = mul_add(t340, -t1688, t272 * t1689);
-    momentum_jacobian[0][7] = mul_add(t272, t718, mul_add(t277, t716, t275 * t712))
+    let t1696 = mul_add(t714, -t1688, t708 * t1689);
+    momentum_jacobian[0][7] = mul_add(t582, t708, mul_add(t580, t706, t576 * t704))
         + mul_add(t1693, -t1695, t1692 * t1696);
-    momentum_jacobian[1][7] = mul_add(t340, t718, mul_add(t345, t716, t343 * t712))
+    momentum_jacobian[1][7] = mul_add(t582, t714, mul_add(t580, t712, t576 * t710))
         + mul_add(t1691, -t1696, t1693 * t1694);
-    let t1697 = mul_add(t278, t693, mul_add(t281, t692, t280 * t691));
-    let t1698 = mul_add(t346, t693, mul_add(t349, t692, t348 * t691));
-    let t1699 = mul_add(t52, t693, mul_add(t51, t692, t50 * t691));
-    let t1700 = t828 - t1308;
-    let t1701 = t829 - t1309;
+    let t1697 = mul_add(t557, t722, mul_add(t556, t721, t555 * t720));
+    let t1698 = mul_add(t557, t726, mul_add(t556, t725, t555 * t724));
+    let t1699 = mul_add(t52, t557, mul_add(t51, t556, t50 * t555));
+    let t1700 = t728 - t1308;
+    let t1701 = t729 - t1309;
     let t1702 = t54 - t1310;
-    let t1703 = mul_add(t52, -t1698, t346 * t1699);
-    let t1704 = mul_add(t278, -t1699, t52 * t1697);
-    momentum_jacobian[2][8] = mul_add(t52, t688, mul_add(t51, t687, t50 * t685))
+    let t1703 = mul_add(t52, -t1698, t726 * t1699);
+    let t1704 = mul_add(t722, -t1699, t52 * t1697);
+    momentum_jacobian[2][8] = mul_add(t52, t552, mul_add(t51, t551, t50 * t549))
         + mul_add(t1701, -t1703, t1700 * t1704);
-    let t1705 = mul_add(t346, -t1697, t278 * t1698);
-    momentum_jacobian[0][8] = mul_add(t278, t688, mul_add(t281, t687, t280 * t685))
+    let t1705 = mul_add(t726, -t1697, t722 * t1698);
+    momentum_jacobian[0][8] = mul_add(t552, t722, mul_add(t551, t721, t549 * t720))
         + mul_add(t1702, -t1704, t1701 * t1705);
-    momentum_jacobian[1][8] = mul_add(t346, t688, mul_add(t349, t687, t348 * t685))
+    momentum_jacobian[1][8] = mul_add(t552, t726, mul_add(t551, t725, t549 * t724))
         + mul_add(t1700, -t1705, t1702 * t1703);
-    let t1706 = mul_add(t282, t669, mul_add(t286, t668, t284 * t667));
-    let t1707 = mul_add(t350, t669, mul_add(t354, t668, t352 * t667));
-    let t1708 = mul_add(t65, t669, mul_add(t64, t668, t63 * t667));
-    let t1709 = t832 - t1308;
-    let t1710 = t833 - t1309;
+    let t1706 = mul_add(t533, t733, mul_add(t532, t732, t531 * t730));
+    let t1707 = mul_add(t533, t738, mul_add(t532, t737, t531 * t735));
+    let t1708 = mul_add(t65, t533, mul_add(t64, t532, t63 * t531));
+    let t1709 = t742 - t1308;
+    let t1710 = t743 - t1309;
     let t1711 = t68 - t1310;
-    let t1712 = mul_add(t65, -t1707, t350 * t1708);
-    let t1713 = mul_add(t282, -t1708, t65 * t1706);
-    momentum_jacobian[2][9] = mul_add(t65, t664, mul_add(t64, t663, t63 * t661))
+    let t1712 = mul_add(t65, -t1707, t738 * t1708);
+    let t1713 = mul_add(t733, -t1708, t65 * t1706);
+    momentum_jacobian[2][9] = mul_add(t65, t528, mul_add(t64, t527, t63 * t525))
         + mul_add(t1710, -t1712, t1709 * t1713);
-    let t1714 = mul_add(t350, -t1706, t282 * t1707);
-    momentum_jacobian[0][9] = mul_add(t282, t664, mul_add(t286, t663, t284 * t661))
+    let t1714 = mul_add(t738, -t1706, t733 * t1707);
+    momentum_jacobian[0][9] = mul_add(t528, t733, mul_add(t527, t732, t525 * t730))
         + mul_add(t1711, -t1713, t1710 * t1714);
-    momentum_jacobian[1][9] = mul_add(t350, t664, mul_add(t354, t663, t352 * t661))
+    momentum_jacobian[1][9] = mul_add(t528, t738, mul_add(t527, t737, t525 * t735))
         + mul_add(t1709, -t1714, t1711 * t1712);
-    let t1715 = mul_add(t287, t643, mul_add(t290, t642, t289 * t641));
-    let t1716 = mul_add(t355, t643, mul_add(t358, t642, t357 * t641));
-    let t1717 = mul_add(t81, t643, mul_add(t80, t642, t79 * t641));
-    let t1718 = t834 - t1308;
-    let t1719 = t835 - t1309;
+    let t1715 = mul_add(t507, t746, mul_add(t506, t745, t505 * t744));
+    let t1716 = mul_add(t507, t750, mul_add(t506, t749, t505 * t748));
+    let t1717 = mul_add(t81, t507, mul_add(t80, t506, t79 * t505));
+    let t1718 = t752 - t1308;
+    let t1719 = t753 - t1309;
     let t1720 = t83 - t1310;
-    let t1721 = mul_add(t81, -t1716, t355 * t1717);
-    let t1722 = mul_add(t287, -t1717, t81 * t1715);
-    momentum_jacobian[2][10] = mul_add(t81, t638, mul_add(t80, t637, t79 * t635))
+    let t1721 = mul_add(t81, -t1716, t750 * t1717);
+    let t1722 = mul_add(t746, -t1717, t81 * t1715);
+    momentum_jacobian[2][10] = mul_add(t81, t502, mul_add(t80, t501, t79 * t499))
         + mul_add(t1719, -t1721, t1718 * t1722);
-    let t1723 = mul_add(t355, -t1715, t287 * t1716);
-    momentum_jacobian[0][10] = mul_add(t287, t638, mul_add(t290, t637, t289 * t635))
+    let t1723 = mul_add(t750, -t1715, t746 * t1716);
+    momentum_jacobian[0][10] = mul_add(t502, t746, mul_add(t501, t745, t499 * t744))
         + mul_add(t1720, -t1722, t1719 * t1723);
-    momentum_jacobian[1][10] = mul_add(t355, t638, mul_add(t358, t637, t357 * t635))
+    momentum_jacobian[1][10] = mul_add(t502, t750, mul_add(t501, t749, t499 * t748))
         + mul_add(t1718, -t1723, t1720 * t1721);
-    let t1724 = mul_add(t291, t619, mul_add(t295, t618, t293 * t617));
-    let t1725 = mul_add(t359, t619, mul_add(t363, t618, t361 * t617));
-    let t1726 = mul_add(t94, t619, mul_add(t93, t618, t92 * t617));
-    let t1727 = t838 - t1308;
-    let t1728 = t839 - t1309;
+    let t1724 = mul_add(t483, t757, mul_add(t482, t756, t481 * t754));
+    let t1725 = mul_add(t483, t762, mul_add(t482, t761, t481 * t759));
+    let t1726 = mul_add(t94, t483, mul_add(t93, t482, t92 * t481));
+    let t1727 = t766 - t1308;
+    let t1728 = t767 - t1309;
     let t1729 = t97 - t1310;
-    let t1730 = mul_add(t94, -t1725, t359 * t1726);
-    let t1731 = mul_add(t291, -t1726, t94 * t1724);
-    momentum_jacobian[2][11] = mul_add(t94, t614, mul_add(t93, t613, t92 * t611))
+    let t1730 = mul_add(t94, -t1725, t762 * t1726);
+    let t1731 = mul_add(t757, -t1726, t94 * t1724);
+    momentum_jacobian[2][11] = mul_add(t94, t478, mul_add(t93, t477, t92 * t475))
         + mul_add(t1728, -t1730, t1727 * t1731);
-    let t1732 = mul_add(t359, -t1724, t291 * t1725);
-    momentum_jacobian[0][11] = mul_add(t291, t614, mul_add(t295, t613, t293 * t611))
+    let t1732 = mul_add(t762, -t1724, t757 * t1725);
+    momentum_jacobian[0][11] = mul_add(t478, t757, mul_add(t477, t756, t475 * t754))
         + mul_add(t1729, -t1731, t1728 * t1732);
-    momentum_jacobian[1][11] = mul_add(t359, t614, mul_add(t363, t613, t361 * t611))
+    momentum_jacobian[1][11] = mul_add(t478, t762, mul_add(t477, t761, t475 * t759))
         + mul_add(t1727, -t1732, t1729 * t1730);
-    let t1733 = mul_add(t296, t117, mul_add(t298, t116, t299 * t115));
-    let t1734 = mul_add(t364, t117, mul_add(t366, t116, t367 * t115));
+    let t1733 = mul_add(t770, t117, mul_add(t769, t116, t768 * t115));
+    let t1734 = mul_add(t774, t117, mul_add(t773, t116, t772 * t115));
     let t1735 = mul_add(t110, t117, mul_add(t109, t116, t108 * t115));
-    let t1736 = t840 - t1308;
-    let t1737 = t841 - t1309;
+    let t1736 = t776 - t1308;
+    let t1737 = t777 - t1309;
     let t1738 = t112 - t1310;
-    let t1739 = mul_add(t110, -t1734, t364 * t1735);
-    let t1740 = mul_add(t296, -t1735, t110 * t1733);
-    momentum_jacobian[2][12] = mul_add(t110, t382, mul_add(t109, t369, t108 * t370))
+    let t1739 = mul_add(t110, -t1734, t774 * t1735);
+    let t1740 = mul_add(t770, -t1735, t110 * t1733);
+    momentum_jacobian[2][12] = mul_add(t110, t245, mul_add(t109, t244, t108 * t242))
         + mul_add(t1737, -t1739, t1736 * t1740);
-    let t1741 = mul_add(t364, -t1733, t296 * t1734);
-    momentum_jacobian[0][12] = mul_add(t296, t382, mul_add(t298, t369, t299 * t370))
+    let t1741 = mul_add(t774, -t1733, t770 * t1734);
+    momentum_jacobian[0][12] = mul_add(t245, t770, mul_add(t244, t769, t242 * t768))
         + mul_add(t1738, -t1740, t1737 * t1741);
-    momentum_jacobian[1][12] = mul_add(t364, t382, mul_add(t366, t369, t367 * t370))
+    momentum_jacobian[1][12] = mul_add(t245, t774, mul_add(t244, t773, t242 * t772))
         + mul_add(t1736, -t1741, t1738 * t1739);
-    let t1742 = mul_add(t10, t567, mul_add(t238, t566, t242 * t565));
-    let t1743 = mul_add(t12, t567, mul_add(t306, t566, t310 * t565));
-    let t1744 = mul_add(t567, t7, mul_add(t126, t566, t125 * t565));
-    let t1745 = t846 - t1308;
-    let t1746 = t847 - t1309;
+    let t1742 = mul_add(t10, t431, mul_add(t430, t785, t429 * t784));
+    let t1743 = mul_add(t12, t431, mul_add(t430, t787, t429 * t786));
+    let t1744 = mul_add(t431, t7, mul_add(t126, t430, t125 * t429));
+    let t1745 = t790 - t1308;
+    let t1746 = t791 - t1309;
     let t1747 = t128 - t1310;
     let t1748 = mul_add(t1743, -t7, t12 * t1744);
     let t1749 = mul_add(t10, -t1744, t1742 * t7);
-    momentum_jacobian[2][13] = mul_add(t560, t7, mul_add(t126, t559, t125 * t557))
+    momentum_jacobian[2][13] = mul_add(t424, t7, mul_add(t126, t423, t125 * t421))
         + mul_add(t1746, -t1748, t1745 * t1749);
     let t1750 = mul_add(t12, -t1742, t10 * t1743);
-    momentum_jacobian[0][13] = mul_add(t10, t560, mul_add(t238, t559, t242 * t557))
+    momentum_jacobian[0][13] = mul_add(t10, t424, mul_add(t423, t785, t421 * t784))
         + mul_add(t1747, -t1749, t1746 * t1750);
-    momentum_jacobian[1][13] = mul_add(t12, t560, mul_add(t306, t559, t310 * t557))
+    momentum_jacobian[1][13] = mul_add(t12, t424, mul_add(t423, t787, t421 * t786))
         + mul_add(t1745, -t1750, t1747 * t1748);
-    let t1751 = mul_add(t240, t538, mul_add(t245, t536, t243 * t534));
-    let t1752 = mul_add(t308, t538, mul_add(t313, t536, t311 * t534));
-    let t1753 = mul_add(t135, t538, mul_add(t134, t536, t133 * t534));
-    let t1754 = t850 - t1308;
-    let t1755 = t851 - t1309;
+    let t1751 = mul_add(t402, t795, mul_add(t400, t794, t398 * t792));
+    let t1752 = mul_add(t402, t800, mul_add(t400, t799, t398 * t797));
+    let t1753 = mul_add(t135, t402, mul_add(t134, t400, t133 * t398));
+    let t1754 = t804 - t1308;
+    let t1755 = t805 - t1309;
     let t1756 = t138 - t1310;
-    let t1757 = mul_add(t135, -t1752, t308 * t1753);
-    let t1758 = mul_add(t240, -t1753, t135 * t1751);
-    momentum_jacobian[2][14] = mul_add(t135, t531, mul_add(t134, t529, t133 * t525))
+    let t1757 = mul_add(t135, -t1752, t800 * t1753);
+    let t1758 = mul_add(t795, -t1753, t135 * t1751);
+    momentum_jacobian[2][14] = mul_add(t135, t395, mul_add(t134, t393, t133 * t389))
         + mul_add(t1755, -t1757, t1754 * t1758);
-    let t1759 = mul_add(t308, -t1751, t240 * t1752);
-    momentum_jacobian[0][14] = mul_add(t240, t531, mul_add(t245, t529, t243 * t525))
+    let t1759 = mul_add(t800, -t1751, t795 * t1752);
+    momentum_jacobian[0][14] = mul_add(t395, t795, mul_add(t393, t794, t389 * t792))
         + mul_add(t1756, -t1758, t1755 * t1759);
-    momentum_jacobian[1][14] = mul_add(t308, t531, mul_add(t313, t529, t311 * t525))
+    momentum_jacobian[1][14] = mul_add(t395, t800, mul_add(t393, t799, t389 * t797))
         + mul_add(t1754, -t1759, t1756 * t1757);
-    let t1760 = mul_add(t246, t506, mul_add(t249, t505, t248 * t504));
-    let t1761 = mul_add(t314, t506, mul_add(t317, t505, t316 * t504));
-    let t1762 = mul_add(t151, t506, mul_add(t150, t505, t149 * t504));
-    let t1763 = t852 - t1308;
-    let t1764 = t853 - t1309;
+    let t1760 = mul_add(t370, t808, mul_add(t369, t807, t368 * t806));
+    let t1761 = mul_add(t370, t812, mul_add(t369, t811, t368 * t810));
+    let t1762 = mul_add(t151, t370, mul_add(t150, t369, t149 * t368));
+    let t1763 = t814 - t1308;
+    let t1764 = t815 - t1309;
     let t1765 = t153 - t1310;
-    let t1766 = mul_add(t151, -t1761, t314 * t1762);
-    let t1767 = mul_add(t246, -t1762, t151 * t1760);
-    momentum_jacobian[2][15] = mul_add(t151, t501, mul_add(t150, t500, t149 * t498))
+    let t1766 = mul_add(t151, -t1761, t812 * t1762);
+    let t1767 = mul_add(t808, -t1762, t151 * t1760);
+    momentum_jacobian[2][15] = mul_add(t151, t365, mul_add(t150, t364, t149 * t362))
         + mul_add(t1764, -t1766, t1763 * t1767);
-    let t1768 = mul_add(t314, -t1760, t246 * t1761);
-    momentum_jacobian[0][15] = mul_add(t246, t501, mul_add(t249, t500, t248 * t498))
+    let t1768 = mul_add(t812, -t1760, t808 * t1761);
+    momentum_jacobian[0][15] = mul_add(t365, t808, mul_add(t364, t807, t362 * t806))
         + mul_add(t1765, -t1767, t1764 * t1768);
-    momentum_jacobian[1][15] = mul_add(t314, t501, mul_add(t317, t500, t316 * t498))
+    momentum_jacobian[1][15] = mul_add(t365, t812, mul_add(t364, t811, t362 * t810))
         + mul_add(t1763, -t1768, t1765 * t1766);
-    let t1769 = mul_add(t250, t482, mul_add(t254, t481, t252 * t480));
-    let t1770 = mul_add(t318, t482, mul_add(t322, t481, t320 * t480));
-    let t1771 = mul_add(t164, t482, mul_add(t163, t481, t162 * t480));
-    let t1772 = t856 - t1308;
-    let t1773 = t857 - t1309;
+    let t1769 = mul_add(t346, t819, mul_add(t345, t818, t344 * t816));
+    let t1770 = mul_add(t346, t824, mul_add(t345, t823, t344 * t821));
+    let t1771 = mul_add(t164, t346, mul_add(t163, t345, t162 * t344));
+    let t1772 = t828 - t1308;
+    let t1773 = t829 - t1309;
     let t1774 = t167 - t1310;
-    let t1775 = mul_add(t164, -t1770, t318 * t1771);
-    let t1776 = mul_add(t250, -t1771, t164 * t1769);
-    momentum_jacobian[2][16] = mul_add(t164, t477, mul_add(t163, t476, t162 * t474))
+    let t1775 = mul_add(t164, -t1770, t824 * t1771);
+    let t1776 = mul_add(t819, -t1771, t164 * t1769);
+    momentum_jacobian[2][16] = mul_add(t164, t341, mul_add(t163, t340, t162 * t338))
         + mul_add(t1773, -t1775, t1772 * t1776);
-    let t1777 = mul_add(t318, -t1769, t250 * t1770);
-    momentum_jacobian[0][16] = mul_add(t250, t477, mul_add(t254, t476, t252 * t474))
+    let t1777 = mul_add(t824, -t1769, t819 * t1770);
+    momentum_jacobian[0][16] = mul_add(t341, t819, mul_add(t340, t818, t338 * t816))
         + mul_add(t1774, -t1776, t1773 * t1777);
-    momentum_jacobian[1][16] = mul_add(t318, t477, mul_add(t322, t476, t320 * t474))
+    momentum_jacobian[1][16] = mul_add(t341, t824, mul_add(t340, t823, t338 * t821))
         + mul_add(t1772, -t1777, t1774 * t1775);
-    let t1778 = mul_add(t255, t456, mul_add(t258, t455, t257 * t454));
-    let t1779 = mul_add(t323, t456, mul_add(t326, t455, t325 * t454));
-    let t1780 = mul_add(t180, t456, mul_add(t179, t455, t178 * t454));
-    let t1781 = t858 - t1308;
-    let t1782 = t859 - t1309;
+    let t1778 = mul_add(t320, t832, mul_add(t319, t831, t318 * t830));
+    let t1779 = mul_add(t320, t836, mul_add(t319, t835, t318 * t834));
+    let t1780 = mul_add(t180, t320, mul_add(t179, t319, t178 * t318));
+    let t1781 = t838 - t1308;
+    let t1782 = t839 - t1309;
     let t1783 = t182 - t1310;
-    let t1784 = mul_add(t180, -t1779, t323 * t1780);
-    let t1785 = mul_add(t255, -t1780, t180 * t1778);
-    momentum_jacobian[2][17] = mul_add(t180, t451, mul_add(t179, t450, t178 * t448))
+    let t1784 = mul_add(t180, -t1779, t836 * t1780);
+    let t1785 = mul_add(t832, -t1780, t180 * t1778);
+    momentum_jacobian[2][17] = mul_add(t180, t315, mul_add(t179, t314, t178 * t312))
         + mul_add(t1782, -t1784, t1781 * t1785);
-    let t1786 = mul_add(t323, -t1778, t255 * t1779);
-    momentum_jacobian[0][17] = mul_add(t255, t451, mul_add(t258, t450, t257 * t448))
+    let t1786 = mul_add(t836, -t1778, t832 * t1779);
+    momentum_jacobian[0][17] = mul_add(t315, t832, mul_add(t314, t831, t312 * t830))
         + mul_add(t1783, -t1785, t1782 * t1786);
-    momentum_jacobian[1][17] = mul_add(t323, t451, mul_add(t326, t450, t325 * t448))
+    momentum_jacobian[1][17] = mul_add(t315, t836, mul_add(t314, t835, t312 * t834))
         + mul_add(t1781, -t1786, t1783 * t1784);
-    let t1787 = mul_add(t259, t432, mul_add(t263, t431, t261 * t430));
-    let t1788 = mul_add(t327, t432, mul_add(t331, t431, t329 * t430));
-    let t1789 = mul_add(t193, t432, mul_add(t192, t431, t191 * t430));
-    let t1790 = t862 - t1308;
-    let t1791 = t863 - t1309;
+    let t1787 = mul_add(t296, t843, mul_add(t295, t842, t294 * t840));
+    let t1788 = mul_add(t296, t848, mul_add(t295, t847, t294 * t845));
+    let t1789 = mul_add(t193, t296, mul_add(t192, t295, t191 * t294));
+    let t1790 = t852 - t1308;
+    let t1791 = t853 - t1309;
     let t1792 = t196 - t1310;
-    let t1793 = mul_add(t193, -t1788, t327 * t1789);
-    let t1794 = mul_add(t259, -t1789, t193 * t1787);
-    momentum_jacobian[2][18] = mul_add(t193, t427, mul_add(t192, t426, t191 * t424))
+    let t1793 = mul_add(t193, -t1788, t848 * t1789);
+    let t1794 = mul_add(t843, -t1789, t193 * t1787);
+    momentum_jacobian[2][18] = mul_add(t193, t291, mul_add(t192, t290, t191 * t288))
         + mul_add(t1791, -t1793, t1790 * t1794);
-    let t1795 = mul_add(t327, -t1787, t259 * t1788);
-    momentum_jacobian[0][18] = mul_add(t259, t427, mul_add(t263, t426, t261 * t424))
+    let t1795 = mul_add(t848, -t1787, t843 * t1788);
+    momentum_jacobian[0][18] = mul_add(t291, t843, mul_add(t290, t842, t288 * t840))
         + mul_add(t1792, -t1794, t1791 * t1795);
-    momentum_jacobian[1][18] = mul_add(t327, t427, mul_add(t331, t426, t329 * t424))
+    momentum_jacobian[1][18] = mul_add(t291, t848, mul_add(t290, t847, t288 * t845))
         + mul_add(t1790, -t1795, t1792 * t1793);
-    let t1796 = mul_add(t264, t406, mul_add(t266, t405, t268 * t212));
-    let t1797 = mul_add(t332, t406, mul_add(t334, t405, t336 * t212));
-    let t1798 = mul_add(t209, t406, mul_add(t208, t405, t207 * t212));
+    let t1796 = mul_add(t270, t857, mul_add(t269, t855, t854 * t212));
+    let t1797 = mul_add(t270, t862, mul_add(t269, t860, t859 * t212));
+    let t1798 = mul_add(t209, t270, mul_add(t208, t269, t207 * t212));
     let t1799 = t864 - t1308;
     let t1800 = t865 - t1309;
     let t1801 = t211 - t1310;
-    let t1802 = mul_add(t209, -t1797, t332 * t1798);
-    let t1803 = mul_add(t264, -t1798, t209 * t1796);
-    momentum_jacobian[2][19] = mul_add(t209, t402, mul_add(t208, t401, t207 * t371))
+    let t1802 = mul_add(t209, -t1797, t862 * t1798);
+    let t1803 = mul_add(t857, -t1798, t209 * t1796);
+    momentum_jacobian[2][19] = mul_add(t209, t266, mul_add(t208, t265, t207 * t254))
         + mul_add(t1800, -t1802, t1799 * t1803);
-    let t1804 = mul_add(t332, -t1796, t264 * t1797);
-    momentum_jacobian[0][19] = mul_add(t264, t402, mul_add(t266, t401, t268 * t371))
+    let t1804 = mul_add(t862, -t1796, t857 * t1797);
+    momentum_jacobian[0][19] = mul_add(t266, t857, mul_add(t265, t855, t254 * t854))
         + mul_add(t1801, -t1803, t1800 * t1804);
-    momentum_jacobian[1][19] = mul_add(t332, t402, mul_add(t334, t401, t336 * t371))
+    momentum_jacobian[1][19] = mul_add(t266, t862, mul_add(t265, t860, t254 * t859))
         + mul_add(t1799, -t1804, t1801 * t1802);
     let t1805 = mul_add(
         p.right_r_gripper_l_finger_joint_mass,
         t868 - t1308,
-        mul_add(t264, t223, t266 * t222),
+        mul_add(t857, t223, t855 * t222),
     );
     let t1806 = mul_add(
         p.right_r_gripper_l_finger_joint_mass,
         t869 - t1309,
-        mul_add(t332, t223, t334 * t222),
+        mul_add(t862, t223, t860 * t222),
     );
     let t1807 = mul_add(
         p.right_r_gripper_l_finger_joint_mass,
@@ -15622,24 +15622,24 @@ pub fn balance_terms(
     let t1808 = mul_add(
         p.right_r_gripper_r_finger_joint_mass,
         t872 - t1308,
-        mul_add(t264, t231, t266 * t230),
+        mul_add(t857, t231, t855 * t230),
     );
     let t1809 = mul_add(
         p.right_r_gripper_r_finger_joint_mass,
         t873 - t1309,
-        mul_add(t332, t231, t334 * t230),
+        mul_add(t862, t231, t860 * t230),
     );
-    momentum_jacobian[2][20] = mul_add(t266, -t1806, t334 * t1805)
-        - mul_add(t266, -t1809, t334 * t1808);
+    momentum_jacobian[2][20] = mul_add(t855, -t1806, t860 * t1805)
+        - mul_add(t855, -t1809, t860 * t1808);
     let t1810 = mul_add(
         p.right_r_gripper_r_finger_joint_mass,
         t227 - t1310,
         mul_add(t209, t231, t208 * t230),
     );
-    momentum_jacobian[0][20] = mul_add(t334, -t1807, t208 * t1806)
-        - mul_add(t334, -t1810, t208 * t1809);
-    momentum_jacobian[1][20] = mul_add(t208, -t1805, t266 * t1807)
-        - mul_add(t208, -t1808, t266 * t1810);
+    momentum_jacobian[0][20] = mul_add(t860, -t1807, t208 * t1806)
+        - mul_add(t860, -t1810, t208 * t1809);
+    momentum_jacobian[1][20] = mul_add(t208, -t1805, t855 * t1807)
+        - mul_add(t208, -t1808, t855 * t1810);
 }
 
 /// Total mass of the platform and every link, kg.

@@ -16,7 +16,7 @@
 //   balance_terms                2071 add  2571 mul  41 div  24 sin/cos
 //   total_mass                      9 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    24 add    33 mul   0 div   4 sin/cos
-// Content sha256: 487882483119d2d6bf5b5684b34c3fee281d6a64f8dad538a880f8132c56eb94
+// Content sha256: e893eb1faa49d610af8f958cda7cf5d44feb5a51de7b76cf7cee96688d0e9ce6
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -368,7 +368,7 @@ pub fn center_of_mass(
         p.c_yaw_com_z,
         mul_add(
             p.c_yaw_com_y,
-            mul_add(t10, -s_c_yaw_2, -c_c_yaw * t4),
+            mul_add(c_c_yaw, -t4, -t10 * s_c_yaw_2),
             p.c_yaw_com_x * mul_add(s_c_yaw_2, -t4, t10 * c_c_yaw),
         ),
     );
@@ -423,8 +423,8 @@ pub fn center_of_mass(
     let t239 = mul_add(t124, -t231, t123 * t232);
     let t240 = mul_add(
         p.h_front_com_z,
-        mul_add(s_h_front, t4, t11 * c_h_front),
-        mul_add(p.h_front_com_y, mul_add(t11, s_h_front, -c_h_front * t4), t10 * p.h_front_com_x),
+        mul_add(t11, c_h_front, s_h_front * t4),
+        mul_add(p.h_front_com_y, mul_add(c_h_front, -t4, t11 * s_h_front), t10 * p.h_front_com_x),
     );
     let t241 = mul_add(
         p.h_front_com_z,
@@ -451,7 +451,7 @@ pub fn center_of_mass(
         p.tau_t0_com_z,
         mul_add(
             p.tau_t0_com_y,
-            mul_add(t10, -s_tau_t0, -c_tau_t0 * t4),
+            mul_add(c_tau_t0, -t4, -t10 * s_tau_t0),
             p.tau_t0_com_x * mul_add(s_tau_t0, -t4, t10 * c_tau_t0),
         ),
     );
@@ -514,10 +514,10 @@ pub fn center_of_mass(
     let t266 = mul_add(t164, -t258, t163 * t259);
     let t267 = mul_add(
         p.road_rate_com_z,
-        mul_add(s_road_rate, t4, t11 * c_road_rate),
+        mul_add(t11, c_road_rate, s_road_rate * t4),
         mul_add(
             p.road_rate_com_y,
-            mul_add(t11, s_road_rate, -c_road_rate * t4),
+            mul_add(c_road_rate, -t4, t11 * s_road_rate),
             t10 * p.road_rate_com_x,
         ),
     );
@@ -550,7 +550,7 @@ pub fn center_of_mass(
         p.s_c_yaw_com_z,
         mul_add(
             p.s_c_yaw_com_y,
-            mul_add(t10, -s_s_c_yaw, -c_s_c_yaw * t4),
+            mul_add(c_s_c_yaw, -t4, -t10 * s_s_c_yaw),
             p.s_c_yaw_com_x * mul_add(s_s_c_yaw, -t4, t10 * c_s_c_yaw),
         ),
     );
@@ -605,10 +605,10 @@ pub fn center_of_mass(
     let t293 = mul_add(t204, -t285, t203 * t286);
     let t294 = mul_add(
         p.deflection_front_com_z,
-        mul_add(s_deflection_front, t4, t11 * c_deflection_front),
+        mul_add(t11, c_deflection_front, s_deflection_front * t4),
         mul_add(
             p.deflection_front_com_y,
-            mul_add(t11, s_deflection_front, -c_deflection_front * t4),
+            mul_add(c_deflection_front, -t4, t11 * s_deflection_front),
             t10 * p.deflection_front_com_x,
         ),
     );
@@ -1093,112 +1093,51 @@ pub fn centroidal_angular_momentum(
     let t127 = p.deflection_front_mass * p.deflection_front_com_x;
     let t128 = p.deflection_front_mass * p.deflection_front_com_y;
     let t129 = p.deflection_front_mass * p.deflection_front_com_z;
-    let t130 = mul_add(s_deflection_front, t4, t11 * c_deflection_front);
-    let t131 = mul_add(t11, s_deflection_front, -c_deflection_front * t4);
-    let t132 = mul_add(t11, c_inv_d_0, t10 * s_inv_d_0);
-    let t133 = mul_add(t11, -s_inv_d_0, t10 * c_inv_d_0);
-    let t134 = mul_add(s_road_rate, t4, t11 * c_road_rate);
-    let t135 = mul_add(t11, s_road_rate, -c_road_rate * t4);
-    let t136 = mul_add(t11, c_w_platform_x, t10 * s_w_platform_x);
-    let t137 = mul_add(t11, -s_w_platform_x, t10 * c_w_platform_x);
-    let t138 = mul_add(s_h_front, t4, t11 * c_h_front);
-    let t139 = mul_add(t11, s_h_front, -c_h_front * t4);
-    let t140 = mul_add(t11, c_x_0_dot, t10 * s_x_0_dot);
-    let t141 = mul_add(t11, -s_x_0_dot, t10 * c_x_0_dot);
-    let t142 = mul_add(s_s_c_yaw, -t4, t10 * c_s_c_yaw);
-    let t143 = mul_add(t10, -s_s_c_yaw, -c_s_c_yaw * t4);
-    let t144 = mul_add(s_tau_t0, -t4, t10 * c_tau_t0);
-    let t145 = mul_add(t10, -s_tau_t0, -c_tau_t0 * t4);
-    let t146 = mul_add(s_c_yaw_2, -t4, t10 * c_c_yaw);
-    let t147 = mul_add(t10, -s_c_yaw_2, -c_c_yaw * t4);
-    let t148 = mul_add(s_deflection_front, -t3, t13 * c_deflection_front);
-    let t149 = mul_add(t13, s_deflection_front, c_deflection_front * t3);
-    let t150 = mul_add(t13, c_inv_d_0, t12 * s_inv_d_0);
-    let t151 = mul_add(t13, -s_inv_d_0, t12 * c_inv_d_0);
-    let t152 = mul_add(s_road_rate, -t3, t13 * c_road_rate);
-    let t153 = mul_add(t13, s_road_rate, c_road_rate * t3);
-    let t154 = mul_add(t13, c_w_platform_x, t12 * s_w_platform_x);
-    let t155 = mul_add(t13, -s_w_platform_x, t12 * c_w_platform_x);
-    let t156 = mul_add(s_h_front, -t3, t13 * c_h_front);
-    let t157 = mul_add(t13, s_h_front, c_h_front * t3);
-    let t158 = mul_add(t13, c_x_0_dot, t12 * s_x_0_dot);
-    let t159 = mul_add(t13, -s_x_0_dot, t12 * c_x_0_dot);
-    let t160 = mul_add(s_s_c_yaw, t3, t12 * c_s_c_yaw);
-    let t161 = mul_add(t12, -s_s_c_yaw, c_s_c_yaw * t3);
-    let t162 = mul_add(s_tau_t0, t3, t12 * c_tau_t0);
-    let t163 = mul_add(t12, -s_tau_t0, c_tau_t0 * t3);
-    let t164 = mul_add(s_c_yaw_2, t3, t12 * c_c_yaw);
-    let t165 = mul_add(t12, -s_c_yaw_2, c_c_yaw * t3);
-    let t166 = mul_add(s_c_yaw_2, -t24, c_c_yaw * t23);
-    let t167 = p.c_mount_x * t166;
-    let t168 = p.c_yaw_com_z * t24;
-    let t169 = p.c_yaw_com_z * t23;
-    let t170 = mul_add(c_x_0_dot, t38, -s_x_0_dot * t36);
-    let t171 = p.x_0_dot_com_z * t37;
-    let t172 = p.x_0_dot_com_x * t37;
-    let t173 = mul_add(s_h_front, -t52, c_h_front * t51);
-    let t174 = p.h_front_com_z * t50;
-    let t175 = p.h_front_com_y * t50;
-    let t176 = p.h_mount_y * t173;
-    let t177 = mul_add(s_tau_t0, -t63, c_tau_t0 * t62);
-    let t178 = p.tau_mount_x * t177;
-    let t179 = p.tau_t0_com_z * t63;
-    let t180 = p.tau_t0_com_z * t62;
-    let t181 = mul_add(c_w_platform_x, t76, -s_w_platform_x * t74);
-    let t182 = p.w_platform_x_com_z * t75;
-    let t183 = p.w_platform_x_com_x * t75;
-    let t184 = mul_add(s_road_rate, -t90, c_road_rate * t89);
-    let t185 = p.road_rate_com_z * t88;
-    let t186 = p.road_rate_com_y * t88;
-    let t187 = p.road_mount_y * t184;
-    let t188 = mul_add(s_s_c_yaw, -t101, c_s_c_yaw * t100);
-    let t189 = p.s_mount_x * t188;
-    let t190 = p.s_c_yaw_com_z * t101;
-    let t191 = p.s_c_yaw_com_z * t100;
-    let t192 = mul_add(c_inv_d_0, t115, -s_inv_d_0 * t113);
-    let t193 = p.inv_d_0_com_z * t114;
-    let t194 = p.inv_d_0_com_x * t114;
-    let t195 = mul_add(s_deflection_front, -t129, c_deflection_front * t128);
-    let t196 = p.deflection_front_com_z * t127;
-    let t197 = p.deflection_front_com_y * t127;
-    let t198 = p.deflection_mount_y * t195;
-    let t199 = p.c_yaw_mass * mul_add(
+    let t130 = p.c_yaw_mass * mul_add(
         p.c_yaw_com_z,
         p.c_yaw_com_z,
         mul_add(p.c_yaw_com_y, p.c_yaw_com_y, p.c_yaw_com_x * p.c_yaw_com_x),
     );
-    let t200 = mul_add(p.c_yaw_com_x, -t23, p.c_yaw_inertia_xx) + t199;
-    let t201 = p.c_yaw_com_y * t23;
-    let t202 = mul_add(p.c_yaw_com_y, -t24, p.c_yaw_inertia_yy) + t199;
-    let t203 = mul_add(p.c_yaw_com_z, -t25, p.c_yaw_inertia_zz + t199);
-    let t204 = p.x_0_dot_mass * mul_add(
+    let t131 = mul_add(p.c_yaw_com_x, -t23, p.c_yaw_inertia_xx) + t130;
+    let t132 = p.c_yaw_com_y * t23;
+    let t133 = p.c_yaw_com_z * t23;
+    let t134 = mul_add(p.c_yaw_com_y, -t24, p.c_yaw_inertia_yy + t130);
+    let t135 = p.c_yaw_com_z * t24;
+    let t136 = mul_add(p.c_yaw_com_z, -t25, p.c_yaw_inertia_zz + t130);
+    let t137 = p.x_0_dot_mass * mul_add(
         p.x_0_dot_com_z,
         p.x_0_dot_com_z,
         mul_add(p.x_0_dot_com_y, p.x_0_dot_com_y, p.x_0_dot_com_x * p.x_0_dot_com_x),
     );
-    let t205 = mul_add(p.x_0_dot_com_x, -t36, p.x_0_dot_inertia_xx) + t204;
-    let t206 = p.x_0_dot_com_z * t36;
-    let t207 = mul_add(p.x_0_dot_com_y, -t37, p.x_0_dot_inertia_yy + t204);
-    let t208 = mul_add(p.x_0_dot_com_z, -t38, p.x_0_dot_inertia_zz) + t204;
-    let t209 = p.h_front_mass * mul_add(
+    let t138 = mul_add(p.x_0_dot_com_x, -t36, p.x_0_dot_inertia_xx) + t137;
+    let t139 = p.x_0_dot_com_x * t37;
+    let t140 = p.x_0_dot_com_z * t36;
+    let t141 = mul_add(p.x_0_dot_com_y, -t37, p.x_0_dot_inertia_yy + t137);
+    let t142 = p.x_0_dot_com_z * t37;
+    let t143 = mul_add(p.x_0_dot_com_z, -t38, p.x_0_dot_inertia_zz + t137);
+    let t144 = p.h_front_mass * mul_add(
         p.h_front_com_z,
         p.h_front_com_z,
         mul_add(p.h_front_com_y, p.h_front_com_y, p.h_front_com_x * p.h_front_com_x),
     );
-    let t210 = mul_add(p.h_front_com_x, -t50, p.h_front_inertia_xx) + t209;
-    let t211 = mul_add(p.h_front_com_y, -t51, p.h_front_inertia_yy) + t209;
-    let t212 = p.h_front_com_z * t51;
-    let t213 = mul_add(p.h_front_com_z, -t52, p.h_front_inertia_zz) + t209;
-    let t214 = p.tau_t0_mass * mul_add(
+    let t145 = mul_add(p.h_front_com_x, -t50, p.h_front_inertia_xx) + t144;
+    let t146 = p.h_front_com_y * t50;
+    let t147 = p.h_front_com_z * t50;
+    let t148 = mul_add(p.h_front_com_y, -t51, p.h_front_inertia_yy + t144);
+    let t149 = p.h_front_com_z * t51;
+    let t150 = mul_add(p.h_front_com_z, -t52, p.h_front_inertia_zz + t144);
+    let t151 = p.tau_t0_mass * mul_add(
         p.tau_t0_com_z,
         p.tau_t0_com_z,
         mul_add(p.tau_t0_com_y, p.tau_t0_com_y, p.tau_t0_com_x * p.tau_t0_com_x),
     );
-    let t215 = mul_add(p.tau_t0_com_x, -t62, p.tau_t0_inertia_xx) + t214;
-    let t216 = p.tau_t0_com_y * t62;
-    let t217 = mul_add(p.tau_t0_com_y, -t63, p.tau_t0_inertia_yy) + t214;
-    let t218 = mul_add(p.tau_t0_com_z, -t64, p.tau_t0_inertia_zz + t214);
-    let t219 = p.w_platform_x_mass * mul_add(
+    let t152 = mul_add(p.tau_t0_com_x, -t62, p.tau_t0_inertia_xx) + t151;
+    let t153 = p.tau_t0_com_y * t62;
+    let t154 = p.tau_t0_com_z * t62;
+    let t155 = mul_add(p.tau_t0_com_y, -t63, p.tau_t0_inertia_yy + t151);
+    let t156 = p.tau_t0_com_z * t63;
+    let t157 = mul_add(p.tau_t0_com_z, -t64, p.tau_t0_inertia_zz + t151);
+    let t158 = p.w_platform_x_mass * mul_add(
         p.w_platform_x_com_z,
         p.w_platform_x_com_z,
         mul_add(
@@ -1207,38 +1146,46 @@ pub fn centroidal_angular_momentum(
             p.w_platform_x_com_x * p.w_platform_x_com_x,
         ),
     );
-    let t220 = mul_add(p.w_platform_x_com_x, -t74, p.w_platform_x_inertia_xx) + t219;
-    let t221 = p.w_platform_x_com_z * t74;
-    let t222 = mul_add(p.w_platform_x_com_y, -t75, p.w_platform_x_inertia_yy + t219);
-    let t223 = mul_add(p.w_platform_x_com_z, -t76, p.w_platform_x_inertia_zz) + t219;
-    let t224 = p.road_rate_mass * mul_add(
+    let t159 = mul_add(p.w_platform_x_com_x, -t74, p.w_platform_x_inertia_xx) + t158;
+    let t160 = p.w_platform_x_com_x * t75;
+    let t161 = p.w_platform_x_com_z * t74;
+    let t162 = mul_add(p.w_platform_x_com_y, -t75, p.w_platform_x_inertia_yy + t158);
+    let t163 = p.w_platform_x_com_z * t75;
+    let t164 = mul_add(p.w_platform_x_com_z, -t76, p.w_platform_x_inertia_zz + t158);
+    let t165 = p.road_rate_mass * mul_add(
         p.road_rate_com_z,
         p.road_rate_com_z,
         mul_add(p.road_rate_com_y, p.road_rate_com_y, p.road_rate_com_x * p.road_rate_com_x),
     );
-    let t225 = mul_add(p.road_rate_com_x, -t88, p.road_rate_inertia_xx) + t224;
-    let t226 = mul_add(p.road_rate_com_y, -t89, p.road_rate_inertia_yy) + t224;
-    let t227 = p.road_rate_com_z * t89;
-    let t228 = mul_add(p.road_rate_com_z, -t90, p.road_rate_inertia_zz) + t224;
-    let t229 = p.s_c_yaw_mass * mul_add(
+    let t166 = mul_add(p.road_rate_com_x, -t88, p.road_rate_inertia_xx) + t165;
+    let t167 = p.road_rate_com_y * t88;
+    let t168 = p.road_rate_com_z * t88;
+    let t169 = mul_add(p.road_rate_com_y, -t89, p.road_rate_inertia_yy + t165);
+    let t170 = p.road_rate_com_z * t89;
+    let t171 = mul_add(p.road_rate_com_z, -t90, p.road_rate_inertia_zz + t165);
+    let t172 = p.s_c_yaw_mass * mul_add(
         p.s_c_yaw_com_z,
         p.s_c_yaw_com_z,
         mul_add(p.s_c_yaw_com_y, p.s_c_yaw_com_y, p.s_c_yaw_com_x * p.s_c_yaw_com_x),
     );
-    let t230 = mul_add(p.s_c_yaw_com_x, -t100, p.s_c_yaw_inertia_xx) + t229;
-    let t231 = p.s_c_yaw_com_y * t100;
-    let t232 = mul_add(p.s_c_yaw_com_y, -t101, p.s_c_yaw_inertia_yy) + t229;
-    let t233 = mul_add(p.s_c_yaw_com_z, -t102, p.s_c_yaw_inertia_zz + t229);
-    let t234 = p.inv_d_0_mass * mul_add(
+    let t173 = mul_add(p.s_c_yaw_com_x, -t100, p.s_c_yaw_inertia_xx) + t172;
+    let t174 = p.s_c_yaw_com_y * t100;
+    let t175 = p.s_c_yaw_com_z * t100;
+    let t176 = mul_add(p.s_c_yaw_com_y, -t101, p.s_c_yaw_inertia_yy + t172);
+    let t177 = p.s_c_yaw_com_z * t101;
+    let t178 = mul_add(p.s_c_yaw_com_z, -t102, p.s_c_yaw_inertia_zz + t172);
+    let t179 = p.inv_d_0_mass * mul_add(
         p.inv_d_0_com_z,
         p.inv_d_0_com_z,
         mul_add(p.inv_d_0_com_y, p.inv_d_0_com_y, p.inv_d_0_com_x * p.inv_d_0_com_x),
     );
-    let t235 = mul_add(p.inv_d_0_com_x, -t113, p.inv_d_0_inertia_xx) + t234;
-    let t236 = p.inv_d_0_com_z * t113;
-    let t237 = mul_add(p.inv_d_0_com_y, -t114, p.inv_d_0_inertia_yy + t234);
-    let t238 = mul_add(p.inv_d_0_com_z, -t115, p.inv_d_0_inertia_zz) + t234;
-    let t239 = p.deflection_front_mass * mul_add(
+    let t180 = mul_add(p.inv_d_0_com_x, -t113, p.inv_d_0_inertia_xx) + t179;
+    let t181 = p.inv_d_0_com_x * t114;
+    let t182 = p.inv_d_0_com_z * t113;
+    let t183 = mul_add(p.inv_d_0_com_y, -t114, p.inv_d_0_inertia_yy + t179);
+    let t184 = p.inv_d_0_com_z * t114;
+    let t185 = mul_add(p.inv_d_0_com_z, -t115, p.inv_d_0_inertia_zz + t179);
+    let t186 = p.deflection_front_mass * mul_add(
         p.deflection_front_com_z,
         p.deflection_front_com_z,
         mul_add(
@@ -1247,252 +1194,269 @@ pub fn centroidal_angular_momentum(
             p.deflection_front_com_x * p.deflection_front_com_x,
         ),
     );
-    let t240 = mul_add(p.deflection_front_com_x, -t127, p.deflection_front_inertia_xx) + t239;
-    let t241 = mul_add(p.deflection_front_com_y, -t128, p.deflection_front_inertia_yy) + t239;
-    let t242 = p.deflection_front_com_z * t128;
-    let t243 = mul_add(p.deflection_front_com_z, -t129, p.deflection_front_inertia_zz) + t239;
-    let t244 = mul_add(s_deflection_front, t128, c_deflection_front * t129);
-    let t245 = s_deflection_front * t242;
-    let t246 = mul_add(c_deflection_front, t241, t245);
-    let t247 = c_deflection_front * t242;
-    let t248 = mul_add(s_deflection_front, -t243, -t247);
-    let t249 = mul_add(2.0 * p.deflection_front_origin_z, t244, p.deflection_front_origin_z * t126);
-    let t250 = t126 + t244;
-    let t251 = p.deflection_mount_x * t127;
-    let t252 = p.deflection_mount_z * t250;
-    let t253 = mul_add(
+    let t187 = mul_add(p.deflection_front_com_x, -t127, p.deflection_front_inertia_xx) + t186;
+    let t188 = p.deflection_front_com_y * t127;
+    let t189 = p.deflection_front_com_z * t127;
+    let t190 = mul_add(p.deflection_front_com_y, -t128, p.deflection_front_inertia_yy + t186);
+    let t191 = p.deflection_front_com_z * t128;
+    let t192 = mul_add(p.deflection_front_com_z, -t129, p.deflection_front_inertia_zz + t186);
+    let t193 = mul_add(s_deflection_front, -t129, c_deflection_front * t128);
+    let t194 = mul_add(c_deflection_front, t129, s_deflection_front * t128);
+    let t195 = s_deflection_front * t191;
+    let t196 = mul_add(c_deflection_front, t190, t195);
+    let t197 = c_deflection_front * t191;
+    let t198 = mul_add(s_deflection_front, -t192, -t197);
+    let t199 = mul_add(2.0 * p.deflection_front_origin_z, t194, p.deflection_front_origin_z * t126);
+    let t200 = t194 + t126;
+    let t201 = p.deflection_mount_x * t127;
+    let t202 = p.deflection_mount_y * t193;
+    let t203 = p.deflection_mount_z * t200;
+    let t204 = mul_add(
         2.0,
-        t198 + t251 + t252,
+        t201 + t202 + t203,
         p.deflection_front_mass * mul_add(
             p.deflection_mount_y,
             p.deflection_mount_y,
             mul_add(p.deflection_mount_x, p.deflection_mount_x, t116),
         ),
     );
-    let t254 = mul_add(s_inv_d_0, t115, c_inv_d_0 * t113);
-    let t255 = s_inv_d_0 * t236;
-    let t256 = mul_add(c_inv_d_0, t235, -t255);
-    let t257 = c_inv_d_0 * t236;
-    let t258 = mul_add(s_inv_d_0, t238, -t257);
-    let t259 = mul_add(2.0 * p.inv_d_0_origin_z, t192, p.inv_d_0_origin_z * t112);
-    let t260 = t112 + t192;
-    let t261 = p.inv_mount_x * t254;
-    let t262 = p.inv_mount_y * t114;
-    let t263 = p.inv_mount_z * t260;
-    let t264 = mul_add(
+    let t205 = mul_add(s_inv_d_0, t115, c_inv_d_0 * t113);
+    let t206 = mul_add(s_inv_d_0, -t113, c_inv_d_0 * t115);
+    let t207 = s_inv_d_0 * t182;
+    let t208 = mul_add(c_inv_d_0, t180, -t207);
+    let t209 = c_inv_d_0 * t182;
+    let t210 = mul_add(s_inv_d_0, t185, -t209);
+    let t211 = mul_add(2.0 * p.inv_d_0_origin_z, t206, p.inv_d_0_origin_z * t112);
+    let t212 = t206 + t112;
+    let t213 = p.inv_mount_x * t205;
+    let t214 = p.inv_mount_y * t114;
+    let t215 = p.inv_mount_z * t212;
+    let t216 = mul_add(
         2.0,
-        t261 + t262 + t263,
+        t213 + t214 + t215,
         p.inv_d_0_mass * mul_add(
             p.inv_mount_y,
             p.inv_mount_y,
             mul_add(p.inv_mount_x, p.inv_mount_x, t103),
         ),
     );
-    let t265 = mul_add(s_s_c_yaw, t100, c_s_c_yaw * t101);
-    let t266 = s_s_c_yaw * t231;
-    let t267 = mul_add(c_s_c_yaw, t230, t266);
-    let t268 = c_s_c_yaw * t231;
-    let t269 = mul_add(s_s_c_yaw, -t232, -t268);
-    let t270 = mul_add(2.0 * p.s_c_yaw_origin_z, t102, p.s_c_yaw_origin_z * t99);
-    let t271 = t102 + t99;
-    let t272 = p.s_mount_y * t265;
-    let t273 = p.s_mount_z * t271;
-    let t274 = mul_add(
+    let t217 = mul_add(s_s_c_yaw, -t101, c_s_c_yaw * t100);
+    let t218 = mul_add(c_s_c_yaw, t101, s_s_c_yaw * t100);
+    let t219 = s_s_c_yaw * t174;
+    let t220 = mul_add(c_s_c_yaw, t173, t219);
+    let t221 = c_s_c_yaw * t174;
+    let t222 = mul_add(s_s_c_yaw, -t176, -t221);
+    let t223 = mul_add(2.0 * p.s_c_yaw_origin_z, t102, p.s_c_yaw_origin_z * t99);
+    let t224 = t102 + t99;
+    let t225 = p.s_mount_x * t217;
+    let t226 = p.s_mount_y * t218;
+    let t227 = p.s_mount_z * t224;
+    let t228 = mul_add(
         2.0,
-        t189 + t272 + t273,
+        t225 + t226 + t227,
         p.s_c_yaw_mass * mul_add(p.s_mount_y, p.s_mount_y, mul_add(p.s_mount_x, p.s_mount_x, t91)),
     );
-    let t275 = mul_add(s_road_rate, t89, c_road_rate * t90);
-    let t276 = s_road_rate * t227;
-    let t277 = mul_add(c_road_rate, t226, t276);
-    let t278 = c_road_rate * t227;
-    let t279 = mul_add(s_road_rate, -t228, -t278);
-    let t280 = mul_add(2.0 * p.road_rate_origin_z, t275, p.road_rate_origin_z * t87);
-    let t281 = t87 + t275;
-    let t282 = p.road_mount_x * t88;
-    let t283 = p.road_mount_z * t281;
-    let t284 = mul_add(
+    let t229 = mul_add(s_road_rate, -t90, c_road_rate * t89);
+    let t230 = mul_add(c_road_rate, t90, s_road_rate * t89);
+    let t231 = s_road_rate * t170;
+    let t232 = mul_add(c_road_rate, t169, t231);
+    let t233 = c_road_rate * t170;
+    let t234 = mul_add(s_road_rate, -t171, -t233);
+    let t235 = mul_add(2.0 * p.road_rate_origin_z, t230, p.road_rate_origin_z * t87);
+    let t236 = t230 + t87;
+    let t237 = p.road_mount_x * t88;
+    let t238 = p.road_mount_y * t229;
+    let t239 = p.road_mount_z * t236;
+    let t240 = mul_add(
         2.0,
-        t187 + t282 + t283,
+        t237 + t238 + t239,
         p.road_rate_mass * mul_add(
             p.road_mount_y,
             p.road_mount_y,
             mul_add(p.road_mount_x, p.road_mount_x, t77),
         ),
     );
-    let t285 = mul_add(s_w_platform_x, t76, c_w_platform_x * t74);
-    let t286 = s_w_platform_x * t221;
-    let t287 = mul_add(c_w_platform_x, t220, -t286);
-    let t288 = c_w_platform_x * t221;
-    let t289 = mul_add(s_w_platform_x, t223, -t288);
-    let t290 = mul_add(2.0 * p.w_platform_x_origin_z, t181, p.w_platform_x_origin_z * t73);
-    let t291 = t73 + t181;
-    let t292 = p.w_mount_y * t75;
-    let t293 = p.w_mount_z * t291;
-    let t294 = mul_add(
+    let t241 = mul_add(s_w_platform_x, t76, c_w_platform_x * t74);
+    let t242 = mul_add(s_w_platform_x, -t74, c_w_platform_x * t76);
+    let t243 = s_w_platform_x * t161;
+    let t244 = mul_add(c_w_platform_x, t159, -t243);
+    let t245 = c_w_platform_x * t161;
+    let t246 = mul_add(s_w_platform_x, t164, -t245);
+    let t247 = mul_add(2.0 * p.w_platform_x_origin_z, t242, p.w_platform_x_origin_z * t73);
+    let t248 = t242 + t73;
+    let t249 = p.w_mount_y * t75;
+    let t250 = p.w_mount_z * t248;
+    let t251 = mul_add(
         2.0,
-        t292 + t293,
+        t249 + t250,
         p.w_platform_x_mass * mul_add(p.w_mount_y, p.w_mount_y, t65),
     );
-    let t295 = mul_add(s_tau_t0, t62, c_tau_t0 * t63);
-    let t296 = s_tau_t0 * t216;
-    let t297 = mul_add(c_tau_t0, t215, t296);
-    let t298 = c_tau_t0 * t216;
-    let t299 = mul_add(s_tau_t0, -t217, -t298);
-    let t300 = mul_add(2.0 * p.tau_t0_origin_z, t64, p.tau_t0_origin_z * t61);
-    let t301 = t64 + t61;
-    let t302 = p.tau_mount_y * t295;
-    let t303 = p.tau_mount_z * t301;
-    let t304 = mul_add(
+    let t252 = mul_add(s_tau_t0, -t63, c_tau_t0 * t62);
+    let t253 = mul_add(c_tau_t0, t63, s_tau_t0 * t62);
+    let t254 = s_tau_t0 * t153;
+    let t255 = mul_add(c_tau_t0, t152, t254);
+    let t256 = c_tau_t0 * t153;
+    let t257 = mul_add(s_tau_t0, -t155, -t256);
+    let t258 = mul_add(2.0 * p.tau_t0_origin_z, t64, p.tau_t0_origin_z * t61);
+    let t259 = t64 + t61;
+    let t260 = p.tau_mount_x * t252;
+    let t261 = p.tau_mount_y * t253;
+    let t262 = p.tau_mount_z * t259;
+    let t263 = mul_add(
         2.0,
-        t178 + t302 + t303,
+        t260 + t261 + t262,
         p.tau_t0_mass * mul_add(
             p.tau_mount_y,
             p.tau_mount_y,
             mul_add(p.tau_mount_x, p.tau_mount_x, t53),
         ),
     );
-    let t305 = mul_add(s_h_front, t51, c_h_front * t52);
-    let t306 = s_h_front * t212;
-    let t307 = mul_add(c_h_front, t211, t306);
-    let t308 = c_h_front * t212;
-    let t309 = mul_add(s_h_front, -t213, -t308);
-    let t310 = mul_add(2.0 * p.h_front_origin_z, t305, p.h_front_origin_z * t49);
-    let t311 = t49 + t305;
-    let t312 = p.h_mount_x * t50;
-    let t313 = p.h_mount_z * t311;
-    let t314 = mul_add(
+    let t264 = mul_add(s_h_front, -t52, c_h_front * t51);
+    let t265 = mul_add(c_h_front, t52, s_h_front * t51);
+    let t266 = s_h_front * t149;
+    let t267 = mul_add(c_h_front, t148, t266);
+    let t268 = c_h_front * t149;
+    let t269 = mul_add(s_h_front, -t150, -t268);
+    let t270 = mul_add(2.0 * p.h_front_origin_z, t265, p.h_front_origin_z * t49);
+    let t271 = t265 + t49;
+    let t272 = p.h_mount_x * t50;
+    let t273 = p.h_mount_y * t264;
+    let t274 = p.h_mount_z * t271;
+    let t275 = mul_add(
         2.0,
-        t176 + t312 + t313,
+        t272 + t273 + t274,
         p.h_front_mass * mul_add(p.h_mount_y, p.h_mount_y, mul_add(p.h_mount_x, p.h_mount_x, t39)),
     );
-    let t315 = mul_add(s_x_0_dot, t38, c_x_0_dot * t36);
-    let t316 = s_x_0_dot * t206;
-    let t317 = mul_add(c_x_0_dot, t205, -t316);
-    let t318 = c_x_0_dot * t206;
-    let t319 = mul_add(s_x_0_dot, t208, -t318);
-    let t320 = mul_add(2.0 * p.x_0_dot_origin_z, t170, p.x_0_dot_origin_z * t35);
-    let t321 = t35 + t170;
-    let t322 = p.x_0_mount_x * t315;
-    let t323 = p.x_0_mount_y * t37;
-    let t324 = p.x_0_mount_z * t321;
-    let t325 = mul_add(
+    let t276 = mul_add(s_x_0_dot, t38, c_x_0_dot * t36);
+    let t277 = mul_add(s_x_0_dot, -t36, c_x_0_dot * t38);
+    let t278 = s_x_0_dot * t140;
+    let t279 = mul_add(c_x_0_dot, t138, -t278);
+    let t280 = c_x_0_dot * t140;
+    let t281 = mul_add(s_x_0_dot, t143, -t280);
+    let t282 = mul_add(2.0 * p.x_0_dot_origin_z, t277, p.x_0_dot_origin_z * t35);
+    let t283 = t277 + t35;
+    let t284 = p.x_0_mount_x * t276;
+    let t285 = p.x_0_mount_y * t37;
+    let t286 = p.x_0_mount_z * t283;
+    let t287 = mul_add(
         2.0,
-        t322 + t323 + t324,
+        t284 + t285 + t286,
         p.x_0_dot_mass * mul_add(
             p.x_0_mount_y,
             p.x_0_mount_y,
             mul_add(p.x_0_mount_x, p.x_0_mount_x, t26),
         ),
     );
-    let t326 = mul_add(s_c_yaw_2, t23, c_c_yaw * t24);
-    let t327 = s_c_yaw_2 * t201;
-    let t328 = mul_add(c_c_yaw, t200, t327);
-    let t329 = c_c_yaw * t201;
-    let t330 = mul_add(s_c_yaw_2, -t202, -t329);
-    let t331 = mul_add(2.0 * p.c_yaw_origin_z, t25, p.c_yaw_origin_z * t22);
-    let t332 = t25 + t22;
-    let t333 = p.c_mount_y * t326;
-    let t334 = p.c_mount_z * t332;
-    let t335 = mul_add(
+    let t288 = mul_add(s_c_yaw_2, -t24, c_c_yaw * t23);
+    let t289 = mul_add(c_c_yaw, t24, s_c_yaw_2 * t23);
+    let t290 = s_c_yaw_2 * t132;
+    let t291 = mul_add(c_c_yaw, t131, t290);
+    let t292 = c_c_yaw * t132;
+    let t293 = mul_add(s_c_yaw_2, -t134, -t292);
+    let t294 = mul_add(2.0 * p.c_yaw_origin_z, t25, p.c_yaw_origin_z * t22);
+    let t295 = t25 + t22;
+    let t296 = p.c_mount_x * t288;
+    let t297 = p.c_mount_y * t289;
+    let t298 = p.c_mount_z * t295;
+    let t299 = mul_add(
         2.0,
-        t167 + t333 + t334,
+        t296 + t297 + t298,
         p.c_yaw_mass * mul_add(p.c_mount_y, p.c_mount_y, mul_add(p.c_mount_x, p.c_mount_x, t14)),
     );
-    let t336 = ((((((((p.platform_inertia_xx
+    let t300 = ((((((((p.platform_inertia_xx
                                         + (mul_add(
                                                 2.0,
-                                                -t251,
-                                                mul_add(p.deflection_mount_x, -t124, t240 + t249),
+                                                -t201,
+                                                mul_add(p.deflection_mount_x, -t124, t187 + t199),
                                             )
-                                                + t253))
+                                                + t204))
                                     + (mul_add(
                                             2.0,
-                                            -t261,
+                                            -t213,
                                             mul_add(
                                                 p.inv_mount_x,
                                                 -t110,
-                                                mul_add(s_inv_d_0, t258, c_inv_d_0 * t256) + t259,
+                                                mul_add(s_inv_d_0, t210, c_inv_d_0 * t208) + t211,
                                             ),
                                         )
-                                            + t264))
+                                            + t216))
                                 + (mul_add(
                                         2.0,
-                                        -t189,
+                                        -t225,
                                         mul_add(
                                             p.s_mount_x,
                                             -t97,
-                                            mul_add(s_s_c_yaw, -t269, c_s_c_yaw * t267) + t270,
+                                            mul_add(s_s_c_yaw, -t222, c_s_c_yaw * t220) + t223,
                                         ),
                                     )
-                                        + t274))
-                            + (mul_add(2.0, -t282, mul_add(p.road_mount_x, -t85, t225 + t280))
-                                    + t284))
-                        + ((mul_add(s_w_platform_x, t289, c_w_platform_x * t287) + t290) + t294))
+                                        + t228))
+                            + (mul_add(2.0, -t237, mul_add(p.road_mount_x, -t85, t166 + t235))
+                                    + t240))
+                        + ((mul_add(s_w_platform_x, t246, c_w_platform_x * t244) + t247) + t251))
                     + (mul_add(
                             2.0,
-                            -t178,
+                            -t260,
                             mul_add(
                                 p.tau_mount_x,
                                 -t59,
-                                mul_add(s_tau_t0, -t299, c_tau_t0 * t297) + t300,
+                                mul_add(s_tau_t0, -t257, c_tau_t0 * t255) + t258,
                             ),
                         )
-                            + t304))
-                + (mul_add(2.0, -t312, mul_add(p.h_mount_x, -t47, t210 + t310)) + t314))
+                            + t263))
+                + (mul_add(2.0, -t272, mul_add(p.h_mount_x, -t47, t145 + t270)) + t275))
             + (mul_add(
                     2.0,
-                    -t322,
-                    mul_add(p.x_0_mount_x, -t33, mul_add(s_x_0_dot, t319, c_x_0_dot * t317) + t320),
+                    -t284,
+                    mul_add(p.x_0_mount_x, -t33, mul_add(s_x_0_dot, t281, c_x_0_dot * t279) + t282),
                 )
-                    + t325))
+                    + t287))
         + (mul_add(
                 2.0,
-                -t167,
-                mul_add(p.c_mount_x, -t20, mul_add(s_c_yaw_2, -t330, c_c_yaw * t328) + t331),
+                -t296,
+                mul_add(p.c_mount_x, -t20, mul_add(s_c_yaw_2, -t293, c_c_yaw * t291) + t294),
             )
-                + t335);
-    let t337 = ((((((((p.platform_inertia_xy
+                + t299);
+    let t301 = ((((((((p.platform_inertia_xy
                                         + mul_add(
                                             p.deflection_mount_y,
                                             -t127,
                                             mul_add(
-                                                p.deflection_mount_y,
-                                                -t124,
+                                                p.deflection_mount_x,
+                                                -t193,
                                                 mul_add(
-                                                    -p.deflection_mount_x,
-                                                    t195,
+                                                    p.deflection_mount_y,
+                                                    -t124,
                                                     mul_add(
-                                                        s_deflection_front,
-                                                        t196,
-                                                        -c_deflection_front * t197,
+                                                        c_deflection_front,
+                                                        -t188,
+                                                        s_deflection_front * t189,
                                                     ),
                                                 ),
                                             ),
                                         ))
                                     + mul_add(
                                         p.inv_mount_y,
-                                        -t254,
+                                        -t205,
                                         mul_add(
                                             p.inv_mount_x,
                                             -t114,
                                             mul_add(
                                                 p.inv_mount_y,
                                                 -t110,
-                                                mul_add(c_inv_d_0, -t194, -s_inv_d_0 * t193),
+                                                mul_add(s_inv_d_0, -t184, -c_inv_d_0 * t181),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.s_mount_y,
-                                    -t188,
+                                    -t217,
                                     mul_add(
                                         p.s_mount_x,
-                                        -t265,
+                                        -t218,
                                         mul_add(
                                             p.s_mount_y,
                                             -t97,
-                                            mul_add(c_s_c_yaw, t269, s_s_c_yaw * t267),
+                                            mul_add(c_s_c_yaw, t222, s_s_c_yaw * t220),
                                         ),
                                     ),
                                 ))
@@ -1500,62 +1464,62 @@ pub fn centroidal_angular_momentum(
                                 p.road_mount_y,
                                 -t88,
                                 mul_add(
-                                    p.road_mount_y,
-                                    -t85,
+                                    p.road_mount_x,
+                                    -t229,
                                     mul_add(
-                                        -p.road_mount_x,
-                                        t184,
-                                        mul_add(s_road_rate, t185, -c_road_rate * t186),
+                                        p.road_mount_y,
+                                        -t85,
+                                        mul_add(c_road_rate, -t167, s_road_rate * t168),
                                     ),
                                 ),
                             ))
                         + mul_add(
                             p.w_mount_y,
-                            -t285,
-                            mul_add(c_w_platform_x, -t183, -s_w_platform_x * t182),
+                            -t241,
+                            mul_add(s_w_platform_x, -t163, -c_w_platform_x * t160),
                         ))
                     + mul_add(
                         p.tau_mount_y,
-                        -t177,
+                        -t252,
                         mul_add(
                             p.tau_mount_x,
-                            -t295,
-                            mul_add(p.tau_mount_y, -t59, mul_add(c_tau_t0, t299, s_tau_t0 * t297)),
+                            -t253,
+                            mul_add(p.tau_mount_y, -t59, mul_add(c_tau_t0, t257, s_tau_t0 * t255)),
                         ),
                     ))
                 + mul_add(
                     p.h_mount_y,
                     -t50,
                     mul_add(
-                        p.h_mount_y,
-                        -t47,
-                        mul_add(-p.h_mount_x, t173, mul_add(s_h_front, t174, -c_h_front * t175)),
+                        p.h_mount_x,
+                        -t264,
+                        mul_add(p.h_mount_y, -t47, mul_add(c_h_front, -t146, s_h_front * t147)),
                     ),
                 ))
             + mul_add(
                 p.x_0_mount_y,
-                -t315,
+                -t276,
                 mul_add(
                     p.x_0_mount_x,
                     -t37,
-                    mul_add(p.x_0_mount_y, -t33, mul_add(c_x_0_dot, -t172, -s_x_0_dot * t171)),
+                    mul_add(p.x_0_mount_y, -t33, mul_add(s_x_0_dot, -t142, -c_x_0_dot * t139)),
                 ),
             ))
         + mul_add(
             p.c_mount_y,
-            -t166,
+            -t288,
             mul_add(
                 p.c_mount_x,
-                -t326,
-                mul_add(p.c_mount_y, -t20, mul_add(c_c_yaw, t330, s_c_yaw_2 * t328)),
+                -t289,
+                mul_add(p.c_mount_y, -t20, mul_add(c_c_yaw, t293, s_c_yaw_2 * t291)),
             ),
         );
-    let t338 = (((((((mul_add(
+    let t302 = (((((((mul_add(
                                     p.deflection_mount_z,
                                     -t127,
                                     mul_add(
                                         p.deflection_mount_x,
-                                        -t250,
+                                        -t200,
                                         mul_add(
                                             p.deflection_mount_z,
                                             -t124,
@@ -1563,9 +1527,9 @@ pub fn centroidal_angular_momentum(
                                                 p.deflection_front_origin_z,
                                                 -t127,
                                                 mul_add(
-                                                    s_deflection_front,
-                                                    -t197,
-                                                    -c_deflection_front * t196,
+                                                    c_deflection_front,
+                                                    -t189,
+                                                    -s_deflection_front * t188,
                                                 ),
                                             ),
                                         ),
@@ -1573,34 +1537,34 @@ pub fn centroidal_angular_momentum(
                                 )
                                     + mul_add(
                                         p.inv_mount_z,
-                                        -t254,
+                                        -t205,
                                         mul_add(
                                             p.inv_mount_x,
-                                            -t260,
+                                            -t212,
                                             mul_add(
                                                 p.inv_mount_z,
                                                 -t110,
                                                 mul_add(
                                                     p.inv_d_0_origin_z,
-                                                    -t254,
-                                                    mul_add(s_inv_d_0, -t256, c_inv_d_0 * t258),
+                                                    -t205,
+                                                    mul_add(s_inv_d_0, -t208, c_inv_d_0 * t210),
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
-                                    p.s_mount_x,
-                                    -t271,
+                                    p.s_mount_z,
+                                    -t217,
                                     mul_add(
-                                        p.s_mount_z,
-                                        -t97,
+                                        p.s_mount_x,
+                                        -t224,
                                         mul_add(
-                                            -p.s_mount_z,
-                                            t188,
+                                            p.s_mount_z,
+                                            -t97,
                                             mul_add(
-                                                -p.s_c_yaw_origin_z,
-                                                t188,
-                                                mul_add(s_s_c_yaw, t190, -c_s_c_yaw * t191),
+                                                p.s_c_yaw_origin_z,
+                                                -t217,
+                                                mul_add(c_s_c_yaw, -t175, s_s_c_yaw * t177),
                                             ),
                                         ),
                                     ),
@@ -1610,40 +1574,40 @@ pub fn centroidal_angular_momentum(
                                 -t88,
                                 mul_add(
                                     p.road_mount_x,
-                                    -t281,
+                                    -t236,
                                     mul_add(
                                         p.road_mount_z,
                                         -t85,
                                         mul_add(
                                             p.road_rate_origin_z,
                                             -t88,
-                                            mul_add(s_road_rate, -t186, -c_road_rate * t185),
+                                            mul_add(c_road_rate, -t168, -s_road_rate * t167),
                                         ),
                                     ),
                                 ),
                             ))
                         + mul_add(
                             p.w_mount_z,
-                            -t285,
+                            -t241,
                             mul_add(
                                 p.w_platform_x_origin_z,
-                                -t285,
-                                mul_add(s_w_platform_x, -t287, c_w_platform_x * t289),
+                                -t241,
+                                mul_add(s_w_platform_x, -t244, c_w_platform_x * t246),
                             ),
                         ))
                     + mul_add(
-                        p.tau_mount_x,
-                        -t301,
+                        p.tau_mount_z,
+                        -t252,
                         mul_add(
-                            p.tau_mount_z,
-                            -t59,
+                            p.tau_mount_x,
+                            -t259,
                             mul_add(
-                                -p.tau_mount_z,
-                                t177,
+                                p.tau_mount_z,
+                                -t59,
                                 mul_add(
-                                    -p.tau_t0_origin_z,
-                                    t177,
-                                    mul_add(s_tau_t0, t179, -c_tau_t0 * t180),
+                                    p.tau_t0_origin_z,
+                                    -t252,
+                                    mul_add(c_tau_t0, -t154, s_tau_t0 * t156),
                                 ),
                             ),
                         ),
@@ -1653,153 +1617,153 @@ pub fn centroidal_angular_momentum(
                     -t50,
                     mul_add(
                         p.h_mount_x,
-                        -t311,
+                        -t271,
                         mul_add(
                             p.h_mount_z,
                             -t47,
                             mul_add(
                                 p.h_front_origin_z,
                                 -t50,
-                                mul_add(s_h_front, -t175, -c_h_front * t174),
+                                mul_add(c_h_front, -t147, -s_h_front * t146),
                             ),
                         ),
                     ),
                 ))
             + mul_add(
                 p.x_0_mount_z,
-                -t315,
+                -t276,
                 mul_add(
                     p.x_0_mount_x,
-                    -t321,
+                    -t283,
                     mul_add(
                         p.x_0_mount_z,
                         -t33,
                         mul_add(
                             p.x_0_dot_origin_z,
-                            -t315,
-                            mul_add(s_x_0_dot, -t317, c_x_0_dot * t319),
+                            -t276,
+                            mul_add(s_x_0_dot, -t279, c_x_0_dot * t281),
                         ),
                     ),
                 ),
             ))
         + mul_add(
-            p.c_mount_x,
-            -t332,
+            p.c_mount_z,
+            -t288,
             mul_add(
-                p.c_mount_z,
-                -t20,
+                p.c_mount_x,
+                -t295,
                 mul_add(
-                    -p.c_mount_z,
-                    t166,
-                    mul_add(-p.c_yaw_origin_z, t166, mul_add(s_c_yaw_2, t168, -c_c_yaw * t169)),
+                    p.c_mount_z,
+                    -t20,
+                    mul_add(p.c_yaw_origin_z, -t288, mul_add(c_c_yaw, -t133, s_c_yaw_2 * t135)),
                 ),
             ),
         );
-    let t339 = ((((((((p.platform_inertia_yy
+    let t303 = ((((((((p.platform_inertia_yy
                                         + (mul_add(
                                                 2.0,
-                                                -t198,
+                                                -t202,
                                                 mul_add(
                                                     p.deflection_mount_y,
                                                     -t125,
                                                     mul_add(
                                                         s_deflection_front,
-                                                        -t248,
-                                                        c_deflection_front * t246,
+                                                        -t198,
+                                                        c_deflection_front * t196,
                                                     )
-                                                        + t249,
+                                                        + t199,
                                                 ),
                                             )
-                                                + t253))
+                                                + t204))
                                     + (mul_add(
                                             2.0,
-                                            -t262,
-                                            mul_add(p.inv_mount_y, -t111, t237 + t259),
+                                            -t214,
+                                            mul_add(p.inv_mount_y, -t111, t183 + t211),
                                         )
-                                            + t264))
+                                            + t216))
                                 + (mul_add(
                                         2.0,
-                                        -t272,
+                                        -t226,
                                         mul_add(
                                             p.s_mount_y,
                                             -t98,
                                             mul_add(
                                                 c_s_c_yaw,
-                                                mul_add(c_s_c_yaw, t232, -t266),
-                                                s_s_c_yaw * mul_add(s_s_c_yaw, t230, -t268),
+                                                mul_add(c_s_c_yaw, t176, -t219),
+                                                s_s_c_yaw * mul_add(s_s_c_yaw, t173, -t221),
                                             )
-                                                + t270,
+                                                + t223,
                                         ),
                                     )
-                                        + t274))
+                                        + t228))
                             + (mul_add(
                                     2.0,
-                                    -t187,
+                                    -t238,
                                     mul_add(
                                         p.road_mount_y,
                                         -t86,
-                                        mul_add(s_road_rate, -t279, c_road_rate * t277) + t280,
+                                        mul_add(s_road_rate, -t234, c_road_rate * t232) + t235,
                                     ),
                                 )
-                                    + t284))
-                        + (mul_add(2.0, -t292, mul_add(p.w_mount_y, -t72, t222 + t290)) + t294))
+                                    + t240))
+                        + (mul_add(2.0, -t249, mul_add(p.w_mount_y, -t72, t162 + t247)) + t251))
                     + (mul_add(
                             2.0,
-                            -t302,
+                            -t261,
                             mul_add(
                                 p.tau_mount_y,
                                 -t60,
                                 mul_add(
                                     c_tau_t0,
-                                    mul_add(c_tau_t0, t217, -t296),
-                                    s_tau_t0 * mul_add(s_tau_t0, t215, -t298),
+                                    mul_add(c_tau_t0, t155, -t254),
+                                    s_tau_t0 * mul_add(s_tau_t0, t152, -t256),
                                 )
-                                    + t300,
+                                    + t258,
                             ),
                         )
-                            + t304))
+                            + t263))
                 + (mul_add(
                         2.0,
-                        -t176,
+                        -t273,
                         mul_add(
                             p.h_mount_y,
                             -t48,
-                            mul_add(s_h_front, -t309, c_h_front * t307) + t310,
+                            mul_add(s_h_front, -t269, c_h_front * t267) + t270,
                         ),
                     )
-                        + t314))
-            + (mul_add(2.0, -t323, mul_add(p.x_0_mount_y, -t34, t207 + t320)) + t325))
+                        + t275))
+            + (mul_add(2.0, -t285, mul_add(p.x_0_mount_y, -t34, t141 + t282)) + t287))
         + (mul_add(
                 2.0,
-                -t333,
+                -t297,
                 mul_add(
                     p.c_mount_y,
                     -t21,
                     mul_add(
                         c_c_yaw,
-                        mul_add(c_c_yaw, t202, -t327),
-                        s_c_yaw_2 * mul_add(s_c_yaw_2, t200, -t329),
+                        mul_add(c_c_yaw, t134, -t290),
+                        s_c_yaw_2 * mul_add(s_c_yaw_2, t131, -t292),
                     )
-                        + t331,
+                        + t294,
                 ),
             )
-                + t335);
-    let t340 = (((((((mul_add(
+                + t299);
+    let t304 = (((((((mul_add(
                                     p.deflection_mount_z,
-                                    -t195,
+                                    -t193,
                                     mul_add(
                                         p.deflection_mount_y,
-                                        -t250,
+                                        -t200,
                                         mul_add(
                                             p.deflection_mount_z,
                                             -t125,
                                             mul_add(
                                                 p.deflection_front_origin_z,
-                                                -t195,
+                                                -t193,
                                                 mul_add(
                                                     c_deflection_front,
-                                                    t248,
-                                                    s_deflection_front * t246,
+                                                    t198,
+                                                    s_deflection_front * t196,
                                                 ),
                                             ),
                                         ),
@@ -1810,48 +1774,48 @@ pub fn centroidal_angular_momentum(
                                         -t114,
                                         mul_add(
                                             p.inv_mount_y,
-                                            -t260,
+                                            -t212,
                                             mul_add(
                                                 p.inv_mount_z,
                                                 -t111,
                                                 mul_add(
                                                     p.inv_d_0_origin_z,
                                                     -t114,
-                                                    mul_add(s_inv_d_0, t194, -c_inv_d_0 * t193),
+                                                    mul_add(c_inv_d_0, -t184, s_inv_d_0 * t181),
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.s_mount_z,
-                                    -t265,
+                                    -t218,
                                     mul_add(
                                         p.s_mount_y,
-                                        -t271,
+                                        -t224,
                                         mul_add(
                                             p.s_mount_z,
                                             -t98,
                                             mul_add(
                                                 p.s_c_yaw_origin_z,
-                                                -t265,
-                                                mul_add(s_s_c_yaw, -t191, -c_s_c_yaw * t190),
+                                                -t218,
+                                                mul_add(c_s_c_yaw, -t177, -s_s_c_yaw * t175),
                                             ),
                                         ),
                                     ),
                                 ))
                             + mul_add(
                                 p.road_mount_z,
-                                -t184,
+                                -t229,
                                 mul_add(
                                     p.road_mount_y,
-                                    -t281,
+                                    -t236,
                                     mul_add(
                                         p.road_mount_z,
                                         -t86,
                                         mul_add(
                                             p.road_rate_origin_z,
-                                            -t184,
-                                            mul_add(c_road_rate, t279, s_road_rate * t277),
+                                            -t229,
+                                            mul_add(c_road_rate, t234, s_road_rate * t232),
                                         ),
                                     ),
                                 ),
@@ -1861,48 +1825,48 @@ pub fn centroidal_angular_momentum(
                             -t75,
                             mul_add(
                                 p.w_mount_y,
-                                -t291,
+                                -t248,
                                 mul_add(
                                     p.w_mount_z,
                                     -t72,
                                     mul_add(
                                         p.w_platform_x_origin_z,
                                         -t75,
-                                        mul_add(s_w_platform_x, t183, -c_w_platform_x * t182),
+                                        mul_add(c_w_platform_x, -t163, s_w_platform_x * t160),
                                     ),
                                 ),
                             ),
                         ))
                     + mul_add(
                         p.tau_mount_z,
-                        -t295,
+                        -t253,
                         mul_add(
                             p.tau_mount_y,
-                            -t301,
+                            -t259,
                             mul_add(
                                 p.tau_mount_z,
                                 -t60,
                                 mul_add(
                                     p.tau_t0_origin_z,
-                                    -t295,
-                                    mul_add(s_tau_t0, -t180, -c_tau_t0 * t179),
+                                    -t253,
+                                    mul_add(c_tau_t0, -t156, -s_tau_t0 * t154),
                                 ),
                             ),
                         ),
                     ))
                 + mul_add(
                     p.h_mount_z,
-                    -t173,
+                    -t264,
                     mul_add(
                         p.h_mount_y,
-                        -t311,
+                        -t271,
                         mul_add(
                             p.h_mount_z,
                             -t48,
                             mul_add(
                                 p.h_front_origin_z,
-                                -t173,
-                                mul_add(c_h_front, t309, s_h_front * t307),
+                                -t264,
+                                mul_add(c_h_front, t269, s_h_front * t267),
                             ),
                         ),
                     ),
@@ -1912,215 +1876,251 @@ pub fn centroidal_angular_momentum(
                 -t37,
                 mul_add(
                     p.x_0_mount_y,
-                    -t321,
+                    -t283,
                     mul_add(
                         p.x_0_mount_z,
                         -t34,
                         mul_add(
                             p.x_0_dot_origin_z,
                             -t37,
-                            mul_add(s_x_0_dot, t172, -c_x_0_dot * t171),
+                            mul_add(c_x_0_dot, -t142, s_x_0_dot * t139),
                         ),
                     ),
                 ),
             ))
         + mul_add(
             p.c_mount_z,
-            -t326,
+            -t289,
             mul_add(
                 p.c_mount_y,
-                -t332,
+                -t295,
                 mul_add(
                     p.c_mount_z,
                     -t21,
-                    mul_add(p.c_yaw_origin_z, -t326, mul_add(s_c_yaw_2, -t169, -c_c_yaw * t168)),
+                    mul_add(p.c_yaw_origin_z, -t289, mul_add(c_c_yaw, -t135, -s_c_yaw_2 * t133)),
                 ),
             ),
         );
-    let t341 = ((((((((p.platform_inertia_zz
+    let t305 = ((((((((p.platform_inertia_zz
                                         + (mul_add(
                                                 2.0,
-                                                -t252,
+                                                -t203,
                                                 mul_add(
                                                     p.deflection_front_mass,
                                                     -t116,
                                                     mul_add(
                                                         c_deflection_front,
-                                                        mul_add(c_deflection_front, t243, -t245),
+                                                        mul_add(c_deflection_front, t192, -t195),
                                                         s_deflection_front * mul_add(
                                                             s_deflection_front,
-                                                            t241,
-                                                            -t247,
+                                                            t190,
+                                                            -t197,
                                                         ),
                                                     ),
                                                 ),
                                             )
-                                                + t253))
+                                                + t204))
                                     + (mul_add(
                                             2.0,
-                                            -t263,
+                                            -t215,
                                             mul_add(
                                                 p.inv_d_0_mass,
                                                 -t103,
                                                 mul_add(
                                                     s_inv_d_0,
-                                                    -mul_add(s_inv_d_0, -t235, -t257),
-                                                    c_inv_d_0 * mul_add(c_inv_d_0, t238, t255),
+                                                    -mul_add(s_inv_d_0, -t180, -t209),
+                                                    c_inv_d_0 * mul_add(c_inv_d_0, t185, t207),
                                                 ),
                                             ),
                                         )
-                                            + t264))
-                                + (mul_add(2.0, -t273, mul_add(p.s_c_yaw_mass, -t91, t233)) + t274))
+                                            + t216))
+                                + (mul_add(2.0, -t227, mul_add(p.s_c_yaw_mass, -t91, t178)) + t228))
                             + (mul_add(
                                     2.0,
-                                    -t283,
+                                    -t239,
                                     mul_add(
                                         p.road_rate_mass,
                                         -t77,
                                         mul_add(
                                             c_road_rate,
-                                            mul_add(c_road_rate, t228, -t276),
-                                            s_road_rate * mul_add(s_road_rate, t226, -t278),
+                                            mul_add(c_road_rate, t171, -t231),
+                                            s_road_rate * mul_add(s_road_rate, t169, -t233),
                                         ),
                                     ),
                                 )
-                                    + t284))
+                                    + t240))
                         + (mul_add(
                                 2.0,
-                                -t293,
+                                -t250,
                                 mul_add(
                                     p.w_platform_x_mass,
                                     -t65,
                                     mul_add(
                                         s_w_platform_x,
-                                        -mul_add(s_w_platform_x, -t220, -t288),
-                                        c_w_platform_x * mul_add(c_w_platform_x, t223, t286),
+                                        -mul_add(s_w_platform_x, -t159, -t245),
+                                        c_w_platform_x * mul_add(c_w_platform_x, t164, t243),
                                     ),
                                 ),
                             )
-                                + t294))
-                    + (mul_add(2.0, -t303, mul_add(p.tau_t0_mass, -t53, t218)) + t304))
+                                + t251))
+                    + (mul_add(2.0, -t262, mul_add(p.tau_t0_mass, -t53, t157)) + t263))
                 + (mul_add(
                         2.0,
-                        -t313,
+                        -t274,
                         mul_add(
                             p.h_front_mass,
                             -t39,
                             mul_add(
                                 c_h_front,
-                                mul_add(c_h_front, t213, -t306),
-                                s_h_front * mul_add(s_h_front, t211, -t308),
+                                mul_add(c_h_front, t150, -t266),
+                                s_h_front * mul_add(s_h_front, t148, -t268),
                             ),
                         ),
                     )
-                        + t314))
+                        + t275))
             + (mul_add(
                     2.0,
-                    -t324,
+                    -t286,
                     mul_add(
                         p.x_0_dot_mass,
                         -t26,
                         mul_add(
                             s_x_0_dot,
-                            -mul_add(s_x_0_dot, -t205, -t318),
-                            c_x_0_dot * mul_add(c_x_0_dot, t208, t316),
+                            -mul_add(s_x_0_dot, -t138, -t280),
+                            c_x_0_dot * mul_add(c_x_0_dot, t143, t278),
                         ),
                     ),
                 )
-                    + t325))
-        + (mul_add(2.0, -t334, mul_add(p.c_yaw_mass, -t14, t203)) + t335);
-    let t342 = ((((((((t127 + t124) + (t110 + t254)) + (t97 + t188)) + (t88 + t85)) + t285)
-                    + (t59 + t177))
+                    + t287))
+        + (mul_add(2.0, -t298, mul_add(p.c_yaw_mass, -t14, t136)) + t299);
+    let t306 = ((((((((t127 + t124) + (t205 + t110)) + (t217 + t97)) + (t88 + t85)) + t241)
+                    + (t252 + t59))
                 + (t50 + t47))
-            + (t33 + t315))
-        + (t20 + t166);
-    let t343 = ((((((((t125 + t195) + (t114 + t111)) + (t98 + t265)) + (t86 + t184)) + (t75 + t72))
-                    + (t60 + t295))
-                + (t48 + t173))
+            + (t276 + t33))
+        + (t288 + t20);
+    let t307 = ((((((((t193 + t125) + (t114 + t111)) + (t218 + t98)) + (t229 + t86)) + (t75 + t72))
+                    + (t253 + t60))
+                + (t264 + t48))
             + (t37 + t34))
-        + (t21 + t326);
-    let t344 = (((((((mul_add(p.deflection_mount_z, p.deflection_front_mass, t250)
-                                    + mul_add(p.inv_mount_z, p.inv_d_0_mass, t260))
-                                + mul_add(p.s_mount_z, p.s_c_yaw_mass, t271))
-                            + mul_add(p.road_mount_z, p.road_rate_mass, t281))
-                        + mul_add(p.w_mount_z, p.w_platform_x_mass, t291))
-                    + mul_add(p.tau_mount_z, p.tau_t0_mass, t301))
-                + mul_add(p.h_mount_z, p.h_front_mass, t311))
-            + mul_add(p.x_0_mount_z, p.x_0_dot_mass, t321))
-        + mul_add(p.c_mount_z, p.c_yaw_mass, t332);
-    let t345 = mul_add(s_sincos, t344, c_sincos * t342);
-    let t346 = mul_add(s_sincos, -t342, c_sincos * t344);
-    let t347 = s_sincos * t338;
-    let t348 = mul_add(c_sincos, t336, t347);
-    let t349 = mul_add(s_sincos, t340, c_sincos * t337);
-    let t350 = c_sincos * t338;
-    let t351 = mul_add(s_sincos, t341, t350);
-    let t352 = mul_add(s_sincos, -t337, c_sincos * t340);
-    let t353 = mul_add(s_sincos, t351, c_sincos * t348);
-    let t354 = mul_add(s_sincos, -t348, c_sincos * t351);
-    let t355 = mul_add(
+        + (t289 + t21);
+    let t308 = (((((((mul_add(p.deflection_mount_z, p.deflection_front_mass, t200)
+                                    + mul_add(p.inv_mount_z, p.inv_d_0_mass, t212))
+                                + mul_add(p.s_mount_z, p.s_c_yaw_mass, t224))
+                            + mul_add(p.road_mount_z, p.road_rate_mass, t236))
+                        + mul_add(p.w_mount_z, p.w_platform_x_mass, t248))
+                    + mul_add(p.tau_mount_z, p.tau_t0_mass, t259))
+                + mul_add(p.h_mount_z, p.h_front_mass, t271))
+            + mul_add(p.x_0_mount_z, p.x_0_dot_mass, t283))
+        + mul_add(p.c_mount_z, p.c_yaw_mass, t295);
+    let t309 = mul_add(s_sincos, t308, c_sincos * t306);
+    let t310 = mul_add(s_sincos, -t306, c_sincos * t308);
+    let t311 = s_sincos * t302;
+    let t312 = mul_add(c_sincos, t300, t311);
+    let t313 = mul_add(s_sincos, t304, c_sincos * t301);
+    let t314 = c_sincos * t302;
+    let t315 = mul_add(s_sincos, t305, t314);
+    let t316 = mul_add(s_sincos, -t301, c_sincos * t304);
+    let t317 = mul_add(s_sincos, t315, c_sincos * t312);
+    let t318 = mul_add(s_sincos, -t312, c_sincos * t315);
+    let t319 = mul_add(
         s_sincos,
-        -mul_add(s_sincos, -t336, t350),
-        c_sincos * mul_add(c_sincos, t341, -t347),
+        -mul_add(s_sincos, -t300, t314),
+        c_sincos * mul_add(c_sincos, t305, -t311),
     );
-    let t356 = mul_add(s_cos, -t346, c_cos * t343);
-    let t357 = s_cos * t343;
-    let t358 = mul_add(c_cos, t346, t357);
-    let t359 = c_yaw_2 * t358;
-    let t360 = s_yaw * t358;
-    let t361 = s_cos * t352;
-    let t362 = c_cos * t352;
-    let t363 = mul_add(c_cos, t354, s_cos * t349);
-    let t364 = s_cos * t339;
-    let t365 = mul_add(c_cos, mul_add(s_cos, -t355, t362), s_cos * mul_add(c_cos, t339, -t361));
-    let t366 = c_yaw_2 * t345;
-    let t367 = mul_add(s_yaw, -t356, t366);
-    let t368 = s_yaw * t345;
-    let t369 = mul_add(c_yaw_2, t356, t368);
-    let t370 = mul_add(p.c_mount_y, -t4, mul_add(t11, p.c_mount_z, t10 * p.c_mount_x));
-    let t371 = mul_add(t13, p.c_mount_z, mul_add(p.c_mount_y, t3, t12 * p.c_mount_x));
-    let t372 = mul_add(t11, p.c_yaw_origin_z, t0 + t370);
-    let t373 = mul_add(t13, p.c_yaw_origin_z, x_0 + t371);
-    let t374 = mul_add(p.x_0_mount_y, -t4, mul_add(t11, p.x_0_mount_z, t10 * p.x_0_mount_x));
-    let t375 = mul_add(t13, p.x_0_mount_z, mul_add(p.x_0_mount_y, t3, t12 * p.x_0_mount_x));
-    let t376 = mul_add(t11, p.x_0_dot_origin_z, t0 + t374);
-    let t377 = mul_add(t13, p.x_0_dot_origin_z, x_0 + t375);
-    let t378 = mul_add(p.h_mount_y, -t4, mul_add(t11, p.h_mount_z, t10 * p.h_mount_x));
-    let t379 = mul_add(t13, p.h_mount_z, mul_add(p.h_mount_y, t3, t12 * p.h_mount_x));
-    let t380 = mul_add(t11, p.h_front_origin_z, t0 + t378);
-    let t381 = mul_add(t13, p.h_front_origin_z, x_0 + t379);
-    let t382 = mul_add(p.tau_mount_y, -t4, mul_add(t11, p.tau_mount_z, t10 * p.tau_mount_x));
-    let t383 = mul_add(t13, p.tau_mount_z, mul_add(p.tau_mount_y, t3, t12 * p.tau_mount_x));
-    let t384 = mul_add(t11, p.tau_t0_origin_z, t0 + t382);
-    let t385 = mul_add(t13, p.tau_t0_origin_z, x_0 + t383);
-    let t386 = mul_add(p.w_mount_y, -t4, t11 * p.w_mount_z);
-    let t387 = mul_add(t13, p.w_mount_z, p.w_mount_y * t3);
-    let t388 = mul_add(t11, p.w_platform_x_origin_z, t0 + t386);
-    let t389 = mul_add(t13, p.w_platform_x_origin_z, x_0 + t387);
-    let t390 = mul_add(p.road_mount_y, -t4, mul_add(t11, p.road_mount_z, t10 * p.road_mount_x));
-    let t391 = mul_add(t13, p.road_mount_z, mul_add(p.road_mount_y, t3, t12 * p.road_mount_x));
-    let t392 = mul_add(t11, p.road_rate_origin_z, t0 + t390);
-    let t393 = mul_add(t13, p.road_rate_origin_z, x_0 + t391);
-    let t394 = mul_add(p.s_mount_y, -t4, mul_add(t11, p.s_mount_z, t10 * p.s_mount_x));
-    let t395 = mul_add(t13, p.s_mount_z, mul_add(p.s_mount_y, t3, t12 * p.s_mount_x));
-    let t396 = mul_add(t11, p.s_c_yaw_origin_z, t0 + t394);
-    let t397 = mul_add(t13, p.s_c_yaw_origin_z, x_0 + t395);
-    let t398 = mul_add(p.inv_mount_y, -t4, mul_add(t11, p.inv_mount_z, t10 * p.inv_mount_x));
-    let t399 = mul_add(t13, p.inv_mount_z, mul_add(p.inv_mount_y, t3, t12 * p.inv_mount_x));
-    let t400 = mul_add(t11, p.inv_d_0_origin_z, t0 + t398);
-    let t401 = mul_add(t13, p.inv_d_0_origin_z, x_0 + t399);
-    let t402 = mul_add(
+    let t320 = mul_add(s_cos, -t310, c_cos * t307);
+    let t321 = s_cos * t307;
+    let t322 = mul_add(c_cos, t310, t321);
+    let t323 = c_yaw_2 * t322;
+    let t324 = s_yaw * t322;
+    let t325 = s_cos * t316;
+    let t326 = c_cos * t316;
+    let t327 = mul_add(c_cos, t318, s_cos * t313);
+    let t328 = s_cos * t303;
+    let t329 = mul_add(c_cos, mul_add(s_cos, -t319, t326), s_cos * mul_add(c_cos, t303, -t325));
+    let t330 = c_yaw_2 * t309;
+    let t331 = mul_add(s_yaw, -t320, t330);
+    let t332 = s_yaw * t309;
+    let t333 = mul_add(c_yaw_2, t320, t332);
+    let t334 = mul_add(p.c_mount_y, -t4, mul_add(t11, p.c_mount_z, t10 * p.c_mount_x));
+    let t335 = mul_add(t13, p.c_mount_z, mul_add(p.c_mount_y, t3, t12 * p.c_mount_x));
+    let t336 = mul_add(s_c_yaw_2, -t4, t10 * c_c_yaw);
+    let t337 = mul_add(c_c_yaw, -t4, -t10 * s_c_yaw_2);
+    let t338 = mul_add(s_c_yaw_2, t3, t12 * c_c_yaw);
+    let t339 = mul_add(t12, -s_c_yaw_2, c_c_yaw * t3);
+    let t340 = mul_add(t11, p.c_yaw_origin_z, t0 + t334);
+    let t341 = mul_add(t13, p.c_yaw_origin_z, x_0 + t335);
+    let t342 = mul_add(p.x_0_mount_y, -t4, mul_add(t11, p.x_0_mount_z, t10 * p.x_0_mount_x));
+    let t343 = mul_add(t13, p.x_0_mount_z, mul_add(p.x_0_mount_y, t3, t12 * p.x_0_mount_x));
+    let t344 = mul_add(t11, -s_x_0_dot, t10 * c_x_0_dot);
+    let t345 = mul_add(t11, c_x_0_dot, t10 * s_x_0_dot);
+    let t346 = mul_add(t13, -s_x_0_dot, t12 * c_x_0_dot);
+    let t347 = mul_add(t13, c_x_0_dot, t12 * s_x_0_dot);
+    let t348 = mul_add(t11, p.x_0_dot_origin_z, t0 + t342);
+    let t349 = mul_add(t13, p.x_0_dot_origin_z, x_0 + t343);
+    let t350 = mul_add(p.h_mount_y, -t4, mul_add(t11, p.h_mount_z, t10 * p.h_mount_x));
+    let t351 = mul_add(t13, p.h_mount_z, mul_add(p.h_mount_y, t3, t12 * p.h_mount_x));
+    let t352 = mul_add(c_h_front, -t4, t11 * s_h_front);
+    let t353 = mul_add(t11, c_h_front, s_h_front * t4);
+    let t354 = mul_add(t13, s_h_front, c_h_front * t3);
+    let t355 = mul_add(s_h_front, -t3, t13 * c_h_front);
+    let t356 = mul_add(t11, p.h_front_origin_z, t0 + t350);
+    let t357 = mul_add(t13, p.h_front_origin_z, x_0 + t351);
+    let t358 = mul_add(p.tau_mount_y, -t4, mul_add(t11, p.tau_mount_z, t10 * p.tau_mount_x));
+    let t359 = mul_add(t13, p.tau_mount_z, mul_add(p.tau_mount_y, t3, t12 * p.tau_mount_x));
+    let t360 = mul_add(s_tau_t0, -t4, t10 * c_tau_t0);
+    let t361 = mul_add(c_tau_t0, -t4, -t10 * s_tau_t0);
+    let t362 = mul_add(s_tau_t0, t3, t12 * c_tau_t0);
+    let t363 = mul_add(t12, -s_tau_t0, c_tau_t0 * t3);
+    let t364 = mul_add(t11, p.tau_t0_origin_z, t0 + t358);
+    let t365 = mul_add(t13, p.tau_t0_origin_z, x_0 + t359);
+    let t366 = mul_add(p.w_mount_y, -t4, t11 * p.w_mount_z);
+    let t367 = mul_add(t13, p.w_mount_z, p.w_mount_y * t3);
+    let t368 = mul_add(t11, -s_w_platform_x, t10 * c_w_platform_x);
+    let t369 = mul_add(t11, c_w_platform_x, t10 * s_w_platform_x);
+    let t370 = mul_add(t13, -s_w_platform_x, t12 * c_w_platform_x);
+    let t371 = mul_add(t13, c_w_platform_x, t12 * s_w_platform_x);
+    let t372 = mul_add(t11, p.w_platform_x_origin_z, t0 + t366);
+    let t373 = mul_add(t13, p.w_platform_x_origin_z, x_0 + t367);
+    let t374 = mul_add(p.road_mount_y, -t4, mul_add(t11, p.road_mount_z, t10 * p.road_mount_x));
+    let t375 = mul_add(t13, p.road_mount_z, mul_add(p.road_mount_y, t3, t12 * p.road_mount_x));
+    let t376 = mul_add(c_road_rate, -t4, t11 * s_road_rate);
+    let t377 = mul_add(t11, c_road_rate, s_road_rate * t4);
+    let t378 = mul_add(t13, s_road_rate, c_road_rate * t3);
+    let t379 = mul_add(s_road_rate, -t3, t13 * c_road_rate);
+    let t380 = mul_add(t11, p.road_rate_origin_z, t0 + t374);
+    let t381 = mul_add(t13, p.road_rate_origin_z, x_0 + t375);
+    let t382 = mul_add(p.s_mount_y, -t4, mul_add(t11, p.s_mount_z, t10 * p.s_mount_x));
+    let t383 = mul_add(t13, p.s_mount_z, mul_add(p.s_mount_y, t3, t12 * p.s_mount_x));
+    let t384 = mul_add(s_s_c_yaw, -t4, t10 * c_s_c_yaw);
+    let t385 = mul_add(c_s_c_yaw, -t4, -t10 * s_s_c_yaw);
+    let t386 = mul_add(s_s_c_yaw, t3, t12 * c_s_c_yaw);
+    let t387 = mul_add(t12, -s_s_c_yaw, c_s_c_yaw * t3);
+    let t388 = mul_add(t11, p.s_c_yaw_origin_z, t0 + t382);
+    let t389 = mul_add(t13, p.s_c_yaw_origin_z, x_0 + t383);
+    let t390 = mul_add(p.inv_mount_y, -t4, mul_add(t11, p.inv_mount_z, t10 * p.inv_mount_x));
+    let t391 = mul_add(t13, p.inv_mount_z, mul_add(p.inv_mount_y, t3, t12 * p.inv_mount_x));
+    let t392 = mul_add(t11, -s_inv_d_0, t10 * c_inv_d_0);
+    let t393 = mul_add(t11, c_inv_d_0, t10 * s_inv_d_0);
+    let t394 = mul_add(t13, -s_inv_d_0, t12 * c_inv_d_0);
+    let t395 = mul_add(t13, c_inv_d_0, t12 * s_inv_d_0);
+    let t396 = mul_add(t11, p.inv_d_0_origin_z, t0 + t390);
+    let t397 = mul_add(t13, p.inv_d_0_origin_z, x_0 + t391);
+    let t398 = mul_add(
         p.deflection_mount_y,
         -t4,
         mul_add(t11, p.deflection_mount_z, t10 * p.deflection_mount_x),
     );
-    let t403 = mul_add(
+    let t399 = mul_add(
         t13,
         p.deflection_mount_z,
         mul_add(p.deflection_mount_y, t3, t12 * p.deflection_mount_x),
     );
-    let t404 = mul_add(t11, p.deflection_front_origin_z, t0 + t402);
-    let t405 = mul_add(t13, p.deflection_front_origin_z, x_0 + t403);
+    let t400 = mul_add(c_deflection_front, -t4, t11 * s_deflection_front);
+    let t401 = mul_add(t11, c_deflection_front, s_deflection_front * t4);
+    let t402 = mul_add(t13, s_deflection_front, c_deflection_front * t3);
+    let t403 = mul_add(s_deflection_front, -t3, t13 * c_deflection_front);
+    let t404 = mul_add(t11, p.deflection_front_origin_z, t0 + t398);
+    let t405 = mul_add(t13, p.deflection_front_origin_z, x_0 + t399);
     let t406 = sincos_dot * t3;
     let t407 = sincos_dot * t4;
     let t408 = mul_add(t407, t2, t406 * t1);
@@ -2137,9 +2137,9 @@ pub fn centroidal_angular_momentum(
     let t419 = t13 * t418;
     let t420 = mul_add(yaw_dot, t1, mul_add(yaw_dot, -t407, -t5 * t7));
     let t421 = t11 * t420;
-    let t422 = mul_add(t371, -t415, t15 * t413);
-    let t423 = mul_add(t15, -t411, t370 * t415);
-    let t424 = mul_add(t370, -t413, t371 * t411);
+    let t422 = mul_add(t335, -t415, t15 * t413);
+    let t423 = mul_add(t15, -t411, t334 * t415);
+    let t424 = mul_add(t334, -t413, t335 * t411);
     let t425 = mul_add(p.c_yaw_origin_z, -t417, t18 * t413);
     let t426 = mul_add(t18, -t411, p.c_yaw_origin_z * t416);
     let t427 = mul_add(p.c_yaw_origin_z, -t414, p.c_yaw_origin_z * t412);
@@ -2150,9 +2150,9 @@ pub fn centroidal_angular_momentum(
     let t432 = t418 + mul_add(c_yaw_dot, -t417, t413 * t428);
     let t433 = t420 + mul_add(t411, -t428, c_yaw_dot * t416);
     let t434 = t408 + mul_add(c_yaw_dot, -t414, c_yaw_dot * t412);
-    let t435 = mul_add(t375, -t415, t27 * t413);
-    let t436 = mul_add(t27, -t411, t374 * t415);
-    let t437 = mul_add(t374, -t413, t375 * t411);
+    let t435 = mul_add(t343, -t415, t27 * t413);
+    let t436 = mul_add(t27, -t411, t342 * t415);
+    let t437 = mul_add(t342, -t413, t343 * t411);
     let t438 = mul_add(p.x_0_dot_origin_z, -t417, t31 * t413);
     let t439 = mul_add(t31, -t411, p.x_0_dot_origin_z * t416);
     let t440 = mul_add(p.x_0_dot_origin_z, -t414, p.x_0_dot_origin_z * t412);
@@ -2164,9 +2164,9 @@ pub fn centroidal_angular_momentum(
     let t446 = t418 + mul_add(t415, -t441, t413 * t28);
     let t447 = t420 + mul_add(t415, -t442, -t411 * t28);
     let t448 = t408 + mul_add(t413, t442, t411 * t441);
-    let t449 = mul_add(t379, -t415, t40 * t413);
-    let t450 = mul_add(t40, -t411, t378 * t415);
-    let t451 = mul_add(t378, -t413, t379 * t411);
+    let t449 = mul_add(t351, -t415, t40 * t413);
+    let t450 = mul_add(t40, -t411, t350 * t415);
+    let t451 = mul_add(t350, -t413, t351 * t411);
     let t452 = mul_add(p.h_front_origin_z, -t417, t45 * t413);
     let t453 = mul_add(t45, -t411, p.h_front_origin_z * t416);
     let t454 = mul_add(p.h_front_origin_z, -t414, p.h_front_origin_z * t412);
@@ -2177,9 +2177,9 @@ pub fn centroidal_angular_momentum(
     let t459 = t418 + mul_add(t413, -t455, -t415 * t42);
     let t460 = t420 + mul_add(t411, t455, t415 * t41);
     let t461 = t408 + mul_add(t413, -t41, t411 * t42);
-    let t462 = mul_add(t383, -t415, t54 * t413);
-    let t463 = mul_add(t54, -t411, t382 * t415);
-    let t464 = mul_add(t382, -t413, t383 * t411);
+    let t462 = mul_add(t359, -t415, t54 * t413);
+    let t463 = mul_add(t54, -t411, t358 * t415);
+    let t464 = mul_add(t358, -t413, t359 * t411);
     let t465 = mul_add(p.tau_t0_origin_z, -t417, t57 * t413);
     let t466 = mul_add(t57, -t411, p.tau_t0_origin_z * t416);
     let t467 = mul_add(p.tau_t0_origin_z, -t414, p.tau_t0_origin_z * t412);
@@ -2190,9 +2190,9 @@ pub fn centroidal_angular_momentum(
     let t472 = t418 + mul_add(tau_t0_dot, -t417, t413 * t468);
     let t473 = t420 + mul_add(t411, -t468, tau_t0_dot * t416);
     let t474 = t408 + mul_add(tau_t0_dot, -t414, tau_t0_dot * t412);
-    let t475 = mul_add(t387, -t415, t66 * t413);
-    let t476 = mul_add(t66, -t411, t386 * t415);
-    let t477 = mul_add(t386, -t413, t387 * t411);
+    let t475 = mul_add(t367, -t415, t66 * t413);
+    let t476 = mul_add(t66, -t411, t366 * t415);
+    let t477 = mul_add(t366, -t413, t367 * t411);
     let t478 = mul_add(p.w_platform_x_origin_z, -t417, t70 * t413);
     let t479 = mul_add(t70, -t411, p.w_platform_x_origin_z * t416);
     let t480 = mul_add(p.w_platform_x_origin_z, -t414, p.w_platform_x_origin_z * t412);
@@ -2204,9 +2204,9 @@ pub fn centroidal_angular_momentum(
     let t486 = t418 + mul_add(t415, -t481, t413 * t67);
     let t487 = t420 + mul_add(t415, -t482, -t411 * t67);
     let t488 = t408 + mul_add(t413, t482, t411 * t481);
-    let t489 = mul_add(t391, -t415, t78 * t413);
-    let t490 = mul_add(t78, -t411, t390 * t415);
-    let t491 = mul_add(t390, -t413, t391 * t411);
+    let t489 = mul_add(t375, -t415, t78 * t413);
+    let t490 = mul_add(t78, -t411, t374 * t415);
+    let t491 = mul_add(t374, -t413, t375 * t411);
     let t492 = mul_add(p.road_rate_origin_z, -t417, t83 * t413);
     let t493 = mul_add(t83, -t411, p.road_rate_origin_z * t416);
     let t494 = mul_add(p.road_rate_origin_z, -t414, p.road_rate_origin_z * t412);
@@ -2217,9 +2217,9 @@ pub fn centroidal_angular_momentum(
     let t499 = t418 + mul_add(t413, -t495, -t415 * t80);
     let t500 = t420 + mul_add(t411, t495, t415 * t79);
     let t501 = t408 + mul_add(t413, -t79, t411 * t80);
-    let t502 = mul_add(t395, -t415, t92 * t413);
-    let t503 = mul_add(t92, -t411, t394 * t415);
-    let t504 = mul_add(t394, -t413, t395 * t411);
+    let t502 = mul_add(t383, -t415, t92 * t413);
+    let t503 = mul_add(t92, -t411, t382 * t415);
+    let t504 = mul_add(t382, -t413, t383 * t411);
     let t505 = mul_add(p.s_c_yaw_origin_z, -t417, t95 * t413);
     let t506 = mul_add(t95, -t411, p.s_c_yaw_origin_z * t416);
     let t507 = mul_add(p.s_c_yaw_origin_z, -t414, p.s_c_yaw_origin_z * t412);
@@ -2230,9 +2230,9 @@ pub fn centroidal_angular_momentum(
     let t512 = t418 + mul_add(s_c_yaw_dot, -t417, t413 * t508);
     let t513 = t420 + mul_add(t411, -t508, s_c_yaw_dot * t416);
     let t514 = t408 + mul_add(s_c_yaw_dot, -t414, s_c_yaw_dot * t412);
-    let t515 = mul_add(t399, -t415, t104 * t413);
-    let t516 = mul_add(t104, -t411, t398 * t415);
-    let t517 = mul_add(t398, -t413, t399 * t411);
+    let t515 = mul_add(t391, -t415, t104 * t413);
+    let t516 = mul_add(t104, -t411, t390 * t415);
+    let t517 = mul_add(t390, -t413, t391 * t411);
     let t518 = mul_add(p.inv_d_0_origin_z, -t417, t108 * t413);
     let t519 = mul_add(t108, -t411, p.inv_d_0_origin_z * t416);
     let t520 = mul_add(p.inv_d_0_origin_z, -t414, p.inv_d_0_origin_z * t412);
@@ -2244,9 +2244,9 @@ pub fn centroidal_angular_momentum(
     let t526 = t418 + mul_add(t415, -t521, t413 * t105);
     let t527 = t420 + mul_add(t415, -t522, -t411 * t105);
     let t528 = t408 + mul_add(t413, t522, t411 * t521);
-    let t529 = mul_add(t403, -t415, t117 * t413);
-    let t530 = mul_add(t117, -t411, t402 * t415);
-    let t531 = mul_add(t402, -t413, t403 * t411);
+    let t529 = mul_add(t399, -t415, t117 * t413);
+    let t530 = mul_add(t117, -t411, t398 * t415);
+    let t531 = mul_add(t398, -t413, t399 * t411);
     let t532 = mul_add(p.deflection_front_origin_z, -t417, t122 * t413);
     let t533 = mul_add(t122, -t411, p.deflection_front_origin_z * t416);
     let t534 = mul_add(p.deflection_front_origin_z, -t414, p.deflection_front_origin_z * t412);
@@ -2257,225 +2257,225 @@ pub fn centroidal_angular_momentum(
     let t539 = t418 + mul_add(t413, -t535, -t415 * t119);
     let t540 = t420 + mul_add(t411, t535, t415 * t118);
     let t541 = t408 + mul_add(t413, -t118, t411 * t119);
-    let t542 = mul_add(t11, p.c_yaw_com_z, mul_add(p.c_yaw_com_y, t147, p.c_yaw_com_x * t146));
-    let t543 = mul_add(t13, p.c_yaw_com_z, mul_add(p.c_yaw_com_y, t165, p.c_yaw_com_x * t164));
+    let t542 = mul_add(t11, p.c_yaw_com_z, mul_add(p.c_yaw_com_y, t337, p.c_yaw_com_x * t336));
+    let t543 = mul_add(t13, p.c_yaw_com_z, mul_add(p.c_yaw_com_y, t339, p.c_yaw_com_x * t338));
     let t544 = mul_add(p.c_yaw_com_z, t8, mul_add(t17, p.c_yaw_com_y, t16 * p.c_yaw_com_x));
-    let t545 = t372 + t542;
-    let t546 = t373 + t543;
+    let t545 = t340 + t542;
+    let t546 = t341 + t543;
     let t547 = t19 + t544;
     let t548 = mul_add(t431, -t543, t430 * t544);
     let t549 = mul_add(t429, -t544, t431 * t542);
     let t550 = mul_add(t430, -t542, t429 * t543);
-    let t551 = ((mul_add(t371, -t408, t15 * t420) + mul_add(t415, -t423, t413 * t424))
+    let t551 = ((mul_add(t335, -t408, t15 * t420) + mul_add(t415, -t423, t413 * t424))
             + (mul_add(p.c_yaw_origin_z, -t410, t18 * t420) + mul_add(t415, -t426, t413 * t427)))
         + (mul_add(t434, -t543, t433 * t544) + mul_add(t431, -t549, t430 * t550));
-    let t552 = ((mul_add(t15, -t418, t370 * t408) + mul_add(t411, -t424, t415 * t422))
+    let t552 = ((mul_add(t15, -t418, t334 * t408) + mul_add(t411, -t424, t415 * t422))
             + (mul_add(t18, -t418, p.c_yaw_origin_z * t409) + mul_add(t411, -t427, t415 * t425)))
         + (mul_add(t432, -t544, t434 * t542) + mul_add(t429, -t550, t431 * t548));
-    let t553 = ((mul_add(t370, -t420, t371 * t418) + mul_add(t413, -t422, t411 * t423))
+    let t553 = ((mul_add(t334, -t420, t335 * t418) + mul_add(t413, -t422, t411 * t423))
             + (mul_add(p.c_yaw_origin_z, -t421, p.c_yaw_origin_z * t419)
                     + mul_add(t413, -t425, t411 * t426)))
         + (mul_add(t433, -t542, t432 * t543) + mul_add(t430, -t548, t429 * t549));
     let t554 = mul_add(
         p.x_0_dot_com_y,
         -t4,
-        mul_add(p.x_0_dot_com_z, t140, p.x_0_dot_com_x * t141),
+        mul_add(p.x_0_dot_com_z, t345, p.x_0_dot_com_x * t344),
     );
-    let t555 = mul_add(p.x_0_dot_com_z, t158, mul_add(p.x_0_dot_com_y, t3, p.x_0_dot_com_x * t159));
+    let t555 = mul_add(p.x_0_dot_com_z, t347, mul_add(p.x_0_dot_com_y, t3, p.x_0_dot_com_x * t346));
     let t556 = mul_add(
         t30,
         p.x_0_dot_com_z,
         mul_add(s_cos, p.x_0_dot_com_y, t29 * p.x_0_dot_com_x),
     );
-    let t557 = t376 + t554;
-    let t558 = t377 + t555;
+    let t557 = t348 + t554;
+    let t558 = t349 + t555;
     let t559 = t32 + t556;
     let t560 = mul_add(t445, -t555, t444 * t556);
     let t561 = mul_add(t443, -t556, t445 * t554);
     let t562 = mul_add(t444, -t554, t443 * t555);
-    let t563 = ((mul_add(t375, -t408, t27 * t420) + mul_add(t415, -t436, t413 * t437))
+    let t563 = ((mul_add(t343, -t408, t27 * t420) + mul_add(t415, -t436, t413 * t437))
             + (mul_add(p.x_0_dot_origin_z, -t410, t31 * t420) + mul_add(t415, -t439, t413 * t440)))
         + (mul_add(t448, -t555, t447 * t556) + mul_add(t445, -t561, t444 * t562));
-    let t564 = ((mul_add(t27, -t418, t374 * t408) + mul_add(t411, -t437, t415 * t435))
+    let t564 = ((mul_add(t27, -t418, t342 * t408) + mul_add(t411, -t437, t415 * t435))
             + (mul_add(t31, -t418, p.x_0_dot_origin_z * t409) + mul_add(t411, -t440, t415 * t438)))
         + (mul_add(t446, -t556, t448 * t554) + mul_add(t443, -t562, t445 * t560));
-    let t565 = ((mul_add(t374, -t420, t375 * t418) + mul_add(t413, -t435, t411 * t436))
+    let t565 = ((mul_add(t342, -t420, t343 * t418) + mul_add(t413, -t435, t411 * t436))
             + (mul_add(p.x_0_dot_origin_z, -t421, p.x_0_dot_origin_z * t419)
                     + mul_add(t413, -t438, t411 * t439)))
         + (mul_add(t447, -t554, t446 * t555) + mul_add(t444, -t560, t443 * t561));
     let t566 = mul_add(
         p.h_front_com_z,
-        t138,
-        mul_add(p.h_front_com_y, t139, t10 * p.h_front_com_x),
+        t353,
+        mul_add(p.h_front_com_y, t352, t10 * p.h_front_com_x),
     );
     let t567 = mul_add(
         p.h_front_com_z,
-        t156,
-        mul_add(p.h_front_com_y, t157, t12 * p.h_front_com_x),
+        t355,
+        mul_add(p.h_front_com_y, t354, t12 * p.h_front_com_x),
     );
     let t568 = mul_add(p.h_front_com_x, -t9, mul_add(t44, p.h_front_com_z, t43 * p.h_front_com_y));
-    let t569 = t380 + t566;
-    let t570 = t381 + t567;
+    let t569 = t356 + t566;
+    let t570 = t357 + t567;
     let t571 = t46 + t568;
     let t572 = mul_add(t458, -t567, t457 * t568);
     let t573 = mul_add(t456, -t568, t458 * t566);
     let t574 = mul_add(t457, -t566, t456 * t567);
-    let t575 = ((mul_add(t379, -t408, t40 * t420) + mul_add(t415, -t450, t413 * t451))
+    let t575 = ((mul_add(t351, -t408, t40 * t420) + mul_add(t415, -t450, t413 * t451))
             + (mul_add(p.h_front_origin_z, -t410, t45 * t420) + mul_add(t415, -t453, t413 * t454)))
         + (mul_add(t461, -t567, t460 * t568) + mul_add(t458, -t573, t457 * t574));
-    let t576 = ((mul_add(t40, -t418, t378 * t408) + mul_add(t411, -t451, t415 * t449))
+    let t576 = ((mul_add(t40, -t418, t350 * t408) + mul_add(t411, -t451, t415 * t449))
             + (mul_add(t45, -t418, p.h_front_origin_z * t409) + mul_add(t411, -t454, t415 * t452)))
         + (mul_add(t459, -t568, t461 * t566) + mul_add(t456, -t574, t458 * t572));
-    let t577 = ((mul_add(t378, -t420, t379 * t418) + mul_add(t413, -t449, t411 * t450))
+    let t577 = ((mul_add(t350, -t420, t351 * t418) + mul_add(t413, -t449, t411 * t450))
             + (mul_add(p.h_front_origin_z, -t421, p.h_front_origin_z * t419)
                     + mul_add(t413, -t452, t411 * t453)))
         + (mul_add(t460, -t566, t459 * t567) + mul_add(t457, -t572, t456 * t573));
-    let t578 = mul_add(t11, p.tau_t0_com_z, mul_add(p.tau_t0_com_y, t145, p.tau_t0_com_x * t144));
-    let t579 = mul_add(t13, p.tau_t0_com_z, mul_add(p.tau_t0_com_y, t163, p.tau_t0_com_x * t162));
+    let t578 = mul_add(t11, p.tau_t0_com_z, mul_add(p.tau_t0_com_y, t361, p.tau_t0_com_x * t360));
+    let t579 = mul_add(t13, p.tau_t0_com_z, mul_add(p.tau_t0_com_y, t363, p.tau_t0_com_x * t362));
     let t580 = mul_add(p.tau_t0_com_z, t8, mul_add(t56, p.tau_t0_com_y, t55 * p.tau_t0_com_x));
-    let t581 = t384 + t578;
-    let t582 = t385 + t579;
+    let t581 = t364 + t578;
+    let t582 = t365 + t579;
     let t583 = t58 + t580;
     let t584 = mul_add(t471, -t579, t470 * t580);
     let t585 = mul_add(t469, -t580, t471 * t578);
     let t586 = mul_add(t470, -t578, t469 * t579);
-    let t587 = ((mul_add(t383, -t408, t54 * t420) + mul_add(t415, -t463, t413 * t464))
+    let t587 = ((mul_add(t359, -t408, t54 * t420) + mul_add(t415, -t463, t413 * t464))
             + (mul_add(p.tau_t0_origin_z, -t410, t57 * t420) + mul_add(t415, -t466, t413 * t467)))
         + (mul_add(t474, -t579, t473 * t580) + mul_add(t471, -t585, t470 * t586));
-    let t588 = ((mul_add(t54, -t418, t382 * t408) + mul_add(t411, -t464, t415 * t462))
+    let t588 = ((mul_add(t54, -t418, t358 * t408) + mul_add(t411, -t464, t415 * t462))
             + (mul_add(t57, -t418, p.tau_t0_origin_z * t409) + mul_add(t411, -t467, t415 * t465)))
         + (mul_add(t472, -t580, t474 * t578) + mul_add(t469, -t586, t471 * t584));
-    let t589 = ((mul_add(t382, -t420, t383 * t418) + mul_add(t413, -t462, t411 * t463))
+    let t589 = ((mul_add(t358, -t420, t359 * t418) + mul_add(t413, -t462, t411 * t463))
             + (mul_add(p.tau_t0_origin_z, -t421, p.tau_t0_origin_z * t419)
                     + mul_add(t413, -t465, t411 * t466)))
         + (mul_add(t473, -t578, t472 * t579) + mul_add(t470, -t584, t469 * t585));
     let t590 = mul_add(
         p.w_platform_x_com_y,
         -t4,
-        mul_add(p.w_platform_x_com_z, t136, p.w_platform_x_com_x * t137),
+        mul_add(p.w_platform_x_com_z, t369, p.w_platform_x_com_x * t368),
     );
     let t591 = mul_add(
         p.w_platform_x_com_z,
-        t154,
-        mul_add(p.w_platform_x_com_y, t3, p.w_platform_x_com_x * t155),
+        t371,
+        mul_add(p.w_platform_x_com_y, t3, p.w_platform_x_com_x * t370),
     );
     let t592 = mul_add(
         t69,
         p.w_platform_x_com_z,
         mul_add(s_cos, p.w_platform_x_com_y, t68 * p.w_platform_x_com_x),
     );
-    let t593 = t388 + t590;
-    let t594 = t389 + t591;
+    let t593 = t372 + t590;
+    let t594 = t373 + t591;
     let t595 = t71 + t592;
     let t596 = mul_add(t485, -t591, t484 * t592);
     let t597 = mul_add(t483, -t592, t485 * t590);
     let t598 = mul_add(t484, -t590, t483 * t591);
-    let t599 = ((mul_add(t387, -t408, t66 * t420) + mul_add(t415, -t476, t413 * t477))
+    let t599 = ((mul_add(t367, -t408, t66 * t420) + mul_add(t415, -t476, t413 * t477))
             + (mul_add(p.w_platform_x_origin_z, -t410, t70 * t420)
                     + mul_add(t415, -t479, t413 * t480)))
         + (mul_add(t488, -t591, t487 * t592) + mul_add(t485, -t597, t484 * t598));
-    let t600 = ((mul_add(t66, -t418, t386 * t408) + mul_add(t411, -t477, t415 * t475))
+    let t600 = ((mul_add(t66, -t418, t366 * t408) + mul_add(t411, -t477, t415 * t475))
             + (mul_add(t70, -t418, p.w_platform_x_origin_z * t409)
                     + mul_add(t411, -t480, t415 * t478)))
         + (mul_add(t486, -t592, t488 * t590) + mul_add(t483, -t598, t485 * t596));
-    let t601 = ((mul_add(t386, -t420, t387 * t418) + mul_add(t413, -t475, t411 * t476))
+    let t601 = ((mul_add(t366, -t420, t367 * t418) + mul_add(t413, -t475, t411 * t476))
             + (mul_add(p.w_platform_x_origin_z, -t421, p.w_platform_x_origin_z * t419)
                     + mul_add(t413, -t478, t411 * t479)))
         + (mul_add(t487, -t590, t486 * t591) + mul_add(t484, -t596, t483 * t597));
     let t602 = mul_add(
         p.road_rate_com_z,
-        t134,
-        mul_add(p.road_rate_com_y, t135, t10 * p.road_rate_com_x),
+        t377,
+        mul_add(p.road_rate_com_y, t376, t10 * p.road_rate_com_x),
     );
     let t603 = mul_add(
         p.road_rate_com_z,
-        t152,
-        mul_add(p.road_rate_com_y, t153, t12 * p.road_rate_com_x),
+        t379,
+        mul_add(p.road_rate_com_y, t378, t12 * p.road_rate_com_x),
     );
     let t604 = mul_add(
         p.road_rate_com_x,
         -t9,
         mul_add(t82, p.road_rate_com_z, t81 * p.road_rate_com_y),
     );
-    let t605 = t392 + t602;
-    let t606 = t393 + t603;
+    let t605 = t380 + t602;
+    let t606 = t381 + t603;
     let t607 = t84 + t604;
     let t608 = mul_add(t498, -t603, t497 * t604);
     let t609 = mul_add(t496, -t604, t498 * t602);
     let t610 = mul_add(t497, -t602, t496 * t603);
-    let t611 = ((mul_add(t391, -t408, t78 * t420) + mul_add(t415, -t490, t413 * t491))
+    let t611 = ((mul_add(t375, -t408, t78 * t420) + mul_add(t415, -t490, t413 * t491))
             + (mul_add(p.road_rate_origin_z, -t410, t83 * t420) + mul_add(t415, -t493, t413 * t494)))
         + (mul_add(t501, -t603, t500 * t604) + mul_add(t498, -t609, t497 * t610));
-    let t612 = ((mul_add(t78, -t418, t390 * t408) + mul_add(t411, -t491, t415 * t489))
+    let t612 = ((mul_add(t78, -t418, t374 * t408) + mul_add(t411, -t491, t415 * t489))
             + (mul_add(t83, -t418, p.road_rate_origin_z * t409) + mul_add(t411, -t494, t415 * t492)))
         + (mul_add(t499, -t604, t501 * t602) + mul_add(t496, -t610, t498 * t608));
-    let t613 = ((mul_add(t390, -t420, t391 * t418) + mul_add(t413, -t489, t411 * t490))
+    let t613 = ((mul_add(t374, -t420, t375 * t418) + mul_add(t413, -t489, t411 * t490))
             + (mul_add(p.road_rate_origin_z, -t421, p.road_rate_origin_z * t419)
                     + mul_add(t413, -t492, t411 * t493)))
         + (mul_add(t500, -t602, t499 * t603) + mul_add(t497, -t608, t496 * t609));
     let t614 = mul_add(
         t11,
         p.s_c_yaw_com_z,
-        mul_add(p.s_c_yaw_com_y, t143, p.s_c_yaw_com_x * t142),
+        mul_add(p.s_c_yaw_com_y, t385, p.s_c_yaw_com_x * t384),
     );
     let t615 = mul_add(
         t13,
         p.s_c_yaw_com_z,
-        mul_add(p.s_c_yaw_com_y, t161, p.s_c_yaw_com_x * t160),
+        mul_add(p.s_c_yaw_com_y, t387, p.s_c_yaw_com_x * t386),
     );
     let t616 = mul_add(p.s_c_yaw_com_z, t8, mul_add(t94, p.s_c_yaw_com_y, t93 * p.s_c_yaw_com_x));
-    let t617 = t396 + t614;
-    let t618 = t397 + t615;
+    let t617 = t388 + t614;
+    let t618 = t389 + t615;
     let t619 = t96 + t616;
     let t620 = mul_add(t511, -t615, t510 * t616);
     let t621 = mul_add(t509, -t616, t511 * t614);
     let t622 = mul_add(t510, -t614, t509 * t615);
-    let t623 = ((mul_add(t395, -t408, t92 * t420) + mul_add(t415, -t503, t413 * t504))
+    let t623 = ((mul_add(t383, -t408, t92 * t420) + mul_add(t415, -t503, t413 * t504))
             + (mul_add(p.s_c_yaw_origin_z, -t410, t95 * t420) + mul_add(t415, -t506, t413 * t507)))
         + (mul_add(t514, -t615, t513 * t616) + mul_add(t511, -t621, t510 * t622));
-    let t624 = ((mul_add(t92, -t418, t394 * t408) + mul_add(t411, -t504, t415 * t502))
+    let t624 = ((mul_add(t92, -t418, t382 * t408) + mul_add(t411, -t504, t415 * t502))
             + (mul_add(t95, -t418, p.s_c_yaw_origin_z * t409) + mul_add(t411, -t507, t415 * t505)))
         + (mul_add(t512, -t616, t514 * t614) + mul_add(t509, -t622, t511 * t620));
-    let t625 = ((mul_add(t394, -t420, t395 * t418) + mul_add(t413, -t502, t411 * t503))
+    let t625 = ((mul_add(t382, -t420, t383 * t418) + mul_add(t413, -t502, t411 * t503))
             + (mul_add(p.s_c_yaw_origin_z, -t421, p.s_c_yaw_origin_z * t419)
                     + mul_add(t413, -t505, t411 * t506)))
         + (mul_add(t513, -t614, t512 * t615) + mul_add(t510, -t620, t509 * t621));
     let t626 = mul_add(
         p.inv_d_0_com_y,
         -t4,
-        mul_add(p.inv_d_0_com_z, t132, p.inv_d_0_com_x * t133),
+        mul_add(p.inv_d_0_com_z, t393, p.inv_d_0_com_x * t392),
     );
-    let t627 = mul_add(p.inv_d_0_com_z, t150, mul_add(p.inv_d_0_com_y, t3, p.inv_d_0_com_x * t151));
+    let t627 = mul_add(p.inv_d_0_com_z, t395, mul_add(p.inv_d_0_com_y, t3, p.inv_d_0_com_x * t394));
     let t628 = mul_add(
         t107,
         p.inv_d_0_com_z,
         mul_add(s_cos, p.inv_d_0_com_y, t106 * p.inv_d_0_com_x),
     );
-    let t629 = t400 + t626;
-    let t630 = t401 + t627;
+    let t629 = t396 + t626;
+    let t630 = t397 + t627;
     let t631 = t109 + t628;
     let t632 = mul_add(t525, -t627, t524 * t628);
     let t633 = mul_add(t523, -t628, t525 * t626);
     let t634 = mul_add(t524, -t626, t523 * t627);
-    let t635 = ((mul_add(t399, -t408, t104 * t420) + mul_add(t415, -t516, t413 * t517))
+    let t635 = ((mul_add(t391, -t408, t104 * t420) + mul_add(t415, -t516, t413 * t517))
             + (mul_add(p.inv_d_0_origin_z, -t410, t108 * t420) + mul_add(t415, -t519, t413 * t520)))
         + (mul_add(t528, -t627, t527 * t628) + mul_add(t525, -t633, t524 * t634));
-    let t636 = ((mul_add(t104, -t418, t398 * t408) + mul_add(t411, -t517, t415 * t515))
+    let t636 = ((mul_add(t104, -t418, t390 * t408) + mul_add(t411, -t517, t415 * t515))
             + (mul_add(t108, -t418, p.inv_d_0_origin_z * t409) + mul_add(t411, -t520, t415 * t518)))
         + (mul_add(t526, -t628, t528 * t626) + mul_add(t523, -t634, t525 * t632));
-    let t637 = ((mul_add(t398, -t420, t399 * t418) + mul_add(t413, -t515, t411 * t516))
+    let t637 = ((mul_add(t390, -t420, t391 * t418) + mul_add(t413, -t515, t411 * t516))
             + (mul_add(p.inv_d_0_origin_z, -t421, p.inv_d_0_origin_z * t419)
                     + mul_add(t413, -t518, t411 * t519)))
         + (mul_add(t527, -t626, t526 * t627) + mul_add(t524, -t632, t523 * t633));
     let t638 = mul_add(
         p.deflection_front_com_z,
-        t130,
-        mul_add(p.deflection_front_com_y, t131, t10 * p.deflection_front_com_x),
+        t401,
+        mul_add(p.deflection_front_com_y, t400, t10 * p.deflection_front_com_x),
     );
     let t639 = mul_add(
         p.deflection_front_com_z,
-        t148,
-        mul_add(p.deflection_front_com_y, t149, t12 * p.deflection_front_com_x),
+        t403,
+        mul_add(p.deflection_front_com_y, t402, t12 * p.deflection_front_com_x),
     );
     let t640 = mul_add(
         p.deflection_front_com_x,
@@ -2488,15 +2488,15 @@ pub fn centroidal_angular_momentum(
     let t644 = mul_add(t538, -t639, t537 * t640);
     let t645 = mul_add(t536, -t640, t538 * t638);
     let t646 = mul_add(t537, -t638, t536 * t639);
-    let t647 = ((mul_add(t403, -t408, t117 * t420) + mul_add(t415, -t530, t413 * t531))
+    let t647 = ((mul_add(t399, -t408, t117 * t420) + mul_add(t415, -t530, t413 * t531))
             + (mul_add(p.deflection_front_origin_z, -t410, t122 * t420)
                     + mul_add(t415, -t533, t413 * t534)))
         + (mul_add(t541, -t639, t540 * t640) + mul_add(t538, -t645, t537 * t646));
-    let t648 = ((mul_add(t117, -t418, t402 * t408) + mul_add(t411, -t531, t415 * t529))
+    let t648 = ((mul_add(t117, -t418, t398 * t408) + mul_add(t411, -t531, t415 * t529))
             + (mul_add(t122, -t418, p.deflection_front_origin_z * t409)
                     + mul_add(t411, -t534, t415 * t532)))
         + (mul_add(t539, -t640, t541 * t638) + mul_add(t536, -t646, t538 * t644));
-    let t649 = ((mul_add(t402, -t420, t403 * t418) + mul_add(t413, -t529, t411 * t530))
+    let t649 = ((mul_add(t398, -t420, t399 * t418) + mul_add(t413, -t529, t411 * t530))
             + (mul_add(p.deflection_front_origin_z, -t421, p.deflection_front_origin_z * t419)
                     + mul_add(t413, -t532, t411 * t533)))
         + (mul_add(t540, -t638, t539 * t639) + mul_add(t537, -t644, t536 * t645));
@@ -2563,105 +2563,105 @@ pub fn centroidal_angular_momentum(
     let t666 = mul_add(p.platform_inertia_yy, t663, p.platform_inertia_xy * t662);
     let t667 = t0 - t651;
     let t668 = x_0 - t652;
-    momentum_jacobian[2][3] = mul_add(c_cos, mul_add(c_cos, t355, t361), s_cos * (t362 + t364))
-        + mul_add(t369, t668, t367 * t667);
-    momentum_jacobian[2][4] = t363 + mul_add(t667, -t359, -t668 * t360);
+    momentum_jacobian[2][3] = mul_add(c_cos, mul_add(c_cos, t319, t325), s_cos * (t326 + t328))
+        + mul_add(t333, t668, t331 * t667);
+    momentum_jacobian[2][4] = t327 + mul_add(t667, -t323, -t668 * t324);
     let t669 = p_2 - t653;
-    momentum_jacobian[0][3] = mul_add(t367, -t669, mul_add(s_yaw, -t365, c_yaw_2 * t363));
-    momentum_jacobian[1][3] = mul_add(t369, -t669, mul_add(c_yaw_2, t365, s_yaw * t363));
-    let t670 = p.c_yaw_inertia_xx * mul_add(t16, t431, mul_add(t164, t430, t146 * t429));
-    let t671 = p.c_yaw_inertia_yy * mul_add(t17, t431, mul_add(t165, t430, t147 * t429));
+    momentum_jacobian[0][3] = mul_add(t331, -t669, mul_add(s_yaw, -t329, c_yaw_2 * t327));
+    momentum_jacobian[1][3] = mul_add(t333, -t669, mul_add(c_yaw_2, t329, s_yaw * t327));
+    let t670 = p.c_yaw_inertia_xx * mul_add(t16, t431, mul_add(t338, t430, t336 * t429));
+    let t671 = p.c_yaw_inertia_yy * mul_add(t17, t431, mul_add(t339, t430, t337 * t429));
     let t672 = p.c_yaw_inertia_zz * mul_add(t431, t8, mul_add(t13, t430, t11 * t429));
-    let t673 = mul_add(t11, t672, mul_add(t147, t671, t146 * t670));
-    let t674 = mul_add(t13, t672, mul_add(t165, t671, t164 * t670));
+    let t673 = mul_add(t11, t672, mul_add(t337, t671, t336 * t670));
+    let t674 = mul_add(t13, t672, mul_add(t339, t671, t338 * t670));
     let t675 = mul_add(t8, t672, mul_add(t17, t671, t16 * t670));
-    let t676 = p.c_yaw_inertia_xx * mul_add(t16, t434, mul_add(t164, t433, t146 * t432));
-    let t677 = p.c_yaw_inertia_yy * mul_add(t17, t434, mul_add(t165, t433, t147 * t432));
+    let t676 = p.c_yaw_inertia_xx * mul_add(t16, t434, mul_add(t338, t433, t336 * t432));
+    let t677 = p.c_yaw_inertia_yy * mul_add(t17, t434, mul_add(t339, t433, t337 * t432));
     let t678 = p.c_yaw_inertia_zz * mul_add(t434, t8, mul_add(t13, t433, t11 * t432));
     let t679 = t545 - t651;
     let t680 = t546 - t652;
     let t681 = t547 - t653;
-    let t682 = p.x_0_dot_inertia_xx * mul_add(t29, t445, mul_add(t159, t444, t141 * t443));
+    let t682 = p.x_0_dot_inertia_xx * mul_add(t29, t445, mul_add(t346, t444, t344 * t443));
     let t683 = p.x_0_dot_inertia_yy * mul_add(t443, -t4, mul_add(s_cos, t445, t444 * t3));
-    let t684 = p.x_0_dot_inertia_zz * mul_add(t30, t445, mul_add(t158, t444, t140 * t443));
-    let t685 = mul_add(t4, -t683, mul_add(t140, t684, t141 * t682));
-    let t686 = mul_add(t158, t684, mul_add(t3, t683, t159 * t682));
+    let t684 = p.x_0_dot_inertia_zz * mul_add(t30, t445, mul_add(t347, t444, t345 * t443));
+    let t685 = mul_add(t4, -t683, mul_add(t345, t684, t344 * t682));
+    let t686 = mul_add(t347, t684, mul_add(t3, t683, t346 * t682));
     let t687 = mul_add(t30, t684, mul_add(s_cos, t683, t29 * t682));
-    let t688 = p.x_0_dot_inertia_xx * mul_add(t29, t448, mul_add(t159, t447, t141 * t446));
+    let t688 = p.x_0_dot_inertia_xx * mul_add(t29, t448, mul_add(t346, t447, t344 * t446));
     let t689 = p.x_0_dot_inertia_yy * mul_add(t446, -t4, mul_add(s_cos, t448, t447 * t3));
-    let t690 = p.x_0_dot_inertia_zz * mul_add(t30, t448, mul_add(t158, t447, t140 * t446));
+    let t690 = p.x_0_dot_inertia_zz * mul_add(t30, t448, mul_add(t347, t447, t345 * t446));
     let t691 = t557 - t651;
     let t692 = t558 - t652;
     let t693 = t559 - t653;
     let t694 = p.h_front_inertia_xx * mul_add(t458, -t9, mul_add(t12, t457, t10 * t456));
-    let t695 = p.h_front_inertia_yy * mul_add(t43, t458, mul_add(t157, t457, t139 * t456));
-    let t696 = p.h_front_inertia_zz * mul_add(t44, t458, mul_add(t156, t457, t138 * t456));
-    let t697 = mul_add(t138, t696, mul_add(t139, t695, t10 * t694));
-    let t698 = mul_add(t156, t696, mul_add(t157, t695, t12 * t694));
+    let t695 = p.h_front_inertia_yy * mul_add(t43, t458, mul_add(t354, t457, t352 * t456));
+    let t696 = p.h_front_inertia_zz * mul_add(t44, t458, mul_add(t355, t457, t353 * t456));
+    let t697 = mul_add(t353, t696, mul_add(t352, t695, t10 * t694));
+    let t698 = mul_add(t355, t696, mul_add(t354, t695, t12 * t694));
     let t699 = mul_add(t9, -t694, mul_add(t44, t696, t43 * t695));
     let t700 = p.h_front_inertia_xx * mul_add(t461, -t9, mul_add(t12, t460, t10 * t459));
-    let t701 = p.h_front_inertia_yy * mul_add(t43, t461, mul_add(t157, t460, t139 * t459));
-    let t702 = p.h_front_inertia_zz * mul_add(t44, t461, mul_add(t156, t460, t138 * t459));
+    let t701 = p.h_front_inertia_yy * mul_add(t43, t461, mul_add(t354, t460, t352 * t459));
+    let t702 = p.h_front_inertia_zz * mul_add(t44, t461, mul_add(t355, t460, t353 * t459));
     let t703 = t569 - t651;
     let t704 = t570 - t652;
     let t705 = t571 - t653;
-    let t706 = p.tau_t0_inertia_xx * mul_add(t55, t471, mul_add(t162, t470, t144 * t469));
-    let t707 = p.tau_t0_inertia_yy * mul_add(t56, t471, mul_add(t163, t470, t145 * t469));
+    let t706 = p.tau_t0_inertia_xx * mul_add(t55, t471, mul_add(t362, t470, t360 * t469));
+    let t707 = p.tau_t0_inertia_yy * mul_add(t56, t471, mul_add(t363, t470, t361 * t469));
     let t708 = p.tau_t0_inertia_zz * mul_add(t471, t8, mul_add(t13, t470, t11 * t469));
-    let t709 = mul_add(t11, t708, mul_add(t145, t707, t144 * t706));
-    let t710 = mul_add(t13, t708, mul_add(t163, t707, t162 * t706));
+    let t709 = mul_add(t11, t708, mul_add(t361, t707, t360 * t706));
+    let t710 = mul_add(t13, t708, mul_add(t363, t707, t362 * t706));
     let t711 = mul_add(t8, t708, mul_add(t56, t707, t55 * t706));
-    let t712 = p.tau_t0_inertia_xx * mul_add(t55, t474, mul_add(t162, t473, t144 * t472));
-    let t713 = p.tau_t0_inertia_yy * mul_add(t56, t474, mul_add(t163, t473, t145 * t472));
+    let t712 = p.tau_t0_inertia_xx * mul_add(t55, t474, mul_add(t362, t473, t360 * t472));
+    let t713 = p.tau_t0_inertia_yy * mul_add(t56, t474, mul_add(t363, t473, t361 * t472));
     let t714 = p.tau_t0_inertia_zz * mul_add(t474, t8, mul_add(t13, t473, t11 * t472));
     let t715 = t581 - t651;
     let t716 = t582 - t652;
     let t717 = t583 - t653;
-    let t718 = p.w_platform_x_inertia_xx * mul_add(t68, t485, mul_add(t155, t484, t137 * t483));
+    let t718 = p.w_platform_x_inertia_xx * mul_add(t68, t485, mul_add(t370, t484, t368 * t483));
     let t719 = p.w_platform_x_inertia_yy * mul_add(t483, -t4, mul_add(s_cos, t485, t484 * t3));
-    let t720 = p.w_platform_x_inertia_zz * mul_add(t69, t485, mul_add(t154, t484, t136 * t483));
-    let t721 = mul_add(t4, -t719, mul_add(t136, t720, t137 * t718));
-    let t722 = mul_add(t154, t720, mul_add(t3, t719, t155 * t718));
+    let t720 = p.w_platform_x_inertia_zz * mul_add(t69, t485, mul_add(t371, t484, t369 * t483));
+    let t721 = mul_add(t4, -t719, mul_add(t369, t720, t368 * t718));
+    let t722 = mul_add(t371, t720, mul_add(t3, t719, t370 * t718));
     let t723 = mul_add(t69, t720, mul_add(s_cos, t719, t68 * t718));
-    let t724 = p.w_platform_x_inertia_xx * mul_add(t68, t488, mul_add(t155, t487, t137 * t486));
+    let t724 = p.w_platform_x_inertia_xx * mul_add(t68, t488, mul_add(t370, t487, t368 * t486));
     let t725 = p.w_platform_x_inertia_yy * mul_add(t486, -t4, mul_add(s_cos, t488, t487 * t3));
-    let t726 = p.w_platform_x_inertia_zz * mul_add(t69, t488, mul_add(t154, t487, t136 * t486));
+    let t726 = p.w_platform_x_inertia_zz * mul_add(t69, t488, mul_add(t371, t487, t369 * t486));
     let t727 = t593 - t651;
     let t728 = t594 - t652;
     let t729 = t595 - t653;
     let t730 = p.road_rate_inertia_xx * mul_add(t498, -t9, mul_add(t12, t497, t10 * t496));
-    let t731 = p.road_rate_inertia_yy * mul_add(t81, t498, mul_add(t153, t497, t135 * t496));
-    let t732 = p.road_rate_inertia_zz * mul_add(t82, t498, mul_add(t152, t497, t134 * t496));
-    let t733 = mul_add(t134, t732, mul_add(t135, t731, t10 * t730));
-    let t734 = mul_add(t152, t732, mul_add(t153, t731, t12 * t730));
+    let t731 = p.road_rate_inertia_yy * mul_add(t81, t498, mul_add(t378, t497, t376 * t496));
+    let t732 = p.road_rate_inertia_zz * mul_add(t82, t498, mul_add(t379, t497, t377 * t496));
+    let t733 = mul_add(t377, t732, mul_add(t376, t731, t10 * t730));
+    let t734 = mul_add(t379, t732, mul_add(t378, t731, t12 * t730));
     let t735 = mul_add(t9, -t730, mul_add(t82, t732, t81 * t731));
     let t736 = p.road_rate_inertia_xx * mul_add(t501, -t9, mul_add(t12, t500, t10 * t499));
-    let t737 = p.road_rate_inertia_yy * mul_add(t81, t501, mul_add(t153, t500, t135 * t499));
-    let t738 = p.road_rate_inertia_zz * mul_add(t82, t501, mul_add(t152, t500, t134 * t499));
+    let t737 = p.road_rate_inertia_yy * mul_add(t81, t501, mul_add(t378, t500, t376 * t499));
+    let t738 = p.road_rate_inertia_zz * mul_add(t82, t501, mul_add(t379, t500, t377 * t499));
     let t739 = t605 - t651;
     let t740 = t606 - t652;
     let t741 = t607 - t653;
-    let t742 = p.s_c_yaw_inertia_xx * mul_add(t93, t511, mul_add(t160, t510, t142 * t509));
-    let t743 = p.s_c_yaw_inertia_yy * mul_add(t94, t511, mul_add(t161, t510, t143 * t509));
+    let t742 = p.s_c_yaw_inertia_xx * mul_add(t93, t511, mul_add(t386, t510, t384 * t509));
+    let t743 = p.s_c_yaw_inertia_yy * mul_add(t94, t511, mul_add(t387, t510, t385 * t509));
     let t744 = p.s_c_yaw_inertia_zz * mul_add(t511, t8, mul_add(t13, t510, t11 * t509));
-    let t745 = mul_add(t11, t744, mul_add(t143, t743, t142 * t742));
-    let t746 = mul_add(t13, t744, mul_add(t161, t743, t160 * t742));
+    let t745 = mul_add(t11, t744, mul_add(t385, t743, t384 * t742));
+    let t746 = mul_add(t13, t744, mul_add(t387, t743, t386 * t742));
     let t747 = mul_add(t8, t744, mul_add(t94, t743, t93 * t742));
-    let t748 = p.s_c_yaw_inertia_xx * mul_add(t93, t514, mul_add(t160, t513, t142 * t512));
-    let t749 = p.s_c_yaw_inertia_yy * mul_add(t94, t514, mul_add(t161, t513, t143 * t512));
+    let t748 = p.s_c_yaw_inertia_xx * mul_add(t93, t514, mul_add(t386, t513, t384 * t512));
+    let t749 = p.s_c_yaw_inertia_yy * mul_add(t94, t514, mul_add(t387, t513, t385 * t512));
     let t750 = p.s_c_yaw_inertia_zz * mul_add(t514, t8, mul_add(t13, t513, t11 * t512));
     let t751 = t617 - t651;
     let t752 = t618 - t652;
     let t753 = t619 - t653;
-    let t754 = p.inv_d_0_inertia_xx * mul_add(t106, t525, mul_add(t151, t524, t133 * t523));
+    let t754 = p.inv_d_0_inertia_xx * mul_add(t106, t525, mul_add(t394, t524, t392 * t523));
     let t755 = p.inv_d_0_inertia_yy * mul_add(t523, -t4, mul_add(s_cos, t525, t524 * t3));
-    let t756 = p.inv_d_0_inertia_zz * mul_add(t107, t525, mul_add(t150, t524, t132 * t523));
-    let t757 = mul_add(t4, -t755, mul_add(t132, t756, t133 * t754));
-    let t758 = mul_add(t150, t756, mul_add(t3, t755, t151 * t754));
+    let t756 = p.inv_d_0_inertia_zz * mul_add(t107, t525, mul_add(t395, t524, t393 * t523));
+    let t757 = mul_add(t4, -t755, mul_add(t393, t756, t392 * t754));
+    let t758 = mul_add(t395, t756, mul_add(t3, t755, t394 * t754));
     let t759 = mul_add(t107, t756, mul_add(s_cos, t755, t106 * t754));
-    let t760 = p.inv_d_0_inertia_xx * mul_add(t106, t528, mul_add(t151, t527, t133 * t526));
+    let t760 = p.inv_d_0_inertia_xx * mul_add(t106, t528, mul_add(t394, t527, t392 * t526));
     let t761 = p.inv_d_0_inertia_yy * mul_add(t526, -t4, mul_add(s_cos, t528, t527 * t3));
-    let t762 = p.inv_d_0_inertia_zz * mul_add(t107, t528, mul_add(t150, t527, t132 * t526));
+    let t762 = p.inv_d_0_inertia_zz * mul_add(t107, t528, mul_add(t395, t527, t393 * t526));
     let t763 = t629 - t651;
     let t764 = t630 - t652;
     let t765 = t631 - t653;
@@ -2669,26 +2669,26 @@ pub fn centroidal_angular_momentum(
     let t767 = p.deflection_front_inertia_yy * mul_add(
         t120,
         t538,
-        mul_add(t149, t537, t131 * t536),
+        mul_add(t402, t537, t400 * t536),
     );
     let t768 = p.deflection_front_inertia_zz * mul_add(
         t121,
         t538,
-        mul_add(t148, t537, t130 * t536),
+        mul_add(t403, t537, t401 * t536),
     );
-    let t769 = mul_add(t130, t768, mul_add(t131, t767, t10 * t766));
-    let t770 = mul_add(t148, t768, mul_add(t149, t767, t12 * t766));
+    let t769 = mul_add(t401, t768, mul_add(t400, t767, t10 * t766));
+    let t770 = mul_add(t403, t768, mul_add(t402, t767, t12 * t766));
     let t771 = mul_add(t9, -t766, mul_add(t121, t768, t120 * t767));
     let t772 = p.deflection_front_inertia_xx * mul_add(t541, -t9, mul_add(t12, t540, t10 * t539));
     let t773 = p.deflection_front_inertia_yy * mul_add(
         t120,
         t541,
-        mul_add(t149, t540, t131 * t539),
+        mul_add(t402, t540, t400 * t539),
     );
     let t774 = p.deflection_front_inertia_zz * mul_add(
         t121,
         t541,
-        mul_add(t148, t540, t130 * t539),
+        mul_add(t403, t540, t401 * t539),
     );
     let t775 = t641 - t651;
     let t776 = t642 - t652;
@@ -2746,7 +2746,7 @@ pub fn centroidal_angular_momentum(
         + p.deflection_front_mass * mul_add(t647, -t776, t648 * t775);
     let t777 = t643 - t653;
     momentum_bias[0] = mul_add(t666, -t4, mul_add(t11, t664, t10 * t665))
-        + mul_add(t415, -t660, t413 * t661) + mul_add(t11, t678, mul_add(t147, t677, t146 * t676))
+        + mul_add(t415, -t660, t413 * t661) + mul_add(t11, t678, mul_add(t337, t677, t336 * t676))
         + mul_add(t431, -t674, t430 * t675)
         + mul_add(
             p.x_0_dot_mass,
@@ -2754,23 +2754,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.c_yaw_mass,
                 mul_add(t552, -t681, t553 * t680),
-                mul_add(t4, -t689, mul_add(t140, t690, t141 * t688)),
+                mul_add(t4, -t689, mul_add(t345, t690, t344 * t688)),
             )
                 + mul_add(t445, -t686, t444 * t687),
         )
         + (mul_add(
                 p.h_front_mass,
                 mul_add(t576, -t705, t577 * t704),
-                mul_add(t138, t702, mul_add(t139, t701, t10 * t700))
+                mul_add(t353, t702, mul_add(t352, t701, t10 * t700))
                     + mul_add(t458, -t698, t457 * t699),
             )
-                + mul_add(t11, t714, mul_add(t145, t713, t144 * t712)))
+                + mul_add(t11, t714, mul_add(t361, t713, t360 * t712)))
         + (mul_add(
                 p.tau_t0_mass,
                 mul_add(t588, -t717, t589 * t716),
                 mul_add(t471, -t710, t470 * t711),
             )
-                + mul_add(t4, -t725, mul_add(t136, t726, t137 * t724))
+                + mul_add(t4, -t725, mul_add(t369, t726, t368 * t724))
                 + mul_add(t485, -t722, t484 * t723))
         + mul_add(
             p.road_rate_mass,
@@ -2778,27 +2778,27 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.w_platform_x_mass,
                 mul_add(t600, -t729, t601 * t728),
-                mul_add(t134, t738, mul_add(t135, t737, t10 * t736)),
+                mul_add(t377, t738, mul_add(t376, t737, t10 * t736)),
             )
                 + mul_add(t498, -t734, t497 * t735),
         )
         + (mul_add(
                 p.s_c_yaw_mass,
                 mul_add(t624, -t753, t625 * t752),
-                mul_add(t11, t750, mul_add(t143, t749, t142 * t748))
+                mul_add(t11, t750, mul_add(t385, t749, t384 * t748))
                     + mul_add(t511, -t746, t510 * t747),
             )
-                + mul_add(t4, -t761, mul_add(t132, t762, t133 * t760)))
+                + mul_add(t4, -t761, mul_add(t393, t762, t392 * t760)))
         + (mul_add(
                 p.inv_d_0_mass,
                 mul_add(t636, -t765, t637 * t764),
                 mul_add(t525, -t758, t524 * t759),
             )
-                + mul_add(t130, t774, mul_add(t131, t773, t10 * t772))
+                + mul_add(t401, t774, mul_add(t400, t773, t10 * t772))
                 + mul_add(t538, -t770, t537 * t771))
         + p.deflection_front_mass * mul_add(t648, -t777, t649 * t776);
     momentum_bias[1] = mul_add(t13, t664, mul_add(t666, t3, t12 * t665))
-        + mul_add(t411, -t661, t415 * t659) + mul_add(t13, t678, mul_add(t165, t677, t164 * t676))
+        + mul_add(t411, -t661, t415 * t659) + mul_add(t13, t678, mul_add(t339, t677, t338 * t676))
         + mul_add(t429, -t675, t431 * t673)
         + mul_add(
             p.x_0_dot_mass,
@@ -2806,23 +2806,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.c_yaw_mass,
                 mul_add(t553, -t679, t551 * t681),
-                mul_add(t158, t690, mul_add(t3, t689, t159 * t688)),
+                mul_add(t347, t690, mul_add(t3, t689, t346 * t688)),
             )
                 + mul_add(t443, -t687, t445 * t685),
         )
         + (mul_add(
                 p.h_front_mass,
                 mul_add(t577, -t703, t575 * t705),
-                mul_add(t156, t702, mul_add(t157, t701, t12 * t700))
+                mul_add(t355, t702, mul_add(t354, t701, t12 * t700))
                     + mul_add(t456, -t699, t458 * t697),
             )
-                + mul_add(t13, t714, mul_add(t163, t713, t162 * t712)))
+                + mul_add(t13, t714, mul_add(t363, t713, t362 * t712)))
         + (mul_add(
                 p.tau_t0_mass,
                 mul_add(t589, -t715, t587 * t717),
                 mul_add(t469, -t711, t471 * t709),
             )
-                + mul_add(t154, t726, mul_add(t3, t725, t155 * t724))
+                + mul_add(t371, t726, mul_add(t3, t725, t370 * t724))
                 + mul_add(t483, -t723, t485 * t721))
         + mul_add(
             p.road_rate_mass,
@@ -2830,182 +2830,182 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.w_platform_x_mass,
                 mul_add(t601, -t727, t599 * t729),
-                mul_add(t152, t738, mul_add(t153, t737, t12 * t736)),
+                mul_add(t379, t738, mul_add(t378, t737, t12 * t736)),
             )
                 + mul_add(t496, -t735, t498 * t733),
         )
         + (mul_add(
                 p.s_c_yaw_mass,
                 mul_add(t625, -t751, t623 * t753),
-                mul_add(t13, t750, mul_add(t161, t749, t160 * t748))
+                mul_add(t13, t750, mul_add(t387, t749, t386 * t748))
                     + mul_add(t509, -t747, t511 * t745),
             )
-                + mul_add(t150, t762, mul_add(t3, t761, t151 * t760)))
+                + mul_add(t395, t762, mul_add(t3, t761, t394 * t760)))
         + (mul_add(
                 p.inv_d_0_mass,
                 mul_add(t637, -t763, t635 * t765),
                 mul_add(t523, -t759, t525 * t757),
             )
-                + mul_add(t148, t774, mul_add(t149, t773, t12 * t772))
+                + mul_add(t403, t774, mul_add(t402, t773, t12 * t772))
                 + mul_add(t536, -t771, t538 * t769))
         + p.deflection_front_mass * mul_add(t649, -t775, t647 * t777);
-    let t778 = t343 * t4;
-    let t779 = t343 * t3;
+    let t778 = t307 * t4;
+    let t779 = t307 * t3;
     let t780 = mul_add(
         s_yaw,
-        -(mul_add(t346, t6, t366) - t778),
-        c_yaw_2 * mul_add(t346, -t5, t368 + t779),
+        -(mul_add(t310, t6, t330) - t778),
+        c_yaw_2 * mul_add(t310, -t5, t332 + t779),
     );
-    momentum_jacobian[0][4] = mul_add(t349, -t4, mul_add(t354, t6, c_yaw_2 * t353))
-        + mul_add(t669, t359, t668 * t780);
-    momentum_jacobian[1][4] = mul_add(t354, -t5, mul_add(t349, t3, s_yaw * t353))
-        + mul_add(t667, -t780, t669 * t360);
-    let t781 = mul_add(t11, t344, mul_add(t10, t342, -t778));
-    let t782 = mul_add(t13, t344, mul_add(t12, t342, t779));
-    let t783 = mul_add(t342, -t9, mul_add(t344, t8, t357));
+    momentum_jacobian[0][4] = mul_add(t313, -t4, mul_add(t318, t6, c_yaw_2 * t317))
+        + mul_add(t669, t323, t668 * t780);
+    momentum_jacobian[1][4] = mul_add(t318, -t5, mul_add(t313, t3, s_yaw * t317))
+        + mul_add(t667, -t780, t669 * t324);
+    let t781 = mul_add(t11, t308, mul_add(t10, t306, -t778));
+    let t782 = mul_add(t13, t308, mul_add(t12, t306, t779));
+    let t783 = mul_add(t306, -t9, mul_add(t308, t8, t321));
     let t784 = mul_add(s_cos, -t782, t783 * t3);
     let t785 = mul_add(t783, t4, s_cos * t781);
-    momentum_jacobian[2][5] = mul_add(t337, -t9, mul_add(t340, t8, t364))
+    momentum_jacobian[2][5] = mul_add(t301, -t9, mul_add(t304, t8, t328))
         + mul_add(t668, -t784, t667 * t785);
     let t786 = mul_add(t782, -t4, -t781 * t3);
-    momentum_jacobian[0][5] = mul_add(t339, -t4, mul_add(t11, t340, t10 * t337))
+    momentum_jacobian[0][5] = mul_add(t303, -t4, mul_add(t11, t304, t10 * t301))
         + mul_add(t669, -t785, t668 * t786);
-    momentum_jacobian[1][5] = mul_add(t13, t340, mul_add(t339, t3, t12 * t337))
+    momentum_jacobian[1][5] = mul_add(t13, t304, mul_add(t303, t3, t12 * t301))
         + mul_add(t667, -t786, t669 * t784);
-    let t787 = mul_add(t11, t25, mul_add(t147, t24, t146 * t23));
-    let t788 = mul_add(t13, t25, mul_add(t165, t24, t164 * t23));
+    let t787 = mul_add(t11, t25, mul_add(t337, t24, t336 * t23));
+    let t788 = mul_add(t13, t25, mul_add(t339, t24, t338 * t23));
     let t789 = mul_add(t8, t25, mul_add(t17, t24, t16 * t23));
-    let t790 = t372 - t651;
-    let t791 = t373 - t652;
+    let t790 = t340 - t651;
+    let t791 = t341 - t652;
     let t792 = t19 - t653;
     let t793 = mul_add(t788, -t8, t13 * t789);
     let t794 = mul_add(t11, -t789, t787 * t8);
-    momentum_jacobian[2][6] = mul_add(t17, -t168, mul_add(t16, -t169, t203 * t8))
+    momentum_jacobian[2][6] = mul_add(t17, -t135, mul_add(t16, -t133, t136 * t8))
         + mul_add(t791, -t793, t790 * t794);
     let t795 = mul_add(t13, -t787, t11 * t788);
-    momentum_jacobian[0][6] = mul_add(t147, -t168, mul_add(t146, -t169, t11 * t203))
+    momentum_jacobian[0][6] = mul_add(t135, -t337, mul_add(t133, -t336, t11 * t136))
         + mul_add(t792, -t794, t791 * t795);
-    momentum_jacobian[1][6] = mul_add(t165, -t168, mul_add(t164, -t169, t13 * t203))
+    momentum_jacobian[1][6] = mul_add(t135, -t339, mul_add(t133, -t338, t13 * t136))
         + mul_add(t790, -t795, t792 * t793);
-    let t796 = mul_add(t4, -t37, mul_add(t140, t38, t141 * t36));
-    let t797 = mul_add(t158, t38, mul_add(t3, t37, t159 * t36));
+    let t796 = mul_add(t4, -t37, mul_add(t345, t38, t344 * t36));
+    let t797 = mul_add(t347, t38, mul_add(t3, t37, t346 * t36));
     let t798 = mul_add(t30, t38, mul_add(s_cos, t37, t29 * t36));
-    let t799 = t376 - t651;
-    let t800 = t377 - t652;
+    let t799 = t348 - t651;
+    let t800 = t349 - t652;
     let t801 = t32 - t653;
     let t802 = mul_add(s_cos, -t797, t798 * t3);
     let t803 = mul_add(t798, t4, s_cos * t796);
-    momentum_jacobian[2][7] = mul_add(t30, -t171, mul_add(t29, -t172, s_cos * t207))
+    momentum_jacobian[2][7] = mul_add(t30, -t142, mul_add(t29, -t139, s_cos * t141))
         + mul_add(t800, -t802, t799 * t803);
     let t804 = mul_add(t797, -t4, -t796 * t3);
-    momentum_jacobian[0][7] = mul_add(t140, -t171, mul_add(t207, -t4, -t141 * t172))
+    momentum_jacobian[0][7] = mul_add(t142, -t345, mul_add(t141, -t4, -t139 * t344))
         + mul_add(t801, -t803, t800 * t804);
-    momentum_jacobian[1][7] = mul_add(t158, -t171, mul_add(t159, -t172, t207 * t3))
+    momentum_jacobian[1][7] = mul_add(t142, -t347, mul_add(t139, -t346, t141 * t3))
         + mul_add(t799, -t804, t801 * t802);
-    let t805 = mul_add(t138, t52, mul_add(t139, t51, t10 * t50));
-    let t806 = mul_add(t156, t52, mul_add(t157, t51, t12 * t50));
+    let t805 = mul_add(t353, t52, mul_add(t352, t51, t10 * t50));
+    let t806 = mul_add(t355, t52, mul_add(t354, t51, t12 * t50));
     let t807 = mul_add(t9, -t50, mul_add(t44, t52, t43 * t51));
-    let t808 = t380 - t651;
-    let t809 = t381 - t652;
+    let t808 = t356 - t651;
+    let t809 = t357 - t652;
     let t810 = t46 - t653;
     let t811 = mul_add(t806, t9, t12 * t807);
     let t812 = mul_add(t805, -t9, -t10 * t807);
-    momentum_jacobian[2][8] = mul_add(t44, -t174, mul_add(t43, -t175, -t210 * t9))
+    momentum_jacobian[2][8] = mul_add(t44, -t147, mul_add(t43, -t146, -t145 * t9))
         + mul_add(t809, -t811, t808 * t812);
     let t813 = mul_add(t12, -t805, t10 * t806);
-    momentum_jacobian[0][8] = mul_add(t138, -t174, mul_add(t139, -t175, t10 * t210))
+    momentum_jacobian[0][8] = mul_add(t147, -t353, mul_add(t146, -t352, t10 * t145))
         + mul_add(t810, -t812, t809 * t813);
-    momentum_jacobian[1][8] = mul_add(t156, -t174, mul_add(t157, -t175, t12 * t210))
+    momentum_jacobian[1][8] = mul_add(t147, -t355, mul_add(t146, -t354, t12 * t145))
         + mul_add(t808, -t813, t810 * t811);
-    let t814 = mul_add(t11, t64, mul_add(t145, t63, t144 * t62));
-    let t815 = mul_add(t13, t64, mul_add(t163, t63, t162 * t62));
+    let t814 = mul_add(t11, t64, mul_add(t361, t63, t360 * t62));
+    let t815 = mul_add(t13, t64, mul_add(t363, t63, t362 * t62));
     let t816 = mul_add(t8, t64, mul_add(t56, t63, t55 * t62));
-    let t817 = t384 - t651;
-    let t818 = t385 - t652;
+    let t817 = t364 - t651;
+    let t818 = t365 - t652;
     let t819 = t58 - t653;
     let t820 = mul_add(t815, -t8, t13 * t816);
     let t821 = mul_add(t11, -t816, t814 * t8);
-    momentum_jacobian[2][9] = mul_add(t56, -t179, mul_add(t55, -t180, t218 * t8))
+    momentum_jacobian[2][9] = mul_add(t56, -t156, mul_add(t55, -t154, t157 * t8))
         + mul_add(t818, -t820, t817 * t821);
     let t822 = mul_add(t13, -t814, t11 * t815);
-    momentum_jacobian[0][9] = mul_add(t145, -t179, mul_add(t144, -t180, t11 * t218))
+    momentum_jacobian[0][9] = mul_add(t156, -t361, mul_add(t154, -t360, t11 * t157))
         + mul_add(t819, -t821, t818 * t822);
-    momentum_jacobian[1][9] = mul_add(t163, -t179, mul_add(t162, -t180, t13 * t218))
+    momentum_jacobian[1][9] = mul_add(t156, -t363, mul_add(t154, -t362, t13 * t157))
         + mul_add(t817, -t822, t819 * t820);
-    let t823 = mul_add(t4, -t75, mul_add(t136, t76, t137 * t74));
-    let t824 = mul_add(t154, t76, mul_add(t3, t75, t155 * t74));
+    let t823 = mul_add(t4, -t75, mul_add(t369, t76, t368 * t74));
+    let t824 = mul_add(t371, t76, mul_add(t3, t75, t370 * t74));
     let t825 = mul_add(t69, t76, mul_add(s_cos, t75, t68 * t74));
-    let t826 = t388 - t651;
-    let t827 = t389 - t652;
+    let t826 = t372 - t651;
+    let t827 = t373 - t652;
     let t828 = t71 - t653;
     let t829 = mul_add(s_cos, -t824, t825 * t3);
     let t830 = mul_add(t825, t4, s_cos * t823);
-    momentum_jacobian[2][10] = mul_add(t69, -t182, mul_add(t68, -t183, s_cos * t222))
+    momentum_jacobian[2][10] = mul_add(t69, -t163, mul_add(t68, -t160, s_cos * t162))
         + mul_add(t827, -t829, t826 * t830);
     let t831 = mul_add(t824, -t4, -t823 * t3);
-    momentum_jacobian[0][10] = mul_add(t136, -t182, mul_add(t222, -t4, -t137 * t183))
+    momentum_jacobian[0][10] = mul_add(t163, -t369, mul_add(t162, -t4, -t160 * t368))
         + mul_add(t828, -t830, t827 * t831);
-    momentum_jacobian[1][10] = mul_add(t154, -t182, mul_add(t155, -t183, t222 * t3))
+    momentum_jacobian[1][10] = mul_add(t163, -t371, mul_add(t160, -t370, t162 * t3))
         + mul_add(t826, -t831, t828 * t829);
-    let t832 = mul_add(t134, t90, mul_add(t135, t89, t10 * t88));
-    let t833 = mul_add(t152, t90, mul_add(t153, t89, t12 * t88));
+    let t832 = mul_add(t377, t90, mul_add(t376, t89, t10 * t88));
+    let t833 = mul_add(t379, t90, mul_add(t378, t89, t12 * t88));
     let t834 = mul_add(t9, -t88, mul_add(t82, t90, t81 * t89));
-    let t835 = t392 - t651;
-    let t836 = t393 - t652;
+    let t835 = t380 - t651;
+    let t836 = t381 - t652;
     let t837 = t84 - t653;
     let t838 = mul_add(t833, t9, t12 * t834);
     let t839 = mul_add(t832, -t9, -t10 * t834);
-    momentum_jacobian[2][11] = mul_add(t82, -t185, mul_add(t81, -t186, -t225 * t9))
+    momentum_jacobian[2][11] = mul_add(t82, -t168, mul_add(t81, -t167, -t166 * t9))
         + mul_add(t836, -t838, t835 * t839);
     let t840 = mul_add(t12, -t832, t10 * t833);
-    momentum_jacobian[0][11] = mul_add(t134, -t185, mul_add(t135, -t186, t10 * t225))
+    momentum_jacobian[0][11] = mul_add(t168, -t377, mul_add(t167, -t376, t10 * t166))
         + mul_add(t837, -t839, t836 * t840);
-    momentum_jacobian[1][11] = mul_add(t152, -t185, mul_add(t153, -t186, t12 * t225))
+    momentum_jacobian[1][11] = mul_add(t168, -t379, mul_add(t167, -t378, t12 * t166))
         + mul_add(t835, -t840, t837 * t838);
-    let t841 = mul_add(t11, t102, mul_add(t143, t101, t142 * t100));
-    let t842 = mul_add(t13, t102, mul_add(t161, t101, t160 * t100));
+    let t841 = mul_add(t11, t102, mul_add(t385, t101, t384 * t100));
+    let t842 = mul_add(t13, t102, mul_add(t387, t101, t386 * t100));
     let t843 = mul_add(t8, t102, mul_add(t94, t101, t93 * t100));
-    let t844 = t396 - t651;
-    let t845 = t397 - t652;
+    let t844 = t388 - t651;
+    let t845 = t389 - t652;
     let t846 = t96 - t653;
     let t847 = mul_add(t842, -t8, t13 * t843);
     let t848 = mul_add(t11, -t843, t841 * t8);
-    momentum_jacobian[2][12] = mul_add(t94, -t190, mul_add(t93, -t191, t233 * t8))
+    momentum_jacobian[2][12] = mul_add(t94, -t177, mul_add(t93, -t175, t178 * t8))
         + mul_add(t845, -t847, t844 * t848);
     let t849 = mul_add(t13, -t841, t11 * t842);
-    momentum_jacobian[0][12] = mul_add(t143, -t190, mul_add(t142, -t191, t11 * t233))
+    momentum_jacobian[0][12] = mul_add(t177, -t385, mul_add(t175, -t384, t11 * t178))
         + mul_add(t846, -t848, t845 * t849);
-    momentum_jacobian[1][12] = mul_add(t161, -t190, mul_add(t160, -t191, t13 * t233))
+    momentum_jacobian[1][12] = mul_add(t177, -t387, mul_add(t175, -t386, t13 * t178))
         + mul_add(t844, -t849, t846 * t847);
-    let t850 = mul_add(t4, -t114, mul_add(t132, t115, t133 * t113));
-    let t851 = mul_add(t150, t115, mul_add(t3, t114, t151 * t113));
+    let t850 = mul_add(t4, -t114, mul_add(t393, t115, t392 * t113));
+    let t851 = mul_add(t395, t115, mul_add(t3, t114, t394 * t113));
     let t852 = mul_add(t107, t115, mul_add(s_cos, t114, t106 * t113));
-    let t853 = t400 - t651;
-    let t854 = t401 - t652;
+    let t853 = t396 - t651;
+    let t854 = t397 - t652;
     let t855 = t109 - t653;
     let t856 = mul_add(s_cos, -t851, t852 * t3);
     let t857 = mul_add(t852, t4, s_cos * t850);
-    momentum_jacobian[2][13] = mul_add(t107, -t193, mul_add(t106, -t194, s_cos * t237))
+    momentum_jacobian[2][13] = mul_add(t107, -t184, mul_add(t106, -t181, s_cos * t183))
         + mul_add(t854, -t856, t853 * t857);
     let t858 = mul_add(t851, -t4, -t850 * t3);
-    momentum_jacobian[0][13] = mul_add(t132, -t193, mul_add(t237, -t4, -t133 * t194))
+    momentum_jacobian[0][13] = mul_add(t184, -t393, mul_add(t183, -t4, -t181 * t392))
         + mul_add(t855, -t857, t854 * t858);
-    momentum_jacobian[1][13] = mul_add(t150, -t193, mul_add(t151, -t194, t237 * t3))
+    momentum_jacobian[1][13] = mul_add(t184, -t395, mul_add(t181, -t394, t183 * t3))
         + mul_add(t853, -t858, t855 * t856);
-    let t859 = mul_add(t130, t129, mul_add(t131, t128, t10 * t127));
-    let t860 = mul_add(t148, t129, mul_add(t149, t128, t12 * t127));
+    let t859 = mul_add(t401, t129, mul_add(t400, t128, t10 * t127));
+    let t860 = mul_add(t403, t129, mul_add(t402, t128, t12 * t127));
     let t861 = mul_add(t9, -t127, mul_add(t121, t129, t120 * t128));
     let t862 = t404 - t651;
     let t863 = t405 - t652;
     let t864 = t123 - t653;
     let t865 = mul_add(t860, t9, t12 * t861);
     let t866 = mul_add(t859, -t9, -t10 * t861);
-    momentum_jacobian[2][14] = mul_add(t121, -t196, mul_add(t120, -t197, -t240 * t9))
+    momentum_jacobian[2][14] = mul_add(t121, -t189, mul_add(t120, -t188, -t187 * t9))
         + mul_add(t863, -t865, t862 * t866);
     let t867 = mul_add(t12, -t859, t10 * t860);
-    momentum_jacobian[0][14] = mul_add(t130, -t196, mul_add(t131, -t197, t10 * t240))
+    momentum_jacobian[0][14] = mul_add(t189, -t401, mul_add(t188, -t400, t10 * t187))
         + mul_add(t864, -t866, t863 * t867);
-    momentum_jacobian[1][14] = mul_add(t148, -t196, mul_add(t149, -t197, t12 * t240))
+    momentum_jacobian[1][14] = mul_add(t189, -t403, mul_add(t188, -t402, t12 * t187))
         + mul_add(t862, -t867, t864 * t865);
 }
 
@@ -3266,112 +3266,51 @@ pub fn balance_terms(
     let t127 = p.deflection_front_mass * p.deflection_front_com_x;
     let t128 = p.deflection_front_mass * p.deflection_front_com_y;
     let t129 = p.deflection_front_mass * p.deflection_front_com_z;
-    let t130 = mul_add(s_deflection_front, t4, t11 * c_deflection_front);
-    let t131 = mul_add(t11, s_deflection_front, -c_deflection_front * t4);
-    let t132 = mul_add(t11, c_inv_d_0, t10 * s_inv_d_0);
-    let t133 = mul_add(t11, -s_inv_d_0, t10 * c_inv_d_0);
-    let t134 = mul_add(s_road_rate, t4, t11 * c_road_rate);
-    let t135 = mul_add(t11, s_road_rate, -c_road_rate * t4);
-    let t136 = mul_add(t11, c_w_platform_x, t10 * s_w_platform_x);
-    let t137 = mul_add(t11, -s_w_platform_x, t10 * c_w_platform_x);
-    let t138 = mul_add(s_h_front, t4, t11 * c_h_front);
-    let t139 = mul_add(t11, s_h_front, -c_h_front * t4);
-    let t140 = mul_add(t11, c_x_0_dot, t10 * s_x_0_dot);
-    let t141 = mul_add(t11, -s_x_0_dot, t10 * c_x_0_dot);
-    let t142 = mul_add(s_s_c_yaw, -t4, t10 * c_s_c_yaw);
-    let t143 = mul_add(t10, -s_s_c_yaw, -c_s_c_yaw * t4);
-    let t144 = mul_add(s_tau_t0, -t4, t10 * c_tau_t0);
-    let t145 = mul_add(t10, -s_tau_t0, -c_tau_t0 * t4);
-    let t146 = mul_add(s_c_yaw_2, -t4, t10 * c_c_yaw);
-    let t147 = mul_add(t10, -s_c_yaw_2, -c_c_yaw * t4);
-    let t148 = mul_add(s_deflection_front, -t3, t13 * c_deflection_front);
-    let t149 = mul_add(t13, s_deflection_front, c_deflection_front * t3);
-    let t150 = mul_add(t13, c_inv_d_0, t12 * s_inv_d_0);
-    let t151 = mul_add(t13, -s_inv_d_0, t12 * c_inv_d_0);
-    let t152 = mul_add(s_road_rate, -t3, t13 * c_road_rate);
-    let t153 = mul_add(t13, s_road_rate, c_road_rate * t3);
-    let t154 = mul_add(t13, c_w_platform_x, t12 * s_w_platform_x);
-    let t155 = mul_add(t13, -s_w_platform_x, t12 * c_w_platform_x);
-    let t156 = mul_add(s_h_front, -t3, t13 * c_h_front);
-    let t157 = mul_add(t13, s_h_front, c_h_front * t3);
-    let t158 = mul_add(t13, c_x_0_dot, t12 * s_x_0_dot);
-    let t159 = mul_add(t13, -s_x_0_dot, t12 * c_x_0_dot);
-    let t160 = mul_add(s_s_c_yaw, t3, t12 * c_s_c_yaw);
-    let t161 = mul_add(t12, -s_s_c_yaw, c_s_c_yaw * t3);
-    let t162 = mul_add(s_tau_t0, t3, t12 * c_tau_t0);
-    let t163 = mul_add(t12, -s_tau_t0, c_tau_t0 * t3);
-    let t164 = mul_add(s_c_yaw_2, t3, t12 * c_c_yaw);
-    let t165 = mul_add(t12, -s_c_yaw_2, c_c_yaw * t3);
-    let t166 = mul_add(s_c_yaw_2, -t24, c_c_yaw * t23);
-    let t167 = p.c_mount_x * t166;
-    let t168 = p.c_yaw_com_z * t24;
-    let t169 = p.c_yaw_com_z * t23;
-    let t170 = mul_add(c_x_0_dot, t38, -s_x_0_dot * t36);
-    let t171 = p.x_0_dot_com_z * t37;
-    let t172 = p.x_0_dot_com_x * t37;
-    let t173 = mul_add(s_h_front, -t52, c_h_front * t51);
-    let t174 = p.h_front_com_z * t50;
-    let t175 = p.h_front_com_y * t50;
-    let t176 = p.h_mount_y * t173;
-    let t177 = mul_add(s_tau_t0, -t63, c_tau_t0 * t62);
-    let t178 = p.tau_mount_x * t177;
-    let t179 = p.tau_t0_com_z * t63;
-    let t180 = p.tau_t0_com_z * t62;
-    let t181 = mul_add(c_w_platform_x, t76, -s_w_platform_x * t74);
-    let t182 = p.w_platform_x_com_z * t75;
-    let t183 = p.w_platform_x_com_x * t75;
-    let t184 = mul_add(s_road_rate, -t90, c_road_rate * t89);
-    let t185 = p.road_rate_com_z * t88;
-    let t186 = p.road_rate_com_y * t88;
-    let t187 = p.road_mount_y * t184;
-    let t188 = mul_add(s_s_c_yaw, -t101, c_s_c_yaw * t100);
-    let t189 = p.s_mount_x * t188;
-    let t190 = p.s_c_yaw_com_z * t101;
-    let t191 = p.s_c_yaw_com_z * t100;
-    let t192 = mul_add(c_inv_d_0, t115, -s_inv_d_0 * t113);
-    let t193 = p.inv_d_0_com_z * t114;
-    let t194 = p.inv_d_0_com_x * t114;
-    let t195 = mul_add(s_deflection_front, -t129, c_deflection_front * t128);
-    let t196 = p.deflection_front_com_z * t127;
-    let t197 = p.deflection_front_com_y * t127;
-    let t198 = p.deflection_mount_y * t195;
-    let t199 = p.c_yaw_mass * mul_add(
+    let t130 = p.c_yaw_mass * mul_add(
         p.c_yaw_com_z,
         p.c_yaw_com_z,
         mul_add(p.c_yaw_com_y, p.c_yaw_com_y, p.c_yaw_com_x * p.c_yaw_com_x),
     );
-    let t200 = mul_add(p.c_yaw_com_x, -t23, p.c_yaw_inertia_xx) + t199;
-    let t201 = p.c_yaw_com_y * t23;
-    let t202 = mul_add(p.c_yaw_com_y, -t24, p.c_yaw_inertia_yy) + t199;
-    let t203 = mul_add(p.c_yaw_com_z, -t25, p.c_yaw_inertia_zz + t199);
-    let t204 = p.x_0_dot_mass * mul_add(
+    let t131 = mul_add(p.c_yaw_com_x, -t23, p.c_yaw_inertia_xx) + t130;
+    let t132 = p.c_yaw_com_y * t23;
+    let t133 = p.c_yaw_com_z * t23;
+    let t134 = mul_add(p.c_yaw_com_y, -t24, p.c_yaw_inertia_yy + t130);
+    let t135 = p.c_yaw_com_z * t24;
+    let t136 = mul_add(p.c_yaw_com_z, -t25, p.c_yaw_inertia_zz + t130);
+    let t137 = p.x_0_dot_mass * mul_add(
         p.x_0_dot_com_z,
         p.x_0_dot_com_z,
         mul_add(p.x_0_dot_com_y, p.x_0_dot_com_y, p.x_0_dot_com_x * p.x_0_dot_com_x),
     );
-    let t205 = mul_add(p.x_0_dot_com_x, -t36, p.x_0_dot_inertia_xx) + t204;
-    let t206 = p.x_0_dot_com_z * t36;
-    let t207 = mul_add(p.x_0_dot_com_y, -t37, p.x_0_dot_inertia_yy + t204);
-    let t208 = mul_add(p.x_0_dot_com_z, -t38, p.x_0_dot_inertia_zz) + t204;
-    let t209 = p.h_front_mass * mul_add(
+    let t138 = mul_add(p.x_0_dot_com_x, -t36, p.x_0_dot_inertia_xx) + t137;
+    let t139 = p.x_0_dot_com_x * t37;
+    let t140 = p.x_0_dot_com_z * t36;
+    let t141 = mul_add(p.x_0_dot_com_y, -t37, p.x_0_dot_inertia_yy + t137);
+    let t142 = p.x_0_dot_com_z * t37;
+    let t143 = mul_add(p.x_0_dot_com_z, -t38, p.x_0_dot_inertia_zz + t137);
+    let t144 = p.h_front_mass * mul_add(
         p.h_front_com_z,
         p.h_front_com_z,
         mul_add(p.h_front_com_y, p.h_front_com_y, p.h_front_com_x * p.h_front_com_x),
     );
-    let t210 = mul_add(p.h_front_com_x, -t50, p.h_front_inertia_xx) + t209;
-    let t211 = mul_add(p.h_front_com_y, -t51, p.h_front_inertia_yy) + t209;
-    let t212 = p.h_front_com_z * t51;
-    let t213 = mul_add(p.h_front_com_z, -t52, p.h_front_inertia_zz) + t209;
-    let t214 = p.tau_t0_mass * mul_add(
+    let t145 = mul_add(p.h_front_com_x, -t50, p.h_front_inertia_xx) + t144;
+    let t146 = p.h_front_com_y * t50;
+    let t147 = p.h_front_com_z * t50;
+    let t148 = mul_add(p.h_front_com_y, -t51, p.h_front_inertia_yy + t144);
+    let t149 = p.h_front_com_z * t51;
+    let t150 = mul_add(p.h_front_com_z, -t52, p.h_front_inertia_zz + t144);
+    let t151 = p.tau_t0_mass * mul_add(
         p.tau_t0_com_z,
         p.tau_t0_com_z,
         mul_add(p.tau_t0_com_y, p.tau_t0_com_y, p.tau_t0_com_x * p.tau_t0_com_x),
     );
-    let t215 = mul_add(p.tau_t0_com_x, -t62, p.tau_t0_inertia_xx) + t214;
-    let t216 = p.tau_t0_com_y * t62;
-    let t217 = mul_add(p.tau_t0_com_y, -t63, p.tau_t0_inertia_yy) + t214;
-    let t218 = mul_add(p.tau_t0_com_z, -t64, p.tau_t0_inertia_zz + t214);
-    let t219 = p.w_platform_x_mass * mul_add(
+    let t152 = mul_add(p.tau_t0_com_x, -t62, p.tau_t0_inertia_xx) + t151;
+    let t153 = p.tau_t0_com_y * t62;
+    let t154 = p.tau_t0_com_z * t62;
+    let t155 = mul_add(p.tau_t0_com_y, -t63, p.tau_t0_inertia_yy + t151);
+    let t156 = p.tau_t0_com_z * t63;
+    let t157 = mul_add(p.tau_t0_com_z, -t64, p.tau_t0_inertia_zz + t151);
+    let t158 = p.w_platform_x_mass * mul_add(
         p.w_platform_x_com_z,
         p.w_platform_x_com_z,
         mul_add(
@@ -3380,38 +3319,46 @@ pub fn balance_terms(
             p.w_platform_x_com_x * p.w_platform_x_com_x,
         ),
     );
-    let t220 = mul_add(p.w_platform_x_com_x, -t74, p.w_platform_x_inertia_xx) + t219;
-    let t221 = p.w_platform_x_com_z * t74;
-    let t222 = mul_add(p.w_platform_x_com_y, -t75, p.w_platform_x_inertia_yy + t219);
-    let t223 = mul_add(p.w_platform_x_com_z, -t76, p.w_platform_x_inertia_zz) + t219;
-    let t224 = p.road_rate_mass * mul_add(
+    let t159 = mul_add(p.w_platform_x_com_x, -t74, p.w_platform_x_inertia_xx) + t158;
+    let t160 = p.w_platform_x_com_x * t75;
+    let t161 = p.w_platform_x_com_z * t74;
+    let t162 = mul_add(p.w_platform_x_com_y, -t75, p.w_platform_x_inertia_yy + t158);
+    let t163 = p.w_platform_x_com_z * t75;
+    let t164 = mul_add(p.w_platform_x_com_z, -t76, p.w_platform_x_inertia_zz + t158);
+    let t165 = p.road_rate_mass * mul_add(
         p.road_rate_com_z,
         p.road_rate_com_z,
         mul_add(p.road_rate_com_y, p.road_rate_com_y, p.road_rate_com_x * p.road_rate_com_x),
     );
-    let t225 = mul_add(p.road_rate_com_x, -t88, p.road_rate_inertia_xx) + t224;
-    let t226 = mul_add(p.road_rate_com_y, -t89, p.road_rate_inertia_yy) + t224;
-    let t227 = p.road_rate_com_z * t89;
-    let t228 = mul_add(p.road_rate_com_z, -t90, p.road_rate_inertia_zz) + t224;
-    let t229 = p.s_c_yaw_mass * mul_add(
+    let t166 = mul_add(p.road_rate_com_x, -t88, p.road_rate_inertia_xx) + t165;
+    let t167 = p.road_rate_com_y * t88;
+    let t168 = p.road_rate_com_z * t88;
+    let t169 = mul_add(p.road_rate_com_y, -t89, p.road_rate_inertia_yy + t165);
+    let t170 = p.road_rate_com_z * t89;
+    let t171 = mul_add(p.road_rate_com_z, -t90, p.road_rate_inertia_zz + t165);
+    let t172 = p.s_c_yaw_mass * mul_add(
         p.s_c_yaw_com_z,
         p.s_c_yaw_com_z,
         mul_add(p.s_c_yaw_com_y, p.s_c_yaw_com_y, p.s_c_yaw_com_x * p.s_c_yaw_com_x),
     );
-    let t230 = mul_add(p.s_c_yaw_com_x, -t100, p.s_c_yaw_inertia_xx) + t229;
-    let t231 = p.s_c_yaw_com_y * t100;
-    let t232 = mul_add(p.s_c_yaw_com_y, -t101, p.s_c_yaw_inertia_yy) + t229;
-    let t233 = mul_add(p.s_c_yaw_com_z, -t102, p.s_c_yaw_inertia_zz + t229);
-    let t234 = p.inv_d_0_mass * mul_add(
+    let t173 = mul_add(p.s_c_yaw_com_x, -t100, p.s_c_yaw_inertia_xx) + t172;
+    let t174 = p.s_c_yaw_com_y * t100;
+    let t175 = p.s_c_yaw_com_z * t100;
+    let t176 = mul_add(p.s_c_yaw_com_y, -t101, p.s_c_yaw_inertia_yy + t172);
+    let t177 = p.s_c_yaw_com_z * t101;
+    let t178 = mul_add(p.s_c_yaw_com_z, -t102, p.s_c_yaw_inertia_zz + t172);
+    let t179 = p.inv_d_0_mass * mul_add(
         p.inv_d_0_com_z,
         p.inv_d_0_com_z,
         mul_add(p.inv_d_0_com_y, p.inv_d_0_com_y, p.inv_d_0_com_x * p.inv_d_0_com_x),
     );
-    let t235 = mul_add(p.inv_d_0_com_x, -t113, p.inv_d_0_inertia_xx) + t234;
-    let t236 = p.inv_d_0_com_z * t113;
-    let t237 = mul_add(p.inv_d_0_com_y, -t114, p.inv_d_0_inertia_yy + t234);
-    let t238 = mul_add(p.inv_d_0_com_z, -t115, p.inv_d_0_inertia_zz) + t234;
-    let t239 = p.deflection_front_mass * mul_add(
+    let t180 = mul_add(p.inv_d_0_com_x, -t113, p.inv_d_0_inertia_xx) + t179;
+    let t181 = p.inv_d_0_com_x * t114;
+    let t182 = p.inv_d_0_com_z * t113;
+    let t183 = mul_add(p.inv_d_0_com_y, -t114, p.inv_d_0_inertia_yy + t179);
+    let t184 = p.inv_d_0_com_z * t114;
+    let t185 = mul_add(p.inv_d_0_com_z, -t115, p.inv_d_0_inertia_zz + t179);
+    let t186 = p.deflection_front_mass * mul_add(
         p.deflection_front_com_z,
         p.deflection_front_com_z,
         mul_add(
@@ -3420,252 +3367,269 @@ pub fn balance_terms(
             p.deflection_front_com_x * p.deflection_front_com_x,
         ),
     );
-    let t240 = mul_add(p.deflection_front_com_x, -t127, p.deflection_front_inertia_xx) + t239;
-    let t241 = mul_add(p.deflection_front_com_y, -t128, p.deflection_front_inertia_yy) + t239;
-    let t242 = p.deflection_front_com_z * t128;
-    let t243 = mul_add(p.deflection_front_com_z, -t129, p.deflection_front_inertia_zz) + t239;
-    let t244 = mul_add(s_deflection_front, t128, c_deflection_front * t129);
-    let t245 = s_deflection_front * t242;
-    let t246 = mul_add(c_deflection_front, t241, t245);
-    let t247 = c_deflection_front * t242;
-    let t248 = mul_add(s_deflection_front, -t243, -t247);
-    let t249 = mul_add(2.0 * p.deflection_front_origin_z, t244, p.deflection_front_origin_z * t126);
-    let t250 = t126 + t244;
-    let t251 = p.deflection_mount_x * t127;
-    let t252 = p.deflection_mount_z * t250;
-    let t253 = mul_add(
+    let t187 = mul_add(p.deflection_front_com_x, -t127, p.deflection_front_inertia_xx) + t186;
+    let t188 = p.deflection_front_com_y * t127;
+    let t189 = p.deflection_front_com_z * t127;
+    let t190 = mul_add(p.deflection_front_com_y, -t128, p.deflection_front_inertia_yy + t186);
+    let t191 = p.deflection_front_com_z * t128;
+    let t192 = mul_add(p.deflection_front_com_z, -t129, p.deflection_front_inertia_zz + t186);
+    let t193 = mul_add(s_deflection_front, -t129, c_deflection_front * t128);
+    let t194 = mul_add(c_deflection_front, t129, s_deflection_front * t128);
+    let t195 = s_deflection_front * t191;
+    let t196 = mul_add(c_deflection_front, t190, t195);
+    let t197 = c_deflection_front * t191;
+    let t198 = mul_add(s_deflection_front, -t192, -t197);
+    let t199 = mul_add(2.0 * p.deflection_front_origin_z, t194, p.deflection_front_origin_z * t126);
+    let t200 = t194 + t126;
+    let t201 = p.deflection_mount_x * t127;
+    let t202 = p.deflection_mount_y * t193;
+    let t203 = p.deflection_mount_z * t200;
+    let t204 = mul_add(
         2.0,
-        t198 + t251 + t252,
+        t201 + t202 + t203,
         p.deflection_front_mass * mul_add(
             p.deflection_mount_y,
             p.deflection_mount_y,
             mul_add(p.deflection_mount_x, p.deflection_mount_x, t116),
         ),
     );
-    let t254 = mul_add(s_inv_d_0, t115, c_inv_d_0 * t113);
-    let t255 = s_inv_d_0 * t236;
-    let t256 = mul_add(c_inv_d_0, t235, -t255);
-    let t257 = c_inv_d_0 * t236;
-    let t258 = mul_add(s_inv_d_0, t238, -t257);
-    let t259 = mul_add(2.0 * p.inv_d_0_origin_z, t192, p.inv_d_0_origin_z * t112);
-    let t260 = t112 + t192;
-    let t261 = p.inv_mount_x * t254;
-    let t262 = p.inv_mount_y * t114;
-    let t263 = p.inv_mount_z * t260;
-    let t264 = mul_add(
+    let t205 = mul_add(s_inv_d_0, t115, c_inv_d_0 * t113);
+    let t206 = mul_add(s_inv_d_0, -t113, c_inv_d_0 * t115);
+    let t207 = s_inv_d_0 * t182;
+    let t208 = mul_add(c_inv_d_0, t180, -t207);
+    let t209 = c_inv_d_0 * t182;
+    let t210 = mul_add(s_inv_d_0, t185, -t209);
+    let t211 = mul_add(2.0 * p.inv_d_0_origin_z, t206, p.inv_d_0_origin_z * t112);
+    let t212 = t206 + t112;
+    let t213 = p.inv_mount_x * t205;
+    let t214 = p.inv_mount_y * t114;
+    let t215 = p.inv_mount_z * t212;
+    let t216 = mul_add(
         2.0,
-        t261 + t262 + t263,
+        t213 + t214 + t215,
         p.inv_d_0_mass * mul_add(
             p.inv_mount_y,
             p.inv_mount_y,
             mul_add(p.inv_mount_x, p.inv_mount_x, t103),
         ),
     );
-    let t265 = mul_add(s_s_c_yaw, t100, c_s_c_yaw * t101);
-    let t266 = s_s_c_yaw * t231;
-    let t267 = mul_add(c_s_c_yaw, t230, t266);
-    let t268 = c_s_c_yaw * t231;
-    let t269 = mul_add(s_s_c_yaw, -t232, -t268);
-    let t270 = mul_add(2.0 * p.s_c_yaw_origin_z, t102, p.s_c_yaw_origin_z * t99);
-    let t271 = t102 + t99;
-    let t272 = p.s_mount_y * t265;
-    let t273 = p.s_mount_z * t271;
-    let t274 = mul_add(
+    let t217 = mul_add(s_s_c_yaw, -t101, c_s_c_yaw * t100);
+    let t218 = mul_add(c_s_c_yaw, t101, s_s_c_yaw * t100);
+    let t219 = s_s_c_yaw * t174;
+    let t220 = mul_add(c_s_c_yaw, t173, t219);
+    let t221 = c_s_c_yaw * t174;
+    let t222 = mul_add(s_s_c_yaw, -t176, -t221);
+    let t223 = mul_add(2.0 * p.s_c_yaw_origin_z, t102, p.s_c_yaw_origin_z * t99);
+    let t224 = t102 + t99;
+    let t225 = p.s_mount_x * t217;
+    let t226 = p.s_mount_y * t218;
+    let t227 = p.s_mount_z * t224;
+    let t228 = mul_add(
         2.0,
-        t189 + t272 + t273,
+        t225 + t226 + t227,
         p.s_c_yaw_mass * mul_add(p.s_mount_y, p.s_mount_y, mul_add(p.s_mount_x, p.s_mount_x, t91)),
     );
-    let t275 = mul_add(s_road_rate, t89, c_road_rate * t90);
-    let t276 = s_road_rate * t227;
-    let t277 = mul_add(c_road_rate, t226, t276);
-    let t278 = c_road_rate * t227;
-    let t279 = mul_add(s_road_rate, -t228, -t278);
-    let t280 = mul_add(2.0 * p.road_rate_origin_z, t275, p.road_rate_origin_z * t87);
-    let t281 = t87 + t275;
-    let t282 = p.road_mount_x * t88;
-    let t283 = p.road_mount_z * t281;
-    let t284 = mul_add(
+    let t229 = mul_add(s_road_rate, -t90, c_road_rate * t89);
+    let t230 = mul_add(c_road_rate, t90, s_road_rate * t89);
+    let t231 = s_road_rate * t170;
+    let t232 = mul_add(c_road_rate, t169, t231);
+    let t233 = c_road_rate * t170;
+    let t234 = mul_add(s_road_rate, -t171, -t233);
+    let t235 = mul_add(2.0 * p.road_rate_origin_z, t230, p.road_rate_origin_z * t87);
+    let t236 = t230 + t87;
+    let t237 = p.road_mount_x * t88;
+    let t238 = p.road_mount_y * t229;
+    let t239 = p.road_mount_z * t236;
+    let t240 = mul_add(
         2.0,
-        t187 + t282 + t283,
+        t237 + t238 + t239,
         p.road_rate_mass * mul_add(
             p.road_mount_y,
             p.road_mount_y,
             mul_add(p.road_mount_x, p.road_mount_x, t77),
         ),
     );
-    let t285 = mul_add(s_w_platform_x, t76, c_w_platform_x * t74);
-    let t286 = s_w_platform_x * t221;
-    let t287 = mul_add(c_w_platform_x, t220, -t286);
-    let t288 = c_w_platform_x * t221;
-    let t289 = mul_add(s_w_platform_x, t223, -t288);
-    let t290 = mul_add(2.0 * p.w_platform_x_origin_z, t181, p.w_platform_x_origin_z * t73);
-    let t291 = t73 + t181;
-    let t292 = p.w_mount_y * t75;
-    let t293 = p.w_mount_z * t291;
-    let t294 = mul_add(
+    let t241 = mul_add(s_w_platform_x, t76, c_w_platform_x * t74);
+    let t242 = mul_add(s_w_platform_x, -t74, c_w_platform_x * t76);
+    let t243 = s_w_platform_x * t161;
+    let t244 = mul_add(c_w_platform_x, t159, -t243);
+    let t245 = c_w_platform_x * t161;
+    let t246 = mul_add(s_w_platform_x, t164, -t245);
+    let t247 = mul_add(2.0 * p.w_platform_x_origin_z, t242, p.w_platform_x_origin_z * t73);
+    let t248 = t242 + t73;
+    let t249 = p.w_mount_y * t75;
+    let t250 = p.w_mount_z * t248;
+    let t251 = mul_add(
         2.0,
-        t292 + t293,
+        t249 + t250,
         p.w_platform_x_mass * mul_add(p.w_mount_y, p.w_mount_y, t65),
     );
-    let t295 = mul_add(s_tau_t0, t62, c_tau_t0 * t63);
-    let t296 = s_tau_t0 * t216;
-    let t297 = mul_add(c_tau_t0, t215, t296);
-    let t298 = c_tau_t0 * t216;
-    let t299 = mul_add(s_tau_t0, -t217, -t298);
-    let t300 = mul_add(2.0 * p.tau_t0_origin_z, t64, p.tau_t0_origin_z * t61);
-    let t301 = t64 + t61;
-    let t302 = p.tau_mount_y * t295;
-    let t303 = p.tau_mount_z * t301;
-    let t304 = mul_add(
+    let t252 = mul_add(s_tau_t0, -t63, c_tau_t0 * t62);
+    let t253 = mul_add(c_tau_t0, t63, s_tau_t0 * t62);
+    let t254 = s_tau_t0 * t153;
+    let t255 = mul_add(c_tau_t0, t152, t254);
+    let t256 = c_tau_t0 * t153;
+    let t257 = mul_add(s_tau_t0, -t155, -t256);
+    let t258 = mul_add(2.0 * p.tau_t0_origin_z, t64, p.tau_t0_origin_z * t61);
+    let t259 = t64 + t61;
+    let t260 = p.tau_mount_x * t252;
+    let t261 = p.tau_mount_y * t253;
+    let t262 = p.tau_mount_z * t259;
+    let t263 = mul_add(
         2.0,
-        t178 + t302 + t303,
+        t260 + t261 + t262,
         p.tau_t0_mass * mul_add(
             p.tau_mount_y,
             p.tau_mount_y,
             mul_add(p.tau_mount_x, p.tau_mount_x, t53),
         ),
     );
-    let t305 = mul_add(s_h_front, t51, c_h_front * t52);
-    let t306 = s_h_front * t212;
-    let t307 = mul_add(c_h_front, t211, t306);
-    let t308 = c_h_front * t212;
-    let t309 = mul_add(s_h_front, -t213, -t308);
-    let t310 = mul_add(2.0 * p.h_front_origin_z, t305, p.h_front_origin_z * t49);
-    let t311 = t49 + t305;
-    let t312 = p.h_mount_x * t50;
-    let t313 = p.h_mount_z * t311;
-    let t314 = mul_add(
+    let t264 = mul_add(s_h_front, -t52, c_h_front * t51);
+    let t265 = mul_add(c_h_front, t52, s_h_front * t51);
+    let t266 = s_h_front * t149;
+    let t267 = mul_add(c_h_front, t148, t266);
+    let t268 = c_h_front * t149;
+    let t269 = mul_add(s_h_front, -t150, -t268);
+    let t270 = mul_add(2.0 * p.h_front_origin_z, t265, p.h_front_origin_z * t49);
+    let t271 = t265 + t49;
+    let t272 = p.h_mount_x * t50;
+    let t273 = p.h_mount_y * t264;
+    let t274 = p.h_mount_z * t271;
+    let t275 = mul_add(
         2.0,
-        t176 + t312 + t313,
+        t272 + t273 + t274,
         p.h_front_mass * mul_add(p.h_mount_y, p.h_mount_y, mul_add(p.h_mount_x, p.h_mount_x, t39)),
     );
-    let t315 = mul_add(s_x_0_dot, t38, c_x_0_dot * t36);
-    let t316 = s_x_0_dot * t206;
-    let t317 = mul_add(c_x_0_dot, t205, -t316);
-    let t318 = c_x_0_dot * t206;
-    let t319 = mul_add(s_x_0_dot, t208, -t318);
-    let t320 = mul_add(2.0 * p.x_0_dot_origin_z, t170, p.x_0_dot_origin_z * t35);
-    let t321 = t35 + t170;
-    let t322 = p.x_0_mount_x * t315;
-    let t323 = p.x_0_mount_y * t37;
-    let t324 = p.x_0_mount_z * t321;
-    let t325 = mul_add(
+    let t276 = mul_add(s_x_0_dot, t38, c_x_0_dot * t36);
+    let t277 = mul_add(s_x_0_dot, -t36, c_x_0_dot * t38);
+    let t278 = s_x_0_dot * t140;
+    let t279 = mul_add(c_x_0_dot, t138, -t278);
+    let t280 = c_x_0_dot * t140;
+    let t281 = mul_add(s_x_0_dot, t143, -t280);
+    let t282 = mul_add(2.0 * p.x_0_dot_origin_z, t277, p.x_0_dot_origin_z * t35);
+    let t283 = t277 + t35;
+    let t284 = p.x_0_mount_x * t276;
+    let t285 = p.x_0_mount_y * t37;
+    let t286 = p.x_0_mount_z * t283;
+    let t287 = mul_add(
         2.0,
-        t322 + t323 + t324,
+        t284 + t285 + t286,
         p.x_0_dot_mass * mul_add(
             p.x_0_mount_y,
             p.x_0_mount_y,
             mul_add(p.x_0_mount_x, p.x_0_mount_x, t26),
         ),
     );
-    let t326 = mul_add(s_c_yaw_2, t23, c_c_yaw * t24);
-    let t327 = s_c_yaw_2 * t201;
-    let t328 = mul_add(c_c_yaw, t200, t327);
-    let t329 = c_c_yaw * t201;
-    let t330 = mul_add(s_c_yaw_2, -t202, -t329);
-    let t331 = mul_add(2.0 * p.c_yaw_origin_z, t25, p.c_yaw_origin_z * t22);
-    let t332 = t25 + t22;
-    let t333 = p.c_mount_y * t326;
-    let t334 = p.c_mount_z * t332;
-    let t335 = mul_add(
+    let t288 = mul_add(s_c_yaw_2, -t24, c_c_yaw * t23);
+    let t289 = mul_add(c_c_yaw, t24, s_c_yaw_2 * t23);
+    let t290 = s_c_yaw_2 * t132;
+    let t291 = mul_add(c_c_yaw, t131, t290);
+    let t292 = c_c_yaw * t132;
+    let t293 = mul_add(s_c_yaw_2, -t134, -t292);
+    let t294 = mul_add(2.0 * p.c_yaw_origin_z, t25, p.c_yaw_origin_z * t22);
+    let t295 = t25 + t22;
+    let t296 = p.c_mount_x * t288;
+    let t297 = p.c_mount_y * t289;
+    let t298 = p.c_mount_z * t295;
+    let t299 = mul_add(
         2.0,
-        t167 + t333 + t334,
+        t296 + t297 + t298,
         p.c_yaw_mass * mul_add(p.c_mount_y, p.c_mount_y, mul_add(p.c_mount_x, p.c_mount_x, t14)),
     );
-    let t336 = ((((((((p.platform_inertia_xx
+    let t300 = ((((((((p.platform_inertia_xx
                                         + (mul_add(
                                                 2.0,
-                                                -t251,
-                                                mul_add(p.deflection_mount_x, -t124, t240 + t249),
+                                                -t201,
+                                                mul_add(p.deflection_mount_x, -t124, t187 + t199),
                                             )
-                                                + t253))
+                                                + t204))
                                     + (mul_add(
                                             2.0,
-                                            -t261,
+                                            -t213,
                                             mul_add(
                                                 p.inv_mount_x,
                                                 -t110,
-                                                mul_add(s_inv_d_0, t258, c_inv_d_0 * t256) + t259,
+                                                mul_add(s_inv_d_0, t210, c_inv_d_0 * t208) + t211,
                                             ),
                                         )
-                                            + t264))
+                                            + t216))
                                 + (mul_add(
                                         2.0,
-                                        -t189,
+                                        -t225,
                                         mul_add(
                                             p.s_mount_x,
                                             -t97,
-                                            mul_add(s_s_c_yaw, -t269, c_s_c_yaw * t267) + t270,
+                                            mul_add(s_s_c_yaw, -t222, c_s_c_yaw * t220) + t223,
                                         ),
                                     )
-                                        + t274))
-                            + (mul_add(2.0, -t282, mul_add(p.road_mount_x, -t85, t225 + t280))
-                                    + t284))
-                        + ((mul_add(s_w_platform_x, t289, c_w_platform_x * t287) + t290) + t294))
+                                        + t228))
+                            + (mul_add(2.0, -t237, mul_add(p.road_mount_x, -t85, t166 + t235))
+                                    + t240))
+                        + ((mul_add(s_w_platform_x, t246, c_w_platform_x * t244) + t247) + t251))
                     + (mul_add(
                             2.0,
-                            -t178,
+                            -t260,
                             mul_add(
                                 p.tau_mount_x,
                                 -t59,
-                                mul_add(s_tau_t0, -t299, c_tau_t0 * t297) + t300,
+                                mul_add(s_tau_t0, -t257, c_tau_t0 * t255) + t258,
                             ),
                         )
-                            + t304))
-                + (mul_add(2.0, -t312, mul_add(p.h_mount_x, -t47, t210 + t310)) + t314))
+                            + t263))
+                + (mul_add(2.0, -t272, mul_add(p.h_mount_x, -t47, t145 + t270)) + t275))
             + (mul_add(
                     2.0,
-                    -t322,
-                    mul_add(p.x_0_mount_x, -t33, mul_add(s_x_0_dot, t319, c_x_0_dot * t317) + t320),
+                    -t284,
+                    mul_add(p.x_0_mount_x, -t33, mul_add(s_x_0_dot, t281, c_x_0_dot * t279) + t282),
                 )
-                    + t325))
+                    + t287))
         + (mul_add(
                 2.0,
-                -t167,
-                mul_add(p.c_mount_x, -t20, mul_add(s_c_yaw_2, -t330, c_c_yaw * t328) + t331),
+                -t296,
+                mul_add(p.c_mount_x, -t20, mul_add(s_c_yaw_2, -t293, c_c_yaw * t291) + t294),
             )
-                + t335);
-    let t337 = ((((((((p.platform_inertia_xy
+                + t299);
+    let t301 = ((((((((p.platform_inertia_xy
                                         + mul_add(
                                             p.deflection_mount_y,
                                             -t127,
                                             mul_add(
-                                                p.deflection_mount_y,
-                                                -t124,
+                                                p.deflection_mount_x,
+                                                -t193,
                                                 mul_add(
-                                                    -p.deflection_mount_x,
-                                                    t195,
+                                                    p.deflection_mount_y,
+                                                    -t124,
                                                     mul_add(
-                                                        s_deflection_front,
-                                                        t196,
-                                                        -c_deflection_front * t197,
+                                                        c_deflection_front,
+                                                        -t188,
+                                                        s_deflection_front * t189,
                                                     ),
                                                 ),
                                             ),
                                         ))
                                     + mul_add(
                                         p.inv_mount_y,
-                                        -t254,
+                                        -t205,
                                         mul_add(
                                             p.inv_mount_x,
                                             -t114,
                                             mul_add(
                                                 p.inv_mount_y,
                                                 -t110,
-                                                mul_add(c_inv_d_0, -t194, -s_inv_d_0 * t193),
+                                                mul_add(s_inv_d_0, -t184, -c_inv_d_0 * t181),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.s_mount_y,
-                                    -t188,
+                                    -t217,
                                     mul_add(
                                         p.s_mount_x,
-                                        -t265,
+                                        -t218,
                                         mul_add(
                                             p.s_mount_y,
                                             -t97,
-                                            mul_add(c_s_c_yaw, t269, s_s_c_yaw * t267),
+                                            mul_add(c_s_c_yaw, t222, s_s_c_yaw * t220),
                                         ),
                                     ),
                                 ))
@@ -3673,62 +3637,62 @@ pub fn balance_terms(
                                 p.road_mount_y,
                                 -t88,
                                 mul_add(
-                                    p.road_mount_y,
-                                    -t85,
+                                    p.road_mount_x,
+                                    -t229,
                                     mul_add(
-                                        -p.road_mount_x,
-                                        t184,
-                                        mul_add(s_road_rate, t185, -c_road_rate * t186),
+                                        p.road_mount_y,
+                                        -t85,
+                                        mul_add(c_road_rate, -t167, s_road_rate * t168),
                                     ),
                                 ),
                             ))
                         + mul_add(
                             p.w_mount_y,
-                            -t285,
-                            mul_add(c_w_platform_x, -t183, -s_w_platform_x * t182),
+                            -t241,
+                            mul_add(s_w_platform_x, -t163, -c_w_platform_x * t160),
                         ))
                     + mul_add(
                         p.tau_mount_y,
-                        -t177,
+                        -t252,
                         mul_add(
                             p.tau_mount_x,
-                            -t295,
-                            mul_add(p.tau_mount_y, -t59, mul_add(c_tau_t0, t299, s_tau_t0 * t297)),
+                            -t253,
+                            mul_add(p.tau_mount_y, -t59, mul_add(c_tau_t0, t257, s_tau_t0 * t255)),
                         ),
                     ))
                 + mul_add(
                     p.h_mount_y,
                     -t50,
                     mul_add(
-                        p.h_mount_y,
-                        -t47,
-                        mul_add(-p.h_mount_x, t173, mul_add(s_h_front, t174, -c_h_front * t175)),
+                        p.h_mount_x,
+                        -t264,
+                        mul_add(p.h_mount_y, -t47, mul_add(c_h_front, -t146, s_h_front * t147)),
                     ),
                 ))
             + mul_add(
                 p.x_0_mount_y,
-                -t315,
+                -t276,
                 mul_add(
                     p.x_0_mount_x,
                     -t37,
-                    mul_add(p.x_0_mount_y, -t33, mul_add(c_x_0_dot, -t172, -s_x_0_dot * t171)),
+                    mul_add(p.x_0_mount_y, -t33, mul_add(s_x_0_dot, -t142, -c_x_0_dot * t139)),
                 ),
             ))
         + mul_add(
             p.c_mount_y,
-            -t166,
+            -t288,
             mul_add(
                 p.c_mount_x,
-                -t326,
-                mul_add(p.c_mount_y, -t20, mul_add(c_c_yaw, t330, s_c_yaw_2 * t328)),
+                -t289,
+                mul_add(p.c_mount_y, -t20, mul_add(c_c_yaw, t293, s_c_yaw_2 * t291)),
             ),
         );
-    let t338 = (((((((mul_add(
+    let t302 = (((((((mul_add(
                                     p.deflection_mount_z,
                                     -t127,
                                     mul_add(
                                         p.deflection_mount_x,
-                                        -t250,
+                                        -t200,
                                         mul_add(
                                             p.deflection_mount_z,
                                             -t124,
@@ -3736,9 +3700,9 @@ pub fn balance_terms(
                                                 p.deflection_front_origin_z,
                                                 -t127,
                                                 mul_add(
-                                                    s_deflection_front,
-                                                    -t197,
-                                                    -c_deflection_front * t196,
+                                                    c_deflection_front,
+                                                    -t189,
+                                                    -s_deflection_front * t188,
                                                 ),
                                             ),
                                         ),
@@ -3746,34 +3710,34 @@ pub fn balance_terms(
                                 )
                                     + mul_add(
                                         p.inv_mount_z,
-                                        -t254,
+                                        -t205,
                                         mul_add(
                                             p.inv_mount_x,
-                                            -t260,
+                                            -t212,
                                             mul_add(
                                                 p.inv_mount_z,
                                                 -t110,
                                                 mul_add(
                                                     p.inv_d_0_origin_z,
-                                                    -t254,
-                                                    mul_add(s_inv_d_0, -t256, c_inv_d_0 * t258),
+                                                    -t205,
+                                                    mul_add(s_inv_d_0, -t208, c_inv_d_0 * t210),
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
-                                    p.s_mount_x,
-                                    -t271,
+                                    p.s_mount_z,
+                                    -t217,
                                     mul_add(
-                                        p.s_mount_z,
-                                        -t97,
+                                        p.s_mount_x,
+                                        -t224,
                                         mul_add(
-                                            -p.s_mount_z,
-                                            t188,
+                                            p.s_mount_z,
+                                            -t97,
                                             mul_add(
-                                                -p.s_c_yaw_origin_z,
-                                                t188,
-                                                mul_add(s_s_c_yaw, t190, -c_s_c_yaw * t191),
+                                                p.s_c_yaw_origin_z,
+                                                -t217,
+                                                mul_add(c_s_c_yaw, -t175, s_s_c_yaw * t177),
                                             ),
                                         ),
                                     ),
@@ -3783,40 +3747,40 @@ pub fn balance_terms(
                                 -t88,
                                 mul_add(
                                     p.road_mount_x,
-                                    -t281,
+                                    -t236,
                                     mul_add(
                                         p.road_mount_z,
                                         -t85,
                                         mul_add(
                                             p.road_rate_origin_z,
                                             -t88,
-                                            mul_add(s_road_rate, -t186, -c_road_rate * t185),
+                                            mul_add(c_road_rate, -t168, -s_road_rate * t167),
                                         ),
                                     ),
                                 ),
                             ))
                         + mul_add(
                             p.w_mount_z,
-                            -t285,
+                            -t241,
                             mul_add(
                                 p.w_platform_x_origin_z,
-                                -t285,
-                                mul_add(s_w_platform_x, -t287, c_w_platform_x * t289),
+                                -t241,
+                                mul_add(s_w_platform_x, -t244, c_w_platform_x * t246),
                             ),
                         ))
                     + mul_add(
-                        p.tau_mount_x,
-                        -t301,
+                        p.tau_mount_z,
+                        -t252,
                         mul_add(
-                            p.tau_mount_z,
-                            -t59,
+                            p.tau_mount_x,
+                            -t259,
                             mul_add(
-                                -p.tau_mount_z,
-                                t177,
+                                p.tau_mount_z,
+                                -t59,
                                 mul_add(
-                                    -p.tau_t0_origin_z,
-                                    t177,
-                                    mul_add(s_tau_t0, t179, -c_tau_t0 * t180),
+                                    p.tau_t0_origin_z,
+                                    -t252,
+                                    mul_add(c_tau_t0, -t154, s_tau_t0 * t156),
                                 ),
                             ),
                         ),
@@ -3826,153 +3790,153 @@ pub fn balance_terms(
                     -t50,
                     mul_add(
                         p.h_mount_x,
-                        -t311,
+                        -t271,
                         mul_add(
                             p.h_mount_z,
                             -t47,
                             mul_add(
                                 p.h_front_origin_z,
                                 -t50,
-                                mul_add(s_h_front, -t175, -c_h_front * t174),
+                                mul_add(c_h_front, -t147, -s_h_front * t146),
                             ),
                         ),
                     ),
                 ))
             + mul_add(
                 p.x_0_mount_z,
-                -t315,
+                -t276,
                 mul_add(
                     p.x_0_mount_x,
-                    -t321,
+                    -t283,
                     mul_add(
                         p.x_0_mount_z,
                         -t33,
                         mul_add(
                             p.x_0_dot_origin_z,
-                            -t315,
-                            mul_add(s_x_0_dot, -t317, c_x_0_dot * t319),
+                            -t276,
+                            mul_add(s_x_0_dot, -t279, c_x_0_dot * t281),
                         ),
                     ),
                 ),
             ))
         + mul_add(
-            p.c_mount_x,
-            -t332,
+            p.c_mount_z,
+            -t288,
             mul_add(
-                p.c_mount_z,
-                -t20,
+                p.c_mount_x,
+                -t295,
                 mul_add(
-                    -p.c_mount_z,
-                    t166,
-                    mul_add(-p.c_yaw_origin_z, t166, mul_add(s_c_yaw_2, t168, -c_c_yaw * t169)),
+                    p.c_mount_z,
+                    -t20,
+                    mul_add(p.c_yaw_origin_z, -t288, mul_add(c_c_yaw, -t133, s_c_yaw_2 * t135)),
                 ),
             ),
         );
-    let t339 = ((((((((p.platform_inertia_yy
+    let t303 = ((((((((p.platform_inertia_yy
                                         + (mul_add(
                                                 2.0,
-                                                -t198,
+                                                -t202,
                                                 mul_add(
                                                     p.deflection_mount_y,
                                                     -t125,
                                                     mul_add(
                                                         s_deflection_front,
-                                                        -t248,
-                                                        c_deflection_front * t246,
+                                                        -t198,
+                                                        c_deflection_front * t196,
                                                     )
-                                                        + t249,
+                                                        + t199,
                                                 ),
                                             )
-                                                + t253))
+                                                + t204))
                                     + (mul_add(
                                             2.0,
-                                            -t262,
-                                            mul_add(p.inv_mount_y, -t111, t237 + t259),
+                                            -t214,
+                                            mul_add(p.inv_mount_y, -t111, t183 + t211),
                                         )
-                                            + t264))
+                                            + t216))
                                 + (mul_add(
                                         2.0,
-                                        -t272,
+                                        -t226,
                                         mul_add(
                                             p.s_mount_y,
                                             -t98,
                                             mul_add(
                                                 c_s_c_yaw,
-                                                mul_add(c_s_c_yaw, t232, -t266),
-                                                s_s_c_yaw * mul_add(s_s_c_yaw, t230, -t268),
+                                                mul_add(c_s_c_yaw, t176, -t219),
+                                                s_s_c_yaw * mul_add(s_s_c_yaw, t173, -t221),
                                             )
-                                                + t270,
+                                                + t223,
                                         ),
                                     )
-                                        + t274))
+                                        + t228))
                             + (mul_add(
                                     2.0,
-                                    -t187,
+                                    -t238,
                                     mul_add(
                                         p.road_mount_y,
                                         -t86,
-                                        mul_add(s_road_rate, -t279, c_road_rate * t277) + t280,
+                                        mul_add(s_road_rate, -t234, c_road_rate * t232) + t235,
                                     ),
                                 )
-                                    + t284))
-                        + (mul_add(2.0, -t292, mul_add(p.w_mount_y, -t72, t222 + t290)) + t294))
+                                    + t240))
+                        + (mul_add(2.0, -t249, mul_add(p.w_mount_y, -t72, t162 + t247)) + t251))
                     + (mul_add(
                             2.0,
-                            -t302,
+                            -t261,
                             mul_add(
                                 p.tau_mount_y,
                                 -t60,
                                 mul_add(
                                     c_tau_t0,
-                                    mul_add(c_tau_t0, t217, -t296),
-                                    s_tau_t0 * mul_add(s_tau_t0, t215, -t298),
+                                    mul_add(c_tau_t0, t155, -t254),
+                                    s_tau_t0 * mul_add(s_tau_t0, t152, -t256),
                                 )
-                                    + t300,
+                                    + t258,
                             ),
                         )
-                            + t304))
+                            + t263))
                 + (mul_add(
                         2.0,
-                        -t176,
+                        -t273,
                         mul_add(
                             p.h_mount_y,
                             -t48,
-                            mul_add(s_h_front, -t309, c_h_front * t307) + t310,
+                            mul_add(s_h_front, -t269, c_h_front * t267) + t270,
                         ),
                     )
-                        + t314))
-            + (mul_add(2.0, -t323, mul_add(p.x_0_mount_y, -t34, t207 + t320)) + t325))
+                        + t275))
+            + (mul_add(2.0, -t285, mul_add(p.x_0_mount_y, -t34, t141 + t282)) + t287))
         + (mul_add(
                 2.0,
-                -t333,
+                -t297,
                 mul_add(
                     p.c_mount_y,
                     -t21,
                     mul_add(
                         c_c_yaw,
-                        mul_add(c_c_yaw, t202, -t327),
-                        s_c_yaw_2 * mul_add(s_c_yaw_2, t200, -t329),
+                        mul_add(c_c_yaw, t134, -t290),
+                        s_c_yaw_2 * mul_add(s_c_yaw_2, t131, -t292),
                     )
-                        + t331,
+                        + t294,
                 ),
             )
-                + t335);
-    let t340 = (((((((mul_add(
+                + t299);
+    let t304 = (((((((mul_add(
                                     p.deflection_mount_z,
-                                    -t195,
+                                    -t193,
                                     mul_add(
                                         p.deflection_mount_y,
-                                        -t250,
+                                        -t200,
                                         mul_add(
                                             p.deflection_mount_z,
                                             -t125,
                                             mul_add(
                                                 p.deflection_front_origin_z,
-                                                -t195,
+                                                -t193,
                                                 mul_add(
                                                     c_deflection_front,
-                                                    t248,
-                                                    s_deflection_front * t246,
+                                                    t198,
+                                                    s_deflection_front * t196,
                                                 ),
                                             ),
                                         ),
@@ -3983,48 +3947,48 @@ pub fn balance_terms(
                                         -t114,
                                         mul_add(
                                             p.inv_mount_y,
-                                            -t260,
+                                            -t212,
                                             mul_add(
                                                 p.inv_mount_z,
                                                 -t111,
                                                 mul_add(
                                                     p.inv_d_0_origin_z,
                                                     -t114,
-                                                    mul_add(s_inv_d_0, t194, -c_inv_d_0 * t193),
+                                                    mul_add(c_inv_d_0, -t184, s_inv_d_0 * t181),
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.s_mount_z,
-                                    -t265,
+                                    -t218,
                                     mul_add(
                                         p.s_mount_y,
-                                        -t271,
+                                        -t224,
                                         mul_add(
                                             p.s_mount_z,
                                             -t98,
                                             mul_add(
                                                 p.s_c_yaw_origin_z,
-                                                -t265,
-                                                mul_add(s_s_c_yaw, -t191, -c_s_c_yaw * t190),
+                                                -t218,
+                                                mul_add(c_s_c_yaw, -t177, -s_s_c_yaw * t175),
                                             ),
                                         ),
                                     ),
                                 ))
                             + mul_add(
                                 p.road_mount_z,
-                                -t184,
+                                -t229,
                                 mul_add(
                                     p.road_mount_y,
-                                    -t281,
+                                    -t236,
                                     mul_add(
                                         p.road_mount_z,
                                         -t86,
                                         mul_add(
                                             p.road_rate_origin_z,
-                                            -t184,
-                                            mul_add(c_road_rate, t279, s_road_rate * t277),
+                                            -t229,
+                                            mul_add(c_road_rate, t234, s_road_rate * t232),
                                         ),
                                     ),
                                 ),
@@ -4034,48 +3998,48 @@ pub fn balance_terms(
                             -t75,
                             mul_add(
                                 p.w_mount_y,
-                                -t291,
+                                -t248,
                                 mul_add(
                                     p.w_mount_z,
                                     -t72,
                                     mul_add(
                                         p.w_platform_x_origin_z,
                                         -t75,
-                                        mul_add(s_w_platform_x, t183, -c_w_platform_x * t182),
+                                        mul_add(c_w_platform_x, -t163, s_w_platform_x * t160),
                                     ),
                                 ),
                             ),
                         ))
                     + mul_add(
                         p.tau_mount_z,
-                        -t295,
+                        -t253,
                         mul_add(
                             p.tau_mount_y,
-                            -t301,
+                            -t259,
                             mul_add(
                                 p.tau_mount_z,
                                 -t60,
                                 mul_add(
                                     p.tau_t0_origin_z,
-                                    -t295,
-                                    mul_add(s_tau_t0, -t180, -c_tau_t0 * t179),
+                                    -t253,
+                                    mul_add(c_tau_t0, -t156, -s_tau_t0 * t154),
                                 ),
                             ),
                         ),
                     ))
                 + mul_add(
                     p.h_mount_z,
-                    -t173,
+                    -t264,
                     mul_add(
                         p.h_mount_y,
-                        -t311,
+                        -t271,
                         mul_add(
                             p.h_mount_z,
                             -t48,
                             mul_add(
                                 p.h_front_origin_z,
-                                -t173,
-                                mul_add(c_h_front, t309, s_h_front * t307),
+                                -t264,
+                                mul_add(c_h_front, t269, s_h_front * t267),
                             ),
                         ),
                     ),
@@ -4085,215 +4049,251 @@ pub fn balance_terms(
                 -t37,
                 mul_add(
                     p.x_0_mount_y,
-                    -t321,
+                    -t283,
                     mul_add(
                         p.x_0_mount_z,
                         -t34,
                         mul_add(
                             p.x_0_dot_origin_z,
                             -t37,
-                            mul_add(s_x_0_dot, t172, -c_x_0_dot * t171),
+                            mul_add(c_x_0_dot, -t142, s_x_0_dot * t139),
                         ),
                     ),
                 ),
             ))
         + mul_add(
             p.c_mount_z,
-            -t326,
+            -t289,
             mul_add(
                 p.c_mount_y,
-                -t332,
+                -t295,
                 mul_add(
                     p.c_mount_z,
                     -t21,
-                    mul_add(p.c_yaw_origin_z, -t326, mul_add(s_c_yaw_2, -t169, -c_c_yaw * t168)),
+                    mul_add(p.c_yaw_origin_z, -t289, mul_add(c_c_yaw, -t135, -s_c_yaw_2 * t133)),
                 ),
             ),
         );
-    let t341 = ((((((((p.platform_inertia_zz
+    let t305 = ((((((((p.platform_inertia_zz
                                         + (mul_add(
                                                 2.0,
-                                                -t252,
+                                                -t203,
                                                 mul_add(
                                                     p.deflection_front_mass,
                                                     -t116,
                                                     mul_add(
                                                         c_deflection_front,
-                                                        mul_add(c_deflection_front, t243, -t245),
+                                                        mul_add(c_deflection_front, t192, -t195),
                                                         s_deflection_front * mul_add(
                                                             s_deflection_front,
-                                                            t241,
-                                                            -t247,
+                                                            t190,
+                                                            -t197,
                                                         ),
                                                     ),
                                                 ),
                                             )
-                                                + t253))
+                                                + t204))
                                     + (mul_add(
                                             2.0,
-                                            -t263,
+                                            -t215,
                                             mul_add(
                                                 p.inv_d_0_mass,
                                                 -t103,
                                                 mul_add(
                                                     s_inv_d_0,
-                                                    -mul_add(s_inv_d_0, -t235, -t257),
-                                                    c_inv_d_0 * mul_add(c_inv_d_0, t238, t255),
+                                                    -mul_add(s_inv_d_0, -t180, -t209),
+                                                    c_inv_d_0 * mul_add(c_inv_d_0, t185, t207),
                                                 ),
                                             ),
                                         )
-                                            + t264))
-                                + (mul_add(2.0, -t273, mul_add(p.s_c_yaw_mass, -t91, t233)) + t274))
+                                            + t216))
+                                + (mul_add(2.0, -t227, mul_add(p.s_c_yaw_mass, -t91, t178)) + t228))
                             + (mul_add(
                                     2.0,
-                                    -t283,
+                                    -t239,
                                     mul_add(
                                         p.road_rate_mass,
                                         -t77,
                                         mul_add(
                                             c_road_rate,
-                                            mul_add(c_road_rate, t228, -t276),
-                                            s_road_rate * mul_add(s_road_rate, t226, -t278),
+                                            mul_add(c_road_rate, t171, -t231),
+                                            s_road_rate * mul_add(s_road_rate, t169, -t233),
                                         ),
                                     ),
                                 )
-                                    + t284))
+                                    + t240))
                         + (mul_add(
                                 2.0,
-                                -t293,
+                                -t250,
                                 mul_add(
                                     p.w_platform_x_mass,
                                     -t65,
                                     mul_add(
                                         s_w_platform_x,
-                                        -mul_add(s_w_platform_x, -t220, -t288),
-                                        c_w_platform_x * mul_add(c_w_platform_x, t223, t286),
+                                        -mul_add(s_w_platform_x, -t159, -t245),
+                                        c_w_platform_x * mul_add(c_w_platform_x, t164, t243),
                                     ),
                                 ),
                             )
-                                + t294))
-                    + (mul_add(2.0, -t303, mul_add(p.tau_t0_mass, -t53, t218)) + t304))
+                                + t251))
+                    + (mul_add(2.0, -t262, mul_add(p.tau_t0_mass, -t53, t157)) + t263))
                 + (mul_add(
                         2.0,
-                        -t313,
+                        -t274,
                         mul_add(
                             p.h_front_mass,
                             -t39,
                             mul_add(
                                 c_h_front,
-                                mul_add(c_h_front, t213, -t306),
-                                s_h_front * mul_add(s_h_front, t211, -t308),
+                                mul_add(c_h_front, t150, -t266),
+                                s_h_front * mul_add(s_h_front, t148, -t268),
                             ),
                         ),
                     )
-                        + t314))
+                        + t275))
             + (mul_add(
                     2.0,
-                    -t324,
+                    -t286,
                     mul_add(
                         p.x_0_dot_mass,
                         -t26,
                         mul_add(
                             s_x_0_dot,
-                            -mul_add(s_x_0_dot, -t205, -t318),
-                            c_x_0_dot * mul_add(c_x_0_dot, t208, t316),
+                            -mul_add(s_x_0_dot, -t138, -t280),
+                            c_x_0_dot * mul_add(c_x_0_dot, t143, t278),
                         ),
                     ),
                 )
-                    + t325))
-        + (mul_add(2.0, -t334, mul_add(p.c_yaw_mass, -t14, t203)) + t335);
-    let t342 = ((((((((t127 + t124) + (t110 + t254)) + (t97 + t188)) + (t88 + t85)) + t285)
-                    + (t59 + t177))
+                    + t287))
+        + (mul_add(2.0, -t298, mul_add(p.c_yaw_mass, -t14, t136)) + t299);
+    let t306 = ((((((((t127 + t124) + (t205 + t110)) + (t217 + t97)) + (t88 + t85)) + t241)
+                    + (t252 + t59))
                 + (t50 + t47))
-            + (t33 + t315))
-        + (t20 + t166);
-    let t343 = ((((((((t125 + t195) + (t114 + t111)) + (t98 + t265)) + (t86 + t184)) + (t75 + t72))
-                    + (t60 + t295))
-                + (t48 + t173))
+            + (t276 + t33))
+        + (t288 + t20);
+    let t307 = ((((((((t193 + t125) + (t114 + t111)) + (t218 + t98)) + (t229 + t86)) + (t75 + t72))
+                    + (t253 + t60))
+                + (t264 + t48))
             + (t37 + t34))
-        + (t21 + t326);
-    let t344 = (((((((mul_add(p.deflection_mount_z, p.deflection_front_mass, t250)
-                                    + mul_add(p.inv_mount_z, p.inv_d_0_mass, t260))
-                                + mul_add(p.s_mount_z, p.s_c_yaw_mass, t271))
-                            + mul_add(p.road_mount_z, p.road_rate_mass, t281))
-                        + mul_add(p.w_mount_z, p.w_platform_x_mass, t291))
-                    + mul_add(p.tau_mount_z, p.tau_t0_mass, t301))
-                + mul_add(p.h_mount_z, p.h_front_mass, t311))
-            + mul_add(p.x_0_mount_z, p.x_0_dot_mass, t321))
-        + mul_add(p.c_mount_z, p.c_yaw_mass, t332);
-    let t345 = mul_add(s_sincos, t344, c_sincos * t342);
-    let t346 = mul_add(s_sincos, -t342, c_sincos * t344);
-    let t347 = s_sincos * t338;
-    let t348 = mul_add(c_sincos, t336, t347);
-    let t349 = mul_add(s_sincos, t340, c_sincos * t337);
-    let t350 = c_sincos * t338;
-    let t351 = mul_add(s_sincos, t341, t350);
-    let t352 = mul_add(s_sincos, -t337, c_sincos * t340);
-    let t353 = mul_add(s_sincos, t351, c_sincos * t348);
-    let t354 = mul_add(s_sincos, -t348, c_sincos * t351);
-    let t355 = mul_add(
+        + (t289 + t21);
+    let t308 = (((((((mul_add(p.deflection_mount_z, p.deflection_front_mass, t200)
+                                    + mul_add(p.inv_mount_z, p.inv_d_0_mass, t212))
+                                + mul_add(p.s_mount_z, p.s_c_yaw_mass, t224))
+                            + mul_add(p.road_mount_z, p.road_rate_mass, t236))
+                        + mul_add(p.w_mount_z, p.w_platform_x_mass, t248))
+                    + mul_add(p.tau_mount_z, p.tau_t0_mass, t259))
+                + mul_add(p.h_mount_z, p.h_front_mass, t271))
+            + mul_add(p.x_0_mount_z, p.x_0_dot_mass, t283))
+        + mul_add(p.c_mount_z, p.c_yaw_mass, t295);
+    let t309 = mul_add(s_sincos, t308, c_sincos * t306);
+    let t310 = mul_add(s_sincos, -t306, c_sincos * t308);
+    let t311 = s_sincos * t302;
+    let t312 = mul_add(c_sincos, t300, t311);
+    let t313 = mul_add(s_sincos, t304, c_sincos * t301);
+    let t314 = c_sincos * t302;
+    let t315 = mul_add(s_sincos, t305, t314);
+    let t316 = mul_add(s_sincos, -t301, c_sincos * t304);
+    let t317 = mul_add(s_sincos, t315, c_sincos * t312);
+    let t318 = mul_add(s_sincos, -t312, c_sincos * t315);
+    let t319 = mul_add(
         s_sincos,
-        -mul_add(s_sincos, -t336, t350),
-        c_sincos * mul_add(c_sincos, t341, -t347),
+        -mul_add(s_sincos, -t300, t314),
+        c_sincos * mul_add(c_sincos, t305, -t311),
     );
-    let t356 = mul_add(s_cos, -t346, c_cos * t343);
-    let t357 = s_cos * t343;
-    let t358 = mul_add(c_cos, t346, t357);
-    let t359 = c_yaw_2 * t358;
-    let t360 = s_yaw * t358;
-    let t361 = s_cos * t352;
-    let t362 = c_cos * t352;
-    let t363 = mul_add(c_cos, t354, s_cos * t349);
-    let t364 = s_cos * t339;
-    let t365 = mul_add(c_cos, mul_add(s_cos, -t355, t362), s_cos * mul_add(c_cos, t339, -t361));
-    let t366 = c_yaw_2 * t345;
-    let t367 = mul_add(s_yaw, -t356, t366);
-    let t368 = s_yaw * t345;
-    let t369 = mul_add(c_yaw_2, t356, t368);
-    let t370 = mul_add(p.c_mount_y, -t4, mul_add(t11, p.c_mount_z, t10 * p.c_mount_x));
-    let t371 = mul_add(t13, p.c_mount_z, mul_add(p.c_mount_y, t3, t12 * p.c_mount_x));
-    let t372 = mul_add(t11, p.c_yaw_origin_z, t0 + t370);
-    let t373 = mul_add(t13, p.c_yaw_origin_z, x_0 + t371);
-    let t374 = mul_add(p.x_0_mount_y, -t4, mul_add(t11, p.x_0_mount_z, t10 * p.x_0_mount_x));
-    let t375 = mul_add(t13, p.x_0_mount_z, mul_add(p.x_0_mount_y, t3, t12 * p.x_0_mount_x));
-    let t376 = mul_add(t11, p.x_0_dot_origin_z, t0 + t374);
-    let t377 = mul_add(t13, p.x_0_dot_origin_z, x_0 + t375);
-    let t378 = mul_add(p.h_mount_y, -t4, mul_add(t11, p.h_mount_z, t10 * p.h_mount_x));
-    let t379 = mul_add(t13, p.h_mount_z, mul_add(p.h_mount_y, t3, t12 * p.h_mount_x));
-    let t380 = mul_add(t11, p.h_front_origin_z, t0 + t378);
-    let t381 = mul_add(t13, p.h_front_origin_z, x_0 + t379);
-    let t382 = mul_add(p.tau_mount_y, -t4, mul_add(t11, p.tau_mount_z, t10 * p.tau_mount_x));
-    let t383 = mul_add(t13, p.tau_mount_z, mul_add(p.tau_mount_y, t3, t12 * p.tau_mount_x));
-    let t384 = mul_add(t11, p.tau_t0_origin_z, t0 + t382);
-    let t385 = mul_add(t13, p.tau_t0_origin_z, x_0 + t383);
-    let t386 = mul_add(p.w_mount_y, -t4, t11 * p.w_mount_z);
-    let t387 = mul_add(t13, p.w_mount_z, p.w_mount_y * t3);
-    let t388 = mul_add(t11, p.w_platform_x_origin_z, t0 + t386);
-    let t389 = mul_add(t13, p.w_platform_x_origin_z, x_0 + t387);
-    let t390 = mul_add(p.road_mount_y, -t4, mul_add(t11, p.road_mount_z, t10 * p.road_mount_x));
-    let t391 = mul_add(t13, p.road_mount_z, mul_add(p.road_mount_y, t3, t12 * p.road_mount_x));
-    let t392 = mul_add(t11, p.road_rate_origin_z, t0 + t390);
-    let t393 = mul_add(t13, p.road_rate_origin_z, x_0 + t391);
-    let t394 = mul_add(p.s_mount_y, -t4, mul_add(t11, p.s_mount_z, t10 * p.s_mount_x));
-    let t395 = mul_add(t13, p.s_mount_z, mul_add(p.s_mount_y, t3, t12 * p.s_mount_x));
-    let t396 = mul_add(t11, p.s_c_yaw_origin_z, t0 + t394);
-    let t397 = mul_add(t13, p.s_c_yaw_origin_z, x_0 + t395);
-    let t398 = mul_add(p.inv_mount_y, -t4, mul_add(t11, p.inv_mount_z, t10 * p.inv_mount_x));
-    let t399 = mul_add(t13, p.inv_mount_z, mul_add(p.inv_mount_y, t3, t12 * p.inv_mount_x));
-    let t400 = mul_add(t11, p.inv_d_0_origin_z, t0 + t398);
-    let t401 = mul_add(t13, p.inv_d_0_origin_z, x_0 + t399);
-    let t402 = mul_add(
+    let t320 = mul_add(s_cos, -t310, c_cos * t307);
+    let t321 = s_cos * t307;
+    let t322 = mul_add(c_cos, t310, t321);
+    let t323 = c_yaw_2 * t322;
+    let t324 = s_yaw * t322;
+    let t325 = s_cos * t316;
+    let t326 = c_cos * t316;
+    let t327 = mul_add(c_cos, t318, s_cos * t313);
+    let t328 = s_cos * t303;
+    let t329 = mul_add(c_cos, mul_add(s_cos, -t319, t326), s_cos * mul_add(c_cos, t303, -t325));
+    let t330 = c_yaw_2 * t309;
+    let t331 = mul_add(s_yaw, -t320, t330);
+    let t332 = s_yaw * t309;
+    let t333 = mul_add(c_yaw_2, t320, t332);
+    let t334 = mul_add(p.c_mount_y, -t4, mul_add(t11, p.c_mount_z, t10 * p.c_mount_x));
+    let t335 = mul_add(t13, p.c_mount_z, mul_add(p.c_mount_y, t3, t12 * p.c_mount_x));
+    let t336 = mul_add(s_c_yaw_2, -t4, t10 * c_c_yaw);
+    let t337 = mul_add(c_c_yaw, -t4, -t10 * s_c_yaw_2);
+    let t338 = mul_add(s_c_yaw_2, t3, t12 * c_c_yaw);
+    let t339 = mul_add(t12, -s_c_yaw_2, c_c_yaw * t3);
+    let t340 = mul_add(t11, p.c_yaw_origin_z, t0 + t334);
+    let t341 = mul_add(t13, p.c_yaw_origin_z, x_0 + t335);
+    let t342 = mul_add(p.x_0_mount_y, -t4, mul_add(t11, p.x_0_mount_z, t10 * p.x_0_mount_x));
+    let t343 = mul_add(t13, p.x_0_mount_z, mul_add(p.x_0_mount_y, t3, t12 * p.x_0_mount_x));
+    let t344 = mul_add(t11, -s_x_0_dot, t10 * c_x_0_dot);
+    let t345 = mul_add(t11, c_x_0_dot, t10 * s_x_0_dot);
+    let t346 = mul_add(t13, -s_x_0_dot, t12 * c_x_0_dot);
+    let t347 = mul_add(t13, c_x_0_dot, t12 * s_x_0_dot);
+    let t348 = mul_add(t11, p.x_0_dot_origin_z, t0 + t342);
+    let t349 = mul_add(t13, p.x_0_dot_origin_z, x_0 + t343);
+    let t350 = mul_add(p.h_mount_y, -t4, mul_add(t11, p.h_mount_z, t10 * p.h_mount_x));
+    let t351 = mul_add(t13, p.h_mount_z, mul_add(p.h_mount_y, t3, t12 * p.h_mount_x));
+    let t352 = mul_add(c_h_front, -t4, t11 * s_h_front);
+    let t353 = mul_add(t11, c_h_front, s_h_front * t4);
+    let t354 = mul_add(t13, s_h_front, c_h_front * t3);
+    let t355 = mul_add(s_h_front, -t3, t13 * c_h_front);
+    let t356 = mul_add(t11, p.h_front_origin_z, t0 + t350);
+    let t357 = mul_add(t13, p.h_front_origin_z, x_0 + t351);
+    let t358 = mul_add(p.tau_mount_y, -t4, mul_add(t11, p.tau_mount_z, t10 * p.tau_mount_x));
+    let t359 = mul_add(t13, p.tau_mount_z, mul_add(p.tau_mount_y, t3, t12 * p.tau_mount_x));
+    let t360 = mul_add(s_tau_t0, -t4, t10 * c_tau_t0);
+    let t361 = mul_add(c_tau_t0, -t4, -t10 * s_tau_t0);
+    let t362 = mul_add(s_tau_t0, t3, t12 * c_tau_t0);
+    let t363 = mul_add(t12, -s_tau_t0, c_tau_t0 * t3);
+    let t364 = mul_add(t11, p.tau_t0_origin_z, t0 + t358);
+    let t365 = mul_add(t13, p.tau_t0_origin_z, x_0 + t359);
+    let t366 = mul_add(p.w_mount_y, -t4, t11 * p.w_mount_z);
+    let t367 = mul_add(t13, p.w_mount_z, p.w_mount_y * t3);
+    let t368 = mul_add(t11, -s_w_platform_x, t10 * c_w_platform_x);
+    let t369 = mul_add(t11, c_w_platform_x, t10 * s_w_platform_x);
+    let t370 = mul_add(t13, -s_w_platform_x, t12 * c_w_platform_x);
+    let t371 = mul_add(t13, c_w_platform_x, t12 * s_w_platform_x);
+    let t372 = mul_add(t11, p.w_platform_x_origin_z, t0 + t366);
+    let t373 = mul_add(t13, p.w_platform_x_origin_z, x_0 + t367);
+    let t374 = mul_add(p.road_mount_y, -t4, mul_add(t11, p.road_mount_z, t10 * p.road_mount_x));
+    let t375 = mul_add(t13, p.road_mount_z, mul_add(p.road_mount_y, t3, t12 * p.road_mount_x));
+    let t376 = mul_add(c_road_rate, -t4, t11 * s_road_rate);
+    let t377 = mul_add(t11, c_road_rate, s_road_rate * t4);
+    let t378 = mul_add(t13, s_road_rate, c_road_rate * t3);
+    let t379 = mul_add(s_road_rate, -t3, t13 * c_road_rate);
+    let t380 = mul_add(t11, p.road_rate_origin_z, t0 + t374);
+    let t381 = mul_add(t13, p.road_rate_origin_z, x_0 + t375);
+    let t382 = mul_add(p.s_mount_y, -t4, mul_add(t11, p.s_mount_z, t10 * p.s_mount_x));
+    let t383 = mul_add(t13, p.s_mount_z, mul_add(p.s_mount_y, t3, t12 * p.s_mount_x));
+    let t384 = mul_add(s_s_c_yaw, -t4, t10 * c_s_c_yaw);
+    let t385 = mul_add(c_s_c_yaw, -t4, -t10 * s_s_c_yaw);
+    let t386 = mul_add(s_s_c_yaw, t3, t12 * c_s_c_yaw);
+    let t387 = mul_add(t12, -s_s_c_yaw, c_s_c_yaw * t3);
+    let t388 = mul_add(t11, p.s_c_yaw_origin_z, t0 + t382);
+    let t389 = mul_add(t13, p.s_c_yaw_origin_z, x_0 + t383);
+    let t390 = mul_add(p.inv_mount_y, -t4, mul_add(t11, p.inv_mount_z, t10 * p.inv_mount_x));
+    let t391 = mul_add(t13, p.inv_mount_z, mul_add(p.inv_mount_y, t3, t12 * p.inv_mount_x));
+    let t392 = mul_add(t11, -s_inv_d_0, t10 * c_inv_d_0);
+    let t393 = mul_add(t11, c_inv_d_0, t10 * s_inv_d_0);
+    let t394 = mul_add(t13, -s_inv_d_0, t12 * c_inv_d_0);
+    let t395 = mul_add(t13, c_inv_d_0, t12 * s_inv_d_0);
+    let t396 = mul_add(t11, p.inv_d_0_origin_z, t0 + t390);
+    let t397 = mul_add(t13, p.inv_d_0_origin_z, x_0 + t391);
+    let t398 = mul_add(
         p.deflection_mount_y,
         -t4,
         mul_add(t11, p.deflection_mount_z, t10 * p.deflection_mount_x),
     );
-    let t403 = mul_add(
+    let t399 = mul_add(
         t13,
         p.deflection_mount_z,
         mul_add(p.deflection_mount_y, t3, t12 * p.deflection_mount_x),
     );
-    let t404 = mul_add(t11, p.deflection_front_origin_z, t0 + t402);
-    let t405 = mul_add(t13, p.deflection_front_origin_z, x_0 + t403);
+    let t400 = mul_add(c_deflection_front, -t4, t11 * s_deflection_front);
+    let t401 = mul_add(t11, c_deflection_front, s_deflection_front * t4);
+    let t402 = mul_add(t13, s_deflection_front, c_deflection_front * t3);
+    let t403 = mul_add(s_deflection_front, -t3, t13 * c_deflection_front);
+    let t404 = mul_add(t11, p.deflection_front_origin_z, t0 + t398);
+    let t405 = mul_add(t13, p.deflection_front_origin_z, x_0 + t399);
     let t406 = sincos_dot * t3;
     let t407 = sincos_dot * t4;
     let t408 = mul_add(t407, t2, t406 * t1);
@@ -4310,9 +4310,9 @@ pub fn balance_terms(
     let t419 = t13 * t418;
     let t420 = mul_add(yaw_dot, t1, mul_add(yaw_dot, -t407, -t5 * t7));
     let t421 = t11 * t420;
-    let t422 = mul_add(t371, -t415, t15 * t413);
-    let t423 = mul_add(t15, -t411, t370 * t415);
-    let t424 = mul_add(t370, -t413, t371 * t411);
+    let t422 = mul_add(t335, -t415, t15 * t413);
+    let t423 = mul_add(t15, -t411, t334 * t415);
+    let t424 = mul_add(t334, -t413, t335 * t411);
     let t425 = mul_add(p.c_yaw_origin_z, -t417, t18 * t413);
     let t426 = mul_add(t18, -t411, p.c_yaw_origin_z * t416);
     let t427 = mul_add(p.c_yaw_origin_z, -t414, p.c_yaw_origin_z * t412);
@@ -4323,9 +4323,9 @@ pub fn balance_terms(
     let t432 = t418 + mul_add(c_yaw_dot, -t417, t413 * t428);
     let t433 = t420 + mul_add(t411, -t428, c_yaw_dot * t416);
     let t434 = t408 + mul_add(c_yaw_dot, -t414, c_yaw_dot * t412);
-    let t435 = mul_add(t375, -t415, t27 * t413);
-    let t436 = mul_add(t27, -t411, t374 * t415);
-    let t437 = mul_add(t374, -t413, t375 * t411);
+    let t435 = mul_add(t343, -t415, t27 * t413);
+    let t436 = mul_add(t27, -t411, t342 * t415);
+    let t437 = mul_add(t342, -t413, t343 * t411);
     let t438 = mul_add(p.x_0_dot_origin_z, -t417, t31 * t413);
     let t439 = mul_add(t31, -t411, p.x_0_dot_origin_z * t416);
     let t440 = mul_add(p.x_0_dot_origin_z, -t414, p.x_0_dot_origin_z * t412);
@@ -4337,9 +4337,9 @@ pub fn balance_terms(
     let t446 = t418 + mul_add(t415, -t441, t413 * t28);
     let t447 = t420 + mul_add(t415, -t442, -t411 * t28);
     let t448 = t408 + mul_add(t413, t442, t411 * t441);
-    let t449 = mul_add(t379, -t415, t40 * t413);
-    let t450 = mul_add(t40, -t411, t378 * t415);
-    let t451 = mul_add(t378, -t413, t379 * t411);
+    let t449 = mul_add(t351, -t415, t40 * t413);
+    let t450 = mul_add(t40, -t411, t350 * t415);
+    let t451 = mul_add(t350, -t413, t351 * t411);
     let t452 = mul_add(p.h_front_origin_z, -t417, t45 * t413);
     let t453 = mul_add(t45, -t411, p.h_front_origin_z * t416);
     let t454 = mul_add(p.h_front_origin_z, -t414, p.h_front_origin_z * t412);
@@ -4350,9 +4350,9 @@ pub fn balance_terms(
     let t459 = t418 + mul_add(t413, -t455, -t415 * t42);
     let t460 = t420 + mul_add(t411, t455, t415 * t41);
     let t461 = t408 + mul_add(t413, -t41, t411 * t42);
-    let t462 = mul_add(t383, -t415, t54 * t413);
-    let t463 = mul_add(t54, -t411, t382 * t415);
-    let t464 = mul_add(t382, -t413, t383 * t411);
+    let t462 = mul_add(t359, -t415, t54 * t413);
+    let t463 = mul_add(t54, -t411, t358 * t415);
+    let t464 = mul_add(t358, -t413, t359 * t411);
     let t465 = mul_add(p.tau_t0_origin_z, -t417, t57 * t413);
     let t466 = mul_add(t57, -t411, p.tau_t0_origin_z * t416);
     let t467 = mul_add(p.tau_t0_origin_z, -t414, p.tau_t0_origin_z * t412);
@@ -4363,9 +4363,9 @@ pub fn balance_terms(
     let t472 = t418 + mul_add(tau_t0_dot, -t417, t413 * t468);
     let t473 = t420 + mul_add(t411, -t468, tau_t0_dot * t416);
     let t474 = t408 + mul_add(tau_t0_dot, -t414, tau_t0_dot * t412);
-    let t475 = mul_add(t387, -t415, t66 * t413);
-    let t476 = mul_add(t66, -t411, t386 * t415);
-    let t477 = mul_add(t386, -t413, t387 * t411);
+    let t475 = mul_add(t367, -t415, t66 * t413);
+    let t476 = mul_add(t66, -t411, t366 * t415);
+    let t477 = mul_add(t366, -t413, t367 * t411);
     let t478 = mul_add(p.w_platform_x_origin_z, -t417, t70 * t413);
     let t479 = mul_add(t70, -t411, p.w_platform_x_origin_z * t416);
     let t480 = mul_add(p.w_platform_x_origin_z, -t414, p.w_platform_x_origin_z * t412);
@@ -4377,9 +4377,9 @@ pub fn balance_terms(
     let t486 = t418 + mul_add(t415, -t481, t413 * t67);
     let t487 = t420 + mul_add(t415, -t482, -t411 * t67);
     let t488 = t408 + mul_add(t413, t482, t411 * t481);
-    let t489 = mul_add(t391, -t415, t78 * t413);
-    let t490 = mul_add(t78, -t411, t390 * t415);
-    let t491 = mul_add(t390, -t413, t391 * t411);
+    let t489 = mul_add(t375, -t415, t78 * t413);
+    let t490 = mul_add(t78, -t411, t374 * t415);
+    let t491 = mul_add(t374, -t413, t375 * t411);
     let t492 = mul_add(p.road_rate_origin_z, -t417, t83 * t413);
     let t493 = mul_add(t83, -t411, p.road_rate_origin_z * t416);
     let t494 = mul_add(p.road_rate_origin_z, -t414, p.road_rate_origin_z * t412);
@@ -4390,9 +4390,9 @@ pub fn balance_terms(
     let t499 = t418 + mul_add(t413, -t495, -t415 * t80);
     let t500 = t420 + mul_add(t411, t495, t415 * t79);
     let t501 = t408 + mul_add(t413, -t79, t411 * t80);
-    let t502 = mul_add(t395, -t415, t92 * t413);
-    let t503 = mul_add(t92, -t411, t394 * t415);
-    let t504 = mul_add(t394, -t413, t395 * t411);
+    let t502 = mul_add(t383, -t415, t92 * t413);
+    let t503 = mul_add(t92, -t411, t382 * t415);
+    let t504 = mul_add(t382, -t413, t383 * t411);
     let t505 = mul_add(p.s_c_yaw_origin_z, -t417, t95 * t413);
     let t506 = mul_add(t95, -t411, p.s_c_yaw_origin_z * t416);
     let t507 = mul_add(p.s_c_yaw_origin_z, -t414, p.s_c_yaw_origin_z * t412);
@@ -4403,9 +4403,9 @@ pub fn balance_terms(
     let t512 = t418 + mul_add(s_c_yaw_dot, -t417, t413 * t508);
     let t513 = t420 + mul_add(t411, -t508, s_c_yaw_dot * t416);
     let t514 = t408 + mul_add(s_c_yaw_dot, -t414, s_c_yaw_dot * t412);
-    let t515 = mul_add(t399, -t415, t104 * t413);
-    let t516 = mul_add(t104, -t411, t398 * t415);
-    let t517 = mul_add(t398, -t413, t399 * t411);
+    let t515 = mul_add(t391, -t415, t104 * t413);
+    let t516 = mul_add(t104, -t411, t390 * t415);
+    let t517 = mul_add(t390, -t413, t391 * t411);
     let t518 = mul_add(p.inv_d_0_origin_z, -t417, t108 * t413);
     let t519 = mul_add(t108, -t411, p.inv_d_0_origin_z * t416);
     let t520 = mul_add(p.inv_d_0_origin_z, -t414, p.inv_d_0_origin_z * t412);
@@ -4417,9 +4417,9 @@ pub fn balance_terms(
     let t526 = t418 + mul_add(t415, -t521, t413 * t105);
     let t527 = t420 + mul_add(t415, -t522, -t411 * t105);
     let t528 = t408 + mul_add(t413, t522, t411 * t521);
-    let t529 = mul_add(t403, -t415, t117 * t413);
-    let t530 = mul_add(t117, -t411, t402 * t415);
-    let t531 = mul_add(t402, -t413, t403 * t411);
+    let t529 = mul_add(t399, -t415, t117 * t413);
+    let t530 = mul_add(t117, -t411, t398 * t415);
+    let t531 = mul_add(t398, -t413, t399 * t411);
     let t532 = mul_add(p.deflection_front_origin_z, -t417, t122 * t413);
     let t533 = mul_add(t122, -t411, p.deflection_front_origin_z * t416);
     let t534 = mul_add(p.deflection_front_origin_z, -t414, p.deflection_front_origin_z * t412);
@@ -4430,11 +4430,11 @@ pub fn balance_terms(
     let t539 = t418 + mul_add(t413, -t535, -t415 * t119);
     let t540 = t420 + mul_add(t411, t535, t415 * t118);
     let t541 = t408 + mul_add(t413, -t118, t411 * t119);
-    let t542 = mul_add(t11, p.c_yaw_com_z, mul_add(p.c_yaw_com_y, t147, p.c_yaw_com_x * t146));
-    let t543 = mul_add(t13, p.c_yaw_com_z, mul_add(p.c_yaw_com_y, t165, p.c_yaw_com_x * t164));
+    let t542 = mul_add(t11, p.c_yaw_com_z, mul_add(p.c_yaw_com_y, t337, p.c_yaw_com_x * t336));
+    let t543 = mul_add(t13, p.c_yaw_com_z, mul_add(p.c_yaw_com_y, t339, p.c_yaw_com_x * t338));
     let t544 = mul_add(p.c_yaw_com_z, t8, mul_add(t17, p.c_yaw_com_y, t16 * p.c_yaw_com_x));
-    let t545 = t372 + t542;
-    let t546 = t373 + t543;
+    let t545 = t340 + t542;
+    let t546 = t341 + t543;
     let t547 = t19 + t544;
     let t548 = p.c_yaw_mass * t545;
     let t549 = p.c_yaw_mass * t546;
@@ -4442,29 +4442,29 @@ pub fn balance_terms(
     let t551 = mul_add(t431, -t543, t430 * t544);
     let t552 = mul_add(t429, -t544, t431 * t542);
     let t553 = mul_add(t430, -t542, t429 * t543);
-    let t554 = ((mul_add(t371, -t408, t15 * t420) + mul_add(t415, -t423, t413 * t424))
+    let t554 = ((mul_add(t335, -t408, t15 * t420) + mul_add(t415, -t423, t413 * t424))
             + (mul_add(p.c_yaw_origin_z, -t410, t18 * t420) + mul_add(t415, -t426, t413 * t427)))
         + (mul_add(t434, -t543, t433 * t544) + mul_add(t431, -t552, t430 * t553));
-    let t555 = ((mul_add(t15, -t418, t370 * t408) + mul_add(t411, -t424, t415 * t422))
+    let t555 = ((mul_add(t15, -t418, t334 * t408) + mul_add(t411, -t424, t415 * t422))
             + (mul_add(t18, -t418, p.c_yaw_origin_z * t409) + mul_add(t411, -t427, t415 * t425)))
         + (mul_add(t432, -t544, t434 * t542) + mul_add(t429, -t553, t431 * t551));
-    let t556 = ((mul_add(t370, -t420, t371 * t418) + mul_add(t413, -t422, t411 * t423))
+    let t556 = ((mul_add(t334, -t420, t335 * t418) + mul_add(t413, -t422, t411 * t423))
             + (mul_add(p.c_yaw_origin_z, -t421, p.c_yaw_origin_z * t419)
                     + mul_add(t413, -t425, t411 * t426)))
         + (mul_add(t433, -t542, t432 * t543) + mul_add(t430, -t551, t429 * t552));
     let t557 = mul_add(
         p.x_0_dot_com_y,
         -t4,
-        mul_add(p.x_0_dot_com_z, t140, p.x_0_dot_com_x * t141),
+        mul_add(p.x_0_dot_com_z, t345, p.x_0_dot_com_x * t344),
     );
-    let t558 = mul_add(p.x_0_dot_com_z, t158, mul_add(p.x_0_dot_com_y, t3, p.x_0_dot_com_x * t159));
+    let t558 = mul_add(p.x_0_dot_com_z, t347, mul_add(p.x_0_dot_com_y, t3, p.x_0_dot_com_x * t346));
     let t559 = mul_add(
         t30,
         p.x_0_dot_com_z,
         mul_add(s_cos, p.x_0_dot_com_y, t29 * p.x_0_dot_com_x),
     );
-    let t560 = t376 + t557;
-    let t561 = t377 + t558;
+    let t560 = t348 + t557;
+    let t561 = t349 + t558;
     let t562 = t32 + t559;
     let t563 = p.x_0_dot_mass * t560;
     let t564 = p.x_0_dot_mass * t561;
@@ -4472,29 +4472,29 @@ pub fn balance_terms(
     let t566 = mul_add(t445, -t558, t444 * t559);
     let t567 = mul_add(t443, -t559, t445 * t557);
     let t568 = mul_add(t444, -t557, t443 * t558);
-    let t569 = ((mul_add(t375, -t408, t27 * t420) + mul_add(t415, -t436, t413 * t437))
+    let t569 = ((mul_add(t343, -t408, t27 * t420) + mul_add(t415, -t436, t413 * t437))
             + (mul_add(p.x_0_dot_origin_z, -t410, t31 * t420) + mul_add(t415, -t439, t413 * t440)))
         + (mul_add(t448, -t558, t447 * t559) + mul_add(t445, -t567, t444 * t568));
-    let t570 = ((mul_add(t27, -t418, t374 * t408) + mul_add(t411, -t437, t415 * t435))
+    let t570 = ((mul_add(t27, -t418, t342 * t408) + mul_add(t411, -t437, t415 * t435))
             + (mul_add(t31, -t418, p.x_0_dot_origin_z * t409) + mul_add(t411, -t440, t415 * t438)))
         + (mul_add(t446, -t559, t448 * t557) + mul_add(t443, -t568, t445 * t566));
-    let t571 = ((mul_add(t374, -t420, t375 * t418) + mul_add(t413, -t435, t411 * t436))
+    let t571 = ((mul_add(t342, -t420, t343 * t418) + mul_add(t413, -t435, t411 * t436))
             + (mul_add(p.x_0_dot_origin_z, -t421, p.x_0_dot_origin_z * t419)
                     + mul_add(t413, -t438, t411 * t439)))
         + (mul_add(t447, -t557, t446 * t558) + mul_add(t444, -t566, t443 * t567));
     let t572 = mul_add(
         p.h_front_com_z,
-        t138,
-        mul_add(p.h_front_com_y, t139, t10 * p.h_front_com_x),
+        t353,
+        mul_add(p.h_front_com_y, t352, t10 * p.h_front_com_x),
     );
     let t573 = mul_add(
         p.h_front_com_z,
-        t156,
-        mul_add(p.h_front_com_y, t157, t12 * p.h_front_com_x),
+        t355,
+        mul_add(p.h_front_com_y, t354, t12 * p.h_front_com_x),
     );
     let t574 = mul_add(p.h_front_com_x, -t9, mul_add(t44, p.h_front_com_z, t43 * p.h_front_com_y));
-    let t575 = t380 + t572;
-    let t576 = t381 + t573;
+    let t575 = t356 + t572;
+    let t576 = t357 + t573;
     let t577 = t46 + t574;
     let t578 = p.h_front_mass * t575;
     let t579 = p.h_front_mass * t576;
@@ -4502,21 +4502,21 @@ pub fn balance_terms(
     let t581 = mul_add(t458, -t573, t457 * t574);
     let t582 = mul_add(t456, -t574, t458 * t572);
     let t583 = mul_add(t457, -t572, t456 * t573);
-    let t584 = ((mul_add(t379, -t408, t40 * t420) + mul_add(t415, -t450, t413 * t451))
+    let t584 = ((mul_add(t351, -t408, t40 * t420) + mul_add(t415, -t450, t413 * t451))
             + (mul_add(p.h_front_origin_z, -t410, t45 * t420) + mul_add(t415, -t453, t413 * t454)))
         + (mul_add(t461, -t573, t460 * t574) + mul_add(t458, -t582, t457 * t583));
-    let t585 = ((mul_add(t40, -t418, t378 * t408) + mul_add(t411, -t451, t415 * t449))
+    let t585 = ((mul_add(t40, -t418, t350 * t408) + mul_add(t411, -t451, t415 * t449))
             + (mul_add(t45, -t418, p.h_front_origin_z * t409) + mul_add(t411, -t454, t415 * t452)))
         + (mul_add(t459, -t574, t461 * t572) + mul_add(t456, -t583, t458 * t581));
-    let t586 = ((mul_add(t378, -t420, t379 * t418) + mul_add(t413, -t449, t411 * t450))
+    let t586 = ((mul_add(t350, -t420, t351 * t418) + mul_add(t413, -t449, t411 * t450))
             + (mul_add(p.h_front_origin_z, -t421, p.h_front_origin_z * t419)
                     + mul_add(t413, -t452, t411 * t453)))
         + (mul_add(t460, -t572, t459 * t573) + mul_add(t457, -t581, t456 * t582));
-    let t587 = mul_add(t11, p.tau_t0_com_z, mul_add(p.tau_t0_com_y, t145, p.tau_t0_com_x * t144));
-    let t588 = mul_add(t13, p.tau_t0_com_z, mul_add(p.tau_t0_com_y, t163, p.tau_t0_com_x * t162));
+    let t587 = mul_add(t11, p.tau_t0_com_z, mul_add(p.tau_t0_com_y, t361, p.tau_t0_com_x * t360));
+    let t588 = mul_add(t13, p.tau_t0_com_z, mul_add(p.tau_t0_com_y, t363, p.tau_t0_com_x * t362));
     let t589 = mul_add(p.tau_t0_com_z, t8, mul_add(t56, p.tau_t0_com_y, t55 * p.tau_t0_com_x));
-    let t590 = t384 + t587;
-    let t591 = t385 + t588;
+    let t590 = t364 + t587;
+    let t591 = t365 + t588;
     let t592 = t58 + t589;
     let t593 = p.tau_t0_mass * t590;
     let t594 = p.tau_t0_mass * t591;
@@ -4524,33 +4524,33 @@ pub fn balance_terms(
     let t596 = mul_add(t471, -t588, t470 * t589);
     let t597 = mul_add(t469, -t589, t471 * t587);
     let t598 = mul_add(t470, -t587, t469 * t588);
-    let t599 = ((mul_add(t383, -t408, t54 * t420) + mul_add(t415, -t463, t413 * t464))
+    let t599 = ((mul_add(t359, -t408, t54 * t420) + mul_add(t415, -t463, t413 * t464))
             + (mul_add(p.tau_t0_origin_z, -t410, t57 * t420) + mul_add(t415, -t466, t413 * t467)))
         + (mul_add(t474, -t588, t473 * t589) + mul_add(t471, -t597, t470 * t598));
-    let t600 = ((mul_add(t54, -t418, t382 * t408) + mul_add(t411, -t464, t415 * t462))
+    let t600 = ((mul_add(t54, -t418, t358 * t408) + mul_add(t411, -t464, t415 * t462))
             + (mul_add(t57, -t418, p.tau_t0_origin_z * t409) + mul_add(t411, -t467, t415 * t465)))
         + (mul_add(t472, -t589, t474 * t587) + mul_add(t469, -t598, t471 * t596));
-    let t601 = ((mul_add(t382, -t420, t383 * t418) + mul_add(t413, -t462, t411 * t463))
+    let t601 = ((mul_add(t358, -t420, t359 * t418) + mul_add(t413, -t462, t411 * t463))
             + (mul_add(p.tau_t0_origin_z, -t421, p.tau_t0_origin_z * t419)
                     + mul_add(t413, -t465, t411 * t466)))
         + (mul_add(t473, -t587, t472 * t588) + mul_add(t470, -t596, t469 * t597));
     let t602 = mul_add(
         p.w_platform_x_com_y,
         -t4,
-        mul_add(p.w_platform_x_com_z, t136, p.w_platform_x_com_x * t137),
+        mul_add(p.w_platform_x_com_z, t369, p.w_platform_x_com_x * t368),
     );
     let t603 = mul_add(
         p.w_platform_x_com_z,
-        t154,
-        mul_add(p.w_platform_x_com_y, t3, p.w_platform_x_com_x * t155),
+        t371,
+        mul_add(p.w_platform_x_com_y, t3, p.w_platform_x_com_x * t370),
     );
     let t604 = mul_add(
         t69,
         p.w_platform_x_com_z,
         mul_add(s_cos, p.w_platform_x_com_y, t68 * p.w_platform_x_com_x),
     );
-    let t605 = t388 + t602;
-    let t606 = t389 + t603;
+    let t605 = t372 + t602;
+    let t606 = t373 + t603;
     let t607 = t71 + t604;
     let t608 = p.w_platform_x_mass * t605;
     let t609 = p.w_platform_x_mass * t606;
@@ -4558,35 +4558,35 @@ pub fn balance_terms(
     let t611 = mul_add(t485, -t603, t484 * t604);
     let t612 = mul_add(t483, -t604, t485 * t602);
     let t613 = mul_add(t484, -t602, t483 * t603);
-    let t614 = ((mul_add(t387, -t408, t66 * t420) + mul_add(t415, -t476, t413 * t477))
+    let t614 = ((mul_add(t367, -t408, t66 * t420) + mul_add(t415, -t476, t413 * t477))
             + (mul_add(p.w_platform_x_origin_z, -t410, t70 * t420)
                     + mul_add(t415, -t479, t413 * t480)))
         + (mul_add(t488, -t603, t487 * t604) + mul_add(t485, -t612, t484 * t613));
-    let t615 = ((mul_add(t66, -t418, t386 * t408) + mul_add(t411, -t477, t415 * t475))
+    let t615 = ((mul_add(t66, -t418, t366 * t408) + mul_add(t411, -t477, t415 * t475))
             + (mul_add(t70, -t418, p.w_platform_x_origin_z * t409)
                     + mul_add(t411, -t480, t415 * t478)))
         + (mul_add(t486, -t604, t488 * t602) + mul_add(t483, -t613, t485 * t611));
-    let t616 = ((mul_add(t386, -t420, t387 * t418) + mul_add(t413, -t475, t411 * t476))
+    let t616 = ((mul_add(t366, -t420, t367 * t418) + mul_add(t413, -t475, t411 * t476))
             + (mul_add(p.w_platform_x_origin_z, -t421, p.w_platform_x_origin_z * t419)
                     + mul_add(t413, -t478, t411 * t479)))
         + (mul_add(t487, -t602, t486 * t603) + mul_add(t484, -t611, t483 * t612));
     let t617 = mul_add(
         p.road_rate_com_z,
-        t134,
-        mul_add(p.road_rate_com_y, t135, t10 * p.road_rate_com_x),
+        t377,
+        mul_add(p.road_rate_com_y, t376, t10 * p.road_rate_com_x),
     );
     let t618 = mul_add(
         p.road_rate_com_z,
-        t152,
-        mul_add(p.road_rate_com_y, t153, t12 * p.road_rate_com_x),
+        t379,
+        mul_add(p.road_rate_com_y, t378, t12 * p.road_rate_com_x),
     );
     let t619 = mul_add(
         p.road_rate_com_x,
         -t9,
         mul_add(t82, p.road_rate_com_z, t81 * p.road_rate_com_y),
     );
-    let t620 = t392 + t617;
-    let t621 = t393 + t618;
+    let t620 = t380 + t617;
+    let t621 = t381 + t618;
     let t622 = t84 + t619;
     let t623 = p.road_rate_mass * t620;
     let t624 = p.road_rate_mass * t621;
@@ -4594,29 +4594,29 @@ pub fn balance_terms(
     let t626 = mul_add(t498, -t618, t497 * t619);
     let t627 = mul_add(t496, -t619, t498 * t617);
     let t628 = mul_add(t497, -t617, t496 * t618);
-    let t629 = ((mul_add(t391, -t408, t78 * t420) + mul_add(t415, -t490, t413 * t491))
+    let t629 = ((mul_add(t375, -t408, t78 * t420) + mul_add(t415, -t490, t413 * t491))
             + (mul_add(p.road_rate_origin_z, -t410, t83 * t420) + mul_add(t415, -t493, t413 * t494)))
         + (mul_add(t501, -t618, t500 * t619) + mul_add(t498, -t627, t497 * t628));
-    let t630 = ((mul_add(t78, -t418, t390 * t408) + mul_add(t411, -t491, t415 * t489))
+    let t630 = ((mul_add(t78, -t418, t374 * t408) + mul_add(t411, -t491, t415 * t489))
             + (mul_add(t83, -t418, p.road_rate_origin_z * t409) + mul_add(t411, -t494, t415 * t492)))
         + (mul_add(t499, -t619, t501 * t617) + mul_add(t496, -t628, t498 * t626));
-    let t631 = ((mul_add(t390, -t420, t391 * t418) + mul_add(t413, -t489, t411 * t490))
+    let t631 = ((mul_add(t374, -t420, t375 * t418) + mul_add(t413, -t489, t411 * t490))
             + (mul_add(p.road_rate_origin_z, -t421, p.road_rate_origin_z * t419)
                     + mul_add(t413, -t492, t411 * t493)))
         + (mul_add(t500, -t617, t499 * t618) + mul_add(t497, -t626, t496 * t627));
     let t632 = mul_add(
         t11,
         p.s_c_yaw_com_z,
-        mul_add(p.s_c_yaw_com_y, t143, p.s_c_yaw_com_x * t142),
+        mul_add(p.s_c_yaw_com_y, t385, p.s_c_yaw_com_x * t384),
     );
     let t633 = mul_add(
         t13,
         p.s_c_yaw_com_z,
-        mul_add(p.s_c_yaw_com_y, t161, p.s_c_yaw_com_x * t160),
+        mul_add(p.s_c_yaw_com_y, t387, p.s_c_yaw_com_x * t386),
     );
     let t634 = mul_add(p.s_c_yaw_com_z, t8, mul_add(t94, p.s_c_yaw_com_y, t93 * p.s_c_yaw_com_x));
-    let t635 = t396 + t632;
-    let t636 = t397 + t633;
+    let t635 = t388 + t632;
+    let t636 = t389 + t633;
     let t637 = t96 + t634;
     let t638 = p.s_c_yaw_mass * t635;
     let t639 = p.s_c_yaw_mass * t636;
@@ -4624,29 +4624,29 @@ pub fn balance_terms(
     let t641 = mul_add(t511, -t633, t510 * t634);
     let t642 = mul_add(t509, -t634, t511 * t632);
     let t643 = mul_add(t510, -t632, t509 * t633);
-    let t644 = ((mul_add(t395, -t408, t92 * t420) + mul_add(t415, -t503, t413 * t504))
+    let t644 = ((mul_add(t383, -t408, t92 * t420) + mul_add(t415, -t503, t413 * t504))
             + (mul_add(p.s_c_yaw_origin_z, -t410, t95 * t420) + mul_add(t415, -t506, t413 * t507)))
         + (mul_add(t514, -t633, t513 * t634) + mul_add(t511, -t642, t510 * t643));
-    let t645 = ((mul_add(t92, -t418, t394 * t408) + mul_add(t411, -t504, t415 * t502))
+    let t645 = ((mul_add(t92, -t418, t382 * t408) + mul_add(t411, -t504, t415 * t502))
             + (mul_add(t95, -t418, p.s_c_yaw_origin_z * t409) + mul_add(t411, -t507, t415 * t505)))
         + (mul_add(t512, -t634, t514 * t632) + mul_add(t509, -t643, t511 * t641));
-    let t646 = ((mul_add(t394, -t420, t395 * t418) + mul_add(t413, -t502, t411 * t503))
+    let t646 = ((mul_add(t382, -t420, t383 * t418) + mul_add(t413, -t502, t411 * t503))
             + (mul_add(p.s_c_yaw_origin_z, -t421, p.s_c_yaw_origin_z * t419)
                     + mul_add(t413, -t505, t411 * t506)))
         + (mul_add(t513, -t632, t512 * t633) + mul_add(t510, -t641, t509 * t642));
     let t647 = mul_add(
         p.inv_d_0_com_y,
         -t4,
-        mul_add(p.inv_d_0_com_z, t132, p.inv_d_0_com_x * t133),
+        mul_add(p.inv_d_0_com_z, t393, p.inv_d_0_com_x * t392),
     );
-    let t648 = mul_add(p.inv_d_0_com_z, t150, mul_add(p.inv_d_0_com_y, t3, p.inv_d_0_com_x * t151));
+    let t648 = mul_add(p.inv_d_0_com_z, t395, mul_add(p.inv_d_0_com_y, t3, p.inv_d_0_com_x * t394));
     let t649 = mul_add(
         t107,
         p.inv_d_0_com_z,
         mul_add(s_cos, p.inv_d_0_com_y, t106 * p.inv_d_0_com_x),
     );
-    let t650 = t400 + t647;
-    let t651 = t401 + t648;
+    let t650 = t396 + t647;
+    let t651 = t397 + t648;
     let t652 = t109 + t649;
     let t653 = p.inv_d_0_mass * t650;
     let t654 = p.inv_d_0_mass * t651;
@@ -4654,25 +4654,25 @@ pub fn balance_terms(
     let t656 = mul_add(t525, -t648, t524 * t649);
     let t657 = mul_add(t523, -t649, t525 * t647);
     let t658 = mul_add(t524, -t647, t523 * t648);
-    let t659 = ((mul_add(t399, -t408, t104 * t420) + mul_add(t415, -t516, t413 * t517))
+    let t659 = ((mul_add(t391, -t408, t104 * t420) + mul_add(t415, -t516, t413 * t517))
             + (mul_add(p.inv_d_0_origin_z, -t410, t108 * t420) + mul_add(t415, -t519, t413 * t520)))
         + (mul_add(t528, -t648, t527 * t649) + mul_add(t525, -t657, t524 * t658));
-    let t660 = ((mul_add(t104, -t418, t398 * t408) + mul_add(t411, -t517, t415 * t515))
+    let t660 = ((mul_add(t104, -t418, t390 * t408) + mul_add(t411, -t517, t415 * t515))
             + (mul_add(t108, -t418, p.inv_d_0_origin_z * t409) + mul_add(t411, -t520, t415 * t518)))
         + (mul_add(t526, -t649, t528 * t647) + mul_add(t523, -t658, t525 * t656));
-    let t661 = ((mul_add(t398, -t420, t399 * t418) + mul_add(t413, -t515, t411 * t516))
+    let t661 = ((mul_add(t390, -t420, t391 * t418) + mul_add(t413, -t515, t411 * t516))
             + (mul_add(p.inv_d_0_origin_z, -t421, p.inv_d_0_origin_z * t419)
                     + mul_add(t413, -t518, t411 * t519)))
         + (mul_add(t527, -t647, t526 * t648) + mul_add(t524, -t656, t523 * t657));
     let t662 = mul_add(
         p.deflection_front_com_z,
-        t130,
-        mul_add(p.deflection_front_com_y, t131, t10 * p.deflection_front_com_x),
+        t401,
+        mul_add(p.deflection_front_com_y, t400, t10 * p.deflection_front_com_x),
     );
     let t663 = mul_add(
         p.deflection_front_com_z,
-        t148,
-        mul_add(p.deflection_front_com_y, t149, t12 * p.deflection_front_com_x),
+        t403,
+        mul_add(p.deflection_front_com_y, t402, t12 * p.deflection_front_com_x),
     );
     let t664 = mul_add(
         p.deflection_front_com_x,
@@ -4688,15 +4688,15 @@ pub fn balance_terms(
     let t671 = mul_add(t538, -t663, t537 * t664);
     let t672 = mul_add(t536, -t664, t538 * t662);
     let t673 = mul_add(t537, -t662, t536 * t663);
-    let t674 = ((mul_add(t403, -t408, t117 * t420) + mul_add(t415, -t530, t413 * t531))
+    let t674 = ((mul_add(t399, -t408, t117 * t420) + mul_add(t415, -t530, t413 * t531))
             + (mul_add(p.deflection_front_origin_z, -t410, t122 * t420)
                     + mul_add(t415, -t533, t413 * t534)))
         + (mul_add(t541, -t663, t540 * t664) + mul_add(t538, -t672, t537 * t673));
-    let t675 = ((mul_add(t117, -t418, t402 * t408) + mul_add(t411, -t531, t415 * t529))
+    let t675 = ((mul_add(t117, -t418, t398 * t408) + mul_add(t411, -t531, t415 * t529))
             + (mul_add(t122, -t418, p.deflection_front_origin_z * t409)
                     + mul_add(t411, -t534, t415 * t532)))
         + (mul_add(t539, -t664, t541 * t662) + mul_add(t536, -t673, t538 * t671));
-    let t676 = ((mul_add(t402, -t420, t403 * t418) + mul_add(t413, -t529, t411 * t530))
+    let t676 = ((mul_add(t398, -t420, t399 * t418) + mul_add(t413, -t529, t411 * t530))
             + (mul_add(p.deflection_front_origin_z, -t421, p.deflection_front_origin_z * t419)
                     + mul_add(t413, -t532, t411 * t533)))
         + (mul_add(t540, -t662, t539 * t663) + mul_add(t537, -t671, t536 * t672));
@@ -4771,50 +4771,50 @@ pub fn balance_terms(
     com_jacobian[0][5] = mul_add(s_cos, -t685, t686 * t3) / t677;
     com_jacobian[1][4] = -c_yaw_2 * t686 / t677;
     com_jacobian[1][5] = mul_add(t686, t4, s_cos * t684) / t677;
-    let t687 = mul_add(p.c_yaw_mass, -t372, t548);
-    let t688 = mul_add(p.c_yaw_mass, -t373, t549);
+    let t687 = mul_add(p.c_yaw_mass, -t340, t548);
+    let t688 = mul_add(p.c_yaw_mass, -t341, t549);
     com_jacobian[2][6] = mul_add(t13, -t687, t11 * t688) / t677;
     let t689 = mul_add(t19, -p.c_yaw_mass, t550);
     com_jacobian[0][6] = mul_add(t688, -t8, t13 * t689) / t677;
     com_jacobian[1][6] = mul_add(t11, -t689, t687 * t8) / t677;
-    let t690 = mul_add(p.x_0_dot_mass, -t376, t563);
-    let t691 = mul_add(p.x_0_dot_mass, -t377, t564);
+    let t690 = mul_add(p.x_0_dot_mass, -t348, t563);
+    let t691 = mul_add(p.x_0_dot_mass, -t349, t564);
     com_jacobian[2][7] = mul_add(t691, -t4, -t690 * t3) / t677;
     let t692 = mul_add(t32, -p.x_0_dot_mass, t565);
     com_jacobian[0][7] = mul_add(s_cos, -t691, t692 * t3) / t677;
     com_jacobian[1][7] = mul_add(t692, t4, s_cos * t690) / t677;
-    let t693 = mul_add(p.h_front_mass, -t380, t578);
-    let t694 = mul_add(p.h_front_mass, -t381, t579);
+    let t693 = mul_add(p.h_front_mass, -t356, t578);
+    let t694 = mul_add(p.h_front_mass, -t357, t579);
     com_jacobian[2][8] = mul_add(t12, -t693, t10 * t694) / t677;
     let t695 = mul_add(t46, -p.h_front_mass, t580);
     com_jacobian[0][8] = mul_add(t694, t9, t12 * t695) / t677;
     com_jacobian[1][8] = mul_add(t693, -t9, -t10 * t695) / t677;
-    let t696 = mul_add(p.tau_t0_mass, -t384, t593);
-    let t697 = mul_add(p.tau_t0_mass, -t385, t594);
+    let t696 = mul_add(p.tau_t0_mass, -t364, t593);
+    let t697 = mul_add(p.tau_t0_mass, -t365, t594);
     com_jacobian[2][9] = mul_add(t13, -t696, t11 * t697) / t677;
     let t698 = mul_add(t58, -p.tau_t0_mass, t595);
     com_jacobian[0][9] = mul_add(t697, -t8, t13 * t698) / t677;
     com_jacobian[1][9] = mul_add(t11, -t698, t696 * t8) / t677;
-    let t699 = mul_add(p.w_platform_x_mass, -t388, t608);
-    let t700 = mul_add(p.w_platform_x_mass, -t389, t609);
+    let t699 = mul_add(p.w_platform_x_mass, -t372, t608);
+    let t700 = mul_add(p.w_platform_x_mass, -t373, t609);
     com_jacobian[2][10] = mul_add(t700, -t4, -t699 * t3) / t677;
     let t701 = mul_add(t71, -p.w_platform_x_mass, t610);
     com_jacobian[0][10] = mul_add(s_cos, -t700, t701 * t3) / t677;
     com_jacobian[1][10] = mul_add(t701, t4, s_cos * t699) / t677;
-    let t702 = mul_add(p.road_rate_mass, -t392, t623);
-    let t703 = mul_add(p.road_rate_mass, -t393, t624);
+    let t702 = mul_add(p.road_rate_mass, -t380, t623);
+    let t703 = mul_add(p.road_rate_mass, -t381, t624);
     com_jacobian[2][11] = mul_add(t12, -t702, t10 * t703) / t677;
     let t704 = mul_add(t84, -p.road_rate_mass, t625);
     com_jacobian[0][11] = mul_add(t703, t9, t12 * t704) / t677;
     com_jacobian[1][11] = mul_add(t702, -t9, -t10 * t704) / t677;
-    let t705 = mul_add(p.s_c_yaw_mass, -t396, t638);
-    let t706 = mul_add(p.s_c_yaw_mass, -t397, t639);
+    let t705 = mul_add(p.s_c_yaw_mass, -t388, t638);
+    let t706 = mul_add(p.s_c_yaw_mass, -t389, t639);
     com_jacobian[2][12] = mul_add(t13, -t705, t11 * t706) / t677;
     let t707 = mul_add(t96, -p.s_c_yaw_mass, t640);
     com_jacobian[0][12] = mul_add(t706, -t8, t13 * t707) / t677;
     com_jacobian[1][12] = mul_add(t11, -t707, t705 * t8) / t677;
-    let t708 = mul_add(p.inv_d_0_mass, -t400, t653);
-    let t709 = mul_add(p.inv_d_0_mass, -t401, t654);
+    let t708 = mul_add(p.inv_d_0_mass, -t396, t653);
+    let t709 = mul_add(p.inv_d_0_mass, -t397, t654);
     com_jacobian[2][13] = mul_add(t709, -t4, -t708 * t3) / t677;
     let t710 = mul_add(t109, -p.inv_d_0_mass, t655);
     com_jacobian[0][13] = mul_add(s_cos, -t709, t710 * t3) / t677;
@@ -4840,105 +4840,105 @@ pub fn balance_terms(
     let t726 = mul_add(p.platform_inertia_yy, t723, p.platform_inertia_xy * t722);
     let t727 = t0 - t681;
     let t728 = x_0 - t682;
-    momentum_jacobian[2][3] = mul_add(c_cos, mul_add(c_cos, t355, t361), s_cos * (t362 + t364))
-        + mul_add(t369, t728, t367 * t727);
-    momentum_jacobian[2][4] = t363 + mul_add(t727, -t359, -t728 * t360);
+    momentum_jacobian[2][3] = mul_add(c_cos, mul_add(c_cos, t319, t325), s_cos * (t326 + t328))
+        + mul_add(t333, t728, t331 * t727);
+    momentum_jacobian[2][4] = t327 + mul_add(t727, -t323, -t728 * t324);
     let t729 = p_2 - t683;
-    momentum_jacobian[0][3] = mul_add(t367, -t729, mul_add(s_yaw, -t365, c_yaw_2 * t363));
-    momentum_jacobian[1][3] = mul_add(t369, -t729, mul_add(c_yaw_2, t365, s_yaw * t363));
-    let t730 = p.c_yaw_inertia_xx * mul_add(t16, t431, mul_add(t164, t430, t146 * t429));
-    let t731 = p.c_yaw_inertia_yy * mul_add(t17, t431, mul_add(t165, t430, t147 * t429));
+    momentum_jacobian[0][3] = mul_add(t331, -t729, mul_add(s_yaw, -t329, c_yaw_2 * t327));
+    momentum_jacobian[1][3] = mul_add(t333, -t729, mul_add(c_yaw_2, t329, s_yaw * t327));
+    let t730 = p.c_yaw_inertia_xx * mul_add(t16, t431, mul_add(t338, t430, t336 * t429));
+    let t731 = p.c_yaw_inertia_yy * mul_add(t17, t431, mul_add(t339, t430, t337 * t429));
     let t732 = p.c_yaw_inertia_zz * mul_add(t431, t8, mul_add(t13, t430, t11 * t429));
-    let t733 = mul_add(t11, t732, mul_add(t147, t731, t146 * t730));
-    let t734 = mul_add(t13, t732, mul_add(t165, t731, t164 * t730));
+    let t733 = mul_add(t11, t732, mul_add(t337, t731, t336 * t730));
+    let t734 = mul_add(t13, t732, mul_add(t339, t731, t338 * t730));
     let t735 = mul_add(t8, t732, mul_add(t17, t731, t16 * t730));
-    let t736 = p.c_yaw_inertia_xx * mul_add(t16, t434, mul_add(t164, t433, t146 * t432));
-    let t737 = p.c_yaw_inertia_yy * mul_add(t17, t434, mul_add(t165, t433, t147 * t432));
+    let t736 = p.c_yaw_inertia_xx * mul_add(t16, t434, mul_add(t338, t433, t336 * t432));
+    let t737 = p.c_yaw_inertia_yy * mul_add(t17, t434, mul_add(t339, t433, t337 * t432));
     let t738 = p.c_yaw_inertia_zz * mul_add(t434, t8, mul_add(t13, t433, t11 * t432));
     let t739 = t545 - t681;
     let t740 = t546 - t682;
     let t741 = t547 - t683;
-    let t742 = p.x_0_dot_inertia_xx * mul_add(t29, t445, mul_add(t159, t444, t141 * t443));
+    let t742 = p.x_0_dot_inertia_xx * mul_add(t29, t445, mul_add(t346, t444, t344 * t443));
     let t743 = p.x_0_dot_inertia_yy * mul_add(t443, -t4, mul_add(s_cos, t445, t444 * t3));
-    let t744 = p.x_0_dot_inertia_zz * mul_add(t30, t445, mul_add(t158, t444, t140 * t443));
-    let t745 = mul_add(t4, -t743, mul_add(t140, t744, t141 * t742));
-    let t746 = mul_add(t158, t744, mul_add(t3, t743, t159 * t742));
+    let t744 = p.x_0_dot_inertia_zz * mul_add(t30, t445, mul_add(t347, t444, t345 * t443));
+    let t745 = mul_add(t4, -t743, mul_add(t345, t744, t344 * t742));
+    let t746 = mul_add(t347, t744, mul_add(t3, t743, t346 * t742));
     let t747 = mul_add(t30, t744, mul_add(s_cos, t743, t29 * t742));
-    let t748 = p.x_0_dot_inertia_xx * mul_add(t29, t448, mul_add(t159, t447, t141 * t446));
+    let t748 = p.x_0_dot_inertia_xx * mul_add(t29, t448, mul_add(t346, t447, t344 * t446));
     let t749 = p.x_0_dot_inertia_yy * mul_add(t446, -t4, mul_add(s_cos, t448, t447 * t3));
-    let t750 = p.x_0_dot_inertia_zz * mul_add(t30, t448, mul_add(t158, t447, t140 * t446));
+    let t750 = p.x_0_dot_inertia_zz * mul_add(t30, t448, mul_add(t347, t447, t345 * t446));
     let t751 = t560 - t681;
     let t752 = t561 - t682;
     let t753 = t562 - t683;
     let t754 = p.h_front_inertia_xx * mul_add(t458, -t9, mul_add(t12, t457, t10 * t456));
-    let t755 = p.h_front_inertia_yy * mul_add(t43, t458, mul_add(t157, t457, t139 * t456));
-    let t756 = p.h_front_inertia_zz * mul_add(t44, t458, mul_add(t156, t457, t138 * t456));
-    let t757 = mul_add(t138, t756, mul_add(t139, t755, t10 * t754));
-    let t758 = mul_add(t156, t756, mul_add(t157, t755, t12 * t754));
+    let t755 = p.h_front_inertia_yy * mul_add(t43, t458, mul_add(t354, t457, t352 * t456));
+    let t756 = p.h_front_inertia_zz * mul_add(t44, t458, mul_add(t355, t457, t353 * t456));
+    let t757 = mul_add(t353, t756, mul_add(t352, t755, t10 * t754));
+    let t758 = mul_add(t355, t756, mul_add(t354, t755, t12 * t754));
     let t759 = mul_add(t9, -t754, mul_add(t44, t756, t43 * t755));
     let t760 = p.h_front_inertia_xx * mul_add(t461, -t9, mul_add(t12, t460, t10 * t459));
-    let t761 = p.h_front_inertia_yy * mul_add(t43, t461, mul_add(t157, t460, t139 * t459));
-    let t762 = p.h_front_inertia_zz * mul_add(t44, t461, mul_add(t156, t460, t138 * t459));
+    let t761 = p.h_front_inertia_yy * mul_add(t43, t461, mul_add(t354, t460, t352 * t459));
+    let t762 = p.h_front_inertia_zz * mul_add(t44, t461, mul_add(t355, t460, t353 * t459));
     let t763 = t575 - t681;
     let t764 = t576 - t682;
     let t765 = t577 - t683;
-    let t766 = p.tau_t0_inertia_xx * mul_add(t55, t471, mul_add(t162, t470, t144 * t469));
-    let t767 = p.tau_t0_inertia_yy * mul_add(t56, t471, mul_add(t163, t470, t145 * t469));
+    let t766 = p.tau_t0_inertia_xx * mul_add(t55, t471, mul_add(t362, t470, t360 * t469));
+    let t767 = p.tau_t0_inertia_yy * mul_add(t56, t471, mul_add(t363, t470, t361 * t469));
     let t768 = p.tau_t0_inertia_zz * mul_add(t471, t8, mul_add(t13, t470, t11 * t469));
-    let t769 = mul_add(t11, t768, mul_add(t145, t767, t144 * t766));
-    let t770 = mul_add(t13, t768, mul_add(t163, t767, t162 * t766));
+    let t769 = mul_add(t11, t768, mul_add(t361, t767, t360 * t766));
+    let t770 = mul_add(t13, t768, mul_add(t363, t767, t362 * t766));
     let t771 = mul_add(t8, t768, mul_add(t56, t767, t55 * t766));
-    let t772 = p.tau_t0_inertia_xx * mul_add(t55, t474, mul_add(t162, t473, t144 * t472));
-    let t773 = p.tau_t0_inertia_yy * mul_add(t56, t474, mul_add(t163, t473, t145 * t472));
+    let t772 = p.tau_t0_inertia_xx * mul_add(t55, t474, mul_add(t362, t473, t360 * t472));
+    let t773 = p.tau_t0_inertia_yy * mul_add(t56, t474, mul_add(t363, t473, t361 * t472));
     let t774 = p.tau_t0_inertia_zz * mul_add(t474, t8, mul_add(t13, t473, t11 * t472));
     let t775 = t590 - t681;
     let t776 = t591 - t682;
     let t777 = t592 - t683;
-    let t778 = p.w_platform_x_inertia_xx * mul_add(t68, t485, mul_add(t155, t484, t137 * t483));
+    let t778 = p.w_platform_x_inertia_xx * mul_add(t68, t485, mul_add(t370, t484, t368 * t483));
     let t779 = p.w_platform_x_inertia_yy * mul_add(t483, -t4, mul_add(s_cos, t485, t484 * t3));
-    let t780 = p.w_platform_x_inertia_zz * mul_add(t69, t485, mul_add(t154, t484, t136 * t483));
-    let t781 = mul_add(t4, -t779, mul_add(t136, t780, t137 * t778));
-    let t782 = mul_add(t154, t780, mul_add(t3, t779, t155 * t778));
+    let t780 = p.w_platform_x_inertia_zz * mul_add(t69, t485, mul_add(t371, t484, t369 * t483));
+    let t781 = mul_add(t4, -t779, mul_add(t369, t780, t368 * t778));
+    let t782 = mul_add(t371, t780, mul_add(t3, t779, t370 * t778));
     let t783 = mul_add(t69, t780, mul_add(s_cos, t779, t68 * t778));
-    let t784 = p.w_platform_x_inertia_xx * mul_add(t68, t488, mul_add(t155, t487, t137 * t486));
+    let t784 = p.w_platform_x_inertia_xx * mul_add(t68, t488, mul_add(t370, t487, t368 * t486));
     let t785 = p.w_platform_x_inertia_yy * mul_add(t486, -t4, mul_add(s_cos, t488, t487 * t3));
-    let t786 = p.w_platform_x_inertia_zz * mul_add(t69, t488, mul_add(t154, t487, t136 * t486));
+    let t786 = p.w_platform_x_inertia_zz * mul_add(t69, t488, mul_add(t371, t487, t369 * t486));
     let t787 = t605 - t681;
     let t788 = t606 - t682;
     let t789 = t607 - t683;
     let t790 = p.road_rate_inertia_xx * mul_add(t498, -t9, mul_add(t12, t497, t10 * t496));
-    let t791 = p.road_rate_inertia_yy * mul_add(t81, t498, mul_add(t153, t497, t135 * t496));
-    let t792 = p.road_rate_inertia_zz * mul_add(t82, t498, mul_add(t152, t497, t134 * t496));
-    let t793 = mul_add(t134, t792, mul_add(t135, t791, t10 * t790));
-    let t794 = mul_add(t152, t792, mul_add(t153, t791, t12 * t790));
+    let t791 = p.road_rate_inertia_yy * mul_add(t81, t498, mul_add(t378, t497, t376 * t496));
+    let t792 = p.road_rate_inertia_zz * mul_add(t82, t498, mul_add(t379, t497, t377 * t496));
+    let t793 = mul_add(t377, t792, mul_add(t376, t791, t10 * t790));
+    let t794 = mul_add(t379, t792, mul_add(t378, t791, t12 * t790));
     let t795 = mul_add(t9, -t790, mul_add(t82, t792, t81 * t791));
     let t796 = p.road_rate_inertia_xx * mul_add(t501, -t9, mul_add(t12, t500, t10 * t499));
-    let t797 = p.road_rate_inertia_yy * mul_add(t81, t501, mul_add(t153, t500, t135 * t499));
-    let t798 = p.road_rate_inertia_zz * mul_add(t82, t501, mul_add(t152, t500, t134 * t499));
+    let t797 = p.road_rate_inertia_yy * mul_add(t81, t501, mul_add(t378, t500, t376 * t499));
+    let t798 = p.road_rate_inertia_zz * mul_add(t82, t501, mul_add(t379, t500, t377 * t499));
     let t799 = t620 - t681;
     let t800 = t621 - t682;
     let t801 = t622 - t683;
-    let t802 = p.s_c_yaw_inertia_xx * mul_add(t93, t511, mul_add(t160, t510, t142 * t509));
-    let t803 = p.s_c_yaw_inertia_yy * mul_add(t94, t511, mul_add(t161, t510, t143 * t509));
+    let t802 = p.s_c_yaw_inertia_xx * mul_add(t93, t511, mul_add(t386, t510, t384 * t509));
+    let t803 = p.s_c_yaw_inertia_yy * mul_add(t94, t511, mul_add(t387, t510, t385 * t509));
     let t804 = p.s_c_yaw_inertia_zz * mul_add(t511, t8, mul_add(t13, t510, t11 * t509));
-    let t805 = mul_add(t11, t804, mul_add(t143, t803, t142 * t802));
-    let t806 = mul_add(t13, t804, mul_add(t161, t803, t160 * t802));
+    let t805 = mul_add(t11, t804, mul_add(t385, t803, t384 * t802));
+    let t806 = mul_add(t13, t804, mul_add(t387, t803, t386 * t802));
     let t807 = mul_add(t8, t804, mul_add(t94, t803, t93 * t802));
-    let t808 = p.s_c_yaw_inertia_xx * mul_add(t93, t514, mul_add(t160, t513, t142 * t512));
-    let t809 = p.s_c_yaw_inertia_yy * mul_add(t94, t514, mul_add(t161, t513, t143 * t512));
+    let t808 = p.s_c_yaw_inertia_xx * mul_add(t93, t514, mul_add(t386, t513, t384 * t512));
+    let t809 = p.s_c_yaw_inertia_yy * mul_add(t94, t514, mul_add(t387, t513, t385 * t512));
     let t810 = p.s_c_yaw_inertia_zz * mul_add(t514, t8, mul_add(t13, t513, t11 * t512));
     let t811 = t635 - t681;
     let t812 = t636 - t682;
     let t813 = t637 - t683;
-    let t814 = p.inv_d_0_inertia_xx * mul_add(t106, t525, mul_add(t151, t524, t133 * t523));
+    let t814 = p.inv_d_0_inertia_xx * mul_add(t106, t525, mul_add(t394, t524, t392 * t523));
     let t815 = p.inv_d_0_inertia_yy * mul_add(t523, -t4, mul_add(s_cos, t525, t524 * t3));
-    let t816 = p.inv_d_0_inertia_zz * mul_add(t107, t525, mul_add(t150, t524, t132 * t523));
-    let t817 = mul_add(t4, -t815, mul_add(t132, t816, t133 * t814));
-    let t818 = mul_add(t150, t816, mul_add(t3, t815, t151 * t814));
+    let t816 = p.inv_d_0_inertia_zz * mul_add(t107, t525, mul_add(t395, t524, t393 * t523));
+    let t817 = mul_add(t4, -t815, mul_add(t393, t816, t392 * t814));
+    let t818 = mul_add(t395, t816, mul_add(t3, t815, t394 * t814));
     let t819 = mul_add(t107, t816, mul_add(s_cos, t815, t106 * t814));
-    let t820 = p.inv_d_0_inertia_xx * mul_add(t106, t528, mul_add(t151, t527, t133 * t526));
+    let t820 = p.inv_d_0_inertia_xx * mul_add(t106, t528, mul_add(t394, t527, t392 * t526));
     let t821 = p.inv_d_0_inertia_yy * mul_add(t526, -t4, mul_add(s_cos, t528, t527 * t3));
-    let t822 = p.inv_d_0_inertia_zz * mul_add(t107, t528, mul_add(t150, t527, t132 * t526));
+    let t822 = p.inv_d_0_inertia_zz * mul_add(t107, t528, mul_add(t395, t527, t393 * t526));
     let t823 = t650 - t681;
     let t824 = t651 - t682;
     let t825 = t652 - t683;
@@ -4946,26 +4946,26 @@ pub fn balance_terms(
     let t827 = p.deflection_front_inertia_yy * mul_add(
         t120,
         t538,
-        mul_add(t149, t537, t131 * t536),
+        mul_add(t402, t537, t400 * t536),
     );
     let t828 = p.deflection_front_inertia_zz * mul_add(
         t121,
         t538,
-        mul_add(t148, t537, t130 * t536),
+        mul_add(t403, t537, t401 * t536),
     );
-    let t829 = mul_add(t130, t828, mul_add(t131, t827, t10 * t826));
-    let t830 = mul_add(t148, t828, mul_add(t149, t827, t12 * t826));
+    let t829 = mul_add(t401, t828, mul_add(t400, t827, t10 * t826));
+    let t830 = mul_add(t403, t828, mul_add(t402, t827, t12 * t826));
     let t831 = mul_add(t9, -t826, mul_add(t121, t828, t120 * t827));
     let t832 = p.deflection_front_inertia_xx * mul_add(t541, -t9, mul_add(t12, t540, t10 * t539));
     let t833 = p.deflection_front_inertia_yy * mul_add(
         t120,
         t541,
-        mul_add(t149, t540, t131 * t539),
+        mul_add(t402, t540, t400 * t539),
     );
     let t834 = p.deflection_front_inertia_zz * mul_add(
         t121,
         t541,
-        mul_add(t148, t540, t130 * t539),
+        mul_add(t403, t540, t401 * t539),
     );
     let t835 = t665 - t681;
     let t836 = t666 - t682;
@@ -5023,7 +5023,7 @@ pub fn balance_terms(
         + p.deflection_front_mass * mul_add(t674, -t836, t675 * t835);
     let t837 = t667 - t683;
     momentum_bias[0] = mul_add(t726, -t4, mul_add(t11, t724, t10 * t725))
-        + mul_add(t415, -t720, t413 * t721) + mul_add(t11, t738, mul_add(t147, t737, t146 * t736))
+        + mul_add(t415, -t720, t413 * t721) + mul_add(t11, t738, mul_add(t337, t737, t336 * t736))
         + mul_add(t431, -t734, t430 * t735)
         + mul_add(
             p.x_0_dot_mass,
@@ -5031,23 +5031,23 @@ pub fn balance_terms(
             mul_add(
                 p.c_yaw_mass,
                 mul_add(t555, -t741, t556 * t740),
-                mul_add(t4, -t749, mul_add(t140, t750, t141 * t748)),
+                mul_add(t4, -t749, mul_add(t345, t750, t344 * t748)),
             )
                 + mul_add(t445, -t746, t444 * t747),
         )
         + (mul_add(
                 p.h_front_mass,
                 mul_add(t585, -t765, t586 * t764),
-                mul_add(t138, t762, mul_add(t139, t761, t10 * t760))
+                mul_add(t353, t762, mul_add(t352, t761, t10 * t760))
                     + mul_add(t458, -t758, t457 * t759),
             )
-                + mul_add(t11, t774, mul_add(t145, t773, t144 * t772)))
+                + mul_add(t11, t774, mul_add(t361, t773, t360 * t772)))
         + (mul_add(
                 p.tau_t0_mass,
                 mul_add(t600, -t777, t601 * t776),
                 mul_add(t471, -t770, t470 * t771),
             )
-                + mul_add(t4, -t785, mul_add(t136, t786, t137 * t784))
+                + mul_add(t4, -t785, mul_add(t369, t786, t368 * t784))
                 + mul_add(t485, -t782, t484 * t783))
         + mul_add(
             p.road_rate_mass,
@@ -5055,27 +5055,27 @@ pub fn balance_terms(
             mul_add(
                 p.w_platform_x_mass,
                 mul_add(t615, -t789, t616 * t788),
-                mul_add(t134, t798, mul_add(t135, t797, t10 * t796)),
+                mul_add(t377, t798, mul_add(t376, t797, t10 * t796)),
             )
                 + mul_add(t498, -t794, t497 * t795),
         )
         + (mul_add(
                 p.s_c_yaw_mass,
                 mul_add(t645, -t813, t646 * t812),
-                mul_add(t11, t810, mul_add(t143, t809, t142 * t808))
+                mul_add(t11, t810, mul_add(t385, t809, t384 * t808))
                     + mul_add(t511, -t806, t510 * t807),
             )
-                + mul_add(t4, -t821, mul_add(t132, t822, t133 * t820)))
+                + mul_add(t4, -t821, mul_add(t393, t822, t392 * t820)))
         + (mul_add(
                 p.inv_d_0_mass,
                 mul_add(t660, -t825, t661 * t824),
                 mul_add(t525, -t818, t524 * t819),
             )
-                + mul_add(t130, t834, mul_add(t131, t833, t10 * t832))
+                + mul_add(t401, t834, mul_add(t400, t833, t10 * t832))
                 + mul_add(t538, -t830, t537 * t831))
         + p.deflection_front_mass * mul_add(t675, -t837, t676 * t836);
     momentum_bias[1] = mul_add(t13, t724, mul_add(t726, t3, t12 * t725))
-        + mul_add(t411, -t721, t415 * t719) + mul_add(t13, t738, mul_add(t165, t737, t164 * t736))
+        + mul_add(t411, -t721, t415 * t719) + mul_add(t13, t738, mul_add(t339, t737, t338 * t736))
         + mul_add(t429, -t735, t431 * t733)
         + mul_add(
             p.x_0_dot_mass,
@@ -5083,23 +5083,23 @@ pub fn balance_terms(
             mul_add(
                 p.c_yaw_mass,
                 mul_add(t556, -t739, t554 * t741),
-                mul_add(t158, t750, mul_add(t3, t749, t159 * t748)),
+                mul_add(t347, t750, mul_add(t3, t749, t346 * t748)),
             )
                 + mul_add(t443, -t747, t445 * t745),
         )
         + (mul_add(
                 p.h_front_mass,
                 mul_add(t586, -t763, t584 * t765),
-                mul_add(t156, t762, mul_add(t157, t761, t12 * t760))
+                mul_add(t355, t762, mul_add(t354, t761, t12 * t760))
                     + mul_add(t456, -t759, t458 * t757),
             )
-                + mul_add(t13, t774, mul_add(t163, t773, t162 * t772)))
+                + mul_add(t13, t774, mul_add(t363, t773, t362 * t772)))
         + (mul_add(
                 p.tau_t0_mass,
                 mul_add(t601, -t775, t599 * t777),
                 mul_add(t469, -t771, t471 * t769),
             )
-                + mul_add(t154, t786, mul_add(t3, t785, t155 * t784))
+                + mul_add(t371, t786, mul_add(t3, t785, t370 * t784))
                 + mul_add(t483, -t783, t485 * t781))
         + mul_add(
             p.road_rate_mass,
@@ -5107,182 +5107,182 @@ pub fn balance_terms(
             mul_add(
                 p.w_platform_x_mass,
                 mul_add(t616, -t787, t614 * t789),
-                mul_add(t152, t798, mul_add(t153, t797, t12 * t796)),
+                mul_add(t379, t798, mul_add(t378, t797, t12 * t796)),
             )
                 + mul_add(t496, -t795, t498 * t793),
         )
         + (mul_add(
                 p.s_c_yaw_mass,
                 mul_add(t646, -t811, t644 * t813),
-                mul_add(t13, t810, mul_add(t161, t809, t160 * t808))
+                mul_add(t13, t810, mul_add(t387, t809, t386 * t808))
                     + mul_add(t509, -t807, t511 * t805),
             )
-                + mul_add(t150, t822, mul_add(t3, t821, t151 * t820)))
+                + mul_add(t395, t822, mul_add(t3, t821, t394 * t820)))
         + (mul_add(
                 p.inv_d_0_mass,
                 mul_add(t661, -t823, t659 * t825),
                 mul_add(t523, -t819, t525 * t817),
             )
-                + mul_add(t148, t834, mul_add(t149, t833, t12 * t832))
+                + mul_add(t403, t834, mul_add(t402, t833, t12 * t832))
                 + mul_add(t536, -t831, t538 * t829))
         + p.deflection_front_mass * mul_add(t676, -t835, t674 * t837);
-    let t838 = t343 * t4;
-    let t839 = t343 * t3;
+    let t838 = t307 * t4;
+    let t839 = t307 * t3;
     let t840 = mul_add(
         s_yaw,
-        -(mul_add(t346, t6, t366) - t838),
-        c_yaw_2 * mul_add(t346, -t5, t368 + t839),
+        -(mul_add(t310, t6, t330) - t838),
+        c_yaw_2 * mul_add(t310, -t5, t332 + t839),
     );
-    momentum_jacobian[0][4] = mul_add(t349, -t4, mul_add(t354, t6, c_yaw_2 * t353))
-        + mul_add(t729, t359, t728 * t840);
-    momentum_jacobian[1][4] = mul_add(t354, -t5, mul_add(t349, t3, s_yaw * t353))
-        + mul_add(t727, -t840, t729 * t360);
-    let t841 = mul_add(t11, t344, mul_add(t10, t342, -t838));
-    let t842 = mul_add(t13, t344, mul_add(t12, t342, t839));
-    let t843 = mul_add(t342, -t9, mul_add(t344, t8, t357));
+    momentum_jacobian[0][4] = mul_add(t313, -t4, mul_add(t318, t6, c_yaw_2 * t317))
+        + mul_add(t729, t323, t728 * t840);
+    momentum_jacobian[1][4] = mul_add(t318, -t5, mul_add(t313, t3, s_yaw * t317))
+        + mul_add(t727, -t840, t729 * t324);
+    let t841 = mul_add(t11, t308, mul_add(t10, t306, -t838));
+    let t842 = mul_add(t13, t308, mul_add(t12, t306, t839));
+    let t843 = mul_add(t306, -t9, mul_add(t308, t8, t321));
     let t844 = mul_add(s_cos, -t842, t843 * t3);
     let t845 = mul_add(t843, t4, s_cos * t841);
-    momentum_jacobian[2][5] = mul_add(t337, -t9, mul_add(t340, t8, t364))
+    momentum_jacobian[2][5] = mul_add(t301, -t9, mul_add(t304, t8, t328))
         + mul_add(t728, -t844, t727 * t845);
     let t846 = mul_add(t842, -t4, -t841 * t3);
-    momentum_jacobian[0][5] = mul_add(t339, -t4, mul_add(t11, t340, t10 * t337))
+    momentum_jacobian[0][5] = mul_add(t303, -t4, mul_add(t11, t304, t10 * t301))
         + mul_add(t729, -t845, t728 * t846);
-    momentum_jacobian[1][5] = mul_add(t13, t340, mul_add(t339, t3, t12 * t337))
+    momentum_jacobian[1][5] = mul_add(t13, t304, mul_add(t303, t3, t12 * t301))
         + mul_add(t727, -t846, t729 * t844);
-    let t847 = mul_add(t11, t25, mul_add(t147, t24, t146 * t23));
-    let t848 = mul_add(t13, t25, mul_add(t165, t24, t164 * t23));
+    let t847 = mul_add(t11, t25, mul_add(t337, t24, t336 * t23));
+    let t848 = mul_add(t13, t25, mul_add(t339, t24, t338 * t23));
     let t849 = mul_add(t8, t25, mul_add(t17, t24, t16 * t23));
-    let t850 = t372 - t681;
-    let t851 = t373 - t682;
+    let t850 = t340 - t681;
+    let t851 = t341 - t682;
     let t852 = t19 - t683;
     let t853 = mul_add(t848, -t8, t13 * t849);
     let t854 = mul_add(t11, -t849, t847 * t8);
-    momentum_jacobian[2][6] = mul_add(t17, -t168, mul_add(t16, -t169, t203 * t8))
+    momentum_jacobian[2][6] = mul_add(t17, -t135, mul_add(t16, -t133, t136 * t8))
         + mul_add(t851, -t853, t850 * t854);
     let t855 = mul_add(t13, -t847, t11 * t848);
-    momentum_jacobian[0][6] = mul_add(t147, -t168, mul_add(t146, -t169, t11 * t203))
+    momentum_jacobian[0][6] = mul_add(t135, -t337, mul_add(t133, -t336, t11 * t136))
         + mul_add(t852, -t854, t851 * t855);
-    momentum_jacobian[1][6] = mul_add(t165, -t168, mul_add(t164, -t169, t13 * t203))
+    momentum_jacobian[1][6] = mul_add(t135, -t339, mul_add(t133, -t338, t13 * t136))
         + mul_add(t850, -t855, t852 * t853);
-    let t856 = mul_add(t4, -t37, mul_add(t140, t38, t141 * t36));
-    let t857 = mul_add(t158, t38, mul_add(t3, t37, t159 * t36));
+    let t856 = mul_add(t4, -t37, mul_add(t345, t38, t344 * t36));
+    let t857 = mul_add(t347, t38, mul_add(t3, t37, t346 * t36));
     let t858 = mul_add(t30, t38, mul_add(s_cos, t37, t29 * t36));
-    let t859 = t376 - t681;
-    let t860 = t377 - t682;
+    let t859 = t348 - t681;
+    let t860 = t349 - t682;
     let t861 = t32 - t683;
     let t862 = mul_add(s_cos, -t857, t858 * t3);
     let t863 = mul_add(t858, t4, s_cos * t856);
-    momentum_jacobian[2][7] = mul_add(t30, -t171, mul_add(t29, -t172, s_cos * t207))
+    momentum_jacobian[2][7] = mul_add(t30, -t142, mul_add(t29, -t139, s_cos * t141))
         + mul_add(t860, -t862, t859 * t863);
     let t864 = mul_add(t857, -t4, -t856 * t3);
-    momentum_jacobian[0][7] = mul_add(t140, -t171, mul_add(t207, -t4, -t141 * t172))
+    momentum_jacobian[0][7] = mul_add(t142, -t345, mul_add(t141, -t4, -t139 * t344))
         + mul_add(t861, -t863, t860 * t864);
-    momentum_jacobian[1][7] = mul_add(t158, -t171, mul_add(t159, -t172, t207 * t3))
+    momentum_jacobian[1][7] = mul_add(t142, -t347, mul_add(t139, -t346, t141 * t3))
         + mul_add(t859, -t864, t861 * t862);
-    let t865 = mul_add(t138, t52, mul_add(t139, t51, t10 * t50));
-    let t866 = mul_add(t156, t52, mul_add(t157, t51, t12 * t50));
+    let t865 = mul_add(t353, t52, mul_add(t352, t51, t10 * t50));
+    let t866 = mul_add(t355, t52, mul_add(t354, t51, t12 * t50));
     let t867 = mul_add(t9, -t50, mul_add(t44, t52, t43 * t51));
-    let t868 = t380 - t681;
-    let t869 = t381 - t682;
+    let t868 = t356 - t681;
+    let t869 = t357 - t682;
     let t870 = t46 - t683;
     let t871 = mul_add(t866, t9, t12 * t867);
     let t872 = mul_add(t865, -t9, -t10 * t867);
-    momentum_jacobian[2][8] = mul_add(t44, -t174, mul_add(t43, -t175, -t210 * t9))
+    momentum_jacobian[2][8] = mul_add(t44, -t147, mul_add(t43, -t146, -t145 * t9))
         + mul_add(t869, -t871, t868 * t872);
     let t873 = mul_add(t12, -t865, t10 * t866);
-    momentum_jacobian[0][8] = mul_add(t138, -t174, mul_add(t139, -t175, t10 * t210))
+    momentum_jacobian[0][8] = mul_add(t147, -t353, mul_add(t146, -t352, t10 * t145))
         + mul_add(t870, -t872, t869 * t873);
-    momentum_jacobian[1][8] = mul_add(t156, -t174, mul_add(t157, -t175, t12 * t210))
+    momentum_jacobian[1][8] = mul_add(t147, -t355, mul_add(t146, -t354, t12 * t145))
         + mul_add(t868, -t873, t870 * t871);
-    let t874 = mul_add(t11, t64, mul_add(t145, t63, t144 * t62));
-    let t875 = mul_add(t13, t64, mul_add(t163, t63, t162 * t62));
+    let t874 = mul_add(t11, t64, mul_add(t361, t63, t360 * t62));
+    let t875 = mul_add(t13, t64, mul_add(t363, t63, t362 * t62));
     let t876 = mul_add(t8, t64, mul_add(t56, t63, t55 * t62));
-    let t877 = t384 - t681;
-    let t878 = t385 - t682;
+    let t877 = t364 - t681;
+    let t878 = t365 - t682;
     let t879 = t58 - t683;
     let t880 = mul_add(t875, -t8, t13 * t876);
     let t881 = mul_add(t11, -t876, t874 * t8);
-    momentum_jacobian[2][9] = mul_add(t56, -t179, mul_add(t55, -t180, t218 * t8))
+    momentum_jacobian[2][9] = mul_add(t56, -t156, mul_add(t55, -t154, t157 * t8))
         + mul_add(t878, -t880, t877 * t881);
     let t882 = mul_add(t13, -t874, t11 * t875);
-    momentum_jacobian[0][9] = mul_add(t145, -t179, mul_add(t144, -t180, t11 * t218))
+    momentum_jacobian[0][9] = mul_add(t156, -t361, mul_add(t154, -t360, t11 * t157))
         + mul_add(t879, -t881, t878 * t882);
-    momentum_jacobian[1][9] = mul_add(t163, -t179, mul_add(t162, -t180, t13 * t218))
+    momentum_jacobian[1][9] = mul_add(t156, -t363, mul_add(t154, -t362, t13 * t157))
         + mul_add(t877, -t882, t879 * t880);
-    let t883 = mul_add(t4, -t75, mul_add(t136, t76, t137 * t74));
-    let t884 = mul_add(t154, t76, mul_add(t3, t75, t155 * t74));
+    let t883 = mul_add(t4, -t75, mul_add(t369, t76, t368 * t74));
+    let t884 = mul_add(t371, t76, mul_add(t3, t75, t370 * t74));
     let t885 = mul_add(t69, t76, mul_add(s_cos, t75, t68 * t74));
-    let t886 = t388 - t681;
-    let t887 = t389 - t682;
+    let t886 = t372 - t681;
+    let t887 = t373 - t682;
     let t888 = t71 - t683;
     let t889 = mul_add(s_cos, -t884, t885 * t3);
     let t890 = mul_add(t885, t4, s_cos * t883);
-    momentum_jacobian[2][10] = mul_add(t69, -t182, mul_add(t68, -t183, s_cos * t222))
+    momentum_jacobian[2][10] = mul_add(t69, -t163, mul_add(t68, -t160, s_cos * t162))
         + mul_add(t887, -t889, t886 * t890);
     let t891 = mul_add(t884, -t4, -t883 * t3);
-    momentum_jacobian[0][10] = mul_add(t136, -t182, mul_add(t222, -t4, -t137 * t183))
+    momentum_jacobian[0][10] = mul_add(t163, -t369, mul_add(t162, -t4, -t160 * t368))
         + mul_add(t888, -t890, t887 * t891);
-    momentum_jacobian[1][10] = mul_add(t154, -t182, mul_add(t155, -t183, t222 * t3))
+    momentum_jacobian[1][10] = mul_add(t163, -t371, mul_add(t160, -t370, t162 * t3))
         + mul_add(t886, -t891, t888 * t889);
-    let t892 = mul_add(t134, t90, mul_add(t135, t89, t10 * t88));
-    let t893 = mul_add(t152, t90, mul_add(t153, t89, t12 * t88));
+    let t892 = mul_add(t377, t90, mul_add(t376, t89, t10 * t88));
+    let t893 = mul_add(t379, t90, mul_add(t378, t89, t12 * t88));
     let t894 = mul_add(t9, -t88, mul_add(t82, t90, t81 * t89));
-    let t895 = t392 - t681;
-    let t896 = t393 - t682;
+    let t895 = t380 - t681;
+    let t896 = t381 - t682;
     let t897 = t84 - t683;
     let t898 = mul_add(t893, t9, t12 * t894);
     let t899 = mul_add(t892, -t9, -t10 * t894);
-    momentum_jacobian[2][11] = mul_add(t82, -t185, mul_add(t81, -t186, -t225 * t9))
+    momentum_jacobian[2][11] = mul_add(t82, -t168, mul_add(t81, -t167, -t166 * t9))
         + mul_add(t896, -t898, t895 * t899);
     let t900 = mul_add(t12, -t892, t10 * t893);
-    momentum_jacobian[0][11] = mul_add(t134, -t185, mul_add(t135, -t186, t10 * t225))
+    momentum_jacobian[0][11] = mul_add(t168, -t377, mul_add(t167, -t376, t10 * t166))
         + mul_add(t897, -t899, t896 * t900);
-    momentum_jacobian[1][11] = mul_add(t152, -t185, mul_add(t153, -t186, t12 * t225))
+    momentum_jacobian[1][11] = mul_add(t168, -t379, mul_add(t167, -t378, t12 * t166))
         + mul_add(t895, -t900, t897 * t898);
-    let t901 = mul_add(t11, t102, mul_add(t143, t101, t142 * t100));
-    let t902 = mul_add(t13, t102, mul_add(t161, t101, t160 * t100));
+    let t901 = mul_add(t11, t102, mul_add(t385, t101, t384 * t100));
+    let t902 = mul_add(t13, t102, mul_add(t387, t101, t386 * t100));
     let t903 = mul_add(t8, t102, mul_add(t94, t101, t93 * t100));
-    let t904 = t396 - t681;
-    let t905 = t397 - t682;
+    let t904 = t388 - t681;
+    let t905 = t389 - t682;
     let t906 = t96 - t683;
     let t907 = mul_add(t902, -t8, t13 * t903);
     let t908 = mul_add(t11, -t903, t901 * t8);
-    momentum_jacobian[2][12] = mul_add(t94, -t190, mul_add(t93, -t191, t233 * t8))
+    momentum_jacobian[2][12] = mul_add(t94, -t177, mul_add(t93, -t175, t178 * t8))
         + mul_add(t905, -t907, t904 * t908);
     let t909 = mul_add(t13, -t901, t11 * t902);
-    momentum_jacobian[0][12] = mul_add(t143, -t190, mul_add(t142, -t191, t11 * t233))
+    momentum_jacobian[0][12] = mul_add(t177, -t385, mul_add(t175, -t384, t11 * t178))
         + mul_add(t906, -t908, t905 * t909);
-    momentum_jacobian[1][12] = mul_add(t161, -t190, mul_add(t160, -t191, t13 * t233))
+    momentum_jacobian[1][12] = mul_add(t177, -t387, mul_add(t175, -t386, t13 * t178))
         + mul_add(t904, -t909, t906 * t907);
-    let t910 = mul_add(t4, -t114, mul_add(t132, t115, t133 * t113));
-    let t911 = mul_add(t150, t115, mul_add(t3, t114, t151 * t113));
+    let t910 = mul_add(t4, -t114, mul_add(t393, t115, t392 * t113));
+    let t911 = mul_add(t395, t115, mul_add(t3, t114, t394 * t113));
     let t912 = mul_add(t107, t115, mul_add(s_cos, t114, t106 * t113));
-    let t913 = t400 - t681;
-    let t914 = t401 - t682;
+    let t913 = t396 - t681;
+    let t914 = t397 - t682;
     let t915 = t109 - t683;
     let t916 = mul_add(s_cos, -t911, t912 * t3);
     let t917 = mul_add(t912, t4, s_cos * t910);
-    momentum_jacobian[2][13] = mul_add(t107, -t193, mul_add(t106, -t194, s_cos * t237))
+    momentum_jacobian[2][13] = mul_add(t107, -t184, mul_add(t106, -t181, s_cos * t183))
         + mul_add(t914, -t916, t913 * t917);
     let t918 = mul_add(t911, -t4, -t910 * t3);
-    momentum_jacobian[0][13] = mul_add(t132, -t193, mul_add(t237, -t4, -t133 * t194))
+    momentum_jacobian[0][13] = mul_add(t184, -t393, mul_add(t183, -t4, -t181 * t392))
         + mul_add(t915, -t917, t914 * t918);
-    momentum_jacobian[1][13] = mul_add(t150, -t193, mul_add(t151, -t194, t237 * t3))
+    momentum_jacobian[1][13] = mul_add(t184, -t395, mul_add(t181, -t394, t183 * t3))
         + mul_add(t913, -t918, t915 * t916);
-    let t919 = mul_add(t130, t129, mul_add(t131, t128, t10 * t127));
-    let t920 = mul_add(t148, t129, mul_add(t149, t128, t12 * t127));
+    let t919 = mul_add(t401, t129, mul_add(t400, t128, t10 * t127));
+    let t920 = mul_add(t403, t129, mul_add(t402, t128, t12 * t127));
     let t921 = mul_add(t9, -t127, mul_add(t121, t129, t120 * t128));
     let t922 = t404 - t681;
     let t923 = t405 - t682;
     let t924 = t123 - t683;
     let t925 = mul_add(t920, t9, t12 * t921);
     let t926 = mul_add(t919, -t9, -t10 * t921);
-    momentum_jacobian[2][14] = mul_add(t121, -t196, mul_add(t120, -t197, -t240 * t9))
+    momentum_jacobian[2][14] = mul_add(t121, -t189, mul_add(t120, -t188, -t187 * t9))
         + mul_add(t923, -t925, t922 * t926);
     let t927 = mul_add(t12, -t919, t10 * t920);
-    momentum_jacobian[0][14] = mul_add(t130, -t196, mul_add(t131, -t197, t10 * t240))
+    momentum_jacobian[0][14] = mul_add(t189, -t401, mul_add(t188, -t400, t10 * t187))
         + mul_add(t924, -t926, t923 * t927);
-    momentum_jacobian[1][14] = mul_add(t148, -t196, mul_add(t149, -t197, t12 * t240))
+    momentum_jacobian[1][14] = mul_add(t189, -t403, mul_add(t188, -t402, t12 * t187))
         + mul_add(t922, -t927, t924 * t925);
 }
 

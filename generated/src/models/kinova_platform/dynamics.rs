@@ -17,7 +17,7 @@
 //   forward_dynamics             1766 add  2230 mul  12 div  18 sin/cos
 //   forward_dynamics_and_factor  1766 add  2230 mul  12 div  18 sin/cos
 //   suspension                     60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 2abf8e42aba82110198479b2f53e401c2ab71e204d6d199d8e9a883c29513aab
+// Content sha256: 0d7330f1806c036fa80503daffce32d3da027be11decd0114ba4a137ddabf2a1
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -161,83 +161,33 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t33 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_x;
     let t34 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_y;
     let t35 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_z;
-    let t36 = t35;
-    let t37 = mul_add(s_jaco_j2s6s200_joint_6, t34, -c_jaco_j2s6s200_joint_6 * t33);
-    let t38 = mul_add(t30, -t34, t31 * t33);
-    let t39 = mul_add(t28, -t34, t29 * t33);
-    let t40 = mul_add(
-        s_jaco_j2s6s200_joint_5,
-        t39,
-        mul_add(c_jaco_j2s6s200_joint_5, t38, 0.0000000000048965888601467475 * t37),
-    );
-    let t41 = mul_add(t24, t39, mul_add(t25, t38, t37));
-    let t42 = mul_add(t22, t39, mul_add(t23, t38, -0.00000000000020682310711021444 * t37));
-    let t43 = mul_add(
-        s_jaco_j2s6s200_joint_4,
-        -t42,
-        mul_add(c_jaco_j2s6s200_joint_4, -t41, 0.0000000000048965888601467475 * t40),
-    );
-    let t44 = mul_add(t18, t42, mul_add(t19, t41, -t40));
-    let t45 = s_jaco_j2s6s200_joint_3 * t44;
-    let t46 = mul_add(t16, t42, mul_add(t17, t41, 0.00000000000020682310711021444 * t40));
-    let t47 = c_jaco_j2s6s200_joint_3 * t46;
-    let t48 = mul_add(0.00000000000020682310711021444, -(t45 - t47), -t43);
-    let t49 = mul_add(s_jaco_j2s6s200_joint_3, t46, c_jaco_j2s6s200_joint_3 * t44);
-    let t50 = mul_add(-0.00000000000020682310711021444, t43, t45) - t47;
-    let t51 = mul_add(
-        s_jaco_j2s6s200_joint_2,
-        -t50,
-        mul_add(c_jaco_j2s6s200_joint_2, -t49, 0.0000000000048965888601467475 * t48),
-    );
-    let t52 = mul_add(t9, t50, mul_add(t10, t49, -t48));
-    let t53 = mul_add(t7, t50, mul_add(t8, t49, 0.00000000000020682310711021444 * t48));
-    let t54 = mul_add(
-        0.00000000000020682310711021444,
-        -mul_add(c_jaco_j2s6s200_joint_1, -t53, s_jaco_j2s6s200_joint_1 * t52),
-        -t51,
-    );
-    let t55 = mul_add(t1, t53, mul_add(t2, t52, -0.0000000000000000000000010127277222968137 * t51));
-    let t56 = mul_add(c_pitch, t55, s_pitch * t54);
-    let t57 = mul_add(t2, t53, mul_add(t3, t52, -0.00000000000020682310711021444 * t51));
-    let t58 = mul_add(s_pitch, -t55, c_pitch * t54);
-    let h_2_11 = mul_add(s_roll, t57, c_roll * t58);
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let t59 = mul_add(s_roll, -t58, c_roll * t57);
-    let h_0_11 = mul_add(s_yaw, -t59, c_yaw * t56);
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_1_11 = mul_add(s_yaw, t56, c_yaw * t59);
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let t60 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t34, p.jaco_j2s6s200_joint_6_inertia_yz);
-    let t61 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t33, p.jaco_j2s6s200_joint_6_inertia_xz);
-    let t62 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+    let t36 = p.jaco_j2s6s200_joint_1_mass * mul_add(
         p.jaco_j2s6s200_joint_1_com_z,
         p.jaco_j2s6s200_joint_1_com_z,
         p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
     );
-    let t63 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+    let t37 = p.jaco_j2s6s200_joint_2_mass * mul_add(
         p.jaco_j2s6s200_joint_2_com_z,
         p.jaco_j2s6s200_joint_2_com_z,
         p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
     );
-    let t64 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+    let t38 = p.jaco_j2s6s200_joint_3_mass * mul_add(
         p.jaco_j2s6s200_joint_3_com_z,
         p.jaco_j2s6s200_joint_3_com_z,
         p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
     );
-    let t65 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+    let t39 = p.jaco_j2s6s200_joint_4_mass * mul_add(
         p.jaco_j2s6s200_joint_4_com_z,
         p.jaco_j2s6s200_joint_4_com_z,
         p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
     );
-    let t66 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+    let t40 = p.jaco_j2s6s200_joint_5_mass * mul_add(
         p.jaco_j2s6s200_joint_5_com_z,
         p.jaco_j2s6s200_joint_5_com_z,
         p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
     );
-    let t67 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+    let t41 = t35;
+    let t42 = p.jaco_j2s6s200_joint_6_mass * mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
         p.jaco_j2s6s200_joint_6_com_z,
         mul_add(
@@ -246,596 +196,600 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
         ),
     );
-    let t68 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t33, p.jaco_j2s6s200_joint_6_inertia_xx)
-        + t67;
-    let t69 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t33, p.jaco_j2s6s200_joint_6_inertia_xy);
-    let t70 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t34, p.jaco_j2s6s200_joint_6_inertia_yy)
-        + t67;
-    let t71 = mul_add(
+    let t43 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t33, p.jaco_j2s6s200_joint_6_inertia_xx)
+        + t42;
+    let t44 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t33, p.jaco_j2s6s200_joint_6_inertia_xy);
+    let t45 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t33, p.jaco_j2s6s200_joint_6_inertia_xz);
+    let t46 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_y,
+        -t34,
+        p.jaco_j2s6s200_joint_6_inertia_yy + t42,
+    );
+    let t47 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t34, p.jaco_j2s6s200_joint_6_inertia_yz);
+    let t48 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
         -t35,
-        p.jaco_j2s6s200_joint_6_inertia_zz + t67,
+        p.jaco_j2s6s200_joint_6_inertia_zz + t42,
     );
-    h[11][11] = t71;
-    let t72 = mul_add(t29, t34, mul_add(t28, t33, 0.00000000000020682310711021444 * t36));
-    let t73 = mul_add(t31, t34, mul_add(t30, t33, -t36));
-    let t74 = mul_add(
+    h[11][11] = t48;
+    let t49 = mul_add(t29, t34, mul_add(t28, t33, 0.00000000000020682310711021444 * t41));
+    let t50 = mul_add(t31, t34, mul_add(t30, t33, -t41));
+    let t51 = mul_add(
         c_jaco_j2s6s200_joint_6,
         -t34,
-        mul_add(s_jaco_j2s6s200_joint_6, -t33, 0.0000000000048965888601467475 * t36),
+        mul_add(s_jaco_j2s6s200_joint_6, -t33, 0.0000000000048965888601467475 * t41),
     );
-    let t75 = mul_add(t29, t69, mul_add(t28, t68, 0.00000000000020682310711021444 * t61));
-    let t76 = mul_add(t29, t70, mul_add(t28, t69, 0.00000000000020682310711021444 * t60));
-    let t77 = mul_add(0.00000000000020682310711021444, t71, mul_add(t28, t61, t29 * t60));
-    let t78 = mul_add(t31, t69, mul_add(t30, t68, -t61));
-    let t79 = mul_add(t31, t70, mul_add(t30, t69, -t60));
-    let t80 = mul_add(t30, t61, mul_add(t31, t60, -t71));
-    let t81 = mul_add(
-        0.0000000000048965888601467475,
-        t71,
-        mul_add(s_jaco_j2s6s200_joint_6, -t61, -c_jaco_j2s6s200_joint_6 * t60),
-    );
-    let t82 = mul_add(
+    let t52 = mul_add(t29, t44, mul_add(t28, t43, 0.00000000000020682310711021444 * t45));
+    let t53 = mul_add(t29, t46, mul_add(t28, t44, 0.00000000000020682310711021444 * t47));
+    let t54 = mul_add(t29, t47, mul_add(t28, t45, 0.00000000000020682310711021444 * t48));
+    let t55 = mul_add(t31, t44, mul_add(t30, t43, -t45));
+    let t56 = mul_add(t31, t46, mul_add(t30, t44, -t47));
+    let t57 = mul_add(t31, t47, mul_add(t30, t45, -t48));
+    let t58 = mul_add(
         c_jaco_j2s6s200_joint_6,
-        -t76,
-        mul_add(s_jaco_j2s6s200_joint_6, -t75, 0.0000000000048965888601467475 * t77),
+        -t47,
+        mul_add(s_jaco_j2s6s200_joint_6, -t45, 0.0000000000048965888601467475 * t48),
     );
-    let t83 = mul_add(
+    let t59 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t53,
+        mul_add(s_jaco_j2s6s200_joint_6, -t52, 0.0000000000048965888601467475 * t54),
+    );
+    let t60 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_6_origin_y,
-        t73,
+        t50,
         p.jaco_j2s6s200_joint_6_origin_y * t32,
     );
-    let t84 = mul_add(
+    let t61 = mul_add(
         p.jaco_j2s6s200_joint_6_origin_y,
-        -t72,
-        mul_add(t31, t76, mul_add(t30, t75, -t77)),
+        -t49,
+        mul_add(t31, t53, mul_add(t30, t52, -t54)),
     );
-    let t85 = (p.jaco_j2s6s200_joint_5_inertia_xx + t66)
-        + (mul_add(t29, t76, mul_add(t28, t75, 0.00000000000020682310711021444 * t77)) + t83);
-    let t86 = (mul_add(p.jaco_j2s6s200_joint_5_com_y, -t26, p.jaco_j2s6s200_joint_5_inertia_yy)
-            + t66)
-        + mul_add(t31, t79, mul_add(t30, t78, -t80));
-    let t87 = mul_add(
+    let t62 = (p.jaco_j2s6s200_joint_5_inertia_xx + t40)
+        + (mul_add(t29, t53, mul_add(t28, t52, 0.00000000000020682310711021444 * t54)) + t60);
+    let t63 = mul_add(p.jaco_j2s6s200_joint_5_com_y, -t26, p.jaco_j2s6s200_joint_5_inertia_yy + t40)
+        + mul_add(t31, t56, mul_add(t30, t55, -t57));
+    let t64 = mul_add(
         -p.jaco_j2s6s200_joint_5_com_z,
         t26,
         mul_add(
             p.jaco_j2s6s200_joint_6_origin_y,
-            -t74,
+            -t51,
             mul_add(
                 c_jaco_j2s6s200_joint_6,
-                -t79,
-                mul_add(s_jaco_j2s6s200_joint_6, -t78, 0.0000000000048965888601467475 * t80),
+                -t56,
+                mul_add(s_jaco_j2s6s200_joint_6, -t55, 0.0000000000048965888601467475 * t57),
             ),
         ),
     );
-    let t88 = mul_add(p.jaco_j2s6s200_joint_5_com_z, -t27, p.jaco_j2s6s200_joint_5_inertia_zz + t66)
+    let t65 = mul_add(p.jaco_j2s6s200_joint_5_com_z, -t27, p.jaco_j2s6s200_joint_5_inertia_zz + t40)
         + (mul_add(
                 c_jaco_j2s6s200_joint_6,
                 -mul_add(
                     c_jaco_j2s6s200_joint_6,
-                    -t70,
-                    mul_add(s_jaco_j2s6s200_joint_6, -t69, 0.0000000000048965888601467475 * t60),
+                    -t46,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t44, 0.0000000000048965888601467475 * t47),
                 ),
                 mul_add(
                     s_jaco_j2s6s200_joint_6,
                     -mul_add(
                         c_jaco_j2s6s200_joint_6,
-                        -t69,
+                        -t44,
                         mul_add(
                             s_jaco_j2s6s200_joint_6,
-                            -t68,
-                            0.0000000000048965888601467475 * t61,
+                            -t43,
+                            0.0000000000048965888601467475 * t45,
                         ),
                     ),
-                    0.0000000000048965888601467475 * t81,
+                    0.0000000000048965888601467475 * t58,
                 ),
             )
-                + t83);
-    h[10][10] = t88;
-    let t89 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
-    let t90 = p.jaco_j2s6s200_joint_5_origin_z * t89;
-    let t91 = t26 + (t73 + t32);
-    let t92 = t27 + t74;
-    let t93 = mul_add(t23, t91, mul_add(t22, t72, -0.00000000000020682310711021444 * t92));
-    let t94 = mul_add(t25, t91, mul_add(t24, t72, t92));
-    let t95 = mul_add(
+                + t60);
+    h[10][10] = t65;
+    let t66 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
+    let t67 = p.jaco_j2s6s200_joint_5_origin_z * t66;
+    let t68 = t26 + (t50 + t32);
+    let t69 = t27 + t51;
+    let t70 = mul_add(t23, t68, mul_add(t22, t49, -0.00000000000020682310711021444 * t69));
+    let t71 = mul_add(t25, t68, mul_add(t24, t49, t69));
+    let t72 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t91,
-        mul_add(s_jaco_j2s6s200_joint_5, t72, 0.0000000000048965888601467475 * t92),
+        t68,
+        mul_add(s_jaco_j2s6s200_joint_5, t49, 0.0000000000048965888601467475 * t69),
     );
-    let t96 = mul_add(t23, t84, mul_add(t22, t85, -0.00000000000020682310711021444 * t82));
-    let t97 = mul_add(t23, t86, mul_add(t22, t84, -0.00000000000020682310711021444 * t87));
-    let t98 = mul_add(t23, t87, mul_add(t22, t82, -0.00000000000020682310711021444 * t88));
-    let t99 = mul_add(t25, t84, mul_add(t24, t85, t82));
-    let t100 = mul_add(t25, t86, mul_add(t24, t84, t87));
-    let t101 = mul_add(t25, t87, mul_add(t24, t82, t88));
-    let t102 = mul_add(
+    let t73 = mul_add(t23, t61, mul_add(t22, t62, -0.00000000000020682310711021444 * t59));
+    let t74 = mul_add(t23, t63, mul_add(t22, t61, -0.00000000000020682310711021444 * t64));
+    let t75 = mul_add(t23, t64, mul_add(t22, t59, -0.00000000000020682310711021444 * t65));
+    let t76 = mul_add(t25, t61, mul_add(t24, t62, t59));
+    let t77 = mul_add(t25, t63, mul_add(t24, t61, t64));
+    let t78 = mul_add(t25, t64, mul_add(t24, t59, t65));
+    let t79 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t87,
-        mul_add(s_jaco_j2s6s200_joint_5, t82, 0.0000000000048965888601467475 * t88),
+        t64,
+        mul_add(s_jaco_j2s6s200_joint_5, t59, 0.0000000000048965888601467475 * t65),
     );
-    h[9][10] = t102;
-    h[10][9] = t102;
-    let t103 = mul_add(t25, t97, mul_add(t24, t96, t98));
-    let t104 = 0.0000000000048965888601467475 * t102;
-    let t105 = mul_add(
+    h[9][10] = t79;
+    h[10][9] = t79;
+    let t80 = mul_add(t25, t74, mul_add(t24, t73, t75));
+    let t81 = 0.0000000000048965888601467475 * t79;
+    let t82 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_5_origin_z,
-        t95,
-        p.jaco_j2s6s200_joint_5_origin_z * t90,
+        t72,
+        p.jaco_j2s6s200_joint_5_origin_z * t67,
     );
-    let t106 = mul_add(
+    let t83 = mul_add(
         p.jaco_j2s6s200_joint_5_origin_z,
-        -t93,
+        -t70,
         mul_add(
             c_jaco_j2s6s200_joint_5,
-            t97,
-            mul_add(s_jaco_j2s6s200_joint_5, t96, 0.0000000000048965888601467475 * t98),
+            t74,
+            mul_add(s_jaco_j2s6s200_joint_5, t73, 0.0000000000048965888601467475 * t75),
         ),
     );
-    let t107 = (p.jaco_j2s6s200_joint_4_inertia_xx + t65)
-        + (mul_add(t23, t97, mul_add(t22, t96, -0.00000000000020682310711021444 * t98)) + t105);
-    let t108 = (mul_add(p.jaco_j2s6s200_joint_4_com_y, -t20, p.jaco_j2s6s200_joint_4_inertia_yy)
-            + t65)
-        + (mul_add(t25, t100, mul_add(t24, t99, t101)) + t105);
-    let t109 = mul_add(
+    let t84 = (p.jaco_j2s6s200_joint_4_inertia_xx + t39)
+        + (mul_add(t23, t74, mul_add(t22, t73, -0.00000000000020682310711021444 * t75)) + t82);
+    let t85 = mul_add(p.jaco_j2s6s200_joint_4_com_y, -t20, p.jaco_j2s6s200_joint_4_inertia_yy + t39)
+        + (mul_add(t25, t77, mul_add(t24, t76, t78)) + t82);
+    let t86 = mul_add(
         -p.jaco_j2s6s200_joint_4_com_z,
         t20,
         mul_add(
             p.jaco_j2s6s200_joint_5_origin_z,
-            -t94,
+            -t71,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t100,
-                mul_add(s_jaco_j2s6s200_joint_5, t99, 0.0000000000048965888601467475 * t101),
+                t77,
+                mul_add(s_jaco_j2s6s200_joint_5, t76, 0.0000000000048965888601467475 * t78),
             ),
         ),
     );
-    let t110 = mul_add(
-        p.jaco_j2s6s200_joint_4_com_z,
-        -t21,
-        p.jaco_j2s6s200_joint_4_inertia_zz + t65,
-    )
+    let t87 = mul_add(p.jaco_j2s6s200_joint_4_com_z, -t21, p.jaco_j2s6s200_joint_4_inertia_zz + t39)
         + mul_add(
             c_jaco_j2s6s200_joint_5,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t86,
-                mul_add(s_jaco_j2s6s200_joint_5, t84, 0.0000000000048965888601467475 * t87),
+                t63,
+                mul_add(s_jaco_j2s6s200_joint_5, t61, 0.0000000000048965888601467475 * t64),
             ),
             mul_add(
                 s_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t84,
-                    mul_add(s_jaco_j2s6s200_joint_5, t85, 0.0000000000048965888601467475 * t82),
+                    t61,
+                    mul_add(s_jaco_j2s6s200_joint_5, t62, 0.0000000000048965888601467475 * t59),
                 ),
-                t104,
+                t81,
             ),
         );
-    h[9][9] = t110;
-    let t111 = p.jaco_j2s6s200_joint_4_mass + t89;
-    let t112 = p.jaco_j2s6s200_joint_4_origin_y * t111;
-    let t113 = t20 + t94;
-    let t114 = t21 + (t95 + t90);
-    let t115 = mul_add(t17, t113, mul_add(t16, t93, 0.00000000000020682310711021444 * t114));
-    let t116 = mul_add(t19, t113, mul_add(t18, t93, -t114));
-    let t117 = mul_add(
+    h[9][9] = t87;
+    let t88 = p.jaco_j2s6s200_joint_4_mass + t66;
+    let t89 = p.jaco_j2s6s200_joint_4_origin_y * t88;
+    let t90 = t20 + t71;
+    let t91 = t21 + (t72 + t67);
+    let t92 = mul_add(t17, t90, mul_add(t16, t70, 0.00000000000020682310711021444 * t91));
+    let t93 = mul_add(t19, t90, mul_add(t18, t70, -t91));
+    let t94 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t113,
-        mul_add(s_jaco_j2s6s200_joint_4, -t93, 0.0000000000048965888601467475 * t114),
+        -t90,
+        mul_add(s_jaco_j2s6s200_joint_4, -t70, 0.0000000000048965888601467475 * t91),
     );
-    let t118 = mul_add(t17, t103, mul_add(t16, t107, 0.00000000000020682310711021444 * t106));
-    let t119 = mul_add(t17, t108, mul_add(t16, t103, 0.00000000000020682310711021444 * t109));
-    let t120 = mul_add(t17, t109, mul_add(t16, t106, 0.00000000000020682310711021444 * t110));
-    let t121 = mul_add(t19, t103, mul_add(t18, t107, -t106));
-    let t122 = mul_add(t19, t108, mul_add(t18, t103, -t109));
-    let t123 = mul_add(t19, t109, mul_add(t18, t106, -t110));
-    let t124 = mul_add(
+    let t95 = mul_add(t17, t80, mul_add(t16, t84, 0.00000000000020682310711021444 * t83));
+    let t96 = mul_add(t17, t85, mul_add(t16, t80, 0.00000000000020682310711021444 * t86));
+    let t97 = mul_add(t17, t86, mul_add(t16, t83, 0.00000000000020682310711021444 * t87));
+    let t98 = mul_add(t19, t80, mul_add(t18, t84, -t83));
+    let t99 = mul_add(t19, t85, mul_add(t18, t80, -t86));
+    let t100 = mul_add(t19, t86, mul_add(t18, t83, -t87));
+    let t101 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t109,
-        mul_add(s_jaco_j2s6s200_joint_4, -t106, 0.0000000000048965888601467475 * t110),
+        -t86,
+        mul_add(s_jaco_j2s6s200_joint_4, -t83, 0.0000000000048965888601467475 * t87),
     );
-    let t125 = p.jaco_j2s6s200_joint_4_origin_y * t116;
-    let t126 = p.jaco_j2s6s200_joint_4_origin_z * t117;
-    let t127 = mul_add(
+    let t102 = p.jaco_j2s6s200_joint_4_origin_y * t93;
+    let t103 = p.jaco_j2s6s200_joint_4_origin_z * t94;
+    let t104 = mul_add(
         2.0,
-        t125 + t126,
-        t111 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t15),
+        t102 + t103,
+        t88 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t15),
     );
-    let t128 = mul_add(
+    let t105 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_y,
-        -t115,
-        mul_add(t19, t119, mul_add(t18, t118, -t120)),
+        -t92,
+        mul_add(t19, t96, mul_add(t18, t95, -t97)),
     );
-    let t129 = mul_add(
+    let t106 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        -t115,
+        -t92,
         mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t119,
-            mul_add(s_jaco_j2s6s200_joint_4, -t118, 0.0000000000048965888601467475 * t120),
+            -t96,
+            mul_add(s_jaco_j2s6s200_joint_4, -t95, 0.0000000000048965888601467475 * t97),
         ),
     );
-    let t130 = (p.jaco_j2s6s200_joint_3_inertia_xx + t64)
-        + (mul_add(t17, t119, mul_add(t16, t118, 0.00000000000020682310711021444 * t120)) + t127);
-    let t131 = (mul_add(p.jaco_j2s6s200_joint_3_com_y, -t13, p.jaco_j2s6s200_joint_3_inertia_yy)
-            + t64)
+    let t107 = (p.jaco_j2s6s200_joint_3_inertia_xx + t38)
+        + (mul_add(t17, t96, mul_add(t16, t95, 0.00000000000020682310711021444 * t97)) + t104);
+    let t108 = mul_add(
+        p.jaco_j2s6s200_joint_3_com_y,
+        -t13,
+        p.jaco_j2s6s200_joint_3_inertia_yy + t38,
+    )
         + (mul_add(
                 2.0,
-                -t125,
+                -t102,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_y,
-                    -t112,
-                    mul_add(t19, t122, mul_add(t18, t121, -t123)),
+                    -t89,
+                    mul_add(t19, t99, mul_add(t18, t98, -t100)),
                 ),
             )
-                + t127);
-    let t132 = mul_add(
+                + t104);
+    let t109 = mul_add(
         -p.jaco_j2s6s200_joint_3_com_z,
         t13,
         mul_add(
             p.jaco_j2s6s200_joint_4_origin_z,
-            -t116,
+            -t93,
             mul_add(
                 p.jaco_j2s6s200_joint_4_origin_y,
-                -t117,
+                -t94,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_z,
-                    -t112,
+                    -t89,
                     mul_add(
                         c_jaco_j2s6s200_joint_4,
-                        -t122,
+                        -t99,
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
-                            -t121,
-                            0.0000000000048965888601467475 * t123,
+                            -t98,
+                            0.0000000000048965888601467475 * t100,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t133 = mul_add(
+    let t110 = mul_add(
         p.jaco_j2s6s200_joint_3_com_z,
         -t14,
-        p.jaco_j2s6s200_joint_3_inertia_zz + t64,
+        p.jaco_j2s6s200_joint_3_inertia_zz + t38,
     )
         + (mul_add(
                 2.0,
-                -t126,
+                -t103,
                 mul_add(
-                    t111,
+                    t88,
                     -t15,
                     mul_add(
                         c_jaco_j2s6s200_joint_4,
                         -mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t108,
+                            -t85,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t103,
-                                0.0000000000048965888601467475 * t109,
+                                -t80,
+                                0.0000000000048965888601467475 * t86,
                             ),
                         ),
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_4,
-                                -t103,
+                                -t80,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_4,
-                                    -t107,
-                                    0.0000000000048965888601467475 * t106,
+                                    -t84,
+                                    0.0000000000048965888601467475 * t83,
                                 ),
                             ),
-                            0.0000000000048965888601467475 * t124,
+                            0.0000000000048965888601467475 * t101,
                         ),
                     ),
                 ),
             )
-                + t127);
-    h[8][8] = t133;
-    let t134 = p.jaco_j2s6s200_joint_3_mass + t111;
-    let t135 = p.jaco_j2s6s200_joint_3_origin_y * t134;
-    let t136 = t13 + (t116 + t112);
-    let t137 = t14 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t111, t117);
-    let t138 = s_jaco_j2s6s200_joint_3 * t136;
-    let t139 = c_jaco_j2s6s200_joint_3 * t115;
-    let t140 = t138 - t139;
-    let t141 = mul_add(-0.00000000000020682310711021444, t137, t140);
-    let t142 = s_jaco_j2s6s200_joint_3 * t115;
-    let t143 = c_jaco_j2s6s200_joint_3 * t136;
-    let t144 = t142 + t143;
-    let t145 = mul_add(0.00000000000020682310711021444, -(t138 - t139), -t137);
-    let t146 = s_jaco_j2s6s200_joint_3 * t128;
-    let t147 = c_jaco_j2s6s200_joint_3 * t130;
-    let t148 = mul_add(-0.00000000000020682310711021444, t129, t146) - t147;
-    let t149 = s_jaco_j2s6s200_joint_3 * t131;
-    let t150 = c_jaco_j2s6s200_joint_3 * t128;
-    let t151 = mul_add(-0.00000000000020682310711021444, t132, t149) - t150;
-    let t152 = s_jaco_j2s6s200_joint_3 * t132;
-    let t153 = c_jaco_j2s6s200_joint_3 * t129;
-    let t154 = mul_add(-0.00000000000020682310711021444, t133, t152) - t153;
-    let t155 = mul_add(s_jaco_j2s6s200_joint_3, t130, t150);
-    let t156 = mul_add(c_jaco_j2s6s200_joint_3, t131, t146);
-    let t157 = mul_add(c_jaco_j2s6s200_joint_3, t132, s_jaco_j2s6s200_joint_3 * t129);
-    let t158 = mul_add(0.00000000000020682310711021444, -(t152 - t153), -t133);
-    let t159 = s_jaco_j2s6s200_joint_3 * t151;
-    let t160 = c_jaco_j2s6s200_joint_3 * t148;
-    let t161 = mul_add(0.00000000000020682310711021444, -(t159 - t160), -t154);
-    let t162 = p.jaco_j2s6s200_joint_3_origin_y * t144;
-    let t163 = mul_add(2.0, t162, p.jaco_j2s6s200_joint_3_origin_y * t135);
-    let t164 = mul_add(
+                + t104);
+    h[8][8] = t110;
+    let t111 = p.jaco_j2s6s200_joint_3_mass + t88;
+    let t112 = p.jaco_j2s6s200_joint_3_origin_y * t111;
+    let t113 = t13 + (t93 + t89);
+    let t114 = t14 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t88, t94);
+    let t115 = s_jaco_j2s6s200_joint_3 * t113;
+    let t116 = c_jaco_j2s6s200_joint_3 * t92;
+    let t117 = t115 - t116;
+    let t118 = mul_add(-0.00000000000020682310711021444, t114, t117);
+    let t119 = s_jaco_j2s6s200_joint_3 * t92;
+    let t120 = c_jaco_j2s6s200_joint_3 * t113;
+    let t121 = t119 + t120;
+    let t122 = mul_add(0.00000000000020682310711021444, -(t115 - t116), -t114);
+    let t123 = s_jaco_j2s6s200_joint_3 * t105;
+    let t124 = c_jaco_j2s6s200_joint_3 * t107;
+    let t125 = mul_add(-0.00000000000020682310711021444, t106, t123) - t124;
+    let t126 = s_jaco_j2s6s200_joint_3 * t108;
+    let t127 = c_jaco_j2s6s200_joint_3 * t105;
+    let t128 = mul_add(-0.00000000000020682310711021444, t109, t126) - t127;
+    let t129 = s_jaco_j2s6s200_joint_3 * t109;
+    let t130 = c_jaco_j2s6s200_joint_3 * t106;
+    let t131 = mul_add(-0.00000000000020682310711021444, t110, t129) - t130;
+    let t132 = mul_add(s_jaco_j2s6s200_joint_3, t107, t127);
+    let t133 = mul_add(c_jaco_j2s6s200_joint_3, t108, t123);
+    let t134 = mul_add(c_jaco_j2s6s200_joint_3, t109, s_jaco_j2s6s200_joint_3 * t106);
+    let t135 = mul_add(0.00000000000020682310711021444, -(t129 - t130), -t110);
+    let t136 = s_jaco_j2s6s200_joint_3 * t128;
+    let t137 = c_jaco_j2s6s200_joint_3 * t125;
+    let t138 = mul_add(0.00000000000020682310711021444, -(t136 - t137), -t131);
+    let t139 = p.jaco_j2s6s200_joint_3_origin_y * t121;
+    let t140 = mul_add(2.0, t139, p.jaco_j2s6s200_joint_3_origin_y * t112);
+    let t141 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        -t141,
-        mul_add(c_jaco_j2s6s200_joint_3, t151, s_jaco_j2s6s200_joint_3 * t148),
+        -t118,
+        mul_add(c_jaco_j2s6s200_joint_3, t128, s_jaco_j2s6s200_joint_3 * t125),
     );
-    let t165 = (p.jaco_j2s6s200_joint_2_inertia_xx + t63)
-        + ((mul_add(-0.00000000000020682310711021444, t154, t159) - t160) + t163);
-    let t166 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t11, p.jaco_j2s6s200_joint_2_inertia_yy)
-            + t63)
-        + mul_add(c_jaco_j2s6s200_joint_3, t156, s_jaco_j2s6s200_joint_3 * t155);
-    let t167 = mul_add(
+    let t142 = (p.jaco_j2s6s200_joint_2_inertia_xx + t37)
+        + ((mul_add(-0.00000000000020682310711021444, t131, t136) - t137) + t140);
+    let t143 = mul_add(
+        p.jaco_j2s6s200_joint_2_com_y,
+        -t11,
+        p.jaco_j2s6s200_joint_2_inertia_yy + t37,
+    )
+        + mul_add(c_jaco_j2s6s200_joint_3, t133, s_jaco_j2s6s200_joint_3 * t132);
+    let t144 = mul_add(
         -p.jaco_j2s6s200_joint_2_com_z,
         t11,
         mul_add(
             p.jaco_j2s6s200_joint_3_origin_y,
-            -t145,
+            -t122,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_3, -t156, c_jaco_j2s6s200_joint_3 * t155),
-                -t157,
+                mul_add(s_jaco_j2s6s200_joint_3, -t133, c_jaco_j2s6s200_joint_3 * t132),
+                -t134,
             ),
         ),
     );
-    let t168 = mul_add(
+    let t145 = mul_add(
         p.jaco_j2s6s200_joint_2_com_z,
         -t12,
-        p.jaco_j2s6s200_joint_2_inertia_zz + t63,
+        p.jaco_j2s6s200_joint_2_inertia_zz + t37,
     )
         + (mul_add(
                 0.00000000000020682310711021444,
                 mul_add(
                     s_jaco_j2s6s200_joint_3,
-                    -mul_add(0.00000000000020682310711021444, -(t149 - t150), -t132),
+                    -mul_add(0.00000000000020682310711021444, -(t126 - t127), -t109),
                     c_jaco_j2s6s200_joint_3 * mul_add(
                         0.00000000000020682310711021444,
-                        -(t146 - t147),
-                        -t129,
+                        -(t123 - t124),
+                        -t106,
                     ),
                 ),
-                -t158,
+                -t135,
             )
-                + t163);
-    h[7][7] = t168;
-    let t169 = p.jaco_j2s6s200_joint_2_mass + t134;
-    let t170 = p.jaco_j2s6s200_joint_2_origin_y * t169;
-    let t171 = t11 + (t144 + t135);
-    let t172 = t12 + t145;
-    let t173 = mul_add(t8, t171, mul_add(t7, t141, 0.00000000000020682310711021444 * t172));
-    let t174 = mul_add(t10, t171, mul_add(t9, t141, -t172));
-    let t175 = mul_add(
+                + t140);
+    h[7][7] = t145;
+    let t146 = p.jaco_j2s6s200_joint_2_mass + t111;
+    let t147 = p.jaco_j2s6s200_joint_2_origin_y * t146;
+    let t148 = t11 + (t121 + t112);
+    let t149 = t12 + t122;
+    let t150 = mul_add(t8, t148, mul_add(t7, t118, 0.00000000000020682310711021444 * t149));
+    let t151 = mul_add(t10, t148, mul_add(t9, t118, -t149));
+    let t152 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t171,
-        mul_add(s_jaco_j2s6s200_joint_2, -t141, 0.0000000000048965888601467475 * t172),
+        -t148,
+        mul_add(s_jaco_j2s6s200_joint_2, -t118, 0.0000000000048965888601467475 * t149),
     );
-    let t176 = mul_add(t8, t164, mul_add(t7, t165, 0.00000000000020682310711021444 * t161));
-    let t177 = mul_add(t8, t166, mul_add(t7, t164, 0.00000000000020682310711021444 * t167));
-    let t178 = mul_add(t8, t167, mul_add(t7, t161, 0.00000000000020682310711021444 * t168));
-    let t179 = mul_add(t10, t164, mul_add(t9, t165, -t161));
-    let t180 = mul_add(t10, t166, mul_add(t9, t164, -t167));
-    let t181 = mul_add(t10, t167, mul_add(t9, t161, -t168));
-    let t182 = mul_add(
+    let t153 = mul_add(t8, t141, mul_add(t7, t142, 0.00000000000020682310711021444 * t138));
+    let t154 = mul_add(t8, t143, mul_add(t7, t141, 0.00000000000020682310711021444 * t144));
+    let t155 = mul_add(t8, t144, mul_add(t7, t138, 0.00000000000020682310711021444 * t145));
+    let t156 = mul_add(t10, t141, mul_add(t9, t142, -t138));
+    let t157 = mul_add(t10, t143, mul_add(t9, t141, -t144));
+    let t158 = mul_add(t10, t144, mul_add(t9, t138, -t145));
+    let t159 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t167,
-        mul_add(s_jaco_j2s6s200_joint_2, -t161, 0.0000000000048965888601467475 * t168),
+        -t144,
+        mul_add(s_jaco_j2s6s200_joint_2, -t138, 0.0000000000048965888601467475 * t145),
     );
-    let t183 = p.jaco_j2s6s200_joint_2_origin_y * t174;
-    let t184 = p.jaco_j2s6s200_joint_2_origin_z * t175;
-    let t185 = mul_add(
+    let t160 = p.jaco_j2s6s200_joint_2_origin_y * t151;
+    let t161 = p.jaco_j2s6s200_joint_2_origin_z * t152;
+    let t162 = mul_add(
         2.0,
-        t183 + t184,
-        t169 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t6),
+        t160 + t161,
+        t146 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t6),
     );
-    let t186 = mul_add(
+    let t163 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t173,
-        mul_add(t10, t177, mul_add(t9, t176, -t178)),
+        -t150,
+        mul_add(t10, t154, mul_add(t9, t153, -t155)),
     );
-    let t187 = mul_add(
+    let t164 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        -t173,
+        -t150,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t177,
-            mul_add(s_jaco_j2s6s200_joint_2, -t176, 0.0000000000048965888601467475 * t178),
+            -t154,
+            mul_add(s_jaco_j2s6s200_joint_2, -t153, 0.0000000000048965888601467475 * t155),
         ),
     );
-    let t188 = (p.jaco_j2s6s200_joint_1_inertia_xx + t62)
-        + (mul_add(t8, t177, mul_add(t7, t176, 0.00000000000020682310711021444 * t178)) + t185);
-    let t189 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t4, p.jaco_j2s6s200_joint_1_inertia_yy)
-            + t62)
+    let t165 = (p.jaco_j2s6s200_joint_1_inertia_xx + t36)
+        + (mul_add(t8, t154, mul_add(t7, t153, 0.00000000000020682310711021444 * t155)) + t162);
+    let t166 = mul_add(p.jaco_j2s6s200_joint_1_com_y, -t4, p.jaco_j2s6s200_joint_1_inertia_yy + t36)
         + (mul_add(
                 2.0,
-                -t183,
+                -t160,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_y,
-                    -t170,
-                    mul_add(t10, t180, mul_add(t9, t179, -t181)),
+                    -t147,
+                    mul_add(t10, t157, mul_add(t9, t156, -t158)),
                 ),
             )
-                + t185);
-    let t190 = mul_add(
+                + t162);
+    let t167 = mul_add(
         -p.jaco_j2s6s200_joint_1_com_z,
         t4,
         mul_add(
             p.jaco_j2s6s200_joint_2_origin_z,
-            -t174,
+            -t151,
             mul_add(
                 p.jaco_j2s6s200_joint_2_origin_y,
-                -t175,
+                -t152,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_z,
-                    -t170,
+                    -t147,
                     mul_add(
                         c_jaco_j2s6s200_joint_2,
-                        -t180,
+                        -t157,
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
-                            -t179,
-                            0.0000000000048965888601467475 * t181,
+                            -t156,
+                            0.0000000000048965888601467475 * t158,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t191 = mul_add(p.jaco_j2s6s200_joint_1_com_z, -t5, p.jaco_j2s6s200_joint_1_inertia_zz + t62)
+    let t168 = mul_add(p.jaco_j2s6s200_joint_1_com_z, -t5, p.jaco_j2s6s200_joint_1_inertia_zz + t36)
         + (mul_add(
                 2.0,
-                -t184,
+                -t161,
                 mul_add(
-                    t169,
+                    t146,
                     -t6,
                     mul_add(
                         c_jaco_j2s6s200_joint_2,
                         -mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t166,
+                            -t143,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t164,
-                                0.0000000000048965888601467475 * t167,
+                                -t141,
+                                0.0000000000048965888601467475 * t144,
                             ),
                         ),
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_2,
-                                -t164,
+                                -t141,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_2,
-                                    -t165,
-                                    0.0000000000048965888601467475 * t161,
+                                    -t142,
+                                    0.0000000000048965888601467475 * t138,
                                 ),
                             ),
-                            0.0000000000048965888601467475 * t182,
+                            0.0000000000048965888601467475 * t159,
                         ),
                     ),
                 ),
             )
-                + t185);
-    h[6][6] = t191;
-    let t192 = p.jaco_j2s6s200_joint_1_mass + t169;
-    let t193 = p.jaco_mount_x * t192;
-    let t194 = p.jaco_j2s6s200_joint_1_origin_z * t192;
-    let t195 = t4 + (t174 + t170);
-    let t196 = t5 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t169, t175);
-    let t197 = t2 * t195;
-    let t198 = mul_add(t1, t173, mul_add(-0.0000000000000000000000010127277222968137, t196, t197));
-    let t199 = t2 * t173;
-    let t200 = mul_add(t3, t195, mul_add(-0.00000000000020682310711021444, t196, t199));
-    let t201 = mul_add(
+                + t162);
+    h[6][6] = t168;
+    let t169 = p.jaco_j2s6s200_joint_1_mass + t146;
+    let t170 = p.jaco_mount_x * t169;
+    let t171 = p.jaco_j2s6s200_joint_1_origin_z * t169;
+    let t172 = t4 + (t151 + t147);
+    let t173 = t5 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t146, t152);
+    let t174 = t2 * t172;
+    let t175 = mul_add(t1, t150, mul_add(-0.0000000000000000000000010127277222968137, t173, t174));
+    let t176 = t2 * t150;
+    let t177 = mul_add(t3, t172, mul_add(-0.00000000000020682310711021444, t173, t176));
+    let t178 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t195, c_jaco_j2s6s200_joint_1 * t173),
-        -t196,
+        mul_add(s_jaco_j2s6s200_joint_1, -t172, c_jaco_j2s6s200_joint_1 * t150),
+        -t173,
     );
-    let t202 = t2 * t186;
-    let t203 = mul_add(t1, t188, mul_add(-0.0000000000000000000000010127277222968137, t187, t202));
-    let t204 = mul_add(
+    let t179 = t2 * t163;
+    let t180 = mul_add(t1, t165, mul_add(-0.0000000000000000000000010127277222968137, t164, t179));
+    let t181 = mul_add(
         t2,
-        t189,
-        mul_add(t1, t186, -0.0000000000000000000000010127277222968137 * t190),
+        t166,
+        mul_add(t1, t163, -0.0000000000000000000000010127277222968137 * t167),
     );
-    let t205 = mul_add(
+    let t182 = mul_add(
         t2,
-        t190,
-        mul_add(t1, t187, -0.0000000000000000000000010127277222968137 * t191),
+        t167,
+        mul_add(t1, t164, -0.0000000000000000000000010127277222968137 * t168),
     );
-    let t206 = mul_add(t3, t186, mul_add(t2, t188, -0.00000000000020682310711021444 * t187));
-    let t207 = mul_add(t3, t189, mul_add(-0.00000000000020682310711021444, t190, t202));
-    let t208 = mul_add(t3, t190, mul_add(t2, t187, -0.00000000000020682310711021444 * t191));
-    let t209 = mul_add(
+    let t183 = mul_add(t3, t163, mul_add(t2, t165, -0.00000000000020682310711021444 * t164));
+    let t184 = mul_add(t3, t166, mul_add(-0.00000000000020682310711021444, t167, t179));
+    let t185 = mul_add(t3, t167, mul_add(t2, t164, -0.00000000000020682310711021444 * t168));
+    let t186 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t190, c_jaco_j2s6s200_joint_1 * t187),
-        -t191,
+        mul_add(s_jaco_j2s6s200_joint_1, -t167, c_jaco_j2s6s200_joint_1 * t164),
+        -t168,
     );
-    let t210 = mul_add(
+    let t187 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_1_origin_z,
-        t201,
-        p.jaco_j2s6s200_joint_1_origin_z * t194,
+        t178,
+        p.jaco_j2s6s200_joint_1_origin_z * t171,
     );
-    let t211 = t201 + t194;
-    let t212 = p.jaco_mount_x * t198;
-    let t213 = p.jaco_mount_z * t211;
-    let t214 = mul_add(2.0, t212 + t213, t192 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t0));
-    let t215 = mul_add(
+    let t188 = t178 + t171;
+    let t189 = p.jaco_mount_x * t175;
+    let t190 = p.jaco_mount_z * t188;
+    let t191 = mul_add(2.0, t189 + t190, t169 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t0));
+    let t192 = mul_add(
         p.jaco_mount_x,
-        -t200,
-        mul_add(t3, t204, mul_add(t2, t203, -0.00000000000020682310711021444 * t205)),
+        -t177,
+        mul_add(t3, t181, mul_add(t2, t180, -0.00000000000020682310711021444 * t182)),
     );
-    let t216 = mul_add(
+    let t193 = mul_add(
         p.jaco_mount_z,
-        -t198,
+        -t175,
         mul_add(
             p.jaco_mount_x,
-            -t211,
+            -t188,
             mul_add(
                 p.jaco_mount_z,
-                -t193,
+                -t170,
                 mul_add(
                     p.jaco_j2s6s200_joint_1_origin_z,
-                    -t198,
+                    -t175,
                     mul_add(
                         0.00000000000020682310711021444,
-                        mul_add(s_jaco_j2s6s200_joint_1, -t204, c_jaco_j2s6s200_joint_1 * t203),
-                        -t205,
+                        mul_add(s_jaco_j2s6s200_joint_1, -t181, c_jaco_j2s6s200_joint_1 * t180),
+                        -t182,
                     ),
                 ),
             ),
         ),
     );
-    let t217 = mul_add(
+    let t194 = mul_add(
         p.jaco_mount_z,
-        -t200,
+        -t177,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t200,
+            -t177,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_1, -t207, c_jaco_j2s6s200_joint_1 * t206),
-                -t208,
+                mul_add(s_jaco_j2s6s200_joint_1, -t184, c_jaco_j2s6s200_joint_1 * t183),
+                -t185,
             ),
         ),
     );
-    let t218 = t198 + t193;
-    let t219 = mul_add(p.jaco_mount_z, t192, t211);
-    let t220 = p.platform_inertia_xx
+    let t195 = t175 + t170;
+    let t196 = mul_add(p.jaco_mount_z, t169, t188);
+    let t197 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t212,
+                -t189,
                 mul_add(
                     p.jaco_mount_x,
-                    -t193,
+                    -t170,
                     mul_add(
                         t2,
-                        t204,
-                        mul_add(t1, t203, -0.0000000000000000000000010127277222968137 * t205),
+                        t181,
+                        mul_add(t1, t180, -0.0000000000000000000000010127277222968137 * t182),
                     )
-                        + t210,
+                        + t187,
                 ),
             )
-                + t214);
-    let t221 = p.platform_inertia_yy
-        + ((mul_add(t3, t207, mul_add(t2, t206, -0.00000000000020682310711021444 * t208)) + t210)
-                + t214);
-    h[5][5] = t221;
-    let t222 = p.platform_inertia_zz
+                + t191);
+    let t198 = p.platform_inertia_yy
+        + ((mul_add(t3, t184, mul_add(t2, t183, -0.00000000000020682310711021444 * t185)) + t187)
+                + t191);
+    h[5][5] = t198;
+    let t199 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t213,
+                -t190,
                 mul_add(
-                    t192,
+                    t169,
                     -t0,
                     mul_add(
                         0.00000000000020682310711021444,
@@ -845,631 +799,683 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t189,
-                                    c_jaco_j2s6s200_joint_1 * t186,
+                                    -t166,
+                                    c_jaco_j2s6s200_joint_1 * t163,
                                 ),
-                                -t190,
+                                -t167,
                             ),
                             c_jaco_j2s6s200_joint_1 * mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t186,
-                                    c_jaco_j2s6s200_joint_1 * t188,
+                                    -t163,
+                                    c_jaco_j2s6s200_joint_1 * t165,
                                 ),
-                                -t187,
+                                -t164,
                             ),
                         ),
-                        -t209,
+                        -t186,
                     ),
                 ),
             )
-                + t214);
-    let t223 = p.platform_mass + t192;
-    h[0][0] = t223;
-    h[1][1] = t223;
-    h[2][2] = t223;
-    let t224 = mul_add(s_pitch, t219, c_pitch * t218);
-    let t225 = mul_add(s_pitch, -t218, c_pitch * t219);
-    let t226 = s_pitch * t216;
-    let t227 = mul_add(c_pitch, t220, t226);
-    let t228 = mul_add(s_pitch, t217, c_pitch * t215);
-    h[4][5] = t228;
-    h[5][4] = t228;
-    let t229 = c_pitch * t216;
-    let t230 = mul_add(s_pitch, t222, t229);
-    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t227, c_pitch * t230), s_roll * t228);
+                + t191);
+    let t200 = p.platform_mass + t169;
+    h[0][0] = t200;
+    h[1][1] = t200;
+    h[2][2] = t200;
+    let t201 = mul_add(s_pitch, t196, c_pitch * t195);
+    let t202 = mul_add(s_pitch, -t195, c_pitch * t196);
+    let t203 = s_pitch * t193;
+    let t204 = mul_add(c_pitch, t197, t203);
+    let t205 = mul_add(s_pitch, t194, c_pitch * t192);
+    h[4][5] = t205;
+    h[5][4] = t205;
+    let t206 = c_pitch * t193;
+    let t207 = mul_add(s_pitch, t199, t206);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t204, c_pitch * t207), s_roll * t205);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_pitch, t230, c_pitch * t227);
-    let t231 = mul_add(s_pitch, -t215, c_pitch * t217);
-    let t232 = mul_add(s_roll, -t225, c_roll * t200);
-    let h_0_3 = mul_add(c_yaw, -t232, -s_yaw * t224);
+    h[4][4] = mul_add(s_pitch, t207, c_pitch * t204);
+    let t208 = mul_add(s_pitch, -t192, c_pitch * t194);
+    let t209 = mul_add(s_roll, -t202, c_roll * t177);
+    let h_0_3 = mul_add(c_yaw, -t209, -s_yaw * t201);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_yaw, -t232, c_yaw * t224);
+    let h_1_3 = mul_add(s_yaw, -t209, c_yaw * t201);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t232;
-    h[4][2] = t232;
-    let t233 = mul_add(s_roll, t221, c_roll * t231);
+    h[2][4] = t209;
+    h[4][2] = t209;
+    let t210 = mul_add(s_roll, t198, c_roll * t208);
     h[3][3] = mul_add(
         c_roll,
         mul_add(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t220, t229),
-                c_pitch * mul_add(c_pitch, t222, -t226),
+                -mul_add(s_pitch, -t197, t206),
+                c_pitch * mul_add(c_pitch, t199, -t203),
             ),
-            s_roll * t231,
+            s_roll * t208,
         ),
-        s_roll * t233,
+        s_roll * t210,
     );
-    h[3][5] = t233;
-    h[5][3] = t233;
-    let t234 = mul_add(c_roll, -t225, -s_roll * t200);
-    let h_0_4 = -s_yaw * t234;
+    h[3][5] = t210;
+    h[5][3] = t210;
+    let t211 = mul_add(c_roll, -t202, -s_roll * t177);
+    let h_0_4 = -s_yaw * t211;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_yaw * t234;
+    let h_1_4 = c_yaw * t211;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t235 = -t224;
-    let h_2_5 = c_roll * t235;
+    let t212 = -t201;
+    let h_2_5 = c_roll * t212;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
-    let t236 = s_roll * t235;
-    let h_0_5 = mul_add(s_yaw, t236, c_yaw * t225);
+    let t213 = s_roll * t212;
+    let h_0_5 = mul_add(s_yaw, t213, c_yaw * t202);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(c_yaw, -t236, s_yaw * t225);
+    let h_1_5 = mul_add(c_yaw, -t213, s_yaw * t202);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t237 = mul_add(t1, -t195, t199);
-    let t238 = mul_add(t3, t173, -t197);
-    let t239 = -0.00000000000020682310711021444 * mul_add(
+    let t214 = mul_add(t1, -t172, t176);
+    let t215 = mul_add(t3, t150, -t174);
+    let t216 = -0.00000000000020682310711021444 * mul_add(
         s_jaco_j2s6s200_joint_1,
-        t173,
-        c_jaco_j2s6s200_joint_1 * t195,
+        t150,
+        c_jaco_j2s6s200_joint_1 * t172,
     );
-    let t240 = mul_add(
+    let t217 = mul_add(
         p.jaco_mount_z,
-        -t238,
-        mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t238, t205),
+        -t215,
+        mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t215, t182),
     );
-    let t241 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t237, t208)
-        + mul_add(p.jaco_mount_x, -t239, p.jaco_mount_z * t237);
-    h[5][6] = t241;
-    h[6][5] = t241;
-    let t242 = mul_add(p.jaco_mount_x, t238, t209);
-    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t240, c_pitch * t242), s_roll * t241);
+    let t218 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t214, t185)
+        + mul_add(p.jaco_mount_x, -t216, p.jaco_mount_z * t214);
+    h[5][6] = t218;
+    h[6][5] = t218;
+    let t219 = mul_add(p.jaco_mount_x, t215, t186);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t217, c_pitch * t219), s_roll * t218);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = mul_add(s_pitch, t242, c_pitch * t240);
+    let h_4_6 = mul_add(s_pitch, t219, c_pitch * t217);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t243 = mul_add(s_pitch, t239, c_pitch * t237);
-    let t244 = mul_add(s_pitch, -t237, c_pitch * t239);
-    let h_2_6 = mul_add(c_roll, t244, s_roll * t238);
+    let t220 = mul_add(s_pitch, t216, c_pitch * t214);
+    let t221 = mul_add(s_pitch, -t214, c_pitch * t216);
+    let h_2_6 = mul_add(c_roll, t221, s_roll * t215);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t245 = mul_add(s_roll, -t244, c_roll * t238);
-    let h_0_6 = mul_add(s_yaw, -t245, c_yaw * t243);
+    let t222 = mul_add(s_roll, -t221, c_roll * t215);
+    let h_0_6 = mul_add(s_yaw, -t222, c_yaw * t220);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = mul_add(c_yaw, t245, s_yaw * t243);
+    let h_1_6 = mul_add(c_yaw, t222, s_yaw * t220);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t246 = mul_add(t7, -t171, t8 * t141);
-    let t247 = mul_add(t9, -t171, t10 * t141);
-    let t248 = mul_add(c_jaco_j2s6s200_joint_2, -t141, s_jaco_j2s6s200_joint_2 * t171);
-    let t249 = t178
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t247, p.jaco_j2s6s200_joint_2_origin_y * t248);
-    let t250 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t246, t181);
-    let t251 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t246, t182);
-    h[6][7] = t251;
-    h[7][6] = t251;
-    let t252 = mul_add(
+    let t223 = mul_add(t7, -t148, t8 * t118);
+    let t224 = mul_add(t9, -t148, t10 * t118);
+    let t225 = mul_add(c_jaco_j2s6s200_joint_2, -t118, s_jaco_j2s6s200_joint_2 * t148);
+    let t226 = t155
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t224, p.jaco_j2s6s200_joint_2_origin_y * t225);
+    let t227 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t223, t158);
+    let t228 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t223, t159);
+    h[6][7] = t228;
+    h[7][6] = t228;
+    let t229 = mul_add(
         t2,
-        t247,
-        mul_add(t1, t246, -0.0000000000000000000000010127277222968137 * t248),
+        t224,
+        mul_add(t1, t223, -0.0000000000000000000000010127277222968137 * t225),
     );
-    let t253 = mul_add(t3, t247, mul_add(t2, t246, -0.00000000000020682310711021444 * t248));
-    let t254 = mul_add(
+    let t230 = mul_add(t3, t224, mul_add(t2, t223, -0.00000000000020682310711021444 * t225));
+    let t231 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t247, c_jaco_j2s6s200_joint_1 * t246),
-        -t248,
+        mul_add(s_jaco_j2s6s200_joint_1, -t224, c_jaco_j2s6s200_joint_1 * t223),
+        -t225,
     );
-    let t255 = mul_add(
+    let t232 = mul_add(
         p.jaco_mount_z,
-        -t253,
+        -t230,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t253,
+            -t230,
             mul_add(
                 t2,
-                t250,
-                mul_add(t1, t249, -0.0000000000000000000000010127277222968137 * t251),
+                t227,
+                mul_add(t1, t226, -0.0000000000000000000000010127277222968137 * t228),
             ),
         ),
     );
-    let t256 = mul_add(
+    let t233 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t252,
-        mul_add(t3, t250, mul_add(t2, t249, -0.00000000000020682310711021444 * t251)),
+        t229,
+        mul_add(t3, t227, mul_add(t2, t226, -0.00000000000020682310711021444 * t228)),
     )
-        + mul_add(p.jaco_mount_x, -t254, p.jaco_mount_z * t252);
-    h[5][7] = t256;
-    h[7][5] = t256;
-    let t257 = mul_add(
+        + mul_add(p.jaco_mount_x, -t231, p.jaco_mount_z * t229);
+    h[5][7] = t233;
+    h[7][5] = t233;
+    let t234 = mul_add(
         p.jaco_mount_x,
-        t253,
+        t230,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t250, c_jaco_j2s6s200_joint_1 * t249),
-            -t251,
+            mul_add(s_jaco_j2s6s200_joint_1, -t227, c_jaco_j2s6s200_joint_1 * t226),
+            -t228,
         ),
     );
-    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t255, c_pitch * t257), s_roll * t256);
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t232, c_pitch * t234), s_roll * t233);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = mul_add(s_pitch, t257, c_pitch * t255);
+    let h_4_7 = mul_add(s_pitch, t234, c_pitch * t232);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t258 = mul_add(s_pitch, t254, c_pitch * t252);
-    let t259 = mul_add(s_pitch, -t252, c_pitch * t254);
-    let h_2_7 = mul_add(c_roll, t259, s_roll * t253);
+    let t235 = mul_add(s_pitch, t231, c_pitch * t229);
+    let t236 = mul_add(s_pitch, -t229, c_pitch * t231);
+    let h_2_7 = mul_add(c_roll, t236, s_roll * t230);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t260 = mul_add(s_roll, -t259, c_roll * t253);
-    let h_0_7 = mul_add(s_yaw, -t260, c_yaw * t258);
+    let t237 = mul_add(s_roll, -t236, c_roll * t230);
+    let h_0_7 = mul_add(s_yaw, -t237, c_yaw * t235);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = mul_add(c_yaw, t260, s_yaw * t258);
+    let h_1_7 = mul_add(c_yaw, t237, s_yaw * t235);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t261 = -t140;
-    let t262 = -0.00000000000020682310711021444 * (t142 + t143);
-    let t263 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t262, t154);
-    let t264 = t158 - t162;
-    h[7][8] = t264;
-    h[8][7] = t264;
-    let t265 = mul_add(t8, t261, mul_add(t7, t144, 0.00000000000020682310711021444 * t262));
-    let t266 = mul_add(t10, t261, mul_add(t9, t144, -t262));
-    let t267 = mul_add(
+    let t238 = -t117;
+    let t239 = -0.00000000000020682310711021444 * (t119 + t120);
+    let t240 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t239, t131);
+    let t241 = t135 - t139;
+    h[7][8] = t241;
+    h[8][7] = t241;
+    let t242 = mul_add(t8, t238, mul_add(t7, t121, 0.00000000000020682310711021444 * t239));
+    let t243 = mul_add(t10, t238, mul_add(t9, t121, -t239));
+    let t244 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t261,
-        mul_add(s_jaco_j2s6s200_joint_2, -t144, 0.0000000000048965888601467475 * t262),
+        -t238,
+        mul_add(s_jaco_j2s6s200_joint_2, -t121, 0.0000000000048965888601467475 * t239),
     );
-    let t268 = mul_add(t8, t157, mul_add(t7, t263, 0.00000000000020682310711021444 * t264))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t266, p.jaco_j2s6s200_joint_2_origin_y * t267);
-    let t269 = mul_add(
+    let t245 = mul_add(t8, t134, mul_add(t7, t240, 0.00000000000020682310711021444 * t241))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t243, p.jaco_j2s6s200_joint_2_origin_y * t244);
+    let t246 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t265,
-        mul_add(t10, t157, mul_add(t9, t263, -t264)),
+        t242,
+        mul_add(t10, t134, mul_add(t9, t240, -t241)),
     );
-    let t270 = mul_add(
+    let t247 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t265,
+        -t242,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t157,
-            mul_add(s_jaco_j2s6s200_joint_2, -t263, 0.0000000000048965888601467475 * t264),
+            -t134,
+            mul_add(s_jaco_j2s6s200_joint_2, -t240, 0.0000000000048965888601467475 * t241),
         ),
     );
-    h[6][8] = t270;
-    h[8][6] = t270;
-    let t271 = mul_add(
+    h[6][8] = t247;
+    h[8][6] = t247;
+    let t248 = mul_add(
         t2,
-        t266,
-        mul_add(t1, t265, -0.0000000000000000000000010127277222968137 * t267),
+        t243,
+        mul_add(t1, t242, -0.0000000000000000000000010127277222968137 * t244),
     );
-    let t272 = mul_add(t3, t266, mul_add(t2, t265, -0.00000000000020682310711021444 * t267));
-    let t273 = mul_add(
+    let t249 = mul_add(t3, t243, mul_add(t2, t242, -0.00000000000020682310711021444 * t244));
+    let t250 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t266, c_jaco_j2s6s200_joint_1 * t265),
-        -t267,
+        mul_add(s_jaco_j2s6s200_joint_1, -t243, c_jaco_j2s6s200_joint_1 * t242),
+        -t244,
     );
-    let t274 = mul_add(
+    let t251 = mul_add(
         p.jaco_mount_z,
-        -t272,
+        -t249,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t272,
+            -t249,
             mul_add(
                 t2,
-                t269,
-                mul_add(t1, t268, -0.0000000000000000000000010127277222968137 * t270),
+                t246,
+                mul_add(t1, t245, -0.0000000000000000000000010127277222968137 * t247),
             ),
         ),
     );
-    let t275 = mul_add(
+    let t252 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t271,
-        mul_add(t3, t269, mul_add(t2, t268, -0.00000000000020682310711021444 * t270)),
+        t248,
+        mul_add(t3, t246, mul_add(t2, t245, -0.00000000000020682310711021444 * t247)),
     )
-        + mul_add(p.jaco_mount_x, -t273, p.jaco_mount_z * t271);
-    h[5][8] = t275;
-    h[8][5] = t275;
-    let t276 = mul_add(
+        + mul_add(p.jaco_mount_x, -t250, p.jaco_mount_z * t248);
+    h[5][8] = t252;
+    h[8][5] = t252;
+    let t253 = mul_add(
         p.jaco_mount_x,
-        t272,
+        t249,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t269, c_jaco_j2s6s200_joint_1 * t268),
-            -t270,
+            mul_add(s_jaco_j2s6s200_joint_1, -t246, c_jaco_j2s6s200_joint_1 * t245),
+            -t247,
         ),
     );
-    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t274, c_pitch * t276), s_roll * t275);
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t251, c_pitch * t253), s_roll * t252);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    let h_4_8 = mul_add(s_pitch, t276, c_pitch * t274);
+    let h_4_8 = mul_add(s_pitch, t253, c_pitch * t251);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t277 = mul_add(s_pitch, t273, c_pitch * t271);
-    let t278 = mul_add(s_pitch, -t271, c_pitch * t273);
-    let h_2_8 = mul_add(c_roll, t278, s_roll * t272);
+    let t254 = mul_add(s_pitch, t250, c_pitch * t248);
+    let t255 = mul_add(s_pitch, -t248, c_pitch * t250);
+    let h_2_8 = mul_add(c_roll, t255, s_roll * t249);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t279 = mul_add(s_roll, -t278, c_roll * t272);
-    let h_0_8 = mul_add(s_yaw, -t279, c_yaw * t277);
+    let t256 = mul_add(s_roll, -t255, c_roll * t249);
+    let h_0_8 = mul_add(s_yaw, -t256, c_yaw * t254);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = mul_add(c_yaw, t279, s_yaw * t277);
+    let h_1_8 = mul_add(c_yaw, t256, s_yaw * t254);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
-    let t280 = mul_add(t16, -t113, t17 * t93);
-    let t281 = mul_add(t18, -t113, t19 * t93);
-    let t282 = mul_add(c_jaco_j2s6s200_joint_4, -t93, s_jaco_j2s6s200_joint_4 * t113);
-    let t283 = t120
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t281, p.jaco_j2s6s200_joint_4_origin_y * t282);
-    let t284 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t280, t123);
-    let t285 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t280, t124);
-    h[8][9] = t285;
-    h[9][8] = t285;
-    let t286 = s_jaco_j2s6s200_joint_3 * t281;
-    let t287 = c_jaco_j2s6s200_joint_3 * t280;
-    let t288 = mul_add(-0.00000000000020682310711021444, t282, t286) - t287;
-    let t289 = mul_add(c_jaco_j2s6s200_joint_3, t281, s_jaco_j2s6s200_joint_3 * t280);
-    let t290 = mul_add(0.00000000000020682310711021444, -(t286 - t287), -t282);
-    let t291 = s_jaco_j2s6s200_joint_3 * t284;
-    let t292 = c_jaco_j2s6s200_joint_3 * t283;
-    let t293 = mul_add(c_jaco_j2s6s200_joint_3, t284, s_jaco_j2s6s200_joint_3 * t283);
-    let t294 = mul_add(
+    let t257 = mul_add(t16, -t90, t17 * t70);
+    let t258 = mul_add(t18, -t90, t19 * t70);
+    let t259 = mul_add(c_jaco_j2s6s200_joint_4, -t70, s_jaco_j2s6s200_joint_4 * t90);
+    let t260 = t97
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t258, p.jaco_j2s6s200_joint_4_origin_y * t259);
+    let t261 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t257, t100);
+    let t262 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t257, t101);
+    h[8][9] = t262;
+    h[9][8] = t262;
+    let t263 = s_jaco_j2s6s200_joint_3 * t258;
+    let t264 = c_jaco_j2s6s200_joint_3 * t257;
+    let t265 = mul_add(-0.00000000000020682310711021444, t259, t263) - t264;
+    let t266 = mul_add(c_jaco_j2s6s200_joint_3, t258, s_jaco_j2s6s200_joint_3 * t257);
+    let t267 = mul_add(0.00000000000020682310711021444, -(t263 - t264), -t259);
+    let t268 = s_jaco_j2s6s200_joint_3 * t261;
+    let t269 = c_jaco_j2s6s200_joint_3 * t260;
+    let t270 = mul_add(c_jaco_j2s6s200_joint_3, t261, s_jaco_j2s6s200_joint_3 * t260);
+    let t271 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        t290,
-        mul_add(-0.00000000000020682310711021444, t285, t291) - t292,
+        t267,
+        mul_add(-0.00000000000020682310711021444, t262, t268) - t269,
     );
-    let t295 = mul_add(
+    let t272 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        -t288,
-        mul_add(0.00000000000020682310711021444, -(t291 - t292), -t285),
+        -t265,
+        mul_add(0.00000000000020682310711021444, -(t268 - t269), -t262),
     );
-    h[7][9] = t295;
-    h[9][7] = t295;
-    let t296 = mul_add(t8, t289, mul_add(t7, t288, 0.00000000000020682310711021444 * t290));
-    let t297 = mul_add(t10, t289, mul_add(t9, t288, -t290));
-    let t298 = mul_add(
+    h[7][9] = t272;
+    h[9][7] = t272;
+    let t273 = mul_add(t8, t266, mul_add(t7, t265, 0.00000000000020682310711021444 * t267));
+    let t274 = mul_add(t10, t266, mul_add(t9, t265, -t267));
+    let t275 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t289,
-        mul_add(s_jaco_j2s6s200_joint_2, -t288, 0.0000000000048965888601467475 * t290),
+        -t266,
+        mul_add(s_jaco_j2s6s200_joint_2, -t265, 0.0000000000048965888601467475 * t267),
     );
-    let t299 = mul_add(t8, t293, mul_add(t7, t294, 0.00000000000020682310711021444 * t295))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t297, p.jaco_j2s6s200_joint_2_origin_y * t298);
-    let t300 = mul_add(
+    let t276 = mul_add(t8, t270, mul_add(t7, t271, 0.00000000000020682310711021444 * t272))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t274, p.jaco_j2s6s200_joint_2_origin_y * t275);
+    let t277 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t296,
-        mul_add(t10, t293, mul_add(t9, t294, -t295)),
+        t273,
+        mul_add(t10, t270, mul_add(t9, t271, -t272)),
     );
-    let t301 = mul_add(
+    let t278 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t296,
+        -t273,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t293,
-            mul_add(s_jaco_j2s6s200_joint_2, -t294, 0.0000000000048965888601467475 * t295),
+            -t270,
+            mul_add(s_jaco_j2s6s200_joint_2, -t271, 0.0000000000048965888601467475 * t272),
         ),
     );
-    h[6][9] = t301;
-    h[9][6] = t301;
-    let t302 = mul_add(
+    h[6][9] = t278;
+    h[9][6] = t278;
+    let t279 = mul_add(
         t2,
-        t297,
-        mul_add(t1, t296, -0.0000000000000000000000010127277222968137 * t298),
+        t274,
+        mul_add(t1, t273, -0.0000000000000000000000010127277222968137 * t275),
     );
-    let t303 = mul_add(t3, t297, mul_add(t2, t296, -0.00000000000020682310711021444 * t298));
-    let t304 = mul_add(
+    let t280 = mul_add(t3, t274, mul_add(t2, t273, -0.00000000000020682310711021444 * t275));
+    let t281 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t297, c_jaco_j2s6s200_joint_1 * t296),
-        -t298,
+        mul_add(s_jaco_j2s6s200_joint_1, -t274, c_jaco_j2s6s200_joint_1 * t273),
+        -t275,
     );
-    let t305 = mul_add(
+    let t282 = mul_add(
         p.jaco_mount_z,
-        -t303,
+        -t280,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t303,
+            -t280,
             mul_add(
                 t2,
-                t300,
-                mul_add(t1, t299, -0.0000000000000000000000010127277222968137 * t301),
+                t277,
+                mul_add(t1, t276, -0.0000000000000000000000010127277222968137 * t278),
             ),
         ),
     );
-    let t306 = mul_add(
+    let t283 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t302,
-        mul_add(t3, t300, mul_add(t2, t299, -0.00000000000020682310711021444 * t301)),
+        t279,
+        mul_add(t3, t277, mul_add(t2, t276, -0.00000000000020682310711021444 * t278)),
     )
-        + mul_add(p.jaco_mount_x, -t304, p.jaco_mount_z * t302);
-    h[5][9] = t306;
-    h[9][5] = t306;
-    let t307 = mul_add(
+        + mul_add(p.jaco_mount_x, -t281, p.jaco_mount_z * t279);
+    h[5][9] = t283;
+    h[9][5] = t283;
+    let t284 = mul_add(
         p.jaco_mount_x,
-        t303,
+        t280,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t300, c_jaco_j2s6s200_joint_1 * t299),
-            -t301,
+            mul_add(s_jaco_j2s6s200_joint_1, -t277, c_jaco_j2s6s200_joint_1 * t276),
+            -t278,
         ),
     );
-    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t305, c_pitch * t307), s_roll * t306);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t282, c_pitch * t284), s_roll * t283);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_pitch, t307, c_pitch * t305);
+    let h_4_9 = mul_add(s_pitch, t284, c_pitch * t282);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t308 = mul_add(s_pitch, t304, c_pitch * t302);
-    let t309 = mul_add(s_pitch, -t302, c_pitch * t304);
-    let h_2_9 = mul_add(c_roll, t309, s_roll * t303);
+    let t285 = mul_add(s_pitch, t281, c_pitch * t279);
+    let t286 = mul_add(s_pitch, -t279, c_pitch * t281);
+    let h_2_9 = mul_add(c_roll, t286, s_roll * t280);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t310 = mul_add(s_roll, -t309, c_roll * t303);
-    let h_0_9 = mul_add(s_yaw, -t310, c_yaw * t308);
+    let t287 = mul_add(s_roll, -t286, c_roll * t280);
+    let h_0_9 = mul_add(s_yaw, -t287, c_yaw * t285);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = mul_add(c_yaw, t310, s_yaw * t308);
+    let h_1_9 = mul_add(c_yaw, t287, s_yaw * t285);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t311 = mul_add(t22, -t91, t23 * t72);
-    let t312 = mul_add(t24, -t91, t25 * t72);
-    let t313 = mul_add(s_jaco_j2s6s200_joint_5, -t91, c_jaco_j2s6s200_joint_5 * t72);
-    let t314 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t312, t98);
-    let t315 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t311, t101);
-    let t316 = mul_add(t17, t312, mul_add(t16, t311, 0.00000000000020682310711021444 * t313));
-    let t317 = mul_add(t19, t312, mul_add(t18, t311, -t313));
-    let t318 = mul_add(
+    let t288 = mul_add(t22, -t68, t23 * t49);
+    let t289 = mul_add(t24, -t68, t25 * t49);
+    let t290 = mul_add(s_jaco_j2s6s200_joint_5, -t68, c_jaco_j2s6s200_joint_5 * t49);
+    let t291 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t289, t75);
+    let t292 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t288, t78);
+    let t293 = mul_add(t17, t289, mul_add(t16, t288, 0.00000000000020682310711021444 * t290));
+    let t294 = mul_add(t19, t289, mul_add(t18, t288, -t290));
+    let t295 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t312,
-        mul_add(s_jaco_j2s6s200_joint_4, -t311, 0.0000000000048965888601467475 * t313),
+        -t289,
+        mul_add(s_jaco_j2s6s200_joint_4, -t288, 0.0000000000048965888601467475 * t290),
     );
-    let t319 = mul_add(t17, t315, mul_add(t16, t314, 0.00000000000020682310711021444 * t102))
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t317, p.jaco_j2s6s200_joint_4_origin_y * t318);
-    let t320 = mul_add(
+    let t296 = mul_add(t17, t292, mul_add(t16, t291, 0.00000000000020682310711021444 * t79))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t294, p.jaco_j2s6s200_joint_4_origin_y * t295);
+    let t297 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        t316,
-        mul_add(t19, t315, mul_add(t18, t314, -t102)),
+        t293,
+        mul_add(t19, t292, mul_add(t18, t291, -t79)),
     );
-    let t321 = mul_add(
+    let t298 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_y,
-        -t316,
-        mul_add(c_jaco_j2s6s200_joint_4, -t315, mul_add(s_jaco_j2s6s200_joint_4, -t314, t104)),
+        -t293,
+        mul_add(c_jaco_j2s6s200_joint_4, -t292, mul_add(s_jaco_j2s6s200_joint_4, -t291, t81)),
     );
-    h[8][10] = t321;
-    h[10][8] = t321;
-    let t322 = s_jaco_j2s6s200_joint_3 * t317;
-    let t323 = c_jaco_j2s6s200_joint_3 * t316;
-    let t324 = mul_add(-0.00000000000020682310711021444, t318, t322) - t323;
-    let t325 = mul_add(c_jaco_j2s6s200_joint_3, t317, s_jaco_j2s6s200_joint_3 * t316);
-    let t326 = mul_add(0.00000000000020682310711021444, -(t322 - t323), -t318);
-    let t327 = s_jaco_j2s6s200_joint_3 * t320;
-    let t328 = c_jaco_j2s6s200_joint_3 * t319;
-    let t329 = mul_add(c_jaco_j2s6s200_joint_3, t320, s_jaco_j2s6s200_joint_3 * t319);
-    let t330 = mul_add(
+    h[8][10] = t298;
+    h[10][8] = t298;
+    let t299 = s_jaco_j2s6s200_joint_3 * t294;
+    let t300 = c_jaco_j2s6s200_joint_3 * t293;
+    let t301 = mul_add(-0.00000000000020682310711021444, t295, t299) - t300;
+    let t302 = mul_add(c_jaco_j2s6s200_joint_3, t294, s_jaco_j2s6s200_joint_3 * t293);
+    let t303 = mul_add(0.00000000000020682310711021444, -(t299 - t300), -t295);
+    let t304 = s_jaco_j2s6s200_joint_3 * t297;
+    let t305 = c_jaco_j2s6s200_joint_3 * t296;
+    let t306 = mul_add(c_jaco_j2s6s200_joint_3, t297, s_jaco_j2s6s200_joint_3 * t296);
+    let t307 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        t326,
-        mul_add(-0.00000000000020682310711021444, t321, t327) - t328,
+        t303,
+        mul_add(-0.00000000000020682310711021444, t298, t304) - t305,
     );
-    let t331 = mul_add(
+    let t308 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        -t324,
-        mul_add(0.00000000000020682310711021444, -(t327 - t328), -t321),
+        -t301,
+        mul_add(0.00000000000020682310711021444, -(t304 - t305), -t298),
     );
-    h[7][10] = t331;
-    h[10][7] = t331;
-    let t332 = mul_add(t8, t325, mul_add(t7, t324, 0.00000000000020682310711021444 * t326));
-    let t333 = mul_add(t10, t325, mul_add(t9, t324, -t326));
-    let t334 = mul_add(
+    h[7][10] = t308;
+    h[10][7] = t308;
+    let t309 = mul_add(t8, t302, mul_add(t7, t301, 0.00000000000020682310711021444 * t303));
+    let t310 = mul_add(t10, t302, mul_add(t9, t301, -t303));
+    let t311 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t325,
-        mul_add(s_jaco_j2s6s200_joint_2, -t324, 0.0000000000048965888601467475 * t326),
+        -t302,
+        mul_add(s_jaco_j2s6s200_joint_2, -t301, 0.0000000000048965888601467475 * t303),
     );
-    let t335 = mul_add(t8, t329, mul_add(t7, t330, 0.00000000000020682310711021444 * t331))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t333, p.jaco_j2s6s200_joint_2_origin_y * t334);
-    let t336 = mul_add(
+    let t312 = mul_add(t8, t306, mul_add(t7, t307, 0.00000000000020682310711021444 * t308))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t310, p.jaco_j2s6s200_joint_2_origin_y * t311);
+    let t313 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t332,
-        mul_add(t10, t329, mul_add(t9, t330, -t331)),
+        t309,
+        mul_add(t10, t306, mul_add(t9, t307, -t308)),
     );
-    let t337 = mul_add(
+    let t314 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t332,
+        -t309,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t329,
-            mul_add(s_jaco_j2s6s200_joint_2, -t330, 0.0000000000048965888601467475 * t331),
+            -t306,
+            mul_add(s_jaco_j2s6s200_joint_2, -t307, 0.0000000000048965888601467475 * t308),
         ),
     );
-    h[6][10] = t337;
-    h[10][6] = t337;
-    let t338 = mul_add(
+    h[6][10] = t314;
+    h[10][6] = t314;
+    let t315 = mul_add(
         t2,
-        t333,
-        mul_add(t1, t332, -0.0000000000000000000000010127277222968137 * t334),
+        t310,
+        mul_add(t1, t309, -0.0000000000000000000000010127277222968137 * t311),
     );
-    let t339 = mul_add(t3, t333, mul_add(t2, t332, -0.00000000000020682310711021444 * t334));
-    let t340 = mul_add(
+    let t316 = mul_add(t3, t310, mul_add(t2, t309, -0.00000000000020682310711021444 * t311));
+    let t317 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t333, c_jaco_j2s6s200_joint_1 * t332),
-        -t334,
+        mul_add(s_jaco_j2s6s200_joint_1, -t310, c_jaco_j2s6s200_joint_1 * t309),
+        -t311,
     );
-    let t341 = mul_add(
+    let t318 = mul_add(
         p.jaco_mount_z,
-        -t339,
+        -t316,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t339,
+            -t316,
             mul_add(
                 t2,
-                t336,
-                mul_add(t1, t335, -0.0000000000000000000000010127277222968137 * t337),
+                t313,
+                mul_add(t1, t312, -0.0000000000000000000000010127277222968137 * t314),
             ),
         ),
     );
-    let t342 = mul_add(
+    let t319 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t338,
-        mul_add(t3, t336, mul_add(t2, t335, -0.00000000000020682310711021444 * t337)),
+        t315,
+        mul_add(t3, t313, mul_add(t2, t312, -0.00000000000020682310711021444 * t314)),
     )
-        + mul_add(p.jaco_mount_x, -t340, p.jaco_mount_z * t338);
-    h[5][10] = t342;
-    h[10][5] = t342;
-    let t343 = mul_add(
+        + mul_add(p.jaco_mount_x, -t317, p.jaco_mount_z * t315);
+    h[5][10] = t319;
+    h[10][5] = t319;
+    let t320 = mul_add(
         p.jaco_mount_x,
-        t339,
+        t316,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t336, c_jaco_j2s6s200_joint_1 * t335),
-            -t337,
+            mul_add(s_jaco_j2s6s200_joint_1, -t313, c_jaco_j2s6s200_joint_1 * t312),
+            -t314,
         ),
     );
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t341, c_pitch * t343), s_roll * t342);
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t318, c_pitch * t320), s_roll * t319);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = mul_add(s_pitch, t343, c_pitch * t341);
+    let h_4_10 = mul_add(s_pitch, t320, c_pitch * t318);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t344 = mul_add(s_pitch, t340, c_pitch * t338);
-    let t345 = mul_add(s_pitch, -t338, c_pitch * t340);
-    let h_2_10 = mul_add(c_roll, t345, s_roll * t339);
+    let t321 = mul_add(s_pitch, t317, c_pitch * t315);
+    let t322 = mul_add(s_pitch, -t315, c_pitch * t317);
+    let h_2_10 = mul_add(c_roll, t322, s_roll * t316);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t346 = mul_add(s_roll, -t345, c_roll * t339);
-    let h_0_10 = mul_add(s_yaw, -t346, c_yaw * t344);
+    let t323 = mul_add(s_roll, -t322, c_roll * t316);
+    let h_0_10 = mul_add(s_yaw, -t323, c_yaw * t321);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = mul_add(c_yaw, t346, s_yaw * t344);
+    let h_1_10 = mul_add(c_yaw, t323, s_yaw * t321);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t347 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t37, t77);
-    let t348 = mul_add(-p.jaco_j2s6s200_joint_6_origin_y, t39, t81);
-    h[10][11] = t348;
-    h[11][10] = t348;
-    let t349 = mul_add(
+    let t324 = mul_add(t28, -t34, t29 * t33);
+    let t325 = mul_add(t30, -t34, t31 * t33);
+    let t326 = mul_add(c_jaco_j2s6s200_joint_6, -t33, s_jaco_j2s6s200_joint_6 * t34);
+    let t327 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t326, t54);
+    let t328 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, -t324, t58);
+    h[10][11] = t328;
+    h[11][10] = t328;
+    let t329 = mul_add(t23, t325, mul_add(t22, t324, -0.00000000000020682310711021444 * t326));
+    let t330 = mul_add(t25, t325, mul_add(t24, t324, t326));
+    let t331 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t80,
-        mul_add(s_jaco_j2s6s200_joint_5, t347, 0.0000000000048965888601467475 * t348),
+        t325,
+        mul_add(s_jaco_j2s6s200_joint_5, t324, 0.0000000000048965888601467475 * t326),
     );
-    h[9][11] = t349;
-    h[11][9] = t349;
-    let t350 = mul_add(
-        -p.jaco_j2s6s200_joint_5_origin_z,
-        t41,
-        mul_add(t23, t80, mul_add(t22, t347, -0.00000000000020682310711021444 * t348)),
+    let t332 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t57,
+        mul_add(s_jaco_j2s6s200_joint_5, t327, 0.0000000000048965888601467475 * t328),
     );
-    let t351 = mul_add(
+    h[9][11] = t332;
+    h[11][9] = t332;
+    let t333 = mul_add(
         p.jaco_j2s6s200_joint_5_origin_z,
-        t42,
-        mul_add(t25, t80, mul_add(t24, t347, t348)),
+        -t330,
+        mul_add(t23, t57, mul_add(t22, t327, -0.00000000000020682310711021444 * t328)),
     );
-    let t352 = mul_add(t17, t351, mul_add(t16, t350, 0.00000000000020682310711021444 * t349))
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t44, p.jaco_j2s6s200_joint_4_origin_y * t43);
-    let t353 = mul_add(
+    let t334 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t329,
+        mul_add(t25, t57, mul_add(t24, t327, t328)),
+    );
+    let t335 = mul_add(t17, t330, mul_add(t16, t329, 0.00000000000020682310711021444 * t331));
+    let t336 = mul_add(t19, t330, mul_add(t18, t329, -t331));
+    let t337 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t330,
+        mul_add(s_jaco_j2s6s200_joint_4, -t329, 0.0000000000048965888601467475 * t331),
+    );
+    let t338 = mul_add(t17, t334, mul_add(t16, t333, 0.00000000000020682310711021444 * t332))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t336, p.jaco_j2s6s200_joint_4_origin_y * t337);
+    let t339 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        t46,
-        mul_add(t19, t351, mul_add(t18, t350, -t349)),
+        t335,
+        mul_add(t19, t334, mul_add(t18, t333, -t332)),
     );
-    let t354 = mul_add(
-        -p.jaco_j2s6s200_joint_4_origin_y,
-        t46,
+    let t340 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_y,
+        -t335,
         mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t351,
-            mul_add(s_jaco_j2s6s200_joint_4, -t350, 0.0000000000048965888601467475 * t349),
+            -t334,
+            mul_add(s_jaco_j2s6s200_joint_4, -t333, 0.0000000000048965888601467475 * t332),
         ),
     );
-    h[8][11] = t354;
-    h[11][8] = t354;
-    let t355 = s_jaco_j2s6s200_joint_3 * t353;
-    let t356 = c_jaco_j2s6s200_joint_3 * t352;
-    let t357 = mul_add(c_jaco_j2s6s200_joint_3, t353, s_jaco_j2s6s200_joint_3 * t352);
-    let t358 = mul_add(
+    h[8][11] = t340;
+    h[11][8] = t340;
+    let t341 = s_jaco_j2s6s200_joint_3 * t336;
+    let t342 = c_jaco_j2s6s200_joint_3 * t335;
+    let t343 = mul_add(-0.00000000000020682310711021444, t337, t341) - t342;
+    let t344 = mul_add(c_jaco_j2s6s200_joint_3, t336, s_jaco_j2s6s200_joint_3 * t335);
+    let t345 = mul_add(0.00000000000020682310711021444, -(t341 - t342), -t337);
+    let t346 = s_jaco_j2s6s200_joint_3 * t339;
+    let t347 = c_jaco_j2s6s200_joint_3 * t338;
+    let t348 = mul_add(c_jaco_j2s6s200_joint_3, t339, s_jaco_j2s6s200_joint_3 * t338);
+    let t349 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        t48,
-        mul_add(-0.00000000000020682310711021444, t354, t355) - t356,
+        t345,
+        mul_add(-0.00000000000020682310711021444, t340, t346) - t347,
     );
-    let t359 = mul_add(
-        -p.jaco_j2s6s200_joint_3_origin_y,
-        t50,
-        mul_add(0.00000000000020682310711021444, -(t355 - t356), -t354),
+    let t350 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t343,
+        mul_add(0.00000000000020682310711021444, -(t346 - t347), -t340),
     );
-    h[7][11] = t359;
-    h[11][7] = t359;
-    let t360 = mul_add(t8, t357, mul_add(t7, t358, 0.00000000000020682310711021444 * t359))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t52, p.jaco_j2s6s200_joint_2_origin_y * t51);
-    let t361 = mul_add(
+    h[7][11] = t350;
+    h[11][7] = t350;
+    let t351 = mul_add(t8, t344, mul_add(t7, t343, 0.00000000000020682310711021444 * t345));
+    let t352 = mul_add(t10, t344, mul_add(t9, t343, -t345));
+    let t353 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t344,
+        mul_add(s_jaco_j2s6s200_joint_2, -t343, 0.0000000000048965888601467475 * t345),
+    );
+    let t354 = mul_add(t8, t348, mul_add(t7, t349, 0.00000000000020682310711021444 * t350))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t352, p.jaco_j2s6s200_joint_2_origin_y * t353);
+    let t355 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t53,
-        mul_add(t10, t357, mul_add(t9, t358, -t359)),
+        t351,
+        mul_add(t10, t348, mul_add(t9, t349, -t350)),
     );
-    let t362 = mul_add(
-        -p.jaco_j2s6s200_joint_2_origin_y,
-        t53,
+    let t356 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t351,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t357,
-            mul_add(s_jaco_j2s6s200_joint_2, -t358, 0.0000000000048965888601467475 * t359),
+            -t348,
+            mul_add(s_jaco_j2s6s200_joint_2, -t349, 0.0000000000048965888601467475 * t350),
         ),
     );
-    h[6][11] = t362;
-    h[11][6] = t362;
-    let t363 = mul_add(
-        -p.jaco_mount_z,
-        t57,
+    h[6][11] = t356;
+    h[11][6] = t356;
+    let t357 = mul_add(
+        t2,
+        t352,
+        mul_add(t1, t351, -0.0000000000000000000000010127277222968137 * t353),
+    );
+    let t358 = mul_add(t3, t352, mul_add(t2, t351, -0.00000000000020682310711021444 * t353));
+    let t359 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t352, c_jaco_j2s6s200_joint_1 * t351),
+        -t353,
+    );
+    let t360 = mul_add(
+        p.jaco_mount_z,
+        -t358,
         mul_add(
-            -p.jaco_j2s6s200_joint_1_origin_z,
-            t57,
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t358,
             mul_add(
                 t2,
-                t361,
-                mul_add(t1, t360, -0.0000000000000000000000010127277222968137 * t362),
+                t355,
+                mul_add(t1, t354, -0.0000000000000000000000010127277222968137 * t356),
             ),
         ),
     );
-    let t364 = mul_add(
+    let t361 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t55,
-        mul_add(t3, t361, mul_add(t2, t360, -0.00000000000020682310711021444 * t362)),
+        t357,
+        mul_add(t3, t355, mul_add(t2, t354, -0.00000000000020682310711021444 * t356)),
     )
-        + mul_add(p.jaco_mount_x, -t54, p.jaco_mount_z * t55);
-    h[5][11] = t364;
-    h[11][5] = t364;
-    let t365 = mul_add(
+        + mul_add(p.jaco_mount_x, -t359, p.jaco_mount_z * t357);
+    h[5][11] = t361;
+    h[11][5] = t361;
+    let t362 = mul_add(
         p.jaco_mount_x,
-        t57,
+        t358,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t361, c_jaco_j2s6s200_joint_1 * t360),
-            -t362,
+            mul_add(s_jaco_j2s6s200_joint_1, -t355, c_jaco_j2s6s200_joint_1 * t354),
+            -t356,
         ),
     );
-    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t363, c_pitch * t365), s_roll * t364);
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t360, c_pitch * t362), s_roll * t361);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    let h_4_11 = mul_add(s_pitch, t365, c_pitch * t363);
+    let h_4_11 = mul_add(s_pitch, t362, c_pitch * t360);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
+    let t363 = mul_add(s_pitch, t359, c_pitch * t357);
+    let t364 = mul_add(s_pitch, -t357, c_pitch * t359);
+    let h_2_11 = mul_add(c_roll, t364, s_roll * t358);
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
+    let t365 = mul_add(s_roll, -t364, c_roll * t358);
+    let h_0_11 = mul_add(s_yaw, -t365, c_yaw * t363);
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = mul_add(c_yaw, t365, s_yaw * t363);
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -1912,7 +1918,7 @@ pub fn velocity_terms(
         mul_add(
             0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
             t67,
-            mul_add(t11, t66, t12 * t64),
+            mul_add(t12, t64, t11 * t66),
         ),
     );
     let t73 = mul_add(
@@ -1921,7 +1927,7 @@ pub fn velocity_terms(
         mul_add(
             0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
             -t67,
-            mul_add(t12, t66, t13 * t64),
+            mul_add(t13, t64, t12 * t66),
         ),
     );
     let t74 = mul_add(
@@ -2274,30 +2280,30 @@ pub fn velocity_terms(
                     )));
     let t137 = t136;
     let t138 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
-        p.jaco_j2s6s200_joint_6_inertia_xx,
-        mul_add(
-            w_jaco_j2s6s200_joint_6_y,
-            p.jaco_j2s6s200_joint_6_inertia_xy,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz,
-        ),
-    );
-    let t139 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
-        p.jaco_j2s6s200_joint_6_inertia_xy,
-        mul_add(
-            w_jaco_j2s6s200_joint_6_y,
-            p.jaco_j2s6s200_joint_6_inertia_yy,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz,
-        ),
-    );
-    let t140 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
+        w_jaco_j2s6s200_joint_6_z,
         p.jaco_j2s6s200_joint_6_inertia_xz,
         mul_add(
             w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_xy,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xx,
+        ),
+    );
+    let t139 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        p.jaco_j2s6s200_joint_6_inertia_yz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yy,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xy,
+        ),
+    );
+    let t140 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        p.jaco_j2s6s200_joint_6_inertia_zz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
             p.jaco_j2s6s200_joint_6_inertia_yz,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xz,
         ),
     );
     let t141 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t135, p.jaco_j2s6s200_joint_6_com_y * t136)
@@ -4778,87 +4784,33 @@ pub fn dynamics_terms(
                             mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
                         )
                             - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
-    let t111 = t94;
-    let t112 = mul_add(s_jaco_j2s6s200_joint_6, t93, -c_jaco_j2s6s200_joint_6 * t92);
-    let t113 = mul_add(t89, -t93, t90 * t92);
-    let t114 = mul_add(t87, -t93, t88 * t92);
-    let t115 = mul_add(
-        s_jaco_j2s6s200_joint_5,
-        t114,
-        mul_add(c_jaco_j2s6s200_joint_5, t113, 0.0000000000048965888601467475 * t112),
-    );
-    let t116 = mul_add(t76, t114, mul_add(t77, t113, t112));
-    let t117 = mul_add(t74, t114, mul_add(t75, t113, -0.00000000000020682310711021444 * t112));
-    let t118 = mul_add(
-        s_jaco_j2s6s200_joint_4,
-        -t117,
-        mul_add(c_jaco_j2s6s200_joint_4, -t116, 0.0000000000048965888601467475 * t115),
-    );
-    let t119 = mul_add(t62, t117, mul_add(t63, t116, -t115));
-    let t120 = s_jaco_j2s6s200_joint_3 * t119;
-    let t121 = mul_add(t60, t117, mul_add(t61, t116, 0.00000000000020682310711021444 * t115));
-    let t122 = c_jaco_j2s6s200_joint_3 * t121;
-    let t123 = mul_add(0.00000000000020682310711021444, -(t120 - t122), -t118);
-    let t124 = mul_add(s_jaco_j2s6s200_joint_3, t121, c_jaco_j2s6s200_joint_3 * t119);
-    let t125 = mul_add(-0.00000000000020682310711021444, t118, t120) - t122;
-    let t126 = mul_add(
-        s_jaco_j2s6s200_joint_2,
-        -t125,
-        mul_add(c_jaco_j2s6s200_joint_2, -t124, 0.0000000000048965888601467475 * t123),
-    );
-    let t127 = mul_add(t38, t125, mul_add(t39, t124, -t123));
-    let t128 = mul_add(t36, t125, mul_add(t37, t124, 0.00000000000020682310711021444 * t123));
-    let t129 = mul_add(
-        0.00000000000020682310711021444,
-        -mul_add(c_jaco_j2s6s200_joint_1, -t128, s_jaco_j2s6s200_joint_1 * t127),
-        -t126,
-    );
-    let t130 = mul_add(
-        t23,
-        t128,
-        mul_add(t24, t127, -0.0000000000000000000000010127277222968137 * t126),
-    );
-    let t131 = mul_add(c_pitch, t130, s_pitch * t129);
-    let t132 = mul_add(t24, t128, mul_add(t25, t127, -0.00000000000020682310711021444 * t126));
-    let t133 = mul_add(s_pitch, -t130, c_pitch * t129);
-    let h_2_11 = mul_add(s_roll, t132, c_roll * t133);
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let t134 = mul_add(s_roll, -t133, c_roll * t132);
-    let h_0_11 = mul_add(s_yaw, -t134, c_yaw * t131);
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_1_11 = mul_add(s_yaw, t131, c_yaw * t134);
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let t135 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t93, p.jaco_j2s6s200_joint_6_inertia_yz);
-    let t136 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t92, p.jaco_j2s6s200_joint_6_inertia_xz);
-    let t137 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+    let t111 = p.jaco_j2s6s200_joint_1_mass * mul_add(
         p.jaco_j2s6s200_joint_1_com_z,
         p.jaco_j2s6s200_joint_1_com_z,
         p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
     );
-    let t138 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+    let t112 = p.jaco_j2s6s200_joint_2_mass * mul_add(
         p.jaco_j2s6s200_joint_2_com_z,
         p.jaco_j2s6s200_joint_2_com_z,
         p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
     );
-    let t139 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+    let t113 = p.jaco_j2s6s200_joint_3_mass * mul_add(
         p.jaco_j2s6s200_joint_3_com_z,
         p.jaco_j2s6s200_joint_3_com_z,
         p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
     );
-    let t140 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+    let t114 = p.jaco_j2s6s200_joint_4_mass * mul_add(
         p.jaco_j2s6s200_joint_4_com_z,
         p.jaco_j2s6s200_joint_4_com_z,
         p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
     );
-    let t141 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+    let t115 = p.jaco_j2s6s200_joint_5_mass * mul_add(
         p.jaco_j2s6s200_joint_5_com_z,
         p.jaco_j2s6s200_joint_5_com_z,
         p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
     );
-    let t142 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+    let t116 = t94;
+    let t117 = p.jaco_j2s6s200_joint_6_mass * mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
         p.jaco_j2s6s200_joint_6_com_z,
         mul_add(
@@ -4867,585 +4819,605 @@ pub fn dynamics_terms(
             p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
         ),
     );
-    let t143 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t92, p.jaco_j2s6s200_joint_6_inertia_xx)
-        + t142;
-    let t144 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t92, p.jaco_j2s6s200_joint_6_inertia_xy);
-    let t145 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t93, p.jaco_j2s6s200_joint_6_inertia_yy)
-        + t142;
-    let t146 = mul_add(
+    let t118 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t92, p.jaco_j2s6s200_joint_6_inertia_xx)
+        + t117;
+    let t119 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t92, p.jaco_j2s6s200_joint_6_inertia_xy);
+    let t120 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t92, p.jaco_j2s6s200_joint_6_inertia_xz);
+    let t121 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_y,
+        -t93,
+        p.jaco_j2s6s200_joint_6_inertia_yy + t117,
+    );
+    let t122 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t93, p.jaco_j2s6s200_joint_6_inertia_yz);
+    let t123 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
         -t94,
-        p.jaco_j2s6s200_joint_6_inertia_zz + t142,
+        p.jaco_j2s6s200_joint_6_inertia_zz + t117,
     );
-    h[11][11] = t146;
-    let t147 = mul_add(t88, t93, mul_add(t87, t92, 0.00000000000020682310711021444 * t111));
-    let t148 = mul_add(t90, t93, mul_add(t89, t92, -t111));
-    let t149 = mul_add(
+    h[11][11] = t123;
+    let t124 = mul_add(t88, t93, mul_add(t87, t92, 0.00000000000020682310711021444 * t116));
+    let t125 = mul_add(t90, t93, mul_add(t89, t92, -t116));
+    let t126 = mul_add(
         c_jaco_j2s6s200_joint_6,
         -t93,
-        mul_add(s_jaco_j2s6s200_joint_6, -t92, 0.0000000000048965888601467475 * t111),
+        mul_add(s_jaco_j2s6s200_joint_6, -t92, 0.0000000000048965888601467475 * t116),
     );
-    let t150 = mul_add(t88, t144, mul_add(t87, t143, 0.00000000000020682310711021444 * t136));
-    let t151 = mul_add(t88, t145, mul_add(t87, t144, 0.00000000000020682310711021444 * t135));
-    let t152 = mul_add(0.00000000000020682310711021444, t146, mul_add(t87, t136, t88 * t135));
-    let t153 = mul_add(t90, t144, mul_add(t89, t143, -t136));
-    let t154 = mul_add(t90, t145, mul_add(t89, t144, -t135));
-    let t155 = mul_add(t89, t136, mul_add(t90, t135, -t146));
-    let t156 = mul_add(
-        0.0000000000048965888601467475,
-        t146,
-        mul_add(s_jaco_j2s6s200_joint_6, -t136, -c_jaco_j2s6s200_joint_6 * t135),
-    );
-    let t157 = mul_add(
+    let t127 = mul_add(t88, t119, mul_add(t87, t118, 0.00000000000020682310711021444 * t120));
+    let t128 = mul_add(t88, t121, mul_add(t87, t119, 0.00000000000020682310711021444 * t122));
+    let t129 = mul_add(t88, t122, mul_add(t87, t120, 0.00000000000020682310711021444 * t123));
+    let t130 = mul_add(t90, t119, mul_add(t89, t118, -t120));
+    let t131 = mul_add(t90, t121, mul_add(t89, t119, -t122));
+    let t132 = mul_add(t90, t122, mul_add(t89, t120, -t123));
+    let t133 = mul_add(
         c_jaco_j2s6s200_joint_6,
-        -t151,
-        mul_add(s_jaco_j2s6s200_joint_6, -t150, 0.0000000000048965888601467475 * t152),
+        -t122,
+        mul_add(s_jaco_j2s6s200_joint_6, -t120, 0.0000000000048965888601467475 * t123),
     );
-    let t158 = mul_add(
+    let t134 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t128,
+        mul_add(s_jaco_j2s6s200_joint_6, -t127, 0.0000000000048965888601467475 * t129),
+    );
+    let t135 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_6_origin_y,
-        t148,
+        t125,
         p.jaco_j2s6s200_joint_6_origin_y * t91,
     );
-    let t159 = mul_add(
+    let t136 = mul_add(
         p.jaco_j2s6s200_joint_6_origin_y,
-        -t147,
-        mul_add(t90, t151, mul_add(t89, t150, -t152)),
+        -t124,
+        mul_add(t90, t128, mul_add(t89, t127, -t129)),
     );
-    let t160 = (p.jaco_j2s6s200_joint_5_inertia_xx + t141)
-        + (mul_add(t88, t151, mul_add(t87, t150, 0.00000000000020682310711021444 * t152)) + t158);
-    let t161 = (mul_add(p.jaco_j2s6s200_joint_5_com_y, -t85, p.jaco_j2s6s200_joint_5_inertia_yy)
-            + t141)
-        + mul_add(t90, t154, mul_add(t89, t153, -t155));
-    let t162 = mul_add(
+    let t137 = (p.jaco_j2s6s200_joint_5_inertia_xx + t115)
+        + (mul_add(t88, t128, mul_add(t87, t127, 0.00000000000020682310711021444 * t129)) + t135);
+    let t138 = mul_add(
+        p.jaco_j2s6s200_joint_5_com_y,
+        -t85,
+        p.jaco_j2s6s200_joint_5_inertia_yy + t115,
+    )
+        + mul_add(t90, t131, mul_add(t89, t130, -t132));
+    let t139 = mul_add(
         -p.jaco_j2s6s200_joint_5_com_z,
         t85,
         mul_add(
             p.jaco_j2s6s200_joint_6_origin_y,
-            -t149,
+            -t126,
             mul_add(
                 c_jaco_j2s6s200_joint_6,
-                -t154,
-                mul_add(s_jaco_j2s6s200_joint_6, -t153, 0.0000000000048965888601467475 * t155),
+                -t131,
+                mul_add(s_jaco_j2s6s200_joint_6, -t130, 0.0000000000048965888601467475 * t132),
             ),
         ),
     );
-    let t163 = mul_add(
+    let t140 = mul_add(
         p.jaco_j2s6s200_joint_5_com_z,
         -t86,
-        p.jaco_j2s6s200_joint_5_inertia_zz + t141,
+        p.jaco_j2s6s200_joint_5_inertia_zz + t115,
     )
         + (mul_add(
                 c_jaco_j2s6s200_joint_6,
                 -mul_add(
                     c_jaco_j2s6s200_joint_6,
-                    -t145,
-                    mul_add(s_jaco_j2s6s200_joint_6, -t144, 0.0000000000048965888601467475 * t135),
+                    -t121,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t119, 0.0000000000048965888601467475 * t122),
                 ),
                 mul_add(
                     s_jaco_j2s6s200_joint_6,
                     -mul_add(
                         c_jaco_j2s6s200_joint_6,
-                        -t144,
+                        -t119,
                         mul_add(
                             s_jaco_j2s6s200_joint_6,
-                            -t143,
-                            0.0000000000048965888601467475 * t136,
+                            -t118,
+                            0.0000000000048965888601467475 * t120,
                         ),
                     ),
-                    0.0000000000048965888601467475 * t156,
+                    0.0000000000048965888601467475 * t133,
                 ),
             )
-                + t158);
-    h[10][10] = t163;
-    let t164 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
-    let t165 = p.jaco_j2s6s200_joint_5_origin_z * t164;
-    let t166 = t85 + (t148 + t91);
-    g[10] = -mul_add(t82, -t166, t83 * t147);
-    let t167 = t86 + t149;
-    let t168 = mul_add(t75, t166, mul_add(t74, t147, -0.00000000000020682310711021444 * t167));
-    let t169 = mul_add(t77, t166, mul_add(t76, t147, t167));
-    let t170 = mul_add(
+                + t135);
+    h[10][10] = t140;
+    let t141 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
+    let t142 = p.jaco_j2s6s200_joint_5_origin_z * t141;
+    let t143 = t85 + (t125 + t91);
+    g[10] = -mul_add(t82, -t143, t83 * t124);
+    let t144 = t86 + t126;
+    let t145 = mul_add(t75, t143, mul_add(t74, t124, -0.00000000000020682310711021444 * t144));
+    let t146 = mul_add(t77, t143, mul_add(t76, t124, t144));
+    let t147 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t166,
-        mul_add(s_jaco_j2s6s200_joint_5, t147, 0.0000000000048965888601467475 * t167),
+        t143,
+        mul_add(s_jaco_j2s6s200_joint_5, t124, 0.0000000000048965888601467475 * t144),
     );
-    let t171 = mul_add(t75, t159, mul_add(t74, t160, -0.00000000000020682310711021444 * t157));
-    let t172 = mul_add(t75, t161, mul_add(t74, t159, -0.00000000000020682310711021444 * t162));
-    let t173 = mul_add(t75, t162, mul_add(t74, t157, -0.00000000000020682310711021444 * t163));
-    let t174 = mul_add(t77, t159, mul_add(t76, t160, t157));
-    let t175 = mul_add(t77, t161, mul_add(t76, t159, t162));
-    let t176 = mul_add(t77, t162, mul_add(t76, t157, t163));
-    let t177 = mul_add(
+    let t148 = mul_add(t75, t136, mul_add(t74, t137, -0.00000000000020682310711021444 * t134));
+    let t149 = mul_add(t75, t138, mul_add(t74, t136, -0.00000000000020682310711021444 * t139));
+    let t150 = mul_add(t75, t139, mul_add(t74, t134, -0.00000000000020682310711021444 * t140));
+    let t151 = mul_add(t77, t136, mul_add(t76, t137, t134));
+    let t152 = mul_add(t77, t138, mul_add(t76, t136, t139));
+    let t153 = mul_add(t77, t139, mul_add(t76, t134, t140));
+    let t154 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t162,
-        mul_add(s_jaco_j2s6s200_joint_5, t157, 0.0000000000048965888601467475 * t163),
+        t139,
+        mul_add(s_jaco_j2s6s200_joint_5, t134, 0.0000000000048965888601467475 * t140),
     );
-    h[9][10] = t177;
-    h[10][9] = t177;
-    let t178 = mul_add(t77, t172, mul_add(t76, t171, t173));
-    let t179 = 0.0000000000048965888601467475 * t177;
-    let t180 = mul_add(
+    h[9][10] = t154;
+    h[10][9] = t154;
+    let t155 = mul_add(t77, t149, mul_add(t76, t148, t150));
+    let t156 = 0.0000000000048965888601467475 * t154;
+    let t157 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_5_origin_z,
-        t170,
-        p.jaco_j2s6s200_joint_5_origin_z * t165,
+        t147,
+        p.jaco_j2s6s200_joint_5_origin_z * t142,
     );
-    let t181 = mul_add(
+    let t158 = mul_add(
         p.jaco_j2s6s200_joint_5_origin_z,
-        -t168,
+        -t145,
         mul_add(
             c_jaco_j2s6s200_joint_5,
-            t172,
-            mul_add(s_jaco_j2s6s200_joint_5, t171, 0.0000000000048965888601467475 * t173),
+            t149,
+            mul_add(s_jaco_j2s6s200_joint_5, t148, 0.0000000000048965888601467475 * t150),
         ),
     );
-    let t182 = (p.jaco_j2s6s200_joint_4_inertia_xx + t140)
-        + (mul_add(t75, t172, mul_add(t74, t171, -0.00000000000020682310711021444 * t173)) + t180);
-    let t183 = (mul_add(p.jaco_j2s6s200_joint_4_com_y, -t72, p.jaco_j2s6s200_joint_4_inertia_yy)
-            + t140)
-        + (mul_add(t77, t175, mul_add(t76, t174, t176)) + t180);
-    let t184 = mul_add(
+    let t159 = (p.jaco_j2s6s200_joint_4_inertia_xx + t114)
+        + (mul_add(t75, t149, mul_add(t74, t148, -0.00000000000020682310711021444 * t150)) + t157);
+    let t160 = mul_add(
+        p.jaco_j2s6s200_joint_4_com_y,
+        -t72,
+        p.jaco_j2s6s200_joint_4_inertia_yy + t114,
+    )
+        + (mul_add(t77, t152, mul_add(t76, t151, t153)) + t157);
+    let t161 = mul_add(
         -p.jaco_j2s6s200_joint_4_com_z,
         t72,
         mul_add(
             p.jaco_j2s6s200_joint_5_origin_z,
-            -t169,
+            -t146,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t175,
-                mul_add(s_jaco_j2s6s200_joint_5, t174, 0.0000000000048965888601467475 * t176),
+                t152,
+                mul_add(s_jaco_j2s6s200_joint_5, t151, 0.0000000000048965888601467475 * t153),
             ),
         ),
     );
-    let t185 = mul_add(
+    let t162 = mul_add(
         p.jaco_j2s6s200_joint_4_com_z,
         -t73,
-        p.jaco_j2s6s200_joint_4_inertia_zz + t140,
+        p.jaco_j2s6s200_joint_4_inertia_zz + t114,
     )
         + mul_add(
             c_jaco_j2s6s200_joint_5,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t161,
-                mul_add(s_jaco_j2s6s200_joint_5, t159, 0.0000000000048965888601467475 * t162),
+                t138,
+                mul_add(s_jaco_j2s6s200_joint_5, t136, 0.0000000000048965888601467475 * t139),
             ),
             mul_add(
                 s_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t159,
-                    mul_add(s_jaco_j2s6s200_joint_5, t160, 0.0000000000048965888601467475 * t157),
+                    t136,
+                    mul_add(s_jaco_j2s6s200_joint_5, t137, 0.0000000000048965888601467475 * t134),
                 ),
-                t179,
+                t156,
             ),
         );
-    h[9][9] = t185;
-    let t186 = p.jaco_j2s6s200_joint_4_mass + t164;
-    let t187 = p.jaco_j2s6s200_joint_4_origin_y * t186;
-    let t188 = t72 + t169;
-    g[9] = -mul_add(t69, -t188, t70 * t168);
-    let t189 = t73 + (t170 + t165);
-    let t190 = mul_add(t61, t188, mul_add(t60, t168, 0.00000000000020682310711021444 * t189));
-    let t191 = mul_add(t63, t188, mul_add(t62, t168, -t189));
-    let t192 = mul_add(
+    h[9][9] = t162;
+    let t163 = p.jaco_j2s6s200_joint_4_mass + t141;
+    let t164 = p.jaco_j2s6s200_joint_4_origin_y * t163;
+    let t165 = t72 + t146;
+    g[9] = -mul_add(t69, -t165, t70 * t145);
+    let t166 = t73 + (t147 + t142);
+    let t167 = mul_add(t61, t165, mul_add(t60, t145, 0.00000000000020682310711021444 * t166));
+    let t168 = mul_add(t63, t165, mul_add(t62, t145, -t166));
+    let t169 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t188,
-        mul_add(s_jaco_j2s6s200_joint_4, -t168, 0.0000000000048965888601467475 * t189),
+        -t165,
+        mul_add(s_jaco_j2s6s200_joint_4, -t145, 0.0000000000048965888601467475 * t166),
     );
-    let t193 = mul_add(t61, t178, mul_add(t60, t182, 0.00000000000020682310711021444 * t181));
-    let t194 = mul_add(t61, t183, mul_add(t60, t178, 0.00000000000020682310711021444 * t184));
-    let t195 = mul_add(t61, t184, mul_add(t60, t181, 0.00000000000020682310711021444 * t185));
-    let t196 = mul_add(t63, t178, mul_add(t62, t182, -t181));
-    let t197 = mul_add(t63, t183, mul_add(t62, t178, -t184));
-    let t198 = mul_add(t63, t184, mul_add(t62, t181, -t185));
-    let t199 = mul_add(
+    let t170 = mul_add(t61, t155, mul_add(t60, t159, 0.00000000000020682310711021444 * t158));
+    let t171 = mul_add(t61, t160, mul_add(t60, t155, 0.00000000000020682310711021444 * t161));
+    let t172 = mul_add(t61, t161, mul_add(t60, t158, 0.00000000000020682310711021444 * t162));
+    let t173 = mul_add(t63, t155, mul_add(t62, t159, -t158));
+    let t174 = mul_add(t63, t160, mul_add(t62, t155, -t161));
+    let t175 = mul_add(t63, t161, mul_add(t62, t158, -t162));
+    let t176 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t184,
-        mul_add(s_jaco_j2s6s200_joint_4, -t181, 0.0000000000048965888601467475 * t185),
+        -t161,
+        mul_add(s_jaco_j2s6s200_joint_4, -t158, 0.0000000000048965888601467475 * t162),
     );
-    let t200 = p.jaco_j2s6s200_joint_4_origin_y * t191;
-    let t201 = p.jaco_j2s6s200_joint_4_origin_z * t192;
-    let t202 = mul_add(
+    let t177 = p.jaco_j2s6s200_joint_4_origin_y * t168;
+    let t178 = p.jaco_j2s6s200_joint_4_origin_z * t169;
+    let t179 = mul_add(
         2.0,
-        t200 + t201,
-        t186 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t59),
+        t177 + t178,
+        t163 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t59),
     );
-    let t203 = mul_add(
+    let t180 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_y,
-        -t190,
-        mul_add(t63, t194, mul_add(t62, t193, -t195)),
+        -t167,
+        mul_add(t63, t171, mul_add(t62, t170, -t172)),
     );
-    let t204 = mul_add(
+    let t181 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        -t190,
+        -t167,
         mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t194,
-            mul_add(s_jaco_j2s6s200_joint_4, -t193, 0.0000000000048965888601467475 * t195),
+            -t171,
+            mul_add(s_jaco_j2s6s200_joint_4, -t170, 0.0000000000048965888601467475 * t172),
         ),
     );
-    let t205 = (p.jaco_j2s6s200_joint_3_inertia_xx + t139)
-        + (mul_add(t61, t194, mul_add(t60, t193, 0.00000000000020682310711021444 * t195)) + t202);
-    let t206 = (mul_add(p.jaco_j2s6s200_joint_3_com_y, -t57, p.jaco_j2s6s200_joint_3_inertia_yy)
-            + t139)
+    let t182 = (p.jaco_j2s6s200_joint_3_inertia_xx + t113)
+        + (mul_add(t61, t171, mul_add(t60, t170, 0.00000000000020682310711021444 * t172)) + t179);
+    let t183 = mul_add(
+        p.jaco_j2s6s200_joint_3_com_y,
+        -t57,
+        p.jaco_j2s6s200_joint_3_inertia_yy + t113,
+    )
         + (mul_add(
                 2.0,
-                -t200,
+                -t177,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_y,
-                    -t187,
-                    mul_add(t63, t197, mul_add(t62, t196, -t198)),
+                    -t164,
+                    mul_add(t63, t174, mul_add(t62, t173, -t175)),
                 ),
             )
-                + t202);
-    let t207 = mul_add(
+                + t179);
+    let t184 = mul_add(
         -p.jaco_j2s6s200_joint_3_com_z,
         t57,
         mul_add(
             p.jaco_j2s6s200_joint_4_origin_z,
-            -t191,
+            -t168,
             mul_add(
                 p.jaco_j2s6s200_joint_4_origin_y,
-                -t192,
+                -t169,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_z,
-                    -t187,
+                    -t164,
                     mul_add(
                         c_jaco_j2s6s200_joint_4,
-                        -t197,
+                        -t174,
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
-                            -t196,
-                            0.0000000000048965888601467475 * t198,
+                            -t173,
+                            0.0000000000048965888601467475 * t175,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t208 = mul_add(
+    let t185 = mul_add(
         p.jaco_j2s6s200_joint_3_com_z,
         -t58,
-        p.jaco_j2s6s200_joint_3_inertia_zz + t139,
+        p.jaco_j2s6s200_joint_3_inertia_zz + t113,
     )
         + (mul_add(
                 2.0,
-                -t201,
+                -t178,
                 mul_add(
-                    t186,
+                    t163,
                     -t59,
                     mul_add(
                         c_jaco_j2s6s200_joint_4,
                         -mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t183,
+                            -t160,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t178,
-                                0.0000000000048965888601467475 * t184,
+                                -t155,
+                                0.0000000000048965888601467475 * t161,
                             ),
                         ),
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_4,
-                                -t178,
+                                -t155,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_4,
-                                    -t182,
-                                    0.0000000000048965888601467475 * t181,
+                                    -t159,
+                                    0.0000000000048965888601467475 * t158,
                                 ),
                             ),
-                            0.0000000000048965888601467475 * t199,
+                            0.0000000000048965888601467475 * t176,
                         ),
                     ),
                 ),
             )
-                + t202);
-    h[8][8] = t208;
-    let t209 = p.jaco_j2s6s200_joint_3_mass + t186;
-    let t210 = p.jaco_j2s6s200_joint_3_origin_y * t209;
-    let t211 = t57 + (t191 + t187);
-    g[8] = -mul_add(t54, -t211, t55 * t190);
-    let t212 = t58 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t186, t192);
-    let t213 = s_jaco_j2s6s200_joint_3 * t211;
-    let t214 = c_jaco_j2s6s200_joint_3 * t190;
-    let t215 = t213 - t214;
-    let t216 = mul_add(-0.00000000000020682310711021444, t212, t215);
-    let t217 = s_jaco_j2s6s200_joint_3 * t190;
-    let t218 = c_jaco_j2s6s200_joint_3 * t211;
-    let t219 = t217 + t218;
-    let t220 = mul_add(0.00000000000020682310711021444, -(t213 - t214), -t212);
-    let t221 = s_jaco_j2s6s200_joint_3 * t203;
-    let t222 = c_jaco_j2s6s200_joint_3 * t205;
-    let t223 = mul_add(-0.00000000000020682310711021444, t204, t221) - t222;
-    let t224 = s_jaco_j2s6s200_joint_3 * t206;
-    let t225 = c_jaco_j2s6s200_joint_3 * t203;
-    let t226 = mul_add(-0.00000000000020682310711021444, t207, t224) - t225;
-    let t227 = s_jaco_j2s6s200_joint_3 * t207;
-    let t228 = c_jaco_j2s6s200_joint_3 * t204;
-    let t229 = mul_add(-0.00000000000020682310711021444, t208, t227) - t228;
-    let t230 = mul_add(s_jaco_j2s6s200_joint_3, t205, t225);
-    let t231 = mul_add(c_jaco_j2s6s200_joint_3, t206, t221);
-    let t232 = mul_add(c_jaco_j2s6s200_joint_3, t207, s_jaco_j2s6s200_joint_3 * t204);
-    let t233 = mul_add(0.00000000000020682310711021444, -(t227 - t228), -t208);
-    let t234 = s_jaco_j2s6s200_joint_3 * t226;
-    let t235 = c_jaco_j2s6s200_joint_3 * t223;
-    let t236 = mul_add(0.00000000000020682310711021444, -(t234 - t235), -t229);
-    let t237 = p.jaco_j2s6s200_joint_3_origin_y * t219;
-    let t238 = mul_add(2.0, t237, p.jaco_j2s6s200_joint_3_origin_y * t210);
-    let t239 = mul_add(
+                + t179);
+    h[8][8] = t185;
+    let t186 = p.jaco_j2s6s200_joint_3_mass + t163;
+    let t187 = p.jaco_j2s6s200_joint_3_origin_y * t186;
+    let t188 = t57 + (t168 + t164);
+    g[8] = -mul_add(t54, -t188, t55 * t167);
+    let t189 = t58 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t163, t169);
+    let t190 = s_jaco_j2s6s200_joint_3 * t188;
+    let t191 = c_jaco_j2s6s200_joint_3 * t167;
+    let t192 = t190 - t191;
+    let t193 = mul_add(-0.00000000000020682310711021444, t189, t192);
+    let t194 = s_jaco_j2s6s200_joint_3 * t167;
+    let t195 = c_jaco_j2s6s200_joint_3 * t188;
+    let t196 = t194 + t195;
+    let t197 = mul_add(0.00000000000020682310711021444, -(t190 - t191), -t189);
+    let t198 = s_jaco_j2s6s200_joint_3 * t180;
+    let t199 = c_jaco_j2s6s200_joint_3 * t182;
+    let t200 = mul_add(-0.00000000000020682310711021444, t181, t198) - t199;
+    let t201 = s_jaco_j2s6s200_joint_3 * t183;
+    let t202 = c_jaco_j2s6s200_joint_3 * t180;
+    let t203 = mul_add(-0.00000000000020682310711021444, t184, t201) - t202;
+    let t204 = s_jaco_j2s6s200_joint_3 * t184;
+    let t205 = c_jaco_j2s6s200_joint_3 * t181;
+    let t206 = mul_add(-0.00000000000020682310711021444, t185, t204) - t205;
+    let t207 = mul_add(s_jaco_j2s6s200_joint_3, t182, t202);
+    let t208 = mul_add(c_jaco_j2s6s200_joint_3, t183, t198);
+    let t209 = mul_add(c_jaco_j2s6s200_joint_3, t184, s_jaco_j2s6s200_joint_3 * t181);
+    let t210 = mul_add(0.00000000000020682310711021444, -(t204 - t205), -t185);
+    let t211 = s_jaco_j2s6s200_joint_3 * t203;
+    let t212 = c_jaco_j2s6s200_joint_3 * t200;
+    let t213 = mul_add(0.00000000000020682310711021444, -(t211 - t212), -t206);
+    let t214 = p.jaco_j2s6s200_joint_3_origin_y * t196;
+    let t215 = mul_add(2.0, t214, p.jaco_j2s6s200_joint_3_origin_y * t187);
+    let t216 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        -t216,
-        mul_add(c_jaco_j2s6s200_joint_3, t226, s_jaco_j2s6s200_joint_3 * t223),
+        -t193,
+        mul_add(c_jaco_j2s6s200_joint_3, t203, s_jaco_j2s6s200_joint_3 * t200),
     );
-    let t240 = (p.jaco_j2s6s200_joint_2_inertia_xx + t138)
-        + ((mul_add(-0.00000000000020682310711021444, t229, t234) - t235) + t238);
-    let t241 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t48, p.jaco_j2s6s200_joint_2_inertia_yy)
-            + t138)
-        + mul_add(c_jaco_j2s6s200_joint_3, t231, s_jaco_j2s6s200_joint_3 * t230);
-    let t242 = mul_add(
+    let t217 = (p.jaco_j2s6s200_joint_2_inertia_xx + t112)
+        + ((mul_add(-0.00000000000020682310711021444, t206, t211) - t212) + t215);
+    let t218 = mul_add(
+        p.jaco_j2s6s200_joint_2_com_y,
+        -t48,
+        p.jaco_j2s6s200_joint_2_inertia_yy + t112,
+    )
+        + mul_add(c_jaco_j2s6s200_joint_3, t208, s_jaco_j2s6s200_joint_3 * t207);
+    let t219 = mul_add(
         -p.jaco_j2s6s200_joint_2_com_z,
         t48,
         mul_add(
             p.jaco_j2s6s200_joint_3_origin_y,
-            -t220,
+            -t197,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_3, -t231, c_jaco_j2s6s200_joint_3 * t230),
-                -t232,
+                mul_add(s_jaco_j2s6s200_joint_3, -t208, c_jaco_j2s6s200_joint_3 * t207),
+                -t209,
             ),
         ),
     );
-    let t243 = mul_add(
+    let t220 = mul_add(
         p.jaco_j2s6s200_joint_2_com_z,
         -t49,
-        p.jaco_j2s6s200_joint_2_inertia_zz + t138,
+        p.jaco_j2s6s200_joint_2_inertia_zz + t112,
     )
         + (mul_add(
                 0.00000000000020682310711021444,
                 mul_add(
                     s_jaco_j2s6s200_joint_3,
-                    -mul_add(0.00000000000020682310711021444, -(t224 - t225), -t207),
+                    -mul_add(0.00000000000020682310711021444, -(t201 - t202), -t184),
                     c_jaco_j2s6s200_joint_3 * mul_add(
                         0.00000000000020682310711021444,
-                        -(t221 - t222),
-                        -t204,
+                        -(t198 - t199),
+                        -t181,
                     ),
                 ),
-                -t233,
+                -t210,
             )
-                + t238);
-    h[7][7] = t243;
-    let t244 = p.jaco_j2s6s200_joint_2_mass + t209;
-    let t245 = p.jaco_j2s6s200_joint_2_origin_y * t244;
-    let t246 = t48 + (t219 + t210);
-    g[7] = -mul_add(t45, -t246, t46 * t216);
-    let t247 = t49 + t220;
-    let t248 = mul_add(t37, t246, mul_add(t36, t216, 0.00000000000020682310711021444 * t247));
-    let t249 = mul_add(t39, t246, mul_add(t38, t216, -t247));
-    let t250 = mul_add(
+                + t215);
+    h[7][7] = t220;
+    let t221 = p.jaco_j2s6s200_joint_2_mass + t186;
+    let t222 = p.jaco_j2s6s200_joint_2_origin_y * t221;
+    let t223 = t48 + (t196 + t187);
+    g[7] = -mul_add(t45, -t223, t46 * t193);
+    let t224 = t49 + t197;
+    let t225 = mul_add(t37, t223, mul_add(t36, t193, 0.00000000000020682310711021444 * t224));
+    let t226 = mul_add(t39, t223, mul_add(t38, t193, -t224));
+    let t227 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t246,
-        mul_add(s_jaco_j2s6s200_joint_2, -t216, 0.0000000000048965888601467475 * t247),
+        -t223,
+        mul_add(s_jaco_j2s6s200_joint_2, -t193, 0.0000000000048965888601467475 * t224),
     );
-    let t251 = mul_add(t37, t239, mul_add(t36, t240, 0.00000000000020682310711021444 * t236));
-    let t252 = mul_add(t37, t241, mul_add(t36, t239, 0.00000000000020682310711021444 * t242));
-    let t253 = mul_add(t37, t242, mul_add(t36, t236, 0.00000000000020682310711021444 * t243));
-    let t254 = mul_add(t39, t239, mul_add(t38, t240, -t236));
-    let t255 = mul_add(t39, t241, mul_add(t38, t239, -t242));
-    let t256 = mul_add(t39, t242, mul_add(t38, t236, -t243));
-    let t257 = mul_add(
+    let t228 = mul_add(t37, t216, mul_add(t36, t217, 0.00000000000020682310711021444 * t213));
+    let t229 = mul_add(t37, t218, mul_add(t36, t216, 0.00000000000020682310711021444 * t219));
+    let t230 = mul_add(t37, t219, mul_add(t36, t213, 0.00000000000020682310711021444 * t220));
+    let t231 = mul_add(t39, t216, mul_add(t38, t217, -t213));
+    let t232 = mul_add(t39, t218, mul_add(t38, t216, -t219));
+    let t233 = mul_add(t39, t219, mul_add(t38, t213, -t220));
+    let t234 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t242,
-        mul_add(s_jaco_j2s6s200_joint_2, -t236, 0.0000000000048965888601467475 * t243),
+        -t219,
+        mul_add(s_jaco_j2s6s200_joint_2, -t213, 0.0000000000048965888601467475 * t220),
     );
-    let t258 = p.jaco_j2s6s200_joint_2_origin_y * t249;
-    let t259 = p.jaco_j2s6s200_joint_2_origin_z * t250;
-    let t260 = mul_add(
+    let t235 = p.jaco_j2s6s200_joint_2_origin_y * t226;
+    let t236 = p.jaco_j2s6s200_joint_2_origin_z * t227;
+    let t237 = mul_add(
         2.0,
-        t258 + t259,
-        t244 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t35),
+        t235 + t236,
+        t221 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t35),
     );
-    let t261 = mul_add(
+    let t238 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t248,
-        mul_add(t39, t252, mul_add(t38, t251, -t253)),
+        -t225,
+        mul_add(t39, t229, mul_add(t38, t228, -t230)),
     );
-    let t262 = mul_add(
+    let t239 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        -t248,
+        -t225,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t252,
-            mul_add(s_jaco_j2s6s200_joint_2, -t251, 0.0000000000048965888601467475 * t253),
+            -t229,
+            mul_add(s_jaco_j2s6s200_joint_2, -t228, 0.0000000000048965888601467475 * t230),
         ),
     );
-    let t263 = (p.jaco_j2s6s200_joint_1_inertia_xx + t137)
-        + (mul_add(t37, t252, mul_add(t36, t251, 0.00000000000020682310711021444 * t253)) + t260);
-    let t264 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t33, p.jaco_j2s6s200_joint_1_inertia_yy)
-            + t137)
+    let t240 = (p.jaco_j2s6s200_joint_1_inertia_xx + t111)
+        + (mul_add(t37, t229, mul_add(t36, t228, 0.00000000000020682310711021444 * t230)) + t237);
+    let t241 = mul_add(
+        p.jaco_j2s6s200_joint_1_com_y,
+        -t33,
+        p.jaco_j2s6s200_joint_1_inertia_yy + t111,
+    )
         + (mul_add(
                 2.0,
-                -t258,
+                -t235,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_y,
-                    -t245,
-                    mul_add(t39, t255, mul_add(t38, t254, -t256)),
+                    -t222,
+                    mul_add(t39, t232, mul_add(t38, t231, -t233)),
                 ),
             )
-                + t260);
-    let t265 = mul_add(
+                + t237);
+    let t242 = mul_add(
         -p.jaco_j2s6s200_joint_1_com_z,
         t33,
         mul_add(
             p.jaco_j2s6s200_joint_2_origin_z,
-            -t249,
+            -t226,
             mul_add(
                 p.jaco_j2s6s200_joint_2_origin_y,
-                -t250,
+                -t227,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_z,
-                    -t245,
+                    -t222,
                     mul_add(
                         c_jaco_j2s6s200_joint_2,
-                        -t255,
+                        -t232,
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
-                            -t254,
-                            0.0000000000048965888601467475 * t256,
+                            -t231,
+                            0.0000000000048965888601467475 * t233,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t266 = mul_add(
+    let t243 = mul_add(
         p.jaco_j2s6s200_joint_1_com_z,
         -t34,
-        p.jaco_j2s6s200_joint_1_inertia_zz + t137,
+        p.jaco_j2s6s200_joint_1_inertia_zz + t111,
     )
         + (mul_add(
                 2.0,
-                -t259,
+                -t236,
                 mul_add(
-                    t244,
+                    t221,
                     -t35,
                     mul_add(
                         c_jaco_j2s6s200_joint_2,
                         -mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t241,
+                            -t218,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t239,
-                                0.0000000000048965888601467475 * t242,
+                                -t216,
+                                0.0000000000048965888601467475 * t219,
                             ),
                         ),
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_2,
-                                -t239,
+                                -t216,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_2,
-                                    -t240,
-                                    0.0000000000048965888601467475 * t236,
+                                    -t217,
+                                    0.0000000000048965888601467475 * t213,
                                 ),
                             ),
-                            0.0000000000048965888601467475 * t257,
+                            0.0000000000048965888601467475 * t234,
                         ),
                     ),
                 ),
             )
-                + t260);
-    h[6][6] = t266;
-    let t267 = p.jaco_j2s6s200_joint_1_mass + t244;
-    let t268 = p.jaco_mount_x * t267;
-    let t269 = p.jaco_j2s6s200_joint_1_origin_z * t267;
-    let t270 = t33 + (t249 + t245);
-    g[6] = -mul_add(t30, -t270, t31 * t248);
-    let t271 = t34 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t244, t250);
-    let t272 = t24 * t270;
-    let t273 = mul_add(t23, t248, mul_add(-0.0000000000000000000000010127277222968137, t271, t272));
-    let t274 = t24 * t248;
-    let t275 = mul_add(t25, t270, mul_add(-0.00000000000020682310711021444, t271, t274));
-    let t276 = c_roll * t275;
-    let t277 = mul_add(
+                + t237);
+    h[6][6] = t243;
+    let t244 = p.jaco_j2s6s200_joint_1_mass + t221;
+    let t245 = p.jaco_mount_x * t244;
+    let t246 = p.jaco_j2s6s200_joint_1_origin_z * t244;
+    let t247 = t33 + (t226 + t222);
+    g[6] = -mul_add(t30, -t247, t31 * t225);
+    let t248 = t34 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t221, t227);
+    let t249 = t24 * t247;
+    let t250 = mul_add(t23, t225, mul_add(-0.0000000000000000000000010127277222968137, t248, t249));
+    let t251 = t24 * t225;
+    let t252 = mul_add(t25, t247, mul_add(-0.00000000000020682310711021444, t248, t251));
+    let t253 = c_roll * t252;
+    let t254 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t270, c_jaco_j2s6s200_joint_1 * t248),
-        -t271,
+        mul_add(s_jaco_j2s6s200_joint_1, -t247, c_jaco_j2s6s200_joint_1 * t225),
+        -t248,
     );
-    let t278 = t24 * t261;
-    let t279 = mul_add(t23, t263, mul_add(-0.0000000000000000000000010127277222968137, t262, t278));
-    let t280 = mul_add(
+    let t255 = t24 * t238;
+    let t256 = mul_add(t23, t240, mul_add(-0.0000000000000000000000010127277222968137, t239, t255));
+    let t257 = mul_add(
         t24,
-        t264,
-        mul_add(t23, t261, -0.0000000000000000000000010127277222968137 * t265),
+        t241,
+        mul_add(t23, t238, -0.0000000000000000000000010127277222968137 * t242),
     );
-    let t281 = mul_add(
+    let t258 = mul_add(
         t24,
-        t265,
-        mul_add(t23, t262, -0.0000000000000000000000010127277222968137 * t266),
+        t242,
+        mul_add(t23, t239, -0.0000000000000000000000010127277222968137 * t243),
     );
-    let t282 = mul_add(t25, t261, mul_add(t24, t263, -0.00000000000020682310711021444 * t262));
-    let t283 = mul_add(t25, t264, mul_add(-0.00000000000020682310711021444, t265, t278));
-    let t284 = mul_add(t25, t265, mul_add(t24, t262, -0.00000000000020682310711021444 * t266));
-    let t285 = mul_add(
+    let t259 = mul_add(t25, t238, mul_add(t24, t240, -0.00000000000020682310711021444 * t239));
+    let t260 = mul_add(t25, t241, mul_add(-0.00000000000020682310711021444, t242, t255));
+    let t261 = mul_add(t25, t242, mul_add(t24, t239, -0.00000000000020682310711021444 * t243));
+    let t262 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t265, c_jaco_j2s6s200_joint_1 * t262),
-        -t266,
+        mul_add(s_jaco_j2s6s200_joint_1, -t242, c_jaco_j2s6s200_joint_1 * t239),
+        -t243,
     );
-    let t286 = mul_add(
+    let t263 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_1_origin_z,
-        t277,
-        p.jaco_j2s6s200_joint_1_origin_z * t269,
+        t254,
+        p.jaco_j2s6s200_joint_1_origin_z * t246,
     );
-    let t287 = t277 + t269;
-    let t288 = p.jaco_mount_x * t273;
-    let t289 = p.jaco_mount_z * t287;
-    let t290 = mul_add(2.0, t288 + t289, t267 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t21));
-    let t291 = mul_add(
+    let t264 = t254 + t246;
+    let t265 = p.jaco_mount_x * t250;
+    let t266 = p.jaco_mount_z * t264;
+    let t267 = mul_add(2.0, t265 + t266, t244 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t21));
+    let t268 = mul_add(
         p.jaco_mount_x,
-        -t275,
-        mul_add(t25, t280, mul_add(t24, t279, -0.00000000000020682310711021444 * t281)),
+        -t252,
+        mul_add(t25, t257, mul_add(t24, t256, -0.00000000000020682310711021444 * t258)),
     );
-    let t292 = mul_add(
+    let t269 = mul_add(
         p.jaco_mount_z,
-        -t273,
+        -t250,
         mul_add(
             p.jaco_mount_x,
-            -t287,
+            -t264,
             mul_add(
                 p.jaco_mount_z,
-                -t268,
+                -t245,
                 mul_add(
                     p.jaco_j2s6s200_joint_1_origin_z,
-                    -t273,
+                    -t250,
                     mul_add(
                         0.00000000000020682310711021444,
-                        mul_add(s_jaco_j2s6s200_joint_1, -t280, c_jaco_j2s6s200_joint_1 * t279),
-                        -t281,
+                        mul_add(s_jaco_j2s6s200_joint_1, -t257, c_jaco_j2s6s200_joint_1 * t256),
+                        -t258,
                     ),
                 ),
             ),
         ),
     );
-    let t293 = mul_add(
+    let t270 = mul_add(
         p.jaco_mount_z,
-        -t275,
+        -t252,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t275,
+            -t252,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_1, -t283, c_jaco_j2s6s200_joint_1 * t282),
-                -t284,
+                mul_add(s_jaco_j2s6s200_joint_1, -t260, c_jaco_j2s6s200_joint_1 * t259),
+                -t261,
             ),
         ),
     );
-    let t294 = t273 + t268;
-    let t295 = mul_add(p.jaco_mount_z, t267, t287);
-    g[5] = -mul_add(t11, -t295, -t12 * t294)
+    let t271 = t250 + t245;
+    let t272 = mul_add(p.jaco_mount_z, t244, t264);
+    g[5] = -mul_add(t11, -t272, -t12 * t271)
         + mul_add(
             s_pitch,
             -mul_add(
@@ -5475,32 +5447,32 @@ pub fn dynamics_terms(
                 ),
             ),
         );
-    let t296 = p.platform_inertia_xx
+    let t273 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t288,
+                -t265,
                 mul_add(
                     p.jaco_mount_x,
-                    -t268,
+                    -t245,
                     mul_add(
                         t24,
-                        t280,
-                        mul_add(t23, t279, -0.0000000000000000000000010127277222968137 * t281),
+                        t257,
+                        mul_add(t23, t256, -0.0000000000000000000000010127277222968137 * t258),
                     )
-                        + t286,
+                        + t263,
                 ),
             )
-                + t290);
-    let t297 = p.platform_inertia_yy
-        + ((mul_add(t25, t283, mul_add(t24, t282, -0.00000000000020682310711021444 * t284)) + t286)
-                + t290);
-    h[5][5] = t297;
-    let t298 = p.platform_inertia_zz
+                + t267);
+    let t274 = p.platform_inertia_yy
+        + ((mul_add(t25, t260, mul_add(t24, t259, -0.00000000000020682310711021444 * t261)) + t263)
+                + t267);
+    h[5][5] = t274;
+    let t275 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t289,
+                -t266,
                 mul_add(
-                    t267,
+                    t244,
                     -t21,
                     mul_add(
                         0.00000000000020682310711021444,
@@ -5510,34 +5482,34 @@ pub fn dynamics_terms(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t264,
-                                    c_jaco_j2s6s200_joint_1 * t261,
+                                    -t241,
+                                    c_jaco_j2s6s200_joint_1 * t238,
                                 ),
-                                -t265,
+                                -t242,
                             ),
                             c_jaco_j2s6s200_joint_1 * mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t261,
-                                    c_jaco_j2s6s200_joint_1 * t263,
+                                    -t238,
+                                    c_jaco_j2s6s200_joint_1 * t240,
                                 ),
-                                -t262,
+                                -t239,
                             ),
                         ),
-                        -t285,
+                        -t262,
                     ),
                 ),
             )
-                + t290);
-    let t299 = p.platform_mass + t267;
-    h[0][0] = t299;
-    h[1][1] = t299;
-    h[2][2] = t299;
-    g[2] = mul_add(-p.gravity_z, t299, -t109 - t107 - t105 - t103);
-    let t300 = mul_add(s_pitch, t295, c_pitch * t294);
-    let t301 = mul_add(s_pitch, -t294, c_pitch * t295);
-    g[4] = -mul_add(t301, -t2, p.gravity_z * t276)
+                + t267);
+    let t276 = p.platform_mass + t244;
+    h[0][0] = t276;
+    h[1][1] = t276;
+    h[2][2] = t276;
+    g[2] = mul_add(-p.gravity_z, t276, -t109 - t107 - t105 - t103);
+    let t277 = mul_add(s_pitch, t272, c_pitch * t271);
+    let t278 = mul_add(s_pitch, -t271, c_pitch * t272);
+    g[4] = -mul_add(t278, -t2, p.gravity_z * t253)
         + mul_add(
             s_roll,
             -(mul_add(t103, t13, mul_add(t105, t15, mul_add(t107, t17, t109 * t19)))
@@ -5552,605 +5524,657 @@ pub fn dynamics_terms(
                 ),
             ),
         );
-    let t302 = s_pitch * t292;
-    let t303 = mul_add(c_pitch, t296, t302);
-    let t304 = mul_add(s_pitch, t293, c_pitch * t291);
-    h[4][5] = t304;
-    h[5][4] = t304;
-    let t305 = c_pitch * t292;
-    let t306 = mul_add(s_pitch, t298, t305);
-    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t303, c_pitch * t306), s_roll * t304);
+    let t279 = s_pitch * t269;
+    let t280 = mul_add(c_pitch, t273, t279);
+    let t281 = mul_add(s_pitch, t270, c_pitch * t268);
+    h[4][5] = t281;
+    h[5][4] = t281;
+    let t282 = c_pitch * t269;
+    let t283 = mul_add(s_pitch, t275, t282);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t280, c_pitch * t283), s_roll * t281);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_pitch, t306, c_pitch * t303);
-    let t307 = mul_add(s_pitch, -t291, c_pitch * t293);
-    let t308 = mul_add(s_roll, -t301, t276);
-    let h_0_3 = mul_add(c_yaw, -t308, -s_yaw * t300);
+    h[4][4] = mul_add(s_pitch, t283, c_pitch * t280);
+    let t284 = mul_add(s_pitch, -t268, c_pitch * t270);
+    let t285 = mul_add(s_roll, -t278, t253);
+    let h_0_3 = mul_add(c_yaw, -t285, -s_yaw * t277);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_yaw, -t308, c_yaw * t300);
+    let h_1_3 = mul_add(s_yaw, -t285, c_yaw * t277);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t308;
-    h[4][2] = t308;
-    let t309 = mul_add(s_roll, t297, c_roll * t307);
+    h[2][4] = t285;
+    h[4][2] = t285;
+    let t286 = mul_add(s_roll, t274, c_roll * t284);
     h[3][3] = mul_add(
         c_roll,
         mul_add(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t296, t305),
-                c_pitch * mul_add(c_pitch, t298, -t302),
+                -mul_add(s_pitch, -t273, t282),
+                c_pitch * mul_add(c_pitch, t275, -t279),
             ),
-            s_roll * t307,
+            s_roll * t284,
         ),
-        s_roll * t309,
+        s_roll * t286,
     );
-    h[3][5] = t309;
-    h[5][3] = t309;
-    let t310 = mul_add(c_roll, -t301, -s_roll * t275);
-    let h_0_4 = -s_yaw * t310;
+    h[3][5] = t286;
+    h[5][3] = t286;
+    let t287 = mul_add(c_roll, -t278, -s_roll * t252);
+    let h_0_4 = -s_yaw * t287;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_yaw * t310;
+    let h_1_4 = c_yaw * t287;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t311 = -t300;
-    let h_2_5 = c_roll * t311;
+    let t288 = -t277;
+    let h_2_5 = c_roll * t288;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
-    let t312 = s_roll * t311;
-    let h_0_5 = mul_add(s_yaw, t312, c_yaw * t301);
+    let t289 = s_roll * t288;
+    let h_0_5 = mul_add(s_yaw, t289, c_yaw * t278);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(c_yaw, -t312, s_yaw * t301);
+    let h_1_5 = mul_add(c_yaw, -t289, s_yaw * t278);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t313 = mul_add(t23, -t270, t274);
-    let t314 = mul_add(t25, t248, -t272);
-    let t315 = -0.00000000000020682310711021444 * mul_add(
+    let t290 = mul_add(t23, -t247, t251);
+    let t291 = mul_add(t25, t225, -t249);
+    let t292 = -0.00000000000020682310711021444 * mul_add(
         s_jaco_j2s6s200_joint_1,
-        t248,
-        c_jaco_j2s6s200_joint_1 * t270,
+        t225,
+        c_jaco_j2s6s200_joint_1 * t247,
     );
-    let t316 = mul_add(
+    let t293 = mul_add(
         p.jaco_mount_z,
-        -t314,
-        mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t314, t281),
+        -t291,
+        mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t291, t258),
     );
-    let t317 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t313, t284)
-        + mul_add(p.jaco_mount_x, -t315, p.jaco_mount_z * t313);
-    h[5][6] = t317;
-    h[6][5] = t317;
-    let t318 = mul_add(p.jaco_mount_x, t314, t285);
-    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t316, c_pitch * t318), s_roll * t317);
+    let t294 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t290, t261)
+        + mul_add(p.jaco_mount_x, -t292, p.jaco_mount_z * t290);
+    h[5][6] = t294;
+    h[6][5] = t294;
+    let t295 = mul_add(p.jaco_mount_x, t291, t262);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t293, c_pitch * t295), s_roll * t294);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = mul_add(s_pitch, t318, c_pitch * t316);
+    let h_4_6 = mul_add(s_pitch, t295, c_pitch * t293);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t319 = mul_add(s_pitch, t315, c_pitch * t313);
-    let t320 = mul_add(s_pitch, -t313, c_pitch * t315);
-    let h_2_6 = mul_add(c_roll, t320, s_roll * t314);
+    let t296 = mul_add(s_pitch, t292, c_pitch * t290);
+    let t297 = mul_add(s_pitch, -t290, c_pitch * t292);
+    let h_2_6 = mul_add(c_roll, t297, s_roll * t291);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t321 = mul_add(s_roll, -t320, c_roll * t314);
-    let h_0_6 = mul_add(s_yaw, -t321, c_yaw * t319);
+    let t298 = mul_add(s_roll, -t297, c_roll * t291);
+    let h_0_6 = mul_add(s_yaw, -t298, c_yaw * t296);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = mul_add(c_yaw, t321, s_yaw * t319);
+    let h_1_6 = mul_add(c_yaw, t298, s_yaw * t296);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t322 = mul_add(t36, -t246, t37 * t216);
-    let t323 = mul_add(t38, -t246, t39 * t216);
-    let t324 = mul_add(c_jaco_j2s6s200_joint_2, -t216, s_jaco_j2s6s200_joint_2 * t246);
-    let t325 = t253
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t323, p.jaco_j2s6s200_joint_2_origin_y * t324);
-    let t326 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t322, t256);
-    let t327 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t322, t257);
-    h[6][7] = t327;
-    h[7][6] = t327;
-    let t328 = mul_add(
+    let t299 = mul_add(t36, -t223, t37 * t193);
+    let t300 = mul_add(t38, -t223, t39 * t193);
+    let t301 = mul_add(c_jaco_j2s6s200_joint_2, -t193, s_jaco_j2s6s200_joint_2 * t223);
+    let t302 = t230
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t300, p.jaco_j2s6s200_joint_2_origin_y * t301);
+    let t303 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t299, t233);
+    let t304 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t299, t234);
+    h[6][7] = t304;
+    h[7][6] = t304;
+    let t305 = mul_add(
         t24,
-        t323,
-        mul_add(t23, t322, -0.0000000000000000000000010127277222968137 * t324),
+        t300,
+        mul_add(t23, t299, -0.0000000000000000000000010127277222968137 * t301),
     );
-    let t329 = mul_add(t25, t323, mul_add(t24, t322, -0.00000000000020682310711021444 * t324));
-    let t330 = mul_add(
+    let t306 = mul_add(t25, t300, mul_add(t24, t299, -0.00000000000020682310711021444 * t301));
+    let t307 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t323, c_jaco_j2s6s200_joint_1 * t322),
-        -t324,
+        mul_add(s_jaco_j2s6s200_joint_1, -t300, c_jaco_j2s6s200_joint_1 * t299),
+        -t301,
     );
-    let t331 = mul_add(
+    let t308 = mul_add(
         p.jaco_mount_z,
-        -t329,
+        -t306,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t329,
+            -t306,
             mul_add(
                 t24,
-                t326,
-                mul_add(t23, t325, -0.0000000000000000000000010127277222968137 * t327),
+                t303,
+                mul_add(t23, t302, -0.0000000000000000000000010127277222968137 * t304),
             ),
         ),
     );
-    let t332 = mul_add(
+    let t309 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t328,
-        mul_add(t25, t326, mul_add(t24, t325, -0.00000000000020682310711021444 * t327)),
+        t305,
+        mul_add(t25, t303, mul_add(t24, t302, -0.00000000000020682310711021444 * t304)),
     )
-        + mul_add(p.jaco_mount_x, -t330, p.jaco_mount_z * t328);
-    h[5][7] = t332;
-    h[7][5] = t332;
-    let t333 = mul_add(
+        + mul_add(p.jaco_mount_x, -t307, p.jaco_mount_z * t305);
+    h[5][7] = t309;
+    h[7][5] = t309;
+    let t310 = mul_add(
         p.jaco_mount_x,
-        t329,
+        t306,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t326, c_jaco_j2s6s200_joint_1 * t325),
-            -t327,
+            mul_add(s_jaco_j2s6s200_joint_1, -t303, c_jaco_j2s6s200_joint_1 * t302),
+            -t304,
         ),
     );
-    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t331, c_pitch * t333), s_roll * t332);
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t308, c_pitch * t310), s_roll * t309);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = mul_add(s_pitch, t333, c_pitch * t331);
+    let h_4_7 = mul_add(s_pitch, t310, c_pitch * t308);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t334 = mul_add(s_pitch, t330, c_pitch * t328);
-    let t335 = mul_add(s_pitch, -t328, c_pitch * t330);
-    let h_2_7 = mul_add(c_roll, t335, s_roll * t329);
+    let t311 = mul_add(s_pitch, t307, c_pitch * t305);
+    let t312 = mul_add(s_pitch, -t305, c_pitch * t307);
+    let h_2_7 = mul_add(c_roll, t312, s_roll * t306);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t336 = mul_add(s_roll, -t335, c_roll * t329);
-    let h_0_7 = mul_add(s_yaw, -t336, c_yaw * t334);
+    let t313 = mul_add(s_roll, -t312, c_roll * t306);
+    let h_0_7 = mul_add(s_yaw, -t313, c_yaw * t311);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = mul_add(c_yaw, t336, s_yaw * t334);
+    let h_1_7 = mul_add(c_yaw, t313, s_yaw * t311);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t337 = -t215;
-    let t338 = -0.00000000000020682310711021444 * (t217 + t218);
-    let t339 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t338, t229);
-    let t340 = t233 - t237;
-    h[7][8] = t340;
-    h[8][7] = t340;
-    let t341 = mul_add(t37, t337, mul_add(t36, t219, 0.00000000000020682310711021444 * t338));
-    let t342 = mul_add(t39, t337, mul_add(t38, t219, -t338));
-    let t343 = mul_add(
+    let t314 = -t192;
+    let t315 = -0.00000000000020682310711021444 * (t194 + t195);
+    let t316 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t315, t206);
+    let t317 = t210 - t214;
+    h[7][8] = t317;
+    h[8][7] = t317;
+    let t318 = mul_add(t37, t314, mul_add(t36, t196, 0.00000000000020682310711021444 * t315));
+    let t319 = mul_add(t39, t314, mul_add(t38, t196, -t315));
+    let t320 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t337,
-        mul_add(s_jaco_j2s6s200_joint_2, -t219, 0.0000000000048965888601467475 * t338),
+        -t314,
+        mul_add(s_jaco_j2s6s200_joint_2, -t196, 0.0000000000048965888601467475 * t315),
     );
-    let t344 = mul_add(t37, t232, mul_add(t36, t339, 0.00000000000020682310711021444 * t340))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t342, p.jaco_j2s6s200_joint_2_origin_y * t343);
-    let t345 = mul_add(
+    let t321 = mul_add(t37, t209, mul_add(t36, t316, 0.00000000000020682310711021444 * t317))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t319, p.jaco_j2s6s200_joint_2_origin_y * t320);
+    let t322 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t341,
-        mul_add(t39, t232, mul_add(t38, t339, -t340)),
+        t318,
+        mul_add(t39, t209, mul_add(t38, t316, -t317)),
     );
-    let t346 = mul_add(
+    let t323 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t341,
+        -t318,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t232,
-            mul_add(s_jaco_j2s6s200_joint_2, -t339, 0.0000000000048965888601467475 * t340),
+            -t209,
+            mul_add(s_jaco_j2s6s200_joint_2, -t316, 0.0000000000048965888601467475 * t317),
         ),
     );
-    h[6][8] = t346;
-    h[8][6] = t346;
-    let t347 = mul_add(
+    h[6][8] = t323;
+    h[8][6] = t323;
+    let t324 = mul_add(
         t24,
-        t342,
-        mul_add(t23, t341, -0.0000000000000000000000010127277222968137 * t343),
+        t319,
+        mul_add(t23, t318, -0.0000000000000000000000010127277222968137 * t320),
     );
-    let t348 = mul_add(t25, t342, mul_add(t24, t341, -0.00000000000020682310711021444 * t343));
-    let t349 = mul_add(
+    let t325 = mul_add(t25, t319, mul_add(t24, t318, -0.00000000000020682310711021444 * t320));
+    let t326 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t342, c_jaco_j2s6s200_joint_1 * t341),
-        -t343,
+        mul_add(s_jaco_j2s6s200_joint_1, -t319, c_jaco_j2s6s200_joint_1 * t318),
+        -t320,
     );
-    let t350 = mul_add(
+    let t327 = mul_add(
         p.jaco_mount_z,
-        -t348,
+        -t325,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t348,
+            -t325,
             mul_add(
                 t24,
-                t345,
-                mul_add(t23, t344, -0.0000000000000000000000010127277222968137 * t346),
+                t322,
+                mul_add(t23, t321, -0.0000000000000000000000010127277222968137 * t323),
             ),
         ),
     );
-    let t351 = mul_add(
+    let t328 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t347,
-        mul_add(t25, t345, mul_add(t24, t344, -0.00000000000020682310711021444 * t346)),
+        t324,
+        mul_add(t25, t322, mul_add(t24, t321, -0.00000000000020682310711021444 * t323)),
     )
-        + mul_add(p.jaco_mount_x, -t349, p.jaco_mount_z * t347);
-    h[5][8] = t351;
-    h[8][5] = t351;
-    let t352 = mul_add(
+        + mul_add(p.jaco_mount_x, -t326, p.jaco_mount_z * t324);
+    h[5][8] = t328;
+    h[8][5] = t328;
+    let t329 = mul_add(
         p.jaco_mount_x,
-        t348,
+        t325,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t345, c_jaco_j2s6s200_joint_1 * t344),
-            -t346,
+            mul_add(s_jaco_j2s6s200_joint_1, -t322, c_jaco_j2s6s200_joint_1 * t321),
+            -t323,
         ),
     );
-    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t350, c_pitch * t352), s_roll * t351);
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t327, c_pitch * t329), s_roll * t328);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    let h_4_8 = mul_add(s_pitch, t352, c_pitch * t350);
+    let h_4_8 = mul_add(s_pitch, t329, c_pitch * t327);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t353 = mul_add(s_pitch, t349, c_pitch * t347);
-    let t354 = mul_add(s_pitch, -t347, c_pitch * t349);
-    let h_2_8 = mul_add(c_roll, t354, s_roll * t348);
+    let t330 = mul_add(s_pitch, t326, c_pitch * t324);
+    let t331 = mul_add(s_pitch, -t324, c_pitch * t326);
+    let h_2_8 = mul_add(c_roll, t331, s_roll * t325);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t355 = mul_add(s_roll, -t354, c_roll * t348);
-    let h_0_8 = mul_add(s_yaw, -t355, c_yaw * t353);
+    let t332 = mul_add(s_roll, -t331, c_roll * t325);
+    let h_0_8 = mul_add(s_yaw, -t332, c_yaw * t330);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = mul_add(c_yaw, t355, s_yaw * t353);
+    let h_1_8 = mul_add(c_yaw, t332, s_yaw * t330);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
-    let t356 = mul_add(t60, -t188, t61 * t168);
-    let t357 = mul_add(t62, -t188, t63 * t168);
-    let t358 = mul_add(c_jaco_j2s6s200_joint_4, -t168, s_jaco_j2s6s200_joint_4 * t188);
-    let t359 = t195
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t357, p.jaco_j2s6s200_joint_4_origin_y * t358);
-    let t360 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t356, t198);
-    let t361 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t356, t199);
-    h[8][9] = t361;
-    h[9][8] = t361;
-    let t362 = s_jaco_j2s6s200_joint_3 * t357;
-    let t363 = c_jaco_j2s6s200_joint_3 * t356;
-    let t364 = mul_add(-0.00000000000020682310711021444, t358, t362) - t363;
-    let t365 = mul_add(c_jaco_j2s6s200_joint_3, t357, s_jaco_j2s6s200_joint_3 * t356);
-    let t366 = mul_add(0.00000000000020682310711021444, -(t362 - t363), -t358);
-    let t367 = s_jaco_j2s6s200_joint_3 * t360;
-    let t368 = c_jaco_j2s6s200_joint_3 * t359;
-    let t369 = mul_add(c_jaco_j2s6s200_joint_3, t360, s_jaco_j2s6s200_joint_3 * t359);
-    let t370 = mul_add(
+    let t333 = mul_add(t60, -t165, t61 * t145);
+    let t334 = mul_add(t62, -t165, t63 * t145);
+    let t335 = mul_add(c_jaco_j2s6s200_joint_4, -t145, s_jaco_j2s6s200_joint_4 * t165);
+    let t336 = t172
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t334, p.jaco_j2s6s200_joint_4_origin_y * t335);
+    let t337 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t333, t175);
+    let t338 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t333, t176);
+    h[8][9] = t338;
+    h[9][8] = t338;
+    let t339 = s_jaco_j2s6s200_joint_3 * t334;
+    let t340 = c_jaco_j2s6s200_joint_3 * t333;
+    let t341 = mul_add(-0.00000000000020682310711021444, t335, t339) - t340;
+    let t342 = mul_add(c_jaco_j2s6s200_joint_3, t334, s_jaco_j2s6s200_joint_3 * t333);
+    let t343 = mul_add(0.00000000000020682310711021444, -(t339 - t340), -t335);
+    let t344 = s_jaco_j2s6s200_joint_3 * t337;
+    let t345 = c_jaco_j2s6s200_joint_3 * t336;
+    let t346 = mul_add(c_jaco_j2s6s200_joint_3, t337, s_jaco_j2s6s200_joint_3 * t336);
+    let t347 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        t366,
-        mul_add(-0.00000000000020682310711021444, t361, t367) - t368,
+        t343,
+        mul_add(-0.00000000000020682310711021444, t338, t344) - t345,
     );
-    let t371 = mul_add(
+    let t348 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        -t364,
-        mul_add(0.00000000000020682310711021444, -(t367 - t368), -t361),
+        -t341,
+        mul_add(0.00000000000020682310711021444, -(t344 - t345), -t338),
     );
-    h[7][9] = t371;
-    h[9][7] = t371;
-    let t372 = mul_add(t37, t365, mul_add(t36, t364, 0.00000000000020682310711021444 * t366));
-    let t373 = mul_add(t39, t365, mul_add(t38, t364, -t366));
-    let t374 = mul_add(
+    h[7][9] = t348;
+    h[9][7] = t348;
+    let t349 = mul_add(t37, t342, mul_add(t36, t341, 0.00000000000020682310711021444 * t343));
+    let t350 = mul_add(t39, t342, mul_add(t38, t341, -t343));
+    let t351 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t365,
-        mul_add(s_jaco_j2s6s200_joint_2, -t364, 0.0000000000048965888601467475 * t366),
+        -t342,
+        mul_add(s_jaco_j2s6s200_joint_2, -t341, 0.0000000000048965888601467475 * t343),
     );
-    let t375 = mul_add(t37, t369, mul_add(t36, t370, 0.00000000000020682310711021444 * t371))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t373, p.jaco_j2s6s200_joint_2_origin_y * t374);
-    let t376 = mul_add(
+    let t352 = mul_add(t37, t346, mul_add(t36, t347, 0.00000000000020682310711021444 * t348))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t350, p.jaco_j2s6s200_joint_2_origin_y * t351);
+    let t353 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t372,
-        mul_add(t39, t369, mul_add(t38, t370, -t371)),
+        t349,
+        mul_add(t39, t346, mul_add(t38, t347, -t348)),
     );
-    let t377 = mul_add(
+    let t354 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t372,
+        -t349,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t369,
-            mul_add(s_jaco_j2s6s200_joint_2, -t370, 0.0000000000048965888601467475 * t371),
+            -t346,
+            mul_add(s_jaco_j2s6s200_joint_2, -t347, 0.0000000000048965888601467475 * t348),
         ),
     );
-    h[6][9] = t377;
-    h[9][6] = t377;
-    let t378 = mul_add(
+    h[6][9] = t354;
+    h[9][6] = t354;
+    let t355 = mul_add(
         t24,
-        t373,
-        mul_add(t23, t372, -0.0000000000000000000000010127277222968137 * t374),
+        t350,
+        mul_add(t23, t349, -0.0000000000000000000000010127277222968137 * t351),
     );
-    let t379 = mul_add(t25, t373, mul_add(t24, t372, -0.00000000000020682310711021444 * t374));
-    let t380 = mul_add(
+    let t356 = mul_add(t25, t350, mul_add(t24, t349, -0.00000000000020682310711021444 * t351));
+    let t357 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t373, c_jaco_j2s6s200_joint_1 * t372),
-        -t374,
+        mul_add(s_jaco_j2s6s200_joint_1, -t350, c_jaco_j2s6s200_joint_1 * t349),
+        -t351,
     );
-    let t381 = mul_add(
+    let t358 = mul_add(
         p.jaco_mount_z,
-        -t379,
+        -t356,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t379,
+            -t356,
             mul_add(
                 t24,
-                t376,
-                mul_add(t23, t375, -0.0000000000000000000000010127277222968137 * t377),
+                t353,
+                mul_add(t23, t352, -0.0000000000000000000000010127277222968137 * t354),
             ),
         ),
     );
-    let t382 = mul_add(
+    let t359 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t378,
-        mul_add(t25, t376, mul_add(t24, t375, -0.00000000000020682310711021444 * t377)),
+        t355,
+        mul_add(t25, t353, mul_add(t24, t352, -0.00000000000020682310711021444 * t354)),
     )
-        + mul_add(p.jaco_mount_x, -t380, p.jaco_mount_z * t378);
-    h[5][9] = t382;
-    h[9][5] = t382;
-    let t383 = mul_add(
+        + mul_add(p.jaco_mount_x, -t357, p.jaco_mount_z * t355);
+    h[5][9] = t359;
+    h[9][5] = t359;
+    let t360 = mul_add(
         p.jaco_mount_x,
-        t379,
+        t356,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t376, c_jaco_j2s6s200_joint_1 * t375),
-            -t377,
+            mul_add(s_jaco_j2s6s200_joint_1, -t353, c_jaco_j2s6s200_joint_1 * t352),
+            -t354,
         ),
     );
-    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t381, c_pitch * t383), s_roll * t382);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t358, c_pitch * t360), s_roll * t359);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_pitch, t383, c_pitch * t381);
+    let h_4_9 = mul_add(s_pitch, t360, c_pitch * t358);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t384 = mul_add(s_pitch, t380, c_pitch * t378);
-    let t385 = mul_add(s_pitch, -t378, c_pitch * t380);
-    let h_2_9 = mul_add(c_roll, t385, s_roll * t379);
+    let t361 = mul_add(s_pitch, t357, c_pitch * t355);
+    let t362 = mul_add(s_pitch, -t355, c_pitch * t357);
+    let h_2_9 = mul_add(c_roll, t362, s_roll * t356);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t386 = mul_add(s_roll, -t385, c_roll * t379);
-    let h_0_9 = mul_add(s_yaw, -t386, c_yaw * t384);
+    let t363 = mul_add(s_roll, -t362, c_roll * t356);
+    let h_0_9 = mul_add(s_yaw, -t363, c_yaw * t361);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = mul_add(c_yaw, t386, s_yaw * t384);
+    let h_1_9 = mul_add(c_yaw, t363, s_yaw * t361);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t387 = mul_add(t74, -t166, t75 * t147);
-    let t388 = mul_add(t76, -t166, t77 * t147);
-    let t389 = mul_add(s_jaco_j2s6s200_joint_5, -t166, c_jaco_j2s6s200_joint_5 * t147);
-    let t390 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t388, t173);
-    let t391 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t387, t176);
-    let t392 = mul_add(t61, t388, mul_add(t60, t387, 0.00000000000020682310711021444 * t389));
-    let t393 = mul_add(t63, t388, mul_add(t62, t387, -t389));
-    let t394 = mul_add(
+    let t364 = mul_add(t74, -t143, t75 * t124);
+    let t365 = mul_add(t76, -t143, t77 * t124);
+    let t366 = mul_add(s_jaco_j2s6s200_joint_5, -t143, c_jaco_j2s6s200_joint_5 * t124);
+    let t367 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t365, t150);
+    let t368 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t364, t153);
+    let t369 = mul_add(t61, t365, mul_add(t60, t364, 0.00000000000020682310711021444 * t366));
+    let t370 = mul_add(t63, t365, mul_add(t62, t364, -t366));
+    let t371 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t388,
-        mul_add(s_jaco_j2s6s200_joint_4, -t387, 0.0000000000048965888601467475 * t389),
+        -t365,
+        mul_add(s_jaco_j2s6s200_joint_4, -t364, 0.0000000000048965888601467475 * t366),
     );
-    let t395 = mul_add(t61, t391, mul_add(t60, t390, 0.00000000000020682310711021444 * t177))
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t393, p.jaco_j2s6s200_joint_4_origin_y * t394);
-    let t396 = mul_add(
+    let t372 = mul_add(t61, t368, mul_add(t60, t367, 0.00000000000020682310711021444 * t154))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t370, p.jaco_j2s6s200_joint_4_origin_y * t371);
+    let t373 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        t392,
-        mul_add(t63, t391, mul_add(t62, t390, -t177)),
+        t369,
+        mul_add(t63, t368, mul_add(t62, t367, -t154)),
     );
-    let t397 = mul_add(
+    let t374 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_y,
-        -t392,
-        mul_add(c_jaco_j2s6s200_joint_4, -t391, mul_add(s_jaco_j2s6s200_joint_4, -t390, t179)),
+        -t369,
+        mul_add(c_jaco_j2s6s200_joint_4, -t368, mul_add(s_jaco_j2s6s200_joint_4, -t367, t156)),
     );
-    h[8][10] = t397;
-    h[10][8] = t397;
-    let t398 = s_jaco_j2s6s200_joint_3 * t393;
-    let t399 = c_jaco_j2s6s200_joint_3 * t392;
-    let t400 = mul_add(-0.00000000000020682310711021444, t394, t398) - t399;
-    let t401 = mul_add(c_jaco_j2s6s200_joint_3, t393, s_jaco_j2s6s200_joint_3 * t392);
-    let t402 = mul_add(0.00000000000020682310711021444, -(t398 - t399), -t394);
-    let t403 = s_jaco_j2s6s200_joint_3 * t396;
-    let t404 = c_jaco_j2s6s200_joint_3 * t395;
-    let t405 = mul_add(c_jaco_j2s6s200_joint_3, t396, s_jaco_j2s6s200_joint_3 * t395);
-    let t406 = mul_add(
+    h[8][10] = t374;
+    h[10][8] = t374;
+    let t375 = s_jaco_j2s6s200_joint_3 * t370;
+    let t376 = c_jaco_j2s6s200_joint_3 * t369;
+    let t377 = mul_add(-0.00000000000020682310711021444, t371, t375) - t376;
+    let t378 = mul_add(c_jaco_j2s6s200_joint_3, t370, s_jaco_j2s6s200_joint_3 * t369);
+    let t379 = mul_add(0.00000000000020682310711021444, -(t375 - t376), -t371);
+    let t380 = s_jaco_j2s6s200_joint_3 * t373;
+    let t381 = c_jaco_j2s6s200_joint_3 * t372;
+    let t382 = mul_add(c_jaco_j2s6s200_joint_3, t373, s_jaco_j2s6s200_joint_3 * t372);
+    let t383 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        t402,
-        mul_add(-0.00000000000020682310711021444, t397, t403) - t404,
+        t379,
+        mul_add(-0.00000000000020682310711021444, t374, t380) - t381,
     );
-    let t407 = mul_add(
+    let t384 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        -t400,
-        mul_add(0.00000000000020682310711021444, -(t403 - t404), -t397),
+        -t377,
+        mul_add(0.00000000000020682310711021444, -(t380 - t381), -t374),
     );
-    h[7][10] = t407;
-    h[10][7] = t407;
-    let t408 = mul_add(t37, t401, mul_add(t36, t400, 0.00000000000020682310711021444 * t402));
-    let t409 = mul_add(t39, t401, mul_add(t38, t400, -t402));
-    let t410 = mul_add(
+    h[7][10] = t384;
+    h[10][7] = t384;
+    let t385 = mul_add(t37, t378, mul_add(t36, t377, 0.00000000000020682310711021444 * t379));
+    let t386 = mul_add(t39, t378, mul_add(t38, t377, -t379));
+    let t387 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t401,
-        mul_add(s_jaco_j2s6s200_joint_2, -t400, 0.0000000000048965888601467475 * t402),
+        -t378,
+        mul_add(s_jaco_j2s6s200_joint_2, -t377, 0.0000000000048965888601467475 * t379),
     );
-    let t411 = mul_add(t37, t405, mul_add(t36, t406, 0.00000000000020682310711021444 * t407))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t409, p.jaco_j2s6s200_joint_2_origin_y * t410);
-    let t412 = mul_add(
+    let t388 = mul_add(t37, t382, mul_add(t36, t383, 0.00000000000020682310711021444 * t384))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t386, p.jaco_j2s6s200_joint_2_origin_y * t387);
+    let t389 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t408,
-        mul_add(t39, t405, mul_add(t38, t406, -t407)),
+        t385,
+        mul_add(t39, t382, mul_add(t38, t383, -t384)),
     );
-    let t413 = mul_add(
+    let t390 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t408,
+        -t385,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t405,
-            mul_add(s_jaco_j2s6s200_joint_2, -t406, 0.0000000000048965888601467475 * t407),
+            -t382,
+            mul_add(s_jaco_j2s6s200_joint_2, -t383, 0.0000000000048965888601467475 * t384),
         ),
     );
-    h[6][10] = t413;
-    h[10][6] = t413;
-    let t414 = mul_add(
+    h[6][10] = t390;
+    h[10][6] = t390;
+    let t391 = mul_add(
         t24,
-        t409,
-        mul_add(t23, t408, -0.0000000000000000000000010127277222968137 * t410),
+        t386,
+        mul_add(t23, t385, -0.0000000000000000000000010127277222968137 * t387),
     );
-    let t415 = mul_add(t25, t409, mul_add(t24, t408, -0.00000000000020682310711021444 * t410));
-    let t416 = mul_add(
+    let t392 = mul_add(t25, t386, mul_add(t24, t385, -0.00000000000020682310711021444 * t387));
+    let t393 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t409, c_jaco_j2s6s200_joint_1 * t408),
-        -t410,
+        mul_add(s_jaco_j2s6s200_joint_1, -t386, c_jaco_j2s6s200_joint_1 * t385),
+        -t387,
     );
-    let t417 = mul_add(
+    let t394 = mul_add(
         p.jaco_mount_z,
-        -t415,
+        -t392,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t415,
+            -t392,
             mul_add(
                 t24,
-                t412,
-                mul_add(t23, t411, -0.0000000000000000000000010127277222968137 * t413),
+                t389,
+                mul_add(t23, t388, -0.0000000000000000000000010127277222968137 * t390),
             ),
         ),
     );
-    let t418 = mul_add(
+    let t395 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t414,
-        mul_add(t25, t412, mul_add(t24, t411, -0.00000000000020682310711021444 * t413)),
+        t391,
+        mul_add(t25, t389, mul_add(t24, t388, -0.00000000000020682310711021444 * t390)),
     )
-        + mul_add(p.jaco_mount_x, -t416, p.jaco_mount_z * t414);
-    h[5][10] = t418;
-    h[10][5] = t418;
-    let t419 = mul_add(
+        + mul_add(p.jaco_mount_x, -t393, p.jaco_mount_z * t391);
+    h[5][10] = t395;
+    h[10][5] = t395;
+    let t396 = mul_add(
         p.jaco_mount_x,
-        t415,
+        t392,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t412, c_jaco_j2s6s200_joint_1 * t411),
-            -t413,
+            mul_add(s_jaco_j2s6s200_joint_1, -t389, c_jaco_j2s6s200_joint_1 * t388),
+            -t390,
         ),
     );
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t417, c_pitch * t419), s_roll * t418);
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t394, c_pitch * t396), s_roll * t395);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = mul_add(s_pitch, t419, c_pitch * t417);
+    let h_4_10 = mul_add(s_pitch, t396, c_pitch * t394);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t420 = mul_add(s_pitch, t416, c_pitch * t414);
-    let t421 = mul_add(s_pitch, -t414, c_pitch * t416);
-    let h_2_10 = mul_add(c_roll, t421, s_roll * t415);
+    let t397 = mul_add(s_pitch, t393, c_pitch * t391);
+    let t398 = mul_add(s_pitch, -t391, c_pitch * t393);
+    let h_2_10 = mul_add(c_roll, t398, s_roll * t392);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t422 = mul_add(s_roll, -t421, c_roll * t415);
-    let h_0_10 = mul_add(s_yaw, -t422, c_yaw * t420);
+    let t399 = mul_add(s_roll, -t398, c_roll * t392);
+    let h_0_10 = mul_add(s_yaw, -t399, c_yaw * t397);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = mul_add(c_yaw, t422, s_yaw * t420);
+    let h_1_10 = mul_add(c_yaw, t399, s_yaw * t397);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t423 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t112, t152);
-    let t424 = mul_add(-p.jaco_j2s6s200_joint_6_origin_y, t114, t156);
-    h[10][11] = t424;
-    h[11][10] = t424;
-    let t425 = mul_add(
+    let t400 = mul_add(t87, -t93, t88 * t92);
+    let t401 = mul_add(t89, -t93, t90 * t92);
+    let t402 = mul_add(c_jaco_j2s6s200_joint_6, -t92, s_jaco_j2s6s200_joint_6 * t93);
+    let t403 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t402, t129);
+    let t404 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, -t400, t133);
+    h[10][11] = t404;
+    h[11][10] = t404;
+    let t405 = mul_add(t75, t401, mul_add(t74, t400, -0.00000000000020682310711021444 * t402));
+    let t406 = mul_add(t77, t401, mul_add(t76, t400, t402));
+    let t407 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t155,
-        mul_add(s_jaco_j2s6s200_joint_5, t423, 0.0000000000048965888601467475 * t424),
+        t401,
+        mul_add(s_jaco_j2s6s200_joint_5, t400, 0.0000000000048965888601467475 * t402),
     );
-    h[9][11] = t425;
-    h[11][9] = t425;
-    let t426 = mul_add(
-        -p.jaco_j2s6s200_joint_5_origin_z,
-        t116,
-        mul_add(t75, t155, mul_add(t74, t423, -0.00000000000020682310711021444 * t424)),
+    let t408 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t132,
+        mul_add(s_jaco_j2s6s200_joint_5, t403, 0.0000000000048965888601467475 * t404),
     );
-    let t427 = mul_add(
+    h[9][11] = t408;
+    h[11][9] = t408;
+    let t409 = mul_add(
         p.jaco_j2s6s200_joint_5_origin_z,
-        t117,
-        mul_add(t77, t155, mul_add(t76, t423, t424)),
+        -t406,
+        mul_add(t75, t132, mul_add(t74, t403, -0.00000000000020682310711021444 * t404)),
     );
-    let t428 = mul_add(t61, t427, mul_add(t60, t426, 0.00000000000020682310711021444 * t425))
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t119, p.jaco_j2s6s200_joint_4_origin_y * t118);
-    let t429 = mul_add(
+    let t410 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t405,
+        mul_add(t77, t132, mul_add(t76, t403, t404)),
+    );
+    let t411 = mul_add(t61, t406, mul_add(t60, t405, 0.00000000000020682310711021444 * t407));
+    let t412 = mul_add(t63, t406, mul_add(t62, t405, -t407));
+    let t413 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t406,
+        mul_add(s_jaco_j2s6s200_joint_4, -t405, 0.0000000000048965888601467475 * t407),
+    );
+    let t414 = mul_add(t61, t410, mul_add(t60, t409, 0.00000000000020682310711021444 * t408))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t412, p.jaco_j2s6s200_joint_4_origin_y * t413);
+    let t415 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        t121,
-        mul_add(t63, t427, mul_add(t62, t426, -t425)),
+        t411,
+        mul_add(t63, t410, mul_add(t62, t409, -t408)),
     );
-    let t430 = mul_add(
-        -p.jaco_j2s6s200_joint_4_origin_y,
-        t121,
+    let t416 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_y,
+        -t411,
         mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t427,
-            mul_add(s_jaco_j2s6s200_joint_4, -t426, 0.0000000000048965888601467475 * t425),
+            -t410,
+            mul_add(s_jaco_j2s6s200_joint_4, -t409, 0.0000000000048965888601467475 * t408),
         ),
     );
-    h[8][11] = t430;
-    h[11][8] = t430;
-    let t431 = s_jaco_j2s6s200_joint_3 * t429;
-    let t432 = c_jaco_j2s6s200_joint_3 * t428;
-    let t433 = mul_add(c_jaco_j2s6s200_joint_3, t429, s_jaco_j2s6s200_joint_3 * t428);
-    let t434 = mul_add(
+    h[8][11] = t416;
+    h[11][8] = t416;
+    let t417 = s_jaco_j2s6s200_joint_3 * t412;
+    let t418 = c_jaco_j2s6s200_joint_3 * t411;
+    let t419 = mul_add(-0.00000000000020682310711021444, t413, t417) - t418;
+    let t420 = mul_add(c_jaco_j2s6s200_joint_3, t412, s_jaco_j2s6s200_joint_3 * t411);
+    let t421 = mul_add(0.00000000000020682310711021444, -(t417 - t418), -t413);
+    let t422 = s_jaco_j2s6s200_joint_3 * t415;
+    let t423 = c_jaco_j2s6s200_joint_3 * t414;
+    let t424 = mul_add(c_jaco_j2s6s200_joint_3, t415, s_jaco_j2s6s200_joint_3 * t414);
+    let t425 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        t123,
-        mul_add(-0.00000000000020682310711021444, t430, t431) - t432,
+        t421,
+        mul_add(-0.00000000000020682310711021444, t416, t422) - t423,
     );
-    let t435 = mul_add(
-        -p.jaco_j2s6s200_joint_3_origin_y,
-        t125,
-        mul_add(0.00000000000020682310711021444, -(t431 - t432), -t430),
+    let t426 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t419,
+        mul_add(0.00000000000020682310711021444, -(t422 - t423), -t416),
     );
-    h[7][11] = t435;
-    h[11][7] = t435;
-    let t436 = mul_add(t37, t433, mul_add(t36, t434, 0.00000000000020682310711021444 * t435))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t127, p.jaco_j2s6s200_joint_2_origin_y * t126);
-    let t437 = mul_add(
+    h[7][11] = t426;
+    h[11][7] = t426;
+    let t427 = mul_add(t37, t420, mul_add(t36, t419, 0.00000000000020682310711021444 * t421));
+    let t428 = mul_add(t39, t420, mul_add(t38, t419, -t421));
+    let t429 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t420,
+        mul_add(s_jaco_j2s6s200_joint_2, -t419, 0.0000000000048965888601467475 * t421),
+    );
+    let t430 = mul_add(t37, t424, mul_add(t36, t425, 0.00000000000020682310711021444 * t426))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t428, p.jaco_j2s6s200_joint_2_origin_y * t429);
+    let t431 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t128,
-        mul_add(t39, t433, mul_add(t38, t434, -t435)),
+        t427,
+        mul_add(t39, t424, mul_add(t38, t425, -t426)),
     );
-    let t438 = mul_add(
-        -p.jaco_j2s6s200_joint_2_origin_y,
-        t128,
+    let t432 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t427,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t433,
-            mul_add(s_jaco_j2s6s200_joint_2, -t434, 0.0000000000048965888601467475 * t435),
+            -t424,
+            mul_add(s_jaco_j2s6s200_joint_2, -t425, 0.0000000000048965888601467475 * t426),
         ),
     );
-    h[6][11] = t438;
-    h[11][6] = t438;
-    let t439 = mul_add(
-        -p.jaco_mount_z,
-        t132,
+    h[6][11] = t432;
+    h[11][6] = t432;
+    let t433 = mul_add(
+        t24,
+        t428,
+        mul_add(t23, t427, -0.0000000000000000000000010127277222968137 * t429),
+    );
+    let t434 = mul_add(t25, t428, mul_add(t24, t427, -0.00000000000020682310711021444 * t429));
+    let t435 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t428, c_jaco_j2s6s200_joint_1 * t427),
+        -t429,
+    );
+    let t436 = mul_add(
+        p.jaco_mount_z,
+        -t434,
         mul_add(
-            -p.jaco_j2s6s200_joint_1_origin_z,
-            t132,
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t434,
             mul_add(
                 t24,
-                t437,
-                mul_add(t23, t436, -0.0000000000000000000000010127277222968137 * t438),
+                t431,
+                mul_add(t23, t430, -0.0000000000000000000000010127277222968137 * t432),
             ),
         ),
     );
-    let t440 = mul_add(
+    let t437 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t130,
-        mul_add(t25, t437, mul_add(t24, t436, -0.00000000000020682310711021444 * t438)),
+        t433,
+        mul_add(t25, t431, mul_add(t24, t430, -0.00000000000020682310711021444 * t432)),
     )
-        + mul_add(p.jaco_mount_x, -t129, p.jaco_mount_z * t130);
-    h[5][11] = t440;
-    h[11][5] = t440;
-    let t441 = mul_add(
+        + mul_add(p.jaco_mount_x, -t435, p.jaco_mount_z * t433);
+    h[5][11] = t437;
+    h[11][5] = t437;
+    let t438 = mul_add(
         p.jaco_mount_x,
-        t132,
+        t434,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t437, c_jaco_j2s6s200_joint_1 * t436),
-            -t438,
+            mul_add(s_jaco_j2s6s200_joint_1, -t431, c_jaco_j2s6s200_joint_1 * t430),
+            -t432,
         ),
     );
-    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t439, c_pitch * t441), s_roll * t440);
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t436, c_pitch * t438), s_roll * t437);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    let h_4_11 = mul_add(s_pitch, t441, c_pitch * t439);
+    let h_4_11 = mul_add(s_pitch, t438, c_pitch * t436);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
+    let t439 = mul_add(s_pitch, t435, c_pitch * t433);
+    let t440 = mul_add(s_pitch, -t433, c_pitch * t435);
+    let h_2_11 = mul_add(c_roll, t440, s_roll * t434);
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
+    let t441 = mul_add(s_roll, -t440, c_roll * t434);
+    let h_0_11 = mul_add(s_yaw, -t441, c_yaw * t439);
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = mul_add(c_yaw, t441, s_yaw * t439);
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t442 = yaw_dot * t0;
     let t443 = yaw_dot * t1;
     let t444 = mul_add(pitch_dot, -w_platform_z, s_pitch * t443);
@@ -6191,7 +6215,7 @@ pub fn dynamics_terms(
         mul_add(
             0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
             t445,
-            mul_add(t23, t444, t24 * t442),
+            mul_add(t24, t442, t23 * t444),
         ),
     );
     let t451 = mul_add(
@@ -6200,7 +6224,7 @@ pub fn dynamics_terms(
         mul_add(
             0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
             -t445,
-            mul_add(t24, t444, t25 * t442),
+            mul_add(t25, t442, t24 * t444),
         ),
     );
     let t452 = mul_add(
@@ -6491,30 +6515,30 @@ pub fn dynamics_terms(
                 ));
     let t517 = p.jaco_j2s6s200_joint_6_mass * t516;
     let t518 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
-        p.jaco_j2s6s200_joint_6_inertia_xx,
-        mul_add(
-            w_jaco_j2s6s200_joint_6_y,
-            p.jaco_j2s6s200_joint_6_inertia_xy,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz,
-        ),
-    );
-    let t519 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
-        p.jaco_j2s6s200_joint_6_inertia_xy,
-        mul_add(
-            w_jaco_j2s6s200_joint_6_y,
-            p.jaco_j2s6s200_joint_6_inertia_yy,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz,
-        ),
-    );
-    let t520 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
+        w_jaco_j2s6s200_joint_6_z,
         p.jaco_j2s6s200_joint_6_inertia_xz,
         mul_add(
             w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_xy,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xx,
+        ),
+    );
+    let t519 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        p.jaco_j2s6s200_joint_6_inertia_yz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yy,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xy,
+        ),
+    );
+    let t520 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        p.jaco_j2s6s200_joint_6_inertia_zz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
             p.jaco_j2s6s200_joint_6_inertia_yz,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xz,
         ),
     );
     let t521 = mul_add(t514, -t94, t516 * t93)
@@ -7414,30 +7438,30 @@ pub fn inverse_dynamics(
                         )
                             - mul_add(t1, -t16, pitch_dot * p.rear_right_point_x * t2))));
     let t76 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
-        p.jaco_j2s6s200_joint_6_inertia_xx,
-        mul_add(
-            w_jaco_j2s6s200_joint_6_y,
-            p.jaco_j2s6s200_joint_6_inertia_xy,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz,
-        ),
-    );
-    let t77 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
-        p.jaco_j2s6s200_joint_6_inertia_xy,
-        mul_add(
-            w_jaco_j2s6s200_joint_6_y,
-            p.jaco_j2s6s200_joint_6_inertia_yy,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz,
-        ),
-    );
-    let t78 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
+        w_jaco_j2s6s200_joint_6_z,
         p.jaco_j2s6s200_joint_6_inertia_xz,
         mul_add(
             w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_xy,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xx,
+        ),
+    );
+    let t77 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        p.jaco_j2s6s200_joint_6_inertia_yz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yy,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xy,
+        ),
+    );
+    let t78 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        p.jaco_j2s6s200_joint_6_inertia_zz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
             p.jaco_j2s6s200_joint_6_inertia_yz,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xz,
         ),
     );
     let t79 = -p.gravity_z + z_ddot;
@@ -8848,78 +8872,33 @@ pub fn forward_dynamics(
                             mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
                         )
                             - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
-    let t111 = t94;
-    let t112 = mul_add(s_jaco_j2s6s200_joint_6, t93, -c_jaco_j2s6s200_joint_6 * t92);
-    let t113 = mul_add(t89, -t93, t90 * t92);
-    let t114 = mul_add(t87, -t93, t88 * t92);
-    let t115 = mul_add(
-        s_jaco_j2s6s200_joint_5,
-        t114,
-        mul_add(c_jaco_j2s6s200_joint_5, t113, 0.0000000000048965888601467475 * t112),
-    );
-    let t116 = mul_add(t76, t114, mul_add(t77, t113, t112));
-    let t117 = mul_add(t74, t114, mul_add(t75, t113, -0.00000000000020682310711021444 * t112));
-    let t118 = mul_add(
-        s_jaco_j2s6s200_joint_4,
-        -t117,
-        mul_add(c_jaco_j2s6s200_joint_4, -t116, 0.0000000000048965888601467475 * t115),
-    );
-    let t119 = mul_add(t62, t117, mul_add(t63, t116, -t115));
-    let t120 = s_jaco_j2s6s200_joint_3 * t119;
-    let t121 = mul_add(t60, t117, mul_add(t61, t116, 0.00000000000020682310711021444 * t115));
-    let t122 = c_jaco_j2s6s200_joint_3 * t121;
-    let t123 = mul_add(0.00000000000020682310711021444, -(t120 - t122), -t118);
-    let t124 = mul_add(s_jaco_j2s6s200_joint_3, t121, c_jaco_j2s6s200_joint_3 * t119);
-    let t125 = mul_add(-0.00000000000020682310711021444, t118, t120) - t122;
-    let t126 = mul_add(
-        s_jaco_j2s6s200_joint_2,
-        -t125,
-        mul_add(c_jaco_j2s6s200_joint_2, -t124, 0.0000000000048965888601467475 * t123),
-    );
-    let t127 = mul_add(t38, t125, mul_add(t39, t124, -t123));
-    let t128 = mul_add(t36, t125, mul_add(t37, t124, 0.00000000000020682310711021444 * t123));
-    let t129 = mul_add(
-        0.00000000000020682310711021444,
-        -mul_add(c_jaco_j2s6s200_joint_1, -t128, s_jaco_j2s6s200_joint_1 * t127),
-        -t126,
-    );
-    let t130 = mul_add(
-        t23,
-        t128,
-        mul_add(t24, t127, -0.0000000000000000000000010127277222968137 * t126),
-    );
-    let t131 = mul_add(c_pitch, t130, s_pitch * t129);
-    let t132 = mul_add(t24, t128, mul_add(t25, t127, -0.00000000000020682310711021444 * t126));
-    let t133 = mul_add(s_pitch, -t130, c_pitch * t129);
-    let t134 = mul_add(s_roll, -t133, c_roll * t132);
-    let t135 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t93, p.jaco_j2s6s200_joint_6_inertia_yz);
-    let t136 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t92, p.jaco_j2s6s200_joint_6_inertia_xz);
-    let t137 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+    let t111 = p.jaco_j2s6s200_joint_1_mass * mul_add(
         p.jaco_j2s6s200_joint_1_com_z,
         p.jaco_j2s6s200_joint_1_com_z,
         p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
     );
-    let t138 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+    let t112 = p.jaco_j2s6s200_joint_2_mass * mul_add(
         p.jaco_j2s6s200_joint_2_com_z,
         p.jaco_j2s6s200_joint_2_com_z,
         p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
     );
-    let t139 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+    let t113 = p.jaco_j2s6s200_joint_3_mass * mul_add(
         p.jaco_j2s6s200_joint_3_com_z,
         p.jaco_j2s6s200_joint_3_com_z,
         p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
     );
-    let t140 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+    let t114 = p.jaco_j2s6s200_joint_4_mass * mul_add(
         p.jaco_j2s6s200_joint_4_com_z,
         p.jaco_j2s6s200_joint_4_com_z,
         p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
     );
-    let t141 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+    let t115 = p.jaco_j2s6s200_joint_5_mass * mul_add(
         p.jaco_j2s6s200_joint_5_com_z,
         p.jaco_j2s6s200_joint_5_com_z,
         p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
     );
-    let t142 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+    let t116 = t94;
+    let t117 = p.jaco_j2s6s200_joint_6_mass * mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
         p.jaco_j2s6s200_joint_6_com_z,
         mul_add(
@@ -8928,596 +8907,616 @@ pub fn forward_dynamics(
             p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
         ),
     );
-    let t143 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t92, p.jaco_j2s6s200_joint_6_inertia_xx)
-        + t142;
-    let t144 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t92, p.jaco_j2s6s200_joint_6_inertia_xy);
-    let t145 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t93, p.jaco_j2s6s200_joint_6_inertia_yy)
-        + t142;
-    let t146 = mul_add(
+    let t118 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t92, p.jaco_j2s6s200_joint_6_inertia_xx)
+        + t117;
+    let t119 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t92, p.jaco_j2s6s200_joint_6_inertia_xy);
+    let t120 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t92, p.jaco_j2s6s200_joint_6_inertia_xz);
+    let t121 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_y,
+        -t93,
+        p.jaco_j2s6s200_joint_6_inertia_yy + t117,
+    );
+    let t122 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t93, p.jaco_j2s6s200_joint_6_inertia_yz);
+    let t123 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
         -t94,
-        p.jaco_j2s6s200_joint_6_inertia_zz + t142,
+        p.jaco_j2s6s200_joint_6_inertia_zz + t117,
     );
-    let t147 = mul_add(t88, t93, mul_add(t87, t92, 0.00000000000020682310711021444 * t111));
-    let t148 = mul_add(t90, t93, mul_add(t89, t92, -t111));
-    let t149 = mul_add(
+    let t124 = mul_add(t88, t93, mul_add(t87, t92, 0.00000000000020682310711021444 * t116));
+    let t125 = mul_add(t90, t93, mul_add(t89, t92, -t116));
+    let t126 = mul_add(
         c_jaco_j2s6s200_joint_6,
         -t93,
-        mul_add(s_jaco_j2s6s200_joint_6, -t92, 0.0000000000048965888601467475 * t111),
+        mul_add(s_jaco_j2s6s200_joint_6, -t92, 0.0000000000048965888601467475 * t116),
     );
-    let t150 = mul_add(t88, t144, mul_add(t87, t143, 0.00000000000020682310711021444 * t136));
-    let t151 = mul_add(t88, t145, mul_add(t87, t144, 0.00000000000020682310711021444 * t135));
-    let t152 = mul_add(0.00000000000020682310711021444, t146, mul_add(t87, t136, t88 * t135));
-    let t153 = mul_add(t90, t144, mul_add(t89, t143, -t136));
-    let t154 = mul_add(t90, t145, mul_add(t89, t144, -t135));
-    let t155 = mul_add(t89, t136, mul_add(t90, t135, -t146));
-    let t156 = mul_add(
-        0.0000000000048965888601467475,
-        t146,
-        mul_add(s_jaco_j2s6s200_joint_6, -t136, -c_jaco_j2s6s200_joint_6 * t135),
-    );
-    let t157 = mul_add(
+    let t127 = mul_add(t88, t119, mul_add(t87, t118, 0.00000000000020682310711021444 * t120));
+    let t128 = mul_add(t88, t121, mul_add(t87, t119, 0.00000000000020682310711021444 * t122));
+    let t129 = mul_add(t88, t122, mul_add(t87, t120, 0.00000000000020682310711021444 * t123));
+    let t130 = mul_add(t90, t119, mul_add(t89, t118, -t120));
+    let t131 = mul_add(t90, t121, mul_add(t89, t119, -t122));
+    let t132 = mul_add(t90, t122, mul_add(t89, t120, -t123));
+    let t133 = mul_add(
         c_jaco_j2s6s200_joint_6,
-        -t151,
-        mul_add(s_jaco_j2s6s200_joint_6, -t150, 0.0000000000048965888601467475 * t152),
+        -t122,
+        mul_add(s_jaco_j2s6s200_joint_6, -t120, 0.0000000000048965888601467475 * t123),
     );
-    let t158 = mul_add(
+    let t134 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t128,
+        mul_add(s_jaco_j2s6s200_joint_6, -t127, 0.0000000000048965888601467475 * t129),
+    );
+    let t135 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_6_origin_y,
-        t148,
+        t125,
         p.jaco_j2s6s200_joint_6_origin_y * t91,
     );
-    let t159 = mul_add(
+    let t136 = mul_add(
         p.jaco_j2s6s200_joint_6_origin_y,
-        -t147,
-        mul_add(t90, t151, mul_add(t89, t150, -t152)),
+        -t124,
+        mul_add(t90, t128, mul_add(t89, t127, -t129)),
     );
-    let t160 = (p.jaco_j2s6s200_joint_5_inertia_xx + t141)
-        + (mul_add(t88, t151, mul_add(t87, t150, 0.00000000000020682310711021444 * t152)) + t158);
-    let t161 = (mul_add(p.jaco_j2s6s200_joint_5_com_y, -t85, p.jaco_j2s6s200_joint_5_inertia_yy)
-            + t141)
-        + mul_add(t90, t154, mul_add(t89, t153, -t155));
-    let t162 = mul_add(
+    let t137 = (p.jaco_j2s6s200_joint_5_inertia_xx + t115)
+        + (mul_add(t88, t128, mul_add(t87, t127, 0.00000000000020682310711021444 * t129)) + t135);
+    let t138 = mul_add(
+        p.jaco_j2s6s200_joint_5_com_y,
+        -t85,
+        p.jaco_j2s6s200_joint_5_inertia_yy + t115,
+    )
+        + mul_add(t90, t131, mul_add(t89, t130, -t132));
+    let t139 = mul_add(
         -p.jaco_j2s6s200_joint_5_com_z,
         t85,
         mul_add(
             p.jaco_j2s6s200_joint_6_origin_y,
-            -t149,
+            -t126,
             mul_add(
                 c_jaco_j2s6s200_joint_6,
-                -t154,
-                mul_add(s_jaco_j2s6s200_joint_6, -t153, 0.0000000000048965888601467475 * t155),
+                -t131,
+                mul_add(s_jaco_j2s6s200_joint_6, -t130, 0.0000000000048965888601467475 * t132),
             ),
         ),
     );
-    let t163 = mul_add(
+    let t140 = mul_add(
         p.jaco_j2s6s200_joint_5_com_z,
         -t86,
-        p.jaco_j2s6s200_joint_5_inertia_zz + t141,
+        p.jaco_j2s6s200_joint_5_inertia_zz + t115,
     )
         + (mul_add(
                 c_jaco_j2s6s200_joint_6,
                 -mul_add(
                     c_jaco_j2s6s200_joint_6,
-                    -t145,
-                    mul_add(s_jaco_j2s6s200_joint_6, -t144, 0.0000000000048965888601467475 * t135),
+                    -t121,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t119, 0.0000000000048965888601467475 * t122),
                 ),
                 mul_add(
                     s_jaco_j2s6s200_joint_6,
                     -mul_add(
                         c_jaco_j2s6s200_joint_6,
-                        -t144,
+                        -t119,
                         mul_add(
                             s_jaco_j2s6s200_joint_6,
-                            -t143,
-                            0.0000000000048965888601467475 * t136,
+                            -t118,
+                            0.0000000000048965888601467475 * t120,
                         ),
                     ),
-                    0.0000000000048965888601467475 * t156,
+                    0.0000000000048965888601467475 * t133,
                 ),
             )
-                + t158);
-    let t164 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
-    let t165 = p.jaco_j2s6s200_joint_5_origin_z * t164;
-    let t166 = t85 + (t148 + t91);
-    let t167 = t86 + t149;
-    let t168 = mul_add(t75, t166, mul_add(t74, t147, -0.00000000000020682310711021444 * t167));
-    let t169 = mul_add(t77, t166, mul_add(t76, t147, t167));
-    let t170 = mul_add(
+                + t135);
+    let t141 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
+    let t142 = p.jaco_j2s6s200_joint_5_origin_z * t141;
+    let t143 = t85 + (t125 + t91);
+    let t144 = t86 + t126;
+    let t145 = mul_add(t75, t143, mul_add(t74, t124, -0.00000000000020682310711021444 * t144));
+    let t146 = mul_add(t77, t143, mul_add(t76, t124, t144));
+    let t147 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t166,
-        mul_add(s_jaco_j2s6s200_joint_5, t147, 0.0000000000048965888601467475 * t167),
+        t143,
+        mul_add(s_jaco_j2s6s200_joint_5, t124, 0.0000000000048965888601467475 * t144),
     );
-    let t171 = mul_add(t75, t159, mul_add(t74, t160, -0.00000000000020682310711021444 * t157));
-    let t172 = mul_add(t75, t161, mul_add(t74, t159, -0.00000000000020682310711021444 * t162));
-    let t173 = mul_add(t75, t162, mul_add(t74, t157, -0.00000000000020682310711021444 * t163));
-    let t174 = mul_add(t77, t159, mul_add(t76, t160, t157));
-    let t175 = mul_add(t77, t161, mul_add(t76, t159, t162));
-    let t176 = mul_add(t77, t162, mul_add(t76, t157, t163));
-    let t177 = mul_add(
+    let t148 = mul_add(t75, t136, mul_add(t74, t137, -0.00000000000020682310711021444 * t134));
+    let t149 = mul_add(t75, t138, mul_add(t74, t136, -0.00000000000020682310711021444 * t139));
+    let t150 = mul_add(t75, t139, mul_add(t74, t134, -0.00000000000020682310711021444 * t140));
+    let t151 = mul_add(t77, t136, mul_add(t76, t137, t134));
+    let t152 = mul_add(t77, t138, mul_add(t76, t136, t139));
+    let t153 = mul_add(t77, t139, mul_add(t76, t134, t140));
+    let t154 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t162,
-        mul_add(s_jaco_j2s6s200_joint_5, t157, 0.0000000000048965888601467475 * t163),
+        t139,
+        mul_add(s_jaco_j2s6s200_joint_5, t134, 0.0000000000048965888601467475 * t140),
     );
-    let t178 = mul_add(t77, t172, mul_add(t76, t171, t173));
-    let t179 = 0.0000000000048965888601467475 * t177;
-    let t180 = mul_add(
+    let t155 = mul_add(t77, t149, mul_add(t76, t148, t150));
+    let t156 = 0.0000000000048965888601467475 * t154;
+    let t157 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_5_origin_z,
-        t170,
-        p.jaco_j2s6s200_joint_5_origin_z * t165,
+        t147,
+        p.jaco_j2s6s200_joint_5_origin_z * t142,
     );
-    let t181 = mul_add(
+    let t158 = mul_add(
         p.jaco_j2s6s200_joint_5_origin_z,
-        -t168,
+        -t145,
         mul_add(
             c_jaco_j2s6s200_joint_5,
-            t172,
-            mul_add(s_jaco_j2s6s200_joint_5, t171, 0.0000000000048965888601467475 * t173),
+            t149,
+            mul_add(s_jaco_j2s6s200_joint_5, t148, 0.0000000000048965888601467475 * t150),
         ),
     );
-    let t182 = (p.jaco_j2s6s200_joint_4_inertia_xx + t140)
-        + (mul_add(t75, t172, mul_add(t74, t171, -0.00000000000020682310711021444 * t173)) + t180);
-    let t183 = (mul_add(p.jaco_j2s6s200_joint_4_com_y, -t72, p.jaco_j2s6s200_joint_4_inertia_yy)
-            + t140)
-        + (mul_add(t77, t175, mul_add(t76, t174, t176)) + t180);
-    let t184 = mul_add(
+    let t159 = (p.jaco_j2s6s200_joint_4_inertia_xx + t114)
+        + (mul_add(t75, t149, mul_add(t74, t148, -0.00000000000020682310711021444 * t150)) + t157);
+    let t160 = mul_add(
+        p.jaco_j2s6s200_joint_4_com_y,
+        -t72,
+        p.jaco_j2s6s200_joint_4_inertia_yy + t114,
+    )
+        + (mul_add(t77, t152, mul_add(t76, t151, t153)) + t157);
+    let t161 = mul_add(
         -p.jaco_j2s6s200_joint_4_com_z,
         t72,
         mul_add(
             p.jaco_j2s6s200_joint_5_origin_z,
-            -t169,
+            -t146,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t175,
-                mul_add(s_jaco_j2s6s200_joint_5, t174, 0.0000000000048965888601467475 * t176),
+                t152,
+                mul_add(s_jaco_j2s6s200_joint_5, t151, 0.0000000000048965888601467475 * t153),
             ),
         ),
     );
-    let t185 = mul_add(
+    let t162 = mul_add(
         p.jaco_j2s6s200_joint_4_com_z,
         -t73,
-        p.jaco_j2s6s200_joint_4_inertia_zz + t140,
+        p.jaco_j2s6s200_joint_4_inertia_zz + t114,
     )
         + mul_add(
             c_jaco_j2s6s200_joint_5,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t161,
-                mul_add(s_jaco_j2s6s200_joint_5, t159, 0.0000000000048965888601467475 * t162),
+                t138,
+                mul_add(s_jaco_j2s6s200_joint_5, t136, 0.0000000000048965888601467475 * t139),
             ),
             mul_add(
                 s_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t159,
-                    mul_add(s_jaco_j2s6s200_joint_5, t160, 0.0000000000048965888601467475 * t157),
+                    t136,
+                    mul_add(s_jaco_j2s6s200_joint_5, t137, 0.0000000000048965888601467475 * t134),
                 ),
-                t179,
+                t156,
             ),
         );
-    let t186 = p.jaco_j2s6s200_joint_4_mass + t164;
-    let t187 = p.jaco_j2s6s200_joint_4_origin_y * t186;
-    let t188 = t72 + t169;
-    let t189 = t73 + (t170 + t165);
-    let t190 = mul_add(t61, t188, mul_add(t60, t168, 0.00000000000020682310711021444 * t189));
-    let t191 = mul_add(t63, t188, mul_add(t62, t168, -t189));
-    let t192 = mul_add(
+    let t163 = p.jaco_j2s6s200_joint_4_mass + t141;
+    let t164 = p.jaco_j2s6s200_joint_4_origin_y * t163;
+    let t165 = t72 + t146;
+    let t166 = t73 + (t147 + t142);
+    let t167 = mul_add(t61, t165, mul_add(t60, t145, 0.00000000000020682310711021444 * t166));
+    let t168 = mul_add(t63, t165, mul_add(t62, t145, -t166));
+    let t169 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t188,
-        mul_add(s_jaco_j2s6s200_joint_4, -t168, 0.0000000000048965888601467475 * t189),
+        -t165,
+        mul_add(s_jaco_j2s6s200_joint_4, -t145, 0.0000000000048965888601467475 * t166),
     );
-    let t193 = mul_add(t61, t178, mul_add(t60, t182, 0.00000000000020682310711021444 * t181));
-    let t194 = mul_add(t61, t183, mul_add(t60, t178, 0.00000000000020682310711021444 * t184));
-    let t195 = mul_add(t61, t184, mul_add(t60, t181, 0.00000000000020682310711021444 * t185));
-    let t196 = mul_add(t63, t178, mul_add(t62, t182, -t181));
-    let t197 = mul_add(t63, t183, mul_add(t62, t178, -t184));
-    let t198 = mul_add(t63, t184, mul_add(t62, t181, -t185));
-    let t199 = mul_add(
+    let t170 = mul_add(t61, t155, mul_add(t60, t159, 0.00000000000020682310711021444 * t158));
+    let t171 = mul_add(t61, t160, mul_add(t60, t155, 0.00000000000020682310711021444 * t161));
+    let t172 = mul_add(t61, t161, mul_add(t60, t158, 0.00000000000020682310711021444 * t162));
+    let t173 = mul_add(t63, t155, mul_add(t62, t159, -t158));
+    let t174 = mul_add(t63, t160, mul_add(t62, t155, -t161));
+    let t175 = mul_add(t63, t161, mul_add(t62, t158, -t162));
+    let t176 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t184,
-        mul_add(s_jaco_j2s6s200_joint_4, -t181, 0.0000000000048965888601467475 * t185),
+        -t161,
+        mul_add(s_jaco_j2s6s200_joint_4, -t158, 0.0000000000048965888601467475 * t162),
     );
-    let t200 = p.jaco_j2s6s200_joint_4_origin_y * t191;
-    let t201 = p.jaco_j2s6s200_joint_4_origin_z * t192;
-    let t202 = mul_add(
+    let t177 = p.jaco_j2s6s200_joint_4_origin_y * t168;
+    let t178 = p.jaco_j2s6s200_joint_4_origin_z * t169;
+    let t179 = mul_add(
         2.0,
-        t200 + t201,
-        t186 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t59),
+        t177 + t178,
+        t163 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t59),
     );
-    let t203 = mul_add(
+    let t180 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_y,
-        -t190,
-        mul_add(t63, t194, mul_add(t62, t193, -t195)),
+        -t167,
+        mul_add(t63, t171, mul_add(t62, t170, -t172)),
     );
-    let t204 = mul_add(
+    let t181 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        -t190,
+        -t167,
         mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t194,
-            mul_add(s_jaco_j2s6s200_joint_4, -t193, 0.0000000000048965888601467475 * t195),
+            -t171,
+            mul_add(s_jaco_j2s6s200_joint_4, -t170, 0.0000000000048965888601467475 * t172),
         ),
     );
-    let t205 = (p.jaco_j2s6s200_joint_3_inertia_xx + t139)
-        + (mul_add(t61, t194, mul_add(t60, t193, 0.00000000000020682310711021444 * t195)) + t202);
-    let t206 = (mul_add(p.jaco_j2s6s200_joint_3_com_y, -t57, p.jaco_j2s6s200_joint_3_inertia_yy)
-            + t139)
+    let t182 = (p.jaco_j2s6s200_joint_3_inertia_xx + t113)
+        + (mul_add(t61, t171, mul_add(t60, t170, 0.00000000000020682310711021444 * t172)) + t179);
+    let t183 = mul_add(
+        p.jaco_j2s6s200_joint_3_com_y,
+        -t57,
+        p.jaco_j2s6s200_joint_3_inertia_yy + t113,
+    )
         + (mul_add(
                 2.0,
-                -t200,
+                -t177,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_y,
-                    -t187,
-                    mul_add(t63, t197, mul_add(t62, t196, -t198)),
+                    -t164,
+                    mul_add(t63, t174, mul_add(t62, t173, -t175)),
                 ),
             )
-                + t202);
-    let t207 = mul_add(
+                + t179);
+    let t184 = mul_add(
         -p.jaco_j2s6s200_joint_3_com_z,
         t57,
         mul_add(
             p.jaco_j2s6s200_joint_4_origin_z,
-            -t191,
+            -t168,
             mul_add(
                 p.jaco_j2s6s200_joint_4_origin_y,
-                -t192,
+                -t169,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_z,
-                    -t187,
+                    -t164,
                     mul_add(
                         c_jaco_j2s6s200_joint_4,
-                        -t197,
+                        -t174,
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
-                            -t196,
-                            0.0000000000048965888601467475 * t198,
+                            -t173,
+                            0.0000000000048965888601467475 * t175,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t208 = mul_add(
+    let t185 = mul_add(
         p.jaco_j2s6s200_joint_3_com_z,
         -t58,
-        p.jaco_j2s6s200_joint_3_inertia_zz + t139,
+        p.jaco_j2s6s200_joint_3_inertia_zz + t113,
     )
         + (mul_add(
                 2.0,
-                -t201,
+                -t178,
                 mul_add(
-                    t186,
+                    t163,
                     -t59,
                     mul_add(
                         c_jaco_j2s6s200_joint_4,
                         -mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t183,
+                            -t160,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t178,
-                                0.0000000000048965888601467475 * t184,
+                                -t155,
+                                0.0000000000048965888601467475 * t161,
                             ),
                         ),
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_4,
-                                -t178,
+                                -t155,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_4,
-                                    -t182,
-                                    0.0000000000048965888601467475 * t181,
+                                    -t159,
+                                    0.0000000000048965888601467475 * t158,
                                 ),
                             ),
-                            0.0000000000048965888601467475 * t199,
+                            0.0000000000048965888601467475 * t176,
                         ),
                     ),
                 ),
             )
-                + t202);
-    let t209 = p.jaco_j2s6s200_joint_3_mass + t186;
-    let t210 = p.jaco_j2s6s200_joint_3_origin_y * t209;
-    let t211 = t57 + (t191 + t187);
-    let t212 = t58 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t186, t192);
-    let t213 = s_jaco_j2s6s200_joint_3 * t211;
-    let t214 = c_jaco_j2s6s200_joint_3 * t190;
-    let t215 = t213 - t214;
-    let t216 = mul_add(-0.00000000000020682310711021444, t212, t215);
-    let t217 = s_jaco_j2s6s200_joint_3 * t190;
-    let t218 = c_jaco_j2s6s200_joint_3 * t211;
-    let t219 = t217 + t218;
-    let t220 = mul_add(0.00000000000020682310711021444, -(t213 - t214), -t212);
-    let t221 = s_jaco_j2s6s200_joint_3 * t203;
-    let t222 = c_jaco_j2s6s200_joint_3 * t205;
-    let t223 = mul_add(-0.00000000000020682310711021444, t204, t221) - t222;
-    let t224 = s_jaco_j2s6s200_joint_3 * t206;
-    let t225 = c_jaco_j2s6s200_joint_3 * t203;
-    let t226 = mul_add(-0.00000000000020682310711021444, t207, t224) - t225;
-    let t227 = s_jaco_j2s6s200_joint_3 * t207;
-    let t228 = c_jaco_j2s6s200_joint_3 * t204;
-    let t229 = mul_add(-0.00000000000020682310711021444, t208, t227) - t228;
-    let t230 = mul_add(s_jaco_j2s6s200_joint_3, t205, t225);
-    let t231 = mul_add(c_jaco_j2s6s200_joint_3, t206, t221);
-    let t232 = mul_add(c_jaco_j2s6s200_joint_3, t207, s_jaco_j2s6s200_joint_3 * t204);
-    let t233 = mul_add(0.00000000000020682310711021444, -(t227 - t228), -t208);
-    let t234 = s_jaco_j2s6s200_joint_3 * t226;
-    let t235 = c_jaco_j2s6s200_joint_3 * t223;
-    let t236 = mul_add(0.00000000000020682310711021444, -(t234 - t235), -t229);
-    let t237 = p.jaco_j2s6s200_joint_3_origin_y * t219;
-    let t238 = mul_add(2.0, t237, p.jaco_j2s6s200_joint_3_origin_y * t210);
-    let t239 = mul_add(
+                + t179);
+    let t186 = p.jaco_j2s6s200_joint_3_mass + t163;
+    let t187 = p.jaco_j2s6s200_joint_3_origin_y * t186;
+    let t188 = t57 + (t168 + t164);
+    let t189 = t58 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t163, t169);
+    let t190 = s_jaco_j2s6s200_joint_3 * t188;
+    let t191 = c_jaco_j2s6s200_joint_3 * t167;
+    let t192 = t190 - t191;
+    let t193 = mul_add(-0.00000000000020682310711021444, t189, t192);
+    let t194 = s_jaco_j2s6s200_joint_3 * t167;
+    let t195 = c_jaco_j2s6s200_joint_3 * t188;
+    let t196 = t194 + t195;
+    let t197 = mul_add(0.00000000000020682310711021444, -(t190 - t191), -t189);
+    let t198 = s_jaco_j2s6s200_joint_3 * t180;
+    let t199 = c_jaco_j2s6s200_joint_3 * t182;
+    let t200 = mul_add(-0.00000000000020682310711021444, t181, t198) - t199;
+    let t201 = s_jaco_j2s6s200_joint_3 * t183;
+    let t202 = c_jaco_j2s6s200_joint_3 * t180;
+    let t203 = mul_add(-0.00000000000020682310711021444, t184, t201) - t202;
+    let t204 = s_jaco_j2s6s200_joint_3 * t184;
+    let t205 = c_jaco_j2s6s200_joint_3 * t181;
+    let t206 = mul_add(-0.00000000000020682310711021444, t185, t204) - t205;
+    let t207 = mul_add(s_jaco_j2s6s200_joint_3, t182, t202);
+    let t208 = mul_add(c_jaco_j2s6s200_joint_3, t183, t198);
+    let t209 = mul_add(c_jaco_j2s6s200_joint_3, t184, s_jaco_j2s6s200_joint_3 * t181);
+    let t210 = mul_add(0.00000000000020682310711021444, -(t204 - t205), -t185);
+    let t211 = s_jaco_j2s6s200_joint_3 * t203;
+    let t212 = c_jaco_j2s6s200_joint_3 * t200;
+    let t213 = mul_add(0.00000000000020682310711021444, -(t211 - t212), -t206);
+    let t214 = p.jaco_j2s6s200_joint_3_origin_y * t196;
+    let t215 = mul_add(2.0, t214, p.jaco_j2s6s200_joint_3_origin_y * t187);
+    let t216 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        -t216,
-        mul_add(c_jaco_j2s6s200_joint_3, t226, s_jaco_j2s6s200_joint_3 * t223),
+        -t193,
+        mul_add(c_jaco_j2s6s200_joint_3, t203, s_jaco_j2s6s200_joint_3 * t200),
     );
-    let t240 = (p.jaco_j2s6s200_joint_2_inertia_xx + t138)
-        + ((mul_add(-0.00000000000020682310711021444, t229, t234) - t235) + t238);
-    let t241 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t48, p.jaco_j2s6s200_joint_2_inertia_yy)
-            + t138)
-        + mul_add(c_jaco_j2s6s200_joint_3, t231, s_jaco_j2s6s200_joint_3 * t230);
-    let t242 = mul_add(
+    let t217 = (p.jaco_j2s6s200_joint_2_inertia_xx + t112)
+        + ((mul_add(-0.00000000000020682310711021444, t206, t211) - t212) + t215);
+    let t218 = mul_add(
+        p.jaco_j2s6s200_joint_2_com_y,
+        -t48,
+        p.jaco_j2s6s200_joint_2_inertia_yy + t112,
+    )
+        + mul_add(c_jaco_j2s6s200_joint_3, t208, s_jaco_j2s6s200_joint_3 * t207);
+    let t219 = mul_add(
         -p.jaco_j2s6s200_joint_2_com_z,
         t48,
         mul_add(
             p.jaco_j2s6s200_joint_3_origin_y,
-            -t220,
+            -t197,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_3, -t231, c_jaco_j2s6s200_joint_3 * t230),
-                -t232,
+                mul_add(s_jaco_j2s6s200_joint_3, -t208, c_jaco_j2s6s200_joint_3 * t207),
+                -t209,
             ),
         ),
     );
-    let t243 = mul_add(
+    let t220 = mul_add(
         p.jaco_j2s6s200_joint_2_com_z,
         -t49,
-        p.jaco_j2s6s200_joint_2_inertia_zz + t138,
+        p.jaco_j2s6s200_joint_2_inertia_zz + t112,
     )
         + (mul_add(
                 0.00000000000020682310711021444,
                 mul_add(
                     s_jaco_j2s6s200_joint_3,
-                    -mul_add(0.00000000000020682310711021444, -(t224 - t225), -t207),
+                    -mul_add(0.00000000000020682310711021444, -(t201 - t202), -t184),
                     c_jaco_j2s6s200_joint_3 * mul_add(
                         0.00000000000020682310711021444,
-                        -(t221 - t222),
-                        -t204,
+                        -(t198 - t199),
+                        -t181,
                     ),
                 ),
-                -t233,
+                -t210,
             )
-                + t238);
-    let t244 = p.jaco_j2s6s200_joint_2_mass + t209;
-    let t245 = p.jaco_j2s6s200_joint_2_origin_y * t244;
-    let t246 = t48 + (t219 + t210);
-    let t247 = t49 + t220;
-    let t248 = mul_add(t37, t246, mul_add(t36, t216, 0.00000000000020682310711021444 * t247));
-    let t249 = mul_add(t39, t246, mul_add(t38, t216, -t247));
-    let t250 = mul_add(
+                + t215);
+    let t221 = p.jaco_j2s6s200_joint_2_mass + t186;
+    let t222 = p.jaco_j2s6s200_joint_2_origin_y * t221;
+    let t223 = t48 + (t196 + t187);
+    let t224 = t49 + t197;
+    let t225 = mul_add(t37, t223, mul_add(t36, t193, 0.00000000000020682310711021444 * t224));
+    let t226 = mul_add(t39, t223, mul_add(t38, t193, -t224));
+    let t227 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t246,
-        mul_add(s_jaco_j2s6s200_joint_2, -t216, 0.0000000000048965888601467475 * t247),
+        -t223,
+        mul_add(s_jaco_j2s6s200_joint_2, -t193, 0.0000000000048965888601467475 * t224),
     );
-    let t251 = mul_add(t37, t239, mul_add(t36, t240, 0.00000000000020682310711021444 * t236));
-    let t252 = mul_add(t37, t241, mul_add(t36, t239, 0.00000000000020682310711021444 * t242));
-    let t253 = mul_add(t37, t242, mul_add(t36, t236, 0.00000000000020682310711021444 * t243));
-    let t254 = mul_add(t39, t239, mul_add(t38, t240, -t236));
-    let t255 = mul_add(t39, t241, mul_add(t38, t239, -t242));
-    let t256 = mul_add(t39, t242, mul_add(t38, t236, -t243));
-    let t257 = mul_add(
+    let t228 = mul_add(t37, t216, mul_add(t36, t217, 0.00000000000020682310711021444 * t213));
+    let t229 = mul_add(t37, t218, mul_add(t36, t216, 0.00000000000020682310711021444 * t219));
+    let t230 = mul_add(t37, t219, mul_add(t36, t213, 0.00000000000020682310711021444 * t220));
+    let t231 = mul_add(t39, t216, mul_add(t38, t217, -t213));
+    let t232 = mul_add(t39, t218, mul_add(t38, t216, -t219));
+    let t233 = mul_add(t39, t219, mul_add(t38, t213, -t220));
+    let t234 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t242,
-        mul_add(s_jaco_j2s6s200_joint_2, -t236, 0.0000000000048965888601467475 * t243),
+        -t219,
+        mul_add(s_jaco_j2s6s200_joint_2, -t213, 0.0000000000048965888601467475 * t220),
     );
-    let t258 = p.jaco_j2s6s200_joint_2_origin_y * t249;
-    let t259 = p.jaco_j2s6s200_joint_2_origin_z * t250;
-    let t260 = mul_add(
+    let t235 = p.jaco_j2s6s200_joint_2_origin_y * t226;
+    let t236 = p.jaco_j2s6s200_joint_2_origin_z * t227;
+    let t237 = mul_add(
         2.0,
-        t258 + t259,
-        t244 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t35),
+        t235 + t236,
+        t221 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t35),
     );
-    let t261 = mul_add(
+    let t238 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t248,
-        mul_add(t39, t252, mul_add(t38, t251, -t253)),
+        -t225,
+        mul_add(t39, t229, mul_add(t38, t228, -t230)),
     );
-    let t262 = mul_add(
+    let t239 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        -t248,
+        -t225,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t252,
-            mul_add(s_jaco_j2s6s200_joint_2, -t251, 0.0000000000048965888601467475 * t253),
+            -t229,
+            mul_add(s_jaco_j2s6s200_joint_2, -t228, 0.0000000000048965888601467475 * t230),
         ),
     );
-    let t263 = (p.jaco_j2s6s200_joint_1_inertia_xx + t137)
-        + (mul_add(t37, t252, mul_add(t36, t251, 0.00000000000020682310711021444 * t253)) + t260);
-    let t264 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t33, p.jaco_j2s6s200_joint_1_inertia_yy)
-            + t137)
+    let t240 = (p.jaco_j2s6s200_joint_1_inertia_xx + t111)
+        + (mul_add(t37, t229, mul_add(t36, t228, 0.00000000000020682310711021444 * t230)) + t237);
+    let t241 = mul_add(
+        p.jaco_j2s6s200_joint_1_com_y,
+        -t33,
+        p.jaco_j2s6s200_joint_1_inertia_yy + t111,
+    )
         + (mul_add(
                 2.0,
-                -t258,
+                -t235,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_y,
-                    -t245,
-                    mul_add(t39, t255, mul_add(t38, t254, -t256)),
+                    -t222,
+                    mul_add(t39, t232, mul_add(t38, t231, -t233)),
                 ),
             )
-                + t260);
-    let t265 = mul_add(
+                + t237);
+    let t242 = mul_add(
         -p.jaco_j2s6s200_joint_1_com_z,
         t33,
         mul_add(
             p.jaco_j2s6s200_joint_2_origin_z,
-            -t249,
+            -t226,
             mul_add(
                 p.jaco_j2s6s200_joint_2_origin_y,
-                -t250,
+                -t227,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_z,
-                    -t245,
+                    -t222,
                     mul_add(
                         c_jaco_j2s6s200_joint_2,
-                        -t255,
+                        -t232,
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
-                            -t254,
-                            0.0000000000048965888601467475 * t256,
+                            -t231,
+                            0.0000000000048965888601467475 * t233,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t266 = mul_add(
+    let t243 = mul_add(
         p.jaco_j2s6s200_joint_1_com_z,
         -t34,
-        p.jaco_j2s6s200_joint_1_inertia_zz + t137,
+        p.jaco_j2s6s200_joint_1_inertia_zz + t111,
     )
         + (mul_add(
                 2.0,
-                -t259,
+                -t236,
                 mul_add(
-                    t244,
+                    t221,
                     -t35,
                     mul_add(
                         c_jaco_j2s6s200_joint_2,
                         -mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t241,
+                            -t218,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t239,
-                                0.0000000000048965888601467475 * t242,
+                                -t216,
+                                0.0000000000048965888601467475 * t219,
                             ),
                         ),
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_2,
-                                -t239,
+                                -t216,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_2,
-                                    -t240,
-                                    0.0000000000048965888601467475 * t236,
+                                    -t217,
+                                    0.0000000000048965888601467475 * t213,
                                 ),
                             ),
-                            0.0000000000048965888601467475 * t257,
+                            0.0000000000048965888601467475 * t234,
                         ),
                     ),
                 ),
             )
-                + t260);
-    let t267 = p.jaco_j2s6s200_joint_1_mass + t244;
-    let t268 = p.jaco_mount_x * t267;
-    let t269 = p.jaco_j2s6s200_joint_1_origin_z * t267;
-    let t270 = t33 + (t249 + t245);
-    let t271 = t34 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t244, t250);
-    let t272 = t24 * t270;
-    let t273 = mul_add(t23, t248, mul_add(-0.0000000000000000000000010127277222968137, t271, t272));
-    let t274 = t24 * t248;
-    let t275 = mul_add(t25, t270, mul_add(-0.00000000000020682310711021444, t271, t274));
-    let t276 = c_roll * t275;
-    let t277 = mul_add(
+                + t237);
+    let t244 = p.jaco_j2s6s200_joint_1_mass + t221;
+    let t245 = p.jaco_mount_x * t244;
+    let t246 = p.jaco_j2s6s200_joint_1_origin_z * t244;
+    let t247 = t33 + (t226 + t222);
+    let t248 = t34 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t221, t227);
+    let t249 = t24 * t247;
+    let t250 = mul_add(t23, t225, mul_add(-0.0000000000000000000000010127277222968137, t248, t249));
+    let t251 = t24 * t225;
+    let t252 = mul_add(t25, t247, mul_add(-0.00000000000020682310711021444, t248, t251));
+    let t253 = c_roll * t252;
+    let t254 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t270, c_jaco_j2s6s200_joint_1 * t248),
-        -t271,
+        mul_add(s_jaco_j2s6s200_joint_1, -t247, c_jaco_j2s6s200_joint_1 * t225),
+        -t248,
     );
-    let t278 = t24 * t261;
-    let t279 = mul_add(t23, t263, mul_add(-0.0000000000000000000000010127277222968137, t262, t278));
-    let t280 = mul_add(
+    let t255 = t24 * t238;
+    let t256 = mul_add(t23, t240, mul_add(-0.0000000000000000000000010127277222968137, t239, t255));
+    let t257 = mul_add(
         t24,
-        t264,
-        mul_add(t23, t261, -0.0000000000000000000000010127277222968137 * t265),
+        t241,
+        mul_add(t23, t238, -0.0000000000000000000000010127277222968137 * t242),
     );
-    let t281 = mul_add(
+    let t258 = mul_add(
         t24,
-        t265,
-        mul_add(t23, t262, -0.0000000000000000000000010127277222968137 * t266),
+        t242,
+        mul_add(t23, t239, -0.0000000000000000000000010127277222968137 * t243),
     );
-    let t282 = mul_add(t25, t261, mul_add(t24, t263, -0.00000000000020682310711021444 * t262));
-    let t283 = mul_add(t25, t264, mul_add(-0.00000000000020682310711021444, t265, t278));
-    let t284 = mul_add(t25, t265, mul_add(t24, t262, -0.00000000000020682310711021444 * t266));
-    let t285 = mul_add(
+    let t259 = mul_add(t25, t238, mul_add(t24, t240, -0.00000000000020682310711021444 * t239));
+    let t260 = mul_add(t25, t241, mul_add(-0.00000000000020682310711021444, t242, t255));
+    let t261 = mul_add(t25, t242, mul_add(t24, t239, -0.00000000000020682310711021444 * t243));
+    let t262 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t265, c_jaco_j2s6s200_joint_1 * t262),
-        -t266,
+        mul_add(s_jaco_j2s6s200_joint_1, -t242, c_jaco_j2s6s200_joint_1 * t239),
+        -t243,
     );
-    let t286 = mul_add(
+    let t263 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_1_origin_z,
-        t277,
-        p.jaco_j2s6s200_joint_1_origin_z * t269,
+        t254,
+        p.jaco_j2s6s200_joint_1_origin_z * t246,
     );
-    let t287 = t277 + t269;
-    let t288 = p.jaco_mount_x * t273;
-    let t289 = p.jaco_mount_z * t287;
-    let t290 = mul_add(2.0, t288 + t289, t267 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t21));
-    let t291 = mul_add(
+    let t264 = t254 + t246;
+    let t265 = p.jaco_mount_x * t250;
+    let t266 = p.jaco_mount_z * t264;
+    let t267 = mul_add(2.0, t265 + t266, t244 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t21));
+    let t268 = mul_add(
         p.jaco_mount_x,
-        -t275,
-        mul_add(t25, t280, mul_add(t24, t279, -0.00000000000020682310711021444 * t281)),
+        -t252,
+        mul_add(t25, t257, mul_add(t24, t256, -0.00000000000020682310711021444 * t258)),
     );
-    let t292 = mul_add(
+    let t269 = mul_add(
         p.jaco_mount_z,
-        -t273,
+        -t250,
         mul_add(
             p.jaco_mount_x,
-            -t287,
+            -t264,
             mul_add(
                 p.jaco_mount_z,
-                -t268,
+                -t245,
                 mul_add(
                     p.jaco_j2s6s200_joint_1_origin_z,
-                    -t273,
+                    -t250,
                     mul_add(
                         0.00000000000020682310711021444,
-                        mul_add(s_jaco_j2s6s200_joint_1, -t280, c_jaco_j2s6s200_joint_1 * t279),
-                        -t281,
+                        mul_add(s_jaco_j2s6s200_joint_1, -t257, c_jaco_j2s6s200_joint_1 * t256),
+                        -t258,
                     ),
                 ),
             ),
         ),
     );
-    let t293 = mul_add(
+    let t270 = mul_add(
         p.jaco_mount_z,
-        -t275,
+        -t252,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t275,
+            -t252,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_1, -t283, c_jaco_j2s6s200_joint_1 * t282),
-                -t284,
+                mul_add(s_jaco_j2s6s200_joint_1, -t260, c_jaco_j2s6s200_joint_1 * t259),
+                -t261,
             ),
         ),
     );
-    let t294 = t273 + t268;
-    let t295 = mul_add(p.jaco_mount_z, t267, t287);
-    let t296 = p.platform_inertia_xx
+    let t271 = t250 + t245;
+    let t272 = mul_add(p.jaco_mount_z, t244, t264);
+    let t273 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t288,
+                -t265,
                 mul_add(
                     p.jaco_mount_x,
-                    -t268,
+                    -t245,
                     mul_add(
                         t24,
-                        t280,
-                        mul_add(t23, t279, -0.0000000000000000000000010127277222968137 * t281),
+                        t257,
+                        mul_add(t23, t256, -0.0000000000000000000000010127277222968137 * t258),
                     )
-                        + t286,
+                        + t263,
                 ),
             )
-                + t290);
-    let t297 = p.platform_inertia_yy
-        + ((mul_add(t25, t283, mul_add(t24, t282, -0.00000000000020682310711021444 * t284)) + t286)
-                + t290);
-    let t298 = p.platform_inertia_zz
+                + t267);
+    let t274 = p.platform_inertia_yy
+        + ((mul_add(t25, t260, mul_add(t24, t259, -0.00000000000020682310711021444 * t261)) + t263)
+                + t267);
+    let t275 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t289,
+                -t266,
                 mul_add(
-                    t267,
+                    t244,
                     -t21,
                     mul_add(
                         0.00000000000020682310711021444,
@@ -9527,463 +9526,506 @@ pub fn forward_dynamics(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t264,
-                                    c_jaco_j2s6s200_joint_1 * t261,
+                                    -t241,
+                                    c_jaco_j2s6s200_joint_1 * t238,
                                 ),
-                                -t265,
+                                -t242,
                             ),
                             c_jaco_j2s6s200_joint_1 * mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t261,
-                                    c_jaco_j2s6s200_joint_1 * t263,
+                                    -t238,
+                                    c_jaco_j2s6s200_joint_1 * t240,
                                 ),
-                                -t262,
+                                -t239,
                             ),
                         ),
-                        -t285,
+                        -t262,
                     ),
                 ),
             )
-                + t290);
-    let t299 = p.platform_mass + t267;
-    let t300 = mul_add(s_pitch, t295, c_pitch * t294);
-    let t301 = mul_add(s_pitch, -t294, c_pitch * t295);
-    let t302 = s_pitch * t292;
-    let t303 = mul_add(c_pitch, t296, t302);
-    let t304 = mul_add(s_pitch, t293, c_pitch * t291);
-    let t305 = c_pitch * t292;
-    let t306 = mul_add(s_pitch, t298, t305);
-    let t307 = mul_add(s_pitch, -t291, c_pitch * t293);
-    let t308 = mul_add(s_roll, -t301, t276);
-    let t309 = mul_add(s_roll, t297, c_roll * t307);
-    let t310 = mul_add(c_roll, -t301, -s_roll * t275);
-    let t311 = -t300;
-    let t312 = s_roll * t311;
-    let t313 = mul_add(t23, -t270, t274);
-    let t314 = mul_add(t25, t248, -t272);
-    let t315 = -0.00000000000020682310711021444 * mul_add(
+                + t267);
+    let t276 = p.platform_mass + t244;
+    let t277 = mul_add(s_pitch, t272, c_pitch * t271);
+    let t278 = mul_add(s_pitch, -t271, c_pitch * t272);
+    let t279 = s_pitch * t269;
+    let t280 = mul_add(c_pitch, t273, t279);
+    let t281 = mul_add(s_pitch, t270, c_pitch * t268);
+    let t282 = c_pitch * t269;
+    let t283 = mul_add(s_pitch, t275, t282);
+    let t284 = mul_add(s_pitch, -t268, c_pitch * t270);
+    let t285 = mul_add(s_roll, -t278, t253);
+    let t286 = mul_add(s_roll, t274, c_roll * t284);
+    let t287 = mul_add(c_roll, -t278, -s_roll * t252);
+    let t288 = -t277;
+    let t289 = s_roll * t288;
+    let t290 = mul_add(t23, -t247, t251);
+    let t291 = mul_add(t25, t225, -t249);
+    let t292 = -0.00000000000020682310711021444 * mul_add(
         s_jaco_j2s6s200_joint_1,
-        t248,
-        c_jaco_j2s6s200_joint_1 * t270,
+        t225,
+        c_jaco_j2s6s200_joint_1 * t247,
     );
-    let t316 = mul_add(
+    let t293 = mul_add(
         p.jaco_mount_z,
+        -t291,
+        mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t291, t258),
+    );
+    let t294 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t290, t261)
+        + mul_add(p.jaco_mount_x, -t292, p.jaco_mount_z * t290);
+    let t295 = mul_add(p.jaco_mount_x, t291, t262);
+    let t296 = mul_add(s_pitch, t292, c_pitch * t290);
+    let t297 = mul_add(s_pitch, -t290, c_pitch * t292);
+    let t298 = mul_add(s_roll, -t297, c_roll * t291);
+    let t299 = mul_add(t36, -t223, t37 * t193);
+    let t300 = mul_add(t38, -t223, t39 * t193);
+    let t301 = mul_add(c_jaco_j2s6s200_joint_2, -t193, s_jaco_j2s6s200_joint_2 * t223);
+    let t302 = t230
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t300, p.jaco_j2s6s200_joint_2_origin_y * t301);
+    let t303 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t299, t233);
+    let t304 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t299, t234);
+    let t305 = mul_add(
+        t24,
+        t300,
+        mul_add(t23, t299, -0.0000000000000000000000010127277222968137 * t301),
+    );
+    let t306 = mul_add(t25, t300, mul_add(t24, t299, -0.00000000000020682310711021444 * t301));
+    let t307 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t300, c_jaco_j2s6s200_joint_1 * t299),
+        -t301,
+    );
+    let t308 = mul_add(
+        p.jaco_mount_z,
+        -t306,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t306,
+            mul_add(
+                t24,
+                t303,
+                mul_add(t23, t302, -0.0000000000000000000000010127277222968137 * t304),
+            ),
+        ),
+    );
+    let t309 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t305,
+        mul_add(t25, t303, mul_add(t24, t302, -0.00000000000020682310711021444 * t304)),
+    )
+        + mul_add(p.jaco_mount_x, -t307, p.jaco_mount_z * t305);
+    let t310 = mul_add(
+        p.jaco_mount_x,
+        t306,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t303, c_jaco_j2s6s200_joint_1 * t302),
+            -t304,
+        ),
+    );
+    let t311 = mul_add(s_pitch, t307, c_pitch * t305);
+    let t312 = mul_add(s_pitch, -t305, c_pitch * t307);
+    let t313 = mul_add(s_roll, -t312, c_roll * t306);
+    let t314 = -t192;
+    let t315 = -0.00000000000020682310711021444 * (t194 + t195);
+    let t316 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t315, t206);
+    let t317 = t210 - t214;
+    let t318 = mul_add(t37, t314, mul_add(t36, t196, 0.00000000000020682310711021444 * t315));
+    let t319 = mul_add(t39, t314, mul_add(t38, t196, -t315));
+    let t320 = mul_add(
+        c_jaco_j2s6s200_joint_2,
         -t314,
-        mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t314, t281),
+        mul_add(s_jaco_j2s6s200_joint_2, -t196, 0.0000000000048965888601467475 * t315),
     );
-    let t317 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t313, t284)
-        + mul_add(p.jaco_mount_x, -t315, p.jaco_mount_z * t313);
-    let t318 = mul_add(p.jaco_mount_x, t314, t285);
-    let t319 = mul_add(s_pitch, t315, c_pitch * t313);
-    let t320 = mul_add(s_pitch, -t313, c_pitch * t315);
-    let t321 = mul_add(s_roll, -t320, c_roll * t314);
-    let t322 = mul_add(t36, -t246, t37 * t216);
-    let t323 = mul_add(t38, -t246, t39 * t216);
-    let t324 = mul_add(c_jaco_j2s6s200_joint_2, -t216, s_jaco_j2s6s200_joint_2 * t246);
-    let t325 = t253
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t323, p.jaco_j2s6s200_joint_2_origin_y * t324);
-    let t326 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t322, t256);
-    let t327 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t322, t257);
+    let t321 = mul_add(t37, t209, mul_add(t36, t316, 0.00000000000020682310711021444 * t317))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t319, p.jaco_j2s6s200_joint_2_origin_y * t320);
+    let t322 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t318,
+        mul_add(t39, t209, mul_add(t38, t316, -t317)),
+    );
+    let t323 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t318,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t209,
+            mul_add(s_jaco_j2s6s200_joint_2, -t316, 0.0000000000048965888601467475 * t317),
+        ),
+    );
+    let t324 = mul_add(
+        t24,
+        t319,
+        mul_add(t23, t318, -0.0000000000000000000000010127277222968137 * t320),
+    );
+    let t325 = mul_add(t25, t319, mul_add(t24, t318, -0.00000000000020682310711021444 * t320));
+    let t326 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t319, c_jaco_j2s6s200_joint_1 * t318),
+        -t320,
+    );
+    let t327 = mul_add(
+        p.jaco_mount_z,
+        -t325,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t325,
+            mul_add(
+                t24,
+                t322,
+                mul_add(t23, t321, -0.0000000000000000000000010127277222968137 * t323),
+            ),
+        ),
+    );
     let t328 = mul_add(
-        t24,
-        t323,
-        mul_add(t23, t322, -0.0000000000000000000000010127277222968137 * t324),
-    );
-    let t329 = mul_add(t25, t323, mul_add(t24, t322, -0.00000000000020682310711021444 * t324));
-    let t330 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t323, c_jaco_j2s6s200_joint_1 * t322),
-        -t324,
-    );
-    let t331 = mul_add(
-        p.jaco_mount_z,
-        -t329,
-        mul_add(
-            p.jaco_j2s6s200_joint_1_origin_z,
-            -t329,
-            mul_add(
-                t24,
-                t326,
-                mul_add(t23, t325, -0.0000000000000000000000010127277222968137 * t327),
-            ),
-        ),
-    );
-    let t332 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t328,
-        mul_add(t25, t326, mul_add(t24, t325, -0.00000000000020682310711021444 * t327)),
+        t324,
+        mul_add(t25, t322, mul_add(t24, t321, -0.00000000000020682310711021444 * t323)),
     )
-        + mul_add(p.jaco_mount_x, -t330, p.jaco_mount_z * t328);
-    let t333 = mul_add(
+        + mul_add(p.jaco_mount_x, -t326, p.jaco_mount_z * t324);
+    let t329 = mul_add(
         p.jaco_mount_x,
-        t329,
+        t325,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t326, c_jaco_j2s6s200_joint_1 * t325),
-            -t327,
+            mul_add(s_jaco_j2s6s200_joint_1, -t322, c_jaco_j2s6s200_joint_1 * t321),
+            -t323,
         ),
     );
-    let t334 = mul_add(s_pitch, t330, c_pitch * t328);
-    let t335 = mul_add(s_pitch, -t328, c_pitch * t330);
-    let t336 = mul_add(s_roll, -t335, c_roll * t329);
-    let t337 = -t215;
-    let t338 = -0.00000000000020682310711021444 * (t217 + t218);
-    let t339 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t338, t229);
-    let t340 = t233 - t237;
-    let t341 = mul_add(t37, t337, mul_add(t36, t219, 0.00000000000020682310711021444 * t338));
-    let t342 = mul_add(t39, t337, mul_add(t38, t219, -t338));
-    let t343 = mul_add(
-        c_jaco_j2s6s200_joint_2,
-        -t337,
-        mul_add(s_jaco_j2s6s200_joint_2, -t219, 0.0000000000048965888601467475 * t338),
-    );
-    let t344 = mul_add(t37, t232, mul_add(t36, t339, 0.00000000000020682310711021444 * t340))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t342, p.jaco_j2s6s200_joint_2_origin_y * t343);
-    let t345 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t341,
-        mul_add(t39, t232, mul_add(t38, t339, -t340)),
-    );
-    let t346 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_y,
-        -t341,
-        mul_add(
-            c_jaco_j2s6s200_joint_2,
-            -t232,
-            mul_add(s_jaco_j2s6s200_joint_2, -t339, 0.0000000000048965888601467475 * t340),
-        ),
-    );
+    let t330 = mul_add(s_pitch, t326, c_pitch * t324);
+    let t331 = mul_add(s_pitch, -t324, c_pitch * t326);
+    let t332 = mul_add(s_roll, -t331, c_roll * t325);
+    let t333 = mul_add(t60, -t165, t61 * t145);
+    let t334 = mul_add(t62, -t165, t63 * t145);
+    let t335 = mul_add(c_jaco_j2s6s200_joint_4, -t145, s_jaco_j2s6s200_joint_4 * t165);
+    let t336 = t172
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t334, p.jaco_j2s6s200_joint_4_origin_y * t335);
+    let t337 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t333, t175);
+    let t338 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t333, t176);
+    let t339 = s_jaco_j2s6s200_joint_3 * t334;
+    let t340 = c_jaco_j2s6s200_joint_3 * t333;
+    let t341 = mul_add(-0.00000000000020682310711021444, t335, t339) - t340;
+    let t342 = mul_add(c_jaco_j2s6s200_joint_3, t334, s_jaco_j2s6s200_joint_3 * t333);
+    let t343 = mul_add(0.00000000000020682310711021444, -(t339 - t340), -t335);
+    let t344 = s_jaco_j2s6s200_joint_3 * t337;
+    let t345 = c_jaco_j2s6s200_joint_3 * t336;
+    let t346 = mul_add(c_jaco_j2s6s200_joint_3, t337, s_jaco_j2s6s200_joint_3 * t336);
     let t347 = mul_add(
-        t24,
-        t342,
-        mul_add(t23, t341, -0.0000000000000000000000010127277222968137 * t343),
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t343,
+        mul_add(-0.00000000000020682310711021444, t338, t344) - t345,
     );
-    let t348 = mul_add(t25, t342, mul_add(t24, t341, -0.00000000000020682310711021444 * t343));
-    let t349 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t342, c_jaco_j2s6s200_joint_1 * t341),
-        -t343,
+    let t348 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t341,
+        mul_add(0.00000000000020682310711021444, -(t344 - t345), -t338),
     );
-    let t350 = mul_add(
-        p.jaco_mount_z,
-        -t348,
-        mul_add(
-            p.jaco_j2s6s200_joint_1_origin_z,
-            -t348,
-            mul_add(
-                t24,
-                t345,
-                mul_add(t23, t344, -0.0000000000000000000000010127277222968137 * t346),
-            ),
-        ),
-    );
+    let t349 = mul_add(t37, t342, mul_add(t36, t341, 0.00000000000020682310711021444 * t343));
+    let t350 = mul_add(t39, t342, mul_add(t38, t341, -t343));
     let t351 = mul_add(
-        p.jaco_j2s6s200_joint_1_origin_z,
-        t347,
-        mul_add(t25, t345, mul_add(t24, t344, -0.00000000000020682310711021444 * t346)),
-    )
-        + mul_add(p.jaco_mount_x, -t349, p.jaco_mount_z * t347);
-    let t352 = mul_add(
-        p.jaco_mount_x,
-        t348,
+        c_jaco_j2s6s200_joint_2,
+        -t342,
+        mul_add(s_jaco_j2s6s200_joint_2, -t341, 0.0000000000048965888601467475 * t343),
+    );
+    let t352 = mul_add(t37, t346, mul_add(t36, t347, 0.00000000000020682310711021444 * t348))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t350, p.jaco_j2s6s200_joint_2_origin_y * t351);
+    let t353 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t349,
+        mul_add(t39, t346, mul_add(t38, t347, -t348)),
+    );
+    let t354 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t349,
         mul_add(
-            0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t345, c_jaco_j2s6s200_joint_1 * t344),
+            c_jaco_j2s6s200_joint_2,
             -t346,
+            mul_add(s_jaco_j2s6s200_joint_2, -t347, 0.0000000000048965888601467475 * t348),
         ),
     );
-    let t353 = mul_add(s_pitch, t349, c_pitch * t347);
-    let t354 = mul_add(s_pitch, -t347, c_pitch * t349);
-    let t355 = mul_add(s_roll, -t354, c_roll * t348);
-    let t356 = mul_add(t60, -t188, t61 * t168);
-    let t357 = mul_add(t62, -t188, t63 * t168);
-    let t358 = mul_add(c_jaco_j2s6s200_joint_4, -t168, s_jaco_j2s6s200_joint_4 * t188);
-    let t359 = t195
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t357, p.jaco_j2s6s200_joint_4_origin_y * t358);
-    let t360 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t356, t198);
-    let t361 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t356, t199);
-    let t362 = s_jaco_j2s6s200_joint_3 * t357;
-    let t363 = c_jaco_j2s6s200_joint_3 * t356;
-    let t364 = mul_add(-0.00000000000020682310711021444, t358, t362) - t363;
-    let t365 = mul_add(c_jaco_j2s6s200_joint_3, t357, s_jaco_j2s6s200_joint_3 * t356);
-    let t366 = mul_add(0.00000000000020682310711021444, -(t362 - t363), -t358);
-    let t367 = s_jaco_j2s6s200_joint_3 * t360;
-    let t368 = c_jaco_j2s6s200_joint_3 * t359;
-    let t369 = mul_add(c_jaco_j2s6s200_joint_3, t360, s_jaco_j2s6s200_joint_3 * t359);
-    let t370 = mul_add(
-        p.jaco_j2s6s200_joint_3_origin_y,
-        t366,
-        mul_add(-0.00000000000020682310711021444, t361, t367) - t368,
+    let t355 = mul_add(
+        t24,
+        t350,
+        mul_add(t23, t349, -0.0000000000000000000000010127277222968137 * t351),
     );
+    let t356 = mul_add(t25, t350, mul_add(t24, t349, -0.00000000000020682310711021444 * t351));
+    let t357 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t350, c_jaco_j2s6s200_joint_1 * t349),
+        -t351,
+    );
+    let t358 = mul_add(
+        p.jaco_mount_z,
+        -t356,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t356,
+            mul_add(
+                t24,
+                t353,
+                mul_add(t23, t352, -0.0000000000000000000000010127277222968137 * t354),
+            ),
+        ),
+    );
+    let t359 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t355,
+        mul_add(t25, t353, mul_add(t24, t352, -0.00000000000020682310711021444 * t354)),
+    )
+        + mul_add(p.jaco_mount_x, -t357, p.jaco_mount_z * t355);
+    let t360 = mul_add(
+        p.jaco_mount_x,
+        t356,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t353, c_jaco_j2s6s200_joint_1 * t352),
+            -t354,
+        ),
+    );
+    let t361 = mul_add(s_pitch, t357, c_pitch * t355);
+    let t362 = mul_add(s_pitch, -t355, c_pitch * t357);
+    let t363 = mul_add(s_roll, -t362, c_roll * t356);
+    let t364 = mul_add(t74, -t143, t75 * t124);
+    let t365 = mul_add(t76, -t143, t77 * t124);
+    let t366 = mul_add(s_jaco_j2s6s200_joint_5, -t143, c_jaco_j2s6s200_joint_5 * t124);
+    let t367 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t365, t150);
+    let t368 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t364, t153);
+    let t369 = mul_add(t61, t365, mul_add(t60, t364, 0.00000000000020682310711021444 * t366));
+    let t370 = mul_add(t63, t365, mul_add(t62, t364, -t366));
     let t371 = mul_add(
-        p.jaco_j2s6s200_joint_3_origin_y,
-        -t364,
-        mul_add(0.00000000000020682310711021444, -(t367 - t368), -t361),
-    );
-    let t372 = mul_add(t37, t365, mul_add(t36, t364, 0.00000000000020682310711021444 * t366));
-    let t373 = mul_add(t39, t365, mul_add(t38, t364, -t366));
-    let t374 = mul_add(
-        c_jaco_j2s6s200_joint_2,
-        -t365,
-        mul_add(s_jaco_j2s6s200_joint_2, -t364, 0.0000000000048965888601467475 * t366),
-    );
-    let t375 = mul_add(t37, t369, mul_add(t36, t370, 0.00000000000020682310711021444 * t371))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t373, p.jaco_j2s6s200_joint_2_origin_y * t374);
-    let t376 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t372,
-        mul_add(t39, t369, mul_add(t38, t370, -t371)),
-    );
-    let t377 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_y,
-        -t372,
-        mul_add(
-            c_jaco_j2s6s200_joint_2,
-            -t369,
-            mul_add(s_jaco_j2s6s200_joint_2, -t370, 0.0000000000048965888601467475 * t371),
-        ),
-    );
-    let t378 = mul_add(
-        t24,
-        t373,
-        mul_add(t23, t372, -0.0000000000000000000000010127277222968137 * t374),
-    );
-    let t379 = mul_add(t25, t373, mul_add(t24, t372, -0.00000000000020682310711021444 * t374));
-    let t380 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t373, c_jaco_j2s6s200_joint_1 * t372),
-        -t374,
-    );
-    let t381 = mul_add(
-        p.jaco_mount_z,
-        -t379,
-        mul_add(
-            p.jaco_j2s6s200_joint_1_origin_z,
-            -t379,
-            mul_add(
-                t24,
-                t376,
-                mul_add(t23, t375, -0.0000000000000000000000010127277222968137 * t377),
-            ),
-        ),
-    );
-    let t382 = mul_add(
-        p.jaco_j2s6s200_joint_1_origin_z,
-        t378,
-        mul_add(t25, t376, mul_add(t24, t375, -0.00000000000020682310711021444 * t377)),
-    )
-        + mul_add(p.jaco_mount_x, -t380, p.jaco_mount_z * t378);
-    let t383 = mul_add(
-        p.jaco_mount_x,
-        t379,
-        mul_add(
-            0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t376, c_jaco_j2s6s200_joint_1 * t375),
-            -t377,
-        ),
-    );
-    let t384 = mul_add(s_pitch, t380, c_pitch * t378);
-    let t385 = mul_add(s_pitch, -t378, c_pitch * t380);
-    let t386 = mul_add(s_roll, -t385, c_roll * t379);
-    let t387 = mul_add(t74, -t166, t75 * t147);
-    let t388 = mul_add(t76, -t166, t77 * t147);
-    let t389 = mul_add(s_jaco_j2s6s200_joint_5, -t166, c_jaco_j2s6s200_joint_5 * t147);
-    let t390 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t388, t173);
-    let t391 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t387, t176);
-    let t392 = mul_add(t61, t388, mul_add(t60, t387, 0.00000000000020682310711021444 * t389));
-    let t393 = mul_add(t63, t388, mul_add(t62, t387, -t389));
-    let t394 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t388,
-        mul_add(s_jaco_j2s6s200_joint_4, -t387, 0.0000000000048965888601467475 * t389),
+        -t365,
+        mul_add(s_jaco_j2s6s200_joint_4, -t364, 0.0000000000048965888601467475 * t366),
     );
-    let t395 = mul_add(t61, t391, mul_add(t60, t390, 0.00000000000020682310711021444 * t177))
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t393, p.jaco_j2s6s200_joint_4_origin_y * t394);
-    let t396 = mul_add(
+    let t372 = mul_add(t61, t368, mul_add(t60, t367, 0.00000000000020682310711021444 * t154))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t370, p.jaco_j2s6s200_joint_4_origin_y * t371);
+    let t373 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        t392,
-        mul_add(t63, t391, mul_add(t62, t390, -t177)),
+        t369,
+        mul_add(t63, t368, mul_add(t62, t367, -t154)),
     );
-    let t397 = mul_add(
+    let t374 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_y,
-        -t392,
-        mul_add(c_jaco_j2s6s200_joint_4, -t391, mul_add(s_jaco_j2s6s200_joint_4, -t390, t179)),
+        -t369,
+        mul_add(c_jaco_j2s6s200_joint_4, -t368, mul_add(s_jaco_j2s6s200_joint_4, -t367, t156)),
     );
-    let t398 = s_jaco_j2s6s200_joint_3 * t393;
-    let t399 = c_jaco_j2s6s200_joint_3 * t392;
-    let t400 = mul_add(-0.00000000000020682310711021444, t394, t398) - t399;
-    let t401 = mul_add(c_jaco_j2s6s200_joint_3, t393, s_jaco_j2s6s200_joint_3 * t392);
-    let t402 = mul_add(0.00000000000020682310711021444, -(t398 - t399), -t394);
-    let t403 = s_jaco_j2s6s200_joint_3 * t396;
-    let t404 = c_jaco_j2s6s200_joint_3 * t395;
-    let t405 = mul_add(c_jaco_j2s6s200_joint_3, t396, s_jaco_j2s6s200_joint_3 * t395);
-    let t406 = mul_add(
+    let t375 = s_jaco_j2s6s200_joint_3 * t370;
+    let t376 = c_jaco_j2s6s200_joint_3 * t369;
+    let t377 = mul_add(-0.00000000000020682310711021444, t371, t375) - t376;
+    let t378 = mul_add(c_jaco_j2s6s200_joint_3, t370, s_jaco_j2s6s200_joint_3 * t369);
+    let t379 = mul_add(0.00000000000020682310711021444, -(t375 - t376), -t371);
+    let t380 = s_jaco_j2s6s200_joint_3 * t373;
+    let t381 = c_jaco_j2s6s200_joint_3 * t372;
+    let t382 = mul_add(c_jaco_j2s6s200_joint_3, t373, s_jaco_j2s6s200_joint_3 * t372);
+    let t383 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        t402,
-        mul_add(-0.00000000000020682310711021444, t397, t403) - t404,
+        t379,
+        mul_add(-0.00000000000020682310711021444, t374, t380) - t381,
     );
-    let t407 = mul_add(
+    let t384 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        -t400,
-        mul_add(0.00000000000020682310711021444, -(t403 - t404), -t397),
+        -t377,
+        mul_add(0.00000000000020682310711021444, -(t380 - t381), -t374),
     );
-    let t408 = mul_add(t37, t401, mul_add(t36, t400, 0.00000000000020682310711021444 * t402));
-    let t409 = mul_add(t39, t401, mul_add(t38, t400, -t402));
-    let t410 = mul_add(
+    let t385 = mul_add(t37, t378, mul_add(t36, t377, 0.00000000000020682310711021444 * t379));
+    let t386 = mul_add(t39, t378, mul_add(t38, t377, -t379));
+    let t387 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t401,
-        mul_add(s_jaco_j2s6s200_joint_2, -t400, 0.0000000000048965888601467475 * t402),
+        -t378,
+        mul_add(s_jaco_j2s6s200_joint_2, -t377, 0.0000000000048965888601467475 * t379),
     );
-    let t411 = mul_add(t37, t405, mul_add(t36, t406, 0.00000000000020682310711021444 * t407))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t409, p.jaco_j2s6s200_joint_2_origin_y * t410);
-    let t412 = mul_add(
+    let t388 = mul_add(t37, t382, mul_add(t36, t383, 0.00000000000020682310711021444 * t384))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t386, p.jaco_j2s6s200_joint_2_origin_y * t387);
+    let t389 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t408,
-        mul_add(t39, t405, mul_add(t38, t406, -t407)),
+        t385,
+        mul_add(t39, t382, mul_add(t38, t383, -t384)),
     );
-    let t413 = mul_add(
+    let t390 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t408,
+        -t385,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t405,
-            mul_add(s_jaco_j2s6s200_joint_2, -t406, 0.0000000000048965888601467475 * t407),
+            -t382,
+            mul_add(s_jaco_j2s6s200_joint_2, -t383, 0.0000000000048965888601467475 * t384),
         ),
     );
-    let t414 = mul_add(
+    let t391 = mul_add(
         t24,
-        t409,
-        mul_add(t23, t408, -0.0000000000000000000000010127277222968137 * t410),
+        t386,
+        mul_add(t23, t385, -0.0000000000000000000000010127277222968137 * t387),
     );
-    let t415 = mul_add(t25, t409, mul_add(t24, t408, -0.00000000000020682310711021444 * t410));
-    let t416 = mul_add(
+    let t392 = mul_add(t25, t386, mul_add(t24, t385, -0.00000000000020682310711021444 * t387));
+    let t393 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t409, c_jaco_j2s6s200_joint_1 * t408),
-        -t410,
+        mul_add(s_jaco_j2s6s200_joint_1, -t386, c_jaco_j2s6s200_joint_1 * t385),
+        -t387,
     );
-    let t417 = mul_add(
+    let t394 = mul_add(
         p.jaco_mount_z,
-        -t415,
+        -t392,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t415,
+            -t392,
             mul_add(
                 t24,
-                t412,
-                mul_add(t23, t411, -0.0000000000000000000000010127277222968137 * t413),
+                t389,
+                mul_add(t23, t388, -0.0000000000000000000000010127277222968137 * t390),
             ),
         ),
     );
-    let t418 = mul_add(
+    let t395 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t414,
-        mul_add(t25, t412, mul_add(t24, t411, -0.00000000000020682310711021444 * t413)),
+        t391,
+        mul_add(t25, t389, mul_add(t24, t388, -0.00000000000020682310711021444 * t390)),
     )
-        + mul_add(p.jaco_mount_x, -t416, p.jaco_mount_z * t414);
-    let t419 = mul_add(
+        + mul_add(p.jaco_mount_x, -t393, p.jaco_mount_z * t391);
+    let t396 = mul_add(
         p.jaco_mount_x,
-        t415,
+        t392,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t412, c_jaco_j2s6s200_joint_1 * t411),
-            -t413,
+            mul_add(s_jaco_j2s6s200_joint_1, -t389, c_jaco_j2s6s200_joint_1 * t388),
+            -t390,
         ),
     );
-    let t420 = mul_add(s_pitch, t416, c_pitch * t414);
-    let t421 = mul_add(s_pitch, -t414, c_pitch * t416);
-    let t422 = mul_add(s_roll, -t421, c_roll * t415);
-    let t423 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t112, t152);
-    let t424 = mul_add(-p.jaco_j2s6s200_joint_6_origin_y, t114, t156);
-    let t425 = mul_add(
+    let t397 = mul_add(s_pitch, t393, c_pitch * t391);
+    let t398 = mul_add(s_pitch, -t391, c_pitch * t393);
+    let t399 = mul_add(s_roll, -t398, c_roll * t392);
+    let t400 = mul_add(t87, -t93, t88 * t92);
+    let t401 = mul_add(t89, -t93, t90 * t92);
+    let t402 = mul_add(c_jaco_j2s6s200_joint_6, -t92, s_jaco_j2s6s200_joint_6 * t93);
+    let t403 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t402, t129);
+    let t404 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, -t400, t133);
+    let t405 = mul_add(t75, t401, mul_add(t74, t400, -0.00000000000020682310711021444 * t402));
+    let t406 = mul_add(t77, t401, mul_add(t76, t400, t402));
+    let t407 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t155,
-        mul_add(s_jaco_j2s6s200_joint_5, t423, 0.0000000000048965888601467475 * t424),
+        t401,
+        mul_add(s_jaco_j2s6s200_joint_5, t400, 0.0000000000048965888601467475 * t402),
     );
-    let t426 = mul_add(
-        -p.jaco_j2s6s200_joint_5_origin_z,
-        t116,
-        mul_add(t75, t155, mul_add(t74, t423, -0.00000000000020682310711021444 * t424)),
+    let t408 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t132,
+        mul_add(s_jaco_j2s6s200_joint_5, t403, 0.0000000000048965888601467475 * t404),
     );
-    let t427 = mul_add(
+    let t409 = mul_add(
         p.jaco_j2s6s200_joint_5_origin_z,
-        t117,
-        mul_add(t77, t155, mul_add(t76, t423, t424)),
+        -t406,
+        mul_add(t75, t132, mul_add(t74, t403, -0.00000000000020682310711021444 * t404)),
     );
-    let t428 = mul_add(t61, t427, mul_add(t60, t426, 0.00000000000020682310711021444 * t425))
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t119, p.jaco_j2s6s200_joint_4_origin_y * t118);
-    let t429 = mul_add(
+    let t410 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t405,
+        mul_add(t77, t132, mul_add(t76, t403, t404)),
+    );
+    let t411 = mul_add(t61, t406, mul_add(t60, t405, 0.00000000000020682310711021444 * t407));
+    let t412 = mul_add(t63, t406, mul_add(t62, t405, -t407));
+    let t413 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t406,
+        mul_add(s_jaco_j2s6s200_joint_4, -t405, 0.0000000000048965888601467475 * t407),
+    );
+    let t414 = mul_add(t61, t410, mul_add(t60, t409, 0.00000000000020682310711021444 * t408))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t412, p.jaco_j2s6s200_joint_4_origin_y * t413);
+    let t415 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        t121,
-        mul_add(t63, t427, mul_add(t62, t426, -t425)),
+        t411,
+        mul_add(t63, t410, mul_add(t62, t409, -t408)),
     );
-    let t430 = mul_add(
-        -p.jaco_j2s6s200_joint_4_origin_y,
-        t121,
+    let t416 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_y,
+        -t411,
         mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t427,
-            mul_add(s_jaco_j2s6s200_joint_4, -t426, 0.0000000000048965888601467475 * t425),
+            -t410,
+            mul_add(s_jaco_j2s6s200_joint_4, -t409, 0.0000000000048965888601467475 * t408),
         ),
     );
-    let t431 = s_jaco_j2s6s200_joint_3 * t429;
-    let t432 = c_jaco_j2s6s200_joint_3 * t428;
-    let t433 = mul_add(c_jaco_j2s6s200_joint_3, t429, s_jaco_j2s6s200_joint_3 * t428);
-    let t434 = mul_add(
+    let t417 = s_jaco_j2s6s200_joint_3 * t412;
+    let t418 = c_jaco_j2s6s200_joint_3 * t411;
+    let t419 = mul_add(-0.00000000000020682310711021444, t413, t417) - t418;
+    let t420 = mul_add(c_jaco_j2s6s200_joint_3, t412, s_jaco_j2s6s200_joint_3 * t411);
+    let t421 = mul_add(0.00000000000020682310711021444, -(t417 - t418), -t413);
+    let t422 = s_jaco_j2s6s200_joint_3 * t415;
+    let t423 = c_jaco_j2s6s200_joint_3 * t414;
+    let t424 = mul_add(c_jaco_j2s6s200_joint_3, t415, s_jaco_j2s6s200_joint_3 * t414);
+    let t425 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        t123,
-        mul_add(-0.00000000000020682310711021444, t430, t431) - t432,
+        t421,
+        mul_add(-0.00000000000020682310711021444, t416, t422) - t423,
     );
-    let t435 = mul_add(
-        -p.jaco_j2s6s200_joint_3_origin_y,
-        t125,
-        mul_add(0.00000000000020682310711021444, -(t431 - t432), -t430),
+    let t426 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t419,
+        mul_add(0.00000000000020682310711021444, -(t422 - t423), -t416),
     );
-    let t436 = mul_add(t37, t433, mul_add(t36, t434, 0.00000000000020682310711021444 * t435))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t127, p.jaco_j2s6s200_joint_2_origin_y * t126);
-    let t437 = mul_add(
+    let t427 = mul_add(t37, t420, mul_add(t36, t419, 0.00000000000020682310711021444 * t421));
+    let t428 = mul_add(t39, t420, mul_add(t38, t419, -t421));
+    let t429 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t420,
+        mul_add(s_jaco_j2s6s200_joint_2, -t419, 0.0000000000048965888601467475 * t421),
+    );
+    let t430 = mul_add(t37, t424, mul_add(t36, t425, 0.00000000000020682310711021444 * t426))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t428, p.jaco_j2s6s200_joint_2_origin_y * t429);
+    let t431 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t128,
-        mul_add(t39, t433, mul_add(t38, t434, -t435)),
+        t427,
+        mul_add(t39, t424, mul_add(t38, t425, -t426)),
     );
-    let t438 = mul_add(
-        -p.jaco_j2s6s200_joint_2_origin_y,
-        t128,
+    let t432 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t427,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t433,
-            mul_add(s_jaco_j2s6s200_joint_2, -t434, 0.0000000000048965888601467475 * t435),
+            -t424,
+            mul_add(s_jaco_j2s6s200_joint_2, -t425, 0.0000000000048965888601467475 * t426),
         ),
     );
-    let t439 = mul_add(
-        -p.jaco_mount_z,
-        t132,
+    let t433 = mul_add(
+        t24,
+        t428,
+        mul_add(t23, t427, -0.0000000000000000000000010127277222968137 * t429),
+    );
+    let t434 = mul_add(t25, t428, mul_add(t24, t427, -0.00000000000020682310711021444 * t429));
+    let t435 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t428, c_jaco_j2s6s200_joint_1 * t427),
+        -t429,
+    );
+    let t436 = mul_add(
+        p.jaco_mount_z,
+        -t434,
         mul_add(
-            -p.jaco_j2s6s200_joint_1_origin_z,
-            t132,
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t434,
             mul_add(
                 t24,
-                t437,
-                mul_add(t23, t436, -0.0000000000000000000000010127277222968137 * t438),
+                t431,
+                mul_add(t23, t430, -0.0000000000000000000000010127277222968137 * t432),
             ),
         ),
     );
-    let t440 = mul_add(
+    let t437 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t130,
-        mul_add(t25, t437, mul_add(t24, t436, -0.00000000000020682310711021444 * t438)),
+        t433,
+        mul_add(t25, t431, mul_add(t24, t430, -0.00000000000020682310711021444 * t432)),
     )
-        + mul_add(p.jaco_mount_x, -t129, p.jaco_mount_z * t130);
-    let t441 = mul_add(
+        + mul_add(p.jaco_mount_x, -t435, p.jaco_mount_z * t433);
+    let t438 = mul_add(
         p.jaco_mount_x,
-        t132,
+        t434,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t437, c_jaco_j2s6s200_joint_1 * t436),
-            -t438,
+            mul_add(s_jaco_j2s6s200_joint_1, -t431, c_jaco_j2s6s200_joint_1 * t430),
+            -t432,
         ),
     );
+    let t439 = mul_add(s_pitch, t435, c_pitch * t433);
+    let t440 = mul_add(s_pitch, -t433, c_pitch * t435);
+    let t441 = mul_add(s_roll, -t440, c_roll * t434);
     let t442 = yaw_dot * t0;
     let t443 = yaw_dot * t1;
     let t444 = mul_add(pitch_dot, -w_platform_z, s_pitch * t443);
@@ -10024,7 +10066,7 @@ pub fn forward_dynamics(
         mul_add(
             0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
             t445,
-            mul_add(t23, t444, t24 * t442),
+            mul_add(t24, t442, t23 * t444),
         ),
     );
     let t451 = mul_add(
@@ -10033,7 +10075,7 @@ pub fn forward_dynamics(
         mul_add(
             0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
             -t445,
-            mul_add(t24, t444, t25 * t442),
+            mul_add(t25, t442, t24 * t444),
         ),
     );
     let t452 = mul_add(
@@ -10324,30 +10366,30 @@ pub fn forward_dynamics(
                 ));
     let t517 = p.jaco_j2s6s200_joint_6_mass * t516;
     let t518 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
-        p.jaco_j2s6s200_joint_6_inertia_xx,
-        mul_add(
-            w_jaco_j2s6s200_joint_6_y,
-            p.jaco_j2s6s200_joint_6_inertia_xy,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz,
-        ),
-    );
-    let t519 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
-        p.jaco_j2s6s200_joint_6_inertia_xy,
-        mul_add(
-            w_jaco_j2s6s200_joint_6_y,
-            p.jaco_j2s6s200_joint_6_inertia_yy,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz,
-        ),
-    );
-    let t520 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
+        w_jaco_j2s6s200_joint_6_z,
         p.jaco_j2s6s200_joint_6_inertia_xz,
         mul_add(
             w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_xy,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xx,
+        ),
+    );
+    let t519 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        p.jaco_j2s6s200_joint_6_inertia_yz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yy,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xy,
+        ),
+    );
+    let t520 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        p.jaco_j2s6s200_joint_6_inertia_zz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
             p.jaco_j2s6s200_joint_6_inertia_yz,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xz,
         ),
     );
     let t521 = mul_add(t514, -t94, t516 * t93)
@@ -10760,14 +10802,14 @@ pub fn forward_dynamics(
     let t576 = mul_add(s_pitch, t572, c_pitch * t570);
     let t577 = mul_add(s_pitch, -t570, c_pitch * t572);
     let t578 = mul_add(s_roll, -t577, c_roll * t571);
-    let mut h_0_0 = t299;
+    let mut h_0_0 = t276;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t299;
+    let mut h_1_1 = t276;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t299;
-    let mut h_3_0 = mul_add(c_yaw, -t308, -s_yaw * t300);
-    let mut h_3_1 = mul_add(s_yaw, -t308, c_yaw * t300);
+    let mut h_2_2 = t276;
+    let mut h_3_0 = mul_add(c_yaw, -t285, -s_yaw * t277);
+    let mut h_3_1 = mul_add(s_yaw, -t285, c_yaw * t277);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -10775,81 +10817,81 @@ pub fn forward_dynamics(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t296, t305),
-                c_pitch * mul_add(c_pitch, t298, -t302),
+                -mul_add(s_pitch, -t273, t282),
+                c_pitch * mul_add(c_pitch, t275, -t279),
             ),
-            s_roll * t307,
+            s_roll * t284,
         ),
-        s_roll * t309,
+        s_roll * t286,
     );
-    let mut h_4_0 = -s_yaw * t310;
-    let mut h_4_1 = c_yaw * t310;
-    let mut h_4_2 = t308;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t303, c_pitch * t306), s_roll * t304);
-    let mut h_4_4 = mul_add(s_pitch, t306, c_pitch * t303);
-    let mut h_5_0 = mul_add(s_yaw, t312, c_yaw * t301);
-    let mut h_5_1 = mul_add(c_yaw, -t312, s_yaw * t301);
-    let mut h_5_2 = c_roll * t311;
-    let mut h_5_3 = t309;
-    let mut h_5_4 = t304;
-    let mut h_5_5 = t297;
-    let mut h_6_0 = mul_add(s_yaw, -t321, c_yaw * t319);
-    let mut h_6_1 = mul_add(c_yaw, t321, s_yaw * t319);
-    let mut h_6_2 = mul_add(c_roll, t320, s_roll * t314);
-    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t316, c_pitch * t318), s_roll * t317);
-    let mut h_6_4 = mul_add(s_pitch, t318, c_pitch * t316);
-    let mut h_6_5 = t317;
-    let mut h_6_6 = t266;
-    let mut h_7_0 = mul_add(s_yaw, -t336, c_yaw * t334);
-    let mut h_7_1 = mul_add(c_yaw, t336, s_yaw * t334);
-    let mut h_7_2 = mul_add(c_roll, t335, s_roll * t329);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t331, c_pitch * t333), s_roll * t332);
-    let mut h_7_4 = mul_add(s_pitch, t333, c_pitch * t331);
-    let mut h_7_5 = t332;
-    let mut h_7_6 = t327;
-    let mut h_7_7 = t243;
-    let mut h_8_0 = mul_add(s_yaw, -t355, c_yaw * t353);
-    let mut h_8_1 = mul_add(c_yaw, t355, s_yaw * t353);
-    let mut h_8_2 = mul_add(c_roll, t354, s_roll * t348);
-    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t350, c_pitch * t352), s_roll * t351);
-    let mut h_8_4 = mul_add(s_pitch, t352, c_pitch * t350);
-    let mut h_8_5 = t351;
-    let mut h_8_6 = t346;
-    let mut h_8_7 = t340;
-    let mut h_8_8 = t208;
-    let mut h_9_0 = mul_add(s_yaw, -t386, c_yaw * t384);
-    let mut h_9_1 = mul_add(c_yaw, t386, s_yaw * t384);
-    let mut h_9_2 = mul_add(c_roll, t385, s_roll * t379);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t381, c_pitch * t383), s_roll * t382);
-    let mut h_9_4 = mul_add(s_pitch, t383, c_pitch * t381);
-    let mut h_9_5 = t382;
-    let mut h_9_6 = t377;
-    let mut h_9_7 = t371;
-    let mut h_9_8 = t361;
-    let mut h_9_9 = t185;
-    let mut h_10_0 = mul_add(s_yaw, -t422, c_yaw * t420);
-    let mut h_10_1 = mul_add(c_yaw, t422, s_yaw * t420);
-    let mut h_10_2 = mul_add(c_roll, t421, s_roll * t415);
-    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t417, c_pitch * t419), s_roll * t418);
-    let mut h_10_4 = mul_add(s_pitch, t419, c_pitch * t417);
-    let mut h_10_5 = t418;
-    let mut h_10_6 = t413;
-    let mut h_10_7 = t407;
-    let mut h_10_8 = t397;
-    let mut h_10_9 = t177;
-    let mut h_10_10 = t163;
-    let h_11_0 = mul_add(s_yaw, -t134, c_yaw * t131);
-    let h_11_1 = mul_add(s_yaw, t131, c_yaw * t134);
-    let h_11_2 = mul_add(s_roll, t132, c_roll * t133);
-    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t439, c_pitch * t441), s_roll * t440);
-    let h_11_4 = mul_add(s_pitch, t441, c_pitch * t439);
-    let h_11_5 = t440;
-    let h_11_6 = t438;
-    let h_11_7 = t435;
-    let h_11_8 = t430;
-    let h_11_9 = t425;
-    let h_11_10 = t424;
-    let h_11_11 = t146;
+    let mut h_4_0 = -s_yaw * t287;
+    let mut h_4_1 = c_yaw * t287;
+    let mut h_4_2 = t285;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t280, c_pitch * t283), s_roll * t281);
+    let mut h_4_4 = mul_add(s_pitch, t283, c_pitch * t280);
+    let mut h_5_0 = mul_add(s_yaw, t289, c_yaw * t278);
+    let mut h_5_1 = mul_add(c_yaw, -t289, s_yaw * t278);
+    let mut h_5_2 = c_roll * t288;
+    let mut h_5_3 = t286;
+    let mut h_5_4 = t281;
+    let mut h_5_5 = t274;
+    let mut h_6_0 = mul_add(s_yaw, -t298, c_yaw * t296);
+    let mut h_6_1 = mul_add(c_yaw, t298, s_yaw * t296);
+    let mut h_6_2 = mul_add(c_roll, t297, s_roll * t291);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t293, c_pitch * t295), s_roll * t294);
+    let mut h_6_4 = mul_add(s_pitch, t295, c_pitch * t293);
+    let mut h_6_5 = t294;
+    let mut h_6_6 = t243;
+    let mut h_7_0 = mul_add(s_yaw, -t313, c_yaw * t311);
+    let mut h_7_1 = mul_add(c_yaw, t313, s_yaw * t311);
+    let mut h_7_2 = mul_add(c_roll, t312, s_roll * t306);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t308, c_pitch * t310), s_roll * t309);
+    let mut h_7_4 = mul_add(s_pitch, t310, c_pitch * t308);
+    let mut h_7_5 = t309;
+    let mut h_7_6 = t304;
+    let mut h_7_7 = t220;
+    let mut h_8_0 = mul_add(s_yaw, -t332, c_yaw * t330);
+    let mut h_8_1 = mul_add(c_yaw, t332, s_yaw * t330);
+    let mut h_8_2 = mul_add(c_roll, t331, s_roll * t325);
+    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t327, c_pitch * t329), s_roll * t328);
+    let mut h_8_4 = mul_add(s_pitch, t329, c_pitch * t327);
+    let mut h_8_5 = t328;
+    let mut h_8_6 = t323;
+    let mut h_8_7 = t317;
+    let mut h_8_8 = t185;
+    let mut h_9_0 = mul_add(s_yaw, -t363, c_yaw * t361);
+    let mut h_9_1 = mul_add(c_yaw, t363, s_yaw * t361);
+    let mut h_9_2 = mul_add(c_roll, t362, s_roll * t356);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t358, c_pitch * t360), s_roll * t359);
+    let mut h_9_4 = mul_add(s_pitch, t360, c_pitch * t358);
+    let mut h_9_5 = t359;
+    let mut h_9_6 = t354;
+    let mut h_9_7 = t348;
+    let mut h_9_8 = t338;
+    let mut h_9_9 = t162;
+    let mut h_10_0 = mul_add(s_yaw, -t399, c_yaw * t397);
+    let mut h_10_1 = mul_add(c_yaw, t399, s_yaw * t397);
+    let mut h_10_2 = mul_add(c_roll, t398, s_roll * t392);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t394, c_pitch * t396), s_roll * t395);
+    let mut h_10_4 = mul_add(s_pitch, t396, c_pitch * t394);
+    let mut h_10_5 = t395;
+    let mut h_10_6 = t390;
+    let mut h_10_7 = t384;
+    let mut h_10_8 = t374;
+    let mut h_10_9 = t154;
+    let mut h_10_10 = t140;
+    let h_11_0 = mul_add(s_yaw, -t441, c_yaw * t439);
+    let h_11_1 = mul_add(c_yaw, t441, s_yaw * t439);
+    let h_11_2 = mul_add(c_roll, t440, s_roll * t434);
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t436, c_pitch * t438), s_roll * t437);
+    let h_11_4 = mul_add(s_pitch, t438, c_pitch * t436);
+    let h_11_5 = t437;
+    let h_11_6 = t432;
+    let h_11_7 = t426;
+    let h_11_8 = t416;
+    let h_11_9 = t408;
+    let h_11_10 = t404;
+    let h_11_11 = t123;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
@@ -11217,7 +11259,7 @@ pub fn forward_dynamics(
     let mut x_0 = -mul_add(s_yaw, -t578, c_yaw * t576) + tau_x;
     let mut x_1 = -mul_add(c_yaw, t578, s_yaw * t576) + tau_y;
     let mut x_2 = -((-t110 - t108 - t106 - t104) + mul_add(c_roll, t577, s_roll * t571))
-        - mul_add(-p.gravity_z, t299, -t109 - t107 - t105 - t103) + tau_z;
+        - mul_add(-p.gravity_z, t276, -t109 - t107 - t105 - t103) + tau_z;
     let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t573, c_pitch * t575), s_roll * t574)
         + tau_yaw;
     let mut x_4 = -((mul_add(
@@ -11256,7 +11298,7 @@ pub fn forward_dynamics(
                     ),
                 ))
             + mul_add(s_pitch, t575, c_pitch * t573))
-        - (-mul_add(t301, -t2, p.gravity_z * t276)
+        - (-mul_add(t278, -t2, p.gravity_z * t253)
                 + mul_add(
                     s_roll,
                     -(mul_add(t103, t13, mul_add(t105, t15, mul_add(t107, t17, t109 * t19)))
@@ -11295,7 +11337,7 @@ pub fn forward_dynamics(
                     ),
                 ))
             + t574)
-        - (-mul_add(t11, -t295, -t12 * t294)
+        - (-mul_add(t11, -t272, -t12 * t271)
                 + mul_add(
                     s_pitch,
                     -mul_add(
@@ -11326,11 +11368,11 @@ pub fn forward_dynamics(
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = -t569 + mul_add(t30, -t270, t31 * t248) + tau_jaco_j2s6s200_joint_1;
-    let mut x_7 = -t560 + mul_add(t45, -t246, t46 * t216) + tau_jaco_j2s6s200_joint_2;
-    let mut x_8 = -t548 + mul_add(t54, -t211, t55 * t190) + tau_jaco_j2s6s200_joint_3;
-    let mut x_9 = -t539 + mul_add(t69, -t188, t70 * t168) + tau_jaco_j2s6s200_joint_4;
-    let mut x_10 = -t531 + mul_add(t82, -t166, t83 * t147) + tau_jaco_j2s6s200_joint_5;
+    let mut x_6 = -t569 + mul_add(t30, -t247, t31 * t225) + tau_jaco_j2s6s200_joint_1;
+    let mut x_7 = -t560 + mul_add(t45, -t223, t46 * t193) + tau_jaco_j2s6s200_joint_2;
+    let mut x_8 = -t548 + mul_add(t54, -t188, t55 * t167) + tau_jaco_j2s6s200_joint_3;
+    let mut x_9 = -t539 + mul_add(t69, -t165, t70 * t145) + tau_jaco_j2s6s200_joint_4;
+    let mut x_10 = -t531 + mul_add(t82, -t143, t83 * t124) + tau_jaco_j2s6s200_joint_5;
     let mut x_11 = -t523
         + mul_add(
             mul_add(t84, -s_jaco_j2s6s200_joint_6, mul_add(t83, t89, t82 * t87)),
@@ -11988,78 +12030,33 @@ pub fn forward_dynamics_and_factor(
                             mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
                         )
                             - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
-    let t111 = t94;
-    let t112 = mul_add(s_jaco_j2s6s200_joint_6, t93, -c_jaco_j2s6s200_joint_6 * t92);
-    let t113 = mul_add(t89, -t93, t90 * t92);
-    let t114 = mul_add(t87, -t93, t88 * t92);
-    let t115 = mul_add(
-        s_jaco_j2s6s200_joint_5,
-        t114,
-        mul_add(c_jaco_j2s6s200_joint_5, t113, 0.0000000000048965888601467475 * t112),
-    );
-    let t116 = mul_add(t76, t114, mul_add(t77, t113, t112));
-    let t117 = mul_add(t74, t114, mul_add(t75, t113, -0.00000000000020682310711021444 * t112));
-    let t118 = mul_add(
-        s_jaco_j2s6s200_joint_4,
-        -t117,
-        mul_add(c_jaco_j2s6s200_joint_4, -t116, 0.0000000000048965888601467475 * t115),
-    );
-    let t119 = mul_add(t62, t117, mul_add(t63, t116, -t115));
-    let t120 = s_jaco_j2s6s200_joint_3 * t119;
-    let t121 = mul_add(t60, t117, mul_add(t61, t116, 0.00000000000020682310711021444 * t115));
-    let t122 = c_jaco_j2s6s200_joint_3 * t121;
-    let t123 = mul_add(0.00000000000020682310711021444, -(t120 - t122), -t118);
-    let t124 = mul_add(s_jaco_j2s6s200_joint_3, t121, c_jaco_j2s6s200_joint_3 * t119);
-    let t125 = mul_add(-0.00000000000020682310711021444, t118, t120) - t122;
-    let t126 = mul_add(
-        s_jaco_j2s6s200_joint_2,
-        -t125,
-        mul_add(c_jaco_j2s6s200_joint_2, -t124, 0.0000000000048965888601467475 * t123),
-    );
-    let t127 = mul_add(t38, t125, mul_add(t39, t124, -t123));
-    let t128 = mul_add(t36, t125, mul_add(t37, t124, 0.00000000000020682310711021444 * t123));
-    let t129 = mul_add(
-        0.00000000000020682310711021444,
-        -mul_add(c_jaco_j2s6s200_joint_1, -t128, s_jaco_j2s6s200_joint_1 * t127),
-        -t126,
-    );
-    let t130 = mul_add(
-        t23,
-        t128,
-        mul_add(t24, t127, -0.0000000000000000000000010127277222968137 * t126),
-    );
-    let t131 = mul_add(c_pitch, t130, s_pitch * t129);
-    let t132 = mul_add(t24, t128, mul_add(t25, t127, -0.00000000000020682310711021444 * t126));
-    let t133 = mul_add(s_pitch, -t130, c_pitch * t129);
-    let t134 = mul_add(s_roll, -t133, c_roll * t132);
-    let t135 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t93, p.jaco_j2s6s200_joint_6_inertia_yz);
-    let t136 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t92, p.jaco_j2s6s200_joint_6_inertia_xz);
-    let t137 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+    let t111 = p.jaco_j2s6s200_joint_1_mass * mul_add(
         p.jaco_j2s6s200_joint_1_com_z,
         p.jaco_j2s6s200_joint_1_com_z,
         p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
     );
-    let t138 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+    let t112 = p.jaco_j2s6s200_joint_2_mass * mul_add(
         p.jaco_j2s6s200_joint_2_com_z,
         p.jaco_j2s6s200_joint_2_com_z,
         p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
     );
-    let t139 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+    let t113 = p.jaco_j2s6s200_joint_3_mass * mul_add(
         p.jaco_j2s6s200_joint_3_com_z,
         p.jaco_j2s6s200_joint_3_com_z,
         p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
     );
-    let t140 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+    let t114 = p.jaco_j2s6s200_joint_4_mass * mul_add(
         p.jaco_j2s6s200_joint_4_com_z,
         p.jaco_j2s6s200_joint_4_com_z,
         p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
     );
-    let t141 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+    let t115 = p.jaco_j2s6s200_joint_5_mass * mul_add(
         p.jaco_j2s6s200_joint_5_com_z,
         p.jaco_j2s6s200_joint_5_com_z,
         p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
     );
-    let t142 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+    let t116 = t94;
+    let t117 = p.jaco_j2s6s200_joint_6_mass * mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
         p.jaco_j2s6s200_joint_6_com_z,
         mul_add(
@@ -12068,596 +12065,616 @@ pub fn forward_dynamics_and_factor(
             p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
         ),
     );
-    let t143 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t92, p.jaco_j2s6s200_joint_6_inertia_xx)
-        + t142;
-    let t144 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t92, p.jaco_j2s6s200_joint_6_inertia_xy);
-    let t145 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t93, p.jaco_j2s6s200_joint_6_inertia_yy)
-        + t142;
-    let t146 = mul_add(
+    let t118 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t92, p.jaco_j2s6s200_joint_6_inertia_xx)
+        + t117;
+    let t119 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t92, p.jaco_j2s6s200_joint_6_inertia_xy);
+    let t120 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t92, p.jaco_j2s6s200_joint_6_inertia_xz);
+    let t121 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_y,
+        -t93,
+        p.jaco_j2s6s200_joint_6_inertia_yy + t117,
+    );
+    let t122 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t93, p.jaco_j2s6s200_joint_6_inertia_yz);
+    let t123 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
         -t94,
-        p.jaco_j2s6s200_joint_6_inertia_zz + t142,
+        p.jaco_j2s6s200_joint_6_inertia_zz + t117,
     );
-    let t147 = mul_add(t88, t93, mul_add(t87, t92, 0.00000000000020682310711021444 * t111));
-    let t148 = mul_add(t90, t93, mul_add(t89, t92, -t111));
-    let t149 = mul_add(
+    let t124 = mul_add(t88, t93, mul_add(t87, t92, 0.00000000000020682310711021444 * t116));
+    let t125 = mul_add(t90, t93, mul_add(t89, t92, -t116));
+    let t126 = mul_add(
         c_jaco_j2s6s200_joint_6,
         -t93,
-        mul_add(s_jaco_j2s6s200_joint_6, -t92, 0.0000000000048965888601467475 * t111),
+        mul_add(s_jaco_j2s6s200_joint_6, -t92, 0.0000000000048965888601467475 * t116),
     );
-    let t150 = mul_add(t88, t144, mul_add(t87, t143, 0.00000000000020682310711021444 * t136));
-    let t151 = mul_add(t88, t145, mul_add(t87, t144, 0.00000000000020682310711021444 * t135));
-    let t152 = mul_add(0.00000000000020682310711021444, t146, mul_add(t87, t136, t88 * t135));
-    let t153 = mul_add(t90, t144, mul_add(t89, t143, -t136));
-    let t154 = mul_add(t90, t145, mul_add(t89, t144, -t135));
-    let t155 = mul_add(t89, t136, mul_add(t90, t135, -t146));
-    let t156 = mul_add(
-        0.0000000000048965888601467475,
-        t146,
-        mul_add(s_jaco_j2s6s200_joint_6, -t136, -c_jaco_j2s6s200_joint_6 * t135),
-    );
-    let t157 = mul_add(
+    let t127 = mul_add(t88, t119, mul_add(t87, t118, 0.00000000000020682310711021444 * t120));
+    let t128 = mul_add(t88, t121, mul_add(t87, t119, 0.00000000000020682310711021444 * t122));
+    let t129 = mul_add(t88, t122, mul_add(t87, t120, 0.00000000000020682310711021444 * t123));
+    let t130 = mul_add(t90, t119, mul_add(t89, t118, -t120));
+    let t131 = mul_add(t90, t121, mul_add(t89, t119, -t122));
+    let t132 = mul_add(t90, t122, mul_add(t89, t120, -t123));
+    let t133 = mul_add(
         c_jaco_j2s6s200_joint_6,
-        -t151,
-        mul_add(s_jaco_j2s6s200_joint_6, -t150, 0.0000000000048965888601467475 * t152),
+        -t122,
+        mul_add(s_jaco_j2s6s200_joint_6, -t120, 0.0000000000048965888601467475 * t123),
     );
-    let t158 = mul_add(
+    let t134 = mul_add(
+        c_jaco_j2s6s200_joint_6,
+        -t128,
+        mul_add(s_jaco_j2s6s200_joint_6, -t127, 0.0000000000048965888601467475 * t129),
+    );
+    let t135 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_6_origin_y,
-        t148,
+        t125,
         p.jaco_j2s6s200_joint_6_origin_y * t91,
     );
-    let t159 = mul_add(
+    let t136 = mul_add(
         p.jaco_j2s6s200_joint_6_origin_y,
-        -t147,
-        mul_add(t90, t151, mul_add(t89, t150, -t152)),
+        -t124,
+        mul_add(t90, t128, mul_add(t89, t127, -t129)),
     );
-    let t160 = (p.jaco_j2s6s200_joint_5_inertia_xx + t141)
-        + (mul_add(t88, t151, mul_add(t87, t150, 0.00000000000020682310711021444 * t152)) + t158);
-    let t161 = (mul_add(p.jaco_j2s6s200_joint_5_com_y, -t85, p.jaco_j2s6s200_joint_5_inertia_yy)
-            + t141)
-        + mul_add(t90, t154, mul_add(t89, t153, -t155));
-    let t162 = mul_add(
+    let t137 = (p.jaco_j2s6s200_joint_5_inertia_xx + t115)
+        + (mul_add(t88, t128, mul_add(t87, t127, 0.00000000000020682310711021444 * t129)) + t135);
+    let t138 = mul_add(
+        p.jaco_j2s6s200_joint_5_com_y,
+        -t85,
+        p.jaco_j2s6s200_joint_5_inertia_yy + t115,
+    )
+        + mul_add(t90, t131, mul_add(t89, t130, -t132));
+    let t139 = mul_add(
         -p.jaco_j2s6s200_joint_5_com_z,
         t85,
         mul_add(
             p.jaco_j2s6s200_joint_6_origin_y,
-            -t149,
+            -t126,
             mul_add(
                 c_jaco_j2s6s200_joint_6,
-                -t154,
-                mul_add(s_jaco_j2s6s200_joint_6, -t153, 0.0000000000048965888601467475 * t155),
+                -t131,
+                mul_add(s_jaco_j2s6s200_joint_6, -t130, 0.0000000000048965888601467475 * t132),
             ),
         ),
     );
-    let t163 = mul_add(
+    let t140 = mul_add(
         p.jaco_j2s6s200_joint_5_com_z,
         -t86,
-        p.jaco_j2s6s200_joint_5_inertia_zz + t141,
+        p.jaco_j2s6s200_joint_5_inertia_zz + t115,
     )
         + (mul_add(
                 c_jaco_j2s6s200_joint_6,
                 -mul_add(
                     c_jaco_j2s6s200_joint_6,
-                    -t145,
-                    mul_add(s_jaco_j2s6s200_joint_6, -t144, 0.0000000000048965888601467475 * t135),
+                    -t121,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t119, 0.0000000000048965888601467475 * t122),
                 ),
                 mul_add(
                     s_jaco_j2s6s200_joint_6,
                     -mul_add(
                         c_jaco_j2s6s200_joint_6,
-                        -t144,
+                        -t119,
                         mul_add(
                             s_jaco_j2s6s200_joint_6,
-                            -t143,
-                            0.0000000000048965888601467475 * t136,
+                            -t118,
+                            0.0000000000048965888601467475 * t120,
                         ),
                     ),
-                    0.0000000000048965888601467475 * t156,
+                    0.0000000000048965888601467475 * t133,
                 ),
             )
-                + t158);
-    let t164 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
-    let t165 = p.jaco_j2s6s200_joint_5_origin_z * t164;
-    let t166 = t85 + (t148 + t91);
-    let t167 = t86 + t149;
-    let t168 = mul_add(t75, t166, mul_add(t74, t147, -0.00000000000020682310711021444 * t167));
-    let t169 = mul_add(t77, t166, mul_add(t76, t147, t167));
-    let t170 = mul_add(
+                + t135);
+    let t141 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
+    let t142 = p.jaco_j2s6s200_joint_5_origin_z * t141;
+    let t143 = t85 + (t125 + t91);
+    let t144 = t86 + t126;
+    let t145 = mul_add(t75, t143, mul_add(t74, t124, -0.00000000000020682310711021444 * t144));
+    let t146 = mul_add(t77, t143, mul_add(t76, t124, t144));
+    let t147 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t166,
-        mul_add(s_jaco_j2s6s200_joint_5, t147, 0.0000000000048965888601467475 * t167),
+        t143,
+        mul_add(s_jaco_j2s6s200_joint_5, t124, 0.0000000000048965888601467475 * t144),
     );
-    let t171 = mul_add(t75, t159, mul_add(t74, t160, -0.00000000000020682310711021444 * t157));
-    let t172 = mul_add(t75, t161, mul_add(t74, t159, -0.00000000000020682310711021444 * t162));
-    let t173 = mul_add(t75, t162, mul_add(t74, t157, -0.00000000000020682310711021444 * t163));
-    let t174 = mul_add(t77, t159, mul_add(t76, t160, t157));
-    let t175 = mul_add(t77, t161, mul_add(t76, t159, t162));
-    let t176 = mul_add(t77, t162, mul_add(t76, t157, t163));
-    let t177 = mul_add(
+    let t148 = mul_add(t75, t136, mul_add(t74, t137, -0.00000000000020682310711021444 * t134));
+    let t149 = mul_add(t75, t138, mul_add(t74, t136, -0.00000000000020682310711021444 * t139));
+    let t150 = mul_add(t75, t139, mul_add(t74, t134, -0.00000000000020682310711021444 * t140));
+    let t151 = mul_add(t77, t136, mul_add(t76, t137, t134));
+    let t152 = mul_add(t77, t138, mul_add(t76, t136, t139));
+    let t153 = mul_add(t77, t139, mul_add(t76, t134, t140));
+    let t154 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t162,
-        mul_add(s_jaco_j2s6s200_joint_5, t157, 0.0000000000048965888601467475 * t163),
+        t139,
+        mul_add(s_jaco_j2s6s200_joint_5, t134, 0.0000000000048965888601467475 * t140),
     );
-    let t178 = mul_add(t77, t172, mul_add(t76, t171, t173));
-    let t179 = 0.0000000000048965888601467475 * t177;
-    let t180 = mul_add(
+    let t155 = mul_add(t77, t149, mul_add(t76, t148, t150));
+    let t156 = 0.0000000000048965888601467475 * t154;
+    let t157 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_5_origin_z,
-        t170,
-        p.jaco_j2s6s200_joint_5_origin_z * t165,
+        t147,
+        p.jaco_j2s6s200_joint_5_origin_z * t142,
     );
-    let t181 = mul_add(
+    let t158 = mul_add(
         p.jaco_j2s6s200_joint_5_origin_z,
-        -t168,
+        -t145,
         mul_add(
             c_jaco_j2s6s200_joint_5,
-            t172,
-            mul_add(s_jaco_j2s6s200_joint_5, t171, 0.0000000000048965888601467475 * t173),
+            t149,
+            mul_add(s_jaco_j2s6s200_joint_5, t148, 0.0000000000048965888601467475 * t150),
         ),
     );
-    let t182 = (p.jaco_j2s6s200_joint_4_inertia_xx + t140)
-        + (mul_add(t75, t172, mul_add(t74, t171, -0.00000000000020682310711021444 * t173)) + t180);
-    let t183 = (mul_add(p.jaco_j2s6s200_joint_4_com_y, -t72, p.jaco_j2s6s200_joint_4_inertia_yy)
-            + t140)
-        + (mul_add(t77, t175, mul_add(t76, t174, t176)) + t180);
-    let t184 = mul_add(
+    let t159 = (p.jaco_j2s6s200_joint_4_inertia_xx + t114)
+        + (mul_add(t75, t149, mul_add(t74, t148, -0.00000000000020682310711021444 * t150)) + t157);
+    let t160 = mul_add(
+        p.jaco_j2s6s200_joint_4_com_y,
+        -t72,
+        p.jaco_j2s6s200_joint_4_inertia_yy + t114,
+    )
+        + (mul_add(t77, t152, mul_add(t76, t151, t153)) + t157);
+    let t161 = mul_add(
         -p.jaco_j2s6s200_joint_4_com_z,
         t72,
         mul_add(
             p.jaco_j2s6s200_joint_5_origin_z,
-            -t169,
+            -t146,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t175,
-                mul_add(s_jaco_j2s6s200_joint_5, t174, 0.0000000000048965888601467475 * t176),
+                t152,
+                mul_add(s_jaco_j2s6s200_joint_5, t151, 0.0000000000048965888601467475 * t153),
             ),
         ),
     );
-    let t185 = mul_add(
+    let t162 = mul_add(
         p.jaco_j2s6s200_joint_4_com_z,
         -t73,
-        p.jaco_j2s6s200_joint_4_inertia_zz + t140,
+        p.jaco_j2s6s200_joint_4_inertia_zz + t114,
     )
         + mul_add(
             c_jaco_j2s6s200_joint_5,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t161,
-                mul_add(s_jaco_j2s6s200_joint_5, t159, 0.0000000000048965888601467475 * t162),
+                t138,
+                mul_add(s_jaco_j2s6s200_joint_5, t136, 0.0000000000048965888601467475 * t139),
             ),
             mul_add(
                 s_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t159,
-                    mul_add(s_jaco_j2s6s200_joint_5, t160, 0.0000000000048965888601467475 * t157),
+                    t136,
+                    mul_add(s_jaco_j2s6s200_joint_5, t137, 0.0000000000048965888601467475 * t134),
                 ),
-                t179,
+                t156,
             ),
         );
-    let t186 = p.jaco_j2s6s200_joint_4_mass + t164;
-    let t187 = p.jaco_j2s6s200_joint_4_origin_y * t186;
-    let t188 = t72 + t169;
-    let t189 = t73 + (t170 + t165);
-    let t190 = mul_add(t61, t188, mul_add(t60, t168, 0.00000000000020682310711021444 * t189));
-    let t191 = mul_add(t63, t188, mul_add(t62, t168, -t189));
-    let t192 = mul_add(
+    let t163 = p.jaco_j2s6s200_joint_4_mass + t141;
+    let t164 = p.jaco_j2s6s200_joint_4_origin_y * t163;
+    let t165 = t72 + t146;
+    let t166 = t73 + (t147 + t142);
+    let t167 = mul_add(t61, t165, mul_add(t60, t145, 0.00000000000020682310711021444 * t166));
+    let t168 = mul_add(t63, t165, mul_add(t62, t145, -t166));
+    let t169 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t188,
-        mul_add(s_jaco_j2s6s200_joint_4, -t168, 0.0000000000048965888601467475 * t189),
+        -t165,
+        mul_add(s_jaco_j2s6s200_joint_4, -t145, 0.0000000000048965888601467475 * t166),
     );
-    let t193 = mul_add(t61, t178, mul_add(t60, t182, 0.00000000000020682310711021444 * t181));
-    let t194 = mul_add(t61, t183, mul_add(t60, t178, 0.00000000000020682310711021444 * t184));
-    let t195 = mul_add(t61, t184, mul_add(t60, t181, 0.00000000000020682310711021444 * t185));
-    let t196 = mul_add(t63, t178, mul_add(t62, t182, -t181));
-    let t197 = mul_add(t63, t183, mul_add(t62, t178, -t184));
-    let t198 = mul_add(t63, t184, mul_add(t62, t181, -t185));
-    let t199 = mul_add(
+    let t170 = mul_add(t61, t155, mul_add(t60, t159, 0.00000000000020682310711021444 * t158));
+    let t171 = mul_add(t61, t160, mul_add(t60, t155, 0.00000000000020682310711021444 * t161));
+    let t172 = mul_add(t61, t161, mul_add(t60, t158, 0.00000000000020682310711021444 * t162));
+    let t173 = mul_add(t63, t155, mul_add(t62, t159, -t158));
+    let t174 = mul_add(t63, t160, mul_add(t62, t155, -t161));
+    let t175 = mul_add(t63, t161, mul_add(t62, t158, -t162));
+    let t176 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t184,
-        mul_add(s_jaco_j2s6s200_joint_4, -t181, 0.0000000000048965888601467475 * t185),
+        -t161,
+        mul_add(s_jaco_j2s6s200_joint_4, -t158, 0.0000000000048965888601467475 * t162),
     );
-    let t200 = p.jaco_j2s6s200_joint_4_origin_y * t191;
-    let t201 = p.jaco_j2s6s200_joint_4_origin_z * t192;
-    let t202 = mul_add(
+    let t177 = p.jaco_j2s6s200_joint_4_origin_y * t168;
+    let t178 = p.jaco_j2s6s200_joint_4_origin_z * t169;
+    let t179 = mul_add(
         2.0,
-        t200 + t201,
-        t186 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t59),
+        t177 + t178,
+        t163 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t59),
     );
-    let t203 = mul_add(
+    let t180 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_y,
-        -t190,
-        mul_add(t63, t194, mul_add(t62, t193, -t195)),
+        -t167,
+        mul_add(t63, t171, mul_add(t62, t170, -t172)),
     );
-    let t204 = mul_add(
+    let t181 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        -t190,
+        -t167,
         mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t194,
-            mul_add(s_jaco_j2s6s200_joint_4, -t193, 0.0000000000048965888601467475 * t195),
+            -t171,
+            mul_add(s_jaco_j2s6s200_joint_4, -t170, 0.0000000000048965888601467475 * t172),
         ),
     );
-    let t205 = (p.jaco_j2s6s200_joint_3_inertia_xx + t139)
-        + (mul_add(t61, t194, mul_add(t60, t193, 0.00000000000020682310711021444 * t195)) + t202);
-    let t206 = (mul_add(p.jaco_j2s6s200_joint_3_com_y, -t57, p.jaco_j2s6s200_joint_3_inertia_yy)
-            + t139)
+    let t182 = (p.jaco_j2s6s200_joint_3_inertia_xx + t113)
+        + (mul_add(t61, t171, mul_add(t60, t170, 0.00000000000020682310711021444 * t172)) + t179);
+    let t183 = mul_add(
+        p.jaco_j2s6s200_joint_3_com_y,
+        -t57,
+        p.jaco_j2s6s200_joint_3_inertia_yy + t113,
+    )
         + (mul_add(
                 2.0,
-                -t200,
+                -t177,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_y,
-                    -t187,
-                    mul_add(t63, t197, mul_add(t62, t196, -t198)),
+                    -t164,
+                    mul_add(t63, t174, mul_add(t62, t173, -t175)),
                 ),
             )
-                + t202);
-    let t207 = mul_add(
+                + t179);
+    let t184 = mul_add(
         -p.jaco_j2s6s200_joint_3_com_z,
         t57,
         mul_add(
             p.jaco_j2s6s200_joint_4_origin_z,
-            -t191,
+            -t168,
             mul_add(
                 p.jaco_j2s6s200_joint_4_origin_y,
-                -t192,
+                -t169,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_z,
-                    -t187,
+                    -t164,
                     mul_add(
                         c_jaco_j2s6s200_joint_4,
-                        -t197,
+                        -t174,
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
-                            -t196,
-                            0.0000000000048965888601467475 * t198,
+                            -t173,
+                            0.0000000000048965888601467475 * t175,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t208 = mul_add(
+    let t185 = mul_add(
         p.jaco_j2s6s200_joint_3_com_z,
         -t58,
-        p.jaco_j2s6s200_joint_3_inertia_zz + t139,
+        p.jaco_j2s6s200_joint_3_inertia_zz + t113,
     )
         + (mul_add(
                 2.0,
-                -t201,
+                -t178,
                 mul_add(
-                    t186,
+                    t163,
                     -t59,
                     mul_add(
                         c_jaco_j2s6s200_joint_4,
                         -mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t183,
+                            -t160,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t178,
-                                0.0000000000048965888601467475 * t184,
+                                -t155,
+                                0.0000000000048965888601467475 * t161,
                             ),
                         ),
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_4,
-                                -t178,
+                                -t155,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_4,
-                                    -t182,
-                                    0.0000000000048965888601467475 * t181,
+                                    -t159,
+                                    0.0000000000048965888601467475 * t158,
                                 ),
                             ),
-                            0.0000000000048965888601467475 * t199,
+                            0.0000000000048965888601467475 * t176,
                         ),
                     ),
                 ),
             )
-                + t202);
-    let t209 = p.jaco_j2s6s200_joint_3_mass + t186;
-    let t210 = p.jaco_j2s6s200_joint_3_origin_y * t209;
-    let t211 = t57 + (t191 + t187);
-    let t212 = t58 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t186, t192);
-    let t213 = s_jaco_j2s6s200_joint_3 * t211;
-    let t214 = c_jaco_j2s6s200_joint_3 * t190;
-    let t215 = t213 - t214;
-    let t216 = mul_add(-0.00000000000020682310711021444, t212, t215);
-    let t217 = s_jaco_j2s6s200_joint_3 * t190;
-    let t218 = c_jaco_j2s6s200_joint_3 * t211;
-    let t219 = t217 + t218;
-    let t220 = mul_add(0.00000000000020682310711021444, -(t213 - t214), -t212);
-    let t221 = s_jaco_j2s6s200_joint_3 * t203;
-    let t222 = c_jaco_j2s6s200_joint_3 * t205;
-    let t223 = mul_add(-0.00000000000020682310711021444, t204, t221) - t222;
-    let t224 = s_jaco_j2s6s200_joint_3 * t206;
-    let t225 = c_jaco_j2s6s200_joint_3 * t203;
-    let t226 = mul_add(-0.00000000000020682310711021444, t207, t224) - t225;
-    let t227 = s_jaco_j2s6s200_joint_3 * t207;
-    let t228 = c_jaco_j2s6s200_joint_3 * t204;
-    let t229 = mul_add(-0.00000000000020682310711021444, t208, t227) - t228;
-    let t230 = mul_add(s_jaco_j2s6s200_joint_3, t205, t225);
-    let t231 = mul_add(c_jaco_j2s6s200_joint_3, t206, t221);
-    let t232 = mul_add(c_jaco_j2s6s200_joint_3, t207, s_jaco_j2s6s200_joint_3 * t204);
-    let t233 = mul_add(0.00000000000020682310711021444, -(t227 - t228), -t208);
-    let t234 = s_jaco_j2s6s200_joint_3 * t226;
-    let t235 = c_jaco_j2s6s200_joint_3 * t223;
-    let t236 = mul_add(0.00000000000020682310711021444, -(t234 - t235), -t229);
-    let t237 = p.jaco_j2s6s200_joint_3_origin_y * t219;
-    let t238 = mul_add(2.0, t237, p.jaco_j2s6s200_joint_3_origin_y * t210);
-    let t239 = mul_add(
+                + t179);
+    let t186 = p.jaco_j2s6s200_joint_3_mass + t163;
+    let t187 = p.jaco_j2s6s200_joint_3_origin_y * t186;
+    let t188 = t57 + (t168 + t164);
+    let t189 = t58 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t163, t169);
+    let t190 = s_jaco_j2s6s200_joint_3 * t188;
+    let t191 = c_jaco_j2s6s200_joint_3 * t167;
+    let t192 = t190 - t191;
+    let t193 = mul_add(-0.00000000000020682310711021444, t189, t192);
+    let t194 = s_jaco_j2s6s200_joint_3 * t167;
+    let t195 = c_jaco_j2s6s200_joint_3 * t188;
+    let t196 = t194 + t195;
+    let t197 = mul_add(0.00000000000020682310711021444, -(t190 - t191), -t189);
+    let t198 = s_jaco_j2s6s200_joint_3 * t180;
+    let t199 = c_jaco_j2s6s200_joint_3 * t182;
+    let t200 = mul_add(-0.00000000000020682310711021444, t181, t198) - t199;
+    let t201 = s_jaco_j2s6s200_joint_3 * t183;
+    let t202 = c_jaco_j2s6s200_joint_3 * t180;
+    let t203 = mul_add(-0.00000000000020682310711021444, t184, t201) - t202;
+    let t204 = s_jaco_j2s6s200_joint_3 * t184;
+    let t205 = c_jaco_j2s6s200_joint_3 * t181;
+    let t206 = mul_add(-0.00000000000020682310711021444, t185, t204) - t205;
+    let t207 = mul_add(s_jaco_j2s6s200_joint_3, t182, t202);
+    let t208 = mul_add(c_jaco_j2s6s200_joint_3, t183, t198);
+    let t209 = mul_add(c_jaco_j2s6s200_joint_3, t184, s_jaco_j2s6s200_joint_3 * t181);
+    let t210 = mul_add(0.00000000000020682310711021444, -(t204 - t205), -t185);
+    let t211 = s_jaco_j2s6s200_joint_3 * t203;
+    let t212 = c_jaco_j2s6s200_joint_3 * t200;
+    let t213 = mul_add(0.00000000000020682310711021444, -(t211 - t212), -t206);
+    let t214 = p.jaco_j2s6s200_joint_3_origin_y * t196;
+    let t215 = mul_add(2.0, t214, p.jaco_j2s6s200_joint_3_origin_y * t187);
+    let t216 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        -t216,
-        mul_add(c_jaco_j2s6s200_joint_3, t226, s_jaco_j2s6s200_joint_3 * t223),
+        -t193,
+        mul_add(c_jaco_j2s6s200_joint_3, t203, s_jaco_j2s6s200_joint_3 * t200),
     );
-    let t240 = (p.jaco_j2s6s200_joint_2_inertia_xx + t138)
-        + ((mul_add(-0.00000000000020682310711021444, t229, t234) - t235) + t238);
-    let t241 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t48, p.jaco_j2s6s200_joint_2_inertia_yy)
-            + t138)
-        + mul_add(c_jaco_j2s6s200_joint_3, t231, s_jaco_j2s6s200_joint_3 * t230);
-    let t242 = mul_add(
+    let t217 = (p.jaco_j2s6s200_joint_2_inertia_xx + t112)
+        + ((mul_add(-0.00000000000020682310711021444, t206, t211) - t212) + t215);
+    let t218 = mul_add(
+        p.jaco_j2s6s200_joint_2_com_y,
+        -t48,
+        p.jaco_j2s6s200_joint_2_inertia_yy + t112,
+    )
+        + mul_add(c_jaco_j2s6s200_joint_3, t208, s_jaco_j2s6s200_joint_3 * t207);
+    let t219 = mul_add(
         -p.jaco_j2s6s200_joint_2_com_z,
         t48,
         mul_add(
             p.jaco_j2s6s200_joint_3_origin_y,
-            -t220,
+            -t197,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_3, -t231, c_jaco_j2s6s200_joint_3 * t230),
-                -t232,
+                mul_add(s_jaco_j2s6s200_joint_3, -t208, c_jaco_j2s6s200_joint_3 * t207),
+                -t209,
             ),
         ),
     );
-    let t243 = mul_add(
+    let t220 = mul_add(
         p.jaco_j2s6s200_joint_2_com_z,
         -t49,
-        p.jaco_j2s6s200_joint_2_inertia_zz + t138,
+        p.jaco_j2s6s200_joint_2_inertia_zz + t112,
     )
         + (mul_add(
                 0.00000000000020682310711021444,
                 mul_add(
                     s_jaco_j2s6s200_joint_3,
-                    -mul_add(0.00000000000020682310711021444, -(t224 - t225), -t207),
+                    -mul_add(0.00000000000020682310711021444, -(t201 - t202), -t184),
                     c_jaco_j2s6s200_joint_3 * mul_add(
                         0.00000000000020682310711021444,
-                        -(t221 - t222),
-                        -t204,
+                        -(t198 - t199),
+                        -t181,
                     ),
                 ),
-                -t233,
+                -t210,
             )
-                + t238);
-    let t244 = p.jaco_j2s6s200_joint_2_mass + t209;
-    let t245 = p.jaco_j2s6s200_joint_2_origin_y * t244;
-    let t246 = t48 + (t219 + t210);
-    let t247 = t49 + t220;
-    let t248 = mul_add(t37, t246, mul_add(t36, t216, 0.00000000000020682310711021444 * t247));
-    let t249 = mul_add(t39, t246, mul_add(t38, t216, -t247));
-    let t250 = mul_add(
+                + t215);
+    let t221 = p.jaco_j2s6s200_joint_2_mass + t186;
+    let t222 = p.jaco_j2s6s200_joint_2_origin_y * t221;
+    let t223 = t48 + (t196 + t187);
+    let t224 = t49 + t197;
+    let t225 = mul_add(t37, t223, mul_add(t36, t193, 0.00000000000020682310711021444 * t224));
+    let t226 = mul_add(t39, t223, mul_add(t38, t193, -t224));
+    let t227 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t246,
-        mul_add(s_jaco_j2s6s200_joint_2, -t216, 0.0000000000048965888601467475 * t247),
+        -t223,
+        mul_add(s_jaco_j2s6s200_joint_2, -t193, 0.0000000000048965888601467475 * t224),
     );
-    let t251 = mul_add(t37, t239, mul_add(t36, t240, 0.00000000000020682310711021444 * t236));
-    let t252 = mul_add(t37, t241, mul_add(t36, t239, 0.00000000000020682310711021444 * t242));
-    let t253 = mul_add(t37, t242, mul_add(t36, t236, 0.00000000000020682310711021444 * t243));
-    let t254 = mul_add(t39, t239, mul_add(t38, t240, -t236));
-    let t255 = mul_add(t39, t241, mul_add(t38, t239, -t242));
-    let t256 = mul_add(t39, t242, mul_add(t38, t236, -t243));
-    let t257 = mul_add(
+    let t228 = mul_add(t37, t216, mul_add(t36, t217, 0.00000000000020682310711021444 * t213));
+    let t229 = mul_add(t37, t218, mul_add(t36, t216, 0.00000000000020682310711021444 * t219));
+    let t230 = mul_add(t37, t219, mul_add(t36, t213, 0.00000000000020682310711021444 * t220));
+    let t231 = mul_add(t39, t216, mul_add(t38, t217, -t213));
+    let t232 = mul_add(t39, t218, mul_add(t38, t216, -t219));
+    let t233 = mul_add(t39, t219, mul_add(t38, t213, -t220));
+    let t234 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t242,
-        mul_add(s_jaco_j2s6s200_joint_2, -t236, 0.0000000000048965888601467475 * t243),
+        -t219,
+        mul_add(s_jaco_j2s6s200_joint_2, -t213, 0.0000000000048965888601467475 * t220),
     );
-    let t258 = p.jaco_j2s6s200_joint_2_origin_y * t249;
-    let t259 = p.jaco_j2s6s200_joint_2_origin_z * t250;
-    let t260 = mul_add(
+    let t235 = p.jaco_j2s6s200_joint_2_origin_y * t226;
+    let t236 = p.jaco_j2s6s200_joint_2_origin_z * t227;
+    let t237 = mul_add(
         2.0,
-        t258 + t259,
-        t244 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t35),
+        t235 + t236,
+        t221 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t35),
     );
-    let t261 = mul_add(
+    let t238 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t248,
-        mul_add(t39, t252, mul_add(t38, t251, -t253)),
+        -t225,
+        mul_add(t39, t229, mul_add(t38, t228, -t230)),
     );
-    let t262 = mul_add(
+    let t239 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        -t248,
+        -t225,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t252,
-            mul_add(s_jaco_j2s6s200_joint_2, -t251, 0.0000000000048965888601467475 * t253),
+            -t229,
+            mul_add(s_jaco_j2s6s200_joint_2, -t228, 0.0000000000048965888601467475 * t230),
         ),
     );
-    let t263 = (p.jaco_j2s6s200_joint_1_inertia_xx + t137)
-        + (mul_add(t37, t252, mul_add(t36, t251, 0.00000000000020682310711021444 * t253)) + t260);
-    let t264 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t33, p.jaco_j2s6s200_joint_1_inertia_yy)
-            + t137)
+    let t240 = (p.jaco_j2s6s200_joint_1_inertia_xx + t111)
+        + (mul_add(t37, t229, mul_add(t36, t228, 0.00000000000020682310711021444 * t230)) + t237);
+    let t241 = mul_add(
+        p.jaco_j2s6s200_joint_1_com_y,
+        -t33,
+        p.jaco_j2s6s200_joint_1_inertia_yy + t111,
+    )
         + (mul_add(
                 2.0,
-                -t258,
+                -t235,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_y,
-                    -t245,
-                    mul_add(t39, t255, mul_add(t38, t254, -t256)),
+                    -t222,
+                    mul_add(t39, t232, mul_add(t38, t231, -t233)),
                 ),
             )
-                + t260);
-    let t265 = mul_add(
+                + t237);
+    let t242 = mul_add(
         -p.jaco_j2s6s200_joint_1_com_z,
         t33,
         mul_add(
             p.jaco_j2s6s200_joint_2_origin_z,
-            -t249,
+            -t226,
             mul_add(
                 p.jaco_j2s6s200_joint_2_origin_y,
-                -t250,
+                -t227,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_z,
-                    -t245,
+                    -t222,
                     mul_add(
                         c_jaco_j2s6s200_joint_2,
-                        -t255,
+                        -t232,
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
-                            -t254,
-                            0.0000000000048965888601467475 * t256,
+                            -t231,
+                            0.0000000000048965888601467475 * t233,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t266 = mul_add(
+    let t243 = mul_add(
         p.jaco_j2s6s200_joint_1_com_z,
         -t34,
-        p.jaco_j2s6s200_joint_1_inertia_zz + t137,
+        p.jaco_j2s6s200_joint_1_inertia_zz + t111,
     )
         + (mul_add(
                 2.0,
-                -t259,
+                -t236,
                 mul_add(
-                    t244,
+                    t221,
                     -t35,
                     mul_add(
                         c_jaco_j2s6s200_joint_2,
                         -mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t241,
+                            -t218,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t239,
-                                0.0000000000048965888601467475 * t242,
+                                -t216,
+                                0.0000000000048965888601467475 * t219,
                             ),
                         ),
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_2,
-                                -t239,
+                                -t216,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_2,
-                                    -t240,
-                                    0.0000000000048965888601467475 * t236,
+                                    -t217,
+                                    0.0000000000048965888601467475 * t213,
                                 ),
                             ),
-                            0.0000000000048965888601467475 * t257,
+                            0.0000000000048965888601467475 * t234,
                         ),
                     ),
                 ),
             )
-                + t260);
-    let t267 = p.jaco_j2s6s200_joint_1_mass + t244;
-    let t268 = p.jaco_mount_x * t267;
-    let t269 = p.jaco_j2s6s200_joint_1_origin_z * t267;
-    let t270 = t33 + (t249 + t245);
-    let t271 = t34 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t244, t250);
-    let t272 = t24 * t270;
-    let t273 = mul_add(t23, t248, mul_add(-0.0000000000000000000000010127277222968137, t271, t272));
-    let t274 = t24 * t248;
-    let t275 = mul_add(t25, t270, mul_add(-0.00000000000020682310711021444, t271, t274));
-    let t276 = c_roll * t275;
-    let t277 = mul_add(
+                + t237);
+    let t244 = p.jaco_j2s6s200_joint_1_mass + t221;
+    let t245 = p.jaco_mount_x * t244;
+    let t246 = p.jaco_j2s6s200_joint_1_origin_z * t244;
+    let t247 = t33 + (t226 + t222);
+    let t248 = t34 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t221, t227);
+    let t249 = t24 * t247;
+    let t250 = mul_add(t23, t225, mul_add(-0.0000000000000000000000010127277222968137, t248, t249));
+    let t251 = t24 * t225;
+    let t252 = mul_add(t25, t247, mul_add(-0.00000000000020682310711021444, t248, t251));
+    let t253 = c_roll * t252;
+    let t254 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t270, c_jaco_j2s6s200_joint_1 * t248),
-        -t271,
+        mul_add(s_jaco_j2s6s200_joint_1, -t247, c_jaco_j2s6s200_joint_1 * t225),
+        -t248,
     );
-    let t278 = t24 * t261;
-    let t279 = mul_add(t23, t263, mul_add(-0.0000000000000000000000010127277222968137, t262, t278));
-    let t280 = mul_add(
+    let t255 = t24 * t238;
+    let t256 = mul_add(t23, t240, mul_add(-0.0000000000000000000000010127277222968137, t239, t255));
+    let t257 = mul_add(
         t24,
-        t264,
-        mul_add(t23, t261, -0.0000000000000000000000010127277222968137 * t265),
+        t241,
+        mul_add(t23, t238, -0.0000000000000000000000010127277222968137 * t242),
     );
-    let t281 = mul_add(
+    let t258 = mul_add(
         t24,
-        t265,
-        mul_add(t23, t262, -0.0000000000000000000000010127277222968137 * t266),
+        t242,
+        mul_add(t23, t239, -0.0000000000000000000000010127277222968137 * t243),
     );
-    let t282 = mul_add(t25, t261, mul_add(t24, t263, -0.00000000000020682310711021444 * t262));
-    let t283 = mul_add(t25, t264, mul_add(-0.00000000000020682310711021444, t265, t278));
-    let t284 = mul_add(t25, t265, mul_add(t24, t262, -0.00000000000020682310711021444 * t266));
-    let t285 = mul_add(
+    let t259 = mul_add(t25, t238, mul_add(t24, t240, -0.00000000000020682310711021444 * t239));
+    let t260 = mul_add(t25, t241, mul_add(-0.00000000000020682310711021444, t242, t255));
+    let t261 = mul_add(t25, t242, mul_add(t24, t239, -0.00000000000020682310711021444 * t243));
+    let t262 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t265, c_jaco_j2s6s200_joint_1 * t262),
-        -t266,
+        mul_add(s_jaco_j2s6s200_joint_1, -t242, c_jaco_j2s6s200_joint_1 * t239),
+        -t243,
     );
-    let t286 = mul_add(
+    let t263 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_1_origin_z,
-        t277,
-        p.jaco_j2s6s200_joint_1_origin_z * t269,
+        t254,
+        p.jaco_j2s6s200_joint_1_origin_z * t246,
     );
-    let t287 = t277 + t269;
-    let t288 = p.jaco_mount_x * t273;
-    let t289 = p.jaco_mount_z * t287;
-    let t290 = mul_add(2.0, t288 + t289, t267 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t21));
-    let t291 = mul_add(
+    let t264 = t254 + t246;
+    let t265 = p.jaco_mount_x * t250;
+    let t266 = p.jaco_mount_z * t264;
+    let t267 = mul_add(2.0, t265 + t266, t244 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t21));
+    let t268 = mul_add(
         p.jaco_mount_x,
-        -t275,
-        mul_add(t25, t280, mul_add(t24, t279, -0.00000000000020682310711021444 * t281)),
+        -t252,
+        mul_add(t25, t257, mul_add(t24, t256, -0.00000000000020682310711021444 * t258)),
     );
-    let t292 = mul_add(
+    let t269 = mul_add(
         p.jaco_mount_z,
-        -t273,
+        -t250,
         mul_add(
             p.jaco_mount_x,
-            -t287,
+            -t264,
             mul_add(
                 p.jaco_mount_z,
-                -t268,
+                -t245,
                 mul_add(
                     p.jaco_j2s6s200_joint_1_origin_z,
-                    -t273,
+                    -t250,
                     mul_add(
                         0.00000000000020682310711021444,
-                        mul_add(s_jaco_j2s6s200_joint_1, -t280, c_jaco_j2s6s200_joint_1 * t279),
-                        -t281,
+                        mul_add(s_jaco_j2s6s200_joint_1, -t257, c_jaco_j2s6s200_joint_1 * t256),
+                        -t258,
                     ),
                 ),
             ),
         ),
     );
-    let t293 = mul_add(
+    let t270 = mul_add(
         p.jaco_mount_z,
-        -t275,
+        -t252,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t275,
+            -t252,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_1, -t283, c_jaco_j2s6s200_joint_1 * t282),
-                -t284,
+                mul_add(s_jaco_j2s6s200_joint_1, -t260, c_jaco_j2s6s200_joint_1 * t259),
+                -t261,
             ),
         ),
     );
-    let t294 = t273 + t268;
-    let t295 = mul_add(p.jaco_mount_z, t267, t287);
-    let t296 = p.platform_inertia_xx
+    let t271 = t250 + t245;
+    let t272 = mul_add(p.jaco_mount_z, t244, t264);
+    let t273 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t288,
+                -t265,
                 mul_add(
                     p.jaco_mount_x,
-                    -t268,
+                    -t245,
                     mul_add(
                         t24,
-                        t280,
-                        mul_add(t23, t279, -0.0000000000000000000000010127277222968137 * t281),
+                        t257,
+                        mul_add(t23, t256, -0.0000000000000000000000010127277222968137 * t258),
                     )
-                        + t286,
+                        + t263,
                 ),
             )
-                + t290);
-    let t297 = p.platform_inertia_yy
-        + ((mul_add(t25, t283, mul_add(t24, t282, -0.00000000000020682310711021444 * t284)) + t286)
-                + t290);
-    let t298 = p.platform_inertia_zz
+                + t267);
+    let t274 = p.platform_inertia_yy
+        + ((mul_add(t25, t260, mul_add(t24, t259, -0.00000000000020682310711021444 * t261)) + t263)
+                + t267);
+    let t275 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t289,
+                -t266,
                 mul_add(
-                    t267,
+                    t244,
                     -t21,
                     mul_add(
                         0.00000000000020682310711021444,
@@ -12667,463 +12684,506 @@ pub fn forward_dynamics_and_factor(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t264,
-                                    c_jaco_j2s6s200_joint_1 * t261,
+                                    -t241,
+                                    c_jaco_j2s6s200_joint_1 * t238,
                                 ),
-                                -t265,
+                                -t242,
                             ),
                             c_jaco_j2s6s200_joint_1 * mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t261,
-                                    c_jaco_j2s6s200_joint_1 * t263,
+                                    -t238,
+                                    c_jaco_j2s6s200_joint_1 * t240,
                                 ),
-                                -t262,
+                                -t239,
                             ),
                         ),
-                        -t285,
+                        -t262,
                     ),
                 ),
             )
-                + t290);
-    let t299 = p.platform_mass + t267;
-    let t300 = mul_add(s_pitch, t295, c_pitch * t294);
-    let t301 = mul_add(s_pitch, -t294, c_pitch * t295);
-    let t302 = s_pitch * t292;
-    let t303 = mul_add(c_pitch, t296, t302);
-    let t304 = mul_add(s_pitch, t293, c_pitch * t291);
-    let t305 = c_pitch * t292;
-    let t306 = mul_add(s_pitch, t298, t305);
-    let t307 = mul_add(s_pitch, -t291, c_pitch * t293);
-    let t308 = mul_add(s_roll, -t301, t276);
-    let t309 = mul_add(s_roll, t297, c_roll * t307);
-    let t310 = mul_add(c_roll, -t301, -s_roll * t275);
-    let t311 = -t300;
-    let t312 = s_roll * t311;
-    let t313 = mul_add(t23, -t270, t274);
-    let t314 = mul_add(t25, t248, -t272);
-    let t315 = -0.00000000000020682310711021444 * mul_add(
+                + t267);
+    let t276 = p.platform_mass + t244;
+    let t277 = mul_add(s_pitch, t272, c_pitch * t271);
+    let t278 = mul_add(s_pitch, -t271, c_pitch * t272);
+    let t279 = s_pitch * t269;
+    let t280 = mul_add(c_pitch, t273, t279);
+    let t281 = mul_add(s_pitch, t270, c_pitch * t268);
+    let t282 = c_pitch * t269;
+    let t283 = mul_add(s_pitch, t275, t282);
+    let t284 = mul_add(s_pitch, -t268, c_pitch * t270);
+    let t285 = mul_add(s_roll, -t278, t253);
+    let t286 = mul_add(s_roll, t274, c_roll * t284);
+    let t287 = mul_add(c_roll, -t278, -s_roll * t252);
+    let t288 = -t277;
+    let t289 = s_roll * t288;
+    let t290 = mul_add(t23, -t247, t251);
+    let t291 = mul_add(t25, t225, -t249);
+    let t292 = -0.00000000000020682310711021444 * mul_add(
         s_jaco_j2s6s200_joint_1,
-        t248,
-        c_jaco_j2s6s200_joint_1 * t270,
+        t225,
+        c_jaco_j2s6s200_joint_1 * t247,
     );
-    let t316 = mul_add(
+    let t293 = mul_add(
         p.jaco_mount_z,
+        -t291,
+        mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t291, t258),
+    );
+    let t294 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t290, t261)
+        + mul_add(p.jaco_mount_x, -t292, p.jaco_mount_z * t290);
+    let t295 = mul_add(p.jaco_mount_x, t291, t262);
+    let t296 = mul_add(s_pitch, t292, c_pitch * t290);
+    let t297 = mul_add(s_pitch, -t290, c_pitch * t292);
+    let t298 = mul_add(s_roll, -t297, c_roll * t291);
+    let t299 = mul_add(t36, -t223, t37 * t193);
+    let t300 = mul_add(t38, -t223, t39 * t193);
+    let t301 = mul_add(c_jaco_j2s6s200_joint_2, -t193, s_jaco_j2s6s200_joint_2 * t223);
+    let t302 = t230
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t300, p.jaco_j2s6s200_joint_2_origin_y * t301);
+    let t303 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t299, t233);
+    let t304 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t299, t234);
+    let t305 = mul_add(
+        t24,
+        t300,
+        mul_add(t23, t299, -0.0000000000000000000000010127277222968137 * t301),
+    );
+    let t306 = mul_add(t25, t300, mul_add(t24, t299, -0.00000000000020682310711021444 * t301));
+    let t307 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t300, c_jaco_j2s6s200_joint_1 * t299),
+        -t301,
+    );
+    let t308 = mul_add(
+        p.jaco_mount_z,
+        -t306,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t306,
+            mul_add(
+                t24,
+                t303,
+                mul_add(t23, t302, -0.0000000000000000000000010127277222968137 * t304),
+            ),
+        ),
+    );
+    let t309 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t305,
+        mul_add(t25, t303, mul_add(t24, t302, -0.00000000000020682310711021444 * t304)),
+    )
+        + mul_add(p.jaco_mount_x, -t307, p.jaco_mount_z * t305);
+    let t310 = mul_add(
+        p.jaco_mount_x,
+        t306,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t303, c_jaco_j2s6s200_joint_1 * t302),
+            -t304,
+        ),
+    );
+    let t311 = mul_add(s_pitch, t307, c_pitch * t305);
+    let t312 = mul_add(s_pitch, -t305, c_pitch * t307);
+    let t313 = mul_add(s_roll, -t312, c_roll * t306);
+    let t314 = -t192;
+    let t315 = -0.00000000000020682310711021444 * (t194 + t195);
+    let t316 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t315, t206);
+    let t317 = t210 - t214;
+    let t318 = mul_add(t37, t314, mul_add(t36, t196, 0.00000000000020682310711021444 * t315));
+    let t319 = mul_add(t39, t314, mul_add(t38, t196, -t315));
+    let t320 = mul_add(
+        c_jaco_j2s6s200_joint_2,
         -t314,
-        mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t314, t281),
+        mul_add(s_jaco_j2s6s200_joint_2, -t196, 0.0000000000048965888601467475 * t315),
     );
-    let t317 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, t313, t284)
-        + mul_add(p.jaco_mount_x, -t315, p.jaco_mount_z * t313);
-    let t318 = mul_add(p.jaco_mount_x, t314, t285);
-    let t319 = mul_add(s_pitch, t315, c_pitch * t313);
-    let t320 = mul_add(s_pitch, -t313, c_pitch * t315);
-    let t321 = mul_add(s_roll, -t320, c_roll * t314);
-    let t322 = mul_add(t36, -t246, t37 * t216);
-    let t323 = mul_add(t38, -t246, t39 * t216);
-    let t324 = mul_add(c_jaco_j2s6s200_joint_2, -t216, s_jaco_j2s6s200_joint_2 * t246);
-    let t325 = t253
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t323, p.jaco_j2s6s200_joint_2_origin_y * t324);
-    let t326 = mul_add(p.jaco_j2s6s200_joint_2_origin_z, t322, t256);
-    let t327 = mul_add(p.jaco_j2s6s200_joint_2_origin_y, -t322, t257);
+    let t321 = mul_add(t37, t209, mul_add(t36, t316, 0.00000000000020682310711021444 * t317))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t319, p.jaco_j2s6s200_joint_2_origin_y * t320);
+    let t322 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t318,
+        mul_add(t39, t209, mul_add(t38, t316, -t317)),
+    );
+    let t323 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t318,
+        mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t209,
+            mul_add(s_jaco_j2s6s200_joint_2, -t316, 0.0000000000048965888601467475 * t317),
+        ),
+    );
+    let t324 = mul_add(
+        t24,
+        t319,
+        mul_add(t23, t318, -0.0000000000000000000000010127277222968137 * t320),
+    );
+    let t325 = mul_add(t25, t319, mul_add(t24, t318, -0.00000000000020682310711021444 * t320));
+    let t326 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t319, c_jaco_j2s6s200_joint_1 * t318),
+        -t320,
+    );
+    let t327 = mul_add(
+        p.jaco_mount_z,
+        -t325,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t325,
+            mul_add(
+                t24,
+                t322,
+                mul_add(t23, t321, -0.0000000000000000000000010127277222968137 * t323),
+            ),
+        ),
+    );
     let t328 = mul_add(
-        t24,
-        t323,
-        mul_add(t23, t322, -0.0000000000000000000000010127277222968137 * t324),
-    );
-    let t329 = mul_add(t25, t323, mul_add(t24, t322, -0.00000000000020682310711021444 * t324));
-    let t330 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t323, c_jaco_j2s6s200_joint_1 * t322),
-        -t324,
-    );
-    let t331 = mul_add(
-        p.jaco_mount_z,
-        -t329,
-        mul_add(
-            p.jaco_j2s6s200_joint_1_origin_z,
-            -t329,
-            mul_add(
-                t24,
-                t326,
-                mul_add(t23, t325, -0.0000000000000000000000010127277222968137 * t327),
-            ),
-        ),
-    );
-    let t332 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t328,
-        mul_add(t25, t326, mul_add(t24, t325, -0.00000000000020682310711021444 * t327)),
+        t324,
+        mul_add(t25, t322, mul_add(t24, t321, -0.00000000000020682310711021444 * t323)),
     )
-        + mul_add(p.jaco_mount_x, -t330, p.jaco_mount_z * t328);
-    let t333 = mul_add(
+        + mul_add(p.jaco_mount_x, -t326, p.jaco_mount_z * t324);
+    let t329 = mul_add(
         p.jaco_mount_x,
-        t329,
+        t325,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t326, c_jaco_j2s6s200_joint_1 * t325),
-            -t327,
+            mul_add(s_jaco_j2s6s200_joint_1, -t322, c_jaco_j2s6s200_joint_1 * t321),
+            -t323,
         ),
     );
-    let t334 = mul_add(s_pitch, t330, c_pitch * t328);
-    let t335 = mul_add(s_pitch, -t328, c_pitch * t330);
-    let t336 = mul_add(s_roll, -t335, c_roll * t329);
-    let t337 = -t215;
-    let t338 = -0.00000000000020682310711021444 * (t217 + t218);
-    let t339 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t338, t229);
-    let t340 = t233 - t237;
-    let t341 = mul_add(t37, t337, mul_add(t36, t219, 0.00000000000020682310711021444 * t338));
-    let t342 = mul_add(t39, t337, mul_add(t38, t219, -t338));
-    let t343 = mul_add(
-        c_jaco_j2s6s200_joint_2,
-        -t337,
-        mul_add(s_jaco_j2s6s200_joint_2, -t219, 0.0000000000048965888601467475 * t338),
-    );
-    let t344 = mul_add(t37, t232, mul_add(t36, t339, 0.00000000000020682310711021444 * t340))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t342, p.jaco_j2s6s200_joint_2_origin_y * t343);
-    let t345 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t341,
-        mul_add(t39, t232, mul_add(t38, t339, -t340)),
-    );
-    let t346 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_y,
-        -t341,
-        mul_add(
-            c_jaco_j2s6s200_joint_2,
-            -t232,
-            mul_add(s_jaco_j2s6s200_joint_2, -t339, 0.0000000000048965888601467475 * t340),
-        ),
-    );
+    let t330 = mul_add(s_pitch, t326, c_pitch * t324);
+    let t331 = mul_add(s_pitch, -t324, c_pitch * t326);
+    let t332 = mul_add(s_roll, -t331, c_roll * t325);
+    let t333 = mul_add(t60, -t165, t61 * t145);
+    let t334 = mul_add(t62, -t165, t63 * t145);
+    let t335 = mul_add(c_jaco_j2s6s200_joint_4, -t145, s_jaco_j2s6s200_joint_4 * t165);
+    let t336 = t172
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t334, p.jaco_j2s6s200_joint_4_origin_y * t335);
+    let t337 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t333, t175);
+    let t338 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t333, t176);
+    let t339 = s_jaco_j2s6s200_joint_3 * t334;
+    let t340 = c_jaco_j2s6s200_joint_3 * t333;
+    let t341 = mul_add(-0.00000000000020682310711021444, t335, t339) - t340;
+    let t342 = mul_add(c_jaco_j2s6s200_joint_3, t334, s_jaco_j2s6s200_joint_3 * t333);
+    let t343 = mul_add(0.00000000000020682310711021444, -(t339 - t340), -t335);
+    let t344 = s_jaco_j2s6s200_joint_3 * t337;
+    let t345 = c_jaco_j2s6s200_joint_3 * t336;
+    let t346 = mul_add(c_jaco_j2s6s200_joint_3, t337, s_jaco_j2s6s200_joint_3 * t336);
     let t347 = mul_add(
-        t24,
-        t342,
-        mul_add(t23, t341, -0.0000000000000000000000010127277222968137 * t343),
+        p.jaco_j2s6s200_joint_3_origin_y,
+        t343,
+        mul_add(-0.00000000000020682310711021444, t338, t344) - t345,
     );
-    let t348 = mul_add(t25, t342, mul_add(t24, t341, -0.00000000000020682310711021444 * t343));
-    let t349 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t342, c_jaco_j2s6s200_joint_1 * t341),
-        -t343,
+    let t348 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t341,
+        mul_add(0.00000000000020682310711021444, -(t344 - t345), -t338),
     );
-    let t350 = mul_add(
-        p.jaco_mount_z,
-        -t348,
-        mul_add(
-            p.jaco_j2s6s200_joint_1_origin_z,
-            -t348,
-            mul_add(
-                t24,
-                t345,
-                mul_add(t23, t344, -0.0000000000000000000000010127277222968137 * t346),
-            ),
-        ),
-    );
+    let t349 = mul_add(t37, t342, mul_add(t36, t341, 0.00000000000020682310711021444 * t343));
+    let t350 = mul_add(t39, t342, mul_add(t38, t341, -t343));
     let t351 = mul_add(
-        p.jaco_j2s6s200_joint_1_origin_z,
-        t347,
-        mul_add(t25, t345, mul_add(t24, t344, -0.00000000000020682310711021444 * t346)),
-    )
-        + mul_add(p.jaco_mount_x, -t349, p.jaco_mount_z * t347);
-    let t352 = mul_add(
-        p.jaco_mount_x,
-        t348,
+        c_jaco_j2s6s200_joint_2,
+        -t342,
+        mul_add(s_jaco_j2s6s200_joint_2, -t341, 0.0000000000048965888601467475 * t343),
+    );
+    let t352 = mul_add(t37, t346, mul_add(t36, t347, 0.00000000000020682310711021444 * t348))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t350, p.jaco_j2s6s200_joint_2_origin_y * t351);
+    let t353 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t349,
+        mul_add(t39, t346, mul_add(t38, t347, -t348)),
+    );
+    let t354 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t349,
         mul_add(
-            0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t345, c_jaco_j2s6s200_joint_1 * t344),
+            c_jaco_j2s6s200_joint_2,
             -t346,
+            mul_add(s_jaco_j2s6s200_joint_2, -t347, 0.0000000000048965888601467475 * t348),
         ),
     );
-    let t353 = mul_add(s_pitch, t349, c_pitch * t347);
-    let t354 = mul_add(s_pitch, -t347, c_pitch * t349);
-    let t355 = mul_add(s_roll, -t354, c_roll * t348);
-    let t356 = mul_add(t60, -t188, t61 * t168);
-    let t357 = mul_add(t62, -t188, t63 * t168);
-    let t358 = mul_add(c_jaco_j2s6s200_joint_4, -t168, s_jaco_j2s6s200_joint_4 * t188);
-    let t359 = t195
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t357, p.jaco_j2s6s200_joint_4_origin_y * t358);
-    let t360 = mul_add(p.jaco_j2s6s200_joint_4_origin_z, t356, t198);
-    let t361 = mul_add(p.jaco_j2s6s200_joint_4_origin_y, -t356, t199);
-    let t362 = s_jaco_j2s6s200_joint_3 * t357;
-    let t363 = c_jaco_j2s6s200_joint_3 * t356;
-    let t364 = mul_add(-0.00000000000020682310711021444, t358, t362) - t363;
-    let t365 = mul_add(c_jaco_j2s6s200_joint_3, t357, s_jaco_j2s6s200_joint_3 * t356);
-    let t366 = mul_add(0.00000000000020682310711021444, -(t362 - t363), -t358);
-    let t367 = s_jaco_j2s6s200_joint_3 * t360;
-    let t368 = c_jaco_j2s6s200_joint_3 * t359;
-    let t369 = mul_add(c_jaco_j2s6s200_joint_3, t360, s_jaco_j2s6s200_joint_3 * t359);
-    let t370 = mul_add(
-        p.jaco_j2s6s200_joint_3_origin_y,
-        t366,
-        mul_add(-0.00000000000020682310711021444, t361, t367) - t368,
+    let t355 = mul_add(
+        t24,
+        t350,
+        mul_add(t23, t349, -0.0000000000000000000000010127277222968137 * t351),
     );
+    let t356 = mul_add(t25, t350, mul_add(t24, t349, -0.00000000000020682310711021444 * t351));
+    let t357 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t350, c_jaco_j2s6s200_joint_1 * t349),
+        -t351,
+    );
+    let t358 = mul_add(
+        p.jaco_mount_z,
+        -t356,
+        mul_add(
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t356,
+            mul_add(
+                t24,
+                t353,
+                mul_add(t23, t352, -0.0000000000000000000000010127277222968137 * t354),
+            ),
+        ),
+    );
+    let t359 = mul_add(
+        p.jaco_j2s6s200_joint_1_origin_z,
+        t355,
+        mul_add(t25, t353, mul_add(t24, t352, -0.00000000000020682310711021444 * t354)),
+    )
+        + mul_add(p.jaco_mount_x, -t357, p.jaco_mount_z * t355);
+    let t360 = mul_add(
+        p.jaco_mount_x,
+        t356,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t353, c_jaco_j2s6s200_joint_1 * t352),
+            -t354,
+        ),
+    );
+    let t361 = mul_add(s_pitch, t357, c_pitch * t355);
+    let t362 = mul_add(s_pitch, -t355, c_pitch * t357);
+    let t363 = mul_add(s_roll, -t362, c_roll * t356);
+    let t364 = mul_add(t74, -t143, t75 * t124);
+    let t365 = mul_add(t76, -t143, t77 * t124);
+    let t366 = mul_add(s_jaco_j2s6s200_joint_5, -t143, c_jaco_j2s6s200_joint_5 * t124);
+    let t367 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t365, t150);
+    let t368 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t364, t153);
+    let t369 = mul_add(t61, t365, mul_add(t60, t364, 0.00000000000020682310711021444 * t366));
+    let t370 = mul_add(t63, t365, mul_add(t62, t364, -t366));
     let t371 = mul_add(
-        p.jaco_j2s6s200_joint_3_origin_y,
-        -t364,
-        mul_add(0.00000000000020682310711021444, -(t367 - t368), -t361),
-    );
-    let t372 = mul_add(t37, t365, mul_add(t36, t364, 0.00000000000020682310711021444 * t366));
-    let t373 = mul_add(t39, t365, mul_add(t38, t364, -t366));
-    let t374 = mul_add(
-        c_jaco_j2s6s200_joint_2,
-        -t365,
-        mul_add(s_jaco_j2s6s200_joint_2, -t364, 0.0000000000048965888601467475 * t366),
-    );
-    let t375 = mul_add(t37, t369, mul_add(t36, t370, 0.00000000000020682310711021444 * t371))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t373, p.jaco_j2s6s200_joint_2_origin_y * t374);
-    let t376 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t372,
-        mul_add(t39, t369, mul_add(t38, t370, -t371)),
-    );
-    let t377 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_y,
-        -t372,
-        mul_add(
-            c_jaco_j2s6s200_joint_2,
-            -t369,
-            mul_add(s_jaco_j2s6s200_joint_2, -t370, 0.0000000000048965888601467475 * t371),
-        ),
-    );
-    let t378 = mul_add(
-        t24,
-        t373,
-        mul_add(t23, t372, -0.0000000000000000000000010127277222968137 * t374),
-    );
-    let t379 = mul_add(t25, t373, mul_add(t24, t372, -0.00000000000020682310711021444 * t374));
-    let t380 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t373, c_jaco_j2s6s200_joint_1 * t372),
-        -t374,
-    );
-    let t381 = mul_add(
-        p.jaco_mount_z,
-        -t379,
-        mul_add(
-            p.jaco_j2s6s200_joint_1_origin_z,
-            -t379,
-            mul_add(
-                t24,
-                t376,
-                mul_add(t23, t375, -0.0000000000000000000000010127277222968137 * t377),
-            ),
-        ),
-    );
-    let t382 = mul_add(
-        p.jaco_j2s6s200_joint_1_origin_z,
-        t378,
-        mul_add(t25, t376, mul_add(t24, t375, -0.00000000000020682310711021444 * t377)),
-    )
-        + mul_add(p.jaco_mount_x, -t380, p.jaco_mount_z * t378);
-    let t383 = mul_add(
-        p.jaco_mount_x,
-        t379,
-        mul_add(
-            0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t376, c_jaco_j2s6s200_joint_1 * t375),
-            -t377,
-        ),
-    );
-    let t384 = mul_add(s_pitch, t380, c_pitch * t378);
-    let t385 = mul_add(s_pitch, -t378, c_pitch * t380);
-    let t386 = mul_add(s_roll, -t385, c_roll * t379);
-    let t387 = mul_add(t74, -t166, t75 * t147);
-    let t388 = mul_add(t76, -t166, t77 * t147);
-    let t389 = mul_add(s_jaco_j2s6s200_joint_5, -t166, c_jaco_j2s6s200_joint_5 * t147);
-    let t390 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, -t388, t173);
-    let t391 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t387, t176);
-    let t392 = mul_add(t61, t388, mul_add(t60, t387, 0.00000000000020682310711021444 * t389));
-    let t393 = mul_add(t63, t388, mul_add(t62, t387, -t389));
-    let t394 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t388,
-        mul_add(s_jaco_j2s6s200_joint_4, -t387, 0.0000000000048965888601467475 * t389),
+        -t365,
+        mul_add(s_jaco_j2s6s200_joint_4, -t364, 0.0000000000048965888601467475 * t366),
     );
-    let t395 = mul_add(t61, t391, mul_add(t60, t390, 0.00000000000020682310711021444 * t177))
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t393, p.jaco_j2s6s200_joint_4_origin_y * t394);
-    let t396 = mul_add(
+    let t372 = mul_add(t61, t368, mul_add(t60, t367, 0.00000000000020682310711021444 * t154))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t370, p.jaco_j2s6s200_joint_4_origin_y * t371);
+    let t373 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        t392,
-        mul_add(t63, t391, mul_add(t62, t390, -t177)),
+        t369,
+        mul_add(t63, t368, mul_add(t62, t367, -t154)),
     );
-    let t397 = mul_add(
+    let t374 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_y,
-        -t392,
-        mul_add(c_jaco_j2s6s200_joint_4, -t391, mul_add(s_jaco_j2s6s200_joint_4, -t390, t179)),
+        -t369,
+        mul_add(c_jaco_j2s6s200_joint_4, -t368, mul_add(s_jaco_j2s6s200_joint_4, -t367, t156)),
     );
-    let t398 = s_jaco_j2s6s200_joint_3 * t393;
-    let t399 = c_jaco_j2s6s200_joint_3 * t392;
-    let t400 = mul_add(-0.00000000000020682310711021444, t394, t398) - t399;
-    let t401 = mul_add(c_jaco_j2s6s200_joint_3, t393, s_jaco_j2s6s200_joint_3 * t392);
-    let t402 = mul_add(0.00000000000020682310711021444, -(t398 - t399), -t394);
-    let t403 = s_jaco_j2s6s200_joint_3 * t396;
-    let t404 = c_jaco_j2s6s200_joint_3 * t395;
-    let t405 = mul_add(c_jaco_j2s6s200_joint_3, t396, s_jaco_j2s6s200_joint_3 * t395);
-    let t406 = mul_add(
+    let t375 = s_jaco_j2s6s200_joint_3 * t370;
+    let t376 = c_jaco_j2s6s200_joint_3 * t369;
+    let t377 = mul_add(-0.00000000000020682310711021444, t371, t375) - t376;
+    let t378 = mul_add(c_jaco_j2s6s200_joint_3, t370, s_jaco_j2s6s200_joint_3 * t369);
+    let t379 = mul_add(0.00000000000020682310711021444, -(t375 - t376), -t371);
+    let t380 = s_jaco_j2s6s200_joint_3 * t373;
+    let t381 = c_jaco_j2s6s200_joint_3 * t372;
+    let t382 = mul_add(c_jaco_j2s6s200_joint_3, t373, s_jaco_j2s6s200_joint_3 * t372);
+    let t383 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        t402,
-        mul_add(-0.00000000000020682310711021444, t397, t403) - t404,
+        t379,
+        mul_add(-0.00000000000020682310711021444, t374, t380) - t381,
     );
-    let t407 = mul_add(
+    let t384 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        -t400,
-        mul_add(0.00000000000020682310711021444, -(t403 - t404), -t397),
+        -t377,
+        mul_add(0.00000000000020682310711021444, -(t380 - t381), -t374),
     );
-    let t408 = mul_add(t37, t401, mul_add(t36, t400, 0.00000000000020682310711021444 * t402));
-    let t409 = mul_add(t39, t401, mul_add(t38, t400, -t402));
-    let t410 = mul_add(
+    let t385 = mul_add(t37, t378, mul_add(t36, t377, 0.00000000000020682310711021444 * t379));
+    let t386 = mul_add(t39, t378, mul_add(t38, t377, -t379));
+    let t387 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t401,
-        mul_add(s_jaco_j2s6s200_joint_2, -t400, 0.0000000000048965888601467475 * t402),
+        -t378,
+        mul_add(s_jaco_j2s6s200_joint_2, -t377, 0.0000000000048965888601467475 * t379),
     );
-    let t411 = mul_add(t37, t405, mul_add(t36, t406, 0.00000000000020682310711021444 * t407))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t409, p.jaco_j2s6s200_joint_2_origin_y * t410);
-    let t412 = mul_add(
+    let t388 = mul_add(t37, t382, mul_add(t36, t383, 0.00000000000020682310711021444 * t384))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t386, p.jaco_j2s6s200_joint_2_origin_y * t387);
+    let t389 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t408,
-        mul_add(t39, t405, mul_add(t38, t406, -t407)),
+        t385,
+        mul_add(t39, t382, mul_add(t38, t383, -t384)),
     );
-    let t413 = mul_add(
+    let t390 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t408,
+        -t385,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t405,
-            mul_add(s_jaco_j2s6s200_joint_2, -t406, 0.0000000000048965888601467475 * t407),
+            -t382,
+            mul_add(s_jaco_j2s6s200_joint_2, -t383, 0.0000000000048965888601467475 * t384),
         ),
     );
-    let t414 = mul_add(
+    let t391 = mul_add(
         t24,
-        t409,
-        mul_add(t23, t408, -0.0000000000000000000000010127277222968137 * t410),
+        t386,
+        mul_add(t23, t385, -0.0000000000000000000000010127277222968137 * t387),
     );
-    let t415 = mul_add(t25, t409, mul_add(t24, t408, -0.00000000000020682310711021444 * t410));
-    let t416 = mul_add(
+    let t392 = mul_add(t25, t386, mul_add(t24, t385, -0.00000000000020682310711021444 * t387));
+    let t393 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t409, c_jaco_j2s6s200_joint_1 * t408),
-        -t410,
+        mul_add(s_jaco_j2s6s200_joint_1, -t386, c_jaco_j2s6s200_joint_1 * t385),
+        -t387,
     );
-    let t417 = mul_add(
+    let t394 = mul_add(
         p.jaco_mount_z,
-        -t415,
+        -t392,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t415,
+            -t392,
             mul_add(
                 t24,
-                t412,
-                mul_add(t23, t411, -0.0000000000000000000000010127277222968137 * t413),
+                t389,
+                mul_add(t23, t388, -0.0000000000000000000000010127277222968137 * t390),
             ),
         ),
     );
-    let t418 = mul_add(
+    let t395 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t414,
-        mul_add(t25, t412, mul_add(t24, t411, -0.00000000000020682310711021444 * t413)),
+        t391,
+        mul_add(t25, t389, mul_add(t24, t388, -0.00000000000020682310711021444 * t390)),
     )
-        + mul_add(p.jaco_mount_x, -t416, p.jaco_mount_z * t414);
-    let t419 = mul_add(
+        + mul_add(p.jaco_mount_x, -t393, p.jaco_mount_z * t391);
+    let t396 = mul_add(
         p.jaco_mount_x,
-        t415,
+        t392,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t412, c_jaco_j2s6s200_joint_1 * t411),
-            -t413,
+            mul_add(s_jaco_j2s6s200_joint_1, -t389, c_jaco_j2s6s200_joint_1 * t388),
+            -t390,
         ),
     );
-    let t420 = mul_add(s_pitch, t416, c_pitch * t414);
-    let t421 = mul_add(s_pitch, -t414, c_pitch * t416);
-    let t422 = mul_add(s_roll, -t421, c_roll * t415);
-    let t423 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t112, t152);
-    let t424 = mul_add(-p.jaco_j2s6s200_joint_6_origin_y, t114, t156);
-    let t425 = mul_add(
+    let t397 = mul_add(s_pitch, t393, c_pitch * t391);
+    let t398 = mul_add(s_pitch, -t391, c_pitch * t393);
+    let t399 = mul_add(s_roll, -t398, c_roll * t392);
+    let t400 = mul_add(t87, -t93, t88 * t92);
+    let t401 = mul_add(t89, -t93, t90 * t92);
+    let t402 = mul_add(c_jaco_j2s6s200_joint_6, -t92, s_jaco_j2s6s200_joint_6 * t93);
+    let t403 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t402, t129);
+    let t404 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, -t400, t133);
+    let t405 = mul_add(t75, t401, mul_add(t74, t400, -0.00000000000020682310711021444 * t402));
+    let t406 = mul_add(t77, t401, mul_add(t76, t400, t402));
+    let t407 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t155,
-        mul_add(s_jaco_j2s6s200_joint_5, t423, 0.0000000000048965888601467475 * t424),
+        t401,
+        mul_add(s_jaco_j2s6s200_joint_5, t400, 0.0000000000048965888601467475 * t402),
     );
-    let t426 = mul_add(
-        -p.jaco_j2s6s200_joint_5_origin_z,
-        t116,
-        mul_add(t75, t155, mul_add(t74, t423, -0.00000000000020682310711021444 * t424)),
+    let t408 = mul_add(
+        c_jaco_j2s6s200_joint_5,
+        t132,
+        mul_add(s_jaco_j2s6s200_joint_5, t403, 0.0000000000048965888601467475 * t404),
     );
-    let t427 = mul_add(
+    let t409 = mul_add(
         p.jaco_j2s6s200_joint_5_origin_z,
-        t117,
-        mul_add(t77, t155, mul_add(t76, t423, t424)),
+        -t406,
+        mul_add(t75, t132, mul_add(t74, t403, -0.00000000000020682310711021444 * t404)),
     );
-    let t428 = mul_add(t61, t427, mul_add(t60, t426, 0.00000000000020682310711021444 * t425))
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t119, p.jaco_j2s6s200_joint_4_origin_y * t118);
-    let t429 = mul_add(
+    let t410 = mul_add(
+        p.jaco_j2s6s200_joint_5_origin_z,
+        t405,
+        mul_add(t77, t132, mul_add(t76, t403, t404)),
+    );
+    let t411 = mul_add(t61, t406, mul_add(t60, t405, 0.00000000000020682310711021444 * t407));
+    let t412 = mul_add(t63, t406, mul_add(t62, t405, -t407));
+    let t413 = mul_add(
+        c_jaco_j2s6s200_joint_4,
+        -t406,
+        mul_add(s_jaco_j2s6s200_joint_4, -t405, 0.0000000000048965888601467475 * t407),
+    );
+    let t414 = mul_add(t61, t410, mul_add(t60, t409, 0.00000000000020682310711021444 * t408))
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, -t412, p.jaco_j2s6s200_joint_4_origin_y * t413);
+    let t415 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        t121,
-        mul_add(t63, t427, mul_add(t62, t426, -t425)),
+        t411,
+        mul_add(t63, t410, mul_add(t62, t409, -t408)),
     );
-    let t430 = mul_add(
-        -p.jaco_j2s6s200_joint_4_origin_y,
-        t121,
+    let t416 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_y,
+        -t411,
         mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t427,
-            mul_add(s_jaco_j2s6s200_joint_4, -t426, 0.0000000000048965888601467475 * t425),
+            -t410,
+            mul_add(s_jaco_j2s6s200_joint_4, -t409, 0.0000000000048965888601467475 * t408),
         ),
     );
-    let t431 = s_jaco_j2s6s200_joint_3 * t429;
-    let t432 = c_jaco_j2s6s200_joint_3 * t428;
-    let t433 = mul_add(c_jaco_j2s6s200_joint_3, t429, s_jaco_j2s6s200_joint_3 * t428);
-    let t434 = mul_add(
+    let t417 = s_jaco_j2s6s200_joint_3 * t412;
+    let t418 = c_jaco_j2s6s200_joint_3 * t411;
+    let t419 = mul_add(-0.00000000000020682310711021444, t413, t417) - t418;
+    let t420 = mul_add(c_jaco_j2s6s200_joint_3, t412, s_jaco_j2s6s200_joint_3 * t411);
+    let t421 = mul_add(0.00000000000020682310711021444, -(t417 - t418), -t413);
+    let t422 = s_jaco_j2s6s200_joint_3 * t415;
+    let t423 = c_jaco_j2s6s200_joint_3 * t414;
+    let t424 = mul_add(c_jaco_j2s6s200_joint_3, t415, s_jaco_j2s6s200_joint_3 * t414);
+    let t425 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        t123,
-        mul_add(-0.00000000000020682310711021444, t430, t431) - t432,
+        t421,
+        mul_add(-0.00000000000020682310711021444, t416, t422) - t423,
     );
-    let t435 = mul_add(
-        -p.jaco_j2s6s200_joint_3_origin_y,
-        t125,
-        mul_add(0.00000000000020682310711021444, -(t431 - t432), -t430),
+    let t426 = mul_add(
+        p.jaco_j2s6s200_joint_3_origin_y,
+        -t419,
+        mul_add(0.00000000000020682310711021444, -(t422 - t423), -t416),
     );
-    let t436 = mul_add(t37, t433, mul_add(t36, t434, 0.00000000000020682310711021444 * t435))
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t127, p.jaco_j2s6s200_joint_2_origin_y * t126);
-    let t437 = mul_add(
+    let t427 = mul_add(t37, t420, mul_add(t36, t419, 0.00000000000020682310711021444 * t421));
+    let t428 = mul_add(t39, t420, mul_add(t38, t419, -t421));
+    let t429 = mul_add(
+        c_jaco_j2s6s200_joint_2,
+        -t420,
+        mul_add(s_jaco_j2s6s200_joint_2, -t419, 0.0000000000048965888601467475 * t421),
+    );
+    let t430 = mul_add(t37, t424, mul_add(t36, t425, 0.00000000000020682310711021444 * t426))
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, -t428, p.jaco_j2s6s200_joint_2_origin_y * t429);
+    let t431 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t128,
-        mul_add(t39, t433, mul_add(t38, t434, -t435)),
+        t427,
+        mul_add(t39, t424, mul_add(t38, t425, -t426)),
     );
-    let t438 = mul_add(
-        -p.jaco_j2s6s200_joint_2_origin_y,
-        t128,
+    let t432 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_y,
+        -t427,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t433,
-            mul_add(s_jaco_j2s6s200_joint_2, -t434, 0.0000000000048965888601467475 * t435),
+            -t424,
+            mul_add(s_jaco_j2s6s200_joint_2, -t425, 0.0000000000048965888601467475 * t426),
         ),
     );
-    let t439 = mul_add(
-        -p.jaco_mount_z,
-        t132,
+    let t433 = mul_add(
+        t24,
+        t428,
+        mul_add(t23, t427, -0.0000000000000000000000010127277222968137 * t429),
+    );
+    let t434 = mul_add(t25, t428, mul_add(t24, t427, -0.00000000000020682310711021444 * t429));
+    let t435 = mul_add(
+        0.00000000000020682310711021444,
+        mul_add(s_jaco_j2s6s200_joint_1, -t428, c_jaco_j2s6s200_joint_1 * t427),
+        -t429,
+    );
+    let t436 = mul_add(
+        p.jaco_mount_z,
+        -t434,
         mul_add(
-            -p.jaco_j2s6s200_joint_1_origin_z,
-            t132,
+            p.jaco_j2s6s200_joint_1_origin_z,
+            -t434,
             mul_add(
                 t24,
-                t437,
-                mul_add(t23, t436, -0.0000000000000000000000010127277222968137 * t438),
+                t431,
+                mul_add(t23, t430, -0.0000000000000000000000010127277222968137 * t432),
             ),
         ),
     );
-    let t440 = mul_add(
+    let t437 = mul_add(
         p.jaco_j2s6s200_joint_1_origin_z,
-        t130,
-        mul_add(t25, t437, mul_add(t24, t436, -0.00000000000020682310711021444 * t438)),
+        t433,
+        mul_add(t25, t431, mul_add(t24, t430, -0.00000000000020682310711021444 * t432)),
     )
-        + mul_add(p.jaco_mount_x, -t129, p.jaco_mount_z * t130);
-    let t441 = mul_add(
+        + mul_add(p.jaco_mount_x, -t435, p.jaco_mount_z * t433);
+    let t438 = mul_add(
         p.jaco_mount_x,
-        t132,
+        t434,
         mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t437, c_jaco_j2s6s200_joint_1 * t436),
-            -t438,
+            mul_add(s_jaco_j2s6s200_joint_1, -t431, c_jaco_j2s6s200_joint_1 * t430),
+            -t432,
         ),
     );
+    let t439 = mul_add(s_pitch, t435, c_pitch * t433);
+    let t440 = mul_add(s_pitch, -t433, c_pitch * t435);
+    let t441 = mul_add(s_roll, -t440, c_roll * t434);
     let t442 = yaw_dot * t0;
     let t443 = yaw_dot * t1;
     let t444 = mul_add(pitch_dot, -w_platform_z, s_pitch * t443);
@@ -13164,7 +13224,7 @@ pub fn forward_dynamics_and_factor(
         mul_add(
             0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
             t445,
-            mul_add(t23, t444, t24 * t442),
+            mul_add(t24, t442, t23 * t444),
         ),
     );
     let t451 = mul_add(
@@ -13173,7 +13233,7 @@ pub fn forward_dynamics_and_factor(
         mul_add(
             0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
             -t445,
-            mul_add(t24, t444, t25 * t442),
+            mul_add(t25, t442, t24 * t444),
         ),
     );
     let t452 = mul_add(
@@ -13464,30 +13524,30 @@ pub fn forward_dynamics_and_factor(
                 ));
     let t517 = p.jaco_j2s6s200_joint_6_mass * t516;
     let t518 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
-        p.jaco_j2s6s200_joint_6_inertia_xx,
-        mul_add(
-            w_jaco_j2s6s200_joint_6_y,
-            p.jaco_j2s6s200_joint_6_inertia_xy,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_xz,
-        ),
-    );
-    let t519 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
-        p.jaco_j2s6s200_joint_6_inertia_xy,
-        mul_add(
-            w_jaco_j2s6s200_joint_6_y,
-            p.jaco_j2s6s200_joint_6_inertia_yy,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_yz,
-        ),
-    );
-    let t520 = mul_add(
-        w_jaco_j2s6s200_joint_6_x,
+        w_jaco_j2s6s200_joint_6_z,
         p.jaco_j2s6s200_joint_6_inertia_xz,
         mul_add(
             w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_xy,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xx,
+        ),
+    );
+    let t519 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        p.jaco_j2s6s200_joint_6_inertia_yz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
+            p.jaco_j2s6s200_joint_6_inertia_yy,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xy,
+        ),
+    );
+    let t520 = mul_add(
+        w_jaco_j2s6s200_joint_6_z,
+        p.jaco_j2s6s200_joint_6_inertia_zz,
+        mul_add(
+            w_jaco_j2s6s200_joint_6_y,
             p.jaco_j2s6s200_joint_6_inertia_yz,
-            w_jaco_j2s6s200_joint_6_z * p.jaco_j2s6s200_joint_6_inertia_zz,
+            w_jaco_j2s6s200_joint_6_x * p.jaco_j2s6s200_joint_6_inertia_xz,
         ),
     );
     let t521 = mul_add(t514, -t94, t516 * t93)
@@ -13900,14 +13960,14 @@ pub fn forward_dynamics_and_factor(
     let t576 = mul_add(s_pitch, t572, c_pitch * t570);
     let t577 = mul_add(s_pitch, -t570, c_pitch * t572);
     let t578 = mul_add(s_roll, -t577, c_roll * t571);
-    let mut h_0_0 = t299;
+    let mut h_0_0 = t276;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t299;
+    let mut h_1_1 = t276;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t299;
-    let mut h_3_0 = mul_add(c_yaw, -t308, -s_yaw * t300);
-    let mut h_3_1 = mul_add(s_yaw, -t308, c_yaw * t300);
+    let mut h_2_2 = t276;
+    let mut h_3_0 = mul_add(c_yaw, -t285, -s_yaw * t277);
+    let mut h_3_1 = mul_add(s_yaw, -t285, c_yaw * t277);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -13915,81 +13975,81 @@ pub fn forward_dynamics_and_factor(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t296, t305),
-                c_pitch * mul_add(c_pitch, t298, -t302),
+                -mul_add(s_pitch, -t273, t282),
+                c_pitch * mul_add(c_pitch, t275, -t279),
             ),
-            s_roll * t307,
+            s_roll * t284,
         ),
-        s_roll * t309,
+        s_roll * t286,
     );
-    let mut h_4_0 = -s_yaw * t310;
-    let mut h_4_1 = c_yaw * t310;
-    let mut h_4_2 = t308;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t303, c_pitch * t306), s_roll * t304);
-    let mut h_4_4 = mul_add(s_pitch, t306, c_pitch * t303);
-    let mut h_5_0 = mul_add(s_yaw, t312, c_yaw * t301);
-    let mut h_5_1 = mul_add(c_yaw, -t312, s_yaw * t301);
-    let mut h_5_2 = c_roll * t311;
-    let mut h_5_3 = t309;
-    let mut h_5_4 = t304;
-    let mut h_5_5 = t297;
-    let mut h_6_0 = mul_add(s_yaw, -t321, c_yaw * t319);
-    let mut h_6_1 = mul_add(c_yaw, t321, s_yaw * t319);
-    let mut h_6_2 = mul_add(c_roll, t320, s_roll * t314);
-    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t316, c_pitch * t318), s_roll * t317);
-    let mut h_6_4 = mul_add(s_pitch, t318, c_pitch * t316);
-    let mut h_6_5 = t317;
-    let mut h_6_6 = t266;
-    let mut h_7_0 = mul_add(s_yaw, -t336, c_yaw * t334);
-    let mut h_7_1 = mul_add(c_yaw, t336, s_yaw * t334);
-    let mut h_7_2 = mul_add(c_roll, t335, s_roll * t329);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t331, c_pitch * t333), s_roll * t332);
-    let mut h_7_4 = mul_add(s_pitch, t333, c_pitch * t331);
-    let mut h_7_5 = t332;
-    let mut h_7_6 = t327;
-    let mut h_7_7 = t243;
-    let mut h_8_0 = mul_add(s_yaw, -t355, c_yaw * t353);
-    let mut h_8_1 = mul_add(c_yaw, t355, s_yaw * t353);
-    let mut h_8_2 = mul_add(c_roll, t354, s_roll * t348);
-    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t350, c_pitch * t352), s_roll * t351);
-    let mut h_8_4 = mul_add(s_pitch, t352, c_pitch * t350);
-    let mut h_8_5 = t351;
-    let mut h_8_6 = t346;
-    let mut h_8_7 = t340;
-    let mut h_8_8 = t208;
-    let mut h_9_0 = mul_add(s_yaw, -t386, c_yaw * t384);
-    let mut h_9_1 = mul_add(c_yaw, t386, s_yaw * t384);
-    let mut h_9_2 = mul_add(c_roll, t385, s_roll * t379);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t381, c_pitch * t383), s_roll * t382);
-    let mut h_9_4 = mul_add(s_pitch, t383, c_pitch * t381);
-    let mut h_9_5 = t382;
-    let mut h_9_6 = t377;
-    let mut h_9_7 = t371;
-    let mut h_9_8 = t361;
-    let mut h_9_9 = t185;
-    let mut h_10_0 = mul_add(s_yaw, -t422, c_yaw * t420);
-    let mut h_10_1 = mul_add(c_yaw, t422, s_yaw * t420);
-    let mut h_10_2 = mul_add(c_roll, t421, s_roll * t415);
-    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t417, c_pitch * t419), s_roll * t418);
-    let mut h_10_4 = mul_add(s_pitch, t419, c_pitch * t417);
-    let mut h_10_5 = t418;
-    let mut h_10_6 = t413;
-    let mut h_10_7 = t407;
-    let mut h_10_8 = t397;
-    let mut h_10_9 = t177;
-    let mut h_10_10 = t163;
-    let h_11_0 = mul_add(s_yaw, -t134, c_yaw * t131);
-    let h_11_1 = mul_add(s_yaw, t131, c_yaw * t134);
-    let h_11_2 = mul_add(s_roll, t132, c_roll * t133);
-    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t439, c_pitch * t441), s_roll * t440);
-    let h_11_4 = mul_add(s_pitch, t441, c_pitch * t439);
-    let h_11_5 = t440;
-    let h_11_6 = t438;
-    let h_11_7 = t435;
-    let h_11_8 = t430;
-    let h_11_9 = t425;
-    let h_11_10 = t424;
-    let h_11_11 = t146;
+    let mut h_4_0 = -s_yaw * t287;
+    let mut h_4_1 = c_yaw * t287;
+    let mut h_4_2 = t285;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t280, c_pitch * t283), s_roll * t281);
+    let mut h_4_4 = mul_add(s_pitch, t283, c_pitch * t280);
+    let mut h_5_0 = mul_add(s_yaw, t289, c_yaw * t278);
+    let mut h_5_1 = mul_add(c_yaw, -t289, s_yaw * t278);
+    let mut h_5_2 = c_roll * t288;
+    let mut h_5_3 = t286;
+    let mut h_5_4 = t281;
+    let mut h_5_5 = t274;
+    let mut h_6_0 = mul_add(s_yaw, -t298, c_yaw * t296);
+    let mut h_6_1 = mul_add(c_yaw, t298, s_yaw * t296);
+    let mut h_6_2 = mul_add(c_roll, t297, s_roll * t291);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t293, c_pitch * t295), s_roll * t294);
+    let mut h_6_4 = mul_add(s_pitch, t295, c_pitch * t293);
+    let mut h_6_5 = t294;
+    let mut h_6_6 = t243;
+    let mut h_7_0 = mul_add(s_yaw, -t313, c_yaw * t311);
+    let mut h_7_1 = mul_add(c_yaw, t313, s_yaw * t311);
+    let mut h_7_2 = mul_add(c_roll, t312, s_roll * t306);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t308, c_pitch * t310), s_roll * t309);
+    let mut h_7_4 = mul_add(s_pitch, t310, c_pitch * t308);
+    let mut h_7_5 = t309;
+    let mut h_7_6 = t304;
+    let mut h_7_7 = t220;
+    let mut h_8_0 = mul_add(s_yaw, -t332, c_yaw * t330);
+    let mut h_8_1 = mul_add(c_yaw, t332, s_yaw * t330);
+    let mut h_8_2 = mul_add(c_roll, t331, s_roll * t325);
+    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t327, c_pitch * t329), s_roll * t328);
+    let mut h_8_4 = mul_add(s_pitch, t329, c_pitch * t327);
+    let mut h_8_5 = t328;
+    let mut h_8_6 = t323;
+    let mut h_8_7 = t317;
+    let mut h_8_8 = t185;
+    let mut h_9_0 = mul_add(s_yaw, -t363, c_yaw * t361);
+    let mut h_9_1 = mul_add(c_yaw, t363, s_yaw * t361);
+    let mut h_9_2 = mul_add(c_roll, t362, s_roll * t356);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t358, c_pitch * t360), s_roll * t359);
+    let mut h_9_4 = mul_add(s_pitch, t360, c_pitch * t358);
+    let mut h_9_5 = t359;
+    let mut h_9_6 = t354;
+    let mut h_9_7 = t348;
+    let mut h_9_8 = t338;
+    let mut h_9_9 = t162;
+    let mut h_10_0 = mul_add(s_yaw, -t399, c_yaw * t397);
+    let mut h_10_1 = mul_add(c_yaw, t399, s_yaw * t397);
+    let mut h_10_2 = mul_add(c_roll, t398, s_roll * t392);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t394, c_pitch * t396), s_roll * t395);
+    let mut h_10_4 = mul_add(s_pitch, t396, c_pitch * t394);
+    let mut h_10_5 = t395;
+    let mut h_10_6 = t390;
+    let mut h_10_7 = t384;
+    let mut h_10_8 = t374;
+    let mut h_10_9 = t154;
+    let mut h_10_10 = t140;
+    let h_11_0 = mul_add(s_yaw, -t441, c_yaw * t439);
+    let h_11_1 = mul_add(c_yaw, t441, s_yaw * t439);
+    let h_11_2 = mul_add(c_roll, t440, s_roll * t434);
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t436, c_pitch * t438), s_roll * t437);
+    let h_11_4 = mul_add(s_pitch, t438, c_pitch * t436);
+    let h_11_5 = t437;
+    let h_11_6 = t432;
+    let h_11_7 = t426;
+    let h_11_8 = t416;
+    let h_11_9 = t408;
+    let h_11_10 = t404;
+    let h_11_11 = t123;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
@@ -14357,7 +14417,7 @@ pub fn forward_dynamics_and_factor(
     let mut x_0 = -mul_add(s_yaw, -t578, c_yaw * t576) + tau_x;
     let mut x_1 = -mul_add(c_yaw, t578, s_yaw * t576) + tau_y;
     let mut x_2 = -((-t110 - t108 - t106 - t104) + mul_add(c_roll, t577, s_roll * t571))
-        - mul_add(-p.gravity_z, t299, -t109 - t107 - t105 - t103) + tau_z;
+        - mul_add(-p.gravity_z, t276, -t109 - t107 - t105 - t103) + tau_z;
     let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t573, c_pitch * t575), s_roll * t574)
         + tau_yaw;
     let mut x_4 = -((mul_add(
@@ -14396,7 +14456,7 @@ pub fn forward_dynamics_and_factor(
                     ),
                 ))
             + mul_add(s_pitch, t575, c_pitch * t573))
-        - (-mul_add(t301, -t2, p.gravity_z * t276)
+        - (-mul_add(t278, -t2, p.gravity_z * t253)
                 + mul_add(
                     s_roll,
                     -(mul_add(t103, t13, mul_add(t105, t15, mul_add(t107, t17, t109 * t19)))
@@ -14435,7 +14495,7 @@ pub fn forward_dynamics_and_factor(
                     ),
                 ))
             + t574)
-        - (-mul_add(t11, -t295, -t12 * t294)
+        - (-mul_add(t11, -t272, -t12 * t271)
                 + mul_add(
                     s_pitch,
                     -mul_add(
@@ -14466,11 +14526,11 @@ pub fn forward_dynamics_and_factor(
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = -t569 + mul_add(t30, -t270, t31 * t248) + tau_jaco_j2s6s200_joint_1;
-    let mut x_7 = -t560 + mul_add(t45, -t246, t46 * t216) + tau_jaco_j2s6s200_joint_2;
-    let mut x_8 = -t548 + mul_add(t54, -t211, t55 * t190) + tau_jaco_j2s6s200_joint_3;
-    let mut x_9 = -t539 + mul_add(t69, -t188, t70 * t168) + tau_jaco_j2s6s200_joint_4;
-    let mut x_10 = -t531 + mul_add(t82, -t166, t83 * t147) + tau_jaco_j2s6s200_joint_5;
+    let mut x_6 = -t569 + mul_add(t30, -t247, t31 * t225) + tau_jaco_j2s6s200_joint_1;
+    let mut x_7 = -t560 + mul_add(t45, -t223, t46 * t193) + tau_jaco_j2s6s200_joint_2;
+    let mut x_8 = -t548 + mul_add(t54, -t188, t55 * t167) + tau_jaco_j2s6s200_joint_3;
+    let mut x_9 = -t539 + mul_add(t69, -t165, t70 * t145) + tau_jaco_j2s6s200_joint_4;
+    let mut x_10 = -t531 + mul_add(t82, -t143, t83 * t124) + tau_jaco_j2s6s200_joint_5;
     let mut x_11 = -t523
         + mul_add(
             mul_add(t84, -s_jaco_j2s6s200_joint_6, mul_add(t83, t89, t82 * t87)),

@@ -16,7 +16,7 @@
 //   balance_terms                1460 add  1791 mul  32 div  18 sin/cos
 //   total_mass                      6 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 00335043dadd5ba82dba739346e0b91cf3ab5b2adc29ec347dc8db68a44d1bf6
+// Content sha256: 447757a39240f08791366c3a3fd84e421a85fa8f0b6053aeb776587b0c9dcdc3
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -250,69 +250,118 @@ pub fn frame_poses(
         mul_add(0.00000000000020682310711021444, t45, -t44),
     );
     let t47 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t6,
-        mul_add(0.00000000000020682310711021444, t1, -t7),
-    );
-    let t48 = mul_add(
         0.00000000000020682310711021444 * t7,
         c_jaco_j2s6s200_joint_1,
         mul_add(t11, -t1, t6 * t10),
     );
-    let t49 = mul_add(
+    let t48 = mul_add(
         0.00000000000020682310711021444 * t7,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t12, -t1, t6 * t11),
     );
+    let t49 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t6,
+        mul_add(0.00000000000020682310711021444, t1, -t7),
+    );
     let t50 = mul_add(
-        0.00000000000020682310711021444,
-        t48,
-        mul_add(0.0000000000048965888601467475, t47, -t49),
+        0.00000000000020682310711021444 * t9,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t11, t0, t8 * t10),
     );
-    let t51 = mul_add(s_jaco_j2s6s200_joint_2, -t47, mul_add(t18, t49, t16 * t48));
-    let t52 = mul_add(0.00000000000020682310711021444, -t51, -t50);
-    let t53 = mul_add(c_jaco_j2s6s200_joint_2, -t47, mul_add(t19, t49, t17 * t48));
-    let t54 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t50,
-        mul_add(c_jaco_j2s6s200_joint_3, -t51, s_jaco_j2s6s200_joint_3 * t53),
+    let t51 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t12, t0, t8 * t11),
     );
+    let t52 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(-0.00000000000020682310711021444, t0, -t9),
+    );
+    let t53 = mul_add(s_jaco_j2s6s200_joint_2, -t49, mul_add(t18, t48, t16 * t47));
+    let t54 = mul_add(c_jaco_j2s6s200_joint_2, -t49, mul_add(t19, t48, t17 * t47));
     let t55 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t50,
-        mul_add(c_jaco_j2s6s200_joint_3, t53, s_jaco_j2s6s200_joint_3 * t51),
+        0.0000000000048965888601467475,
+        t49,
+        mul_add(0.00000000000020682310711021444, t47, -t48),
     );
-    let t56 = mul_add(
-        0.00000000000020682310711021444,
-        t54,
-        mul_add(0.0000000000048965888601467475, t52, -t55),
+    let t56 = mul_add(s_jaco_j2s6s200_joint_2, -t52, mul_add(t18, t51, t16 * t50));
+    let t57 = mul_add(c_jaco_j2s6s200_joint_2, -t52, mul_add(t19, t51, t17 * t50));
+    let t58 = mul_add(
+        0.0000000000048965888601467475,
+        t52,
+        mul_add(0.00000000000020682310711021444, t50, -t51),
     );
-    let t57 = mul_add(s_jaco_j2s6s200_joint_4, -t52, mul_add(t28, t55, t26 * t54));
-    let t58 = mul_add(c_jaco_j2s6s200_joint_4, -t52, mul_add(t29, t55, t27 * t54));
     let t59 = mul_add(
-        0.00000000000020682310711021444,
-        -t57,
-        mul_add(0.0000000000048965888601467475, t56, t58),
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t55,
+        mul_add(c_jaco_j2s6s200_joint_3, -t53, s_jaco_j2s6s200_joint_3 * t54),
     );
-    let t60 = mul_add(c_jaco_j2s6s200_joint_5, t56, mul_add(t36, t58, t34 * t57));
-    let t61 = mul_add(s_jaco_j2s6s200_joint_5, t56, mul_add(t35, t58, t33 * t57));
+    let t60 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t55,
+        mul_add(c_jaco_j2s6s200_joint_3, t54, s_jaco_j2s6s200_joint_3 * t53),
+    );
+    let t61 = mul_add(-0.00000000000020682310711021444, t53, -t55);
     let t62 = mul_add(
-        0.00000000000020682310711021444,
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t58,
+        mul_add(c_jaco_j2s6s200_joint_3, -t56, s_jaco_j2s6s200_joint_3 * t57),
+    );
+    let t63 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t58,
+        mul_add(c_jaco_j2s6s200_joint_3, t57, s_jaco_j2s6s200_joint_3 * t56),
+    );
+    let t64 = mul_add(-0.00000000000020682310711021444, t56, -t58);
+    let t65 = mul_add(s_jaco_j2s6s200_joint_4, -t61, mul_add(t28, t60, t26 * t59));
+    let t66 = mul_add(c_jaco_j2s6s200_joint_4, -t61, mul_add(t29, t60, t27 * t59));
+    let t67 = mul_add(
+        0.0000000000048965888601467475,
         t61,
-        mul_add(0.0000000000048965888601467475, t59, -t60),
+        mul_add(0.00000000000020682310711021444, t59, -t60),
+    );
+    let t68 = mul_add(s_jaco_j2s6s200_joint_4, -t64, mul_add(t28, t63, t26 * t62));
+    let t69 = mul_add(c_jaco_j2s6s200_joint_4, -t64, mul_add(t29, t63, t27 * t62));
+    let t70 = mul_add(
+        0.0000000000048965888601467475,
+        t64,
+        mul_add(0.00000000000020682310711021444, t62, -t63),
+    );
+    let t71 = mul_add(s_jaco_j2s6s200_joint_5, t67, mul_add(t35, t66, t33 * t65));
+    let t72 = mul_add(c_jaco_j2s6s200_joint_5, t67, mul_add(t36, t66, t34 * t65));
+    let t73 = mul_add(
+        0.0000000000048965888601467475,
+        t67,
+        mul_add(-0.00000000000020682310711021444, t65, t66),
+    );
+    let t74 = mul_add(s_jaco_j2s6s200_joint_5, t70, mul_add(t35, t69, t33 * t68));
+    let t75 = mul_add(c_jaco_j2s6s200_joint_5, t70, mul_add(t36, t69, t34 * t68));
+    let t76 = mul_add(
+        0.0000000000048965888601467475,
+        t70,
+        mul_add(-0.00000000000020682310711021444, t68, t69),
+    );
+    let t77 = mul_add(s_jaco_j2s6s200_joint_6, -t73, mul_add(t42, t72, t40 * t71));
+    let t78 = mul_add(c_jaco_j2s6s200_joint_6, -t73, mul_add(t43, t72, t41 * t71));
+    let t79 = mul_add(
+        0.0000000000048965888601467475,
+        t73,
+        mul_add(0.00000000000020682310711021444, t71, -t72),
     );
     position[0][0] = mul_add(
-        t62,
+        t79,
         p.tool_position_z,
         mul_add(
             p.jaco_j2s6s200_joint_6_origin_y,
-            t60,
+            t72,
             mul_add(
                 p.jaco_j2s6s200_joint_5_origin_z,
-                t56,
+                t67,
                 mul_add(
                     p.jaco_j2s6s200_joint_3_origin_y,
-                    t53,
+                    t54,
                     mul_add(
                         t7,
                         p.jaco_j2s6s200_joint_1_origin_z,
@@ -320,95 +369,48 @@ pub fn frame_poses(
                     )
                         + mul_add(
                             p.jaco_j2s6s200_joint_2_origin_z,
-                            t47,
-                            p.jaco_j2s6s200_joint_2_origin_y * t49,
+                            t49,
+                            p.jaco_j2s6s200_joint_2_origin_y * t48,
                         ),
                 )
                     + mul_add(
                         p.jaco_j2s6s200_joint_4_origin_z,
-                        t52,
-                        p.jaco_j2s6s200_joint_4_origin_y * t55,
+                        t61,
+                        p.jaco_j2s6s200_joint_4_origin_y * t60,
                     ),
             ),
         ),
     );
-    let t63 = mul_add(c_jaco_j2s6s200_joint_6, -t59, mul_add(t43, t60, t41 * t61));
-    let t64 = mul_add(s_jaco_j2s6s200_joint_6, -t59, mul_add(t42, t60, t40 * t61));
-    rotation[0][0][0] = mul_add(0.0000000000048965888601467475, t64, -t62);
+    rotation[0][0][0] = mul_add(0.0000000000048965888601467475, t77, -t79);
     rotation[0][0][1] = mul_add(
-        0.00000000000020682310711021444,
-        -t64,
-        mul_add(-0.0000000000000000000000010127277222968137, t62, -t63),
+        0.0000000000000000000000010127277222968137,
+        -t79,
+        mul_add(-0.00000000000020682310711021444, t77, -t78),
     );
     rotation[0][0][2] = mul_add(
-        0.00000000000020682310711021444,
-        t63,
-        mul_add(-0.0000000000048965888601467475, t62, -t64),
+        0.0000000000048965888601467475,
+        -t79,
+        mul_add(0.00000000000020682310711021444, t78, -t77),
     );
-    let t65 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t8,
-        mul_add(-0.00000000000020682310711021444, t0, -t9),
-    );
-    let t66 = mul_add(
-        0.00000000000020682310711021444 * t9,
-        c_jaco_j2s6s200_joint_1,
-        mul_add(t11, t0, t8 * t10),
-    );
-    let t67 = mul_add(
-        0.00000000000020682310711021444 * t9,
-        -s_jaco_j2s6s200_joint_1,
-        mul_add(t12, t0, t8 * t11),
-    );
-    let t68 = mul_add(
-        0.00000000000020682310711021444,
-        t66,
-        mul_add(0.0000000000048965888601467475, t65, -t67),
-    );
-    let t69 = mul_add(s_jaco_j2s6s200_joint_2, -t65, mul_add(t18, t67, t16 * t66));
-    let t70 = mul_add(0.00000000000020682310711021444, -t69, -t68);
-    let t71 = mul_add(c_jaco_j2s6s200_joint_2, -t65, mul_add(t19, t67, t17 * t66));
-    let t72 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t68,
-        mul_add(c_jaco_j2s6s200_joint_3, -t69, s_jaco_j2s6s200_joint_3 * t71),
-    );
-    let t73 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t68,
-        mul_add(c_jaco_j2s6s200_joint_3, t71, s_jaco_j2s6s200_joint_3 * t69),
-    );
-    let t74 = mul_add(
-        0.00000000000020682310711021444,
-        t72,
-        mul_add(0.0000000000048965888601467475, t70, -t73),
-    );
-    let t75 = mul_add(s_jaco_j2s6s200_joint_4, -t70, mul_add(t28, t73, t26 * t72));
-    let t76 = mul_add(c_jaco_j2s6s200_joint_4, -t70, mul_add(t29, t73, t27 * t72));
-    let t77 = mul_add(
-        0.00000000000020682310711021444,
-        -t75,
-        mul_add(0.0000000000048965888601467475, t74, t76),
-    );
-    let t78 = mul_add(c_jaco_j2s6s200_joint_5, t74, mul_add(t36, t76, t34 * t75));
-    let t79 = mul_add(s_jaco_j2s6s200_joint_5, t74, mul_add(t35, t76, t33 * t75));
-    let t80 = mul_add(
-        0.00000000000020682310711021444,
-        t79,
-        mul_add(0.0000000000048965888601467475, t77, -t78),
+    let t80 = mul_add(s_jaco_j2s6s200_joint_6, -t76, mul_add(t42, t75, t40 * t74));
+    let t81 = mul_add(c_jaco_j2s6s200_joint_6, -t76, mul_add(t43, t75, t41 * t74));
+    let t82 = mul_add(
+        0.0000000000048965888601467475,
+        t76,
+        mul_add(0.00000000000020682310711021444, t74, -t75),
     );
     position[0][1] = mul_add(
-        t80,
+        t82,
         p.tool_position_z,
         mul_add(
             p.jaco_j2s6s200_joint_6_origin_y,
-            t78,
+            t75,
             mul_add(
                 p.jaco_j2s6s200_joint_5_origin_z,
-                t74,
+                t70,
                 mul_add(
                     p.jaco_j2s6s200_joint_3_origin_y,
-                    t71,
+                    t57,
                     mul_add(
                         t9,
                         p.jaco_j2s6s200_joint_1_origin_z,
@@ -416,30 +418,28 @@ pub fn frame_poses(
                     )
                         + mul_add(
                             p.jaco_j2s6s200_joint_2_origin_z,
-                            t65,
-                            p.jaco_j2s6s200_joint_2_origin_y * t67,
+                            t52,
+                            p.jaco_j2s6s200_joint_2_origin_y * t51,
                         ),
                 )
                     + mul_add(
                         p.jaco_j2s6s200_joint_4_origin_z,
-                        t70,
-                        p.jaco_j2s6s200_joint_4_origin_y * t73,
+                        t64,
+                        p.jaco_j2s6s200_joint_4_origin_y * t63,
                     ),
             ),
         ),
     );
-    let t81 = mul_add(c_jaco_j2s6s200_joint_6, -t77, mul_add(t43, t78, t41 * t79));
-    let t82 = mul_add(s_jaco_j2s6s200_joint_6, -t77, mul_add(t42, t78, t40 * t79));
-    rotation[0][1][0] = mul_add(0.0000000000048965888601467475, t82, -t80);
+    rotation[0][1][0] = mul_add(0.0000000000048965888601467475, t80, -t82);
     rotation[0][1][1] = mul_add(
-        0.00000000000020682310711021444,
+        0.0000000000000000000000010127277222968137,
         -t82,
-        mul_add(-0.0000000000000000000000010127277222968137, t80, -t81),
+        mul_add(-0.00000000000020682310711021444, t80, -t81),
     );
     rotation[0][1][2] = mul_add(
-        0.00000000000020682310711021444,
-        t81,
-        mul_add(-0.0000000000048965888601467475, t80, -t82),
+        0.0000000000048965888601467475,
+        -t82,
+        mul_add(0.00000000000020682310711021444, t81, -t80),
     );
 }
 
@@ -649,182 +649,190 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][5][11] = t45;
     let t46 = mul_add(t42, p.jaco_j2s6s200_joint_6_origin_y, t44);
     let t47 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t7,
-        mul_add(0.00000000000020682310711021444, t0, -t8),
-    );
-    jacobian[0][3][6] = t47;
-    let t48 = mul_add(
         0.00000000000020682310711021444 * t8,
         c_jaco_j2s6s200_joint_1,
         mul_add(t12, -t0, t7 * t11),
     );
-    let t49 = mul_add(
+    let t48 = mul_add(
         0.00000000000020682310711021444 * t8,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t13, -t0, t7 * t12),
     );
-    let t50 = mul_add(
-        0.00000000000020682310711021444,
-        t48,
-        mul_add(0.0000000000048965888601467475, t47, -t49),
-    );
-    jacobian[0][3][7] = t50;
-    let t51 = mul_add(s_jaco_j2s6s200_joint_2, -t47, mul_add(t20, t49, t18 * t48));
-    let t52 = mul_add(0.00000000000020682310711021444, -t51, -t50);
-    jacobian[0][3][8] = t52;
-    let t53 = mul_add(c_jaco_j2s6s200_joint_2, -t47, mul_add(t21, t49, t19 * t48));
-    let t54 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t50,
-        mul_add(c_jaco_j2s6s200_joint_3, -t51, s_jaco_j2s6s200_joint_3 * t53),
-    );
-    let t55 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t50,
-        mul_add(c_jaco_j2s6s200_joint_3, t53, s_jaco_j2s6s200_joint_3 * t51),
-    );
-    let t56 = mul_add(
-        0.00000000000020682310711021444,
-        t54,
-        mul_add(0.0000000000048965888601467475, t52, -t55),
-    );
-    jacobian[0][3][9] = t56;
-    let t57 = mul_add(s_jaco_j2s6s200_joint_4, -t52, mul_add(t32, t55, t30 * t54));
-    let t58 = mul_add(c_jaco_j2s6s200_joint_4, -t52, mul_add(t33, t55, t31 * t54));
-    let t59 = mul_add(
-        0.00000000000020682310711021444,
-        -t57,
-        mul_add(0.0000000000048965888601467475, t56, t58),
-    );
-    jacobian[0][3][10] = t59;
-    let t60 = mul_add(c_jaco_j2s6s200_joint_5, t56, mul_add(t41, t58, t39 * t57));
-    let t61 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t56, mul_add(t40, t58, t38 * t57)),
-        mul_add(0.0000000000048965888601467475, t59, -t60),
-    );
-    jacobian[0][3][11] = t61;
-    let t62 = mul_add(
+    let t49 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t9,
-        mul_add(-0.00000000000020682310711021444, t4, -t10),
+        -t7,
+        mul_add(0.00000000000020682310711021444, t0, -t8),
     );
-    jacobian[0][4][6] = t62;
-    let t63 = mul_add(
+    jacobian[0][3][6] = t49;
+    let t50 = mul_add(
         0.00000000000020682310711021444 * t10,
         c_jaco_j2s6s200_joint_1,
         mul_add(t12, t1, t9 * t11),
     );
-    let t64 = mul_add(
+    let t51 = mul_add(
         0.00000000000020682310711021444 * t10,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t13, t1, t9 * t12),
     );
-    let t65 = mul_add(
-        0.00000000000020682310711021444,
-        t63,
-        mul_add(0.0000000000048965888601467475, t62, -t64),
+    let t52 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t9,
+        mul_add(-0.00000000000020682310711021444, t4, -t10),
     );
-    jacobian[0][4][7] = t65;
-    let t66 = mul_add(s_jaco_j2s6s200_joint_2, -t62, mul_add(t20, t64, t18 * t63));
-    let t67 = mul_add(0.00000000000020682310711021444, -t66, -t65);
-    jacobian[0][4][8] = t67;
-    let t68 = mul_add(c_jaco_j2s6s200_joint_2, -t62, mul_add(t21, t64, t19 * t63));
-    let t69 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t65,
-        mul_add(c_jaco_j2s6s200_joint_3, -t66, s_jaco_j2s6s200_joint_3 * t68),
-    );
-    let t70 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t65,
-        mul_add(c_jaco_j2s6s200_joint_3, t68, s_jaco_j2s6s200_joint_3 * t66),
-    );
-    let t71 = mul_add(
-        0.00000000000020682310711021444,
-        t69,
-        mul_add(0.0000000000048965888601467475, t67, -t70),
-    );
-    jacobian[0][4][9] = t71;
-    let t72 = mul_add(s_jaco_j2s6s200_joint_4, -t67, mul_add(t32, t70, t30 * t69));
-    let t73 = mul_add(c_jaco_j2s6s200_joint_4, -t67, mul_add(t33, t70, t31 * t69));
-    let t74 = mul_add(
-        0.00000000000020682310711021444,
-        -t72,
-        mul_add(0.0000000000048965888601467475, t71, t73),
-    );
-    jacobian[0][4][10] = t74;
-    let t75 = mul_add(c_jaco_j2s6s200_joint_5, t71, mul_add(t41, t73, t39 * t72));
-    let t76 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t71, mul_add(t40, t73, t38 * t72)),
-        mul_add(0.0000000000048965888601467475, t74, -t75),
-    );
-    jacobian[0][4][11] = t76;
-    let t77 = mul_add(
+    jacobian[0][4][6] = t52;
+    let t53 = mul_add(
         t8,
         p.jaco_j2s6s200_joint_1_origin_z,
         x + mul_add(t8, p.jaco_mount_z, t7 * p.jaco_mount_x),
     );
-    let t78 = mul_add(
+    let t54 = mul_add(
         t10,
         p.jaco_j2s6s200_joint_1_origin_z,
         y + mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x),
     );
-    let t79 = t77
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t47, p.jaco_j2s6s200_joint_2_origin_y * t49);
-    let t80 = t78
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t62, p.jaco_j2s6s200_joint_2_origin_y * t64);
-    let t81 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t53, t79);
-    let t82 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t68, t80);
-    let t83 = t81
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t52, p.jaco_j2s6s200_joint_4_origin_y * t55);
-    let t84 = t82
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t67, p.jaco_j2s6s200_joint_4_origin_y * t70);
-    let t85 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t56, t83);
-    let t86 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t71, t84);
-    let t87 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t60, t85);
-    let t88 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t75, t86);
-    let t89 = mul_add(t61, p.tool_position_z, t87);
-    let t90 = mul_add(t76, p.tool_position_z, t88);
+    let t55 = mul_add(s_jaco_j2s6s200_joint_2, -t49, mul_add(t20, t48, t18 * t47));
+    let t56 = mul_add(c_jaco_j2s6s200_joint_2, -t49, mul_add(t21, t48, t19 * t47));
+    let t57 = mul_add(
+        0.0000000000048965888601467475,
+        t49,
+        mul_add(0.00000000000020682310711021444, t47, -t48),
+    );
+    jacobian[0][3][7] = t57;
+    let t58 = mul_add(s_jaco_j2s6s200_joint_2, -t52, mul_add(t20, t51, t18 * t50));
+    let t59 = mul_add(c_jaco_j2s6s200_joint_2, -t52, mul_add(t21, t51, t19 * t50));
+    let t60 = mul_add(
+        0.0000000000048965888601467475,
+        t52,
+        mul_add(0.00000000000020682310711021444, t50, -t51),
+    );
+    jacobian[0][4][7] = t60;
+    let t61 = t53
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t49, p.jaco_j2s6s200_joint_2_origin_y * t48);
+    let t62 = t54
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t52, p.jaco_j2s6s200_joint_2_origin_y * t51);
+    let t63 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t57,
+        mul_add(c_jaco_j2s6s200_joint_3, -t55, s_jaco_j2s6s200_joint_3 * t56),
+    );
+    let t64 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t57,
+        mul_add(c_jaco_j2s6s200_joint_3, t56, s_jaco_j2s6s200_joint_3 * t55),
+    );
+    let t65 = mul_add(-0.00000000000020682310711021444, t55, -t57);
+    jacobian[0][3][8] = t65;
+    let t66 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t60,
+        mul_add(c_jaco_j2s6s200_joint_3, -t58, s_jaco_j2s6s200_joint_3 * t59),
+    );
+    let t67 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t60,
+        mul_add(c_jaco_j2s6s200_joint_3, t59, s_jaco_j2s6s200_joint_3 * t58),
+    );
+    let t68 = mul_add(-0.00000000000020682310711021444, t58, -t60);
+    jacobian[0][4][8] = t68;
+    let t69 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t56, t61);
+    let t70 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t59, t62);
+    let t71 = mul_add(s_jaco_j2s6s200_joint_4, -t65, mul_add(t32, t64, t30 * t63));
+    let t72 = mul_add(c_jaco_j2s6s200_joint_4, -t65, mul_add(t33, t64, t31 * t63));
+    let t73 = mul_add(
+        0.0000000000048965888601467475,
+        t65,
+        mul_add(0.00000000000020682310711021444, t63, -t64),
+    );
+    jacobian[0][3][9] = t73;
+    let t74 = mul_add(s_jaco_j2s6s200_joint_4, -t68, mul_add(t32, t67, t30 * t66));
+    let t75 = mul_add(c_jaco_j2s6s200_joint_4, -t68, mul_add(t33, t67, t31 * t66));
+    let t76 = mul_add(
+        0.0000000000048965888601467475,
+        t68,
+        mul_add(0.00000000000020682310711021444, t66, -t67),
+    );
+    jacobian[0][4][9] = t76;
+    let t77 = t69
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t65, p.jaco_j2s6s200_joint_4_origin_y * t64);
+    let t78 = t70
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t68, p.jaco_j2s6s200_joint_4_origin_y * t67);
+    let t79 = mul_add(c_jaco_j2s6s200_joint_5, t73, mul_add(t41, t72, t39 * t71));
+    let t80 = mul_add(
+        0.0000000000048965888601467475,
+        t73,
+        mul_add(-0.00000000000020682310711021444, t71, t72),
+    );
+    jacobian[0][3][10] = t80;
+    let t81 = mul_add(c_jaco_j2s6s200_joint_5, t76, mul_add(t41, t75, t39 * t74));
+    let t82 = mul_add(
+        0.0000000000048965888601467475,
+        t76,
+        mul_add(-0.00000000000020682310711021444, t74, t75),
+    );
+    jacobian[0][4][10] = t82;
+    let t83 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t73, t77);
+    let t84 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t76, t78);
+    let t85 = mul_add(
+        0.0000000000048965888601467475,
+        t80,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t73, mul_add(t40, t72, t38 * t71)),
+            -t79,
+        ),
+    );
+    jacobian[0][3][11] = t85;
+    let t86 = mul_add(
+        0.0000000000048965888601467475,
+        t82,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t76, mul_add(t40, t75, t38 * t74)),
+            -t81,
+        ),
+    );
+    jacobian[0][4][11] = t86;
+    let t87 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t79, t83);
+    let t88 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t81, t84);
+    let t89 = mul_add(t85, p.tool_position_z, t87);
+    let t90 = mul_add(t86, p.tool_position_z, t88);
     let t91 = mul_add(t45, p.tool_position_z, t46);
     let t92 = -t87 + t89;
     let t93 = -t88 + t90;
-    jacobian[0][2][11] = mul_add(t76, -t92, t61 * t93);
+    jacobian[0][2][11] = mul_add(t86, -t92, t85 * t93);
     let t94 = -t46 + t91;
-    jacobian[0][0][11] = mul_add(t45, -t93, t76 * t94);
-    jacobian[0][1][11] = mul_add(t61, -t94, t45 * t92);
-    let t95 = -t85 + t89;
-    let t96 = -t86 + t90;
-    jacobian[0][2][10] = mul_add(t74, -t95, t59 * t96);
+    jacobian[0][0][11] = mul_add(t45, -t93, t86 * t94);
+    jacobian[0][1][11] = mul_add(t85, -t94, t45 * t92);
+    let t95 = -t83 + t89;
+    let t96 = -t84 + t90;
+    jacobian[0][2][10] = mul_add(t82, -t95, t80 * t96);
     let t97 = -t44 + t91;
-    jacobian[0][0][10] = mul_add(t43, -t96, t74 * t97);
-    jacobian[0][1][10] = mul_add(t59, -t97, t43 * t95);
-    let t98 = -t83 + t89;
-    let t99 = -t84 + t90;
-    jacobian[0][2][9] = mul_add(t71, -t98, t56 * t99);
+    jacobian[0][0][10] = mul_add(t43, -t96, t82 * t97);
+    jacobian[0][1][10] = mul_add(t80, -t97, t43 * t95);
+    let t98 = -t77 + t89;
+    let t99 = -t78 + t90;
+    jacobian[0][2][9] = mul_add(t76, -t98, t73 * t99);
     let t100 = -t37 + t91;
-    jacobian[0][0][9] = mul_add(t36, -t99, t71 * t100);
-    jacobian[0][1][9] = mul_add(t56, -t100, t36 * t98);
-    let t101 = -t81 + t89;
-    let t102 = -t82 + t90;
-    jacobian[0][2][8] = mul_add(t67, -t101, t52 * t102);
+    jacobian[0][0][9] = mul_add(t36, -t99, t76 * t100);
+    jacobian[0][1][9] = mul_add(t73, -t100, t36 * t98);
+    let t101 = -t69 + t89;
+    let t102 = -t70 + t90;
+    jacobian[0][2][8] = mul_add(t68, -t101, t65 * t102);
     let t103 = -t29 + t91;
-    jacobian[0][0][8] = mul_add(t28, -t102, t67 * t103);
-    jacobian[0][1][8] = mul_add(t52, -t103, t28 * t101);
-    let t104 = -t79 + t89;
-    let t105 = -t80 + t90;
-    jacobian[0][2][7] = mul_add(t65, -t104, t50 * t105);
+    jacobian[0][0][8] = mul_add(t28, -t102, t68 * t103);
+    jacobian[0][1][8] = mul_add(t65, -t103, t28 * t101);
+    let t104 = -t61 + t89;
+    let t105 = -t62 + t90;
+    jacobian[0][2][7] = mul_add(t60, -t104, t57 * t105);
     let t106 = -t25 + t91;
-    jacobian[0][0][7] = mul_add(t24, -t105, t65 * t106);
-    jacobian[0][1][7] = mul_add(t50, -t106, t24 * t104);
-    let t107 = -t77 + t89;
-    let t108 = -t78 + t90;
-    jacobian[0][2][6] = mul_add(t62, -t107, t47 * t108);
+    jacobian[0][0][7] = mul_add(t24, -t105, t60 * t106);
+    jacobian[0][1][7] = mul_add(t57, -t106, t24 * t104);
+    let t107 = -t53 + t89;
+    let t108 = -t54 + t90;
+    jacobian[0][2][6] = mul_add(t52, -t107, t49 * t108);
     let t109 = -t17 + t91;
-    jacobian[0][0][6] = mul_add(t16, -t108, t62 * t109);
-    jacobian[0][1][6] = mul_add(t47, -t109, t16 * t107);
+    jacobian[0][0][6] = mul_add(t16, -t108, t52 * t109);
+    jacobian[0][1][6] = mul_add(t49, -t109, t16 * t107);
     let t110 = -x + t89;
     jacobian[0][1][3] = t110;
     let t111 = -y + t90;
@@ -1027,183 +1035,191 @@ pub fn frame_velocities(
             -t45,
         ),
     );
-    let t49 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t6,
-        mul_add(0.00000000000020682310711021444, t1, -t7),
-    );
-    let t50 = mul_add(
+    let t49 = mul_add(t7, p.jaco_mount_z, t6 * p.jaco_mount_x);
+    let t50 = mul_add(t9, p.jaco_mount_z, t8 * p.jaco_mount_x);
+    let t51 = mul_add(
         0.00000000000020682310711021444 * t7,
         c_jaco_j2s6s200_joint_1,
         mul_add(t14, -t1, t6 * t13),
     );
-    let t51 = mul_add(
+    let t52 = mul_add(
         0.00000000000020682310711021444 * t7,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t15, -t1, t6 * t14),
     );
-    let t52 = mul_add(
-        0.00000000000020682310711021444,
-        t50,
-        mul_add(0.0000000000048965888601467475, t49, -t51),
-    );
-    let t53 = mul_add(s_jaco_j2s6s200_joint_2, -t49, mul_add(t22, t51, t20 * t50));
-    let t54 = mul_add(0.00000000000020682310711021444, -t53, -t52);
-    let t55 = mul_add(c_jaco_j2s6s200_joint_2, -t49, mul_add(t23, t51, t21 * t50));
-    let t56 = p.jaco_j2s6s200_joint_3_origin_y * t55;
-    let t57 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t52,
-        mul_add(c_jaco_j2s6s200_joint_3, -t53, s_jaco_j2s6s200_joint_3 * t55),
-    );
-    let t58 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t52,
-        mul_add(c_jaco_j2s6s200_joint_3, t55, s_jaco_j2s6s200_joint_3 * t53),
-    );
-    let t59 = mul_add(
-        0.00000000000020682310711021444,
-        t57,
-        mul_add(0.0000000000048965888601467475, t54, -t58),
-    );
-    let t60 = p.jaco_j2s6s200_joint_5_origin_z * t59;
-    let t61 = mul_add(s_jaco_j2s6s200_joint_4, -t54, mul_add(t34, t58, t32 * t57));
-    let t62 = mul_add(c_jaco_j2s6s200_joint_4, -t54, mul_add(t35, t58, t33 * t57));
-    let t63 = mul_add(
-        0.00000000000020682310711021444,
-        -t61,
-        mul_add(0.0000000000048965888601467475, t59, t62),
-    );
-    let t64 = mul_add(c_jaco_j2s6s200_joint_5, t59, mul_add(t44, t62, t42 * t61));
-    let t65 = p.jaco_j2s6s200_joint_6_origin_y * t64;
-    let t66 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t59, mul_add(t43, t62, t41 * t61)),
-        mul_add(0.0000000000048965888601467475, t63, -t64),
-    );
-    let t67 = mul_add(
+    let t53 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t8,
-        mul_add(-0.00000000000020682310711021444, t0, -t9),
+        -t6,
+        mul_add(0.00000000000020682310711021444, t1, -t7),
     );
-    let t68 = mul_add(
+    let t54 = mul_add(
         0.00000000000020682310711021444 * t9,
         c_jaco_j2s6s200_joint_1,
         mul_add(t14, t0, t8 * t13),
     );
-    let t69 = mul_add(
+    let t55 = mul_add(
         0.00000000000020682310711021444 * t9,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t15, t0, t8 * t14),
     );
-    let t70 = mul_add(
-        0.00000000000020682310711021444,
-        t68,
-        mul_add(0.0000000000048965888601467475, t67, -t69),
+    let t56 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(-0.00000000000020682310711021444, t0, -t9),
     );
-    let t71 = mul_add(s_jaco_j2s6s200_joint_2, -t67, mul_add(t22, t69, t20 * t68));
-    let t72 = mul_add(0.00000000000020682310711021444, -t71, -t70);
-    let t73 = mul_add(c_jaco_j2s6s200_joint_2, -t67, mul_add(t23, t69, t21 * t68));
-    let t74 = p.jaco_j2s6s200_joint_3_origin_y * t73;
-    let t75 = mul_add(
+    let t57 = mul_add(s_jaco_j2s6s200_joint_2, -t53, mul_add(t22, t52, t20 * t51));
+    let t58 = mul_add(c_jaco_j2s6s200_joint_2, -t53, mul_add(t23, t52, t21 * t51));
+    let t59 = p.jaco_j2s6s200_joint_3_origin_y * t58;
+    let t60 = mul_add(
+        0.0000000000048965888601467475,
+        t53,
+        mul_add(0.00000000000020682310711021444, t51, -t52),
+    );
+    let t61 = mul_add(s_jaco_j2s6s200_joint_2, -t56, mul_add(t22, t55, t20 * t54));
+    let t62 = mul_add(c_jaco_j2s6s200_joint_2, -t56, mul_add(t23, t55, t21 * t54));
+    let t63 = p.jaco_j2s6s200_joint_3_origin_y * t62;
+    let t64 = mul_add(
+        0.0000000000048965888601467475,
+        t56,
+        mul_add(0.00000000000020682310711021444, t54, -t55),
+    );
+    let t65 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t53,
+        p.jaco_j2s6s200_joint_2_origin_y * t52,
+    );
+    let t66 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t56,
+        p.jaco_j2s6s200_joint_2_origin_y * t55,
+    );
+    let t67 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t70,
-        mul_add(c_jaco_j2s6s200_joint_3, -t71, s_jaco_j2s6s200_joint_3 * t73),
+        t60,
+        mul_add(c_jaco_j2s6s200_joint_3, -t57, s_jaco_j2s6s200_joint_3 * t58),
     );
-    let t76 = mul_add(
+    let t68 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t70,
-        mul_add(c_jaco_j2s6s200_joint_3, t73, s_jaco_j2s6s200_joint_3 * t71),
+        -t60,
+        mul_add(c_jaco_j2s6s200_joint_3, t58, s_jaco_j2s6s200_joint_3 * t57),
     );
-    let t77 = mul_add(
-        0.00000000000020682310711021444,
-        t75,
-        mul_add(0.0000000000048965888601467475, t72, -t76),
+    let t69 = mul_add(-0.00000000000020682310711021444, t57, -t60);
+    let t70 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t64,
+        mul_add(c_jaco_j2s6s200_joint_3, -t61, s_jaco_j2s6s200_joint_3 * t62),
     );
-    let t78 = p.jaco_j2s6s200_joint_5_origin_z * t77;
-    let t79 = mul_add(s_jaco_j2s6s200_joint_4, -t72, mul_add(t34, t76, t32 * t75));
-    let t80 = mul_add(c_jaco_j2s6s200_joint_4, -t72, mul_add(t35, t76, t33 * t75));
+    let t71 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t64,
+        mul_add(c_jaco_j2s6s200_joint_3, t62, s_jaco_j2s6s200_joint_3 * t61),
+    );
+    let t72 = mul_add(-0.00000000000020682310711021444, t61, -t64);
+    let t73 = mul_add(s_jaco_j2s6s200_joint_4, -t69, mul_add(t34, t68, t32 * t67));
+    let t74 = mul_add(c_jaco_j2s6s200_joint_4, -t69, mul_add(t35, t68, t33 * t67));
+    let t75 = mul_add(
+        0.0000000000048965888601467475,
+        t69,
+        mul_add(0.00000000000020682310711021444, t67, -t68),
+    );
+    let t76 = p.jaco_j2s6s200_joint_5_origin_z * t75;
+    let t77 = mul_add(s_jaco_j2s6s200_joint_4, -t72, mul_add(t34, t71, t32 * t70));
+    let t78 = mul_add(c_jaco_j2s6s200_joint_4, -t72, mul_add(t35, t71, t33 * t70));
+    let t79 = mul_add(
+        0.0000000000048965888601467475,
+        t72,
+        mul_add(0.00000000000020682310711021444, t70, -t71),
+    );
+    let t80 = p.jaco_j2s6s200_joint_5_origin_z * t79;
     let t81 = mul_add(
-        0.00000000000020682310711021444,
-        -t79,
-        mul_add(0.0000000000048965888601467475, t77, t80),
-    );
-    let t82 = mul_add(c_jaco_j2s6s200_joint_5, t77, mul_add(t44, t80, t42 * t79));
-    let t83 = p.jaco_j2s6s200_joint_6_origin_y * t82;
-    let t84 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t77, mul_add(t43, t80, t41 * t79)),
-        mul_add(0.0000000000048965888601467475, t81, -t82),
-    );
-    let t85 = mul_add(t7, p.jaco_mount_z, t6 * p.jaco_mount_x);
-    let t86 = mul_add(t9, p.jaco_mount_z, t8 * p.jaco_mount_x);
-    let t87 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t49,
-        p.jaco_j2s6s200_joint_2_origin_y * t51,
-    );
-    let t88 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t67,
-        p.jaco_j2s6s200_joint_2_origin_y * t69,
-    );
-    let t89 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        t54,
-        p.jaco_j2s6s200_joint_4_origin_y * t58,
+        t69,
+        p.jaco_j2s6s200_joint_4_origin_y * t68,
     );
-    let t90 = mul_add(
+    let t82 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
         t72,
-        p.jaco_j2s6s200_joint_4_origin_y * t76,
+        p.jaco_j2s6s200_joint_4_origin_y * t71,
+    );
+    let t83 = mul_add(c_jaco_j2s6s200_joint_5, t75, mul_add(t44, t74, t42 * t73));
+    let t84 = p.jaco_j2s6s200_joint_6_origin_y * t83;
+    let t85 = mul_add(
+        0.0000000000048965888601467475,
+        t75,
+        mul_add(-0.00000000000020682310711021444, t73, t74),
+    );
+    let t86 = mul_add(c_jaco_j2s6s200_joint_5, t79, mul_add(t44, t78, t42 * t77));
+    let t87 = p.jaco_j2s6s200_joint_6_origin_y * t86;
+    let t88 = mul_add(
+        0.0000000000048965888601467475,
+        t79,
+        mul_add(-0.00000000000020682310711021444, t77, t78),
+    );
+    let t89 = mul_add(
+        0.0000000000048965888601467475,
+        t85,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t75, mul_add(t43, t74, t41 * t73)),
+            -t83,
+        ),
+    );
+    let t90 = mul_add(
+        0.0000000000048965888601467475,
+        t88,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t79, mul_add(t43, t78, t41 * t77)),
+            -t86,
+        ),
     );
     let t91 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     let t92 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
     let t93 = mul_add(s_roll, pitch_dot, yaw_dot);
-    let t94 = mul_add(jaco_j2s6s200_joint_1_dot, t49, t91);
-    let t95 = mul_add(jaco_j2s6s200_joint_1_dot, t67, t92);
+    let t94 = mul_add(jaco_j2s6s200_joint_1_dot, t53, t91);
+    let t95 = mul_add(jaco_j2s6s200_joint_1_dot, t56, t92);
     let t96 = mul_add(jaco_j2s6s200_joint_1_dot, t18, t93);
-    let t97 = mul_add(jaco_j2s6s200_joint_2_dot, t52, t94);
-    let t98 = mul_add(jaco_j2s6s200_joint_2_dot, t70, t95);
+    let t97 = mul_add(jaco_j2s6s200_joint_2_dot, t60, t94);
+    let t98 = mul_add(jaco_j2s6s200_joint_2_dot, t64, t95);
     let t99 = mul_add(jaco_j2s6s200_joint_2_dot, t26, t96);
-    let t100 = mul_add(jaco_j2s6s200_joint_3_dot, t54, t97);
+    let t100 = mul_add(jaco_j2s6s200_joint_3_dot, t69, t97);
     let t101 = mul_add(jaco_j2s6s200_joint_3_dot, t72, t98);
     let t102 = mul_add(jaco_j2s6s200_joint_3_dot, t31, t99);
-    let t103 = mul_add(jaco_j2s6s200_joint_4_dot, t59, t100);
-    let t104 = mul_add(jaco_j2s6s200_joint_4_dot, t77, t101);
+    let t103 = mul_add(jaco_j2s6s200_joint_4_dot, t75, t100);
+    let t104 = mul_add(jaco_j2s6s200_joint_4_dot, t79, t101);
     let t105 = mul_add(jaco_j2s6s200_joint_4_dot, t38, t102);
-    let t106 = mul_add(jaco_j2s6s200_joint_5_dot, t63, t103);
-    let t107 = mul_add(jaco_j2s6s200_joint_5_dot, t81, t104);
+    let t106 = mul_add(jaco_j2s6s200_joint_5_dot, t85, t103);
+    let t107 = mul_add(jaco_j2s6s200_joint_5_dot, t88, t104);
     let t108 = mul_add(jaco_j2s6s200_joint_5_dot, t46, t105);
-    let t109 = mul_add(jaco_j2s6s200_joint_6_dot, t66, t106);
+    let t109 = mul_add(jaco_j2s6s200_joint_6_dot, t89, t106);
     velocity[0][3] = t109;
-    let t110 = mul_add(jaco_j2s6s200_joint_6_dot, t84, t107);
+    let t110 = mul_add(jaco_j2s6s200_joint_6_dot, t90, t107);
     velocity[0][4] = t110;
     let t111 = mul_add(jaco_j2s6s200_joint_6_dot, t48, t108);
     velocity[0][5] = t111;
     let t112 = t48 * p.tool_position_z;
-    let t113 = t66 * p.tool_position_z;
-    velocity[0][1] = (((((((y_dot + mul_add(t10, -t91, t85 * t93)) + mul_add(t19, -t91, t93 * t11))
-                            + mul_add(t27, -t94, t87 * t96))
-                        + mul_add(t97, -t28, t99 * t56))
-                    + mul_add(t39, -t100, t89 * t102))
-                + mul_add(t103, -t40, t105 * t60))
-            + mul_add(t106, -t47, t108 * t65))
+    let t113 = t89 * p.tool_position_z;
+    velocity[0][1] = (((((((y_dot + mul_add(t10, -t91, t49 * t93)) + mul_add(t19, -t91, t93 * t11))
+                            + mul_add(t27, -t94, t65 * t96))
+                        + mul_add(t97, -t28, t99 * t59))
+                    + mul_add(t39, -t100, t81 * t102))
+                + mul_add(t103, -t40, t105 * t76))
+            + mul_add(t106, -t47, t108 * t84))
         + mul_add(t109, -t112, t111 * t113);
-    let t114 = t84 * p.tool_position_z;
-    velocity[0][0] = (((((((x_dot + mul_add(t86, -t93, t10 * t92)) + mul_add(t93, -t12, t19 * t92))
-                            + mul_add(t88, -t96, t27 * t95))
-                        + mul_add(t99, -t74, t98 * t28))
-                    + mul_add(t90, -t102, t39 * t101))
-                + mul_add(t105, -t78, t104 * t40))
-            + mul_add(t108, -t83, t107 * t47))
+    let t114 = t90 * p.tool_position_z;
+    velocity[0][0] = (((((((x_dot + mul_add(t50, -t93, t10 * t92)) + mul_add(t93, -t12, t19 * t92))
+                            + mul_add(t66, -t96, t27 * t95))
+                        + mul_add(t99, -t63, t98 * t28))
+                    + mul_add(t82, -t102, t39 * t101))
+                + mul_add(t105, -t80, t104 * t40))
+            + mul_add(t108, -t87, t107 * t47))
         + mul_add(t111, -t114, t110 * t112);
-    velocity[0][2] = (((((((z_dot + mul_add(t85, -t92, t86 * t91)) + mul_add(t92, -t11, t91 * t12))
-                            + mul_add(t87, -t95, t88 * t94))
-                        + mul_add(t98, -t56, t97 * t74))
-                    + mul_add(t89, -t101, t90 * t100))
-                + mul_add(t104, -t60, t103 * t78))
-            + mul_add(t107, -t65, t106 * t83))
+    velocity[0][2] = (((((((z_dot + mul_add(t49, -t92, t50 * t91)) + mul_add(t92, -t11, t91 * t12))
+                            + mul_add(t65, -t95, t66 * t94))
+                        + mul_add(t98, -t59, t97 * t63))
+                    + mul_add(t81, -t101, t82 * t100))
+                + mul_add(t104, -t76, t103 * t80))
+            + mul_add(t107, -t84, t106 * t87))
         + mul_add(t110, -t113, t109 * t114);
 }
 
@@ -1402,12 +1418,8 @@ pub fn frame_bias_accelerations(
         ),
     );
     let t57 = jaco_j2s6s200_joint_6_dot * t56;
-    let t58 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t9,
-        mul_add(0.00000000000020682310711021444, t3, -t10),
-    );
-    let t59 = jaco_j2s6s200_joint_1_dot * t58;
+    let t58 = mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x);
+    let t59 = mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x);
     let t60 = mul_add(
         0.00000000000020682310711021444 * t10,
         c_jaco_j2s6s200_joint_1,
@@ -1419,131 +1431,143 @@ pub fn frame_bias_accelerations(
         mul_add(t18, -t3, t9 * t17),
     );
     let t62 = mul_add(
-        0.00000000000020682310711021444,
-        t60,
-        mul_add(0.0000000000048965888601467475, t58, -t61),
-    );
-    let t63 = jaco_j2s6s200_joint_2_dot * t62;
-    let t64 = mul_add(s_jaco_j2s6s200_joint_2, -t58, mul_add(t26, t61, t24 * t60));
-    let t65 = mul_add(0.00000000000020682310711021444, -t64, -t62);
-    let t66 = jaco_j2s6s200_joint_3_dot * t65;
-    let t67 = mul_add(c_jaco_j2s6s200_joint_2, -t58, mul_add(t27, t61, t25 * t60));
-    let t68 = p.jaco_j2s6s200_joint_3_origin_y * t67;
-    let t69 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t62,
-        mul_add(c_jaco_j2s6s200_joint_3, -t64, s_jaco_j2s6s200_joint_3 * t67),
-    );
-    let t70 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t62,
-        mul_add(c_jaco_j2s6s200_joint_3, t67, s_jaco_j2s6s200_joint_3 * t64),
-    );
-    let t71 = mul_add(
-        0.00000000000020682310711021444,
-        t69,
-        mul_add(0.0000000000048965888601467475, t65, -t70),
-    );
-    let t72 = p.jaco_j2s6s200_joint_5_origin_z * t71;
-    let t73 = jaco_j2s6s200_joint_4_dot * t71;
-    let t74 = mul_add(s_jaco_j2s6s200_joint_4, -t65, mul_add(t40, t70, t38 * t69));
-    let t75 = mul_add(c_jaco_j2s6s200_joint_4, -t65, mul_add(t41, t70, t39 * t69));
-    let t76 = mul_add(
-        0.00000000000020682310711021444,
-        -t74,
-        mul_add(0.0000000000048965888601467475, t71, t75),
-    );
-    let t77 = jaco_j2s6s200_joint_5_dot * t76;
-    let t78 = mul_add(c_jaco_j2s6s200_joint_5, t71, mul_add(t51, t75, t49 * t74));
-    let t79 = p.jaco_j2s6s200_joint_6_origin_y * t78;
-    let t80 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t71, mul_add(t50, t75, t48 * t74)),
-        mul_add(0.0000000000048965888601467475, t76, -t78),
-    );
-    let t81 = jaco_j2s6s200_joint_6_dot * t80;
-    let t82 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t11,
-        mul_add(-0.00000000000020682310711021444, t2, -t12),
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
     );
-    let t83 = jaco_j2s6s200_joint_1_dot * t82;
-    let t84 = mul_add(
+    let t63 = jaco_j2s6s200_joint_1_dot * t62;
+    let t64 = mul_add(
         0.00000000000020682310711021444 * t12,
         c_jaco_j2s6s200_joint_1,
         mul_add(t17, t2, t11 * t16),
     );
-    let t85 = mul_add(
+    let t65 = mul_add(
         0.00000000000020682310711021444 * t12,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t18, t2, t11 * t17),
     );
-    let t86 = mul_add(
-        0.00000000000020682310711021444,
-        t84,
-        mul_add(0.0000000000048965888601467475, t82, -t85),
+    let t66 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
     );
-    let t87 = jaco_j2s6s200_joint_2_dot * t86;
-    let t88 = mul_add(s_jaco_j2s6s200_joint_2, -t82, mul_add(t26, t85, t24 * t84));
-    let t89 = mul_add(0.00000000000020682310711021444, -t88, -t86);
-    let t90 = jaco_j2s6s200_joint_3_dot * t89;
-    let t91 = mul_add(c_jaco_j2s6s200_joint_2, -t82, mul_add(t27, t85, t25 * t84));
-    let t92 = p.jaco_j2s6s200_joint_3_origin_y * t91;
-    let t93 = mul_add(
+    let t67 = jaco_j2s6s200_joint_1_dot * t66;
+    let t68 = mul_add(s_jaco_j2s6s200_joint_2, -t62, mul_add(t26, t61, t24 * t60));
+    let t69 = mul_add(c_jaco_j2s6s200_joint_2, -t62, mul_add(t27, t61, t25 * t60));
+    let t70 = p.jaco_j2s6s200_joint_3_origin_y * t69;
+    let t71 = mul_add(
+        0.0000000000048965888601467475,
+        t62,
+        mul_add(0.00000000000020682310711021444, t60, -t61),
+    );
+    let t72 = jaco_j2s6s200_joint_2_dot * t71;
+    let t73 = mul_add(s_jaco_j2s6s200_joint_2, -t66, mul_add(t26, t65, t24 * t64));
+    let t74 = mul_add(c_jaco_j2s6s200_joint_2, -t66, mul_add(t27, t65, t25 * t64));
+    let t75 = p.jaco_j2s6s200_joint_3_origin_y * t74;
+    let t76 = mul_add(
+        0.0000000000048965888601467475,
+        t66,
+        mul_add(0.00000000000020682310711021444, t64, -t65),
+    );
+    let t77 = jaco_j2s6s200_joint_2_dot * t76;
+    let t78 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t62,
+        p.jaco_j2s6s200_joint_2_origin_y * t61,
+    );
+    let t79 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t66,
+        p.jaco_j2s6s200_joint_2_origin_y * t65,
+    );
+    let t80 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t86,
-        mul_add(c_jaco_j2s6s200_joint_3, -t88, s_jaco_j2s6s200_joint_3 * t91),
+        t71,
+        mul_add(c_jaco_j2s6s200_joint_3, -t68, s_jaco_j2s6s200_joint_3 * t69),
     );
-    let t94 = mul_add(
+    let t81 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t86,
-        mul_add(c_jaco_j2s6s200_joint_3, t91, s_jaco_j2s6s200_joint_3 * t88),
+        -t71,
+        mul_add(c_jaco_j2s6s200_joint_3, t69, s_jaco_j2s6s200_joint_3 * t68),
     );
+    let t82 = mul_add(-0.00000000000020682310711021444, t68, -t71);
+    let t83 = jaco_j2s6s200_joint_3_dot * t82;
+    let t84 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t76,
+        mul_add(c_jaco_j2s6s200_joint_3, -t73, s_jaco_j2s6s200_joint_3 * t74),
+    );
+    let t85 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t76,
+        mul_add(c_jaco_j2s6s200_joint_3, t74, s_jaco_j2s6s200_joint_3 * t73),
+    );
+    let t86 = mul_add(-0.00000000000020682310711021444, t73, -t76);
+    let t87 = jaco_j2s6s200_joint_3_dot * t86;
+    let t88 = mul_add(s_jaco_j2s6s200_joint_4, -t82, mul_add(t40, t81, t38 * t80));
+    let t89 = mul_add(c_jaco_j2s6s200_joint_4, -t82, mul_add(t41, t81, t39 * t80));
+    let t90 = mul_add(
+        0.0000000000048965888601467475,
+        t82,
+        mul_add(0.00000000000020682310711021444, t80, -t81),
+    );
+    let t91 = p.jaco_j2s6s200_joint_5_origin_z * t90;
+    let t92 = jaco_j2s6s200_joint_4_dot * t90;
+    let t93 = mul_add(s_jaco_j2s6s200_joint_4, -t86, mul_add(t40, t85, t38 * t84));
+    let t94 = mul_add(c_jaco_j2s6s200_joint_4, -t86, mul_add(t41, t85, t39 * t84));
     let t95 = mul_add(
-        0.00000000000020682310711021444,
-        t93,
-        mul_add(0.0000000000048965888601467475, t89, -t94),
+        0.0000000000048965888601467475,
+        t86,
+        mul_add(0.00000000000020682310711021444, t84, -t85),
     );
     let t96 = p.jaco_j2s6s200_joint_5_origin_z * t95;
     let t97 = jaco_j2s6s200_joint_4_dot * t95;
-    let t98 = mul_add(s_jaco_j2s6s200_joint_4, -t89, mul_add(t40, t94, t38 * t93));
-    let t99 = mul_add(c_jaco_j2s6s200_joint_4, -t89, mul_add(t41, t94, t39 * t93));
-    let t100 = mul_add(
-        0.00000000000020682310711021444,
-        -t98,
-        mul_add(0.0000000000048965888601467475, t95, t99),
-    );
-    let t101 = jaco_j2s6s200_joint_5_dot * t100;
-    let t102 = mul_add(c_jaco_j2s6s200_joint_5, t95, mul_add(t51, t99, t49 * t98));
-    let t103 = p.jaco_j2s6s200_joint_6_origin_y * t102;
-    let t104 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t95, mul_add(t50, t99, t48 * t98)),
-        mul_add(0.0000000000048965888601467475, t100, -t102),
-    );
-    let t105 = jaco_j2s6s200_joint_6_dot * t104;
-    let t106 = mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x);
-    let t107 = mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x);
-    let t108 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t58,
-        p.jaco_j2s6s200_joint_2_origin_y * t61,
-    );
-    let t109 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
+    let t98 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
         t82,
-        p.jaco_j2s6s200_joint_2_origin_y * t85,
+        p.jaco_j2s6s200_joint_4_origin_y * t81,
     );
+    let t99 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t86,
+        p.jaco_j2s6s200_joint_4_origin_y * t85,
+    );
+    let t100 = mul_add(c_jaco_j2s6s200_joint_5, t90, mul_add(t51, t89, t49 * t88));
+    let t101 = p.jaco_j2s6s200_joint_6_origin_y * t100;
+    let t102 = mul_add(
+        0.0000000000048965888601467475,
+        t90,
+        mul_add(-0.00000000000020682310711021444, t88, t89),
+    );
+    let t103 = jaco_j2s6s200_joint_5_dot * t102;
+    let t104 = mul_add(c_jaco_j2s6s200_joint_5, t95, mul_add(t51, t94, t49 * t93));
+    let t105 = p.jaco_j2s6s200_joint_6_origin_y * t104;
+    let t106 = mul_add(
+        0.0000000000048965888601467475,
+        t95,
+        mul_add(-0.00000000000020682310711021444, t93, t94),
+    );
+    let t107 = jaco_j2s6s200_joint_5_dot * t106;
+    let t108 = mul_add(
+        0.0000000000048965888601467475,
+        t102,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t90, mul_add(t50, t89, t48 * t88)),
+            -t100,
+        ),
+    );
+    let t109 = jaco_j2s6s200_joint_6_dot * t108;
     let t110 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t65,
-        p.jaco_j2s6s200_joint_4_origin_y * t70,
+        0.0000000000048965888601467475,
+        t106,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t95, mul_add(t50, t94, t48 * t93)),
+            -t104,
+        ),
     );
-    let t111 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t89,
-        p.jaco_j2s6s200_joint_4_origin_y * t94,
-    );
+    let t111 = jaco_j2s6s200_joint_6_dot * t110;
     let t112 = pitch_dot * t2;
     let t113 = pitch_dot * t3;
     let t114 = mul_add(t113, t1, t112 * t0);
@@ -1552,99 +1576,98 @@ pub fn frame_bias_accelerations(
     let t117 = yaw_dot + t6;
     let t118 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t112, t1 * t6));
     let t119 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t113, -t0 * t6));
-    let t120 = mul_add(t107, -t117, t13 * t116);
-    let t121 = mul_add(t13, -t115, t106 * t117);
-    let t122 = mul_add(t106, -t116, t107 * t115);
+    let t120 = mul_add(t59, -t117, t13 * t116);
+    let t121 = mul_add(t13, -t115, t58 * t117);
+    let t122 = mul_add(t58, -t116, t59 * t115);
     let t123 = mul_add(t117, -t15, t23 * t116);
     let t124 = mul_add(t23, -t115, t117 * t14);
     let t125 = mul_add(t116, -t14, t115 * t15);
-    let t126 = t115 + t59;
-    let t127 = t116 + t83;
+    let t126 = t115 + t63;
+    let t127 = t116 + t67;
     let t128 = t117 + t22;
-    let t129 = t118 + mul_add(t117, -t83, t116 * t22);
-    let t130 = t119 + mul_add(t115, -t22, t117 * t59);
-    let t131 = t114 + mul_add(t116, -t59, t115 * t83);
-    let t132 = mul_add(t109, -t128, t32 * t127);
-    let t133 = mul_add(t32, -t126, t108 * t128);
-    let t134 = mul_add(t108, -t127, t109 * t126);
-    let t135 = t126 + t63;
-    let t136 = t127 + t87;
+    let t129 = t118 + mul_add(t117, -t67, t116 * t22);
+    let t130 = t119 + mul_add(t115, -t22, t117 * t63);
+    let t131 = t114 + mul_add(t116, -t63, t115 * t67);
+    let t132 = mul_add(t79, -t128, t32 * t127);
+    let t133 = mul_add(t32, -t126, t78 * t128);
+    let t134 = mul_add(t78, -t127, t79 * t126);
+    let t135 = t126 + t72;
+    let t136 = t127 + t77;
     let t137 = t128 + t31;
-    let t138 = t129 + mul_add(t128, -t87, t127 * t31);
-    let t139 = t130 + mul_add(t126, -t31, t128 * t63);
-    let t140 = t131 + mul_add(t127, -t63, t126 * t87);
-    let t141 = mul_add(t137, -t92, t136 * t33);
-    let t142 = mul_add(t135, -t33, t137 * t68);
-    let t143 = mul_add(t136, -t68, t135 * t92);
-    let t144 = t135 + t66;
-    let t145 = t136 + t90;
+    let t138 = t129 + mul_add(t128, -t77, t127 * t31);
+    let t139 = t130 + mul_add(t126, -t31, t128 * t72);
+    let t140 = t131 + mul_add(t127, -t72, t126 * t77);
+    let t141 = mul_add(t137, -t75, t136 * t33);
+    let t142 = mul_add(t135, -t33, t137 * t70);
+    let t143 = mul_add(t136, -t70, t135 * t75);
+    let t144 = t135 + t83;
+    let t145 = t136 + t87;
     let t146 = t137 + t37;
-    let t147 = t138 + mul_add(t137, -t90, t136 * t37);
-    let t148 = t139 + mul_add(t135, -t37, t137 * t66);
-    let t149 = t140 + mul_add(t136, -t66, t135 * t90);
-    let t150 = mul_add(t111, -t146, t46 * t145);
-    let t151 = mul_add(t46, -t144, t110 * t146);
-    let t152 = mul_add(t110, -t145, t111 * t144);
-    let t153 = t144 + t73;
+    let t147 = t138 + mul_add(t137, -t87, t136 * t37);
+    let t148 = t139 + mul_add(t135, -t37, t137 * t83);
+    let t149 = t140 + mul_add(t136, -t83, t135 * t87);
+    let t150 = mul_add(t99, -t146, t46 * t145);
+    let t151 = mul_add(t46, -t144, t98 * t146);
+    let t152 = mul_add(t98, -t145, t99 * t144);
+    let t153 = t144 + t92;
     let t154 = t145 + t97;
     let t155 = t146 + t45;
     let t156 = t147 + mul_add(t146, -t97, t145 * t45);
-    let t157 = t148 + mul_add(t144, -t45, t146 * t73);
-    let t158 = t149 + mul_add(t145, -t73, t144 * t97);
+    let t157 = t148 + mul_add(t144, -t45, t146 * t92);
+    let t158 = t149 + mul_add(t145, -t92, t144 * t97);
     let t159 = mul_add(t155, -t96, t154 * t47);
-    let t160 = mul_add(t153, -t47, t155 * t72);
-    let t161 = mul_add(t154, -t72, t153 * t96);
-    let t162 = t153 + t77;
-    let t163 = t154 + t101;
+    let t160 = mul_add(t153, -t47, t155 * t91);
+    let t161 = mul_add(t154, -t91, t153 * t96);
+    let t162 = t153 + t103;
+    let t163 = t154 + t107;
     let t164 = t155 + t54;
-    let t165 = t156 + mul_add(t155, -t101, t154 * t54);
-    let t166 = t157 + mul_add(t153, -t54, t155 * t77);
-    let t167 = t158 + mul_add(t154, -t77, t153 * t101);
-    let t168 = mul_add(t164, -t103, t163 * t55);
-    let t169 = mul_add(t162, -t55, t164 * t79);
-    let t170 = mul_add(t163, -t79, t162 * t103);
-    let t171 = t162 + t81;
-    let t172 = t163 + t105;
+    let t165 = t156 + mul_add(t155, -t107, t154 * t54);
+    let t166 = t157 + mul_add(t153, -t54, t155 * t103);
+    let t167 = t158 + mul_add(t154, -t103, t153 * t107);
+    let t168 = mul_add(t164, -t105, t163 * t55);
+    let t169 = mul_add(t162, -t55, t164 * t101);
+    let t170 = mul_add(t163, -t101, t162 * t105);
+    let t171 = t162 + t109;
+    let t172 = t163 + t111;
     let t173 = t164 + t57;
-    let t174 = t165 + mul_add(t164, -t105, t163 * t57);
+    let t174 = t165 + mul_add(t164, -t111, t163 * t57);
     bias[0][3] = t174;
-    let t175 = t166 + mul_add(t162, -t57, t164 * t81);
+    let t175 = t166 + mul_add(t162, -t57, t164 * t109);
     bias[0][4] = t175;
-    let t176 = t167 + mul_add(t163, -t81, t162 * t105);
+    let t176 = t167 + mul_add(t163, -t109, t162 * t111);
     bias[0][5] = t176;
     let t177 = t56 * p.tool_position_z;
-    let t178 = t80 * p.tool_position_z;
-    let t179 = t104 * p.tool_position_z;
+    let t178 = t108 * p.tool_position_z;
+    let t179 = t110 * p.tool_position_z;
     let t180 = mul_add(t173, -t179, t172 * t177);
     let t181 = mul_add(t171, -t177, t173 * t178);
-    bias[0][2] = (((((((mul_add(t106, -t119, t107 * t118) + mul_add(t116, -t120, t115 * t121))
+    bias[0][2] = (((((((mul_add(t58, -t119, t59 * t118) + mul_add(t116, -t120, t115 * t121))
                                 + (mul_add(t119, -t14, t118 * t15)
                                         + mul_add(t116, -t123, t115 * t124)))
-                            + (mul_add(t108, -t130, t109 * t129)
-                                    + mul_add(t127, -t132, t126 * t133)))
-                        + (mul_add(t139, -t68, t138 * t92) + mul_add(t136, -t141, t135 * t142)))
-                    + (mul_add(t110, -t148, t111 * t147) + mul_add(t145, -t150, t144 * t151)))
-                + (mul_add(t157, -t72, t156 * t96) + mul_add(t154, -t159, t153 * t160)))
-            + (mul_add(t166, -t79, t165 * t103) + mul_add(t163, -t168, t162 * t169)))
+                            + (mul_add(t78, -t130, t79 * t129) + mul_add(t127, -t132, t126 * t133)))
+                        + (mul_add(t139, -t70, t138 * t75) + mul_add(t136, -t141, t135 * t142)))
+                    + (mul_add(t98, -t148, t99 * t147) + mul_add(t145, -t150, t144 * t151)))
+                + (mul_add(t157, -t91, t156 * t96) + mul_add(t154, -t159, t153 * t160)))
+            + (mul_add(t166, -t101, t165 * t105) + mul_add(t163, -t168, t162 * t169)))
         + (mul_add(t175, -t178, t174 * t179) + mul_add(t172, -t180, t171 * t181));
     let t182 = mul_add(t172, -t178, t171 * t179);
-    bias[0][0] = (((((((mul_add(t107, -t114, t13 * t119) + mul_add(t117, -t121, t116 * t122))
+    bias[0][0] = (((((((mul_add(t59, -t114, t13 * t119) + mul_add(t117, -t121, t116 * t122))
                                 + (mul_add(t114, -t15, t23 * t119)
                                         + mul_add(t117, -t124, t116 * t125)))
-                            + (mul_add(t109, -t131, t32 * t130) + mul_add(t128, -t133, t127 * t134)))
-                        + (mul_add(t140, -t92, t139 * t33) + mul_add(t137, -t142, t136 * t143)))
-                    + (mul_add(t111, -t149, t46 * t148) + mul_add(t146, -t151, t145 * t152)))
+                            + (mul_add(t79, -t131, t32 * t130) + mul_add(t128, -t133, t127 * t134)))
+                        + (mul_add(t140, -t75, t139 * t33) + mul_add(t137, -t142, t136 * t143)))
+                    + (mul_add(t99, -t149, t46 * t148) + mul_add(t146, -t151, t145 * t152)))
                 + (mul_add(t158, -t96, t157 * t47) + mul_add(t155, -t160, t154 * t161)))
-            + (mul_add(t167, -t103, t166 * t55) + mul_add(t164, -t169, t163 * t170)))
+            + (mul_add(t167, -t105, t166 * t55) + mul_add(t164, -t169, t163 * t170)))
         + (mul_add(t176, -t179, t175 * t177) + mul_add(t173, -t181, t172 * t182));
-    bias[0][1] = (((((((mul_add(t13, -t118, t106 * t114) + mul_add(t115, -t122, t117 * t120))
+    bias[0][1] = (((((((mul_add(t13, -t118, t58 * t114) + mul_add(t115, -t122, t117 * t120))
                                 + (mul_add(t23, -t118, t114 * t14)
                                         + mul_add(t115, -t125, t117 * t123)))
-                            + (mul_add(t32, -t129, t108 * t131) + mul_add(t126, -t134, t128 * t132)))
-                        + (mul_add(t138, -t33, t140 * t68) + mul_add(t135, -t143, t137 * t141)))
-                    + (mul_add(t46, -t147, t110 * t149) + mul_add(t144, -t152, t146 * t150)))
-                + (mul_add(t156, -t47, t158 * t72) + mul_add(t153, -t161, t155 * t159)))
-            + (mul_add(t165, -t55, t167 * t79) + mul_add(t162, -t170, t164 * t168)))
+                            + (mul_add(t32, -t129, t78 * t131) + mul_add(t126, -t134, t128 * t132)))
+                        + (mul_add(t138, -t33, t140 * t70) + mul_add(t135, -t143, t137 * t141)))
+                    + (mul_add(t46, -t147, t98 * t149) + mul_add(t144, -t152, t146 * t150)))
+                + (mul_add(t156, -t47, t158 * t91) + mul_add(t153, -t161, t155 * t159)))
+            + (mul_add(t165, -t55, t167 * t101) + mul_add(t162, -t170, t164 * t168)))
         + (mul_add(t174, -t177, t176 * t178) + mul_add(t171, -t182, t173 * t180));
 }
 
@@ -1922,13 +1945,8 @@ pub fn frame_kinematics(
     jacobian[0][5][11] = t69;
     let t70 = jaco_j2s6s200_joint_6_dot * t69;
     let t71 = t61 + t62;
-    let t72 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t10,
-        mul_add(0.00000000000020682310711021444, t2, -t11),
-    );
-    jacobian[0][3][6] = t72;
-    let t73 = jaco_j2s6s200_joint_1_dot * t72;
+    let t72 = mul_add(t11, p.jaco_mount_z, t10 * p.jaco_mount_x);
+    let t73 = mul_add(t13, p.jaco_mount_z, t12 * p.jaco_mount_x);
     let t74 = mul_add(
         0.00000000000020682310711021444 * t11,
         c_jaco_j2s6s200_joint_1,
@@ -1940,182 +1958,187 @@ pub fn frame_kinematics(
         mul_add(t19, -t2, t10 * t18),
     );
     let t76 = mul_add(
-        0.00000000000020682310711021444,
-        t74,
-        mul_add(0.0000000000048965888601467475, t72, -t75),
-    );
-    jacobian[0][3][7] = t76;
-    let t77 = jaco_j2s6s200_joint_2_dot * t76;
-    let t78 = mul_add(s_jaco_j2s6s200_joint_2, -t72, mul_add(t28, t75, t26 * t74));
-    let t79 = mul_add(0.00000000000020682310711021444, -t78, -t76);
-    jacobian[0][3][8] = t79;
-    let t80 = jaco_j2s6s200_joint_3_dot * t79;
-    let t81 = mul_add(c_jaco_j2s6s200_joint_2, -t72, mul_add(t29, t75, t27 * t74));
-    let t82 = p.jaco_j2s6s200_joint_3_origin_y * t81;
-    let t83 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t76,
-        mul_add(c_jaco_j2s6s200_joint_3, -t78, s_jaco_j2s6s200_joint_3 * t81),
-    );
-    let t84 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t76,
-        mul_add(c_jaco_j2s6s200_joint_3, t81, s_jaco_j2s6s200_joint_3 * t78),
-    );
-    let t85 = mul_add(
-        0.00000000000020682310711021444,
-        t83,
-        mul_add(0.0000000000048965888601467475, t79, -t84),
-    );
-    jacobian[0][3][9] = t85;
-    let t86 = p.jaco_j2s6s200_joint_5_origin_z * t85;
-    let t87 = jaco_j2s6s200_joint_4_dot * t85;
-    let t88 = mul_add(s_jaco_j2s6s200_joint_4, -t79, mul_add(t44, t84, t42 * t83));
-    let t89 = mul_add(c_jaco_j2s6s200_joint_4, -t79, mul_add(t45, t84, t43 * t83));
-    let t90 = mul_add(
-        0.00000000000020682310711021444,
-        -t88,
-        mul_add(0.0000000000048965888601467475, t85, t89),
-    );
-    jacobian[0][3][10] = t90;
-    let t91 = jaco_j2s6s200_joint_5_dot * t90;
-    let t92 = mul_add(c_jaco_j2s6s200_joint_5, t85, mul_add(t56, t89, t54 * t88));
-    let t93 = p.jaco_j2s6s200_joint_6_origin_y * t92;
-    let t94 = mul_add(s_jaco_j2s6s200_joint_5, t85, mul_add(t55, t89, t53 * t88));
-    let t95 = mul_add(
-        0.00000000000020682310711021444,
-        t94,
-        mul_add(0.0000000000048965888601467475, t90, -t92),
-    );
-    jacobian[0][3][11] = t95;
-    let t96 = jaco_j2s6s200_joint_6_dot * t95;
-    let t97 = mul_add(c_jaco_j2s6s200_joint_6, -t90, mul_add(t66, t92, t64 * t94));
-    let t98 = mul_add(s_jaco_j2s6s200_joint_6, -t90, mul_add(t65, t92, t63 * t94));
-    rotation[0][0][0] = mul_add(0.0000000000048965888601467475, t98, -t95);
-    rotation[0][0][1] = mul_add(
-        0.00000000000020682310711021444,
-        -t98,
-        mul_add(-0.0000000000000000000000010127277222968137, t95, -t97),
-    );
-    rotation[0][0][2] = mul_add(
-        0.00000000000020682310711021444,
-        t97,
-        mul_add(-0.0000000000048965888601467475, t95, -t98),
-    );
-    let t99 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t12,
-        mul_add(-0.00000000000020682310711021444, t6, -t13),
+        -t10,
+        mul_add(0.00000000000020682310711021444, t2, -t11),
     );
-    jacobian[0][4][6] = t99;
-    let t100 = jaco_j2s6s200_joint_1_dot * t99;
-    let t101 = mul_add(
+    jacobian[0][3][6] = t76;
+    let t77 = jaco_j2s6s200_joint_1_dot * t76;
+    let t78 = mul_add(
         0.00000000000020682310711021444 * t13,
         c_jaco_j2s6s200_joint_1,
         mul_add(t18, t3, t12 * t17),
     );
-    let t102 = mul_add(
+    let t79 = mul_add(
         0.00000000000020682310711021444 * t13,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t19, t3, t12 * t18),
     );
-    let t103 = mul_add(
-        0.00000000000020682310711021444,
-        t101,
-        mul_add(0.0000000000048965888601467475, t99, -t102),
+    let t80 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t12,
+        mul_add(-0.00000000000020682310711021444, t6, -t13),
     );
-    jacobian[0][4][7] = t103;
-    let t104 = jaco_j2s6s200_joint_2_dot * t103;
-    let t105 = mul_add(s_jaco_j2s6s200_joint_2, -t99, mul_add(t28, t102, t26 * t101));
-    let t106 = mul_add(0.00000000000020682310711021444, -t105, -t103);
-    jacobian[0][4][8] = t106;
-    let t107 = jaco_j2s6s200_joint_3_dot * t106;
-    let t108 = mul_add(c_jaco_j2s6s200_joint_2, -t99, mul_add(t29, t102, t27 * t101));
-    let t109 = p.jaco_j2s6s200_joint_3_origin_y * t108;
-    let t110 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t103,
-        mul_add(c_jaco_j2s6s200_joint_3, -t105, s_jaco_j2s6s200_joint_3 * t108),
+    jacobian[0][4][6] = t80;
+    let t81 = jaco_j2s6s200_joint_1_dot * t80;
+    let t82 = (x + t72) + t15;
+    let t83 = (y + t73) + t16;
+    let t84 = mul_add(s_jaco_j2s6s200_joint_2, -t76, mul_add(t28, t75, t26 * t74));
+    let t85 = mul_add(c_jaco_j2s6s200_joint_2, -t76, mul_add(t29, t75, t27 * t74));
+    let t86 = p.jaco_j2s6s200_joint_3_origin_y * t85;
+    let t87 = mul_add(
+        0.0000000000048965888601467475,
+        t76,
+        mul_add(0.00000000000020682310711021444, t74, -t75),
     );
-    let t111 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t103,
-        mul_add(c_jaco_j2s6s200_joint_3, t108, s_jaco_j2s6s200_joint_3 * t105),
+    jacobian[0][3][7] = t87;
+    let t88 = jaco_j2s6s200_joint_2_dot * t87;
+    let t89 = mul_add(s_jaco_j2s6s200_joint_2, -t80, mul_add(t28, t79, t26 * t78));
+    let t90 = mul_add(c_jaco_j2s6s200_joint_2, -t80, mul_add(t29, t79, t27 * t78));
+    let t91 = p.jaco_j2s6s200_joint_3_origin_y * t90;
+    let t92 = mul_add(
+        0.0000000000048965888601467475,
+        t80,
+        mul_add(0.00000000000020682310711021444, t78, -t79),
     );
-    let t112 = mul_add(
-        0.00000000000020682310711021444,
-        t110,
-        mul_add(0.0000000000048965888601467475, t106, -t111),
-    );
-    jacobian[0][4][9] = t112;
-    let t113 = p.jaco_j2s6s200_joint_5_origin_z * t112;
-    let t114 = jaco_j2s6s200_joint_4_dot * t112;
-    let t115 = mul_add(s_jaco_j2s6s200_joint_4, -t106, mul_add(t44, t111, t42 * t110));
-    let t116 = mul_add(c_jaco_j2s6s200_joint_4, -t106, mul_add(t45, t111, t43 * t110));
-    let t117 = mul_add(
-        0.00000000000020682310711021444,
-        -t115,
-        mul_add(0.0000000000048965888601467475, t112, t116),
-    );
-    jacobian[0][4][10] = t117;
-    let t118 = jaco_j2s6s200_joint_5_dot * t117;
-    let t119 = mul_add(c_jaco_j2s6s200_joint_5, t112, mul_add(t56, t116, t54 * t115));
-    let t120 = p.jaco_j2s6s200_joint_6_origin_y * t119;
-    let t121 = mul_add(s_jaco_j2s6s200_joint_5, t112, mul_add(t55, t116, t53 * t115));
-    let t122 = mul_add(
-        0.00000000000020682310711021444,
-        t121,
-        mul_add(0.0000000000048965888601467475, t117, -t119),
-    );
-    jacobian[0][4][11] = t122;
-    let t123 = jaco_j2s6s200_joint_6_dot * t122;
-    let t124 = mul_add(c_jaco_j2s6s200_joint_6, -t117, mul_add(t66, t119, t64 * t121));
-    let t125 = mul_add(s_jaco_j2s6s200_joint_6, -t117, mul_add(t65, t119, t63 * t121));
-    rotation[0][1][0] = mul_add(0.0000000000048965888601467475, t125, -t122);
-    rotation[0][1][1] = mul_add(
-        0.00000000000020682310711021444,
-        -t125,
-        mul_add(-0.0000000000000000000000010127277222968137, t122, -t124),
-    );
-    rotation[0][1][2] = mul_add(
-        0.00000000000020682310711021444,
-        t124,
-        mul_add(-0.0000000000048965888601467475, t122, -t125),
-    );
-    let t126 = mul_add(t11, p.jaco_mount_z, t10 * p.jaco_mount_x);
-    let t127 = mul_add(t13, p.jaco_mount_z, t12 * p.jaco_mount_x);
-    let t128 = (x + t126) + t15;
-    let t129 = (y + t127) + t16;
-    let t130 = mul_add(
+    jacobian[0][4][7] = t92;
+    let t93 = jaco_j2s6s200_joint_2_dot * t92;
+    let t94 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t72,
+        t76,
         p.jaco_j2s6s200_joint_2_origin_y * t75,
     );
-    let t131 = mul_add(
+    let t95 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        t99,
-        p.jaco_j2s6s200_joint_2_origin_y * t102,
+        t80,
+        p.jaco_j2s6s200_joint_2_origin_y * t79,
     );
-    let t132 = t128 + t130;
-    let t133 = t129 + t131;
-    let t134 = t132 + t82;
-    let t135 = t133 + t109;
+    let t96 = t82 + t94;
+    let t97 = t83 + t95;
+    let t98 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t87,
+        mul_add(c_jaco_j2s6s200_joint_3, -t84, s_jaco_j2s6s200_joint_3 * t85),
+    );
+    let t99 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t87,
+        mul_add(c_jaco_j2s6s200_joint_3, t85, s_jaco_j2s6s200_joint_3 * t84),
+    );
+    let t100 = mul_add(-0.00000000000020682310711021444, t84, -t87);
+    jacobian[0][3][8] = t100;
+    let t101 = jaco_j2s6s200_joint_3_dot * t100;
+    let t102 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t92,
+        mul_add(c_jaco_j2s6s200_joint_3, -t89, s_jaco_j2s6s200_joint_3 * t90),
+    );
+    let t103 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t92,
+        mul_add(c_jaco_j2s6s200_joint_3, t90, s_jaco_j2s6s200_joint_3 * t89),
+    );
+    let t104 = mul_add(-0.00000000000020682310711021444, t89, -t92);
+    jacobian[0][4][8] = t104;
+    let t105 = jaco_j2s6s200_joint_3_dot * t104;
+    let t106 = t96 + t86;
+    let t107 = t97 + t91;
+    let t108 = mul_add(s_jaco_j2s6s200_joint_4, -t100, mul_add(t44, t99, t42 * t98));
+    let t109 = mul_add(c_jaco_j2s6s200_joint_4, -t100, mul_add(t45, t99, t43 * t98));
+    let t110 = mul_add(
+        0.0000000000048965888601467475,
+        t100,
+        mul_add(0.00000000000020682310711021444, t98, -t99),
+    );
+    jacobian[0][3][9] = t110;
+    let t111 = p.jaco_j2s6s200_joint_5_origin_z * t110;
+    let t112 = jaco_j2s6s200_joint_4_dot * t110;
+    let t113 = mul_add(s_jaco_j2s6s200_joint_4, -t104, mul_add(t44, t103, t42 * t102));
+    let t114 = mul_add(c_jaco_j2s6s200_joint_4, -t104, mul_add(t45, t103, t43 * t102));
+    let t115 = mul_add(
+        0.0000000000048965888601467475,
+        t104,
+        mul_add(0.00000000000020682310711021444, t102, -t103),
+    );
+    jacobian[0][4][9] = t115;
+    let t116 = p.jaco_j2s6s200_joint_5_origin_z * t115;
+    let t117 = jaco_j2s6s200_joint_4_dot * t115;
+    let t118 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t100,
+        p.jaco_j2s6s200_joint_4_origin_y * t99,
+    );
+    let t119 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t104,
+        p.jaco_j2s6s200_joint_4_origin_y * t103,
+    );
+    let t120 = t106 + t118;
+    let t121 = t107 + t119;
+    let t122 = mul_add(s_jaco_j2s6s200_joint_5, t110, mul_add(t55, t109, t53 * t108));
+    let t123 = mul_add(c_jaco_j2s6s200_joint_5, t110, mul_add(t56, t109, t54 * t108));
+    let t124 = p.jaco_j2s6s200_joint_6_origin_y * t123;
+    let t125 = mul_add(
+        0.0000000000048965888601467475,
+        t110,
+        mul_add(-0.00000000000020682310711021444, t108, t109),
+    );
+    jacobian[0][3][10] = t125;
+    let t126 = jaco_j2s6s200_joint_5_dot * t125;
+    let t127 = mul_add(s_jaco_j2s6s200_joint_5, t115, mul_add(t55, t114, t53 * t113));
+    let t128 = mul_add(c_jaco_j2s6s200_joint_5, t115, mul_add(t56, t114, t54 * t113));
+    let t129 = p.jaco_j2s6s200_joint_6_origin_y * t128;
+    let t130 = mul_add(
+        0.0000000000048965888601467475,
+        t115,
+        mul_add(-0.00000000000020682310711021444, t113, t114),
+    );
+    jacobian[0][4][10] = t130;
+    let t131 = jaco_j2s6s200_joint_5_dot * t130;
+    let t132 = t120 + t111;
+    let t133 = t121 + t116;
+    let t134 = mul_add(s_jaco_j2s6s200_joint_6, -t125, mul_add(t65, t123, t63 * t122));
+    let t135 = mul_add(c_jaco_j2s6s200_joint_6, -t125, mul_add(t66, t123, t64 * t122));
     let t136 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t79,
-        p.jaco_j2s6s200_joint_4_origin_y * t84,
+        0.0000000000048965888601467475,
+        t125,
+        mul_add(0.00000000000020682310711021444, t122, -t123),
     );
-    let t137 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t106,
-        p.jaco_j2s6s200_joint_4_origin_y * t111,
+    rotation[0][0][0] = mul_add(0.0000000000048965888601467475, t134, -t136);
+    rotation[0][0][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t136,
+        mul_add(-0.00000000000020682310711021444, t134, -t135),
     );
-    let t138 = t134 + t136;
-    let t139 = t135 + t137;
-    let t140 = t138 + t86;
-    let t141 = t139 + t113;
-    let t142 = t140 + t93;
-    let t143 = t141 + t120;
+    rotation[0][0][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t136,
+        mul_add(0.00000000000020682310711021444, t135, -t134),
+    );
+    jacobian[0][3][11] = t136;
+    let t137 = jaco_j2s6s200_joint_6_dot * t136;
+    let t138 = mul_add(s_jaco_j2s6s200_joint_6, -t130, mul_add(t65, t128, t63 * t127));
+    let t139 = mul_add(c_jaco_j2s6s200_joint_6, -t130, mul_add(t66, t128, t64 * t127));
+    let t140 = mul_add(
+        0.0000000000048965888601467475,
+        t130,
+        mul_add(0.00000000000020682310711021444, t127, -t128),
+    );
+    rotation[0][1][0] = mul_add(0.0000000000048965888601467475, t138, -t140);
+    rotation[0][1][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t140,
+        mul_add(-0.00000000000020682310711021444, t138, -t139),
+    );
+    rotation[0][1][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t140,
+        mul_add(0.00000000000020682310711021444, t139, -t138),
+    );
+    jacobian[0][4][11] = t140;
+    let t141 = jaco_j2s6s200_joint_6_dot * t140;
+    let t142 = t132 + t124;
+    let t143 = t133 + t129;
     let t144 = pitch_dot * t3;
     let t145 = pitch_dot * t2;
     let t146 = mul_add(t145, t1, t144 * t0);
@@ -2124,69 +2147,69 @@ pub fn frame_kinematics(
     let t149 = yaw_dot + t7;
     let t150 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t144, t1 * t7));
     let t151 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t145, -t0 * t7));
-    let t152 = mul_add(t127, -t149, t14 * t148);
-    let t153 = mul_add(t14, -t147, t126 * t149);
-    let t154 = mul_add(t126, -t148, t127 * t147);
+    let t152 = mul_add(t73, -t149, t14 * t148);
+    let t153 = mul_add(t14, -t147, t72 * t149);
+    let t154 = mul_add(t72, -t148, t73 * t147);
     let t155 = mul_add(t149, -t16, t24 * t148);
     let t156 = mul_add(t24, -t147, t149 * t15);
     let t157 = mul_add(t148, -t15, t147 * t16);
-    let t158 = t147 + t73;
-    let t159 = t148 + t100;
+    let t158 = t147 + t77;
+    let t159 = t148 + t81;
     let t160 = t149 + t23;
-    let t161 = t150 + mul_add(t149, -t100, t148 * t23);
-    let t162 = t151 + mul_add(t147, -t23, t149 * t73);
-    let t163 = t146 + mul_add(t148, -t73, t147 * t100);
-    let t164 = mul_add(t131, -t160, t34 * t159);
-    let t165 = mul_add(t34, -t158, t130 * t160);
-    let t166 = mul_add(t130, -t159, t131 * t158);
-    let t167 = t158 + t77;
-    let t168 = t159 + t104;
+    let t161 = t150 + mul_add(t149, -t81, t148 * t23);
+    let t162 = t151 + mul_add(t147, -t23, t149 * t77);
+    let t163 = t146 + mul_add(t148, -t77, t147 * t81);
+    let t164 = mul_add(t95, -t160, t34 * t159);
+    let t165 = mul_add(t34, -t158, t94 * t160);
+    let t166 = mul_add(t94, -t159, t95 * t158);
+    let t167 = t158 + t88;
+    let t168 = t159 + t93;
     let t169 = t160 + t33;
-    let t170 = t161 + mul_add(t160, -t104, t159 * t33);
-    let t171 = t162 + mul_add(t158, -t33, t160 * t77);
-    let t172 = t163 + mul_add(t159, -t77, t158 * t104);
-    let t173 = mul_add(t169, -t109, t168 * t36);
-    let t174 = mul_add(t167, -t36, t169 * t82);
-    let t175 = mul_add(t168, -t82, t167 * t109);
-    let t176 = t167 + t80;
-    let t177 = t168 + t107;
+    let t170 = t161 + mul_add(t160, -t93, t159 * t33);
+    let t171 = t162 + mul_add(t158, -t33, t160 * t88);
+    let t172 = t163 + mul_add(t159, -t88, t158 * t93);
+    let t173 = mul_add(t169, -t91, t168 * t36);
+    let t174 = mul_add(t167, -t36, t169 * t86);
+    let t175 = mul_add(t168, -t86, t167 * t91);
+    let t176 = t167 + t101;
+    let t177 = t168 + t105;
     let t178 = t169 + t40;
-    let t179 = t170 + mul_add(t169, -t107, t168 * t40);
-    let t180 = t171 + mul_add(t167, -t40, t169 * t80);
-    let t181 = t172 + mul_add(t168, -t80, t167 * t107);
-    let t182 = mul_add(t137, -t178, t50 * t177);
-    let t183 = mul_add(t50, -t176, t136 * t178);
-    let t184 = mul_add(t136, -t177, t137 * t176);
-    let t185 = t176 + t87;
-    let t186 = t177 + t114;
+    let t179 = t170 + mul_add(t169, -t105, t168 * t40);
+    let t180 = t171 + mul_add(t167, -t40, t169 * t101);
+    let t181 = t172 + mul_add(t168, -t101, t167 * t105);
+    let t182 = mul_add(t119, -t178, t50 * t177);
+    let t183 = mul_add(t50, -t176, t118 * t178);
+    let t184 = mul_add(t118, -t177, t119 * t176);
+    let t185 = t176 + t112;
+    let t186 = t177 + t117;
     let t187 = t178 + t49;
-    let t188 = t179 + mul_add(t178, -t114, t177 * t49);
-    let t189 = t180 + mul_add(t176, -t49, t178 * t87);
-    let t190 = t181 + mul_add(t177, -t87, t176 * t114);
-    let t191 = mul_add(t187, -t113, t186 * t52);
-    let t192 = mul_add(t185, -t52, t187 * t86);
-    let t193 = mul_add(t186, -t86, t185 * t113);
-    let t194 = t185 + t91;
-    let t195 = t186 + t118;
+    let t188 = t179 + mul_add(t178, -t117, t177 * t49);
+    let t189 = t180 + mul_add(t176, -t49, t178 * t112);
+    let t190 = t181 + mul_add(t177, -t112, t176 * t117);
+    let t191 = mul_add(t187, -t116, t186 * t52);
+    let t192 = mul_add(t185, -t52, t187 * t111);
+    let t193 = mul_add(t186, -t111, t185 * t116);
+    let t194 = t185 + t126;
+    let t195 = t186 + t131;
     let t196 = t187 + t60;
-    let t197 = t188 + mul_add(t187, -t118, t186 * t60);
-    let t198 = t189 + mul_add(t185, -t60, t187 * t91);
-    let t199 = t190 + mul_add(t186, -t91, t185 * t118);
-    let t200 = mul_add(t196, -t120, t195 * t62);
-    let t201 = mul_add(t194, -t62, t196 * t93);
-    let t202 = mul_add(t195, -t93, t194 * t120);
-    let t203 = t194 + t96;
-    let t204 = t195 + t123;
+    let t197 = t188 + mul_add(t187, -t131, t186 * t60);
+    let t198 = t189 + mul_add(t185, -t60, t187 * t126);
+    let t199 = t190 + mul_add(t186, -t126, t185 * t131);
+    let t200 = mul_add(t196, -t129, t195 * t62);
+    let t201 = mul_add(t194, -t62, t196 * t124);
+    let t202 = mul_add(t195, -t124, t194 * t129);
+    let t203 = t194 + t137;
+    let t204 = t195 + t141;
     let t205 = t196 + t70;
-    let t206 = t197 + mul_add(t196, -t123, t195 * t70);
+    let t206 = t197 + mul_add(t196, -t141, t195 * t70);
     bias[0][3] = t206;
-    let t207 = t198 + mul_add(t194, -t70, t196 * t96);
+    let t207 = t198 + mul_add(t194, -t70, t196 * t137);
     bias[0][4] = t207;
-    let t208 = t199 + mul_add(t195, -t96, t194 * t123);
+    let t208 = t199 + mul_add(t195, -t137, t194 * t141);
     bias[0][5] = t208;
     let t209 = t69 * p.tool_position_z;
-    let t210 = t95 * p.tool_position_z;
-    let t211 = t122 * p.tool_position_z;
+    let t210 = t136 * p.tool_position_z;
+    let t211 = t140 * p.tool_position_z;
     let t212 = t142 + t210;
     position[0][0] = t212;
     let t213 = t143 + t211;
@@ -2195,71 +2218,70 @@ pub fn frame_kinematics(
     position[0][2] = t214;
     let t215 = mul_add(t205, -t211, t204 * t209);
     let t216 = mul_add(t203, -t209, t205 * t210);
-    bias[0][2] = (((((((mul_add(t126, -t151, t127 * t150) + mul_add(t148, -t152, t147 * t153))
+    bias[0][2] = (((((((mul_add(t72, -t151, t73 * t150) + mul_add(t148, -t152, t147 * t153))
                                 + (mul_add(t151, -t15, t150 * t16)
                                         + mul_add(t148, -t155, t147 * t156)))
-                            + (mul_add(t130, -t162, t131 * t161)
-                                    + mul_add(t159, -t164, t158 * t165)))
-                        + (mul_add(t171, -t82, t170 * t109) + mul_add(t168, -t173, t167 * t174)))
-                    + (mul_add(t136, -t180, t137 * t179) + mul_add(t177, -t182, t176 * t183)))
-                + (mul_add(t189, -t86, t188 * t113) + mul_add(t186, -t191, t185 * t192)))
-            + (mul_add(t198, -t93, t197 * t120) + mul_add(t195, -t200, t194 * t201)))
+                            + (mul_add(t94, -t162, t95 * t161) + mul_add(t159, -t164, t158 * t165)))
+                        + (mul_add(t171, -t86, t170 * t91) + mul_add(t168, -t173, t167 * t174)))
+                    + (mul_add(t118, -t180, t119 * t179) + mul_add(t177, -t182, t176 * t183)))
+                + (mul_add(t189, -t111, t188 * t116) + mul_add(t186, -t191, t185 * t192)))
+            + (mul_add(t198, -t124, t197 * t129) + mul_add(t195, -t200, t194 * t201)))
         + (mul_add(t207, -t210, t206 * t211) + mul_add(t204, -t215, t203 * t216));
     let t217 = mul_add(t204, -t210, t203 * t211);
-    bias[0][0] = (((((((mul_add(t127, -t146, t14 * t151) + mul_add(t149, -t153, t148 * t154))
+    bias[0][0] = (((((((mul_add(t73, -t146, t14 * t151) + mul_add(t149, -t153, t148 * t154))
                                 + (mul_add(t146, -t16, t24 * t151)
                                         + mul_add(t149, -t156, t148 * t157)))
-                            + (mul_add(t131, -t163, t34 * t162) + mul_add(t160, -t165, t159 * t166)))
-                        + (mul_add(t172, -t109, t171 * t36) + mul_add(t169, -t174, t168 * t175)))
-                    + (mul_add(t137, -t181, t50 * t180) + mul_add(t178, -t183, t177 * t184)))
-                + (mul_add(t190, -t113, t189 * t52) + mul_add(t187, -t192, t186 * t193)))
-            + (mul_add(t199, -t120, t198 * t62) + mul_add(t196, -t201, t195 * t202)))
+                            + (mul_add(t95, -t163, t34 * t162) + mul_add(t160, -t165, t159 * t166)))
+                        + (mul_add(t172, -t91, t171 * t36) + mul_add(t169, -t174, t168 * t175)))
+                    + (mul_add(t119, -t181, t50 * t180) + mul_add(t178, -t183, t177 * t184)))
+                + (mul_add(t190, -t116, t189 * t52) + mul_add(t187, -t192, t186 * t193)))
+            + (mul_add(t199, -t129, t198 * t62) + mul_add(t196, -t201, t195 * t202)))
         + (mul_add(t208, -t211, t207 * t209) + mul_add(t205, -t216, t204 * t217));
-    bias[0][1] = (((((((mul_add(t14, -t150, t126 * t146) + mul_add(t147, -t154, t149 * t152))
+    bias[0][1] = (((((((mul_add(t14, -t150, t72 * t146) + mul_add(t147, -t154, t149 * t152))
                                 + (mul_add(t24, -t150, t146 * t15)
                                         + mul_add(t147, -t157, t149 * t155)))
-                            + (mul_add(t34, -t161, t130 * t163) + mul_add(t158, -t166, t160 * t164)))
-                        + (mul_add(t170, -t36, t172 * t82) + mul_add(t167, -t175, t169 * t173)))
-                    + (mul_add(t50, -t179, t136 * t181) + mul_add(t176, -t184, t178 * t182)))
-                + (mul_add(t188, -t52, t190 * t86) + mul_add(t185, -t193, t187 * t191)))
-            + (mul_add(t197, -t62, t199 * t93) + mul_add(t194, -t202, t196 * t200)))
+                            + (mul_add(t34, -t161, t94 * t163) + mul_add(t158, -t166, t160 * t164)))
+                        + (mul_add(t170, -t36, t172 * t86) + mul_add(t167, -t175, t169 * t173)))
+                    + (mul_add(t50, -t179, t118 * t181) + mul_add(t176, -t184, t178 * t182)))
+                + (mul_add(t188, -t52, t190 * t111) + mul_add(t185, -t193, t187 * t191)))
+            + (mul_add(t197, -t62, t199 * t124) + mul_add(t194, -t202, t196 * t200)))
         + (mul_add(t206, -t209, t208 * t210) + mul_add(t203, -t217, t205 * t215));
     let t218 = -t142 + t212;
     let t219 = -t143 + t213;
-    jacobian[0][2][11] = mul_add(t122, -t218, t95 * t219);
+    jacobian[0][2][11] = mul_add(t140, -t218, t136 * t219);
     let t220 = -t71 + t214;
-    jacobian[0][0][11] = mul_add(t69, -t219, t122 * t220);
-    jacobian[0][1][11] = mul_add(t95, -t220, t69 * t218);
-    let t221 = -t140 + t212;
-    let t222 = -t141 + t213;
-    jacobian[0][2][10] = mul_add(t117, -t221, t90 * t222);
+    jacobian[0][0][11] = mul_add(t69, -t219, t140 * t220);
+    jacobian[0][1][11] = mul_add(t136, -t220, t69 * t218);
+    let t221 = -t132 + t212;
+    let t222 = -t133 + t213;
+    jacobian[0][2][10] = mul_add(t130, -t221, t125 * t222);
     let t223 = -t61 + t214;
-    jacobian[0][0][10] = mul_add(t59, -t222, t117 * t223);
-    jacobian[0][1][10] = mul_add(t90, -t223, t59 * t221);
-    let t224 = -t138 + t212;
-    let t225 = -t139 + t213;
-    jacobian[0][2][9] = mul_add(t112, -t224, t85 * t225);
+    jacobian[0][0][10] = mul_add(t59, -t222, t130 * t223);
+    jacobian[0][1][10] = mul_add(t125, -t223, t59 * t221);
+    let t224 = -t120 + t212;
+    let t225 = -t121 + t213;
+    jacobian[0][2][9] = mul_add(t115, -t224, t110 * t225);
     let t226 = -t51 + t214;
-    jacobian[0][0][9] = mul_add(t48, -t225, t112 * t226);
-    jacobian[0][1][9] = mul_add(t85, -t226, t48 * t224);
-    let t227 = -t134 + t212;
-    let t228 = -t135 + t213;
-    jacobian[0][2][8] = mul_add(t106, -t227, t79 * t228);
+    jacobian[0][0][9] = mul_add(t48, -t225, t115 * t226);
+    jacobian[0][1][9] = mul_add(t110, -t226, t48 * t224);
+    let t227 = -t106 + t212;
+    let t228 = -t107 + t213;
+    jacobian[0][2][8] = mul_add(t104, -t227, t100 * t228);
     let t229 = -t41 + t214;
-    jacobian[0][0][8] = mul_add(t39, -t228, t106 * t229);
-    jacobian[0][1][8] = mul_add(t79, -t229, t39 * t227);
-    let t230 = -t132 + t212;
-    let t231 = -t133 + t213;
-    jacobian[0][2][7] = mul_add(t103, -t230, t76 * t231);
+    jacobian[0][0][8] = mul_add(t39, -t228, t104 * t229);
+    jacobian[0][1][8] = mul_add(t100, -t229, t39 * t227);
+    let t230 = -t96 + t212;
+    let t231 = -t97 + t213;
+    jacobian[0][2][7] = mul_add(t92, -t230, t87 * t231);
     let t232 = -t35 + t214;
-    jacobian[0][0][7] = mul_add(t32, -t231, t103 * t232);
-    jacobian[0][1][7] = mul_add(t76, -t232, t32 * t230);
-    let t233 = -t128 + t212;
-    let t234 = -t129 + t213;
-    jacobian[0][2][6] = mul_add(t99, -t233, t72 * t234);
+    jacobian[0][0][7] = mul_add(t32, -t231, t92 * t232);
+    jacobian[0][1][7] = mul_add(t87, -t232, t32 * t230);
+    let t233 = -t82 + t212;
+    let t234 = -t83 + t213;
+    jacobian[0][2][6] = mul_add(t80, -t233, t76 * t234);
     let t235 = -t25 + t214;
-    jacobian[0][0][6] = mul_add(t22, -t234, t99 * t235);
-    jacobian[0][1][6] = mul_add(t72, -t235, t22 * t233);
+    jacobian[0][0][6] = mul_add(t22, -t234, t80 * t235);
+    jacobian[0][1][6] = mul_add(t76, -t235, t22 * t233);
     let t236 = -x + t212;
     jacobian[0][1][3] = t236;
     let t237 = -y + t213;
@@ -2511,163 +2533,163 @@ pub fn center_of_mass(
     let t69 = jaco_j2s6s200_joint_6_dot * t68;
     let t70 = t62 + t63;
     let t71 = p.jaco_j2s6s200_joint_5_mass + p.jaco_j2s6s200_joint_6_mass;
-    let t72 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t9,
-        mul_add(0.00000000000020682310711021444, t3, -t10),
-    );
-    let t73 = jaco_j2s6s200_joint_1_dot * t72;
-    let t74 = mul_add(
+    let t72 = t71;
+    let t73 = mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x);
+    let t74 = mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x);
+    let t75 = mul_add(
         0.00000000000020682310711021444 * t10,
         c_jaco_j2s6s200_joint_1,
         mul_add(t17, -t3, t9 * t16),
     );
-    let t75 = mul_add(
+    let t76 = mul_add(
         0.00000000000020682310711021444 * t10,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t18, -t3, t9 * t17),
     );
-    let t76 = mul_add(
-        0.00000000000020682310711021444,
-        t74,
-        mul_add(0.0000000000048965888601467475, t72, -t75),
-    );
-    let t77 = jaco_j2s6s200_joint_2_dot * t76;
-    let t78 = mul_add(s_jaco_j2s6s200_joint_2, -t72, mul_add(t27, t75, t25 * t74));
-    let t79 = mul_add(0.00000000000020682310711021444, -t78, -t76);
-    let t80 = jaco_j2s6s200_joint_3_dot * t79;
-    let t81 = mul_add(c_jaco_j2s6s200_joint_2, -t72, mul_add(t28, t75, t26 * t74));
-    let t82 = p.jaco_j2s6s200_joint_3_origin_y * t81;
-    let t83 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t76,
-        mul_add(c_jaco_j2s6s200_joint_3, -t78, s_jaco_j2s6s200_joint_3 * t81),
-    );
-    let t84 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t76,
-        mul_add(c_jaco_j2s6s200_joint_3, t81, s_jaco_j2s6s200_joint_3 * t78),
-    );
-    let t85 = mul_add(
-        0.00000000000020682310711021444,
-        t83,
-        mul_add(0.0000000000048965888601467475, t79, -t84),
-    );
-    let t86 = p.jaco_j2s6s200_joint_5_origin_z * t85;
-    let t87 = jaco_j2s6s200_joint_4_dot * t85;
-    let t88 = mul_add(s_jaco_j2s6s200_joint_4, -t79, mul_add(t44, t84, t42 * t83));
-    let t89 = mul_add(c_jaco_j2s6s200_joint_4, -t79, mul_add(t45, t84, t43 * t83));
-    let t90 = mul_add(
-        0.00000000000020682310711021444,
-        -t88,
-        mul_add(0.0000000000048965888601467475, t85, t89),
-    );
-    let t91 = jaco_j2s6s200_joint_5_dot * t90;
-    let t92 = mul_add(c_jaco_j2s6s200_joint_5, t85, mul_add(t57, t89, t55 * t88));
-    let t93 = p.jaco_j2s6s200_joint_6_origin_y * t92;
-    let t94 = mul_add(s_jaco_j2s6s200_joint_5, t85, mul_add(t56, t89, t54 * t88));
-    let t95 = mul_add(
-        0.00000000000020682310711021444,
-        t94,
-        mul_add(0.0000000000048965888601467475, t90, -t92),
-    );
-    let t96 = jaco_j2s6s200_joint_6_dot * t95;
-    let t97 = mul_add(
+    let t77 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t11,
-        mul_add(-0.00000000000020682310711021444, t2, -t12),
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
     );
-    let t98 = jaco_j2s6s200_joint_1_dot * t97;
-    let t99 = mul_add(
+    let t78 = jaco_j2s6s200_joint_1_dot * t77;
+    let t79 = mul_add(
         0.00000000000020682310711021444 * t12,
         c_jaco_j2s6s200_joint_1,
         mul_add(t17, t2, t11 * t16),
     );
-    let t100 = mul_add(
+    let t80 = mul_add(
         0.00000000000020682310711021444 * t12,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t18, t2, t11 * t17),
     );
-    let t101 = mul_add(
-        0.00000000000020682310711021444,
-        t99,
-        mul_add(0.0000000000048965888601467475, t97, -t100),
+    let t81 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
     );
-    let t102 = jaco_j2s6s200_joint_2_dot * t101;
-    let t103 = mul_add(s_jaco_j2s6s200_joint_2, -t97, mul_add(t27, t100, t25 * t99));
-    let t104 = mul_add(0.00000000000020682310711021444, -t103, -t101);
-    let t105 = jaco_j2s6s200_joint_3_dot * t104;
-    let t106 = mul_add(c_jaco_j2s6s200_joint_2, -t97, mul_add(t28, t100, t26 * t99));
-    let t107 = p.jaco_j2s6s200_joint_3_origin_y * t106;
-    let t108 = mul_add(
+    let t82 = jaco_j2s6s200_joint_1_dot * t81;
+    let t83 = (x + t73) + t14;
+    let t84 = (y + t74) + t15;
+    let t85 = mul_add(s_jaco_j2s6s200_joint_2, -t77, mul_add(t27, t76, t25 * t75));
+    let t86 = mul_add(c_jaco_j2s6s200_joint_2, -t77, mul_add(t28, t76, t26 * t75));
+    let t87 = p.jaco_j2s6s200_joint_3_origin_y * t86;
+    let t88 = mul_add(
+        0.0000000000048965888601467475,
+        t77,
+        mul_add(0.00000000000020682310711021444, t75, -t76),
+    );
+    let t89 = jaco_j2s6s200_joint_2_dot * t88;
+    let t90 = mul_add(s_jaco_j2s6s200_joint_2, -t81, mul_add(t27, t80, t25 * t79));
+    let t91 = mul_add(c_jaco_j2s6s200_joint_2, -t81, mul_add(t28, t80, t26 * t79));
+    let t92 = p.jaco_j2s6s200_joint_3_origin_y * t91;
+    let t93 = mul_add(
+        0.0000000000048965888601467475,
+        t81,
+        mul_add(0.00000000000020682310711021444, t79, -t80),
+    );
+    let t94 = jaco_j2s6s200_joint_2_dot * t93;
+    let t95 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t77,
+        p.jaco_j2s6s200_joint_2_origin_y * t76,
+    );
+    let t96 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t81,
+        p.jaco_j2s6s200_joint_2_origin_y * t80,
+    );
+    let t97 = t83 + t95;
+    let t98 = t84 + t96;
+    let t99 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t101,
-        mul_add(c_jaco_j2s6s200_joint_3, -t103, s_jaco_j2s6s200_joint_3 * t106),
+        t88,
+        mul_add(c_jaco_j2s6s200_joint_3, -t85, s_jaco_j2s6s200_joint_3 * t86),
     );
-    let t109 = mul_add(
+    let t100 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t101,
-        mul_add(c_jaco_j2s6s200_joint_3, t106, s_jaco_j2s6s200_joint_3 * t103),
+        -t88,
+        mul_add(c_jaco_j2s6s200_joint_3, t86, s_jaco_j2s6s200_joint_3 * t85),
     );
-    let t110 = mul_add(
-        0.00000000000020682310711021444,
-        t108,
-        mul_add(0.0000000000048965888601467475, t104, -t109),
+    let t101 = mul_add(-0.00000000000020682310711021444, t85, -t88);
+    let t102 = jaco_j2s6s200_joint_3_dot * t101;
+    let t103 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t93,
+        mul_add(c_jaco_j2s6s200_joint_3, -t90, s_jaco_j2s6s200_joint_3 * t91),
     );
-    let t111 = p.jaco_j2s6s200_joint_5_origin_z * t110;
-    let t112 = jaco_j2s6s200_joint_4_dot * t110;
-    let t113 = mul_add(s_jaco_j2s6s200_joint_4, -t104, mul_add(t44, t109, t42 * t108));
-    let t114 = mul_add(c_jaco_j2s6s200_joint_4, -t104, mul_add(t45, t109, t43 * t108));
-    let t115 = mul_add(
-        0.00000000000020682310711021444,
-        -t113,
-        mul_add(0.0000000000048965888601467475, t110, t114),
+    let t104 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t93,
+        mul_add(c_jaco_j2s6s200_joint_3, t91, s_jaco_j2s6s200_joint_3 * t90),
     );
-    let t116 = jaco_j2s6s200_joint_5_dot * t115;
-    let t117 = mul_add(c_jaco_j2s6s200_joint_5, t110, mul_add(t57, t114, t55 * t113));
-    let t118 = p.jaco_j2s6s200_joint_6_origin_y * t117;
-    let t119 = mul_add(s_jaco_j2s6s200_joint_5, t110, mul_add(t56, t114, t54 * t113));
+    let t105 = mul_add(-0.00000000000020682310711021444, t90, -t93);
+    let t106 = jaco_j2s6s200_joint_3_dot * t105;
+    let t107 = t97 + t87;
+    let t108 = t98 + t92;
+    let t109 = mul_add(s_jaco_j2s6s200_joint_4, -t101, mul_add(t44, t100, t42 * t99));
+    let t110 = mul_add(c_jaco_j2s6s200_joint_4, -t101, mul_add(t45, t100, t43 * t99));
+    let t111 = mul_add(
+        0.0000000000048965888601467475,
+        t101,
+        mul_add(0.00000000000020682310711021444, t99, -t100),
+    );
+    let t112 = p.jaco_j2s6s200_joint_5_origin_z * t111;
+    let t113 = jaco_j2s6s200_joint_4_dot * t111;
+    let t114 = mul_add(s_jaco_j2s6s200_joint_4, -t105, mul_add(t44, t104, t42 * t103));
+    let t115 = mul_add(c_jaco_j2s6s200_joint_4, -t105, mul_add(t45, t104, t43 * t103));
+    let t116 = mul_add(
+        0.0000000000048965888601467475,
+        t105,
+        mul_add(0.00000000000020682310711021444, t103, -t104),
+    );
+    let t117 = p.jaco_j2s6s200_joint_5_origin_z * t116;
+    let t118 = jaco_j2s6s200_joint_4_dot * t116;
+    let t119 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t101,
+        p.jaco_j2s6s200_joint_4_origin_y * t100,
+    );
     let t120 = mul_add(
-        0.00000000000020682310711021444,
-        t119,
-        mul_add(0.0000000000048965888601467475, t115, -t117),
-    );
-    let t121 = jaco_j2s6s200_joint_6_dot * t120;
-    let t122 = t71;
-    let t123 = mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x);
-    let t124 = mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x);
-    let t125 = (x + t123) + t14;
-    let t126 = (y + t124) + t15;
-    let t127 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t72,
-        p.jaco_j2s6s200_joint_2_origin_y * t75,
-    );
-    let t128 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t97,
-        p.jaco_j2s6s200_joint_2_origin_y * t100,
-    );
-    let t129 = t125 + t127;
-    let t130 = t126 + t128;
-    let t131 = t129 + t82;
-    let t132 = t130 + t107;
-    let t133 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        t79,
-        p.jaco_j2s6s200_joint_4_origin_y * t84,
+        t105,
+        p.jaco_j2s6s200_joint_4_origin_y * t104,
     );
-    let t134 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t104,
-        p.jaco_j2s6s200_joint_4_origin_y * t109,
+    let t121 = t107 + t119;
+    let t122 = t108 + t120;
+    let t123 = mul_add(s_jaco_j2s6s200_joint_5, t111, mul_add(t56, t110, t54 * t109));
+    let t124 = mul_add(c_jaco_j2s6s200_joint_5, t111, mul_add(t57, t110, t55 * t109));
+    let t125 = p.jaco_j2s6s200_joint_6_origin_y * t124;
+    let t126 = mul_add(
+        0.0000000000048965888601467475,
+        t111,
+        mul_add(-0.00000000000020682310711021444, t109, t110),
     );
-    let t135 = t131 + t133;
-    let t136 = t132 + t134;
-    let t137 = t135 + t86;
-    let t138 = t136 + t111;
-    let t139 = t137 + t93;
-    let t140 = t138 + t118;
+    let t127 = jaco_j2s6s200_joint_5_dot * t126;
+    let t128 = mul_add(s_jaco_j2s6s200_joint_5, t116, mul_add(t56, t115, t54 * t114));
+    let t129 = mul_add(c_jaco_j2s6s200_joint_5, t116, mul_add(t57, t115, t55 * t114));
+    let t130 = p.jaco_j2s6s200_joint_6_origin_y * t129;
+    let t131 = mul_add(
+        0.0000000000048965888601467475,
+        t116,
+        mul_add(-0.00000000000020682310711021444, t114, t115),
+    );
+    let t132 = jaco_j2s6s200_joint_5_dot * t131;
+    let t133 = t121 + t112;
+    let t134 = t122 + t117;
+    let t135 = mul_add(
+        0.0000000000048965888601467475,
+        t126,
+        mul_add(0.00000000000020682310711021444, t123, -t124),
+    );
+    let t136 = jaco_j2s6s200_joint_6_dot * t135;
+    let t137 = mul_add(
+        0.0000000000048965888601467475,
+        t131,
+        mul_add(0.00000000000020682310711021444, t128, -t129),
+    );
+    let t138 = jaco_j2s6s200_joint_6_dot * t137;
+    let t139 = t133 + t125;
+    let t140 = t134 + t130;
     let t141 = pitch_dot * t2;
     let t142 = pitch_dot * t3;
     let t143 = mul_add(t142, t1, t141 * t0);
@@ -2676,146 +2698,146 @@ pub fn center_of_mass(
     let t146 = yaw_dot + t6;
     let t147 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t141, t1 * t6));
     let t148 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t142, -t0 * t6));
-    let t149 = mul_add(t124, -t146, t13 * t145);
-    let t150 = mul_add(t13, -t144, t123 * t146);
-    let t151 = mul_add(t123, -t145, t124 * t144);
+    let t149 = mul_add(t74, -t146, t13 * t145);
+    let t150 = mul_add(t13, -t144, t73 * t146);
+    let t151 = mul_add(t73, -t145, t74 * t144);
     let t152 = mul_add(t146, -t15, t23 * t145);
     let t153 = mul_add(t23, -t144, t146 * t14);
     let t154 = mul_add(t145, -t14, t144 * t15);
-    let t155 = (mul_add(t124, -t143, t13 * t148) + mul_add(t146, -t150, t145 * t151))
+    let t155 = (mul_add(t74, -t143, t13 * t148) + mul_add(t146, -t150, t145 * t151))
         + (mul_add(t143, -t15, t23 * t148) + mul_add(t146, -t153, t145 * t154));
-    let t156 = (mul_add(t13, -t147, t123 * t143) + mul_add(t144, -t151, t146 * t149))
+    let t156 = (mul_add(t13, -t147, t73 * t143) + mul_add(t144, -t151, t146 * t149))
         + (mul_add(t23, -t147, t143 * t14) + mul_add(t144, -t154, t146 * t152));
-    let t157 = (mul_add(t123, -t148, t124 * t147) + mul_add(t145, -t149, t144 * t150))
+    let t157 = (mul_add(t73, -t148, t74 * t147) + mul_add(t145, -t149, t144 * t150))
         + (mul_add(t148, -t14, t147 * t15) + mul_add(t145, -t152, t144 * t153));
-    let t158 = t144 + t73;
-    let t159 = t145 + t98;
+    let t158 = t144 + t78;
+    let t159 = t145 + t82;
     let t160 = t146 + t22;
-    let t161 = t147 + mul_add(t146, -t98, t145 * t22);
-    let t162 = t148 + mul_add(t144, -t22, t146 * t73);
-    let t163 = t143 + mul_add(t145, -t73, t144 * t98);
-    let t164 = mul_add(t128, -t160, t33 * t159);
-    let t165 = mul_add(t33, -t158, t127 * t160);
-    let t166 = mul_add(t127, -t159, t128 * t158);
-    let t167 = t155 + (mul_add(t128, -t163, t33 * t162) + mul_add(t160, -t165, t159 * t166));
-    let t168 = t156 + (mul_add(t33, -t161, t127 * t163) + mul_add(t158, -t166, t160 * t164));
-    let t169 = t157 + (mul_add(t127, -t162, t128 * t161) + mul_add(t159, -t164, t158 * t165));
-    let t170 = t158 + t77;
-    let t171 = t159 + t102;
+    let t161 = t147 + mul_add(t146, -t82, t145 * t22);
+    let t162 = t148 + mul_add(t144, -t22, t146 * t78);
+    let t163 = t143 + mul_add(t145, -t78, t144 * t82);
+    let t164 = mul_add(t96, -t160, t33 * t159);
+    let t165 = mul_add(t33, -t158, t95 * t160);
+    let t166 = mul_add(t95, -t159, t96 * t158);
+    let t167 = t155 + (mul_add(t96, -t163, t33 * t162) + mul_add(t160, -t165, t159 * t166));
+    let t168 = t156 + (mul_add(t33, -t161, t95 * t163) + mul_add(t158, -t166, t160 * t164));
+    let t169 = t157 + (mul_add(t95, -t162, t96 * t161) + mul_add(t159, -t164, t158 * t165));
+    let t170 = t158 + t89;
+    let t171 = t159 + t94;
     let t172 = t160 + t32;
-    let t173 = t161 + mul_add(t160, -t102, t159 * t32);
-    let t174 = t162 + mul_add(t158, -t32, t160 * t77);
-    let t175 = t163 + mul_add(t159, -t77, t158 * t102);
-    let t176 = mul_add(t172, -t107, t171 * t36);
-    let t177 = mul_add(t170, -t36, t172 * t82);
-    let t178 = mul_add(t171, -t82, t170 * t107);
-    let t179 = t167 + (mul_add(t175, -t107, t174 * t36) + mul_add(t172, -t177, t171 * t178));
-    let t180 = t168 + (mul_add(t173, -t36, t175 * t82) + mul_add(t170, -t178, t172 * t176));
-    let t181 = t169 + (mul_add(t174, -t82, t173 * t107) + mul_add(t171, -t176, t170 * t177));
-    let t182 = t170 + t80;
-    let t183 = t171 + t105;
+    let t173 = t161 + mul_add(t160, -t94, t159 * t32);
+    let t174 = t162 + mul_add(t158, -t32, t160 * t89);
+    let t175 = t163 + mul_add(t159, -t89, t158 * t94);
+    let t176 = mul_add(t172, -t92, t171 * t36);
+    let t177 = mul_add(t170, -t36, t172 * t87);
+    let t178 = mul_add(t171, -t87, t170 * t92);
+    let t179 = t167 + (mul_add(t175, -t92, t174 * t36) + mul_add(t172, -t177, t171 * t178));
+    let t180 = t168 + (mul_add(t173, -t36, t175 * t87) + mul_add(t170, -t178, t172 * t176));
+    let t181 = t169 + (mul_add(t174, -t87, t173 * t92) + mul_add(t171, -t176, t170 * t177));
+    let t182 = t170 + t102;
+    let t183 = t171 + t106;
     let t184 = t172 + t40;
-    let t185 = t173 + mul_add(t172, -t105, t171 * t40);
-    let t186 = t174 + mul_add(t170, -t40, t172 * t80);
-    let t187 = t175 + mul_add(t171, -t80, t170 * t105);
-    let t188 = mul_add(t134, -t184, t50 * t183);
-    let t189 = mul_add(t50, -t182, t133 * t184);
-    let t190 = mul_add(t133, -t183, t134 * t182);
-    let t191 = t179 + (mul_add(t134, -t187, t50 * t186) + mul_add(t184, -t189, t183 * t190));
-    let t192 = t180 + (mul_add(t50, -t185, t133 * t187) + mul_add(t182, -t190, t184 * t188));
-    let t193 = t181 + (mul_add(t133, -t186, t134 * t185) + mul_add(t183, -t188, t182 * t189));
-    let t194 = t182 + t87;
-    let t195 = t183 + t112;
+    let t185 = t173 + mul_add(t172, -t106, t171 * t40);
+    let t186 = t174 + mul_add(t170, -t40, t172 * t102);
+    let t187 = t175 + mul_add(t171, -t102, t170 * t106);
+    let t188 = mul_add(t120, -t184, t50 * t183);
+    let t189 = mul_add(t50, -t182, t119 * t184);
+    let t190 = mul_add(t119, -t183, t120 * t182);
+    let t191 = t179 + (mul_add(t120, -t187, t50 * t186) + mul_add(t184, -t189, t183 * t190));
+    let t192 = t180 + (mul_add(t50, -t185, t119 * t187) + mul_add(t182, -t190, t184 * t188));
+    let t193 = t181 + (mul_add(t119, -t186, t120 * t185) + mul_add(t183, -t188, t182 * t189));
+    let t194 = t182 + t113;
+    let t195 = t183 + t118;
     let t196 = t184 + t49;
-    let t197 = t185 + mul_add(t184, -t112, t183 * t49);
-    let t198 = t186 + mul_add(t182, -t49, t184 * t87);
-    let t199 = t187 + mul_add(t183, -t87, t182 * t112);
-    let t200 = mul_add(t196, -t111, t195 * t53);
-    let t201 = mul_add(t194, -t53, t196 * t86);
-    let t202 = mul_add(t195, -t86, t194 * t111);
-    let t203 = t191 + (mul_add(t199, -t111, t198 * t53) + mul_add(t196, -t201, t195 * t202));
-    let t204 = t192 + (mul_add(t197, -t53, t199 * t86) + mul_add(t194, -t202, t196 * t200));
-    let t205 = t193 + (mul_add(t198, -t86, t197 * t111) + mul_add(t195, -t200, t194 * t201));
-    let t206 = t194 + t91;
-    let t207 = t195 + t116;
+    let t197 = t185 + mul_add(t184, -t118, t183 * t49);
+    let t198 = t186 + mul_add(t182, -t49, t184 * t113);
+    let t199 = t187 + mul_add(t183, -t113, t182 * t118);
+    let t200 = mul_add(t196, -t117, t195 * t53);
+    let t201 = mul_add(t194, -t53, t196 * t112);
+    let t202 = mul_add(t195, -t112, t194 * t117);
+    let t203 = t191 + (mul_add(t199, -t117, t198 * t53) + mul_add(t196, -t201, t195 * t202));
+    let t204 = t192 + (mul_add(t197, -t53, t199 * t112) + mul_add(t194, -t202, t196 * t200));
+    let t205 = t193 + (mul_add(t198, -t112, t197 * t117) + mul_add(t195, -t200, t194 * t201));
+    let t206 = t194 + t127;
+    let t207 = t195 + t132;
     let t208 = t196 + t61;
-    let t209 = t197 + mul_add(t196, -t116, t195 * t61);
-    let t210 = t198 + mul_add(t194, -t61, t196 * t91);
-    let t211 = t199 + mul_add(t195, -t91, t194 * t116);
-    let t212 = mul_add(t208, -t118, t207 * t63);
-    let t213 = mul_add(t206, -t63, t208 * t93);
-    let t214 = mul_add(t207, -t93, t206 * t118);
-    let t215 = t206 + t96;
-    let t216 = t207 + t121;
+    let t209 = t197 + mul_add(t196, -t132, t195 * t61);
+    let t210 = t198 + mul_add(t194, -t61, t196 * t127);
+    let t211 = t199 + mul_add(t195, -t127, t194 * t132);
+    let t212 = mul_add(t208, -t130, t207 * t63);
+    let t213 = mul_add(t206, -t63, t208 * t125);
+    let t214 = mul_add(t207, -t125, t206 * t130);
+    let t215 = t206 + t136;
+    let t216 = t207 + t138;
     let t217 = t208 + t69;
-    let t218 = t209 + mul_add(t208, -t121, t207 * t69);
-    let t219 = t210 + mul_add(t206, -t69, t208 * t96);
-    let t220 = t211 + mul_add(t207, -t96, t206 * t121);
-    let t221 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t72, p.jaco_j2s6s200_joint_1_com_y * t75);
-    let t222 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t97, p.jaco_j2s6s200_joint_1_com_y * t100);
+    let t218 = t209 + mul_add(t208, -t138, t207 * t69);
+    let t219 = t210 + mul_add(t206, -t69, t208 * t136);
+    let t220 = t211 + mul_add(t207, -t136, t206 * t138);
+    let t221 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t77, p.jaco_j2s6s200_joint_1_com_y * t76);
+    let t222 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t81, p.jaco_j2s6s200_joint_1_com_y * t80);
     let t223 = mul_add(t21, p.jaco_j2s6s200_joint_1_com_z, t20 * p.jaco_j2s6s200_joint_1_com_y);
     let t224 = mul_add(t160, -t222, t159 * t223);
     let t225 = mul_add(t158, -t223, t160 * t221);
     let t226 = mul_add(t159, -t221, t158 * t222);
-    let t227 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t76, p.jaco_j2s6s200_joint_2_com_y * t81);
-    let t228 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t101, p.jaco_j2s6s200_joint_2_com_y * t106);
+    let t227 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t88, p.jaco_j2s6s200_joint_2_com_y * t86);
+    let t228 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t93, p.jaco_j2s6s200_joint_2_com_y * t91);
     let t229 = mul_add(t31, p.jaco_j2s6s200_joint_2_com_z, t30 * p.jaco_j2s6s200_joint_2_com_y);
-    let t230 = p.jaco_j2s6s200_joint_2_mass * (t129 + t227);
-    let t231 = mul_add(p.jaco_j2s6s200_joint_1_mass, t125 + t221, t230);
-    let t232 = p.jaco_j2s6s200_joint_2_mass * (t130 + t228);
-    let t233 = mul_add(p.jaco_j2s6s200_joint_1_mass, t126 + t222, t232);
+    let t230 = p.jaco_j2s6s200_joint_2_mass * (t97 + t227);
+    let t231 = mul_add(p.jaco_j2s6s200_joint_1_mass, t83 + t221, t230);
+    let t232 = p.jaco_j2s6s200_joint_2_mass * (t98 + t228);
+    let t233 = mul_add(p.jaco_j2s6s200_joint_1_mass, t84 + t222, t232);
     let t234 = p.jaco_j2s6s200_joint_2_mass * (t34 + t229);
     let t235 = mul_add(p.jaco_j2s6s200_joint_1_mass, t24 + t223, t234);
     let t236 = mul_add(t172, -t228, t171 * t229);
     let t237 = mul_add(t170, -t229, t172 * t227);
     let t238 = mul_add(t171, -t227, t170 * t228);
-    let t239 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t79, p.jaco_j2s6s200_joint_3_com_y * t84);
-    let t240 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t104, p.jaco_j2s6s200_joint_3_com_y * t109);
+    let t239 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t101, p.jaco_j2s6s200_joint_3_com_y * t100);
+    let t240 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t105, p.jaco_j2s6s200_joint_3_com_y * t104);
     let t241 = mul_add(t39, p.jaco_j2s6s200_joint_3_com_z, t38 * p.jaco_j2s6s200_joint_3_com_y);
     let t242 = mul_add(t184, -t240, t183 * t241);
     let t243 = mul_add(t182, -t241, t184 * t239);
     let t244 = mul_add(t183, -t239, t182 * t240);
-    let t245 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t85, p.jaco_j2s6s200_joint_4_com_y * t89);
-    let t246 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t110, p.jaco_j2s6s200_joint_4_com_y * t114);
+    let t245 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t111, p.jaco_j2s6s200_joint_4_com_y * t110);
+    let t246 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t116, p.jaco_j2s6s200_joint_4_com_y * t115);
     let t247 = mul_add(t48, p.jaco_j2s6s200_joint_4_com_z, t47 * p.jaco_j2s6s200_joint_4_com_y);
-    let t248 = p.jaco_j2s6s200_joint_4_mass * (t135 + t245);
-    let t249 = mul_add(p.jaco_j2s6s200_joint_3_mass, t131 + t239, t248);
-    let t250 = p.jaco_j2s6s200_joint_4_mass * (t136 + t246);
-    let t251 = mul_add(p.jaco_j2s6s200_joint_3_mass, t132 + t240, t250);
+    let t248 = p.jaco_j2s6s200_joint_4_mass * (t121 + t245);
+    let t249 = mul_add(p.jaco_j2s6s200_joint_3_mass, t107 + t239, t248);
+    let t250 = p.jaco_j2s6s200_joint_4_mass * (t122 + t246);
+    let t251 = mul_add(p.jaco_j2s6s200_joint_3_mass, t108 + t240, t250);
     let t252 = p.jaco_j2s6s200_joint_4_mass * (t51 + t247);
     let t253 = mul_add(p.jaco_j2s6s200_joint_3_mass, t41 + t241, t252);
     let t254 = mul_add(t196, -t246, t195 * t247);
     let t255 = mul_add(t194, -t247, t196 * t245);
     let t256 = mul_add(t195, -t245, t194 * t246);
-    let t257 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t90, p.jaco_j2s6s200_joint_5_com_y * t92);
-    let t258 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t115, p.jaco_j2s6s200_joint_5_com_y * t117);
+    let t257 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t126, p.jaco_j2s6s200_joint_5_com_y * t124);
+    let t258 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t131, p.jaco_j2s6s200_joint_5_com_y * t129);
     let t259 = mul_add(t60, p.jaco_j2s6s200_joint_5_com_z, t59 * p.jaco_j2s6s200_joint_5_com_y);
     let t260 = mul_add(t208, -t258, t207 * t259);
     let t261 = mul_add(t206, -t259, t208 * t257);
     let t262 = mul_add(t207, -t257, t206 * t258);
     let t263 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
-        t95,
+        t135,
         mul_add(
             p.jaco_j2s6s200_joint_6_com_y,
-            mul_add(c_jaco_j2s6s200_joint_6, -t90, mul_add(t67, t92, t65 * t94)),
+            mul_add(c_jaco_j2s6s200_joint_6, -t126, mul_add(t67, t124, t65 * t123)),
             p.jaco_j2s6s200_joint_6_com_x * mul_add(
                 s_jaco_j2s6s200_joint_6,
-                -t90,
-                mul_add(t66, t92, t64 * t94),
+                -t126,
+                mul_add(t66, t124, t64 * t123),
             ),
         ),
     );
     let t264 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
-        t120,
+        t137,
         mul_add(
             p.jaco_j2s6s200_joint_6_com_y,
-            mul_add(c_jaco_j2s6s200_joint_6, -t115, mul_add(t67, t117, t65 * t119)),
+            mul_add(c_jaco_j2s6s200_joint_6, -t131, mul_add(t67, t129, t65 * t128)),
             p.jaco_j2s6s200_joint_6_com_x * mul_add(
                 s_jaco_j2s6s200_joint_6,
-                -t115,
-                mul_add(t66, t117, t64 * t119),
+                -t131,
+                mul_add(t66, t129, t64 * t128),
             ),
         ),
     );
@@ -2833,9 +2855,9 @@ pub fn center_of_mass(
         ),
     );
     let t266 = p.jaco_j2s6s200_joint_6_mass * (t139 + t263);
-    let t267 = mul_add(p.jaco_j2s6s200_joint_5_mass, t137 + t257, t266);
+    let t267 = mul_add(p.jaco_j2s6s200_joint_5_mass, t133 + t257, t266);
     let t268 = p.jaco_j2s6s200_joint_6_mass * (t140 + t264);
-    let t269 = mul_add(p.jaco_j2s6s200_joint_5_mass, t138 + t258, t268);
+    let t269 = mul_add(p.jaco_j2s6s200_joint_5_mass, t134 + t258, t268);
     let t270 = p.jaco_j2s6s200_joint_6_mass * (t70 + t265);
     let t271 = mul_add(p.jaco_j2s6s200_joint_5_mass, t62 + t259, t270);
     let t272 = mul_add(t217, -t264, t216 * t265);
@@ -2859,7 +2881,7 @@ pub fn center_of_mass(
         )
             + mul_add(
                 p.jaco_j2s6s200_joint_6_mass,
-                (t203 + (mul_add(t211, -t118, t210 * t63) + mul_add(t208, -t213, t207 * t214)))
+                (t203 + (mul_add(t211, -t130, t210 * t63) + mul_add(t208, -t213, t207 * t214)))
                     + (mul_add(t220, -t264, t219 * t265) + mul_add(t217, -t273, t216 * t274)),
                 p.jaco_j2s6s200_joint_5_mass * (t203
                         + (mul_add(t211, -t258, t210 * t259) + mul_add(t208, -t261, t207 * t262))),
@@ -2881,7 +2903,7 @@ pub fn center_of_mass(
         )
             + mul_add(
                 p.jaco_j2s6s200_joint_6_mass,
-                (t204 + (mul_add(t209, -t63, t211 * t93) + mul_add(t206, -t214, t208 * t212)))
+                (t204 + (mul_add(t209, -t63, t211 * t125) + mul_add(t206, -t214, t208 * t212)))
                     + (mul_add(t218, -t265, t220 * t263) + mul_add(t215, -t274, t217 * t272)),
                 p.jaco_j2s6s200_joint_5_mass * (t204
                         + (mul_add(t209, -t259, t211 * t257) + mul_add(t206, -t262, t208 * t260))),
@@ -2903,7 +2925,7 @@ pub fn center_of_mass(
         )
             + mul_add(
                 p.jaco_j2s6s200_joint_6_mass,
-                (t205 + (mul_add(t210, -t93, t209 * t118) + mul_add(t207, -t212, t206 * t213)))
+                (t205 + (mul_add(t210, -t125, t209 * t130) + mul_add(t207, -t212, t206 * t213)))
                     + (mul_add(t219, -t263, t218 * t264) + mul_add(t216, -t272, t215 * t273)),
                 p.jaco_j2s6s200_joint_5_mass * (t205
                         + (mul_add(t210, -t257, t209 * t258) + mul_add(t207, -t260, t206 * t261))),
@@ -2926,45 +2948,45 @@ pub fn center_of_mass(
     com_jacobian[1][4] = -c_yaw * t281 / t275;
     com_jacobian[1][5] = mul_add(t281, t3, s_roll * t279) / t275;
     let t282 = t71 + t52 + t35;
-    let t283 = mul_add(t125, -t282, t267 + t249 + t231);
-    let t284 = mul_add(t126, -t282, t269 + t251 + t233);
-    com_jacobian[2][6] = mul_add(t97, -t283, t72 * t284) / t275;
+    let t283 = mul_add(t83, -t282, t267 + t249 + t231);
+    let t284 = mul_add(t84, -t282, t269 + t251 + t233);
+    com_jacobian[2][6] = mul_add(t81, -t283, t77 * t284) / t275;
     let t285 = mul_add(t24, -t282, t271 + t253 + t235);
-    com_jacobian[0][6] = mul_add(t21, -t284, t97 * t285) / t275;
-    com_jacobian[1][6] = mul_add(t72, -t285, t21 * t283) / t275;
+    com_jacobian[0][6] = mul_add(t21, -t284, t81 * t285) / t275;
+    com_jacobian[1][6] = mul_add(t77, -t285, t21 * t283) / t275;
     let t286 = p.jaco_j2s6s200_joint_2_mass + t71 + t52;
-    let t287 = mul_add(t129, -t286, t230 + t267 + t249);
-    let t288 = mul_add(t130, -t286, t232 + t269 + t251);
-    com_jacobian[2][7] = mul_add(t101, -t287, t76 * t288) / t275;
+    let t287 = mul_add(t97, -t286, t230 + t267 + t249);
+    let t288 = mul_add(t98, -t286, t232 + t269 + t251);
+    com_jacobian[2][7] = mul_add(t93, -t287, t88 * t288) / t275;
     let t289 = mul_add(t34, -t286, t234 + t271 + t253);
-    com_jacobian[0][7] = mul_add(t31, -t288, t101 * t289) / t275;
-    com_jacobian[1][7] = mul_add(t76, -t289, t31 * t287) / t275;
+    com_jacobian[0][7] = mul_add(t31, -t288, t93 * t289) / t275;
+    com_jacobian[1][7] = mul_add(t88, -t289, t31 * t287) / t275;
     let t290 = t71 + t52;
-    let t291 = mul_add(t131, -t290, t267 + t249);
-    let t292 = mul_add(t132, -t290, t269 + t251);
-    com_jacobian[2][8] = mul_add(t104, -t291, t79 * t292) / t275;
+    let t291 = mul_add(t107, -t290, t267 + t249);
+    let t292 = mul_add(t108, -t290, t269 + t251);
+    com_jacobian[2][8] = mul_add(t105, -t291, t101 * t292) / t275;
     let t293 = mul_add(t41, -t290, t271 + t253);
-    com_jacobian[0][8] = mul_add(t39, -t292, t104 * t293) / t275;
-    com_jacobian[1][8] = mul_add(t79, -t293, t39 * t291) / t275;
+    com_jacobian[0][8] = mul_add(t39, -t292, t105 * t293) / t275;
+    com_jacobian[1][8] = mul_add(t101, -t293, t39 * t291) / t275;
     let t294 = p.jaco_j2s6s200_joint_4_mass + t71;
-    let t295 = mul_add(t135, -t294, t248 + t267);
-    let t296 = mul_add(t136, -t294, t250 + t269);
-    com_jacobian[2][9] = mul_add(t110, -t295, t85 * t296) / t275;
+    let t295 = mul_add(t121, -t294, t248 + t267);
+    let t296 = mul_add(t122, -t294, t250 + t269);
+    com_jacobian[2][9] = mul_add(t116, -t295, t111 * t296) / t275;
     let t297 = mul_add(t51, -t294, t252 + t271);
-    com_jacobian[0][9] = mul_add(t48, -t296, t110 * t297) / t275;
-    com_jacobian[1][9] = mul_add(t85, -t297, t48 * t295) / t275;
-    let t298 = mul_add(t122, -t137, t267);
-    let t299 = mul_add(t122, -t138, t269);
-    com_jacobian[2][10] = mul_add(t115, -t298, t90 * t299) / t275;
-    let t300 = mul_add(t62, -t122, t271);
-    com_jacobian[0][10] = mul_add(t60, -t299, t115 * t300) / t275;
-    com_jacobian[1][10] = mul_add(t90, -t300, t60 * t298) / t275;
+    com_jacobian[0][9] = mul_add(t48, -t296, t116 * t297) / t275;
+    com_jacobian[1][9] = mul_add(t111, -t297, t48 * t295) / t275;
+    let t298 = mul_add(t72, -t133, t267);
+    let t299 = mul_add(t72, -t134, t269);
+    com_jacobian[2][10] = mul_add(t131, -t298, t126 * t299) / t275;
+    let t300 = mul_add(t62, -t72, t271);
+    com_jacobian[0][10] = mul_add(t60, -t299, t131 * t300) / t275;
+    com_jacobian[1][10] = mul_add(t126, -t300, t60 * t298) / t275;
     let t301 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t139, t266);
     let t302 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t140, t268);
-    com_jacobian[2][11] = mul_add(t120, -t301, t95 * t302) / t275;
+    com_jacobian[2][11] = mul_add(t137, -t301, t135 * t302) / t275;
     let t303 = mul_add(t70, -p.jaco_j2s6s200_joint_6_mass, t270);
-    com_jacobian[0][11] = mul_add(t68, -t302, t120 * t303) / t275;
-    com_jacobian[1][11] = mul_add(t95, -t303, t68 * t301) / t275;
+    com_jacobian[0][11] = mul_add(t68, -t302, t137 * t303) / t275;
+    com_jacobian[1][11] = mul_add(t135, -t303, t68 * t301) / t275;
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -3220,161 +3242,33 @@ pub fn centroidal_angular_momentum(
     let t86 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_x;
     let t87 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_y;
     let t88 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_z;
-    let t89 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t9,
-        mul_add(0.00000000000020682310711021444, t3, -t10),
-    );
-    let t90 = jaco_j2s6s200_joint_1_dot * t89;
-    let t91 = mul_add(
-        0.00000000000020682310711021444 * t10,
-        c_jaco_j2s6s200_joint_1,
-        mul_add(t18, -t3, t9 * t17),
-    );
-    let t92 = mul_add(
-        0.00000000000020682310711021444 * t10,
-        -s_jaco_j2s6s200_joint_1,
-        mul_add(t19, -t3, t9 * t18),
-    );
-    let t93 = mul_add(
-        0.00000000000020682310711021444,
-        t91,
-        mul_add(0.0000000000048965888601467475, t89, -t92),
-    );
-    let t94 = jaco_j2s6s200_joint_2_dot * t93;
-    let t95 = mul_add(s_jaco_j2s6s200_joint_2, -t89, mul_add(t31, t92, t29 * t91));
-    let t96 = mul_add(0.00000000000020682310711021444, -t95, -t93);
-    let t97 = jaco_j2s6s200_joint_3_dot * t96;
-    let t98 = mul_add(c_jaco_j2s6s200_joint_2, -t89, mul_add(t32, t92, t30 * t91));
-    let t99 = p.jaco_j2s6s200_joint_3_origin_y * t98;
-    let t100 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t93,
-        mul_add(c_jaco_j2s6s200_joint_3, -t95, s_jaco_j2s6s200_joint_3 * t98),
-    );
-    let t101 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t93,
-        mul_add(c_jaco_j2s6s200_joint_3, t98, s_jaco_j2s6s200_joint_3 * t95),
-    );
-    let t102 = mul_add(
-        0.00000000000020682310711021444,
-        t100,
-        mul_add(0.0000000000048965888601467475, t96, -t101),
-    );
-    let t103 = p.jaco_j2s6s200_joint_5_origin_z * t102;
-    let t104 = jaco_j2s6s200_joint_4_dot * t102;
-    let t105 = mul_add(s_jaco_j2s6s200_joint_4, -t96, mul_add(t52, t101, t50 * t100));
-    let t106 = mul_add(c_jaco_j2s6s200_joint_4, -t96, mul_add(t53, t101, t51 * t100));
-    let t107 = mul_add(
-        0.00000000000020682310711021444,
-        -t105,
-        mul_add(0.0000000000048965888601467475, t102, t106),
-    );
-    let t108 = jaco_j2s6s200_joint_5_dot * t107;
-    let t109 = mul_add(c_jaco_j2s6s200_joint_5, t102, mul_add(t66, t106, t64 * t105));
-    let t110 = p.jaco_j2s6s200_joint_6_origin_y * t109;
-    let t111 = mul_add(s_jaco_j2s6s200_joint_5, t102, mul_add(t65, t106, t63 * t105));
-    let t112 = mul_add(
-        0.00000000000020682310711021444,
-        t111,
-        mul_add(0.0000000000048965888601467475, t107, -t109),
-    );
-    let t113 = jaco_j2s6s200_joint_6_dot * t112;
-    let t114 = mul_add(c_jaco_j2s6s200_joint_6, -t107, mul_add(t78, t109, t76 * t111));
-    let t115 = mul_add(s_jaco_j2s6s200_joint_6, -t107, mul_add(t77, t109, t75 * t111));
-    let t116 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t11,
-        mul_add(-0.00000000000020682310711021444, t2, -t12),
-    );
-    let t117 = jaco_j2s6s200_joint_1_dot * t116;
-    let t118 = mul_add(
-        0.00000000000020682310711021444 * t12,
-        c_jaco_j2s6s200_joint_1,
-        mul_add(t18, t2, t11 * t17),
-    );
-    let t119 = mul_add(
-        0.00000000000020682310711021444 * t12,
-        -s_jaco_j2s6s200_joint_1,
-        mul_add(t19, t2, t11 * t18),
-    );
-    let t120 = mul_add(
-        0.00000000000020682310711021444,
-        t118,
-        mul_add(0.0000000000048965888601467475, t116, -t119),
-    );
-    let t121 = jaco_j2s6s200_joint_2_dot * t120;
-    let t122 = mul_add(s_jaco_j2s6s200_joint_2, -t116, mul_add(t31, t119, t29 * t118));
-    let t123 = mul_add(0.00000000000020682310711021444, -t122, -t120);
-    let t124 = jaco_j2s6s200_joint_3_dot * t123;
-    let t125 = mul_add(c_jaco_j2s6s200_joint_2, -t116, mul_add(t32, t119, t30 * t118));
-    let t126 = p.jaco_j2s6s200_joint_3_origin_y * t125;
-    let t127 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t120,
-        mul_add(c_jaco_j2s6s200_joint_3, -t122, s_jaco_j2s6s200_joint_3 * t125),
-    );
-    let t128 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t120,
-        mul_add(c_jaco_j2s6s200_joint_3, t125, s_jaco_j2s6s200_joint_3 * t122),
-    );
-    let t129 = mul_add(
-        0.00000000000020682310711021444,
-        t127,
-        mul_add(0.0000000000048965888601467475, t123, -t128),
-    );
-    let t130 = p.jaco_j2s6s200_joint_5_origin_z * t129;
-    let t131 = jaco_j2s6s200_joint_4_dot * t129;
-    let t132 = mul_add(s_jaco_j2s6s200_joint_4, -t123, mul_add(t52, t128, t50 * t127));
-    let t133 = mul_add(c_jaco_j2s6s200_joint_4, -t123, mul_add(t53, t128, t51 * t127));
-    let t134 = mul_add(
-        0.00000000000020682310711021444,
-        -t132,
-        mul_add(0.0000000000048965888601467475, t129, t133),
-    );
-    let t135 = jaco_j2s6s200_joint_5_dot * t134;
-    let t136 = mul_add(c_jaco_j2s6s200_joint_5, t129, mul_add(t66, t133, t64 * t132));
-    let t137 = p.jaco_j2s6s200_joint_6_origin_y * t136;
-    let t138 = mul_add(s_jaco_j2s6s200_joint_5, t129, mul_add(t65, t133, t63 * t132));
-    let t139 = mul_add(
-        0.00000000000020682310711021444,
-        t138,
-        mul_add(0.0000000000048965888601467475, t134, -t136),
-    );
-    let t140 = jaco_j2s6s200_joint_6_dot * t139;
-    let t141 = mul_add(c_jaco_j2s6s200_joint_6, -t134, mul_add(t78, t136, t76 * t138));
-    let t142 = mul_add(s_jaco_j2s6s200_joint_6, -t134, mul_add(t77, t136, t75 * t138));
-    let t143 = t88;
-    let t144 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t87, p.jaco_j2s6s200_joint_6_inertia_yz);
-    let t145 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t86, p.jaco_j2s6s200_joint_6_inertia_xz);
-    let t146 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+    let t89 = p.jaco_j2s6s200_joint_1_mass * mul_add(
         p.jaco_j2s6s200_joint_1_com_z,
         p.jaco_j2s6s200_joint_1_com_z,
         p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
     );
-    let t147 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+    let t90 = p.jaco_j2s6s200_joint_2_mass * mul_add(
         p.jaco_j2s6s200_joint_2_com_z,
         p.jaco_j2s6s200_joint_2_com_z,
         p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
     );
-    let t148 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+    let t91 = p.jaco_j2s6s200_joint_3_mass * mul_add(
         p.jaco_j2s6s200_joint_3_com_z,
         p.jaco_j2s6s200_joint_3_com_z,
         p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
     );
-    let t149 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+    let t92 = p.jaco_j2s6s200_joint_4_mass * mul_add(
         p.jaco_j2s6s200_joint_4_com_z,
         p.jaco_j2s6s200_joint_4_com_z,
         p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
     );
-    let t150 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+    let t93 = p.jaco_j2s6s200_joint_5_mass * mul_add(
         p.jaco_j2s6s200_joint_5_com_z,
         p.jaco_j2s6s200_joint_5_com_z,
         p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
     );
-    let t151 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+    let t94 = t88;
+    let t95 = p.jaco_j2s6s200_joint_6_mass * mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
         p.jaco_j2s6s200_joint_6_com_z,
         mul_add(
@@ -3383,593 +3277,617 @@ pub fn centroidal_angular_momentum(
             p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
         ),
     );
-    let t152 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t86, p.jaco_j2s6s200_joint_6_inertia_xx)
-        + t151;
-    let t153 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t86, p.jaco_j2s6s200_joint_6_inertia_xy);
-    let t154 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t87, p.jaco_j2s6s200_joint_6_inertia_yy)
-        + t151;
-    let t155 = mul_add(
+    let t96 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t86, p.jaco_j2s6s200_joint_6_inertia_xx)
+        + t95;
+    let t97 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t86, p.jaco_j2s6s200_joint_6_inertia_xy);
+    let t98 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t86, p.jaco_j2s6s200_joint_6_inertia_xz);
+    let t99 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_y,
+        -t87,
+        p.jaco_j2s6s200_joint_6_inertia_yy + t95,
+    );
+    let t100 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t87, p.jaco_j2s6s200_joint_6_inertia_yz);
+    let t101 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
         -t88,
-        p.jaco_j2s6s200_joint_6_inertia_zz + t151,
+        p.jaco_j2s6s200_joint_6_inertia_zz + t95,
     );
-    let t156 = mul_add(t76, t87, mul_add(t75, t86, 0.00000000000020682310711021444 * t143));
-    let t157 = mul_add(t78, t87, mul_add(t77, t86, -t143));
-    let t158 = mul_add(
+    let t102 = mul_add(t76, t87, mul_add(t75, t86, 0.00000000000020682310711021444 * t94));
+    let t103 = mul_add(t78, t87, mul_add(t77, t86, -t94));
+    let t104 = mul_add(
         c_jaco_j2s6s200_joint_6,
         -t87,
-        mul_add(s_jaco_j2s6s200_joint_6, -t86, 0.0000000000048965888601467475 * t143),
+        mul_add(s_jaco_j2s6s200_joint_6, -t86, 0.0000000000048965888601467475 * t94),
     );
-    let t159 = mul_add(t76, t153, mul_add(t75, t152, 0.00000000000020682310711021444 * t145));
-    let t160 = mul_add(t76, t154, mul_add(t75, t153, 0.00000000000020682310711021444 * t144));
-    let t161 = mul_add(0.00000000000020682310711021444, t155, mul_add(t75, t145, t76 * t144));
-    let t162 = mul_add(t78, t153, mul_add(t77, t152, -t145));
-    let t163 = mul_add(t78, t154, mul_add(t77, t153, -t144));
-    let t164 = mul_add(t77, t145, mul_add(t78, t144, -t155));
-    let t165 = mul_add(
+    let t105 = mul_add(t76, t97, mul_add(t75, t96, 0.00000000000020682310711021444 * t98));
+    let t106 = mul_add(t76, t99, mul_add(t75, t97, 0.00000000000020682310711021444 * t100));
+    let t107 = mul_add(t76, t100, mul_add(t75, t98, 0.00000000000020682310711021444 * t101));
+    let t108 = mul_add(t78, t97, mul_add(t77, t96, -t98));
+    let t109 = mul_add(t78, t99, mul_add(t77, t97, -t100));
+    let t110 = mul_add(t78, t100, mul_add(t77, t98, -t101));
+    let t111 = mul_add(
         c_jaco_j2s6s200_joint_6,
-        -t160,
-        mul_add(s_jaco_j2s6s200_joint_6, -t159, 0.0000000000048965888601467475 * t161),
+        -t106,
+        mul_add(s_jaco_j2s6s200_joint_6, -t105, 0.0000000000048965888601467475 * t107),
     );
-    let t166 = mul_add(
+    let t112 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_6_origin_y,
-        t157,
+        t103,
         p.jaco_j2s6s200_joint_6_origin_y * t84,
     );
-    let t167 = mul_add(
+    let t113 = mul_add(
         p.jaco_j2s6s200_joint_6_origin_y,
-        -t156,
-        mul_add(t78, t160, mul_add(t77, t159, -t161)),
+        -t102,
+        mul_add(t78, t106, mul_add(t77, t105, -t107)),
     );
-    let t168 = (p.jaco_j2s6s200_joint_5_inertia_xx + t150)
-        + (mul_add(t76, t160, mul_add(t75, t159, 0.00000000000020682310711021444 * t161)) + t166);
-    let t169 = (mul_add(p.jaco_j2s6s200_joint_5_com_y, -t72, p.jaco_j2s6s200_joint_5_inertia_yy)
-            + t150)
-        + mul_add(t78, t163, mul_add(t77, t162, -t164));
-    let t170 = mul_add(
+    let t114 = (p.jaco_j2s6s200_joint_5_inertia_xx + t93)
+        + (mul_add(t76, t106, mul_add(t75, t105, 0.00000000000020682310711021444 * t107)) + t112);
+    let t115 = mul_add(
+        p.jaco_j2s6s200_joint_5_com_y,
+        -t72,
+        p.jaco_j2s6s200_joint_5_inertia_yy + t93,
+    )
+        + mul_add(t78, t109, mul_add(t77, t108, -t110));
+    let t116 = mul_add(
         -p.jaco_j2s6s200_joint_5_com_z,
         t72,
         mul_add(
             p.jaco_j2s6s200_joint_6_origin_y,
-            -t158,
+            -t104,
             mul_add(
                 c_jaco_j2s6s200_joint_6,
-                -t163,
-                mul_add(s_jaco_j2s6s200_joint_6, -t162, 0.0000000000048965888601467475 * t164),
+                -t109,
+                mul_add(s_jaco_j2s6s200_joint_6, -t108, 0.0000000000048965888601467475 * t110),
             ),
         ),
     );
-    let t171 = mul_add(
+    let t117 = mul_add(
         p.jaco_j2s6s200_joint_5_com_z,
         -t73,
-        p.jaco_j2s6s200_joint_5_inertia_zz + t150,
+        p.jaco_j2s6s200_joint_5_inertia_zz + t93,
     )
         + (mul_add(
                 c_jaco_j2s6s200_joint_6,
                 -mul_add(
                     c_jaco_j2s6s200_joint_6,
-                    -t154,
-                    mul_add(s_jaco_j2s6s200_joint_6, -t153, 0.0000000000048965888601467475 * t144),
+                    -t99,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t97, 0.0000000000048965888601467475 * t100),
                 ),
                 mul_add(
                     s_jaco_j2s6s200_joint_6,
                     -mul_add(
                         c_jaco_j2s6s200_joint_6,
-                        -t153,
+                        -t97,
                         mul_add(
                             s_jaco_j2s6s200_joint_6,
-                            -t152,
-                            0.0000000000048965888601467475 * t145,
+                            -t96,
+                            0.0000000000048965888601467475 * t98,
                         ),
                     ),
                     0.0000000000048965888601467475 * mul_add(
-                        0.0000000000048965888601467475,
-                        t155,
-                        mul_add(s_jaco_j2s6s200_joint_6, -t145, -c_jaco_j2s6s200_joint_6 * t144),
+                        c_jaco_j2s6s200_joint_6,
+                        -t100,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_6,
+                            -t98,
+                            0.0000000000048965888601467475 * t101,
+                        ),
                     ),
                 ),
             )
-                + t166);
-    let t172 = t85;
-    let t173 = p.jaco_j2s6s200_joint_5_origin_z * t172;
-    let t174 = t72 + (t157 + t84);
-    let t175 = t73 + t158;
-    let t176 = mul_add(t64, t174, mul_add(t63, t156, -0.00000000000020682310711021444 * t175));
-    let t177 = mul_add(t66, t174, mul_add(t65, t156, t175));
-    let t178 = mul_add(
+                + t112);
+    let t118 = t85;
+    let t119 = p.jaco_j2s6s200_joint_5_origin_z * t118;
+    let t120 = t72 + (t103 + t84);
+    let t121 = t73 + t104;
+    let t122 = mul_add(t64, t120, mul_add(t63, t102, -0.00000000000020682310711021444 * t121));
+    let t123 = mul_add(t66, t120, mul_add(t65, t102, t121));
+    let t124 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t174,
-        mul_add(s_jaco_j2s6s200_joint_5, t156, 0.0000000000048965888601467475 * t175),
+        t120,
+        mul_add(s_jaco_j2s6s200_joint_5, t102, 0.0000000000048965888601467475 * t121),
     );
-    let t179 = mul_add(t64, t167, mul_add(t63, t168, -0.00000000000020682310711021444 * t165));
-    let t180 = mul_add(t64, t169, mul_add(t63, t167, -0.00000000000020682310711021444 * t170));
-    let t181 = mul_add(t64, t170, mul_add(t63, t165, -0.00000000000020682310711021444 * t171));
-    let t182 = mul_add(t66, t167, mul_add(t65, t168, t165));
-    let t183 = mul_add(t66, t169, mul_add(t65, t167, t170));
-    let t184 = mul_add(t66, t170, mul_add(t65, t165, t171));
-    let t185 = mul_add(t66, t180, mul_add(t65, t179, t181));
-    let t186 = mul_add(
+    let t125 = mul_add(t64, t113, mul_add(t63, t114, -0.00000000000020682310711021444 * t111));
+    let t126 = mul_add(t64, t115, mul_add(t63, t113, -0.00000000000020682310711021444 * t116));
+    let t127 = mul_add(t64, t116, mul_add(t63, t111, -0.00000000000020682310711021444 * t117));
+    let t128 = mul_add(t66, t113, mul_add(t65, t114, t111));
+    let t129 = mul_add(t66, t115, mul_add(t65, t113, t116));
+    let t130 = mul_add(t66, t116, mul_add(t65, t111, t117));
+    let t131 = mul_add(t66, t126, mul_add(t65, t125, t127));
+    let t132 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_5_origin_z,
-        t178,
-        p.jaco_j2s6s200_joint_5_origin_z * t173,
+        t124,
+        p.jaco_j2s6s200_joint_5_origin_z * t119,
     );
-    let t187 = mul_add(
+    let t133 = mul_add(
         p.jaco_j2s6s200_joint_5_origin_z,
-        -t176,
+        -t122,
         mul_add(
             c_jaco_j2s6s200_joint_5,
-            t180,
-            mul_add(s_jaco_j2s6s200_joint_5, t179, 0.0000000000048965888601467475 * t181),
+            t126,
+            mul_add(s_jaco_j2s6s200_joint_5, t125, 0.0000000000048965888601467475 * t127),
         ),
     );
-    let t188 = (p.jaco_j2s6s200_joint_4_inertia_xx + t149)
-        + (mul_add(t64, t180, mul_add(t63, t179, -0.00000000000020682310711021444 * t181)) + t186);
-    let t189 = (mul_add(p.jaco_j2s6s200_joint_4_com_y, -t60, p.jaco_j2s6s200_joint_4_inertia_yy)
-            + t149)
-        + (mul_add(t66, t183, mul_add(t65, t182, t184)) + t186);
-    let t190 = mul_add(
+    let t134 = (p.jaco_j2s6s200_joint_4_inertia_xx + t92)
+        + (mul_add(t64, t126, mul_add(t63, t125, -0.00000000000020682310711021444 * t127)) + t132);
+    let t135 = mul_add(
+        p.jaco_j2s6s200_joint_4_com_y,
+        -t60,
+        p.jaco_j2s6s200_joint_4_inertia_yy + t92,
+    )
+        + (mul_add(t66, t129, mul_add(t65, t128, t130)) + t132);
+    let t136 = mul_add(
         -p.jaco_j2s6s200_joint_4_com_z,
         t60,
         mul_add(
             p.jaco_j2s6s200_joint_5_origin_z,
-            -t177,
+            -t123,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t183,
-                mul_add(s_jaco_j2s6s200_joint_5, t182, 0.0000000000048965888601467475 * t184),
+                t129,
+                mul_add(s_jaco_j2s6s200_joint_5, t128, 0.0000000000048965888601467475 * t130),
             ),
         ),
     );
-    let t191 = mul_add(
+    let t137 = mul_add(
         p.jaco_j2s6s200_joint_4_com_z,
         -t61,
-        p.jaco_j2s6s200_joint_4_inertia_zz + t149,
+        p.jaco_j2s6s200_joint_4_inertia_zz + t92,
     )
         + mul_add(
             c_jaco_j2s6s200_joint_5,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t169,
-                mul_add(s_jaco_j2s6s200_joint_5, t167, 0.0000000000048965888601467475 * t170),
+                t115,
+                mul_add(s_jaco_j2s6s200_joint_5, t113, 0.0000000000048965888601467475 * t116),
             ),
             mul_add(
                 s_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t167,
-                    mul_add(s_jaco_j2s6s200_joint_5, t168, 0.0000000000048965888601467475 * t165),
+                    t113,
+                    mul_add(s_jaco_j2s6s200_joint_5, t114, 0.0000000000048965888601467475 * t111),
                 ),
                 0.0000000000048965888601467475 * mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t170,
-                    mul_add(s_jaco_j2s6s200_joint_5, t165, 0.0000000000048965888601467475 * t171),
+                    t116,
+                    mul_add(s_jaco_j2s6s200_joint_5, t111, 0.0000000000048965888601467475 * t117),
                 ),
             ),
         );
-    let t192 = p.jaco_j2s6s200_joint_4_mass + t172;
-    let t193 = p.jaco_j2s6s200_joint_4_origin_y * t192;
-    let t194 = t60 + t177;
-    let t195 = t61 + (t178 + t173);
-    let t196 = mul_add(t51, t194, mul_add(t50, t176, 0.00000000000020682310711021444 * t195));
-    let t197 = mul_add(t53, t194, mul_add(t52, t176, -t195));
-    let t198 = mul_add(
+    let t138 = p.jaco_j2s6s200_joint_4_mass + t118;
+    let t139 = p.jaco_j2s6s200_joint_4_origin_y * t138;
+    let t140 = t60 + t123;
+    let t141 = t61 + (t124 + t119);
+    let t142 = mul_add(t51, t140, mul_add(t50, t122, 0.00000000000020682310711021444 * t141));
+    let t143 = mul_add(t53, t140, mul_add(t52, t122, -t141));
+    let t144 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t194,
-        mul_add(s_jaco_j2s6s200_joint_4, -t176, 0.0000000000048965888601467475 * t195),
+        -t140,
+        mul_add(s_jaco_j2s6s200_joint_4, -t122, 0.0000000000048965888601467475 * t141),
     );
-    let t199 = mul_add(t51, t185, mul_add(t50, t188, 0.00000000000020682310711021444 * t187));
-    let t200 = mul_add(t51, t189, mul_add(t50, t185, 0.00000000000020682310711021444 * t190));
-    let t201 = mul_add(t51, t190, mul_add(t50, t187, 0.00000000000020682310711021444 * t191));
-    let t202 = mul_add(t53, t185, mul_add(t52, t188, -t187));
-    let t203 = mul_add(t53, t189, mul_add(t52, t185, -t190));
-    let t204 = mul_add(t53, t190, mul_add(t52, t187, -t191));
-    let t205 = p.jaco_j2s6s200_joint_4_origin_y * t197;
-    let t206 = p.jaco_j2s6s200_joint_4_origin_z * t198;
-    let t207 = mul_add(
+    let t145 = mul_add(t51, t131, mul_add(t50, t134, 0.00000000000020682310711021444 * t133));
+    let t146 = mul_add(t51, t135, mul_add(t50, t131, 0.00000000000020682310711021444 * t136));
+    let t147 = mul_add(t51, t136, mul_add(t50, t133, 0.00000000000020682310711021444 * t137));
+    let t148 = mul_add(t53, t131, mul_add(t52, t134, -t133));
+    let t149 = mul_add(t53, t135, mul_add(t52, t131, -t136));
+    let t150 = mul_add(t53, t136, mul_add(t52, t133, -t137));
+    let t151 = p.jaco_j2s6s200_joint_4_origin_y * t143;
+    let t152 = p.jaco_j2s6s200_joint_4_origin_z * t144;
+    let t153 = mul_add(
         2.0,
-        t205 + t206,
-        t192 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t49),
+        t151 + t152,
+        t138 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t49),
     );
-    let t208 = mul_add(
+    let t154 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_y,
-        -t196,
-        mul_add(t53, t200, mul_add(t52, t199, -t201)),
+        -t142,
+        mul_add(t53, t146, mul_add(t52, t145, -t147)),
     );
-    let t209 = mul_add(
+    let t155 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        -t196,
+        -t142,
         mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t200,
-            mul_add(s_jaco_j2s6s200_joint_4, -t199, 0.0000000000048965888601467475 * t201),
+            -t146,
+            mul_add(s_jaco_j2s6s200_joint_4, -t145, 0.0000000000048965888601467475 * t147),
         ),
     );
-    let t210 = (p.jaco_j2s6s200_joint_3_inertia_xx + t148)
-        + (mul_add(t51, t200, mul_add(t50, t199, 0.00000000000020682310711021444 * t201)) + t207);
-    let t211 = (mul_add(p.jaco_j2s6s200_joint_3_com_y, -t47, p.jaco_j2s6s200_joint_3_inertia_yy)
-            + t148)
+    let t156 = (p.jaco_j2s6s200_joint_3_inertia_xx + t91)
+        + (mul_add(t51, t146, mul_add(t50, t145, 0.00000000000020682310711021444 * t147)) + t153);
+    let t157 = mul_add(
+        p.jaco_j2s6s200_joint_3_com_y,
+        -t47,
+        p.jaco_j2s6s200_joint_3_inertia_yy + t91,
+    )
         + (mul_add(
                 2.0,
-                -t205,
+                -t151,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_y,
-                    -t193,
-                    mul_add(t53, t203, mul_add(t52, t202, -t204)),
+                    -t139,
+                    mul_add(t53, t149, mul_add(t52, t148, -t150)),
                 ),
             )
-                + t207);
-    let t212 = mul_add(
+                + t153);
+    let t158 = mul_add(
         -p.jaco_j2s6s200_joint_3_com_z,
         t47,
         mul_add(
             p.jaco_j2s6s200_joint_4_origin_z,
-            -t197,
+            -t143,
             mul_add(
                 p.jaco_j2s6s200_joint_4_origin_y,
-                -t198,
+                -t144,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_z,
-                    -t193,
+                    -t139,
                     mul_add(
                         c_jaco_j2s6s200_joint_4,
-                        -t203,
+                        -t149,
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
-                            -t202,
-                            0.0000000000048965888601467475 * t204,
+                            -t148,
+                            0.0000000000048965888601467475 * t150,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t213 = mul_add(
+    let t159 = mul_add(
         p.jaco_j2s6s200_joint_3_com_z,
         -t48,
-        p.jaco_j2s6s200_joint_3_inertia_zz + t148,
+        p.jaco_j2s6s200_joint_3_inertia_zz + t91,
     )
         + (mul_add(
                 2.0,
-                -t206,
+                -t152,
                 mul_add(
-                    t192,
+                    t138,
                     -t49,
                     mul_add(
                         c_jaco_j2s6s200_joint_4,
                         -mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t189,
+                            -t135,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t185,
-                                0.0000000000048965888601467475 * t190,
+                                -t131,
+                                0.0000000000048965888601467475 * t136,
                             ),
                         ),
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_4,
-                                -t185,
+                                -t131,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_4,
-                                    -t188,
-                                    0.0000000000048965888601467475 * t187,
+                                    -t134,
+                                    0.0000000000048965888601467475 * t133,
                                 ),
                             ),
                             0.0000000000048965888601467475 * mul_add(
                                 c_jaco_j2s6s200_joint_4,
-                                -t190,
+                                -t136,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_4,
-                                    -t187,
-                                    0.0000000000048965888601467475 * t191,
+                                    -t133,
+                                    0.0000000000048965888601467475 * t137,
                                 ),
                             ),
                         ),
                     ),
                 ),
             )
-                + t207);
-    let t214 = p.jaco_j2s6s200_joint_3_mass + t192;
-    let t215 = p.jaco_j2s6s200_joint_3_origin_y * t214;
-    let t216 = t47 + (t197 + t193);
-    let t217 = t48 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t192, t198);
-    let t218 = s_jaco_j2s6s200_joint_3 * t216;
-    let t219 = c_jaco_j2s6s200_joint_3 * t196;
-    let t220 = mul_add(-0.00000000000020682310711021444, t217, t218) - t219;
-    let t221 = mul_add(c_jaco_j2s6s200_joint_3, t216, s_jaco_j2s6s200_joint_3 * t196);
-    let t222 = mul_add(0.00000000000020682310711021444, -(t218 - t219), -t217);
-    let t223 = s_jaco_j2s6s200_joint_3 * t208;
-    let t224 = c_jaco_j2s6s200_joint_3 * t210;
-    let t225 = mul_add(-0.00000000000020682310711021444, t209, t223) - t224;
-    let t226 = s_jaco_j2s6s200_joint_3 * t211;
-    let t227 = c_jaco_j2s6s200_joint_3 * t208;
-    let t228 = mul_add(-0.00000000000020682310711021444, t212, t226) - t227;
-    let t229 = s_jaco_j2s6s200_joint_3 * t212;
-    let t230 = c_jaco_j2s6s200_joint_3 * t209;
-    let t231 = mul_add(-0.00000000000020682310711021444, t213, t229) - t230;
-    let t232 = mul_add(s_jaco_j2s6s200_joint_3, t210, t227);
-    let t233 = mul_add(c_jaco_j2s6s200_joint_3, t211, t223);
-    let t234 = s_jaco_j2s6s200_joint_3 * t228;
-    let t235 = c_jaco_j2s6s200_joint_3 * t225;
-    let t236 = mul_add(0.00000000000020682310711021444, -(t234 - t235), -t231);
-    let t237 = mul_add(
+                + t153);
+    let t160 = p.jaco_j2s6s200_joint_3_mass + t138;
+    let t161 = p.jaco_j2s6s200_joint_3_origin_y * t160;
+    let t162 = t47 + (t143 + t139);
+    let t163 = t48 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t138, t144);
+    let t164 = s_jaco_j2s6s200_joint_3 * t162;
+    let t165 = c_jaco_j2s6s200_joint_3 * t142;
+    let t166 = mul_add(-0.00000000000020682310711021444, t163, t164) - t165;
+    let t167 = mul_add(c_jaco_j2s6s200_joint_3, t162, s_jaco_j2s6s200_joint_3 * t142);
+    let t168 = mul_add(0.00000000000020682310711021444, -(t164 - t165), -t163);
+    let t169 = s_jaco_j2s6s200_joint_3 * t154;
+    let t170 = c_jaco_j2s6s200_joint_3 * t156;
+    let t171 = mul_add(-0.00000000000020682310711021444, t155, t169) - t170;
+    let t172 = s_jaco_j2s6s200_joint_3 * t157;
+    let t173 = c_jaco_j2s6s200_joint_3 * t154;
+    let t174 = mul_add(-0.00000000000020682310711021444, t158, t172) - t173;
+    let t175 = s_jaco_j2s6s200_joint_3 * t158;
+    let t176 = c_jaco_j2s6s200_joint_3 * t155;
+    let t177 = mul_add(-0.00000000000020682310711021444, t159, t175) - t176;
+    let t178 = mul_add(s_jaco_j2s6s200_joint_3, t156, t173);
+    let t179 = mul_add(c_jaco_j2s6s200_joint_3, t157, t169);
+    let t180 = s_jaco_j2s6s200_joint_3 * t174;
+    let t181 = c_jaco_j2s6s200_joint_3 * t171;
+    let t182 = mul_add(0.00000000000020682310711021444, -(t180 - t181), -t177);
+    let t183 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_3_origin_y,
-        t221,
-        p.jaco_j2s6s200_joint_3_origin_y * t215,
+        t167,
+        p.jaco_j2s6s200_joint_3_origin_y * t161,
     );
-    let t238 = mul_add(
+    let t184 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        -t220,
-        mul_add(c_jaco_j2s6s200_joint_3, t228, s_jaco_j2s6s200_joint_3 * t225),
+        -t166,
+        mul_add(c_jaco_j2s6s200_joint_3, t174, s_jaco_j2s6s200_joint_3 * t171),
     );
-    let t239 = (p.jaco_j2s6s200_joint_2_inertia_xx + t147)
-        + ((mul_add(-0.00000000000020682310711021444, t231, t234) - t235) + t237);
-    let t240 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t39, p.jaco_j2s6s200_joint_2_inertia_yy)
-            + t147)
-        + mul_add(c_jaco_j2s6s200_joint_3, t233, s_jaco_j2s6s200_joint_3 * t232);
-    let t241 = mul_add(
+    let t185 = (p.jaco_j2s6s200_joint_2_inertia_xx + t90)
+        + ((mul_add(-0.00000000000020682310711021444, t177, t180) - t181) + t183);
+    let t186 = mul_add(
+        p.jaco_j2s6s200_joint_2_com_y,
+        -t39,
+        p.jaco_j2s6s200_joint_2_inertia_yy + t90,
+    )
+        + mul_add(c_jaco_j2s6s200_joint_3, t179, s_jaco_j2s6s200_joint_3 * t178);
+    let t187 = mul_add(
         -p.jaco_j2s6s200_joint_2_com_z,
         t39,
         mul_add(
             p.jaco_j2s6s200_joint_3_origin_y,
-            -t222,
+            -t168,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_3, -t233, c_jaco_j2s6s200_joint_3 * t232),
-                -mul_add(c_jaco_j2s6s200_joint_3, t212, s_jaco_j2s6s200_joint_3 * t209),
+                mul_add(s_jaco_j2s6s200_joint_3, -t179, c_jaco_j2s6s200_joint_3 * t178),
+                -mul_add(c_jaco_j2s6s200_joint_3, t158, s_jaco_j2s6s200_joint_3 * t155),
             ),
         ),
     );
-    let t242 = mul_add(
+    let t188 = mul_add(
         p.jaco_j2s6s200_joint_2_com_z,
         -t40,
-        p.jaco_j2s6s200_joint_2_inertia_zz + t147,
+        p.jaco_j2s6s200_joint_2_inertia_zz + t90,
     )
         + (mul_add(
                 0.00000000000020682310711021444,
                 mul_add(
                     s_jaco_j2s6s200_joint_3,
-                    -mul_add(0.00000000000020682310711021444, -(t226 - t227), -t212),
+                    -mul_add(0.00000000000020682310711021444, -(t172 - t173), -t158),
                     c_jaco_j2s6s200_joint_3 * mul_add(
                         0.00000000000020682310711021444,
-                        -(t223 - t224),
-                        -t209,
+                        -(t169 - t170),
+                        -t155,
                     ),
                 ),
-                -mul_add(0.00000000000020682310711021444, -(t229 - t230), -t213),
+                -mul_add(0.00000000000020682310711021444, -(t175 - t176), -t159),
             )
-                + t237);
-    let t243 = p.jaco_j2s6s200_joint_2_mass + t214;
-    let t244 = p.jaco_j2s6s200_joint_2_origin_y * t243;
-    let t245 = t39 + (t221 + t215);
-    let t246 = t40 + t222;
-    let t247 = mul_add(t30, t245, mul_add(t29, t220, 0.00000000000020682310711021444 * t246));
-    let t248 = mul_add(t32, t245, mul_add(t31, t220, -t246));
-    let t249 = mul_add(
+                + t183);
+    let t189 = p.jaco_j2s6s200_joint_2_mass + t160;
+    let t190 = p.jaco_j2s6s200_joint_2_origin_y * t189;
+    let t191 = t39 + (t167 + t161);
+    let t192 = t40 + t168;
+    let t193 = mul_add(t30, t191, mul_add(t29, t166, 0.00000000000020682310711021444 * t192));
+    let t194 = mul_add(t32, t191, mul_add(t31, t166, -t192));
+    let t195 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t245,
-        mul_add(s_jaco_j2s6s200_joint_2, -t220, 0.0000000000048965888601467475 * t246),
+        -t191,
+        mul_add(s_jaco_j2s6s200_joint_2, -t166, 0.0000000000048965888601467475 * t192),
     );
-    let t250 = mul_add(t30, t238, mul_add(t29, t239, 0.00000000000020682310711021444 * t236));
-    let t251 = mul_add(t30, t240, mul_add(t29, t238, 0.00000000000020682310711021444 * t241));
-    let t252 = mul_add(t30, t241, mul_add(t29, t236, 0.00000000000020682310711021444 * t242));
-    let t253 = mul_add(t32, t238, mul_add(t31, t239, -t236));
-    let t254 = mul_add(t32, t240, mul_add(t31, t238, -t241));
-    let t255 = mul_add(t32, t241, mul_add(t31, t236, -t242));
-    let t256 = p.jaco_j2s6s200_joint_2_origin_y * t248;
-    let t257 = p.jaco_j2s6s200_joint_2_origin_z * t249;
-    let t258 = mul_add(
+    let t196 = mul_add(t30, t184, mul_add(t29, t185, 0.00000000000020682310711021444 * t182));
+    let t197 = mul_add(t30, t186, mul_add(t29, t184, 0.00000000000020682310711021444 * t187));
+    let t198 = mul_add(t30, t187, mul_add(t29, t182, 0.00000000000020682310711021444 * t188));
+    let t199 = mul_add(t32, t184, mul_add(t31, t185, -t182));
+    let t200 = mul_add(t32, t186, mul_add(t31, t184, -t187));
+    let t201 = mul_add(t32, t187, mul_add(t31, t182, -t188));
+    let t202 = p.jaco_j2s6s200_joint_2_origin_y * t194;
+    let t203 = p.jaco_j2s6s200_joint_2_origin_z * t195;
+    let t204 = mul_add(
         2.0,
-        t256 + t257,
-        t243 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t28),
+        t202 + t203,
+        t189 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t28),
     );
-    let t259 = mul_add(
+    let t205 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t247,
-        mul_add(t32, t251, mul_add(t31, t250, -t252)),
+        -t193,
+        mul_add(t32, t197, mul_add(t31, t196, -t198)),
     );
-    let t260 = mul_add(
+    let t206 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        -t247,
+        -t193,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t251,
-            mul_add(s_jaco_j2s6s200_joint_2, -t250, 0.0000000000048965888601467475 * t252),
+            -t197,
+            mul_add(s_jaco_j2s6s200_joint_2, -t196, 0.0000000000048965888601467475 * t198),
         ),
     );
-    let t261 = (p.jaco_j2s6s200_joint_1_inertia_xx + t146)
-        + (mul_add(t30, t251, mul_add(t29, t250, 0.00000000000020682310711021444 * t252)) + t258);
-    let t262 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t26, p.jaco_j2s6s200_joint_1_inertia_yy)
-            + t146)
+    let t207 = (p.jaco_j2s6s200_joint_1_inertia_xx + t89)
+        + (mul_add(t30, t197, mul_add(t29, t196, 0.00000000000020682310711021444 * t198)) + t204);
+    let t208 = mul_add(
+        p.jaco_j2s6s200_joint_1_com_y,
+        -t26,
+        p.jaco_j2s6s200_joint_1_inertia_yy + t89,
+    )
         + (mul_add(
                 2.0,
-                -t256,
+                -t202,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_y,
-                    -t244,
-                    mul_add(t32, t254, mul_add(t31, t253, -t255)),
+                    -t190,
+                    mul_add(t32, t200, mul_add(t31, t199, -t201)),
                 ),
             )
-                + t258);
-    let t263 = mul_add(
+                + t204);
+    let t209 = mul_add(
         -p.jaco_j2s6s200_joint_1_com_z,
         t26,
         mul_add(
             p.jaco_j2s6s200_joint_2_origin_z,
-            -t248,
+            -t194,
             mul_add(
                 p.jaco_j2s6s200_joint_2_origin_y,
-                -t249,
+                -t195,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_z,
-                    -t244,
+                    -t190,
                     mul_add(
                         c_jaco_j2s6s200_joint_2,
-                        -t254,
+                        -t200,
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
-                            -t253,
-                            0.0000000000048965888601467475 * t255,
+                            -t199,
+                            0.0000000000048965888601467475 * t201,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t264 = mul_add(
+    let t210 = mul_add(
         p.jaco_j2s6s200_joint_1_com_z,
         -t27,
-        p.jaco_j2s6s200_joint_1_inertia_zz + t146,
+        p.jaco_j2s6s200_joint_1_inertia_zz + t89,
     )
         + (mul_add(
                 2.0,
-                -t257,
+                -t203,
                 mul_add(
-                    t243,
+                    t189,
                     -t28,
                     mul_add(
                         c_jaco_j2s6s200_joint_2,
                         -mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t240,
+                            -t186,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t238,
-                                0.0000000000048965888601467475 * t241,
+                                -t184,
+                                0.0000000000048965888601467475 * t187,
                             ),
                         ),
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_2,
-                                -t238,
+                                -t184,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_2,
-                                    -t239,
-                                    0.0000000000048965888601467475 * t236,
+                                    -t185,
+                                    0.0000000000048965888601467475 * t182,
                                 ),
                             ),
                             0.0000000000048965888601467475 * mul_add(
                                 c_jaco_j2s6s200_joint_2,
-                                -t241,
+                                -t187,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_2,
-                                    -t236,
-                                    0.0000000000048965888601467475 * t242,
+                                    -t182,
+                                    0.0000000000048965888601467475 * t188,
                                 ),
                             ),
                         ),
                     ),
                 ),
             )
-                + t258);
-    let t265 = p.jaco_j2s6s200_joint_1_mass + t243;
-    let t266 = p.jaco_mount_x * t265;
-    let t267 = p.jaco_j2s6s200_joint_1_origin_z * t265;
-    let t268 = t26 + (t248 + t244);
-    let t269 = t27 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t243, t249);
-    let t270 = mul_add(
+                + t204);
+    let t211 = p.jaco_j2s6s200_joint_1_mass + t189;
+    let t212 = p.jaco_mount_x * t211;
+    let t213 = p.jaco_j2s6s200_joint_1_origin_z * t211;
+    let t214 = t26 + (t194 + t190);
+    let t215 = t27 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t189, t195);
+    let t216 = mul_add(
         t18,
-        t268,
-        mul_add(t17, t247, -0.0000000000000000000000010127277222968137 * t269),
+        t214,
+        mul_add(t17, t193, -0.0000000000000000000000010127277222968137 * t215),
     );
-    let t271 = mul_add(t19, t268, mul_add(t18, t247, -0.00000000000020682310711021444 * t269));
-    let t272 = mul_add(
+    let t217 = mul_add(t19, t214, mul_add(t18, t193, -0.00000000000020682310711021444 * t215));
+    let t218 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t268, c_jaco_j2s6s200_joint_1 * t247),
-        -t269,
+        mul_add(s_jaco_j2s6s200_joint_1, -t214, c_jaco_j2s6s200_joint_1 * t193),
+        -t215,
     );
-    let t273 = t18 * t259;
-    let t274 = mul_add(t17, t261, mul_add(-0.0000000000000000000000010127277222968137, t260, t273));
-    let t275 = mul_add(
+    let t219 = t18 * t205;
+    let t220 = mul_add(t17, t207, mul_add(-0.0000000000000000000000010127277222968137, t206, t219));
+    let t221 = mul_add(
         t18,
-        t262,
-        mul_add(t17, t259, -0.0000000000000000000000010127277222968137 * t263),
+        t208,
+        mul_add(t17, t205, -0.0000000000000000000000010127277222968137 * t209),
     );
-    let t276 = mul_add(
+    let t222 = mul_add(
         t18,
-        t263,
-        mul_add(t17, t260, -0.0000000000000000000000010127277222968137 * t264),
+        t209,
+        mul_add(t17, t206, -0.0000000000000000000000010127277222968137 * t210),
     );
-    let t277 = mul_add(t19, t259, mul_add(t18, t261, -0.00000000000020682310711021444 * t260));
-    let t278 = mul_add(t19, t262, mul_add(-0.00000000000020682310711021444, t263, t273));
-    let t279 = mul_add(t19, t263, mul_add(t18, t260, -0.00000000000020682310711021444 * t264));
-    let t280 = mul_add(
+    let t223 = mul_add(t19, t205, mul_add(t18, t207, -0.00000000000020682310711021444 * t206));
+    let t224 = mul_add(t19, t208, mul_add(-0.00000000000020682310711021444, t209, t219));
+    let t225 = mul_add(t19, t209, mul_add(t18, t206, -0.00000000000020682310711021444 * t210));
+    let t226 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_1_origin_z,
-        t272,
-        p.jaco_j2s6s200_joint_1_origin_z * t267,
+        t218,
+        p.jaco_j2s6s200_joint_1_origin_z * t213,
     );
-    let t281 = t272 + t267;
-    let t282 = p.jaco_mount_x * t270;
-    let t283 = p.jaco_mount_z * t281;
-    let t284 = mul_add(2.0, t282 + t283, t265 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t13));
-    let t285 = mul_add(
+    let t227 = t218 + t213;
+    let t228 = p.jaco_mount_x * t216;
+    let t229 = p.jaco_mount_z * t227;
+    let t230 = mul_add(2.0, t228 + t229, t211 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t13));
+    let t231 = mul_add(
         p.jaco_mount_x,
-        -t271,
-        mul_add(t19, t275, mul_add(t18, t274, -0.00000000000020682310711021444 * t276)),
+        -t217,
+        mul_add(t19, t221, mul_add(t18, t220, -0.00000000000020682310711021444 * t222)),
     );
-    let t286 = mul_add(
+    let t232 = mul_add(
         p.jaco_mount_z,
-        -t270,
+        -t216,
         mul_add(
             p.jaco_mount_x,
-            -t281,
+            -t227,
             mul_add(
                 p.jaco_mount_z,
-                -t266,
+                -t212,
                 mul_add(
                     p.jaco_j2s6s200_joint_1_origin_z,
-                    -t270,
+                    -t216,
                     mul_add(
                         0.00000000000020682310711021444,
-                        mul_add(s_jaco_j2s6s200_joint_1, -t275, c_jaco_j2s6s200_joint_1 * t274),
-                        -t276,
+                        mul_add(s_jaco_j2s6s200_joint_1, -t221, c_jaco_j2s6s200_joint_1 * t220),
+                        -t222,
                     ),
                 ),
             ),
         ),
     );
-    let t287 = mul_add(
+    let t233 = mul_add(
         p.jaco_mount_z,
-        -t271,
+        -t217,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t271,
+            -t217,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_1, -t278, c_jaco_j2s6s200_joint_1 * t277),
-                -t279,
+                mul_add(s_jaco_j2s6s200_joint_1, -t224, c_jaco_j2s6s200_joint_1 * t223),
+                -t225,
             ),
         ),
     );
-    let t288 = t270 + t266;
-    let t289 = mul_add(p.jaco_mount_z, t265, t281);
-    let t290 = p.platform_inertia_xx
+    let t234 = t216 + t212;
+    let t235 = mul_add(p.jaco_mount_z, t211, t227);
+    let t236 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t282,
+                -t228,
                 mul_add(
                     p.jaco_mount_x,
-                    -t266,
+                    -t212,
                     mul_add(
                         t18,
-                        t275,
-                        mul_add(t17, t274, -0.0000000000000000000000010127277222968137 * t276),
+                        t221,
+                        mul_add(t17, t220, -0.0000000000000000000000010127277222968137 * t222),
                     )
-                        + t280,
+                        + t226,
                 ),
             )
-                + t284);
-    let t291 = p.platform_inertia_yy
-        + ((mul_add(t19, t278, mul_add(t18, t277, -0.00000000000020682310711021444 * t279)) + t280)
-                + t284);
-    let t292 = p.platform_inertia_zz
+                + t230);
+    let t237 = p.platform_inertia_yy
+        + ((mul_add(t19, t224, mul_add(t18, t223, -0.00000000000020682310711021444 * t225)) + t226)
+                + t230);
+    let t238 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t283,
+                -t229,
                 mul_add(
-                    t265,
+                    t211,
                     -t13,
                     mul_add(
                         0.00000000000020682310711021444,
@@ -3979,93 +3897,219 @@ pub fn centroidal_angular_momentum(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t262,
-                                    c_jaco_j2s6s200_joint_1 * t259,
+                                    -t208,
+                                    c_jaco_j2s6s200_joint_1 * t205,
                                 ),
-                                -t263,
+                                -t209,
                             ),
                             c_jaco_j2s6s200_joint_1 * mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t259,
-                                    c_jaco_j2s6s200_joint_1 * t261,
+                                    -t205,
+                                    c_jaco_j2s6s200_joint_1 * t207,
                                 ),
-                                -t260,
+                                -t206,
                             ),
                         ),
                         -mul_add(
                             0.00000000000020682310711021444,
-                            mul_add(s_jaco_j2s6s200_joint_1, -t263, c_jaco_j2s6s200_joint_1 * t260),
-                            -t264,
+                            mul_add(s_jaco_j2s6s200_joint_1, -t209, c_jaco_j2s6s200_joint_1 * t206),
+                            -t210,
                         ),
                     ),
                 ),
             )
-                + t284);
-    let t293 = mul_add(s_pitch, t289, c_pitch * t288);
-    let t294 = mul_add(s_pitch, -t288, c_pitch * t289);
-    let t295 = s_pitch * t286;
-    let t296 = mul_add(c_pitch, t290, t295);
-    let t297 = mul_add(s_pitch, t287, c_pitch * t285);
-    let t298 = c_pitch * t286;
-    let t299 = mul_add(s_pitch, t292, t298);
-    let t300 = mul_add(s_pitch, -t285, c_pitch * t287);
-    let t301 = mul_add(s_pitch, t299, c_pitch * t296);
-    let t302 = mul_add(s_pitch, -t296, c_pitch * t299);
-    let t303 = mul_add(
+                + t230);
+    let t239 = mul_add(s_pitch, t235, c_pitch * t234);
+    let t240 = mul_add(s_pitch, -t234, c_pitch * t235);
+    let t241 = s_pitch * t232;
+    let t242 = mul_add(c_pitch, t236, t241);
+    let t243 = mul_add(s_pitch, t233, c_pitch * t231);
+    let t244 = c_pitch * t232;
+    let t245 = mul_add(s_pitch, t238, t244);
+    let t246 = mul_add(s_pitch, -t231, c_pitch * t233);
+    let t247 = mul_add(s_pitch, t245, c_pitch * t242);
+    let t248 = mul_add(s_pitch, -t242, c_pitch * t245);
+    let t249 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t290, t298),
-        c_pitch * mul_add(c_pitch, t292, -t295),
+        -mul_add(s_pitch, -t236, t244),
+        c_pitch * mul_add(c_pitch, t238, -t241),
     );
-    let t304 = mul_add(s_roll, -t294, c_roll * t271);
-    let t305 = s_roll * t271;
-    let t306 = mul_add(c_roll, t294, t305);
-    let t307 = c_yaw * t306;
-    let t308 = s_yaw * t306;
-    let t309 = s_roll * t300;
-    let t310 = c_roll * t300;
-    let t311 = mul_add(c_roll, t302, s_roll * t297);
-    let t312 = s_roll * t291;
-    let t313 = mul_add(c_roll, mul_add(s_roll, -t303, t310), s_roll * mul_add(c_roll, t291, -t309));
-    let t314 = c_yaw * t293;
-    let t315 = mul_add(s_yaw, -t304, t314);
-    let t316 = s_yaw * t293;
-    let t317 = mul_add(c_yaw, t304, t316);
-    let t318 = mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x);
-    let t319 = mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x);
-    let t320 = (x + t318) + t15;
-    let t321 = (y + t319) + t16;
+    let t250 = mul_add(s_roll, -t240, c_roll * t217);
+    let t251 = s_roll * t217;
+    let t252 = mul_add(c_roll, t240, t251);
+    let t253 = c_yaw * t252;
+    let t254 = s_yaw * t252;
+    let t255 = s_roll * t246;
+    let t256 = c_roll * t246;
+    let t257 = mul_add(c_roll, t248, s_roll * t243);
+    let t258 = s_roll * t237;
+    let t259 = mul_add(c_roll, mul_add(s_roll, -t249, t256), s_roll * mul_add(c_roll, t237, -t255));
+    let t260 = c_yaw * t239;
+    let t261 = mul_add(s_yaw, -t250, t260);
+    let t262 = s_yaw * t239;
+    let t263 = mul_add(c_yaw, t250, t262);
+    let t264 = mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x);
+    let t265 = mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x);
+    let t266 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t18, -t3, t9 * t17),
+    );
+    let t267 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t19, -t3, t9 * t18),
+    );
+    let t268 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
+    );
+    let t269 = jaco_j2s6s200_joint_1_dot * t268;
+    let t270 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t18, t2, t11 * t17),
+    );
+    let t271 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t19, t2, t11 * t18),
+    );
+    let t272 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
+    );
+    let t273 = jaco_j2s6s200_joint_1_dot * t272;
+    let t274 = (x + t264) + t15;
+    let t275 = (y + t265) + t16;
+    let t276 = mul_add(s_jaco_j2s6s200_joint_2, -t268, mul_add(t31, t267, t29 * t266));
+    let t277 = mul_add(c_jaco_j2s6s200_joint_2, -t268, mul_add(t32, t267, t30 * t266));
+    let t278 = p.jaco_j2s6s200_joint_3_origin_y * t277;
+    let t279 = mul_add(
+        0.0000000000048965888601467475,
+        t268,
+        mul_add(0.00000000000020682310711021444, t266, -t267),
+    );
+    let t280 = jaco_j2s6s200_joint_2_dot * t279;
+    let t281 = mul_add(s_jaco_j2s6s200_joint_2, -t272, mul_add(t31, t271, t29 * t270));
+    let t282 = mul_add(c_jaco_j2s6s200_joint_2, -t272, mul_add(t32, t271, t30 * t270));
+    let t283 = p.jaco_j2s6s200_joint_3_origin_y * t282;
+    let t284 = mul_add(
+        0.0000000000048965888601467475,
+        t272,
+        mul_add(0.00000000000020682310711021444, t270, -t271),
+    );
+    let t285 = jaco_j2s6s200_joint_2_dot * t284;
+    let t286 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t268,
+        p.jaco_j2s6s200_joint_2_origin_y * t267,
+    );
+    let t287 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t272,
+        p.jaco_j2s6s200_joint_2_origin_y * t271,
+    );
+    let t288 = t274 + t286;
+    let t289 = t275 + t287;
+    let t290 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t279,
+        mul_add(c_jaco_j2s6s200_joint_3, -t276, s_jaco_j2s6s200_joint_3 * t277),
+    );
+    let t291 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t279,
+        mul_add(c_jaco_j2s6s200_joint_3, t277, s_jaco_j2s6s200_joint_3 * t276),
+    );
+    let t292 = mul_add(-0.00000000000020682310711021444, t276, -t279);
+    let t293 = jaco_j2s6s200_joint_3_dot * t292;
+    let t294 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t284,
+        mul_add(c_jaco_j2s6s200_joint_3, -t281, s_jaco_j2s6s200_joint_3 * t282),
+    );
+    let t295 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t284,
+        mul_add(c_jaco_j2s6s200_joint_3, t282, s_jaco_j2s6s200_joint_3 * t281),
+    );
+    let t296 = mul_add(-0.00000000000020682310711021444, t281, -t284);
+    let t297 = jaco_j2s6s200_joint_3_dot * t296;
+    let t298 = t288 + t278;
+    let t299 = t289 + t283;
+    let t300 = mul_add(s_jaco_j2s6s200_joint_4, -t292, mul_add(t52, t291, t50 * t290));
+    let t301 = mul_add(c_jaco_j2s6s200_joint_4, -t292, mul_add(t53, t291, t51 * t290));
+    let t302 = mul_add(
+        0.0000000000048965888601467475,
+        t292,
+        mul_add(0.00000000000020682310711021444, t290, -t291),
+    );
+    let t303 = p.jaco_j2s6s200_joint_5_origin_z * t302;
+    let t304 = jaco_j2s6s200_joint_4_dot * t302;
+    let t305 = mul_add(s_jaco_j2s6s200_joint_4, -t296, mul_add(t52, t295, t50 * t294));
+    let t306 = mul_add(c_jaco_j2s6s200_joint_4, -t296, mul_add(t53, t295, t51 * t294));
+    let t307 = mul_add(
+        0.0000000000048965888601467475,
+        t296,
+        mul_add(0.00000000000020682310711021444, t294, -t295),
+    );
+    let t308 = p.jaco_j2s6s200_joint_5_origin_z * t307;
+    let t309 = jaco_j2s6s200_joint_4_dot * t307;
+    let t310 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t292,
+        p.jaco_j2s6s200_joint_4_origin_y * t291,
+    );
+    let t311 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t296,
+        p.jaco_j2s6s200_joint_4_origin_y * t295,
+    );
+    let t312 = t298 + t310;
+    let t313 = t299 + t311;
+    let t314 = mul_add(s_jaco_j2s6s200_joint_5, t302, mul_add(t65, t301, t63 * t300));
+    let t315 = mul_add(c_jaco_j2s6s200_joint_5, t302, mul_add(t66, t301, t64 * t300));
+    let t316 = p.jaco_j2s6s200_joint_6_origin_y * t315;
+    let t317 = mul_add(
+        0.0000000000048965888601467475,
+        t302,
+        mul_add(-0.00000000000020682310711021444, t300, t301),
+    );
+    let t318 = jaco_j2s6s200_joint_5_dot * t317;
+    let t319 = mul_add(s_jaco_j2s6s200_joint_5, t307, mul_add(t65, t306, t63 * t305));
+    let t320 = mul_add(c_jaco_j2s6s200_joint_5, t307, mul_add(t66, t306, t64 * t305));
+    let t321 = p.jaco_j2s6s200_joint_6_origin_y * t320;
     let t322 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t89,
-        p.jaco_j2s6s200_joint_2_origin_y * t92,
+        0.0000000000048965888601467475,
+        t307,
+        mul_add(-0.00000000000020682310711021444, t305, t306),
     );
-    let t323 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t116,
-        p.jaco_j2s6s200_joint_2_origin_y * t119,
-    );
-    let t324 = t320 + t322;
-    let t325 = t321 + t323;
-    let t326 = t324 + t99;
-    let t327 = t325 + t126;
+    let t323 = jaco_j2s6s200_joint_5_dot * t322;
+    let t324 = t312 + t303;
+    let t325 = t313 + t308;
+    let t326 = mul_add(s_jaco_j2s6s200_joint_6, -t317, mul_add(t77, t315, t75 * t314));
+    let t327 = mul_add(c_jaco_j2s6s200_joint_6, -t317, mul_add(t78, t315, t76 * t314));
     let t328 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t96,
-        p.jaco_j2s6s200_joint_4_origin_y * t101,
+        0.0000000000048965888601467475,
+        t317,
+        mul_add(0.00000000000020682310711021444, t314, -t315),
     );
-    let t329 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t123,
-        p.jaco_j2s6s200_joint_4_origin_y * t128,
+    let t329 = jaco_j2s6s200_joint_6_dot * t328;
+    let t330 = mul_add(s_jaco_j2s6s200_joint_6, -t322, mul_add(t77, t320, t75 * t319));
+    let t331 = mul_add(c_jaco_j2s6s200_joint_6, -t322, mul_add(t78, t320, t76 * t319));
+    let t332 = mul_add(
+        0.0000000000048965888601467475,
+        t322,
+        mul_add(0.00000000000020682310711021444, t319, -t320),
     );
-    let t330 = t326 + t328;
-    let t331 = t327 + t329;
-    let t332 = t330 + t103;
-    let t333 = t331 + t130;
-    let t334 = t332 + t110;
-    let t335 = t333 + t137;
+    let t333 = jaco_j2s6s200_joint_6_dot * t332;
+    let t334 = t324 + t316;
+    let t335 = t325 + t321;
     let t336 = pitch_dot * t2;
     let t337 = pitch_dot * t3;
     let t338 = mul_add(t337, t1, t336 * t0);
@@ -4074,86 +4118,86 @@ pub fn centroidal_angular_momentum(
     let t341 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t342 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t336, t5 * t6));
     let t343 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t337, -t4 * t6));
-    let t344 = mul_add(t319, -t341, t14 * t340);
-    let t345 = mul_add(t14, -t339, t318 * t341);
-    let t346 = mul_add(t318, -t340, t319 * t339);
+    let t344 = mul_add(t265, -t341, t14 * t340);
+    let t345 = mul_add(t14, -t339, t264 * t341);
+    let t346 = mul_add(t264, -t340, t265 * t339);
     let t347 = mul_add(t341, -t16, t24 * t340);
     let t348 = mul_add(t24, -t339, t341 * t15);
     let t349 = mul_add(t340, -t15, t339 * t16);
-    let t350 = (mul_add(t319, -t338, t14 * t343) + mul_add(t341, -t345, t340 * t346))
+    let t350 = (mul_add(t265, -t338, t14 * t343) + mul_add(t341, -t345, t340 * t346))
         + (mul_add(t338, -t16, t24 * t343) + mul_add(t341, -t348, t340 * t349));
-    let t351 = (mul_add(t14, -t342, t318 * t338) + mul_add(t339, -t346, t341 * t344))
+    let t351 = (mul_add(t14, -t342, t264 * t338) + mul_add(t339, -t346, t341 * t344))
         + (mul_add(t24, -t342, t338 * t15) + mul_add(t339, -t349, t341 * t347));
-    let t352 = (mul_add(t318, -t343, t319 * t342) + mul_add(t340, -t344, t339 * t345))
+    let t352 = (mul_add(t264, -t343, t265 * t342) + mul_add(t340, -t344, t339 * t345))
         + (mul_add(t343, -t15, t342 * t16) + mul_add(t340, -t347, t339 * t348));
-    let t353 = t339 + t90;
-    let t354 = t340 + t117;
+    let t353 = t339 + t269;
+    let t354 = t340 + t273;
     let t355 = t341 + t23;
-    let t356 = t342 + mul_add(t341, -t117, t340 * t23);
-    let t357 = t343 + mul_add(t339, -t23, t341 * t90);
-    let t358 = t338 + mul_add(t340, -t90, t339 * t117);
-    let t359 = mul_add(t323, -t355, t37 * t354);
-    let t360 = mul_add(t37, -t353, t322 * t355);
-    let t361 = mul_add(t322, -t354, t323 * t353);
-    let t362 = t350 + (mul_add(t323, -t358, t37 * t357) + mul_add(t355, -t360, t354 * t361));
-    let t363 = t351 + (mul_add(t37, -t356, t322 * t358) + mul_add(t353, -t361, t355 * t359));
-    let t364 = t352 + (mul_add(t322, -t357, t323 * t356) + mul_add(t354, -t359, t353 * t360));
-    let t365 = t353 + t94;
-    let t366 = t354 + t121;
+    let t356 = t342 + mul_add(t341, -t273, t340 * t23);
+    let t357 = t343 + mul_add(t339, -t23, t341 * t269);
+    let t358 = t338 + mul_add(t340, -t269, t339 * t273);
+    let t359 = mul_add(t287, -t355, t37 * t354);
+    let t360 = mul_add(t37, -t353, t286 * t355);
+    let t361 = mul_add(t286, -t354, t287 * t353);
+    let t362 = t350 + (mul_add(t287, -t358, t37 * t357) + mul_add(t355, -t360, t354 * t361));
+    let t363 = t351 + (mul_add(t37, -t356, t286 * t358) + mul_add(t353, -t361, t355 * t359));
+    let t364 = t352 + (mul_add(t286, -t357, t287 * t356) + mul_add(t354, -t359, t353 * t360));
+    let t365 = t353 + t280;
+    let t366 = t354 + t285;
     let t367 = t355 + t36;
-    let t368 = t356 + mul_add(t355, -t121, t354 * t36);
-    let t369 = t357 + mul_add(t353, -t36, t355 * t94);
-    let t370 = t358 + mul_add(t354, -t94, t353 * t121);
-    let t371 = mul_add(t367, -t126, t366 * t41);
-    let t372 = mul_add(t365, -t41, t367 * t99);
-    let t373 = mul_add(t366, -t99, t365 * t126);
-    let t374 = t362 + (mul_add(t370, -t126, t369 * t41) + mul_add(t367, -t372, t366 * t373));
-    let t375 = t363 + (mul_add(t368, -t41, t370 * t99) + mul_add(t365, -t373, t367 * t371));
-    let t376 = t364 + (mul_add(t369, -t99, t368 * t126) + mul_add(t366, -t371, t365 * t372));
-    let t377 = t365 + t97;
-    let t378 = t366 + t124;
+    let t368 = t356 + mul_add(t355, -t285, t354 * t36);
+    let t369 = t357 + mul_add(t353, -t36, t355 * t280);
+    let t370 = t358 + mul_add(t354, -t280, t353 * t285);
+    let t371 = mul_add(t367, -t283, t366 * t41);
+    let t372 = mul_add(t365, -t41, t367 * t278);
+    let t373 = mul_add(t366, -t278, t365 * t283);
+    let t374 = t362 + (mul_add(t370, -t283, t369 * t41) + mul_add(t367, -t372, t366 * t373));
+    let t375 = t363 + (mul_add(t368, -t41, t370 * t278) + mul_add(t365, -t373, t367 * t371));
+    let t376 = t364 + (mul_add(t369, -t278, t368 * t283) + mul_add(t366, -t371, t365 * t372));
+    let t377 = t365 + t293;
+    let t378 = t366 + t297;
     let t379 = t367 + t45;
-    let t380 = t368 + mul_add(t367, -t124, t366 * t45);
-    let t381 = t369 + mul_add(t365, -t45, t367 * t97);
-    let t382 = t370 + mul_add(t366, -t97, t365 * t124);
-    let t383 = mul_add(t329, -t379, t58 * t378);
-    let t384 = mul_add(t58, -t377, t328 * t379);
-    let t385 = mul_add(t328, -t378, t329 * t377);
-    let t386 = t374 + (mul_add(t329, -t382, t58 * t381) + mul_add(t379, -t384, t378 * t385));
-    let t387 = t375 + (mul_add(t58, -t380, t328 * t382) + mul_add(t377, -t385, t379 * t383));
-    let t388 = t376 + (mul_add(t328, -t381, t329 * t380) + mul_add(t378, -t383, t377 * t384));
-    let t389 = t377 + t104;
-    let t390 = t378 + t131;
+    let t380 = t368 + mul_add(t367, -t297, t366 * t45);
+    let t381 = t369 + mul_add(t365, -t45, t367 * t293);
+    let t382 = t370 + mul_add(t366, -t293, t365 * t297);
+    let t383 = mul_add(t311, -t379, t58 * t378);
+    let t384 = mul_add(t58, -t377, t310 * t379);
+    let t385 = mul_add(t310, -t378, t311 * t377);
+    let t386 = t374 + (mul_add(t311, -t382, t58 * t381) + mul_add(t379, -t384, t378 * t385));
+    let t387 = t375 + (mul_add(t58, -t380, t310 * t382) + mul_add(t377, -t385, t379 * t383));
+    let t388 = t376 + (mul_add(t310, -t381, t311 * t380) + mul_add(t378, -t383, t377 * t384));
+    let t389 = t377 + t304;
+    let t390 = t378 + t309;
     let t391 = t379 + t57;
-    let t392 = t380 + mul_add(t379, -t131, t378 * t57);
-    let t393 = t381 + mul_add(t377, -t57, t379 * t104);
-    let t394 = t382 + mul_add(t378, -t104, t377 * t131);
-    let t395 = mul_add(t391, -t130, t390 * t62);
-    let t396 = mul_add(t389, -t62, t391 * t103);
-    let t397 = mul_add(t390, -t103, t389 * t130);
-    let t398 = t386 + (mul_add(t394, -t130, t393 * t62) + mul_add(t391, -t396, t390 * t397));
-    let t399 = t387 + (mul_add(t392, -t62, t394 * t103) + mul_add(t389, -t397, t391 * t395));
-    let t400 = t388 + (mul_add(t393, -t103, t392 * t130) + mul_add(t390, -t395, t389 * t396));
-    let t401 = t389 + t108;
-    let t402 = t390 + t135;
+    let t392 = t380 + mul_add(t379, -t309, t378 * t57);
+    let t393 = t381 + mul_add(t377, -t57, t379 * t304);
+    let t394 = t382 + mul_add(t378, -t304, t377 * t309);
+    let t395 = mul_add(t391, -t308, t390 * t62);
+    let t396 = mul_add(t389, -t62, t391 * t303);
+    let t397 = mul_add(t390, -t303, t389 * t308);
+    let t398 = t386 + (mul_add(t394, -t308, t393 * t62) + mul_add(t391, -t396, t390 * t397));
+    let t399 = t387 + (mul_add(t392, -t62, t394 * t303) + mul_add(t389, -t397, t391 * t395));
+    let t400 = t388 + (mul_add(t393, -t303, t392 * t308) + mul_add(t390, -t395, t389 * t396));
+    let t401 = t389 + t318;
+    let t402 = t390 + t323;
     let t403 = t391 + t70;
-    let t404 = t392 + mul_add(t391, -t135, t390 * t70);
-    let t405 = t393 + mul_add(t389, -t70, t391 * t108);
-    let t406 = t394 + mul_add(t390, -t108, t389 * t135);
-    let t407 = mul_add(t403, -t137, t402 * t74);
-    let t408 = mul_add(t401, -t74, t403 * t110);
-    let t409 = mul_add(t402, -t110, t401 * t137);
-    let t410 = t401 + t113;
-    let t411 = t402 + t140;
+    let t404 = t392 + mul_add(t391, -t323, t390 * t70);
+    let t405 = t393 + mul_add(t389, -t70, t391 * t318);
+    let t406 = t394 + mul_add(t390, -t318, t389 * t323);
+    let t407 = mul_add(t403, -t321, t402 * t74);
+    let t408 = mul_add(t401, -t74, t403 * t316);
+    let t409 = mul_add(t402, -t316, t401 * t321);
+    let t410 = t401 + t329;
+    let t411 = t402 + t333;
     let t412 = t403 + t82;
-    let t413 = t404 + mul_add(t403, -t140, t402 * t82);
-    let t414 = t405 + mul_add(t401, -t82, t403 * t113);
-    let t415 = t406 + mul_add(t402, -t113, t401 * t140);
-    let t416 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t89, p.jaco_j2s6s200_joint_1_com_y * t92);
-    let t417 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t116, p.jaco_j2s6s200_joint_1_com_y * t119);
+    let t413 = t404 + mul_add(t403, -t333, t402 * t82);
+    let t414 = t405 + mul_add(t401, -t82, t403 * t329);
+    let t415 = t406 + mul_add(t402, -t329, t401 * t333);
+    let t416 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t268, p.jaco_j2s6s200_joint_1_com_y * t267);
+    let t417 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t272, p.jaco_j2s6s200_joint_1_com_y * t271);
     let t418 = mul_add(t22, p.jaco_j2s6s200_joint_1_com_z, t21 * p.jaco_j2s6s200_joint_1_com_y);
-    let t419 = t320 + t416;
-    let t420 = t321 + t417;
+    let t419 = t274 + t416;
+    let t420 = t275 + t417;
     let t421 = t25 + t418;
     let t422 = mul_add(t355, -t417, t354 * t418);
     let t423 = mul_add(t353, -t418, t355 * t416);
@@ -4161,11 +4205,11 @@ pub fn centroidal_angular_momentum(
     let t425 = t350 + (mul_add(t358, -t417, t357 * t418) + mul_add(t355, -t423, t354 * t424));
     let t426 = t351 + (mul_add(t356, -t418, t358 * t416) + mul_add(t353, -t424, t355 * t422));
     let t427 = t352 + (mul_add(t357, -t416, t356 * t417) + mul_add(t354, -t422, t353 * t423));
-    let t428 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t93, p.jaco_j2s6s200_joint_2_com_y * t98);
-    let t429 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t120, p.jaco_j2s6s200_joint_2_com_y * t125);
+    let t428 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t279, p.jaco_j2s6s200_joint_2_com_y * t277);
+    let t429 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t284, p.jaco_j2s6s200_joint_2_com_y * t282);
     let t430 = mul_add(t35, p.jaco_j2s6s200_joint_2_com_z, t34 * p.jaco_j2s6s200_joint_2_com_y);
-    let t431 = t324 + t428;
-    let t432 = t325 + t429;
+    let t431 = t288 + t428;
+    let t432 = t289 + t429;
     let t433 = t38 + t430;
     let t434 = mul_add(t367, -t429, t366 * t430);
     let t435 = mul_add(t365, -t430, t367 * t428);
@@ -4173,11 +4217,11 @@ pub fn centroidal_angular_momentum(
     let t437 = t362 + (mul_add(t370, -t429, t369 * t430) + mul_add(t367, -t435, t366 * t436));
     let t438 = t363 + (mul_add(t368, -t430, t370 * t428) + mul_add(t365, -t436, t367 * t434));
     let t439 = t364 + (mul_add(t369, -t428, t368 * t429) + mul_add(t366, -t434, t365 * t435));
-    let t440 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t96, p.jaco_j2s6s200_joint_3_com_y * t101);
-    let t441 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t123, p.jaco_j2s6s200_joint_3_com_y * t128);
+    let t440 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t292, p.jaco_j2s6s200_joint_3_com_y * t291);
+    let t441 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t296, p.jaco_j2s6s200_joint_3_com_y * t295);
     let t442 = mul_add(t44, p.jaco_j2s6s200_joint_3_com_z, t43 * p.jaco_j2s6s200_joint_3_com_y);
-    let t443 = t326 + t440;
-    let t444 = t327 + t441;
+    let t443 = t298 + t440;
+    let t444 = t299 + t441;
     let t445 = t46 + t442;
     let t446 = mul_add(t379, -t441, t378 * t442);
     let t447 = mul_add(t377, -t442, t379 * t440);
@@ -4185,11 +4229,11 @@ pub fn centroidal_angular_momentum(
     let t449 = t374 + (mul_add(t382, -t441, t381 * t442) + mul_add(t379, -t447, t378 * t448));
     let t450 = t375 + (mul_add(t380, -t442, t382 * t440) + mul_add(t377, -t448, t379 * t446));
     let t451 = t376 + (mul_add(t381, -t440, t380 * t441) + mul_add(t378, -t446, t377 * t447));
-    let t452 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t102, p.jaco_j2s6s200_joint_4_com_y * t106);
-    let t453 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t129, p.jaco_j2s6s200_joint_4_com_y * t133);
+    let t452 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t302, p.jaco_j2s6s200_joint_4_com_y * t301);
+    let t453 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t307, p.jaco_j2s6s200_joint_4_com_y * t306);
     let t454 = mul_add(t56, p.jaco_j2s6s200_joint_4_com_z, t55 * p.jaco_j2s6s200_joint_4_com_y);
-    let t455 = t330 + t452;
-    let t456 = t331 + t453;
+    let t455 = t312 + t452;
+    let t456 = t313 + t453;
     let t457 = t59 + t454;
     let t458 = mul_add(t391, -t453, t390 * t454);
     let t459 = mul_add(t389, -t454, t391 * t452);
@@ -4197,11 +4241,11 @@ pub fn centroidal_angular_momentum(
     let t461 = t386 + (mul_add(t394, -t453, t393 * t454) + mul_add(t391, -t459, t390 * t460));
     let t462 = t387 + (mul_add(t392, -t454, t394 * t452) + mul_add(t389, -t460, t391 * t458));
     let t463 = t388 + (mul_add(t393, -t452, t392 * t453) + mul_add(t390, -t458, t389 * t459));
-    let t464 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t107, p.jaco_j2s6s200_joint_5_com_y * t109);
-    let t465 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t134, p.jaco_j2s6s200_joint_5_com_y * t136);
+    let t464 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t317, p.jaco_j2s6s200_joint_5_com_y * t315);
+    let t465 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t322, p.jaco_j2s6s200_joint_5_com_y * t320);
     let t466 = mul_add(t69, p.jaco_j2s6s200_joint_5_com_z, t68 * p.jaco_j2s6s200_joint_5_com_y);
-    let t467 = t332 + t464;
-    let t468 = t333 + t465;
+    let t467 = t324 + t464;
+    let t468 = t325 + t465;
     let t469 = t71 + t466;
     let t470 = mul_add(t403, -t465, t402 * t466);
     let t471 = mul_add(t401, -t466, t403 * t464);
@@ -4211,13 +4255,13 @@ pub fn centroidal_angular_momentum(
     let t475 = t400 + (mul_add(t405, -t464, t404 * t465) + mul_add(t402, -t470, t401 * t471));
     let t476 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
-        t112,
-        mul_add(p.jaco_j2s6s200_joint_6_com_y, t114, p.jaco_j2s6s200_joint_6_com_x * t115),
+        t328,
+        mul_add(p.jaco_j2s6s200_joint_6_com_y, t327, p.jaco_j2s6s200_joint_6_com_x * t326),
     );
     let t477 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
-        t139,
-        mul_add(p.jaco_j2s6s200_joint_6_com_y, t141, p.jaco_j2s6s200_joint_6_com_x * t142),
+        t332,
+        mul_add(p.jaco_j2s6s200_joint_6_com_y, t331, p.jaco_j2s6s200_joint_6_com_x * t330),
     );
     let t478 = mul_add(
         t81,
@@ -4230,11 +4274,11 @@ pub fn centroidal_angular_momentum(
     let t482 = mul_add(t412, -t477, t411 * t478);
     let t483 = mul_add(t410, -t478, t412 * t476);
     let t484 = mul_add(t411, -t476, t410 * t477);
-    let t485 = (t398 + (mul_add(t406, -t137, t405 * t74) + mul_add(t403, -t408, t402 * t409)))
+    let t485 = (t398 + (mul_add(t406, -t321, t405 * t74) + mul_add(t403, -t408, t402 * t409)))
         + (mul_add(t415, -t477, t414 * t478) + mul_add(t412, -t483, t411 * t484));
-    let t486 = (t399 + (mul_add(t404, -t74, t406 * t110) + mul_add(t401, -t409, t403 * t407)))
+    let t486 = (t399 + (mul_add(t404, -t74, t406 * t316) + mul_add(t401, -t409, t403 * t407)))
         + (mul_add(t413, -t478, t415 * t476) + mul_add(t410, -t484, t412 * t482));
-    let t487 = (t400 + (mul_add(t405, -t110, t404 * t137) + mul_add(t402, -t407, t401 * t408)))
+    let t487 = (t400 + (mul_add(t405, -t316, t404 * t321) + mul_add(t402, -t407, t401 * t408)))
         + (mul_add(t414, -t476, t413 * t477) + mul_add(t411, -t482, t410 * t483));
     let t488 = p.platform_mass + p.jaco_j2s6s200_joint_1_mass + p.jaco_j2s6s200_joint_2_mass
         + p.jaco_j2s6s200_joint_3_mass + p.jaco_j2s6s200_joint_4_mass + t85;
@@ -4291,44 +4335,44 @@ pub fn centroidal_angular_momentum(
     let t500 = p.platform_inertia_zz * mul_add(t338, t7, mul_add(t12, t343, t10 * t342));
     let t501 = x - t489;
     let t502 = y - t490;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t303, t309), s_roll * (t310 + t312))
-        + mul_add(t317, t502, t315 * t501);
-    momentum_jacobian[2][4] = t311 + mul_add(t501, -t307, -t502 * t308);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t249, t255), s_roll * (t256 + t258))
+        + mul_add(t263, t502, t261 * t501);
+    momentum_jacobian[2][4] = t257 + mul_add(t501, -t253, -t502 * t254);
     let t503 = z - t491;
-    momentum_jacobian[0][3] = mul_add(t315, -t503, mul_add(s_yaw, -t313, c_yaw * t311));
-    momentum_jacobian[1][3] = mul_add(t317, -t503, mul_add(c_yaw, t313, s_yaw * t311));
+    momentum_jacobian[0][3] = mul_add(t261, -t503, mul_add(s_yaw, -t259, c_yaw * t257));
+    momentum_jacobian[1][3] = mul_add(t263, -t503, mul_add(c_yaw, t259, s_yaw * t257));
     let t504 = p.jaco_j2s6s200_joint_1_inertia_xx * mul_add(
         t20,
         t355,
-        mul_add(t118, t354, t91 * t353),
+        mul_add(t270, t354, t266 * t353),
     );
     let t505 = p.jaco_j2s6s200_joint_1_inertia_yy * mul_add(
         t21,
         t355,
-        mul_add(t119, t354, t92 * t353),
+        mul_add(t271, t354, t267 * t353),
     );
     let t506 = p.jaco_j2s6s200_joint_1_inertia_zz * mul_add(
         t22,
         t355,
-        mul_add(t116, t354, t89 * t353),
+        mul_add(t272, t354, t268 * t353),
     );
-    let t507 = mul_add(t89, t506, mul_add(t92, t505, t91 * t504));
-    let t508 = mul_add(t116, t506, mul_add(t119, t505, t118 * t504));
+    let t507 = mul_add(t268, t506, mul_add(t267, t505, t266 * t504));
+    let t508 = mul_add(t272, t506, mul_add(t271, t505, t270 * t504));
     let t509 = mul_add(t22, t506, mul_add(t21, t505, t20 * t504));
     let t510 = p.jaco_j2s6s200_joint_1_inertia_xx * mul_add(
         t20,
         t358,
-        mul_add(t118, t357, t91 * t356),
+        mul_add(t270, t357, t266 * t356),
     );
     let t511 = p.jaco_j2s6s200_joint_1_inertia_yy * mul_add(
         t21,
         t358,
-        mul_add(t119, t357, t92 * t356),
+        mul_add(t271, t357, t267 * t356),
     );
     let t512 = p.jaco_j2s6s200_joint_1_inertia_zz * mul_add(
         t22,
         t358,
-        mul_add(t116, t357, t89 * t356),
+        mul_add(t272, t357, t268 * t356),
     );
     let t513 = t419 - t489;
     let t514 = t420 - t490;
@@ -4336,35 +4380,35 @@ pub fn centroidal_angular_momentum(
     let t516 = p.jaco_j2s6s200_joint_2_inertia_xx * mul_add(
         t33,
         t367,
-        mul_add(t122, t366, t95 * t365),
+        mul_add(t281, t366, t276 * t365),
     );
     let t517 = p.jaco_j2s6s200_joint_2_inertia_yy * mul_add(
         t34,
         t367,
-        mul_add(t125, t366, t98 * t365),
+        mul_add(t282, t366, t277 * t365),
     );
     let t518 = p.jaco_j2s6s200_joint_2_inertia_zz * mul_add(
         t35,
         t367,
-        mul_add(t120, t366, t93 * t365),
+        mul_add(t284, t366, t279 * t365),
     );
-    let t519 = mul_add(t93, t518, mul_add(t98, t517, t95 * t516));
-    let t520 = mul_add(t120, t518, mul_add(t125, t517, t122 * t516));
+    let t519 = mul_add(t279, t518, mul_add(t277, t517, t276 * t516));
+    let t520 = mul_add(t284, t518, mul_add(t282, t517, t281 * t516));
     let t521 = mul_add(t35, t518, mul_add(t34, t517, t33 * t516));
     let t522 = p.jaco_j2s6s200_joint_2_inertia_xx * mul_add(
         t33,
         t370,
-        mul_add(t122, t369, t95 * t368),
+        mul_add(t281, t369, t276 * t368),
     );
     let t523 = p.jaco_j2s6s200_joint_2_inertia_yy * mul_add(
         t34,
         t370,
-        mul_add(t125, t369, t98 * t368),
+        mul_add(t282, t369, t277 * t368),
     );
     let t524 = p.jaco_j2s6s200_joint_2_inertia_zz * mul_add(
         t35,
         t370,
-        mul_add(t120, t369, t93 * t368),
+        mul_add(t284, t369, t279 * t368),
     );
     let t525 = t431 - t489;
     let t526 = t432 - t490;
@@ -4372,35 +4416,35 @@ pub fn centroidal_angular_momentum(
     let t528 = p.jaco_j2s6s200_joint_3_inertia_xx * mul_add(
         t42,
         t379,
-        mul_add(t127, t378, t100 * t377),
+        mul_add(t294, t378, t290 * t377),
     );
     let t529 = p.jaco_j2s6s200_joint_3_inertia_yy * mul_add(
         t43,
         t379,
-        mul_add(t128, t378, t101 * t377),
+        mul_add(t295, t378, t291 * t377),
     );
     let t530 = p.jaco_j2s6s200_joint_3_inertia_zz * mul_add(
         t44,
         t379,
-        mul_add(t123, t378, t96 * t377),
+        mul_add(t296, t378, t292 * t377),
     );
-    let t531 = mul_add(t96, t530, mul_add(t101, t529, t100 * t528));
-    let t532 = mul_add(t123, t530, mul_add(t128, t529, t127 * t528));
+    let t531 = mul_add(t292, t530, mul_add(t291, t529, t290 * t528));
+    let t532 = mul_add(t296, t530, mul_add(t295, t529, t294 * t528));
     let t533 = mul_add(t44, t530, mul_add(t43, t529, t42 * t528));
     let t534 = p.jaco_j2s6s200_joint_3_inertia_xx * mul_add(
         t42,
         t382,
-        mul_add(t127, t381, t100 * t380),
+        mul_add(t294, t381, t290 * t380),
     );
     let t535 = p.jaco_j2s6s200_joint_3_inertia_yy * mul_add(
         t43,
         t382,
-        mul_add(t128, t381, t101 * t380),
+        mul_add(t295, t381, t291 * t380),
     );
     let t536 = p.jaco_j2s6s200_joint_3_inertia_zz * mul_add(
         t44,
         t382,
-        mul_add(t123, t381, t96 * t380),
+        mul_add(t296, t381, t292 * t380),
     );
     let t537 = t443 - t489;
     let t538 = t444 - t490;
@@ -4408,35 +4452,35 @@ pub fn centroidal_angular_momentum(
     let t540 = p.jaco_j2s6s200_joint_4_inertia_xx * mul_add(
         t54,
         t391,
-        mul_add(t132, t390, t105 * t389),
+        mul_add(t305, t390, t300 * t389),
     );
     let t541 = p.jaco_j2s6s200_joint_4_inertia_yy * mul_add(
         t55,
         t391,
-        mul_add(t133, t390, t106 * t389),
+        mul_add(t306, t390, t301 * t389),
     );
     let t542 = p.jaco_j2s6s200_joint_4_inertia_zz * mul_add(
         t56,
         t391,
-        mul_add(t129, t390, t102 * t389),
+        mul_add(t307, t390, t302 * t389),
     );
-    let t543 = mul_add(t102, t542, mul_add(t106, t541, t105 * t540));
-    let t544 = mul_add(t129, t542, mul_add(t133, t541, t132 * t540));
+    let t543 = mul_add(t302, t542, mul_add(t301, t541, t300 * t540));
+    let t544 = mul_add(t307, t542, mul_add(t306, t541, t305 * t540));
     let t545 = mul_add(t56, t542, mul_add(t55, t541, t54 * t540));
     let t546 = p.jaco_j2s6s200_joint_4_inertia_xx * mul_add(
         t54,
         t394,
-        mul_add(t132, t393, t105 * t392),
+        mul_add(t305, t393, t300 * t392),
     );
     let t547 = p.jaco_j2s6s200_joint_4_inertia_yy * mul_add(
         t55,
         t394,
-        mul_add(t133, t393, t106 * t392),
+        mul_add(t306, t393, t301 * t392),
     );
     let t548 = p.jaco_j2s6s200_joint_4_inertia_zz * mul_add(
         t56,
         t394,
-        mul_add(t129, t393, t102 * t392),
+        mul_add(t307, t393, t302 * t392),
     );
     let t549 = t455 - t489;
     let t550 = t456 - t490;
@@ -4444,42 +4488,42 @@ pub fn centroidal_angular_momentum(
     let t552 = p.jaco_j2s6s200_joint_5_inertia_xx * mul_add(
         t67,
         t403,
-        mul_add(t138, t402, t111 * t401),
+        mul_add(t319, t402, t314 * t401),
     );
     let t553 = p.jaco_j2s6s200_joint_5_inertia_yy * mul_add(
         t68,
         t403,
-        mul_add(t136, t402, t109 * t401),
+        mul_add(t320, t402, t315 * t401),
     );
     let t554 = p.jaco_j2s6s200_joint_5_inertia_zz * mul_add(
         t69,
         t403,
-        mul_add(t134, t402, t107 * t401),
+        mul_add(t322, t402, t317 * t401),
     );
-    let t555 = mul_add(t107, t554, mul_add(t109, t553, t111 * t552));
-    let t556 = mul_add(t134, t554, mul_add(t136, t553, t138 * t552));
+    let t555 = mul_add(t317, t554, mul_add(t315, t553, t314 * t552));
+    let t556 = mul_add(t322, t554, mul_add(t320, t553, t319 * t552));
     let t557 = mul_add(t69, t554, mul_add(t68, t553, t67 * t552));
     let t558 = p.jaco_j2s6s200_joint_5_inertia_xx * mul_add(
         t67,
         t406,
-        mul_add(t138, t405, t111 * t404),
+        mul_add(t319, t405, t314 * t404),
     );
     let t559 = p.jaco_j2s6s200_joint_5_inertia_yy * mul_add(
         t68,
         t406,
-        mul_add(t136, t405, t109 * t404),
+        mul_add(t320, t405, t315 * t404),
     );
     let t560 = p.jaco_j2s6s200_joint_5_inertia_zz * mul_add(
         t69,
         t406,
-        mul_add(t134, t405, t107 * t404),
+        mul_add(t322, t405, t317 * t404),
     );
     let t561 = t467 - t489;
     let t562 = t468 - t490;
     let t563 = t469 - t491;
-    let t564 = mul_add(t79, t412, mul_add(t142, t411, t115 * t410));
-    let t565 = mul_add(t80, t412, mul_add(t141, t411, t114 * t410));
-    let t566 = mul_add(t81, t412, mul_add(t139, t411, t112 * t410));
+    let t564 = mul_add(t79, t412, mul_add(t330, t411, t326 * t410));
+    let t565 = mul_add(t80, t412, mul_add(t331, t411, t327 * t410));
+    let t566 = mul_add(t81, t412, mul_add(t332, t411, t328 * t410));
     let t567 = mul_add(
         p.jaco_j2s6s200_joint_6_inertia_xz,
         t566,
@@ -4507,12 +4551,12 @@ pub fn centroidal_angular_momentum(
             p.jaco_j2s6s200_joint_6_inertia_xz * t564,
         ),
     );
-    let t570 = mul_add(t112, t569, mul_add(t114, t568, t115 * t567));
-    let t571 = mul_add(t139, t569, mul_add(t141, t568, t142 * t567));
+    let t570 = mul_add(t328, t569, mul_add(t327, t568, t326 * t567));
+    let t571 = mul_add(t332, t569, mul_add(t331, t568, t330 * t567));
     let t572 = mul_add(t81, t569, mul_add(t80, t568, t79 * t567));
-    let t573 = mul_add(t79, t415, mul_add(t142, t414, t115 * t413));
-    let t574 = mul_add(t80, t415, mul_add(t141, t414, t114 * t413));
-    let t575 = mul_add(t81, t415, mul_add(t139, t414, t112 * t413));
+    let t573 = mul_add(t79, t415, mul_add(t330, t414, t326 * t413));
+    let t574 = mul_add(t80, t415, mul_add(t331, t414, t327 * t413));
+    let t575 = mul_add(t81, t415, mul_add(t332, t414, t328 * t413));
     let t576 = mul_add(
         p.jaco_j2s6s200_joint_6_inertia_xz,
         t575,
@@ -4581,7 +4625,7 @@ pub fn centroidal_angular_momentum(
         );
     let t581 = t481 - t491;
     momentum_bias[0] = mul_add(t3, -t499, mul_add(t10, t500, t9 * t498))
-        + mul_add(t341, -t496, t340 * t497) + mul_add(t89, t512, mul_add(t92, t511, t91 * t510))
+        + mul_add(t341, -t496, t340 * t497) + mul_add(t268, t512, mul_add(t267, t511, t266 * t510))
         + mul_add(t355, -t508, t354 * t509)
         + mul_add(
             p.jaco_j2s6s200_joint_2_mass,
@@ -4589,23 +4633,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.jaco_j2s6s200_joint_1_mass,
                 mul_add(t426, -t515, t427 * t514),
-                mul_add(t93, t524, mul_add(t98, t523, t95 * t522)),
+                mul_add(t279, t524, mul_add(t277, t523, t276 * t522)),
             )
                 + mul_add(t367, -t520, t366 * t521),
         )
         + (mul_add(
                 p.jaco_j2s6s200_joint_3_mass,
                 mul_add(t450, -t539, t451 * t538),
-                mul_add(t96, t536, mul_add(t101, t535, t100 * t534))
+                mul_add(t292, t536, mul_add(t291, t535, t290 * t534))
                     + mul_add(t379, -t532, t378 * t533),
             )
-                + mul_add(t102, t548, mul_add(t106, t547, t105 * t546)))
+                + mul_add(t302, t548, mul_add(t301, t547, t300 * t546)))
         + (mul_add(
                 p.jaco_j2s6s200_joint_4_mass,
                 mul_add(t462, -t551, t463 * t550),
                 mul_add(t391, -t544, t390 * t545),
             )
-                + mul_add(t107, t560, mul_add(t109, t559, t111 * t558))
+                + mul_add(t317, t560, mul_add(t315, t559, t314 * t558))
                 + mul_add(t403, -t556, t402 * t557))
         + mul_add(
             p.jaco_j2s6s200_joint_6_mass,
@@ -4613,12 +4657,12 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.jaco_j2s6s200_joint_5_mass,
                 mul_add(t474, -t563, t475 * t562),
-                mul_add(t112, t578, mul_add(t114, t577, t115 * t576)),
+                mul_add(t328, t578, mul_add(t327, t577, t326 * t576)),
             )
                 + mul_add(t412, -t571, t411 * t572),
         );
     momentum_bias[1] = mul_add(t12, t500, mul_add(t2, t499, t11 * t498))
-        + mul_add(t339, -t497, t341 * t495) + mul_add(t116, t512, mul_add(t119, t511, t118 * t510))
+        + mul_add(t339, -t497, t341 * t495) + mul_add(t272, t512, mul_add(t271, t511, t270 * t510))
         + mul_add(t353, -t509, t355 * t507)
         + mul_add(
             p.jaco_j2s6s200_joint_2_mass,
@@ -4626,23 +4670,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.jaco_j2s6s200_joint_1_mass,
                 mul_add(t427, -t513, t425 * t515),
-                mul_add(t120, t524, mul_add(t125, t523, t122 * t522)),
+                mul_add(t284, t524, mul_add(t282, t523, t281 * t522)),
             )
                 + mul_add(t365, -t521, t367 * t519),
         )
         + (mul_add(
                 p.jaco_j2s6s200_joint_3_mass,
                 mul_add(t451, -t537, t449 * t539),
-                mul_add(t123, t536, mul_add(t128, t535, t127 * t534))
+                mul_add(t296, t536, mul_add(t295, t535, t294 * t534))
                     + mul_add(t377, -t533, t379 * t531),
             )
-                + mul_add(t129, t548, mul_add(t133, t547, t132 * t546)))
+                + mul_add(t307, t548, mul_add(t306, t547, t305 * t546)))
         + (mul_add(
                 p.jaco_j2s6s200_joint_4_mass,
                 mul_add(t463, -t549, t461 * t551),
                 mul_add(t389, -t545, t391 * t543),
             )
-                + mul_add(t134, t560, mul_add(t136, t559, t138 * t558))
+                + mul_add(t322, t560, mul_add(t320, t559, t319 * t558))
                 + mul_add(t401, -t557, t403 * t555))
         + mul_add(
             p.jaco_j2s6s200_joint_6_mass,
@@ -4650,122 +4694,122 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.jaco_j2s6s200_joint_5_mass,
                 mul_add(t475, -t561, t473 * t563),
-                mul_add(t139, t578, mul_add(t141, t577, t142 * t576)),
+                mul_add(t332, t578, mul_add(t331, t577, t330 * t576)),
             )
                 + mul_add(t410, -t572, t412 * t570),
         );
-    let t582 = t271 * t3;
-    let t583 = t271 * t2;
+    let t582 = t217 * t3;
+    let t583 = t217 * t2;
     let t584 = mul_add(
         s_yaw,
-        -(mul_add(t294, t5, t314) - t582),
-        c_yaw * mul_add(t294, -t4, t316 + t583),
+        -(mul_add(t240, t5, t260) - t582),
+        c_yaw * mul_add(t240, -t4, t262 + t583),
     );
-    momentum_jacobian[0][4] = mul_add(t297, -t3, mul_add(t302, t5, c_yaw * t301))
-        + mul_add(t503, t307, t502 * t584);
-    momentum_jacobian[1][4] = mul_add(t302, -t4, mul_add(t297, t2, s_yaw * t301))
-        + mul_add(t501, -t584, t503 * t308);
-    let t585 = mul_add(t10, t289, mul_add(t9, t288, -t582));
-    let t586 = mul_add(t12, t289, mul_add(t11, t288, t583));
-    let t587 = mul_add(t288, -t8, mul_add(t289, t7, t305));
+    momentum_jacobian[0][4] = mul_add(t243, -t3, mul_add(t248, t5, c_yaw * t247))
+        + mul_add(t503, t253, t502 * t584);
+    momentum_jacobian[1][4] = mul_add(t248, -t4, mul_add(t243, t2, s_yaw * t247))
+        + mul_add(t501, -t584, t503 * t254);
+    let t585 = mul_add(t10, t235, mul_add(t9, t234, -t582));
+    let t586 = mul_add(t12, t235, mul_add(t11, t234, t583));
+    let t587 = mul_add(t234, -t8, mul_add(t235, t7, t251));
     let t588 = mul_add(s_roll, -t586, t587 * t2);
     let t589 = mul_add(t587, t3, s_roll * t585);
-    momentum_jacobian[2][5] = mul_add(t285, -t8, mul_add(t287, t7, t312))
+    momentum_jacobian[2][5] = mul_add(t231, -t8, mul_add(t233, t7, t258))
         + mul_add(t502, -t588, t501 * t589);
     let t590 = mul_add(t586, -t3, -t585 * t2);
-    momentum_jacobian[0][5] = mul_add(t291, -t3, mul_add(t10, t287, t9 * t285))
+    momentum_jacobian[0][5] = mul_add(t237, -t3, mul_add(t10, t233, t9 * t231))
         + mul_add(t503, -t589, t502 * t590);
-    momentum_jacobian[1][5] = mul_add(t12, t287, mul_add(t291, t2, t11 * t285))
+    momentum_jacobian[1][5] = mul_add(t12, t233, mul_add(t237, t2, t11 * t231))
         + mul_add(t501, -t590, t503 * t588);
-    let t591 = mul_add(t89, t269, mul_add(t92, t268, t91 * t247));
-    let t592 = mul_add(t116, t269, mul_add(t119, t268, t118 * t247));
-    let t593 = mul_add(t22, t269, mul_add(t21, t268, t20 * t247));
-    let t594 = t320 - t489;
-    let t595 = t321 - t490;
+    let t591 = mul_add(t215, t268, mul_add(t214, t267, t193 * t266));
+    let t592 = mul_add(t215, t272, mul_add(t214, t271, t193 * t270));
+    let t593 = mul_add(t22, t215, mul_add(t21, t214, t20 * t193));
+    let t594 = t274 - t489;
+    let t595 = t275 - t490;
     let t596 = t25 - t491;
-    let t597 = mul_add(t22, -t592, t116 * t593);
-    let t598 = mul_add(t89, -t593, t22 * t591);
-    momentum_jacobian[2][6] = mul_add(t22, t264, mul_add(t21, t263, t20 * t260))
+    let t597 = mul_add(t22, -t592, t272 * t593);
+    let t598 = mul_add(t268, -t593, t22 * t591);
+    momentum_jacobian[2][6] = mul_add(t22, t210, mul_add(t21, t209, t20 * t206))
         + mul_add(t595, -t597, t594 * t598);
-    let t599 = mul_add(t116, -t591, t89 * t592);
-    momentum_jacobian[0][6] = mul_add(t89, t264, mul_add(t92, t263, t91 * t260))
+    let t599 = mul_add(t272, -t591, t268 * t592);
+    momentum_jacobian[0][6] = mul_add(t210, t268, mul_add(t209, t267, t206 * t266))
         + mul_add(t596, -t598, t595 * t599);
-    momentum_jacobian[1][6] = mul_add(t116, t264, mul_add(t119, t263, t118 * t260))
+    momentum_jacobian[1][6] = mul_add(t210, t272, mul_add(t209, t271, t206 * t270))
         + mul_add(t594, -t599, t596 * t597);
-    let t600 = mul_add(t93, t246, mul_add(t98, t245, t95 * t220));
-    let t601 = mul_add(t120, t246, mul_add(t125, t245, t122 * t220));
-    let t602 = mul_add(t35, t246, mul_add(t34, t245, t33 * t220));
-    let t603 = t324 - t489;
-    let t604 = t325 - t490;
+    let t600 = mul_add(t192, t279, mul_add(t191, t277, t166 * t276));
+    let t601 = mul_add(t192, t284, mul_add(t191, t282, t166 * t281));
+    let t602 = mul_add(t35, t192, mul_add(t34, t191, t33 * t166));
+    let t603 = t288 - t489;
+    let t604 = t289 - t490;
     let t605 = t38 - t491;
-    let t606 = mul_add(t35, -t601, t120 * t602);
-    let t607 = mul_add(t93, -t602, t35 * t600);
-    momentum_jacobian[2][7] = mul_add(t35, t242, mul_add(t34, t241, t33 * t236))
+    let t606 = mul_add(t35, -t601, t284 * t602);
+    let t607 = mul_add(t279, -t602, t35 * t600);
+    momentum_jacobian[2][7] = mul_add(t35, t188, mul_add(t34, t187, t33 * t182))
         + mul_add(t604, -t606, t603 * t607);
-    let t608 = mul_add(t120, -t600, t93 * t601);
-    momentum_jacobian[0][7] = mul_add(t93, t242, mul_add(t98, t241, t95 * t236))
+    let t608 = mul_add(t284, -t600, t279 * t601);
+    momentum_jacobian[0][7] = mul_add(t188, t279, mul_add(t187, t277, t182 * t276))
         + mul_add(t605, -t607, t604 * t608);
-    momentum_jacobian[1][7] = mul_add(t120, t242, mul_add(t125, t241, t122 * t236))
+    momentum_jacobian[1][7] = mul_add(t188, t284, mul_add(t187, t282, t182 * t281))
         + mul_add(t603, -t608, t605 * t606);
-    let t609 = mul_add(t96, t217, mul_add(t101, t216, t100 * t196));
-    let t610 = mul_add(t123, t217, mul_add(t128, t216, t127 * t196));
-    let t611 = mul_add(t44, t217, mul_add(t43, t216, t42 * t196));
-    let t612 = t326 - t489;
-    let t613 = t327 - t490;
+    let t609 = mul_add(t163, t292, mul_add(t162, t291, t142 * t290));
+    let t610 = mul_add(t163, t296, mul_add(t162, t295, t142 * t294));
+    let t611 = mul_add(t44, t163, mul_add(t43, t162, t42 * t142));
+    let t612 = t298 - t489;
+    let t613 = t299 - t490;
     let t614 = t46 - t491;
-    let t615 = mul_add(t44, -t610, t123 * t611);
-    let t616 = mul_add(t96, -t611, t44 * t609);
-    momentum_jacobian[2][8] = mul_add(t44, t213, mul_add(t43, t212, t42 * t209))
+    let t615 = mul_add(t44, -t610, t296 * t611);
+    let t616 = mul_add(t292, -t611, t44 * t609);
+    momentum_jacobian[2][8] = mul_add(t44, t159, mul_add(t43, t158, t42 * t155))
         + mul_add(t613, -t615, t612 * t616);
-    let t617 = mul_add(t123, -t609, t96 * t610);
-    momentum_jacobian[0][8] = mul_add(t96, t213, mul_add(t101, t212, t100 * t209))
+    let t617 = mul_add(t296, -t609, t292 * t610);
+    momentum_jacobian[0][8] = mul_add(t159, t292, mul_add(t158, t291, t155 * t290))
         + mul_add(t614, -t616, t613 * t617);
-    momentum_jacobian[1][8] = mul_add(t123, t213, mul_add(t128, t212, t127 * t209))
+    momentum_jacobian[1][8] = mul_add(t159, t296, mul_add(t158, t295, t155 * t294))
         + mul_add(t612, -t617, t614 * t615);
-    let t618 = mul_add(t102, t195, mul_add(t106, t194, t105 * t176));
-    let t619 = mul_add(t129, t195, mul_add(t133, t194, t132 * t176));
-    let t620 = mul_add(t56, t195, mul_add(t55, t194, t54 * t176));
-    let t621 = t330 - t489;
-    let t622 = t331 - t490;
+    let t618 = mul_add(t141, t302, mul_add(t140, t301, t122 * t300));
+    let t619 = mul_add(t141, t307, mul_add(t140, t306, t122 * t305));
+    let t620 = mul_add(t56, t141, mul_add(t55, t140, t54 * t122));
+    let t621 = t312 - t489;
+    let t622 = t313 - t490;
     let t623 = t59 - t491;
-    let t624 = mul_add(t56, -t619, t129 * t620);
-    let t625 = mul_add(t102, -t620, t56 * t618);
-    momentum_jacobian[2][9] = mul_add(t56, t191, mul_add(t55, t190, t54 * t187))
+    let t624 = mul_add(t56, -t619, t307 * t620);
+    let t625 = mul_add(t302, -t620, t56 * t618);
+    momentum_jacobian[2][9] = mul_add(t56, t137, mul_add(t55, t136, t54 * t133))
         + mul_add(t622, -t624, t621 * t625);
-    let t626 = mul_add(t129, -t618, t102 * t619);
-    momentum_jacobian[0][9] = mul_add(t102, t191, mul_add(t106, t190, t105 * t187))
+    let t626 = mul_add(t307, -t618, t302 * t619);
+    momentum_jacobian[0][9] = mul_add(t137, t302, mul_add(t136, t301, t133 * t300))
         + mul_add(t623, -t625, t622 * t626);
-    momentum_jacobian[1][9] = mul_add(t129, t191, mul_add(t133, t190, t132 * t187))
+    momentum_jacobian[1][9] = mul_add(t137, t307, mul_add(t136, t306, t133 * t305))
         + mul_add(t621, -t626, t623 * t624);
-    let t627 = mul_add(t107, t175, mul_add(t109, t174, t111 * t156));
-    let t628 = mul_add(t134, t175, mul_add(t136, t174, t138 * t156));
-    let t629 = mul_add(t69, t175, mul_add(t68, t174, t67 * t156));
-    let t630 = t332 - t489;
-    let t631 = t333 - t490;
+    let t627 = mul_add(t121, t317, mul_add(t120, t315, t102 * t314));
+    let t628 = mul_add(t121, t322, mul_add(t120, t320, t102 * t319));
+    let t629 = mul_add(t69, t121, mul_add(t68, t120, t67 * t102));
+    let t630 = t324 - t489;
+    let t631 = t325 - t490;
     let t632 = t71 - t491;
-    let t633 = mul_add(t69, -t628, t134 * t629);
-    let t634 = mul_add(t107, -t629, t69 * t627);
-    momentum_jacobian[2][10] = mul_add(t69, t171, mul_add(t68, t170, t67 * t165))
+    let t633 = mul_add(t69, -t628, t322 * t629);
+    let t634 = mul_add(t317, -t629, t69 * t627);
+    momentum_jacobian[2][10] = mul_add(t69, t117, mul_add(t68, t116, t67 * t111))
         + mul_add(t631, -t633, t630 * t634);
-    let t635 = mul_add(t134, -t627, t107 * t628);
-    momentum_jacobian[0][10] = mul_add(t107, t171, mul_add(t109, t170, t111 * t165))
+    let t635 = mul_add(t322, -t627, t317 * t628);
+    momentum_jacobian[0][10] = mul_add(t117, t317, mul_add(t116, t315, t111 * t314))
         + mul_add(t632, -t634, t631 * t635);
-    momentum_jacobian[1][10] = mul_add(t134, t171, mul_add(t136, t170, t138 * t165))
+    momentum_jacobian[1][10] = mul_add(t117, t322, mul_add(t116, t320, t111 * t319))
         + mul_add(t630, -t635, t632 * t633);
-    let t636 = mul_add(t112, t88, mul_add(t114, t87, t115 * t86));
-    let t637 = mul_add(t139, t88, mul_add(t141, t87, t142 * t86));
+    let t636 = mul_add(t328, t88, mul_add(t327, t87, t326 * t86));
+    let t637 = mul_add(t332, t88, mul_add(t331, t87, t330 * t86));
     let t638 = mul_add(t81, t88, mul_add(t80, t87, t79 * t86));
     let t639 = t334 - t489;
     let t640 = t335 - t490;
     let t641 = t83 - t491;
-    let t642 = mul_add(t81, -t637, t139 * t638);
-    let t643 = mul_add(t112, -t638, t81 * t636);
-    momentum_jacobian[2][11] = mul_add(t81, t155, mul_add(t80, t144, t79 * t145))
+    let t642 = mul_add(t81, -t637, t332 * t638);
+    let t643 = mul_add(t328, -t638, t81 * t636);
+    momentum_jacobian[2][11] = mul_add(t81, t101, mul_add(t80, t100, t79 * t98))
         + mul_add(t640, -t642, t639 * t643);
-    let t644 = mul_add(t139, -t636, t112 * t637);
-    momentum_jacobian[0][11] = mul_add(t112, t155, mul_add(t114, t144, t115 * t145))
+    let t644 = mul_add(t332, -t636, t328 * t637);
+    momentum_jacobian[0][11] = mul_add(t101, t328, mul_add(t100, t327, t98 * t326))
         + mul_add(t641, -t643, t640 * t644);
-    momentum_jacobian[1][11] = mul_add(t139, t155, mul_add(t141, t144, t142 * t145))
+    momentum_jacobian[1][11] = mul_add(t101, t332, mul_add(t100, t331, t98 * t330))
         + mul_add(t639, -t644, t641 * t642);
 }
 
@@ -5211,161 +5255,33 @@ pub fn balance_terms(
     let t88 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_x;
     let t89 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_y;
     let t90 = p.jaco_j2s6s200_joint_6_mass * p.jaco_j2s6s200_joint_6_com_z;
-    let t91 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t9,
-        mul_add(0.00000000000020682310711021444, t3, -t10),
-    );
-    let t92 = jaco_j2s6s200_joint_1_dot * t91;
-    let t93 = mul_add(
-        0.00000000000020682310711021444 * t10,
-        c_jaco_j2s6s200_joint_1,
-        mul_add(t18, -t3, t9 * t17),
-    );
-    let t94 = mul_add(
-        0.00000000000020682310711021444 * t10,
-        -s_jaco_j2s6s200_joint_1,
-        mul_add(t19, -t3, t9 * t18),
-    );
-    let t95 = mul_add(
-        0.00000000000020682310711021444,
-        t93,
-        mul_add(0.0000000000048965888601467475, t91, -t94),
-    );
-    let t96 = jaco_j2s6s200_joint_2_dot * t95;
-    let t97 = mul_add(s_jaco_j2s6s200_joint_2, -t91, mul_add(t31, t94, t29 * t93));
-    let t98 = mul_add(0.00000000000020682310711021444, -t97, -t95);
-    let t99 = jaco_j2s6s200_joint_3_dot * t98;
-    let t100 = mul_add(c_jaco_j2s6s200_joint_2, -t91, mul_add(t32, t94, t30 * t93));
-    let t101 = p.jaco_j2s6s200_joint_3_origin_y * t100;
-    let t102 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t95,
-        mul_add(c_jaco_j2s6s200_joint_3, -t97, s_jaco_j2s6s200_joint_3 * t100),
-    );
-    let t103 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t95,
-        mul_add(c_jaco_j2s6s200_joint_3, t100, s_jaco_j2s6s200_joint_3 * t97),
-    );
-    let t104 = mul_add(
-        0.00000000000020682310711021444,
-        t102,
-        mul_add(0.0000000000048965888601467475, t98, -t103),
-    );
-    let t105 = p.jaco_j2s6s200_joint_5_origin_z * t104;
-    let t106 = jaco_j2s6s200_joint_4_dot * t104;
-    let t107 = mul_add(s_jaco_j2s6s200_joint_4, -t98, mul_add(t53, t103, t51 * t102));
-    let t108 = mul_add(c_jaco_j2s6s200_joint_4, -t98, mul_add(t54, t103, t52 * t102));
-    let t109 = mul_add(
-        0.00000000000020682310711021444,
-        -t107,
-        mul_add(0.0000000000048965888601467475, t104, t108),
-    );
-    let t110 = jaco_j2s6s200_joint_5_dot * t109;
-    let t111 = mul_add(c_jaco_j2s6s200_joint_5, t104, mul_add(t68, t108, t66 * t107));
-    let t112 = p.jaco_j2s6s200_joint_6_origin_y * t111;
-    let t113 = mul_add(s_jaco_j2s6s200_joint_5, t104, mul_add(t67, t108, t65 * t107));
-    let t114 = mul_add(
-        0.00000000000020682310711021444,
-        t113,
-        mul_add(0.0000000000048965888601467475, t109, -t111),
-    );
-    let t115 = jaco_j2s6s200_joint_6_dot * t114;
-    let t116 = mul_add(c_jaco_j2s6s200_joint_6, -t109, mul_add(t80, t111, t78 * t113));
-    let t117 = mul_add(s_jaco_j2s6s200_joint_6, -t109, mul_add(t79, t111, t77 * t113));
-    let t118 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t11,
-        mul_add(-0.00000000000020682310711021444, t2, -t12),
-    );
-    let t119 = jaco_j2s6s200_joint_1_dot * t118;
-    let t120 = mul_add(
-        0.00000000000020682310711021444 * t12,
-        c_jaco_j2s6s200_joint_1,
-        mul_add(t18, t2, t11 * t17),
-    );
-    let t121 = mul_add(
-        0.00000000000020682310711021444 * t12,
-        -s_jaco_j2s6s200_joint_1,
-        mul_add(t19, t2, t11 * t18),
-    );
-    let t122 = mul_add(
-        0.00000000000020682310711021444,
-        t120,
-        mul_add(0.0000000000048965888601467475, t118, -t121),
-    );
-    let t123 = jaco_j2s6s200_joint_2_dot * t122;
-    let t124 = mul_add(s_jaco_j2s6s200_joint_2, -t118, mul_add(t31, t121, t29 * t120));
-    let t125 = mul_add(0.00000000000020682310711021444, -t124, -t122);
-    let t126 = jaco_j2s6s200_joint_3_dot * t125;
-    let t127 = mul_add(c_jaco_j2s6s200_joint_2, -t118, mul_add(t32, t121, t30 * t120));
-    let t128 = p.jaco_j2s6s200_joint_3_origin_y * t127;
-    let t129 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t122,
-        mul_add(c_jaco_j2s6s200_joint_3, -t124, s_jaco_j2s6s200_joint_3 * t127),
-    );
-    let t130 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t122,
-        mul_add(c_jaco_j2s6s200_joint_3, t127, s_jaco_j2s6s200_joint_3 * t124),
-    );
-    let t131 = mul_add(
-        0.00000000000020682310711021444,
-        t129,
-        mul_add(0.0000000000048965888601467475, t125, -t130),
-    );
-    let t132 = p.jaco_j2s6s200_joint_5_origin_z * t131;
-    let t133 = jaco_j2s6s200_joint_4_dot * t131;
-    let t134 = mul_add(s_jaco_j2s6s200_joint_4, -t125, mul_add(t53, t130, t51 * t129));
-    let t135 = mul_add(c_jaco_j2s6s200_joint_4, -t125, mul_add(t54, t130, t52 * t129));
-    let t136 = mul_add(
-        0.00000000000020682310711021444,
-        -t134,
-        mul_add(0.0000000000048965888601467475, t131, t135),
-    );
-    let t137 = jaco_j2s6s200_joint_5_dot * t136;
-    let t138 = mul_add(c_jaco_j2s6s200_joint_5, t131, mul_add(t68, t135, t66 * t134));
-    let t139 = p.jaco_j2s6s200_joint_6_origin_y * t138;
-    let t140 = mul_add(s_jaco_j2s6s200_joint_5, t131, mul_add(t67, t135, t65 * t134));
-    let t141 = mul_add(
-        0.00000000000020682310711021444,
-        t140,
-        mul_add(0.0000000000048965888601467475, t136, -t138),
-    );
-    let t142 = jaco_j2s6s200_joint_6_dot * t141;
-    let t143 = mul_add(c_jaco_j2s6s200_joint_6, -t136, mul_add(t80, t138, t78 * t140));
-    let t144 = mul_add(s_jaco_j2s6s200_joint_6, -t136, mul_add(t79, t138, t77 * t140));
-    let t145 = t90;
-    let t146 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t89, p.jaco_j2s6s200_joint_6_inertia_yz);
-    let t147 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t88, p.jaco_j2s6s200_joint_6_inertia_xz);
-    let t148 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+    let t91 = p.jaco_j2s6s200_joint_1_mass * mul_add(
         p.jaco_j2s6s200_joint_1_com_z,
         p.jaco_j2s6s200_joint_1_com_z,
         p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
     );
-    let t149 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+    let t92 = p.jaco_j2s6s200_joint_2_mass * mul_add(
         p.jaco_j2s6s200_joint_2_com_z,
         p.jaco_j2s6s200_joint_2_com_z,
         p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
     );
-    let t150 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+    let t93 = p.jaco_j2s6s200_joint_3_mass * mul_add(
         p.jaco_j2s6s200_joint_3_com_z,
         p.jaco_j2s6s200_joint_3_com_z,
         p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
     );
-    let t151 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+    let t94 = p.jaco_j2s6s200_joint_4_mass * mul_add(
         p.jaco_j2s6s200_joint_4_com_z,
         p.jaco_j2s6s200_joint_4_com_z,
         p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
     );
-    let t152 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+    let t95 = p.jaco_j2s6s200_joint_5_mass * mul_add(
         p.jaco_j2s6s200_joint_5_com_z,
         p.jaco_j2s6s200_joint_5_com_z,
         p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
     );
-    let t153 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+    let t96 = t90;
+    let t97 = p.jaco_j2s6s200_joint_6_mass * mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
         p.jaco_j2s6s200_joint_6_com_z,
         mul_add(
@@ -5374,593 +5290,617 @@ pub fn balance_terms(
             p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
         ),
     );
-    let t154 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t88, p.jaco_j2s6s200_joint_6_inertia_xx)
-        + t153;
-    let t155 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t88, p.jaco_j2s6s200_joint_6_inertia_xy);
-    let t156 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t89, p.jaco_j2s6s200_joint_6_inertia_yy)
-        + t153;
-    let t157 = mul_add(
+    let t98 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t88, p.jaco_j2s6s200_joint_6_inertia_xx)
+        + t97;
+    let t99 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t88, p.jaco_j2s6s200_joint_6_inertia_xy);
+    let t100 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t88, p.jaco_j2s6s200_joint_6_inertia_xz);
+    let t101 = mul_add(
+        p.jaco_j2s6s200_joint_6_com_y,
+        -t89,
+        p.jaco_j2s6s200_joint_6_inertia_yy + t97,
+    );
+    let t102 = mul_add(p.jaco_j2s6s200_joint_6_com_z, -t89, p.jaco_j2s6s200_joint_6_inertia_yz);
+    let t103 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
         -t90,
-        p.jaco_j2s6s200_joint_6_inertia_zz + t153,
+        p.jaco_j2s6s200_joint_6_inertia_zz + t97,
     );
-    let t158 = mul_add(t78, t89, mul_add(t77, t88, 0.00000000000020682310711021444 * t145));
-    let t159 = mul_add(t80, t89, mul_add(t79, t88, -t145));
-    let t160 = mul_add(
+    let t104 = mul_add(t78, t89, mul_add(t77, t88, 0.00000000000020682310711021444 * t96));
+    let t105 = mul_add(t80, t89, mul_add(t79, t88, -t96));
+    let t106 = mul_add(
         c_jaco_j2s6s200_joint_6,
         -t89,
-        mul_add(s_jaco_j2s6s200_joint_6, -t88, 0.0000000000048965888601467475 * t145),
+        mul_add(s_jaco_j2s6s200_joint_6, -t88, 0.0000000000048965888601467475 * t96),
     );
-    let t161 = mul_add(t78, t155, mul_add(t77, t154, 0.00000000000020682310711021444 * t147));
-    let t162 = mul_add(t78, t156, mul_add(t77, t155, 0.00000000000020682310711021444 * t146));
-    let t163 = mul_add(0.00000000000020682310711021444, t157, mul_add(t77, t147, t78 * t146));
-    let t164 = mul_add(t80, t155, mul_add(t79, t154, -t147));
-    let t165 = mul_add(t80, t156, mul_add(t79, t155, -t146));
-    let t166 = mul_add(t79, t147, mul_add(t80, t146, -t157));
-    let t167 = mul_add(
+    let t107 = mul_add(t78, t99, mul_add(t77, t98, 0.00000000000020682310711021444 * t100));
+    let t108 = mul_add(t78, t101, mul_add(t77, t99, 0.00000000000020682310711021444 * t102));
+    let t109 = mul_add(t78, t102, mul_add(t77, t100, 0.00000000000020682310711021444 * t103));
+    let t110 = mul_add(t80, t99, mul_add(t79, t98, -t100));
+    let t111 = mul_add(t80, t101, mul_add(t79, t99, -t102));
+    let t112 = mul_add(t80, t102, mul_add(t79, t100, -t103));
+    let t113 = mul_add(
         c_jaco_j2s6s200_joint_6,
-        -t162,
-        mul_add(s_jaco_j2s6s200_joint_6, -t161, 0.0000000000048965888601467475 * t163),
+        -t108,
+        mul_add(s_jaco_j2s6s200_joint_6, -t107, 0.0000000000048965888601467475 * t109),
     );
-    let t168 = mul_add(
+    let t114 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_6_origin_y,
-        t159,
+        t105,
         p.jaco_j2s6s200_joint_6_origin_y * t86,
     );
-    let t169 = mul_add(
+    let t115 = mul_add(
         p.jaco_j2s6s200_joint_6_origin_y,
-        -t158,
-        mul_add(t80, t162, mul_add(t79, t161, -t163)),
+        -t104,
+        mul_add(t80, t108, mul_add(t79, t107, -t109)),
     );
-    let t170 = (p.jaco_j2s6s200_joint_5_inertia_xx + t152)
-        + (mul_add(t78, t162, mul_add(t77, t161, 0.00000000000020682310711021444 * t163)) + t168);
-    let t171 = (mul_add(p.jaco_j2s6s200_joint_5_com_y, -t74, p.jaco_j2s6s200_joint_5_inertia_yy)
-            + t152)
-        + mul_add(t80, t165, mul_add(t79, t164, -t166));
-    let t172 = mul_add(
+    let t116 = (p.jaco_j2s6s200_joint_5_inertia_xx + t95)
+        + (mul_add(t78, t108, mul_add(t77, t107, 0.00000000000020682310711021444 * t109)) + t114);
+    let t117 = mul_add(
+        p.jaco_j2s6s200_joint_5_com_y,
+        -t74,
+        p.jaco_j2s6s200_joint_5_inertia_yy + t95,
+    )
+        + mul_add(t80, t111, mul_add(t79, t110, -t112));
+    let t118 = mul_add(
         -p.jaco_j2s6s200_joint_5_com_z,
         t74,
         mul_add(
             p.jaco_j2s6s200_joint_6_origin_y,
-            -t160,
+            -t106,
             mul_add(
                 c_jaco_j2s6s200_joint_6,
-                -t165,
-                mul_add(s_jaco_j2s6s200_joint_6, -t164, 0.0000000000048965888601467475 * t166),
+                -t111,
+                mul_add(s_jaco_j2s6s200_joint_6, -t110, 0.0000000000048965888601467475 * t112),
             ),
         ),
     );
-    let t173 = mul_add(
+    let t119 = mul_add(
         p.jaco_j2s6s200_joint_5_com_z,
         -t75,
-        p.jaco_j2s6s200_joint_5_inertia_zz + t152,
+        p.jaco_j2s6s200_joint_5_inertia_zz + t95,
     )
         + (mul_add(
                 c_jaco_j2s6s200_joint_6,
                 -mul_add(
                     c_jaco_j2s6s200_joint_6,
-                    -t156,
-                    mul_add(s_jaco_j2s6s200_joint_6, -t155, 0.0000000000048965888601467475 * t146),
+                    -t101,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t99, 0.0000000000048965888601467475 * t102),
                 ),
                 mul_add(
                     s_jaco_j2s6s200_joint_6,
                     -mul_add(
                         c_jaco_j2s6s200_joint_6,
-                        -t155,
+                        -t99,
                         mul_add(
                             s_jaco_j2s6s200_joint_6,
-                            -t154,
-                            0.0000000000048965888601467475 * t147,
+                            -t98,
+                            0.0000000000048965888601467475 * t100,
                         ),
                     ),
                     0.0000000000048965888601467475 * mul_add(
-                        0.0000000000048965888601467475,
-                        t157,
-                        mul_add(s_jaco_j2s6s200_joint_6, -t147, -c_jaco_j2s6s200_joint_6 * t146),
+                        c_jaco_j2s6s200_joint_6,
+                        -t102,
+                        mul_add(
+                            s_jaco_j2s6s200_joint_6,
+                            -t100,
+                            0.0000000000048965888601467475 * t103,
+                        ),
                     ),
                 ),
             )
-                + t168);
-    let t174 = t87;
-    let t175 = p.jaco_j2s6s200_joint_5_origin_z * t174;
-    let t176 = t74 + (t159 + t86);
-    let t177 = t75 + t160;
-    let t178 = mul_add(t66, t176, mul_add(t65, t158, -0.00000000000020682310711021444 * t177));
-    let t179 = mul_add(t68, t176, mul_add(t67, t158, t177));
-    let t180 = mul_add(
+                + t114);
+    let t120 = t87;
+    let t121 = p.jaco_j2s6s200_joint_5_origin_z * t120;
+    let t122 = t74 + (t105 + t86);
+    let t123 = t75 + t106;
+    let t124 = mul_add(t66, t122, mul_add(t65, t104, -0.00000000000020682310711021444 * t123));
+    let t125 = mul_add(t68, t122, mul_add(t67, t104, t123));
+    let t126 = mul_add(
         c_jaco_j2s6s200_joint_5,
-        t176,
-        mul_add(s_jaco_j2s6s200_joint_5, t158, 0.0000000000048965888601467475 * t177),
+        t122,
+        mul_add(s_jaco_j2s6s200_joint_5, t104, 0.0000000000048965888601467475 * t123),
     );
-    let t181 = mul_add(t66, t169, mul_add(t65, t170, -0.00000000000020682310711021444 * t167));
-    let t182 = mul_add(t66, t171, mul_add(t65, t169, -0.00000000000020682310711021444 * t172));
-    let t183 = mul_add(t66, t172, mul_add(t65, t167, -0.00000000000020682310711021444 * t173));
-    let t184 = mul_add(t68, t169, mul_add(t67, t170, t167));
-    let t185 = mul_add(t68, t171, mul_add(t67, t169, t172));
-    let t186 = mul_add(t68, t172, mul_add(t67, t167, t173));
-    let t187 = mul_add(t68, t182, mul_add(t67, t181, t183));
-    let t188 = mul_add(
+    let t127 = mul_add(t66, t115, mul_add(t65, t116, -0.00000000000020682310711021444 * t113));
+    let t128 = mul_add(t66, t117, mul_add(t65, t115, -0.00000000000020682310711021444 * t118));
+    let t129 = mul_add(t66, t118, mul_add(t65, t113, -0.00000000000020682310711021444 * t119));
+    let t130 = mul_add(t68, t115, mul_add(t67, t116, t113));
+    let t131 = mul_add(t68, t117, mul_add(t67, t115, t118));
+    let t132 = mul_add(t68, t118, mul_add(t67, t113, t119));
+    let t133 = mul_add(t68, t128, mul_add(t67, t127, t129));
+    let t134 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_5_origin_z,
-        t180,
-        p.jaco_j2s6s200_joint_5_origin_z * t175,
+        t126,
+        p.jaco_j2s6s200_joint_5_origin_z * t121,
     );
-    let t189 = mul_add(
+    let t135 = mul_add(
         p.jaco_j2s6s200_joint_5_origin_z,
-        -t178,
+        -t124,
         mul_add(
             c_jaco_j2s6s200_joint_5,
-            t182,
-            mul_add(s_jaco_j2s6s200_joint_5, t181, 0.0000000000048965888601467475 * t183),
+            t128,
+            mul_add(s_jaco_j2s6s200_joint_5, t127, 0.0000000000048965888601467475 * t129),
         ),
     );
-    let t190 = (p.jaco_j2s6s200_joint_4_inertia_xx + t151)
-        + (mul_add(t66, t182, mul_add(t65, t181, -0.00000000000020682310711021444 * t183)) + t188);
-    let t191 = (mul_add(p.jaco_j2s6s200_joint_4_com_y, -t62, p.jaco_j2s6s200_joint_4_inertia_yy)
-            + t151)
-        + (mul_add(t68, t185, mul_add(t67, t184, t186)) + t188);
-    let t192 = mul_add(
+    let t136 = (p.jaco_j2s6s200_joint_4_inertia_xx + t94)
+        + (mul_add(t66, t128, mul_add(t65, t127, -0.00000000000020682310711021444 * t129)) + t134);
+    let t137 = mul_add(
+        p.jaco_j2s6s200_joint_4_com_y,
+        -t62,
+        p.jaco_j2s6s200_joint_4_inertia_yy + t94,
+    )
+        + (mul_add(t68, t131, mul_add(t67, t130, t132)) + t134);
+    let t138 = mul_add(
         -p.jaco_j2s6s200_joint_4_com_z,
         t62,
         mul_add(
             p.jaco_j2s6s200_joint_5_origin_z,
-            -t179,
+            -t125,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t185,
-                mul_add(s_jaco_j2s6s200_joint_5, t184, 0.0000000000048965888601467475 * t186),
+                t131,
+                mul_add(s_jaco_j2s6s200_joint_5, t130, 0.0000000000048965888601467475 * t132),
             ),
         ),
     );
-    let t193 = mul_add(
+    let t139 = mul_add(
         p.jaco_j2s6s200_joint_4_com_z,
         -t63,
-        p.jaco_j2s6s200_joint_4_inertia_zz + t151,
+        p.jaco_j2s6s200_joint_4_inertia_zz + t94,
     )
         + mul_add(
             c_jaco_j2s6s200_joint_5,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t171,
-                mul_add(s_jaco_j2s6s200_joint_5, t169, 0.0000000000048965888601467475 * t172),
+                t117,
+                mul_add(s_jaco_j2s6s200_joint_5, t115, 0.0000000000048965888601467475 * t118),
             ),
             mul_add(
                 s_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t169,
-                    mul_add(s_jaco_j2s6s200_joint_5, t170, 0.0000000000048965888601467475 * t167),
+                    t115,
+                    mul_add(s_jaco_j2s6s200_joint_5, t116, 0.0000000000048965888601467475 * t113),
                 ),
                 0.0000000000048965888601467475 * mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t172,
-                    mul_add(s_jaco_j2s6s200_joint_5, t167, 0.0000000000048965888601467475 * t173),
+                    t118,
+                    mul_add(s_jaco_j2s6s200_joint_5, t113, 0.0000000000048965888601467475 * t119),
                 ),
             ),
         );
-    let t194 = p.jaco_j2s6s200_joint_4_mass + t174;
-    let t195 = p.jaco_j2s6s200_joint_4_origin_y * t194;
-    let t196 = t62 + t179;
-    let t197 = t63 + (t180 + t175);
-    let t198 = mul_add(t52, t196, mul_add(t51, t178, 0.00000000000020682310711021444 * t197));
-    let t199 = mul_add(t54, t196, mul_add(t53, t178, -t197));
-    let t200 = mul_add(
+    let t140 = p.jaco_j2s6s200_joint_4_mass + t120;
+    let t141 = p.jaco_j2s6s200_joint_4_origin_y * t140;
+    let t142 = t62 + t125;
+    let t143 = t63 + (t126 + t121);
+    let t144 = mul_add(t52, t142, mul_add(t51, t124, 0.00000000000020682310711021444 * t143));
+    let t145 = mul_add(t54, t142, mul_add(t53, t124, -t143));
+    let t146 = mul_add(
         c_jaco_j2s6s200_joint_4,
-        -t196,
-        mul_add(s_jaco_j2s6s200_joint_4, -t178, 0.0000000000048965888601467475 * t197),
+        -t142,
+        mul_add(s_jaco_j2s6s200_joint_4, -t124, 0.0000000000048965888601467475 * t143),
     );
-    let t201 = mul_add(t52, t187, mul_add(t51, t190, 0.00000000000020682310711021444 * t189));
-    let t202 = mul_add(t52, t191, mul_add(t51, t187, 0.00000000000020682310711021444 * t192));
-    let t203 = mul_add(t52, t192, mul_add(t51, t189, 0.00000000000020682310711021444 * t193));
-    let t204 = mul_add(t54, t187, mul_add(t53, t190, -t189));
-    let t205 = mul_add(t54, t191, mul_add(t53, t187, -t192));
-    let t206 = mul_add(t54, t192, mul_add(t53, t189, -t193));
-    let t207 = p.jaco_j2s6s200_joint_4_origin_y * t199;
-    let t208 = p.jaco_j2s6s200_joint_4_origin_z * t200;
-    let t209 = mul_add(
+    let t147 = mul_add(t52, t133, mul_add(t51, t136, 0.00000000000020682310711021444 * t135));
+    let t148 = mul_add(t52, t137, mul_add(t51, t133, 0.00000000000020682310711021444 * t138));
+    let t149 = mul_add(t52, t138, mul_add(t51, t135, 0.00000000000020682310711021444 * t139));
+    let t150 = mul_add(t54, t133, mul_add(t53, t136, -t135));
+    let t151 = mul_add(t54, t137, mul_add(t53, t133, -t138));
+    let t152 = mul_add(t54, t138, mul_add(t53, t135, -t139));
+    let t153 = p.jaco_j2s6s200_joint_4_origin_y * t145;
+    let t154 = p.jaco_j2s6s200_joint_4_origin_z * t146;
+    let t155 = mul_add(
         2.0,
-        t207 + t208,
-        t194 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t50),
+        t153 + t154,
+        t140 * mul_add(p.jaco_j2s6s200_joint_4_origin_y, p.jaco_j2s6s200_joint_4_origin_y, t50),
     );
-    let t210 = mul_add(
+    let t156 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_y,
-        -t198,
-        mul_add(t54, t202, mul_add(t53, t201, -t203)),
+        -t144,
+        mul_add(t54, t148, mul_add(t53, t147, -t149)),
     );
-    let t211 = mul_add(
+    let t157 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        -t198,
+        -t144,
         mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t202,
-            mul_add(s_jaco_j2s6s200_joint_4, -t201, 0.0000000000048965888601467475 * t203),
+            -t148,
+            mul_add(s_jaco_j2s6s200_joint_4, -t147, 0.0000000000048965888601467475 * t149),
         ),
     );
-    let t212 = (p.jaco_j2s6s200_joint_3_inertia_xx + t150)
-        + (mul_add(t52, t202, mul_add(t51, t201, 0.00000000000020682310711021444 * t203)) + t209);
-    let t213 = (mul_add(p.jaco_j2s6s200_joint_3_com_y, -t48, p.jaco_j2s6s200_joint_3_inertia_yy)
-            + t150)
+    let t158 = (p.jaco_j2s6s200_joint_3_inertia_xx + t93)
+        + (mul_add(t52, t148, mul_add(t51, t147, 0.00000000000020682310711021444 * t149)) + t155);
+    let t159 = mul_add(
+        p.jaco_j2s6s200_joint_3_com_y,
+        -t48,
+        p.jaco_j2s6s200_joint_3_inertia_yy + t93,
+    )
         + (mul_add(
                 2.0,
-                -t207,
+                -t153,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_y,
-                    -t195,
-                    mul_add(t54, t205, mul_add(t53, t204, -t206)),
+                    -t141,
+                    mul_add(t54, t151, mul_add(t53, t150, -t152)),
                 ),
             )
-                + t209);
-    let t214 = mul_add(
+                + t155);
+    let t160 = mul_add(
         -p.jaco_j2s6s200_joint_3_com_z,
         t48,
         mul_add(
             p.jaco_j2s6s200_joint_4_origin_z,
-            -t199,
+            -t145,
             mul_add(
                 p.jaco_j2s6s200_joint_4_origin_y,
-                -t200,
+                -t146,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_z,
-                    -t195,
+                    -t141,
                     mul_add(
                         c_jaco_j2s6s200_joint_4,
-                        -t205,
+                        -t151,
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
-                            -t204,
-                            0.0000000000048965888601467475 * t206,
+                            -t150,
+                            0.0000000000048965888601467475 * t152,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t215 = mul_add(
+    let t161 = mul_add(
         p.jaco_j2s6s200_joint_3_com_z,
         -t49,
-        p.jaco_j2s6s200_joint_3_inertia_zz + t150,
+        p.jaco_j2s6s200_joint_3_inertia_zz + t93,
     )
         + (mul_add(
                 2.0,
-                -t208,
+                -t154,
                 mul_add(
-                    t194,
+                    t140,
                     -t50,
                     mul_add(
                         c_jaco_j2s6s200_joint_4,
                         -mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t191,
+                            -t137,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t187,
-                                0.0000000000048965888601467475 * t192,
+                                -t133,
+                                0.0000000000048965888601467475 * t138,
                             ),
                         ),
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_4,
-                                -t187,
+                                -t133,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_4,
-                                    -t190,
-                                    0.0000000000048965888601467475 * t189,
+                                    -t136,
+                                    0.0000000000048965888601467475 * t135,
                                 ),
                             ),
                             0.0000000000048965888601467475 * mul_add(
                                 c_jaco_j2s6s200_joint_4,
-                                -t192,
+                                -t138,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_4,
-                                    -t189,
-                                    0.0000000000048965888601467475 * t193,
+                                    -t135,
+                                    0.0000000000048965888601467475 * t139,
                                 ),
                             ),
                         ),
                     ),
                 ),
             )
-                + t209);
-    let t216 = p.jaco_j2s6s200_joint_3_mass + t194;
-    let t217 = p.jaco_j2s6s200_joint_3_origin_y * t216;
-    let t218 = t48 + (t199 + t195);
-    let t219 = t49 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t194, t200);
-    let t220 = s_jaco_j2s6s200_joint_3 * t218;
-    let t221 = c_jaco_j2s6s200_joint_3 * t198;
-    let t222 = mul_add(-0.00000000000020682310711021444, t219, t220) - t221;
-    let t223 = mul_add(c_jaco_j2s6s200_joint_3, t218, s_jaco_j2s6s200_joint_3 * t198);
-    let t224 = mul_add(0.00000000000020682310711021444, -(t220 - t221), -t219);
-    let t225 = s_jaco_j2s6s200_joint_3 * t210;
-    let t226 = c_jaco_j2s6s200_joint_3 * t212;
-    let t227 = mul_add(-0.00000000000020682310711021444, t211, t225) - t226;
-    let t228 = s_jaco_j2s6s200_joint_3 * t213;
-    let t229 = c_jaco_j2s6s200_joint_3 * t210;
-    let t230 = mul_add(-0.00000000000020682310711021444, t214, t228) - t229;
-    let t231 = s_jaco_j2s6s200_joint_3 * t214;
-    let t232 = c_jaco_j2s6s200_joint_3 * t211;
-    let t233 = mul_add(-0.00000000000020682310711021444, t215, t231) - t232;
-    let t234 = mul_add(s_jaco_j2s6s200_joint_3, t212, t229);
-    let t235 = mul_add(c_jaco_j2s6s200_joint_3, t213, t225);
-    let t236 = s_jaco_j2s6s200_joint_3 * t230;
-    let t237 = c_jaco_j2s6s200_joint_3 * t227;
-    let t238 = mul_add(0.00000000000020682310711021444, -(t236 - t237), -t233);
-    let t239 = mul_add(
+                + t155);
+    let t162 = p.jaco_j2s6s200_joint_3_mass + t140;
+    let t163 = p.jaco_j2s6s200_joint_3_origin_y * t162;
+    let t164 = t48 + (t145 + t141);
+    let t165 = t49 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t140, t146);
+    let t166 = s_jaco_j2s6s200_joint_3 * t164;
+    let t167 = c_jaco_j2s6s200_joint_3 * t144;
+    let t168 = mul_add(-0.00000000000020682310711021444, t165, t166) - t167;
+    let t169 = mul_add(c_jaco_j2s6s200_joint_3, t164, s_jaco_j2s6s200_joint_3 * t144);
+    let t170 = mul_add(0.00000000000020682310711021444, -(t166 - t167), -t165);
+    let t171 = s_jaco_j2s6s200_joint_3 * t156;
+    let t172 = c_jaco_j2s6s200_joint_3 * t158;
+    let t173 = mul_add(-0.00000000000020682310711021444, t157, t171) - t172;
+    let t174 = s_jaco_j2s6s200_joint_3 * t159;
+    let t175 = c_jaco_j2s6s200_joint_3 * t156;
+    let t176 = mul_add(-0.00000000000020682310711021444, t160, t174) - t175;
+    let t177 = s_jaco_j2s6s200_joint_3 * t160;
+    let t178 = c_jaco_j2s6s200_joint_3 * t157;
+    let t179 = mul_add(-0.00000000000020682310711021444, t161, t177) - t178;
+    let t180 = mul_add(s_jaco_j2s6s200_joint_3, t158, t175);
+    let t181 = mul_add(c_jaco_j2s6s200_joint_3, t159, t171);
+    let t182 = s_jaco_j2s6s200_joint_3 * t176;
+    let t183 = c_jaco_j2s6s200_joint_3 * t173;
+    let t184 = mul_add(0.00000000000020682310711021444, -(t182 - t183), -t179);
+    let t185 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_3_origin_y,
-        t223,
-        p.jaco_j2s6s200_joint_3_origin_y * t217,
+        t169,
+        p.jaco_j2s6s200_joint_3_origin_y * t163,
     );
-    let t240 = mul_add(
+    let t186 = mul_add(
         p.jaco_j2s6s200_joint_3_origin_y,
-        -t222,
-        mul_add(c_jaco_j2s6s200_joint_3, t230, s_jaco_j2s6s200_joint_3 * t227),
+        -t168,
+        mul_add(c_jaco_j2s6s200_joint_3, t176, s_jaco_j2s6s200_joint_3 * t173),
     );
-    let t241 = (p.jaco_j2s6s200_joint_2_inertia_xx + t149)
-        + ((mul_add(-0.00000000000020682310711021444, t233, t236) - t237) + t239);
-    let t242 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t40, p.jaco_j2s6s200_joint_2_inertia_yy)
-            + t149)
-        + mul_add(c_jaco_j2s6s200_joint_3, t235, s_jaco_j2s6s200_joint_3 * t234);
-    let t243 = mul_add(
+    let t187 = (p.jaco_j2s6s200_joint_2_inertia_xx + t92)
+        + ((mul_add(-0.00000000000020682310711021444, t179, t182) - t183) + t185);
+    let t188 = mul_add(
+        p.jaco_j2s6s200_joint_2_com_y,
+        -t40,
+        p.jaco_j2s6s200_joint_2_inertia_yy + t92,
+    )
+        + mul_add(c_jaco_j2s6s200_joint_3, t181, s_jaco_j2s6s200_joint_3 * t180);
+    let t189 = mul_add(
         -p.jaco_j2s6s200_joint_2_com_z,
         t40,
         mul_add(
             p.jaco_j2s6s200_joint_3_origin_y,
-            -t224,
+            -t170,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_3, -t235, c_jaco_j2s6s200_joint_3 * t234),
-                -mul_add(c_jaco_j2s6s200_joint_3, t214, s_jaco_j2s6s200_joint_3 * t211),
+                mul_add(s_jaco_j2s6s200_joint_3, -t181, c_jaco_j2s6s200_joint_3 * t180),
+                -mul_add(c_jaco_j2s6s200_joint_3, t160, s_jaco_j2s6s200_joint_3 * t157),
             ),
         ),
     );
-    let t244 = mul_add(
+    let t190 = mul_add(
         p.jaco_j2s6s200_joint_2_com_z,
         -t41,
-        p.jaco_j2s6s200_joint_2_inertia_zz + t149,
+        p.jaco_j2s6s200_joint_2_inertia_zz + t92,
     )
         + (mul_add(
                 0.00000000000020682310711021444,
                 mul_add(
                     s_jaco_j2s6s200_joint_3,
-                    -mul_add(0.00000000000020682310711021444, -(t228 - t229), -t214),
+                    -mul_add(0.00000000000020682310711021444, -(t174 - t175), -t160),
                     c_jaco_j2s6s200_joint_3 * mul_add(
                         0.00000000000020682310711021444,
-                        -(t225 - t226),
-                        -t211,
+                        -(t171 - t172),
+                        -t157,
                     ),
                 ),
-                -mul_add(0.00000000000020682310711021444, -(t231 - t232), -t215),
+                -mul_add(0.00000000000020682310711021444, -(t177 - t178), -t161),
             )
-                + t239);
-    let t245 = p.jaco_j2s6s200_joint_2_mass + t216;
-    let t246 = p.jaco_j2s6s200_joint_2_origin_y * t245;
-    let t247 = t40 + (t223 + t217);
-    let t248 = t41 + t224;
-    let t249 = mul_add(t30, t247, mul_add(t29, t222, 0.00000000000020682310711021444 * t248));
-    let t250 = mul_add(t32, t247, mul_add(t31, t222, -t248));
-    let t251 = mul_add(
+                + t185);
+    let t191 = p.jaco_j2s6s200_joint_2_mass + t162;
+    let t192 = p.jaco_j2s6s200_joint_2_origin_y * t191;
+    let t193 = t40 + (t169 + t163);
+    let t194 = t41 + t170;
+    let t195 = mul_add(t30, t193, mul_add(t29, t168, 0.00000000000020682310711021444 * t194));
+    let t196 = mul_add(t32, t193, mul_add(t31, t168, -t194));
+    let t197 = mul_add(
         c_jaco_j2s6s200_joint_2,
-        -t247,
-        mul_add(s_jaco_j2s6s200_joint_2, -t222, 0.0000000000048965888601467475 * t248),
+        -t193,
+        mul_add(s_jaco_j2s6s200_joint_2, -t168, 0.0000000000048965888601467475 * t194),
     );
-    let t252 = mul_add(t30, t240, mul_add(t29, t241, 0.00000000000020682310711021444 * t238));
-    let t253 = mul_add(t30, t242, mul_add(t29, t240, 0.00000000000020682310711021444 * t243));
-    let t254 = mul_add(t30, t243, mul_add(t29, t238, 0.00000000000020682310711021444 * t244));
-    let t255 = mul_add(t32, t240, mul_add(t31, t241, -t238));
-    let t256 = mul_add(t32, t242, mul_add(t31, t240, -t243));
-    let t257 = mul_add(t32, t243, mul_add(t31, t238, -t244));
-    let t258 = p.jaco_j2s6s200_joint_2_origin_y * t250;
-    let t259 = p.jaco_j2s6s200_joint_2_origin_z * t251;
-    let t260 = mul_add(
+    let t198 = mul_add(t30, t186, mul_add(t29, t187, 0.00000000000020682310711021444 * t184));
+    let t199 = mul_add(t30, t188, mul_add(t29, t186, 0.00000000000020682310711021444 * t189));
+    let t200 = mul_add(t30, t189, mul_add(t29, t184, 0.00000000000020682310711021444 * t190));
+    let t201 = mul_add(t32, t186, mul_add(t31, t187, -t184));
+    let t202 = mul_add(t32, t188, mul_add(t31, t186, -t189));
+    let t203 = mul_add(t32, t189, mul_add(t31, t184, -t190));
+    let t204 = p.jaco_j2s6s200_joint_2_origin_y * t196;
+    let t205 = p.jaco_j2s6s200_joint_2_origin_z * t197;
+    let t206 = mul_add(
         2.0,
-        t258 + t259,
-        t245 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t28),
+        t204 + t205,
+        t191 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t28),
     );
-    let t261 = mul_add(
+    let t207 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_y,
-        -t249,
-        mul_add(t32, t253, mul_add(t31, t252, -t254)),
+        -t195,
+        mul_add(t32, t199, mul_add(t31, t198, -t200)),
     );
-    let t262 = mul_add(
+    let t208 = mul_add(
         p.jaco_j2s6s200_joint_2_origin_z,
-        -t249,
+        -t195,
         mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t253,
-            mul_add(s_jaco_j2s6s200_joint_2, -t252, 0.0000000000048965888601467475 * t254),
+            -t199,
+            mul_add(s_jaco_j2s6s200_joint_2, -t198, 0.0000000000048965888601467475 * t200),
         ),
     );
-    let t263 = (p.jaco_j2s6s200_joint_1_inertia_xx + t148)
-        + (mul_add(t30, t253, mul_add(t29, t252, 0.00000000000020682310711021444 * t254)) + t260);
-    let t264 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t26, p.jaco_j2s6s200_joint_1_inertia_yy)
-            + t148)
+    let t209 = (p.jaco_j2s6s200_joint_1_inertia_xx + t91)
+        + (mul_add(t30, t199, mul_add(t29, t198, 0.00000000000020682310711021444 * t200)) + t206);
+    let t210 = mul_add(
+        p.jaco_j2s6s200_joint_1_com_y,
+        -t26,
+        p.jaco_j2s6s200_joint_1_inertia_yy + t91,
+    )
         + (mul_add(
                 2.0,
-                -t258,
+                -t204,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_y,
-                    -t246,
-                    mul_add(t32, t256, mul_add(t31, t255, -t257)),
+                    -t192,
+                    mul_add(t32, t202, mul_add(t31, t201, -t203)),
                 ),
             )
-                + t260);
-    let t265 = mul_add(
+                + t206);
+    let t211 = mul_add(
         -p.jaco_j2s6s200_joint_1_com_z,
         t26,
         mul_add(
             p.jaco_j2s6s200_joint_2_origin_z,
-            -t250,
+            -t196,
             mul_add(
                 p.jaco_j2s6s200_joint_2_origin_y,
-                -t251,
+                -t197,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_z,
-                    -t246,
+                    -t192,
                     mul_add(
                         c_jaco_j2s6s200_joint_2,
-                        -t256,
+                        -t202,
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
-                            -t255,
-                            0.0000000000048965888601467475 * t257,
+                            -t201,
+                            0.0000000000048965888601467475 * t203,
                         ),
                     ),
                 ),
             ),
         ),
     );
-    let t266 = mul_add(
+    let t212 = mul_add(
         p.jaco_j2s6s200_joint_1_com_z,
         -t27,
-        p.jaco_j2s6s200_joint_1_inertia_zz + t148,
+        p.jaco_j2s6s200_joint_1_inertia_zz + t91,
     )
         + (mul_add(
                 2.0,
-                -t259,
+                -t205,
                 mul_add(
-                    t245,
+                    t191,
                     -t28,
                     mul_add(
                         c_jaco_j2s6s200_joint_2,
                         -mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t242,
+                            -t188,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t240,
-                                0.0000000000048965888601467475 * t243,
+                                -t186,
+                                0.0000000000048965888601467475 * t189,
                             ),
                         ),
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_2,
-                                -t240,
+                                -t186,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_2,
-                                    -t241,
-                                    0.0000000000048965888601467475 * t238,
+                                    -t187,
+                                    0.0000000000048965888601467475 * t184,
                                 ),
                             ),
                             0.0000000000048965888601467475 * mul_add(
                                 c_jaco_j2s6s200_joint_2,
-                                -t243,
+                                -t189,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_2,
-                                    -t238,
-                                    0.0000000000048965888601467475 * t244,
+                                    -t184,
+                                    0.0000000000048965888601467475 * t190,
                                 ),
                             ),
                         ),
                     ),
                 ),
             )
-                + t260);
-    let t267 = p.jaco_j2s6s200_joint_1_mass + t245;
-    let t268 = p.jaco_mount_x * t267;
-    let t269 = p.jaco_j2s6s200_joint_1_origin_z * t267;
-    let t270 = t26 + (t250 + t246);
-    let t271 = t27 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t245, t251);
-    let t272 = mul_add(
+                + t206);
+    let t213 = p.jaco_j2s6s200_joint_1_mass + t191;
+    let t214 = p.jaco_mount_x * t213;
+    let t215 = p.jaco_j2s6s200_joint_1_origin_z * t213;
+    let t216 = t26 + (t196 + t192);
+    let t217 = t27 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t191, t197);
+    let t218 = mul_add(
         t18,
-        t270,
-        mul_add(t17, t249, -0.0000000000000000000000010127277222968137 * t271),
+        t216,
+        mul_add(t17, t195, -0.0000000000000000000000010127277222968137 * t217),
     );
-    let t273 = mul_add(t19, t270, mul_add(t18, t249, -0.00000000000020682310711021444 * t271));
-    let t274 = mul_add(
+    let t219 = mul_add(t19, t216, mul_add(t18, t195, -0.00000000000020682310711021444 * t217));
+    let t220 = mul_add(
         0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_1, -t270, c_jaco_j2s6s200_joint_1 * t249),
-        -t271,
+        mul_add(s_jaco_j2s6s200_joint_1, -t216, c_jaco_j2s6s200_joint_1 * t195),
+        -t217,
     );
-    let t275 = t18 * t261;
-    let t276 = mul_add(t17, t263, mul_add(-0.0000000000000000000000010127277222968137, t262, t275));
-    let t277 = mul_add(
+    let t221 = t18 * t207;
+    let t222 = mul_add(t17, t209, mul_add(-0.0000000000000000000000010127277222968137, t208, t221));
+    let t223 = mul_add(
         t18,
-        t264,
-        mul_add(t17, t261, -0.0000000000000000000000010127277222968137 * t265),
+        t210,
+        mul_add(t17, t207, -0.0000000000000000000000010127277222968137 * t211),
     );
-    let t278 = mul_add(
+    let t224 = mul_add(
         t18,
-        t265,
-        mul_add(t17, t262, -0.0000000000000000000000010127277222968137 * t266),
+        t211,
+        mul_add(t17, t208, -0.0000000000000000000000010127277222968137 * t212),
     );
-    let t279 = mul_add(t19, t261, mul_add(t18, t263, -0.00000000000020682310711021444 * t262));
-    let t280 = mul_add(t19, t264, mul_add(-0.00000000000020682310711021444, t265, t275));
-    let t281 = mul_add(t19, t265, mul_add(t18, t262, -0.00000000000020682310711021444 * t266));
-    let t282 = mul_add(
+    let t225 = mul_add(t19, t207, mul_add(t18, t209, -0.00000000000020682310711021444 * t208));
+    let t226 = mul_add(t19, t210, mul_add(-0.00000000000020682310711021444, t211, t221));
+    let t227 = mul_add(t19, t211, mul_add(t18, t208, -0.00000000000020682310711021444 * t212));
+    let t228 = mul_add(
         2.0 * p.jaco_j2s6s200_joint_1_origin_z,
-        t274,
-        p.jaco_j2s6s200_joint_1_origin_z * t269,
+        t220,
+        p.jaco_j2s6s200_joint_1_origin_z * t215,
     );
-    let t283 = t274 + t269;
-    let t284 = p.jaco_mount_x * t272;
-    let t285 = p.jaco_mount_z * t283;
-    let t286 = mul_add(2.0, t284 + t285, t267 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t13));
-    let t287 = mul_add(
+    let t229 = t220 + t215;
+    let t230 = p.jaco_mount_x * t218;
+    let t231 = p.jaco_mount_z * t229;
+    let t232 = mul_add(2.0, t230 + t231, t213 * mul_add(p.jaco_mount_x, p.jaco_mount_x, t13));
+    let t233 = mul_add(
         p.jaco_mount_x,
-        -t273,
-        mul_add(t19, t277, mul_add(t18, t276, -0.00000000000020682310711021444 * t278)),
+        -t219,
+        mul_add(t19, t223, mul_add(t18, t222, -0.00000000000020682310711021444 * t224)),
     );
-    let t288 = mul_add(
+    let t234 = mul_add(
         p.jaco_mount_z,
-        -t272,
+        -t218,
         mul_add(
             p.jaco_mount_x,
-            -t283,
+            -t229,
             mul_add(
                 p.jaco_mount_z,
-                -t268,
+                -t214,
                 mul_add(
                     p.jaco_j2s6s200_joint_1_origin_z,
-                    -t272,
+                    -t218,
                     mul_add(
                         0.00000000000020682310711021444,
-                        mul_add(s_jaco_j2s6s200_joint_1, -t277, c_jaco_j2s6s200_joint_1 * t276),
-                        -t278,
+                        mul_add(s_jaco_j2s6s200_joint_1, -t223, c_jaco_j2s6s200_joint_1 * t222),
+                        -t224,
                     ),
                 ),
             ),
         ),
     );
-    let t289 = mul_add(
+    let t235 = mul_add(
         p.jaco_mount_z,
-        -t273,
+        -t219,
         mul_add(
             p.jaco_j2s6s200_joint_1_origin_z,
-            -t273,
+            -t219,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_1, -t280, c_jaco_j2s6s200_joint_1 * t279),
-                -t281,
+                mul_add(s_jaco_j2s6s200_joint_1, -t226, c_jaco_j2s6s200_joint_1 * t225),
+                -t227,
             ),
         ),
     );
-    let t290 = t272 + t268;
-    let t291 = mul_add(p.jaco_mount_z, t267, t283);
-    let t292 = p.platform_inertia_xx
+    let t236 = t218 + t214;
+    let t237 = mul_add(p.jaco_mount_z, t213, t229);
+    let t238 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t284,
+                -t230,
                 mul_add(
                     p.jaco_mount_x,
-                    -t268,
+                    -t214,
                     mul_add(
                         t18,
-                        t277,
-                        mul_add(t17, t276, -0.0000000000000000000000010127277222968137 * t278),
+                        t223,
+                        mul_add(t17, t222, -0.0000000000000000000000010127277222968137 * t224),
                     )
-                        + t282,
+                        + t228,
                 ),
             )
-                + t286);
-    let t293 = p.platform_inertia_yy
-        + ((mul_add(t19, t280, mul_add(t18, t279, -0.00000000000020682310711021444 * t281)) + t282)
-                + t286);
-    let t294 = p.platform_inertia_zz
+                + t232);
+    let t239 = p.platform_inertia_yy
+        + ((mul_add(t19, t226, mul_add(t18, t225, -0.00000000000020682310711021444 * t227)) + t228)
+                + t232);
+    let t240 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t285,
+                -t231,
                 mul_add(
-                    t267,
+                    t213,
                     -t13,
                     mul_add(
                         0.00000000000020682310711021444,
@@ -5970,93 +5910,219 @@ pub fn balance_terms(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t264,
-                                    c_jaco_j2s6s200_joint_1 * t261,
+                                    -t210,
+                                    c_jaco_j2s6s200_joint_1 * t207,
                                 ),
-                                -t265,
+                                -t211,
                             ),
                             c_jaco_j2s6s200_joint_1 * mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t261,
-                                    c_jaco_j2s6s200_joint_1 * t263,
+                                    -t207,
+                                    c_jaco_j2s6s200_joint_1 * t209,
                                 ),
-                                -t262,
+                                -t208,
                             ),
                         ),
                         -mul_add(
                             0.00000000000020682310711021444,
-                            mul_add(s_jaco_j2s6s200_joint_1, -t265, c_jaco_j2s6s200_joint_1 * t262),
-                            -t266,
+                            mul_add(s_jaco_j2s6s200_joint_1, -t211, c_jaco_j2s6s200_joint_1 * t208),
+                            -t212,
                         ),
                     ),
                 ),
             )
-                + t286);
-    let t295 = mul_add(s_pitch, t291, c_pitch * t290);
-    let t296 = mul_add(s_pitch, -t290, c_pitch * t291);
-    let t297 = s_pitch * t288;
-    let t298 = mul_add(c_pitch, t292, t297);
-    let t299 = mul_add(s_pitch, t289, c_pitch * t287);
-    let t300 = c_pitch * t288;
-    let t301 = mul_add(s_pitch, t294, t300);
-    let t302 = mul_add(s_pitch, -t287, c_pitch * t289);
-    let t303 = mul_add(s_pitch, t301, c_pitch * t298);
-    let t304 = mul_add(s_pitch, -t298, c_pitch * t301);
-    let t305 = mul_add(
+                + t232);
+    let t241 = mul_add(s_pitch, t237, c_pitch * t236);
+    let t242 = mul_add(s_pitch, -t236, c_pitch * t237);
+    let t243 = s_pitch * t234;
+    let t244 = mul_add(c_pitch, t238, t243);
+    let t245 = mul_add(s_pitch, t235, c_pitch * t233);
+    let t246 = c_pitch * t234;
+    let t247 = mul_add(s_pitch, t240, t246);
+    let t248 = mul_add(s_pitch, -t233, c_pitch * t235);
+    let t249 = mul_add(s_pitch, t247, c_pitch * t244);
+    let t250 = mul_add(s_pitch, -t244, c_pitch * t247);
+    let t251 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t292, t300),
-        c_pitch * mul_add(c_pitch, t294, -t297),
+        -mul_add(s_pitch, -t238, t246),
+        c_pitch * mul_add(c_pitch, t240, -t243),
     );
-    let t306 = mul_add(s_roll, -t296, c_roll * t273);
-    let t307 = s_roll * t273;
-    let t308 = mul_add(c_roll, t296, t307);
-    let t309 = c_yaw * t308;
-    let t310 = s_yaw * t308;
-    let t311 = s_roll * t302;
-    let t312 = c_roll * t302;
-    let t313 = mul_add(c_roll, t304, s_roll * t299);
-    let t314 = s_roll * t293;
-    let t315 = mul_add(c_roll, mul_add(s_roll, -t305, t312), s_roll * mul_add(c_roll, t293, -t311));
-    let t316 = c_yaw * t295;
-    let t317 = mul_add(s_yaw, -t306, t316);
-    let t318 = s_yaw * t295;
-    let t319 = mul_add(c_yaw, t306, t318);
-    let t320 = mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x);
-    let t321 = mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x);
-    let t322 = (x + t320) + t15;
-    let t323 = (y + t321) + t16;
+    let t252 = mul_add(s_roll, -t242, c_roll * t219);
+    let t253 = s_roll * t219;
+    let t254 = mul_add(c_roll, t242, t253);
+    let t255 = c_yaw * t254;
+    let t256 = s_yaw * t254;
+    let t257 = s_roll * t248;
+    let t258 = c_roll * t248;
+    let t259 = mul_add(c_roll, t250, s_roll * t245);
+    let t260 = s_roll * t239;
+    let t261 = mul_add(c_roll, mul_add(s_roll, -t251, t258), s_roll * mul_add(c_roll, t239, -t257));
+    let t262 = c_yaw * t241;
+    let t263 = mul_add(s_yaw, -t252, t262);
+    let t264 = s_yaw * t241;
+    let t265 = mul_add(c_yaw, t252, t264);
+    let t266 = mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x);
+    let t267 = mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x);
+    let t268 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t18, -t3, t9 * t17),
+    );
+    let t269 = mul_add(
+        0.00000000000020682310711021444 * t10,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t19, -t3, t9 * t18),
+    );
+    let t270 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
+    );
+    let t271 = jaco_j2s6s200_joint_1_dot * t270;
+    let t272 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t18, t2, t11 * t17),
+    );
+    let t273 = mul_add(
+        0.00000000000020682310711021444 * t12,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t19, t2, t11 * t18),
+    );
+    let t274 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
+    );
+    let t275 = jaco_j2s6s200_joint_1_dot * t274;
+    let t276 = (x + t266) + t15;
+    let t277 = (y + t267) + t16;
+    let t278 = mul_add(s_jaco_j2s6s200_joint_2, -t270, mul_add(t31, t269, t29 * t268));
+    let t279 = mul_add(c_jaco_j2s6s200_joint_2, -t270, mul_add(t32, t269, t30 * t268));
+    let t280 = p.jaco_j2s6s200_joint_3_origin_y * t279;
+    let t281 = mul_add(
+        0.0000000000048965888601467475,
+        t270,
+        mul_add(0.00000000000020682310711021444, t268, -t269),
+    );
+    let t282 = jaco_j2s6s200_joint_2_dot * t281;
+    let t283 = mul_add(s_jaco_j2s6s200_joint_2, -t274, mul_add(t31, t273, t29 * t272));
+    let t284 = mul_add(c_jaco_j2s6s200_joint_2, -t274, mul_add(t32, t273, t30 * t272));
+    let t285 = p.jaco_j2s6s200_joint_3_origin_y * t284;
+    let t286 = mul_add(
+        0.0000000000048965888601467475,
+        t274,
+        mul_add(0.00000000000020682310711021444, t272, -t273),
+    );
+    let t287 = jaco_j2s6s200_joint_2_dot * t286;
+    let t288 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t270,
+        p.jaco_j2s6s200_joint_2_origin_y * t269,
+    );
+    let t289 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t274,
+        p.jaco_j2s6s200_joint_2_origin_y * t273,
+    );
+    let t290 = t276 + t288;
+    let t291 = t277 + t289;
+    let t292 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t281,
+        mul_add(c_jaco_j2s6s200_joint_3, -t278, s_jaco_j2s6s200_joint_3 * t279),
+    );
+    let t293 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t281,
+        mul_add(c_jaco_j2s6s200_joint_3, t279, s_jaco_j2s6s200_joint_3 * t278),
+    );
+    let t294 = mul_add(-0.00000000000020682310711021444, t278, -t281);
+    let t295 = jaco_j2s6s200_joint_3_dot * t294;
+    let t296 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t286,
+        mul_add(c_jaco_j2s6s200_joint_3, -t283, s_jaco_j2s6s200_joint_3 * t284),
+    );
+    let t297 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t286,
+        mul_add(c_jaco_j2s6s200_joint_3, t284, s_jaco_j2s6s200_joint_3 * t283),
+    );
+    let t298 = mul_add(-0.00000000000020682310711021444, t283, -t286);
+    let t299 = jaco_j2s6s200_joint_3_dot * t298;
+    let t300 = t290 + t280;
+    let t301 = t291 + t285;
+    let t302 = mul_add(s_jaco_j2s6s200_joint_4, -t294, mul_add(t53, t293, t51 * t292));
+    let t303 = mul_add(c_jaco_j2s6s200_joint_4, -t294, mul_add(t54, t293, t52 * t292));
+    let t304 = mul_add(
+        0.0000000000048965888601467475,
+        t294,
+        mul_add(0.00000000000020682310711021444, t292, -t293),
+    );
+    let t305 = p.jaco_j2s6s200_joint_5_origin_z * t304;
+    let t306 = jaco_j2s6s200_joint_4_dot * t304;
+    let t307 = mul_add(s_jaco_j2s6s200_joint_4, -t298, mul_add(t53, t297, t51 * t296));
+    let t308 = mul_add(c_jaco_j2s6s200_joint_4, -t298, mul_add(t54, t297, t52 * t296));
+    let t309 = mul_add(
+        0.0000000000048965888601467475,
+        t298,
+        mul_add(0.00000000000020682310711021444, t296, -t297),
+    );
+    let t310 = p.jaco_j2s6s200_joint_5_origin_z * t309;
+    let t311 = jaco_j2s6s200_joint_4_dot * t309;
+    let t312 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t294,
+        p.jaco_j2s6s200_joint_4_origin_y * t293,
+    );
+    let t313 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t298,
+        p.jaco_j2s6s200_joint_4_origin_y * t297,
+    );
+    let t314 = t300 + t312;
+    let t315 = t301 + t313;
+    let t316 = mul_add(s_jaco_j2s6s200_joint_5, t304, mul_add(t67, t303, t65 * t302));
+    let t317 = mul_add(c_jaco_j2s6s200_joint_5, t304, mul_add(t68, t303, t66 * t302));
+    let t318 = p.jaco_j2s6s200_joint_6_origin_y * t317;
+    let t319 = mul_add(
+        0.0000000000048965888601467475,
+        t304,
+        mul_add(-0.00000000000020682310711021444, t302, t303),
+    );
+    let t320 = jaco_j2s6s200_joint_5_dot * t319;
+    let t321 = mul_add(s_jaco_j2s6s200_joint_5, t309, mul_add(t67, t308, t65 * t307));
+    let t322 = mul_add(c_jaco_j2s6s200_joint_5, t309, mul_add(t68, t308, t66 * t307));
+    let t323 = p.jaco_j2s6s200_joint_6_origin_y * t322;
     let t324 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t91,
-        p.jaco_j2s6s200_joint_2_origin_y * t94,
+        0.0000000000048965888601467475,
+        t309,
+        mul_add(-0.00000000000020682310711021444, t307, t308),
     );
-    let t325 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t118,
-        p.jaco_j2s6s200_joint_2_origin_y * t121,
-    );
-    let t326 = t322 + t324;
-    let t327 = t323 + t325;
-    let t328 = t326 + t101;
-    let t329 = t327 + t128;
+    let t325 = jaco_j2s6s200_joint_5_dot * t324;
+    let t326 = t314 + t305;
+    let t327 = t315 + t310;
+    let t328 = mul_add(s_jaco_j2s6s200_joint_6, -t319, mul_add(t79, t317, t77 * t316));
+    let t329 = mul_add(c_jaco_j2s6s200_joint_6, -t319, mul_add(t80, t317, t78 * t316));
     let t330 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t98,
-        p.jaco_j2s6s200_joint_4_origin_y * t103,
+        0.0000000000048965888601467475,
+        t319,
+        mul_add(0.00000000000020682310711021444, t316, -t317),
     );
-    let t331 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t125,
-        p.jaco_j2s6s200_joint_4_origin_y * t130,
+    let t331 = jaco_j2s6s200_joint_6_dot * t330;
+    let t332 = mul_add(s_jaco_j2s6s200_joint_6, -t324, mul_add(t79, t322, t77 * t321));
+    let t333 = mul_add(c_jaco_j2s6s200_joint_6, -t324, mul_add(t80, t322, t78 * t321));
+    let t334 = mul_add(
+        0.0000000000048965888601467475,
+        t324,
+        mul_add(0.00000000000020682310711021444, t321, -t322),
     );
-    let t332 = t328 + t330;
-    let t333 = t329 + t331;
-    let t334 = t332 + t105;
-    let t335 = t333 + t132;
-    let t336 = t334 + t112;
-    let t337 = t335 + t139;
+    let t335 = jaco_j2s6s200_joint_6_dot * t334;
+    let t336 = t326 + t318;
+    let t337 = t327 + t323;
     let t338 = pitch_dot * t2;
     let t339 = pitch_dot * t3;
     let t340 = mul_add(t339, t1, t338 * t0);
@@ -6065,86 +6131,86 @@ pub fn balance_terms(
     let t343 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t344 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t338, t5 * t6));
     let t345 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t339, -t4 * t6));
-    let t346 = mul_add(t321, -t343, t14 * t342);
-    let t347 = mul_add(t14, -t341, t320 * t343);
-    let t348 = mul_add(t320, -t342, t321 * t341);
+    let t346 = mul_add(t267, -t343, t14 * t342);
+    let t347 = mul_add(t14, -t341, t266 * t343);
+    let t348 = mul_add(t266, -t342, t267 * t341);
     let t349 = mul_add(t343, -t16, t24 * t342);
     let t350 = mul_add(t24, -t341, t343 * t15);
     let t351 = mul_add(t342, -t15, t341 * t16);
-    let t352 = (mul_add(t321, -t340, t14 * t345) + mul_add(t343, -t347, t342 * t348))
+    let t352 = (mul_add(t267, -t340, t14 * t345) + mul_add(t343, -t347, t342 * t348))
         + (mul_add(t340, -t16, t24 * t345) + mul_add(t343, -t350, t342 * t351));
-    let t353 = (mul_add(t14, -t344, t320 * t340) + mul_add(t341, -t348, t343 * t346))
+    let t353 = (mul_add(t14, -t344, t266 * t340) + mul_add(t341, -t348, t343 * t346))
         + (mul_add(t24, -t344, t340 * t15) + mul_add(t341, -t351, t343 * t349));
-    let t354 = (mul_add(t320, -t345, t321 * t344) + mul_add(t342, -t346, t341 * t347))
+    let t354 = (mul_add(t266, -t345, t267 * t344) + mul_add(t342, -t346, t341 * t347))
         + (mul_add(t345, -t15, t344 * t16) + mul_add(t342, -t349, t341 * t350));
-    let t355 = t341 + t92;
-    let t356 = t342 + t119;
+    let t355 = t341 + t271;
+    let t356 = t342 + t275;
     let t357 = t343 + t23;
-    let t358 = t344 + mul_add(t343, -t119, t342 * t23);
-    let t359 = t345 + mul_add(t341, -t23, t343 * t92);
-    let t360 = t340 + mul_add(t342, -t92, t341 * t119);
-    let t361 = mul_add(t325, -t357, t37 * t356);
-    let t362 = mul_add(t37, -t355, t324 * t357);
-    let t363 = mul_add(t324, -t356, t325 * t355);
-    let t364 = t352 + (mul_add(t325, -t360, t37 * t359) + mul_add(t357, -t362, t356 * t363));
-    let t365 = t353 + (mul_add(t37, -t358, t324 * t360) + mul_add(t355, -t363, t357 * t361));
-    let t366 = t354 + (mul_add(t324, -t359, t325 * t358) + mul_add(t356, -t361, t355 * t362));
-    let t367 = t355 + t96;
-    let t368 = t356 + t123;
+    let t358 = t344 + mul_add(t343, -t275, t342 * t23);
+    let t359 = t345 + mul_add(t341, -t23, t343 * t271);
+    let t360 = t340 + mul_add(t342, -t271, t341 * t275);
+    let t361 = mul_add(t289, -t357, t37 * t356);
+    let t362 = mul_add(t37, -t355, t288 * t357);
+    let t363 = mul_add(t288, -t356, t289 * t355);
+    let t364 = t352 + (mul_add(t289, -t360, t37 * t359) + mul_add(t357, -t362, t356 * t363));
+    let t365 = t353 + (mul_add(t37, -t358, t288 * t360) + mul_add(t355, -t363, t357 * t361));
+    let t366 = t354 + (mul_add(t288, -t359, t289 * t358) + mul_add(t356, -t361, t355 * t362));
+    let t367 = t355 + t282;
+    let t368 = t356 + t287;
     let t369 = t357 + t36;
-    let t370 = t358 + mul_add(t357, -t123, t356 * t36);
-    let t371 = t359 + mul_add(t355, -t36, t357 * t96);
-    let t372 = t360 + mul_add(t356, -t96, t355 * t123);
-    let t373 = mul_add(t369, -t128, t368 * t42);
-    let t374 = mul_add(t367, -t42, t369 * t101);
-    let t375 = mul_add(t368, -t101, t367 * t128);
-    let t376 = t364 + (mul_add(t372, -t128, t371 * t42) + mul_add(t369, -t374, t368 * t375));
-    let t377 = t365 + (mul_add(t370, -t42, t372 * t101) + mul_add(t367, -t375, t369 * t373));
-    let t378 = t366 + (mul_add(t371, -t101, t370 * t128) + mul_add(t368, -t373, t367 * t374));
-    let t379 = t367 + t99;
-    let t380 = t368 + t126;
+    let t370 = t358 + mul_add(t357, -t287, t356 * t36);
+    let t371 = t359 + mul_add(t355, -t36, t357 * t282);
+    let t372 = t360 + mul_add(t356, -t282, t355 * t287);
+    let t373 = mul_add(t369, -t285, t368 * t42);
+    let t374 = mul_add(t367, -t42, t369 * t280);
+    let t375 = mul_add(t368, -t280, t367 * t285);
+    let t376 = t364 + (mul_add(t372, -t285, t371 * t42) + mul_add(t369, -t374, t368 * t375));
+    let t377 = t365 + (mul_add(t370, -t42, t372 * t280) + mul_add(t367, -t375, t369 * t373));
+    let t378 = t366 + (mul_add(t371, -t280, t370 * t285) + mul_add(t368, -t373, t367 * t374));
+    let t379 = t367 + t295;
+    let t380 = t368 + t299;
     let t381 = t369 + t46;
-    let t382 = t370 + mul_add(t369, -t126, t368 * t46);
-    let t383 = t371 + mul_add(t367, -t46, t369 * t99);
-    let t384 = t372 + mul_add(t368, -t99, t367 * t126);
-    let t385 = mul_add(t331, -t381, t59 * t380);
-    let t386 = mul_add(t59, -t379, t330 * t381);
-    let t387 = mul_add(t330, -t380, t331 * t379);
-    let t388 = t376 + (mul_add(t331, -t384, t59 * t383) + mul_add(t381, -t386, t380 * t387));
-    let t389 = t377 + (mul_add(t59, -t382, t330 * t384) + mul_add(t379, -t387, t381 * t385));
-    let t390 = t378 + (mul_add(t330, -t383, t331 * t382) + mul_add(t380, -t385, t379 * t386));
-    let t391 = t379 + t106;
-    let t392 = t380 + t133;
+    let t382 = t370 + mul_add(t369, -t299, t368 * t46);
+    let t383 = t371 + mul_add(t367, -t46, t369 * t295);
+    let t384 = t372 + mul_add(t368, -t295, t367 * t299);
+    let t385 = mul_add(t313, -t381, t59 * t380);
+    let t386 = mul_add(t59, -t379, t312 * t381);
+    let t387 = mul_add(t312, -t380, t313 * t379);
+    let t388 = t376 + (mul_add(t313, -t384, t59 * t383) + mul_add(t381, -t386, t380 * t387));
+    let t389 = t377 + (mul_add(t59, -t382, t312 * t384) + mul_add(t379, -t387, t381 * t385));
+    let t390 = t378 + (mul_add(t312, -t383, t313 * t382) + mul_add(t380, -t385, t379 * t386));
+    let t391 = t379 + t306;
+    let t392 = t380 + t311;
     let t393 = t381 + t58;
-    let t394 = t382 + mul_add(t381, -t133, t380 * t58);
-    let t395 = t383 + mul_add(t379, -t58, t381 * t106);
-    let t396 = t384 + mul_add(t380, -t106, t379 * t133);
-    let t397 = mul_add(t393, -t132, t392 * t64);
-    let t398 = mul_add(t391, -t64, t393 * t105);
-    let t399 = mul_add(t392, -t105, t391 * t132);
-    let t400 = t388 + (mul_add(t396, -t132, t395 * t64) + mul_add(t393, -t398, t392 * t399));
-    let t401 = t389 + (mul_add(t394, -t64, t396 * t105) + mul_add(t391, -t399, t393 * t397));
-    let t402 = t390 + (mul_add(t395, -t105, t394 * t132) + mul_add(t392, -t397, t391 * t398));
-    let t403 = t391 + t110;
-    let t404 = t392 + t137;
+    let t394 = t382 + mul_add(t381, -t311, t380 * t58);
+    let t395 = t383 + mul_add(t379, -t58, t381 * t306);
+    let t396 = t384 + mul_add(t380, -t306, t379 * t311);
+    let t397 = mul_add(t393, -t310, t392 * t64);
+    let t398 = mul_add(t391, -t64, t393 * t305);
+    let t399 = mul_add(t392, -t305, t391 * t310);
+    let t400 = t388 + (mul_add(t396, -t310, t395 * t64) + mul_add(t393, -t398, t392 * t399));
+    let t401 = t389 + (mul_add(t394, -t64, t396 * t305) + mul_add(t391, -t399, t393 * t397));
+    let t402 = t390 + (mul_add(t395, -t305, t394 * t310) + mul_add(t392, -t397, t391 * t398));
+    let t403 = t391 + t320;
+    let t404 = t392 + t325;
     let t405 = t393 + t72;
-    let t406 = t394 + mul_add(t393, -t137, t392 * t72);
-    let t407 = t395 + mul_add(t391, -t72, t393 * t110);
-    let t408 = t396 + mul_add(t392, -t110, t391 * t137);
-    let t409 = mul_add(t405, -t139, t404 * t76);
-    let t410 = mul_add(t403, -t76, t405 * t112);
-    let t411 = mul_add(t404, -t112, t403 * t139);
-    let t412 = t403 + t115;
-    let t413 = t404 + t142;
+    let t406 = t394 + mul_add(t393, -t325, t392 * t72);
+    let t407 = t395 + mul_add(t391, -t72, t393 * t320);
+    let t408 = t396 + mul_add(t392, -t320, t391 * t325);
+    let t409 = mul_add(t405, -t323, t404 * t76);
+    let t410 = mul_add(t403, -t76, t405 * t318);
+    let t411 = mul_add(t404, -t318, t403 * t323);
+    let t412 = t403 + t331;
+    let t413 = t404 + t335;
     let t414 = t405 + t84;
-    let t415 = t406 + mul_add(t405, -t142, t404 * t84);
-    let t416 = t407 + mul_add(t403, -t84, t405 * t115);
-    let t417 = t408 + mul_add(t404, -t115, t403 * t142);
-    let t418 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t91, p.jaco_j2s6s200_joint_1_com_y * t94);
-    let t419 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t118, p.jaco_j2s6s200_joint_1_com_y * t121);
+    let t415 = t406 + mul_add(t405, -t335, t404 * t84);
+    let t416 = t407 + mul_add(t403, -t84, t405 * t331);
+    let t417 = t408 + mul_add(t404, -t331, t403 * t335);
+    let t418 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t270, p.jaco_j2s6s200_joint_1_com_y * t269);
+    let t419 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t274, p.jaco_j2s6s200_joint_1_com_y * t273);
     let t420 = mul_add(t22, p.jaco_j2s6s200_joint_1_com_z, t21 * p.jaco_j2s6s200_joint_1_com_y);
-    let t421 = t322 + t418;
-    let t422 = t323 + t419;
+    let t421 = t276 + t418;
+    let t422 = t277 + t419;
     let t423 = t25 + t420;
     let t424 = mul_add(t357, -t419, t356 * t420);
     let t425 = mul_add(t355, -t420, t357 * t418);
@@ -6152,11 +6218,11 @@ pub fn balance_terms(
     let t427 = t352 + (mul_add(t360, -t419, t359 * t420) + mul_add(t357, -t425, t356 * t426));
     let t428 = t353 + (mul_add(t358, -t420, t360 * t418) + mul_add(t355, -t426, t357 * t424));
     let t429 = t354 + (mul_add(t359, -t418, t358 * t419) + mul_add(t356, -t424, t355 * t425));
-    let t430 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t95, p.jaco_j2s6s200_joint_2_com_y * t100);
-    let t431 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t122, p.jaco_j2s6s200_joint_2_com_y * t127);
+    let t430 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t281, p.jaco_j2s6s200_joint_2_com_y * t279);
+    let t431 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t286, p.jaco_j2s6s200_joint_2_com_y * t284);
     let t432 = mul_add(t35, p.jaco_j2s6s200_joint_2_com_z, t34 * p.jaco_j2s6s200_joint_2_com_y);
-    let t433 = t326 + t430;
-    let t434 = t327 + t431;
+    let t433 = t290 + t430;
+    let t434 = t291 + t431;
     let t435 = t38 + t432;
     let t436 = p.jaco_j2s6s200_joint_2_mass * t433;
     let t437 = mul_add(p.jaco_j2s6s200_joint_1_mass, t421, t436);
@@ -6170,11 +6236,11 @@ pub fn balance_terms(
     let t445 = t364 + (mul_add(t372, -t431, t371 * t432) + mul_add(t369, -t443, t368 * t444));
     let t446 = t365 + (mul_add(t370, -t432, t372 * t430) + mul_add(t367, -t444, t369 * t442));
     let t447 = t366 + (mul_add(t371, -t430, t370 * t431) + mul_add(t368, -t442, t367 * t443));
-    let t448 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t98, p.jaco_j2s6s200_joint_3_com_y * t103);
-    let t449 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t125, p.jaco_j2s6s200_joint_3_com_y * t130);
+    let t448 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t294, p.jaco_j2s6s200_joint_3_com_y * t293);
+    let t449 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t298, p.jaco_j2s6s200_joint_3_com_y * t297);
     let t450 = mul_add(t45, p.jaco_j2s6s200_joint_3_com_z, t44 * p.jaco_j2s6s200_joint_3_com_y);
-    let t451 = t328 + t448;
-    let t452 = t329 + t449;
+    let t451 = t300 + t448;
+    let t452 = t301 + t449;
     let t453 = t47 + t450;
     let t454 = mul_add(t381, -t449, t380 * t450);
     let t455 = mul_add(t379, -t450, t381 * t448);
@@ -6182,11 +6248,11 @@ pub fn balance_terms(
     let t457 = t376 + (mul_add(t384, -t449, t383 * t450) + mul_add(t381, -t455, t380 * t456));
     let t458 = t377 + (mul_add(t382, -t450, t384 * t448) + mul_add(t379, -t456, t381 * t454));
     let t459 = t378 + (mul_add(t383, -t448, t382 * t449) + mul_add(t380, -t454, t379 * t455));
-    let t460 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t104, p.jaco_j2s6s200_joint_4_com_y * t108);
-    let t461 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t131, p.jaco_j2s6s200_joint_4_com_y * t135);
+    let t460 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t304, p.jaco_j2s6s200_joint_4_com_y * t303);
+    let t461 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t309, p.jaco_j2s6s200_joint_4_com_y * t308);
     let t462 = mul_add(t57, p.jaco_j2s6s200_joint_4_com_z, t56 * p.jaco_j2s6s200_joint_4_com_y);
-    let t463 = t332 + t460;
-    let t464 = t333 + t461;
+    let t463 = t314 + t460;
+    let t464 = t315 + t461;
     let t465 = t60 + t462;
     let t466 = p.jaco_j2s6s200_joint_4_mass * t463;
     let t467 = mul_add(p.jaco_j2s6s200_joint_3_mass, t451, t466);
@@ -6200,11 +6266,11 @@ pub fn balance_terms(
     let t475 = t388 + (mul_add(t396, -t461, t395 * t462) + mul_add(t393, -t473, t392 * t474));
     let t476 = t389 + (mul_add(t394, -t462, t396 * t460) + mul_add(t391, -t474, t393 * t472));
     let t477 = t390 + (mul_add(t395, -t460, t394 * t461) + mul_add(t392, -t472, t391 * t473));
-    let t478 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t109, p.jaco_j2s6s200_joint_5_com_y * t111);
-    let t479 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t136, p.jaco_j2s6s200_joint_5_com_y * t138);
+    let t478 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t319, p.jaco_j2s6s200_joint_5_com_y * t317);
+    let t479 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t324, p.jaco_j2s6s200_joint_5_com_y * t322);
     let t480 = mul_add(t71, p.jaco_j2s6s200_joint_5_com_z, t70 * p.jaco_j2s6s200_joint_5_com_y);
-    let t481 = t334 + t478;
-    let t482 = t335 + t479;
+    let t481 = t326 + t478;
+    let t482 = t327 + t479;
     let t483 = t73 + t480;
     let t484 = mul_add(t405, -t479, t404 * t480);
     let t485 = mul_add(t403, -t480, t405 * t478);
@@ -6214,13 +6280,13 @@ pub fn balance_terms(
     let t489 = t402 + (mul_add(t407, -t478, t406 * t479) + mul_add(t404, -t484, t403 * t485));
     let t490 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
-        t114,
-        mul_add(p.jaco_j2s6s200_joint_6_com_y, t116, p.jaco_j2s6s200_joint_6_com_x * t117),
+        t330,
+        mul_add(p.jaco_j2s6s200_joint_6_com_y, t329, p.jaco_j2s6s200_joint_6_com_x * t328),
     );
     let t491 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
-        t141,
-        mul_add(p.jaco_j2s6s200_joint_6_com_y, t143, p.jaco_j2s6s200_joint_6_com_x * t144),
+        t334,
+        mul_add(p.jaco_j2s6s200_joint_6_com_y, t333, p.jaco_j2s6s200_joint_6_com_x * t332),
     );
     let t492 = mul_add(
         t83,
@@ -6239,11 +6305,11 @@ pub fn balance_terms(
     let t502 = mul_add(t414, -t491, t413 * t492);
     let t503 = mul_add(t412, -t492, t414 * t490);
     let t504 = mul_add(t413, -t490, t412 * t491);
-    let t505 = (t400 + (mul_add(t408, -t139, t407 * t76) + mul_add(t405, -t410, t404 * t411)))
+    let t505 = (t400 + (mul_add(t408, -t323, t407 * t76) + mul_add(t405, -t410, t404 * t411)))
         + (mul_add(t417, -t491, t416 * t492) + mul_add(t414, -t503, t413 * t504));
-    let t506 = (t401 + (mul_add(t406, -t76, t408 * t112) + mul_add(t403, -t411, t405 * t409)))
+    let t506 = (t401 + (mul_add(t406, -t76, t408 * t318) + mul_add(t403, -t411, t405 * t409)))
         + (mul_add(t415, -t492, t417 * t490) + mul_add(t412, -t504, t414 * t502));
-    let t507 = (t402 + (mul_add(t407, -t112, t406 * t139) + mul_add(t404, -t409, t403 * t410)))
+    let t507 = (t402 + (mul_add(t407, -t318, t406 * t323) + mul_add(t404, -t409, t403 * t410)))
         + (mul_add(t416, -t490, t415 * t491) + mul_add(t413, -t502, t412 * t503));
     let t508 = p.platform_mass + t87 + t61 + t39;
     com_bias[0] = (mul_add(
@@ -6297,45 +6363,45 @@ pub fn balance_terms(
     com_jacobian[1][4] = -c_yaw * t517 / t508;
     com_jacobian[1][5] = mul_add(t517, t3, s_roll * t515) / t508;
     let t518 = t87 + t61 + t39;
-    let t519 = mul_add(t322, -t518, t497 + t467 + t437);
-    let t520 = mul_add(t323, -t518, t499 + t469 + t439);
-    com_jacobian[2][6] = mul_add(t118, -t519, t91 * t520) / t508;
+    let t519 = mul_add(t276, -t518, t497 + t467 + t437);
+    let t520 = mul_add(t277, -t518, t499 + t469 + t439);
+    com_jacobian[2][6] = mul_add(t274, -t519, t270 * t520) / t508;
     let t521 = mul_add(t25, -t518, t501 + t471 + t441);
-    com_jacobian[0][6] = mul_add(t22, -t520, t118 * t521) / t508;
-    com_jacobian[1][6] = mul_add(t91, -t521, t22 * t519) / t508;
+    com_jacobian[0][6] = mul_add(t22, -t520, t274 * t521) / t508;
+    com_jacobian[1][6] = mul_add(t270, -t521, t22 * t519) / t508;
     let t522 = p.jaco_j2s6s200_joint_2_mass + t87 + t61;
-    let t523 = mul_add(t326, -t522, t436 + t497 + t467);
-    let t524 = mul_add(t327, -t522, t438 + t499 + t469);
-    com_jacobian[2][7] = mul_add(t122, -t523, t95 * t524) / t508;
+    let t523 = mul_add(t290, -t522, t436 + t497 + t467);
+    let t524 = mul_add(t291, -t522, t438 + t499 + t469);
+    com_jacobian[2][7] = mul_add(t286, -t523, t281 * t524) / t508;
     let t525 = mul_add(t38, -t522, t440 + t501 + t471);
-    com_jacobian[0][7] = mul_add(t35, -t524, t122 * t525) / t508;
-    com_jacobian[1][7] = mul_add(t95, -t525, t35 * t523) / t508;
+    com_jacobian[0][7] = mul_add(t35, -t524, t286 * t525) / t508;
+    com_jacobian[1][7] = mul_add(t281, -t525, t35 * t523) / t508;
     let t526 = t87 + t61;
-    let t527 = mul_add(t328, -t526, t497 + t467);
-    let t528 = mul_add(t329, -t526, t499 + t469);
-    com_jacobian[2][8] = mul_add(t125, -t527, t98 * t528) / t508;
+    let t527 = mul_add(t300, -t526, t497 + t467);
+    let t528 = mul_add(t301, -t526, t499 + t469);
+    com_jacobian[2][8] = mul_add(t298, -t527, t294 * t528) / t508;
     let t529 = mul_add(t47, -t526, t501 + t471);
-    com_jacobian[0][8] = mul_add(t45, -t528, t125 * t529) / t508;
-    com_jacobian[1][8] = mul_add(t98, -t529, t45 * t527) / t508;
+    com_jacobian[0][8] = mul_add(t45, -t528, t298 * t529) / t508;
+    com_jacobian[1][8] = mul_add(t294, -t529, t45 * t527) / t508;
     let t530 = p.jaco_j2s6s200_joint_4_mass + t87;
-    let t531 = mul_add(t332, -t530, t466 + t497);
-    let t532 = mul_add(t333, -t530, t468 + t499);
-    com_jacobian[2][9] = mul_add(t131, -t531, t104 * t532) / t508;
+    let t531 = mul_add(t314, -t530, t466 + t497);
+    let t532 = mul_add(t315, -t530, t468 + t499);
+    com_jacobian[2][9] = mul_add(t309, -t531, t304 * t532) / t508;
     let t533 = mul_add(t60, -t530, t470 + t501);
-    com_jacobian[0][9] = mul_add(t57, -t532, t131 * t533) / t508;
-    com_jacobian[1][9] = mul_add(t104, -t533, t57 * t531) / t508;
-    let t534 = mul_add(t174, -t334, t497);
-    let t535 = mul_add(t174, -t335, t499);
-    com_jacobian[2][10] = mul_add(t136, -t534, t109 * t535) / t508;
-    let t536 = mul_add(t73, -t174, t501);
-    com_jacobian[0][10] = mul_add(t71, -t535, t136 * t536) / t508;
-    com_jacobian[1][10] = mul_add(t109, -t536, t71 * t534) / t508;
+    com_jacobian[0][9] = mul_add(t57, -t532, t309 * t533) / t508;
+    com_jacobian[1][9] = mul_add(t304, -t533, t57 * t531) / t508;
+    let t534 = mul_add(t120, -t326, t497);
+    let t535 = mul_add(t120, -t327, t499);
+    com_jacobian[2][10] = mul_add(t324, -t534, t319 * t535) / t508;
+    let t536 = mul_add(t73, -t120, t501);
+    com_jacobian[0][10] = mul_add(t71, -t535, t324 * t536) / t508;
+    com_jacobian[1][10] = mul_add(t319, -t536, t71 * t534) / t508;
     let t537 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t336, t496);
     let t538 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t337, t498);
-    com_jacobian[2][11] = mul_add(t141, -t537, t114 * t538) / t508;
+    com_jacobian[2][11] = mul_add(t334, -t537, t330 * t538) / t508;
     let t539 = mul_add(t85, -p.jaco_j2s6s200_joint_6_mass, t500);
-    com_jacobian[0][11] = mul_add(t83, -t538, t141 * t539) / t508;
-    com_jacobian[1][11] = mul_add(t114, -t539, t83 * t537) / t508;
+    com_jacobian[0][11] = mul_add(t83, -t538, t334 * t539) / t508;
+    com_jacobian[1][11] = mul_add(t330, -t539, t83 * t537) / t508;
     let t540 = p.platform_inertia_xx * mul_add(t343, -t8, mul_add(t11, t342, t9 * t341));
     let t541 = p.platform_inertia_yy * mul_add(t341, -t3, mul_add(s_roll, t343, t342 * t2));
     let t542 = p.platform_inertia_zz * mul_add(t343, t7, mul_add(t12, t342, t10 * t341));
@@ -6347,44 +6413,44 @@ pub fn balance_terms(
     let t548 = p.platform_inertia_zz * mul_add(t340, t7, mul_add(t12, t345, t10 * t344));
     let t549 = x - t512;
     let t550 = y - t513;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t305, t311), s_roll * (t312 + t314))
-        + mul_add(t319, t550, t317 * t549);
-    momentum_jacobian[2][4] = t313 + mul_add(t549, -t309, -t550 * t310);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t251, t257), s_roll * (t258 + t260))
+        + mul_add(t265, t550, t263 * t549);
+    momentum_jacobian[2][4] = t259 + mul_add(t549, -t255, -t550 * t256);
     let t551 = z - t514;
-    momentum_jacobian[0][3] = mul_add(t317, -t551, mul_add(s_yaw, -t315, c_yaw * t313));
-    momentum_jacobian[1][3] = mul_add(t319, -t551, mul_add(c_yaw, t315, s_yaw * t313));
+    momentum_jacobian[0][3] = mul_add(t263, -t551, mul_add(s_yaw, -t261, c_yaw * t259));
+    momentum_jacobian[1][3] = mul_add(t265, -t551, mul_add(c_yaw, t261, s_yaw * t259));
     let t552 = p.jaco_j2s6s200_joint_1_inertia_xx * mul_add(
         t20,
         t357,
-        mul_add(t120, t356, t93 * t355),
+        mul_add(t272, t356, t268 * t355),
     );
     let t553 = p.jaco_j2s6s200_joint_1_inertia_yy * mul_add(
         t21,
         t357,
-        mul_add(t121, t356, t94 * t355),
+        mul_add(t273, t356, t269 * t355),
     );
     let t554 = p.jaco_j2s6s200_joint_1_inertia_zz * mul_add(
         t22,
         t357,
-        mul_add(t118, t356, t91 * t355),
+        mul_add(t274, t356, t270 * t355),
     );
-    let t555 = mul_add(t91, t554, mul_add(t94, t553, t93 * t552));
-    let t556 = mul_add(t118, t554, mul_add(t121, t553, t120 * t552));
+    let t555 = mul_add(t270, t554, mul_add(t269, t553, t268 * t552));
+    let t556 = mul_add(t274, t554, mul_add(t273, t553, t272 * t552));
     let t557 = mul_add(t22, t554, mul_add(t21, t553, t20 * t552));
     let t558 = p.jaco_j2s6s200_joint_1_inertia_xx * mul_add(
         t20,
         t360,
-        mul_add(t120, t359, t93 * t358),
+        mul_add(t272, t359, t268 * t358),
     );
     let t559 = p.jaco_j2s6s200_joint_1_inertia_yy * mul_add(
         t21,
         t360,
-        mul_add(t121, t359, t94 * t358),
+        mul_add(t273, t359, t269 * t358),
     );
     let t560 = p.jaco_j2s6s200_joint_1_inertia_zz * mul_add(
         t22,
         t360,
-        mul_add(t118, t359, t91 * t358),
+        mul_add(t274, t359, t270 * t358),
     );
     let t561 = t421 - t512;
     let t562 = t422 - t513;
@@ -6392,35 +6458,35 @@ pub fn balance_terms(
     let t564 = p.jaco_j2s6s200_joint_2_inertia_xx * mul_add(
         t33,
         t369,
-        mul_add(t124, t368, t97 * t367),
+        mul_add(t283, t368, t278 * t367),
     );
     let t565 = p.jaco_j2s6s200_joint_2_inertia_yy * mul_add(
         t34,
         t369,
-        mul_add(t127, t368, t100 * t367),
+        mul_add(t284, t368, t279 * t367),
     );
     let t566 = p.jaco_j2s6s200_joint_2_inertia_zz * mul_add(
         t35,
         t369,
-        mul_add(t122, t368, t95 * t367),
+        mul_add(t286, t368, t281 * t367),
     );
-    let t567 = mul_add(t95, t566, mul_add(t100, t565, t97 * t564));
-    let t568 = mul_add(t122, t566, mul_add(t127, t565, t124 * t564));
+    let t567 = mul_add(t281, t566, mul_add(t279, t565, t278 * t564));
+    let t568 = mul_add(t286, t566, mul_add(t284, t565, t283 * t564));
     let t569 = mul_add(t35, t566, mul_add(t34, t565, t33 * t564));
     let t570 = p.jaco_j2s6s200_joint_2_inertia_xx * mul_add(
         t33,
         t372,
-        mul_add(t124, t371, t97 * t370),
+        mul_add(t283, t371, t278 * t370),
     );
     let t571 = p.jaco_j2s6s200_joint_2_inertia_yy * mul_add(
         t34,
         t372,
-        mul_add(t127, t371, t100 * t370),
+        mul_add(t284, t371, t279 * t370),
     );
     let t572 = p.jaco_j2s6s200_joint_2_inertia_zz * mul_add(
         t35,
         t372,
-        mul_add(t122, t371, t95 * t370),
+        mul_add(t286, t371, t281 * t370),
     );
     let t573 = t433 - t512;
     let t574 = t434 - t513;
@@ -6428,35 +6494,35 @@ pub fn balance_terms(
     let t576 = p.jaco_j2s6s200_joint_3_inertia_xx * mul_add(
         t43,
         t381,
-        mul_add(t129, t380, t102 * t379),
+        mul_add(t296, t380, t292 * t379),
     );
     let t577 = p.jaco_j2s6s200_joint_3_inertia_yy * mul_add(
         t44,
         t381,
-        mul_add(t130, t380, t103 * t379),
+        mul_add(t297, t380, t293 * t379),
     );
     let t578 = p.jaco_j2s6s200_joint_3_inertia_zz * mul_add(
         t45,
         t381,
-        mul_add(t125, t380, t98 * t379),
+        mul_add(t298, t380, t294 * t379),
     );
-    let t579 = mul_add(t98, t578, mul_add(t103, t577, t102 * t576));
-    let t580 = mul_add(t125, t578, mul_add(t130, t577, t129 * t576));
+    let t579 = mul_add(t294, t578, mul_add(t293, t577, t292 * t576));
+    let t580 = mul_add(t298, t578, mul_add(t297, t577, t296 * t576));
     let t581 = mul_add(t45, t578, mul_add(t44, t577, t43 * t576));
     let t582 = p.jaco_j2s6s200_joint_3_inertia_xx * mul_add(
         t43,
         t384,
-        mul_add(t129, t383, t102 * t382),
+        mul_add(t296, t383, t292 * t382),
     );
     let t583 = p.jaco_j2s6s200_joint_3_inertia_yy * mul_add(
         t44,
         t384,
-        mul_add(t130, t383, t103 * t382),
+        mul_add(t297, t383, t293 * t382),
     );
     let t584 = p.jaco_j2s6s200_joint_3_inertia_zz * mul_add(
         t45,
         t384,
-        mul_add(t125, t383, t98 * t382),
+        mul_add(t298, t383, t294 * t382),
     );
     let t585 = t451 - t512;
     let t586 = t452 - t513;
@@ -6464,35 +6530,35 @@ pub fn balance_terms(
     let t588 = p.jaco_j2s6s200_joint_4_inertia_xx * mul_add(
         t55,
         t393,
-        mul_add(t134, t392, t107 * t391),
+        mul_add(t307, t392, t302 * t391),
     );
     let t589 = p.jaco_j2s6s200_joint_4_inertia_yy * mul_add(
         t56,
         t393,
-        mul_add(t135, t392, t108 * t391),
+        mul_add(t308, t392, t303 * t391),
     );
     let t590 = p.jaco_j2s6s200_joint_4_inertia_zz * mul_add(
         t57,
         t393,
-        mul_add(t131, t392, t104 * t391),
+        mul_add(t309, t392, t304 * t391),
     );
-    let t591 = mul_add(t104, t590, mul_add(t108, t589, t107 * t588));
-    let t592 = mul_add(t131, t590, mul_add(t135, t589, t134 * t588));
+    let t591 = mul_add(t304, t590, mul_add(t303, t589, t302 * t588));
+    let t592 = mul_add(t309, t590, mul_add(t308, t589, t307 * t588));
     let t593 = mul_add(t57, t590, mul_add(t56, t589, t55 * t588));
     let t594 = p.jaco_j2s6s200_joint_4_inertia_xx * mul_add(
         t55,
         t396,
-        mul_add(t134, t395, t107 * t394),
+        mul_add(t307, t395, t302 * t394),
     );
     let t595 = p.jaco_j2s6s200_joint_4_inertia_yy * mul_add(
         t56,
         t396,
-        mul_add(t135, t395, t108 * t394),
+        mul_add(t308, t395, t303 * t394),
     );
     let t596 = p.jaco_j2s6s200_joint_4_inertia_zz * mul_add(
         t57,
         t396,
-        mul_add(t131, t395, t104 * t394),
+        mul_add(t309, t395, t304 * t394),
     );
     let t597 = t463 - t512;
     let t598 = t464 - t513;
@@ -6500,42 +6566,42 @@ pub fn balance_terms(
     let t600 = p.jaco_j2s6s200_joint_5_inertia_xx * mul_add(
         t69,
         t405,
-        mul_add(t140, t404, t113 * t403),
+        mul_add(t321, t404, t316 * t403),
     );
     let t601 = p.jaco_j2s6s200_joint_5_inertia_yy * mul_add(
         t70,
         t405,
-        mul_add(t138, t404, t111 * t403),
+        mul_add(t322, t404, t317 * t403),
     );
     let t602 = p.jaco_j2s6s200_joint_5_inertia_zz * mul_add(
         t71,
         t405,
-        mul_add(t136, t404, t109 * t403),
+        mul_add(t324, t404, t319 * t403),
     );
-    let t603 = mul_add(t109, t602, mul_add(t111, t601, t113 * t600));
-    let t604 = mul_add(t136, t602, mul_add(t138, t601, t140 * t600));
+    let t603 = mul_add(t319, t602, mul_add(t317, t601, t316 * t600));
+    let t604 = mul_add(t324, t602, mul_add(t322, t601, t321 * t600));
     let t605 = mul_add(t71, t602, mul_add(t70, t601, t69 * t600));
     let t606 = p.jaco_j2s6s200_joint_5_inertia_xx * mul_add(
         t69,
         t408,
-        mul_add(t140, t407, t113 * t406),
+        mul_add(t321, t407, t316 * t406),
     );
     let t607 = p.jaco_j2s6s200_joint_5_inertia_yy * mul_add(
         t70,
         t408,
-        mul_add(t138, t407, t111 * t406),
+        mul_add(t322, t407, t317 * t406),
     );
     let t608 = p.jaco_j2s6s200_joint_5_inertia_zz * mul_add(
         t71,
         t408,
-        mul_add(t136, t407, t109 * t406),
+        mul_add(t324, t407, t319 * t406),
     );
     let t609 = t481 - t512;
     let t610 = t482 - t513;
     let t611 = t483 - t514;
-    let t612 = mul_add(t81, t414, mul_add(t144, t413, t117 * t412));
-    let t613 = mul_add(t82, t414, mul_add(t143, t413, t116 * t412));
-    let t614 = mul_add(t83, t414, mul_add(t141, t413, t114 * t412));
+    let t612 = mul_add(t81, t414, mul_add(t332, t413, t328 * t412));
+    let t613 = mul_add(t82, t414, mul_add(t333, t413, t329 * t412));
+    let t614 = mul_add(t83, t414, mul_add(t334, t413, t330 * t412));
     let t615 = mul_add(
         p.jaco_j2s6s200_joint_6_inertia_xz,
         t614,
@@ -6563,12 +6629,12 @@ pub fn balance_terms(
             p.jaco_j2s6s200_joint_6_inertia_xz * t612,
         ),
     );
-    let t618 = mul_add(t114, t617, mul_add(t116, t616, t117 * t615));
-    let t619 = mul_add(t141, t617, mul_add(t143, t616, t144 * t615));
+    let t618 = mul_add(t330, t617, mul_add(t329, t616, t328 * t615));
+    let t619 = mul_add(t334, t617, mul_add(t333, t616, t332 * t615));
     let t620 = mul_add(t83, t617, mul_add(t82, t616, t81 * t615));
-    let t621 = mul_add(t81, t417, mul_add(t144, t416, t117 * t415));
-    let t622 = mul_add(t82, t417, mul_add(t143, t416, t116 * t415));
-    let t623 = mul_add(t83, t417, mul_add(t141, t416, t114 * t415));
+    let t621 = mul_add(t81, t417, mul_add(t332, t416, t328 * t415));
+    let t622 = mul_add(t82, t417, mul_add(t333, t416, t329 * t415));
+    let t623 = mul_add(t83, t417, mul_add(t334, t416, t330 * t415));
     let t624 = mul_add(
         p.jaco_j2s6s200_joint_6_inertia_xz,
         t623,
@@ -6637,7 +6703,7 @@ pub fn balance_terms(
         );
     let t629 = t495 - t514;
     momentum_bias[0] = mul_add(t3, -t547, mul_add(t10, t548, t9 * t546))
-        + mul_add(t343, -t544, t342 * t545) + mul_add(t91, t560, mul_add(t94, t559, t93 * t558))
+        + mul_add(t343, -t544, t342 * t545) + mul_add(t270, t560, mul_add(t269, t559, t268 * t558))
         + mul_add(t357, -t556, t356 * t557)
         + mul_add(
             p.jaco_j2s6s200_joint_2_mass,
@@ -6645,23 +6711,23 @@ pub fn balance_terms(
             mul_add(
                 p.jaco_j2s6s200_joint_1_mass,
                 mul_add(t428, -t563, t429 * t562),
-                mul_add(t95, t572, mul_add(t100, t571, t97 * t570)),
+                mul_add(t281, t572, mul_add(t279, t571, t278 * t570)),
             )
                 + mul_add(t369, -t568, t368 * t569),
         )
         + (mul_add(
                 p.jaco_j2s6s200_joint_3_mass,
                 mul_add(t458, -t587, t459 * t586),
-                mul_add(t98, t584, mul_add(t103, t583, t102 * t582))
+                mul_add(t294, t584, mul_add(t293, t583, t292 * t582))
                     + mul_add(t381, -t580, t380 * t581),
             )
-                + mul_add(t104, t596, mul_add(t108, t595, t107 * t594)))
+                + mul_add(t304, t596, mul_add(t303, t595, t302 * t594)))
         + (mul_add(
                 p.jaco_j2s6s200_joint_4_mass,
                 mul_add(t476, -t599, t477 * t598),
                 mul_add(t393, -t592, t392 * t593),
             )
-                + mul_add(t109, t608, mul_add(t111, t607, t113 * t606))
+                + mul_add(t319, t608, mul_add(t317, t607, t316 * t606))
                 + mul_add(t405, -t604, t404 * t605))
         + mul_add(
             p.jaco_j2s6s200_joint_6_mass,
@@ -6669,12 +6735,12 @@ pub fn balance_terms(
             mul_add(
                 p.jaco_j2s6s200_joint_5_mass,
                 mul_add(t488, -t611, t489 * t610),
-                mul_add(t114, t626, mul_add(t116, t625, t117 * t624)),
+                mul_add(t330, t626, mul_add(t329, t625, t328 * t624)),
             )
                 + mul_add(t414, -t619, t413 * t620),
         );
     momentum_bias[1] = mul_add(t12, t548, mul_add(t2, t547, t11 * t546))
-        + mul_add(t341, -t545, t343 * t543) + mul_add(t118, t560, mul_add(t121, t559, t120 * t558))
+        + mul_add(t341, -t545, t343 * t543) + mul_add(t274, t560, mul_add(t273, t559, t272 * t558))
         + mul_add(t355, -t557, t357 * t555)
         + mul_add(
             p.jaco_j2s6s200_joint_2_mass,
@@ -6682,23 +6748,23 @@ pub fn balance_terms(
             mul_add(
                 p.jaco_j2s6s200_joint_1_mass,
                 mul_add(t429, -t561, t427 * t563),
-                mul_add(t122, t572, mul_add(t127, t571, t124 * t570)),
+                mul_add(t286, t572, mul_add(t284, t571, t283 * t570)),
             )
                 + mul_add(t367, -t569, t369 * t567),
         )
         + (mul_add(
                 p.jaco_j2s6s200_joint_3_mass,
                 mul_add(t459, -t585, t457 * t587),
-                mul_add(t125, t584, mul_add(t130, t583, t129 * t582))
+                mul_add(t298, t584, mul_add(t297, t583, t296 * t582))
                     + mul_add(t379, -t581, t381 * t579),
             )
-                + mul_add(t131, t596, mul_add(t135, t595, t134 * t594)))
+                + mul_add(t309, t596, mul_add(t308, t595, t307 * t594)))
         + (mul_add(
                 p.jaco_j2s6s200_joint_4_mass,
                 mul_add(t477, -t597, t475 * t599),
                 mul_add(t391, -t593, t393 * t591),
             )
-                + mul_add(t136, t608, mul_add(t138, t607, t140 * t606))
+                + mul_add(t324, t608, mul_add(t322, t607, t321 * t606))
                 + mul_add(t403, -t605, t405 * t603))
         + mul_add(
             p.jaco_j2s6s200_joint_6_mass,
@@ -6706,122 +6772,122 @@ pub fn balance_terms(
             mul_add(
                 p.jaco_j2s6s200_joint_5_mass,
                 mul_add(t489, -t609, t487 * t611),
-                mul_add(t141, t626, mul_add(t143, t625, t144 * t624)),
+                mul_add(t334, t626, mul_add(t333, t625, t332 * t624)),
             )
                 + mul_add(t412, -t620, t414 * t618),
         );
-    let t630 = t273 * t3;
-    let t631 = t273 * t2;
+    let t630 = t219 * t3;
+    let t631 = t219 * t2;
     let t632 = mul_add(
         s_yaw,
-        -(mul_add(t296, t5, t316) - t630),
-        c_yaw * mul_add(t296, -t4, t318 + t631),
+        -(mul_add(t242, t5, t262) - t630),
+        c_yaw * mul_add(t242, -t4, t264 + t631),
     );
-    momentum_jacobian[0][4] = mul_add(t299, -t3, mul_add(t304, t5, c_yaw * t303))
-        + mul_add(t551, t309, t550 * t632);
-    momentum_jacobian[1][4] = mul_add(t304, -t4, mul_add(t299, t2, s_yaw * t303))
-        + mul_add(t549, -t632, t551 * t310);
-    let t633 = mul_add(t10, t291, mul_add(t9, t290, -t630));
-    let t634 = mul_add(t12, t291, mul_add(t11, t290, t631));
-    let t635 = mul_add(t290, -t8, mul_add(t291, t7, t307));
+    momentum_jacobian[0][4] = mul_add(t245, -t3, mul_add(t250, t5, c_yaw * t249))
+        + mul_add(t551, t255, t550 * t632);
+    momentum_jacobian[1][4] = mul_add(t250, -t4, mul_add(t245, t2, s_yaw * t249))
+        + mul_add(t549, -t632, t551 * t256);
+    let t633 = mul_add(t10, t237, mul_add(t9, t236, -t630));
+    let t634 = mul_add(t12, t237, mul_add(t11, t236, t631));
+    let t635 = mul_add(t236, -t8, mul_add(t237, t7, t253));
     let t636 = mul_add(s_roll, -t634, t635 * t2);
     let t637 = mul_add(t635, t3, s_roll * t633);
-    momentum_jacobian[2][5] = mul_add(t287, -t8, mul_add(t289, t7, t314))
+    momentum_jacobian[2][5] = mul_add(t233, -t8, mul_add(t235, t7, t260))
         + mul_add(t550, -t636, t549 * t637);
     let t638 = mul_add(t634, -t3, -t633 * t2);
-    momentum_jacobian[0][5] = mul_add(t293, -t3, mul_add(t10, t289, t9 * t287))
+    momentum_jacobian[0][5] = mul_add(t239, -t3, mul_add(t10, t235, t9 * t233))
         + mul_add(t551, -t637, t550 * t638);
-    momentum_jacobian[1][5] = mul_add(t12, t289, mul_add(t293, t2, t11 * t287))
+    momentum_jacobian[1][5] = mul_add(t12, t235, mul_add(t239, t2, t11 * t233))
         + mul_add(t549, -t638, t551 * t636);
-    let t639 = mul_add(t91, t271, mul_add(t94, t270, t93 * t249));
-    let t640 = mul_add(t118, t271, mul_add(t121, t270, t120 * t249));
-    let t641 = mul_add(t22, t271, mul_add(t21, t270, t20 * t249));
-    let t642 = t322 - t512;
-    let t643 = t323 - t513;
+    let t639 = mul_add(t217, t270, mul_add(t216, t269, t195 * t268));
+    let t640 = mul_add(t217, t274, mul_add(t216, t273, t195 * t272));
+    let t641 = mul_add(t22, t217, mul_add(t21, t216, t20 * t195));
+    let t642 = t276 - t512;
+    let t643 = t277 - t513;
     let t644 = t25 - t514;
-    let t645 = mul_add(t22, -t640, t118 * t641);
-    let t646 = mul_add(t91, -t641, t22 * t639);
-    momentum_jacobian[2][6] = mul_add(t22, t266, mul_add(t21, t265, t20 * t262))
+    let t645 = mul_add(t22, -t640, t274 * t641);
+    let t646 = mul_add(t270, -t641, t22 * t639);
+    momentum_jacobian[2][6] = mul_add(t22, t212, mul_add(t21, t211, t20 * t208))
         + mul_add(t643, -t645, t642 * t646);
-    let t647 = mul_add(t118, -t639, t91 * t640);
-    momentum_jacobian[0][6] = mul_add(t91, t266, mul_add(t94, t265, t93 * t262))
+    let t647 = mul_add(t274, -t639, t270 * t640);
+    momentum_jacobian[0][6] = mul_add(t212, t270, mul_add(t211, t269, t208 * t268))
         + mul_add(t644, -t646, t643 * t647);
-    momentum_jacobian[1][6] = mul_add(t118, t266, mul_add(t121, t265, t120 * t262))
+    momentum_jacobian[1][6] = mul_add(t212, t274, mul_add(t211, t273, t208 * t272))
         + mul_add(t642, -t647, t644 * t645);
-    let t648 = mul_add(t95, t248, mul_add(t100, t247, t97 * t222));
-    let t649 = mul_add(t122, t248, mul_add(t127, t247, t124 * t222));
-    let t650 = mul_add(t35, t248, mul_add(t34, t247, t33 * t222));
-    let t651 = t326 - t512;
-    let t652 = t327 - t513;
+    let t648 = mul_add(t194, t281, mul_add(t193, t279, t168 * t278));
+    let t649 = mul_add(t194, t286, mul_add(t193, t284, t168 * t283));
+    let t650 = mul_add(t35, t194, mul_add(t34, t193, t33 * t168));
+    let t651 = t290 - t512;
+    let t652 = t291 - t513;
     let t653 = t38 - t514;
-    let t654 = mul_add(t35, -t649, t122 * t650);
-    let t655 = mul_add(t95, -t650, t35 * t648);
-    momentum_jacobian[2][7] = mul_add(t35, t244, mul_add(t34, t243, t33 * t238))
+    let t654 = mul_add(t35, -t649, t286 * t650);
+    let t655 = mul_add(t281, -t650, t35 * t648);
+    momentum_jacobian[2][7] = mul_add(t35, t190, mul_add(t34, t189, t33 * t184))
         + mul_add(t652, -t654, t651 * t655);
-    let t656 = mul_add(t122, -t648, t95 * t649);
-    momentum_jacobian[0][7] = mul_add(t95, t244, mul_add(t100, t243, t97 * t238))
+    let t656 = mul_add(t286, -t648, t281 * t649);
+    momentum_jacobian[0][7] = mul_add(t190, t281, mul_add(t189, t279, t184 * t278))
         + mul_add(t653, -t655, t652 * t656);
-    momentum_jacobian[1][7] = mul_add(t122, t244, mul_add(t127, t243, t124 * t238))
+    momentum_jacobian[1][7] = mul_add(t190, t286, mul_add(t189, t284, t184 * t283))
         + mul_add(t651, -t656, t653 * t654);
-    let t657 = mul_add(t98, t219, mul_add(t103, t218, t102 * t198));
-    let t658 = mul_add(t125, t219, mul_add(t130, t218, t129 * t198));
-    let t659 = mul_add(t45, t219, mul_add(t44, t218, t43 * t198));
-    let t660 = t328 - t512;
-    let t661 = t329 - t513;
+    let t657 = mul_add(t165, t294, mul_add(t164, t293, t144 * t292));
+    let t658 = mul_add(t165, t298, mul_add(t164, t297, t144 * t296));
+    let t659 = mul_add(t45, t165, mul_add(t44, t164, t43 * t144));
+    let t660 = t300 - t512;
+    let t661 = t301 - t513;
     let t662 = t47 - t514;
-    let t663 = mul_add(t45, -t658, t125 * t659);
-    let t664 = mul_add(t98, -t659, t45 * t657);
-    momentum_jacobian[2][8] = mul_add(t45, t215, mul_add(t44, t214, t43 * t211))
+    let t663 = mul_add(t45, -t658, t298 * t659);
+    let t664 = mul_add(t294, -t659, t45 * t657);
+    momentum_jacobian[2][8] = mul_add(t45, t161, mul_add(t44, t160, t43 * t157))
         + mul_add(t661, -t663, t660 * t664);
-    let t665 = mul_add(t125, -t657, t98 * t658);
-    momentum_jacobian[0][8] = mul_add(t98, t215, mul_add(t103, t214, t102 * t211))
+    let t665 = mul_add(t298, -t657, t294 * t658);
+    momentum_jacobian[0][8] = mul_add(t161, t294, mul_add(t160, t293, t157 * t292))
         + mul_add(t662, -t664, t661 * t665);
-    momentum_jacobian[1][8] = mul_add(t125, t215, mul_add(t130, t214, t129 * t211))
+    momentum_jacobian[1][8] = mul_add(t161, t298, mul_add(t160, t297, t157 * t296))
         + mul_add(t660, -t665, t662 * t663);
-    let t666 = mul_add(t104, t197, mul_add(t108, t196, t107 * t178));
-    let t667 = mul_add(t131, t197, mul_add(t135, t196, t134 * t178));
-    let t668 = mul_add(t57, t197, mul_add(t56, t196, t55 * t178));
-    let t669 = t332 - t512;
-    let t670 = t333 - t513;
+    let t666 = mul_add(t143, t304, mul_add(t142, t303, t124 * t302));
+    let t667 = mul_add(t143, t309, mul_add(t142, t308, t124 * t307));
+    let t668 = mul_add(t57, t143, mul_add(t56, t142, t55 * t124));
+    let t669 = t314 - t512;
+    let t670 = t315 - t513;
     let t671 = t60 - t514;
-    let t672 = mul_add(t57, -t667, t131 * t668);
-    let t673 = mul_add(t104, -t668, t57 * t666);
-    momentum_jacobian[2][9] = mul_add(t57, t193, mul_add(t56, t192, t55 * t189))
+    let t672 = mul_add(t57, -t667, t309 * t668);
+    let t673 = mul_add(t304, -t668, t57 * t666);
+    momentum_jacobian[2][9] = mul_add(t57, t139, mul_add(t56, t138, t55 * t135))
         + mul_add(t670, -t672, t669 * t673);
-    let t674 = mul_add(t131, -t666, t104 * t667);
-    momentum_jacobian[0][9] = mul_add(t104, t193, mul_add(t108, t192, t107 * t189))
+    let t674 = mul_add(t309, -t666, t304 * t667);
+    momentum_jacobian[0][9] = mul_add(t139, t304, mul_add(t138, t303, t135 * t302))
         + mul_add(t671, -t673, t670 * t674);
-    momentum_jacobian[1][9] = mul_add(t131, t193, mul_add(t135, t192, t134 * t189))
+    momentum_jacobian[1][9] = mul_add(t139, t309, mul_add(t138, t308, t135 * t307))
         + mul_add(t669, -t674, t671 * t672);
-    let t675 = mul_add(t109, t177, mul_add(t111, t176, t113 * t158));
-    let t676 = mul_add(t136, t177, mul_add(t138, t176, t140 * t158));
-    let t677 = mul_add(t71, t177, mul_add(t70, t176, t69 * t158));
-    let t678 = t334 - t512;
-    let t679 = t335 - t513;
+    let t675 = mul_add(t123, t319, mul_add(t122, t317, t104 * t316));
+    let t676 = mul_add(t123, t324, mul_add(t122, t322, t104 * t321));
+    let t677 = mul_add(t71, t123, mul_add(t70, t122, t69 * t104));
+    let t678 = t326 - t512;
+    let t679 = t327 - t513;
     let t680 = t73 - t514;
-    let t681 = mul_add(t71, -t676, t136 * t677);
-    let t682 = mul_add(t109, -t677, t71 * t675);
-    momentum_jacobian[2][10] = mul_add(t71, t173, mul_add(t70, t172, t69 * t167))
+    let t681 = mul_add(t71, -t676, t324 * t677);
+    let t682 = mul_add(t319, -t677, t71 * t675);
+    momentum_jacobian[2][10] = mul_add(t71, t119, mul_add(t70, t118, t69 * t113))
         + mul_add(t679, -t681, t678 * t682);
-    let t683 = mul_add(t136, -t675, t109 * t676);
-    momentum_jacobian[0][10] = mul_add(t109, t173, mul_add(t111, t172, t113 * t167))
+    let t683 = mul_add(t324, -t675, t319 * t676);
+    momentum_jacobian[0][10] = mul_add(t119, t319, mul_add(t118, t317, t113 * t316))
         + mul_add(t680, -t682, t679 * t683);
-    momentum_jacobian[1][10] = mul_add(t136, t173, mul_add(t138, t172, t140 * t167))
+    momentum_jacobian[1][10] = mul_add(t119, t324, mul_add(t118, t322, t113 * t321))
         + mul_add(t678, -t683, t680 * t681);
-    let t684 = mul_add(t114, t90, mul_add(t116, t89, t117 * t88));
-    let t685 = mul_add(t141, t90, mul_add(t143, t89, t144 * t88));
+    let t684 = mul_add(t330, t90, mul_add(t329, t89, t328 * t88));
+    let t685 = mul_add(t334, t90, mul_add(t333, t89, t332 * t88));
     let t686 = mul_add(t83, t90, mul_add(t82, t89, t81 * t88));
     let t687 = t336 - t512;
     let t688 = t337 - t513;
     let t689 = t85 - t514;
-    let t690 = mul_add(t83, -t685, t141 * t686);
-    let t691 = mul_add(t114, -t686, t83 * t684);
-    momentum_jacobian[2][11] = mul_add(t83, t157, mul_add(t82, t146, t81 * t147))
+    let t690 = mul_add(t83, -t685, t334 * t686);
+    let t691 = mul_add(t330, -t686, t83 * t684);
+    momentum_jacobian[2][11] = mul_add(t83, t103, mul_add(t82, t102, t81 * t100))
         + mul_add(t688, -t690, t687 * t691);
-    let t692 = mul_add(t141, -t684, t114 * t685);
-    momentum_jacobian[0][11] = mul_add(t114, t157, mul_add(t116, t146, t117 * t147))
+    let t692 = mul_add(t334, -t684, t330 * t685);
+    momentum_jacobian[0][11] = mul_add(t103, t330, mul_add(t102, t329, t100 * t328))
         + mul_add(t689, -t691, t688 * t692);
-    momentum_jacobian[1][11] = mul_add(t141, t157, mul_add(t143, t146, t144 * t147))
+    momentum_jacobian[1][11] = mul_add(t103, t334, mul_add(t102, t333, t100 * t332))
         + mul_add(t687, -t692, t689 * t690);
 }
 

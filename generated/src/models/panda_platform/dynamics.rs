@@ -18,7 +18,7 @@
 //   forward_dynamics             2530 add  3124 mul  14 div  20 sin/cos
 //   forward_dynamics_and_factor  2530 add  3124 mul  14 div  20 sin/cos
 //   suspension                     60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 0908875c68c02ee695993501a6038c8d4ce9125bd68093dc63f3442f0b914ab0
+// Content sha256: 8675176b9e445050e875ebd05646d4485d45d6c11e7e653326eafde8f6cec76f
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -95,14 +95,12 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t32 = c_arm_panda_joint7 * p.arm_panda_finger_joint2_mass;
     let t33 = s_arm_panda_joint7 * p.arm_panda_finger_joint2_mass;
     let t34 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
-    let t35 = arm_panda_finger_joint1 * t31;
-    let t36 = arm_panda_finger_joint1 * t27;
-    let t37 = p.arm_base_mass * mul_add(
+    let t35 = p.arm_base_mass * mul_add(
         p.arm_base_com_z,
         p.arm_base_com_z,
         mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
     );
-    let t38 = p.arm_panda_joint1_mass * mul_add(
+    let t36 = p.arm_panda_joint1_mass * mul_add(
         p.arm_panda_joint1_com_z,
         p.arm_panda_joint1_com_z,
         mul_add(
@@ -111,7 +109,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
         ),
     );
-    let t39 = p.arm_panda_joint2_mass * mul_add(
+    let t37 = p.arm_panda_joint2_mass * mul_add(
         p.arm_panda_joint2_com_z,
         p.arm_panda_joint2_com_z,
         mul_add(
@@ -120,7 +118,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
         ),
     );
-    let t40 = p.arm_panda_joint3_mass * mul_add(
+    let t38 = p.arm_panda_joint3_mass * mul_add(
         p.arm_panda_joint3_com_z,
         p.arm_panda_joint3_com_z,
         mul_add(
@@ -129,7 +127,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
         ),
     );
-    let t41 = p.arm_panda_joint4_mass * mul_add(
+    let t39 = p.arm_panda_joint4_mass * mul_add(
         p.arm_panda_joint4_com_z,
         p.arm_panda_joint4_com_z,
         mul_add(
@@ -138,7 +136,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
         ),
     );
-    let t42 = p.arm_panda_joint5_mass * mul_add(
+    let t40 = p.arm_panda_joint5_mass * mul_add(
         p.arm_panda_joint5_com_z,
         p.arm_panda_joint5_com_z,
         mul_add(
@@ -147,7 +145,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
         ),
     );
-    let t43 = p.arm_panda_joint6_mass * mul_add(
+    let t41 = p.arm_panda_joint6_mass * mul_add(
         p.arm_panda_joint6_com_z,
         p.arm_panda_joint6_com_z,
         mul_add(
@@ -156,7 +154,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
         ),
     );
-    let t44 = p.arm_panda_joint7_mass * mul_add(
+    let t42 = p.arm_panda_joint7_mass * mul_add(
         p.arm_panda_joint7_com_z,
         p.arm_panda_joint7_com_z,
         mul_add(
@@ -165,18 +163,20 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
         ),
     );
-    let t45 = t26;
-    let t46 = p.arm_panda_finger_joint2_mass * mul_add(
+    let t43 = t26;
+    let t44 = p.arm_panda_finger_joint2_mass * mul_add(
         p.arm_panda_finger_joint2_origin_z,
         p.arm_panda_finger_joint2_origin_z,
-        t45,
+        t43,
     );
-    let t47 = p.arm_panda_finger_joint1_mass * mul_add(
+    let t45 = arm_panda_finger_joint1 * t31;
+    let t46 = p.arm_panda_finger_joint1_mass * mul_add(
         p.arm_panda_finger_joint1_origin_z,
         p.arm_panda_finger_joint1_origin_z,
-        t45,
+        t43,
     );
-    let t48 = ((mul_add(p.arm_panda_joint7_com_x, -t23, p.arm_panda_joint7_inertia_xx) + t44)
+    let t47 = arm_panda_finger_joint1 * t27;
+    let t48 = ((mul_add(p.arm_panda_joint7_com_x, -t23, p.arm_panda_joint7_inertia_xx) + t42)
             + mul_add(
                 0.4999999999999999 * p.arm_panda_finger_joint2_mass,
                 -t26,
@@ -185,7 +185,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     p.arm_panda_finger_joint2_inertia_yy,
                     0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
                 )
-                    + t46,
+                    + t44,
             ))
         + mul_add(
             0.4999999999999999 * p.arm_panda_finger_joint1_mass,
@@ -195,7 +195,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.arm_panda_finger_joint1_inertia_yy,
                 0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
             )
-                + t47,
+                + t46,
         );
     let t49 = s_arm_panda_joint7 * t48;
     let t50 = (mul_add(p.arm_panda_joint7_com_y, -t23, p.arm_panda_joint7_inertia_xy)
@@ -210,16 +210,16 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
         );
     let t51 = mul_add(
-        -0.7071067811865475,
-        t36,
+        0.7071067811865475,
+        -t47,
         mul_add(
             0.7071067811865475,
-            t35,
+            t45,
             mul_add(p.arm_panda_joint7_com_z, -t23, p.arm_panda_joint7_inertia_xz),
         ),
     );
     let t52 = s_arm_panda_joint7 * t51;
-    let t53 = ((mul_add(p.arm_panda_joint7_com_y, -t24, p.arm_panda_joint7_inertia_yy) + t44)
+    let t53 = (mul_add(p.arm_panda_joint7_com_y, -t24, p.arm_panda_joint7_inertia_yy + t42)
             + mul_add(
                 0.5000000000000001 * p.arm_panda_finger_joint2_mass,
                 -t26,
@@ -228,7 +228,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     p.arm_panda_finger_joint2_inertia_yy,
                     0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
                 )
-                    + t46,
+                    + t44,
             ))
         + mul_add(
             0.5000000000000001 * p.arm_panda_finger_joint1_mass,
@@ -238,29 +238,29 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 p.arm_panda_finger_joint1_inertia_yy,
                 0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
             )
-                + t47,
+                + t46,
         );
     let t54 = c_arm_panda_joint7 * t53;
     let t55 = mul_add(
-        -0.7071067811865476,
-        t36,
+        0.7071067811865476,
+        -t47,
         mul_add(
             0.7071067811865476,
-            t35,
+            t45,
             mul_add(p.arm_panda_joint7_com_z, -t24, p.arm_panda_joint7_inertia_yz),
         ),
     );
     let t56 = c_arm_panda_joint7 * t55;
-    let t57 = (mul_add(p.arm_panda_joint7_com_z, -t25, p.arm_panda_joint7_inertia_zz + t44)
+    let t57 = (mul_add(p.arm_panda_joint7_com_z, -t25, p.arm_panda_joint7_inertia_zz + t42)
             + mul_add(
                 p.arm_panda_finger_joint2_origin_z,
                 -t31,
-                p.arm_panda_finger_joint2_inertia_zz + t46,
+                p.arm_panda_finger_joint2_inertia_zz + t44,
             ))
         + mul_add(
             p.arm_panda_finger_joint1_origin_z,
             -t27,
-            p.arm_panda_finger_joint1_inertia_zz + t47,
+            p.arm_panda_finger_joint1_inertia_zz + t46,
         );
     h[12][12] = t57;
     let t58 = p.arm_panda_finger_joint1_mass
@@ -270,7 +270,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t61 = s_arm_panda_joint7 * t60;
     let t62 = mul_add(0.7071067811865476, t30, mul_add(0.7071067811865476, -t34, t24));
     let t63 = c_arm_panda_joint7 * t62;
-    let t64 = t27 + (t25 + t31);
+    let t64 = (t25 + t31) + t27;
     let t65 = c_arm_panda_joint7 * t60;
     let t66 = s_arm_panda_joint7 * t62;
     let t67 = t65 - t66;
@@ -291,7 +291,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t82 = mul_add(0.00000000000000006123233995736766, t57, t52) + t56;
     let t83 = p.arm_panda_joint7_origin_x * t67;
     let t84 = mul_add(2.0, t83, p.arm_panda_joint7_origin_x * t59);
-    let t85 = (mul_add(p.arm_panda_joint6_com_x, -t20, p.arm_panda_joint6_inertia_xx) + t43)
+    let t85 = (mul_add(p.arm_panda_joint6_com_x, -t20, p.arm_panda_joint6_inertia_xx) + t41)
         + mul_add(s_arm_panda_joint7, -t75, c_arm_panda_joint7 * t72);
     let t86 = s_arm_panda_joint6 * t85;
     let t87 = mul_add(p.arm_panda_joint6_com_y, -t20, p.arm_panda_joint6_inertia_xy)
@@ -307,13 +307,13 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             mul_add(0.00000000000000006123233995736766, t77, t73) + t76,
         );
     let t89 = s_arm_panda_joint6 * t88;
-    let t90 = (mul_add(p.arm_panda_joint6_com_y, -t21, p.arm_panda_joint6_inertia_yy) + t43)
+    let t90 = mul_add(p.arm_panda_joint6_com_y, -t21, p.arm_panda_joint6_inertia_yy + t41)
         + (mul_add(0.00000000000000006123233995736766, t79 + t80, -t81) + t84);
     let t91 = c_arm_panda_joint6 * t90;
     let t92 = mul_add(p.arm_panda_joint6_com_z, -t21, p.arm_panda_joint6_inertia_yz)
         + (mul_add(0.00000000000000006123233995736766, t81, t79) + t80);
     let t93 = c_arm_panda_joint6 * t92;
-    let t94 = mul_add(p.arm_panda_joint6_com_z, -t22, p.arm_panda_joint6_inertia_zz + t43)
+    let t94 = mul_add(p.arm_panda_joint6_com_z, -t22, p.arm_panda_joint6_inertia_zz + t41)
         + (mul_add(
                 c_arm_panda_joint7,
                 mul_add(0.00000000000000006123233995736766, t55, t71) + t54,
@@ -350,7 +350,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[10][11] = t116;
     h[11][10] = t116;
     let t117 = 0.00000000000000006123233995736766 * t116;
-    let t118 = (mul_add(p.arm_panda_joint5_com_x, -t17, p.arm_panda_joint5_inertia_xx) + t42)
+    let t118 = (mul_add(p.arm_panda_joint5_com_x, -t17, p.arm_panda_joint5_inertia_xx) + t40)
         + mul_add(s_arm_panda_joint6, -t108, c_arm_panda_joint6 * t105);
     let t119 = s_arm_panda_joint5 * t118;
     let t120 = mul_add(p.arm_panda_joint5_com_y, -t17, p.arm_panda_joint5_inertia_xy)
@@ -358,13 +358,13 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t121 = mul_add(p.arm_panda_joint5_com_z, -t17, p.arm_panda_joint5_inertia_xz)
         + (mul_add(0.00000000000000006123233995736766, t110, t106) + t109);
     let t122 = s_arm_panda_joint5 * t121;
-    let t123 = (mul_add(p.arm_panda_joint5_com_y, -t18, p.arm_panda_joint5_inertia_yy) + t42)
+    let t123 = mul_add(p.arm_panda_joint5_com_y, -t18, p.arm_panda_joint5_inertia_yy + t40)
         + mul_add(0.00000000000000006123233995736766, t112 + t113, -t114);
     let t124 = c_arm_panda_joint5 * t123;
     let t125 = mul_add(p.arm_panda_joint5_com_z, -t18, p.arm_panda_joint5_inertia_yz)
         + (mul_add(0.00000000000000006123233995736766, t114, t112) + t113);
     let t126 = c_arm_panda_joint5 * t125;
-    let t127 = mul_add(p.arm_panda_joint5_com_z, -t19, p.arm_panda_joint5_inertia_zz + t42)
+    let t127 = mul_add(p.arm_panda_joint5_com_z, -t19, p.arm_panda_joint5_inertia_zz + t40)
         + mul_add(
             c_arm_panda_joint6,
             mul_add(0.00000000000000006123233995736766, t92, t104) + t91,
@@ -406,7 +406,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         t152 + t153,
         t128 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t16),
     );
-    let t155 = (mul_add(p.arm_panda_joint4_com_x, -t13, p.arm_panda_joint4_inertia_xx) + t41)
+    let t155 = (mul_add(p.arm_panda_joint4_com_x, -t13, p.arm_panda_joint4_inertia_xx) + t39)
         + (mul_add(
                 2.0,
                 -t152,
@@ -439,7 +439,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             mul_add(0.00000000000000006123233995736766, t147, -t143) - t146,
         );
     let t159 = s_arm_panda_joint4 * t158;
-    let t160 = (mul_add(p.arm_panda_joint4_com_y, -t14, p.arm_panda_joint4_inertia_yy) + t41)
+    let t160 = mul_add(p.arm_panda_joint4_com_y, -t14, p.arm_panda_joint4_inertia_yy + t39)
         + (mul_add(
                 2.0,
                 -t153,
@@ -454,7 +454,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             mul_add(0.00000000000000006123233995736766, t150, -t148) - t149,
         );
     let t163 = c_arm_panda_joint4 * t162;
-    let t164 = mul_add(p.arm_panda_joint4_com_z, -t15, p.arm_panda_joint4_inertia_zz + t41)
+    let t164 = mul_add(p.arm_panda_joint4_com_z, -t15, p.arm_panda_joint4_inertia_zz + t39)
         + (mul_add(
                 c_arm_panda_joint5,
                 -(mul_add(0.00000000000000006123233995736766, t125, -t141) - t124),
@@ -493,7 +493,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t189 = mul_add(0.00000000000000006123233995736766, t164, t159) + t163;
     let t190 = p.arm_panda_joint4_origin_x * t174;
     let t191 = mul_add(2.0, t190, p.arm_panda_joint4_origin_x * t166);
-    let t192 = (mul_add(p.arm_panda_joint3_com_x, -t10, p.arm_panda_joint3_inertia_xx) + t40)
+    let t192 = (mul_add(p.arm_panda_joint3_com_x, -t10, p.arm_panda_joint3_inertia_xx) + t38)
         + mul_add(s_arm_panda_joint4, -t182, c_arm_panda_joint4 * t179);
     let t193 = s_arm_panda_joint3 * t192;
     let t194 = mul_add(p.arm_panda_joint3_com_y, -t10, p.arm_panda_joint3_inertia_xy)
@@ -509,13 +509,13 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             mul_add(0.00000000000000006123233995736766, t184, t180) + t183,
         );
     let t196 = s_arm_panda_joint3 * t195;
-    let t197 = (mul_add(p.arm_panda_joint3_com_y, -t11, p.arm_panda_joint3_inertia_yy) + t40)
+    let t197 = mul_add(p.arm_panda_joint3_com_y, -t11, p.arm_panda_joint3_inertia_yy + t38)
         + (mul_add(0.00000000000000006123233995736766, t186 + t187, -t188) + t191);
     let t198 = c_arm_panda_joint3 * t197;
     let t199 = mul_add(p.arm_panda_joint3_com_z, -t11, p.arm_panda_joint3_inertia_yz)
         + (mul_add(0.00000000000000006123233995736766, t188, t186) + t187);
     let t200 = c_arm_panda_joint3 * t199;
-    let t201 = mul_add(p.arm_panda_joint3_com_z, -t12, p.arm_panda_joint3_inertia_zz + t40)
+    let t201 = mul_add(p.arm_panda_joint3_com_z, -t12, p.arm_panda_joint3_inertia_zz + t38)
         + (mul_add(
                 c_arm_panda_joint4,
                 mul_add(0.00000000000000006123233995736766, t162, t178) + t161,
@@ -554,7 +554,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t226 = mul_add(0.00000000000000006123233995736766, t201, t196) + t200;
     let t227 = mul_add(2.0 * p.arm_panda_joint3_origin_y, t213, p.arm_panda_joint3_origin_y * t203);
     let t228 = p.arm_panda_joint3_origin_y * t211;
-    let t229 = (mul_add(p.arm_panda_joint2_com_x, -t7, p.arm_panda_joint2_inertia_xx) + t39)
+    let t229 = (mul_add(p.arm_panda_joint2_com_x, -t7, p.arm_panda_joint2_inertia_xx) + t37)
         + (mul_add(s_arm_panda_joint3, -t219, c_arm_panda_joint3 * t216) + t227);
     let t230 = s_arm_panda_joint2 * t229;
     let t231 = mul_add(p.arm_panda_joint2_com_y, -t7, p.arm_panda_joint2_inertia_xy)
@@ -562,7 +562,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t232 = mul_add(p.arm_panda_joint2_com_z, -t7, p.arm_panda_joint2_inertia_xz)
         + (mul_add(0.00000000000000006123233995736766, t221, t217) + t220);
     let t233 = s_arm_panda_joint2 * t232;
-    let t234 = (mul_add(p.arm_panda_joint2_com_y, -t8, p.arm_panda_joint2_inertia_yy) + t39)
+    let t234 = mul_add(p.arm_panda_joint2_com_y, -t8, p.arm_panda_joint2_inertia_yy + t37)
         + mul_add(0.00000000000000006123233995736766, t222 + t223, -t224);
     let t235 = c_arm_panda_joint2 * t234;
     let t236 = mul_add(p.arm_panda_joint2_com_z, -t8, p.arm_panda_joint2_inertia_yz)
@@ -572,7 +572,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             mul_add(0.00000000000000006123233995736766, t224, t222) + t223,
         );
     let t237 = c_arm_panda_joint2 * t236;
-    let t238 = mul_add(p.arm_panda_joint2_com_z, -t9, p.arm_panda_joint2_inertia_zz + t39)
+    let t238 = mul_add(p.arm_panda_joint2_com_z, -t9, p.arm_panda_joint2_inertia_zz + t37)
         + (mul_add(
                 c_arm_panda_joint3,
                 mul_add(0.00000000000000006123233995736766, t199, t215) + t198,
@@ -606,17 +606,17 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t258 = mul_add(0.00000000000000006123233995736766, t238, -t233) - t237;
     h[6][7] = t258;
     h[7][6] = t258;
-    let t259 = (mul_add(p.arm_panda_joint1_com_x, -t4, p.arm_panda_joint1_inertia_xx) + t38)
+    let t259 = (mul_add(p.arm_panda_joint1_com_x, -t4, p.arm_panda_joint1_inertia_xx) + t36)
         + mul_add(s_arm_panda_joint2, -t252, c_arm_panda_joint2 * t249);
     let t260 = mul_add(p.arm_panda_joint1_com_y, -t4, p.arm_panda_joint1_inertia_xy)
         + mul_add(0.00000000000000006123233995736766, t250 + t253, t254);
     let t261 = mul_add(p.arm_panda_joint1_com_z, -t4, p.arm_panda_joint1_inertia_xz)
         + (mul_add(0.00000000000000006123233995736766, t254, -t250) - t253);
-    let t262 = (mul_add(p.arm_panda_joint1_com_y, -t5, p.arm_panda_joint1_inertia_yy) + t38)
+    let t262 = mul_add(p.arm_panda_joint1_com_y, -t5, p.arm_panda_joint1_inertia_yy + t36)
         + mul_add(0.00000000000000006123233995736766, t255 + t256, t257);
     let t263 = mul_add(p.arm_panda_joint1_com_z, -t5, p.arm_panda_joint1_inertia_yz)
         + (mul_add(0.00000000000000006123233995736766, t257, -t255) - t256);
-    let t264 = mul_add(p.arm_panda_joint1_com_z, -t6, p.arm_panda_joint1_inertia_zz + t38)
+    let t264 = mul_add(p.arm_panda_joint1_com_z, -t6, p.arm_panda_joint1_inertia_zz + t36)
         + mul_add(
             c_arm_panda_joint2,
             -(mul_add(0.00000000000000006123233995736766, t236, -t248) - t235),
@@ -645,12 +645,12 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         -t270,
         mul_add(s_arm_panda_joint1, -t263, c_arm_panda_joint1 * t261),
     );
-    let t279 = (mul_add(p.arm_base_com_x, -t1, p.arm_base_inertia_xx) + t37)
+    let t279 = (mul_add(p.arm_base_com_x, -t1, p.arm_base_inertia_xx) + t35)
         + (mul_add(s_arm_panda_joint1, -t275, c_arm_panda_joint1 * t273) + t277);
     let t280 = mul_add(p.arm_base_com_y, -t1, p.arm_base_inertia_xy)
         + mul_add(c_arm_panda_joint1, t275, s_arm_panda_joint1 * t273);
     let t281 = mul_add(p.arm_base_com_z, -t1, p.arm_base_inertia_xz) + t278;
-    let t282 = mul_add(p.arm_base_com_y, -t2, p.arm_base_inertia_yy + t37)
+    let t282 = mul_add(p.arm_base_com_y, -t2, p.arm_base_inertia_yy + t35)
         + (mul_add(
                 c_arm_panda_joint1,
                 mul_add(c_arm_panda_joint1, t262, t272),
@@ -724,7 +724,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 mul_add(
                     t284,
                     -t0,
-                    mul_add(p.arm_base_com_z, -t3, p.arm_base_inertia_zz + t37) + t264,
+                    mul_add(p.arm_base_com_z, -t3, p.arm_base_inertia_zz + t35) + t264,
                 ),
             )
                 + t297);
@@ -2333,12 +2333,12 @@ pub fn velocity_terms(
     );
     let t134 = 1.414213562373095 * t21;
     let t135 = 1.4142135623730951 * t21;
-    let t136 = -t135
-        + (mul_add(w_arm_panda_joint7_z, -t28, w_arm_panda_joint7_y * t29)
-                + (t125 + mul_add(p.arm_panda_finger_joint1_origin_z, t124, -t128)));
-    let t137 = t134
-        + (mul_add(w_arm_panda_joint7_x, -t29, w_arm_panda_joint7_z * t26)
-                + (t126 + mul_add(p.arm_panda_finger_joint1_origin_z, -t123, t129)));
+    let t136 = (mul_add(w_arm_panda_joint7_z, -t28, w_arm_panda_joint7_y * t29)
+            + (t125 + mul_add(p.arm_panda_finger_joint1_origin_z, t124, -t128)))
+        - t135;
+    let t137 = (mul_add(w_arm_panda_joint7_x, -t29, w_arm_panda_joint7_z * t26)
+            + (t126 + mul_add(p.arm_panda_finger_joint1_origin_z, -t123, t129)))
+        + t134;
     let t138 = p.arm_panda_finger_joint1_mass * mul_add(
         2.0,
         t133,
@@ -2372,19 +2372,19 @@ pub fn velocity_terms(
     let t146 = p.arm_base_mass * (mul_add(t11, -t33, t10 * t34)
             + (t67 + mul_add(p.arm_base_com_x, -t69, p.arm_base_com_y * t68)));
     let t147 = mul_add(
-        t10,
-        p.arm_base_inertia_xx,
-        mul_add(t11, p.arm_base_inertia_xy, w_platform_z * p.arm_base_inertia_xz),
+        w_platform_z,
+        p.arm_base_inertia_xz,
+        mul_add(t11, p.arm_base_inertia_xy, t10 * p.arm_base_inertia_xx),
     );
     let t148 = mul_add(
-        t10,
-        p.arm_base_inertia_xy,
-        mul_add(t11, p.arm_base_inertia_yy, w_platform_z * p.arm_base_inertia_yz),
+        w_platform_z,
+        p.arm_base_inertia_yz,
+        mul_add(t11, p.arm_base_inertia_yy, t10 * p.arm_base_inertia_xy),
     );
     let t149 = mul_add(
-        t10,
-        p.arm_base_inertia_xz,
-        mul_add(t11, p.arm_base_inertia_yz, w_platform_z * p.arm_base_inertia_zz),
+        w_platform_z,
+        p.arm_base_inertia_zz,
+        mul_add(t11, p.arm_base_inertia_yz, t10 * p.arm_base_inertia_xz),
     );
     let t150 = p.arm_panda_joint1_mass * (mul_add(
             w_arm_panda_joint1_z,
@@ -2405,30 +2405,30 @@ pub fn velocity_terms(
         )
             + (t74 + mul_add(p.arm_panda_joint1_com_x, -t76, p.arm_panda_joint1_com_y * t75)));
     let t153 = mul_add(
-        w_arm_panda_joint1_x,
-        p.arm_panda_joint1_inertia_xx,
-        mul_add(
-            w_arm_panda_joint1_y,
-            p.arm_panda_joint1_inertia_xy,
-            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz,
-        ),
-    );
-    let t154 = mul_add(
-        w_arm_panda_joint1_x,
-        p.arm_panda_joint1_inertia_xy,
-        mul_add(
-            w_arm_panda_joint1_y,
-            p.arm_panda_joint1_inertia_yy,
-            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz,
-        ),
-    );
-    let t155 = mul_add(
-        w_arm_panda_joint1_x,
+        w_arm_panda_joint1_z,
         p.arm_panda_joint1_inertia_xz,
         mul_add(
             w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_xy,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx,
+        ),
+    );
+    let t154 = mul_add(
+        w_arm_panda_joint1_z,
+        p.arm_panda_joint1_inertia_yz,
+        mul_add(
+            w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_yy,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xy,
+        ),
+    );
+    let t155 = mul_add(
+        w_arm_panda_joint1_z,
+        p.arm_panda_joint1_inertia_zz,
+        mul_add(
+            w_arm_panda_joint1_y,
             p.arm_panda_joint1_inertia_yz,
-            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xz,
         ),
     );
     let t156 = p.arm_panda_joint2_mass * (mul_add(
@@ -2450,30 +2450,30 @@ pub fn velocity_terms(
         )
             + (t84 + mul_add(p.arm_panda_joint2_com_x, -t81, p.arm_panda_joint2_com_y * t80)));
     let t159 = mul_add(
-        w_arm_panda_joint2_x,
-        p.arm_panda_joint2_inertia_xx,
-        mul_add(
-            w_arm_panda_joint2_y,
-            p.arm_panda_joint2_inertia_xy,
-            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz,
-        ),
-    );
-    let t160 = mul_add(
-        w_arm_panda_joint2_x,
-        p.arm_panda_joint2_inertia_xy,
-        mul_add(
-            w_arm_panda_joint2_y,
-            p.arm_panda_joint2_inertia_yy,
-            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz,
-        ),
-    );
-    let t161 = mul_add(
-        w_arm_panda_joint2_x,
+        w_arm_panda_joint2_z,
         p.arm_panda_joint2_inertia_xz,
         mul_add(
             w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_xy,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx,
+        ),
+    );
+    let t160 = mul_add(
+        w_arm_panda_joint2_z,
+        p.arm_panda_joint2_inertia_yz,
+        mul_add(
+            w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_yy,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xy,
+        ),
+    );
+    let t161 = mul_add(
+        w_arm_panda_joint2_z,
+        p.arm_panda_joint2_inertia_zz,
+        mul_add(
+            w_arm_panda_joint2_y,
             p.arm_panda_joint2_inertia_yz,
-            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xz,
         ),
     );
     let t162 = p.arm_panda_joint3_mass * (mul_add(
@@ -2495,30 +2495,30 @@ pub fn velocity_terms(
         )
             + (t93 + mul_add(p.arm_panda_joint3_com_x, -t90, p.arm_panda_joint3_com_y * t89)));
     let t165 = mul_add(
-        w_arm_panda_joint3_x,
-        p.arm_panda_joint3_inertia_xx,
-        mul_add(
-            w_arm_panda_joint3_y,
-            p.arm_panda_joint3_inertia_xy,
-            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz,
-        ),
-    );
-    let t166 = mul_add(
-        w_arm_panda_joint3_x,
-        p.arm_panda_joint3_inertia_xy,
-        mul_add(
-            w_arm_panda_joint3_y,
-            p.arm_panda_joint3_inertia_yy,
-            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz,
-        ),
-    );
-    let t167 = mul_add(
-        w_arm_panda_joint3_x,
+        w_arm_panda_joint3_z,
         p.arm_panda_joint3_inertia_xz,
         mul_add(
             w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_xy,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx,
+        ),
+    );
+    let t166 = mul_add(
+        w_arm_panda_joint3_z,
+        p.arm_panda_joint3_inertia_yz,
+        mul_add(
+            w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_yy,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xy,
+        ),
+    );
+    let t167 = mul_add(
+        w_arm_panda_joint3_z,
+        p.arm_panda_joint3_inertia_zz,
+        mul_add(
+            w_arm_panda_joint3_y,
             p.arm_panda_joint3_inertia_yz,
-            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xz,
         ),
     );
     let t168 = p.arm_panda_joint4_mass * (mul_add(
@@ -2540,30 +2540,30 @@ pub fn velocity_terms(
         )
             + (t102 + mul_add(p.arm_panda_joint4_com_x, -t99, p.arm_panda_joint4_com_y * t98)));
     let t171 = mul_add(
-        w_arm_panda_joint4_x,
-        p.arm_panda_joint4_inertia_xx,
-        mul_add(
-            w_arm_panda_joint4_y,
-            p.arm_panda_joint4_inertia_xy,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz,
-        ),
-    );
-    let t172 = mul_add(
-        w_arm_panda_joint4_x,
-        p.arm_panda_joint4_inertia_xy,
-        mul_add(
-            w_arm_panda_joint4_y,
-            p.arm_panda_joint4_inertia_yy,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz,
-        ),
-    );
-    let t173 = mul_add(
-        w_arm_panda_joint4_x,
+        w_arm_panda_joint4_z,
         p.arm_panda_joint4_inertia_xz,
         mul_add(
             w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_xy,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx,
+        ),
+    );
+    let t172 = mul_add(
+        w_arm_panda_joint4_z,
+        p.arm_panda_joint4_inertia_yz,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yy,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xy,
+        ),
+    );
+    let t173 = mul_add(
+        w_arm_panda_joint4_z,
+        p.arm_panda_joint4_inertia_zz,
+        mul_add(
+            w_arm_panda_joint4_y,
             p.arm_panda_joint4_inertia_yz,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xz,
         ),
     );
     let t174 = p.arm_panda_joint5_mass * (mul_add(
@@ -2585,30 +2585,30 @@ pub fn velocity_terms(
         )
             + (t111 + mul_add(p.arm_panda_joint5_com_x, -t108, p.arm_panda_joint5_com_y * t107)));
     let t177 = mul_add(
-        w_arm_panda_joint5_x,
-        p.arm_panda_joint5_inertia_xx,
-        mul_add(
-            w_arm_panda_joint5_y,
-            p.arm_panda_joint5_inertia_xy,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz,
-        ),
-    );
-    let t178 = mul_add(
-        w_arm_panda_joint5_x,
-        p.arm_panda_joint5_inertia_xy,
-        mul_add(
-            w_arm_panda_joint5_y,
-            p.arm_panda_joint5_inertia_yy,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz,
-        ),
-    );
-    let t179 = mul_add(
-        w_arm_panda_joint5_x,
+        w_arm_panda_joint5_z,
         p.arm_panda_joint5_inertia_xz,
         mul_add(
             w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_xy,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx,
+        ),
+    );
+    let t178 = mul_add(
+        w_arm_panda_joint5_z,
+        p.arm_panda_joint5_inertia_yz,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yy,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xy,
+        ),
+    );
+    let t179 = mul_add(
+        w_arm_panda_joint5_z,
+        p.arm_panda_joint5_inertia_zz,
+        mul_add(
+            w_arm_panda_joint5_y,
             p.arm_panda_joint5_inertia_yz,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xz,
         ),
     );
     let t180 = p.arm_panda_joint6_mass * (mul_add(
@@ -2630,30 +2630,30 @@ pub fn velocity_terms(
         )
             + (t117 + mul_add(p.arm_panda_joint6_com_x, -t114, p.arm_panda_joint6_com_y * t113)));
     let t183 = mul_add(
-        w_arm_panda_joint6_x,
-        p.arm_panda_joint6_inertia_xx,
-        mul_add(
-            w_arm_panda_joint6_y,
-            p.arm_panda_joint6_inertia_xy,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz,
-        ),
-    );
-    let t184 = mul_add(
-        w_arm_panda_joint6_x,
-        p.arm_panda_joint6_inertia_xy,
-        mul_add(
-            w_arm_panda_joint6_y,
-            p.arm_panda_joint6_inertia_yy,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz,
-        ),
-    );
-    let t185 = mul_add(
-        w_arm_panda_joint6_x,
+        w_arm_panda_joint6_z,
         p.arm_panda_joint6_inertia_xz,
         mul_add(
             w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_xy,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx,
+        ),
+    );
+    let t184 = mul_add(
+        w_arm_panda_joint6_z,
+        p.arm_panda_joint6_inertia_yz,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yy,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xy,
+        ),
+    );
+    let t185 = mul_add(
+        w_arm_panda_joint6_z,
+        p.arm_panda_joint6_inertia_zz,
+        mul_add(
+            w_arm_panda_joint6_y,
             p.arm_panda_joint6_inertia_yz,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xz,
         ),
     );
     let t186 = p.arm_panda_joint7_mass * (mul_add(
@@ -2675,30 +2675,30 @@ pub fn velocity_terms(
         )
             + (t127 + mul_add(p.arm_panda_joint7_com_x, -t124, p.arm_panda_joint7_com_y * t123)));
     let t189 = mul_add(
-        w_arm_panda_joint7_x,
-        p.arm_panda_joint7_inertia_xx,
-        mul_add(
-            w_arm_panda_joint7_y,
-            p.arm_panda_joint7_inertia_xy,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz,
-        ),
-    );
-    let t190 = mul_add(
-        w_arm_panda_joint7_x,
-        p.arm_panda_joint7_inertia_xy,
-        mul_add(
-            w_arm_panda_joint7_y,
-            p.arm_panda_joint7_inertia_yy,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz,
-        ),
-    );
-    let t191 = mul_add(
-        w_arm_panda_joint7_x,
+        w_arm_panda_joint7_z,
         p.arm_panda_joint7_inertia_xz,
         mul_add(
             w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_xy,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xx,
+        ),
+    );
+    let t190 = mul_add(
+        w_arm_panda_joint7_z,
+        p.arm_panda_joint7_inertia_yz,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yy,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xy,
+        ),
+    );
+    let t191 = mul_add(
+        w_arm_panda_joint7_z,
+        p.arm_panda_joint7_inertia_zz,
+        mul_add(
+            w_arm_panda_joint7_y,
             p.arm_panda_joint7_inertia_yz,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xz,
         ),
     );
     let t192 = p.arm_panda_finger_joint1_mass * mul_add(
@@ -5464,14 +5464,12 @@ pub fn dynamics_terms(
                                 mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
                             )
                                 - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
-        let t133 = arm_panda_finger_joint1 * t97;
-        let t134 = arm_panda_finger_joint1 * t90;
-        let t135 = p.arm_base_mass * mul_add(
+        let t133 = p.arm_base_mass * mul_add(
             p.arm_base_com_z,
             p.arm_base_com_z,
             mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
         );
-        let t136 = p.arm_panda_joint1_mass * mul_add(
+        let t134 = p.arm_panda_joint1_mass * mul_add(
             p.arm_panda_joint1_com_z,
             p.arm_panda_joint1_com_z,
             mul_add(
@@ -5480,7 +5478,7 @@ pub fn dynamics_terms(
                 p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
             ),
         );
-        let t137 = p.arm_panda_joint2_mass * mul_add(
+        let t135 = p.arm_panda_joint2_mass * mul_add(
             p.arm_panda_joint2_com_z,
             p.arm_panda_joint2_com_z,
             mul_add(
@@ -5489,7 +5487,7 @@ pub fn dynamics_terms(
                 p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
             ),
         );
-        let t138 = p.arm_panda_joint3_mass * mul_add(
+        let t136 = p.arm_panda_joint3_mass * mul_add(
             p.arm_panda_joint3_com_z,
             p.arm_panda_joint3_com_z,
             mul_add(
@@ -5498,7 +5496,7 @@ pub fn dynamics_terms(
                 p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
             ),
         );
-        let t139 = p.arm_panda_joint4_mass * mul_add(
+        let t137 = p.arm_panda_joint4_mass * mul_add(
             p.arm_panda_joint4_com_z,
             p.arm_panda_joint4_com_z,
             mul_add(
@@ -5507,7 +5505,7 @@ pub fn dynamics_terms(
                 p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
             ),
         );
-        let t140 = p.arm_panda_joint5_mass * mul_add(
+        let t138 = p.arm_panda_joint5_mass * mul_add(
             p.arm_panda_joint5_com_z,
             p.arm_panda_joint5_com_z,
             mul_add(
@@ -5516,7 +5514,7 @@ pub fn dynamics_terms(
                 p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
             ),
         );
-        let t141 = p.arm_panda_joint6_mass * mul_add(
+        let t139 = p.arm_panda_joint6_mass * mul_add(
             p.arm_panda_joint6_com_z,
             p.arm_panda_joint6_com_z,
             mul_add(
@@ -5525,7 +5523,7 @@ pub fn dynamics_terms(
                 p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
             ),
         );
-        let t142 = p.arm_panda_joint7_mass * mul_add(
+        let t140 = p.arm_panda_joint7_mass * mul_add(
             p.arm_panda_joint7_com_z,
             p.arm_panda_joint7_com_z,
             mul_add(
@@ -5534,18 +5532,20 @@ pub fn dynamics_terms(
                 p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
             ),
         );
-        let t143 = t78;
-        let t144 = p.arm_panda_finger_joint2_mass * mul_add(
+        let t141 = t78;
+        let t142 = p.arm_panda_finger_joint2_mass * mul_add(
             p.arm_panda_finger_joint2_origin_z,
             p.arm_panda_finger_joint2_origin_z,
-            t143,
+            t141,
         );
-        let t145 = p.arm_panda_finger_joint1_mass * mul_add(
+        let t143 = arm_panda_finger_joint1 * t97;
+        let t144 = p.arm_panda_finger_joint1_mass * mul_add(
             p.arm_panda_finger_joint1_origin_z,
             p.arm_panda_finger_joint1_origin_z,
-            t143,
+            t141,
         );
-        let t146 = ((mul_add(p.arm_panda_joint7_com_x, -t75, p.arm_panda_joint7_inertia_xx) + t142)
+        let t145 = arm_panda_finger_joint1 * t90;
+        let t146 = ((mul_add(p.arm_panda_joint7_com_x, -t75, p.arm_panda_joint7_inertia_xx) + t140)
                 + mul_add(
                     0.4999999999999999 * p.arm_panda_finger_joint2_mass,
                     -t78,
@@ -5554,7 +5554,7 @@ pub fn dynamics_terms(
                         p.arm_panda_finger_joint2_inertia_yy,
                         0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
                     )
-                        + t144,
+                        + t142,
                 ))
             + mul_add(
                 0.4999999999999999 * p.arm_panda_finger_joint1_mass,
@@ -5564,7 +5564,7 @@ pub fn dynamics_terms(
                     p.arm_panda_finger_joint1_inertia_yy,
                     0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
                 )
-                    + t145,
+                    + t144,
             );
         let t147 = s_arm_panda_joint7 * t146;
         let t148 = (mul_add(p.arm_panda_joint7_com_y, -t75, p.arm_panda_joint7_inertia_xy)
@@ -5580,16 +5580,16 @@ pub fn dynamics_terms(
                 -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
             );
         let t149 = mul_add(
-            -0.7071067811865475,
-            t134,
+            0.7071067811865475,
+            -t145,
             mul_add(
                 0.7071067811865475,
-                t133,
+                t143,
                 mul_add(p.arm_panda_joint7_com_z, -t75, p.arm_panda_joint7_inertia_xz),
             ),
         );
         let t150 = s_arm_panda_joint7 * t149;
-        let t151 = ((mul_add(p.arm_panda_joint7_com_y, -t76, p.arm_panda_joint7_inertia_yy) + t142)
+        let t151 = (mul_add(p.arm_panda_joint7_com_y, -t76, p.arm_panda_joint7_inertia_yy + t140)
                 + mul_add(
                     0.5000000000000001 * p.arm_panda_finger_joint2_mass,
                     -t78,
@@ -5598,7 +5598,7 @@ pub fn dynamics_terms(
                         p.arm_panda_finger_joint2_inertia_yy,
                         0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
                     )
-                        + t144,
+                        + t142,
                 ))
             + mul_add(
                 0.5000000000000001 * p.arm_panda_finger_joint1_mass,
@@ -5608,29 +5608,29 @@ pub fn dynamics_terms(
                     p.arm_panda_finger_joint1_inertia_yy,
                     0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
                 )
-                    + t145,
+                    + t144,
             );
         let t152 = c_arm_panda_joint7 * t151;
         let t153 = mul_add(
-            -0.7071067811865476,
-            t134,
+            0.7071067811865476,
+            -t145,
             mul_add(
                 0.7071067811865476,
-                t133,
+                t143,
                 mul_add(p.arm_panda_joint7_com_z, -t76, p.arm_panda_joint7_inertia_yz),
             ),
         );
         let t154 = c_arm_panda_joint7 * t153;
-        let t155 = (mul_add(p.arm_panda_joint7_com_z, -t77, p.arm_panda_joint7_inertia_zz + t142)
+        let t155 = (mul_add(p.arm_panda_joint7_com_z, -t77, p.arm_panda_joint7_inertia_zz + t140)
                 + mul_add(
                     p.arm_panda_finger_joint2_origin_z,
                     -t97,
-                    p.arm_panda_finger_joint2_inertia_zz + t144,
+                    p.arm_panda_finger_joint2_inertia_zz + t142,
                 ))
             + mul_add(
                 p.arm_panda_finger_joint1_origin_z,
                 -t90,
-                p.arm_panda_finger_joint1_inertia_zz + t145,
+                p.arm_panda_finger_joint1_inertia_zz + t144,
             );
         h[12][12] = t155;
         let t156 = p.arm_panda_finger_joint1_mass
@@ -5641,7 +5641,7 @@ pub fn dynamics_terms(
         let t160 = mul_add(0.7071067811865476, t93, mul_add(0.7071067811865476, -t100, t76));
         g[12] = -mul_add(t73, -t160, t74 * t158);
         let t161 = c_arm_panda_joint7 * t160;
-        let t162 = t90 + (t77 + t97);
+        let t162 = (t77 + t97) + t90;
         let t163 = c_arm_panda_joint7 * t158;
         let t164 = s_arm_panda_joint7 * t160;
         let t165 = t163 - t164;
@@ -5670,7 +5670,7 @@ pub fn dynamics_terms(
         let t180 = mul_add(0.00000000000000006123233995736766, t155, t150) + t154;
         let t181 = p.arm_panda_joint7_origin_x * t165;
         let t182 = mul_add(2.0, t181, p.arm_panda_joint7_origin_x * t157);
-        let t183 = (mul_add(p.arm_panda_joint6_com_x, -t69, p.arm_panda_joint6_inertia_xx) + t141)
+        let t183 = (mul_add(p.arm_panda_joint6_com_x, -t69, p.arm_panda_joint6_inertia_xx) + t139)
             + mul_add(s_arm_panda_joint7, -t173, c_arm_panda_joint7 * t170);
         let t184 = s_arm_panda_joint6 * t183;
         let t185 = mul_add(p.arm_panda_joint6_com_y, -t69, p.arm_panda_joint6_inertia_xy)
@@ -5686,13 +5686,13 @@ pub fn dynamics_terms(
                 mul_add(0.00000000000000006123233995736766, t175, t171) + t174,
             );
         let t187 = s_arm_panda_joint6 * t186;
-        let t188 = (mul_add(p.arm_panda_joint6_com_y, -t70, p.arm_panda_joint6_inertia_yy) + t141)
+        let t188 = mul_add(p.arm_panda_joint6_com_y, -t70, p.arm_panda_joint6_inertia_yy + t139)
             + (mul_add(0.00000000000000006123233995736766, t177 + t178, -t179) + t182);
         let t189 = c_arm_panda_joint6 * t188;
         let t190 = mul_add(p.arm_panda_joint6_com_z, -t70, p.arm_panda_joint6_inertia_yz)
             + (mul_add(0.00000000000000006123233995736766, t179, t177) + t178);
         let t191 = c_arm_panda_joint6 * t190;
-        let t192 = mul_add(p.arm_panda_joint6_com_z, -t71, p.arm_panda_joint6_inertia_zz + t141)
+        let t192 = mul_add(p.arm_panda_joint6_com_z, -t71, p.arm_panda_joint6_inertia_zz + t139)
             + (mul_add(
                     c_arm_panda_joint7,
                     mul_add(0.00000000000000006123233995736766, t153, t169) + t152,
@@ -5738,7 +5738,7 @@ pub fn dynamics_terms(
         h[10][11] = t214;
         h[11][10] = t214;
         let t215 = 0.00000000000000006123233995736766 * t214;
-        let t216 = (mul_add(p.arm_panda_joint5_com_x, -t63, p.arm_panda_joint5_inertia_xx) + t140)
+        let t216 = (mul_add(p.arm_panda_joint5_com_x, -t63, p.arm_panda_joint5_inertia_xx) + t138)
             + mul_add(s_arm_panda_joint6, -t206, c_arm_panda_joint6 * t203);
         let t217 = s_arm_panda_joint5 * t216;
         let t218 = mul_add(p.arm_panda_joint5_com_y, -t63, p.arm_panda_joint5_inertia_xy)
@@ -5746,13 +5746,13 @@ pub fn dynamics_terms(
         let t219 = mul_add(p.arm_panda_joint5_com_z, -t63, p.arm_panda_joint5_inertia_xz)
             + (mul_add(0.00000000000000006123233995736766, t208, t204) + t207);
         let t220 = s_arm_panda_joint5 * t219;
-        let t221 = (mul_add(p.arm_panda_joint5_com_y, -t64, p.arm_panda_joint5_inertia_yy) + t140)
+        let t221 = mul_add(p.arm_panda_joint5_com_y, -t64, p.arm_panda_joint5_inertia_yy + t138)
             + mul_add(0.00000000000000006123233995736766, t210 + t211, -t212);
         let t222 = c_arm_panda_joint5 * t221;
         let t223 = mul_add(p.arm_panda_joint5_com_z, -t64, p.arm_panda_joint5_inertia_yz)
             + (mul_add(0.00000000000000006123233995736766, t212, t210) + t211);
         let t224 = c_arm_panda_joint5 * t223;
-        let t225 = mul_add(p.arm_panda_joint5_com_z, -t65, p.arm_panda_joint5_inertia_zz + t140)
+        let t225 = mul_add(p.arm_panda_joint5_com_z, -t65, p.arm_panda_joint5_inertia_zz + t138)
             + mul_add(
                 c_arm_panda_joint6,
                 mul_add(0.00000000000000006123233995736766, t190, t202) + t189,
@@ -5803,7 +5803,7 @@ pub fn dynamics_terms(
             t250 + t251,
             t226 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t58),
         );
-        let t253 = (mul_add(p.arm_panda_joint4_com_x, -t55, p.arm_panda_joint4_inertia_xx) + t139)
+        let t253 = (mul_add(p.arm_panda_joint4_com_x, -t55, p.arm_panda_joint4_inertia_xx) + t137)
             + (mul_add(
                     2.0,
                     -t250,
@@ -5836,7 +5836,7 @@ pub fn dynamics_terms(
                 mul_add(0.00000000000000006123233995736766, t245, -t241) - t244,
             );
         let t257 = s_arm_panda_joint4 * t256;
-        let t258 = (mul_add(p.arm_panda_joint4_com_y, -t56, p.arm_panda_joint4_inertia_yy) + t139)
+        let t258 = mul_add(p.arm_panda_joint4_com_y, -t56, p.arm_panda_joint4_inertia_yy + t137)
             + (mul_add(
                     2.0,
                     -t251,
@@ -5855,7 +5855,7 @@ pub fn dynamics_terms(
                 mul_add(0.00000000000000006123233995736766, t248, -t246) - t247,
             );
         let t261 = c_arm_panda_joint4 * t260;
-        let t262 = mul_add(p.arm_panda_joint4_com_z, -t57, p.arm_panda_joint4_inertia_zz + t139)
+        let t262 = mul_add(p.arm_panda_joint4_com_z, -t57, p.arm_panda_joint4_inertia_zz + t137)
             + (mul_add(
                     c_arm_panda_joint5,
                     -(mul_add(0.00000000000000006123233995736766, t223, -t239) - t222),
@@ -5903,7 +5903,7 @@ pub fn dynamics_terms(
         let t287 = mul_add(0.00000000000000006123233995736766, t262, t257) + t261;
         let t288 = p.arm_panda_joint4_origin_x * t272;
         let t289 = mul_add(2.0, t288, p.arm_panda_joint4_origin_x * t264);
-        let t290 = (mul_add(p.arm_panda_joint3_com_x, -t47, p.arm_panda_joint3_inertia_xx) + t138)
+        let t290 = (mul_add(p.arm_panda_joint3_com_x, -t47, p.arm_panda_joint3_inertia_xx) + t136)
             + mul_add(s_arm_panda_joint4, -t280, c_arm_panda_joint4 * t277);
         let t291 = s_arm_panda_joint3 * t290;
         let t292 = mul_add(p.arm_panda_joint3_com_y, -t47, p.arm_panda_joint3_inertia_xy)
@@ -5919,13 +5919,13 @@ pub fn dynamics_terms(
                 mul_add(0.00000000000000006123233995736766, t282, t278) + t281,
             );
         let t294 = s_arm_panda_joint3 * t293;
-        let t295 = (mul_add(p.arm_panda_joint3_com_y, -t48, p.arm_panda_joint3_inertia_yy) + t138)
+        let t295 = mul_add(p.arm_panda_joint3_com_y, -t48, p.arm_panda_joint3_inertia_yy + t136)
             + (mul_add(0.00000000000000006123233995736766, t284 + t285, -t286) + t289);
         let t296 = c_arm_panda_joint3 * t295;
         let t297 = mul_add(p.arm_panda_joint3_com_z, -t48, p.arm_panda_joint3_inertia_yz)
             + (mul_add(0.00000000000000006123233995736766, t286, t284) + t285);
         let t298 = c_arm_panda_joint3 * t297;
-        let t299 = mul_add(p.arm_panda_joint3_com_z, -t49, p.arm_panda_joint3_inertia_zz + t138)
+        let t299 = mul_add(p.arm_panda_joint3_com_z, -t49, p.arm_panda_joint3_inertia_zz + t136)
             + (mul_add(
                     c_arm_panda_joint4,
                     mul_add(0.00000000000000006123233995736766, t260, t276) + t259,
@@ -5977,7 +5977,7 @@ pub fn dynamics_terms(
             p.arm_panda_joint3_origin_y * t301,
         );
         let t326 = p.arm_panda_joint3_origin_y * t309;
-        let t327 = (mul_add(p.arm_panda_joint2_com_x, -t39, p.arm_panda_joint2_inertia_xx) + t137)
+        let t327 = (mul_add(p.arm_panda_joint2_com_x, -t39, p.arm_panda_joint2_inertia_xx) + t135)
             + (mul_add(s_arm_panda_joint3, -t317, c_arm_panda_joint3 * t314) + t325);
         let t328 = s_arm_panda_joint2 * t327;
         let t329 = mul_add(p.arm_panda_joint2_com_y, -t39, p.arm_panda_joint2_inertia_xy)
@@ -5985,7 +5985,7 @@ pub fn dynamics_terms(
         let t330 = mul_add(p.arm_panda_joint2_com_z, -t39, p.arm_panda_joint2_inertia_xz)
             + (mul_add(0.00000000000000006123233995736766, t319, t315) + t318);
         let t331 = s_arm_panda_joint2 * t330;
-        let t332 = (mul_add(p.arm_panda_joint2_com_y, -t40, p.arm_panda_joint2_inertia_yy) + t137)
+        let t332 = mul_add(p.arm_panda_joint2_com_y, -t40, p.arm_panda_joint2_inertia_yy + t135)
             + mul_add(0.00000000000000006123233995736766, t320 + t321, -t322);
         let t333 = c_arm_panda_joint2 * t332;
         let t334 = mul_add(p.arm_panda_joint2_com_z, -t40, p.arm_panda_joint2_inertia_yz)
@@ -5995,7 +5995,7 @@ pub fn dynamics_terms(
                 mul_add(0.00000000000000006123233995736766, t322, t320) + t321,
             );
         let t335 = c_arm_panda_joint2 * t334;
-        let t336 = mul_add(p.arm_panda_joint2_com_z, -t41, p.arm_panda_joint2_inertia_zz + t137)
+        let t336 = mul_add(p.arm_panda_joint2_com_z, -t41, p.arm_panda_joint2_inertia_zz + t135)
             + (mul_add(
                     c_arm_panda_joint3,
                     mul_add(0.00000000000000006123233995736766, t297, t313) + t296,
@@ -6038,17 +6038,17 @@ pub fn dynamics_terms(
         let t356 = mul_add(0.00000000000000006123233995736766, t336, -t331) - t335;
         h[6][7] = t356;
         h[7][6] = t356;
-        let t357 = (mul_add(p.arm_panda_joint1_com_x, -t33, p.arm_panda_joint1_inertia_xx) + t136)
+        let t357 = (mul_add(p.arm_panda_joint1_com_x, -t33, p.arm_panda_joint1_inertia_xx) + t134)
             + mul_add(s_arm_panda_joint2, -t350, c_arm_panda_joint2 * t347);
         let t358 = mul_add(p.arm_panda_joint1_com_y, -t33, p.arm_panda_joint1_inertia_xy)
             + mul_add(0.00000000000000006123233995736766, t348 + t351, t352);
         let t359 = mul_add(p.arm_panda_joint1_com_z, -t33, p.arm_panda_joint1_inertia_xz)
             + (mul_add(0.00000000000000006123233995736766, t352, -t348) - t351);
-        let t360 = (mul_add(p.arm_panda_joint1_com_y, -t34, p.arm_panda_joint1_inertia_yy) + t136)
+        let t360 = mul_add(p.arm_panda_joint1_com_y, -t34, p.arm_panda_joint1_inertia_yy + t134)
             + mul_add(0.00000000000000006123233995736766, t353 + t354, t355);
         let t361 = mul_add(p.arm_panda_joint1_com_z, -t34, p.arm_panda_joint1_inertia_yz)
             + (mul_add(0.00000000000000006123233995736766, t355, -t353) - t354);
-        let t362 = mul_add(p.arm_panda_joint1_com_z, -t35, p.arm_panda_joint1_inertia_zz + t136)
+        let t362 = mul_add(p.arm_panda_joint1_com_z, -t35, p.arm_panda_joint1_inertia_zz + t134)
             + mul_add(
                 c_arm_panda_joint2,
                 -(mul_add(0.00000000000000006123233995736766, t334, -t346) - t333),
@@ -6082,12 +6082,12 @@ pub fn dynamics_terms(
             -t368,
             mul_add(s_arm_panda_joint1, -t361, c_arm_panda_joint1 * t359),
         );
-        let t377 = (mul_add(p.arm_base_com_x, -t27, p.arm_base_inertia_xx) + t135)
+        let t377 = (mul_add(p.arm_base_com_x, -t27, p.arm_base_inertia_xx) + t133)
             + (mul_add(s_arm_panda_joint1, -t373, c_arm_panda_joint1 * t371) + t375);
         let t378 = mul_add(p.arm_base_com_y, -t27, p.arm_base_inertia_xy)
             + mul_add(c_arm_panda_joint1, t373, s_arm_panda_joint1 * t371);
         let t379 = mul_add(p.arm_base_com_z, -t27, p.arm_base_inertia_xz) + t376;
-        let t380 = mul_add(p.arm_base_com_y, -t28, p.arm_base_inertia_yy + t135)
+        let t380 = mul_add(p.arm_base_com_y, -t28, p.arm_base_inertia_yy + t133)
             + (mul_add(
                     c_arm_panda_joint1,
                     mul_add(c_arm_panda_joint1, t360, t370),
@@ -6192,7 +6192,7 @@ pub fn dynamics_terms(
                     mul_add(
                         t382,
                         -t21,
-                        mul_add(p.arm_base_com_z, -t29, p.arm_base_inertia_zz + t135) + t362,
+                        mul_add(p.arm_base_com_z, -t29, p.arm_base_inertia_zz + t133) + t362,
                     ),
                 )
                     + t396);
@@ -7469,12 +7469,12 @@ pub fn dynamics_terms(
     );
     let t881 = 1.414213562373095 * t80;
     let t882 = 1.4142135623730951 * t80;
-    let t883 = -t882
-        + (mul_add(w_arm_panda_joint7_z, -t87, w_arm_panda_joint7_y * t88)
-                + (t872 + mul_add(p.arm_panda_finger_joint1_origin_z, t871, -t875)));
-    let t884 = t881
-        + (mul_add(w_arm_panda_joint7_x, -t88, w_arm_panda_joint7_z * t85)
-                + (t873 + mul_add(p.arm_panda_finger_joint1_origin_z, -t870, t876)));
+    let t883 = (mul_add(w_arm_panda_joint7_z, -t87, w_arm_panda_joint7_y * t88)
+            + (t872 + mul_add(p.arm_panda_finger_joint1_origin_z, t871, -t875)))
+        - t882;
+    let t884 = (mul_add(w_arm_panda_joint7_x, -t88, w_arm_panda_joint7_z * t85)
+            + (t873 + mul_add(p.arm_panda_finger_joint1_origin_z, -t870, t876)))
+        + t881;
     let t885 = mul_add(
         2.0,
         t880,
@@ -7508,19 +7508,19 @@ pub fn dynamics_terms(
     let t893 = mul_add(t23, -t101, t22 * t102)
         + (t814 + mul_add(p.arm_base_com_x, -t816, p.arm_base_com_y * t815));
     let t894 = mul_add(
-        t22,
-        p.arm_base_inertia_xx,
-        mul_add(t23, p.arm_base_inertia_xy, w_platform_z * p.arm_base_inertia_xz),
+        w_platform_z,
+        p.arm_base_inertia_xz,
+        mul_add(t23, p.arm_base_inertia_xy, t22 * p.arm_base_inertia_xx),
     );
     let t895 = mul_add(
-        t22,
-        p.arm_base_inertia_xy,
-        mul_add(t23, p.arm_base_inertia_yy, w_platform_z * p.arm_base_inertia_yz),
+        w_platform_z,
+        p.arm_base_inertia_yz,
+        mul_add(t23, p.arm_base_inertia_yy, t22 * p.arm_base_inertia_xy),
     );
     let t896 = mul_add(
-        t22,
-        p.arm_base_inertia_xz,
-        mul_add(t23, p.arm_base_inertia_yz, w_platform_z * p.arm_base_inertia_zz),
+        w_platform_z,
+        p.arm_base_inertia_zz,
+        mul_add(t23, p.arm_base_inertia_yz, t22 * p.arm_base_inertia_xz),
     );
     let t897 = mul_add(w_arm_panda_joint1_z, -t105, w_arm_panda_joint1_y * t106)
         + (t824 + mul_add(p.arm_panda_joint1_com_y, -t811, p.arm_panda_joint1_com_z * t823));
@@ -7529,30 +7529,30 @@ pub fn dynamics_terms(
     let t899 = mul_add(w_arm_panda_joint1_y, -t104, w_arm_panda_joint1_x * t105)
         + (t821 + mul_add(p.arm_panda_joint1_com_x, -t823, p.arm_panda_joint1_com_y * t822));
     let t900 = mul_add(
-        w_arm_panda_joint1_x,
-        p.arm_panda_joint1_inertia_xx,
-        mul_add(
-            w_arm_panda_joint1_y,
-            p.arm_panda_joint1_inertia_xy,
-            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz,
-        ),
-    );
-    let t901 = mul_add(
-        w_arm_panda_joint1_x,
-        p.arm_panda_joint1_inertia_xy,
-        mul_add(
-            w_arm_panda_joint1_y,
-            p.arm_panda_joint1_inertia_yy,
-            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz,
-        ),
-    );
-    let t902 = mul_add(
-        w_arm_panda_joint1_x,
+        w_arm_panda_joint1_z,
         p.arm_panda_joint1_inertia_xz,
         mul_add(
             w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_xy,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx,
+        ),
+    );
+    let t901 = mul_add(
+        w_arm_panda_joint1_z,
+        p.arm_panda_joint1_inertia_yz,
+        mul_add(
+            w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_yy,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xy,
+        ),
+    );
+    let t902 = mul_add(
+        w_arm_panda_joint1_z,
+        p.arm_panda_joint1_inertia_zz,
+        mul_add(
+            w_arm_panda_joint1_y,
             p.arm_panda_joint1_inertia_yz,
-            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xz,
         ),
     );
     let t903 = mul_add(w_arm_panda_joint2_z, -t108, w_arm_panda_joint2_y * t109)
@@ -7562,30 +7562,30 @@ pub fn dynamics_terms(
     let t905 = mul_add(w_arm_panda_joint2_y, -t107, w_arm_panda_joint2_x * t108)
         + (t831 + mul_add(p.arm_panda_joint2_com_x, -t828, p.arm_panda_joint2_com_y * t827));
     let t906 = mul_add(
-        w_arm_panda_joint2_x,
-        p.arm_panda_joint2_inertia_xx,
-        mul_add(
-            w_arm_panda_joint2_y,
-            p.arm_panda_joint2_inertia_xy,
-            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz,
-        ),
-    );
-    let t907 = mul_add(
-        w_arm_panda_joint2_x,
-        p.arm_panda_joint2_inertia_xy,
-        mul_add(
-            w_arm_panda_joint2_y,
-            p.arm_panda_joint2_inertia_yy,
-            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz,
-        ),
-    );
-    let t908 = mul_add(
-        w_arm_panda_joint2_x,
+        w_arm_panda_joint2_z,
         p.arm_panda_joint2_inertia_xz,
         mul_add(
             w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_xy,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx,
+        ),
+    );
+    let t907 = mul_add(
+        w_arm_panda_joint2_z,
+        p.arm_panda_joint2_inertia_yz,
+        mul_add(
+            w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_yy,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xy,
+        ),
+    );
+    let t908 = mul_add(
+        w_arm_panda_joint2_z,
+        p.arm_panda_joint2_inertia_zz,
+        mul_add(
+            w_arm_panda_joint2_y,
             p.arm_panda_joint2_inertia_yz,
-            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xz,
         ),
     );
     let t909 = mul_add(w_arm_panda_joint3_z, -t111, w_arm_panda_joint3_y * t112)
@@ -7595,30 +7595,30 @@ pub fn dynamics_terms(
     let t911 = mul_add(w_arm_panda_joint3_y, -t110, w_arm_panda_joint3_x * t111)
         + (t840 + mul_add(p.arm_panda_joint3_com_x, -t837, p.arm_panda_joint3_com_y * t836));
     let t912 = mul_add(
-        w_arm_panda_joint3_x,
-        p.arm_panda_joint3_inertia_xx,
-        mul_add(
-            w_arm_panda_joint3_y,
-            p.arm_panda_joint3_inertia_xy,
-            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz,
-        ),
-    );
-    let t913 = mul_add(
-        w_arm_panda_joint3_x,
-        p.arm_panda_joint3_inertia_xy,
-        mul_add(
-            w_arm_panda_joint3_y,
-            p.arm_panda_joint3_inertia_yy,
-            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz,
-        ),
-    );
-    let t914 = mul_add(
-        w_arm_panda_joint3_x,
+        w_arm_panda_joint3_z,
         p.arm_panda_joint3_inertia_xz,
         mul_add(
             w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_xy,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx,
+        ),
+    );
+    let t913 = mul_add(
+        w_arm_panda_joint3_z,
+        p.arm_panda_joint3_inertia_yz,
+        mul_add(
+            w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_yy,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xy,
+        ),
+    );
+    let t914 = mul_add(
+        w_arm_panda_joint3_z,
+        p.arm_panda_joint3_inertia_zz,
+        mul_add(
+            w_arm_panda_joint3_y,
             p.arm_panda_joint3_inertia_yz,
-            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xz,
         ),
     );
     let t915 = mul_add(w_arm_panda_joint4_z, -t114, w_arm_panda_joint4_y * t115)
@@ -7628,30 +7628,30 @@ pub fn dynamics_terms(
     let t917 = mul_add(w_arm_panda_joint4_y, -t113, w_arm_panda_joint4_x * t114)
         + (t849 + mul_add(p.arm_panda_joint4_com_x, -t846, p.arm_panda_joint4_com_y * t845));
     let t918 = mul_add(
-        w_arm_panda_joint4_x,
-        p.arm_panda_joint4_inertia_xx,
-        mul_add(
-            w_arm_panda_joint4_y,
-            p.arm_panda_joint4_inertia_xy,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz,
-        ),
-    );
-    let t919 = mul_add(
-        w_arm_panda_joint4_x,
-        p.arm_panda_joint4_inertia_xy,
-        mul_add(
-            w_arm_panda_joint4_y,
-            p.arm_panda_joint4_inertia_yy,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz,
-        ),
-    );
-    let t920 = mul_add(
-        w_arm_panda_joint4_x,
+        w_arm_panda_joint4_z,
         p.arm_panda_joint4_inertia_xz,
         mul_add(
             w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_xy,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx,
+        ),
+    );
+    let t919 = mul_add(
+        w_arm_panda_joint4_z,
+        p.arm_panda_joint4_inertia_yz,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yy,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xy,
+        ),
+    );
+    let t920 = mul_add(
+        w_arm_panda_joint4_z,
+        p.arm_panda_joint4_inertia_zz,
+        mul_add(
+            w_arm_panda_joint4_y,
             p.arm_panda_joint4_inertia_yz,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xz,
         ),
     );
     let t921 = mul_add(w_arm_panda_joint5_z, -t117, w_arm_panda_joint5_y * t118)
@@ -7661,30 +7661,30 @@ pub fn dynamics_terms(
     let t923 = mul_add(w_arm_panda_joint5_y, -t116, w_arm_panda_joint5_x * t117)
         + (t858 + mul_add(p.arm_panda_joint5_com_x, -t855, p.arm_panda_joint5_com_y * t854));
     let t924 = mul_add(
-        w_arm_panda_joint5_x,
-        p.arm_panda_joint5_inertia_xx,
-        mul_add(
-            w_arm_panda_joint5_y,
-            p.arm_panda_joint5_inertia_xy,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz,
-        ),
-    );
-    let t925 = mul_add(
-        w_arm_panda_joint5_x,
-        p.arm_panda_joint5_inertia_xy,
-        mul_add(
-            w_arm_panda_joint5_y,
-            p.arm_panda_joint5_inertia_yy,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz,
-        ),
-    );
-    let t926 = mul_add(
-        w_arm_panda_joint5_x,
+        w_arm_panda_joint5_z,
         p.arm_panda_joint5_inertia_xz,
         mul_add(
             w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_xy,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx,
+        ),
+    );
+    let t925 = mul_add(
+        w_arm_panda_joint5_z,
+        p.arm_panda_joint5_inertia_yz,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yy,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xy,
+        ),
+    );
+    let t926 = mul_add(
+        w_arm_panda_joint5_z,
+        p.arm_panda_joint5_inertia_zz,
+        mul_add(
+            w_arm_panda_joint5_y,
             p.arm_panda_joint5_inertia_yz,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xz,
         ),
     );
     let t927 = mul_add(w_arm_panda_joint6_z, -t120, w_arm_panda_joint6_y * t121)
@@ -7694,30 +7694,30 @@ pub fn dynamics_terms(
     let t929 = mul_add(w_arm_panda_joint6_y, -t119, w_arm_panda_joint6_x * t120)
         + (t864 + mul_add(p.arm_panda_joint6_com_x, -t861, p.arm_panda_joint6_com_y * t860));
     let t930 = mul_add(
-        w_arm_panda_joint6_x,
-        p.arm_panda_joint6_inertia_xx,
-        mul_add(
-            w_arm_panda_joint6_y,
-            p.arm_panda_joint6_inertia_xy,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz,
-        ),
-    );
-    let t931 = mul_add(
-        w_arm_panda_joint6_x,
-        p.arm_panda_joint6_inertia_xy,
-        mul_add(
-            w_arm_panda_joint6_y,
-            p.arm_panda_joint6_inertia_yy,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz,
-        ),
-    );
-    let t932 = mul_add(
-        w_arm_panda_joint6_x,
+        w_arm_panda_joint6_z,
         p.arm_panda_joint6_inertia_xz,
         mul_add(
             w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_xy,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx,
+        ),
+    );
+    let t931 = mul_add(
+        w_arm_panda_joint6_z,
+        p.arm_panda_joint6_inertia_yz,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yy,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xy,
+        ),
+    );
+    let t932 = mul_add(
+        w_arm_panda_joint6_z,
+        p.arm_panda_joint6_inertia_zz,
+        mul_add(
+            w_arm_panda_joint6_y,
             p.arm_panda_joint6_inertia_yz,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xz,
         ),
     );
     let t933 = mul_add(w_arm_panda_joint7_z, -t123, w_arm_panda_joint7_y * t124)
@@ -7727,30 +7727,30 @@ pub fn dynamics_terms(
     let t935 = mul_add(w_arm_panda_joint7_y, -t122, w_arm_panda_joint7_x * t123)
         + (t874 + mul_add(p.arm_panda_joint7_com_x, -t871, p.arm_panda_joint7_com_y * t870));
     let t936 = mul_add(
-        w_arm_panda_joint7_x,
-        p.arm_panda_joint7_inertia_xx,
-        mul_add(
-            w_arm_panda_joint7_y,
-            p.arm_panda_joint7_inertia_xy,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz,
-        ),
-    );
-    let t937 = mul_add(
-        w_arm_panda_joint7_x,
-        p.arm_panda_joint7_inertia_xy,
-        mul_add(
-            w_arm_panda_joint7_y,
-            p.arm_panda_joint7_inertia_yy,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz,
-        ),
-    );
-    let t938 = mul_add(
-        w_arm_panda_joint7_x,
+        w_arm_panda_joint7_z,
         p.arm_panda_joint7_inertia_xz,
         mul_add(
             w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_xy,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xx,
+        ),
+    );
+    let t937 = mul_add(
+        w_arm_panda_joint7_z,
+        p.arm_panda_joint7_inertia_yz,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yy,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xy,
+        ),
+    );
+    let t938 = mul_add(
+        w_arm_panda_joint7_z,
+        p.arm_panda_joint7_inertia_zz,
+        mul_add(
+            w_arm_panda_joint7_y,
             p.arm_panda_joint7_inertia_yz,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xz,
         ),
     );
     let t939 = p.arm_panda_finger_joint1_mass * mul_add(
@@ -8786,207 +8786,207 @@ pub fn inverse_dynamics(
     let t74 = 1.414213562373095 * t29;
     let t75 = 1.4142135623730951 * t29;
     let t76 = mul_add(
-        t18,
-        p.arm_base_inertia_xx,
-        mul_add(t19, p.arm_base_inertia_xy, w_platform_z * p.arm_base_inertia_xz),
+        w_platform_z,
+        p.arm_base_inertia_xz,
+        mul_add(t19, p.arm_base_inertia_xy, t18 * p.arm_base_inertia_xx),
     );
     let t77 = mul_add(
-        t18,
-        p.arm_base_inertia_xy,
-        mul_add(t19, p.arm_base_inertia_yy, w_platform_z * p.arm_base_inertia_yz),
+        w_platform_z,
+        p.arm_base_inertia_yz,
+        mul_add(t19, p.arm_base_inertia_yy, t18 * p.arm_base_inertia_xy),
     );
     let t78 = mul_add(
-        t18,
-        p.arm_base_inertia_xz,
-        mul_add(t19, p.arm_base_inertia_yz, w_platform_z * p.arm_base_inertia_zz),
+        w_platform_z,
+        p.arm_base_inertia_zz,
+        mul_add(t19, p.arm_base_inertia_yz, t18 * p.arm_base_inertia_xz),
     );
     let t79 = mul_add(
-        w_arm_panda_joint1_x,
-        p.arm_panda_joint1_inertia_xx,
-        mul_add(
-            w_arm_panda_joint1_y,
-            p.arm_panda_joint1_inertia_xy,
-            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz,
-        ),
-    );
-    let t80 = mul_add(
-        w_arm_panda_joint1_x,
-        p.arm_panda_joint1_inertia_xy,
-        mul_add(
-            w_arm_panda_joint1_y,
-            p.arm_panda_joint1_inertia_yy,
-            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz,
-        ),
-    );
-    let t81 = mul_add(
-        w_arm_panda_joint1_x,
+        w_arm_panda_joint1_z,
         p.arm_panda_joint1_inertia_xz,
         mul_add(
             w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_xy,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx,
+        ),
+    );
+    let t80 = mul_add(
+        w_arm_panda_joint1_z,
+        p.arm_panda_joint1_inertia_yz,
+        mul_add(
+            w_arm_panda_joint1_y,
+            p.arm_panda_joint1_inertia_yy,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xy,
+        ),
+    );
+    let t81 = mul_add(
+        w_arm_panda_joint1_z,
+        p.arm_panda_joint1_inertia_zz,
+        mul_add(
+            w_arm_panda_joint1_y,
             p.arm_panda_joint1_inertia_yz,
-            w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz,
+            w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xz,
         ),
     );
     let t82 = mul_add(
-        w_arm_panda_joint2_x,
-        p.arm_panda_joint2_inertia_xx,
-        mul_add(
-            w_arm_panda_joint2_y,
-            p.arm_panda_joint2_inertia_xy,
-            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz,
-        ),
-    );
-    let t83 = mul_add(
-        w_arm_panda_joint2_x,
-        p.arm_panda_joint2_inertia_xy,
-        mul_add(
-            w_arm_panda_joint2_y,
-            p.arm_panda_joint2_inertia_yy,
-            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz,
-        ),
-    );
-    let t84 = mul_add(
-        w_arm_panda_joint2_x,
+        w_arm_panda_joint2_z,
         p.arm_panda_joint2_inertia_xz,
         mul_add(
             w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_xy,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx,
+        ),
+    );
+    let t83 = mul_add(
+        w_arm_panda_joint2_z,
+        p.arm_panda_joint2_inertia_yz,
+        mul_add(
+            w_arm_panda_joint2_y,
+            p.arm_panda_joint2_inertia_yy,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xy,
+        ),
+    );
+    let t84 = mul_add(
+        w_arm_panda_joint2_z,
+        p.arm_panda_joint2_inertia_zz,
+        mul_add(
+            w_arm_panda_joint2_y,
             p.arm_panda_joint2_inertia_yz,
-            w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz,
+            w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xz,
         ),
     );
     let t85 = mul_add(
-        w_arm_panda_joint3_x,
-        p.arm_panda_joint3_inertia_xx,
-        mul_add(
-            w_arm_panda_joint3_y,
-            p.arm_panda_joint3_inertia_xy,
-            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz,
-        ),
-    );
-    let t86 = mul_add(
-        w_arm_panda_joint3_x,
-        p.arm_panda_joint3_inertia_xy,
-        mul_add(
-            w_arm_panda_joint3_y,
-            p.arm_panda_joint3_inertia_yy,
-            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz,
-        ),
-    );
-    let t87 = mul_add(
-        w_arm_panda_joint3_x,
+        w_arm_panda_joint3_z,
         p.arm_panda_joint3_inertia_xz,
         mul_add(
             w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_xy,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx,
+        ),
+    );
+    let t86 = mul_add(
+        w_arm_panda_joint3_z,
+        p.arm_panda_joint3_inertia_yz,
+        mul_add(
+            w_arm_panda_joint3_y,
+            p.arm_panda_joint3_inertia_yy,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xy,
+        ),
+    );
+    let t87 = mul_add(
+        w_arm_panda_joint3_z,
+        p.arm_panda_joint3_inertia_zz,
+        mul_add(
+            w_arm_panda_joint3_y,
             p.arm_panda_joint3_inertia_yz,
-            w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz,
+            w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xz,
         ),
     );
     let t88 = mul_add(
-        w_arm_panda_joint4_x,
-        p.arm_panda_joint4_inertia_xx,
-        mul_add(
-            w_arm_panda_joint4_y,
-            p.arm_panda_joint4_inertia_xy,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz,
-        ),
-    );
-    let t89 = mul_add(
-        w_arm_panda_joint4_x,
-        p.arm_panda_joint4_inertia_xy,
-        mul_add(
-            w_arm_panda_joint4_y,
-            p.arm_panda_joint4_inertia_yy,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz,
-        ),
-    );
-    let t90 = mul_add(
-        w_arm_panda_joint4_x,
+        w_arm_panda_joint4_z,
         p.arm_panda_joint4_inertia_xz,
         mul_add(
             w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_xy,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx,
+        ),
+    );
+    let t89 = mul_add(
+        w_arm_panda_joint4_z,
+        p.arm_panda_joint4_inertia_yz,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yy,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xy,
+        ),
+    );
+    let t90 = mul_add(
+        w_arm_panda_joint4_z,
+        p.arm_panda_joint4_inertia_zz,
+        mul_add(
+            w_arm_panda_joint4_y,
             p.arm_panda_joint4_inertia_yz,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xz,
         ),
     );
     let t91 = mul_add(
-        w_arm_panda_joint5_x,
-        p.arm_panda_joint5_inertia_xx,
-        mul_add(
-            w_arm_panda_joint5_y,
-            p.arm_panda_joint5_inertia_xy,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz,
-        ),
-    );
-    let t92 = mul_add(
-        w_arm_panda_joint5_x,
-        p.arm_panda_joint5_inertia_xy,
-        mul_add(
-            w_arm_panda_joint5_y,
-            p.arm_panda_joint5_inertia_yy,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz,
-        ),
-    );
-    let t93 = mul_add(
-        w_arm_panda_joint5_x,
+        w_arm_panda_joint5_z,
         p.arm_panda_joint5_inertia_xz,
         mul_add(
             w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_xy,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx,
+        ),
+    );
+    let t92 = mul_add(
+        w_arm_panda_joint5_z,
+        p.arm_panda_joint5_inertia_yz,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yy,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xy,
+        ),
+    );
+    let t93 = mul_add(
+        w_arm_panda_joint5_z,
+        p.arm_panda_joint5_inertia_zz,
+        mul_add(
+            w_arm_panda_joint5_y,
             p.arm_panda_joint5_inertia_yz,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xz,
         ),
     );
     let t94 = mul_add(
-        w_arm_panda_joint6_x,
-        p.arm_panda_joint6_inertia_xx,
-        mul_add(
-            w_arm_panda_joint6_y,
-            p.arm_panda_joint6_inertia_xy,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz,
-        ),
-    );
-    let t95 = mul_add(
-        w_arm_panda_joint6_x,
-        p.arm_panda_joint6_inertia_xy,
-        mul_add(
-            w_arm_panda_joint6_y,
-            p.arm_panda_joint6_inertia_yy,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz,
-        ),
-    );
-    let t96 = mul_add(
-        w_arm_panda_joint6_x,
+        w_arm_panda_joint6_z,
         p.arm_panda_joint6_inertia_xz,
         mul_add(
             w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_xy,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx,
+        ),
+    );
+    let t95 = mul_add(
+        w_arm_panda_joint6_z,
+        p.arm_panda_joint6_inertia_yz,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yy,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xy,
+        ),
+    );
+    let t96 = mul_add(
+        w_arm_panda_joint6_z,
+        p.arm_panda_joint6_inertia_zz,
+        mul_add(
+            w_arm_panda_joint6_y,
             p.arm_panda_joint6_inertia_yz,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xz,
         ),
     );
     let t97 = mul_add(
-        w_arm_panda_joint7_x,
-        p.arm_panda_joint7_inertia_xx,
-        mul_add(
-            w_arm_panda_joint7_y,
-            p.arm_panda_joint7_inertia_xy,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz,
-        ),
-    );
-    let t98 = mul_add(
-        w_arm_panda_joint7_x,
-        p.arm_panda_joint7_inertia_xy,
-        mul_add(
-            w_arm_panda_joint7_y,
-            p.arm_panda_joint7_inertia_yy,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz,
-        ),
-    );
-    let t99 = mul_add(
-        w_arm_panda_joint7_x,
+        w_arm_panda_joint7_z,
         p.arm_panda_joint7_inertia_xz,
         mul_add(
             w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_xy,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xx,
+        ),
+    );
+    let t98 = mul_add(
+        w_arm_panda_joint7_z,
+        p.arm_panda_joint7_inertia_yz,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yy,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xy,
+        ),
+    );
+    let t99 = mul_add(
+        w_arm_panda_joint7_z,
+        p.arm_panda_joint7_inertia_zz,
+        mul_add(
+            w_arm_panda_joint7_y,
             p.arm_panda_joint7_inertia_yz,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xz,
         ),
     );
     let t100 = -p.gravity_z + z_ddot;
@@ -10661,14 +10661,12 @@ pub fn forward_dynamics(
                                 mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
                             )
                                 - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
-        let t133 = arm_panda_finger_joint1 * t97;
-        let t134 = arm_panda_finger_joint1 * t90;
-        let t135 = p.arm_base_mass * mul_add(
+        let t133 = p.arm_base_mass * mul_add(
             p.arm_base_com_z,
             p.arm_base_com_z,
             mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
         );
-        let t136 = p.arm_panda_joint1_mass * mul_add(
+        let t134 = p.arm_panda_joint1_mass * mul_add(
             p.arm_panda_joint1_com_z,
             p.arm_panda_joint1_com_z,
             mul_add(
@@ -10677,7 +10675,7 @@ pub fn forward_dynamics(
                 p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
             ),
         );
-        let t137 = p.arm_panda_joint2_mass * mul_add(
+        let t135 = p.arm_panda_joint2_mass * mul_add(
             p.arm_panda_joint2_com_z,
             p.arm_panda_joint2_com_z,
             mul_add(
@@ -10686,7 +10684,7 @@ pub fn forward_dynamics(
                 p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
             ),
         );
-        let t138 = p.arm_panda_joint3_mass * mul_add(
+        let t136 = p.arm_panda_joint3_mass * mul_add(
             p.arm_panda_joint3_com_z,
             p.arm_panda_joint3_com_z,
             mul_add(
@@ -10695,7 +10693,7 @@ pub fn forward_dynamics(
                 p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
             ),
         );
-        let t139 = p.arm_panda_joint4_mass * mul_add(
+        let t137 = p.arm_panda_joint4_mass * mul_add(
             p.arm_panda_joint4_com_z,
             p.arm_panda_joint4_com_z,
             mul_add(
@@ -10704,7 +10702,7 @@ pub fn forward_dynamics(
                 p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
             ),
         );
-        let t140 = p.arm_panda_joint5_mass * mul_add(
+        let t138 = p.arm_panda_joint5_mass * mul_add(
             p.arm_panda_joint5_com_z,
             p.arm_panda_joint5_com_z,
             mul_add(
@@ -10713,7 +10711,7 @@ pub fn forward_dynamics(
                 p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
             ),
         );
-        let t141 = p.arm_panda_joint6_mass * mul_add(
+        let t139 = p.arm_panda_joint6_mass * mul_add(
             p.arm_panda_joint6_com_z,
             p.arm_panda_joint6_com_z,
             mul_add(
@@ -10722,7 +10720,7 @@ pub fn forward_dynamics(
                 p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
             ),
         );
-        let t142 = p.arm_panda_joint7_mass * mul_add(
+        let t140 = p.arm_panda_joint7_mass * mul_add(
             p.arm_panda_joint7_com_z,
             p.arm_panda_joint7_com_z,
             mul_add(
@@ -10731,18 +10729,20 @@ pub fn forward_dynamics(
                 p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
             ),
         );
-        let t143 = t78;
-        let t144 = p.arm_panda_finger_joint2_mass * mul_add(
+        let t141 = t78;
+        let t142 = p.arm_panda_finger_joint2_mass * mul_add(
             p.arm_panda_finger_joint2_origin_z,
             p.arm_panda_finger_joint2_origin_z,
-            t143,
+            t141,
         );
-        let t145 = p.arm_panda_finger_joint1_mass * mul_add(
+        let t143 = arm_panda_finger_joint1 * t97;
+        let t144 = p.arm_panda_finger_joint1_mass * mul_add(
             p.arm_panda_finger_joint1_origin_z,
             p.arm_panda_finger_joint1_origin_z,
-            t143,
+            t141,
         );
-        let t146 = ((mul_add(p.arm_panda_joint7_com_x, -t75, p.arm_panda_joint7_inertia_xx) + t142)
+        let t145 = arm_panda_finger_joint1 * t90;
+        let t146 = ((mul_add(p.arm_panda_joint7_com_x, -t75, p.arm_panda_joint7_inertia_xx) + t140)
                 + mul_add(
                     0.4999999999999999 * p.arm_panda_finger_joint2_mass,
                     -t78,
@@ -10751,7 +10751,7 @@ pub fn forward_dynamics(
                         p.arm_panda_finger_joint2_inertia_yy,
                         0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
                     )
-                        + t144,
+                        + t142,
                 ))
             + mul_add(
                 0.4999999999999999 * p.arm_panda_finger_joint1_mass,
@@ -10761,7 +10761,7 @@ pub fn forward_dynamics(
                     p.arm_panda_finger_joint1_inertia_yy,
                     0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
                 )
-                    + t145,
+                    + t144,
             );
         let t147 = s_arm_panda_joint7 * t146;
         let t148 = (mul_add(p.arm_panda_joint7_com_y, -t75, p.arm_panda_joint7_inertia_xy)
@@ -10777,16 +10777,16 @@ pub fn forward_dynamics(
                 -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
             );
         let t149 = mul_add(
-            -0.7071067811865475,
-            t134,
+            0.7071067811865475,
+            -t145,
             mul_add(
                 0.7071067811865475,
-                t133,
+                t143,
                 mul_add(p.arm_panda_joint7_com_z, -t75, p.arm_panda_joint7_inertia_xz),
             ),
         );
         let t150 = s_arm_panda_joint7 * t149;
-        let t151 = ((mul_add(p.arm_panda_joint7_com_y, -t76, p.arm_panda_joint7_inertia_yy) + t142)
+        let t151 = (mul_add(p.arm_panda_joint7_com_y, -t76, p.arm_panda_joint7_inertia_yy + t140)
                 + mul_add(
                     0.5000000000000001 * p.arm_panda_finger_joint2_mass,
                     -t78,
@@ -10795,7 +10795,7 @@ pub fn forward_dynamics(
                         p.arm_panda_finger_joint2_inertia_yy,
                         0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
                     )
-                        + t144,
+                        + t142,
                 ))
             + mul_add(
                 0.5000000000000001 * p.arm_panda_finger_joint1_mass,
@@ -10805,29 +10805,29 @@ pub fn forward_dynamics(
                     p.arm_panda_finger_joint1_inertia_yy,
                     0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
                 )
-                    + t145,
+                    + t144,
             );
         let t152 = c_arm_panda_joint7 * t151;
         let t153 = mul_add(
-            -0.7071067811865476,
-            t134,
+            0.7071067811865476,
+            -t145,
             mul_add(
                 0.7071067811865476,
-                t133,
+                t143,
                 mul_add(p.arm_panda_joint7_com_z, -t76, p.arm_panda_joint7_inertia_yz),
             ),
         );
         let t154 = c_arm_panda_joint7 * t153;
-        let t155 = (mul_add(p.arm_panda_joint7_com_z, -t77, p.arm_panda_joint7_inertia_zz + t142)
+        let t155 = (mul_add(p.arm_panda_joint7_com_z, -t77, p.arm_panda_joint7_inertia_zz + t140)
                 + mul_add(
                     p.arm_panda_finger_joint2_origin_z,
                     -t97,
-                    p.arm_panda_finger_joint2_inertia_zz + t144,
+                    p.arm_panda_finger_joint2_inertia_zz + t142,
                 ))
             + mul_add(
                 p.arm_panda_finger_joint1_origin_z,
                 -t90,
-                p.arm_panda_finger_joint1_inertia_zz + t145,
+                p.arm_panda_finger_joint1_inertia_zz + t144,
             );
         let t156 = p.arm_panda_finger_joint1_mass
             + (p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass);
@@ -10836,7 +10836,7 @@ pub fn forward_dynamics(
         let t159 = s_arm_panda_joint7 * t158;
         let t160 = mul_add(0.7071067811865476, t93, mul_add(0.7071067811865476, -t100, t76));
         let t161 = c_arm_panda_joint7 * t160;
-        let t162 = t90 + (t77 + t97);
+        let t162 = (t77 + t97) + t90;
         let t163 = c_arm_panda_joint7 * t158;
         let t164 = s_arm_panda_joint7 * t160;
         let t165 = t163 - t164;
@@ -10865,7 +10865,7 @@ pub fn forward_dynamics(
         let t180 = mul_add(0.00000000000000006123233995736766, t155, t150) + t154;
         let t181 = p.arm_panda_joint7_origin_x * t165;
         let t182 = mul_add(2.0, t181, p.arm_panda_joint7_origin_x * t157);
-        let t183 = (mul_add(p.arm_panda_joint6_com_x, -t69, p.arm_panda_joint6_inertia_xx) + t141)
+        let t183 = (mul_add(p.arm_panda_joint6_com_x, -t69, p.arm_panda_joint6_inertia_xx) + t139)
             + mul_add(s_arm_panda_joint7, -t173, c_arm_panda_joint7 * t170);
         let t184 = s_arm_panda_joint6 * t183;
         let t185 = mul_add(p.arm_panda_joint6_com_y, -t69, p.arm_panda_joint6_inertia_xy)
@@ -10881,13 +10881,13 @@ pub fn forward_dynamics(
                 mul_add(0.00000000000000006123233995736766, t175, t171) + t174,
             );
         let t187 = s_arm_panda_joint6 * t186;
-        let t188 = (mul_add(p.arm_panda_joint6_com_y, -t70, p.arm_panda_joint6_inertia_yy) + t141)
+        let t188 = mul_add(p.arm_panda_joint6_com_y, -t70, p.arm_panda_joint6_inertia_yy + t139)
             + (mul_add(0.00000000000000006123233995736766, t177 + t178, -t179) + t182);
         let t189 = c_arm_panda_joint6 * t188;
         let t190 = mul_add(p.arm_panda_joint6_com_z, -t70, p.arm_panda_joint6_inertia_yz)
             + (mul_add(0.00000000000000006123233995736766, t179, t177) + t178);
         let t191 = c_arm_panda_joint6 * t190;
-        let t192 = mul_add(p.arm_panda_joint6_com_z, -t71, p.arm_panda_joint6_inertia_zz + t141)
+        let t192 = mul_add(p.arm_panda_joint6_com_z, -t71, p.arm_panda_joint6_inertia_zz + t139)
             + (mul_add(
                     c_arm_panda_joint7,
                     mul_add(0.00000000000000006123233995736766, t153, t169) + t152,
@@ -10929,7 +10929,7 @@ pub fn forward_dynamics(
         let t213 = c_arm_panda_joint5 * t212;
         let t214 = mul_add(0.00000000000000006123233995736766, t192, t187) + t191;
         let t215 = 0.00000000000000006123233995736766 * t214;
-        let t216 = (mul_add(p.arm_panda_joint5_com_x, -t63, p.arm_panda_joint5_inertia_xx) + t140)
+        let t216 = (mul_add(p.arm_panda_joint5_com_x, -t63, p.arm_panda_joint5_inertia_xx) + t138)
             + mul_add(s_arm_panda_joint6, -t206, c_arm_panda_joint6 * t203);
         let t217 = s_arm_panda_joint5 * t216;
         let t218 = mul_add(p.arm_panda_joint5_com_y, -t63, p.arm_panda_joint5_inertia_xy)
@@ -10937,13 +10937,13 @@ pub fn forward_dynamics(
         let t219 = mul_add(p.arm_panda_joint5_com_z, -t63, p.arm_panda_joint5_inertia_xz)
             + (mul_add(0.00000000000000006123233995736766, t208, t204) + t207);
         let t220 = s_arm_panda_joint5 * t219;
-        let t221 = (mul_add(p.arm_panda_joint5_com_y, -t64, p.arm_panda_joint5_inertia_yy) + t140)
+        let t221 = mul_add(p.arm_panda_joint5_com_y, -t64, p.arm_panda_joint5_inertia_yy + t138)
             + mul_add(0.00000000000000006123233995736766, t210 + t211, -t212);
         let t222 = c_arm_panda_joint5 * t221;
         let t223 = mul_add(p.arm_panda_joint5_com_z, -t64, p.arm_panda_joint5_inertia_yz)
             + (mul_add(0.00000000000000006123233995736766, t212, t210) + t211);
         let t224 = c_arm_panda_joint5 * t223;
-        let t225 = mul_add(p.arm_panda_joint5_com_z, -t65, p.arm_panda_joint5_inertia_zz + t140)
+        let t225 = mul_add(p.arm_panda_joint5_com_z, -t65, p.arm_panda_joint5_inertia_zz + t138)
             + mul_add(
                 c_arm_panda_joint6,
                 mul_add(0.00000000000000006123233995736766, t190, t202) + t189,
@@ -10992,7 +10992,7 @@ pub fn forward_dynamics(
             t250 + t251,
             t226 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t58),
         );
-        let t253 = (mul_add(p.arm_panda_joint4_com_x, -t55, p.arm_panda_joint4_inertia_xx) + t139)
+        let t253 = (mul_add(p.arm_panda_joint4_com_x, -t55, p.arm_panda_joint4_inertia_xx) + t137)
             + (mul_add(
                     2.0,
                     -t250,
@@ -11025,7 +11025,7 @@ pub fn forward_dynamics(
                 mul_add(0.00000000000000006123233995736766, t245, -t241) - t244,
             );
         let t257 = s_arm_panda_joint4 * t256;
-        let t258 = (mul_add(p.arm_panda_joint4_com_y, -t56, p.arm_panda_joint4_inertia_yy) + t139)
+        let t258 = mul_add(p.arm_panda_joint4_com_y, -t56, p.arm_panda_joint4_inertia_yy + t137)
             + (mul_add(
                     2.0,
                     -t251,
@@ -11044,7 +11044,7 @@ pub fn forward_dynamics(
                 mul_add(0.00000000000000006123233995736766, t248, -t246) - t247,
             );
         let t261 = c_arm_panda_joint4 * t260;
-        let t262 = mul_add(p.arm_panda_joint4_com_z, -t57, p.arm_panda_joint4_inertia_zz + t139)
+        let t262 = mul_add(p.arm_panda_joint4_com_z, -t57, p.arm_panda_joint4_inertia_zz + t137)
             + (mul_add(
                     c_arm_panda_joint5,
                     -(mul_add(0.00000000000000006123233995736766, t223, -t239) - t222),
@@ -11090,7 +11090,7 @@ pub fn forward_dynamics(
         let t287 = mul_add(0.00000000000000006123233995736766, t262, t257) + t261;
         let t288 = p.arm_panda_joint4_origin_x * t272;
         let t289 = mul_add(2.0, t288, p.arm_panda_joint4_origin_x * t264);
-        let t290 = (mul_add(p.arm_panda_joint3_com_x, -t47, p.arm_panda_joint3_inertia_xx) + t138)
+        let t290 = (mul_add(p.arm_panda_joint3_com_x, -t47, p.arm_panda_joint3_inertia_xx) + t136)
             + mul_add(s_arm_panda_joint4, -t280, c_arm_panda_joint4 * t277);
         let t291 = s_arm_panda_joint3 * t290;
         let t292 = mul_add(p.arm_panda_joint3_com_y, -t47, p.arm_panda_joint3_inertia_xy)
@@ -11106,13 +11106,13 @@ pub fn forward_dynamics(
                 mul_add(0.00000000000000006123233995736766, t282, t278) + t281,
             );
         let t294 = s_arm_panda_joint3 * t293;
-        let t295 = (mul_add(p.arm_panda_joint3_com_y, -t48, p.arm_panda_joint3_inertia_yy) + t138)
+        let t295 = mul_add(p.arm_panda_joint3_com_y, -t48, p.arm_panda_joint3_inertia_yy + t136)
             + (mul_add(0.00000000000000006123233995736766, t284 + t285, -t286) + t289);
         let t296 = c_arm_panda_joint3 * t295;
         let t297 = mul_add(p.arm_panda_joint3_com_z, -t48, p.arm_panda_joint3_inertia_yz)
             + (mul_add(0.00000000000000006123233995736766, t286, t284) + t285);
         let t298 = c_arm_panda_joint3 * t297;
-        let t299 = mul_add(p.arm_panda_joint3_com_z, -t49, p.arm_panda_joint3_inertia_zz + t138)
+        let t299 = mul_add(p.arm_panda_joint3_com_z, -t49, p.arm_panda_joint3_inertia_zz + t136)
             + (mul_add(
                     c_arm_panda_joint4,
                     mul_add(0.00000000000000006123233995736766, t260, t276) + t259,
@@ -11162,7 +11162,7 @@ pub fn forward_dynamics(
             p.arm_panda_joint3_origin_y * t301,
         );
         let t326 = p.arm_panda_joint3_origin_y * t309;
-        let t327 = (mul_add(p.arm_panda_joint2_com_x, -t39, p.arm_panda_joint2_inertia_xx) + t137)
+        let t327 = (mul_add(p.arm_panda_joint2_com_x, -t39, p.arm_panda_joint2_inertia_xx) + t135)
             + (mul_add(s_arm_panda_joint3, -t317, c_arm_panda_joint3 * t314) + t325);
         let t328 = s_arm_panda_joint2 * t327;
         let t329 = mul_add(p.arm_panda_joint2_com_y, -t39, p.arm_panda_joint2_inertia_xy)
@@ -11170,7 +11170,7 @@ pub fn forward_dynamics(
         let t330 = mul_add(p.arm_panda_joint2_com_z, -t39, p.arm_panda_joint2_inertia_xz)
             + (mul_add(0.00000000000000006123233995736766, t319, t315) + t318);
         let t331 = s_arm_panda_joint2 * t330;
-        let t332 = (mul_add(p.arm_panda_joint2_com_y, -t40, p.arm_panda_joint2_inertia_yy) + t137)
+        let t332 = mul_add(p.arm_panda_joint2_com_y, -t40, p.arm_panda_joint2_inertia_yy + t135)
             + mul_add(0.00000000000000006123233995736766, t320 + t321, -t322);
         let t333 = c_arm_panda_joint2 * t332;
         let t334 = mul_add(p.arm_panda_joint2_com_z, -t40, p.arm_panda_joint2_inertia_yz)
@@ -11180,7 +11180,7 @@ pub fn forward_dynamics(
                 mul_add(0.00000000000000006123233995736766, t322, t320) + t321,
             );
         let t335 = c_arm_panda_joint2 * t334;
-        let t336 = mul_add(p.arm_panda_joint2_com_z, -t41, p.arm_panda_joint2_inertia_zz + t137)
+        let t336 = mul_add(p.arm_panda_joint2_com_z, -t41, p.arm_panda_joint2_inertia_zz + t135)
             + (mul_add(
                     c_arm_panda_joint3,
                     mul_add(0.00000000000000006123233995736766, t297, t313) + t296,
@@ -11219,17 +11219,17 @@ pub fn forward_dynamics(
         );
         let t355 = mul_add(0.00000000000000006123233995736766, t331 + t335, t336);
         let t356 = mul_add(0.00000000000000006123233995736766, t336, -t331) - t335;
-        let t357 = (mul_add(p.arm_panda_joint1_com_x, -t33, p.arm_panda_joint1_inertia_xx) + t136)
+        let t357 = (mul_add(p.arm_panda_joint1_com_x, -t33, p.arm_panda_joint1_inertia_xx) + t134)
             + mul_add(s_arm_panda_joint2, -t350, c_arm_panda_joint2 * t347);
         let t358 = mul_add(p.arm_panda_joint1_com_y, -t33, p.arm_panda_joint1_inertia_xy)
             + mul_add(0.00000000000000006123233995736766, t348 + t351, t352);
         let t359 = mul_add(p.arm_panda_joint1_com_z, -t33, p.arm_panda_joint1_inertia_xz)
             + (mul_add(0.00000000000000006123233995736766, t352, -t348) - t351);
-        let t360 = (mul_add(p.arm_panda_joint1_com_y, -t34, p.arm_panda_joint1_inertia_yy) + t136)
+        let t360 = mul_add(p.arm_panda_joint1_com_y, -t34, p.arm_panda_joint1_inertia_yy + t134)
             + mul_add(0.00000000000000006123233995736766, t353 + t354, t355);
         let t361 = mul_add(p.arm_panda_joint1_com_z, -t34, p.arm_panda_joint1_inertia_yz)
             + (mul_add(0.00000000000000006123233995736766, t355, -t353) - t354);
-        let t362 = mul_add(p.arm_panda_joint1_com_z, -t35, p.arm_panda_joint1_inertia_zz + t136)
+        let t362 = mul_add(p.arm_panda_joint1_com_z, -t35, p.arm_panda_joint1_inertia_zz + t134)
             + mul_add(
                 c_arm_panda_joint2,
                 -(mul_add(0.00000000000000006123233995736766, t334, -t346) - t333),
@@ -11261,12 +11261,12 @@ pub fn forward_dynamics(
             -t368,
             mul_add(s_arm_panda_joint1, -t361, c_arm_panda_joint1 * t359),
         );
-        let t377 = (mul_add(p.arm_base_com_x, -t27, p.arm_base_inertia_xx) + t135)
+        let t377 = (mul_add(p.arm_base_com_x, -t27, p.arm_base_inertia_xx) + t133)
             + (mul_add(s_arm_panda_joint1, -t373, c_arm_panda_joint1 * t371) + t375);
         let t378 = mul_add(p.arm_base_com_y, -t27, p.arm_base_inertia_xy)
             + mul_add(c_arm_panda_joint1, t373, s_arm_panda_joint1 * t371);
         let t379 = mul_add(p.arm_base_com_z, -t27, p.arm_base_inertia_xz) + t376;
-        let t380 = mul_add(p.arm_base_com_y, -t28, p.arm_base_inertia_yy + t135)
+        let t380 = mul_add(p.arm_base_com_y, -t28, p.arm_base_inertia_yy + t133)
             + (mul_add(
                     c_arm_panda_joint1,
                     mul_add(c_arm_panda_joint1, t360, t370),
@@ -11340,7 +11340,7 @@ pub fn forward_dynamics(
                     mul_add(
                         t382,
                         -t21,
-                        mul_add(p.arm_base_com_z, -t29, p.arm_base_inertia_zz + t135) + t362,
+                        mul_add(p.arm_base_com_z, -t29, p.arm_base_inertia_zz + t133) + t362,
                     ),
                 )
                     + t396);
@@ -12335,12 +12335,12 @@ pub fn forward_dynamics(
         );
         let t881 = 1.414213562373095 * t80;
         let t882 = 1.4142135623730951 * t80;
-        let t883 = -t882
-            + (mul_add(w_arm_panda_joint7_z, -t87, w_arm_panda_joint7_y * t88)
-                    + (t872 + mul_add(p.arm_panda_finger_joint1_origin_z, t871, -t875)));
-        let t884 = t881
-            + (mul_add(w_arm_panda_joint7_x, -t88, w_arm_panda_joint7_z * t85)
-                    + (t873 + mul_add(p.arm_panda_finger_joint1_origin_z, -t870, t876)));
+        let t883 = (mul_add(w_arm_panda_joint7_z, -t87, w_arm_panda_joint7_y * t88)
+                + (t872 + mul_add(p.arm_panda_finger_joint1_origin_z, t871, -t875)))
+            - t882;
+        let t884 = (mul_add(w_arm_panda_joint7_x, -t88, w_arm_panda_joint7_z * t85)
+                + (t873 + mul_add(p.arm_panda_finger_joint1_origin_z, -t870, t876)))
+            + t881;
         let t885 = mul_add(
             2.0,
             t880,
@@ -12374,19 +12374,19 @@ pub fn forward_dynamics(
         let t893 = mul_add(t23, -t101, t22 * t102)
             + (t814 + mul_add(p.arm_base_com_x, -t816, p.arm_base_com_y * t815));
         let t894 = mul_add(
-            t22,
-            p.arm_base_inertia_xx,
-            mul_add(t23, p.arm_base_inertia_xy, w_platform_z * p.arm_base_inertia_xz),
+            w_platform_z,
+            p.arm_base_inertia_xz,
+            mul_add(t23, p.arm_base_inertia_xy, t22 * p.arm_base_inertia_xx),
         );
         let t895 = mul_add(
-            t22,
-            p.arm_base_inertia_xy,
-            mul_add(t23, p.arm_base_inertia_yy, w_platform_z * p.arm_base_inertia_yz),
+            w_platform_z,
+            p.arm_base_inertia_yz,
+            mul_add(t23, p.arm_base_inertia_yy, t22 * p.arm_base_inertia_xy),
         );
         let t896 = mul_add(
-            t22,
-            p.arm_base_inertia_xz,
-            mul_add(t23, p.arm_base_inertia_yz, w_platform_z * p.arm_base_inertia_zz),
+            w_platform_z,
+            p.arm_base_inertia_zz,
+            mul_add(t23, p.arm_base_inertia_yz, t22 * p.arm_base_inertia_xz),
         );
         let t897 = mul_add(w_arm_panda_joint1_z, -t105, w_arm_panda_joint1_y * t106)
             + (t824 + mul_add(p.arm_panda_joint1_com_y, -t811, p.arm_panda_joint1_com_z * t823));
@@ -12395,30 +12395,30 @@ pub fn forward_dynamics(
         let t899 = mul_add(w_arm_panda_joint1_y, -t104, w_arm_panda_joint1_x * t105)
             + (t821 + mul_add(p.arm_panda_joint1_com_x, -t823, p.arm_panda_joint1_com_y * t822));
         let t900 = mul_add(
-            w_arm_panda_joint1_x,
-            p.arm_panda_joint1_inertia_xx,
-            mul_add(
-                w_arm_panda_joint1_y,
-                p.arm_panda_joint1_inertia_xy,
-                w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz,
-            ),
-        );
-        let t901 = mul_add(
-            w_arm_panda_joint1_x,
-            p.arm_panda_joint1_inertia_xy,
-            mul_add(
-                w_arm_panda_joint1_y,
-                p.arm_panda_joint1_inertia_yy,
-                w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz,
-            ),
-        );
-        let t902 = mul_add(
-            w_arm_panda_joint1_x,
+            w_arm_panda_joint1_z,
             p.arm_panda_joint1_inertia_xz,
             mul_add(
                 w_arm_panda_joint1_y,
+                p.arm_panda_joint1_inertia_xy,
+                w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx,
+            ),
+        );
+        let t901 = mul_add(
+            w_arm_panda_joint1_z,
+            p.arm_panda_joint1_inertia_yz,
+            mul_add(
+                w_arm_panda_joint1_y,
+                p.arm_panda_joint1_inertia_yy,
+                w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xy,
+            ),
+        );
+        let t902 = mul_add(
+            w_arm_panda_joint1_z,
+            p.arm_panda_joint1_inertia_zz,
+            mul_add(
+                w_arm_panda_joint1_y,
                 p.arm_panda_joint1_inertia_yz,
-                w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz,
+                w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xz,
             ),
         );
         let t903 = mul_add(w_arm_panda_joint2_z, -t108, w_arm_panda_joint2_y * t109)
@@ -12428,30 +12428,30 @@ pub fn forward_dynamics(
         let t905 = mul_add(w_arm_panda_joint2_y, -t107, w_arm_panda_joint2_x * t108)
             + (t831 + mul_add(p.arm_panda_joint2_com_x, -t828, p.arm_panda_joint2_com_y * t827));
         let t906 = mul_add(
-            w_arm_panda_joint2_x,
-            p.arm_panda_joint2_inertia_xx,
-            mul_add(
-                w_arm_panda_joint2_y,
-                p.arm_panda_joint2_inertia_xy,
-                w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz,
-            ),
-        );
-        let t907 = mul_add(
-            w_arm_panda_joint2_x,
-            p.arm_panda_joint2_inertia_xy,
-            mul_add(
-                w_arm_panda_joint2_y,
-                p.arm_panda_joint2_inertia_yy,
-                w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz,
-            ),
-        );
-        let t908 = mul_add(
-            w_arm_panda_joint2_x,
+            w_arm_panda_joint2_z,
             p.arm_panda_joint2_inertia_xz,
             mul_add(
                 w_arm_panda_joint2_y,
+                p.arm_panda_joint2_inertia_xy,
+                w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx,
+            ),
+        );
+        let t907 = mul_add(
+            w_arm_panda_joint2_z,
+            p.arm_panda_joint2_inertia_yz,
+            mul_add(
+                w_arm_panda_joint2_y,
+                p.arm_panda_joint2_inertia_yy,
+                w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xy,
+            ),
+        );
+        let t908 = mul_add(
+            w_arm_panda_joint2_z,
+            p.arm_panda_joint2_inertia_zz,
+            mul_add(
+                w_arm_panda_joint2_y,
                 p.arm_panda_joint2_inertia_yz,
-                w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz,
+                w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xz,
             ),
         );
         let t909 = mul_add(w_arm_panda_joint3_z, -t111, w_arm_panda_joint3_y * t112)
@@ -12461,30 +12461,30 @@ pub fn forward_dynamics(
         let t911 = mul_add(w_arm_panda_joint3_y, -t110, w_arm_panda_joint3_x * t111)
             + (t840 + mul_add(p.arm_panda_joint3_com_x, -t837, p.arm_panda_joint3_com_y * t836));
         let t912 = mul_add(
-            w_arm_panda_joint3_x,
-            p.arm_panda_joint3_inertia_xx,
-            mul_add(
-                w_arm_panda_joint3_y,
-                p.arm_panda_joint3_inertia_xy,
-                w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz,
-            ),
-        );
-        let t913 = mul_add(
-            w_arm_panda_joint3_x,
-            p.arm_panda_joint3_inertia_xy,
-            mul_add(
-                w_arm_panda_joint3_y,
-                p.arm_panda_joint3_inertia_yy,
-                w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz,
-            ),
-        );
-        let t914 = mul_add(
-            w_arm_panda_joint3_x,
+            w_arm_panda_joint3_z,
             p.arm_panda_joint3_inertia_xz,
             mul_add(
                 w_arm_panda_joint3_y,
+                p.arm_panda_joint3_inertia_xy,
+                w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx,
+            ),
+        );
+        let t913 = mul_add(
+            w_arm_panda_joint3_z,
+            p.arm_panda_joint3_inertia_yz,
+            mul_add(
+                w_arm_panda_joint3_y,
+                p.arm_panda_joint3_inertia_yy,
+                w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xy,
+            ),
+        );
+        let t914 = mul_add(
+            w_arm_panda_joint3_z,
+            p.arm_panda_joint3_inertia_zz,
+            mul_add(
+                w_arm_panda_joint3_y,
                 p.arm_panda_joint3_inertia_yz,
-                w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz,
+                w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xz,
             ),
         );
         let t915 = mul_add(w_arm_panda_joint4_z, -t114, w_arm_panda_joint4_y * t115)
@@ -12532,30 +12532,30 @@ pub fn forward_dynamics(
         )
     };
     let t918 = mul_add(
-        w_arm_panda_joint4_x,
-        p.arm_panda_joint4_inertia_xx,
-        mul_add(
-            w_arm_panda_joint4_y,
-            p.arm_panda_joint4_inertia_xy,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz,
-        ),
-    );
-    let t919 = mul_add(
-        w_arm_panda_joint4_x,
-        p.arm_panda_joint4_inertia_xy,
-        mul_add(
-            w_arm_panda_joint4_y,
-            p.arm_panda_joint4_inertia_yy,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz,
-        ),
-    );
-    let t920 = mul_add(
-        w_arm_panda_joint4_x,
+        w_arm_panda_joint4_z,
         p.arm_panda_joint4_inertia_xz,
         mul_add(
             w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_xy,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx,
+        ),
+    );
+    let t919 = mul_add(
+        w_arm_panda_joint4_z,
+        p.arm_panda_joint4_inertia_yz,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yy,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xy,
+        ),
+    );
+    let t920 = mul_add(
+        w_arm_panda_joint4_z,
+        p.arm_panda_joint4_inertia_zz,
+        mul_add(
+            w_arm_panda_joint4_y,
             p.arm_panda_joint4_inertia_yz,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xz,
         ),
     );
     let t921 = mul_add(w_arm_panda_joint5_z, -t117, w_arm_panda_joint5_y * t118)
@@ -12565,30 +12565,30 @@ pub fn forward_dynamics(
     let t923 = mul_add(w_arm_panda_joint5_y, -t116, w_arm_panda_joint5_x * t117)
         + (t858 + mul_add(p.arm_panda_joint5_com_x, -t855, p.arm_panda_joint5_com_y * t854));
     let t924 = mul_add(
-        w_arm_panda_joint5_x,
-        p.arm_panda_joint5_inertia_xx,
-        mul_add(
-            w_arm_panda_joint5_y,
-            p.arm_panda_joint5_inertia_xy,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz,
-        ),
-    );
-    let t925 = mul_add(
-        w_arm_panda_joint5_x,
-        p.arm_panda_joint5_inertia_xy,
-        mul_add(
-            w_arm_panda_joint5_y,
-            p.arm_panda_joint5_inertia_yy,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz,
-        ),
-    );
-    let t926 = mul_add(
-        w_arm_panda_joint5_x,
+        w_arm_panda_joint5_z,
         p.arm_panda_joint5_inertia_xz,
         mul_add(
             w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_xy,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx,
+        ),
+    );
+    let t925 = mul_add(
+        w_arm_panda_joint5_z,
+        p.arm_panda_joint5_inertia_yz,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yy,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xy,
+        ),
+    );
+    let t926 = mul_add(
+        w_arm_panda_joint5_z,
+        p.arm_panda_joint5_inertia_zz,
+        mul_add(
+            w_arm_panda_joint5_y,
             p.arm_panda_joint5_inertia_yz,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xz,
         ),
     );
     let t927 = mul_add(w_arm_panda_joint6_z, -t120, w_arm_panda_joint6_y * t121)
@@ -12598,30 +12598,30 @@ pub fn forward_dynamics(
     let t929 = mul_add(w_arm_panda_joint6_y, -t119, w_arm_panda_joint6_x * t120)
         + (t864 + mul_add(p.arm_panda_joint6_com_x, -t861, p.arm_panda_joint6_com_y * t860));
     let t930 = mul_add(
-        w_arm_panda_joint6_x,
-        p.arm_panda_joint6_inertia_xx,
-        mul_add(
-            w_arm_panda_joint6_y,
-            p.arm_panda_joint6_inertia_xy,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz,
-        ),
-    );
-    let t931 = mul_add(
-        w_arm_panda_joint6_x,
-        p.arm_panda_joint6_inertia_xy,
-        mul_add(
-            w_arm_panda_joint6_y,
-            p.arm_panda_joint6_inertia_yy,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz,
-        ),
-    );
-    let t932 = mul_add(
-        w_arm_panda_joint6_x,
+        w_arm_panda_joint6_z,
         p.arm_panda_joint6_inertia_xz,
         mul_add(
             w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_xy,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx,
+        ),
+    );
+    let t931 = mul_add(
+        w_arm_panda_joint6_z,
+        p.arm_panda_joint6_inertia_yz,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yy,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xy,
+        ),
+    );
+    let t932 = mul_add(
+        w_arm_panda_joint6_z,
+        p.arm_panda_joint6_inertia_zz,
+        mul_add(
+            w_arm_panda_joint6_y,
             p.arm_panda_joint6_inertia_yz,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xz,
         ),
     );
     let t933 = mul_add(w_arm_panda_joint7_z, -t123, w_arm_panda_joint7_y * t124)
@@ -12631,30 +12631,30 @@ pub fn forward_dynamics(
     let t935 = mul_add(w_arm_panda_joint7_y, -t122, w_arm_panda_joint7_x * t123)
         + (t874 + mul_add(p.arm_panda_joint7_com_x, -t871, p.arm_panda_joint7_com_y * t870));
     let t936 = mul_add(
-        w_arm_panda_joint7_x,
-        p.arm_panda_joint7_inertia_xx,
-        mul_add(
-            w_arm_panda_joint7_y,
-            p.arm_panda_joint7_inertia_xy,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz,
-        ),
-    );
-    let t937 = mul_add(
-        w_arm_panda_joint7_x,
-        p.arm_panda_joint7_inertia_xy,
-        mul_add(
-            w_arm_panda_joint7_y,
-            p.arm_panda_joint7_inertia_yy,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz,
-        ),
-    );
-    let t938 = mul_add(
-        w_arm_panda_joint7_x,
+        w_arm_panda_joint7_z,
         p.arm_panda_joint7_inertia_xz,
         mul_add(
             w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_xy,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xx,
+        ),
+    );
+    let t937 = mul_add(
+        w_arm_panda_joint7_z,
+        p.arm_panda_joint7_inertia_yz,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yy,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xy,
+        ),
+    );
+    let t938 = mul_add(
+        w_arm_panda_joint7_z,
+        p.arm_panda_joint7_inertia_zz,
+        mul_add(
+            w_arm_panda_joint7_y,
             p.arm_panda_joint7_inertia_yz,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xz,
         ),
     );
     let t939 = p.arm_panda_finger_joint1_mass * mul_add(
@@ -14806,14 +14806,12 @@ pub fn forward_dynamics_and_factor(
                                 mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
                             )
                                 - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
-        let t133 = arm_panda_finger_joint1 * t97;
-        let t134 = arm_panda_finger_joint1 * t90;
-        let t135 = p.arm_base_mass * mul_add(
+        let t133 = p.arm_base_mass * mul_add(
             p.arm_base_com_z,
             p.arm_base_com_z,
             mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
         );
-        let t136 = p.arm_panda_joint1_mass * mul_add(
+        let t134 = p.arm_panda_joint1_mass * mul_add(
             p.arm_panda_joint1_com_z,
             p.arm_panda_joint1_com_z,
             mul_add(
@@ -14822,7 +14820,7 @@ pub fn forward_dynamics_and_factor(
                 p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
             ),
         );
-        let t137 = p.arm_panda_joint2_mass * mul_add(
+        let t135 = p.arm_panda_joint2_mass * mul_add(
             p.arm_panda_joint2_com_z,
             p.arm_panda_joint2_com_z,
             mul_add(
@@ -14831,7 +14829,7 @@ pub fn forward_dynamics_and_factor(
                 p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
             ),
         );
-        let t138 = p.arm_panda_joint3_mass * mul_add(
+        let t136 = p.arm_panda_joint3_mass * mul_add(
             p.arm_panda_joint3_com_z,
             p.arm_panda_joint3_com_z,
             mul_add(
@@ -14840,7 +14838,7 @@ pub fn forward_dynamics_and_factor(
                 p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
             ),
         );
-        let t139 = p.arm_panda_joint4_mass * mul_add(
+        let t137 = p.arm_panda_joint4_mass * mul_add(
             p.arm_panda_joint4_com_z,
             p.arm_panda_joint4_com_z,
             mul_add(
@@ -14849,7 +14847,7 @@ pub fn forward_dynamics_and_factor(
                 p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
             ),
         );
-        let t140 = p.arm_panda_joint5_mass * mul_add(
+        let t138 = p.arm_panda_joint5_mass * mul_add(
             p.arm_panda_joint5_com_z,
             p.arm_panda_joint5_com_z,
             mul_add(
@@ -14858,7 +14856,7 @@ pub fn forward_dynamics_and_factor(
                 p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
             ),
         );
-        let t141 = p.arm_panda_joint6_mass * mul_add(
+        let t139 = p.arm_panda_joint6_mass * mul_add(
             p.arm_panda_joint6_com_z,
             p.arm_panda_joint6_com_z,
             mul_add(
@@ -14867,7 +14865,7 @@ pub fn forward_dynamics_and_factor(
                 p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
             ),
         );
-        let t142 = p.arm_panda_joint7_mass * mul_add(
+        let t140 = p.arm_panda_joint7_mass * mul_add(
             p.arm_panda_joint7_com_z,
             p.arm_panda_joint7_com_z,
             mul_add(
@@ -14876,18 +14874,20 @@ pub fn forward_dynamics_and_factor(
                 p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
             ),
         );
-        let t143 = t78;
-        let t144 = p.arm_panda_finger_joint2_mass * mul_add(
+        let t141 = t78;
+        let t142 = p.arm_panda_finger_joint2_mass * mul_add(
             p.arm_panda_finger_joint2_origin_z,
             p.arm_panda_finger_joint2_origin_z,
-            t143,
+            t141,
         );
-        let t145 = p.arm_panda_finger_joint1_mass * mul_add(
+        let t143 = arm_panda_finger_joint1 * t97;
+        let t144 = p.arm_panda_finger_joint1_mass * mul_add(
             p.arm_panda_finger_joint1_origin_z,
             p.arm_panda_finger_joint1_origin_z,
-            t143,
+            t141,
         );
-        let t146 = ((mul_add(p.arm_panda_joint7_com_x, -t75, p.arm_panda_joint7_inertia_xx) + t142)
+        let t145 = arm_panda_finger_joint1 * t90;
+        let t146 = ((mul_add(p.arm_panda_joint7_com_x, -t75, p.arm_panda_joint7_inertia_xx) + t140)
                 + mul_add(
                     0.4999999999999999 * p.arm_panda_finger_joint2_mass,
                     -t78,
@@ -14896,7 +14896,7 @@ pub fn forward_dynamics_and_factor(
                         p.arm_panda_finger_joint2_inertia_yy,
                         0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
                     )
-                        + t144,
+                        + t142,
                 ))
             + mul_add(
                 0.4999999999999999 * p.arm_panda_finger_joint1_mass,
@@ -14906,7 +14906,7 @@ pub fn forward_dynamics_and_factor(
                     p.arm_panda_finger_joint1_inertia_yy,
                     0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
                 )
-                    + t145,
+                    + t144,
             );
         let t147 = s_arm_panda_joint7 * t146;
         let t148 = (mul_add(p.arm_panda_joint7_com_y, -t75, p.arm_panda_joint7_inertia_xy)
@@ -14922,16 +14922,16 @@ pub fn forward_dynamics_and_factor(
                 -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
             );
         let t149 = mul_add(
-            -0.7071067811865475,
-            t134,
+            0.7071067811865475,
+            -t145,
             mul_add(
                 0.7071067811865475,
-                t133,
+                t143,
                 mul_add(p.arm_panda_joint7_com_z, -t75, p.arm_panda_joint7_inertia_xz),
             ),
         );
         let t150 = s_arm_panda_joint7 * t149;
-        let t151 = ((mul_add(p.arm_panda_joint7_com_y, -t76, p.arm_panda_joint7_inertia_yy) + t142)
+        let t151 = (mul_add(p.arm_panda_joint7_com_y, -t76, p.arm_panda_joint7_inertia_yy + t140)
                 + mul_add(
                     0.5000000000000001 * p.arm_panda_finger_joint2_mass,
                     -t78,
@@ -14940,7 +14940,7 @@ pub fn forward_dynamics_and_factor(
                         p.arm_panda_finger_joint2_inertia_yy,
                         0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
                     )
-                        + t144,
+                        + t142,
                 ))
             + mul_add(
                 0.5000000000000001 * p.arm_panda_finger_joint1_mass,
@@ -14950,29 +14950,29 @@ pub fn forward_dynamics_and_factor(
                     p.arm_panda_finger_joint1_inertia_yy,
                     0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
                 )
-                    + t145,
+                    + t144,
             );
         let t152 = c_arm_panda_joint7 * t151;
         let t153 = mul_add(
-            -0.7071067811865476,
-            t134,
+            0.7071067811865476,
+            -t145,
             mul_add(
                 0.7071067811865476,
-                t133,
+                t143,
                 mul_add(p.arm_panda_joint7_com_z, -t76, p.arm_panda_joint7_inertia_yz),
             ),
         );
         let t154 = c_arm_panda_joint7 * t153;
-        let t155 = (mul_add(p.arm_panda_joint7_com_z, -t77, p.arm_panda_joint7_inertia_zz + t142)
+        let t155 = (mul_add(p.arm_panda_joint7_com_z, -t77, p.arm_panda_joint7_inertia_zz + t140)
                 + mul_add(
                     p.arm_panda_finger_joint2_origin_z,
                     -t97,
-                    p.arm_panda_finger_joint2_inertia_zz + t144,
+                    p.arm_panda_finger_joint2_inertia_zz + t142,
                 ))
             + mul_add(
                 p.arm_panda_finger_joint1_origin_z,
                 -t90,
-                p.arm_panda_finger_joint1_inertia_zz + t145,
+                p.arm_panda_finger_joint1_inertia_zz + t144,
             );
         let t156 = p.arm_panda_finger_joint1_mass
             + (p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass);
@@ -14981,7 +14981,7 @@ pub fn forward_dynamics_and_factor(
         let t159 = s_arm_panda_joint7 * t158;
         let t160 = mul_add(0.7071067811865476, t93, mul_add(0.7071067811865476, -t100, t76));
         let t161 = c_arm_panda_joint7 * t160;
-        let t162 = t90 + (t77 + t97);
+        let t162 = (t77 + t97) + t90;
         let t163 = c_arm_panda_joint7 * t158;
         let t164 = s_arm_panda_joint7 * t160;
         let t165 = t163 - t164;
@@ -15010,7 +15010,7 @@ pub fn forward_dynamics_and_factor(
         let t180 = mul_add(0.00000000000000006123233995736766, t155, t150) + t154;
         let t181 = p.arm_panda_joint7_origin_x * t165;
         let t182 = mul_add(2.0, t181, p.arm_panda_joint7_origin_x * t157);
-        let t183 = (mul_add(p.arm_panda_joint6_com_x, -t69, p.arm_panda_joint6_inertia_xx) + t141)
+        let t183 = (mul_add(p.arm_panda_joint6_com_x, -t69, p.arm_panda_joint6_inertia_xx) + t139)
             + mul_add(s_arm_panda_joint7, -t173, c_arm_panda_joint7 * t170);
         let t184 = s_arm_panda_joint6 * t183;
         let t185 = mul_add(p.arm_panda_joint6_com_y, -t69, p.arm_panda_joint6_inertia_xy)
@@ -15026,13 +15026,13 @@ pub fn forward_dynamics_and_factor(
                 mul_add(0.00000000000000006123233995736766, t175, t171) + t174,
             );
         let t187 = s_arm_panda_joint6 * t186;
-        let t188 = (mul_add(p.arm_panda_joint6_com_y, -t70, p.arm_panda_joint6_inertia_yy) + t141)
+        let t188 = mul_add(p.arm_panda_joint6_com_y, -t70, p.arm_panda_joint6_inertia_yy + t139)
             + (mul_add(0.00000000000000006123233995736766, t177 + t178, -t179) + t182);
         let t189 = c_arm_panda_joint6 * t188;
         let t190 = mul_add(p.arm_panda_joint6_com_z, -t70, p.arm_panda_joint6_inertia_yz)
             + (mul_add(0.00000000000000006123233995736766, t179, t177) + t178);
         let t191 = c_arm_panda_joint6 * t190;
-        let t192 = mul_add(p.arm_panda_joint6_com_z, -t71, p.arm_panda_joint6_inertia_zz + t141)
+        let t192 = mul_add(p.arm_panda_joint6_com_z, -t71, p.arm_panda_joint6_inertia_zz + t139)
             + (mul_add(
                     c_arm_panda_joint7,
                     mul_add(0.00000000000000006123233995736766, t153, t169) + t152,
@@ -15074,7 +15074,7 @@ pub fn forward_dynamics_and_factor(
         let t213 = c_arm_panda_joint5 * t212;
         let t214 = mul_add(0.00000000000000006123233995736766, t192, t187) + t191;
         let t215 = 0.00000000000000006123233995736766 * t214;
-        let t216 = (mul_add(p.arm_panda_joint5_com_x, -t63, p.arm_panda_joint5_inertia_xx) + t140)
+        let t216 = (mul_add(p.arm_panda_joint5_com_x, -t63, p.arm_panda_joint5_inertia_xx) + t138)
             + mul_add(s_arm_panda_joint6, -t206, c_arm_panda_joint6 * t203);
         let t217 = s_arm_panda_joint5 * t216;
         let t218 = mul_add(p.arm_panda_joint5_com_y, -t63, p.arm_panda_joint5_inertia_xy)
@@ -15082,13 +15082,13 @@ pub fn forward_dynamics_and_factor(
         let t219 = mul_add(p.arm_panda_joint5_com_z, -t63, p.arm_panda_joint5_inertia_xz)
             + (mul_add(0.00000000000000006123233995736766, t208, t204) + t207);
         let t220 = s_arm_panda_joint5 * t219;
-        let t221 = (mul_add(p.arm_panda_joint5_com_y, -t64, p.arm_panda_joint5_inertia_yy) + t140)
+        let t221 = mul_add(p.arm_panda_joint5_com_y, -t64, p.arm_panda_joint5_inertia_yy + t138)
             + mul_add(0.00000000000000006123233995736766, t210 + t211, -t212);
         let t222 = c_arm_panda_joint5 * t221;
         let t223 = mul_add(p.arm_panda_joint5_com_z, -t64, p.arm_panda_joint5_inertia_yz)
             + (mul_add(0.00000000000000006123233995736766, t212, t210) + t211);
         let t224 = c_arm_panda_joint5 * t223;
-        let t225 = mul_add(p.arm_panda_joint5_com_z, -t65, p.arm_panda_joint5_inertia_zz + t140)
+        let t225 = mul_add(p.arm_panda_joint5_com_z, -t65, p.arm_panda_joint5_inertia_zz + t138)
             + mul_add(
                 c_arm_panda_joint6,
                 mul_add(0.00000000000000006123233995736766, t190, t202) + t189,
@@ -15137,7 +15137,7 @@ pub fn forward_dynamics_and_factor(
             t250 + t251,
             t226 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t58),
         );
-        let t253 = (mul_add(p.arm_panda_joint4_com_x, -t55, p.arm_panda_joint4_inertia_xx) + t139)
+        let t253 = (mul_add(p.arm_panda_joint4_com_x, -t55, p.arm_panda_joint4_inertia_xx) + t137)
             + (mul_add(
                     2.0,
                     -t250,
@@ -15170,7 +15170,7 @@ pub fn forward_dynamics_and_factor(
                 mul_add(0.00000000000000006123233995736766, t245, -t241) - t244,
             );
         let t257 = s_arm_panda_joint4 * t256;
-        let t258 = (mul_add(p.arm_panda_joint4_com_y, -t56, p.arm_panda_joint4_inertia_yy) + t139)
+        let t258 = mul_add(p.arm_panda_joint4_com_y, -t56, p.arm_panda_joint4_inertia_yy + t137)
             + (mul_add(
                     2.0,
                     -t251,
@@ -15189,7 +15189,7 @@ pub fn forward_dynamics_and_factor(
                 mul_add(0.00000000000000006123233995736766, t248, -t246) - t247,
             );
         let t261 = c_arm_panda_joint4 * t260;
-        let t262 = mul_add(p.arm_panda_joint4_com_z, -t57, p.arm_panda_joint4_inertia_zz + t139)
+        let t262 = mul_add(p.arm_panda_joint4_com_z, -t57, p.arm_panda_joint4_inertia_zz + t137)
             + (mul_add(
                     c_arm_panda_joint5,
                     -(mul_add(0.00000000000000006123233995736766, t223, -t239) - t222),
@@ -15235,7 +15235,7 @@ pub fn forward_dynamics_and_factor(
         let t287 = mul_add(0.00000000000000006123233995736766, t262, t257) + t261;
         let t288 = p.arm_panda_joint4_origin_x * t272;
         let t289 = mul_add(2.0, t288, p.arm_panda_joint4_origin_x * t264);
-        let t290 = (mul_add(p.arm_panda_joint3_com_x, -t47, p.arm_panda_joint3_inertia_xx) + t138)
+        let t290 = (mul_add(p.arm_panda_joint3_com_x, -t47, p.arm_panda_joint3_inertia_xx) + t136)
             + mul_add(s_arm_panda_joint4, -t280, c_arm_panda_joint4 * t277);
         let t291 = s_arm_panda_joint3 * t290;
         let t292 = mul_add(p.arm_panda_joint3_com_y, -t47, p.arm_panda_joint3_inertia_xy)
@@ -15251,13 +15251,13 @@ pub fn forward_dynamics_and_factor(
                 mul_add(0.00000000000000006123233995736766, t282, t278) + t281,
             );
         let t294 = s_arm_panda_joint3 * t293;
-        let t295 = (mul_add(p.arm_panda_joint3_com_y, -t48, p.arm_panda_joint3_inertia_yy) + t138)
+        let t295 = mul_add(p.arm_panda_joint3_com_y, -t48, p.arm_panda_joint3_inertia_yy + t136)
             + (mul_add(0.00000000000000006123233995736766, t284 + t285, -t286) + t289);
         let t296 = c_arm_panda_joint3 * t295;
         let t297 = mul_add(p.arm_panda_joint3_com_z, -t48, p.arm_panda_joint3_inertia_yz)
             + (mul_add(0.00000000000000006123233995736766, t286, t284) + t285);
         let t298 = c_arm_panda_joint3 * t297;
-        let t299 = mul_add(p.arm_panda_joint3_com_z, -t49, p.arm_panda_joint3_inertia_zz + t138)
+        let t299 = mul_add(p.arm_panda_joint3_com_z, -t49, p.arm_panda_joint3_inertia_zz + t136)
             + (mul_add(
                     c_arm_panda_joint4,
                     mul_add(0.00000000000000006123233995736766, t260, t276) + t259,
@@ -15307,7 +15307,7 @@ pub fn forward_dynamics_and_factor(
             p.arm_panda_joint3_origin_y * t301,
         );
         let t326 = p.arm_panda_joint3_origin_y * t309;
-        let t327 = (mul_add(p.arm_panda_joint2_com_x, -t39, p.arm_panda_joint2_inertia_xx) + t137)
+        let t327 = (mul_add(p.arm_panda_joint2_com_x, -t39, p.arm_panda_joint2_inertia_xx) + t135)
             + (mul_add(s_arm_panda_joint3, -t317, c_arm_panda_joint3 * t314) + t325);
         let t328 = s_arm_panda_joint2 * t327;
         let t329 = mul_add(p.arm_panda_joint2_com_y, -t39, p.arm_panda_joint2_inertia_xy)
@@ -15315,7 +15315,7 @@ pub fn forward_dynamics_and_factor(
         let t330 = mul_add(p.arm_panda_joint2_com_z, -t39, p.arm_panda_joint2_inertia_xz)
             + (mul_add(0.00000000000000006123233995736766, t319, t315) + t318);
         let t331 = s_arm_panda_joint2 * t330;
-        let t332 = (mul_add(p.arm_panda_joint2_com_y, -t40, p.arm_panda_joint2_inertia_yy) + t137)
+        let t332 = mul_add(p.arm_panda_joint2_com_y, -t40, p.arm_panda_joint2_inertia_yy + t135)
             + mul_add(0.00000000000000006123233995736766, t320 + t321, -t322);
         let t333 = c_arm_panda_joint2 * t332;
         let t334 = mul_add(p.arm_panda_joint2_com_z, -t40, p.arm_panda_joint2_inertia_yz)
@@ -15325,7 +15325,7 @@ pub fn forward_dynamics_and_factor(
                 mul_add(0.00000000000000006123233995736766, t322, t320) + t321,
             );
         let t335 = c_arm_panda_joint2 * t334;
-        let t336 = mul_add(p.arm_panda_joint2_com_z, -t41, p.arm_panda_joint2_inertia_zz + t137)
+        let t336 = mul_add(p.arm_panda_joint2_com_z, -t41, p.arm_panda_joint2_inertia_zz + t135)
             + (mul_add(
                     c_arm_panda_joint3,
                     mul_add(0.00000000000000006123233995736766, t297, t313) + t296,
@@ -15364,17 +15364,17 @@ pub fn forward_dynamics_and_factor(
         );
         let t355 = mul_add(0.00000000000000006123233995736766, t331 + t335, t336);
         let t356 = mul_add(0.00000000000000006123233995736766, t336, -t331) - t335;
-        let t357 = (mul_add(p.arm_panda_joint1_com_x, -t33, p.arm_panda_joint1_inertia_xx) + t136)
+        let t357 = (mul_add(p.arm_panda_joint1_com_x, -t33, p.arm_panda_joint1_inertia_xx) + t134)
             + mul_add(s_arm_panda_joint2, -t350, c_arm_panda_joint2 * t347);
         let t358 = mul_add(p.arm_panda_joint1_com_y, -t33, p.arm_panda_joint1_inertia_xy)
             + mul_add(0.00000000000000006123233995736766, t348 + t351, t352);
         let t359 = mul_add(p.arm_panda_joint1_com_z, -t33, p.arm_panda_joint1_inertia_xz)
             + (mul_add(0.00000000000000006123233995736766, t352, -t348) - t351);
-        let t360 = (mul_add(p.arm_panda_joint1_com_y, -t34, p.arm_panda_joint1_inertia_yy) + t136)
+        let t360 = mul_add(p.arm_panda_joint1_com_y, -t34, p.arm_panda_joint1_inertia_yy + t134)
             + mul_add(0.00000000000000006123233995736766, t353 + t354, t355);
         let t361 = mul_add(p.arm_panda_joint1_com_z, -t34, p.arm_panda_joint1_inertia_yz)
             + (mul_add(0.00000000000000006123233995736766, t355, -t353) - t354);
-        let t362 = mul_add(p.arm_panda_joint1_com_z, -t35, p.arm_panda_joint1_inertia_zz + t136)
+        let t362 = mul_add(p.arm_panda_joint1_com_z, -t35, p.arm_panda_joint1_inertia_zz + t134)
             + mul_add(
                 c_arm_panda_joint2,
                 -(mul_add(0.00000000000000006123233995736766, t334, -t346) - t333),
@@ -15406,12 +15406,12 @@ pub fn forward_dynamics_and_factor(
             -t368,
             mul_add(s_arm_panda_joint1, -t361, c_arm_panda_joint1 * t359),
         );
-        let t377 = (mul_add(p.arm_base_com_x, -t27, p.arm_base_inertia_xx) + t135)
+        let t377 = (mul_add(p.arm_base_com_x, -t27, p.arm_base_inertia_xx) + t133)
             + (mul_add(s_arm_panda_joint1, -t373, c_arm_panda_joint1 * t371) + t375);
         let t378 = mul_add(p.arm_base_com_y, -t27, p.arm_base_inertia_xy)
             + mul_add(c_arm_panda_joint1, t373, s_arm_panda_joint1 * t371);
         let t379 = mul_add(p.arm_base_com_z, -t27, p.arm_base_inertia_xz) + t376;
-        let t380 = mul_add(p.arm_base_com_y, -t28, p.arm_base_inertia_yy + t135)
+        let t380 = mul_add(p.arm_base_com_y, -t28, p.arm_base_inertia_yy + t133)
             + (mul_add(
                     c_arm_panda_joint1,
                     mul_add(c_arm_panda_joint1, t360, t370),
@@ -15485,7 +15485,7 @@ pub fn forward_dynamics_and_factor(
                     mul_add(
                         t382,
                         -t21,
-                        mul_add(p.arm_base_com_z, -t29, p.arm_base_inertia_zz + t135) + t362,
+                        mul_add(p.arm_base_com_z, -t29, p.arm_base_inertia_zz + t133) + t362,
                     ),
                 )
                     + t396);
@@ -16480,12 +16480,12 @@ pub fn forward_dynamics_and_factor(
         );
         let t881 = 1.414213562373095 * t80;
         let t882 = 1.4142135623730951 * t80;
-        let t883 = -t882
-            + (mul_add(w_arm_panda_joint7_z, -t87, w_arm_panda_joint7_y * t88)
-                    + (t872 + mul_add(p.arm_panda_finger_joint1_origin_z, t871, -t875)));
-        let t884 = t881
-            + (mul_add(w_arm_panda_joint7_x, -t88, w_arm_panda_joint7_z * t85)
-                    + (t873 + mul_add(p.arm_panda_finger_joint1_origin_z, -t870, t876)));
+        let t883 = (mul_add(w_arm_panda_joint7_z, -t87, w_arm_panda_joint7_y * t88)
+                + (t872 + mul_add(p.arm_panda_finger_joint1_origin_z, t871, -t875)))
+            - t882;
+        let t884 = (mul_add(w_arm_panda_joint7_x, -t88, w_arm_panda_joint7_z * t85)
+                + (t873 + mul_add(p.arm_panda_finger_joint1_origin_z, -t870, t876)))
+            + t881;
         let t885 = mul_add(
             2.0,
             t880,
@@ -16519,19 +16519,19 @@ pub fn forward_dynamics_and_factor(
         let t893 = mul_add(t23, -t101, t22 * t102)
             + (t814 + mul_add(p.arm_base_com_x, -t816, p.arm_base_com_y * t815));
         let t894 = mul_add(
-            t22,
-            p.arm_base_inertia_xx,
-            mul_add(t23, p.arm_base_inertia_xy, w_platform_z * p.arm_base_inertia_xz),
+            w_platform_z,
+            p.arm_base_inertia_xz,
+            mul_add(t23, p.arm_base_inertia_xy, t22 * p.arm_base_inertia_xx),
         );
         let t895 = mul_add(
-            t22,
-            p.arm_base_inertia_xy,
-            mul_add(t23, p.arm_base_inertia_yy, w_platform_z * p.arm_base_inertia_yz),
+            w_platform_z,
+            p.arm_base_inertia_yz,
+            mul_add(t23, p.arm_base_inertia_yy, t22 * p.arm_base_inertia_xy),
         );
         let t896 = mul_add(
-            t22,
-            p.arm_base_inertia_xz,
-            mul_add(t23, p.arm_base_inertia_yz, w_platform_z * p.arm_base_inertia_zz),
+            w_platform_z,
+            p.arm_base_inertia_zz,
+            mul_add(t23, p.arm_base_inertia_yz, t22 * p.arm_base_inertia_xz),
         );
         let t897 = mul_add(w_arm_panda_joint1_z, -t105, w_arm_panda_joint1_y * t106)
             + (t824 + mul_add(p.arm_panda_joint1_com_y, -t811, p.arm_panda_joint1_com_z * t823));
@@ -16540,30 +16540,30 @@ pub fn forward_dynamics_and_factor(
         let t899 = mul_add(w_arm_panda_joint1_y, -t104, w_arm_panda_joint1_x * t105)
             + (t821 + mul_add(p.arm_panda_joint1_com_x, -t823, p.arm_panda_joint1_com_y * t822));
         let t900 = mul_add(
-            w_arm_panda_joint1_x,
-            p.arm_panda_joint1_inertia_xx,
-            mul_add(
-                w_arm_panda_joint1_y,
-                p.arm_panda_joint1_inertia_xy,
-                w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_xz,
-            ),
-        );
-        let t901 = mul_add(
-            w_arm_panda_joint1_x,
-            p.arm_panda_joint1_inertia_xy,
-            mul_add(
-                w_arm_panda_joint1_y,
-                p.arm_panda_joint1_inertia_yy,
-                w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_yz,
-            ),
-        );
-        let t902 = mul_add(
-            w_arm_panda_joint1_x,
+            w_arm_panda_joint1_z,
             p.arm_panda_joint1_inertia_xz,
             mul_add(
                 w_arm_panda_joint1_y,
+                p.arm_panda_joint1_inertia_xy,
+                w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xx,
+            ),
+        );
+        let t901 = mul_add(
+            w_arm_panda_joint1_z,
+            p.arm_panda_joint1_inertia_yz,
+            mul_add(
+                w_arm_panda_joint1_y,
+                p.arm_panda_joint1_inertia_yy,
+                w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xy,
+            ),
+        );
+        let t902 = mul_add(
+            w_arm_panda_joint1_z,
+            p.arm_panda_joint1_inertia_zz,
+            mul_add(
+                w_arm_panda_joint1_y,
                 p.arm_panda_joint1_inertia_yz,
-                w_arm_panda_joint1_z * p.arm_panda_joint1_inertia_zz,
+                w_arm_panda_joint1_x * p.arm_panda_joint1_inertia_xz,
             ),
         );
         let t903 = mul_add(w_arm_panda_joint2_z, -t108, w_arm_panda_joint2_y * t109)
@@ -16573,30 +16573,30 @@ pub fn forward_dynamics_and_factor(
         let t905 = mul_add(w_arm_panda_joint2_y, -t107, w_arm_panda_joint2_x * t108)
             + (t831 + mul_add(p.arm_panda_joint2_com_x, -t828, p.arm_panda_joint2_com_y * t827));
         let t906 = mul_add(
-            w_arm_panda_joint2_x,
-            p.arm_panda_joint2_inertia_xx,
-            mul_add(
-                w_arm_panda_joint2_y,
-                p.arm_panda_joint2_inertia_xy,
-                w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_xz,
-            ),
-        );
-        let t907 = mul_add(
-            w_arm_panda_joint2_x,
-            p.arm_panda_joint2_inertia_xy,
-            mul_add(
-                w_arm_panda_joint2_y,
-                p.arm_panda_joint2_inertia_yy,
-                w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_yz,
-            ),
-        );
-        let t908 = mul_add(
-            w_arm_panda_joint2_x,
+            w_arm_panda_joint2_z,
             p.arm_panda_joint2_inertia_xz,
             mul_add(
                 w_arm_panda_joint2_y,
+                p.arm_panda_joint2_inertia_xy,
+                w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xx,
+            ),
+        );
+        let t907 = mul_add(
+            w_arm_panda_joint2_z,
+            p.arm_panda_joint2_inertia_yz,
+            mul_add(
+                w_arm_panda_joint2_y,
+                p.arm_panda_joint2_inertia_yy,
+                w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xy,
+            ),
+        );
+        let t908 = mul_add(
+            w_arm_panda_joint2_z,
+            p.arm_panda_joint2_inertia_zz,
+            mul_add(
+                w_arm_panda_joint2_y,
                 p.arm_panda_joint2_inertia_yz,
-                w_arm_panda_joint2_z * p.arm_panda_joint2_inertia_zz,
+                w_arm_panda_joint2_x * p.arm_panda_joint2_inertia_xz,
             ),
         );
         let t909 = mul_add(w_arm_panda_joint3_z, -t111, w_arm_panda_joint3_y * t112)
@@ -16606,30 +16606,30 @@ pub fn forward_dynamics_and_factor(
         let t911 = mul_add(w_arm_panda_joint3_y, -t110, w_arm_panda_joint3_x * t111)
             + (t840 + mul_add(p.arm_panda_joint3_com_x, -t837, p.arm_panda_joint3_com_y * t836));
         let t912 = mul_add(
-            w_arm_panda_joint3_x,
-            p.arm_panda_joint3_inertia_xx,
-            mul_add(
-                w_arm_panda_joint3_y,
-                p.arm_panda_joint3_inertia_xy,
-                w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_xz,
-            ),
-        );
-        let t913 = mul_add(
-            w_arm_panda_joint3_x,
-            p.arm_panda_joint3_inertia_xy,
-            mul_add(
-                w_arm_panda_joint3_y,
-                p.arm_panda_joint3_inertia_yy,
-                w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_yz,
-            ),
-        );
-        let t914 = mul_add(
-            w_arm_panda_joint3_x,
+            w_arm_panda_joint3_z,
             p.arm_panda_joint3_inertia_xz,
             mul_add(
                 w_arm_panda_joint3_y,
+                p.arm_panda_joint3_inertia_xy,
+                w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xx,
+            ),
+        );
+        let t913 = mul_add(
+            w_arm_panda_joint3_z,
+            p.arm_panda_joint3_inertia_yz,
+            mul_add(
+                w_arm_panda_joint3_y,
+                p.arm_panda_joint3_inertia_yy,
+                w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xy,
+            ),
+        );
+        let t914 = mul_add(
+            w_arm_panda_joint3_z,
+            p.arm_panda_joint3_inertia_zz,
+            mul_add(
+                w_arm_panda_joint3_y,
                 p.arm_panda_joint3_inertia_yz,
-                w_arm_panda_joint3_z * p.arm_panda_joint3_inertia_zz,
+                w_arm_panda_joint3_x * p.arm_panda_joint3_inertia_xz,
             ),
         );
         let t915 = mul_add(w_arm_panda_joint4_z, -t114, w_arm_panda_joint4_y * t115)
@@ -16677,30 +16677,30 @@ pub fn forward_dynamics_and_factor(
         )
     };
     let t918 = mul_add(
-        w_arm_panda_joint4_x,
-        p.arm_panda_joint4_inertia_xx,
-        mul_add(
-            w_arm_panda_joint4_y,
-            p.arm_panda_joint4_inertia_xy,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_xz,
-        ),
-    );
-    let t919 = mul_add(
-        w_arm_panda_joint4_x,
-        p.arm_panda_joint4_inertia_xy,
-        mul_add(
-            w_arm_panda_joint4_y,
-            p.arm_panda_joint4_inertia_yy,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_yz,
-        ),
-    );
-    let t920 = mul_add(
-        w_arm_panda_joint4_x,
+        w_arm_panda_joint4_z,
         p.arm_panda_joint4_inertia_xz,
         mul_add(
             w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_xy,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xx,
+        ),
+    );
+    let t919 = mul_add(
+        w_arm_panda_joint4_z,
+        p.arm_panda_joint4_inertia_yz,
+        mul_add(
+            w_arm_panda_joint4_y,
+            p.arm_panda_joint4_inertia_yy,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xy,
+        ),
+    );
+    let t920 = mul_add(
+        w_arm_panda_joint4_z,
+        p.arm_panda_joint4_inertia_zz,
+        mul_add(
+            w_arm_panda_joint4_y,
             p.arm_panda_joint4_inertia_yz,
-            w_arm_panda_joint4_z * p.arm_panda_joint4_inertia_zz,
+            w_arm_panda_joint4_x * p.arm_panda_joint4_inertia_xz,
         ),
     );
     let t921 = mul_add(w_arm_panda_joint5_z, -t117, w_arm_panda_joint5_y * t118)
@@ -16710,30 +16710,30 @@ pub fn forward_dynamics_and_factor(
     let t923 = mul_add(w_arm_panda_joint5_y, -t116, w_arm_panda_joint5_x * t117)
         + (t858 + mul_add(p.arm_panda_joint5_com_x, -t855, p.arm_panda_joint5_com_y * t854));
     let t924 = mul_add(
-        w_arm_panda_joint5_x,
-        p.arm_panda_joint5_inertia_xx,
-        mul_add(
-            w_arm_panda_joint5_y,
-            p.arm_panda_joint5_inertia_xy,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_xz,
-        ),
-    );
-    let t925 = mul_add(
-        w_arm_panda_joint5_x,
-        p.arm_panda_joint5_inertia_xy,
-        mul_add(
-            w_arm_panda_joint5_y,
-            p.arm_panda_joint5_inertia_yy,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_yz,
-        ),
-    );
-    let t926 = mul_add(
-        w_arm_panda_joint5_x,
+        w_arm_panda_joint5_z,
         p.arm_panda_joint5_inertia_xz,
         mul_add(
             w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_xy,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xx,
+        ),
+    );
+    let t925 = mul_add(
+        w_arm_panda_joint5_z,
+        p.arm_panda_joint5_inertia_yz,
+        mul_add(
+            w_arm_panda_joint5_y,
+            p.arm_panda_joint5_inertia_yy,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xy,
+        ),
+    );
+    let t926 = mul_add(
+        w_arm_panda_joint5_z,
+        p.arm_panda_joint5_inertia_zz,
+        mul_add(
+            w_arm_panda_joint5_y,
             p.arm_panda_joint5_inertia_yz,
-            w_arm_panda_joint5_z * p.arm_panda_joint5_inertia_zz,
+            w_arm_panda_joint5_x * p.arm_panda_joint5_inertia_xz,
         ),
     );
     let t927 = mul_add(w_arm_panda_joint6_z, -t120, w_arm_panda_joint6_y * t121)
@@ -16743,30 +16743,30 @@ pub fn forward_dynamics_and_factor(
     let t929 = mul_add(w_arm_panda_joint6_y, -t119, w_arm_panda_joint6_x * t120)
         + (t864 + mul_add(p.arm_panda_joint6_com_x, -t861, p.arm_panda_joint6_com_y * t860));
     let t930 = mul_add(
-        w_arm_panda_joint6_x,
-        p.arm_panda_joint6_inertia_xx,
-        mul_add(
-            w_arm_panda_joint6_y,
-            p.arm_panda_joint6_inertia_xy,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_xz,
-        ),
-    );
-    let t931 = mul_add(
-        w_arm_panda_joint6_x,
-        p.arm_panda_joint6_inertia_xy,
-        mul_add(
-            w_arm_panda_joint6_y,
-            p.arm_panda_joint6_inertia_yy,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_yz,
-        ),
-    );
-    let t932 = mul_add(
-        w_arm_panda_joint6_x,
+        w_arm_panda_joint6_z,
         p.arm_panda_joint6_inertia_xz,
         mul_add(
             w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_xy,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xx,
+        ),
+    );
+    let t931 = mul_add(
+        w_arm_panda_joint6_z,
+        p.arm_panda_joint6_inertia_yz,
+        mul_add(
+            w_arm_panda_joint6_y,
+            p.arm_panda_joint6_inertia_yy,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xy,
+        ),
+    );
+    let t932 = mul_add(
+        w_arm_panda_joint6_z,
+        p.arm_panda_joint6_inertia_zz,
+        mul_add(
+            w_arm_panda_joint6_y,
             p.arm_panda_joint6_inertia_yz,
-            w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz,
+            w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xz,
         ),
     );
     let t933 = mul_add(w_arm_panda_joint7_z, -t123, w_arm_panda_joint7_y * t124)
@@ -16776,30 +16776,30 @@ pub fn forward_dynamics_and_factor(
     let t935 = mul_add(w_arm_panda_joint7_y, -t122, w_arm_panda_joint7_x * t123)
         + (t874 + mul_add(p.arm_panda_joint7_com_x, -t871, p.arm_panda_joint7_com_y * t870));
     let t936 = mul_add(
-        w_arm_panda_joint7_x,
-        p.arm_panda_joint7_inertia_xx,
-        mul_add(
-            w_arm_panda_joint7_y,
-            p.arm_panda_joint7_inertia_xy,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_xz,
-        ),
-    );
-    let t937 = mul_add(
-        w_arm_panda_joint7_x,
-        p.arm_panda_joint7_inertia_xy,
-        mul_add(
-            w_arm_panda_joint7_y,
-            p.arm_panda_joint7_inertia_yy,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_yz,
-        ),
-    );
-    let t938 = mul_add(
-        w_arm_panda_joint7_x,
+        w_arm_panda_joint7_z,
         p.arm_panda_joint7_inertia_xz,
         mul_add(
             w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_xy,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xx,
+        ),
+    );
+    let t937 = mul_add(
+        w_arm_panda_joint7_z,
+        p.arm_panda_joint7_inertia_yz,
+        mul_add(
+            w_arm_panda_joint7_y,
+            p.arm_panda_joint7_inertia_yy,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xy,
+        ),
+    );
+    let t938 = mul_add(
+        w_arm_panda_joint7_z,
+        p.arm_panda_joint7_inertia_zz,
+        mul_add(
+            w_arm_panda_joint7_y,
             p.arm_panda_joint7_inertia_yz,
-            w_arm_panda_joint7_z * p.arm_panda_joint7_inertia_zz,
+            w_arm_panda_joint7_x * p.arm_panda_joint7_inertia_xz,
         ),
     );
     let t939 = p.arm_panda_finger_joint1_mass * mul_add(

@@ -17,7 +17,7 @@
 //   balance_terms                1991 add  2342 mul  41 div  20 sin/cos
 //   total_mass                     10 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    48 add    61 mul   0 div   4 sin/cos
-// Content sha256: e49082f100fed77bd9eab6093c2cd5b5a07c6eafaf8a035f67ff8d8a265812b1
+// Content sha256: d6cba7d9317d0cd0544689dbfcd9aae53e926ce5e265a0770093d103d05eacd9
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -193,203 +193,191 @@ pub fn frame_poses(
     let t34 = mul_add(0.7071067811865476, t30, 0.7071067811865475 * t29);
     rotation[0][2][1] = t34;
     rotation[1][2][1] = t34;
-    let t35 = mul_add(0.29552020666133955, -t6, -0.955336489125606 * t1);
-    let t36 = mul_add(0.955336489125606, t6, -0.29552020666133955 * t1);
-    let t37 = mul_add(s_arm_panda_joint1, -t36, c_arm_panda_joint1 * t35);
-    let t38 = mul_add(0.00000000000000006123233995736766, t7, t37);
-    let t39 = mul_add(s_arm_panda_joint1, t35, c_arm_panda_joint1 * t36);
-    let t40 = mul_add(
-        t7,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t37,
-            -s_arm_panda_joint2 * t39,
-        ),
-    );
-    let t41 = mul_add(0.00000000000000006123233995736766, t38, -t40);
-    let t42 = mul_add(
+    let t35 = mul_add(0.955336489125606, t6, -0.29552020666133955 * t1);
+    let t36 = mul_add(0.29552020666133955, -t6, -0.955336489125606 * t1);
+    let t37 = mul_add(0.955336489125606, t8, 0.29552020666133955 * t0);
+    let t38 = mul_add(0.29552020666133955, -t8, 0.955336489125606 * t0);
+    let t39 = mul_add(s_arm_panda_joint1, t36, c_arm_panda_joint1 * t35);
+    let t40 = mul_add(s_arm_panda_joint1, -t35, c_arm_panda_joint1 * t36);
+    let t41 = mul_add(s_arm_panda_joint1, t38, c_arm_panda_joint1 * t37);
+    let t42 = mul_add(s_arm_panda_joint1, -t37, c_arm_panda_joint1 * t38);
+    let t43 = mul_add(
         t7,
         -s_arm_panda_joint2,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t37,
+            t40,
             c_arm_panda_joint2 * t39,
         ),
     );
-    let t43 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t40,
-        mul_add(s_arm_panda_joint3, -t42, c_arm_panda_joint3 * t38),
-    );
-    let t44 = mul_add(0.00000000000000006123233995736766, t41, -t43);
-    let t45 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t40,
-        mul_add(s_arm_panda_joint3, t38, c_arm_panda_joint3 * t42),
-    );
-    let t46 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t43,
-        mul_add(s_arm_panda_joint4, -t45, c_arm_panda_joint4 * t41),
-    );
-    let t47 = mul_add(0.00000000000000006123233995736766, t44, t46);
-    let t48 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t43,
-        mul_add(s_arm_panda_joint4, t41, c_arm_panda_joint4 * t45),
-    );
-    let t49 = mul_add(
-        c_arm_panda_joint5,
-        -t44,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t46,
-            -s_arm_panda_joint5 * t48,
-        ),
-    );
-    let t50 = mul_add(0.00000000000000006123233995736766, t47, -t49);
-    let t51 = mul_add(
-        s_arm_panda_joint5,
-        -t44,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t46,
-            c_arm_panda_joint5 * t48,
-        ),
-    );
-    let t52 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t49,
-        mul_add(s_arm_panda_joint6, -t51, c_arm_panda_joint6 * t47),
-    );
-    let t53 = mul_add(0.00000000000000006123233995736766, t50, -t52);
-    rotation[0][0][2] = t53;
-    rotation[1][0][2] = t53;
-    let t54 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t49,
-        mul_add(s_arm_panda_joint6, t47, c_arm_panda_joint6 * t51),
-    );
-    let t55 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t52,
-        mul_add(s_arm_panda_joint7, -t54, c_arm_panda_joint7 * t50),
-    );
-    let t56 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t52,
-        mul_add(s_arm_panda_joint7, t50, c_arm_panda_joint7 * t54),
-    );
-    let t57 = mul_add(0.7071067811865475, t56, 0.7071067811865476 * t55);
-    rotation[0][0][1] = t57;
-    rotation[1][0][1] = t57;
-    let t58 = mul_add(0.7071067811865476, t56, -0.7071067811865475 * t55);
-    rotation[0][0][0] = t58;
-    rotation[1][0][0] = t58;
-    let t59 = mul_add(0.29552020666133955, -t8, 0.955336489125606 * t0);
-    let t60 = mul_add(0.955336489125606, t8, 0.29552020666133955 * t0);
-    let t61 = mul_add(s_arm_panda_joint1, -t60, c_arm_panda_joint1 * t59);
-    let t62 = mul_add(0.00000000000000006123233995736766, t9, t61);
-    let t63 = mul_add(s_arm_panda_joint1, t59, c_arm_panda_joint1 * t60);
-    let t64 = mul_add(
-        t9,
+    let t44 = mul_add(
+        t7,
         -c_arm_panda_joint2,
         mul_add(
             0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t61,
-            -s_arm_panda_joint2 * t63,
+            t40,
+            -s_arm_panda_joint2 * t39,
         ),
     );
-    let t65 = mul_add(0.00000000000000006123233995736766, t62, -t64);
-    let t66 = mul_add(
+    let t45 = mul_add(0.00000000000000006123233995736766, t7, t40);
+    let t46 = mul_add(
         t9,
         -s_arm_panda_joint2,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t61,
-            c_arm_panda_joint2 * t63,
+            t42,
+            c_arm_panda_joint2 * t41,
         ),
     );
-    let t67 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t64,
-        mul_add(s_arm_panda_joint3, -t66, c_arm_panda_joint3 * t62),
-    );
-    let t68 = mul_add(0.00000000000000006123233995736766, t65, -t67);
-    let t69 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t64,
-        mul_add(s_arm_panda_joint3, t62, c_arm_panda_joint3 * t66),
-    );
-    let t70 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t67,
-        mul_add(s_arm_panda_joint4, -t69, c_arm_panda_joint4 * t65),
-    );
-    let t71 = mul_add(0.00000000000000006123233995736766, t68, t70);
-    let t72 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t67,
-        mul_add(s_arm_panda_joint4, t65, c_arm_panda_joint4 * t69),
-    );
-    let t73 = mul_add(
-        c_arm_panda_joint5,
-        -t68,
+    let t47 = mul_add(
+        t9,
+        -c_arm_panda_joint2,
         mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t70,
-            -s_arm_panda_joint5 * t72,
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t42,
+            -s_arm_panda_joint2 * t41,
         ),
     );
-    let t74 = mul_add(0.00000000000000006123233995736766, t71, -t73);
-    let t75 = mul_add(
+    let t48 = mul_add(0.00000000000000006123233995736766, t9, t42);
+    let t49 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t44,
+        mul_add(s_arm_panda_joint3, t45, c_arm_panda_joint3 * t43),
+    );
+    let t50 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t44,
+        mul_add(s_arm_panda_joint3, -t43, c_arm_panda_joint3 * t45),
+    );
+    let t51 = mul_add(0.00000000000000006123233995736766, t45, -t44);
+    let t52 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t47,
+        mul_add(s_arm_panda_joint3, t48, c_arm_panda_joint3 * t46),
+    );
+    let t53 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t47,
+        mul_add(s_arm_panda_joint3, -t46, c_arm_panda_joint3 * t48),
+    );
+    let t54 = mul_add(0.00000000000000006123233995736766, t48, -t47);
+    let t55 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t50,
+        mul_add(s_arm_panda_joint4, t51, c_arm_panda_joint4 * t49),
+    );
+    let t56 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t50,
+        mul_add(s_arm_panda_joint4, -t49, c_arm_panda_joint4 * t51),
+    );
+    let t57 = mul_add(0.00000000000000006123233995736766, t51, -t50);
+    let t58 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t53,
+        mul_add(s_arm_panda_joint4, t54, c_arm_panda_joint4 * t52),
+    );
+    let t59 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t53,
+        mul_add(s_arm_panda_joint4, -t52, c_arm_panda_joint4 * t54),
+    );
+    let t60 = mul_add(0.00000000000000006123233995736766, t54, -t53);
+    let t61 = mul_add(
         s_arm_panda_joint5,
-        -t68,
+        -t57,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t70,
-            c_arm_panda_joint5 * t72,
+            t56,
+            c_arm_panda_joint5 * t55,
         ),
     );
-    let t76 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t73,
-        mul_add(s_arm_panda_joint6, -t75, c_arm_panda_joint6 * t71),
+    let t62 = mul_add(
+        c_arm_panda_joint5,
+        -t57,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t56,
+            -s_arm_panda_joint5 * t55,
+        ),
     );
-    let t77 = mul_add(0.00000000000000006123233995736766, t74, -t76);
-    rotation[0][1][2] = t77;
-    rotation[1][1][2] = t77;
-    let t78 = mul_add(
+    let t63 = mul_add(0.00000000000000006123233995736766, t57, t56);
+    let t64 = mul_add(
+        s_arm_panda_joint5,
+        -t60,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t59,
+            c_arm_panda_joint5 * t58,
+        ),
+    );
+    let t65 = mul_add(
+        c_arm_panda_joint5,
+        -t60,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t59,
+            -s_arm_panda_joint5 * t58,
+        ),
+    );
+    let t66 = mul_add(0.00000000000000006123233995736766, t60, t59);
+    let t67 = mul_add(
         0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t73,
-        mul_add(s_arm_panda_joint6, t71, c_arm_panda_joint6 * t75),
+        t62,
+        mul_add(s_arm_panda_joint6, t63, c_arm_panda_joint6 * t61),
     );
-    let t79 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t76,
-        mul_add(s_arm_panda_joint7, -t78, c_arm_panda_joint7 * t74),
+    let t68 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t62,
+        mul_add(s_arm_panda_joint6, -t61, c_arm_panda_joint6 * t63),
     );
-    let t80 = mul_add(
+    let t69 = mul_add(0.00000000000000006123233995736766, t63, -t62);
+    let t70 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t65,
+        mul_add(s_arm_panda_joint6, t66, c_arm_panda_joint6 * t64),
+    );
+    let t71 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t65,
+        mul_add(s_arm_panda_joint6, -t64, c_arm_panda_joint6 * t66),
+    );
+    let t72 = mul_add(0.00000000000000006123233995736766, t66, -t65);
+    let t73 = mul_add(
         0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t76,
-        mul_add(s_arm_panda_joint7, t74, c_arm_panda_joint7 * t78),
+        t68,
+        mul_add(s_arm_panda_joint7, t69, c_arm_panda_joint7 * t67),
     );
-    let t81 = mul_add(0.7071067811865475, t80, 0.7071067811865476 * t79);
-    rotation[0][1][1] = t81;
-    rotation[1][1][1] = t81;
-    let t82 = mul_add(0.7071067811865476, t80, -0.7071067811865475 * t79);
-    rotation[0][1][0] = t82;
-    rotation[1][1][0] = t82;
-    let t83 = mul_add(
+    let t74 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t68,
+        mul_add(s_arm_panda_joint7, -t67, c_arm_panda_joint7 * t69),
+    );
+    let t75 = mul_add(0.00000000000000006123233995736766, t69, -t68);
+    rotation[0][0][2] = t75;
+    rotation[1][0][2] = t75;
+    let t76 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t71,
+        mul_add(s_arm_panda_joint7, t72, c_arm_panda_joint7 * t70),
+    );
+    let t77 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t71,
+        mul_add(s_arm_panda_joint7, -t70, c_arm_panda_joint7 * t72),
+    );
+    let t78 = mul_add(0.00000000000000006123233995736766, t72, -t71);
+    rotation[0][1][2] = t78;
+    rotation[1][1][2] = t78;
+    let t79 = mul_add(
         p.arm_panda_joint7_origin_x,
-        t54,
+        t67,
         mul_add(
             p.arm_panda_joint4_origin_x,
-            t45,
+            t49,
             mul_add(
                 p.arm_panda_joint3_origin_y,
-                t40,
+                t44,
                 mul_add(
                     t7,
                     p.arm_panda_joint1_origin_z,
@@ -397,32 +385,32 @@ pub fn frame_poses(
                 ),
             ),
         )
-            + mul_add(p.arm_panda_joint5_origin_y, t46, p.arm_panda_joint5_origin_x * t48),
+            + mul_add(p.arm_panda_joint5_origin_y, t56, p.arm_panda_joint5_origin_x * t55),
     );
-    position[0][0] = mul_add(t53, p.tcp_position_z, t83);
+    position[0][0] = mul_add(t75, p.tcp_position_z, t79);
     position[1][0] = mul_add(
-        t53,
+        t75,
         p.right_finger_position_z,
-        t83
+        t79
             + mul_add(
                 p.arm_panda_finger_joint2_origin_z,
-                t53,
+                t75,
                 mul_add(
                     0.7071067811865476 * arm_panda_finger_joint1,
-                    -t55,
-                    -0.7071067811865475 * arm_panda_finger_joint1 * t56,
+                    -t74,
+                    -0.7071067811865475 * arm_panda_finger_joint1 * t73,
                 ),
             ),
     );
-    let t84 = mul_add(
+    let t80 = mul_add(
         p.arm_panda_joint7_origin_x,
-        t78,
+        t70,
         mul_add(
             p.arm_panda_joint4_origin_x,
-            t69,
+            t52,
             mul_add(
                 p.arm_panda_joint3_origin_y,
-                t64,
+                t47,
                 mul_add(
                     t9,
                     p.arm_panda_joint1_origin_z,
@@ -430,23 +418,35 @@ pub fn frame_poses(
                 ),
             ),
         )
-            + mul_add(p.arm_panda_joint5_origin_y, t70, p.arm_panda_joint5_origin_x * t72),
+            + mul_add(p.arm_panda_joint5_origin_y, t59, p.arm_panda_joint5_origin_x * t58),
     );
-    position[0][1] = mul_add(t77, p.tcp_position_z, t84);
+    position[0][1] = mul_add(t78, p.tcp_position_z, t80);
     position[1][1] = mul_add(
-        t77,
+        t78,
         p.right_finger_position_z,
-        t84
+        t80
             + mul_add(
                 p.arm_panda_finger_joint2_origin_z,
-                t77,
+                t78,
                 mul_add(
                     0.7071067811865476 * arm_panda_finger_joint1,
-                    -t79,
-                    -0.7071067811865475 * arm_panda_finger_joint1 * t80,
+                    -t77,
+                    -0.7071067811865475 * arm_panda_finger_joint1 * t76,
                 ),
             ),
     );
+    let t81 = mul_add(0.7071067811865475, -t74, 0.7071067811865476 * t73);
+    rotation[0][0][0] = t81;
+    rotation[1][0][0] = t81;
+    let t82 = mul_add(0.7071067811865476, t74, 0.7071067811865475 * t73);
+    rotation[0][0][1] = t82;
+    rotation[1][0][1] = t82;
+    let t83 = mul_add(0.7071067811865475, -t77, 0.7071067811865476 * t76);
+    rotation[0][1][0] = t83;
+    rotation[1][1][0] = t83;
+    let t84 = mul_add(0.7071067811865476, t77, 0.7071067811865475 * t76);
+    rotation[0][1][1] = t84;
+    rotation[1][1][1] = t84;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -668,261 +668,261 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][5][12] = t38;
     jacobian[1][5][12] = t38;
     let t39 = mul_add(t33, p.arm_panda_joint7_origin_x, t32);
-    let t40 = mul_add(0.29552020666133955, -t8, -0.955336489125606 * t0);
-    let t41 = mul_add(0.955336489125606, t8, -0.29552020666133955 * t0);
-    let t42 = mul_add(s_arm_panda_joint1, -t41, c_arm_panda_joint1 * t40);
-    let t43 = mul_add(0.00000000000000006123233995736766, t9, t42);
-    jacobian[0][3][7] = t43;
-    jacobian[1][3][7] = t43;
-    let t44 = mul_add(s_arm_panda_joint1, t40, c_arm_panda_joint1 * t41);
-    let t45 = mul_add(
-        t9,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t42,
-            -s_arm_panda_joint2 * t44,
-        ),
-    );
-    let t46 = mul_add(0.00000000000000006123233995736766, t43, -t45);
-    jacobian[0][3][8] = t46;
-    jacobian[1][3][8] = t46;
-    let t47 = mul_add(
-        t9,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t42,
-            c_arm_panda_joint2 * t44,
-        ),
-    );
+    let t40 = mul_add(0.955336489125606, t8, -0.29552020666133955 * t0);
+    let t41 = mul_add(0.29552020666133955, -t8, -0.955336489125606 * t0);
+    let t42 = mul_add(0.955336489125606, t10, 0.29552020666133955 * t5);
+    let t43 = mul_add(0.29552020666133955, -t10, 0.955336489125606 * t5);
+    let t44 = mul_add(s_arm_panda_joint1, t41, c_arm_panda_joint1 * t40);
+    let t45 = mul_add(s_arm_panda_joint1, -t40, c_arm_panda_joint1 * t41);
+    let t46 = mul_add(s_arm_panda_joint1, t43, c_arm_panda_joint1 * t42);
+    let t47 = mul_add(s_arm_panda_joint1, -t42, c_arm_panda_joint1 * t43);
     let t48 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t45,
-        mul_add(s_arm_panda_joint3, -t47, c_arm_panda_joint3 * t43),
-    );
-    let t49 = mul_add(0.00000000000000006123233995736766, t46, -t48);
-    jacobian[0][3][9] = t49;
-    jacobian[1][3][9] = t49;
-    let t50 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t45,
-        mul_add(s_arm_panda_joint3, t43, c_arm_panda_joint3 * t47),
-    );
-    let t51 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t48,
-        mul_add(s_arm_panda_joint4, -t50, c_arm_panda_joint4 * t46),
-    );
-    let t52 = mul_add(0.00000000000000006123233995736766, t49, t51);
-    jacobian[0][3][10] = t52;
-    jacobian[1][3][10] = t52;
-    let t53 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t48,
-        mul_add(s_arm_panda_joint4, t46, c_arm_panda_joint4 * t50),
-    );
-    let t54 = mul_add(
-        c_arm_panda_joint5,
-        -t49,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t51,
-            -s_arm_panda_joint5 * t53,
-        ),
-    );
-    let t55 = mul_add(0.00000000000000006123233995736766, t52, -t54);
-    jacobian[0][3][11] = t55;
-    jacobian[1][3][11] = t55;
-    let t56 = mul_add(
-        s_arm_panda_joint5,
-        -t49,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t51,
-            c_arm_panda_joint5 * t53,
-        ),
-    );
-    let t57 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t54,
-        mul_add(s_arm_panda_joint6, -t56, c_arm_panda_joint6 * t52),
-    );
-    let t58 = mul_add(0.00000000000000006123233995736766, t55, -t57);
-    jacobian[0][3][12] = t58;
-    jacobian[1][3][12] = t58;
-    let t59 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t54,
-        mul_add(s_arm_panda_joint6, t52, c_arm_panda_joint6 * t56),
-    );
-    let t60 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t57,
-        mul_add(s_arm_panda_joint7, -t59, c_arm_panda_joint7 * t55),
-    );
-    let t61 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t57,
-        mul_add(s_arm_panda_joint7, t55, c_arm_panda_joint7 * t59),
-    );
-    jacobian[1][0][13] = -mul_add(0.7071067811865475, t61, 0.7071067811865476 * t60);
-    let t62 = mul_add(0.29552020666133955, -t10, 0.955336489125606 * t5);
-    let t63 = mul_add(0.955336489125606, t10, 0.29552020666133955 * t5);
-    let t64 = mul_add(s_arm_panda_joint1, -t63, c_arm_panda_joint1 * t62);
-    let t65 = mul_add(0.00000000000000006123233995736766, t11, t64);
-    jacobian[0][4][7] = t65;
-    jacobian[1][4][7] = t65;
-    let t66 = mul_add(s_arm_panda_joint1, t62, c_arm_panda_joint1 * t63);
-    let t67 = mul_add(
-        t11,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t64,
-            -s_arm_panda_joint2 * t66,
-        ),
-    );
-    let t68 = mul_add(0.00000000000000006123233995736766, t65, -t67);
-    jacobian[0][4][8] = t68;
-    jacobian[1][4][8] = t68;
-    let t69 = mul_add(
-        t11,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t64,
-            c_arm_panda_joint2 * t66,
-        ),
-    );
-    let t70 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t67,
-        mul_add(s_arm_panda_joint3, -t69, c_arm_panda_joint3 * t65),
-    );
-    let t71 = mul_add(0.00000000000000006123233995736766, t68, -t70);
-    jacobian[0][4][9] = t71;
-    jacobian[1][4][9] = t71;
-    let t72 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t67,
-        mul_add(s_arm_panda_joint3, t65, c_arm_panda_joint3 * t69),
-    );
-    let t73 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t70,
-        mul_add(s_arm_panda_joint4, -t72, c_arm_panda_joint4 * t68),
-    );
-    let t74 = mul_add(0.00000000000000006123233995736766, t71, t73);
-    jacobian[0][4][10] = t74;
-    jacobian[1][4][10] = t74;
-    let t75 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t70,
-        mul_add(s_arm_panda_joint4, t68, c_arm_panda_joint4 * t72),
-    );
-    let t76 = mul_add(
-        c_arm_panda_joint5,
-        -t71,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t73,
-            -s_arm_panda_joint5 * t75,
-        ),
-    );
-    let t77 = mul_add(0.00000000000000006123233995736766, t74, -t76);
-    jacobian[0][4][11] = t77;
-    jacobian[1][4][11] = t77;
-    let t78 = mul_add(
-        s_arm_panda_joint5,
-        -t71,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t73,
-            c_arm_panda_joint5 * t75,
-        ),
-    );
-    let t79 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t76,
-        mul_add(s_arm_panda_joint6, -t78, c_arm_panda_joint6 * t74),
-    );
-    let t80 = mul_add(0.00000000000000006123233995736766, t77, -t79);
-    jacobian[0][4][12] = t80;
-    jacobian[1][4][12] = t80;
-    let t81 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t76,
-        mul_add(s_arm_panda_joint6, t74, c_arm_panda_joint6 * t78),
-    );
-    let t82 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t79,
-        mul_add(s_arm_panda_joint7, -t81, c_arm_panda_joint7 * t77),
-    );
-    let t83 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t79,
-        mul_add(s_arm_panda_joint7, t77, c_arm_panda_joint7 * t81),
-    );
-    jacobian[1][1][13] = -mul_add(0.7071067811865475, t83, 0.7071067811865476 * t82);
-    let t84 = mul_add(
         t9,
         p.arm_panda_joint1_origin_z,
         x + mul_add(t9, p.arm_mount_z, t8 * p.arm_mount_x),
     );
-    let t85 = mul_add(
+    let t49 = mul_add(
         t11,
         p.arm_panda_joint1_origin_z,
         y + mul_add(t11, p.arm_mount_z, t10 * p.arm_mount_x),
     );
-    let t86 = mul_add(p.arm_panda_joint3_origin_y, t45, t84);
-    let t87 = mul_add(p.arm_panda_joint3_origin_y, t67, t85);
-    let t88 = mul_add(p.arm_panda_joint4_origin_x, t50, t86);
-    let t89 = mul_add(p.arm_panda_joint4_origin_x, t72, t87);
-    let t90 = t88 + mul_add(p.arm_panda_joint5_origin_y, t51, p.arm_panda_joint5_origin_x * t53);
-    let t91 = t89 + mul_add(p.arm_panda_joint5_origin_y, t73, p.arm_panda_joint5_origin_x * t75);
-    let t92 = mul_add(p.arm_panda_joint7_origin_x, t59, t90);
-    let t93 = mul_add(p.arm_panda_joint7_origin_x, t81, t91);
-    let t94 = mul_add(t58, p.tcp_position_z, t92);
-    let t95 = mul_add(t80, p.tcp_position_z, t93);
+    let t50 = mul_add(
+        t9,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t45,
+            c_arm_panda_joint2 * t44,
+        ),
+    );
+    let t51 = mul_add(
+        t9,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t45,
+            -s_arm_panda_joint2 * t44,
+        ),
+    );
+    let t52 = mul_add(0.00000000000000006123233995736766, t9, t45);
+    jacobian[0][3][7] = t52;
+    jacobian[1][3][7] = t52;
+    let t53 = mul_add(
+        t11,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t47,
+            c_arm_panda_joint2 * t46,
+        ),
+    );
+    let t54 = mul_add(
+        t11,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t47,
+            -s_arm_panda_joint2 * t46,
+        ),
+    );
+    let t55 = mul_add(0.00000000000000006123233995736766, t11, t47);
+    jacobian[0][4][7] = t55;
+    jacobian[1][4][7] = t55;
+    let t56 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t51,
+        mul_add(s_arm_panda_joint3, t52, c_arm_panda_joint3 * t50),
+    );
+    let t57 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t51,
+        mul_add(s_arm_panda_joint3, -t50, c_arm_panda_joint3 * t52),
+    );
+    let t58 = mul_add(0.00000000000000006123233995736766, t52, -t51);
+    jacobian[0][3][8] = t58;
+    jacobian[1][3][8] = t58;
+    let t59 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t54,
+        mul_add(s_arm_panda_joint3, t55, c_arm_panda_joint3 * t53),
+    );
+    let t60 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t54,
+        mul_add(s_arm_panda_joint3, -t53, c_arm_panda_joint3 * t55),
+    );
+    let t61 = mul_add(0.00000000000000006123233995736766, t55, -t54);
+    jacobian[0][4][8] = t61;
+    jacobian[1][4][8] = t61;
+    let t62 = mul_add(p.arm_panda_joint3_origin_y, t51, t48);
+    let t63 = mul_add(p.arm_panda_joint3_origin_y, t54, t49);
+    let t64 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t57,
+        mul_add(s_arm_panda_joint4, t58, c_arm_panda_joint4 * t56),
+    );
+    let t65 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t57,
+        mul_add(s_arm_panda_joint4, -t56, c_arm_panda_joint4 * t58),
+    );
+    let t66 = mul_add(0.00000000000000006123233995736766, t58, -t57);
+    jacobian[0][3][9] = t66;
+    jacobian[1][3][9] = t66;
+    let t67 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t60,
+        mul_add(s_arm_panda_joint4, t61, c_arm_panda_joint4 * t59),
+    );
+    let t68 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t60,
+        mul_add(s_arm_panda_joint4, -t59, c_arm_panda_joint4 * t61),
+    );
+    let t69 = mul_add(0.00000000000000006123233995736766, t61, -t60);
+    jacobian[0][4][9] = t69;
+    jacobian[1][4][9] = t69;
+    let t70 = mul_add(p.arm_panda_joint4_origin_x, t56, t62);
+    let t71 = mul_add(p.arm_panda_joint4_origin_x, t59, t63);
+    let t72 = mul_add(
+        s_arm_panda_joint5,
+        -t66,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t65,
+            c_arm_panda_joint5 * t64,
+        ),
+    );
+    let t73 = mul_add(
+        c_arm_panda_joint5,
+        -t66,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t65,
+            -s_arm_panda_joint5 * t64,
+        ),
+    );
+    let t74 = mul_add(0.00000000000000006123233995736766, t66, t65);
+    jacobian[0][3][10] = t74;
+    jacobian[1][3][10] = t74;
+    let t75 = mul_add(
+        s_arm_panda_joint5,
+        -t69,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t68,
+            c_arm_panda_joint5 * t67,
+        ),
+    );
+    let t76 = mul_add(
+        c_arm_panda_joint5,
+        -t69,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t68,
+            -s_arm_panda_joint5 * t67,
+        ),
+    );
+    let t77 = mul_add(0.00000000000000006123233995736766, t69, t68);
+    jacobian[0][4][10] = t77;
+    jacobian[1][4][10] = t77;
+    let t78 = t70 + mul_add(p.arm_panda_joint5_origin_y, t65, p.arm_panda_joint5_origin_x * t64);
+    let t79 = t71 + mul_add(p.arm_panda_joint5_origin_y, t68, p.arm_panda_joint5_origin_x * t67);
+    let t80 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t73,
+        mul_add(s_arm_panda_joint6, t74, c_arm_panda_joint6 * t72),
+    );
+    let t81 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t73,
+        mul_add(s_arm_panda_joint6, -t72, c_arm_panda_joint6 * t74),
+    );
+    let t82 = mul_add(0.00000000000000006123233995736766, t74, -t73);
+    jacobian[0][3][11] = t82;
+    jacobian[1][3][11] = t82;
+    let t83 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t76,
+        mul_add(s_arm_panda_joint6, t77, c_arm_panda_joint6 * t75),
+    );
+    let t84 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t76,
+        mul_add(s_arm_panda_joint6, -t75, c_arm_panda_joint6 * t77),
+    );
+    let t85 = mul_add(0.00000000000000006123233995736766, t77, -t76);
+    jacobian[0][4][11] = t85;
+    jacobian[1][4][11] = t85;
+    let t86 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t81,
+        mul_add(s_arm_panda_joint7, t82, c_arm_panda_joint7 * t80),
+    );
+    let t87 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t81,
+        mul_add(s_arm_panda_joint7, -t80, c_arm_panda_joint7 * t82),
+    );
+    jacobian[1][0][13] = -mul_add(0.7071067811865476, t87, 0.7071067811865475 * t86);
+    let t88 = mul_add(0.00000000000000006123233995736766, t82, -t81);
+    jacobian[0][3][12] = t88;
+    jacobian[1][3][12] = t88;
+    let t89 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t84,
+        mul_add(s_arm_panda_joint7, t85, c_arm_panda_joint7 * t83),
+    );
+    let t90 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t84,
+        mul_add(s_arm_panda_joint7, -t83, c_arm_panda_joint7 * t85),
+    );
+    jacobian[1][1][13] = -mul_add(0.7071067811865476, t90, 0.7071067811865475 * t89);
+    let t91 = mul_add(0.00000000000000006123233995736766, t85, -t84);
+    jacobian[0][4][12] = t91;
+    jacobian[1][4][12] = t91;
+    let t92 = mul_add(p.arm_panda_joint7_origin_x, t80, t78);
+    let t93 = mul_add(p.arm_panda_joint7_origin_x, t83, t79);
+    let t94 = mul_add(t88, p.tcp_position_z, t92);
+    let t95 = mul_add(t91, p.tcp_position_z, t93);
     let t96 = mul_add(t38, p.tcp_position_z, t39);
     let t97 = -t92 + t94;
     let t98 = -t93 + t95;
-    jacobian[0][2][12] = mul_add(t80, -t97, t58 * t98);
+    jacobian[0][2][12] = mul_add(t91, -t97, t88 * t98);
     let t99 = -t39 + t96;
-    jacobian[0][0][12] = mul_add(t38, -t98, t80 * t99);
-    jacobian[0][1][12] = mul_add(t58, -t99, t38 * t97);
-    let t100 = -t90 + t94;
-    let t101 = -t91 + t95;
-    jacobian[0][2][10] = mul_add(t74, -t100, t52 * t101);
-    jacobian[0][2][11] = mul_add(t77, -t100, t55 * t101);
+    jacobian[0][0][12] = mul_add(t38, -t98, t91 * t99);
+    jacobian[0][1][12] = mul_add(t88, -t99, t38 * t97);
+    let t100 = -t78 + t94;
+    let t101 = -t79 + t95;
+    jacobian[0][2][10] = mul_add(t77, -t100, t74 * t101);
+    jacobian[0][2][11] = mul_add(t85, -t100, t82 * t101);
     let t102 = -t32 + t96;
-    jacobian[0][0][10] = mul_add(t31, -t101, t74 * t102);
-    jacobian[0][0][11] = mul_add(t35, -t101, t77 * t102);
-    jacobian[0][1][10] = mul_add(t52, -t102, t31 * t100);
-    jacobian[0][1][11] = mul_add(t55, -t102, t35 * t100);
-    let t103 = -t88 + t94;
-    let t104 = -t89 + t95;
-    jacobian[0][2][9] = mul_add(t71, -t103, t49 * t104);
+    jacobian[0][0][10] = mul_add(t31, -t101, t77 * t102);
+    jacobian[0][0][11] = mul_add(t35, -t101, t85 * t102);
+    jacobian[0][1][10] = mul_add(t74, -t102, t31 * t100);
+    jacobian[0][1][11] = mul_add(t82, -t102, t35 * t100);
+    let t103 = -t70 + t94;
+    let t104 = -t71 + t95;
+    jacobian[0][2][9] = mul_add(t69, -t103, t66 * t104);
     let t105 = -t28 + t96;
-    jacobian[0][0][9] = mul_add(t27, -t104, t71 * t105);
-    jacobian[0][1][9] = mul_add(t49, -t105, t27 * t103);
-    let t106 = -t86 + t94;
-    let t107 = -t87 + t95;
-    jacobian[0][2][8] = mul_add(t68, -t106, t46 * t107);
+    jacobian[0][0][9] = mul_add(t27, -t104, t69 * t105);
+    jacobian[0][1][9] = mul_add(t66, -t105, t27 * t103);
+    let t106 = -t62 + t94;
+    let t107 = -t63 + t95;
+    jacobian[0][2][8] = mul_add(t61, -t106, t58 * t107);
     let t108 = -t24 + t96;
-    jacobian[0][0][8] = mul_add(t23, -t107, t68 * t108);
-    jacobian[0][1][8] = mul_add(t46, -t108, t23 * t106);
-    let t109 = -t84 + t94;
-    let t110 = -t85 + t95;
+    jacobian[0][0][8] = mul_add(t23, -t107, t61 * t108);
+    jacobian[0][1][8] = mul_add(t58, -t108, t23 * t106);
+    let t109 = -t48 + t94;
+    let t110 = -t49 + t95;
     jacobian[0][2][6] = mul_add(t11, -t109, t9 * t110);
-    jacobian[0][2][7] = mul_add(t65, -t109, t43 * t110);
+    jacobian[0][2][7] = mul_add(t55, -t109, t52 * t110);
     let t111 = -t17 + t96;
     jacobian[0][0][6] = mul_add(t110, -t6, t11 * t111);
-    jacobian[0][0][7] = mul_add(t20, -t110, t65 * t111);
+    jacobian[0][0][7] = mul_add(t20, -t110, t55 * t111);
     jacobian[0][1][6] = mul_add(t9, -t111, t109 * t6);
-    jacobian[0][1][7] = mul_add(t43, -t111, t20 * t109);
+    jacobian[0][1][7] = mul_add(t52, -t111, t20 * t109);
     let t112 = -x + t94;
     jacobian[0][1][3] = t112;
     let t113 = -y + t95;
@@ -935,30 +935,30 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][1][4] = -c_yaw * t114;
     jacobian[0][1][5] = mul_add(t114, t0, s_roll * t112);
     let t115 = mul_add(
-        t58,
+        t88,
         p.right_finger_position_z,
         t92
             + mul_add(
                 p.arm_panda_finger_joint2_origin_z,
-                t58,
+                t88,
                 mul_add(
                     0.7071067811865476 * arm_panda_finger_joint1,
-                    -t60,
-                    -0.7071067811865475 * arm_panda_finger_joint1 * t61,
+                    -t87,
+                    -0.7071067811865475 * arm_panda_finger_joint1 * t86,
                 ),
             ),
     );
     let t116 = mul_add(
-        t80,
+        t91,
         p.right_finger_position_z,
         t93
             + mul_add(
                 p.arm_panda_finger_joint2_origin_z,
-                t80,
+                t91,
                 mul_add(
                     0.7071067811865476 * arm_panda_finger_joint1,
-                    -t82,
-                    -0.7071067811865475 * arm_panda_finger_joint1 * t83,
+                    -t90,
+                    -0.7071067811865475 * arm_panda_finger_joint1 * t89,
                 ),
             ),
     );
@@ -978,40 +978,40 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     );
     let t118 = -t92 + t115;
     let t119 = -t93 + t116;
-    jacobian[1][2][12] = mul_add(t80, -t118, t58 * t119);
+    jacobian[1][2][12] = mul_add(t91, -t118, t88 * t119);
     let t120 = -t39 + t117;
-    jacobian[1][0][12] = mul_add(t38, -t119, t80 * t120);
-    jacobian[1][1][12] = mul_add(t58, -t120, t38 * t118);
-    let t121 = -t90 + t115;
-    let t122 = -t91 + t116;
-    jacobian[1][2][10] = mul_add(t74, -t121, t52 * t122);
-    jacobian[1][2][11] = mul_add(t77, -t121, t55 * t122);
+    jacobian[1][0][12] = mul_add(t38, -t119, t91 * t120);
+    jacobian[1][1][12] = mul_add(t88, -t120, t38 * t118);
+    let t121 = -t78 + t115;
+    let t122 = -t79 + t116;
+    jacobian[1][2][10] = mul_add(t77, -t121, t74 * t122);
+    jacobian[1][2][11] = mul_add(t85, -t121, t82 * t122);
     let t123 = -t32 + t117;
-    jacobian[1][0][10] = mul_add(t31, -t122, t74 * t123);
-    jacobian[1][0][11] = mul_add(t35, -t122, t77 * t123);
-    jacobian[1][1][10] = mul_add(t52, -t123, t31 * t121);
-    jacobian[1][1][11] = mul_add(t55, -t123, t35 * t121);
-    let t124 = -t88 + t115;
-    let t125 = -t89 + t116;
-    jacobian[1][2][9] = mul_add(t71, -t124, t49 * t125);
+    jacobian[1][0][10] = mul_add(t31, -t122, t77 * t123);
+    jacobian[1][0][11] = mul_add(t35, -t122, t85 * t123);
+    jacobian[1][1][10] = mul_add(t74, -t123, t31 * t121);
+    jacobian[1][1][11] = mul_add(t82, -t123, t35 * t121);
+    let t124 = -t70 + t115;
+    let t125 = -t71 + t116;
+    jacobian[1][2][9] = mul_add(t69, -t124, t66 * t125);
     let t126 = -t28 + t117;
-    jacobian[1][0][9] = mul_add(t27, -t125, t71 * t126);
-    jacobian[1][1][9] = mul_add(t49, -t126, t27 * t124);
-    let t127 = -t86 + t115;
-    let t128 = -t87 + t116;
-    jacobian[1][2][8] = mul_add(t68, -t127, t46 * t128);
+    jacobian[1][0][9] = mul_add(t27, -t125, t69 * t126);
+    jacobian[1][1][9] = mul_add(t66, -t126, t27 * t124);
+    let t127 = -t62 + t115;
+    let t128 = -t63 + t116;
+    jacobian[1][2][8] = mul_add(t61, -t127, t58 * t128);
     let t129 = -t24 + t117;
-    jacobian[1][0][8] = mul_add(t23, -t128, t68 * t129);
-    jacobian[1][1][8] = mul_add(t46, -t129, t23 * t127);
-    let t130 = -t84 + t115;
-    let t131 = -t85 + t116;
+    jacobian[1][0][8] = mul_add(t23, -t128, t61 * t129);
+    jacobian[1][1][8] = mul_add(t58, -t129, t23 * t127);
+    let t130 = -t48 + t115;
+    let t131 = -t49 + t116;
     jacobian[1][2][6] = mul_add(t11, -t130, t9 * t131);
-    jacobian[1][2][7] = mul_add(t65, -t130, t43 * t131);
+    jacobian[1][2][7] = mul_add(t55, -t130, t52 * t131);
     let t132 = -t17 + t117;
     jacobian[1][0][6] = mul_add(t131, -t6, t11 * t132);
-    jacobian[1][0][7] = mul_add(t20, -t131, t65 * t132);
+    jacobian[1][0][7] = mul_add(t20, -t131, t55 * t132);
     jacobian[1][1][6] = mul_add(t9, -t132, t130 * t6);
-    jacobian[1][1][7] = mul_add(t43, -t132, t20 * t130);
+    jacobian[1][1][7] = mul_add(t52, -t132, t20 * t130);
     let t133 = -x + t115;
     jacobian[1][1][3] = t133;
     let t134 = -y + t116;
@@ -1181,246 +1181,246 @@ pub fn frame_velocities(
             -0.7071067811865475 * t37 * arm_panda_finger_joint1,
         ),
     );
-    let t41 = mul_add(0.29552020666133955, -t6, -0.955336489125606 * t1);
-    let t42 = mul_add(0.955336489125606, t6, -0.29552020666133955 * t1);
-    let t43 = mul_add(s_arm_panda_joint1, -t42, c_arm_panda_joint1 * t41);
-    let t44 = mul_add(0.00000000000000006123233995736766, t7, t43);
-    let t45 = mul_add(s_arm_panda_joint1, t41, c_arm_panda_joint1 * t42);
-    let t46 = mul_add(
-        t7,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t43,
-            -s_arm_panda_joint2 * t45,
-        ),
-    );
-    let t47 = p.arm_panda_joint3_origin_y * t46;
-    let t48 = mul_add(0.00000000000000006123233995736766, t44, -t46);
-    let t49 = mul_add(
+    let t41 = mul_add(0.955336489125606, t6, -0.29552020666133955 * t1);
+    let t42 = mul_add(0.29552020666133955, -t6, -0.955336489125606 * t1);
+    let t43 = mul_add(0.955336489125606, t8, 0.29552020666133955 * t0);
+    let t44 = mul_add(0.29552020666133955, -t8, 0.955336489125606 * t0);
+    let t45 = mul_add(t7, p.arm_mount_z, t6 * p.arm_mount_x);
+    let t46 = mul_add(t9, p.arm_mount_z, t8 * p.arm_mount_x);
+    let t47 = mul_add(s_arm_panda_joint1, t42, c_arm_panda_joint1 * t41);
+    let t48 = mul_add(s_arm_panda_joint1, -t41, c_arm_panda_joint1 * t42);
+    let t49 = mul_add(s_arm_panda_joint1, t44, c_arm_panda_joint1 * t43);
+    let t50 = mul_add(s_arm_panda_joint1, -t43, c_arm_panda_joint1 * t44);
+    let t51 = mul_add(
         t7,
         -s_arm_panda_joint2,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t43,
-            c_arm_panda_joint2 * t45,
+            t48,
+            c_arm_panda_joint2 * t47,
         ),
     );
-    let t50 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t46,
-        mul_add(s_arm_panda_joint3, -t49, c_arm_panda_joint3 * t44),
-    );
-    let t51 = mul_add(0.00000000000000006123233995736766, t48, -t50);
     let t52 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t46,
-        mul_add(s_arm_panda_joint3, t44, c_arm_panda_joint3 * t49),
-    );
-    let t53 = p.arm_panda_joint4_origin_x * t52;
-    let t54 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t50,
-        mul_add(s_arm_panda_joint4, -t52, c_arm_panda_joint4 * t48),
-    );
-    let t55 = mul_add(0.00000000000000006123233995736766, t51, t54);
-    let t56 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t50,
-        mul_add(s_arm_panda_joint4, t48, c_arm_panda_joint4 * t52),
-    );
-    let t57 = mul_add(
-        c_arm_panda_joint5,
-        -t51,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t54,
-            -s_arm_panda_joint5 * t56,
-        ),
-    );
-    let t58 = mul_add(0.00000000000000006123233995736766, t55, -t57);
-    let t59 = mul_add(
-        s_arm_panda_joint5,
-        -t51,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t54,
-            c_arm_panda_joint5 * t56,
-        ),
-    );
-    let t60 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t57,
-        mul_add(s_arm_panda_joint6, -t59, c_arm_panda_joint6 * t55),
-    );
-    let t61 = mul_add(0.00000000000000006123233995736766, t58, -t60);
-    let t62 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t57,
-        mul_add(s_arm_panda_joint6, t55, c_arm_panda_joint6 * t59),
-    );
-    let t63 = p.arm_panda_joint7_origin_x * t62;
-    let t64 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t60,
-        mul_add(s_arm_panda_joint7, -t62, c_arm_panda_joint7 * t58),
-    );
-    let t65 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t60,
-        mul_add(s_arm_panda_joint7, t58, c_arm_panda_joint7 * t62),
-    );
-    let t66 = mul_add(0.29552020666133955, -t8, 0.955336489125606 * t0);
-    let t67 = mul_add(0.955336489125606, t8, 0.29552020666133955 * t0);
-    let t68 = mul_add(s_arm_panda_joint1, -t67, c_arm_panda_joint1 * t66);
-    let t69 = mul_add(0.00000000000000006123233995736766, t9, t68);
-    let t70 = mul_add(s_arm_panda_joint1, t66, c_arm_panda_joint1 * t67);
-    let t71 = mul_add(
-        t9,
+        t7,
         -c_arm_panda_joint2,
         mul_add(
             0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t68,
-            -s_arm_panda_joint2 * t70,
+            t48,
+            -s_arm_panda_joint2 * t47,
         ),
     );
-    let t72 = p.arm_panda_joint3_origin_y * t71;
-    let t73 = mul_add(0.00000000000000006123233995736766, t69, -t71);
-    let t74 = mul_add(
+    let t53 = p.arm_panda_joint3_origin_y * t52;
+    let t54 = mul_add(0.00000000000000006123233995736766, t7, t48);
+    let t55 = mul_add(
         t9,
         -s_arm_panda_joint2,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t68,
-            c_arm_panda_joint2 * t70,
+            t50,
+            c_arm_panda_joint2 * t49,
         ),
     );
-    let t75 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t71,
-        mul_add(s_arm_panda_joint3, -t74, c_arm_panda_joint3 * t69),
-    );
-    let t76 = mul_add(0.00000000000000006123233995736766, t73, -t75);
-    let t77 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t71,
-        mul_add(s_arm_panda_joint3, t69, c_arm_panda_joint3 * t74),
-    );
-    let t78 = p.arm_panda_joint4_origin_x * t77;
-    let t79 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t75,
-        mul_add(s_arm_panda_joint4, -t77, c_arm_panda_joint4 * t73),
-    );
-    let t80 = mul_add(0.00000000000000006123233995736766, t76, t79);
-    let t81 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t75,
-        mul_add(s_arm_panda_joint4, t73, c_arm_panda_joint4 * t77),
-    );
-    let t82 = mul_add(
-        c_arm_panda_joint5,
-        -t76,
+    let t56 = mul_add(
+        t9,
+        -c_arm_panda_joint2,
         mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t79,
-            -s_arm_panda_joint5 * t81,
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t50,
+            -s_arm_panda_joint2 * t49,
         ),
     );
-    let t83 = mul_add(0.00000000000000006123233995736766, t80, -t82);
-    let t84 = mul_add(
+    let t57 = p.arm_panda_joint3_origin_y * t56;
+    let t58 = mul_add(0.00000000000000006123233995736766, t9, t50);
+    let t59 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t52,
+        mul_add(s_arm_panda_joint3, t54, c_arm_panda_joint3 * t51),
+    );
+    let t60 = p.arm_panda_joint4_origin_x * t59;
+    let t61 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t52,
+        mul_add(s_arm_panda_joint3, -t51, c_arm_panda_joint3 * t54),
+    );
+    let t62 = mul_add(0.00000000000000006123233995736766, t54, -t52);
+    let t63 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t56,
+        mul_add(s_arm_panda_joint3, t58, c_arm_panda_joint3 * t55),
+    );
+    let t64 = p.arm_panda_joint4_origin_x * t63;
+    let t65 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t56,
+        mul_add(s_arm_panda_joint3, -t55, c_arm_panda_joint3 * t58),
+    );
+    let t66 = mul_add(0.00000000000000006123233995736766, t58, -t56);
+    let t67 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t61,
+        mul_add(s_arm_panda_joint4, t62, c_arm_panda_joint4 * t59),
+    );
+    let t68 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t61,
+        mul_add(s_arm_panda_joint4, -t59, c_arm_panda_joint4 * t62),
+    );
+    let t69 = mul_add(0.00000000000000006123233995736766, t62, -t61);
+    let t70 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t65,
+        mul_add(s_arm_panda_joint4, t66, c_arm_panda_joint4 * t63),
+    );
+    let t71 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t65,
+        mul_add(s_arm_panda_joint4, -t63, c_arm_panda_joint4 * t66),
+    );
+    let t72 = mul_add(0.00000000000000006123233995736766, t66, -t65);
+    let t73 = mul_add(
         s_arm_panda_joint5,
-        -t76,
+        -t69,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t79,
-            c_arm_panda_joint5 * t81,
+            t68,
+            c_arm_panda_joint5 * t67,
         ),
     );
-    let t85 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t82,
-        mul_add(s_arm_panda_joint6, -t84, c_arm_panda_joint6 * t80),
+    let t74 = mul_add(
+        c_arm_panda_joint5,
+        -t69,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t68,
+            -s_arm_panda_joint5 * t67,
+        ),
     );
-    let t86 = mul_add(0.00000000000000006123233995736766, t83, -t85);
-    let t87 = mul_add(
+    let t75 = mul_add(0.00000000000000006123233995736766, t69, t68);
+    let t76 = mul_add(
+        s_arm_panda_joint5,
+        -t72,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t71,
+            c_arm_panda_joint5 * t70,
+        ),
+    );
+    let t77 = mul_add(
+        c_arm_panda_joint5,
+        -t72,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t71,
+            -s_arm_panda_joint5 * t70,
+        ),
+    );
+    let t78 = mul_add(0.00000000000000006123233995736766, t72, t71);
+    let t79 = mul_add(p.arm_panda_joint5_origin_y, t68, p.arm_panda_joint5_origin_x * t67);
+    let t80 = mul_add(p.arm_panda_joint5_origin_y, t71, p.arm_panda_joint5_origin_x * t70);
+    let t81 = mul_add(
         0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t82,
-        mul_add(s_arm_panda_joint6, t80, c_arm_panda_joint6 * t84),
+        t74,
+        mul_add(s_arm_panda_joint6, t75, c_arm_panda_joint6 * t73),
     );
-    let t88 = p.arm_panda_joint7_origin_x * t87;
+    let t82 = p.arm_panda_joint7_origin_x * t81;
+    let t83 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t74,
+        mul_add(s_arm_panda_joint6, -t73, c_arm_panda_joint6 * t75),
+    );
+    let t84 = mul_add(0.00000000000000006123233995736766, t75, -t74);
+    let t85 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t77,
+        mul_add(s_arm_panda_joint6, t78, c_arm_panda_joint6 * t76),
+    );
+    let t86 = p.arm_panda_joint7_origin_x * t85;
+    let t87 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t77,
+        mul_add(s_arm_panda_joint6, -t76, c_arm_panda_joint6 * t78),
+    );
+    let t88 = mul_add(0.00000000000000006123233995736766, t78, -t77);
     let t89 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t85,
-        mul_add(s_arm_panda_joint7, -t87, c_arm_panda_joint7 * t83),
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t83,
+        mul_add(s_arm_panda_joint7, t84, c_arm_panda_joint7 * t81),
     );
     let t90 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t85,
-        mul_add(s_arm_panda_joint7, t83, c_arm_panda_joint7 * t87),
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t83,
+        mul_add(s_arm_panda_joint7, -t81, c_arm_panda_joint7 * t84),
     );
-    let t91 = mul_add(t7, p.arm_mount_z, t6 * p.arm_mount_x);
-    let t92 = mul_add(t9, p.arm_mount_z, t8 * p.arm_mount_x);
-    let t93 = mul_add(p.arm_panda_joint5_origin_y, t54, p.arm_panda_joint5_origin_x * t56);
-    let t94 = mul_add(p.arm_panda_joint5_origin_y, t79, p.arm_panda_joint5_origin_x * t81);
+    let t91 = mul_add(0.00000000000000006123233995736766, t84, -t83);
+    let t92 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t87,
+        mul_add(s_arm_panda_joint7, t88, c_arm_panda_joint7 * t85),
+    );
+    let t93 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t87,
+        mul_add(s_arm_panda_joint7, -t85, c_arm_panda_joint7 * t88),
+    );
+    let t94 = mul_add(0.00000000000000006123233995736766, t88, -t87);
     let t95 = mul_add(
         p.arm_panda_finger_joint2_origin_z,
-        t61,
+        t91,
         mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            -t64,
-            -0.7071067811865475 * arm_panda_finger_joint1 * t65,
+            -t90,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t89,
         ),
     );
     let t96 = mul_add(
         p.arm_panda_finger_joint2_origin_z,
-        t86,
+        t94,
         mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            -t89,
-            -0.7071067811865475 * arm_panda_finger_joint1 * t90,
+            -t93,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t92,
         ),
     );
     let t97 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     let t98 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
     let t99 = mul_add(s_roll, pitch_dot, yaw_dot);
-    let t100 = mul_add(arm_panda_joint2_dot, t44, mul_add(t7, arm_panda_joint1_dot, t97));
-    let t101 = mul_add(arm_panda_joint2_dot, t69, mul_add(t9, arm_panda_joint1_dot, t98));
+    let t100 = mul_add(arm_panda_joint2_dot, t54, mul_add(t7, arm_panda_joint1_dot, t97));
+    let t101 = mul_add(arm_panda_joint2_dot, t58, mul_add(t9, arm_panda_joint1_dot, t98));
     let t102 = mul_add(arm_panda_joint2_dot, t20, mul_add(arm_panda_joint1_dot, t4, t99));
-    let t103 = mul_add(arm_panda_joint3_dot, t48, t100);
-    let t104 = mul_add(arm_panda_joint3_dot, t73, t101);
+    let t103 = mul_add(arm_panda_joint3_dot, t62, t100);
+    let t104 = mul_add(arm_panda_joint3_dot, t66, t101);
     let t105 = mul_add(arm_panda_joint3_dot, t24, t102);
-    let t106 = mul_add(arm_panda_joint4_dot, t51, t103);
-    let t107 = mul_add(arm_panda_joint4_dot, t76, t104);
+    let t106 = mul_add(arm_panda_joint4_dot, t69, t103);
+    let t107 = mul_add(arm_panda_joint4_dot, t72, t104);
     let t108 = mul_add(arm_panda_joint4_dot, t28, t105);
-    let t109 = mul_add(arm_panda_joint6_dot, t58, mul_add(arm_panda_joint5_dot, t55, t106));
-    let t110 = mul_add(arm_panda_joint6_dot, t83, mul_add(arm_panda_joint5_dot, t80, t107));
+    let t109 = mul_add(arm_panda_joint6_dot, t84, mul_add(arm_panda_joint5_dot, t75, t106));
+    let t110 = mul_add(arm_panda_joint6_dot, t88, mul_add(arm_panda_joint5_dot, t78, t107));
     let t111 = mul_add(arm_panda_joint6_dot, t35, mul_add(arm_panda_joint5_dot, t31, t108));
-    let t112 = (((((x_dot + mul_add(t92, -t99, t12 * t98)) + mul_add(t99, -t14, t17 * t98))
-                    + mul_add(t102, -t72, t101 * t21))
-                + mul_add(t105, -t78, t104 * t25))
-            + mul_add(t94, -t108, t32 * t107))
-        + mul_add(t111, -t88, t110 * t36);
-    let t113 = (((((y_dot + mul_add(t12, -t97, t91 * t99)) + mul_add(t17, -t97, t99 * t13))
-                    + mul_add(t100, -t21, t102 * t47))
-                + mul_add(t103, -t25, t105 * t53))
-            + mul_add(t32, -t106, t93 * t108))
-        + mul_add(t109, -t36, t111 * t63);
-    let t114 = (((((z_dot + mul_add(t91, -t98, t92 * t97)) + mul_add(t98, -t13, t97 * t14))
-                    + mul_add(t101, -t47, t100 * t72))
-                + mul_add(t104, -t53, t103 * t78))
-            + mul_add(t93, -t107, t94 * t106))
-        + mul_add(t110, -t63, t109 * t88);
-    let t115 = mul_add(arm_panda_joint7_dot, t61, t109);
+    let t112 = (((((x_dot + mul_add(t46, -t99, t12 * t98)) + mul_add(t99, -t14, t17 * t98))
+                    + mul_add(t102, -t57, t101 * t21))
+                + mul_add(t105, -t64, t104 * t25))
+            + mul_add(t80, -t108, t32 * t107))
+        + mul_add(t111, -t86, t110 * t36);
+    let t113 = (((((y_dot + mul_add(t12, -t97, t45 * t99)) + mul_add(t17, -t97, t99 * t13))
+                    + mul_add(t100, -t21, t102 * t53))
+                + mul_add(t103, -t25, t105 * t60))
+            + mul_add(t32, -t106, t79 * t108))
+        + mul_add(t109, -t36, t111 * t82);
+    let t114 = (((((z_dot + mul_add(t45, -t98, t46 * t97)) + mul_add(t98, -t13, t97 * t14))
+                    + mul_add(t101, -t53, t100 * t57))
+                + mul_add(t104, -t60, t103 * t64))
+            + mul_add(t79, -t107, t80 * t106))
+        + mul_add(t110, -t82, t109 * t86);
+    let t115 = mul_add(arm_panda_joint7_dot, t91, t109);
     velocity[0][3] = t115;
     velocity[1][3] = t115;
     let t116 = t39 * t115;
-    let t117 = t86 * t115;
-    let t118 = mul_add(arm_panda_joint7_dot, t86, t110);
+    let t117 = t94 * t115;
+    let t118 = mul_add(arm_panda_joint7_dot, t94, t110);
     velocity[0][4] = t118;
     velocity[1][4] = t118;
     let t119 = t39 * t118;
-    let t120 = t61 * t118;
+    let t120 = t91 * t118;
     velocity[0][2] = t114 + mul_add(p.tcp_position_z, -t120, p.tcp_position_z * t117);
     velocity[1][2] = mul_add(
         -arm_panda_finger_joint1_dot,
@@ -1431,19 +1431,19 @@ pub fn frame_velocities(
     let t121 = mul_add(arm_panda_joint7_dot, t39, t111);
     velocity[0][5] = t121;
     velocity[1][5] = t121;
-    let t122 = t61 * t121;
+    let t122 = t91 * t121;
     velocity[0][1] = t113 + mul_add(p.tcp_position_z, -t116, p.tcp_position_z * t122);
     velocity[1][1] = mul_add(
         -arm_panda_finger_joint1_dot,
-        mul_add(0.7071067811865475, t90, 0.7071067811865476 * t89),
+        mul_add(0.7071067811865476, t93, 0.7071067811865475 * t92),
         t113 + mul_add(t40, -t115, t95 * t121),
     )
         + mul_add(p.right_finger_position_z, -t116, p.right_finger_position_z * t122);
-    let t123 = t86 * t121;
+    let t123 = t94 * t121;
     velocity[0][0] = t112 + mul_add(p.tcp_position_z, -t123, p.tcp_position_z * t119);
     velocity[1][0] = mul_add(
         -arm_panda_finger_joint1_dot,
-        mul_add(0.7071067811865475, t65, 0.7071067811865476 * t64),
+        mul_add(0.7071067811865476, t90, 0.7071067811865475 * t89),
         t112 + mul_add(t96, -t121, t40 * t118),
     )
         + mul_add(p.right_finger_position_z, -t123, p.right_finger_position_z * t119);
@@ -1618,225 +1618,225 @@ pub fn frame_bias_accelerations(
             -0.7071067811865475 * t47 * arm_panda_finger_joint1,
         ),
     );
-    let t53 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
-    let t54 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
-    let t55 = mul_add(s_arm_panda_joint1, -t54, c_arm_panda_joint1 * t53);
-    let t56 = mul_add(0.00000000000000006123233995736766, t10, t55);
-    let t57 = arm_panda_joint2_dot * t56;
-    let t58 = mul_add(s_arm_panda_joint1, t53, c_arm_panda_joint1 * t54);
-    let t59 = mul_add(
-        t10,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t55,
-            -s_arm_panda_joint2 * t58,
-        ),
-    );
-    let t60 = p.arm_panda_joint3_origin_y * t59;
-    let t61 = mul_add(0.00000000000000006123233995736766, t56, -t59);
-    let t62 = arm_panda_joint3_dot * t61;
+    let t53 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
+    let t54 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
+    let t55 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
+    let t56 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
+    let t57 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
+    let t58 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
+    let t59 = mul_add(s_arm_panda_joint1, t54, c_arm_panda_joint1 * t53);
+    let t60 = mul_add(s_arm_panda_joint1, -t53, c_arm_panda_joint1 * t54);
+    let t61 = mul_add(s_arm_panda_joint1, t56, c_arm_panda_joint1 * t55);
+    let t62 = mul_add(s_arm_panda_joint1, -t55, c_arm_panda_joint1 * t56);
     let t63 = mul_add(
         t10,
         -s_arm_panda_joint2,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t55,
-            c_arm_panda_joint2 * t58,
+            t60,
+            c_arm_panda_joint2 * t59,
         ),
     );
     let t64 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t59,
-        mul_add(s_arm_panda_joint3, -t63, c_arm_panda_joint3 * t56),
-    );
-    let t65 = mul_add(0.00000000000000006123233995736766, t61, -t64);
-    let t66 = arm_panda_joint4_dot * t65;
-    let t67 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t59,
-        mul_add(s_arm_panda_joint3, t56, c_arm_panda_joint3 * t63),
-    );
-    let t68 = p.arm_panda_joint4_origin_x * t67;
-    let t69 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t64,
-        mul_add(s_arm_panda_joint4, -t67, c_arm_panda_joint4 * t61),
-    );
-    let t70 = mul_add(0.00000000000000006123233995736766, t65, t69);
-    let t71 = arm_panda_joint5_dot * t70;
-    let t72 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t64,
-        mul_add(s_arm_panda_joint4, t61, c_arm_panda_joint4 * t67),
-    );
-    let t73 = mul_add(
-        c_arm_panda_joint5,
-        -t65,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t69,
-            -s_arm_panda_joint5 * t72,
-        ),
-    );
-    let t74 = mul_add(0.00000000000000006123233995736766, t70, -t73);
-    let t75 = arm_panda_joint6_dot * t74;
-    let t76 = mul_add(
-        s_arm_panda_joint5,
-        -t65,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t69,
-            c_arm_panda_joint5 * t72,
-        ),
-    );
-    let t77 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t73,
-        mul_add(s_arm_panda_joint6, -t76, c_arm_panda_joint6 * t70),
-    );
-    let t78 = mul_add(0.00000000000000006123233995736766, t74, -t77);
-    let t79 = arm_panda_joint7_dot * t78;
-    let t80 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t73,
-        mul_add(s_arm_panda_joint6, t70, c_arm_panda_joint6 * t76),
-    );
-    let t81 = p.arm_panda_joint7_origin_x * t80;
-    let t82 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t77,
-        mul_add(s_arm_panda_joint7, -t80, c_arm_panda_joint7 * t74),
-    );
-    let t83 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t77,
-        mul_add(s_arm_panda_joint7, t74, c_arm_panda_joint7 * t80),
-    );
-    let t84 = arm_panda_finger_joint1_dot * mul_add(
-        0.7071067811865475,
-        t83,
-        0.7071067811865476 * t82,
-    );
-    let t85 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
-    let t86 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
-    let t87 = mul_add(s_arm_panda_joint1, -t86, c_arm_panda_joint1 * t85);
-    let t88 = mul_add(0.00000000000000006123233995736766, t12, t87);
-    let t89 = arm_panda_joint2_dot * t88;
-    let t90 = mul_add(s_arm_panda_joint1, t85, c_arm_panda_joint1 * t86);
-    let t91 = mul_add(
-        t12,
+        t10,
         -c_arm_panda_joint2,
         mul_add(
             0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t87,
-            -s_arm_panda_joint2 * t90,
+            t60,
+            -s_arm_panda_joint2 * t59,
         ),
     );
-    let t92 = p.arm_panda_joint3_origin_y * t91;
-    let t93 = mul_add(0.00000000000000006123233995736766, t88, -t91);
-    let t94 = arm_panda_joint3_dot * t93;
-    let t95 = mul_add(
+    let t65 = p.arm_panda_joint3_origin_y * t64;
+    let t66 = mul_add(0.00000000000000006123233995736766, t10, t60);
+    let t67 = arm_panda_joint2_dot * t66;
+    let t68 = mul_add(
         t12,
         -s_arm_panda_joint2,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t87,
-            c_arm_panda_joint2 * t90,
+            t62,
+            c_arm_panda_joint2 * t61,
+        ),
+    );
+    let t69 = mul_add(
+        t12,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t62,
+            -s_arm_panda_joint2 * t61,
+        ),
+    );
+    let t70 = p.arm_panda_joint3_origin_y * t69;
+    let t71 = mul_add(0.00000000000000006123233995736766, t12, t62);
+    let t72 = arm_panda_joint2_dot * t71;
+    let t73 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t64,
+        mul_add(s_arm_panda_joint3, t66, c_arm_panda_joint3 * t63),
+    );
+    let t74 = p.arm_panda_joint4_origin_x * t73;
+    let t75 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t64,
+        mul_add(s_arm_panda_joint3, -t63, c_arm_panda_joint3 * t66),
+    );
+    let t76 = mul_add(0.00000000000000006123233995736766, t66, -t64);
+    let t77 = arm_panda_joint3_dot * t76;
+    let t78 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t69,
+        mul_add(s_arm_panda_joint3, t71, c_arm_panda_joint3 * t68),
+    );
+    let t79 = p.arm_panda_joint4_origin_x * t78;
+    let t80 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t69,
+        mul_add(s_arm_panda_joint3, -t68, c_arm_panda_joint3 * t71),
+    );
+    let t81 = mul_add(0.00000000000000006123233995736766, t71, -t69);
+    let t82 = arm_panda_joint3_dot * t81;
+    let t83 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t75,
+        mul_add(s_arm_panda_joint4, t76, c_arm_panda_joint4 * t73),
+    );
+    let t84 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t75,
+        mul_add(s_arm_panda_joint4, -t73, c_arm_panda_joint4 * t76),
+    );
+    let t85 = mul_add(0.00000000000000006123233995736766, t76, -t75);
+    let t86 = arm_panda_joint4_dot * t85;
+    let t87 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t80,
+        mul_add(s_arm_panda_joint4, t81, c_arm_panda_joint4 * t78),
+    );
+    let t88 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t80,
+        mul_add(s_arm_panda_joint4, -t78, c_arm_panda_joint4 * t81),
+    );
+    let t89 = mul_add(0.00000000000000006123233995736766, t81, -t80);
+    let t90 = arm_panda_joint4_dot * t89;
+    let t91 = mul_add(
+        s_arm_panda_joint5,
+        -t85,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t84,
+            c_arm_panda_joint5 * t83,
+        ),
+    );
+    let t92 = mul_add(
+        c_arm_panda_joint5,
+        -t85,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t84,
+            -s_arm_panda_joint5 * t83,
+        ),
+    );
+    let t93 = mul_add(0.00000000000000006123233995736766, t85, t84);
+    let t94 = arm_panda_joint5_dot * t93;
+    let t95 = mul_add(
+        s_arm_panda_joint5,
+        -t89,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t88,
+            c_arm_panda_joint5 * t87,
         ),
     );
     let t96 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t91,
-        mul_add(s_arm_panda_joint3, -t95, c_arm_panda_joint3 * t88),
-    );
-    let t97 = mul_add(0.00000000000000006123233995736766, t93, -t96);
-    let t98 = arm_panda_joint4_dot * t97;
-    let t99 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t91,
-        mul_add(s_arm_panda_joint3, t88, c_arm_panda_joint3 * t95),
-    );
-    let t100 = p.arm_panda_joint4_origin_x * t99;
-    let t101 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t96,
-        mul_add(s_arm_panda_joint4, -t99, c_arm_panda_joint4 * t93),
-    );
-    let t102 = mul_add(0.00000000000000006123233995736766, t97, t101);
-    let t103 = arm_panda_joint5_dot * t102;
-    let t104 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t96,
-        mul_add(s_arm_panda_joint4, t93, c_arm_panda_joint4 * t99),
-    );
-    let t105 = mul_add(
         c_arm_panda_joint5,
-        -t97,
+        -t89,
         mul_add(
             0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t101,
-            -s_arm_panda_joint5 * t104,
+            t88,
+            -s_arm_panda_joint5 * t87,
         ),
     );
-    let t106 = mul_add(0.00000000000000006123233995736766, t102, -t105);
-    let t107 = arm_panda_joint6_dot * t106;
-    let t108 = mul_add(
-        s_arm_panda_joint5,
-        -t97,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t101,
-            c_arm_panda_joint5 * t104,
-        ),
-    );
-    let t109 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t105,
-        mul_add(s_arm_panda_joint6, -t108, c_arm_panda_joint6 * t102),
-    );
-    let t110 = mul_add(0.00000000000000006123233995736766, t106, -t109);
-    let t111 = arm_panda_joint7_dot * t110;
-    let t112 = mul_add(
+    let t97 = mul_add(0.00000000000000006123233995736766, t89, t88);
+    let t98 = arm_panda_joint5_dot * t97;
+    let t99 = mul_add(p.arm_panda_joint5_origin_y, t84, p.arm_panda_joint5_origin_x * t83);
+    let t100 = mul_add(p.arm_panda_joint5_origin_y, t88, p.arm_panda_joint5_origin_x * t87);
+    let t101 = mul_add(
         0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t105,
-        mul_add(s_arm_panda_joint6, t102, c_arm_panda_joint6 * t108),
+        t92,
+        mul_add(s_arm_panda_joint6, t93, c_arm_panda_joint6 * t91),
     );
-    let t113 = p.arm_panda_joint7_origin_x * t112;
-    let t114 = mul_add(
+    let t102 = p.arm_panda_joint7_origin_x * t101;
+    let t103 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t92,
+        mul_add(s_arm_panda_joint6, -t91, c_arm_panda_joint6 * t93),
+    );
+    let t104 = mul_add(0.00000000000000006123233995736766, t93, -t92);
+    let t105 = arm_panda_joint6_dot * t104;
+    let t106 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t96,
+        mul_add(s_arm_panda_joint6, t97, c_arm_panda_joint6 * t95),
+    );
+    let t107 = p.arm_panda_joint7_origin_x * t106;
+    let t108 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t96,
+        mul_add(s_arm_panda_joint6, -t95, c_arm_panda_joint6 * t97),
+    );
+    let t109 = mul_add(0.00000000000000006123233995736766, t97, -t96);
+    let t110 = arm_panda_joint6_dot * t109;
+    let t111 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t103,
+        mul_add(s_arm_panda_joint7, t104, c_arm_panda_joint7 * t101),
+    );
+    let t112 = mul_add(
         0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t109,
-        mul_add(s_arm_panda_joint7, -t112, c_arm_panda_joint7 * t106),
+        t103,
+        mul_add(s_arm_panda_joint7, -t101, c_arm_panda_joint7 * t104),
     );
+    let t113 = mul_add(0.00000000000000006123233995736766, t104, -t103);
+    let t114 = arm_panda_joint7_dot * t113;
     let t115 = mul_add(
         0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t109,
-        mul_add(s_arm_panda_joint7, t106, c_arm_panda_joint7 * t112),
+        t108,
+        mul_add(s_arm_panda_joint7, t109, c_arm_panda_joint7 * t106),
     );
-    let t116 = arm_panda_finger_joint1_dot * mul_add(
-        0.7071067811865475,
-        t115,
-        0.7071067811865476 * t114,
+    let t116 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t108,
+        mul_add(s_arm_panda_joint7, -t106, c_arm_panda_joint7 * t109),
     );
-    let t117 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
-    let t118 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
-    let t119 = mul_add(p.arm_panda_joint5_origin_y, t69, p.arm_panda_joint5_origin_x * t72);
-    let t120 = mul_add(p.arm_panda_joint5_origin_y, t101, p.arm_panda_joint5_origin_x * t104);
+    let t117 = mul_add(0.00000000000000006123233995736766, t109, -t108);
+    let t118 = arm_panda_joint7_dot * t117;
+    let t119 = arm_panda_finger_joint1_dot * mul_add(
+        0.7071067811865476,
+        t112,
+        0.7071067811865475 * t111,
+    );
+    let t120 = arm_panda_finger_joint1_dot * mul_add(
+        0.7071067811865476,
+        t116,
+        0.7071067811865475 * t115,
+    );
     let t121 = mul_add(
         p.arm_panda_finger_joint2_origin_z,
-        t78,
+        t113,
         mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            -t82,
-            -0.7071067811865475 * arm_panda_finger_joint1 * t83,
+            -t112,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t111,
         ),
     );
     let t122 = mul_add(
         p.arm_panda_finger_joint2_origin_z,
-        t110,
+        t117,
         mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            -t114,
+            -t116,
             -0.7071067811865475 * arm_panda_finger_joint1 * t115,
         ),
     );
@@ -1848,9 +1848,9 @@ pub fn frame_bias_accelerations(
     let t128 = yaw_dot + t6;
     let t129 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t123, t1 * t6));
     let t130 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t124, -t0 * t6));
-    let t131 = mul_add(t118, -t128, t15 * t127);
-    let t132 = mul_add(t15, -t126, t117 * t128);
-    let t133 = mul_add(t117, -t127, t118 * t126);
+    let t131 = mul_add(t58, -t128, t15 * t127);
+    let t132 = mul_add(t15, -t126, t57 * t128);
+    let t133 = mul_add(t57, -t127, t58 * t126);
     let t134 = mul_add(t128, -t19, t22 * t127);
     let t135 = mul_add(t22, -t126, t128 * t18);
     let t136 = mul_add(t127, -t18, t126 * t19);
@@ -1858,81 +1858,81 @@ pub fn frame_bias_accelerations(
     let t138 = t126 + t16;
     let t139 = t127 + t17;
     let t140 = t128 + t137;
-    let t141 = t138 + t57;
-    let t142 = t139 + t89;
+    let t141 = t138 + t67;
+    let t142 = t139 + t72;
     let t143 = t140 + t26;
-    let t144 = (t129 + mul_add(t128, -t17, t127 * t137)) + mul_add(t140, -t89, t139 * t26);
-    let t145 = (t130 + mul_add(t126, -t137, t128 * t16)) + mul_add(t138, -t26, t140 * t57);
-    let t146 = (t125 + mul_add(t127, -t16, t126 * t17)) + mul_add(t139, -t57, t138 * t89);
-    let t147 = mul_add(t143, -t92, t142 * t27);
-    let t148 = mul_add(t141, -t27, t143 * t60);
-    let t149 = mul_add(t142, -t60, t141 * t92);
-    let t150 = t141 + t62;
-    let t151 = t142 + t94;
+    let t144 = (t129 + mul_add(t128, -t17, t127 * t137)) + mul_add(t140, -t72, t139 * t26);
+    let t145 = (t130 + mul_add(t126, -t137, t128 * t16)) + mul_add(t138, -t26, t140 * t67);
+    let t146 = (t125 + mul_add(t127, -t16, t126 * t17)) + mul_add(t139, -t67, t138 * t72);
+    let t147 = mul_add(t143, -t70, t142 * t27);
+    let t148 = mul_add(t141, -t27, t143 * t65);
+    let t149 = mul_add(t142, -t65, t141 * t70);
+    let t150 = t141 + t77;
+    let t151 = t142 + t82;
     let t152 = t143 + t31;
-    let t153 = t144 + mul_add(t143, -t94, t142 * t31);
-    let t154 = t145 + mul_add(t141, -t31, t143 * t62);
-    let t155 = t146 + mul_add(t142, -t62, t141 * t94);
-    let t156 = mul_add(t152, -t100, t151 * t32);
-    let t157 = mul_add(t150, -t32, t152 * t68);
-    let t158 = mul_add(t151, -t68, t150 * t100);
-    let t159 = t150 + t66;
-    let t160 = t151 + t98;
+    let t153 = t144 + mul_add(t143, -t82, t142 * t31);
+    let t154 = t145 + mul_add(t141, -t31, t143 * t77);
+    let t155 = t146 + mul_add(t142, -t77, t141 * t82);
+    let t156 = mul_add(t152, -t79, t151 * t32);
+    let t157 = mul_add(t150, -t32, t152 * t74);
+    let t158 = mul_add(t151, -t74, t150 * t79);
+    let t159 = t150 + t86;
+    let t160 = t151 + t90;
     let t161 = t152 + t36;
-    let t162 = t153 + mul_add(t152, -t98, t151 * t36);
-    let t163 = t154 + mul_add(t150, -t36, t152 * t66);
-    let t164 = t155 + mul_add(t151, -t66, t150 * t98);
-    let t165 = mul_add(t120, -t161, t41 * t160);
-    let t166 = mul_add(t41, -t159, t119 * t161);
-    let t167 = mul_add(t119, -t160, t120 * t159);
-    let t168 = t159 + t71;
-    let t169 = t160 + t103;
+    let t162 = t153 + mul_add(t152, -t90, t151 * t36);
+    let t163 = t154 + mul_add(t150, -t36, t152 * t86);
+    let t164 = t155 + mul_add(t151, -t86, t150 * t90);
+    let t165 = mul_add(t100, -t161, t41 * t160);
+    let t166 = mul_add(t41, -t159, t99 * t161);
+    let t167 = mul_add(t99, -t160, t100 * t159);
+    let t168 = t159 + t94;
+    let t169 = t160 + t98;
     let t170 = t161 + t40;
-    let t171 = t168 + t75;
-    let t172 = t169 + t107;
+    let t171 = t168 + t105;
+    let t172 = t169 + t110;
     let t173 = t170 + t45;
-    let t174 = (t162 + mul_add(t161, -t103, t160 * t40)) + mul_add(t170, -t107, t169 * t45);
-    let t175 = (t163 + mul_add(t159, -t40, t161 * t71)) + mul_add(t168, -t45, t170 * t75);
-    let t176 = (t164 + mul_add(t160, -t71, t159 * t103)) + mul_add(t169, -t75, t168 * t107);
-    let t177 = mul_add(t173, -t113, t172 * t46);
-    let t178 = mul_add(t171, -t46, t173 * t81);
-    let t179 = mul_add(t172, -t81, t171 * t113);
-    let t180 = (((((mul_add(t118, -t125, t15 * t130) + mul_add(t128, -t132, t127 * t133))
+    let t174 = (t162 + mul_add(t161, -t98, t160 * t40)) + mul_add(t170, -t110, t169 * t45);
+    let t175 = (t163 + mul_add(t159, -t40, t161 * t94)) + mul_add(t168, -t45, t170 * t105);
+    let t176 = (t164 + mul_add(t160, -t94, t159 * t98)) + mul_add(t169, -t105, t168 * t110);
+    let t177 = mul_add(t173, -t107, t172 * t46);
+    let t178 = mul_add(t171, -t46, t173 * t102);
+    let t179 = mul_add(t172, -t102, t171 * t107);
+    let t180 = (((((mul_add(t58, -t125, t15 * t130) + mul_add(t128, -t132, t127 * t133))
                         + (mul_add(t125, -t19, t22 * t130) + mul_add(t128, -t135, t127 * t136)))
-                    + (mul_add(t146, -t92, t145 * t27) + mul_add(t143, -t148, t142 * t149)))
-                + (mul_add(t155, -t100, t154 * t32) + mul_add(t152, -t157, t151 * t158)))
-            + (mul_add(t120, -t164, t41 * t163) + mul_add(t161, -t166, t160 * t167)))
-        + (mul_add(t176, -t113, t175 * t46) + mul_add(t173, -t178, t172 * t179));
-    let t181 = (((((mul_add(t15, -t129, t117 * t125) + mul_add(t126, -t133, t128 * t131))
+                    + (mul_add(t146, -t70, t145 * t27) + mul_add(t143, -t148, t142 * t149)))
+                + (mul_add(t155, -t79, t154 * t32) + mul_add(t152, -t157, t151 * t158)))
+            + (mul_add(t100, -t164, t41 * t163) + mul_add(t161, -t166, t160 * t167)))
+        + (mul_add(t176, -t107, t175 * t46) + mul_add(t173, -t178, t172 * t179));
+    let t181 = (((((mul_add(t15, -t129, t57 * t125) + mul_add(t126, -t133, t128 * t131))
                         + (mul_add(t22, -t129, t125 * t18) + mul_add(t126, -t136, t128 * t134)))
-                    + (mul_add(t144, -t27, t146 * t60) + mul_add(t141, -t149, t143 * t147)))
-                + (mul_add(t153, -t32, t155 * t68) + mul_add(t150, -t158, t152 * t156)))
-            + (mul_add(t41, -t162, t119 * t164) + mul_add(t159, -t167, t161 * t165)))
-        + (mul_add(t174, -t46, t176 * t81) + mul_add(t171, -t179, t173 * t177));
-    let t182 = (((((mul_add(t117, -t130, t118 * t129) + mul_add(t127, -t131, t126 * t132))
+                    + (mul_add(t144, -t27, t146 * t65) + mul_add(t141, -t149, t143 * t147)))
+                + (mul_add(t153, -t32, t155 * t74) + mul_add(t150, -t158, t152 * t156)))
+            + (mul_add(t41, -t162, t99 * t164) + mul_add(t159, -t167, t161 * t165)))
+        + (mul_add(t174, -t46, t176 * t102) + mul_add(t171, -t179, t173 * t177));
+    let t182 = (((((mul_add(t57, -t130, t58 * t129) + mul_add(t127, -t131, t126 * t132))
                         + (mul_add(t130, -t18, t129 * t19) + mul_add(t127, -t134, t126 * t135)))
-                    + (mul_add(t145, -t60, t144 * t92) + mul_add(t142, -t147, t141 * t148)))
-                + (mul_add(t154, -t68, t153 * t100) + mul_add(t151, -t156, t150 * t157)))
-            + (mul_add(t119, -t163, t120 * t162) + mul_add(t160, -t165, t159 * t166)))
-        + (mul_add(t175, -t81, t174 * t113) + mul_add(t172, -t177, t171 * t178));
-    let t183 = t171 + t79;
-    let t184 = t172 + t111;
+                    + (mul_add(t145, -t65, t144 * t70) + mul_add(t142, -t147, t141 * t148)))
+                + (mul_add(t154, -t74, t153 * t79) + mul_add(t151, -t156, t150 * t157)))
+            + (mul_add(t99, -t163, t100 * t162) + mul_add(t160, -t165, t159 * t166)))
+        + (mul_add(t175, -t102, t174 * t107) + mul_add(t172, -t177, t171 * t178));
+    let t183 = t171 + t114;
+    let t184 = t172 + t118;
     let t185 = t173 + t50;
-    let t186 = t174 + mul_add(t173, -t111, t172 * t50);
+    let t186 = t174 + mul_add(t173, -t118, t172 * t50);
     bias[0][3] = t186;
     bias[1][3] = t186;
-    let t187 = t175 + mul_add(t171, -t50, t173 * t79);
+    let t187 = t175 + mul_add(t171, -t50, t173 * t114);
     bias[0][4] = t187;
     bias[1][4] = t187;
-    let t188 = t176 + mul_add(t172, -t79, t171 * t111);
+    let t188 = t176 + mul_add(t172, -t114, t171 * t118);
     bias[0][5] = t188;
     bias[1][5] = t188;
     let t189 = mul_add(t122, -t185, t52 * t184);
     let t190 = mul_add(t52, -t183, t121 * t185);
     let t191 = mul_add(t121, -t184, t122 * t183);
     let t192 = t49 * p.tcp_position_z;
-    let t193 = t78 * p.tcp_position_z;
-    let t194 = t110 * p.tcp_position_z;
+    let t193 = t113 * p.tcp_position_z;
+    let t194 = t117 * p.tcp_position_z;
     let t195 = mul_add(t185, -t194, t184 * t192);
     let t196 = mul_add(t183, -t192, t185 * t193);
     bias[0][2] = t182 + (mul_add(t187, -t193, t186 * t194) + mul_add(t184, -t195, t183 * t196));
@@ -1940,26 +1940,26 @@ pub fn frame_bias_accelerations(
     bias[0][0] = t180 + (mul_add(t188, -t194, t187 * t192) + mul_add(t185, -t196, t184 * t197));
     bias[0][1] = t181 + (mul_add(t186, -t192, t188 * t193) + mul_add(t183, -t197, t185 * t195));
     let t198 = t49 * p.right_finger_position_z;
-    let t199 = t78 * p.right_finger_position_z;
-    let t200 = t110 * p.right_finger_position_z;
+    let t199 = t113 * p.right_finger_position_z;
+    let t200 = t117 * p.right_finger_position_z;
     let t201 = mul_add(t185, -t200, t184 * t198);
     let t202 = mul_add(t183, -t198, t185 * t199);
     bias[1][2] = mul_add(
         2.0,
-        mul_add(t184, t84, -t183 * t116),
+        mul_add(t184, t119, -t183 * t120),
         t182 + (mul_add(t121, -t187, t122 * t186) + mul_add(t184, -t189, t183 * t190)),
     )
         + (mul_add(t187, -t199, t186 * t200) + mul_add(t184, -t201, t183 * t202));
     let t203 = mul_add(t184, -t199, t183 * t200);
     bias[1][0] = mul_add(
         2.0,
-        mul_add(t185, t116, -t184 * t51),
+        mul_add(t185, t120, -t184 * t51),
         t180 + (mul_add(t122, -t188, t52 * t187) + mul_add(t185, -t190, t184 * t191)),
     )
         + (mul_add(t188, -t200, t187 * t198) + mul_add(t185, -t202, t184 * t203));
     bias[1][1] = mul_add(
         2.0,
-        mul_add(t183, t51, -t185 * t84),
+        mul_add(t183, t51, -t185 * t119),
         t181 + (mul_add(t52, -t186, t121 * t188) + mul_add(t183, -t191, t185 * t189)),
     )
         + (mul_add(t186, -t198, t188 * t199) + mul_add(t183, -t203, t185 * t201));
@@ -2236,270 +2236,270 @@ pub fn frame_kinematics(
             -0.7071067811865475 * t54 * arm_panda_finger_joint1,
         ),
     );
-    let t63 = mul_add(0.29552020666133955, -t11, -0.955336489125606 * t2);
-    let t64 = mul_add(0.955336489125606, t11, -0.29552020666133955 * t2);
-    let t65 = mul_add(s_arm_panda_joint1, -t64, c_arm_panda_joint1 * t63);
-    let t66 = mul_add(0.00000000000000006123233995736766, t12, t65);
-    jacobian[0][3][7] = t66;
-    jacobian[1][3][7] = t66;
-    let t67 = arm_panda_joint2_dot * t66;
-    let t68 = mul_add(s_arm_panda_joint1, t63, c_arm_panda_joint1 * t64);
-    let t69 = mul_add(
-        t12,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t65,
-            -s_arm_panda_joint2 * t68,
-        ),
-    );
-    let t70 = p.arm_panda_joint3_origin_y * t69;
-    let t71 = mul_add(0.00000000000000006123233995736766, t66, -t69);
-    jacobian[0][3][8] = t71;
-    jacobian[1][3][8] = t71;
-    let t72 = arm_panda_joint3_dot * t71;
-    let t73 = mul_add(
+    let t63 = mul_add(0.955336489125606, t11, -0.29552020666133955 * t2);
+    let t64 = mul_add(0.29552020666133955, -t11, -0.955336489125606 * t2);
+    let t65 = mul_add(0.955336489125606, t13, 0.29552020666133955 * t7);
+    let t66 = mul_add(0.29552020666133955, -t13, 0.955336489125606 * t7);
+    let t67 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
+    let t68 = mul_add(t14, p.arm_mount_z, t13 * p.arm_mount_x);
+    let t69 = mul_add(s_arm_panda_joint1, t64, c_arm_panda_joint1 * t63);
+    let t70 = mul_add(s_arm_panda_joint1, -t63, c_arm_panda_joint1 * t64);
+    let t71 = mul_add(s_arm_panda_joint1, t66, c_arm_panda_joint1 * t65);
+    let t72 = mul_add(s_arm_panda_joint1, -t65, c_arm_panda_joint1 * t66);
+    let t73 = (x + t67) + t21;
+    let t74 = (y + t68) + t22;
+    let t75 = mul_add(
         t12,
         -s_arm_panda_joint2,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t65,
-            c_arm_panda_joint2 * t68,
+            t70,
+            c_arm_panda_joint2 * t69,
         ),
     );
-    let t74 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t69,
-        mul_add(s_arm_panda_joint3, -t73, c_arm_panda_joint3 * t66),
-    );
-    let t75 = mul_add(0.00000000000000006123233995736766, t71, -t74);
-    jacobian[0][3][9] = t75;
-    jacobian[1][3][9] = t75;
-    let t76 = arm_panda_joint4_dot * t75;
-    let t77 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t69,
-        mul_add(s_arm_panda_joint3, t66, c_arm_panda_joint3 * t73),
-    );
-    let t78 = p.arm_panda_joint4_origin_x * t77;
-    let t79 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t74,
-        mul_add(s_arm_panda_joint4, -t77, c_arm_panda_joint4 * t71),
-    );
-    let t80 = mul_add(0.00000000000000006123233995736766, t75, t79);
-    jacobian[0][3][10] = t80;
-    jacobian[1][3][10] = t80;
-    let t81 = arm_panda_joint5_dot * t80;
-    let t82 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t74,
-        mul_add(s_arm_panda_joint4, t71, c_arm_panda_joint4 * t77),
-    );
-    let t83 = mul_add(
-        c_arm_panda_joint5,
-        -t75,
+    let t76 = mul_add(
+        t12,
+        -c_arm_panda_joint2,
         mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t79,
-            -s_arm_panda_joint5 * t82,
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t70,
+            -s_arm_panda_joint2 * t69,
         ),
     );
-    let t84 = mul_add(0.00000000000000006123233995736766, t80, -t83);
-    jacobian[0][3][11] = t84;
-    jacobian[1][3][11] = t84;
-    let t85 = arm_panda_joint6_dot * t84;
-    let t86 = mul_add(
+    let t77 = p.arm_panda_joint3_origin_y * t76;
+    let t78 = mul_add(0.00000000000000006123233995736766, t12, t70);
+    jacobian[0][3][7] = t78;
+    jacobian[1][3][7] = t78;
+    let t79 = arm_panda_joint2_dot * t78;
+    let t80 = mul_add(
+        t14,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t72,
+            c_arm_panda_joint2 * t71,
+        ),
+    );
+    let t81 = mul_add(
+        t14,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t72,
+            -s_arm_panda_joint2 * t71,
+        ),
+    );
+    let t82 = p.arm_panda_joint3_origin_y * t81;
+    let t83 = mul_add(0.00000000000000006123233995736766, t14, t72);
+    jacobian[0][4][7] = t83;
+    jacobian[1][4][7] = t83;
+    let t84 = arm_panda_joint2_dot * t83;
+    let t85 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t76,
+        mul_add(s_arm_panda_joint3, t78, c_arm_panda_joint3 * t75),
+    );
+    let t86 = p.arm_panda_joint4_origin_x * t85;
+    let t87 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t76,
+        mul_add(s_arm_panda_joint3, -t75, c_arm_panda_joint3 * t78),
+    );
+    let t88 = mul_add(0.00000000000000006123233995736766, t78, -t76);
+    jacobian[0][3][8] = t88;
+    jacobian[1][3][8] = t88;
+    let t89 = arm_panda_joint3_dot * t88;
+    let t90 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t81,
+        mul_add(s_arm_panda_joint3, t83, c_arm_panda_joint3 * t80),
+    );
+    let t91 = p.arm_panda_joint4_origin_x * t90;
+    let t92 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t81,
+        mul_add(s_arm_panda_joint3, -t80, c_arm_panda_joint3 * t83),
+    );
+    let t93 = mul_add(0.00000000000000006123233995736766, t83, -t81);
+    jacobian[0][4][8] = t93;
+    jacobian[1][4][8] = t93;
+    let t94 = arm_panda_joint3_dot * t93;
+    let t95 = t73 + t77;
+    let t96 = t74 + t82;
+    let t97 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t87,
+        mul_add(s_arm_panda_joint4, t88, c_arm_panda_joint4 * t85),
+    );
+    let t98 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t87,
+        mul_add(s_arm_panda_joint4, -t85, c_arm_panda_joint4 * t88),
+    );
+    let t99 = mul_add(0.00000000000000006123233995736766, t88, -t87);
+    jacobian[0][3][9] = t99;
+    jacobian[1][3][9] = t99;
+    let t100 = arm_panda_joint4_dot * t99;
+    let t101 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t92,
+        mul_add(s_arm_panda_joint4, t93, c_arm_panda_joint4 * t90),
+    );
+    let t102 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t92,
+        mul_add(s_arm_panda_joint4, -t90, c_arm_panda_joint4 * t93),
+    );
+    let t103 = mul_add(0.00000000000000006123233995736766, t93, -t92);
+    jacobian[0][4][9] = t103;
+    jacobian[1][4][9] = t103;
+    let t104 = arm_panda_joint4_dot * t103;
+    let t105 = t95 + t86;
+    let t106 = t96 + t91;
+    let t107 = mul_add(
         s_arm_panda_joint5,
-        -t75,
+        -t99,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t79,
-            c_arm_panda_joint5 * t82,
-        ),
-    );
-    let t87 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t83,
-        mul_add(s_arm_panda_joint6, -t86, c_arm_panda_joint6 * t80),
-    );
-    let t88 = mul_add(0.00000000000000006123233995736766, t84, -t87);
-    rotation[0][0][2] = t88;
-    rotation[1][0][2] = t88;
-    jacobian[0][3][12] = t88;
-    jacobian[1][3][12] = t88;
-    let t89 = arm_panda_joint7_dot * t88;
-    let t90 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t83,
-        mul_add(s_arm_panda_joint6, t80, c_arm_panda_joint6 * t86),
-    );
-    let t91 = p.arm_panda_joint7_origin_x * t90;
-    let t92 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t87,
-        mul_add(s_arm_panda_joint7, -t90, c_arm_panda_joint7 * t84),
-    );
-    let t93 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t87,
-        mul_add(s_arm_panda_joint7, t84, c_arm_panda_joint7 * t90),
-    );
-    let t94 = mul_add(0.7071067811865475, t93, 0.7071067811865476 * t92);
-    rotation[0][0][1] = t94;
-    rotation[1][0][1] = t94;
-    jacobian[1][0][13] = -t94;
-    let t95 = arm_panda_finger_joint1_dot * t94;
-    let t96 = mul_add(0.7071067811865476, t93, -0.7071067811865475 * t92);
-    rotation[0][0][0] = t96;
-    rotation[1][0][0] = t96;
-    let t97 = mul_add(0.29552020666133955, -t13, 0.955336489125606 * t7);
-    let t98 = mul_add(0.955336489125606, t13, 0.29552020666133955 * t7);
-    let t99 = mul_add(s_arm_panda_joint1, -t98, c_arm_panda_joint1 * t97);
-    let t100 = mul_add(0.00000000000000006123233995736766, t14, t99);
-    jacobian[0][4][7] = t100;
-    jacobian[1][4][7] = t100;
-    let t101 = arm_panda_joint2_dot * t100;
-    let t102 = mul_add(s_arm_panda_joint1, t97, c_arm_panda_joint1 * t98);
-    let t103 = mul_add(
-        t14,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t99,
-            -s_arm_panda_joint2 * t102,
-        ),
-    );
-    let t104 = p.arm_panda_joint3_origin_y * t103;
-    let t105 = mul_add(0.00000000000000006123233995736766, t100, -t103);
-    jacobian[0][4][8] = t105;
-    jacobian[1][4][8] = t105;
-    let t106 = arm_panda_joint3_dot * t105;
-    let t107 = mul_add(
-        t14,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t99,
-            c_arm_panda_joint2 * t102,
+            t98,
+            c_arm_panda_joint5 * t97,
         ),
     );
     let t108 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t103,
-        mul_add(s_arm_panda_joint3, -t107, c_arm_panda_joint3 * t100),
-    );
-    let t109 = mul_add(0.00000000000000006123233995736766, t105, -t108);
-    jacobian[0][4][9] = t109;
-    jacobian[1][4][9] = t109;
-    let t110 = arm_panda_joint4_dot * t109;
-    let t111 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t103,
-        mul_add(s_arm_panda_joint3, t100, c_arm_panda_joint3 * t107),
-    );
-    let t112 = p.arm_panda_joint4_origin_x * t111;
-    let t113 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t108,
-        mul_add(s_arm_panda_joint4, -t111, c_arm_panda_joint4 * t105),
-    );
-    let t114 = mul_add(0.00000000000000006123233995736766, t109, t113);
-    jacobian[0][4][10] = t114;
-    jacobian[1][4][10] = t114;
-    let t115 = arm_panda_joint5_dot * t114;
-    let t116 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t108,
-        mul_add(s_arm_panda_joint4, t105, c_arm_panda_joint4 * t111),
-    );
-    let t117 = mul_add(
         c_arm_panda_joint5,
-        -t109,
+        -t99,
         mul_add(
             0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t113,
-            -s_arm_panda_joint5 * t116,
+            t98,
+            -s_arm_panda_joint5 * t97,
         ),
     );
-    let t118 = mul_add(0.00000000000000006123233995736766, t114, -t117);
-    jacobian[0][4][11] = t118;
-    jacobian[1][4][11] = t118;
-    let t119 = arm_panda_joint6_dot * t118;
-    let t120 = mul_add(
+    let t109 = mul_add(0.00000000000000006123233995736766, t99, t98);
+    jacobian[0][3][10] = t109;
+    jacobian[1][3][10] = t109;
+    let t110 = arm_panda_joint5_dot * t109;
+    let t111 = mul_add(
         s_arm_panda_joint5,
-        -t109,
+        -t103,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t113,
-            c_arm_panda_joint5 * t116,
+            t102,
+            c_arm_panda_joint5 * t101,
         ),
     );
+    let t112 = mul_add(
+        c_arm_panda_joint5,
+        -t103,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t102,
+            -s_arm_panda_joint5 * t101,
+        ),
+    );
+    let t113 = mul_add(0.00000000000000006123233995736766, t103, t102);
+    jacobian[0][4][10] = t113;
+    jacobian[1][4][10] = t113;
+    let t114 = arm_panda_joint5_dot * t113;
+    let t115 = mul_add(p.arm_panda_joint5_origin_y, t98, p.arm_panda_joint5_origin_x * t97);
+    let t116 = mul_add(p.arm_panda_joint5_origin_y, t102, p.arm_panda_joint5_origin_x * t101);
+    let t117 = t105 + t115;
+    let t118 = t106 + t116;
+    let t119 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t108,
+        mul_add(s_arm_panda_joint6, t109, c_arm_panda_joint6 * t107),
+    );
+    let t120 = p.arm_panda_joint7_origin_x * t119;
     let t121 = mul_add(
         0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t117,
-        mul_add(s_arm_panda_joint6, -t120, c_arm_panda_joint6 * t114),
+        t108,
+        mul_add(s_arm_panda_joint6, -t107, c_arm_panda_joint6 * t109),
     );
-    let t122 = mul_add(0.00000000000000006123233995736766, t118, -t121);
-    rotation[0][1][2] = t122;
-    rotation[1][1][2] = t122;
-    jacobian[0][4][12] = t122;
-    jacobian[1][4][12] = t122;
-    let t123 = arm_panda_joint7_dot * t122;
+    let t122 = mul_add(0.00000000000000006123233995736766, t109, -t108);
+    jacobian[0][3][11] = t122;
+    jacobian[1][3][11] = t122;
+    let t123 = arm_panda_joint6_dot * t122;
     let t124 = mul_add(
         0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t117,
-        mul_add(s_arm_panda_joint6, t114, c_arm_panda_joint6 * t120),
+        t112,
+        mul_add(s_arm_panda_joint6, t113, c_arm_panda_joint6 * t111),
     );
     let t125 = p.arm_panda_joint7_origin_x * t124;
     let t126 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t121,
-        mul_add(s_arm_panda_joint7, -t124, c_arm_panda_joint7 * t118),
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t112,
+        mul_add(s_arm_panda_joint6, -t111, c_arm_panda_joint6 * t113),
     );
-    let t127 = mul_add(
+    let t127 = mul_add(0.00000000000000006123233995736766, t113, -t112);
+    jacobian[0][4][11] = t127;
+    jacobian[1][4][11] = t127;
+    let t128 = arm_panda_joint6_dot * t127;
+    let t129 = mul_add(
         0.00000000000000006123233995736766 * s_arm_panda_joint7,
         t121,
-        mul_add(s_arm_panda_joint7, t118, c_arm_panda_joint7 * t124),
+        mul_add(s_arm_panda_joint7, t122, c_arm_panda_joint7 * t119),
     );
-    let t128 = mul_add(0.7071067811865475, t127, 0.7071067811865476 * t126);
-    rotation[0][1][1] = t128;
-    rotation[1][1][1] = t128;
-    jacobian[1][1][13] = -t128;
-    let t129 = arm_panda_finger_joint1_dot * t128;
-    let t130 = mul_add(0.7071067811865476, t127, -0.7071067811865475 * t126);
-    rotation[0][1][0] = t130;
-    rotation[1][1][0] = t130;
-    let t131 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
-    let t132 = mul_add(t14, p.arm_mount_z, t13 * p.arm_mount_x);
-    let t133 = (x + t131) + t21;
-    let t134 = (y + t132) + t22;
-    let t135 = t133 + t70;
-    let t136 = t134 + t104;
-    let t137 = t135 + t78;
-    let t138 = t136 + t112;
-    let t139 = mul_add(p.arm_panda_joint5_origin_y, t79, p.arm_panda_joint5_origin_x * t82);
-    let t140 = mul_add(p.arm_panda_joint5_origin_y, t113, p.arm_panda_joint5_origin_x * t116);
-    let t141 = t137 + t139;
-    let t142 = t138 + t140;
-    let t143 = t141 + t91;
-    let t144 = t142 + t125;
+    let t130 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t121,
+        mul_add(s_arm_panda_joint7, -t119, c_arm_panda_joint7 * t122),
+    );
+    let t131 = mul_add(0.00000000000000006123233995736766, t122, -t121);
+    rotation[0][0][2] = t131;
+    rotation[1][0][2] = t131;
+    jacobian[0][3][12] = t131;
+    jacobian[1][3][12] = t131;
+    let t132 = arm_panda_joint7_dot * t131;
+    let t133 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t126,
+        mul_add(s_arm_panda_joint7, t127, c_arm_panda_joint7 * t124),
+    );
+    let t134 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t126,
+        mul_add(s_arm_panda_joint7, -t124, c_arm_panda_joint7 * t127),
+    );
+    let t135 = mul_add(0.00000000000000006123233995736766, t127, -t126);
+    rotation[0][1][2] = t135;
+    rotation[1][1][2] = t135;
+    jacobian[0][4][12] = t135;
+    jacobian[1][4][12] = t135;
+    let t136 = arm_panda_joint7_dot * t135;
+    let t137 = t117 + t120;
+    let t138 = t118 + t125;
+    let t139 = mul_add(0.7071067811865475, -t130, 0.7071067811865476 * t129);
+    rotation[0][0][0] = t139;
+    rotation[1][0][0] = t139;
+    let t140 = mul_add(0.7071067811865476, t130, 0.7071067811865475 * t129);
+    rotation[0][0][1] = t140;
+    rotation[1][0][1] = t140;
+    jacobian[1][0][13] = -t140;
+    let t141 = arm_panda_finger_joint1_dot * t140;
+    let t142 = mul_add(0.7071067811865475, -t134, 0.7071067811865476 * t133);
+    rotation[0][1][0] = t142;
+    rotation[1][1][0] = t142;
+    let t143 = mul_add(0.7071067811865476, t134, 0.7071067811865475 * t133);
+    rotation[0][1][1] = t143;
+    rotation[1][1][1] = t143;
+    jacobian[1][1][13] = -t143;
+    let t144 = arm_panda_finger_joint1_dot * t143;
     let t145 = mul_add(
         p.arm_panda_finger_joint2_origin_z,
-        t88,
+        t131,
         mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            -t92,
-            -0.7071067811865475 * arm_panda_finger_joint1 * t93,
+            -t130,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t129,
         ),
     );
     let t146 = mul_add(
         p.arm_panda_finger_joint2_origin_z,
-        t122,
+        t135,
         mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            -t126,
-            -0.7071067811865475 * arm_panda_finger_joint1 * t127,
+            -t134,
+            -0.7071067811865475 * arm_panda_finger_joint1 * t133,
         ),
     );
     let t147 = pitch_dot * t3;
@@ -2510,9 +2510,9 @@ pub fn frame_kinematics(
     let t152 = yaw_dot + t8;
     let t153 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t147, t1 * t8));
     let t154 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t148, -t0 * t8));
-    let t155 = mul_add(t132, -t152, t18 * t151);
-    let t156 = mul_add(t18, -t150, t131 * t152);
-    let t157 = mul_add(t131, -t151, t132 * t150);
+    let t155 = mul_add(t68, -t152, t18 * t151);
+    let t156 = mul_add(t18, -t150, t67 * t152);
+    let t157 = mul_add(t67, -t151, t68 * t150);
     let t158 = mul_add(t152, -t22, t25 * t151);
     let t159 = mul_add(t25, -t150, t152 * t21);
     let t160 = mul_add(t151, -t21, t150 * t22);
@@ -2520,84 +2520,84 @@ pub fn frame_kinematics(
     let t162 = t150 + t19;
     let t163 = t151 + t20;
     let t164 = t152 + t161;
-    let t165 = t162 + t67;
-    let t166 = t163 + t101;
+    let t165 = t162 + t79;
+    let t166 = t163 + t84;
     let t167 = t164 + t30;
-    let t168 = (t153 + mul_add(t152, -t20, t151 * t161)) + mul_add(t164, -t101, t163 * t30);
-    let t169 = (t154 + mul_add(t150, -t161, t152 * t19)) + mul_add(t162, -t30, t164 * t67);
-    let t170 = (t149 + mul_add(t151, -t19, t150 * t20)) + mul_add(t163, -t67, t162 * t101);
-    let t171 = mul_add(t167, -t104, t166 * t31);
-    let t172 = mul_add(t165, -t31, t167 * t70);
-    let t173 = mul_add(t166, -t70, t165 * t104);
-    let t174 = t165 + t72;
-    let t175 = t166 + t106;
+    let t168 = (t153 + mul_add(t152, -t20, t151 * t161)) + mul_add(t164, -t84, t163 * t30);
+    let t169 = (t154 + mul_add(t150, -t161, t152 * t19)) + mul_add(t162, -t30, t164 * t79);
+    let t170 = (t149 + mul_add(t151, -t19, t150 * t20)) + mul_add(t163, -t79, t162 * t84);
+    let t171 = mul_add(t167, -t82, t166 * t31);
+    let t172 = mul_add(t165, -t31, t167 * t77);
+    let t173 = mul_add(t166, -t77, t165 * t82);
+    let t174 = t165 + t89;
+    let t175 = t166 + t94;
     let t176 = t167 + t35;
-    let t177 = t168 + mul_add(t167, -t106, t166 * t35);
-    let t178 = t169 + mul_add(t165, -t35, t167 * t72);
-    let t179 = t170 + mul_add(t166, -t72, t165 * t106);
-    let t180 = mul_add(t176, -t112, t175 * t37);
-    let t181 = mul_add(t174, -t37, t176 * t78);
-    let t182 = mul_add(t175, -t78, t174 * t112);
-    let t183 = t174 + t76;
-    let t184 = t175 + t110;
+    let t177 = t168 + mul_add(t167, -t94, t166 * t35);
+    let t178 = t169 + mul_add(t165, -t35, t167 * t89);
+    let t179 = t170 + mul_add(t166, -t89, t165 * t94);
+    let t180 = mul_add(t176, -t91, t175 * t37);
+    let t181 = mul_add(t174, -t37, t176 * t86);
+    let t182 = mul_add(t175, -t86, t174 * t91);
+    let t183 = t174 + t100;
+    let t184 = t175 + t104;
     let t185 = t176 + t41;
-    let t186 = t177 + mul_add(t176, -t110, t175 * t41);
-    let t187 = t178 + mul_add(t174, -t41, t176 * t76);
-    let t188 = t179 + mul_add(t175, -t76, t174 * t110);
-    let t189 = mul_add(t140, -t185, t47 * t184);
-    let t190 = mul_add(t47, -t183, t139 * t185);
-    let t191 = mul_add(t139, -t184, t140 * t183);
-    let t192 = t183 + t81;
-    let t193 = t184 + t115;
+    let t186 = t177 + mul_add(t176, -t104, t175 * t41);
+    let t187 = t178 + mul_add(t174, -t41, t176 * t100);
+    let t188 = t179 + mul_add(t175, -t100, t174 * t104);
+    let t189 = mul_add(t116, -t185, t47 * t184);
+    let t190 = mul_add(t47, -t183, t115 * t185);
+    let t191 = mul_add(t115, -t184, t116 * t183);
+    let t192 = t183 + t110;
+    let t193 = t184 + t114;
     let t194 = t185 + t46;
-    let t195 = t192 + t85;
-    let t196 = t193 + t119;
+    let t195 = t192 + t123;
+    let t196 = t193 + t128;
     let t197 = t194 + t52;
-    let t198 = (t186 + mul_add(t185, -t115, t184 * t46)) + mul_add(t194, -t119, t193 * t52);
-    let t199 = (t187 + mul_add(t183, -t46, t185 * t81)) + mul_add(t192, -t52, t194 * t85);
-    let t200 = (t188 + mul_add(t184, -t81, t183 * t115)) + mul_add(t193, -t85, t192 * t119);
+    let t198 = (t186 + mul_add(t185, -t114, t184 * t46)) + mul_add(t194, -t128, t193 * t52);
+    let t199 = (t187 + mul_add(t183, -t46, t185 * t110)) + mul_add(t192, -t52, t194 * t123);
+    let t200 = (t188 + mul_add(t184, -t110, t183 * t114)) + mul_add(t193, -t123, t192 * t128);
     let t201 = mul_add(t197, -t125, t196 * t53);
-    let t202 = mul_add(t195, -t53, t197 * t91);
-    let t203 = mul_add(t196, -t91, t195 * t125);
-    let t204 = (((((mul_add(t132, -t149, t18 * t154) + mul_add(t152, -t156, t151 * t157))
+    let t202 = mul_add(t195, -t53, t197 * t120);
+    let t203 = mul_add(t196, -t120, t195 * t125);
+    let t204 = (((((mul_add(t68, -t149, t18 * t154) + mul_add(t152, -t156, t151 * t157))
                         + (mul_add(t149, -t22, t25 * t154) + mul_add(t152, -t159, t151 * t160)))
-                    + (mul_add(t170, -t104, t169 * t31) + mul_add(t167, -t172, t166 * t173)))
-                + (mul_add(t179, -t112, t178 * t37) + mul_add(t176, -t181, t175 * t182)))
-            + (mul_add(t140, -t188, t47 * t187) + mul_add(t185, -t190, t184 * t191)))
+                    + (mul_add(t170, -t82, t169 * t31) + mul_add(t167, -t172, t166 * t173)))
+                + (mul_add(t179, -t91, t178 * t37) + mul_add(t176, -t181, t175 * t182)))
+            + (mul_add(t116, -t188, t47 * t187) + mul_add(t185, -t190, t184 * t191)))
         + (mul_add(t200, -t125, t199 * t53) + mul_add(t197, -t202, t196 * t203));
-    let t205 = (((((mul_add(t18, -t153, t131 * t149) + mul_add(t150, -t157, t152 * t155))
+    let t205 = (((((mul_add(t18, -t153, t67 * t149) + mul_add(t150, -t157, t152 * t155))
                         + (mul_add(t25, -t153, t149 * t21) + mul_add(t150, -t160, t152 * t158)))
-                    + (mul_add(t168, -t31, t170 * t70) + mul_add(t165, -t173, t167 * t171)))
-                + (mul_add(t177, -t37, t179 * t78) + mul_add(t174, -t182, t176 * t180)))
-            + (mul_add(t47, -t186, t139 * t188) + mul_add(t183, -t191, t185 * t189)))
-        + (mul_add(t198, -t53, t200 * t91) + mul_add(t195, -t203, t197 * t201));
-    let t206 = (((((mul_add(t131, -t154, t132 * t153) + mul_add(t151, -t155, t150 * t156))
+                    + (mul_add(t168, -t31, t170 * t77) + mul_add(t165, -t173, t167 * t171)))
+                + (mul_add(t177, -t37, t179 * t86) + mul_add(t174, -t182, t176 * t180)))
+            + (mul_add(t47, -t186, t115 * t188) + mul_add(t183, -t191, t185 * t189)))
+        + (mul_add(t198, -t53, t200 * t120) + mul_add(t195, -t203, t197 * t201));
+    let t206 = (((((mul_add(t67, -t154, t68 * t153) + mul_add(t151, -t155, t150 * t156))
                         + (mul_add(t154, -t21, t153 * t22) + mul_add(t151, -t158, t150 * t159)))
-                    + (mul_add(t169, -t70, t168 * t104) + mul_add(t166, -t171, t165 * t172)))
-                + (mul_add(t178, -t78, t177 * t112) + mul_add(t175, -t180, t174 * t181)))
-            + (mul_add(t139, -t187, t140 * t186) + mul_add(t184, -t189, t183 * t190)))
-        + (mul_add(t199, -t91, t198 * t125) + mul_add(t196, -t201, t195 * t202));
-    let t207 = t195 + t89;
-    let t208 = t196 + t123;
+                    + (mul_add(t169, -t77, t168 * t82) + mul_add(t166, -t171, t165 * t172)))
+                + (mul_add(t178, -t86, t177 * t91) + mul_add(t175, -t180, t174 * t181)))
+            + (mul_add(t115, -t187, t116 * t186) + mul_add(t184, -t189, t183 * t190)))
+        + (mul_add(t199, -t120, t198 * t125) + mul_add(t196, -t201, t195 * t202));
+    let t207 = t195 + t132;
+    let t208 = t196 + t136;
     let t209 = t197 + t57;
-    let t210 = t198 + mul_add(t197, -t123, t196 * t57);
+    let t210 = t198 + mul_add(t197, -t136, t196 * t57);
     bias[0][3] = t210;
     bias[1][3] = t210;
-    let t211 = t199 + mul_add(t195, -t57, t197 * t89);
+    let t211 = t199 + mul_add(t195, -t57, t197 * t132);
     bias[0][4] = t211;
     bias[1][4] = t211;
-    let t212 = t200 + mul_add(t196, -t89, t195 * t123);
+    let t212 = t200 + mul_add(t196, -t132, t195 * t136);
     bias[0][5] = t212;
     bias[1][5] = t212;
     let t213 = mul_add(t146, -t209, t62 * t208);
     let t214 = mul_add(t62, -t207, t145 * t209);
     let t215 = mul_add(t145, -t208, t146 * t207);
     let t216 = t56 * p.tcp_position_z;
-    let t217 = t88 * p.tcp_position_z;
-    let t218 = t122 * p.tcp_position_z;
-    let t219 = t143 + t217;
+    let t217 = t131 * p.tcp_position_z;
+    let t218 = t135 * p.tcp_position_z;
+    let t219 = t137 + t217;
     position[0][0] = t219;
-    let t220 = t144 + t218;
+    let t220 = t138 + t218;
     position[0][1] = t220;
     let t221 = t58 + t216;
     position[0][2] = t221;
@@ -2607,42 +2607,42 @@ pub fn frame_kinematics(
     let t224 = mul_add(t208, -t217, t207 * t218);
     bias[0][0] = t204 + (mul_add(t212, -t218, t211 * t216) + mul_add(t209, -t223, t208 * t224));
     bias[0][1] = t205 + (mul_add(t210, -t216, t212 * t217) + mul_add(t207, -t224, t209 * t222));
-    let t225 = -t143 + t219;
-    let t226 = -t144 + t220;
-    jacobian[0][2][12] = mul_add(t122, -t225, t88 * t226);
+    let t225 = -t137 + t219;
+    let t226 = -t138 + t220;
+    jacobian[0][2][12] = mul_add(t135, -t225, t131 * t226);
     let t227 = -t58 + t221;
-    jacobian[0][0][12] = mul_add(t56, -t226, t122 * t227);
-    jacobian[0][1][12] = mul_add(t88, -t227, t56 * t225);
-    let t228 = -t141 + t219;
-    let t229 = -t142 + t220;
-    jacobian[0][2][10] = mul_add(t114, -t228, t80 * t229);
-    jacobian[0][2][11] = mul_add(t118, -t228, t84 * t229);
+    jacobian[0][0][12] = mul_add(t56, -t226, t135 * t227);
+    jacobian[0][1][12] = mul_add(t131, -t227, t56 * t225);
+    let t228 = -t117 + t219;
+    let t229 = -t118 + t220;
+    jacobian[0][2][10] = mul_add(t113, -t228, t109 * t229);
+    jacobian[0][2][11] = mul_add(t127, -t228, t122 * t229);
     let t230 = -t48 + t221;
-    jacobian[0][0][10] = mul_add(t45, -t229, t114 * t230);
-    jacobian[0][0][11] = mul_add(t51, -t229, t118 * t230);
-    jacobian[0][1][10] = mul_add(t80, -t230, t45 * t228);
-    jacobian[0][1][11] = mul_add(t84, -t230, t51 * t228);
-    let t231 = -t137 + t219;
-    let t232 = -t138 + t220;
-    jacobian[0][2][9] = mul_add(t109, -t231, t75 * t232);
+    jacobian[0][0][10] = mul_add(t45, -t229, t113 * t230);
+    jacobian[0][0][11] = mul_add(t51, -t229, t127 * t230);
+    jacobian[0][1][10] = mul_add(t109, -t230, t45 * t228);
+    jacobian[0][1][11] = mul_add(t122, -t230, t51 * t228);
+    let t231 = -t105 + t219;
+    let t232 = -t106 + t220;
+    jacobian[0][2][9] = mul_add(t103, -t231, t99 * t232);
     let t233 = -t42 + t221;
-    jacobian[0][0][9] = mul_add(t40, -t232, t109 * t233);
-    jacobian[0][1][9] = mul_add(t75, -t233, t40 * t231);
-    let t234 = -t135 + t219;
-    let t235 = -t136 + t220;
-    jacobian[0][2][8] = mul_add(t105, -t234, t71 * t235);
+    jacobian[0][0][9] = mul_add(t40, -t232, t103 * t233);
+    jacobian[0][1][9] = mul_add(t99, -t233, t40 * t231);
+    let t234 = -t95 + t219;
+    let t235 = -t96 + t220;
+    jacobian[0][2][8] = mul_add(t93, -t234, t88 * t235);
     let t236 = -t36 + t221;
-    jacobian[0][0][8] = mul_add(t34, -t235, t105 * t236);
-    jacobian[0][1][8] = mul_add(t71, -t236, t34 * t234);
-    let t237 = -t133 + t219;
-    let t238 = -t134 + t220;
+    jacobian[0][0][8] = mul_add(t34, -t235, t93 * t236);
+    jacobian[0][1][8] = mul_add(t88, -t236, t34 * t234);
+    let t237 = -t73 + t219;
+    let t238 = -t74 + t220;
     jacobian[0][2][6] = mul_add(t14, -t237, t12 * t238);
-    jacobian[0][2][7] = mul_add(t100, -t237, t66 * t238);
+    jacobian[0][2][7] = mul_add(t83, -t237, t78 * t238);
     let t239 = -t26 + t221;
     jacobian[0][0][6] = mul_add(t238, -t9, t14 * t239);
-    jacobian[0][0][7] = mul_add(t29, -t238, t100 * t239);
+    jacobian[0][0][7] = mul_add(t29, -t238, t83 * t239);
     jacobian[0][1][6] = mul_add(t12, -t239, t237 * t9);
-    jacobian[0][1][7] = mul_add(t66, -t239, t29 * t237);
+    jacobian[0][1][7] = mul_add(t78, -t239, t29 * t237);
     let t240 = -x + t219;
     jacobian[0][1][3] = t240;
     let t241 = -y + t220;
@@ -2655,11 +2655,11 @@ pub fn frame_kinematics(
     jacobian[0][1][4] = -c_yaw * t242;
     jacobian[0][1][5] = mul_add(t242, t2, s_roll * t240);
     let t243 = t56 * p.right_finger_position_z;
-    let t244 = t88 * p.right_finger_position_z;
-    let t245 = t122 * p.right_finger_position_z;
-    let t246 = (t143 + t145) + t244;
+    let t244 = t131 * p.right_finger_position_z;
+    let t245 = t135 * p.right_finger_position_z;
+    let t246 = (t137 + t145) + t244;
     position[1][0] = t246;
-    let t247 = (t144 + t146) + t245;
+    let t247 = (t138 + t146) + t245;
     position[1][1] = t247;
     let t248 = (t58 + t62) + t243;
     position[1][2] = t248;
@@ -2667,59 +2667,59 @@ pub fn frame_kinematics(
     let t250 = mul_add(t207, -t243, t209 * t244);
     bias[1][2] = mul_add(
         2.0,
-        mul_add(t208, t95, -t207 * t129),
+        mul_add(t208, t141, -t207 * t144),
         t206 + (mul_add(t145, -t211, t146 * t210) + mul_add(t208, -t213, t207 * t214)),
     )
         + (mul_add(t211, -t244, t210 * t245) + mul_add(t208, -t249, t207 * t250));
     let t251 = mul_add(t208, -t244, t207 * t245);
     bias[1][0] = mul_add(
         2.0,
-        mul_add(t209, t129, -t208 * t61),
+        mul_add(t209, t144, -t208 * t61),
         t204 + (mul_add(t146, -t212, t62 * t211) + mul_add(t209, -t214, t208 * t215)),
     )
         + (mul_add(t212, -t245, t211 * t243) + mul_add(t209, -t250, t208 * t251));
     bias[1][1] = mul_add(
         2.0,
-        mul_add(t207, t61, -t209 * t95),
+        mul_add(t207, t61, -t209 * t141),
         t205 + (mul_add(t62, -t210, t145 * t212) + mul_add(t207, -t215, t209 * t213)),
     )
         + (mul_add(t210, -t243, t212 * t244) + mul_add(t207, -t251, t209 * t249));
-    let t252 = -t143 + t246;
-    let t253 = -t144 + t247;
-    jacobian[1][2][12] = mul_add(t122, -t252, t88 * t253);
+    let t252 = -t137 + t246;
+    let t253 = -t138 + t247;
+    jacobian[1][2][12] = mul_add(t135, -t252, t131 * t253);
     let t254 = -t58 + t248;
-    jacobian[1][0][12] = mul_add(t56, -t253, t122 * t254);
-    jacobian[1][1][12] = mul_add(t88, -t254, t56 * t252);
-    let t255 = -t141 + t246;
-    let t256 = -t142 + t247;
-    jacobian[1][2][10] = mul_add(t114, -t255, t80 * t256);
-    jacobian[1][2][11] = mul_add(t118, -t255, t84 * t256);
+    jacobian[1][0][12] = mul_add(t56, -t253, t135 * t254);
+    jacobian[1][1][12] = mul_add(t131, -t254, t56 * t252);
+    let t255 = -t117 + t246;
+    let t256 = -t118 + t247;
+    jacobian[1][2][10] = mul_add(t113, -t255, t109 * t256);
+    jacobian[1][2][11] = mul_add(t127, -t255, t122 * t256);
     let t257 = -t48 + t248;
-    jacobian[1][0][10] = mul_add(t45, -t256, t114 * t257);
-    jacobian[1][0][11] = mul_add(t51, -t256, t118 * t257);
-    jacobian[1][1][10] = mul_add(t80, -t257, t45 * t255);
-    jacobian[1][1][11] = mul_add(t84, -t257, t51 * t255);
-    let t258 = -t137 + t246;
-    let t259 = -t138 + t247;
-    jacobian[1][2][9] = mul_add(t109, -t258, t75 * t259);
+    jacobian[1][0][10] = mul_add(t45, -t256, t113 * t257);
+    jacobian[1][0][11] = mul_add(t51, -t256, t127 * t257);
+    jacobian[1][1][10] = mul_add(t109, -t257, t45 * t255);
+    jacobian[1][1][11] = mul_add(t122, -t257, t51 * t255);
+    let t258 = -t105 + t246;
+    let t259 = -t106 + t247;
+    jacobian[1][2][9] = mul_add(t103, -t258, t99 * t259);
     let t260 = -t42 + t248;
-    jacobian[1][0][9] = mul_add(t40, -t259, t109 * t260);
-    jacobian[1][1][9] = mul_add(t75, -t260, t40 * t258);
-    let t261 = -t135 + t246;
-    let t262 = -t136 + t247;
-    jacobian[1][2][8] = mul_add(t105, -t261, t71 * t262);
+    jacobian[1][0][9] = mul_add(t40, -t259, t103 * t260);
+    jacobian[1][1][9] = mul_add(t99, -t260, t40 * t258);
+    let t261 = -t95 + t246;
+    let t262 = -t96 + t247;
+    jacobian[1][2][8] = mul_add(t93, -t261, t88 * t262);
     let t263 = -t36 + t248;
-    jacobian[1][0][8] = mul_add(t34, -t262, t105 * t263);
-    jacobian[1][1][8] = mul_add(t71, -t263, t34 * t261);
-    let t264 = -t133 + t246;
-    let t265 = -t134 + t247;
+    jacobian[1][0][8] = mul_add(t34, -t262, t93 * t263);
+    jacobian[1][1][8] = mul_add(t88, -t263, t34 * t261);
+    let t264 = -t73 + t246;
+    let t265 = -t74 + t247;
     jacobian[1][2][6] = mul_add(t14, -t264, t12 * t265);
-    jacobian[1][2][7] = mul_add(t100, -t264, t66 * t265);
+    jacobian[1][2][7] = mul_add(t83, -t264, t78 * t265);
     let t266 = -t26 + t248;
     jacobian[1][0][6] = mul_add(t265, -t9, t14 * t266);
-    jacobian[1][0][7] = mul_add(t29, -t265, t100 * t266);
+    jacobian[1][0][7] = mul_add(t29, -t265, t83 * t266);
     jacobian[1][1][6] = mul_add(t12, -t266, t264 * t9);
-    jacobian[1][1][7] = mul_add(t66, -t266, t29 * t264);
+    jacobian[1][1][7] = mul_add(t78, -t266, t29 * t264);
     let t267 = -x + t246;
     jacobian[1][1][3] = t267;
     let t268 = -y + t247;
@@ -2922,230 +2922,230 @@ pub fn center_of_mass(
     let t63 = p.arm_panda_joint7_mass + p.arm_panda_finger_joint1_mass;
     let t64 = mul_add(t56, p.arm_panda_finger_joint2_origin_z, -t61);
     let t65 = p.arm_panda_joint6_mass + p.arm_panda_finger_joint2_mass;
-    let t66 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
-    let t67 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
-    let t68 = mul_add(s_arm_panda_joint1, -t67, c_arm_panda_joint1 * t66);
-    let t69 = mul_add(0.00000000000000006123233995736766, t10, t68);
-    let t70 = arm_panda_joint2_dot * t69;
-    let t71 = mul_add(s_arm_panda_joint1, t66, c_arm_panda_joint1 * t67);
-    let t72 = mul_add(
-        t10,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t68,
-            -s_arm_panda_joint2 * t71,
-        ),
-    );
-    let t73 = p.arm_panda_joint3_origin_y * t72;
-    let t74 = mul_add(0.00000000000000006123233995736766, t69, -t72);
-    let t75 = arm_panda_joint3_dot * t74;
-    let t76 = mul_add(
+    let t66 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
+    let t67 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
+    let t68 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
+    let t69 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
+    let t70 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
+    let t71 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
+    let t72 = x + t70;
+    let t73 = y + t71;
+    let t74 = mul_add(s_arm_panda_joint1, t67, c_arm_panda_joint1 * t66);
+    let t75 = mul_add(s_arm_panda_joint1, -t66, c_arm_panda_joint1 * t67);
+    let t76 = mul_add(s_arm_panda_joint1, t69, c_arm_panda_joint1 * t68);
+    let t77 = mul_add(s_arm_panda_joint1, -t68, c_arm_panda_joint1 * t69);
+    let t78 = t72 + t19;
+    let t79 = t73 + t20;
+    let t80 = mul_add(
         t10,
         -s_arm_panda_joint2,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t68,
-            c_arm_panda_joint2 * t71,
+            t75,
+            c_arm_panda_joint2 * t74,
         ),
     );
-    let t77 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t72,
-        mul_add(s_arm_panda_joint3, -t76, c_arm_panda_joint3 * t69),
+    let t81 = mul_add(
+        t10,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t75,
+            -s_arm_panda_joint2 * t74,
+        ),
     );
-    let t78 = mul_add(0.00000000000000006123233995736766, t74, -t77);
-    let t79 = arm_panda_joint4_dot * t78;
-    let t80 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t72,
-        mul_add(s_arm_panda_joint3, t69, c_arm_panda_joint3 * t76),
-    );
-    let t81 = p.arm_panda_joint4_origin_x * t80;
-    let t82 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t77,
-        mul_add(s_arm_panda_joint4, -t80, c_arm_panda_joint4 * t74),
-    );
-    let t83 = mul_add(0.00000000000000006123233995736766, t78, t82);
-    let t84 = arm_panda_joint5_dot * t83;
+    let t82 = p.arm_panda_joint3_origin_y * t81;
+    let t83 = mul_add(0.00000000000000006123233995736766, t10, t75);
+    let t84 = arm_panda_joint2_dot * t83;
     let t85 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t77,
-        mul_add(s_arm_panda_joint4, t74, c_arm_panda_joint4 * t80),
+        t12,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t77,
+            c_arm_panda_joint2 * t76,
+        ),
     );
     let t86 = mul_add(
-        c_arm_panda_joint5,
-        -t78,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t82,
-            -s_arm_panda_joint5 * t85,
-        ),
-    );
-    let t87 = mul_add(0.00000000000000006123233995736766, t83, -t86);
-    let t88 = arm_panda_joint6_dot * t87;
-    let t89 = mul_add(
-        s_arm_panda_joint5,
-        -t78,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t82,
-            c_arm_panda_joint5 * t85,
-        ),
-    );
-    let t90 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t86,
-        mul_add(s_arm_panda_joint6, -t89, c_arm_panda_joint6 * t83),
-    );
-    let t91 = mul_add(0.00000000000000006123233995736766, t87, -t90);
-    let t92 = arm_panda_joint7_dot * t91;
-    let t93 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t86,
-        mul_add(s_arm_panda_joint6, t83, c_arm_panda_joint6 * t89),
-    );
-    let t94 = p.arm_panda_joint7_origin_x * t93;
-    let t95 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t90,
-        mul_add(s_arm_panda_joint7, -t93, c_arm_panda_joint7 * t87),
-    );
-    let t96 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t90,
-        mul_add(s_arm_panda_joint7, t87, c_arm_panda_joint7 * t93),
-    );
-    let t97 = mul_add(0.7071067811865475, t96, 0.7071067811865476 * t95);
-    let t98 = arm_panda_finger_joint1_dot * t97;
-    let t99 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
-    let t100 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
-    let t101 = mul_add(s_arm_panda_joint1, -t100, c_arm_panda_joint1 * t99);
-    let t102 = mul_add(0.00000000000000006123233995736766, t12, t101);
-    let t103 = arm_panda_joint2_dot * t102;
-    let t104 = mul_add(s_arm_panda_joint1, t99, c_arm_panda_joint1 * t100);
-    let t105 = mul_add(
         t12,
         -c_arm_panda_joint2,
         mul_add(
             0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t101,
-            -s_arm_panda_joint2 * t104,
+            t77,
+            -s_arm_panda_joint2 * t76,
         ),
     );
-    let t106 = p.arm_panda_joint3_origin_y * t105;
-    let t107 = mul_add(0.00000000000000006123233995736766, t102, -t105);
-    let t108 = arm_panda_joint3_dot * t107;
-    let t109 = mul_add(
-        t12,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t101,
-            c_arm_panda_joint2 * t104,
-        ),
-    );
-    let t110 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t105,
-        mul_add(s_arm_panda_joint3, -t109, c_arm_panda_joint3 * t102),
-    );
-    let t111 = mul_add(0.00000000000000006123233995736766, t107, -t110);
-    let t112 = arm_panda_joint4_dot * t111;
-    let t113 = mul_add(
+    let t87 = p.arm_panda_joint3_origin_y * t86;
+    let t88 = mul_add(0.00000000000000006123233995736766, t12, t77);
+    let t89 = arm_panda_joint2_dot * t88;
+    let t90 = mul_add(
         0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t105,
-        mul_add(s_arm_panda_joint3, t102, c_arm_panda_joint3 * t109),
+        t81,
+        mul_add(s_arm_panda_joint3, t83, c_arm_panda_joint3 * t80),
     );
-    let t114 = p.arm_panda_joint4_origin_x * t113;
-    let t115 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t110,
-        mul_add(s_arm_panda_joint4, -t113, c_arm_panda_joint4 * t107),
+    let t91 = p.arm_panda_joint4_origin_x * t90;
+    let t92 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t81,
+        mul_add(s_arm_panda_joint3, -t80, c_arm_panda_joint3 * t83),
     );
-    let t116 = mul_add(0.00000000000000006123233995736766, t111, t115);
-    let t117 = arm_panda_joint5_dot * t116;
-    let t118 = mul_add(
+    let t93 = mul_add(0.00000000000000006123233995736766, t83, -t81);
+    let t94 = arm_panda_joint3_dot * t93;
+    let t95 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t86,
+        mul_add(s_arm_panda_joint3, t88, c_arm_panda_joint3 * t85),
+    );
+    let t96 = p.arm_panda_joint4_origin_x * t95;
+    let t97 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t86,
+        mul_add(s_arm_panda_joint3, -t85, c_arm_panda_joint3 * t88),
+    );
+    let t98 = mul_add(0.00000000000000006123233995736766, t88, -t86);
+    let t99 = arm_panda_joint3_dot * t98;
+    let t100 = t78 + t82;
+    let t101 = t79 + t87;
+    let t102 = mul_add(
         0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t110,
-        mul_add(s_arm_panda_joint4, t107, c_arm_panda_joint4 * t113),
+        t92,
+        mul_add(s_arm_panda_joint4, t93, c_arm_panda_joint4 * t90),
     );
-    let t119 = mul_add(
-        c_arm_panda_joint5,
-        -t111,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t115,
-            -s_arm_panda_joint5 * t118,
-        ),
+    let t103 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t92,
+        mul_add(s_arm_panda_joint4, -t90, c_arm_panda_joint4 * t93),
     );
-    let t120 = mul_add(0.00000000000000006123233995736766, t116, -t119);
-    let t121 = arm_panda_joint6_dot * t120;
-    let t122 = mul_add(
+    let t104 = mul_add(0.00000000000000006123233995736766, t93, -t92);
+    let t105 = arm_panda_joint4_dot * t104;
+    let t106 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t97,
+        mul_add(s_arm_panda_joint4, t98, c_arm_panda_joint4 * t95),
+    );
+    let t107 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t97,
+        mul_add(s_arm_panda_joint4, -t95, c_arm_panda_joint4 * t98),
+    );
+    let t108 = mul_add(0.00000000000000006123233995736766, t98, -t97);
+    let t109 = arm_panda_joint4_dot * t108;
+    let t110 = t100 + t91;
+    let t111 = t101 + t96;
+    let t112 = mul_add(
         s_arm_panda_joint5,
-        -t111,
+        -t104,
         mul_add(
             0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t115,
-            c_arm_panda_joint5 * t118,
+            t103,
+            c_arm_panda_joint5 * t102,
         ),
     );
-    let t123 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t119,
-        mul_add(s_arm_panda_joint6, -t122, c_arm_panda_joint6 * t116),
+    let t113 = mul_add(
+        c_arm_panda_joint5,
+        -t104,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t103,
+            -s_arm_panda_joint5 * t102,
+        ),
     );
-    let t124 = mul_add(0.00000000000000006123233995736766, t120, -t123);
-    let t125 = arm_panda_joint7_dot * t124;
-    let t126 = mul_add(
+    let t114 = mul_add(0.00000000000000006123233995736766, t104, t103);
+    let t115 = arm_panda_joint5_dot * t114;
+    let t116 = mul_add(
+        s_arm_panda_joint5,
+        -t108,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t107,
+            c_arm_panda_joint5 * t106,
+        ),
+    );
+    let t117 = mul_add(
+        c_arm_panda_joint5,
+        -t108,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t107,
+            -s_arm_panda_joint5 * t106,
+        ),
+    );
+    let t118 = mul_add(0.00000000000000006123233995736766, t108, t107);
+    let t119 = arm_panda_joint5_dot * t118;
+    let t120 = mul_add(p.arm_panda_joint5_origin_y, t103, p.arm_panda_joint5_origin_x * t102);
+    let t121 = mul_add(p.arm_panda_joint5_origin_y, t107, p.arm_panda_joint5_origin_x * t106);
+    let t122 = t110 + t120;
+    let t123 = t111 + t121;
+    let t124 = mul_add(
         0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t119,
-        mul_add(s_arm_panda_joint6, t116, c_arm_panda_joint6 * t122),
+        t113,
+        mul_add(s_arm_panda_joint6, t114, c_arm_panda_joint6 * t112),
     );
-    let t127 = p.arm_panda_joint7_origin_x * t126;
-    let t128 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t123,
-        mul_add(s_arm_panda_joint7, -t126, c_arm_panda_joint7 * t120),
+    let t125 = p.arm_panda_joint7_origin_x * t124;
+    let t126 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t113,
+        mul_add(s_arm_panda_joint6, -t112, c_arm_panda_joint6 * t114),
     );
+    let t127 = mul_add(0.00000000000000006123233995736766, t114, -t113);
+    let t128 = arm_panda_joint6_dot * t127;
     let t129 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t123,
-        mul_add(s_arm_panda_joint7, t120, c_arm_panda_joint7 * t126),
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t117,
+        mul_add(s_arm_panda_joint6, t118, c_arm_panda_joint6 * t116),
     );
-    let t130 = mul_add(0.7071067811865475, t129, 0.7071067811865476 * t128);
-    let t131 = arm_panda_finger_joint1_dot * t130;
-    let t132 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
-    let t133 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
-    let t134 = x + t132;
-    let t135 = y + t133;
-    let t136 = t134 + t19;
-    let t137 = t135 + t20;
-    let t138 = t136 + t73;
-    let t139 = t137 + t106;
-    let t140 = t138 + t81;
-    let t141 = t139 + t114;
-    let t142 = mul_add(p.arm_panda_joint5_origin_y, t82, p.arm_panda_joint5_origin_x * t85);
-    let t143 = mul_add(p.arm_panda_joint5_origin_y, t115, p.arm_panda_joint5_origin_x * t118);
-    let t144 = t140 + t142;
-    let t145 = t141 + t143;
-    let t146 = t144 + t94;
-    let t147 = t145 + t127;
+    let t130 = p.arm_panda_joint7_origin_x * t129;
+    let t131 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t117,
+        mul_add(s_arm_panda_joint6, -t116, c_arm_panda_joint6 * t118),
+    );
+    let t132 = mul_add(0.00000000000000006123233995736766, t118, -t117);
+    let t133 = arm_panda_joint6_dot * t132;
+    let t134 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t126,
+        mul_add(s_arm_panda_joint7, t127, c_arm_panda_joint7 * t124),
+    );
+    let t135 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t126,
+        mul_add(s_arm_panda_joint7, -t124, c_arm_panda_joint7 * t127),
+    );
+    let t136 = mul_add(0.00000000000000006123233995736766, t127, -t126);
+    let t137 = arm_panda_joint7_dot * t136;
+    let t138 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t131,
+        mul_add(s_arm_panda_joint7, t132, c_arm_panda_joint7 * t129),
+    );
+    let t139 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t131,
+        mul_add(s_arm_panda_joint7, -t129, c_arm_panda_joint7 * t132),
+    );
+    let t140 = mul_add(0.00000000000000006123233995736766, t132, -t131);
+    let t141 = arm_panda_joint7_dot * t140;
+    let t142 = t122 + t125;
+    let t143 = t123 + t130;
+    let t144 = mul_add(0.7071067811865476, t135, 0.7071067811865475 * t134);
+    let t145 = arm_panda_finger_joint1_dot * t144;
+    let t146 = mul_add(0.7071067811865476, t139, 0.7071067811865475 * t138);
+    let t147 = arm_panda_finger_joint1_dot * t146;
     let t148 = mul_add(
         0.7071067811865476 * arm_panda_finger_joint1,
-        t95,
-        0.7071067811865475 * arm_panda_finger_joint1 * t96,
+        t135,
+        0.7071067811865475 * arm_panda_finger_joint1 * t134,
     );
-    let t149 = mul_add(p.arm_panda_finger_joint1_origin_z, t91, t148);
+    let t149 = mul_add(p.arm_panda_finger_joint1_origin_z, t136, t148);
     let t150 = mul_add(
         0.7071067811865476 * arm_panda_finger_joint1,
-        t128,
-        0.7071067811865475 * arm_panda_finger_joint1 * t129,
+        t139,
+        0.7071067811865475 * arm_panda_finger_joint1 * t138,
     );
-    let t151 = mul_add(p.arm_panda_finger_joint1_origin_z, t124, t150);
-    let t152 = mul_add(p.arm_panda_finger_joint2_origin_z, t91, -t148);
-    let t153 = mul_add(p.arm_panda_finger_joint2_origin_z, t124, -t150);
+    let t151 = mul_add(p.arm_panda_finger_joint1_origin_z, t140, t150);
+    let t152 = mul_add(p.arm_panda_finger_joint2_origin_z, t136, -t148);
+    let t153 = mul_add(p.arm_panda_finger_joint2_origin_z, t140, -t150);
     let t154 = pitch_dot * t2;
     let t155 = pitch_dot * t3;
     let t156 = mul_add(t155, t1, t154 * t0);
@@ -3154,12 +3154,12 @@ pub fn center_of_mass(
     let t159 = yaw_dot + t6;
     let t160 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t154, t1 * t6));
     let t161 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t155, -t0 * t6));
-    let t162 = mul_add(t133, -t159, t15 * t158);
-    let t163 = mul_add(t15, -t157, t132 * t159);
-    let t164 = mul_add(t132, -t158, t133 * t157);
-    let t165 = mul_add(t133, -t156, t15 * t161) + mul_add(t159, -t163, t158 * t164);
-    let t166 = mul_add(t15, -t160, t132 * t156) + mul_add(t157, -t164, t159 * t162);
-    let t167 = mul_add(t132, -t161, t133 * t160) + mul_add(t158, -t162, t157 * t163);
+    let t162 = mul_add(t71, -t159, t15 * t158);
+    let t163 = mul_add(t15, -t157, t70 * t159);
+    let t164 = mul_add(t70, -t158, t71 * t157);
+    let t165 = mul_add(t71, -t156, t15 * t161) + mul_add(t159, -t163, t158 * t164);
+    let t166 = mul_add(t15, -t160, t70 * t156) + mul_add(t157, -t164, t159 * t162);
+    let t167 = mul_add(t70, -t161, t71 * t160) + mul_add(t158, -t162, t157 * t163);
     let t168 = mul_add(t159, -t20, t23 * t158);
     let t169 = mul_add(t23, -t157, t159 * t19);
     let t170 = mul_add(t158, -t19, t157 * t20);
@@ -3173,84 +3173,84 @@ pub fn center_of_mass(
     let t178 = t160 + mul_add(t159, -t18, t158 * t174);
     let t179 = t161 + mul_add(t157, -t174, t159 * t17);
     let t180 = t156 + mul_add(t158, -t17, t157 * t18);
-    let t181 = t175 + t70;
-    let t182 = t176 + t103;
+    let t181 = t175 + t84;
+    let t182 = t176 + t89;
     let t183 = t177 + t28;
-    let t184 = t178 + mul_add(t177, -t103, t176 * t28);
-    let t185 = t179 + mul_add(t175, -t28, t177 * t70);
-    let t186 = t180 + mul_add(t176, -t70, t175 * t103);
-    let t187 = mul_add(t183, -t106, t182 * t29);
-    let t188 = mul_add(t181, -t29, t183 * t73);
-    let t189 = mul_add(t182, -t73, t181 * t106);
-    let t190 = t171 + (mul_add(t186, -t106, t185 * t29) + mul_add(t183, -t188, t182 * t189));
-    let t191 = t172 + (mul_add(t184, -t29, t186 * t73) + mul_add(t181, -t189, t183 * t187));
-    let t192 = t173 + (mul_add(t185, -t73, t184 * t106) + mul_add(t182, -t187, t181 * t188));
-    let t193 = t181 + t75;
-    let t194 = t182 + t108;
+    let t184 = t178 + mul_add(t177, -t89, t176 * t28);
+    let t185 = t179 + mul_add(t175, -t28, t177 * t84);
+    let t186 = t180 + mul_add(t176, -t84, t175 * t89);
+    let t187 = mul_add(t183, -t87, t182 * t29);
+    let t188 = mul_add(t181, -t29, t183 * t82);
+    let t189 = mul_add(t182, -t82, t181 * t87);
+    let t190 = t171 + (mul_add(t186, -t87, t185 * t29) + mul_add(t183, -t188, t182 * t189));
+    let t191 = t172 + (mul_add(t184, -t29, t186 * t82) + mul_add(t181, -t189, t183 * t187));
+    let t192 = t173 + (mul_add(t185, -t82, t184 * t87) + mul_add(t182, -t187, t181 * t188));
+    let t193 = t181 + t94;
+    let t194 = t182 + t99;
     let t195 = t183 + t33;
-    let t196 = t184 + mul_add(t183, -t108, t182 * t33);
-    let t197 = t185 + mul_add(t181, -t33, t183 * t75);
-    let t198 = t186 + mul_add(t182, -t75, t181 * t108);
-    let t199 = mul_add(t195, -t114, t194 * t36);
-    let t200 = mul_add(t193, -t36, t195 * t81);
-    let t201 = mul_add(t194, -t81, t193 * t114);
-    let t202 = t190 + (mul_add(t198, -t114, t197 * t36) + mul_add(t195, -t200, t194 * t201));
-    let t203 = t191 + (mul_add(t196, -t36, t198 * t81) + mul_add(t193, -t201, t195 * t199));
-    let t204 = t192 + (mul_add(t197, -t81, t196 * t114) + mul_add(t194, -t199, t193 * t200));
-    let t205 = t193 + t79;
-    let t206 = t194 + t112;
+    let t196 = t184 + mul_add(t183, -t99, t182 * t33);
+    let t197 = t185 + mul_add(t181, -t33, t183 * t94);
+    let t198 = t186 + mul_add(t182, -t94, t181 * t99);
+    let t199 = mul_add(t195, -t96, t194 * t36);
+    let t200 = mul_add(t193, -t36, t195 * t91);
+    let t201 = mul_add(t194, -t91, t193 * t96);
+    let t202 = t190 + (mul_add(t198, -t96, t197 * t36) + mul_add(t195, -t200, t194 * t201));
+    let t203 = t191 + (mul_add(t196, -t36, t198 * t91) + mul_add(t193, -t201, t195 * t199));
+    let t204 = t192 + (mul_add(t197, -t91, t196 * t96) + mul_add(t194, -t199, t193 * t200));
+    let t205 = t193 + t105;
+    let t206 = t194 + t109;
     let t207 = t195 + t40;
-    let t208 = t196 + mul_add(t195, -t112, t194 * t40);
-    let t209 = t197 + mul_add(t193, -t40, t195 * t79);
-    let t210 = t198 + mul_add(t194, -t79, t193 * t112);
-    let t211 = mul_add(t143, -t207, t46 * t206);
-    let t212 = mul_add(t46, -t205, t142 * t207);
-    let t213 = mul_add(t142, -t206, t143 * t205);
-    let t214 = t202 + (mul_add(t143, -t210, t46 * t209) + mul_add(t207, -t212, t206 * t213));
-    let t215 = t203 + (mul_add(t46, -t208, t142 * t210) + mul_add(t205, -t213, t207 * t211));
-    let t216 = t204 + (mul_add(t142, -t209, t143 * t208) + mul_add(t206, -t211, t205 * t212));
-    let t217 = t205 + t84;
-    let t218 = t206 + t117;
+    let t208 = t196 + mul_add(t195, -t109, t194 * t40);
+    let t209 = t197 + mul_add(t193, -t40, t195 * t105);
+    let t210 = t198 + mul_add(t194, -t105, t193 * t109);
+    let t211 = mul_add(t121, -t207, t46 * t206);
+    let t212 = mul_add(t46, -t205, t120 * t207);
+    let t213 = mul_add(t120, -t206, t121 * t205);
+    let t214 = t202 + (mul_add(t121, -t210, t46 * t209) + mul_add(t207, -t212, t206 * t213));
+    let t215 = t203 + (mul_add(t46, -t208, t120 * t210) + mul_add(t205, -t213, t207 * t211));
+    let t216 = t204 + (mul_add(t120, -t209, t121 * t208) + mul_add(t206, -t211, t205 * t212));
+    let t217 = t205 + t115;
+    let t218 = t206 + t119;
     let t219 = t207 + t45;
-    let t220 = t208 + mul_add(t207, -t117, t206 * t45);
-    let t221 = t209 + mul_add(t205, -t45, t207 * t84);
-    let t222 = t210 + mul_add(t206, -t84, t205 * t117);
-    let t223 = t217 + t88;
-    let t224 = t218 + t121;
+    let t220 = t208 + mul_add(t207, -t119, t206 * t45);
+    let t221 = t209 + mul_add(t205, -t45, t207 * t115);
+    let t222 = t210 + mul_add(t206, -t115, t205 * t119);
+    let t223 = t217 + t128;
+    let t224 = t218 + t133;
     let t225 = t219 + t52;
-    let t226 = t220 + mul_add(t219, -t121, t218 * t52);
-    let t227 = t221 + mul_add(t217, -t52, t219 * t88);
-    let t228 = t222 + mul_add(t218, -t88, t217 * t121);
-    let t229 = mul_add(t225, -t127, t224 * t53);
-    let t230 = mul_add(t223, -t53, t225 * t94);
-    let t231 = mul_add(t224, -t94, t223 * t127);
-    let t232 = t214 + (mul_add(t228, -t127, t227 * t53) + mul_add(t225, -t230, t224 * t231));
-    let t233 = t215 + (mul_add(t226, -t53, t228 * t94) + mul_add(t223, -t231, t225 * t229));
-    let t234 = t216 + (mul_add(t227, -t94, t226 * t127) + mul_add(t224, -t229, t223 * t230));
-    let t235 = t223 + t92;
-    let t236 = t224 + t125;
+    let t226 = t220 + mul_add(t219, -t133, t218 * t52);
+    let t227 = t221 + mul_add(t217, -t52, t219 * t128);
+    let t228 = t222 + mul_add(t218, -t128, t217 * t133);
+    let t229 = mul_add(t225, -t130, t224 * t53);
+    let t230 = mul_add(t223, -t53, t225 * t125);
+    let t231 = mul_add(t224, -t125, t223 * t130);
+    let t232 = t214 + (mul_add(t228, -t130, t227 * t53) + mul_add(t225, -t230, t224 * t231));
+    let t233 = t215 + (mul_add(t226, -t53, t228 * t125) + mul_add(t223, -t231, t225 * t229));
+    let t234 = t216 + (mul_add(t227, -t125, t226 * t130) + mul_add(t224, -t229, t223 * t230));
+    let t235 = t223 + t137;
+    let t236 = t224 + t141;
     let t237 = t225 + t57;
-    let t238 = t226 + mul_add(t225, -t125, t224 * t57);
-    let t239 = t227 + mul_add(t223, -t57, t225 * t92);
-    let t240 = t228 + mul_add(t224, -t92, t223 * t125);
+    let t238 = t226 + mul_add(t225, -t141, t224 * t57);
+    let t239 = t227 + mul_add(t223, -t57, t225 * t137);
+    let t240 = t228 + mul_add(t224, -t137, t223 * t141);
     let t241 = mul_add(t151, -t237, t62 * t236);
     let t242 = mul_add(t62, -t235, t149 * t237);
     let t243 = mul_add(t149, -t236, t151 * t235);
-    let t244 = mul_add(t237, -t131, t236 * t60);
-    let t245 = mul_add(t235, -t60, t237 * t98);
-    let t246 = mul_add(t236, -t98, t235 * t131);
+    let t244 = mul_add(t237, -t147, t236 * t60);
+    let t245 = mul_add(t235, -t60, t237 * t145);
+    let t246 = mul_add(t236, -t145, t235 * t147);
     let t247 = mul_add(t153, -t237, t64 * t236);
     let t248 = mul_add(t64, -t235, t152 * t237);
     let t249 = mul_add(t152, -t236, t153 * t235);
     let t250 = mul_add(
         t10,
         p.arm_base_com_z,
-        mul_add(p.arm_base_com_y, t66, p.arm_base_com_x * t67),
+        mul_add(p.arm_base_com_y, t67, p.arm_base_com_x * t66),
     );
     let t251 = mul_add(
         t12,
         p.arm_base_com_z,
-        mul_add(p.arm_base_com_y, t99, p.arm_base_com_x * t100),
+        mul_add(p.arm_base_com_y, t69, p.arm_base_com_x * t68),
     );
     let t252 = mul_add(
         p.arm_base_com_z,
@@ -3263,33 +3263,33 @@ pub fn center_of_mass(
     let t256 = mul_add(
         t10,
         p.arm_panda_joint1_com_z,
-        mul_add(p.arm_panda_joint1_com_y, t68, p.arm_panda_joint1_com_x * t71),
+        mul_add(p.arm_panda_joint1_com_y, t75, p.arm_panda_joint1_com_x * t74),
     );
     let t257 = mul_add(
         t12,
         p.arm_panda_joint1_com_z,
-        mul_add(p.arm_panda_joint1_com_y, t101, p.arm_panda_joint1_com_x * t104),
+        mul_add(p.arm_panda_joint1_com_y, t77, p.arm_panda_joint1_com_x * t76),
     );
     let t258 = mul_add(
         p.arm_panda_joint1_com_z,
         t7,
         mul_add(t22, p.arm_panda_joint1_com_y, t21 * p.arm_panda_joint1_com_x),
     );
-    let t259 = p.arm_panda_joint1_mass * (t136 + t256);
-    let t260 = p.arm_panda_joint1_mass * (t137 + t257);
+    let t259 = p.arm_panda_joint1_mass * (t78 + t256);
+    let t260 = p.arm_panda_joint1_mass * (t79 + t257);
     let t261 = p.arm_panda_joint1_mass * (t24 + t258);
     let t262 = mul_add(t177, -t257, t176 * t258);
     let t263 = mul_add(t175, -t258, t177 * t256);
     let t264 = mul_add(t176, -t256, t175 * t257);
     let t265 = mul_add(
         p.arm_panda_joint2_com_z,
-        t69,
-        mul_add(p.arm_panda_joint2_com_y, t72, p.arm_panda_joint2_com_x * t76),
+        t83,
+        mul_add(p.arm_panda_joint2_com_y, t81, p.arm_panda_joint2_com_x * t80),
     );
     let t266 = mul_add(
         p.arm_panda_joint2_com_z,
-        t102,
-        mul_add(p.arm_panda_joint2_com_y, t105, p.arm_panda_joint2_com_x * t109),
+        t88,
+        mul_add(p.arm_panda_joint2_com_y, t86, p.arm_panda_joint2_com_x * t85),
     );
     let t267 = mul_add(
         t27,
@@ -3301,23 +3301,23 @@ pub fn center_of_mass(
     let t270 = mul_add(t182, -t265, t181 * t266);
     let t271 = mul_add(
         p.arm_panda_joint3_com_z,
-        t74,
-        mul_add(p.arm_panda_joint3_com_y, t77, p.arm_panda_joint3_com_x * t80),
+        t93,
+        mul_add(p.arm_panda_joint3_com_y, t92, p.arm_panda_joint3_com_x * t90),
     );
     let t272 = mul_add(
         p.arm_panda_joint3_com_z,
-        t107,
-        mul_add(p.arm_panda_joint3_com_y, t110, p.arm_panda_joint3_com_x * t113),
+        t98,
+        mul_add(p.arm_panda_joint3_com_y, t97, p.arm_panda_joint3_com_x * t95),
     );
     let t273 = mul_add(
         t32,
         p.arm_panda_joint3_com_z,
         mul_add(t31, p.arm_panda_joint3_com_y, t30 * p.arm_panda_joint3_com_x),
     );
-    let t274 = p.arm_panda_joint3_mass * (t138 + t271);
-    let t275 = mul_add(p.arm_panda_joint2_mass, t136 + t265, t274);
-    let t276 = p.arm_panda_joint3_mass * (t139 + t272);
-    let t277 = mul_add(p.arm_panda_joint2_mass, t137 + t266, t276);
+    let t274 = p.arm_panda_joint3_mass * (t100 + t271);
+    let t275 = mul_add(p.arm_panda_joint2_mass, t78 + t265, t274);
+    let t276 = p.arm_panda_joint3_mass * (t101 + t272);
+    let t277 = mul_add(p.arm_panda_joint2_mass, t79 + t266, t276);
     let t278 = p.arm_panda_joint3_mass * (t34 + t273);
     let t279 = mul_add(p.arm_panda_joint2_mass, t24 + t267, t278);
     let t280 = mul_add(t195, -t272, t194 * t273);
@@ -3325,13 +3325,13 @@ pub fn center_of_mass(
     let t282 = mul_add(t194, -t271, t193 * t272);
     let t283 = mul_add(
         p.arm_panda_joint4_com_z,
-        t78,
-        mul_add(p.arm_panda_joint4_com_y, t82, p.arm_panda_joint4_com_x * t85),
+        t104,
+        mul_add(p.arm_panda_joint4_com_y, t103, p.arm_panda_joint4_com_x * t102),
     );
     let t284 = mul_add(
         p.arm_panda_joint4_com_z,
-        t111,
-        mul_add(p.arm_panda_joint4_com_y, t115, p.arm_panda_joint4_com_x * t118),
+        t108,
+        mul_add(p.arm_panda_joint4_com_y, t107, p.arm_panda_joint4_com_x * t106),
     );
     let t285 = mul_add(
         t39,
@@ -3343,23 +3343,23 @@ pub fn center_of_mass(
     let t288 = mul_add(t206, -t283, t205 * t284);
     let t289 = mul_add(
         p.arm_panda_joint5_com_z,
-        t83,
-        mul_add(p.arm_panda_joint5_com_y, t86, p.arm_panda_joint5_com_x * t89),
+        t114,
+        mul_add(p.arm_panda_joint5_com_y, t113, p.arm_panda_joint5_com_x * t112),
     );
     let t290 = mul_add(
         p.arm_panda_joint5_com_z,
-        t116,
-        mul_add(p.arm_panda_joint5_com_y, t119, p.arm_panda_joint5_com_x * t122),
+        t118,
+        mul_add(p.arm_panda_joint5_com_y, t117, p.arm_panda_joint5_com_x * t116),
     );
     let t291 = mul_add(
         t44,
         p.arm_panda_joint5_com_z,
         mul_add(t43, p.arm_panda_joint5_com_y, t42 * p.arm_panda_joint5_com_x),
     );
-    let t292 = p.arm_panda_joint5_mass * (t144 + t289);
-    let t293 = mul_add(p.arm_panda_joint4_mass, t140 + t283, t292);
-    let t294 = p.arm_panda_joint5_mass * (t145 + t290);
-    let t295 = mul_add(p.arm_panda_joint4_mass, t141 + t284, t294);
+    let t292 = p.arm_panda_joint5_mass * (t122 + t289);
+    let t293 = mul_add(p.arm_panda_joint4_mass, t110 + t283, t292);
+    let t294 = p.arm_panda_joint5_mass * (t123 + t290);
+    let t295 = mul_add(p.arm_panda_joint4_mass, t111 + t284, t294);
     let t296 = p.arm_panda_joint5_mass * (t47 + t291);
     let t297 = mul_add(p.arm_panda_joint4_mass, t41 + t285, t296);
     let t298 = mul_add(t219, -t290, t218 * t291);
@@ -3367,13 +3367,13 @@ pub fn center_of_mass(
     let t300 = mul_add(t218, -t289, t217 * t290);
     let t301 = mul_add(
         p.arm_panda_joint6_com_z,
-        t87,
-        mul_add(p.arm_panda_joint6_com_y, t90, p.arm_panda_joint6_com_x * t93),
+        t127,
+        mul_add(p.arm_panda_joint6_com_y, t126, p.arm_panda_joint6_com_x * t124),
     );
     let t302 = mul_add(
         p.arm_panda_joint6_com_z,
-        t120,
-        mul_add(p.arm_panda_joint6_com_y, t123, p.arm_panda_joint6_com_x * t126),
+        t132,
+        mul_add(p.arm_panda_joint6_com_y, t131, p.arm_panda_joint6_com_x * t129),
     );
     let t303 = mul_add(
         t51,
@@ -3385,13 +3385,13 @@ pub fn center_of_mass(
     let t306 = mul_add(t224, -t301, t223 * t302);
     let t307 = mul_add(
         p.arm_panda_joint7_com_z,
-        t91,
-        mul_add(p.arm_panda_joint7_com_y, t95, p.arm_panda_joint7_com_x * t96),
+        t136,
+        mul_add(p.arm_panda_joint7_com_y, t135, p.arm_panda_joint7_com_x * t134),
     );
     let t308 = mul_add(
         p.arm_panda_joint7_com_z,
-        t124,
-        mul_add(p.arm_panda_joint7_com_y, t128, p.arm_panda_joint7_com_x * t129),
+        t140,
+        mul_add(p.arm_panda_joint7_com_y, t139, p.arm_panda_joint7_com_x * t138),
     );
     let t309 = mul_add(
         t56,
@@ -3403,30 +3403,30 @@ pub fn center_of_mass(
     let t312 = mul_add(t236, -t307, t235 * t308);
     let t313 = mul_add(
         p.arm_panda_finger_joint1_mass,
-        t146 + t149,
-        p.arm_panda_joint7_mass * (t146 + t307),
+        t142 + t149,
+        p.arm_panda_joint7_mass * (t142 + t307),
     );
     let t314 = mul_add(
         p.arm_panda_finger_joint1_mass,
-        t147 + t151,
-        p.arm_panda_joint7_mass * (t147 + t308),
+        t143 + t151,
+        p.arm_panda_joint7_mass * (t143 + t308),
     );
     let t315 = mul_add(
         t58 + t62,
         p.arm_panda_finger_joint1_mass,
         p.arm_panda_joint7_mass * (t58 + t309),
     );
-    let t316 = p.arm_panda_finger_joint2_mass * (t146 + t152);
-    let t317 = mul_add(p.arm_panda_joint6_mass, t144 + t301, t316);
-    let t318 = p.arm_panda_finger_joint2_mass * (t147 + t153);
-    let t319 = mul_add(p.arm_panda_joint6_mass, t145 + t302, t318);
+    let t316 = p.arm_panda_finger_joint2_mass * (t142 + t152);
+    let t317 = mul_add(p.arm_panda_joint6_mass, t122 + t301, t316);
+    let t318 = p.arm_panda_finger_joint2_mass * (t143 + t153);
+    let t319 = mul_add(p.arm_panda_joint6_mass, t123 + t302, t318);
     let t320 = (t58 + t64) * p.arm_panda_finger_joint2_mass;
     let t321 = mul_add(p.arm_panda_joint6_mass, t47 + t303, t320);
     let t322 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + t63 + t65 + t48 + t35;
-    com_jacobian[0][13] = p.arm_panda_finger_joint1_mass * t97 / t322
-        - p.arm_panda_finger_joint2_mass * t97 / t322;
-    com_jacobian[1][13] = p.arm_panda_finger_joint1_mass * t130 / t322
-        - p.arm_panda_finger_joint2_mass * t130 / t322;
+    com_jacobian[0][13] = p.arm_panda_finger_joint1_mass * t144 / t322
+        - p.arm_panda_finger_joint2_mass * t144 / t322;
+    com_jacobian[1][13] = p.arm_panda_finger_joint1_mass * t146 / t322
+        - p.arm_panda_finger_joint2_mass * t146 / t322;
     com_jacobian[2][13] = t59 * p.arm_panda_finger_joint1_mass / t322
         - t59 * p.arm_panda_finger_joint2_mass / t322;
     com_bias[0] = (mul_add(
@@ -3564,10 +3564,10 @@ pub fn center_of_mass(
                     t234 + (mul_add(t149, -t239, t151 * t238) + mul_add(t236, -t241, t235 * t242)),
                 ),
             )) / t322;
-    let t323 = mul_add(p.arm_base_mass, t134 + t250, mul_add(x, p.platform_mass, t259)) + t313
+    let t323 = mul_add(p.arm_base_mass, t72 + t250, mul_add(x, p.platform_mass, t259)) + t313
         + (t317 + t293 + t275);
     com[0] = t323 / t322;
-    let t324 = mul_add(p.arm_base_mass, t135 + t251, mul_add(y, p.platform_mass, t260)) + t314
+    let t324 = mul_add(p.arm_base_mass, t73 + t251, mul_add(y, p.platform_mass, t260)) + t314
         + (t319 + t295 + t277);
     com[1] = t324 / t322;
     let t325 = mul_add(p.arm_base_mass, t16 + t252, mul_add(z, p.platform_mass, t261)) + t315
@@ -3585,54 +3585,54 @@ pub fn center_of_mass(
     com_jacobian[1][4] = -c_yaw * t328 / t322;
     com_jacobian[1][5] = mul_add(t328, t3, s_roll * t326) / t322;
     let t329 = p.arm_panda_joint1_mass + t63 + t65 + t48 + t35;
-    let t330 = mul_add(t136, -t329, t259 + t313 + t317 + t293 + t275);
-    let t331 = mul_add(t137, -t329, t260 + t314 + t319 + t295 + t277);
+    let t330 = mul_add(t78, -t329, t259 + t313 + t317 + t293 + t275);
+    let t331 = mul_add(t79, -t329, t260 + t314 + t319 + t295 + t277);
     com_jacobian[2][6] = mul_add(t12, -t330, t10 * t331) / t322;
     let t332 = mul_add(t24, -t329, t261 + t315 + t321 + t297 + t279);
     com_jacobian[0][6] = mul_add(t331, -t7, t12 * t332) / t322;
     com_jacobian[1][6] = mul_add(t10, -t332, t330 * t7) / t322;
     let t333 = t63 + t65 + t48 + t35;
-    let t334 = mul_add(t136, -t333, t313 + t317 + t293 + t275);
-    let t335 = mul_add(t137, -t333, t314 + t319 + t295 + t277);
-    com_jacobian[2][7] = mul_add(t102, -t334, t69 * t335) / t322;
+    let t334 = mul_add(t78, -t333, t313 + t317 + t293 + t275);
+    let t335 = mul_add(t79, -t333, t314 + t319 + t295 + t277);
+    com_jacobian[2][7] = mul_add(t88, -t334, t83 * t335) / t322;
     let t336 = mul_add(t24, -t333, t315 + t321 + t297 + t279);
-    com_jacobian[0][7] = mul_add(t27, -t335, t102 * t336) / t322;
-    com_jacobian[1][7] = mul_add(t69, -t336, t27 * t334) / t322;
+    com_jacobian[0][7] = mul_add(t27, -t335, t88 * t336) / t322;
+    com_jacobian[1][7] = mul_add(t83, -t336, t27 * t334) / t322;
     let t337 = p.arm_panda_joint3_mass + t63 + t65 + t48;
-    let t338 = mul_add(t138, -t337, t274 + t313 + t317 + t293);
-    let t339 = mul_add(t139, -t337, t276 + t314 + t319 + t295);
-    com_jacobian[2][8] = mul_add(t107, -t338, t74 * t339) / t322;
+    let t338 = mul_add(t100, -t337, t274 + t313 + t317 + t293);
+    let t339 = mul_add(t101, -t337, t276 + t314 + t319 + t295);
+    com_jacobian[2][8] = mul_add(t98, -t338, t93 * t339) / t322;
     let t340 = mul_add(t34, -t337, t278 + t315 + t321 + t297);
-    com_jacobian[0][8] = mul_add(t32, -t339, t107 * t340) / t322;
-    com_jacobian[1][8] = mul_add(t74, -t340, t32 * t338) / t322;
+    com_jacobian[0][8] = mul_add(t32, -t339, t98 * t340) / t322;
+    com_jacobian[1][8] = mul_add(t93, -t340, t32 * t338) / t322;
     let t341 = t63 + t65 + t48;
-    let t342 = mul_add(t140, -t341, t313 + t317 + t293);
-    let t343 = mul_add(t141, -t341, t314 + t319 + t295);
-    com_jacobian[2][9] = mul_add(t111, -t342, t78 * t343) / t322;
+    let t342 = mul_add(t110, -t341, t313 + t317 + t293);
+    let t343 = mul_add(t111, -t341, t314 + t319 + t295);
+    com_jacobian[2][9] = mul_add(t108, -t342, t104 * t343) / t322;
     let t344 = mul_add(t41, -t341, t315 + t321 + t297);
-    com_jacobian[0][9] = mul_add(t39, -t343, t111 * t344) / t322;
-    com_jacobian[1][9] = mul_add(t78, -t344, t39 * t342) / t322;
+    com_jacobian[0][9] = mul_add(t39, -t343, t108 * t344) / t322;
+    com_jacobian[1][9] = mul_add(t104, -t344, t39 * t342) / t322;
     let t345 = p.arm_panda_joint5_mass + t63 + t65;
-    let t346 = mul_add(t144, -t345, t292 + t313 + t317);
-    let t347 = mul_add(t145, -t345, t294 + t314 + t319);
-    com_jacobian[2][10] = mul_add(t116, -t346, t83 * t347) / t322;
+    let t346 = mul_add(t122, -t345, t292 + t313 + t317);
+    let t347 = mul_add(t123, -t345, t294 + t314 + t319);
+    com_jacobian[2][10] = mul_add(t118, -t346, t114 * t347) / t322;
     let t348 = mul_add(t47, -t345, t296 + t315 + t321);
-    com_jacobian[0][10] = mul_add(t44, -t347, t116 * t348) / t322;
-    com_jacobian[1][10] = mul_add(t83, -t348, t44 * t346) / t322;
+    com_jacobian[0][10] = mul_add(t44, -t347, t118 * t348) / t322;
+    com_jacobian[1][10] = mul_add(t114, -t348, t44 * t346) / t322;
     let t349 = t63 + t65;
-    let t350 = mul_add(t144, -t349, t313 + t317);
-    let t351 = mul_add(t145, -t349, t314 + t319);
-    com_jacobian[2][11] = mul_add(t120, -t350, t87 * t351) / t322;
+    let t350 = mul_add(t122, -t349, t313 + t317);
+    let t351 = mul_add(t123, -t349, t314 + t319);
+    com_jacobian[2][11] = mul_add(t132, -t350, t127 * t351) / t322;
     let t352 = mul_add(t47, -t349, t315 + t321);
-    com_jacobian[0][11] = mul_add(t51, -t351, t120 * t352) / t322;
-    com_jacobian[1][11] = mul_add(t87, -t352, t51 * t350) / t322;
+    com_jacobian[0][11] = mul_add(t51, -t351, t132 * t352) / t322;
+    com_jacobian[1][11] = mul_add(t127, -t352, t51 * t350) / t322;
     let t353 = p.arm_panda_finger_joint2_mass + t63;
-    let t354 = mul_add(t146, -t353, t316 + t313);
-    let t355 = mul_add(t147, -t353, t318 + t314);
-    com_jacobian[2][12] = mul_add(t124, -t354, t91 * t355) / t322;
+    let t354 = mul_add(t142, -t353, t316 + t313);
+    let t355 = mul_add(t143, -t353, t318 + t314);
+    com_jacobian[2][12] = mul_add(t140, -t354, t136 * t355) / t322;
     let t356 = mul_add(t58, -t353, t320 + t315);
-    com_jacobian[0][12] = mul_add(t56, -t355, t124 * t356) / t322;
-    com_jacobian[1][12] = mul_add(t91, -t356, t56 * t354) / t322;
+    com_jacobian[0][12] = mul_add(t56, -t355, t140 * t356) / t322;
+    com_jacobian[1][12] = mul_add(t136, -t356, t56 * t354) / t322;
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -3855,214 +3855,12 @@ pub fn centroidal_angular_momentum(
     let t96 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
     let t97 = t86 * p.arm_panda_finger_joint2_mass;
     let t98 = p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass;
-    let t99 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
-    let t100 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
-    let t101 = mul_add(s_arm_panda_joint1, -t100, c_arm_panda_joint1 * t99);
-    let t102 = mul_add(0.00000000000000006123233995736766, t10, t101);
-    let t103 = arm_panda_joint2_dot * t102;
-    let t104 = mul_add(s_arm_panda_joint1, t99, c_arm_panda_joint1 * t100);
-    let t105 = mul_add(
-        t10,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t101,
-            -s_arm_panda_joint2 * t104,
-        ),
-    );
-    let t106 = p.arm_panda_joint3_origin_y * t105;
-    let t107 = mul_add(0.00000000000000006123233995736766, t102, -t105);
-    let t108 = arm_panda_joint3_dot * t107;
-    let t109 = mul_add(
-        t10,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t101,
-            c_arm_panda_joint2 * t104,
-        ),
-    );
-    let t110 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t105,
-        mul_add(s_arm_panda_joint3, -t109, c_arm_panda_joint3 * t102),
-    );
-    let t111 = mul_add(0.00000000000000006123233995736766, t107, -t110);
-    let t112 = arm_panda_joint4_dot * t111;
-    let t113 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t105,
-        mul_add(s_arm_panda_joint3, t102, c_arm_panda_joint3 * t109),
-    );
-    let t114 = p.arm_panda_joint4_origin_x * t113;
-    let t115 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t110,
-        mul_add(s_arm_panda_joint4, -t113, c_arm_panda_joint4 * t107),
-    );
-    let t116 = mul_add(0.00000000000000006123233995736766, t111, t115);
-    let t117 = arm_panda_joint5_dot * t116;
-    let t118 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t110,
-        mul_add(s_arm_panda_joint4, t107, c_arm_panda_joint4 * t113),
-    );
-    let t119 = mul_add(
-        c_arm_panda_joint5,
-        -t111,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t115,
-            -s_arm_panda_joint5 * t118,
-        ),
-    );
-    let t120 = mul_add(0.00000000000000006123233995736766, t116, -t119);
-    let t121 = arm_panda_joint6_dot * t120;
-    let t122 = mul_add(
-        s_arm_panda_joint5,
-        -t111,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t115,
-            c_arm_panda_joint5 * t118,
-        ),
-    );
-    let t123 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t119,
-        mul_add(s_arm_panda_joint6, -t122, c_arm_panda_joint6 * t116),
-    );
-    let t124 = mul_add(0.00000000000000006123233995736766, t120, -t123);
-    let t125 = arm_panda_joint7_dot * t124;
-    let t126 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t119,
-        mul_add(s_arm_panda_joint6, t116, c_arm_panda_joint6 * t122),
-    );
-    let t127 = p.arm_panda_joint7_origin_x * t126;
-    let t128 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t123,
-        mul_add(s_arm_panda_joint7, -t126, c_arm_panda_joint7 * t120),
-    );
-    let t129 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t123,
-        mul_add(s_arm_panda_joint7, t120, c_arm_panda_joint7 * t126),
-    );
-    let t130 = mul_add(0.7071067811865475, t129, 0.7071067811865476 * t128);
-    let t131 = arm_panda_finger_joint1_dot * t130;
-    let t132 = p.arm_panda_finger_joint1_mass * t130;
-    let t133 = p.arm_panda_finger_joint2_mass * t130;
-    let t134 = mul_add(0.7071067811865476, t129, -0.7071067811865475 * t128);
-    let t135 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
-    let t136 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
-    let t137 = mul_add(s_arm_panda_joint1, -t136, c_arm_panda_joint1 * t135);
-    let t138 = mul_add(0.00000000000000006123233995736766, t12, t137);
-    let t139 = arm_panda_joint2_dot * t138;
-    let t140 = mul_add(s_arm_panda_joint1, t135, c_arm_panda_joint1 * t136);
-    let t141 = mul_add(
-        t12,
-        -c_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint2,
-            t137,
-            -s_arm_panda_joint2 * t140,
-        ),
-    );
-    let t142 = p.arm_panda_joint3_origin_y * t141;
-    let t143 = mul_add(0.00000000000000006123233995736766, t138, -t141);
-    let t144 = arm_panda_joint3_dot * t143;
-    let t145 = mul_add(
-        t12,
-        -s_arm_panda_joint2,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint2,
-            t137,
-            c_arm_panda_joint2 * t140,
-        ),
-    );
-    let t146 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint3,
-        t141,
-        mul_add(s_arm_panda_joint3, -t145, c_arm_panda_joint3 * t138),
-    );
-    let t147 = mul_add(0.00000000000000006123233995736766, t143, -t146);
-    let t148 = arm_panda_joint4_dot * t147;
-    let t149 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint3,
-        t141,
-        mul_add(s_arm_panda_joint3, t138, c_arm_panda_joint3 * t145),
-    );
-    let t150 = p.arm_panda_joint4_origin_x * t149;
-    let t151 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint4,
-        t146,
-        mul_add(s_arm_panda_joint4, -t149, c_arm_panda_joint4 * t143),
-    );
-    let t152 = mul_add(0.00000000000000006123233995736766, t147, t151);
-    let t153 = arm_panda_joint5_dot * t152;
-    let t154 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint4,
-        t146,
-        mul_add(s_arm_panda_joint4, t143, c_arm_panda_joint4 * t149),
-    );
-    let t155 = mul_add(
-        c_arm_panda_joint5,
-        -t147,
-        mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint5,
-            t151,
-            -s_arm_panda_joint5 * t154,
-        ),
-    );
-    let t156 = mul_add(0.00000000000000006123233995736766, t152, -t155);
-    let t157 = arm_panda_joint6_dot * t156;
-    let t158 = mul_add(
-        s_arm_panda_joint5,
-        -t147,
-        mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint5,
-            t151,
-            c_arm_panda_joint5 * t154,
-        ),
-    );
-    let t159 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint6,
-        t155,
-        mul_add(s_arm_panda_joint6, -t158, c_arm_panda_joint6 * t152),
-    );
-    let t160 = mul_add(0.00000000000000006123233995736766, t156, -t159);
-    let t161 = arm_panda_joint7_dot * t160;
-    let t162 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint6,
-        t155,
-        mul_add(s_arm_panda_joint6, t152, c_arm_panda_joint6 * t158),
-    );
-    let t163 = p.arm_panda_joint7_origin_x * t162;
-    let t164 = mul_add(
-        0.00000000000000006123233995736766 * c_arm_panda_joint7,
-        t159,
-        mul_add(s_arm_panda_joint7, -t162, c_arm_panda_joint7 * t156),
-    );
-    let t165 = mul_add(
-        0.00000000000000006123233995736766 * s_arm_panda_joint7,
-        t159,
-        mul_add(s_arm_panda_joint7, t156, c_arm_panda_joint7 * t162),
-    );
-    let t166 = mul_add(0.7071067811865475, t165, 0.7071067811865476 * t164);
-    let t167 = arm_panda_finger_joint1_dot * t166;
-    let t168 = p.arm_panda_finger_joint1_mass * t166;
-    let t169 = p.arm_panda_finger_joint2_mass * t166;
-    let t170 = mul_add(0.7071067811865476, t165, -0.7071067811865475 * t164);
-    let t171 = p.arm_panda_finger_joint2_origin_z * t96;
-    let t172 = p.arm_panda_finger_joint1_origin_z * t91;
-    let t173 = p.arm_base_mass * mul_add(
+    let t99 = p.arm_base_mass * mul_add(
         p.arm_base_com_z,
         p.arm_base_com_z,
         mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
     );
-    let t174 = p.arm_panda_joint1_mass * mul_add(
+    let t100 = p.arm_panda_joint1_mass * mul_add(
         p.arm_panda_joint1_com_z,
         p.arm_panda_joint1_com_z,
         mul_add(
@@ -4071,7 +3869,7 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
         ),
     );
-    let t175 = p.arm_panda_joint2_mass * mul_add(
+    let t101 = p.arm_panda_joint2_mass * mul_add(
         p.arm_panda_joint2_com_z,
         p.arm_panda_joint2_com_z,
         mul_add(
@@ -4080,7 +3878,7 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
         ),
     );
-    let t176 = p.arm_panda_joint3_mass * mul_add(
+    let t102 = p.arm_panda_joint3_mass * mul_add(
         p.arm_panda_joint3_com_z,
         p.arm_panda_joint3_com_z,
         mul_add(
@@ -4089,7 +3887,7 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
         ),
     );
-    let t177 = p.arm_panda_joint4_mass * mul_add(
+    let t103 = p.arm_panda_joint4_mass * mul_add(
         p.arm_panda_joint4_com_z,
         p.arm_panda_joint4_com_z,
         mul_add(
@@ -4098,7 +3896,7 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
         ),
     );
-    let t178 = p.arm_panda_joint5_mass * mul_add(
+    let t104 = p.arm_panda_joint5_mass * mul_add(
         p.arm_panda_joint5_com_z,
         p.arm_panda_joint5_com_z,
         mul_add(
@@ -4107,7 +3905,7 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
         ),
     );
-    let t179 = p.arm_panda_joint6_mass * mul_add(
+    let t105 = p.arm_panda_joint6_mass * mul_add(
         p.arm_panda_joint6_com_z,
         p.arm_panda_joint6_com_z,
         mul_add(
@@ -4116,7 +3914,7 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
         ),
     );
-    let t180 = p.arm_panda_joint7_mass * mul_add(
+    let t106 = p.arm_panda_joint7_mass * mul_add(
         p.arm_panda_joint7_com_z,
         p.arm_panda_joint7_com_z,
         mul_add(
@@ -4125,10 +3923,12 @@ pub fn centroidal_angular_momentum(
             p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
         ),
     );
-    let t181 = t83;
-    let t182 = p.arm_panda_finger_joint2_mass * (t93 + t181);
-    let t183 = p.arm_panda_finger_joint1_mass * (t181 + t84);
-    let t184 = ((mul_add(p.arm_panda_joint7_com_x, -t80, p.arm_panda_joint7_inertia_xx) + t180)
+    let t107 = t83;
+    let t108 = p.arm_panda_finger_joint2_mass * (t93 + t107);
+    let t109 = p.arm_panda_finger_joint2_origin_z * t96;
+    let t110 = p.arm_panda_finger_joint1_mass * (t107 + t84);
+    let t111 = p.arm_panda_finger_joint1_origin_z * t91;
+    let t112 = ((mul_add(p.arm_panda_joint7_com_x, -t80, p.arm_panda_joint7_inertia_xx) + t106)
             + mul_add(
                 0.4999999999999999 * p.arm_panda_finger_joint2_mass,
                 -t83,
@@ -4137,7 +3937,7 @@ pub fn centroidal_angular_momentum(
                     p.arm_panda_finger_joint2_inertia_yy,
                     0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
                 )
-                    + t182,
+                    + t108,
             ))
         + mul_add(
             0.4999999999999999 * p.arm_panda_finger_joint1_mass,
@@ -4147,10 +3947,10 @@ pub fn centroidal_angular_momentum(
                 p.arm_panda_finger_joint1_inertia_yy,
                 0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
             )
-                + t183,
+                + t110,
         );
-    let t185 = s_arm_panda_joint7 * t184;
-    let t186 = (mul_add(p.arm_panda_joint7_com_y, -t80, p.arm_panda_joint7_inertia_xy)
+    let t113 = s_arm_panda_joint7 * t112;
+    let t114 = (mul_add(p.arm_panda_joint7_com_y, -t80, p.arm_panda_joint7_inertia_xy)
             + mul_add(
                 0.5 * p.arm_panda_finger_joint2_mass,
                 -t83,
@@ -4161,17 +3961,17 @@ pub fn centroidal_angular_momentum(
             -t83,
             -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
         );
-    let t187 = mul_add(
-        -0.7071067811865475,
-        t172,
+    let t115 = mul_add(
+        0.7071067811865475,
+        -t111,
         mul_add(
             0.7071067811865475,
-            t171,
+            t109,
             mul_add(p.arm_panda_joint7_com_z, -t80, p.arm_panda_joint7_inertia_xz),
         ),
     );
-    let t188 = s_arm_panda_joint7 * t187;
-    let t189 = ((mul_add(p.arm_panda_joint7_com_y, -t81, p.arm_panda_joint7_inertia_yy) + t180)
+    let t116 = s_arm_panda_joint7 * t115;
+    let t117 = (mul_add(p.arm_panda_joint7_com_y, -t81, p.arm_panda_joint7_inertia_yy + t106)
             + mul_add(
                 0.5000000000000001 * p.arm_panda_finger_joint2_mass,
                 -t83,
@@ -4180,7 +3980,7 @@ pub fn centroidal_angular_momentum(
                     p.arm_panda_finger_joint2_inertia_yy,
                     0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
                 )
-                    + t182,
+                    + t108,
             ))
         + mul_add(
             0.5000000000000001 * p.arm_panda_finger_joint1_mass,
@@ -4190,552 +3990,752 @@ pub fn centroidal_angular_momentum(
                 p.arm_panda_finger_joint1_inertia_yy,
                 0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
             )
-                + t183,
+                + t110,
         );
-    let t190 = c_arm_panda_joint7 * t189;
-    let t191 = mul_add(
-        -0.7071067811865476,
-        t172,
+    let t118 = c_arm_panda_joint7 * t117;
+    let t119 = mul_add(
+        0.7071067811865476,
+        -t111,
         mul_add(
             0.7071067811865476,
-            t171,
+            t109,
             mul_add(p.arm_panda_joint7_com_z, -t81, p.arm_panda_joint7_inertia_yz),
         ),
     );
-    let t192 = c_arm_panda_joint7 * t191;
-    let t193 = (mul_add(p.arm_panda_joint7_com_z, -t82, p.arm_panda_joint7_inertia_zz + t180)
+    let t120 = c_arm_panda_joint7 * t119;
+    let t121 = (mul_add(p.arm_panda_joint7_com_z, -t82, p.arm_panda_joint7_inertia_zz + t106)
             + mul_add(
                 p.arm_panda_finger_joint2_mass,
                 -t93,
-                p.arm_panda_finger_joint2_inertia_zz + t182,
+                p.arm_panda_finger_joint2_inertia_zz + t108,
             ))
         + mul_add(
             p.arm_panda_finger_joint1_mass,
             -t84,
-            p.arm_panda_finger_joint1_inertia_zz + t183,
+            p.arm_panda_finger_joint1_inertia_zz + t110,
         );
-    let t194 = p.arm_panda_finger_joint1_mass + (t98);
-    let t195 = p.arm_panda_joint7_origin_x * t194;
-    let t196 = mul_add(0.7071067811865475, t91, mul_add(0.7071067811865475, -t96, t80));
-    let t197 = s_arm_panda_joint7 * t196;
-    let t198 = mul_add(0.7071067811865476, t91, mul_add(0.7071067811865476, -t96, t81));
-    let t199 = c_arm_panda_joint7 * t198;
-    let t200 = mul_add(
+    let t122 = p.arm_panda_finger_joint1_mass + (t98);
+    let t123 = p.arm_panda_joint7_origin_x * t122;
+    let t124 = mul_add(0.7071067811865475, t91, mul_add(0.7071067811865475, -t96, t80));
+    let t125 = s_arm_panda_joint7 * t124;
+    let t126 = mul_add(0.7071067811865476, t91, mul_add(0.7071067811865476, -t96, t81));
+    let t127 = c_arm_panda_joint7 * t126;
+    let t128 = mul_add(
         p.arm_panda_finger_joint1_origin_z,
         p.arm_panda_finger_joint1_mass,
         mul_add(p.arm_panda_finger_joint2_origin_z, p.arm_panda_finger_joint2_mass, t82),
     );
-    let t201 = mul_add(s_arm_panda_joint7, -t198, c_arm_panda_joint7 * t196);
-    let t202 = mul_add(0.00000000000000006123233995736766, t197 + t199, -t200);
-    let t203 = mul_add(0.00000000000000006123233995736766, t200, t197) + t199;
-    let t204 = s_arm_panda_joint7 * t186;
-    let t205 = mul_add(c_arm_panda_joint7, t184, -t204);
-    let t206 = s_arm_panda_joint7 * t205;
-    let t207 = c_arm_panda_joint7 * t186;
-    let t208 = mul_add(s_arm_panda_joint7, -t189, t207);
-    let t209 = c_arm_panda_joint7 * t208;
-    let t210 = mul_add(s_arm_panda_joint7, -t191, c_arm_panda_joint7 * t187);
-    let t211 = s_arm_panda_joint7 * mul_add(0.00000000000000006123233995736766, t207 + t185, -t187);
-    let t212 = c_arm_panda_joint7 * mul_add(0.00000000000000006123233995736766, t204 + t190, -t191);
-    let t213 = mul_add(0.00000000000000006123233995736766, t188 + t192, -t193);
-    let t214 = mul_add(2.0 * p.arm_panda_joint7_origin_x, t201, p.arm_panda_joint7_origin_x * t195);
-    let t215 = (mul_add(p.arm_panda_joint6_com_x, -t71, p.arm_panda_joint6_inertia_xx) + t179)
-        + mul_add(s_arm_panda_joint7, -t208, c_arm_panda_joint7 * t205);
-    let t216 = s_arm_panda_joint6 * t215;
-    let t217 = mul_add(p.arm_panda_joint6_com_y, -t71, p.arm_panda_joint6_inertia_xy)
+    let t129 = mul_add(s_arm_panda_joint7, -t126, c_arm_panda_joint7 * t124);
+    let t130 = mul_add(0.00000000000000006123233995736766, t125 + t127, -t128);
+    let t131 = mul_add(0.00000000000000006123233995736766, t128, t125) + t127;
+    let t132 = s_arm_panda_joint7 * t114;
+    let t133 = mul_add(c_arm_panda_joint7, t112, -t132);
+    let t134 = s_arm_panda_joint7 * t133;
+    let t135 = c_arm_panda_joint7 * t114;
+    let t136 = mul_add(s_arm_panda_joint7, -t117, t135);
+    let t137 = c_arm_panda_joint7 * t136;
+    let t138 = mul_add(s_arm_panda_joint7, -t119, c_arm_panda_joint7 * t115);
+    let t139 = s_arm_panda_joint7 * mul_add(0.00000000000000006123233995736766, t135 + t113, -t115);
+    let t140 = c_arm_panda_joint7 * mul_add(0.00000000000000006123233995736766, t132 + t118, -t119);
+    let t141 = mul_add(0.00000000000000006123233995736766, t116 + t120, -t121);
+    let t142 = mul_add(2.0 * p.arm_panda_joint7_origin_x, t129, p.arm_panda_joint7_origin_x * t123);
+    let t143 = (mul_add(p.arm_panda_joint6_com_x, -t71, p.arm_panda_joint6_inertia_xx) + t105)
+        + mul_add(s_arm_panda_joint7, -t136, c_arm_panda_joint7 * t133);
+    let t144 = s_arm_panda_joint6 * t143;
+    let t145 = mul_add(p.arm_panda_joint6_com_y, -t71, p.arm_panda_joint6_inertia_xy)
         + mul_add(
             p.arm_panda_joint7_origin_x,
-            -t202,
-            mul_add(0.00000000000000006123233995736766, t206 + t209, -t210),
+            -t130,
+            mul_add(0.00000000000000006123233995736766, t134 + t137, -t138),
         );
-    let t218 = mul_add(p.arm_panda_joint6_com_z, -t71, p.arm_panda_joint6_inertia_xz)
+    let t146 = mul_add(p.arm_panda_joint6_com_z, -t71, p.arm_panda_joint6_inertia_xz)
         + mul_add(
             p.arm_panda_joint7_origin_x,
-            -t203,
-            mul_add(0.00000000000000006123233995736766, t210, t206) + t209,
+            -t131,
+            mul_add(0.00000000000000006123233995736766, t138, t134) + t137,
         );
-    let t219 = s_arm_panda_joint6 * t218;
-    let t220 = (mul_add(p.arm_panda_joint6_com_y, -t72, p.arm_panda_joint6_inertia_yy) + t179)
-        + (mul_add(0.00000000000000006123233995736766, t211 + t212, -t213) + t214);
-    let t221 = c_arm_panda_joint6 * t220;
-    let t222 = mul_add(p.arm_panda_joint6_com_z, -t72, p.arm_panda_joint6_inertia_yz)
-        + (mul_add(0.00000000000000006123233995736766, t213, t211) + t212);
-    let t223 = c_arm_panda_joint6 * t222;
-    let t224 = mul_add(p.arm_panda_joint6_com_z, -t73, p.arm_panda_joint6_inertia_zz + t179)
+    let t147 = s_arm_panda_joint6 * t146;
+    let t148 = mul_add(p.arm_panda_joint6_com_y, -t72, p.arm_panda_joint6_inertia_yy + t105)
+        + (mul_add(0.00000000000000006123233995736766, t139 + t140, -t141) + t142);
+    let t149 = c_arm_panda_joint6 * t148;
+    let t150 = mul_add(p.arm_panda_joint6_com_z, -t72, p.arm_panda_joint6_inertia_yz)
+        + (mul_add(0.00000000000000006123233995736766, t141, t139) + t140);
+    let t151 = c_arm_panda_joint6 * t150;
+    let t152 = mul_add(p.arm_panda_joint6_com_z, -t73, p.arm_panda_joint6_inertia_zz + t105)
         + (mul_add(
                 c_arm_panda_joint7,
-                mul_add(0.00000000000000006123233995736766, t191, t204) + t190,
+                mul_add(0.00000000000000006123233995736766, t119, t132) + t118,
                 mul_add(
                     s_arm_panda_joint7,
-                    mul_add(0.00000000000000006123233995736766, t187, t207) + t185,
+                    mul_add(0.00000000000000006123233995736766, t115, t135) + t113,
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t193,
-                            t188,
+                            t121,
+                            t116,
                         )
-                            + t192),
+                            + t120),
                 ),
             )
-                + t214);
-    let t225 = t71 + (t201 + t195);
-    let t226 = s_arm_panda_joint6 * t225;
-    let t227 = t72 + t202;
-    let t228 = c_arm_panda_joint6 * t227;
-    let t229 = t73 + t203;
-    let t230 = s_arm_panda_joint6 * t217;
-    let t231 = mul_add(c_arm_panda_joint6, t215, -t230);
-    let t232 = s_arm_panda_joint6 * t231;
-    let t233 = c_arm_panda_joint6 * t217;
-    let t234 = mul_add(s_arm_panda_joint6, -t220, t233);
-    let t235 = c_arm_panda_joint6 * t234;
-    let t236 = mul_add(s_arm_panda_joint6, -t222, c_arm_panda_joint6 * t218);
-    let t237 = s_arm_panda_joint6 * mul_add(0.00000000000000006123233995736766, t233 + t216, -t218);
-    let t238 = c_arm_panda_joint6 * mul_add(0.00000000000000006123233995736766, t230 + t221, -t222);
-    let t239 = mul_add(0.00000000000000006123233995736766, t219 + t223, -t224);
-    let t240 = (mul_add(p.arm_panda_joint5_com_x, -t64, p.arm_panda_joint5_inertia_xx) + t178)
-        + mul_add(s_arm_panda_joint6, -t234, c_arm_panda_joint6 * t231);
-    let t241 = s_arm_panda_joint5 * t240;
-    let t242 = mul_add(p.arm_panda_joint5_com_y, -t64, p.arm_panda_joint5_inertia_xy)
-        + mul_add(0.00000000000000006123233995736766, t232 + t235, -t236);
-    let t243 = mul_add(p.arm_panda_joint5_com_z, -t64, p.arm_panda_joint5_inertia_xz)
-        + (mul_add(0.00000000000000006123233995736766, t236, t232) + t235);
-    let t244 = s_arm_panda_joint5 * t243;
-    let t245 = (mul_add(p.arm_panda_joint5_com_y, -t65, p.arm_panda_joint5_inertia_yy) + t178)
-        + mul_add(0.00000000000000006123233995736766, t237 + t238, -t239);
-    let t246 = c_arm_panda_joint5 * t245;
-    let t247 = mul_add(p.arm_panda_joint5_com_z, -t65, p.arm_panda_joint5_inertia_yz)
-        + (mul_add(0.00000000000000006123233995736766, t239, t237) + t238);
-    let t248 = c_arm_panda_joint5 * t247;
-    let t249 = mul_add(p.arm_panda_joint5_com_z, -t66, p.arm_panda_joint5_inertia_zz + t178)
+                + t142);
+    let t153 = t71 + (t129 + t123);
+    let t154 = s_arm_panda_joint6 * t153;
+    let t155 = t72 + t130;
+    let t156 = c_arm_panda_joint6 * t155;
+    let t157 = t73 + t131;
+    let t158 = s_arm_panda_joint6 * t145;
+    let t159 = mul_add(c_arm_panda_joint6, t143, -t158);
+    let t160 = s_arm_panda_joint6 * t159;
+    let t161 = c_arm_panda_joint6 * t145;
+    let t162 = mul_add(s_arm_panda_joint6, -t148, t161);
+    let t163 = c_arm_panda_joint6 * t162;
+    let t164 = mul_add(s_arm_panda_joint6, -t150, c_arm_panda_joint6 * t146);
+    let t165 = s_arm_panda_joint6 * mul_add(0.00000000000000006123233995736766, t161 + t144, -t146);
+    let t166 = c_arm_panda_joint6 * mul_add(0.00000000000000006123233995736766, t158 + t149, -t150);
+    let t167 = mul_add(0.00000000000000006123233995736766, t147 + t151, -t152);
+    let t168 = (mul_add(p.arm_panda_joint5_com_x, -t64, p.arm_panda_joint5_inertia_xx) + t104)
+        + mul_add(s_arm_panda_joint6, -t162, c_arm_panda_joint6 * t159);
+    let t169 = s_arm_panda_joint5 * t168;
+    let t170 = mul_add(p.arm_panda_joint5_com_y, -t64, p.arm_panda_joint5_inertia_xy)
+        + mul_add(0.00000000000000006123233995736766, t160 + t163, -t164);
+    let t171 = mul_add(p.arm_panda_joint5_com_z, -t64, p.arm_panda_joint5_inertia_xz)
+        + (mul_add(0.00000000000000006123233995736766, t164, t160) + t163);
+    let t172 = s_arm_panda_joint5 * t171;
+    let t173 = mul_add(p.arm_panda_joint5_com_y, -t65, p.arm_panda_joint5_inertia_yy + t104)
+        + mul_add(0.00000000000000006123233995736766, t165 + t166, -t167);
+    let t174 = c_arm_panda_joint5 * t173;
+    let t175 = mul_add(p.arm_panda_joint5_com_z, -t65, p.arm_panda_joint5_inertia_yz)
+        + (mul_add(0.00000000000000006123233995736766, t167, t165) + t166);
+    let t176 = c_arm_panda_joint5 * t175;
+    let t177 = mul_add(p.arm_panda_joint5_com_z, -t66, p.arm_panda_joint5_inertia_zz + t104)
         + mul_add(
             c_arm_panda_joint6,
-            mul_add(0.00000000000000006123233995736766, t222, t230) + t221,
+            mul_add(0.00000000000000006123233995736766, t150, t158) + t149,
             mul_add(
                 s_arm_panda_joint6,
-                mul_add(0.00000000000000006123233995736766, t218, t233) + t216,
+                mul_add(0.00000000000000006123233995736766, t146, t161) + t144,
                 0.00000000000000006123233995736766 * (mul_add(
                         0.00000000000000006123233995736766,
-                        t224,
-                        t219,
+                        t152,
+                        t147,
                     )
-                        + t223),
+                        + t151),
             ),
         );
-    let t250 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t194);
-    let t251 = p.arm_panda_joint5_origin_x * t250;
-    let t252 = t64 + mul_add(s_arm_panda_joint6, -t227, c_arm_panda_joint6 * t225);
-    let t253 = s_arm_panda_joint5 * t252;
-    let t254 = t65 + mul_add(0.00000000000000006123233995736766, t226 + t228, -t229);
-    let t255 = c_arm_panda_joint5 * t254;
-    let t256 = t66 + (mul_add(0.00000000000000006123233995736766, t229, t226) + t228);
-    let t257 = mul_add(s_arm_panda_joint5, -t254, c_arm_panda_joint5 * t252);
-    let t258 = mul_add(0.00000000000000006123233995736766, t253 + t255, t256);
-    let t259 = mul_add(0.00000000000000006123233995736766, t256, -t253) - t255;
-    let t260 = s_arm_panda_joint5 * t242;
-    let t261 = mul_add(c_arm_panda_joint5, t240, -t260);
-    let t262 = s_arm_panda_joint5 * t261;
-    let t263 = c_arm_panda_joint5 * t242;
-    let t264 = mul_add(s_arm_panda_joint5, -t245, t263);
-    let t265 = c_arm_panda_joint5 * t264;
-    let t266 = mul_add(s_arm_panda_joint5, -t247, c_arm_panda_joint5 * t243);
-    let t267 = s_arm_panda_joint5 * mul_add(0.00000000000000006123233995736766, t263 + t241, t243);
-    let t268 = c_arm_panda_joint5 * mul_add(0.00000000000000006123233995736766, t260 + t246, t247);
-    let t269 = mul_add(0.00000000000000006123233995736766, t244 + t248, t249);
-    let t270 = p.arm_panda_joint5_origin_x * t257;
-    let t271 = p.arm_panda_joint5_origin_y * t258;
-    let t272 = mul_add(
+    let t178 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t122);
+    let t179 = p.arm_panda_joint5_origin_x * t178;
+    let t180 = t64 + mul_add(s_arm_panda_joint6, -t155, c_arm_panda_joint6 * t153);
+    let t181 = s_arm_panda_joint5 * t180;
+    let t182 = t65 + mul_add(0.00000000000000006123233995736766, t154 + t156, -t157);
+    let t183 = c_arm_panda_joint5 * t182;
+    let t184 = t66 + (mul_add(0.00000000000000006123233995736766, t157, t154) + t156);
+    let t185 = mul_add(s_arm_panda_joint5, -t182, c_arm_panda_joint5 * t180);
+    let t186 = mul_add(0.00000000000000006123233995736766, t181 + t183, t184);
+    let t187 = mul_add(0.00000000000000006123233995736766, t184, -t181) - t183;
+    let t188 = s_arm_panda_joint5 * t170;
+    let t189 = mul_add(c_arm_panda_joint5, t168, -t188);
+    let t190 = s_arm_panda_joint5 * t189;
+    let t191 = c_arm_panda_joint5 * t170;
+    let t192 = mul_add(s_arm_panda_joint5, -t173, t191);
+    let t193 = c_arm_panda_joint5 * t192;
+    let t194 = mul_add(s_arm_panda_joint5, -t175, c_arm_panda_joint5 * t171);
+    let t195 = s_arm_panda_joint5 * mul_add(0.00000000000000006123233995736766, t191 + t169, t171);
+    let t196 = c_arm_panda_joint5 * mul_add(0.00000000000000006123233995736766, t188 + t174, t175);
+    let t197 = mul_add(0.00000000000000006123233995736766, t172 + t176, t177);
+    let t198 = p.arm_panda_joint5_origin_x * t185;
+    let t199 = p.arm_panda_joint5_origin_y * t186;
+    let t200 = mul_add(
         2.0,
-        t270 + t271,
-        t250 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t57),
+        t198 + t199,
+        t178 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t57),
     );
-    let t273 = (mul_add(p.arm_panda_joint4_com_x, -t54, p.arm_panda_joint4_inertia_xx) + t177)
+    let t201 = (mul_add(p.arm_panda_joint4_com_x, -t54, p.arm_panda_joint4_inertia_xx) + t103)
         + (mul_add(
                 2.0,
-                -t270,
+                -t198,
                 mul_add(
                     p.arm_panda_joint5_origin_x,
-                    -t251,
-                    mul_add(s_arm_panda_joint5, -t264, c_arm_panda_joint5 * t261),
+                    -t179,
+                    mul_add(s_arm_panda_joint5, -t192, c_arm_panda_joint5 * t189),
                 ),
             )
-                + t272);
-    let t274 = s_arm_panda_joint4 * t273;
-    let t275 = mul_add(p.arm_panda_joint4_com_y, -t54, p.arm_panda_joint4_inertia_xy)
+                + t200);
+    let t202 = s_arm_panda_joint4 * t201;
+    let t203 = mul_add(p.arm_panda_joint4_com_y, -t54, p.arm_panda_joint4_inertia_xy)
         + mul_add(
             p.arm_panda_joint5_origin_y,
-            -t257,
+            -t185,
             mul_add(
                 p.arm_panda_joint5_origin_x,
-                -t258,
+                -t186,
                 mul_add(
                     p.arm_panda_joint5_origin_y,
-                    -t251,
-                    mul_add(0.00000000000000006123233995736766, t262 + t265, t266),
+                    -t179,
+                    mul_add(0.00000000000000006123233995736766, t190 + t193, t194),
                 ),
             ),
         );
-    let t276 = mul_add(p.arm_panda_joint4_com_z, -t54, p.arm_panda_joint4_inertia_xz)
+    let t204 = mul_add(p.arm_panda_joint4_com_z, -t54, p.arm_panda_joint4_inertia_xz)
         + mul_add(
             p.arm_panda_joint5_origin_x,
-            -t259,
-            mul_add(0.00000000000000006123233995736766, t266, -t262) - t265,
+            -t187,
+            mul_add(0.00000000000000006123233995736766, t194, -t190) - t193,
         );
-    let t277 = s_arm_panda_joint4 * t276;
-    let t278 = (mul_add(p.arm_panda_joint4_com_y, -t55, p.arm_panda_joint4_inertia_yy) + t177)
+    let t205 = s_arm_panda_joint4 * t204;
+    let t206 = mul_add(p.arm_panda_joint4_com_y, -t55, p.arm_panda_joint4_inertia_yy + t103)
         + (mul_add(
                 2.0,
-                -t271,
-                mul_add(t250, -t57, mul_add(0.00000000000000006123233995736766, t267 + t268, t269)),
+                -t199,
+                mul_add(t178, -t57, mul_add(0.00000000000000006123233995736766, t195 + t196, t197)),
             )
-                + t272);
-    let t279 = c_arm_panda_joint4 * t278;
-    let t280 = mul_add(p.arm_panda_joint4_com_z, -t55, p.arm_panda_joint4_inertia_yz)
+                + t200);
+    let t207 = c_arm_panda_joint4 * t206;
+    let t208 = mul_add(p.arm_panda_joint4_com_z, -t55, p.arm_panda_joint4_inertia_yz)
         + mul_add(
             p.arm_panda_joint5_origin_y,
-            -t259,
-            mul_add(0.00000000000000006123233995736766, t269, -t267) - t268,
+            -t187,
+            mul_add(0.00000000000000006123233995736766, t197, -t195) - t196,
         );
-    let t281 = c_arm_panda_joint4 * t280;
-    let t282 = mul_add(p.arm_panda_joint4_com_z, -t56, p.arm_panda_joint4_inertia_zz + t177)
+    let t209 = c_arm_panda_joint4 * t208;
+    let t210 = mul_add(p.arm_panda_joint4_com_z, -t56, p.arm_panda_joint4_inertia_zz + t103)
         + (mul_add(
                 c_arm_panda_joint5,
-                -(mul_add(0.00000000000000006123233995736766, t247, -t260) - t246),
+                -(mul_add(0.00000000000000006123233995736766, t175, -t188) - t174),
                 mul_add(
                     s_arm_panda_joint5,
-                    -(mul_add(0.00000000000000006123233995736766, t243, -t263) - t241),
+                    -(mul_add(0.00000000000000006123233995736766, t171, -t191) - t169),
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t249,
-                            -t244,
+                            t177,
+                            -t172,
                         )
-                            - t248),
+                            - t176),
                 ),
             )
-                + t272);
-    let t283 = p.arm_panda_joint4_mass + t250;
-    let t284 = p.arm_panda_joint4_origin_x * t283;
-    let t285 = t54 + (t257 + t251);
-    let t286 = s_arm_panda_joint4 * t285;
-    let t287 = t55 + mul_add(p.arm_panda_joint5_origin_y, t250, t258);
-    let t288 = c_arm_panda_joint4 * t287;
-    let t289 = t56 + t259;
-    let t290 = mul_add(s_arm_panda_joint4, -t287, c_arm_panda_joint4 * t285);
-    let t291 = mul_add(0.00000000000000006123233995736766, t286 + t288, -t289);
-    let t292 = mul_add(0.00000000000000006123233995736766, t289, t286) + t288;
-    let t293 = s_arm_panda_joint4 * t275;
-    let t294 = mul_add(c_arm_panda_joint4, t273, -t293);
-    let t295 = s_arm_panda_joint4 * t294;
-    let t296 = c_arm_panda_joint4 * t275;
-    let t297 = mul_add(s_arm_panda_joint4, -t278, t296);
-    let t298 = c_arm_panda_joint4 * t297;
-    let t299 = mul_add(s_arm_panda_joint4, -t280, c_arm_panda_joint4 * t276);
-    let t300 = s_arm_panda_joint4 * mul_add(0.00000000000000006123233995736766, t296 + t274, -t276);
-    let t301 = c_arm_panda_joint4 * mul_add(0.00000000000000006123233995736766, t293 + t279, -t280);
-    let t302 = mul_add(0.00000000000000006123233995736766, t277 + t281, -t282);
-    let t303 = mul_add(2.0 * p.arm_panda_joint4_origin_x, t290, p.arm_panda_joint4_origin_x * t284);
-    let t304 = (mul_add(p.arm_panda_joint3_com_x, -t45, p.arm_panda_joint3_inertia_xx) + t176)
-        + mul_add(s_arm_panda_joint4, -t297, c_arm_panda_joint4 * t294);
-    let t305 = s_arm_panda_joint3 * t304;
-    let t306 = mul_add(p.arm_panda_joint3_com_y, -t45, p.arm_panda_joint3_inertia_xy)
+                + t200);
+    let t211 = p.arm_panda_joint4_mass + t178;
+    let t212 = p.arm_panda_joint4_origin_x * t211;
+    let t213 = t54 + (t185 + t179);
+    let t214 = s_arm_panda_joint4 * t213;
+    let t215 = t55 + mul_add(p.arm_panda_joint5_origin_y, t178, t186);
+    let t216 = c_arm_panda_joint4 * t215;
+    let t217 = t56 + t187;
+    let t218 = mul_add(s_arm_panda_joint4, -t215, c_arm_panda_joint4 * t213);
+    let t219 = mul_add(0.00000000000000006123233995736766, t214 + t216, -t217);
+    let t220 = mul_add(0.00000000000000006123233995736766, t217, t214) + t216;
+    let t221 = s_arm_panda_joint4 * t203;
+    let t222 = mul_add(c_arm_panda_joint4, t201, -t221);
+    let t223 = s_arm_panda_joint4 * t222;
+    let t224 = c_arm_panda_joint4 * t203;
+    let t225 = mul_add(s_arm_panda_joint4, -t206, t224);
+    let t226 = c_arm_panda_joint4 * t225;
+    let t227 = mul_add(s_arm_panda_joint4, -t208, c_arm_panda_joint4 * t204);
+    let t228 = s_arm_panda_joint4 * mul_add(0.00000000000000006123233995736766, t224 + t202, -t204);
+    let t229 = c_arm_panda_joint4 * mul_add(0.00000000000000006123233995736766, t221 + t207, -t208);
+    let t230 = mul_add(0.00000000000000006123233995736766, t205 + t209, -t210);
+    let t231 = mul_add(2.0 * p.arm_panda_joint4_origin_x, t218, p.arm_panda_joint4_origin_x * t212);
+    let t232 = (mul_add(p.arm_panda_joint3_com_x, -t45, p.arm_panda_joint3_inertia_xx) + t102)
+        + mul_add(s_arm_panda_joint4, -t225, c_arm_panda_joint4 * t222);
+    let t233 = s_arm_panda_joint3 * t232;
+    let t234 = mul_add(p.arm_panda_joint3_com_y, -t45, p.arm_panda_joint3_inertia_xy)
         + mul_add(
             p.arm_panda_joint4_origin_x,
-            -t291,
-            mul_add(0.00000000000000006123233995736766, t295 + t298, -t299),
+            -t219,
+            mul_add(0.00000000000000006123233995736766, t223 + t226, -t227),
         );
-    let t307 = mul_add(p.arm_panda_joint3_com_z, -t45, p.arm_panda_joint3_inertia_xz)
+    let t235 = mul_add(p.arm_panda_joint3_com_z, -t45, p.arm_panda_joint3_inertia_xz)
         + mul_add(
             p.arm_panda_joint4_origin_x,
-            -t292,
-            mul_add(0.00000000000000006123233995736766, t299, t295) + t298,
+            -t220,
+            mul_add(0.00000000000000006123233995736766, t227, t223) + t226,
         );
-    let t308 = s_arm_panda_joint3 * t307;
-    let t309 = (mul_add(p.arm_panda_joint3_com_y, -t46, p.arm_panda_joint3_inertia_yy) + t176)
-        + (mul_add(0.00000000000000006123233995736766, t300 + t301, -t302) + t303);
-    let t310 = c_arm_panda_joint3 * t309;
-    let t311 = mul_add(p.arm_panda_joint3_com_z, -t46, p.arm_panda_joint3_inertia_yz)
-        + (mul_add(0.00000000000000006123233995736766, t302, t300) + t301);
-    let t312 = c_arm_panda_joint3 * t311;
-    let t313 = mul_add(p.arm_panda_joint3_com_z, -t47, p.arm_panda_joint3_inertia_zz + t176)
+    let t236 = s_arm_panda_joint3 * t235;
+    let t237 = mul_add(p.arm_panda_joint3_com_y, -t46, p.arm_panda_joint3_inertia_yy + t102)
+        + (mul_add(0.00000000000000006123233995736766, t228 + t229, -t230) + t231);
+    let t238 = c_arm_panda_joint3 * t237;
+    let t239 = mul_add(p.arm_panda_joint3_com_z, -t46, p.arm_panda_joint3_inertia_yz)
+        + (mul_add(0.00000000000000006123233995736766, t230, t228) + t229);
+    let t240 = c_arm_panda_joint3 * t239;
+    let t241 = mul_add(p.arm_panda_joint3_com_z, -t47, p.arm_panda_joint3_inertia_zz + t102)
         + (mul_add(
                 c_arm_panda_joint4,
-                mul_add(0.00000000000000006123233995736766, t280, t293) + t279,
+                mul_add(0.00000000000000006123233995736766, t208, t221) + t207,
                 mul_add(
                     s_arm_panda_joint4,
-                    mul_add(0.00000000000000006123233995736766, t276, t296) + t274,
+                    mul_add(0.00000000000000006123233995736766, t204, t224) + t202,
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t282,
-                            t277,
+                            t210,
+                            t205,
                         )
-                            + t281),
+                            + t209),
                 ),
             )
-                + t303);
-    let t314 = p.arm_panda_joint3_mass + t283;
-    let t315 = p.arm_panda_joint3_origin_y * t314;
-    let t316 = t45 + (t290 + t284);
-    let t317 = s_arm_panda_joint3 * t316;
-    let t318 = t46 + t291;
-    let t319 = c_arm_panda_joint3 * t318;
-    let t320 = t47 + t292;
-    let t321 = mul_add(s_arm_panda_joint3, -t318, c_arm_panda_joint3 * t316);
-    let t322 = mul_add(0.00000000000000006123233995736766, t317 + t319, -t320);
-    let t323 = mul_add(0.00000000000000006123233995736766, t320, t317) + t319;
-    let t324 = s_arm_panda_joint3 * t306;
-    let t325 = mul_add(c_arm_panda_joint3, t304, -t324);
-    let t326 = s_arm_panda_joint3 * t325;
-    let t327 = c_arm_panda_joint3 * t306;
-    let t328 = mul_add(s_arm_panda_joint3, -t309, t327);
-    let t329 = c_arm_panda_joint3 * t328;
-    let t330 = mul_add(s_arm_panda_joint3, -t311, c_arm_panda_joint3 * t307);
-    let t331 = s_arm_panda_joint3 * mul_add(0.00000000000000006123233995736766, t327 + t305, -t307);
-    let t332 = c_arm_panda_joint3 * mul_add(0.00000000000000006123233995736766, t324 + t310, -t311);
-    let t333 = mul_add(0.00000000000000006123233995736766, t308 + t312, -t313);
-    let t334 = mul_add(2.0 * p.arm_panda_joint3_origin_y, t322, p.arm_panda_joint3_origin_y * t315);
-    let t335 = (mul_add(p.arm_panda_joint2_com_x, -t36, p.arm_panda_joint2_inertia_xx) + t175)
-        + (mul_add(s_arm_panda_joint3, -t328, c_arm_panda_joint3 * t325) + t334);
-    let t336 = s_arm_panda_joint2 * t335;
-    let t337 = mul_add(p.arm_panda_joint2_com_y, -t36, p.arm_panda_joint2_inertia_xy)
+                + t231);
+    let t242 = p.arm_panda_joint3_mass + t211;
+    let t243 = p.arm_panda_joint3_origin_y * t242;
+    let t244 = t45 + (t218 + t212);
+    let t245 = s_arm_panda_joint3 * t244;
+    let t246 = t46 + t219;
+    let t247 = c_arm_panda_joint3 * t246;
+    let t248 = t47 + t220;
+    let t249 = mul_add(s_arm_panda_joint3, -t246, c_arm_panda_joint3 * t244);
+    let t250 = mul_add(0.00000000000000006123233995736766, t245 + t247, -t248);
+    let t251 = mul_add(0.00000000000000006123233995736766, t248, t245) + t247;
+    let t252 = s_arm_panda_joint3 * t234;
+    let t253 = mul_add(c_arm_panda_joint3, t232, -t252);
+    let t254 = s_arm_panda_joint3 * t253;
+    let t255 = c_arm_panda_joint3 * t234;
+    let t256 = mul_add(s_arm_panda_joint3, -t237, t255);
+    let t257 = c_arm_panda_joint3 * t256;
+    let t258 = mul_add(s_arm_panda_joint3, -t239, c_arm_panda_joint3 * t235);
+    let t259 = s_arm_panda_joint3 * mul_add(0.00000000000000006123233995736766, t255 + t233, -t235);
+    let t260 = c_arm_panda_joint3 * mul_add(0.00000000000000006123233995736766, t252 + t238, -t239);
+    let t261 = mul_add(0.00000000000000006123233995736766, t236 + t240, -t241);
+    let t262 = mul_add(2.0 * p.arm_panda_joint3_origin_y, t250, p.arm_panda_joint3_origin_y * t243);
+    let t263 = (mul_add(p.arm_panda_joint2_com_x, -t36, p.arm_panda_joint2_inertia_xx) + t101)
+        + (mul_add(s_arm_panda_joint3, -t256, c_arm_panda_joint3 * t253) + t262);
+    let t264 = s_arm_panda_joint2 * t263;
+    let t265 = mul_add(p.arm_panda_joint2_com_y, -t36, p.arm_panda_joint2_inertia_xy)
         + mul_add(
             p.arm_panda_joint3_origin_y,
-            -t321,
-            mul_add(0.00000000000000006123233995736766, t326 + t329, -t330),
+            -t249,
+            mul_add(0.00000000000000006123233995736766, t254 + t257, -t258),
         );
-    let t338 = mul_add(p.arm_panda_joint2_com_z, -t36, p.arm_panda_joint2_inertia_xz)
-        + (mul_add(0.00000000000000006123233995736766, t330, t326) + t329);
-    let t339 = s_arm_panda_joint2 * t338;
-    let t340 = (mul_add(p.arm_panda_joint2_com_y, -t37, p.arm_panda_joint2_inertia_yy) + t175)
-        + mul_add(0.00000000000000006123233995736766, t331 + t332, -t333);
-    let t341 = c_arm_panda_joint2 * t340;
-    let t342 = mul_add(p.arm_panda_joint2_com_z, -t37, p.arm_panda_joint2_inertia_yz)
+    let t266 = mul_add(p.arm_panda_joint2_com_z, -t36, p.arm_panda_joint2_inertia_xz)
+        + (mul_add(0.00000000000000006123233995736766, t258, t254) + t257);
+    let t267 = s_arm_panda_joint2 * t266;
+    let t268 = mul_add(p.arm_panda_joint2_com_y, -t37, p.arm_panda_joint2_inertia_yy + t101)
+        + mul_add(0.00000000000000006123233995736766, t259 + t260, -t261);
+    let t269 = c_arm_panda_joint2 * t268;
+    let t270 = mul_add(p.arm_panda_joint2_com_z, -t37, p.arm_panda_joint2_inertia_yz)
         + mul_add(
             p.arm_panda_joint3_origin_y,
-            -t323,
-            mul_add(0.00000000000000006123233995736766, t333, t331) + t332,
+            -t251,
+            mul_add(0.00000000000000006123233995736766, t261, t259) + t260,
         );
-    let t343 = c_arm_panda_joint2 * t342;
-    let t344 = mul_add(p.arm_panda_joint2_com_z, -t38, p.arm_panda_joint2_inertia_zz + t175)
+    let t271 = c_arm_panda_joint2 * t270;
+    let t272 = mul_add(p.arm_panda_joint2_com_z, -t38, p.arm_panda_joint2_inertia_zz + t101)
         + (mul_add(
                 c_arm_panda_joint3,
-                mul_add(0.00000000000000006123233995736766, t311, t324) + t310,
+                mul_add(0.00000000000000006123233995736766, t239, t252) + t238,
                 mul_add(
                     s_arm_panda_joint3,
-                    mul_add(0.00000000000000006123233995736766, t307, t327) + t305,
+                    mul_add(0.00000000000000006123233995736766, t235, t255) + t233,
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t313,
-                            t308,
+                            t241,
+                            t236,
                         )
-                            + t312),
+                            + t240),
                 ),
             )
-                + t334);
-    let t345 = t36 + t321;
-    let t346 = s_arm_panda_joint2 * t345;
-    let t347 = t37 + (t322 + t315);
-    let t348 = c_arm_panda_joint2 * t347;
-    let t349 = t38 + t323;
-    let t350 = s_arm_panda_joint2 * t337;
-    let t351 = mul_add(c_arm_panda_joint2, t335, -t350);
-    let t352 = s_arm_panda_joint2 * t351;
-    let t353 = c_arm_panda_joint2 * t337;
-    let t354 = mul_add(s_arm_panda_joint2, -t340, t353);
-    let t355 = c_arm_panda_joint2 * t354;
-    let t356 = mul_add(s_arm_panda_joint2, -t342, c_arm_panda_joint2 * t338);
-    let t357 = s_arm_panda_joint2 * mul_add(0.00000000000000006123233995736766, t353 + t336, t338);
-    let t358 = c_arm_panda_joint2 * mul_add(0.00000000000000006123233995736766, t350 + t341, t342);
-    let t359 = mul_add(0.00000000000000006123233995736766, t339 + t343, t344);
-    let t360 = (mul_add(p.arm_panda_joint1_com_x, -t29, p.arm_panda_joint1_inertia_xx) + t174)
-        + mul_add(s_arm_panda_joint2, -t354, c_arm_panda_joint2 * t351);
-    let t361 = mul_add(p.arm_panda_joint1_com_y, -t29, p.arm_panda_joint1_inertia_xy)
-        + mul_add(0.00000000000000006123233995736766, t352 + t355, t356);
-    let t362 = mul_add(p.arm_panda_joint1_com_z, -t29, p.arm_panda_joint1_inertia_xz)
-        + (mul_add(0.00000000000000006123233995736766, t356, -t352) - t355);
-    let t363 = (mul_add(p.arm_panda_joint1_com_y, -t30, p.arm_panda_joint1_inertia_yy) + t174)
-        + mul_add(0.00000000000000006123233995736766, t357 + t358, t359);
-    let t364 = mul_add(p.arm_panda_joint1_com_z, -t30, p.arm_panda_joint1_inertia_yz)
-        + (mul_add(0.00000000000000006123233995736766, t359, -t357) - t358);
-    let t365 = mul_add(p.arm_panda_joint1_com_z, -t31, p.arm_panda_joint1_inertia_zz + t174)
+                + t262);
+    let t273 = t36 + t249;
+    let t274 = s_arm_panda_joint2 * t273;
+    let t275 = t37 + (t250 + t243);
+    let t276 = c_arm_panda_joint2 * t275;
+    let t277 = t38 + t251;
+    let t278 = s_arm_panda_joint2 * t265;
+    let t279 = mul_add(c_arm_panda_joint2, t263, -t278);
+    let t280 = s_arm_panda_joint2 * t279;
+    let t281 = c_arm_panda_joint2 * t265;
+    let t282 = mul_add(s_arm_panda_joint2, -t268, t281);
+    let t283 = c_arm_panda_joint2 * t282;
+    let t284 = mul_add(s_arm_panda_joint2, -t270, c_arm_panda_joint2 * t266);
+    let t285 = s_arm_panda_joint2 * mul_add(0.00000000000000006123233995736766, t281 + t264, t266);
+    let t286 = c_arm_panda_joint2 * mul_add(0.00000000000000006123233995736766, t278 + t269, t270);
+    let t287 = mul_add(0.00000000000000006123233995736766, t267 + t271, t272);
+    let t288 = (mul_add(p.arm_panda_joint1_com_x, -t29, p.arm_panda_joint1_inertia_xx) + t100)
+        + mul_add(s_arm_panda_joint2, -t282, c_arm_panda_joint2 * t279);
+    let t289 = mul_add(p.arm_panda_joint1_com_y, -t29, p.arm_panda_joint1_inertia_xy)
+        + mul_add(0.00000000000000006123233995736766, t280 + t283, t284);
+    let t290 = mul_add(p.arm_panda_joint1_com_z, -t29, p.arm_panda_joint1_inertia_xz)
+        + (mul_add(0.00000000000000006123233995736766, t284, -t280) - t283);
+    let t291 = mul_add(p.arm_panda_joint1_com_y, -t30, p.arm_panda_joint1_inertia_yy + t100)
+        + mul_add(0.00000000000000006123233995736766, t285 + t286, t287);
+    let t292 = mul_add(p.arm_panda_joint1_com_z, -t30, p.arm_panda_joint1_inertia_yz)
+        + (mul_add(0.00000000000000006123233995736766, t287, -t285) - t286);
+    let t293 = mul_add(p.arm_panda_joint1_com_z, -t31, p.arm_panda_joint1_inertia_zz + t100)
         + mul_add(
             c_arm_panda_joint2,
-            -(mul_add(0.00000000000000006123233995736766, t342, -t350) - t341),
+            -(mul_add(0.00000000000000006123233995736766, t270, -t278) - t269),
             mul_add(
                 s_arm_panda_joint2,
-                -(mul_add(0.00000000000000006123233995736766, t338, -t353) - t336),
+                -(mul_add(0.00000000000000006123233995736766, t266, -t281) - t264),
                 0.00000000000000006123233995736766 * (mul_add(
                         0.00000000000000006123233995736766,
-                        t344,
-                        -t339,
+                        t272,
+                        -t267,
                     )
-                        - t343),
+                        - t271),
             ),
         );
-    let t366 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t314);
-    let t367 = p.arm_panda_joint1_origin_z * t366;
-    let t368 = t29 + mul_add(s_arm_panda_joint2, -t347, c_arm_panda_joint2 * t345);
-    let t369 = t30 + mul_add(0.00000000000000006123233995736766, t346 + t348, t349);
-    let t370 = t31 + (mul_add(0.00000000000000006123233995736766, t349, -t346) - t348);
-    let t371 = mul_add(s_arm_panda_joint1, -t369, c_arm_panda_joint1 * t368);
-    let t372 = mul_add(c_arm_panda_joint1, t369, s_arm_panda_joint1 * t368);
-    let t373 = s_arm_panda_joint1 * t361;
-    let t374 = mul_add(c_arm_panda_joint1, t360, -t373);
-    let t375 = c_arm_panda_joint1 * t361;
-    let t376 = mul_add(s_arm_panda_joint1, -t363, t375);
-    let t377 = mul_add(2.0 * p.arm_panda_joint1_origin_z, t370, p.arm_panda_joint1_origin_z * t367);
-    let t378 = (mul_add(p.arm_base_com_x, -t18, p.arm_base_inertia_xx) + t173)
-        + (mul_add(s_arm_panda_joint1, -t376, c_arm_panda_joint1 * t374) + t377);
-    let t379 = mul_add(p.arm_base_com_y, -t18, p.arm_base_inertia_xy)
-        + mul_add(c_arm_panda_joint1, t376, s_arm_panda_joint1 * t374);
-    let t380 = mul_add(p.arm_base_com_z, -t18, p.arm_base_inertia_xz)
+    let t294 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t242);
+    let t295 = p.arm_panda_joint1_origin_z * t294;
+    let t296 = t29 + mul_add(s_arm_panda_joint2, -t275, c_arm_panda_joint2 * t273);
+    let t297 = t30 + mul_add(0.00000000000000006123233995736766, t274 + t276, t277);
+    let t298 = t31 + (mul_add(0.00000000000000006123233995736766, t277, -t274) - t276);
+    let t299 = mul_add(s_arm_panda_joint1, -t297, c_arm_panda_joint1 * t296);
+    let t300 = mul_add(c_arm_panda_joint1, t297, s_arm_panda_joint1 * t296);
+    let t301 = s_arm_panda_joint1 * t289;
+    let t302 = mul_add(c_arm_panda_joint1, t288, -t301);
+    let t303 = c_arm_panda_joint1 * t289;
+    let t304 = mul_add(s_arm_panda_joint1, -t291, t303);
+    let t305 = mul_add(2.0 * p.arm_panda_joint1_origin_z, t298, p.arm_panda_joint1_origin_z * t295);
+    let t306 = (mul_add(p.arm_base_com_x, -t18, p.arm_base_inertia_xx) + t99)
+        + (mul_add(s_arm_panda_joint1, -t304, c_arm_panda_joint1 * t302) + t305);
+    let t307 = mul_add(p.arm_base_com_y, -t18, p.arm_base_inertia_xy)
+        + mul_add(c_arm_panda_joint1, t304, s_arm_panda_joint1 * t302);
+    let t308 = mul_add(p.arm_base_com_z, -t18, p.arm_base_inertia_xz)
         + mul_add(
             p.arm_panda_joint1_origin_z,
-            -t371,
-            mul_add(s_arm_panda_joint1, -t364, c_arm_panda_joint1 * t362),
+            -t299,
+            mul_add(s_arm_panda_joint1, -t292, c_arm_panda_joint1 * t290),
         );
-    let t381 = mul_add(p.arm_base_com_y, -t19, p.arm_base_inertia_yy + t173)
+    let t309 = mul_add(p.arm_base_com_y, -t19, p.arm_base_inertia_yy + t99)
         + (mul_add(
                 c_arm_panda_joint1,
-                mul_add(c_arm_panda_joint1, t363, t373),
-                s_arm_panda_joint1 * mul_add(s_arm_panda_joint1, t360, t375),
+                mul_add(c_arm_panda_joint1, t291, t301),
+                s_arm_panda_joint1 * mul_add(s_arm_panda_joint1, t288, t303),
             )
-                + t377);
-    let t382 = mul_add(p.arm_base_com_z, -t19, p.arm_base_inertia_yz)
+                + t305);
+    let t310 = mul_add(p.arm_base_com_z, -t19, p.arm_base_inertia_yz)
         + mul_add(
             p.arm_panda_joint1_origin_z,
-            -t372,
-            mul_add(c_arm_panda_joint1, t364, s_arm_panda_joint1 * t362),
+            -t300,
+            mul_add(c_arm_panda_joint1, t292, s_arm_panda_joint1 * t290),
         );
-    let t383 = p.arm_base_mass + t366;
-    let t384 = p.arm_mount_x * t383;
-    let t385 = t18 + t371;
-    let t386 = t19 + t372;
-    let t387 = t20 + (t370 + t367);
-    let t388 = mul_add(0.29552020666133955, -t386, 0.955336489125606 * t385);
-    let t389 = mul_add(0.955336489125606, t386, 0.29552020666133955 * t385);
-    let t390 = 0.29552020666133955 * t379;
-    let t391 = mul_add(0.955336489125606, t378, -t390);
-    let t392 = 0.955336489125606 * t379;
-    let t393 = mul_add(0.29552020666133955, -t381, t392);
-    let t394 = p.arm_mount_x * t388;
-    let t395 = p.arm_mount_z * t387;
-    let t396 = mul_add(2.0, t394 + t395, t383 * mul_add(p.arm_mount_x, p.arm_mount_x, t13));
-    let t397 = mul_add(
+    let t311 = p.arm_base_mass + t294;
+    let t312 = p.arm_mount_x * t311;
+    let t313 = t18 + t299;
+    let t314 = t19 + t300;
+    let t315 = t20 + (t298 + t295);
+    let t316 = mul_add(0.29552020666133955, -t314, 0.955336489125606 * t313);
+    let t317 = mul_add(0.955336489125606, t314, 0.29552020666133955 * t313);
+    let t318 = 0.29552020666133955 * t307;
+    let t319 = mul_add(0.955336489125606, t306, -t318);
+    let t320 = 0.955336489125606 * t307;
+    let t321 = mul_add(0.29552020666133955, -t309, t320);
+    let t322 = p.arm_mount_x * t316;
+    let t323 = p.arm_mount_z * t315;
+    let t324 = mul_add(2.0, t322 + t323, t311 * mul_add(p.arm_mount_x, p.arm_mount_x, t13));
+    let t325 = mul_add(
         p.arm_mount_x,
-        -t389,
-        mul_add(0.955336489125606, t393, 0.29552020666133955 * t391),
+        -t317,
+        mul_add(0.955336489125606, t321, 0.29552020666133955 * t319),
     );
-    let t398 = mul_add(
+    let t326 = mul_add(
         p.arm_mount_z,
-        -t388,
+        -t316,
         mul_add(
             p.arm_mount_x,
-            -t387,
+            -t315,
             mul_add(
                 p.arm_mount_z,
-                -t384,
-                mul_add(0.29552020666133955, -t382, 0.955336489125606 * t380),
+                -t312,
+                mul_add(0.29552020666133955, -t310, 0.955336489125606 * t308),
             ),
         ),
     );
-    let t399 = mul_add(
+    let t327 = mul_add(
         p.arm_mount_z,
-        -t389,
-        mul_add(0.955336489125606, t382, 0.29552020666133955 * t380),
+        -t317,
+        mul_add(0.955336489125606, t310, 0.29552020666133955 * t308),
     );
-    let t400 = t388 + t384;
-    let t401 = mul_add(p.arm_mount_z, t383, t387);
-    let t402 = p.platform_inertia_xx
+    let t328 = t316 + t312;
+    let t329 = mul_add(p.arm_mount_z, t311, t315);
+    let t330 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t394,
+                -t322,
                 mul_add(
                     p.arm_mount_x,
-                    -t384,
-                    mul_add(0.29552020666133955, -t393, 0.955336489125606 * t391),
+                    -t312,
+                    mul_add(0.29552020666133955, -t321, 0.955336489125606 * t319),
                 ),
             )
-                + t396);
-    let t403 = p.platform_inertia_yy
+                + t324);
+    let t331 = p.platform_inertia_yy
         + (mul_add(
                 0.955336489125606,
-                mul_add(0.955336489125606, t381, t390),
-                0.29552020666133955 * mul_add(0.29552020666133955, t378, t392),
+                mul_add(0.955336489125606, t309, t318),
+                0.29552020666133955 * mul_add(0.29552020666133955, t306, t320),
             )
-                + t396);
-    let t404 = p.platform_inertia_zz
+                + t324);
+    let t332 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t395,
+                -t323,
                 mul_add(
-                    t383,
+                    t311,
                     -t13,
-                    mul_add(p.arm_base_com_z, -t20, p.arm_base_inertia_zz + t173) + t365,
+                    mul_add(p.arm_base_com_z, -t20, p.arm_base_inertia_zz + t99) + t293,
                 ),
             )
-                + t396);
-    let t405 = mul_add(s_pitch, t401, c_pitch * t400);
-    let t406 = mul_add(s_pitch, -t400, c_pitch * t401);
-    let t407 = s_pitch * t398;
-    let t408 = mul_add(c_pitch, t402, t407);
-    let t409 = mul_add(s_pitch, t399, c_pitch * t397);
-    let t410 = c_pitch * t398;
-    let t411 = mul_add(s_pitch, t404, t410);
-    let t412 = mul_add(s_pitch, -t397, c_pitch * t399);
-    let t413 = mul_add(s_pitch, t411, c_pitch * t408);
-    let t414 = mul_add(s_pitch, -t408, c_pitch * t411);
-    let t415 = mul_add(
+                + t324);
+    let t333 = mul_add(s_pitch, t329, c_pitch * t328);
+    let t334 = mul_add(s_pitch, -t328, c_pitch * t329);
+    let t335 = s_pitch * t326;
+    let t336 = mul_add(c_pitch, t330, t335);
+    let t337 = mul_add(s_pitch, t327, c_pitch * t325);
+    let t338 = c_pitch * t326;
+    let t339 = mul_add(s_pitch, t332, t338);
+    let t340 = mul_add(s_pitch, -t325, c_pitch * t327);
+    let t341 = mul_add(s_pitch, t339, c_pitch * t336);
+    let t342 = mul_add(s_pitch, -t336, c_pitch * t339);
+    let t343 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t402, t410),
-        c_pitch * mul_add(c_pitch, t404, -t407),
+        -mul_add(s_pitch, -t330, t338),
+        c_pitch * mul_add(c_pitch, t332, -t335),
     );
-    let t416 = mul_add(s_roll, -t406, c_roll * t389);
-    let t417 = s_roll * t389;
-    let t418 = mul_add(c_roll, t406, t417);
-    let t419 = c_yaw * t418;
-    let t420 = s_yaw * t418;
-    let t421 = s_roll * t412;
-    let t422 = c_roll * t412;
-    let t423 = mul_add(c_roll, t414, s_roll * t409);
-    let t424 = s_roll * t403;
-    let t425 = mul_add(c_roll, mul_add(s_roll, -t415, t422), s_roll * mul_add(c_roll, t403, -t421));
-    let t426 = c_yaw * t405;
-    let t427 = mul_add(s_yaw, -t416, t426);
-    let t428 = s_yaw * t405;
-    let t429 = mul_add(c_yaw, t416, t428);
-    let t430 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
-    let t431 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
-    let t432 = x + t430;
-    let t433 = y + t431;
-    let t434 = t432 + t23;
-    let t435 = t433 + t24;
-    let t436 = t434 + t106;
-    let t437 = t435 + t142;
-    let t438 = t436 + t114;
-    let t439 = t437 + t150;
-    let t440 = mul_add(p.arm_panda_joint5_origin_y, t115, p.arm_panda_joint5_origin_x * t118);
-    let t441 = mul_add(p.arm_panda_joint5_origin_y, t151, p.arm_panda_joint5_origin_x * t154);
-    let t442 = t438 + t440;
-    let t443 = t439 + t441;
-    let t444 = t442 + t127;
-    let t445 = t443 + t163;
+    let t344 = mul_add(s_roll, -t334, c_roll * t317);
+    let t345 = s_roll * t317;
+    let t346 = mul_add(c_roll, t334, t345);
+    let t347 = c_yaw * t346;
+    let t348 = s_yaw * t346;
+    let t349 = s_roll * t340;
+    let t350 = c_roll * t340;
+    let t351 = mul_add(c_roll, t342, s_roll * t337);
+    let t352 = s_roll * t331;
+    let t353 = mul_add(c_roll, mul_add(s_roll, -t343, t350), s_roll * mul_add(c_roll, t331, -t349));
+    let t354 = c_yaw * t333;
+    let t355 = mul_add(s_yaw, -t344, t354);
+    let t356 = s_yaw * t333;
+    let t357 = mul_add(c_yaw, t344, t356);
+    let t358 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
+    let t359 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
+    let t360 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
+    let t361 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
+    let t362 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
+    let t363 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
+    let t364 = x + t362;
+    let t365 = y + t363;
+    let t366 = mul_add(s_arm_panda_joint1, t359, c_arm_panda_joint1 * t358);
+    let t367 = mul_add(s_arm_panda_joint1, -t358, c_arm_panda_joint1 * t359);
+    let t368 = mul_add(s_arm_panda_joint1, t361, c_arm_panda_joint1 * t360);
+    let t369 = mul_add(s_arm_panda_joint1, -t360, c_arm_panda_joint1 * t361);
+    let t370 = t364 + t23;
+    let t371 = t365 + t24;
+    let t372 = mul_add(
+        t10,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t367,
+            c_arm_panda_joint2 * t366,
+        ),
+    );
+    let t373 = mul_add(
+        t10,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t367,
+            -s_arm_panda_joint2 * t366,
+        ),
+    );
+    let t374 = p.arm_panda_joint3_origin_y * t373;
+    let t375 = mul_add(0.00000000000000006123233995736766, t10, t367);
+    let t376 = arm_panda_joint2_dot * t375;
+    let t377 = mul_add(
+        t12,
+        -s_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint2,
+            t369,
+            c_arm_panda_joint2 * t368,
+        ),
+    );
+    let t378 = mul_add(
+        t12,
+        -c_arm_panda_joint2,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint2,
+            t369,
+            -s_arm_panda_joint2 * t368,
+        ),
+    );
+    let t379 = p.arm_panda_joint3_origin_y * t378;
+    let t380 = mul_add(0.00000000000000006123233995736766, t12, t369);
+    let t381 = arm_panda_joint2_dot * t380;
+    let t382 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t373,
+        mul_add(s_arm_panda_joint3, t375, c_arm_panda_joint3 * t372),
+    );
+    let t383 = p.arm_panda_joint4_origin_x * t382;
+    let t384 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t373,
+        mul_add(s_arm_panda_joint3, -t372, c_arm_panda_joint3 * t375),
+    );
+    let t385 = mul_add(0.00000000000000006123233995736766, t375, -t373);
+    let t386 = arm_panda_joint3_dot * t385;
+    let t387 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint3,
+        t378,
+        mul_add(s_arm_panda_joint3, t380, c_arm_panda_joint3 * t377),
+    );
+    let t388 = p.arm_panda_joint4_origin_x * t387;
+    let t389 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint3,
+        t378,
+        mul_add(s_arm_panda_joint3, -t377, c_arm_panda_joint3 * t380),
+    );
+    let t390 = mul_add(0.00000000000000006123233995736766, t380, -t378);
+    let t391 = arm_panda_joint3_dot * t390;
+    let t392 = t370 + t374;
+    let t393 = t371 + t379;
+    let t394 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t384,
+        mul_add(s_arm_panda_joint4, t385, c_arm_panda_joint4 * t382),
+    );
+    let t395 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t384,
+        mul_add(s_arm_panda_joint4, -t382, c_arm_panda_joint4 * t385),
+    );
+    let t396 = mul_add(0.00000000000000006123233995736766, t385, -t384);
+    let t397 = arm_panda_joint4_dot * t396;
+    let t398 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint4,
+        t389,
+        mul_add(s_arm_panda_joint4, t390, c_arm_panda_joint4 * t387),
+    );
+    let t399 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint4,
+        t389,
+        mul_add(s_arm_panda_joint4, -t387, c_arm_panda_joint4 * t390),
+    );
+    let t400 = mul_add(0.00000000000000006123233995736766, t390, -t389);
+    let t401 = arm_panda_joint4_dot * t400;
+    let t402 = t392 + t383;
+    let t403 = t393 + t388;
+    let t404 = mul_add(
+        s_arm_panda_joint5,
+        -t396,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t395,
+            c_arm_panda_joint5 * t394,
+        ),
+    );
+    let t405 = mul_add(
+        c_arm_panda_joint5,
+        -t396,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t395,
+            -s_arm_panda_joint5 * t394,
+        ),
+    );
+    let t406 = mul_add(0.00000000000000006123233995736766, t396, t395);
+    let t407 = arm_panda_joint5_dot * t406;
+    let t408 = mul_add(
+        s_arm_panda_joint5,
+        -t400,
+        mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint5,
+            t399,
+            c_arm_panda_joint5 * t398,
+        ),
+    );
+    let t409 = mul_add(
+        c_arm_panda_joint5,
+        -t400,
+        mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint5,
+            t399,
+            -s_arm_panda_joint5 * t398,
+        ),
+    );
+    let t410 = mul_add(0.00000000000000006123233995736766, t400, t399);
+    let t411 = arm_panda_joint5_dot * t410;
+    let t412 = mul_add(p.arm_panda_joint5_origin_y, t395, p.arm_panda_joint5_origin_x * t394);
+    let t413 = mul_add(p.arm_panda_joint5_origin_y, t399, p.arm_panda_joint5_origin_x * t398);
+    let t414 = t402 + t412;
+    let t415 = t403 + t413;
+    let t416 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t405,
+        mul_add(s_arm_panda_joint6, t406, c_arm_panda_joint6 * t404),
+    );
+    let t417 = p.arm_panda_joint7_origin_x * t416;
+    let t418 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t405,
+        mul_add(s_arm_panda_joint6, -t404, c_arm_panda_joint6 * t406),
+    );
+    let t419 = mul_add(0.00000000000000006123233995736766, t406, -t405);
+    let t420 = arm_panda_joint6_dot * t419;
+    let t421 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint6,
+        t409,
+        mul_add(s_arm_panda_joint6, t410, c_arm_panda_joint6 * t408),
+    );
+    let t422 = p.arm_panda_joint7_origin_x * t421;
+    let t423 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint6,
+        t409,
+        mul_add(s_arm_panda_joint6, -t408, c_arm_panda_joint6 * t410),
+    );
+    let t424 = mul_add(0.00000000000000006123233995736766, t410, -t409);
+    let t425 = arm_panda_joint6_dot * t424;
+    let t426 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t418,
+        mul_add(s_arm_panda_joint7, t419, c_arm_panda_joint7 * t416),
+    );
+    let t427 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t418,
+        mul_add(s_arm_panda_joint7, -t416, c_arm_panda_joint7 * t419),
+    );
+    let t428 = mul_add(0.00000000000000006123233995736766, t419, -t418);
+    let t429 = arm_panda_joint7_dot * t428;
+    let t430 = mul_add(
+        0.00000000000000006123233995736766 * s_arm_panda_joint7,
+        t423,
+        mul_add(s_arm_panda_joint7, t424, c_arm_panda_joint7 * t421),
+    );
+    let t431 = mul_add(
+        0.00000000000000006123233995736766 * c_arm_panda_joint7,
+        t423,
+        mul_add(s_arm_panda_joint7, -t421, c_arm_panda_joint7 * t424),
+    );
+    let t432 = mul_add(0.00000000000000006123233995736766, t424, -t423);
+    let t433 = arm_panda_joint7_dot * t432;
+    let t434 = t414 + t417;
+    let t435 = t415 + t422;
+    let t436 = mul_add(0.7071067811865475, -t427, 0.7071067811865476 * t426);
+    let t437 = mul_add(0.7071067811865476, t427, 0.7071067811865475 * t426);
+    let t438 = arm_panda_finger_joint1_dot * t437;
+    let t439 = p.arm_panda_finger_joint1_mass * t437;
+    let t440 = p.arm_panda_finger_joint2_mass * t437;
+    let t441 = mul_add(0.7071067811865475, -t431, 0.7071067811865476 * t430);
+    let t442 = mul_add(0.7071067811865476, t431, 0.7071067811865475 * t430);
+    let t443 = arm_panda_finger_joint1_dot * t442;
+    let t444 = p.arm_panda_finger_joint1_mass * t442;
+    let t445 = p.arm_panda_finger_joint2_mass * t442;
     let t446 = mul_add(
         0.7071067811865476 * arm_panda_finger_joint1,
-        t128,
-        0.7071067811865475 * arm_panda_finger_joint1 * t129,
+        t427,
+        0.7071067811865475 * arm_panda_finger_joint1 * t426,
     );
-    let t447 = mul_add(p.arm_panda_finger_joint1_origin_z, t124, t446);
+    let t447 = mul_add(p.arm_panda_finger_joint1_origin_z, t428, t446);
     let t448 = mul_add(
         0.7071067811865476 * arm_panda_finger_joint1,
-        t164,
-        0.7071067811865475 * arm_panda_finger_joint1 * t165,
+        t431,
+        0.7071067811865475 * arm_panda_finger_joint1 * t430,
     );
-    let t449 = mul_add(p.arm_panda_finger_joint1_origin_z, t160, t448);
-    let t450 = t444 + t447;
-    let t451 = t445 + t449;
-    let t452 = mul_add(p.arm_panda_finger_joint2_origin_z, t124, -t446);
-    let t453 = mul_add(p.arm_panda_finger_joint2_origin_z, t160, -t448);
-    let t454 = t444 + t452;
-    let t455 = t445 + t453;
+    let t449 = mul_add(p.arm_panda_finger_joint1_origin_z, t432, t448);
+    let t450 = t434 + t447;
+    let t451 = t435 + t449;
+    let t452 = mul_add(p.arm_panda_finger_joint2_origin_z, t428, -t446);
+    let t453 = mul_add(p.arm_panda_finger_joint2_origin_z, t432, -t448);
+    let t454 = t434 + t452;
+    let t455 = t435 + t453;
     let t456 = pitch_dot * t2;
     let t457 = pitch_dot * t3;
     let t458 = mul_add(t457, t1, t456 * t0);
@@ -4744,12 +4744,12 @@ pub fn centroidal_angular_momentum(
     let t461 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t462 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t456, t5 * t6));
     let t463 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t457, -t4 * t6));
-    let t464 = mul_add(t431, -t461, t16 * t460);
-    let t465 = mul_add(t16, -t459, t430 * t461);
-    let t466 = mul_add(t430, -t460, t431 * t459);
-    let t467 = mul_add(t431, -t458, t16 * t463) + mul_add(t461, -t465, t460 * t466);
-    let t468 = mul_add(t16, -t462, t430 * t458) + mul_add(t459, -t466, t461 * t464);
-    let t469 = mul_add(t430, -t463, t431 * t462) + mul_add(t460, -t464, t459 * t465);
+    let t464 = mul_add(t363, -t461, t16 * t460);
+    let t465 = mul_add(t16, -t459, t362 * t461);
+    let t466 = mul_add(t362, -t460, t363 * t459);
+    let t467 = mul_add(t363, -t458, t16 * t463) + mul_add(t461, -t465, t460 * t466);
+    let t468 = mul_add(t16, -t462, t362 * t458) + mul_add(t459, -t466, t461 * t464);
+    let t469 = mul_add(t362, -t463, t363 * t462) + mul_add(t460, -t464, t459 * t465);
     let t470 = mul_add(t461, -t24, t27 * t460);
     let t471 = mul_add(t27, -t459, t461 * t23);
     let t472 = mul_add(t460, -t23, t459 * t24);
@@ -4763,72 +4763,72 @@ pub fn centroidal_angular_momentum(
     let t480 = t462 + mul_add(t461, -t22, t460 * t476);
     let t481 = t463 + mul_add(t459, -t476, t461 * t21);
     let t482 = t458 + mul_add(t460, -t21, t459 * t22);
-    let t483 = t477 + t103;
-    let t484 = t478 + t139;
+    let t483 = t477 + t376;
+    let t484 = t478 + t381;
     let t485 = t479 + t35;
-    let t486 = t480 + mul_add(t479, -t139, t478 * t35);
-    let t487 = t481 + mul_add(t477, -t35, t479 * t103);
-    let t488 = t482 + mul_add(t478, -t103, t477 * t139);
-    let t489 = mul_add(t485, -t142, t484 * t39);
-    let t490 = mul_add(t483, -t39, t485 * t106);
-    let t491 = mul_add(t484, -t106, t483 * t142);
-    let t492 = t473 + (mul_add(t488, -t142, t487 * t39) + mul_add(t485, -t490, t484 * t491));
-    let t493 = t474 + (mul_add(t486, -t39, t488 * t106) + mul_add(t483, -t491, t485 * t489));
-    let t494 = t475 + (mul_add(t487, -t106, t486 * t142) + mul_add(t484, -t489, t483 * t490));
-    let t495 = t483 + t108;
-    let t496 = t484 + t144;
+    let t486 = t480 + mul_add(t479, -t381, t478 * t35);
+    let t487 = t481 + mul_add(t477, -t35, t479 * t376);
+    let t488 = t482 + mul_add(t478, -t376, t477 * t381);
+    let t489 = mul_add(t485, -t379, t484 * t39);
+    let t490 = mul_add(t483, -t39, t485 * t374);
+    let t491 = mul_add(t484, -t374, t483 * t379);
+    let t492 = t473 + (mul_add(t488, -t379, t487 * t39) + mul_add(t485, -t490, t484 * t491));
+    let t493 = t474 + (mul_add(t486, -t39, t488 * t374) + mul_add(t483, -t491, t485 * t489));
+    let t494 = t475 + (mul_add(t487, -t374, t486 * t379) + mul_add(t484, -t489, t483 * t490));
+    let t495 = t483 + t386;
+    let t496 = t484 + t391;
     let t497 = t485 + t43;
-    let t498 = t486 + mul_add(t485, -t144, t484 * t43);
-    let t499 = t487 + mul_add(t483, -t43, t485 * t108);
-    let t500 = t488 + mul_add(t484, -t108, t483 * t144);
-    let t501 = mul_add(t497, -t150, t496 * t48);
-    let t502 = mul_add(t495, -t48, t497 * t114);
-    let t503 = mul_add(t496, -t114, t495 * t150);
-    let t504 = t492 + (mul_add(t500, -t150, t499 * t48) + mul_add(t497, -t502, t496 * t503));
-    let t505 = t493 + (mul_add(t498, -t48, t500 * t114) + mul_add(t495, -t503, t497 * t501));
-    let t506 = t494 + (mul_add(t499, -t114, t498 * t150) + mul_add(t496, -t501, t495 * t502));
-    let t507 = t495 + t112;
-    let t508 = t496 + t148;
+    let t498 = t486 + mul_add(t485, -t391, t484 * t43);
+    let t499 = t487 + mul_add(t483, -t43, t485 * t386);
+    let t500 = t488 + mul_add(t484, -t386, t483 * t391);
+    let t501 = mul_add(t497, -t388, t496 * t48);
+    let t502 = mul_add(t495, -t48, t497 * t383);
+    let t503 = mul_add(t496, -t383, t495 * t388);
+    let t504 = t492 + (mul_add(t500, -t388, t499 * t48) + mul_add(t497, -t502, t496 * t503));
+    let t505 = t493 + (mul_add(t498, -t48, t500 * t383) + mul_add(t495, -t503, t497 * t501));
+    let t506 = t494 + (mul_add(t499, -t383, t498 * t388) + mul_add(t496, -t501, t495 * t502));
+    let t507 = t495 + t397;
+    let t508 = t496 + t401;
     let t509 = t497 + t52;
-    let t510 = t498 + mul_add(t497, -t148, t496 * t52);
-    let t511 = t499 + mul_add(t495, -t52, t497 * t112);
-    let t512 = t500 + mul_add(t496, -t112, t495 * t148);
-    let t513 = mul_add(t441, -t509, t62 * t508);
-    let t514 = mul_add(t62, -t507, t440 * t509);
-    let t515 = mul_add(t440, -t508, t441 * t507);
-    let t516 = t504 + (mul_add(t441, -t512, t62 * t511) + mul_add(t509, -t514, t508 * t515));
-    let t517 = t505 + (mul_add(t62, -t510, t440 * t512) + mul_add(t507, -t515, t509 * t513));
-    let t518 = t506 + (mul_add(t440, -t511, t441 * t510) + mul_add(t508, -t513, t507 * t514));
-    let t519 = t507 + t117;
-    let t520 = t508 + t153;
+    let t510 = t498 + mul_add(t497, -t401, t496 * t52);
+    let t511 = t499 + mul_add(t495, -t52, t497 * t397);
+    let t512 = t500 + mul_add(t496, -t397, t495 * t401);
+    let t513 = mul_add(t413, -t509, t62 * t508);
+    let t514 = mul_add(t62, -t507, t412 * t509);
+    let t515 = mul_add(t412, -t508, t413 * t507);
+    let t516 = t504 + (mul_add(t413, -t512, t62 * t511) + mul_add(t509, -t514, t508 * t515));
+    let t517 = t505 + (mul_add(t62, -t510, t412 * t512) + mul_add(t507, -t515, t509 * t513));
+    let t518 = t506 + (mul_add(t412, -t511, t413 * t510) + mul_add(t508, -t513, t507 * t514));
+    let t519 = t507 + t407;
+    let t520 = t508 + t411;
     let t521 = t509 + t61;
-    let t522 = t510 + mul_add(t509, -t153, t508 * t61);
-    let t523 = t511 + mul_add(t507, -t61, t509 * t117);
-    let t524 = t512 + mul_add(t508, -t117, t507 * t153);
-    let t525 = t519 + t121;
-    let t526 = t520 + t157;
+    let t522 = t510 + mul_add(t509, -t411, t508 * t61);
+    let t523 = t511 + mul_add(t507, -t61, t509 * t407);
+    let t524 = t512 + mul_add(t508, -t407, t507 * t411);
+    let t525 = t519 + t420;
+    let t526 = t520 + t425;
     let t527 = t521 + t70;
-    let t528 = t522 + mul_add(t521, -t157, t520 * t70);
-    let t529 = t523 + mul_add(t519, -t70, t521 * t121);
-    let t530 = t524 + mul_add(t520, -t121, t519 * t157);
-    let t531 = mul_add(t527, -t163, t526 * t74);
-    let t532 = mul_add(t525, -t74, t527 * t127);
-    let t533 = mul_add(t526, -t127, t525 * t163);
-    let t534 = t516 + (mul_add(t530, -t163, t529 * t74) + mul_add(t527, -t532, t526 * t533));
-    let t535 = t517 + (mul_add(t528, -t74, t530 * t127) + mul_add(t525, -t533, t527 * t531));
-    let t536 = t518 + (mul_add(t529, -t127, t528 * t163) + mul_add(t526, -t531, t525 * t532));
-    let t537 = t525 + t125;
-    let t538 = t526 + t161;
+    let t528 = t522 + mul_add(t521, -t425, t520 * t70);
+    let t529 = t523 + mul_add(t519, -t70, t521 * t420);
+    let t530 = t524 + mul_add(t520, -t420, t519 * t425);
+    let t531 = mul_add(t527, -t422, t526 * t74);
+    let t532 = mul_add(t525, -t74, t527 * t417);
+    let t533 = mul_add(t526, -t417, t525 * t422);
+    let t534 = t516 + (mul_add(t530, -t422, t529 * t74) + mul_add(t527, -t532, t526 * t533));
+    let t535 = t517 + (mul_add(t528, -t74, t530 * t417) + mul_add(t525, -t533, t527 * t531));
+    let t536 = t518 + (mul_add(t529, -t417, t528 * t422) + mul_add(t526, -t531, t525 * t532));
+    let t537 = t525 + t429;
+    let t538 = t526 + t433;
     let t539 = t527 + t78;
-    let t540 = t528 + mul_add(t527, -t161, t526 * t78);
-    let t541 = t529 + mul_add(t525, -t78, t527 * t125);
-    let t542 = t530 + mul_add(t526, -t125, t525 * t161);
+    let t540 = t528 + mul_add(t527, -t433, t526 * t78);
+    let t541 = t529 + mul_add(t525, -t78, t527 * t429);
+    let t542 = t530 + mul_add(t526, -t429, t525 * t433);
     let t543 = mul_add(t449, -t539, t89 * t538);
     let t544 = mul_add(t89, -t537, t447 * t539);
     let t545 = mul_add(t447, -t538, t449 * t537);
-    let t546 = mul_add(t539, -t167, t538 * t87);
-    let t547 = mul_add(t537, -t87, t539 * t131);
-    let t548 = mul_add(t538, -t131, t537 * t167);
+    let t546 = mul_add(t539, -t443, t538 * t87);
+    let t547 = mul_add(t537, -t87, t539 * t438);
+    let t548 = mul_add(t538, -t438, t537 * t443);
     let t549 = mul_add(
         2.0,
         t546,
@@ -4865,20 +4865,20 @@ pub fn centroidal_angular_momentum(
     let t558 = mul_add(
         t10,
         p.arm_base_com_z,
-        mul_add(p.arm_base_com_y, t99, p.arm_base_com_x * t100),
+        mul_add(p.arm_base_com_y, t359, p.arm_base_com_x * t358),
     );
     let t559 = mul_add(
         t12,
         p.arm_base_com_z,
-        mul_add(p.arm_base_com_y, t135, p.arm_base_com_x * t136),
+        mul_add(p.arm_base_com_y, t361, p.arm_base_com_x * t360),
     );
     let t560 = mul_add(
         p.arm_base_com_z,
         t7,
         mul_add(t15, p.arm_base_com_y, t14 * p.arm_base_com_x),
     );
-    let t561 = t432 + t558;
-    let t562 = t433 + t559;
+    let t561 = t364 + t558;
+    let t562 = t365 + t559;
     let t563 = t17 + t560;
     let t564 = mul_add(t461, -t559, t460 * t560);
     let t565 = mul_add(t459, -t560, t461 * t558);
@@ -4889,20 +4889,20 @@ pub fn centroidal_angular_momentum(
     let t570 = mul_add(
         t10,
         p.arm_panda_joint1_com_z,
-        mul_add(p.arm_panda_joint1_com_y, t101, p.arm_panda_joint1_com_x * t104),
+        mul_add(p.arm_panda_joint1_com_y, t367, p.arm_panda_joint1_com_x * t366),
     );
     let t571 = mul_add(
         t12,
         p.arm_panda_joint1_com_z,
-        mul_add(p.arm_panda_joint1_com_y, t137, p.arm_panda_joint1_com_x * t140),
+        mul_add(p.arm_panda_joint1_com_y, t369, p.arm_panda_joint1_com_x * t368),
     );
     let t572 = mul_add(
         p.arm_panda_joint1_com_z,
         t7,
         mul_add(t26, p.arm_panda_joint1_com_y, t25 * p.arm_panda_joint1_com_x),
     );
-    let t573 = t434 + t570;
-    let t574 = t435 + t571;
+    let t573 = t370 + t570;
+    let t574 = t371 + t571;
     let t575 = t28 + t572;
     let t576 = mul_add(t479, -t571, t478 * t572);
     let t577 = mul_add(t477, -t572, t479 * t570);
@@ -4912,21 +4912,21 @@ pub fn centroidal_angular_momentum(
     let t581 = t475 + (mul_add(t481, -t570, t480 * t571) + mul_add(t478, -t576, t477 * t577));
     let t582 = mul_add(
         p.arm_panda_joint2_com_z,
-        t102,
-        mul_add(p.arm_panda_joint2_com_y, t105, p.arm_panda_joint2_com_x * t109),
+        t375,
+        mul_add(p.arm_panda_joint2_com_y, t373, p.arm_panda_joint2_com_x * t372),
     );
     let t583 = mul_add(
         p.arm_panda_joint2_com_z,
-        t138,
-        mul_add(p.arm_panda_joint2_com_y, t141, p.arm_panda_joint2_com_x * t145),
+        t380,
+        mul_add(p.arm_panda_joint2_com_y, t378, p.arm_panda_joint2_com_x * t377),
     );
     let t584 = mul_add(
         t34,
         p.arm_panda_joint2_com_z,
         mul_add(t33, p.arm_panda_joint2_com_y, t32 * p.arm_panda_joint2_com_x),
     );
-    let t585 = t434 + t582;
-    let t586 = t435 + t583;
+    let t585 = t370 + t582;
+    let t586 = t371 + t583;
     let t587 = t28 + t584;
     let t588 = mul_add(t485, -t583, t484 * t584);
     let t589 = mul_add(t483, -t584, t485 * t582);
@@ -4936,21 +4936,21 @@ pub fn centroidal_angular_momentum(
     let t593 = t475 + (mul_add(t487, -t582, t486 * t583) + mul_add(t484, -t588, t483 * t589));
     let t594 = mul_add(
         p.arm_panda_joint3_com_z,
-        t107,
-        mul_add(p.arm_panda_joint3_com_y, t110, p.arm_panda_joint3_com_x * t113),
+        t385,
+        mul_add(p.arm_panda_joint3_com_y, t384, p.arm_panda_joint3_com_x * t382),
     );
     let t595 = mul_add(
         p.arm_panda_joint3_com_z,
-        t143,
-        mul_add(p.arm_panda_joint3_com_y, t146, p.arm_panda_joint3_com_x * t149),
+        t390,
+        mul_add(p.arm_panda_joint3_com_y, t389, p.arm_panda_joint3_com_x * t387),
     );
     let t596 = mul_add(
         t42,
         p.arm_panda_joint3_com_z,
         mul_add(t41, p.arm_panda_joint3_com_y, t40 * p.arm_panda_joint3_com_x),
     );
-    let t597 = t436 + t594;
-    let t598 = t437 + t595;
+    let t597 = t392 + t594;
+    let t598 = t393 + t595;
     let t599 = t44 + t596;
     let t600 = mul_add(t497, -t595, t496 * t596);
     let t601 = mul_add(t495, -t596, t497 * t594);
@@ -4960,21 +4960,21 @@ pub fn centroidal_angular_momentum(
     let t605 = t494 + (mul_add(t499, -t594, t498 * t595) + mul_add(t496, -t600, t495 * t601));
     let t606 = mul_add(
         p.arm_panda_joint4_com_z,
-        t111,
-        mul_add(p.arm_panda_joint4_com_y, t115, p.arm_panda_joint4_com_x * t118),
+        t396,
+        mul_add(p.arm_panda_joint4_com_y, t395, p.arm_panda_joint4_com_x * t394),
     );
     let t607 = mul_add(
         p.arm_panda_joint4_com_z,
-        t147,
-        mul_add(p.arm_panda_joint4_com_y, t151, p.arm_panda_joint4_com_x * t154),
+        t400,
+        mul_add(p.arm_panda_joint4_com_y, t399, p.arm_panda_joint4_com_x * t398),
     );
     let t608 = mul_add(
         t51,
         p.arm_panda_joint4_com_z,
         mul_add(t50, p.arm_panda_joint4_com_y, t49 * p.arm_panda_joint4_com_x),
     );
-    let t609 = t438 + t606;
-    let t610 = t439 + t607;
+    let t609 = t402 + t606;
+    let t610 = t403 + t607;
     let t611 = t53 + t608;
     let t612 = mul_add(t509, -t607, t508 * t608);
     let t613 = mul_add(t507, -t608, t509 * t606);
@@ -4984,21 +4984,21 @@ pub fn centroidal_angular_momentum(
     let t617 = t506 + (mul_add(t511, -t606, t510 * t607) + mul_add(t508, -t612, t507 * t613));
     let t618 = mul_add(
         p.arm_panda_joint5_com_z,
-        t116,
-        mul_add(p.arm_panda_joint5_com_y, t119, p.arm_panda_joint5_com_x * t122),
+        t406,
+        mul_add(p.arm_panda_joint5_com_y, t405, p.arm_panda_joint5_com_x * t404),
     );
     let t619 = mul_add(
         p.arm_panda_joint5_com_z,
-        t152,
-        mul_add(p.arm_panda_joint5_com_y, t155, p.arm_panda_joint5_com_x * t158),
+        t410,
+        mul_add(p.arm_panda_joint5_com_y, t409, p.arm_panda_joint5_com_x * t408),
     );
     let t620 = mul_add(
         t60,
         p.arm_panda_joint5_com_z,
         mul_add(t59, p.arm_panda_joint5_com_y, t58 * p.arm_panda_joint5_com_x),
     );
-    let t621 = t442 + t618;
-    let t622 = t443 + t619;
+    let t621 = t414 + t618;
+    let t622 = t415 + t619;
     let t623 = t63 + t620;
     let t624 = mul_add(t521, -t619, t520 * t620);
     let t625 = mul_add(t519, -t620, t521 * t618);
@@ -5008,21 +5008,21 @@ pub fn centroidal_angular_momentum(
     let t629 = t518 + (mul_add(t523, -t618, t522 * t619) + mul_add(t520, -t624, t519 * t625));
     let t630 = mul_add(
         p.arm_panda_joint6_com_z,
-        t120,
-        mul_add(p.arm_panda_joint6_com_y, t123, p.arm_panda_joint6_com_x * t126),
+        t419,
+        mul_add(p.arm_panda_joint6_com_y, t418, p.arm_panda_joint6_com_x * t416),
     );
     let t631 = mul_add(
         p.arm_panda_joint6_com_z,
-        t156,
-        mul_add(p.arm_panda_joint6_com_y, t159, p.arm_panda_joint6_com_x * t162),
+        t424,
+        mul_add(p.arm_panda_joint6_com_y, t423, p.arm_panda_joint6_com_x * t421),
     );
     let t632 = mul_add(
         t69,
         p.arm_panda_joint6_com_z,
         mul_add(t68, p.arm_panda_joint6_com_y, t67 * p.arm_panda_joint6_com_x),
     );
-    let t633 = t442 + t630;
-    let t634 = t443 + t631;
+    let t633 = t414 + t630;
+    let t634 = t415 + t631;
     let t635 = t63 + t632;
     let t636 = mul_add(t527, -t631, t526 * t632);
     let t637 = mul_add(t525, -t632, t527 * t630);
@@ -5032,21 +5032,21 @@ pub fn centroidal_angular_momentum(
     let t641 = t518 + (mul_add(t529, -t630, t528 * t631) + mul_add(t526, -t636, t525 * t637));
     let t642 = mul_add(
         p.arm_panda_joint7_com_z,
-        t124,
-        mul_add(p.arm_panda_joint7_com_y, t128, p.arm_panda_joint7_com_x * t129),
+        t428,
+        mul_add(p.arm_panda_joint7_com_y, t427, p.arm_panda_joint7_com_x * t426),
     );
     let t643 = mul_add(
         p.arm_panda_joint7_com_z,
-        t160,
-        mul_add(p.arm_panda_joint7_com_y, t164, p.arm_panda_joint7_com_x * t165),
+        t432,
+        mul_add(p.arm_panda_joint7_com_y, t431, p.arm_panda_joint7_com_x * t430),
     );
     let t644 = mul_add(
         t77,
         p.arm_panda_joint7_com_z,
         mul_add(t76, p.arm_panda_joint7_com_y, t75 * p.arm_panda_joint7_com_x),
     );
-    let t645 = t444 + t642;
-    let t646 = t445 + t643;
+    let t645 = t434 + t642;
+    let t646 = t435 + t643;
     let t647 = t79 + t644;
     let t648 = mul_add(t539, -t643, t538 * t644);
     let t649 = mul_add(t537, -t644, t539 * t642);
@@ -5139,14 +5139,14 @@ pub fn centroidal_angular_momentum(
     let t668 = p.platform_inertia_zz * t667;
     let t669 = x - t655;
     let t670 = y - t656;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t415, t421), s_roll * (t422 + t424))
-        + mul_add(t429, t670, t427 * t669);
-    momentum_jacobian[2][4] = t423 + mul_add(t669, -t419, -t670 * t420);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t343, t349), s_roll * (t350 + t352))
+        + mul_add(t357, t670, t355 * t669);
+    momentum_jacobian[2][4] = t351 + mul_add(t669, -t347, -t670 * t348);
     let t671 = z - t657;
-    momentum_jacobian[0][3] = mul_add(t427, -t671, mul_add(s_yaw, -t425, c_yaw * t423));
-    momentum_jacobian[1][3] = mul_add(t429, -t671, mul_add(c_yaw, t425, s_yaw * t423));
-    let t672 = mul_add(t14, t461, mul_add(t136, t460, t100 * t459));
-    let t673 = mul_add(t15, t461, mul_add(t135, t460, t99 * t459));
+    momentum_jacobian[0][3] = mul_add(t355, -t671, mul_add(s_yaw, -t353, c_yaw * t351));
+    momentum_jacobian[1][3] = mul_add(t357, -t671, mul_add(c_yaw, t353, s_yaw * t351));
+    let t672 = mul_add(t14, t461, mul_add(t360, t460, t358 * t459));
+    let t673 = mul_add(t15, t461, mul_add(t361, t460, t359 * t459));
     let t674 = mul_add(
         p.arm_base_inertia_xz,
         t660,
@@ -5162,11 +5162,11 @@ pub fn centroidal_angular_momentum(
         t660,
         mul_add(p.arm_base_inertia_yz, t673, p.arm_base_inertia_xz * t672),
     );
-    let t677 = mul_add(t10, t676, mul_add(t99, t675, t100 * t674));
-    let t678 = mul_add(t12, t676, mul_add(t135, t675, t136 * t674));
+    let t677 = mul_add(t10, t676, mul_add(t359, t675, t358 * t674));
+    let t678 = mul_add(t12, t676, mul_add(t361, t675, t360 * t674));
     let t679 = mul_add(t676, t7, mul_add(t15, t675, t14 * t674));
-    let t680 = mul_add(t14, t458, mul_add(t136, t463, t100 * t462));
-    let t681 = mul_add(t15, t458, mul_add(t135, t463, t99 * t462));
+    let t680 = mul_add(t14, t458, mul_add(t360, t463, t358 * t462));
+    let t681 = mul_add(t15, t458, mul_add(t361, t463, t359 * t462));
     let t682 = mul_add(
         p.arm_base_inertia_xz,
         t667,
@@ -5185,8 +5185,8 @@ pub fn centroidal_angular_momentum(
     let t685 = t561 - t655;
     let t686 = t562 - t656;
     let t687 = t563 - t657;
-    let t688 = mul_add(t25, t479, mul_add(t140, t478, t104 * t477));
-    let t689 = mul_add(t26, t479, mul_add(t137, t478, t101 * t477));
+    let t688 = mul_add(t25, t479, mul_add(t368, t478, t366 * t477));
+    let t689 = mul_add(t26, t479, mul_add(t369, t478, t367 * t477));
     let t690 = mul_add(t479, t7, mul_add(t12, t478, t10 * t477));
     let t691 = mul_add(
         p.arm_panda_joint1_inertia_xz,
@@ -5203,11 +5203,11 @@ pub fn centroidal_angular_momentum(
         t690,
         mul_add(p.arm_panda_joint1_inertia_yz, t689, p.arm_panda_joint1_inertia_xz * t688),
     );
-    let t694 = mul_add(t10, t693, mul_add(t101, t692, t104 * t691));
-    let t695 = mul_add(t12, t693, mul_add(t137, t692, t140 * t691));
+    let t694 = mul_add(t10, t693, mul_add(t367, t692, t366 * t691));
+    let t695 = mul_add(t12, t693, mul_add(t369, t692, t368 * t691));
     let t696 = mul_add(t693, t7, mul_add(t26, t692, t25 * t691));
-    let t697 = mul_add(t25, t482, mul_add(t140, t481, t104 * t480));
-    let t698 = mul_add(t26, t482, mul_add(t137, t481, t101 * t480));
+    let t697 = mul_add(t25, t482, mul_add(t368, t481, t366 * t480));
+    let t698 = mul_add(t26, t482, mul_add(t369, t481, t367 * t480));
     let t699 = mul_add(t482, t7, mul_add(t12, t481, t10 * t480));
     let t700 = mul_add(
         p.arm_panda_joint1_inertia_xz,
@@ -5227,9 +5227,9 @@ pub fn centroidal_angular_momentum(
     let t703 = t573 - t655;
     let t704 = t574 - t656;
     let t705 = t575 - t657;
-    let t706 = mul_add(t32, t485, mul_add(t145, t484, t109 * t483));
-    let t707 = mul_add(t33, t485, mul_add(t141, t484, t105 * t483));
-    let t708 = mul_add(t34, t485, mul_add(t138, t484, t102 * t483));
+    let t706 = mul_add(t32, t485, mul_add(t377, t484, t372 * t483));
+    let t707 = mul_add(t33, t485, mul_add(t378, t484, t373 * t483));
+    let t708 = mul_add(t34, t485, mul_add(t380, t484, t375 * t483));
     let t709 = mul_add(
         p.arm_panda_joint2_inertia_xz,
         t708,
@@ -5245,12 +5245,12 @@ pub fn centroidal_angular_momentum(
         t708,
         mul_add(p.arm_panda_joint2_inertia_yz, t707, p.arm_panda_joint2_inertia_xz * t706),
     );
-    let t712 = mul_add(t102, t711, mul_add(t105, t710, t109 * t709));
-    let t713 = mul_add(t138, t711, mul_add(t141, t710, t145 * t709));
+    let t712 = mul_add(t375, t711, mul_add(t373, t710, t372 * t709));
+    let t713 = mul_add(t380, t711, mul_add(t378, t710, t377 * t709));
     let t714 = mul_add(t34, t711, mul_add(t33, t710, t32 * t709));
-    let t715 = mul_add(t32, t488, mul_add(t145, t487, t109 * t486));
-    let t716 = mul_add(t33, t488, mul_add(t141, t487, t105 * t486));
-    let t717 = mul_add(t34, t488, mul_add(t138, t487, t102 * t486));
+    let t715 = mul_add(t32, t488, mul_add(t377, t487, t372 * t486));
+    let t716 = mul_add(t33, t488, mul_add(t378, t487, t373 * t486));
+    let t717 = mul_add(t34, t488, mul_add(t380, t487, t375 * t486));
     let t718 = mul_add(
         p.arm_panda_joint2_inertia_xz,
         t717,
@@ -5269,9 +5269,9 @@ pub fn centroidal_angular_momentum(
     let t721 = t585 - t655;
     let t722 = t586 - t656;
     let t723 = t587 - t657;
-    let t724 = mul_add(t40, t497, mul_add(t149, t496, t113 * t495));
-    let t725 = mul_add(t41, t497, mul_add(t146, t496, t110 * t495));
-    let t726 = mul_add(t42, t497, mul_add(t143, t496, t107 * t495));
+    let t724 = mul_add(t40, t497, mul_add(t387, t496, t382 * t495));
+    let t725 = mul_add(t41, t497, mul_add(t389, t496, t384 * t495));
+    let t726 = mul_add(t42, t497, mul_add(t390, t496, t385 * t495));
     let t727 = mul_add(
         p.arm_panda_joint3_inertia_xz,
         t726,
@@ -5287,12 +5287,12 @@ pub fn centroidal_angular_momentum(
         t726,
         mul_add(p.arm_panda_joint3_inertia_yz, t725, p.arm_panda_joint3_inertia_xz * t724),
     );
-    let t730 = mul_add(t107, t729, mul_add(t110, t728, t113 * t727));
-    let t731 = mul_add(t143, t729, mul_add(t146, t728, t149 * t727));
+    let t730 = mul_add(t385, t729, mul_add(t384, t728, t382 * t727));
+    let t731 = mul_add(t390, t729, mul_add(t389, t728, t387 * t727));
     let t732 = mul_add(t42, t729, mul_add(t41, t728, t40 * t727));
-    let t733 = mul_add(t40, t500, mul_add(t149, t499, t113 * t498));
-    let t734 = mul_add(t41, t500, mul_add(t146, t499, t110 * t498));
-    let t735 = mul_add(t42, t500, mul_add(t143, t499, t107 * t498));
+    let t733 = mul_add(t40, t500, mul_add(t387, t499, t382 * t498));
+    let t734 = mul_add(t41, t500, mul_add(t389, t499, t384 * t498));
+    let t735 = mul_add(t42, t500, mul_add(t390, t499, t385 * t498));
     let t736 = mul_add(
         p.arm_panda_joint3_inertia_xz,
         t735,
@@ -5311,9 +5311,9 @@ pub fn centroidal_angular_momentum(
     let t739 = t597 - t655;
     let t740 = t598 - t656;
     let t741 = t599 - t657;
-    let t742 = mul_add(t49, t509, mul_add(t154, t508, t118 * t507));
-    let t743 = mul_add(t50, t509, mul_add(t151, t508, t115 * t507));
-    let t744 = mul_add(t51, t509, mul_add(t147, t508, t111 * t507));
+    let t742 = mul_add(t49, t509, mul_add(t398, t508, t394 * t507));
+    let t743 = mul_add(t50, t509, mul_add(t399, t508, t395 * t507));
+    let t744 = mul_add(t51, t509, mul_add(t400, t508, t396 * t507));
     let t745 = mul_add(
         p.arm_panda_joint4_inertia_xz,
         t744,
@@ -5329,12 +5329,12 @@ pub fn centroidal_angular_momentum(
         t744,
         mul_add(p.arm_panda_joint4_inertia_yz, t743, p.arm_panda_joint4_inertia_xz * t742),
     );
-    let t748 = mul_add(t111, t747, mul_add(t115, t746, t118 * t745));
-    let t749 = mul_add(t147, t747, mul_add(t151, t746, t154 * t745));
+    let t748 = mul_add(t396, t747, mul_add(t395, t746, t394 * t745));
+    let t749 = mul_add(t400, t747, mul_add(t399, t746, t398 * t745));
     let t750 = mul_add(t51, t747, mul_add(t50, t746, t49 * t745));
-    let t751 = mul_add(t49, t512, mul_add(t154, t511, t118 * t510));
-    let t752 = mul_add(t50, t512, mul_add(t151, t511, t115 * t510));
-    let t753 = mul_add(t51, t512, mul_add(t147, t511, t111 * t510));
+    let t751 = mul_add(t49, t512, mul_add(t398, t511, t394 * t510));
+    let t752 = mul_add(t50, t512, mul_add(t399, t511, t395 * t510));
+    let t753 = mul_add(t51, t512, mul_add(t400, t511, t396 * t510));
     let t754 = mul_add(
         p.arm_panda_joint4_inertia_xz,
         t753,
@@ -5353,9 +5353,9 @@ pub fn centroidal_angular_momentum(
     let t757 = t609 - t655;
     let t758 = t610 - t656;
     let t759 = t611 - t657;
-    let t760 = mul_add(t58, t521, mul_add(t158, t520, t122 * t519));
-    let t761 = mul_add(t59, t521, mul_add(t155, t520, t119 * t519));
-    let t762 = mul_add(t60, t521, mul_add(t152, t520, t116 * t519));
+    let t760 = mul_add(t58, t521, mul_add(t408, t520, t404 * t519));
+    let t761 = mul_add(t59, t521, mul_add(t409, t520, t405 * t519));
+    let t762 = mul_add(t60, t521, mul_add(t410, t520, t406 * t519));
     let t763 = mul_add(
         p.arm_panda_joint5_inertia_xz,
         t762,
@@ -5371,12 +5371,12 @@ pub fn centroidal_angular_momentum(
         t762,
         mul_add(p.arm_panda_joint5_inertia_yz, t761, p.arm_panda_joint5_inertia_xz * t760),
     );
-    let t766 = mul_add(t116, t765, mul_add(t119, t764, t122 * t763));
-    let t767 = mul_add(t152, t765, mul_add(t155, t764, t158 * t763));
+    let t766 = mul_add(t406, t765, mul_add(t405, t764, t404 * t763));
+    let t767 = mul_add(t410, t765, mul_add(t409, t764, t408 * t763));
     let t768 = mul_add(t60, t765, mul_add(t59, t764, t58 * t763));
-    let t769 = mul_add(t58, t524, mul_add(t158, t523, t122 * t522));
-    let t770 = mul_add(t59, t524, mul_add(t155, t523, t119 * t522));
-    let t771 = mul_add(t60, t524, mul_add(t152, t523, t116 * t522));
+    let t769 = mul_add(t58, t524, mul_add(t408, t523, t404 * t522));
+    let t770 = mul_add(t59, t524, mul_add(t409, t523, t405 * t522));
+    let t771 = mul_add(t60, t524, mul_add(t410, t523, t406 * t522));
     let t772 = mul_add(
         p.arm_panda_joint5_inertia_xz,
         t771,
@@ -5395,9 +5395,9 @@ pub fn centroidal_angular_momentum(
     let t775 = t621 - t655;
     let t776 = t622 - t656;
     let t777 = t623 - t657;
-    let t778 = mul_add(t67, t527, mul_add(t162, t526, t126 * t525));
-    let t779 = mul_add(t68, t527, mul_add(t159, t526, t123 * t525));
-    let t780 = mul_add(t69, t527, mul_add(t156, t526, t120 * t525));
+    let t778 = mul_add(t67, t527, mul_add(t421, t526, t416 * t525));
+    let t779 = mul_add(t68, t527, mul_add(t423, t526, t418 * t525));
+    let t780 = mul_add(t69, t527, mul_add(t424, t526, t419 * t525));
     let t781 = mul_add(
         p.arm_panda_joint6_inertia_xz,
         t780,
@@ -5413,12 +5413,12 @@ pub fn centroidal_angular_momentum(
         t780,
         mul_add(p.arm_panda_joint6_inertia_yz, t779, p.arm_panda_joint6_inertia_xz * t778),
     );
-    let t784 = mul_add(t120, t783, mul_add(t123, t782, t126 * t781));
-    let t785 = mul_add(t156, t783, mul_add(t159, t782, t162 * t781));
+    let t784 = mul_add(t419, t783, mul_add(t418, t782, t416 * t781));
+    let t785 = mul_add(t424, t783, mul_add(t423, t782, t421 * t781));
     let t786 = mul_add(t69, t783, mul_add(t68, t782, t67 * t781));
-    let t787 = mul_add(t67, t530, mul_add(t162, t529, t126 * t528));
-    let t788 = mul_add(t68, t530, mul_add(t159, t529, t123 * t528));
-    let t789 = mul_add(t69, t530, mul_add(t156, t529, t120 * t528));
+    let t787 = mul_add(t67, t530, mul_add(t421, t529, t416 * t528));
+    let t788 = mul_add(t68, t530, mul_add(t423, t529, t418 * t528));
+    let t789 = mul_add(t69, t530, mul_add(t424, t529, t419 * t528));
     let t790 = mul_add(
         p.arm_panda_joint6_inertia_xz,
         t789,
@@ -5437,9 +5437,9 @@ pub fn centroidal_angular_momentum(
     let t793 = t633 - t655;
     let t794 = t634 - t656;
     let t795 = t635 - t657;
-    let t796 = mul_add(t75, t539, mul_add(t165, t538, t129 * t537));
-    let t797 = mul_add(t76, t539, mul_add(t164, t538, t128 * t537));
-    let t798 = mul_add(t77, t539, mul_add(t160, t538, t124 * t537));
+    let t796 = mul_add(t75, t539, mul_add(t430, t538, t426 * t537));
+    let t797 = mul_add(t76, t539, mul_add(t431, t538, t427 * t537));
+    let t798 = mul_add(t77, t539, mul_add(t432, t538, t428 * t537));
     let t799 = p.arm_panda_finger_joint1_inertia_zz * t798;
     let t800 = p.arm_panda_finger_joint2_inertia_zz * t798;
     let t801 = mul_add(
@@ -5457,12 +5457,12 @@ pub fn centroidal_angular_momentum(
         t798,
         mul_add(p.arm_panda_joint7_inertia_yz, t797, p.arm_panda_joint7_inertia_xz * t796),
     );
-    let t804 = mul_add(t124, t803, mul_add(t128, t802, t129 * t801));
-    let t805 = mul_add(t160, t803, mul_add(t164, t802, t165 * t801));
+    let t804 = mul_add(t428, t803, mul_add(t427, t802, t426 * t801));
+    let t805 = mul_add(t432, t803, mul_add(t431, t802, t430 * t801));
     let t806 = mul_add(t77, t803, mul_add(t76, t802, t75 * t801));
-    let t807 = mul_add(t75, t542, mul_add(t165, t541, t129 * t540));
-    let t808 = mul_add(t76, t542, mul_add(t164, t541, t128 * t540));
-    let t809 = mul_add(t77, t542, mul_add(t160, t541, t124 * t540));
+    let t807 = mul_add(t75, t542, mul_add(t430, t541, t426 * t540));
+    let t808 = mul_add(t76, t542, mul_add(t431, t541, t427 * t540));
+    let t809 = mul_add(t77, t542, mul_add(t432, t541, t428 * t540));
     let t810 = p.arm_panda_finger_joint1_inertia_zz * t809;
     let t811 = p.arm_panda_finger_joint2_inertia_zz * t809;
     let t812 = mul_add(
@@ -5483,31 +5483,31 @@ pub fn centroidal_angular_momentum(
     let t815 = t645 - t655;
     let t816 = t646 - t656;
     let t817 = t647 - t657;
-    let t818 = mul_add(t85, t539, mul_add(t170, t538, t134 * t537));
+    let t818 = mul_add(t85, t539, mul_add(t441, t538, t436 * t537));
     let t819 = p.arm_panda_finger_joint1_inertia_xx * t818;
     let t820 = p.arm_panda_finger_joint2_inertia_xx * t818;
-    let t821 = mul_add(t86, t539, mul_add(t166, t538, t130 * t537));
+    let t821 = mul_add(t86, t539, mul_add(t442, t538, t437 * t537));
     let t822 = p.arm_panda_finger_joint1_inertia_yy * t821;
     let t823 = p.arm_panda_finger_joint2_inertia_yy * t821;
-    let t824 = mul_add(t124, t799, mul_add(t130, t822, t134 * t819));
-    let t825 = mul_add(t160, t799, mul_add(t166, t822, t170 * t819));
+    let t824 = mul_add(t428, t799, mul_add(t437, t822, t436 * t819));
+    let t825 = mul_add(t432, t799, mul_add(t442, t822, t441 * t819));
     let t826 = mul_add(t77, t799, mul_add(t86, t822, t85 * t819));
-    let t827 = mul_add(t85, t542, mul_add(t170, t541, t134 * t540));
+    let t827 = mul_add(t85, t542, mul_add(t441, t541, t436 * t540));
     let t828 = p.arm_panda_finger_joint1_inertia_xx * t827;
     let t829 = p.arm_panda_finger_joint2_inertia_xx * t827;
-    let t830 = mul_add(t86, t542, mul_add(t166, t541, t130 * t540));
+    let t830 = mul_add(t86, t542, mul_add(t442, t541, t437 * t540));
     let t831 = p.arm_panda_finger_joint1_inertia_yy * t830;
     let t832 = p.arm_panda_finger_joint2_inertia_yy * t830;
     let t833 = t450 - t655;
     let t834 = t451 - t656;
     let t835 = t90 - t657;
-    let t836 = mul_add(t124, t800, mul_add(t130, t823, t134 * t820));
-    let t837 = mul_add(t160, t800, mul_add(t166, t823, t170 * t820));
+    let t836 = mul_add(t428, t800, mul_add(t437, t823, t436 * t820));
+    let t837 = mul_add(t432, t800, mul_add(t442, t823, t441 * t820));
     let t838 = mul_add(t77, t800, mul_add(t86, t823, t85 * t820));
     let t839 = t454 - t655;
     let t840 = t455 - t656;
-    momentum_jacobian[2][13] = mul_add(t834, -t132, t833 * t168)
-        + mul_add(t840, t133, -t839 * t169);
+    momentum_jacobian[2][13] = mul_add(t834, -t439, t833 * t444)
+        + mul_add(t840, t440, -t839 * t445);
     momentum_bias[2] = mul_add(t8, -t665, mul_add(t7, t668, s_roll * t666))
         + mul_add(t460, -t662, t459 * t663) + mul_add(t684, t7, mul_add(t15, t683, t14 * t682))
         + mul_add(t460, -t677, t459 * t678)
@@ -5570,10 +5570,10 @@ pub fn centroidal_angular_momentum(
                 + mul_add(t538, -t836, t537 * t837),
         );
     let t841 = t95 - t657;
-    momentum_jacobian[0][13] = mul_add(t835, -t168, t834 * t92) + mul_add(t841, t169, -t840 * t97);
-    momentum_jacobian[1][13] = mul_add(t833, -t92, t835 * t132) + mul_add(t839, t97, -t841 * t133);
+    momentum_jacobian[0][13] = mul_add(t835, -t444, t834 * t92) + mul_add(t841, t445, -t840 * t97);
+    momentum_jacobian[1][13] = mul_add(t833, -t92, t835 * t439) + mul_add(t839, t97, -t841 * t440);
     momentum_bias[0] = mul_add(t3, -t666, mul_add(t10, t668, t9 * t665))
-        + mul_add(t461, -t663, t460 * t664) + mul_add(t10, t684, mul_add(t99, t683, t100 * t682))
+        + mul_add(t461, -t663, t460 * t664) + mul_add(t10, t684, mul_add(t359, t683, t358 * t682))
         + mul_add(t461, -t678, t460 * t679)
         + mul_add(
             p.arm_panda_joint1_mass,
@@ -5581,23 +5581,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.arm_base_mass,
                 mul_add(t568, -t687, t569 * t686),
-                mul_add(t10, t702, mul_add(t101, t701, t104 * t700)),
+                mul_add(t10, t702, mul_add(t367, t701, t366 * t700)),
             )
                 + mul_add(t479, -t695, t478 * t696),
         )
         + (mul_add(
                 p.arm_panda_joint2_mass,
                 mul_add(t592, -t723, t593 * t722),
-                mul_add(t102, t720, mul_add(t105, t719, t109 * t718))
+                mul_add(t375, t720, mul_add(t373, t719, t372 * t718))
                     + mul_add(t485, -t713, t484 * t714),
             )
-                + mul_add(t107, t738, mul_add(t110, t737, t113 * t736)))
+                + mul_add(t385, t738, mul_add(t384, t737, t382 * t736)))
         + (mul_add(
                 p.arm_panda_joint3_mass,
                 mul_add(t604, -t741, t605 * t740),
                 mul_add(t497, -t731, t496 * t732),
             )
-                + mul_add(t111, t756, mul_add(t115, t755, t118 * t754))
+                + mul_add(t396, t756, mul_add(t395, t755, t394 * t754))
                 + mul_add(t509, -t749, t508 * t750))
         + mul_add(
             p.arm_panda_joint5_mass,
@@ -5605,23 +5605,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.arm_panda_joint4_mass,
                 mul_add(t616, -t759, t617 * t758),
-                mul_add(t116, t774, mul_add(t119, t773, t122 * t772)),
+                mul_add(t406, t774, mul_add(t405, t773, t404 * t772)),
             )
                 + mul_add(t521, -t767, t520 * t768),
         )
         + (mul_add(
                 p.arm_panda_joint6_mass,
                 mul_add(t640, -t795, t641 * t794),
-                mul_add(t120, t792, mul_add(t123, t791, t126 * t790))
+                mul_add(t419, t792, mul_add(t418, t791, t416 * t790))
                     + mul_add(t527, -t785, t526 * t786),
             )
-                + mul_add(t124, t814, mul_add(t128, t813, t129 * t812)))
+                + mul_add(t428, t814, mul_add(t427, t813, t426 * t812)))
         + (mul_add(
                 p.arm_panda_joint7_mass,
                 mul_add(t652, -t817, t653 * t816),
                 mul_add(t539, -t805, t538 * t806),
             )
-                + mul_add(t124, t810, mul_add(t130, t831, t134 * t828))
+                + mul_add(t428, t810, mul_add(t437, t831, t436 * t828))
                 + mul_add(t539, -t825, t538 * t826))
         + mul_add(
             p.arm_panda_finger_joint2_mass,
@@ -5629,12 +5629,12 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.arm_panda_finger_joint1_mass,
                 mul_add(t550, -t835, t551 * t834),
-                mul_add(t124, t811, mul_add(t130, t832, t134 * t829)),
+                mul_add(t428, t811, mul_add(t437, t832, t436 * t829)),
             )
                 + mul_add(t539, -t837, t538 * t838),
         );
     momentum_bias[1] = mul_add(t12, t668, mul_add(t2, t666, t11 * t665))
-        + mul_add(t459, -t664, t461 * t662) + mul_add(t12, t684, mul_add(t135, t683, t136 * t682))
+        + mul_add(t459, -t664, t461 * t662) + mul_add(t12, t684, mul_add(t361, t683, t360 * t682))
         + mul_add(t459, -t679, t461 * t677)
         + mul_add(
             p.arm_panda_joint1_mass,
@@ -5642,23 +5642,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.arm_base_mass,
                 mul_add(t569, -t685, t567 * t687),
-                mul_add(t12, t702, mul_add(t137, t701, t140 * t700)),
+                mul_add(t12, t702, mul_add(t369, t701, t368 * t700)),
             )
                 + mul_add(t477, -t696, t479 * t694),
         )
         + (mul_add(
                 p.arm_panda_joint2_mass,
                 mul_add(t593, -t721, t591 * t723),
-                mul_add(t138, t720, mul_add(t141, t719, t145 * t718))
+                mul_add(t380, t720, mul_add(t378, t719, t377 * t718))
                     + mul_add(t483, -t714, t485 * t712),
             )
-                + mul_add(t143, t738, mul_add(t146, t737, t149 * t736)))
+                + mul_add(t390, t738, mul_add(t389, t737, t387 * t736)))
         + (mul_add(
                 p.arm_panda_joint3_mass,
                 mul_add(t605, -t739, t603 * t741),
                 mul_add(t495, -t732, t497 * t730),
             )
-                + mul_add(t147, t756, mul_add(t151, t755, t154 * t754))
+                + mul_add(t400, t756, mul_add(t399, t755, t398 * t754))
                 + mul_add(t507, -t750, t509 * t748))
         + mul_add(
             p.arm_panda_joint5_mass,
@@ -5666,23 +5666,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.arm_panda_joint4_mass,
                 mul_add(t617, -t757, t615 * t759),
-                mul_add(t152, t774, mul_add(t155, t773, t158 * t772)),
+                mul_add(t410, t774, mul_add(t409, t773, t408 * t772)),
             )
                 + mul_add(t519, -t768, t521 * t766),
         )
         + (mul_add(
                 p.arm_panda_joint6_mass,
                 mul_add(t641, -t793, t639 * t795),
-                mul_add(t156, t792, mul_add(t159, t791, t162 * t790))
+                mul_add(t424, t792, mul_add(t423, t791, t421 * t790))
                     + mul_add(t525, -t786, t527 * t784),
             )
-                + mul_add(t160, t814, mul_add(t164, t813, t165 * t812)))
+                + mul_add(t432, t814, mul_add(t431, t813, t430 * t812)))
         + (mul_add(
                 p.arm_panda_joint7_mass,
                 mul_add(t653, -t815, t651 * t817),
                 mul_add(t537, -t806, t539 * t804),
             )
-                + mul_add(t160, t810, mul_add(t166, t831, t170 * t828))
+                + mul_add(t432, t810, mul_add(t442, t831, t441 * t828))
                 + mul_add(t537, -t826, t539 * t824))
         + mul_add(
             p.arm_panda_finger_joint2_mass,
@@ -5690,131 +5690,131 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.arm_panda_finger_joint1_mass,
                 mul_add(t551, -t833, t549 * t835),
-                mul_add(t160, t811, mul_add(t166, t832, t170 * t829)),
+                mul_add(t432, t811, mul_add(t442, t832, t441 * t829)),
             )
                 + mul_add(t537, -t838, t539 * t836),
         );
-    let t842 = t389 * t3;
-    let t843 = t389 * t2;
+    let t842 = t317 * t3;
+    let t843 = t317 * t2;
     let t844 = mul_add(
         s_yaw,
-        -(mul_add(t406, t5, t426) - t842),
-        c_yaw * mul_add(t406, -t4, t428 + t843),
+        -(mul_add(t334, t5, t354) - t842),
+        c_yaw * mul_add(t334, -t4, t356 + t843),
     );
-    momentum_jacobian[0][4] = mul_add(t409, -t3, mul_add(t414, t5, c_yaw * t413))
-        + mul_add(t671, t419, t670 * t844);
-    momentum_jacobian[1][4] = mul_add(t414, -t4, mul_add(t409, t2, s_yaw * t413))
-        + mul_add(t669, -t844, t671 * t420);
-    let t845 = mul_add(t10, t401, mul_add(t9, t400, -t842));
-    let t846 = mul_add(t12, t401, mul_add(t11, t400, t843));
-    let t847 = mul_add(t400, -t8, mul_add(t401, t7, t417));
+    momentum_jacobian[0][4] = mul_add(t337, -t3, mul_add(t342, t5, c_yaw * t341))
+        + mul_add(t671, t347, t670 * t844);
+    momentum_jacobian[1][4] = mul_add(t342, -t4, mul_add(t337, t2, s_yaw * t341))
+        + mul_add(t669, -t844, t671 * t348);
+    let t845 = mul_add(t10, t329, mul_add(t9, t328, -t842));
+    let t846 = mul_add(t12, t329, mul_add(t11, t328, t843));
+    let t847 = mul_add(t328, -t8, mul_add(t329, t7, t345));
     let t848 = mul_add(s_roll, -t846, t847 * t2);
     let t849 = mul_add(t847, t3, s_roll * t845);
-    momentum_jacobian[2][5] = mul_add(t397, -t8, mul_add(t399, t7, t424))
+    momentum_jacobian[2][5] = mul_add(t325, -t8, mul_add(t327, t7, t352))
         + mul_add(t670, -t848, t669 * t849);
     let t850 = mul_add(t846, -t3, -t845 * t2);
-    momentum_jacobian[0][5] = mul_add(t403, -t3, mul_add(t10, t399, t9 * t397))
+    momentum_jacobian[0][5] = mul_add(t331, -t3, mul_add(t10, t327, t9 * t325))
         + mul_add(t671, -t849, t670 * t850);
-    momentum_jacobian[1][5] = mul_add(t12, t399, mul_add(t403, t2, t11 * t397))
+    momentum_jacobian[1][5] = mul_add(t12, t327, mul_add(t331, t2, t11 * t325))
         + mul_add(t669, -t850, t671 * t848);
-    let t851 = mul_add(t10, t370, mul_add(t101, t369, t104 * t368));
-    let t852 = mul_add(t12, t370, mul_add(t137, t369, t140 * t368));
-    let t853 = mul_add(t370, t7, mul_add(t26, t369, t25 * t368));
-    let t854 = t434 - t655;
-    let t855 = t435 - t656;
+    let t851 = mul_add(t10, t298, mul_add(t297, t367, t296 * t366));
+    let t852 = mul_add(t12, t298, mul_add(t297, t369, t296 * t368));
+    let t853 = mul_add(t298, t7, mul_add(t26, t297, t25 * t296));
+    let t854 = t370 - t655;
+    let t855 = t371 - t656;
     let t856 = t28 - t657;
     let t857 = mul_add(t852, -t7, t12 * t853);
     let t858 = mul_add(t10, -t853, t851 * t7);
-    momentum_jacobian[2][6] = mul_add(t365, t7, mul_add(t26, t364, t25 * t362))
+    momentum_jacobian[2][6] = mul_add(t293, t7, mul_add(t26, t292, t25 * t290))
         + mul_add(t855, -t857, t854 * t858);
     let t859 = mul_add(t12, -t851, t10 * t852);
-    momentum_jacobian[0][6] = mul_add(t10, t365, mul_add(t101, t364, t104 * t362))
+    momentum_jacobian[0][6] = mul_add(t10, t293, mul_add(t292, t367, t290 * t366))
         + mul_add(t856, -t858, t855 * t859);
-    momentum_jacobian[1][6] = mul_add(t12, t365, mul_add(t137, t364, t140 * t362))
+    momentum_jacobian[1][6] = mul_add(t12, t293, mul_add(t292, t369, t290 * t368))
         + mul_add(t854, -t859, t856 * t857);
-    let t860 = mul_add(t102, t349, mul_add(t105, t347, t109 * t345));
-    let t861 = mul_add(t138, t349, mul_add(t141, t347, t145 * t345));
-    let t862 = mul_add(t34, t349, mul_add(t33, t347, t32 * t345));
-    let t863 = mul_add(t34, -t861, t138 * t862);
-    let t864 = mul_add(t102, -t862, t34 * t860);
-    momentum_jacobian[2][7] = mul_add(t34, t344, mul_add(t33, t342, t32 * t338))
+    let t860 = mul_add(t277, t375, mul_add(t275, t373, t273 * t372));
+    let t861 = mul_add(t277, t380, mul_add(t275, t378, t273 * t377));
+    let t862 = mul_add(t34, t277, mul_add(t33, t275, t32 * t273));
+    let t863 = mul_add(t34, -t861, t380 * t862);
+    let t864 = mul_add(t375, -t862, t34 * t860);
+    momentum_jacobian[2][7] = mul_add(t34, t272, mul_add(t33, t270, t32 * t266))
         + mul_add(t855, -t863, t854 * t864);
-    let t865 = mul_add(t138, -t860, t102 * t861);
-    momentum_jacobian[0][7] = mul_add(t102, t344, mul_add(t105, t342, t109 * t338))
+    let t865 = mul_add(t380, -t860, t375 * t861);
+    momentum_jacobian[0][7] = mul_add(t272, t375, mul_add(t270, t373, t266 * t372))
         + mul_add(t856, -t864, t855 * t865);
-    momentum_jacobian[1][7] = mul_add(t138, t344, mul_add(t141, t342, t145 * t338))
+    momentum_jacobian[1][7] = mul_add(t272, t380, mul_add(t270, t378, t266 * t377))
         + mul_add(t854, -t865, t856 * t863);
-    let t866 = mul_add(t107, t320, mul_add(t110, t318, t113 * t316));
-    let t867 = mul_add(t143, t320, mul_add(t146, t318, t149 * t316));
-    let t868 = mul_add(t42, t320, mul_add(t41, t318, t40 * t316));
-    let t869 = t436 - t655;
-    let t870 = t437 - t656;
+    let t866 = mul_add(t248, t385, mul_add(t246, t384, t244 * t382));
+    let t867 = mul_add(t248, t390, mul_add(t246, t389, t244 * t387));
+    let t868 = mul_add(t42, t248, mul_add(t41, t246, t40 * t244));
+    let t869 = t392 - t655;
+    let t870 = t393 - t656;
     let t871 = t44 - t657;
-    let t872 = mul_add(t42, -t867, t143 * t868);
-    let t873 = mul_add(t107, -t868, t42 * t866);
-    momentum_jacobian[2][8] = mul_add(t42, t313, mul_add(t41, t311, t40 * t307))
+    let t872 = mul_add(t42, -t867, t390 * t868);
+    let t873 = mul_add(t385, -t868, t42 * t866);
+    momentum_jacobian[2][8] = mul_add(t42, t241, mul_add(t41, t239, t40 * t235))
         + mul_add(t870, -t872, t869 * t873);
-    let t874 = mul_add(t143, -t866, t107 * t867);
-    momentum_jacobian[0][8] = mul_add(t107, t313, mul_add(t110, t311, t113 * t307))
+    let t874 = mul_add(t390, -t866, t385 * t867);
+    momentum_jacobian[0][8] = mul_add(t241, t385, mul_add(t239, t384, t235 * t382))
         + mul_add(t871, -t873, t870 * t874);
-    momentum_jacobian[1][8] = mul_add(t143, t313, mul_add(t146, t311, t149 * t307))
+    momentum_jacobian[1][8] = mul_add(t241, t390, mul_add(t239, t389, t235 * t387))
         + mul_add(t869, -t874, t871 * t872);
-    let t875 = mul_add(t111, t289, mul_add(t115, t287, t118 * t285));
-    let t876 = mul_add(t147, t289, mul_add(t151, t287, t154 * t285));
-    let t877 = mul_add(t51, t289, mul_add(t50, t287, t49 * t285));
-    let t878 = t438 - t655;
-    let t879 = t439 - t656;
+    let t875 = mul_add(t217, t396, mul_add(t215, t395, t213 * t394));
+    let t876 = mul_add(t217, t400, mul_add(t215, t399, t213 * t398));
+    let t877 = mul_add(t51, t217, mul_add(t50, t215, t49 * t213));
+    let t878 = t402 - t655;
+    let t879 = t403 - t656;
     let t880 = t53 - t657;
-    let t881 = mul_add(t51, -t876, t147 * t877);
-    let t882 = mul_add(t111, -t877, t51 * t875);
-    momentum_jacobian[2][9] = mul_add(t51, t282, mul_add(t50, t280, t49 * t276))
+    let t881 = mul_add(t51, -t876, t400 * t877);
+    let t882 = mul_add(t396, -t877, t51 * t875);
+    momentum_jacobian[2][9] = mul_add(t51, t210, mul_add(t50, t208, t49 * t204))
         + mul_add(t879, -t881, t878 * t882);
-    let t883 = mul_add(t147, -t875, t111 * t876);
-    momentum_jacobian[0][9] = mul_add(t111, t282, mul_add(t115, t280, t118 * t276))
+    let t883 = mul_add(t400, -t875, t396 * t876);
+    momentum_jacobian[0][9] = mul_add(t210, t396, mul_add(t208, t395, t204 * t394))
         + mul_add(t880, -t882, t879 * t883);
-    momentum_jacobian[1][9] = mul_add(t147, t282, mul_add(t151, t280, t154 * t276))
+    momentum_jacobian[1][9] = mul_add(t210, t400, mul_add(t208, t399, t204 * t398))
         + mul_add(t878, -t883, t880 * t881);
-    let t884 = mul_add(t116, t256, mul_add(t119, t254, t122 * t252));
-    let t885 = mul_add(t152, t256, mul_add(t155, t254, t158 * t252));
-    let t886 = mul_add(t60, t256, mul_add(t59, t254, t58 * t252));
-    let t887 = t442 - t655;
-    let t888 = t443 - t656;
+    let t884 = mul_add(t184, t406, mul_add(t182, t405, t180 * t404));
+    let t885 = mul_add(t184, t410, mul_add(t182, t409, t180 * t408));
+    let t886 = mul_add(t60, t184, mul_add(t59, t182, t58 * t180));
+    let t887 = t414 - t655;
+    let t888 = t415 - t656;
     let t889 = t63 - t657;
-    let t890 = mul_add(t60, -t885, t152 * t886);
-    let t891 = mul_add(t116, -t886, t60 * t884);
-    momentum_jacobian[2][10] = mul_add(t60, t249, mul_add(t59, t247, t58 * t243))
+    let t890 = mul_add(t60, -t885, t410 * t886);
+    let t891 = mul_add(t406, -t886, t60 * t884);
+    momentum_jacobian[2][10] = mul_add(t60, t177, mul_add(t59, t175, t58 * t171))
         + mul_add(t888, -t890, t887 * t891);
-    let t892 = mul_add(t152, -t884, t116 * t885);
-    momentum_jacobian[0][10] = mul_add(t116, t249, mul_add(t119, t247, t122 * t243))
+    let t892 = mul_add(t410, -t884, t406 * t885);
+    momentum_jacobian[0][10] = mul_add(t177, t406, mul_add(t175, t405, t171 * t404))
         + mul_add(t889, -t891, t888 * t892);
-    momentum_jacobian[1][10] = mul_add(t152, t249, mul_add(t155, t247, t158 * t243))
+    momentum_jacobian[1][10] = mul_add(t177, t410, mul_add(t175, t409, t171 * t408))
         + mul_add(t887, -t892, t889 * t890);
-    let t893 = mul_add(t120, t229, mul_add(t123, t227, t126 * t225));
-    let t894 = mul_add(t156, t229, mul_add(t159, t227, t162 * t225));
-    let t895 = mul_add(t69, t229, mul_add(t68, t227, t67 * t225));
-    let t896 = mul_add(t69, -t894, t156 * t895);
-    let t897 = mul_add(t120, -t895, t69 * t893);
-    momentum_jacobian[2][11] = mul_add(t69, t224, mul_add(t68, t222, t67 * t218))
+    let t893 = mul_add(t157, t419, mul_add(t155, t418, t153 * t416));
+    let t894 = mul_add(t157, t424, mul_add(t155, t423, t153 * t421));
+    let t895 = mul_add(t69, t157, mul_add(t68, t155, t67 * t153));
+    let t896 = mul_add(t69, -t894, t424 * t895);
+    let t897 = mul_add(t419, -t895, t69 * t893);
+    momentum_jacobian[2][11] = mul_add(t69, t152, mul_add(t68, t150, t67 * t146))
         + mul_add(t888, -t896, t887 * t897);
-    let t898 = mul_add(t156, -t893, t120 * t894);
-    momentum_jacobian[0][11] = mul_add(t120, t224, mul_add(t123, t222, t126 * t218))
+    let t898 = mul_add(t424, -t893, t419 * t894);
+    momentum_jacobian[0][11] = mul_add(t152, t419, mul_add(t150, t418, t146 * t416))
         + mul_add(t889, -t897, t888 * t898);
-    momentum_jacobian[1][11] = mul_add(t156, t224, mul_add(t159, t222, t162 * t218))
+    momentum_jacobian[1][11] = mul_add(t152, t424, mul_add(t150, t423, t146 * t421))
         + mul_add(t887, -t898, t889 * t896);
-    let t899 = mul_add(t124, t200, mul_add(t128, t198, t129 * t196));
-    let t900 = mul_add(t160, t200, mul_add(t164, t198, t165 * t196));
-    let t901 = mul_add(t77, t200, mul_add(t76, t198, t75 * t196));
-    let t902 = t444 - t655;
-    let t903 = t445 - t656;
+    let t899 = mul_add(t128, t428, mul_add(t126, t427, t124 * t426));
+    let t900 = mul_add(t128, t432, mul_add(t126, t431, t124 * t430));
+    let t901 = mul_add(t77, t128, mul_add(t76, t126, t75 * t124));
+    let t902 = t434 - t655;
+    let t903 = t435 - t656;
     let t904 = t79 - t657;
-    let t905 = mul_add(t77, -t900, t160 * t901);
-    let t906 = mul_add(t124, -t901, t77 * t899);
-    momentum_jacobian[2][12] = mul_add(t77, t193, mul_add(t76, t191, t75 * t187))
+    let t905 = mul_add(t77, -t900, t432 * t901);
+    let t906 = mul_add(t428, -t901, t77 * t899);
+    momentum_jacobian[2][12] = mul_add(t77, t121, mul_add(t76, t119, t75 * t115))
         + mul_add(t903, -t905, t902 * t906);
-    let t907 = mul_add(t160, -t899, t124 * t900);
-    momentum_jacobian[0][12] = mul_add(t124, t193, mul_add(t128, t191, t129 * t187))
+    let t907 = mul_add(t432, -t899, t428 * t900);
+    momentum_jacobian[0][12] = mul_add(t121, t428, mul_add(t119, t427, t115 * t426))
         + mul_add(t904, -t906, t903 * t907);
-    momentum_jacobian[1][12] = mul_add(t160, t193, mul_add(t164, t191, t165 * t187))
+    momentum_jacobian[1][12] = mul_add(t121, t432, mul_add(t119, t431, t115 * t430))
         + mul_add(t902, -t907, t904 * t905);
 }
 
@@ -5930,7 +5930,7 @@ pub fn balance_terms(
     gravity: &mut [f64; 3],
 ) {
     let (
-        t77, t78, t79, t81, t127, t131, t132, t163, t167, t168, t190, t194, t196, t687, t960, t961,
+        t77, t78, t79, t81, t118, t122, t124, t429, t430, t431, t433, t434, t435, t687, t960, t961,
         t962, t963, t964,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
@@ -6233,214 +6233,12 @@ pub fn balance_terms(
         let t99 = arm_panda_finger_joint1 * p.arm_panda_finger_joint2_mass;
         let t100 = t88 * p.arm_panda_finger_joint2_mass;
         let t101 = p.arm_panda_joint7_mass + p.arm_panda_finger_joint2_mass;
-        let t102 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
-        let t103 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
-        let t104 = mul_add(s_arm_panda_joint1, -t103, c_arm_panda_joint1 * t102);
-        let t105 = mul_add(0.00000000000000006123233995736766, t10, t104);
-        let t106 = arm_panda_joint2_dot * t105;
-        let t107 = mul_add(s_arm_panda_joint1, t102, c_arm_panda_joint1 * t103);
-        let t108 = mul_add(
-            t10,
-            -c_arm_panda_joint2,
-            mul_add(
-                0.00000000000000006123233995736766 * c_arm_panda_joint2,
-                t104,
-                -s_arm_panda_joint2 * t107,
-            ),
-        );
-        let t109 = p.arm_panda_joint3_origin_y * t108;
-        let t110 = mul_add(0.00000000000000006123233995736766, t105, -t108);
-        let t111 = arm_panda_joint3_dot * t110;
-        let t112 = mul_add(
-            t10,
-            -s_arm_panda_joint2,
-            mul_add(
-                0.00000000000000006123233995736766 * s_arm_panda_joint2,
-                t104,
-                c_arm_panda_joint2 * t107,
-            ),
-        );
-        let t113 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint3,
-            t108,
-            mul_add(s_arm_panda_joint3, -t112, c_arm_panda_joint3 * t105),
-        );
-        let t114 = mul_add(0.00000000000000006123233995736766, t110, -t113);
-        let t115 = arm_panda_joint4_dot * t114;
-        let t116 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint3,
-            t108,
-            mul_add(s_arm_panda_joint3, t105, c_arm_panda_joint3 * t112),
-        );
-        let t117 = p.arm_panda_joint4_origin_x * t116;
-        let t118 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint4,
-            t113,
-            mul_add(s_arm_panda_joint4, -t116, c_arm_panda_joint4 * t110),
-        );
-        let t119 = mul_add(0.00000000000000006123233995736766, t114, t118);
-        let t120 = arm_panda_joint5_dot * t119;
-        let t121 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint4,
-            t113,
-            mul_add(s_arm_panda_joint4, t110, c_arm_panda_joint4 * t116),
-        );
-        let t122 = mul_add(
-            c_arm_panda_joint5,
-            -t114,
-            mul_add(
-                0.00000000000000006123233995736766 * c_arm_panda_joint5,
-                t118,
-                -s_arm_panda_joint5 * t121,
-            ),
-        );
-        let t123 = mul_add(0.00000000000000006123233995736766, t119, -t122);
-        let t124 = arm_panda_joint6_dot * t123;
-        let t125 = mul_add(
-            s_arm_panda_joint5,
-            -t114,
-            mul_add(
-                0.00000000000000006123233995736766 * s_arm_panda_joint5,
-                t118,
-                c_arm_panda_joint5 * t121,
-            ),
-        );
-        let t126 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint6,
-            t122,
-            mul_add(s_arm_panda_joint6, -t125, c_arm_panda_joint6 * t119),
-        );
-        let t127 = mul_add(0.00000000000000006123233995736766, t123, -t126);
-        let t128 = arm_panda_joint7_dot * t127;
-        let t129 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint6,
-            t122,
-            mul_add(s_arm_panda_joint6, t119, c_arm_panda_joint6 * t125),
-        );
-        let t130 = p.arm_panda_joint7_origin_x * t129;
-        let t131 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint7,
-            t126,
-            mul_add(s_arm_panda_joint7, -t129, c_arm_panda_joint7 * t123),
-        );
-        let t132 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint7,
-            t126,
-            mul_add(s_arm_panda_joint7, t123, c_arm_panda_joint7 * t129),
-        );
-        let t133 = mul_add(0.7071067811865475, t132, 0.7071067811865476 * t131);
-        let t134 = p.arm_panda_finger_joint1_mass * t133;
-        let t135 = p.arm_panda_finger_joint2_mass * t133;
-        let t136 = arm_panda_finger_joint1_dot * t133;
-        let t137 = mul_add(0.7071067811865476, t132, -0.7071067811865475 * t131);
-        let t138 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
-        let t139 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
-        let t140 = mul_add(s_arm_panda_joint1, -t139, c_arm_panda_joint1 * t138);
-        let t141 = mul_add(0.00000000000000006123233995736766, t12, t140);
-        let t142 = arm_panda_joint2_dot * t141;
-        let t143 = mul_add(s_arm_panda_joint1, t138, c_arm_panda_joint1 * t139);
-        let t144 = mul_add(
-            t12,
-            -c_arm_panda_joint2,
-            mul_add(
-                0.00000000000000006123233995736766 * c_arm_panda_joint2,
-                t140,
-                -s_arm_panda_joint2 * t143,
-            ),
-        );
-        let t145 = p.arm_panda_joint3_origin_y * t144;
-        let t146 = mul_add(0.00000000000000006123233995736766, t141, -t144);
-        let t147 = arm_panda_joint3_dot * t146;
-        let t148 = mul_add(
-            t12,
-            -s_arm_panda_joint2,
-            mul_add(
-                0.00000000000000006123233995736766 * s_arm_panda_joint2,
-                t140,
-                c_arm_panda_joint2 * t143,
-            ),
-        );
-        let t149 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint3,
-            t144,
-            mul_add(s_arm_panda_joint3, -t148, c_arm_panda_joint3 * t141),
-        );
-        let t150 = mul_add(0.00000000000000006123233995736766, t146, -t149);
-        let t151 = arm_panda_joint4_dot * t150;
-        let t152 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint3,
-            t144,
-            mul_add(s_arm_panda_joint3, t141, c_arm_panda_joint3 * t148),
-        );
-        let t153 = p.arm_panda_joint4_origin_x * t152;
-        let t154 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint4,
-            t149,
-            mul_add(s_arm_panda_joint4, -t152, c_arm_panda_joint4 * t146),
-        );
-        let t155 = mul_add(0.00000000000000006123233995736766, t150, t154);
-        let t156 = arm_panda_joint5_dot * t155;
-        let t157 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint4,
-            t149,
-            mul_add(s_arm_panda_joint4, t146, c_arm_panda_joint4 * t152),
-        );
-        let t158 = mul_add(
-            c_arm_panda_joint5,
-            -t150,
-            mul_add(
-                0.00000000000000006123233995736766 * c_arm_panda_joint5,
-                t154,
-                -s_arm_panda_joint5 * t157,
-            ),
-        );
-        let t159 = mul_add(0.00000000000000006123233995736766, t155, -t158);
-        let t160 = arm_panda_joint6_dot * t159;
-        let t161 = mul_add(
-            s_arm_panda_joint5,
-            -t150,
-            mul_add(
-                0.00000000000000006123233995736766 * s_arm_panda_joint5,
-                t154,
-                c_arm_panda_joint5 * t157,
-            ),
-        );
-        let t162 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint6,
-            t158,
-            mul_add(s_arm_panda_joint6, -t161, c_arm_panda_joint6 * t155),
-        );
-        let t163 = mul_add(0.00000000000000006123233995736766, t159, -t162);
-        let t164 = arm_panda_joint7_dot * t163;
-        let t165 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint6,
-            t158,
-            mul_add(s_arm_panda_joint6, t155, c_arm_panda_joint6 * t161),
-        );
-        let t166 = p.arm_panda_joint7_origin_x * t165;
-        let t167 = mul_add(
-            0.00000000000000006123233995736766 * c_arm_panda_joint7,
-            t162,
-            mul_add(s_arm_panda_joint7, -t165, c_arm_panda_joint7 * t159),
-        );
-        let t168 = mul_add(
-            0.00000000000000006123233995736766 * s_arm_panda_joint7,
-            t162,
-            mul_add(s_arm_panda_joint7, t159, c_arm_panda_joint7 * t165),
-        );
-        let t169 = mul_add(0.7071067811865475, t168, 0.7071067811865476 * t167);
-        let t170 = p.arm_panda_finger_joint1_mass * t169;
-        let t171 = p.arm_panda_finger_joint2_mass * t169;
-        let t172 = arm_panda_finger_joint1_dot * t169;
-        let t173 = mul_add(0.7071067811865476, t168, -0.7071067811865475 * t167);
-        let t174 = p.arm_panda_finger_joint2_origin_z * t99;
-        let t175 = p.arm_panda_finger_joint1_origin_z * t93;
-        let t176 = p.arm_base_mass * mul_add(
+        let t102 = p.arm_base_mass * mul_add(
             p.arm_base_com_z,
             p.arm_base_com_z,
             mul_add(p.arm_base_com_y, p.arm_base_com_y, p.arm_base_com_x * p.arm_base_com_x),
         );
-        let t177 = p.arm_panda_joint1_mass * mul_add(
+        let t103 = p.arm_panda_joint1_mass * mul_add(
             p.arm_panda_joint1_com_z,
             p.arm_panda_joint1_com_z,
             mul_add(
@@ -6449,7 +6247,7 @@ pub fn balance_terms(
                 p.arm_panda_joint1_com_x * p.arm_panda_joint1_com_x,
             ),
         );
-        let t178 = p.arm_panda_joint2_mass * mul_add(
+        let t104 = p.arm_panda_joint2_mass * mul_add(
             p.arm_panda_joint2_com_z,
             p.arm_panda_joint2_com_z,
             mul_add(
@@ -6458,7 +6256,7 @@ pub fn balance_terms(
                 p.arm_panda_joint2_com_x * p.arm_panda_joint2_com_x,
             ),
         );
-        let t179 = p.arm_panda_joint3_mass * mul_add(
+        let t105 = p.arm_panda_joint3_mass * mul_add(
             p.arm_panda_joint3_com_z,
             p.arm_panda_joint3_com_z,
             mul_add(
@@ -6467,7 +6265,7 @@ pub fn balance_terms(
                 p.arm_panda_joint3_com_x * p.arm_panda_joint3_com_x,
             ),
         );
-        let t180 = p.arm_panda_joint4_mass * mul_add(
+        let t106 = p.arm_panda_joint4_mass * mul_add(
             p.arm_panda_joint4_com_z,
             p.arm_panda_joint4_com_z,
             mul_add(
@@ -6476,7 +6274,7 @@ pub fn balance_terms(
                 p.arm_panda_joint4_com_x * p.arm_panda_joint4_com_x,
             ),
         );
-        let t181 = p.arm_panda_joint5_mass * mul_add(
+        let t107 = p.arm_panda_joint5_mass * mul_add(
             p.arm_panda_joint5_com_z,
             p.arm_panda_joint5_com_z,
             mul_add(
@@ -6485,7 +6283,7 @@ pub fn balance_terms(
                 p.arm_panda_joint5_com_x * p.arm_panda_joint5_com_x,
             ),
         );
-        let t182 = p.arm_panda_joint6_mass * mul_add(
+        let t108 = p.arm_panda_joint6_mass * mul_add(
             p.arm_panda_joint6_com_z,
             p.arm_panda_joint6_com_z,
             mul_add(
@@ -6494,7 +6292,7 @@ pub fn balance_terms(
                 p.arm_panda_joint6_com_x * p.arm_panda_joint6_com_x,
             ),
         );
-        let t183 = p.arm_panda_joint7_mass * mul_add(
+        let t109 = p.arm_panda_joint7_mass * mul_add(
             p.arm_panda_joint7_com_z,
             p.arm_panda_joint7_com_z,
             mul_add(
@@ -6503,10 +6301,12 @@ pub fn balance_terms(
                 p.arm_panda_joint7_com_x * p.arm_panda_joint7_com_x,
             ),
         );
-        let t184 = t85;
-        let t185 = p.arm_panda_finger_joint2_mass * (t96 + t184);
-        let t186 = p.arm_panda_finger_joint1_mass * (t184 + t86);
-        let t187 = ((mul_add(p.arm_panda_joint7_com_x, -t82, p.arm_panda_joint7_inertia_xx) + t183)
+        let t110 = t85;
+        let t111 = p.arm_panda_finger_joint2_mass * (t96 + t110);
+        let t112 = p.arm_panda_finger_joint2_origin_z * t99;
+        let t113 = p.arm_panda_finger_joint1_mass * (t110 + t86);
+        let t114 = p.arm_panda_finger_joint1_origin_z * t93;
+        let t115 = ((mul_add(p.arm_panda_joint7_com_x, -t82, p.arm_panda_joint7_inertia_xx) + t109)
                 + mul_add(
                     0.4999999999999999 * p.arm_panda_finger_joint2_mass,
                     -t85,
@@ -6515,7 +6315,7 @@ pub fn balance_terms(
                         p.arm_panda_finger_joint2_inertia_yy,
                         0.5000000000000001 * p.arm_panda_finger_joint2_inertia_xx,
                     )
-                        + t185,
+                        + t111,
                 ))
             + mul_add(
                 0.4999999999999999 * p.arm_panda_finger_joint1_mass,
@@ -6525,10 +6325,10 @@ pub fn balance_terms(
                     p.arm_panda_finger_joint1_inertia_yy,
                     0.5000000000000001 * p.arm_panda_finger_joint1_inertia_xx,
                 )
-                    + t186,
+                    + t113,
             );
-        let t188 = s_arm_panda_joint7 * t187;
-        let t189 = (mul_add(p.arm_panda_joint7_com_y, -t82, p.arm_panda_joint7_inertia_xy)
+        let t116 = s_arm_panda_joint7 * t115;
+        let t117 = (mul_add(p.arm_panda_joint7_com_y, -t82, p.arm_panda_joint7_inertia_xy)
                 + mul_add(
                     0.5 * p.arm_panda_finger_joint2_mass,
                     -t85,
@@ -6540,17 +6340,17 @@ pub fn balance_terms(
                 -t85,
                 -0.5 * (p.arm_panda_finger_joint1_inertia_xx - p.arm_panda_finger_joint1_inertia_yy),
             );
-        let t190 = mul_add(
-            -0.7071067811865475,
-            t175,
+        let t118 = mul_add(
+            0.7071067811865475,
+            -t114,
             mul_add(
                 0.7071067811865475,
-                t174,
+                t112,
                 mul_add(p.arm_panda_joint7_com_z, -t82, p.arm_panda_joint7_inertia_xz),
             ),
         );
-        let t191 = s_arm_panda_joint7 * t190;
-        let t192 = ((mul_add(p.arm_panda_joint7_com_y, -t83, p.arm_panda_joint7_inertia_yy) + t183)
+        let t119 = s_arm_panda_joint7 * t118;
+        let t120 = (mul_add(p.arm_panda_joint7_com_y, -t83, p.arm_panda_joint7_inertia_yy + t109)
                 + mul_add(
                     0.5000000000000001 * p.arm_panda_finger_joint2_mass,
                     -t85,
@@ -6559,7 +6359,7 @@ pub fn balance_terms(
                         p.arm_panda_finger_joint2_inertia_yy,
                         0.4999999999999999 * p.arm_panda_finger_joint2_inertia_xx,
                     )
-                        + t185,
+                        + t111,
                 ))
             + mul_add(
                 0.5000000000000001 * p.arm_panda_finger_joint1_mass,
@@ -6569,624 +6369,824 @@ pub fn balance_terms(
                     p.arm_panda_finger_joint1_inertia_yy,
                     0.4999999999999999 * p.arm_panda_finger_joint1_inertia_xx,
                 )
-                    + t186,
+                    + t113,
             );
-        let t193 = c_arm_panda_joint7 * t192;
-        let t194 = mul_add(
-            -0.7071067811865476,
-            t175,
+        let t121 = c_arm_panda_joint7 * t120;
+        let t122 = mul_add(
+            0.7071067811865476,
+            -t114,
             mul_add(
                 0.7071067811865476,
-                t174,
+                t112,
                 mul_add(p.arm_panda_joint7_com_z, -t83, p.arm_panda_joint7_inertia_yz),
             ),
         );
-        let t195 = c_arm_panda_joint7 * t194;
-        let t196 = (mul_add(p.arm_panda_joint7_com_z, -t84, p.arm_panda_joint7_inertia_zz + t183)
+        let t123 = c_arm_panda_joint7 * t122;
+        let t124 = (mul_add(p.arm_panda_joint7_com_z, -t84, p.arm_panda_joint7_inertia_zz + t109)
                 + mul_add(
                     p.arm_panda_finger_joint2_mass,
                     -t96,
-                    p.arm_panda_finger_joint2_inertia_zz + t185,
+                    p.arm_panda_finger_joint2_inertia_zz + t111,
                 ))
             + mul_add(
                 p.arm_panda_finger_joint1_mass,
                 -t86,
-                p.arm_panda_finger_joint1_inertia_zz + t186,
+                p.arm_panda_finger_joint1_inertia_zz + t113,
             );
-        let t197 = p.arm_panda_finger_joint1_mass + (t101);
-        let t198 = p.arm_panda_joint7_origin_x * t197;
-        let t199 = mul_add(0.7071067811865475, t93, mul_add(0.7071067811865475, -t99, t82));
-        let t200 = s_arm_panda_joint7 * t199;
-        let t201 = mul_add(0.7071067811865476, t93, mul_add(0.7071067811865476, -t99, t83));
-        let t202 = c_arm_panda_joint7 * t201;
-        let t203 = mul_add(
+        let t125 = p.arm_panda_finger_joint1_mass + (t101);
+        let t126 = p.arm_panda_joint7_origin_x * t125;
+        let t127 = mul_add(0.7071067811865475, t93, mul_add(0.7071067811865475, -t99, t82));
+        let t128 = s_arm_panda_joint7 * t127;
+        let t129 = mul_add(0.7071067811865476, t93, mul_add(0.7071067811865476, -t99, t83));
+        let t130 = c_arm_panda_joint7 * t129;
+        let t131 = mul_add(
             p.arm_panda_finger_joint1_origin_z,
             p.arm_panda_finger_joint1_mass,
             mul_add(p.arm_panda_finger_joint2_origin_z, p.arm_panda_finger_joint2_mass, t84),
         );
-        let t204 = mul_add(s_arm_panda_joint7, -t201, c_arm_panda_joint7 * t199);
-        let t205 = mul_add(0.00000000000000006123233995736766, t200 + t202, -t203);
-        let t206 = mul_add(0.00000000000000006123233995736766, t203, t200) + t202;
-        let t207 = s_arm_panda_joint7 * t189;
-        let t208 = mul_add(c_arm_panda_joint7, t187, -t207);
-        let t209 = s_arm_panda_joint7 * t208;
-        let t210 = c_arm_panda_joint7 * t189;
-        let t211 = mul_add(s_arm_panda_joint7, -t192, t210);
-        let t212 = c_arm_panda_joint7 * t211;
-        let t213 = mul_add(s_arm_panda_joint7, -t194, c_arm_panda_joint7 * t190);
-        let t214 = s_arm_panda_joint7 * mul_add(
+        let t132 = mul_add(s_arm_panda_joint7, -t129, c_arm_panda_joint7 * t127);
+        let t133 = mul_add(0.00000000000000006123233995736766, t128 + t130, -t131);
+        let t134 = mul_add(0.00000000000000006123233995736766, t131, t128) + t130;
+        let t135 = s_arm_panda_joint7 * t117;
+        let t136 = mul_add(c_arm_panda_joint7, t115, -t135);
+        let t137 = s_arm_panda_joint7 * t136;
+        let t138 = c_arm_panda_joint7 * t117;
+        let t139 = mul_add(s_arm_panda_joint7, -t120, t138);
+        let t140 = c_arm_panda_joint7 * t139;
+        let t141 = mul_add(s_arm_panda_joint7, -t122, c_arm_panda_joint7 * t118);
+        let t142 = s_arm_panda_joint7 * mul_add(
             0.00000000000000006123233995736766,
-            t210 + t188,
-            -t190,
+            t138 + t116,
+            -t118,
         );
-        let t215 = c_arm_panda_joint7 * mul_add(
+        let t143 = c_arm_panda_joint7 * mul_add(
             0.00000000000000006123233995736766,
-            t207 + t193,
-            -t194,
+            t135 + t121,
+            -t122,
         );
-        let t216 = mul_add(0.00000000000000006123233995736766, t191 + t195, -t196);
-        let t217 = mul_add(
+        let t144 = mul_add(0.00000000000000006123233995736766, t119 + t123, -t124);
+        let t145 = mul_add(
             2.0 * p.arm_panda_joint7_origin_x,
-            t204,
-            p.arm_panda_joint7_origin_x * t198,
+            t132,
+            p.arm_panda_joint7_origin_x * t126,
         );
-        let t218 = (mul_add(p.arm_panda_joint6_com_x, -t73, p.arm_panda_joint6_inertia_xx) + t182)
-            + mul_add(s_arm_panda_joint7, -t211, c_arm_panda_joint7 * t208);
-        let t219 = s_arm_panda_joint6 * t218;
-        let t220 = mul_add(p.arm_panda_joint6_com_y, -t73, p.arm_panda_joint6_inertia_xy)
+        let t146 = (mul_add(p.arm_panda_joint6_com_x, -t73, p.arm_panda_joint6_inertia_xx) + t108)
+            + mul_add(s_arm_panda_joint7, -t139, c_arm_panda_joint7 * t136);
+        let t147 = s_arm_panda_joint6 * t146;
+        let t148 = mul_add(p.arm_panda_joint6_com_y, -t73, p.arm_panda_joint6_inertia_xy)
             + mul_add(
                 p.arm_panda_joint7_origin_x,
-                -t205,
-                mul_add(0.00000000000000006123233995736766, t209 + t212, -t213),
+                -t133,
+                mul_add(0.00000000000000006123233995736766, t137 + t140, -t141),
             );
-        let t221 = mul_add(p.arm_panda_joint6_com_z, -t73, p.arm_panda_joint6_inertia_xz)
+        let t149 = mul_add(p.arm_panda_joint6_com_z, -t73, p.arm_panda_joint6_inertia_xz)
             + mul_add(
                 p.arm_panda_joint7_origin_x,
-                -t206,
-                mul_add(0.00000000000000006123233995736766, t213, t209) + t212,
+                -t134,
+                mul_add(0.00000000000000006123233995736766, t141, t137) + t140,
             );
-        let t222 = s_arm_panda_joint6 * t221;
-        let t223 = (mul_add(p.arm_panda_joint6_com_y, -t74, p.arm_panda_joint6_inertia_yy) + t182)
-            + (mul_add(0.00000000000000006123233995736766, t214 + t215, -t216) + t217);
-        let t224 = c_arm_panda_joint6 * t223;
-        let t225 = mul_add(p.arm_panda_joint6_com_z, -t74, p.arm_panda_joint6_inertia_yz)
-            + (mul_add(0.00000000000000006123233995736766, t216, t214) + t215);
-        let t226 = c_arm_panda_joint6 * t225;
-        let t227 = mul_add(p.arm_panda_joint6_com_z, -t75, p.arm_panda_joint6_inertia_zz + t182)
+        let t150 = s_arm_panda_joint6 * t149;
+        let t151 = mul_add(p.arm_panda_joint6_com_y, -t74, p.arm_panda_joint6_inertia_yy + t108)
+            + (mul_add(0.00000000000000006123233995736766, t142 + t143, -t144) + t145);
+        let t152 = c_arm_panda_joint6 * t151;
+        let t153 = mul_add(p.arm_panda_joint6_com_z, -t74, p.arm_panda_joint6_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t144, t142) + t143);
+        let t154 = c_arm_panda_joint6 * t153;
+        let t155 = mul_add(p.arm_panda_joint6_com_z, -t75, p.arm_panda_joint6_inertia_zz + t108)
             + (mul_add(
                     c_arm_panda_joint7,
-                    mul_add(0.00000000000000006123233995736766, t194, t207) + t193,
+                    mul_add(0.00000000000000006123233995736766, t122, t135) + t121,
                     mul_add(
                         s_arm_panda_joint7,
-                        mul_add(0.00000000000000006123233995736766, t190, t210) + t188,
+                        mul_add(0.00000000000000006123233995736766, t118, t138) + t116,
                         0.00000000000000006123233995736766 * (mul_add(
                                 0.00000000000000006123233995736766,
-                                t196,
-                                t191,
+                                t124,
+                                t119,
                             )
-                                + t195),
+                                + t123),
                     ),
                 )
-                    + t217);
-        let t228 = t73 + (t204 + t198);
-        let t229 = s_arm_panda_joint6 * t228;
-        let t230 = t74 + t205;
-        let t231 = c_arm_panda_joint6 * t230;
-        let t232 = t75 + t206;
-        let t233 = s_arm_panda_joint6 * t220;
-        let t234 = mul_add(c_arm_panda_joint6, t218, -t233);
-        let t235 = s_arm_panda_joint6 * t234;
-        let t236 = c_arm_panda_joint6 * t220;
-        let t237 = mul_add(s_arm_panda_joint6, -t223, t236);
-        let t238 = c_arm_panda_joint6 * t237;
-        let t239 = mul_add(s_arm_panda_joint6, -t225, c_arm_panda_joint6 * t221);
-        let t240 = s_arm_panda_joint6 * mul_add(
+                    + t145);
+        let t156 = t73 + (t132 + t126);
+        let t157 = s_arm_panda_joint6 * t156;
+        let t158 = t74 + t133;
+        let t159 = c_arm_panda_joint6 * t158;
+        let t160 = t75 + t134;
+        let t161 = s_arm_panda_joint6 * t148;
+        let t162 = mul_add(c_arm_panda_joint6, t146, -t161);
+        let t163 = s_arm_panda_joint6 * t162;
+        let t164 = c_arm_panda_joint6 * t148;
+        let t165 = mul_add(s_arm_panda_joint6, -t151, t164);
+        let t166 = c_arm_panda_joint6 * t165;
+        let t167 = mul_add(s_arm_panda_joint6, -t153, c_arm_panda_joint6 * t149);
+        let t168 = s_arm_panda_joint6 * mul_add(
             0.00000000000000006123233995736766,
-            t236 + t219,
-            -t221,
+            t164 + t147,
+            -t149,
         );
-        let t241 = c_arm_panda_joint6 * mul_add(
+        let t169 = c_arm_panda_joint6 * mul_add(
             0.00000000000000006123233995736766,
-            t233 + t224,
-            -t225,
+            t161 + t152,
+            -t153,
         );
-        let t242 = mul_add(0.00000000000000006123233995736766, t222 + t226, -t227);
-        let t243 = (mul_add(p.arm_panda_joint5_com_x, -t66, p.arm_panda_joint5_inertia_xx) + t181)
-            + mul_add(s_arm_panda_joint6, -t237, c_arm_panda_joint6 * t234);
-        let t244 = s_arm_panda_joint5 * t243;
-        let t245 = mul_add(p.arm_panda_joint5_com_y, -t66, p.arm_panda_joint5_inertia_xy)
-            + mul_add(0.00000000000000006123233995736766, t235 + t238, -t239);
-        let t246 = mul_add(p.arm_panda_joint5_com_z, -t66, p.arm_panda_joint5_inertia_xz)
-            + (mul_add(0.00000000000000006123233995736766, t239, t235) + t238);
-        let t247 = s_arm_panda_joint5 * t246;
-        let t248 = (mul_add(p.arm_panda_joint5_com_y, -t67, p.arm_panda_joint5_inertia_yy) + t181)
-            + mul_add(0.00000000000000006123233995736766, t240 + t241, -t242);
-        let t249 = c_arm_panda_joint5 * t248;
-        let t250 = mul_add(p.arm_panda_joint5_com_z, -t67, p.arm_panda_joint5_inertia_yz)
-            + (mul_add(0.00000000000000006123233995736766, t242, t240) + t241);
-        let t251 = c_arm_panda_joint5 * t250;
-        let t252 = mul_add(p.arm_panda_joint5_com_z, -t68, p.arm_panda_joint5_inertia_zz + t181)
+        let t170 = mul_add(0.00000000000000006123233995736766, t150 + t154, -t155);
+        let t171 = (mul_add(p.arm_panda_joint5_com_x, -t66, p.arm_panda_joint5_inertia_xx) + t107)
+            + mul_add(s_arm_panda_joint6, -t165, c_arm_panda_joint6 * t162);
+        let t172 = s_arm_panda_joint5 * t171;
+        let t173 = mul_add(p.arm_panda_joint5_com_y, -t66, p.arm_panda_joint5_inertia_xy)
+            + mul_add(0.00000000000000006123233995736766, t163 + t166, -t167);
+        let t174 = mul_add(p.arm_panda_joint5_com_z, -t66, p.arm_panda_joint5_inertia_xz)
+            + (mul_add(0.00000000000000006123233995736766, t167, t163) + t166);
+        let t175 = s_arm_panda_joint5 * t174;
+        let t176 = mul_add(p.arm_panda_joint5_com_y, -t67, p.arm_panda_joint5_inertia_yy + t107)
+            + mul_add(0.00000000000000006123233995736766, t168 + t169, -t170);
+        let t177 = c_arm_panda_joint5 * t176;
+        let t178 = mul_add(p.arm_panda_joint5_com_z, -t67, p.arm_panda_joint5_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t170, t168) + t169);
+        let t179 = c_arm_panda_joint5 * t178;
+        let t180 = mul_add(p.arm_panda_joint5_com_z, -t68, p.arm_panda_joint5_inertia_zz + t107)
             + mul_add(
                 c_arm_panda_joint6,
-                mul_add(0.00000000000000006123233995736766, t225, t233) + t224,
+                mul_add(0.00000000000000006123233995736766, t153, t161) + t152,
                 mul_add(
                     s_arm_panda_joint6,
-                    mul_add(0.00000000000000006123233995736766, t221, t236) + t219,
+                    mul_add(0.00000000000000006123233995736766, t149, t164) + t147,
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t227,
-                            t222,
+                            t155,
+                            t150,
                         )
-                            + t226),
+                            + t154),
                 ),
             );
-        let t253 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t197);
-        let t254 = p.arm_panda_joint5_origin_x * t253;
-        let t255 = t66 + mul_add(s_arm_panda_joint6, -t230, c_arm_panda_joint6 * t228);
-        let t256 = s_arm_panda_joint5 * t255;
-        let t257 = t67 + mul_add(0.00000000000000006123233995736766, t229 + t231, -t232);
-        let t258 = c_arm_panda_joint5 * t257;
-        let t259 = t68 + (mul_add(0.00000000000000006123233995736766, t232, t229) + t231);
-        let t260 = mul_add(s_arm_panda_joint5, -t257, c_arm_panda_joint5 * t255);
-        let t261 = mul_add(0.00000000000000006123233995736766, t256 + t258, t259);
-        let t262 = mul_add(0.00000000000000006123233995736766, t259, -t256) - t258;
-        let t263 = s_arm_panda_joint5 * t245;
-        let t264 = mul_add(c_arm_panda_joint5, t243, -t263);
-        let t265 = s_arm_panda_joint5 * t264;
-        let t266 = c_arm_panda_joint5 * t245;
-        let t267 = mul_add(s_arm_panda_joint5, -t248, t266);
-        let t268 = c_arm_panda_joint5 * t267;
-        let t269 = mul_add(s_arm_panda_joint5, -t250, c_arm_panda_joint5 * t246);
-        let t270 = s_arm_panda_joint5 * mul_add(
+        let t181 = p.arm_panda_joint5_mass + (p.arm_panda_joint6_mass + t125);
+        let t182 = p.arm_panda_joint5_origin_x * t181;
+        let t183 = t66 + mul_add(s_arm_panda_joint6, -t158, c_arm_panda_joint6 * t156);
+        let t184 = s_arm_panda_joint5 * t183;
+        let t185 = t67 + mul_add(0.00000000000000006123233995736766, t157 + t159, -t160);
+        let t186 = c_arm_panda_joint5 * t185;
+        let t187 = t68 + (mul_add(0.00000000000000006123233995736766, t160, t157) + t159);
+        let t188 = mul_add(s_arm_panda_joint5, -t185, c_arm_panda_joint5 * t183);
+        let t189 = mul_add(0.00000000000000006123233995736766, t184 + t186, t187);
+        let t190 = mul_add(0.00000000000000006123233995736766, t187, -t184) - t186;
+        let t191 = s_arm_panda_joint5 * t173;
+        let t192 = mul_add(c_arm_panda_joint5, t171, -t191);
+        let t193 = s_arm_panda_joint5 * t192;
+        let t194 = c_arm_panda_joint5 * t173;
+        let t195 = mul_add(s_arm_panda_joint5, -t176, t194);
+        let t196 = c_arm_panda_joint5 * t195;
+        let t197 = mul_add(s_arm_panda_joint5, -t178, c_arm_panda_joint5 * t174);
+        let t198 = s_arm_panda_joint5 * mul_add(
             0.00000000000000006123233995736766,
-            t266 + t244,
-            t246,
+            t194 + t172,
+            t174,
         );
-        let t271 = c_arm_panda_joint5 * mul_add(
+        let t199 = c_arm_panda_joint5 * mul_add(
             0.00000000000000006123233995736766,
-            t263 + t249,
-            t250,
+            t191 + t177,
+            t178,
         );
-        let t272 = mul_add(0.00000000000000006123233995736766, t247 + t251, t252);
-        let t273 = p.arm_panda_joint5_origin_x * t260;
-        let t274 = p.arm_panda_joint5_origin_y * t261;
-        let t275 = mul_add(
+        let t200 = mul_add(0.00000000000000006123233995736766, t175 + t179, t180);
+        let t201 = p.arm_panda_joint5_origin_x * t188;
+        let t202 = p.arm_panda_joint5_origin_y * t189;
+        let t203 = mul_add(
             2.0,
-            t273 + t274,
-            t253 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t58),
+            t201 + t202,
+            t181 * mul_add(p.arm_panda_joint5_origin_x, p.arm_panda_joint5_origin_x, t58),
         );
-        let t276 = (mul_add(p.arm_panda_joint4_com_x, -t55, p.arm_panda_joint4_inertia_xx) + t180)
+        let t204 = (mul_add(p.arm_panda_joint4_com_x, -t55, p.arm_panda_joint4_inertia_xx) + t106)
             + (mul_add(
                     2.0,
-                    -t273,
+                    -t201,
                     mul_add(
                         p.arm_panda_joint5_origin_x,
-                        -t254,
-                        mul_add(s_arm_panda_joint5, -t267, c_arm_panda_joint5 * t264),
+                        -t182,
+                        mul_add(s_arm_panda_joint5, -t195, c_arm_panda_joint5 * t192),
                     ),
                 )
-                    + t275);
-        let t277 = s_arm_panda_joint4 * t276;
-        let t278 = mul_add(p.arm_panda_joint4_com_y, -t55, p.arm_panda_joint4_inertia_xy)
+                    + t203);
+        let t205 = s_arm_panda_joint4 * t204;
+        let t206 = mul_add(p.arm_panda_joint4_com_y, -t55, p.arm_panda_joint4_inertia_xy)
             + mul_add(
                 p.arm_panda_joint5_origin_y,
-                -t260,
+                -t188,
                 mul_add(
                     p.arm_panda_joint5_origin_x,
-                    -t261,
+                    -t189,
                     mul_add(
                         p.arm_panda_joint5_origin_y,
-                        -t254,
-                        mul_add(0.00000000000000006123233995736766, t265 + t268, t269),
+                        -t182,
+                        mul_add(0.00000000000000006123233995736766, t193 + t196, t197),
                     ),
                 ),
             );
-        let t279 = mul_add(p.arm_panda_joint4_com_z, -t55, p.arm_panda_joint4_inertia_xz)
+        let t207 = mul_add(p.arm_panda_joint4_com_z, -t55, p.arm_panda_joint4_inertia_xz)
             + mul_add(
                 p.arm_panda_joint5_origin_x,
-                -t262,
-                mul_add(0.00000000000000006123233995736766, t269, -t265) - t268,
+                -t190,
+                mul_add(0.00000000000000006123233995736766, t197, -t193) - t196,
             );
-        let t280 = s_arm_panda_joint4 * t279;
-        let t281 = (mul_add(p.arm_panda_joint4_com_y, -t56, p.arm_panda_joint4_inertia_yy) + t180)
+        let t208 = s_arm_panda_joint4 * t207;
+        let t209 = mul_add(p.arm_panda_joint4_com_y, -t56, p.arm_panda_joint4_inertia_yy + t106)
             + (mul_add(
                     2.0,
-                    -t274,
+                    -t202,
                     mul_add(
-                        t253,
+                        t181,
                         -t58,
-                        mul_add(0.00000000000000006123233995736766, t270 + t271, t272),
+                        mul_add(0.00000000000000006123233995736766, t198 + t199, t200),
                     ),
                 )
-                    + t275);
-        let t282 = c_arm_panda_joint4 * t281;
-        let t283 = mul_add(p.arm_panda_joint4_com_z, -t56, p.arm_panda_joint4_inertia_yz)
+                    + t203);
+        let t210 = c_arm_panda_joint4 * t209;
+        let t211 = mul_add(p.arm_panda_joint4_com_z, -t56, p.arm_panda_joint4_inertia_yz)
             + mul_add(
                 p.arm_panda_joint5_origin_y,
-                -t262,
-                mul_add(0.00000000000000006123233995736766, t272, -t270) - t271,
+                -t190,
+                mul_add(0.00000000000000006123233995736766, t200, -t198) - t199,
             );
-        let t284 = c_arm_panda_joint4 * t283;
-        let t285 = mul_add(p.arm_panda_joint4_com_z, -t57, p.arm_panda_joint4_inertia_zz + t180)
+        let t212 = c_arm_panda_joint4 * t211;
+        let t213 = mul_add(p.arm_panda_joint4_com_z, -t57, p.arm_panda_joint4_inertia_zz + t106)
             + (mul_add(
                     c_arm_panda_joint5,
-                    -(mul_add(0.00000000000000006123233995736766, t250, -t263) - t249),
+                    -(mul_add(0.00000000000000006123233995736766, t178, -t191) - t177),
                     mul_add(
                         s_arm_panda_joint5,
-                        -(mul_add(0.00000000000000006123233995736766, t246, -t266) - t244),
+                        -(mul_add(0.00000000000000006123233995736766, t174, -t194) - t172),
                         0.00000000000000006123233995736766 * (mul_add(
                                 0.00000000000000006123233995736766,
-                                t252,
-                                -t247,
+                                t180,
+                                -t175,
                             )
-                                - t251),
+                                - t179),
                     ),
                 )
-                    + t275);
-        let t286 = p.arm_panda_joint4_mass + t253;
-        let t287 = p.arm_panda_joint4_origin_x * t286;
-        let t288 = t55 + (t260 + t254);
-        let t289 = s_arm_panda_joint4 * t288;
-        let t290 = t56 + mul_add(p.arm_panda_joint5_origin_y, t253, t261);
-        let t291 = c_arm_panda_joint4 * t290;
-        let t292 = t57 + t262;
-        let t293 = mul_add(s_arm_panda_joint4, -t290, c_arm_panda_joint4 * t288);
-        let t294 = mul_add(0.00000000000000006123233995736766, t289 + t291, -t292);
-        let t295 = mul_add(0.00000000000000006123233995736766, t292, t289) + t291;
-        let t296 = s_arm_panda_joint4 * t278;
-        let t297 = mul_add(c_arm_panda_joint4, t276, -t296);
-        let t298 = s_arm_panda_joint4 * t297;
-        let t299 = c_arm_panda_joint4 * t278;
-        let t300 = mul_add(s_arm_panda_joint4, -t281, t299);
-        let t301 = c_arm_panda_joint4 * t300;
-        let t302 = mul_add(s_arm_panda_joint4, -t283, c_arm_panda_joint4 * t279);
-        let t303 = s_arm_panda_joint4 * mul_add(
+                    + t203);
+        let t214 = p.arm_panda_joint4_mass + t181;
+        let t215 = p.arm_panda_joint4_origin_x * t214;
+        let t216 = t55 + (t188 + t182);
+        let t217 = s_arm_panda_joint4 * t216;
+        let t218 = t56 + mul_add(p.arm_panda_joint5_origin_y, t181, t189);
+        let t219 = c_arm_panda_joint4 * t218;
+        let t220 = t57 + t190;
+        let t221 = mul_add(s_arm_panda_joint4, -t218, c_arm_panda_joint4 * t216);
+        let t222 = mul_add(0.00000000000000006123233995736766, t217 + t219, -t220);
+        let t223 = mul_add(0.00000000000000006123233995736766, t220, t217) + t219;
+        let t224 = s_arm_panda_joint4 * t206;
+        let t225 = mul_add(c_arm_panda_joint4, t204, -t224);
+        let t226 = s_arm_panda_joint4 * t225;
+        let t227 = c_arm_panda_joint4 * t206;
+        let t228 = mul_add(s_arm_panda_joint4, -t209, t227);
+        let t229 = c_arm_panda_joint4 * t228;
+        let t230 = mul_add(s_arm_panda_joint4, -t211, c_arm_panda_joint4 * t207);
+        let t231 = s_arm_panda_joint4 * mul_add(
             0.00000000000000006123233995736766,
-            t299 + t277,
-            -t279,
+            t227 + t205,
+            -t207,
         );
-        let t304 = c_arm_panda_joint4 * mul_add(
+        let t232 = c_arm_panda_joint4 * mul_add(
             0.00000000000000006123233995736766,
-            t296 + t282,
-            -t283,
+            t224 + t210,
+            -t211,
         );
-        let t305 = mul_add(0.00000000000000006123233995736766, t280 + t284, -t285);
-        let t306 = mul_add(
+        let t233 = mul_add(0.00000000000000006123233995736766, t208 + t212, -t213);
+        let t234 = mul_add(
             2.0 * p.arm_panda_joint4_origin_x,
-            t293,
-            p.arm_panda_joint4_origin_x * t287,
+            t221,
+            p.arm_panda_joint4_origin_x * t215,
         );
-        let t307 = (mul_add(p.arm_panda_joint3_com_x, -t46, p.arm_panda_joint3_inertia_xx) + t179)
-            + mul_add(s_arm_panda_joint4, -t300, c_arm_panda_joint4 * t297);
-        let t308 = s_arm_panda_joint3 * t307;
-        let t309 = mul_add(p.arm_panda_joint3_com_y, -t46, p.arm_panda_joint3_inertia_xy)
+        let t235 = (mul_add(p.arm_panda_joint3_com_x, -t46, p.arm_panda_joint3_inertia_xx) + t105)
+            + mul_add(s_arm_panda_joint4, -t228, c_arm_panda_joint4 * t225);
+        let t236 = s_arm_panda_joint3 * t235;
+        let t237 = mul_add(p.arm_panda_joint3_com_y, -t46, p.arm_panda_joint3_inertia_xy)
             + mul_add(
                 p.arm_panda_joint4_origin_x,
-                -t294,
-                mul_add(0.00000000000000006123233995736766, t298 + t301, -t302),
+                -t222,
+                mul_add(0.00000000000000006123233995736766, t226 + t229, -t230),
             );
-        let t310 = mul_add(p.arm_panda_joint3_com_z, -t46, p.arm_panda_joint3_inertia_xz)
+        let t238 = mul_add(p.arm_panda_joint3_com_z, -t46, p.arm_panda_joint3_inertia_xz)
             + mul_add(
                 p.arm_panda_joint4_origin_x,
-                -t295,
-                mul_add(0.00000000000000006123233995736766, t302, t298) + t301,
+                -t223,
+                mul_add(0.00000000000000006123233995736766, t230, t226) + t229,
             );
-        let t311 = s_arm_panda_joint3 * t310;
-        let t312 = (mul_add(p.arm_panda_joint3_com_y, -t47, p.arm_panda_joint3_inertia_yy) + t179)
-            + (mul_add(0.00000000000000006123233995736766, t303 + t304, -t305) + t306);
-        let t313 = c_arm_panda_joint3 * t312;
-        let t314 = mul_add(p.arm_panda_joint3_com_z, -t47, p.arm_panda_joint3_inertia_yz)
-            + (mul_add(0.00000000000000006123233995736766, t305, t303) + t304);
-        let t315 = c_arm_panda_joint3 * t314;
-        let t316 = mul_add(p.arm_panda_joint3_com_z, -t48, p.arm_panda_joint3_inertia_zz + t179)
+        let t239 = s_arm_panda_joint3 * t238;
+        let t240 = mul_add(p.arm_panda_joint3_com_y, -t47, p.arm_panda_joint3_inertia_yy + t105)
+            + (mul_add(0.00000000000000006123233995736766, t231 + t232, -t233) + t234);
+        let t241 = c_arm_panda_joint3 * t240;
+        let t242 = mul_add(p.arm_panda_joint3_com_z, -t47, p.arm_panda_joint3_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t233, t231) + t232);
+        let t243 = c_arm_panda_joint3 * t242;
+        let t244 = mul_add(p.arm_panda_joint3_com_z, -t48, p.arm_panda_joint3_inertia_zz + t105)
             + (mul_add(
                     c_arm_panda_joint4,
-                    mul_add(0.00000000000000006123233995736766, t283, t296) + t282,
+                    mul_add(0.00000000000000006123233995736766, t211, t224) + t210,
                     mul_add(
                         s_arm_panda_joint4,
-                        mul_add(0.00000000000000006123233995736766, t279, t299) + t277,
+                        mul_add(0.00000000000000006123233995736766, t207, t227) + t205,
                         0.00000000000000006123233995736766 * (mul_add(
                                 0.00000000000000006123233995736766,
-                                t285,
-                                t280,
+                                t213,
+                                t208,
                             )
-                                + t284),
+                                + t212),
                     ),
                 )
-                    + t306);
-        let t317 = p.arm_panda_joint3_mass + t286;
-        let t318 = p.arm_panda_joint3_origin_y * t317;
-        let t319 = t46 + (t293 + t287);
-        let t320 = s_arm_panda_joint3 * t319;
-        let t321 = t47 + t294;
-        let t322 = c_arm_panda_joint3 * t321;
-        let t323 = t48 + t295;
-        let t324 = mul_add(s_arm_panda_joint3, -t321, c_arm_panda_joint3 * t319);
-        let t325 = mul_add(0.00000000000000006123233995736766, t320 + t322, -t323);
-        let t326 = mul_add(0.00000000000000006123233995736766, t323, t320) + t322;
-        let t327 = s_arm_panda_joint3 * t309;
-        let t328 = mul_add(c_arm_panda_joint3, t307, -t327);
-        let t329 = s_arm_panda_joint3 * t328;
-        let t330 = c_arm_panda_joint3 * t309;
-        let t331 = mul_add(s_arm_panda_joint3, -t312, t330);
-        let t332 = c_arm_panda_joint3 * t331;
-        let t333 = mul_add(s_arm_panda_joint3, -t314, c_arm_panda_joint3 * t310);
-        let t334 = s_arm_panda_joint3 * mul_add(
+                    + t234);
+        let t245 = p.arm_panda_joint3_mass + t214;
+        let t246 = p.arm_panda_joint3_origin_y * t245;
+        let t247 = t46 + (t221 + t215);
+        let t248 = s_arm_panda_joint3 * t247;
+        let t249 = t47 + t222;
+        let t250 = c_arm_panda_joint3 * t249;
+        let t251 = t48 + t223;
+        let t252 = mul_add(s_arm_panda_joint3, -t249, c_arm_panda_joint3 * t247);
+        let t253 = mul_add(0.00000000000000006123233995736766, t248 + t250, -t251);
+        let t254 = mul_add(0.00000000000000006123233995736766, t251, t248) + t250;
+        let t255 = s_arm_panda_joint3 * t237;
+        let t256 = mul_add(c_arm_panda_joint3, t235, -t255);
+        let t257 = s_arm_panda_joint3 * t256;
+        let t258 = c_arm_panda_joint3 * t237;
+        let t259 = mul_add(s_arm_panda_joint3, -t240, t258);
+        let t260 = c_arm_panda_joint3 * t259;
+        let t261 = mul_add(s_arm_panda_joint3, -t242, c_arm_panda_joint3 * t238);
+        let t262 = s_arm_panda_joint3 * mul_add(
             0.00000000000000006123233995736766,
-            t330 + t308,
-            -t310,
+            t258 + t236,
+            -t238,
         );
-        let t335 = c_arm_panda_joint3 * mul_add(
+        let t263 = c_arm_panda_joint3 * mul_add(
             0.00000000000000006123233995736766,
-            t327 + t313,
-            -t314,
+            t255 + t241,
+            -t242,
         );
-        let t336 = mul_add(0.00000000000000006123233995736766, t311 + t315, -t316);
-        let t337 = mul_add(
+        let t264 = mul_add(0.00000000000000006123233995736766, t239 + t243, -t244);
+        let t265 = mul_add(
             2.0 * p.arm_panda_joint3_origin_y,
-            t325,
-            p.arm_panda_joint3_origin_y * t318,
+            t253,
+            p.arm_panda_joint3_origin_y * t246,
         );
-        let t338 = (mul_add(p.arm_panda_joint2_com_x, -t36, p.arm_panda_joint2_inertia_xx) + t178)
-            + (mul_add(s_arm_panda_joint3, -t331, c_arm_panda_joint3 * t328) + t337);
-        let t339 = s_arm_panda_joint2 * t338;
-        let t340 = mul_add(p.arm_panda_joint2_com_y, -t36, p.arm_panda_joint2_inertia_xy)
+        let t266 = (mul_add(p.arm_panda_joint2_com_x, -t36, p.arm_panda_joint2_inertia_xx) + t104)
+            + (mul_add(s_arm_panda_joint3, -t259, c_arm_panda_joint3 * t256) + t265);
+        let t267 = s_arm_panda_joint2 * t266;
+        let t268 = mul_add(p.arm_panda_joint2_com_y, -t36, p.arm_panda_joint2_inertia_xy)
             + mul_add(
                 p.arm_panda_joint3_origin_y,
-                -t324,
-                mul_add(0.00000000000000006123233995736766, t329 + t332, -t333),
+                -t252,
+                mul_add(0.00000000000000006123233995736766, t257 + t260, -t261),
             );
-        let t341 = mul_add(p.arm_panda_joint2_com_z, -t36, p.arm_panda_joint2_inertia_xz)
-            + (mul_add(0.00000000000000006123233995736766, t333, t329) + t332);
-        let t342 = s_arm_panda_joint2 * t341;
-        let t343 = (mul_add(p.arm_panda_joint2_com_y, -t37, p.arm_panda_joint2_inertia_yy) + t178)
-            + mul_add(0.00000000000000006123233995736766, t334 + t335, -t336);
-        let t344 = c_arm_panda_joint2 * t343;
-        let t345 = mul_add(p.arm_panda_joint2_com_z, -t37, p.arm_panda_joint2_inertia_yz)
+        let t269 = mul_add(p.arm_panda_joint2_com_z, -t36, p.arm_panda_joint2_inertia_xz)
+            + (mul_add(0.00000000000000006123233995736766, t261, t257) + t260);
+        let t270 = s_arm_panda_joint2 * t269;
+        let t271 = mul_add(p.arm_panda_joint2_com_y, -t37, p.arm_panda_joint2_inertia_yy + t104)
+            + mul_add(0.00000000000000006123233995736766, t262 + t263, -t264);
+        let t272 = c_arm_panda_joint2 * t271;
+        let t273 = mul_add(p.arm_panda_joint2_com_z, -t37, p.arm_panda_joint2_inertia_yz)
             + mul_add(
                 p.arm_panda_joint3_origin_y,
-                -t326,
-                mul_add(0.00000000000000006123233995736766, t336, t334) + t335,
+                -t254,
+                mul_add(0.00000000000000006123233995736766, t264, t262) + t263,
             );
-        let t346 = c_arm_panda_joint2 * t345;
-        let t347 = mul_add(p.arm_panda_joint2_com_z, -t38, p.arm_panda_joint2_inertia_zz + t178)
+        let t274 = c_arm_panda_joint2 * t273;
+        let t275 = mul_add(p.arm_panda_joint2_com_z, -t38, p.arm_panda_joint2_inertia_zz + t104)
             + (mul_add(
                     c_arm_panda_joint3,
-                    mul_add(0.00000000000000006123233995736766, t314, t327) + t313,
+                    mul_add(0.00000000000000006123233995736766, t242, t255) + t241,
                     mul_add(
                         s_arm_panda_joint3,
-                        mul_add(0.00000000000000006123233995736766, t310, t330) + t308,
+                        mul_add(0.00000000000000006123233995736766, t238, t258) + t236,
                         0.00000000000000006123233995736766 * (mul_add(
                                 0.00000000000000006123233995736766,
-                                t316,
-                                t311,
+                                t244,
+                                t239,
                             )
-                                + t315),
+                                + t243),
                     ),
                 )
-                    + t337);
-        let t348 = t36 + t324;
-        let t349 = s_arm_panda_joint2 * t348;
-        let t350 = t37 + (t325 + t318);
-        let t351 = c_arm_panda_joint2 * t350;
-        let t352 = t38 + t326;
-        let t353 = s_arm_panda_joint2 * t340;
-        let t354 = mul_add(c_arm_panda_joint2, t338, -t353);
-        let t355 = s_arm_panda_joint2 * t354;
-        let t356 = c_arm_panda_joint2 * t340;
-        let t357 = mul_add(s_arm_panda_joint2, -t343, t356);
-        let t358 = c_arm_panda_joint2 * t357;
-        let t359 = mul_add(s_arm_panda_joint2, -t345, c_arm_panda_joint2 * t341);
-        let t360 = s_arm_panda_joint2 * mul_add(
+                    + t265);
+        let t276 = t36 + t252;
+        let t277 = s_arm_panda_joint2 * t276;
+        let t278 = t37 + (t253 + t246);
+        let t279 = c_arm_panda_joint2 * t278;
+        let t280 = t38 + t254;
+        let t281 = s_arm_panda_joint2 * t268;
+        let t282 = mul_add(c_arm_panda_joint2, t266, -t281);
+        let t283 = s_arm_panda_joint2 * t282;
+        let t284 = c_arm_panda_joint2 * t268;
+        let t285 = mul_add(s_arm_panda_joint2, -t271, t284);
+        let t286 = c_arm_panda_joint2 * t285;
+        let t287 = mul_add(s_arm_panda_joint2, -t273, c_arm_panda_joint2 * t269);
+        let t288 = s_arm_panda_joint2 * mul_add(
             0.00000000000000006123233995736766,
-            t356 + t339,
-            t341,
+            t284 + t267,
+            t269,
         );
-        let t361 = c_arm_panda_joint2 * mul_add(
+        let t289 = c_arm_panda_joint2 * mul_add(
             0.00000000000000006123233995736766,
-            t353 + t344,
-            t345,
+            t281 + t272,
+            t273,
         );
-        let t362 = mul_add(0.00000000000000006123233995736766, t342 + t346, t347);
-        let t363 = (mul_add(p.arm_panda_joint1_com_x, -t29, p.arm_panda_joint1_inertia_xx) + t177)
-            + mul_add(s_arm_panda_joint2, -t357, c_arm_panda_joint2 * t354);
-        let t364 = mul_add(p.arm_panda_joint1_com_y, -t29, p.arm_panda_joint1_inertia_xy)
-            + mul_add(0.00000000000000006123233995736766, t355 + t358, t359);
-        let t365 = mul_add(p.arm_panda_joint1_com_z, -t29, p.arm_panda_joint1_inertia_xz)
-            + (mul_add(0.00000000000000006123233995736766, t359, -t355) - t358);
-        let t366 = (mul_add(p.arm_panda_joint1_com_y, -t30, p.arm_panda_joint1_inertia_yy) + t177)
-            + mul_add(0.00000000000000006123233995736766, t360 + t361, t362);
-        let t367 = mul_add(p.arm_panda_joint1_com_z, -t30, p.arm_panda_joint1_inertia_yz)
-            + (mul_add(0.00000000000000006123233995736766, t362, -t360) - t361);
-        let t368 = mul_add(p.arm_panda_joint1_com_z, -t31, p.arm_panda_joint1_inertia_zz + t177)
+        let t290 = mul_add(0.00000000000000006123233995736766, t270 + t274, t275);
+        let t291 = (mul_add(p.arm_panda_joint1_com_x, -t29, p.arm_panda_joint1_inertia_xx) + t103)
+            + mul_add(s_arm_panda_joint2, -t285, c_arm_panda_joint2 * t282);
+        let t292 = mul_add(p.arm_panda_joint1_com_y, -t29, p.arm_panda_joint1_inertia_xy)
+            + mul_add(0.00000000000000006123233995736766, t283 + t286, t287);
+        let t293 = mul_add(p.arm_panda_joint1_com_z, -t29, p.arm_panda_joint1_inertia_xz)
+            + (mul_add(0.00000000000000006123233995736766, t287, -t283) - t286);
+        let t294 = mul_add(p.arm_panda_joint1_com_y, -t30, p.arm_panda_joint1_inertia_yy + t103)
+            + mul_add(0.00000000000000006123233995736766, t288 + t289, t290);
+        let t295 = mul_add(p.arm_panda_joint1_com_z, -t30, p.arm_panda_joint1_inertia_yz)
+            + (mul_add(0.00000000000000006123233995736766, t290, -t288) - t289);
+        let t296 = mul_add(p.arm_panda_joint1_com_z, -t31, p.arm_panda_joint1_inertia_zz + t103)
             + mul_add(
                 c_arm_panda_joint2,
-                -(mul_add(0.00000000000000006123233995736766, t345, -t353) - t344),
+                -(mul_add(0.00000000000000006123233995736766, t273, -t281) - t272),
                 mul_add(
                     s_arm_panda_joint2,
-                    -(mul_add(0.00000000000000006123233995736766, t341, -t356) - t339),
+                    -(mul_add(0.00000000000000006123233995736766, t269, -t284) - t267),
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t347,
-                            -t342,
+                            t275,
+                            -t270,
                         )
-                            - t346),
+                            - t274),
                 ),
             );
-        let t369 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t317);
-        let t370 = p.arm_panda_joint1_origin_z * t369;
-        let t371 = t29 + mul_add(s_arm_panda_joint2, -t350, c_arm_panda_joint2 * t348);
-        let t372 = t30 + mul_add(0.00000000000000006123233995736766, t349 + t351, t352);
-        let t373 = t31 + (mul_add(0.00000000000000006123233995736766, t352, -t349) - t351);
-        let t374 = mul_add(s_arm_panda_joint1, -t372, c_arm_panda_joint1 * t371);
-        let t375 = mul_add(c_arm_panda_joint1, t372, s_arm_panda_joint1 * t371);
-        let t376 = s_arm_panda_joint1 * t364;
-        let t377 = mul_add(c_arm_panda_joint1, t363, -t376);
-        let t378 = c_arm_panda_joint1 * t364;
-        let t379 = mul_add(s_arm_panda_joint1, -t366, t378);
-        let t380 = mul_add(
+        let t297 = p.arm_panda_joint1_mass + (p.arm_panda_joint2_mass + t245);
+        let t298 = p.arm_panda_joint1_origin_z * t297;
+        let t299 = t29 + mul_add(s_arm_panda_joint2, -t278, c_arm_panda_joint2 * t276);
+        let t300 = t30 + mul_add(0.00000000000000006123233995736766, t277 + t279, t280);
+        let t301 = t31 + (mul_add(0.00000000000000006123233995736766, t280, -t277) - t279);
+        let t302 = mul_add(s_arm_panda_joint1, -t300, c_arm_panda_joint1 * t299);
+        let t303 = mul_add(c_arm_panda_joint1, t300, s_arm_panda_joint1 * t299);
+        let t304 = s_arm_panda_joint1 * t292;
+        let t305 = mul_add(c_arm_panda_joint1, t291, -t304);
+        let t306 = c_arm_panda_joint1 * t292;
+        let t307 = mul_add(s_arm_panda_joint1, -t294, t306);
+        let t308 = mul_add(
             2.0 * p.arm_panda_joint1_origin_z,
-            t373,
-            p.arm_panda_joint1_origin_z * t370,
+            t301,
+            p.arm_panda_joint1_origin_z * t298,
         );
-        let t381 = (mul_add(p.arm_base_com_x, -t18, p.arm_base_inertia_xx) + t176)
-            + (mul_add(s_arm_panda_joint1, -t379, c_arm_panda_joint1 * t377) + t380);
-        let t382 = mul_add(p.arm_base_com_y, -t18, p.arm_base_inertia_xy)
-            + mul_add(c_arm_panda_joint1, t379, s_arm_panda_joint1 * t377);
-        let t383 = mul_add(p.arm_base_com_z, -t18, p.arm_base_inertia_xz)
+        let t309 = (mul_add(p.arm_base_com_x, -t18, p.arm_base_inertia_xx) + t102)
+            + (mul_add(s_arm_panda_joint1, -t307, c_arm_panda_joint1 * t305) + t308);
+        let t310 = mul_add(p.arm_base_com_y, -t18, p.arm_base_inertia_xy)
+            + mul_add(c_arm_panda_joint1, t307, s_arm_panda_joint1 * t305);
+        let t311 = mul_add(p.arm_base_com_z, -t18, p.arm_base_inertia_xz)
             + mul_add(
                 p.arm_panda_joint1_origin_z,
-                -t374,
-                mul_add(s_arm_panda_joint1, -t367, c_arm_panda_joint1 * t365),
+                -t302,
+                mul_add(s_arm_panda_joint1, -t295, c_arm_panda_joint1 * t293),
             );
-        let t384 = mul_add(p.arm_base_com_y, -t19, p.arm_base_inertia_yy + t176)
+        let t312 = mul_add(p.arm_base_com_y, -t19, p.arm_base_inertia_yy + t102)
             + (mul_add(
                     c_arm_panda_joint1,
-                    mul_add(c_arm_panda_joint1, t366, t376),
-                    s_arm_panda_joint1 * mul_add(s_arm_panda_joint1, t363, t378),
+                    mul_add(c_arm_panda_joint1, t294, t304),
+                    s_arm_panda_joint1 * mul_add(s_arm_panda_joint1, t291, t306),
                 )
-                    + t380);
-        let t385 = mul_add(p.arm_base_com_z, -t19, p.arm_base_inertia_yz)
+                    + t308);
+        let t313 = mul_add(p.arm_base_com_z, -t19, p.arm_base_inertia_yz)
             + mul_add(
                 p.arm_panda_joint1_origin_z,
-                -t375,
-                mul_add(c_arm_panda_joint1, t367, s_arm_panda_joint1 * t365),
+                -t303,
+                mul_add(c_arm_panda_joint1, t295, s_arm_panda_joint1 * t293),
             );
-        let t386 = p.arm_base_mass + t369;
-        let t387 = p.arm_mount_x * t386;
-        let t388 = t18 + t374;
-        let t389 = t19 + t375;
-        let t390 = t20 + (t373 + t370);
-        let t391 = mul_add(0.29552020666133955, -t389, 0.955336489125606 * t388);
-        let t392 = mul_add(0.955336489125606, t389, 0.29552020666133955 * t388);
-        let t393 = 0.29552020666133955 * t382;
-        let t394 = mul_add(0.955336489125606, t381, -t393);
-        let t395 = 0.955336489125606 * t382;
-        let t396 = mul_add(0.29552020666133955, -t384, t395);
-        let t397 = p.arm_mount_x * t391;
-        let t398 = p.arm_mount_z * t390;
-        let t399 = mul_add(2.0, t397 + t398, t386 * mul_add(p.arm_mount_x, p.arm_mount_x, t13));
-        let t400 = mul_add(
+        let t314 = p.arm_base_mass + t297;
+        let t315 = p.arm_mount_x * t314;
+        let t316 = t18 + t302;
+        let t317 = t19 + t303;
+        let t318 = t20 + (t301 + t298);
+        let t319 = mul_add(0.29552020666133955, -t317, 0.955336489125606 * t316);
+        let t320 = mul_add(0.955336489125606, t317, 0.29552020666133955 * t316);
+        let t321 = 0.29552020666133955 * t310;
+        let t322 = mul_add(0.955336489125606, t309, -t321);
+        let t323 = 0.955336489125606 * t310;
+        let t324 = mul_add(0.29552020666133955, -t312, t323);
+        let t325 = p.arm_mount_x * t319;
+        let t326 = p.arm_mount_z * t318;
+        let t327 = mul_add(2.0, t325 + t326, t314 * mul_add(p.arm_mount_x, p.arm_mount_x, t13));
+        let t328 = mul_add(
             p.arm_mount_x,
-            -t392,
-            mul_add(0.955336489125606, t396, 0.29552020666133955 * t394),
+            -t320,
+            mul_add(0.955336489125606, t324, 0.29552020666133955 * t322),
         );
-        let t401 = mul_add(
+        let t329 = mul_add(
             p.arm_mount_z,
-            -t391,
+            -t319,
             mul_add(
                 p.arm_mount_x,
-                -t390,
+                -t318,
                 mul_add(
                     p.arm_mount_z,
-                    -t387,
-                    mul_add(0.29552020666133955, -t385, 0.955336489125606 * t383),
+                    -t315,
+                    mul_add(0.29552020666133955, -t313, 0.955336489125606 * t311),
                 ),
             ),
         );
-        let t402 = mul_add(
+        let t330 = mul_add(
             p.arm_mount_z,
-            -t392,
-            mul_add(0.955336489125606, t385, 0.29552020666133955 * t383),
+            -t320,
+            mul_add(0.955336489125606, t313, 0.29552020666133955 * t311),
         );
-        let t403 = t391 + t387;
-        let t404 = mul_add(p.arm_mount_z, t386, t390);
-        let t405 = p.platform_inertia_xx
+        let t331 = t319 + t315;
+        let t332 = mul_add(p.arm_mount_z, t314, t318);
+        let t333 = p.platform_inertia_xx
             + (mul_add(
                     2.0,
-                    -t397,
+                    -t325,
                     mul_add(
                         p.arm_mount_x,
-                        -t387,
-                        mul_add(0.29552020666133955, -t396, 0.955336489125606 * t394),
+                        -t315,
+                        mul_add(0.29552020666133955, -t324, 0.955336489125606 * t322),
                     ),
                 )
-                    + t399);
-        let t406 = p.platform_inertia_yy
+                    + t327);
+        let t334 = p.platform_inertia_yy
             + (mul_add(
                     0.955336489125606,
-                    mul_add(0.955336489125606, t384, t393),
-                    0.29552020666133955 * mul_add(0.29552020666133955, t381, t395),
+                    mul_add(0.955336489125606, t312, t321),
+                    0.29552020666133955 * mul_add(0.29552020666133955, t309, t323),
                 )
-                    + t399);
-        let t407 = p.platform_inertia_zz
+                    + t327);
+        let t335 = p.platform_inertia_zz
             + (mul_add(
                     2.0,
-                    -t398,
+                    -t326,
                     mul_add(
-                        t386,
+                        t314,
                         -t13,
-                        mul_add(p.arm_base_com_z, -t20, p.arm_base_inertia_zz + t176) + t368,
+                        mul_add(p.arm_base_com_z, -t20, p.arm_base_inertia_zz + t102) + t296,
                     ),
                 )
-                    + t399);
-        let t408 = mul_add(s_pitch, t404, c_pitch * t403);
-        let t409 = mul_add(s_pitch, -t403, c_pitch * t404);
-        let t410 = s_pitch * t401;
-        let t411 = mul_add(c_pitch, t405, t410);
-        let t412 = mul_add(s_pitch, t402, c_pitch * t400);
-        let t413 = c_pitch * t401;
-        let t414 = mul_add(s_pitch, t407, t413);
-        let t415 = mul_add(s_pitch, -t400, c_pitch * t402);
-        let t416 = mul_add(s_pitch, t414, c_pitch * t411);
-        let t417 = mul_add(s_pitch, -t411, c_pitch * t414);
-        let t418 = mul_add(
+                    + t327);
+        let t336 = mul_add(s_pitch, t332, c_pitch * t331);
+        let t337 = mul_add(s_pitch, -t331, c_pitch * t332);
+        let t338 = s_pitch * t329;
+        let t339 = mul_add(c_pitch, t333, t338);
+        let t340 = mul_add(s_pitch, t330, c_pitch * t328);
+        let t341 = c_pitch * t329;
+        let t342 = mul_add(s_pitch, t335, t341);
+        let t343 = mul_add(s_pitch, -t328, c_pitch * t330);
+        let t344 = mul_add(s_pitch, t342, c_pitch * t339);
+        let t345 = mul_add(s_pitch, -t339, c_pitch * t342);
+        let t346 = mul_add(
             s_pitch,
-            -mul_add(s_pitch, -t405, t413),
-            c_pitch * mul_add(c_pitch, t407, -t410),
+            -mul_add(s_pitch, -t333, t341),
+            c_pitch * mul_add(c_pitch, t335, -t338),
         );
-        let t419 = mul_add(s_roll, -t409, c_roll * t392);
-        let t420 = s_roll * t392;
-        let t421 = mul_add(c_roll, t409, t420);
-        let t422 = c_yaw * t421;
-        let t423 = s_yaw * t421;
-        let t424 = s_roll * t415;
-        let t425 = c_roll * t415;
-        let t426 = mul_add(c_roll, t417, s_roll * t412);
-        let t427 = s_roll * t406;
-        let t428 = mul_add(
+        let t347 = mul_add(s_roll, -t337, c_roll * t320);
+        let t348 = s_roll * t320;
+        let t349 = mul_add(c_roll, t337, t348);
+        let t350 = c_yaw * t349;
+        let t351 = s_yaw * t349;
+        let t352 = s_roll * t343;
+        let t353 = c_roll * t343;
+        let t354 = mul_add(c_roll, t345, s_roll * t340);
+        let t355 = s_roll * t334;
+        let t356 = mul_add(
             c_roll,
-            mul_add(s_roll, -t418, t425),
-            s_roll * mul_add(c_roll, t406, -t424),
+            mul_add(s_roll, -t346, t353),
+            s_roll * mul_add(c_roll, t334, -t352),
         );
-        let t429 = c_yaw * t408;
-        let t430 = mul_add(s_yaw, -t419, t429);
-        let t431 = s_yaw * t408;
-        let t432 = mul_add(c_yaw, t419, t431);
-        let t433 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
-        let t434 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
-        let t435 = x + t433;
-        let t436 = y + t434;
-        let t437 = t435 + t23;
-        let t438 = t436 + t24;
-        let t439 = t437 + t109;
-        let t440 = t438 + t145;
-        let t441 = t439 + t117;
-        let t442 = t440 + t153;
-        let t443 = mul_add(p.arm_panda_joint5_origin_y, t118, p.arm_panda_joint5_origin_x * t121);
-        let t444 = mul_add(p.arm_panda_joint5_origin_y, t154, p.arm_panda_joint5_origin_x * t157);
-        let t445 = t441 + t443;
-        let t446 = t442 + t444;
-        let t447 = t445 + t130;
-        let t448 = t446 + t166;
+        let t357 = c_yaw * t336;
+        let t358 = mul_add(s_yaw, -t347, t357);
+        let t359 = s_yaw * t336;
+        let t360 = mul_add(c_yaw, t347, t359);
+        let t361 = mul_add(0.955336489125606, t9, -0.29552020666133955 * t3);
+        let t362 = mul_add(0.29552020666133955, -t9, -0.955336489125606 * t3);
+        let t363 = mul_add(0.955336489125606, t11, 0.29552020666133955 * t2);
+        let t364 = mul_add(0.29552020666133955, -t11, 0.955336489125606 * t2);
+        let t365 = mul_add(t10, p.arm_mount_z, t9 * p.arm_mount_x);
+        let t366 = mul_add(t12, p.arm_mount_z, t11 * p.arm_mount_x);
+        let t367 = x + t365;
+        let t368 = y + t366;
+        let t369 = mul_add(s_arm_panda_joint1, t362, c_arm_panda_joint1 * t361);
+        let t370 = mul_add(s_arm_panda_joint1, -t361, c_arm_panda_joint1 * t362);
+        let t371 = mul_add(s_arm_panda_joint1, t364, c_arm_panda_joint1 * t363);
+        let t372 = mul_add(s_arm_panda_joint1, -t363, c_arm_panda_joint1 * t364);
+        let t373 = t367 + t23;
+        let t374 = t368 + t24;
+        let t375 = mul_add(
+            t10,
+            -s_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint2,
+                t370,
+                c_arm_panda_joint2 * t369,
+            ),
+        );
+        let t376 = mul_add(
+            t10,
+            -c_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint2,
+                t370,
+                -s_arm_panda_joint2 * t369,
+            ),
+        );
+        let t377 = p.arm_panda_joint3_origin_y * t376;
+        let t378 = mul_add(0.00000000000000006123233995736766, t10, t370);
+        let t379 = arm_panda_joint2_dot * t378;
+        let t380 = mul_add(
+            t12,
+            -s_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint2,
+                t372,
+                c_arm_panda_joint2 * t371,
+            ),
+        );
+        let t381 = mul_add(
+            t12,
+            -c_arm_panda_joint2,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint2,
+                t372,
+                -s_arm_panda_joint2 * t371,
+            ),
+        );
+        let t382 = p.arm_panda_joint3_origin_y * t381;
+        let t383 = mul_add(0.00000000000000006123233995736766, t12, t372);
+        let t384 = arm_panda_joint2_dot * t383;
+        let t385 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint3,
+            t376,
+            mul_add(s_arm_panda_joint3, t378, c_arm_panda_joint3 * t375),
+        );
+        let t386 = p.arm_panda_joint4_origin_x * t385;
+        let t387 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint3,
+            t376,
+            mul_add(s_arm_panda_joint3, -t375, c_arm_panda_joint3 * t378),
+        );
+        let t388 = mul_add(0.00000000000000006123233995736766, t378, -t376);
+        let t389 = arm_panda_joint3_dot * t388;
+        let t390 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint3,
+            t381,
+            mul_add(s_arm_panda_joint3, t383, c_arm_panda_joint3 * t380),
+        );
+        let t391 = p.arm_panda_joint4_origin_x * t390;
+        let t392 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint3,
+            t381,
+            mul_add(s_arm_panda_joint3, -t380, c_arm_panda_joint3 * t383),
+        );
+        let t393 = mul_add(0.00000000000000006123233995736766, t383, -t381);
+        let t394 = arm_panda_joint3_dot * t393;
+        let t395 = t373 + t377;
+        let t396 = t374 + t382;
+        let t397 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint4,
+            t387,
+            mul_add(s_arm_panda_joint4, t388, c_arm_panda_joint4 * t385),
+        );
+        let t398 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint4,
+            t387,
+            mul_add(s_arm_panda_joint4, -t385, c_arm_panda_joint4 * t388),
+        );
+        let t399 = mul_add(0.00000000000000006123233995736766, t388, -t387);
+        let t400 = arm_panda_joint4_dot * t399;
+        let t401 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint4,
+            t392,
+            mul_add(s_arm_panda_joint4, t393, c_arm_panda_joint4 * t390),
+        );
+        let t402 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint4,
+            t392,
+            mul_add(s_arm_panda_joint4, -t390, c_arm_panda_joint4 * t393),
+        );
+        let t403 = mul_add(0.00000000000000006123233995736766, t393, -t392);
+        let t404 = arm_panda_joint4_dot * t403;
+        let t405 = t395 + t386;
+        let t406 = t396 + t391;
+        let t407 = mul_add(
+            s_arm_panda_joint5,
+            -t399,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint5,
+                t398,
+                c_arm_panda_joint5 * t397,
+            ),
+        );
+        let t408 = mul_add(
+            c_arm_panda_joint5,
+            -t399,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint5,
+                t398,
+                -s_arm_panda_joint5 * t397,
+            ),
+        );
+        let t409 = mul_add(0.00000000000000006123233995736766, t399, t398);
+        let t410 = arm_panda_joint5_dot * t409;
+        let t411 = mul_add(
+            s_arm_panda_joint5,
+            -t403,
+            mul_add(
+                0.00000000000000006123233995736766 * s_arm_panda_joint5,
+                t402,
+                c_arm_panda_joint5 * t401,
+            ),
+        );
+        let t412 = mul_add(
+            c_arm_panda_joint5,
+            -t403,
+            mul_add(
+                0.00000000000000006123233995736766 * c_arm_panda_joint5,
+                t402,
+                -s_arm_panda_joint5 * t401,
+            ),
+        );
+        let t413 = mul_add(0.00000000000000006123233995736766, t403, t402);
+        let t414 = arm_panda_joint5_dot * t413;
+        let t415 = mul_add(p.arm_panda_joint5_origin_y, t398, p.arm_panda_joint5_origin_x * t397);
+        let t416 = mul_add(p.arm_panda_joint5_origin_y, t402, p.arm_panda_joint5_origin_x * t401);
+        let t417 = t405 + t415;
+        let t418 = t406 + t416;
+        let t419 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint6,
+            t408,
+            mul_add(s_arm_panda_joint6, t409, c_arm_panda_joint6 * t407),
+        );
+        let t420 = p.arm_panda_joint7_origin_x * t419;
+        let t421 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint6,
+            t408,
+            mul_add(s_arm_panda_joint6, -t407, c_arm_panda_joint6 * t409),
+        );
+        let t422 = mul_add(0.00000000000000006123233995736766, t409, -t408);
+        let t423 = arm_panda_joint6_dot * t422;
+        let t424 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint6,
+            t412,
+            mul_add(s_arm_panda_joint6, t413, c_arm_panda_joint6 * t411),
+        );
+        let t425 = p.arm_panda_joint7_origin_x * t424;
+        let t426 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint6,
+            t412,
+            mul_add(s_arm_panda_joint6, -t411, c_arm_panda_joint6 * t413),
+        );
+        let t427 = mul_add(0.00000000000000006123233995736766, t413, -t412);
+        let t428 = arm_panda_joint6_dot * t427;
+        let t429 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint7,
+            t421,
+            mul_add(s_arm_panda_joint7, t422, c_arm_panda_joint7 * t419),
+        );
+        let t430 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint7,
+            t421,
+            mul_add(s_arm_panda_joint7, -t419, c_arm_panda_joint7 * t422),
+        );
+        let t431 = mul_add(0.00000000000000006123233995736766, t422, -t421);
+        let t432 = arm_panda_joint7_dot * t431;
+        let t433 = mul_add(
+            0.00000000000000006123233995736766 * s_arm_panda_joint7,
+            t426,
+            mul_add(s_arm_panda_joint7, t427, c_arm_panda_joint7 * t424),
+        );
+        let t434 = mul_add(
+            0.00000000000000006123233995736766 * c_arm_panda_joint7,
+            t426,
+            mul_add(s_arm_panda_joint7, -t424, c_arm_panda_joint7 * t427),
+        );
+        let t435 = mul_add(0.00000000000000006123233995736766, t427, -t426);
+        let t436 = arm_panda_joint7_dot * t435;
+        let t437 = t417 + t420;
+        let t438 = t418 + t425;
+        let t439 = mul_add(0.7071067811865475, -t430, 0.7071067811865476 * t429);
+        let t440 = mul_add(0.7071067811865476, t430, 0.7071067811865475 * t429);
+        let t441 = p.arm_panda_finger_joint1_mass * t440;
+        let t442 = p.arm_panda_finger_joint2_mass * t440;
+        let t443 = arm_panda_finger_joint1_dot * t440;
+        let t444 = mul_add(0.7071067811865475, -t434, 0.7071067811865476 * t433);
+        let t445 = mul_add(0.7071067811865476, t434, 0.7071067811865475 * t433);
+        let t446 = p.arm_panda_finger_joint1_mass * t445;
+        let t447 = p.arm_panda_finger_joint2_mass * t445;
+        let t448 = arm_panda_finger_joint1_dot * t445;
         let t449 = mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            t131,
-            0.7071067811865475 * arm_panda_finger_joint1 * t132,
+            t430,
+            0.7071067811865475 * arm_panda_finger_joint1 * t429,
         );
-        let t450 = mul_add(p.arm_panda_finger_joint1_origin_z, t127, t449);
+        let t450 = mul_add(p.arm_panda_finger_joint1_origin_z, t431, t449);
         let t451 = mul_add(
             0.7071067811865476 * arm_panda_finger_joint1,
-            t167,
-            0.7071067811865475 * arm_panda_finger_joint1 * t168,
+            t434,
+            0.7071067811865475 * arm_panda_finger_joint1 * t433,
         );
-        let t452 = mul_add(p.arm_panda_finger_joint1_origin_z, t163, t451);
-        let t453 = t447 + t450;
-        let t454 = t448 + t452;
-        let t455 = mul_add(p.arm_panda_finger_joint2_origin_z, t127, -t449);
-        let t456 = mul_add(p.arm_panda_finger_joint2_origin_z, t163, -t451);
-        let t457 = t447 + t455;
-        let t458 = t448 + t456;
+        let t452 = mul_add(p.arm_panda_finger_joint1_origin_z, t435, t451);
+        let t453 = t437 + t450;
+        let t454 = t438 + t452;
+        let t455 = mul_add(p.arm_panda_finger_joint2_origin_z, t431, -t449);
+        let t456 = mul_add(p.arm_panda_finger_joint2_origin_z, t435, -t451);
+        let t457 = t437 + t455;
+        let t458 = t438 + t456;
         let t459 = pitch_dot * t2;
         let t460 = pitch_dot * t3;
         let t461 = mul_add(t460, t1, t459 * t0);
@@ -7195,12 +7195,12 @@ pub fn balance_terms(
         let t464 = mul_add(s_roll, pitch_dot, yaw_dot);
         let t465 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t459, t5 * t6));
         let t466 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t460, -t4 * t6));
-        let t467 = mul_add(t434, -t464, t16 * t463);
-        let t468 = mul_add(t16, -t462, t433 * t464);
-        let t469 = mul_add(t433, -t463, t434 * t462);
-        let t470 = mul_add(t434, -t461, t16 * t466) + mul_add(t464, -t468, t463 * t469);
-        let t471 = mul_add(t16, -t465, t433 * t461) + mul_add(t462, -t469, t464 * t467);
-        let t472 = mul_add(t433, -t466, t434 * t465) + mul_add(t463, -t467, t462 * t468);
+        let t467 = mul_add(t366, -t464, t16 * t463);
+        let t468 = mul_add(t16, -t462, t365 * t464);
+        let t469 = mul_add(t365, -t463, t366 * t462);
+        let t470 = mul_add(t366, -t461, t16 * t466) + mul_add(t464, -t468, t463 * t469);
+        let t471 = mul_add(t16, -t465, t365 * t461) + mul_add(t462, -t469, t464 * t467);
+        let t472 = mul_add(t365, -t466, t366 * t465) + mul_add(t463, -t467, t462 * t468);
         let t473 = mul_add(t464, -t24, t27 * t463);
         let t474 = mul_add(t27, -t462, t464 * t23);
         let t475 = mul_add(t463, -t23, t462 * t24);
@@ -7214,72 +7214,72 @@ pub fn balance_terms(
         let t483 = t465 + mul_add(t464, -t22, t463 * t479);
         let t484 = t466 + mul_add(t462, -t479, t464 * t21);
         let t485 = t461 + mul_add(t463, -t21, t462 * t22);
-        let t486 = t480 + t106;
-        let t487 = t481 + t142;
+        let t486 = t480 + t379;
+        let t487 = t481 + t384;
         let t488 = t482 + t35;
-        let t489 = t483 + mul_add(t482, -t142, t481 * t35);
-        let t490 = t484 + mul_add(t480, -t35, t482 * t106);
-        let t491 = t485 + mul_add(t481, -t106, t480 * t142);
-        let t492 = mul_add(t488, -t145, t487 * t39);
-        let t493 = mul_add(t486, -t39, t488 * t109);
-        let t494 = mul_add(t487, -t109, t486 * t145);
-        let t495 = t476 + (mul_add(t491, -t145, t490 * t39) + mul_add(t488, -t493, t487 * t494));
-        let t496 = t477 + (mul_add(t489, -t39, t491 * t109) + mul_add(t486, -t494, t488 * t492));
-        let t497 = t478 + (mul_add(t490, -t109, t489 * t145) + mul_add(t487, -t492, t486 * t493));
-        let t498 = t486 + t111;
-        let t499 = t487 + t147;
+        let t489 = t483 + mul_add(t482, -t384, t481 * t35);
+        let t490 = t484 + mul_add(t480, -t35, t482 * t379);
+        let t491 = t485 + mul_add(t481, -t379, t480 * t384);
+        let t492 = mul_add(t488, -t382, t487 * t39);
+        let t493 = mul_add(t486, -t39, t488 * t377);
+        let t494 = mul_add(t487, -t377, t486 * t382);
+        let t495 = t476 + (mul_add(t491, -t382, t490 * t39) + mul_add(t488, -t493, t487 * t494));
+        let t496 = t477 + (mul_add(t489, -t39, t491 * t377) + mul_add(t486, -t494, t488 * t492));
+        let t497 = t478 + (mul_add(t490, -t377, t489 * t382) + mul_add(t487, -t492, t486 * t493));
+        let t498 = t486 + t389;
+        let t499 = t487 + t394;
         let t500 = t488 + t43;
-        let t501 = t489 + mul_add(t488, -t147, t487 * t43);
-        let t502 = t490 + mul_add(t486, -t43, t488 * t111);
-        let t503 = t491 + mul_add(t487, -t111, t486 * t147);
-        let t504 = mul_add(t500, -t153, t499 * t49);
-        let t505 = mul_add(t498, -t49, t500 * t117);
-        let t506 = mul_add(t499, -t117, t498 * t153);
-        let t507 = t495 + (mul_add(t503, -t153, t502 * t49) + mul_add(t500, -t505, t499 * t506));
-        let t508 = t496 + (mul_add(t501, -t49, t503 * t117) + mul_add(t498, -t506, t500 * t504));
-        let t509 = t497 + (mul_add(t502, -t117, t501 * t153) + mul_add(t499, -t504, t498 * t505));
-        let t510 = t498 + t115;
-        let t511 = t499 + t151;
+        let t501 = t489 + mul_add(t488, -t394, t487 * t43);
+        let t502 = t490 + mul_add(t486, -t43, t488 * t389);
+        let t503 = t491 + mul_add(t487, -t389, t486 * t394);
+        let t504 = mul_add(t500, -t391, t499 * t49);
+        let t505 = mul_add(t498, -t49, t500 * t386);
+        let t506 = mul_add(t499, -t386, t498 * t391);
+        let t507 = t495 + (mul_add(t503, -t391, t502 * t49) + mul_add(t500, -t505, t499 * t506));
+        let t508 = t496 + (mul_add(t501, -t49, t503 * t386) + mul_add(t498, -t506, t500 * t504));
+        let t509 = t497 + (mul_add(t502, -t386, t501 * t391) + mul_add(t499, -t504, t498 * t505));
+        let t510 = t498 + t400;
+        let t511 = t499 + t404;
         let t512 = t500 + t53;
-        let t513 = t501 + mul_add(t500, -t151, t499 * t53);
-        let t514 = t502 + mul_add(t498, -t53, t500 * t115);
-        let t515 = t503 + mul_add(t499, -t115, t498 * t151);
-        let t516 = mul_add(t444, -t512, t63 * t511);
-        let t517 = mul_add(t63, -t510, t443 * t512);
-        let t518 = mul_add(t443, -t511, t444 * t510);
-        let t519 = t507 + (mul_add(t444, -t515, t63 * t514) + mul_add(t512, -t517, t511 * t518));
-        let t520 = t508 + (mul_add(t63, -t513, t443 * t515) + mul_add(t510, -t518, t512 * t516));
-        let t521 = t509 + (mul_add(t443, -t514, t444 * t513) + mul_add(t511, -t516, t510 * t517));
-        let t522 = t510 + t120;
-        let t523 = t511 + t156;
+        let t513 = t501 + mul_add(t500, -t404, t499 * t53);
+        let t514 = t502 + mul_add(t498, -t53, t500 * t400);
+        let t515 = t503 + mul_add(t499, -t400, t498 * t404);
+        let t516 = mul_add(t416, -t512, t63 * t511);
+        let t517 = mul_add(t63, -t510, t415 * t512);
+        let t518 = mul_add(t415, -t511, t416 * t510);
+        let t519 = t507 + (mul_add(t416, -t515, t63 * t514) + mul_add(t512, -t517, t511 * t518));
+        let t520 = t508 + (mul_add(t63, -t513, t415 * t515) + mul_add(t510, -t518, t512 * t516));
+        let t521 = t509 + (mul_add(t415, -t514, t416 * t513) + mul_add(t511, -t516, t510 * t517));
+        let t522 = t510 + t410;
+        let t523 = t511 + t414;
         let t524 = t512 + t62;
-        let t525 = t513 + mul_add(t512, -t156, t511 * t62);
-        let t526 = t514 + mul_add(t510, -t62, t512 * t120);
-        let t527 = t515 + mul_add(t511, -t120, t510 * t156);
-        let t528 = t522 + t124;
-        let t529 = t523 + t160;
+        let t525 = t513 + mul_add(t512, -t414, t511 * t62);
+        let t526 = t514 + mul_add(t510, -t62, t512 * t410);
+        let t527 = t515 + mul_add(t511, -t410, t510 * t414);
+        let t528 = t522 + t423;
+        let t529 = t523 + t428;
         let t530 = t524 + t72;
-        let t531 = t525 + mul_add(t524, -t160, t523 * t72);
-        let t532 = t526 + mul_add(t522, -t72, t524 * t124);
-        let t533 = t527 + mul_add(t523, -t124, t522 * t160);
-        let t534 = mul_add(t530, -t166, t529 * t76);
-        let t535 = mul_add(t528, -t76, t530 * t130);
-        let t536 = mul_add(t529, -t130, t528 * t166);
-        let t537 = t519 + (mul_add(t533, -t166, t532 * t76) + mul_add(t530, -t535, t529 * t536));
-        let t538 = t520 + (mul_add(t531, -t76, t533 * t130) + mul_add(t528, -t536, t530 * t534));
-        let t539 = t521 + (mul_add(t532, -t130, t531 * t166) + mul_add(t529, -t534, t528 * t535));
-        let t540 = t528 + t128;
-        let t541 = t529 + t164;
+        let t531 = t525 + mul_add(t524, -t428, t523 * t72);
+        let t532 = t526 + mul_add(t522, -t72, t524 * t423);
+        let t533 = t527 + mul_add(t523, -t423, t522 * t428);
+        let t534 = mul_add(t530, -t425, t529 * t76);
+        let t535 = mul_add(t528, -t76, t530 * t420);
+        let t536 = mul_add(t529, -t420, t528 * t425);
+        let t537 = t519 + (mul_add(t533, -t425, t532 * t76) + mul_add(t530, -t535, t529 * t536));
+        let t538 = t520 + (mul_add(t531, -t76, t533 * t420) + mul_add(t528, -t536, t530 * t534));
+        let t539 = t521 + (mul_add(t532, -t420, t531 * t425) + mul_add(t529, -t534, t528 * t535));
+        let t540 = t528 + t432;
+        let t541 = t529 + t436;
         let t542 = t530 + t80;
-        let t543 = t531 + mul_add(t530, -t164, t529 * t80);
-        let t544 = t532 + mul_add(t528, -t80, t530 * t128);
-        let t545 = t533 + mul_add(t529, -t128, t528 * t164);
+        let t543 = t531 + mul_add(t530, -t436, t529 * t80);
+        let t544 = t532 + mul_add(t528, -t80, t530 * t432);
+        let t545 = t533 + mul_add(t529, -t432, t528 * t436);
         let t546 = mul_add(t452, -t542, t91 * t541);
         let t547 = mul_add(t91, -t540, t450 * t542);
         let t548 = mul_add(t450, -t541, t452 * t540);
-        let t549 = mul_add(t542, -t172, t541 * t89);
-        let t550 = mul_add(t540, -t89, t542 * t136);
-        let t551 = mul_add(t541, -t136, t540 * t172);
+        let t549 = mul_add(t542, -t448, t541 * t89);
+        let t550 = mul_add(t540, -t89, t542 * t443);
+        let t551 = mul_add(t541, -t443, t540 * t448);
         let t552 = mul_add(
             2.0,
             t549,
@@ -7316,20 +7316,20 @@ pub fn balance_terms(
         let t561 = mul_add(
             t10,
             p.arm_base_com_z,
-            mul_add(p.arm_base_com_y, t102, p.arm_base_com_x * t103),
+            mul_add(p.arm_base_com_y, t362, p.arm_base_com_x * t361),
         );
         let t562 = mul_add(
             t12,
             p.arm_base_com_z,
-            mul_add(p.arm_base_com_y, t138, p.arm_base_com_x * t139),
+            mul_add(p.arm_base_com_y, t364, p.arm_base_com_x * t363),
         );
         let t563 = mul_add(
             p.arm_base_com_z,
             t7,
             mul_add(t15, p.arm_base_com_y, t14 * p.arm_base_com_x),
         );
-        let t564 = t435 + t561;
-        let t565 = t436 + t562;
+        let t564 = t367 + t561;
+        let t565 = t368 + t562;
         let t566 = t17 + t563;
         let t567 = mul_add(t464, -t562, t463 * t563);
         let t568 = mul_add(t462, -t563, t464 * t561);
@@ -7340,20 +7340,20 @@ pub fn balance_terms(
         let t573 = mul_add(
             t10,
             p.arm_panda_joint1_com_z,
-            mul_add(p.arm_panda_joint1_com_y, t104, p.arm_panda_joint1_com_x * t107),
+            mul_add(p.arm_panda_joint1_com_y, t370, p.arm_panda_joint1_com_x * t369),
         );
         let t574 = mul_add(
             t12,
             p.arm_panda_joint1_com_z,
-            mul_add(p.arm_panda_joint1_com_y, t140, p.arm_panda_joint1_com_x * t143),
+            mul_add(p.arm_panda_joint1_com_y, t372, p.arm_panda_joint1_com_x * t371),
         );
         let t575 = mul_add(
             p.arm_panda_joint1_com_z,
             t7,
             mul_add(t26, p.arm_panda_joint1_com_y, t25 * p.arm_panda_joint1_com_x),
         );
-        let t576 = t437 + t573;
-        let t577 = t438 + t574;
+        let t576 = t373 + t573;
+        let t577 = t374 + t574;
         let t578 = t28 + t575;
         let t579 = p.arm_panda_joint1_mass * t576;
         let t580 = p.arm_panda_joint1_mass * t577;
@@ -7366,21 +7366,21 @@ pub fn balance_terms(
         let t587 = t478 + (mul_add(t484, -t573, t483 * t574) + mul_add(t481, -t582, t480 * t583));
         let t588 = mul_add(
             p.arm_panda_joint2_com_z,
-            t105,
-            mul_add(p.arm_panda_joint2_com_y, t108, p.arm_panda_joint2_com_x * t112),
+            t378,
+            mul_add(p.arm_panda_joint2_com_y, t376, p.arm_panda_joint2_com_x * t375),
         );
         let t589 = mul_add(
             p.arm_panda_joint2_com_z,
-            t141,
-            mul_add(p.arm_panda_joint2_com_y, t144, p.arm_panda_joint2_com_x * t148),
+            t383,
+            mul_add(p.arm_panda_joint2_com_y, t381, p.arm_panda_joint2_com_x * t380),
         );
         let t590 = mul_add(
             t34,
             p.arm_panda_joint2_com_z,
             mul_add(t33, p.arm_panda_joint2_com_y, t32 * p.arm_panda_joint2_com_x),
         );
-        let t591 = t437 + t588;
-        let t592 = t438 + t589;
+        let t591 = t373 + t588;
+        let t592 = t374 + t589;
         let t593 = t28 + t590;
         let t594 = mul_add(t488, -t589, t487 * t590);
         let t595 = mul_add(t486, -t590, t488 * t588);
@@ -7390,21 +7390,21 @@ pub fn balance_terms(
         let t599 = t478 + (mul_add(t490, -t588, t489 * t589) + mul_add(t487, -t594, t486 * t595));
         let t600 = mul_add(
             p.arm_panda_joint3_com_z,
-            t110,
-            mul_add(p.arm_panda_joint3_com_y, t113, p.arm_panda_joint3_com_x * t116),
+            t388,
+            mul_add(p.arm_panda_joint3_com_y, t387, p.arm_panda_joint3_com_x * t385),
         );
         let t601 = mul_add(
             p.arm_panda_joint3_com_z,
-            t146,
-            mul_add(p.arm_panda_joint3_com_y, t149, p.arm_panda_joint3_com_x * t152),
+            t393,
+            mul_add(p.arm_panda_joint3_com_y, t392, p.arm_panda_joint3_com_x * t390),
         );
         let t602 = mul_add(
             t42,
             p.arm_panda_joint3_com_z,
             mul_add(t41, p.arm_panda_joint3_com_y, t40 * p.arm_panda_joint3_com_x),
         );
-        let t603 = t439 + t600;
-        let t604 = t440 + t601;
+        let t603 = t395 + t600;
+        let t604 = t396 + t601;
         let t605 = t44 + t602;
         let t606 = p.arm_panda_joint3_mass * t603;
         let t607 = mul_add(p.arm_panda_joint2_mass, t591, t606);
@@ -7420,21 +7420,21 @@ pub fn balance_terms(
         let t617 = t497 + (mul_add(t502, -t600, t501 * t601) + mul_add(t499, -t612, t498 * t613));
         let t618 = mul_add(
             p.arm_panda_joint4_com_z,
-            t114,
-            mul_add(p.arm_panda_joint4_com_y, t118, p.arm_panda_joint4_com_x * t121),
+            t399,
+            mul_add(p.arm_panda_joint4_com_y, t398, p.arm_panda_joint4_com_x * t397),
         );
         let t619 = mul_add(
             p.arm_panda_joint4_com_z,
-            t150,
-            mul_add(p.arm_panda_joint4_com_y, t154, p.arm_panda_joint4_com_x * t157),
+            t403,
+            mul_add(p.arm_panda_joint4_com_y, t402, p.arm_panda_joint4_com_x * t401),
         );
         let t620 = mul_add(
             t52,
             p.arm_panda_joint4_com_z,
             mul_add(t51, p.arm_panda_joint4_com_y, t50 * p.arm_panda_joint4_com_x),
         );
-        let t621 = t441 + t618;
-        let t622 = t442 + t619;
+        let t621 = t405 + t618;
+        let t622 = t406 + t619;
         let t623 = t54 + t620;
         let t624 = mul_add(t512, -t619, t511 * t620);
         let t625 = mul_add(t510, -t620, t512 * t618);
@@ -7444,21 +7444,21 @@ pub fn balance_terms(
         let t629 = t509 + (mul_add(t514, -t618, t513 * t619) + mul_add(t511, -t624, t510 * t625));
         let t630 = mul_add(
             p.arm_panda_joint5_com_z,
-            t119,
-            mul_add(p.arm_panda_joint5_com_y, t122, p.arm_panda_joint5_com_x * t125),
+            t409,
+            mul_add(p.arm_panda_joint5_com_y, t408, p.arm_panda_joint5_com_x * t407),
         );
         let t631 = mul_add(
             p.arm_panda_joint5_com_z,
-            t155,
-            mul_add(p.arm_panda_joint5_com_y, t158, p.arm_panda_joint5_com_x * t161),
+            t413,
+            mul_add(p.arm_panda_joint5_com_y, t412, p.arm_panda_joint5_com_x * t411),
         );
         let t632 = mul_add(
             t61,
             p.arm_panda_joint5_com_z,
             mul_add(t60, p.arm_panda_joint5_com_y, t59 * p.arm_panda_joint5_com_x),
         );
-        let t633 = t445 + t630;
-        let t634 = t446 + t631;
+        let t633 = t417 + t630;
+        let t634 = t418 + t631;
         let t635 = t64 + t632;
         let t636 = p.arm_panda_joint5_mass * t633;
         let t637 = mul_add(p.arm_panda_joint4_mass, t621, t636);
@@ -7474,21 +7474,21 @@ pub fn balance_terms(
         let t647 = t521 + (mul_add(t526, -t630, t525 * t631) + mul_add(t523, -t642, t522 * t643));
         let t648 = mul_add(
             p.arm_panda_joint6_com_z,
-            t123,
-            mul_add(p.arm_panda_joint6_com_y, t126, p.arm_panda_joint6_com_x * t129),
+            t422,
+            mul_add(p.arm_panda_joint6_com_y, t421, p.arm_panda_joint6_com_x * t419),
         );
         let t649 = mul_add(
             p.arm_panda_joint6_com_z,
-            t159,
-            mul_add(p.arm_panda_joint6_com_y, t162, p.arm_panda_joint6_com_x * t165),
+            t427,
+            mul_add(p.arm_panda_joint6_com_y, t426, p.arm_panda_joint6_com_x * t424),
         );
         let t650 = mul_add(
             t71,
             p.arm_panda_joint6_com_z,
             mul_add(t70, p.arm_panda_joint6_com_y, t69 * p.arm_panda_joint6_com_x),
         );
-        let t651 = t445 + t648;
-        let t652 = t446 + t649;
+        let t651 = t417 + t648;
+        let t652 = t418 + t649;
         let t653 = t64 + t650;
         let t654 = mul_add(t530, -t649, t529 * t650);
         let t655 = mul_add(t528, -t650, t530 * t648);
@@ -7498,21 +7498,21 @@ pub fn balance_terms(
         let t659 = t521 + (mul_add(t532, -t648, t531 * t649) + mul_add(t529, -t654, t528 * t655));
         let t660 = mul_add(
             p.arm_panda_joint7_com_z,
-            t127,
-            mul_add(p.arm_panda_joint7_com_y, t131, p.arm_panda_joint7_com_x * t132),
+            t431,
+            mul_add(p.arm_panda_joint7_com_y, t430, p.arm_panda_joint7_com_x * t429),
         );
         let t661 = mul_add(
             p.arm_panda_joint7_com_z,
-            t163,
-            mul_add(p.arm_panda_joint7_com_y, t167, p.arm_panda_joint7_com_x * t168),
+            t435,
+            mul_add(p.arm_panda_joint7_com_y, t434, p.arm_panda_joint7_com_x * t433),
         );
         let t662 = mul_add(
             t79,
             p.arm_panda_joint7_com_z,
             mul_add(t78, p.arm_panda_joint7_com_y, t77 * p.arm_panda_joint7_com_x),
         );
-        let t663 = t447 + t660;
-        let t664 = t448 + t661;
+        let t663 = t437 + t660;
+        let t664 = t438 + t661;
         let t665 = t81 + t662;
         let t666 = mul_add(t542, -t661, t541 * t662);
         let t667 = mul_add(t540, -t662, t542 * t660);
@@ -7531,8 +7531,8 @@ pub fn balance_terms(
         let t680 = mul_add(p.arm_panda_joint6_mass, t653, t679);
         let t681 = p.platform_mass + p.arm_base_mass + p.arm_panda_joint1_mass + t101 + t95 + t65
             + t45;
-        com_jacobian[0][13] = t134 / t681 - t135 / t681;
-        com_jacobian[1][13] = t170 / t681 - t171 / t681;
+        com_jacobian[0][13] = t441 / t681 - t442 / t681;
+        com_jacobian[1][13] = t446 / t681 - t447 / t681;
         com_jacobian[2][13] = t94 / t681 - t100 / t681;
         com_bias[0] = (mul_add(
                 p.arm_panda_joint3_mass,
@@ -7627,54 +7627,54 @@ pub fn balance_terms(
         com_jacobian[1][4] = -c_yaw * t690 / t681;
         com_jacobian[1][5] = mul_add(t690, t3, s_roll * t688) / t681;
         let t691 = p.arm_panda_joint1_mass + t101 + t95 + t65 + t45;
-        let t692 = mul_add(t437, -t691, t579 + t672 + t676 + t637 + t607);
-        let t693 = mul_add(t438, -t691, t580 + t673 + t678 + t639 + t609);
+        let t692 = mul_add(t373, -t691, t579 + t672 + t676 + t637 + t607);
+        let t693 = mul_add(t374, -t691, t580 + t673 + t678 + t639 + t609);
         com_jacobian[2][6] = mul_add(t12, -t692, t10 * t693) / t681;
         let t694 = mul_add(t28, -t691, t581 + t674 + t680 + t641 + t611);
         com_jacobian[0][6] = mul_add(t693, -t7, t12 * t694) / t681;
         com_jacobian[1][6] = mul_add(t10, -t694, t692 * t7) / t681;
         let t695 = t101 + t95 + t65 + t45;
-        let t696 = mul_add(t437, -t695, t672 + t676 + t637 + t607);
-        let t697 = mul_add(t438, -t695, t673 + t678 + t639 + t609);
-        com_jacobian[2][7] = mul_add(t141, -t696, t105 * t697) / t681;
+        let t696 = mul_add(t373, -t695, t672 + t676 + t637 + t607);
+        let t697 = mul_add(t374, -t695, t673 + t678 + t639 + t609);
+        com_jacobian[2][7] = mul_add(t383, -t696, t378 * t697) / t681;
         let t698 = mul_add(t28, -t695, t674 + t680 + t641 + t611);
-        com_jacobian[0][7] = mul_add(t34, -t697, t141 * t698) / t681;
-        com_jacobian[1][7] = mul_add(t105, -t698, t34 * t696) / t681;
+        com_jacobian[0][7] = mul_add(t34, -t697, t383 * t698) / t681;
+        com_jacobian[1][7] = mul_add(t378, -t698, t34 * t696) / t681;
         let t699 = p.arm_panda_joint3_mass + t101 + t95 + t65;
-        let t700 = mul_add(t439, -t699, t606 + t672 + t676 + t637);
-        let t701 = mul_add(t440, -t699, t608 + t673 + t678 + t639);
-        com_jacobian[2][8] = mul_add(t146, -t700, t110 * t701) / t681;
+        let t700 = mul_add(t395, -t699, t606 + t672 + t676 + t637);
+        let t701 = mul_add(t396, -t699, t608 + t673 + t678 + t639);
+        com_jacobian[2][8] = mul_add(t393, -t700, t388 * t701) / t681;
         let t702 = mul_add(t44, -t699, t610 + t674 + t680 + t641);
-        com_jacobian[0][8] = mul_add(t42, -t701, t146 * t702) / t681;
-        com_jacobian[1][8] = mul_add(t110, -t702, t42 * t700) / t681;
+        com_jacobian[0][8] = mul_add(t42, -t701, t393 * t702) / t681;
+        com_jacobian[1][8] = mul_add(t388, -t702, t42 * t700) / t681;
         let t703 = t101 + t95 + t65;
-        let t704 = mul_add(t441, -t703, t672 + t676 + t637);
-        let t705 = mul_add(t442, -t703, t673 + t678 + t639);
-        com_jacobian[2][9] = mul_add(t150, -t704, t114 * t705) / t681;
+        let t704 = mul_add(t405, -t703, t672 + t676 + t637);
+        let t705 = mul_add(t406, -t703, t673 + t678 + t639);
+        com_jacobian[2][9] = mul_add(t403, -t704, t399 * t705) / t681;
         let t706 = mul_add(t54, -t703, t674 + t680 + t641);
-        com_jacobian[0][9] = mul_add(t52, -t705, t150 * t706) / t681;
-        com_jacobian[1][9] = mul_add(t114, -t706, t52 * t704) / t681;
+        com_jacobian[0][9] = mul_add(t52, -t705, t403 * t706) / t681;
+        com_jacobian[1][9] = mul_add(t399, -t706, t52 * t704) / t681;
         let t707 = p.arm_panda_joint5_mass + t101 + t95;
-        let t708 = mul_add(t445, -t707, t636 + t672 + t676);
-        let t709 = mul_add(t446, -t707, t638 + t673 + t678);
-        com_jacobian[2][10] = mul_add(t155, -t708, t119 * t709) / t681;
+        let t708 = mul_add(t417, -t707, t636 + t672 + t676);
+        let t709 = mul_add(t418, -t707, t638 + t673 + t678);
+        com_jacobian[2][10] = mul_add(t413, -t708, t409 * t709) / t681;
         let t710 = mul_add(t64, -t707, t640 + t674 + t680);
-        com_jacobian[0][10] = mul_add(t61, -t709, t155 * t710) / t681;
-        com_jacobian[1][10] = mul_add(t119, -t710, t61 * t708) / t681;
+        com_jacobian[0][10] = mul_add(t61, -t709, t413 * t710) / t681;
+        com_jacobian[1][10] = mul_add(t409, -t710, t61 * t708) / t681;
         let t711 = t101 + t95;
-        let t712 = mul_add(t445, -t711, t672 + t676);
-        let t713 = mul_add(t446, -t711, t673 + t678);
-        com_jacobian[2][11] = mul_add(t159, -t712, t123 * t713) / t681;
+        let t712 = mul_add(t417, -t711, t672 + t676);
+        let t713 = mul_add(t418, -t711, t673 + t678);
+        com_jacobian[2][11] = mul_add(t427, -t712, t422 * t713) / t681;
         let t714 = mul_add(t64, -t711, t674 + t680);
-        com_jacobian[0][11] = mul_add(t71, -t713, t159 * t714) / t681;
-        com_jacobian[1][11] = mul_add(t123, -t714, t71 * t712) / t681;
+        com_jacobian[0][11] = mul_add(t71, -t713, t427 * t714) / t681;
+        com_jacobian[1][11] = mul_add(t422, -t714, t71 * t712) / t681;
         let t715 = p.arm_panda_finger_joint1_mass + t101;
-        let t716 = mul_add(t447, -t715, t675 + t672);
-        let t717 = mul_add(t448, -t715, t677 + t673);
-        com_jacobian[2][12] = mul_add(t163, -t716, t127 * t717) / t681;
+        let t716 = mul_add(t437, -t715, t675 + t672);
+        let t717 = mul_add(t438, -t715, t677 + t673);
+        com_jacobian[2][12] = mul_add(t435, -t716, t431 * t717) / t681;
         let t718 = mul_add(t81, -t715, t679 + t674);
-        com_jacobian[0][12] = mul_add(t79, -t717, t163 * t718) / t681;
-        com_jacobian[1][12] = mul_add(t127, -t718, t79 * t716) / t681;
+        com_jacobian[0][12] = mul_add(t79, -t717, t435 * t718) / t681;
+        com_jacobian[1][12] = mul_add(t431, -t718, t79 * t716) / t681;
         let t719 = p.platform_inertia_xx * mul_add(t464, -t8, mul_add(t11, t463, t9 * t462));
         let t720 = p.platform_inertia_yy * mul_add(t462, -t3, mul_add(s_roll, t464, t463 * t2));
         let t721 = mul_add(t464, t7, mul_add(t12, t463, t10 * t462));
@@ -7690,16 +7690,16 @@ pub fn balance_terms(
         let t731 = y - t686;
         momentum_jacobian[2][3] = mul_add(
             c_roll,
-            mul_add(c_roll, t418, t424),
-            s_roll * (t425 + t427),
+            mul_add(c_roll, t346, t352),
+            s_roll * (t353 + t355),
         )
-            + mul_add(t432, t731, t430 * t730);
-        momentum_jacobian[2][4] = t426 + mul_add(t730, -t422, -t731 * t423);
+            + mul_add(t360, t731, t358 * t730);
+        momentum_jacobian[2][4] = t354 + mul_add(t730, -t350, -t731 * t351);
         let t732 = z - t687;
-        momentum_jacobian[0][3] = mul_add(t430, -t732, mul_add(s_yaw, -t428, c_yaw * t426));
-        momentum_jacobian[1][3] = mul_add(t432, -t732, mul_add(c_yaw, t428, s_yaw * t426));
-        let t733 = mul_add(t14, t464, mul_add(t139, t463, t103 * t462));
-        let t734 = mul_add(t15, t464, mul_add(t138, t463, t102 * t462));
+        momentum_jacobian[0][3] = mul_add(t358, -t732, mul_add(s_yaw, -t356, c_yaw * t354));
+        momentum_jacobian[1][3] = mul_add(t360, -t732, mul_add(c_yaw, t356, s_yaw * t354));
+        let t733 = mul_add(t14, t464, mul_add(t363, t463, t361 * t462));
+        let t734 = mul_add(t15, t464, mul_add(t364, t463, t362 * t462));
         let t735 = mul_add(
             p.arm_base_inertia_xz,
             t721,
@@ -7715,11 +7715,11 @@ pub fn balance_terms(
             t721,
             mul_add(p.arm_base_inertia_yz, t734, p.arm_base_inertia_xz * t733),
         );
-        let t738 = mul_add(t10, t737, mul_add(t102, t736, t103 * t735));
-        let t739 = mul_add(t12, t737, mul_add(t138, t736, t139 * t735));
+        let t738 = mul_add(t10, t737, mul_add(t362, t736, t361 * t735));
+        let t739 = mul_add(t12, t737, mul_add(t364, t736, t363 * t735));
         let t740 = mul_add(t737, t7, mul_add(t15, t736, t14 * t735));
-        let t741 = mul_add(t14, t461, mul_add(t139, t466, t103 * t465));
-        let t742 = mul_add(t15, t461, mul_add(t138, t466, t102 * t465));
+        let t741 = mul_add(t14, t461, mul_add(t363, t466, t361 * t465));
+        let t742 = mul_add(t15, t461, mul_add(t364, t466, t362 * t465));
         let t743 = mul_add(
             p.arm_base_inertia_xz,
             t728,
@@ -7738,8 +7738,8 @@ pub fn balance_terms(
         let t746 = t564 - t685;
         let t747 = t565 - t686;
         let t748 = t566 - t687;
-        let t749 = mul_add(t25, t482, mul_add(t143, t481, t107 * t480));
-        let t750 = mul_add(t26, t482, mul_add(t140, t481, t104 * t480));
+        let t749 = mul_add(t25, t482, mul_add(t371, t481, t369 * t480));
+        let t750 = mul_add(t26, t482, mul_add(t372, t481, t370 * t480));
         let t751 = mul_add(t482, t7, mul_add(t12, t481, t10 * t480));
         let t752 = mul_add(
             p.arm_panda_joint1_inertia_xz,
@@ -7756,11 +7756,11 @@ pub fn balance_terms(
             t751,
             mul_add(p.arm_panda_joint1_inertia_yz, t750, p.arm_panda_joint1_inertia_xz * t749),
         );
-        let t755 = mul_add(t10, t754, mul_add(t104, t753, t107 * t752));
-        let t756 = mul_add(t12, t754, mul_add(t140, t753, t143 * t752));
+        let t755 = mul_add(t10, t754, mul_add(t370, t753, t369 * t752));
+        let t756 = mul_add(t12, t754, mul_add(t372, t753, t371 * t752));
         let t757 = mul_add(t754, t7, mul_add(t26, t753, t25 * t752));
-        let t758 = mul_add(t25, t485, mul_add(t143, t484, t107 * t483));
-        let t759 = mul_add(t26, t485, mul_add(t140, t484, t104 * t483));
+        let t758 = mul_add(t25, t485, mul_add(t371, t484, t369 * t483));
+        let t759 = mul_add(t26, t485, mul_add(t372, t484, t370 * t483));
         let t760 = mul_add(t485, t7, mul_add(t12, t484, t10 * t483));
         let t761 = mul_add(
             p.arm_panda_joint1_inertia_xz,
@@ -7780,9 +7780,9 @@ pub fn balance_terms(
         let t764 = t576 - t685;
         let t765 = t577 - t686;
         let t766 = t578 - t687;
-        let t767 = mul_add(t32, t488, mul_add(t148, t487, t112 * t486));
-        let t768 = mul_add(t33, t488, mul_add(t144, t487, t108 * t486));
-        let t769 = mul_add(t34, t488, mul_add(t141, t487, t105 * t486));
+        let t767 = mul_add(t32, t488, mul_add(t380, t487, t375 * t486));
+        let t768 = mul_add(t33, t488, mul_add(t381, t487, t376 * t486));
+        let t769 = mul_add(t34, t488, mul_add(t383, t487, t378 * t486));
         let t770 = mul_add(
             p.arm_panda_joint2_inertia_xz,
             t769,
@@ -7798,12 +7798,12 @@ pub fn balance_terms(
             t769,
             mul_add(p.arm_panda_joint2_inertia_yz, t768, p.arm_panda_joint2_inertia_xz * t767),
         );
-        let t773 = mul_add(t105, t772, mul_add(t108, t771, t112 * t770));
-        let t774 = mul_add(t141, t772, mul_add(t144, t771, t148 * t770));
+        let t773 = mul_add(t378, t772, mul_add(t376, t771, t375 * t770));
+        let t774 = mul_add(t383, t772, mul_add(t381, t771, t380 * t770));
         let t775 = mul_add(t34, t772, mul_add(t33, t771, t32 * t770));
-        let t776 = mul_add(t32, t491, mul_add(t148, t490, t112 * t489));
-        let t777 = mul_add(t33, t491, mul_add(t144, t490, t108 * t489));
-        let t778 = mul_add(t34, t491, mul_add(t141, t490, t105 * t489));
+        let t776 = mul_add(t32, t491, mul_add(t380, t490, t375 * t489));
+        let t777 = mul_add(t33, t491, mul_add(t381, t490, t376 * t489));
+        let t778 = mul_add(t34, t491, mul_add(t383, t490, t378 * t489));
         let t779 = mul_add(
             p.arm_panda_joint2_inertia_xz,
             t778,
@@ -7822,9 +7822,9 @@ pub fn balance_terms(
         let t782 = t591 - t685;
         let t783 = t592 - t686;
         let t784 = t593 - t687;
-        let t785 = mul_add(t40, t500, mul_add(t152, t499, t116 * t498));
-        let t786 = mul_add(t41, t500, mul_add(t149, t499, t113 * t498));
-        let t787 = mul_add(t42, t500, mul_add(t146, t499, t110 * t498));
+        let t785 = mul_add(t40, t500, mul_add(t390, t499, t385 * t498));
+        let t786 = mul_add(t41, t500, mul_add(t392, t499, t387 * t498));
+        let t787 = mul_add(t42, t500, mul_add(t393, t499, t388 * t498));
         let t788 = mul_add(
             p.arm_panda_joint3_inertia_xz,
             t787,
@@ -7840,12 +7840,12 @@ pub fn balance_terms(
             t787,
             mul_add(p.arm_panda_joint3_inertia_yz, t786, p.arm_panda_joint3_inertia_xz * t785),
         );
-        let t791 = mul_add(t110, t790, mul_add(t113, t789, t116 * t788));
-        let t792 = mul_add(t146, t790, mul_add(t149, t789, t152 * t788));
+        let t791 = mul_add(t388, t790, mul_add(t387, t789, t385 * t788));
+        let t792 = mul_add(t393, t790, mul_add(t392, t789, t390 * t788));
         let t793 = mul_add(t42, t790, mul_add(t41, t789, t40 * t788));
-        let t794 = mul_add(t40, t503, mul_add(t152, t502, t116 * t501));
-        let t795 = mul_add(t41, t503, mul_add(t149, t502, t113 * t501));
-        let t796 = mul_add(t42, t503, mul_add(t146, t502, t110 * t501));
+        let t794 = mul_add(t40, t503, mul_add(t390, t502, t385 * t501));
+        let t795 = mul_add(t41, t503, mul_add(t392, t502, t387 * t501));
+        let t796 = mul_add(t42, t503, mul_add(t393, t502, t388 * t501));
         let t797 = mul_add(
             p.arm_panda_joint3_inertia_xz,
             t796,
@@ -7864,9 +7864,9 @@ pub fn balance_terms(
         let t800 = t603 - t685;
         let t801 = t604 - t686;
         let t802 = t605 - t687;
-        let t803 = mul_add(t50, t512, mul_add(t157, t511, t121 * t510));
-        let t804 = mul_add(t51, t512, mul_add(t154, t511, t118 * t510));
-        let t805 = mul_add(t52, t512, mul_add(t150, t511, t114 * t510));
+        let t803 = mul_add(t50, t512, mul_add(t401, t511, t397 * t510));
+        let t804 = mul_add(t51, t512, mul_add(t402, t511, t398 * t510));
+        let t805 = mul_add(t52, t512, mul_add(t403, t511, t399 * t510));
         let t806 = mul_add(
             p.arm_panda_joint4_inertia_xz,
             t805,
@@ -7882,12 +7882,12 @@ pub fn balance_terms(
             t805,
             mul_add(p.arm_panda_joint4_inertia_yz, t804, p.arm_panda_joint4_inertia_xz * t803),
         );
-        let t809 = mul_add(t114, t808, mul_add(t118, t807, t121 * t806));
-        let t810 = mul_add(t150, t808, mul_add(t154, t807, t157 * t806));
+        let t809 = mul_add(t399, t808, mul_add(t398, t807, t397 * t806));
+        let t810 = mul_add(t403, t808, mul_add(t402, t807, t401 * t806));
         let t811 = mul_add(t52, t808, mul_add(t51, t807, t50 * t806));
-        let t812 = mul_add(t50, t515, mul_add(t157, t514, t121 * t513));
-        let t813 = mul_add(t51, t515, mul_add(t154, t514, t118 * t513));
-        let t814 = mul_add(t52, t515, mul_add(t150, t514, t114 * t513));
+        let t812 = mul_add(t50, t515, mul_add(t401, t514, t397 * t513));
+        let t813 = mul_add(t51, t515, mul_add(t402, t514, t398 * t513));
+        let t814 = mul_add(t52, t515, mul_add(t403, t514, t399 * t513));
         let t815 = mul_add(
             p.arm_panda_joint4_inertia_xz,
             t814,
@@ -7906,9 +7906,9 @@ pub fn balance_terms(
         let t818 = t621 - t685;
         let t819 = t622 - t686;
         let t820 = t623 - t687;
-        let t821 = mul_add(t59, t524, mul_add(t161, t523, t125 * t522));
-        let t822 = mul_add(t60, t524, mul_add(t158, t523, t122 * t522));
-        let t823 = mul_add(t61, t524, mul_add(t155, t523, t119 * t522));
+        let t821 = mul_add(t59, t524, mul_add(t411, t523, t407 * t522));
+        let t822 = mul_add(t60, t524, mul_add(t412, t523, t408 * t522));
+        let t823 = mul_add(t61, t524, mul_add(t413, t523, t409 * t522));
         let t824 = mul_add(
             p.arm_panda_joint5_inertia_xz,
             t823,
@@ -7924,12 +7924,12 @@ pub fn balance_terms(
             t823,
             mul_add(p.arm_panda_joint5_inertia_yz, t822, p.arm_panda_joint5_inertia_xz * t821),
         );
-        let t827 = mul_add(t119, t826, mul_add(t122, t825, t125 * t824));
-        let t828 = mul_add(t155, t826, mul_add(t158, t825, t161 * t824));
+        let t827 = mul_add(t409, t826, mul_add(t408, t825, t407 * t824));
+        let t828 = mul_add(t413, t826, mul_add(t412, t825, t411 * t824));
         let t829 = mul_add(t61, t826, mul_add(t60, t825, t59 * t824));
-        let t830 = mul_add(t59, t527, mul_add(t161, t526, t125 * t525));
-        let t831 = mul_add(t60, t527, mul_add(t158, t526, t122 * t525));
-        let t832 = mul_add(t61, t527, mul_add(t155, t526, t119 * t525));
+        let t830 = mul_add(t59, t527, mul_add(t411, t526, t407 * t525));
+        let t831 = mul_add(t60, t527, mul_add(t412, t526, t408 * t525));
+        let t832 = mul_add(t61, t527, mul_add(t413, t526, t409 * t525));
         let t833 = mul_add(
             p.arm_panda_joint5_inertia_xz,
             t832,
@@ -7948,9 +7948,9 @@ pub fn balance_terms(
         let t836 = t633 - t685;
         let t837 = t634 - t686;
         let t838 = t635 - t687;
-        let t839 = mul_add(t69, t530, mul_add(t165, t529, t129 * t528));
-        let t840 = mul_add(t70, t530, mul_add(t162, t529, t126 * t528));
-        let t841 = mul_add(t71, t530, mul_add(t159, t529, t123 * t528));
+        let t839 = mul_add(t69, t530, mul_add(t424, t529, t419 * t528));
+        let t840 = mul_add(t70, t530, mul_add(t426, t529, t421 * t528));
+        let t841 = mul_add(t71, t530, mul_add(t427, t529, t422 * t528));
         let t842 = mul_add(
             p.arm_panda_joint6_inertia_xz,
             t841,
@@ -7966,12 +7966,12 @@ pub fn balance_terms(
             t841,
             mul_add(p.arm_panda_joint6_inertia_yz, t840, p.arm_panda_joint6_inertia_xz * t839),
         );
-        let t845 = mul_add(t123, t844, mul_add(t126, t843, t129 * t842));
-        let t846 = mul_add(t159, t844, mul_add(t162, t843, t165 * t842));
+        let t845 = mul_add(t422, t844, mul_add(t421, t843, t419 * t842));
+        let t846 = mul_add(t427, t844, mul_add(t426, t843, t424 * t842));
         let t847 = mul_add(t71, t844, mul_add(t70, t843, t69 * t842));
-        let t848 = mul_add(t69, t533, mul_add(t165, t532, t129 * t531));
-        let t849 = mul_add(t70, t533, mul_add(t162, t532, t126 * t531));
-        let t850 = mul_add(t71, t533, mul_add(t159, t532, t123 * t531));
+        let t848 = mul_add(t69, t533, mul_add(t424, t532, t419 * t531));
+        let t849 = mul_add(t70, t533, mul_add(t426, t532, t421 * t531));
+        let t850 = mul_add(t71, t533, mul_add(t427, t532, t422 * t531));
         let t851 = mul_add(
             p.arm_panda_joint6_inertia_xz,
             t850,
@@ -7990,9 +7990,9 @@ pub fn balance_terms(
         let t854 = t651 - t685;
         let t855 = t652 - t686;
         let t856 = t653 - t687;
-        let t857 = mul_add(t77, t542, mul_add(t168, t541, t132 * t540));
-        let t858 = mul_add(t78, t542, mul_add(t167, t541, t131 * t540));
-        let t859 = mul_add(t79, t542, mul_add(t163, t541, t127 * t540));
+        let t857 = mul_add(t77, t542, mul_add(t433, t541, t429 * t540));
+        let t858 = mul_add(t78, t542, mul_add(t434, t541, t430 * t540));
+        let t859 = mul_add(t79, t542, mul_add(t435, t541, t431 * t540));
         let t860 = p.arm_panda_finger_joint1_inertia_zz * t859;
         let t861 = p.arm_panda_finger_joint2_inertia_zz * t859;
         let t862 = mul_add(
@@ -8010,12 +8010,12 @@ pub fn balance_terms(
             t859,
             mul_add(p.arm_panda_joint7_inertia_yz, t858, p.arm_panda_joint7_inertia_xz * t857),
         );
-        let t865 = mul_add(t127, t864, mul_add(t131, t863, t132 * t862));
-        let t866 = mul_add(t163, t864, mul_add(t167, t863, t168 * t862));
+        let t865 = mul_add(t431, t864, mul_add(t430, t863, t429 * t862));
+        let t866 = mul_add(t435, t864, mul_add(t434, t863, t433 * t862));
         let t867 = mul_add(t79, t864, mul_add(t78, t863, t77 * t862));
-        let t868 = mul_add(t77, t545, mul_add(t168, t544, t132 * t543));
-        let t869 = mul_add(t78, t545, mul_add(t167, t544, t131 * t543));
-        let t870 = mul_add(t79, t545, mul_add(t163, t544, t127 * t543));
+        let t868 = mul_add(t77, t545, mul_add(t433, t544, t429 * t543));
+        let t869 = mul_add(t78, t545, mul_add(t434, t544, t430 * t543));
+        let t870 = mul_add(t79, t545, mul_add(t435, t544, t431 * t543));
         let t871 = p.arm_panda_finger_joint1_inertia_zz * t870;
         let t872 = p.arm_panda_finger_joint2_inertia_zz * t870;
         let t873 = mul_add(
@@ -8036,31 +8036,31 @@ pub fn balance_terms(
         let t876 = t663 - t685;
         let t877 = t664 - t686;
         let t878 = t665 - t687;
-        let t879 = mul_add(t87, t542, mul_add(t173, t541, t137 * t540));
+        let t879 = mul_add(t87, t542, mul_add(t444, t541, t439 * t540));
         let t880 = p.arm_panda_finger_joint1_inertia_xx * t879;
         let t881 = p.arm_panda_finger_joint2_inertia_xx * t879;
-        let t882 = mul_add(t88, t542, mul_add(t169, t541, t133 * t540));
+        let t882 = mul_add(t88, t542, mul_add(t445, t541, t440 * t540));
         let t883 = p.arm_panda_finger_joint1_inertia_yy * t882;
         let t884 = p.arm_panda_finger_joint2_inertia_yy * t882;
-        let t885 = mul_add(t127, t860, mul_add(t133, t883, t137 * t880));
-        let t886 = mul_add(t163, t860, mul_add(t169, t883, t173 * t880));
+        let t885 = mul_add(t431, t860, mul_add(t440, t883, t439 * t880));
+        let t886 = mul_add(t435, t860, mul_add(t445, t883, t444 * t880));
         let t887 = mul_add(t79, t860, mul_add(t88, t883, t87 * t880));
-        let t888 = mul_add(t87, t545, mul_add(t173, t544, t137 * t543));
+        let t888 = mul_add(t87, t545, mul_add(t444, t544, t439 * t543));
         let t889 = p.arm_panda_finger_joint1_inertia_xx * t888;
         let t890 = p.arm_panda_finger_joint2_inertia_xx * t888;
-        let t891 = mul_add(t88, t545, mul_add(t169, t544, t133 * t543));
+        let t891 = mul_add(t88, t545, mul_add(t445, t544, t440 * t543));
         let t892 = p.arm_panda_finger_joint1_inertia_yy * t891;
         let t893 = p.arm_panda_finger_joint2_inertia_yy * t891;
         let t894 = t453 - t685;
         let t895 = t454 - t686;
         let t896 = t92 - t687;
-        let t897 = mul_add(t127, t861, mul_add(t133, t884, t137 * t881));
-        let t898 = mul_add(t163, t861, mul_add(t169, t884, t173 * t881));
+        let t897 = mul_add(t431, t861, mul_add(t440, t884, t439 * t881));
+        let t898 = mul_add(t435, t861, mul_add(t445, t884, t444 * t881));
         let t899 = mul_add(t79, t861, mul_add(t88, t884, t87 * t881));
         let t900 = t457 - t685;
         let t901 = t458 - t686;
-        momentum_jacobian[2][13] = mul_add(t895, -t134, t894 * t170)
-            + mul_add(t901, t135, -t900 * t171);
+        momentum_jacobian[2][13] = mul_add(t895, -t441, t894 * t446)
+            + mul_add(t901, t442, -t900 * t447);
         momentum_bias[2] = mul_add(t8, -t726, mul_add(t7, t729, s_roll * t727))
             + mul_add(t463, -t723, t462 * t724) + mul_add(t745, t7, mul_add(t15, t744, t14 * t743))
             + mul_add(t463, -t738, t462 * t739)
@@ -8123,13 +8123,13 @@ pub fn balance_terms(
                     + mul_add(t541, -t897, t540 * t898),
             );
         let t902 = t98 - t687;
-        momentum_jacobian[0][13] = mul_add(t896, -t170, t895 * t94)
-            + mul_add(t902, t171, -t901 * t100);
-        momentum_jacobian[1][13] = mul_add(t894, -t94, t896 * t134)
-            + mul_add(t900, t100, -t902 * t135);
+        momentum_jacobian[0][13] = mul_add(t896, -t446, t895 * t94)
+            + mul_add(t902, t447, -t901 * t100);
+        momentum_jacobian[1][13] = mul_add(t894, -t94, t896 * t441)
+            + mul_add(t900, t100, -t902 * t442);
         momentum_bias[0] = mul_add(t3, -t727, mul_add(t10, t729, t9 * t726))
             + mul_add(t464, -t724, t463 * t725)
-            + mul_add(t10, t745, mul_add(t102, t744, t103 * t743))
+            + mul_add(t10, t745, mul_add(t362, t744, t361 * t743))
             + mul_add(t464, -t739, t463 * t740)
             + mul_add(
                 p.arm_panda_joint1_mass,
@@ -8137,23 +8137,23 @@ pub fn balance_terms(
                 mul_add(
                     p.arm_base_mass,
                     mul_add(t571, -t748, t572 * t747),
-                    mul_add(t10, t763, mul_add(t104, t762, t107 * t761)),
+                    mul_add(t10, t763, mul_add(t370, t762, t369 * t761)),
                 )
                     + mul_add(t482, -t756, t481 * t757),
             )
             + (mul_add(
                     p.arm_panda_joint2_mass,
                     mul_add(t598, -t784, t599 * t783),
-                    mul_add(t105, t781, mul_add(t108, t780, t112 * t779))
+                    mul_add(t378, t781, mul_add(t376, t780, t375 * t779))
                         + mul_add(t488, -t774, t487 * t775),
                 )
-                    + mul_add(t110, t799, mul_add(t113, t798, t116 * t797)))
+                    + mul_add(t388, t799, mul_add(t387, t798, t385 * t797)))
             + (mul_add(
                     p.arm_panda_joint3_mass,
                     mul_add(t616, -t802, t617 * t801),
                     mul_add(t500, -t792, t499 * t793),
                 )
-                    + mul_add(t114, t817, mul_add(t118, t816, t121 * t815))
+                    + mul_add(t399, t817, mul_add(t398, t816, t397 * t815))
                     + mul_add(t512, -t810, t511 * t811))
             + mul_add(
                 p.arm_panda_joint5_mass,
@@ -8161,23 +8161,23 @@ pub fn balance_terms(
                 mul_add(
                     p.arm_panda_joint4_mass,
                     mul_add(t628, -t820, t629 * t819),
-                    mul_add(t119, t835, mul_add(t122, t834, t125 * t833)),
+                    mul_add(t409, t835, mul_add(t408, t834, t407 * t833)),
                 )
                     + mul_add(t524, -t828, t523 * t829),
             )
             + (mul_add(
                     p.arm_panda_joint6_mass,
                     mul_add(t658, -t856, t659 * t855),
-                    mul_add(t123, t853, mul_add(t126, t852, t129 * t851))
+                    mul_add(t422, t853, mul_add(t421, t852, t419 * t851))
                         + mul_add(t530, -t846, t529 * t847),
                 )
-                    + mul_add(t127, t875, mul_add(t131, t874, t132 * t873)))
+                    + mul_add(t431, t875, mul_add(t430, t874, t429 * t873)))
             + (mul_add(
                     p.arm_panda_joint7_mass,
                     mul_add(t670, -t878, t671 * t877),
                     mul_add(t542, -t866, t541 * t867),
                 )
-                    + mul_add(t127, t871, mul_add(t133, t892, t137 * t889))
+                    + mul_add(t431, t871, mul_add(t440, t892, t439 * t889))
                     + mul_add(t542, -t886, t541 * t887))
             + mul_add(
                 p.arm_panda_finger_joint2_mass,
@@ -8185,13 +8185,13 @@ pub fn balance_terms(
                 mul_add(
                     p.arm_panda_finger_joint1_mass,
                     mul_add(t553, -t896, t554 * t895),
-                    mul_add(t127, t872, mul_add(t133, t893, t137 * t890)),
+                    mul_add(t431, t872, mul_add(t440, t893, t439 * t890)),
                 )
                     + mul_add(t542, -t898, t541 * t899),
             );
         momentum_bias[1] = mul_add(t12, t729, mul_add(t2, t727, t11 * t726))
             + mul_add(t462, -t725, t464 * t723)
-            + mul_add(t12, t745, mul_add(t138, t744, t139 * t743))
+            + mul_add(t12, t745, mul_add(t364, t744, t363 * t743))
             + mul_add(t462, -t740, t464 * t738)
             + mul_add(
                 p.arm_panda_joint1_mass,
@@ -8199,23 +8199,23 @@ pub fn balance_terms(
                 mul_add(
                     p.arm_base_mass,
                     mul_add(t572, -t746, t570 * t748),
-                    mul_add(t12, t763, mul_add(t140, t762, t143 * t761)),
+                    mul_add(t12, t763, mul_add(t372, t762, t371 * t761)),
                 )
                     + mul_add(t480, -t757, t482 * t755),
             )
             + (mul_add(
                     p.arm_panda_joint2_mass,
                     mul_add(t599, -t782, t597 * t784),
-                    mul_add(t141, t781, mul_add(t144, t780, t148 * t779))
+                    mul_add(t383, t781, mul_add(t381, t780, t380 * t779))
                         + mul_add(t486, -t775, t488 * t773),
                 )
-                    + mul_add(t146, t799, mul_add(t149, t798, t152 * t797)))
+                    + mul_add(t393, t799, mul_add(t392, t798, t390 * t797)))
             + (mul_add(
                     p.arm_panda_joint3_mass,
                     mul_add(t617, -t800, t615 * t802),
                     mul_add(t498, -t793, t500 * t791),
                 )
-                    + mul_add(t150, t817, mul_add(t154, t816, t157 * t815))
+                    + mul_add(t403, t817, mul_add(t402, t816, t401 * t815))
                     + mul_add(t510, -t811, t512 * t809))
             + mul_add(
                 p.arm_panda_joint5_mass,
@@ -8223,23 +8223,23 @@ pub fn balance_terms(
                 mul_add(
                     p.arm_panda_joint4_mass,
                     mul_add(t629, -t818, t627 * t820),
-                    mul_add(t155, t835, mul_add(t158, t834, t161 * t833)),
+                    mul_add(t413, t835, mul_add(t412, t834, t411 * t833)),
                 )
                     + mul_add(t522, -t829, t524 * t827),
             )
             + (mul_add(
                     p.arm_panda_joint6_mass,
                     mul_add(t659, -t854, t657 * t856),
-                    mul_add(t159, t853, mul_add(t162, t852, t165 * t851))
+                    mul_add(t427, t853, mul_add(t426, t852, t424 * t851))
                         + mul_add(t528, -t847, t530 * t845),
                 )
-                    + mul_add(t163, t875, mul_add(t167, t874, t168 * t873)))
+                    + mul_add(t435, t875, mul_add(t434, t874, t433 * t873)))
             + (mul_add(
                     p.arm_panda_joint7_mass,
                     mul_add(t671, -t876, t669 * t878),
                     mul_add(t540, -t867, t542 * t865),
                 )
-                    + mul_add(t163, t871, mul_add(t169, t892, t173 * t889))
+                    + mul_add(t435, t871, mul_add(t445, t892, t444 * t889))
                     + mul_add(t540, -t887, t542 * t885))
             + mul_add(
                 p.arm_panda_finger_joint2_mass,
@@ -8247,136 +8247,136 @@ pub fn balance_terms(
                 mul_add(
                     p.arm_panda_finger_joint1_mass,
                     mul_add(t554, -t894, t552 * t896),
-                    mul_add(t163, t872, mul_add(t169, t893, t173 * t890)),
+                    mul_add(t435, t872, mul_add(t445, t893, t444 * t890)),
                 )
                     + mul_add(t540, -t899, t542 * t897),
             );
-        let t903 = t392 * t3;
-        let t904 = t392 * t2;
+        let t903 = t320 * t3;
+        let t904 = t320 * t2;
         let t905 = mul_add(
             s_yaw,
-            -(mul_add(t409, t5, t429) - t903),
-            c_yaw * mul_add(t409, -t4, t431 + t904),
+            -(mul_add(t337, t5, t357) - t903),
+            c_yaw * mul_add(t337, -t4, t359 + t904),
         );
-        momentum_jacobian[0][4] = mul_add(t412, -t3, mul_add(t417, t5, c_yaw * t416))
-            + mul_add(t732, t422, t731 * t905);
-        momentum_jacobian[1][4] = mul_add(t417, -t4, mul_add(t412, t2, s_yaw * t416))
-            + mul_add(t730, -t905, t732 * t423);
-        let t906 = mul_add(t10, t404, mul_add(t9, t403, -t903));
-        let t907 = mul_add(t12, t404, mul_add(t11, t403, t904));
-        let t908 = mul_add(t403, -t8, mul_add(t404, t7, t420));
+        momentum_jacobian[0][4] = mul_add(t340, -t3, mul_add(t345, t5, c_yaw * t344))
+            + mul_add(t732, t350, t731 * t905);
+        momentum_jacobian[1][4] = mul_add(t345, -t4, mul_add(t340, t2, s_yaw * t344))
+            + mul_add(t730, -t905, t732 * t351);
+        let t906 = mul_add(t10, t332, mul_add(t9, t331, -t903));
+        let t907 = mul_add(t12, t332, mul_add(t11, t331, t904));
+        let t908 = mul_add(t331, -t8, mul_add(t332, t7, t348));
         let t909 = mul_add(s_roll, -t907, t908 * t2);
         let t910 = mul_add(t908, t3, s_roll * t906);
-        momentum_jacobian[2][5] = mul_add(t400, -t8, mul_add(t402, t7, t427))
+        momentum_jacobian[2][5] = mul_add(t328, -t8, mul_add(t330, t7, t355))
             + mul_add(t731, -t909, t730 * t910);
         let t911 = mul_add(t907, -t3, -t906 * t2);
-        momentum_jacobian[0][5] = mul_add(t406, -t3, mul_add(t10, t402, t9 * t400))
+        momentum_jacobian[0][5] = mul_add(t334, -t3, mul_add(t10, t330, t9 * t328))
             + mul_add(t732, -t910, t731 * t911);
-        momentum_jacobian[1][5] = mul_add(t12, t402, mul_add(t406, t2, t11 * t400))
+        momentum_jacobian[1][5] = mul_add(t12, t330, mul_add(t334, t2, t11 * t328))
             + mul_add(t730, -t911, t732 * t909);
-        let t912 = mul_add(t10, t373, mul_add(t104, t372, t107 * t371));
-        let t913 = mul_add(t12, t373, mul_add(t140, t372, t143 * t371));
-        let t914 = mul_add(t373, t7, mul_add(t26, t372, t25 * t371));
-        let t915 = t437 - t685;
-        let t916 = t438 - t686;
+        let t912 = mul_add(t10, t301, mul_add(t300, t370, t299 * t369));
+        let t913 = mul_add(t12, t301, mul_add(t300, t372, t299 * t371));
+        let t914 = mul_add(t301, t7, mul_add(t26, t300, t25 * t299));
+        let t915 = t373 - t685;
+        let t916 = t374 - t686;
         let t917 = t28 - t687;
         let t918 = mul_add(t913, -t7, t12 * t914);
         let t919 = mul_add(t10, -t914, t912 * t7);
-        momentum_jacobian[2][6] = mul_add(t368, t7, mul_add(t26, t367, t25 * t365))
+        momentum_jacobian[2][6] = mul_add(t296, t7, mul_add(t26, t295, t25 * t293))
             + mul_add(t916, -t918, t915 * t919);
         let t920 = mul_add(t12, -t912, t10 * t913);
-        momentum_jacobian[0][6] = mul_add(t10, t368, mul_add(t104, t367, t107 * t365))
+        momentum_jacobian[0][6] = mul_add(t10, t296, mul_add(t295, t370, t293 * t369))
             + mul_add(t917, -t919, t916 * t920);
-        momentum_jacobian[1][6] = mul_add(t12, t368, mul_add(t140, t367, t143 * t365))
+        momentum_jacobian[1][6] = mul_add(t12, t296, mul_add(t295, t372, t293 * t371))
             + mul_add(t915, -t920, t917 * t918);
-        let t921 = mul_add(t105, t352, mul_add(t108, t350, t112 * t348));
-        let t922 = mul_add(t141, t352, mul_add(t144, t350, t148 * t348));
-        let t923 = mul_add(t34, t352, mul_add(t33, t350, t32 * t348));
-        let t924 = mul_add(t34, -t922, t141 * t923);
-        let t925 = mul_add(t105, -t923, t34 * t921);
-        momentum_jacobian[2][7] = mul_add(t34, t347, mul_add(t33, t345, t32 * t341))
+        let t921 = mul_add(t280, t378, mul_add(t278, t376, t276 * t375));
+        let t922 = mul_add(t280, t383, mul_add(t278, t381, t276 * t380));
+        let t923 = mul_add(t34, t280, mul_add(t33, t278, t32 * t276));
+        let t924 = mul_add(t34, -t922, t383 * t923);
+        let t925 = mul_add(t378, -t923, t34 * t921);
+        momentum_jacobian[2][7] = mul_add(t34, t275, mul_add(t33, t273, t32 * t269))
             + mul_add(t916, -t924, t915 * t925);
-        let t926 = mul_add(t141, -t921, t105 * t922);
-        momentum_jacobian[0][7] = mul_add(t105, t347, mul_add(t108, t345, t112 * t341))
+        let t926 = mul_add(t383, -t921, t378 * t922);
+        momentum_jacobian[0][7] = mul_add(t275, t378, mul_add(t273, t376, t269 * t375))
             + mul_add(t917, -t925, t916 * t926);
-        momentum_jacobian[1][7] = mul_add(t141, t347, mul_add(t144, t345, t148 * t341))
+        momentum_jacobian[1][7] = mul_add(t275, t383, mul_add(t273, t381, t269 * t380))
             + mul_add(t915, -t926, t917 * t924);
-        let t927 = mul_add(t110, t323, mul_add(t113, t321, t116 * t319));
-        let t928 = mul_add(t146, t323, mul_add(t149, t321, t152 * t319));
-        let t929 = mul_add(t42, t323, mul_add(t41, t321, t40 * t319));
-        let t930 = t439 - t685;
-        let t931 = t440 - t686;
+        let t927 = mul_add(t251, t388, mul_add(t249, t387, t247 * t385));
+        let t928 = mul_add(t251, t393, mul_add(t249, t392, t247 * t390));
+        let t929 = mul_add(t42, t251, mul_add(t41, t249, t40 * t247));
+        let t930 = t395 - t685;
+        let t931 = t396 - t686;
         let t932 = t44 - t687;
-        let t933 = mul_add(t42, -t928, t146 * t929);
-        let t934 = mul_add(t110, -t929, t42 * t927);
-        momentum_jacobian[2][8] = mul_add(t42, t316, mul_add(t41, t314, t40 * t310))
+        let t933 = mul_add(t42, -t928, t393 * t929);
+        let t934 = mul_add(t388, -t929, t42 * t927);
+        momentum_jacobian[2][8] = mul_add(t42, t244, mul_add(t41, t242, t40 * t238))
             + mul_add(t931, -t933, t930 * t934);
-        let t935 = mul_add(t146, -t927, t110 * t928);
-        momentum_jacobian[0][8] = mul_add(t110, t316, mul_add(t113, t314, t116 * t310))
+        let t935 = mul_add(t393, -t927, t388 * t928);
+        momentum_jacobian[0][8] = mul_add(t244, t388, mul_add(t242, t387, t238 * t385))
             + mul_add(t932, -t934, t931 * t935);
-        momentum_jacobian[1][8] = mul_add(t146, t316, mul_add(t149, t314, t152 * t310))
+        momentum_jacobian[1][8] = mul_add(t244, t393, mul_add(t242, t392, t238 * t390))
             + mul_add(t930, -t935, t932 * t933);
-        let t936 = mul_add(t114, t292, mul_add(t118, t290, t121 * t288));
-        let t937 = mul_add(t150, t292, mul_add(t154, t290, t157 * t288));
-        let t938 = mul_add(t52, t292, mul_add(t51, t290, t50 * t288));
-        let t939 = t441 - t685;
-        let t940 = t442 - t686;
+        let t936 = mul_add(t220, t399, mul_add(t218, t398, t216 * t397));
+        let t937 = mul_add(t220, t403, mul_add(t218, t402, t216 * t401));
+        let t938 = mul_add(t52, t220, mul_add(t51, t218, t50 * t216));
+        let t939 = t405 - t685;
+        let t940 = t406 - t686;
         let t941 = t54 - t687;
-        let t942 = mul_add(t52, -t937, t150 * t938);
-        let t943 = mul_add(t114, -t938, t52 * t936);
-        momentum_jacobian[2][9] = mul_add(t52, t285, mul_add(t51, t283, t50 * t279))
+        let t942 = mul_add(t52, -t937, t403 * t938);
+        let t943 = mul_add(t399, -t938, t52 * t936);
+        momentum_jacobian[2][9] = mul_add(t52, t213, mul_add(t51, t211, t50 * t207))
             + mul_add(t940, -t942, t939 * t943);
-        let t944 = mul_add(t150, -t936, t114 * t937);
-        momentum_jacobian[0][9] = mul_add(t114, t285, mul_add(t118, t283, t121 * t279))
+        let t944 = mul_add(t403, -t936, t399 * t937);
+        momentum_jacobian[0][9] = mul_add(t213, t399, mul_add(t211, t398, t207 * t397))
             + mul_add(t941, -t943, t940 * t944);
-        momentum_jacobian[1][9] = mul_add(t150, t285, mul_add(t154, t283, t157 * t279))
+        momentum_jacobian[1][9] = mul_add(t213, t403, mul_add(t211, t402, t207 * t401))
             + mul_add(t939, -t944, t941 * t942);
-        let t945 = mul_add(t119, t259, mul_add(t122, t257, t125 * t255));
-        let t946 = mul_add(t155, t259, mul_add(t158, t257, t161 * t255));
-        let t947 = mul_add(t61, t259, mul_add(t60, t257, t59 * t255));
-        let t948 = t445 - t685;
-        let t949 = t446 - t686;
+        let t945 = mul_add(t187, t409, mul_add(t185, t408, t183 * t407));
+        let t946 = mul_add(t187, t413, mul_add(t185, t412, t183 * t411));
+        let t947 = mul_add(t61, t187, mul_add(t60, t185, t59 * t183));
+        let t948 = t417 - t685;
+        let t949 = t418 - t686;
         let t950 = t64 - t687;
-        let t951 = mul_add(t61, -t946, t155 * t947);
-        let t952 = mul_add(t119, -t947, t61 * t945);
-        momentum_jacobian[2][10] = mul_add(t61, t252, mul_add(t60, t250, t59 * t246))
+        let t951 = mul_add(t61, -t946, t413 * t947);
+        let t952 = mul_add(t409, -t947, t61 * t945);
+        momentum_jacobian[2][10] = mul_add(t61, t180, mul_add(t60, t178, t59 * t174))
             + mul_add(t949, -t951, t948 * t952);
-        let t953 = mul_add(t155, -t945, t119 * t946);
-        momentum_jacobian[0][10] = mul_add(t119, t252, mul_add(t122, t250, t125 * t246))
+        let t953 = mul_add(t413, -t945, t409 * t946);
+        momentum_jacobian[0][10] = mul_add(t180, t409, mul_add(t178, t408, t174 * t407))
             + mul_add(t950, -t952, t949 * t953);
-        momentum_jacobian[1][10] = mul_add(t155, t252, mul_add(t158, t250, t161 * t246))
+        momentum_jacobian[1][10] = mul_add(t180, t413, mul_add(t178, t412, t174 * t411))
             + mul_add(t948, -t953, t950 * t951);
-        let t954 = mul_add(t123, t232, mul_add(t126, t230, t129 * t228));
-        let t955 = mul_add(t159, t232, mul_add(t162, t230, t165 * t228));
-        let t956 = mul_add(t71, t232, mul_add(t70, t230, t69 * t228));
-        let t957 = mul_add(t71, -t955, t159 * t956);
-        let t958 = mul_add(t123, -t956, t71 * t954);
-        momentum_jacobian[2][11] = mul_add(t71, t227, mul_add(t70, t225, t69 * t221))
+        let t954 = mul_add(t160, t422, mul_add(t158, t421, t156 * t419));
+        let t955 = mul_add(t160, t427, mul_add(t158, t426, t156 * t424));
+        let t956 = mul_add(t71, t160, mul_add(t70, t158, t69 * t156));
+        let t957 = mul_add(t71, -t955, t427 * t956);
+        let t958 = mul_add(t422, -t956, t71 * t954);
+        momentum_jacobian[2][11] = mul_add(t71, t155, mul_add(t70, t153, t69 * t149))
             + mul_add(t949, -t957, t948 * t958);
-        let t959 = mul_add(t159, -t954, t123 * t955);
-        momentum_jacobian[0][11] = mul_add(t123, t227, mul_add(t126, t225, t129 * t221))
+        let t959 = mul_add(t427, -t954, t422 * t955);
+        momentum_jacobian[0][11] = mul_add(t155, t422, mul_add(t153, t421, t149 * t419))
             + mul_add(t950, -t958, t949 * t959);
-        momentum_jacobian[1][11] = mul_add(t159, t227, mul_add(t162, t225, t165 * t221))
+        momentum_jacobian[1][11] = mul_add(t155, t427, mul_add(t153, t426, t149 * t424))
             + mul_add(t948, -t959, t950 * t957);
-        let t960 = mul_add(t127, t203, mul_add(t131, t201, t132 * t199));
-        let t961 = mul_add(t163, t203, mul_add(t167, t201, t168 * t199));
-        let t962 = mul_add(t79, t203, mul_add(t78, t201, t77 * t199));
-        let t963 = t447 - t685;
-        let t964 = t448 - t686;
+        let t960 = mul_add(t131, t431, mul_add(t129, t430, t127 * t429));
+        let t961 = mul_add(t131, t435, mul_add(t129, t434, t127 * t433));
+        let t962 = mul_add(t79, t131, mul_add(t78, t129, t77 * t127));
+        let t963 = t437 - t685;
+        let t964 = t438 - t686;
         (
-            t77, t78, t79, t81, t127, t131, t132, t163, t167, t168, t190, t194, t196, t687, t960,
+            t77, t78, t79, t81, t118, t122, t124, t429, t430, t431, t433, t434, t435, t687, t960,
             t961, t962, t963, t964,
         )
     };
     let t965 = t81 - t687;
-    let t966 = mul_add(t79, -t961, t163 * t962);
-    let t967 = mul_add(t127, -t962, t79 * t960);
-    momentum_jacobian[2][12] = mul_add(t79, t196, mul_add(t78, t194, t77 * t190))
+    let t966 = mul_add(t79, -t961, t435 * t962);
+    let t967 = mul_add(t431, -t962, t79 * t960);
+    momentum_jacobian[2][12] = mul_add(t79, t124, mul_add(t78, t122, t77 * t118))
         + mul_add(t964, -t966, t963 * t967);
-    let t968 = mul_add(t163, -t960, t127 * t961);
-    momentum_jacobian[0][12] = mul_add(t127, t196, mul_add(t131, t194, t132 * t190))
+    let t968 = mul_add(t435, -t960, t431 * t961);
+    momentum_jacobian[0][12] = mul_add(t124, t431, mul_add(t122, t430, t118 * t429))
         + mul_add(t965, -t967, t964 * t968);
-    momentum_jacobian[1][12] = mul_add(t163, t196, mul_add(t167, t194, t168 * t190))
+    momentum_jacobian[1][12] = mul_add(t124, t435, mul_add(t122, t434, t118 * t433))
         + mul_add(t963, -t968, t965 * t966);
 }
 

@@ -17,7 +17,7 @@
 //   forward_dynamics             1784 add  2244 mul  15 div  24 sin/cos
 //   forward_dynamics_and_factor  1784 add  2244 mul  15 div  24 sin/cos
 //   suspension                     30 add    40 mul   0 div   4 sin/cos
-// Content sha256: ebd75d453a6c0fff78917746682879c1ea0f8134dd414524bc73a3a4b67c6295
+// Content sha256: edddb5c553cab99e793eb6d8c5f9928a5cad3dce782ef23ada140e6bc180fbf3
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -203,723 +203,621 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t69 = p.arm_i_j_mass * p.arm_i_j_com_x;
     let t70 = p.arm_i_j_mass * p.arm_i_j_com_y;
     let t71 = p.arm_i_j_mass * p.arm_i_j_com_z;
-    let t72 = mul_add(s_arm_a_j, -t14, -c_arm_a_j * t15);
-    let t73 = mul_add(s_arm_a_j, -t15, c_arm_a_j * t14);
-    let h_2_6 = mul_add(s_ang_b, t73, -t72 * t8);
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let t74 = mul_add(t72, t9, c_ang_b * t73);
-    let h_0_6 = mul_add(s_ang_a, -t74, t72 * t2);
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_1_6 = mul_add(t72, t3, c_ang_a * t74);
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let t75 = p.arm_a_mount_x * t73;
-    let t76 = p.arm_a_j_com_z * t15;
-    let t77 = p.arm_a_j_com_z * t14;
-    let t78 = mul_add(s_arm_b_j, -t23, -c_arm_b_j * t21);
-    let t79 = mul_add(c_arm_b_j, t23, -s_arm_b_j * t21);
-    let t80 = mul_add(c_ang_c, t79, s_ang_c * t78);
-    let t81 = mul_add(s_ang_c, -t79, c_ang_c * t78);
-    let h_0_7 = mul_add(t81, t1, c_ang_a * t80);
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_1_7 = mul_add(s_ang_a, t80, -t81 * t0);
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_2_7 = c_ang_b * t81;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let t82 = p.arm_b_j_com_z * t22;
-    let t83 = p.arm_b_j_com_x * t22;
-    let t84 = p.arm_b_j_origin_z * t79;
-    let t85 = mul_add(s_arm_c_j, -t30, c_arm_c_j * t29);
-    let t86 = mul_add(s_arm_c_j, -t29, -c_arm_c_j * t30);
-    let h_2_8 = mul_add(s_ang_b, t86, t85 * t4);
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let t87 = mul_add(t85, -t5, c_ang_b * t86);
-    let h_0_8 = mul_add(s_ang_a, -t87, t85 * t6);
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_1_8 = mul_add(t85, t7, c_ang_a * t87);
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let t88 = p.arm_c_j_com_z * t28;
-    let t89 = p.arm_c_j_com_y * t28;
-    let t90 = p.arm_c_mount_y * t85;
-    let t91 = mul_add(s_arm_d_j, -t35, -c_arm_d_j * t36);
-    let t92 = mul_add(s_arm_d_j, -t36, c_arm_d_j * t35);
-    let h_2_9 = mul_add(s_ang_b, t92, -t91 * t8);
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let t93 = mul_add(t91, t9, c_ang_b * t92);
-    let h_0_9 = mul_add(s_ang_a, -t93, t91 * t2);
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_1_9 = mul_add(t91, t3, c_ang_a * t93);
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let t94 = p.arm_d_mount_x * t92;
-    let t95 = p.arm_d_j_com_z * t36;
-    let t96 = p.arm_d_j_com_z * t35;
-    let t97 = mul_add(s_arm_e_j, -t43, -c_arm_e_j * t41);
-    let t98 = mul_add(c_arm_e_j, t43, -s_arm_e_j * t41);
-    let t99 = mul_add(c_ang_c, t98, s_ang_c * t97);
-    let t100 = mul_add(s_ang_c, -t98, c_ang_c * t97);
-    let h_0_10 = mul_add(t100, t1, c_ang_a * t99);
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_1_10 = mul_add(s_ang_a, t99, -t100 * t0);
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_2_10 = c_ang_b * t100;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let t101 = p.arm_e_j_com_z * t42;
-    let t102 = p.arm_e_j_com_x * t42;
-    let t103 = p.arm_e_j_origin_z * t98;
-    let t104 = mul_add(s_arm_f_j, -t50, c_arm_f_j * t49);
-    let t105 = mul_add(s_arm_f_j, -t49, -c_arm_f_j * t50);
-    let h_2_11 = mul_add(s_ang_b, t105, t104 * t4);
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let t106 = mul_add(t104, -t5, c_ang_b * t105);
-    let h_0_11 = mul_add(s_ang_a, -t106, t104 * t6);
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_1_11 = mul_add(t104, t7, c_ang_a * t106);
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let t107 = p.arm_f_j_com_z * t48;
-    let t108 = p.arm_f_j_com_y * t48;
-    let t109 = p.arm_f_mount_y * t104;
-    let t110 = mul_add(s_arm_g_j, -t55, -c_arm_g_j * t56);
-    let t111 = mul_add(s_arm_g_j, -t56, c_arm_g_j * t55);
-    let h_2_12 = mul_add(s_ang_b, t111, -t110 * t8);
-    h[2][12] = h_2_12;
-    h[12][2] = h_2_12;
-    let t112 = mul_add(t110, t9, c_ang_b * t111);
-    let h_0_12 = mul_add(s_ang_a, -t112, t110 * t2);
-    h[0][12] = h_0_12;
-    h[12][0] = h_0_12;
-    let h_1_12 = mul_add(t110, t3, c_ang_a * t112);
-    h[1][12] = h_1_12;
-    h[12][1] = h_1_12;
-    let t113 = p.arm_g_mount_x * t111;
-    let t114 = p.arm_g_j_com_z * t56;
-    let t115 = p.arm_g_j_com_z * t55;
-    let t116 = mul_add(s_arm_h_j, -t64, -c_arm_h_j * t62);
-    let t117 = mul_add(c_arm_h_j, t64, -s_arm_h_j * t62);
-    let t118 = mul_add(c_ang_c, t117, s_ang_c * t116);
-    let t119 = mul_add(s_ang_c, -t117, c_ang_c * t116);
-    let h_0_13 = mul_add(t119, t1, c_ang_a * t118);
-    h[0][13] = h_0_13;
-    h[13][0] = h_0_13;
-    let h_1_13 = mul_add(s_ang_a, t118, -t119 * t0);
-    h[1][13] = h_1_13;
-    h[13][1] = h_1_13;
-    let h_2_13 = c_ang_b * t119;
-    h[2][13] = h_2_13;
-    h[13][2] = h_2_13;
-    let t120 = p.arm_h_j_com_z * t63;
-    let t121 = p.arm_h_j_com_x * t63;
-    let t122 = p.arm_h_j_origin_z * t117;
-    let t123 = mul_add(s_arm_i_j, -t71, c_arm_i_j * t70);
-    let t124 = mul_add(s_arm_i_j, -t70, -c_arm_i_j * t71);
-    let h_2_14 = mul_add(s_ang_b, t124, t123 * t4);
-    h[2][14] = h_2_14;
-    h[14][2] = h_2_14;
-    let t125 = mul_add(t123, -t5, c_ang_b * t124);
-    let h_0_14 = mul_add(s_ang_a, -t125, t123 * t6);
-    h[0][14] = h_0_14;
-    h[14][0] = h_0_14;
-    let h_1_14 = mul_add(t123, t7, c_ang_a * t125);
-    h[1][14] = h_1_14;
-    h[14][1] = h_1_14;
-    let t126 = p.arm_i_j_com_z * t69;
-    let t127 = p.arm_i_j_com_y * t69;
-    let t128 = p.arm_i_mount_y * t123;
-    let t129 = p.arm_a_j_mass * mul_add(
+    let t72 = p.arm_a_j_mass * mul_add(
         p.arm_a_j_com_z,
         p.arm_a_j_com_z,
         mul_add(p.arm_a_j_com_y, p.arm_a_j_com_y, p.arm_a_j_com_x * p.arm_a_j_com_x),
     );
-    let t130 = mul_add(p.arm_a_j_com_x, -t14, p.arm_a_j_inertia_xx) + t129;
-    let t131 = p.arm_a_j_com_y * t14;
-    let t132 = mul_add(p.arm_a_j_com_y, -t15, p.arm_a_j_inertia_yy) + t129;
-    let t133 = mul_add(p.arm_a_j_com_z, -t16, p.arm_a_j_inertia_zz + t129);
-    h[6][6] = t133;
-    let t134 = p.arm_b_j_mass * mul_add(
+    let t73 = mul_add(p.arm_a_j_com_x, -t14, p.arm_a_j_inertia_xx) + t72;
+    let t74 = p.arm_a_j_com_y * t14;
+    let t75 = p.arm_a_j_com_z * t14;
+    let t76 = mul_add(p.arm_a_j_com_y, -t15, p.arm_a_j_inertia_yy + t72);
+    let t77 = p.arm_a_j_com_z * t15;
+    let t78 = mul_add(p.arm_a_j_com_z, -t16, p.arm_a_j_inertia_zz + t72);
+    h[6][6] = t78;
+    let t79 = p.arm_b_j_mass * mul_add(
         p.arm_b_j_com_z,
         p.arm_b_j_com_z,
         mul_add(p.arm_b_j_com_y, p.arm_b_j_com_y, p.arm_b_j_com_x * p.arm_b_j_com_x),
     );
-    let t135 = mul_add(p.arm_b_j_com_x, -t21, p.arm_b_j_inertia_xx) + t134;
-    let t136 = p.arm_b_j_com_z * t21;
-    let t137 = mul_add(p.arm_b_j_com_y, -t22, p.arm_b_j_inertia_yy + t134);
-    h[7][7] = t137;
-    let t138 = mul_add(p.arm_b_j_com_z, -t23, p.arm_b_j_inertia_zz) + t134;
-    let t139 = p.arm_c_j_mass * mul_add(
+    let t80 = mul_add(p.arm_b_j_com_x, -t21, p.arm_b_j_inertia_xx) + t79;
+    let t81 = p.arm_b_j_com_x * t22;
+    let t82 = p.arm_b_j_com_z * t21;
+    let t83 = mul_add(p.arm_b_j_com_y, -t22, p.arm_b_j_inertia_yy + t79);
+    h[7][7] = t83;
+    let t84 = p.arm_b_j_com_z * t22;
+    let t85 = mul_add(p.arm_b_j_com_z, -t23, p.arm_b_j_inertia_zz + t79);
+    let t86 = p.arm_c_j_mass * mul_add(
         p.arm_c_j_com_z,
         p.arm_c_j_com_z,
         mul_add(p.arm_c_j_com_y, p.arm_c_j_com_y, p.arm_c_j_com_x * p.arm_c_j_com_x),
     );
-    let t140 = mul_add(p.arm_c_j_com_x, -t28, p.arm_c_j_inertia_xx) + t139;
-    h[8][8] = t140;
-    let t141 = mul_add(p.arm_c_j_com_y, -t29, p.arm_c_j_inertia_yy) + t139;
-    let t142 = p.arm_c_j_com_z * t29;
-    let t143 = mul_add(p.arm_c_j_com_z, -t30, p.arm_c_j_inertia_zz) + t139;
-    let t144 = p.arm_d_j_mass * mul_add(
+    let t87 = mul_add(p.arm_c_j_com_x, -t28, p.arm_c_j_inertia_xx) + t86;
+    h[8][8] = t87;
+    let t88 = p.arm_c_j_com_y * t28;
+    let t89 = p.arm_c_j_com_z * t28;
+    let t90 = mul_add(p.arm_c_j_com_y, -t29, p.arm_c_j_inertia_yy + t86);
+    let t91 = p.arm_c_j_com_z * t29;
+    let t92 = mul_add(p.arm_c_j_com_z, -t30, p.arm_c_j_inertia_zz + t86);
+    let t93 = p.arm_d_j_mass * mul_add(
         p.arm_d_j_com_z,
         p.arm_d_j_com_z,
         mul_add(p.arm_d_j_com_y, p.arm_d_j_com_y, p.arm_d_j_com_x * p.arm_d_j_com_x),
     );
-    let t145 = mul_add(p.arm_d_j_com_x, -t35, p.arm_d_j_inertia_xx) + t144;
-    let t146 = p.arm_d_j_com_y * t35;
-    let t147 = mul_add(p.arm_d_j_com_y, -t36, p.arm_d_j_inertia_yy) + t144;
-    let t148 = mul_add(p.arm_d_j_com_z, -t37, p.arm_d_j_inertia_zz + t144);
-    h[9][9] = t148;
-    let t149 = p.arm_e_j_mass * mul_add(
+    let t94 = mul_add(p.arm_d_j_com_x, -t35, p.arm_d_j_inertia_xx) + t93;
+    let t95 = p.arm_d_j_com_y * t35;
+    let t96 = p.arm_d_j_com_z * t35;
+    let t97 = mul_add(p.arm_d_j_com_y, -t36, p.arm_d_j_inertia_yy + t93);
+    let t98 = p.arm_d_j_com_z * t36;
+    let t99 = mul_add(p.arm_d_j_com_z, -t37, p.arm_d_j_inertia_zz + t93);
+    h[9][9] = t99;
+    let t100 = p.arm_e_j_mass * mul_add(
         p.arm_e_j_com_z,
         p.arm_e_j_com_z,
         mul_add(p.arm_e_j_com_y, p.arm_e_j_com_y, p.arm_e_j_com_x * p.arm_e_j_com_x),
     );
-    let t150 = mul_add(p.arm_e_j_com_x, -t41, p.arm_e_j_inertia_xx) + t149;
-    let t151 = p.arm_e_j_com_z * t41;
-    let t152 = mul_add(p.arm_e_j_com_y, -t42, p.arm_e_j_inertia_yy + t149);
-    h[10][10] = t152;
-    let t153 = mul_add(p.arm_e_j_com_z, -t43, p.arm_e_j_inertia_zz) + t149;
-    let t154 = p.arm_f_j_mass * mul_add(
+    let t101 = mul_add(p.arm_e_j_com_x, -t41, p.arm_e_j_inertia_xx) + t100;
+    let t102 = p.arm_e_j_com_x * t42;
+    let t103 = p.arm_e_j_com_z * t41;
+    let t104 = mul_add(p.arm_e_j_com_y, -t42, p.arm_e_j_inertia_yy + t100);
+    h[10][10] = t104;
+    let t105 = p.arm_e_j_com_z * t42;
+    let t106 = mul_add(p.arm_e_j_com_z, -t43, p.arm_e_j_inertia_zz + t100);
+    let t107 = p.arm_f_j_mass * mul_add(
         p.arm_f_j_com_z,
         p.arm_f_j_com_z,
         mul_add(p.arm_f_j_com_y, p.arm_f_j_com_y, p.arm_f_j_com_x * p.arm_f_j_com_x),
     );
-    let t155 = mul_add(p.arm_f_j_com_x, -t48, p.arm_f_j_inertia_xx) + t154;
-    h[11][11] = t155;
-    let t156 = mul_add(p.arm_f_j_com_y, -t49, p.arm_f_j_inertia_yy) + t154;
-    let t157 = p.arm_f_j_com_z * t49;
-    let t158 = mul_add(p.arm_f_j_com_z, -t50, p.arm_f_j_inertia_zz) + t154;
-    let t159 = p.arm_g_j_mass * mul_add(
+    let t108 = mul_add(p.arm_f_j_com_x, -t48, p.arm_f_j_inertia_xx) + t107;
+    h[11][11] = t108;
+    let t109 = p.arm_f_j_com_y * t48;
+    let t110 = p.arm_f_j_com_z * t48;
+    let t111 = mul_add(p.arm_f_j_com_y, -t49, p.arm_f_j_inertia_yy + t107);
+    let t112 = p.arm_f_j_com_z * t49;
+    let t113 = mul_add(p.arm_f_j_com_z, -t50, p.arm_f_j_inertia_zz + t107);
+    let t114 = p.arm_g_j_mass * mul_add(
         p.arm_g_j_com_z,
         p.arm_g_j_com_z,
         mul_add(p.arm_g_j_com_y, p.arm_g_j_com_y, p.arm_g_j_com_x * p.arm_g_j_com_x),
     );
-    let t160 = mul_add(p.arm_g_j_com_x, -t55, p.arm_g_j_inertia_xx) + t159;
-    let t161 = p.arm_g_j_com_y * t55;
-    let t162 = mul_add(p.arm_g_j_com_y, -t56, p.arm_g_j_inertia_yy) + t159;
-    let t163 = mul_add(p.arm_g_j_com_z, -t57, p.arm_g_j_inertia_zz + t159);
-    h[12][12] = t163;
-    let t164 = p.arm_h_j_mass * mul_add(
+    let t115 = mul_add(p.arm_g_j_com_x, -t55, p.arm_g_j_inertia_xx) + t114;
+    let t116 = p.arm_g_j_com_y * t55;
+    let t117 = p.arm_g_j_com_z * t55;
+    let t118 = mul_add(p.arm_g_j_com_y, -t56, p.arm_g_j_inertia_yy + t114);
+    let t119 = p.arm_g_j_com_z * t56;
+    let t120 = mul_add(p.arm_g_j_com_z, -t57, p.arm_g_j_inertia_zz + t114);
+    h[12][12] = t120;
+    let t121 = p.arm_h_j_mass * mul_add(
         p.arm_h_j_com_z,
         p.arm_h_j_com_z,
         mul_add(p.arm_h_j_com_y, p.arm_h_j_com_y, p.arm_h_j_com_x * p.arm_h_j_com_x),
     );
-    let t165 = mul_add(p.arm_h_j_com_x, -t62, p.arm_h_j_inertia_xx) + t164;
-    let t166 = p.arm_h_j_com_z * t62;
-    let t167 = mul_add(p.arm_h_j_com_y, -t63, p.arm_h_j_inertia_yy + t164);
-    h[13][13] = t167;
-    let t168 = mul_add(p.arm_h_j_com_z, -t64, p.arm_h_j_inertia_zz) + t164;
-    let t169 = p.arm_i_j_mass * mul_add(
+    let t122 = mul_add(p.arm_h_j_com_x, -t62, p.arm_h_j_inertia_xx) + t121;
+    let t123 = p.arm_h_j_com_x * t63;
+    let t124 = p.arm_h_j_com_z * t62;
+    let t125 = mul_add(p.arm_h_j_com_y, -t63, p.arm_h_j_inertia_yy + t121);
+    h[13][13] = t125;
+    let t126 = p.arm_h_j_com_z * t63;
+    let t127 = mul_add(p.arm_h_j_com_z, -t64, p.arm_h_j_inertia_zz + t121);
+    let t128 = p.arm_i_j_mass * mul_add(
         p.arm_i_j_com_z,
         p.arm_i_j_com_z,
         mul_add(p.arm_i_j_com_y, p.arm_i_j_com_y, p.arm_i_j_com_x * p.arm_i_j_com_x),
     );
-    let t170 = mul_add(p.arm_i_j_com_x, -t69, p.arm_i_j_inertia_xx) + t169;
-    h[14][14] = t170;
-    let t171 = mul_add(p.arm_i_j_com_y, -t70, p.arm_i_j_inertia_yy) + t169;
-    let t172 = p.arm_i_j_com_z * t70;
-    let t173 = mul_add(p.arm_i_j_com_z, -t71, p.arm_i_j_inertia_zz) + t169;
-    let t174 = -t124;
-    let t175 = mul_add(p.arm_i_mount_x, t123, -mul_add(s_arm_i_j, t126, -c_arm_i_j * t127));
-    let t176 = s_arm_i_j * t172;
-    let t177 = mul_add(c_arm_i_j, t171, t176);
-    let t178 = c_arm_i_j * t172;
-    let t179 = mul_add(s_arm_i_j, -t173, -t178);
-    let t180 = mul_add(s_arm_i_j, -t127, -c_arm_i_j * t126);
-    let t181 = mul_add(2.0 * p.arm_i_j_origin_z, t174, p.arm_i_j_origin_z * t68);
-    let t182 = t68 + t174;
-    let t183 = p.arm_i_mount_x * t69;
-    let t184 = p.arm_i_mount_z * t182;
-    let t185 = mul_add(
+    let t129 = mul_add(p.arm_i_j_com_x, -t69, p.arm_i_j_inertia_xx) + t128;
+    h[14][14] = t129;
+    let t130 = p.arm_i_j_com_y * t69;
+    let t131 = p.arm_i_j_com_z * t69;
+    let t132 = mul_add(p.arm_i_j_com_y, -t70, p.arm_i_j_inertia_yy + t128);
+    let t133 = p.arm_i_j_com_z * t70;
+    let t134 = mul_add(p.arm_i_j_com_z, -t71, p.arm_i_j_inertia_zz + t128);
+    let t135 = mul_add(s_arm_i_j, -t71, c_arm_i_j * t70);
+    let t136 = mul_add(c_arm_i_j, t71, s_arm_i_j * t70);
+    let t137 = s_arm_i_j * t133;
+    let t138 = mul_add(c_arm_i_j, t132, t137);
+    let t139 = c_arm_i_j * t133;
+    let t140 = mul_add(s_arm_i_j, -t134, -t139);
+    let t141 = mul_add(c_arm_i_j, -t131, -s_arm_i_j * t130);
+    let t142 = mul_add(2.0 * p.arm_i_j_origin_z, t136, p.arm_i_j_origin_z * t68);
+    let t143 = t136 + t68;
+    let t144 = p.arm_i_mount_x * t69;
+    let t145 = p.arm_i_mount_y * t135;
+    let t146 = p.arm_i_mount_z * t143;
+    let t147 = mul_add(
         2.0,
-        t128 + t183 + t184,
+        t144 + t145 + t146,
         p.arm_i_j_mass * mul_add(
             p.arm_i_mount_y,
             p.arm_i_mount_y,
             mul_add(p.arm_i_mount_x, p.arm_i_mount_x, t65),
         ),
     );
-    let t186 = -t116;
-    let t187 = s_arm_h_j * t166;
-    let t188 = mul_add(c_arm_h_j, t165, -t187);
-    let t189 = mul_add(c_arm_h_j, -t121, -s_arm_h_j * t120);
-    let t190 = c_arm_h_j * t166;
-    let t191 = mul_add(s_arm_h_j, t168, -t190);
-    let t192 = mul_add(s_arm_h_j, t121, -c_arm_h_j * t120);
-    let t193 = mul_add(2.0, t122, p.arm_h_j_origin_z * t61);
-    let t194 = t61 + t117;
-    let t195 = p.arm_h_mount_x * t186;
-    let t196 = p.arm_h_mount_y * t63;
-    let t197 = p.arm_h_mount_z * t194;
-    let t198 = mul_add(
+    let t148 = mul_add(p.arm_i_mount_x, -t135, mul_add(c_arm_i_j, -t130, s_arm_i_j * t131));
+    let t149 = mul_add(s_arm_h_j, t64, c_arm_h_j * t62);
+    let t150 = mul_add(s_arm_h_j, -t62, c_arm_h_j * t64);
+    let t151 = s_arm_h_j * t124;
+    let t152 = mul_add(c_arm_h_j, t122, -t151);
+    let t153 = mul_add(s_arm_h_j, -t126, -c_arm_h_j * t123);
+    let t154 = c_arm_h_j * t124;
+    let t155 = mul_add(s_arm_h_j, t127, -t154);
+    let t156 = mul_add(c_arm_h_j, -t126, s_arm_h_j * t123);
+    let t157 = p.arm_h_j_origin_z * t150;
+    let t158 = mul_add(2.0, t157, p.arm_h_j_origin_z * t61);
+    let t159 = t150 + t61;
+    let t160 = p.arm_h_mount_x * t149;
+    let t161 = p.arm_h_mount_y * t63;
+    let t162 = p.arm_h_mount_z * t159;
+    let t163 = mul_add(
         2.0,
-        t195 + t196 + t197,
+        t160 + t161 + t162,
         p.arm_h_j_mass * mul_add(
             p.arm_h_mount_y,
             p.arm_h_mount_y,
             mul_add(p.arm_h_mount_x, p.arm_h_mount_x, t58),
         ),
     );
-    let t199 = -t110;
-    let t200 = s_arm_g_j * t161;
-    let t201 = mul_add(c_arm_g_j, t160, t200);
-    let t202 = c_arm_g_j * t161;
-    let t203 = mul_add(s_arm_g_j, -t162, -t202);
-    let t204 = mul_add(s_arm_g_j, -t115, -c_arm_g_j * t114);
-    let t205 = mul_add(2.0 * p.arm_g_j_com_z, t54, p.arm_g_j_origin_z * t54);
-    let t206 = mul_add(
-        p.arm_g_mount_z,
-        t111,
-        -mul_add(-p.arm_g_j_origin_z, t111, mul_add(s_arm_g_j, t114, -c_arm_g_j * t115)),
-    );
-    let t207 = t57 + t54;
-    let t208 = p.arm_g_mount_y * t199;
-    let t209 = p.arm_g_mount_z * t207;
-    let t210 = mul_add(
+    let t164 = mul_add(s_arm_g_j, -t56, c_arm_g_j * t55);
+    let t165 = mul_add(c_arm_g_j, t56, s_arm_g_j * t55);
+    let t166 = s_arm_g_j * t116;
+    let t167 = mul_add(c_arm_g_j, t115, t166);
+    let t168 = c_arm_g_j * t116;
+    let t169 = mul_add(s_arm_g_j, -t118, -t168);
+    let t170 = mul_add(c_arm_g_j, -t119, -s_arm_g_j * t117);
+    let t171 = mul_add(2.0 * p.arm_g_j_com_z, t54, p.arm_g_j_origin_z * t54);
+    let t172 = t57 + t54;
+    let t173 = p.arm_g_mount_x * t164;
+    let t174 = p.arm_g_mount_y * t165;
+    let t175 = p.arm_g_mount_z * t172;
+    let t176 = mul_add(
         2.0,
-        t113 + t208 + t209,
+        t173 + t174 + t175,
         p.arm_g_j_mass * mul_add(
             p.arm_g_mount_y,
             p.arm_g_mount_y,
             mul_add(p.arm_g_mount_x, p.arm_g_mount_x, t51),
         ),
     );
-    let t211 = -t105;
-    let t212 = mul_add(p.arm_f_mount_x, t104, -mul_add(s_arm_f_j, t107, -c_arm_f_j * t108));
-    let t213 = s_arm_f_j * t157;
-    let t214 = mul_add(c_arm_f_j, t156, t213);
-    let t215 = c_arm_f_j * t157;
-    let t216 = mul_add(s_arm_f_j, -t158, -t215);
-    let t217 = mul_add(s_arm_f_j, -t108, -c_arm_f_j * t107);
-    let t218 = mul_add(2.0 * p.arm_f_j_origin_z, t211, p.arm_f_j_origin_z * t47);
-    let t219 = t47 + t211;
-    let t220 = p.arm_f_mount_x * t48;
-    let t221 = p.arm_f_mount_z * t219;
-    let t222 = mul_add(
+    let t177 = mul_add(
+        p.arm_g_mount_z,
+        -t164,
+        mul_add(p.arm_g_j_origin_z, -t164, mul_add(c_arm_g_j, -t117, s_arm_g_j * t119)),
+    );
+    let t178 = mul_add(s_arm_f_j, -t50, c_arm_f_j * t49);
+    let t179 = mul_add(c_arm_f_j, t50, s_arm_f_j * t49);
+    let t180 = s_arm_f_j * t112;
+    let t181 = mul_add(c_arm_f_j, t111, t180);
+    let t182 = c_arm_f_j * t112;
+    let t183 = mul_add(s_arm_f_j, -t113, -t182);
+    let t184 = mul_add(c_arm_f_j, -t110, -s_arm_f_j * t109);
+    let t185 = mul_add(2.0 * p.arm_f_j_origin_z, t179, p.arm_f_j_origin_z * t47);
+    let t186 = t179 + t47;
+    let t187 = p.arm_f_mount_x * t48;
+    let t188 = p.arm_f_mount_y * t178;
+    let t189 = p.arm_f_mount_z * t186;
+    let t190 = mul_add(
         2.0,
-        t109 + t220 + t221,
+        t187 + t188 + t189,
         p.arm_f_j_mass * mul_add(
             p.arm_f_mount_y,
             p.arm_f_mount_y,
             mul_add(p.arm_f_mount_x, p.arm_f_mount_x, t44),
         ),
     );
-    let t223 = -t97;
-    let t224 = s_arm_e_j * t151;
-    let t225 = mul_add(c_arm_e_j, t150, -t224);
-    let t226 = mul_add(c_arm_e_j, -t102, -s_arm_e_j * t101);
-    let t227 = c_arm_e_j * t151;
-    let t228 = mul_add(s_arm_e_j, t153, -t227);
-    let t229 = mul_add(s_arm_e_j, t102, -c_arm_e_j * t101);
-    let t230 = mul_add(2.0, t103, p.arm_e_j_origin_z * t40);
-    let t231 = t40 + t98;
-    let t232 = p.arm_e_mount_y * t42;
-    let t233 = p.arm_e_mount_z * t231;
-    let t234 = mul_add(
+    let t191 = mul_add(p.arm_f_mount_x, -t178, mul_add(c_arm_f_j, -t109, s_arm_f_j * t110));
+    let t192 = mul_add(s_arm_e_j, t43, c_arm_e_j * t41);
+    let t193 = mul_add(s_arm_e_j, -t41, c_arm_e_j * t43);
+    let t194 = s_arm_e_j * t103;
+    let t195 = mul_add(c_arm_e_j, t101, -t194);
+    let t196 = mul_add(s_arm_e_j, -t105, -c_arm_e_j * t102);
+    let t197 = c_arm_e_j * t103;
+    let t198 = mul_add(s_arm_e_j, t106, -t197);
+    let t199 = mul_add(c_arm_e_j, -t105, s_arm_e_j * t102);
+    let t200 = p.arm_e_j_origin_z * t193;
+    let t201 = mul_add(2.0, t200, p.arm_e_j_origin_z * t40);
+    let t202 = t193 + t40;
+    let t203 = p.arm_e_mount_y * t42;
+    let t204 = p.arm_e_mount_z * t202;
+    let t205 = mul_add(
         2.0,
-        t232 + t233,
+        t203 + t204,
         p.arm_e_j_mass * mul_add(p.arm_e_mount_y, p.arm_e_mount_y, t38),
     );
-    let t235 = -t91;
-    let t236 = s_arm_d_j * t146;
-    let t237 = mul_add(c_arm_d_j, t145, t236);
-    let t238 = c_arm_d_j * t146;
-    let t239 = mul_add(s_arm_d_j, -t147, -t238);
-    let t240 = mul_add(s_arm_d_j, -t96, -c_arm_d_j * t95);
-    let t241 = mul_add(2.0 * p.arm_d_j_com_z, t34, p.arm_d_j_origin_z * t34);
-    let t242 = mul_add(
-        p.arm_d_mount_z,
-        t92,
-        -mul_add(-p.arm_d_j_origin_z, t92, mul_add(s_arm_d_j, t95, -c_arm_d_j * t96)),
-    );
-    let t243 = t37 + t34;
-    let t244 = p.arm_d_mount_y * t235;
-    let t245 = p.arm_d_mount_z * t243;
-    let t246 = mul_add(
+    let t206 = mul_add(s_arm_d_j, -t36, c_arm_d_j * t35);
+    let t207 = mul_add(c_arm_d_j, t36, s_arm_d_j * t35);
+    let t208 = s_arm_d_j * t95;
+    let t209 = mul_add(c_arm_d_j, t94, t208);
+    let t210 = c_arm_d_j * t95;
+    let t211 = mul_add(s_arm_d_j, -t97, -t210);
+    let t212 = mul_add(c_arm_d_j, -t98, -s_arm_d_j * t96);
+    let t213 = mul_add(2.0 * p.arm_d_j_com_z, t34, p.arm_d_j_origin_z * t34);
+    let t214 = t37 + t34;
+    let t215 = p.arm_d_mount_x * t206;
+    let t216 = p.arm_d_mount_y * t207;
+    let t217 = p.arm_d_mount_z * t214;
+    let t218 = mul_add(
         2.0,
-        t94 + t244 + t245,
+        t215 + t216 + t217,
         p.arm_d_j_mass * mul_add(
             p.arm_d_mount_y,
             p.arm_d_mount_y,
             mul_add(p.arm_d_mount_x, p.arm_d_mount_x, t31),
         ),
     );
-    let t247 = -t86;
-    let t248 = mul_add(p.arm_c_mount_x, t85, -mul_add(s_arm_c_j, t88, -c_arm_c_j * t89));
-    let t249 = s_arm_c_j * t142;
-    let t250 = mul_add(c_arm_c_j, t141, t249);
-    let t251 = c_arm_c_j * t142;
-    let t252 = mul_add(s_arm_c_j, -t143, -t251);
-    let t253 = mul_add(s_arm_c_j, -t89, -c_arm_c_j * t88);
-    let t254 = mul_add(2.0 * p.arm_c_j_origin_z, t247, p.arm_c_j_origin_z * t27);
-    let t255 = t27 + t247;
-    let t256 = p.arm_c_mount_x * t28;
-    let t257 = p.arm_c_mount_z * t255;
-    let t258 = mul_add(
+    let t219 = mul_add(
+        p.arm_d_mount_z,
+        -t206,
+        mul_add(p.arm_d_j_origin_z, -t206, mul_add(c_arm_d_j, -t96, s_arm_d_j * t98)),
+    );
+    let t220 = mul_add(s_arm_c_j, -t30, c_arm_c_j * t29);
+    let t221 = mul_add(c_arm_c_j, t30, s_arm_c_j * t29);
+    let t222 = s_arm_c_j * t91;
+    let t223 = mul_add(c_arm_c_j, t90, t222);
+    let t224 = c_arm_c_j * t91;
+    let t225 = mul_add(s_arm_c_j, -t92, -t224);
+    let t226 = mul_add(c_arm_c_j, -t89, -s_arm_c_j * t88);
+    let t227 = mul_add(2.0 * p.arm_c_j_origin_z, t221, p.arm_c_j_origin_z * t27);
+    let t228 = t221 + t27;
+    let t229 = p.arm_c_mount_x * t28;
+    let t230 = p.arm_c_mount_y * t220;
+    let t231 = p.arm_c_mount_z * t228;
+    let t232 = mul_add(
         2.0,
-        t90 + t256 + t257,
+        t229 + t230 + t231,
         p.arm_c_j_mass * mul_add(
             p.arm_c_mount_y,
             p.arm_c_mount_y,
             mul_add(p.arm_c_mount_x, p.arm_c_mount_x, t24),
         ),
     );
-    let t259 = -t78;
-    let t260 = s_arm_b_j * t136;
-    let t261 = mul_add(c_arm_b_j, t135, -t260);
-    let t262 = mul_add(c_arm_b_j, -t83, -s_arm_b_j * t82);
-    let t263 = c_arm_b_j * t136;
-    let t264 = mul_add(s_arm_b_j, t138, -t263);
-    let t265 = mul_add(s_arm_b_j, t83, -c_arm_b_j * t82);
-    let t266 = mul_add(2.0, t84, p.arm_b_j_origin_z * t20);
-    let t267 = t20 + t79;
-    let t268 = p.arm_b_mount_x * t259;
-    let t269 = p.arm_b_mount_y * t22;
-    let t270 = p.arm_b_mount_z * t267;
-    let t271 = mul_add(
+    let t233 = mul_add(p.arm_c_mount_x, -t220, mul_add(c_arm_c_j, -t88, s_arm_c_j * t89));
+    let t234 = mul_add(s_arm_b_j, t23, c_arm_b_j * t21);
+    let t235 = mul_add(s_arm_b_j, -t21, c_arm_b_j * t23);
+    let t236 = s_arm_b_j * t82;
+    let t237 = mul_add(c_arm_b_j, t80, -t236);
+    let t238 = mul_add(s_arm_b_j, -t84, -c_arm_b_j * t81);
+    let t239 = c_arm_b_j * t82;
+    let t240 = mul_add(s_arm_b_j, t85, -t239);
+    let t241 = mul_add(c_arm_b_j, -t84, s_arm_b_j * t81);
+    let t242 = p.arm_b_j_origin_z * t235;
+    let t243 = mul_add(2.0, t242, p.arm_b_j_origin_z * t20);
+    let t244 = t235 + t20;
+    let t245 = p.arm_b_mount_x * t234;
+    let t246 = p.arm_b_mount_y * t22;
+    let t247 = p.arm_b_mount_z * t244;
+    let t248 = mul_add(
         2.0,
-        t268 + t269 + t270,
+        t245 + t246 + t247,
         p.arm_b_j_mass * mul_add(
             p.arm_b_mount_y,
             p.arm_b_mount_y,
             mul_add(p.arm_b_mount_x, p.arm_b_mount_x, t17),
         ),
     );
-    let t272 = -t72;
-    let t273 = s_arm_a_j * t131;
-    let t274 = mul_add(c_arm_a_j, t130, t273);
-    let t275 = c_arm_a_j * t131;
-    let t276 = mul_add(s_arm_a_j, -t132, -t275);
-    let t277 = mul_add(s_arm_a_j, -t77, -c_arm_a_j * t76);
-    let t278 = mul_add(2.0 * p.arm_a_j_com_z, t13, p.arm_a_j_origin_z * t13);
-    let t279 = mul_add(
-        p.arm_a_mount_z,
-        t73,
-        -mul_add(-p.arm_a_j_origin_z, t73, mul_add(s_arm_a_j, t76, -c_arm_a_j * t77)),
-    );
-    let t280 = t16 + t13;
-    let t281 = p.arm_a_mount_y * t272;
-    let t282 = p.arm_a_mount_z * t280;
-    let t283 = mul_add(
+    let t249 = mul_add(s_arm_a_j, -t15, c_arm_a_j * t14);
+    let t250 = mul_add(c_arm_a_j, t15, s_arm_a_j * t14);
+    let t251 = s_arm_a_j * t74;
+    let t252 = mul_add(c_arm_a_j, t73, t251);
+    let t253 = c_arm_a_j * t74;
+    let t254 = mul_add(s_arm_a_j, -t76, -t253);
+    let t255 = mul_add(c_arm_a_j, -t77, -s_arm_a_j * t75);
+    let t256 = mul_add(2.0 * p.arm_a_j_com_z, t13, p.arm_a_j_origin_z * t13);
+    let t257 = t16 + t13;
+    let t258 = p.arm_a_mount_x * t249;
+    let t259 = p.arm_a_mount_y * t250;
+    let t260 = p.arm_a_mount_z * t257;
+    let t261 = mul_add(
         2.0,
-        t75 + t281 + t282,
+        t258 + t259 + t260,
         p.arm_a_j_mass * mul_add(
             p.arm_a_mount_y,
             p.arm_a_mount_y,
             mul_add(p.arm_a_mount_x, p.arm_a_mount_x, t10),
         ),
     );
-    let t284 = ((((((((p.platform_inertia_xx
+    let t262 = mul_add(
+        p.arm_a_mount_z,
+        -t249,
+        mul_add(p.arm_a_j_origin_z, -t249, mul_add(c_arm_a_j, -t75, s_arm_a_j * t77)),
+    );
+    let t263 = ((((((((p.platform_inertia_xx
                                         + (mul_add(
                                                 2.0,
-                                                -t183,
-                                                mul_add(p.arm_i_mount_x, -t66, t170 + t181),
+                                                -t144,
+                                                mul_add(p.arm_i_mount_x, -t66, t129 + t142),
                                             )
-                                                + t185))
+                                                + t147))
                                     + (mul_add(
                                             2.0,
-                                            -t195,
+                                            -t160,
                                             mul_add(
                                                 p.arm_h_mount_x,
                                                 -t59,
-                                                mul_add(s_arm_h_j, t191, c_arm_h_j * t188) + t193,
+                                                mul_add(s_arm_h_j, t155, c_arm_h_j * t152) + t158,
                                             ),
                                         )
-                                            + t198))
+                                            + t163))
                                 + (mul_add(
                                         2.0,
-                                        -t113,
+                                        -t173,
                                         mul_add(
                                             p.arm_g_mount_x,
                                             -t52,
-                                            mul_add(s_arm_g_j, -t203, c_arm_g_j * t201) + t205,
+                                            mul_add(s_arm_g_j, -t169, c_arm_g_j * t167) + t171,
                                         ),
                                     )
-                                        + t210))
-                            + (mul_add(2.0, -t220, mul_add(p.arm_f_mount_x, -t45, t155 + t218))
-                                    + t222))
-                        + ((mul_add(s_arm_e_j, t228, c_arm_e_j * t225) + t230) + t234))
+                                        + t176))
+                            + (mul_add(2.0, -t187, mul_add(p.arm_f_mount_x, -t45, t108 + t185))
+                                    + t190))
+                        + ((mul_add(s_arm_e_j, t198, c_arm_e_j * t195) + t201) + t205))
                     + (mul_add(
                             2.0,
-                            -t94,
+                            -t215,
                             mul_add(
                                 p.arm_d_mount_x,
                                 -t32,
-                                mul_add(s_arm_d_j, -t239, c_arm_d_j * t237) + t241,
+                                mul_add(s_arm_d_j, -t211, c_arm_d_j * t209) + t213,
                             ),
                         )
-                            + t246))
-                + (mul_add(2.0, -t256, mul_add(p.arm_c_mount_x, -t25, t140 + t254)) + t258))
+                            + t218))
+                + (mul_add(2.0, -t229, mul_add(p.arm_c_mount_x, -t25, t87 + t227)) + t232))
             + (mul_add(
                     2.0,
-                    -t268,
+                    -t245,
                     mul_add(
                         p.arm_b_mount_x,
                         -t18,
-                        mul_add(s_arm_b_j, t264, c_arm_b_j * t261) + t266,
+                        mul_add(s_arm_b_j, t240, c_arm_b_j * t237) + t243,
                     ),
                 )
-                    + t271))
+                    + t248))
         + (mul_add(
                 2.0,
-                -t75,
-                mul_add(p.arm_a_mount_x, -t11, mul_add(s_arm_a_j, -t276, c_arm_a_j * t274) + t278),
+                -t258,
+                mul_add(p.arm_a_mount_x, -t11, mul_add(s_arm_a_j, -t254, c_arm_a_j * t252) + t256),
             )
-                + t283);
-    let t285 = ((((((((p.platform_inertia_xy
+                + t261);
+    let t264 = ((((((((p.platform_inertia_xy
                                         + mul_add(
                                             p.arm_i_mount_y,
                                             -t69,
-                                            mul_add(-p.arm_i_mount_y, t66, -t175),
+                                            mul_add(-p.arm_i_mount_y, t66, t148),
                                         ))
                                     + mul_add(
                                         p.arm_h_mount_y,
-                                        -t186,
+                                        -t149,
                                         mul_add(
                                             p.arm_h_mount_x,
                                             -t63,
-                                            mul_add(p.arm_h_mount_y, -t59, t189),
+                                            mul_add(p.arm_h_mount_y, -t59, t153),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_y,
-                                    -t111,
+                                    -t164,
                                     mul_add(
                                         p.arm_g_mount_x,
-                                        -t199,
+                                        -t165,
                                         mul_add(
                                             p.arm_g_mount_y,
                                             -t52,
-                                            mul_add(c_arm_g_j, t203, s_arm_g_j * t201),
+                                            mul_add(c_arm_g_j, t169, s_arm_g_j * t167),
                                         ),
                                     ),
                                 ))
-                            + mul_add(p.arm_f_mount_y, -t48, mul_add(-p.arm_f_mount_y, t45, -t212)))
-                        + mul_add(p.arm_e_mount_y, -t223, t226))
+                            + mul_add(p.arm_f_mount_y, -t48, mul_add(-p.arm_f_mount_y, t45, t191)))
+                        + mul_add(p.arm_e_mount_y, -t192, t196))
                     + mul_add(
                         p.arm_d_mount_y,
-                        -t92,
+                        -t206,
                         mul_add(
                             p.arm_d_mount_x,
-                            -t235,
+                            -t207,
                             mul_add(
                                 p.arm_d_mount_y,
                                 -t32,
-                                mul_add(c_arm_d_j, t239, s_arm_d_j * t237),
+                                mul_add(c_arm_d_j, t211, s_arm_d_j * t209),
                             ),
                         ),
                     ))
-                + mul_add(p.arm_c_mount_y, -t28, mul_add(-p.arm_c_mount_y, t25, -t248)))
+                + mul_add(p.arm_c_mount_y, -t28, mul_add(-p.arm_c_mount_y, t25, t233)))
             + mul_add(
                 p.arm_b_mount_y,
-                -t259,
-                mul_add(p.arm_b_mount_x, -t22, mul_add(p.arm_b_mount_y, -t18, t262)),
+                -t234,
+                mul_add(p.arm_b_mount_x, -t22, mul_add(p.arm_b_mount_y, -t18, t238)),
             ))
         + mul_add(
             p.arm_a_mount_y,
-            -t73,
+            -t249,
             mul_add(
                 p.arm_a_mount_x,
-                -t272,
-                mul_add(p.arm_a_mount_y, -t11, mul_add(c_arm_a_j, t276, s_arm_a_j * t274)),
+                -t250,
+                mul_add(p.arm_a_mount_y, -t11, mul_add(c_arm_a_j, t254, s_arm_a_j * t252)),
             ),
         );
-    let t286 = (((((((mul_add(
+    let t265 = (((((((mul_add(
                                     p.arm_i_mount_z,
                                     -t69,
                                     mul_add(
                                         p.arm_i_mount_x,
-                                        -t182,
+                                        -t143,
                                         mul_add(
                                             p.arm_i_mount_z,
                                             -t66,
-                                            mul_add(p.arm_i_j_origin_z, -t69, t180),
+                                            mul_add(p.arm_i_j_origin_z, -t69, t141),
                                         ),
                                     ),
                                 )
                                     + mul_add(
                                         p.arm_h_mount_z,
-                                        -t186,
+                                        -t149,
                                         mul_add(
                                             p.arm_h_mount_x,
-                                            -t194,
+                                            -t159,
                                             mul_add(
                                                 p.arm_h_mount_z,
                                                 -t59,
                                                 mul_add(
                                                     p.arm_h_j_origin_z,
-                                                    -t186,
-                                                    mul_add(s_arm_h_j, -t188, c_arm_h_j * t191),
+                                                    -t149,
+                                                    mul_add(s_arm_h_j, -t152, c_arm_h_j * t155),
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_x,
-                                    -t207,
-                                    mul_add(-p.arm_g_mount_z, t52, -t206),
+                                    -t172,
+                                    mul_add(-p.arm_g_mount_z, t52, t177),
                                 ))
                             + mul_add(
                                 p.arm_f_mount_z,
                                 -t48,
                                 mul_add(
                                     p.arm_f_mount_x,
-                                    -t219,
+                                    -t186,
                                     mul_add(
                                         p.arm_f_mount_z,
                                         -t45,
-                                        mul_add(p.arm_f_j_origin_z, -t48, t217),
+                                        mul_add(p.arm_f_j_origin_z, -t48, t184),
                                     ),
                                 ),
                             ))
                         + mul_add(
                             p.arm_e_mount_z,
-                            -t223,
+                            -t192,
                             mul_add(
                                 p.arm_e_j_origin_z,
-                                -t223,
-                                mul_add(s_arm_e_j, -t225, c_arm_e_j * t228),
+                                -t192,
+                                mul_add(s_arm_e_j, -t195, c_arm_e_j * t198),
                             ),
                         ))
-                    + mul_add(p.arm_d_mount_x, -t243, mul_add(-p.arm_d_mount_z, t32, -t242)))
+                    + mul_add(p.arm_d_mount_x, -t214, mul_add(-p.arm_d_mount_z, t32, t219)))
                 + mul_add(
                     p.arm_c_mount_z,
                     -t28,
                     mul_add(
                         p.arm_c_mount_x,
-                        -t255,
-                        mul_add(p.arm_c_mount_z, -t25, mul_add(p.arm_c_j_origin_z, -t28, t253)),
+                        -t228,
+                        mul_add(p.arm_c_mount_z, -t25, mul_add(p.arm_c_j_origin_z, -t28, t226)),
                     ),
                 ))
             + mul_add(
                 p.arm_b_mount_z,
-                -t259,
+                -t234,
                 mul_add(
                     p.arm_b_mount_x,
-                    -t267,
+                    -t244,
                     mul_add(
                         p.arm_b_mount_z,
                         -t18,
                         mul_add(
                             p.arm_b_j_origin_z,
-                            -t259,
-                            mul_add(s_arm_b_j, -t261, c_arm_b_j * t264),
+                            -t234,
+                            mul_add(s_arm_b_j, -t237, c_arm_b_j * t240),
                         ),
                     ),
                 ),
             ))
-        + mul_add(p.arm_a_mount_x, -t280, mul_add(-p.arm_a_mount_z, t11, -t279));
-    let t287 = ((((((((p.platform_inertia_yy
+        + mul_add(p.arm_a_mount_x, -t257, mul_add(-p.arm_a_mount_z, t11, t262));
+    let t266 = ((((((((p.platform_inertia_yy
                                         + (mul_add(
                                                 2.0,
-                                                -t128,
+                                                -t145,
                                                 mul_add(
                                                     p.arm_i_mount_y,
                                                     -t67,
-                                                    mul_add(s_arm_i_j, -t179, c_arm_i_j * t177)
-                                                        + t181,
+                                                    mul_add(s_arm_i_j, -t140, c_arm_i_j * t138)
+                                                        + t142,
                                                 ),
                                             )
-                                                + t185))
+                                                + t147))
                                     + (mul_add(
                                             2.0,
-                                            -t196,
-                                            mul_add(p.arm_h_mount_y, -t60, t167 + t193),
+                                            -t161,
+                                            mul_add(p.arm_h_mount_y, -t60, t125 + t158),
                                         )
-                                            + t198))
+                                            + t163))
                                 + (mul_add(
                                         2.0,
-                                        -t208,
+                                        -t174,
                                         mul_add(
                                             p.arm_g_mount_y,
                                             -t53,
                                             mul_add(
                                                 c_arm_g_j,
-                                                mul_add(c_arm_g_j, t162, -t200),
-                                                s_arm_g_j * mul_add(s_arm_g_j, t160, -t202),
+                                                mul_add(c_arm_g_j, t118, -t166),
+                                                s_arm_g_j * mul_add(s_arm_g_j, t115, -t168),
                                             )
-                                                + t205,
+                                                + t171,
                                         ),
                                     )
-                                        + t210))
+                                        + t176))
                             + (mul_add(
                                     2.0,
-                                    -t109,
+                                    -t188,
                                     mul_add(
                                         p.arm_f_mount_y,
                                         -t46,
-                                        mul_add(s_arm_f_j, -t216, c_arm_f_j * t214) + t218,
+                                        mul_add(s_arm_f_j, -t183, c_arm_f_j * t181) + t185,
                                     ),
                                 )
-                                    + t222))
-                        + (mul_add(2.0, -t232, mul_add(p.arm_e_mount_y, -t39, t152 + t230)) + t234))
+                                    + t190))
+                        + (mul_add(2.0, -t203, mul_add(p.arm_e_mount_y, -t39, t104 + t201)) + t205))
                     + (mul_add(
                             2.0,
-                            -t244,
+                            -t216,
                             mul_add(
                                 p.arm_d_mount_y,
                                 -t33,
                                 mul_add(
                                     c_arm_d_j,
-                                    mul_add(c_arm_d_j, t147, -t236),
-                                    s_arm_d_j * mul_add(s_arm_d_j, t145, -t238),
+                                    mul_add(c_arm_d_j, t97, -t208),
+                                    s_arm_d_j * mul_add(s_arm_d_j, t94, -t210),
                                 )
-                                    + t241,
+                                    + t213,
                             ),
                         )
-                            + t246))
+                            + t218))
                 + (mul_add(
                         2.0,
-                        -t90,
+                        -t230,
                         mul_add(
                             p.arm_c_mount_y,
                             -t26,
-                            mul_add(s_arm_c_j, -t252, c_arm_c_j * t250) + t254,
+                            mul_add(s_arm_c_j, -t225, c_arm_c_j * t223) + t227,
                         ),
                     )
-                        + t258))
-            + (mul_add(2.0, -t269, mul_add(p.arm_b_mount_y, -t19, t137 + t266)) + t271))
+                        + t232))
+            + (mul_add(2.0, -t246, mul_add(p.arm_b_mount_y, -t19, t83 + t243)) + t248))
         + (mul_add(
                 2.0,
-                -t281,
+                -t259,
                 mul_add(
                     p.arm_a_mount_y,
                     -t12,
                     mul_add(
                         c_arm_a_j,
-                        mul_add(c_arm_a_j, t132, -t273),
-                        s_arm_a_j * mul_add(s_arm_a_j, t130, -t275),
+                        mul_add(c_arm_a_j, t76, -t251),
+                        s_arm_a_j * mul_add(s_arm_a_j, t73, -t253),
                     )
-                        + t278,
+                        + t256,
                 ),
             )
-                + t283);
-    h[5][5] = t287;
-    let t288 = (((((((mul_add(
+                + t261);
+    h[5][5] = t266;
+    let t267 = (((((((mul_add(
                                     p.arm_i_mount_z,
-                                    -t123,
+                                    -t135,
                                     mul_add(
                                         p.arm_i_mount_y,
-                                        -t182,
+                                        -t143,
                                         mul_add(
                                             p.arm_i_mount_z,
                                             -t67,
                                             mul_add(
                                                 p.arm_i_j_origin_z,
-                                                -t123,
-                                                mul_add(c_arm_i_j, t179, s_arm_i_j * t177),
+                                                -t135,
+                                                mul_add(c_arm_i_j, t140, s_arm_i_j * t138),
                                             ),
                                         ),
                                     ),
@@ -929,40 +827,40 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                                         -t63,
                                         mul_add(
                                             p.arm_h_mount_y,
-                                            -t194,
+                                            -t159,
                                             mul_add(
                                                 p.arm_h_mount_z,
                                                 -t60,
-                                                mul_add(p.arm_h_j_origin_z, -t63, t192),
+                                                mul_add(p.arm_h_j_origin_z, -t63, t156),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_z,
-                                    -t199,
+                                    -t165,
                                     mul_add(
                                         p.arm_g_mount_y,
-                                        -t207,
+                                        -t172,
                                         mul_add(
                                             p.arm_g_mount_z,
                                             -t53,
-                                            mul_add(p.arm_g_j_origin_z, -t199, t204),
+                                            mul_add(p.arm_g_j_origin_z, -t165, t170),
                                         ),
                                     ),
                                 ))
                             + mul_add(
                                 p.arm_f_mount_z,
-                                -t104,
+                                -t178,
                                 mul_add(
                                     p.arm_f_mount_y,
-                                    -t219,
+                                    -t186,
                                     mul_add(
                                         p.arm_f_mount_z,
                                         -t46,
                                         mul_add(
                                             p.arm_f_j_origin_z,
-                                            -t104,
-                                            mul_add(c_arm_f_j, t216, s_arm_f_j * t214),
+                                            -t178,
+                                            mul_add(c_arm_f_j, t183, s_arm_f_j * t181),
                                         ),
                                     ),
                                 ),
@@ -972,40 +870,40 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                             -t42,
                             mul_add(
                                 p.arm_e_mount_y,
-                                -t231,
+                                -t202,
                                 mul_add(
                                     p.arm_e_mount_z,
                                     -t39,
-                                    mul_add(p.arm_e_j_origin_z, -t42, t229),
+                                    mul_add(p.arm_e_j_origin_z, -t42, t199),
                                 ),
                             ),
                         ))
                     + mul_add(
                         p.arm_d_mount_z,
-                        -t235,
+                        -t207,
                         mul_add(
                             p.arm_d_mount_y,
-                            -t243,
+                            -t214,
                             mul_add(
                                 p.arm_d_mount_z,
                                 -t33,
-                                mul_add(p.arm_d_j_origin_z, -t235, t240),
+                                mul_add(p.arm_d_j_origin_z, -t207, t212),
                             ),
                         ),
                     ))
                 + mul_add(
                     p.arm_c_mount_z,
-                    -t85,
+                    -t220,
                     mul_add(
                         p.arm_c_mount_y,
-                        -t255,
+                        -t228,
                         mul_add(
                             p.arm_c_mount_z,
                             -t26,
                             mul_add(
                                 p.arm_c_j_origin_z,
-                                -t85,
-                                mul_add(c_arm_c_j, t252, s_arm_c_j * t250),
+                                -t220,
+                                mul_add(c_arm_c_j, t225, s_arm_c_j * t223),
                             ),
                         ),
                     ),
@@ -1015,108 +913,108 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 -t22,
                 mul_add(
                     p.arm_b_mount_y,
-                    -t267,
-                    mul_add(p.arm_b_mount_z, -t19, mul_add(p.arm_b_j_origin_z, -t22, t265)),
+                    -t244,
+                    mul_add(p.arm_b_mount_z, -t19, mul_add(p.arm_b_j_origin_z, -t22, t241)),
                 ),
             ))
         + mul_add(
             p.arm_a_mount_z,
-            -t272,
+            -t250,
             mul_add(
                 p.arm_a_mount_y,
-                -t280,
-                mul_add(p.arm_a_mount_z, -t12, mul_add(p.arm_a_j_origin_z, -t272, t277)),
+                -t257,
+                mul_add(p.arm_a_mount_z, -t12, mul_add(p.arm_a_j_origin_z, -t250, t255)),
             ),
         );
-    let t289 = ((((((((p.platform_inertia_zz
+    let t268 = ((((((((p.platform_inertia_zz
                                         + (mul_add(
                                                 2.0,
-                                                -t184,
+                                                -t146,
                                                 mul_add(
                                                     p.arm_i_j_mass,
                                                     -t65,
                                                     mul_add(
                                                         c_arm_i_j,
-                                                        mul_add(c_arm_i_j, t173, -t176),
-                                                        s_arm_i_j * mul_add(s_arm_i_j, t171, -t178),
+                                                        mul_add(c_arm_i_j, t134, -t137),
+                                                        s_arm_i_j * mul_add(s_arm_i_j, t132, -t139),
                                                     ),
                                                 ),
                                             )
-                                                + t185))
+                                                + t147))
                                     + (mul_add(
                                             2.0,
-                                            -t197,
+                                            -t162,
                                             mul_add(
                                                 p.arm_h_j_mass,
                                                 -t58,
                                                 mul_add(
                                                     s_arm_h_j,
-                                                    -mul_add(s_arm_h_j, -t165, -t190),
-                                                    c_arm_h_j * mul_add(c_arm_h_j, t168, t187),
+                                                    -mul_add(s_arm_h_j, -t122, -t154),
+                                                    c_arm_h_j * mul_add(c_arm_h_j, t127, t151),
                                                 ),
                                             ),
                                         )
-                                            + t198))
-                                + (mul_add(2.0, -t209, mul_add(p.arm_g_j_mass, -t51, t163)) + t210))
+                                            + t163))
+                                + (mul_add(2.0, -t175, mul_add(p.arm_g_j_mass, -t51, t120)) + t176))
                             + (mul_add(
                                     2.0,
-                                    -t221,
+                                    -t189,
                                     mul_add(
                                         p.arm_f_j_mass,
                                         -t44,
                                         mul_add(
                                             c_arm_f_j,
-                                            mul_add(c_arm_f_j, t158, -t213),
-                                            s_arm_f_j * mul_add(s_arm_f_j, t156, -t215),
+                                            mul_add(c_arm_f_j, t113, -t180),
+                                            s_arm_f_j * mul_add(s_arm_f_j, t111, -t182),
                                         ),
                                     ),
                                 )
-                                    + t222))
+                                    + t190))
                         + (mul_add(
                                 2.0,
-                                -t233,
+                                -t204,
                                 mul_add(
                                     p.arm_e_j_mass,
                                     -t38,
                                     mul_add(
                                         s_arm_e_j,
-                                        -mul_add(s_arm_e_j, -t150, -t227),
-                                        c_arm_e_j * mul_add(c_arm_e_j, t153, t224),
+                                        -mul_add(s_arm_e_j, -t101, -t197),
+                                        c_arm_e_j * mul_add(c_arm_e_j, t106, t194),
                                     ),
                                 ),
                             )
-                                + t234))
-                    + (mul_add(2.0, -t245, mul_add(p.arm_d_j_mass, -t31, t148)) + t246))
+                                + t205))
+                    + (mul_add(2.0, -t217, mul_add(p.arm_d_j_mass, -t31, t99)) + t218))
                 + (mul_add(
                         2.0,
-                        -t257,
+                        -t231,
                         mul_add(
                             p.arm_c_j_mass,
                             -t24,
                             mul_add(
                                 c_arm_c_j,
-                                mul_add(c_arm_c_j, t143, -t249),
-                                s_arm_c_j * mul_add(s_arm_c_j, t141, -t251),
+                                mul_add(c_arm_c_j, t92, -t222),
+                                s_arm_c_j * mul_add(s_arm_c_j, t90, -t224),
                             ),
                         ),
                     )
-                        + t258))
+                        + t232))
             + (mul_add(
                     2.0,
-                    -t270,
+                    -t247,
                     mul_add(
                         p.arm_b_j_mass,
                         -t17,
                         mul_add(
                             s_arm_b_j,
-                            -mul_add(s_arm_b_j, -t135, -t263),
-                            c_arm_b_j * mul_add(c_arm_b_j, t138, t260),
+                            -mul_add(s_arm_b_j, -t80, -t239),
+                            c_arm_b_j * mul_add(c_arm_b_j, t85, t236),
                         ),
                     ),
                 )
-                    + t271))
-        + (mul_add(2.0, -t282, mul_add(p.arm_a_j_mass, -t10, t133)) + t283);
-    let t290 = p.arm_a_j_mass
+                    + t248))
+        + (mul_add(2.0, -t260, mul_add(p.arm_a_j_mass, -t10, t78)) + t261);
+    let t269 = p.arm_a_j_mass
         + (p.arm_b_j_mass
                 + (p.arm_c_j_mass
                         + (p.arm_d_j_mass
@@ -1125,183 +1023,285 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                                                 + (p.arm_g_j_mass
                                                         + (p.arm_h_j_mass
                                                                 + (p.platform_mass + p.arm_i_j_mass))))))));
-    h[0][0] = t290;
-    h[1][1] = t290;
-    h[2][2] = t290;
-    let t291 = ((((((((t69 + t66) + (t59 + t186)) + (t52 + t111)) + (t48 + t45)) + t223)
-                    + (t32 + t92))
+    h[0][0] = t269;
+    h[1][1] = t269;
+    h[2][2] = t269;
+    let t270 = ((((((((t69 + t66) + (t149 + t59)) + (t164 + t52)) + (t48 + t45)) + t192)
+                    + (t206 + t32))
                 + (t28 + t25))
-            + (t18 + t259))
-        + (t11 + t73);
-    let t292 = ((((((((t67 + t123) + (t63 + t60)) + (t53 + t199)) + (t46 + t104)) + (t42 + t39))
-                    + (t33 + t235))
-                + (t26 + t85))
+            + (t234 + t18))
+        + (t249 + t11);
+    let t271 = ((((((((t135 + t67) + (t63 + t60)) + (t165 + t53)) + (t178 + t46)) + (t42 + t39))
+                    + (t207 + t33))
+                + (t220 + t26))
             + (t22 + t19))
-        + (t12 + t272);
-    let t293 = (((((((mul_add(p.arm_i_mount_z, p.arm_i_j_mass, t182)
-                                    + mul_add(p.arm_h_mount_z, p.arm_h_j_mass, t194))
-                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t207))
-                            + mul_add(p.arm_f_mount_z, p.arm_f_j_mass, t219))
-                        + mul_add(p.arm_e_mount_z, p.arm_e_j_mass, t231))
-                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t243))
-                + mul_add(p.arm_c_mount_z, p.arm_c_j_mass, t255))
-            + mul_add(p.arm_b_mount_z, p.arm_b_j_mass, t267))
-        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t280);
-    let t294 = mul_add(s_ang_c, t293, c_ang_c * t291);
-    let t295 = mul_add(s_ang_c, -t291, c_ang_c * t293);
-    let t296 = s_ang_c * t286;
-    let t297 = mul_add(c_ang_c, t284, t296);
-    let t298 = mul_add(s_ang_c, t288, c_ang_c * t285);
-    h[4][5] = t298;
-    h[5][4] = t298;
-    let t299 = c_ang_c * t286;
-    let t300 = mul_add(s_ang_c, t289, t299);
-    let h_3_4 = mul_add(c_ang_b, mul_add(s_ang_c, -t297, c_ang_c * t300), s_ang_b * t298);
+        + (t250 + t12);
+    let t272 = (((((((mul_add(p.arm_i_mount_z, p.arm_i_j_mass, t143)
+                                    + mul_add(p.arm_h_mount_z, p.arm_h_j_mass, t159))
+                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t172))
+                            + mul_add(p.arm_f_mount_z, p.arm_f_j_mass, t186))
+                        + mul_add(p.arm_e_mount_z, p.arm_e_j_mass, t202))
+                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t214))
+                + mul_add(p.arm_c_mount_z, p.arm_c_j_mass, t228))
+            + mul_add(p.arm_b_mount_z, p.arm_b_j_mass, t244))
+        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t257);
+    let t273 = mul_add(s_ang_c, t272, c_ang_c * t270);
+    let t274 = mul_add(s_ang_c, -t270, c_ang_c * t272);
+    let t275 = s_ang_c * t265;
+    let t276 = mul_add(c_ang_c, t263, t275);
+    let t277 = mul_add(s_ang_c, t267, c_ang_c * t264);
+    h[4][5] = t277;
+    h[5][4] = t277;
+    let t278 = c_ang_c * t265;
+    let t279 = mul_add(s_ang_c, t268, t278);
+    let h_3_4 = mul_add(c_ang_b, mul_add(s_ang_c, -t276, c_ang_c * t279), s_ang_b * t277);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_ang_c, t300, c_ang_c * t297);
-    let t301 = mul_add(s_ang_c, -t285, c_ang_c * t288);
-    let t302 = mul_add(s_ang_b, -t295, c_ang_b * t292);
-    let h_0_3 = mul_add(c_ang_a, -t302, -s_ang_a * t294);
+    h[4][4] = mul_add(s_ang_c, t279, c_ang_c * t276);
+    let t280 = mul_add(s_ang_c, -t264, c_ang_c * t267);
+    let t281 = mul_add(s_ang_b, -t274, c_ang_b * t271);
+    let h_0_3 = mul_add(c_ang_a, -t281, -s_ang_a * t273);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_ang_a, -t302, c_ang_a * t294);
+    let h_1_3 = mul_add(s_ang_a, -t281, c_ang_a * t273);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t302;
-    h[4][2] = t302;
-    let t303 = mul_add(s_ang_b, t287, c_ang_b * t301);
+    h[2][4] = t281;
+    h[4][2] = t281;
+    let t282 = mul_add(s_ang_b, t266, c_ang_b * t280);
     h[3][3] = mul_add(
         c_ang_b,
         mul_add(
             c_ang_b,
             mul_add(
                 s_ang_c,
-                -mul_add(s_ang_c, -t284, t299),
-                c_ang_c * mul_add(c_ang_c, t289, -t296),
+                -mul_add(s_ang_c, -t263, t278),
+                c_ang_c * mul_add(c_ang_c, t268, -t275),
             ),
-            s_ang_b * t301,
+            s_ang_b * t280,
         ),
-        s_ang_b * t303,
+        s_ang_b * t282,
     );
-    h[3][5] = t303;
-    h[5][3] = t303;
-    let t304 = mul_add(c_ang_b, -t295, -s_ang_b * t292);
-    let h_0_4 = -s_ang_a * t304;
+    h[3][5] = t282;
+    h[5][3] = t282;
+    let t283 = mul_add(c_ang_b, -t274, -s_ang_b * t271);
+    let h_0_4 = -s_ang_a * t283;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_ang_a * t304;
+    let h_1_4 = c_ang_a * t283;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t305 = -t294;
-    let h_0_5 = mul_add(t305, t1, c_ang_a * t295);
+    let t284 = -t273;
+    let h_0_5 = mul_add(t284, t1, c_ang_a * t274);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(t305, -t0, s_ang_a * t295);
+    let h_1_5 = mul_add(t284, -t0, s_ang_a * t274);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let h_2_5 = c_ang_b * t305;
+    let h_2_5 = c_ang_b * t284;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
-    let t306 = -t279;
-    let t307 = mul_add(p.arm_a_mount_z, t72, mul_add(p.arm_a_j_origin_z, t72, t277));
-    h[5][6] = t307;
-    h[6][5] = t307;
-    let t308 = t133 + mul_add(p.arm_a_mount_y, -t72, t75);
-    let h_3_6 = mul_add(c_ang_b, mul_add(s_ang_c, -t306, c_ang_c * t308), s_ang_b * t307);
+    let t285 = -t250;
+    let h_2_6 = mul_add(t285, -t8, s_ang_b * t249);
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
+    let t286 = t262;
+    let t287 = mul_add(p.arm_a_mount_z, t285, mul_add(p.arm_a_j_origin_z, t285, t255));
+    h[5][6] = t287;
+    h[6][5] = t287;
+    let t288 = t78 + mul_add(p.arm_a_mount_y, -t285, t258);
+    let h_3_6 = mul_add(c_ang_b, mul_add(s_ang_c, -t286, c_ang_c * t288), s_ang_b * t287);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = mul_add(s_ang_c, t308, c_ang_c * t306);
+    let h_4_6 = mul_add(s_ang_c, t288, c_ang_c * t286);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t309 = mul_add(p.arm_b_mount_y, t78, t262);
-    let t310 = (t84 + t137) + mul_add(p.arm_b_mount_x, -t78, p.arm_b_mount_z * t79);
-    h[5][7] = t310;
-    h[7][5] = t310;
-    let t311 = mul_add(-p.arm_b_mount_y, t79, t265);
-    let h_3_7 = mul_add(c_ang_b, mul_add(s_ang_c, -t309, c_ang_c * t311), s_ang_b * t310);
+    let t289 = mul_add(t285, t9, c_ang_b * t249);
+    let h_0_6 = mul_add(s_ang_a, -t289, t285 * t2);
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = mul_add(c_ang_a, t289, t285 * t3);
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
+    let t290 = -t234;
+    let t291 = mul_add(p.arm_b_mount_y, t290, t238);
+    let t292 = (t83 + t242) + mul_add(p.arm_b_mount_x, -t290, p.arm_b_mount_z * t235);
+    h[5][7] = t292;
+    h[7][5] = t292;
+    let t293 = mul_add(p.arm_b_mount_y, -t235, t241);
+    let h_3_7 = mul_add(c_ang_b, mul_add(s_ang_c, -t291, c_ang_c * t293), s_ang_b * t292);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = mul_add(s_ang_c, t311, c_ang_c * t309);
+    let h_4_7 = mul_add(s_ang_c, t293, c_ang_c * t291);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t312 = mul_add(-p.arm_c_j_origin_z, t86, t140) + mul_add(p.arm_c_mount_z, -t86, t90);
-    let t313 = -t248;
-    h[5][8] = t313;
-    h[8][5] = t313;
-    let t314 = mul_add(p.arm_c_mount_x, t86, t253);
-    let h_3_8 = mul_add(c_ang_b, mul_add(s_ang_c, -t312, c_ang_c * t314), s_ang_b * t313);
+    let t294 = mul_add(s_ang_c, t290, c_ang_c * t235);
+    let t295 = mul_add(s_ang_c, -t235, c_ang_c * t290);
+    let h_0_7 = mul_add(t295, t1, c_ang_a * t294);
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = mul_add(t295, -t0, s_ang_a * t294);
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
+    let h_2_7 = c_ang_b * t295;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
+    let t296 = -t221;
+    let h_2_8 = mul_add(t220, t4, s_ang_b * t296);
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
+    let t297 = mul_add(p.arm_c_j_origin_z, -t296, t87) + mul_add(p.arm_c_mount_z, -t296, t230);
+    let t298 = t233;
+    h[5][8] = t298;
+    h[8][5] = t298;
+    let t299 = mul_add(p.arm_c_mount_x, t296, t226);
+    let h_3_8 = mul_add(c_ang_b, mul_add(s_ang_c, -t297, c_ang_c * t299), s_ang_b * t298);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    let h_4_8 = mul_add(s_ang_c, t314, c_ang_c * t312);
+    let h_4_8 = mul_add(s_ang_c, t299, c_ang_c * t297);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t315 = -t242;
-    let t316 = mul_add(p.arm_d_mount_z, t91, mul_add(p.arm_d_j_origin_z, t91, t240));
-    h[5][9] = t316;
-    h[9][5] = t316;
-    let t317 = t148 + mul_add(p.arm_d_mount_y, -t91, t94);
-    let h_3_9 = mul_add(c_ang_b, mul_add(s_ang_c, -t315, c_ang_c * t317), s_ang_b * t316);
+    let t300 = mul_add(t220, -t5, c_ang_b * t296);
+    let h_0_8 = mul_add(s_ang_a, -t300, t220 * t6);
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = mul_add(c_ang_a, t300, t220 * t7);
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
+    let t301 = -t207;
+    let h_2_9 = mul_add(t301, -t8, s_ang_b * t206);
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
+    let t302 = t219;
+    let t303 = mul_add(p.arm_d_mount_z, t301, mul_add(p.arm_d_j_origin_z, t301, t212));
+    h[5][9] = t303;
+    h[9][5] = t303;
+    let t304 = t99 + mul_add(p.arm_d_mount_y, -t301, t215);
+    let h_3_9 = mul_add(c_ang_b, mul_add(s_ang_c, -t302, c_ang_c * t304), s_ang_b * t303);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_ang_c, t317, c_ang_c * t315);
+    let h_4_9 = mul_add(s_ang_c, t304, c_ang_c * t302);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t318 = mul_add(p.arm_e_mount_y, t97, t226);
-    let t319 = mul_add(p.arm_e_mount_z, t98, t103 + t152);
-    h[5][10] = t319;
-    h[10][5] = t319;
-    let t320 = mul_add(-p.arm_e_mount_y, t98, t229);
-    let h_3_10 = mul_add(c_ang_b, mul_add(s_ang_c, -t318, c_ang_c * t320), s_ang_b * t319);
+    let t305 = mul_add(t301, t9, c_ang_b * t206);
+    let h_0_9 = mul_add(s_ang_a, -t305, t301 * t2);
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = mul_add(c_ang_a, t305, t301 * t3);
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
+    let t306 = -t192;
+    let t307 = mul_add(p.arm_e_mount_y, t306, t196);
+    let t308 = mul_add(p.arm_e_mount_z, t193, t104 + t200);
+    h[5][10] = t308;
+    h[10][5] = t308;
+    let t309 = mul_add(p.arm_e_mount_y, -t193, t199);
+    let h_3_10 = mul_add(c_ang_b, mul_add(s_ang_c, -t307, c_ang_c * t309), s_ang_b * t308);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = mul_add(s_ang_c, t320, c_ang_c * t318);
+    let h_4_10 = mul_add(s_ang_c, t309, c_ang_c * t307);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t321 = mul_add(-p.arm_f_j_origin_z, t105, t155) + mul_add(p.arm_f_mount_z, -t105, t109);
-    let t322 = -t212;
-    h[5][11] = t322;
-    h[11][5] = t322;
-    let t323 = mul_add(p.arm_f_mount_x, t105, t217);
-    let h_3_11 = mul_add(c_ang_b, mul_add(s_ang_c, -t321, c_ang_c * t323), s_ang_b * t322);
+    let t310 = mul_add(s_ang_c, t306, c_ang_c * t193);
+    let t311 = mul_add(s_ang_c, -t193, c_ang_c * t306);
+    let h_0_10 = mul_add(t311, t1, c_ang_a * t310);
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = mul_add(t311, -t0, s_ang_a * t310);
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
+    let h_2_10 = c_ang_b * t311;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
+    let t312 = -t179;
+    let h_2_11 = mul_add(t178, t4, s_ang_b * t312);
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
+    let t313 = mul_add(p.arm_f_j_origin_z, -t312, t108) + mul_add(p.arm_f_mount_z, -t312, t188);
+    let t314 = t191;
+    h[5][11] = t314;
+    h[11][5] = t314;
+    let t315 = mul_add(p.arm_f_mount_x, t312, t184);
+    let h_3_11 = mul_add(c_ang_b, mul_add(s_ang_c, -t313, c_ang_c * t315), s_ang_b * t314);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    let h_4_11 = mul_add(s_ang_c, t323, c_ang_c * t321);
+    let h_4_11 = mul_add(s_ang_c, t315, c_ang_c * t313);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t324 = -t206;
-    let t325 = mul_add(p.arm_g_mount_z, t110, mul_add(p.arm_g_j_origin_z, t110, t204));
-    h[5][12] = t325;
-    h[12][5] = t325;
-    let t326 = t163 + mul_add(p.arm_g_mount_y, -t110, t113);
-    let h_3_12 = mul_add(c_ang_b, mul_add(s_ang_c, -t324, c_ang_c * t326), s_ang_b * t325);
+    let t316 = mul_add(t178, -t5, c_ang_b * t312);
+    let h_0_11 = mul_add(s_ang_a, -t316, t178 * t6);
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = mul_add(c_ang_a, t316, t178 * t7);
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
+    let t317 = -t165;
+    let h_2_12 = mul_add(t317, -t8, s_ang_b * t164);
+    h[2][12] = h_2_12;
+    h[12][2] = h_2_12;
+    let t318 = t177;
+    let t319 = mul_add(p.arm_g_mount_z, t317, mul_add(p.arm_g_j_origin_z, t317, t170));
+    h[5][12] = t319;
+    h[12][5] = t319;
+    let t320 = t120 + mul_add(p.arm_g_mount_y, -t317, t173);
+    let h_3_12 = mul_add(c_ang_b, mul_add(s_ang_c, -t318, c_ang_c * t320), s_ang_b * t319);
     h[3][12] = h_3_12;
     h[12][3] = h_3_12;
-    let h_4_12 = mul_add(s_ang_c, t326, c_ang_c * t324);
+    let h_4_12 = mul_add(s_ang_c, t320, c_ang_c * t318);
     h[4][12] = h_4_12;
     h[12][4] = h_4_12;
-    let t327 = mul_add(p.arm_h_mount_y, t116, t189);
-    let t328 = (t122 + t167) + mul_add(p.arm_h_mount_x, -t116, p.arm_h_mount_z * t117);
-    h[5][13] = t328;
-    h[13][5] = t328;
-    let t329 = mul_add(-p.arm_h_mount_y, t117, t192);
-    let h_3_13 = mul_add(c_ang_b, mul_add(s_ang_c, -t327, c_ang_c * t329), s_ang_b * t328);
+    let t321 = mul_add(t317, t9, c_ang_b * t164);
+    let h_0_12 = mul_add(s_ang_a, -t321, t317 * t2);
+    h[0][12] = h_0_12;
+    h[12][0] = h_0_12;
+    let h_1_12 = mul_add(c_ang_a, t321, t317 * t3);
+    h[1][12] = h_1_12;
+    h[12][1] = h_1_12;
+    let t322 = -t149;
+    let t323 = mul_add(p.arm_h_mount_y, t322, t153);
+    let t324 = (t125 + t157) + mul_add(p.arm_h_mount_x, -t322, p.arm_h_mount_z * t150);
+    h[5][13] = t324;
+    h[13][5] = t324;
+    let t325 = mul_add(p.arm_h_mount_y, -t150, t156);
+    let h_3_13 = mul_add(c_ang_b, mul_add(s_ang_c, -t323, c_ang_c * t325), s_ang_b * t324);
     h[3][13] = h_3_13;
     h[13][3] = h_3_13;
-    let h_4_13 = mul_add(s_ang_c, t329, c_ang_c * t327);
+    let h_4_13 = mul_add(s_ang_c, t325, c_ang_c * t323);
     h[4][13] = h_4_13;
     h[13][4] = h_4_13;
-    let t330 = mul_add(-p.arm_i_j_origin_z, t124, t170) + mul_add(p.arm_i_mount_z, -t124, t128);
-    let t331 = -t175;
-    h[5][14] = t331;
-    h[14][5] = t331;
-    let t332 = mul_add(p.arm_i_mount_x, t124, t180);
-    let h_3_14 = mul_add(c_ang_b, mul_add(s_ang_c, -t330, c_ang_c * t332), s_ang_b * t331);
+    let t326 = mul_add(s_ang_c, t322, c_ang_c * t150);
+    let t327 = mul_add(s_ang_c, -t150, c_ang_c * t322);
+    let h_0_13 = mul_add(t327, t1, c_ang_a * t326);
+    h[0][13] = h_0_13;
+    h[13][0] = h_0_13;
+    let h_1_13 = mul_add(t327, -t0, s_ang_a * t326);
+    h[1][13] = h_1_13;
+    h[13][1] = h_1_13;
+    let h_2_13 = c_ang_b * t327;
+    h[2][13] = h_2_13;
+    h[13][2] = h_2_13;
+    let t328 = -t136;
+    let h_2_14 = mul_add(t135, t4, s_ang_b * t328);
+    h[2][14] = h_2_14;
+    h[14][2] = h_2_14;
+    let t329 = mul_add(p.arm_i_j_origin_z, -t328, t129) + mul_add(p.arm_i_mount_z, -t328, t145);
+    let t330 = t148;
+    h[5][14] = t330;
+    h[14][5] = t330;
+    let t331 = mul_add(p.arm_i_mount_x, t328, t141);
+    let h_3_14 = mul_add(c_ang_b, mul_add(s_ang_c, -t329, c_ang_c * t331), s_ang_b * t330);
     h[3][14] = h_3_14;
     h[14][3] = h_3_14;
-    let h_4_14 = mul_add(s_ang_c, t332, c_ang_c * t330);
+    let h_4_14 = mul_add(s_ang_c, t331, c_ang_c * t329);
     h[4][14] = h_4_14;
     h[14][4] = h_4_14;
+    let t332 = mul_add(t135, -t5, c_ang_b * t328);
+    let h_0_14 = mul_add(s_ang_a, -t332, t135 * t6);
+    h[0][14] = h_0_14;
+    h[14][0] = h_0_14;
+    let h_1_14 = mul_add(c_ang_a, t332, t135 * t7);
+    h[1][14] = h_1_14;
+    h[14][1] = h_1_14;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -1527,7 +1527,7 @@ pub fn velocity_terms(
                 + mul_add(w_platform_x, -t12, w_platform_z * t10),
         ),
     );
-    let t97 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(c_arm_a_j, t93, s_arm_a_j * t91));
+    let t97 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(s_arm_a_j, t91, c_arm_a_j * t93));
     let t98 = mul_add(arm_a_j_dot, -w_arm_a_j_x, mul_add(s_arm_a_j, -t93, c_arm_a_j * t91));
     let t99 = mul_add(
         p.arm_b_j_origin_z,
@@ -1539,7 +1539,7 @@ pub fn velocity_terms(
                 + mul_add(w_platform_z, -t17, w_platform_y * t18),
         ),
     );
-    let t100 = (mul_add(p.arm_b_mount_y, t93, -p.arm_b_mount_x * t91)
+    let t100 = (mul_add(p.arm_b_mount_x, -t91, p.arm_b_mount_y * t93)
             + mul_add(w_platform_y, -t16, w_platform_x * t17))
         + mul_add(p.arm_b_j_origin_z, -t6, -p.arm_b_j_origin_z * t9);
     let t101 = mul_add(arm_b_j_dot, -w_arm_b_j_z, mul_add(s_arm_b_j, -t94, c_arm_b_j * t93));
@@ -1554,11 +1554,11 @@ pub fn velocity_terms(
                 + mul_add(w_platform_x, -t24, w_platform_z * t22),
         ),
     );
-    let t104 = (mul_add(p.arm_c_mount_y, t93, -p.arm_c_mount_x * t91)
+    let t104 = (mul_add(p.arm_c_mount_x, -t91, p.arm_c_mount_y * t93)
             + mul_add(w_platform_y, -t22, w_platform_x * t23))
         + mul_add(p.arm_c_j_origin_z, -t6, -p.arm_c_j_origin_z * t9);
     let t105 = mul_add(arm_c_j_dot, w_arm_c_j_z, mul_add(s_arm_c_j, t94, c_arm_c_j * t91));
-    let t106 = mul_add(arm_c_j_dot, -w_arm_c_j_y, mul_add(c_arm_c_j, t94, -s_arm_c_j * t91));
+    let t106 = mul_add(arm_c_j_dot, -w_arm_c_j_y, mul_add(s_arm_c_j, -t91, c_arm_c_j * t94));
     let t107 = mul_add(
         p.arm_d_j_origin_z,
         t7,
@@ -1579,7 +1579,7 @@ pub fn velocity_terms(
                 + mul_add(w_platform_x, -t30, w_platform_z * t28),
         ),
     );
-    let t109 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(c_arm_d_j, t93, s_arm_d_j * t91));
+    let t109 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(s_arm_d_j, t91, c_arm_d_j * t93));
     let t110 = mul_add(arm_d_j_dot, -w_arm_d_j_x, mul_add(s_arm_d_j, -t93, c_arm_d_j * t91));
     let t111 = mul_add(
         p.arm_e_j_origin_z,
@@ -1605,11 +1605,11 @@ pub fn velocity_terms(
                 + mul_add(w_platform_x, -t40, w_platform_z * t38),
         ),
     );
-    let t116 = (mul_add(p.arm_f_mount_y, t93, -p.arm_f_mount_x * t91)
+    let t116 = (mul_add(p.arm_f_mount_x, -t91, p.arm_f_mount_y * t93)
             + mul_add(w_platform_y, -t38, w_platform_x * t39))
         + mul_add(p.arm_f_j_origin_z, -t6, -p.arm_f_j_origin_z * t9);
     let t117 = mul_add(arm_f_j_dot, w_arm_f_j_z, mul_add(s_arm_f_j, t94, c_arm_f_j * t91));
-    let t118 = mul_add(arm_f_j_dot, -w_arm_f_j_y, mul_add(c_arm_f_j, t94, -s_arm_f_j * t91));
+    let t118 = mul_add(arm_f_j_dot, -w_arm_f_j_y, mul_add(s_arm_f_j, -t91, c_arm_f_j * t94));
     let t119 = mul_add(
         p.arm_g_j_origin_z,
         t7,
@@ -1630,7 +1630,7 @@ pub fn velocity_terms(
                 + mul_add(w_platform_x, -t46, w_platform_z * t44),
         ),
     );
-    let t121 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(c_arm_g_j, t93, s_arm_g_j * t91));
+    let t121 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(s_arm_g_j, t91, c_arm_g_j * t93));
     let t122 = mul_add(arm_g_j_dot, -w_arm_g_j_x, mul_add(s_arm_g_j, -t93, c_arm_g_j * t91));
     let t123 = mul_add(
         p.arm_h_j_origin_z,
@@ -1642,7 +1642,7 @@ pub fn velocity_terms(
                 + mul_add(w_platform_z, -t51, w_platform_y * t52),
         ),
     );
-    let t124 = (mul_add(p.arm_h_mount_y, t93, -p.arm_h_mount_x * t91)
+    let t124 = (mul_add(p.arm_h_mount_x, -t91, p.arm_h_mount_y * t93)
             + mul_add(w_platform_y, -t50, w_platform_x * t51))
         + mul_add(p.arm_h_j_origin_z, -t6, -p.arm_h_j_origin_z * t9);
     let t125 = mul_add(arm_h_j_dot, -w_arm_h_j_z, mul_add(s_arm_h_j, -t94, c_arm_h_j * t93));
@@ -1657,13 +1657,13 @@ pub fn velocity_terms(
                 + mul_add(w_platform_x, -t58, w_platform_z * t56),
         ),
     );
-    let t128 = (mul_add(p.arm_i_mount_y, t93, -p.arm_i_mount_x * t91)
+    let t128 = (mul_add(p.arm_i_mount_x, -t91, p.arm_i_mount_y * t93)
             + mul_add(w_platform_y, -t56, w_platform_x * t57))
         + mul_add(p.arm_i_j_origin_z, -t6, -p.arm_i_j_origin_z * t9);
     let t129 = mul_add(arm_i_j_dot, w_arm_i_j_z, mul_add(s_arm_i_j, t94, c_arm_i_j * t91));
-    let t130 = mul_add(arm_i_j_dot, -w_arm_i_j_y, mul_add(c_arm_i_j, t94, -s_arm_i_j * t91));
-    let t131 = mul_add(w_platform_x, p.platform_inertia_xx, w_platform_y * p.platform_inertia_xy);
-    let t132 = mul_add(w_platform_x, p.platform_inertia_xy, w_platform_y * p.platform_inertia_yy);
+    let t130 = mul_add(arm_i_j_dot, -w_arm_i_j_y, mul_add(s_arm_i_j, -t91, c_arm_i_j * t94));
+    let t131 = mul_add(w_platform_y, p.platform_inertia_xy, w_platform_x * p.platform_inertia_xx);
+    let t132 = mul_add(w_platform_y, p.platform_inertia_yy, w_platform_x * p.platform_inertia_xy);
     let t133 = p.arm_a_j_mass * (mul_add(w_arm_a_j_z, -t63, w_arm_a_j_y * t64)
             + (mul_add(s_arm_a_j, t96, c_arm_a_j * t95)
                     + mul_add(p.arm_a_j_com_y, -t94, p.arm_a_j_com_z * t98)));
@@ -1671,7 +1671,7 @@ pub fn velocity_terms(
             + (mul_add(s_arm_a_j, -t95, c_arm_a_j * t96)
                     + mul_add(p.arm_a_j_com_z, -t97, p.arm_a_j_com_x * t94)));
     let t135 = p.arm_a_j_mass * (mul_add(w_arm_a_j_y, -t62, w_arm_a_j_x * t63)
-            + (((mul_add(p.arm_a_mount_y, t93, -p.arm_a_mount_x * t91)
+            + (((mul_add(p.arm_a_mount_x, -t91, p.arm_a_mount_y * t93)
                             + mul_add(w_platform_y, -t10, w_platform_x * t11))
                         + mul_add(p.arm_a_j_origin_z, -t6, -p.arm_a_j_origin_z * t9))
                     + mul_add(p.arm_a_j_com_x, -t98, p.arm_a_j_com_y * t97)));
@@ -1711,7 +1711,7 @@ pub fn velocity_terms(
                     + mul_add(p.arm_b_j_com_z, -t101, p.arm_b_j_com_x * t102)));
     let t141 = p.arm_b_j_mass * (mul_add(w_arm_b_j_y, -t65, w_arm_b_j_x * t66)
             + (mul_add(c_arm_b_j, t100, s_arm_b_j * t99)
-                    + mul_add(p.arm_b_j_com_y, t101, -p.arm_b_j_com_x * t91)));
+                    + mul_add(p.arm_b_j_com_x, -t91, p.arm_b_j_com_y * t101)));
     let t142 = mul_add(p.arm_b_j_com_z, -t140, p.arm_b_j_com_y * t141)
         + mul_add(
             p.arm_b_j_inertia_xx,
@@ -1775,7 +1775,7 @@ pub fn velocity_terms(
             + (mul_add(s_arm_d_j, -t107, c_arm_d_j * t108)
                     + mul_add(p.arm_d_j_com_z, -t109, p.arm_d_j_com_x * t94)));
     let t153 = p.arm_d_j_mass * (mul_add(w_arm_d_j_y, -t71, w_arm_d_j_x * t72)
-            + (((mul_add(p.arm_d_mount_y, t93, -p.arm_d_mount_x * t91)
+            + (((mul_add(p.arm_d_mount_x, -t91, p.arm_d_mount_y * t93)
                             + mul_add(w_platform_y, -t28, w_platform_x * t29))
                         + mul_add(p.arm_d_j_origin_z, -t6, -p.arm_d_j_origin_z * t9))
                     + mul_add(p.arm_d_j_com_x, -t110, p.arm_d_j_com_y * t109)));
@@ -1818,7 +1818,7 @@ pub fn velocity_terms(
                     + mul_add(p.arm_e_j_com_z, -t113, p.arm_e_j_com_x * t114)));
     let t159 = p.arm_e_j_mass * (mul_add(w_arm_e_j_y, -t74, w_arm_e_j_x * t75)
             + (mul_add(c_arm_e_j, t112, s_arm_e_j * t111)
-                    + mul_add(p.arm_e_j_com_y, t113, -p.arm_e_j_com_x * t91)));
+                    + mul_add(p.arm_e_j_com_x, -t91, p.arm_e_j_com_y * t113)));
     let t160 = mul_add(p.arm_e_j_com_z, -t158, p.arm_e_j_com_y * t159)
         + mul_add(
             p.arm_e_j_inertia_xx,
@@ -1882,7 +1882,7 @@ pub fn velocity_terms(
             + (mul_add(s_arm_g_j, -t119, c_arm_g_j * t120)
                     + mul_add(p.arm_g_j_com_z, -t121, p.arm_g_j_com_x * t94)));
     let t171 = p.arm_g_j_mass * (mul_add(w_arm_g_j_y, -t80, w_arm_g_j_x * t81)
-            + (((mul_add(p.arm_g_mount_y, t93, -p.arm_g_mount_x * t91)
+            + (((mul_add(p.arm_g_mount_x, -t91, p.arm_g_mount_y * t93)
                             + mul_add(w_platform_y, -t44, w_platform_x * t45))
                         + mul_add(p.arm_g_j_origin_z, -t6, -p.arm_g_j_origin_z * t9))
                     + mul_add(p.arm_g_j_com_x, -t122, p.arm_g_j_com_y * t121)));
@@ -1922,7 +1922,7 @@ pub fn velocity_terms(
                     + mul_add(p.arm_h_j_com_z, -t125, p.arm_h_j_com_x * t126)));
     let t177 = p.arm_h_j_mass * (mul_add(w_arm_h_j_y, -t83, w_arm_h_j_x * t84)
             + (mul_add(c_arm_h_j, t124, s_arm_h_j * t123)
-                    + mul_add(p.arm_h_j_com_y, t125, -p.arm_h_j_com_x * t91)));
+                    + mul_add(p.arm_h_j_com_x, -t91, p.arm_h_j_com_y * t125)));
     let t178 = mul_add(p.arm_h_j_com_z, -t176, p.arm_h_j_com_y * t177)
         + mul_add(
             p.arm_h_j_inertia_xx,
@@ -2001,9 +2001,9 @@ pub fn velocity_terms(
     let t206 = (t140 + (((t158 + (((t176 + t187) + t192) + t193)) + t198) + t199)) + t204;
     let t207 = t135 + (((t153 + (((t171 + (t188 + t190)) + t194) + t196)) + t200) + t202);
     let t208 = (((((((((mul_add(
-                                            p.platform_inertia_xx,
-                                            t93,
-                                            p.platform_inertia_xy * t91,
+                                            p.platform_inertia_xy,
+                                            t91,
+                                            p.platform_inertia_xx * t93,
                                         )
                                             + mul_add(
                                                 w_platform_z,
@@ -2053,9 +2053,9 @@ pub fn velocity_terms(
         + (mul_add(p.arm_a_j_origin_z, -t204, mul_add(s_arm_a_j, -t137, c_arm_a_j * t136))
                 + mul_add(p.arm_a_mount_z, -t204, p.arm_a_mount_y * t135));
     let t209 = (((((((((mul_add(
-                                            p.platform_inertia_xy,
-                                            t93,
-                                            p.platform_inertia_yy * t91,
+                                            p.platform_inertia_yy,
+                                            t91,
+                                            p.platform_inertia_xy * t93,
                                         )
                                             + mul_add(
                                                 p.platform_inertia_zz,
@@ -2327,7 +2327,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                                     mul_add(
                                         p.arm_i_j_origin_z,
                                         p.arm_i_j_mass,
-                                        mul_add(s_arm_i_j, t22, c_arm_i_j * t23),
+                                        mul_add(c_arm_i_j, t23, s_arm_i_j * t22),
                                     ),
                                 )
                                     + mul_add(
@@ -2336,7 +2336,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                                         mul_add(
                                             p.arm_h_j_origin_z,
                                             p.arm_h_j_mass,
-                                            mul_add(c_arm_h_j, t21, -s_arm_h_j * t20),
+                                            mul_add(s_arm_h_j, -t20, c_arm_h_j * t21),
                                         ),
                                     ))
                                 + mul_add(
@@ -2354,7 +2354,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                                 mul_add(
                                     p.arm_f_j_origin_z,
                                     p.arm_f_j_mass,
-                                    mul_add(s_arm_f_j, t16, c_arm_f_j * t17),
+                                    mul_add(c_arm_f_j, t17, s_arm_f_j * t16),
                                 ),
                             ))
                         + mul_add(
@@ -2363,7 +2363,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                             mul_add(
                                 p.arm_e_j_origin_z,
                                 p.arm_e_j_mass,
-                                mul_add(c_arm_e_j, t15, -s_arm_e_j * t14),
+                                mul_add(s_arm_e_j, -t14, c_arm_e_j * t15),
                             ),
                         ))
                     + mul_add(
@@ -2381,7 +2381,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                     mul_add(
                         p.arm_c_j_origin_z,
                         p.arm_c_j_mass,
-                        mul_add(s_arm_c_j, t10, c_arm_c_j * t11),
+                        mul_add(c_arm_c_j, t11, s_arm_c_j * t10),
                     ),
                 ))
             + mul_add(
@@ -2390,7 +2390,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                 mul_add(
                     p.arm_b_j_origin_z,
                     p.arm_b_j_mass,
-                    mul_add(c_arm_b_j, t9, -s_arm_b_j * t8),
+                    mul_add(s_arm_b_j, -t8, c_arm_b_j * t9),
                 ),
             ))
         + mul_add(
@@ -2414,7 +2414,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                                         + mul_add(
                                             p.arm_g_mount_y,
                                             p.arm_g_j_mass,
-                                            mul_add(s_arm_g_j, t18, c_arm_g_j * t19),
+                                            mul_add(c_arm_g_j, t19, s_arm_g_j * t18),
                                         ))
                                     + mul_add(
                                         p.arm_f_mount_y,
@@ -2429,7 +2429,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                             + mul_add(
                                 p.arm_d_mount_y,
                                 p.arm_d_j_mass,
-                                mul_add(s_arm_d_j, t12, c_arm_d_j * t13),
+                                mul_add(c_arm_d_j, t13, s_arm_d_j * t12),
                             ))
                         + mul_add(
                             p.arm_c_mount_y,
@@ -2437,7 +2437,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                             mul_add(s_arm_c_j, -t11, c_arm_c_j * t10),
                         ))
                     + mul_add(p.arm_b_mount_y, p.arm_b_j_mass, p.arm_b_j_mass * p.arm_b_j_com_y))
-                + mul_add(p.arm_a_mount_y, p.arm_a_j_mass, mul_add(s_arm_a_j, t6, c_arm_a_j * t7))) * t0,
+                + mul_add(p.arm_a_mount_y, p.arm_a_j_mass, mul_add(c_arm_a_j, t7, s_arm_a_j * t6))) * t0,
     )
         + mul_add(
             s_ang_b,
@@ -3669,723 +3669,621 @@ pub fn dynamics_terms(
                                 -t10,
                                 ang_c_dot * p.corner_two_point_x * t5,
                             ))));
-    let t182 = mul_add(s_arm_a_j, -t31, -c_arm_a_j * t32);
-    let t183 = mul_add(s_arm_a_j, -t32, c_arm_a_j * t31);
-    let h_2_6 = mul_add(s_ang_b, t183, -t182 * t9);
-    h[2][6] = h_2_6;
-    h[6][2] = h_2_6;
-    let t184 = mul_add(t182, t10, c_ang_b * t183);
-    let h_0_6 = mul_add(s_ang_a, -t184, t182 * t7);
-    h[0][6] = h_0_6;
-    h[6][0] = h_0_6;
-    let h_1_6 = mul_add(t182, t8, c_ang_a * t184);
-    h[1][6] = h_1_6;
-    h[6][1] = h_1_6;
-    let t185 = p.arm_a_mount_x * t183;
-    let t186 = p.arm_a_j_com_z * t32;
-    let t187 = p.arm_a_j_com_z * t31;
-    let t188 = mul_add(s_arm_b_j, -t48, -c_arm_b_j * t46);
-    let t189 = mul_add(c_arm_b_j, t48, -s_arm_b_j * t46);
-    let t190 = mul_add(c_ang_c, t189, s_ang_c * t188);
-    let t191 = mul_add(s_ang_c, -t189, c_ang_c * t188);
-    let h_0_7 = mul_add(t191, t3, c_ang_a * t190);
-    h[0][7] = h_0_7;
-    h[7][0] = h_0_7;
-    let h_1_7 = mul_add(s_ang_a, t190, -t191 * t2);
-    h[1][7] = h_1_7;
-    h[7][1] = h_1_7;
-    let h_2_7 = c_ang_b * t191;
-    h[2][7] = h_2_7;
-    h[7][2] = h_2_7;
-    let t192 = p.arm_b_j_com_z * t47;
-    let t193 = p.arm_b_j_com_x * t47;
-    let t194 = p.arm_b_j_origin_z * t189;
-    let t195 = mul_add(s_arm_c_j, -t63, c_arm_c_j * t62);
-    let t196 = mul_add(s_arm_c_j, -t62, -c_arm_c_j * t63);
-    let h_2_8 = mul_add(s_ang_b, t196, t195 * t5);
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let t197 = mul_add(t195, -t6, c_ang_b * t196);
-    let h_0_8 = mul_add(s_ang_a, -t197, t195 * t11);
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_1_8 = mul_add(t195, t12, c_ang_a * t197);
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let t198 = p.arm_c_j_com_z * t61;
-    let t199 = p.arm_c_j_com_y * t61;
-    let t200 = p.arm_c_mount_y * t195;
-    let t201 = mul_add(s_arm_d_j, -t76, -c_arm_d_j * t77);
-    let t202 = mul_add(s_arm_d_j, -t77, c_arm_d_j * t76);
-    let h_2_9 = mul_add(s_ang_b, t202, -t201 * t9);
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let t203 = mul_add(t201, t10, c_ang_b * t202);
-    let h_0_9 = mul_add(s_ang_a, -t203, t201 * t7);
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_1_9 = mul_add(t201, t8, c_ang_a * t203);
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let t204 = p.arm_d_mount_x * t202;
-    let t205 = p.arm_d_j_com_z * t77;
-    let t206 = p.arm_d_j_com_z * t76;
-    let t207 = mul_add(s_arm_e_j, -t90, -c_arm_e_j * t88);
-    let t208 = mul_add(c_arm_e_j, t90, -s_arm_e_j * t88);
-    let t209 = mul_add(c_ang_c, t208, s_ang_c * t207);
-    let t210 = mul_add(s_ang_c, -t208, c_ang_c * t207);
-    let h_0_10 = mul_add(t210, t3, c_ang_a * t209);
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_1_10 = mul_add(s_ang_a, t209, -t210 * t2);
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let h_2_10 = c_ang_b * t210;
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let t211 = p.arm_e_j_com_z * t89;
-    let t212 = p.arm_e_j_com_x * t89;
-    let t213 = p.arm_e_j_origin_z * t208;
-    let t214 = mul_add(s_arm_f_j, -t105, c_arm_f_j * t104);
-    let t215 = mul_add(s_arm_f_j, -t104, -c_arm_f_j * t105);
-    let h_2_11 = mul_add(s_ang_b, t215, t214 * t5);
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let t216 = mul_add(t214, -t6, c_ang_b * t215);
-    let h_0_11 = mul_add(s_ang_a, -t216, t214 * t11);
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_1_11 = mul_add(t214, t12, c_ang_a * t216);
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let t217 = p.arm_f_j_com_z * t103;
-    let t218 = p.arm_f_j_com_y * t103;
-    let t219 = p.arm_f_mount_y * t214;
-    let t220 = mul_add(s_arm_g_j, -t118, -c_arm_g_j * t119);
-    let t221 = mul_add(s_arm_g_j, -t119, c_arm_g_j * t118);
-    let h_2_12 = mul_add(s_ang_b, t221, -t220 * t9);
-    h[2][12] = h_2_12;
-    h[12][2] = h_2_12;
-    let t222 = mul_add(t220, t10, c_ang_b * t221);
-    let h_0_12 = mul_add(s_ang_a, -t222, t220 * t7);
-    h[0][12] = h_0_12;
-    h[12][0] = h_0_12;
-    let h_1_12 = mul_add(t220, t8, c_ang_a * t222);
-    h[1][12] = h_1_12;
-    h[12][1] = h_1_12;
-    let t223 = p.arm_g_mount_x * t221;
-    let t224 = p.arm_g_j_com_z * t119;
-    let t225 = p.arm_g_j_com_z * t118;
-    let t226 = mul_add(s_arm_h_j, -t135, -c_arm_h_j * t133);
-    let t227 = mul_add(c_arm_h_j, t135, -s_arm_h_j * t133);
-    let t228 = mul_add(c_ang_c, t227, s_ang_c * t226);
-    let t229 = mul_add(s_ang_c, -t227, c_ang_c * t226);
-    let h_0_13 = mul_add(t229, t3, c_ang_a * t228);
-    h[0][13] = h_0_13;
-    h[13][0] = h_0_13;
-    let h_1_13 = mul_add(s_ang_a, t228, -t229 * t2);
-    h[1][13] = h_1_13;
-    h[13][1] = h_1_13;
-    let h_2_13 = c_ang_b * t229;
-    h[2][13] = h_2_13;
-    h[13][2] = h_2_13;
-    let t230 = p.arm_h_j_com_z * t134;
-    let t231 = p.arm_h_j_com_x * t134;
-    let t232 = p.arm_h_j_origin_z * t227;
-    let t233 = mul_add(s_arm_i_j, -t150, c_arm_i_j * t149);
-    let t234 = mul_add(s_arm_i_j, -t149, -c_arm_i_j * t150);
-    let h_2_14 = mul_add(s_ang_b, t234, t233 * t5);
-    h[2][14] = h_2_14;
-    h[14][2] = h_2_14;
-    let t235 = mul_add(t233, -t6, c_ang_b * t234);
-    let h_0_14 = mul_add(s_ang_a, -t235, t233 * t11);
-    h[0][14] = h_0_14;
-    h[14][0] = h_0_14;
-    let h_1_14 = mul_add(t233, t12, c_ang_a * t235);
-    h[1][14] = h_1_14;
-    h[14][1] = h_1_14;
-    let t236 = p.arm_i_j_com_z * t148;
-    let t237 = p.arm_i_j_com_y * t148;
-    let t238 = p.arm_i_mount_y * t233;
-    let t239 = p.arm_a_j_mass * mul_add(
+    let t182 = p.arm_a_j_mass * mul_add(
         p.arm_a_j_com_z,
         p.arm_a_j_com_z,
         mul_add(p.arm_a_j_com_y, p.arm_a_j_com_y, p.arm_a_j_com_x * p.arm_a_j_com_x),
     );
-    let t240 = mul_add(p.arm_a_j_com_x, -t31, p.arm_a_j_inertia_xx) + t239;
-    let t241 = p.arm_a_j_com_y * t31;
-    let t242 = mul_add(p.arm_a_j_com_y, -t32, p.arm_a_j_inertia_yy) + t239;
-    let t243 = mul_add(p.arm_a_j_com_z, -t33, p.arm_a_j_inertia_zz + t239);
-    h[6][6] = t243;
-    let t244 = p.arm_b_j_mass * mul_add(
+    let t183 = mul_add(p.arm_a_j_com_x, -t31, p.arm_a_j_inertia_xx) + t182;
+    let t184 = p.arm_a_j_com_y * t31;
+    let t185 = p.arm_a_j_com_z * t31;
+    let t186 = mul_add(p.arm_a_j_com_y, -t32, p.arm_a_j_inertia_yy + t182);
+    let t187 = p.arm_a_j_com_z * t32;
+    let t188 = mul_add(p.arm_a_j_com_z, -t33, p.arm_a_j_inertia_zz + t182);
+    h[6][6] = t188;
+    let t189 = p.arm_b_j_mass * mul_add(
         p.arm_b_j_com_z,
         p.arm_b_j_com_z,
         mul_add(p.arm_b_j_com_y, p.arm_b_j_com_y, p.arm_b_j_com_x * p.arm_b_j_com_x),
     );
-    let t245 = mul_add(p.arm_b_j_com_x, -t46, p.arm_b_j_inertia_xx) + t244;
-    let t246 = p.arm_b_j_com_z * t46;
-    let t247 = mul_add(p.arm_b_j_com_y, -t47, p.arm_b_j_inertia_yy + t244);
-    h[7][7] = t247;
-    let t248 = mul_add(p.arm_b_j_com_z, -t48, p.arm_b_j_inertia_zz) + t244;
-    let t249 = p.arm_c_j_mass * mul_add(
+    let t190 = mul_add(p.arm_b_j_com_x, -t46, p.arm_b_j_inertia_xx) + t189;
+    let t191 = p.arm_b_j_com_x * t47;
+    let t192 = p.arm_b_j_com_z * t46;
+    let t193 = mul_add(p.arm_b_j_com_y, -t47, p.arm_b_j_inertia_yy + t189);
+    h[7][7] = t193;
+    let t194 = p.arm_b_j_com_z * t47;
+    let t195 = mul_add(p.arm_b_j_com_z, -t48, p.arm_b_j_inertia_zz + t189);
+    let t196 = p.arm_c_j_mass * mul_add(
         p.arm_c_j_com_z,
         p.arm_c_j_com_z,
         mul_add(p.arm_c_j_com_y, p.arm_c_j_com_y, p.arm_c_j_com_x * p.arm_c_j_com_x),
     );
-    let t250 = mul_add(p.arm_c_j_com_x, -t61, p.arm_c_j_inertia_xx) + t249;
-    h[8][8] = t250;
-    let t251 = mul_add(p.arm_c_j_com_y, -t62, p.arm_c_j_inertia_yy) + t249;
-    let t252 = p.arm_c_j_com_z * t62;
-    let t253 = mul_add(p.arm_c_j_com_z, -t63, p.arm_c_j_inertia_zz) + t249;
-    let t254 = p.arm_d_j_mass * mul_add(
+    let t197 = mul_add(p.arm_c_j_com_x, -t61, p.arm_c_j_inertia_xx) + t196;
+    h[8][8] = t197;
+    let t198 = p.arm_c_j_com_y * t61;
+    let t199 = p.arm_c_j_com_z * t61;
+    let t200 = mul_add(p.arm_c_j_com_y, -t62, p.arm_c_j_inertia_yy + t196);
+    let t201 = p.arm_c_j_com_z * t62;
+    let t202 = mul_add(p.arm_c_j_com_z, -t63, p.arm_c_j_inertia_zz + t196);
+    let t203 = p.arm_d_j_mass * mul_add(
         p.arm_d_j_com_z,
         p.arm_d_j_com_z,
         mul_add(p.arm_d_j_com_y, p.arm_d_j_com_y, p.arm_d_j_com_x * p.arm_d_j_com_x),
     );
-    let t255 = mul_add(p.arm_d_j_com_x, -t76, p.arm_d_j_inertia_xx) + t254;
-    let t256 = p.arm_d_j_com_y * t76;
-    let t257 = mul_add(p.arm_d_j_com_y, -t77, p.arm_d_j_inertia_yy) + t254;
-    let t258 = mul_add(p.arm_d_j_com_z, -t78, p.arm_d_j_inertia_zz + t254);
-    h[9][9] = t258;
-    let t259 = p.arm_e_j_mass * mul_add(
+    let t204 = mul_add(p.arm_d_j_com_x, -t76, p.arm_d_j_inertia_xx) + t203;
+    let t205 = p.arm_d_j_com_y * t76;
+    let t206 = p.arm_d_j_com_z * t76;
+    let t207 = mul_add(p.arm_d_j_com_y, -t77, p.arm_d_j_inertia_yy + t203);
+    let t208 = p.arm_d_j_com_z * t77;
+    let t209 = mul_add(p.arm_d_j_com_z, -t78, p.arm_d_j_inertia_zz + t203);
+    h[9][9] = t209;
+    let t210 = p.arm_e_j_mass * mul_add(
         p.arm_e_j_com_z,
         p.arm_e_j_com_z,
         mul_add(p.arm_e_j_com_y, p.arm_e_j_com_y, p.arm_e_j_com_x * p.arm_e_j_com_x),
     );
-    let t260 = mul_add(p.arm_e_j_com_x, -t88, p.arm_e_j_inertia_xx) + t259;
-    let t261 = p.arm_e_j_com_z * t88;
-    let t262 = mul_add(p.arm_e_j_com_y, -t89, p.arm_e_j_inertia_yy + t259);
-    h[10][10] = t262;
-    let t263 = mul_add(p.arm_e_j_com_z, -t90, p.arm_e_j_inertia_zz) + t259;
-    let t264 = p.arm_f_j_mass * mul_add(
+    let t211 = mul_add(p.arm_e_j_com_x, -t88, p.arm_e_j_inertia_xx) + t210;
+    let t212 = p.arm_e_j_com_x * t89;
+    let t213 = p.arm_e_j_com_z * t88;
+    let t214 = mul_add(p.arm_e_j_com_y, -t89, p.arm_e_j_inertia_yy + t210);
+    h[10][10] = t214;
+    let t215 = p.arm_e_j_com_z * t89;
+    let t216 = mul_add(p.arm_e_j_com_z, -t90, p.arm_e_j_inertia_zz + t210);
+    let t217 = p.arm_f_j_mass * mul_add(
         p.arm_f_j_com_z,
         p.arm_f_j_com_z,
         mul_add(p.arm_f_j_com_y, p.arm_f_j_com_y, p.arm_f_j_com_x * p.arm_f_j_com_x),
     );
-    let t265 = mul_add(p.arm_f_j_com_x, -t103, p.arm_f_j_inertia_xx) + t264;
-    h[11][11] = t265;
-    let t266 = mul_add(p.arm_f_j_com_y, -t104, p.arm_f_j_inertia_yy) + t264;
-    let t267 = p.arm_f_j_com_z * t104;
-    let t268 = mul_add(p.arm_f_j_com_z, -t105, p.arm_f_j_inertia_zz) + t264;
-    let t269 = p.arm_g_j_mass * mul_add(
+    let t218 = mul_add(p.arm_f_j_com_x, -t103, p.arm_f_j_inertia_xx) + t217;
+    h[11][11] = t218;
+    let t219 = p.arm_f_j_com_y * t103;
+    let t220 = p.arm_f_j_com_z * t103;
+    let t221 = mul_add(p.arm_f_j_com_y, -t104, p.arm_f_j_inertia_yy + t217);
+    let t222 = p.arm_f_j_com_z * t104;
+    let t223 = mul_add(p.arm_f_j_com_z, -t105, p.arm_f_j_inertia_zz + t217);
+    let t224 = p.arm_g_j_mass * mul_add(
         p.arm_g_j_com_z,
         p.arm_g_j_com_z,
         mul_add(p.arm_g_j_com_y, p.arm_g_j_com_y, p.arm_g_j_com_x * p.arm_g_j_com_x),
     );
-    let t270 = mul_add(p.arm_g_j_com_x, -t118, p.arm_g_j_inertia_xx) + t269;
-    let t271 = p.arm_g_j_com_y * t118;
-    let t272 = mul_add(p.arm_g_j_com_y, -t119, p.arm_g_j_inertia_yy) + t269;
-    let t273 = mul_add(p.arm_g_j_com_z, -t120, p.arm_g_j_inertia_zz + t269);
-    h[12][12] = t273;
-    let t274 = p.arm_h_j_mass * mul_add(
+    let t225 = mul_add(p.arm_g_j_com_x, -t118, p.arm_g_j_inertia_xx) + t224;
+    let t226 = p.arm_g_j_com_y * t118;
+    let t227 = p.arm_g_j_com_z * t118;
+    let t228 = mul_add(p.arm_g_j_com_y, -t119, p.arm_g_j_inertia_yy + t224);
+    let t229 = p.arm_g_j_com_z * t119;
+    let t230 = mul_add(p.arm_g_j_com_z, -t120, p.arm_g_j_inertia_zz + t224);
+    h[12][12] = t230;
+    let t231 = p.arm_h_j_mass * mul_add(
         p.arm_h_j_com_z,
         p.arm_h_j_com_z,
         mul_add(p.arm_h_j_com_y, p.arm_h_j_com_y, p.arm_h_j_com_x * p.arm_h_j_com_x),
     );
-    let t275 = mul_add(p.arm_h_j_com_x, -t133, p.arm_h_j_inertia_xx) + t274;
-    let t276 = p.arm_h_j_com_z * t133;
-    let t277 = mul_add(p.arm_h_j_com_y, -t134, p.arm_h_j_inertia_yy + t274);
-    h[13][13] = t277;
-    let t278 = mul_add(p.arm_h_j_com_z, -t135, p.arm_h_j_inertia_zz) + t274;
-    let t279 = p.arm_i_j_mass * mul_add(
+    let t232 = mul_add(p.arm_h_j_com_x, -t133, p.arm_h_j_inertia_xx) + t231;
+    let t233 = p.arm_h_j_com_x * t134;
+    let t234 = p.arm_h_j_com_z * t133;
+    let t235 = mul_add(p.arm_h_j_com_y, -t134, p.arm_h_j_inertia_yy + t231);
+    h[13][13] = t235;
+    let t236 = p.arm_h_j_com_z * t134;
+    let t237 = mul_add(p.arm_h_j_com_z, -t135, p.arm_h_j_inertia_zz + t231);
+    let t238 = p.arm_i_j_mass * mul_add(
         p.arm_i_j_com_z,
         p.arm_i_j_com_z,
         mul_add(p.arm_i_j_com_y, p.arm_i_j_com_y, p.arm_i_j_com_x * p.arm_i_j_com_x),
     );
-    let t280 = mul_add(p.arm_i_j_com_x, -t148, p.arm_i_j_inertia_xx) + t279;
-    h[14][14] = t280;
-    let t281 = mul_add(p.arm_i_j_com_y, -t149, p.arm_i_j_inertia_yy) + t279;
-    let t282 = p.arm_i_j_com_z * t149;
-    let t283 = mul_add(p.arm_i_j_com_z, -t150, p.arm_i_j_inertia_zz) + t279;
-    let t284 = -t234;
-    let t285 = mul_add(p.arm_i_mount_x, t233, -mul_add(s_arm_i_j, t236, -c_arm_i_j * t237));
-    let t286 = s_arm_i_j * t282;
-    let t287 = mul_add(c_arm_i_j, t281, t286);
-    let t288 = c_arm_i_j * t282;
-    let t289 = mul_add(s_arm_i_j, -t283, -t288);
-    let t290 = mul_add(s_arm_i_j, -t237, -c_arm_i_j * t236);
-    let t291 = mul_add(2.0 * p.arm_i_j_origin_z, t284, p.arm_i_j_origin_z * t145);
-    let t292 = t145 + t284;
-    let t293 = p.arm_i_mount_x * t148;
-    let t294 = p.arm_i_mount_z * t292;
-    let t295 = mul_add(
+    let t239 = mul_add(p.arm_i_j_com_x, -t148, p.arm_i_j_inertia_xx) + t238;
+    h[14][14] = t239;
+    let t240 = p.arm_i_j_com_y * t148;
+    let t241 = p.arm_i_j_com_z * t148;
+    let t242 = mul_add(p.arm_i_j_com_y, -t149, p.arm_i_j_inertia_yy + t238);
+    let t243 = p.arm_i_j_com_z * t149;
+    let t244 = mul_add(p.arm_i_j_com_z, -t150, p.arm_i_j_inertia_zz + t238);
+    let t245 = mul_add(s_arm_i_j, -t150, c_arm_i_j * t149);
+    let t246 = mul_add(c_arm_i_j, t150, s_arm_i_j * t149);
+    let t247 = s_arm_i_j * t243;
+    let t248 = mul_add(c_arm_i_j, t242, t247);
+    let t249 = c_arm_i_j * t243;
+    let t250 = mul_add(s_arm_i_j, -t244, -t249);
+    let t251 = mul_add(c_arm_i_j, -t241, -s_arm_i_j * t240);
+    let t252 = mul_add(2.0 * p.arm_i_j_origin_z, t246, p.arm_i_j_origin_z * t145);
+    let t253 = t246 + t145;
+    let t254 = p.arm_i_mount_x * t148;
+    let t255 = p.arm_i_mount_y * t245;
+    let t256 = p.arm_i_mount_z * t253;
+    let t257 = mul_add(
         2.0,
-        t238 + t293 + t294,
+        t254 + t255 + t256,
         p.arm_i_j_mass * mul_add(
             p.arm_i_mount_z,
             p.arm_i_mount_z,
             mul_add(p.arm_i_mount_y, p.arm_i_mount_y, t136),
         ),
     );
-    let t296 = -t226;
-    let t297 = s_arm_h_j * t276;
-    let t298 = mul_add(c_arm_h_j, t275, -t297);
-    let t299 = mul_add(c_arm_h_j, -t231, -s_arm_h_j * t230);
-    let t300 = c_arm_h_j * t276;
-    let t301 = mul_add(s_arm_h_j, t278, -t300);
-    let t302 = mul_add(s_arm_h_j, t231, -c_arm_h_j * t230);
-    let t303 = mul_add(2.0, t232, p.arm_h_j_origin_z * t130);
-    let t304 = t130 + t227;
-    let t305 = p.arm_h_mount_x * t296;
-    let t306 = p.arm_h_mount_y * t134;
-    let t307 = p.arm_h_mount_z * t304;
-    let t308 = mul_add(
+    let t258 = mul_add(p.arm_i_mount_x, -t245, mul_add(c_arm_i_j, -t240, s_arm_i_j * t241));
+    let t259 = mul_add(s_arm_h_j, t135, c_arm_h_j * t133);
+    let t260 = mul_add(s_arm_h_j, -t133, c_arm_h_j * t135);
+    let t261 = s_arm_h_j * t234;
+    let t262 = mul_add(c_arm_h_j, t232, -t261);
+    let t263 = mul_add(s_arm_h_j, -t236, -c_arm_h_j * t233);
+    let t264 = c_arm_h_j * t234;
+    let t265 = mul_add(s_arm_h_j, t237, -t264);
+    let t266 = mul_add(c_arm_h_j, -t236, s_arm_h_j * t233);
+    let t267 = p.arm_h_j_origin_z * t260;
+    let t268 = mul_add(2.0, t267, p.arm_h_j_origin_z * t130);
+    let t269 = t260 + t130;
+    let t270 = p.arm_h_mount_x * t259;
+    let t271 = p.arm_h_mount_y * t134;
+    let t272 = p.arm_h_mount_z * t269;
+    let t273 = mul_add(
         2.0,
-        t305 + t306 + t307,
+        t270 + t271 + t272,
         p.arm_h_j_mass * mul_add(
             p.arm_h_mount_z,
             p.arm_h_mount_z,
             mul_add(p.arm_h_mount_x, p.arm_h_mount_x, t121),
         ),
     );
-    let t309 = -t220;
-    let t310 = s_arm_g_j * t271;
-    let t311 = mul_add(c_arm_g_j, t270, t310);
-    let t312 = c_arm_g_j * t271;
-    let t313 = mul_add(s_arm_g_j, -t272, -t312);
-    let t314 = mul_add(s_arm_g_j, -t225, -c_arm_g_j * t224);
-    let t315 = mul_add(2.0 * p.arm_g_j_origin_z, t120, p.arm_g_j_origin_z * t115);
-    let t316 = mul_add(
-        p.arm_g_mount_z,
-        t221,
-        -mul_add(-p.arm_g_j_origin_z, t221, mul_add(s_arm_g_j, t224, -c_arm_g_j * t225)),
-    );
-    let t317 = t120 + t115;
-    let t318 = p.arm_g_mount_y * t309;
-    let t319 = p.arm_g_mount_z * t317;
-    let t320 = mul_add(
+    let t274 = mul_add(s_arm_g_j, -t119, c_arm_g_j * t118);
+    let t275 = mul_add(c_arm_g_j, t119, s_arm_g_j * t118);
+    let t276 = s_arm_g_j * t226;
+    let t277 = mul_add(c_arm_g_j, t225, t276);
+    let t278 = c_arm_g_j * t226;
+    let t279 = mul_add(s_arm_g_j, -t228, -t278);
+    let t280 = mul_add(c_arm_g_j, -t229, -s_arm_g_j * t227);
+    let t281 = mul_add(2.0 * p.arm_g_j_origin_z, t120, p.arm_g_j_origin_z * t115);
+    let t282 = t120 + t115;
+    let t283 = p.arm_g_mount_x * t274;
+    let t284 = p.arm_g_mount_y * t275;
+    let t285 = p.arm_g_mount_z * t282;
+    let t286 = mul_add(
         2.0,
-        t223 + t318 + t319,
+        t283 + t284 + t285,
         p.arm_g_j_mass * mul_add(
             p.arm_g_mount_y,
             p.arm_g_mount_y,
             mul_add(p.arm_g_mount_x, p.arm_g_mount_x, t106),
         ),
     );
-    let t321 = -t215;
-    let t322 = mul_add(p.arm_f_mount_x, t214, -mul_add(s_arm_f_j, t217, -c_arm_f_j * t218));
-    let t323 = s_arm_f_j * t267;
-    let t324 = mul_add(c_arm_f_j, t266, t323);
-    let t325 = c_arm_f_j * t267;
-    let t326 = mul_add(s_arm_f_j, -t268, -t325);
-    let t327 = mul_add(s_arm_f_j, -t218, -c_arm_f_j * t217);
-    let t328 = mul_add(2.0 * p.arm_f_j_origin_z, t321, p.arm_f_j_origin_z * t100);
-    let t329 = t100 + t321;
-    let t330 = p.arm_f_mount_x * t103;
-    let t331 = p.arm_f_mount_z * t329;
-    let t332 = mul_add(
+    let t287 = mul_add(
+        p.arm_g_mount_z,
+        -t274,
+        mul_add(p.arm_g_j_origin_z, -t274, mul_add(c_arm_g_j, -t227, s_arm_g_j * t229)),
+    );
+    let t288 = mul_add(s_arm_f_j, -t105, c_arm_f_j * t104);
+    let t289 = mul_add(c_arm_f_j, t105, s_arm_f_j * t104);
+    let t290 = s_arm_f_j * t222;
+    let t291 = mul_add(c_arm_f_j, t221, t290);
+    let t292 = c_arm_f_j * t222;
+    let t293 = mul_add(s_arm_f_j, -t223, -t292);
+    let t294 = mul_add(c_arm_f_j, -t220, -s_arm_f_j * t219);
+    let t295 = mul_add(2.0 * p.arm_f_j_origin_z, t289, p.arm_f_j_origin_z * t100);
+    let t296 = t289 + t100;
+    let t297 = p.arm_f_mount_x * t103;
+    let t298 = p.arm_f_mount_y * t288;
+    let t299 = p.arm_f_mount_z * t296;
+    let t300 = mul_add(
         2.0,
-        t219 + t330 + t331,
+        t297 + t298 + t299,
         p.arm_f_j_mass * mul_add(
             p.arm_f_mount_z,
             p.arm_f_mount_z,
             mul_add(p.arm_f_mount_y, p.arm_f_mount_y, t91),
         ),
     );
-    let t333 = -t207;
-    let t334 = s_arm_e_j * t261;
-    let t335 = mul_add(c_arm_e_j, t260, -t334);
-    let t336 = mul_add(c_arm_e_j, -t212, -s_arm_e_j * t211);
-    let t337 = c_arm_e_j * t261;
-    let t338 = mul_add(s_arm_e_j, t263, -t337);
-    let t339 = mul_add(s_arm_e_j, t212, -c_arm_e_j * t211);
-    let t340 = mul_add(2.0, t213, p.arm_e_j_origin_z * t85);
-    let t341 = t85 + t208;
-    let t342 = p.arm_e_mount_y * t89;
-    let t343 = p.arm_e_mount_z * t341;
-    let t344 = mul_add(
+    let t301 = mul_add(p.arm_f_mount_x, -t288, mul_add(c_arm_f_j, -t219, s_arm_f_j * t220));
+    let t302 = mul_add(s_arm_e_j, t90, c_arm_e_j * t88);
+    let t303 = mul_add(s_arm_e_j, -t88, c_arm_e_j * t90);
+    let t304 = s_arm_e_j * t213;
+    let t305 = mul_add(c_arm_e_j, t211, -t304);
+    let t306 = mul_add(s_arm_e_j, -t215, -c_arm_e_j * t212);
+    let t307 = c_arm_e_j * t213;
+    let t308 = mul_add(s_arm_e_j, t216, -t307);
+    let t309 = mul_add(c_arm_e_j, -t215, s_arm_e_j * t212);
+    let t310 = p.arm_e_j_origin_z * t303;
+    let t311 = mul_add(2.0, t310, p.arm_e_j_origin_z * t85);
+    let t312 = t303 + t85;
+    let t313 = p.arm_e_mount_y * t89;
+    let t314 = p.arm_e_mount_z * t312;
+    let t315 = mul_add(
         2.0,
-        t342 + t343,
+        t313 + t314,
         p.arm_e_j_mass * mul_add(p.arm_e_mount_z, p.arm_e_mount_z, t79),
     );
-    let t345 = -t201;
-    let t346 = s_arm_d_j * t256;
-    let t347 = mul_add(c_arm_d_j, t255, t346);
-    let t348 = c_arm_d_j * t256;
-    let t349 = mul_add(s_arm_d_j, -t257, -t348);
-    let t350 = mul_add(s_arm_d_j, -t206, -c_arm_d_j * t205);
-    let t351 = mul_add(2.0 * p.arm_d_j_origin_z, t78, p.arm_d_j_origin_z * t73);
-    let t352 = mul_add(
-        p.arm_d_mount_z,
-        t202,
-        -mul_add(-p.arm_d_j_origin_z, t202, mul_add(s_arm_d_j, t205, -c_arm_d_j * t206)),
-    );
-    let t353 = t78 + t73;
-    let t354 = p.arm_d_mount_y * t345;
-    let t355 = p.arm_d_mount_z * t353;
-    let t356 = mul_add(
+    let t316 = mul_add(s_arm_d_j, -t77, c_arm_d_j * t76);
+    let t317 = mul_add(c_arm_d_j, t77, s_arm_d_j * t76);
+    let t318 = s_arm_d_j * t205;
+    let t319 = mul_add(c_arm_d_j, t204, t318);
+    let t320 = c_arm_d_j * t205;
+    let t321 = mul_add(s_arm_d_j, -t207, -t320);
+    let t322 = mul_add(c_arm_d_j, -t208, -s_arm_d_j * t206);
+    let t323 = mul_add(2.0 * p.arm_d_j_origin_z, t78, p.arm_d_j_origin_z * t73);
+    let t324 = t78 + t73;
+    let t325 = p.arm_d_mount_x * t316;
+    let t326 = p.arm_d_mount_y * t317;
+    let t327 = p.arm_d_mount_z * t324;
+    let t328 = mul_add(
         2.0,
-        t204 + t354 + t355,
+        t325 + t326 + t327,
         p.arm_d_j_mass * mul_add(
             p.arm_d_mount_y,
             p.arm_d_mount_y,
             mul_add(p.arm_d_mount_x, p.arm_d_mount_x, t64),
         ),
     );
-    let t357 = -t196;
-    let t358 = mul_add(p.arm_c_mount_x, t195, -mul_add(s_arm_c_j, t198, -c_arm_c_j * t199));
-    let t359 = s_arm_c_j * t252;
-    let t360 = mul_add(c_arm_c_j, t251, t359);
-    let t361 = c_arm_c_j * t252;
-    let t362 = mul_add(s_arm_c_j, -t253, -t361);
-    let t363 = mul_add(s_arm_c_j, -t199, -c_arm_c_j * t198);
-    let t364 = mul_add(2.0 * p.arm_c_j_origin_z, t357, p.arm_c_j_origin_z * t58);
-    let t365 = t58 + t357;
-    let t366 = p.arm_c_mount_x * t61;
-    let t367 = p.arm_c_mount_z * t365;
-    let t368 = mul_add(
+    let t329 = mul_add(
+        p.arm_d_mount_z,
+        -t316,
+        mul_add(p.arm_d_j_origin_z, -t316, mul_add(c_arm_d_j, -t206, s_arm_d_j * t208)),
+    );
+    let t330 = mul_add(s_arm_c_j, -t63, c_arm_c_j * t62);
+    let t331 = mul_add(c_arm_c_j, t63, s_arm_c_j * t62);
+    let t332 = s_arm_c_j * t201;
+    let t333 = mul_add(c_arm_c_j, t200, t332);
+    let t334 = c_arm_c_j * t201;
+    let t335 = mul_add(s_arm_c_j, -t202, -t334);
+    let t336 = mul_add(c_arm_c_j, -t199, -s_arm_c_j * t198);
+    let t337 = mul_add(2.0 * p.arm_c_j_origin_z, t331, p.arm_c_j_origin_z * t58);
+    let t338 = t331 + t58;
+    let t339 = p.arm_c_mount_x * t61;
+    let t340 = p.arm_c_mount_y * t330;
+    let t341 = p.arm_c_mount_z * t338;
+    let t342 = mul_add(
         2.0,
-        t200 + t366 + t367,
+        t339 + t340 + t341,
         p.arm_c_j_mass * mul_add(
             p.arm_c_mount_z,
             p.arm_c_mount_z,
             mul_add(p.arm_c_mount_y, p.arm_c_mount_y, t49),
         ),
     );
-    let t369 = -t188;
-    let t370 = s_arm_b_j * t246;
-    let t371 = mul_add(c_arm_b_j, t245, -t370);
-    let t372 = mul_add(c_arm_b_j, -t193, -s_arm_b_j * t192);
-    let t373 = c_arm_b_j * t246;
-    let t374 = mul_add(s_arm_b_j, t248, -t373);
-    let t375 = mul_add(s_arm_b_j, t193, -c_arm_b_j * t192);
-    let t376 = mul_add(2.0, t194, p.arm_b_j_origin_z * t43);
-    let t377 = t43 + t189;
-    let t378 = p.arm_b_mount_x * t369;
-    let t379 = p.arm_b_mount_y * t47;
-    let t380 = p.arm_b_mount_z * t377;
-    let t381 = mul_add(
+    let t343 = mul_add(p.arm_c_mount_x, -t330, mul_add(c_arm_c_j, -t198, s_arm_c_j * t199));
+    let t344 = mul_add(s_arm_b_j, t48, c_arm_b_j * t46);
+    let t345 = mul_add(s_arm_b_j, -t46, c_arm_b_j * t48);
+    let t346 = s_arm_b_j * t192;
+    let t347 = mul_add(c_arm_b_j, t190, -t346);
+    let t348 = mul_add(s_arm_b_j, -t194, -c_arm_b_j * t191);
+    let t349 = c_arm_b_j * t192;
+    let t350 = mul_add(s_arm_b_j, t195, -t349);
+    let t351 = mul_add(c_arm_b_j, -t194, s_arm_b_j * t191);
+    let t352 = p.arm_b_j_origin_z * t345;
+    let t353 = mul_add(2.0, t352, p.arm_b_j_origin_z * t43);
+    let t354 = t345 + t43;
+    let t355 = p.arm_b_mount_x * t344;
+    let t356 = p.arm_b_mount_y * t47;
+    let t357 = p.arm_b_mount_z * t354;
+    let t358 = mul_add(
         2.0,
-        t378 + t379 + t380,
+        t355 + t356 + t357,
         p.arm_b_j_mass * mul_add(
             p.arm_b_mount_z,
             p.arm_b_mount_z,
             mul_add(p.arm_b_mount_x, p.arm_b_mount_x, t34),
         ),
     );
-    let t382 = -t182;
-    let t383 = s_arm_a_j * t241;
-    let t384 = mul_add(c_arm_a_j, t240, t383);
-    let t385 = c_arm_a_j * t241;
-    let t386 = mul_add(s_arm_a_j, -t242, -t385);
-    let t387 = mul_add(s_arm_a_j, -t187, -c_arm_a_j * t186);
-    let t388 = mul_add(2.0 * p.arm_a_j_origin_z, t33, p.arm_a_j_origin_z * t28);
-    let t389 = mul_add(
-        p.arm_a_mount_z,
-        t183,
-        -mul_add(-p.arm_a_j_origin_z, t183, mul_add(s_arm_a_j, t186, -c_arm_a_j * t187)),
-    );
-    let t390 = t33 + t28;
-    let t391 = p.arm_a_mount_y * t382;
-    let t392 = p.arm_a_mount_z * t390;
-    let t393 = mul_add(
+    let t359 = mul_add(s_arm_a_j, -t32, c_arm_a_j * t31);
+    let t360 = mul_add(c_arm_a_j, t32, s_arm_a_j * t31);
+    let t361 = s_arm_a_j * t184;
+    let t362 = mul_add(c_arm_a_j, t183, t361);
+    let t363 = c_arm_a_j * t184;
+    let t364 = mul_add(s_arm_a_j, -t186, -t363);
+    let t365 = mul_add(c_arm_a_j, -t187, -s_arm_a_j * t185);
+    let t366 = mul_add(2.0 * p.arm_a_j_origin_z, t33, p.arm_a_j_origin_z * t28);
+    let t367 = t33 + t28;
+    let t368 = p.arm_a_mount_x * t359;
+    let t369 = p.arm_a_mount_y * t360;
+    let t370 = p.arm_a_mount_z * t367;
+    let t371 = mul_add(
         2.0,
-        t185 + t391 + t392,
+        t368 + t369 + t370,
         p.arm_a_j_mass * mul_add(
             p.arm_a_mount_y,
             p.arm_a_mount_y,
             mul_add(p.arm_a_mount_x, p.arm_a_mount_x, t19),
         ),
     );
-    let t394 = ((((((((p.platform_inertia_xx
+    let t372 = mul_add(
+        p.arm_a_mount_z,
+        -t359,
+        mul_add(p.arm_a_j_origin_z, -t359, mul_add(c_arm_a_j, -t185, s_arm_a_j * t187)),
+    );
+    let t373 = ((((((((p.platform_inertia_xx
                                         + (mul_add(
                                                 2.0,
-                                                -t293,
-                                                mul_add(p.arm_i_j_mass, -t136, t280 + t291),
+                                                -t254,
+                                                mul_add(p.arm_i_j_mass, -t136, t239 + t252),
                                             )
-                                                + t295))
+                                                + t257))
                                     + (mul_add(
                                             2.0,
-                                            -t305,
+                                            -t270,
                                             mul_add(
                                                 p.arm_h_mount_x,
                                                 -t128,
-                                                mul_add(s_arm_h_j, t301, c_arm_h_j * t298) + t303,
+                                                mul_add(s_arm_h_j, t265, c_arm_h_j * t262) + t268,
                                             ),
                                         )
-                                            + t308))
+                                            + t273))
                                 + (mul_add(
                                         2.0,
-                                        -t223,
+                                        -t283,
                                         mul_add(
                                             p.arm_g_mount_x,
                                             -t113,
-                                            mul_add(s_arm_g_j, -t313, c_arm_g_j * t311) + t315,
+                                            mul_add(s_arm_g_j, -t279, c_arm_g_j * t277) + t281,
                                         ),
                                     )
-                                        + t320))
-                            + (mul_add(2.0, -t330, mul_add(p.arm_f_j_mass, -t91, t265 + t328))
-                                    + t332))
-                        + ((mul_add(s_arm_e_j, t338, c_arm_e_j * t335) + t340) + t344))
+                                        + t286))
+                            + (mul_add(2.0, -t297, mul_add(p.arm_f_j_mass, -t91, t218 + t295))
+                                    + t300))
+                        + ((mul_add(s_arm_e_j, t308, c_arm_e_j * t305) + t311) + t315))
                     + (mul_add(
                             2.0,
-                            -t204,
+                            -t325,
                             mul_add(
                                 p.arm_d_mount_x,
                                 -t71,
-                                mul_add(s_arm_d_j, -t349, c_arm_d_j * t347) + t351,
+                                mul_add(s_arm_d_j, -t321, c_arm_d_j * t319) + t323,
                             ),
                         )
-                            + t356))
-                + (mul_add(2.0, -t366, mul_add(p.arm_c_j_mass, -t49, t250 + t364)) + t368))
+                            + t328))
+                + (mul_add(2.0, -t339, mul_add(p.arm_c_j_mass, -t49, t197 + t337)) + t342))
             + (mul_add(
                     2.0,
-                    -t378,
+                    -t355,
                     mul_add(
                         p.arm_b_mount_x,
                         -t41,
-                        mul_add(s_arm_b_j, t374, c_arm_b_j * t371) + t376,
+                        mul_add(s_arm_b_j, t350, c_arm_b_j * t347) + t353,
                     ),
                 )
-                    + t381))
+                    + t358))
         + (mul_add(
                 2.0,
-                -t185,
-                mul_add(p.arm_a_mount_x, -t26, mul_add(s_arm_a_j, -t386, c_arm_a_j * t384) + t388),
+                -t368,
+                mul_add(p.arm_a_mount_x, -t26, mul_add(s_arm_a_j, -t364, c_arm_a_j * t362) + t366),
             )
-                + t393);
-    let t395 = ((((((((p.platform_inertia_xy
+                + t371);
+    let t374 = ((((((((p.platform_inertia_xy
                                         + mul_add(
                                             p.arm_i_mount_y,
                                             -t148,
-                                            mul_add(-p.arm_i_mount_x, t143, -t285),
+                                            mul_add(-p.arm_i_mount_x, t143, t258),
                                         ))
                                     + mul_add(
                                         p.arm_h_mount_y,
-                                        -t296,
+                                        -t259,
                                         mul_add(
                                             p.arm_h_mount_x,
                                             -t134,
-                                            mul_add(p.arm_h_mount_y, -t128, t299),
+                                            mul_add(p.arm_h_mount_y, -t128, t263),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_y,
-                                    -t221,
+                                    -t274,
                                     mul_add(
                                         p.arm_g_mount_x,
-                                        -t309,
+                                        -t275,
                                         mul_add(
                                             p.arm_g_mount_y,
                                             -t113,
-                                            mul_add(c_arm_g_j, t313, s_arm_g_j * t311),
+                                            mul_add(c_arm_g_j, t279, s_arm_g_j * t277),
                                         ),
                                     ),
                                 ))
-                            + mul_add(p.arm_f_mount_y, -t103, mul_add(-p.arm_f_mount_x, t98, -t322)))
-                        + mul_add(p.arm_e_mount_y, -t333, t336))
+                            + mul_add(p.arm_f_mount_y, -t103, mul_add(-p.arm_f_mount_x, t98, t301)))
+                        + mul_add(p.arm_e_mount_y, -t302, t306))
                     + mul_add(
                         p.arm_d_mount_y,
-                        -t202,
+                        -t316,
                         mul_add(
                             p.arm_d_mount_x,
-                            -t345,
+                            -t317,
                             mul_add(
                                 p.arm_d_mount_y,
                                 -t71,
-                                mul_add(c_arm_d_j, t349, s_arm_d_j * t347),
+                                mul_add(c_arm_d_j, t321, s_arm_d_j * t319),
                             ),
                         ),
                     ))
-                + mul_add(p.arm_c_mount_y, -t61, mul_add(-p.arm_c_mount_x, t56, -t358)))
+                + mul_add(p.arm_c_mount_y, -t61, mul_add(-p.arm_c_mount_x, t56, t343)))
             + mul_add(
                 p.arm_b_mount_y,
-                -t369,
-                mul_add(p.arm_b_mount_x, -t47, mul_add(p.arm_b_mount_y, -t41, t372)),
+                -t344,
+                mul_add(p.arm_b_mount_x, -t47, mul_add(p.arm_b_mount_y, -t41, t348)),
             ))
         + mul_add(
             p.arm_a_mount_y,
-            -t183,
+            -t359,
             mul_add(
                 p.arm_a_mount_x,
-                -t382,
-                mul_add(p.arm_a_mount_y, -t26, mul_add(c_arm_a_j, t386, s_arm_a_j * t384)),
+                -t360,
+                mul_add(p.arm_a_mount_y, -t26, mul_add(c_arm_a_j, t364, s_arm_a_j * t362)),
             ),
         );
-    let t396 = (((((((mul_add(
+    let t375 = (((((((mul_add(
                                     p.arm_i_mount_z,
                                     -t148,
                                     mul_add(
                                         p.arm_i_mount_x,
-                                        -t292,
+                                        -t253,
                                         mul_add(
                                             p.arm_i_mount_x,
                                             -t144,
-                                            mul_add(p.arm_i_j_origin_z, -t148, t290),
+                                            mul_add(p.arm_i_j_origin_z, -t148, t251),
                                         ),
                                     ),
                                 )
                                     + mul_add(
                                         p.arm_h_mount_z,
-                                        -t296,
+                                        -t259,
                                         mul_add(
                                             p.arm_h_mount_x,
-                                            -t304,
+                                            -t269,
                                             mul_add(
                                                 p.arm_h_mount_z,
                                                 -t128,
                                                 mul_add(
                                                     p.arm_h_j_origin_z,
-                                                    -t296,
-                                                    mul_add(s_arm_h_j, -t298, c_arm_h_j * t301),
+                                                    -t259,
+                                                    mul_add(s_arm_h_j, -t262, c_arm_h_j * t265),
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_x,
-                                    -t317,
-                                    mul_add(-p.arm_g_mount_z, t113, -t316),
+                                    -t282,
+                                    mul_add(-p.arm_g_mount_z, t113, t287),
                                 ))
                             + mul_add(
                                 p.arm_f_mount_z,
                                 -t103,
                                 mul_add(
                                     p.arm_f_mount_x,
-                                    -t329,
+                                    -t296,
                                     mul_add(
                                         p.arm_f_mount_x,
                                         -t99,
-                                        mul_add(p.arm_f_j_origin_z, -t103, t327),
+                                        mul_add(p.arm_f_j_origin_z, -t103, t294),
                                     ),
                                 ),
                             ))
                         + mul_add(
                             p.arm_e_mount_z,
-                            -t333,
+                            -t302,
                             mul_add(
                                 p.arm_e_j_origin_z,
-                                -t333,
-                                mul_add(s_arm_e_j, -t335, c_arm_e_j * t338),
+                                -t302,
+                                mul_add(s_arm_e_j, -t305, c_arm_e_j * t308),
                             ),
                         ))
-                    + mul_add(p.arm_d_mount_x, -t353, mul_add(-p.arm_d_mount_z, t71, -t352)))
+                    + mul_add(p.arm_d_mount_x, -t324, mul_add(-p.arm_d_mount_z, t71, t329)))
                 + mul_add(
                     p.arm_c_mount_z,
                     -t61,
                     mul_add(
                         p.arm_c_mount_x,
-                        -t365,
-                        mul_add(p.arm_c_mount_x, -t57, mul_add(p.arm_c_j_origin_z, -t61, t363)),
+                        -t338,
+                        mul_add(p.arm_c_mount_x, -t57, mul_add(p.arm_c_j_origin_z, -t61, t336)),
                     ),
                 ))
             + mul_add(
                 p.arm_b_mount_z,
-                -t369,
+                -t344,
                 mul_add(
                     p.arm_b_mount_x,
-                    -t377,
+                    -t354,
                     mul_add(
                         p.arm_b_mount_z,
                         -t41,
                         mul_add(
                             p.arm_b_j_origin_z,
-                            -t369,
-                            mul_add(s_arm_b_j, -t371, c_arm_b_j * t374),
+                            -t344,
+                            mul_add(s_arm_b_j, -t347, c_arm_b_j * t350),
                         ),
                     ),
                 ),
             ))
-        + mul_add(p.arm_a_mount_x, -t390, mul_add(-p.arm_a_mount_z, t26, -t389));
-    let t397 = ((((((((p.platform_inertia_yy
+        + mul_add(p.arm_a_mount_x, -t367, mul_add(-p.arm_a_mount_z, t26, t372));
+    let t376 = ((((((((p.platform_inertia_yy
                                         + (mul_add(
                                                 2.0,
-                                                -t238,
+                                                -t255,
                                                 mul_add(
                                                     p.arm_i_mount_y,
                                                     -t143,
-                                                    mul_add(s_arm_i_j, -t289, c_arm_i_j * t287)
-                                                        + t291,
+                                                    mul_add(s_arm_i_j, -t250, c_arm_i_j * t248)
+                                                        + t252,
                                                 ),
                                             )
-                                                + t295))
+                                                + t257))
                                     + (mul_add(
                                             2.0,
-                                            -t306,
-                                            mul_add(p.arm_h_j_mass, -t121, t277 + t303),
+                                            -t271,
+                                            mul_add(p.arm_h_j_mass, -t121, t235 + t268),
                                         )
-                                            + t308))
+                                            + t273))
                                 + (mul_add(
                                         2.0,
-                                        -t318,
+                                        -t284,
                                         mul_add(
                                             p.arm_g_mount_y,
                                             -t114,
                                             mul_add(
                                                 c_arm_g_j,
-                                                mul_add(c_arm_g_j, t272, -t310),
-                                                s_arm_g_j * mul_add(s_arm_g_j, t270, -t312),
+                                                mul_add(c_arm_g_j, t228, -t276),
+                                                s_arm_g_j * mul_add(s_arm_g_j, t225, -t278),
                                             )
-                                                + t315,
+                                                + t281,
                                         ),
                                     )
-                                        + t320))
+                                        + t286))
                             + (mul_add(
                                     2.0,
-                                    -t219,
+                                    -t298,
                                     mul_add(
                                         p.arm_f_mount_y,
                                         -t98,
-                                        mul_add(s_arm_f_j, -t326, c_arm_f_j * t324) + t328,
+                                        mul_add(s_arm_f_j, -t293, c_arm_f_j * t291) + t295,
                                     ),
                                 )
-                                    + t332))
-                        + (mul_add(2.0, -t342, mul_add(p.arm_e_j_mass, -t79, t262 + t340)) + t344))
+                                    + t300))
+                        + (mul_add(2.0, -t313, mul_add(p.arm_e_j_mass, -t79, t214 + t311)) + t315))
                     + (mul_add(
                             2.0,
-                            -t354,
+                            -t326,
                             mul_add(
                                 p.arm_d_mount_y,
                                 -t72,
                                 mul_add(
                                     c_arm_d_j,
-                                    mul_add(c_arm_d_j, t257, -t346),
-                                    s_arm_d_j * mul_add(s_arm_d_j, t255, -t348),
+                                    mul_add(c_arm_d_j, t207, -t318),
+                                    s_arm_d_j * mul_add(s_arm_d_j, t204, -t320),
                                 )
-                                    + t351,
+                                    + t323,
                             ),
                         )
-                            + t356))
+                            + t328))
                 + (mul_add(
                         2.0,
-                        -t200,
+                        -t340,
                         mul_add(
                             p.arm_c_mount_y,
                             -t56,
-                            mul_add(s_arm_c_j, -t362, c_arm_c_j * t360) + t364,
+                            mul_add(s_arm_c_j, -t335, c_arm_c_j * t333) + t337,
                         ),
                     )
-                        + t368))
-            + (mul_add(2.0, -t379, mul_add(p.arm_b_j_mass, -t34, t247 + t376)) + t381))
+                        + t342))
+            + (mul_add(2.0, -t356, mul_add(p.arm_b_j_mass, -t34, t193 + t353)) + t358))
         + (mul_add(
                 2.0,
-                -t391,
+                -t369,
                 mul_add(
                     p.arm_a_mount_y,
                     -t27,
                     mul_add(
                         c_arm_a_j,
-                        mul_add(c_arm_a_j, t242, -t383),
-                        s_arm_a_j * mul_add(s_arm_a_j, t240, -t385),
+                        mul_add(c_arm_a_j, t186, -t361),
+                        s_arm_a_j * mul_add(s_arm_a_j, t183, -t363),
                     )
-                        + t388,
+                        + t366,
                 ),
             )
-                + t393);
-    h[5][5] = t397;
-    let t398 = (((((((mul_add(
+                + t371);
+    h[5][5] = t376;
+    let t377 = (((((((mul_add(
                                     p.arm_i_mount_z,
-                                    -t233,
+                                    -t245,
                                     mul_add(
                                         p.arm_i_mount_y,
-                                        -t292,
+                                        -t253,
                                         mul_add(
                                             p.arm_i_mount_z,
                                             -t143,
                                             mul_add(
                                                 p.arm_i_j_origin_z,
-                                                -t233,
-                                                mul_add(c_arm_i_j, t289, s_arm_i_j * t287),
+                                                -t245,
+                                                mul_add(c_arm_i_j, t250, s_arm_i_j * t248),
                                             ),
                                         ),
                                     ),
@@ -4395,40 +4293,40 @@ pub fn dynamics_terms(
                                         -t134,
                                         mul_add(
                                             p.arm_h_mount_y,
-                                            -t304,
+                                            -t269,
                                             mul_add(
                                                 p.arm_h_mount_y,
                                                 -t129,
-                                                mul_add(p.arm_h_j_origin_z, -t134, t302),
+                                                mul_add(p.arm_h_j_origin_z, -t134, t266),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_z,
-                                    -t309,
+                                    -t275,
                                     mul_add(
                                         p.arm_g_mount_y,
-                                        -t317,
+                                        -t282,
                                         mul_add(
                                             p.arm_g_mount_z,
                                             -t114,
-                                            mul_add(p.arm_g_j_origin_z, -t309, t314),
+                                            mul_add(p.arm_g_j_origin_z, -t275, t280),
                                         ),
                                     ),
                                 ))
                             + mul_add(
                                 p.arm_f_mount_z,
-                                -t214,
+                                -t288,
                                 mul_add(
                                     p.arm_f_mount_y,
-                                    -t329,
+                                    -t296,
                                     mul_add(
                                         p.arm_f_mount_z,
                                         -t98,
                                         mul_add(
                                             p.arm_f_j_origin_z,
-                                            -t214,
-                                            mul_add(c_arm_f_j, t326, s_arm_f_j * t324),
+                                            -t288,
+                                            mul_add(c_arm_f_j, t293, s_arm_f_j * t291),
                                         ),
                                     ),
                                 ),
@@ -4438,40 +4336,40 @@ pub fn dynamics_terms(
                             -t89,
                             mul_add(
                                 p.arm_e_mount_y,
-                                -t341,
+                                -t312,
                                 mul_add(
                                     p.arm_e_mount_y,
                                     -t84,
-                                    mul_add(p.arm_e_j_origin_z, -t89, t339),
+                                    mul_add(p.arm_e_j_origin_z, -t89, t309),
                                 ),
                             ),
                         ))
                     + mul_add(
                         p.arm_d_mount_z,
-                        -t345,
+                        -t317,
                         mul_add(
                             p.arm_d_mount_y,
-                            -t353,
+                            -t324,
                             mul_add(
                                 p.arm_d_mount_z,
                                 -t72,
-                                mul_add(p.arm_d_j_origin_z, -t345, t350),
+                                mul_add(p.arm_d_j_origin_z, -t317, t322),
                             ),
                         ),
                     ))
                 + mul_add(
                     p.arm_c_mount_z,
-                    -t195,
+                    -t330,
                     mul_add(
                         p.arm_c_mount_y,
-                        -t365,
+                        -t338,
                         mul_add(
                             p.arm_c_mount_z,
                             -t56,
                             mul_add(
                                 p.arm_c_j_origin_z,
-                                -t195,
-                                mul_add(c_arm_c_j, t362, s_arm_c_j * t360),
+                                -t330,
+                                mul_add(c_arm_c_j, t335, s_arm_c_j * t333),
                             ),
                         ),
                     ),
@@ -4481,108 +4379,108 @@ pub fn dynamics_terms(
                 -t47,
                 mul_add(
                     p.arm_b_mount_y,
-                    -t377,
-                    mul_add(p.arm_b_mount_y, -t42, mul_add(p.arm_b_j_origin_z, -t47, t375)),
+                    -t354,
+                    mul_add(p.arm_b_mount_y, -t42, mul_add(p.arm_b_j_origin_z, -t47, t351)),
                 ),
             ))
         + mul_add(
             p.arm_a_mount_z,
-            -t382,
+            -t360,
             mul_add(
                 p.arm_a_mount_y,
-                -t390,
-                mul_add(p.arm_a_mount_z, -t27, mul_add(p.arm_a_j_origin_z, -t382, t387)),
+                -t367,
+                mul_add(p.arm_a_mount_z, -t27, mul_add(p.arm_a_j_origin_z, -t360, t365)),
             ),
         );
-    let t399 = ((((((((p.platform_inertia_zz
+    let t378 = ((((((((p.platform_inertia_zz
                                         + (mul_add(
                                                 2.0,
-                                                -t294,
+                                                -t256,
                                                 mul_add(
                                                     p.arm_i_mount_z,
                                                     -t144,
                                                     mul_add(
                                                         c_arm_i_j,
-                                                        mul_add(c_arm_i_j, t283, -t286),
-                                                        s_arm_i_j * mul_add(s_arm_i_j, t281, -t288),
+                                                        mul_add(c_arm_i_j, t244, -t247),
+                                                        s_arm_i_j * mul_add(s_arm_i_j, t242, -t249),
                                                     ),
                                                 ),
                                             )
-                                                + t295))
+                                                + t257))
                                     + (mul_add(
                                             2.0,
-                                            -t307,
+                                            -t272,
                                             mul_add(
                                                 p.arm_h_mount_z,
                                                 -t129,
                                                 mul_add(
                                                     s_arm_h_j,
-                                                    -mul_add(s_arm_h_j, -t275, -t300),
-                                                    c_arm_h_j * mul_add(c_arm_h_j, t278, t297),
+                                                    -mul_add(s_arm_h_j, -t232, -t264),
+                                                    c_arm_h_j * mul_add(c_arm_h_j, t237, t261),
                                                 ),
                                             ),
                                         )
-                                            + t308))
-                                + (mul_add(2.0, -t319, mul_add(p.arm_g_j_mass, -t106, t273)) + t320))
+                                            + t273))
+                                + (mul_add(2.0, -t285, mul_add(p.arm_g_j_mass, -t106, t230)) + t286))
                             + (mul_add(
                                     2.0,
-                                    -t331,
+                                    -t299,
                                     mul_add(
                                         p.arm_f_mount_z,
                                         -t99,
                                         mul_add(
                                             c_arm_f_j,
-                                            mul_add(c_arm_f_j, t268, -t323),
-                                            s_arm_f_j * mul_add(s_arm_f_j, t266, -t325),
+                                            mul_add(c_arm_f_j, t223, -t290),
+                                            s_arm_f_j * mul_add(s_arm_f_j, t221, -t292),
                                         ),
                                     ),
                                 )
-                                    + t332))
+                                    + t300))
                         + (mul_add(
                                 2.0,
-                                -t343,
+                                -t314,
                                 mul_add(
                                     p.arm_e_mount_z,
                                     -t84,
                                     mul_add(
                                         s_arm_e_j,
-                                        -mul_add(s_arm_e_j, -t260, -t337),
-                                        c_arm_e_j * mul_add(c_arm_e_j, t263, t334),
+                                        -mul_add(s_arm_e_j, -t211, -t307),
+                                        c_arm_e_j * mul_add(c_arm_e_j, t216, t304),
                                     ),
                                 ),
                             )
-                                + t344))
-                    + (mul_add(2.0, -t355, mul_add(p.arm_d_j_mass, -t64, t258)) + t356))
+                                + t315))
+                    + (mul_add(2.0, -t327, mul_add(p.arm_d_j_mass, -t64, t209)) + t328))
                 + (mul_add(
                         2.0,
-                        -t367,
+                        -t341,
                         mul_add(
                             p.arm_c_mount_z,
                             -t57,
                             mul_add(
                                 c_arm_c_j,
-                                mul_add(c_arm_c_j, t253, -t359),
-                                s_arm_c_j * mul_add(s_arm_c_j, t251, -t361),
+                                mul_add(c_arm_c_j, t202, -t332),
+                                s_arm_c_j * mul_add(s_arm_c_j, t200, -t334),
                             ),
                         ),
                     )
-                        + t368))
+                        + t342))
             + (mul_add(
                     2.0,
-                    -t380,
+                    -t357,
                     mul_add(
                         p.arm_b_mount_z,
                         -t42,
                         mul_add(
                             s_arm_b_j,
-                            -mul_add(s_arm_b_j, -t245, -t373),
-                            c_arm_b_j * mul_add(c_arm_b_j, t248, t370),
+                            -mul_add(s_arm_b_j, -t190, -t349),
+                            c_arm_b_j * mul_add(c_arm_b_j, t195, t346),
                         ),
                     ),
                 )
-                    + t381))
-        + (mul_add(2.0, -t392, mul_add(p.arm_a_j_mass, -t19, t243)) + t393);
-    let t400 = p.arm_a_j_mass
+                    + t358))
+        + (mul_add(2.0, -t370, mul_add(p.arm_a_j_mass, -t19, t188)) + t371);
+    let t379 = p.arm_a_j_mass
         + (p.arm_b_j_mass
                 + (p.arm_c_j_mass
                         + (p.arm_d_j_mass
@@ -4591,36 +4489,36 @@ pub fn dynamics_terms(
                                                 + (p.arm_g_j_mass
                                                         + (p.arm_h_j_mass
                                                                 + (p.platform_mass + p.arm_i_j_mass))))))));
-    h[0][0] = t400;
-    h[1][1] = t400;
-    h[2][2] = t400;
-    g[2] = mul_add(-p.gravity_z, t400, -t180 - t178);
-    let t401 = (((((((mul_add(p.arm_i_mount_x, p.arm_i_j_mass, t148) + (t128 + t296))
-                                + (t113 + t221))
+    h[0][0] = t379;
+    h[1][1] = t379;
+    h[2][2] = t379;
+    g[2] = mul_add(-p.gravity_z, t379, -t180 - t178);
+    let t380 = (((((((mul_add(p.arm_i_mount_x, p.arm_i_j_mass, t148) + (t259 + t128))
+                                + (t274 + t113))
                             + mul_add(p.arm_f_mount_x, p.arm_f_j_mass, t103))
-                        + t333)
-                    + (t71 + t202))
+                        + t302)
+                    + (t316 + t71))
                 + mul_add(p.arm_c_mount_x, p.arm_c_j_mass, t61))
-            + (t41 + t369))
-        + (t26 + t183);
-    let t402 = ((((((((t143 + t233) + mul_add(p.arm_h_mount_y, p.arm_h_j_mass, t134))
-                                + (t114 + t309))
-                            + (t98 + t214))
+            + (t344 + t41))
+        + (t359 + t26);
+    let t381 = ((((((((t245 + t143) + mul_add(p.arm_h_mount_y, p.arm_h_j_mass, t134))
+                                + (t275 + t114))
+                            + (t288 + t98))
                         + mul_add(p.arm_e_mount_y, p.arm_e_j_mass, t89))
-                    + (t72 + t345))
-                + (t56 + t195))
+                    + (t317 + t72))
+                + (t330 + t56))
             + mul_add(p.arm_b_mount_y, p.arm_b_j_mass, t47))
-        + (t27 + t382);
-    let t403 = c_ang_b * t402;
-    let t404 = ((((((((t144 + t292) + (t129 + t304))
-                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t317))
-                            + (t99 + t329))
-                        + (t84 + t341))
-                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t353))
-                + (t57 + t365))
-            + (t42 + t377))
-        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t390);
-    g[5] = -mul_add(t17, -t404, -t18 * t401)
+        + (t360 + t27);
+    let t382 = c_ang_b * t381;
+    let t383 = ((((((((t253 + t144) + (t269 + t129))
+                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t282))
+                            + (t296 + t99))
+                        + (t312 + t84))
+                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t324))
+                + (t338 + t57))
+            + (t354 + t42))
+        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t367);
+    g[5] = -mul_add(t17, -t383, -t18 * t380)
         + mul_add(
             s_ang_c,
             -mul_add(c_ang_b * p.corner_one_point_z, -t178, -c_ang_b * p.corner_two_point_z * t180),
@@ -4630,9 +4528,9 @@ pub fn dynamics_terms(
                 c_ang_b * p.corner_two_point_x * t180,
             ),
         );
-    let t405 = mul_add(s_ang_c, t404, c_ang_c * t401);
-    let t406 = mul_add(s_ang_c, -t401, c_ang_c * t404);
-    g[4] = -mul_add(t406, -t1, p.gravity_z * t403)
+    let t384 = mul_add(s_ang_c, t383, c_ang_c * t380);
+    let t385 = mul_add(s_ang_c, -t380, c_ang_c * t383);
+    g[4] = -mul_add(t385, -t1, p.gravity_z * t382)
         + mul_add(
             s_ang_b,
             -mul_add(
@@ -4650,159 +4548,261 @@ pub fn dynamics_terms(
             ),
             c_ang_b * mul_add(p.corner_one_point_y, -t178, -p.corner_two_point_y * t180),
         );
-    let t407 = s_ang_c * t396;
-    let t408 = mul_add(c_ang_c, t394, t407);
-    let t409 = mul_add(s_ang_c, t398, c_ang_c * t395);
-    h[4][5] = t409;
-    h[5][4] = t409;
-    let t410 = c_ang_c * t396;
-    let t411 = mul_add(s_ang_c, t399, t410);
-    let h_3_4 = mul_add(c_ang_b, mul_add(s_ang_c, -t408, c_ang_c * t411), s_ang_b * t409);
+    let t386 = s_ang_c * t375;
+    let t387 = mul_add(c_ang_c, t373, t386);
+    let t388 = mul_add(s_ang_c, t377, c_ang_c * t374);
+    h[4][5] = t388;
+    h[5][4] = t388;
+    let t389 = c_ang_c * t375;
+    let t390 = mul_add(s_ang_c, t378, t389);
+    let h_3_4 = mul_add(c_ang_b, mul_add(s_ang_c, -t387, c_ang_c * t390), s_ang_b * t388);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_ang_c, t411, c_ang_c * t408);
-    let t412 = mul_add(s_ang_c, -t395, c_ang_c * t398);
-    let t413 = mul_add(s_ang_b, -t406, t403);
-    let h_0_3 = mul_add(c_ang_a, -t413, -s_ang_a * t405);
+    h[4][4] = mul_add(s_ang_c, t390, c_ang_c * t387);
+    let t391 = mul_add(s_ang_c, -t374, c_ang_c * t377);
+    let t392 = mul_add(s_ang_b, -t385, t382);
+    let h_0_3 = mul_add(c_ang_a, -t392, -s_ang_a * t384);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_ang_a, -t413, c_ang_a * t405);
+    let h_1_3 = mul_add(s_ang_a, -t392, c_ang_a * t384);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t413;
-    h[4][2] = t413;
-    let t414 = mul_add(s_ang_b, t397, c_ang_b * t412);
+    h[2][4] = t392;
+    h[4][2] = t392;
+    let t393 = mul_add(s_ang_b, t376, c_ang_b * t391);
     h[3][3] = mul_add(
         c_ang_b,
         mul_add(
             c_ang_b,
             mul_add(
                 s_ang_c,
-                -mul_add(s_ang_c, -t394, t410),
-                c_ang_c * mul_add(c_ang_c, t399, -t407),
+                -mul_add(s_ang_c, -t373, t389),
+                c_ang_c * mul_add(c_ang_c, t378, -t386),
             ),
-            s_ang_b * t412,
+            s_ang_b * t391,
         ),
-        s_ang_b * t414,
+        s_ang_b * t393,
     );
-    h[3][5] = t414;
-    h[5][3] = t414;
-    let t415 = mul_add(c_ang_b, -t406, -s_ang_b * t402);
-    let h_0_4 = -s_ang_a * t415;
+    h[3][5] = t393;
+    h[5][3] = t393;
+    let t394 = mul_add(c_ang_b, -t385, -s_ang_b * t381);
+    let h_0_4 = -s_ang_a * t394;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_ang_a * t415;
+    let h_1_4 = c_ang_a * t394;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t416 = -t405;
-    let h_0_5 = mul_add(t416, t3, c_ang_a * t406);
+    let t395 = -t384;
+    let h_0_5 = mul_add(t395, t3, c_ang_a * t385);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(t416, -t2, s_ang_a * t406);
+    let h_1_5 = mul_add(t395, -t2, s_ang_a * t385);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let h_2_5 = c_ang_b * t416;
+    let h_2_5 = c_ang_b * t395;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
-    let t417 = -t389;
-    let t418 = mul_add(p.arm_a_mount_z, t182, mul_add(p.arm_a_j_origin_z, t182, t387));
-    h[5][6] = t418;
-    h[6][5] = t418;
-    let t419 = t243 + mul_add(p.arm_a_mount_y, -t182, t185);
-    let h_3_6 = mul_add(c_ang_b, mul_add(s_ang_c, -t417, c_ang_c * t419), s_ang_b * t418);
+    let t396 = -t360;
+    let h_2_6 = mul_add(t396, -t9, s_ang_b * t359);
+    h[2][6] = h_2_6;
+    h[6][2] = h_2_6;
+    let t397 = t372;
+    let t398 = mul_add(p.arm_a_mount_z, t396, mul_add(p.arm_a_j_origin_z, t396, t365));
+    h[5][6] = t398;
+    h[6][5] = t398;
+    let t399 = t188 + mul_add(p.arm_a_mount_y, -t396, t368);
+    let h_3_6 = mul_add(c_ang_b, mul_add(s_ang_c, -t397, c_ang_c * t399), s_ang_b * t398);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = mul_add(s_ang_c, t419, c_ang_c * t417);
+    let h_4_6 = mul_add(s_ang_c, t399, c_ang_c * t397);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t420 = mul_add(p.arm_b_mount_y, t188, t372);
-    let t421 = (t194 + t247) + mul_add(p.arm_b_mount_x, -t188, p.arm_b_mount_z * t189);
-    h[5][7] = t421;
-    h[7][5] = t421;
-    let t422 = mul_add(-p.arm_b_mount_y, t189, t375);
-    let h_3_7 = mul_add(c_ang_b, mul_add(s_ang_c, -t420, c_ang_c * t422), s_ang_b * t421);
+    let t400 = mul_add(t396, t10, c_ang_b * t359);
+    let h_0_6 = mul_add(s_ang_a, -t400, t396 * t7);
+    h[0][6] = h_0_6;
+    h[6][0] = h_0_6;
+    let h_1_6 = mul_add(c_ang_a, t400, t396 * t8);
+    h[1][6] = h_1_6;
+    h[6][1] = h_1_6;
+    let t401 = -t344;
+    let t402 = mul_add(p.arm_b_mount_y, t401, t348);
+    let t403 = (t193 + t352) + mul_add(p.arm_b_mount_x, -t401, p.arm_b_mount_z * t345);
+    h[5][7] = t403;
+    h[7][5] = t403;
+    let t404 = mul_add(p.arm_b_mount_y, -t345, t351);
+    let h_3_7 = mul_add(c_ang_b, mul_add(s_ang_c, -t402, c_ang_c * t404), s_ang_b * t403);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = mul_add(s_ang_c, t422, c_ang_c * t420);
+    let h_4_7 = mul_add(s_ang_c, t404, c_ang_c * t402);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t423 = mul_add(-p.arm_c_j_origin_z, t196, t250) + mul_add(p.arm_c_mount_z, -t196, t200);
-    let t424 = -t358;
-    h[5][8] = t424;
-    h[8][5] = t424;
-    let t425 = mul_add(p.arm_c_mount_x, t196, t363);
-    let h_3_8 = mul_add(c_ang_b, mul_add(s_ang_c, -t423, c_ang_c * t425), s_ang_b * t424);
+    let t405 = mul_add(s_ang_c, t401, c_ang_c * t345);
+    let t406 = mul_add(s_ang_c, -t345, c_ang_c * t401);
+    let h_0_7 = mul_add(t406, t3, c_ang_a * t405);
+    h[0][7] = h_0_7;
+    h[7][0] = h_0_7;
+    let h_1_7 = mul_add(t406, -t2, s_ang_a * t405);
+    h[1][7] = h_1_7;
+    h[7][1] = h_1_7;
+    let h_2_7 = c_ang_b * t406;
+    h[2][7] = h_2_7;
+    h[7][2] = h_2_7;
+    let t407 = -t331;
+    let h_2_8 = mul_add(t330, t5, s_ang_b * t407);
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
+    let t408 = mul_add(p.arm_c_j_origin_z, -t407, t197) + mul_add(p.arm_c_mount_z, -t407, t340);
+    let t409 = t343;
+    h[5][8] = t409;
+    h[8][5] = t409;
+    let t410 = mul_add(p.arm_c_mount_x, t407, t336);
+    let h_3_8 = mul_add(c_ang_b, mul_add(s_ang_c, -t408, c_ang_c * t410), s_ang_b * t409);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    let h_4_8 = mul_add(s_ang_c, t425, c_ang_c * t423);
+    let h_4_8 = mul_add(s_ang_c, t410, c_ang_c * t408);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t426 = -t352;
-    let t427 = mul_add(p.arm_d_mount_z, t201, mul_add(p.arm_d_j_origin_z, t201, t350));
-    h[5][9] = t427;
-    h[9][5] = t427;
-    let t428 = t258 + mul_add(p.arm_d_mount_y, -t201, t204);
-    let h_3_9 = mul_add(c_ang_b, mul_add(s_ang_c, -t426, c_ang_c * t428), s_ang_b * t427);
+    let t411 = mul_add(t330, -t6, c_ang_b * t407);
+    let h_0_8 = mul_add(s_ang_a, -t411, t330 * t11);
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = mul_add(c_ang_a, t411, t330 * t12);
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
+    let t412 = -t317;
+    let h_2_9 = mul_add(t412, -t9, s_ang_b * t316);
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
+    let t413 = t329;
+    let t414 = mul_add(p.arm_d_mount_z, t412, mul_add(p.arm_d_j_origin_z, t412, t322));
+    h[5][9] = t414;
+    h[9][5] = t414;
+    let t415 = t209 + mul_add(p.arm_d_mount_y, -t412, t325);
+    let h_3_9 = mul_add(c_ang_b, mul_add(s_ang_c, -t413, c_ang_c * t415), s_ang_b * t414);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_ang_c, t428, c_ang_c * t426);
+    let h_4_9 = mul_add(s_ang_c, t415, c_ang_c * t413);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t429 = mul_add(p.arm_e_mount_y, t207, t336);
-    let t430 = mul_add(p.arm_e_mount_z, t208, t213 + t262);
-    h[5][10] = t430;
-    h[10][5] = t430;
-    let t431 = mul_add(-p.arm_e_mount_y, t208, t339);
-    let h_3_10 = mul_add(c_ang_b, mul_add(s_ang_c, -t429, c_ang_c * t431), s_ang_b * t430);
+    let t416 = mul_add(t412, t10, c_ang_b * t316);
+    let h_0_9 = mul_add(s_ang_a, -t416, t412 * t7);
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = mul_add(c_ang_a, t416, t412 * t8);
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
+    let t417 = -t302;
+    let t418 = mul_add(p.arm_e_mount_y, t417, t306);
+    let t419 = mul_add(p.arm_e_mount_z, t303, t214 + t310);
+    h[5][10] = t419;
+    h[10][5] = t419;
+    let t420 = mul_add(p.arm_e_mount_y, -t303, t309);
+    let h_3_10 = mul_add(c_ang_b, mul_add(s_ang_c, -t418, c_ang_c * t420), s_ang_b * t419);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = mul_add(s_ang_c, t431, c_ang_c * t429);
+    let h_4_10 = mul_add(s_ang_c, t420, c_ang_c * t418);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t432 = mul_add(-p.arm_f_j_origin_z, t215, t265) + mul_add(p.arm_f_mount_z, -t215, t219);
-    let t433 = -t322;
-    h[5][11] = t433;
-    h[11][5] = t433;
-    let t434 = mul_add(p.arm_f_mount_x, t215, t327);
-    let h_3_11 = mul_add(c_ang_b, mul_add(s_ang_c, -t432, c_ang_c * t434), s_ang_b * t433);
+    let t421 = mul_add(s_ang_c, t417, c_ang_c * t303);
+    let t422 = mul_add(s_ang_c, -t303, c_ang_c * t417);
+    let h_0_10 = mul_add(t422, t3, c_ang_a * t421);
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = mul_add(t422, -t2, s_ang_a * t421);
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
+    let h_2_10 = c_ang_b * t422;
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
+    let t423 = -t289;
+    let h_2_11 = mul_add(t288, t5, s_ang_b * t423);
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
+    let t424 = mul_add(p.arm_f_j_origin_z, -t423, t218) + mul_add(p.arm_f_mount_z, -t423, t298);
+    let t425 = t301;
+    h[5][11] = t425;
+    h[11][5] = t425;
+    let t426 = mul_add(p.arm_f_mount_x, t423, t294);
+    let h_3_11 = mul_add(c_ang_b, mul_add(s_ang_c, -t424, c_ang_c * t426), s_ang_b * t425);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    let h_4_11 = mul_add(s_ang_c, t434, c_ang_c * t432);
+    let h_4_11 = mul_add(s_ang_c, t426, c_ang_c * t424);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t435 = -t316;
-    let t436 = mul_add(p.arm_g_mount_z, t220, mul_add(p.arm_g_j_origin_z, t220, t314));
-    h[5][12] = t436;
-    h[12][5] = t436;
-    let t437 = t273 + mul_add(p.arm_g_mount_y, -t220, t223);
-    let h_3_12 = mul_add(c_ang_b, mul_add(s_ang_c, -t435, c_ang_c * t437), s_ang_b * t436);
+    let t427 = mul_add(t288, -t6, c_ang_b * t423);
+    let h_0_11 = mul_add(s_ang_a, -t427, t288 * t11);
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = mul_add(c_ang_a, t427, t288 * t12);
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
+    let t428 = -t275;
+    let h_2_12 = mul_add(t428, -t9, s_ang_b * t274);
+    h[2][12] = h_2_12;
+    h[12][2] = h_2_12;
+    let t429 = t287;
+    let t430 = mul_add(p.arm_g_mount_z, t428, mul_add(p.arm_g_j_origin_z, t428, t280));
+    h[5][12] = t430;
+    h[12][5] = t430;
+    let t431 = t230 + mul_add(p.arm_g_mount_y, -t428, t283);
+    let h_3_12 = mul_add(c_ang_b, mul_add(s_ang_c, -t429, c_ang_c * t431), s_ang_b * t430);
     h[3][12] = h_3_12;
     h[12][3] = h_3_12;
-    let h_4_12 = mul_add(s_ang_c, t437, c_ang_c * t435);
+    let h_4_12 = mul_add(s_ang_c, t431, c_ang_c * t429);
     h[4][12] = h_4_12;
     h[12][4] = h_4_12;
-    let t438 = mul_add(p.arm_h_mount_y, t226, t299);
-    let t439 = (t232 + t277) + mul_add(p.arm_h_mount_x, -t226, p.arm_h_mount_z * t227);
-    h[5][13] = t439;
-    h[13][5] = t439;
-    let t440 = mul_add(-p.arm_h_mount_y, t227, t302);
-    let h_3_13 = mul_add(c_ang_b, mul_add(s_ang_c, -t438, c_ang_c * t440), s_ang_b * t439);
+    let t432 = mul_add(t428, t10, c_ang_b * t274);
+    let h_0_12 = mul_add(s_ang_a, -t432, t428 * t7);
+    h[0][12] = h_0_12;
+    h[12][0] = h_0_12;
+    let h_1_12 = mul_add(c_ang_a, t432, t428 * t8);
+    h[1][12] = h_1_12;
+    h[12][1] = h_1_12;
+    let t433 = -t259;
+    let t434 = mul_add(p.arm_h_mount_y, t433, t263);
+    let t435 = (t235 + t267) + mul_add(p.arm_h_mount_x, -t433, p.arm_h_mount_z * t260);
+    h[5][13] = t435;
+    h[13][5] = t435;
+    let t436 = mul_add(p.arm_h_mount_y, -t260, t266);
+    let h_3_13 = mul_add(c_ang_b, mul_add(s_ang_c, -t434, c_ang_c * t436), s_ang_b * t435);
     h[3][13] = h_3_13;
     h[13][3] = h_3_13;
-    let h_4_13 = mul_add(s_ang_c, t440, c_ang_c * t438);
+    let h_4_13 = mul_add(s_ang_c, t436, c_ang_c * t434);
     h[4][13] = h_4_13;
     h[13][4] = h_4_13;
-    let t441 = mul_add(-p.arm_i_j_origin_z, t234, t280) + mul_add(p.arm_i_mount_z, -t234, t238);
-    let t442 = -t285;
-    h[5][14] = t442;
-    h[14][5] = t442;
-    let t443 = mul_add(p.arm_i_mount_x, t234, t290);
-    let h_3_14 = mul_add(c_ang_b, mul_add(s_ang_c, -t441, c_ang_c * t443), s_ang_b * t442);
+    let t437 = mul_add(s_ang_c, t433, c_ang_c * t260);
+    let t438 = mul_add(s_ang_c, -t260, c_ang_c * t433);
+    let h_0_13 = mul_add(t438, t3, c_ang_a * t437);
+    h[0][13] = h_0_13;
+    h[13][0] = h_0_13;
+    let h_1_13 = mul_add(t438, -t2, s_ang_a * t437);
+    h[1][13] = h_1_13;
+    h[13][1] = h_1_13;
+    let h_2_13 = c_ang_b * t438;
+    h[2][13] = h_2_13;
+    h[13][2] = h_2_13;
+    let t439 = -t246;
+    let h_2_14 = mul_add(t245, t5, s_ang_b * t439);
+    h[2][14] = h_2_14;
+    h[14][2] = h_2_14;
+    let t440 = mul_add(p.arm_i_j_origin_z, -t439, t239) + mul_add(p.arm_i_mount_z, -t439, t255);
+    let t441 = t258;
+    h[5][14] = t441;
+    h[14][5] = t441;
+    let t442 = mul_add(p.arm_i_mount_x, t439, t251);
+    let h_3_14 = mul_add(c_ang_b, mul_add(s_ang_c, -t440, c_ang_c * t442), s_ang_b * t441);
     h[3][14] = h_3_14;
     h[14][3] = h_3_14;
-    let h_4_14 = mul_add(s_ang_c, t443, c_ang_c * t441);
+    let h_4_14 = mul_add(s_ang_c, t442, c_ang_c * t440);
     h[4][14] = h_4_14;
     h[14][4] = h_4_14;
+    let t443 = mul_add(t245, -t6, c_ang_b * t439);
+    let h_0_14 = mul_add(s_ang_a, -t443, t245 * t11);
+    h[0][14] = h_0_14;
+    h[14][0] = h_0_14;
+    let h_1_14 = mul_add(c_ang_a, t443, t245 * t12);
+    h[1][14] = h_1_14;
+    h[14][1] = h_1_14;
     let t444 = ang_a_dot * t0;
     let t445 = ang_b_dot * t4;
     let t446 = mul_add(ang_c_dot, -w_platform_z, s_ang_c * t445);
@@ -4827,7 +4827,7 @@ pub fn dynamics_terms(
                 + mul_add(w_platform_x, -t22, w_platform_z * t20),
         ),
     );
-    let t450 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(c_arm_a_j, t446, s_arm_a_j * t444));
+    let t450 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(s_arm_a_j, t444, c_arm_a_j * t446));
     let t451 = mul_add(arm_a_j_dot, -w_arm_a_j_x, mul_add(s_arm_a_j, -t446, c_arm_a_j * t444));
     let t452 = mul_add(
         p.arm_b_j_origin_z,
@@ -4839,7 +4839,7 @@ pub fn dynamics_terms(
                 + mul_add(w_platform_z, -t36, w_platform_y * t37),
         ),
     );
-    let t453 = (mul_add(p.arm_b_mount_y, t446, -p.arm_b_mount_x * t444)
+    let t453 = (mul_add(p.arm_b_mount_x, -t444, p.arm_b_mount_y * t446)
             + mul_add(w_platform_y, -t35, w_platform_x * t36))
         + mul_add(p.arm_b_j_origin_z, -t13, -p.arm_b_j_origin_z * t16);
     let t454 = mul_add(arm_b_j_dot, -w_arm_b_j_z, mul_add(s_arm_b_j, -t447, c_arm_b_j * t446));
@@ -4854,11 +4854,11 @@ pub fn dynamics_terms(
                 + mul_add(w_platform_x, -t52, w_platform_z * t50),
         ),
     );
-    let t457 = (mul_add(p.arm_c_mount_y, t446, -p.arm_c_mount_x * t444)
+    let t457 = (mul_add(p.arm_c_mount_x, -t444, p.arm_c_mount_y * t446)
             + mul_add(w_platform_y, -t50, w_platform_x * t51))
         + mul_add(p.arm_c_j_origin_z, -t13, -p.arm_c_j_origin_z * t16);
     let t458 = mul_add(arm_c_j_dot, w_arm_c_j_z, mul_add(s_arm_c_j, t447, c_arm_c_j * t444));
-    let t459 = mul_add(arm_c_j_dot, -w_arm_c_j_y, mul_add(c_arm_c_j, t447, -s_arm_c_j * t444));
+    let t459 = mul_add(arm_c_j_dot, -w_arm_c_j_y, mul_add(s_arm_c_j, -t444, c_arm_c_j * t447));
     let t460 = mul_add(
         p.arm_d_j_origin_z,
         t14,
@@ -4879,7 +4879,7 @@ pub fn dynamics_terms(
                 + mul_add(w_platform_x, -t67, w_platform_z * t65),
         ),
     );
-    let t462 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(c_arm_d_j, t446, s_arm_d_j * t444));
+    let t462 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(s_arm_d_j, t444, c_arm_d_j * t446));
     let t463 = mul_add(arm_d_j_dot, -w_arm_d_j_x, mul_add(s_arm_d_j, -t446, c_arm_d_j * t444));
     let t464 = mul_add(
         p.arm_e_j_origin_z,
@@ -4905,11 +4905,11 @@ pub fn dynamics_terms(
                 + mul_add(w_platform_x, -t94, w_platform_z * t92),
         ),
     );
-    let t469 = (mul_add(p.arm_f_mount_y, t446, -p.arm_f_mount_x * t444)
+    let t469 = (mul_add(p.arm_f_mount_x, -t444, p.arm_f_mount_y * t446)
             + mul_add(w_platform_y, -t92, w_platform_x * t93))
         + mul_add(p.arm_f_j_origin_z, -t13, -p.arm_f_j_origin_z * t16);
     let t470 = mul_add(arm_f_j_dot, w_arm_f_j_z, mul_add(s_arm_f_j, t447, c_arm_f_j * t444));
-    let t471 = mul_add(arm_f_j_dot, -w_arm_f_j_y, mul_add(c_arm_f_j, t447, -s_arm_f_j * t444));
+    let t471 = mul_add(arm_f_j_dot, -w_arm_f_j_y, mul_add(s_arm_f_j, -t444, c_arm_f_j * t447));
     let t472 = mul_add(
         p.arm_g_j_origin_z,
         t14,
@@ -4930,7 +4930,7 @@ pub fn dynamics_terms(
                 + mul_add(w_platform_x, -t109, w_platform_z * t107),
         ),
     );
-    let t474 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(c_arm_g_j, t446, s_arm_g_j * t444));
+    let t474 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(s_arm_g_j, t444, c_arm_g_j * t446));
     let t475 = mul_add(arm_g_j_dot, -w_arm_g_j_x, mul_add(s_arm_g_j, -t446, c_arm_g_j * t444));
     let t476 = mul_add(
         p.arm_h_j_origin_z,
@@ -4942,7 +4942,7 @@ pub fn dynamics_terms(
                 + mul_add(w_platform_z, -t123, w_platform_y * t124),
         ),
     );
-    let t477 = (mul_add(p.arm_h_mount_y, t446, -p.arm_h_mount_x * t444)
+    let t477 = (mul_add(p.arm_h_mount_x, -t444, p.arm_h_mount_y * t446)
             + mul_add(w_platform_y, -t122, w_platform_x * t123))
         + mul_add(p.arm_h_j_origin_z, -t13, -p.arm_h_j_origin_z * t16);
     let t478 = mul_add(arm_h_j_dot, -w_arm_h_j_z, mul_add(s_arm_h_j, -t447, c_arm_h_j * t446));
@@ -4957,13 +4957,13 @@ pub fn dynamics_terms(
                 + mul_add(w_platform_x, -t139, w_platform_z * t137),
         ),
     );
-    let t481 = (mul_add(p.arm_i_mount_y, t446, -p.arm_i_mount_x * t444)
+    let t481 = (mul_add(p.arm_i_mount_x, -t444, p.arm_i_mount_y * t446)
             + mul_add(w_platform_y, -t137, w_platform_x * t138))
         + mul_add(p.arm_i_j_origin_z, -t13, -p.arm_i_j_origin_z * t16);
     let t482 = mul_add(arm_i_j_dot, w_arm_i_j_z, mul_add(s_arm_i_j, t447, c_arm_i_j * t444));
-    let t483 = mul_add(arm_i_j_dot, -w_arm_i_j_y, mul_add(c_arm_i_j, t447, -s_arm_i_j * t444));
-    let t484 = mul_add(w_platform_x, p.platform_inertia_xx, w_platform_y * p.platform_inertia_xy);
-    let t485 = mul_add(w_platform_x, p.platform_inertia_xy, w_platform_y * p.platform_inertia_yy);
+    let t483 = mul_add(arm_i_j_dot, -w_arm_i_j_y, mul_add(s_arm_i_j, -t444, c_arm_i_j * t447));
+    let t484 = mul_add(w_platform_y, p.platform_inertia_xy, w_platform_x * p.platform_inertia_xx);
+    let t485 = mul_add(w_platform_y, p.platform_inertia_yy, w_platform_x * p.platform_inertia_xy);
     let t486 = mul_add(w_arm_a_j_z, -t152, w_arm_a_j_y * t153)
         + (mul_add(s_arm_a_j, t449, c_arm_a_j * t448)
                 + mul_add(p.arm_a_j_com_y, -t447, p.arm_a_j_com_z * t451));
@@ -4971,7 +4971,7 @@ pub fn dynamics_terms(
         + (mul_add(s_arm_a_j, -t448, c_arm_a_j * t449)
                 + mul_add(p.arm_a_j_com_z, -t450, p.arm_a_j_com_x * t447));
     let t488 = mul_add(w_arm_a_j_y, -t151, w_arm_a_j_x * t152)
-        + (((mul_add(p.arm_a_mount_y, t446, -p.arm_a_mount_x * t444)
+        + (((mul_add(p.arm_a_mount_x, -t444, p.arm_a_mount_y * t446)
                         + mul_add(w_platform_y, -t20, w_platform_x * t21))
                     + mul_add(p.arm_a_j_origin_z, -t13, -p.arm_a_j_origin_z * t16))
                 + mul_add(p.arm_a_j_com_x, -t451, p.arm_a_j_com_y * t450));
@@ -5011,7 +5011,7 @@ pub fn dynamics_terms(
                 + mul_add(p.arm_b_j_com_z, -t454, p.arm_b_j_com_x * t455));
     let t494 = mul_add(w_arm_b_j_y, -t154, w_arm_b_j_x * t155)
         + (mul_add(c_arm_b_j, t453, s_arm_b_j * t452)
-                + mul_add(p.arm_b_j_com_y, t454, -p.arm_b_j_com_x * t444));
+                + mul_add(p.arm_b_j_com_x, -t444, p.arm_b_j_com_y * t454));
     let t495 = mul_add(t493, -t48, t494 * t47)
         + mul_add(
             p.arm_b_j_inertia_xx,
@@ -5075,7 +5075,7 @@ pub fn dynamics_terms(
         + (mul_add(s_arm_d_j, -t460, c_arm_d_j * t461)
                 + mul_add(p.arm_d_j_com_z, -t462, p.arm_d_j_com_x * t447));
     let t506 = mul_add(w_arm_d_j_y, -t160, w_arm_d_j_x * t161)
-        + (((mul_add(p.arm_d_mount_y, t446, -p.arm_d_mount_x * t444)
+        + (((mul_add(p.arm_d_mount_x, -t444, p.arm_d_mount_y * t446)
                         + mul_add(w_platform_y, -t65, w_platform_x * t66))
                     + mul_add(p.arm_d_j_origin_z, -t13, -p.arm_d_j_origin_z * t16))
                 + mul_add(p.arm_d_j_com_x, -t463, p.arm_d_j_com_y * t462));
@@ -5118,7 +5118,7 @@ pub fn dynamics_terms(
                 + mul_add(p.arm_e_j_com_z, -t466, p.arm_e_j_com_x * t467));
     let t512 = mul_add(w_arm_e_j_y, -t163, w_arm_e_j_x * t164)
         + (mul_add(c_arm_e_j, t465, s_arm_e_j * t464)
-                + mul_add(p.arm_e_j_com_y, t466, -p.arm_e_j_com_x * t444));
+                + mul_add(p.arm_e_j_com_x, -t444, p.arm_e_j_com_y * t466));
     let t513 = mul_add(t511, -t90, t512 * t89)
         + mul_add(
             p.arm_e_j_inertia_xx,
@@ -5182,7 +5182,7 @@ pub fn dynamics_terms(
         + (mul_add(s_arm_g_j, -t472, c_arm_g_j * t473)
                 + mul_add(p.arm_g_j_com_z, -t474, p.arm_g_j_com_x * t447));
     let t524 = mul_add(w_arm_g_j_y, -t169, w_arm_g_j_x * t170)
-        + (((mul_add(p.arm_g_mount_y, t446, -p.arm_g_mount_x * t444)
+        + (((mul_add(p.arm_g_mount_x, -t444, p.arm_g_mount_y * t446)
                         + mul_add(w_platform_y, -t107, w_platform_x * t108))
                     + mul_add(p.arm_g_j_origin_z, -t13, -p.arm_g_j_origin_z * t16))
                 + mul_add(p.arm_g_j_com_x, -t475, p.arm_g_j_com_y * t474));
@@ -5222,7 +5222,7 @@ pub fn dynamics_terms(
                 + mul_add(p.arm_h_j_com_z, -t478, p.arm_h_j_com_x * t479));
     let t530 = mul_add(w_arm_h_j_y, -t172, w_arm_h_j_x * t173)
         + (mul_add(c_arm_h_j, t477, s_arm_h_j * t476)
-                + mul_add(p.arm_h_j_com_y, t478, -p.arm_h_j_com_x * t444));
+                + mul_add(p.arm_h_j_com_x, -t444, p.arm_h_j_com_y * t478));
     let t531 = mul_add(t529, -t135, t530 * t134)
         + mul_add(
             p.arm_h_j_inertia_xx,
@@ -5324,9 +5324,9 @@ pub fn dynamics_terms(
             + t555,
     );
     let t561 = (((((((((mul_add(
-                                            p.platform_inertia_xx,
-                                            t446,
-                                            p.platform_inertia_xy * t444,
+                                            p.platform_inertia_xy,
+                                            t444,
+                                            p.platform_inertia_xx * t446,
                                         )
                                             + mul_add(
                                                 w_platform_z,
@@ -5368,9 +5368,9 @@ pub fn dynamics_terms(
         + (mul_add(p.arm_a_j_origin_z, -t557, mul_add(s_arm_a_j, -t490, c_arm_a_j * t489))
                 + mul_add(p.arm_a_mount_z, -t557, t488 * t27));
     let t562 = (((((((((mul_add(
-                                            p.platform_inertia_xy,
-                                            t446,
-                                            p.platform_inertia_yy * t444,
+                                            p.platform_inertia_yy,
+                                            t444,
+                                            p.platform_inertia_xy * t446,
                                         )
                                             + mul_add(
                                                 p.platform_inertia_zz,
@@ -5682,8 +5682,8 @@ pub fn inverse_dynamics(
                             mul_add(ang_c_dot * p.corner_two_point_z, -t3, -t1 * t11),
                         )
                             - mul_add(t1, -t10, ang_c_dot * p.corner_two_point_x * t2))));
-    let t95 = mul_add(w_platform_x, p.platform_inertia_xx, w_platform_y * p.platform_inertia_xy);
-    let t96 = mul_add(w_platform_x, p.platform_inertia_xy, w_platform_y * p.platform_inertia_yy);
+    let t95 = mul_add(w_platform_y, p.platform_inertia_xy, w_platform_x * p.platform_inertia_xx);
+    let t96 = mul_add(w_platform_y, p.platform_inertia_yy, w_platform_x * p.platform_inertia_xy);
     let t97 = -p.gravity_z + pz_ddot;
     let t98 = mul_add(s_ang_a, py_ddot, c_ang_a * px_ddot);
     let t99 = mul_add(s_ang_a, -px_ddot, c_ang_a * py_ddot);
@@ -6690,632 +6690,611 @@ pub fn forward_dynamics(
                                 -t10,
                                 ang_c_dot * p.corner_two_point_x * t5,
                             ))));
-    let t182 = mul_add(s_arm_a_j, -t31, -c_arm_a_j * t32);
-    let t183 = mul_add(s_arm_a_j, -t32, c_arm_a_j * t31);
-    let t184 = mul_add(t182, t10, c_ang_b * t183);
-    let t185 = p.arm_a_mount_x * t183;
-    let t186 = p.arm_a_j_com_z * t32;
-    let t187 = p.arm_a_j_com_z * t31;
-    let t188 = mul_add(s_arm_b_j, -t48, -c_arm_b_j * t46);
-    let t189 = mul_add(c_arm_b_j, t48, -s_arm_b_j * t46);
-    let t190 = mul_add(c_ang_c, t189, s_ang_c * t188);
-    let t191 = mul_add(s_ang_c, -t189, c_ang_c * t188);
-    let t192 = p.arm_b_j_com_z * t47;
-    let t193 = p.arm_b_j_com_x * t47;
-    let t194 = p.arm_b_j_origin_z * t189;
-    let t195 = mul_add(s_arm_c_j, -t63, c_arm_c_j * t62);
-    let t196 = mul_add(s_arm_c_j, -t62, -c_arm_c_j * t63);
-    let t197 = mul_add(t195, -t6, c_ang_b * t196);
-    let t198 = p.arm_c_j_com_z * t61;
-    let t199 = p.arm_c_j_com_y * t61;
-    let t200 = p.arm_c_mount_y * t195;
-    let t201 = mul_add(s_arm_d_j, -t76, -c_arm_d_j * t77);
-    let t202 = mul_add(s_arm_d_j, -t77, c_arm_d_j * t76);
-    let t203 = mul_add(t201, t10, c_ang_b * t202);
-    let t204 = p.arm_d_mount_x * t202;
-    let t205 = p.arm_d_j_com_z * t77;
-    let t206 = p.arm_d_j_com_z * t76;
-    let t207 = mul_add(s_arm_e_j, -t90, -c_arm_e_j * t88);
-    let t208 = mul_add(c_arm_e_j, t90, -s_arm_e_j * t88);
-    let t209 = mul_add(c_ang_c, t208, s_ang_c * t207);
-    let t210 = mul_add(s_ang_c, -t208, c_ang_c * t207);
-    let t211 = p.arm_e_j_com_z * t89;
-    let t212 = p.arm_e_j_com_x * t89;
-    let t213 = p.arm_e_j_origin_z * t208;
-    let t214 = mul_add(s_arm_f_j, -t105, c_arm_f_j * t104);
-    let t215 = mul_add(s_arm_f_j, -t104, -c_arm_f_j * t105);
-    let t216 = mul_add(t214, -t6, c_ang_b * t215);
-    let t217 = p.arm_f_j_com_z * t103;
-    let t218 = p.arm_f_j_com_y * t103;
-    let t219 = p.arm_f_mount_y * t214;
-    let t220 = mul_add(s_arm_g_j, -t118, -c_arm_g_j * t119);
-    let t221 = mul_add(s_arm_g_j, -t119, c_arm_g_j * t118);
-    let t222 = mul_add(t220, t10, c_ang_b * t221);
-    let t223 = p.arm_g_mount_x * t221;
-    let t224 = p.arm_g_j_com_z * t119;
-    let t225 = p.arm_g_j_com_z * t118;
-    let t226 = mul_add(s_arm_h_j, -t135, -c_arm_h_j * t133);
-    let t227 = mul_add(c_arm_h_j, t135, -s_arm_h_j * t133);
-    let t228 = mul_add(c_ang_c, t227, s_ang_c * t226);
-    let t229 = mul_add(s_ang_c, -t227, c_ang_c * t226);
-    let t230 = p.arm_h_j_com_z * t134;
-    let t231 = p.arm_h_j_com_x * t134;
-    let t232 = p.arm_h_j_origin_z * t227;
-    let t233 = mul_add(s_arm_i_j, -t150, c_arm_i_j * t149);
-    let t234 = mul_add(s_arm_i_j, -t149, -c_arm_i_j * t150);
-    let t235 = mul_add(t233, -t6, c_ang_b * t234);
-    let t236 = p.arm_i_j_com_z * t148;
-    let t237 = p.arm_i_j_com_y * t148;
-    let t238 = p.arm_i_mount_y * t233;
-    let t239 = p.arm_a_j_mass * mul_add(
+    let t182 = p.arm_a_j_mass * mul_add(
         p.arm_a_j_com_z,
         p.arm_a_j_com_z,
         mul_add(p.arm_a_j_com_y, p.arm_a_j_com_y, p.arm_a_j_com_x * p.arm_a_j_com_x),
     );
-    let t240 = mul_add(p.arm_a_j_com_x, -t31, p.arm_a_j_inertia_xx) + t239;
-    let t241 = p.arm_a_j_com_y * t31;
-    let t242 = mul_add(p.arm_a_j_com_y, -t32, p.arm_a_j_inertia_yy) + t239;
-    let t243 = mul_add(p.arm_a_j_com_z, -t33, p.arm_a_j_inertia_zz + t239);
-    let t244 = p.arm_b_j_mass * mul_add(
+    let t183 = mul_add(p.arm_a_j_com_x, -t31, p.arm_a_j_inertia_xx) + t182;
+    let t184 = p.arm_a_j_com_y * t31;
+    let t185 = p.arm_a_j_com_z * t31;
+    let t186 = mul_add(p.arm_a_j_com_y, -t32, p.arm_a_j_inertia_yy + t182);
+    let t187 = p.arm_a_j_com_z * t32;
+    let t188 = mul_add(p.arm_a_j_com_z, -t33, p.arm_a_j_inertia_zz + t182);
+    let t189 = p.arm_b_j_mass * mul_add(
         p.arm_b_j_com_z,
         p.arm_b_j_com_z,
         mul_add(p.arm_b_j_com_y, p.arm_b_j_com_y, p.arm_b_j_com_x * p.arm_b_j_com_x),
     );
-    let t245 = mul_add(p.arm_b_j_com_x, -t46, p.arm_b_j_inertia_xx) + t244;
-    let t246 = p.arm_b_j_com_z * t46;
-    let t247 = mul_add(p.arm_b_j_com_y, -t47, p.arm_b_j_inertia_yy + t244);
-    let t248 = mul_add(p.arm_b_j_com_z, -t48, p.arm_b_j_inertia_zz) + t244;
-    let t249 = p.arm_c_j_mass * mul_add(
+    let t190 = mul_add(p.arm_b_j_com_x, -t46, p.arm_b_j_inertia_xx) + t189;
+    let t191 = p.arm_b_j_com_x * t47;
+    let t192 = p.arm_b_j_com_z * t46;
+    let t193 = mul_add(p.arm_b_j_com_y, -t47, p.arm_b_j_inertia_yy + t189);
+    let t194 = p.arm_b_j_com_z * t47;
+    let t195 = mul_add(p.arm_b_j_com_z, -t48, p.arm_b_j_inertia_zz + t189);
+    let t196 = p.arm_c_j_mass * mul_add(
         p.arm_c_j_com_z,
         p.arm_c_j_com_z,
         mul_add(p.arm_c_j_com_y, p.arm_c_j_com_y, p.arm_c_j_com_x * p.arm_c_j_com_x),
     );
-    let t250 = mul_add(p.arm_c_j_com_x, -t61, p.arm_c_j_inertia_xx) + t249;
-    let t251 = mul_add(p.arm_c_j_com_y, -t62, p.arm_c_j_inertia_yy) + t249;
-    let t252 = p.arm_c_j_com_z * t62;
-    let t253 = mul_add(p.arm_c_j_com_z, -t63, p.arm_c_j_inertia_zz) + t249;
-    let t254 = p.arm_d_j_mass * mul_add(
+    let t197 = mul_add(p.arm_c_j_com_x, -t61, p.arm_c_j_inertia_xx) + t196;
+    let t198 = p.arm_c_j_com_y * t61;
+    let t199 = p.arm_c_j_com_z * t61;
+    let t200 = mul_add(p.arm_c_j_com_y, -t62, p.arm_c_j_inertia_yy + t196);
+    let t201 = p.arm_c_j_com_z * t62;
+    let t202 = mul_add(p.arm_c_j_com_z, -t63, p.arm_c_j_inertia_zz + t196);
+    let t203 = p.arm_d_j_mass * mul_add(
         p.arm_d_j_com_z,
         p.arm_d_j_com_z,
         mul_add(p.arm_d_j_com_y, p.arm_d_j_com_y, p.arm_d_j_com_x * p.arm_d_j_com_x),
     );
-    let t255 = mul_add(p.arm_d_j_com_x, -t76, p.arm_d_j_inertia_xx) + t254;
-    let t256 = p.arm_d_j_com_y * t76;
-    let t257 = mul_add(p.arm_d_j_com_y, -t77, p.arm_d_j_inertia_yy) + t254;
-    let t258 = mul_add(p.arm_d_j_com_z, -t78, p.arm_d_j_inertia_zz + t254);
-    let t259 = p.arm_e_j_mass * mul_add(
+    let t204 = mul_add(p.arm_d_j_com_x, -t76, p.arm_d_j_inertia_xx) + t203;
+    let t205 = p.arm_d_j_com_y * t76;
+    let t206 = p.arm_d_j_com_z * t76;
+    let t207 = mul_add(p.arm_d_j_com_y, -t77, p.arm_d_j_inertia_yy + t203);
+    let t208 = p.arm_d_j_com_z * t77;
+    let t209 = mul_add(p.arm_d_j_com_z, -t78, p.arm_d_j_inertia_zz + t203);
+    let t210 = p.arm_e_j_mass * mul_add(
         p.arm_e_j_com_z,
         p.arm_e_j_com_z,
         mul_add(p.arm_e_j_com_y, p.arm_e_j_com_y, p.arm_e_j_com_x * p.arm_e_j_com_x),
     );
-    let t260 = mul_add(p.arm_e_j_com_x, -t88, p.arm_e_j_inertia_xx) + t259;
-    let t261 = p.arm_e_j_com_z * t88;
-    let t262 = mul_add(p.arm_e_j_com_y, -t89, p.arm_e_j_inertia_yy + t259);
-    let t263 = mul_add(p.arm_e_j_com_z, -t90, p.arm_e_j_inertia_zz) + t259;
-    let t264 = p.arm_f_j_mass * mul_add(
+    let t211 = mul_add(p.arm_e_j_com_x, -t88, p.arm_e_j_inertia_xx) + t210;
+    let t212 = p.arm_e_j_com_x * t89;
+    let t213 = p.arm_e_j_com_z * t88;
+    let t214 = mul_add(p.arm_e_j_com_y, -t89, p.arm_e_j_inertia_yy + t210);
+    let t215 = p.arm_e_j_com_z * t89;
+    let t216 = mul_add(p.arm_e_j_com_z, -t90, p.arm_e_j_inertia_zz + t210);
+    let t217 = p.arm_f_j_mass * mul_add(
         p.arm_f_j_com_z,
         p.arm_f_j_com_z,
         mul_add(p.arm_f_j_com_y, p.arm_f_j_com_y, p.arm_f_j_com_x * p.arm_f_j_com_x),
     );
-    let t265 = mul_add(p.arm_f_j_com_x, -t103, p.arm_f_j_inertia_xx) + t264;
-    let t266 = mul_add(p.arm_f_j_com_y, -t104, p.arm_f_j_inertia_yy) + t264;
-    let t267 = p.arm_f_j_com_z * t104;
-    let t268 = mul_add(p.arm_f_j_com_z, -t105, p.arm_f_j_inertia_zz) + t264;
-    let t269 = p.arm_g_j_mass * mul_add(
+    let t218 = mul_add(p.arm_f_j_com_x, -t103, p.arm_f_j_inertia_xx) + t217;
+    let t219 = p.arm_f_j_com_y * t103;
+    let t220 = p.arm_f_j_com_z * t103;
+    let t221 = mul_add(p.arm_f_j_com_y, -t104, p.arm_f_j_inertia_yy + t217);
+    let t222 = p.arm_f_j_com_z * t104;
+    let t223 = mul_add(p.arm_f_j_com_z, -t105, p.arm_f_j_inertia_zz + t217);
+    let t224 = p.arm_g_j_mass * mul_add(
         p.arm_g_j_com_z,
         p.arm_g_j_com_z,
         mul_add(p.arm_g_j_com_y, p.arm_g_j_com_y, p.arm_g_j_com_x * p.arm_g_j_com_x),
     );
-    let t270 = mul_add(p.arm_g_j_com_x, -t118, p.arm_g_j_inertia_xx) + t269;
-    let t271 = p.arm_g_j_com_y * t118;
-    let t272 = mul_add(p.arm_g_j_com_y, -t119, p.arm_g_j_inertia_yy) + t269;
-    let t273 = mul_add(p.arm_g_j_com_z, -t120, p.arm_g_j_inertia_zz + t269);
-    let t274 = p.arm_h_j_mass * mul_add(
+    let t225 = mul_add(p.arm_g_j_com_x, -t118, p.arm_g_j_inertia_xx) + t224;
+    let t226 = p.arm_g_j_com_y * t118;
+    let t227 = p.arm_g_j_com_z * t118;
+    let t228 = mul_add(p.arm_g_j_com_y, -t119, p.arm_g_j_inertia_yy + t224);
+    let t229 = p.arm_g_j_com_z * t119;
+    let t230 = mul_add(p.arm_g_j_com_z, -t120, p.arm_g_j_inertia_zz + t224);
+    let t231 = p.arm_h_j_mass * mul_add(
         p.arm_h_j_com_z,
         p.arm_h_j_com_z,
         mul_add(p.arm_h_j_com_y, p.arm_h_j_com_y, p.arm_h_j_com_x * p.arm_h_j_com_x),
     );
-    let t275 = mul_add(p.arm_h_j_com_x, -t133, p.arm_h_j_inertia_xx) + t274;
-    let t276 = p.arm_h_j_com_z * t133;
-    let t277 = mul_add(p.arm_h_j_com_y, -t134, p.arm_h_j_inertia_yy + t274);
-    let t278 = mul_add(p.arm_h_j_com_z, -t135, p.arm_h_j_inertia_zz) + t274;
-    let t279 = p.arm_i_j_mass * mul_add(
+    let t232 = mul_add(p.arm_h_j_com_x, -t133, p.arm_h_j_inertia_xx) + t231;
+    let t233 = p.arm_h_j_com_x * t134;
+    let t234 = p.arm_h_j_com_z * t133;
+    let t235 = mul_add(p.arm_h_j_com_y, -t134, p.arm_h_j_inertia_yy + t231);
+    let t236 = p.arm_h_j_com_z * t134;
+    let t237 = mul_add(p.arm_h_j_com_z, -t135, p.arm_h_j_inertia_zz + t231);
+    let t238 = p.arm_i_j_mass * mul_add(
         p.arm_i_j_com_z,
         p.arm_i_j_com_z,
         mul_add(p.arm_i_j_com_y, p.arm_i_j_com_y, p.arm_i_j_com_x * p.arm_i_j_com_x),
     );
-    let t280 = mul_add(p.arm_i_j_com_x, -t148, p.arm_i_j_inertia_xx) + t279;
-    let t281 = mul_add(p.arm_i_j_com_y, -t149, p.arm_i_j_inertia_yy) + t279;
-    let t282 = p.arm_i_j_com_z * t149;
-    let t283 = mul_add(p.arm_i_j_com_z, -t150, p.arm_i_j_inertia_zz) + t279;
-    let t284 = -t234;
-    let t285 = mul_add(p.arm_i_mount_x, t233, -mul_add(s_arm_i_j, t236, -c_arm_i_j * t237));
-    let t286 = s_arm_i_j * t282;
-    let t287 = mul_add(c_arm_i_j, t281, t286);
-    let t288 = c_arm_i_j * t282;
-    let t289 = mul_add(s_arm_i_j, -t283, -t288);
-    let t290 = mul_add(s_arm_i_j, -t237, -c_arm_i_j * t236);
-    let t291 = mul_add(2.0 * p.arm_i_j_origin_z, t284, p.arm_i_j_origin_z * t145);
-    let t292 = t145 + t284;
-    let t293 = p.arm_i_mount_x * t148;
-    let t294 = p.arm_i_mount_z * t292;
-    let t295 = mul_add(
+    let t239 = mul_add(p.arm_i_j_com_x, -t148, p.arm_i_j_inertia_xx) + t238;
+    let t240 = p.arm_i_j_com_y * t148;
+    let t241 = p.arm_i_j_com_z * t148;
+    let t242 = mul_add(p.arm_i_j_com_y, -t149, p.arm_i_j_inertia_yy + t238);
+    let t243 = p.arm_i_j_com_z * t149;
+    let t244 = mul_add(p.arm_i_j_com_z, -t150, p.arm_i_j_inertia_zz + t238);
+    let t245 = mul_add(s_arm_i_j, -t150, c_arm_i_j * t149);
+    let t246 = mul_add(c_arm_i_j, t150, s_arm_i_j * t149);
+    let t247 = s_arm_i_j * t243;
+    let t248 = mul_add(c_arm_i_j, t242, t247);
+    let t249 = c_arm_i_j * t243;
+    let t250 = mul_add(s_arm_i_j, -t244, -t249);
+    let t251 = mul_add(c_arm_i_j, -t241, -s_arm_i_j * t240);
+    let t252 = mul_add(2.0 * p.arm_i_j_origin_z, t246, p.arm_i_j_origin_z * t145);
+    let t253 = t246 + t145;
+    let t254 = p.arm_i_mount_x * t148;
+    let t255 = p.arm_i_mount_y * t245;
+    let t256 = p.arm_i_mount_z * t253;
+    let t257 = mul_add(
         2.0,
-        t238 + t293 + t294,
+        t254 + t255 + t256,
         p.arm_i_j_mass * mul_add(
             p.arm_i_mount_z,
             p.arm_i_mount_z,
             mul_add(p.arm_i_mount_y, p.arm_i_mount_y, t136),
         ),
     );
-    let t296 = -t226;
-    let t297 = s_arm_h_j * t276;
-    let t298 = mul_add(c_arm_h_j, t275, -t297);
-    let t299 = mul_add(c_arm_h_j, -t231, -s_arm_h_j * t230);
-    let t300 = c_arm_h_j * t276;
-    let t301 = mul_add(s_arm_h_j, t278, -t300);
-    let t302 = mul_add(s_arm_h_j, t231, -c_arm_h_j * t230);
-    let t303 = mul_add(2.0, t232, p.arm_h_j_origin_z * t130);
-    let t304 = t130 + t227;
-    let t305 = p.arm_h_mount_x * t296;
-    let t306 = p.arm_h_mount_y * t134;
-    let t307 = p.arm_h_mount_z * t304;
-    let t308 = mul_add(
+    let t258 = mul_add(p.arm_i_mount_x, -t245, mul_add(c_arm_i_j, -t240, s_arm_i_j * t241));
+    let t259 = mul_add(s_arm_h_j, t135, c_arm_h_j * t133);
+    let t260 = mul_add(s_arm_h_j, -t133, c_arm_h_j * t135);
+    let t261 = s_arm_h_j * t234;
+    let t262 = mul_add(c_arm_h_j, t232, -t261);
+    let t263 = mul_add(s_arm_h_j, -t236, -c_arm_h_j * t233);
+    let t264 = c_arm_h_j * t234;
+    let t265 = mul_add(s_arm_h_j, t237, -t264);
+    let t266 = mul_add(c_arm_h_j, -t236, s_arm_h_j * t233);
+    let t267 = p.arm_h_j_origin_z * t260;
+    let t268 = mul_add(2.0, t267, p.arm_h_j_origin_z * t130);
+    let t269 = t260 + t130;
+    let t270 = p.arm_h_mount_x * t259;
+    let t271 = p.arm_h_mount_y * t134;
+    let t272 = p.arm_h_mount_z * t269;
+    let t273 = mul_add(
         2.0,
-        t305 + t306 + t307,
+        t270 + t271 + t272,
         p.arm_h_j_mass * mul_add(
             p.arm_h_mount_z,
             p.arm_h_mount_z,
             mul_add(p.arm_h_mount_x, p.arm_h_mount_x, t121),
         ),
     );
-    let t309 = -t220;
-    let t310 = s_arm_g_j * t271;
-    let t311 = mul_add(c_arm_g_j, t270, t310);
-    let t312 = c_arm_g_j * t271;
-    let t313 = mul_add(s_arm_g_j, -t272, -t312);
-    let t314 = mul_add(s_arm_g_j, -t225, -c_arm_g_j * t224);
-    let t315 = mul_add(2.0 * p.arm_g_j_origin_z, t120, p.arm_g_j_origin_z * t115);
-    let t316 = mul_add(
-        p.arm_g_mount_z,
-        t221,
-        -mul_add(-p.arm_g_j_origin_z, t221, mul_add(s_arm_g_j, t224, -c_arm_g_j * t225)),
-    );
-    let t317 = t120 + t115;
-    let t318 = p.arm_g_mount_y * t309;
-    let t319 = p.arm_g_mount_z * t317;
-    let t320 = mul_add(
+    let t274 = mul_add(s_arm_g_j, -t119, c_arm_g_j * t118);
+    let t275 = mul_add(c_arm_g_j, t119, s_arm_g_j * t118);
+    let t276 = s_arm_g_j * t226;
+    let t277 = mul_add(c_arm_g_j, t225, t276);
+    let t278 = c_arm_g_j * t226;
+    let t279 = mul_add(s_arm_g_j, -t228, -t278);
+    let t280 = mul_add(c_arm_g_j, -t229, -s_arm_g_j * t227);
+    let t281 = mul_add(2.0 * p.arm_g_j_origin_z, t120, p.arm_g_j_origin_z * t115);
+    let t282 = t120 + t115;
+    let t283 = p.arm_g_mount_x * t274;
+    let t284 = p.arm_g_mount_y * t275;
+    let t285 = p.arm_g_mount_z * t282;
+    let t286 = mul_add(
         2.0,
-        t223 + t318 + t319,
+        t283 + t284 + t285,
         p.arm_g_j_mass * mul_add(
             p.arm_g_mount_y,
             p.arm_g_mount_y,
             mul_add(p.arm_g_mount_x, p.arm_g_mount_x, t106),
         ),
     );
-    let t321 = -t215;
-    let t322 = mul_add(p.arm_f_mount_x, t214, -mul_add(s_arm_f_j, t217, -c_arm_f_j * t218));
-    let t323 = s_arm_f_j * t267;
-    let t324 = mul_add(c_arm_f_j, t266, t323);
-    let t325 = c_arm_f_j * t267;
-    let t326 = mul_add(s_arm_f_j, -t268, -t325);
-    let t327 = mul_add(s_arm_f_j, -t218, -c_arm_f_j * t217);
-    let t328 = mul_add(2.0 * p.arm_f_j_origin_z, t321, p.arm_f_j_origin_z * t100);
-    let t329 = t100 + t321;
-    let t330 = p.arm_f_mount_x * t103;
-    let t331 = p.arm_f_mount_z * t329;
-    let t332 = mul_add(
+    let t287 = mul_add(
+        p.arm_g_mount_z,
+        -t274,
+        mul_add(p.arm_g_j_origin_z, -t274, mul_add(c_arm_g_j, -t227, s_arm_g_j * t229)),
+    );
+    let t288 = mul_add(s_arm_f_j, -t105, c_arm_f_j * t104);
+    let t289 = mul_add(c_arm_f_j, t105, s_arm_f_j * t104);
+    let t290 = s_arm_f_j * t222;
+    let t291 = mul_add(c_arm_f_j, t221, t290);
+    let t292 = c_arm_f_j * t222;
+    let t293 = mul_add(s_arm_f_j, -t223, -t292);
+    let t294 = mul_add(c_arm_f_j, -t220, -s_arm_f_j * t219);
+    let t295 = mul_add(2.0 * p.arm_f_j_origin_z, t289, p.arm_f_j_origin_z * t100);
+    let t296 = t289 + t100;
+    let t297 = p.arm_f_mount_x * t103;
+    let t298 = p.arm_f_mount_y * t288;
+    let t299 = p.arm_f_mount_z * t296;
+    let t300 = mul_add(
         2.0,
-        t219 + t330 + t331,
+        t297 + t298 + t299,
         p.arm_f_j_mass * mul_add(
             p.arm_f_mount_z,
             p.arm_f_mount_z,
             mul_add(p.arm_f_mount_y, p.arm_f_mount_y, t91),
         ),
     );
-    let t333 = -t207;
-    let t334 = s_arm_e_j * t261;
-    let t335 = mul_add(c_arm_e_j, t260, -t334);
-    let t336 = mul_add(c_arm_e_j, -t212, -s_arm_e_j * t211);
-    let t337 = c_arm_e_j * t261;
-    let t338 = mul_add(s_arm_e_j, t263, -t337);
-    let t339 = mul_add(s_arm_e_j, t212, -c_arm_e_j * t211);
-    let t340 = mul_add(2.0, t213, p.arm_e_j_origin_z * t85);
-    let t341 = t85 + t208;
-    let t342 = p.arm_e_mount_y * t89;
-    let t343 = p.arm_e_mount_z * t341;
-    let t344 = mul_add(
+    let t301 = mul_add(p.arm_f_mount_x, -t288, mul_add(c_arm_f_j, -t219, s_arm_f_j * t220));
+    let t302 = mul_add(s_arm_e_j, t90, c_arm_e_j * t88);
+    let t303 = mul_add(s_arm_e_j, -t88, c_arm_e_j * t90);
+    let t304 = s_arm_e_j * t213;
+    let t305 = mul_add(c_arm_e_j, t211, -t304);
+    let t306 = mul_add(s_arm_e_j, -t215, -c_arm_e_j * t212);
+    let t307 = c_arm_e_j * t213;
+    let t308 = mul_add(s_arm_e_j, t216, -t307);
+    let t309 = mul_add(c_arm_e_j, -t215, s_arm_e_j * t212);
+    let t310 = p.arm_e_j_origin_z * t303;
+    let t311 = mul_add(2.0, t310, p.arm_e_j_origin_z * t85);
+    let t312 = t303 + t85;
+    let t313 = p.arm_e_mount_y * t89;
+    let t314 = p.arm_e_mount_z * t312;
+    let t315 = mul_add(
         2.0,
-        t342 + t343,
+        t313 + t314,
         p.arm_e_j_mass * mul_add(p.arm_e_mount_z, p.arm_e_mount_z, t79),
     );
-    let t345 = -t201;
-    let t346 = s_arm_d_j * t256;
-    let t347 = mul_add(c_arm_d_j, t255, t346);
-    let t348 = c_arm_d_j * t256;
-    let t349 = mul_add(s_arm_d_j, -t257, -t348);
-    let t350 = mul_add(s_arm_d_j, -t206, -c_arm_d_j * t205);
-    let t351 = mul_add(2.0 * p.arm_d_j_origin_z, t78, p.arm_d_j_origin_z * t73);
-    let t352 = mul_add(
-        p.arm_d_mount_z,
-        t202,
-        -mul_add(-p.arm_d_j_origin_z, t202, mul_add(s_arm_d_j, t205, -c_arm_d_j * t206)),
-    );
-    let t353 = t78 + t73;
-    let t354 = p.arm_d_mount_y * t345;
-    let t355 = p.arm_d_mount_z * t353;
-    let t356 = mul_add(
+    let t316 = mul_add(s_arm_d_j, -t77, c_arm_d_j * t76);
+    let t317 = mul_add(c_arm_d_j, t77, s_arm_d_j * t76);
+    let t318 = s_arm_d_j * t205;
+    let t319 = mul_add(c_arm_d_j, t204, t318);
+    let t320 = c_arm_d_j * t205;
+    let t321 = mul_add(s_arm_d_j, -t207, -t320);
+    let t322 = mul_add(c_arm_d_j, -t208, -s_arm_d_j * t206);
+    let t323 = mul_add(2.0 * p.arm_d_j_origin_z, t78, p.arm_d_j_origin_z * t73);
+    let t324 = t78 + t73;
+    let t325 = p.arm_d_mount_x * t316;
+    let t326 = p.arm_d_mount_y * t317;
+    let t327 = p.arm_d_mount_z * t324;
+    let t328 = mul_add(
         2.0,
-        t204 + t354 + t355,
+        t325 + t326 + t327,
         p.arm_d_j_mass * mul_add(
             p.arm_d_mount_y,
             p.arm_d_mount_y,
             mul_add(p.arm_d_mount_x, p.arm_d_mount_x, t64),
         ),
     );
-    let t357 = -t196;
-    let t358 = mul_add(p.arm_c_mount_x, t195, -mul_add(s_arm_c_j, t198, -c_arm_c_j * t199));
-    let t359 = s_arm_c_j * t252;
-    let t360 = mul_add(c_arm_c_j, t251, t359);
-    let t361 = c_arm_c_j * t252;
-    let t362 = mul_add(s_arm_c_j, -t253, -t361);
-    let t363 = mul_add(s_arm_c_j, -t199, -c_arm_c_j * t198);
-    let t364 = mul_add(2.0 * p.arm_c_j_origin_z, t357, p.arm_c_j_origin_z * t58);
-    let t365 = t58 + t357;
-    let t366 = p.arm_c_mount_x * t61;
-    let t367 = p.arm_c_mount_z * t365;
-    let t368 = mul_add(
+    let t329 = mul_add(
+        p.arm_d_mount_z,
+        -t316,
+        mul_add(p.arm_d_j_origin_z, -t316, mul_add(c_arm_d_j, -t206, s_arm_d_j * t208)),
+    );
+    let t330 = mul_add(s_arm_c_j, -t63, c_arm_c_j * t62);
+    let t331 = mul_add(c_arm_c_j, t63, s_arm_c_j * t62);
+    let t332 = s_arm_c_j * t201;
+    let t333 = mul_add(c_arm_c_j, t200, t332);
+    let t334 = c_arm_c_j * t201;
+    let t335 = mul_add(s_arm_c_j, -t202, -t334);
+    let t336 = mul_add(c_arm_c_j, -t199, -s_arm_c_j * t198);
+    let t337 = mul_add(2.0 * p.arm_c_j_origin_z, t331, p.arm_c_j_origin_z * t58);
+    let t338 = t331 + t58;
+    let t339 = p.arm_c_mount_x * t61;
+    let t340 = p.arm_c_mount_y * t330;
+    let t341 = p.arm_c_mount_z * t338;
+    let t342 = mul_add(
         2.0,
-        t200 + t366 + t367,
+        t339 + t340 + t341,
         p.arm_c_j_mass * mul_add(
             p.arm_c_mount_z,
             p.arm_c_mount_z,
             mul_add(p.arm_c_mount_y, p.arm_c_mount_y, t49),
         ),
     );
-    let t369 = -t188;
-    let t370 = s_arm_b_j * t246;
-    let t371 = mul_add(c_arm_b_j, t245, -t370);
-    let t372 = mul_add(c_arm_b_j, -t193, -s_arm_b_j * t192);
-    let t373 = c_arm_b_j * t246;
-    let t374 = mul_add(s_arm_b_j, t248, -t373);
-    let t375 = mul_add(s_arm_b_j, t193, -c_arm_b_j * t192);
-    let t376 = mul_add(2.0, t194, p.arm_b_j_origin_z * t43);
-    let t377 = t43 + t189;
-    let t378 = p.arm_b_mount_x * t369;
-    let t379 = p.arm_b_mount_y * t47;
-    let t380 = p.arm_b_mount_z * t377;
-    let t381 = mul_add(
+    let t343 = mul_add(p.arm_c_mount_x, -t330, mul_add(c_arm_c_j, -t198, s_arm_c_j * t199));
+    let t344 = mul_add(s_arm_b_j, t48, c_arm_b_j * t46);
+    let t345 = mul_add(s_arm_b_j, -t46, c_arm_b_j * t48);
+    let t346 = s_arm_b_j * t192;
+    let t347 = mul_add(c_arm_b_j, t190, -t346);
+    let t348 = mul_add(s_arm_b_j, -t194, -c_arm_b_j * t191);
+    let t349 = c_arm_b_j * t192;
+    let t350 = mul_add(s_arm_b_j, t195, -t349);
+    let t351 = mul_add(c_arm_b_j, -t194, s_arm_b_j * t191);
+    let t352 = p.arm_b_j_origin_z * t345;
+    let t353 = mul_add(2.0, t352, p.arm_b_j_origin_z * t43);
+    let t354 = t345 + t43;
+    let t355 = p.arm_b_mount_x * t344;
+    let t356 = p.arm_b_mount_y * t47;
+    let t357 = p.arm_b_mount_z * t354;
+    let t358 = mul_add(
         2.0,
-        t378 + t379 + t380,
+        t355 + t356 + t357,
         p.arm_b_j_mass * mul_add(
             p.arm_b_mount_z,
             p.arm_b_mount_z,
             mul_add(p.arm_b_mount_x, p.arm_b_mount_x, t34),
         ),
     );
-    let t382 = -t182;
-    let t383 = s_arm_a_j * t241;
-    let t384 = mul_add(c_arm_a_j, t240, t383);
-    let t385 = c_arm_a_j * t241;
-    let t386 = mul_add(s_arm_a_j, -t242, -t385);
-    let t387 = mul_add(s_arm_a_j, -t187, -c_arm_a_j * t186);
-    let t388 = mul_add(2.0 * p.arm_a_j_origin_z, t33, p.arm_a_j_origin_z * t28);
-    let t389 = mul_add(
-        p.arm_a_mount_z,
-        t183,
-        -mul_add(-p.arm_a_j_origin_z, t183, mul_add(s_arm_a_j, t186, -c_arm_a_j * t187)),
-    );
-    let t390 = t33 + t28;
-    let t391 = p.arm_a_mount_y * t382;
-    let t392 = p.arm_a_mount_z * t390;
-    let t393 = mul_add(
+    let t359 = mul_add(s_arm_a_j, -t32, c_arm_a_j * t31);
+    let t360 = mul_add(c_arm_a_j, t32, s_arm_a_j * t31);
+    let t361 = s_arm_a_j * t184;
+    let t362 = mul_add(c_arm_a_j, t183, t361);
+    let t363 = c_arm_a_j * t184;
+    let t364 = mul_add(s_arm_a_j, -t186, -t363);
+    let t365 = mul_add(c_arm_a_j, -t187, -s_arm_a_j * t185);
+    let t366 = mul_add(2.0 * p.arm_a_j_origin_z, t33, p.arm_a_j_origin_z * t28);
+    let t367 = t33 + t28;
+    let t368 = p.arm_a_mount_x * t359;
+    let t369 = p.arm_a_mount_y * t360;
+    let t370 = p.arm_a_mount_z * t367;
+    let t371 = mul_add(
         2.0,
-        t185 + t391 + t392,
+        t368 + t369 + t370,
         p.arm_a_j_mass * mul_add(
             p.arm_a_mount_y,
             p.arm_a_mount_y,
             mul_add(p.arm_a_mount_x, p.arm_a_mount_x, t19),
         ),
     );
-    let t394 = ((((((((p.platform_inertia_xx
+    let t372 = mul_add(
+        p.arm_a_mount_z,
+        -t359,
+        mul_add(p.arm_a_j_origin_z, -t359, mul_add(c_arm_a_j, -t185, s_arm_a_j * t187)),
+    );
+    let t373 = ((((((((p.platform_inertia_xx
                                         + (mul_add(
                                                 2.0,
-                                                -t293,
-                                                mul_add(p.arm_i_j_mass, -t136, t280 + t291),
+                                                -t254,
+                                                mul_add(p.arm_i_j_mass, -t136, t239 + t252),
                                             )
-                                                + t295))
+                                                + t257))
                                     + (mul_add(
                                             2.0,
-                                            -t305,
+                                            -t270,
                                             mul_add(
                                                 p.arm_h_mount_x,
                                                 -t128,
-                                                mul_add(s_arm_h_j, t301, c_arm_h_j * t298) + t303,
+                                                mul_add(s_arm_h_j, t265, c_arm_h_j * t262) + t268,
                                             ),
                                         )
-                                            + t308))
+                                            + t273))
                                 + (mul_add(
                                         2.0,
-                                        -t223,
+                                        -t283,
                                         mul_add(
                                             p.arm_g_mount_x,
                                             -t113,
-                                            mul_add(s_arm_g_j, -t313, c_arm_g_j * t311) + t315,
+                                            mul_add(s_arm_g_j, -t279, c_arm_g_j * t277) + t281,
                                         ),
                                     )
-                                        + t320))
-                            + (mul_add(2.0, -t330, mul_add(p.arm_f_j_mass, -t91, t265 + t328))
-                                    + t332))
-                        + ((mul_add(s_arm_e_j, t338, c_arm_e_j * t335) + t340) + t344))
+                                        + t286))
+                            + (mul_add(2.0, -t297, mul_add(p.arm_f_j_mass, -t91, t218 + t295))
+                                    + t300))
+                        + ((mul_add(s_arm_e_j, t308, c_arm_e_j * t305) + t311) + t315))
                     + (mul_add(
                             2.0,
-                            -t204,
+                            -t325,
                             mul_add(
                                 p.arm_d_mount_x,
                                 -t71,
-                                mul_add(s_arm_d_j, -t349, c_arm_d_j * t347) + t351,
+                                mul_add(s_arm_d_j, -t321, c_arm_d_j * t319) + t323,
                             ),
                         )
-                            + t356))
-                + (mul_add(2.0, -t366, mul_add(p.arm_c_j_mass, -t49, t250 + t364)) + t368))
+                            + t328))
+                + (mul_add(2.0, -t339, mul_add(p.arm_c_j_mass, -t49, t197 + t337)) + t342))
             + (mul_add(
                     2.0,
-                    -t378,
+                    -t355,
                     mul_add(
                         p.arm_b_mount_x,
                         -t41,
-                        mul_add(s_arm_b_j, t374, c_arm_b_j * t371) + t376,
+                        mul_add(s_arm_b_j, t350, c_arm_b_j * t347) + t353,
                     ),
                 )
-                    + t381))
+                    + t358))
         + (mul_add(
                 2.0,
-                -t185,
-                mul_add(p.arm_a_mount_x, -t26, mul_add(s_arm_a_j, -t386, c_arm_a_j * t384) + t388),
+                -t368,
+                mul_add(p.arm_a_mount_x, -t26, mul_add(s_arm_a_j, -t364, c_arm_a_j * t362) + t366),
             )
-                + t393);
-    let t395 = ((((((((p.platform_inertia_xy
+                + t371);
+    let t374 = ((((((((p.platform_inertia_xy
                                         + mul_add(
                                             p.arm_i_mount_y,
                                             -t148,
-                                            mul_add(-p.arm_i_mount_x, t143, -t285),
+                                            mul_add(-p.arm_i_mount_x, t143, t258),
                                         ))
                                     + mul_add(
                                         p.arm_h_mount_y,
-                                        -t296,
+                                        -t259,
                                         mul_add(
                                             p.arm_h_mount_x,
                                             -t134,
-                                            mul_add(p.arm_h_mount_y, -t128, t299),
+                                            mul_add(p.arm_h_mount_y, -t128, t263),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_y,
-                                    -t221,
+                                    -t274,
                                     mul_add(
                                         p.arm_g_mount_x,
-                                        -t309,
+                                        -t275,
                                         mul_add(
                                             p.arm_g_mount_y,
                                             -t113,
-                                            mul_add(c_arm_g_j, t313, s_arm_g_j * t311),
+                                            mul_add(c_arm_g_j, t279, s_arm_g_j * t277),
                                         ),
                                     ),
                                 ))
-                            + mul_add(p.arm_f_mount_y, -t103, mul_add(-p.arm_f_mount_x, t98, -t322)))
-                        + mul_add(p.arm_e_mount_y, -t333, t336))
+                            + mul_add(p.arm_f_mount_y, -t103, mul_add(-p.arm_f_mount_x, t98, t301)))
+                        + mul_add(p.arm_e_mount_y, -t302, t306))
                     + mul_add(
                         p.arm_d_mount_y,
-                        -t202,
+                        -t316,
                         mul_add(
                             p.arm_d_mount_x,
-                            -t345,
+                            -t317,
                             mul_add(
                                 p.arm_d_mount_y,
                                 -t71,
-                                mul_add(c_arm_d_j, t349, s_arm_d_j * t347),
+                                mul_add(c_arm_d_j, t321, s_arm_d_j * t319),
                             ),
                         ),
                     ))
-                + mul_add(p.arm_c_mount_y, -t61, mul_add(-p.arm_c_mount_x, t56, -t358)))
+                + mul_add(p.arm_c_mount_y, -t61, mul_add(-p.arm_c_mount_x, t56, t343)))
             + mul_add(
                 p.arm_b_mount_y,
-                -t369,
-                mul_add(p.arm_b_mount_x, -t47, mul_add(p.arm_b_mount_y, -t41, t372)),
+                -t344,
+                mul_add(p.arm_b_mount_x, -t47, mul_add(p.arm_b_mount_y, -t41, t348)),
             ))
         + mul_add(
             p.arm_a_mount_y,
-            -t183,
+            -t359,
             mul_add(
                 p.arm_a_mount_x,
-                -t382,
-                mul_add(p.arm_a_mount_y, -t26, mul_add(c_arm_a_j, t386, s_arm_a_j * t384)),
+                -t360,
+                mul_add(p.arm_a_mount_y, -t26, mul_add(c_arm_a_j, t364, s_arm_a_j * t362)),
             ),
         );
-    let t396 = (((((((mul_add(
+    let t375 = (((((((mul_add(
                                     p.arm_i_mount_z,
                                     -t148,
                                     mul_add(
                                         p.arm_i_mount_x,
-                                        -t292,
+                                        -t253,
                                         mul_add(
                                             p.arm_i_mount_x,
                                             -t144,
-                                            mul_add(p.arm_i_j_origin_z, -t148, t290),
+                                            mul_add(p.arm_i_j_origin_z, -t148, t251),
                                         ),
                                     ),
                                 )
                                     + mul_add(
                                         p.arm_h_mount_z,
-                                        -t296,
+                                        -t259,
                                         mul_add(
                                             p.arm_h_mount_x,
-                                            -t304,
+                                            -t269,
                                             mul_add(
                                                 p.arm_h_mount_z,
                                                 -t128,
                                                 mul_add(
                                                     p.arm_h_j_origin_z,
-                                                    -t296,
-                                                    mul_add(s_arm_h_j, -t298, c_arm_h_j * t301),
+                                                    -t259,
+                                                    mul_add(s_arm_h_j, -t262, c_arm_h_j * t265),
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_x,
-                                    -t317,
-                                    mul_add(-p.arm_g_mount_z, t113, -t316),
+                                    -t282,
+                                    mul_add(-p.arm_g_mount_z, t113, t287),
                                 ))
                             + mul_add(
                                 p.arm_f_mount_z,
                                 -t103,
                                 mul_add(
                                     p.arm_f_mount_x,
-                                    -t329,
+                                    -t296,
                                     mul_add(
                                         p.arm_f_mount_x,
                                         -t99,
-                                        mul_add(p.arm_f_j_origin_z, -t103, t327),
+                                        mul_add(p.arm_f_j_origin_z, -t103, t294),
                                     ),
                                 ),
                             ))
                         + mul_add(
                             p.arm_e_mount_z,
-                            -t333,
+                            -t302,
                             mul_add(
                                 p.arm_e_j_origin_z,
-                                -t333,
-                                mul_add(s_arm_e_j, -t335, c_arm_e_j * t338),
+                                -t302,
+                                mul_add(s_arm_e_j, -t305, c_arm_e_j * t308),
                             ),
                         ))
-                    + mul_add(p.arm_d_mount_x, -t353, mul_add(-p.arm_d_mount_z, t71, -t352)))
+                    + mul_add(p.arm_d_mount_x, -t324, mul_add(-p.arm_d_mount_z, t71, t329)))
                 + mul_add(
                     p.arm_c_mount_z,
                     -t61,
                     mul_add(
                         p.arm_c_mount_x,
-                        -t365,
-                        mul_add(p.arm_c_mount_x, -t57, mul_add(p.arm_c_j_origin_z, -t61, t363)),
+                        -t338,
+                        mul_add(p.arm_c_mount_x, -t57, mul_add(p.arm_c_j_origin_z, -t61, t336)),
                     ),
                 ))
             + mul_add(
                 p.arm_b_mount_z,
-                -t369,
+                -t344,
                 mul_add(
                     p.arm_b_mount_x,
-                    -t377,
+                    -t354,
                     mul_add(
                         p.arm_b_mount_z,
                         -t41,
                         mul_add(
                             p.arm_b_j_origin_z,
-                            -t369,
-                            mul_add(s_arm_b_j, -t371, c_arm_b_j * t374),
+                            -t344,
+                            mul_add(s_arm_b_j, -t347, c_arm_b_j * t350),
                         ),
                     ),
                 ),
             ))
-        + mul_add(p.arm_a_mount_x, -t390, mul_add(-p.arm_a_mount_z, t26, -t389));
-    let t397 = ((((((((p.platform_inertia_yy
+        + mul_add(p.arm_a_mount_x, -t367, mul_add(-p.arm_a_mount_z, t26, t372));
+    let t376 = ((((((((p.platform_inertia_yy
                                         + (mul_add(
                                                 2.0,
-                                                -t238,
+                                                -t255,
                                                 mul_add(
                                                     p.arm_i_mount_y,
                                                     -t143,
-                                                    mul_add(s_arm_i_j, -t289, c_arm_i_j * t287)
-                                                        + t291,
+                                                    mul_add(s_arm_i_j, -t250, c_arm_i_j * t248)
+                                                        + t252,
                                                 ),
                                             )
-                                                + t295))
+                                                + t257))
                                     + (mul_add(
                                             2.0,
-                                            -t306,
-                                            mul_add(p.arm_h_j_mass, -t121, t277 + t303),
+                                            -t271,
+                                            mul_add(p.arm_h_j_mass, -t121, t235 + t268),
                                         )
-                                            + t308))
+                                            + t273))
                                 + (mul_add(
                                         2.0,
-                                        -t318,
+                                        -t284,
                                         mul_add(
                                             p.arm_g_mount_y,
                                             -t114,
                                             mul_add(
                                                 c_arm_g_j,
-                                                mul_add(c_arm_g_j, t272, -t310),
-                                                s_arm_g_j * mul_add(s_arm_g_j, t270, -t312),
+                                                mul_add(c_arm_g_j, t228, -t276),
+                                                s_arm_g_j * mul_add(s_arm_g_j, t225, -t278),
                                             )
-                                                + t315,
+                                                + t281,
                                         ),
                                     )
-                                        + t320))
+                                        + t286))
                             + (mul_add(
                                     2.0,
-                                    -t219,
+                                    -t298,
                                     mul_add(
                                         p.arm_f_mount_y,
                                         -t98,
-                                        mul_add(s_arm_f_j, -t326, c_arm_f_j * t324) + t328,
+                                        mul_add(s_arm_f_j, -t293, c_arm_f_j * t291) + t295,
                                     ),
                                 )
-                                    + t332))
-                        + (mul_add(2.0, -t342, mul_add(p.arm_e_j_mass, -t79, t262 + t340)) + t344))
+                                    + t300))
+                        + (mul_add(2.0, -t313, mul_add(p.arm_e_j_mass, -t79, t214 + t311)) + t315))
                     + (mul_add(
                             2.0,
-                            -t354,
+                            -t326,
                             mul_add(
                                 p.arm_d_mount_y,
                                 -t72,
                                 mul_add(
                                     c_arm_d_j,
-                                    mul_add(c_arm_d_j, t257, -t346),
-                                    s_arm_d_j * mul_add(s_arm_d_j, t255, -t348),
+                                    mul_add(c_arm_d_j, t207, -t318),
+                                    s_arm_d_j * mul_add(s_arm_d_j, t204, -t320),
                                 )
-                                    + t351,
+                                    + t323,
                             ),
                         )
-                            + t356))
+                            + t328))
                 + (mul_add(
                         2.0,
-                        -t200,
+                        -t340,
                         mul_add(
                             p.arm_c_mount_y,
                             -t56,
-                            mul_add(s_arm_c_j, -t362, c_arm_c_j * t360) + t364,
+                            mul_add(s_arm_c_j, -t335, c_arm_c_j * t333) + t337,
                         ),
                     )
-                        + t368))
-            + (mul_add(2.0, -t379, mul_add(p.arm_b_j_mass, -t34, t247 + t376)) + t381))
+                        + t342))
+            + (mul_add(2.0, -t356, mul_add(p.arm_b_j_mass, -t34, t193 + t353)) + t358))
         + (mul_add(
                 2.0,
-                -t391,
+                -t369,
                 mul_add(
                     p.arm_a_mount_y,
                     -t27,
                     mul_add(
                         c_arm_a_j,
-                        mul_add(c_arm_a_j, t242, -t383),
-                        s_arm_a_j * mul_add(s_arm_a_j, t240, -t385),
+                        mul_add(c_arm_a_j, t186, -t361),
+                        s_arm_a_j * mul_add(s_arm_a_j, t183, -t363),
                     )
-                        + t388,
+                        + t366,
                 ),
             )
-                + t393);
-    let t398 = (((((((mul_add(
+                + t371);
+    let t377 = (((((((mul_add(
                                     p.arm_i_mount_z,
-                                    -t233,
+                                    -t245,
                                     mul_add(
                                         p.arm_i_mount_y,
-                                        -t292,
+                                        -t253,
                                         mul_add(
                                             p.arm_i_mount_z,
                                             -t143,
                                             mul_add(
                                                 p.arm_i_j_origin_z,
-                                                -t233,
-                                                mul_add(c_arm_i_j, t289, s_arm_i_j * t287),
+                                                -t245,
+                                                mul_add(c_arm_i_j, t250, s_arm_i_j * t248),
                                             ),
                                         ),
                                     ),
@@ -7325,40 +7304,40 @@ pub fn forward_dynamics(
                                         -t134,
                                         mul_add(
                                             p.arm_h_mount_y,
-                                            -t304,
+                                            -t269,
                                             mul_add(
                                                 p.arm_h_mount_y,
                                                 -t129,
-                                                mul_add(p.arm_h_j_origin_z, -t134, t302),
+                                                mul_add(p.arm_h_j_origin_z, -t134, t266),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_z,
-                                    -t309,
+                                    -t275,
                                     mul_add(
                                         p.arm_g_mount_y,
-                                        -t317,
+                                        -t282,
                                         mul_add(
                                             p.arm_g_mount_z,
                                             -t114,
-                                            mul_add(p.arm_g_j_origin_z, -t309, t314),
+                                            mul_add(p.arm_g_j_origin_z, -t275, t280),
                                         ),
                                     ),
                                 ))
                             + mul_add(
                                 p.arm_f_mount_z,
-                                -t214,
+                                -t288,
                                 mul_add(
                                     p.arm_f_mount_y,
-                                    -t329,
+                                    -t296,
                                     mul_add(
                                         p.arm_f_mount_z,
                                         -t98,
                                         mul_add(
                                             p.arm_f_j_origin_z,
-                                            -t214,
-                                            mul_add(c_arm_f_j, t326, s_arm_f_j * t324),
+                                            -t288,
+                                            mul_add(c_arm_f_j, t293, s_arm_f_j * t291),
                                         ),
                                     ),
                                 ),
@@ -7368,40 +7347,40 @@ pub fn forward_dynamics(
                             -t89,
                             mul_add(
                                 p.arm_e_mount_y,
-                                -t341,
+                                -t312,
                                 mul_add(
                                     p.arm_e_mount_y,
                                     -t84,
-                                    mul_add(p.arm_e_j_origin_z, -t89, t339),
+                                    mul_add(p.arm_e_j_origin_z, -t89, t309),
                                 ),
                             ),
                         ))
                     + mul_add(
                         p.arm_d_mount_z,
-                        -t345,
+                        -t317,
                         mul_add(
                             p.arm_d_mount_y,
-                            -t353,
+                            -t324,
                             mul_add(
                                 p.arm_d_mount_z,
                                 -t72,
-                                mul_add(p.arm_d_j_origin_z, -t345, t350),
+                                mul_add(p.arm_d_j_origin_z, -t317, t322),
                             ),
                         ),
                     ))
                 + mul_add(
                     p.arm_c_mount_z,
-                    -t195,
+                    -t330,
                     mul_add(
                         p.arm_c_mount_y,
-                        -t365,
+                        -t338,
                         mul_add(
                             p.arm_c_mount_z,
                             -t56,
                             mul_add(
                                 p.arm_c_j_origin_z,
-                                -t195,
-                                mul_add(c_arm_c_j, t362, s_arm_c_j * t360),
+                                -t330,
+                                mul_add(c_arm_c_j, t335, s_arm_c_j * t333),
                             ),
                         ),
                     ),
@@ -7411,108 +7390,108 @@ pub fn forward_dynamics(
                 -t47,
                 mul_add(
                     p.arm_b_mount_y,
-                    -t377,
-                    mul_add(p.arm_b_mount_y, -t42, mul_add(p.arm_b_j_origin_z, -t47, t375)),
+                    -t354,
+                    mul_add(p.arm_b_mount_y, -t42, mul_add(p.arm_b_j_origin_z, -t47, t351)),
                 ),
             ))
         + mul_add(
             p.arm_a_mount_z,
-            -t382,
+            -t360,
             mul_add(
                 p.arm_a_mount_y,
-                -t390,
-                mul_add(p.arm_a_mount_z, -t27, mul_add(p.arm_a_j_origin_z, -t382, t387)),
+                -t367,
+                mul_add(p.arm_a_mount_z, -t27, mul_add(p.arm_a_j_origin_z, -t360, t365)),
             ),
         );
-    let t399 = ((((((((p.platform_inertia_zz
+    let t378 = ((((((((p.platform_inertia_zz
                                         + (mul_add(
                                                 2.0,
-                                                -t294,
+                                                -t256,
                                                 mul_add(
                                                     p.arm_i_mount_z,
                                                     -t144,
                                                     mul_add(
                                                         c_arm_i_j,
-                                                        mul_add(c_arm_i_j, t283, -t286),
-                                                        s_arm_i_j * mul_add(s_arm_i_j, t281, -t288),
+                                                        mul_add(c_arm_i_j, t244, -t247),
+                                                        s_arm_i_j * mul_add(s_arm_i_j, t242, -t249),
                                                     ),
                                                 ),
                                             )
-                                                + t295))
+                                                + t257))
                                     + (mul_add(
                                             2.0,
-                                            -t307,
+                                            -t272,
                                             mul_add(
                                                 p.arm_h_mount_z,
                                                 -t129,
                                                 mul_add(
                                                     s_arm_h_j,
-                                                    -mul_add(s_arm_h_j, -t275, -t300),
-                                                    c_arm_h_j * mul_add(c_arm_h_j, t278, t297),
+                                                    -mul_add(s_arm_h_j, -t232, -t264),
+                                                    c_arm_h_j * mul_add(c_arm_h_j, t237, t261),
                                                 ),
                                             ),
                                         )
-                                            + t308))
-                                + (mul_add(2.0, -t319, mul_add(p.arm_g_j_mass, -t106, t273)) + t320))
+                                            + t273))
+                                + (mul_add(2.0, -t285, mul_add(p.arm_g_j_mass, -t106, t230)) + t286))
                             + (mul_add(
                                     2.0,
-                                    -t331,
+                                    -t299,
                                     mul_add(
                                         p.arm_f_mount_z,
                                         -t99,
                                         mul_add(
                                             c_arm_f_j,
-                                            mul_add(c_arm_f_j, t268, -t323),
-                                            s_arm_f_j * mul_add(s_arm_f_j, t266, -t325),
+                                            mul_add(c_arm_f_j, t223, -t290),
+                                            s_arm_f_j * mul_add(s_arm_f_j, t221, -t292),
                                         ),
                                     ),
                                 )
-                                    + t332))
+                                    + t300))
                         + (mul_add(
                                 2.0,
-                                -t343,
+                                -t314,
                                 mul_add(
                                     p.arm_e_mount_z,
                                     -t84,
                                     mul_add(
                                         s_arm_e_j,
-                                        -mul_add(s_arm_e_j, -t260, -t337),
-                                        c_arm_e_j * mul_add(c_arm_e_j, t263, t334),
+                                        -mul_add(s_arm_e_j, -t211, -t307),
+                                        c_arm_e_j * mul_add(c_arm_e_j, t216, t304),
                                     ),
                                 ),
                             )
-                                + t344))
-                    + (mul_add(2.0, -t355, mul_add(p.arm_d_j_mass, -t64, t258)) + t356))
+                                + t315))
+                    + (mul_add(2.0, -t327, mul_add(p.arm_d_j_mass, -t64, t209)) + t328))
                 + (mul_add(
                         2.0,
-                        -t367,
+                        -t341,
                         mul_add(
                             p.arm_c_mount_z,
                             -t57,
                             mul_add(
                                 c_arm_c_j,
-                                mul_add(c_arm_c_j, t253, -t359),
-                                s_arm_c_j * mul_add(s_arm_c_j, t251, -t361),
+                                mul_add(c_arm_c_j, t202, -t332),
+                                s_arm_c_j * mul_add(s_arm_c_j, t200, -t334),
                             ),
                         ),
                     )
-                        + t368))
+                        + t342))
             + (mul_add(
                     2.0,
-                    -t380,
+                    -t357,
                     mul_add(
                         p.arm_b_mount_z,
                         -t42,
                         mul_add(
                             s_arm_b_j,
-                            -mul_add(s_arm_b_j, -t245, -t373),
-                            c_arm_b_j * mul_add(c_arm_b_j, t248, t370),
+                            -mul_add(s_arm_b_j, -t190, -t349),
+                            c_arm_b_j * mul_add(c_arm_b_j, t195, t346),
                         ),
                     ),
                 )
-                    + t381))
-        + (mul_add(2.0, -t392, mul_add(p.arm_a_j_mass, -t19, t243)) + t393);
-    let t400 = p.arm_a_j_mass
+                    + t358))
+        + (mul_add(2.0, -t370, mul_add(p.arm_a_j_mass, -t19, t188)) + t371);
+    let t379 = p.arm_a_j_mass
         + (p.arm_b_j_mass
                 + (p.arm_c_j_mass
                         + (p.arm_d_j_mass
@@ -7521,70 +7500,91 @@ pub fn forward_dynamics(
                                                 + (p.arm_g_j_mass
                                                         + (p.arm_h_j_mass
                                                                 + (p.platform_mass + p.arm_i_j_mass))))))));
-    let t401 = (((((((mul_add(p.arm_i_mount_x, p.arm_i_j_mass, t148) + (t128 + t296))
-                                + (t113 + t221))
+    let t380 = (((((((mul_add(p.arm_i_mount_x, p.arm_i_j_mass, t148) + (t259 + t128))
+                                + (t274 + t113))
                             + mul_add(p.arm_f_mount_x, p.arm_f_j_mass, t103))
-                        + t333)
-                    + (t71 + t202))
+                        + t302)
+                    + (t316 + t71))
                 + mul_add(p.arm_c_mount_x, p.arm_c_j_mass, t61))
-            + (t41 + t369))
-        + (t26 + t183);
-    let t402 = ((((((((t143 + t233) + mul_add(p.arm_h_mount_y, p.arm_h_j_mass, t134))
-                                + (t114 + t309))
-                            + (t98 + t214))
+            + (t344 + t41))
+        + (t359 + t26);
+    let t381 = ((((((((t245 + t143) + mul_add(p.arm_h_mount_y, p.arm_h_j_mass, t134))
+                                + (t275 + t114))
+                            + (t288 + t98))
                         + mul_add(p.arm_e_mount_y, p.arm_e_j_mass, t89))
-                    + (t72 + t345))
-                + (t56 + t195))
+                    + (t317 + t72))
+                + (t330 + t56))
             + mul_add(p.arm_b_mount_y, p.arm_b_j_mass, t47))
-        + (t27 + t382);
-    let t403 = c_ang_b * t402;
-    let t404 = ((((((((t144 + t292) + (t129 + t304))
-                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t317))
-                            + (t99 + t329))
-                        + (t84 + t341))
-                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t353))
-                + (t57 + t365))
-            + (t42 + t377))
-        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t390);
-    let t405 = mul_add(s_ang_c, t404, c_ang_c * t401);
-    let t406 = mul_add(s_ang_c, -t401, c_ang_c * t404);
-    let t407 = s_ang_c * t396;
-    let t408 = mul_add(c_ang_c, t394, t407);
-    let t409 = mul_add(s_ang_c, t398, c_ang_c * t395);
-    let t410 = c_ang_c * t396;
-    let t411 = mul_add(s_ang_c, t399, t410);
-    let t412 = mul_add(s_ang_c, -t395, c_ang_c * t398);
-    let t413 = mul_add(s_ang_b, -t406, t403);
-    let t414 = mul_add(s_ang_b, t397, c_ang_b * t412);
-    let t415 = mul_add(c_ang_b, -t406, -s_ang_b * t402);
-    let t416 = -t405;
-    let t417 = -t389;
-    let t418 = mul_add(p.arm_a_mount_z, t182, mul_add(p.arm_a_j_origin_z, t182, t387));
-    let t419 = t243 + mul_add(p.arm_a_mount_y, -t182, t185);
-    let t420 = mul_add(p.arm_b_mount_y, t188, t372);
-    let t421 = (t194 + t247) + mul_add(p.arm_b_mount_x, -t188, p.arm_b_mount_z * t189);
-    let t422 = mul_add(-p.arm_b_mount_y, t189, t375);
-    let t423 = mul_add(-p.arm_c_j_origin_z, t196, t250) + mul_add(p.arm_c_mount_z, -t196, t200);
-    let t424 = -t358;
-    let t425 = mul_add(p.arm_c_mount_x, t196, t363);
-    let t426 = -t352;
-    let t427 = mul_add(p.arm_d_mount_z, t201, mul_add(p.arm_d_j_origin_z, t201, t350));
-    let t428 = t258 + mul_add(p.arm_d_mount_y, -t201, t204);
-    let t429 = mul_add(p.arm_e_mount_y, t207, t336);
-    let t430 = mul_add(p.arm_e_mount_z, t208, t213 + t262);
-    let t431 = mul_add(-p.arm_e_mount_y, t208, t339);
-    let t432 = mul_add(-p.arm_f_j_origin_z, t215, t265) + mul_add(p.arm_f_mount_z, -t215, t219);
-    let t433 = -t322;
-    let t434 = mul_add(p.arm_f_mount_x, t215, t327);
-    let t435 = -t316;
-    let t436 = mul_add(p.arm_g_mount_z, t220, mul_add(p.arm_g_j_origin_z, t220, t314));
-    let t437 = t273 + mul_add(p.arm_g_mount_y, -t220, t223);
-    let t438 = mul_add(p.arm_h_mount_y, t226, t299);
-    let t439 = (t232 + t277) + mul_add(p.arm_h_mount_x, -t226, p.arm_h_mount_z * t227);
-    let t440 = mul_add(-p.arm_h_mount_y, t227, t302);
-    let t441 = mul_add(-p.arm_i_j_origin_z, t234, t280) + mul_add(p.arm_i_mount_z, -t234, t238);
-    let t442 = -t285;
-    let t443 = mul_add(p.arm_i_mount_x, t234, t290);
+        + (t360 + t27);
+    let t382 = c_ang_b * t381;
+    let t383 = ((((((((t253 + t144) + (t269 + t129))
+                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t282))
+                            + (t296 + t99))
+                        + (t312 + t84))
+                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t324))
+                + (t338 + t57))
+            + (t354 + t42))
+        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t367);
+    let t384 = mul_add(s_ang_c, t383, c_ang_c * t380);
+    let t385 = mul_add(s_ang_c, -t380, c_ang_c * t383);
+    let t386 = s_ang_c * t375;
+    let t387 = mul_add(c_ang_c, t373, t386);
+    let t388 = mul_add(s_ang_c, t377, c_ang_c * t374);
+    let t389 = c_ang_c * t375;
+    let t390 = mul_add(s_ang_c, t378, t389);
+    let t391 = mul_add(s_ang_c, -t374, c_ang_c * t377);
+    let t392 = mul_add(s_ang_b, -t385, t382);
+    let t393 = mul_add(s_ang_b, t376, c_ang_b * t391);
+    let t394 = mul_add(c_ang_b, -t385, -s_ang_b * t381);
+    let t395 = -t384;
+    let t396 = -t360;
+    let t397 = t372;
+    let t398 = mul_add(p.arm_a_mount_z, t396, mul_add(p.arm_a_j_origin_z, t396, t365));
+    let t399 = t188 + mul_add(p.arm_a_mount_y, -t396, t368);
+    let t400 = mul_add(t396, t10, c_ang_b * t359);
+    let t401 = -t344;
+    let t402 = mul_add(p.arm_b_mount_y, t401, t348);
+    let t403 = (t193 + t352) + mul_add(p.arm_b_mount_x, -t401, p.arm_b_mount_z * t345);
+    let t404 = mul_add(p.arm_b_mount_y, -t345, t351);
+    let t405 = mul_add(s_ang_c, t401, c_ang_c * t345);
+    let t406 = mul_add(s_ang_c, -t345, c_ang_c * t401);
+    let t407 = -t331;
+    let t408 = mul_add(p.arm_c_j_origin_z, -t407, t197) + mul_add(p.arm_c_mount_z, -t407, t340);
+    let t409 = t343;
+    let t410 = mul_add(p.arm_c_mount_x, t407, t336);
+    let t411 = mul_add(t330, -t6, c_ang_b * t407);
+    let t412 = -t317;
+    let t413 = t329;
+    let t414 = mul_add(p.arm_d_mount_z, t412, mul_add(p.arm_d_j_origin_z, t412, t322));
+    let t415 = t209 + mul_add(p.arm_d_mount_y, -t412, t325);
+    let t416 = mul_add(t412, t10, c_ang_b * t316);
+    let t417 = -t302;
+    let t418 = mul_add(p.arm_e_mount_y, t417, t306);
+    let t419 = mul_add(p.arm_e_mount_z, t303, t214 + t310);
+    let t420 = mul_add(p.arm_e_mount_y, -t303, t309);
+    let t421 = mul_add(s_ang_c, t417, c_ang_c * t303);
+    let t422 = mul_add(s_ang_c, -t303, c_ang_c * t417);
+    let t423 = -t289;
+    let t424 = mul_add(p.arm_f_j_origin_z, -t423, t218) + mul_add(p.arm_f_mount_z, -t423, t298);
+    let t425 = t301;
+    let t426 = mul_add(p.arm_f_mount_x, t423, t294);
+    let t427 = mul_add(t288, -t6, c_ang_b * t423);
+    let t428 = -t275;
+    let t429 = t287;
+    let t430 = mul_add(p.arm_g_mount_z, t428, mul_add(p.arm_g_j_origin_z, t428, t280));
+    let t431 = t230 + mul_add(p.arm_g_mount_y, -t428, t283);
+    let t432 = mul_add(t428, t10, c_ang_b * t274);
+    let t433 = -t259;
+    let t434 = mul_add(p.arm_h_mount_y, t433, t263);
+    let t435 = (t235 + t267) + mul_add(p.arm_h_mount_x, -t433, p.arm_h_mount_z * t260);
+    let t436 = mul_add(p.arm_h_mount_y, -t260, t266);
+    let t437 = mul_add(s_ang_c, t433, c_ang_c * t260);
+    let t438 = mul_add(s_ang_c, -t260, c_ang_c * t433);
+    let t439 = -t246;
+    let t440 = mul_add(p.arm_i_j_origin_z, -t439, t239) + mul_add(p.arm_i_mount_z, -t439, t255);
+    let t441 = t258;
+    let t442 = mul_add(p.arm_i_mount_x, t439, t251);
+    let t443 = mul_add(t245, -t6, c_ang_b * t439);
     let t444 = ang_a_dot * t0;
     let t445 = ang_b_dot * t4;
     let t446 = mul_add(ang_c_dot, -w_platform_z, s_ang_c * t445);
@@ -7609,7 +7609,7 @@ pub fn forward_dynamics(
                 + mul_add(w_platform_x, -t22, w_platform_z * t20),
         ),
     );
-    let t450 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(c_arm_a_j, t446, s_arm_a_j * t444));
+    let t450 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(s_arm_a_j, t444, c_arm_a_j * t446));
     let t451 = mul_add(arm_a_j_dot, -w_arm_a_j_x, mul_add(s_arm_a_j, -t446, c_arm_a_j * t444));
     let t452 = mul_add(
         p.arm_b_j_origin_z,
@@ -7621,7 +7621,7 @@ pub fn forward_dynamics(
                 + mul_add(w_platform_z, -t36, w_platform_y * t37),
         ),
     );
-    let t453 = (mul_add(p.arm_b_mount_y, t446, -p.arm_b_mount_x * t444)
+    let t453 = (mul_add(p.arm_b_mount_x, -t444, p.arm_b_mount_y * t446)
             + mul_add(w_platform_y, -t35, w_platform_x * t36))
         + mul_add(p.arm_b_j_origin_z, -t13, -p.arm_b_j_origin_z * t16);
     let t454 = mul_add(arm_b_j_dot, -w_arm_b_j_z, mul_add(s_arm_b_j, -t447, c_arm_b_j * t446));
@@ -7636,11 +7636,11 @@ pub fn forward_dynamics(
                 + mul_add(w_platform_x, -t52, w_platform_z * t50),
         ),
     );
-    let t457 = (mul_add(p.arm_c_mount_y, t446, -p.arm_c_mount_x * t444)
+    let t457 = (mul_add(p.arm_c_mount_x, -t444, p.arm_c_mount_y * t446)
             + mul_add(w_platform_y, -t50, w_platform_x * t51))
         + mul_add(p.arm_c_j_origin_z, -t13, -p.arm_c_j_origin_z * t16);
     let t458 = mul_add(arm_c_j_dot, w_arm_c_j_z, mul_add(s_arm_c_j, t447, c_arm_c_j * t444));
-    let t459 = mul_add(arm_c_j_dot, -w_arm_c_j_y, mul_add(c_arm_c_j, t447, -s_arm_c_j * t444));
+    let t459 = mul_add(arm_c_j_dot, -w_arm_c_j_y, mul_add(s_arm_c_j, -t444, c_arm_c_j * t447));
     let t460 = mul_add(
         p.arm_d_j_origin_z,
         t14,
@@ -7661,7 +7661,7 @@ pub fn forward_dynamics(
                 + mul_add(w_platform_x, -t67, w_platform_z * t65),
         ),
     );
-    let t462 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(c_arm_d_j, t446, s_arm_d_j * t444));
+    let t462 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(s_arm_d_j, t444, c_arm_d_j * t446));
     let t463 = mul_add(arm_d_j_dot, -w_arm_d_j_x, mul_add(s_arm_d_j, -t446, c_arm_d_j * t444));
     let t464 = mul_add(
         p.arm_e_j_origin_z,
@@ -7687,11 +7687,11 @@ pub fn forward_dynamics(
                 + mul_add(w_platform_x, -t94, w_platform_z * t92),
         ),
     );
-    let t469 = (mul_add(p.arm_f_mount_y, t446, -p.arm_f_mount_x * t444)
+    let t469 = (mul_add(p.arm_f_mount_x, -t444, p.arm_f_mount_y * t446)
             + mul_add(w_platform_y, -t92, w_platform_x * t93))
         + mul_add(p.arm_f_j_origin_z, -t13, -p.arm_f_j_origin_z * t16);
     let t470 = mul_add(arm_f_j_dot, w_arm_f_j_z, mul_add(s_arm_f_j, t447, c_arm_f_j * t444));
-    let t471 = mul_add(arm_f_j_dot, -w_arm_f_j_y, mul_add(c_arm_f_j, t447, -s_arm_f_j * t444));
+    let t471 = mul_add(arm_f_j_dot, -w_arm_f_j_y, mul_add(s_arm_f_j, -t444, c_arm_f_j * t447));
     let t472 = mul_add(
         p.arm_g_j_origin_z,
         t14,
@@ -7712,7 +7712,7 @@ pub fn forward_dynamics(
                 + mul_add(w_platform_x, -t109, w_platform_z * t107),
         ),
     );
-    let t474 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(c_arm_g_j, t446, s_arm_g_j * t444));
+    let t474 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(s_arm_g_j, t444, c_arm_g_j * t446));
     let t475 = mul_add(arm_g_j_dot, -w_arm_g_j_x, mul_add(s_arm_g_j, -t446, c_arm_g_j * t444));
     let t476 = mul_add(
         p.arm_h_j_origin_z,
@@ -7724,7 +7724,7 @@ pub fn forward_dynamics(
                 + mul_add(w_platform_z, -t123, w_platform_y * t124),
         ),
     );
-    let t477 = (mul_add(p.arm_h_mount_y, t446, -p.arm_h_mount_x * t444)
+    let t477 = (mul_add(p.arm_h_mount_x, -t444, p.arm_h_mount_y * t446)
             + mul_add(w_platform_y, -t122, w_platform_x * t123))
         + mul_add(p.arm_h_j_origin_z, -t13, -p.arm_h_j_origin_z * t16);
     let t478 = mul_add(arm_h_j_dot, -w_arm_h_j_z, mul_add(s_arm_h_j, -t447, c_arm_h_j * t446));
@@ -7739,13 +7739,13 @@ pub fn forward_dynamics(
                 + mul_add(w_platform_x, -t139, w_platform_z * t137),
         ),
     );
-    let t481 = (mul_add(p.arm_i_mount_y, t446, -p.arm_i_mount_x * t444)
+    let t481 = (mul_add(p.arm_i_mount_x, -t444, p.arm_i_mount_y * t446)
             + mul_add(w_platform_y, -t137, w_platform_x * t138))
         + mul_add(p.arm_i_j_origin_z, -t13, -p.arm_i_j_origin_z * t16);
     let t482 = mul_add(arm_i_j_dot, w_arm_i_j_z, mul_add(s_arm_i_j, t447, c_arm_i_j * t444));
-    let t483 = mul_add(arm_i_j_dot, -w_arm_i_j_y, mul_add(c_arm_i_j, t447, -s_arm_i_j * t444));
-    let t484 = mul_add(w_platform_x, p.platform_inertia_xx, w_platform_y * p.platform_inertia_xy);
-    let t485 = mul_add(w_platform_x, p.platform_inertia_xy, w_platform_y * p.platform_inertia_yy);
+    let t483 = mul_add(arm_i_j_dot, -w_arm_i_j_y, mul_add(s_arm_i_j, -t444, c_arm_i_j * t447));
+    let t484 = mul_add(w_platform_y, p.platform_inertia_xy, w_platform_x * p.platform_inertia_xx);
+    let t485 = mul_add(w_platform_y, p.platform_inertia_yy, w_platform_x * p.platform_inertia_xy);
     let t486 = mul_add(w_arm_a_j_z, -t152, w_arm_a_j_y * t153)
         + (mul_add(s_arm_a_j, t449, c_arm_a_j * t448)
                 + mul_add(p.arm_a_j_com_y, -t447, p.arm_a_j_com_z * t451));
@@ -7753,7 +7753,7 @@ pub fn forward_dynamics(
         + (mul_add(s_arm_a_j, -t448, c_arm_a_j * t449)
                 + mul_add(p.arm_a_j_com_z, -t450, p.arm_a_j_com_x * t447));
     let t488 = mul_add(w_arm_a_j_y, -t151, w_arm_a_j_x * t152)
-        + (((mul_add(p.arm_a_mount_y, t446, -p.arm_a_mount_x * t444)
+        + (((mul_add(p.arm_a_mount_x, -t444, p.arm_a_mount_y * t446)
                         + mul_add(w_platform_y, -t20, w_platform_x * t21))
                     + mul_add(p.arm_a_j_origin_z, -t13, -p.arm_a_j_origin_z * t16))
                 + mul_add(p.arm_a_j_com_x, -t451, p.arm_a_j_com_y * t450));
@@ -7792,7 +7792,7 @@ pub fn forward_dynamics(
                 + mul_add(p.arm_b_j_com_z, -t454, p.arm_b_j_com_x * t455));
     let t494 = mul_add(w_arm_b_j_y, -t154, w_arm_b_j_x * t155)
         + (mul_add(c_arm_b_j, t453, s_arm_b_j * t452)
-                + mul_add(p.arm_b_j_com_y, t454, -p.arm_b_j_com_x * t444));
+                + mul_add(p.arm_b_j_com_x, -t444, p.arm_b_j_com_y * t454));
     let t495 = mul_add(t493, -t48, t494 * t47)
         + mul_add(
             p.arm_b_j_inertia_xx,
@@ -7854,7 +7854,7 @@ pub fn forward_dynamics(
         + (mul_add(s_arm_d_j, -t460, c_arm_d_j * t461)
                 + mul_add(p.arm_d_j_com_z, -t462, p.arm_d_j_com_x * t447));
     let t506 = mul_add(w_arm_d_j_y, -t160, w_arm_d_j_x * t161)
-        + (((mul_add(p.arm_d_mount_y, t446, -p.arm_d_mount_x * t444)
+        + (((mul_add(p.arm_d_mount_x, -t444, p.arm_d_mount_y * t446)
                         + mul_add(w_platform_y, -t65, w_platform_x * t66))
                     + mul_add(p.arm_d_j_origin_z, -t13, -p.arm_d_j_origin_z * t16))
                 + mul_add(p.arm_d_j_com_x, -t463, p.arm_d_j_com_y * t462));
@@ -7896,7 +7896,7 @@ pub fn forward_dynamics(
                 + mul_add(p.arm_e_j_com_z, -t466, p.arm_e_j_com_x * t467));
     let t512 = mul_add(w_arm_e_j_y, -t163, w_arm_e_j_x * t164)
         + (mul_add(c_arm_e_j, t465, s_arm_e_j * t464)
-                + mul_add(p.arm_e_j_com_y, t466, -p.arm_e_j_com_x * t444));
+                + mul_add(p.arm_e_j_com_x, -t444, p.arm_e_j_com_y * t466));
     let t513 = mul_add(t511, -t90, t512 * t89)
         + mul_add(
             p.arm_e_j_inertia_xx,
@@ -7958,7 +7958,7 @@ pub fn forward_dynamics(
         + (mul_add(s_arm_g_j, -t472, c_arm_g_j * t473)
                 + mul_add(p.arm_g_j_com_z, -t474, p.arm_g_j_com_x * t447));
     let t524 = mul_add(w_arm_g_j_y, -t169, w_arm_g_j_x * t170)
-        + (((mul_add(p.arm_g_mount_y, t446, -p.arm_g_mount_x * t444)
+        + (((mul_add(p.arm_g_mount_x, -t444, p.arm_g_mount_y * t446)
                         + mul_add(w_platform_y, -t107, w_platform_x * t108))
                     + mul_add(p.arm_g_j_origin_z, -t13, -p.arm_g_j_origin_z * t16))
                 + mul_add(p.arm_g_j_com_x, -t475, p.arm_g_j_com_y * t474));
@@ -7997,7 +7997,7 @@ pub fn forward_dynamics(
                 + mul_add(p.arm_h_j_com_z, -t478, p.arm_h_j_com_x * t479));
     let t530 = mul_add(w_arm_h_j_y, -t172, w_arm_h_j_x * t173)
         + (mul_add(c_arm_h_j, t477, s_arm_h_j * t476)
-                + mul_add(p.arm_h_j_com_y, t478, -p.arm_h_j_com_x * t444));
+                + mul_add(p.arm_h_j_com_x, -t444, p.arm_h_j_com_y * t478));
     let t531 = mul_add(t529, -t135, t530 * t134)
         + mul_add(
             p.arm_h_j_inertia_xx,
@@ -8097,9 +8097,9 @@ pub fn forward_dynamics(
             + t555,
     );
     let t561 = (((((((((mul_add(
-                                            p.platform_inertia_xx,
-                                            t446,
-                                            p.platform_inertia_xy * t444,
+                                            p.platform_inertia_xy,
+                                            t444,
+                                            p.platform_inertia_xx * t446,
                                         )
                                             + mul_add(
                                                 w_platform_z,
@@ -8141,9 +8141,9 @@ pub fn forward_dynamics(
         + (mul_add(p.arm_a_j_origin_z, -t557, mul_add(s_arm_a_j, -t490, c_arm_a_j * t489))
                 + mul_add(p.arm_a_mount_z, -t557, t488 * t27));
     let t562 = (((((((((mul_add(
-                                            p.platform_inertia_xy,
-                                            t446,
-                                            p.platform_inertia_yy * t444,
+                                            p.platform_inertia_yy,
+                                            t444,
+                                            p.platform_inertia_xy * t446,
                                         )
                                             + mul_add(
                                                 p.platform_inertia_zz,
@@ -8209,14 +8209,14 @@ pub fn forward_dynamics(
     let t564 = mul_add(s_ang_c, t560, c_ang_c * t558);
     let t565 = mul_add(s_ang_c, -t558, c_ang_c * t560);
     let t566 = mul_add(s_ang_b, -t565, c_ang_b * t559);
-    let mut h_0_0 = t400;
+    let mut h_0_0 = t379;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t400;
+    let mut h_1_1 = t379;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t400;
-    let mut h_3_0 = mul_add(c_ang_a, -t413, -s_ang_a * t405);
-    let mut h_3_1 = mul_add(s_ang_a, -t413, c_ang_a * t405);
+    let mut h_2_2 = t379;
+    let mut h_3_0 = mul_add(c_ang_a, -t392, -s_ang_a * t384);
+    let mut h_3_1 = mul_add(s_ang_a, -t392, c_ang_a * t384);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_ang_b,
@@ -8224,87 +8224,87 @@ pub fn forward_dynamics(
             c_ang_b,
             mul_add(
                 s_ang_c,
-                -mul_add(s_ang_c, -t394, t410),
-                c_ang_c * mul_add(c_ang_c, t399, -t407),
+                -mul_add(s_ang_c, -t373, t389),
+                c_ang_c * mul_add(c_ang_c, t378, -t386),
             ),
-            s_ang_b * t412,
+            s_ang_b * t391,
         ),
-        s_ang_b * t414,
+        s_ang_b * t393,
     );
-    let mut h_4_0 = -s_ang_a * t415;
-    let mut h_4_1 = c_ang_a * t415;
-    let mut h_4_2 = t413;
-    let mut h_4_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t408, c_ang_c * t411), s_ang_b * t409);
-    let mut h_4_4 = mul_add(s_ang_c, t411, c_ang_c * t408);
-    let mut h_5_0 = mul_add(t416, t3, c_ang_a * t406);
-    let mut h_5_1 = mul_add(t416, -t2, s_ang_a * t406);
-    let mut h_5_2 = c_ang_b * t416;
-    let mut h_5_3 = t414;
-    let mut h_5_4 = t409;
-    let mut h_5_5 = t397;
-    let h_6_0 = mul_add(s_ang_a, -t184, t182 * t7);
-    let h_6_1 = mul_add(t182, t8, c_ang_a * t184);
-    let h_6_2 = mul_add(s_ang_b, t183, -t182 * t9);
-    let h_6_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t417, c_ang_c * t419), s_ang_b * t418);
-    let h_6_4 = mul_add(s_ang_c, t419, c_ang_c * t417);
-    let h_6_5 = t418;
-    let h_6_6 = t243;
-    let h_7_0 = mul_add(t191, t3, c_ang_a * t190);
-    let h_7_1 = mul_add(s_ang_a, t190, -t191 * t2);
-    let h_7_2 = c_ang_b * t191;
-    let h_7_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t420, c_ang_c * t422), s_ang_b * t421);
-    let h_7_4 = mul_add(s_ang_c, t422, c_ang_c * t420);
-    let h_7_5 = t421;
-    let h_7_7 = t247;
-    let h_8_0 = mul_add(s_ang_a, -t197, t195 * t11);
-    let h_8_1 = mul_add(t195, t12, c_ang_a * t197);
-    let h_8_2 = mul_add(s_ang_b, t196, t195 * t5);
-    let h_8_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t423, c_ang_c * t425), s_ang_b * t424);
-    let h_8_4 = mul_add(s_ang_c, t425, c_ang_c * t423);
-    let h_8_5 = t424;
-    let h_8_8 = t250;
-    let h_9_0 = mul_add(s_ang_a, -t203, t201 * t7);
-    let h_9_1 = mul_add(t201, t8, c_ang_a * t203);
-    let h_9_2 = mul_add(s_ang_b, t202, -t201 * t9);
-    let h_9_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t426, c_ang_c * t428), s_ang_b * t427);
-    let h_9_4 = mul_add(s_ang_c, t428, c_ang_c * t426);
-    let h_9_5 = t427;
-    let h_9_9 = t258;
-    let h_10_0 = mul_add(t210, t3, c_ang_a * t209);
-    let h_10_1 = mul_add(s_ang_a, t209, -t210 * t2);
-    let h_10_2 = c_ang_b * t210;
-    let h_10_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t429, c_ang_c * t431), s_ang_b * t430);
-    let h_10_4 = mul_add(s_ang_c, t431, c_ang_c * t429);
-    let h_10_5 = t430;
-    let h_10_10 = t262;
-    let h_11_0 = mul_add(s_ang_a, -t216, t214 * t11);
-    let h_11_1 = mul_add(t214, t12, c_ang_a * t216);
-    let h_11_2 = mul_add(s_ang_b, t215, t214 * t5);
-    let h_11_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t432, c_ang_c * t434), s_ang_b * t433);
-    let h_11_4 = mul_add(s_ang_c, t434, c_ang_c * t432);
-    let h_11_5 = t433;
-    let h_11_11 = t265;
-    let h_12_0 = mul_add(s_ang_a, -t222, t220 * t7);
-    let h_12_1 = mul_add(t220, t8, c_ang_a * t222);
-    let h_12_2 = mul_add(s_ang_b, t221, -t220 * t9);
-    let h_12_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t435, c_ang_c * t437), s_ang_b * t436);
-    let h_12_4 = mul_add(s_ang_c, t437, c_ang_c * t435);
-    let h_12_5 = t436;
-    let h_12_12 = t273;
-    let h_13_0 = mul_add(t229, t3, c_ang_a * t228);
-    let h_13_1 = mul_add(s_ang_a, t228, -t229 * t2);
-    let h_13_2 = c_ang_b * t229;
-    let h_13_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t438, c_ang_c * t440), s_ang_b * t439);
-    let h_13_4 = mul_add(s_ang_c, t440, c_ang_c * t438);
-    let h_13_5 = t439;
-    let h_13_13 = t277;
-    let h_14_0 = mul_add(s_ang_a, -t235, t233 * t11);
-    let h_14_1 = mul_add(t233, t12, c_ang_a * t235);
-    let h_14_2 = mul_add(s_ang_b, t234, t233 * t5);
-    let h_14_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t441, c_ang_c * t443), s_ang_b * t442);
-    let h_14_4 = mul_add(s_ang_c, t443, c_ang_c * t441);
-    let h_14_5 = t442;
-    let h_14_14 = t280;
+    let mut h_4_0 = -s_ang_a * t394;
+    let mut h_4_1 = c_ang_a * t394;
+    let mut h_4_2 = t392;
+    let mut h_4_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t387, c_ang_c * t390), s_ang_b * t388);
+    let mut h_4_4 = mul_add(s_ang_c, t390, c_ang_c * t387);
+    let mut h_5_0 = mul_add(t395, t3, c_ang_a * t385);
+    let mut h_5_1 = mul_add(t395, -t2, s_ang_a * t385);
+    let mut h_5_2 = c_ang_b * t395;
+    let mut h_5_3 = t393;
+    let mut h_5_4 = t388;
+    let mut h_5_5 = t376;
+    let h_6_0 = mul_add(s_ang_a, -t400, t396 * t7);
+    let h_6_1 = mul_add(c_ang_a, t400, t396 * t8);
+    let h_6_2 = mul_add(t396, -t9, s_ang_b * t359);
+    let h_6_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t397, c_ang_c * t399), s_ang_b * t398);
+    let h_6_4 = mul_add(s_ang_c, t399, c_ang_c * t397);
+    let h_6_5 = t398;
+    let h_6_6 = t188;
+    let h_7_0 = mul_add(t406, t3, c_ang_a * t405);
+    let h_7_1 = mul_add(t406, -t2, s_ang_a * t405);
+    let h_7_2 = c_ang_b * t406;
+    let h_7_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t402, c_ang_c * t404), s_ang_b * t403);
+    let h_7_4 = mul_add(s_ang_c, t404, c_ang_c * t402);
+    let h_7_5 = t403;
+    let h_7_7 = t193;
+    let h_8_0 = mul_add(s_ang_a, -t411, t330 * t11);
+    let h_8_1 = mul_add(c_ang_a, t411, t330 * t12);
+    let h_8_2 = mul_add(t330, t5, s_ang_b * t407);
+    let h_8_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t408, c_ang_c * t410), s_ang_b * t409);
+    let h_8_4 = mul_add(s_ang_c, t410, c_ang_c * t408);
+    let h_8_5 = t409;
+    let h_8_8 = t197;
+    let h_9_0 = mul_add(s_ang_a, -t416, t412 * t7);
+    let h_9_1 = mul_add(c_ang_a, t416, t412 * t8);
+    let h_9_2 = mul_add(t412, -t9, s_ang_b * t316);
+    let h_9_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t413, c_ang_c * t415), s_ang_b * t414);
+    let h_9_4 = mul_add(s_ang_c, t415, c_ang_c * t413);
+    let h_9_5 = t414;
+    let h_9_9 = t209;
+    let h_10_0 = mul_add(t422, t3, c_ang_a * t421);
+    let h_10_1 = mul_add(t422, -t2, s_ang_a * t421);
+    let h_10_2 = c_ang_b * t422;
+    let h_10_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t418, c_ang_c * t420), s_ang_b * t419);
+    let h_10_4 = mul_add(s_ang_c, t420, c_ang_c * t418);
+    let h_10_5 = t419;
+    let h_10_10 = t214;
+    let h_11_0 = mul_add(s_ang_a, -t427, t288 * t11);
+    let h_11_1 = mul_add(c_ang_a, t427, t288 * t12);
+    let h_11_2 = mul_add(t288, t5, s_ang_b * t423);
+    let h_11_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t424, c_ang_c * t426), s_ang_b * t425);
+    let h_11_4 = mul_add(s_ang_c, t426, c_ang_c * t424);
+    let h_11_5 = t425;
+    let h_11_11 = t218;
+    let h_12_0 = mul_add(s_ang_a, -t432, t428 * t7);
+    let h_12_1 = mul_add(c_ang_a, t432, t428 * t8);
+    let h_12_2 = mul_add(t428, -t9, s_ang_b * t274);
+    let h_12_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t429, c_ang_c * t431), s_ang_b * t430);
+    let h_12_4 = mul_add(s_ang_c, t431, c_ang_c * t429);
+    let h_12_5 = t430;
+    let h_12_12 = t230;
+    let h_13_0 = mul_add(t438, t3, c_ang_a * t437);
+    let h_13_1 = mul_add(t438, -t2, s_ang_a * t437);
+    let h_13_2 = c_ang_b * t438;
+    let h_13_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t434, c_ang_c * t436), s_ang_b * t435);
+    let h_13_4 = mul_add(s_ang_c, t436, c_ang_c * t434);
+    let h_13_5 = t435;
+    let h_13_13 = t235;
+    let h_14_0 = mul_add(s_ang_a, -t443, t245 * t11);
+    let h_14_1 = mul_add(c_ang_a, t443, t245 * t12);
+    let h_14_2 = mul_add(t245, t5, s_ang_b * t439);
+    let h_14_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t440, c_ang_c * t442), s_ang_b * t441);
+    let h_14_4 = mul_add(s_ang_c, t442, c_ang_c * t440);
+    let h_14_5 = t441;
+    let h_14_14 = t239;
     let inv_d_14 = 1.0 / h_14_14;
     let l_14_5 = h_14_5 * inv_d_14;
     h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
@@ -8616,7 +8616,7 @@ pub fn forward_dynamics(
     let mut x_0 = -mul_add(s_ang_a, -t566, c_ang_a * t564) + tau_px;
     let mut x_1 = -mul_add(c_ang_a, t566, s_ang_a * t564) + tau_py;
     let mut x_2 = -((-t181 - t179) + mul_add(c_ang_b, t565, s_ang_b * t559))
-        - mul_add(-p.gravity_z, t400, -t180 - t178) + tau_pz;
+        - mul_add(-p.gravity_z, t379, -t180 - t178) + tau_pz;
     let mut x_3 = -mul_add(c_ang_b, mul_add(s_ang_c, -t561, c_ang_c * t563), s_ang_b * t562)
         + tau_ang_a;
     let mut x_4 = -((mul_add(
@@ -8630,7 +8630,7 @@ pub fn forward_dynamics(
             )
                 - mul_add(c_ang_b * p.corner_one_point_y, t179, p.corner_one_point_x * t10 * t179))
             + mul_add(s_ang_c, t563, c_ang_c * t561))
-        - (-mul_add(t406, -t1, p.gravity_z * t403)
+        - (-mul_add(t385, -t1, p.gravity_z * t382)
                 + mul_add(
                     s_ang_b,
                     -mul_add(
@@ -8659,7 +8659,7 @@ pub fn forward_dynamics(
             ),
         )
             + t562)
-        - (-mul_add(t17, -t404, -t18 * t401)
+        - (-mul_add(t17, -t383, -t18 * t380)
                 + mul_add(
                     s_ang_c,
                     -mul_add(
@@ -9231,632 +9231,611 @@ pub fn forward_dynamics_and_factor(
                                 -t10,
                                 ang_c_dot * p.corner_two_point_x * t5,
                             ))));
-    let t182 = mul_add(s_arm_a_j, -t31, -c_arm_a_j * t32);
-    let t183 = mul_add(s_arm_a_j, -t32, c_arm_a_j * t31);
-    let t184 = mul_add(t182, t10, c_ang_b * t183);
-    let t185 = p.arm_a_mount_x * t183;
-    let t186 = p.arm_a_j_com_z * t32;
-    let t187 = p.arm_a_j_com_z * t31;
-    let t188 = mul_add(s_arm_b_j, -t48, -c_arm_b_j * t46);
-    let t189 = mul_add(c_arm_b_j, t48, -s_arm_b_j * t46);
-    let t190 = mul_add(c_ang_c, t189, s_ang_c * t188);
-    let t191 = mul_add(s_ang_c, -t189, c_ang_c * t188);
-    let t192 = p.arm_b_j_com_z * t47;
-    let t193 = p.arm_b_j_com_x * t47;
-    let t194 = p.arm_b_j_origin_z * t189;
-    let t195 = mul_add(s_arm_c_j, -t63, c_arm_c_j * t62);
-    let t196 = mul_add(s_arm_c_j, -t62, -c_arm_c_j * t63);
-    let t197 = mul_add(t195, -t6, c_ang_b * t196);
-    let t198 = p.arm_c_j_com_z * t61;
-    let t199 = p.arm_c_j_com_y * t61;
-    let t200 = p.arm_c_mount_y * t195;
-    let t201 = mul_add(s_arm_d_j, -t76, -c_arm_d_j * t77);
-    let t202 = mul_add(s_arm_d_j, -t77, c_arm_d_j * t76);
-    let t203 = mul_add(t201, t10, c_ang_b * t202);
-    let t204 = p.arm_d_mount_x * t202;
-    let t205 = p.arm_d_j_com_z * t77;
-    let t206 = p.arm_d_j_com_z * t76;
-    let t207 = mul_add(s_arm_e_j, -t90, -c_arm_e_j * t88);
-    let t208 = mul_add(c_arm_e_j, t90, -s_arm_e_j * t88);
-    let t209 = mul_add(c_ang_c, t208, s_ang_c * t207);
-    let t210 = mul_add(s_ang_c, -t208, c_ang_c * t207);
-    let t211 = p.arm_e_j_com_z * t89;
-    let t212 = p.arm_e_j_com_x * t89;
-    let t213 = p.arm_e_j_origin_z * t208;
-    let t214 = mul_add(s_arm_f_j, -t105, c_arm_f_j * t104);
-    let t215 = mul_add(s_arm_f_j, -t104, -c_arm_f_j * t105);
-    let t216 = mul_add(t214, -t6, c_ang_b * t215);
-    let t217 = p.arm_f_j_com_z * t103;
-    let t218 = p.arm_f_j_com_y * t103;
-    let t219 = p.arm_f_mount_y * t214;
-    let t220 = mul_add(s_arm_g_j, -t118, -c_arm_g_j * t119);
-    let t221 = mul_add(s_arm_g_j, -t119, c_arm_g_j * t118);
-    let t222 = mul_add(t220, t10, c_ang_b * t221);
-    let t223 = p.arm_g_mount_x * t221;
-    let t224 = p.arm_g_j_com_z * t119;
-    let t225 = p.arm_g_j_com_z * t118;
-    let t226 = mul_add(s_arm_h_j, -t135, -c_arm_h_j * t133);
-    let t227 = mul_add(c_arm_h_j, t135, -s_arm_h_j * t133);
-    let t228 = mul_add(c_ang_c, t227, s_ang_c * t226);
-    let t229 = mul_add(s_ang_c, -t227, c_ang_c * t226);
-    let t230 = p.arm_h_j_com_z * t134;
-    let t231 = p.arm_h_j_com_x * t134;
-    let t232 = p.arm_h_j_origin_z * t227;
-    let t233 = mul_add(s_arm_i_j, -t150, c_arm_i_j * t149);
-    let t234 = mul_add(s_arm_i_j, -t149, -c_arm_i_j * t150);
-    let t235 = mul_add(t233, -t6, c_ang_b * t234);
-    let t236 = p.arm_i_j_com_z * t148;
-    let t237 = p.arm_i_j_com_y * t148;
-    let t238 = p.arm_i_mount_y * t233;
-    let t239 = p.arm_a_j_mass * mul_add(
+    let t182 = p.arm_a_j_mass * mul_add(
         p.arm_a_j_com_z,
         p.arm_a_j_com_z,
         mul_add(p.arm_a_j_com_y, p.arm_a_j_com_y, p.arm_a_j_com_x * p.arm_a_j_com_x),
     );
-    let t240 = mul_add(p.arm_a_j_com_x, -t31, p.arm_a_j_inertia_xx) + t239;
-    let t241 = p.arm_a_j_com_y * t31;
-    let t242 = mul_add(p.arm_a_j_com_y, -t32, p.arm_a_j_inertia_yy) + t239;
-    let t243 = mul_add(p.arm_a_j_com_z, -t33, p.arm_a_j_inertia_zz + t239);
-    let t244 = p.arm_b_j_mass * mul_add(
+    let t183 = mul_add(p.arm_a_j_com_x, -t31, p.arm_a_j_inertia_xx) + t182;
+    let t184 = p.arm_a_j_com_y * t31;
+    let t185 = p.arm_a_j_com_z * t31;
+    let t186 = mul_add(p.arm_a_j_com_y, -t32, p.arm_a_j_inertia_yy + t182);
+    let t187 = p.arm_a_j_com_z * t32;
+    let t188 = mul_add(p.arm_a_j_com_z, -t33, p.arm_a_j_inertia_zz + t182);
+    let t189 = p.arm_b_j_mass * mul_add(
         p.arm_b_j_com_z,
         p.arm_b_j_com_z,
         mul_add(p.arm_b_j_com_y, p.arm_b_j_com_y, p.arm_b_j_com_x * p.arm_b_j_com_x),
     );
-    let t245 = mul_add(p.arm_b_j_com_x, -t46, p.arm_b_j_inertia_xx) + t244;
-    let t246 = p.arm_b_j_com_z * t46;
-    let t247 = mul_add(p.arm_b_j_com_y, -t47, p.arm_b_j_inertia_yy + t244);
-    let t248 = mul_add(p.arm_b_j_com_z, -t48, p.arm_b_j_inertia_zz) + t244;
-    let t249 = p.arm_c_j_mass * mul_add(
+    let t190 = mul_add(p.arm_b_j_com_x, -t46, p.arm_b_j_inertia_xx) + t189;
+    let t191 = p.arm_b_j_com_x * t47;
+    let t192 = p.arm_b_j_com_z * t46;
+    let t193 = mul_add(p.arm_b_j_com_y, -t47, p.arm_b_j_inertia_yy + t189);
+    let t194 = p.arm_b_j_com_z * t47;
+    let t195 = mul_add(p.arm_b_j_com_z, -t48, p.arm_b_j_inertia_zz + t189);
+    let t196 = p.arm_c_j_mass * mul_add(
         p.arm_c_j_com_z,
         p.arm_c_j_com_z,
         mul_add(p.arm_c_j_com_y, p.arm_c_j_com_y, p.arm_c_j_com_x * p.arm_c_j_com_x),
     );
-    let t250 = mul_add(p.arm_c_j_com_x, -t61, p.arm_c_j_inertia_xx) + t249;
-    let t251 = mul_add(p.arm_c_j_com_y, -t62, p.arm_c_j_inertia_yy) + t249;
-    let t252 = p.arm_c_j_com_z * t62;
-    let t253 = mul_add(p.arm_c_j_com_z, -t63, p.arm_c_j_inertia_zz) + t249;
-    let t254 = p.arm_d_j_mass * mul_add(
+    let t197 = mul_add(p.arm_c_j_com_x, -t61, p.arm_c_j_inertia_xx) + t196;
+    let t198 = p.arm_c_j_com_y * t61;
+    let t199 = p.arm_c_j_com_z * t61;
+    let t200 = mul_add(p.arm_c_j_com_y, -t62, p.arm_c_j_inertia_yy + t196);
+    let t201 = p.arm_c_j_com_z * t62;
+    let t202 = mul_add(p.arm_c_j_com_z, -t63, p.arm_c_j_inertia_zz + t196);
+    let t203 = p.arm_d_j_mass * mul_add(
         p.arm_d_j_com_z,
         p.arm_d_j_com_z,
         mul_add(p.arm_d_j_com_y, p.arm_d_j_com_y, p.arm_d_j_com_x * p.arm_d_j_com_x),
     );
-    let t255 = mul_add(p.arm_d_j_com_x, -t76, p.arm_d_j_inertia_xx) + t254;
-    let t256 = p.arm_d_j_com_y * t76;
-    let t257 = mul_add(p.arm_d_j_com_y, -t77, p.arm_d_j_inertia_yy) + t254;
-    let t258 = mul_add(p.arm_d_j_com_z, -t78, p.arm_d_j_inertia_zz + t254);
-    let t259 = p.arm_e_j_mass * mul_add(
+    let t204 = mul_add(p.arm_d_j_com_x, -t76, p.arm_d_j_inertia_xx) + t203;
+    let t205 = p.arm_d_j_com_y * t76;
+    let t206 = p.arm_d_j_com_z * t76;
+    let t207 = mul_add(p.arm_d_j_com_y, -t77, p.arm_d_j_inertia_yy + t203);
+    let t208 = p.arm_d_j_com_z * t77;
+    let t209 = mul_add(p.arm_d_j_com_z, -t78, p.arm_d_j_inertia_zz + t203);
+    let t210 = p.arm_e_j_mass * mul_add(
         p.arm_e_j_com_z,
         p.arm_e_j_com_z,
         mul_add(p.arm_e_j_com_y, p.arm_e_j_com_y, p.arm_e_j_com_x * p.arm_e_j_com_x),
     );
-    let t260 = mul_add(p.arm_e_j_com_x, -t88, p.arm_e_j_inertia_xx) + t259;
-    let t261 = p.arm_e_j_com_z * t88;
-    let t262 = mul_add(p.arm_e_j_com_y, -t89, p.arm_e_j_inertia_yy + t259);
-    let t263 = mul_add(p.arm_e_j_com_z, -t90, p.arm_e_j_inertia_zz) + t259;
-    let t264 = p.arm_f_j_mass * mul_add(
+    let t211 = mul_add(p.arm_e_j_com_x, -t88, p.arm_e_j_inertia_xx) + t210;
+    let t212 = p.arm_e_j_com_x * t89;
+    let t213 = p.arm_e_j_com_z * t88;
+    let t214 = mul_add(p.arm_e_j_com_y, -t89, p.arm_e_j_inertia_yy + t210);
+    let t215 = p.arm_e_j_com_z * t89;
+    let t216 = mul_add(p.arm_e_j_com_z, -t90, p.arm_e_j_inertia_zz + t210);
+    let t217 = p.arm_f_j_mass * mul_add(
         p.arm_f_j_com_z,
         p.arm_f_j_com_z,
         mul_add(p.arm_f_j_com_y, p.arm_f_j_com_y, p.arm_f_j_com_x * p.arm_f_j_com_x),
     );
-    let t265 = mul_add(p.arm_f_j_com_x, -t103, p.arm_f_j_inertia_xx) + t264;
-    let t266 = mul_add(p.arm_f_j_com_y, -t104, p.arm_f_j_inertia_yy) + t264;
-    let t267 = p.arm_f_j_com_z * t104;
-    let t268 = mul_add(p.arm_f_j_com_z, -t105, p.arm_f_j_inertia_zz) + t264;
-    let t269 = p.arm_g_j_mass * mul_add(
+    let t218 = mul_add(p.arm_f_j_com_x, -t103, p.arm_f_j_inertia_xx) + t217;
+    let t219 = p.arm_f_j_com_y * t103;
+    let t220 = p.arm_f_j_com_z * t103;
+    let t221 = mul_add(p.arm_f_j_com_y, -t104, p.arm_f_j_inertia_yy + t217);
+    let t222 = p.arm_f_j_com_z * t104;
+    let t223 = mul_add(p.arm_f_j_com_z, -t105, p.arm_f_j_inertia_zz + t217);
+    let t224 = p.arm_g_j_mass * mul_add(
         p.arm_g_j_com_z,
         p.arm_g_j_com_z,
         mul_add(p.arm_g_j_com_y, p.arm_g_j_com_y, p.arm_g_j_com_x * p.arm_g_j_com_x),
     );
-    let t270 = mul_add(p.arm_g_j_com_x, -t118, p.arm_g_j_inertia_xx) + t269;
-    let t271 = p.arm_g_j_com_y * t118;
-    let t272 = mul_add(p.arm_g_j_com_y, -t119, p.arm_g_j_inertia_yy) + t269;
-    let t273 = mul_add(p.arm_g_j_com_z, -t120, p.arm_g_j_inertia_zz + t269);
-    let t274 = p.arm_h_j_mass * mul_add(
+    let t225 = mul_add(p.arm_g_j_com_x, -t118, p.arm_g_j_inertia_xx) + t224;
+    let t226 = p.arm_g_j_com_y * t118;
+    let t227 = p.arm_g_j_com_z * t118;
+    let t228 = mul_add(p.arm_g_j_com_y, -t119, p.arm_g_j_inertia_yy + t224);
+    let t229 = p.arm_g_j_com_z * t119;
+    let t230 = mul_add(p.arm_g_j_com_z, -t120, p.arm_g_j_inertia_zz + t224);
+    let t231 = p.arm_h_j_mass * mul_add(
         p.arm_h_j_com_z,
         p.arm_h_j_com_z,
         mul_add(p.arm_h_j_com_y, p.arm_h_j_com_y, p.arm_h_j_com_x * p.arm_h_j_com_x),
     );
-    let t275 = mul_add(p.arm_h_j_com_x, -t133, p.arm_h_j_inertia_xx) + t274;
-    let t276 = p.arm_h_j_com_z * t133;
-    let t277 = mul_add(p.arm_h_j_com_y, -t134, p.arm_h_j_inertia_yy + t274);
-    let t278 = mul_add(p.arm_h_j_com_z, -t135, p.arm_h_j_inertia_zz) + t274;
-    let t279 = p.arm_i_j_mass * mul_add(
+    let t232 = mul_add(p.arm_h_j_com_x, -t133, p.arm_h_j_inertia_xx) + t231;
+    let t233 = p.arm_h_j_com_x * t134;
+    let t234 = p.arm_h_j_com_z * t133;
+    let t235 = mul_add(p.arm_h_j_com_y, -t134, p.arm_h_j_inertia_yy + t231);
+    let t236 = p.arm_h_j_com_z * t134;
+    let t237 = mul_add(p.arm_h_j_com_z, -t135, p.arm_h_j_inertia_zz + t231);
+    let t238 = p.arm_i_j_mass * mul_add(
         p.arm_i_j_com_z,
         p.arm_i_j_com_z,
         mul_add(p.arm_i_j_com_y, p.arm_i_j_com_y, p.arm_i_j_com_x * p.arm_i_j_com_x),
     );
-    let t280 = mul_add(p.arm_i_j_com_x, -t148, p.arm_i_j_inertia_xx) + t279;
-    let t281 = mul_add(p.arm_i_j_com_y, -t149, p.arm_i_j_inertia_yy) + t279;
-    let t282 = p.arm_i_j_com_z * t149;
-    let t283 = mul_add(p.arm_i_j_com_z, -t150, p.arm_i_j_inertia_zz) + t279;
-    let t284 = -t234;
-    let t285 = mul_add(p.arm_i_mount_x, t233, -mul_add(s_arm_i_j, t236, -c_arm_i_j * t237));
-    let t286 = s_arm_i_j * t282;
-    let t287 = mul_add(c_arm_i_j, t281, t286);
-    let t288 = c_arm_i_j * t282;
-    let t289 = mul_add(s_arm_i_j, -t283, -t288);
-    let t290 = mul_add(s_arm_i_j, -t237, -c_arm_i_j * t236);
-    let t291 = mul_add(2.0 * p.arm_i_j_origin_z, t284, p.arm_i_j_origin_z * t145);
-    let t292 = t145 + t284;
-    let t293 = p.arm_i_mount_x * t148;
-    let t294 = p.arm_i_mount_z * t292;
-    let t295 = mul_add(
+    let t239 = mul_add(p.arm_i_j_com_x, -t148, p.arm_i_j_inertia_xx) + t238;
+    let t240 = p.arm_i_j_com_y * t148;
+    let t241 = p.arm_i_j_com_z * t148;
+    let t242 = mul_add(p.arm_i_j_com_y, -t149, p.arm_i_j_inertia_yy + t238);
+    let t243 = p.arm_i_j_com_z * t149;
+    let t244 = mul_add(p.arm_i_j_com_z, -t150, p.arm_i_j_inertia_zz + t238);
+    let t245 = mul_add(s_arm_i_j, -t150, c_arm_i_j * t149);
+    let t246 = mul_add(c_arm_i_j, t150, s_arm_i_j * t149);
+    let t247 = s_arm_i_j * t243;
+    let t248 = mul_add(c_arm_i_j, t242, t247);
+    let t249 = c_arm_i_j * t243;
+    let t250 = mul_add(s_arm_i_j, -t244, -t249);
+    let t251 = mul_add(c_arm_i_j, -t241, -s_arm_i_j * t240);
+    let t252 = mul_add(2.0 * p.arm_i_j_origin_z, t246, p.arm_i_j_origin_z * t145);
+    let t253 = t246 + t145;
+    let t254 = p.arm_i_mount_x * t148;
+    let t255 = p.arm_i_mount_y * t245;
+    let t256 = p.arm_i_mount_z * t253;
+    let t257 = mul_add(
         2.0,
-        t238 + t293 + t294,
+        t254 + t255 + t256,
         p.arm_i_j_mass * mul_add(
             p.arm_i_mount_z,
             p.arm_i_mount_z,
             mul_add(p.arm_i_mount_y, p.arm_i_mount_y, t136),
         ),
     );
-    let t296 = -t226;
-    let t297 = s_arm_h_j * t276;
-    let t298 = mul_add(c_arm_h_j, t275, -t297);
-    let t299 = mul_add(c_arm_h_j, -t231, -s_arm_h_j * t230);
-    let t300 = c_arm_h_j * t276;
-    let t301 = mul_add(s_arm_h_j, t278, -t300);
-    let t302 = mul_add(s_arm_h_j, t231, -c_arm_h_j * t230);
-    let t303 = mul_add(2.0, t232, p.arm_h_j_origin_z * t130);
-    let t304 = t130 + t227;
-    let t305 = p.arm_h_mount_x * t296;
-    let t306 = p.arm_h_mount_y * t134;
-    let t307 = p.arm_h_mount_z * t304;
-    let t308 = mul_add(
+    let t258 = mul_add(p.arm_i_mount_x, -t245, mul_add(c_arm_i_j, -t240, s_arm_i_j * t241));
+    let t259 = mul_add(s_arm_h_j, t135, c_arm_h_j * t133);
+    let t260 = mul_add(s_arm_h_j, -t133, c_arm_h_j * t135);
+    let t261 = s_arm_h_j * t234;
+    let t262 = mul_add(c_arm_h_j, t232, -t261);
+    let t263 = mul_add(s_arm_h_j, -t236, -c_arm_h_j * t233);
+    let t264 = c_arm_h_j * t234;
+    let t265 = mul_add(s_arm_h_j, t237, -t264);
+    let t266 = mul_add(c_arm_h_j, -t236, s_arm_h_j * t233);
+    let t267 = p.arm_h_j_origin_z * t260;
+    let t268 = mul_add(2.0, t267, p.arm_h_j_origin_z * t130);
+    let t269 = t260 + t130;
+    let t270 = p.arm_h_mount_x * t259;
+    let t271 = p.arm_h_mount_y * t134;
+    let t272 = p.arm_h_mount_z * t269;
+    let t273 = mul_add(
         2.0,
-        t305 + t306 + t307,
+        t270 + t271 + t272,
         p.arm_h_j_mass * mul_add(
             p.arm_h_mount_z,
             p.arm_h_mount_z,
             mul_add(p.arm_h_mount_x, p.arm_h_mount_x, t121),
         ),
     );
-    let t309 = -t220;
-    let t310 = s_arm_g_j * t271;
-    let t311 = mul_add(c_arm_g_j, t270, t310);
-    let t312 = c_arm_g_j * t271;
-    let t313 = mul_add(s_arm_g_j, -t272, -t312);
-    let t314 = mul_add(s_arm_g_j, -t225, -c_arm_g_j * t224);
-    let t315 = mul_add(2.0 * p.arm_g_j_origin_z, t120, p.arm_g_j_origin_z * t115);
-    let t316 = mul_add(
-        p.arm_g_mount_z,
-        t221,
-        -mul_add(-p.arm_g_j_origin_z, t221, mul_add(s_arm_g_j, t224, -c_arm_g_j * t225)),
-    );
-    let t317 = t120 + t115;
-    let t318 = p.arm_g_mount_y * t309;
-    let t319 = p.arm_g_mount_z * t317;
-    let t320 = mul_add(
+    let t274 = mul_add(s_arm_g_j, -t119, c_arm_g_j * t118);
+    let t275 = mul_add(c_arm_g_j, t119, s_arm_g_j * t118);
+    let t276 = s_arm_g_j * t226;
+    let t277 = mul_add(c_arm_g_j, t225, t276);
+    let t278 = c_arm_g_j * t226;
+    let t279 = mul_add(s_arm_g_j, -t228, -t278);
+    let t280 = mul_add(c_arm_g_j, -t229, -s_arm_g_j * t227);
+    let t281 = mul_add(2.0 * p.arm_g_j_origin_z, t120, p.arm_g_j_origin_z * t115);
+    let t282 = t120 + t115;
+    let t283 = p.arm_g_mount_x * t274;
+    let t284 = p.arm_g_mount_y * t275;
+    let t285 = p.arm_g_mount_z * t282;
+    let t286 = mul_add(
         2.0,
-        t223 + t318 + t319,
+        t283 + t284 + t285,
         p.arm_g_j_mass * mul_add(
             p.arm_g_mount_y,
             p.arm_g_mount_y,
             mul_add(p.arm_g_mount_x, p.arm_g_mount_x, t106),
         ),
     );
-    let t321 = -t215;
-    let t322 = mul_add(p.arm_f_mount_x, t214, -mul_add(s_arm_f_j, t217, -c_arm_f_j * t218));
-    let t323 = s_arm_f_j * t267;
-    let t324 = mul_add(c_arm_f_j, t266, t323);
-    let t325 = c_arm_f_j * t267;
-    let t326 = mul_add(s_arm_f_j, -t268, -t325);
-    let t327 = mul_add(s_arm_f_j, -t218, -c_arm_f_j * t217);
-    let t328 = mul_add(2.0 * p.arm_f_j_origin_z, t321, p.arm_f_j_origin_z * t100);
-    let t329 = t100 + t321;
-    let t330 = p.arm_f_mount_x * t103;
-    let t331 = p.arm_f_mount_z * t329;
-    let t332 = mul_add(
+    let t287 = mul_add(
+        p.arm_g_mount_z,
+        -t274,
+        mul_add(p.arm_g_j_origin_z, -t274, mul_add(c_arm_g_j, -t227, s_arm_g_j * t229)),
+    );
+    let t288 = mul_add(s_arm_f_j, -t105, c_arm_f_j * t104);
+    let t289 = mul_add(c_arm_f_j, t105, s_arm_f_j * t104);
+    let t290 = s_arm_f_j * t222;
+    let t291 = mul_add(c_arm_f_j, t221, t290);
+    let t292 = c_arm_f_j * t222;
+    let t293 = mul_add(s_arm_f_j, -t223, -t292);
+    let t294 = mul_add(c_arm_f_j, -t220, -s_arm_f_j * t219);
+    let t295 = mul_add(2.0 * p.arm_f_j_origin_z, t289, p.arm_f_j_origin_z * t100);
+    let t296 = t289 + t100;
+    let t297 = p.arm_f_mount_x * t103;
+    let t298 = p.arm_f_mount_y * t288;
+    let t299 = p.arm_f_mount_z * t296;
+    let t300 = mul_add(
         2.0,
-        t219 + t330 + t331,
+        t297 + t298 + t299,
         p.arm_f_j_mass * mul_add(
             p.arm_f_mount_z,
             p.arm_f_mount_z,
             mul_add(p.arm_f_mount_y, p.arm_f_mount_y, t91),
         ),
     );
-    let t333 = -t207;
-    let t334 = s_arm_e_j * t261;
-    let t335 = mul_add(c_arm_e_j, t260, -t334);
-    let t336 = mul_add(c_arm_e_j, -t212, -s_arm_e_j * t211);
-    let t337 = c_arm_e_j * t261;
-    let t338 = mul_add(s_arm_e_j, t263, -t337);
-    let t339 = mul_add(s_arm_e_j, t212, -c_arm_e_j * t211);
-    let t340 = mul_add(2.0, t213, p.arm_e_j_origin_z * t85);
-    let t341 = t85 + t208;
-    let t342 = p.arm_e_mount_y * t89;
-    let t343 = p.arm_e_mount_z * t341;
-    let t344 = mul_add(
+    let t301 = mul_add(p.arm_f_mount_x, -t288, mul_add(c_arm_f_j, -t219, s_arm_f_j * t220));
+    let t302 = mul_add(s_arm_e_j, t90, c_arm_e_j * t88);
+    let t303 = mul_add(s_arm_e_j, -t88, c_arm_e_j * t90);
+    let t304 = s_arm_e_j * t213;
+    let t305 = mul_add(c_arm_e_j, t211, -t304);
+    let t306 = mul_add(s_arm_e_j, -t215, -c_arm_e_j * t212);
+    let t307 = c_arm_e_j * t213;
+    let t308 = mul_add(s_arm_e_j, t216, -t307);
+    let t309 = mul_add(c_arm_e_j, -t215, s_arm_e_j * t212);
+    let t310 = p.arm_e_j_origin_z * t303;
+    let t311 = mul_add(2.0, t310, p.arm_e_j_origin_z * t85);
+    let t312 = t303 + t85;
+    let t313 = p.arm_e_mount_y * t89;
+    let t314 = p.arm_e_mount_z * t312;
+    let t315 = mul_add(
         2.0,
-        t342 + t343,
+        t313 + t314,
         p.arm_e_j_mass * mul_add(p.arm_e_mount_z, p.arm_e_mount_z, t79),
     );
-    let t345 = -t201;
-    let t346 = s_arm_d_j * t256;
-    let t347 = mul_add(c_arm_d_j, t255, t346);
-    let t348 = c_arm_d_j * t256;
-    let t349 = mul_add(s_arm_d_j, -t257, -t348);
-    let t350 = mul_add(s_arm_d_j, -t206, -c_arm_d_j * t205);
-    let t351 = mul_add(2.0 * p.arm_d_j_origin_z, t78, p.arm_d_j_origin_z * t73);
-    let t352 = mul_add(
-        p.arm_d_mount_z,
-        t202,
-        -mul_add(-p.arm_d_j_origin_z, t202, mul_add(s_arm_d_j, t205, -c_arm_d_j * t206)),
-    );
-    let t353 = t78 + t73;
-    let t354 = p.arm_d_mount_y * t345;
-    let t355 = p.arm_d_mount_z * t353;
-    let t356 = mul_add(
+    let t316 = mul_add(s_arm_d_j, -t77, c_arm_d_j * t76);
+    let t317 = mul_add(c_arm_d_j, t77, s_arm_d_j * t76);
+    let t318 = s_arm_d_j * t205;
+    let t319 = mul_add(c_arm_d_j, t204, t318);
+    let t320 = c_arm_d_j * t205;
+    let t321 = mul_add(s_arm_d_j, -t207, -t320);
+    let t322 = mul_add(c_arm_d_j, -t208, -s_arm_d_j * t206);
+    let t323 = mul_add(2.0 * p.arm_d_j_origin_z, t78, p.arm_d_j_origin_z * t73);
+    let t324 = t78 + t73;
+    let t325 = p.arm_d_mount_x * t316;
+    let t326 = p.arm_d_mount_y * t317;
+    let t327 = p.arm_d_mount_z * t324;
+    let t328 = mul_add(
         2.0,
-        t204 + t354 + t355,
+        t325 + t326 + t327,
         p.arm_d_j_mass * mul_add(
             p.arm_d_mount_y,
             p.arm_d_mount_y,
             mul_add(p.arm_d_mount_x, p.arm_d_mount_x, t64),
         ),
     );
-    let t357 = -t196;
-    let t358 = mul_add(p.arm_c_mount_x, t195, -mul_add(s_arm_c_j, t198, -c_arm_c_j * t199));
-    let t359 = s_arm_c_j * t252;
-    let t360 = mul_add(c_arm_c_j, t251, t359);
-    let t361 = c_arm_c_j * t252;
-    let t362 = mul_add(s_arm_c_j, -t253, -t361);
-    let t363 = mul_add(s_arm_c_j, -t199, -c_arm_c_j * t198);
-    let t364 = mul_add(2.0 * p.arm_c_j_origin_z, t357, p.arm_c_j_origin_z * t58);
-    let t365 = t58 + t357;
-    let t366 = p.arm_c_mount_x * t61;
-    let t367 = p.arm_c_mount_z * t365;
-    let t368 = mul_add(
+    let t329 = mul_add(
+        p.arm_d_mount_z,
+        -t316,
+        mul_add(p.arm_d_j_origin_z, -t316, mul_add(c_arm_d_j, -t206, s_arm_d_j * t208)),
+    );
+    let t330 = mul_add(s_arm_c_j, -t63, c_arm_c_j * t62);
+    let t331 = mul_add(c_arm_c_j, t63, s_arm_c_j * t62);
+    let t332 = s_arm_c_j * t201;
+    let t333 = mul_add(c_arm_c_j, t200, t332);
+    let t334 = c_arm_c_j * t201;
+    let t335 = mul_add(s_arm_c_j, -t202, -t334);
+    let t336 = mul_add(c_arm_c_j, -t199, -s_arm_c_j * t198);
+    let t337 = mul_add(2.0 * p.arm_c_j_origin_z, t331, p.arm_c_j_origin_z * t58);
+    let t338 = t331 + t58;
+    let t339 = p.arm_c_mount_x * t61;
+    let t340 = p.arm_c_mount_y * t330;
+    let t341 = p.arm_c_mount_z * t338;
+    let t342 = mul_add(
         2.0,
-        t200 + t366 + t367,
+        t339 + t340 + t341,
         p.arm_c_j_mass * mul_add(
             p.arm_c_mount_z,
             p.arm_c_mount_z,
             mul_add(p.arm_c_mount_y, p.arm_c_mount_y, t49),
         ),
     );
-    let t369 = -t188;
-    let t370 = s_arm_b_j * t246;
-    let t371 = mul_add(c_arm_b_j, t245, -t370);
-    let t372 = mul_add(c_arm_b_j, -t193, -s_arm_b_j * t192);
-    let t373 = c_arm_b_j * t246;
-    let t374 = mul_add(s_arm_b_j, t248, -t373);
-    let t375 = mul_add(s_arm_b_j, t193, -c_arm_b_j * t192);
-    let t376 = mul_add(2.0, t194, p.arm_b_j_origin_z * t43);
-    let t377 = t43 + t189;
-    let t378 = p.arm_b_mount_x * t369;
-    let t379 = p.arm_b_mount_y * t47;
-    let t380 = p.arm_b_mount_z * t377;
-    let t381 = mul_add(
+    let t343 = mul_add(p.arm_c_mount_x, -t330, mul_add(c_arm_c_j, -t198, s_arm_c_j * t199));
+    let t344 = mul_add(s_arm_b_j, t48, c_arm_b_j * t46);
+    let t345 = mul_add(s_arm_b_j, -t46, c_arm_b_j * t48);
+    let t346 = s_arm_b_j * t192;
+    let t347 = mul_add(c_arm_b_j, t190, -t346);
+    let t348 = mul_add(s_arm_b_j, -t194, -c_arm_b_j * t191);
+    let t349 = c_arm_b_j * t192;
+    let t350 = mul_add(s_arm_b_j, t195, -t349);
+    let t351 = mul_add(c_arm_b_j, -t194, s_arm_b_j * t191);
+    let t352 = p.arm_b_j_origin_z * t345;
+    let t353 = mul_add(2.0, t352, p.arm_b_j_origin_z * t43);
+    let t354 = t345 + t43;
+    let t355 = p.arm_b_mount_x * t344;
+    let t356 = p.arm_b_mount_y * t47;
+    let t357 = p.arm_b_mount_z * t354;
+    let t358 = mul_add(
         2.0,
-        t378 + t379 + t380,
+        t355 + t356 + t357,
         p.arm_b_j_mass * mul_add(
             p.arm_b_mount_z,
             p.arm_b_mount_z,
             mul_add(p.arm_b_mount_x, p.arm_b_mount_x, t34),
         ),
     );
-    let t382 = -t182;
-    let t383 = s_arm_a_j * t241;
-    let t384 = mul_add(c_arm_a_j, t240, t383);
-    let t385 = c_arm_a_j * t241;
-    let t386 = mul_add(s_arm_a_j, -t242, -t385);
-    let t387 = mul_add(s_arm_a_j, -t187, -c_arm_a_j * t186);
-    let t388 = mul_add(2.0 * p.arm_a_j_origin_z, t33, p.arm_a_j_origin_z * t28);
-    let t389 = mul_add(
-        p.arm_a_mount_z,
-        t183,
-        -mul_add(-p.arm_a_j_origin_z, t183, mul_add(s_arm_a_j, t186, -c_arm_a_j * t187)),
-    );
-    let t390 = t33 + t28;
-    let t391 = p.arm_a_mount_y * t382;
-    let t392 = p.arm_a_mount_z * t390;
-    let t393 = mul_add(
+    let t359 = mul_add(s_arm_a_j, -t32, c_arm_a_j * t31);
+    let t360 = mul_add(c_arm_a_j, t32, s_arm_a_j * t31);
+    let t361 = s_arm_a_j * t184;
+    let t362 = mul_add(c_arm_a_j, t183, t361);
+    let t363 = c_arm_a_j * t184;
+    let t364 = mul_add(s_arm_a_j, -t186, -t363);
+    let t365 = mul_add(c_arm_a_j, -t187, -s_arm_a_j * t185);
+    let t366 = mul_add(2.0 * p.arm_a_j_origin_z, t33, p.arm_a_j_origin_z * t28);
+    let t367 = t33 + t28;
+    let t368 = p.arm_a_mount_x * t359;
+    let t369 = p.arm_a_mount_y * t360;
+    let t370 = p.arm_a_mount_z * t367;
+    let t371 = mul_add(
         2.0,
-        t185 + t391 + t392,
+        t368 + t369 + t370,
         p.arm_a_j_mass * mul_add(
             p.arm_a_mount_y,
             p.arm_a_mount_y,
             mul_add(p.arm_a_mount_x, p.arm_a_mount_x, t19),
         ),
     );
-    let t394 = ((((((((p.platform_inertia_xx
+    let t372 = mul_add(
+        p.arm_a_mount_z,
+        -t359,
+        mul_add(p.arm_a_j_origin_z, -t359, mul_add(c_arm_a_j, -t185, s_arm_a_j * t187)),
+    );
+    let t373 = ((((((((p.platform_inertia_xx
                                         + (mul_add(
                                                 2.0,
-                                                -t293,
-                                                mul_add(p.arm_i_j_mass, -t136, t280 + t291),
+                                                -t254,
+                                                mul_add(p.arm_i_j_mass, -t136, t239 + t252),
                                             )
-                                                + t295))
+                                                + t257))
                                     + (mul_add(
                                             2.0,
-                                            -t305,
+                                            -t270,
                                             mul_add(
                                                 p.arm_h_mount_x,
                                                 -t128,
-                                                mul_add(s_arm_h_j, t301, c_arm_h_j * t298) + t303,
+                                                mul_add(s_arm_h_j, t265, c_arm_h_j * t262) + t268,
                                             ),
                                         )
-                                            + t308))
+                                            + t273))
                                 + (mul_add(
                                         2.0,
-                                        -t223,
+                                        -t283,
                                         mul_add(
                                             p.arm_g_mount_x,
                                             -t113,
-                                            mul_add(s_arm_g_j, -t313, c_arm_g_j * t311) + t315,
+                                            mul_add(s_arm_g_j, -t279, c_arm_g_j * t277) + t281,
                                         ),
                                     )
-                                        + t320))
-                            + (mul_add(2.0, -t330, mul_add(p.arm_f_j_mass, -t91, t265 + t328))
-                                    + t332))
-                        + ((mul_add(s_arm_e_j, t338, c_arm_e_j * t335) + t340) + t344))
+                                        + t286))
+                            + (mul_add(2.0, -t297, mul_add(p.arm_f_j_mass, -t91, t218 + t295))
+                                    + t300))
+                        + ((mul_add(s_arm_e_j, t308, c_arm_e_j * t305) + t311) + t315))
                     + (mul_add(
                             2.0,
-                            -t204,
+                            -t325,
                             mul_add(
                                 p.arm_d_mount_x,
                                 -t71,
-                                mul_add(s_arm_d_j, -t349, c_arm_d_j * t347) + t351,
+                                mul_add(s_arm_d_j, -t321, c_arm_d_j * t319) + t323,
                             ),
                         )
-                            + t356))
-                + (mul_add(2.0, -t366, mul_add(p.arm_c_j_mass, -t49, t250 + t364)) + t368))
+                            + t328))
+                + (mul_add(2.0, -t339, mul_add(p.arm_c_j_mass, -t49, t197 + t337)) + t342))
             + (mul_add(
                     2.0,
-                    -t378,
+                    -t355,
                     mul_add(
                         p.arm_b_mount_x,
                         -t41,
-                        mul_add(s_arm_b_j, t374, c_arm_b_j * t371) + t376,
+                        mul_add(s_arm_b_j, t350, c_arm_b_j * t347) + t353,
                     ),
                 )
-                    + t381))
+                    + t358))
         + (mul_add(
                 2.0,
-                -t185,
-                mul_add(p.arm_a_mount_x, -t26, mul_add(s_arm_a_j, -t386, c_arm_a_j * t384) + t388),
+                -t368,
+                mul_add(p.arm_a_mount_x, -t26, mul_add(s_arm_a_j, -t364, c_arm_a_j * t362) + t366),
             )
-                + t393);
-    let t395 = ((((((((p.platform_inertia_xy
+                + t371);
+    let t374 = ((((((((p.platform_inertia_xy
                                         + mul_add(
                                             p.arm_i_mount_y,
                                             -t148,
-                                            mul_add(-p.arm_i_mount_x, t143, -t285),
+                                            mul_add(-p.arm_i_mount_x, t143, t258),
                                         ))
                                     + mul_add(
                                         p.arm_h_mount_y,
-                                        -t296,
+                                        -t259,
                                         mul_add(
                                             p.arm_h_mount_x,
                                             -t134,
-                                            mul_add(p.arm_h_mount_y, -t128, t299),
+                                            mul_add(p.arm_h_mount_y, -t128, t263),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_y,
-                                    -t221,
+                                    -t274,
                                     mul_add(
                                         p.arm_g_mount_x,
-                                        -t309,
+                                        -t275,
                                         mul_add(
                                             p.arm_g_mount_y,
                                             -t113,
-                                            mul_add(c_arm_g_j, t313, s_arm_g_j * t311),
+                                            mul_add(c_arm_g_j, t279, s_arm_g_j * t277),
                                         ),
                                     ),
                                 ))
-                            + mul_add(p.arm_f_mount_y, -t103, mul_add(-p.arm_f_mount_x, t98, -t322)))
-                        + mul_add(p.arm_e_mount_y, -t333, t336))
+                            + mul_add(p.arm_f_mount_y, -t103, mul_add(-p.arm_f_mount_x, t98, t301)))
+                        + mul_add(p.arm_e_mount_y, -t302, t306))
                     + mul_add(
                         p.arm_d_mount_y,
-                        -t202,
+                        -t316,
                         mul_add(
                             p.arm_d_mount_x,
-                            -t345,
+                            -t317,
                             mul_add(
                                 p.arm_d_mount_y,
                                 -t71,
-                                mul_add(c_arm_d_j, t349, s_arm_d_j * t347),
+                                mul_add(c_arm_d_j, t321, s_arm_d_j * t319),
                             ),
                         ),
                     ))
-                + mul_add(p.arm_c_mount_y, -t61, mul_add(-p.arm_c_mount_x, t56, -t358)))
+                + mul_add(p.arm_c_mount_y, -t61, mul_add(-p.arm_c_mount_x, t56, t343)))
             + mul_add(
                 p.arm_b_mount_y,
-                -t369,
-                mul_add(p.arm_b_mount_x, -t47, mul_add(p.arm_b_mount_y, -t41, t372)),
+                -t344,
+                mul_add(p.arm_b_mount_x, -t47, mul_add(p.arm_b_mount_y, -t41, t348)),
             ))
         + mul_add(
             p.arm_a_mount_y,
-            -t183,
+            -t359,
             mul_add(
                 p.arm_a_mount_x,
-                -t382,
-                mul_add(p.arm_a_mount_y, -t26, mul_add(c_arm_a_j, t386, s_arm_a_j * t384)),
+                -t360,
+                mul_add(p.arm_a_mount_y, -t26, mul_add(c_arm_a_j, t364, s_arm_a_j * t362)),
             ),
         );
-    let t396 = (((((((mul_add(
+    let t375 = (((((((mul_add(
                                     p.arm_i_mount_z,
                                     -t148,
                                     mul_add(
                                         p.arm_i_mount_x,
-                                        -t292,
+                                        -t253,
                                         mul_add(
                                             p.arm_i_mount_x,
                                             -t144,
-                                            mul_add(p.arm_i_j_origin_z, -t148, t290),
+                                            mul_add(p.arm_i_j_origin_z, -t148, t251),
                                         ),
                                     ),
                                 )
                                     + mul_add(
                                         p.arm_h_mount_z,
-                                        -t296,
+                                        -t259,
                                         mul_add(
                                             p.arm_h_mount_x,
-                                            -t304,
+                                            -t269,
                                             mul_add(
                                                 p.arm_h_mount_z,
                                                 -t128,
                                                 mul_add(
                                                     p.arm_h_j_origin_z,
-                                                    -t296,
-                                                    mul_add(s_arm_h_j, -t298, c_arm_h_j * t301),
+                                                    -t259,
+                                                    mul_add(s_arm_h_j, -t262, c_arm_h_j * t265),
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_x,
-                                    -t317,
-                                    mul_add(-p.arm_g_mount_z, t113, -t316),
+                                    -t282,
+                                    mul_add(-p.arm_g_mount_z, t113, t287),
                                 ))
                             + mul_add(
                                 p.arm_f_mount_z,
                                 -t103,
                                 mul_add(
                                     p.arm_f_mount_x,
-                                    -t329,
+                                    -t296,
                                     mul_add(
                                         p.arm_f_mount_x,
                                         -t99,
-                                        mul_add(p.arm_f_j_origin_z, -t103, t327),
+                                        mul_add(p.arm_f_j_origin_z, -t103, t294),
                                     ),
                                 ),
                             ))
                         + mul_add(
                             p.arm_e_mount_z,
-                            -t333,
+                            -t302,
                             mul_add(
                                 p.arm_e_j_origin_z,
-                                -t333,
-                                mul_add(s_arm_e_j, -t335, c_arm_e_j * t338),
+                                -t302,
+                                mul_add(s_arm_e_j, -t305, c_arm_e_j * t308),
                             ),
                         ))
-                    + mul_add(p.arm_d_mount_x, -t353, mul_add(-p.arm_d_mount_z, t71, -t352)))
+                    + mul_add(p.arm_d_mount_x, -t324, mul_add(-p.arm_d_mount_z, t71, t329)))
                 + mul_add(
                     p.arm_c_mount_z,
                     -t61,
                     mul_add(
                         p.arm_c_mount_x,
-                        -t365,
-                        mul_add(p.arm_c_mount_x, -t57, mul_add(p.arm_c_j_origin_z, -t61, t363)),
+                        -t338,
+                        mul_add(p.arm_c_mount_x, -t57, mul_add(p.arm_c_j_origin_z, -t61, t336)),
                     ),
                 ))
             + mul_add(
                 p.arm_b_mount_z,
-                -t369,
+                -t344,
                 mul_add(
                     p.arm_b_mount_x,
-                    -t377,
+                    -t354,
                     mul_add(
                         p.arm_b_mount_z,
                         -t41,
                         mul_add(
                             p.arm_b_j_origin_z,
-                            -t369,
-                            mul_add(s_arm_b_j, -t371, c_arm_b_j * t374),
+                            -t344,
+                            mul_add(s_arm_b_j, -t347, c_arm_b_j * t350),
                         ),
                     ),
                 ),
             ))
-        + mul_add(p.arm_a_mount_x, -t390, mul_add(-p.arm_a_mount_z, t26, -t389));
-    let t397 = ((((((((p.platform_inertia_yy
+        + mul_add(p.arm_a_mount_x, -t367, mul_add(-p.arm_a_mount_z, t26, t372));
+    let t376 = ((((((((p.platform_inertia_yy
                                         + (mul_add(
                                                 2.0,
-                                                -t238,
+                                                -t255,
                                                 mul_add(
                                                     p.arm_i_mount_y,
                                                     -t143,
-                                                    mul_add(s_arm_i_j, -t289, c_arm_i_j * t287)
-                                                        + t291,
+                                                    mul_add(s_arm_i_j, -t250, c_arm_i_j * t248)
+                                                        + t252,
                                                 ),
                                             )
-                                                + t295))
+                                                + t257))
                                     + (mul_add(
                                             2.0,
-                                            -t306,
-                                            mul_add(p.arm_h_j_mass, -t121, t277 + t303),
+                                            -t271,
+                                            mul_add(p.arm_h_j_mass, -t121, t235 + t268),
                                         )
-                                            + t308))
+                                            + t273))
                                 + (mul_add(
                                         2.0,
-                                        -t318,
+                                        -t284,
                                         mul_add(
                                             p.arm_g_mount_y,
                                             -t114,
                                             mul_add(
                                                 c_arm_g_j,
-                                                mul_add(c_arm_g_j, t272, -t310),
-                                                s_arm_g_j * mul_add(s_arm_g_j, t270, -t312),
+                                                mul_add(c_arm_g_j, t228, -t276),
+                                                s_arm_g_j * mul_add(s_arm_g_j, t225, -t278),
                                             )
-                                                + t315,
+                                                + t281,
                                         ),
                                     )
-                                        + t320))
+                                        + t286))
                             + (mul_add(
                                     2.0,
-                                    -t219,
+                                    -t298,
                                     mul_add(
                                         p.arm_f_mount_y,
                                         -t98,
-                                        mul_add(s_arm_f_j, -t326, c_arm_f_j * t324) + t328,
+                                        mul_add(s_arm_f_j, -t293, c_arm_f_j * t291) + t295,
                                     ),
                                 )
-                                    + t332))
-                        + (mul_add(2.0, -t342, mul_add(p.arm_e_j_mass, -t79, t262 + t340)) + t344))
+                                    + t300))
+                        + (mul_add(2.0, -t313, mul_add(p.arm_e_j_mass, -t79, t214 + t311)) + t315))
                     + (mul_add(
                             2.0,
-                            -t354,
+                            -t326,
                             mul_add(
                                 p.arm_d_mount_y,
                                 -t72,
                                 mul_add(
                                     c_arm_d_j,
-                                    mul_add(c_arm_d_j, t257, -t346),
-                                    s_arm_d_j * mul_add(s_arm_d_j, t255, -t348),
+                                    mul_add(c_arm_d_j, t207, -t318),
+                                    s_arm_d_j * mul_add(s_arm_d_j, t204, -t320),
                                 )
-                                    + t351,
+                                    + t323,
                             ),
                         )
-                            + t356))
+                            + t328))
                 + (mul_add(
                         2.0,
-                        -t200,
+                        -t340,
                         mul_add(
                             p.arm_c_mount_y,
                             -t56,
-                            mul_add(s_arm_c_j, -t362, c_arm_c_j * t360) + t364,
+                            mul_add(s_arm_c_j, -t335, c_arm_c_j * t333) + t337,
                         ),
                     )
-                        + t368))
-            + (mul_add(2.0, -t379, mul_add(p.arm_b_j_mass, -t34, t247 + t376)) + t381))
+                        + t342))
+            + (mul_add(2.0, -t356, mul_add(p.arm_b_j_mass, -t34, t193 + t353)) + t358))
         + (mul_add(
                 2.0,
-                -t391,
+                -t369,
                 mul_add(
                     p.arm_a_mount_y,
                     -t27,
                     mul_add(
                         c_arm_a_j,
-                        mul_add(c_arm_a_j, t242, -t383),
-                        s_arm_a_j * mul_add(s_arm_a_j, t240, -t385),
+                        mul_add(c_arm_a_j, t186, -t361),
+                        s_arm_a_j * mul_add(s_arm_a_j, t183, -t363),
                     )
-                        + t388,
+                        + t366,
                 ),
             )
-                + t393);
-    let t398 = (((((((mul_add(
+                + t371);
+    let t377 = (((((((mul_add(
                                     p.arm_i_mount_z,
-                                    -t233,
+                                    -t245,
                                     mul_add(
                                         p.arm_i_mount_y,
-                                        -t292,
+                                        -t253,
                                         mul_add(
                                             p.arm_i_mount_z,
                                             -t143,
                                             mul_add(
                                                 p.arm_i_j_origin_z,
-                                                -t233,
-                                                mul_add(c_arm_i_j, t289, s_arm_i_j * t287),
+                                                -t245,
+                                                mul_add(c_arm_i_j, t250, s_arm_i_j * t248),
                                             ),
                                         ),
                                     ),
@@ -9866,40 +9845,40 @@ pub fn forward_dynamics_and_factor(
                                         -t134,
                                         mul_add(
                                             p.arm_h_mount_y,
-                                            -t304,
+                                            -t269,
                                             mul_add(
                                                 p.arm_h_mount_y,
                                                 -t129,
-                                                mul_add(p.arm_h_j_origin_z, -t134, t302),
+                                                mul_add(p.arm_h_j_origin_z, -t134, t266),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_z,
-                                    -t309,
+                                    -t275,
                                     mul_add(
                                         p.arm_g_mount_y,
-                                        -t317,
+                                        -t282,
                                         mul_add(
                                             p.arm_g_mount_z,
                                             -t114,
-                                            mul_add(p.arm_g_j_origin_z, -t309, t314),
+                                            mul_add(p.arm_g_j_origin_z, -t275, t280),
                                         ),
                                     ),
                                 ))
                             + mul_add(
                                 p.arm_f_mount_z,
-                                -t214,
+                                -t288,
                                 mul_add(
                                     p.arm_f_mount_y,
-                                    -t329,
+                                    -t296,
                                     mul_add(
                                         p.arm_f_mount_z,
                                         -t98,
                                         mul_add(
                                             p.arm_f_j_origin_z,
-                                            -t214,
-                                            mul_add(c_arm_f_j, t326, s_arm_f_j * t324),
+                                            -t288,
+                                            mul_add(c_arm_f_j, t293, s_arm_f_j * t291),
                                         ),
                                     ),
                                 ),
@@ -9909,40 +9888,40 @@ pub fn forward_dynamics_and_factor(
                             -t89,
                             mul_add(
                                 p.arm_e_mount_y,
-                                -t341,
+                                -t312,
                                 mul_add(
                                     p.arm_e_mount_y,
                                     -t84,
-                                    mul_add(p.arm_e_j_origin_z, -t89, t339),
+                                    mul_add(p.arm_e_j_origin_z, -t89, t309),
                                 ),
                             ),
                         ))
                     + mul_add(
                         p.arm_d_mount_z,
-                        -t345,
+                        -t317,
                         mul_add(
                             p.arm_d_mount_y,
-                            -t353,
+                            -t324,
                             mul_add(
                                 p.arm_d_mount_z,
                                 -t72,
-                                mul_add(p.arm_d_j_origin_z, -t345, t350),
+                                mul_add(p.arm_d_j_origin_z, -t317, t322),
                             ),
                         ),
                     ))
                 + mul_add(
                     p.arm_c_mount_z,
-                    -t195,
+                    -t330,
                     mul_add(
                         p.arm_c_mount_y,
-                        -t365,
+                        -t338,
                         mul_add(
                             p.arm_c_mount_z,
                             -t56,
                             mul_add(
                                 p.arm_c_j_origin_z,
-                                -t195,
-                                mul_add(c_arm_c_j, t362, s_arm_c_j * t360),
+                                -t330,
+                                mul_add(c_arm_c_j, t335, s_arm_c_j * t333),
                             ),
                         ),
                     ),
@@ -9952,108 +9931,108 @@ pub fn forward_dynamics_and_factor(
                 -t47,
                 mul_add(
                     p.arm_b_mount_y,
-                    -t377,
-                    mul_add(p.arm_b_mount_y, -t42, mul_add(p.arm_b_j_origin_z, -t47, t375)),
+                    -t354,
+                    mul_add(p.arm_b_mount_y, -t42, mul_add(p.arm_b_j_origin_z, -t47, t351)),
                 ),
             ))
         + mul_add(
             p.arm_a_mount_z,
-            -t382,
+            -t360,
             mul_add(
                 p.arm_a_mount_y,
-                -t390,
-                mul_add(p.arm_a_mount_z, -t27, mul_add(p.arm_a_j_origin_z, -t382, t387)),
+                -t367,
+                mul_add(p.arm_a_mount_z, -t27, mul_add(p.arm_a_j_origin_z, -t360, t365)),
             ),
         );
-    let t399 = ((((((((p.platform_inertia_zz
+    let t378 = ((((((((p.platform_inertia_zz
                                         + (mul_add(
                                                 2.0,
-                                                -t294,
+                                                -t256,
                                                 mul_add(
                                                     p.arm_i_mount_z,
                                                     -t144,
                                                     mul_add(
                                                         c_arm_i_j,
-                                                        mul_add(c_arm_i_j, t283, -t286),
-                                                        s_arm_i_j * mul_add(s_arm_i_j, t281, -t288),
+                                                        mul_add(c_arm_i_j, t244, -t247),
+                                                        s_arm_i_j * mul_add(s_arm_i_j, t242, -t249),
                                                     ),
                                                 ),
                                             )
-                                                + t295))
+                                                + t257))
                                     + (mul_add(
                                             2.0,
-                                            -t307,
+                                            -t272,
                                             mul_add(
                                                 p.arm_h_mount_z,
                                                 -t129,
                                                 mul_add(
                                                     s_arm_h_j,
-                                                    -mul_add(s_arm_h_j, -t275, -t300),
-                                                    c_arm_h_j * mul_add(c_arm_h_j, t278, t297),
+                                                    -mul_add(s_arm_h_j, -t232, -t264),
+                                                    c_arm_h_j * mul_add(c_arm_h_j, t237, t261),
                                                 ),
                                             ),
                                         )
-                                            + t308))
-                                + (mul_add(2.0, -t319, mul_add(p.arm_g_j_mass, -t106, t273)) + t320))
+                                            + t273))
+                                + (mul_add(2.0, -t285, mul_add(p.arm_g_j_mass, -t106, t230)) + t286))
                             + (mul_add(
                                     2.0,
-                                    -t331,
+                                    -t299,
                                     mul_add(
                                         p.arm_f_mount_z,
                                         -t99,
                                         mul_add(
                                             c_arm_f_j,
-                                            mul_add(c_arm_f_j, t268, -t323),
-                                            s_arm_f_j * mul_add(s_arm_f_j, t266, -t325),
+                                            mul_add(c_arm_f_j, t223, -t290),
+                                            s_arm_f_j * mul_add(s_arm_f_j, t221, -t292),
                                         ),
                                     ),
                                 )
-                                    + t332))
+                                    + t300))
                         + (mul_add(
                                 2.0,
-                                -t343,
+                                -t314,
                                 mul_add(
                                     p.arm_e_mount_z,
                                     -t84,
                                     mul_add(
                                         s_arm_e_j,
-                                        -mul_add(s_arm_e_j, -t260, -t337),
-                                        c_arm_e_j * mul_add(c_arm_e_j, t263, t334),
+                                        -mul_add(s_arm_e_j, -t211, -t307),
+                                        c_arm_e_j * mul_add(c_arm_e_j, t216, t304),
                                     ),
                                 ),
                             )
-                                + t344))
-                    + (mul_add(2.0, -t355, mul_add(p.arm_d_j_mass, -t64, t258)) + t356))
+                                + t315))
+                    + (mul_add(2.0, -t327, mul_add(p.arm_d_j_mass, -t64, t209)) + t328))
                 + (mul_add(
                         2.0,
-                        -t367,
+                        -t341,
                         mul_add(
                             p.arm_c_mount_z,
                             -t57,
                             mul_add(
                                 c_arm_c_j,
-                                mul_add(c_arm_c_j, t253, -t359),
-                                s_arm_c_j * mul_add(s_arm_c_j, t251, -t361),
+                                mul_add(c_arm_c_j, t202, -t332),
+                                s_arm_c_j * mul_add(s_arm_c_j, t200, -t334),
                             ),
                         ),
                     )
-                        + t368))
+                        + t342))
             + (mul_add(
                     2.0,
-                    -t380,
+                    -t357,
                     mul_add(
                         p.arm_b_mount_z,
                         -t42,
                         mul_add(
                             s_arm_b_j,
-                            -mul_add(s_arm_b_j, -t245, -t373),
-                            c_arm_b_j * mul_add(c_arm_b_j, t248, t370),
+                            -mul_add(s_arm_b_j, -t190, -t349),
+                            c_arm_b_j * mul_add(c_arm_b_j, t195, t346),
                         ),
                     ),
                 )
-                    + t381))
-        + (mul_add(2.0, -t392, mul_add(p.arm_a_j_mass, -t19, t243)) + t393);
-    let t400 = p.arm_a_j_mass
+                    + t358))
+        + (mul_add(2.0, -t370, mul_add(p.arm_a_j_mass, -t19, t188)) + t371);
+    let t379 = p.arm_a_j_mass
         + (p.arm_b_j_mass
                 + (p.arm_c_j_mass
                         + (p.arm_d_j_mass
@@ -10062,70 +10041,91 @@ pub fn forward_dynamics_and_factor(
                                                 + (p.arm_g_j_mass
                                                         + (p.arm_h_j_mass
                                                                 + (p.platform_mass + p.arm_i_j_mass))))))));
-    let t401 = (((((((mul_add(p.arm_i_mount_x, p.arm_i_j_mass, t148) + (t128 + t296))
-                                + (t113 + t221))
+    let t380 = (((((((mul_add(p.arm_i_mount_x, p.arm_i_j_mass, t148) + (t259 + t128))
+                                + (t274 + t113))
                             + mul_add(p.arm_f_mount_x, p.arm_f_j_mass, t103))
-                        + t333)
-                    + (t71 + t202))
+                        + t302)
+                    + (t316 + t71))
                 + mul_add(p.arm_c_mount_x, p.arm_c_j_mass, t61))
-            + (t41 + t369))
-        + (t26 + t183);
-    let t402 = ((((((((t143 + t233) + mul_add(p.arm_h_mount_y, p.arm_h_j_mass, t134))
-                                + (t114 + t309))
-                            + (t98 + t214))
+            + (t344 + t41))
+        + (t359 + t26);
+    let t381 = ((((((((t245 + t143) + mul_add(p.arm_h_mount_y, p.arm_h_j_mass, t134))
+                                + (t275 + t114))
+                            + (t288 + t98))
                         + mul_add(p.arm_e_mount_y, p.arm_e_j_mass, t89))
-                    + (t72 + t345))
-                + (t56 + t195))
+                    + (t317 + t72))
+                + (t330 + t56))
             + mul_add(p.arm_b_mount_y, p.arm_b_j_mass, t47))
-        + (t27 + t382);
-    let t403 = c_ang_b * t402;
-    let t404 = ((((((((t144 + t292) + (t129 + t304))
-                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t317))
-                            + (t99 + t329))
-                        + (t84 + t341))
-                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t353))
-                + (t57 + t365))
-            + (t42 + t377))
-        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t390);
-    let t405 = mul_add(s_ang_c, t404, c_ang_c * t401);
-    let t406 = mul_add(s_ang_c, -t401, c_ang_c * t404);
-    let t407 = s_ang_c * t396;
-    let t408 = mul_add(c_ang_c, t394, t407);
-    let t409 = mul_add(s_ang_c, t398, c_ang_c * t395);
-    let t410 = c_ang_c * t396;
-    let t411 = mul_add(s_ang_c, t399, t410);
-    let t412 = mul_add(s_ang_c, -t395, c_ang_c * t398);
-    let t413 = mul_add(s_ang_b, -t406, t403);
-    let t414 = mul_add(s_ang_b, t397, c_ang_b * t412);
-    let t415 = mul_add(c_ang_b, -t406, -s_ang_b * t402);
-    let t416 = -t405;
-    let t417 = -t389;
-    let t418 = mul_add(p.arm_a_mount_z, t182, mul_add(p.arm_a_j_origin_z, t182, t387));
-    let t419 = t243 + mul_add(p.arm_a_mount_y, -t182, t185);
-    let t420 = mul_add(p.arm_b_mount_y, t188, t372);
-    let t421 = (t194 + t247) + mul_add(p.arm_b_mount_x, -t188, p.arm_b_mount_z * t189);
-    let t422 = mul_add(-p.arm_b_mount_y, t189, t375);
-    let t423 = mul_add(-p.arm_c_j_origin_z, t196, t250) + mul_add(p.arm_c_mount_z, -t196, t200);
-    let t424 = -t358;
-    let t425 = mul_add(p.arm_c_mount_x, t196, t363);
-    let t426 = -t352;
-    let t427 = mul_add(p.arm_d_mount_z, t201, mul_add(p.arm_d_j_origin_z, t201, t350));
-    let t428 = t258 + mul_add(p.arm_d_mount_y, -t201, t204);
-    let t429 = mul_add(p.arm_e_mount_y, t207, t336);
-    let t430 = mul_add(p.arm_e_mount_z, t208, t213 + t262);
-    let t431 = mul_add(-p.arm_e_mount_y, t208, t339);
-    let t432 = mul_add(-p.arm_f_j_origin_z, t215, t265) + mul_add(p.arm_f_mount_z, -t215, t219);
-    let t433 = -t322;
-    let t434 = mul_add(p.arm_f_mount_x, t215, t327);
-    let t435 = -t316;
-    let t436 = mul_add(p.arm_g_mount_z, t220, mul_add(p.arm_g_j_origin_z, t220, t314));
-    let t437 = t273 + mul_add(p.arm_g_mount_y, -t220, t223);
-    let t438 = mul_add(p.arm_h_mount_y, t226, t299);
-    let t439 = (t232 + t277) + mul_add(p.arm_h_mount_x, -t226, p.arm_h_mount_z * t227);
-    let t440 = mul_add(-p.arm_h_mount_y, t227, t302);
-    let t441 = mul_add(-p.arm_i_j_origin_z, t234, t280) + mul_add(p.arm_i_mount_z, -t234, t238);
-    let t442 = -t285;
-    let t443 = mul_add(p.arm_i_mount_x, t234, t290);
+        + (t360 + t27);
+    let t382 = c_ang_b * t381;
+    let t383 = ((((((((t253 + t144) + (t269 + t129))
+                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t282))
+                            + (t296 + t99))
+                        + (t312 + t84))
+                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t324))
+                + (t338 + t57))
+            + (t354 + t42))
+        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t367);
+    let t384 = mul_add(s_ang_c, t383, c_ang_c * t380);
+    let t385 = mul_add(s_ang_c, -t380, c_ang_c * t383);
+    let t386 = s_ang_c * t375;
+    let t387 = mul_add(c_ang_c, t373, t386);
+    let t388 = mul_add(s_ang_c, t377, c_ang_c * t374);
+    let t389 = c_ang_c * t375;
+    let t390 = mul_add(s_ang_c, t378, t389);
+    let t391 = mul_add(s_ang_c, -t374, c_ang_c * t377);
+    let t392 = mul_add(s_ang_b, -t385, t382);
+    let t393 = mul_add(s_ang_b, t376, c_ang_b * t391);
+    let t394 = mul_add(c_ang_b, -t385, -s_ang_b * t381);
+    let t395 = -t384;
+    let t396 = -t360;
+    let t397 = t372;
+    let t398 = mul_add(p.arm_a_mount_z, t396, mul_add(p.arm_a_j_origin_z, t396, t365));
+    let t399 = t188 + mul_add(p.arm_a_mount_y, -t396, t368);
+    let t400 = mul_add(t396, t10, c_ang_b * t359);
+    let t401 = -t344;
+    let t402 = mul_add(p.arm_b_mount_y, t401, t348);
+    let t403 = (t193 + t352) + mul_add(p.arm_b_mount_x, -t401, p.arm_b_mount_z * t345);
+    let t404 = mul_add(p.arm_b_mount_y, -t345, t351);
+    let t405 = mul_add(s_ang_c, t401, c_ang_c * t345);
+    let t406 = mul_add(s_ang_c, -t345, c_ang_c * t401);
+    let t407 = -t331;
+    let t408 = mul_add(p.arm_c_j_origin_z, -t407, t197) + mul_add(p.arm_c_mount_z, -t407, t340);
+    let t409 = t343;
+    let t410 = mul_add(p.arm_c_mount_x, t407, t336);
+    let t411 = mul_add(t330, -t6, c_ang_b * t407);
+    let t412 = -t317;
+    let t413 = t329;
+    let t414 = mul_add(p.arm_d_mount_z, t412, mul_add(p.arm_d_j_origin_z, t412, t322));
+    let t415 = t209 + mul_add(p.arm_d_mount_y, -t412, t325);
+    let t416 = mul_add(t412, t10, c_ang_b * t316);
+    let t417 = -t302;
+    let t418 = mul_add(p.arm_e_mount_y, t417, t306);
+    let t419 = mul_add(p.arm_e_mount_z, t303, t214 + t310);
+    let t420 = mul_add(p.arm_e_mount_y, -t303, t309);
+    let t421 = mul_add(s_ang_c, t417, c_ang_c * t303);
+    let t422 = mul_add(s_ang_c, -t303, c_ang_c * t417);
+    let t423 = -t289;
+    let t424 = mul_add(p.arm_f_j_origin_z, -t423, t218) + mul_add(p.arm_f_mount_z, -t423, t298);
+    let t425 = t301;
+    let t426 = mul_add(p.arm_f_mount_x, t423, t294);
+    let t427 = mul_add(t288, -t6, c_ang_b * t423);
+    let t428 = -t275;
+    let t429 = t287;
+    let t430 = mul_add(p.arm_g_mount_z, t428, mul_add(p.arm_g_j_origin_z, t428, t280));
+    let t431 = t230 + mul_add(p.arm_g_mount_y, -t428, t283);
+    let t432 = mul_add(t428, t10, c_ang_b * t274);
+    let t433 = -t259;
+    let t434 = mul_add(p.arm_h_mount_y, t433, t263);
+    let t435 = (t235 + t267) + mul_add(p.arm_h_mount_x, -t433, p.arm_h_mount_z * t260);
+    let t436 = mul_add(p.arm_h_mount_y, -t260, t266);
+    let t437 = mul_add(s_ang_c, t433, c_ang_c * t260);
+    let t438 = mul_add(s_ang_c, -t260, c_ang_c * t433);
+    let t439 = -t246;
+    let t440 = mul_add(p.arm_i_j_origin_z, -t439, t239) + mul_add(p.arm_i_mount_z, -t439, t255);
+    let t441 = t258;
+    let t442 = mul_add(p.arm_i_mount_x, t439, t251);
+    let t443 = mul_add(t245, -t6, c_ang_b * t439);
     let t444 = ang_a_dot * t0;
     let t445 = ang_b_dot * t4;
     let t446 = mul_add(ang_c_dot, -w_platform_z, s_ang_c * t445);
@@ -10150,7 +10150,7 @@ pub fn forward_dynamics_and_factor(
                 + mul_add(w_platform_x, -t22, w_platform_z * t20),
         ),
     );
-    let t450 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(c_arm_a_j, t446, s_arm_a_j * t444));
+    let t450 = mul_add(arm_a_j_dot, w_arm_a_j_y, mul_add(s_arm_a_j, t444, c_arm_a_j * t446));
     let t451 = mul_add(arm_a_j_dot, -w_arm_a_j_x, mul_add(s_arm_a_j, -t446, c_arm_a_j * t444));
     let t452 = mul_add(
         p.arm_b_j_origin_z,
@@ -10162,7 +10162,7 @@ pub fn forward_dynamics_and_factor(
                 + mul_add(w_platform_z, -t36, w_platform_y * t37),
         ),
     );
-    let t453 = (mul_add(p.arm_b_mount_y, t446, -p.arm_b_mount_x * t444)
+    let t453 = (mul_add(p.arm_b_mount_x, -t444, p.arm_b_mount_y * t446)
             + mul_add(w_platform_y, -t35, w_platform_x * t36))
         + mul_add(p.arm_b_j_origin_z, -t13, -p.arm_b_j_origin_z * t16);
     let t454 = mul_add(arm_b_j_dot, -w_arm_b_j_z, mul_add(s_arm_b_j, -t447, c_arm_b_j * t446));
@@ -10177,11 +10177,11 @@ pub fn forward_dynamics_and_factor(
                 + mul_add(w_platform_x, -t52, w_platform_z * t50),
         ),
     );
-    let t457 = (mul_add(p.arm_c_mount_y, t446, -p.arm_c_mount_x * t444)
+    let t457 = (mul_add(p.arm_c_mount_x, -t444, p.arm_c_mount_y * t446)
             + mul_add(w_platform_y, -t50, w_platform_x * t51))
         + mul_add(p.arm_c_j_origin_z, -t13, -p.arm_c_j_origin_z * t16);
     let t458 = mul_add(arm_c_j_dot, w_arm_c_j_z, mul_add(s_arm_c_j, t447, c_arm_c_j * t444));
-    let t459 = mul_add(arm_c_j_dot, -w_arm_c_j_y, mul_add(c_arm_c_j, t447, -s_arm_c_j * t444));
+    let t459 = mul_add(arm_c_j_dot, -w_arm_c_j_y, mul_add(s_arm_c_j, -t444, c_arm_c_j * t447));
     let t460 = mul_add(
         p.arm_d_j_origin_z,
         t14,
@@ -10202,7 +10202,7 @@ pub fn forward_dynamics_and_factor(
                 + mul_add(w_platform_x, -t67, w_platform_z * t65),
         ),
     );
-    let t462 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(c_arm_d_j, t446, s_arm_d_j * t444));
+    let t462 = mul_add(arm_d_j_dot, w_arm_d_j_y, mul_add(s_arm_d_j, t444, c_arm_d_j * t446));
     let t463 = mul_add(arm_d_j_dot, -w_arm_d_j_x, mul_add(s_arm_d_j, -t446, c_arm_d_j * t444));
     let t464 = mul_add(
         p.arm_e_j_origin_z,
@@ -10228,11 +10228,11 @@ pub fn forward_dynamics_and_factor(
                 + mul_add(w_platform_x, -t94, w_platform_z * t92),
         ),
     );
-    let t469 = (mul_add(p.arm_f_mount_y, t446, -p.arm_f_mount_x * t444)
+    let t469 = (mul_add(p.arm_f_mount_x, -t444, p.arm_f_mount_y * t446)
             + mul_add(w_platform_y, -t92, w_platform_x * t93))
         + mul_add(p.arm_f_j_origin_z, -t13, -p.arm_f_j_origin_z * t16);
     let t470 = mul_add(arm_f_j_dot, w_arm_f_j_z, mul_add(s_arm_f_j, t447, c_arm_f_j * t444));
-    let t471 = mul_add(arm_f_j_dot, -w_arm_f_j_y, mul_add(c_arm_f_j, t447, -s_arm_f_j * t444));
+    let t471 = mul_add(arm_f_j_dot, -w_arm_f_j_y, mul_add(s_arm_f_j, -t444, c_arm_f_j * t447));
     let t472 = mul_add(
         p.arm_g_j_origin_z,
         t14,
@@ -10253,7 +10253,7 @@ pub fn forward_dynamics_and_factor(
                 + mul_add(w_platform_x, -t109, w_platform_z * t107),
         ),
     );
-    let t474 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(c_arm_g_j, t446, s_arm_g_j * t444));
+    let t474 = mul_add(arm_g_j_dot, w_arm_g_j_y, mul_add(s_arm_g_j, t444, c_arm_g_j * t446));
     let t475 = mul_add(arm_g_j_dot, -w_arm_g_j_x, mul_add(s_arm_g_j, -t446, c_arm_g_j * t444));
     let t476 = mul_add(
         p.arm_h_j_origin_z,
@@ -10265,7 +10265,7 @@ pub fn forward_dynamics_and_factor(
                 + mul_add(w_platform_z, -t123, w_platform_y * t124),
         ),
     );
-    let t477 = (mul_add(p.arm_h_mount_y, t446, -p.arm_h_mount_x * t444)
+    let t477 = (mul_add(p.arm_h_mount_x, -t444, p.arm_h_mount_y * t446)
             + mul_add(w_platform_y, -t122, w_platform_x * t123))
         + mul_add(p.arm_h_j_origin_z, -t13, -p.arm_h_j_origin_z * t16);
     let t478 = mul_add(arm_h_j_dot, -w_arm_h_j_z, mul_add(s_arm_h_j, -t447, c_arm_h_j * t446));
@@ -10280,13 +10280,13 @@ pub fn forward_dynamics_and_factor(
                 + mul_add(w_platform_x, -t139, w_platform_z * t137),
         ),
     );
-    let t481 = (mul_add(p.arm_i_mount_y, t446, -p.arm_i_mount_x * t444)
+    let t481 = (mul_add(p.arm_i_mount_x, -t444, p.arm_i_mount_y * t446)
             + mul_add(w_platform_y, -t137, w_platform_x * t138))
         + mul_add(p.arm_i_j_origin_z, -t13, -p.arm_i_j_origin_z * t16);
     let t482 = mul_add(arm_i_j_dot, w_arm_i_j_z, mul_add(s_arm_i_j, t447, c_arm_i_j * t444));
-    let t483 = mul_add(arm_i_j_dot, -w_arm_i_j_y, mul_add(c_arm_i_j, t447, -s_arm_i_j * t444));
-    let t484 = mul_add(w_platform_x, p.platform_inertia_xx, w_platform_y * p.platform_inertia_xy);
-    let t485 = mul_add(w_platform_x, p.platform_inertia_xy, w_platform_y * p.platform_inertia_yy);
+    let t483 = mul_add(arm_i_j_dot, -w_arm_i_j_y, mul_add(s_arm_i_j, -t444, c_arm_i_j * t447));
+    let t484 = mul_add(w_platform_y, p.platform_inertia_xy, w_platform_x * p.platform_inertia_xx);
+    let t485 = mul_add(w_platform_y, p.platform_inertia_yy, w_platform_x * p.platform_inertia_xy);
     let t486 = mul_add(w_arm_a_j_z, -t152, w_arm_a_j_y * t153)
         + (mul_add(s_arm_a_j, t449, c_arm_a_j * t448)
                 + mul_add(p.arm_a_j_com_y, -t447, p.arm_a_j_com_z * t451));
@@ -10294,7 +10294,7 @@ pub fn forward_dynamics_and_factor(
         + (mul_add(s_arm_a_j, -t448, c_arm_a_j * t449)
                 + mul_add(p.arm_a_j_com_z, -t450, p.arm_a_j_com_x * t447));
     let t488 = mul_add(w_arm_a_j_y, -t151, w_arm_a_j_x * t152)
-        + (((mul_add(p.arm_a_mount_y, t446, -p.arm_a_mount_x * t444)
+        + (((mul_add(p.arm_a_mount_x, -t444, p.arm_a_mount_y * t446)
                         + mul_add(w_platform_y, -t20, w_platform_x * t21))
                     + mul_add(p.arm_a_j_origin_z, -t13, -p.arm_a_j_origin_z * t16))
                 + mul_add(p.arm_a_j_com_x, -t451, p.arm_a_j_com_y * t450));
@@ -10333,7 +10333,7 @@ pub fn forward_dynamics_and_factor(
                 + mul_add(p.arm_b_j_com_z, -t454, p.arm_b_j_com_x * t455));
     let t494 = mul_add(w_arm_b_j_y, -t154, w_arm_b_j_x * t155)
         + (mul_add(c_arm_b_j, t453, s_arm_b_j * t452)
-                + mul_add(p.arm_b_j_com_y, t454, -p.arm_b_j_com_x * t444));
+                + mul_add(p.arm_b_j_com_x, -t444, p.arm_b_j_com_y * t454));
     let t495 = mul_add(t493, -t48, t494 * t47)
         + mul_add(
             p.arm_b_j_inertia_xx,
@@ -10395,7 +10395,7 @@ pub fn forward_dynamics_and_factor(
         + (mul_add(s_arm_d_j, -t460, c_arm_d_j * t461)
                 + mul_add(p.arm_d_j_com_z, -t462, p.arm_d_j_com_x * t447));
     let t506 = mul_add(w_arm_d_j_y, -t160, w_arm_d_j_x * t161)
-        + (((mul_add(p.arm_d_mount_y, t446, -p.arm_d_mount_x * t444)
+        + (((mul_add(p.arm_d_mount_x, -t444, p.arm_d_mount_y * t446)
                         + mul_add(w_platform_y, -t65, w_platform_x * t66))
                     + mul_add(p.arm_d_j_origin_z, -t13, -p.arm_d_j_origin_z * t16))
                 + mul_add(p.arm_d_j_com_x, -t463, p.arm_d_j_com_y * t462));
@@ -10437,7 +10437,7 @@ pub fn forward_dynamics_and_factor(
                 + mul_add(p.arm_e_j_com_z, -t466, p.arm_e_j_com_x * t467));
     let t512 = mul_add(w_arm_e_j_y, -t163, w_arm_e_j_x * t164)
         + (mul_add(c_arm_e_j, t465, s_arm_e_j * t464)
-                + mul_add(p.arm_e_j_com_y, t466, -p.arm_e_j_com_x * t444));
+                + mul_add(p.arm_e_j_com_x, -t444, p.arm_e_j_com_y * t466));
     let t513 = mul_add(t511, -t90, t512 * t89)
         + mul_add(
             p.arm_e_j_inertia_xx,
@@ -10499,7 +10499,7 @@ pub fn forward_dynamics_and_factor(
         + (mul_add(s_arm_g_j, -t472, c_arm_g_j * t473)
                 + mul_add(p.arm_g_j_com_z, -t474, p.arm_g_j_com_x * t447));
     let t524 = mul_add(w_arm_g_j_y, -t169, w_arm_g_j_x * t170)
-        + (((mul_add(p.arm_g_mount_y, t446, -p.arm_g_mount_x * t444)
+        + (((mul_add(p.arm_g_mount_x, -t444, p.arm_g_mount_y * t446)
                         + mul_add(w_platform_y, -t107, w_platform_x * t108))
                     + mul_add(p.arm_g_j_origin_z, -t13, -p.arm_g_j_origin_z * t16))
                 + mul_add(p.arm_g_j_com_x, -t475, p.arm_g_j_com_y * t474));
@@ -10538,7 +10538,7 @@ pub fn forward_dynamics_and_factor(
                 + mul_add(p.arm_h_j_com_z, -t478, p.arm_h_j_com_x * t479));
     let t530 = mul_add(w_arm_h_j_y, -t172, w_arm_h_j_x * t173)
         + (mul_add(c_arm_h_j, t477, s_arm_h_j * t476)
-                + mul_add(p.arm_h_j_com_y, t478, -p.arm_h_j_com_x * t444));
+                + mul_add(p.arm_h_j_com_x, -t444, p.arm_h_j_com_y * t478));
     let t531 = mul_add(t529, -t135, t530 * t134)
         + mul_add(
             p.arm_h_j_inertia_xx,
@@ -10638,9 +10638,9 @@ pub fn forward_dynamics_and_factor(
             + t555,
     );
     let t561 = (((((((((mul_add(
-                                            p.platform_inertia_xx,
-                                            t446,
-                                            p.platform_inertia_xy * t444,
+                                            p.platform_inertia_xy,
+                                            t444,
+                                            p.platform_inertia_xx * t446,
                                         )
                                             + mul_add(
                                                 w_platform_z,
@@ -10682,9 +10682,9 @@ pub fn forward_dynamics_and_factor(
         + (mul_add(p.arm_a_j_origin_z, -t557, mul_add(s_arm_a_j, -t490, c_arm_a_j * t489))
                 + mul_add(p.arm_a_mount_z, -t557, t488 * t27));
     let t562 = (((((((((mul_add(
-                                            p.platform_inertia_xy,
-                                            t446,
-                                            p.platform_inertia_yy * t444,
+                                            p.platform_inertia_yy,
+                                            t444,
+                                            p.platform_inertia_xy * t446,
                                         )
                                             + mul_add(
                                                 p.platform_inertia_zz,
@@ -10750,14 +10750,14 @@ pub fn forward_dynamics_and_factor(
     let t564 = mul_add(s_ang_c, t560, c_ang_c * t558);
     let t565 = mul_add(s_ang_c, -t558, c_ang_c * t560);
     let t566 = mul_add(s_ang_b, -t565, c_ang_b * t559);
-    let mut h_0_0 = t400;
+    let mut h_0_0 = t379;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t400;
+    let mut h_1_1 = t379;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t400;
-    let mut h_3_0 = mul_add(c_ang_a, -t413, -s_ang_a * t405);
-    let mut h_3_1 = mul_add(s_ang_a, -t413, c_ang_a * t405);
+    let mut h_2_2 = t379;
+    let mut h_3_0 = mul_add(c_ang_a, -t392, -s_ang_a * t384);
+    let mut h_3_1 = mul_add(s_ang_a, -t392, c_ang_a * t384);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_ang_b,
@@ -10765,87 +10765,87 @@ pub fn forward_dynamics_and_factor(
             c_ang_b,
             mul_add(
                 s_ang_c,
-                -mul_add(s_ang_c, -t394, t410),
-                c_ang_c * mul_add(c_ang_c, t399, -t407),
+                -mul_add(s_ang_c, -t373, t389),
+                c_ang_c * mul_add(c_ang_c, t378, -t386),
             ),
-            s_ang_b * t412,
+            s_ang_b * t391,
         ),
-        s_ang_b * t414,
+        s_ang_b * t393,
     );
-    let mut h_4_0 = -s_ang_a * t415;
-    let mut h_4_1 = c_ang_a * t415;
-    let mut h_4_2 = t413;
-    let mut h_4_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t408, c_ang_c * t411), s_ang_b * t409);
-    let mut h_4_4 = mul_add(s_ang_c, t411, c_ang_c * t408);
-    let mut h_5_0 = mul_add(t416, t3, c_ang_a * t406);
-    let mut h_5_1 = mul_add(t416, -t2, s_ang_a * t406);
-    let mut h_5_2 = c_ang_b * t416;
-    let mut h_5_3 = t414;
-    let mut h_5_4 = t409;
-    let mut h_5_5 = t397;
-    let h_6_0 = mul_add(s_ang_a, -t184, t182 * t7);
-    let h_6_1 = mul_add(t182, t8, c_ang_a * t184);
-    let h_6_2 = mul_add(s_ang_b, t183, -t182 * t9);
-    let h_6_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t417, c_ang_c * t419), s_ang_b * t418);
-    let h_6_4 = mul_add(s_ang_c, t419, c_ang_c * t417);
-    let h_6_5 = t418;
-    let h_6_6 = t243;
-    let h_7_0 = mul_add(t191, t3, c_ang_a * t190);
-    let h_7_1 = mul_add(s_ang_a, t190, -t191 * t2);
-    let h_7_2 = c_ang_b * t191;
-    let h_7_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t420, c_ang_c * t422), s_ang_b * t421);
-    let h_7_4 = mul_add(s_ang_c, t422, c_ang_c * t420);
-    let h_7_5 = t421;
-    let h_7_7 = t247;
-    let h_8_0 = mul_add(s_ang_a, -t197, t195 * t11);
-    let h_8_1 = mul_add(t195, t12, c_ang_a * t197);
-    let h_8_2 = mul_add(s_ang_b, t196, t195 * t5);
-    let h_8_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t423, c_ang_c * t425), s_ang_b * t424);
-    let h_8_4 = mul_add(s_ang_c, t425, c_ang_c * t423);
-    let h_8_5 = t424;
-    let h_8_8 = t250;
-    let h_9_0 = mul_add(s_ang_a, -t203, t201 * t7);
-    let h_9_1 = mul_add(t201, t8, c_ang_a * t203);
-    let h_9_2 = mul_add(s_ang_b, t202, -t201 * t9);
-    let h_9_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t426, c_ang_c * t428), s_ang_b * t427);
-    let h_9_4 = mul_add(s_ang_c, t428, c_ang_c * t426);
-    let h_9_5 = t427;
-    let h_9_9 = t258;
-    let h_10_0 = mul_add(t210, t3, c_ang_a * t209);
-    let h_10_1 = mul_add(s_ang_a, t209, -t210 * t2);
-    let h_10_2 = c_ang_b * t210;
-    let h_10_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t429, c_ang_c * t431), s_ang_b * t430);
-    let h_10_4 = mul_add(s_ang_c, t431, c_ang_c * t429);
-    let h_10_5 = t430;
-    let h_10_10 = t262;
-    let h_11_0 = mul_add(s_ang_a, -t216, t214 * t11);
-    let h_11_1 = mul_add(t214, t12, c_ang_a * t216);
-    let h_11_2 = mul_add(s_ang_b, t215, t214 * t5);
-    let h_11_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t432, c_ang_c * t434), s_ang_b * t433);
-    let h_11_4 = mul_add(s_ang_c, t434, c_ang_c * t432);
-    let h_11_5 = t433;
-    let h_11_11 = t265;
-    let h_12_0 = mul_add(s_ang_a, -t222, t220 * t7);
-    let h_12_1 = mul_add(t220, t8, c_ang_a * t222);
-    let h_12_2 = mul_add(s_ang_b, t221, -t220 * t9);
-    let h_12_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t435, c_ang_c * t437), s_ang_b * t436);
-    let h_12_4 = mul_add(s_ang_c, t437, c_ang_c * t435);
-    let h_12_5 = t436;
-    let h_12_12 = t273;
-    let h_13_0 = mul_add(t229, t3, c_ang_a * t228);
-    let h_13_1 = mul_add(s_ang_a, t228, -t229 * t2);
-    let h_13_2 = c_ang_b * t229;
-    let h_13_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t438, c_ang_c * t440), s_ang_b * t439);
-    let h_13_4 = mul_add(s_ang_c, t440, c_ang_c * t438);
-    let h_13_5 = t439;
-    let h_13_13 = t277;
-    let h_14_0 = mul_add(s_ang_a, -t235, t233 * t11);
-    let h_14_1 = mul_add(t233, t12, c_ang_a * t235);
-    let h_14_2 = mul_add(s_ang_b, t234, t233 * t5);
-    let h_14_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t441, c_ang_c * t443), s_ang_b * t442);
-    let h_14_4 = mul_add(s_ang_c, t443, c_ang_c * t441);
-    let h_14_5 = t442;
-    let h_14_14 = t280;
+    let mut h_4_0 = -s_ang_a * t394;
+    let mut h_4_1 = c_ang_a * t394;
+    let mut h_4_2 = t392;
+    let mut h_4_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t387, c_ang_c * t390), s_ang_b * t388);
+    let mut h_4_4 = mul_add(s_ang_c, t390, c_ang_c * t387);
+    let mut h_5_0 = mul_add(t395, t3, c_ang_a * t385);
+    let mut h_5_1 = mul_add(t395, -t2, s_ang_a * t385);
+    let mut h_5_2 = c_ang_b * t395;
+    let mut h_5_3 = t393;
+    let mut h_5_4 = t388;
+    let mut h_5_5 = t376;
+    let h_6_0 = mul_add(s_ang_a, -t400, t396 * t7);
+    let h_6_1 = mul_add(c_ang_a, t400, t396 * t8);
+    let h_6_2 = mul_add(t396, -t9, s_ang_b * t359);
+    let h_6_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t397, c_ang_c * t399), s_ang_b * t398);
+    let h_6_4 = mul_add(s_ang_c, t399, c_ang_c * t397);
+    let h_6_5 = t398;
+    let h_6_6 = t188;
+    let h_7_0 = mul_add(t406, t3, c_ang_a * t405);
+    let h_7_1 = mul_add(t406, -t2, s_ang_a * t405);
+    let h_7_2 = c_ang_b * t406;
+    let h_7_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t402, c_ang_c * t404), s_ang_b * t403);
+    let h_7_4 = mul_add(s_ang_c, t404, c_ang_c * t402);
+    let h_7_5 = t403;
+    let h_7_7 = t193;
+    let h_8_0 = mul_add(s_ang_a, -t411, t330 * t11);
+    let h_8_1 = mul_add(c_ang_a, t411, t330 * t12);
+    let h_8_2 = mul_add(t330, t5, s_ang_b * t407);
+    let h_8_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t408, c_ang_c * t410), s_ang_b * t409);
+    let h_8_4 = mul_add(s_ang_c, t410, c_ang_c * t408);
+    let h_8_5 = t409;
+    let h_8_8 = t197;
+    let h_9_0 = mul_add(s_ang_a, -t416, t412 * t7);
+    let h_9_1 = mul_add(c_ang_a, t416, t412 * t8);
+    let h_9_2 = mul_add(t412, -t9, s_ang_b * t316);
+    let h_9_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t413, c_ang_c * t415), s_ang_b * t414);
+    let h_9_4 = mul_add(s_ang_c, t415, c_ang_c * t413);
+    let h_9_5 = t414;
+    let h_9_9 = t209;
+    let h_10_0 = mul_add(t422, t3, c_ang_a * t421);
+    let h_10_1 = mul_add(t422, -t2, s_ang_a * t421);
+    let h_10_2 = c_ang_b * t422;
+    let h_10_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t418, c_ang_c * t420), s_ang_b * t419);
+    let h_10_4 = mul_add(s_ang_c, t420, c_ang_c * t418);
+    let h_10_5 = t419;
+    let h_10_10 = t214;
+    let h_11_0 = mul_add(s_ang_a, -t427, t288 * t11);
+    let h_11_1 = mul_add(c_ang_a, t427, t288 * t12);
+    let h_11_2 = mul_add(t288, t5, s_ang_b * t423);
+    let h_11_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t424, c_ang_c * t426), s_ang_b * t425);
+    let h_11_4 = mul_add(s_ang_c, t426, c_ang_c * t424);
+    let h_11_5 = t425;
+    let h_11_11 = t218;
+    let h_12_0 = mul_add(s_ang_a, -t432, t428 * t7);
+    let h_12_1 = mul_add(c_ang_a, t432, t428 * t8);
+    let h_12_2 = mul_add(t428, -t9, s_ang_b * t274);
+    let h_12_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t429, c_ang_c * t431), s_ang_b * t430);
+    let h_12_4 = mul_add(s_ang_c, t431, c_ang_c * t429);
+    let h_12_5 = t430;
+    let h_12_12 = t230;
+    let h_13_0 = mul_add(t438, t3, c_ang_a * t437);
+    let h_13_1 = mul_add(t438, -t2, s_ang_a * t437);
+    let h_13_2 = c_ang_b * t438;
+    let h_13_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t434, c_ang_c * t436), s_ang_b * t435);
+    let h_13_4 = mul_add(s_ang_c, t436, c_ang_c * t434);
+    let h_13_5 = t435;
+    let h_13_13 = t235;
+    let h_14_0 = mul_add(s_ang_a, -t443, t245 * t11);
+    let h_14_1 = mul_add(c_ang_a, t443, t245 * t12);
+    let h_14_2 = mul_add(t245, t5, s_ang_b * t439);
+    let h_14_3 = mul_add(c_ang_b, mul_add(s_ang_c, -t440, c_ang_c * t442), s_ang_b * t441);
+    let h_14_4 = mul_add(s_ang_c, t442, c_ang_c * t440);
+    let h_14_5 = t441;
+    let h_14_14 = t239;
     let inv_d_14 = 1.0 / h_14_14;
     let l_14_5 = h_14_5 * inv_d_14;
     h_5_5 = mul_add(l_14_5, -h_14_5, h_5_5);
@@ -11157,7 +11157,7 @@ pub fn forward_dynamics_and_factor(
     let mut x_0 = -mul_add(s_ang_a, -t566, c_ang_a * t564) + tau_px;
     let mut x_1 = -mul_add(c_ang_a, t566, s_ang_a * t564) + tau_py;
     let mut x_2 = -((-t181 - t179) + mul_add(c_ang_b, t565, s_ang_b * t559))
-        - mul_add(-p.gravity_z, t400, -t180 - t178) + tau_pz;
+        - mul_add(-p.gravity_z, t379, -t180 - t178) + tau_pz;
     let mut x_3 = -mul_add(c_ang_b, mul_add(s_ang_c, -t561, c_ang_c * t563), s_ang_b * t562)
         + tau_ang_a;
     let mut x_4 = -((mul_add(
@@ -11171,7 +11171,7 @@ pub fn forward_dynamics_and_factor(
             )
                 - mul_add(c_ang_b * p.corner_one_point_y, t179, p.corner_one_point_x * t10 * t179))
             + mul_add(s_ang_c, t563, c_ang_c * t561))
-        - (-mul_add(t406, -t1, p.gravity_z * t403)
+        - (-mul_add(t385, -t1, p.gravity_z * t382)
                 + mul_add(
                     s_ang_b,
                     -mul_add(
@@ -11200,7 +11200,7 @@ pub fn forward_dynamics_and_factor(
             ),
         )
             + t562)
-        - (-mul_add(t17, -t404, -t18 * t401)
+        - (-mul_add(t17, -t383, -t18 * t380)
                 + mul_add(
                     s_ang_c,
                     -mul_add(

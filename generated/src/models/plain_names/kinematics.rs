@@ -16,7 +16,7 @@
 //   balance_terms                2071 add  2571 mul  41 div  24 sin/cos
 //   total_mass                      9 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    24 add    33 mul   0 div   4 sin/cos
-// Content sha256: b38757afdf435e72f7fead8a4c976683143e293308926c432d4853d2b9930146
+// Content sha256: 038cd6b13f7b690a59c5b59846d6cefc7dce4149c3887ff1b762d588ac457457
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -388,7 +388,7 @@ pub fn center_of_mass(
         p.arm_a_j_com_z,
         mul_add(
             p.arm_a_j_com_y,
-            mul_add(t9, -s_arm_a_j, -c_arm_a_j * t3),
+            mul_add(c_arm_a_j, -t3, -t9 * s_arm_a_j),
             p.arm_a_j_com_x * mul_add(s_arm_a_j, -t3, t9 * c_arm_a_j),
         ),
     );
@@ -447,8 +447,8 @@ pub fn center_of_mass(
     let t238 = mul_add(t123, -t230, t122 * t231);
     let t239 = mul_add(
         p.arm_c_j_com_z,
-        mul_add(s_arm_c_j, t3, t10 * c_arm_c_j),
-        mul_add(p.arm_c_j_com_y, mul_add(t10, s_arm_c_j, -c_arm_c_j * t3), t9 * p.arm_c_j_com_x),
+        mul_add(t10, c_arm_c_j, s_arm_c_j * t3),
+        mul_add(p.arm_c_j_com_y, mul_add(c_arm_c_j, -t3, t10 * s_arm_c_j), t9 * p.arm_c_j_com_x),
     );
     let t240 = mul_add(
         p.arm_c_j_com_z,
@@ -475,7 +475,7 @@ pub fn center_of_mass(
         p.arm_d_j_com_z,
         mul_add(
             p.arm_d_j_com_y,
-            mul_add(t9, -s_arm_d_j, -c_arm_d_j * t3),
+            mul_add(c_arm_d_j, -t3, -t9 * s_arm_d_j),
             p.arm_d_j_com_x * mul_add(s_arm_d_j, -t3, t9 * c_arm_d_j),
         ),
     );
@@ -534,8 +534,8 @@ pub fn center_of_mass(
     let t265 = mul_add(t163, -t257, t162 * t258);
     let t266 = mul_add(
         p.arm_f_j_com_z,
-        mul_add(s_arm_f_j, t3, t10 * c_arm_f_j),
-        mul_add(p.arm_f_j_com_y, mul_add(t10, s_arm_f_j, -c_arm_f_j * t3), t9 * p.arm_f_j_com_x),
+        mul_add(t10, c_arm_f_j, s_arm_f_j * t3),
+        mul_add(p.arm_f_j_com_y, mul_add(c_arm_f_j, -t3, t10 * s_arm_f_j), t9 * p.arm_f_j_com_x),
     );
     let t267 = mul_add(
         p.arm_f_j_com_z,
@@ -562,7 +562,7 @@ pub fn center_of_mass(
         p.arm_g_j_com_z,
         mul_add(
             p.arm_g_j_com_y,
-            mul_add(t9, -s_arm_g_j, -c_arm_g_j * t3),
+            mul_add(c_arm_g_j, -t3, -t9 * s_arm_g_j),
             p.arm_g_j_com_x * mul_add(s_arm_g_j, -t3, t9 * c_arm_g_j),
         ),
     );
@@ -621,8 +621,8 @@ pub fn center_of_mass(
     let t292 = mul_add(t203, -t284, t202 * t285);
     let t293 = mul_add(
         p.arm_i_j_com_z,
-        mul_add(s_arm_i_j, t3, t10 * c_arm_i_j),
-        mul_add(p.arm_i_j_com_y, mul_add(t10, s_arm_i_j, -c_arm_i_j * t3), t9 * p.arm_i_j_com_x),
+        mul_add(t10, c_arm_i_j, s_arm_i_j * t3),
+        mul_add(p.arm_i_j_com_y, mul_add(c_arm_i_j, -t3, t10 * s_arm_i_j), t9 * p.arm_i_j_com_x),
     );
     let t294 = mul_add(
         p.arm_i_j_com_z,
@@ -1117,410 +1117,374 @@ pub fn centroidal_angular_momentum(
     let t126 = p.arm_i_j_mass * p.arm_i_j_com_x;
     let t127 = p.arm_i_j_mass * p.arm_i_j_com_y;
     let t128 = p.arm_i_j_mass * p.arm_i_j_com_z;
-    let t129 = mul_add(s_arm_i_j, t3, t10 * c_arm_i_j);
-    let t130 = mul_add(t10, s_arm_i_j, -c_arm_i_j * t3);
-    let t131 = mul_add(t10, c_arm_h_j, t9 * s_arm_h_j);
-    let t132 = mul_add(t10, -s_arm_h_j, t9 * c_arm_h_j);
-    let t133 = mul_add(s_arm_f_j, t3, t10 * c_arm_f_j);
-    let t134 = mul_add(t10, s_arm_f_j, -c_arm_f_j * t3);
-    let t135 = mul_add(t10, c_arm_e_j, t9 * s_arm_e_j);
-    let t136 = mul_add(t10, -s_arm_e_j, t9 * c_arm_e_j);
-    let t137 = mul_add(s_arm_c_j, t3, t10 * c_arm_c_j);
-    let t138 = mul_add(t10, s_arm_c_j, -c_arm_c_j * t3);
-    let t139 = mul_add(t10, c_arm_b_j, t9 * s_arm_b_j);
-    let t140 = mul_add(t10, -s_arm_b_j, t9 * c_arm_b_j);
-    let t141 = mul_add(s_arm_g_j, -t3, t9 * c_arm_g_j);
-    let t142 = mul_add(t9, -s_arm_g_j, -c_arm_g_j * t3);
-    let t143 = mul_add(s_arm_d_j, -t3, t9 * c_arm_d_j);
-    let t144 = mul_add(t9, -s_arm_d_j, -c_arm_d_j * t3);
-    let t145 = mul_add(s_arm_a_j, -t3, t9 * c_arm_a_j);
-    let t146 = mul_add(t9, -s_arm_a_j, -c_arm_a_j * t3);
-    let t147 = mul_add(s_arm_i_j, -t2, t12 * c_arm_i_j);
-    let t148 = mul_add(t12, s_arm_i_j, c_arm_i_j * t2);
-    let t149 = mul_add(t12, c_arm_h_j, t11 * s_arm_h_j);
-    let t150 = mul_add(t12, -s_arm_h_j, t11 * c_arm_h_j);
-    let t151 = mul_add(s_arm_f_j, -t2, t12 * c_arm_f_j);
-    let t152 = mul_add(t12, s_arm_f_j, c_arm_f_j * t2);
-    let t153 = mul_add(t12, c_arm_e_j, t11 * s_arm_e_j);
-    let t154 = mul_add(t12, -s_arm_e_j, t11 * c_arm_e_j);
-    let t155 = mul_add(s_arm_c_j, -t2, t12 * c_arm_c_j);
-    let t156 = mul_add(t12, s_arm_c_j, c_arm_c_j * t2);
-    let t157 = mul_add(t12, c_arm_b_j, t11 * s_arm_b_j);
-    let t158 = mul_add(t12, -s_arm_b_j, t11 * c_arm_b_j);
-    let t159 = mul_add(s_arm_g_j, t2, t11 * c_arm_g_j);
-    let t160 = mul_add(t11, -s_arm_g_j, c_arm_g_j * t2);
-    let t161 = mul_add(s_arm_d_j, t2, t11 * c_arm_d_j);
-    let t162 = mul_add(t11, -s_arm_d_j, c_arm_d_j * t2);
-    let t163 = mul_add(s_arm_a_j, t2, t11 * c_arm_a_j);
-    let t164 = mul_add(t11, -s_arm_a_j, c_arm_a_j * t2);
-    let t165 = mul_add(s_arm_a_j, -t23, c_arm_a_j * t22);
-    let t166 = p.arm_a_mount_x * t165;
-    let t167 = p.arm_a_j_com_z * t23;
-    let t168 = p.arm_a_j_com_z * t22;
-    let t169 = mul_add(c_arm_b_j, t37, -s_arm_b_j * t35);
-    let t170 = p.arm_b_j_com_z * t36;
-    let t171 = p.arm_b_j_com_x * t36;
-    let t172 = mul_add(s_arm_c_j, -t51, c_arm_c_j * t50);
-    let t173 = p.arm_c_j_com_z * t49;
-    let t174 = p.arm_c_j_com_y * t49;
-    let t175 = p.arm_c_mount_y * t172;
-    let t176 = mul_add(s_arm_d_j, -t62, c_arm_d_j * t61);
-    let t177 = p.arm_d_mount_x * t176;
-    let t178 = p.arm_d_j_com_z * t62;
-    let t179 = p.arm_d_j_com_z * t61;
-    let t180 = mul_add(c_arm_e_j, t75, -s_arm_e_j * t73);
-    let t181 = p.arm_e_j_com_z * t74;
-    let t182 = p.arm_e_j_com_x * t74;
-    let t183 = mul_add(s_arm_f_j, -t89, c_arm_f_j * t88);
-    let t184 = p.arm_f_j_com_z * t87;
-    let t185 = p.arm_f_j_com_y * t87;
-    let t186 = p.arm_f_mount_y * t183;
-    let t187 = mul_add(s_arm_g_j, -t100, c_arm_g_j * t99);
-    let t188 = p.arm_g_mount_x * t187;
-    let t189 = p.arm_g_j_com_z * t100;
-    let t190 = p.arm_g_j_com_z * t99;
-    let t191 = mul_add(c_arm_h_j, t114, -s_arm_h_j * t112);
-    let t192 = p.arm_h_j_com_z * t113;
-    let t193 = p.arm_h_j_com_x * t113;
-    let t194 = mul_add(s_arm_i_j, -t128, c_arm_i_j * t127);
-    let t195 = p.arm_i_j_com_z * t126;
-    let t196 = p.arm_i_j_com_y * t126;
-    let t197 = p.arm_i_mount_y * t194;
-    let t198 = p.arm_a_j_mass * mul_add(
+    let t129 = p.arm_a_j_mass * mul_add(
         p.arm_a_j_com_z,
         p.arm_a_j_com_z,
         mul_add(p.arm_a_j_com_y, p.arm_a_j_com_y, p.arm_a_j_com_x * p.arm_a_j_com_x),
     );
-    let t199 = mul_add(p.arm_a_j_com_x, -t22, p.arm_a_j_inertia_xx) + t198;
-    let t200 = p.arm_a_j_com_y * t22;
-    let t201 = mul_add(p.arm_a_j_com_y, -t23, p.arm_a_j_inertia_yy) + t198;
-    let t202 = mul_add(p.arm_a_j_com_z, -t24, p.arm_a_j_inertia_zz + t198);
-    let t203 = p.arm_b_j_mass * mul_add(
+    let t130 = mul_add(p.arm_a_j_com_x, -t22, p.arm_a_j_inertia_xx) + t129;
+    let t131 = p.arm_a_j_com_y * t22;
+    let t132 = p.arm_a_j_com_z * t22;
+    let t133 = mul_add(p.arm_a_j_com_y, -t23, p.arm_a_j_inertia_yy + t129);
+    let t134 = p.arm_a_j_com_z * t23;
+    let t135 = mul_add(p.arm_a_j_com_z, -t24, p.arm_a_j_inertia_zz + t129);
+    let t136 = p.arm_b_j_mass * mul_add(
         p.arm_b_j_com_z,
         p.arm_b_j_com_z,
         mul_add(p.arm_b_j_com_y, p.arm_b_j_com_y, p.arm_b_j_com_x * p.arm_b_j_com_x),
     );
-    let t204 = mul_add(p.arm_b_j_com_x, -t35, p.arm_b_j_inertia_xx) + t203;
-    let t205 = p.arm_b_j_com_z * t35;
-    let t206 = mul_add(p.arm_b_j_com_y, -t36, p.arm_b_j_inertia_yy + t203);
-    let t207 = mul_add(p.arm_b_j_com_z, -t37, p.arm_b_j_inertia_zz) + t203;
-    let t208 = p.arm_c_j_mass * mul_add(
+    let t137 = mul_add(p.arm_b_j_com_x, -t35, p.arm_b_j_inertia_xx) + t136;
+    let t138 = p.arm_b_j_com_x * t36;
+    let t139 = p.arm_b_j_com_z * t35;
+    let t140 = mul_add(p.arm_b_j_com_y, -t36, p.arm_b_j_inertia_yy + t136);
+    let t141 = p.arm_b_j_com_z * t36;
+    let t142 = mul_add(p.arm_b_j_com_z, -t37, p.arm_b_j_inertia_zz + t136);
+    let t143 = p.arm_c_j_mass * mul_add(
         p.arm_c_j_com_z,
         p.arm_c_j_com_z,
         mul_add(p.arm_c_j_com_y, p.arm_c_j_com_y, p.arm_c_j_com_x * p.arm_c_j_com_x),
     );
-    let t209 = mul_add(p.arm_c_j_com_x, -t49, p.arm_c_j_inertia_xx) + t208;
-    let t210 = mul_add(p.arm_c_j_com_y, -t50, p.arm_c_j_inertia_yy) + t208;
-    let t211 = p.arm_c_j_com_z * t50;
-    let t212 = mul_add(p.arm_c_j_com_z, -t51, p.arm_c_j_inertia_zz) + t208;
-    let t213 = p.arm_d_j_mass * mul_add(
+    let t144 = mul_add(p.arm_c_j_com_x, -t49, p.arm_c_j_inertia_xx) + t143;
+    let t145 = p.arm_c_j_com_y * t49;
+    let t146 = p.arm_c_j_com_z * t49;
+    let t147 = mul_add(p.arm_c_j_com_y, -t50, p.arm_c_j_inertia_yy + t143);
+    let t148 = p.arm_c_j_com_z * t50;
+    let t149 = mul_add(p.arm_c_j_com_z, -t51, p.arm_c_j_inertia_zz + t143);
+    let t150 = p.arm_d_j_mass * mul_add(
         p.arm_d_j_com_z,
         p.arm_d_j_com_z,
         mul_add(p.arm_d_j_com_y, p.arm_d_j_com_y, p.arm_d_j_com_x * p.arm_d_j_com_x),
     );
-    let t214 = mul_add(p.arm_d_j_com_x, -t61, p.arm_d_j_inertia_xx) + t213;
-    let t215 = p.arm_d_j_com_y * t61;
-    let t216 = mul_add(p.arm_d_j_com_y, -t62, p.arm_d_j_inertia_yy) + t213;
-    let t217 = mul_add(p.arm_d_j_com_z, -t63, p.arm_d_j_inertia_zz + t213);
-    let t218 = p.arm_e_j_mass * mul_add(
+    let t151 = mul_add(p.arm_d_j_com_x, -t61, p.arm_d_j_inertia_xx) + t150;
+    let t152 = p.arm_d_j_com_y * t61;
+    let t153 = p.arm_d_j_com_z * t61;
+    let t154 = mul_add(p.arm_d_j_com_y, -t62, p.arm_d_j_inertia_yy + t150);
+    let t155 = p.arm_d_j_com_z * t62;
+    let t156 = mul_add(p.arm_d_j_com_z, -t63, p.arm_d_j_inertia_zz + t150);
+    let t157 = p.arm_e_j_mass * mul_add(
         p.arm_e_j_com_z,
         p.arm_e_j_com_z,
         mul_add(p.arm_e_j_com_y, p.arm_e_j_com_y, p.arm_e_j_com_x * p.arm_e_j_com_x),
     );
-    let t219 = mul_add(p.arm_e_j_com_x, -t73, p.arm_e_j_inertia_xx) + t218;
-    let t220 = p.arm_e_j_com_z * t73;
-    let t221 = mul_add(p.arm_e_j_com_y, -t74, p.arm_e_j_inertia_yy + t218);
-    let t222 = mul_add(p.arm_e_j_com_z, -t75, p.arm_e_j_inertia_zz) + t218;
-    let t223 = p.arm_f_j_mass * mul_add(
+    let t158 = mul_add(p.arm_e_j_com_x, -t73, p.arm_e_j_inertia_xx) + t157;
+    let t159 = p.arm_e_j_com_x * t74;
+    let t160 = p.arm_e_j_com_z * t73;
+    let t161 = mul_add(p.arm_e_j_com_y, -t74, p.arm_e_j_inertia_yy + t157);
+    let t162 = p.arm_e_j_com_z * t74;
+    let t163 = mul_add(p.arm_e_j_com_z, -t75, p.arm_e_j_inertia_zz + t157);
+    let t164 = p.arm_f_j_mass * mul_add(
         p.arm_f_j_com_z,
         p.arm_f_j_com_z,
         mul_add(p.arm_f_j_com_y, p.arm_f_j_com_y, p.arm_f_j_com_x * p.arm_f_j_com_x),
     );
-    let t224 = mul_add(p.arm_f_j_com_x, -t87, p.arm_f_j_inertia_xx) + t223;
-    let t225 = mul_add(p.arm_f_j_com_y, -t88, p.arm_f_j_inertia_yy) + t223;
-    let t226 = p.arm_f_j_com_z * t88;
-    let t227 = mul_add(p.arm_f_j_com_z, -t89, p.arm_f_j_inertia_zz) + t223;
-    let t228 = p.arm_g_j_mass * mul_add(
+    let t165 = mul_add(p.arm_f_j_com_x, -t87, p.arm_f_j_inertia_xx) + t164;
+    let t166 = p.arm_f_j_com_y * t87;
+    let t167 = p.arm_f_j_com_z * t87;
+    let t168 = mul_add(p.arm_f_j_com_y, -t88, p.arm_f_j_inertia_yy + t164);
+    let t169 = p.arm_f_j_com_z * t88;
+    let t170 = mul_add(p.arm_f_j_com_z, -t89, p.arm_f_j_inertia_zz + t164);
+    let t171 = p.arm_g_j_mass * mul_add(
         p.arm_g_j_com_z,
         p.arm_g_j_com_z,
         mul_add(p.arm_g_j_com_y, p.arm_g_j_com_y, p.arm_g_j_com_x * p.arm_g_j_com_x),
     );
-    let t229 = mul_add(p.arm_g_j_com_x, -t99, p.arm_g_j_inertia_xx) + t228;
-    let t230 = p.arm_g_j_com_y * t99;
-    let t231 = mul_add(p.arm_g_j_com_y, -t100, p.arm_g_j_inertia_yy) + t228;
-    let t232 = mul_add(p.arm_g_j_com_z, -t101, p.arm_g_j_inertia_zz + t228);
-    let t233 = p.arm_h_j_mass * mul_add(
+    let t172 = mul_add(p.arm_g_j_com_x, -t99, p.arm_g_j_inertia_xx) + t171;
+    let t173 = p.arm_g_j_com_y * t99;
+    let t174 = p.arm_g_j_com_z * t99;
+    let t175 = mul_add(p.arm_g_j_com_y, -t100, p.arm_g_j_inertia_yy + t171);
+    let t176 = p.arm_g_j_com_z * t100;
+    let t177 = mul_add(p.arm_g_j_com_z, -t101, p.arm_g_j_inertia_zz + t171);
+    let t178 = p.arm_h_j_mass * mul_add(
         p.arm_h_j_com_z,
         p.arm_h_j_com_z,
         mul_add(p.arm_h_j_com_y, p.arm_h_j_com_y, p.arm_h_j_com_x * p.arm_h_j_com_x),
     );
-    let t234 = mul_add(p.arm_h_j_com_x, -t112, p.arm_h_j_inertia_xx) + t233;
-    let t235 = p.arm_h_j_com_z * t112;
-    let t236 = mul_add(p.arm_h_j_com_y, -t113, p.arm_h_j_inertia_yy + t233);
-    let t237 = mul_add(p.arm_h_j_com_z, -t114, p.arm_h_j_inertia_zz) + t233;
-    let t238 = p.arm_i_j_mass * mul_add(
+    let t179 = mul_add(p.arm_h_j_com_x, -t112, p.arm_h_j_inertia_xx) + t178;
+    let t180 = p.arm_h_j_com_x * t113;
+    let t181 = p.arm_h_j_com_z * t112;
+    let t182 = mul_add(p.arm_h_j_com_y, -t113, p.arm_h_j_inertia_yy + t178);
+    let t183 = p.arm_h_j_com_z * t113;
+    let t184 = mul_add(p.arm_h_j_com_z, -t114, p.arm_h_j_inertia_zz + t178);
+    let t185 = p.arm_i_j_mass * mul_add(
         p.arm_i_j_com_z,
         p.arm_i_j_com_z,
         mul_add(p.arm_i_j_com_y, p.arm_i_j_com_y, p.arm_i_j_com_x * p.arm_i_j_com_x),
     );
-    let t239 = mul_add(p.arm_i_j_com_x, -t126, p.arm_i_j_inertia_xx) + t238;
-    let t240 = mul_add(p.arm_i_j_com_y, -t127, p.arm_i_j_inertia_yy) + t238;
-    let t241 = p.arm_i_j_com_z * t127;
-    let t242 = mul_add(p.arm_i_j_com_z, -t128, p.arm_i_j_inertia_zz) + t238;
-    let t243 = mul_add(s_arm_i_j, t127, c_arm_i_j * t128);
-    let t244 = s_arm_i_j * t241;
-    let t245 = mul_add(c_arm_i_j, t240, t244);
-    let t246 = c_arm_i_j * t241;
-    let t247 = mul_add(s_arm_i_j, -t242, -t246);
-    let t248 = mul_add(2.0 * p.arm_i_j_origin_z, t243, p.arm_i_j_origin_z * t125);
-    let t249 = t125 + t243;
-    let t250 = p.arm_i_mount_x * t126;
-    let t251 = p.arm_i_mount_z * t249;
-    let t252 = mul_add(
+    let t186 = mul_add(p.arm_i_j_com_x, -t126, p.arm_i_j_inertia_xx) + t185;
+    let t187 = p.arm_i_j_com_y * t126;
+    let t188 = p.arm_i_j_com_z * t126;
+    let t189 = mul_add(p.arm_i_j_com_y, -t127, p.arm_i_j_inertia_yy + t185);
+    let t190 = p.arm_i_j_com_z * t127;
+    let t191 = mul_add(p.arm_i_j_com_z, -t128, p.arm_i_j_inertia_zz + t185);
+    let t192 = mul_add(s_arm_i_j, -t128, c_arm_i_j * t127);
+    let t193 = mul_add(c_arm_i_j, t128, s_arm_i_j * t127);
+    let t194 = s_arm_i_j * t190;
+    let t195 = mul_add(c_arm_i_j, t189, t194);
+    let t196 = c_arm_i_j * t190;
+    let t197 = mul_add(s_arm_i_j, -t191, -t196);
+    let t198 = mul_add(2.0 * p.arm_i_j_origin_z, t193, p.arm_i_j_origin_z * t125);
+    let t199 = t193 + t125;
+    let t200 = p.arm_i_mount_x * t126;
+    let t201 = p.arm_i_mount_y * t192;
+    let t202 = p.arm_i_mount_z * t199;
+    let t203 = mul_add(
         2.0,
-        t197 + t250 + t251,
+        t200 + t201 + t202,
         p.arm_i_j_mass * mul_add(
             p.arm_i_mount_y,
             p.arm_i_mount_y,
             mul_add(p.arm_i_mount_x, p.arm_i_mount_x, t115),
         ),
     );
-    let t253 = mul_add(s_arm_h_j, t114, c_arm_h_j * t112);
-    let t254 = s_arm_h_j * t235;
-    let t255 = mul_add(c_arm_h_j, t234, -t254);
-    let t256 = c_arm_h_j * t235;
-    let t257 = mul_add(s_arm_h_j, t237, -t256);
-    let t258 = mul_add(2.0 * p.arm_h_j_origin_z, t191, p.arm_h_j_origin_z * t111);
-    let t259 = t111 + t191;
-    let t260 = p.arm_h_mount_x * t253;
-    let t261 = p.arm_h_mount_y * t113;
-    let t262 = p.arm_h_mount_z * t259;
-    let t263 = mul_add(
+    let t204 = mul_add(s_arm_h_j, t114, c_arm_h_j * t112);
+    let t205 = mul_add(s_arm_h_j, -t112, c_arm_h_j * t114);
+    let t206 = s_arm_h_j * t181;
+    let t207 = mul_add(c_arm_h_j, t179, -t206);
+    let t208 = c_arm_h_j * t181;
+    let t209 = mul_add(s_arm_h_j, t184, -t208);
+    let t210 = mul_add(2.0 * p.arm_h_j_origin_z, t205, p.arm_h_j_origin_z * t111);
+    let t211 = t205 + t111;
+    let t212 = p.arm_h_mount_x * t204;
+    let t213 = p.arm_h_mount_y * t113;
+    let t214 = p.arm_h_mount_z * t211;
+    let t215 = mul_add(
         2.0,
-        t260 + t261 + t262,
+        t212 + t213 + t214,
         p.arm_h_j_mass * mul_add(
             p.arm_h_mount_y,
             p.arm_h_mount_y,
             mul_add(p.arm_h_mount_x, p.arm_h_mount_x, t102),
         ),
     );
-    let t264 = mul_add(s_arm_g_j, t99, c_arm_g_j * t100);
-    let t265 = s_arm_g_j * t230;
-    let t266 = mul_add(c_arm_g_j, t229, t265);
-    let t267 = c_arm_g_j * t230;
-    let t268 = mul_add(s_arm_g_j, -t231, -t267);
-    let t269 = mul_add(2.0 * p.arm_g_j_origin_z, t101, p.arm_g_j_origin_z * t98);
-    let t270 = t101 + t98;
-    let t271 = p.arm_g_mount_y * t264;
-    let t272 = p.arm_g_mount_z * t270;
-    let t273 = mul_add(
+    let t216 = mul_add(s_arm_g_j, -t100, c_arm_g_j * t99);
+    let t217 = mul_add(c_arm_g_j, t100, s_arm_g_j * t99);
+    let t218 = s_arm_g_j * t173;
+    let t219 = mul_add(c_arm_g_j, t172, t218);
+    let t220 = c_arm_g_j * t173;
+    let t221 = mul_add(s_arm_g_j, -t175, -t220);
+    let t222 = mul_add(2.0 * p.arm_g_j_origin_z, t101, p.arm_g_j_origin_z * t98);
+    let t223 = t101 + t98;
+    let t224 = p.arm_g_mount_x * t216;
+    let t225 = p.arm_g_mount_y * t217;
+    let t226 = p.arm_g_mount_z * t223;
+    let t227 = mul_add(
         2.0,
-        t188 + t271 + t272,
+        t224 + t225 + t226,
         p.arm_g_j_mass * mul_add(
             p.arm_g_mount_y,
             p.arm_g_mount_y,
             mul_add(p.arm_g_mount_x, p.arm_g_mount_x, t90),
         ),
     );
-    let t274 = mul_add(s_arm_f_j, t88, c_arm_f_j * t89);
-    let t275 = s_arm_f_j * t226;
-    let t276 = mul_add(c_arm_f_j, t225, t275);
-    let t277 = c_arm_f_j * t226;
-    let t278 = mul_add(s_arm_f_j, -t227, -t277);
-    let t279 = mul_add(2.0 * p.arm_f_j_origin_z, t274, p.arm_f_j_origin_z * t86);
-    let t280 = t86 + t274;
-    let t281 = p.arm_f_mount_x * t87;
-    let t282 = p.arm_f_mount_z * t280;
-    let t283 = mul_add(
+    let t228 = mul_add(s_arm_f_j, -t89, c_arm_f_j * t88);
+    let t229 = mul_add(c_arm_f_j, t89, s_arm_f_j * t88);
+    let t230 = s_arm_f_j * t169;
+    let t231 = mul_add(c_arm_f_j, t168, t230);
+    let t232 = c_arm_f_j * t169;
+    let t233 = mul_add(s_arm_f_j, -t170, -t232);
+    let t234 = mul_add(2.0 * p.arm_f_j_origin_z, t229, p.arm_f_j_origin_z * t86);
+    let t235 = t229 + t86;
+    let t236 = p.arm_f_mount_x * t87;
+    let t237 = p.arm_f_mount_y * t228;
+    let t238 = p.arm_f_mount_z * t235;
+    let t239 = mul_add(
         2.0,
-        t186 + t281 + t282,
+        t236 + t237 + t238,
         p.arm_f_j_mass * mul_add(
             p.arm_f_mount_y,
             p.arm_f_mount_y,
             mul_add(p.arm_f_mount_x, p.arm_f_mount_x, t76),
         ),
     );
-    let t284 = mul_add(s_arm_e_j, t75, c_arm_e_j * t73);
-    let t285 = s_arm_e_j * t220;
-    let t286 = mul_add(c_arm_e_j, t219, -t285);
-    let t287 = c_arm_e_j * t220;
-    let t288 = mul_add(s_arm_e_j, t222, -t287);
-    let t289 = mul_add(2.0 * p.arm_e_j_origin_z, t180, p.arm_e_j_origin_z * t72);
-    let t290 = t72 + t180;
-    let t291 = p.arm_e_mount_y * t74;
-    let t292 = p.arm_e_mount_z * t290;
-    let t293 = mul_add(
+    let t240 = mul_add(s_arm_e_j, t75, c_arm_e_j * t73);
+    let t241 = mul_add(s_arm_e_j, -t73, c_arm_e_j * t75);
+    let t242 = s_arm_e_j * t160;
+    let t243 = mul_add(c_arm_e_j, t158, -t242);
+    let t244 = c_arm_e_j * t160;
+    let t245 = mul_add(s_arm_e_j, t163, -t244);
+    let t246 = mul_add(2.0 * p.arm_e_j_origin_z, t241, p.arm_e_j_origin_z * t72);
+    let t247 = t241 + t72;
+    let t248 = p.arm_e_mount_y * t74;
+    let t249 = p.arm_e_mount_z * t247;
+    let t250 = mul_add(
         2.0,
-        t291 + t292,
+        t248 + t249,
         p.arm_e_j_mass * mul_add(p.arm_e_mount_y, p.arm_e_mount_y, t64),
     );
-    let t294 = mul_add(s_arm_d_j, t61, c_arm_d_j * t62);
-    let t295 = s_arm_d_j * t215;
-    let t296 = mul_add(c_arm_d_j, t214, t295);
-    let t297 = c_arm_d_j * t215;
-    let t298 = mul_add(s_arm_d_j, -t216, -t297);
-    let t299 = mul_add(2.0 * p.arm_d_j_origin_z, t63, p.arm_d_j_origin_z * t60);
-    let t300 = t63 + t60;
-    let t301 = p.arm_d_mount_y * t294;
-    let t302 = p.arm_d_mount_z * t300;
-    let t303 = mul_add(
+    let t251 = mul_add(s_arm_d_j, -t62, c_arm_d_j * t61);
+    let t252 = mul_add(c_arm_d_j, t62, s_arm_d_j * t61);
+    let t253 = s_arm_d_j * t152;
+    let t254 = mul_add(c_arm_d_j, t151, t253);
+    let t255 = c_arm_d_j * t152;
+    let t256 = mul_add(s_arm_d_j, -t154, -t255);
+    let t257 = mul_add(2.0 * p.arm_d_j_origin_z, t63, p.arm_d_j_origin_z * t60);
+    let t258 = t63 + t60;
+    let t259 = p.arm_d_mount_x * t251;
+    let t260 = p.arm_d_mount_y * t252;
+    let t261 = p.arm_d_mount_z * t258;
+    let t262 = mul_add(
         2.0,
-        t177 + t301 + t302,
+        t259 + t260 + t261,
         p.arm_d_j_mass * mul_add(
             p.arm_d_mount_y,
             p.arm_d_mount_y,
             mul_add(p.arm_d_mount_x, p.arm_d_mount_x, t52),
         ),
     );
-    let t304 = mul_add(s_arm_c_j, t50, c_arm_c_j * t51);
-    let t305 = s_arm_c_j * t211;
-    let t306 = mul_add(c_arm_c_j, t210, t305);
-    let t307 = c_arm_c_j * t211;
-    let t308 = mul_add(s_arm_c_j, -t212, -t307);
-    let t309 = mul_add(2.0 * p.arm_c_j_origin_z, t304, p.arm_c_j_origin_z * t48);
-    let t310 = t48 + t304;
-    let t311 = p.arm_c_mount_x * t49;
-    let t312 = p.arm_c_mount_z * t310;
-    let t313 = mul_add(
+    let t263 = mul_add(s_arm_c_j, -t51, c_arm_c_j * t50);
+    let t264 = mul_add(c_arm_c_j, t51, s_arm_c_j * t50);
+    let t265 = s_arm_c_j * t148;
+    let t266 = mul_add(c_arm_c_j, t147, t265);
+    let t267 = c_arm_c_j * t148;
+    let t268 = mul_add(s_arm_c_j, -t149, -t267);
+    let t269 = mul_add(2.0 * p.arm_c_j_origin_z, t264, p.arm_c_j_origin_z * t48);
+    let t270 = t264 + t48;
+    let t271 = p.arm_c_mount_x * t49;
+    let t272 = p.arm_c_mount_y * t263;
+    let t273 = p.arm_c_mount_z * t270;
+    let t274 = mul_add(
         2.0,
-        t175 + t311 + t312,
+        t271 + t272 + t273,
         p.arm_c_j_mass * mul_add(
             p.arm_c_mount_y,
             p.arm_c_mount_y,
             mul_add(p.arm_c_mount_x, p.arm_c_mount_x, t38),
         ),
     );
-    let t314 = mul_add(s_arm_b_j, t37, c_arm_b_j * t35);
-    let t315 = s_arm_b_j * t205;
-    let t316 = mul_add(c_arm_b_j, t204, -t315);
-    let t317 = c_arm_b_j * t205;
-    let t318 = mul_add(s_arm_b_j, t207, -t317);
-    let t319 = mul_add(2.0 * p.arm_b_j_origin_z, t169, p.arm_b_j_origin_z * t34);
-    let t320 = t34 + t169;
-    let t321 = p.arm_b_mount_x * t314;
-    let t322 = p.arm_b_mount_y * t36;
-    let t323 = p.arm_b_mount_z * t320;
-    let t324 = mul_add(
+    let t275 = mul_add(s_arm_b_j, t37, c_arm_b_j * t35);
+    let t276 = mul_add(s_arm_b_j, -t35, c_arm_b_j * t37);
+    let t277 = s_arm_b_j * t139;
+    let t278 = mul_add(c_arm_b_j, t137, -t277);
+    let t279 = c_arm_b_j * t139;
+    let t280 = mul_add(s_arm_b_j, t142, -t279);
+    let t281 = mul_add(2.0 * p.arm_b_j_origin_z, t276, p.arm_b_j_origin_z * t34);
+    let t282 = t276 + t34;
+    let t283 = p.arm_b_mount_x * t275;
+    let t284 = p.arm_b_mount_y * t36;
+    let t285 = p.arm_b_mount_z * t282;
+    let t286 = mul_add(
         2.0,
-        t321 + t322 + t323,
+        t283 + t284 + t285,
         p.arm_b_j_mass * mul_add(
             p.arm_b_mount_y,
             p.arm_b_mount_y,
             mul_add(p.arm_b_mount_x, p.arm_b_mount_x, t25),
         ),
     );
-    let t325 = mul_add(s_arm_a_j, t22, c_arm_a_j * t23);
-    let t326 = s_arm_a_j * t200;
-    let t327 = mul_add(c_arm_a_j, t199, t326);
-    let t328 = c_arm_a_j * t200;
-    let t329 = mul_add(s_arm_a_j, -t201, -t328);
-    let t330 = mul_add(2.0 * p.arm_a_j_origin_z, t24, p.arm_a_j_origin_z * t21);
-    let t331 = t24 + t21;
-    let t332 = p.arm_a_mount_y * t325;
-    let t333 = p.arm_a_mount_z * t331;
-    let t334 = mul_add(
+    let t287 = mul_add(s_arm_a_j, -t23, c_arm_a_j * t22);
+    let t288 = mul_add(c_arm_a_j, t23, s_arm_a_j * t22);
+    let t289 = s_arm_a_j * t131;
+    let t290 = mul_add(c_arm_a_j, t130, t289);
+    let t291 = c_arm_a_j * t131;
+    let t292 = mul_add(s_arm_a_j, -t133, -t291);
+    let t293 = mul_add(2.0 * p.arm_a_j_origin_z, t24, p.arm_a_j_origin_z * t21);
+    let t294 = t24 + t21;
+    let t295 = p.arm_a_mount_x * t287;
+    let t296 = p.arm_a_mount_y * t288;
+    let t297 = p.arm_a_mount_z * t294;
+    let t298 = mul_add(
         2.0,
-        t166 + t332 + t333,
+        t295 + t296 + t297,
         p.arm_a_j_mass * mul_add(
             p.arm_a_mount_y,
             p.arm_a_mount_y,
             mul_add(p.arm_a_mount_x, p.arm_a_mount_x, t13),
         ),
     );
-    let t335 = ((((((((p.platform_inertia_xx
+    let t299 = ((((((((p.platform_inertia_xx
                                         + (mul_add(
                                                 2.0,
-                                                -t250,
-                                                mul_add(p.arm_i_mount_x, -t123, t239 + t248),
+                                                -t200,
+                                                mul_add(p.arm_i_mount_x, -t123, t186 + t198),
                                             )
-                                                + t252))
+                                                + t203))
                                     + (mul_add(
                                             2.0,
-                                            -t260,
+                                            -t212,
                                             mul_add(
                                                 p.arm_h_mount_x,
                                                 -t109,
-                                                mul_add(s_arm_h_j, t257, c_arm_h_j * t255) + t258,
+                                                mul_add(s_arm_h_j, t209, c_arm_h_j * t207) + t210,
                                             ),
                                         )
-                                            + t263))
+                                            + t215))
                                 + (mul_add(
                                         2.0,
-                                        -t188,
+                                        -t224,
                                         mul_add(
                                             p.arm_g_mount_x,
                                             -t96,
-                                            mul_add(s_arm_g_j, -t268, c_arm_g_j * t266) + t269,
+                                            mul_add(s_arm_g_j, -t221, c_arm_g_j * t219) + t222,
                                         ),
                                     )
-                                        + t273))
-                            + (mul_add(2.0, -t281, mul_add(p.arm_f_mount_x, -t84, t224 + t279))
-                                    + t283))
-                        + ((mul_add(s_arm_e_j, t288, c_arm_e_j * t286) + t289) + t293))
+                                        + t227))
+                            + (mul_add(2.0, -t236, mul_add(p.arm_f_mount_x, -t84, t165 + t234))
+                                    + t239))
+                        + ((mul_add(s_arm_e_j, t245, c_arm_e_j * t243) + t246) + t250))
                     + (mul_add(
                             2.0,
-                            -t177,
+                            -t259,
                             mul_add(
                                 p.arm_d_mount_x,
                                 -t58,
-                                mul_add(s_arm_d_j, -t298, c_arm_d_j * t296) + t299,
+                                mul_add(s_arm_d_j, -t256, c_arm_d_j * t254) + t257,
                             ),
                         )
-                            + t303))
-                + (mul_add(2.0, -t311, mul_add(p.arm_c_mount_x, -t46, t209 + t309)) + t313))
+                            + t262))
+                + (mul_add(2.0, -t271, mul_add(p.arm_c_mount_x, -t46, t144 + t269)) + t274))
             + (mul_add(
                     2.0,
-                    -t321,
+                    -t283,
                     mul_add(
                         p.arm_b_mount_x,
                         -t32,
-                        mul_add(s_arm_b_j, t318, c_arm_b_j * t316) + t319,
+                        mul_add(s_arm_b_j, t280, c_arm_b_j * t278) + t281,
                     ),
                 )
-                    + t324))
+                    + t286))
         + (mul_add(
                 2.0,
-                -t166,
-                mul_add(p.arm_a_mount_x, -t19, mul_add(s_arm_a_j, -t329, c_arm_a_j * t327) + t330),
+                -t295,
+                mul_add(p.arm_a_mount_x, -t19, mul_add(s_arm_a_j, -t292, c_arm_a_j * t290) + t293),
             )
-                + t334);
-    let t336 = ((((((((p.platform_inertia_xy
+                + t298);
+    let t300 = ((((((((p.platform_inertia_xy
                                         + mul_add(
                                             p.arm_i_mount_y,
                                             -t126,
                                             mul_add(
-                                                p.arm_i_mount_y,
-                                                -t123,
+                                                p.arm_i_mount_x,
+                                                -t192,
                                                 mul_add(
-                                                    -p.arm_i_mount_x,
-                                                    t194,
-                                                    mul_add(s_arm_i_j, t195, -c_arm_i_j * t196),
+                                                    p.arm_i_mount_y,
+                                                    -t123,
+                                                    mul_add(c_arm_i_j, -t187, s_arm_i_j * t188),
                                                 ),
                                             ),
                                         ))
                                     + mul_add(
                                         p.arm_h_mount_y,
-                                        -t253,
+                                        -t204,
                                         mul_add(
                                             p.arm_h_mount_x,
                                             -t113,
                                             mul_add(
                                                 p.arm_h_mount_y,
                                                 -t109,
-                                                mul_add(c_arm_h_j, -t193, -s_arm_h_j * t192),
+                                                mul_add(s_arm_h_j, -t183, -c_arm_h_j * t180),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_y,
-                                    -t187,
+                                    -t216,
                                     mul_add(
                                         p.arm_g_mount_x,
-                                        -t264,
+                                        -t217,
                                         mul_add(
                                             p.arm_g_mount_y,
                                             -t96,
-                                            mul_add(c_arm_g_j, t268, s_arm_g_j * t266),
+                                            mul_add(c_arm_g_j, t221, s_arm_g_j * t219),
                                         ),
                                     ),
                                 ))
@@ -1528,30 +1492,30 @@ pub fn centroidal_angular_momentum(
                                 p.arm_f_mount_y,
                                 -t87,
                                 mul_add(
-                                    p.arm_f_mount_y,
-                                    -t84,
+                                    p.arm_f_mount_x,
+                                    -t228,
                                     mul_add(
-                                        -p.arm_f_mount_x,
-                                        t183,
-                                        mul_add(s_arm_f_j, t184, -c_arm_f_j * t185),
+                                        p.arm_f_mount_y,
+                                        -t84,
+                                        mul_add(c_arm_f_j, -t166, s_arm_f_j * t167),
                                     ),
                                 ),
                             ))
                         + mul_add(
                             p.arm_e_mount_y,
-                            -t284,
-                            mul_add(c_arm_e_j, -t182, -s_arm_e_j * t181),
+                            -t240,
+                            mul_add(s_arm_e_j, -t162, -c_arm_e_j * t159),
                         ))
                     + mul_add(
                         p.arm_d_mount_y,
-                        -t176,
+                        -t251,
                         mul_add(
                             p.arm_d_mount_x,
-                            -t294,
+                            -t252,
                             mul_add(
                                 p.arm_d_mount_y,
                                 -t58,
-                                mul_add(c_arm_d_j, t298, s_arm_d_j * t296),
+                                mul_add(c_arm_d_j, t256, s_arm_d_j * t254),
                             ),
                         ),
                     ))
@@ -1559,80 +1523,76 @@ pub fn centroidal_angular_momentum(
                     p.arm_c_mount_y,
                     -t49,
                     mul_add(
-                        p.arm_c_mount_y,
-                        -t46,
-                        mul_add(
-                            -p.arm_c_mount_x,
-                            t172,
-                            mul_add(s_arm_c_j, t173, -c_arm_c_j * t174),
-                        ),
+                        p.arm_c_mount_x,
+                        -t263,
+                        mul_add(p.arm_c_mount_y, -t46, mul_add(c_arm_c_j, -t145, s_arm_c_j * t146)),
                     ),
                 ))
             + mul_add(
                 p.arm_b_mount_y,
-                -t314,
+                -t275,
                 mul_add(
                     p.arm_b_mount_x,
                     -t36,
-                    mul_add(p.arm_b_mount_y, -t32, mul_add(c_arm_b_j, -t171, -s_arm_b_j * t170)),
+                    mul_add(p.arm_b_mount_y, -t32, mul_add(s_arm_b_j, -t141, -c_arm_b_j * t138)),
                 ),
             ))
         + mul_add(
             p.arm_a_mount_y,
-            -t165,
+            -t287,
             mul_add(
                 p.arm_a_mount_x,
-                -t325,
-                mul_add(p.arm_a_mount_y, -t19, mul_add(c_arm_a_j, t329, s_arm_a_j * t327)),
+                -t288,
+                mul_add(p.arm_a_mount_y, -t19, mul_add(c_arm_a_j, t292, s_arm_a_j * t290)),
             ),
         );
-    let t337 = (((((((mul_add(
+    let t301 = (((((((mul_add(
                                     p.arm_i_mount_z,
                                     -t126,
                                     mul_add(
                                         p.arm_i_mount_x,
-                                        -t249,
+                                        -t199,
                                         mul_add(
                                             p.arm_i_mount_z,
                                             -t123,
                                             mul_add(
                                                 p.arm_i_j_origin_z,
                                                 -t126,
-                                                mul_add(s_arm_i_j, -t196, -c_arm_i_j * t195),
+                                                mul_add(c_arm_i_j, -t188, -s_arm_i_j * t187),
                                             ),
                                         ),
                                     ),
                                 )
                                     + mul_add(
                                         p.arm_h_mount_z,
-                                        -t253,
+                                        -t204,
                                         mul_add(
                                             p.arm_h_mount_x,
-                                            -t259,
+                                            -t211,
                                             mul_add(
                                                 p.arm_h_mount_z,
                                                 -t109,
                                                 mul_add(
                                                     p.arm_h_j_origin_z,
-                                                    -t253,
-                                                    mul_add(s_arm_h_j, -t255, c_arm_h_j * t257),
+                                                    -t204,
+                                                    mul_add(s_arm_h_j, -t207, c_arm_h_j * t209),
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
-                                    p.arm_g_mount_x,
-                                    -t270,
+                                    p.arm_g_mount_z,
+                                    -t216,
                                     mul_add(
-                                        p.arm_g_mount_z,
-                                        -t96,
+                                        p.arm_g_mount_x,
+                                        -t223,
                                         mul_add(
-                                            -p.arm_g_mount_z,
-                                            t187,
+                                            p.arm_g_mount_z,
+                                            -t96,
                                             mul_add(
-                                                -p.arm_g_j_origin_z,
-                                                t187,
-                                                mul_add(s_arm_g_j, t189, -c_arm_g_j * t190),
+                                                p.arm_g_j_origin_z,
+                                                -t216,
+                                                mul_add(c_arm_g_j, -t174, s_arm_g_j * t176),
                                             ),
                                         ),
                                     ),
@@ -1642,40 +1602,40 @@ pub fn centroidal_angular_momentum(
                                 -t87,
                                 mul_add(
                                     p.arm_f_mount_x,
-                                    -t280,
+                                    -t235,
                                     mul_add(
                                         p.arm_f_mount_z,
                                         -t84,
                                         mul_add(
                                             p.arm_f_j_origin_z,
                                             -t87,
-                                            mul_add(s_arm_f_j, -t185, -c_arm_f_j * t184),
+                                            mul_add(c_arm_f_j, -t167, -s_arm_f_j * t166),
                                         ),
                                     ),
                                 ),
                             ))
                         + mul_add(
                             p.arm_e_mount_z,
-                            -t284,
+                            -t240,
                             mul_add(
                                 p.arm_e_j_origin_z,
-                                -t284,
-                                mul_add(s_arm_e_j, -t286, c_arm_e_j * t288),
+                                -t240,
+                                mul_add(s_arm_e_j, -t243, c_arm_e_j * t245),
                             ),
                         ))
                     + mul_add(
-                        p.arm_d_mount_x,
-                        -t300,
+                        p.arm_d_mount_z,
+                        -t251,
                         mul_add(
-                            p.arm_d_mount_z,
-                            -t58,
+                            p.arm_d_mount_x,
+                            -t258,
                             mul_add(
-                                -p.arm_d_mount_z,
-                                t176,
+                                p.arm_d_mount_z,
+                                -t58,
                                 mul_add(
-                                    -p.arm_d_j_origin_z,
-                                    t176,
-                                    mul_add(s_arm_d_j, t178, -c_arm_d_j * t179),
+                                    p.arm_d_j_origin_z,
+                                    -t251,
+                                    mul_add(c_arm_d_j, -t153, s_arm_d_j * t155),
                                 ),
                             ),
                         ),
@@ -1685,146 +1645,146 @@ pub fn centroidal_angular_momentum(
                     -t49,
                     mul_add(
                         p.arm_c_mount_x,
-                        -t310,
+                        -t270,
                         mul_add(
                             p.arm_c_mount_z,
                             -t46,
                             mul_add(
                                 p.arm_c_j_origin_z,
                                 -t49,
-                                mul_add(s_arm_c_j, -t174, -c_arm_c_j * t173),
+                                mul_add(c_arm_c_j, -t146, -s_arm_c_j * t145),
                             ),
                         ),
                     ),
                 ))
             + mul_add(
                 p.arm_b_mount_z,
-                -t314,
+                -t275,
                 mul_add(
                     p.arm_b_mount_x,
-                    -t320,
+                    -t282,
                     mul_add(
                         p.arm_b_mount_z,
                         -t32,
                         mul_add(
                             p.arm_b_j_origin_z,
-                            -t314,
-                            mul_add(s_arm_b_j, -t316, c_arm_b_j * t318),
+                            -t275,
+                            mul_add(s_arm_b_j, -t278, c_arm_b_j * t280),
                         ),
                     ),
                 ),
             ))
         + mul_add(
-            p.arm_a_mount_x,
-            -t331,
+            p.arm_a_mount_z,
+            -t287,
             mul_add(
-                p.arm_a_mount_z,
-                -t19,
+                p.arm_a_mount_x,
+                -t294,
                 mul_add(
-                    -p.arm_a_mount_z,
-                    t165,
-                    mul_add(-p.arm_a_j_origin_z, t165, mul_add(s_arm_a_j, t167, -c_arm_a_j * t168)),
+                    p.arm_a_mount_z,
+                    -t19,
+                    mul_add(p.arm_a_j_origin_z, -t287, mul_add(c_arm_a_j, -t132, s_arm_a_j * t134)),
                 ),
             ),
         );
-    let t338 = ((((((((p.platform_inertia_yy
+    let t302 = ((((((((p.platform_inertia_yy
                                         + (mul_add(
                                                 2.0,
-                                                -t197,
+                                                -t201,
                                                 mul_add(
                                                     p.arm_i_mount_y,
                                                     -t124,
-                                                    mul_add(s_arm_i_j, -t247, c_arm_i_j * t245)
-                                                        + t248,
+                                                    mul_add(s_arm_i_j, -t197, c_arm_i_j * t195)
+                                                        + t198,
                                                 ),
                                             )
-                                                + t252))
+                                                + t203))
                                     + (mul_add(
                                             2.0,
-                                            -t261,
-                                            mul_add(p.arm_h_mount_y, -t110, t236 + t258),
+                                            -t213,
+                                            mul_add(p.arm_h_mount_y, -t110, t182 + t210),
                                         )
-                                            + t263))
+                                            + t215))
                                 + (mul_add(
                                         2.0,
-                                        -t271,
+                                        -t225,
                                         mul_add(
                                             p.arm_g_mount_y,
                                             -t97,
                                             mul_add(
                                                 c_arm_g_j,
-                                                mul_add(c_arm_g_j, t231, -t265),
-                                                s_arm_g_j * mul_add(s_arm_g_j, t229, -t267),
+                                                mul_add(c_arm_g_j, t175, -t218),
+                                                s_arm_g_j * mul_add(s_arm_g_j, t172, -t220),
                                             )
-                                                + t269,
+                                                + t222,
                                         ),
                                     )
-                                        + t273))
+                                        + t227))
                             + (mul_add(
                                     2.0,
-                                    -t186,
+                                    -t237,
                                     mul_add(
                                         p.arm_f_mount_y,
                                         -t85,
-                                        mul_add(s_arm_f_j, -t278, c_arm_f_j * t276) + t279,
+                                        mul_add(s_arm_f_j, -t233, c_arm_f_j * t231) + t234,
                                     ),
                                 )
-                                    + t283))
-                        + (mul_add(2.0, -t291, mul_add(p.arm_e_mount_y, -t71, t221 + t289)) + t293))
+                                    + t239))
+                        + (mul_add(2.0, -t248, mul_add(p.arm_e_mount_y, -t71, t161 + t246)) + t250))
                     + (mul_add(
                             2.0,
-                            -t301,
+                            -t260,
                             mul_add(
                                 p.arm_d_mount_y,
                                 -t59,
                                 mul_add(
                                     c_arm_d_j,
-                                    mul_add(c_arm_d_j, t216, -t295),
-                                    s_arm_d_j * mul_add(s_arm_d_j, t214, -t297),
+                                    mul_add(c_arm_d_j, t154, -t253),
+                                    s_arm_d_j * mul_add(s_arm_d_j, t151, -t255),
                                 )
-                                    + t299,
+                                    + t257,
                             ),
                         )
-                            + t303))
+                            + t262))
                 + (mul_add(
                         2.0,
-                        -t175,
+                        -t272,
                         mul_add(
                             p.arm_c_mount_y,
                             -t47,
-                            mul_add(s_arm_c_j, -t308, c_arm_c_j * t306) + t309,
+                            mul_add(s_arm_c_j, -t268, c_arm_c_j * t266) + t269,
                         ),
                     )
-                        + t313))
-            + (mul_add(2.0, -t322, mul_add(p.arm_b_mount_y, -t33, t206 + t319)) + t324))
+                        + t274))
+            + (mul_add(2.0, -t284, mul_add(p.arm_b_mount_y, -t33, t140 + t281)) + t286))
         + (mul_add(
                 2.0,
-                -t332,
+                -t296,
                 mul_add(
                     p.arm_a_mount_y,
                     -t20,
                     mul_add(
                         c_arm_a_j,
-                        mul_add(c_arm_a_j, t201, -t326),
-                        s_arm_a_j * mul_add(s_arm_a_j, t199, -t328),
+                        mul_add(c_arm_a_j, t133, -t289),
+                        s_arm_a_j * mul_add(s_arm_a_j, t130, -t291),
                     )
-                        + t330,
+                        + t293,
                 ),
             )
-                + t334);
-    let t339 = (((((((mul_add(
+                + t298);
+    let t303 = (((((((mul_add(
                                     p.arm_i_mount_z,
-                                    -t194,
+                                    -t192,
                                     mul_add(
                                         p.arm_i_mount_y,
-                                        -t249,
+                                        -t199,
                                         mul_add(
                                             p.arm_i_mount_z,
                                             -t124,
                                             mul_add(
                                                 p.arm_i_j_origin_z,
-                                                -t194,
-                                                mul_add(c_arm_i_j, t247, s_arm_i_j * t245),
+                                                -t192,
+                                                mul_add(c_arm_i_j, t197, s_arm_i_j * t195),
                                             ),
                                         ),
                                     ),
@@ -1834,48 +1794,48 @@ pub fn centroidal_angular_momentum(
                                         -t113,
                                         mul_add(
                                             p.arm_h_mount_y,
-                                            -t259,
+                                            -t211,
                                             mul_add(
                                                 p.arm_h_mount_z,
                                                 -t110,
                                                 mul_add(
                                                     p.arm_h_j_origin_z,
                                                     -t113,
-                                                    mul_add(s_arm_h_j, t193, -c_arm_h_j * t192),
+                                                    mul_add(c_arm_h_j, -t183, s_arm_h_j * t180),
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_z,
-                                    -t264,
+                                    -t217,
                                     mul_add(
                                         p.arm_g_mount_y,
-                                        -t270,
+                                        -t223,
                                         mul_add(
                                             p.arm_g_mount_z,
                                             -t97,
                                             mul_add(
                                                 p.arm_g_j_origin_z,
-                                                -t264,
-                                                mul_add(s_arm_g_j, -t190, -c_arm_g_j * t189),
+                                                -t217,
+                                                mul_add(c_arm_g_j, -t176, -s_arm_g_j * t174),
                                             ),
                                         ),
                                     ),
                                 ))
                             + mul_add(
                                 p.arm_f_mount_z,
-                                -t183,
+                                -t228,
                                 mul_add(
                                     p.arm_f_mount_y,
-                                    -t280,
+                                    -t235,
                                     mul_add(
                                         p.arm_f_mount_z,
                                         -t85,
                                         mul_add(
                                             p.arm_f_j_origin_z,
-                                            -t183,
-                                            mul_add(c_arm_f_j, t278, s_arm_f_j * t276),
+                                            -t228,
+                                            mul_add(c_arm_f_j, t233, s_arm_f_j * t231),
                                         ),
                                     ),
                                 ),
@@ -1885,48 +1845,48 @@ pub fn centroidal_angular_momentum(
                             -t74,
                             mul_add(
                                 p.arm_e_mount_y,
-                                -t290,
+                                -t247,
                                 mul_add(
                                     p.arm_e_mount_z,
                                     -t71,
                                     mul_add(
                                         p.arm_e_j_origin_z,
                                         -t74,
-                                        mul_add(s_arm_e_j, t182, -c_arm_e_j * t181),
+                                        mul_add(c_arm_e_j, -t162, s_arm_e_j * t159),
                                     ),
                                 ),
                             ),
                         ))
                     + mul_add(
                         p.arm_d_mount_z,
-                        -t294,
+                        -t252,
                         mul_add(
                             p.arm_d_mount_y,
-                            -t300,
+                            -t258,
                             mul_add(
                                 p.arm_d_mount_z,
                                 -t59,
                                 mul_add(
                                     p.arm_d_j_origin_z,
-                                    -t294,
-                                    mul_add(s_arm_d_j, -t179, -c_arm_d_j * t178),
+                                    -t252,
+                                    mul_add(c_arm_d_j, -t155, -s_arm_d_j * t153),
                                 ),
                             ),
                         ),
                     ))
                 + mul_add(
                     p.arm_c_mount_z,
-                    -t172,
+                    -t263,
                     mul_add(
                         p.arm_c_mount_y,
-                        -t310,
+                        -t270,
                         mul_add(
                             p.arm_c_mount_z,
                             -t47,
                             mul_add(
                                 p.arm_c_j_origin_z,
-                                -t172,
-                                mul_add(c_arm_c_j, t308, s_arm_c_j * t306),
+                                -t263,
+                                mul_add(c_arm_c_j, t268, s_arm_c_j * t266),
                             ),
                         ),
                     ),
@@ -1936,211 +1896,247 @@ pub fn centroidal_angular_momentum(
                 -t36,
                 mul_add(
                     p.arm_b_mount_y,
-                    -t320,
+                    -t282,
                     mul_add(
                         p.arm_b_mount_z,
                         -t33,
                         mul_add(
                             p.arm_b_j_origin_z,
                             -t36,
-                            mul_add(s_arm_b_j, t171, -c_arm_b_j * t170),
+                            mul_add(c_arm_b_j, -t141, s_arm_b_j * t138),
                         ),
                     ),
                 ),
             ))
         + mul_add(
             p.arm_a_mount_z,
-            -t325,
+            -t288,
             mul_add(
                 p.arm_a_mount_y,
-                -t331,
+                -t294,
                 mul_add(
                     p.arm_a_mount_z,
                     -t20,
                     mul_add(
                         p.arm_a_j_origin_z,
-                        -t325,
-                        mul_add(s_arm_a_j, -t168, -c_arm_a_j * t167),
+                        -t288,
+                        mul_add(c_arm_a_j, -t134, -s_arm_a_j * t132),
                     ),
                 ),
             ),
         );
-    let t340 = ((((((((p.platform_inertia_zz
+    let t304 = ((((((((p.platform_inertia_zz
                                         + (mul_add(
                                                 2.0,
-                                                -t251,
+                                                -t202,
                                                 mul_add(
                                                     p.arm_i_j_mass,
                                                     -t115,
                                                     mul_add(
                                                         c_arm_i_j,
-                                                        mul_add(c_arm_i_j, t242, -t244),
-                                                        s_arm_i_j * mul_add(s_arm_i_j, t240, -t246),
+                                                        mul_add(c_arm_i_j, t191, -t194),
+                                                        s_arm_i_j * mul_add(s_arm_i_j, t189, -t196),
                                                     ),
                                                 ),
                                             )
-                                                + t252))
+                                                + t203))
                                     + (mul_add(
                                             2.0,
-                                            -t262,
+                                            -t214,
                                             mul_add(
                                                 p.arm_h_j_mass,
                                                 -t102,
                                                 mul_add(
                                                     s_arm_h_j,
-                                                    -mul_add(s_arm_h_j, -t234, -t256),
-                                                    c_arm_h_j * mul_add(c_arm_h_j, t237, t254),
+                                                    -mul_add(s_arm_h_j, -t179, -t208),
+                                                    c_arm_h_j * mul_add(c_arm_h_j, t184, t206),
                                                 ),
                                             ),
                                         )
-                                            + t263))
-                                + (mul_add(2.0, -t272, mul_add(p.arm_g_j_mass, -t90, t232)) + t273))
+                                            + t215))
+                                + (mul_add(2.0, -t226, mul_add(p.arm_g_j_mass, -t90, t177)) + t227))
                             + (mul_add(
                                     2.0,
-                                    -t282,
+                                    -t238,
                                     mul_add(
                                         p.arm_f_j_mass,
                                         -t76,
                                         mul_add(
                                             c_arm_f_j,
-                                            mul_add(c_arm_f_j, t227, -t275),
-                                            s_arm_f_j * mul_add(s_arm_f_j, t225, -t277),
+                                            mul_add(c_arm_f_j, t170, -t230),
+                                            s_arm_f_j * mul_add(s_arm_f_j, t168, -t232),
                                         ),
                                     ),
                                 )
-                                    + t283))
+                                    + t239))
                         + (mul_add(
                                 2.0,
-                                -t292,
+                                -t249,
                                 mul_add(
                                     p.arm_e_j_mass,
                                     -t64,
                                     mul_add(
                                         s_arm_e_j,
-                                        -mul_add(s_arm_e_j, -t219, -t287),
-                                        c_arm_e_j * mul_add(c_arm_e_j, t222, t285),
+                                        -mul_add(s_arm_e_j, -t158, -t244),
+                                        c_arm_e_j * mul_add(c_arm_e_j, t163, t242),
                                     ),
                                 ),
                             )
-                                + t293))
-                    + (mul_add(2.0, -t302, mul_add(p.arm_d_j_mass, -t52, t217)) + t303))
+                                + t250))
+                    + (mul_add(2.0, -t261, mul_add(p.arm_d_j_mass, -t52, t156)) + t262))
                 + (mul_add(
                         2.0,
-                        -t312,
+                        -t273,
                         mul_add(
                             p.arm_c_j_mass,
                             -t38,
                             mul_add(
                                 c_arm_c_j,
-                                mul_add(c_arm_c_j, t212, -t305),
-                                s_arm_c_j * mul_add(s_arm_c_j, t210, -t307),
+                                mul_add(c_arm_c_j, t149, -t265),
+                                s_arm_c_j * mul_add(s_arm_c_j, t147, -t267),
                             ),
                         ),
                     )
-                        + t313))
+                        + t274))
             + (mul_add(
                     2.0,
-                    -t323,
+                    -t285,
                     mul_add(
                         p.arm_b_j_mass,
                         -t25,
                         mul_add(
                             s_arm_b_j,
-                            -mul_add(s_arm_b_j, -t204, -t317),
-                            c_arm_b_j * mul_add(c_arm_b_j, t207, t315),
+                            -mul_add(s_arm_b_j, -t137, -t279),
+                            c_arm_b_j * mul_add(c_arm_b_j, t142, t277),
                         ),
                     ),
                 )
-                    + t324))
-        + (mul_add(2.0, -t333, mul_add(p.arm_a_j_mass, -t13, t202)) + t334);
-    let t341 = ((((((((t126 + t123) + (t109 + t253)) + (t96 + t187)) + (t87 + t84)) + t284)
-                    + (t58 + t176))
+                    + t286))
+        + (mul_add(2.0, -t297, mul_add(p.arm_a_j_mass, -t13, t135)) + t298);
+    let t305 = ((((((((t126 + t123) + (t204 + t109)) + (t216 + t96)) + (t87 + t84)) + t240)
+                    + (t251 + t58))
                 + (t49 + t46))
-            + (t32 + t314))
-        + (t19 + t165);
-    let t342 = ((((((((t124 + t194) + (t113 + t110)) + (t97 + t264)) + (t85 + t183)) + (t74 + t71))
-                    + (t59 + t294))
-                + (t47 + t172))
+            + (t275 + t32))
+        + (t287 + t19);
+    let t306 = ((((((((t192 + t124) + (t113 + t110)) + (t217 + t97)) + (t228 + t85)) + (t74 + t71))
+                    + (t252 + t59))
+                + (t263 + t47))
             + (t36 + t33))
-        + (t20 + t325);
-    let t343 = (((((((mul_add(p.arm_i_mount_z, p.arm_i_j_mass, t249)
-                                    + mul_add(p.arm_h_mount_z, p.arm_h_j_mass, t259))
-                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t270))
-                            + mul_add(p.arm_f_mount_z, p.arm_f_j_mass, t280))
-                        + mul_add(p.arm_e_mount_z, p.arm_e_j_mass, t290))
-                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t300))
-                + mul_add(p.arm_c_mount_z, p.arm_c_j_mass, t310))
-            + mul_add(p.arm_b_mount_z, p.arm_b_j_mass, t320))
-        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t331);
-    let t344 = mul_add(s_ang_c, t343, c_ang_c * t341);
-    let t345 = mul_add(s_ang_c, -t341, c_ang_c * t343);
-    let t346 = s_ang_c * t337;
-    let t347 = mul_add(c_ang_c, t335, t346);
-    let t348 = mul_add(s_ang_c, t339, c_ang_c * t336);
-    let t349 = c_ang_c * t337;
-    let t350 = mul_add(s_ang_c, t340, t349);
-    let t351 = mul_add(s_ang_c, -t336, c_ang_c * t339);
-    let t352 = mul_add(s_ang_c, t350, c_ang_c * t347);
-    let t353 = mul_add(s_ang_c, -t347, c_ang_c * t350);
-    let t354 = mul_add(
+        + (t288 + t20);
+    let t307 = (((((((mul_add(p.arm_i_mount_z, p.arm_i_j_mass, t199)
+                                    + mul_add(p.arm_h_mount_z, p.arm_h_j_mass, t211))
+                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t223))
+                            + mul_add(p.arm_f_mount_z, p.arm_f_j_mass, t235))
+                        + mul_add(p.arm_e_mount_z, p.arm_e_j_mass, t247))
+                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t258))
+                + mul_add(p.arm_c_mount_z, p.arm_c_j_mass, t270))
+            + mul_add(p.arm_b_mount_z, p.arm_b_j_mass, t282))
+        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t294);
+    let t308 = mul_add(s_ang_c, t307, c_ang_c * t305);
+    let t309 = mul_add(s_ang_c, -t305, c_ang_c * t307);
+    let t310 = s_ang_c * t301;
+    let t311 = mul_add(c_ang_c, t299, t310);
+    let t312 = mul_add(s_ang_c, t303, c_ang_c * t300);
+    let t313 = c_ang_c * t301;
+    let t314 = mul_add(s_ang_c, t304, t313);
+    let t315 = mul_add(s_ang_c, -t300, c_ang_c * t303);
+    let t316 = mul_add(s_ang_c, t314, c_ang_c * t311);
+    let t317 = mul_add(s_ang_c, -t311, c_ang_c * t314);
+    let t318 = mul_add(
         s_ang_c,
-        -mul_add(s_ang_c, -t335, t349),
-        c_ang_c * mul_add(c_ang_c, t340, -t346),
+        -mul_add(s_ang_c, -t299, t313),
+        c_ang_c * mul_add(c_ang_c, t304, -t310),
     );
-    let t355 = mul_add(s_ang_b, -t345, c_ang_b * t342);
-    let t356 = s_ang_b * t342;
-    let t357 = mul_add(c_ang_b, t345, t356);
-    let t358 = c_ang_a * t357;
-    let t359 = s_ang_a * t357;
-    let t360 = s_ang_b * t351;
-    let t361 = c_ang_b * t351;
-    let t362 = mul_add(c_ang_b, t353, s_ang_b * t348);
-    let t363 = s_ang_b * t338;
-    let t364 = mul_add(
+    let t319 = mul_add(s_ang_b, -t309, c_ang_b * t306);
+    let t320 = s_ang_b * t306;
+    let t321 = mul_add(c_ang_b, t309, t320);
+    let t322 = c_ang_a * t321;
+    let t323 = s_ang_a * t321;
+    let t324 = s_ang_b * t315;
+    let t325 = c_ang_b * t315;
+    let t326 = mul_add(c_ang_b, t317, s_ang_b * t312);
+    let t327 = s_ang_b * t302;
+    let t328 = mul_add(
         c_ang_b,
-        mul_add(s_ang_b, -t354, t361),
-        s_ang_b * mul_add(c_ang_b, t338, -t360),
+        mul_add(s_ang_b, -t318, t325),
+        s_ang_b * mul_add(c_ang_b, t302, -t324),
     );
-    let t365 = c_ang_a * t344;
-    let t366 = mul_add(s_ang_a, -t355, t365);
-    let t367 = s_ang_a * t344;
-    let t368 = mul_add(c_ang_a, t355, t367);
-    let t369 = mul_add(p.arm_a_mount_y, -t3, mul_add(t10, p.arm_a_mount_z, t9 * p.arm_a_mount_x));
-    let t370 = mul_add(t12, p.arm_a_mount_z, mul_add(p.arm_a_mount_y, t2, t11 * p.arm_a_mount_x));
-    let t371 = mul_add(t10, p.arm_a_j_origin_z, px + t369);
-    let t372 = mul_add(t12, p.arm_a_j_origin_z, py + t370);
-    let t373 = mul_add(p.arm_b_mount_y, -t3, mul_add(t10, p.arm_b_mount_z, t9 * p.arm_b_mount_x));
-    let t374 = mul_add(t12, p.arm_b_mount_z, mul_add(p.arm_b_mount_y, t2, t11 * p.arm_b_mount_x));
-    let t375 = mul_add(t10, p.arm_b_j_origin_z, px + t373);
-    let t376 = mul_add(t12, p.arm_b_j_origin_z, py + t374);
-    let t377 = mul_add(p.arm_c_mount_y, -t3, mul_add(t10, p.arm_c_mount_z, t9 * p.arm_c_mount_x));
-    let t378 = mul_add(t12, p.arm_c_mount_z, mul_add(p.arm_c_mount_y, t2, t11 * p.arm_c_mount_x));
-    let t379 = mul_add(t10, p.arm_c_j_origin_z, px + t377);
-    let t380 = mul_add(t12, p.arm_c_j_origin_z, py + t378);
-    let t381 = mul_add(p.arm_d_mount_y, -t3, mul_add(t10, p.arm_d_mount_z, t9 * p.arm_d_mount_x));
-    let t382 = mul_add(t12, p.arm_d_mount_z, mul_add(p.arm_d_mount_y, t2, t11 * p.arm_d_mount_x));
-    let t383 = mul_add(t10, p.arm_d_j_origin_z, px + t381);
-    let t384 = mul_add(t12, p.arm_d_j_origin_z, py + t382);
-    let t385 = mul_add(p.arm_e_mount_y, -t3, t10 * p.arm_e_mount_z);
-    let t386 = mul_add(t12, p.arm_e_mount_z, p.arm_e_mount_y * t2);
-    let t387 = mul_add(t10, p.arm_e_j_origin_z, px + t385);
-    let t388 = mul_add(t12, p.arm_e_j_origin_z, py + t386);
-    let t389 = mul_add(p.arm_f_mount_y, -t3, mul_add(t10, p.arm_f_mount_z, t9 * p.arm_f_mount_x));
-    let t390 = mul_add(t12, p.arm_f_mount_z, mul_add(p.arm_f_mount_y, t2, t11 * p.arm_f_mount_x));
-    let t391 = mul_add(t10, p.arm_f_j_origin_z, px + t389);
-    let t392 = mul_add(t12, p.arm_f_j_origin_z, py + t390);
-    let t393 = mul_add(p.arm_g_mount_y, -t3, mul_add(t10, p.arm_g_mount_z, t9 * p.arm_g_mount_x));
-    let t394 = mul_add(t12, p.arm_g_mount_z, mul_add(p.arm_g_mount_y, t2, t11 * p.arm_g_mount_x));
-    let t395 = mul_add(t10, p.arm_g_j_origin_z, px + t393);
-    let t396 = mul_add(t12, p.arm_g_j_origin_z, py + t394);
-    let t397 = mul_add(p.arm_h_mount_y, -t3, mul_add(t10, p.arm_h_mount_z, t9 * p.arm_h_mount_x));
-    let t398 = mul_add(t12, p.arm_h_mount_z, mul_add(p.arm_h_mount_y, t2, t11 * p.arm_h_mount_x));
-    let t399 = mul_add(t10, p.arm_h_j_origin_z, px + t397);
-    let t400 = mul_add(t12, p.arm_h_j_origin_z, py + t398);
-    let t401 = mul_add(p.arm_i_mount_y, -t3, mul_add(t10, p.arm_i_mount_z, t9 * p.arm_i_mount_x));
-    let t402 = mul_add(t12, p.arm_i_mount_z, mul_add(p.arm_i_mount_y, t2, t11 * p.arm_i_mount_x));
-    let t403 = mul_add(t10, p.arm_i_j_origin_z, px + t401);
-    let t404 = mul_add(t12, p.arm_i_j_origin_z, py + t402);
+    let t329 = c_ang_a * t308;
+    let t330 = mul_add(s_ang_a, -t319, t329);
+    let t331 = s_ang_a * t308;
+    let t332 = mul_add(c_ang_a, t319, t331);
+    let t333 = mul_add(p.arm_a_mount_y, -t3, mul_add(t10, p.arm_a_mount_z, t9 * p.arm_a_mount_x));
+    let t334 = mul_add(t12, p.arm_a_mount_z, mul_add(p.arm_a_mount_y, t2, t11 * p.arm_a_mount_x));
+    let t335 = mul_add(s_arm_a_j, -t3, t9 * c_arm_a_j);
+    let t336 = mul_add(c_arm_a_j, -t3, -t9 * s_arm_a_j);
+    let t337 = mul_add(s_arm_a_j, t2, t11 * c_arm_a_j);
+    let t338 = mul_add(t11, -s_arm_a_j, c_arm_a_j * t2);
+    let t339 = mul_add(t10, p.arm_a_j_origin_z, px + t333);
+    let t340 = mul_add(t12, p.arm_a_j_origin_z, py + t334);
+    let t341 = mul_add(p.arm_b_mount_y, -t3, mul_add(t10, p.arm_b_mount_z, t9 * p.arm_b_mount_x));
+    let t342 = mul_add(t12, p.arm_b_mount_z, mul_add(p.arm_b_mount_y, t2, t11 * p.arm_b_mount_x));
+    let t343 = mul_add(t10, -s_arm_b_j, t9 * c_arm_b_j);
+    let t344 = mul_add(t10, c_arm_b_j, t9 * s_arm_b_j);
+    let t345 = mul_add(t12, -s_arm_b_j, t11 * c_arm_b_j);
+    let t346 = mul_add(t12, c_arm_b_j, t11 * s_arm_b_j);
+    let t347 = mul_add(t10, p.arm_b_j_origin_z, px + t341);
+    let t348 = mul_add(t12, p.arm_b_j_origin_z, py + t342);
+    let t349 = mul_add(p.arm_c_mount_y, -t3, mul_add(t10, p.arm_c_mount_z, t9 * p.arm_c_mount_x));
+    let t350 = mul_add(t12, p.arm_c_mount_z, mul_add(p.arm_c_mount_y, t2, t11 * p.arm_c_mount_x));
+    let t351 = mul_add(c_arm_c_j, -t3, t10 * s_arm_c_j);
+    let t352 = mul_add(t10, c_arm_c_j, s_arm_c_j * t3);
+    let t353 = mul_add(t12, s_arm_c_j, c_arm_c_j * t2);
+    let t354 = mul_add(s_arm_c_j, -t2, t12 * c_arm_c_j);
+    let t355 = mul_add(t10, p.arm_c_j_origin_z, px + t349);
+    let t356 = mul_add(t12, p.arm_c_j_origin_z, py + t350);
+    let t357 = mul_add(p.arm_d_mount_y, -t3, mul_add(t10, p.arm_d_mount_z, t9 * p.arm_d_mount_x));
+    let t358 = mul_add(t12, p.arm_d_mount_z, mul_add(p.arm_d_mount_y, t2, t11 * p.arm_d_mount_x));
+    let t359 = mul_add(s_arm_d_j, -t3, t9 * c_arm_d_j);
+    let t360 = mul_add(c_arm_d_j, -t3, -t9 * s_arm_d_j);
+    let t361 = mul_add(s_arm_d_j, t2, t11 * c_arm_d_j);
+    let t362 = mul_add(t11, -s_arm_d_j, c_arm_d_j * t2);
+    let t363 = mul_add(t10, p.arm_d_j_origin_z, px + t357);
+    let t364 = mul_add(t12, p.arm_d_j_origin_z, py + t358);
+    let t365 = mul_add(p.arm_e_mount_y, -t3, t10 * p.arm_e_mount_z);
+    let t366 = mul_add(t12, p.arm_e_mount_z, p.arm_e_mount_y * t2);
+    let t367 = mul_add(t10, -s_arm_e_j, t9 * c_arm_e_j);
+    let t368 = mul_add(t10, c_arm_e_j, t9 * s_arm_e_j);
+    let t369 = mul_add(t12, -s_arm_e_j, t11 * c_arm_e_j);
+    let t370 = mul_add(t12, c_arm_e_j, t11 * s_arm_e_j);
+    let t371 = mul_add(t10, p.arm_e_j_origin_z, px + t365);
+    let t372 = mul_add(t12, p.arm_e_j_origin_z, py + t366);
+    let t373 = mul_add(p.arm_f_mount_y, -t3, mul_add(t10, p.arm_f_mount_z, t9 * p.arm_f_mount_x));
+    let t374 = mul_add(t12, p.arm_f_mount_z, mul_add(p.arm_f_mount_y, t2, t11 * p.arm_f_mount_x));
+    let t375 = mul_add(c_arm_f_j, -t3, t10 * s_arm_f_j);
+    let t376 = mul_add(t10, c_arm_f_j, s_arm_f_j * t3);
+    let t377 = mul_add(t12, s_arm_f_j, c_arm_f_j * t2);
+    let t378 = mul_add(s_arm_f_j, -t2, t12 * c_arm_f_j);
+    let t379 = mul_add(t10, p.arm_f_j_origin_z, px + t373);
+    let t380 = mul_add(t12, p.arm_f_j_origin_z, py + t374);
+    let t381 = mul_add(p.arm_g_mount_y, -t3, mul_add(t10, p.arm_g_mount_z, t9 * p.arm_g_mount_x));
+    let t382 = mul_add(t12, p.arm_g_mount_z, mul_add(p.arm_g_mount_y, t2, t11 * p.arm_g_mount_x));
+    let t383 = mul_add(s_arm_g_j, -t3, t9 * c_arm_g_j);
+    let t384 = mul_add(c_arm_g_j, -t3, -t9 * s_arm_g_j);
+    let t385 = mul_add(s_arm_g_j, t2, t11 * c_arm_g_j);
+    let t386 = mul_add(t11, -s_arm_g_j, c_arm_g_j * t2);
+    let t387 = mul_add(t10, p.arm_g_j_origin_z, px + t381);
+    let t388 = mul_add(t12, p.arm_g_j_origin_z, py + t382);
+    let t389 = mul_add(p.arm_h_mount_y, -t3, mul_add(t10, p.arm_h_mount_z, t9 * p.arm_h_mount_x));
+    let t390 = mul_add(t12, p.arm_h_mount_z, mul_add(p.arm_h_mount_y, t2, t11 * p.arm_h_mount_x));
+    let t391 = mul_add(t10, -s_arm_h_j, t9 * c_arm_h_j);
+    let t392 = mul_add(t10, c_arm_h_j, t9 * s_arm_h_j);
+    let t393 = mul_add(t12, -s_arm_h_j, t11 * c_arm_h_j);
+    let t394 = mul_add(t12, c_arm_h_j, t11 * s_arm_h_j);
+    let t395 = mul_add(t10, p.arm_h_j_origin_z, px + t389);
+    let t396 = mul_add(t12, p.arm_h_j_origin_z, py + t390);
+    let t397 = mul_add(p.arm_i_mount_y, -t3, mul_add(t10, p.arm_i_mount_z, t9 * p.arm_i_mount_x));
+    let t398 = mul_add(t12, p.arm_i_mount_z, mul_add(p.arm_i_mount_y, t2, t11 * p.arm_i_mount_x));
+    let t399 = mul_add(c_arm_i_j, -t3, t10 * s_arm_i_j);
+    let t400 = mul_add(t10, c_arm_i_j, s_arm_i_j * t3);
+    let t401 = mul_add(t12, s_arm_i_j, c_arm_i_j * t2);
+    let t402 = mul_add(s_arm_i_j, -t2, t12 * c_arm_i_j);
+    let t403 = mul_add(t10, p.arm_i_j_origin_z, px + t397);
+    let t404 = mul_add(t12, p.arm_i_j_origin_z, py + t398);
     let t405 = ang_c_dot * t2;
     let t406 = ang_c_dot * t3;
     let t407 = mul_add(t406, t1, t405 * t0);
@@ -2157,9 +2153,9 @@ pub fn centroidal_angular_momentum(
     let t418 = t12 * t417;
     let t419 = mul_add(ang_a_dot, t0, mul_add(ang_a_dot, -t406, -t4 * t6));
     let t420 = t10 * t419;
-    let t421 = mul_add(t370, -t414, t14 * t412);
-    let t422 = mul_add(t14, -t410, t369 * t414);
-    let t423 = mul_add(t369, -t412, t370 * t410);
+    let t421 = mul_add(t334, -t414, t14 * t412);
+    let t422 = mul_add(t14, -t410, t333 * t414);
+    let t423 = mul_add(t333, -t412, t334 * t410);
     let t424 = mul_add(p.arm_a_j_origin_z, -t416, t17 * t412);
     let t425 = mul_add(t17, -t410, p.arm_a_j_origin_z * t415);
     let t426 = mul_add(p.arm_a_j_origin_z, -t413, p.arm_a_j_origin_z * t411);
@@ -2170,9 +2166,9 @@ pub fn centroidal_angular_momentum(
     let t431 = t417 + mul_add(arm_a_j_dot, -t416, t412 * t427);
     let t432 = t419 + mul_add(t410, -t427, arm_a_j_dot * t415);
     let t433 = t407 + mul_add(arm_a_j_dot, -t413, arm_a_j_dot * t411);
-    let t434 = mul_add(t374, -t414, t26 * t412);
-    let t435 = mul_add(t26, -t410, t373 * t414);
-    let t436 = mul_add(t373, -t412, t374 * t410);
+    let t434 = mul_add(t342, -t414, t26 * t412);
+    let t435 = mul_add(t26, -t410, t341 * t414);
+    let t436 = mul_add(t341, -t412, t342 * t410);
     let t437 = mul_add(p.arm_b_j_origin_z, -t416, t30 * t412);
     let t438 = mul_add(t30, -t410, p.arm_b_j_origin_z * t415);
     let t439 = mul_add(p.arm_b_j_origin_z, -t413, p.arm_b_j_origin_z * t411);
@@ -2184,9 +2180,9 @@ pub fn centroidal_angular_momentum(
     let t445 = t417 + mul_add(t414, -t440, t412 * t27);
     let t446 = t419 + mul_add(t414, -t441, -t410 * t27);
     let t447 = t407 + mul_add(t412, t441, t410 * t440);
-    let t448 = mul_add(t378, -t414, t39 * t412);
-    let t449 = mul_add(t39, -t410, t377 * t414);
-    let t450 = mul_add(t377, -t412, t378 * t410);
+    let t448 = mul_add(t350, -t414, t39 * t412);
+    let t449 = mul_add(t39, -t410, t349 * t414);
+    let t450 = mul_add(t349, -t412, t350 * t410);
     let t451 = mul_add(p.arm_c_j_origin_z, -t416, t44 * t412);
     let t452 = mul_add(t44, -t410, p.arm_c_j_origin_z * t415);
     let t453 = mul_add(p.arm_c_j_origin_z, -t413, p.arm_c_j_origin_z * t411);
@@ -2197,9 +2193,9 @@ pub fn centroidal_angular_momentum(
     let t458 = t417 + mul_add(t412, -t454, -t414 * t41);
     let t459 = t419 + mul_add(t410, t454, t414 * t40);
     let t460 = t407 + mul_add(t412, -t40, t410 * t41);
-    let t461 = mul_add(t382, -t414, t53 * t412);
-    let t462 = mul_add(t53, -t410, t381 * t414);
-    let t463 = mul_add(t381, -t412, t382 * t410);
+    let t461 = mul_add(t358, -t414, t53 * t412);
+    let t462 = mul_add(t53, -t410, t357 * t414);
+    let t463 = mul_add(t357, -t412, t358 * t410);
     let t464 = mul_add(p.arm_d_j_origin_z, -t416, t56 * t412);
     let t465 = mul_add(t56, -t410, p.arm_d_j_origin_z * t415);
     let t466 = mul_add(p.arm_d_j_origin_z, -t413, p.arm_d_j_origin_z * t411);
@@ -2210,9 +2206,9 @@ pub fn centroidal_angular_momentum(
     let t471 = t417 + mul_add(arm_d_j_dot, -t416, t412 * t467);
     let t472 = t419 + mul_add(t410, -t467, arm_d_j_dot * t415);
     let t473 = t407 + mul_add(arm_d_j_dot, -t413, arm_d_j_dot * t411);
-    let t474 = mul_add(t386, -t414, t65 * t412);
-    let t475 = mul_add(t65, -t410, t385 * t414);
-    let t476 = mul_add(t385, -t412, t386 * t410);
+    let t474 = mul_add(t366, -t414, t65 * t412);
+    let t475 = mul_add(t65, -t410, t365 * t414);
+    let t476 = mul_add(t365, -t412, t366 * t410);
     let t477 = mul_add(p.arm_e_j_origin_z, -t416, t69 * t412);
     let t478 = mul_add(t69, -t410, p.arm_e_j_origin_z * t415);
     let t479 = mul_add(p.arm_e_j_origin_z, -t413, p.arm_e_j_origin_z * t411);
@@ -2224,9 +2220,9 @@ pub fn centroidal_angular_momentum(
     let t485 = t417 + mul_add(t414, -t480, t412 * t66);
     let t486 = t419 + mul_add(t414, -t481, -t410 * t66);
     let t487 = t407 + mul_add(t412, t481, t410 * t480);
-    let t488 = mul_add(t390, -t414, t77 * t412);
-    let t489 = mul_add(t77, -t410, t389 * t414);
-    let t490 = mul_add(t389, -t412, t390 * t410);
+    let t488 = mul_add(t374, -t414, t77 * t412);
+    let t489 = mul_add(t77, -t410, t373 * t414);
+    let t490 = mul_add(t373, -t412, t374 * t410);
     let t491 = mul_add(p.arm_f_j_origin_z, -t416, t82 * t412);
     let t492 = mul_add(t82, -t410, p.arm_f_j_origin_z * t415);
     let t493 = mul_add(p.arm_f_j_origin_z, -t413, p.arm_f_j_origin_z * t411);
@@ -2237,9 +2233,9 @@ pub fn centroidal_angular_momentum(
     let t498 = t417 + mul_add(t412, -t494, -t414 * t79);
     let t499 = t419 + mul_add(t410, t494, t414 * t78);
     let t500 = t407 + mul_add(t412, -t78, t410 * t79);
-    let t501 = mul_add(t394, -t414, t91 * t412);
-    let t502 = mul_add(t91, -t410, t393 * t414);
-    let t503 = mul_add(t393, -t412, t394 * t410);
+    let t501 = mul_add(t382, -t414, t91 * t412);
+    let t502 = mul_add(t91, -t410, t381 * t414);
+    let t503 = mul_add(t381, -t412, t382 * t410);
     let t504 = mul_add(p.arm_g_j_origin_z, -t416, t94 * t412);
     let t505 = mul_add(t94, -t410, p.arm_g_j_origin_z * t415);
     let t506 = mul_add(p.arm_g_j_origin_z, -t413, p.arm_g_j_origin_z * t411);
@@ -2250,9 +2246,9 @@ pub fn centroidal_angular_momentum(
     let t511 = t417 + mul_add(arm_g_j_dot, -t416, t412 * t507);
     let t512 = t419 + mul_add(t410, -t507, arm_g_j_dot * t415);
     let t513 = t407 + mul_add(arm_g_j_dot, -t413, arm_g_j_dot * t411);
-    let t514 = mul_add(t398, -t414, t103 * t412);
-    let t515 = mul_add(t103, -t410, t397 * t414);
-    let t516 = mul_add(t397, -t412, t398 * t410);
+    let t514 = mul_add(t390, -t414, t103 * t412);
+    let t515 = mul_add(t103, -t410, t389 * t414);
+    let t516 = mul_add(t389, -t412, t390 * t410);
     let t517 = mul_add(p.arm_h_j_origin_z, -t416, t107 * t412);
     let t518 = mul_add(t107, -t410, p.arm_h_j_origin_z * t415);
     let t519 = mul_add(p.arm_h_j_origin_z, -t413, p.arm_h_j_origin_z * t411);
@@ -2264,9 +2260,9 @@ pub fn centroidal_angular_momentum(
     let t525 = t417 + mul_add(t414, -t520, t412 * t104);
     let t526 = t419 + mul_add(t414, -t521, -t410 * t104);
     let t527 = t407 + mul_add(t412, t521, t410 * t520);
-    let t528 = mul_add(t402, -t414, t116 * t412);
-    let t529 = mul_add(t116, -t410, t401 * t414);
-    let t530 = mul_add(t401, -t412, t402 * t410);
+    let t528 = mul_add(t398, -t414, t116 * t412);
+    let t529 = mul_add(t116, -t410, t397 * t414);
+    let t530 = mul_add(t397, -t412, t398 * t410);
     let t531 = mul_add(p.arm_i_j_origin_z, -t416, t121 * t412);
     let t532 = mul_add(t121, -t410, p.arm_i_j_origin_z * t415);
     let t533 = mul_add(p.arm_i_j_origin_z, -t413, p.arm_i_j_origin_z * t411);
@@ -2280,216 +2276,216 @@ pub fn centroidal_angular_momentum(
     let t541 = mul_add(
         t10,
         p.arm_a_j_com_z,
-        mul_add(p.arm_a_j_com_y, t146, p.arm_a_j_com_x * t145),
+        mul_add(p.arm_a_j_com_y, t336, p.arm_a_j_com_x * t335),
     );
     let t542 = mul_add(
         t12,
         p.arm_a_j_com_z,
-        mul_add(p.arm_a_j_com_y, t164, p.arm_a_j_com_x * t163),
+        mul_add(p.arm_a_j_com_y, t338, p.arm_a_j_com_x * t337),
     );
     let t543 = mul_add(p.arm_a_j_com_z, t7, mul_add(t16, p.arm_a_j_com_y, t15 * p.arm_a_j_com_x));
-    let t544 = t371 + t541;
-    let t545 = t372 + t542;
+    let t544 = t339 + t541;
+    let t545 = t340 + t542;
     let t546 = t18 + t543;
     let t547 = mul_add(t430, -t542, t429 * t543);
     let t548 = mul_add(t428, -t543, t430 * t541);
     let t549 = mul_add(t429, -t541, t428 * t542);
-    let t550 = ((mul_add(t370, -t407, t14 * t419) + mul_add(t414, -t422, t412 * t423))
+    let t550 = ((mul_add(t334, -t407, t14 * t419) + mul_add(t414, -t422, t412 * t423))
             + (mul_add(p.arm_a_j_origin_z, -t409, t17 * t419) + mul_add(t414, -t425, t412 * t426)))
         + (mul_add(t433, -t542, t432 * t543) + mul_add(t430, -t548, t429 * t549));
-    let t551 = ((mul_add(t14, -t417, t369 * t407) + mul_add(t410, -t423, t414 * t421))
+    let t551 = ((mul_add(t14, -t417, t333 * t407) + mul_add(t410, -t423, t414 * t421))
             + (mul_add(t17, -t417, p.arm_a_j_origin_z * t408) + mul_add(t410, -t426, t414 * t424)))
         + (mul_add(t431, -t543, t433 * t541) + mul_add(t428, -t549, t430 * t547));
-    let t552 = ((mul_add(t369, -t419, t370 * t417) + mul_add(t412, -t421, t410 * t422))
+    let t552 = ((mul_add(t333, -t419, t334 * t417) + mul_add(t412, -t421, t410 * t422))
             + (mul_add(p.arm_a_j_origin_z, -t420, p.arm_a_j_origin_z * t418)
                     + mul_add(t412, -t424, t410 * t425)))
         + (mul_add(t432, -t541, t431 * t542) + mul_add(t429, -t547, t428 * t548));
     let t553 = mul_add(
         p.arm_b_j_com_y,
         -t3,
-        mul_add(p.arm_b_j_com_z, t139, p.arm_b_j_com_x * t140),
+        mul_add(p.arm_b_j_com_z, t344, p.arm_b_j_com_x * t343),
     );
-    let t554 = mul_add(p.arm_b_j_com_z, t157, mul_add(p.arm_b_j_com_y, t2, p.arm_b_j_com_x * t158));
+    let t554 = mul_add(p.arm_b_j_com_z, t346, mul_add(p.arm_b_j_com_y, t2, p.arm_b_j_com_x * t345));
     let t555 = mul_add(
         t29,
         p.arm_b_j_com_z,
         mul_add(s_ang_b, p.arm_b_j_com_y, t28 * p.arm_b_j_com_x),
     );
-    let t556 = t375 + t553;
-    let t557 = t376 + t554;
+    let t556 = t347 + t553;
+    let t557 = t348 + t554;
     let t558 = t31 + t555;
     let t559 = mul_add(t444, -t554, t443 * t555);
     let t560 = mul_add(t442, -t555, t444 * t553);
     let t561 = mul_add(t443, -t553, t442 * t554);
-    let t562 = ((mul_add(t374, -t407, t26 * t419) + mul_add(t414, -t435, t412 * t436))
+    let t562 = ((mul_add(t342, -t407, t26 * t419) + mul_add(t414, -t435, t412 * t436))
             + (mul_add(p.arm_b_j_origin_z, -t409, t30 * t419) + mul_add(t414, -t438, t412 * t439)))
         + (mul_add(t447, -t554, t446 * t555) + mul_add(t444, -t560, t443 * t561));
-    let t563 = ((mul_add(t26, -t417, t373 * t407) + mul_add(t410, -t436, t414 * t434))
+    let t563 = ((mul_add(t26, -t417, t341 * t407) + mul_add(t410, -t436, t414 * t434))
             + (mul_add(t30, -t417, p.arm_b_j_origin_z * t408) + mul_add(t410, -t439, t414 * t437)))
         + (mul_add(t445, -t555, t447 * t553) + mul_add(t442, -t561, t444 * t559));
-    let t564 = ((mul_add(t373, -t419, t374 * t417) + mul_add(t412, -t434, t410 * t435))
+    let t564 = ((mul_add(t341, -t419, t342 * t417) + mul_add(t412, -t434, t410 * t435))
             + (mul_add(p.arm_b_j_origin_z, -t420, p.arm_b_j_origin_z * t418)
                     + mul_add(t412, -t437, t410 * t438)))
         + (mul_add(t446, -t553, t445 * t554) + mul_add(t443, -t559, t442 * t560));
-    let t565 = mul_add(p.arm_c_j_com_z, t137, mul_add(p.arm_c_j_com_y, t138, t9 * p.arm_c_j_com_x));
+    let t565 = mul_add(p.arm_c_j_com_z, t352, mul_add(p.arm_c_j_com_y, t351, t9 * p.arm_c_j_com_x));
     let t566 = mul_add(
         p.arm_c_j_com_z,
-        t155,
-        mul_add(p.arm_c_j_com_y, t156, t11 * p.arm_c_j_com_x),
+        t354,
+        mul_add(p.arm_c_j_com_y, t353, t11 * p.arm_c_j_com_x),
     );
     let t567 = mul_add(p.arm_c_j_com_x, -t8, mul_add(t43, p.arm_c_j_com_z, t42 * p.arm_c_j_com_y));
-    let t568 = t379 + t565;
-    let t569 = t380 + t566;
+    let t568 = t355 + t565;
+    let t569 = t356 + t566;
     let t570 = t45 + t567;
     let t571 = mul_add(t457, -t566, t456 * t567);
     let t572 = mul_add(t455, -t567, t457 * t565);
     let t573 = mul_add(t456, -t565, t455 * t566);
-    let t574 = ((mul_add(t378, -t407, t39 * t419) + mul_add(t414, -t449, t412 * t450))
+    let t574 = ((mul_add(t350, -t407, t39 * t419) + mul_add(t414, -t449, t412 * t450))
             + (mul_add(p.arm_c_j_origin_z, -t409, t44 * t419) + mul_add(t414, -t452, t412 * t453)))
         + (mul_add(t460, -t566, t459 * t567) + mul_add(t457, -t572, t456 * t573));
-    let t575 = ((mul_add(t39, -t417, t377 * t407) + mul_add(t410, -t450, t414 * t448))
+    let t575 = ((mul_add(t39, -t417, t349 * t407) + mul_add(t410, -t450, t414 * t448))
             + (mul_add(t44, -t417, p.arm_c_j_origin_z * t408) + mul_add(t410, -t453, t414 * t451)))
         + (mul_add(t458, -t567, t460 * t565) + mul_add(t455, -t573, t457 * t571));
-    let t576 = ((mul_add(t377, -t419, t378 * t417) + mul_add(t412, -t448, t410 * t449))
+    let t576 = ((mul_add(t349, -t419, t350 * t417) + mul_add(t412, -t448, t410 * t449))
             + (mul_add(p.arm_c_j_origin_z, -t420, p.arm_c_j_origin_z * t418)
                     + mul_add(t412, -t451, t410 * t452)))
         + (mul_add(t459, -t565, t458 * t566) + mul_add(t456, -t571, t455 * t572));
     let t577 = mul_add(
         t10,
         p.arm_d_j_com_z,
-        mul_add(p.arm_d_j_com_y, t144, p.arm_d_j_com_x * t143),
+        mul_add(p.arm_d_j_com_y, t360, p.arm_d_j_com_x * t359),
     );
     let t578 = mul_add(
         t12,
         p.arm_d_j_com_z,
-        mul_add(p.arm_d_j_com_y, t162, p.arm_d_j_com_x * t161),
+        mul_add(p.arm_d_j_com_y, t362, p.arm_d_j_com_x * t361),
     );
     let t579 = mul_add(p.arm_d_j_com_z, t7, mul_add(t55, p.arm_d_j_com_y, t54 * p.arm_d_j_com_x));
-    let t580 = t383 + t577;
-    let t581 = t384 + t578;
+    let t580 = t363 + t577;
+    let t581 = t364 + t578;
     let t582 = t57 + t579;
     let t583 = mul_add(t470, -t578, t469 * t579);
     let t584 = mul_add(t468, -t579, t470 * t577);
     let t585 = mul_add(t469, -t577, t468 * t578);
-    let t586 = ((mul_add(t382, -t407, t53 * t419) + mul_add(t414, -t462, t412 * t463))
+    let t586 = ((mul_add(t358, -t407, t53 * t419) + mul_add(t414, -t462, t412 * t463))
             + (mul_add(p.arm_d_j_origin_z, -t409, t56 * t419) + mul_add(t414, -t465, t412 * t466)))
         + (mul_add(t473, -t578, t472 * t579) + mul_add(t470, -t584, t469 * t585));
-    let t587 = ((mul_add(t53, -t417, t381 * t407) + mul_add(t410, -t463, t414 * t461))
+    let t587 = ((mul_add(t53, -t417, t357 * t407) + mul_add(t410, -t463, t414 * t461))
             + (mul_add(t56, -t417, p.arm_d_j_origin_z * t408) + mul_add(t410, -t466, t414 * t464)))
         + (mul_add(t471, -t579, t473 * t577) + mul_add(t468, -t585, t470 * t583));
-    let t588 = ((mul_add(t381, -t419, t382 * t417) + mul_add(t412, -t461, t410 * t462))
+    let t588 = ((mul_add(t357, -t419, t358 * t417) + mul_add(t412, -t461, t410 * t462))
             + (mul_add(p.arm_d_j_origin_z, -t420, p.arm_d_j_origin_z * t418)
                     + mul_add(t412, -t464, t410 * t465)))
         + (mul_add(t472, -t577, t471 * t578) + mul_add(t469, -t583, t468 * t584));
     let t589 = mul_add(
         p.arm_e_j_com_y,
         -t3,
-        mul_add(p.arm_e_j_com_z, t135, p.arm_e_j_com_x * t136),
+        mul_add(p.arm_e_j_com_z, t368, p.arm_e_j_com_x * t367),
     );
-    let t590 = mul_add(p.arm_e_j_com_z, t153, mul_add(p.arm_e_j_com_y, t2, p.arm_e_j_com_x * t154));
+    let t590 = mul_add(p.arm_e_j_com_z, t370, mul_add(p.arm_e_j_com_y, t2, p.arm_e_j_com_x * t369));
     let t591 = mul_add(
         t68,
         p.arm_e_j_com_z,
         mul_add(s_ang_b, p.arm_e_j_com_y, t67 * p.arm_e_j_com_x),
     );
-    let t592 = t387 + t589;
-    let t593 = t388 + t590;
+    let t592 = t371 + t589;
+    let t593 = t372 + t590;
     let t594 = t70 + t591;
     let t595 = mul_add(t484, -t590, t483 * t591);
     let t596 = mul_add(t482, -t591, t484 * t589);
     let t597 = mul_add(t483, -t589, t482 * t590);
-    let t598 = ((mul_add(t386, -t407, t65 * t419) + mul_add(t414, -t475, t412 * t476))
+    let t598 = ((mul_add(t366, -t407, t65 * t419) + mul_add(t414, -t475, t412 * t476))
             + (mul_add(p.arm_e_j_origin_z, -t409, t69 * t419) + mul_add(t414, -t478, t412 * t479)))
         + (mul_add(t487, -t590, t486 * t591) + mul_add(t484, -t596, t483 * t597));
-    let t599 = ((mul_add(t65, -t417, t385 * t407) + mul_add(t410, -t476, t414 * t474))
+    let t599 = ((mul_add(t65, -t417, t365 * t407) + mul_add(t410, -t476, t414 * t474))
             + (mul_add(t69, -t417, p.arm_e_j_origin_z * t408) + mul_add(t410, -t479, t414 * t477)))
         + (mul_add(t485, -t591, t487 * t589) + mul_add(t482, -t597, t484 * t595));
-    let t600 = ((mul_add(t385, -t419, t386 * t417) + mul_add(t412, -t474, t410 * t475))
+    let t600 = ((mul_add(t365, -t419, t366 * t417) + mul_add(t412, -t474, t410 * t475))
             + (mul_add(p.arm_e_j_origin_z, -t420, p.arm_e_j_origin_z * t418)
                     + mul_add(t412, -t477, t410 * t478)))
         + (mul_add(t486, -t589, t485 * t590) + mul_add(t483, -t595, t482 * t596));
-    let t601 = mul_add(p.arm_f_j_com_z, t133, mul_add(p.arm_f_j_com_y, t134, t9 * p.arm_f_j_com_x));
+    let t601 = mul_add(p.arm_f_j_com_z, t376, mul_add(p.arm_f_j_com_y, t375, t9 * p.arm_f_j_com_x));
     let t602 = mul_add(
         p.arm_f_j_com_z,
-        t151,
-        mul_add(p.arm_f_j_com_y, t152, t11 * p.arm_f_j_com_x),
+        t378,
+        mul_add(p.arm_f_j_com_y, t377, t11 * p.arm_f_j_com_x),
     );
     let t603 = mul_add(p.arm_f_j_com_x, -t8, mul_add(t81, p.arm_f_j_com_z, t80 * p.arm_f_j_com_y));
-    let t604 = t391 + t601;
-    let t605 = t392 + t602;
+    let t604 = t379 + t601;
+    let t605 = t380 + t602;
     let t606 = t83 + t603;
     let t607 = mul_add(t497, -t602, t496 * t603);
     let t608 = mul_add(t495, -t603, t497 * t601);
     let t609 = mul_add(t496, -t601, t495 * t602);
-    let t610 = ((mul_add(t390, -t407, t77 * t419) + mul_add(t414, -t489, t412 * t490))
+    let t610 = ((mul_add(t374, -t407, t77 * t419) + mul_add(t414, -t489, t412 * t490))
             + (mul_add(p.arm_f_j_origin_z, -t409, t82 * t419) + mul_add(t414, -t492, t412 * t493)))
         + (mul_add(t500, -t602, t499 * t603) + mul_add(t497, -t608, t496 * t609));
-    let t611 = ((mul_add(t77, -t417, t389 * t407) + mul_add(t410, -t490, t414 * t488))
+    let t611 = ((mul_add(t77, -t417, t373 * t407) + mul_add(t410, -t490, t414 * t488))
             + (mul_add(t82, -t417, p.arm_f_j_origin_z * t408) + mul_add(t410, -t493, t414 * t491)))
         + (mul_add(t498, -t603, t500 * t601) + mul_add(t495, -t609, t497 * t607));
-    let t612 = ((mul_add(t389, -t419, t390 * t417) + mul_add(t412, -t488, t410 * t489))
+    let t612 = ((mul_add(t373, -t419, t374 * t417) + mul_add(t412, -t488, t410 * t489))
             + (mul_add(p.arm_f_j_origin_z, -t420, p.arm_f_j_origin_z * t418)
                     + mul_add(t412, -t491, t410 * t492)))
         + (mul_add(t499, -t601, t498 * t602) + mul_add(t496, -t607, t495 * t608));
     let t613 = mul_add(
         t10,
         p.arm_g_j_com_z,
-        mul_add(p.arm_g_j_com_y, t142, p.arm_g_j_com_x * t141),
+        mul_add(p.arm_g_j_com_y, t384, p.arm_g_j_com_x * t383),
     );
     let t614 = mul_add(
         t12,
         p.arm_g_j_com_z,
-        mul_add(p.arm_g_j_com_y, t160, p.arm_g_j_com_x * t159),
+        mul_add(p.arm_g_j_com_y, t386, p.arm_g_j_com_x * t385),
     );
     let t615 = mul_add(p.arm_g_j_com_z, t7, mul_add(t93, p.arm_g_j_com_y, t92 * p.arm_g_j_com_x));
-    let t616 = t395 + t613;
-    let t617 = t396 + t614;
+    let t616 = t387 + t613;
+    let t617 = t388 + t614;
     let t618 = t95 + t615;
     let t619 = mul_add(t510, -t614, t509 * t615);
     let t620 = mul_add(t508, -t615, t510 * t613);
     let t621 = mul_add(t509, -t613, t508 * t614);
-    let t622 = ((mul_add(t394, -t407, t91 * t419) + mul_add(t414, -t502, t412 * t503))
+    let t622 = ((mul_add(t382, -t407, t91 * t419) + mul_add(t414, -t502, t412 * t503))
             + (mul_add(p.arm_g_j_origin_z, -t409, t94 * t419) + mul_add(t414, -t505, t412 * t506)))
         + (mul_add(t513, -t614, t512 * t615) + mul_add(t510, -t620, t509 * t621));
-    let t623 = ((mul_add(t91, -t417, t393 * t407) + mul_add(t410, -t503, t414 * t501))
+    let t623 = ((mul_add(t91, -t417, t381 * t407) + mul_add(t410, -t503, t414 * t501))
             + (mul_add(t94, -t417, p.arm_g_j_origin_z * t408) + mul_add(t410, -t506, t414 * t504)))
         + (mul_add(t511, -t615, t513 * t613) + mul_add(t508, -t621, t510 * t619));
-    let t624 = ((mul_add(t393, -t419, t394 * t417) + mul_add(t412, -t501, t410 * t502))
+    let t624 = ((mul_add(t381, -t419, t382 * t417) + mul_add(t412, -t501, t410 * t502))
             + (mul_add(p.arm_g_j_origin_z, -t420, p.arm_g_j_origin_z * t418)
                     + mul_add(t412, -t504, t410 * t505)))
         + (mul_add(t512, -t613, t511 * t614) + mul_add(t509, -t619, t508 * t620));
     let t625 = mul_add(
         p.arm_h_j_com_y,
         -t3,
-        mul_add(p.arm_h_j_com_z, t131, p.arm_h_j_com_x * t132),
+        mul_add(p.arm_h_j_com_z, t392, p.arm_h_j_com_x * t391),
     );
-    let t626 = mul_add(p.arm_h_j_com_z, t149, mul_add(p.arm_h_j_com_y, t2, p.arm_h_j_com_x * t150));
+    let t626 = mul_add(p.arm_h_j_com_z, t394, mul_add(p.arm_h_j_com_y, t2, p.arm_h_j_com_x * t393));
     let t627 = mul_add(
         t106,
         p.arm_h_j_com_z,
         mul_add(s_ang_b, p.arm_h_j_com_y, t105 * p.arm_h_j_com_x),
     );
-    let t628 = t399 + t625;
-    let t629 = t400 + t626;
+    let t628 = t395 + t625;
+    let t629 = t396 + t626;
     let t630 = t108 + t627;
     let t631 = mul_add(t524, -t626, t523 * t627);
     let t632 = mul_add(t522, -t627, t524 * t625);
     let t633 = mul_add(t523, -t625, t522 * t626);
-    let t634 = ((mul_add(t398, -t407, t103 * t419) + mul_add(t414, -t515, t412 * t516))
+    let t634 = ((mul_add(t390, -t407, t103 * t419) + mul_add(t414, -t515, t412 * t516))
             + (mul_add(p.arm_h_j_origin_z, -t409, t107 * t419) + mul_add(t414, -t518, t412 * t519)))
         + (mul_add(t527, -t626, t526 * t627) + mul_add(t524, -t632, t523 * t633));
-    let t635 = ((mul_add(t103, -t417, t397 * t407) + mul_add(t410, -t516, t414 * t514))
+    let t635 = ((mul_add(t103, -t417, t389 * t407) + mul_add(t410, -t516, t414 * t514))
             + (mul_add(t107, -t417, p.arm_h_j_origin_z * t408) + mul_add(t410, -t519, t414 * t517)))
         + (mul_add(t525, -t627, t527 * t625) + mul_add(t522, -t633, t524 * t631));
-    let t636 = ((mul_add(t397, -t419, t398 * t417) + mul_add(t412, -t514, t410 * t515))
+    let t636 = ((mul_add(t389, -t419, t390 * t417) + mul_add(t412, -t514, t410 * t515))
             + (mul_add(p.arm_h_j_origin_z, -t420, p.arm_h_j_origin_z * t418)
                     + mul_add(t412, -t517, t410 * t518)))
         + (mul_add(t526, -t625, t525 * t626) + mul_add(t523, -t631, t522 * t632));
-    let t637 = mul_add(p.arm_i_j_com_z, t129, mul_add(p.arm_i_j_com_y, t130, t9 * p.arm_i_j_com_x));
+    let t637 = mul_add(p.arm_i_j_com_z, t400, mul_add(p.arm_i_j_com_y, t399, t9 * p.arm_i_j_com_x));
     let t638 = mul_add(
         p.arm_i_j_com_z,
-        t147,
-        mul_add(p.arm_i_j_com_y, t148, t11 * p.arm_i_j_com_x),
+        t402,
+        mul_add(p.arm_i_j_com_y, t401, t11 * p.arm_i_j_com_x),
     );
     let t639 = mul_add(
         p.arm_i_j_com_x,
@@ -2502,13 +2498,13 @@ pub fn centroidal_angular_momentum(
     let t643 = mul_add(t537, -t638, t536 * t639);
     let t644 = mul_add(t535, -t639, t537 * t637);
     let t645 = mul_add(t536, -t637, t535 * t638);
-    let t646 = ((mul_add(t402, -t407, t116 * t419) + mul_add(t414, -t529, t412 * t530))
+    let t646 = ((mul_add(t398, -t407, t116 * t419) + mul_add(t414, -t529, t412 * t530))
             + (mul_add(p.arm_i_j_origin_z, -t409, t121 * t419) + mul_add(t414, -t532, t412 * t533)))
         + (mul_add(t540, -t638, t539 * t639) + mul_add(t537, -t644, t536 * t645));
-    let t647 = ((mul_add(t116, -t417, t401 * t407) + mul_add(t410, -t530, t414 * t528))
+    let t647 = ((mul_add(t116, -t417, t397 * t407) + mul_add(t410, -t530, t414 * t528))
             + (mul_add(t121, -t417, p.arm_i_j_origin_z * t408) + mul_add(t410, -t533, t414 * t531)))
         + (mul_add(t538, -t639, t540 * t637) + mul_add(t535, -t645, t537 * t643));
-    let t648 = ((mul_add(t401, -t419, t402 * t417) + mul_add(t412, -t528, t410 * t529))
+    let t648 = ((mul_add(t397, -t419, t398 * t417) + mul_add(t412, -t528, t410 * t529))
             + (mul_add(p.arm_i_j_origin_z, -t420, p.arm_i_j_origin_z * t418)
                     + mul_add(t412, -t531, t410 * t532)))
         + (mul_add(t539, -t637, t538 * t638) + mul_add(t536, -t643, t535 * t644));
@@ -2564,119 +2560,119 @@ pub fn centroidal_angular_momentum(
     let t667 = py - t651;
     momentum_jacobian[2][3] = mul_add(
         c_ang_b,
-        mul_add(c_ang_b, t354, t360),
-        s_ang_b * (t361 + t363),
+        mul_add(c_ang_b, t318, t324),
+        s_ang_b * (t325 + t327),
     )
-        + mul_add(t368, t667, t366 * t666);
-    momentum_jacobian[2][4] = t362 + mul_add(t666, -t358, -t667 * t359);
+        + mul_add(t332, t667, t330 * t666);
+    momentum_jacobian[2][4] = t326 + mul_add(t666, -t322, -t667 * t323);
     let t668 = pz - t652;
-    momentum_jacobian[0][3] = mul_add(t366, -t668, mul_add(s_ang_a, -t364, c_ang_a * t362));
-    momentum_jacobian[1][3] = mul_add(t368, -t668, mul_add(c_ang_a, t364, s_ang_a * t362));
-    let t669 = p.arm_a_j_inertia_xx * mul_add(t15, t430, mul_add(t163, t429, t145 * t428));
-    let t670 = p.arm_a_j_inertia_yy * mul_add(t16, t430, mul_add(t164, t429, t146 * t428));
+    momentum_jacobian[0][3] = mul_add(t330, -t668, mul_add(s_ang_a, -t328, c_ang_a * t326));
+    momentum_jacobian[1][3] = mul_add(t332, -t668, mul_add(c_ang_a, t328, s_ang_a * t326));
+    let t669 = p.arm_a_j_inertia_xx * mul_add(t15, t430, mul_add(t337, t429, t335 * t428));
+    let t670 = p.arm_a_j_inertia_yy * mul_add(t16, t430, mul_add(t338, t429, t336 * t428));
     let t671 = p.arm_a_j_inertia_zz * mul_add(t430, t7, mul_add(t12, t429, t10 * t428));
-    let t672 = mul_add(t10, t671, mul_add(t146, t670, t145 * t669));
-    let t673 = mul_add(t12, t671, mul_add(t164, t670, t163 * t669));
+    let t672 = mul_add(t10, t671, mul_add(t336, t670, t335 * t669));
+    let t673 = mul_add(t12, t671, mul_add(t338, t670, t337 * t669));
     let t674 = mul_add(t7, t671, mul_add(t16, t670, t15 * t669));
-    let t675 = p.arm_a_j_inertia_xx * mul_add(t15, t433, mul_add(t163, t432, t145 * t431));
-    let t676 = p.arm_a_j_inertia_yy * mul_add(t16, t433, mul_add(t164, t432, t146 * t431));
+    let t675 = p.arm_a_j_inertia_xx * mul_add(t15, t433, mul_add(t337, t432, t335 * t431));
+    let t676 = p.arm_a_j_inertia_yy * mul_add(t16, t433, mul_add(t338, t432, t336 * t431));
     let t677 = p.arm_a_j_inertia_zz * mul_add(t433, t7, mul_add(t12, t432, t10 * t431));
     let t678 = t544 - t650;
     let t679 = t545 - t651;
     let t680 = t546 - t652;
-    let t681 = p.arm_b_j_inertia_xx * mul_add(t28, t444, mul_add(t158, t443, t140 * t442));
+    let t681 = p.arm_b_j_inertia_xx * mul_add(t28, t444, mul_add(t345, t443, t343 * t442));
     let t682 = p.arm_b_j_inertia_yy * mul_add(t442, -t3, mul_add(s_ang_b, t444, t443 * t2));
-    let t683 = p.arm_b_j_inertia_zz * mul_add(t29, t444, mul_add(t157, t443, t139 * t442));
-    let t684 = mul_add(t3, -t682, mul_add(t139, t683, t140 * t681));
-    let t685 = mul_add(t157, t683, mul_add(t2, t682, t158 * t681));
+    let t683 = p.arm_b_j_inertia_zz * mul_add(t29, t444, mul_add(t346, t443, t344 * t442));
+    let t684 = mul_add(t3, -t682, mul_add(t344, t683, t343 * t681));
+    let t685 = mul_add(t346, t683, mul_add(t2, t682, t345 * t681));
     let t686 = mul_add(t29, t683, mul_add(s_ang_b, t682, t28 * t681));
-    let t687 = p.arm_b_j_inertia_xx * mul_add(t28, t447, mul_add(t158, t446, t140 * t445));
+    let t687 = p.arm_b_j_inertia_xx * mul_add(t28, t447, mul_add(t345, t446, t343 * t445));
     let t688 = p.arm_b_j_inertia_yy * mul_add(t445, -t3, mul_add(s_ang_b, t447, t446 * t2));
-    let t689 = p.arm_b_j_inertia_zz * mul_add(t29, t447, mul_add(t157, t446, t139 * t445));
+    let t689 = p.arm_b_j_inertia_zz * mul_add(t29, t447, mul_add(t346, t446, t344 * t445));
     let t690 = t556 - t650;
     let t691 = t557 - t651;
     let t692 = t558 - t652;
     let t693 = p.arm_c_j_inertia_xx * mul_add(t457, -t8, mul_add(t11, t456, t9 * t455));
-    let t694 = p.arm_c_j_inertia_yy * mul_add(t42, t457, mul_add(t156, t456, t138 * t455));
-    let t695 = p.arm_c_j_inertia_zz * mul_add(t43, t457, mul_add(t155, t456, t137 * t455));
-    let t696 = mul_add(t137, t695, mul_add(t138, t694, t9 * t693));
-    let t697 = mul_add(t155, t695, mul_add(t156, t694, t11 * t693));
+    let t694 = p.arm_c_j_inertia_yy * mul_add(t42, t457, mul_add(t353, t456, t351 * t455));
+    let t695 = p.arm_c_j_inertia_zz * mul_add(t43, t457, mul_add(t354, t456, t352 * t455));
+    let t696 = mul_add(t352, t695, mul_add(t351, t694, t9 * t693));
+    let t697 = mul_add(t354, t695, mul_add(t353, t694, t11 * t693));
     let t698 = mul_add(t8, -t693, mul_add(t43, t695, t42 * t694));
     let t699 = p.arm_c_j_inertia_xx * mul_add(t460, -t8, mul_add(t11, t459, t9 * t458));
-    let t700 = p.arm_c_j_inertia_yy * mul_add(t42, t460, mul_add(t156, t459, t138 * t458));
-    let t701 = p.arm_c_j_inertia_zz * mul_add(t43, t460, mul_add(t155, t459, t137 * t458));
+    let t700 = p.arm_c_j_inertia_yy * mul_add(t42, t460, mul_add(t353, t459, t351 * t458));
+    let t701 = p.arm_c_j_inertia_zz * mul_add(t43, t460, mul_add(t354, t459, t352 * t458));
     let t702 = t568 - t650;
     let t703 = t569 - t651;
     let t704 = t570 - t652;
-    let t705 = p.arm_d_j_inertia_xx * mul_add(t54, t470, mul_add(t161, t469, t143 * t468));
-    let t706 = p.arm_d_j_inertia_yy * mul_add(t55, t470, mul_add(t162, t469, t144 * t468));
+    let t705 = p.arm_d_j_inertia_xx * mul_add(t54, t470, mul_add(t361, t469, t359 * t468));
+    let t706 = p.arm_d_j_inertia_yy * mul_add(t55, t470, mul_add(t362, t469, t360 * t468));
     let t707 = p.arm_d_j_inertia_zz * mul_add(t470, t7, mul_add(t12, t469, t10 * t468));
-    let t708 = mul_add(t10, t707, mul_add(t144, t706, t143 * t705));
-    let t709 = mul_add(t12, t707, mul_add(t162, t706, t161 * t705));
+    let t708 = mul_add(t10, t707, mul_add(t360, t706, t359 * t705));
+    let t709 = mul_add(t12, t707, mul_add(t362, t706, t361 * t705));
     let t710 = mul_add(t7, t707, mul_add(t55, t706, t54 * t705));
-    let t711 = p.arm_d_j_inertia_xx * mul_add(t54, t473, mul_add(t161, t472, t143 * t471));
-    let t712 = p.arm_d_j_inertia_yy * mul_add(t55, t473, mul_add(t162, t472, t144 * t471));
+    let t711 = p.arm_d_j_inertia_xx * mul_add(t54, t473, mul_add(t361, t472, t359 * t471));
+    let t712 = p.arm_d_j_inertia_yy * mul_add(t55, t473, mul_add(t362, t472, t360 * t471));
     let t713 = p.arm_d_j_inertia_zz * mul_add(t473, t7, mul_add(t12, t472, t10 * t471));
     let t714 = t580 - t650;
     let t715 = t581 - t651;
     let t716 = t582 - t652;
-    let t717 = p.arm_e_j_inertia_xx * mul_add(t67, t484, mul_add(t154, t483, t136 * t482));
+    let t717 = p.arm_e_j_inertia_xx * mul_add(t67, t484, mul_add(t369, t483, t367 * t482));
     let t718 = p.arm_e_j_inertia_yy * mul_add(t482, -t3, mul_add(s_ang_b, t484, t483 * t2));
-    let t719 = p.arm_e_j_inertia_zz * mul_add(t68, t484, mul_add(t153, t483, t135 * t482));
-    let t720 = mul_add(t3, -t718, mul_add(t135, t719, t136 * t717));
-    let t721 = mul_add(t153, t719, mul_add(t2, t718, t154 * t717));
+    let t719 = p.arm_e_j_inertia_zz * mul_add(t68, t484, mul_add(t370, t483, t368 * t482));
+    let t720 = mul_add(t3, -t718, mul_add(t368, t719, t367 * t717));
+    let t721 = mul_add(t370, t719, mul_add(t2, t718, t369 * t717));
     let t722 = mul_add(t68, t719, mul_add(s_ang_b, t718, t67 * t717));
-    let t723 = p.arm_e_j_inertia_xx * mul_add(t67, t487, mul_add(t154, t486, t136 * t485));
+    let t723 = p.arm_e_j_inertia_xx * mul_add(t67, t487, mul_add(t369, t486, t367 * t485));
     let t724 = p.arm_e_j_inertia_yy * mul_add(t485, -t3, mul_add(s_ang_b, t487, t486 * t2));
-    let t725 = p.arm_e_j_inertia_zz * mul_add(t68, t487, mul_add(t153, t486, t135 * t485));
+    let t725 = p.arm_e_j_inertia_zz * mul_add(t68, t487, mul_add(t370, t486, t368 * t485));
     let t726 = t592 - t650;
     let t727 = t593 - t651;
     let t728 = t594 - t652;
     let t729 = p.arm_f_j_inertia_xx * mul_add(t497, -t8, mul_add(t11, t496, t9 * t495));
-    let t730 = p.arm_f_j_inertia_yy * mul_add(t80, t497, mul_add(t152, t496, t134 * t495));
-    let t731 = p.arm_f_j_inertia_zz * mul_add(t81, t497, mul_add(t151, t496, t133 * t495));
-    let t732 = mul_add(t133, t731, mul_add(t134, t730, t9 * t729));
-    let t733 = mul_add(t151, t731, mul_add(t152, t730, t11 * t729));
+    let t730 = p.arm_f_j_inertia_yy * mul_add(t80, t497, mul_add(t377, t496, t375 * t495));
+    let t731 = p.arm_f_j_inertia_zz * mul_add(t81, t497, mul_add(t378, t496, t376 * t495));
+    let t732 = mul_add(t376, t731, mul_add(t375, t730, t9 * t729));
+    let t733 = mul_add(t378, t731, mul_add(t377, t730, t11 * t729));
     let t734 = mul_add(t8, -t729, mul_add(t81, t731, t80 * t730));
     let t735 = p.arm_f_j_inertia_xx * mul_add(t500, -t8, mul_add(t11, t499, t9 * t498));
-    let t736 = p.arm_f_j_inertia_yy * mul_add(t80, t500, mul_add(t152, t499, t134 * t498));
-    let t737 = p.arm_f_j_inertia_zz * mul_add(t81, t500, mul_add(t151, t499, t133 * t498));
+    let t736 = p.arm_f_j_inertia_yy * mul_add(t80, t500, mul_add(t377, t499, t375 * t498));
+    let t737 = p.arm_f_j_inertia_zz * mul_add(t81, t500, mul_add(t378, t499, t376 * t498));
     let t738 = t604 - t650;
     let t739 = t605 - t651;
     let t740 = t606 - t652;
-    let t741 = p.arm_g_j_inertia_xx * mul_add(t92, t510, mul_add(t159, t509, t141 * t508));
-    let t742 = p.arm_g_j_inertia_yy * mul_add(t93, t510, mul_add(t160, t509, t142 * t508));
+    let t741 = p.arm_g_j_inertia_xx * mul_add(t92, t510, mul_add(t385, t509, t383 * t508));
+    let t742 = p.arm_g_j_inertia_yy * mul_add(t93, t510, mul_add(t386, t509, t384 * t508));
     let t743 = p.arm_g_j_inertia_zz * mul_add(t510, t7, mul_add(t12, t509, t10 * t508));
-    let t744 = mul_add(t10, t743, mul_add(t142, t742, t141 * t741));
-    let t745 = mul_add(t12, t743, mul_add(t160, t742, t159 * t741));
+    let t744 = mul_add(t10, t743, mul_add(t384, t742, t383 * t741));
+    let t745 = mul_add(t12, t743, mul_add(t386, t742, t385 * t741));
     let t746 = mul_add(t7, t743, mul_add(t93, t742, t92 * t741));
-    let t747 = p.arm_g_j_inertia_xx * mul_add(t92, t513, mul_add(t159, t512, t141 * t511));
-    let t748 = p.arm_g_j_inertia_yy * mul_add(t93, t513, mul_add(t160, t512, t142 * t511));
+    let t747 = p.arm_g_j_inertia_xx * mul_add(t92, t513, mul_add(t385, t512, t383 * t511));
+    let t748 = p.arm_g_j_inertia_yy * mul_add(t93, t513, mul_add(t386, t512, t384 * t511));
     let t749 = p.arm_g_j_inertia_zz * mul_add(t513, t7, mul_add(t12, t512, t10 * t511));
     let t750 = t616 - t650;
     let t751 = t617 - t651;
     let t752 = t618 - t652;
-    let t753 = p.arm_h_j_inertia_xx * mul_add(t105, t524, mul_add(t150, t523, t132 * t522));
+    let t753 = p.arm_h_j_inertia_xx * mul_add(t105, t524, mul_add(t393, t523, t391 * t522));
     let t754 = p.arm_h_j_inertia_yy * mul_add(t522, -t3, mul_add(s_ang_b, t524, t523 * t2));
-    let t755 = p.arm_h_j_inertia_zz * mul_add(t106, t524, mul_add(t149, t523, t131 * t522));
-    let t756 = mul_add(t3, -t754, mul_add(t131, t755, t132 * t753));
-    let t757 = mul_add(t149, t755, mul_add(t2, t754, t150 * t753));
+    let t755 = p.arm_h_j_inertia_zz * mul_add(t106, t524, mul_add(t394, t523, t392 * t522));
+    let t756 = mul_add(t3, -t754, mul_add(t392, t755, t391 * t753));
+    let t757 = mul_add(t394, t755, mul_add(t2, t754, t393 * t753));
     let t758 = mul_add(t106, t755, mul_add(s_ang_b, t754, t105 * t753));
-    let t759 = p.arm_h_j_inertia_xx * mul_add(t105, t527, mul_add(t150, t526, t132 * t525));
+    let t759 = p.arm_h_j_inertia_xx * mul_add(t105, t527, mul_add(t393, t526, t391 * t525));
     let t760 = p.arm_h_j_inertia_yy * mul_add(t525, -t3, mul_add(s_ang_b, t527, t526 * t2));
-    let t761 = p.arm_h_j_inertia_zz * mul_add(t106, t527, mul_add(t149, t526, t131 * t525));
+    let t761 = p.arm_h_j_inertia_zz * mul_add(t106, t527, mul_add(t394, t526, t392 * t525));
     let t762 = t628 - t650;
     let t763 = t629 - t651;
     let t764 = t630 - t652;
     let t765 = p.arm_i_j_inertia_xx * mul_add(t537, -t8, mul_add(t11, t536, t9 * t535));
-    let t766 = p.arm_i_j_inertia_yy * mul_add(t119, t537, mul_add(t148, t536, t130 * t535));
-    let t767 = p.arm_i_j_inertia_zz * mul_add(t120, t537, mul_add(t147, t536, t129 * t535));
-    let t768 = mul_add(t129, t767, mul_add(t130, t766, t9 * t765));
-    let t769 = mul_add(t147, t767, mul_add(t148, t766, t11 * t765));
+    let t766 = p.arm_i_j_inertia_yy * mul_add(t119, t537, mul_add(t401, t536, t399 * t535));
+    let t767 = p.arm_i_j_inertia_zz * mul_add(t120, t537, mul_add(t402, t536, t400 * t535));
+    let t768 = mul_add(t400, t767, mul_add(t399, t766, t9 * t765));
+    let t769 = mul_add(t402, t767, mul_add(t401, t766, t11 * t765));
     let t770 = mul_add(t8, -t765, mul_add(t120, t767, t119 * t766));
     let t771 = p.arm_i_j_inertia_xx * mul_add(t540, -t8, mul_add(t11, t539, t9 * t538));
-    let t772 = p.arm_i_j_inertia_yy * mul_add(t119, t540, mul_add(t148, t539, t130 * t538));
-    let t773 = p.arm_i_j_inertia_zz * mul_add(t120, t540, mul_add(t147, t539, t129 * t538));
+    let t772 = p.arm_i_j_inertia_yy * mul_add(t119, t540, mul_add(t401, t539, t399 * t538));
+    let t773 = p.arm_i_j_inertia_zz * mul_add(t120, t540, mul_add(t402, t539, t400 * t538));
     let t774 = t640 - t650;
     let t775 = t641 - t651;
     momentum_bias[2] = mul_add(t664, -t8, mul_add(t7, t663, s_ang_b * t665))
@@ -2733,7 +2729,7 @@ pub fn centroidal_angular_momentum(
         + p.arm_i_j_mass * mul_add(t646, -t775, t647 * t774);
     let t776 = t642 - t652;
     momentum_bias[0] = mul_add(t665, -t3, mul_add(t10, t663, t9 * t664))
-        + mul_add(t414, -t659, t412 * t660) + mul_add(t10, t677, mul_add(t146, t676, t145 * t675))
+        + mul_add(t414, -t659, t412 * t660) + mul_add(t10, t677, mul_add(t336, t676, t335 * t675))
         + mul_add(t430, -t673, t429 * t674)
         + mul_add(
             p.arm_b_j_mass,
@@ -2741,23 +2737,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.arm_a_j_mass,
                 mul_add(t551, -t680, t552 * t679),
-                mul_add(t3, -t688, mul_add(t139, t689, t140 * t687)),
+                mul_add(t3, -t688, mul_add(t344, t689, t343 * t687)),
             )
                 + mul_add(t444, -t685, t443 * t686),
         )
         + (mul_add(
                 p.arm_c_j_mass,
                 mul_add(t575, -t704, t576 * t703),
-                mul_add(t137, t701, mul_add(t138, t700, t9 * t699))
+                mul_add(t352, t701, mul_add(t351, t700, t9 * t699))
                     + mul_add(t457, -t697, t456 * t698),
             )
-                + mul_add(t10, t713, mul_add(t144, t712, t143 * t711)))
+                + mul_add(t10, t713, mul_add(t360, t712, t359 * t711)))
         + (mul_add(
                 p.arm_d_j_mass,
                 mul_add(t587, -t716, t588 * t715),
                 mul_add(t470, -t709, t469 * t710),
             )
-                + mul_add(t3, -t724, mul_add(t135, t725, t136 * t723))
+                + mul_add(t3, -t724, mul_add(t368, t725, t367 * t723))
                 + mul_add(t484, -t721, t483 * t722))
         + mul_add(
             p.arm_f_j_mass,
@@ -2765,27 +2761,27 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.arm_e_j_mass,
                 mul_add(t599, -t728, t600 * t727),
-                mul_add(t133, t737, mul_add(t134, t736, t9 * t735)),
+                mul_add(t376, t737, mul_add(t375, t736, t9 * t735)),
             )
                 + mul_add(t497, -t733, t496 * t734),
         )
         + (mul_add(
                 p.arm_g_j_mass,
                 mul_add(t623, -t752, t624 * t751),
-                mul_add(t10, t749, mul_add(t142, t748, t141 * t747))
+                mul_add(t10, t749, mul_add(t384, t748, t383 * t747))
                     + mul_add(t510, -t745, t509 * t746),
             )
-                + mul_add(t3, -t760, mul_add(t131, t761, t132 * t759)))
+                + mul_add(t3, -t760, mul_add(t392, t761, t391 * t759)))
         + (mul_add(
                 p.arm_h_j_mass,
                 mul_add(t635, -t764, t636 * t763),
                 mul_add(t524, -t757, t523 * t758),
             )
-                + mul_add(t129, t773, mul_add(t130, t772, t9 * t771))
+                + mul_add(t400, t773, mul_add(t399, t772, t9 * t771))
                 + mul_add(t537, -t769, t536 * t770))
         + p.arm_i_j_mass * mul_add(t647, -t776, t648 * t775);
     momentum_bias[1] = mul_add(t12, t663, mul_add(t665, t2, t11 * t664))
-        + mul_add(t410, -t660, t414 * t658) + mul_add(t12, t677, mul_add(t164, t676, t163 * t675))
+        + mul_add(t410, -t660, t414 * t658) + mul_add(t12, t677, mul_add(t338, t676, t337 * t675))
         + mul_add(t428, -t674, t430 * t672)
         + mul_add(
             p.arm_b_j_mass,
@@ -2793,23 +2789,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.arm_a_j_mass,
                 mul_add(t552, -t678, t550 * t680),
-                mul_add(t157, t689, mul_add(t2, t688, t158 * t687)),
+                mul_add(t346, t689, mul_add(t2, t688, t345 * t687)),
             )
                 + mul_add(t442, -t686, t444 * t684),
         )
         + (mul_add(
                 p.arm_c_j_mass,
                 mul_add(t576, -t702, t574 * t704),
-                mul_add(t155, t701, mul_add(t156, t700, t11 * t699))
+                mul_add(t354, t701, mul_add(t353, t700, t11 * t699))
                     + mul_add(t455, -t698, t457 * t696),
             )
-                + mul_add(t12, t713, mul_add(t162, t712, t161 * t711)))
+                + mul_add(t12, t713, mul_add(t362, t712, t361 * t711)))
         + (mul_add(
                 p.arm_d_j_mass,
                 mul_add(t588, -t714, t586 * t716),
                 mul_add(t468, -t710, t470 * t708),
             )
-                + mul_add(t153, t725, mul_add(t2, t724, t154 * t723))
+                + mul_add(t370, t725, mul_add(t2, t724, t369 * t723))
                 + mul_add(t482, -t722, t484 * t720))
         + mul_add(
             p.arm_f_j_mass,
@@ -2817,182 +2813,182 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.arm_e_j_mass,
                 mul_add(t600, -t726, t598 * t728),
-                mul_add(t151, t737, mul_add(t152, t736, t11 * t735)),
+                mul_add(t378, t737, mul_add(t377, t736, t11 * t735)),
             )
                 + mul_add(t495, -t734, t497 * t732),
         )
         + (mul_add(
                 p.arm_g_j_mass,
                 mul_add(t624, -t750, t622 * t752),
-                mul_add(t12, t749, mul_add(t160, t748, t159 * t747))
+                mul_add(t12, t749, mul_add(t386, t748, t385 * t747))
                     + mul_add(t508, -t746, t510 * t744),
             )
-                + mul_add(t149, t761, mul_add(t2, t760, t150 * t759)))
+                + mul_add(t394, t761, mul_add(t2, t760, t393 * t759)))
         + (mul_add(
                 p.arm_h_j_mass,
                 mul_add(t636, -t762, t634 * t764),
                 mul_add(t522, -t758, t524 * t756),
             )
-                + mul_add(t147, t773, mul_add(t148, t772, t11 * t771))
+                + mul_add(t402, t773, mul_add(t401, t772, t11 * t771))
                 + mul_add(t535, -t770, t537 * t768))
         + p.arm_i_j_mass * mul_add(t648, -t774, t646 * t776);
-    let t777 = t342 * t3;
-    let t778 = t342 * t2;
+    let t777 = t306 * t3;
+    let t778 = t306 * t2;
     let t779 = mul_add(
         s_ang_a,
-        -(mul_add(t345, t5, t365) - t777),
-        c_ang_a * mul_add(t345, -t4, t367 + t778),
+        -(mul_add(t309, t5, t329) - t777),
+        c_ang_a * mul_add(t309, -t4, t331 + t778),
     );
-    momentum_jacobian[0][4] = mul_add(t348, -t3, mul_add(t353, t5, c_ang_a * t352))
-        + mul_add(t668, t358, t667 * t779);
-    momentum_jacobian[1][4] = mul_add(t353, -t4, mul_add(t348, t2, s_ang_a * t352))
-        + mul_add(t666, -t779, t668 * t359);
-    let t780 = mul_add(t10, t343, mul_add(t9, t341, -t777));
-    let t781 = mul_add(t12, t343, mul_add(t11, t341, t778));
-    let t782 = mul_add(t341, -t8, mul_add(t343, t7, t356));
+    momentum_jacobian[0][4] = mul_add(t312, -t3, mul_add(t317, t5, c_ang_a * t316))
+        + mul_add(t668, t322, t667 * t779);
+    momentum_jacobian[1][4] = mul_add(t317, -t4, mul_add(t312, t2, s_ang_a * t316))
+        + mul_add(t666, -t779, t668 * t323);
+    let t780 = mul_add(t10, t307, mul_add(t9, t305, -t777));
+    let t781 = mul_add(t12, t307, mul_add(t11, t305, t778));
+    let t782 = mul_add(t305, -t8, mul_add(t307, t7, t320));
     let t783 = mul_add(s_ang_b, -t781, t782 * t2);
     let t784 = mul_add(t782, t3, s_ang_b * t780);
-    momentum_jacobian[2][5] = mul_add(t336, -t8, mul_add(t339, t7, t363))
+    momentum_jacobian[2][5] = mul_add(t300, -t8, mul_add(t303, t7, t327))
         + mul_add(t667, -t783, t666 * t784);
     let t785 = mul_add(t781, -t3, -t780 * t2);
-    momentum_jacobian[0][5] = mul_add(t338, -t3, mul_add(t10, t339, t9 * t336))
+    momentum_jacobian[0][5] = mul_add(t302, -t3, mul_add(t10, t303, t9 * t300))
         + mul_add(t668, -t784, t667 * t785);
-    momentum_jacobian[1][5] = mul_add(t12, t339, mul_add(t338, t2, t11 * t336))
+    momentum_jacobian[1][5] = mul_add(t12, t303, mul_add(t302, t2, t11 * t300))
         + mul_add(t666, -t785, t668 * t783);
-    let t786 = mul_add(t10, t24, mul_add(t146, t23, t145 * t22));
-    let t787 = mul_add(t12, t24, mul_add(t164, t23, t163 * t22));
+    let t786 = mul_add(t10, t24, mul_add(t336, t23, t335 * t22));
+    let t787 = mul_add(t12, t24, mul_add(t338, t23, t337 * t22));
     let t788 = mul_add(t7, t24, mul_add(t16, t23, t15 * t22));
-    let t789 = t371 - t650;
-    let t790 = t372 - t651;
+    let t789 = t339 - t650;
+    let t790 = t340 - t651;
     let t791 = t18 - t652;
     let t792 = mul_add(t787, -t7, t12 * t788);
     let t793 = mul_add(t10, -t788, t786 * t7);
-    momentum_jacobian[2][6] = mul_add(t16, -t167, mul_add(t15, -t168, t202 * t7))
+    momentum_jacobian[2][6] = mul_add(t16, -t134, mul_add(t15, -t132, t135 * t7))
         + mul_add(t790, -t792, t789 * t793);
     let t794 = mul_add(t12, -t786, t10 * t787);
-    momentum_jacobian[0][6] = mul_add(t146, -t167, mul_add(t145, -t168, t10 * t202))
+    momentum_jacobian[0][6] = mul_add(t134, -t336, mul_add(t132, -t335, t10 * t135))
         + mul_add(t791, -t793, t790 * t794);
-    momentum_jacobian[1][6] = mul_add(t164, -t167, mul_add(t163, -t168, t12 * t202))
+    momentum_jacobian[1][6] = mul_add(t134, -t338, mul_add(t132, -t337, t12 * t135))
         + mul_add(t789, -t794, t791 * t792);
-    let t795 = mul_add(t3, -t36, mul_add(t139, t37, t140 * t35));
-    let t796 = mul_add(t157, t37, mul_add(t2, t36, t158 * t35));
+    let t795 = mul_add(t3, -t36, mul_add(t344, t37, t343 * t35));
+    let t796 = mul_add(t346, t37, mul_add(t2, t36, t345 * t35));
     let t797 = mul_add(t29, t37, mul_add(s_ang_b, t36, t28 * t35));
-    let t798 = t375 - t650;
-    let t799 = t376 - t651;
+    let t798 = t347 - t650;
+    let t799 = t348 - t651;
     let t800 = t31 - t652;
     let t801 = mul_add(s_ang_b, -t796, t797 * t2);
     let t802 = mul_add(t797, t3, s_ang_b * t795);
-    momentum_jacobian[2][7] = mul_add(t29, -t170, mul_add(t28, -t171, s_ang_b * t206))
+    momentum_jacobian[2][7] = mul_add(t29, -t141, mul_add(t28, -t138, s_ang_b * t140))
         + mul_add(t799, -t801, t798 * t802);
     let t803 = mul_add(t796, -t3, -t795 * t2);
-    momentum_jacobian[0][7] = mul_add(t139, -t170, mul_add(t206, -t3, -t140 * t171))
+    momentum_jacobian[0][7] = mul_add(t141, -t344, mul_add(t140, -t3, -t138 * t343))
         + mul_add(t800, -t802, t799 * t803);
-    momentum_jacobian[1][7] = mul_add(t157, -t170, mul_add(t158, -t171, t206 * t2))
+    momentum_jacobian[1][7] = mul_add(t141, -t346, mul_add(t138, -t345, t140 * t2))
         + mul_add(t798, -t803, t800 * t801);
-    let t804 = mul_add(t137, t51, mul_add(t138, t50, t9 * t49));
-    let t805 = mul_add(t155, t51, mul_add(t156, t50, t11 * t49));
+    let t804 = mul_add(t352, t51, mul_add(t351, t50, t9 * t49));
+    let t805 = mul_add(t354, t51, mul_add(t353, t50, t11 * t49));
     let t806 = mul_add(t8, -t49, mul_add(t43, t51, t42 * t50));
-    let t807 = t379 - t650;
-    let t808 = t380 - t651;
+    let t807 = t355 - t650;
+    let t808 = t356 - t651;
     let t809 = t45 - t652;
     let t810 = mul_add(t805, t8, t11 * t806);
     let t811 = mul_add(t804, -t8, -t9 * t806);
-    momentum_jacobian[2][8] = mul_add(t43, -t173, mul_add(t42, -t174, -t209 * t8))
+    momentum_jacobian[2][8] = mul_add(t43, -t146, mul_add(t42, -t145, -t144 * t8))
         + mul_add(t808, -t810, t807 * t811);
     let t812 = mul_add(t11, -t804, t9 * t805);
-    momentum_jacobian[0][8] = mul_add(t137, -t173, mul_add(t138, -t174, t9 * t209))
+    momentum_jacobian[0][8] = mul_add(t146, -t352, mul_add(t145, -t351, t9 * t144))
         + mul_add(t809, -t811, t808 * t812);
-    momentum_jacobian[1][8] = mul_add(t155, -t173, mul_add(t156, -t174, t11 * t209))
+    momentum_jacobian[1][8] = mul_add(t146, -t354, mul_add(t145, -t353, t11 * t144))
         + mul_add(t807, -t812, t809 * t810);
-    let t813 = mul_add(t10, t63, mul_add(t144, t62, t143 * t61));
-    let t814 = mul_add(t12, t63, mul_add(t162, t62, t161 * t61));
+    let t813 = mul_add(t10, t63, mul_add(t360, t62, t359 * t61));
+    let t814 = mul_add(t12, t63, mul_add(t362, t62, t361 * t61));
     let t815 = mul_add(t7, t63, mul_add(t55, t62, t54 * t61));
-    let t816 = t383 - t650;
-    let t817 = t384 - t651;
+    let t816 = t363 - t650;
+    let t817 = t364 - t651;
     let t818 = t57 - t652;
     let t819 = mul_add(t814, -t7, t12 * t815);
     let t820 = mul_add(t10, -t815, t813 * t7);
-    momentum_jacobian[2][9] = mul_add(t55, -t178, mul_add(t54, -t179, t217 * t7))
+    momentum_jacobian[2][9] = mul_add(t55, -t155, mul_add(t54, -t153, t156 * t7))
         + mul_add(t817, -t819, t816 * t820);
     let t821 = mul_add(t12, -t813, t10 * t814);
-    momentum_jacobian[0][9] = mul_add(t144, -t178, mul_add(t143, -t179, t10 * t217))
+    momentum_jacobian[0][9] = mul_add(t155, -t360, mul_add(t153, -t359, t10 * t156))
         + mul_add(t818, -t820, t817 * t821);
-    momentum_jacobian[1][9] = mul_add(t162, -t178, mul_add(t161, -t179, t12 * t217))
+    momentum_jacobian[1][9] = mul_add(t155, -t362, mul_add(t153, -t361, t12 * t156))
         + mul_add(t816, -t821, t818 * t819);
-    let t822 = mul_add(t3, -t74, mul_add(t135, t75, t136 * t73));
-    let t823 = mul_add(t153, t75, mul_add(t2, t74, t154 * t73));
+    let t822 = mul_add(t3, -t74, mul_add(t368, t75, t367 * t73));
+    let t823 = mul_add(t370, t75, mul_add(t2, t74, t369 * t73));
     let t824 = mul_add(t68, t75, mul_add(s_ang_b, t74, t67 * t73));
-    let t825 = t387 - t650;
-    let t826 = t388 - t651;
+    let t825 = t371 - t650;
+    let t826 = t372 - t651;
     let t827 = t70 - t652;
     let t828 = mul_add(s_ang_b, -t823, t824 * t2);
     let t829 = mul_add(t824, t3, s_ang_b * t822);
-    momentum_jacobian[2][10] = mul_add(t68, -t181, mul_add(t67, -t182, s_ang_b * t221))
+    momentum_jacobian[2][10] = mul_add(t68, -t162, mul_add(t67, -t159, s_ang_b * t161))
         + mul_add(t826, -t828, t825 * t829);
     let t830 = mul_add(t823, -t3, -t822 * t2);
-    momentum_jacobian[0][10] = mul_add(t135, -t181, mul_add(t221, -t3, -t136 * t182))
+    momentum_jacobian[0][10] = mul_add(t162, -t368, mul_add(t161, -t3, -t159 * t367))
         + mul_add(t827, -t829, t826 * t830);
-    momentum_jacobian[1][10] = mul_add(t153, -t181, mul_add(t154, -t182, t221 * t2))
+    momentum_jacobian[1][10] = mul_add(t162, -t370, mul_add(t159, -t369, t161 * t2))
         + mul_add(t825, -t830, t827 * t828);
-    let t831 = mul_add(t133, t89, mul_add(t134, t88, t9 * t87));
-    let t832 = mul_add(t151, t89, mul_add(t152, t88, t11 * t87));
+    let t831 = mul_add(t376, t89, mul_add(t375, t88, t9 * t87));
+    let t832 = mul_add(t378, t89, mul_add(t377, t88, t11 * t87));
     let t833 = mul_add(t8, -t87, mul_add(t81, t89, t80 * t88));
-    let t834 = t391 - t650;
-    let t835 = t392 - t651;
+    let t834 = t379 - t650;
+    let t835 = t380 - t651;
     let t836 = t83 - t652;
     let t837 = mul_add(t832, t8, t11 * t833);
     let t838 = mul_add(t831, -t8, -t9 * t833);
-    momentum_jacobian[2][11] = mul_add(t81, -t184, mul_add(t80, -t185, -t224 * t8))
+    momentum_jacobian[2][11] = mul_add(t81, -t167, mul_add(t80, -t166, -t165 * t8))
         + mul_add(t835, -t837, t834 * t838);
     let t839 = mul_add(t11, -t831, t9 * t832);
-    momentum_jacobian[0][11] = mul_add(t133, -t184, mul_add(t134, -t185, t9 * t224))
+    momentum_jacobian[0][11] = mul_add(t167, -t376, mul_add(t166, -t375, t9 * t165))
         + mul_add(t836, -t838, t835 * t839);
-    momentum_jacobian[1][11] = mul_add(t151, -t184, mul_add(t152, -t185, t11 * t224))
+    momentum_jacobian[1][11] = mul_add(t167, -t378, mul_add(t166, -t377, t11 * t165))
         + mul_add(t834, -t839, t836 * t837);
-    let t840 = mul_add(t10, t101, mul_add(t142, t100, t141 * t99));
-    let t841 = mul_add(t12, t101, mul_add(t160, t100, t159 * t99));
+    let t840 = mul_add(t10, t101, mul_add(t384, t100, t383 * t99));
+    let t841 = mul_add(t12, t101, mul_add(t386, t100, t385 * t99));
     let t842 = mul_add(t7, t101, mul_add(t93, t100, t92 * t99));
-    let t843 = t395 - t650;
-    let t844 = t396 - t651;
+    let t843 = t387 - t650;
+    let t844 = t388 - t651;
     let t845 = t95 - t652;
     let t846 = mul_add(t841, -t7, t12 * t842);
     let t847 = mul_add(t10, -t842, t840 * t7);
-    momentum_jacobian[2][12] = mul_add(t93, -t189, mul_add(t92, -t190, t232 * t7))
+    momentum_jacobian[2][12] = mul_add(t93, -t176, mul_add(t92, -t174, t177 * t7))
         + mul_add(t844, -t846, t843 * t847);
     let t848 = mul_add(t12, -t840, t10 * t841);
-    momentum_jacobian[0][12] = mul_add(t142, -t189, mul_add(t141, -t190, t10 * t232))
+    momentum_jacobian[0][12] = mul_add(t176, -t384, mul_add(t174, -t383, t10 * t177))
         + mul_add(t845, -t847, t844 * t848);
-    momentum_jacobian[1][12] = mul_add(t160, -t189, mul_add(t159, -t190, t12 * t232))
+    momentum_jacobian[1][12] = mul_add(t176, -t386, mul_add(t174, -t385, t12 * t177))
         + mul_add(t843, -t848, t845 * t846);
-    let t849 = mul_add(t3, -t113, mul_add(t131, t114, t132 * t112));
-    let t850 = mul_add(t149, t114, mul_add(t2, t113, t150 * t112));
+    let t849 = mul_add(t3, -t113, mul_add(t392, t114, t391 * t112));
+    let t850 = mul_add(t394, t114, mul_add(t2, t113, t393 * t112));
     let t851 = mul_add(t106, t114, mul_add(s_ang_b, t113, t105 * t112));
-    let t852 = t399 - t650;
-    let t853 = t400 - t651;
+    let t852 = t395 - t650;
+    let t853 = t396 - t651;
     let t854 = t108 - t652;
     let t855 = mul_add(s_ang_b, -t850, t851 * t2);
     let t856 = mul_add(t851, t3, s_ang_b * t849);
-    momentum_jacobian[2][13] = mul_add(t106, -t192, mul_add(t105, -t193, s_ang_b * t236))
+    momentum_jacobian[2][13] = mul_add(t106, -t183, mul_add(t105, -t180, s_ang_b * t182))
         + mul_add(t853, -t855, t852 * t856);
     let t857 = mul_add(t850, -t3, -t849 * t2);
-    momentum_jacobian[0][13] = mul_add(t131, -t192, mul_add(t236, -t3, -t132 * t193))
+    momentum_jacobian[0][13] = mul_add(t183, -t392, mul_add(t182, -t3, -t180 * t391))
         + mul_add(t854, -t856, t853 * t857);
-    momentum_jacobian[1][13] = mul_add(t149, -t192, mul_add(t150, -t193, t236 * t2))
+    momentum_jacobian[1][13] = mul_add(t183, -t394, mul_add(t180, -t393, t182 * t2))
         + mul_add(t852, -t857, t854 * t855);
-    let t858 = mul_add(t129, t128, mul_add(t130, t127, t9 * t126));
-    let t859 = mul_add(t147, t128, mul_add(t148, t127, t11 * t126));
+    let t858 = mul_add(t400, t128, mul_add(t399, t127, t9 * t126));
+    let t859 = mul_add(t402, t128, mul_add(t401, t127, t11 * t126));
     let t860 = mul_add(t8, -t126, mul_add(t120, t128, t119 * t127));
     let t861 = t403 - t650;
     let t862 = t404 - t651;
     let t863 = t122 - t652;
     let t864 = mul_add(t859, t8, t11 * t860);
     let t865 = mul_add(t858, -t8, -t9 * t860);
-    momentum_jacobian[2][14] = mul_add(t120, -t195, mul_add(t119, -t196, -t239 * t8))
+    momentum_jacobian[2][14] = mul_add(t120, -t188, mul_add(t119, -t187, -t186 * t8))
         + mul_add(t862, -t864, t861 * t865);
     let t866 = mul_add(t11, -t858, t9 * t859);
-    momentum_jacobian[0][14] = mul_add(t129, -t195, mul_add(t130, -t196, t9 * t239))
+    momentum_jacobian[0][14] = mul_add(t188, -t400, mul_add(t187, -t399, t9 * t186))
         + mul_add(t863, -t865, t862 * t866);
-    momentum_jacobian[1][14] = mul_add(t147, -t195, mul_add(t148, -t196, t11 * t239))
+    momentum_jacobian[1][14] = mul_add(t188, -t402, mul_add(t187, -t401, t11 * t186))
         + mul_add(t861, -t866, t863 * t864);
 }
 
@@ -3329,410 +3325,374 @@ pub fn balance_terms(
     let t126 = p.arm_i_j_mass * p.arm_i_j_com_x;
     let t127 = p.arm_i_j_mass * p.arm_i_j_com_y;
     let t128 = p.arm_i_j_mass * p.arm_i_j_com_z;
-    let t129 = mul_add(s_arm_i_j, t3, t10 * c_arm_i_j);
-    let t130 = mul_add(t10, s_arm_i_j, -c_arm_i_j * t3);
-    let t131 = mul_add(t10, c_arm_h_j, t9 * s_arm_h_j);
-    let t132 = mul_add(t10, -s_arm_h_j, t9 * c_arm_h_j);
-    let t133 = mul_add(s_arm_f_j, t3, t10 * c_arm_f_j);
-    let t134 = mul_add(t10, s_arm_f_j, -c_arm_f_j * t3);
-    let t135 = mul_add(t10, c_arm_e_j, t9 * s_arm_e_j);
-    let t136 = mul_add(t10, -s_arm_e_j, t9 * c_arm_e_j);
-    let t137 = mul_add(s_arm_c_j, t3, t10 * c_arm_c_j);
-    let t138 = mul_add(t10, s_arm_c_j, -c_arm_c_j * t3);
-    let t139 = mul_add(t10, c_arm_b_j, t9 * s_arm_b_j);
-    let t140 = mul_add(t10, -s_arm_b_j, t9 * c_arm_b_j);
-    let t141 = mul_add(s_arm_g_j, -t3, t9 * c_arm_g_j);
-    let t142 = mul_add(t9, -s_arm_g_j, -c_arm_g_j * t3);
-    let t143 = mul_add(s_arm_d_j, -t3, t9 * c_arm_d_j);
-    let t144 = mul_add(t9, -s_arm_d_j, -c_arm_d_j * t3);
-    let t145 = mul_add(s_arm_a_j, -t3, t9 * c_arm_a_j);
-    let t146 = mul_add(t9, -s_arm_a_j, -c_arm_a_j * t3);
-    let t147 = mul_add(s_arm_i_j, -t2, t12 * c_arm_i_j);
-    let t148 = mul_add(t12, s_arm_i_j, c_arm_i_j * t2);
-    let t149 = mul_add(t12, c_arm_h_j, t11 * s_arm_h_j);
-    let t150 = mul_add(t12, -s_arm_h_j, t11 * c_arm_h_j);
-    let t151 = mul_add(s_arm_f_j, -t2, t12 * c_arm_f_j);
-    let t152 = mul_add(t12, s_arm_f_j, c_arm_f_j * t2);
-    let t153 = mul_add(t12, c_arm_e_j, t11 * s_arm_e_j);
-    let t154 = mul_add(t12, -s_arm_e_j, t11 * c_arm_e_j);
-    let t155 = mul_add(s_arm_c_j, -t2, t12 * c_arm_c_j);
-    let t156 = mul_add(t12, s_arm_c_j, c_arm_c_j * t2);
-    let t157 = mul_add(t12, c_arm_b_j, t11 * s_arm_b_j);
-    let t158 = mul_add(t12, -s_arm_b_j, t11 * c_arm_b_j);
-    let t159 = mul_add(s_arm_g_j, t2, t11 * c_arm_g_j);
-    let t160 = mul_add(t11, -s_arm_g_j, c_arm_g_j * t2);
-    let t161 = mul_add(s_arm_d_j, t2, t11 * c_arm_d_j);
-    let t162 = mul_add(t11, -s_arm_d_j, c_arm_d_j * t2);
-    let t163 = mul_add(s_arm_a_j, t2, t11 * c_arm_a_j);
-    let t164 = mul_add(t11, -s_arm_a_j, c_arm_a_j * t2);
-    let t165 = mul_add(s_arm_a_j, -t23, c_arm_a_j * t22);
-    let t166 = p.arm_a_mount_x * t165;
-    let t167 = p.arm_a_j_com_z * t23;
-    let t168 = p.arm_a_j_com_z * t22;
-    let t169 = mul_add(c_arm_b_j, t37, -s_arm_b_j * t35);
-    let t170 = p.arm_b_j_com_z * t36;
-    let t171 = p.arm_b_j_com_x * t36;
-    let t172 = mul_add(s_arm_c_j, -t51, c_arm_c_j * t50);
-    let t173 = p.arm_c_j_com_z * t49;
-    let t174 = p.arm_c_j_com_y * t49;
-    let t175 = p.arm_c_mount_y * t172;
-    let t176 = mul_add(s_arm_d_j, -t62, c_arm_d_j * t61);
-    let t177 = p.arm_d_mount_x * t176;
-    let t178 = p.arm_d_j_com_z * t62;
-    let t179 = p.arm_d_j_com_z * t61;
-    let t180 = mul_add(c_arm_e_j, t75, -s_arm_e_j * t73);
-    let t181 = p.arm_e_j_com_z * t74;
-    let t182 = p.arm_e_j_com_x * t74;
-    let t183 = mul_add(s_arm_f_j, -t89, c_arm_f_j * t88);
-    let t184 = p.arm_f_j_com_z * t87;
-    let t185 = p.arm_f_j_com_y * t87;
-    let t186 = p.arm_f_mount_y * t183;
-    let t187 = mul_add(s_arm_g_j, -t100, c_arm_g_j * t99);
-    let t188 = p.arm_g_mount_x * t187;
-    let t189 = p.arm_g_j_com_z * t100;
-    let t190 = p.arm_g_j_com_z * t99;
-    let t191 = mul_add(c_arm_h_j, t114, -s_arm_h_j * t112);
-    let t192 = p.arm_h_j_com_z * t113;
-    let t193 = p.arm_h_j_com_x * t113;
-    let t194 = mul_add(s_arm_i_j, -t128, c_arm_i_j * t127);
-    let t195 = p.arm_i_j_com_z * t126;
-    let t196 = p.arm_i_j_com_y * t126;
-    let t197 = p.arm_i_mount_y * t194;
-    let t198 = p.arm_a_j_mass * mul_add(
+    let t129 = p.arm_a_j_mass * mul_add(
         p.arm_a_j_com_z,
         p.arm_a_j_com_z,
         mul_add(p.arm_a_j_com_y, p.arm_a_j_com_y, p.arm_a_j_com_x * p.arm_a_j_com_x),
     );
-    let t199 = mul_add(p.arm_a_j_com_x, -t22, p.arm_a_j_inertia_xx) + t198;
-    let t200 = p.arm_a_j_com_y * t22;
-    let t201 = mul_add(p.arm_a_j_com_y, -t23, p.arm_a_j_inertia_yy) + t198;
-    let t202 = mul_add(p.arm_a_j_com_z, -t24, p.arm_a_j_inertia_zz + t198);
-    let t203 = p.arm_b_j_mass * mul_add(
+    let t130 = mul_add(p.arm_a_j_com_x, -t22, p.arm_a_j_inertia_xx) + t129;
+    let t131 = p.arm_a_j_com_y * t22;
+    let t132 = p.arm_a_j_com_z * t22;
+    let t133 = mul_add(p.arm_a_j_com_y, -t23, p.arm_a_j_inertia_yy + t129);
+    let t134 = p.arm_a_j_com_z * t23;
+    let t135 = mul_add(p.arm_a_j_com_z, -t24, p.arm_a_j_inertia_zz + t129);
+    let t136 = p.arm_b_j_mass * mul_add(
         p.arm_b_j_com_z,
         p.arm_b_j_com_z,
         mul_add(p.arm_b_j_com_y, p.arm_b_j_com_y, p.arm_b_j_com_x * p.arm_b_j_com_x),
     );
-    let t204 = mul_add(p.arm_b_j_com_x, -t35, p.arm_b_j_inertia_xx) + t203;
-    let t205 = p.arm_b_j_com_z * t35;
-    let t206 = mul_add(p.arm_b_j_com_y, -t36, p.arm_b_j_inertia_yy + t203);
-    let t207 = mul_add(p.arm_b_j_com_z, -t37, p.arm_b_j_inertia_zz) + t203;
-    let t208 = p.arm_c_j_mass * mul_add(
+    let t137 = mul_add(p.arm_b_j_com_x, -t35, p.arm_b_j_inertia_xx) + t136;
+    let t138 = p.arm_b_j_com_x * t36;
+    let t139 = p.arm_b_j_com_z * t35;
+    let t140 = mul_add(p.arm_b_j_com_y, -t36, p.arm_b_j_inertia_yy + t136);
+    let t141 = p.arm_b_j_com_z * t36;
+    let t142 = mul_add(p.arm_b_j_com_z, -t37, p.arm_b_j_inertia_zz + t136);
+    let t143 = p.arm_c_j_mass * mul_add(
         p.arm_c_j_com_z,
         p.arm_c_j_com_z,
         mul_add(p.arm_c_j_com_y, p.arm_c_j_com_y, p.arm_c_j_com_x * p.arm_c_j_com_x),
     );
-    let t209 = mul_add(p.arm_c_j_com_x, -t49, p.arm_c_j_inertia_xx) + t208;
-    let t210 = mul_add(p.arm_c_j_com_y, -t50, p.arm_c_j_inertia_yy) + t208;
-    let t211 = p.arm_c_j_com_z * t50;
-    let t212 = mul_add(p.arm_c_j_com_z, -t51, p.arm_c_j_inertia_zz) + t208;
-    let t213 = p.arm_d_j_mass * mul_add(
+    let t144 = mul_add(p.arm_c_j_com_x, -t49, p.arm_c_j_inertia_xx) + t143;
+    let t145 = p.arm_c_j_com_y * t49;
+    let t146 = p.arm_c_j_com_z * t49;
+    let t147 = mul_add(p.arm_c_j_com_y, -t50, p.arm_c_j_inertia_yy + t143);
+    let t148 = p.arm_c_j_com_z * t50;
+    let t149 = mul_add(p.arm_c_j_com_z, -t51, p.arm_c_j_inertia_zz + t143);
+    let t150 = p.arm_d_j_mass * mul_add(
         p.arm_d_j_com_z,
         p.arm_d_j_com_z,
         mul_add(p.arm_d_j_com_y, p.arm_d_j_com_y, p.arm_d_j_com_x * p.arm_d_j_com_x),
     );
-    let t214 = mul_add(p.arm_d_j_com_x, -t61, p.arm_d_j_inertia_xx) + t213;
-    let t215 = p.arm_d_j_com_y * t61;
-    let t216 = mul_add(p.arm_d_j_com_y, -t62, p.arm_d_j_inertia_yy) + t213;
-    let t217 = mul_add(p.arm_d_j_com_z, -t63, p.arm_d_j_inertia_zz + t213);
-    let t218 = p.arm_e_j_mass * mul_add(
+    let t151 = mul_add(p.arm_d_j_com_x, -t61, p.arm_d_j_inertia_xx) + t150;
+    let t152 = p.arm_d_j_com_y * t61;
+    let t153 = p.arm_d_j_com_z * t61;
+    let t154 = mul_add(p.arm_d_j_com_y, -t62, p.arm_d_j_inertia_yy + t150);
+    let t155 = p.arm_d_j_com_z * t62;
+    let t156 = mul_add(p.arm_d_j_com_z, -t63, p.arm_d_j_inertia_zz + t150);
+    let t157 = p.arm_e_j_mass * mul_add(
         p.arm_e_j_com_z,
         p.arm_e_j_com_z,
         mul_add(p.arm_e_j_com_y, p.arm_e_j_com_y, p.arm_e_j_com_x * p.arm_e_j_com_x),
     );
-    let t219 = mul_add(p.arm_e_j_com_x, -t73, p.arm_e_j_inertia_xx) + t218;
-    let t220 = p.arm_e_j_com_z * t73;
-    let t221 = mul_add(p.arm_e_j_com_y, -t74, p.arm_e_j_inertia_yy + t218);
-    let t222 = mul_add(p.arm_e_j_com_z, -t75, p.arm_e_j_inertia_zz) + t218;
-    let t223 = p.arm_f_j_mass * mul_add(
+    let t158 = mul_add(p.arm_e_j_com_x, -t73, p.arm_e_j_inertia_xx) + t157;
+    let t159 = p.arm_e_j_com_x * t74;
+    let t160 = p.arm_e_j_com_z * t73;
+    let t161 = mul_add(p.arm_e_j_com_y, -t74, p.arm_e_j_inertia_yy + t157);
+    let t162 = p.arm_e_j_com_z * t74;
+    let t163 = mul_add(p.arm_e_j_com_z, -t75, p.arm_e_j_inertia_zz + t157);
+    let t164 = p.arm_f_j_mass * mul_add(
         p.arm_f_j_com_z,
         p.arm_f_j_com_z,
         mul_add(p.arm_f_j_com_y, p.arm_f_j_com_y, p.arm_f_j_com_x * p.arm_f_j_com_x),
     );
-    let t224 = mul_add(p.arm_f_j_com_x, -t87, p.arm_f_j_inertia_xx) + t223;
-    let t225 = mul_add(p.arm_f_j_com_y, -t88, p.arm_f_j_inertia_yy) + t223;
-    let t226 = p.arm_f_j_com_z * t88;
-    let t227 = mul_add(p.arm_f_j_com_z, -t89, p.arm_f_j_inertia_zz) + t223;
-    let t228 = p.arm_g_j_mass * mul_add(
+    let t165 = mul_add(p.arm_f_j_com_x, -t87, p.arm_f_j_inertia_xx) + t164;
+    let t166 = p.arm_f_j_com_y * t87;
+    let t167 = p.arm_f_j_com_z * t87;
+    let t168 = mul_add(p.arm_f_j_com_y, -t88, p.arm_f_j_inertia_yy + t164);
+    let t169 = p.arm_f_j_com_z * t88;
+    let t170 = mul_add(p.arm_f_j_com_z, -t89, p.arm_f_j_inertia_zz + t164);
+    let t171 = p.arm_g_j_mass * mul_add(
         p.arm_g_j_com_z,
         p.arm_g_j_com_z,
         mul_add(p.arm_g_j_com_y, p.arm_g_j_com_y, p.arm_g_j_com_x * p.arm_g_j_com_x),
     );
-    let t229 = mul_add(p.arm_g_j_com_x, -t99, p.arm_g_j_inertia_xx) + t228;
-    let t230 = p.arm_g_j_com_y * t99;
-    let t231 = mul_add(p.arm_g_j_com_y, -t100, p.arm_g_j_inertia_yy) + t228;
-    let t232 = mul_add(p.arm_g_j_com_z, -t101, p.arm_g_j_inertia_zz + t228);
-    let t233 = p.arm_h_j_mass * mul_add(
+    let t172 = mul_add(p.arm_g_j_com_x, -t99, p.arm_g_j_inertia_xx) + t171;
+    let t173 = p.arm_g_j_com_y * t99;
+    let t174 = p.arm_g_j_com_z * t99;
+    let t175 = mul_add(p.arm_g_j_com_y, -t100, p.arm_g_j_inertia_yy + t171);
+    let t176 = p.arm_g_j_com_z * t100;
+    let t177 = mul_add(p.arm_g_j_com_z, -t101, p.arm_g_j_inertia_zz + t171);
+    let t178 = p.arm_h_j_mass * mul_add(
         p.arm_h_j_com_z,
         p.arm_h_j_com_z,
         mul_add(p.arm_h_j_com_y, p.arm_h_j_com_y, p.arm_h_j_com_x * p.arm_h_j_com_x),
     );
-    let t234 = mul_add(p.arm_h_j_com_x, -t112, p.arm_h_j_inertia_xx) + t233;
-    let t235 = p.arm_h_j_com_z * t112;
-    let t236 = mul_add(p.arm_h_j_com_y, -t113, p.arm_h_j_inertia_yy + t233);
-    let t237 = mul_add(p.arm_h_j_com_z, -t114, p.arm_h_j_inertia_zz) + t233;
-    let t238 = p.arm_i_j_mass * mul_add(
+    let t179 = mul_add(p.arm_h_j_com_x, -t112, p.arm_h_j_inertia_xx) + t178;
+    let t180 = p.arm_h_j_com_x * t113;
+    let t181 = p.arm_h_j_com_z * t112;
+    let t182 = mul_add(p.arm_h_j_com_y, -t113, p.arm_h_j_inertia_yy + t178);
+    let t183 = p.arm_h_j_com_z * t113;
+    let t184 = mul_add(p.arm_h_j_com_z, -t114, p.arm_h_j_inertia_zz + t178);
+    let t185 = p.arm_i_j_mass * mul_add(
         p.arm_i_j_com_z,
         p.arm_i_j_com_z,
         mul_add(p.arm_i_j_com_y, p.arm_i_j_com_y, p.arm_i_j_com_x * p.arm_i_j_com_x),
     );
-    let t239 = mul_add(p.arm_i_j_com_x, -t126, p.arm_i_j_inertia_xx) + t238;
-    let t240 = mul_add(p.arm_i_j_com_y, -t127, p.arm_i_j_inertia_yy) + t238;
-    let t241 = p.arm_i_j_com_z * t127;
-    let t242 = mul_add(p.arm_i_j_com_z, -t128, p.arm_i_j_inertia_zz) + t238;
-    let t243 = mul_add(s_arm_i_j, t127, c_arm_i_j * t128);
-    let t244 = s_arm_i_j * t241;
-    let t245 = mul_add(c_arm_i_j, t240, t244);
-    let t246 = c_arm_i_j * t241;
-    let t247 = mul_add(s_arm_i_j, -t242, -t246);
-    let t248 = mul_add(2.0 * p.arm_i_j_origin_z, t243, p.arm_i_j_origin_z * t125);
-    let t249 = t125 + t243;
-    let t250 = p.arm_i_mount_x * t126;
-    let t251 = p.arm_i_mount_z * t249;
-    let t252 = mul_add(
+    let t186 = mul_add(p.arm_i_j_com_x, -t126, p.arm_i_j_inertia_xx) + t185;
+    let t187 = p.arm_i_j_com_y * t126;
+    let t188 = p.arm_i_j_com_z * t126;
+    let t189 = mul_add(p.arm_i_j_com_y, -t127, p.arm_i_j_inertia_yy + t185);
+    let t190 = p.arm_i_j_com_z * t127;
+    let t191 = mul_add(p.arm_i_j_com_z, -t128, p.arm_i_j_inertia_zz + t185);
+    let t192 = mul_add(s_arm_i_j, -t128, c_arm_i_j * t127);
+    let t193 = mul_add(c_arm_i_j, t128, s_arm_i_j * t127);
+    let t194 = s_arm_i_j * t190;
+    let t195 = mul_add(c_arm_i_j, t189, t194);
+    let t196 = c_arm_i_j * t190;
+    let t197 = mul_add(s_arm_i_j, -t191, -t196);
+    let t198 = mul_add(2.0 * p.arm_i_j_origin_z, t193, p.arm_i_j_origin_z * t125);
+    let t199 = t193 + t125;
+    let t200 = p.arm_i_mount_x * t126;
+    let t201 = p.arm_i_mount_y * t192;
+    let t202 = p.arm_i_mount_z * t199;
+    let t203 = mul_add(
         2.0,
-        t197 + t250 + t251,
+        t200 + t201 + t202,
         p.arm_i_j_mass * mul_add(
             p.arm_i_mount_y,
             p.arm_i_mount_y,
             mul_add(p.arm_i_mount_x, p.arm_i_mount_x, t115),
         ),
     );
-    let t253 = mul_add(s_arm_h_j, t114, c_arm_h_j * t112);
-    let t254 = s_arm_h_j * t235;
-    let t255 = mul_add(c_arm_h_j, t234, -t254);
-    let t256 = c_arm_h_j * t235;
-    let t257 = mul_add(s_arm_h_j, t237, -t256);
-    let t258 = mul_add(2.0 * p.arm_h_j_origin_z, t191, p.arm_h_j_origin_z * t111);
-    let t259 = t111 + t191;
-    let t260 = p.arm_h_mount_x * t253;
-    let t261 = p.arm_h_mount_y * t113;
-    let t262 = p.arm_h_mount_z * t259;
-    let t263 = mul_add(
+    let t204 = mul_add(s_arm_h_j, t114, c_arm_h_j * t112);
+    let t205 = mul_add(s_arm_h_j, -t112, c_arm_h_j * t114);
+    let t206 = s_arm_h_j * t181;
+    let t207 = mul_add(c_arm_h_j, t179, -t206);
+    let t208 = c_arm_h_j * t181;
+    let t209 = mul_add(s_arm_h_j, t184, -t208);
+    let t210 = mul_add(2.0 * p.arm_h_j_origin_z, t205, p.arm_h_j_origin_z * t111);
+    let t211 = t205 + t111;
+    let t212 = p.arm_h_mount_x * t204;
+    let t213 = p.arm_h_mount_y * t113;
+    let t214 = p.arm_h_mount_z * t211;
+    let t215 = mul_add(
         2.0,
-        t260 + t261 + t262,
+        t212 + t213 + t214,
         p.arm_h_j_mass * mul_add(
             p.arm_h_mount_y,
             p.arm_h_mount_y,
             mul_add(p.arm_h_mount_x, p.arm_h_mount_x, t102),
         ),
     );
-    let t264 = mul_add(s_arm_g_j, t99, c_arm_g_j * t100);
-    let t265 = s_arm_g_j * t230;
-    let t266 = mul_add(c_arm_g_j, t229, t265);
-    let t267 = c_arm_g_j * t230;
-    let t268 = mul_add(s_arm_g_j, -t231, -t267);
-    let t269 = mul_add(2.0 * p.arm_g_j_origin_z, t101, p.arm_g_j_origin_z * t98);
-    let t270 = t101 + t98;
-    let t271 = p.arm_g_mount_y * t264;
-    let t272 = p.arm_g_mount_z * t270;
-    let t273 = mul_add(
+    let t216 = mul_add(s_arm_g_j, -t100, c_arm_g_j * t99);
+    let t217 = mul_add(c_arm_g_j, t100, s_arm_g_j * t99);
+    let t218 = s_arm_g_j * t173;
+    let t219 = mul_add(c_arm_g_j, t172, t218);
+    let t220 = c_arm_g_j * t173;
+    let t221 = mul_add(s_arm_g_j, -t175, -t220);
+    let t222 = mul_add(2.0 * p.arm_g_j_origin_z, t101, p.arm_g_j_origin_z * t98);
+    let t223 = t101 + t98;
+    let t224 = p.arm_g_mount_x * t216;
+    let t225 = p.arm_g_mount_y * t217;
+    let t226 = p.arm_g_mount_z * t223;
+    let t227 = mul_add(
         2.0,
-        t188 + t271 + t272,
+        t224 + t225 + t226,
         p.arm_g_j_mass * mul_add(
             p.arm_g_mount_y,
             p.arm_g_mount_y,
             mul_add(p.arm_g_mount_x, p.arm_g_mount_x, t90),
         ),
     );
-    let t274 = mul_add(s_arm_f_j, t88, c_arm_f_j * t89);
-    let t275 = s_arm_f_j * t226;
-    let t276 = mul_add(c_arm_f_j, t225, t275);
-    let t277 = c_arm_f_j * t226;
-    let t278 = mul_add(s_arm_f_j, -t227, -t277);
-    let t279 = mul_add(2.0 * p.arm_f_j_origin_z, t274, p.arm_f_j_origin_z * t86);
-    let t280 = t86 + t274;
-    let t281 = p.arm_f_mount_x * t87;
-    let t282 = p.arm_f_mount_z * t280;
-    let t283 = mul_add(
+    let t228 = mul_add(s_arm_f_j, -t89, c_arm_f_j * t88);
+    let t229 = mul_add(c_arm_f_j, t89, s_arm_f_j * t88);
+    let t230 = s_arm_f_j * t169;
+    let t231 = mul_add(c_arm_f_j, t168, t230);
+    let t232 = c_arm_f_j * t169;
+    let t233 = mul_add(s_arm_f_j, -t170, -t232);
+    let t234 = mul_add(2.0 * p.arm_f_j_origin_z, t229, p.arm_f_j_origin_z * t86);
+    let t235 = t229 + t86;
+    let t236 = p.arm_f_mount_x * t87;
+    let t237 = p.arm_f_mount_y * t228;
+    let t238 = p.arm_f_mount_z * t235;
+    let t239 = mul_add(
         2.0,
-        t186 + t281 + t282,
+        t236 + t237 + t238,
         p.arm_f_j_mass * mul_add(
             p.arm_f_mount_y,
             p.arm_f_mount_y,
             mul_add(p.arm_f_mount_x, p.arm_f_mount_x, t76),
         ),
     );
-    let t284 = mul_add(s_arm_e_j, t75, c_arm_e_j * t73);
-    let t285 = s_arm_e_j * t220;
-    let t286 = mul_add(c_arm_e_j, t219, -t285);
-    let t287 = c_arm_e_j * t220;
-    let t288 = mul_add(s_arm_e_j, t222, -t287);
-    let t289 = mul_add(2.0 * p.arm_e_j_origin_z, t180, p.arm_e_j_origin_z * t72);
-    let t290 = t72 + t180;
-    let t291 = p.arm_e_mount_y * t74;
-    let t292 = p.arm_e_mount_z * t290;
-    let t293 = mul_add(
+    let t240 = mul_add(s_arm_e_j, t75, c_arm_e_j * t73);
+    let t241 = mul_add(s_arm_e_j, -t73, c_arm_e_j * t75);
+    let t242 = s_arm_e_j * t160;
+    let t243 = mul_add(c_arm_e_j, t158, -t242);
+    let t244 = c_arm_e_j * t160;
+    let t245 = mul_add(s_arm_e_j, t163, -t244);
+    let t246 = mul_add(2.0 * p.arm_e_j_origin_z, t241, p.arm_e_j_origin_z * t72);
+    let t247 = t241 + t72;
+    let t248 = p.arm_e_mount_y * t74;
+    let t249 = p.arm_e_mount_z * t247;
+    let t250 = mul_add(
         2.0,
-        t291 + t292,
+        t248 + t249,
         p.arm_e_j_mass * mul_add(p.arm_e_mount_y, p.arm_e_mount_y, t64),
     );
-    let t294 = mul_add(s_arm_d_j, t61, c_arm_d_j * t62);
-    let t295 = s_arm_d_j * t215;
-    let t296 = mul_add(c_arm_d_j, t214, t295);
-    let t297 = c_arm_d_j * t215;
-    let t298 = mul_add(s_arm_d_j, -t216, -t297);
-    let t299 = mul_add(2.0 * p.arm_d_j_origin_z, t63, p.arm_d_j_origin_z * t60);
-    let t300 = t63 + t60;
-    let t301 = p.arm_d_mount_y * t294;
-    let t302 = p.arm_d_mount_z * t300;
-    let t303 = mul_add(
+    let t251 = mul_add(s_arm_d_j, -t62, c_arm_d_j * t61);
+    let t252 = mul_add(c_arm_d_j, t62, s_arm_d_j * t61);
+    let t253 = s_arm_d_j * t152;
+    let t254 = mul_add(c_arm_d_j, t151, t253);
+    let t255 = c_arm_d_j * t152;
+    let t256 = mul_add(s_arm_d_j, -t154, -t255);
+    let t257 = mul_add(2.0 * p.arm_d_j_origin_z, t63, p.arm_d_j_origin_z * t60);
+    let t258 = t63 + t60;
+    let t259 = p.arm_d_mount_x * t251;
+    let t260 = p.arm_d_mount_y * t252;
+    let t261 = p.arm_d_mount_z * t258;
+    let t262 = mul_add(
         2.0,
-        t177 + t301 + t302,
+        t259 + t260 + t261,
         p.arm_d_j_mass * mul_add(
             p.arm_d_mount_y,
             p.arm_d_mount_y,
             mul_add(p.arm_d_mount_x, p.arm_d_mount_x, t52),
         ),
     );
-    let t304 = mul_add(s_arm_c_j, t50, c_arm_c_j * t51);
-    let t305 = s_arm_c_j * t211;
-    let t306 = mul_add(c_arm_c_j, t210, t305);
-    let t307 = c_arm_c_j * t211;
-    let t308 = mul_add(s_arm_c_j, -t212, -t307);
-    let t309 = mul_add(2.0 * p.arm_c_j_origin_z, t304, p.arm_c_j_origin_z * t48);
-    let t310 = t48 + t304;
-    let t311 = p.arm_c_mount_x * t49;
-    let t312 = p.arm_c_mount_z * t310;
-    let t313 = mul_add(
+    let t263 = mul_add(s_arm_c_j, -t51, c_arm_c_j * t50);
+    let t264 = mul_add(c_arm_c_j, t51, s_arm_c_j * t50);
+    let t265 = s_arm_c_j * t148;
+    let t266 = mul_add(c_arm_c_j, t147, t265);
+    let t267 = c_arm_c_j * t148;
+    let t268 = mul_add(s_arm_c_j, -t149, -t267);
+    let t269 = mul_add(2.0 * p.arm_c_j_origin_z, t264, p.arm_c_j_origin_z * t48);
+    let t270 = t264 + t48;
+    let t271 = p.arm_c_mount_x * t49;
+    let t272 = p.arm_c_mount_y * t263;
+    let t273 = p.arm_c_mount_z * t270;
+    let t274 = mul_add(
         2.0,
-        t175 + t311 + t312,
+        t271 + t272 + t273,
         p.arm_c_j_mass * mul_add(
             p.arm_c_mount_y,
             p.arm_c_mount_y,
             mul_add(p.arm_c_mount_x, p.arm_c_mount_x, t38),
         ),
     );
-    let t314 = mul_add(s_arm_b_j, t37, c_arm_b_j * t35);
-    let t315 = s_arm_b_j * t205;
-    let t316 = mul_add(c_arm_b_j, t204, -t315);
-    let t317 = c_arm_b_j * t205;
-    let t318 = mul_add(s_arm_b_j, t207, -t317);
-    let t319 = mul_add(2.0 * p.arm_b_j_origin_z, t169, p.arm_b_j_origin_z * t34);
-    let t320 = t34 + t169;
-    let t321 = p.arm_b_mount_x * t314;
-    let t322 = p.arm_b_mount_y * t36;
-    let t323 = p.arm_b_mount_z * t320;
-    let t324 = mul_add(
+    let t275 = mul_add(s_arm_b_j, t37, c_arm_b_j * t35);
+    let t276 = mul_add(s_arm_b_j, -t35, c_arm_b_j * t37);
+    let t277 = s_arm_b_j * t139;
+    let t278 = mul_add(c_arm_b_j, t137, -t277);
+    let t279 = c_arm_b_j * t139;
+    let t280 = mul_add(s_arm_b_j, t142, -t279);
+    let t281 = mul_add(2.0 * p.arm_b_j_origin_z, t276, p.arm_b_j_origin_z * t34);
+    let t282 = t276 + t34;
+    let t283 = p.arm_b_mount_x * t275;
+    let t284 = p.arm_b_mount_y * t36;
+    let t285 = p.arm_b_mount_z * t282;
+    let t286 = mul_add(
         2.0,
-        t321 + t322 + t323,
+        t283 + t284 + t285,
         p.arm_b_j_mass * mul_add(
             p.arm_b_mount_y,
             p.arm_b_mount_y,
             mul_add(p.arm_b_mount_x, p.arm_b_mount_x, t25),
         ),
     );
-    let t325 = mul_add(s_arm_a_j, t22, c_arm_a_j * t23);
-    let t326 = s_arm_a_j * t200;
-    let t327 = mul_add(c_arm_a_j, t199, t326);
-    let t328 = c_arm_a_j * t200;
-    let t329 = mul_add(s_arm_a_j, -t201, -t328);
-    let t330 = mul_add(2.0 * p.arm_a_j_origin_z, t24, p.arm_a_j_origin_z * t21);
-    let t331 = t24 + t21;
-    let t332 = p.arm_a_mount_y * t325;
-    let t333 = p.arm_a_mount_z * t331;
-    let t334 = mul_add(
+    let t287 = mul_add(s_arm_a_j, -t23, c_arm_a_j * t22);
+    let t288 = mul_add(c_arm_a_j, t23, s_arm_a_j * t22);
+    let t289 = s_arm_a_j * t131;
+    let t290 = mul_add(c_arm_a_j, t130, t289);
+    let t291 = c_arm_a_j * t131;
+    let t292 = mul_add(s_arm_a_j, -t133, -t291);
+    let t293 = mul_add(2.0 * p.arm_a_j_origin_z, t24, p.arm_a_j_origin_z * t21);
+    let t294 = t24 + t21;
+    let t295 = p.arm_a_mount_x * t287;
+    let t296 = p.arm_a_mount_y * t288;
+    let t297 = p.arm_a_mount_z * t294;
+    let t298 = mul_add(
         2.0,
-        t166 + t332 + t333,
+        t295 + t296 + t297,
         p.arm_a_j_mass * mul_add(
             p.arm_a_mount_y,
             p.arm_a_mount_y,
             mul_add(p.arm_a_mount_x, p.arm_a_mount_x, t13),
         ),
     );
-    let t335 = ((((((((p.platform_inertia_xx
+    let t299 = ((((((((p.platform_inertia_xx
                                         + (mul_add(
                                                 2.0,
-                                                -t250,
-                                                mul_add(p.arm_i_mount_x, -t123, t239 + t248),
+                                                -t200,
+                                                mul_add(p.arm_i_mount_x, -t123, t186 + t198),
                                             )
-                                                + t252))
+                                                + t203))
                                     + (mul_add(
                                             2.0,
-                                            -t260,
+                                            -t212,
                                             mul_add(
                                                 p.arm_h_mount_x,
                                                 -t109,
-                                                mul_add(s_arm_h_j, t257, c_arm_h_j * t255) + t258,
+                                                mul_add(s_arm_h_j, t209, c_arm_h_j * t207) + t210,
                                             ),
                                         )
-                                            + t263))
+                                            + t215))
                                 + (mul_add(
                                         2.0,
-                                        -t188,
+                                        -t224,
                                         mul_add(
                                             p.arm_g_mount_x,
                                             -t96,
-                                            mul_add(s_arm_g_j, -t268, c_arm_g_j * t266) + t269,
+                                            mul_add(s_arm_g_j, -t221, c_arm_g_j * t219) + t222,
                                         ),
                                     )
-                                        + t273))
-                            + (mul_add(2.0, -t281, mul_add(p.arm_f_mount_x, -t84, t224 + t279))
-                                    + t283))
-                        + ((mul_add(s_arm_e_j, t288, c_arm_e_j * t286) + t289) + t293))
+                                        + t227))
+                            + (mul_add(2.0, -t236, mul_add(p.arm_f_mount_x, -t84, t165 + t234))
+                                    + t239))
+                        + ((mul_add(s_arm_e_j, t245, c_arm_e_j * t243) + t246) + t250))
                     + (mul_add(
                             2.0,
-                            -t177,
+                            -t259,
                             mul_add(
                                 p.arm_d_mount_x,
                                 -t58,
-                                mul_add(s_arm_d_j, -t298, c_arm_d_j * t296) + t299,
+                                mul_add(s_arm_d_j, -t256, c_arm_d_j * t254) + t257,
                             ),
                         )
-                            + t303))
-                + (mul_add(2.0, -t311, mul_add(p.arm_c_mount_x, -t46, t209 + t309)) + t313))
+                            + t262))
+                + (mul_add(2.0, -t271, mul_add(p.arm_c_mount_x, -t46, t144 + t269)) + t274))
             + (mul_add(
                     2.0,
-                    -t321,
+                    -t283,
                     mul_add(
                         p.arm_b_mount_x,
                         -t32,
-                        mul_add(s_arm_b_j, t318, c_arm_b_j * t316) + t319,
+                        mul_add(s_arm_b_j, t280, c_arm_b_j * t278) + t281,
                     ),
                 )
-                    + t324))
+                    + t286))
         + (mul_add(
                 2.0,
-                -t166,
-                mul_add(p.arm_a_mount_x, -t19, mul_add(s_arm_a_j, -t329, c_arm_a_j * t327) + t330),
+                -t295,
+                mul_add(p.arm_a_mount_x, -t19, mul_add(s_arm_a_j, -t292, c_arm_a_j * t290) + t293),
             )
-                + t334);
-    let t336 = ((((((((p.platform_inertia_xy
+                + t298);
+    let t300 = ((((((((p.platform_inertia_xy
                                         + mul_add(
                                             p.arm_i_mount_y,
                                             -t126,
                                             mul_add(
-                                                p.arm_i_mount_y,
-                                                -t123,
+                                                p.arm_i_mount_x,
+                                                -t192,
                                                 mul_add(
-                                                    -p.arm_i_mount_x,
-                                                    t194,
-                                                    mul_add(s_arm_i_j, t195, -c_arm_i_j * t196),
+                                                    p.arm_i_mount_y,
+                                                    -t123,
+                                                    mul_add(c_arm_i_j, -t187, s_arm_i_j * t188),
                                                 ),
                                             ),
                                         ))
                                     + mul_add(
                                         p.arm_h_mount_y,
-                                        -t253,
+                                        -t204,
                                         mul_add(
                                             p.arm_h_mount_x,
                                             -t113,
                                             mul_add(
                                                 p.arm_h_mount_y,
                                                 -t109,
-                                                mul_add(c_arm_h_j, -t193, -s_arm_h_j * t192),
+                                                mul_add(s_arm_h_j, -t183, -c_arm_h_j * t180),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_y,
-                                    -t187,
+                                    -t216,
                                     mul_add(
                                         p.arm_g_mount_x,
-                                        -t264,
+                                        -t217,
                                         mul_add(
                                             p.arm_g_mount_y,
                                             -t96,
-                                            mul_add(c_arm_g_j, t268, s_arm_g_j * t266),
+                                            mul_add(c_arm_g_j, t221, s_arm_g_j * t219),
                                         ),
                                     ),
                                 ))
@@ -3740,30 +3700,30 @@ pub fn balance_terms(
                                 p.arm_f_mount_y,
                                 -t87,
                                 mul_add(
-                                    p.arm_f_mount_y,
-                                    -t84,
+                                    p.arm_f_mount_x,
+                                    -t228,
                                     mul_add(
-                                        -p.arm_f_mount_x,
-                                        t183,
-                                        mul_add(s_arm_f_j, t184, -c_arm_f_j * t185),
+                                        p.arm_f_mount_y,
+                                        -t84,
+                                        mul_add(c_arm_f_j, -t166, s_arm_f_j * t167),
                                     ),
                                 ),
                             ))
                         + mul_add(
                             p.arm_e_mount_y,
-                            -t284,
-                            mul_add(c_arm_e_j, -t182, -s_arm_e_j * t181),
+                            -t240,
+                            mul_add(s_arm_e_j, -t162, -c_arm_e_j * t159),
                         ))
                     + mul_add(
                         p.arm_d_mount_y,
-                        -t176,
+                        -t251,
                         mul_add(
                             p.arm_d_mount_x,
-                            -t294,
+                            -t252,
                             mul_add(
                                 p.arm_d_mount_y,
                                 -t58,
-                                mul_add(c_arm_d_j, t298, s_arm_d_j * t296),
+                                mul_add(c_arm_d_j, t256, s_arm_d_j * t254),
                             ),
                         ),
                     ))
@@ -3771,80 +3731,76 @@ pub fn balance_terms(
                     p.arm_c_mount_y,
                     -t49,
                     mul_add(
-                        p.arm_c_mount_y,
-                        -t46,
-                        mul_add(
-                            -p.arm_c_mount_x,
-                            t172,
-                            mul_add(s_arm_c_j, t173, -c_arm_c_j * t174),
-                        ),
+                        p.arm_c_mount_x,
+                        -t263,
+                        mul_add(p.arm_c_mount_y, -t46, mul_add(c_arm_c_j, -t145, s_arm_c_j * t146)),
                     ),
                 ))
             + mul_add(
                 p.arm_b_mount_y,
-                -t314,
+                -t275,
                 mul_add(
                     p.arm_b_mount_x,
                     -t36,
-                    mul_add(p.arm_b_mount_y, -t32, mul_add(c_arm_b_j, -t171, -s_arm_b_j * t170)),
+                    mul_add(p.arm_b_mount_y, -t32, mul_add(s_arm_b_j, -t141, -c_arm_b_j * t138)),
                 ),
             ))
         + mul_add(
             p.arm_a_mount_y,
-            -t165,
+            -t287,
             mul_add(
                 p.arm_a_mount_x,
-                -t325,
-                mul_add(p.arm_a_mount_y, -t19, mul_add(c_arm_a_j, t329, s_arm_a_j * t327)),
+                -t288,
+                mul_add(p.arm_a_mount_y, -t19, mul_add(c_arm_a_j, t292, s_arm_a_j * t290)),
             ),
         );
-    let t337 = (((((((mul_add(
+    let t301 = (((((((mul_add(
                                     p.arm_i_mount_z,
                                     -t126,
                                     mul_add(
                                         p.arm_i_mount_x,
-                                        -t249,
+                                        -t199,
                                         mul_add(
                                             p.arm_i_mount_z,
                                             -t123,
                                             mul_add(
                                                 p.arm_i_j_origin_z,
                                                 -t126,
-                                                mul_add(s_arm_i_j, -t196, -c_arm_i_j * t195),
+                                                mul_add(c_arm_i_j, -t188, -s_arm_i_j * t187),
                                             ),
                                         ),
                                     ),
                                 )
                                     + mul_add(
                                         p.arm_h_mount_z,
-                                        -t253,
+                                        -t204,
                                         mul_add(
                                             p.arm_h_mount_x,
-                                            -t259,
+                                            -t211,
                                             mul_add(
                                                 p.arm_h_mount_z,
                                                 -t109,
                                                 mul_add(
                                                     p.arm_h_j_origin_z,
-                                                    -t253,
-                                                    mul_add(s_arm_h_j, -t255, c_arm_h_j * t257),
+                                                    -t204,
+                                                    mul_add(s_arm_h_j, -t207, c_arm_h_j * t209),
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
-                                    p.arm_g_mount_x,
-                                    -t270,
+                                    p.arm_g_mount_z,
+                                    -t216,
                                     mul_add(
-                                        p.arm_g_mount_z,
-                                        -t96,
+                                        p.arm_g_mount_x,
+                                        -t223,
                                         mul_add(
-                                            -p.arm_g_mount_z,
-                                            t187,
+                                            p.arm_g_mount_z,
+                                            -t96,
                                             mul_add(
-                                                -p.arm_g_j_origin_z,
-                                                t187,
-                                                mul_add(s_arm_g_j, t189, -c_arm_g_j * t190),
+                                                p.arm_g_j_origin_z,
+                                                -t216,
+                                                mul_add(c_arm_g_j, -t174, s_arm_g_j * t176),
                                             ),
                                         ),
                                     ),
@@ -3854,40 +3810,40 @@ pub fn balance_terms(
                                 -t87,
                                 mul_add(
                                     p.arm_f_mount_x,
-                                    -t280,
+                                    -t235,
                                     mul_add(
                                         p.arm_f_mount_z,
                                         -t84,
                                         mul_add(
                                             p.arm_f_j_origin_z,
                                             -t87,
-                                            mul_add(s_arm_f_j, -t185, -c_arm_f_j * t184),
+                                            mul_add(c_arm_f_j, -t167, -s_arm_f_j * t166),
                                         ),
                                     ),
                                 ),
                             ))
                         + mul_add(
                             p.arm_e_mount_z,
-                            -t284,
+                            -t240,
                             mul_add(
                                 p.arm_e_j_origin_z,
-                                -t284,
-                                mul_add(s_arm_e_j, -t286, c_arm_e_j * t288),
+                                -t240,
+                                mul_add(s_arm_e_j, -t243, c_arm_e_j * t245),
                             ),
                         ))
                     + mul_add(
-                        p.arm_d_mount_x,
-                        -t300,
+                        p.arm_d_mount_z,
+                        -t251,
                         mul_add(
-                            p.arm_d_mount_z,
-                            -t58,
+                            p.arm_d_mount_x,
+                            -t258,
                             mul_add(
-                                -p.arm_d_mount_z,
-                                t176,
+                                p.arm_d_mount_z,
+                                -t58,
                                 mul_add(
-                                    -p.arm_d_j_origin_z,
-                                    t176,
-                                    mul_add(s_arm_d_j, t178, -c_arm_d_j * t179),
+                                    p.arm_d_j_origin_z,
+                                    -t251,
+                                    mul_add(c_arm_d_j, -t153, s_arm_d_j * t155),
                                 ),
                             ),
                         ),
@@ -3897,146 +3853,146 @@ pub fn balance_terms(
                     -t49,
                     mul_add(
                         p.arm_c_mount_x,
-                        -t310,
+                        -t270,
                         mul_add(
                             p.arm_c_mount_z,
                             -t46,
                             mul_add(
                                 p.arm_c_j_origin_z,
                                 -t49,
-                                mul_add(s_arm_c_j, -t174, -c_arm_c_j * t173),
+                                mul_add(c_arm_c_j, -t146, -s_arm_c_j * t145),
                             ),
                         ),
                     ),
                 ))
             + mul_add(
                 p.arm_b_mount_z,
-                -t314,
+                -t275,
                 mul_add(
                     p.arm_b_mount_x,
-                    -t320,
+                    -t282,
                     mul_add(
                         p.arm_b_mount_z,
                         -t32,
                         mul_add(
                             p.arm_b_j_origin_z,
-                            -t314,
-                            mul_add(s_arm_b_j, -t316, c_arm_b_j * t318),
+                            -t275,
+                            mul_add(s_arm_b_j, -t278, c_arm_b_j * t280),
                         ),
                     ),
                 ),
             ))
         + mul_add(
-            p.arm_a_mount_x,
-            -t331,
+            p.arm_a_mount_z,
+            -t287,
             mul_add(
-                p.arm_a_mount_z,
-                -t19,
+                p.arm_a_mount_x,
+                -t294,
                 mul_add(
-                    -p.arm_a_mount_z,
-                    t165,
-                    mul_add(-p.arm_a_j_origin_z, t165, mul_add(s_arm_a_j, t167, -c_arm_a_j * t168)),
+                    p.arm_a_mount_z,
+                    -t19,
+                    mul_add(p.arm_a_j_origin_z, -t287, mul_add(c_arm_a_j, -t132, s_arm_a_j * t134)),
                 ),
             ),
         );
-    let t338 = ((((((((p.platform_inertia_yy
+    let t302 = ((((((((p.platform_inertia_yy
                                         + (mul_add(
                                                 2.0,
-                                                -t197,
+                                                -t201,
                                                 mul_add(
                                                     p.arm_i_mount_y,
                                                     -t124,
-                                                    mul_add(s_arm_i_j, -t247, c_arm_i_j * t245)
-                                                        + t248,
+                                                    mul_add(s_arm_i_j, -t197, c_arm_i_j * t195)
+                                                        + t198,
                                                 ),
                                             )
-                                                + t252))
+                                                + t203))
                                     + (mul_add(
                                             2.0,
-                                            -t261,
-                                            mul_add(p.arm_h_mount_y, -t110, t236 + t258),
+                                            -t213,
+                                            mul_add(p.arm_h_mount_y, -t110, t182 + t210),
                                         )
-                                            + t263))
+                                            + t215))
                                 + (mul_add(
                                         2.0,
-                                        -t271,
+                                        -t225,
                                         mul_add(
                                             p.arm_g_mount_y,
                                             -t97,
                                             mul_add(
                                                 c_arm_g_j,
-                                                mul_add(c_arm_g_j, t231, -t265),
-                                                s_arm_g_j * mul_add(s_arm_g_j, t229, -t267),
+                                                mul_add(c_arm_g_j, t175, -t218),
+                                                s_arm_g_j * mul_add(s_arm_g_j, t172, -t220),
                                             )
-                                                + t269,
+                                                + t222,
                                         ),
                                     )
-                                        + t273))
+                                        + t227))
                             + (mul_add(
                                     2.0,
-                                    -t186,
+                                    -t237,
                                     mul_add(
                                         p.arm_f_mount_y,
                                         -t85,
-                                        mul_add(s_arm_f_j, -t278, c_arm_f_j * t276) + t279,
+                                        mul_add(s_arm_f_j, -t233, c_arm_f_j * t231) + t234,
                                     ),
                                 )
-                                    + t283))
-                        + (mul_add(2.0, -t291, mul_add(p.arm_e_mount_y, -t71, t221 + t289)) + t293))
+                                    + t239))
+                        + (mul_add(2.0, -t248, mul_add(p.arm_e_mount_y, -t71, t161 + t246)) + t250))
                     + (mul_add(
                             2.0,
-                            -t301,
+                            -t260,
                             mul_add(
                                 p.arm_d_mount_y,
                                 -t59,
                                 mul_add(
                                     c_arm_d_j,
-                                    mul_add(c_arm_d_j, t216, -t295),
-                                    s_arm_d_j * mul_add(s_arm_d_j, t214, -t297),
+                                    mul_add(c_arm_d_j, t154, -t253),
+                                    s_arm_d_j * mul_add(s_arm_d_j, t151, -t255),
                                 )
-                                    + t299,
+                                    + t257,
                             ),
                         )
-                            + t303))
+                            + t262))
                 + (mul_add(
                         2.0,
-                        -t175,
+                        -t272,
                         mul_add(
                             p.arm_c_mount_y,
                             -t47,
-                            mul_add(s_arm_c_j, -t308, c_arm_c_j * t306) + t309,
+                            mul_add(s_arm_c_j, -t268, c_arm_c_j * t266) + t269,
                         ),
                     )
-                        + t313))
-            + (mul_add(2.0, -t322, mul_add(p.arm_b_mount_y, -t33, t206 + t319)) + t324))
+                        + t274))
+            + (mul_add(2.0, -t284, mul_add(p.arm_b_mount_y, -t33, t140 + t281)) + t286))
         + (mul_add(
                 2.0,
-                -t332,
+                -t296,
                 mul_add(
                     p.arm_a_mount_y,
                     -t20,
                     mul_add(
                         c_arm_a_j,
-                        mul_add(c_arm_a_j, t201, -t326),
-                        s_arm_a_j * mul_add(s_arm_a_j, t199, -t328),
+                        mul_add(c_arm_a_j, t133, -t289),
+                        s_arm_a_j * mul_add(s_arm_a_j, t130, -t291),
                     )
-                        + t330,
+                        + t293,
                 ),
             )
-                + t334);
-    let t339 = (((((((mul_add(
+                + t298);
+    let t303 = (((((((mul_add(
                                     p.arm_i_mount_z,
-                                    -t194,
+                                    -t192,
                                     mul_add(
                                         p.arm_i_mount_y,
-                                        -t249,
+                                        -t199,
                                         mul_add(
                                             p.arm_i_mount_z,
                                             -t124,
                                             mul_add(
                                                 p.arm_i_j_origin_z,
-                                                -t194,
-                                                mul_add(c_arm_i_j, t247, s_arm_i_j * t245),
+                                                -t192,
+                                                mul_add(c_arm_i_j, t197, s_arm_i_j * t195),
                                             ),
                                         ),
                                     ),
@@ -4046,48 +4002,48 @@ pub fn balance_terms(
                                         -t113,
                                         mul_add(
                                             p.arm_h_mount_y,
-                                            -t259,
+                                            -t211,
                                             mul_add(
                                                 p.arm_h_mount_z,
                                                 -t110,
                                                 mul_add(
                                                     p.arm_h_j_origin_z,
                                                     -t113,
-                                                    mul_add(s_arm_h_j, t193, -c_arm_h_j * t192),
+                                                    mul_add(c_arm_h_j, -t183, s_arm_h_j * t180),
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.arm_g_mount_z,
-                                    -t264,
+                                    -t217,
                                     mul_add(
                                         p.arm_g_mount_y,
-                                        -t270,
+                                        -t223,
                                         mul_add(
                                             p.arm_g_mount_z,
                                             -t97,
                                             mul_add(
                                                 p.arm_g_j_origin_z,
-                                                -t264,
-                                                mul_add(s_arm_g_j, -t190, -c_arm_g_j * t189),
+                                                -t217,
+                                                mul_add(c_arm_g_j, -t176, -s_arm_g_j * t174),
                                             ),
                                         ),
                                     ),
                                 ))
                             + mul_add(
                                 p.arm_f_mount_z,
-                                -t183,
+                                -t228,
                                 mul_add(
                                     p.arm_f_mount_y,
-                                    -t280,
+                                    -t235,
                                     mul_add(
                                         p.arm_f_mount_z,
                                         -t85,
                                         mul_add(
                                             p.arm_f_j_origin_z,
-                                            -t183,
-                                            mul_add(c_arm_f_j, t278, s_arm_f_j * t276),
+                                            -t228,
+                                            mul_add(c_arm_f_j, t233, s_arm_f_j * t231),
                                         ),
                                     ),
                                 ),
@@ -4097,48 +4053,48 @@ pub fn balance_terms(
                             -t74,
                             mul_add(
                                 p.arm_e_mount_y,
-                                -t290,
+                                -t247,
                                 mul_add(
                                     p.arm_e_mount_z,
                                     -t71,
                                     mul_add(
                                         p.arm_e_j_origin_z,
                                         -t74,
-                                        mul_add(s_arm_e_j, t182, -c_arm_e_j * t181),
+                                        mul_add(c_arm_e_j, -t162, s_arm_e_j * t159),
                                     ),
                                 ),
                             ),
                         ))
                     + mul_add(
                         p.arm_d_mount_z,
-                        -t294,
+                        -t252,
                         mul_add(
                             p.arm_d_mount_y,
-                            -t300,
+                            -t258,
                             mul_add(
                                 p.arm_d_mount_z,
                                 -t59,
                                 mul_add(
                                     p.arm_d_j_origin_z,
-                                    -t294,
-                                    mul_add(s_arm_d_j, -t179, -c_arm_d_j * t178),
+                                    -t252,
+                                    mul_add(c_arm_d_j, -t155, -s_arm_d_j * t153),
                                 ),
                             ),
                         ),
                     ))
                 + mul_add(
                     p.arm_c_mount_z,
-                    -t172,
+                    -t263,
                     mul_add(
                         p.arm_c_mount_y,
-                        -t310,
+                        -t270,
                         mul_add(
                             p.arm_c_mount_z,
                             -t47,
                             mul_add(
                                 p.arm_c_j_origin_z,
-                                -t172,
-                                mul_add(c_arm_c_j, t308, s_arm_c_j * t306),
+                                -t263,
+                                mul_add(c_arm_c_j, t268, s_arm_c_j * t266),
                             ),
                         ),
                     ),
@@ -4148,211 +4104,247 @@ pub fn balance_terms(
                 -t36,
                 mul_add(
                     p.arm_b_mount_y,
-                    -t320,
+                    -t282,
                     mul_add(
                         p.arm_b_mount_z,
                         -t33,
                         mul_add(
                             p.arm_b_j_origin_z,
                             -t36,
-                            mul_add(s_arm_b_j, t171, -c_arm_b_j * t170),
+                            mul_add(c_arm_b_j, -t141, s_arm_b_j * t138),
                         ),
                     ),
                 ),
             ))
         + mul_add(
             p.arm_a_mount_z,
-            -t325,
+            -t288,
             mul_add(
                 p.arm_a_mount_y,
-                -t331,
+                -t294,
                 mul_add(
                     p.arm_a_mount_z,
                     -t20,
                     mul_add(
                         p.arm_a_j_origin_z,
-                        -t325,
-                        mul_add(s_arm_a_j, -t168, -c_arm_a_j * t167),
+                        -t288,
+                        mul_add(c_arm_a_j, -t134, -s_arm_a_j * t132),
                     ),
                 ),
             ),
         );
-    let t340 = ((((((((p.platform_inertia_zz
+    let t304 = ((((((((p.platform_inertia_zz
                                         + (mul_add(
                                                 2.0,
-                                                -t251,
+                                                -t202,
                                                 mul_add(
                                                     p.arm_i_j_mass,
                                                     -t115,
                                                     mul_add(
                                                         c_arm_i_j,
-                                                        mul_add(c_arm_i_j, t242, -t244),
-                                                        s_arm_i_j * mul_add(s_arm_i_j, t240, -t246),
+                                                        mul_add(c_arm_i_j, t191, -t194),
+                                                        s_arm_i_j * mul_add(s_arm_i_j, t189, -t196),
                                                     ),
                                                 ),
                                             )
-                                                + t252))
+                                                + t203))
                                     + (mul_add(
                                             2.0,
-                                            -t262,
+                                            -t214,
                                             mul_add(
                                                 p.arm_h_j_mass,
                                                 -t102,
                                                 mul_add(
                                                     s_arm_h_j,
-                                                    -mul_add(s_arm_h_j, -t234, -t256),
-                                                    c_arm_h_j * mul_add(c_arm_h_j, t237, t254),
+                                                    -mul_add(s_arm_h_j, -t179, -t208),
+                                                    c_arm_h_j * mul_add(c_arm_h_j, t184, t206),
                                                 ),
                                             ),
                                         )
-                                            + t263))
-                                + (mul_add(2.0, -t272, mul_add(p.arm_g_j_mass, -t90, t232)) + t273))
+                                            + t215))
+                                + (mul_add(2.0, -t226, mul_add(p.arm_g_j_mass, -t90, t177)) + t227))
                             + (mul_add(
                                     2.0,
-                                    -t282,
+                                    -t238,
                                     mul_add(
                                         p.arm_f_j_mass,
                                         -t76,
                                         mul_add(
                                             c_arm_f_j,
-                                            mul_add(c_arm_f_j, t227, -t275),
-                                            s_arm_f_j * mul_add(s_arm_f_j, t225, -t277),
+                                            mul_add(c_arm_f_j, t170, -t230),
+                                            s_arm_f_j * mul_add(s_arm_f_j, t168, -t232),
                                         ),
                                     ),
                                 )
-                                    + t283))
+                                    + t239))
                         + (mul_add(
                                 2.0,
-                                -t292,
+                                -t249,
                                 mul_add(
                                     p.arm_e_j_mass,
                                     -t64,
                                     mul_add(
                                         s_arm_e_j,
-                                        -mul_add(s_arm_e_j, -t219, -t287),
-                                        c_arm_e_j * mul_add(c_arm_e_j, t222, t285),
+                                        -mul_add(s_arm_e_j, -t158, -t244),
+                                        c_arm_e_j * mul_add(c_arm_e_j, t163, t242),
                                     ),
                                 ),
                             )
-                                + t293))
-                    + (mul_add(2.0, -t302, mul_add(p.arm_d_j_mass, -t52, t217)) + t303))
+                                + t250))
+                    + (mul_add(2.0, -t261, mul_add(p.arm_d_j_mass, -t52, t156)) + t262))
                 + (mul_add(
                         2.0,
-                        -t312,
+                        -t273,
                         mul_add(
                             p.arm_c_j_mass,
                             -t38,
                             mul_add(
                                 c_arm_c_j,
-                                mul_add(c_arm_c_j, t212, -t305),
-                                s_arm_c_j * mul_add(s_arm_c_j, t210, -t307),
+                                mul_add(c_arm_c_j, t149, -t265),
+                                s_arm_c_j * mul_add(s_arm_c_j, t147, -t267),
                             ),
                         ),
                     )
-                        + t313))
+                        + t274))
             + (mul_add(
                     2.0,
-                    -t323,
+                    -t285,
                     mul_add(
                         p.arm_b_j_mass,
                         -t25,
                         mul_add(
                             s_arm_b_j,
-                            -mul_add(s_arm_b_j, -t204, -t317),
-                            c_arm_b_j * mul_add(c_arm_b_j, t207, t315),
+                            -mul_add(s_arm_b_j, -t137, -t279),
+                            c_arm_b_j * mul_add(c_arm_b_j, t142, t277),
                         ),
                     ),
                 )
-                    + t324))
-        + (mul_add(2.0, -t333, mul_add(p.arm_a_j_mass, -t13, t202)) + t334);
-    let t341 = ((((((((t126 + t123) + (t109 + t253)) + (t96 + t187)) + (t87 + t84)) + t284)
-                    + (t58 + t176))
+                    + t286))
+        + (mul_add(2.0, -t297, mul_add(p.arm_a_j_mass, -t13, t135)) + t298);
+    let t305 = ((((((((t126 + t123) + (t204 + t109)) + (t216 + t96)) + (t87 + t84)) + t240)
+                    + (t251 + t58))
                 + (t49 + t46))
-            + (t32 + t314))
-        + (t19 + t165);
-    let t342 = ((((((((t124 + t194) + (t113 + t110)) + (t97 + t264)) + (t85 + t183)) + (t74 + t71))
-                    + (t59 + t294))
-                + (t47 + t172))
+            + (t275 + t32))
+        + (t287 + t19);
+    let t306 = ((((((((t192 + t124) + (t113 + t110)) + (t217 + t97)) + (t228 + t85)) + (t74 + t71))
+                    + (t252 + t59))
+                + (t263 + t47))
             + (t36 + t33))
-        + (t20 + t325);
-    let t343 = (((((((mul_add(p.arm_i_mount_z, p.arm_i_j_mass, t249)
-                                    + mul_add(p.arm_h_mount_z, p.arm_h_j_mass, t259))
-                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t270))
-                            + mul_add(p.arm_f_mount_z, p.arm_f_j_mass, t280))
-                        + mul_add(p.arm_e_mount_z, p.arm_e_j_mass, t290))
-                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t300))
-                + mul_add(p.arm_c_mount_z, p.arm_c_j_mass, t310))
-            + mul_add(p.arm_b_mount_z, p.arm_b_j_mass, t320))
-        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t331);
-    let t344 = mul_add(s_ang_c, t343, c_ang_c * t341);
-    let t345 = mul_add(s_ang_c, -t341, c_ang_c * t343);
-    let t346 = s_ang_c * t337;
-    let t347 = mul_add(c_ang_c, t335, t346);
-    let t348 = mul_add(s_ang_c, t339, c_ang_c * t336);
-    let t349 = c_ang_c * t337;
-    let t350 = mul_add(s_ang_c, t340, t349);
-    let t351 = mul_add(s_ang_c, -t336, c_ang_c * t339);
-    let t352 = mul_add(s_ang_c, t350, c_ang_c * t347);
-    let t353 = mul_add(s_ang_c, -t347, c_ang_c * t350);
-    let t354 = mul_add(
+        + (t288 + t20);
+    let t307 = (((((((mul_add(p.arm_i_mount_z, p.arm_i_j_mass, t199)
+                                    + mul_add(p.arm_h_mount_z, p.arm_h_j_mass, t211))
+                                + mul_add(p.arm_g_mount_z, p.arm_g_j_mass, t223))
+                            + mul_add(p.arm_f_mount_z, p.arm_f_j_mass, t235))
+                        + mul_add(p.arm_e_mount_z, p.arm_e_j_mass, t247))
+                    + mul_add(p.arm_d_mount_z, p.arm_d_j_mass, t258))
+                + mul_add(p.arm_c_mount_z, p.arm_c_j_mass, t270))
+            + mul_add(p.arm_b_mount_z, p.arm_b_j_mass, t282))
+        + mul_add(p.arm_a_mount_z, p.arm_a_j_mass, t294);
+    let t308 = mul_add(s_ang_c, t307, c_ang_c * t305);
+    let t309 = mul_add(s_ang_c, -t305, c_ang_c * t307);
+    let t310 = s_ang_c * t301;
+    let t311 = mul_add(c_ang_c, t299, t310);
+    let t312 = mul_add(s_ang_c, t303, c_ang_c * t300);
+    let t313 = c_ang_c * t301;
+    let t314 = mul_add(s_ang_c, t304, t313);
+    let t315 = mul_add(s_ang_c, -t300, c_ang_c * t303);
+    let t316 = mul_add(s_ang_c, t314, c_ang_c * t311);
+    let t317 = mul_add(s_ang_c, -t311, c_ang_c * t314);
+    let t318 = mul_add(
         s_ang_c,
-        -mul_add(s_ang_c, -t335, t349),
-        c_ang_c * mul_add(c_ang_c, t340, -t346),
+        -mul_add(s_ang_c, -t299, t313),
+        c_ang_c * mul_add(c_ang_c, t304, -t310),
     );
-    let t355 = mul_add(s_ang_b, -t345, c_ang_b * t342);
-    let t356 = s_ang_b * t342;
-    let t357 = mul_add(c_ang_b, t345, t356);
-    let t358 = c_ang_a * t357;
-    let t359 = s_ang_a * t357;
-    let t360 = s_ang_b * t351;
-    let t361 = c_ang_b * t351;
-    let t362 = mul_add(c_ang_b, t353, s_ang_b * t348);
-    let t363 = s_ang_b * t338;
-    let t364 = mul_add(
+    let t319 = mul_add(s_ang_b, -t309, c_ang_b * t306);
+    let t320 = s_ang_b * t306;
+    let t321 = mul_add(c_ang_b, t309, t320);
+    let t322 = c_ang_a * t321;
+    let t323 = s_ang_a * t321;
+    let t324 = s_ang_b * t315;
+    let t325 = c_ang_b * t315;
+    let t326 = mul_add(c_ang_b, t317, s_ang_b * t312);
+    let t327 = s_ang_b * t302;
+    let t328 = mul_add(
         c_ang_b,
-        mul_add(s_ang_b, -t354, t361),
-        s_ang_b * mul_add(c_ang_b, t338, -t360),
+        mul_add(s_ang_b, -t318, t325),
+        s_ang_b * mul_add(c_ang_b, t302, -t324),
     );
-    let t365 = c_ang_a * t344;
-    let t366 = mul_add(s_ang_a, -t355, t365);
-    let t367 = s_ang_a * t344;
-    let t368 = mul_add(c_ang_a, t355, t367);
-    let t369 = mul_add(p.arm_a_mount_y, -t3, mul_add(t10, p.arm_a_mount_z, t9 * p.arm_a_mount_x));
-    let t370 = mul_add(t12, p.arm_a_mount_z, mul_add(p.arm_a_mount_y, t2, t11 * p.arm_a_mount_x));
-    let t371 = mul_add(t10, p.arm_a_j_origin_z, px + t369);
-    let t372 = mul_add(t12, p.arm_a_j_origin_z, py + t370);
-    let t373 = mul_add(p.arm_b_mount_y, -t3, mul_add(t10, p.arm_b_mount_z, t9 * p.arm_b_mount_x));
-    let t374 = mul_add(t12, p.arm_b_mount_z, mul_add(p.arm_b_mount_y, t2, t11 * p.arm_b_mount_x));
-    let t375 = mul_add(t10, p.arm_b_j_origin_z, px + t373);
-    let t376 = mul_add(t12, p.arm_b_j_origin_z, py + t374);
-    let t377 = mul_add(p.arm_c_mount_y, -t3, mul_add(t10, p.arm_c_mount_z, t9 * p.arm_c_mount_x));
-    let t378 = mul_add(t12, p.arm_c_mount_z, mul_add(p.arm_c_mount_y, t2, t11 * p.arm_c_mount_x));
-    let t379 = mul_add(t10, p.arm_c_j_origin_z, px + t377);
-    let t380 = mul_add(t12, p.arm_c_j_origin_z, py + t378);
-    let t381 = mul_add(p.arm_d_mount_y, -t3, mul_add(t10, p.arm_d_mount_z, t9 * p.arm_d_mount_x));
-    let t382 = mul_add(t12, p.arm_d_mount_z, mul_add(p.arm_d_mount_y, t2, t11 * p.arm_d_mount_x));
-    let t383 = mul_add(t10, p.arm_d_j_origin_z, px + t381);
-    let t384 = mul_add(t12, p.arm_d_j_origin_z, py + t382);
-    let t385 = mul_add(p.arm_e_mount_y, -t3, t10 * p.arm_e_mount_z);
-    let t386 = mul_add(t12, p.arm_e_mount_z, p.arm_e_mount_y * t2);
-    let t387 = mul_add(t10, p.arm_e_j_origin_z, px + t385);
-    let t388 = mul_add(t12, p.arm_e_j_origin_z, py + t386);
-    let t389 = mul_add(p.arm_f_mount_y, -t3, mul_add(t10, p.arm_f_mount_z, t9 * p.arm_f_mount_x));
-    let t390 = mul_add(t12, p.arm_f_mount_z, mul_add(p.arm_f_mount_y, t2, t11 * p.arm_f_mount_x));
-    let t391 = mul_add(t10, p.arm_f_j_origin_z, px + t389);
-    let t392 = mul_add(t12, p.arm_f_j_origin_z, py + t390);
-    let t393 = mul_add(p.arm_g_mount_y, -t3, mul_add(t10, p.arm_g_mount_z, t9 * p.arm_g_mount_x));
-    let t394 = mul_add(t12, p.arm_g_mount_z, mul_add(p.arm_g_mount_y, t2, t11 * p.arm_g_mount_x));
-    let t395 = mul_add(t10, p.arm_g_j_origin_z, px + t393);
-    let t396 = mul_add(t12, p.arm_g_j_origin_z, py + t394);
-    let t397 = mul_add(p.arm_h_mount_y, -t3, mul_add(t10, p.arm_h_mount_z, t9 * p.arm_h_mount_x));
-    let t398 = mul_add(t12, p.arm_h_mount_z, mul_add(p.arm_h_mount_y, t2, t11 * p.arm_h_mount_x));
-    let t399 = mul_add(t10, p.arm_h_j_origin_z, px + t397);
-    let t400 = mul_add(t12, p.arm_h_j_origin_z, py + t398);
-    let t401 = mul_add(p.arm_i_mount_y, -t3, mul_add(t10, p.arm_i_mount_z, t9 * p.arm_i_mount_x));
-    let t402 = mul_add(t12, p.arm_i_mount_z, mul_add(p.arm_i_mount_y, t2, t11 * p.arm_i_mount_x));
-    let t403 = mul_add(t10, p.arm_i_j_origin_z, px + t401);
-    let t404 = mul_add(t12, p.arm_i_j_origin_z, py + t402);
+    let t329 = c_ang_a * t308;
+    let t330 = mul_add(s_ang_a, -t319, t329);
+    let t331 = s_ang_a * t308;
+    let t332 = mul_add(c_ang_a, t319, t331);
+    let t333 = mul_add(p.arm_a_mount_y, -t3, mul_add(t10, p.arm_a_mount_z, t9 * p.arm_a_mount_x));
+    let t334 = mul_add(t12, p.arm_a_mount_z, mul_add(p.arm_a_mount_y, t2, t11 * p.arm_a_mount_x));
+    let t335 = mul_add(s_arm_a_j, -t3, t9 * c_arm_a_j);
+    let t336 = mul_add(c_arm_a_j, -t3, -t9 * s_arm_a_j);
+    let t337 = mul_add(s_arm_a_j, t2, t11 * c_arm_a_j);
+    let t338 = mul_add(t11, -s_arm_a_j, c_arm_a_j * t2);
+    let t339 = mul_add(t10, p.arm_a_j_origin_z, px + t333);
+    let t340 = mul_add(t12, p.arm_a_j_origin_z, py + t334);
+    let t341 = mul_add(p.arm_b_mount_y, -t3, mul_add(t10, p.arm_b_mount_z, t9 * p.arm_b_mount_x));
+    let t342 = mul_add(t12, p.arm_b_mount_z, mul_add(p.arm_b_mount_y, t2, t11 * p.arm_b_mount_x));
+    let t343 = mul_add(t10, -s_arm_b_j, t9 * c_arm_b_j);
+    let t344 = mul_add(t10, c_arm_b_j, t9 * s_arm_b_j);
+    let t345 = mul_add(t12, -s_arm_b_j, t11 * c_arm_b_j);
+    let t346 = mul_add(t12, c_arm_b_j, t11 * s_arm_b_j);
+    let t347 = mul_add(t10, p.arm_b_j_origin_z, px + t341);
+    let t348 = mul_add(t12, p.arm_b_j_origin_z, py + t342);
+    let t349 = mul_add(p.arm_c_mount_y, -t3, mul_add(t10, p.arm_c_mount_z, t9 * p.arm_c_mount_x));
+    let t350 = mul_add(t12, p.arm_c_mount_z, mul_add(p.arm_c_mount_y, t2, t11 * p.arm_c_mount_x));
+    let t351 = mul_add(c_arm_c_j, -t3, t10 * s_arm_c_j);
+    let t352 = mul_add(t10, c_arm_c_j, s_arm_c_j * t3);
+    let t353 = mul_add(t12, s_arm_c_j, c_arm_c_j * t2);
+    let t354 = mul_add(s_arm_c_j, -t2, t12 * c_arm_c_j);
+    let t355 = mul_add(t10, p.arm_c_j_origin_z, px + t349);
+    let t356 = mul_add(t12, p.arm_c_j_origin_z, py + t350);
+    let t357 = mul_add(p.arm_d_mount_y, -t3, mul_add(t10, p.arm_d_mount_z, t9 * p.arm_d_mount_x));
+    let t358 = mul_add(t12, p.arm_d_mount_z, mul_add(p.arm_d_mount_y, t2, t11 * p.arm_d_mount_x));
+    let t359 = mul_add(s_arm_d_j, -t3, t9 * c_arm_d_j);
+    let t360 = mul_add(c_arm_d_j, -t3, -t9 * s_arm_d_j);
+    let t361 = mul_add(s_arm_d_j, t2, t11 * c_arm_d_j);
+    let t362 = mul_add(t11, -s_arm_d_j, c_arm_d_j * t2);
+    let t363 = mul_add(t10, p.arm_d_j_origin_z, px + t357);
+    let t364 = mul_add(t12, p.arm_d_j_origin_z, py + t358);
+    let t365 = mul_add(p.arm_e_mount_y, -t3, t10 * p.arm_e_mount_z);
+    let t366 = mul_add(t12, p.arm_e_mount_z, p.arm_e_mount_y * t2);
+    let t367 = mul_add(t10, -s_arm_e_j, t9 * c_arm_e_j);
+    let t368 = mul_add(t10, c_arm_e_j, t9 * s_arm_e_j);
+    let t369 = mul_add(t12, -s_arm_e_j, t11 * c_arm_e_j);
+    let t370 = mul_add(t12, c_arm_e_j, t11 * s_arm_e_j);
+    let t371 = mul_add(t10, p.arm_e_j_origin_z, px + t365);
+    let t372 = mul_add(t12, p.arm_e_j_origin_z, py + t366);
+    let t373 = mul_add(p.arm_f_mount_y, -t3, mul_add(t10, p.arm_f_mount_z, t9 * p.arm_f_mount_x));
+    let t374 = mul_add(t12, p.arm_f_mount_z, mul_add(p.arm_f_mount_y, t2, t11 * p.arm_f_mount_x));
+    let t375 = mul_add(c_arm_f_j, -t3, t10 * s_arm_f_j);
+    let t376 = mul_add(t10, c_arm_f_j, s_arm_f_j * t3);
+    let t377 = mul_add(t12, s_arm_f_j, c_arm_f_j * t2);
+    let t378 = mul_add(s_arm_f_j, -t2, t12 * c_arm_f_j);
+    let t379 = mul_add(t10, p.arm_f_j_origin_z, px + t373);
+    let t380 = mul_add(t12, p.arm_f_j_origin_z, py + t374);
+    let t381 = mul_add(p.arm_g_mount_y, -t3, mul_add(t10, p.arm_g_mount_z, t9 * p.arm_g_mount_x));
+    let t382 = mul_add(t12, p.arm_g_mount_z, mul_add(p.arm_g_mount_y, t2, t11 * p.arm_g_mount_x));
+    let t383 = mul_add(s_arm_g_j, -t3, t9 * c_arm_g_j);
+    let t384 = mul_add(c_arm_g_j, -t3, -t9 * s_arm_g_j);
+    let t385 = mul_add(s_arm_g_j, t2, t11 * c_arm_g_j);
+    let t386 = mul_add(t11, -s_arm_g_j, c_arm_g_j * t2);
+    let t387 = mul_add(t10, p.arm_g_j_origin_z, px + t381);
+    let t388 = mul_add(t12, p.arm_g_j_origin_z, py + t382);
+    let t389 = mul_add(p.arm_h_mount_y, -t3, mul_add(t10, p.arm_h_mount_z, t9 * p.arm_h_mount_x));
+    let t390 = mul_add(t12, p.arm_h_mount_z, mul_add(p.arm_h_mount_y, t2, t11 * p.arm_h_mount_x));
+    let t391 = mul_add(t10, -s_arm_h_j, t9 * c_arm_h_j);
+    let t392 = mul_add(t10, c_arm_h_j, t9 * s_arm_h_j);
+    let t393 = mul_add(t12, -s_arm_h_j, t11 * c_arm_h_j);
+    let t394 = mul_add(t12, c_arm_h_j, t11 * s_arm_h_j);
+    let t395 = mul_add(t10, p.arm_h_j_origin_z, px + t389);
+    let t396 = mul_add(t12, p.arm_h_j_origin_z, py + t390);
+    let t397 = mul_add(p.arm_i_mount_y, -t3, mul_add(t10, p.arm_i_mount_z, t9 * p.arm_i_mount_x));
+    let t398 = mul_add(t12, p.arm_i_mount_z, mul_add(p.arm_i_mount_y, t2, t11 * p.arm_i_mount_x));
+    let t399 = mul_add(c_arm_i_j, -t3, t10 * s_arm_i_j);
+    let t400 = mul_add(t10, c_arm_i_j, s_arm_i_j * t3);
+    let t401 = mul_add(t12, s_arm_i_j, c_arm_i_j * t2);
+    let t402 = mul_add(s_arm_i_j, -t2, t12 * c_arm_i_j);
+    let t403 = mul_add(t10, p.arm_i_j_origin_z, px + t397);
+    let t404 = mul_add(t12, p.arm_i_j_origin_z, py + t398);
     let t405 = ang_c_dot * t2;
     let t406 = ang_c_dot * t3;
     let t407 = mul_add(t406, t1, t405 * t0);
@@ -4369,9 +4361,9 @@ pub fn balance_terms(
     let t418 = t12 * t417;
     let t419 = mul_add(ang_a_dot, t0, mul_add(ang_a_dot, -t406, -t4 * t6));
     let t420 = t10 * t419;
-    let t421 = mul_add(t370, -t414, t14 * t412);
-    let t422 = mul_add(t14, -t410, t369 * t414);
-    let t423 = mul_add(t369, -t412, t370 * t410);
+    let t421 = mul_add(t334, -t414, t14 * t412);
+    let t422 = mul_add(t14, -t410, t333 * t414);
+    let t423 = mul_add(t333, -t412, t334 * t410);
     let t424 = mul_add(p.arm_a_j_origin_z, -t416, t17 * t412);
     let t425 = mul_add(t17, -t410, p.arm_a_j_origin_z * t415);
     let t426 = mul_add(p.arm_a_j_origin_z, -t413, p.arm_a_j_origin_z * t411);
@@ -4382,9 +4374,9 @@ pub fn balance_terms(
     let t431 = t417 + mul_add(arm_a_j_dot, -t416, t412 * t427);
     let t432 = t419 + mul_add(t410, -t427, arm_a_j_dot * t415);
     let t433 = t407 + mul_add(arm_a_j_dot, -t413, arm_a_j_dot * t411);
-    let t434 = mul_add(t374, -t414, t26 * t412);
-    let t435 = mul_add(t26, -t410, t373 * t414);
-    let t436 = mul_add(t373, -t412, t374 * t410);
+    let t434 = mul_add(t342, -t414, t26 * t412);
+    let t435 = mul_add(t26, -t410, t341 * t414);
+    let t436 = mul_add(t341, -t412, t342 * t410);
     let t437 = mul_add(p.arm_b_j_origin_z, -t416, t30 * t412);
     let t438 = mul_add(t30, -t410, p.arm_b_j_origin_z * t415);
     let t439 = mul_add(p.arm_b_j_origin_z, -t413, p.arm_b_j_origin_z * t411);
@@ -4396,9 +4388,9 @@ pub fn balance_terms(
     let t445 = t417 + mul_add(t414, -t440, t412 * t27);
     let t446 = t419 + mul_add(t414, -t441, -t410 * t27);
     let t447 = t407 + mul_add(t412, t441, t410 * t440);
-    let t448 = mul_add(t378, -t414, t39 * t412);
-    let t449 = mul_add(t39, -t410, t377 * t414);
-    let t450 = mul_add(t377, -t412, t378 * t410);
+    let t448 = mul_add(t350, -t414, t39 * t412);
+    let t449 = mul_add(t39, -t410, t349 * t414);
+    let t450 = mul_add(t349, -t412, t350 * t410);
     let t451 = mul_add(p.arm_c_j_origin_z, -t416, t44 * t412);
     let t452 = mul_add(t44, -t410, p.arm_c_j_origin_z * t415);
     let t453 = mul_add(p.arm_c_j_origin_z, -t413, p.arm_c_j_origin_z * t411);
@@ -4409,9 +4401,9 @@ pub fn balance_terms(
     let t458 = t417 + mul_add(t412, -t454, -t414 * t41);
     let t459 = t419 + mul_add(t410, t454, t414 * t40);
     let t460 = t407 + mul_add(t412, -t40, t410 * t41);
-    let t461 = mul_add(t382, -t414, t53 * t412);
-    let t462 = mul_add(t53, -t410, t381 * t414);
-    let t463 = mul_add(t381, -t412, t382 * t410);
+    let t461 = mul_add(t358, -t414, t53 * t412);
+    let t462 = mul_add(t53, -t410, t357 * t414);
+    let t463 = mul_add(t357, -t412, t358 * t410);
     let t464 = mul_add(p.arm_d_j_origin_z, -t416, t56 * t412);
     let t465 = mul_add(t56, -t410, p.arm_d_j_origin_z * t415);
     let t466 = mul_add(p.arm_d_j_origin_z, -t413, p.arm_d_j_origin_z * t411);
@@ -4422,9 +4414,9 @@ pub fn balance_terms(
     let t471 = t417 + mul_add(arm_d_j_dot, -t416, t412 * t467);
     let t472 = t419 + mul_add(t410, -t467, arm_d_j_dot * t415);
     let t473 = t407 + mul_add(arm_d_j_dot, -t413, arm_d_j_dot * t411);
-    let t474 = mul_add(t386, -t414, t65 * t412);
-    let t475 = mul_add(t65, -t410, t385 * t414);
-    let t476 = mul_add(t385, -t412, t386 * t410);
+    let t474 = mul_add(t366, -t414, t65 * t412);
+    let t475 = mul_add(t65, -t410, t365 * t414);
+    let t476 = mul_add(t365, -t412, t366 * t410);
     let t477 = mul_add(p.arm_e_j_origin_z, -t416, t69 * t412);
     let t478 = mul_add(t69, -t410, p.arm_e_j_origin_z * t415);
     let t479 = mul_add(p.arm_e_j_origin_z, -t413, p.arm_e_j_origin_z * t411);
@@ -4436,9 +4428,9 @@ pub fn balance_terms(
     let t485 = t417 + mul_add(t414, -t480, t412 * t66);
     let t486 = t419 + mul_add(t414, -t481, -t410 * t66);
     let t487 = t407 + mul_add(t412, t481, t410 * t480);
-    let t488 = mul_add(t390, -t414, t77 * t412);
-    let t489 = mul_add(t77, -t410, t389 * t414);
-    let t490 = mul_add(t389, -t412, t390 * t410);
+    let t488 = mul_add(t374, -t414, t77 * t412);
+    let t489 = mul_add(t77, -t410, t373 * t414);
+    let t490 = mul_add(t373, -t412, t374 * t410);
     let t491 = mul_add(p.arm_f_j_origin_z, -t416, t82 * t412);
     let t492 = mul_add(t82, -t410, p.arm_f_j_origin_z * t415);
     let t493 = mul_add(p.arm_f_j_origin_z, -t413, p.arm_f_j_origin_z * t411);
@@ -4449,9 +4441,9 @@ pub fn balance_terms(
     let t498 = t417 + mul_add(t412, -t494, -t414 * t79);
     let t499 = t419 + mul_add(t410, t494, t414 * t78);
     let t500 = t407 + mul_add(t412, -t78, t410 * t79);
-    let t501 = mul_add(t394, -t414, t91 * t412);
-    let t502 = mul_add(t91, -t410, t393 * t414);
-    let t503 = mul_add(t393, -t412, t394 * t410);
+    let t501 = mul_add(t382, -t414, t91 * t412);
+    let t502 = mul_add(t91, -t410, t381 * t414);
+    let t503 = mul_add(t381, -t412, t382 * t410);
     let t504 = mul_add(p.arm_g_j_origin_z, -t416, t94 * t412);
     let t505 = mul_add(t94, -t410, p.arm_g_j_origin_z * t415);
     let t506 = mul_add(p.arm_g_j_origin_z, -t413, p.arm_g_j_origin_z * t411);
@@ -4462,9 +4454,9 @@ pub fn balance_terms(
     let t511 = t417 + mul_add(arm_g_j_dot, -t416, t412 * t507);
     let t512 = t419 + mul_add(t410, -t507, arm_g_j_dot * t415);
     let t513 = t407 + mul_add(arm_g_j_dot, -t413, arm_g_j_dot * t411);
-    let t514 = mul_add(t398, -t414, t103 * t412);
-    let t515 = mul_add(t103, -t410, t397 * t414);
-    let t516 = mul_add(t397, -t412, t398 * t410);
+    let t514 = mul_add(t390, -t414, t103 * t412);
+    let t515 = mul_add(t103, -t410, t389 * t414);
+    let t516 = mul_add(t389, -t412, t390 * t410);
     let t517 = mul_add(p.arm_h_j_origin_z, -t416, t107 * t412);
     let t518 = mul_add(t107, -t410, p.arm_h_j_origin_z * t415);
     let t519 = mul_add(p.arm_h_j_origin_z, -t413, p.arm_h_j_origin_z * t411);
@@ -4476,9 +4468,9 @@ pub fn balance_terms(
     let t525 = t417 + mul_add(t414, -t520, t412 * t104);
     let t526 = t419 + mul_add(t414, -t521, -t410 * t104);
     let t527 = t407 + mul_add(t412, t521, t410 * t520);
-    let t528 = mul_add(t402, -t414, t116 * t412);
-    let t529 = mul_add(t116, -t410, t401 * t414);
-    let t530 = mul_add(t401, -t412, t402 * t410);
+    let t528 = mul_add(t398, -t414, t116 * t412);
+    let t529 = mul_add(t116, -t410, t397 * t414);
+    let t530 = mul_add(t397, -t412, t398 * t410);
     let t531 = mul_add(p.arm_i_j_origin_z, -t416, t121 * t412);
     let t532 = mul_add(t121, -t410, p.arm_i_j_origin_z * t415);
     let t533 = mul_add(p.arm_i_j_origin_z, -t413, p.arm_i_j_origin_z * t411);
@@ -4492,16 +4484,16 @@ pub fn balance_terms(
     let t541 = mul_add(
         t10,
         p.arm_a_j_com_z,
-        mul_add(p.arm_a_j_com_y, t146, p.arm_a_j_com_x * t145),
+        mul_add(p.arm_a_j_com_y, t336, p.arm_a_j_com_x * t335),
     );
     let t542 = mul_add(
         t12,
         p.arm_a_j_com_z,
-        mul_add(p.arm_a_j_com_y, t164, p.arm_a_j_com_x * t163),
+        mul_add(p.arm_a_j_com_y, t338, p.arm_a_j_com_x * t337),
     );
     let t543 = mul_add(p.arm_a_j_com_z, t7, mul_add(t16, p.arm_a_j_com_y, t15 * p.arm_a_j_com_x));
-    let t544 = t371 + t541;
-    let t545 = t372 + t542;
+    let t544 = t339 + t541;
+    let t545 = t340 + t542;
     let t546 = t18 + t543;
     let t547 = p.arm_a_j_mass * t544;
     let t548 = p.arm_a_j_mass * t545;
@@ -4509,29 +4501,29 @@ pub fn balance_terms(
     let t550 = mul_add(t430, -t542, t429 * t543);
     let t551 = mul_add(t428, -t543, t430 * t541);
     let t552 = mul_add(t429, -t541, t428 * t542);
-    let t553 = ((mul_add(t370, -t407, t14 * t419) + mul_add(t414, -t422, t412 * t423))
+    let t553 = ((mul_add(t334, -t407, t14 * t419) + mul_add(t414, -t422, t412 * t423))
             + (mul_add(p.arm_a_j_origin_z, -t409, t17 * t419) + mul_add(t414, -t425, t412 * t426)))
         + (mul_add(t433, -t542, t432 * t543) + mul_add(t430, -t551, t429 * t552));
-    let t554 = ((mul_add(t14, -t417, t369 * t407) + mul_add(t410, -t423, t414 * t421))
+    let t554 = ((mul_add(t14, -t417, t333 * t407) + mul_add(t410, -t423, t414 * t421))
             + (mul_add(t17, -t417, p.arm_a_j_origin_z * t408) + mul_add(t410, -t426, t414 * t424)))
         + (mul_add(t431, -t543, t433 * t541) + mul_add(t428, -t552, t430 * t550));
-    let t555 = ((mul_add(t369, -t419, t370 * t417) + mul_add(t412, -t421, t410 * t422))
+    let t555 = ((mul_add(t333, -t419, t334 * t417) + mul_add(t412, -t421, t410 * t422))
             + (mul_add(p.arm_a_j_origin_z, -t420, p.arm_a_j_origin_z * t418)
                     + mul_add(t412, -t424, t410 * t425)))
         + (mul_add(t432, -t541, t431 * t542) + mul_add(t429, -t550, t428 * t551));
     let t556 = mul_add(
         p.arm_b_j_com_y,
         -t3,
-        mul_add(p.arm_b_j_com_z, t139, p.arm_b_j_com_x * t140),
+        mul_add(p.arm_b_j_com_z, t344, p.arm_b_j_com_x * t343),
     );
-    let t557 = mul_add(p.arm_b_j_com_z, t157, mul_add(p.arm_b_j_com_y, t2, p.arm_b_j_com_x * t158));
+    let t557 = mul_add(p.arm_b_j_com_z, t346, mul_add(p.arm_b_j_com_y, t2, p.arm_b_j_com_x * t345));
     let t558 = mul_add(
         t29,
         p.arm_b_j_com_z,
         mul_add(s_ang_b, p.arm_b_j_com_y, t28 * p.arm_b_j_com_x),
     );
-    let t559 = t375 + t556;
-    let t560 = t376 + t557;
+    let t559 = t347 + t556;
+    let t560 = t348 + t557;
     let t561 = t31 + t558;
     let t562 = p.arm_b_j_mass * t559;
     let t563 = p.arm_b_j_mass * t560;
@@ -4539,25 +4531,25 @@ pub fn balance_terms(
     let t565 = mul_add(t444, -t557, t443 * t558);
     let t566 = mul_add(t442, -t558, t444 * t556);
     let t567 = mul_add(t443, -t556, t442 * t557);
-    let t568 = ((mul_add(t374, -t407, t26 * t419) + mul_add(t414, -t435, t412 * t436))
+    let t568 = ((mul_add(t342, -t407, t26 * t419) + mul_add(t414, -t435, t412 * t436))
             + (mul_add(p.arm_b_j_origin_z, -t409, t30 * t419) + mul_add(t414, -t438, t412 * t439)))
         + (mul_add(t447, -t557, t446 * t558) + mul_add(t444, -t566, t443 * t567));
-    let t569 = ((mul_add(t26, -t417, t373 * t407) + mul_add(t410, -t436, t414 * t434))
+    let t569 = ((mul_add(t26, -t417, t341 * t407) + mul_add(t410, -t436, t414 * t434))
             + (mul_add(t30, -t417, p.arm_b_j_origin_z * t408) + mul_add(t410, -t439, t414 * t437)))
         + (mul_add(t445, -t558, t447 * t556) + mul_add(t442, -t567, t444 * t565));
-    let t570 = ((mul_add(t373, -t419, t374 * t417) + mul_add(t412, -t434, t410 * t435))
+    let t570 = ((mul_add(t341, -t419, t342 * t417) + mul_add(t412, -t434, t410 * t435))
             + (mul_add(p.arm_b_j_origin_z, -t420, p.arm_b_j_origin_z * t418)
                     + mul_add(t412, -t437, t410 * t438)))
         + (mul_add(t446, -t556, t445 * t557) + mul_add(t443, -t565, t442 * t566));
-    let t571 = mul_add(p.arm_c_j_com_z, t137, mul_add(p.arm_c_j_com_y, t138, t9 * p.arm_c_j_com_x));
+    let t571 = mul_add(p.arm_c_j_com_z, t352, mul_add(p.arm_c_j_com_y, t351, t9 * p.arm_c_j_com_x));
     let t572 = mul_add(
         p.arm_c_j_com_z,
-        t155,
-        mul_add(p.arm_c_j_com_y, t156, t11 * p.arm_c_j_com_x),
+        t354,
+        mul_add(p.arm_c_j_com_y, t353, t11 * p.arm_c_j_com_x),
     );
     let t573 = mul_add(p.arm_c_j_com_x, -t8, mul_add(t43, p.arm_c_j_com_z, t42 * p.arm_c_j_com_y));
-    let t574 = t379 + t571;
-    let t575 = t380 + t572;
+    let t574 = t355 + t571;
+    let t575 = t356 + t572;
     let t576 = t45 + t573;
     let t577 = p.arm_c_j_mass * t574;
     let t578 = p.arm_c_j_mass * t575;
@@ -4565,29 +4557,29 @@ pub fn balance_terms(
     let t580 = mul_add(t457, -t572, t456 * t573);
     let t581 = mul_add(t455, -t573, t457 * t571);
     let t582 = mul_add(t456, -t571, t455 * t572);
-    let t583 = ((mul_add(t378, -t407, t39 * t419) + mul_add(t414, -t449, t412 * t450))
+    let t583 = ((mul_add(t350, -t407, t39 * t419) + mul_add(t414, -t449, t412 * t450))
             + (mul_add(p.arm_c_j_origin_z, -t409, t44 * t419) + mul_add(t414, -t452, t412 * t453)))
         + (mul_add(t460, -t572, t459 * t573) + mul_add(t457, -t581, t456 * t582));
-    let t584 = ((mul_add(t39, -t417, t377 * t407) + mul_add(t410, -t450, t414 * t448))
+    let t584 = ((mul_add(t39, -t417, t349 * t407) + mul_add(t410, -t450, t414 * t448))
             + (mul_add(t44, -t417, p.arm_c_j_origin_z * t408) + mul_add(t410, -t453, t414 * t451)))
         + (mul_add(t458, -t573, t460 * t571) + mul_add(t455, -t582, t457 * t580));
-    let t585 = ((mul_add(t377, -t419, t378 * t417) + mul_add(t412, -t448, t410 * t449))
+    let t585 = ((mul_add(t349, -t419, t350 * t417) + mul_add(t412, -t448, t410 * t449))
             + (mul_add(p.arm_c_j_origin_z, -t420, p.arm_c_j_origin_z * t418)
                     + mul_add(t412, -t451, t410 * t452)))
         + (mul_add(t459, -t571, t458 * t572) + mul_add(t456, -t580, t455 * t581));
     let t586 = mul_add(
         t10,
         p.arm_d_j_com_z,
-        mul_add(p.arm_d_j_com_y, t144, p.arm_d_j_com_x * t143),
+        mul_add(p.arm_d_j_com_y, t360, p.arm_d_j_com_x * t359),
     );
     let t587 = mul_add(
         t12,
         p.arm_d_j_com_z,
-        mul_add(p.arm_d_j_com_y, t162, p.arm_d_j_com_x * t161),
+        mul_add(p.arm_d_j_com_y, t362, p.arm_d_j_com_x * t361),
     );
     let t588 = mul_add(p.arm_d_j_com_z, t7, mul_add(t55, p.arm_d_j_com_y, t54 * p.arm_d_j_com_x));
-    let t589 = t383 + t586;
-    let t590 = t384 + t587;
+    let t589 = t363 + t586;
+    let t590 = t364 + t587;
     let t591 = t57 + t588;
     let t592 = p.arm_d_j_mass * t589;
     let t593 = p.arm_d_j_mass * t590;
@@ -4595,29 +4587,29 @@ pub fn balance_terms(
     let t595 = mul_add(t470, -t587, t469 * t588);
     let t596 = mul_add(t468, -t588, t470 * t586);
     let t597 = mul_add(t469, -t586, t468 * t587);
-    let t598 = ((mul_add(t382, -t407, t53 * t419) + mul_add(t414, -t462, t412 * t463))
+    let t598 = ((mul_add(t358, -t407, t53 * t419) + mul_add(t414, -t462, t412 * t463))
             + (mul_add(p.arm_d_j_origin_z, -t409, t56 * t419) + mul_add(t414, -t465, t412 * t466)))
         + (mul_add(t473, -t587, t472 * t588) + mul_add(t470, -t596, t469 * t597));
-    let t599 = ((mul_add(t53, -t417, t381 * t407) + mul_add(t410, -t463, t414 * t461))
+    let t599 = ((mul_add(t53, -t417, t357 * t407) + mul_add(t410, -t463, t414 * t461))
             + (mul_add(t56, -t417, p.arm_d_j_origin_z * t408) + mul_add(t410, -t466, t414 * t464)))
         + (mul_add(t471, -t588, t473 * t586) + mul_add(t468, -t597, t470 * t595));
-    let t600 = ((mul_add(t381, -t419, t382 * t417) + mul_add(t412, -t461, t410 * t462))
+    let t600 = ((mul_add(t357, -t419, t358 * t417) + mul_add(t412, -t461, t410 * t462))
             + (mul_add(p.arm_d_j_origin_z, -t420, p.arm_d_j_origin_z * t418)
                     + mul_add(t412, -t464, t410 * t465)))
         + (mul_add(t472, -t586, t471 * t587) + mul_add(t469, -t595, t468 * t596));
     let t601 = mul_add(
         p.arm_e_j_com_y,
         -t3,
-        mul_add(p.arm_e_j_com_z, t135, p.arm_e_j_com_x * t136),
+        mul_add(p.arm_e_j_com_z, t368, p.arm_e_j_com_x * t367),
     );
-    let t602 = mul_add(p.arm_e_j_com_z, t153, mul_add(p.arm_e_j_com_y, t2, p.arm_e_j_com_x * t154));
+    let t602 = mul_add(p.arm_e_j_com_z, t370, mul_add(p.arm_e_j_com_y, t2, p.arm_e_j_com_x * t369));
     let t603 = mul_add(
         t68,
         p.arm_e_j_com_z,
         mul_add(s_ang_b, p.arm_e_j_com_y, t67 * p.arm_e_j_com_x),
     );
-    let t604 = t387 + t601;
-    let t605 = t388 + t602;
+    let t604 = t371 + t601;
+    let t605 = t372 + t602;
     let t606 = t70 + t603;
     let t607 = p.arm_e_j_mass * t604;
     let t608 = p.arm_e_j_mass * t605;
@@ -4625,25 +4617,25 @@ pub fn balance_terms(
     let t610 = mul_add(t484, -t602, t483 * t603);
     let t611 = mul_add(t482, -t603, t484 * t601);
     let t612 = mul_add(t483, -t601, t482 * t602);
-    let t613 = ((mul_add(t386, -t407, t65 * t419) + mul_add(t414, -t475, t412 * t476))
+    let t613 = ((mul_add(t366, -t407, t65 * t419) + mul_add(t414, -t475, t412 * t476))
             + (mul_add(p.arm_e_j_origin_z, -t409, t69 * t419) + mul_add(t414, -t478, t412 * t479)))
         + (mul_add(t487, -t602, t486 * t603) + mul_add(t484, -t611, t483 * t612));
-    let t614 = ((mul_add(t65, -t417, t385 * t407) + mul_add(t410, -t476, t414 * t474))
+    let t614 = ((mul_add(t65, -t417, t365 * t407) + mul_add(t410, -t476, t414 * t474))
             + (mul_add(t69, -t417, p.arm_e_j_origin_z * t408) + mul_add(t410, -t479, t414 * t477)))
         + (mul_add(t485, -t603, t487 * t601) + mul_add(t482, -t612, t484 * t610));
-    let t615 = ((mul_add(t385, -t419, t386 * t417) + mul_add(t412, -t474, t410 * t475))
+    let t615 = ((mul_add(t365, -t419, t366 * t417) + mul_add(t412, -t474, t410 * t475))
             + (mul_add(p.arm_e_j_origin_z, -t420, p.arm_e_j_origin_z * t418)
                     + mul_add(t412, -t477, t410 * t478)))
         + (mul_add(t486, -t601, t485 * t602) + mul_add(t483, -t610, t482 * t611));
-    let t616 = mul_add(p.arm_f_j_com_z, t133, mul_add(p.arm_f_j_com_y, t134, t9 * p.arm_f_j_com_x));
+    let t616 = mul_add(p.arm_f_j_com_z, t376, mul_add(p.arm_f_j_com_y, t375, t9 * p.arm_f_j_com_x));
     let t617 = mul_add(
         p.arm_f_j_com_z,
-        t151,
-        mul_add(p.arm_f_j_com_y, t152, t11 * p.arm_f_j_com_x),
+        t378,
+        mul_add(p.arm_f_j_com_y, t377, t11 * p.arm_f_j_com_x),
     );
     let t618 = mul_add(p.arm_f_j_com_x, -t8, mul_add(t81, p.arm_f_j_com_z, t80 * p.arm_f_j_com_y));
-    let t619 = t391 + t616;
-    let t620 = t392 + t617;
+    let t619 = t379 + t616;
+    let t620 = t380 + t617;
     let t621 = t83 + t618;
     let t622 = p.arm_f_j_mass * t619;
     let t623 = p.arm_f_j_mass * t620;
@@ -4651,29 +4643,29 @@ pub fn balance_terms(
     let t625 = mul_add(t497, -t617, t496 * t618);
     let t626 = mul_add(t495, -t618, t497 * t616);
     let t627 = mul_add(t496, -t616, t495 * t617);
-    let t628 = ((mul_add(t390, -t407, t77 * t419) + mul_add(t414, -t489, t412 * t490))
+    let t628 = ((mul_add(t374, -t407, t77 * t419) + mul_add(t414, -t489, t412 * t490))
             + (mul_add(p.arm_f_j_origin_z, -t409, t82 * t419) + mul_add(t414, -t492, t412 * t493)))
         + (mul_add(t500, -t617, t499 * t618) + mul_add(t497, -t626, t496 * t627));
-    let t629 = ((mul_add(t77, -t417, t389 * t407) + mul_add(t410, -t490, t414 * t488))
+    let t629 = ((mul_add(t77, -t417, t373 * t407) + mul_add(t410, -t490, t414 * t488))
             + (mul_add(t82, -t417, p.arm_f_j_origin_z * t408) + mul_add(t410, -t493, t414 * t491)))
         + (mul_add(t498, -t618, t500 * t616) + mul_add(t495, -t627, t497 * t625));
-    let t630 = ((mul_add(t389, -t419, t390 * t417) + mul_add(t412, -t488, t410 * t489))
+    let t630 = ((mul_add(t373, -t419, t374 * t417) + mul_add(t412, -t488, t410 * t489))
             + (mul_add(p.arm_f_j_origin_z, -t420, p.arm_f_j_origin_z * t418)
                     + mul_add(t412, -t491, t410 * t492)))
         + (mul_add(t499, -t616, t498 * t617) + mul_add(t496, -t625, t495 * t626));
     let t631 = mul_add(
         t10,
         p.arm_g_j_com_z,
-        mul_add(p.arm_g_j_com_y, t142, p.arm_g_j_com_x * t141),
+        mul_add(p.arm_g_j_com_y, t384, p.arm_g_j_com_x * t383),
     );
     let t632 = mul_add(
         t12,
         p.arm_g_j_com_z,
-        mul_add(p.arm_g_j_com_y, t160, p.arm_g_j_com_x * t159),
+        mul_add(p.arm_g_j_com_y, t386, p.arm_g_j_com_x * t385),
     );
     let t633 = mul_add(p.arm_g_j_com_z, t7, mul_add(t93, p.arm_g_j_com_y, t92 * p.arm_g_j_com_x));
-    let t634 = t395 + t631;
-    let t635 = t396 + t632;
+    let t634 = t387 + t631;
+    let t635 = t388 + t632;
     let t636 = t95 + t633;
     let t637 = p.arm_g_j_mass * t634;
     let t638 = p.arm_g_j_mass * t635;
@@ -4681,29 +4673,29 @@ pub fn balance_terms(
     let t640 = mul_add(t510, -t632, t509 * t633);
     let t641 = mul_add(t508, -t633, t510 * t631);
     let t642 = mul_add(t509, -t631, t508 * t632);
-    let t643 = ((mul_add(t394, -t407, t91 * t419) + mul_add(t414, -t502, t412 * t503))
+    let t643 = ((mul_add(t382, -t407, t91 * t419) + mul_add(t414, -t502, t412 * t503))
             + (mul_add(p.arm_g_j_origin_z, -t409, t94 * t419) + mul_add(t414, -t505, t412 * t506)))
         + (mul_add(t513, -t632, t512 * t633) + mul_add(t510, -t641, t509 * t642));
-    let t644 = ((mul_add(t91, -t417, t393 * t407) + mul_add(t410, -t503, t414 * t501))
+    let t644 = ((mul_add(t91, -t417, t381 * t407) + mul_add(t410, -t503, t414 * t501))
             + (mul_add(t94, -t417, p.arm_g_j_origin_z * t408) + mul_add(t410, -t506, t414 * t504)))
         + (mul_add(t511, -t633, t513 * t631) + mul_add(t508, -t642, t510 * t640));
-    let t645 = ((mul_add(t393, -t419, t394 * t417) + mul_add(t412, -t501, t410 * t502))
+    let t645 = ((mul_add(t381, -t419, t382 * t417) + mul_add(t412, -t501, t410 * t502))
             + (mul_add(p.arm_g_j_origin_z, -t420, p.arm_g_j_origin_z * t418)
                     + mul_add(t412, -t504, t410 * t505)))
         + (mul_add(t512, -t631, t511 * t632) + mul_add(t509, -t640, t508 * t641));
     let t646 = mul_add(
         p.arm_h_j_com_y,
         -t3,
-        mul_add(p.arm_h_j_com_z, t131, p.arm_h_j_com_x * t132),
+        mul_add(p.arm_h_j_com_z, t392, p.arm_h_j_com_x * t391),
     );
-    let t647 = mul_add(p.arm_h_j_com_z, t149, mul_add(p.arm_h_j_com_y, t2, p.arm_h_j_com_x * t150));
+    let t647 = mul_add(p.arm_h_j_com_z, t394, mul_add(p.arm_h_j_com_y, t2, p.arm_h_j_com_x * t393));
     let t648 = mul_add(
         t106,
         p.arm_h_j_com_z,
         mul_add(s_ang_b, p.arm_h_j_com_y, t105 * p.arm_h_j_com_x),
     );
-    let t649 = t399 + t646;
-    let t650 = t400 + t647;
+    let t649 = t395 + t646;
+    let t650 = t396 + t647;
     let t651 = t108 + t648;
     let t652 = p.arm_h_j_mass * t649;
     let t653 = p.arm_h_j_mass * t650;
@@ -4711,21 +4703,21 @@ pub fn balance_terms(
     let t655 = mul_add(t524, -t647, t523 * t648);
     let t656 = mul_add(t522, -t648, t524 * t646);
     let t657 = mul_add(t523, -t646, t522 * t647);
-    let t658 = ((mul_add(t398, -t407, t103 * t419) + mul_add(t414, -t515, t412 * t516))
+    let t658 = ((mul_add(t390, -t407, t103 * t419) + mul_add(t414, -t515, t412 * t516))
             + (mul_add(p.arm_h_j_origin_z, -t409, t107 * t419) + mul_add(t414, -t518, t412 * t519)))
         + (mul_add(t527, -t647, t526 * t648) + mul_add(t524, -t656, t523 * t657));
-    let t659 = ((mul_add(t103, -t417, t397 * t407) + mul_add(t410, -t516, t414 * t514))
+    let t659 = ((mul_add(t103, -t417, t389 * t407) + mul_add(t410, -t516, t414 * t514))
             + (mul_add(t107, -t417, p.arm_h_j_origin_z * t408) + mul_add(t410, -t519, t414 * t517)))
         + (mul_add(t525, -t648, t527 * t646) + mul_add(t522, -t657, t524 * t655));
-    let t660 = ((mul_add(t397, -t419, t398 * t417) + mul_add(t412, -t514, t410 * t515))
+    let t660 = ((mul_add(t389, -t419, t390 * t417) + mul_add(t412, -t514, t410 * t515))
             + (mul_add(p.arm_h_j_origin_z, -t420, p.arm_h_j_origin_z * t418)
                     + mul_add(t412, -t517, t410 * t518)))
         + (mul_add(t526, -t646, t525 * t647) + mul_add(t523, -t655, t522 * t656));
-    let t661 = mul_add(p.arm_i_j_com_z, t129, mul_add(p.arm_i_j_com_y, t130, t9 * p.arm_i_j_com_x));
+    let t661 = mul_add(p.arm_i_j_com_z, t400, mul_add(p.arm_i_j_com_y, t399, t9 * p.arm_i_j_com_x));
     let t662 = mul_add(
         p.arm_i_j_com_z,
-        t147,
-        mul_add(p.arm_i_j_com_y, t148, t11 * p.arm_i_j_com_x),
+        t402,
+        mul_add(p.arm_i_j_com_y, t401, t11 * p.arm_i_j_com_x),
     );
     let t663 = mul_add(
         p.arm_i_j_com_x,
@@ -4741,13 +4733,13 @@ pub fn balance_terms(
     let t670 = mul_add(t537, -t662, t536 * t663);
     let t671 = mul_add(t535, -t663, t537 * t661);
     let t672 = mul_add(t536, -t661, t535 * t662);
-    let t673 = ((mul_add(t402, -t407, t116 * t419) + mul_add(t414, -t529, t412 * t530))
+    let t673 = ((mul_add(t398, -t407, t116 * t419) + mul_add(t414, -t529, t412 * t530))
             + (mul_add(p.arm_i_j_origin_z, -t409, t121 * t419) + mul_add(t414, -t532, t412 * t533)))
         + (mul_add(t540, -t662, t539 * t663) + mul_add(t537, -t671, t536 * t672));
-    let t674 = ((mul_add(t116, -t417, t401 * t407) + mul_add(t410, -t530, t414 * t528))
+    let t674 = ((mul_add(t116, -t417, t397 * t407) + mul_add(t410, -t530, t414 * t528))
             + (mul_add(t121, -t417, p.arm_i_j_origin_z * t408) + mul_add(t410, -t533, t414 * t531)))
         + (mul_add(t538, -t663, t540 * t661) + mul_add(t535, -t672, t537 * t670));
-    let t675 = ((mul_add(t401, -t419, t402 * t417) + mul_add(t412, -t528, t410 * t529))
+    let t675 = ((mul_add(t397, -t419, t398 * t417) + mul_add(t412, -t528, t410 * t529))
             + (mul_add(p.arm_i_j_origin_z, -t420, p.arm_i_j_origin_z * t418)
                     + mul_add(t412, -t531, t410 * t532)))
         + (mul_add(t539, -t661, t538 * t662) + mul_add(t536, -t670, t535 * t671));
@@ -4809,50 +4801,50 @@ pub fn balance_terms(
     com_jacobian[0][5] = mul_add(s_ang_b, -t684, t685 * t2) / t676;
     com_jacobian[1][4] = -c_ang_a * t685 / t676;
     com_jacobian[1][5] = mul_add(t685, t3, s_ang_b * t683) / t676;
-    let t686 = mul_add(p.arm_a_j_mass, -t371, t547);
-    let t687 = mul_add(p.arm_a_j_mass, -t372, t548);
+    let t686 = mul_add(p.arm_a_j_mass, -t339, t547);
+    let t687 = mul_add(p.arm_a_j_mass, -t340, t548);
     com_jacobian[2][6] = mul_add(t12, -t686, t10 * t687) / t676;
     let t688 = mul_add(t18, -p.arm_a_j_mass, t549);
     com_jacobian[0][6] = mul_add(t687, -t7, t12 * t688) / t676;
     com_jacobian[1][6] = mul_add(t10, -t688, t686 * t7) / t676;
-    let t689 = mul_add(p.arm_b_j_mass, -t375, t562);
-    let t690 = mul_add(p.arm_b_j_mass, -t376, t563);
+    let t689 = mul_add(p.arm_b_j_mass, -t347, t562);
+    let t690 = mul_add(p.arm_b_j_mass, -t348, t563);
     com_jacobian[2][7] = mul_add(t690, -t3, -t689 * t2) / t676;
     let t691 = mul_add(t31, -p.arm_b_j_mass, t564);
     com_jacobian[0][7] = mul_add(s_ang_b, -t690, t691 * t2) / t676;
     com_jacobian[1][7] = mul_add(t691, t3, s_ang_b * t689) / t676;
-    let t692 = mul_add(p.arm_c_j_mass, -t379, t577);
-    let t693 = mul_add(p.arm_c_j_mass, -t380, t578);
+    let t692 = mul_add(p.arm_c_j_mass, -t355, t577);
+    let t693 = mul_add(p.arm_c_j_mass, -t356, t578);
     com_jacobian[2][8] = mul_add(t11, -t692, t9 * t693) / t676;
     let t694 = mul_add(t45, -p.arm_c_j_mass, t579);
     com_jacobian[0][8] = mul_add(t693, t8, t11 * t694) / t676;
     com_jacobian[1][8] = mul_add(t692, -t8, -t9 * t694) / t676;
-    let t695 = mul_add(p.arm_d_j_mass, -t383, t592);
-    let t696 = mul_add(p.arm_d_j_mass, -t384, t593);
+    let t695 = mul_add(p.arm_d_j_mass, -t363, t592);
+    let t696 = mul_add(p.arm_d_j_mass, -t364, t593);
     com_jacobian[2][9] = mul_add(t12, -t695, t10 * t696) / t676;
     let t697 = mul_add(t57, -p.arm_d_j_mass, t594);
     com_jacobian[0][9] = mul_add(t696, -t7, t12 * t697) / t676;
     com_jacobian[1][9] = mul_add(t10, -t697, t695 * t7) / t676;
-    let t698 = mul_add(p.arm_e_j_mass, -t387, t607);
-    let t699 = mul_add(p.arm_e_j_mass, -t388, t608);
+    let t698 = mul_add(p.arm_e_j_mass, -t371, t607);
+    let t699 = mul_add(p.arm_e_j_mass, -t372, t608);
     com_jacobian[2][10] = mul_add(t699, -t3, -t698 * t2) / t676;
     let t700 = mul_add(t70, -p.arm_e_j_mass, t609);
     com_jacobian[0][10] = mul_add(s_ang_b, -t699, t700 * t2) / t676;
     com_jacobian[1][10] = mul_add(t700, t3, s_ang_b * t698) / t676;
-    let t701 = mul_add(p.arm_f_j_mass, -t391, t622);
-    let t702 = mul_add(p.arm_f_j_mass, -t392, t623);
+    let t701 = mul_add(p.arm_f_j_mass, -t379, t622);
+    let t702 = mul_add(p.arm_f_j_mass, -t380, t623);
     com_jacobian[2][11] = mul_add(t11, -t701, t9 * t702) / t676;
     let t703 = mul_add(t83, -p.arm_f_j_mass, t624);
     com_jacobian[0][11] = mul_add(t702, t8, t11 * t703) / t676;
     com_jacobian[1][11] = mul_add(t701, -t8, -t9 * t703) / t676;
-    let t704 = mul_add(p.arm_g_j_mass, -t395, t637);
-    let t705 = mul_add(p.arm_g_j_mass, -t396, t638);
+    let t704 = mul_add(p.arm_g_j_mass, -t387, t637);
+    let t705 = mul_add(p.arm_g_j_mass, -t388, t638);
     com_jacobian[2][12] = mul_add(t12, -t704, t10 * t705) / t676;
     let t706 = mul_add(t95, -p.arm_g_j_mass, t639);
     com_jacobian[0][12] = mul_add(t705, -t7, t12 * t706) / t676;
     com_jacobian[1][12] = mul_add(t10, -t706, t704 * t7) / t676;
-    let t707 = mul_add(p.arm_h_j_mass, -t399, t652);
-    let t708 = mul_add(p.arm_h_j_mass, -t400, t653);
+    let t707 = mul_add(p.arm_h_j_mass, -t395, t652);
+    let t708 = mul_add(p.arm_h_j_mass, -t396, t653);
     com_jacobian[2][13] = mul_add(t708, -t3, -t707 * t2) / t676;
     let t709 = mul_add(t108, -p.arm_h_j_mass, t654);
     com_jacobian[0][13] = mul_add(s_ang_b, -t708, t709 * t2) / t676;
@@ -4880,119 +4872,119 @@ pub fn balance_terms(
     let t727 = py - t681;
     momentum_jacobian[2][3] = mul_add(
         c_ang_b,
-        mul_add(c_ang_b, t354, t360),
-        s_ang_b * (t361 + t363),
+        mul_add(c_ang_b, t318, t324),
+        s_ang_b * (t325 + t327),
     )
-        + mul_add(t368, t727, t366 * t726);
-    momentum_jacobian[2][4] = t362 + mul_add(t726, -t358, -t727 * t359);
+        + mul_add(t332, t727, t330 * t726);
+    momentum_jacobian[2][4] = t326 + mul_add(t726, -t322, -t727 * t323);
     let t728 = pz - t682;
-    momentum_jacobian[0][3] = mul_add(t366, -t728, mul_add(s_ang_a, -t364, c_ang_a * t362));
-    momentum_jacobian[1][3] = mul_add(t368, -t728, mul_add(c_ang_a, t364, s_ang_a * t362));
-    let t729 = p.arm_a_j_inertia_xx * mul_add(t15, t430, mul_add(t163, t429, t145 * t428));
-    let t730 = p.arm_a_j_inertia_yy * mul_add(t16, t430, mul_add(t164, t429, t146 * t428));
+    momentum_jacobian[0][3] = mul_add(t330, -t728, mul_add(s_ang_a, -t328, c_ang_a * t326));
+    momentum_jacobian[1][3] = mul_add(t332, -t728, mul_add(c_ang_a, t328, s_ang_a * t326));
+    let t729 = p.arm_a_j_inertia_xx * mul_add(t15, t430, mul_add(t337, t429, t335 * t428));
+    let t730 = p.arm_a_j_inertia_yy * mul_add(t16, t430, mul_add(t338, t429, t336 * t428));
     let t731 = p.arm_a_j_inertia_zz * mul_add(t430, t7, mul_add(t12, t429, t10 * t428));
-    let t732 = mul_add(t10, t731, mul_add(t146, t730, t145 * t729));
-    let t733 = mul_add(t12, t731, mul_add(t164, t730, t163 * t729));
+    let t732 = mul_add(t10, t731, mul_add(t336, t730, t335 * t729));
+    let t733 = mul_add(t12, t731, mul_add(t338, t730, t337 * t729));
     let t734 = mul_add(t7, t731, mul_add(t16, t730, t15 * t729));
-    let t735 = p.arm_a_j_inertia_xx * mul_add(t15, t433, mul_add(t163, t432, t145 * t431));
-    let t736 = p.arm_a_j_inertia_yy * mul_add(t16, t433, mul_add(t164, t432, t146 * t431));
+    let t735 = p.arm_a_j_inertia_xx * mul_add(t15, t433, mul_add(t337, t432, t335 * t431));
+    let t736 = p.arm_a_j_inertia_yy * mul_add(t16, t433, mul_add(t338, t432, t336 * t431));
     let t737 = p.arm_a_j_inertia_zz * mul_add(t433, t7, mul_add(t12, t432, t10 * t431));
     let t738 = t544 - t680;
     let t739 = t545 - t681;
     let t740 = t546 - t682;
-    let t741 = p.arm_b_j_inertia_xx * mul_add(t28, t444, mul_add(t158, t443, t140 * t442));
+    let t741 = p.arm_b_j_inertia_xx * mul_add(t28, t444, mul_add(t345, t443, t343 * t442));
     let t742 = p.arm_b_j_inertia_yy * mul_add(t442, -t3, mul_add(s_ang_b, t444, t443 * t2));
-    let t743 = p.arm_b_j_inertia_zz * mul_add(t29, t444, mul_add(t157, t443, t139 * t442));
-    let t744 = mul_add(t3, -t742, mul_add(t139, t743, t140 * t741));
-    let t745 = mul_add(t157, t743, mul_add(t2, t742, t158 * t741));
+    let t743 = p.arm_b_j_inertia_zz * mul_add(t29, t444, mul_add(t346, t443, t344 * t442));
+    let t744 = mul_add(t3, -t742, mul_add(t344, t743, t343 * t741));
+    let t745 = mul_add(t346, t743, mul_add(t2, t742, t345 * t741));
     let t746 = mul_add(t29, t743, mul_add(s_ang_b, t742, t28 * t741));
-    let t747 = p.arm_b_j_inertia_xx * mul_add(t28, t447, mul_add(t158, t446, t140 * t445));
+    let t747 = p.arm_b_j_inertia_xx * mul_add(t28, t447, mul_add(t345, t446, t343 * t445));
     let t748 = p.arm_b_j_inertia_yy * mul_add(t445, -t3, mul_add(s_ang_b, t447, t446 * t2));
-    let t749 = p.arm_b_j_inertia_zz * mul_add(t29, t447, mul_add(t157, t446, t139 * t445));
+    let t749 = p.arm_b_j_inertia_zz * mul_add(t29, t447, mul_add(t346, t446, t344 * t445));
     let t750 = t559 - t680;
     let t751 = t560 - t681;
     let t752 = t561 - t682;
     let t753 = p.arm_c_j_inertia_xx * mul_add(t457, -t8, mul_add(t11, t456, t9 * t455));
-    let t754 = p.arm_c_j_inertia_yy * mul_add(t42, t457, mul_add(t156, t456, t138 * t455));
-    let t755 = p.arm_c_j_inertia_zz * mul_add(t43, t457, mul_add(t155, t456, t137 * t455));
-    let t756 = mul_add(t137, t755, mul_add(t138, t754, t9 * t753));
-    let t757 = mul_add(t155, t755, mul_add(t156, t754, t11 * t753));
+    let t754 = p.arm_c_j_inertia_yy * mul_add(t42, t457, mul_add(t353, t456, t351 * t455));
+    let t755 = p.arm_c_j_inertia_zz * mul_add(t43, t457, mul_add(t354, t456, t352 * t455));
+    let t756 = mul_add(t352, t755, mul_add(t351, t754, t9 * t753));
+    let t757 = mul_add(t354, t755, mul_add(t353, t754, t11 * t753));
     let t758 = mul_add(t8, -t753, mul_add(t43, t755, t42 * t754));
     let t759 = p.arm_c_j_inertia_xx * mul_add(t460, -t8, mul_add(t11, t459, t9 * t458));
-    let t760 = p.arm_c_j_inertia_yy * mul_add(t42, t460, mul_add(t156, t459, t138 * t458));
-    let t761 = p.arm_c_j_inertia_zz * mul_add(t43, t460, mul_add(t155, t459, t137 * t458));
+    let t760 = p.arm_c_j_inertia_yy * mul_add(t42, t460, mul_add(t353, t459, t351 * t458));
+    let t761 = p.arm_c_j_inertia_zz * mul_add(t43, t460, mul_add(t354, t459, t352 * t458));
     let t762 = t574 - t680;
     let t763 = t575 - t681;
     let t764 = t576 - t682;
-    let t765 = p.arm_d_j_inertia_xx * mul_add(t54, t470, mul_add(t161, t469, t143 * t468));
-    let t766 = p.arm_d_j_inertia_yy * mul_add(t55, t470, mul_add(t162, t469, t144 * t468));
+    let t765 = p.arm_d_j_inertia_xx * mul_add(t54, t470, mul_add(t361, t469, t359 * t468));
+    let t766 = p.arm_d_j_inertia_yy * mul_add(t55, t470, mul_add(t362, t469, t360 * t468));
     let t767 = p.arm_d_j_inertia_zz * mul_add(t470, t7, mul_add(t12, t469, t10 * t468));
-    let t768 = mul_add(t10, t767, mul_add(t144, t766, t143 * t765));
-    let t769 = mul_add(t12, t767, mul_add(t162, t766, t161 * t765));
+    let t768 = mul_add(t10, t767, mul_add(t360, t766, t359 * t765));
+    let t769 = mul_add(t12, t767, mul_add(t362, t766, t361 * t765));
     let t770 = mul_add(t7, t767, mul_add(t55, t766, t54 * t765));
-    let t771 = p.arm_d_j_inertia_xx * mul_add(t54, t473, mul_add(t161, t472, t143 * t471));
-    let t772 = p.arm_d_j_inertia_yy * mul_add(t55, t473, mul_add(t162, t472, t144 * t471));
+    let t771 = p.arm_d_j_inertia_xx * mul_add(t54, t473, mul_add(t361, t472, t359 * t471));
+    let t772 = p.arm_d_j_inertia_yy * mul_add(t55, t473, mul_add(t362, t472, t360 * t471));
     let t773 = p.arm_d_j_inertia_zz * mul_add(t473, t7, mul_add(t12, t472, t10 * t471));
     let t774 = t589 - t680;
     let t775 = t590 - t681;
     let t776 = t591 - t682;
-    let t777 = p.arm_e_j_inertia_xx * mul_add(t67, t484, mul_add(t154, t483, t136 * t482));
+    let t777 = p.arm_e_j_inertia_xx * mul_add(t67, t484, mul_add(t369, t483, t367 * t482));
     let t778 = p.arm_e_j_inertia_yy * mul_add(t482, -t3, mul_add(s_ang_b, t484, t483 * t2));
-    let t779 = p.arm_e_j_inertia_zz * mul_add(t68, t484, mul_add(t153, t483, t135 * t482));
-    let t780 = mul_add(t3, -t778, mul_add(t135, t779, t136 * t777));
-    let t781 = mul_add(t153, t779, mul_add(t2, t778, t154 * t777));
+    let t779 = p.arm_e_j_inertia_zz * mul_add(t68, t484, mul_add(t370, t483, t368 * t482));
+    let t780 = mul_add(t3, -t778, mul_add(t368, t779, t367 * t777));
+    let t781 = mul_add(t370, t779, mul_add(t2, t778, t369 * t777));
     let t782 = mul_add(t68, t779, mul_add(s_ang_b, t778, t67 * t777));
-    let t783 = p.arm_e_j_inertia_xx * mul_add(t67, t487, mul_add(t154, t486, t136 * t485));
+    let t783 = p.arm_e_j_inertia_xx * mul_add(t67, t487, mul_add(t369, t486, t367 * t485));
     let t784 = p.arm_e_j_inertia_yy * mul_add(t485, -t3, mul_add(s_ang_b, t487, t486 * t2));
-    let t785 = p.arm_e_j_inertia_zz * mul_add(t68, t487, mul_add(t153, t486, t135 * t485));
+    let t785 = p.arm_e_j_inertia_zz * mul_add(t68, t487, mul_add(t370, t486, t368 * t485));
     let t786 = t604 - t680;
     let t787 = t605 - t681;
     let t788 = t606 - t682;
     let t789 = p.arm_f_j_inertia_xx * mul_add(t497, -t8, mul_add(t11, t496, t9 * t495));
-    let t790 = p.arm_f_j_inertia_yy * mul_add(t80, t497, mul_add(t152, t496, t134 * t495));
-    let t791 = p.arm_f_j_inertia_zz * mul_add(t81, t497, mul_add(t151, t496, t133 * t495));
-    let t792 = mul_add(t133, t791, mul_add(t134, t790, t9 * t789));
-    let t793 = mul_add(t151, t791, mul_add(t152, t790, t11 * t789));
+    let t790 = p.arm_f_j_inertia_yy * mul_add(t80, t497, mul_add(t377, t496, t375 * t495));
+    let t791 = p.arm_f_j_inertia_zz * mul_add(t81, t497, mul_add(t378, t496, t376 * t495));
+    let t792 = mul_add(t376, t791, mul_add(t375, t790, t9 * t789));
+    let t793 = mul_add(t378, t791, mul_add(t377, t790, t11 * t789));
     let t794 = mul_add(t8, -t789, mul_add(t81, t791, t80 * t790));
     let t795 = p.arm_f_j_inertia_xx * mul_add(t500, -t8, mul_add(t11, t499, t9 * t498));
-    let t796 = p.arm_f_j_inertia_yy * mul_add(t80, t500, mul_add(t152, t499, t134 * t498));
-    let t797 = p.arm_f_j_inertia_zz * mul_add(t81, t500, mul_add(t151, t499, t133 * t498));
+    let t796 = p.arm_f_j_inertia_yy * mul_add(t80, t500, mul_add(t377, t499, t375 * t498));
+    let t797 = p.arm_f_j_inertia_zz * mul_add(t81, t500, mul_add(t378, t499, t376 * t498));
     let t798 = t619 - t680;
     let t799 = t620 - t681;
     let t800 = t621 - t682;
-    let t801 = p.arm_g_j_inertia_xx * mul_add(t92, t510, mul_add(t159, t509, t141 * t508));
-    let t802 = p.arm_g_j_inertia_yy * mul_add(t93, t510, mul_add(t160, t509, t142 * t508));
+    let t801 = p.arm_g_j_inertia_xx * mul_add(t92, t510, mul_add(t385, t509, t383 * t508));
+    let t802 = p.arm_g_j_inertia_yy * mul_add(t93, t510, mul_add(t386, t509, t384 * t508));
     let t803 = p.arm_g_j_inertia_zz * mul_add(t510, t7, mul_add(t12, t509, t10 * t508));
-    let t804 = mul_add(t10, t803, mul_add(t142, t802, t141 * t801));
-    let t805 = mul_add(t12, t803, mul_add(t160, t802, t159 * t801));
+    let t804 = mul_add(t10, t803, mul_add(t384, t802, t383 * t801));
+    let t805 = mul_add(t12, t803, mul_add(t386, t802, t385 * t801));
     let t806 = mul_add(t7, t803, mul_add(t93, t802, t92 * t801));
-    let t807 = p.arm_g_j_inertia_xx * mul_add(t92, t513, mul_add(t159, t512, t141 * t511));
-    let t808 = p.arm_g_j_inertia_yy * mul_add(t93, t513, mul_add(t160, t512, t142 * t511));
+    let t807 = p.arm_g_j_inertia_xx * mul_add(t92, t513, mul_add(t385, t512, t383 * t511));
+    let t808 = p.arm_g_j_inertia_yy * mul_add(t93, t513, mul_add(t386, t512, t384 * t511));
     let t809 = p.arm_g_j_inertia_zz * mul_add(t513, t7, mul_add(t12, t512, t10 * t511));
     let t810 = t634 - t680;
     let t811 = t635 - t681;
     let t812 = t636 - t682;
-    let t813 = p.arm_h_j_inertia_xx * mul_add(t105, t524, mul_add(t150, t523, t132 * t522));
+    let t813 = p.arm_h_j_inertia_xx * mul_add(t105, t524, mul_add(t393, t523, t391 * t522));
     let t814 = p.arm_h_j_inertia_yy * mul_add(t522, -t3, mul_add(s_ang_b, t524, t523 * t2));
-    let t815 = p.arm_h_j_inertia_zz * mul_add(t106, t524, mul_add(t149, t523, t131 * t522));
-    let t816 = mul_add(t3, -t814, mul_add(t131, t815, t132 * t813));
-    let t817 = mul_add(t149, t815, mul_add(t2, t814, t150 * t813));
+    let t815 = p.arm_h_j_inertia_zz * mul_add(t106, t524, mul_add(t394, t523, t392 * t522));
+    let t816 = mul_add(t3, -t814, mul_add(t392, t815, t391 * t813));
+    let t817 = mul_add(t394, t815, mul_add(t2, t814, t393 * t813));
     let t818 = mul_add(t106, t815, mul_add(s_ang_b, t814, t105 * t813));
-    let t819 = p.arm_h_j_inertia_xx * mul_add(t105, t527, mul_add(t150, t526, t132 * t525));
+    let t819 = p.arm_h_j_inertia_xx * mul_add(t105, t527, mul_add(t393, t526, t391 * t525));
     let t820 = p.arm_h_j_inertia_yy * mul_add(t525, -t3, mul_add(s_ang_b, t527, t526 * t2));
-    let t821 = p.arm_h_j_inertia_zz * mul_add(t106, t527, mul_add(t149, t526, t131 * t525));
+    let t821 = p.arm_h_j_inertia_zz * mul_add(t106, t527, mul_add(t394, t526, t392 * t525));
     let t822 = t649 - t680;
     let t823 = t650 - t681;
     let t824 = t651 - t682;
     let t825 = p.arm_i_j_inertia_xx * mul_add(t537, -t8, mul_add(t11, t536, t9 * t535));
-    let t826 = p.arm_i_j_inertia_yy * mul_add(t119, t537, mul_add(t148, t536, t130 * t535));
-    let t827 = p.arm_i_j_inertia_zz * mul_add(t120, t537, mul_add(t147, t536, t129 * t535));
-    let t828 = mul_add(t129, t827, mul_add(t130, t826, t9 * t825));
-    let t829 = mul_add(t147, t827, mul_add(t148, t826, t11 * t825));
+    let t826 = p.arm_i_j_inertia_yy * mul_add(t119, t537, mul_add(t401, t536, t399 * t535));
+    let t827 = p.arm_i_j_inertia_zz * mul_add(t120, t537, mul_add(t402, t536, t400 * t535));
+    let t828 = mul_add(t400, t827, mul_add(t399, t826, t9 * t825));
+    let t829 = mul_add(t402, t827, mul_add(t401, t826, t11 * t825));
     let t830 = mul_add(t8, -t825, mul_add(t120, t827, t119 * t826));
     let t831 = p.arm_i_j_inertia_xx * mul_add(t540, -t8, mul_add(t11, t539, t9 * t538));
-    let t832 = p.arm_i_j_inertia_yy * mul_add(t119, t540, mul_add(t148, t539, t130 * t538));
-    let t833 = p.arm_i_j_inertia_zz * mul_add(t120, t540, mul_add(t147, t539, t129 * t538));
+    let t832 = p.arm_i_j_inertia_yy * mul_add(t119, t540, mul_add(t401, t539, t399 * t538));
+    let t833 = p.arm_i_j_inertia_zz * mul_add(t120, t540, mul_add(t402, t539, t400 * t538));
     let t834 = t664 - t680;
     let t835 = t665 - t681;
     momentum_bias[2] = mul_add(t724, -t8, mul_add(t7, t723, s_ang_b * t725))
@@ -5049,7 +5041,7 @@ pub fn balance_terms(
         + p.arm_i_j_mass * mul_add(t673, -t835, t674 * t834);
     let t836 = t666 - t682;
     momentum_bias[0] = mul_add(t725, -t3, mul_add(t10, t723, t9 * t724))
-        + mul_add(t414, -t719, t412 * t720) + mul_add(t10, t737, mul_add(t146, t736, t145 * t735))
+        + mul_add(t414, -t719, t412 * t720) + mul_add(t10, t737, mul_add(t336, t736, t335 * t735))
         + mul_add(t430, -t733, t429 * t734)
         + mul_add(
             p.arm_b_j_mass,
@@ -5057,23 +5049,23 @@ pub fn balance_terms(
             mul_add(
                 p.arm_a_j_mass,
                 mul_add(t554, -t740, t555 * t739),
-                mul_add(t3, -t748, mul_add(t139, t749, t140 * t747)),
+                mul_add(t3, -t748, mul_add(t344, t749, t343 * t747)),
             )
                 + mul_add(t444, -t745, t443 * t746),
         )
         + (mul_add(
                 p.arm_c_j_mass,
                 mul_add(t584, -t764, t585 * t763),
-                mul_add(t137, t761, mul_add(t138, t760, t9 * t759))
+                mul_add(t352, t761, mul_add(t351, t760, t9 * t759))
                     + mul_add(t457, -t757, t456 * t758),
             )
-                + mul_add(t10, t773, mul_add(t144, t772, t143 * t771)))
+                + mul_add(t10, t773, mul_add(t360, t772, t359 * t771)))
         + (mul_add(
                 p.arm_d_j_mass,
                 mul_add(t599, -t776, t600 * t775),
                 mul_add(t470, -t769, t469 * t770),
             )
-                + mul_add(t3, -t784, mul_add(t135, t785, t136 * t783))
+                + mul_add(t3, -t784, mul_add(t368, t785, t367 * t783))
                 + mul_add(t484, -t781, t483 * t782))
         + mul_add(
             p.arm_f_j_mass,
@@ -5081,27 +5073,27 @@ pub fn balance_terms(
             mul_add(
                 p.arm_e_j_mass,
                 mul_add(t614, -t788, t615 * t787),
-                mul_add(t133, t797, mul_add(t134, t796, t9 * t795)),
+                mul_add(t376, t797, mul_add(t375, t796, t9 * t795)),
             )
                 + mul_add(t497, -t793, t496 * t794),
         )
         + (mul_add(
                 p.arm_g_j_mass,
                 mul_add(t644, -t812, t645 * t811),
-                mul_add(t10, t809, mul_add(t142, t808, t141 * t807))
+                mul_add(t10, t809, mul_add(t384, t808, t383 * t807))
                     + mul_add(t510, -t805, t509 * t806),
             )
-                + mul_add(t3, -t820, mul_add(t131, t821, t132 * t819)))
+                + mul_add(t3, -t820, mul_add(t392, t821, t391 * t819)))
         + (mul_add(
                 p.arm_h_j_mass,
                 mul_add(t659, -t824, t660 * t823),
                 mul_add(t524, -t817, t523 * t818),
             )
-                + mul_add(t129, t833, mul_add(t130, t832, t9 * t831))
+                + mul_add(t400, t833, mul_add(t399, t832, t9 * t831))
                 + mul_add(t537, -t829, t536 * t830))
         + p.arm_i_j_mass * mul_add(t674, -t836, t675 * t835);
     momentum_bias[1] = mul_add(t12, t723, mul_add(t725, t2, t11 * t724))
-        + mul_add(t410, -t720, t414 * t718) + mul_add(t12, t737, mul_add(t164, t736, t163 * t735))
+        + mul_add(t410, -t720, t414 * t718) + mul_add(t12, t737, mul_add(t338, t736, t337 * t735))
         + mul_add(t428, -t734, t430 * t732)
         + mul_add(
             p.arm_b_j_mass,
@@ -5109,23 +5101,23 @@ pub fn balance_terms(
             mul_add(
                 p.arm_a_j_mass,
                 mul_add(t555, -t738, t553 * t740),
-                mul_add(t157, t749, mul_add(t2, t748, t158 * t747)),
+                mul_add(t346, t749, mul_add(t2, t748, t345 * t747)),
             )
                 + mul_add(t442, -t746, t444 * t744),
         )
         + (mul_add(
                 p.arm_c_j_mass,
                 mul_add(t585, -t762, t583 * t764),
-                mul_add(t155, t761, mul_add(t156, t760, t11 * t759))
+                mul_add(t354, t761, mul_add(t353, t760, t11 * t759))
                     + mul_add(t455, -t758, t457 * t756),
             )
-                + mul_add(t12, t773, mul_add(t162, t772, t161 * t771)))
+                + mul_add(t12, t773, mul_add(t362, t772, t361 * t771)))
         + (mul_add(
                 p.arm_d_j_mass,
                 mul_add(t600, -t774, t598 * t776),
                 mul_add(t468, -t770, t470 * t768),
             )
-                + mul_add(t153, t785, mul_add(t2, t784, t154 * t783))
+                + mul_add(t370, t785, mul_add(t2, t784, t369 * t783))
                 + mul_add(t482, -t782, t484 * t780))
         + mul_add(
             p.arm_f_j_mass,
@@ -5133,182 +5125,182 @@ pub fn balance_terms(
             mul_add(
                 p.arm_e_j_mass,
                 mul_add(t615, -t786, t613 * t788),
-                mul_add(t151, t797, mul_add(t152, t796, t11 * t795)),
+                mul_add(t378, t797, mul_add(t377, t796, t11 * t795)),
             )
                 + mul_add(t495, -t794, t497 * t792),
         )
         + (mul_add(
                 p.arm_g_j_mass,
                 mul_add(t645, -t810, t643 * t812),
-                mul_add(t12, t809, mul_add(t160, t808, t159 * t807))
+                mul_add(t12, t809, mul_add(t386, t808, t385 * t807))
                     + mul_add(t508, -t806, t510 * t804),
             )
-                + mul_add(t149, t821, mul_add(t2, t820, t150 * t819)))
+                + mul_add(t394, t821, mul_add(t2, t820, t393 * t819)))
         + (mul_add(
                 p.arm_h_j_mass,
                 mul_add(t660, -t822, t658 * t824),
                 mul_add(t522, -t818, t524 * t816),
             )
-                + mul_add(t147, t833, mul_add(t148, t832, t11 * t831))
+                + mul_add(t402, t833, mul_add(t401, t832, t11 * t831))
                 + mul_add(t535, -t830, t537 * t828))
         + p.arm_i_j_mass * mul_add(t675, -t834, t673 * t836);
-    let t837 = t342 * t3;
-    let t838 = t342 * t2;
+    let t837 = t306 * t3;
+    let t838 = t306 * t2;
     let t839 = mul_add(
         s_ang_a,
-        -(mul_add(t345, t5, t365) - t837),
-        c_ang_a * mul_add(t345, -t4, t367 + t838),
+        -(mul_add(t309, t5, t329) - t837),
+        c_ang_a * mul_add(t309, -t4, t331 + t838),
     );
-    momentum_jacobian[0][4] = mul_add(t348, -t3, mul_add(t353, t5, c_ang_a * t352))
-        + mul_add(t728, t358, t727 * t839);
-    momentum_jacobian[1][4] = mul_add(t353, -t4, mul_add(t348, t2, s_ang_a * t352))
-        + mul_add(t726, -t839, t728 * t359);
-    let t840 = mul_add(t10, t343, mul_add(t9, t341, -t837));
-    let t841 = mul_add(t12, t343, mul_add(t11, t341, t838));
-    let t842 = mul_add(t341, -t8, mul_add(t343, t7, t356));
+    momentum_jacobian[0][4] = mul_add(t312, -t3, mul_add(t317, t5, c_ang_a * t316))
+        + mul_add(t728, t322, t727 * t839);
+    momentum_jacobian[1][4] = mul_add(t317, -t4, mul_add(t312, t2, s_ang_a * t316))
+        + mul_add(t726, -t839, t728 * t323);
+    let t840 = mul_add(t10, t307, mul_add(t9, t305, -t837));
+    let t841 = mul_add(t12, t307, mul_add(t11, t305, t838));
+    let t842 = mul_add(t305, -t8, mul_add(t307, t7, t320));
     let t843 = mul_add(s_ang_b, -t841, t842 * t2);
     let t844 = mul_add(t842, t3, s_ang_b * t840);
-    momentum_jacobian[2][5] = mul_add(t336, -t8, mul_add(t339, t7, t363))
+    momentum_jacobian[2][5] = mul_add(t300, -t8, mul_add(t303, t7, t327))
         + mul_add(t727, -t843, t726 * t844);
     let t845 = mul_add(t841, -t3, -t840 * t2);
-    momentum_jacobian[0][5] = mul_add(t338, -t3, mul_add(t10, t339, t9 * t336))
+    momentum_jacobian[0][5] = mul_add(t302, -t3, mul_add(t10, t303, t9 * t300))
         + mul_add(t728, -t844, t727 * t845);
-    momentum_jacobian[1][5] = mul_add(t12, t339, mul_add(t338, t2, t11 * t336))
+    momentum_jacobian[1][5] = mul_add(t12, t303, mul_add(t302, t2, t11 * t300))
         + mul_add(t726, -t845, t728 * t843);
-    let t846 = mul_add(t10, t24, mul_add(t146, t23, t145 * t22));
-    let t847 = mul_add(t12, t24, mul_add(t164, t23, t163 * t22));
+    let t846 = mul_add(t10, t24, mul_add(t336, t23, t335 * t22));
+    let t847 = mul_add(t12, t24, mul_add(t338, t23, t337 * t22));
     let t848 = mul_add(t7, t24, mul_add(t16, t23, t15 * t22));
-    let t849 = t371 - t680;
-    let t850 = t372 - t681;
+    let t849 = t339 - t680;
+    let t850 = t340 - t681;
     let t851 = t18 - t682;
     let t852 = mul_add(t847, -t7, t12 * t848);
     let t853 = mul_add(t10, -t848, t846 * t7);
-    momentum_jacobian[2][6] = mul_add(t16, -t167, mul_add(t15, -t168, t202 * t7))
+    momentum_jacobian[2][6] = mul_add(t16, -t134, mul_add(t15, -t132, t135 * t7))
         + mul_add(t850, -t852, t849 * t853);
     let t854 = mul_add(t12, -t846, t10 * t847);
-    momentum_jacobian[0][6] = mul_add(t146, -t167, mul_add(t145, -t168, t10 * t202))
+    momentum_jacobian[0][6] = mul_add(t134, -t336, mul_add(t132, -t335, t10 * t135))
         + mul_add(t851, -t853, t850 * t854);
-    momentum_jacobian[1][6] = mul_add(t164, -t167, mul_add(t163, -t168, t12 * t202))
+    momentum_jacobian[1][6] = mul_add(t134, -t338, mul_add(t132, -t337, t12 * t135))
         + mul_add(t849, -t854, t851 * t852);
-    let t855 = mul_add(t3, -t36, mul_add(t139, t37, t140 * t35));
-    let t856 = mul_add(t157, t37, mul_add(t2, t36, t158 * t35));
+    let t855 = mul_add(t3, -t36, mul_add(t344, t37, t343 * t35));
+    let t856 = mul_add(t346, t37, mul_add(t2, t36, t345 * t35));
     let t857 = mul_add(t29, t37, mul_add(s_ang_b, t36, t28 * t35));
-    let t858 = t375 - t680;
-    let t859 = t376 - t681;
+    let t858 = t347 - t680;
+    let t859 = t348 - t681;
     let t860 = t31 - t682;
     let t861 = mul_add(s_ang_b, -t856, t857 * t2);
     let t862 = mul_add(t857, t3, s_ang_b * t855);
-    momentum_jacobian[2][7] = mul_add(t29, -t170, mul_add(t28, -t171, s_ang_b * t206))
+    momentum_jacobian[2][7] = mul_add(t29, -t141, mul_add(t28, -t138, s_ang_b * t140))
         + mul_add(t859, -t861, t858 * t862);
     let t863 = mul_add(t856, -t3, -t855 * t2);
-    momentum_jacobian[0][7] = mul_add(t139, -t170, mul_add(t206, -t3, -t140 * t171))
+    momentum_jacobian[0][7] = mul_add(t141, -t344, mul_add(t140, -t3, -t138 * t343))
         + mul_add(t860, -t862, t859 * t863);
-    momentum_jacobian[1][7] = mul_add(t157, -t170, mul_add(t158, -t171, t206 * t2))
+    momentum_jacobian[1][7] = mul_add(t141, -t346, mul_add(t138, -t345, t140 * t2))
         + mul_add(t858, -t863, t860 * t861);
-    let t864 = mul_add(t137, t51, mul_add(t138, t50, t9 * t49));
-    let t865 = mul_add(t155, t51, mul_add(t156, t50, t11 * t49));
+    let t864 = mul_add(t352, t51, mul_add(t351, t50, t9 * t49));
+    let t865 = mul_add(t354, t51, mul_add(t353, t50, t11 * t49));
     let t866 = mul_add(t8, -t49, mul_add(t43, t51, t42 * t50));
-    let t867 = t379 - t680;
-    let t868 = t380 - t681;
+    let t867 = t355 - t680;
+    let t868 = t356 - t681;
     let t869 = t45 - t682;
     let t870 = mul_add(t865, t8, t11 * t866);
     let t871 = mul_add(t864, -t8, -t9 * t866);
-    momentum_jacobian[2][8] = mul_add(t43, -t173, mul_add(t42, -t174, -t209 * t8))
+    momentum_jacobian[2][8] = mul_add(t43, -t146, mul_add(t42, -t145, -t144 * t8))
         + mul_add(t868, -t870, t867 * t871);
     let t872 = mul_add(t11, -t864, t9 * t865);
-    momentum_jacobian[0][8] = mul_add(t137, -t173, mul_add(t138, -t174, t9 * t209))
+    momentum_jacobian[0][8] = mul_add(t146, -t352, mul_add(t145, -t351, t9 * t144))
         + mul_add(t869, -t871, t868 * t872);
-    momentum_jacobian[1][8] = mul_add(t155, -t173, mul_add(t156, -t174, t11 * t209))
+    momentum_jacobian[1][8] = mul_add(t146, -t354, mul_add(t145, -t353, t11 * t144))
         + mul_add(t867, -t872, t869 * t870);
-    let t873 = mul_add(t10, t63, mul_add(t144, t62, t143 * t61));
-    let t874 = mul_add(t12, t63, mul_add(t162, t62, t161 * t61));
+    let t873 = mul_add(t10, t63, mul_add(t360, t62, t359 * t61));
+    let t874 = mul_add(t12, t63, mul_add(t362, t62, t361 * t61));
     let t875 = mul_add(t7, t63, mul_add(t55, t62, t54 * t61));
-    let t876 = t383 - t680;
-    let t877 = t384 - t681;
+    let t876 = t363 - t680;
+    let t877 = t364 - t681;
     let t878 = t57 - t682;
     let t879 = mul_add(t874, -t7, t12 * t875);
     let t880 = mul_add(t10, -t875, t873 * t7);
-    momentum_jacobian[2][9] = mul_add(t55, -t178, mul_add(t54, -t179, t217 * t7))
+    momentum_jacobian[2][9] = mul_add(t55, -t155, mul_add(t54, -t153, t156 * t7))
         + mul_add(t877, -t879, t876 * t880);
     let t881 = mul_add(t12, -t873, t10 * t874);
-    momentum_jacobian[0][9] = mul_add(t144, -t178, mul_add(t143, -t179, t10 * t217))
+    momentum_jacobian[0][9] = mul_add(t155, -t360, mul_add(t153, -t359, t10 * t156))
         + mul_add(t878, -t880, t877 * t881);
-    momentum_jacobian[1][9] = mul_add(t162, -t178, mul_add(t161, -t179, t12 * t217))
+    momentum_jacobian[1][9] = mul_add(t155, -t362, mul_add(t153, -t361, t12 * t156))
         + mul_add(t876, -t881, t878 * t879);
-    let t882 = mul_add(t3, -t74, mul_add(t135, t75, t136 * t73));
-    let t883 = mul_add(t153, t75, mul_add(t2, t74, t154 * t73));
+    let t882 = mul_add(t3, -t74, mul_add(t368, t75, t367 * t73));
+    let t883 = mul_add(t370, t75, mul_add(t2, t74, t369 * t73));
     let t884 = mul_add(t68, t75, mul_add(s_ang_b, t74, t67 * t73));
-    let t885 = t387 - t680;
-    let t886 = t388 - t681;
+    let t885 = t371 - t680;
+    let t886 = t372 - t681;
     let t887 = t70 - t682;
     let t888 = mul_add(s_ang_b, -t883, t884 * t2);
     let t889 = mul_add(t884, t3, s_ang_b * t882);
-    momentum_jacobian[2][10] = mul_add(t68, -t181, mul_add(t67, -t182, s_ang_b * t221))
+    momentum_jacobian[2][10] = mul_add(t68, -t162, mul_add(t67, -t159, s_ang_b * t161))
         + mul_add(t886, -t888, t885 * t889);
     let t890 = mul_add(t883, -t3, -t882 * t2);
-    momentum_jacobian[0][10] = mul_add(t135, -t181, mul_add(t221, -t3, -t136 * t182))
+    momentum_jacobian[0][10] = mul_add(t162, -t368, mul_add(t161, -t3, -t159 * t367))
         + mul_add(t887, -t889, t886 * t890);
-    momentum_jacobian[1][10] = mul_add(t153, -t181, mul_add(t154, -t182, t221 * t2))
+    momentum_jacobian[1][10] = mul_add(t162, -t370, mul_add(t159, -t369, t161 * t2))
         + mul_add(t885, -t890, t887 * t888);
-    let t891 = mul_add(t133, t89, mul_add(t134, t88, t9 * t87));
-    let t892 = mul_add(t151, t89, mul_add(t152, t88, t11 * t87));
+    let t891 = mul_add(t376, t89, mul_add(t375, t88, t9 * t87));
+    let t892 = mul_add(t378, t89, mul_add(t377, t88, t11 * t87));
     let t893 = mul_add(t8, -t87, mul_add(t81, t89, t80 * t88));
-    let t894 = t391 - t680;
-    let t895 = t392 - t681;
+    let t894 = t379 - t680;
+    let t895 = t380 - t681;
     let t896 = t83 - t682;
     let t897 = mul_add(t892, t8, t11 * t893);
     let t898 = mul_add(t891, -t8, -t9 * t893);
-    momentum_jacobian[2][11] = mul_add(t81, -t184, mul_add(t80, -t185, -t224 * t8))
+    momentum_jacobian[2][11] = mul_add(t81, -t167, mul_add(t80, -t166, -t165 * t8))
         + mul_add(t895, -t897, t894 * t898);
     let t899 = mul_add(t11, -t891, t9 * t892);
-    momentum_jacobian[0][11] = mul_add(t133, -t184, mul_add(t134, -t185, t9 * t224))
+    momentum_jacobian[0][11] = mul_add(t167, -t376, mul_add(t166, -t375, t9 * t165))
         + mul_add(t896, -t898, t895 * t899);
-    momentum_jacobian[1][11] = mul_add(t151, -t184, mul_add(t152, -t185, t11 * t224))
+    momentum_jacobian[1][11] = mul_add(t167, -t378, mul_add(t166, -t377, t11 * t165))
         + mul_add(t894, -t899, t896 * t897);
-    let t900 = mul_add(t10, t101, mul_add(t142, t100, t141 * t99));
-    let t901 = mul_add(t12, t101, mul_add(t160, t100, t159 * t99));
+    let t900 = mul_add(t10, t101, mul_add(t384, t100, t383 * t99));
+    let t901 = mul_add(t12, t101, mul_add(t386, t100, t385 * t99));
     let t902 = mul_add(t7, t101, mul_add(t93, t100, t92 * t99));
-    let t903 = t395 - t680;
-    let t904 = t396 - t681;
+    let t903 = t387 - t680;
+    let t904 = t388 - t681;
     let t905 = t95 - t682;
     let t906 = mul_add(t901, -t7, t12 * t902);
     let t907 = mul_add(t10, -t902, t900 * t7);
-    momentum_jacobian[2][12] = mul_add(t93, -t189, mul_add(t92, -t190, t232 * t7))
+    momentum_jacobian[2][12] = mul_add(t93, -t176, mul_add(t92, -t174, t177 * t7))
         + mul_add(t904, -t906, t903 * t907);
     let t908 = mul_add(t12, -t900, t10 * t901);
-    momentum_jacobian[0][12] = mul_add(t142, -t189, mul_add(t141, -t190, t10 * t232))
+    momentum_jacobian[0][12] = mul_add(t176, -t384, mul_add(t174, -t383, t10 * t177))
         + mul_add(t905, -t907, t904 * t908);
-    momentum_jacobian[1][12] = mul_add(t160, -t189, mul_add(t159, -t190, t12 * t232))
+    momentum_jacobian[1][12] = mul_add(t176, -t386, mul_add(t174, -t385, t12 * t177))
         + mul_add(t903, -t908, t905 * t906);
-    let t909 = mul_add(t3, -t113, mul_add(t131, t114, t132 * t112));
-    let t910 = mul_add(t149, t114, mul_add(t2, t113, t150 * t112));
+    let t909 = mul_add(t3, -t113, mul_add(t392, t114, t391 * t112));
+    let t910 = mul_add(t394, t114, mul_add(t2, t113, t393 * t112));
     let t911 = mul_add(t106, t114, mul_add(s_ang_b, t113, t105 * t112));
-    let t912 = t399 - t680;
-    let t913 = t400 - t681;
+    let t912 = t395 - t680;
+    let t913 = t396 - t681;
     let t914 = t108 - t682;
     let t915 = mul_add(s_ang_b, -t910, t911 * t2);
     let t916 = mul_add(t911, t3, s_ang_b * t909);
-    momentum_jacobian[2][13] = mul_add(t106, -t192, mul_add(t105, -t193, s_ang_b * t236))
+    momentum_jacobian[2][13] = mul_add(t106, -t183, mul_add(t105, -t180, s_ang_b * t182))
         + mul_add(t913, -t915, t912 * t916);
     let t917 = mul_add(t910, -t3, -t909 * t2);
-    momentum_jacobian[0][13] = mul_add(t131, -t192, mul_add(t236, -t3, -t132 * t193))
+    momentum_jacobian[0][13] = mul_add(t183, -t392, mul_add(t182, -t3, -t180 * t391))
         + mul_add(t914, -t916, t913 * t917);
-    momentum_jacobian[1][13] = mul_add(t149, -t192, mul_add(t150, -t193, t236 * t2))
+    momentum_jacobian[1][13] = mul_add(t183, -t394, mul_add(t180, -t393, t182 * t2))
         + mul_add(t912, -t917, t914 * t915);
-    let t918 = mul_add(t129, t128, mul_add(t130, t127, t9 * t126));
-    let t919 = mul_add(t147, t128, mul_add(t148, t127, t11 * t126));
+    let t918 = mul_add(t400, t128, mul_add(t399, t127, t9 * t126));
+    let t919 = mul_add(t402, t128, mul_add(t401, t127, t11 * t126));
     let t920 = mul_add(t8, -t126, mul_add(t120, t128, t119 * t127));
     let t921 = t403 - t680;
     let t922 = t404 - t681;
     let t923 = t122 - t682;
     let t924 = mul_add(t919, t8, t11 * t920);
     let t925 = mul_add(t918, -t8, -t9 * t920);
-    momentum_jacobian[2][14] = mul_add(t120, -t195, mul_add(t119, -t196, -t239 * t8))
+    momentum_jacobian[2][14] = mul_add(t120, -t188, mul_add(t119, -t187, -t186 * t8))
         + mul_add(t922, -t924, t921 * t925);
     let t926 = mul_add(t11, -t918, t9 * t919);
-    momentum_jacobian[0][14] = mul_add(t129, -t195, mul_add(t130, -t196, t9 * t239))
+    momentum_jacobian[0][14] = mul_add(t188, -t400, mul_add(t187, -t399, t9 * t186))
         + mul_add(t923, -t925, t922 * t926);
-    momentum_jacobian[1][14] = mul_add(t147, -t195, mul_add(t148, -t196, t11 * t239))
+    momentum_jacobian[1][14] = mul_add(t188, -t402, mul_add(t187, -t401, t11 * t186))
         + mul_add(t921, -t926, t923 * t924);
 }
 

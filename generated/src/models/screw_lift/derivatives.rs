@@ -8,7 +8,7 @@
 //   inverse_dynamics_derivatives  3041 add  4254 mul   0 div  12 sin/cos
 //   forward_dynamics_derivatives  5366 add  6893 mul   9 div  12 sin/cos
 //   suspension_derivatives         132 add   255 mul   0 div   4 sin/cos
-// Content sha256: 9be80339c56e2077504626d2d4b1648d8f57177d91a3b67cd3f9305b72948048
+// Content sha256: b3947252a43fe65eabfa2c03b8df3bae573347d6763f86192f0427f5684a1022
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -39,20 +39,16 @@ pub fn inverse_dynamics_derivatives(
         t77, t78, t79, t80, t81, t82, t83, t84, t85, t86, s_lift_shoulder, c_lift_shoulder, t88,
         t89, t90, t91, w_lift_shoulder_x, w_lift_shoulder_z, w_lift_shoulder_y, t92, t93, t94, t95,
         t96, t97, t98, t99, t100, t101, t102, t103, t104, t105, t106, t107, t108, t109, t110, t111,
-        t112, t113, t114, t115, s_lift_wrist, c_lift_wrist, t118, t119, t120, t122, t125, t126,
-        t127, t128, t129, t130, t131, t133, t134, t135, t136, w_lift_wrist_y, t138, t139,
-        w_lift_wrist_x, t140, t141, t142, t143, t144, t145, t146, t147, t148, t149, t151, t152,
-        t153, t154, t155, t156, t157, t158, t159, t160, t161, t162, t163, t164, t165, t166, t167,
-        t168, t169, t170, t171, t172, t173, t174, t175, t188, t189, t190, t191, t192, t193, t194,
-        t195, t196, t197, t198, t199, t200, t202, t203, t204, t205, t206, t207, t208, t209, t210,
-        t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t221, t222, t364, t366, t368,
-        t370, t372, t374, t376, t378, t380, t382, t384, t386, t388, t390, t392, t394, t405, t406,
-        t444, t445, t446, t447, t448, t450, t452, t453, t455, t456, t459, t460, t461, t462, t471,
-        t473, t474, t475, t477, t478, t479, t480, t481, t482, t483, t484, t485, t486, t487, t494,
-        t495, t497, t498, t500, t501, t502, t503, t610, t611, t615, t618, t620, t623, t649, t691,
-        t692, t693, t694, t713, t715, t717, t719, t741, t752, t755, t761, t794, t815, t816, t817,
-        t818, t835, t903, t904, t905, t906, t908, t910, t911, t915, t916, t919, t920, t921, t922,
-        t923, t924, t925,
+        t112, t113, t114, t115, s_lift_wrist, c_lift_wrist, t118, t120, t121, t122, t125, t126,
+        t127, t128, t129, t130, t131, t133, t134, t135, w_lift_wrist_y, t138, t139, w_lift_wrist_x,
+        t140, t141, t142, t143, t144, t145, t146, t147, t148, t149, t151, t152, t153, t154, t155,
+        t156, t157, t158, t159, t160, t161, t162, t163, t164, t165, t166, t167, t168, t169, t170,
+        t171, t172, t173, t174, t175, t329, t331, t333, t335, t337, t339, t341, t343, t345, t347,
+        t349, t351, t353, t355, t357, t359, t409, t410, t411, t412, t415, t417, t418, t420, t421,
+        t424, t425, t426, t427, t436, t438, t439, t440, t442, t443, t444, t445, t446, t447, t448,
+        t449, t450, t451, t452, t575, t576, t580, t583, t585, t588, t614, t656, t657, t658, t659,
+        t678, t680, t682, t684, t706, t717, t720, t726, t759, t780, t781, t782, t783, t800, t870,
+        t875, t919, t920, t921, t922, t923, t924, t925,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         dtau_dq[0][0] = 0.0;
@@ -403,60 +399,7 @@ pub fn inverse_dynamics_derivatives(
                                 mul_add(pitch_dot * p.rear_right_point_z, -t8, -t2 * t45),
                             )
                                 - mul_add(t2, -t42, pitch_dot * p.rear_right_point_x * t4))));
-        let t188 = mul_add(t66, -p.lift_screw_com_x, t65 * p.lift_screw_com_y);
-        let t189 = mul_add(p.lift_mount_z, t8, p.lift_mount_x * t4);
-        let t190 = mul_add(p.lift_shoulder_origin_y, -t4, t66 * p.lift_shoulder_origin_z);
-        let t191 = mul_add(0.004 * t97, lift_wrist, t98 * t129);
-        let t192 = mul_add(t142, -p.lift_wrist_com_x, t141 * p.lift_wrist_com_y);
-        let t193 = mul_add(p.lift_screw_com_y, -t4, t66 * p.lift_screw_com_z);
-        let t194 = mul_add(t65, -p.lift_screw_com_z, p.lift_screw_com_x * t4);
-        let t195 = mul_add(p.lift_screw_com_x, t56, p.lift_screw_com_y * t55);
-        let t196 = mul_add(c_pitch, -p.lift_mount_z, s_pitch * p.lift_mount_x);
-        let t197 = mul_add(s_pitch, -p.lift_shoulder_origin_y, -p.lift_shoulder_origin_z * t56);
-        let t198 = mul_add(s_pitch, c_lift_shoulder, s_lift_shoulder * t55);
-        let t199 = mul_add(s_pitch, -s_lift_shoulder, c_lift_shoulder * t55);
-        let t200 = mul_add(0.004 * lift_wrist, t199, t129 * t198);
-        let t201 = s_lift_wrist * t56;
-        let t202 = mul_add(0.8, -t201, mul_add(t126, t198, t125 * t199));
-        let t203 = mul_add(
-            0.5999999999999999 * s_lift_wrist,
-            t198,
-            mul_add(0.8 * s_lift_wrist, -t199, -c_lift_wrist * t56),
-        );
-        let t204 = lift_wrist_dot * t203;
-        let t205 = mul_add(p.lift_wrist_com_x, -t203, p.lift_wrist_com_y * t202);
-        let t206 = mul_add(t128, t198, mul_add(t126, t199, 0.5999999999999999 * t201));
-        let t207 = mul_add(s_pitch, -p.lift_screw_com_y, -p.lift_screw_com_z * t56);
-        let t208 = mul_add(p.lift_screw_com_z, -t55, s_pitch * p.lift_screw_com_x);
-        let t209 = mul_add(c_lift_screw, -p.lift_screw_com_x, s_lift_screw * p.lift_screw_com_y);
-        let t210 = mul_add(0.004 * lift_wrist, t89, t129 * t91);
-        let t211 = mul_add(0.8, t121, mul_add(t126, t91, t125 * t89));
-        let t212 = mul_add(
-            0.5999999999999999 * s_lift_wrist,
-            t91,
-            mul_add(0.8 * s_lift_wrist, -t89, c_lift_screw * c_lift_wrist),
-        );
-        let t213 = lift_wrist_dot * t212;
-        let t214 = mul_add(p.lift_wrist_com_x, -t212, p.lift_wrist_com_y * t211);
-        let t215 = mul_add(t128, t91, mul_add(t126, t89, -0.5999999999999999 * t121));
-        let t216 = mul_add(0.004 * s_lift_shoulder, -lift_wrist, c_lift_shoulder * t129);
-        let t217 = mul_add(c_lift_shoulder, t126, -s_lift_shoulder * t125);
-        let t218 = mul_add(
-            0.5999999999999999 * c_lift_shoulder,
-            s_lift_wrist,
-            0.8 * s_lift_shoulder * s_lift_wrist,
-        );
-        let t219 = lift_wrist_dot * t218;
-        let t220 = mul_add(p.lift_wrist_com_x, -t218, p.lift_wrist_com_y * t217);
-        let t221 = mul_add(c_lift_shoulder, t128, -s_lift_shoulder * t126);
-        let t222 = mul_add(
-            c_lift_wrist,
-            -p.lift_wrist_com_x,
-            0.8 * s_lift_wrist * p.lift_wrist_com_y,
-        );
-        let t223 = p.lift_shoulder_com_x * t99;
-        let t224 = p.lift_wrist_com_x * t145;
-        let t225 = p.lift_screw_mass * mul_add(
+        let t188 = p.lift_screw_mass * mul_add(
             p.lift_screw_com_z,
             p.lift_screw_com_z,
             mul_add(
@@ -465,474 +408,476 @@ pub fn inverse_dynamics_derivatives(
                 p.lift_screw_com_x * p.lift_screw_com_x,
             ),
         );
-        let t226 = p.lift_wrist_mass * mul_add(
+        let t189 = p.lift_shoulder_com_x * t99;
+        let t190 = p.lift_wrist_mass * mul_add(
             p.lift_wrist_com_y,
             p.lift_wrist_com_y,
             p.lift_wrist_com_x * p.lift_wrist_com_x,
         );
-        let t227 = mul_add(p.lift_wrist_com_x, -t151, p.lift_wrist_inertia_xx) + t226;
-        let t228 = p.lift_wrist_com_x * t154;
-        let t229 = s_lift_wrist * t228;
-        let t230 = mul_add(p.lift_wrist_com_y, -t154, p.lift_wrist_inertia_yy + t226);
-        let t231 = s_lift_wrist * t230;
-        let t232 = p.lift_wrist_inertia_zz + t226;
-        let t233 = s_lift_wrist * t232;
-        let t234 = t126 * t232;
-        let t235 = p.lift_wrist_com_y * t145;
-        let t236 = mul_add(0.8, -t235, t125 * t151);
-        let t237 = mul_add(c_lift_wrist, t154, 0.8 * t224);
-        let t238 = mul_add(t126, t151, 0.5999999999999999 * t235);
-        let t239 = lift_wrist * t238;
-        let t240 = 0.8 * t229;
-        let t241 = mul_add(t125, t227, t240);
-        let t242 = mul_add(0.8, -t231, -t125 * t228);
-        let t243 = s_lift_wrist * t242;
-        let t244 = mul_add(c_lift_wrist, -t228, 0.8 * s_lift_wrist * t227);
-        let t245 = mul_add(c_lift_wrist, t230, -t240);
-        let t246 = t129 * t236;
-        let t247 = mul_add(
+        let t191 = mul_add(p.lift_wrist_com_x, -t151, p.lift_wrist_inertia_xx) + t190;
+        let t192 = p.lift_wrist_com_x * t154;
+        let t193 = s_lift_wrist * t192;
+        let t194 = mul_add(p.lift_wrist_com_y, -t154, p.lift_wrist_inertia_yy + t190);
+        let t195 = s_lift_wrist * t194;
+        let t196 = p.lift_wrist_inertia_zz + t190;
+        let t197 = s_lift_wrist * t196;
+        let t198 = t126 * t196;
+        let t199 = p.lift_wrist_com_y * t145;
+        let t200 = mul_add(0.8, -t199, t125 * t151);
+        let t201 = p.lift_wrist_com_x * t145;
+        let t202 = mul_add(0.8, t201, c_lift_wrist * t154);
+        let t203 = mul_add(t126, t151, 0.5999999999999999 * t199);
+        let t204 = lift_wrist * t203;
+        let t205 = 0.8 * t193;
+        let t206 = mul_add(t125, t191, t205);
+        let t207 = mul_add(0.8, -t195, -t125 * t192);
+        let t208 = s_lift_wrist * t207;
+        let t209 = mul_add(c_lift_wrist, -t192, 0.8 * s_lift_wrist * t191);
+        let t210 = mul_add(c_lift_wrist, t194, -t205);
+        let t211 = t129 * t200;
+        let t212 = mul_add(
             2.0,
-            mul_add(0.004, -t239, t246),
+            mul_add(0.004, -t204, t211),
             p.lift_wrist_mass * mul_add(0.000016 * lift_wrist, lift_wrist, t132),
         );
-        let t248 = mul_add(
+        let t213 = mul_add(
             t129,
-            -t237,
+            -t202,
             mul_add(
                 0.5999999999999999 * t126,
-                -t233,
-                mul_add(0.8 * s_lift_wrist, t241, c_lift_wrist * t242),
+                -t197,
+                mul_add(0.8 * s_lift_wrist, t206, c_lift_wrist * t207),
             ),
         );
-        let t249 = mul_add(
+        let t214 = mul_add(
             0.004,
-            mul_add(lift_wrist, t236, t129 * t150),
+            mul_add(lift_wrist, t200, t129 * t150),
             mul_add(
                 t129,
-                -t238,
-                mul_add(t128, t234, mul_add(t126, t241, 0.5999999999999999 * t243)),
+                -t203,
+                mul_add(t128, t198, mul_add(t126, t206, 0.5999999999999999 * t208)),
             ),
         );
-        let t250 = mul_add(
+        let t215 = mul_add(
             0.004 * lift_wrist,
-            t237,
-            mul_add(0.5999999999999999, mul_add(t128, -t233, s_lift_wrist * t245), t126 * t244),
+            t202,
+            mul_add(0.5999999999999999, mul_add(t128, -t197, s_lift_wrist * t210), t126 * t209),
         );
-        let t251 = mul_add(0.004, -t150, t238);
-        let t252 = p.lift_shoulder_inertia_xx
+        let t216 = mul_add(0.004, -t150, t203);
+        let t217 = p.lift_shoulder_inertia_xx
             + (mul_add(
                     2.0,
-                    -t246,
+                    -t211,
                     mul_add(
                         p.lift_wrist_mass,
                         -t132,
-                        mul_add(0.8, -t243, mul_add(t126, t234, t125 * t241)),
+                        mul_add(0.8, -t208, mul_add(t126, t198, t125 * t206)),
                     ),
                 )
-                    + t247);
-        let t253 = (p.lift_shoulder_inertia_yy + t223)
+                    + t212);
+        let t218 = (p.lift_shoulder_inertia_yy + t189)
             + (mul_add(
                     0.3599999999999998 * s_lift_wrist,
-                    t233,
-                    mul_add(0.8 * s_lift_wrist, t244, c_lift_wrist * t245),
+                    t197,
+                    mul_add(0.8 * s_lift_wrist, t209, c_lift_wrist * t210),
                 )
-                    + t247);
-        dtau_dqdd[7][7] = t253;
-        let t254 = (p.lift_shoulder_inertia_zz + t223)
+                    + t212);
+        dtau_dqdd[7][7] = t218;
+        let t219 = (p.lift_shoulder_inertia_zz + t189)
             + (mul_add(
                     0.008,
-                    t239,
+                    t204,
                     mul_add(
                         0.000016 * lift_wrist,
                         -t150,
                         mul_add(
                             0.5999999999999999 * s_lift_wrist,
-                            mul_add(t126, -t228, 0.5999999999999999 * t231),
+                            mul_add(t126, -t192, 0.5999999999999999 * t195),
                             mul_add(
                                 t128 * t128,
-                                t232,
-                                t126 * mul_add(t126, t227, -0.5999999999999999 * t229),
+                                t196,
+                                t126 * mul_add(t126, t191, -0.5999999999999999 * t193),
                             ),
                         ),
                     ),
                 )
-                    + t247);
-        let t255 = p.lift_shoulder_mass + p.lift_wrist_mass;
-        let t256 = p.lift_shoulder_origin_y * t255;
-        let t257 = t99 + mul_add(t129, p.lift_wrist_mass, t236);
-        let t258 = mul_add(s_lift_shoulder, t251, c_lift_shoulder * t257);
-        let t259 = mul_add(s_lift_shoulder, -t257, c_lift_shoulder * t251);
-        let t260 = s_lift_screw * t259;
-        let t261 = c_lift_screw * t259;
-        let t262 = s_lift_shoulder * t249;
-        let t263 = mul_add(c_lift_shoulder, t252, t262);
-        let t264 = mul_add(s_lift_shoulder, t250, c_lift_shoulder * t248);
-        let t265 = c_lift_shoulder * t249;
-        let t266 = mul_add(s_lift_shoulder, t254, t265);
-        let t267 = p.lift_shoulder_origin_y * t237;
-        let t268 = p.lift_shoulder_origin_z * t259;
-        let t269 = mul_add(
+                    + t212);
+        let t220 = p.lift_shoulder_mass + p.lift_wrist_mass;
+        let t221 = p.lift_shoulder_origin_y * t220;
+        let t222 = t99 + mul_add(t129, p.lift_wrist_mass, t200);
+        let t223 = mul_add(s_lift_shoulder, t216, c_lift_shoulder * t222);
+        let t224 = mul_add(s_lift_shoulder, -t222, c_lift_shoulder * t216);
+        let t225 = s_lift_screw * t224;
+        let t226 = c_lift_screw * t224;
+        let t227 = s_lift_shoulder * t214;
+        let t228 = mul_add(c_lift_shoulder, t217, t227);
+        let t229 = mul_add(s_lift_shoulder, t215, c_lift_shoulder * t213);
+        let t230 = c_lift_shoulder * t214;
+        let t231 = mul_add(s_lift_shoulder, t219, t230);
+        let t232 = p.lift_shoulder_origin_y * t202;
+        let t233 = p.lift_shoulder_origin_z * t224;
+        let t234 = mul_add(
             2.0,
-            t267 + t268,
-            t255 * mul_add(p.lift_shoulder_origin_y, p.lift_shoulder_origin_y, t87),
+            t232 + t233,
+            t220 * mul_add(p.lift_shoulder_origin_y, p.lift_shoulder_origin_y, t87),
         );
-        let t270 = mul_add(
+        let t235 = mul_add(
             p.lift_shoulder_origin_y,
-            -t259,
-            mul_add(s_lift_shoulder, -t248, c_lift_shoulder * t250),
+            -t224,
+            mul_add(s_lift_shoulder, -t213, c_lift_shoulder * t215),
         );
-        let t271 = (mul_add(p.lift_screw_com_x, -t67, p.lift_screw_inertia_xx) + t225)
-            + (mul_add(s_lift_shoulder, t266, c_lift_shoulder * t263) + t269);
-        let t272 = mul_add(
+        let t236 = (mul_add(p.lift_screw_com_x, -t67, p.lift_screw_inertia_xx) + t188)
+            + (mul_add(s_lift_shoulder, t231, c_lift_shoulder * t228) + t234);
+        let t237 = mul_add(
             -p.lift_screw_com_y,
             t67,
-            mul_add(p.lift_shoulder_origin_y, -t258, t264),
+            mul_add(p.lift_shoulder_origin_y, -t223, t229),
         );
-        let t273 = mul_add(
+        let t238 = mul_add(
             -p.lift_screw_com_z,
             t67,
             mul_add(
                 p.lift_shoulder_origin_z,
-                -t258,
-                mul_add(s_lift_shoulder, -t263, c_lift_shoulder * t266),
+                -t223,
+                mul_add(s_lift_shoulder, -t228, c_lift_shoulder * t231),
             ),
         );
-        let t274 = (mul_add(p.lift_screw_com_y, -t68, p.lift_screw_inertia_yy) + t225)
-            + (mul_add(2.0, -t267, mul_add(p.lift_shoulder_origin_y, -t256, t253)) + t269);
-        let t275 = mul_add(
+        let t239 = mul_add(p.lift_screw_com_y, -t68, p.lift_screw_inertia_yy + t188)
+            + (mul_add(2.0, -t232, mul_add(p.lift_shoulder_origin_y, -t221, t218)) + t234);
+        let t240 = mul_add(
             -p.lift_screw_com_z,
             t68,
             mul_add(
                 p.lift_shoulder_origin_z,
-                -t237,
-                mul_add(-p.lift_shoulder_origin_z, t256, t270),
+                -t202,
+                mul_add(-p.lift_shoulder_origin_z, t221, t235),
             ),
         );
-        let t276 = mul_add(p.lift_screw_com_z, -t69, p.lift_screw_inertia_zz + t225)
+        let t241 = mul_add(p.lift_screw_com_z, -t69, p.lift_screw_inertia_zz + t188)
             + (mul_add(
                     2.0,
-                    -t268,
+                    -t233,
                     mul_add(
-                        t255,
+                        t220,
                         -t87,
                         mul_add(
                             s_lift_shoulder,
-                            -mul_add(s_lift_shoulder, -t252, t265),
-                            c_lift_shoulder * mul_add(c_lift_shoulder, t254, -t262),
+                            -mul_add(s_lift_shoulder, -t217, t230),
+                            c_lift_shoulder * mul_add(c_lift_shoulder, t219, -t227),
                         ),
                     ),
                 )
-                    + t269);
-        let t277 = p.lift_screw_mass + t255;
-        dtau_dqdd[6][6] = mul_add(0.0004, t277, t276);
-        let t278 = p.lift_mount_x * t277;
-        let t279 = t57 * t277;
-        let t280 = t67 + t258;
-        let t281 = t68 + (t237 + t256);
-        let t282 = t69 + mul_add(p.lift_shoulder_origin_z, t255, t259);
-        let t283 = mul_add(s_lift_screw, -t281, c_lift_screw * t280);
-        let t284 = mul_add(c_lift_screw, t281, s_lift_screw * t280);
-        let t285 = s_lift_screw * t272;
-        let t286 = mul_add(c_lift_screw, t271, -t285);
-        let t287 = c_lift_screw * t272;
-        let t288 = mul_add(s_lift_screw, -t274, t287);
-        let t289 = mul_add(2.0 * t57, t282, t57 * t279);
-        let t290 = t57 * t283;
-        let t291 = t282 + t279;
-        let t292 = p.lift_mount_x * t283;
-        let t293 = p.lift_mount_z * t291;
-        let t294 = mul_add(2.0, t292 + t293, t277 * mul_add(p.lift_mount_x, p.lift_mount_x, t53));
-        let t295 = mul_add(p.lift_mount_x, -t284, mul_add(c_lift_screw, t288, s_lift_screw * t286));
-        let t296 = p.lift_mount_z * t283;
-        let t297 = mul_add(
+                    + t234);
+        let t242 = p.lift_screw_mass + t220;
+        dtau_dqdd[6][6] = mul_add(0.0004, t242, t241);
+        let t243 = p.lift_mount_x * t242;
+        let t244 = t57 * t242;
+        let t245 = t67 + t223;
+        let t246 = t68 + (t202 + t221);
+        let t247 = t69 + mul_add(p.lift_shoulder_origin_z, t220, t224);
+        let t248 = mul_add(s_lift_screw, -t246, c_lift_screw * t245);
+        let t249 = mul_add(c_lift_screw, t246, s_lift_screw * t245);
+        let t250 = s_lift_screw * t237;
+        let t251 = mul_add(c_lift_screw, t236, -t250);
+        let t252 = c_lift_screw * t237;
+        let t253 = mul_add(s_lift_screw, -t239, t252);
+        let t254 = mul_add(2.0 * t57, t247, t57 * t244);
+        let t255 = t57 * t248;
+        let t256 = t247 + t244;
+        let t257 = p.lift_mount_x * t248;
+        let t258 = p.lift_mount_z * t256;
+        let t259 = mul_add(2.0, t257 + t258, t242 * mul_add(p.lift_mount_x, p.lift_mount_x, t53));
+        let t260 = mul_add(p.lift_mount_x, -t249, mul_add(c_lift_screw, t253, s_lift_screw * t251));
+        let t261 = p.lift_mount_z * t248;
+        let t262 = mul_add(
             p.lift_mount_x,
-            -t291,
+            -t256,
             mul_add(
                 p.lift_mount_z,
-                -t278,
-                mul_add(s_lift_screw, -t275, c_lift_screw * t273) - t290,
+                -t243,
+                mul_add(s_lift_screw, -t240, c_lift_screw * t238) - t255,
             ),
         )
-            - t296;
-        let t298 = mul_add(
+            - t261;
+        let t263 = mul_add(
             p.lift_mount_z,
-            -t284,
-            mul_add(t57, -t284, mul_add(c_lift_screw, t275, s_lift_screw * t273)),
+            -t249,
+            mul_add(t57, -t249, mul_add(c_lift_screw, t240, s_lift_screw * t238)),
         );
-        let t299 = t278;
-        let t300 = t283 + t299;
-        let t301 = mul_add(p.lift_mount_z, t277, t291);
-        let t302 = p.platform_inertia_xx
+        let t264 = t243;
+        let t265 = t248 + t264;
+        let t266 = mul_add(p.lift_mount_z, t242, t256);
+        let t267 = p.platform_inertia_xx
             + (mul_add(
                     2.0,
-                    -t292,
+                    -t257,
                     mul_add(
                         p.lift_mount_x,
-                        -t278,
-                        mul_add(s_lift_screw, -t288, c_lift_screw * t286) + t289,
+                        -t243,
+                        mul_add(s_lift_screw, -t253, c_lift_screw * t251) + t254,
                     ),
                 )
-                    + t294);
-        let t303 = p.platform_inertia_yy
+                    + t259);
+        let t268 = p.platform_inertia_yy
             + ((mul_add(
                         c_lift_screw,
-                        mul_add(c_lift_screw, t274, t285),
-                        s_lift_screw * mul_add(s_lift_screw, t271, t287),
+                        mul_add(c_lift_screw, t239, t250),
+                        s_lift_screw * mul_add(s_lift_screw, t236, t252),
                     )
-                        + t289)
-                    + t294);
-        dtau_dqdd[5][5] = t303;
-        let t304 = p.platform_inertia_zz + (mul_add(2.0, -t293, mul_add(t277, -t53, t276)) + t294);
-        let t305 = p.platform_mass + t277;
-        dtau_dqdd[0][0] = t305;
-        dtau_dqdd[1][1] = t305;
-        dtau_dqdd[2][2] = t305;
-        let t306 = mul_add(s_pitch, t301, c_pitch * t300);
-        let t307 = mul_add(s_pitch, -t300, c_pitch * t301);
-        let t308 = s_pitch * t297;
-        let t309 = mul_add(c_pitch, t302, t308);
-        let t310 = mul_add(s_pitch, t298, c_pitch * t295);
-        dtau_dqdd[4][5] = t310;
-        dtau_dqdd[5][4] = t310;
-        let t311 = c_pitch * t297;
-        let t312 = mul_add(s_pitch, t304, t311);
-        let dtau_dqdd_3_4 = mul_add(c_roll, mul_add(s_pitch, -t309, c_pitch * t312), s_roll * t310);
+                        + t254)
+                    + t259);
+        dtau_dqdd[5][5] = t268;
+        let t269 = p.platform_inertia_zz + (mul_add(2.0, -t258, mul_add(t242, -t53, t241)) + t259);
+        let t270 = p.platform_mass + t242;
+        dtau_dqdd[0][0] = t270;
+        dtau_dqdd[1][1] = t270;
+        dtau_dqdd[2][2] = t270;
+        let t271 = mul_add(s_pitch, t266, c_pitch * t265);
+        let t272 = mul_add(s_pitch, -t265, c_pitch * t266);
+        let t273 = s_pitch * t262;
+        let t274 = mul_add(c_pitch, t267, t273);
+        let t275 = mul_add(s_pitch, t263, c_pitch * t260);
+        dtau_dqdd[4][5] = t275;
+        dtau_dqdd[5][4] = t275;
+        let t276 = c_pitch * t262;
+        let t277 = mul_add(s_pitch, t269, t276);
+        let dtau_dqdd_3_4 = mul_add(c_roll, mul_add(s_pitch, -t274, c_pitch * t277), s_roll * t275);
         dtau_dqdd[3][4] = dtau_dqdd_3_4;
         dtau_dqdd[4][3] = dtau_dqdd_3_4;
-        dtau_dqdd[4][4] = mul_add(s_pitch, t312, c_pitch * t309);
-        let t313 = mul_add(s_pitch, -t295, c_pitch * t298);
-        let t314 = mul_add(s_roll, -t307, c_roll * t284);
-        let dtau_dqdd_0_3 = mul_add(c_yaw, -t314, -s_yaw * t306);
+        dtau_dqdd[4][4] = mul_add(s_pitch, t277, c_pitch * t274);
+        let t278 = mul_add(s_pitch, -t260, c_pitch * t263);
+        let t279 = mul_add(s_roll, -t272, c_roll * t249);
+        let dtau_dqdd_0_3 = mul_add(c_yaw, -t279, -s_yaw * t271);
         dtau_dqdd[0][3] = dtau_dqdd_0_3;
         dtau_dqdd[3][0] = dtau_dqdd_0_3;
-        let dtau_dqdd_1_3 = mul_add(s_yaw, -t314, c_yaw * t306);
+        let dtau_dqdd_1_3 = mul_add(s_yaw, -t279, c_yaw * t271);
         dtau_dqdd[1][3] = dtau_dqdd_1_3;
         dtau_dqdd[3][1] = dtau_dqdd_1_3;
-        dtau_dqdd[2][4] = t314;
-        dtau_dqdd[4][2] = t314;
-        let t315 = mul_add(s_roll, t303, c_roll * t313);
+        dtau_dqdd[2][4] = t279;
+        dtau_dqdd[4][2] = t279;
+        let t280 = mul_add(s_roll, t268, c_roll * t278);
         dtau_dqdd[3][3] = mul_add(
             c_roll,
             mul_add(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t302, t311),
-                    c_pitch * mul_add(c_pitch, t304, -t308),
+                    -mul_add(s_pitch, -t267, t276),
+                    c_pitch * mul_add(c_pitch, t269, -t273),
                 ),
-                s_roll * t313,
+                s_roll * t278,
             ),
-            s_roll * t315,
+            s_roll * t280,
         );
-        dtau_dqdd[3][5] = t315;
-        dtau_dqdd[5][3] = t315;
-        let t316 = mul_add(c_roll, -t307, -s_roll * t284);
-        let dtau_dqdd_0_4 = -s_yaw * t316;
+        dtau_dqdd[3][5] = t280;
+        dtau_dqdd[5][3] = t280;
+        let t281 = mul_add(c_roll, -t272, -s_roll * t249);
+        let dtau_dqdd_0_4 = -s_yaw * t281;
         dtau_dqdd[0][4] = dtau_dqdd_0_4;
         dtau_dqdd[4][0] = dtau_dqdd_0_4;
-        let dtau_dqdd_1_4 = c_yaw * t316;
+        let dtau_dqdd_1_4 = c_yaw * t281;
         dtau_dqdd[1][4] = dtau_dqdd_1_4;
         dtau_dqdd[4][1] = dtau_dqdd_1_4;
-        let t317 = -t306;
-        let dtau_dqdd_2_5 = c_roll * t317;
+        let t282 = -t271;
+        let dtau_dqdd_2_5 = c_roll * t282;
         dtau_dqdd[2][5] = dtau_dqdd_2_5;
         dtau_dqdd[5][2] = dtau_dqdd_2_5;
-        let t318 = s_roll * t317;
-        let dtau_dqdd_0_5 = mul_add(s_yaw, t318, c_yaw * t307);
+        let t283 = s_roll * t282;
+        let dtau_dqdd_0_5 = mul_add(s_yaw, t283, c_yaw * t272);
         dtau_dqdd[0][5] = dtau_dqdd_0_5;
         dtau_dqdd[5][0] = dtau_dqdd_0_5;
-        let dtau_dqdd_1_5 = mul_add(c_yaw, -t318, s_yaw * t307);
+        let dtau_dqdd_1_5 = mul_add(c_yaw, -t283, s_yaw * t272);
         dtau_dqdd[1][5] = dtau_dqdd_1_5;
         dtau_dqdd[5][1] = dtau_dqdd_1_5;
-        let t319 = mul_add(0.02, t281, t273);
-        let t320 = mul_add(0.02, -t280, t275);
-        let t321 = -t284;
-        let t322 = -t296 + (-t290 + mul_add(s_lift_screw, -t320, c_lift_screw * t319));
-        let t323 = mul_add(t57, t321, mul_add(c_lift_screw, t320, s_lift_screw * t319))
-            + mul_add(p.lift_mount_z, t321, -0.02 * t299);
-        dtau_dqdd[5][6] = t323;
-        dtau_dqdd[6][5] = t323;
-        let t324 = t276 + t292;
-        let dtau_dqdd_3_6 = mul_add(c_roll, mul_add(s_pitch, -t322, c_pitch * t324), s_roll * t323);
+        let t284 = mul_add(0.02, t246, t238);
+        let t285 = mul_add(0.02, -t245, t240);
+        let t286 = -t249;
+        let t287 = -t261 + (-t255 + mul_add(s_lift_screw, -t285, c_lift_screw * t284));
+        let t288 = mul_add(t57, t286, mul_add(c_lift_screw, t285, s_lift_screw * t284))
+            + mul_add(p.lift_mount_z, t286, -0.02 * t264);
+        dtau_dqdd[5][6] = t288;
+        dtau_dqdd[6][5] = t288;
+        let t289 = t241 + t257;
+        let dtau_dqdd_3_6 = mul_add(c_roll, mul_add(s_pitch, -t287, c_pitch * t289), s_roll * t288);
         dtau_dqdd[3][6] = dtau_dqdd_3_6;
         dtau_dqdd[6][3] = dtau_dqdd_3_6;
-        let dtau_dqdd_4_6 = mul_add(s_pitch, t324, c_pitch * t322);
+        let dtau_dqdd_4_6 = mul_add(s_pitch, t289, c_pitch * t287);
         dtau_dqdd[4][6] = dtau_dqdd_4_6;
         dtau_dqdd[6][4] = dtau_dqdd_4_6;
-        let t325 = mul_add(0.02 * s_pitch, t277, c_pitch * t321);
-        let t326 = mul_add(0.02 * c_pitch, t277, -s_pitch * t321);
-        let dtau_dqdd_2_6 = mul_add(c_roll, t326, s_roll * t283);
+        let t290 = mul_add(0.02 * s_pitch, t242, c_pitch * t286);
+        let t291 = mul_add(0.02 * c_pitch, t242, -s_pitch * t286);
+        let dtau_dqdd_2_6 = mul_add(c_roll, t291, s_roll * t248);
         dtau_dqdd[2][6] = dtau_dqdd_2_6;
         dtau_dqdd[6][2] = dtau_dqdd_2_6;
-        let t327 = mul_add(s_roll, -t326, c_roll * t283);
-        let dtau_dqdd_0_6 = mul_add(s_yaw, -t327, c_yaw * t325);
+        let t292 = mul_add(s_roll, -t291, c_roll * t248);
+        let dtau_dqdd_0_6 = mul_add(s_yaw, -t292, c_yaw * t290);
         dtau_dqdd[0][6] = dtau_dqdd_0_6;
         dtau_dqdd[6][0] = dtau_dqdd_0_6;
-        let dtau_dqdd_1_6 = mul_add(c_yaw, t327, s_yaw * t325);
+        let dtau_dqdd_1_6 = mul_add(c_yaw, t292, s_yaw * t290);
         dtau_dqdd[1][6] = dtau_dqdd_1_6;
         dtau_dqdd[6][1] = dtau_dqdd_1_6;
-        let t328 = -t258;
-        let t329 = mul_add(p.lift_shoulder_origin_y, t328, t264);
-        let t330 = t253 + t268;
-        let t331 = t270;
-        let dtau_dqdd_6_7 = mul_add(0.02, t328, t331);
+        let t293 = -t223;
+        let t294 = mul_add(p.lift_shoulder_origin_y, t293, t229);
+        let t295 = t218 + t233;
+        let t296 = t235;
+        let dtau_dqdd_6_7 = mul_add(0.02, t293, t296);
         dtau_dqdd[6][7] = dtau_dqdd_6_7;
         dtau_dqdd[7][6] = dtau_dqdd_6_7;
-        let t332 = mul_add(
+        let t297 = mul_add(
             p.lift_mount_z,
-            -t260,
-            mul_add(t57, -t260, mul_add(s_lift_screw, -t330, c_lift_screw * t329)),
+            -t225,
+            mul_add(t57, -t225, mul_add(s_lift_screw, -t295, c_lift_screw * t294)),
         );
-        let t333 = mul_add(t57, t261, mul_add(c_lift_screw, t330, s_lift_screw * t329))
-            + mul_add(p.lift_mount_x, -t328, p.lift_mount_z * t261);
-        dtau_dqdd[5][7] = t333;
-        dtau_dqdd[7][5] = t333;
-        let t334 = mul_add(p.lift_mount_x, t260, t331);
-        let dtau_dqdd_3_7 = mul_add(c_roll, mul_add(s_pitch, -t332, c_pitch * t334), s_roll * t333);
+        let t298 = mul_add(t57, t226, mul_add(c_lift_screw, t295, s_lift_screw * t294))
+            + mul_add(p.lift_mount_x, -t293, p.lift_mount_z * t226);
+        dtau_dqdd[5][7] = t298;
+        dtau_dqdd[7][5] = t298;
+        let t299 = mul_add(p.lift_mount_x, t225, t296);
+        let dtau_dqdd_3_7 = mul_add(c_roll, mul_add(s_pitch, -t297, c_pitch * t299), s_roll * t298);
         dtau_dqdd[3][7] = dtau_dqdd_3_7;
         dtau_dqdd[7][3] = dtau_dqdd_3_7;
-        let dtau_dqdd_4_7 = mul_add(s_pitch, t334, c_pitch * t332);
+        let dtau_dqdd_4_7 = mul_add(s_pitch, t299, c_pitch * t297);
         dtau_dqdd[4][7] = dtau_dqdd_4_7;
         dtau_dqdd[7][4] = dtau_dqdd_4_7;
-        let t335 = mul_add(s_pitch, t328, t259 * t55);
-        let t336 = mul_add(s_pitch, -t261, c_pitch * t328);
-        let dtau_dqdd_2_7 = mul_add(c_roll, t336, s_roll * t260);
+        let t300 = mul_add(s_pitch, t293, t224 * t55);
+        let t301 = mul_add(s_pitch, -t226, c_pitch * t293);
+        let dtau_dqdd_2_7 = mul_add(c_roll, t301, s_roll * t225);
         dtau_dqdd[2][7] = dtau_dqdd_2_7;
         dtau_dqdd[7][2] = dtau_dqdd_2_7;
-        let t337 = mul_add(s_roll, -t336, c_roll * t260);
-        let dtau_dqdd_0_7 = mul_add(s_yaw, -t337, c_yaw * t335);
+        let t302 = mul_add(s_roll, -t301, c_roll * t225);
+        let dtau_dqdd_0_7 = mul_add(s_yaw, -t302, c_yaw * t300);
         dtau_dqdd[0][7] = dtau_dqdd_0_7;
         dtau_dqdd[7][0] = dtau_dqdd_0_7;
-        let dtau_dqdd_1_7 = mul_add(c_yaw, t337, s_yaw * t335);
+        let dtau_dqdd_1_7 = mul_add(c_yaw, t302, s_yaw * t300);
         dtau_dqdd[1][7] = dtau_dqdd_1_7;
         dtau_dqdd[7][1] = dtau_dqdd_1_7;
-        let t338 = mul_add(0.8, -t154, -0.002999999999999999 * p.lift_wrist_mass);
-        let t339 = mul_add(0.5999999999999999, t154, -0.004 * p.lift_wrist_mass);
-        let t340 = mul_add(0.5999999999999999, t227, -0.004 * t154);
-        let t341 = mul_add(0.5999999999999999, -t228, 0.004 * t151);
-        let t342 = s_lift_wrist * t341;
-        let t343 = mul_add(0.8, t232, 0.002999999999999999 * t154);
+        let t303 = mul_add(0.8, -t154, -0.002999999999999999 * p.lift_wrist_mass);
+        let t304 = mul_add(0.5999999999999999, t154, -0.004 * p.lift_wrist_mass);
+        let t305 = mul_add(0.5999999999999999, t191, -0.004 * t154);
+        let t306 = mul_add(0.5999999999999999, -t192, 0.004 * t151);
+        let t307 = s_lift_wrist * t306;
+        let t308 = mul_add(0.8, t196, 0.002999999999999999 * t154);
         dtau_dqdd[8][8] = mul_add(
             0.005,
-            -mul_add(0.8, t339, 0.5999999999999999 * t338),
-            mul_add(0.8, t343, 0.5999999999999999 * t340),
+            -mul_add(0.8, t304, 0.5999999999999999 * t303),
+            mul_add(0.8, t308, 0.5999999999999999 * t305),
         );
-        let t344 = mul_add(t126, t339, mul_add(t125, t338, -0.6400000000000001 * t224));
-        let t345 = mul_add(
+        let t309 = mul_add(t126, t304, mul_add(t125, t303, -0.6400000000000001 * t201));
+        let t310 = mul_add(
             0.8,
-            mul_add(s_lift_wrist, t338, c_lift_wrist * t151),
-            -0.5999999999999999 * s_lift_wrist * t339,
+            mul_add(c_lift_wrist, t151, s_lift_wrist * t303),
+            -0.5999999999999999 * s_lift_wrist * t304,
         );
-        let t346 = mul_add(t128, t339, mul_add(t126, t338, 0.4799999999999999 * t224));
-        let t347 = mul_add(
+        let t311 = mul_add(t128, t304, mul_add(t126, t303, 0.4799999999999999 * t201));
+        let t312 = mul_add(
             0.004 * lift_wrist,
-            t345,
-            mul_add(0.8, -t342, mul_add(t126, t343, t125 * t340)),
+            t310,
+            mul_add(0.8, -t307, mul_add(t126, t308, t125 * t305)),
         );
-        let t348 = mul_add(
+        let t313 = mul_add(
             0.5999999999999999 * s_lift_wrist,
-            -t343,
-            mul_add(0.8 * s_lift_wrist, t340, c_lift_wrist * t341),
+            -t308,
+            mul_add(0.8 * s_lift_wrist, t305, c_lift_wrist * t306),
         )
-            + mul_add(0.004 * lift_wrist, -t344, -t129 * t346);
-        dtau_dqdd[7][8] = t348;
-        dtau_dqdd[8][7] = t348;
-        let t349 = mul_add(
+            + mul_add(0.004 * lift_wrist, -t309, -t129 * t311);
+        dtau_dqdd[7][8] = t313;
+        dtau_dqdd[8][7] = t313;
+        let t314 = mul_add(
             t129,
-            t345,
-            mul_add(t128, t343, mul_add(t126, t340, 0.5999999999999999 * t342)),
+            t310,
+            mul_add(t128, t308, mul_add(t126, t305, 0.5999999999999999 * t307)),
         );
-        let t350 = mul_add(s_lift_shoulder, t346, c_lift_shoulder * t344);
-        let t351 = mul_add(s_lift_shoulder, -t344, c_lift_shoulder * t346);
-        let t352 = mul_add(s_lift_shoulder, t349, c_lift_shoulder * t347)
-            + mul_add(p.lift_shoulder_origin_z, -t345, p.lift_shoulder_origin_y * t351);
-        let t353 = mul_add(p.lift_shoulder_origin_z, t350, t348);
-        let t354 = mul_add(
+        let t315 = mul_add(s_lift_shoulder, t311, c_lift_shoulder * t309);
+        let t316 = mul_add(s_lift_shoulder, -t309, c_lift_shoulder * t311);
+        let t317 = mul_add(s_lift_shoulder, t314, c_lift_shoulder * t312)
+            + mul_add(p.lift_shoulder_origin_z, -t310, p.lift_shoulder_origin_y * t316);
+        let t318 = mul_add(p.lift_shoulder_origin_z, t315, t313);
+        let t319 = mul_add(
             p.lift_shoulder_origin_y,
-            -t350,
-            mul_add(s_lift_shoulder, -t347, c_lift_shoulder * t349),
+            -t315,
+            mul_add(s_lift_shoulder, -t312, c_lift_shoulder * t314),
         );
-        let dtau_dqdd_6_8 = mul_add(0.02, t351, t354);
+        let dtau_dqdd_6_8 = mul_add(0.02, t316, t319);
         dtau_dqdd[6][8] = dtau_dqdd_6_8;
         dtau_dqdd[8][6] = dtau_dqdd_6_8;
-        let t355 = mul_add(s_lift_screw, -t345, c_lift_screw * t350);
-        let t356 = mul_add(c_lift_screw, t345, s_lift_screw * t350);
-        let t357 = mul_add(
+        let t320 = mul_add(s_lift_screw, -t310, c_lift_screw * t315);
+        let t321 = mul_add(c_lift_screw, t310, s_lift_screw * t315);
+        let t322 = mul_add(
             p.lift_mount_z,
-            -t356,
-            mul_add(t57, -t356, mul_add(s_lift_screw, -t353, c_lift_screw * t352)),
+            -t321,
+            mul_add(t57, -t321, mul_add(s_lift_screw, -t318, c_lift_screw * t317)),
         );
-        let t358 = mul_add(t57, t355, mul_add(c_lift_screw, t353, s_lift_screw * t352))
-            + mul_add(p.lift_mount_x, -t351, p.lift_mount_z * t355);
-        dtau_dqdd[5][8] = t358;
-        dtau_dqdd[8][5] = t358;
-        let t359 = mul_add(p.lift_mount_x, t356, t354);
-        let dtau_dqdd_3_8 = mul_add(c_roll, mul_add(s_pitch, -t357, c_pitch * t359), s_roll * t358);
+        let t323 = mul_add(t57, t320, mul_add(c_lift_screw, t318, s_lift_screw * t317))
+            + mul_add(p.lift_mount_x, -t316, p.lift_mount_z * t320);
+        dtau_dqdd[5][8] = t323;
+        dtau_dqdd[8][5] = t323;
+        let t324 = mul_add(p.lift_mount_x, t321, t319);
+        let dtau_dqdd_3_8 = mul_add(c_roll, mul_add(s_pitch, -t322, c_pitch * t324), s_roll * t323);
         dtau_dqdd[3][8] = dtau_dqdd_3_8;
         dtau_dqdd[8][3] = dtau_dqdd_3_8;
-        let dtau_dqdd_4_8 = mul_add(s_pitch, t359, c_pitch * t357);
+        let dtau_dqdd_4_8 = mul_add(s_pitch, t324, c_pitch * t322);
         dtau_dqdd[4][8] = dtau_dqdd_4_8;
         dtau_dqdd[8][4] = dtau_dqdd_4_8;
-        let t360 = mul_add(s_pitch, t351, c_pitch * t355);
-        let t361 = mul_add(s_pitch, -t355, c_pitch * t351);
-        let dtau_dqdd_2_8 = mul_add(c_roll, t361, s_roll * t356);
+        let t325 = mul_add(s_pitch, t316, c_pitch * t320);
+        let t326 = mul_add(s_pitch, -t320, c_pitch * t316);
+        let dtau_dqdd_2_8 = mul_add(c_roll, t326, s_roll * t321);
         dtau_dqdd[2][8] = dtau_dqdd_2_8;
         dtau_dqdd[8][2] = dtau_dqdd_2_8;
-        let t362 = mul_add(s_roll, -t361, c_roll * t356);
-        let dtau_dqdd_0_8 = mul_add(s_yaw, -t362, c_yaw * t360);
+        let t327 = mul_add(s_roll, -t326, c_roll * t321);
+        let dtau_dqdd_0_8 = mul_add(s_yaw, -t327, c_yaw * t325);
         dtau_dqdd[0][8] = dtau_dqdd_0_8;
         dtau_dqdd[8][0] = dtau_dqdd_0_8;
-        let dtau_dqdd_1_8 = mul_add(c_yaw, t362, s_yaw * t360);
+        let dtau_dqdd_1_8 = mul_add(c_yaw, t327, s_yaw * t325);
         dtau_dqdd[1][8] = dtau_dqdd_1_8;
         dtau_dqdd[8][1] = dtau_dqdd_1_8;
-        let t363 = p.rear_right_point_x * t9;
-        let t364 = p.rear_right_damping * t363;
-        let t365 = p.rear_right_point_x * t4;
-        let t366 = p.rear_right_damping * t365;
-        let t367 = p.rear_right_point_z * t8;
-        let t368 = p.rear_right_damping * t367;
-        let t369 = p.rear_right_point_z * t5;
-        let t370 = p.rear_right_damping * t369;
-        let t371 = p.rear_left_point_x * t9;
-        let t372 = p.rear_left_damping * t371;
-        let t373 = p.rear_left_point_x * t4;
-        let t374 = p.rear_left_damping * t373;
-        let t375 = p.rear_left_point_z * t8;
-        let t376 = p.rear_left_damping * t375;
-        let t377 = p.rear_left_point_z * t5;
-        let t378 = p.rear_left_damping * t377;
-        let t379 = p.front_right_point_x * t9;
-        let t380 = p.front_right_damping * t379;
-        let t381 = p.front_right_point_x * t4;
-        let t382 = p.front_right_damping * t381;
-        let t383 = p.front_right_point_z * t8;
-        let t384 = p.front_right_damping * t383;
-        let t385 = p.front_right_point_z * t5;
-        let t386 = p.front_right_damping * t385;
-        let t387 = p.front_left_point_x * t9;
-        let t388 = p.front_left_damping * t387;
-        let t389 = p.front_left_point_x * t4;
-        let t390 = p.front_left_damping * t389;
-        let t391 = p.front_left_point_z * t8;
-        let t392 = p.front_left_damping * t391;
-        dtau_dqd[5][2] = -t366 - t368 - t374 - t376 - t382 - t384 - t390 - t392;
-        let t393 = p.front_left_point_z * t5;
-        let t394 = p.front_left_damping * t393;
-        let t395 = pitch_dot * w_platform_x;
-        let t396 = w_platform_x * t54;
-        let t397 = w_platform_x * t58;
-        let t398 = lift_screw_dot * w_lift_screw_y;
-        let t399 = w_lift_screw_y * t82;
-        let t400 = lift_shoulder_dot * w_lift_shoulder_x;
-        let t401 = w_lift_shoulder_x * t140;
-        let t402 = w_platform_x * t15;
-        let t403 = w_lift_screw_y * t172;
-        let t404 = w_lift_screw_y * t79;
-        let t405 = w_lift_shoulder_z * t100;
-        let t406 = w_lift_shoulder_x * t106;
-        let t407 = mul_add(t177, t22, mul_add(t180, t29, mul_add(t183, t36, t186 * t43)));
-        let t408 = mul_add(t177, -t25, mul_add(t180, -t32, mul_add(t183, -t39, -t186 * t46)));
-        let t409 = mul_add(
+        let t328 = p.rear_right_point_x * t9;
+        let t329 = p.rear_right_damping * t328;
+        let t330 = p.rear_right_point_x * t4;
+        let t331 = p.rear_right_damping * t330;
+        let t332 = p.rear_right_point_z * t8;
+        let t333 = p.rear_right_damping * t332;
+        let t334 = p.rear_right_point_z * t5;
+        let t335 = p.rear_right_damping * t334;
+        let t336 = p.rear_left_point_x * t9;
+        let t337 = p.rear_left_damping * t336;
+        let t338 = p.rear_left_point_x * t4;
+        let t339 = p.rear_left_damping * t338;
+        let t340 = p.rear_left_point_z * t8;
+        let t341 = p.rear_left_damping * t340;
+        let t342 = p.rear_left_point_z * t5;
+        let t343 = p.rear_left_damping * t342;
+        let t344 = p.front_right_point_x * t9;
+        let t345 = p.front_right_damping * t344;
+        let t346 = p.front_right_point_x * t4;
+        let t347 = p.front_right_damping * t346;
+        let t348 = p.front_right_point_z * t8;
+        let t349 = p.front_right_damping * t348;
+        let t350 = p.front_right_point_z * t5;
+        let t351 = p.front_right_damping * t350;
+        let t352 = p.front_left_point_x * t9;
+        let t353 = p.front_left_damping * t352;
+        let t354 = p.front_left_point_x * t4;
+        let t355 = p.front_left_damping * t354;
+        let t356 = p.front_left_point_z * t8;
+        let t357 = p.front_left_damping * t356;
+        dtau_dqd[5][2] = -t331 - t333 - t339 - t341 - t347 - t349 - t355 - t357;
+        let t358 = p.front_left_point_z * t5;
+        let t359 = p.front_left_damping * t358;
+        let t360 = pitch_dot * w_platform_x;
+        let t361 = w_platform_x * t54;
+        let t362 = w_platform_x * t58;
+        let t363 = lift_screw_dot * w_lift_screw_y;
+        let t364 = w_lift_screw_y * t82;
+        let t365 = lift_shoulder_dot * w_lift_shoulder_x;
+        let t366 = w_lift_shoulder_x * t140;
+        let t367 = w_platform_x * t15;
+        let t368 = w_lift_screw_y * t172;
+        let t369 = w_lift_screw_y * t79;
+        let t370 = w_lift_shoulder_z * t100;
+        let t371 = w_lift_shoulder_x * t106;
+        let t372 = mul_add(t177, t22, mul_add(t180, t29, mul_add(t183, t36, t186 * t43)));
+        let t373 = mul_add(t177, -t25, mul_add(t180, -t32, mul_add(t183, -t39, -t186 * t46)));
+        let t374 = mul_add(
             p.front_left_point_y,
             -t177,
             mul_add(
@@ -941,27 +886,27 @@ pub fn inverse_dynamics_derivatives(
                 mul_add(p.rear_left_point_y, -t183, -p.rear_right_point_y * t186),
             ),
         );
-        let t410 = mul_add(t177, t21, mul_add(t180, t28, mul_add(t183, t35, t186 * t42)))
+        let t375 = mul_add(t177, t21, mul_add(t180, t28, mul_add(t183, t35, t186 * t42)))
             - mul_add(t177, t24, mul_add(t180, t31, mul_add(t183, t38, t186 * t45)));
-        let t411 = -p.gravity_z + z_ddot;
-        let t412 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-        let t413 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-        let t414 = mul_add(s_roll, yaw_ddot, roll_dot * t0);
-        let t415 = mul_add(c_roll, yaw_ddot, -yaw_dot * t2);
-        let t416 = mul_add(s_roll, t411, c_roll * t413);
-        let t417 = mul_add(s_roll, -t413, c_roll * t411);
-        let t418 = mul_add(s_pitch, -t415, c_pitch * roll_ddot);
-        let t419 = mul_add(c_pitch, t415, s_pitch * roll_ddot);
-        let t420 = mul_add(-pitch_dot, w_platform_z, t418);
-        let t421 = t395 + t419;
-        let t422 = mul_add(s_pitch, -t417, c_pitch * t412);
-        let t423 = mul_add(c_pitch, t417, s_pitch * t412);
-        let t424 = t414 + pitch_ddot;
-        let t425 = mul_add(s_lift_screw, t424, c_lift_screw * t420);
-        let t426 = mul_add(s_lift_screw, -t420, c_lift_screw * t424);
-        let t427 = t398 + t425;
-        let t428 = mul_add(-lift_screw_dot, w_lift_screw_x, t426);
-        let t429 = mul_add(
+        let t376 = -p.gravity_z + z_ddot;
+        let t377 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+        let t378 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+        let t379 = mul_add(s_roll, yaw_ddot, roll_dot * t0);
+        let t380 = mul_add(c_roll, yaw_ddot, -yaw_dot * t2);
+        let t381 = mul_add(s_roll, t376, c_roll * t378);
+        let t382 = mul_add(s_roll, -t378, c_roll * t376);
+        let t383 = mul_add(s_pitch, -t380, c_pitch * roll_ddot);
+        let t384 = mul_add(c_pitch, t380, s_pitch * roll_ddot);
+        let t385 = mul_add(-pitch_dot, w_platform_z, t383);
+        let t386 = t360 + t384;
+        let t387 = mul_add(s_pitch, -t382, c_pitch * t377);
+        let t388 = mul_add(c_pitch, t382, s_pitch * t377);
+        let t389 = t379 + pitch_ddot;
+        let t390 = mul_add(s_lift_screw, t389, c_lift_screw * t385);
+        let t391 = mul_add(s_lift_screw, -t385, c_lift_screw * t389);
+        let t392 = t363 + t390;
+        let t393 = mul_add(-lift_screw_dot, w_lift_screw_x, t391);
+        let t394 = mul_add(
             0.04 * w_platform_y,
             lift_screw_dot,
             mul_add(
@@ -969,13 +914,13 @@ pub fn inverse_dynamics_derivatives(
                 t58,
                 mul_add(
                     t57,
-                    t424,
+                    t389,
                     mul_add(w_platform_y, -t49, -w_platform_z * t54)
-                        + mul_add(p.lift_mount_z, t424, t422),
+                        + mul_add(p.lift_mount_z, t389, t387),
                 ),
             ),
         );
-        let t430 = mul_add(
+        let t395 = mul_add(
             -0.04 * w_platform_x,
             lift_screw_dot,
             mul_add(
@@ -983,1447 +928,1571 @@ pub fn inverse_dynamics_derivatives(
                 t59,
                 mul_add(
                     t57,
-                    -t420,
+                    -t385,
                     mul_add(w_platform_x, t49, w_platform_z * t51)
-                        + (t416 + mul_add(p.lift_mount_z, -t420, p.lift_mount_x * t421)),
+                        + (t381 + mul_add(p.lift_mount_z, -t385, p.lift_mount_x * t386)),
                 ),
             ),
         );
-        let t431 = c_lift_screw * t429;
-        let t432 = s_lift_screw * t430;
-        let t433 = t431 + t432;
-        let t434 = c_lift_screw * t430;
-        let t435 = s_lift_screw * t429;
-        let t436 = t434 - t435;
-        let t437 = t421 + lift_screw_ddot;
-        let t438 = mul_add(
+        let t396 = c_lift_screw * t394;
+        let t397 = s_lift_screw * t395;
+        let t398 = t396 + t397;
+        let t399 = c_lift_screw * t395;
+        let t400 = s_lift_screw * t394;
+        let t401 = t399 - t400;
+        let t402 = t386 + lift_screw_ddot;
+        let t403 = mul_add(
             0.02,
             lift_screw_ddot,
-            mul_add(-w_platform_y, t60, -t397)
-                + (mul_add(w_platform_y, -t51, t396) + mul_add(p.lift_mount_x, -t424, t423)),
+            mul_add(-w_platform_y, t60, -t362)
+                + (mul_add(w_platform_y, -t51, t361) + mul_add(p.lift_mount_x, -t389, t388)),
         );
-        let t439 = mul_add(w_lift_screw_z, t84, t399)
-            + (t433 + mul_add(p.lift_shoulder_origin_y, -t437, p.lift_shoulder_origin_z * t428));
-        let t440 = mul_add(w_lift_screw_x, -t82, w_lift_screw_z * t95)
-            + mul_add(p.lift_shoulder_origin_z, -t427, t436);
-        let t441 = mul_add(w_lift_screw_x, -t84, -w_lift_screw_y * t95)
-            + mul_add(p.lift_shoulder_origin_y, t427, t438);
-        let t442 = mul_add(s_lift_shoulder, -t437, c_lift_shoulder * t427);
-        let t443 = mul_add(c_lift_shoulder, t437, s_lift_shoulder * t427);
-        let t444 = mul_add(-lift_shoulder_dot, w_lift_shoulder_z, t442);
-        let t445 = s_lift_wrist * t444;
-        let t446 = t400 + t443;
-        let t447 = s_lift_wrist * t446;
-        let t448 = mul_add(s_lift_shoulder, -t441, c_lift_shoulder * t439);
-        let t449 = mul_add(c_lift_shoulder, t441, s_lift_shoulder * t439);
-        let t450 = t428 + lift_shoulder_ddot;
-        let t451 = s_lift_wrist * t450;
-        let t452 = t451;
-        let t453 = c_lift_wrist * t450;
-        let t454 = mul_add(0.8 * lift_wrist_dot, -t135, 0.5999999999999999 * lift_wrist_dot * t139)
-            + mul_add(0.5999999999999999, t447, mul_add(0.8, -t445, t453));
-        let t455 = mul_add(
+        let t404 = mul_add(w_lift_screw_z, t84, t364)
+            + (t398 + mul_add(p.lift_shoulder_origin_y, -t402, p.lift_shoulder_origin_z * t393));
+        let t405 = mul_add(w_lift_screw_x, -t82, w_lift_screw_z * t95)
+            + mul_add(p.lift_shoulder_origin_z, -t392, t401);
+        let t406 = mul_add(w_lift_screw_x, -t84, -w_lift_screw_y * t95)
+            + mul_add(p.lift_shoulder_origin_y, t392, t403);
+        let t407 = mul_add(s_lift_shoulder, -t402, c_lift_shoulder * t392);
+        let t408 = mul_add(c_lift_shoulder, t402, s_lift_shoulder * t392);
+        let t409 = mul_add(-lift_shoulder_dot, w_lift_shoulder_z, t407);
+        let t410 = s_lift_wrist * t409;
+        let t411 = t365 + t408;
+        let t412 = s_lift_wrist * t411;
+        let t413 = mul_add(s_lift_shoulder, -t406, c_lift_shoulder * t404);
+        let t414 = mul_add(c_lift_shoulder, t406, s_lift_shoulder * t404);
+        let t415 = t393 + lift_shoulder_ddot;
+        let t416 = s_lift_wrist * t415;
+        let t417 = t416;
+        let t418 = c_lift_wrist * t415;
+        let t419 = mul_add(0.8 * lift_wrist_dot, -t135, 0.5999999999999999 * lift_wrist_dot * t139)
+            + mul_add(0.5999999999999999, t412, mul_add(0.8, -t410, t418));
+        let t420 = mul_add(
             -0.008,
             t117,
             mul_add(w_lift_shoulder_y, -t130, -w_lift_shoulder_z * t140)
-                + mul_add(0.004 * lift_wrist, -t450, t448),
+                + mul_add(0.004 * lift_wrist, -t415, t413),
         );
-        let t456 = s_lift_wrist * t455;
-        let t457 = mul_add(
+        let t421 = s_lift_wrist * t420;
+        let t422 = mul_add(
             2.0,
             mul_add(0.004, t116, -0.002999999999999999 * w_lift_shoulder_z * lift_wrist_dot),
             mul_add(w_lift_shoulder_x, t130, -0.004 * w_lift_shoulder_z * t112)
-                + (t440 + mul_add(0.004 * lift_wrist, t444, t129 * t446)),
+                + (t405 + mul_add(0.004 * lift_wrist, t409, t129 * t411)),
         );
-        let t458 = s_lift_wrist * t457;
-        let t459 = mul_add(
+        let t423 = s_lift_wrist * t422;
+        let t424 = mul_add(
             0.005999999999999998,
             t117,
-            mul_add(0.004 * w_lift_shoulder_y, t112, t401) + mul_add(t129, -t450, t449),
+            mul_add(0.004 * w_lift_shoulder_y, t112, t366) + mul_add(t129, -t415, t414),
         );
-        let t460 = s_lift_wrist * t459;
-        let t461 = t458;
-        let t462 = c_lift_wrist * t457;
-        let t463 = mul_add(
+        let t425 = s_lift_wrist * t424;
+        let t426 = t423;
+        let t427 = c_lift_wrist * t422;
+        let t428 = mul_add(
             0.5999999999999999,
             lift_wrist_ddot,
-            mul_add(0.8, t137, mul_add(0.8, t451, mul_add(t126, t446, t125 * t444))),
+            mul_add(0.8, t137, mul_add(0.8, t416, mul_add(t126, t411, t125 * t409))),
         );
-        let t464 = mul_add(
+        let t429 = mul_add(
             0.8,
             lift_wrist_ddot,
             mul_add(
                 -0.5999999999999999,
                 t137,
-                mul_add(t128, t446, mul_add(t126, t444, -0.5999999999999999 * t452)),
+                mul_add(t128, t411, mul_add(t126, t409, -0.5999999999999999 * t417)),
             ),
         );
-        let t465 = p.platform_mass * t422;
-        let t466 = mul_add(w_lift_screw_z, -t171, t403)
-            + (t433 + mul_add(p.lift_screw_com_y, -t437, p.lift_screw_com_z * t428));
-        let t467 = mul_add(w_lift_screw_x, -t172, w_lift_screw_z * t168)
-            + (t436 + mul_add(p.lift_screw_com_z, -t427, p.lift_screw_com_x * t437));
-        let t468 = mul_add(w_lift_screw_y, -t168, w_lift_screw_x * t171)
-            + (t438 + mul_add(p.lift_screw_com_x, -t428, p.lift_screw_com_y * t427));
-        let t469 = mul_add(w_lift_shoulder_y, t100, mul_add(p.lift_shoulder_com_x, t446, t440));
-        let t470 = t405 + mul_add(p.lift_shoulder_com_x, -t450, t449);
-        let t471 = mul_add(w_lift_wrist_z, -t152, w_lift_wrist_y * t175)
+        let t430 = p.platform_mass * t387;
+        let t431 = mul_add(w_lift_screw_z, -t171, t368)
+            + (t398 + mul_add(p.lift_screw_com_y, -t402, p.lift_screw_com_z * t393));
+        let t432 = mul_add(w_lift_screw_x, -t172, w_lift_screw_z * t168)
+            + (t401 + mul_add(p.lift_screw_com_z, -t392, p.lift_screw_com_x * t402));
+        let t433 = mul_add(w_lift_screw_y, -t168, w_lift_screw_x * t171)
+            + (t403 + mul_add(p.lift_screw_com_x, -t393, p.lift_screw_com_y * t392));
+        let t434 = mul_add(w_lift_shoulder_y, t100, mul_add(p.lift_shoulder_com_x, t411, t405));
+        let t435 = t370 + mul_add(p.lift_shoulder_com_x, -t415, t414);
+        let t436 = mul_add(w_lift_wrist_z, -t152, w_lift_wrist_y * t175)
             + mul_add(
                 p.lift_wrist_com_y,
-                -t464,
+                -t429,
                 mul_add(
                     0.002999999999999999,
                     -lift_wrist_ddot,
-                    mul_add(0.8, t458, mul_add(t126, t459, t125 * t455)),
+                    mul_add(0.8, t423, mul_add(t126, t424, t125 * t420)),
                 ),
             );
-        let t472 = mul_add(w_lift_wrist_z, -t155, -w_lift_wrist_x * t175)
+        let t437 = mul_add(w_lift_wrist_z, -t155, -w_lift_wrist_x * t175)
             + mul_add(
                 p.lift_wrist_com_x,
-                t464,
-                mul_add(0.5999999999999999, t460, mul_add(0.8, -t456, t462)),
+                t429,
+                mul_add(0.5999999999999999, t425, mul_add(0.8, -t421, t427)),
             );
-        let t473 = mul_add(w_lift_wrist_y, t155, w_lift_wrist_x * t152)
+        let t438 = mul_add(w_lift_wrist_y, t155, w_lift_wrist_x * t152)
             + (mul_add(
                     0.004,
                     -lift_wrist_ddot,
-                    mul_add(t128, t459, mul_add(t126, t455, -0.5999999999999999 * t461)),
+                    mul_add(t128, t424, mul_add(t126, t420, -0.5999999999999999 * t426)),
                 )
-                    + mul_add(p.lift_wrist_com_x, -t454, p.lift_wrist_com_y * t463));
-        let t474 = mul_add(
-            t473,
+                    + mul_add(p.lift_wrist_com_x, -t419, p.lift_wrist_com_y * t428));
+        let t439 = mul_add(
+            t438,
             t154,
             mul_add(
                 p.lift_wrist_inertia_xx,
-                t463,
+                t428,
                 mul_add(w_lift_wrist_z, -t160, w_lift_wrist_y * t163),
             ),
         );
-        let t475 = s_lift_wrist * t474;
-        let t476 = mul_add(
-            -t473,
+        let t440 = s_lift_wrist * t439;
+        let t441 = mul_add(
+            -t438,
             t151,
             mul_add(
                 p.lift_wrist_inertia_yy,
-                t454,
+                t419,
                 mul_add(w_lift_wrist_x, -t163, w_lift_wrist_z * t157),
             ),
         );
-        let t477 = mul_add(t471, -t154, t472 * t151)
+        let t442 = mul_add(t436, -t154, t437 * t151)
             + mul_add(
                 p.lift_wrist_inertia_zz,
-                t464,
+                t429,
                 mul_add(w_lift_wrist_y, -t157, w_lift_wrist_x * t160),
             );
         tau[8] = mul_add(
             0.005,
-            -mul_add(0.8 * p.lift_wrist_mass, t473, 0.5999999999999999 * p.lift_wrist_mass * t471),
-            mul_add(0.8, t477, 0.5999999999999999 * t474),
+            -mul_add(0.8 * p.lift_wrist_mass, t438, 0.5999999999999999 * p.lift_wrist_mass * t436),
+            mul_add(0.8, t442, 0.5999999999999999 * t439),
         );
-        let t478 = s_lift_wrist * t477;
-        let t479 = t472 * t145;
-        let t480 = mul_add(0.8, -t479, mul_add(t473, t146, t471 * t148));
-        let t481 = t472 * t147;
-        let t482 = t471 * t145;
-        let t483 = t473 * t145;
-        let t484 = mul_add(0.5999999999999999, -t483, mul_add(0.8, t482, t481));
-        let t485 = mul_add(t473, t149, mul_add(t471, t146, 0.5999999999999999 * t479));
-        let t486 = s_lift_wrist * t476;
-        let t487 = c_lift_wrist * t476;
-        let t488 = mul_add(
+        let t443 = s_lift_wrist * t442;
+        let t444 = t437 * t145;
+        let t445 = mul_add(0.8, -t444, mul_add(t438, t146, t436 * t148));
+        let t446 = t437 * t147;
+        let t447 = t436 * t145;
+        let t448 = t438 * t145;
+        let t449 = mul_add(0.5999999999999999, -t448, mul_add(0.8, t447, t446));
+        let t450 = mul_add(t438, t149, mul_add(t436, t146, 0.5999999999999999 * t444));
+        let t451 = s_lift_wrist * t441;
+        let t452 = c_lift_wrist * t441;
+        let t453 = mul_add(
             p.lift_shoulder_mass,
-            mul_add(w_lift_shoulder_y, -t102, -w_lift_shoulder_z * t101) + t448,
-            t480,
+            mul_add(w_lift_shoulder_y, -t102, -w_lift_shoulder_z * t101) + t413,
+            t445,
         );
-        let t489 = mul_add(p.lift_shoulder_mass, t469, t484);
-        let t490 = mul_add(p.lift_shoulder_mass, t470, t485);
-        let t491 = mul_add(
+        let t454 = mul_add(p.lift_shoulder_mass, t434, t449);
+        let t455 = mul_add(p.lift_shoulder_mass, t435, t450);
+        let t456 = mul_add(
             p.lift_shoulder_inertia_xx,
-            t444,
+            t409,
             mul_add(w_lift_shoulder_z, -t106, w_lift_shoulder_y * t109),
         )
             + mul_add(
                 0.004 * lift_wrist,
-                t484,
-                mul_add(0.8, -t486, mul_add(t126, t477, t125 * t474)),
+                t449,
+                mul_add(0.8, -t451, mul_add(t126, t442, t125 * t439)),
             );
-        let t492 = mul_add(
-            -t470,
+        let t457 = mul_add(
+            -t435,
             t99,
             mul_add(
                 p.lift_shoulder_inertia_yy,
-                t450,
+                t415,
                 mul_add(w_lift_shoulder_x, -t109, w_lift_shoulder_z * t103),
             ),
         )
-            + (mul_add(0.5999999999999999, -t478, mul_add(0.8, t475, t487))
-                    + mul_add(0.004 * lift_wrist, -t480, -t129 * t485));
-        tau[7] = t492;
-        let t493 = mul_add(
-            t469,
+            + (mul_add(0.5999999999999999, -t443, mul_add(0.8, t440, t452))
+                    + mul_add(0.004 * lift_wrist, -t445, -t129 * t450));
+        tau[7] = t457;
+        let t458 = mul_add(
+            t434,
             t99,
-            mul_add(p.lift_shoulder_inertia_zz, t446, mul_add(w_lift_shoulder_y, -t103, t406)),
+            mul_add(p.lift_shoulder_inertia_zz, t411, mul_add(w_lift_shoulder_y, -t103, t371)),
         )
             + mul_add(
                 t129,
-                t484,
-                mul_add(t128, t477, mul_add(t126, t474, 0.5999999999999999 * t486)),
+                t449,
+                mul_add(t128, t442, mul_add(t126, t439, 0.5999999999999999 * t451)),
             );
-        let t494 = c_lift_shoulder * t488;
-        let t495 = s_lift_shoulder * t490;
-        let t496 = t494 + t495;
-        let t497 = c_lift_shoulder * t490;
-        let t498 = s_lift_shoulder * t488;
-        let t499 = t497 - t498;
-        let t500 = c_lift_shoulder * t491;
-        let t501 = s_lift_shoulder * t493;
-        let t502 = c_lift_shoulder * t493;
-        let t503 = s_lift_shoulder * t491;
-        let t504 = mul_add(p.lift_screw_mass, t466, t496);
-        let t505 = mul_add(p.lift_screw_mass, t467, t489);
-        let t506 = mul_add(p.lift_screw_mass, t468, t499);
-        let t507 = (mul_add(t467, -t69, t468 * t68)
-                + mul_add(p.lift_screw_inertia_xx, t427, mul_add(w_lift_screw_z, -t76, t404)))
-            + ((t500 + t501)
-                    + mul_add(p.lift_shoulder_origin_z, -t489, p.lift_shoulder_origin_y * t499));
-        let t508 = (mul_add(t468, -t67, t466 * t69)
+        let t459 = c_lift_shoulder * t453;
+        let t460 = s_lift_shoulder * t455;
+        let t461 = t459 + t460;
+        let t462 = c_lift_shoulder * t455;
+        let t463 = s_lift_shoulder * t453;
+        let t464 = t462 - t463;
+        let t465 = c_lift_shoulder * t456;
+        let t466 = s_lift_shoulder * t458;
+        let t467 = c_lift_shoulder * t458;
+        let t468 = s_lift_shoulder * t456;
+        let t469 = mul_add(p.lift_screw_mass, t431, t461);
+        let t470 = mul_add(p.lift_screw_mass, t432, t454);
+        let t471 = mul_add(p.lift_screw_mass, t433, t464);
+        let t472 = (mul_add(t432, -t69, t433 * t68)
+                + mul_add(p.lift_screw_inertia_xx, t392, mul_add(w_lift_screw_z, -t76, t369)))
+            + ((t465 + t466)
+                    + mul_add(p.lift_shoulder_origin_z, -t454, p.lift_shoulder_origin_y * t464));
+        let t473 = (mul_add(t433, -t67, t431 * t69)
                 + mul_add(
                     p.lift_screw_inertia_yy,
-                    t428,
+                    t393,
                     mul_add(w_lift_screw_x, -t79, w_lift_screw_z * t73),
                 ))
-            + mul_add(p.lift_shoulder_origin_z, t496, t492);
-        let t509 = (mul_add(t466, -t68, t467 * t67)
+            + mul_add(p.lift_shoulder_origin_z, t461, t457);
+        let t474 = (mul_add(t431, -t68, t432 * t67)
                 + mul_add(
                     p.lift_screw_inertia_zz,
-                    t437,
+                    t402,
                     mul_add(w_lift_screw_y, -t73, w_lift_screw_x * t76),
                 ))
-            + mul_add(p.lift_shoulder_origin_y, -t496, t502 - t503);
-        tau[6] = mul_add(0.02, t506, t509);
-        let t510 = c_lift_screw * t504;
-        let t511 = s_lift_screw * t505;
-        let t512 = t510 - t511;
-        let t513 = s_lift_screw * t504;
-        let t514 = c_lift_screw * t505;
-        let t515 = t513 + t514;
-        let t516 = c_lift_screw * t507;
-        let t517 = s_lift_screw * t508;
-        let t518 = s_lift_screw * t507;
-        let t519 = c_lift_screw * t508;
-        let t520 = t465 + t512;
-        let t521 = mul_add(p.platform_mass, t416, t515);
-        let t522 = mul_add(p.platform_mass, t423, t506);
-        let t523 = mul_add(
+            + mul_add(p.lift_shoulder_origin_y, -t461, t467 - t468);
+        tau[6] = mul_add(0.02, t471, t474);
+        let t475 = c_lift_screw * t469;
+        let t476 = s_lift_screw * t470;
+        let t477 = t475 - t476;
+        let t478 = s_lift_screw * t469;
+        let t479 = c_lift_screw * t470;
+        let t480 = t478 + t479;
+        let t481 = c_lift_screw * t472;
+        let t482 = s_lift_screw * t473;
+        let t483 = s_lift_screw * t472;
+        let t484 = c_lift_screw * t473;
+        let t485 = t430 + t477;
+        let t486 = mul_add(p.platform_mass, t381, t480);
+        let t487 = mul_add(p.platform_mass, t388, t471);
+        let t488 = mul_add(
             p.platform_inertia_xx,
-            t420,
+            t385,
             mul_add(w_platform_z, -t15, w_platform_y * t18),
         )
-            + mul_add(p.lift_mount_z, -t515, mul_add(t57, -t515, t516 - t517));
-        let t524 = mul_add(
+            + mul_add(p.lift_mount_z, -t480, mul_add(t57, -t480, t481 - t482));
+        let t489 = mul_add(
             p.platform_inertia_yy,
-            t424,
+            t389,
             mul_add(w_platform_x, -t18, w_platform_z * t12),
         )
-            + (mul_add(t57, t512, t518 + t519)
-                    + mul_add(p.lift_mount_x, -t506, p.lift_mount_z * t512));
-        tau[5] = (mul_add(t375, t184, mul_add(t373, t184, mul_add(t367, t187, t365 * t187)))
-                + mul_add(t391, t178, mul_add(t389, t178, mul_add(t383, t181, t381 * t181))))
-            + mul_add(s_pitch, -t408, c_pitch * t407) + t524;
-        let t525 = mul_add(p.platform_inertia_zz, t421, mul_add(w_platform_y, -t12, t402))
-            + mul_add(p.lift_mount_x, t515, t509);
-        let t526 = c_pitch * t520;
-        let t527 = s_pitch * t522;
-        let t528 = t526 + t527;
-        let t529 = c_pitch * t522;
-        let t530 = s_pitch * t520;
-        let t531 = t529 - t530;
-        let t532 = c_pitch * t523;
-        let t533 = s_pitch * t525;
-        tau[4] = (mul_add(t393, t178, mul_add(t385, t181, mul_add(t377, t184, t369 * t187)))
-                - mul_add(t184, t37, mul_add(t371, t184, mul_add(t187, t44, t363 * t187)))
-                - mul_add(t178, t23, mul_add(t387, t178, mul_add(t181, t30, t379 * t181))))
-            + mul_add(s_roll, -t410, c_roll * t409) + (t532 + t533);
-        let t534 = c_pitch * t525;
-        let t535 = s_pitch * t523;
-        let t536 = t534 - t535;
-        tau[3] = mul_add(c_roll, t536, s_roll * t524);
-        let t537 = c_roll * t521;
-        let t538 = s_roll * t531;
-        let t539 = t537 - t538;
-        let t540 = s_roll * t521;
-        let t541 = c_roll * t531;
-        tau[2] = (-t187 - t184 - t181 - t178) + (-t186 - t183 - t180 - t177) + (t540 + t541);
-        let t542 = c_yaw * t528;
-        let t543 = s_yaw * t539;
-        tau[0] = t542 - t543;
-        let t544 = s_yaw * t528;
-        let t545 = c_yaw * t539;
-        tau[1] = t544 + t545;
-        let t546 = p.rear_right_stiffness * t42;
-        let t547 = p.rear_left_stiffness * t35;
-        let t548 = p.front_right_stiffness * t28;
-        let t549 = p.front_left_stiffness * t21;
-        let t550 = p.rear_right_stiffness * t45;
-        let t551 = p.rear_left_stiffness * t38;
-        let t552 = p.front_right_stiffness * t31;
-        let t553 = p.front_left_stiffness * t24;
+            + (mul_add(t57, t477, t483 + t484)
+                    + mul_add(p.lift_mount_x, -t471, p.lift_mount_z * t477));
+        tau[5] = (mul_add(t340, t184, mul_add(t338, t184, mul_add(t332, t187, t330 * t187)))
+                + mul_add(t356, t178, mul_add(t354, t178, mul_add(t348, t181, t346 * t181))))
+            + mul_add(s_pitch, -t373, c_pitch * t372) + t489;
+        let t490 = mul_add(p.platform_inertia_zz, t386, mul_add(w_platform_y, -t12, t367))
+            + mul_add(p.lift_mount_x, t480, t474);
+        let t491 = c_pitch * t485;
+        let t492 = s_pitch * t487;
+        let t493 = t491 + t492;
+        let t494 = c_pitch * t487;
+        let t495 = s_pitch * t485;
+        let t496 = t494 - t495;
+        let t497 = c_pitch * t488;
+        let t498 = s_pitch * t490;
+        tau[4] = (mul_add(t358, t178, mul_add(t350, t181, mul_add(t342, t184, t334 * t187)))
+                - mul_add(t184, t37, mul_add(t336, t184, mul_add(t187, t44, t328 * t187)))
+                - mul_add(t178, t23, mul_add(t352, t178, mul_add(t181, t30, t344 * t181))))
+            + mul_add(s_roll, -t375, c_roll * t374) + (t497 + t498);
+        let t499 = c_pitch * t490;
+        let t500 = s_pitch * t488;
+        let t501 = t499 - t500;
+        tau[3] = mul_add(c_roll, t501, s_roll * t489);
+        let t502 = c_roll * t486;
+        let t503 = s_roll * t496;
+        let t504 = t502 - t503;
+        let t505 = s_roll * t486;
+        let t506 = c_roll * t496;
+        tau[2] = (-t187 - t184 - t181 - t178) + (-t186 - t183 - t180 - t177) + (t505 + t506);
+        let t507 = c_yaw * t493;
+        let t508 = s_yaw * t504;
+        tau[0] = t507 - t508;
+        let t509 = s_yaw * t493;
+        let t510 = c_yaw * t504;
+        tau[1] = t509 + t510;
+        let t511 = p.rear_right_stiffness * t42;
+        let t512 = p.rear_left_stiffness * t35;
+        let t513 = p.front_right_stiffness * t28;
+        let t514 = p.front_left_stiffness * t21;
+        let t515 = p.rear_right_stiffness * t45;
+        let t516 = p.rear_left_stiffness * t38;
+        let t517 = p.front_right_stiffness * t31;
+        let t518 = p.front_left_stiffness * t24;
         dtau_dq[4][2] = mul_add(
             s_roll,
-            -(-t546 - t547 - t548 - t549 + t550 + t551 + t552 + t553),
+            -(-t511 - t512 - t513 - t514 + t515 + t516 + t517 + t518),
             c_roll * (t185 + t182 + t179 + t176),
         );
-        let t554 = p.rear_right_stiffness * t43;
-        let t555 = p.rear_left_stiffness * t36;
-        let t556 = p.front_right_stiffness * t29;
-        let t557 = p.front_left_stiffness * t22;
-        let t558 = p.rear_right_stiffness * t46;
-        let t559 = p.rear_left_stiffness * t39;
-        let t560 = p.front_right_stiffness * t32;
-        let t561 = p.front_left_stiffness * t25;
+        let t519 = p.rear_right_stiffness * t43;
+        let t520 = p.rear_left_stiffness * t36;
+        let t521 = p.front_right_stiffness * t29;
+        let t522 = p.front_left_stiffness * t22;
+        let t523 = p.rear_right_stiffness * t46;
+        let t524 = p.rear_left_stiffness * t39;
+        let t525 = p.front_right_stiffness * t32;
+        let t526 = p.front_left_stiffness * t25;
         dtau_dq[5][2] = mul_add(
             s_pitch,
-            -(t558 + t559 + t560 + t561),
-            c_pitch * (-t554 - t555 - t556 - t557),
+            -(t523 + t524 + t525 + t526),
+            c_pitch * (-t519 - t520 - t521 - t522),
         );
-        let t562 = -t412;
-        let t563 = c_roll * t562;
-        let t564 = mul_add(t562, t9, c_pitch * t413);
-        let t565 = mul_add(s_lift_screw, t563, c_lift_screw * t564);
-        let t566 = mul_add(t562, -t5, s_pitch * t413);
-        let t567 = mul_add(s_lift_shoulder, -t566, c_lift_shoulder * t565);
-        let t568 = mul_add(c_lift_shoulder, t566, s_lift_shoulder * t565);
-        let t569 = mul_add(s_lift_screw, -t564, c_lift_screw * t563);
-        let t570 = s_lift_wrist * t569;
-        let t571 = mul_add(0.8, t570, mul_add(t126, t568, t125 * t567));
-        let t572 = mul_add(t128, t568, mul_add(t126, t567, -0.5999999999999999 * t570));
-        let t573 = mul_add(
+        let t527 = -t377;
+        let t528 = c_roll * t527;
+        let t529 = mul_add(t527, t9, c_pitch * t378);
+        let t530 = mul_add(s_lift_screw, t528, c_lift_screw * t529);
+        let t531 = mul_add(t527, -t5, s_pitch * t378);
+        let t532 = mul_add(s_lift_shoulder, -t531, c_lift_shoulder * t530);
+        let t533 = mul_add(c_lift_shoulder, t531, s_lift_shoulder * t530);
+        let t534 = mul_add(s_lift_screw, -t529, c_lift_screw * t528);
+        let t535 = s_lift_wrist * t534;
+        let t536 = mul_add(0.8, t535, mul_add(t126, t533, t125 * t532));
+        let t537 = mul_add(t128, t533, mul_add(t126, t532, -0.5999999999999999 * t535));
+        let t538 = mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t568,
-            mul_add(0.8 * s_lift_wrist, -t567, c_lift_wrist * t569),
+            t533,
+            mul_add(0.8 * s_lift_wrist, -t532, c_lift_wrist * t534),
         );
-        let t574 = t573 * t145;
-        let t575 = mul_add(0.8, -t574, mul_add(t572, t146, t571 * t148));
-        let t576 = mul_add(p.lift_shoulder_mass, t567, t575);
-        let t577 = mul_add(t572, t149, mul_add(t571, t146, 0.5999999999999999 * t574));
-        let t578 = mul_add(p.lift_shoulder_mass, t568, t577);
-        let t579 = mul_add(s_lift_shoulder, t578, c_lift_shoulder * t576);
-        let t580 = mul_add(p.lift_screw_mass, t565, t579);
-        let t581 = mul_add(
-            0.5999999999999999 * t572,
+        let t539 = t538 * t145;
+        let t540 = mul_add(0.8, -t539, mul_add(t537, t146, t536 * t148));
+        let t541 = mul_add(p.lift_shoulder_mass, t532, t540);
+        let t542 = mul_add(t537, t149, mul_add(t536, t146, 0.5999999999999999 * t539));
+        let t543 = mul_add(p.lift_shoulder_mass, t533, t542);
+        let t544 = mul_add(s_lift_shoulder, t543, c_lift_shoulder * t541);
+        let t545 = mul_add(p.lift_screw_mass, t530, t544);
+        let t546 = mul_add(
+            0.5999999999999999 * t537,
             -t145,
-            mul_add(0.8 * t571, t145, t573 * t147),
+            mul_add(0.8 * t536, t145, t538 * t147),
         );
-        let t582 = mul_add(p.lift_shoulder_mass, t569, t581);
-        let t583 = mul_add(p.lift_screw_mass, t569, t582);
-        let t584 = mul_add(s_lift_screw, -t583, c_lift_screw * t580);
-        let t585 = mul_add(p.platform_mass, t564, t584);
-        let t586 = mul_add(s_lift_shoulder, -t576, c_lift_shoulder * t578);
-        let t587 = mul_add(p.lift_screw_mass, t566, t586);
-        let t588 = mul_add(p.platform_mass, t566, t587);
-        let t589 = mul_add(s_pitch, t588, c_pitch * t585);
-        let t590 = mul_add(c_lift_screw, t583, s_lift_screw * t580);
-        let t591 = mul_add(p.platform_mass, t563, t590);
-        let t592 = mul_add(s_pitch, -t585, c_pitch * t588);
-        dtau_dq[2][3] = mul_add(c_roll, t592, s_roll * t591);
-        let t593 = mul_add(s_roll, -t592, c_roll * t591);
-        dtau_dq[0][3] = mul_add(c_yaw, t589, -t544) - mul_add(s_yaw, t593, t545);
-        dtau_dq[1][3] = mul_add(s_yaw, t589, t542) + mul_add(c_yaw, t593, -t543);
-        let t594 = t572 * t154;
-        let t595 = mul_add(t571, -t154, t573 * t151);
+        let t547 = mul_add(p.lift_shoulder_mass, t534, t546);
+        let t548 = mul_add(p.lift_screw_mass, t534, t547);
+        let t549 = mul_add(s_lift_screw, -t548, c_lift_screw * t545);
+        let t550 = mul_add(p.platform_mass, t529, t549);
+        let t551 = mul_add(s_lift_shoulder, -t541, c_lift_shoulder * t543);
+        let t552 = mul_add(p.lift_screw_mass, t531, t551);
+        let t553 = mul_add(p.platform_mass, t531, t552);
+        let t554 = mul_add(s_pitch, t553, c_pitch * t550);
+        let t555 = mul_add(c_lift_screw, t548, s_lift_screw * t545);
+        let t556 = mul_add(p.platform_mass, t528, t555);
+        let t557 = mul_add(s_pitch, -t550, c_pitch * t553);
+        dtau_dq[2][3] = mul_add(c_roll, t557, s_roll * t556);
+        let t558 = mul_add(s_roll, -t557, c_roll * t556);
+        dtau_dq[0][3] = mul_add(c_yaw, t554, -t509) - mul_add(s_yaw, t558, t510);
+        dtau_dq[1][3] = mul_add(s_yaw, t554, t507) + mul_add(c_yaw, t558, -t508);
+        let t559 = t537 * t154;
+        let t560 = mul_add(t536, -t154, t538 * t151);
         dtau_dq[8][3] = mul_add(
             0.005,
-            -mul_add(0.8 * p.lift_wrist_mass, t572, 0.5999999999999999 * p.lift_wrist_mass * t571),
-            mul_add(0.8, t595, 0.5999999999999999 * t594),
+            -mul_add(0.8 * p.lift_wrist_mass, t537, 0.5999999999999999 * p.lift_wrist_mass * t536),
+            mul_add(0.8, t560, 0.5999999999999999 * t559),
         );
-        let t596 = t572 * t151;
-        let t597 = s_lift_wrist * t596;
-        let t598 = mul_add(
+        let t561 = t537 * t151;
+        let t562 = s_lift_wrist * t561;
+        let t563 = mul_add(
             0.004 * lift_wrist,
-            t581,
-            mul_add(0.8, t597, mul_add(t126, t595, t125 * t594)),
+            t546,
+            mul_add(0.8, t562, mul_add(t126, t560, t125 * t559)),
         );
-        let t599 = mul_add(
-            t569,
+        let t564 = mul_add(
+            t534,
             t99,
             mul_add(
                 t129,
-                t581,
-                mul_add(t128, t595, mul_add(t126, t594, -0.5999999999999999 * t597)),
+                t546,
+                mul_add(t128, t560, mul_add(t126, t559, -0.5999999999999999 * t562)),
             ),
         );
-        let t600 = mul_add(t569, -t69, t566 * t68)
-            + (mul_add(s_lift_shoulder, t599, c_lift_shoulder * t598)
-                    + mul_add(p.lift_shoulder_origin_z, -t582, p.lift_shoulder_origin_y * t586));
-        let t601 = mul_add(
-            -t568,
+        let t565 = mul_add(t534, -t69, t531 * t68)
+            + (mul_add(s_lift_shoulder, t564, c_lift_shoulder * t563)
+                    + mul_add(p.lift_shoulder_origin_z, -t547, p.lift_shoulder_origin_y * t551));
+        let t566 = mul_add(
+            -t533,
             t99,
             mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                -t595,
-                mul_add(0.8 * s_lift_wrist, t594, -c_lift_wrist * t596),
+                -t560,
+                mul_add(0.8 * s_lift_wrist, t559, -c_lift_wrist * t561),
             )
-                + mul_add(0.004 * lift_wrist, -t575, -t129 * t577),
+                + mul_add(0.004 * lift_wrist, -t540, -t129 * t542),
         );
-        dtau_dq[7][3] = t601;
-        let t602 = mul_add(t566, -t67, t565 * t69) + mul_add(p.lift_shoulder_origin_z, t579, t601);
-        let t603 = mul_add(t57, t584, mul_add(c_lift_screw, t602, s_lift_screw * t600))
-            + mul_add(p.lift_mount_x, -t587, p.lift_mount_z * t584);
-        dtau_dq[5][3] = t603;
-        let t604 = mul_add(t565, -t68, t569 * t67)
+        dtau_dq[7][3] = t566;
+        let t567 = mul_add(t531, -t67, t530 * t69) + mul_add(p.lift_shoulder_origin_z, t544, t566);
+        let t568 = mul_add(t57, t549, mul_add(c_lift_screw, t567, s_lift_screw * t565))
+            + mul_add(p.lift_mount_x, -t552, p.lift_mount_z * t549);
+        dtau_dq[5][3] = t568;
+        let t569 = mul_add(t530, -t68, t534 * t67)
             + mul_add(
                 p.lift_shoulder_origin_y,
-                -t579,
-                mul_add(s_lift_shoulder, -t598, c_lift_shoulder * t599),
+                -t544,
+                mul_add(s_lift_shoulder, -t563, c_lift_shoulder * t564),
             );
-        dtau_dq[6][3] = mul_add(0.02, t587, t604);
-        let t605 = mul_add(p.lift_mount_x, t590, t604);
-        let t606 = mul_add(
+        dtau_dq[6][3] = mul_add(0.02, t552, t569);
+        let t570 = mul_add(p.lift_mount_x, t555, t569);
+        let t571 = mul_add(
             p.lift_mount_z,
-            -t590,
-            mul_add(t57, -t590, mul_add(s_lift_screw, -t602, c_lift_screw * t600)),
+            -t555,
+            mul_add(t57, -t555, mul_add(s_lift_screw, -t567, c_lift_screw * t565)),
         );
-        dtau_dq[3][3] = mul_add(c_roll, mul_add(s_pitch, -t606, c_pitch * t605), s_roll * t603);
-        dtau_dq[4][3] = mul_add(s_pitch, t605, c_pitch * t606);
-        let t607 = -t416;
-        let t608 = c_pitch * t607;
-        let t609 = s_pitch * t607;
-        let t610 = c_lift_screw * t0;
-        let t611 = yaw_dot * t9;
-        let t612 = mul_add(s_lift_screw, -t611, t610);
-        let t613 = lift_wrist_dot * t612;
-        let t614 = s_lift_wrist * t612;
-        let t615 = s_lift_screw * t0;
-        let t616 = mul_add(c_lift_screw, t611, t615);
-        let t617 = mul_add(p.lift_screw_com_x, -t612, p.lift_screw_com_y * t616);
-        let t618 = yaw_dot * t5;
-        let t619 = mul_add(p.lift_screw_com_z, -t616, -p.lift_screw_com_x * t618);
-        let t620 = t59;
-        let t621 = mul_add(p.lift_mount_z, -t611, -p.lift_mount_x * t618);
-        let t622 = mul_add(
+        dtau_dq[3][3] = mul_add(c_roll, mul_add(s_pitch, -t571, c_pitch * t570), s_roll * t568);
+        dtau_dq[4][3] = mul_add(s_pitch, t570, c_pitch * t571);
+        let t572 = -t381;
+        let t573 = c_pitch * t572;
+        let t574 = s_pitch * t572;
+        let t575 = c_lift_screw * t0;
+        let t576 = yaw_dot * t9;
+        let t577 = mul_add(s_lift_screw, -t576, t575);
+        let t578 = lift_wrist_dot * t577;
+        let t579 = s_lift_wrist * t577;
+        let t580 = s_lift_screw * t0;
+        let t581 = mul_add(c_lift_screw, t576, t580);
+        let t582 = mul_add(p.lift_screw_com_x, -t577, p.lift_screw_com_y * t581);
+        let t583 = yaw_dot * t5;
+        let t584 = mul_add(p.lift_screw_com_z, -t581, -p.lift_screw_com_x * t583);
+        let t585 = t59;
+        let t586 = mul_add(p.lift_mount_z, -t576, -p.lift_mount_x * t583);
+        let t587 = mul_add(
             0.04 * lift_screw_dot,
             t0,
-            mul_add(t618, -t58, t611 * t59)
+            mul_add(t583, -t58, t576 * t59)
                 + mul_add(
                     t57,
-                    t415,
-                    mul_add(2.0 * t0, -t49, -mul_add(t54, -t618, w_platform_z * t621))
-                        + mul_add(p.lift_mount_z, t415, -t609),
+                    t380,
+                    mul_add(2.0 * t0, -t49, -mul_add(t54, -t583, w_platform_z * t586))
+                        + mul_add(p.lift_mount_z, t380, -t574),
                 ),
         );
-        let t623 = t50;
-        let t624 = -t414;
-        let t625 = mul_add(c_pitch, t624, pitch_dot * t611);
-        let t626 = mul_add(s_pitch, -t624, pitch_dot * t618);
-        let t627 = mul_add(
+        let t588 = t50;
+        let t589 = -t379;
+        let t590 = mul_add(c_pitch, t589, pitch_dot * t576);
+        let t591 = mul_add(s_pitch, -t589, pitch_dot * t583);
+        let t592 = mul_add(
             -0.04 * lift_screw_dot,
-            t611,
-            mul_add(t618, -t60, t0 * t59)
+            t576,
+            mul_add(t583, -t60, t0 * t59)
                 + mul_add(
                     t57,
-                    -t626,
-                    (mul_add(t618, -t51, t0 * t52) + mul_add(t0, t50, t611 * t49))
-                        + (t417 + mul_add(p.lift_mount_z, -t626, p.lift_mount_x * t625)),
+                    -t591,
+                    (mul_add(t583, -t51, t0 * t52) + mul_add(t0, t50, t576 * t49))
+                        + (t382 + mul_add(p.lift_mount_z, -t591, p.lift_mount_x * t590)),
                 ),
         );
-        let t628 = mul_add(s_lift_screw, t627, c_lift_screw * t622);
-        let t629 = mul_add(
+        let t593 = mul_add(s_lift_screw, t592, c_lift_screw * t587);
+        let t594 = mul_add(
             -lift_screw_dot,
-            t616,
-            mul_add(s_lift_screw, -t626, c_lift_screw * t415),
+            t581,
+            mul_add(s_lift_screw, -t591, c_lift_screw * t380),
         );
-        let t630 = s_lift_wrist * t629;
-        let t631 = (mul_add(w_lift_screw_y, t617, t172 * t612)
-                - mul_add(t171, -t618, w_lift_screw_z * t619))
-            + (t628 + mul_add(p.lift_screw_com_y, -t625, p.lift_screw_com_z * t629));
-        let t632 = mul_add(c_lift_shoulder, -t618, s_lift_shoulder * t616);
-        let t633 = (mul_add(t612, t82, t616 * t83) + mul_add(t618, -t84, t616 * t85))
-            + (t628 + mul_add(p.lift_shoulder_origin_y, -t625, p.lift_shoulder_origin_z * t629));
-        let t634 = mul_add(p.lift_shoulder_origin_y, t618, p.lift_shoulder_origin_z * t612);
-        let t635 = (-2.0 * mul_add(t611, t58, t0 * t60))
-            + (mul_add(2.0 * t0, -t51, mul_add(w_platform_x, t621, t54 * t611))
-                    + mul_add(p.lift_mount_x, -t415, t608));
-        let t636 = mul_add(lift_screw_dot, t612, mul_add(s_lift_screw, t415, c_lift_screw * t626));
-        let t637 = mul_add(2.0 * t616, -t84, -mul_add(w_lift_screw_y, t634, t95 * t612))
-            + mul_add(p.lift_shoulder_origin_y, t636, t635);
-        let t638 = mul_add(s_lift_shoulder, -t637, c_lift_shoulder * t633);
-        let t639 = mul_add(s_lift_shoulder, t618, c_lift_shoulder * t616);
-        let t640 = mul_add(
+        let t595 = s_lift_wrist * t594;
+        let t596 = (mul_add(w_lift_screw_y, t582, t172 * t577)
+                - mul_add(t171, -t583, w_lift_screw_z * t584))
+            + (t593 + mul_add(p.lift_screw_com_y, -t590, p.lift_screw_com_z * t594));
+        let t597 = mul_add(c_lift_shoulder, -t583, s_lift_shoulder * t581);
+        let t598 = (mul_add(t577, t82, t581 * t83) + mul_add(t583, -t84, t581 * t85))
+            + (t593 + mul_add(p.lift_shoulder_origin_y, -t590, p.lift_shoulder_origin_z * t594));
+        let t599 = mul_add(p.lift_shoulder_origin_y, t583, p.lift_shoulder_origin_z * t577);
+        let t600 = (-2.0 * mul_add(t576, t58, t0 * t60))
+            + (mul_add(2.0 * t0, -t51, mul_add(w_platform_x, t586, t54 * t576))
+                    + mul_add(p.lift_mount_x, -t380, t573));
+        let t601 = mul_add(lift_screw_dot, t577, mul_add(s_lift_screw, t380, c_lift_screw * t591));
+        let t602 = mul_add(2.0 * t581, -t84, -mul_add(w_lift_screw_y, t599, t95 * t577))
+            + mul_add(p.lift_shoulder_origin_y, t601, t600);
+        let t603 = mul_add(s_lift_shoulder, -t602, c_lift_shoulder * t598);
+        let t604 = mul_add(s_lift_shoulder, t583, c_lift_shoulder * t581);
+        let t605 = mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t632,
-            mul_add(0.8 * s_lift_wrist, -t639, c_lift_wrist * t612),
+            t597,
+            mul_add(0.8 * s_lift_wrist, -t604, c_lift_wrist * t577),
         );
-        let t641 = lift_wrist_dot * t640;
-        let t642 = mul_add(0.8, t614, mul_add(t126, t632, t125 * t639));
-        let t643 = mul_add(p.lift_wrist_com_x, -t640, p.lift_wrist_com_y * t642);
-        let t644 = mul_add(t128, t632, mul_add(t126, t639, -0.5999999999999999 * t614));
-        let t645 = mul_add(0.004 * lift_wrist, t639, t129 * t632);
-        let t646 = mul_add(
+        let t606 = lift_wrist_dot * t605;
+        let t607 = mul_add(0.8, t579, mul_add(t126, t597, t125 * t604));
+        let t608 = mul_add(p.lift_wrist_com_x, -t605, p.lift_wrist_com_y * t607);
+        let t609 = mul_add(t128, t597, mul_add(t126, t604, -0.5999999999999999 * t579));
+        let t610 = mul_add(0.004 * lift_wrist, t604, t129 * t597);
+        let t611 = mul_add(
             -0.008,
-            t613,
-            mul_add(2.0 * t612, -t130, -mul_add(w_lift_shoulder_z, t645, t140 * t632))
-                + mul_add(0.004 * lift_wrist, -t629, t638),
+            t578,
+            mul_add(2.0 * t577, -t130, -mul_add(w_lift_shoulder_z, t610, t140 * t597))
+                + mul_add(0.004 * lift_wrist, -t594, t603),
         );
-        let t647 = mul_add(c_lift_shoulder, t637, s_lift_shoulder * t633);
-        let t648 = mul_add(
+        let t612 = mul_add(c_lift_shoulder, t602, s_lift_shoulder * t598);
+        let t613 = mul_add(
             0.005999999999999998,
-            t613,
-            mul_add(0.008 * t612, t112, mul_add(w_lift_shoulder_x, t645, t140 * t639))
-                + mul_add(t129, -t629, t647),
+            t578,
+            mul_add(0.008 * t577, t112, mul_add(w_lift_shoulder_x, t610, t140 * t604))
+                + mul_add(t129, -t594, t612),
         );
-        let t649 = t131;
-        let t650 = mul_add(s_lift_screw, -t622, c_lift_screw * t627);
-        let t651 = mul_add(2.0 * t616, -t82, mul_add(t95, -t618, w_lift_screw_z * t634))
-            + mul_add(p.lift_shoulder_origin_z, -t636, t650);
-        let t652 = mul_add(
+        let t614 = t131;
+        let t615 = mul_add(s_lift_screw, -t587, c_lift_screw * t592);
+        let t616 = mul_add(2.0 * t581, -t82, mul_add(t95, -t583, w_lift_screw_z * t599))
+            + mul_add(p.lift_shoulder_origin_z, -t601, t615);
+        let t617 = mul_add(
             lift_shoulder_dot,
-            t639,
-            mul_add(c_lift_shoulder, t625, s_lift_shoulder * t636),
+            t604,
+            mul_add(c_lift_shoulder, t590, s_lift_shoulder * t601),
         );
-        let t653 = mul_add(
+        let t618 = mul_add(
             -lift_shoulder_dot,
-            t632,
-            mul_add(s_lift_shoulder, -t625, c_lift_shoulder * t636),
+            t597,
+            mul_add(s_lift_shoulder, -t590, c_lift_shoulder * t601),
         );
-        let t654 = mul_add(
+        let t619 = mul_add(
             2.0,
-            mul_add(0.004 * lift_wrist_dot, t639, -0.002999999999999999 * lift_wrist_dot * t632),
-            mul_add(-0.004, mul_add(t612, t113, t632 * t112), mul_add(t612, t131, t639 * t130))
-                + (t651 + mul_add(0.004 * lift_wrist, t653, t129 * t652)),
+            mul_add(0.004 * lift_wrist_dot, t604, -0.002999999999999999 * lift_wrist_dot * t597),
+            mul_add(-0.004, mul_add(t577, t113, t597 * t112), mul_add(t577, t131, t604 * t130))
+                + (t616 + mul_add(0.004 * lift_wrist, t618, t129 * t617)),
         );
-        let t655 = s_lift_wrist * t654;
-        let t656 = mul_add(
+        let t620 = s_lift_wrist * t619;
+        let t621 = mul_add(
             -0.5999999999999999,
-            t641,
-            mul_add(t128, t652, mul_add(t126, t653, -0.5999999999999999 * t630)),
+            t606,
+            mul_add(t128, t617, mul_add(t126, t618, -0.5999999999999999 * t595)),
         );
-        let t657 = mul_add(2.0 * t644, -t152, mul_add(w_lift_wrist_y, t643, t175 * t640))
+        let t622 = mul_add(2.0 * t609, -t152, mul_add(w_lift_wrist_y, t608, t175 * t605))
             + mul_add(
                 p.lift_wrist_com_y,
-                -t656,
-                mul_add(0.8, t655, mul_add(t126, t648, t125 * t646)),
+                -t621,
+                mul_add(0.8, t620, mul_add(t126, t613, t125 * t611)),
             );
-        let t658 = mul_add(0.8, t641, mul_add(t126, t652, mul_add(t125, t653, 0.8 * t630)));
-        let t659 = mul_add(0.8 * lift_wrist_dot, -t642, 0.5999999999999999 * lift_wrist_dot * t644)
+        let t623 = mul_add(0.8, t606, mul_add(t126, t617, mul_add(t125, t618, 0.8 * t595)));
+        let t624 = mul_add(0.8 * lift_wrist_dot, -t607, 0.5999999999999999 * lift_wrist_dot * t609)
             + mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t652,
-                mul_add(0.8 * s_lift_wrist, -t653, c_lift_wrist * t629),
+                t617,
+                mul_add(0.8 * s_lift_wrist, -t618, c_lift_wrist * t594),
             );
-        let t660 = (mul_add(t644, t153, t642 * t152) + mul_add(t644, t156, t640 * t155))
-            + (mul_add(t128, t648, mul_add(t126, t646, -0.5999999999999999 * t655))
-                    + mul_add(p.lift_wrist_com_x, -t659, p.lift_wrist_com_y * t658));
-        let t661 = mul_add(2.0 * t644, -t155, -mul_add(w_lift_wrist_x, t643, t175 * t642))
+        let t625 = (mul_add(t609, t153, t607 * t152) + mul_add(t609, t156, t605 * t155))
+            + (mul_add(t128, t613, mul_add(t126, t611, -0.5999999999999999 * t620))
+                    + mul_add(p.lift_wrist_com_x, -t624, p.lift_wrist_com_y * t623));
+        let t626 = mul_add(2.0 * t609, -t155, -mul_add(w_lift_wrist_x, t608, t175 * t607))
             + mul_add(
                 p.lift_wrist_com_x,
-                t656,
+                t621,
                 mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    t648,
-                    mul_add(0.8 * s_lift_wrist, -t646, c_lift_wrist * t654),
+                    t613,
+                    mul_add(0.8 * s_lift_wrist, -t611, c_lift_wrist * t619),
                 ),
             );
-        let t662 = t661 * t145;
-        let t663 = mul_add(0.8, -t662, mul_add(t660, t146, t657 * t148));
-        let t664 = mul_add(
+        let t627 = t626 * t145;
+        let t628 = mul_add(0.8, -t627, mul_add(t625, t146, t622 * t148));
+        let t629 = mul_add(
             p.lift_shoulder_mass,
-            (-2.0 * mul_add(t612, t102, t632 * t101)) + t638,
-            t663,
+            (-2.0 * mul_add(t577, t102, t597 * t101)) + t603,
+            t628,
         );
-        let t665 = mul_add(t632, t100, t639 * t101) + mul_add(p.lift_shoulder_com_x, -t629, t647);
-        let t666 = mul_add(t660, t149, mul_add(t657, t146, 0.5999999999999999 * t662));
-        let t667 = mul_add(p.lift_shoulder_mass, t665, t666);
-        let t668 = mul_add(s_lift_shoulder, t667, c_lift_shoulder * t664);
-        let t669 = mul_add(p.lift_screw_mass, t631, t668);
-        let t670 = mul_add(p.lift_screw_com_y, t618, p.lift_screw_com_z * t612);
-        let t671 = (mul_add(t168, -t618, w_lift_screw_z * t670)
-                - mul_add(w_lift_screw_x, t617, t172 * t616))
-            + (t650 + mul_add(p.lift_screw_com_z, -t636, p.lift_screw_com_x * t625));
-        let t672 = mul_add(t612, t100, t639 * t102) + mul_add(p.lift_shoulder_com_x, t652, t651);
-        let t673 = mul_add(
-            0.5999999999999999 * t660,
+        let t630 = mul_add(t597, t100, t604 * t101) + mul_add(p.lift_shoulder_com_x, -t594, t612);
+        let t631 = mul_add(t625, t149, mul_add(t622, t146, 0.5999999999999999 * t627));
+        let t632 = mul_add(p.lift_shoulder_mass, t630, t631);
+        let t633 = mul_add(s_lift_shoulder, t632, c_lift_shoulder * t629);
+        let t634 = mul_add(p.lift_screw_mass, t596, t633);
+        let t635 = mul_add(p.lift_screw_com_y, t583, p.lift_screw_com_z * t577);
+        let t636 = (mul_add(t168, -t583, w_lift_screw_z * t635)
+                - mul_add(w_lift_screw_x, t582, t172 * t581))
+            + (t615 + mul_add(p.lift_screw_com_z, -t601, p.lift_screw_com_x * t590));
+        let t637 = mul_add(t577, t100, t604 * t102) + mul_add(p.lift_shoulder_com_x, t617, t616);
+        let t638 = mul_add(
+            0.5999999999999999 * t625,
             -t145,
-            mul_add(0.8 * t657, t145, t661 * t147),
+            mul_add(0.8 * t622, t145, t626 * t147),
         );
-        let t674 = mul_add(p.lift_shoulder_mass, t672, t673);
-        let t675 = mul_add(p.lift_screw_mass, t671, t674);
-        let t676 = mul_add(s_lift_screw, -t675, c_lift_screw * t669);
-        let t677 = mul_add(-p.platform_mass, t609, t676);
-        let t678 = (mul_add(w_lift_screw_x, t619, t171 * t616)
-                - mul_add(w_lift_screw_y, t670, t168 * t612))
-            + (t635 + mul_add(p.lift_screw_com_x, -t629, p.lift_screw_com_y * t636));
-        let t679 = mul_add(s_lift_shoulder, -t664, c_lift_shoulder * t667);
-        let t680 = mul_add(p.lift_screw_mass, t678, t679);
-        let t681 = mul_add(p.platform_mass, t608, t680);
-        let t682 = mul_add(s_pitch, t681, c_pitch * t677);
-        let t683 = mul_add(c_lift_screw, t675, s_lift_screw * t669);
-        let t684 = mul_add(p.platform_mass, t417, t683);
-        let t685 = mul_add(s_pitch, -t677, c_pitch * t681);
-        let t686 = mul_add(c_roll, t684, -t540) - mul_add(s_roll, t685, t541);
-        dtau_dq[0][4] = mul_add(s_yaw, -t686, c_yaw * t682);
-        dtau_dq[1][4] = mul_add(c_yaw, t686, s_yaw * t682);
-        let t687 = mul_add(
+        let t639 = mul_add(p.lift_shoulder_mass, t637, t638);
+        let t640 = mul_add(p.lift_screw_mass, t636, t639);
+        let t641 = mul_add(s_lift_screw, -t640, c_lift_screw * t634);
+        let t642 = mul_add(-p.platform_mass, t574, t641);
+        let t643 = (mul_add(w_lift_screw_x, t584, t171 * t581)
+                - mul_add(w_lift_screw_y, t635, t168 * t577))
+            + (t600 + mul_add(p.lift_screw_com_x, -t594, p.lift_screw_com_y * t601));
+        let t644 = mul_add(s_lift_shoulder, -t629, c_lift_shoulder * t632);
+        let t645 = mul_add(p.lift_screw_mass, t643, t644);
+        let t646 = mul_add(p.platform_mass, t573, t645);
+        let t647 = mul_add(s_pitch, t646, c_pitch * t642);
+        let t648 = mul_add(c_lift_screw, t640, s_lift_screw * t634);
+        let t649 = mul_add(p.platform_mass, t382, t648);
+        let t650 = mul_add(s_pitch, -t642, c_pitch * t646);
+        let t651 = mul_add(c_roll, t649, -t505) - mul_add(s_roll, t650, t506);
+        dtau_dq[0][4] = mul_add(s_yaw, -t651, c_yaw * t647);
+        dtau_dq[1][4] = mul_add(c_yaw, t651, s_yaw * t647);
+        let t652 = mul_add(
             -p.rear_right_point_y,
             t2,
             mul_add(s_roll * p.rear_right_point_z, t11, -c_roll * p.rear_right_point_z * t6),
         )
             - mul_add(c_roll * p.rear_right_point_x, -t10, -s_roll * p.rear_right_point_x * t7);
-        let t688 = mul_add(
+        let t653 = mul_add(
             -p.rear_left_point_y,
             t2,
             mul_add(s_roll * p.rear_left_point_z, t11, -c_roll * p.rear_left_point_z * t6),
         )
             - mul_add(c_roll * p.rear_left_point_x, -t10, -s_roll * p.rear_left_point_x * t7);
-        let t689 = mul_add(
+        let t654 = mul_add(
             -p.front_right_point_y,
             t2,
             mul_add(s_roll * p.front_right_point_z, t11, -c_roll * p.front_right_point_z * t6),
         )
             - mul_add(c_roll * p.front_right_point_x, -t10, -s_roll * p.front_right_point_x * t7);
-        let t690 = mul_add(
+        let t655 = mul_add(
             -p.front_left_point_y,
             t2,
             mul_add(s_roll * p.front_left_point_z, t11, -c_roll * p.front_left_point_z * t6),
         )
             - mul_add(c_roll * p.front_left_point_x, -t10, -s_roll * p.front_left_point_x * t7);
-        let t691 = t363 - t369 + t44;
-        let t692 = t371 - t377 + t37;
-        let t693 = t379 - t385 + t30;
-        let t694 = t387 - t393 + t23;
+        let t656 = t328 - t334 + t44;
+        let t657 = t336 - t342 + t37;
+        let t658 = t344 - t350 + t30;
+        let t659 = t352 - t358 + t23;
         dtau_dq[2][4] = mul_add(
             p.front_left_damping,
-            t690,
+            t655,
             mul_add(
                 p.front_right_damping,
-                t689,
-                mul_add(p.rear_left_damping, t688, p.rear_right_damping * t687),
+                t654,
+                mul_add(p.rear_left_damping, t653, p.rear_right_damping * t652),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t694,
+                t659,
                 mul_add(
                     p.front_right_stiffness,
-                    t693,
-                    mul_add(p.rear_left_stiffness, t692, p.rear_right_stiffness * t691),
+                    t658,
+                    mul_add(p.rear_left_stiffness, t657, p.rear_right_stiffness * t656),
                 ),
             )
-            + (mul_add(s_roll, t684, t537) + mul_add(c_roll, t685, -t538));
-        let t695 = mul_add(
-            t660,
+            + (mul_add(s_roll, t649, t502) + mul_add(c_roll, t650, -t503));
+        let t660 = mul_add(
+            t625,
             t154,
             mul_add(
                 p.lift_wrist_inertia_xx,
-                t658,
-                mul_add(t644, t164, t640 * t163) - mul_add(t644, t160, t640 * t162),
+                t623,
+                mul_add(t609, t164, t605 * t163) - mul_add(t609, t160, t605 * t162),
             ),
         );
-        let t696 = mul_add(t657, -t154, t661 * t151)
+        let t661 = mul_add(t622, -t154, t626 * t151)
             + mul_add(
                 p.lift_wrist_inertia_zz,
-                t656,
-                mul_add(t642, t160, t640 * t161) - mul_add(t642, t158, t640 * t157),
+                t621,
+                mul_add(t607, t160, t605 * t161) - mul_add(t607, t158, t605 * t157),
             );
         dtau_dq[8][4] = mul_add(
             0.005,
-            -mul_add(0.8 * p.lift_wrist_mass, t660, 0.5999999999999999 * p.lift_wrist_mass * t657),
-            mul_add(0.8, t696, 0.5999999999999999 * t695),
+            -mul_add(0.8 * p.lift_wrist_mass, t625, 0.5999999999999999 * p.lift_wrist_mass * t622),
+            mul_add(0.8, t661, 0.5999999999999999 * t660),
         );
-        let t697 = mul_add(
-            -t660,
+        let t662 = mul_add(
+            -t625,
             t151,
             mul_add(
                 p.lift_wrist_inertia_yy,
-                t659,
-                mul_add(t644, t157, t642 * t159) - mul_add(t644, t165, t642 * t163),
+                t624,
+                mul_add(t609, t157, t607 * t159) - mul_add(t609, t165, t607 * t163),
             ),
         );
-        let t698 = s_lift_wrist * t697;
-        let t699 = mul_add(
+        let t663 = s_lift_wrist * t662;
+        let t664 = mul_add(
             p.lift_shoulder_inertia_xx,
-            t653,
-            mul_add(t612, t109, t632 * t111) - mul_add(t612, t108, t632 * t106),
+            t618,
+            mul_add(t577, t109, t597 * t111) - mul_add(t577, t108, t597 * t106),
         )
             + mul_add(
                 0.004 * lift_wrist,
-                t673,
-                mul_add(0.8, -t698, mul_add(t126, t696, t125 * t695)),
+                t638,
+                mul_add(0.8, -t663, mul_add(t126, t661, t125 * t660)),
             );
-        let t700 = mul_add(
-            t672,
+        let t665 = mul_add(
+            t637,
             t99,
             mul_add(
                 p.lift_shoulder_inertia_zz,
-                t652,
-                mul_add(t612, t107, t639 * t106) - mul_add(t612, t103, t639 * t105),
+                t617,
+                mul_add(t577, t107, t604 * t106) - mul_add(t577, t103, t604 * t105),
             ),
         )
             + mul_add(
                 t129,
-                t673,
-                mul_add(t128, t696, mul_add(t126, t695, 0.5999999999999999 * t698)),
+                t638,
+                mul_add(t128, t661, mul_add(t126, t660, 0.5999999999999999 * t663)),
             );
-        let t701 = (mul_add(t671, -t69, t678 * t68)
+        let t666 = (mul_add(t636, -t69, t643 * t68)
                 + mul_add(
                     p.lift_screw_inertia_xx,
-                    t636,
-                    mul_add(t618, -t81, t612 * t79) - mul_add(t618, -t76, t612 * t78),
+                    t601,
+                    mul_add(t583, -t81, t577 * t79) - mul_add(t583, -t76, t577 * t78),
                 ))
-            + (mul_add(s_lift_shoulder, t700, c_lift_shoulder * t699)
-                    + mul_add(p.lift_shoulder_origin_z, -t674, p.lift_shoulder_origin_y * t679));
-        let t702 = mul_add(
-            -t665,
+            + (mul_add(s_lift_shoulder, t665, c_lift_shoulder * t664)
+                    + mul_add(p.lift_shoulder_origin_z, -t639, p.lift_shoulder_origin_y * t644));
+        let t667 = mul_add(
+            -t630,
             t99,
             mul_add(
                 p.lift_shoulder_inertia_yy,
-                t629,
-                mul_add(t632, t103, t639 * t104) - mul_add(t632, t110, t639 * t109),
+                t594,
+                mul_add(t597, t103, t604 * t104) - mul_add(t597, t110, t604 * t109),
             ),
         )
             + (mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    -t696,
-                    mul_add(0.8 * s_lift_wrist, t695, c_lift_wrist * t697),
+                    -t661,
+                    mul_add(0.8 * s_lift_wrist, t660, c_lift_wrist * t662),
                 )
-                    + mul_add(0.004 * lift_wrist, -t663, -t129 * t666));
-        dtau_dq[7][4] = t702;
-        let t703 = (mul_add(t678, -t67, t631 * t69)
+                    + mul_add(0.004 * lift_wrist, -t628, -t129 * t631));
+        dtau_dq[7][4] = t667;
+        let t668 = (mul_add(t643, -t67, t596 * t69)
                 + mul_add(
                     p.lift_screw_inertia_yy,
-                    t629,
-                    mul_add(t618, -t73, t616 * t75) - mul_add(t618, -t80, t616 * t79),
+                    t594,
+                    mul_add(t583, -t73, t581 * t75) - mul_add(t583, -t80, t581 * t79),
                 ))
-            + mul_add(p.lift_shoulder_origin_z, t668, t702);
-        let t704 = mul_add(
+            + mul_add(p.lift_shoulder_origin_z, t633, t667);
+        let t669 = mul_add(
             p.platform_inertia_yy,
-            t415,
-            mul_add(t618, -t12, t611 * t13) - mul_add(t618, -t19, t611 * t18),
+            t380,
+            mul_add(t583, -t12, t576 * t13) - mul_add(t583, -t19, t576 * t18),
         )
-            + (mul_add(t57, t676, mul_add(c_lift_screw, t703, s_lift_screw * t701))
-                    + mul_add(p.lift_mount_x, -t680, p.lift_mount_z * t676));
-        let t705 = (mul_add(t631, -t68, t671 * t67)
+            + (mul_add(t57, t641, mul_add(c_lift_screw, t668, s_lift_screw * t666))
+                    + mul_add(p.lift_mount_x, -t645, p.lift_mount_z * t641));
+        let t670 = (mul_add(t596, -t68, t636 * t67)
                 + mul_add(
                     p.lift_screw_inertia_zz,
-                    t625,
-                    mul_add(t612, t77, t616 * t76) - mul_add(t612, t73, t616 * t74),
+                    t590,
+                    mul_add(t577, t77, t581 * t76) - mul_add(t577, t73, t581 * t74),
                 ))
             + mul_add(
                 p.lift_shoulder_origin_y,
-                -t668,
-                mul_add(s_lift_shoulder, -t699, c_lift_shoulder * t700),
+                -t633,
+                mul_add(s_lift_shoulder, -t664, c_lift_shoulder * t665),
             );
-        dtau_dq[6][4] = mul_add(0.02, t680, t705);
-        let t706 = mul_add(
+        dtau_dq[6][4] = mul_add(0.02, t645, t670);
+        let t671 = mul_add(
             p.platform_inertia_zz,
-            t625,
-            mul_add(t0, t16, t611 * t15) - mul_add(t0, t12, t611 * t14),
+            t590,
+            mul_add(t0, t16, t576 * t15) - mul_add(t0, t12, t576 * t14),
         )
-            + mul_add(p.lift_mount_x, t683, t705);
-        let t707 = mul_add(
+            + mul_add(p.lift_mount_x, t648, t670);
+        let t672 = mul_add(
             p.platform_inertia_xx,
-            t626,
-            mul_add(t618, -t20, t0 * t18) - mul_add(t618, -t15, t0 * t17),
+            t591,
+            mul_add(t583, -t20, t0 * t18) - mul_add(t583, -t15, t0 * t17),
         )
             + mul_add(
                 p.lift_mount_z,
-                -t683,
-                mul_add(t57, -t683, mul_add(s_lift_screw, -t703, c_lift_screw * t701)),
+                -t648,
+                mul_add(t57, -t648, mul_add(s_lift_screw, -t668, c_lift_screw * t666)),
             );
-        dtau_dq[3][4] = mul_add(s_roll, t704, c_roll * t524)
-            + mul_add(c_roll, mul_add(s_pitch, -t707, c_pitch * t706), -s_roll * t536);
-        let t708 = t47 * t187;
-        let t709 = t40 * t184;
-        let t710 = t33 * t181;
-        let t711 = t26 * t178;
-        let t712 = t48 * t187;
-        let t713 = p.rear_right_damping * t44;
-        let t714 = t41 * t184;
-        let t715 = p.rear_left_damping * t37;
-        let t716 = t34 * t181;
-        let t717 = p.front_right_damping * t30;
-        let t718 = t27 * t178;
-        let t719 = p.front_left_damping * t23;
-        dtau_dq[4][4] = (mul_add(t687, -t370, t708) + mul_add(t688, -t378, t709)
-                + mul_add(t689, -t386, t710) + mul_add(t690, -t394, t711)
-                - mul_add(t687, -t364, t712)
-                - mul_add(t687, -t713, -s_roll * p.rear_right_point_y * t187)
-                - mul_add(t688, -t372, t714)
-                - mul_add(t688, -t715, -s_roll * p.rear_left_point_y * t184)
-                - mul_add(t689, -t380, t716)
-                - mul_add(t689, -t717, -s_roll * p.front_right_point_y * t181)
-                - mul_add(t690, -t388, t718)
-                - mul_add(t690, -t719, -s_roll * p.front_left_point_y * t178))
+        dtau_dq[3][4] = mul_add(s_roll, t669, c_roll * t489)
+            + mul_add(c_roll, mul_add(s_pitch, -t672, c_pitch * t671), -s_roll * t501);
+        let t673 = t47 * t187;
+        let t674 = t40 * t184;
+        let t675 = t33 * t181;
+        let t676 = t26 * t178;
+        let t677 = t48 * t187;
+        let t678 = p.rear_right_damping * t44;
+        let t679 = t41 * t184;
+        let t680 = p.rear_left_damping * t37;
+        let t681 = t34 * t181;
+        let t682 = p.front_right_damping * t30;
+        let t683 = t27 * t178;
+        let t684 = p.front_left_damping * t23;
+        dtau_dq[4][4] = (mul_add(t652, -t335, t673) + mul_add(t653, -t343, t674)
+                + mul_add(t654, -t351, t675) + mul_add(t655, -t359, t676)
+                - mul_add(t652, -t329, t677)
+                - mul_add(t652, -t678, -s_roll * p.rear_right_point_y * t187)
+                - mul_add(t653, -t337, t679)
+                - mul_add(t653, -t680, -s_roll * p.rear_left_point_y * t184)
+                - mul_add(t654, -t345, t681)
+                - mul_add(t654, -t682, -s_roll * p.front_right_point_y * t181)
+                - mul_add(t655, -t353, t683)
+                - mul_add(t655, -t684, -s_roll * p.front_left_point_y * t178))
             + (mul_add(
                     s_roll,
-                    -t409,
+                    -t374,
                     c_roll * mul_add(
-                        t694,
+                        t659,
                         t176,
-                        mul_add(t693, t179, mul_add(t692, t182, t691 * t185)),
+                        mul_add(t658, t179, mul_add(t657, t182, t656 * t185)),
                     ),
                 )
                     - mul_add(
                         s_roll,
                         mul_add(
-                            t549,
-                            -t694,
-                            mul_add(t548, -t693, mul_add(t547, -t692, -t546 * t691)),
+                            t514,
+                            -t659,
+                            mul_add(t513, -t658, mul_add(t512, -t657, -t511 * t656)),
                         )
                             + mul_add(
-                                t553,
-                                t694,
-                                mul_add(t552, t693, mul_add(t551, t692, t550 * t691)),
+                                t518,
+                                t659,
+                                mul_add(t517, t658, mul_add(t516, t657, t515 * t656)),
                             ),
-                        c_roll * t410,
+                        c_roll * t375,
                     ))
-            + mul_add(s_pitch, t706, c_pitch * t707);
-        dtau_dqd[4][2] = -t370 - t378 - t386 - t394 + t364 + t713 + t372 + t715 + t380 + t717 + t388
-            + t719;
-        let t720 = p.rear_right_point_x * t5 * t187;
-        let t721 = p.rear_right_point_z * t9 * t187;
-        let t722 = p.rear_left_point_x * t5 * t184;
-        let t723 = p.rear_left_point_z * t9 * t184;
-        let t724 = p.front_right_point_x * t5 * t181;
-        let t725 = p.front_right_point_z * t9 * t181;
-        let t726 = p.front_left_point_x * t5 * t178;
-        let t727 = p.front_left_point_z * t9 * t178;
-        let t728 = p.rear_right_point_x * t186;
-        let t729 = p.rear_left_point_x * t183;
-        let t730 = p.front_right_point_x * t180;
-        let t731 = p.front_left_point_x * t177;
-        let t732 = p.rear_right_point_z * t186;
-        let t733 = p.rear_left_point_z * t183;
-        let t734 = p.front_right_point_z * t180;
-        let t735 = p.front_left_point_z * t177;
-        dtau_dq[5][4] = t704
-            + (mul_add(-t687, t366, -t720) + mul_add(-t687, t368, -t721)
-                    + mul_add(-t688, t374, -t722) + mul_add(-t688, t376, -t723)
-                    + mul_add(-t689, t382, -t724) + mul_add(-t689, t384, -t725)
-                    + mul_add(-t690, t390, -t726) + mul_add(-t690, t392, -t727))
+            + mul_add(s_pitch, t671, c_pitch * t672);
+        dtau_dqd[4][2] = -t335 - t343 - t351 - t359 + t329 + t678 + t337 + t680 + t345 + t682 + t353
+            + t684;
+        let t685 = p.rear_right_point_x * t5 * t187;
+        let t686 = p.rear_right_point_z * t9 * t187;
+        let t687 = p.rear_left_point_x * t5 * t184;
+        let t688 = p.rear_left_point_z * t9 * t184;
+        let t689 = p.front_right_point_x * t5 * t181;
+        let t690 = p.front_right_point_z * t9 * t181;
+        let t691 = p.front_left_point_x * t5 * t178;
+        let t692 = p.front_left_point_z * t9 * t178;
+        let t693 = p.rear_right_point_x * t186;
+        let t694 = p.rear_left_point_x * t183;
+        let t695 = p.front_right_point_x * t180;
+        let t696 = p.front_left_point_x * t177;
+        let t697 = p.rear_right_point_z * t186;
+        let t698 = p.rear_left_point_z * t183;
+        let t699 = p.front_right_point_z * t180;
+        let t700 = p.front_left_point_z * t177;
+        dtau_dq[5][4] = t669
+            + (mul_add(-t652, t331, -t685) + mul_add(-t652, t333, -t686)
+                    + mul_add(-t653, t339, -t687) + mul_add(-t653, t341, -t688)
+                    + mul_add(-t654, t347, -t689) + mul_add(-t654, t349, -t690)
+                    + mul_add(-t655, t355, -t691) + mul_add(-t655, t357, -t692))
             + mul_add(
                 s_pitch,
-                -(-mul_add(t558, -t691, -s_roll * t732) - mul_add(t559, -t692, -s_roll * t733)
-                        - mul_add(t560, -t693, -s_roll * t734)
-                        - mul_add(t561, -t694, -s_roll * t735)),
-                c_pitch * (mul_add(t554, -t691, -s_roll * t728)
-                        + mul_add(t555, -t692, -s_roll * t729)
-                        + mul_add(t556, -t693, -s_roll * t730)
-                        + mul_add(t557, -t694, -s_roll * t731)),
+                -(-mul_add(t523, -t656, -s_roll * t697) - mul_add(t524, -t657, -s_roll * t698)
+                        - mul_add(t525, -t658, -s_roll * t699)
+                        - mul_add(t526, -t659, -s_roll * t700)),
+                c_pitch * (mul_add(t519, -t656, -s_roll * t693)
+                        + mul_add(t520, -t657, -s_roll * t694)
+                        + mul_add(t521, -t658, -s_roll * t695)
+                        + mul_add(t522, -t659, -s_roll * t696)),
             );
-        let t736 = -t423;
-        let t737 = -w_platform_z;
-        let t738 = s_lift_screw * t737;
-        let t739 = c_lift_screw * t737;
-        let t740 = mul_add(p.lift_screw_com_x, t738, p.lift_screw_com_y * t739);
-        let t741 = w_platform_x * p.lift_screw_com_x;
-        let t742 = mul_add(p.lift_screw_com_z, -t739, t741);
-        let t743 = mul_add(p.lift_mount_z, -t737, t623);
-        let t744 = mul_add(t737, t59, t397) + (t736 - mul_add(w_platform_z, t743, t396));
-        let t745 = mul_add(pitch_dot, t737, t418);
-        let t746 = -t395 - t419;
-        let t747 = mul_add(
+        let t701 = -t388;
+        let t702 = -w_platform_z;
+        let t703 = s_lift_screw * t702;
+        let t704 = c_lift_screw * t702;
+        let t705 = mul_add(p.lift_screw_com_x, t703, p.lift_screw_com_y * t704);
+        let t706 = w_platform_x * p.lift_screw_com_x;
+        let t707 = mul_add(p.lift_screw_com_z, -t704, t706);
+        let t708 = mul_add(p.lift_mount_z, -t702, t588);
+        let t709 = mul_add(t702, t59, t362) + (t701 - mul_add(w_platform_z, t708, t361));
+        let t710 = mul_add(pitch_dot, t702, t383);
+        let t711 = -t360 - t384;
+        let t712 = mul_add(
             -0.04 * lift_screw_dot,
-            t737,
+            t702,
             mul_add(
                 w_platform_y,
                 t58,
                 mul_add(
                     t57,
-                    -t746,
-                    mul_add(t737, t49, w_platform_x * t51)
-                        + mul_add(p.lift_mount_z, -t746, p.lift_mount_x * t745),
+                    -t711,
+                    mul_add(t702, t49, w_platform_x * t51)
+                        + mul_add(p.lift_mount_z, -t711, p.lift_mount_x * t710),
                 ),
             ),
         );
-        let t748 = mul_add(s_lift_screw, t747, c_lift_screw * t744);
-        let t749 = mul_add(s_lift_screw, -t746, -lift_screw_dot * t739);
-        let t750 = s_lift_wrist * t749;
-        let t751 = (mul_add(t172, -t738, w_lift_screw_y * t740)
-                - mul_add(w_lift_screw_z, t742, w_platform_x * t171))
-            + (t748 + mul_add(p.lift_screw_com_y, -t745, p.lift_screw_com_z * t749));
-        let t752 = w_platform_x * c_lift_shoulder;
-        let t753 = mul_add(s_lift_shoulder, t739, t752);
-        let t754 = (mul_add(t738, -t82, t739 * t83) + mul_add(w_platform_x, t84, t739 * t85))
-            + (t748 + mul_add(p.lift_shoulder_origin_y, -t745, p.lift_shoulder_origin_z * t749));
-        let t755 = w_platform_x * p.lift_shoulder_origin_y;
-        let t756 = mul_add(-p.lift_shoulder_origin_z, t738, -t755);
-        let t757 = mul_add(-2.0 * t737, t58, t422 + mul_add(w_platform_x, t743, t54 * t737));
-        let t758 = mul_add(c_lift_screw, t746, -lift_screw_dot * t738);
-        let t759 = mul_add(2.0 * t739, -t84, -mul_add(t95, -t738, w_lift_screw_y * t756))
-            + mul_add(p.lift_shoulder_origin_y, t758, t757);
-        let t760 = mul_add(s_lift_shoulder, -t759, c_lift_shoulder * t754);
-        let t761 = w_platform_x * s_lift_shoulder;
-        let t762 = mul_add(c_lift_shoulder, t739, -t761);
-        let t763 = mul_add(
+        let t713 = mul_add(s_lift_screw, t712, c_lift_screw * t709);
+        let t714 = mul_add(s_lift_screw, -t711, -lift_screw_dot * t704);
+        let t715 = s_lift_wrist * t714;
+        let t716 = (mul_add(t172, -t703, w_lift_screw_y * t705)
+                - mul_add(w_lift_screw_z, t707, w_platform_x * t171))
+            + (t713 + mul_add(p.lift_screw_com_y, -t710, p.lift_screw_com_z * t714));
+        let t717 = w_platform_x * c_lift_shoulder;
+        let t718 = mul_add(s_lift_shoulder, t704, t717);
+        let t719 = (mul_add(t703, -t82, t704 * t83) + mul_add(w_platform_x, t84, t704 * t85))
+            + (t713 + mul_add(p.lift_shoulder_origin_y, -t710, p.lift_shoulder_origin_z * t714));
+        let t720 = w_platform_x * p.lift_shoulder_origin_y;
+        let t721 = mul_add(-p.lift_shoulder_origin_z, t703, -t720);
+        let t722 = mul_add(-2.0 * t702, t58, t387 + mul_add(w_platform_x, t708, t54 * t702));
+        let t723 = mul_add(c_lift_screw, t711, -lift_screw_dot * t703);
+        let t724 = mul_add(2.0 * t704, -t84, -mul_add(t95, -t703, w_lift_screw_y * t721))
+            + mul_add(p.lift_shoulder_origin_y, t723, t722);
+        let t725 = mul_add(s_lift_shoulder, -t724, c_lift_shoulder * t719);
+        let t726 = w_platform_x * s_lift_shoulder;
+        let t727 = mul_add(c_lift_shoulder, t704, -t726);
+        let t728 = mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t753,
-            mul_add(0.8 * s_lift_wrist, -t762, -c_lift_wrist * t738),
+            t718,
+            mul_add(0.8 * s_lift_wrist, -t727, -c_lift_wrist * t703),
         );
-        let t764 = lift_wrist_dot * t763;
-        let t765 = s_lift_wrist * t738;
-        let t766 = mul_add(0.8, -t765, mul_add(t126, t753, t125 * t762));
-        let t767 = mul_add(p.lift_wrist_com_x, -t763, p.lift_wrist_com_y * t766);
-        let t768 = mul_add(t128, t753, mul_add(t126, t762, 0.5999999999999999 * t765));
-        let t769 = lift_wrist_dot * t738;
-        let t770 = mul_add(0.004 * lift_wrist, t762, t129 * t753);
-        let t771 = mul_add(
+        let t729 = lift_wrist_dot * t728;
+        let t730 = s_lift_wrist * t703;
+        let t731 = mul_add(0.8, -t730, mul_add(t126, t718, t125 * t727));
+        let t732 = mul_add(p.lift_wrist_com_x, -t728, p.lift_wrist_com_y * t731);
+        let t733 = mul_add(t128, t718, mul_add(t126, t727, 0.5999999999999999 * t730));
+        let t734 = lift_wrist_dot * t703;
+        let t735 = mul_add(0.004 * lift_wrist, t727, t129 * t718);
+        let t736 = mul_add(
             0.008,
-            t769,
-            mul_add(2.0 * t738, t130, -mul_add(w_lift_shoulder_z, t770, t140 * t753))
-                + mul_add(0.004 * lift_wrist, -t749, t760),
+            t734,
+            mul_add(2.0 * t703, t130, -mul_add(w_lift_shoulder_z, t735, t140 * t718))
+                + mul_add(0.004 * lift_wrist, -t714, t725),
         );
-        let t772 = mul_add(c_lift_shoulder, t759, s_lift_shoulder * t754);
-        let t773 = mul_add(
+        let t737 = mul_add(c_lift_shoulder, t724, s_lift_shoulder * t719);
+        let t738 = mul_add(
             -0.005999999999999998,
-            t769,
-            mul_add(0.008 * t738, -t112, mul_add(w_lift_shoulder_x, t770, t140 * t762))
-                + mul_add(t129, -t749, t772),
+            t734,
+            mul_add(0.008 * t703, -t112, mul_add(w_lift_shoulder_x, t735, t140 * t727))
+                + mul_add(t129, -t714, t737),
         );
-        let t774 = mul_add(s_lift_screw, -t744, c_lift_screw * t747);
-        let t775 = mul_add(2.0 * t739, -t82, mul_add(w_lift_screw_z, t756, w_platform_x * t95))
-            + mul_add(p.lift_shoulder_origin_z, -t758, t774);
-        let t776 = mul_add(
+        let t739 = mul_add(s_lift_screw, -t709, c_lift_screw * t712);
+        let t740 = mul_add(2.0 * t704, -t82, mul_add(w_lift_screw_z, t721, w_platform_x * t95))
+            + mul_add(p.lift_shoulder_origin_z, -t723, t739);
+        let t741 = mul_add(
             lift_shoulder_dot,
-            t762,
-            mul_add(c_lift_shoulder, t745, s_lift_shoulder * t758),
+            t727,
+            mul_add(c_lift_shoulder, t710, s_lift_shoulder * t723),
         );
-        let t777 = mul_add(
+        let t742 = mul_add(
             -lift_shoulder_dot,
-            t753,
-            mul_add(s_lift_shoulder, -t745, c_lift_shoulder * t758),
+            t718,
+            mul_add(s_lift_shoulder, -t710, c_lift_shoulder * t723),
         );
-        let t778 = mul_add(
+        let t743 = mul_add(
             2.0,
-            mul_add(0.004 * lift_wrist_dot, t762, -0.002999999999999999 * lift_wrist_dot * t753),
-            mul_add(-0.004, mul_add(t738, -t113, t753 * t112), mul_add(t738, -t131, t762 * t130))
-                + (t775 + mul_add(0.004 * lift_wrist, t777, t129 * t776)),
+            mul_add(0.004 * lift_wrist_dot, t727, -0.002999999999999999 * lift_wrist_dot * t718),
+            mul_add(-0.004, mul_add(t703, -t113, t718 * t112), mul_add(t703, -t131, t727 * t130))
+                + (t740 + mul_add(0.004 * lift_wrist, t742, t129 * t741)),
         );
-        let t779 = s_lift_wrist * t778;
-        let t780 = mul_add(
+        let t744 = s_lift_wrist * t743;
+        let t745 = mul_add(
             -0.5999999999999999,
-            t764,
-            mul_add(t128, t776, mul_add(t126, t777, -0.5999999999999999 * t750)),
+            t729,
+            mul_add(t128, t741, mul_add(t126, t742, -0.5999999999999999 * t715)),
         );
-        let t781 = mul_add(2.0 * t768, -t152, mul_add(w_lift_wrist_y, t767, t175 * t763))
+        let t746 = mul_add(2.0 * t733, -t152, mul_add(w_lift_wrist_y, t732, t175 * t728))
             + mul_add(
                 p.lift_wrist_com_y,
-                -t780,
-                mul_add(0.8, t779, mul_add(t126, t773, t125 * t771)),
+                -t745,
+                mul_add(0.8, t744, mul_add(t126, t738, t125 * t736)),
             );
-        let t782 = mul_add(0.8, t764, mul_add(t126, t776, mul_add(t125, t777, 0.8 * t750)));
-        let t783 = mul_add(0.8 * lift_wrist_dot, -t766, 0.5999999999999999 * lift_wrist_dot * t768)
+        let t747 = mul_add(0.8, t729, mul_add(t126, t741, mul_add(t125, t742, 0.8 * t715)));
+        let t748 = mul_add(0.8 * lift_wrist_dot, -t731, 0.5999999999999999 * lift_wrist_dot * t733)
             + mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t776,
-                mul_add(0.8 * s_lift_wrist, -t777, c_lift_wrist * t749),
+                t741,
+                mul_add(0.8 * s_lift_wrist, -t742, c_lift_wrist * t714),
             );
-        let t784 = (mul_add(t768, t153, t766 * t152) + mul_add(t768, t156, t763 * t155))
-            + (mul_add(t128, t773, mul_add(t126, t771, -0.5999999999999999 * t779))
-                    + mul_add(p.lift_wrist_com_x, -t783, p.lift_wrist_com_y * t782));
-        let t785 = mul_add(2.0 * t768, -t155, -mul_add(w_lift_wrist_x, t767, t175 * t766))
+        let t749 = (mul_add(t733, t153, t731 * t152) + mul_add(t733, t156, t728 * t155))
+            + (mul_add(t128, t738, mul_add(t126, t736, -0.5999999999999999 * t744))
+                    + mul_add(p.lift_wrist_com_x, -t748, p.lift_wrist_com_y * t747));
+        let t750 = mul_add(2.0 * t733, -t155, -mul_add(w_lift_wrist_x, t732, t175 * t731))
             + mul_add(
                 p.lift_wrist_com_x,
-                t780,
+                t745,
                 mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    t773,
-                    mul_add(0.8 * s_lift_wrist, -t771, c_lift_wrist * t778),
+                    t738,
+                    mul_add(0.8 * s_lift_wrist, -t736, c_lift_wrist * t743),
                 ),
             );
-        let t786 = t785 * t145;
-        let t787 = mul_add(0.8, -t786, mul_add(t784, t146, t781 * t148));
-        let t788 = mul_add(
+        let t751 = t750 * t145;
+        let t752 = mul_add(0.8, -t751, mul_add(t749, t146, t746 * t148));
+        let t753 = mul_add(
             p.lift_shoulder_mass,
-            (-2.0 * mul_add(t738, -t102, t753 * t101)) + t760,
-            t787,
+            (-2.0 * mul_add(t703, -t102, t718 * t101)) + t725,
+            t752,
         );
-        let t789 = mul_add(t753, t100, t762 * t101) + mul_add(p.lift_shoulder_com_x, -t749, t772);
-        let t790 = mul_add(t784, t149, mul_add(t781, t146, 0.5999999999999999 * t786));
-        let t791 = mul_add(p.lift_shoulder_mass, t789, t790);
-        let t792 = mul_add(s_lift_shoulder, t791, c_lift_shoulder * t788);
-        let t793 = mul_add(p.lift_screw_mass, t751, t792);
-        let t794 = w_platform_x * p.lift_screw_com_y;
-        let t795 = mul_add(-p.lift_screw_com_z, t738, -t794);
-        let t796 = (mul_add(w_lift_screw_z, t795, w_platform_x * t168)
-                - mul_add(w_lift_screw_x, t740, t172 * t739))
-            + (t774 + mul_add(p.lift_screw_com_z, -t758, p.lift_screw_com_x * t745));
-        let t797 = mul_add(t738, -t100, t762 * t102) + mul_add(p.lift_shoulder_com_x, t776, t775);
-        let t798 = mul_add(
-            0.5999999999999999 * t784,
+        let t754 = mul_add(t718, t100, t727 * t101) + mul_add(p.lift_shoulder_com_x, -t714, t737);
+        let t755 = mul_add(t749, t149, mul_add(t746, t146, 0.5999999999999999 * t751));
+        let t756 = mul_add(p.lift_shoulder_mass, t754, t755);
+        let t757 = mul_add(s_lift_shoulder, t756, c_lift_shoulder * t753);
+        let t758 = mul_add(p.lift_screw_mass, t716, t757);
+        let t759 = w_platform_x * p.lift_screw_com_y;
+        let t760 = mul_add(-p.lift_screw_com_z, t703, -t759);
+        let t761 = (mul_add(w_lift_screw_z, t760, w_platform_x * t168)
+                - mul_add(w_lift_screw_x, t705, t172 * t704))
+            + (t739 + mul_add(p.lift_screw_com_z, -t723, p.lift_screw_com_x * t710));
+        let t762 = mul_add(t703, -t100, t727 * t102) + mul_add(p.lift_shoulder_com_x, t741, t740);
+        let t763 = mul_add(
+            0.5999999999999999 * t749,
             -t145,
-            mul_add(0.8 * t781, t145, t785 * t147),
+            mul_add(0.8 * t746, t145, t750 * t147),
         );
-        let t799 = mul_add(p.lift_shoulder_mass, t797, t798);
-        let t800 = mul_add(p.lift_screw_mass, t796, t799);
-        let t801 = mul_add(s_lift_screw, -t800, c_lift_screw * t793);
-        let t802 = mul_add(p.platform_mass, t736, t801);
-        let t803 = (mul_add(w_lift_screw_x, t742, t171 * t739)
-                - mul_add(t168, -t738, w_lift_screw_y * t795))
-            + (t757 + mul_add(p.lift_screw_com_x, -t749, p.lift_screw_com_y * t758));
-        let t804 = mul_add(s_lift_shoulder, -t788, c_lift_shoulder * t791);
-        let t805 = mul_add(p.lift_screw_mass, t803, t804);
-        let t806 = t465 + t805;
-        let t807 = mul_add(c_pitch, t802, -t530) + mul_add(s_pitch, t806, t529);
-        let t808 = mul_add(c_lift_screw, t800, s_lift_screw * t793);
-        let t809 = mul_add(c_pitch, t806, -t527) - mul_add(s_pitch, t802, t526);
-        let t810 = mul_add(s_roll, -t809, c_roll * t808);
-        dtau_dq[0][5] = mul_add(s_yaw, -t810, c_yaw * t807);
-        dtau_dq[1][5] = mul_add(c_yaw, t810, s_yaw * t807);
-        let t811 = mul_add(c_pitch * p.rear_right_point_z, -t3, s_pitch * p.rear_right_point_z * t2)
+        let t764 = mul_add(p.lift_shoulder_mass, t762, t763);
+        let t765 = mul_add(p.lift_screw_mass, t761, t764);
+        let t766 = mul_add(s_lift_screw, -t765, c_lift_screw * t758);
+        let t767 = mul_add(p.platform_mass, t701, t766);
+        let t768 = (mul_add(w_lift_screw_x, t707, t171 * t704)
+                - mul_add(t168, -t703, w_lift_screw_y * t760))
+            + (t722 + mul_add(p.lift_screw_com_x, -t714, p.lift_screw_com_y * t723));
+        let t769 = mul_add(s_lift_shoulder, -t753, c_lift_shoulder * t756);
+        let t770 = mul_add(p.lift_screw_mass, t768, t769);
+        let t771 = t430 + t770;
+        let t772 = mul_add(c_pitch, t767, -t495) + mul_add(s_pitch, t771, t494);
+        let t773 = mul_add(c_lift_screw, t765, s_lift_screw * t758);
+        let t774 = mul_add(c_pitch, t771, -t492) - mul_add(s_pitch, t767, t491);
+        let t775 = mul_add(s_roll, -t774, c_roll * t773);
+        dtau_dq[0][5] = mul_add(s_yaw, -t775, c_yaw * t772);
+        dtau_dq[1][5] = mul_add(c_yaw, t775, s_yaw * t772);
+        let t776 = mul_add(c_pitch * p.rear_right_point_z, -t3, s_pitch * p.rear_right_point_z * t2)
             - mul_add(c_pitch * p.rear_right_point_x, -t2, -s_pitch * p.rear_right_point_x * t3);
-        let t812 = mul_add(c_pitch * p.rear_left_point_z, -t3, s_pitch * p.rear_left_point_z * t2)
+        let t777 = mul_add(c_pitch * p.rear_left_point_z, -t3, s_pitch * p.rear_left_point_z * t2)
             - mul_add(c_pitch * p.rear_left_point_x, -t2, -s_pitch * p.rear_left_point_x * t3);
-        let t813 = mul_add(
+        let t778 = mul_add(
             c_pitch * p.front_right_point_z,
             -t3,
             s_pitch * p.front_right_point_z * t2,
         )
             - mul_add(c_pitch * p.front_right_point_x, -t2, -s_pitch * p.front_right_point_x * t3);
-        let t814 = mul_add(c_pitch * p.front_left_point_z, -t3, s_pitch * p.front_left_point_z * t2)
+        let t779 = mul_add(c_pitch * p.front_left_point_z, -t3, s_pitch * p.front_left_point_z * t2)
             - mul_add(c_pitch * p.front_left_point_x, -t2, -s_pitch * p.front_left_point_x * t3);
-        let t815 = -t365 - t367;
-        let t816 = -t373 - t375;
-        let t817 = -t381 - t383;
-        let t818 = -t389 - t391;
+        let t780 = -t330 - t332;
+        let t781 = -t338 - t340;
+        let t782 = -t346 - t348;
+        let t783 = -t354 - t356;
         dtau_dq[2][5] = mul_add(
             p.front_left_damping,
-            t814,
+            t779,
             mul_add(
                 p.front_right_damping,
-                t813,
-                mul_add(p.rear_left_damping, t812, p.rear_right_damping * t811),
+                t778,
+                mul_add(p.rear_left_damping, t777, p.rear_right_damping * t776),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t818,
+                t783,
                 mul_add(
                     p.front_right_stiffness,
-                    t817,
-                    mul_add(p.rear_left_stiffness, t816, p.rear_right_stiffness * t815),
+                    t782,
+                    mul_add(p.rear_left_stiffness, t781, p.rear_right_stiffness * t780),
                 ),
             )
-            + mul_add(c_roll, t809, s_roll * t808);
-        let t819 = mul_add(
-            t784,
+            + mul_add(c_roll, t774, s_roll * t773);
+        let t784 = mul_add(
+            t749,
             t154,
             mul_add(
                 p.lift_wrist_inertia_xx,
-                t782,
-                mul_add(t768, t164, t763 * t163) - mul_add(t768, t160, t763 * t162),
+                t747,
+                mul_add(t733, t164, t728 * t163) - mul_add(t733, t160, t728 * t162),
             ),
         );
-        let t820 = mul_add(t781, -t154, t785 * t151)
+        let t785 = mul_add(t746, -t154, t750 * t151)
             + mul_add(
                 p.lift_wrist_inertia_zz,
-                t780,
-                mul_add(t766, t160, t763 * t161) - mul_add(t766, t158, t763 * t157),
+                t745,
+                mul_add(t731, t160, t728 * t161) - mul_add(t731, t158, t728 * t157),
             );
         dtau_dq[8][5] = mul_add(
             0.005,
-            -mul_add(0.8 * p.lift_wrist_mass, t784, 0.5999999999999999 * p.lift_wrist_mass * t781),
-            mul_add(0.8, t820, 0.5999999999999999 * t819),
+            -mul_add(0.8 * p.lift_wrist_mass, t749, 0.5999999999999999 * p.lift_wrist_mass * t746),
+            mul_add(0.8, t785, 0.5999999999999999 * t784),
         );
-        let t821 = mul_add(
-            -t784,
+        let t786 = mul_add(
+            -t749,
             t151,
             mul_add(
                 p.lift_wrist_inertia_yy,
-                t783,
-                mul_add(t768, t157, t766 * t159) - mul_add(t768, t165, t766 * t163),
+                t748,
+                mul_add(t733, t157, t731 * t159) - mul_add(t733, t165, t731 * t163),
             ),
         );
-        let t822 = s_lift_wrist * t821;
-        let t823 = mul_add(
+        let t787 = s_lift_wrist * t786;
+        let t788 = mul_add(
             p.lift_shoulder_inertia_xx,
-            t777,
-            mul_add(t738, -t109, t753 * t111) - mul_add(t738, -t108, t753 * t106),
+            t742,
+            mul_add(t703, -t109, t718 * t111) - mul_add(t703, -t108, t718 * t106),
         )
             + mul_add(
                 0.004 * lift_wrist,
-                t798,
-                mul_add(0.8, -t822, mul_add(t126, t820, t125 * t819)),
+                t763,
+                mul_add(0.8, -t787, mul_add(t126, t785, t125 * t784)),
             );
-        let t824 = mul_add(
-            t797,
+        let t789 = mul_add(
+            t762,
             t99,
             mul_add(
                 p.lift_shoulder_inertia_zz,
-                t776,
-                mul_add(t738, -t107, t762 * t106) - mul_add(t738, -t103, t762 * t105),
+                t741,
+                mul_add(t703, -t107, t727 * t106) - mul_add(t703, -t103, t727 * t105),
             ),
         )
             + mul_add(
                 t129,
-                t798,
-                mul_add(t128, t820, mul_add(t126, t819, 0.5999999999999999 * t822)),
+                t763,
+                mul_add(t128, t785, mul_add(t126, t784, 0.5999999999999999 * t787)),
             );
-        let t825 = (mul_add(t796, -t69, t803 * t68)
+        let t790 = (mul_add(t761, -t69, t768 * t68)
                 + mul_add(
                     p.lift_screw_inertia_xx,
-                    t758,
-                    mul_add(t738, -t79, w_platform_x * t81)
-                        - mul_add(t738, -t78, w_platform_x * t76),
+                    t723,
+                    mul_add(t703, -t79, w_platform_x * t81)
+                        - mul_add(t703, -t78, w_platform_x * t76),
                 ))
-            + (mul_add(s_lift_shoulder, t824, c_lift_shoulder * t823)
-                    + mul_add(p.lift_shoulder_origin_z, -t799, p.lift_shoulder_origin_y * t804));
-        let t826 = mul_add(
-            -t789,
+            + (mul_add(s_lift_shoulder, t789, c_lift_shoulder * t788)
+                    + mul_add(p.lift_shoulder_origin_z, -t764, p.lift_shoulder_origin_y * t769));
+        let t791 = mul_add(
+            -t754,
             t99,
             mul_add(
                 p.lift_shoulder_inertia_yy,
-                t749,
-                mul_add(t753, t103, t762 * t104) - mul_add(t753, t110, t762 * t109),
+                t714,
+                mul_add(t718, t103, t727 * t104) - mul_add(t718, t110, t727 * t109),
             ),
         )
             + (mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    -t820,
-                    mul_add(0.8 * s_lift_wrist, t819, c_lift_wrist * t821),
+                    -t785,
+                    mul_add(0.8 * s_lift_wrist, t784, c_lift_wrist * t786),
                 )
-                    + mul_add(0.004 * lift_wrist, -t787, -t129 * t790));
-        dtau_dq[7][5] = t826;
-        let t827 = (mul_add(t803, -t67, t751 * t69)
+                    + mul_add(0.004 * lift_wrist, -t752, -t129 * t755));
+        dtau_dq[7][5] = t791;
+        let t792 = (mul_add(t768, -t67, t716 * t69)
                 + mul_add(
                     p.lift_screw_inertia_yy,
-                    t749,
-                    mul_add(w_platform_x, t73, t739 * t75) - mul_add(w_platform_x, t80, t739 * t79),
+                    t714,
+                    mul_add(w_platform_x, t73, t704 * t75) - mul_add(w_platform_x, t80, t704 * t79),
                 ))
-            + mul_add(p.lift_shoulder_origin_z, t792, t826);
-        let t828 = (mul_add(t737, t13, w_platform_x * t12) - mul_add(w_platform_x, t19, t737 * t18))
-            + (mul_add(t57, t801, mul_add(c_lift_screw, t827, s_lift_screw * t825))
-                    + mul_add(p.lift_mount_x, -t805, p.lift_mount_z * t801));
-        dtau_dq[5][5] = t828
-            + (mul_add(t811, -t366, -t712) + mul_add(t811, -t368, t708)
-                    + mul_add(t812, -t374, -t714) + mul_add(t812, -t376, t709)
-                    + mul_add(t813, -t382, -t716) + mul_add(t813, -t384, t710)
-                    + mul_add(t814, -t390, -t718) + mul_add(t814, -t392, t711))
+            + mul_add(p.lift_shoulder_origin_z, t757, t791);
+        let t793 = (mul_add(t702, t13, w_platform_x * t12) - mul_add(w_platform_x, t19, t702 * t18))
+            + (mul_add(t57, t766, mul_add(c_lift_screw, t792, s_lift_screw * t790))
+                    + mul_add(p.lift_mount_x, -t770, p.lift_mount_z * t766));
+        dtau_dq[5][5] = t793
+            + (mul_add(t776, -t331, -t677) + mul_add(t776, -t333, t673)
+                    + mul_add(t777, -t339, -t679) + mul_add(t777, -t341, t674)
+                    + mul_add(t778, -t347, -t681) + mul_add(t778, -t349, t675)
+                    + mul_add(t779, -t355, -t683) + mul_add(t779, -t357, t676))
             + (mul_add(
                     s_pitch,
-                    -t407,
+                    -t372,
                     c_pitch * mul_add(
-                        t557,
-                        -t818,
-                        mul_add(t556, -t817, mul_add(t555, -t816, -t554 * t815)),
+                        t522,
+                        -t783,
+                        mul_add(t521, -t782, mul_add(t520, -t781, -t519 * t780)),
                     ),
                 )
                     - mul_add(
                         s_pitch,
-                        mul_add(t561, t818, mul_add(t560, t817, mul_add(t559, t816, t558 * t815))),
-                        c_pitch * t408,
+                        mul_add(t526, t783, mul_add(t525, t782, mul_add(t524, t781, t523 * t780))),
+                        c_pitch * t373,
                     ));
-        let t829 = (mul_add(t751, -t68, t796 * t67)
+        let t794 = (mul_add(t716, -t68, t761 * t67)
                 + mul_add(
                     p.lift_screw_inertia_zz,
-                    t745,
-                    mul_add(t738, -t77, t739 * t76) - mul_add(t738, -t73, t739 * t74),
+                    t710,
+                    mul_add(t703, -t77, t704 * t76) - mul_add(t703, -t73, t704 * t74),
                 ))
             + mul_add(
                 p.lift_shoulder_origin_y,
-                -t792,
-                mul_add(s_lift_shoulder, -t823, c_lift_shoulder * t824),
+                -t757,
+                mul_add(s_lift_shoulder, -t788, c_lift_shoulder * t789),
             );
-        dtau_dq[6][5] = mul_add(0.02, t805, t829);
-        let t830 = mul_add(p.platform_inertia_zz, t745, mul_add(t737, -t14, t737 * t15))
-            + mul_add(p.lift_mount_x, t808, t829);
-        let t831 = mul_add(p.platform_inertia_xx, t746, mul_add(w_platform_y, t19, -t402))
+        dtau_dq[6][5] = mul_add(0.02, t770, t794);
+        let t795 = mul_add(p.platform_inertia_zz, t710, mul_add(t702, -t14, t702 * t15))
+            + mul_add(p.lift_mount_x, t773, t794);
+        let t796 = mul_add(p.platform_inertia_xx, t711, mul_add(w_platform_y, t19, -t367))
             + mul_add(
                 p.lift_mount_z,
-                -t808,
-                mul_add(t57, -t808, mul_add(s_lift_screw, -t827, c_lift_screw * t825)),
+                -t773,
+                mul_add(t57, -t773, mul_add(s_lift_screw, -t792, c_lift_screw * t790)),
             );
         dtau_dq[3][5] = mul_add(
             c_roll,
-            mul_add(c_pitch, t830, -t533) - mul_add(s_pitch, t831, t532),
-            s_roll * t828,
+            mul_add(c_pitch, t795, -t498) - mul_add(s_pitch, t796, t497),
+            s_roll * t793,
         );
-        dtau_dq[4][5] = (mul_add(t811, -t370, -t721) + mul_add(t812, -t378, -t723)
-                + mul_add(t813, -t386, -t725) + mul_add(t814, -t394, -t727)
+        dtau_dq[4][5] = (mul_add(t776, -t335, -t686) + mul_add(t777, -t343, -t688)
+                + mul_add(t778, -t351, -t690) + mul_add(t779, -t359, -t692)
                 - mul_add(
-                    t715,
-                    -t812,
-                    mul_add(t713, -t811, mul_add(t811, -t364, t720)) + mul_add(t812, -t372, t722),
+                    t680,
+                    -t777,
+                    mul_add(t678, -t776, mul_add(t776, -t329, t685)) + mul_add(t777, -t337, t687),
                 )
                 - mul_add(
-                    t719,
-                    -t814,
-                    mul_add(t717, -t813, mul_add(t813, -t380, t724)) + mul_add(t814, -t388, t726),
+                    t684,
+                    -t779,
+                    mul_add(t682, -t778, mul_add(t778, -t345, t689)) + mul_add(t779, -t353, t691),
                 ))
             + mul_add(
                 s_roll,
-                -(mul_add(t546, -t815, c_pitch * t728) + mul_add(t547, -t816, c_pitch * t729)
-                        + mul_add(t548, -t817, c_pitch * t730)
-                        + mul_add(t549, -t818, c_pitch * t731)
-                        - mul_add(t550, -t815, -s_pitch * t732)
-                        - mul_add(t551, -t816, -s_pitch * t733)
-                        - mul_add(t552, -t817, -s_pitch * t734)
-                        - mul_add(t553, -t818, -s_pitch * t735)),
-                c_roll * mul_add(t818, t176, mul_add(t817, t179, mul_add(t816, t182, t815 * t185))),
+                -(mul_add(t511, -t780, c_pitch * t693) + mul_add(t512, -t781, c_pitch * t694)
+                        + mul_add(t513, -t782, c_pitch * t695)
+                        + mul_add(t514, -t783, c_pitch * t696)
+                        - mul_add(t515, -t780, -s_pitch * t697)
+                        - mul_add(t516, -t781, -s_pitch * t698)
+                        - mul_add(t517, -t782, -s_pitch * t699)
+                        - mul_add(t518, -t783, -s_pitch * t700)),
+                c_roll * mul_add(t783, t176, mul_add(t782, t179, mul_add(t781, t182, t780 * t185))),
             )
-            + (mul_add(c_pitch, t831, -t535) + mul_add(s_pitch, t830, t534));
-        let t832 = -w_lift_screw_x;
-        let t833 = lift_wrist_dot * t832;
-        let t834 = s_lift_wrist * t832;
-        let t835 = w_lift_screw_y * p.lift_screw_com_y;
-        let t836 = mul_add(p.lift_screw_com_x, -t832, t835);
-        let t837 = 0.02 * mul_add(w_platform_x, w_platform_z, t424);
-        let t838 = -0.02 * mul_add(w_platform_z, -w_platform_y, t420);
-        let t839 = mul_add(c_lift_screw, t837, -t435) + mul_add(s_lift_screw, t838, t434);
-        let t840 = -t398 - t425;
-        let t841 = s_lift_wrist * t840;
-        let t842 = mul_add(w_lift_screw_z, t70, mul_add(w_lift_screw_y, t836, t172 * t832))
-            + mul_add(p.lift_screw_com_z, t840, t839);
-        let t843 = mul_add(w_lift_screw_y, t85, mul_add(t832, t82, w_lift_screw_y * t83))
-            + mul_add(p.lift_shoulder_origin_z, t840, t839);
-        let t844 = -0.02 * mul_add(w_platform_x, w_platform_x, w_platform_y * w_platform_y);
-        let t845 = mul_add(lift_screw_dot, t832, t426);
-        let t846 = mul_add(2.0 * w_lift_screw_y, -t84, -mul_add(t832, t86, t95 * t832))
-            + mul_add(p.lift_shoulder_origin_y, t845, t844);
-        let t847 = mul_add(s_lift_shoulder, -t846, c_lift_shoulder * t843);
-        let t848 = mul_add(
+            + (mul_add(c_pitch, t796, -t500) + mul_add(s_pitch, t795, t499));
+        let t797 = -w_lift_screw_x;
+        let t798 = lift_wrist_dot * t797;
+        let t799 = s_lift_wrist * t797;
+        let t800 = w_lift_screw_y * p.lift_screw_com_y;
+        let t801 = mul_add(p.lift_screw_com_x, -t797, t800);
+        let t802 = 0.02 * mul_add(w_platform_x, w_platform_z, t389);
+        let t803 = -0.02 * mul_add(w_platform_z, -w_platform_y, t385);
+        let t804 = mul_add(c_lift_screw, t802, -t400) + mul_add(s_lift_screw, t803, t399);
+        let t805 = -t363 - t390;
+        let t806 = s_lift_wrist * t805;
+        let t807 = mul_add(w_lift_screw_z, t70, mul_add(w_lift_screw_y, t801, t172 * t797))
+            + mul_add(p.lift_screw_com_z, t805, t804);
+        let t808 = mul_add(w_lift_screw_y, t85, mul_add(t797, t82, w_lift_screw_y * t83))
+            + mul_add(p.lift_shoulder_origin_z, t805, t804);
+        let t809 = -0.02 * mul_add(w_platform_x, w_platform_x, w_platform_y * w_platform_y);
+        let t810 = mul_add(lift_screw_dot, t797, t391);
+        let t811 = mul_add(2.0 * w_lift_screw_y, -t84, -mul_add(t797, t86, t95 * t797))
+            + mul_add(p.lift_shoulder_origin_y, t810, t809);
+        let t812 = mul_add(s_lift_shoulder, -t811, c_lift_shoulder * t808);
+        let t813 = mul_add(
             0.5999999999999999 * s_lift_wrist,
             t90,
-            mul_add(0.8 * s_lift_wrist, -t88, c_lift_wrist * t832),
+            mul_add(0.8 * s_lift_wrist, -t88, c_lift_wrist * t797),
         );
-        let t849 = lift_wrist_dot * t848;
-        let t850 = mul_add(0.8, t834, mul_add(t126, t90, t125 * t88));
-        let t851 = mul_add(p.lift_wrist_com_x, -t848, p.lift_wrist_com_y * t850);
-        let t852 = mul_add(t128, t90, mul_add(t126, t88, -0.5999999999999999 * t834));
-        let t853 = mul_add(0.004 * lift_wrist, t88, t129 * t90);
-        let t854 = mul_add(
+        let t814 = lift_wrist_dot * t813;
+        let t815 = mul_add(0.8, t799, mul_add(t126, t90, t125 * t88));
+        let t816 = mul_add(p.lift_wrist_com_x, -t813, p.lift_wrist_com_y * t815);
+        let t817 = mul_add(t128, t90, mul_add(t126, t88, -0.5999999999999999 * t799));
+        let t818 = mul_add(0.004 * lift_wrist, t88, t129 * t90);
+        let t819 = mul_add(
             -0.008,
-            t833,
-            mul_add(2.0 * t832, -t130, -mul_add(w_lift_shoulder_z, t853, t140 * t90))
-                + mul_add(0.004 * lift_wrist, -t840, t847),
+            t798,
+            mul_add(2.0 * t797, -t130, -mul_add(w_lift_shoulder_z, t818, t140 * t90))
+                + mul_add(0.004 * lift_wrist, -t805, t812),
         );
-        let t855 = mul_add(c_lift_shoulder, t846, s_lift_shoulder * t843);
-        let t856 = mul_add(
+        let t820 = mul_add(c_lift_shoulder, t811, s_lift_shoulder * t808);
+        let t821 = mul_add(
             0.005999999999999998,
-            t833,
-            mul_add(0.008 * t832, t112, mul_add(w_lift_shoulder_x, t853, t140 * t88))
-                + mul_add(t129, -t840, t855),
+            t798,
+            mul_add(0.008 * t797, t112, mul_add(w_lift_shoulder_x, t818, t140 * t88))
+                + mul_add(t129, -t805, t820),
         );
-        let t857 = mul_add(c_lift_screw, t838, -t432) - mul_add(s_lift_screw, t837, t431);
-        let t858 = mul_add(t832, t85, -2.0 * t399) + mul_add(p.lift_shoulder_origin_z, -t845, t857);
-        let t859 = mul_add(s_lift_shoulder, t845, lift_shoulder_dot * t88);
-        let t860 = mul_add(c_lift_shoulder, t845, -lift_shoulder_dot * t90);
-        let t861 = mul_add(
+        let t822 = mul_add(c_lift_screw, t803, -t397) - mul_add(s_lift_screw, t802, t396);
+        let t823 = mul_add(t797, t85, -2.0 * t364) + mul_add(p.lift_shoulder_origin_z, -t810, t822);
+        let t824 = mul_add(s_lift_shoulder, t810, lift_shoulder_dot * t88);
+        let t825 = mul_add(c_lift_shoulder, t810, -lift_shoulder_dot * t90);
+        let t826 = mul_add(
             2.0,
             mul_add(0.004 * lift_wrist_dot, t88, -0.002999999999999999 * lift_wrist_dot * t90),
-            mul_add(-0.004, mul_add(t832, t113, t112 * t90), mul_add(t832, t131, t130 * t88))
-                + (t858 + mul_add(0.004 * lift_wrist, t860, t129 * t859)),
+            mul_add(-0.004, mul_add(t797, t113, t112 * t90), mul_add(t797, t131, t130 * t88))
+                + (t823 + mul_add(0.004 * lift_wrist, t825, t129 * t824)),
         );
-        let t862 = s_lift_wrist * t861;
-        let t863 = mul_add(
+        let t827 = s_lift_wrist * t826;
+        let t828 = mul_add(
             -0.5999999999999999,
-            t849,
-            mul_add(t128, t859, mul_add(t126, t860, -0.5999999999999999 * t841)),
+            t814,
+            mul_add(t128, t824, mul_add(t126, t825, -0.5999999999999999 * t806)),
         );
-        let t864 = mul_add(2.0 * t852, -t152, mul_add(w_lift_wrist_y, t851, t175 * t848))
+        let t829 = mul_add(2.0 * t817, -t152, mul_add(w_lift_wrist_y, t816, t175 * t813))
             + mul_add(
                 p.lift_wrist_com_y,
-                -t863,
-                mul_add(0.8, t862, mul_add(t126, t856, t125 * t854)),
+                -t828,
+                mul_add(0.8, t827, mul_add(t126, t821, t125 * t819)),
             );
-        let t865 = mul_add(0.8, t849, mul_add(t126, t859, mul_add(t125, t860, 0.8 * t841)));
-        let t866 = mul_add(0.8 * lift_wrist_dot, -t850, 0.5999999999999999 * lift_wrist_dot * t852)
+        let t830 = mul_add(0.8, t814, mul_add(t126, t824, mul_add(t125, t825, 0.8 * t806)));
+        let t831 = mul_add(0.8 * lift_wrist_dot, -t815, 0.5999999999999999 * lift_wrist_dot * t817)
             + mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t859,
-                mul_add(0.8 * s_lift_wrist, -t860, c_lift_wrist * t840),
+                t824,
+                mul_add(0.8 * s_lift_wrist, -t825, c_lift_wrist * t805),
             );
-        let t867 = (mul_add(t852, t153, t850 * t152) + mul_add(t852, t156, t848 * t155))
-            + (mul_add(t128, t856, mul_add(t126, t854, -0.5999999999999999 * t862))
-                    + mul_add(p.lift_wrist_com_x, -t866, p.lift_wrist_com_y * t865));
-        let t868 = mul_add(2.0 * t852, -t155, -mul_add(w_lift_wrist_x, t851, t175 * t850))
+        let t832 = (mul_add(t817, t153, t815 * t152) + mul_add(t817, t156, t813 * t155))
+            + (mul_add(t128, t821, mul_add(t126, t819, -0.5999999999999999 * t827))
+                    + mul_add(p.lift_wrist_com_x, -t831, p.lift_wrist_com_y * t830));
+        let t833 = mul_add(2.0 * t817, -t155, -mul_add(w_lift_wrist_x, t816, t175 * t815))
             + mul_add(
                 p.lift_wrist_com_x,
-                t863,
+                t828,
                 mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    t856,
-                    mul_add(0.8 * s_lift_wrist, -t854, c_lift_wrist * t861),
+                    t821,
+                    mul_add(0.8 * s_lift_wrist, -t819, c_lift_wrist * t826),
                 ),
             );
-        let t869 = t868 * t145;
-        let t870 = mul_add(0.8, -t869, mul_add(t867, t146, t864 * t148));
-        let t871 = mul_add(
+        let t834 = t833 * t145;
+        let t835 = mul_add(0.8, -t834, mul_add(t832, t146, t829 * t148));
+        let t836 = mul_add(
             p.lift_shoulder_mass,
-            (-2.0 * mul_add(t832, t102, t90 * t101)) + t847,
-            t870,
+            (-2.0 * mul_add(t797, t102, t90 * t101)) + t812,
+            t835,
         );
-        let t872 = mul_add(t100, t90, t88 * t101) + mul_add(p.lift_shoulder_com_x, -t840, t855);
-        let t873 = mul_add(t867, t149, mul_add(t864, t146, 0.5999999999999999 * t869));
-        let t874 = mul_add(p.lift_shoulder_mass, t872, t873);
-        let t875 = mul_add(s_lift_shoulder, t874, c_lift_shoulder * t871);
-        let t876 = mul_add(p.lift_screw_mass, t842, t875);
-        let t877 = mul_add(t832, t71, -mul_add(w_lift_screw_x, t836, t403))
-            + mul_add(p.lift_screw_com_z, -t845, t857);
-        let t878 = mul_add(t832, t100, t88 * t102) + mul_add(p.lift_shoulder_com_x, t859, t858);
-        let t879 = mul_add(
-            0.5999999999999999 * t867,
+        let t837 = mul_add(t100, t90, t88 * t101) + mul_add(p.lift_shoulder_com_x, -t805, t820);
+        let t838 = mul_add(t832, t149, mul_add(t829, t146, 0.5999999999999999 * t834));
+        let t839 = mul_add(p.lift_shoulder_mass, t837, t838);
+        let t840 = mul_add(s_lift_shoulder, t839, c_lift_shoulder * t836);
+        let t841 = mul_add(p.lift_screw_mass, t807, t840);
+        let t842 = mul_add(t797, t71, -mul_add(w_lift_screw_x, t801, t368))
+            + mul_add(p.lift_screw_com_z, -t810, t822);
+        let t843 = mul_add(t797, t100, t88 * t102) + mul_add(p.lift_shoulder_com_x, t824, t823);
+        let t844 = mul_add(
+            0.5999999999999999 * t832,
             -t145,
-            mul_add(0.8 * t864, t145, t868 * t147),
+            mul_add(0.8 * t829, t145, t833 * t147),
         );
-        let t880 = mul_add(p.lift_shoulder_mass, t878, t879);
-        let t881 = mul_add(p.lift_screw_mass, t877, t880);
-        let t882 = mul_add(c_lift_screw, t876, -t513) - mul_add(s_lift_screw, t881, t514);
-        let t883 = (mul_add(w_lift_screw_x, -t70, w_lift_screw_y * t171)
-                - mul_add(t832, t70, t168 * t832))
-            + (t844 + mul_add(p.lift_screw_com_x, -t840, p.lift_screw_com_y * t845));
-        let t884 = mul_add(s_lift_shoulder, -t871, c_lift_shoulder * t874);
-        let t885 = mul_add(p.lift_screw_mass, t883, t884);
-        let t886 = mul_add(s_pitch, t885, c_pitch * t882);
-        let t887 = mul_add(s_lift_screw, t876, t510) + mul_add(c_lift_screw, t881, -t511);
-        let t888 = mul_add(s_pitch, -t882, c_pitch * t885);
-        dtau_dq[2][6] = mul_add(c_roll, t888, s_roll * t887);
-        let t889 = mul_add(s_roll, -t888, c_roll * t887);
-        dtau_dq[0][6] = mul_add(s_yaw, -t889, c_yaw * t886);
-        dtau_dq[1][6] = mul_add(c_yaw, t889, s_yaw * t886);
-        let t890 = mul_add(
-            t867,
+        let t845 = mul_add(p.lift_shoulder_mass, t843, t844);
+        let t846 = mul_add(p.lift_screw_mass, t842, t845);
+        let t847 = mul_add(c_lift_screw, t841, -t478) - mul_add(s_lift_screw, t846, t479);
+        let t848 = (mul_add(w_lift_screw_x, -t70, w_lift_screw_y * t171)
+                - mul_add(t797, t70, t168 * t797))
+            + (t809 + mul_add(p.lift_screw_com_x, -t805, p.lift_screw_com_y * t810));
+        let t849 = mul_add(s_lift_shoulder, -t836, c_lift_shoulder * t839);
+        let t850 = mul_add(p.lift_screw_mass, t848, t849);
+        let t851 = mul_add(s_pitch, t850, c_pitch * t847);
+        let t852 = mul_add(s_lift_screw, t841, t475) + mul_add(c_lift_screw, t846, -t476);
+        let t853 = mul_add(s_pitch, -t847, c_pitch * t850);
+        dtau_dq[2][6] = mul_add(c_roll, t853, s_roll * t852);
+        let t854 = mul_add(s_roll, -t853, c_roll * t852);
+        dtau_dq[0][6] = mul_add(s_yaw, -t854, c_yaw * t851);
+        dtau_dq[1][6] = mul_add(c_yaw, t854, s_yaw * t851);
+        let t855 = mul_add(
+            t832,
             t154,
             mul_add(
                 p.lift_wrist_inertia_xx,
-                t865,
-                mul_add(t852, t164, t848 * t163) - mul_add(t852, t160, t848 * t162),
+                t830,
+                mul_add(t817, t164, t813 * t163) - mul_add(t817, t160, t813 * t162),
             ),
         );
-        let t891 = mul_add(t864, -t154, t868 * t151)
+        let t856 = mul_add(t829, -t154, t833 * t151)
             + mul_add(
                 p.lift_wrist_inertia_zz,
-                t863,
-                mul_add(t850, t160, t848 * t161) - mul_add(t850, t158, t848 * t157),
+                t828,
+                mul_add(t815, t160, t813 * t161) - mul_add(t815, t158, t813 * t157),
             );
         dtau_dq[8][6] = mul_add(
             0.005,
-            -mul_add(0.8 * p.lift_wrist_mass, t867, 0.5999999999999999 * p.lift_wrist_mass * t864),
-            mul_add(0.8, t891, 0.5999999999999999 * t890),
+            -mul_add(0.8 * p.lift_wrist_mass, t832, 0.5999999999999999 * p.lift_wrist_mass * t829),
+            mul_add(0.8, t856, 0.5999999999999999 * t855),
         );
-        let t892 = mul_add(
-            -t867,
+        let t857 = mul_add(
+            -t832,
             t151,
             mul_add(
                 p.lift_wrist_inertia_yy,
-                t866,
-                mul_add(t852, t157, t850 * t159) - mul_add(t852, t165, t850 * t163),
+                t831,
+                mul_add(t817, t157, t815 * t159) - mul_add(t817, t165, t815 * t163),
             ),
         );
-        let t893 = s_lift_wrist * t892;
-        let t894 = mul_add(
+        let t858 = s_lift_wrist * t857;
+        let t859 = mul_add(
             p.lift_shoulder_inertia_xx,
-            t860,
-            mul_add(t832, t109, t90 * t111) - mul_add(t832, t108, t106 * t90),
+            t825,
+            mul_add(t797, t109, t90 * t111) - mul_add(t797, t108, t106 * t90),
         )
             + mul_add(
                 0.004 * lift_wrist,
-                t879,
-                mul_add(0.8, -t893, mul_add(t126, t891, t125 * t890)),
+                t844,
+                mul_add(0.8, -t858, mul_add(t126, t856, t125 * t855)),
             );
-        let t895 = mul_add(
-            t878,
+        let t860 = mul_add(
+            t843,
             t99,
             mul_add(
                 p.lift_shoulder_inertia_zz,
-                t859,
-                mul_add(t832, t107, t106 * t88) - mul_add(t832, t103, t88 * t105),
+                t824,
+                mul_add(t797, t107, t106 * t88) - mul_add(t797, t103, t88 * t105),
             ),
         )
             + mul_add(
                 t129,
-                t879,
-                mul_add(t128, t891, mul_add(t126, t890, 0.5999999999999999 * t893)),
+                t844,
+                mul_add(t128, t856, mul_add(t126, t855, 0.5999999999999999 * t858)),
             );
-        let t896 = (mul_add(t877, -t69, t883 * t68)
-                + mul_add(p.lift_screw_inertia_xx, t845, mul_add(t832, -t78, t832 * t79)))
-            + (mul_add(s_lift_shoulder, t895, c_lift_shoulder * t894)
-                    + mul_add(p.lift_shoulder_origin_z, -t880, p.lift_shoulder_origin_y * t884));
-        let t897 = mul_add(
-            -t872,
+        let t861 = (mul_add(t842, -t69, t848 * t68)
+                + mul_add(p.lift_screw_inertia_xx, t810, mul_add(t797, -t78, t797 * t79)))
+            + (mul_add(s_lift_shoulder, t860, c_lift_shoulder * t859)
+                    + mul_add(p.lift_shoulder_origin_z, -t845, p.lift_shoulder_origin_y * t849));
+        let t862 = mul_add(
+            -t837,
             t99,
             mul_add(
                 p.lift_shoulder_inertia_yy,
-                t840,
+                t805,
                 mul_add(t103, t90, t88 * t104) - mul_add(t90, t110, t109 * t88),
             ),
         )
             + (mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    -t891,
-                    mul_add(0.8 * s_lift_wrist, t890, c_lift_wrist * t892),
+                    -t856,
+                    mul_add(0.8 * s_lift_wrist, t855, c_lift_wrist * t857),
                 )
-                    + mul_add(0.004 * lift_wrist, -t870, -t129 * t873));
-        dtau_dq[7][6] = t897;
-        let t898 = (mul_add(t883, -t67, t842 * t69)
-                + mul_add(p.lift_screw_inertia_yy, t840, mul_add(w_lift_screw_z, t74, -t404)))
-            + mul_add(p.lift_shoulder_origin_z, t875, t897);
-        let t899 = ((mul_add(s_lift_screw, t896, t516) + mul_add(c_lift_screw, t898, -t517))
-                + mul_add(t57, t882, 0.02 * t512))
-            + mul_add(p.lift_mount_x, -t885, p.lift_mount_z * t882);
-        dtau_dq[5][6] = t899;
-        let t900 = (mul_add(t842, -t68, t877 * t67)
-                + (mul_add(t832, t77, w_lift_screw_y * t76)
-                        - mul_add(t832, t73, w_lift_screw_y * t74)))
+                    + mul_add(0.004 * lift_wrist, -t835, -t129 * t838));
+        dtau_dq[7][6] = t862;
+        let t863 = (mul_add(t848, -t67, t807 * t69)
+                + mul_add(p.lift_screw_inertia_yy, t805, mul_add(w_lift_screw_z, t74, -t369)))
+            + mul_add(p.lift_shoulder_origin_z, t840, t862);
+        let t864 = ((mul_add(s_lift_screw, t861, t481) + mul_add(c_lift_screw, t863, -t482))
+                + mul_add(t57, t847, 0.02 * t477))
+            + mul_add(p.lift_mount_x, -t850, p.lift_mount_z * t847);
+        dtau_dq[5][6] = t864;
+        let t865 = (mul_add(t807, -t68, t842 * t67)
+                + (mul_add(t797, t77, w_lift_screw_y * t76)
+                        - mul_add(t797, t73, w_lift_screw_y * t74)))
             + mul_add(
                 p.lift_shoulder_origin_y,
-                -t875,
-                mul_add(s_lift_shoulder, -t894, c_lift_shoulder * t895),
+                -t840,
+                mul_add(s_lift_shoulder, -t859, c_lift_shoulder * t860),
             );
-        dtau_dq[6][6] = mul_add(0.02, t885, t900);
-        let t901 = mul_add(p.lift_mount_x, t887, t900);
-        let t902 = mul_add(
+        dtau_dq[6][6] = mul_add(0.02, t850, t865);
+        let t866 = mul_add(p.lift_mount_x, t852, t865);
+        let t867 = mul_add(
             p.lift_mount_z,
-            -t887,
-            (mul_add(c_lift_screw, t896, -t518) - mul_add(s_lift_screw, t898, t519))
-                - mul_add(t57, t887, 0.02 * t515),
+            -t852,
+            (mul_add(c_lift_screw, t861, -t483) - mul_add(s_lift_screw, t863, t484))
+                - mul_add(t57, t852, 0.02 * t480),
         );
-        dtau_dq[3][6] = mul_add(c_roll, mul_add(s_pitch, -t902, c_pitch * t901), s_roll * t899);
-        dtau_dq[4][6] = mul_add(s_pitch, t901, c_pitch * t902);
-        let t903 = -t449;
-        let t904 = -w_lift_shoulder_z;
-        let t905 = 0.5999999999999999 * t119;
-        let t906 = mul_add(0.8 * s_lift_wrist, -t904, t905);
-        let t907 = lift_wrist_dot * t906;
-        let t908 = mul_add(t125, t904, t138);
-        let t909 = mul_add(p.lift_wrist_com_x, -t906, p.lift_wrist_com_y * t908);
-        let t910 = w_lift_shoulder_x * t128;
-        let t911 = mul_add(t126, t904, t910);
-        let t912 = mul_add(0.004 * lift_wrist, t904, t649);
-        let t913 = t903 - mul_add(w_lift_shoulder_z, t912, t401);
-        let t914 = t448 + mul_add(w_lift_shoulder_x, t912, t140 * t904);
-        let t915 = mul_add(lift_shoulder_dot, t904, t442);
-        let t916 = -t400 - t443;
-        let t917 = mul_add(
+        dtau_dq[3][6] = mul_add(c_roll, mul_add(s_pitch, -t867, c_pitch * t866), s_roll * t864);
+        dtau_dq[4][6] = mul_add(s_pitch, t866, c_pitch * t867);
+        let t868 = -t414;
+        let t869 = -w_lift_shoulder_z;
+        let t870 = 0.5999999999999999 * t119;
+        let t871 = mul_add(0.8 * s_lift_wrist, -t869, t870);
+        let t872 = lift_wrist_dot * t871;
+        let t873 = mul_add(t125, t869, t138);
+        let t874 = mul_add(p.lift_wrist_com_x, -t871, p.lift_wrist_com_y * t873);
+        let t875 = w_lift_shoulder_x * t128;
+        let t876 = mul_add(t126, t869, t875);
+        let t877 = mul_add(0.004 * lift_wrist, t869, t614);
+        let t878 = t868 - mul_add(w_lift_shoulder_z, t877, t366);
+        let t879 = t413 + mul_add(w_lift_shoulder_x, t877, t140 * t869);
+        let t880 = mul_add(lift_shoulder_dot, t869, t407);
+        let t881 = -t365 - t408;
+        let t882 = mul_add(
             2.0,
-            mul_add(0.004 * lift_wrist_dot, t904, -0.002999999999999999 * t116),
-            mul_add(t904, t130, -0.004 * w_lift_shoulder_x * t112)
-                + mul_add(0.004 * lift_wrist, t916, t129 * t915),
+            mul_add(0.004 * lift_wrist_dot, t869, -0.002999999999999999 * t116),
+            mul_add(t869, t130, -0.004 * w_lift_shoulder_x * t112)
+                + mul_add(0.004 * lift_wrist, t881, t129 * t880),
         );
-        let t918 = s_lift_wrist * t917;
-        let t919 = mul_add(-0.5999999999999999, t907, mul_add(t128, t915, t126 * t916));
-        let t920 = mul_add(2.0 * t911, -t152, mul_add(w_lift_wrist_y, t909, t175 * t906))
+        let t883 = s_lift_wrist * t882;
+        let t884 = mul_add(-0.5999999999999999, t872, mul_add(t128, t880, t126 * t881));
+        let t885 = mul_add(2.0 * t876, -t152, mul_add(w_lift_wrist_y, t874, t175 * t871))
             + mul_add(
                 p.lift_wrist_com_y,
-                -t919,
-                mul_add(0.8, t918, mul_add(t126, t914, t125 * t913)),
+                -t884,
+                mul_add(0.8, t883, mul_add(t126, t879, t125 * t878)),
             );
-        let t921 = mul_add(0.8, t907, mul_add(t126, t915, t125 * t916));
-        let t922 = mul_add(0.8 * lift_wrist_dot, -t908, 0.5999999999999999 * lift_wrist_dot * t911)
-            + mul_add(0.5999999999999999 * s_lift_wrist, t915, -0.8 * s_lift_wrist * t916);
-        let t923 = (mul_add(t911, t153, t908 * t152) + mul_add(t911, t156, t906 * t155))
-            + (mul_add(t128, t914, mul_add(t126, t913, -0.5999999999999999 * t918))
-                    + mul_add(p.lift_wrist_com_x, -t922, p.lift_wrist_com_y * t921));
-        let t924 = mul_add(2.0 * t911, -t155, -mul_add(w_lift_wrist_x, t909, t175 * t908))
+        let t886 = mul_add(0.8, t872, mul_add(t126, t880, t125 * t881));
+        let t887 = mul_add(0.8 * lift_wrist_dot, -t873, 0.5999999999999999 * lift_wrist_dot * t876)
+            + mul_add(0.5999999999999999 * s_lift_wrist, t880, -0.8 * s_lift_wrist * t881);
+        let t888 = (mul_add(t876, t153, t873 * t152) + mul_add(t876, t156, t871 * t155))
+            + (mul_add(t128, t879, mul_add(t126, t878, -0.5999999999999999 * t883))
+                    + mul_add(p.lift_wrist_com_x, -t887, p.lift_wrist_com_y * t886));
+        let t889 = mul_add(2.0 * t876, -t155, -mul_add(w_lift_wrist_x, t874, t175 * t873))
             + mul_add(
                 p.lift_wrist_com_x,
-                t919,
+                t884,
                 mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    t914,
-                    mul_add(0.8 * s_lift_wrist, -t913, c_lift_wrist * t917),
+                    t879,
+                    mul_add(0.8 * s_lift_wrist, -t878, c_lift_wrist * t882),
                 ),
             );
-        let t925 = t924 * t145;
+        let t890 = t889 * t145;
+        let t891 = mul_add(0.8, -t890, mul_add(t888, t146, t885 * t148));
+        let t892 = mul_add(p.lift_shoulder_mass, mul_add(-2.0, t370, t868), t891);
+        let t893 = t413 + mul_add(w_lift_shoulder_x, t100, t869 * t101);
+        let t894 = mul_add(t888, t149, mul_add(t885, t146, 0.5999999999999999 * t890));
+        let t895 = mul_add(p.lift_shoulder_mass, t893, t894);
+        let t896 = mul_add(c_lift_shoulder, t892, -t463) + mul_add(s_lift_shoulder, t895, t462);
+        let t897 = mul_add(p.lift_shoulder_com_x, t880, t869 * t102);
+        let t898 = mul_add(
+            0.5999999999999999 * t888,
+            -t145,
+            mul_add(0.8 * t885, t145, t889 * t147),
+        );
+        let t899 = mul_add(p.lift_shoulder_mass, t897, t898);
+        let t900 = mul_add(s_lift_screw, -t899, c_lift_screw * t896);
+        let t901 = mul_add(c_lift_shoulder, t895, -t460) - mul_add(s_lift_shoulder, t892, t459);
+        let t902 = mul_add(s_pitch, t901, c_pitch * t900);
+        let t903 = mul_add(c_lift_screw, t899, s_lift_screw * t896);
+        let t904 = mul_add(s_pitch, -t900, c_pitch * t901);
+        dtau_dq[2][7] = mul_add(c_roll, t904, s_roll * t903);
+        let t905 = mul_add(s_roll, -t904, c_roll * t903);
+        dtau_dq[0][7] = mul_add(s_yaw, -t905, c_yaw * t902);
+        dtau_dq[1][7] = mul_add(c_yaw, t905, s_yaw * t902);
+        let t906 = mul_add(
+            t888,
+            t154,
+            mul_add(
+                p.lift_wrist_inertia_xx,
+                t886,
+                mul_add(t876, t164, t871 * t163) - mul_add(t876, t160, t871 * t162),
+            ),
+        );
+        let t907 = mul_add(t885, -t154, t889 * t151)
+            + mul_add(
+                p.lift_wrist_inertia_zz,
+                t884,
+                mul_add(t873, t160, t871 * t161) - mul_add(t873, t158, t871 * t157),
+            );
+        dtau_dq[8][7] = mul_add(
+            0.005,
+            -mul_add(0.8 * p.lift_wrist_mass, t888, 0.5999999999999999 * p.lift_wrist_mass * t885),
+            mul_add(0.8, t907, 0.5999999999999999 * t906),
+        );
+        let t908 = mul_add(
+            -t888,
+            t151,
+            mul_add(
+                p.lift_wrist_inertia_yy,
+                t887,
+                mul_add(t876, t157, t873 * t159) - mul_add(t876, t165, t873 * t163),
+            ),
+        );
+        let t909 = s_lift_wrist * t908;
+        let t910 = mul_add(
+            p.lift_shoulder_inertia_xx,
+            t881,
+            mul_add(w_lift_shoulder_y, t110, -t371),
+        )
+            + mul_add(
+                0.004 * lift_wrist,
+                t898,
+                mul_add(0.8, -t909, mul_add(t126, t907, t125 * t906)),
+            );
+        let t911 = mul_add(
+            t897,
+            t99,
+            mul_add(p.lift_shoulder_inertia_zz, t880, mul_add(t869, -t105, t869 * t106)),
+        )
+            + mul_add(
+                t129,
+                t898,
+                mul_add(t128, t907, mul_add(t126, t906, 0.5999999999999999 * t909)),
+            );
+        let t912 = (mul_add(c_lift_shoulder, t910, -t468) + mul_add(s_lift_shoulder, t911, t467))
+            + mul_add(p.lift_shoulder_origin_z, -t899, p.lift_shoulder_origin_y * t901);
+        let t913 = mul_add(
+            -t893,
+            t99,
+            mul_add(t869, t104, w_lift_shoulder_x * t103)
+                - mul_add(w_lift_shoulder_x, t110, t869 * t109),
+        )
+            + (mul_add(
+                    0.5999999999999999 * s_lift_wrist,
+                    -t907,
+                    mul_add(0.8 * s_lift_wrist, t906, c_lift_wrist * t908),
+                )
+                    + mul_add(0.004 * lift_wrist, -t891, -t129 * t894));
+        dtau_dq[7][7] = t913;
+        let t914 = mul_add(p.lift_shoulder_origin_z, t896, t913);
+        let t915 = mul_add(t57, t900, mul_add(c_lift_screw, t914, s_lift_screw * t912))
+            + mul_add(p.lift_mount_x, -t901, p.lift_mount_z * t900);
+        dtau_dq[5][7] = t915;
+        let t916 = mul_add(
+            p.lift_shoulder_origin_y,
+            -t896,
+            mul_add(c_lift_shoulder, t911, -t466) - mul_add(s_lift_shoulder, t910, t465),
+        );
+        dtau_dq[6][7] = mul_add(0.02, t901, t916);
+        let t917 = mul_add(p.lift_mount_x, t903, t916);
+        let t918 = mul_add(
+            p.lift_mount_z,
+            -t903,
+            mul_add(t57, -t903, mul_add(s_lift_screw, -t914, c_lift_screw * t912)),
+        );
+        dtau_dq[3][7] = mul_add(c_roll, mul_add(s_pitch, -t918, c_pitch * t917), s_roll * t915);
+        dtau_dq[4][7] = mul_add(s_pitch, t917, c_pitch * t918);
+        let t919 = mul_add(
+            0.5999999999999999 * w_lift_shoulder_z,
+            c_lift_wrist,
+            mul_add(0.8 * w_lift_shoulder_x, -c_lift_wrist, -t134),
+        );
+        let t920 = lift_wrist_dot * t919;
+        let t921 = mul_add(
+            0.4799999999999999,
+            t120,
+            mul_add(0.6400000000000001, -t119, 0.8 * t136),
+        );
+        let t922 = mul_add(p.lift_wrist_com_x, -t919, p.lift_wrist_com_y * t921);
+        let t923 = mul_add(
+            0.3599999999999999,
+            -t120,
+            mul_add(0.4799999999999999, t119, -0.5999999999999999 * t136),
+        );
+        let t924 = mul_add(0.002999999999999999, -w_lift_shoulder_z, 0.004 * w_lift_shoulder_x);
+        let t925 = s_lift_wrist * t924;
         (
             lift_wrist, pitch_dot, lift_screw_dot, lift_shoulder_dot, lift_wrist_dot, s_yaw, c_yaw,
             s_roll, c_roll, t0, t1, t2, s_pitch, c_pitch, t4, t7, t8, t11, w_platform_x,
@@ -2434,263 +2503,158 @@ pub fn inverse_dynamics_derivatives(
             c_lift_shoulder, t88, t89, t90, t91, w_lift_shoulder_x, w_lift_shoulder_z,
             w_lift_shoulder_y, t92, t93, t94, t95, t96, t97, t98, t99, t100, t101, t102, t103, t104,
             t105, t106, t107, t108, t109, t110, t111, t112, t113, t114, t115, s_lift_wrist,
-            c_lift_wrist, t118, t119, t120, t122, t125, t126, t127, t128, t129, t130, t131, t133,
-            t134, t135, t136, w_lift_wrist_y, t138, t139, w_lift_wrist_x, t140, t141, t142, t143,
-            t144, t145, t146, t147, t148, t149, t151, t152, t153, t154, t155, t156, t157, t158,
-            t159, t160, t161, t162, t163, t164, t165, t166, t167, t168, t169, t170, t171, t172,
-            t173, t174, t175, t188, t189, t190, t191, t192, t193, t194, t195, t196, t197, t198,
-            t199, t200, t202, t203, t204, t205, t206, t207, t208, t209, t210, t211, t212, t213,
-            t214, t215, t216, t217, t218, t219, t220, t221, t222, t364, t366, t368, t370, t372,
-            t374, t376, t378, t380, t382, t384, t386, t388, t390, t392, t394, t405, t406, t444,
-            t445, t446, t447, t448, t450, t452, t453, t455, t456, t459, t460, t461, t462, t471,
-            t473, t474, t475, t477, t478, t479, t480, t481, t482, t483, t484, t485, t486, t487,
-            t494, t495, t497, t498, t500, t501, t502, t503, t610, t611, t615, t618, t620, t623,
-            t649, t691, t692, t693, t694, t713, t715, t717, t719, t741, t752, t755, t761, t794,
-            t815, t816, t817, t818, t835, t903, t904, t905, t906, t908, t910, t911, t915, t916,
-            t919, t920, t921, t922, t923, t924, t925,
+            c_lift_wrist, t118, t120, t121, t122, t125, t126, t127, t128, t129, t130, t131, t133,
+            t134, t135, w_lift_wrist_y, t138, t139, w_lift_wrist_x, t140, t141, t142, t143, t144,
+            t145, t146, t147, t148, t149, t151, t152, t153, t154, t155, t156, t157, t158, t159,
+            t160, t161, t162, t163, t164, t165, t166, t167, t168, t169, t170, t171, t172, t173,
+            t174, t175, t329, t331, t333, t335, t337, t339, t341, t343, t345, t347, t349, t351,
+            t353, t355, t357, t359, t409, t410, t411, t412, t415, t417, t418, t420, t421, t424,
+            t425, t426, t427, t436, t438, t439, t440, t442, t443, t444, t445, t446, t447, t448,
+            t449, t450, t451, t452, t575, t576, t580, t583, t585, t588, t614, t656, t657, t658,
+            t659, t678, t680, t682, t684, t706, t717, t720, t726, t759, t780, t781, t782, t783,
+            t800, t870, t875, t919, t920, t921, t922, t923, t924, t925,
         )
     };
-    let t926 = mul_add(0.8, -t925, mul_add(t923, t146, t920 * t148));
-    let t927 = mul_add(p.lift_shoulder_mass, mul_add(-2.0, t405, t903), t926);
-    let t928 = t448 + mul_add(w_lift_shoulder_x, t100, t904 * t101);
-    let t929 = mul_add(t923, t149, mul_add(t920, t146, 0.5999999999999999 * t925));
-    let t930 = mul_add(p.lift_shoulder_mass, t928, t929);
-    let t931 = mul_add(c_lift_shoulder, t927, -t498) + mul_add(s_lift_shoulder, t930, t497);
-    let t932 = mul_add(p.lift_shoulder_com_x, t915, t904 * t102);
-    let t933 = mul_add(0.5999999999999999 * t923, -t145, mul_add(0.8 * t920, t145, t924 * t147));
-    let t934 = mul_add(p.lift_shoulder_mass, t932, t933);
-    let t935 = mul_add(s_lift_screw, -t934, c_lift_screw * t931);
-    let t936 = mul_add(c_lift_shoulder, t930, -t495) - mul_add(s_lift_shoulder, t927, t494);
-    let t937 = mul_add(s_pitch, t936, c_pitch * t935);
-    let t938 = mul_add(c_lift_screw, t934, s_lift_screw * t931);
-    let t939 = mul_add(s_pitch, -t935, c_pitch * t936);
-    dtau_dq[2][7] = mul_add(c_roll, t939, s_roll * t938);
-    let t940 = mul_add(s_roll, -t939, c_roll * t938);
-    dtau_dq[0][7] = mul_add(s_yaw, -t940, c_yaw * t937);
-    dtau_dq[1][7] = mul_add(c_yaw, t940, s_yaw * t937);
-    let t941 = mul_add(
-        t923,
-        t154,
-        mul_add(
-            p.lift_wrist_inertia_xx,
-            t921,
-            mul_add(t911, t164, t906 * t163) - mul_add(t911, t160, t906 * t162),
-        ),
-    );
-    let t942 = mul_add(t920, -t154, t924 * t151)
-        + mul_add(
-            p.lift_wrist_inertia_zz,
-            t919,
-            mul_add(t908, t160, t906 * t161) - mul_add(t908, t158, t906 * t157),
-        );
-    dtau_dq[8][7] = mul_add(
-        0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t923, 0.5999999999999999 * p.lift_wrist_mass * t920),
-        mul_add(0.8, t942, 0.5999999999999999 * t941),
-    );
-    let t943 = mul_add(
-        -t923,
-        t151,
-        mul_add(
-            p.lift_wrist_inertia_yy,
-            t922,
-            mul_add(t911, t157, t908 * t159) - mul_add(t911, t165, t908 * t163),
-        ),
-    );
-    let t944 = s_lift_wrist * t943;
-    let t945 = mul_add(p.lift_shoulder_inertia_xx, t916, mul_add(w_lift_shoulder_y, t110, -t406))
-        + mul_add(0.004 * lift_wrist, t933, mul_add(0.8, -t944, mul_add(t126, t942, t125 * t941)));
-    let t946 = mul_add(
-        t932,
-        t99,
-        mul_add(p.lift_shoulder_inertia_zz, t915, mul_add(t904, -t105, t904 * t106)),
-    )
-        + mul_add(t129, t933, mul_add(t128, t942, mul_add(t126, t941, 0.5999999999999999 * t944)));
-    let t947 = (mul_add(c_lift_shoulder, t945, -t503) + mul_add(s_lift_shoulder, t946, t502))
-        + mul_add(p.lift_shoulder_origin_z, -t934, p.lift_shoulder_origin_y * t936);
-    let t948 = mul_add(
-        -t928,
-        t99,
-        mul_add(t904, t104, w_lift_shoulder_x * t103)
-            - mul_add(w_lift_shoulder_x, t110, t904 * t109),
-    )
-        + (mul_add(
-                0.5999999999999999 * s_lift_wrist,
-                -t942,
-                mul_add(0.8 * s_lift_wrist, t941, c_lift_wrist * t943),
-            )
-                + mul_add(0.004 * lift_wrist, -t926, -t129 * t929));
-    dtau_dq[7][7] = t948;
-    let t949 = mul_add(p.lift_shoulder_origin_z, t931, t948);
-    let t950 = mul_add(t57, t935, mul_add(c_lift_screw, t949, s_lift_screw * t947))
-        + mul_add(p.lift_mount_x, -t936, p.lift_mount_z * t935);
-    dtau_dq[5][7] = t950;
-    let t951 = mul_add(
-        p.lift_shoulder_origin_y,
-        -t931,
-        mul_add(c_lift_shoulder, t946, -t501) - mul_add(s_lift_shoulder, t945, t500),
-    );
-    dtau_dq[6][7] = mul_add(0.02, t936, t951);
-    let t952 = mul_add(p.lift_mount_x, t938, t951);
-    let t953 = mul_add(
-        p.lift_mount_z,
-        -t938,
-        mul_add(t57, -t938, mul_add(s_lift_screw, -t949, c_lift_screw * t947)),
-    );
-    dtau_dq[3][7] = mul_add(c_roll, mul_add(s_pitch, -t953, c_pitch * t952), s_roll * t950);
-    dtau_dq[4][7] = mul_add(s_pitch, t952, c_pitch * t953);
-    let t954 = mul_add(
-        0.5999999999999999 * w_lift_shoulder_z,
-        c_lift_wrist,
-        mul_add(0.8 * w_lift_shoulder_x, -c_lift_wrist, -t134),
-    );
-    let t955 = lift_wrist_dot * t954;
-    let t956 = mul_add(0.4799999999999999, t120, mul_add(0.6400000000000001, -t119, 0.8 * t136));
-    let t957 = mul_add(p.lift_wrist_com_x, -t954, p.lift_wrist_com_y * t956);
-    let t958 = mul_add(
-        0.3599999999999999,
-        -t120,
-        mul_add(0.4799999999999999, t119, -0.5999999999999999 * t136),
-    );
-    let t959 = mul_add(0.002999999999999999, -w_lift_shoulder_z, 0.004 * w_lift_shoulder_x);
-    let t960 = s_lift_wrist * t959;
-    let t961 = mul_add(-0.004, t450, mul_add(w_lift_shoulder_z, -t959, 0.002999999999999999 * t92));
-    let t962 = mul_add(0.002999999999999999, t450, mul_add(w_lift_shoulder_x, t959, 0.004 * t92));
-    let t963 = mul_add(
+    let t926 = mul_add(-0.004, t415, mul_add(0.002999999999999999, t92, -w_lift_shoulder_z * t924));
+    let t927 = mul_add(0.002999999999999999, t415, mul_add(w_lift_shoulder_x, t924, 0.004 * t92));
+    let t928 = mul_add(
         0.002999999999999999 * w_lift_shoulder_x,
         -w_lift_shoulder_y,
         -0.004 * w_lift_shoulder_z * w_lift_shoulder_y,
     )
-        + mul_add(0.002999999999999999, -t446, 0.004 * t444);
-    let t964 = s_lift_wrist * t963;
-    let t965 = mul_add(
+        + mul_add(0.002999999999999999, -t411, 0.004 * t409);
+    let t929 = s_lift_wrist * t928;
+    let t930 = mul_add(
         -0.5999999999999999,
-        t955,
+        t920,
         mul_add(
             0.3599999999999999,
-            -t447,
-            mul_add(0.4799999999999999, t445, -0.5999999999999999 * t453),
+            -t412,
+            mul_add(0.4799999999999999, t410, -0.5999999999999999 * t418),
         ),
     );
-    let t966 = mul_add(2.0 * t958, -t152, mul_add(w_lift_wrist_y, t957, t175 * t954))
+    let t931 = mul_add(2.0 * t923, -t152, mul_add(w_lift_wrist_y, t922, t175 * t919))
         + mul_add(
             p.lift_wrist_com_y,
-            -t965,
-            mul_add(t125, t961, -0.6400000000000001 * t456)
-                + mul_add(t126, t962, 0.4799999999999999 * t460) + (0.8 * (t462 + t964)),
+            -t930,
+            mul_add(t125, t926, -0.6400000000000001 * t421)
+                + mul_add(t126, t927, 0.4799999999999999 * t425) + (0.8 * (t427 + t929)),
         );
-    let t967 = mul_add(
+    let t932 = mul_add(
         0.8,
-        t955,
-        mul_add(0.4799999999999999, t447, mul_add(0.6400000000000001, -t445, 0.8 * t453)),
+        t920,
+        mul_add(0.4799999999999999, t412, mul_add(0.6400000000000001, -t410, 0.8 * t418)),
     );
-    let t968 = mul_add(0.8 * lift_wrist_dot, -t956, 0.5999999999999999 * lift_wrist_dot * t958)
+    let t933 = mul_add(0.8 * lift_wrist_dot, -t921, 0.5999999999999999 * lift_wrist_dot * t923)
         + mul_add(
             0.5999999999999999 * c_lift_wrist,
-            t446,
-            mul_add(0.8 * c_lift_wrist, -t444, -t452),
+            t411,
+            mul_add(0.8 * c_lift_wrist, -t409, -t417),
         );
-    let t969 = (mul_add(t958, t153, t956 * t152) + mul_add(t958, t156, t954 * t155))
-        + ((-(0.5999999999999999 * (t462 + t964))
-                    + mul_add(t126, t961, 0.4799999999999999 * t456)
-                    + mul_add(t128, t962, -0.3599999999999999 * t460))
-                + mul_add(p.lift_wrist_com_x, -t968, p.lift_wrist_com_y * t967));
-    let t970 = mul_add(2.0 * t958, -t155, -mul_add(w_lift_wrist_x, t957, t175 * t956))
+    let t934 = (mul_add(t923, t153, t921 * t152) + mul_add(t923, t156, t919 * t155))
+        + ((-(0.5999999999999999 * (t427 + t929))
+                    + mul_add(t126, t926, 0.4799999999999999 * t421)
+                    + mul_add(t128, t927, -0.3599999999999999 * t425))
+                + mul_add(p.lift_wrist_com_x, -t933, p.lift_wrist_com_y * t932));
+    let t935 = mul_add(2.0 * t923, -t155, -mul_add(w_lift_wrist_x, t922, t175 * t921))
         + mul_add(
             p.lift_wrist_com_x,
-            t965,
-            mul_add(c_lift_wrist, t963, -t461)
-                - (0.8 * mul_add(s_lift_wrist, t961, c_lift_wrist * t455))
-                + (0.5999999999999999 * mul_add(s_lift_wrist, t962, c_lift_wrist * t459)),
+            t930,
+            mul_add(c_lift_wrist, t928, -t426)
+                - (0.8 * mul_add(s_lift_wrist, t926, c_lift_wrist * t420))
+                + (0.5999999999999999 * mul_add(s_lift_wrist, t927, c_lift_wrist * t424)),
         );
-    let t971 = mul_add(t970, t145, t481);
-    let t972 = mul_add(
+    let t936 = mul_add(t935, t145, t446);
+    let t937 = mul_add(
         0.8,
-        -t971,
-        mul_add(t966, t148, -0.6400000000000001 * t482)
-            + mul_add(t969, t146, 0.4799999999999999 * t483),
+        -t936,
+        mul_add(t931, t148, -0.6400000000000001 * t447)
+            + mul_add(t934, t146, 0.4799999999999999 * t448),
     );
-    let t973 = mul_add(0.5999999999999999, t971, mul_add(t966, t146, 0.4799999999999999 * t482))
-        + mul_add(t969, t149, -0.3599999999999999 * t483);
-    let t974 = mul_add(s_lift_shoulder, t973, c_lift_shoulder * t972);
-    let t975 = mul_add(
+    let t938 = mul_add(0.5999999999999999, t936, mul_add(t931, t146, 0.4799999999999999 * t447))
+        + mul_add(t934, t149, -0.3599999999999999 * t448);
+    let t939 = mul_add(s_lift_shoulder, t938, c_lift_shoulder * t937);
+    let t940 = mul_add(
         0.5999999999999999,
-        -mul_add(t969, t145, t473 * t147),
-        mul_add(0.8, mul_add(t966, t145, t471 * t147), mul_add(t970, t147, -t479)),
+        -mul_add(t934, t145, t438 * t147),
+        mul_add(0.8, mul_add(t931, t145, t436 * t147), mul_add(t935, t147, -t444)),
     );
-    let t976 = mul_add(s_lift_screw, -t975, c_lift_screw * t974);
-    let t977 = mul_add(s_lift_shoulder, -t972, c_lift_shoulder * t973);
-    let t978 = mul_add(s_pitch, t977, c_pitch * t976);
-    let t979 = mul_add(c_lift_screw, t975, s_lift_screw * t974);
-    let t980 = mul_add(s_pitch, -t976, c_pitch * t977);
-    dtau_dq[2][8] = mul_add(c_roll, t980, s_roll * t979);
-    let t981 = mul_add(s_roll, -t980, c_roll * t979);
-    dtau_dq[0][8] = mul_add(s_yaw, -t981, c_yaw * t978);
-    dtau_dq[1][8] = mul_add(c_yaw, t981, s_yaw * t978);
-    let t982 = mul_add(
-        t969,
+    let t941 = mul_add(s_lift_screw, -t940, c_lift_screw * t939);
+    let t942 = mul_add(s_lift_shoulder, -t937, c_lift_shoulder * t938);
+    let t943 = mul_add(s_pitch, t942, c_pitch * t941);
+    let t944 = mul_add(c_lift_screw, t940, s_lift_screw * t939);
+    let t945 = mul_add(s_pitch, -t941, c_pitch * t942);
+    dtau_dq[2][8] = mul_add(c_roll, t945, s_roll * t944);
+    let t946 = mul_add(s_roll, -t945, c_roll * t944);
+    dtau_dq[0][8] = mul_add(s_yaw, -t946, c_yaw * t943);
+    dtau_dq[1][8] = mul_add(c_yaw, t946, s_yaw * t943);
+    let t947 = mul_add(
+        t934,
         t154,
         mul_add(
             p.lift_wrist_inertia_xx,
-            t967,
-            mul_add(t958, t164, t954 * t163) - mul_add(t958, t160, t954 * t162),
+            t932,
+            mul_add(t923, t164, t919 * t163) - mul_add(t923, t160, t919 * t162),
         ),
     );
-    let t983 = mul_add(t966, -t154, t970 * t151)
+    let t948 = mul_add(t931, -t154, t935 * t151)
         + mul_add(
             p.lift_wrist_inertia_zz,
-            t965,
-            mul_add(t956, t160, t954 * t161) - mul_add(t956, t158, t954 * t157),
+            t930,
+            mul_add(t921, t160, t919 * t161) - mul_add(t921, t158, t919 * t157),
         );
     dtau_dq[8][8] = mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t969, 0.5999999999999999 * p.lift_wrist_mass * t966),
-        mul_add(0.8, t983, 0.5999999999999999 * t982),
+        -mul_add(0.8 * p.lift_wrist_mass, t934, 0.5999999999999999 * p.lift_wrist_mass * t931),
+        mul_add(0.8, t948, 0.5999999999999999 * t947),
     );
-    let t984 = mul_add(
-        -t969,
+    let t949 = mul_add(
+        -t934,
         t151,
         mul_add(
             p.lift_wrist_inertia_yy,
-            t968,
-            mul_add(t958, t157, t956 * t159) - mul_add(t958, t165, t956 * t163),
+            t933,
+            mul_add(t923, t157, t921 * t159) - mul_add(t923, t165, t921 * t163),
         ),
     );
-    let t985 = s_lift_wrist * t984;
-    let t986 = (mul_add(t125, t982, -0.6400000000000001 * t475)
-            + mul_add(t126, t983, 0.4799999999999999 * t478) - (0.8 * (t487 + t985)))
-        + (0.004 * mul_add(lift_wrist, t975, t484));
-    let t987 = ((0.5999999999999999 * (t487 + t985))
-            + mul_add(t126, t982, 0.4799999999999999 * t475)
-            + mul_add(t128, t983, -0.3599999999999999 * t478))
-        + mul_add(t129, t975, -0.002999999999999999 * t484);
-    let t988 = mul_add(s_lift_shoulder, t987, c_lift_shoulder * t986)
-        + mul_add(p.lift_shoulder_origin_z, -t975, p.lift_shoulder_origin_y * t977);
-    let t989 = (mul_add(c_lift_wrist, t984, -t486)
-            + (0.8 * mul_add(s_lift_wrist, t982, c_lift_wrist * t474))
-            - (0.5999999999999999 * mul_add(s_lift_wrist, t983, c_lift_wrist * t477)))
-        + (-mul_add(t129, t973, -0.002999999999999999 * t485)
-                - (0.004 * mul_add(lift_wrist, t972, t480)));
-    dtau_dq[7][8] = t989;
-    let t990 = mul_add(p.lift_shoulder_origin_z, t974, t989);
-    let t991 = mul_add(t57, t976, mul_add(c_lift_screw, t990, s_lift_screw * t988))
-        + mul_add(p.lift_mount_x, -t977, p.lift_mount_z * t976);
-    dtau_dq[5][8] = t991;
-    let t992 = mul_add(
+    let t950 = s_lift_wrist * t949;
+    let t951 = (mul_add(t125, t947, -0.6400000000000001 * t440)
+            + mul_add(t126, t948, 0.4799999999999999 * t443) - (0.8 * (t452 + t950)))
+        + (0.004 * mul_add(lift_wrist, t940, t449));
+    let t952 = ((0.5999999999999999 * (t452 + t950))
+            + mul_add(t126, t947, 0.4799999999999999 * t440)
+            + mul_add(t128, t948, -0.3599999999999999 * t443))
+        + mul_add(t129, t940, -0.002999999999999999 * t449);
+    let t953 = mul_add(s_lift_shoulder, t952, c_lift_shoulder * t951)
+        + mul_add(p.lift_shoulder_origin_z, -t940, p.lift_shoulder_origin_y * t942);
+    let t954 = (mul_add(c_lift_wrist, t949, -t451)
+            + (0.8 * mul_add(s_lift_wrist, t947, c_lift_wrist * t439))
+            - (0.5999999999999999 * mul_add(s_lift_wrist, t948, c_lift_wrist * t442)))
+        + (-mul_add(t129, t938, -0.002999999999999999 * t450)
+                - (0.004 * mul_add(lift_wrist, t937, t445)));
+    dtau_dq[7][8] = t954;
+    let t955 = mul_add(p.lift_shoulder_origin_z, t939, t954);
+    let t956 = mul_add(t57, t941, mul_add(c_lift_screw, t955, s_lift_screw * t953))
+        + mul_add(p.lift_mount_x, -t942, p.lift_mount_z * t941);
+    dtau_dq[5][8] = t956;
+    let t957 = mul_add(
         p.lift_shoulder_origin_y,
-        -t974,
-        mul_add(s_lift_shoulder, -t986, c_lift_shoulder * t987),
+        -t939,
+        mul_add(s_lift_shoulder, -t951, c_lift_shoulder * t952),
     );
-    dtau_dq[6][8] = mul_add(0.02, t977, t992);
-    let t993 = mul_add(p.lift_mount_x, t979, t992);
-    let t994 = mul_add(
+    dtau_dq[6][8] = mul_add(0.02, t942, t957);
+    let t958 = mul_add(p.lift_mount_x, t944, t957);
+    let t959 = mul_add(
         p.lift_mount_z,
-        -t979,
-        mul_add(t57, -t979, mul_add(s_lift_screw, -t990, c_lift_screw * t988)),
+        -t944,
+        mul_add(t57, -t944, mul_add(s_lift_screw, -t955, c_lift_screw * t953)),
     );
-    dtau_dq[3][8] = mul_add(c_roll, mul_add(s_pitch, -t994, c_pitch * t993), s_roll * t991);
-    dtau_dq[4][8] = mul_add(s_pitch, t993, c_pitch * t994);
-    let t995 = mul_add(
+    dtau_dq[3][8] = mul_add(c_roll, mul_add(s_pitch, -t959, c_pitch * t958), s_roll * t956);
+    dtau_dq[4][8] = mul_add(s_pitch, t958, c_pitch * t959);
+    let t960 = mul_add(t66, -p.lift_screw_com_x, t65 * p.lift_screw_com_y);
+    let t961 = mul_add(t65, -p.lift_screw_com_z, p.lift_screw_com_x * t4);
+    let t962 = mul_add(p.lift_mount_z, t8, p.lift_mount_x * t4);
+    let t963 = mul_add(
         0.04 * s_roll,
         lift_screw_dot,
         mul_add(t8, -t59, t4 * t58)
@@ -2700,273 +2664,267 @@ pub fn inverse_dynamics_derivatives(
                 mul_add(
                     p.lift_mount_z,
                     t1,
-                    mul_add(2.0 * s_roll, -t49, -mul_add(w_platform_z, t189, t54 * t4)),
+                    mul_add(2.0 * s_roll, -t49, -mul_add(w_platform_z, t962, t54 * t4)),
                 ),
             ),
     );
-    let t996 = mul_add(c_pitch, -t2, -pitch_dot * t8);
-    let t997 = mul_add(pitch_dot, -t4, s_pitch * t2);
-    let t998 = mul_add(
+    let t964 = mul_add(c_pitch, -t2, -pitch_dot * t8);
+    let t965 = mul_add(pitch_dot, -t4, s_pitch * t2);
+    let t966 = mul_add(
         0.04 * lift_screw_dot,
         t8,
         mul_add(s_roll, t59, t4 * t60)
             + mul_add(
                 t57,
-                -t997,
+                -t965,
                 (mul_add(s_roll, t52, t4 * t51) + mul_add(t8, -t49, s_roll * t50))
-                    + mul_add(p.lift_mount_z, -t997, p.lift_mount_x * t996),
+                    + mul_add(p.lift_mount_z, -t965, p.lift_mount_x * t964),
             ),
     );
-    let t999 = mul_add(s_lift_screw, t998, c_lift_screw * t995);
-    let t1000 = mul_add(-lift_screw_dot, t65, mul_add(s_lift_screw, -t997, c_lift_screw * t1));
-    let t1001 = s_lift_wrist * t1000;
-    let t1002 = (mul_add(w_lift_screw_y, t188, t66 * t172)
-            - mul_add(w_lift_screw_z, t194, t171 * t4))
-        + (t999 + mul_add(p.lift_screw_com_y, -t996, p.lift_screw_com_z * t1000));
-    let t1003 = (mul_add(t66, t82, t65 * t83) + mul_add(t4, t84, t65 * t85))
-        + (t999 + mul_add(p.lift_shoulder_origin_y, -t996, p.lift_shoulder_origin_z * t1000));
-    let t1004 = (-2.0 * mul_add(t8, -t58, s_roll * t60))
+    let t967 = mul_add(s_lift_screw, t966, c_lift_screw * t963);
+    let t968 = mul_add(-lift_screw_dot, t65, mul_add(s_lift_screw, -t965, c_lift_screw * t1));
+    let t969 = s_lift_wrist * t968;
+    let t970 = (mul_add(w_lift_screw_y, t960, t66 * t172) - mul_add(w_lift_screw_z, t961, t171 * t4))
+        + (t967 + mul_add(p.lift_screw_com_y, -t964, p.lift_screw_com_z * t968));
+    let t971 = (mul_add(t66, t82, t65 * t83) + mul_add(t4, t84, t65 * t85))
+        + (t967 + mul_add(p.lift_shoulder_origin_y, -t964, p.lift_shoulder_origin_z * t968));
+    let t972 = mul_add(p.lift_shoulder_origin_y, -t4, t66 * p.lift_shoulder_origin_z);
+    let t973 = (-2.0 * mul_add(t8, -t58, s_roll * t60))
         + mul_add(
             p.lift_mount_x,
             -t1,
-            mul_add(2.0 * s_roll, -t51, mul_add(t54, -t8, w_platform_x * t189)),
+            mul_add(2.0 * s_roll, -t51, mul_add(t54, -t8, w_platform_x * t962)),
         );
-    let t1005 = mul_add(lift_screw_dot, t66, mul_add(s_lift_screw, t1, c_lift_screw * t997));
-    let t1006 = mul_add(2.0 * t65, -t84, -mul_add(w_lift_screw_y, t190, t66 * t95))
-        + mul_add(p.lift_shoulder_origin_y, t1005, t1004);
-    let t1007 = mul_add(s_lift_shoulder, -t1006, c_lift_shoulder * t1003);
-    let t1008 = mul_add(
+    let t974 = mul_add(lift_screw_dot, t66, mul_add(s_lift_screw, t1, c_lift_screw * t965));
+    let t975 = mul_add(2.0 * t65, -t84, -mul_add(w_lift_screw_y, t972, t66 * t95))
+        + mul_add(p.lift_shoulder_origin_y, t974, t973);
+    let t976 = mul_add(s_lift_shoulder, -t975, c_lift_shoulder * t971);
+    let t977 = mul_add(t142, -p.lift_wrist_com_x, t141 * p.lift_wrist_com_y);
+    let t978 = mul_add(0.004 * t97, lift_wrist, t98 * t129);
+    let t979 = mul_add(
         -0.008,
         t115,
-        mul_add(2.0 * t66, -t130, -mul_add(w_lift_shoulder_z, t191, t98 * t140))
-            + mul_add(0.004 * lift_wrist, -t1000, t1007),
+        mul_add(2.0 * t66, -t130, -mul_add(w_lift_shoulder_z, t978, t98 * t140))
+            + mul_add(0.004 * lift_wrist, -t968, t976),
     );
-    let t1009 = mul_add(c_lift_shoulder, t1006, s_lift_shoulder * t1003);
-    let t1010 = mul_add(
+    let t980 = mul_add(c_lift_shoulder, t975, s_lift_shoulder * t971);
+    let t981 = mul_add(
         0.005999999999999998,
         t115,
-        mul_add(0.008 * t66, t112, mul_add(w_lift_shoulder_x, t191, t97 * t140))
-            + mul_add(t129, -t1000, t1009),
+        mul_add(0.008 * t66, t112, mul_add(w_lift_shoulder_x, t978, t97 * t140))
+            + mul_add(t129, -t968, t980),
     );
-    let t1011 = mul_add(s_lift_screw, -t995, c_lift_screw * t998);
-    let t1012 = mul_add(2.0 * t65, -t82, mul_add(w_lift_screw_z, t190, t95 * t4))
-        + mul_add(p.lift_shoulder_origin_z, -t1005, t1011);
-    let t1013 = mul_add(
+    let t982 = mul_add(s_lift_screw, -t963, c_lift_screw * t966);
+    let t983 = mul_add(2.0 * t65, -t82, mul_add(w_lift_screw_z, t972, t95 * t4))
+        + mul_add(p.lift_shoulder_origin_z, -t974, t982);
+    let t984 = mul_add(
         lift_shoulder_dot,
         t97,
-        mul_add(c_lift_shoulder, t996, s_lift_shoulder * t1005),
+        mul_add(c_lift_shoulder, t964, s_lift_shoulder * t974),
     );
-    let t1014 = mul_add(
+    let t985 = mul_add(
         -lift_shoulder_dot,
         t98,
-        mul_add(s_lift_shoulder, -t996, c_lift_shoulder * t1005),
+        mul_add(s_lift_shoulder, -t964, c_lift_shoulder * t974),
     );
-    let t1015 = mul_add(
+    let t986 = mul_add(
         2.0,
         mul_add(0.004 * t97, lift_wrist_dot, -0.002999999999999999 * t98 * lift_wrist_dot),
         mul_add(-0.004, mul_add(t66, t113, t98 * t112), mul_add(t66, t131, t97 * t130))
-            + (t1012 + mul_add(0.004 * lift_wrist, t1014, t129 * t1013)),
+            + (t983 + mul_add(0.004 * lift_wrist, t985, t129 * t984)),
     );
-    let t1016 = s_lift_wrist * t1015;
-    let t1017 = mul_add(
+    let t987 = s_lift_wrist * t986;
+    let t988 = mul_add(
         -0.5999999999999999,
         t143,
-        mul_add(t128, t1013, mul_add(t126, t1014, -0.5999999999999999 * t1001)),
+        mul_add(t128, t984, mul_add(t126, t985, -0.5999999999999999 * t969)),
     );
-    let t1018 = mul_add(2.0 * t144, -t152, mul_add(w_lift_wrist_y, t192, t142 * t175))
-        + mul_add(
-            p.lift_wrist_com_y,
-            -t1017,
-            mul_add(0.8, t1016, mul_add(t126, t1010, t125 * t1008)),
-        );
-    let t1019 = mul_add(0.8, t143, mul_add(t126, t1013, mul_add(t125, t1014, 0.8 * t1001)));
-    let t1020 = mul_add(0.8 * lift_wrist_dot, -t141, 0.5999999999999999 * lift_wrist_dot * t144)
+    let t989 = mul_add(2.0 * t144, -t152, mul_add(w_lift_wrist_y, t977, t142 * t175))
+        + mul_add(p.lift_wrist_com_y, -t988, mul_add(0.8, t987, mul_add(t126, t981, t125 * t979)));
+    let t990 = mul_add(0.8, t143, mul_add(t126, t984, mul_add(t125, t985, 0.8 * t969)));
+    let t991 = mul_add(0.8 * lift_wrist_dot, -t141, 0.5999999999999999 * lift_wrist_dot * t144)
         + mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t1013,
-            mul_add(0.8 * s_lift_wrist, -t1014, c_lift_wrist * t1000),
+            t984,
+            mul_add(0.8 * s_lift_wrist, -t985, c_lift_wrist * t968),
         );
-    let t1021 = (mul_add(t144, t153, t141 * t152) + mul_add(t144, t156, t142 * t155))
-        + (mul_add(t128, t1010, mul_add(t126, t1008, -0.5999999999999999 * t1016))
-                + mul_add(p.lift_wrist_com_x, -t1020, p.lift_wrist_com_y * t1019));
-    let t1022 = mul_add(2.0 * t144, -t155, -mul_add(w_lift_wrist_x, t192, t141 * t175))
+    let t992 = (mul_add(t144, t153, t141 * t152) + mul_add(t144, t156, t142 * t155))
+        + (mul_add(t128, t981, mul_add(t126, t979, -0.5999999999999999 * t987))
+                + mul_add(p.lift_wrist_com_x, -t991, p.lift_wrist_com_y * t990));
+    let t993 = mul_add(2.0 * t144, -t155, -mul_add(w_lift_wrist_x, t977, t141 * t175))
         + mul_add(
             p.lift_wrist_com_x,
-            t1017,
+            t988,
             mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t1010,
-                mul_add(0.8 * s_lift_wrist, -t1008, c_lift_wrist * t1015),
+                t981,
+                mul_add(0.8 * s_lift_wrist, -t979, c_lift_wrist * t986),
             ),
         );
-    let t1023 = t1022 * t145;
-    let t1024 = mul_add(0.8, -t1023, mul_add(t1021, t146, t1018 * t148));
-    let t1025 = mul_add(
-        p.lift_shoulder_mass,
-        (-2.0 * mul_add(t66, t102, t98 * t101)) + t1007,
-        t1024,
-    );
-    let t1026 = mul_add(t98, t100, t97 * t101) + mul_add(p.lift_shoulder_com_x, -t1000, t1009);
-    let t1027 = mul_add(t1021, t149, mul_add(t1018, t146, 0.5999999999999999 * t1023));
-    let t1028 = mul_add(p.lift_shoulder_mass, t1026, t1027);
-    let t1029 = mul_add(s_lift_shoulder, t1028, c_lift_shoulder * t1025);
-    let t1030 = mul_add(p.lift_screw_mass, t1002, t1029);
-    let t1031 = (mul_add(w_lift_screw_z, t193, t168 * t4)
-            - mul_add(w_lift_screw_x, t188, t65 * t172))
-        + (t1011 + mul_add(p.lift_screw_com_z, -t1005, p.lift_screw_com_x * t996));
-    let t1032 = mul_add(t66, t100, t97 * t102) + mul_add(p.lift_shoulder_com_x, t1013, t1012);
-    let t1033 = mul_add(
-        0.5999999999999999 * t1021,
-        -t145,
-        mul_add(0.8 * t1018, t145, t1022 * t147),
-    );
-    let t1034 = mul_add(p.lift_shoulder_mass, t1032, t1033);
-    let t1035 = mul_add(p.lift_screw_mass, t1031, t1034);
-    let t1036 = mul_add(s_lift_screw, -t1035, c_lift_screw * t1030);
-    let t1037 = (mul_add(w_lift_screw_x, t194, t65 * t171)
-            - mul_add(w_lift_screw_y, t193, t66 * t168))
-        + (t1004 + mul_add(p.lift_screw_com_x, -t1000, p.lift_screw_com_y * t1005));
-    let t1038 = mul_add(s_lift_shoulder, -t1025, c_lift_shoulder * t1028);
-    let t1039 = mul_add(p.lift_screw_mass, t1037, t1038);
-    let t1040 = mul_add(s_pitch, t1039, c_pitch * t1036);
-    let t1041 = mul_add(c_lift_screw, t1035, s_lift_screw * t1030);
-    let t1042 = mul_add(s_pitch, -t1036, c_pitch * t1039);
-    dtau_dqd[2][3] = mul_add(c_roll, t1042, s_roll * t1041);
-    let t1043 = mul_add(s_roll, -t1042, c_roll * t1041);
-    dtau_dqd[0][3] = mul_add(s_yaw, -t1043, c_yaw * t1040);
-    dtau_dqd[1][3] = mul_add(c_yaw, t1043, s_yaw * t1040);
-    let t1044 = mul_add(
-        t1021,
+    let t994 = t993 * t145;
+    let t995 = mul_add(0.8, -t994, mul_add(t992, t146, t989 * t148));
+    let t996 = mul_add(p.lift_shoulder_mass, (-2.0 * mul_add(t66, t102, t98 * t101)) + t976, t995);
+    let t997 = mul_add(t98, t100, t97 * t101) + mul_add(p.lift_shoulder_com_x, -t968, t980);
+    let t998 = mul_add(t992, t149, mul_add(t989, t146, 0.5999999999999999 * t994));
+    let t999 = mul_add(p.lift_shoulder_mass, t997, t998);
+    let t1000 = mul_add(s_lift_shoulder, t999, c_lift_shoulder * t996);
+    let t1001 = mul_add(p.lift_screw_mass, t970, t1000);
+    let t1002 = mul_add(p.lift_screw_com_y, -t4, t66 * p.lift_screw_com_z);
+    let t1003 = (mul_add(w_lift_screw_z, t1002, t168 * t4)
+            - mul_add(w_lift_screw_x, t960, t65 * t172))
+        + (t982 + mul_add(p.lift_screw_com_z, -t974, p.lift_screw_com_x * t964));
+    let t1004 = mul_add(t66, t100, t97 * t102) + mul_add(p.lift_shoulder_com_x, t984, t983);
+    let t1005 = mul_add(0.5999999999999999 * t992, -t145, mul_add(0.8 * t989, t145, t993 * t147));
+    let t1006 = mul_add(p.lift_shoulder_mass, t1004, t1005);
+    let t1007 = mul_add(p.lift_screw_mass, t1003, t1006);
+    let t1008 = mul_add(s_lift_screw, -t1007, c_lift_screw * t1001);
+    let t1009 = (mul_add(w_lift_screw_x, t961, t65 * t171)
+            - mul_add(w_lift_screw_y, t1002, t66 * t168))
+        + (t973 + mul_add(p.lift_screw_com_x, -t968, p.lift_screw_com_y * t974));
+    let t1010 = mul_add(s_lift_shoulder, -t996, c_lift_shoulder * t999);
+    let t1011 = mul_add(p.lift_screw_mass, t1009, t1010);
+    let t1012 = mul_add(s_pitch, t1011, c_pitch * t1008);
+    let t1013 = mul_add(c_lift_screw, t1007, s_lift_screw * t1001);
+    let t1014 = mul_add(s_pitch, -t1008, c_pitch * t1011);
+    dtau_dqd[2][3] = mul_add(c_roll, t1014, s_roll * t1013);
+    let t1015 = mul_add(s_roll, -t1014, c_roll * t1013);
+    dtau_dqd[0][3] = mul_add(s_yaw, -t1015, c_yaw * t1012);
+    dtau_dqd[1][3] = mul_add(c_yaw, t1015, s_yaw * t1012);
+    let t1016 = mul_add(
+        t992,
         t154,
         mul_add(
             p.lift_wrist_inertia_xx,
-            t1019,
+            t990,
             mul_add(t144, t164, t142 * t163) - mul_add(t144, t160, t142 * t162),
         ),
     );
-    let t1045 = mul_add(t1018, -t154, t1022 * t151)
+    let t1017 = mul_add(t989, -t154, t993 * t151)
         + mul_add(
             p.lift_wrist_inertia_zz,
-            t1017,
+            t988,
             mul_add(t141, t160, t142 * t161) - mul_add(t141, t158, t142 * t157),
         );
     dtau_dqd[8][3] = mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t1021, 0.5999999999999999 * p.lift_wrist_mass * t1018),
-        mul_add(0.8, t1045, 0.5999999999999999 * t1044),
+        -mul_add(0.8 * p.lift_wrist_mass, t992, 0.5999999999999999 * p.lift_wrist_mass * t989),
+        mul_add(0.8, t1017, 0.5999999999999999 * t1016),
     );
-    let t1046 = mul_add(
-        -t1021,
+    let t1018 = mul_add(
+        -t992,
         t151,
         mul_add(
             p.lift_wrist_inertia_yy,
-            t1020,
+            t991,
             mul_add(t144, t157, t141 * t159) - mul_add(t144, t165, t141 * t163),
         ),
     );
-    let t1047 = s_lift_wrist * t1046;
-    let t1048 = mul_add(
+    let t1019 = s_lift_wrist * t1018;
+    let t1020 = mul_add(
         p.lift_shoulder_inertia_xx,
-        t1014,
+        t985,
         mul_add(t66, t109, t98 * t111) - mul_add(t66, t108, t98 * t106),
     )
         + mul_add(
             0.004 * lift_wrist,
-            t1033,
-            mul_add(0.8, -t1047, mul_add(t126, t1045, t125 * t1044)),
+            t1005,
+            mul_add(0.8, -t1019, mul_add(t126, t1017, t125 * t1016)),
         );
-    let t1049 = mul_add(
-        t1032,
+    let t1021 = mul_add(
+        t1004,
         t99,
         mul_add(
             p.lift_shoulder_inertia_zz,
-            t1013,
+            t984,
             mul_add(t66, t107, t97 * t106) - mul_add(t66, t103, t97 * t105),
         ),
     )
         + mul_add(
             t129,
-            t1033,
-            mul_add(t128, t1045, mul_add(t126, t1044, 0.5999999999999999 * t1047)),
+            t1005,
+            mul_add(t128, t1017, mul_add(t126, t1016, 0.5999999999999999 * t1019)),
         );
-    let t1050 = (mul_add(t1031, -t69, t1037 * t68)
+    let t1022 = (mul_add(t1003, -t69, t1009 * t68)
             + mul_add(
                 p.lift_screw_inertia_xx,
-                t1005,
+                t974,
                 mul_add(t4, t81, t66 * t79) - mul_add(t4, t76, t66 * t78),
             ))
-        + (mul_add(s_lift_shoulder, t1049, c_lift_shoulder * t1048)
-                + mul_add(p.lift_shoulder_origin_z, -t1034, p.lift_shoulder_origin_y * t1038));
-    let t1051 = mul_add(
-        -t1026,
+        + (mul_add(s_lift_shoulder, t1021, c_lift_shoulder * t1020)
+                + mul_add(p.lift_shoulder_origin_z, -t1006, p.lift_shoulder_origin_y * t1010));
+    let t1023 = mul_add(
+        -t997,
         t99,
         mul_add(
             p.lift_shoulder_inertia_yy,
-            t1000,
+            t968,
             mul_add(t98, t103, t97 * t104) - mul_add(t98, t110, t97 * t109),
         ),
     )
         + (mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                -t1045,
-                mul_add(0.8 * s_lift_wrist, t1044, c_lift_wrist * t1046),
+                -t1017,
+                mul_add(0.8 * s_lift_wrist, t1016, c_lift_wrist * t1018),
             )
-                + mul_add(0.004 * lift_wrist, -t1024, -t129 * t1027));
-    dtau_dqd[7][3] = t1051;
-    let t1052 = (mul_add(t1037, -t67, t1002 * t69)
+                + mul_add(0.004 * lift_wrist, -t995, -t129 * t998));
+    dtau_dqd[7][3] = t1023;
+    let t1024 = (mul_add(t1009, -t67, t970 * t69)
             + mul_add(
                 p.lift_screw_inertia_yy,
-                t1000,
+                t968,
                 mul_add(t4, t73, t65 * t75) - mul_add(t4, t80, t65 * t79),
             ))
-        + mul_add(p.lift_shoulder_origin_z, t1029, t1051);
-    let t1053 = mul_add(
+        + mul_add(p.lift_shoulder_origin_z, t1000, t1023);
+    let t1025 = mul_add(
         p.platform_inertia_yy,
         t1,
         mul_add(t8, -t13, t4 * t12) - mul_add(t8, -t18, t4 * t19),
     )
-        + (mul_add(t57, t1036, mul_add(c_lift_screw, t1052, s_lift_screw * t1050))
-                + mul_add(p.lift_mount_x, -t1039, p.lift_mount_z * t1036));
-    dtau_dqd[5][3] = t1053;
-    let t1054 = (mul_add(t1002, -t68, t1031 * t67)
+        + (mul_add(t57, t1008, mul_add(c_lift_screw, t1024, s_lift_screw * t1022))
+                + mul_add(p.lift_mount_x, -t1011, p.lift_mount_z * t1008));
+    dtau_dqd[5][3] = t1025;
+    let t1026 = (mul_add(t970, -t68, t1003 * t67)
             + mul_add(
                 p.lift_screw_inertia_zz,
-                t996,
+                t964,
                 mul_add(t66, t77, t65 * t76) - mul_add(t66, t73, t65 * t74),
             ))
         + mul_add(
             p.lift_shoulder_origin_y,
-            -t1029,
-            mul_add(s_lift_shoulder, -t1048, c_lift_shoulder * t1049),
+            -t1000,
+            mul_add(s_lift_shoulder, -t1020, c_lift_shoulder * t1021),
         );
-    dtau_dqd[6][3] = mul_add(0.02, t1039, t1054);
-    let t1055 = mul_add(
+    dtau_dqd[6][3] = mul_add(0.02, t1011, t1026);
+    let t1027 = mul_add(
         p.platform_inertia_zz,
-        t996,
+        t964,
         mul_add(t8, -t15, s_roll * t16) - mul_add(t8, -t14, s_roll * t12),
     )
-        + mul_add(p.lift_mount_x, t1041, t1054);
-    let t1056 = mul_add(
+        + mul_add(p.lift_mount_x, t1013, t1026);
+    let t1028 = mul_add(
         p.platform_inertia_xx,
-        t997,
+        t965,
         mul_add(s_roll, t18, t4 * t20) - mul_add(s_roll, t17, t4 * t15),
     )
         + mul_add(
             p.lift_mount_z,
-            -t1041,
-            mul_add(t57, -t1041, mul_add(s_lift_screw, -t1052, c_lift_screw * t1050)),
+            -t1013,
+            mul_add(t57, -t1013, mul_add(s_lift_screw, -t1024, c_lift_screw * t1022)),
         );
-    dtau_dqd[3][3] = mul_add(c_roll, mul_add(s_pitch, -t1056, c_pitch * t1055), s_roll * t1053);
-    dtau_dqd[4][3] = mul_add(s_pitch, t1055, c_pitch * t1056);
-    let t1057 = mul_add(s_pitch, t58, c_pitch * t59)
+    dtau_dqd[3][3] = mul_add(c_roll, mul_add(s_pitch, -t1028, c_pitch * t1027), s_roll * t1025);
+    dtau_dqd[4][3] = mul_add(s_pitch, t1027, c_pitch * t1028);
+    let t1029 = mul_add(p.lift_screw_com_x, t56, p.lift_screw_com_y * t55);
+    let t1030 = mul_add(p.lift_screw_com_z, -t55, s_pitch * p.lift_screw_com_x);
+    let t1031 = mul_add(c_pitch, -p.lift_mount_z, s_pitch * p.lift_mount_x);
+    let t1032 = mul_add(s_pitch, t58, c_pitch * t59)
         + mul_add(
             t57,
             t0,
-            mul_add(p.lift_mount_z, t0, -mul_add(w_platform_z, t196, s_pitch * t54)),
+            mul_add(p.lift_mount_z, t0, -mul_add(w_platform_z, t1031, s_pitch * t54)),
         );
-    let t1058 = t7 - t618;
-    let t1059 = t611 - t11;
-    let t1060 = mul_add(
+    let t1033 = t7 - t583;
+    let t1034 = t576 - t11;
+    let t1035 = mul_add(
         -0.04 * c_pitch,
         lift_screw_dot,
         mul_add(
@@ -2974,292 +2932,318 @@ pub fn inverse_dynamics_derivatives(
             t60,
             mul_add(
                 t57,
-                -t1059,
+                -t1034,
                 mul_add(c_pitch, t49, s_pitch * t51)
-                    + mul_add(p.lift_mount_z, -t1059, p.lift_mount_x * t1058),
+                    + mul_add(p.lift_mount_z, -t1034, p.lift_mount_x * t1033),
             ),
         ),
     );
-    let t1061 = mul_add(s_lift_screw, t1060, c_lift_screw * t1057);
-    let t1062 = mul_add(-lift_screw_dot, t55, mul_add(s_lift_screw, -t1059, t610));
-    let t1063 = s_lift_wrist * t1062;
-    let t1064 = (mul_add(t172, -t56, w_lift_screw_y * t195)
-            - mul_add(w_lift_screw_z, t208, s_pitch * t171))
-        + (t1061 + mul_add(p.lift_screw_com_y, -t1058, p.lift_screw_com_z * t1062));
-    let t1065 = (mul_add(t56, -t82, t55 * t83) + mul_add(s_pitch, t84, t55 * t85))
-        + (t1061 + mul_add(p.lift_shoulder_origin_y, -t1058, p.lift_shoulder_origin_z * t1062));
-    let t1066 = mul_add(
+    let t1036 = mul_add(s_lift_screw, t1035, c_lift_screw * t1032);
+    let t1037 = mul_add(-lift_screw_dot, t55, mul_add(s_lift_screw, -t1034, t575));
+    let t1038 = s_lift_wrist * t1037;
+    let t1039 = (mul_add(t172, -t56, w_lift_screw_y * t1029)
+            - mul_add(w_lift_screw_z, t1030, s_pitch * t171))
+        + (t1036 + mul_add(p.lift_screw_com_y, -t1033, p.lift_screw_com_z * t1037));
+    let t1040 = mul_add(s_pitch, c_lift_shoulder, s_lift_shoulder * t55);
+    let t1041 = (mul_add(t56, -t82, t55 * t83) + mul_add(s_pitch, t84, t55 * t85))
+        + (t1036 + mul_add(p.lift_shoulder_origin_y, -t1033, p.lift_shoulder_origin_z * t1037));
+    let t1042 = mul_add(s_pitch, -p.lift_shoulder_origin_y, -p.lift_shoulder_origin_z * t56);
+    let t1043 = mul_add(
         -2.0 * c_pitch,
         t58,
-        mul_add(p.lift_mount_x, -t0, mul_add(w_platform_x, t196, c_pitch * t54)),
+        mul_add(p.lift_mount_x, -t0, mul_add(w_platform_x, t1031, c_pitch * t54)),
     );
-    let t1067 = mul_add(-lift_screw_dot, t56, mul_add(c_lift_screw, t1059, t615));
-    let t1068 = mul_add(2.0 * t55, -t84, -mul_add(t95, -t56, w_lift_screw_y * t197))
-        + mul_add(p.lift_shoulder_origin_y, t1067, t1066);
-    let t1069 = mul_add(s_lift_shoulder, -t1068, c_lift_shoulder * t1065);
-    let t1070 = lift_wrist_dot * t56;
-    let t1071 = mul_add(
+    let t1044 = mul_add(-lift_screw_dot, t56, mul_add(c_lift_screw, t1034, t580));
+    let t1045 = mul_add(2.0 * t55, -t84, -mul_add(t95, -t56, w_lift_screw_y * t1042))
+        + mul_add(p.lift_shoulder_origin_y, t1044, t1043);
+    let t1046 = mul_add(s_lift_shoulder, -t1045, c_lift_shoulder * t1041);
+    let t1047 = mul_add(s_pitch, -s_lift_shoulder, c_lift_shoulder * t55);
+    let t1048 = mul_add(
+        0.5999999999999999 * s_lift_wrist,
+        t1040,
+        mul_add(0.8 * s_lift_wrist, -t1047, -c_lift_wrist * t56),
+    );
+    let t1049 = lift_wrist_dot * t1048;
+    let t1050 = s_lift_wrist * t56;
+    let t1051 = mul_add(0.8, -t1050, mul_add(t126, t1040, t125 * t1047));
+    let t1052 = mul_add(p.lift_wrist_com_x, -t1048, p.lift_wrist_com_y * t1051);
+    let t1053 = mul_add(t128, t1040, mul_add(t126, t1047, 0.5999999999999999 * t1050));
+    let t1054 = lift_wrist_dot * t56;
+    let t1055 = mul_add(0.004 * lift_wrist, t1047, t129 * t1040);
+    let t1056 = mul_add(
         0.008,
-        t1070,
-        mul_add(2.0 * t56, t130, -mul_add(w_lift_shoulder_z, t200, t140 * t198))
-            + mul_add(0.004 * lift_wrist, -t1062, t1069),
+        t1054,
+        mul_add(2.0 * t56, t130, -mul_add(w_lift_shoulder_z, t1055, t140 * t1040))
+            + mul_add(0.004 * lift_wrist, -t1037, t1046),
     );
-    let t1072 = mul_add(c_lift_shoulder, t1068, s_lift_shoulder * t1065);
-    let t1073 = mul_add(
+    let t1057 = mul_add(c_lift_shoulder, t1045, s_lift_shoulder * t1041);
+    let t1058 = mul_add(
         -0.005999999999999998,
-        t1070,
-        mul_add(0.008 * t56, -t112, mul_add(w_lift_shoulder_x, t200, t140 * t199))
-            + mul_add(t129, -t1062, t1072),
+        t1054,
+        mul_add(0.008 * t56, -t112, mul_add(w_lift_shoulder_x, t1055, t140 * t1047))
+            + mul_add(t129, -t1037, t1057),
     );
-    let t1074 = mul_add(s_lift_screw, -t1057, c_lift_screw * t1060);
-    let t1075 = mul_add(2.0 * t55, -t82, mul_add(w_lift_screw_z, t197, s_pitch * t95))
-        + mul_add(p.lift_shoulder_origin_z, -t1067, t1074);
-    let t1076 = mul_add(
+    let t1059 = mul_add(s_lift_screw, -t1032, c_lift_screw * t1035);
+    let t1060 = mul_add(2.0 * t55, -t82, mul_add(w_lift_screw_z, t1042, s_pitch * t95))
+        + mul_add(p.lift_shoulder_origin_z, -t1044, t1059);
+    let t1061 = mul_add(
         lift_shoulder_dot,
-        t199,
-        mul_add(c_lift_shoulder, t1058, s_lift_shoulder * t1067),
+        t1047,
+        mul_add(c_lift_shoulder, t1033, s_lift_shoulder * t1044),
     );
-    let t1077 = mul_add(
+    let t1062 = mul_add(
         -lift_shoulder_dot,
-        t198,
-        mul_add(s_lift_shoulder, -t1058, c_lift_shoulder * t1067),
+        t1040,
+        mul_add(s_lift_shoulder, -t1033, c_lift_shoulder * t1044),
     );
-    let t1078 = mul_add(
+    let t1063 = mul_add(
         2.0,
-        mul_add(0.004 * lift_wrist_dot, t199, -0.002999999999999999 * lift_wrist_dot * t198),
-        mul_add(-0.004, mul_add(t56, -t113, t198 * t112), mul_add(t56, -t131, t199 * t130))
-            + (t1075 + mul_add(0.004 * lift_wrist, t1077, t129 * t1076)),
+        mul_add(0.004 * lift_wrist_dot, t1047, -0.002999999999999999 * lift_wrist_dot * t1040),
+        mul_add(-0.004, mul_add(t56, -t113, t1040 * t112), mul_add(t56, -t131, t1047 * t130))
+            + (t1060 + mul_add(0.004 * lift_wrist, t1062, t129 * t1061)),
     );
-    let t1079 = s_lift_wrist * t1078;
-    let t1080 = mul_add(
+    let t1064 = s_lift_wrist * t1063;
+    let t1065 = mul_add(
         -0.5999999999999999,
-        t204,
-        mul_add(t128, t1076, mul_add(t126, t1077, -0.5999999999999999 * t1063)),
+        t1049,
+        mul_add(t128, t1061, mul_add(t126, t1062, -0.5999999999999999 * t1038)),
     );
-    let t1081 = mul_add(2.0 * t206, -t152, mul_add(w_lift_wrist_y, t205, t175 * t203))
+    let t1066 = mul_add(2.0 * t1053, -t152, mul_add(w_lift_wrist_y, t1052, t175 * t1048))
         + mul_add(
             p.lift_wrist_com_y,
-            -t1080,
-            mul_add(0.8, t1079, mul_add(t126, t1073, t125 * t1071)),
+            -t1065,
+            mul_add(0.8, t1064, mul_add(t126, t1058, t125 * t1056)),
         );
-    let t1082 = mul_add(0.8, t204, mul_add(t126, t1076, mul_add(t125, t1077, 0.8 * t1063)));
-    let t1083 = mul_add(0.8 * lift_wrist_dot, -t202, 0.5999999999999999 * lift_wrist_dot * t206)
+    let t1067 = mul_add(0.8, t1049, mul_add(t126, t1061, mul_add(t125, t1062, 0.8 * t1038)));
+    let t1068 = mul_add(0.8 * lift_wrist_dot, -t1051, 0.5999999999999999 * lift_wrist_dot * t1053)
         + mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t1076,
-            mul_add(0.8 * s_lift_wrist, -t1077, c_lift_wrist * t1062),
+            t1061,
+            mul_add(0.8 * s_lift_wrist, -t1062, c_lift_wrist * t1037),
         );
-    let t1084 = (mul_add(t206, t153, t202 * t152) + mul_add(t206, t156, t203 * t155))
-        + (mul_add(t128, t1073, mul_add(t126, t1071, -0.5999999999999999 * t1079))
-                + mul_add(p.lift_wrist_com_x, -t1083, p.lift_wrist_com_y * t1082));
-    let t1085 = mul_add(2.0 * t206, -t155, -mul_add(w_lift_wrist_x, t205, t175 * t202))
+    let t1069 = (mul_add(t1053, t153, t1051 * t152) + mul_add(t1053, t156, t1048 * t155))
+        + (mul_add(t128, t1058, mul_add(t126, t1056, -0.5999999999999999 * t1064))
+                + mul_add(p.lift_wrist_com_x, -t1068, p.lift_wrist_com_y * t1067));
+    let t1070 = mul_add(2.0 * t1053, -t155, -mul_add(w_lift_wrist_x, t1052, t175 * t1051))
         + mul_add(
             p.lift_wrist_com_x,
-            t1080,
+            t1065,
             mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t1073,
-                mul_add(0.8 * s_lift_wrist, -t1071, c_lift_wrist * t1078),
+                t1058,
+                mul_add(0.8 * s_lift_wrist, -t1056, c_lift_wrist * t1063),
             ),
         );
-    let t1086 = t1085 * t145;
-    let t1087 = mul_add(0.8, -t1086, mul_add(t1084, t146, t1081 * t148));
-    let t1088 = mul_add(
+    let t1071 = t1070 * t145;
+    let t1072 = mul_add(0.8, -t1071, mul_add(t1069, t146, t1066 * t148));
+    let t1073 = mul_add(
         p.lift_shoulder_mass,
-        (-2.0 * mul_add(t56, -t102, t198 * t101)) + t1069,
-        t1087,
+        (-2.0 * mul_add(t56, -t102, t1040 * t101)) + t1046,
+        t1072,
     );
-    let t1089 = mul_add(t198, t100, t199 * t101) + mul_add(p.lift_shoulder_com_x, -t1062, t1072);
-    let t1090 = mul_add(t1084, t149, mul_add(t1081, t146, 0.5999999999999999 * t1086));
-    let t1091 = mul_add(p.lift_shoulder_mass, t1089, t1090);
-    let t1092 = mul_add(s_lift_shoulder, t1091, c_lift_shoulder * t1088);
-    let t1093 = mul_add(p.lift_screw_mass, t1064, t1092);
-    let t1094 = (mul_add(w_lift_screw_z, t207, s_pitch * t168)
-            - mul_add(w_lift_screw_x, t195, t172 * t55))
-        + (t1074 + mul_add(p.lift_screw_com_z, -t1067, p.lift_screw_com_x * t1058));
-    let t1095 = mul_add(t56, -t100, t199 * t102) + mul_add(p.lift_shoulder_com_x, t1076, t1075);
-    let t1096 = mul_add(
-        0.5999999999999999 * t1084,
+    let t1074 = mul_add(t1040, t100, t1047 * t101) + mul_add(p.lift_shoulder_com_x, -t1037, t1057);
+    let t1075 = mul_add(t1069, t149, mul_add(t1066, t146, 0.5999999999999999 * t1071));
+    let t1076 = mul_add(p.lift_shoulder_mass, t1074, t1075);
+    let t1077 = mul_add(s_lift_shoulder, t1076, c_lift_shoulder * t1073);
+    let t1078 = mul_add(p.lift_screw_mass, t1039, t1077);
+    let t1079 = mul_add(s_pitch, -p.lift_screw_com_y, -p.lift_screw_com_z * t56);
+    let t1080 = (mul_add(w_lift_screw_z, t1079, s_pitch * t168)
+            - mul_add(w_lift_screw_x, t1029, t172 * t55))
+        + (t1059 + mul_add(p.lift_screw_com_z, -t1044, p.lift_screw_com_x * t1033));
+    let t1081 = mul_add(t56, -t100, t1047 * t102) + mul_add(p.lift_shoulder_com_x, t1061, t1060);
+    let t1082 = mul_add(
+        0.5999999999999999 * t1069,
         -t145,
-        mul_add(0.8 * t1081, t145, t1085 * t147),
+        mul_add(0.8 * t1066, t145, t1070 * t147),
     );
-    let t1097 = mul_add(p.lift_shoulder_mass, t1095, t1096);
-    let t1098 = mul_add(p.lift_screw_mass, t1094, t1097);
-    let t1099 = mul_add(s_lift_screw, -t1098, c_lift_screw * t1093);
-    let t1100 = (mul_add(w_lift_screw_x, t208, t171 * t55)
-            - mul_add(t168, -t56, w_lift_screw_y * t207))
-        + (t1066 + mul_add(p.lift_screw_com_x, -t1062, p.lift_screw_com_y * t1067));
-    let t1101 = mul_add(s_lift_shoulder, -t1088, c_lift_shoulder * t1091);
-    let t1102 = mul_add(p.lift_screw_mass, t1100, t1101);
-    let t1103 = mul_add(s_pitch, t1102, c_pitch * t1099);
-    let t1104 = mul_add(c_lift_screw, t1098, s_lift_screw * t1093);
-    let t1105 = mul_add(s_pitch, -t1099, c_pitch * t1102);
+    let t1083 = mul_add(p.lift_shoulder_mass, t1081, t1082);
+    let t1084 = mul_add(p.lift_screw_mass, t1080, t1083);
+    let t1085 = mul_add(s_lift_screw, -t1084, c_lift_screw * t1078);
+    let t1086 = (mul_add(w_lift_screw_x, t1030, t171 * t55)
+            - mul_add(t168, -t56, w_lift_screw_y * t1079))
+        + (t1043 + mul_add(p.lift_screw_com_x, -t1037, p.lift_screw_com_y * t1044));
+    let t1087 = mul_add(s_lift_shoulder, -t1073, c_lift_shoulder * t1076);
+    let t1088 = mul_add(p.lift_screw_mass, t1086, t1087);
+    let t1089 = mul_add(s_pitch, t1088, c_pitch * t1085);
+    let t1090 = mul_add(c_lift_screw, t1084, s_lift_screw * t1078);
+    let t1091 = mul_add(s_pitch, -t1085, c_pitch * t1088);
     dtau_dqd[2][4] = mul_add(
         p.front_left_damping,
-        t694,
+        t659,
         mul_add(
             p.front_right_damping,
-            t693,
-            mul_add(p.rear_left_damping, t692, p.rear_right_damping * t691),
+            t658,
+            mul_add(p.rear_left_damping, t657, p.rear_right_damping * t656),
         ),
     )
-        + mul_add(c_roll, t1105, s_roll * t1104);
-    let t1106 = mul_add(s_roll, -t1105, c_roll * t1104);
-    dtau_dqd[0][4] = mul_add(s_yaw, -t1106, c_yaw * t1103);
-    dtau_dqd[1][4] = mul_add(c_yaw, t1106, s_yaw * t1103);
-    let t1107 = mul_add(
-        t1084,
+        + mul_add(c_roll, t1091, s_roll * t1090);
+    let t1092 = mul_add(s_roll, -t1091, c_roll * t1090);
+    dtau_dqd[0][4] = mul_add(s_yaw, -t1092, c_yaw * t1089);
+    dtau_dqd[1][4] = mul_add(c_yaw, t1092, s_yaw * t1089);
+    let t1093 = mul_add(
+        t1069,
         t154,
         mul_add(
             p.lift_wrist_inertia_xx,
-            t1082,
-            mul_add(t206, t164, t203 * t163) - mul_add(t206, t160, t203 * t162),
+            t1067,
+            mul_add(t1053, t164, t1048 * t163) - mul_add(t1053, t160, t1048 * t162),
         ),
     );
-    let t1108 = mul_add(t1081, -t154, t1085 * t151)
+    let t1094 = mul_add(t1066, -t154, t1070 * t151)
         + mul_add(
             p.lift_wrist_inertia_zz,
-            t1080,
-            mul_add(t202, t160, t203 * t161) - mul_add(t202, t158, t203 * t157),
+            t1065,
+            mul_add(t1051, t160, t1048 * t161) - mul_add(t1051, t158, t1048 * t157),
         );
     dtau_dqd[8][4] = mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t1084, 0.5999999999999999 * p.lift_wrist_mass * t1081),
-        mul_add(0.8, t1108, 0.5999999999999999 * t1107),
+        -mul_add(0.8 * p.lift_wrist_mass, t1069, 0.5999999999999999 * p.lift_wrist_mass * t1066),
+        mul_add(0.8, t1094, 0.5999999999999999 * t1093),
     );
-    let t1109 = mul_add(
-        -t1084,
+    let t1095 = mul_add(
+        -t1069,
         t151,
         mul_add(
             p.lift_wrist_inertia_yy,
-            t1083,
-            mul_add(t206, t157, t202 * t159) - mul_add(t206, t165, t202 * t163),
+            t1068,
+            mul_add(t1053, t157, t1051 * t159) - mul_add(t1053, t165, t1051 * t163),
         ),
     );
-    let t1110 = s_lift_wrist * t1109;
-    let t1111 = mul_add(
+    let t1096 = s_lift_wrist * t1095;
+    let t1097 = mul_add(
         p.lift_shoulder_inertia_xx,
-        t1077,
-        mul_add(t56, -t109, t198 * t111) - mul_add(t56, -t108, t198 * t106),
+        t1062,
+        mul_add(t56, -t109, t1040 * t111) - mul_add(t56, -t108, t1040 * t106),
     )
         + mul_add(
             0.004 * lift_wrist,
-            t1096,
-            mul_add(0.8, -t1110, mul_add(t126, t1108, t125 * t1107)),
+            t1082,
+            mul_add(0.8, -t1096, mul_add(t126, t1094, t125 * t1093)),
         );
-    let t1112 = mul_add(
-        t1095,
+    let t1098 = mul_add(
+        t1081,
         t99,
         mul_add(
             p.lift_shoulder_inertia_zz,
-            t1076,
-            mul_add(t56, -t107, t199 * t106) - mul_add(t56, -t103, t199 * t105),
+            t1061,
+            mul_add(t56, -t107, t1047 * t106) - mul_add(t56, -t103, t1047 * t105),
         ),
     )
         + mul_add(
             t129,
-            t1096,
-            mul_add(t128, t1108, mul_add(t126, t1107, 0.5999999999999999 * t1110)),
+            t1082,
+            mul_add(t128, t1094, mul_add(t126, t1093, 0.5999999999999999 * t1096)),
         );
-    let t1113 = (mul_add(t1094, -t69, t1100 * t68)
+    let t1099 = (mul_add(t1080, -t69, t1086 * t68)
             + mul_add(
                 p.lift_screw_inertia_xx,
-                t1067,
+                t1044,
                 mul_add(t56, -t79, s_pitch * t81) - mul_add(t56, -t78, s_pitch * t76),
             ))
-        + (mul_add(s_lift_shoulder, t1112, c_lift_shoulder * t1111)
-                + mul_add(p.lift_shoulder_origin_z, -t1097, p.lift_shoulder_origin_y * t1101));
-    let t1114 = mul_add(
-        -t1089,
+        + (mul_add(s_lift_shoulder, t1098, c_lift_shoulder * t1097)
+                + mul_add(p.lift_shoulder_origin_z, -t1083, p.lift_shoulder_origin_y * t1087));
+    let t1100 = mul_add(
+        -t1074,
         t99,
         mul_add(
             p.lift_shoulder_inertia_yy,
-            t1062,
-            mul_add(t198, t103, t199 * t104) - mul_add(t198, t110, t199 * t109),
+            t1037,
+            mul_add(t1040, t103, t1047 * t104) - mul_add(t1040, t110, t1047 * t109),
         ),
     )
         + (mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                -t1108,
-                mul_add(0.8 * s_lift_wrist, t1107, c_lift_wrist * t1109),
+                -t1094,
+                mul_add(0.8 * s_lift_wrist, t1093, c_lift_wrist * t1095),
             )
-                + mul_add(0.004 * lift_wrist, -t1087, -t129 * t1090));
-    dtau_dqd[7][4] = t1114;
-    let t1115 = (mul_add(t1100, -t67, t1064 * t69)
+                + mul_add(0.004 * lift_wrist, -t1072, -t129 * t1075));
+    dtau_dqd[7][4] = t1100;
+    let t1101 = (mul_add(t1086, -t67, t1039 * t69)
             + mul_add(
                 p.lift_screw_inertia_yy,
-                t1062,
+                t1037,
                 mul_add(s_pitch, t73, t55 * t75) - mul_add(s_pitch, t80, t55 * t79),
             ))
-        + mul_add(p.lift_shoulder_origin_z, t1092, t1114);
-    let t1116 = mul_add(
+        + mul_add(p.lift_shoulder_origin_z, t1077, t1100);
+    let t1102 = mul_add(
         p.platform_inertia_yy,
         t0,
         mul_add(s_pitch, t12, c_pitch * t13) - mul_add(s_pitch, t19, c_pitch * t18),
     )
-        + (mul_add(t57, t1099, mul_add(c_lift_screw, t1115, s_lift_screw * t1113))
-                + mul_add(p.lift_mount_x, -t1102, p.lift_mount_z * t1099));
-    dtau_dqd[5][4] = t1116
-        + (mul_add(t692, -t376, mul_add(t692, -t374, mul_add(t691, -t368, -t691 * t366)))
-                - mul_add(t694, t392, mul_add(t694, t390, mul_add(t693, t384, t693 * t382))));
-    let t1117 = (mul_add(t1064, -t68, t1094 * t67)
+        + (mul_add(t57, t1085, mul_add(c_lift_screw, t1101, s_lift_screw * t1099))
+                + mul_add(p.lift_mount_x, -t1088, p.lift_mount_z * t1085));
+    dtau_dqd[5][4] = t1102
+        + (mul_add(t657, -t341, mul_add(t657, -t339, mul_add(t656, -t333, -t656 * t331)))
+                - mul_add(t659, t357, mul_add(t659, t355, mul_add(t658, t349, t658 * t347))));
+    let t1103 = (mul_add(t1039, -t68, t1080 * t67)
             + mul_add(
                 p.lift_screw_inertia_zz,
-                t1058,
+                t1033,
                 mul_add(t56, -t77, t55 * t76) - mul_add(t56, -t73, t55 * t74),
             ))
         + mul_add(
             p.lift_shoulder_origin_y,
-            -t1092,
-            mul_add(s_lift_shoulder, -t1111, c_lift_shoulder * t1112),
+            -t1077,
+            mul_add(s_lift_shoulder, -t1097, c_lift_shoulder * t1098),
         );
-    dtau_dqd[6][4] = mul_add(0.02, t1102, t1117);
-    let t1118 = mul_add(p.platform_inertia_zz, t1058, mul_add(c_pitch, -t14, c_pitch * t15))
-        + mul_add(p.lift_mount_x, t1104, t1117);
-    let t1119 = mul_add(p.platform_inertia_xx, t1059, mul_add(s_pitch, -t15, s_pitch * t20))
+    dtau_dqd[6][4] = mul_add(0.02, t1088, t1103);
+    let t1104 = mul_add(p.platform_inertia_zz, t1033, mul_add(c_pitch, -t14, c_pitch * t15))
+        + mul_add(p.lift_mount_x, t1090, t1103);
+    let t1105 = mul_add(p.platform_inertia_xx, t1034, mul_add(s_pitch, -t15, s_pitch * t20))
         + mul_add(
             p.lift_mount_z,
-            -t1104,
-            mul_add(t57, -t1104, mul_add(s_lift_screw, -t1115, c_lift_screw * t1113)),
+            -t1090,
+            mul_add(t57, -t1090, mul_add(s_lift_screw, -t1101, c_lift_screw * t1099)),
         );
-    dtau_dqd[3][4] = mul_add(c_roll, mul_add(s_pitch, -t1119, c_pitch * t1118), s_roll * t1116);
-    dtau_dqd[4][4] = (mul_add(t694, -t394, mul_add(t693, -t386, mul_add(t692, -t378, -t691 * t370)))
-            + mul_add(t692, t715, mul_add(t692, t372, mul_add(t691, t713, t691 * t364)))
-            + mul_add(t694, t719, mul_add(t694, t388, mul_add(t693, t717, t693 * t380))))
-        + mul_add(s_pitch, t1118, c_pitch * t1119);
-    let t1120 = mul_add(0.04, lift_screw_dot, -2.0 * t49);
-    let t1121 = t620 + mul_add(2.0, t52 + t623, t620);
-    let t1122 = mul_add(s_lift_screw, t1121, c_lift_screw * t1120);
-    let t1123 = mul_add(w_platform_z, s_lift_screw, -lift_screw_dot * s_lift_screw);
-    let t1124 = s_lift_wrist * t1123;
-    let t1125 = mul_add(s_lift_screw, t71, mul_add(w_lift_screw_y, t209, c_lift_screw * t172))
-        + (t1122 + mul_add(p.lift_screw_com_z, t1123, -t794));
-    let t1126 = mul_add(s_lift_screw, t85, mul_add(c_lift_screw, t82, s_lift_screw * t83))
-        + (t1122 + mul_add(p.lift_shoulder_origin_z, t1123, -t755));
-    let t1127 = -2.0 * (t51 + t60);
-    let t1128 = mul_add(w_platform_z, -c_lift_screw, lift_screw_dot * c_lift_screw);
-    let t1129 = mul_add(2.0 * s_lift_screw, -t84, -mul_add(c_lift_screw, t86, c_lift_screw * t95))
-        + mul_add(p.lift_shoulder_origin_y, t1128, t1127);
-    let t1130 = mul_add(s_lift_shoulder, -t1129, c_lift_shoulder * t1126);
-    let t1131 = mul_add(
+    dtau_dqd[3][4] = mul_add(c_roll, mul_add(s_pitch, -t1105, c_pitch * t1104), s_roll * t1102);
+    dtau_dqd[4][4] = (mul_add(t659, -t359, mul_add(t658, -t351, mul_add(t657, -t343, -t656 * t335)))
+            + mul_add(t657, t680, mul_add(t657, t337, mul_add(t656, t678, t656 * t329)))
+            + mul_add(t659, t684, mul_add(t659, t353, mul_add(t658, t682, t658 * t345))))
+        + mul_add(s_pitch, t1104, c_pitch * t1105);
+    let t1106 = mul_add(c_lift_screw, -p.lift_screw_com_x, s_lift_screw * p.lift_screw_com_y);
+    let t1107 = mul_add(0.04, lift_screw_dot, -2.0 * t49);
+    let t1108 = t585 + mul_add(2.0, t52 + t588, t585);
+    let t1109 = mul_add(s_lift_screw, t1108, c_lift_screw * t1107);
+    let t1110 = mul_add(w_platform_z, s_lift_screw, -lift_screw_dot * s_lift_screw);
+    let t1111 = s_lift_wrist * t1110;
+    let t1112 = mul_add(s_lift_screw, t71, mul_add(w_lift_screw_y, t1106, c_lift_screw * t172))
+        + (t1109 + mul_add(p.lift_screw_com_z, t1110, -t759));
+    let t1113 = mul_add(s_lift_screw, t85, mul_add(c_lift_screw, t82, s_lift_screw * t83))
+        + (t1109 + mul_add(p.lift_shoulder_origin_z, t1110, -t720));
+    let t1114 = -2.0 * (t51 + t60);
+    let t1115 = mul_add(w_platform_z, -c_lift_screw, lift_screw_dot * c_lift_screw);
+    let t1116 = mul_add(2.0 * s_lift_screw, -t84, -mul_add(c_lift_screw, t86, c_lift_screw * t95))
+        + mul_add(p.lift_shoulder_origin_y, t1115, t1114);
+    let t1117 = mul_add(s_lift_shoulder, -t1116, c_lift_shoulder * t1113);
+    let t1118 = mul_add(
+        0.5999999999999999 * s_lift_wrist,
+        t91,
+        mul_add(0.8 * s_lift_wrist, -t89, c_lift_screw * c_lift_wrist),
+    );
+    let t1119 = lift_wrist_dot * t1118;
+    let t1120 = mul_add(0.8, t121, mul_add(t126, t91, t125 * t89));
+    let t1121 = mul_add(p.lift_wrist_com_x, -t1118, p.lift_wrist_com_y * t1120);
+    let t1122 = mul_add(t128, t91, mul_add(t126, t89, -0.5999999999999999 * t121));
+    let t1123 = mul_add(0.004 * lift_wrist, t89, t129 * t91);
+    let t1124 = mul_add(
         -0.008,
         t114,
-        mul_add(2.0 * c_lift_screw, -t130, -mul_add(w_lift_shoulder_z, t210, t140 * t91))
-            + mul_add(0.004 * lift_wrist, -t1123, t1130),
+        mul_add(2.0 * c_lift_screw, -t130, -mul_add(w_lift_shoulder_z, t1123, t140 * t91))
+            + mul_add(0.004 * lift_wrist, -t1110, t1117),
     );
-    let t1132 = mul_add(c_lift_shoulder, t1129, s_lift_shoulder * t1126);
-    let t1133 = mul_add(
+    let t1125 = mul_add(c_lift_shoulder, t1116, s_lift_shoulder * t1113);
+    let t1126 = mul_add(
         0.005999999999999998,
         t114,
-        mul_add(0.008 * c_lift_screw, t112, mul_add(w_lift_shoulder_x, t210, t140 * t89))
-            + mul_add(t129, -t1123, t1132),
+        mul_add(0.008 * c_lift_screw, t112, mul_add(w_lift_shoulder_x, t1123, t140 * t89))
+            + mul_add(t129, -t1110, t1125),
     );
-    let t1134 = mul_add(s_lift_screw, -t1120, c_lift_screw * t1121);
-    let t1135 = mul_add(2.0 * s_lift_screw, -t82, c_lift_screw * t85)
-        + mul_add(p.lift_shoulder_origin_z, -t1128, t1134);
-    let t1136 = mul_add(lift_shoulder_dot, t89, mul_add(s_lift_shoulder, t1128, t752));
-    let t1137 = mul_add(-lift_shoulder_dot, t91, mul_add(c_lift_shoulder, t1128, -t761));
-    let t1138 = mul_add(
+    let t1127 = mul_add(s_lift_screw, -t1107, c_lift_screw * t1108);
+    let t1128 = mul_add(2.0 * s_lift_screw, -t82, c_lift_screw * t85)
+        + mul_add(p.lift_shoulder_origin_z, -t1115, t1127);
+    let t1129 = mul_add(lift_shoulder_dot, t89, mul_add(s_lift_shoulder, t1115, t717));
+    let t1130 = mul_add(-lift_shoulder_dot, t91, mul_add(c_lift_shoulder, t1115, -t726));
+    let t1131 = mul_add(
         2.0,
         mul_add(0.004 * lift_wrist_dot, t89, -0.002999999999999999 * lift_wrist_dot * t91),
         mul_add(
@@ -3267,176 +3251,176 @@ pub fn inverse_dynamics_derivatives(
             mul_add(c_lift_screw, t113, t112 * t91),
             mul_add(c_lift_screw, t131, t130 * t89),
         )
-            + (t1135 + mul_add(0.004 * lift_wrist, t1137, t129 * t1136)),
+            + (t1128 + mul_add(0.004 * lift_wrist, t1130, t129 * t1129)),
     );
-    let t1139 = s_lift_wrist * t1138;
-    let t1140 = mul_add(
+    let t1132 = s_lift_wrist * t1131;
+    let t1133 = mul_add(
         -0.5999999999999999,
-        t213,
-        mul_add(t128, t1136, mul_add(t126, t1137, -0.5999999999999999 * t1124)),
+        t1119,
+        mul_add(t128, t1129, mul_add(t126, t1130, -0.5999999999999999 * t1111)),
     );
-    let t1141 = mul_add(2.0 * t215, -t152, mul_add(w_lift_wrist_y, t214, t175 * t212))
+    let t1134 = mul_add(2.0 * t1122, -t152, mul_add(w_lift_wrist_y, t1121, t175 * t1118))
         + mul_add(
             p.lift_wrist_com_y,
-            -t1140,
-            mul_add(0.8, t1139, mul_add(t126, t1133, t125 * t1131)),
+            -t1133,
+            mul_add(0.8, t1132, mul_add(t126, t1126, t125 * t1124)),
         );
-    let t1142 = mul_add(0.8, t213, mul_add(t126, t1136, mul_add(t125, t1137, 0.8 * t1124)));
-    let t1143 = mul_add(0.8 * lift_wrist_dot, -t211, 0.5999999999999999 * lift_wrist_dot * t215)
+    let t1135 = mul_add(0.8, t1119, mul_add(t126, t1129, mul_add(t125, t1130, 0.8 * t1111)));
+    let t1136 = mul_add(0.8 * lift_wrist_dot, -t1120, 0.5999999999999999 * lift_wrist_dot * t1122)
         + mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t1136,
-            mul_add(0.8 * s_lift_wrist, -t1137, c_lift_wrist * t1123),
+            t1129,
+            mul_add(0.8 * s_lift_wrist, -t1130, c_lift_wrist * t1110),
         );
-    let t1144 = (mul_add(t215, t153, t211 * t152) + mul_add(t215, t156, t212 * t155))
-        + (mul_add(t128, t1133, mul_add(t126, t1131, -0.5999999999999999 * t1139))
-                + mul_add(p.lift_wrist_com_x, -t1143, p.lift_wrist_com_y * t1142));
-    let t1145 = mul_add(2.0 * t215, -t155, -mul_add(w_lift_wrist_x, t214, t175 * t211))
+    let t1137 = (mul_add(t1122, t153, t1120 * t152) + mul_add(t1122, t156, t1118 * t155))
+        + (mul_add(t128, t1126, mul_add(t126, t1124, -0.5999999999999999 * t1132))
+                + mul_add(p.lift_wrist_com_x, -t1136, p.lift_wrist_com_y * t1135));
+    let t1138 = mul_add(2.0 * t1122, -t155, -mul_add(w_lift_wrist_x, t1121, t175 * t1120))
         + mul_add(
             p.lift_wrist_com_x,
-            t1140,
+            t1133,
             mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t1133,
-                mul_add(0.8 * s_lift_wrist, -t1131, c_lift_wrist * t1138),
+                t1126,
+                mul_add(0.8 * s_lift_wrist, -t1124, c_lift_wrist * t1131),
             ),
         );
-    let t1146 = t1145 * t145;
-    let t1147 = mul_add(0.8, -t1146, mul_add(t1144, t146, t1141 * t148));
-    let t1148 = mul_add(
+    let t1139 = t1138 * t145;
+    let t1140 = mul_add(0.8, -t1139, mul_add(t1137, t146, t1134 * t148));
+    let t1141 = mul_add(
         p.lift_shoulder_mass,
-        (-2.0 * mul_add(c_lift_screw, t102, t101 * t91)) + t1130,
-        t1147,
+        (-2.0 * mul_add(c_lift_screw, t102, t101 * t91)) + t1117,
+        t1140,
     );
-    let t1149 = mul_add(t100, t91, t101 * t89) + mul_add(p.lift_shoulder_com_x, -t1123, t1132);
-    let t1150 = mul_add(t1144, t149, mul_add(t1141, t146, 0.5999999999999999 * t1146));
-    let t1151 = mul_add(p.lift_shoulder_mass, t1149, t1150);
-    let t1152 = mul_add(s_lift_shoulder, t1151, c_lift_shoulder * t1148);
-    let t1153 = mul_add(p.lift_screw_mass, t1125, t1152);
-    let t1154 = mul_add(c_lift_screw, t71, -mul_add(w_lift_screw_x, t209, s_lift_screw * t172))
-        + (t1134 + mul_add(p.lift_screw_com_z, -t1128, t741));
-    let t1155 = mul_add(c_lift_screw, t100, t102 * t89)
-        + mul_add(p.lift_shoulder_com_x, t1136, t1135);
-    let t1156 = mul_add(
-        0.5999999999999999 * t1144,
+    let t1142 = mul_add(t100, t91, t101 * t89) + mul_add(p.lift_shoulder_com_x, -t1110, t1125);
+    let t1143 = mul_add(t1137, t149, mul_add(t1134, t146, 0.5999999999999999 * t1139));
+    let t1144 = mul_add(p.lift_shoulder_mass, t1142, t1143);
+    let t1145 = mul_add(s_lift_shoulder, t1144, c_lift_shoulder * t1141);
+    let t1146 = mul_add(p.lift_screw_mass, t1112, t1145);
+    let t1147 = mul_add(c_lift_screw, t71, -mul_add(w_lift_screw_x, t1106, s_lift_screw * t172))
+        + (t1127 + mul_add(p.lift_screw_com_z, -t1115, t706));
+    let t1148 = mul_add(c_lift_screw, t100, t102 * t89)
+        + mul_add(p.lift_shoulder_com_x, t1129, t1128);
+    let t1149 = mul_add(
+        0.5999999999999999 * t1137,
         -t145,
-        mul_add(0.8 * t1141, t145, t1145 * t147),
+        mul_add(0.8 * t1134, t145, t1138 * t147),
     );
-    let t1157 = mul_add(p.lift_shoulder_mass, t1155, t1156);
-    let t1158 = mul_add(p.lift_screw_mass, t1154, t1157);
-    let t1159 = mul_add(s_lift_screw, -t1158, c_lift_screw * t1153);
-    let t1160 = (mul_add(s_lift_screw, -t72, s_lift_screw * t171)
+    let t1150 = mul_add(p.lift_shoulder_mass, t1148, t1149);
+    let t1151 = mul_add(p.lift_screw_mass, t1147, t1150);
+    let t1152 = mul_add(s_lift_screw, -t1151, c_lift_screw * t1146);
+    let t1153 = (mul_add(s_lift_screw, -t72, s_lift_screw * t171)
             - mul_add(c_lift_screw, t70, c_lift_screw * t168))
-        + (t1127 + mul_add(p.lift_screw_com_x, -t1123, p.lift_screw_com_y * t1128));
-    let t1161 = mul_add(s_lift_shoulder, -t1148, c_lift_shoulder * t1151);
-    let t1162 = mul_add(p.lift_screw_mass, t1160, t1161);
-    let t1163 = mul_add(s_pitch, t1162, c_pitch * t1159);
-    let t1164 = mul_add(c_lift_screw, t1158, s_lift_screw * t1153);
-    let t1165 = mul_add(s_pitch, -t1159, c_pitch * t1162);
+        + (t1114 + mul_add(p.lift_screw_com_x, -t1110, p.lift_screw_com_y * t1115));
+    let t1154 = mul_add(s_lift_shoulder, -t1141, c_lift_shoulder * t1144);
+    let t1155 = mul_add(p.lift_screw_mass, t1153, t1154);
+    let t1156 = mul_add(s_pitch, t1155, c_pitch * t1152);
+    let t1157 = mul_add(c_lift_screw, t1151, s_lift_screw * t1146);
+    let t1158 = mul_add(s_pitch, -t1152, c_pitch * t1155);
     dtau_dqd[2][5] = mul_add(
         p.front_left_damping,
-        t818,
+        t783,
         mul_add(
             p.front_right_damping,
-            t817,
-            mul_add(p.rear_left_damping, t816, p.rear_right_damping * t815),
+            t782,
+            mul_add(p.rear_left_damping, t781, p.rear_right_damping * t780),
         ),
     )
-        + mul_add(c_roll, t1165, s_roll * t1164);
-    let t1166 = mul_add(s_roll, -t1165, c_roll * t1164);
-    dtau_dqd[0][5] = mul_add(s_yaw, -t1166, c_yaw * t1163);
-    dtau_dqd[1][5] = mul_add(c_yaw, t1166, s_yaw * t1163);
-    let t1167 = mul_add(
-        t1144,
+        + mul_add(c_roll, t1158, s_roll * t1157);
+    let t1159 = mul_add(s_roll, -t1158, c_roll * t1157);
+    dtau_dqd[0][5] = mul_add(s_yaw, -t1159, c_yaw * t1156);
+    dtau_dqd[1][5] = mul_add(c_yaw, t1159, s_yaw * t1156);
+    let t1160 = mul_add(
+        t1137,
         t154,
         mul_add(
             p.lift_wrist_inertia_xx,
-            t1142,
-            mul_add(t215, t164, t212 * t163) - mul_add(t215, t160, t212 * t162),
+            t1135,
+            mul_add(t1122, t164, t1118 * t163) - mul_add(t1122, t160, t1118 * t162),
         ),
     );
-    let t1168 = mul_add(t1141, -t154, t1145 * t151)
+    let t1161 = mul_add(t1134, -t154, t1138 * t151)
         + mul_add(
             p.lift_wrist_inertia_zz,
-            t1140,
-            mul_add(t211, t160, t212 * t161) - mul_add(t211, t158, t212 * t157),
+            t1133,
+            mul_add(t1120, t160, t1118 * t161) - mul_add(t1120, t158, t1118 * t157),
         );
     dtau_dqd[8][5] = mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t1144, 0.5999999999999999 * p.lift_wrist_mass * t1141),
-        mul_add(0.8, t1168, 0.5999999999999999 * t1167),
+        -mul_add(0.8 * p.lift_wrist_mass, t1137, 0.5999999999999999 * p.lift_wrist_mass * t1134),
+        mul_add(0.8, t1161, 0.5999999999999999 * t1160),
     );
-    let t1169 = mul_add(
-        -t1144,
+    let t1162 = mul_add(
+        -t1137,
         t151,
         mul_add(
             p.lift_wrist_inertia_yy,
-            t1143,
-            mul_add(t215, t157, t211 * t159) - mul_add(t215, t165, t211 * t163),
+            t1136,
+            mul_add(t1122, t157, t1120 * t159) - mul_add(t1122, t165, t1120 * t163),
         ),
     );
-    let t1170 = s_lift_wrist * t1169;
-    let t1171 = mul_add(
+    let t1163 = s_lift_wrist * t1162;
+    let t1164 = mul_add(
         p.lift_shoulder_inertia_xx,
-        t1137,
+        t1130,
         mul_add(c_lift_screw, t109, t91 * t111) - mul_add(c_lift_screw, t108, t106 * t91),
     )
         + mul_add(
             0.004 * lift_wrist,
-            t1156,
-            mul_add(0.8, -t1170, mul_add(t126, t1168, t125 * t1167)),
+            t1149,
+            mul_add(0.8, -t1163, mul_add(t126, t1161, t125 * t1160)),
         );
-    let t1172 = mul_add(
-        t1155,
+    let t1165 = mul_add(
+        t1148,
         t99,
         mul_add(
             p.lift_shoulder_inertia_zz,
-            t1136,
+            t1129,
             mul_add(c_lift_screw, t107, t106 * t89) - mul_add(c_lift_screw, t103, t89 * t105),
         ),
     )
         + mul_add(
             t129,
-            t1156,
-            mul_add(t128, t1168, mul_add(t126, t1167, 0.5999999999999999 * t1170)),
+            t1149,
+            mul_add(t128, t1161, mul_add(t126, t1160, 0.5999999999999999 * t1163)),
         );
-    let t1173 = (mul_add(t1154, -t69, t1160 * t68)
+    let t1166 = (mul_add(t1147, -t69, t1153 * t68)
             + mul_add(
                 p.lift_screw_inertia_xx,
-                t1128,
+                t1115,
                 mul_add(c_lift_screw, -t78, c_lift_screw * t79),
             ))
-        + (mul_add(s_lift_shoulder, t1172, c_lift_shoulder * t1171)
-                + mul_add(p.lift_shoulder_origin_z, -t1157, p.lift_shoulder_origin_y * t1161));
-    let t1174 = mul_add(
-        -t1149,
+        + (mul_add(s_lift_shoulder, t1165, c_lift_shoulder * t1164)
+                + mul_add(p.lift_shoulder_origin_z, -t1150, p.lift_shoulder_origin_y * t1154));
+    let t1167 = mul_add(
+        -t1142,
         t99,
         mul_add(
             p.lift_shoulder_inertia_yy,
-            t1123,
+            t1110,
             mul_add(t103, t91, t89 * t104) - mul_add(t91, t110, t109 * t89),
         ),
     )
         + (mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                -t1168,
-                mul_add(0.8 * s_lift_wrist, t1167, c_lift_wrist * t1169),
+                -t1161,
+                mul_add(0.8 * s_lift_wrist, t1160, c_lift_wrist * t1162),
             )
-                + mul_add(0.004 * lift_wrist, -t1147, -t129 * t1150));
-    dtau_dqd[7][5] = t1174;
-    let t1175 = (mul_add(t1160, -t67, t1125 * t69)
+                + mul_add(0.004 * lift_wrist, -t1140, -t129 * t1143));
+    dtau_dqd[7][5] = t1167;
+    let t1168 = (mul_add(t1153, -t67, t1112 * t69)
             + mul_add(
                 p.lift_screw_inertia_yy,
-                t1123,
+                t1110,
                 mul_add(s_lift_screw, -t79, s_lift_screw * t75),
             ))
-        + mul_add(p.lift_shoulder_origin_z, t1152, t1174);
-    let t1176 = mul_add(t57, t1159, mul_add(c_lift_screw, t1175, s_lift_screw * t1173))
-        + mul_add(p.lift_mount_x, -t1162, p.lift_mount_z * t1159);
-    dtau_dqd[5][5] = t1176
-        + (mul_add(t816, -t376, mul_add(t816, -t374, mul_add(t815, -t368, -t815 * t366)))
-                - mul_add(t818, t392, mul_add(t818, t390, mul_add(t817, t384, t817 * t382))));
-    let t1177 = (mul_add(t1125, -t68, t1154 * t67)
+        + mul_add(p.lift_shoulder_origin_z, t1145, t1167);
+    let t1169 = mul_add(t57, t1152, mul_add(c_lift_screw, t1168, s_lift_screw * t1166))
+        + mul_add(p.lift_mount_x, -t1155, p.lift_mount_z * t1152);
+    dtau_dqd[5][5] = t1169
+        + (mul_add(t781, -t341, mul_add(t781, -t339, mul_add(t780, -t333, -t780 * t331)))
+                - mul_add(t783, t357, mul_add(t783, t355, mul_add(t782, t349, t782 * t347))));
+    let t1170 = (mul_add(t1112, -t68, t1147 * t67)
             + mul_add(
                 w_platform_x,
                 p.lift_screw_inertia_zz,
@@ -3445,36 +3429,46 @@ pub fn inverse_dynamics_derivatives(
             ))
         + mul_add(
             p.lift_shoulder_origin_y,
-            -t1152,
-            mul_add(s_lift_shoulder, -t1171, c_lift_shoulder * t1172),
+            -t1145,
+            mul_add(s_lift_shoulder, -t1164, c_lift_shoulder * t1165),
         );
-    dtau_dqd[6][5] = mul_add(0.02, t1162, t1177);
-    let t1178 = (t19 + (-t12 + t16)) + mul_add(p.lift_mount_x, t1164, t1177);
-    let t1179 = (-t13 + (t18 - t17))
+    dtau_dqd[6][5] = mul_add(0.02, t1155, t1170);
+    let t1171 = (t19 + (-t12 + t16)) + mul_add(p.lift_mount_x, t1157, t1170);
+    let t1172 = (-t13 + (t18 - t17))
         + mul_add(
             p.lift_mount_z,
-            -t1164,
-            mul_add(t57, -t1164, mul_add(s_lift_screw, -t1175, c_lift_screw * t1173)),
+            -t1157,
+            mul_add(t57, -t1157, mul_add(s_lift_screw, -t1168, c_lift_screw * t1166)),
         );
-    dtau_dqd[3][5] = mul_add(c_roll, mul_add(s_pitch, -t1179, c_pitch * t1178), s_roll * t1176);
-    dtau_dqd[4][5] = (mul_add(t818, -t394, mul_add(t817, -t386, mul_add(t816, -t378, -t815 * t370)))
-            + mul_add(t715, t816, mul_add(t816, t372, mul_add(t713, t815, t815 * t364)))
-            + mul_add(t719, t818, mul_add(t818, t388, mul_add(t717, t817, t817 * t380))))
-        + mul_add(s_pitch, t1178, c_pitch * t1179);
-    let t1180 = 0.04 * (t63 - t64);
-    let t1181 = -(t169 + t171) + (-t170 + t1180);
-    let t1182 = t96 + (-t96 + t1180);
-    let t1183 = mul_add(2.0 * p.lift_shoulder_origin_y, -t90, c_lift_shoulder * t1182);
-    let t1184 = -mul_add(w_lift_shoulder_z, t216, c_lift_shoulder * t140)
-        + mul_add(0.004 * w_lift_screw_x, lift_wrist, t1183);
-    let t1185 = mul_add(2.0 * p.lift_shoulder_origin_y, t88, s_lift_shoulder * t1182);
-    let t1186 = mul_add(s_lift_shoulder, -t140, w_lift_shoulder_x * t216)
-        + mul_add(w_lift_screw_x, t129, t1185);
-    let t1187 = -0.04 * (t61 + t62);
-    let t1188 = (-t94 + t95) + (-t93 + t1187);
-    let t1189 = mul_add(lift_shoulder_dot, -s_lift_shoulder, t90);
-    let t1190 = mul_add(-lift_shoulder_dot, c_lift_shoulder, t88);
-    let t1191 = mul_add(
+    dtau_dqd[3][5] = mul_add(c_roll, mul_add(s_pitch, -t1172, c_pitch * t1171), s_roll * t1169);
+    dtau_dqd[4][5] = (mul_add(t783, -t359, mul_add(t782, -t351, mul_add(t781, -t343, -t780 * t335)))
+            + mul_add(t680, t781, mul_add(t781, t337, mul_add(t678, t780, t780 * t329)))
+            + mul_add(t684, t783, mul_add(t783, t353, mul_add(t682, t782, t782 * t345))))
+        + mul_add(s_pitch, t1171, c_pitch * t1172);
+    let t1173 = 0.04 * (t63 - t64);
+    let t1174 = -(t169 + t171) + (-t170 + t1173);
+    let t1175 = t96 + (-t96 + t1173);
+    let t1176 = mul_add(2.0 * p.lift_shoulder_origin_y, -t90, c_lift_shoulder * t1175);
+    let t1177 = mul_add(
+        0.5999999999999999 * c_lift_shoulder,
+        s_lift_wrist,
+        0.8 * s_lift_shoulder * s_lift_wrist,
+    );
+    let t1178 = lift_wrist_dot * t1177;
+    let t1179 = mul_add(c_lift_shoulder, t126, -s_lift_shoulder * t125);
+    let t1180 = mul_add(p.lift_wrist_com_x, -t1177, p.lift_wrist_com_y * t1179);
+    let t1181 = mul_add(c_lift_shoulder, t128, -s_lift_shoulder * t126);
+    let t1182 = mul_add(0.004 * s_lift_shoulder, -lift_wrist, c_lift_shoulder * t129);
+    let t1183 = -mul_add(w_lift_shoulder_z, t1182, c_lift_shoulder * t140)
+        + mul_add(0.004 * w_lift_screw_x, lift_wrist, t1176);
+    let t1184 = mul_add(2.0 * p.lift_shoulder_origin_y, t88, s_lift_shoulder * t1175);
+    let t1185 = mul_add(s_lift_shoulder, -t140, w_lift_shoulder_x * t1182)
+        + mul_add(w_lift_screw_x, t129, t1184);
+    let t1186 = -0.04 * (t61 + t62);
+    let t1187 = (-t94 + t95) + (-t93 + t1186);
+    let t1188 = mul_add(lift_shoulder_dot, -s_lift_shoulder, t90);
+    let t1189 = mul_add(lift_shoulder_dot, -c_lift_shoulder, t88);
+    let t1190 = mul_add(
         2.0,
         mul_add(
             0.004 * s_lift_shoulder,
@@ -3482,128 +3476,128 @@ pub fn inverse_dynamics_derivatives(
             -0.002999999999999999 * c_lift_shoulder * lift_wrist_dot,
         ),
         mul_add(s_lift_shoulder, -t130, -0.004 * c_lift_shoulder * t112)
-            + (t1188 + mul_add(0.004 * lift_wrist, t1190, t129 * t1189)),
+            + (t1187 + mul_add(0.004 * lift_wrist, t1189, t129 * t1188)),
     );
-    let t1192 = s_lift_wrist * t1191;
-    let t1193 = mul_add(
+    let t1191 = s_lift_wrist * t1190;
+    let t1192 = mul_add(
         -0.5999999999999999,
-        t219,
-        mul_add(t128, t1189, mul_add(t126, t1190, 0.5999999999999999 * t122)),
+        t1178,
+        mul_add(t128, t1188, mul_add(t126, t1189, 0.5999999999999999 * t122)),
     );
-    let t1194 = mul_add(2.0 * t221, -t152, mul_add(w_lift_wrist_y, t220, t175 * t218))
+    let t1193 = mul_add(2.0 * t1181, -t152, mul_add(w_lift_wrist_y, t1180, t175 * t1177))
         + mul_add(
             p.lift_wrist_com_y,
-            -t1193,
-            mul_add(0.8, t1192, mul_add(t126, t1186, t125 * t1184)),
+            -t1192,
+            mul_add(0.8, t1191, mul_add(t126, t1185, t125 * t1183)),
         );
-    let t1195 = mul_add(0.8, t219, mul_add(t126, t1189, mul_add(t125, t1190, -0.8 * t122)));
-    let t1196 = mul_add(0.8 * lift_wrist_dot, -t217, 0.5999999999999999 * lift_wrist_dot * t221)
+    let t1194 = mul_add(0.8, t1178, mul_add(t126, t1188, mul_add(t125, t1189, -0.8 * t122)));
+    let t1195 = mul_add(0.8 * lift_wrist_dot, -t1179, 0.5999999999999999 * lift_wrist_dot * t1181)
         + mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t1189,
-            mul_add(0.8 * s_lift_wrist, -t1190, -w_lift_screw_x * c_lift_wrist),
+            t1188,
+            mul_add(0.8 * s_lift_wrist, -t1189, -w_lift_screw_x * c_lift_wrist),
         );
-    let t1197 = (mul_add(t221, t153, t217 * t152) + mul_add(t221, t156, t218 * t155))
-        + (mul_add(t128, t1186, mul_add(t126, t1184, -0.5999999999999999 * t1192))
-                + mul_add(p.lift_wrist_com_x, -t1196, p.lift_wrist_com_y * t1195));
-    let t1198 = mul_add(2.0 * t221, -t155, -mul_add(w_lift_wrist_x, t220, t175 * t217))
+    let t1196 = (mul_add(t1181, t153, t1179 * t152) + mul_add(t1181, t156, t1177 * t155))
+        + (mul_add(t128, t1185, mul_add(t126, t1183, -0.5999999999999999 * t1191))
+                + mul_add(p.lift_wrist_com_x, -t1195, p.lift_wrist_com_y * t1194));
+    let t1197 = mul_add(2.0 * t1181, -t155, -mul_add(w_lift_wrist_x, t1180, t175 * t1179))
         + mul_add(
             p.lift_wrist_com_x,
-            t1193,
+            t1192,
             mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t1186,
-                mul_add(0.8 * s_lift_wrist, -t1184, c_lift_wrist * t1191),
+                t1185,
+                mul_add(0.8 * s_lift_wrist, -t1183, c_lift_wrist * t1190),
             ),
         );
-    let t1199 = t1198 * t145;
-    let t1200 = mul_add(0.8, -t1199, mul_add(t1197, t146, t1194 * t148));
-    let t1201 = mul_add(p.lift_shoulder_mass, mul_add(-2.0 * c_lift_shoulder, t101, t1183), t1200);
-    let t1202 = mul_add(s_lift_shoulder, -t101, c_lift_shoulder * t100)
-        + mul_add(w_lift_screw_x, p.lift_shoulder_com_x, t1185);
-    let t1203 = mul_add(t1197, t149, mul_add(t1194, t146, 0.5999999999999999 * t1199));
-    let t1204 = mul_add(p.lift_shoulder_mass, t1202, t1203);
-    let t1205 = mul_add(s_lift_shoulder, t1204, c_lift_shoulder * t1201);
-    let t1206 = mul_add(p.lift_screw_mass, t1181, t1205);
-    let t1207 = (-t167 + t168) + (-t166 + t1187);
-    let t1208 = mul_add(-s_lift_shoulder, t102, mul_add(p.lift_shoulder_com_x, t1189, t1188));
-    let t1209 = mul_add(
-        0.5999999999999999 * t1197,
+    let t1198 = t1197 * t145;
+    let t1199 = mul_add(0.8, -t1198, mul_add(t1196, t146, t1193 * t148));
+    let t1200 = mul_add(p.lift_shoulder_mass, mul_add(-2.0 * c_lift_shoulder, t101, t1176), t1199);
+    let t1201 = mul_add(s_lift_shoulder, -t101, c_lift_shoulder * t100)
+        + mul_add(w_lift_screw_x, p.lift_shoulder_com_x, t1184);
+    let t1202 = mul_add(t1196, t149, mul_add(t1193, t146, 0.5999999999999999 * t1198));
+    let t1203 = mul_add(p.lift_shoulder_mass, t1201, t1202);
+    let t1204 = mul_add(s_lift_shoulder, t1203, c_lift_shoulder * t1200);
+    let t1205 = mul_add(p.lift_screw_mass, t1174, t1204);
+    let t1206 = (-t167 + t168) + (-t166 + t1186);
+    let t1207 = mul_add(-s_lift_shoulder, t102, mul_add(p.lift_shoulder_com_x, t1188, t1187));
+    let t1208 = mul_add(
+        0.5999999999999999 * t1196,
         -t145,
-        mul_add(0.8 * t1194, t145, t1198 * t147),
+        mul_add(0.8 * t1193, t145, t1197 * t147),
     );
-    let t1210 = mul_add(p.lift_shoulder_mass, t1208, t1209);
-    let t1211 = mul_add(p.lift_screw_mass, t1207, t1210);
-    let t1212 = mul_add(s_lift_screw, -t1211, c_lift_screw * t1206);
-    let t1213 = mul_add(w_lift_screw_x, p.lift_screw_com_x, t835);
-    let t1214 = mul_add(s_lift_shoulder, -t1201, c_lift_shoulder * t1204);
-    let t1215 = mul_add(2.0 * p.lift_screw_mass, t1213, t1214);
-    let t1216 = mul_add(s_pitch, t1215, c_pitch * t1212);
-    let t1217 = mul_add(c_lift_screw, t1211, s_lift_screw * t1206);
-    let t1218 = mul_add(s_pitch, -t1212, c_pitch * t1215);
-    dtau_dqd[2][6] = mul_add(c_roll, t1218, s_roll * t1217);
-    let t1219 = mul_add(s_roll, -t1218, c_roll * t1217);
-    dtau_dqd[0][6] = mul_add(s_yaw, -t1219, c_yaw * t1216);
-    dtau_dqd[1][6] = mul_add(c_yaw, t1219, s_yaw * t1216);
-    let t1220 = mul_add(
-        t1197,
+    let t1209 = mul_add(p.lift_shoulder_mass, t1207, t1208);
+    let t1210 = mul_add(p.lift_screw_mass, t1206, t1209);
+    let t1211 = mul_add(s_lift_screw, -t1210, c_lift_screw * t1205);
+    let t1212 = mul_add(w_lift_screw_x, p.lift_screw_com_x, t800);
+    let t1213 = mul_add(s_lift_shoulder, -t1200, c_lift_shoulder * t1203);
+    let t1214 = mul_add(2.0 * p.lift_screw_mass, t1212, t1213);
+    let t1215 = mul_add(s_pitch, t1214, c_pitch * t1211);
+    let t1216 = mul_add(c_lift_screw, t1210, s_lift_screw * t1205);
+    let t1217 = mul_add(s_pitch, -t1211, c_pitch * t1214);
+    dtau_dqd[2][6] = mul_add(c_roll, t1217, s_roll * t1216);
+    let t1218 = mul_add(s_roll, -t1217, c_roll * t1216);
+    dtau_dqd[0][6] = mul_add(s_yaw, -t1218, c_yaw * t1215);
+    dtau_dqd[1][6] = mul_add(c_yaw, t1218, s_yaw * t1215);
+    let t1219 = mul_add(
+        t1196,
         t154,
         mul_add(
             p.lift_wrist_inertia_xx,
-            t1195,
-            mul_add(t221, t164, t218 * t163) - mul_add(t221, t160, t218 * t162),
+            t1194,
+            mul_add(t1181, t164, t1177 * t163) - mul_add(t1181, t160, t1177 * t162),
         ),
     );
-    let t1221 = mul_add(t1194, -t154, t1198 * t151)
+    let t1220 = mul_add(t1193, -t154, t1197 * t151)
         + mul_add(
             p.lift_wrist_inertia_zz,
-            t1193,
-            mul_add(t217, t160, t218 * t161) - mul_add(t217, t158, t218 * t157),
+            t1192,
+            mul_add(t1179, t160, t1177 * t161) - mul_add(t1179, t158, t1177 * t157),
         );
     dtau_dqd[8][6] = mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t1197, 0.5999999999999999 * p.lift_wrist_mass * t1194),
-        mul_add(0.8, t1221, 0.5999999999999999 * t1220),
+        -mul_add(0.8 * p.lift_wrist_mass, t1196, 0.5999999999999999 * p.lift_wrist_mass * t1193),
+        mul_add(0.8, t1220, 0.5999999999999999 * t1219),
     );
-    let t1222 = mul_add(
-        -t1197,
+    let t1221 = mul_add(
+        -t1196,
         t151,
         mul_add(
             p.lift_wrist_inertia_yy,
-            t1196,
-            mul_add(t221, t157, t217 * t159) - mul_add(t221, t165, t217 * t163),
+            t1195,
+            mul_add(t1181, t157, t1179 * t159) - mul_add(t1181, t165, t1179 * t163),
         ),
     );
-    let t1223 = s_lift_wrist * t1222;
-    let t1224 = mul_add(
+    let t1222 = s_lift_wrist * t1221;
+    let t1223 = mul_add(
         p.lift_shoulder_inertia_xx,
-        t1190,
+        t1189,
         mul_add(c_lift_shoulder, -t106, c_lift_shoulder * t111),
     )
         + mul_add(
             0.004 * lift_wrist,
-            t1209,
-            mul_add(0.8, -t1223, mul_add(t126, t1221, t125 * t1220)),
+            t1208,
+            mul_add(0.8, -t1222, mul_add(t126, t1220, t125 * t1219)),
         );
-    let t1225 = mul_add(
-        t1208,
+    let t1224 = mul_add(
+        t1207,
         t99,
         mul_add(
             p.lift_shoulder_inertia_zz,
-            t1189,
+            t1188,
             mul_add(s_lift_shoulder, t105, -s_lift_shoulder * t106),
         ),
     )
         + mul_add(
             t129,
-            t1209,
-            mul_add(t128, t1221, mul_add(t126, t1220, 0.5999999999999999 * t1223)),
+            t1208,
+            mul_add(t128, t1220, mul_add(t126, t1219, 0.5999999999999999 * t1222)),
         );
-    let t1226 = (mul_add(t1207, -t69, 2.0 * t1213 * t68) + (t74 + (-t76 + t81)))
-        + (mul_add(s_lift_shoulder, t1225, c_lift_shoulder * t1224)
-                + mul_add(p.lift_shoulder_origin_z, -t1210, p.lift_shoulder_origin_y * t1214));
-    let t1227 = mul_add(
-        -t1202,
+    let t1225 = (mul_add(t1206, -t69, 2.0 * t1212 * t68) + (t74 + (-t76 + t81)))
+        + (mul_add(s_lift_shoulder, t1224, c_lift_shoulder * t1223)
+                + mul_add(p.lift_shoulder_origin_z, -t1209, p.lift_shoulder_origin_y * t1213));
+    let t1226 = mul_add(
+        -t1201,
         t99,
         mul_add(
             w_lift_screw_x,
@@ -3614,41 +3608,42 @@ pub fn inverse_dynamics_derivatives(
     )
         + (mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                -t1221,
-                mul_add(0.8 * s_lift_wrist, t1220, c_lift_wrist * t1222),
+                -t1220,
+                mul_add(0.8 * s_lift_wrist, t1219, c_lift_wrist * t1221),
             )
-                + mul_add(0.004 * lift_wrist, -t1200, -t129 * t1203));
-    dtau_dqd[7][6] = t1227;
-    let t1228 = (mul_add(2.0 * t1213, -t67, t1181 * t69) + (-t77 + (t73 - t80)))
-        + mul_add(p.lift_shoulder_origin_z, t1205, t1227);
-    let t1229 = mul_add(t57, t1212, mul_add(c_lift_screw, t1228, s_lift_screw * t1226))
-        + mul_add(p.lift_mount_x, -t1215, p.lift_mount_z * t1212);
-    dtau_dqd[5][6] = t1229;
-    let t1230 = mul_add(t1181, -t68, t1207 * t67)
+                + mul_add(0.004 * lift_wrist, -t1199, -t129 * t1202));
+    dtau_dqd[7][6] = t1226;
+    let t1227 = (mul_add(2.0 * t1212, -t67, t1174 * t69) + (-t77 + (t73 - t80)))
+        + mul_add(p.lift_shoulder_origin_z, t1204, t1226);
+    let t1228 = mul_add(t57, t1211, mul_add(c_lift_screw, t1227, s_lift_screw * t1225))
+        + mul_add(p.lift_mount_x, -t1214, p.lift_mount_z * t1211);
+    dtau_dqd[5][6] = t1228;
+    let t1229 = mul_add(t1174, -t68, t1206 * t67)
         + mul_add(
             p.lift_shoulder_origin_y,
-            -t1205,
-            mul_add(s_lift_shoulder, -t1224, c_lift_shoulder * t1225),
+            -t1204,
+            mul_add(s_lift_shoulder, -t1223, c_lift_shoulder * t1224),
         );
-    dtau_dqd[6][6] = mul_add(0.02, t1215, t1230);
-    let t1231 = mul_add(p.lift_mount_x, t1217, t1230);
-    let t1232 = mul_add(
+    dtau_dqd[6][6] = mul_add(0.02, t1214, t1229);
+    let t1230 = mul_add(p.lift_mount_x, t1216, t1229);
+    let t1231 = mul_add(
         p.lift_mount_z,
-        -t1217,
-        mul_add(t57, -t1217, mul_add(s_lift_screw, -t1228, c_lift_screw * t1226)),
+        -t1216,
+        mul_add(t57, -t1216, mul_add(s_lift_screw, -t1227, c_lift_screw * t1225)),
     );
-    dtau_dqd[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1232, c_pitch * t1231), s_roll * t1229);
-    dtau_dqd[4][6] = mul_add(s_pitch, t1231, c_pitch * t1232);
+    dtau_dqd[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1231, c_pitch * t1230), s_roll * t1228);
+    dtau_dqd[4][6] = mul_add(s_pitch, t1230, c_pitch * t1231);
+    let t1232 = mul_add(c_lift_wrist, -p.lift_wrist_com_x, 0.8 * s_lift_wrist * p.lift_wrist_com_y);
     let t1233 = s_lift_wrist * t152;
     let t1234 = mul_add(2.0, -t130, -0.008 * lift_wrist_dot);
     let t1235 = mul_add(0.008, t112, 0.005999999999999998 * lift_wrist_dot);
-    let t1236 = mul_add(-0.004, t113, t649);
+    let t1236 = mul_add(-0.004, t113, t614);
     let t1237 = s_lift_wrist * t1236;
-    let t1238 = mul_add(-0.5999999999999999, t118, -t133 + t910);
+    let t1238 = mul_add(-0.5999999999999999, t118, -t133 + t875);
     let t1239 = mul_add(
         1.1999999999999997,
         t1233,
-        mul_add(w_lift_wrist_y, t222, c_lift_wrist * t175),
+        mul_add(w_lift_wrist_y, t1232, c_lift_wrist * t175),
     )
         + mul_add(
             p.lift_wrist_com_y,
@@ -3656,7 +3651,7 @@ pub fn inverse_dynamics_derivatives(
             mul_add(1.6, t1237, mul_add(t126, t1235, t125 * t1234)),
         );
     let t1240 = mul_add(0.8, t118, mul_add(w_lift_shoulder_z, -t125, t138));
-    let t1241 = mul_add(-lift_wrist_dot, s_lift_wrist, mul_add(0.8, t120, t905));
+    let t1241 = mul_add(-lift_wrist_dot, s_lift_wrist, mul_add(0.8, t120, t870));
     let t1242 = (mul_add(0.5999999999999999 * s_lift_wrist, -t153, 0.8 * t1233)
             + mul_add(0.5999999999999999 * s_lift_wrist, -t156, c_lift_wrist * t155))
         + (mul_add(t128, t1235, mul_add(t126, t1234, -1.1999999999999997 * t1237))
@@ -3664,7 +3659,7 @@ pub fn inverse_dynamics_derivatives(
     let t1243 = mul_add(
         1.1999999999999997 * s_lift_wrist,
         t155,
-        -mul_add(0.8 * s_lift_wrist, t175, w_lift_wrist_x * t222),
+        -mul_add(0.8 * s_lift_wrist, t175, w_lift_wrist_x * t1232),
     )
         + mul_add(
             p.lift_wrist_com_x,
@@ -3773,7 +3768,7 @@ pub fn inverse_dynamics_derivatives(
         + (t1271
                 + mul_add(
                     1.6,
-                    t960,
+                    t925,
                     mul_add(0.005999999999999998, t127, -0.008 * w_lift_shoulder_y * t125),
                 ));
     let t1273 = 0.8 * t156;
@@ -3782,14 +3777,14 @@ pub fn inverse_dynamics_derivatives(
         + (mul_add(
                 0.005999999999999998 * w_lift_shoulder_y,
                 t128,
-                mul_add(1.1999999999999997, -t960, -0.008 * t127),
+                mul_add(1.1999999999999997, -t925, -0.008 * t127),
             )
                 + mul_add(p.lift_wrist_com_x, -t1274, t1273));
     let t1276 = mul_add(-1.6, t155, -(0.5999999999999999 * (t173 + t175)))
         + mul_add(
             -0.5999999999999999,
             t174,
-            mul_add(2.0 * c_lift_wrist, t959, 0.009999999999999998 * t134),
+            mul_add(2.0 * c_lift_wrist, t924, 0.009999999999999998 * t134),
         );
     let t1277 = t1276 * t145;
     let t1278 = mul_add(0.8, -t1277, mul_add(t1275, t146, t1272 * t148));
@@ -3896,32 +3891,32 @@ pub fn forward_dynamics_derivatives(
         s_lift_wrist, c_lift_wrist, t133, t134, t136, t137, t138, t139, w_lift_wrist_y,
         w_lift_wrist_x, t148, t149, t150, t155, t156, t157, t158, t159, t161, t162, t163, t164,
         t165, t166, t167, t168, t169, t170, t171, t172, t173, t174, t175, t178, t181, t182, t185,
-        t186, t187, t188, t189, t190, t191, t192, t193, t194, t195, t196, t197, t261, t263, t267,
-        t270, t286, t287, t290, t291, t293, t295, t311, t312, t313, t314, t315, t316, t317, t318,
-        t319, t320, t321, t322, t323, t324, t325, t326, t327, t328, t329, t333, t334, t335, t336,
-        t337, t338, t339, t342, t343, t344, t345, t346, t347, t348, t349, t350, t351, t354, t359,
-        t362, t365, t367, t368, t369, t370, t371, t372, t373, t374, t375, t376, t377, t378, t379,
-        t380, t381, t382, t383, t384, t385, t386, t387, t388, t389, t390, t391, t392, t393, t394,
-        t395, t396, t397, t398, t399, t400, t401, t402, t403, t404, t405, t406, t407, t408, t409,
-        t412, t413, t414, t415, t416, t417, t418, t419, t421, t422, t426, t428, t432, t433, t434,
-        t435, t439, t440, t445, t446, t447, t448, t449, t450, t451, t455, t456, t457, t462, t463,
-        t464, t465, t466, t467, t468, t469, t473, t474, t475, t476, t477, t478, t479, t482, t483,
-        t484, t485, t486, t487, t488, t489, t491, t492, t493, t494, t495, t498, t507, t513, t516,
-        t518, t519, t520, t521, t522, t523, t524, t525, t526, t527, t528, t652, t653, t654, t655,
-        t656, t657, t658, t659, t660, t661, t662, t663, t664, t665, t666, t667, t717, t718, t719,
-        t722, t723, t724, t725, t727, t738, t740, t745, t746, t747, t748, t749, t750, t751, t776,
-        t793, t794, t795, t796, t797, t798, t799, t800, t814, t815, t816, t817, t818, t819, t820,
-        t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t831, t832, t833, t834, t835,
-        t836, t837, t838, t839, t840, t841, t843, t844, t845, t846, t848, t849, t859, t862, t868,
-        t869, t870, t872, t873, t874, t875, t876, t901, t917, t918, t919, t920, t921, t922, t923,
-        t924, t938, t939, t942, t950, t954, t955, t956, t957, t958, t959, t1010, t1012, t1013,
-        t1014, t1015, t1017, t1018, t1060, t1061, t1062, t1063, t1064, t1065, t1124, t1127, t1145,
-        t1146, t1147, t1148, t1149, t1150, t1151, t1157, t1159, t1160, t1161, t1162, t1187, t1190,
-        t1208, t1209, t1210, t1211, t1212, t1213, t1214, t1220, t1222, t1223, t1224, t1225, t1247,
-        t1250, t1268, t1269, t1270, t1271, t1272, t1273, t1274, t1280, t1282, t1283, t1284, t1285,
-        t1300, t1303, t1321, t1322, t1323, t1324, t1325, t1326, t1327, t1333, t1335, t1336, t1337,
-        t1338, t1345, t1348, t1358, t1359, t1360, t1361, t1362, t1364, t1365, t1371, t1373, t1374,
-        t1375, t1376, t1378, t1380, t1381, t1382, t1384, t1385, t1386, t1387,
+        t186, t187, t188, t189, t190, t191, t192, t193, t194, t195, t196, t197, t226, t228, t232,
+        t235, t251, t252, t255, t256, t258, t260, t276, t277, t278, t279, t280, t281, t282, t283,
+        t284, t285, t286, t287, t288, t289, t290, t291, t292, t293, t294, t298, t299, t300, t301,
+        t302, t303, t304, t307, t308, t309, t310, t311, t312, t313, t314, t315, t316, t319, t324,
+        t327, t330, t332, t333, t334, t335, t336, t337, t338, t339, t340, t341, t342, t343, t344,
+        t345, t346, t347, t348, t349, t350, t351, t352, t353, t354, t355, t356, t357, t358, t359,
+        t360, t361, t362, t363, t364, t365, t366, t367, t368, t369, t370, t371, t372, t373, t374,
+        t377, t378, t379, t380, t381, t382, t383, t384, t386, t387, t391, t393, t397, t398, t399,
+        t400, t404, t405, t410, t411, t412, t413, t414, t415, t416, t420, t421, t422, t427, t428,
+        t429, t430, t431, t432, t433, t434, t438, t439, t440, t441, t442, t443, t444, t447, t448,
+        t449, t450, t451, t452, t453, t454, t456, t457, t458, t459, t460, t463, t472, t478, t481,
+        t483, t484, t485, t486, t487, t488, t489, t490, t491, t492, t493, t617, t618, t619, t620,
+        t621, t622, t623, t624, t625, t626, t627, t628, t629, t630, t631, t632, t682, t683, t684,
+        t687, t688, t689, t690, t692, t703, t705, t710, t711, t712, t713, t714, t715, t716, t741,
+        t758, t759, t760, t761, t762, t763, t764, t765, t779, t780, t781, t782, t783, t784, t785,
+        t786, t787, t788, t789, t790, t791, t792, t793, t794, t795, t796, t797, t798, t799, t800,
+        t801, t802, t803, t804, t805, t806, t808, t809, t810, t811, t813, t814, t824, t827, t833,
+        t834, t835, t837, t838, t839, t840, t841, t866, t882, t883, t884, t885, t886, t887, t888,
+        t889, t903, t904, t907, t915, t919, t920, t921, t922, t923, t924, t975, t977, t978, t979,
+        t980, t982, t983, t1025, t1026, t1027, t1028, t1029, t1030, t1095, t1098, t1117, t1118,
+        t1119, t1120, t1121, t1122, t1123, t1129, t1131, t1132, t1133, t1134, t1172, t1175, t1194,
+        t1195, t1196, t1197, t1198, t1199, t1200, t1206, t1208, t1209, t1210, t1211, t1240, t1243,
+        t1261, t1262, t1263, t1264, t1265, t1266, t1267, t1273, t1275, t1276, t1277, t1278, t1299,
+        t1302, t1320, t1321, t1322, t1323, t1324, t1325, t1326, t1332, t1334, t1335, t1336, t1337,
+        t1345, t1348, t1358, t1359, t1360, t1361, t1362, t1364, t1365, t1371, t1373, t1374, t1375,
+        t1376, t1378, t1380, t1381, t1382, t1384, t1385, t1386, t1387,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let z = q[2];
@@ -4222,60 +4217,7 @@ pub fn forward_dynamics_derivatives(
                                 mul_add(pitch_dot * p.rear_right_point_z, -t9, -t2 * t48),
                             )
                                 - mul_add(t2, -t45, pitch_dot * p.rear_right_point_x * t5))));
-        let t198 = mul_add(t71, -p.lift_screw_com_x, t70 * p.lift_screw_com_y);
-        let t199 = mul_add(p.lift_mount_z, t9, p.lift_mount_x * t5);
-        let t200 = mul_add(p.lift_shoulder_origin_y, -t5, t71 * p.lift_shoulder_origin_z);
-        let t201 = mul_add(0.004 * t104, lift_wrist, t105 * t137);
-        let t202 = mul_add(t152, -p.lift_wrist_com_x, t151 * p.lift_wrist_com_y);
-        let t203 = mul_add(p.lift_screw_com_y, -t5, t71 * p.lift_screw_com_z);
-        let t204 = mul_add(t70, -p.lift_screw_com_z, p.lift_screw_com_x * t5);
-        let t205 = mul_add(p.lift_screw_com_x, t59, p.lift_screw_com_y * t58);
-        let t206 = mul_add(c_pitch, -p.lift_mount_z, s_pitch * p.lift_mount_x);
-        let t207 = mul_add(s_pitch, -p.lift_shoulder_origin_y, -p.lift_shoulder_origin_z * t59);
-        let t208 = mul_add(s_pitch, c_lift_shoulder, s_lift_shoulder * t58);
-        let t209 = mul_add(s_pitch, -s_lift_shoulder, c_lift_shoulder * t58);
-        let t210 = mul_add(0.004 * lift_wrist, t209, t137 * t208);
-        let t211 = s_lift_wrist * t59;
-        let t212 = mul_add(0.8, -t211, mul_add(t134, t208, t133 * t209));
-        let t213 = mul_add(
-            0.5999999999999999 * s_lift_wrist,
-            t208,
-            mul_add(0.8 * s_lift_wrist, -t209, -c_lift_wrist * t59),
-        );
-        let t214 = lift_wrist_dot * t213;
-        let t215 = mul_add(p.lift_wrist_com_x, -t213, p.lift_wrist_com_y * t212);
-        let t216 = mul_add(t136, t208, mul_add(t134, t209, 0.5999999999999999 * t211));
-        let t217 = mul_add(s_pitch, -p.lift_screw_com_y, -p.lift_screw_com_z * t59);
-        let t218 = mul_add(p.lift_screw_com_z, -t58, s_pitch * p.lift_screw_com_x);
-        let t219 = mul_add(c_lift_screw, -p.lift_screw_com_x, s_lift_screw * p.lift_screw_com_y);
-        let t220 = mul_add(0.004 * lift_wrist, t94, t137 * t96);
-        let t221 = mul_add(0.8, t128, mul_add(t134, t96, t133 * t94));
-        let t222 = mul_add(
-            0.5999999999999999 * s_lift_wrist,
-            t96,
-            mul_add(0.8 * s_lift_wrist, -t94, c_lift_screw * c_lift_wrist),
-        );
-        let t223 = lift_wrist_dot * t222;
-        let t224 = mul_add(p.lift_wrist_com_x, -t222, p.lift_wrist_com_y * t221);
-        let t225 = mul_add(t136, t96, mul_add(t134, t94, -0.5999999999999999 * t128));
-        let t226 = mul_add(0.004 * s_lift_shoulder, -lift_wrist, c_lift_shoulder * t137);
-        let t227 = mul_add(c_lift_shoulder, t134, -s_lift_shoulder * t133);
-        let t228 = mul_add(
-            0.5999999999999999 * c_lift_shoulder,
-            s_lift_wrist,
-            0.8 * s_lift_shoulder * s_lift_wrist,
-        );
-        let t229 = lift_wrist_dot * t228;
-        let t230 = mul_add(p.lift_wrist_com_x, -t228, p.lift_wrist_com_y * t227);
-        let t231 = mul_add(c_lift_shoulder, t136, -s_lift_shoulder * t134);
-        let t232 = mul_add(
-            c_lift_wrist,
-            -p.lift_wrist_com_x,
-            0.8 * s_lift_wrist * p.lift_wrist_com_y,
-        );
-        let t233 = p.lift_shoulder_com_x * t106;
-        let t234 = p.lift_wrist_com_x * t155;
-        let t235 = p.lift_screw_mass * mul_add(
+        let t198 = p.lift_screw_mass * mul_add(
             p.lift_screw_com_z,
             p.lift_screw_com_z,
             mul_add(
@@ -4284,534 +4226,532 @@ pub fn forward_dynamics_derivatives(
                 p.lift_screw_com_x * p.lift_screw_com_x,
             ),
         );
-        let t236 = p.lift_wrist_mass * mul_add(
+        let t199 = p.lift_shoulder_com_x * t106;
+        let t200 = p.lift_wrist_mass * mul_add(
             p.lift_wrist_com_y,
             p.lift_wrist_com_y,
             p.lift_wrist_com_x * p.lift_wrist_com_x,
         );
-        let t237 = mul_add(p.lift_wrist_com_x, -t161, p.lift_wrist_inertia_xx) + t236;
-        let t238 = p.lift_wrist_com_x * t164;
-        let t239 = s_lift_wrist * t238;
-        let t240 = mul_add(p.lift_wrist_com_y, -t164, p.lift_wrist_inertia_yy + t236);
-        let t241 = s_lift_wrist * t240;
-        let t242 = p.lift_wrist_inertia_zz + t236;
-        let t243 = s_lift_wrist * t242;
-        let t244 = t134 * t242;
-        let t245 = p.lift_wrist_com_y * t155;
-        let t246 = mul_add(0.8, -t245, t133 * t161);
-        let t247 = mul_add(c_lift_wrist, t164, 0.8 * t234);
-        let t248 = mul_add(t134, t161, 0.5999999999999999 * t245);
-        let t249 = lift_wrist * t248;
-        let t250 = 0.8 * t239;
-        let t251 = mul_add(t133, t237, t250);
-        let t252 = mul_add(0.8, -t241, -t133 * t238);
-        let t253 = s_lift_wrist * t252;
-        let t254 = mul_add(c_lift_wrist, -t238, 0.8 * s_lift_wrist * t237);
-        let t255 = mul_add(c_lift_wrist, t240, -t250);
-        let t256 = t137 * t246;
-        let t257 = mul_add(
+        let t201 = mul_add(p.lift_wrist_com_x, -t161, p.lift_wrist_inertia_xx) + t200;
+        let t202 = p.lift_wrist_com_x * t164;
+        let t203 = s_lift_wrist * t202;
+        let t204 = mul_add(p.lift_wrist_com_y, -t164, p.lift_wrist_inertia_yy + t200);
+        let t205 = s_lift_wrist * t204;
+        let t206 = p.lift_wrist_inertia_zz + t200;
+        let t207 = s_lift_wrist * t206;
+        let t208 = t134 * t206;
+        let t209 = p.lift_wrist_com_y * t155;
+        let t210 = mul_add(0.8, -t209, t133 * t161);
+        let t211 = p.lift_wrist_com_x * t155;
+        let t212 = mul_add(0.8, t211, c_lift_wrist * t164);
+        let t213 = mul_add(t134, t161, 0.5999999999999999 * t209);
+        let t214 = lift_wrist * t213;
+        let t215 = 0.8 * t203;
+        let t216 = mul_add(t133, t201, t215);
+        let t217 = mul_add(0.8, -t205, -t133 * t202);
+        let t218 = s_lift_wrist * t217;
+        let t219 = mul_add(c_lift_wrist, -t202, 0.8 * s_lift_wrist * t201);
+        let t220 = mul_add(c_lift_wrist, t204, -t215);
+        let t221 = t137 * t210;
+        let t222 = mul_add(
             2.0,
-            mul_add(0.004, -t249, t256),
+            mul_add(0.004, -t214, t221),
             p.lift_wrist_mass * mul_add(0.000016 * lift_wrist, lift_wrist, t140),
         );
-        let t258 = mul_add(
+        let t223 = mul_add(
             t137,
-            -t247,
+            -t212,
             mul_add(
                 0.5999999999999999 * t134,
-                -t243,
-                mul_add(0.8 * s_lift_wrist, t251, c_lift_wrist * t252),
+                -t207,
+                mul_add(0.8 * s_lift_wrist, t216, c_lift_wrist * t217),
             ),
         );
-        let t259 = mul_add(
+        let t224 = mul_add(
             0.004,
-            mul_add(lift_wrist, t246, t137 * t160),
+            mul_add(lift_wrist, t210, t137 * t160),
             mul_add(
                 t137,
-                -t248,
-                mul_add(t136, t244, mul_add(t134, t251, 0.5999999999999999 * t253)),
+                -t213,
+                mul_add(t136, t208, mul_add(t134, t216, 0.5999999999999999 * t218)),
             ),
         );
-        let t260 = mul_add(
+        let t225 = mul_add(
             0.004 * lift_wrist,
-            t247,
-            mul_add(0.5999999999999999, mul_add(t136, -t243, s_lift_wrist * t255), t134 * t254),
+            t212,
+            mul_add(0.5999999999999999, mul_add(t136, -t207, s_lift_wrist * t220), t134 * t219),
         );
-        let t261 = mul_add(0.004, -t160, t248);
-        let t262 = p.lift_shoulder_inertia_xx
+        let t226 = mul_add(0.004, -t160, t213);
+        let t227 = p.lift_shoulder_inertia_xx
             + (mul_add(
                     2.0,
-                    -t256,
+                    -t221,
                     mul_add(
                         p.lift_wrist_mass,
                         -t140,
-                        mul_add(0.8, -t253, mul_add(t134, t244, t133 * t251)),
+                        mul_add(0.8, -t218, mul_add(t134, t208, t133 * t216)),
                     ),
                 )
-                    + t257);
-        let t263 = (p.lift_shoulder_inertia_yy + t233)
+                    + t222);
+        let t228 = (p.lift_shoulder_inertia_yy + t199)
             + (mul_add(
                     0.3599999999999998 * s_lift_wrist,
-                    t243,
-                    mul_add(0.8 * s_lift_wrist, t254, c_lift_wrist * t255),
+                    t207,
+                    mul_add(0.8 * s_lift_wrist, t219, c_lift_wrist * t220),
                 )
-                    + t257);
-        let t264 = (p.lift_shoulder_inertia_zz + t233)
+                    + t222);
+        let t229 = (p.lift_shoulder_inertia_zz + t199)
             + (mul_add(
                     0.008,
-                    t249,
+                    t214,
                     mul_add(
                         0.000016 * lift_wrist,
                         -t160,
                         mul_add(
                             0.5999999999999999 * s_lift_wrist,
-                            mul_add(t134, -t238, 0.5999999999999999 * t241),
+                            mul_add(t134, -t202, 0.5999999999999999 * t205),
                             mul_add(
                                 t136 * t136,
-                                t242,
-                                t134 * mul_add(t134, t237, -0.5999999999999999 * t239),
+                                t206,
+                                t134 * mul_add(t134, t201, -0.5999999999999999 * t203),
                             ),
                         ),
                     ),
                 )
-                    + t257);
-        let t265 = p.lift_shoulder_mass + p.lift_wrist_mass;
-        let t266 = p.lift_shoulder_origin_y * t265;
-        let t267 = t106 + mul_add(t137, p.lift_wrist_mass, t246);
-        let t268 = mul_add(s_lift_shoulder, t261, c_lift_shoulder * t267);
-        let t269 = mul_add(s_lift_shoulder, -t267, c_lift_shoulder * t261);
-        let t270 = s_lift_screw * t269;
-        let t271 = c_lift_screw * t269;
-        let t272 = s_lift_shoulder * t259;
-        let t273 = mul_add(c_lift_shoulder, t262, t272);
-        let t274 = mul_add(s_lift_shoulder, t260, c_lift_shoulder * t258);
-        let t275 = c_lift_shoulder * t259;
-        let t276 = mul_add(s_lift_shoulder, t264, t275);
-        let t277 = p.lift_shoulder_origin_y * t247;
-        let t278 = p.lift_shoulder_origin_z * t269;
-        let t279 = mul_add(
+                    + t222);
+        let t230 = p.lift_shoulder_mass + p.lift_wrist_mass;
+        let t231 = p.lift_shoulder_origin_y * t230;
+        let t232 = t106 + mul_add(t137, p.lift_wrist_mass, t210);
+        let t233 = mul_add(s_lift_shoulder, t226, c_lift_shoulder * t232);
+        let t234 = mul_add(s_lift_shoulder, -t232, c_lift_shoulder * t226);
+        let t235 = s_lift_screw * t234;
+        let t236 = c_lift_screw * t234;
+        let t237 = s_lift_shoulder * t224;
+        let t238 = mul_add(c_lift_shoulder, t227, t237);
+        let t239 = mul_add(s_lift_shoulder, t225, c_lift_shoulder * t223);
+        let t240 = c_lift_shoulder * t224;
+        let t241 = mul_add(s_lift_shoulder, t229, t240);
+        let t242 = p.lift_shoulder_origin_y * t212;
+        let t243 = p.lift_shoulder_origin_z * t234;
+        let t244 = mul_add(
             2.0,
-            t277 + t278,
-            t265 * mul_add(p.lift_shoulder_origin_y, p.lift_shoulder_origin_y, t92),
+            t242 + t243,
+            t230 * mul_add(p.lift_shoulder_origin_y, p.lift_shoulder_origin_y, t92),
         );
-        let t280 = mul_add(
+        let t245 = mul_add(
             p.lift_shoulder_origin_y,
-            -t269,
-            mul_add(s_lift_shoulder, -t258, c_lift_shoulder * t260),
+            -t234,
+            mul_add(s_lift_shoulder, -t223, c_lift_shoulder * t225),
         );
-        let t281 = (mul_add(p.lift_screw_com_x, -t72, p.lift_screw_inertia_xx) + t235)
-            + (mul_add(s_lift_shoulder, t276, c_lift_shoulder * t273) + t279);
-        let t282 = mul_add(
+        let t246 = (mul_add(p.lift_screw_com_x, -t72, p.lift_screw_inertia_xx) + t198)
+            + (mul_add(s_lift_shoulder, t241, c_lift_shoulder * t238) + t244);
+        let t247 = mul_add(
             -p.lift_screw_com_y,
             t72,
-            mul_add(p.lift_shoulder_origin_y, -t268, t274),
+            mul_add(p.lift_shoulder_origin_y, -t233, t239),
         );
-        let t283 = mul_add(
+        let t248 = mul_add(
             -p.lift_screw_com_z,
             t72,
             mul_add(
                 p.lift_shoulder_origin_z,
-                -t268,
-                mul_add(s_lift_shoulder, -t273, c_lift_shoulder * t276),
+                -t233,
+                mul_add(s_lift_shoulder, -t238, c_lift_shoulder * t241),
             ),
         );
-        let t284 = (mul_add(p.lift_screw_com_y, -t73, p.lift_screw_inertia_yy) + t235)
-            + (mul_add(2.0, -t277, mul_add(p.lift_shoulder_origin_y, -t266, t263)) + t279);
-        let t285 = mul_add(
+        let t249 = mul_add(p.lift_screw_com_y, -t73, p.lift_screw_inertia_yy + t198)
+            + (mul_add(2.0, -t242, mul_add(p.lift_shoulder_origin_y, -t231, t228)) + t244);
+        let t250 = mul_add(
             -p.lift_screw_com_z,
             t73,
             mul_add(
                 p.lift_shoulder_origin_z,
-                -t247,
-                mul_add(-p.lift_shoulder_origin_z, t266, t280),
+                -t212,
+                mul_add(-p.lift_shoulder_origin_z, t231, t245),
             ),
         );
-        let t286 = mul_add(p.lift_screw_com_z, -t74, p.lift_screw_inertia_zz + t235)
+        let t251 = mul_add(p.lift_screw_com_z, -t74, p.lift_screw_inertia_zz + t198)
             + (mul_add(
                     2.0,
-                    -t278,
+                    -t243,
                     mul_add(
-                        t265,
+                        t230,
                         -t92,
                         mul_add(
                             s_lift_shoulder,
-                            -mul_add(s_lift_shoulder, -t262, t275),
-                            c_lift_shoulder * mul_add(c_lift_shoulder, t264, -t272),
+                            -mul_add(s_lift_shoulder, -t227, t240),
+                            c_lift_shoulder * mul_add(c_lift_shoulder, t229, -t237),
                         ),
                     ),
                 )
-                    + t279);
-        let t287 = p.lift_screw_mass + t265;
-        let t288 = p.lift_mount_x * t287;
-        let t289 = t60 * t287;
-        let t290 = t72 + t268;
-        let t291 = t73 + (t247 + t266);
-        let t292 = t74 + mul_add(p.lift_shoulder_origin_z, t265, t269);
-        let t293 = mul_add(s_lift_screw, -t291, c_lift_screw * t290);
-        let t294 = mul_add(c_lift_screw, t291, s_lift_screw * t290);
-        let t295 = c_roll * t294;
-        let t296 = s_lift_screw * t282;
-        let t297 = mul_add(c_lift_screw, t281, -t296);
-        let t298 = c_lift_screw * t282;
-        let t299 = mul_add(s_lift_screw, -t284, t298);
-        let t300 = mul_add(2.0 * t60, t292, t60 * t289);
-        let t301 = t60 * t293;
-        let t302 = t292 + t289;
-        let t303 = p.lift_mount_x * t293;
-        let t304 = p.lift_mount_z * t302;
-        let t305 = mul_add(2.0, t303 + t304, t287 * mul_add(p.lift_mount_x, p.lift_mount_x, t56));
-        let t306 = mul_add(p.lift_mount_x, -t294, mul_add(c_lift_screw, t299, s_lift_screw * t297));
-        let t307 = p.lift_mount_z * t293;
-        let t308 = mul_add(
+                    + t244);
+        let t252 = p.lift_screw_mass + t230;
+        let t253 = p.lift_mount_x * t252;
+        let t254 = t60 * t252;
+        let t255 = t72 + t233;
+        let t256 = t73 + (t212 + t231);
+        let t257 = t74 + mul_add(p.lift_shoulder_origin_z, t230, t234);
+        let t258 = mul_add(s_lift_screw, -t256, c_lift_screw * t255);
+        let t259 = mul_add(c_lift_screw, t256, s_lift_screw * t255);
+        let t260 = c_roll * t259;
+        let t261 = s_lift_screw * t247;
+        let t262 = mul_add(c_lift_screw, t246, -t261);
+        let t263 = c_lift_screw * t247;
+        let t264 = mul_add(s_lift_screw, -t249, t263);
+        let t265 = mul_add(2.0 * t60, t257, t60 * t254);
+        let t266 = t60 * t258;
+        let t267 = t257 + t254;
+        let t268 = p.lift_mount_x * t258;
+        let t269 = p.lift_mount_z * t267;
+        let t270 = mul_add(2.0, t268 + t269, t252 * mul_add(p.lift_mount_x, p.lift_mount_x, t56));
+        let t271 = mul_add(p.lift_mount_x, -t259, mul_add(c_lift_screw, t264, s_lift_screw * t262));
+        let t272 = p.lift_mount_z * t258;
+        let t273 = mul_add(
             p.lift_mount_x,
-            -t302,
+            -t267,
             mul_add(
                 p.lift_mount_z,
-                -t288,
-                mul_add(s_lift_screw, -t285, c_lift_screw * t283) - t301,
+                -t253,
+                mul_add(s_lift_screw, -t250, c_lift_screw * t248) - t266,
             ),
         )
-            - t307;
-        let t309 = mul_add(
+            - t272;
+        let t274 = mul_add(
             p.lift_mount_z,
-            -t294,
-            mul_add(t60, -t294, mul_add(c_lift_screw, t285, s_lift_screw * t283)),
+            -t259,
+            mul_add(t60, -t259, mul_add(c_lift_screw, t250, s_lift_screw * t248)),
         );
-        let t310 = t288;
-        let t311 = t293 + t310;
-        let t312 = mul_add(p.lift_mount_z, t287, t302);
-        let t313 = p.platform_inertia_xx
+        let t275 = t253;
+        let t276 = t258 + t275;
+        let t277 = mul_add(p.lift_mount_z, t252, t267);
+        let t278 = p.platform_inertia_xx
             + (mul_add(
                     2.0,
-                    -t303,
+                    -t268,
                     mul_add(
                         p.lift_mount_x,
-                        -t288,
-                        mul_add(s_lift_screw, -t299, c_lift_screw * t297) + t300,
+                        -t253,
+                        mul_add(s_lift_screw, -t264, c_lift_screw * t262) + t265,
                     ),
                 )
-                    + t305);
-        let t314 = p.platform_inertia_yy
+                    + t270);
+        let t279 = p.platform_inertia_yy
             + ((mul_add(
                         c_lift_screw,
-                        mul_add(c_lift_screw, t284, t296),
-                        s_lift_screw * mul_add(s_lift_screw, t281, t298),
+                        mul_add(c_lift_screw, t249, t261),
+                        s_lift_screw * mul_add(s_lift_screw, t246, t263),
                     )
-                        + t300)
-                    + t305);
-        let t315 = p.platform_inertia_zz + (mul_add(2.0, -t304, mul_add(t287, -t56, t286)) + t305);
-        let t316 = p.platform_mass + t287;
-        let t317 = mul_add(s_pitch, t312, c_pitch * t311);
-        let t318 = mul_add(s_pitch, -t311, c_pitch * t312);
-        let t319 = s_pitch * t308;
-        let t320 = mul_add(c_pitch, t313, t319);
-        let t321 = mul_add(s_pitch, t309, c_pitch * t306);
-        let t322 = c_pitch * t308;
-        let t323 = mul_add(s_pitch, t315, t322);
-        let t324 = mul_add(s_pitch, -t306, c_pitch * t309);
-        let t325 = mul_add(s_roll, -t318, t295);
-        let t326 = mul_add(s_roll, t314, c_roll * t324);
-        let t327 = mul_add(c_roll, -t318, -s_roll * t294);
-        let t328 = -t317;
-        let t329 = s_roll * t328;
-        let t330 = mul_add(0.02, t291, t283);
-        let t331 = mul_add(0.02, -t290, t285);
-        let t332 = -t294;
-        let t333 = -t307 + (-t301 + mul_add(s_lift_screw, -t331, c_lift_screw * t330));
-        let t334 = mul_add(t60, t332, mul_add(c_lift_screw, t331, s_lift_screw * t330))
-            + mul_add(p.lift_mount_z, t332, -0.02 * t310);
-        let t335 = t286 + t303;
-        let t336 = mul_add(0.02 * s_pitch, t287, c_pitch * t332);
-        let t337 = mul_add(0.02 * c_pitch, t287, -s_pitch * t332);
-        let t338 = mul_add(s_roll, -t337, c_roll * t293);
-        let t339 = -t268;
-        let t340 = mul_add(p.lift_shoulder_origin_y, t339, t274);
-        let t341 = t263 + t278;
-        let t342 = t280;
-        let t343 = mul_add(
+                        + t265)
+                    + t270);
+        let t280 = p.platform_inertia_zz + (mul_add(2.0, -t269, mul_add(t252, -t56, t251)) + t270);
+        let t281 = p.platform_mass + t252;
+        let t282 = mul_add(s_pitch, t277, c_pitch * t276);
+        let t283 = mul_add(s_pitch, -t276, c_pitch * t277);
+        let t284 = s_pitch * t273;
+        let t285 = mul_add(c_pitch, t278, t284);
+        let t286 = mul_add(s_pitch, t274, c_pitch * t271);
+        let t287 = c_pitch * t273;
+        let t288 = mul_add(s_pitch, t280, t287);
+        let t289 = mul_add(s_pitch, -t271, c_pitch * t274);
+        let t290 = mul_add(s_roll, -t283, t260);
+        let t291 = mul_add(s_roll, t279, c_roll * t289);
+        let t292 = mul_add(c_roll, -t283, -s_roll * t259);
+        let t293 = -t282;
+        let t294 = s_roll * t293;
+        let t295 = mul_add(0.02, t256, t248);
+        let t296 = mul_add(0.02, -t255, t250);
+        let t297 = -t259;
+        let t298 = -t272 + (-t266 + mul_add(s_lift_screw, -t296, c_lift_screw * t295));
+        let t299 = mul_add(t60, t297, mul_add(c_lift_screw, t296, s_lift_screw * t295))
+            + mul_add(p.lift_mount_z, t297, -0.02 * t275);
+        let t300 = t251 + t268;
+        let t301 = mul_add(0.02 * s_pitch, t252, c_pitch * t297);
+        let t302 = mul_add(0.02 * c_pitch, t252, -s_pitch * t297);
+        let t303 = mul_add(s_roll, -t302, c_roll * t258);
+        let t304 = -t233;
+        let t305 = mul_add(p.lift_shoulder_origin_y, t304, t239);
+        let t306 = t228 + t243;
+        let t307 = t245;
+        let t308 = mul_add(
             p.lift_mount_z,
-            -t270,
-            mul_add(t60, -t270, mul_add(s_lift_screw, -t341, c_lift_screw * t340)),
+            -t235,
+            mul_add(t60, -t235, mul_add(s_lift_screw, -t306, c_lift_screw * t305)),
         );
-        let t344 = mul_add(t60, t271, mul_add(c_lift_screw, t341, s_lift_screw * t340))
-            + mul_add(p.lift_mount_x, -t339, p.lift_mount_z * t271);
-        let t345 = mul_add(p.lift_mount_x, t270, t342);
-        let t346 = mul_add(s_pitch, t339, t269 * t58);
-        let t347 = mul_add(s_pitch, -t271, c_pitch * t339);
-        let t348 = mul_add(s_roll, -t347, c_roll * t270);
-        let t349 = mul_add(0.8, -t164, -0.002999999999999999 * p.lift_wrist_mass);
-        let t350 = mul_add(0.5999999999999999, t164, -0.004 * p.lift_wrist_mass);
-        let t351 = mul_add(0.5999999999999999, t237, -0.004 * t164);
-        let t352 = mul_add(0.5999999999999999, -t238, 0.004 * t161);
-        let t353 = s_lift_wrist * t352;
-        let t354 = mul_add(0.8, t242, 0.002999999999999999 * t164);
-        let t355 = mul_add(t134, t350, mul_add(t133, t349, -0.6400000000000001 * t234));
-        let t356 = mul_add(
+        let t309 = mul_add(t60, t236, mul_add(c_lift_screw, t306, s_lift_screw * t305))
+            + mul_add(p.lift_mount_x, -t304, p.lift_mount_z * t236);
+        let t310 = mul_add(p.lift_mount_x, t235, t307);
+        let t311 = mul_add(s_pitch, t304, t234 * t58);
+        let t312 = mul_add(s_pitch, -t236, c_pitch * t304);
+        let t313 = mul_add(s_roll, -t312, c_roll * t235);
+        let t314 = mul_add(0.8, -t164, -0.002999999999999999 * p.lift_wrist_mass);
+        let t315 = mul_add(0.5999999999999999, t164, -0.004 * p.lift_wrist_mass);
+        let t316 = mul_add(0.5999999999999999, t201, -0.004 * t164);
+        let t317 = mul_add(0.5999999999999999, -t202, 0.004 * t161);
+        let t318 = s_lift_wrist * t317;
+        let t319 = mul_add(0.8, t206, 0.002999999999999999 * t164);
+        let t320 = mul_add(t134, t315, mul_add(t133, t314, -0.6400000000000001 * t211));
+        let t321 = mul_add(
             0.8,
-            mul_add(s_lift_wrist, t349, c_lift_wrist * t161),
-            -0.5999999999999999 * s_lift_wrist * t350,
+            mul_add(c_lift_wrist, t161, s_lift_wrist * t314),
+            -0.5999999999999999 * s_lift_wrist * t315,
         );
-        let t357 = mul_add(t136, t350, mul_add(t134, t349, 0.4799999999999999 * t234));
-        let t358 = mul_add(
+        let t322 = mul_add(t136, t315, mul_add(t134, t314, 0.4799999999999999 * t211));
+        let t323 = mul_add(
             0.004 * lift_wrist,
-            t356,
-            mul_add(0.8, -t353, mul_add(t134, t354, t133 * t351)),
+            t321,
+            mul_add(0.8, -t318, mul_add(t134, t319, t133 * t316)),
         );
-        let t359 = mul_add(
+        let t324 = mul_add(
             0.5999999999999999 * s_lift_wrist,
-            -t354,
-            mul_add(0.8 * s_lift_wrist, t351, c_lift_wrist * t352),
+            -t319,
+            mul_add(0.8 * s_lift_wrist, t316, c_lift_wrist * t317),
         )
-            + mul_add(0.004 * lift_wrist, -t355, -t137 * t357);
-        let t360 = mul_add(
+            + mul_add(0.004 * lift_wrist, -t320, -t137 * t322);
+        let t325 = mul_add(
             t137,
-            t356,
-            mul_add(t136, t354, mul_add(t134, t351, 0.5999999999999999 * t353)),
+            t321,
+            mul_add(t136, t319, mul_add(t134, t316, 0.5999999999999999 * t318)),
         );
-        let t361 = mul_add(s_lift_shoulder, t357, c_lift_shoulder * t355);
-        let t362 = mul_add(s_lift_shoulder, -t355, c_lift_shoulder * t357);
-        let t363 = mul_add(s_lift_shoulder, t360, c_lift_shoulder * t358)
-            + mul_add(p.lift_shoulder_origin_z, -t356, p.lift_shoulder_origin_y * t362);
-        let t364 = mul_add(p.lift_shoulder_origin_z, t361, t359);
-        let t365 = mul_add(
+        let t326 = mul_add(s_lift_shoulder, t322, c_lift_shoulder * t320);
+        let t327 = mul_add(s_lift_shoulder, -t320, c_lift_shoulder * t322);
+        let t328 = mul_add(s_lift_shoulder, t325, c_lift_shoulder * t323)
+            + mul_add(p.lift_shoulder_origin_z, -t321, p.lift_shoulder_origin_y * t327);
+        let t329 = mul_add(p.lift_shoulder_origin_z, t326, t324);
+        let t330 = mul_add(
             p.lift_shoulder_origin_y,
-            -t361,
-            mul_add(s_lift_shoulder, -t358, c_lift_shoulder * t360),
+            -t326,
+            mul_add(s_lift_shoulder, -t323, c_lift_shoulder * t325),
         );
-        let t366 = mul_add(s_lift_screw, -t356, c_lift_screw * t361);
-        let t367 = mul_add(c_lift_screw, t356, s_lift_screw * t361);
-        let t368 = mul_add(
+        let t331 = mul_add(s_lift_screw, -t321, c_lift_screw * t326);
+        let t332 = mul_add(c_lift_screw, t321, s_lift_screw * t326);
+        let t333 = mul_add(
             p.lift_mount_z,
-            -t367,
-            mul_add(t60, -t367, mul_add(s_lift_screw, -t364, c_lift_screw * t363)),
+            -t332,
+            mul_add(t60, -t332, mul_add(s_lift_screw, -t329, c_lift_screw * t328)),
         );
-        let t369 = mul_add(t60, t366, mul_add(c_lift_screw, t364, s_lift_screw * t363))
-            + mul_add(p.lift_mount_x, -t362, p.lift_mount_z * t366);
-        let t370 = mul_add(p.lift_mount_x, t367, t365);
-        let t371 = mul_add(s_pitch, t362, c_pitch * t366);
-        let t372 = mul_add(s_pitch, -t366, c_pitch * t362);
-        let t373 = mul_add(s_roll, -t372, c_roll * t367);
-        let t374 = p.rear_right_point_x * t10;
-        let t375 = p.rear_right_damping * t374;
-        let t376 = p.rear_right_point_x * t5;
-        let t377 = p.rear_right_damping * t376;
-        let t378 = p.rear_right_point_z * t9;
-        let t379 = p.rear_right_damping * t378;
-        let t380 = p.rear_right_point_z * t6;
-        let t381 = p.rear_right_damping * t380;
-        let t382 = p.rear_left_point_x * t10;
-        let t383 = p.rear_left_damping * t382;
-        let t384 = p.rear_left_point_x * t5;
-        let t385 = p.rear_left_damping * t384;
-        let t386 = p.rear_left_point_z * t9;
-        let t387 = p.rear_left_damping * t386;
-        let t388 = p.rear_left_point_z * t6;
-        let t389 = p.rear_left_damping * t388;
-        let t390 = p.front_right_point_x * t10;
-        let t391 = p.front_right_damping * t390;
-        let t392 = p.front_right_point_x * t5;
-        let t393 = p.front_right_damping * t392;
-        let t394 = p.front_right_point_z * t9;
-        let t395 = p.front_right_damping * t394;
-        let t396 = p.front_right_point_z * t6;
-        let t397 = p.front_right_damping * t396;
-        let t398 = p.front_left_point_x * t10;
-        let t399 = p.front_left_damping * t398;
-        let t400 = p.front_left_point_x * t5;
-        let t401 = p.front_left_damping * t400;
-        let t402 = p.front_left_point_z * t9;
-        let t403 = p.front_left_damping * t402;
-        let t404 = p.front_left_point_z * t6;
-        let t405 = p.front_left_damping * t404;
-        let t406 = roll_dot * t0;
-        let t407 = yaw_dot * t2;
-        let t408 = pitch_dot * w_platform_z;
-        let t409 = pitch_dot * w_platform_x;
-        let t410 = mul_add(s_pitch, t407, -t408);
-        let t411 = mul_add(-c_pitch, t407, t409);
-        let t412 = mul_add(w_platform_y, -t52, -w_platform_z * t57);
-        let t413 = mul_add(w_platform_x, t52, w_platform_z * t54);
-        let t414 = w_platform_x * t57;
-        let t415 = mul_add(w_platform_y, -t54, t414);
-        let t416 = w_platform_z * t61;
-        let t417 = w_platform_y * t62;
-        let t418 = w_platform_x * t61;
-        let t419 = mul_add(-w_platform_y, t63, -t418);
-        let t420 = mul_add(-p.lift_mount_x, t406, t415) + t419;
-        let t421 = lift_screw_dot * w_lift_screw_y;
-        let t422 = lift_screw_dot * w_lift_screw_x;
-        let t423 = mul_add(c_lift_screw, t410, s_lift_screw * t406) + t421;
-        let t424 = mul_add(s_lift_screw, -t410, c_lift_screw * t406) - t422;
-        let t425 = s_lift_wrist * t424;
-        let t426 = 0.04 * w_platform_y * lift_screw_dot;
-        let t427 = t426 + (t416 + mul_add(t60, t406, mul_add(p.lift_mount_z, t406, t412)));
-        let t428 = 0.04 * w_platform_x * lift_screw_dot;
-        let t429 = -t428
-            + (t417
-                    + mul_add(
-                        t60,
-                        -t410,
-                        mul_add(p.lift_mount_z, -t410, p.lift_mount_x * t411) + t413,
-                    ));
-        let t430 = mul_add(s_lift_screw, t429, c_lift_screw * t427);
-        let t431 = mul_add(s_lift_screw, -t427, c_lift_screw * t429);
-        let t432 = w_lift_screw_y * t87;
-        let t433 = mul_add(w_lift_screw_z, t89, t432);
-        let t434 = mul_add(w_lift_screw_x, -t87, w_lift_screw_z * t100);
-        let t435 = mul_add(w_lift_screw_x, -t89, -w_lift_screw_y * t100);
-        let t436 = t433
-            + (t430 + mul_add(p.lift_shoulder_origin_y, -t411, p.lift_shoulder_origin_z * t424));
-        let t437 = t434 + mul_add(p.lift_shoulder_origin_z, -t423, t431);
-        let t438 = t435 + mul_add(p.lift_shoulder_origin_y, t423, t420);
-        let t439 = lift_shoulder_dot * w_lift_shoulder_z;
-        let t440 = lift_shoulder_dot * w_lift_shoulder_x;
-        let t441 = mul_add(s_lift_shoulder, -t411, c_lift_shoulder * t423) - t439;
-        let t442 = mul_add(c_lift_shoulder, t411, s_lift_shoulder * t423) + t440;
-        let t443 = mul_add(s_lift_shoulder, -t438, c_lift_shoulder * t436);
-        let t444 = mul_add(c_lift_shoulder, t438, s_lift_shoulder * t436);
-        let t445 = mul_add(w_lift_shoulder_y, -t138, -w_lift_shoulder_z * t148);
-        let t446 = mul_add(w_lift_shoulder_x, t138, -0.004 * w_lift_shoulder_z * t119);
-        let t447 = w_lift_shoulder_x * t148;
-        let t448 = mul_add(0.004 * w_lift_shoulder_y, t119, t447);
-        let t449 = 0.8 * t145;
-        let t450 = mul_add(0.8 * lift_wrist_dot, -t143, 0.5999999999999999 * lift_wrist_dot * t147);
-        let t451 = 0.5999999999999999 * t145;
-        let t452 = mul_add(0.8, t425, mul_add(t134, t442, t133 * t441)) + t449;
-        let t453 = mul_add(
+        let t334 = mul_add(t60, t331, mul_add(c_lift_screw, t329, s_lift_screw * t328))
+            + mul_add(p.lift_mount_x, -t327, p.lift_mount_z * t331);
+        let t335 = mul_add(p.lift_mount_x, t332, t330);
+        let t336 = mul_add(s_pitch, t327, c_pitch * t331);
+        let t337 = mul_add(s_pitch, -t331, c_pitch * t327);
+        let t338 = mul_add(s_roll, -t337, c_roll * t332);
+        let t339 = p.rear_right_point_x * t10;
+        let t340 = p.rear_right_damping * t339;
+        let t341 = p.rear_right_point_x * t5;
+        let t342 = p.rear_right_damping * t341;
+        let t343 = p.rear_right_point_z * t9;
+        let t344 = p.rear_right_damping * t343;
+        let t345 = p.rear_right_point_z * t6;
+        let t346 = p.rear_right_damping * t345;
+        let t347 = p.rear_left_point_x * t10;
+        let t348 = p.rear_left_damping * t347;
+        let t349 = p.rear_left_point_x * t5;
+        let t350 = p.rear_left_damping * t349;
+        let t351 = p.rear_left_point_z * t9;
+        let t352 = p.rear_left_damping * t351;
+        let t353 = p.rear_left_point_z * t6;
+        let t354 = p.rear_left_damping * t353;
+        let t355 = p.front_right_point_x * t10;
+        let t356 = p.front_right_damping * t355;
+        let t357 = p.front_right_point_x * t5;
+        let t358 = p.front_right_damping * t357;
+        let t359 = p.front_right_point_z * t9;
+        let t360 = p.front_right_damping * t359;
+        let t361 = p.front_right_point_z * t6;
+        let t362 = p.front_right_damping * t361;
+        let t363 = p.front_left_point_x * t10;
+        let t364 = p.front_left_damping * t363;
+        let t365 = p.front_left_point_x * t5;
+        let t366 = p.front_left_damping * t365;
+        let t367 = p.front_left_point_z * t9;
+        let t368 = p.front_left_damping * t367;
+        let t369 = p.front_left_point_z * t6;
+        let t370 = p.front_left_damping * t369;
+        let t371 = roll_dot * t0;
+        let t372 = yaw_dot * t2;
+        let t373 = pitch_dot * w_platform_z;
+        let t374 = pitch_dot * w_platform_x;
+        let t375 = mul_add(s_pitch, t372, -t373);
+        let t376 = mul_add(-c_pitch, t372, t374);
+        let t377 = mul_add(w_platform_y, -t52, -w_platform_z * t57);
+        let t378 = mul_add(w_platform_x, t52, w_platform_z * t54);
+        let t379 = w_platform_x * t57;
+        let t380 = mul_add(w_platform_y, -t54, t379);
+        let t381 = w_platform_z * t61;
+        let t382 = w_platform_y * t62;
+        let t383 = w_platform_x * t61;
+        let t384 = mul_add(-w_platform_y, t63, -t383);
+        let t385 = mul_add(-p.lift_mount_x, t371, t380) + t384;
+        let t386 = lift_screw_dot * w_lift_screw_y;
+        let t387 = lift_screw_dot * w_lift_screw_x;
+        let t388 = mul_add(s_lift_screw, t371, c_lift_screw * t375) + t386;
+        let t389 = mul_add(s_lift_screw, -t375, c_lift_screw * t371) - t387;
+        let t390 = s_lift_wrist * t389;
+        let t391 = 0.04 * w_platform_y * lift_screw_dot;
+        let t392 = (t381 + mul_add(t60, t371, mul_add(p.lift_mount_z, t371, t377))) + t391;
+        let t393 = 0.04 * w_platform_x * lift_screw_dot;
+        let t394 = (t382
+                + mul_add(t60, -t375, mul_add(p.lift_mount_z, -t375, p.lift_mount_x * t376) + t378))
+            - t393;
+        let t395 = mul_add(s_lift_screw, t394, c_lift_screw * t392);
+        let t396 = mul_add(s_lift_screw, -t392, c_lift_screw * t394);
+        let t397 = w_lift_screw_y * t87;
+        let t398 = mul_add(w_lift_screw_z, t89, t397);
+        let t399 = mul_add(w_lift_screw_x, -t87, w_lift_screw_z * t100);
+        let t400 = mul_add(w_lift_screw_x, -t89, -w_lift_screw_y * t100);
+        let t401 = t398
+            + (t395 + mul_add(p.lift_shoulder_origin_y, -t376, p.lift_shoulder_origin_z * t389));
+        let t402 = t399 + mul_add(p.lift_shoulder_origin_z, -t388, t396);
+        let t403 = t400 + mul_add(p.lift_shoulder_origin_y, t388, t385);
+        let t404 = lift_shoulder_dot * w_lift_shoulder_z;
+        let t405 = lift_shoulder_dot * w_lift_shoulder_x;
+        let t406 = mul_add(s_lift_shoulder, -t376, c_lift_shoulder * t388) - t404;
+        let t407 = mul_add(c_lift_shoulder, t376, s_lift_shoulder * t388) + t405;
+        let t408 = mul_add(s_lift_shoulder, -t403, c_lift_shoulder * t401);
+        let t409 = mul_add(c_lift_shoulder, t403, s_lift_shoulder * t401);
+        let t410 = mul_add(w_lift_shoulder_y, -t138, -w_lift_shoulder_z * t148);
+        let t411 = mul_add(w_lift_shoulder_x, t138, -0.004 * w_lift_shoulder_z * t119);
+        let t412 = w_lift_shoulder_x * t148;
+        let t413 = mul_add(0.004 * w_lift_shoulder_y, t119, t412);
+        let t414 = 0.8 * t145;
+        let t415 = mul_add(0.8 * lift_wrist_dot, -t143, 0.5999999999999999 * lift_wrist_dot * t147);
+        let t416 = 0.5999999999999999 * t145;
+        let t417 = mul_add(0.8, t390, mul_add(t134, t407, t133 * t406)) + t414;
+        let t418 = mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t442,
-            mul_add(0.8 * s_lift_wrist, -t441, c_lift_wrist * t424),
+            t407,
+            mul_add(0.8 * s_lift_wrist, -t406, c_lift_wrist * t389),
         )
-            + t450;
-        let t454 = mul_add(t136, t442, mul_add(t134, t441, -0.5999999999999999 * t425)) - t451;
-        let t455 = 2.0 * mul_add(
+            + t415;
+        let t419 = mul_add(t136, t407, mul_add(t134, t406, -0.5999999999999999 * t390)) - t416;
+        let t420 = 2.0 * mul_add(
             0.004,
             t123,
             -0.002999999999999999 * w_lift_shoulder_z * lift_wrist_dot,
         );
-        let t456 = 0.005999999999999998 * t124;
-        let t457 = 0.008 * t124;
-        let t458 = -t457 + (t445 + mul_add(0.004 * lift_wrist, -t424, t443));
-        let t459 = (t446 + (t437 + mul_add(0.004 * lift_wrist, t441, t137 * t442))) + t455;
-        let t460 = s_lift_wrist * t459;
-        let t461 = t456 + (t448 + mul_add(t137, -t424, t444));
-        let t462 = mul_add(w_platform_z, -t18, w_platform_y * t21);
-        let t463 = mul_add(w_platform_x, -t21, w_platform_z * t15);
-        let t464 = w_platform_x * t18;
-        let t465 = mul_add(w_platform_y, -t15, t464);
-        let t466 = w_lift_screw_y * t182;
-        let t467 = mul_add(w_lift_screw_z, -t181, t466);
-        let t468 = mul_add(w_lift_screw_x, -t182, w_lift_screw_z * t178);
-        let t469 = mul_add(w_lift_screw_y, -t178, w_lift_screw_x * t181);
-        let t470 = t467 + (t430 + mul_add(p.lift_screw_com_y, -t411, p.lift_screw_com_z * t424));
-        let t471 = t468 + (t431 + mul_add(p.lift_screw_com_z, -t423, p.lift_screw_com_x * t411));
-        let t472 = t469 + (t420 + mul_add(p.lift_screw_com_x, -t424, p.lift_screw_com_y * t423));
-        let t473 = w_lift_screw_y * t84;
-        let t474 = mul_add(w_lift_screw_z, -t81, t473);
-        let t475 = mul_add(w_lift_screw_x, -t84, w_lift_screw_z * t78);
-        let t476 = mul_add(w_lift_screw_y, -t78, w_lift_screw_x * t81);
-        let t477 = mul_add(w_lift_shoulder_y, -t109, -w_lift_shoulder_z * t108);
-        let t478 = w_lift_shoulder_y * t107;
-        let t479 = w_lift_shoulder_z * t107;
-        let t480 = t478 + mul_add(p.lift_shoulder_com_x, t442, t437);
-        let t481 = t479 + mul_add(p.lift_shoulder_com_x, -t424, t444);
-        let t482 = mul_add(w_lift_shoulder_z, -t113, w_lift_shoulder_y * t116);
-        let t483 = mul_add(w_lift_shoulder_x, -t116, w_lift_shoulder_z * t110);
-        let t484 = w_lift_shoulder_x * t113;
-        let t485 = mul_add(w_lift_shoulder_y, -t110, t484);
-        let t486 = mul_add(w_lift_wrist_z, -t162, w_lift_wrist_y * t185);
-        let t487 = mul_add(w_lift_wrist_z, -t165, -w_lift_wrist_x * t185);
-        let t488 = mul_add(w_lift_wrist_y, t165, w_lift_wrist_x * t162);
-        let t489 = t486
+        let t421 = 0.005999999999999998 * t124;
+        let t422 = 0.008 * t124;
+        let t423 = (t410 + mul_add(0.004 * lift_wrist, -t389, t408)) - t422;
+        let t424 = (t411 + (t402 + mul_add(0.004 * lift_wrist, t406, t137 * t407))) + t420;
+        let t425 = s_lift_wrist * t424;
+        let t426 = (t413 + mul_add(t137, -t389, t409)) + t421;
+        let t427 = mul_add(w_platform_z, -t18, w_platform_y * t21);
+        let t428 = mul_add(w_platform_x, -t21, w_platform_z * t15);
+        let t429 = w_platform_x * t18;
+        let t430 = mul_add(w_platform_y, -t15, t429);
+        let t431 = w_lift_screw_y * t182;
+        let t432 = mul_add(w_lift_screw_z, -t181, t431);
+        let t433 = mul_add(w_lift_screw_x, -t182, w_lift_screw_z * t178);
+        let t434 = mul_add(w_lift_screw_y, -t178, w_lift_screw_x * t181);
+        let t435 = t432 + (t395 + mul_add(p.lift_screw_com_y, -t376, p.lift_screw_com_z * t389));
+        let t436 = t433 + (t396 + mul_add(p.lift_screw_com_z, -t388, p.lift_screw_com_x * t376));
+        let t437 = t434 + (t385 + mul_add(p.lift_screw_com_x, -t389, p.lift_screw_com_y * t388));
+        let t438 = w_lift_screw_y * t84;
+        let t439 = mul_add(w_lift_screw_z, -t81, t438);
+        let t440 = mul_add(w_lift_screw_x, -t84, w_lift_screw_z * t78);
+        let t441 = mul_add(w_lift_screw_y, -t78, w_lift_screw_x * t81);
+        let t442 = mul_add(w_lift_shoulder_y, -t109, -w_lift_shoulder_z * t108);
+        let t443 = w_lift_shoulder_y * t107;
+        let t444 = w_lift_shoulder_z * t107;
+        let t445 = t443 + mul_add(p.lift_shoulder_com_x, t407, t402);
+        let t446 = t444 + mul_add(p.lift_shoulder_com_x, -t389, t409);
+        let t447 = mul_add(w_lift_shoulder_z, -t113, w_lift_shoulder_y * t116);
+        let t448 = mul_add(w_lift_shoulder_x, -t116, w_lift_shoulder_z * t110);
+        let t449 = w_lift_shoulder_x * t113;
+        let t450 = mul_add(w_lift_shoulder_y, -t110, t449);
+        let t451 = mul_add(w_lift_wrist_z, -t162, w_lift_wrist_y * t185);
+        let t452 = mul_add(w_lift_wrist_z, -t165, -w_lift_wrist_x * t185);
+        let t453 = mul_add(w_lift_wrist_y, t165, w_lift_wrist_x * t162);
+        let t454 = t451
             + mul_add(
                 p.lift_wrist_com_y,
-                -t454,
-                mul_add(0.8, t460, mul_add(t134, t461, t133 * t458)),
+                -t419,
+                mul_add(0.8, t425, mul_add(t134, t426, t133 * t423)),
             );
-        let t490 = t487
+        let t455 = t452
             + mul_add(
                 p.lift_wrist_com_x,
-                t454,
+                t419,
                 mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    t461,
-                    mul_add(0.8 * s_lift_wrist, -t458, c_lift_wrist * t459),
+                    t426,
+                    mul_add(0.8 * s_lift_wrist, -t423, c_lift_wrist * t424),
                 ),
             );
-        let t491 = t488
-            + (mul_add(t136, t461, mul_add(t134, t458, -0.5999999999999999 * t460))
-                    + mul_add(p.lift_wrist_com_x, -t453, p.lift_wrist_com_y * t452));
-        let t492 = mul_add(w_lift_wrist_z, -t170, w_lift_wrist_y * t173);
-        let t493 = mul_add(w_lift_wrist_x, -t173, w_lift_wrist_z * t167);
-        let t494 = mul_add(w_lift_wrist_y, -t167, w_lift_wrist_x * t170);
-        let t495 = mul_add(t491, t164, mul_add(p.lift_wrist_inertia_xx, t452, t492));
-        let t496 = mul_add(-t491, t161, mul_add(p.lift_wrist_inertia_yy, t453, t493));
-        let t497 = s_lift_wrist * t496;
-        let t498 = mul_add(t489, -t164, t490 * t161) + mul_add(p.lift_wrist_inertia_zz, t454, t494);
-        let t499 = t490 * t155;
-        let t500 = mul_add(0.8, -t499, mul_add(t491, t156, t489 * t158));
-        let t501 = mul_add(
-            0.5999999999999999 * t491,
+        let t456 = t453
+            + (mul_add(t136, t426, mul_add(t134, t423, -0.5999999999999999 * t425))
+                    + mul_add(p.lift_wrist_com_x, -t418, p.lift_wrist_com_y * t417));
+        let t457 = mul_add(w_lift_wrist_z, -t170, w_lift_wrist_y * t173);
+        let t458 = mul_add(w_lift_wrist_x, -t173, w_lift_wrist_z * t167);
+        let t459 = mul_add(w_lift_wrist_y, -t167, w_lift_wrist_x * t170);
+        let t460 = mul_add(t456, t164, mul_add(p.lift_wrist_inertia_xx, t417, t457));
+        let t461 = mul_add(-t456, t161, mul_add(p.lift_wrist_inertia_yy, t418, t458));
+        let t462 = s_lift_wrist * t461;
+        let t463 = mul_add(t454, -t164, t455 * t161) + mul_add(p.lift_wrist_inertia_zz, t419, t459);
+        let t464 = t455 * t155;
+        let t465 = mul_add(0.8, -t464, mul_add(t456, t156, t454 * t158));
+        let t466 = mul_add(
+            0.5999999999999999 * t456,
             -t155,
-            mul_add(0.8 * t489, t155, t490 * t157),
+            mul_add(0.8 * t454, t155, t455 * t157),
         );
-        let t502 = mul_add(t491, t159, mul_add(t489, t156, 0.5999999999999999 * t499));
-        let t503 = mul_add(p.lift_shoulder_mass, t443 + t477, t500);
-        let t504 = mul_add(p.lift_shoulder_mass, t480, t501);
-        let t505 = mul_add(p.lift_shoulder_mass, t481, t502);
-        let t506 = mul_add(p.lift_shoulder_inertia_xx, t441, t482)
+        let t467 = mul_add(t456, t159, mul_add(t454, t156, 0.5999999999999999 * t464));
+        let t468 = mul_add(p.lift_shoulder_mass, t408 + t442, t465);
+        let t469 = mul_add(p.lift_shoulder_mass, t445, t466);
+        let t470 = mul_add(p.lift_shoulder_mass, t446, t467);
+        let t471 = mul_add(p.lift_shoulder_inertia_xx, t406, t447)
             + mul_add(
                 0.004 * lift_wrist,
-                t501,
-                mul_add(0.8, -t497, mul_add(t134, t498, t133 * t495)),
+                t466,
+                mul_add(0.8, -t462, mul_add(t134, t463, t133 * t460)),
             );
-        let t507 = mul_add(-t481, t106, mul_add(p.lift_shoulder_inertia_yy, t424, t483))
+        let t472 = mul_add(-t446, t106, mul_add(p.lift_shoulder_inertia_yy, t389, t448))
             + (mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    -t498,
-                    mul_add(0.8 * s_lift_wrist, t495, c_lift_wrist * t496),
+                    -t463,
+                    mul_add(0.8 * s_lift_wrist, t460, c_lift_wrist * t461),
                 )
-                    + mul_add(0.004 * lift_wrist, -t500, -t137 * t502));
-        let t508 = mul_add(t480, t106, mul_add(p.lift_shoulder_inertia_zz, t442, t485))
+                    + mul_add(0.004 * lift_wrist, -t465, -t137 * t467));
+        let t473 = mul_add(t445, t106, mul_add(p.lift_shoulder_inertia_zz, t407, t450))
             + mul_add(
                 t137,
-                t501,
-                mul_add(t136, t498, mul_add(t134, t495, 0.5999999999999999 * t497)),
+                t466,
+                mul_add(t136, t463, mul_add(t134, t460, 0.5999999999999999 * t462)),
             );
-        let t509 = mul_add(s_lift_shoulder, t505, c_lift_shoulder * t503);
-        let t510 = mul_add(s_lift_shoulder, -t503, c_lift_shoulder * t505);
-        let t511 = mul_add(p.lift_screw_mass, t470, t509);
-        let t512 = mul_add(p.lift_screw_mass, t471, t504);
-        let t513 = mul_add(p.lift_screw_mass, t472, t510);
-        let t514 = (mul_add(t471, -t74, t472 * t73) + mul_add(p.lift_screw_inertia_xx, t423, t474))
-            + (mul_add(s_lift_shoulder, t508, c_lift_shoulder * t506)
-                    + mul_add(p.lift_shoulder_origin_z, -t504, p.lift_shoulder_origin_y * t510));
-        let t515 = (mul_add(t472, -t72, t470 * t74) + mul_add(p.lift_screw_inertia_yy, t424, t475))
-            + mul_add(p.lift_shoulder_origin_z, t509, t507);
-        let t516 = (mul_add(t470, -t73, t471 * t72) + mul_add(p.lift_screw_inertia_zz, t411, t476))
+        let t474 = mul_add(s_lift_shoulder, t470, c_lift_shoulder * t468);
+        let t475 = mul_add(s_lift_shoulder, -t468, c_lift_shoulder * t470);
+        let t476 = mul_add(p.lift_screw_mass, t435, t474);
+        let t477 = mul_add(p.lift_screw_mass, t436, t469);
+        let t478 = mul_add(p.lift_screw_mass, t437, t475);
+        let t479 = (mul_add(t436, -t74, t437 * t73) + mul_add(p.lift_screw_inertia_xx, t388, t439))
+            + (mul_add(s_lift_shoulder, t473, c_lift_shoulder * t471)
+                    + mul_add(p.lift_shoulder_origin_z, -t469, p.lift_shoulder_origin_y * t475));
+        let t480 = (mul_add(t437, -t72, t435 * t74) + mul_add(p.lift_screw_inertia_yy, t389, t440))
+            + mul_add(p.lift_shoulder_origin_z, t474, t472);
+        let t481 = (mul_add(t435, -t73, t436 * t72) + mul_add(p.lift_screw_inertia_zz, t376, t441))
             + mul_add(
                 p.lift_shoulder_origin_y,
-                -t509,
-                mul_add(s_lift_shoulder, -t506, c_lift_shoulder * t508),
+                -t474,
+                mul_add(s_lift_shoulder, -t471, c_lift_shoulder * t473),
             );
-        let t517 = mul_add(s_lift_screw, -t512, c_lift_screw * t511);
-        let t518 = mul_add(c_lift_screw, t512, s_lift_screw * t511);
-        let t519 = mul_add(p.platform_inertia_xx, t410, t462)
+        let t482 = mul_add(s_lift_screw, -t477, c_lift_screw * t476);
+        let t483 = mul_add(c_lift_screw, t477, s_lift_screw * t476);
+        let t484 = mul_add(p.platform_inertia_xx, t375, t427)
             + mul_add(
                 p.lift_mount_z,
-                -t518,
-                mul_add(t60, -t518, mul_add(s_lift_screw, -t515, c_lift_screw * t514)),
+                -t483,
+                mul_add(t60, -t483, mul_add(s_lift_screw, -t480, c_lift_screw * t479)),
             );
-        let t520 = mul_add(p.platform_inertia_yy, t406, t463)
-            + (mul_add(t60, t517, mul_add(c_lift_screw, t515, s_lift_screw * t514))
-                    + mul_add(p.lift_mount_x, -t513, p.lift_mount_z * t517));
-        let t521 = mul_add(p.platform_inertia_zz, t411, t465) + mul_add(p.lift_mount_x, t518, t516);
-        let t522 = mul_add(s_pitch, t513, c_pitch * t517);
-        let t523 = mul_add(s_pitch, -t517, c_pitch * t513);
-        let t524 = mul_add(s_roll, -t523, c_roll * t518);
-        let t525 = mul_add(t187, t25, mul_add(t190, t32, mul_add(t193, t39, t196 * t46)));
-        let t526 = mul_add(t187, -t28, mul_add(t190, -t35, mul_add(t193, -t42, -t196 * t49)));
-        let t527 = mul_add(
+        let t485 = mul_add(p.platform_inertia_yy, t371, t428)
+            + (mul_add(t60, t482, mul_add(c_lift_screw, t480, s_lift_screw * t479))
+                    + mul_add(p.lift_mount_x, -t478, p.lift_mount_z * t482));
+        let t486 = mul_add(p.platform_inertia_zz, t376, t430) + mul_add(p.lift_mount_x, t483, t481);
+        let t487 = mul_add(s_pitch, t478, c_pitch * t482);
+        let t488 = mul_add(s_pitch, -t482, c_pitch * t478);
+        let t489 = mul_add(s_roll, -t488, c_roll * t483);
+        let t490 = mul_add(t187, t25, mul_add(t190, t32, mul_add(t193, t39, t196 * t46)));
+        let t491 = mul_add(t187, -t28, mul_add(t190, -t35, mul_add(t193, -t42, -t196 * t49)));
+        let t492 = mul_add(
             p.front_left_point_y,
             -t187,
             mul_add(
@@ -4820,196 +4760,199 @@ pub fn forward_dynamics_derivatives(
                 mul_add(p.rear_left_point_y, -t193, -p.rear_right_point_y * t196),
             ),
         );
-        let t528 = mul_add(t187, t24, mul_add(t190, t31, mul_add(t193, t38, t196 * t45)))
+        let t493 = mul_add(t187, t24, mul_add(t190, t31, mul_add(t193, t38, t196 * t45)))
             - mul_add(t187, t27, mul_add(t190, t34, mul_add(t193, t41, t196 * t48)));
-        let t652 = p.rear_right_stiffness * t45;
-        let t653 = p.rear_left_stiffness * t38;
-        let t654 = p.front_right_stiffness * t31;
-        let t655 = p.front_left_stiffness * t24;
-        let t656 = p.rear_right_stiffness * t48;
-        let t657 = p.rear_left_stiffness * t41;
-        let t658 = p.front_right_stiffness * t34;
-        let t659 = p.front_left_stiffness * t27;
-        let t660 = p.rear_right_stiffness * t46;
-        let t661 = p.rear_left_stiffness * t39;
-        let t662 = p.front_right_stiffness * t32;
-        let t663 = p.front_left_stiffness * t25;
-        let t664 = p.rear_right_stiffness * t49;
-        let t665 = p.rear_left_stiffness * t42;
-        let t666 = p.front_right_stiffness * t35;
-        let t667 = p.front_left_stiffness * t28;
-        let t716 = c_lift_screw * t0;
-        let t717 = yaw_dot * t10;
-        let t718 = mul_add(s_lift_screw, -t717, t716);
-        let t719 = lift_wrist_dot * t718;
-        let t720 = s_lift_wrist * t718;
-        let t721 = s_lift_screw * t0;
-        let t722 = mul_add(c_lift_screw, t717, t721);
-        let t723 = mul_add(p.lift_screw_com_x, -t718, p.lift_screw_com_y * t722);
-        let t724 = yaw_dot * t6;
-        let t725 = mul_add(p.lift_screw_com_z, -t722, -p.lift_screw_com_x * t724);
-        let t726 = t62;
-        let t727 = mul_add(p.lift_mount_z, -t717, -p.lift_mount_x * t724);
-        let t729 = t53;
-        let t738 = mul_add(c_lift_shoulder, -t724, s_lift_shoulder * t722);
-        let t740 = mul_add(p.lift_shoulder_origin_y, t724, p.lift_shoulder_origin_z * t718);
-        let t745 = mul_add(s_lift_shoulder, t724, c_lift_shoulder * t722);
-        let t746 = mul_add(
+        let t617 = p.rear_right_stiffness * t45;
+        let t618 = p.rear_left_stiffness * t38;
+        let t619 = p.front_right_stiffness * t31;
+        let t620 = p.front_left_stiffness * t24;
+        let t621 = p.rear_right_stiffness * t48;
+        let t622 = p.rear_left_stiffness * t41;
+        let t623 = p.front_right_stiffness * t34;
+        let t624 = p.front_left_stiffness * t27;
+        let t625 = p.rear_right_stiffness * t46;
+        let t626 = p.rear_left_stiffness * t39;
+        let t627 = p.front_right_stiffness * t32;
+        let t628 = p.front_left_stiffness * t25;
+        let t629 = p.rear_right_stiffness * t49;
+        let t630 = p.rear_left_stiffness * t42;
+        let t631 = p.front_right_stiffness * t35;
+        let t632 = p.front_left_stiffness * t28;
+        let t681 = c_lift_screw * t0;
+        let t682 = yaw_dot * t10;
+        let t683 = mul_add(s_lift_screw, -t682, t681);
+        let t684 = lift_wrist_dot * t683;
+        let t685 = s_lift_wrist * t683;
+        let t686 = s_lift_screw * t0;
+        let t687 = mul_add(c_lift_screw, t682, t686);
+        let t688 = mul_add(p.lift_screw_com_x, -t683, p.lift_screw_com_y * t687);
+        let t689 = yaw_dot * t6;
+        let t690 = mul_add(p.lift_screw_com_z, -t687, -p.lift_screw_com_x * t689);
+        let t691 = t62;
+        let t692 = mul_add(p.lift_mount_z, -t682, -p.lift_mount_x * t689);
+        let t694 = t53;
+        let t703 = mul_add(c_lift_shoulder, -t689, s_lift_shoulder * t687);
+        let t705 = mul_add(p.lift_shoulder_origin_y, t689, p.lift_shoulder_origin_z * t683);
+        let t710 = mul_add(s_lift_shoulder, t689, c_lift_shoulder * t687);
+        let t711 = mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t738,
-            mul_add(0.8 * s_lift_wrist, -t745, c_lift_wrist * t718),
+            t703,
+            mul_add(0.8 * s_lift_wrist, -t710, c_lift_wrist * t683),
         );
-        let t747 = lift_wrist_dot * t746;
-        let t748 = mul_add(0.8, t720, mul_add(t134, t738, t133 * t745));
-        let t749 = mul_add(p.lift_wrist_com_x, -t746, p.lift_wrist_com_y * t748);
-        let t750 = mul_add(t136, t738, mul_add(t134, t745, -0.5999999999999999 * t720));
-        let t751 = mul_add(0.004 * lift_wrist, t745, t137 * t738);
-        let t755 = t139;
-        let t776 = mul_add(p.lift_screw_com_y, t724, p.lift_screw_com_z * t718);
-        let t793 = mul_add(
+        let t712 = lift_wrist_dot * t711;
+        let t713 = mul_add(0.8, t685, mul_add(t134, t703, t133 * t710));
+        let t714 = mul_add(p.lift_wrist_com_x, -t711, p.lift_wrist_com_y * t713);
+        let t715 = mul_add(t136, t703, mul_add(t134, t710, -0.5999999999999999 * t685));
+        let t716 = mul_add(0.004 * lift_wrist, t710, t137 * t703);
+        let t720 = t139;
+        let t741 = mul_add(p.lift_screw_com_y, t689, p.lift_screw_com_z * t683);
+        let t758 = mul_add(
             -p.rear_right_point_y,
             t2,
             mul_add(s_roll * p.rear_right_point_z, t12, -c_roll * p.rear_right_point_z * t7),
         )
             - mul_add(c_roll * p.rear_right_point_x, -t11, -s_roll * p.rear_right_point_x * t8);
-        let t794 = mul_add(
+        let t759 = mul_add(
             -p.rear_left_point_y,
             t2,
             mul_add(s_roll * p.rear_left_point_z, t12, -c_roll * p.rear_left_point_z * t7),
         )
             - mul_add(c_roll * p.rear_left_point_x, -t11, -s_roll * p.rear_left_point_x * t8);
-        let t795 = mul_add(
+        let t760 = mul_add(
             -p.front_right_point_y,
             t2,
             mul_add(s_roll * p.front_right_point_z, t12, -c_roll * p.front_right_point_z * t7),
         )
             - mul_add(c_roll * p.front_right_point_x, -t11, -s_roll * p.front_right_point_x * t8);
-        let t796 = mul_add(
+        let t761 = mul_add(
             -p.front_left_point_y,
             t2,
             mul_add(s_roll * p.front_left_point_z, t12, -c_roll * p.front_left_point_z * t7),
         )
             - mul_add(c_roll * p.front_left_point_x, -t11, -s_roll * p.front_left_point_x * t8);
-        let t797 = t374 - t380 + t47;
-        let t798 = t382 - t388 + t40;
-        let t799 = t390 - t396 + t33;
-        let t800 = t398 - t404 + t26;
-        let t814 = t50 * t197;
-        let t815 = t43 * t194;
-        let t816 = t36 * t191;
-        let t817 = t29 * t188;
-        let t818 = t51 * t197;
-        let t819 = p.rear_right_damping * t47;
-        let t820 = t44 * t194;
-        let t821 = p.rear_left_damping * t40;
-        let t822 = t37 * t191;
-        let t823 = p.front_right_damping * t33;
-        let t824 = t30 * t188;
-        let t825 = p.front_left_damping * t26;
-        let t826 = p.rear_right_point_x * t6 * t197;
-        let t827 = p.rear_right_point_z * t10 * t197;
-        let t828 = p.rear_left_point_x * t6 * t194;
-        let t829 = p.rear_left_point_z * t10 * t194;
-        let t830 = p.front_right_point_x * t6 * t191;
-        let t831 = p.front_right_point_z * t10 * t191;
-        let t832 = p.front_left_point_x * t6 * t188;
-        let t833 = p.front_left_point_z * t10 * t188;
-        let t834 = p.rear_right_point_x * t196;
-        let t835 = p.rear_left_point_x * t193;
-        let t836 = p.front_right_point_x * t190;
-        let t837 = p.front_left_point_x * t187;
-        let t838 = p.rear_right_point_z * t196;
-        let t839 = p.rear_left_point_z * t193;
-        let t840 = p.front_right_point_z * t190;
-        let t841 = p.front_left_point_z * t187;
-        let t843 = -w_platform_z;
-        let t844 = s_lift_screw * t843;
-        let t845 = c_lift_screw * t843;
-        let t846 = mul_add(p.lift_screw_com_x, t844, p.lift_screw_com_y * t845);
-        let t847 = w_platform_x * p.lift_screw_com_x;
-        let t848 = mul_add(p.lift_screw_com_z, -t845, t847);
-        let t849 = mul_add(p.lift_mount_z, -t843, t729);
-        let t858 = w_platform_x * c_lift_shoulder;
-        let t859 = mul_add(s_lift_shoulder, t845, t858);
-        let t861 = w_platform_x * p.lift_shoulder_origin_y;
-        let t862 = mul_add(-p.lift_shoulder_origin_z, t844, -t861);
-        let t867 = w_platform_x * s_lift_shoulder;
-        let t868 = mul_add(c_lift_shoulder, t845, -t867);
-        let t869 = mul_add(
+        let t762 = t339 - t345 + t47;
+        let t763 = t347 - t353 + t40;
+        let t764 = t355 - t361 + t33;
+        let t765 = t363 - t369 + t26;
+        let t779 = t50 * t197;
+        let t780 = t43 * t194;
+        let t781 = t36 * t191;
+        let t782 = t29 * t188;
+        let t783 = t51 * t197;
+        let t784 = p.rear_right_damping * t47;
+        let t785 = t44 * t194;
+        let t786 = p.rear_left_damping * t40;
+        let t787 = t37 * t191;
+        let t788 = p.front_right_damping * t33;
+        let t789 = t30 * t188;
+        let t790 = p.front_left_damping * t26;
+        let t791 = p.rear_right_point_x * t6 * t197;
+        let t792 = p.rear_right_point_z * t10 * t197;
+        let t793 = p.rear_left_point_x * t6 * t194;
+        let t794 = p.rear_left_point_z * t10 * t194;
+        let t795 = p.front_right_point_x * t6 * t191;
+        let t796 = p.front_right_point_z * t10 * t191;
+        let t797 = p.front_left_point_x * t6 * t188;
+        let t798 = p.front_left_point_z * t10 * t188;
+        let t799 = p.rear_right_point_x * t196;
+        let t800 = p.rear_left_point_x * t193;
+        let t801 = p.front_right_point_x * t190;
+        let t802 = p.front_left_point_x * t187;
+        let t803 = p.rear_right_point_z * t196;
+        let t804 = p.rear_left_point_z * t193;
+        let t805 = p.front_right_point_z * t190;
+        let t806 = p.front_left_point_z * t187;
+        let t808 = -w_platform_z;
+        let t809 = s_lift_screw * t808;
+        let t810 = c_lift_screw * t808;
+        let t811 = mul_add(p.lift_screw_com_x, t809, p.lift_screw_com_y * t810);
+        let t812 = w_platform_x * p.lift_screw_com_x;
+        let t813 = mul_add(p.lift_screw_com_z, -t810, t812);
+        let t814 = mul_add(p.lift_mount_z, -t808, t694);
+        let t823 = w_platform_x * c_lift_shoulder;
+        let t824 = mul_add(s_lift_shoulder, t810, t823);
+        let t826 = w_platform_x * p.lift_shoulder_origin_y;
+        let t827 = mul_add(-p.lift_shoulder_origin_z, t809, -t826);
+        let t832 = w_platform_x * s_lift_shoulder;
+        let t833 = mul_add(c_lift_shoulder, t810, -t832);
+        let t834 = mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t859,
-            mul_add(0.8 * s_lift_wrist, -t868, -c_lift_wrist * t844),
+            t824,
+            mul_add(0.8 * s_lift_wrist, -t833, -c_lift_wrist * t809),
         );
-        let t870 = lift_wrist_dot * t869;
-        let t871 = s_lift_wrist * t844;
-        let t872 = mul_add(0.8, -t871, mul_add(t134, t859, t133 * t868));
-        let t873 = mul_add(p.lift_wrist_com_x, -t869, p.lift_wrist_com_y * t872);
-        let t874 = mul_add(t136, t859, mul_add(t134, t868, 0.5999999999999999 * t871));
-        let t875 = lift_wrist_dot * t844;
-        let t876 = mul_add(0.004 * lift_wrist, t868, t137 * t859);
-        let t900 = w_platform_x * p.lift_screw_com_y;
-        let t901 = mul_add(-p.lift_screw_com_z, t844, -t900);
-        let t917 = mul_add(c_pitch * p.rear_right_point_z, -t4, s_pitch * p.rear_right_point_z * t2)
+        let t835 = lift_wrist_dot * t834;
+        let t836 = s_lift_wrist * t809;
+        let t837 = mul_add(0.8, -t836, mul_add(t134, t824, t133 * t833));
+        let t838 = mul_add(p.lift_wrist_com_x, -t834, p.lift_wrist_com_y * t837);
+        let t839 = mul_add(t136, t824, mul_add(t134, t833, 0.5999999999999999 * t836));
+        let t840 = lift_wrist_dot * t809;
+        let t841 = mul_add(0.004 * lift_wrist, t833, t137 * t824);
+        let t865 = w_platform_x * p.lift_screw_com_y;
+        let t866 = mul_add(-p.lift_screw_com_z, t809, -t865);
+        let t882 = mul_add(c_pitch * p.rear_right_point_z, -t4, s_pitch * p.rear_right_point_z * t2)
             - mul_add(c_pitch * p.rear_right_point_x, -t2, -s_pitch * p.rear_right_point_x * t4);
-        let t918 = mul_add(c_pitch * p.rear_left_point_z, -t4, s_pitch * p.rear_left_point_z * t2)
+        let t883 = mul_add(c_pitch * p.rear_left_point_z, -t4, s_pitch * p.rear_left_point_z * t2)
             - mul_add(c_pitch * p.rear_left_point_x, -t2, -s_pitch * p.rear_left_point_x * t4);
-        let t919 = mul_add(
+        let t884 = mul_add(
             c_pitch * p.front_right_point_z,
             -t4,
             s_pitch * p.front_right_point_z * t2,
         )
             - mul_add(c_pitch * p.front_right_point_x, -t2, -s_pitch * p.front_right_point_x * t4);
-        let t920 = mul_add(c_pitch * p.front_left_point_z, -t4, s_pitch * p.front_left_point_z * t2)
+        let t885 = mul_add(c_pitch * p.front_left_point_z, -t4, s_pitch * p.front_left_point_z * t2)
             - mul_add(c_pitch * p.front_left_point_x, -t2, -s_pitch * p.front_left_point_x * t4);
-        let t921 = -t376 - t378;
-        let t922 = -t384 - t386;
-        let t923 = -t392 - t394;
-        let t924 = -t400 - t402;
-        let t938 = -w_lift_screw_x;
-        let t939 = lift_wrist_dot * t938;
-        let t940 = s_lift_wrist * t938;
-        let t941 = w_lift_screw_y * p.lift_screw_com_y;
-        let t942 = mul_add(p.lift_screw_com_x, -t938, t941);
-        let t950 = -0.02 * mul_add(w_platform_x, w_platform_x, w_platform_y * w_platform_y);
-        let t954 = mul_add(
+        let t886 = -t341 - t343;
+        let t887 = -t349 - t351;
+        let t888 = -t357 - t359;
+        let t889 = -t365 - t367;
+        let t903 = -w_lift_screw_x;
+        let t904 = lift_wrist_dot * t903;
+        let t905 = s_lift_wrist * t903;
+        let t906 = w_lift_screw_y * p.lift_screw_com_y;
+        let t907 = mul_add(p.lift_screw_com_x, -t903, t906);
+        let t915 = -0.02 * mul_add(w_platform_x, w_platform_x, w_platform_y * w_platform_y);
+        let t919 = mul_add(
             0.5999999999999999 * s_lift_wrist,
             t95,
-            mul_add(0.8 * s_lift_wrist, -t93, c_lift_wrist * t938),
+            mul_add(0.8 * s_lift_wrist, -t93, c_lift_wrist * t903),
         );
-        let t955 = lift_wrist_dot * t954;
-        let t956 = mul_add(0.8, t940, mul_add(t134, t95, t133 * t93));
-        let t957 = mul_add(p.lift_wrist_com_x, -t954, p.lift_wrist_com_y * t956);
-        let t958 = mul_add(t136, t95, mul_add(t134, t93, -0.5999999999999999 * t940));
-        let t959 = mul_add(0.004 * lift_wrist, t93, t137 * t95);
-        let t1010 = -w_lift_shoulder_z;
-        let t1011 = 0.5999999999999999 * t126;
-        let t1012 = mul_add(0.8 * s_lift_wrist, -t1010, t1011);
-        let t1013 = lift_wrist_dot * t1012;
-        let t1014 = mul_add(t133, t1010, t146);
-        let t1015 = mul_add(p.lift_wrist_com_x, -t1012, p.lift_wrist_com_y * t1014);
-        let t1016 = w_lift_shoulder_x * t136;
-        let t1017 = mul_add(t134, t1010, t1016);
-        let t1018 = mul_add(0.004 * lift_wrist, t1010, t755);
-        let t1060 = mul_add(
+        let t920 = lift_wrist_dot * t919;
+        let t921 = mul_add(0.8, t905, mul_add(t134, t95, t133 * t93));
+        let t922 = mul_add(p.lift_wrist_com_x, -t919, p.lift_wrist_com_y * t921);
+        let t923 = mul_add(t136, t95, mul_add(t134, t93, -0.5999999999999999 * t905));
+        let t924 = mul_add(0.004 * lift_wrist, t93, t137 * t95);
+        let t975 = -w_lift_shoulder_z;
+        let t976 = 0.5999999999999999 * t126;
+        let t977 = mul_add(0.8 * s_lift_wrist, -t975, t976);
+        let t978 = lift_wrist_dot * t977;
+        let t979 = mul_add(t133, t975, t146);
+        let t980 = mul_add(p.lift_wrist_com_x, -t977, p.lift_wrist_com_y * t979);
+        let t981 = w_lift_shoulder_x * t136;
+        let t982 = mul_add(t134, t975, t981);
+        let t983 = mul_add(0.004 * lift_wrist, t975, t720);
+        let t1025 = mul_add(
             0.5999999999999999 * w_lift_shoulder_z,
             c_lift_wrist,
             mul_add(0.8 * w_lift_shoulder_x, -c_lift_wrist, -t142),
         );
-        let t1061 = lift_wrist_dot * t1060;
-        let t1062 = mul_add(
+        let t1026 = lift_wrist_dot * t1025;
+        let t1027 = mul_add(
             0.4799999999999999,
             t127,
             mul_add(0.6400000000000001, -t126, 0.8 * t144),
         );
-        let t1063 = mul_add(p.lift_wrist_com_x, -t1060, p.lift_wrist_com_y * t1062);
-        let t1064 = mul_add(
+        let t1028 = mul_add(p.lift_wrist_com_x, -t1025, p.lift_wrist_com_y * t1027);
+        let t1029 = mul_add(
             0.3599999999999999,
             -t127,
             mul_add(0.4799999999999999, t126, -0.5999999999999999 * t144),
         );
-        let t1065 = mul_add(0.002999999999999999, -w_lift_shoulder_z, 0.004 * w_lift_shoulder_x);
-        let t1066 = s_lift_wrist * t1065;
-        let t1101 = mul_add(
+        let t1030 = mul_add(0.002999999999999999, -w_lift_shoulder_z, 0.004 * w_lift_shoulder_x);
+        let t1031 = s_lift_wrist * t1030;
+        let t1066 = mul_add(t71, -p.lift_screw_com_x, t70 * p.lift_screw_com_y);
+        let t1067 = mul_add(t70, -p.lift_screw_com_z, p.lift_screw_com_x * t5);
+        let t1068 = mul_add(p.lift_mount_z, t9, p.lift_mount_x * t5);
+        let t1069 = mul_add(
             0.04 * s_roll,
             lift_screw_dot,
             mul_add(t9, -t62, t5 * t61)
@@ -5019,261 +4962,268 @@ pub fn forward_dynamics_derivatives(
                     mul_add(
                         p.lift_mount_z,
                         t1,
-                        mul_add(2.0 * s_roll, -t52, -mul_add(w_platform_z, t199, t57 * t5)),
+                        mul_add(2.0 * s_roll, -t52, -mul_add(w_platform_z, t1068, t57 * t5)),
                     ),
                 ),
         );
-        let t1102 = mul_add(c_pitch, -t2, -pitch_dot * t9);
-        let t1103 = mul_add(pitch_dot, -t5, s_pitch * t2);
-        let t1104 = mul_add(
+        let t1070 = mul_add(c_pitch, -t2, -pitch_dot * t9);
+        let t1071 = mul_add(pitch_dot, -t5, s_pitch * t2);
+        let t1072 = mul_add(
             0.04 * lift_screw_dot,
             t9,
             mul_add(s_roll, t62, t5 * t63)
                 + mul_add(
                     t60,
-                    -t1103,
+                    -t1071,
                     (mul_add(s_roll, t55, t5 * t54) + mul_add(t9, -t52, s_roll * t53))
-                        + mul_add(p.lift_mount_z, -t1103, p.lift_mount_x * t1102),
+                        + mul_add(p.lift_mount_z, -t1071, p.lift_mount_x * t1070),
                 ),
         );
-        let t1105 = mul_add(s_lift_screw, t1104, c_lift_screw * t1101);
-        let t1106 = mul_add(-lift_screw_dot, t70, mul_add(s_lift_screw, -t1103, c_lift_screw * t1));
-        let t1107 = s_lift_wrist * t1106;
-        let t1108 = (mul_add(w_lift_screw_y, t198, t71 * t182)
-                - mul_add(w_lift_screw_z, t204, t181 * t5))
-            + (t1105 + mul_add(p.lift_screw_com_y, -t1102, p.lift_screw_com_z * t1106));
-        let t1109 = (mul_add(t71, t87, t70 * t88) + mul_add(t5, t89, t70 * t90))
-            + (t1105 + mul_add(p.lift_shoulder_origin_y, -t1102, p.lift_shoulder_origin_z * t1106));
-        let t1110 = (-2.0 * mul_add(t9, -t61, s_roll * t63))
+        let t1073 = mul_add(s_lift_screw, t1072, c_lift_screw * t1069);
+        let t1074 = mul_add(-lift_screw_dot, t70, mul_add(s_lift_screw, -t1071, c_lift_screw * t1));
+        let t1075 = s_lift_wrist * t1074;
+        let t1076 = (mul_add(w_lift_screw_y, t1066, t71 * t182)
+                - mul_add(w_lift_screw_z, t1067, t181 * t5))
+            + (t1073 + mul_add(p.lift_screw_com_y, -t1070, p.lift_screw_com_z * t1074));
+        let t1077 = (mul_add(t71, t87, t70 * t88) + mul_add(t5, t89, t70 * t90))
+            + (t1073 + mul_add(p.lift_shoulder_origin_y, -t1070, p.lift_shoulder_origin_z * t1074));
+        let t1078 = mul_add(p.lift_shoulder_origin_y, -t5, t71 * p.lift_shoulder_origin_z);
+        let t1079 = (-2.0 * mul_add(t9, -t61, s_roll * t63))
             + mul_add(
                 p.lift_mount_x,
                 -t1,
-                mul_add(2.0 * s_roll, -t54, mul_add(t57, -t9, w_platform_x * t199)),
+                mul_add(2.0 * s_roll, -t54, mul_add(t57, -t9, w_platform_x * t1068)),
             );
-        let t1111 = mul_add(lift_screw_dot, t71, mul_add(s_lift_screw, t1, c_lift_screw * t1103));
-        let t1112 = mul_add(2.0 * t70, -t89, -mul_add(w_lift_screw_y, t200, t71 * t100))
-            + mul_add(p.lift_shoulder_origin_y, t1111, t1110);
-        let t1113 = mul_add(s_lift_shoulder, -t1112, c_lift_shoulder * t1109);
-        let t1114 = mul_add(
+        let t1080 = mul_add(lift_screw_dot, t71, mul_add(s_lift_screw, t1, c_lift_screw * t1071));
+        let t1081 = mul_add(2.0 * t70, -t89, -mul_add(w_lift_screw_y, t1078, t71 * t100))
+            + mul_add(p.lift_shoulder_origin_y, t1080, t1079);
+        let t1082 = mul_add(s_lift_shoulder, -t1081, c_lift_shoulder * t1077);
+        let t1083 = mul_add(t152, -p.lift_wrist_com_x, t151 * p.lift_wrist_com_y);
+        let t1084 = mul_add(0.004 * t104, lift_wrist, t105 * t137);
+        let t1085 = mul_add(
             -0.008,
             t122,
-            mul_add(2.0 * t71, -t138, -mul_add(w_lift_shoulder_z, t201, t105 * t148))
-                + mul_add(0.004 * lift_wrist, -t1106, t1113),
+            mul_add(2.0 * t71, -t138, -mul_add(w_lift_shoulder_z, t1084, t105 * t148))
+                + mul_add(0.004 * lift_wrist, -t1074, t1082),
         );
-        let t1115 = mul_add(c_lift_shoulder, t1112, s_lift_shoulder * t1109);
-        let t1116 = mul_add(
+        let t1086 = mul_add(c_lift_shoulder, t1081, s_lift_shoulder * t1077);
+        let t1087 = mul_add(
             0.005999999999999998,
             t122,
-            mul_add(0.008 * t71, t119, mul_add(w_lift_shoulder_x, t201, t104 * t148))
-                + mul_add(t137, -t1106, t1115),
+            mul_add(0.008 * t71, t119, mul_add(w_lift_shoulder_x, t1084, t104 * t148))
+                + mul_add(t137, -t1074, t1086),
         );
-        let t1117 = mul_add(s_lift_screw, -t1101, c_lift_screw * t1104);
-        let t1118 = mul_add(2.0 * t70, -t87, mul_add(w_lift_screw_z, t200, t100 * t5))
-            + mul_add(p.lift_shoulder_origin_z, -t1111, t1117);
-        let t1119 = mul_add(
+        let t1088 = mul_add(s_lift_screw, -t1069, c_lift_screw * t1072);
+        let t1089 = mul_add(2.0 * t70, -t87, mul_add(w_lift_screw_z, t1078, t100 * t5))
+            + mul_add(p.lift_shoulder_origin_z, -t1080, t1088);
+        let t1090 = mul_add(
             lift_shoulder_dot,
             t104,
-            mul_add(c_lift_shoulder, t1102, s_lift_shoulder * t1111),
+            mul_add(c_lift_shoulder, t1070, s_lift_shoulder * t1080),
         );
-        let t1120 = mul_add(
+        let t1091 = mul_add(
             -lift_shoulder_dot,
             t105,
-            mul_add(s_lift_shoulder, -t1102, c_lift_shoulder * t1111),
+            mul_add(s_lift_shoulder, -t1070, c_lift_shoulder * t1080),
         );
-        let t1121 = mul_add(
+        let t1092 = mul_add(
             2.0,
             mul_add(0.004 * t104, lift_wrist_dot, -0.002999999999999999 * t105 * lift_wrist_dot),
             mul_add(-0.004, mul_add(t71, t120, t105 * t119), mul_add(t71, t139, t104 * t138))
-                + (t1118 + mul_add(0.004 * lift_wrist, t1120, t137 * t1119)),
+                + (t1089 + mul_add(0.004 * lift_wrist, t1091, t137 * t1090)),
         );
-        let t1122 = s_lift_wrist * t1121;
-        let t1123 = mul_add(
+        let t1093 = s_lift_wrist * t1092;
+        let t1094 = mul_add(
             -0.5999999999999999,
             t153,
-            mul_add(t136, t1119, mul_add(t134, t1120, -0.5999999999999999 * t1107)),
+            mul_add(t136, t1090, mul_add(t134, t1091, -0.5999999999999999 * t1075)),
         );
-        let t1124 = mul_add(2.0 * t154, -t162, mul_add(w_lift_wrist_y, t202, t152 * t185))
+        let t1095 = mul_add(2.0 * t154, -t162, mul_add(w_lift_wrist_y, t1083, t152 * t185))
             + mul_add(
                 p.lift_wrist_com_y,
-                -t1123,
-                mul_add(0.8, t1122, mul_add(t134, t1116, t133 * t1114)),
+                -t1094,
+                mul_add(0.8, t1093, mul_add(t134, t1087, t133 * t1085)),
             );
-        let t1125 = mul_add(0.8, t153, mul_add(t134, t1119, mul_add(t133, t1120, 0.8 * t1107)));
-        let t1126 = mul_add(0.8 * lift_wrist_dot, -t151, 0.5999999999999999 * lift_wrist_dot * t154)
+        let t1096 = mul_add(0.8, t153, mul_add(t134, t1090, mul_add(t133, t1091, 0.8 * t1075)));
+        let t1097 = mul_add(0.8 * lift_wrist_dot, -t151, 0.5999999999999999 * lift_wrist_dot * t154)
             + mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t1119,
-                mul_add(0.8 * s_lift_wrist, -t1120, c_lift_wrist * t1106),
+                t1090,
+                mul_add(0.8 * s_lift_wrist, -t1091, c_lift_wrist * t1074),
             );
-        let t1127 = (mul_add(t154, t163, t151 * t162) + mul_add(t154, t166, t152 * t165))
-            + (mul_add(t136, t1116, mul_add(t134, t1114, -0.5999999999999999 * t1122))
-                    + mul_add(p.lift_wrist_com_x, -t1126, p.lift_wrist_com_y * t1125));
-        let t1128 = mul_add(2.0 * t154, -t165, -mul_add(w_lift_wrist_x, t202, t151 * t185))
+        let t1098 = (mul_add(t154, t163, t151 * t162) + mul_add(t154, t166, t152 * t165))
+            + (mul_add(t136, t1087, mul_add(t134, t1085, -0.5999999999999999 * t1093))
+                    + mul_add(p.lift_wrist_com_x, -t1097, p.lift_wrist_com_y * t1096));
+        let t1099 = mul_add(2.0 * t154, -t165, -mul_add(w_lift_wrist_x, t1083, t151 * t185))
             + mul_add(
                 p.lift_wrist_com_x,
-                t1123,
+                t1094,
                 mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    t1116,
-                    mul_add(0.8 * s_lift_wrist, -t1114, c_lift_wrist * t1121),
+                    t1087,
+                    mul_add(0.8 * s_lift_wrist, -t1085, c_lift_wrist * t1092),
                 ),
             );
-        let t1129 = t1128 * t155;
-        let t1130 = mul_add(0.8, -t1129, mul_add(t1127, t156, t1124 * t158));
-        let t1131 = mul_add(
+        let t1100 = t1099 * t155;
+        let t1101 = mul_add(0.8, -t1100, mul_add(t1098, t156, t1095 * t158));
+        let t1102 = mul_add(
             p.lift_shoulder_mass,
-            (-2.0 * mul_add(t71, t109, t105 * t108)) + t1113,
-            t1130,
+            (-2.0 * mul_add(t71, t109, t105 * t108)) + t1082,
+            t1101,
         );
-        let t1132 = mul_add(t105, t107, t104 * t108)
-            + mul_add(p.lift_shoulder_com_x, -t1106, t1115);
-        let t1133 = mul_add(t1127, t159, mul_add(t1124, t156, 0.5999999999999999 * t1129));
-        let t1134 = mul_add(p.lift_shoulder_mass, t1132, t1133);
-        let t1135 = mul_add(s_lift_shoulder, t1134, c_lift_shoulder * t1131);
-        let t1136 = mul_add(p.lift_screw_mass, t1108, t1135);
-        let t1137 = (mul_add(w_lift_screw_z, t203, t178 * t5)
-                - mul_add(w_lift_screw_x, t198, t70 * t182))
-            + (t1117 + mul_add(p.lift_screw_com_z, -t1111, p.lift_screw_com_x * t1102));
-        let t1138 = mul_add(t71, t107, t104 * t109) + mul_add(p.lift_shoulder_com_x, t1119, t1118);
-        let t1139 = mul_add(
-            0.5999999999999999 * t1127,
+        let t1103 = mul_add(t105, t107, t104 * t108)
+            + mul_add(p.lift_shoulder_com_x, -t1074, t1086);
+        let t1104 = mul_add(t1098, t159, mul_add(t1095, t156, 0.5999999999999999 * t1100));
+        let t1105 = mul_add(p.lift_shoulder_mass, t1103, t1104);
+        let t1106 = mul_add(s_lift_shoulder, t1105, c_lift_shoulder * t1102);
+        let t1107 = mul_add(p.lift_screw_mass, t1076, t1106);
+        let t1108 = mul_add(p.lift_screw_com_y, -t5, t71 * p.lift_screw_com_z);
+        let t1109 = (mul_add(w_lift_screw_z, t1108, t178 * t5)
+                - mul_add(w_lift_screw_x, t1066, t70 * t182))
+            + (t1088 + mul_add(p.lift_screw_com_z, -t1080, p.lift_screw_com_x * t1070));
+        let t1110 = mul_add(t71, t107, t104 * t109) + mul_add(p.lift_shoulder_com_x, t1090, t1089);
+        let t1111 = mul_add(
+            0.5999999999999999 * t1098,
             -t155,
-            mul_add(0.8 * t1124, t155, t1128 * t157),
+            mul_add(0.8 * t1095, t155, t1099 * t157),
         );
-        let t1140 = mul_add(p.lift_shoulder_mass, t1138, t1139);
-        let t1141 = mul_add(p.lift_screw_mass, t1137, t1140);
-        let t1142 = mul_add(s_lift_screw, -t1141, c_lift_screw * t1136);
-        let t1143 = (mul_add(w_lift_screw_x, t204, t70 * t181)
-                - mul_add(w_lift_screw_y, t203, t71 * t178))
-            + (t1110 + mul_add(p.lift_screw_com_x, -t1106, p.lift_screw_com_y * t1111));
-        let t1144 = mul_add(s_lift_shoulder, -t1131, c_lift_shoulder * t1134);
-        let t1145 = mul_add(p.lift_screw_mass, t1143, t1144);
-        let t1146 = mul_add(s_pitch, t1145, c_pitch * t1142);
-        let t1147 = mul_add(c_lift_screw, t1141, s_lift_screw * t1136);
-        let t1148 = mul_add(s_pitch, -t1142, c_pitch * t1145);
-        let t1149 = mul_add(s_roll, -t1148, c_roll * t1147);
-        let t1150 = mul_add(
-            t1127,
+        let t1112 = mul_add(p.lift_shoulder_mass, t1110, t1111);
+        let t1113 = mul_add(p.lift_screw_mass, t1109, t1112);
+        let t1114 = mul_add(s_lift_screw, -t1113, c_lift_screw * t1107);
+        let t1115 = (mul_add(w_lift_screw_x, t1067, t70 * t181)
+                - mul_add(w_lift_screw_y, t1108, t71 * t178))
+            + (t1079 + mul_add(p.lift_screw_com_x, -t1074, p.lift_screw_com_y * t1080));
+        let t1116 = mul_add(s_lift_shoulder, -t1102, c_lift_shoulder * t1105);
+        let t1117 = mul_add(p.lift_screw_mass, t1115, t1116);
+        let t1118 = mul_add(s_pitch, t1117, c_pitch * t1114);
+        let t1119 = mul_add(c_lift_screw, t1113, s_lift_screw * t1107);
+        let t1120 = mul_add(s_pitch, -t1114, c_pitch * t1117);
+        let t1121 = mul_add(s_roll, -t1120, c_roll * t1119);
+        let t1122 = mul_add(
+            t1098,
             t164,
             mul_add(
                 p.lift_wrist_inertia_xx,
-                t1125,
+                t1096,
                 mul_add(t154, t174, t152 * t173) - mul_add(t154, t170, t152 * t172),
             ),
         );
-        let t1151 = mul_add(t1124, -t164, t1128 * t161)
+        let t1123 = mul_add(t1095, -t164, t1099 * t161)
             + mul_add(
                 p.lift_wrist_inertia_zz,
-                t1123,
+                t1094,
                 mul_add(t151, t170, t152 * t171) - mul_add(t151, t168, t152 * t167),
             );
-        let t1152 = mul_add(
-            -t1127,
+        let t1124 = mul_add(
+            -t1098,
             t161,
             mul_add(
                 p.lift_wrist_inertia_yy,
-                t1126,
+                t1097,
                 mul_add(t154, t167, t151 * t169) - mul_add(t154, t175, t151 * t173),
             ),
         );
-        let t1153 = s_lift_wrist * t1152;
-        let t1154 = mul_add(
+        let t1125 = s_lift_wrist * t1124;
+        let t1126 = mul_add(
             p.lift_shoulder_inertia_xx,
-            t1120,
+            t1091,
             mul_add(t71, t116, t105 * t118) - mul_add(t71, t115, t105 * t113),
         )
             + mul_add(
                 0.004 * lift_wrist,
-                t1139,
-                mul_add(0.8, -t1153, mul_add(t134, t1151, t133 * t1150)),
+                t1111,
+                mul_add(0.8, -t1125, mul_add(t134, t1123, t133 * t1122)),
             );
-        let t1155 = mul_add(
-            t1138,
+        let t1127 = mul_add(
+            t1110,
             t106,
             mul_add(
                 p.lift_shoulder_inertia_zz,
-                t1119,
+                t1090,
                 mul_add(t71, t114, t104 * t113) - mul_add(t71, t110, t104 * t112),
             ),
         )
             + mul_add(
                 t137,
-                t1139,
-                mul_add(t136, t1151, mul_add(t134, t1150, 0.5999999999999999 * t1153)),
+                t1111,
+                mul_add(t136, t1123, mul_add(t134, t1122, 0.5999999999999999 * t1125)),
             );
-        let t1156 = (mul_add(t1137, -t74, t1143 * t73)
+        let t1128 = (mul_add(t1109, -t74, t1115 * t73)
                 + mul_add(
                     p.lift_screw_inertia_xx,
-                    t1111,
+                    t1080,
                     mul_add(t5, t86, t71 * t84) - mul_add(t5, t81, t71 * t83),
                 ))
-            + (mul_add(s_lift_shoulder, t1155, c_lift_shoulder * t1154)
-                    + mul_add(p.lift_shoulder_origin_z, -t1140, p.lift_shoulder_origin_y * t1144));
-        let t1157 = mul_add(
-            -t1132,
+            + (mul_add(s_lift_shoulder, t1127, c_lift_shoulder * t1126)
+                    + mul_add(p.lift_shoulder_origin_z, -t1112, p.lift_shoulder_origin_y * t1116));
+        let t1129 = mul_add(
+            -t1103,
             t106,
             mul_add(
                 p.lift_shoulder_inertia_yy,
-                t1106,
+                t1074,
                 mul_add(t105, t110, t104 * t111) - mul_add(t105, t117, t104 * t116),
             ),
         )
             + (mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    -t1151,
-                    mul_add(0.8 * s_lift_wrist, t1150, c_lift_wrist * t1152),
+                    -t1123,
+                    mul_add(0.8 * s_lift_wrist, t1122, c_lift_wrist * t1124),
                 )
-                    + mul_add(0.004 * lift_wrist, -t1130, -t137 * t1133));
-        let t1158 = (mul_add(t1143, -t72, t1108 * t74)
+                    + mul_add(0.004 * lift_wrist, -t1101, -t137 * t1104));
+        let t1130 = (mul_add(t1115, -t72, t1076 * t74)
                 + mul_add(
                     p.lift_screw_inertia_yy,
-                    t1106,
+                    t1074,
                     mul_add(t5, t78, t70 * t80) - mul_add(t5, t85, t70 * t84),
                 ))
-            + mul_add(p.lift_shoulder_origin_z, t1135, t1157);
-        let t1159 = mul_add(
+            + mul_add(p.lift_shoulder_origin_z, t1106, t1129);
+        let t1131 = mul_add(
             p.platform_inertia_yy,
             t1,
             mul_add(t9, -t16, t5 * t15) - mul_add(t9, -t21, t5 * t22),
         )
-            + (mul_add(t60, t1142, mul_add(c_lift_screw, t1158, s_lift_screw * t1156))
-                    + mul_add(p.lift_mount_x, -t1145, p.lift_mount_z * t1142));
-        let t1160 = (mul_add(t1108, -t73, t1137 * t72)
+            + (mul_add(t60, t1114, mul_add(c_lift_screw, t1130, s_lift_screw * t1128))
+                    + mul_add(p.lift_mount_x, -t1117, p.lift_mount_z * t1114));
+        let t1132 = (mul_add(t1076, -t73, t1109 * t72)
                 + mul_add(
                     p.lift_screw_inertia_zz,
-                    t1102,
+                    t1070,
                     mul_add(t71, t82, t70 * t81) - mul_add(t71, t78, t70 * t79),
                 ))
             + mul_add(
                 p.lift_shoulder_origin_y,
-                -t1135,
-                mul_add(s_lift_shoulder, -t1154, c_lift_shoulder * t1155),
+                -t1106,
+                mul_add(s_lift_shoulder, -t1126, c_lift_shoulder * t1127),
             );
-        let t1161 = mul_add(
+        let t1133 = mul_add(
             p.platform_inertia_zz,
-            t1102,
+            t1070,
             mul_add(t9, -t18, s_roll * t19) - mul_add(t9, -t17, s_roll * t15),
         )
-            + mul_add(p.lift_mount_x, t1147, t1160);
-        let t1162 = mul_add(
+            + mul_add(p.lift_mount_x, t1119, t1132);
+        let t1134 = mul_add(
             p.platform_inertia_xx,
-            t1103,
+            t1071,
             mul_add(s_roll, t21, t5 * t23) - mul_add(s_roll, t20, t5 * t18),
         )
             + mul_add(
                 p.lift_mount_z,
-                -t1147,
-                mul_add(t60, -t1147, mul_add(s_lift_screw, -t1158, c_lift_screw * t1156)),
+                -t1119,
+                mul_add(t60, -t1119, mul_add(s_lift_screw, -t1130, c_lift_screw * t1128)),
             );
-        let t1163 = mul_add(s_pitch, t61, c_pitch * t62)
+        let t1135 = mul_add(p.lift_screw_com_x, t59, p.lift_screw_com_y * t58);
+        let t1136 = mul_add(p.lift_screw_com_z, -t58, s_pitch * p.lift_screw_com_x);
+        let t1137 = mul_add(c_pitch, -p.lift_mount_z, s_pitch * p.lift_mount_x);
+        let t1138 = mul_add(s_pitch, t61, c_pitch * t62)
             + mul_add(
                 t60,
                 t0,
-                mul_add(p.lift_mount_z, t0, -mul_add(w_platform_z, t206, s_pitch * t57)),
+                mul_add(p.lift_mount_z, t0, -mul_add(w_platform_z, t1137, s_pitch * t57)),
             );
-        let t1164 = t8 - t724;
-        let t1165 = t717 - t12;
-        let t1166 = mul_add(
+        let t1139 = t8 - t689;
+        let t1140 = t682 - t12;
+        let t1141 = mul_add(
             -0.04 * c_pitch,
             lift_screw_dot,
             mul_add(
@@ -5281,270 +5231,301 @@ pub fn forward_dynamics_derivatives(
                 t63,
                 mul_add(
                     t60,
-                    -t1165,
+                    -t1140,
                     mul_add(c_pitch, t52, s_pitch * t54)
-                        + mul_add(p.lift_mount_z, -t1165, p.lift_mount_x * t1164),
+                        + mul_add(p.lift_mount_z, -t1140, p.lift_mount_x * t1139),
                 ),
             ),
         );
-        let t1167 = mul_add(s_lift_screw, t1166, c_lift_screw * t1163);
-        let t1168 = mul_add(-lift_screw_dot, t58, mul_add(s_lift_screw, -t1165, t716));
-        let t1169 = s_lift_wrist * t1168;
-        let t1170 = (mul_add(t182, -t59, w_lift_screw_y * t205)
-                - mul_add(w_lift_screw_z, t218, s_pitch * t181))
-            + (t1167 + mul_add(p.lift_screw_com_y, -t1164, p.lift_screw_com_z * t1168));
-        let t1171 = (mul_add(t59, -t87, t58 * t88) + mul_add(s_pitch, t89, t58 * t90))
-            + (t1167 + mul_add(p.lift_shoulder_origin_y, -t1164, p.lift_shoulder_origin_z * t1168));
-        let t1172 = mul_add(
+        let t1142 = mul_add(s_lift_screw, t1141, c_lift_screw * t1138);
+        let t1143 = mul_add(-lift_screw_dot, t58, mul_add(s_lift_screw, -t1140, t681));
+        let t1144 = s_lift_wrist * t1143;
+        let t1145 = (mul_add(t182, -t59, w_lift_screw_y * t1135)
+                - mul_add(w_lift_screw_z, t1136, s_pitch * t181))
+            + (t1142 + mul_add(p.lift_screw_com_y, -t1139, p.lift_screw_com_z * t1143));
+        let t1146 = mul_add(s_pitch, c_lift_shoulder, s_lift_shoulder * t58);
+        let t1147 = (mul_add(t59, -t87, t58 * t88) + mul_add(s_pitch, t89, t58 * t90))
+            + (t1142 + mul_add(p.lift_shoulder_origin_y, -t1139, p.lift_shoulder_origin_z * t1143));
+        let t1148 = mul_add(s_pitch, -p.lift_shoulder_origin_y, -p.lift_shoulder_origin_z * t59);
+        let t1149 = mul_add(
             -2.0 * c_pitch,
             t61,
-            mul_add(p.lift_mount_x, -t0, mul_add(w_platform_x, t206, c_pitch * t57)),
+            mul_add(p.lift_mount_x, -t0, mul_add(w_platform_x, t1137, c_pitch * t57)),
         );
-        let t1173 = mul_add(-lift_screw_dot, t59, mul_add(c_lift_screw, t1165, t721));
-        let t1174 = mul_add(2.0 * t58, -t89, -mul_add(t100, -t59, w_lift_screw_y * t207))
-            + mul_add(p.lift_shoulder_origin_y, t1173, t1172);
-        let t1175 = mul_add(s_lift_shoulder, -t1174, c_lift_shoulder * t1171);
-        let t1176 = lift_wrist_dot * t59;
-        let t1177 = mul_add(
+        let t1150 = mul_add(-lift_screw_dot, t59, mul_add(c_lift_screw, t1140, t686));
+        let t1151 = mul_add(2.0 * t58, -t89, -mul_add(t100, -t59, w_lift_screw_y * t1148))
+            + mul_add(p.lift_shoulder_origin_y, t1150, t1149);
+        let t1152 = mul_add(s_lift_shoulder, -t1151, c_lift_shoulder * t1147);
+        let t1153 = mul_add(s_pitch, -s_lift_shoulder, c_lift_shoulder * t58);
+        let t1154 = mul_add(
+            0.5999999999999999 * s_lift_wrist,
+            t1146,
+            mul_add(0.8 * s_lift_wrist, -t1153, -c_lift_wrist * t59),
+        );
+        let t1155 = lift_wrist_dot * t1154;
+        let t1156 = s_lift_wrist * t59;
+        let t1157 = mul_add(0.8, -t1156, mul_add(t134, t1146, t133 * t1153));
+        let t1158 = mul_add(p.lift_wrist_com_x, -t1154, p.lift_wrist_com_y * t1157);
+        let t1159 = mul_add(t136, t1146, mul_add(t134, t1153, 0.5999999999999999 * t1156));
+        let t1160 = lift_wrist_dot * t59;
+        let t1161 = mul_add(0.004 * lift_wrist, t1153, t137 * t1146);
+        let t1162 = mul_add(
             0.008,
-            t1176,
-            mul_add(2.0 * t59, t138, -mul_add(w_lift_shoulder_z, t210, t148 * t208))
-                + mul_add(0.004 * lift_wrist, -t1168, t1175),
+            t1160,
+            mul_add(2.0 * t59, t138, -mul_add(w_lift_shoulder_z, t1161, t148 * t1146))
+                + mul_add(0.004 * lift_wrist, -t1143, t1152),
         );
-        let t1178 = mul_add(c_lift_shoulder, t1174, s_lift_shoulder * t1171);
-        let t1179 = mul_add(
+        let t1163 = mul_add(c_lift_shoulder, t1151, s_lift_shoulder * t1147);
+        let t1164 = mul_add(
             -0.005999999999999998,
-            t1176,
-            mul_add(0.008 * t59, -t119, mul_add(w_lift_shoulder_x, t210, t148 * t209))
-                + mul_add(t137, -t1168, t1178),
+            t1160,
+            mul_add(0.008 * t59, -t119, mul_add(w_lift_shoulder_x, t1161, t148 * t1153))
+                + mul_add(t137, -t1143, t1163),
         );
-        let t1180 = mul_add(s_lift_screw, -t1163, c_lift_screw * t1166);
-        let t1181 = mul_add(2.0 * t58, -t87, mul_add(w_lift_screw_z, t207, s_pitch * t100))
-            + mul_add(p.lift_shoulder_origin_z, -t1173, t1180);
-        let t1182 = mul_add(
+        let t1165 = mul_add(s_lift_screw, -t1138, c_lift_screw * t1141);
+        let t1166 = mul_add(2.0 * t58, -t87, mul_add(w_lift_screw_z, t1148, s_pitch * t100))
+            + mul_add(p.lift_shoulder_origin_z, -t1150, t1165);
+        let t1167 = mul_add(
             lift_shoulder_dot,
-            t209,
-            mul_add(c_lift_shoulder, t1164, s_lift_shoulder * t1173),
+            t1153,
+            mul_add(c_lift_shoulder, t1139, s_lift_shoulder * t1150),
         );
-        let t1183 = mul_add(
+        let t1168 = mul_add(
             -lift_shoulder_dot,
-            t208,
-            mul_add(s_lift_shoulder, -t1164, c_lift_shoulder * t1173),
+            t1146,
+            mul_add(s_lift_shoulder, -t1139, c_lift_shoulder * t1150),
         );
-        let t1184 = mul_add(
+        let t1169 = mul_add(
             2.0,
-            mul_add(0.004 * lift_wrist_dot, t209, -0.002999999999999999 * lift_wrist_dot * t208),
-            mul_add(-0.004, mul_add(t59, -t120, t208 * t119), mul_add(t59, -t139, t209 * t138))
-                + (t1181 + mul_add(0.004 * lift_wrist, t1183, t137 * t1182)),
+            mul_add(0.004 * lift_wrist_dot, t1153, -0.002999999999999999 * lift_wrist_dot * t1146),
+            mul_add(-0.004, mul_add(t59, -t120, t1146 * t119), mul_add(t59, -t139, t1153 * t138))
+                + (t1166 + mul_add(0.004 * lift_wrist, t1168, t137 * t1167)),
         );
-        let t1185 = s_lift_wrist * t1184;
-        let t1186 = mul_add(
+        let t1170 = s_lift_wrist * t1169;
+        let t1171 = mul_add(
             -0.5999999999999999,
-            t214,
-            mul_add(t136, t1182, mul_add(t134, t1183, -0.5999999999999999 * t1169)),
+            t1155,
+            mul_add(t136, t1167, mul_add(t134, t1168, -0.5999999999999999 * t1144)),
         );
-        let t1187 = mul_add(2.0 * t216, -t162, mul_add(w_lift_wrist_y, t215, t185 * t213))
+        let t1172 = mul_add(2.0 * t1159, -t162, mul_add(w_lift_wrist_y, t1158, t185 * t1154))
             + mul_add(
                 p.lift_wrist_com_y,
-                -t1186,
-                mul_add(0.8, t1185, mul_add(t134, t1179, t133 * t1177)),
+                -t1171,
+                mul_add(0.8, t1170, mul_add(t134, t1164, t133 * t1162)),
             );
-        let t1188 = mul_add(0.8, t214, mul_add(t134, t1182, mul_add(t133, t1183, 0.8 * t1169)));
-        let t1189 = mul_add(0.8 * lift_wrist_dot, -t212, 0.5999999999999999 * lift_wrist_dot * t216)
+        let t1173 = mul_add(0.8, t1155, mul_add(t134, t1167, mul_add(t133, t1168, 0.8 * t1144)));
+        let t1174 = mul_add(
+            0.8 * lift_wrist_dot,
+            -t1157,
+            0.5999999999999999 * lift_wrist_dot * t1159,
+        )
             + mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t1182,
-                mul_add(0.8 * s_lift_wrist, -t1183, c_lift_wrist * t1168),
+                t1167,
+                mul_add(0.8 * s_lift_wrist, -t1168, c_lift_wrist * t1143),
             );
-        let t1190 = (mul_add(t216, t163, t212 * t162) + mul_add(t216, t166, t213 * t165))
-            + (mul_add(t136, t1179, mul_add(t134, t1177, -0.5999999999999999 * t1185))
-                    + mul_add(p.lift_wrist_com_x, -t1189, p.lift_wrist_com_y * t1188));
-        let t1191 = mul_add(2.0 * t216, -t165, -mul_add(w_lift_wrist_x, t215, t185 * t212))
+        let t1175 = (mul_add(t1159, t163, t1157 * t162) + mul_add(t1159, t166, t1154 * t165))
+            + (mul_add(t136, t1164, mul_add(t134, t1162, -0.5999999999999999 * t1170))
+                    + mul_add(p.lift_wrist_com_x, -t1174, p.lift_wrist_com_y * t1173));
+        let t1176 = mul_add(2.0 * t1159, -t165, -mul_add(w_lift_wrist_x, t1158, t185 * t1157))
             + mul_add(
                 p.lift_wrist_com_x,
-                t1186,
+                t1171,
                 mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    t1179,
-                    mul_add(0.8 * s_lift_wrist, -t1177, c_lift_wrist * t1184),
+                    t1164,
+                    mul_add(0.8 * s_lift_wrist, -t1162, c_lift_wrist * t1169),
                 ),
             );
-        let t1192 = t1191 * t155;
-        let t1193 = mul_add(0.8, -t1192, mul_add(t1190, t156, t1187 * t158));
-        let t1194 = mul_add(
+        let t1177 = t1176 * t155;
+        let t1178 = mul_add(0.8, -t1177, mul_add(t1175, t156, t1172 * t158));
+        let t1179 = mul_add(
             p.lift_shoulder_mass,
-            (-2.0 * mul_add(t59, -t109, t208 * t108)) + t1175,
-            t1193,
+            (-2.0 * mul_add(t59, -t109, t1146 * t108)) + t1152,
+            t1178,
         );
-        let t1195 = mul_add(t208, t107, t209 * t108)
-            + mul_add(p.lift_shoulder_com_x, -t1168, t1178);
-        let t1196 = mul_add(t1190, t159, mul_add(t1187, t156, 0.5999999999999999 * t1192));
-        let t1197 = mul_add(p.lift_shoulder_mass, t1195, t1196);
-        let t1198 = mul_add(s_lift_shoulder, t1197, c_lift_shoulder * t1194);
-        let t1199 = mul_add(p.lift_screw_mass, t1170, t1198);
-        let t1200 = (mul_add(w_lift_screw_z, t217, s_pitch * t178)
-                - mul_add(w_lift_screw_x, t205, t182 * t58))
-            + (t1180 + mul_add(p.lift_screw_com_z, -t1173, p.lift_screw_com_x * t1164));
-        let t1201 = mul_add(t59, -t107, t209 * t109) + mul_add(p.lift_shoulder_com_x, t1182, t1181);
-        let t1202 = mul_add(
-            0.5999999999999999 * t1190,
+        let t1180 = mul_add(t1146, t107, t1153 * t108)
+            + mul_add(p.lift_shoulder_com_x, -t1143, t1163);
+        let t1181 = mul_add(t1175, t159, mul_add(t1172, t156, 0.5999999999999999 * t1177));
+        let t1182 = mul_add(p.lift_shoulder_mass, t1180, t1181);
+        let t1183 = mul_add(s_lift_shoulder, t1182, c_lift_shoulder * t1179);
+        let t1184 = mul_add(p.lift_screw_mass, t1145, t1183);
+        let t1185 = mul_add(s_pitch, -p.lift_screw_com_y, -p.lift_screw_com_z * t59);
+        let t1186 = (mul_add(w_lift_screw_z, t1185, s_pitch * t178)
+                - mul_add(w_lift_screw_x, t1135, t182 * t58))
+            + (t1165 + mul_add(p.lift_screw_com_z, -t1150, p.lift_screw_com_x * t1139));
+        let t1187 = mul_add(t59, -t107, t1153 * t109)
+            + mul_add(p.lift_shoulder_com_x, t1167, t1166);
+        let t1188 = mul_add(
+            0.5999999999999999 * t1175,
             -t155,
-            mul_add(0.8 * t1187, t155, t1191 * t157),
+            mul_add(0.8 * t1172, t155, t1176 * t157),
         );
-        let t1203 = mul_add(p.lift_shoulder_mass, t1201, t1202);
-        let t1204 = mul_add(p.lift_screw_mass, t1200, t1203);
-        let t1205 = mul_add(s_lift_screw, -t1204, c_lift_screw * t1199);
-        let t1206 = (mul_add(w_lift_screw_x, t218, t181 * t58)
-                - mul_add(t178, -t59, w_lift_screw_y * t217))
-            + (t1172 + mul_add(p.lift_screw_com_x, -t1168, p.lift_screw_com_y * t1173));
-        let t1207 = mul_add(s_lift_shoulder, -t1194, c_lift_shoulder * t1197);
-        let t1208 = mul_add(p.lift_screw_mass, t1206, t1207);
-        let t1209 = mul_add(s_pitch, t1208, c_pitch * t1205);
-        let t1210 = mul_add(c_lift_screw, t1204, s_lift_screw * t1199);
-        let t1211 = mul_add(s_pitch, -t1205, c_pitch * t1208);
-        let t1212 = mul_add(s_roll, -t1211, c_roll * t1210);
-        let t1213 = mul_add(
-            t1190,
+        let t1189 = mul_add(p.lift_shoulder_mass, t1187, t1188);
+        let t1190 = mul_add(p.lift_screw_mass, t1186, t1189);
+        let t1191 = mul_add(s_lift_screw, -t1190, c_lift_screw * t1184);
+        let t1192 = (mul_add(w_lift_screw_x, t1136, t181 * t58)
+                - mul_add(t178, -t59, w_lift_screw_y * t1185))
+            + (t1149 + mul_add(p.lift_screw_com_x, -t1143, p.lift_screw_com_y * t1150));
+        let t1193 = mul_add(s_lift_shoulder, -t1179, c_lift_shoulder * t1182);
+        let t1194 = mul_add(p.lift_screw_mass, t1192, t1193);
+        let t1195 = mul_add(s_pitch, t1194, c_pitch * t1191);
+        let t1196 = mul_add(c_lift_screw, t1190, s_lift_screw * t1184);
+        let t1197 = mul_add(s_pitch, -t1191, c_pitch * t1194);
+        let t1198 = mul_add(s_roll, -t1197, c_roll * t1196);
+        let t1199 = mul_add(
+            t1175,
             t164,
             mul_add(
                 p.lift_wrist_inertia_xx,
-                t1188,
-                mul_add(t216, t174, t213 * t173) - mul_add(t216, t170, t213 * t172),
+                t1173,
+                mul_add(t1159, t174, t1154 * t173) - mul_add(t1159, t170, t1154 * t172),
             ),
         );
-        let t1214 = mul_add(t1187, -t164, t1191 * t161)
+        let t1200 = mul_add(t1172, -t164, t1176 * t161)
             + mul_add(
                 p.lift_wrist_inertia_zz,
-                t1186,
-                mul_add(t212, t170, t213 * t171) - mul_add(t212, t168, t213 * t167),
+                t1171,
+                mul_add(t1157, t170, t1154 * t171) - mul_add(t1157, t168, t1154 * t167),
             );
-        let t1215 = mul_add(
-            -t1190,
+        let t1201 = mul_add(
+            -t1175,
             t161,
             mul_add(
                 p.lift_wrist_inertia_yy,
-                t1189,
-                mul_add(t216, t167, t212 * t169) - mul_add(t216, t175, t212 * t173),
+                t1174,
+                mul_add(t1159, t167, t1157 * t169) - mul_add(t1159, t175, t1157 * t173),
             ),
         );
-        let t1216 = s_lift_wrist * t1215;
-        let t1217 = mul_add(
+        let t1202 = s_lift_wrist * t1201;
+        let t1203 = mul_add(
             p.lift_shoulder_inertia_xx,
-            t1183,
-            mul_add(t59, -t116, t208 * t118) - mul_add(t59, -t115, t208 * t113),
+            t1168,
+            mul_add(t59, -t116, t1146 * t118) - mul_add(t59, -t115, t1146 * t113),
         )
             + mul_add(
                 0.004 * lift_wrist,
-                t1202,
-                mul_add(0.8, -t1216, mul_add(t134, t1214, t133 * t1213)),
+                t1188,
+                mul_add(0.8, -t1202, mul_add(t134, t1200, t133 * t1199)),
             );
-        let t1218 = mul_add(
-            t1201,
+        let t1204 = mul_add(
+            t1187,
             t106,
             mul_add(
                 p.lift_shoulder_inertia_zz,
-                t1182,
-                mul_add(t59, -t114, t209 * t113) - mul_add(t59, -t110, t209 * t112),
+                t1167,
+                mul_add(t59, -t114, t1153 * t113) - mul_add(t59, -t110, t1153 * t112),
             ),
         )
             + mul_add(
                 t137,
-                t1202,
-                mul_add(t136, t1214, mul_add(t134, t1213, 0.5999999999999999 * t1216)),
+                t1188,
+                mul_add(t136, t1200, mul_add(t134, t1199, 0.5999999999999999 * t1202)),
             );
-        let t1219 = (mul_add(t1200, -t74, t1206 * t73)
+        let t1205 = (mul_add(t1186, -t74, t1192 * t73)
                 + mul_add(
                     p.lift_screw_inertia_xx,
-                    t1173,
+                    t1150,
                     mul_add(t59, -t84, s_pitch * t86) - mul_add(t59, -t83, s_pitch * t81),
                 ))
-            + (mul_add(s_lift_shoulder, t1218, c_lift_shoulder * t1217)
-                    + mul_add(p.lift_shoulder_origin_z, -t1203, p.lift_shoulder_origin_y * t1207));
-        let t1220 = mul_add(
-            -t1195,
+            + (mul_add(s_lift_shoulder, t1204, c_lift_shoulder * t1203)
+                    + mul_add(p.lift_shoulder_origin_z, -t1189, p.lift_shoulder_origin_y * t1193));
+        let t1206 = mul_add(
+            -t1180,
             t106,
             mul_add(
                 p.lift_shoulder_inertia_yy,
-                t1168,
-                mul_add(t208, t110, t209 * t111) - mul_add(t208, t117, t209 * t116),
+                t1143,
+                mul_add(t1146, t110, t1153 * t111) - mul_add(t1146, t117, t1153 * t116),
             ),
         )
             + (mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    -t1214,
-                    mul_add(0.8 * s_lift_wrist, t1213, c_lift_wrist * t1215),
+                    -t1200,
+                    mul_add(0.8 * s_lift_wrist, t1199, c_lift_wrist * t1201),
                 )
-                    + mul_add(0.004 * lift_wrist, -t1193, -t137 * t1196));
-        let t1221 = (mul_add(t1206, -t72, t1170 * t74)
+                    + mul_add(0.004 * lift_wrist, -t1178, -t137 * t1181));
+        let t1207 = (mul_add(t1192, -t72, t1145 * t74)
                 + mul_add(
                     p.lift_screw_inertia_yy,
-                    t1168,
+                    t1143,
                     mul_add(s_pitch, t78, t58 * t80) - mul_add(s_pitch, t85, t58 * t84),
                 ))
-            + mul_add(p.lift_shoulder_origin_z, t1198, t1220);
-        let t1222 = mul_add(
+            + mul_add(p.lift_shoulder_origin_z, t1183, t1206);
+        let t1208 = mul_add(
             p.platform_inertia_yy,
             t0,
             mul_add(s_pitch, t15, c_pitch * t16) - mul_add(s_pitch, t22, c_pitch * t21),
         )
-            + (mul_add(t60, t1205, mul_add(c_lift_screw, t1221, s_lift_screw * t1219))
-                    + mul_add(p.lift_mount_x, -t1208, p.lift_mount_z * t1205));
-        let t1223 = (mul_add(t1170, -t73, t1200 * t72)
+            + (mul_add(t60, t1191, mul_add(c_lift_screw, t1207, s_lift_screw * t1205))
+                    + mul_add(p.lift_mount_x, -t1194, p.lift_mount_z * t1191));
+        let t1209 = (mul_add(t1145, -t73, t1186 * t72)
                 + mul_add(
                     p.lift_screw_inertia_zz,
-                    t1164,
+                    t1139,
                     mul_add(t59, -t82, t58 * t81) - mul_add(t59, -t78, t58 * t79),
                 ))
             + mul_add(
                 p.lift_shoulder_origin_y,
-                -t1198,
-                mul_add(s_lift_shoulder, -t1217, c_lift_shoulder * t1218),
+                -t1183,
+                mul_add(s_lift_shoulder, -t1203, c_lift_shoulder * t1204),
             );
-        let t1224 = mul_add(p.platform_inertia_zz, t1164, mul_add(c_pitch, -t17, c_pitch * t18))
-            + mul_add(p.lift_mount_x, t1210, t1223);
-        let t1225 = mul_add(p.platform_inertia_xx, t1165, mul_add(s_pitch, -t18, s_pitch * t23))
+        let t1210 = mul_add(p.platform_inertia_zz, t1139, mul_add(c_pitch, -t17, c_pitch * t18))
+            + mul_add(p.lift_mount_x, t1196, t1209);
+        let t1211 = mul_add(p.platform_inertia_xx, t1140, mul_add(s_pitch, -t18, s_pitch * t23))
             + mul_add(
                 p.lift_mount_z,
-                -t1210,
-                mul_add(t60, -t1210, mul_add(s_lift_screw, -t1221, c_lift_screw * t1219)),
+                -t1196,
+                mul_add(t60, -t1196, mul_add(s_lift_screw, -t1207, c_lift_screw * t1205)),
             );
-        let t1226 = mul_add(0.04, lift_screw_dot, -2.0 * t52);
-        let t1227 = t726 + mul_add(2.0, t55 + t729, t726);
-        let t1228 = mul_add(s_lift_screw, t1227, c_lift_screw * t1226);
-        let t1229 = mul_add(w_platform_z, s_lift_screw, -lift_screw_dot * s_lift_screw);
-        let t1230 = s_lift_wrist * t1229;
-        let t1231 = mul_add(s_lift_screw, t76, mul_add(w_lift_screw_y, t219, c_lift_screw * t182))
-            + (t1228 + mul_add(p.lift_screw_com_z, t1229, -t900));
-        let t1232 = mul_add(s_lift_screw, t90, mul_add(c_lift_screw, t87, s_lift_screw * t88))
-            + (t1228 + mul_add(p.lift_shoulder_origin_z, t1229, -t861));
-        let t1233 = -2.0 * (t54 + t63);
-        let t1234 = mul_add(w_platform_z, -c_lift_screw, lift_screw_dot * c_lift_screw);
-        let t1235 = mul_add(
+        let t1212 = mul_add(c_lift_screw, -p.lift_screw_com_x, s_lift_screw * p.lift_screw_com_y);
+        let t1213 = mul_add(0.04, lift_screw_dot, -2.0 * t52);
+        let t1214 = t691 + mul_add(2.0, t55 + t694, t691);
+        let t1215 = mul_add(s_lift_screw, t1214, c_lift_screw * t1213);
+        let t1216 = mul_add(w_platform_z, s_lift_screw, -lift_screw_dot * s_lift_screw);
+        let t1217 = s_lift_wrist * t1216;
+        let t1218 = mul_add(s_lift_screw, t76, mul_add(w_lift_screw_y, t1212, c_lift_screw * t182))
+            + (t1215 + mul_add(p.lift_screw_com_z, t1216, -t865));
+        let t1219 = mul_add(s_lift_screw, t90, mul_add(c_lift_screw, t87, s_lift_screw * t88))
+            + (t1215 + mul_add(p.lift_shoulder_origin_z, t1216, -t826));
+        let t1220 = -2.0 * (t54 + t63);
+        let t1221 = mul_add(w_platform_z, -c_lift_screw, lift_screw_dot * c_lift_screw);
+        let t1222 = mul_add(
             2.0 * s_lift_screw,
             -t89,
             -mul_add(c_lift_screw, t91, c_lift_screw * t100),
         )
-            + mul_add(p.lift_shoulder_origin_y, t1234, t1233);
-        let t1236 = mul_add(s_lift_shoulder, -t1235, c_lift_shoulder * t1232);
-        let t1237 = mul_add(
+            + mul_add(p.lift_shoulder_origin_y, t1221, t1220);
+        let t1223 = mul_add(s_lift_shoulder, -t1222, c_lift_shoulder * t1219);
+        let t1224 = mul_add(
+            0.5999999999999999 * s_lift_wrist,
+            t96,
+            mul_add(0.8 * s_lift_wrist, -t94, c_lift_screw * c_lift_wrist),
+        );
+        let t1225 = lift_wrist_dot * t1224;
+        let t1226 = mul_add(0.8, t128, mul_add(t134, t96, t133 * t94));
+        let t1227 = mul_add(p.lift_wrist_com_x, -t1224, p.lift_wrist_com_y * t1226);
+        let t1228 = mul_add(t136, t96, mul_add(t134, t94, -0.5999999999999999 * t128));
+        let t1229 = mul_add(0.004 * lift_wrist, t94, t137 * t96);
+        let t1230 = mul_add(
             -0.008,
             t121,
-            mul_add(2.0 * c_lift_screw, -t138, -mul_add(w_lift_shoulder_z, t220, t148 * t96))
-                + mul_add(0.004 * lift_wrist, -t1229, t1236),
+            mul_add(2.0 * c_lift_screw, -t138, -mul_add(w_lift_shoulder_z, t1229, t148 * t96))
+                + mul_add(0.004 * lift_wrist, -t1216, t1223),
         );
-        let t1238 = mul_add(c_lift_shoulder, t1235, s_lift_shoulder * t1232);
-        let t1239 = mul_add(
+        let t1231 = mul_add(c_lift_shoulder, t1222, s_lift_shoulder * t1219);
+        let t1232 = mul_add(
             0.005999999999999998,
             t121,
-            mul_add(0.008 * c_lift_screw, t119, mul_add(w_lift_shoulder_x, t220, t148 * t94))
-                + mul_add(t137, -t1229, t1238),
+            mul_add(0.008 * c_lift_screw, t119, mul_add(w_lift_shoulder_x, t1229, t148 * t94))
+                + mul_add(t137, -t1216, t1231),
         );
-        let t1240 = mul_add(s_lift_screw, -t1226, c_lift_screw * t1227);
-        let t1241 = mul_add(2.0 * s_lift_screw, -t87, c_lift_screw * t90)
-            + mul_add(p.lift_shoulder_origin_z, -t1234, t1240);
-        let t1242 = mul_add(lift_shoulder_dot, t94, mul_add(s_lift_shoulder, t1234, t858));
-        let t1243 = mul_add(-lift_shoulder_dot, t96, mul_add(c_lift_shoulder, t1234, -t867));
-        let t1244 = mul_add(
+        let t1233 = mul_add(s_lift_screw, -t1213, c_lift_screw * t1214);
+        let t1234 = mul_add(2.0 * s_lift_screw, -t87, c_lift_screw * t90)
+            + mul_add(p.lift_shoulder_origin_z, -t1221, t1233);
+        let t1235 = mul_add(lift_shoulder_dot, t94, mul_add(s_lift_shoulder, t1221, t823));
+        let t1236 = mul_add(-lift_shoulder_dot, t96, mul_add(c_lift_shoulder, t1221, -t832));
+        let t1237 = mul_add(
             2.0,
             mul_add(0.004 * lift_wrist_dot, t94, -0.002999999999999999 * lift_wrist_dot * t96),
             mul_add(
@@ -5552,155 +5533,159 @@ pub fn forward_dynamics_derivatives(
                 mul_add(c_lift_screw, t120, t119 * t96),
                 mul_add(c_lift_screw, t139, t138 * t94),
             )
-                + (t1241 + mul_add(0.004 * lift_wrist, t1243, t137 * t1242)),
+                + (t1234 + mul_add(0.004 * lift_wrist, t1236, t137 * t1235)),
         );
-        let t1245 = s_lift_wrist * t1244;
-        let t1246 = mul_add(
+        let t1238 = s_lift_wrist * t1237;
+        let t1239 = mul_add(
             -0.5999999999999999,
-            t223,
-            mul_add(t136, t1242, mul_add(t134, t1243, -0.5999999999999999 * t1230)),
+            t1225,
+            mul_add(t136, t1235, mul_add(t134, t1236, -0.5999999999999999 * t1217)),
         );
-        let t1247 = mul_add(2.0 * t225, -t162, mul_add(w_lift_wrist_y, t224, t185 * t222))
+        let t1240 = mul_add(2.0 * t1228, -t162, mul_add(w_lift_wrist_y, t1227, t185 * t1224))
             + mul_add(
                 p.lift_wrist_com_y,
-                -t1246,
-                mul_add(0.8, t1245, mul_add(t134, t1239, t133 * t1237)),
+                -t1239,
+                mul_add(0.8, t1238, mul_add(t134, t1232, t133 * t1230)),
             );
-        let t1248 = mul_add(0.8, t223, mul_add(t134, t1242, mul_add(t133, t1243, 0.8 * t1230)));
-        let t1249 = mul_add(0.8 * lift_wrist_dot, -t221, 0.5999999999999999 * lift_wrist_dot * t225)
+        let t1241 = mul_add(0.8, t1225, mul_add(t134, t1235, mul_add(t133, t1236, 0.8 * t1217)));
+        let t1242 = mul_add(
+            0.8 * lift_wrist_dot,
+            -t1226,
+            0.5999999999999999 * lift_wrist_dot * t1228,
+        )
             + mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t1242,
-                mul_add(0.8 * s_lift_wrist, -t1243, c_lift_wrist * t1229),
+                t1235,
+                mul_add(0.8 * s_lift_wrist, -t1236, c_lift_wrist * t1216),
             );
-        let t1250 = (mul_add(t225, t163, t221 * t162) + mul_add(t225, t166, t222 * t165))
-            + (mul_add(t136, t1239, mul_add(t134, t1237, -0.5999999999999999 * t1245))
-                    + mul_add(p.lift_wrist_com_x, -t1249, p.lift_wrist_com_y * t1248));
-        let t1251 = mul_add(2.0 * t225, -t165, -mul_add(w_lift_wrist_x, t224, t185 * t221))
+        let t1243 = (mul_add(t1228, t163, t1226 * t162) + mul_add(t1228, t166, t1224 * t165))
+            + (mul_add(t136, t1232, mul_add(t134, t1230, -0.5999999999999999 * t1238))
+                    + mul_add(p.lift_wrist_com_x, -t1242, p.lift_wrist_com_y * t1241));
+        let t1244 = mul_add(2.0 * t1228, -t165, -mul_add(w_lift_wrist_x, t1227, t185 * t1226))
             + mul_add(
                 p.lift_wrist_com_x,
-                t1246,
+                t1239,
                 mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    t1239,
-                    mul_add(0.8 * s_lift_wrist, -t1237, c_lift_wrist * t1244),
+                    t1232,
+                    mul_add(0.8 * s_lift_wrist, -t1230, c_lift_wrist * t1237),
                 ),
             );
-        let t1252 = t1251 * t155;
-        let t1253 = mul_add(0.8, -t1252, mul_add(t1250, t156, t1247 * t158));
-        let t1254 = mul_add(
+        let t1245 = t1244 * t155;
+        let t1246 = mul_add(0.8, -t1245, mul_add(t1243, t156, t1240 * t158));
+        let t1247 = mul_add(
             p.lift_shoulder_mass,
-            (-2.0 * mul_add(c_lift_screw, t109, t108 * t96)) + t1236,
-            t1253,
+            (-2.0 * mul_add(c_lift_screw, t109, t108 * t96)) + t1223,
+            t1246,
         );
-        let t1255 = mul_add(t107, t96, t108 * t94) + mul_add(p.lift_shoulder_com_x, -t1229, t1238);
-        let t1256 = mul_add(t1250, t159, mul_add(t1247, t156, 0.5999999999999999 * t1252));
-        let t1257 = mul_add(p.lift_shoulder_mass, t1255, t1256);
-        let t1258 = mul_add(s_lift_shoulder, t1257, c_lift_shoulder * t1254);
-        let t1259 = mul_add(p.lift_screw_mass, t1231, t1258);
-        let t1260 = mul_add(c_lift_screw, t76, -mul_add(w_lift_screw_x, t219, s_lift_screw * t182))
-            + (t1240 + mul_add(p.lift_screw_com_z, -t1234, t847));
-        let t1261 = mul_add(c_lift_screw, t107, t109 * t94)
-            + mul_add(p.lift_shoulder_com_x, t1242, t1241);
-        let t1262 = mul_add(
-            0.5999999999999999 * t1250,
+        let t1248 = mul_add(t107, t96, t108 * t94) + mul_add(p.lift_shoulder_com_x, -t1216, t1231);
+        let t1249 = mul_add(t1243, t159, mul_add(t1240, t156, 0.5999999999999999 * t1245));
+        let t1250 = mul_add(p.lift_shoulder_mass, t1248, t1249);
+        let t1251 = mul_add(s_lift_shoulder, t1250, c_lift_shoulder * t1247);
+        let t1252 = mul_add(p.lift_screw_mass, t1218, t1251);
+        let t1253 = mul_add(c_lift_screw, t76, -mul_add(w_lift_screw_x, t1212, s_lift_screw * t182))
+            + (t1233 + mul_add(p.lift_screw_com_z, -t1221, t812));
+        let t1254 = mul_add(c_lift_screw, t107, t109 * t94)
+            + mul_add(p.lift_shoulder_com_x, t1235, t1234);
+        let t1255 = mul_add(
+            0.5999999999999999 * t1243,
             -t155,
-            mul_add(0.8 * t1247, t155, t1251 * t157),
+            mul_add(0.8 * t1240, t155, t1244 * t157),
         );
-        let t1263 = mul_add(p.lift_shoulder_mass, t1261, t1262);
-        let t1264 = mul_add(p.lift_screw_mass, t1260, t1263);
-        let t1265 = mul_add(s_lift_screw, -t1264, c_lift_screw * t1259);
-        let t1266 = (mul_add(s_lift_screw, -t77, s_lift_screw * t181)
+        let t1256 = mul_add(p.lift_shoulder_mass, t1254, t1255);
+        let t1257 = mul_add(p.lift_screw_mass, t1253, t1256);
+        let t1258 = mul_add(s_lift_screw, -t1257, c_lift_screw * t1252);
+        let t1259 = (mul_add(s_lift_screw, -t77, s_lift_screw * t181)
                 - mul_add(c_lift_screw, t75, c_lift_screw * t178))
-            + (t1233 + mul_add(p.lift_screw_com_x, -t1229, p.lift_screw_com_y * t1234));
-        let t1267 = mul_add(s_lift_shoulder, -t1254, c_lift_shoulder * t1257);
-        let t1268 = mul_add(p.lift_screw_mass, t1266, t1267);
-        let t1269 = mul_add(s_pitch, t1268, c_pitch * t1265);
-        let t1270 = mul_add(c_lift_screw, t1264, s_lift_screw * t1259);
-        let t1271 = mul_add(s_pitch, -t1265, c_pitch * t1268);
-        let t1272 = mul_add(s_roll, -t1271, c_roll * t1270);
-        let t1273 = mul_add(
-            t1250,
+            + (t1220 + mul_add(p.lift_screw_com_x, -t1216, p.lift_screw_com_y * t1221));
+        let t1260 = mul_add(s_lift_shoulder, -t1247, c_lift_shoulder * t1250);
+        let t1261 = mul_add(p.lift_screw_mass, t1259, t1260);
+        let t1262 = mul_add(s_pitch, t1261, c_pitch * t1258);
+        let t1263 = mul_add(c_lift_screw, t1257, s_lift_screw * t1252);
+        let t1264 = mul_add(s_pitch, -t1258, c_pitch * t1261);
+        let t1265 = mul_add(s_roll, -t1264, c_roll * t1263);
+        let t1266 = mul_add(
+            t1243,
             t164,
             mul_add(
                 p.lift_wrist_inertia_xx,
-                t1248,
-                mul_add(t225, t174, t222 * t173) - mul_add(t225, t170, t222 * t172),
+                t1241,
+                mul_add(t1228, t174, t1224 * t173) - mul_add(t1228, t170, t1224 * t172),
             ),
         );
-        let t1274 = mul_add(t1247, -t164, t1251 * t161)
+        let t1267 = mul_add(t1240, -t164, t1244 * t161)
             + mul_add(
                 p.lift_wrist_inertia_zz,
-                t1246,
-                mul_add(t221, t170, t222 * t171) - mul_add(t221, t168, t222 * t167),
+                t1239,
+                mul_add(t1226, t170, t1224 * t171) - mul_add(t1226, t168, t1224 * t167),
             );
-        let t1275 = mul_add(
-            -t1250,
+        let t1268 = mul_add(
+            -t1243,
             t161,
             mul_add(
                 p.lift_wrist_inertia_yy,
-                t1249,
-                mul_add(t225, t167, t221 * t169) - mul_add(t225, t175, t221 * t173),
+                t1242,
+                mul_add(t1228, t167, t1226 * t169) - mul_add(t1228, t175, t1226 * t173),
             ),
         );
-        let t1276 = s_lift_wrist * t1275;
-        let t1277 = mul_add(
+        let t1269 = s_lift_wrist * t1268;
+        let t1270 = mul_add(
             p.lift_shoulder_inertia_xx,
-            t1243,
+            t1236,
             mul_add(c_lift_screw, t116, t96 * t118) - mul_add(c_lift_screw, t115, t113 * t96),
         )
             + mul_add(
                 0.004 * lift_wrist,
-                t1262,
-                mul_add(0.8, -t1276, mul_add(t134, t1274, t133 * t1273)),
+                t1255,
+                mul_add(0.8, -t1269, mul_add(t134, t1267, t133 * t1266)),
             );
-        let t1278 = mul_add(
-            t1261,
+        let t1271 = mul_add(
+            t1254,
             t106,
             mul_add(
                 p.lift_shoulder_inertia_zz,
-                t1242,
+                t1235,
                 mul_add(c_lift_screw, t114, t113 * t94) - mul_add(c_lift_screw, t110, t94 * t112),
             ),
         )
             + mul_add(
                 t137,
-                t1262,
-                mul_add(t136, t1274, mul_add(t134, t1273, 0.5999999999999999 * t1276)),
+                t1255,
+                mul_add(t136, t1267, mul_add(t134, t1266, 0.5999999999999999 * t1269)),
             );
-        let t1279 = (mul_add(t1260, -t74, t1266 * t73)
+        let t1272 = (mul_add(t1253, -t74, t1259 * t73)
                 + mul_add(
                     p.lift_screw_inertia_xx,
-                    t1234,
+                    t1221,
                     mul_add(c_lift_screw, -t83, c_lift_screw * t84),
                 ))
-            + (mul_add(s_lift_shoulder, t1278, c_lift_shoulder * t1277)
-                    + mul_add(p.lift_shoulder_origin_z, -t1263, p.lift_shoulder_origin_y * t1267));
-        let t1280 = mul_add(
-            -t1255,
+            + (mul_add(s_lift_shoulder, t1271, c_lift_shoulder * t1270)
+                    + mul_add(p.lift_shoulder_origin_z, -t1256, p.lift_shoulder_origin_y * t1260));
+        let t1273 = mul_add(
+            -t1248,
             t106,
             mul_add(
                 p.lift_shoulder_inertia_yy,
-                t1229,
+                t1216,
                 mul_add(t110, t96, t94 * t111) - mul_add(t96, t117, t116 * t94),
             ),
         )
             + (mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    -t1274,
-                    mul_add(0.8 * s_lift_wrist, t1273, c_lift_wrist * t1275),
+                    -t1267,
+                    mul_add(0.8 * s_lift_wrist, t1266, c_lift_wrist * t1268),
                 )
-                    + mul_add(0.004 * lift_wrist, -t1253, -t137 * t1256));
-        let t1281 = (mul_add(t1266, -t72, t1231 * t74)
+                    + mul_add(0.004 * lift_wrist, -t1246, -t137 * t1249));
+        let t1274 = (mul_add(t1259, -t72, t1218 * t74)
                 + mul_add(
                     p.lift_screw_inertia_yy,
-                    t1229,
+                    t1216,
                     mul_add(s_lift_screw, -t84, s_lift_screw * t80),
                 ))
-            + mul_add(p.lift_shoulder_origin_z, t1258, t1280);
-        let t1282 = mul_add(t60, t1265, mul_add(c_lift_screw, t1281, s_lift_screw * t1279))
-            + mul_add(p.lift_mount_x, -t1268, p.lift_mount_z * t1265);
-        let t1283 = (mul_add(t1231, -t73, t1260 * t72)
+            + mul_add(p.lift_shoulder_origin_z, t1251, t1273);
+        let t1275 = mul_add(t60, t1258, mul_add(c_lift_screw, t1274, s_lift_screw * t1272))
+            + mul_add(p.lift_mount_x, -t1261, p.lift_mount_z * t1258);
+        let t1276 = (mul_add(t1218, -t73, t1253 * t72)
                 + mul_add(
                     w_platform_x,
                     p.lift_screw_inertia_zz,
@@ -5709,30 +5694,40 @@ pub fn forward_dynamics_derivatives(
                 ))
             + mul_add(
                 p.lift_shoulder_origin_y,
-                -t1258,
-                mul_add(s_lift_shoulder, -t1277, c_lift_shoulder * t1278),
+                -t1251,
+                mul_add(s_lift_shoulder, -t1270, c_lift_shoulder * t1271),
             );
-        let t1284 = (t22 + (-t15 + t19)) + mul_add(p.lift_mount_x, t1270, t1283);
-        let t1285 = (-t16 + (t21 - t20))
+        let t1277 = (t22 + (-t15 + t19)) + mul_add(p.lift_mount_x, t1263, t1276);
+        let t1278 = (-t16 + (t21 - t20))
             + mul_add(
                 p.lift_mount_z,
-                -t1270,
-                mul_add(t60, -t1270, mul_add(s_lift_screw, -t1281, c_lift_screw * t1279)),
+                -t1263,
+                mul_add(t60, -t1263, mul_add(s_lift_screw, -t1274, c_lift_screw * t1272)),
             );
-        let t1286 = 0.04 * (t66 - t67);
-        let t1287 = -(t179 + t181) + (-t180 + t1286);
-        let t1288 = t101 + (-t101 + t1286);
-        let t1289 = mul_add(2.0 * p.lift_shoulder_origin_y, -t95, c_lift_shoulder * t1288);
-        let t1290 = -mul_add(w_lift_shoulder_z, t226, c_lift_shoulder * t148)
-            + mul_add(0.004 * w_lift_screw_x, lift_wrist, t1289);
-        let t1291 = mul_add(2.0 * p.lift_shoulder_origin_y, t93, s_lift_shoulder * t1288);
-        let t1292 = mul_add(s_lift_shoulder, -t148, w_lift_shoulder_x * t226)
-            + mul_add(w_lift_screw_x, t137, t1291);
-        let t1293 = -0.04 * (t64 + t65);
-        let t1294 = (-t99 + t100) + (-t98 + t1293);
-        let t1295 = mul_add(lift_shoulder_dot, -s_lift_shoulder, t95);
-        let t1296 = mul_add(-lift_shoulder_dot, c_lift_shoulder, t93);
-        let t1297 = mul_add(
+        let t1279 = 0.04 * (t66 - t67);
+        let t1280 = -(t179 + t181) + (-t180 + t1279);
+        let t1281 = t101 + (-t101 + t1279);
+        let t1282 = mul_add(2.0 * p.lift_shoulder_origin_y, -t95, c_lift_shoulder * t1281);
+        let t1283 = mul_add(
+            0.5999999999999999 * c_lift_shoulder,
+            s_lift_wrist,
+            0.8 * s_lift_shoulder * s_lift_wrist,
+        );
+        let t1284 = lift_wrist_dot * t1283;
+        let t1285 = mul_add(c_lift_shoulder, t134, -s_lift_shoulder * t133);
+        let t1286 = mul_add(p.lift_wrist_com_x, -t1283, p.lift_wrist_com_y * t1285);
+        let t1287 = mul_add(c_lift_shoulder, t136, -s_lift_shoulder * t134);
+        let t1288 = mul_add(0.004 * s_lift_shoulder, -lift_wrist, c_lift_shoulder * t137);
+        let t1289 = -mul_add(w_lift_shoulder_z, t1288, c_lift_shoulder * t148)
+            + mul_add(0.004 * w_lift_screw_x, lift_wrist, t1282);
+        let t1290 = mul_add(2.0 * p.lift_shoulder_origin_y, t93, s_lift_shoulder * t1281);
+        let t1291 = mul_add(s_lift_shoulder, -t148, w_lift_shoulder_x * t1288)
+            + mul_add(w_lift_screw_x, t137, t1290);
+        let t1292 = -0.04 * (t64 + t65);
+        let t1293 = (-t99 + t100) + (-t98 + t1292);
+        let t1294 = mul_add(lift_shoulder_dot, -s_lift_shoulder, t95);
+        let t1295 = mul_add(lift_shoulder_dot, -c_lift_shoulder, t93);
+        let t1296 = mul_add(
             2.0,
             mul_add(
                 0.004 * s_lift_shoulder,
@@ -5740,124 +5735,128 @@ pub fn forward_dynamics_derivatives(
                 -0.002999999999999999 * c_lift_shoulder * lift_wrist_dot,
             ),
             mul_add(s_lift_shoulder, -t138, -0.004 * c_lift_shoulder * t119)
-                + (t1294 + mul_add(0.004 * lift_wrist, t1296, t137 * t1295)),
+                + (t1293 + mul_add(0.004 * lift_wrist, t1295, t137 * t1294)),
         );
-        let t1298 = s_lift_wrist * t1297;
-        let t1299 = mul_add(
+        let t1297 = s_lift_wrist * t1296;
+        let t1298 = mul_add(
             -0.5999999999999999,
-            t229,
-            mul_add(t136, t1295, mul_add(t134, t1296, 0.5999999999999999 * t129)),
+            t1284,
+            mul_add(t136, t1294, mul_add(t134, t1295, 0.5999999999999999 * t129)),
         );
-        let t1300 = mul_add(2.0 * t231, -t162, mul_add(w_lift_wrist_y, t230, t185 * t228))
+        let t1299 = mul_add(2.0 * t1287, -t162, mul_add(w_lift_wrist_y, t1286, t185 * t1283))
             + mul_add(
                 p.lift_wrist_com_y,
-                -t1299,
-                mul_add(0.8, t1298, mul_add(t134, t1292, t133 * t1290)),
+                -t1298,
+                mul_add(0.8, t1297, mul_add(t134, t1291, t133 * t1289)),
             );
-        let t1301 = mul_add(0.8, t229, mul_add(t134, t1295, mul_add(t133, t1296, -0.8 * t129)));
-        let t1302 = mul_add(0.8 * lift_wrist_dot, -t227, 0.5999999999999999 * lift_wrist_dot * t231)
+        let t1300 = mul_add(0.8, t1284, mul_add(t134, t1294, mul_add(t133, t1295, -0.8 * t129)));
+        let t1301 = mul_add(
+            0.8 * lift_wrist_dot,
+            -t1285,
+            0.5999999999999999 * lift_wrist_dot * t1287,
+        )
             + mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t1295,
-                mul_add(0.8 * s_lift_wrist, -t1296, -w_lift_screw_x * c_lift_wrist),
+                t1294,
+                mul_add(0.8 * s_lift_wrist, -t1295, -w_lift_screw_x * c_lift_wrist),
             );
-        let t1303 = (mul_add(t231, t163, t227 * t162) + mul_add(t231, t166, t228 * t165))
-            + (mul_add(t136, t1292, mul_add(t134, t1290, -0.5999999999999999 * t1298))
-                    + mul_add(p.lift_wrist_com_x, -t1302, p.lift_wrist_com_y * t1301));
-        let t1304 = mul_add(2.0 * t231, -t165, -mul_add(w_lift_wrist_x, t230, t185 * t227))
+        let t1302 = (mul_add(t1287, t163, t1285 * t162) + mul_add(t1287, t166, t1283 * t165))
+            + (mul_add(t136, t1291, mul_add(t134, t1289, -0.5999999999999999 * t1297))
+                    + mul_add(p.lift_wrist_com_x, -t1301, p.lift_wrist_com_y * t1300));
+        let t1303 = mul_add(2.0 * t1287, -t165, -mul_add(w_lift_wrist_x, t1286, t185 * t1285))
             + mul_add(
                 p.lift_wrist_com_x,
-                t1299,
+                t1298,
                 mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    t1292,
-                    mul_add(0.8 * s_lift_wrist, -t1290, c_lift_wrist * t1297),
+                    t1291,
+                    mul_add(0.8 * s_lift_wrist, -t1289, c_lift_wrist * t1296),
                 ),
             );
-        let t1305 = t1304 * t155;
-        let t1306 = mul_add(0.8, -t1305, mul_add(t1303, t156, t1300 * t158));
-        let t1307 = mul_add(
+        let t1304 = t1303 * t155;
+        let t1305 = mul_add(0.8, -t1304, mul_add(t1302, t156, t1299 * t158));
+        let t1306 = mul_add(
             p.lift_shoulder_mass,
-            mul_add(-2.0 * c_lift_shoulder, t108, t1289),
-            t1306,
+            mul_add(-2.0 * c_lift_shoulder, t108, t1282),
+            t1305,
         );
-        let t1308 = mul_add(s_lift_shoulder, -t108, c_lift_shoulder * t107)
-            + mul_add(w_lift_screw_x, p.lift_shoulder_com_x, t1291);
-        let t1309 = mul_add(t1303, t159, mul_add(t1300, t156, 0.5999999999999999 * t1305));
-        let t1310 = mul_add(p.lift_shoulder_mass, t1308, t1309);
-        let t1311 = mul_add(s_lift_shoulder, t1310, c_lift_shoulder * t1307);
-        let t1312 = mul_add(p.lift_screw_mass, t1287, t1311);
-        let t1313 = (-t177 + t178) + (-t176 + t1293);
-        let t1314 = mul_add(-s_lift_shoulder, t109, mul_add(p.lift_shoulder_com_x, t1295, t1294));
-        let t1315 = mul_add(
-            0.5999999999999999 * t1303,
+        let t1307 = mul_add(s_lift_shoulder, -t108, c_lift_shoulder * t107)
+            + mul_add(w_lift_screw_x, p.lift_shoulder_com_x, t1290);
+        let t1308 = mul_add(t1302, t159, mul_add(t1299, t156, 0.5999999999999999 * t1304));
+        let t1309 = mul_add(p.lift_shoulder_mass, t1307, t1308);
+        let t1310 = mul_add(s_lift_shoulder, t1309, c_lift_shoulder * t1306);
+        let t1311 = mul_add(p.lift_screw_mass, t1280, t1310);
+        let t1312 = (-t177 + t178) + (-t176 + t1292);
+        let t1313 = mul_add(-s_lift_shoulder, t109, mul_add(p.lift_shoulder_com_x, t1294, t1293));
+        let t1314 = mul_add(
+            0.5999999999999999 * t1302,
             -t155,
-            mul_add(0.8 * t1300, t155, t1304 * t157),
+            mul_add(0.8 * t1299, t155, t1303 * t157),
         );
-        let t1316 = mul_add(p.lift_shoulder_mass, t1314, t1315);
-        let t1317 = mul_add(p.lift_screw_mass, t1313, t1316);
-        let t1318 = mul_add(s_lift_screw, -t1317, c_lift_screw * t1312);
-        let t1319 = mul_add(w_lift_screw_x, p.lift_screw_com_x, t941);
-        let t1320 = mul_add(s_lift_shoulder, -t1307, c_lift_shoulder * t1310);
-        let t1321 = mul_add(2.0 * p.lift_screw_mass, t1319, t1320);
-        let t1322 = mul_add(s_pitch, t1321, c_pitch * t1318);
-        let t1323 = mul_add(c_lift_screw, t1317, s_lift_screw * t1312);
-        let t1324 = mul_add(s_pitch, -t1318, c_pitch * t1321);
-        let t1325 = mul_add(s_roll, -t1324, c_roll * t1323);
-        let t1326 = mul_add(
-            t1303,
+        let t1315 = mul_add(p.lift_shoulder_mass, t1313, t1314);
+        let t1316 = mul_add(p.lift_screw_mass, t1312, t1315);
+        let t1317 = mul_add(s_lift_screw, -t1316, c_lift_screw * t1311);
+        let t1318 = mul_add(w_lift_screw_x, p.lift_screw_com_x, t906);
+        let t1319 = mul_add(s_lift_shoulder, -t1306, c_lift_shoulder * t1309);
+        let t1320 = mul_add(2.0 * p.lift_screw_mass, t1318, t1319);
+        let t1321 = mul_add(s_pitch, t1320, c_pitch * t1317);
+        let t1322 = mul_add(c_lift_screw, t1316, s_lift_screw * t1311);
+        let t1323 = mul_add(s_pitch, -t1317, c_pitch * t1320);
+        let t1324 = mul_add(s_roll, -t1323, c_roll * t1322);
+        let t1325 = mul_add(
+            t1302,
             t164,
             mul_add(
                 p.lift_wrist_inertia_xx,
-                t1301,
-                mul_add(t231, t174, t228 * t173) - mul_add(t231, t170, t228 * t172),
+                t1300,
+                mul_add(t1287, t174, t1283 * t173) - mul_add(t1287, t170, t1283 * t172),
             ),
         );
-        let t1327 = mul_add(t1300, -t164, t1304 * t161)
+        let t1326 = mul_add(t1299, -t164, t1303 * t161)
             + mul_add(
                 p.lift_wrist_inertia_zz,
-                t1299,
-                mul_add(t227, t170, t228 * t171) - mul_add(t227, t168, t228 * t167),
+                t1298,
+                mul_add(t1285, t170, t1283 * t171) - mul_add(t1285, t168, t1283 * t167),
             );
-        let t1328 = mul_add(
-            -t1303,
+        let t1327 = mul_add(
+            -t1302,
             t161,
             mul_add(
                 p.lift_wrist_inertia_yy,
-                t1302,
-                mul_add(t231, t167, t227 * t169) - mul_add(t231, t175, t227 * t173),
+                t1301,
+                mul_add(t1287, t167, t1285 * t169) - mul_add(t1287, t175, t1285 * t173),
             ),
         );
-        let t1329 = s_lift_wrist * t1328;
-        let t1330 = mul_add(
+        let t1328 = s_lift_wrist * t1327;
+        let t1329 = mul_add(
             p.lift_shoulder_inertia_xx,
-            t1296,
+            t1295,
             mul_add(c_lift_shoulder, -t113, c_lift_shoulder * t118),
         )
             + mul_add(
                 0.004 * lift_wrist,
-                t1315,
-                mul_add(0.8, -t1329, mul_add(t134, t1327, t133 * t1326)),
+                t1314,
+                mul_add(0.8, -t1328, mul_add(t134, t1326, t133 * t1325)),
             );
-        let t1331 = mul_add(
-            t1314,
+        let t1330 = mul_add(
+            t1313,
             t106,
             mul_add(
                 p.lift_shoulder_inertia_zz,
-                t1295,
+                t1294,
                 mul_add(s_lift_shoulder, t112, -s_lift_shoulder * t113),
             ),
         )
             + mul_add(
                 t137,
-                t1315,
-                mul_add(t136, t1327, mul_add(t134, t1326, 0.5999999999999999 * t1329)),
+                t1314,
+                mul_add(t136, t1326, mul_add(t134, t1325, 0.5999999999999999 * t1328)),
             );
-        let t1332 = (mul_add(t1313, -t74, 2.0 * t1319 * t73) + (t79 + (-t81 + t86)))
-            + (mul_add(s_lift_shoulder, t1331, c_lift_shoulder * t1330)
-                    + mul_add(p.lift_shoulder_origin_z, -t1316, p.lift_shoulder_origin_y * t1320));
-        let t1333 = mul_add(
-            -t1308,
+        let t1331 = (mul_add(t1312, -t74, 2.0 * t1318 * t73) + (t79 + (-t81 + t86)))
+            + (mul_add(s_lift_shoulder, t1330, c_lift_shoulder * t1329)
+                    + mul_add(p.lift_shoulder_origin_z, -t1315, p.lift_shoulder_origin_y * t1319));
+        let t1332 = mul_add(
+            -t1307,
             t106,
             mul_add(
                 w_lift_screw_x,
@@ -5868,36 +5867,41 @@ pub fn forward_dynamics_derivatives(
         )
             + (mul_add(
                     0.5999999999999999 * s_lift_wrist,
-                    -t1327,
-                    mul_add(0.8 * s_lift_wrist, t1326, c_lift_wrist * t1328),
+                    -t1326,
+                    mul_add(0.8 * s_lift_wrist, t1325, c_lift_wrist * t1327),
                 )
-                    + mul_add(0.004 * lift_wrist, -t1306, -t137 * t1309));
-        let t1334 = (mul_add(2.0 * t1319, -t72, t1287 * t74) + (-t82 + (t78 - t85)))
-            + mul_add(p.lift_shoulder_origin_z, t1311, t1333);
-        let t1335 = mul_add(t60, t1318, mul_add(c_lift_screw, t1334, s_lift_screw * t1332))
-            + mul_add(p.lift_mount_x, -t1321, p.lift_mount_z * t1318);
-        let t1336 = mul_add(t1287, -t73, t1313 * t72)
+                    + mul_add(0.004 * lift_wrist, -t1305, -t137 * t1308));
+        let t1333 = (mul_add(2.0 * t1318, -t72, t1280 * t74) + (-t82 + (t78 - t85)))
+            + mul_add(p.lift_shoulder_origin_z, t1310, t1332);
+        let t1334 = mul_add(t60, t1317, mul_add(c_lift_screw, t1333, s_lift_screw * t1331))
+            + mul_add(p.lift_mount_x, -t1320, p.lift_mount_z * t1317);
+        let t1335 = mul_add(t1280, -t73, t1312 * t72)
             + mul_add(
                 p.lift_shoulder_origin_y,
-                -t1311,
-                mul_add(s_lift_shoulder, -t1330, c_lift_shoulder * t1331),
+                -t1310,
+                mul_add(s_lift_shoulder, -t1329, c_lift_shoulder * t1330),
             );
-        let t1337 = mul_add(p.lift_mount_x, t1323, t1336);
-        let t1338 = mul_add(
+        let t1336 = mul_add(p.lift_mount_x, t1322, t1335);
+        let t1337 = mul_add(
             p.lift_mount_z,
-            -t1323,
-            mul_add(t60, -t1323, mul_add(s_lift_screw, -t1334, c_lift_screw * t1332)),
+            -t1322,
+            mul_add(t60, -t1322, mul_add(s_lift_screw, -t1333, c_lift_screw * t1331)),
+        );
+        let t1338 = mul_add(
+            c_lift_wrist,
+            -p.lift_wrist_com_x,
+            0.8 * s_lift_wrist * p.lift_wrist_com_y,
         );
         let t1339 = s_lift_wrist * t162;
         let t1340 = mul_add(2.0, -t138, -0.008 * lift_wrist_dot);
         let t1341 = mul_add(0.008, t119, 0.005999999999999998 * lift_wrist_dot);
-        let t1342 = mul_add(-0.004, t120, t755);
+        let t1342 = mul_add(-0.004, t120, t720);
         let t1343 = s_lift_wrist * t1342;
-        let t1344 = mul_add(-0.5999999999999999, t125, -t141 + t1016);
+        let t1344 = mul_add(-0.5999999999999999, t125, -t141 + t981);
         let t1345 = mul_add(
             1.1999999999999997,
             t1339,
-            mul_add(w_lift_wrist_y, t232, c_lift_wrist * t185),
+            mul_add(w_lift_wrist_y, t1338, c_lift_wrist * t185),
         )
             + mul_add(
                 p.lift_wrist_com_y,
@@ -5905,7 +5909,7 @@ pub fn forward_dynamics_derivatives(
                 mul_add(1.6, t1343, mul_add(t134, t1341, t133 * t1340)),
             );
         let t1346 = mul_add(0.8, t125, mul_add(w_lift_shoulder_z, -t133, t146));
-        let t1347 = mul_add(-lift_wrist_dot, s_lift_wrist, mul_add(0.8, t127, t1011));
+        let t1347 = mul_add(-lift_wrist_dot, s_lift_wrist, mul_add(0.8, t127, t976));
         let t1348 = (mul_add(0.5999999999999999 * s_lift_wrist, -t163, 0.8 * t1339)
                 + mul_add(0.5999999999999999 * s_lift_wrist, -t166, c_lift_wrist * t165))
             + (mul_add(t136, t1341, mul_add(t134, t1340, -1.1999999999999997 * t1343))
@@ -5913,7 +5917,7 @@ pub fn forward_dynamics_derivatives(
         let t1349 = mul_add(
             1.1999999999999997 * s_lift_wrist,
             t165,
-            -mul_add(0.8 * s_lift_wrist, t185, w_lift_wrist_x * t232),
+            -mul_add(0.8 * s_lift_wrist, t185, w_lift_wrist_x * t1338),
         )
             + mul_add(
                 p.lift_wrist_com_x,
@@ -6009,7 +6013,7 @@ pub fn forward_dynamics_derivatives(
             + (t1377
                     + mul_add(
                         1.6,
-                        t1066,
+                        t1031,
                         mul_add(0.005999999999999998, t135, -0.008 * w_lift_shoulder_y * t133),
                     ));
         let t1379 = 0.8 * t166;
@@ -6018,14 +6022,14 @@ pub fn forward_dynamics_derivatives(
             + (mul_add(
                     0.005999999999999998 * w_lift_shoulder_y,
                     t136,
-                    mul_add(1.1999999999999997, -t1066, -0.008 * t135),
+                    mul_add(1.1999999999999997, -t1031, -0.008 * t135),
                 )
                     + mul_add(p.lift_wrist_com_x, -t1380, t1379));
         let t1382 = mul_add(-1.6, t165, -(0.5999999999999999 * (t183 + t185)))
             + mul_add(
                 -0.5999999999999999,
                 t184,
-                mul_add(2.0 * c_lift_wrist, t1065, 0.009999999999999998 * t142),
+                mul_add(2.0 * c_lift_wrist, t1030, 0.009999999999999998 * t142),
             );
         let t1383 = t1382 * t155;
         let t1384 = mul_add(0.8, -t1383, mul_add(t1381, t156, t1378 * t158));
@@ -6050,33 +6054,33 @@ pub fn forward_dynamics_derivatives(
             t139, w_lift_wrist_y, w_lift_wrist_x, t148, t149, t150, t155, t156, t157, t158, t159,
             t161, t162, t163, t164, t165, t166, t167, t168, t169, t170, t171, t172, t173, t174,
             t175, t178, t181, t182, t185, t186, t187, t188, t189, t190, t191, t192, t193, t194,
-            t195, t196, t197, t261, t263, t267, t270, t286, t287, t290, t291, t293, t295, t311,
-            t312, t313, t314, t315, t316, t317, t318, t319, t320, t321, t322, t323, t324, t325,
-            t326, t327, t328, t329, t333, t334, t335, t336, t337, t338, t339, t342, t343, t344,
-            t345, t346, t347, t348, t349, t350, t351, t354, t359, t362, t365, t367, t368, t369,
-            t370, t371, t372, t373, t374, t375, t376, t377, t378, t379, t380, t381, t382, t383,
-            t384, t385, t386, t387, t388, t389, t390, t391, t392, t393, t394, t395, t396, t397,
-            t398, t399, t400, t401, t402, t403, t404, t405, t406, t407, t408, t409, t412, t413,
-            t414, t415, t416, t417, t418, t419, t421, t422, t426, t428, t432, t433, t434, t435,
-            t439, t440, t445, t446, t447, t448, t449, t450, t451, t455, t456, t457, t462, t463,
-            t464, t465, t466, t467, t468, t469, t473, t474, t475, t476, t477, t478, t479, t482,
-            t483, t484, t485, t486, t487, t488, t489, t491, t492, t493, t494, t495, t498, t507,
-            t513, t516, t518, t519, t520, t521, t522, t523, t524, t525, t526, t527, t528, t652,
-            t653, t654, t655, t656, t657, t658, t659, t660, t661, t662, t663, t664, t665, t666,
-            t667, t717, t718, t719, t722, t723, t724, t725, t727, t738, t740, t745, t746, t747,
-            t748, t749, t750, t751, t776, t793, t794, t795, t796, t797, t798, t799, t800, t814,
-            t815, t816, t817, t818, t819, t820, t821, t822, t823, t824, t825, t826, t827, t828,
-            t829, t830, t831, t832, t833, t834, t835, t836, t837, t838, t839, t840, t841, t843,
-            t844, t845, t846, t848, t849, t859, t862, t868, t869, t870, t872, t873, t874, t875,
-            t876, t901, t917, t918, t919, t920, t921, t922, t923, t924, t938, t939, t942, t950,
-            t954, t955, t956, t957, t958, t959, t1010, t1012, t1013, t1014, t1015, t1017, t1018,
-            t1060, t1061, t1062, t1063, t1064, t1065, t1124, t1127, t1145, t1146, t1147, t1148,
-            t1149, t1150, t1151, t1157, t1159, t1160, t1161, t1162, t1187, t1190, t1208, t1209,
-            t1210, t1211, t1212, t1213, t1214, t1220, t1222, t1223, t1224, t1225, t1247, t1250,
-            t1268, t1269, t1270, t1271, t1272, t1273, t1274, t1280, t1282, t1283, t1284, t1285,
-            t1300, t1303, t1321, t1322, t1323, t1324, t1325, t1326, t1327, t1333, t1335, t1336,
-            t1337, t1338, t1345, t1348, t1358, t1359, t1360, t1361, t1362, t1364, t1365, t1371,
-            t1373, t1374, t1375, t1376, t1378, t1380, t1381, t1382, t1384, t1385, t1386, t1387,
+            t195, t196, t197, t226, t228, t232, t235, t251, t252, t255, t256, t258, t260, t276,
+            t277, t278, t279, t280, t281, t282, t283, t284, t285, t286, t287, t288, t289, t290,
+            t291, t292, t293, t294, t298, t299, t300, t301, t302, t303, t304, t307, t308, t309,
+            t310, t311, t312, t313, t314, t315, t316, t319, t324, t327, t330, t332, t333, t334,
+            t335, t336, t337, t338, t339, t340, t341, t342, t343, t344, t345, t346, t347, t348,
+            t349, t350, t351, t352, t353, t354, t355, t356, t357, t358, t359, t360, t361, t362,
+            t363, t364, t365, t366, t367, t368, t369, t370, t371, t372, t373, t374, t377, t378,
+            t379, t380, t381, t382, t383, t384, t386, t387, t391, t393, t397, t398, t399, t400,
+            t404, t405, t410, t411, t412, t413, t414, t415, t416, t420, t421, t422, t427, t428,
+            t429, t430, t431, t432, t433, t434, t438, t439, t440, t441, t442, t443, t444, t447,
+            t448, t449, t450, t451, t452, t453, t454, t456, t457, t458, t459, t460, t463, t472,
+            t478, t481, t483, t484, t485, t486, t487, t488, t489, t490, t491, t492, t493, t617,
+            t618, t619, t620, t621, t622, t623, t624, t625, t626, t627, t628, t629, t630, t631,
+            t632, t682, t683, t684, t687, t688, t689, t690, t692, t703, t705, t710, t711, t712,
+            t713, t714, t715, t716, t741, t758, t759, t760, t761, t762, t763, t764, t765, t779,
+            t780, t781, t782, t783, t784, t785, t786, t787, t788, t789, t790, t791, t792, t793,
+            t794, t795, t796, t797, t798, t799, t800, t801, t802, t803, t804, t805, t806, t808,
+            t809, t810, t811, t813, t814, t824, t827, t833, t834, t835, t837, t838, t839, t840,
+            t841, t866, t882, t883, t884, t885, t886, t887, t888, t889, t903, t904, t907, t915,
+            t919, t920, t921, t922, t923, t924, t975, t977, t978, t979, t980, t982, t983, t1025,
+            t1026, t1027, t1028, t1029, t1030, t1095, t1098, t1117, t1118, t1119, t1120, t1121,
+            t1122, t1123, t1129, t1131, t1132, t1133, t1134, t1172, t1175, t1194, t1195, t1196,
+            t1197, t1198, t1199, t1200, t1206, t1208, t1209, t1210, t1211, t1240, t1243, t1261,
+            t1262, t1263, t1264, t1265, t1266, t1267, t1273, t1275, t1276, t1277, t1278, t1299,
+            t1302, t1320, t1321, t1322, t1323, t1324, t1325, t1326, t1332, t1334, t1335, t1336,
+            t1337, t1345, t1348, t1358, t1359, t1360, t1361, t1362, t1364, t1365, t1371, t1373,
+            t1374, t1375, t1376, t1378, t1380, t1381, t1382, t1384, t1385, t1386, t1387,
         )
     };
     let t1388 = mul_add(s_lift_screw, -t1387, c_lift_screw * t1386);
@@ -6131,14 +6135,14 @@ pub fn forward_dynamics_derivatives(
         -t1391,
         mul_add(t60, -t1391, mul_add(s_lift_screw, -t1402, c_lift_screw * t1400)),
     );
-    let mut h_0_0 = t316;
+    let mut h_0_0 = t281;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t316;
+    let mut h_1_1 = t281;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t316;
-    let mut h_3_0 = mul_add(c_yaw, -t325, -s_yaw * t317);
-    let mut h_3_1 = mul_add(s_yaw, -t325, c_yaw * t317);
+    let mut h_2_2 = t281;
+    let mut h_3_0 = mul_add(c_yaw, -t290, -s_yaw * t282);
+    let mut h_3_1 = mul_add(s_yaw, -t290, c_yaw * t282);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -6146,51 +6150,51 @@ pub fn forward_dynamics_derivatives(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t313, t322),
-                c_pitch * mul_add(c_pitch, t315, -t319),
+                -mul_add(s_pitch, -t278, t287),
+                c_pitch * mul_add(c_pitch, t280, -t284),
             ),
-            s_roll * t324,
+            s_roll * t289,
         ),
-        s_roll * t326,
+        s_roll * t291,
     );
-    let mut h_4_0 = -s_yaw * t327;
-    let mut h_4_1 = c_yaw * t327;
-    let mut h_4_2 = t325;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t320, c_pitch * t323), s_roll * t321);
-    let mut h_4_4 = mul_add(s_pitch, t323, c_pitch * t320);
-    let mut h_5_0 = mul_add(s_yaw, t329, c_yaw * t318);
-    let mut h_5_1 = mul_add(c_yaw, -t329, s_yaw * t318);
-    let mut h_5_2 = c_roll * t328;
-    let mut h_5_3 = t326;
-    let mut h_5_4 = t321;
-    let mut h_5_5 = t314;
-    let mut h_6_0 = mul_add(s_yaw, -t338, c_yaw * t336);
-    let mut h_6_1 = mul_add(c_yaw, t338, s_yaw * t336);
-    let mut h_6_2 = mul_add(c_roll, t337, s_roll * t293);
-    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t333, c_pitch * t335), s_roll * t334);
-    let mut h_6_4 = mul_add(s_pitch, t335, c_pitch * t333);
-    let mut h_6_5 = t334;
-    let mut h_6_6 = mul_add(0.0004, t287, t286);
-    let mut h_7_0 = mul_add(s_yaw, -t348, c_yaw * t346);
-    let mut h_7_1 = mul_add(c_yaw, t348, s_yaw * t346);
-    let mut h_7_2 = mul_add(c_roll, t347, s_roll * t270);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t343, c_pitch * t345), s_roll * t344);
-    let mut h_7_4 = mul_add(s_pitch, t345, c_pitch * t343);
-    let mut h_7_5 = t344;
-    let mut h_7_6 = mul_add(0.02, t339, t342);
-    let mut h_7_7 = t263;
-    let h_8_0 = mul_add(s_yaw, -t373, c_yaw * t371);
-    let h_8_1 = mul_add(c_yaw, t373, s_yaw * t371);
-    let h_8_2 = mul_add(c_roll, t372, s_roll * t367);
-    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t368, c_pitch * t370), s_roll * t369);
-    let h_8_4 = mul_add(s_pitch, t370, c_pitch * t368);
-    let h_8_5 = t369;
-    let h_8_6 = mul_add(0.02, t362, t365);
-    let h_8_7 = t359;
+    let mut h_4_0 = -s_yaw * t292;
+    let mut h_4_1 = c_yaw * t292;
+    let mut h_4_2 = t290;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t285, c_pitch * t288), s_roll * t286);
+    let mut h_4_4 = mul_add(s_pitch, t288, c_pitch * t285);
+    let mut h_5_0 = mul_add(s_yaw, t294, c_yaw * t283);
+    let mut h_5_1 = mul_add(c_yaw, -t294, s_yaw * t283);
+    let mut h_5_2 = c_roll * t293;
+    let mut h_5_3 = t291;
+    let mut h_5_4 = t286;
+    let mut h_5_5 = t279;
+    let mut h_6_0 = mul_add(s_yaw, -t303, c_yaw * t301);
+    let mut h_6_1 = mul_add(c_yaw, t303, s_yaw * t301);
+    let mut h_6_2 = mul_add(c_roll, t302, s_roll * t258);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t298, c_pitch * t300), s_roll * t299);
+    let mut h_6_4 = mul_add(s_pitch, t300, c_pitch * t298);
+    let mut h_6_5 = t299;
+    let mut h_6_6 = mul_add(0.0004, t252, t251);
+    let mut h_7_0 = mul_add(s_yaw, -t313, c_yaw * t311);
+    let mut h_7_1 = mul_add(c_yaw, t313, s_yaw * t311);
+    let mut h_7_2 = mul_add(c_roll, t312, s_roll * t235);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t308, c_pitch * t310), s_roll * t309);
+    let mut h_7_4 = mul_add(s_pitch, t310, c_pitch * t308);
+    let mut h_7_5 = t309;
+    let mut h_7_6 = mul_add(0.02, t304, t307);
+    let mut h_7_7 = t228;
+    let h_8_0 = mul_add(s_yaw, -t338, c_yaw * t336);
+    let h_8_1 = mul_add(c_yaw, t338, s_yaw * t336);
+    let h_8_2 = mul_add(c_roll, t337, s_roll * t332);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t333, c_pitch * t335), s_roll * t334);
+    let h_8_4 = mul_add(s_pitch, t335, c_pitch * t333);
+    let h_8_5 = t334;
+    let h_8_6 = mul_add(0.02, t327, t330);
+    let h_8_7 = t324;
     let h_8_8 = mul_add(
         0.005,
-        -mul_add(0.8, t350, 0.5999999999999999 * t349),
-        mul_add(0.8, t354, 0.5999999999999999 * t351),
+        -mul_add(0.8, t315, 0.5999999999999999 * t314),
+        mul_add(0.8, t319, 0.5999999999999999 * t316),
     );
     let inv_d_8 = 1.0 / h_8_8;
     let l_8_7 = h_8_7 * inv_d_8;
@@ -6357,29 +6361,29 @@ pub fn forward_dynamics_derivatives(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -mul_add(s_yaw, -t524, c_yaw * t522) + tau_x;
-    let mut x_1 = -mul_add(c_yaw, t524, s_yaw * t522) + tau_y;
-    let mut x_2 = -((-t197 - t194 - t191 - t188) + mul_add(c_roll, t523, s_roll * t518))
-        - mul_add(-p.gravity_z, t316, -t196 - t193 - t190 - t187) + tau_z;
-    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t519, c_pitch * t521), s_roll * t520)
+    let mut x_0 = -mul_add(s_yaw, -t489, c_yaw * t487) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t489, s_yaw * t487) + tau_y;
+    let mut x_2 = -((-t197 - t194 - t191 - t188) + mul_add(c_roll, t488, s_roll * t483))
+        - mul_add(-p.gravity_z, t281, -t196 - t193 - t190 - t187) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t484, c_pitch * t486), s_roll * t485)
         + tau_yaw;
-    let mut x_4 = -((mul_add(t404, t188, mul_add(t396, t191, mul_add(t388, t194, t380 * t197)))
-                - mul_add(t194, t40, mul_add(t382, t194, mul_add(t197, t47, t374 * t197)))
-                - mul_add(t188, t26, mul_add(t398, t188, mul_add(t191, t33, t390 * t191))))
-            + mul_add(s_pitch, t521, c_pitch * t519))
-        - (-mul_add(t318, -t3, p.gravity_z * t295) + mul_add(s_roll, -t528, c_roll * t527))
+    let mut x_4 = -((mul_add(t369, t188, mul_add(t361, t191, mul_add(t353, t194, t345 * t197)))
+                - mul_add(t194, t40, mul_add(t347, t194, mul_add(t197, t47, t339 * t197)))
+                - mul_add(t188, t26, mul_add(t363, t188, mul_add(t191, t33, t355 * t191))))
+            + mul_add(s_pitch, t486, c_pitch * t484))
+        - (-mul_add(t283, -t3, p.gravity_z * t260) + mul_add(s_roll, -t493, c_roll * t492))
         + tau_roll;
-    let mut x_5 = -((mul_add(t386, t194, mul_add(t384, t194, mul_add(t378, t197, t376 * t197)))
-                + mul_add(t402, t188, mul_add(t400, t188, mul_add(t394, t191, t392 * t191))))
-            + t520)
-        - (-mul_add(t13, -t312, -t14 * t311) + mul_add(s_pitch, -t526, c_pitch * t525)) + tau_pitch;
-    let mut x_6 = -mul_add(0.02, t513, t516)
-        + mul_add(0.02 * t14, t287, mul_add(t68, -t291, t69 * t290)) + tau_lift_screw;
-    let mut x_7 = -t507 + mul_add(t103, -t267, t102 * t261) + tau_lift_shoulder;
+    let mut x_5 = -((mul_add(t351, t194, mul_add(t349, t194, mul_add(t343, t197, t341 * t197)))
+                + mul_add(t367, t188, mul_add(t365, t188, mul_add(t359, t191, t357 * t191))))
+            + t485)
+        - (-mul_add(t13, -t277, -t14 * t276) + mul_add(s_pitch, -t491, c_pitch * t490)) + tau_pitch;
+    let mut x_6 = -mul_add(0.02, t478, t481)
+        + mul_add(0.02 * t14, t252, mul_add(t68, -t256, t69 * t255)) + tau_lift_screw;
+    let mut x_7 = -t472 + mul_add(t103, -t232, t102 * t226) + tau_lift_shoulder;
     let mut x_8 = -mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t491, 0.5999999999999999 * p.lift_wrist_mass * t489),
-        mul_add(0.8, t498, 0.5999999999999999 * t495),
+        -mul_add(0.8 * p.lift_wrist_mass, t456, 0.5999999999999999 * p.lift_wrist_mass * t454),
+        mul_add(0.8, t463, 0.5999999999999999 * t460),
     )
         + mul_add(
             0.005 * p.lift_wrist_mass,
@@ -6498,1382 +6502,1374 @@ pub fn forward_dynamics_derivatives(
     let lift_screw_ddot = qdd[6];
     let lift_shoulder_ddot = qdd[7];
     let lift_wrist_ddot = qdd[8];
-    let t529 = -p.gravity_z + z_ddot;
-    let t530 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-    let t531 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-    let t532 = mul_add(s_roll, yaw_ddot, t406);
-    let t533 = mul_add(c_roll, yaw_ddot, -t407);
-    let t534 = mul_add(s_roll, t529, c_roll * t531);
-    let t535 = mul_add(s_roll, -t531, c_roll * t529);
-    let t536 = mul_add(s_pitch, -t533, c_pitch * roll_ddot);
-    let t537 = mul_add(c_pitch, t533, s_pitch * roll_ddot);
-    let t538 = -t408 + t536;
-    let t539 = t409 + t537;
-    let t540 = mul_add(s_pitch, -t535, c_pitch * t530);
-    let t541 = mul_add(c_pitch, t535, s_pitch * t530);
-    let t542 = t532 + pitch_ddot;
-    let t543 = mul_add(s_lift_screw, t542, c_lift_screw * t538);
-    let t544 = mul_add(s_lift_screw, -t538, c_lift_screw * t542);
-    let t545 = t421 + t543;
-    let t546 = -t422 + t544;
-    let t547 = t426 + (t416 + mul_add(t60, t542, t412 + mul_add(p.lift_mount_z, t542, t540)));
-    let t548 = -t428
-        + (t417
+    let t494 = -p.gravity_z + z_ddot;
+    let t495 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t496 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t497 = mul_add(s_roll, yaw_ddot, t371);
+    let t498 = mul_add(c_roll, yaw_ddot, -t372);
+    let t499 = mul_add(s_roll, t494, c_roll * t496);
+    let t500 = mul_add(s_roll, -t496, c_roll * t494);
+    let t501 = mul_add(s_pitch, -t498, c_pitch * roll_ddot);
+    let t502 = mul_add(c_pitch, t498, s_pitch * roll_ddot);
+    let t503 = -t373 + t501;
+    let t504 = t374 + t502;
+    let t505 = mul_add(s_pitch, -t500, c_pitch * t495);
+    let t506 = mul_add(c_pitch, t500, s_pitch * t495);
+    let t507 = t497 + pitch_ddot;
+    let t508 = mul_add(s_lift_screw, t507, c_lift_screw * t503);
+    let t509 = mul_add(s_lift_screw, -t503, c_lift_screw * t507);
+    let t510 = t386 + t508;
+    let t511 = -t387 + t509;
+    let t512 = t391 + (t381 + mul_add(t60, t507, t377 + mul_add(p.lift_mount_z, t507, t505)));
+    let t513 = -t393
+        + (t382
                 + mul_add(
                     t60,
-                    -t538,
-                    t413 + (t534 + mul_add(p.lift_mount_z, -t538, p.lift_mount_x * t539)),
+                    -t503,
+                    t378 + (t499 + mul_add(p.lift_mount_z, -t503, p.lift_mount_x * t504)),
                 ));
-    let t549 = c_lift_screw * t547;
-    let t550 = s_lift_screw * t548;
-    let t551 = t549 + t550;
-    let t552 = c_lift_screw * t548;
-    let t553 = s_lift_screw * t547;
-    let t554 = t552 - t553;
-    let t555 = t539 + lift_screw_ddot;
-    let t556 = mul_add(0.02, lift_screw_ddot, t419 + (t415 + mul_add(p.lift_mount_x, -t542, t541)));
-    let t557 = t433
-        + (t551 + mul_add(p.lift_shoulder_origin_y, -t555, p.lift_shoulder_origin_z * t546));
-    let t558 = t434 + mul_add(p.lift_shoulder_origin_z, -t545, t554);
-    let t559 = t435 + mul_add(p.lift_shoulder_origin_y, t545, t556);
-    let t560 = mul_add(s_lift_shoulder, -t555, c_lift_shoulder * t545);
-    let t561 = mul_add(c_lift_shoulder, t555, s_lift_shoulder * t545);
-    let t562 = -t439 + t560;
-    let t563 = s_lift_wrist * t562;
-    let t564 = t440 + t561;
-    let t565 = s_lift_wrist * t564;
-    let t566 = mul_add(s_lift_shoulder, -t559, c_lift_shoulder * t557);
-    let t567 = mul_add(c_lift_shoulder, t559, s_lift_shoulder * t557);
-    let t568 = t546 + lift_shoulder_ddot;
-    let t569 = s_lift_wrist * t568;
-    let t570 = t569;
-    let t571 = c_lift_wrist * t568;
-    let t572 = t450 + mul_add(0.5999999999999999, t565, mul_add(0.8, -t563, t571));
-    let t573 = -t457 + (t445 + mul_add(0.004 * lift_wrist, -t568, t566));
-    let t574 = s_lift_wrist * t573;
-    let t575 = t455 + (t446 + (t558 + mul_add(0.004 * lift_wrist, t562, t137 * t564)));
-    let t576 = s_lift_wrist * t575;
-    let t577 = t456 + (t448 + mul_add(t137, -t568, t567));
-    let t578 = s_lift_wrist * t577;
-    let t579 = t576;
-    let t580 = c_lift_wrist * t575;
-    let t581 = mul_add(
+    let t514 = c_lift_screw * t512;
+    let t515 = s_lift_screw * t513;
+    let t516 = t514 + t515;
+    let t517 = c_lift_screw * t513;
+    let t518 = s_lift_screw * t512;
+    let t519 = t517 - t518;
+    let t520 = t504 + lift_screw_ddot;
+    let t521 = mul_add(0.02, lift_screw_ddot, t384 + (t380 + mul_add(p.lift_mount_x, -t507, t506)));
+    let t522 = t398
+        + (t516 + mul_add(p.lift_shoulder_origin_y, -t520, p.lift_shoulder_origin_z * t511));
+    let t523 = t399 + mul_add(p.lift_shoulder_origin_z, -t510, t519);
+    let t524 = t400 + mul_add(p.lift_shoulder_origin_y, t510, t521);
+    let t525 = mul_add(s_lift_shoulder, -t520, c_lift_shoulder * t510);
+    let t526 = mul_add(c_lift_shoulder, t520, s_lift_shoulder * t510);
+    let t527 = -t404 + t525;
+    let t528 = s_lift_wrist * t527;
+    let t529 = t405 + t526;
+    let t530 = s_lift_wrist * t529;
+    let t531 = mul_add(s_lift_shoulder, -t524, c_lift_shoulder * t522);
+    let t532 = mul_add(c_lift_shoulder, t524, s_lift_shoulder * t522);
+    let t533 = t511 + lift_shoulder_ddot;
+    let t534 = s_lift_wrist * t533;
+    let t535 = t534;
+    let t536 = c_lift_wrist * t533;
+    let t537 = t415 + mul_add(0.5999999999999999, t530, mul_add(0.8, -t528, t536));
+    let t538 = -t422 + (t410 + mul_add(0.004 * lift_wrist, -t533, t531));
+    let t539 = s_lift_wrist * t538;
+    let t540 = t420 + (t411 + (t523 + mul_add(0.004 * lift_wrist, t527, t137 * t529)));
+    let t541 = s_lift_wrist * t540;
+    let t542 = t421 + (t413 + mul_add(t137, -t533, t532));
+    let t543 = s_lift_wrist * t542;
+    let t544 = t541;
+    let t545 = c_lift_wrist * t540;
+    let t546 = mul_add(
         0.5999999999999999,
         lift_wrist_ddot,
-        t449 + mul_add(0.8, t569, mul_add(t134, t564, t133 * t562)),
+        t414 + mul_add(0.8, t534, mul_add(t134, t529, t133 * t527)),
     );
-    let t582 = mul_add(
+    let t547 = mul_add(
         0.8,
         lift_wrist_ddot,
-        -t451 + mul_add(t136, t564, mul_add(t134, t562, -0.5999999999999999 * t570)),
+        -t416 + mul_add(t136, t529, mul_add(t134, t527, -0.5999999999999999 * t535)),
     );
-    let t583 = p.platform_mass * t540;
-    let t584 = t467 + (t551 + mul_add(p.lift_screw_com_y, -t555, p.lift_screw_com_z * t546));
-    let t585 = t468 + (t554 + mul_add(p.lift_screw_com_z, -t545, p.lift_screw_com_x * t555));
-    let t586 = t469 + (t556 + mul_add(p.lift_screw_com_x, -t546, p.lift_screw_com_y * t545));
-    let t587 = t478 + mul_add(p.lift_shoulder_com_x, t564, t558);
-    let t588 = t479 + mul_add(p.lift_shoulder_com_x, -t568, t567);
-    let t589 = t486
+    let t548 = p.platform_mass * t505;
+    let t549 = t432 + (t516 + mul_add(p.lift_screw_com_y, -t520, p.lift_screw_com_z * t511));
+    let t550 = t433 + (t519 + mul_add(p.lift_screw_com_z, -t510, p.lift_screw_com_x * t520));
+    let t551 = t434 + (t521 + mul_add(p.lift_screw_com_x, -t511, p.lift_screw_com_y * t510));
+    let t552 = t443 + mul_add(p.lift_shoulder_com_x, t529, t523);
+    let t553 = t444 + mul_add(p.lift_shoulder_com_x, -t533, t532);
+    let t554 = t451
         + mul_add(
             p.lift_wrist_com_y,
-            -t582,
+            -t547,
             mul_add(
                 0.002999999999999999,
                 -lift_wrist_ddot,
-                mul_add(0.8, t576, mul_add(t134, t577, t133 * t573)),
+                mul_add(0.8, t541, mul_add(t134, t542, t133 * t538)),
             ),
         );
-    let t590 = t487
+    let t555 = t452
         + mul_add(
             p.lift_wrist_com_x,
-            t582,
-            mul_add(0.5999999999999999, t578, mul_add(0.8, -t574, t580)),
+            t547,
+            mul_add(0.5999999999999999, t543, mul_add(0.8, -t539, t545)),
         );
-    let t591 = t488
+    let t556 = t453
         + (mul_add(
                 0.004,
                 -lift_wrist_ddot,
-                mul_add(t136, t577, mul_add(t134, t573, -0.5999999999999999 * t579)),
+                mul_add(t136, t542, mul_add(t134, t538, -0.5999999999999999 * t544)),
             )
-                + mul_add(p.lift_wrist_com_x, -t572, p.lift_wrist_com_y * t581));
-    let t592 = mul_add(t591, t164, mul_add(p.lift_wrist_inertia_xx, t581, t492));
-    let t593 = s_lift_wrist * t592;
-    let t594 = mul_add(-t591, t161, mul_add(p.lift_wrist_inertia_yy, t572, t493));
-    let t595 = mul_add(t589, -t164, t590 * t161) + mul_add(p.lift_wrist_inertia_zz, t582, t494);
-    let t596 = s_lift_wrist * t595;
-    let t597 = t590 * t155;
-    let t598 = mul_add(0.8, -t597, mul_add(t591, t156, t589 * t158));
-    let t599 = t590 * t157;
-    let t600 = t589 * t155;
-    let t601 = t591 * t155;
-    let t602 = mul_add(0.5999999999999999, -t601, mul_add(0.8, t600, t599));
-    let t603 = mul_add(t591, t159, mul_add(t589, t156, 0.5999999999999999 * t597));
-    let t604 = s_lift_wrist * t594;
-    let t605 = c_lift_wrist * t594;
-    let t606 = mul_add(p.lift_shoulder_mass, t477 + t566, t598);
-    let t607 = mul_add(p.lift_shoulder_mass, t587, t602);
-    let t608 = mul_add(p.lift_shoulder_mass, t588, t603);
-    let t609 = mul_add(p.lift_shoulder_inertia_xx, t562, t482)
-        + mul_add(0.004 * lift_wrist, t602, mul_add(0.8, -t604, mul_add(t134, t595, t133 * t592)));
-    let t610 = mul_add(t587, t106, mul_add(p.lift_shoulder_inertia_zz, t564, t485))
-        + mul_add(t137, t602, mul_add(t136, t595, mul_add(t134, t592, 0.5999999999999999 * t604)));
-    let t611 = c_lift_shoulder * t606;
-    let t612 = s_lift_shoulder * t608;
-    let t613 = t611 + t612;
-    let t614 = c_lift_shoulder * t608;
-    let t615 = s_lift_shoulder * t606;
-    let t616 = t614 - t615;
-    let t617 = c_lift_shoulder * t609;
-    let t618 = s_lift_shoulder * t610;
-    let t619 = c_lift_shoulder * t610;
-    let t620 = s_lift_shoulder * t609;
-    let t621 = mul_add(p.lift_screw_mass, t584, t613);
-    let t622 = mul_add(p.lift_screw_mass, t585, t607);
-    let t623 = mul_add(p.lift_screw_mass, t586, t616);
-    let t624 = (mul_add(t585, -t74, t586 * t73) + mul_add(p.lift_screw_inertia_xx, t545, t474))
-        + ((t617 + t618)
-                + mul_add(p.lift_shoulder_origin_z, -t607, p.lift_shoulder_origin_y * t616));
-    let t625 = (mul_add(t586, -t72, t584 * t74) + mul_add(p.lift_screw_inertia_yy, t546, t475))
+                + mul_add(p.lift_wrist_com_x, -t537, p.lift_wrist_com_y * t546));
+    let t557 = mul_add(t556, t164, mul_add(p.lift_wrist_inertia_xx, t546, t457));
+    let t558 = s_lift_wrist * t557;
+    let t559 = mul_add(-t556, t161, mul_add(p.lift_wrist_inertia_yy, t537, t458));
+    let t560 = mul_add(t554, -t164, t555 * t161) + mul_add(p.lift_wrist_inertia_zz, t547, t459);
+    let t561 = s_lift_wrist * t560;
+    let t562 = t555 * t155;
+    let t563 = mul_add(0.8, -t562, mul_add(t556, t156, t554 * t158));
+    let t564 = t555 * t157;
+    let t565 = t554 * t155;
+    let t566 = t556 * t155;
+    let t567 = mul_add(0.5999999999999999, -t566, mul_add(0.8, t565, t564));
+    let t568 = mul_add(t556, t159, mul_add(t554, t156, 0.5999999999999999 * t562));
+    let t569 = s_lift_wrist * t559;
+    let t570 = c_lift_wrist * t559;
+    let t571 = mul_add(p.lift_shoulder_mass, t442 + t531, t563);
+    let t572 = mul_add(p.lift_shoulder_mass, t552, t567);
+    let t573 = mul_add(p.lift_shoulder_mass, t553, t568);
+    let t574 = mul_add(p.lift_shoulder_inertia_xx, t527, t447)
+        + mul_add(0.004 * lift_wrist, t567, mul_add(0.8, -t569, mul_add(t134, t560, t133 * t557)));
+    let t575 = mul_add(t552, t106, mul_add(p.lift_shoulder_inertia_zz, t529, t450))
+        + mul_add(t137, t567, mul_add(t136, t560, mul_add(t134, t557, 0.5999999999999999 * t569)));
+    let t576 = c_lift_shoulder * t571;
+    let t577 = s_lift_shoulder * t573;
+    let t578 = t576 + t577;
+    let t579 = c_lift_shoulder * t573;
+    let t580 = s_lift_shoulder * t571;
+    let t581 = t579 - t580;
+    let t582 = c_lift_shoulder * t574;
+    let t583 = s_lift_shoulder * t575;
+    let t584 = c_lift_shoulder * t575;
+    let t585 = s_lift_shoulder * t574;
+    let t586 = mul_add(p.lift_screw_mass, t549, t578);
+    let t587 = mul_add(p.lift_screw_mass, t550, t572);
+    let t588 = mul_add(p.lift_screw_mass, t551, t581);
+    let t589 = (mul_add(t550, -t74, t551 * t73) + mul_add(p.lift_screw_inertia_xx, t510, t439))
+        + ((t582 + t583)
+                + mul_add(p.lift_shoulder_origin_z, -t572, p.lift_shoulder_origin_y * t581));
+    let t590 = (mul_add(t551, -t72, t549 * t74) + mul_add(p.lift_screw_inertia_yy, t511, t440))
         + mul_add(
             p.lift_shoulder_origin_z,
-            t613,
-            mul_add(-t588, t106, mul_add(p.lift_shoulder_inertia_yy, t568, t483))
-                + (mul_add(0.5999999999999999, -t596, mul_add(0.8, t593, t605))
-                        + mul_add(0.004 * lift_wrist, -t598, -t137 * t603)),
+            t578,
+            mul_add(-t553, t106, mul_add(p.lift_shoulder_inertia_yy, t533, t448))
+                + (mul_add(0.5999999999999999, -t561, mul_add(0.8, t558, t570))
+                        + mul_add(0.004 * lift_wrist, -t563, -t137 * t568)),
         );
-    let t626 = c_lift_screw * t621;
-    let t627 = s_lift_screw * t622;
-    let t628 = t626 - t627;
-    let t629 = s_lift_screw * t621;
-    let t630 = c_lift_screw * t622;
-    let t631 = t629 + t630;
-    let t632 = c_lift_screw * t624;
-    let t633 = s_lift_screw * t625;
-    let t634 = s_lift_screw * t624;
-    let t635 = c_lift_screw * t625;
-    let t636 = t583 + t628;
-    let t637 = mul_add(p.platform_mass, t534, t631);
-    let t638 = mul_add(p.platform_mass, t541, t623);
-    let t639 = mul_add(p.platform_inertia_xx, t538, t462)
-        + mul_add(p.lift_mount_z, -t631, mul_add(t60, -t631, t632 - t633));
-    let t640 = mul_add(p.platform_inertia_zz, t539, t465)
+    let t591 = c_lift_screw * t586;
+    let t592 = s_lift_screw * t587;
+    let t593 = t591 - t592;
+    let t594 = s_lift_screw * t586;
+    let t595 = c_lift_screw * t587;
+    let t596 = t594 + t595;
+    let t597 = c_lift_screw * t589;
+    let t598 = s_lift_screw * t590;
+    let t599 = s_lift_screw * t589;
+    let t600 = c_lift_screw * t590;
+    let t601 = t548 + t593;
+    let t602 = mul_add(p.platform_mass, t499, t596);
+    let t603 = mul_add(p.platform_mass, t506, t588);
+    let t604 = mul_add(p.platform_inertia_xx, t503, t427)
+        + mul_add(p.lift_mount_z, -t596, mul_add(t60, -t596, t597 - t598));
+    let t605 = mul_add(p.platform_inertia_zz, t504, t430)
         + mul_add(
             p.lift_mount_x,
-            t631,
-            (mul_add(t584, -t73, t585 * t72) + mul_add(p.lift_screw_inertia_zz, t555, t476))
-                + mul_add(p.lift_shoulder_origin_y, -t613, t619 - t620),
+            t596,
+            (mul_add(t549, -t73, t550 * t72) + mul_add(p.lift_screw_inertia_zz, t520, t441))
+                + mul_add(p.lift_shoulder_origin_y, -t578, t584 - t585),
         );
-    let t641 = c_pitch * t636;
-    let t642 = s_pitch * t638;
-    let t643 = t641 + t642;
-    let t644 = c_pitch * t638;
-    let t645 = s_pitch * t636;
-    let t646 = t644 - t645;
-    let t647 = c_pitch * t640;
-    let t648 = s_pitch * t639;
-    let t649 = c_roll * t637;
-    let t650 = s_roll * t646;
-    let t651 = t649 - t650;
-    let t668 = -t530;
-    let t669 = c_roll * t668;
-    let t670 = mul_add(t668, t10, c_pitch * t531);
-    let t671 = mul_add(s_lift_screw, t669, c_lift_screw * t670);
-    let t672 = mul_add(t668, -t6, s_pitch * t531);
-    let t673 = mul_add(s_lift_shoulder, -t672, c_lift_shoulder * t671);
-    let t674 = mul_add(c_lift_shoulder, t672, s_lift_shoulder * t671);
-    let t675 = mul_add(s_lift_screw, -t670, c_lift_screw * t669);
-    let t676 = s_lift_wrist * t675;
-    let t677 = mul_add(0.8, t676, mul_add(t134, t674, t133 * t673));
-    let t678 = mul_add(t136, t674, mul_add(t134, t673, -0.5999999999999999 * t676));
-    let t679 = mul_add(
+    let t606 = c_pitch * t601;
+    let t607 = s_pitch * t603;
+    let t608 = t606 + t607;
+    let t609 = c_pitch * t603;
+    let t610 = s_pitch * t601;
+    let t611 = t609 - t610;
+    let t612 = c_pitch * t605;
+    let t613 = s_pitch * t604;
+    let t614 = c_roll * t602;
+    let t615 = s_roll * t611;
+    let t616 = t614 - t615;
+    let t633 = -t495;
+    let t634 = c_roll * t633;
+    let t635 = mul_add(t633, t10, c_pitch * t496);
+    let t636 = mul_add(s_lift_screw, t634, c_lift_screw * t635);
+    let t637 = mul_add(t633, -t6, s_pitch * t496);
+    let t638 = mul_add(s_lift_shoulder, -t637, c_lift_shoulder * t636);
+    let t639 = mul_add(c_lift_shoulder, t637, s_lift_shoulder * t636);
+    let t640 = mul_add(s_lift_screw, -t635, c_lift_screw * t634);
+    let t641 = s_lift_wrist * t640;
+    let t642 = mul_add(0.8, t641, mul_add(t134, t639, t133 * t638));
+    let t643 = mul_add(t136, t639, mul_add(t134, t638, -0.5999999999999999 * t641));
+    let t644 = mul_add(
         0.5999999999999999 * s_lift_wrist,
-        t674,
-        mul_add(0.8 * s_lift_wrist, -t673, c_lift_wrist * t675),
+        t639,
+        mul_add(0.8 * s_lift_wrist, -t638, c_lift_wrist * t640),
     );
-    let t680 = t679 * t155;
-    let t681 = mul_add(0.8, -t680, mul_add(t678, t156, t677 * t158));
-    let t682 = mul_add(p.lift_shoulder_mass, t673, t681);
-    let t683 = mul_add(t678, t159, mul_add(t677, t156, 0.5999999999999999 * t680));
-    let t684 = mul_add(p.lift_shoulder_mass, t674, t683);
-    let t685 = mul_add(s_lift_shoulder, t684, c_lift_shoulder * t682);
-    let t686 = mul_add(p.lift_screw_mass, t671, t685);
-    let t687 = mul_add(0.5999999999999999 * t678, -t155, mul_add(0.8 * t677, t155, t679 * t157));
-    let t688 = mul_add(p.lift_shoulder_mass, t675, t687);
-    let t689 = mul_add(p.lift_screw_mass, t675, t688);
-    let t690 = mul_add(s_lift_screw, -t689, c_lift_screw * t686);
-    let t691 = mul_add(p.platform_mass, t670, t690);
-    let t692 = mul_add(s_lift_shoulder, -t682, c_lift_shoulder * t684);
-    let t693 = mul_add(p.lift_screw_mass, t672, t692);
-    let t694 = mul_add(p.platform_mass, t672, t693);
-    let t695 = mul_add(s_pitch, t694, c_pitch * t691);
-    let t696 = mul_add(c_lift_screw, t689, s_lift_screw * t686);
-    let t697 = mul_add(p.platform_mass, t669, t696);
-    let t698 = mul_add(s_pitch, -t691, c_pitch * t694);
-    let t699 = mul_add(s_roll, -t698, c_roll * t697);
-    let t700 = t678 * t164;
-    let t701 = mul_add(t677, -t164, t679 * t161);
-    let t702 = t678 * t161;
-    let t703 = s_lift_wrist * t702;
-    let t704 = mul_add(
+    let t645 = t644 * t155;
+    let t646 = mul_add(0.8, -t645, mul_add(t643, t156, t642 * t158));
+    let t647 = mul_add(p.lift_shoulder_mass, t638, t646);
+    let t648 = mul_add(t643, t159, mul_add(t642, t156, 0.5999999999999999 * t645));
+    let t649 = mul_add(p.lift_shoulder_mass, t639, t648);
+    let t650 = mul_add(s_lift_shoulder, t649, c_lift_shoulder * t647);
+    let t651 = mul_add(p.lift_screw_mass, t636, t650);
+    let t652 = mul_add(0.5999999999999999 * t643, -t155, mul_add(0.8 * t642, t155, t644 * t157));
+    let t653 = mul_add(p.lift_shoulder_mass, t640, t652);
+    let t654 = mul_add(p.lift_screw_mass, t640, t653);
+    let t655 = mul_add(s_lift_screw, -t654, c_lift_screw * t651);
+    let t656 = mul_add(p.platform_mass, t635, t655);
+    let t657 = mul_add(s_lift_shoulder, -t647, c_lift_shoulder * t649);
+    let t658 = mul_add(p.lift_screw_mass, t637, t657);
+    let t659 = mul_add(p.platform_mass, t637, t658);
+    let t660 = mul_add(s_pitch, t659, c_pitch * t656);
+    let t661 = mul_add(c_lift_screw, t654, s_lift_screw * t651);
+    let t662 = mul_add(p.platform_mass, t634, t661);
+    let t663 = mul_add(s_pitch, -t656, c_pitch * t659);
+    let t664 = mul_add(s_roll, -t663, c_roll * t662);
+    let t665 = t643 * t164;
+    let t666 = mul_add(t642, -t164, t644 * t161);
+    let t667 = t643 * t161;
+    let t668 = s_lift_wrist * t667;
+    let t669 = mul_add(
         0.004 * lift_wrist,
-        t687,
-        mul_add(0.8, t703, mul_add(t134, t701, t133 * t700)),
+        t652,
+        mul_add(0.8, t668, mul_add(t134, t666, t133 * t665)),
     );
-    let t705 = mul_add(
-        t675,
+    let t670 = mul_add(
+        t640,
         t106,
-        mul_add(t137, t687, mul_add(t136, t701, mul_add(t134, t700, -0.5999999999999999 * t703))),
+        mul_add(t137, t652, mul_add(t136, t666, mul_add(t134, t665, -0.5999999999999999 * t668))),
     );
-    let t706 = mul_add(t675, -t74, t672 * t73)
-        + (mul_add(s_lift_shoulder, t705, c_lift_shoulder * t704)
-                + mul_add(p.lift_shoulder_origin_z, -t688, p.lift_shoulder_origin_y * t692));
-    let t707 = mul_add(
-        -t674,
+    let t671 = mul_add(t640, -t74, t637 * t73)
+        + (mul_add(s_lift_shoulder, t670, c_lift_shoulder * t669)
+                + mul_add(p.lift_shoulder_origin_z, -t653, p.lift_shoulder_origin_y * t657));
+    let t672 = mul_add(
+        -t639,
         t106,
         mul_add(
             0.5999999999999999 * s_lift_wrist,
-            -t701,
-            mul_add(0.8 * s_lift_wrist, t700, -c_lift_wrist * t702),
+            -t666,
+            mul_add(0.8 * s_lift_wrist, t665, -c_lift_wrist * t667),
         )
-            + mul_add(0.004 * lift_wrist, -t681, -t137 * t683),
+            + mul_add(0.004 * lift_wrist, -t646, -t137 * t648),
     );
-    let t708 = mul_add(t672, -t72, t671 * t74) + mul_add(p.lift_shoulder_origin_z, t685, t707);
-    let t709 = mul_add(t60, t690, mul_add(c_lift_screw, t708, s_lift_screw * t706))
-        + mul_add(p.lift_mount_x, -t693, p.lift_mount_z * t690);
-    let t710 = mul_add(t671, -t73, t675 * t72)
+    let t673 = mul_add(t637, -t72, t636 * t74) + mul_add(p.lift_shoulder_origin_z, t650, t672);
+    let t674 = mul_add(t60, t655, mul_add(c_lift_screw, t673, s_lift_screw * t671))
+        + mul_add(p.lift_mount_x, -t658, p.lift_mount_z * t655);
+    let t675 = mul_add(t636, -t73, t640 * t72)
         + mul_add(
             p.lift_shoulder_origin_y,
-            -t685,
-            mul_add(s_lift_shoulder, -t704, c_lift_shoulder * t705),
+            -t650,
+            mul_add(s_lift_shoulder, -t669, c_lift_shoulder * t670),
         );
-    let t711 = mul_add(p.lift_mount_x, t696, t710);
-    let t712 = mul_add(
+    let t676 = mul_add(p.lift_mount_x, t661, t675);
+    let t677 = mul_add(
         p.lift_mount_z,
-        -t696,
-        mul_add(t60, -t696, mul_add(s_lift_screw, -t708, c_lift_screw * t706)),
+        -t661,
+        mul_add(t60, -t661, mul_add(s_lift_screw, -t673, c_lift_screw * t671)),
     );
-    let t713 = -t534;
-    let t714 = c_pitch * t713;
-    let t715 = s_pitch * t713;
-    let t728 = mul_add(
+    let t678 = -t499;
+    let t679 = c_pitch * t678;
+    let t680 = s_pitch * t678;
+    let t693 = mul_add(
         0.04 * lift_screw_dot,
         t0,
-        mul_add(t724, -t61, t717 * t62)
+        mul_add(t689, -t61, t682 * t62)
             + mul_add(
                 t60,
-                t533,
-                mul_add(2.0 * t0, -t52, -mul_add(t57, -t724, w_platform_z * t727))
-                    + mul_add(p.lift_mount_z, t533, -t715),
+                t498,
+                mul_add(2.0 * t0, -t52, -mul_add(t57, -t689, w_platform_z * t692))
+                    + mul_add(p.lift_mount_z, t498, -t680),
             ),
     );
-    let t730 = -t532;
-    let t731 = mul_add(c_pitch, t730, pitch_dot * t717);
-    let t732 = mul_add(s_pitch, -t730, pitch_dot * t724);
-    let t733 = mul_add(
+    let t695 = -t497;
+    let t696 = mul_add(c_pitch, t695, pitch_dot * t682);
+    let t697 = mul_add(s_pitch, -t695, pitch_dot * t689);
+    let t698 = mul_add(
         -0.04 * lift_screw_dot,
-        t717,
-        mul_add(t724, -t63, t0 * t62)
+        t682,
+        mul_add(t689, -t63, t0 * t62)
             + mul_add(
                 t60,
-                -t732,
-                (mul_add(t724, -t54, t0 * t55) + mul_add(t0, t53, t717 * t52))
-                    + (t535 + mul_add(p.lift_mount_z, -t732, p.lift_mount_x * t731)),
+                -t697,
+                (mul_add(t689, -t54, t0 * t55) + mul_add(t0, t53, t682 * t52))
+                    + (t500 + mul_add(p.lift_mount_z, -t697, p.lift_mount_x * t696)),
             ),
     );
-    let t734 = mul_add(s_lift_screw, t733, c_lift_screw * t728);
-    let t735 = mul_add(-lift_screw_dot, t722, mul_add(s_lift_screw, -t732, c_lift_screw * t533));
-    let t736 = s_lift_wrist * t735;
-    let t737 = (mul_add(w_lift_screw_y, t723, t182 * t718)
-            - mul_add(t181, -t724, w_lift_screw_z * t725))
-        + (t734 + mul_add(p.lift_screw_com_y, -t731, p.lift_screw_com_z * t735));
-    let t739 = (mul_add(t718, t87, t722 * t88) + mul_add(t724, -t89, t722 * t90))
-        + (t734 + mul_add(p.lift_shoulder_origin_y, -t731, p.lift_shoulder_origin_z * t735));
-    let t741 = (-2.0 * mul_add(t717, t61, t0 * t63))
-        + (mul_add(2.0 * t0, -t54, mul_add(w_platform_x, t727, t57 * t717))
-                + mul_add(p.lift_mount_x, -t533, t714));
-    let t742 = mul_add(lift_screw_dot, t718, mul_add(s_lift_screw, t533, c_lift_screw * t732));
-    let t743 = mul_add(2.0 * t722, -t89, -mul_add(w_lift_screw_y, t740, t100 * t718))
-        + mul_add(p.lift_shoulder_origin_y, t742, t741);
-    let t744 = mul_add(s_lift_shoulder, -t743, c_lift_shoulder * t739);
-    let t752 = mul_add(
+    let t699 = mul_add(s_lift_screw, t698, c_lift_screw * t693);
+    let t700 = mul_add(-lift_screw_dot, t687, mul_add(s_lift_screw, -t697, c_lift_screw * t498));
+    let t701 = s_lift_wrist * t700;
+    let t702 = (mul_add(w_lift_screw_y, t688, t182 * t683)
+            - mul_add(t181, -t689, w_lift_screw_z * t690))
+        + (t699 + mul_add(p.lift_screw_com_y, -t696, p.lift_screw_com_z * t700));
+    let t704 = (mul_add(t683, t87, t687 * t88) + mul_add(t689, -t89, t687 * t90))
+        + (t699 + mul_add(p.lift_shoulder_origin_y, -t696, p.lift_shoulder_origin_z * t700));
+    let t706 = (-2.0 * mul_add(t682, t61, t0 * t63))
+        + (mul_add(2.0 * t0, -t54, mul_add(w_platform_x, t692, t57 * t682))
+                + mul_add(p.lift_mount_x, -t498, t679));
+    let t707 = mul_add(lift_screw_dot, t683, mul_add(s_lift_screw, t498, c_lift_screw * t697));
+    let t708 = mul_add(2.0 * t687, -t89, -mul_add(w_lift_screw_y, t705, t100 * t683))
+        + mul_add(p.lift_shoulder_origin_y, t707, t706);
+    let t709 = mul_add(s_lift_shoulder, -t708, c_lift_shoulder * t704);
+    let t717 = mul_add(
         -0.008,
-        t719,
-        mul_add(2.0 * t718, -t138, -mul_add(w_lift_shoulder_z, t751, t148 * t738))
-            + mul_add(0.004 * lift_wrist, -t735, t744),
+        t684,
+        mul_add(2.0 * t683, -t138, -mul_add(w_lift_shoulder_z, t716, t148 * t703))
+            + mul_add(0.004 * lift_wrist, -t700, t709),
     );
-    let t753 = mul_add(c_lift_shoulder, t743, s_lift_shoulder * t739);
-    let t754 = mul_add(
+    let t718 = mul_add(c_lift_shoulder, t708, s_lift_shoulder * t704);
+    let t719 = mul_add(
         0.005999999999999998,
-        t719,
-        mul_add(0.008 * t718, t119, mul_add(w_lift_shoulder_x, t751, t148 * t745))
-            + mul_add(t137, -t735, t753),
+        t684,
+        mul_add(0.008 * t683, t119, mul_add(w_lift_shoulder_x, t716, t148 * t710))
+            + mul_add(t137, -t700, t718),
     );
-    let t756 = mul_add(s_lift_screw, -t728, c_lift_screw * t733);
-    let t757 = mul_add(2.0 * t722, -t87, mul_add(t100, -t724, w_lift_screw_z * t740))
-        + mul_add(p.lift_shoulder_origin_z, -t742, t756);
-    let t758 = mul_add(
+    let t721 = mul_add(s_lift_screw, -t693, c_lift_screw * t698);
+    let t722 = mul_add(2.0 * t687, -t87, mul_add(t100, -t689, w_lift_screw_z * t705))
+        + mul_add(p.lift_shoulder_origin_z, -t707, t721);
+    let t723 = mul_add(
         lift_shoulder_dot,
-        t745,
-        mul_add(c_lift_shoulder, t731, s_lift_shoulder * t742),
+        t710,
+        mul_add(c_lift_shoulder, t696, s_lift_shoulder * t707),
     );
-    let t759 = mul_add(
+    let t724 = mul_add(
         -lift_shoulder_dot,
-        t738,
-        mul_add(s_lift_shoulder, -t731, c_lift_shoulder * t742),
+        t703,
+        mul_add(s_lift_shoulder, -t696, c_lift_shoulder * t707),
     );
-    let t760 = mul_add(
+    let t725 = mul_add(
         2.0,
-        mul_add(0.004 * lift_wrist_dot, t745, -0.002999999999999999 * lift_wrist_dot * t738),
-        mul_add(-0.004, mul_add(t718, t120, t738 * t119), mul_add(t718, t139, t745 * t138))
-            + (t757 + mul_add(0.004 * lift_wrist, t759, t137 * t758)),
+        mul_add(0.004 * lift_wrist_dot, t710, -0.002999999999999999 * lift_wrist_dot * t703),
+        mul_add(-0.004, mul_add(t683, t120, t703 * t119), mul_add(t683, t139, t710 * t138))
+            + (t722 + mul_add(0.004 * lift_wrist, t724, t137 * t723)),
     );
-    let t761 = s_lift_wrist * t760;
-    let t762 = mul_add(
+    let t726 = s_lift_wrist * t725;
+    let t727 = mul_add(
         -0.5999999999999999,
-        t747,
-        mul_add(t136, t758, mul_add(t134, t759, -0.5999999999999999 * t736)),
+        t712,
+        mul_add(t136, t723, mul_add(t134, t724, -0.5999999999999999 * t701)),
     );
-    let t763 = mul_add(2.0 * t750, -t162, mul_add(w_lift_wrist_y, t749, t185 * t746))
-        + mul_add(p.lift_wrist_com_y, -t762, mul_add(0.8, t761, mul_add(t134, t754, t133 * t752)));
-    let t764 = mul_add(0.8, t747, mul_add(t134, t758, mul_add(t133, t759, 0.8 * t736)));
-    let t765 = mul_add(0.8 * lift_wrist_dot, -t748, 0.5999999999999999 * lift_wrist_dot * t750)
+    let t728 = mul_add(2.0 * t715, -t162, mul_add(w_lift_wrist_y, t714, t185 * t711))
+        + mul_add(p.lift_wrist_com_y, -t727, mul_add(0.8, t726, mul_add(t134, t719, t133 * t717)));
+    let t729 = mul_add(0.8, t712, mul_add(t134, t723, mul_add(t133, t724, 0.8 * t701)));
+    let t730 = mul_add(0.8 * lift_wrist_dot, -t713, 0.5999999999999999 * lift_wrist_dot * t715)
         + mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t758,
-            mul_add(0.8 * s_lift_wrist, -t759, c_lift_wrist * t735),
+            t723,
+            mul_add(0.8 * s_lift_wrist, -t724, c_lift_wrist * t700),
         );
-    let t766 = (mul_add(t750, t163, t748 * t162) + mul_add(t750, t166, t746 * t165))
-        + (mul_add(t136, t754, mul_add(t134, t752, -0.5999999999999999 * t761))
-                + mul_add(p.lift_wrist_com_x, -t765, p.lift_wrist_com_y * t764));
-    let t767 = mul_add(2.0 * t750, -t165, -mul_add(w_lift_wrist_x, t749, t185 * t748))
+    let t731 = (mul_add(t715, t163, t713 * t162) + mul_add(t715, t166, t711 * t165))
+        + (mul_add(t136, t719, mul_add(t134, t717, -0.5999999999999999 * t726))
+                + mul_add(p.lift_wrist_com_x, -t730, p.lift_wrist_com_y * t729));
+    let t732 = mul_add(2.0 * t715, -t165, -mul_add(w_lift_wrist_x, t714, t185 * t713))
         + mul_add(
             p.lift_wrist_com_x,
-            t762,
+            t727,
             mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t754,
-                mul_add(0.8 * s_lift_wrist, -t752, c_lift_wrist * t760),
+                t719,
+                mul_add(0.8 * s_lift_wrist, -t717, c_lift_wrist * t725),
             ),
         );
-    let t768 = t767 * t155;
-    let t769 = mul_add(0.8, -t768, mul_add(t766, t156, t763 * t158));
-    let t770 = mul_add(
+    let t733 = t732 * t155;
+    let t734 = mul_add(0.8, -t733, mul_add(t731, t156, t728 * t158));
+    let t735 = mul_add(
         p.lift_shoulder_mass,
-        (-2.0 * mul_add(t718, t109, t738 * t108)) + t744,
-        t769,
+        (-2.0 * mul_add(t683, t109, t703 * t108)) + t709,
+        t734,
     );
-    let t771 = mul_add(t738, t107, t745 * t108) + mul_add(p.lift_shoulder_com_x, -t735, t753);
-    let t772 = mul_add(t766, t159, mul_add(t763, t156, 0.5999999999999999 * t768));
-    let t773 = mul_add(p.lift_shoulder_mass, t771, t772);
-    let t774 = mul_add(s_lift_shoulder, t773, c_lift_shoulder * t770);
-    let t775 = mul_add(p.lift_screw_mass, t737, t774);
-    let t777 = (mul_add(t178, -t724, w_lift_screw_z * t776)
-            - mul_add(w_lift_screw_x, t723, t182 * t722))
-        + (t756 + mul_add(p.lift_screw_com_z, -t742, p.lift_screw_com_x * t731));
-    let t778 = mul_add(t718, t107, t745 * t109) + mul_add(p.lift_shoulder_com_x, t758, t757);
-    let t779 = mul_add(0.5999999999999999 * t766, -t155, mul_add(0.8 * t763, t155, t767 * t157));
-    let t780 = mul_add(p.lift_shoulder_mass, t778, t779);
-    let t781 = mul_add(p.lift_screw_mass, t777, t780);
-    let t782 = mul_add(s_lift_screw, -t781, c_lift_screw * t775);
-    let t783 = mul_add(-p.platform_mass, t715, t782);
-    let t784 = (mul_add(w_lift_screw_x, t725, t181 * t722)
-            - mul_add(w_lift_screw_y, t776, t178 * t718))
-        + (t741 + mul_add(p.lift_screw_com_x, -t735, p.lift_screw_com_y * t742));
-    let t785 = mul_add(s_lift_shoulder, -t770, c_lift_shoulder * t773);
-    let t786 = mul_add(p.lift_screw_mass, t784, t785);
-    let t787 = mul_add(p.platform_mass, t714, t786);
-    let t788 = mul_add(s_pitch, t787, c_pitch * t783);
-    let t789 = mul_add(c_lift_screw, t781, s_lift_screw * t775);
-    let t790 = mul_add(p.platform_mass, t535, t789);
-    let t791 = mul_add(s_pitch, -t783, c_pitch * t787);
-    let t792 = mul_add(c_roll, t790, -s_roll * t637) - mul_add(s_roll, t791, c_roll * t646);
-    let t801 = mul_add(
-        t766,
+    let t736 = mul_add(t703, t107, t710 * t108) + mul_add(p.lift_shoulder_com_x, -t700, t718);
+    let t737 = mul_add(t731, t159, mul_add(t728, t156, 0.5999999999999999 * t733));
+    let t738 = mul_add(p.lift_shoulder_mass, t736, t737);
+    let t739 = mul_add(s_lift_shoulder, t738, c_lift_shoulder * t735);
+    let t740 = mul_add(p.lift_screw_mass, t702, t739);
+    let t742 = (mul_add(t178, -t689, w_lift_screw_z * t741)
+            - mul_add(w_lift_screw_x, t688, t182 * t687))
+        + (t721 + mul_add(p.lift_screw_com_z, -t707, p.lift_screw_com_x * t696));
+    let t743 = mul_add(t683, t107, t710 * t109) + mul_add(p.lift_shoulder_com_x, t723, t722);
+    let t744 = mul_add(0.5999999999999999 * t731, -t155, mul_add(0.8 * t728, t155, t732 * t157));
+    let t745 = mul_add(p.lift_shoulder_mass, t743, t744);
+    let t746 = mul_add(p.lift_screw_mass, t742, t745);
+    let t747 = mul_add(s_lift_screw, -t746, c_lift_screw * t740);
+    let t748 = mul_add(-p.platform_mass, t680, t747);
+    let t749 = (mul_add(w_lift_screw_x, t690, t181 * t687)
+            - mul_add(w_lift_screw_y, t741, t178 * t683))
+        + (t706 + mul_add(p.lift_screw_com_x, -t700, p.lift_screw_com_y * t707));
+    let t750 = mul_add(s_lift_shoulder, -t735, c_lift_shoulder * t738);
+    let t751 = mul_add(p.lift_screw_mass, t749, t750);
+    let t752 = mul_add(p.platform_mass, t679, t751);
+    let t753 = mul_add(s_pitch, t752, c_pitch * t748);
+    let t754 = mul_add(c_lift_screw, t746, s_lift_screw * t740);
+    let t755 = mul_add(p.platform_mass, t500, t754);
+    let t756 = mul_add(s_pitch, -t748, c_pitch * t752);
+    let t757 = mul_add(c_roll, t755, -s_roll * t602) - mul_add(s_roll, t756, c_roll * t611);
+    let t766 = mul_add(
+        t731,
         t164,
         mul_add(
             p.lift_wrist_inertia_xx,
-            t764,
-            mul_add(t750, t174, t746 * t173) - mul_add(t750, t170, t746 * t172),
+            t729,
+            mul_add(t715, t174, t711 * t173) - mul_add(t715, t170, t711 * t172),
         ),
     );
-    let t802 = mul_add(t763, -t164, t767 * t161)
+    let t767 = mul_add(t728, -t164, t732 * t161)
         + mul_add(
             p.lift_wrist_inertia_zz,
-            t762,
-            mul_add(t748, t170, t746 * t171) - mul_add(t748, t168, t746 * t167),
+            t727,
+            mul_add(t713, t170, t711 * t171) - mul_add(t713, t168, t711 * t167),
         );
-    let t803 = mul_add(
-        -t766,
+    let t768 = mul_add(
+        -t731,
         t161,
         mul_add(
             p.lift_wrist_inertia_yy,
-            t765,
-            mul_add(t750, t167, t748 * t169) - mul_add(t750, t175, t748 * t173),
+            t730,
+            mul_add(t715, t167, t713 * t169) - mul_add(t715, t175, t713 * t173),
         ),
     );
-    let t804 = s_lift_wrist * t803;
-    let t805 = mul_add(
+    let t769 = s_lift_wrist * t768;
+    let t770 = mul_add(
         p.lift_shoulder_inertia_xx,
-        t759,
-        mul_add(t718, t116, t738 * t118) - mul_add(t718, t115, t738 * t113),
+        t724,
+        mul_add(t683, t116, t703 * t118) - mul_add(t683, t115, t703 * t113),
     )
-        + mul_add(0.004 * lift_wrist, t779, mul_add(0.8, -t804, mul_add(t134, t802, t133 * t801)));
-    let t806 = mul_add(
-        t778,
+        + mul_add(0.004 * lift_wrist, t744, mul_add(0.8, -t769, mul_add(t134, t767, t133 * t766)));
+    let t771 = mul_add(
+        t743,
         t106,
         mul_add(
             p.lift_shoulder_inertia_zz,
-            t758,
-            mul_add(t718, t114, t745 * t113) - mul_add(t718, t110, t745 * t112),
+            t723,
+            mul_add(t683, t114, t710 * t113) - mul_add(t683, t110, t710 * t112),
         ),
     )
-        + mul_add(t137, t779, mul_add(t136, t802, mul_add(t134, t801, 0.5999999999999999 * t804)));
-    let t807 = (mul_add(t777, -t74, t784 * t73)
+        + mul_add(t137, t744, mul_add(t136, t767, mul_add(t134, t766, 0.5999999999999999 * t769)));
+    let t772 = (mul_add(t742, -t74, t749 * t73)
             + mul_add(
                 p.lift_screw_inertia_xx,
-                t742,
-                mul_add(t724, -t86, t718 * t84) - mul_add(t724, -t81, t718 * t83),
+                t707,
+                mul_add(t689, -t86, t683 * t84) - mul_add(t689, -t81, t683 * t83),
             ))
-        + (mul_add(s_lift_shoulder, t806, c_lift_shoulder * t805)
-                + mul_add(p.lift_shoulder_origin_z, -t780, p.lift_shoulder_origin_y * t785));
-    let t808 = mul_add(
-        -t771,
+        + (mul_add(s_lift_shoulder, t771, c_lift_shoulder * t770)
+                + mul_add(p.lift_shoulder_origin_z, -t745, p.lift_shoulder_origin_y * t750));
+    let t773 = mul_add(
+        -t736,
         t106,
         mul_add(
             p.lift_shoulder_inertia_yy,
-            t735,
-            mul_add(t738, t110, t745 * t111) - mul_add(t738, t117, t745 * t116),
+            t700,
+            mul_add(t703, t110, t710 * t111) - mul_add(t703, t117, t710 * t116),
         ),
     )
         + (mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                -t802,
-                mul_add(0.8 * s_lift_wrist, t801, c_lift_wrist * t803),
+                -t767,
+                mul_add(0.8 * s_lift_wrist, t766, c_lift_wrist * t768),
             )
-                + mul_add(0.004 * lift_wrist, -t769, -t137 * t772));
-    let t809 = (mul_add(t784, -t72, t737 * t74)
+                + mul_add(0.004 * lift_wrist, -t734, -t137 * t737));
+    let t774 = (mul_add(t749, -t72, t702 * t74)
             + mul_add(
                 p.lift_screw_inertia_yy,
-                t735,
-                mul_add(t724, -t78, t722 * t80) - mul_add(t724, -t85, t722 * t84),
+                t700,
+                mul_add(t689, -t78, t687 * t80) - mul_add(t689, -t85, t687 * t84),
             ))
-        + mul_add(p.lift_shoulder_origin_z, t774, t808);
-    let t810 = mul_add(
+        + mul_add(p.lift_shoulder_origin_z, t739, t773);
+    let t775 = mul_add(
         p.platform_inertia_yy,
-        t533,
-        mul_add(t724, -t15, t717 * t16) - mul_add(t724, -t22, t717 * t21),
+        t498,
+        mul_add(t689, -t15, t682 * t16) - mul_add(t689, -t22, t682 * t21),
     )
-        + (mul_add(t60, t782, mul_add(c_lift_screw, t809, s_lift_screw * t807))
-                + mul_add(p.lift_mount_x, -t786, p.lift_mount_z * t782));
-    let t811 = (mul_add(t737, -t73, t777 * t72)
+        + (mul_add(t60, t747, mul_add(c_lift_screw, t774, s_lift_screw * t772))
+                + mul_add(p.lift_mount_x, -t751, p.lift_mount_z * t747));
+    let t776 = (mul_add(t702, -t73, t742 * t72)
             + mul_add(
                 p.lift_screw_inertia_zz,
-                t731,
-                mul_add(t718, t82, t722 * t81) - mul_add(t718, t78, t722 * t79),
+                t696,
+                mul_add(t683, t82, t687 * t81) - mul_add(t683, t78, t687 * t79),
             ))
         + mul_add(
             p.lift_shoulder_origin_y,
-            -t774,
-            mul_add(s_lift_shoulder, -t805, c_lift_shoulder * t806),
+            -t739,
+            mul_add(s_lift_shoulder, -t770, c_lift_shoulder * t771),
         );
-    let t812 = mul_add(
+    let t777 = mul_add(
         p.platform_inertia_zz,
-        t731,
-        mul_add(t0, t19, t717 * t18) - mul_add(t0, t15, t717 * t17),
+        t696,
+        mul_add(t0, t19, t682 * t18) - mul_add(t0, t15, t682 * t17),
     )
-        + mul_add(p.lift_mount_x, t789, t811);
-    let t813 = mul_add(
+        + mul_add(p.lift_mount_x, t754, t776);
+    let t778 = mul_add(
         p.platform_inertia_xx,
-        t732,
-        mul_add(t724, -t23, t0 * t21) - mul_add(t724, -t18, t0 * t20),
+        t697,
+        mul_add(t689, -t23, t0 * t21) - mul_add(t689, -t18, t0 * t20),
     )
         + mul_add(
             p.lift_mount_z,
-            -t789,
-            mul_add(t60, -t789, mul_add(s_lift_screw, -t809, c_lift_screw * t807)),
+            -t754,
+            mul_add(t60, -t754, mul_add(s_lift_screw, -t774, c_lift_screw * t772)),
         );
-    let t842 = -t541;
-    let t850 = mul_add(t843, t62, t418) + (t842 - mul_add(w_platform_z, t849, t414));
-    let t851 = mul_add(pitch_dot, t843, t536);
-    let t852 = -t409 - t537;
-    let t853 = mul_add(
+    let t807 = -t506;
+    let t815 = mul_add(t808, t62, t383) + (t807 - mul_add(w_platform_z, t814, t379));
+    let t816 = mul_add(pitch_dot, t808, t501);
+    let t817 = -t374 - t502;
+    let t818 = mul_add(
         -0.04 * lift_screw_dot,
-        t843,
+        t808,
         mul_add(
             w_platform_y,
             t61,
             mul_add(
                 t60,
-                -t852,
-                mul_add(t843, t52, w_platform_x * t54)
-                    + mul_add(p.lift_mount_z, -t852, p.lift_mount_x * t851),
+                -t817,
+                mul_add(t808, t52, w_platform_x * t54)
+                    + mul_add(p.lift_mount_z, -t817, p.lift_mount_x * t816),
             ),
         ),
     );
-    let t854 = mul_add(s_lift_screw, t853, c_lift_screw * t850);
-    let t855 = mul_add(s_lift_screw, -t852, -lift_screw_dot * t845);
-    let t856 = s_lift_wrist * t855;
-    let t857 = (mul_add(t182, -t844, w_lift_screw_y * t846)
-            - mul_add(w_lift_screw_z, t848, w_platform_x * t181))
-        + (t854 + mul_add(p.lift_screw_com_y, -t851, p.lift_screw_com_z * t855));
-    let t860 = (mul_add(t844, -t87, t845 * t88) + mul_add(w_platform_x, t89, t845 * t90))
-        + (t854 + mul_add(p.lift_shoulder_origin_y, -t851, p.lift_shoulder_origin_z * t855));
-    let t863 = mul_add(-2.0 * t843, t61, t540 + mul_add(w_platform_x, t849, t57 * t843));
-    let t864 = mul_add(c_lift_screw, t852, -lift_screw_dot * t844);
-    let t865 = mul_add(2.0 * t845, -t89, -mul_add(t100, -t844, w_lift_screw_y * t862))
-        + mul_add(p.lift_shoulder_origin_y, t864, t863);
-    let t866 = mul_add(s_lift_shoulder, -t865, c_lift_shoulder * t860);
-    let t877 = mul_add(
+    let t819 = mul_add(s_lift_screw, t818, c_lift_screw * t815);
+    let t820 = mul_add(s_lift_screw, -t817, -lift_screw_dot * t810);
+    let t821 = s_lift_wrist * t820;
+    let t822 = (mul_add(t182, -t809, w_lift_screw_y * t811)
+            - mul_add(w_lift_screw_z, t813, w_platform_x * t181))
+        + (t819 + mul_add(p.lift_screw_com_y, -t816, p.lift_screw_com_z * t820));
+    let t825 = (mul_add(t809, -t87, t810 * t88) + mul_add(w_platform_x, t89, t810 * t90))
+        + (t819 + mul_add(p.lift_shoulder_origin_y, -t816, p.lift_shoulder_origin_z * t820));
+    let t828 = mul_add(-2.0 * t808, t61, t505 + mul_add(w_platform_x, t814, t57 * t808));
+    let t829 = mul_add(c_lift_screw, t817, -lift_screw_dot * t809);
+    let t830 = mul_add(2.0 * t810, -t89, -mul_add(t100, -t809, w_lift_screw_y * t827))
+        + mul_add(p.lift_shoulder_origin_y, t829, t828);
+    let t831 = mul_add(s_lift_shoulder, -t830, c_lift_shoulder * t825);
+    let t842 = mul_add(
         0.008,
-        t875,
-        mul_add(2.0 * t844, t138, -mul_add(w_lift_shoulder_z, t876, t148 * t859))
-            + mul_add(0.004 * lift_wrist, -t855, t866),
+        t840,
+        mul_add(2.0 * t809, t138, -mul_add(w_lift_shoulder_z, t841, t148 * t824))
+            + mul_add(0.004 * lift_wrist, -t820, t831),
     );
-    let t878 = mul_add(c_lift_shoulder, t865, s_lift_shoulder * t860);
-    let t879 = mul_add(
+    let t843 = mul_add(c_lift_shoulder, t830, s_lift_shoulder * t825);
+    let t844 = mul_add(
         -0.005999999999999998,
-        t875,
-        mul_add(0.008 * t844, -t119, mul_add(w_lift_shoulder_x, t876, t148 * t868))
-            + mul_add(t137, -t855, t878),
+        t840,
+        mul_add(0.008 * t809, -t119, mul_add(w_lift_shoulder_x, t841, t148 * t833))
+            + mul_add(t137, -t820, t843),
     );
-    let t880 = mul_add(s_lift_screw, -t850, c_lift_screw * t853);
-    let t881 = mul_add(2.0 * t845, -t87, mul_add(w_lift_screw_z, t862, w_platform_x * t100))
-        + mul_add(p.lift_shoulder_origin_z, -t864, t880);
-    let t882 = mul_add(
+    let t845 = mul_add(s_lift_screw, -t815, c_lift_screw * t818);
+    let t846 = mul_add(2.0 * t810, -t87, mul_add(w_lift_screw_z, t827, w_platform_x * t100))
+        + mul_add(p.lift_shoulder_origin_z, -t829, t845);
+    let t847 = mul_add(
         lift_shoulder_dot,
-        t868,
-        mul_add(c_lift_shoulder, t851, s_lift_shoulder * t864),
+        t833,
+        mul_add(c_lift_shoulder, t816, s_lift_shoulder * t829),
     );
-    let t883 = mul_add(
+    let t848 = mul_add(
         -lift_shoulder_dot,
-        t859,
-        mul_add(s_lift_shoulder, -t851, c_lift_shoulder * t864),
+        t824,
+        mul_add(s_lift_shoulder, -t816, c_lift_shoulder * t829),
     );
-    let t884 = mul_add(
+    let t849 = mul_add(
         2.0,
-        mul_add(0.004 * lift_wrist_dot, t868, -0.002999999999999999 * lift_wrist_dot * t859),
-        mul_add(-0.004, mul_add(t844, -t120, t859 * t119), mul_add(t844, -t139, t868 * t138))
-            + (t881 + mul_add(0.004 * lift_wrist, t883, t137 * t882)),
+        mul_add(0.004 * lift_wrist_dot, t833, -0.002999999999999999 * lift_wrist_dot * t824),
+        mul_add(-0.004, mul_add(t809, -t120, t824 * t119), mul_add(t809, -t139, t833 * t138))
+            + (t846 + mul_add(0.004 * lift_wrist, t848, t137 * t847)),
     );
-    let t885 = s_lift_wrist * t884;
-    let t886 = mul_add(
+    let t850 = s_lift_wrist * t849;
+    let t851 = mul_add(
         -0.5999999999999999,
-        t870,
-        mul_add(t136, t882, mul_add(t134, t883, -0.5999999999999999 * t856)),
+        t835,
+        mul_add(t136, t847, mul_add(t134, t848, -0.5999999999999999 * t821)),
     );
-    let t887 = mul_add(2.0 * t874, -t162, mul_add(w_lift_wrist_y, t873, t185 * t869))
-        + mul_add(p.lift_wrist_com_y, -t886, mul_add(0.8, t885, mul_add(t134, t879, t133 * t877)));
-    let t888 = mul_add(0.8, t870, mul_add(t134, t882, mul_add(t133, t883, 0.8 * t856)));
-    let t889 = mul_add(0.8 * lift_wrist_dot, -t872, 0.5999999999999999 * lift_wrist_dot * t874)
+    let t852 = mul_add(2.0 * t839, -t162, mul_add(w_lift_wrist_y, t838, t185 * t834))
+        + mul_add(p.lift_wrist_com_y, -t851, mul_add(0.8, t850, mul_add(t134, t844, t133 * t842)));
+    let t853 = mul_add(0.8, t835, mul_add(t134, t847, mul_add(t133, t848, 0.8 * t821)));
+    let t854 = mul_add(0.8 * lift_wrist_dot, -t837, 0.5999999999999999 * lift_wrist_dot * t839)
         + mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t882,
-            mul_add(0.8 * s_lift_wrist, -t883, c_lift_wrist * t855),
+            t847,
+            mul_add(0.8 * s_lift_wrist, -t848, c_lift_wrist * t820),
         );
-    let t890 = (mul_add(t874, t163, t872 * t162) + mul_add(t874, t166, t869 * t165))
-        + (mul_add(t136, t879, mul_add(t134, t877, -0.5999999999999999 * t885))
-                + mul_add(p.lift_wrist_com_x, -t889, p.lift_wrist_com_y * t888));
-    let t891 = mul_add(2.0 * t874, -t165, -mul_add(w_lift_wrist_x, t873, t185 * t872))
+    let t855 = (mul_add(t839, t163, t837 * t162) + mul_add(t839, t166, t834 * t165))
+        + (mul_add(t136, t844, mul_add(t134, t842, -0.5999999999999999 * t850))
+                + mul_add(p.lift_wrist_com_x, -t854, p.lift_wrist_com_y * t853));
+    let t856 = mul_add(2.0 * t839, -t165, -mul_add(w_lift_wrist_x, t838, t185 * t837))
         + mul_add(
             p.lift_wrist_com_x,
-            t886,
+            t851,
             mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t879,
-                mul_add(0.8 * s_lift_wrist, -t877, c_lift_wrist * t884),
+                t844,
+                mul_add(0.8 * s_lift_wrist, -t842, c_lift_wrist * t849),
             ),
         );
-    let t892 = t891 * t155;
-    let t893 = mul_add(0.8, -t892, mul_add(t890, t156, t887 * t158));
-    let t894 = mul_add(
+    let t857 = t856 * t155;
+    let t858 = mul_add(0.8, -t857, mul_add(t855, t156, t852 * t158));
+    let t859 = mul_add(
         p.lift_shoulder_mass,
-        (-2.0 * mul_add(t844, -t109, t859 * t108)) + t866,
-        t893,
+        (-2.0 * mul_add(t809, -t109, t824 * t108)) + t831,
+        t858,
     );
-    let t895 = mul_add(t859, t107, t868 * t108) + mul_add(p.lift_shoulder_com_x, -t855, t878);
-    let t896 = mul_add(t890, t159, mul_add(t887, t156, 0.5999999999999999 * t892));
-    let t897 = mul_add(p.lift_shoulder_mass, t895, t896);
-    let t898 = mul_add(s_lift_shoulder, t897, c_lift_shoulder * t894);
-    let t899 = mul_add(p.lift_screw_mass, t857, t898);
-    let t902 = (mul_add(w_lift_screw_z, t901, w_platform_x * t178)
-            - mul_add(w_lift_screw_x, t846, t182 * t845))
-        + (t880 + mul_add(p.lift_screw_com_z, -t864, p.lift_screw_com_x * t851));
-    let t903 = mul_add(t844, -t107, t868 * t109) + mul_add(p.lift_shoulder_com_x, t882, t881);
-    let t904 = mul_add(0.5999999999999999 * t890, -t155, mul_add(0.8 * t887, t155, t891 * t157));
-    let t905 = mul_add(p.lift_shoulder_mass, t903, t904);
-    let t906 = mul_add(p.lift_screw_mass, t902, t905);
-    let t907 = mul_add(s_lift_screw, -t906, c_lift_screw * t899);
-    let t908 = mul_add(p.platform_mass, t842, t907);
-    let t909 = (mul_add(w_lift_screw_x, t848, t181 * t845)
-            - mul_add(t178, -t844, w_lift_screw_y * t901))
-        + (t863 + mul_add(p.lift_screw_com_x, -t855, p.lift_screw_com_y * t864));
-    let t910 = mul_add(s_lift_shoulder, -t894, c_lift_shoulder * t897);
-    let t911 = mul_add(p.lift_screw_mass, t909, t910);
-    let t912 = t583 + t911;
-    let t913 = mul_add(c_pitch, t908, -t645) + mul_add(s_pitch, t912, t644);
-    let t914 = mul_add(c_lift_screw, t906, s_lift_screw * t899);
-    let t915 = mul_add(c_pitch, t912, -t642) - mul_add(s_pitch, t908, t641);
-    let t916 = mul_add(s_roll, -t915, c_roll * t914);
-    let t925 = mul_add(
-        t890,
+    let t860 = mul_add(t824, t107, t833 * t108) + mul_add(p.lift_shoulder_com_x, -t820, t843);
+    let t861 = mul_add(t855, t159, mul_add(t852, t156, 0.5999999999999999 * t857));
+    let t862 = mul_add(p.lift_shoulder_mass, t860, t861);
+    let t863 = mul_add(s_lift_shoulder, t862, c_lift_shoulder * t859);
+    let t864 = mul_add(p.lift_screw_mass, t822, t863);
+    let t867 = (mul_add(w_lift_screw_z, t866, w_platform_x * t178)
+            - mul_add(w_lift_screw_x, t811, t182 * t810))
+        + (t845 + mul_add(p.lift_screw_com_z, -t829, p.lift_screw_com_x * t816));
+    let t868 = mul_add(t809, -t107, t833 * t109) + mul_add(p.lift_shoulder_com_x, t847, t846);
+    let t869 = mul_add(0.5999999999999999 * t855, -t155, mul_add(0.8 * t852, t155, t856 * t157));
+    let t870 = mul_add(p.lift_shoulder_mass, t868, t869);
+    let t871 = mul_add(p.lift_screw_mass, t867, t870);
+    let t872 = mul_add(s_lift_screw, -t871, c_lift_screw * t864);
+    let t873 = mul_add(p.platform_mass, t807, t872);
+    let t874 = (mul_add(w_lift_screw_x, t813, t181 * t810)
+            - mul_add(t178, -t809, w_lift_screw_y * t866))
+        + (t828 + mul_add(p.lift_screw_com_x, -t820, p.lift_screw_com_y * t829));
+    let t875 = mul_add(s_lift_shoulder, -t859, c_lift_shoulder * t862);
+    let t876 = mul_add(p.lift_screw_mass, t874, t875);
+    let t877 = t548 + t876;
+    let t878 = mul_add(c_pitch, t873, -t610) + mul_add(s_pitch, t877, t609);
+    let t879 = mul_add(c_lift_screw, t871, s_lift_screw * t864);
+    let t880 = mul_add(c_pitch, t877, -t607) - mul_add(s_pitch, t873, t606);
+    let t881 = mul_add(s_roll, -t880, c_roll * t879);
+    let t890 = mul_add(
+        t855,
         t164,
         mul_add(
             p.lift_wrist_inertia_xx,
-            t888,
-            mul_add(t874, t174, t869 * t173) - mul_add(t874, t170, t869 * t172),
+            t853,
+            mul_add(t839, t174, t834 * t173) - mul_add(t839, t170, t834 * t172),
         ),
     );
-    let t926 = mul_add(t887, -t164, t891 * t161)
+    let t891 = mul_add(t852, -t164, t856 * t161)
         + mul_add(
             p.lift_wrist_inertia_zz,
-            t886,
-            mul_add(t872, t170, t869 * t171) - mul_add(t872, t168, t869 * t167),
+            t851,
+            mul_add(t837, t170, t834 * t171) - mul_add(t837, t168, t834 * t167),
         );
-    let t927 = mul_add(
-        -t890,
+    let t892 = mul_add(
+        -t855,
         t161,
         mul_add(
             p.lift_wrist_inertia_yy,
-            t889,
-            mul_add(t874, t167, t872 * t169) - mul_add(t874, t175, t872 * t173),
+            t854,
+            mul_add(t839, t167, t837 * t169) - mul_add(t839, t175, t837 * t173),
         ),
     );
-    let t928 = s_lift_wrist * t927;
-    let t929 = mul_add(
+    let t893 = s_lift_wrist * t892;
+    let t894 = mul_add(
         p.lift_shoulder_inertia_xx,
-        t883,
-        mul_add(t844, -t116, t859 * t118) - mul_add(t844, -t115, t859 * t113),
+        t848,
+        mul_add(t809, -t116, t824 * t118) - mul_add(t809, -t115, t824 * t113),
     )
-        + mul_add(0.004 * lift_wrist, t904, mul_add(0.8, -t928, mul_add(t134, t926, t133 * t925)));
-    let t930 = mul_add(
-        t903,
+        + mul_add(0.004 * lift_wrist, t869, mul_add(0.8, -t893, mul_add(t134, t891, t133 * t890)));
+    let t895 = mul_add(
+        t868,
         t106,
         mul_add(
             p.lift_shoulder_inertia_zz,
-            t882,
-            mul_add(t844, -t114, t868 * t113) - mul_add(t844, -t110, t868 * t112),
+            t847,
+            mul_add(t809, -t114, t833 * t113) - mul_add(t809, -t110, t833 * t112),
         ),
     )
-        + mul_add(t137, t904, mul_add(t136, t926, mul_add(t134, t925, 0.5999999999999999 * t928)));
-    let t931 = (mul_add(t902, -t74, t909 * t73)
+        + mul_add(t137, t869, mul_add(t136, t891, mul_add(t134, t890, 0.5999999999999999 * t893)));
+    let t896 = (mul_add(t867, -t74, t874 * t73)
             + mul_add(
                 p.lift_screw_inertia_xx,
-                t864,
-                mul_add(t844, -t84, w_platform_x * t86) - mul_add(t844, -t83, w_platform_x * t81),
+                t829,
+                mul_add(t809, -t84, w_platform_x * t86) - mul_add(t809, -t83, w_platform_x * t81),
             ))
-        + (mul_add(s_lift_shoulder, t930, c_lift_shoulder * t929)
-                + mul_add(p.lift_shoulder_origin_z, -t905, p.lift_shoulder_origin_y * t910));
-    let t932 = mul_add(
-        -t895,
+        + (mul_add(s_lift_shoulder, t895, c_lift_shoulder * t894)
+                + mul_add(p.lift_shoulder_origin_z, -t870, p.lift_shoulder_origin_y * t875));
+    let t897 = mul_add(
+        -t860,
         t106,
         mul_add(
             p.lift_shoulder_inertia_yy,
-            t855,
-            mul_add(t859, t110, t868 * t111) - mul_add(t859, t117, t868 * t116),
+            t820,
+            mul_add(t824, t110, t833 * t111) - mul_add(t824, t117, t833 * t116),
         ),
     )
         + (mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                -t926,
-                mul_add(0.8 * s_lift_wrist, t925, c_lift_wrist * t927),
+                -t891,
+                mul_add(0.8 * s_lift_wrist, t890, c_lift_wrist * t892),
             )
-                + mul_add(0.004 * lift_wrist, -t893, -t137 * t896));
-    let t933 = (mul_add(t909, -t72, t857 * t74)
+                + mul_add(0.004 * lift_wrist, -t858, -t137 * t861));
+    let t898 = (mul_add(t874, -t72, t822 * t74)
             + mul_add(
                 p.lift_screw_inertia_yy,
-                t855,
-                mul_add(w_platform_x, t78, t845 * t80) - mul_add(w_platform_x, t85, t845 * t84),
+                t820,
+                mul_add(w_platform_x, t78, t810 * t80) - mul_add(w_platform_x, t85, t810 * t84),
             ))
-        + mul_add(p.lift_shoulder_origin_z, t898, t932);
-    let t934 = (mul_add(t843, t16, w_platform_x * t15) - mul_add(w_platform_x, t22, t843 * t21))
-        + (mul_add(t60, t907, mul_add(c_lift_screw, t933, s_lift_screw * t931))
-                + mul_add(p.lift_mount_x, -t911, p.lift_mount_z * t907));
-    let t935 = (mul_add(t857, -t73, t902 * t72)
+        + mul_add(p.lift_shoulder_origin_z, t863, t897);
+    let t899 = (mul_add(t808, t16, w_platform_x * t15) - mul_add(w_platform_x, t22, t808 * t21))
+        + (mul_add(t60, t872, mul_add(c_lift_screw, t898, s_lift_screw * t896))
+                + mul_add(p.lift_mount_x, -t876, p.lift_mount_z * t872));
+    let t900 = (mul_add(t822, -t73, t867 * t72)
             + mul_add(
                 p.lift_screw_inertia_zz,
-                t851,
-                mul_add(t844, -t82, t845 * t81) - mul_add(t844, -t78, t845 * t79),
+                t816,
+                mul_add(t809, -t82, t810 * t81) - mul_add(t809, -t78, t810 * t79),
             ))
         + mul_add(
             p.lift_shoulder_origin_y,
-            -t898,
-            mul_add(s_lift_shoulder, -t929, c_lift_shoulder * t930),
+            -t863,
+            mul_add(s_lift_shoulder, -t894, c_lift_shoulder * t895),
         );
-    let t936 = mul_add(p.platform_inertia_zz, t851, mul_add(t843, -t17, t843 * t18))
-        + mul_add(p.lift_mount_x, t914, t935);
-    let t937 = mul_add(p.platform_inertia_xx, t852, mul_add(w_platform_y, t22, -t464))
+    let t901 = mul_add(p.platform_inertia_zz, t816, mul_add(t808, -t17, t808 * t18))
+        + mul_add(p.lift_mount_x, t879, t900);
+    let t902 = mul_add(p.platform_inertia_xx, t817, mul_add(w_platform_y, t22, -t429))
         + mul_add(
             p.lift_mount_z,
-            -t914,
-            mul_add(t60, -t914, mul_add(s_lift_screw, -t933, c_lift_screw * t931)),
+            -t879,
+            mul_add(t60, -t879, mul_add(s_lift_screw, -t898, c_lift_screw * t896)),
         );
-    let t943 = 0.02 * mul_add(w_platform_x, w_platform_z, t542);
-    let t944 = -0.02 * mul_add(w_platform_z, -w_platform_y, t538);
-    let t945 = mul_add(c_lift_screw, t943, -t553) + mul_add(s_lift_screw, t944, t552);
-    let t946 = -t421 - t543;
-    let t947 = s_lift_wrist * t946;
-    let t948 = mul_add(w_lift_screw_z, t75, mul_add(w_lift_screw_y, t942, t182 * t938))
-        + mul_add(p.lift_screw_com_z, t946, t945);
-    let t949 = mul_add(w_lift_screw_y, t90, mul_add(t938, t87, w_lift_screw_y * t88))
-        + mul_add(p.lift_shoulder_origin_z, t946, t945);
-    let t951 = mul_add(lift_screw_dot, t938, t544);
-    let t952 = mul_add(2.0 * w_lift_screw_y, -t89, -mul_add(t938, t91, t100 * t938))
-        + mul_add(p.lift_shoulder_origin_y, t951, t950);
-    let t953 = mul_add(s_lift_shoulder, -t952, c_lift_shoulder * t949);
-    let t960 = mul_add(
+    let t908 = 0.02 * mul_add(w_platform_x, w_platform_z, t507);
+    let t909 = -0.02 * mul_add(w_platform_z, -w_platform_y, t503);
+    let t910 = mul_add(c_lift_screw, t908, -t518) + mul_add(s_lift_screw, t909, t517);
+    let t911 = -t386 - t508;
+    let t912 = s_lift_wrist * t911;
+    let t913 = mul_add(w_lift_screw_z, t75, mul_add(w_lift_screw_y, t907, t182 * t903))
+        + mul_add(p.lift_screw_com_z, t911, t910);
+    let t914 = mul_add(w_lift_screw_y, t90, mul_add(t903, t87, w_lift_screw_y * t88))
+        + mul_add(p.lift_shoulder_origin_z, t911, t910);
+    let t916 = mul_add(lift_screw_dot, t903, t509);
+    let t917 = mul_add(2.0 * w_lift_screw_y, -t89, -mul_add(t903, t91, t100 * t903))
+        + mul_add(p.lift_shoulder_origin_y, t916, t915);
+    let t918 = mul_add(s_lift_shoulder, -t917, c_lift_shoulder * t914);
+    let t925 = mul_add(
         -0.008,
-        t939,
-        mul_add(2.0 * t938, -t138, -mul_add(w_lift_shoulder_z, t959, t148 * t95))
-            + mul_add(0.004 * lift_wrist, -t946, t953),
+        t904,
+        mul_add(2.0 * t903, -t138, -mul_add(w_lift_shoulder_z, t924, t148 * t95))
+            + mul_add(0.004 * lift_wrist, -t911, t918),
     );
-    let t961 = mul_add(c_lift_shoulder, t952, s_lift_shoulder * t949);
-    let t962 = mul_add(
+    let t926 = mul_add(c_lift_shoulder, t917, s_lift_shoulder * t914);
+    let t927 = mul_add(
         0.005999999999999998,
-        t939,
-        mul_add(0.008 * t938, t119, mul_add(w_lift_shoulder_x, t959, t148 * t93))
-            + mul_add(t137, -t946, t961),
+        t904,
+        mul_add(0.008 * t903, t119, mul_add(w_lift_shoulder_x, t924, t148 * t93))
+            + mul_add(t137, -t911, t926),
     );
-    let t963 = mul_add(c_lift_screw, t944, -t550) - mul_add(s_lift_screw, t943, t549);
-    let t964 = mul_add(t938, t90, -2.0 * t432) + mul_add(p.lift_shoulder_origin_z, -t951, t963);
-    let t965 = mul_add(s_lift_shoulder, t951, lift_shoulder_dot * t93);
-    let t966 = mul_add(c_lift_shoulder, t951, -lift_shoulder_dot * t95);
-    let t967 = mul_add(
+    let t928 = mul_add(c_lift_screw, t909, -t515) - mul_add(s_lift_screw, t908, t514);
+    let t929 = mul_add(t903, t90, -2.0 * t397) + mul_add(p.lift_shoulder_origin_z, -t916, t928);
+    let t930 = mul_add(s_lift_shoulder, t916, lift_shoulder_dot * t93);
+    let t931 = mul_add(c_lift_shoulder, t916, -lift_shoulder_dot * t95);
+    let t932 = mul_add(
         2.0,
         mul_add(0.004 * lift_wrist_dot, t93, -0.002999999999999999 * lift_wrist_dot * t95),
-        mul_add(-0.004, mul_add(t938, t120, t119 * t95), mul_add(t938, t139, t138 * t93))
-            + (t964 + mul_add(0.004 * lift_wrist, t966, t137 * t965)),
+        mul_add(-0.004, mul_add(t903, t120, t119 * t95), mul_add(t903, t139, t138 * t93))
+            + (t929 + mul_add(0.004 * lift_wrist, t931, t137 * t930)),
     );
-    let t968 = s_lift_wrist * t967;
-    let t969 = mul_add(
+    let t933 = s_lift_wrist * t932;
+    let t934 = mul_add(
         -0.5999999999999999,
-        t955,
-        mul_add(t136, t965, mul_add(t134, t966, -0.5999999999999999 * t947)),
+        t920,
+        mul_add(t136, t930, mul_add(t134, t931, -0.5999999999999999 * t912)),
     );
-    let t970 = mul_add(2.0 * t958, -t162, mul_add(w_lift_wrist_y, t957, t185 * t954))
-        + mul_add(p.lift_wrist_com_y, -t969, mul_add(0.8, t968, mul_add(t134, t962, t133 * t960)));
-    let t971 = mul_add(0.8, t955, mul_add(t134, t965, mul_add(t133, t966, 0.8 * t947)));
-    let t972 = mul_add(0.8 * lift_wrist_dot, -t956, 0.5999999999999999 * lift_wrist_dot * t958)
+    let t935 = mul_add(2.0 * t923, -t162, mul_add(w_lift_wrist_y, t922, t185 * t919))
+        + mul_add(p.lift_wrist_com_y, -t934, mul_add(0.8, t933, mul_add(t134, t927, t133 * t925)));
+    let t936 = mul_add(0.8, t920, mul_add(t134, t930, mul_add(t133, t931, 0.8 * t912)));
+    let t937 = mul_add(0.8 * lift_wrist_dot, -t921, 0.5999999999999999 * lift_wrist_dot * t923)
         + mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t965,
-            mul_add(0.8 * s_lift_wrist, -t966, c_lift_wrist * t946),
+            t930,
+            mul_add(0.8 * s_lift_wrist, -t931, c_lift_wrist * t911),
         );
-    let t973 = (mul_add(t958, t163, t956 * t162) + mul_add(t958, t166, t954 * t165))
-        + (mul_add(t136, t962, mul_add(t134, t960, -0.5999999999999999 * t968))
-                + mul_add(p.lift_wrist_com_x, -t972, p.lift_wrist_com_y * t971));
-    let t974 = mul_add(2.0 * t958, -t165, -mul_add(w_lift_wrist_x, t957, t185 * t956))
+    let t938 = (mul_add(t923, t163, t921 * t162) + mul_add(t923, t166, t919 * t165))
+        + (mul_add(t136, t927, mul_add(t134, t925, -0.5999999999999999 * t933))
+                + mul_add(p.lift_wrist_com_x, -t937, p.lift_wrist_com_y * t936));
+    let t939 = mul_add(2.0 * t923, -t165, -mul_add(w_lift_wrist_x, t922, t185 * t921))
         + mul_add(
             p.lift_wrist_com_x,
-            t969,
+            t934,
             mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t962,
-                mul_add(0.8 * s_lift_wrist, -t960, c_lift_wrist * t967),
+                t927,
+                mul_add(0.8 * s_lift_wrist, -t925, c_lift_wrist * t932),
             ),
         );
-    let t975 = t974 * t155;
-    let t976 = mul_add(0.8, -t975, mul_add(t973, t156, t970 * t158));
-    let t977 = mul_add(p.lift_shoulder_mass, (-2.0 * mul_add(t938, t109, t95 * t108)) + t953, t976);
-    let t978 = mul_add(t107, t95, t93 * t108) + mul_add(p.lift_shoulder_com_x, -t946, t961);
-    let t979 = mul_add(t973, t159, mul_add(t970, t156, 0.5999999999999999 * t975));
-    let t980 = mul_add(p.lift_shoulder_mass, t978, t979);
-    let t981 = mul_add(s_lift_shoulder, t980, c_lift_shoulder * t977);
-    let t982 = mul_add(p.lift_screw_mass, t948, t981);
-    let t983 = mul_add(t938, t76, -mul_add(w_lift_screw_x, t942, t466))
-        + mul_add(p.lift_screw_com_z, -t951, t963);
-    let t984 = mul_add(t938, t107, t93 * t109) + mul_add(p.lift_shoulder_com_x, t965, t964);
-    let t985 = mul_add(0.5999999999999999 * t973, -t155, mul_add(0.8 * t970, t155, t974 * t157));
-    let t986 = mul_add(p.lift_shoulder_mass, t984, t985);
-    let t987 = mul_add(p.lift_screw_mass, t983, t986);
-    let t988 = mul_add(c_lift_screw, t982, -t629) - mul_add(s_lift_screw, t987, t630);
-    let t989 = (mul_add(w_lift_screw_x, -t75, w_lift_screw_y * t181)
-            - mul_add(t938, t75, t178 * t938))
-        + (t950 + mul_add(p.lift_screw_com_x, -t946, p.lift_screw_com_y * t951));
-    let t990 = mul_add(s_lift_shoulder, -t977, c_lift_shoulder * t980);
-    let t991 = mul_add(p.lift_screw_mass, t989, t990);
-    let t992 = mul_add(s_pitch, t991, c_pitch * t988);
-    let t993 = mul_add(s_lift_screw, t982, t626) + mul_add(c_lift_screw, t987, -t627);
-    let t994 = mul_add(s_pitch, -t988, c_pitch * t991);
-    let t995 = mul_add(s_roll, -t994, c_roll * t993);
-    let t996 = mul_add(
-        t973,
+    let t940 = t939 * t155;
+    let t941 = mul_add(0.8, -t940, mul_add(t938, t156, t935 * t158));
+    let t942 = mul_add(p.lift_shoulder_mass, (-2.0 * mul_add(t903, t109, t95 * t108)) + t918, t941);
+    let t943 = mul_add(t107, t95, t93 * t108) + mul_add(p.lift_shoulder_com_x, -t911, t926);
+    let t944 = mul_add(t938, t159, mul_add(t935, t156, 0.5999999999999999 * t940));
+    let t945 = mul_add(p.lift_shoulder_mass, t943, t944);
+    let t946 = mul_add(s_lift_shoulder, t945, c_lift_shoulder * t942);
+    let t947 = mul_add(p.lift_screw_mass, t913, t946);
+    let t948 = mul_add(t903, t76, -mul_add(w_lift_screw_x, t907, t431))
+        + mul_add(p.lift_screw_com_z, -t916, t928);
+    let t949 = mul_add(t903, t107, t93 * t109) + mul_add(p.lift_shoulder_com_x, t930, t929);
+    let t950 = mul_add(0.5999999999999999 * t938, -t155, mul_add(0.8 * t935, t155, t939 * t157));
+    let t951 = mul_add(p.lift_shoulder_mass, t949, t950);
+    let t952 = mul_add(p.lift_screw_mass, t948, t951);
+    let t953 = mul_add(c_lift_screw, t947, -t594) - mul_add(s_lift_screw, t952, t595);
+    let t954 = (mul_add(w_lift_screw_x, -t75, w_lift_screw_y * t181)
+            - mul_add(t903, t75, t178 * t903))
+        + (t915 + mul_add(p.lift_screw_com_x, -t911, p.lift_screw_com_y * t916));
+    let t955 = mul_add(s_lift_shoulder, -t942, c_lift_shoulder * t945);
+    let t956 = mul_add(p.lift_screw_mass, t954, t955);
+    let t957 = mul_add(s_pitch, t956, c_pitch * t953);
+    let t958 = mul_add(s_lift_screw, t947, t591) + mul_add(c_lift_screw, t952, -t592);
+    let t959 = mul_add(s_pitch, -t953, c_pitch * t956);
+    let t960 = mul_add(s_roll, -t959, c_roll * t958);
+    let t961 = mul_add(
+        t938,
         t164,
         mul_add(
             p.lift_wrist_inertia_xx,
-            t971,
-            mul_add(t958, t174, t954 * t173) - mul_add(t958, t170, t954 * t172),
+            t936,
+            mul_add(t923, t174, t919 * t173) - mul_add(t923, t170, t919 * t172),
         ),
     );
-    let t997 = mul_add(t970, -t164, t974 * t161)
+    let t962 = mul_add(t935, -t164, t939 * t161)
         + mul_add(
             p.lift_wrist_inertia_zz,
-            t969,
-            mul_add(t956, t170, t954 * t171) - mul_add(t956, t168, t954 * t167),
+            t934,
+            mul_add(t921, t170, t919 * t171) - mul_add(t921, t168, t919 * t167),
         );
-    let t998 = mul_add(
-        -t973,
+    let t963 = mul_add(
+        -t938,
         t161,
         mul_add(
             p.lift_wrist_inertia_yy,
-            t972,
-            mul_add(t958, t167, t956 * t169) - mul_add(t958, t175, t956 * t173),
+            t937,
+            mul_add(t923, t167, t921 * t169) - mul_add(t923, t175, t921 * t173),
         ),
     );
-    let t999 = s_lift_wrist * t998;
-    let t1000 = mul_add(
+    let t964 = s_lift_wrist * t963;
+    let t965 = mul_add(
         p.lift_shoulder_inertia_xx,
-        t966,
-        mul_add(t938, t116, t95 * t118) - mul_add(t938, t115, t113 * t95),
+        t931,
+        mul_add(t903, t116, t95 * t118) - mul_add(t903, t115, t113 * t95),
     )
-        + mul_add(0.004 * lift_wrist, t985, mul_add(0.8, -t999, mul_add(t134, t997, t133 * t996)));
-    let t1001 = mul_add(
-        t984,
+        + mul_add(0.004 * lift_wrist, t950, mul_add(0.8, -t964, mul_add(t134, t962, t133 * t961)));
+    let t966 = mul_add(
+        t949,
         t106,
         mul_add(
             p.lift_shoulder_inertia_zz,
-            t965,
-            mul_add(t938, t114, t113 * t93) - mul_add(t938, t110, t93 * t112),
+            t930,
+            mul_add(t903, t114, t113 * t93) - mul_add(t903, t110, t93 * t112),
         ),
     )
-        + mul_add(t137, t985, mul_add(t136, t997, mul_add(t134, t996, 0.5999999999999999 * t999)));
-    let t1002 = (mul_add(t983, -t74, t989 * t73)
-            + mul_add(p.lift_screw_inertia_xx, t951, mul_add(t938, -t83, t938 * t84)))
-        + (mul_add(s_lift_shoulder, t1001, c_lift_shoulder * t1000)
-                + mul_add(p.lift_shoulder_origin_z, -t986, p.lift_shoulder_origin_y * t990));
-    let t1003 = mul_add(
-        -t978,
+        + mul_add(t137, t950, mul_add(t136, t962, mul_add(t134, t961, 0.5999999999999999 * t964)));
+    let t967 = (mul_add(t948, -t74, t954 * t73)
+            + mul_add(p.lift_screw_inertia_xx, t916, mul_add(t903, -t83, t903 * t84)))
+        + (mul_add(s_lift_shoulder, t966, c_lift_shoulder * t965)
+                + mul_add(p.lift_shoulder_origin_z, -t951, p.lift_shoulder_origin_y * t955));
+    let t968 = mul_add(
+        -t943,
         t106,
         mul_add(
             p.lift_shoulder_inertia_yy,
-            t946,
+            t911,
             mul_add(t110, t95, t93 * t111) - mul_add(t95, t117, t116 * t93),
         ),
     )
         + (mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                -t997,
-                mul_add(0.8 * s_lift_wrist, t996, c_lift_wrist * t998),
+                -t962,
+                mul_add(0.8 * s_lift_wrist, t961, c_lift_wrist * t963),
             )
-                + mul_add(0.004 * lift_wrist, -t976, -t137 * t979));
-    let t1004 = (mul_add(t989, -t72, t948 * t74)
-            + mul_add(p.lift_screw_inertia_yy, t946, mul_add(w_lift_screw_z, t79, -t473)))
-        + mul_add(p.lift_shoulder_origin_z, t981, t1003);
-    let t1005 = ((mul_add(s_lift_screw, t1002, t632) + mul_add(c_lift_screw, t1004, -t633))
-            + mul_add(t60, t988, 0.02 * t628))
-        + mul_add(p.lift_mount_x, -t991, p.lift_mount_z * t988);
-    let t1006 = (mul_add(t948, -t73, t983 * t72)
-            + (mul_add(t938, t82, w_lift_screw_y * t81) - mul_add(t938, t78, w_lift_screw_y * t79)))
+                + mul_add(0.004 * lift_wrist, -t941, -t137 * t944));
+    let t969 = (mul_add(t954, -t72, t913 * t74)
+            + mul_add(p.lift_screw_inertia_yy, t911, mul_add(w_lift_screw_z, t79, -t438)))
+        + mul_add(p.lift_shoulder_origin_z, t946, t968);
+    let t970 = ((mul_add(s_lift_screw, t967, t597) + mul_add(c_lift_screw, t969, -t598))
+            + mul_add(t60, t953, 0.02 * t593))
+        + mul_add(p.lift_mount_x, -t956, p.lift_mount_z * t953);
+    let t971 = (mul_add(t913, -t73, t948 * t72)
+            + (mul_add(t903, t82, w_lift_screw_y * t81) - mul_add(t903, t78, w_lift_screw_y * t79)))
         + mul_add(
             p.lift_shoulder_origin_y,
-            -t981,
-            mul_add(s_lift_shoulder, -t1000, c_lift_shoulder * t1001),
+            -t946,
+            mul_add(s_lift_shoulder, -t965, c_lift_shoulder * t966),
         );
-    let t1007 = mul_add(p.lift_mount_x, t993, t1006);
-    let t1008 = mul_add(
+    let t972 = mul_add(p.lift_mount_x, t958, t971);
+    let t973 = mul_add(
         p.lift_mount_z,
-        -t993,
-        (mul_add(c_lift_screw, t1002, -t634) - mul_add(s_lift_screw, t1004, t635))
-            - mul_add(t60, t993, 0.02 * t631),
+        -t958,
+        (mul_add(c_lift_screw, t967, -t599) - mul_add(s_lift_screw, t969, t600))
+            - mul_add(t60, t958, 0.02 * t596),
     );
-    let t1009 = -t567;
-    let t1019 = t1009 - mul_add(w_lift_shoulder_z, t1018, t447);
-    let t1020 = t566 + mul_add(w_lift_shoulder_x, t1018, t148 * t1010);
-    let t1021 = mul_add(lift_shoulder_dot, t1010, t560);
-    let t1022 = -t440 - t561;
-    let t1023 = mul_add(
+    let t974 = -t532;
+    let t984 = t974 - mul_add(w_lift_shoulder_z, t983, t412);
+    let t985 = t531 + mul_add(w_lift_shoulder_x, t983, t148 * t975);
+    let t986 = mul_add(lift_shoulder_dot, t975, t525);
+    let t987 = -t405 - t526;
+    let t988 = mul_add(
         2.0,
-        mul_add(0.004 * lift_wrist_dot, t1010, -0.002999999999999999 * t123),
-        mul_add(t1010, t138, -0.004 * w_lift_shoulder_x * t119)
-            + mul_add(0.004 * lift_wrist, t1022, t137 * t1021),
+        mul_add(0.004 * lift_wrist_dot, t975, -0.002999999999999999 * t123),
+        mul_add(t975, t138, -0.004 * w_lift_shoulder_x * t119)
+            + mul_add(0.004 * lift_wrist, t987, t137 * t986),
     );
-    let t1024 = s_lift_wrist * t1023;
-    let t1025 = mul_add(-0.5999999999999999, t1013, mul_add(t136, t1021, t134 * t1022));
-    let t1026 = mul_add(2.0 * t1017, -t162, mul_add(w_lift_wrist_y, t1015, t185 * t1012))
-        + mul_add(
-            p.lift_wrist_com_y,
-            -t1025,
-            mul_add(0.8, t1024, mul_add(t134, t1020, t133 * t1019)),
-        );
-    let t1027 = mul_add(0.8, t1013, mul_add(t134, t1021, t133 * t1022));
-    let t1028 = mul_add(0.8 * lift_wrist_dot, -t1014, 0.5999999999999999 * lift_wrist_dot * t1017)
-        + mul_add(0.5999999999999999 * s_lift_wrist, t1021, -0.8 * s_lift_wrist * t1022);
-    let t1029 = (mul_add(t1017, t163, t1014 * t162) + mul_add(t1017, t166, t1012 * t165))
-        + (mul_add(t136, t1020, mul_add(t134, t1019, -0.5999999999999999 * t1024))
-                + mul_add(p.lift_wrist_com_x, -t1028, p.lift_wrist_com_y * t1027));
-    let t1030 = mul_add(2.0 * t1017, -t165, -mul_add(w_lift_wrist_x, t1015, t185 * t1014))
+    let t989 = s_lift_wrist * t988;
+    let t990 = mul_add(-0.5999999999999999, t978, mul_add(t136, t986, t134 * t987));
+    let t991 = mul_add(2.0 * t982, -t162, mul_add(w_lift_wrist_y, t980, t185 * t977))
+        + mul_add(p.lift_wrist_com_y, -t990, mul_add(0.8, t989, mul_add(t134, t985, t133 * t984)));
+    let t992 = mul_add(0.8, t978, mul_add(t134, t986, t133 * t987));
+    let t993 = mul_add(0.8 * lift_wrist_dot, -t979, 0.5999999999999999 * lift_wrist_dot * t982)
+        + mul_add(0.5999999999999999 * s_lift_wrist, t986, -0.8 * s_lift_wrist * t987);
+    let t994 = (mul_add(t982, t163, t979 * t162) + mul_add(t982, t166, t977 * t165))
+        + (mul_add(t136, t985, mul_add(t134, t984, -0.5999999999999999 * t989))
+                + mul_add(p.lift_wrist_com_x, -t993, p.lift_wrist_com_y * t992));
+    let t995 = mul_add(2.0 * t982, -t165, -mul_add(w_lift_wrist_x, t980, t185 * t979))
         + mul_add(
             p.lift_wrist_com_x,
-            t1025,
+            t990,
             mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                t1020,
-                mul_add(0.8 * s_lift_wrist, -t1019, c_lift_wrist * t1023),
+                t985,
+                mul_add(0.8 * s_lift_wrist, -t984, c_lift_wrist * t988),
             ),
         );
-    let t1031 = t1030 * t155;
-    let t1032 = mul_add(0.8, -t1031, mul_add(t1029, t156, t1026 * t158));
-    let t1033 = mul_add(p.lift_shoulder_mass, mul_add(-2.0, t479, t1009), t1032);
-    let t1034 = t566 + mul_add(w_lift_shoulder_x, t107, t1010 * t108);
-    let t1035 = mul_add(t1029, t159, mul_add(t1026, t156, 0.5999999999999999 * t1031));
-    let t1036 = mul_add(p.lift_shoulder_mass, t1034, t1035);
-    let t1037 = mul_add(c_lift_shoulder, t1033, -t615) + mul_add(s_lift_shoulder, t1036, t614);
-    let t1038 = mul_add(p.lift_shoulder_com_x, t1021, t1010 * t109);
-    let t1039 = mul_add(
-        0.5999999999999999 * t1029,
-        -t155,
-        mul_add(0.8 * t1026, t155, t1030 * t157),
-    );
-    let t1040 = mul_add(p.lift_shoulder_mass, t1038, t1039);
-    let t1041 = mul_add(s_lift_screw, -t1040, c_lift_screw * t1037);
-    let t1042 = mul_add(c_lift_shoulder, t1036, -t612) - mul_add(s_lift_shoulder, t1033, t611);
-    let t1043 = mul_add(s_pitch, t1042, c_pitch * t1041);
-    let t1044 = mul_add(c_lift_screw, t1040, s_lift_screw * t1037);
-    let t1045 = mul_add(s_pitch, -t1041, c_pitch * t1042);
-    let t1046 = mul_add(s_roll, -t1045, c_roll * t1044);
-    let t1047 = mul_add(
-        t1029,
+    let t996 = t995 * t155;
+    let t997 = mul_add(0.8, -t996, mul_add(t994, t156, t991 * t158));
+    let t998 = mul_add(p.lift_shoulder_mass, mul_add(-2.0, t444, t974), t997);
+    let t999 = t531 + mul_add(w_lift_shoulder_x, t107, t975 * t108);
+    let t1000 = mul_add(t994, t159, mul_add(t991, t156, 0.5999999999999999 * t996));
+    let t1001 = mul_add(p.lift_shoulder_mass, t999, t1000);
+    let t1002 = mul_add(c_lift_shoulder, t998, -t580) + mul_add(s_lift_shoulder, t1001, t579);
+    let t1003 = mul_add(p.lift_shoulder_com_x, t986, t975 * t109);
+    let t1004 = mul_add(0.5999999999999999 * t994, -t155, mul_add(0.8 * t991, t155, t995 * t157));
+    let t1005 = mul_add(p.lift_shoulder_mass, t1003, t1004);
+    let t1006 = mul_add(s_lift_screw, -t1005, c_lift_screw * t1002);
+    let t1007 = mul_add(c_lift_shoulder, t1001, -t577) - mul_add(s_lift_shoulder, t998, t576);
+    let t1008 = mul_add(s_pitch, t1007, c_pitch * t1006);
+    let t1009 = mul_add(c_lift_screw, t1005, s_lift_screw * t1002);
+    let t1010 = mul_add(s_pitch, -t1006, c_pitch * t1007);
+    let t1011 = mul_add(s_roll, -t1010, c_roll * t1009);
+    let t1012 = mul_add(
+        t994,
         t164,
         mul_add(
             p.lift_wrist_inertia_xx,
-            t1027,
-            mul_add(t1017, t174, t1012 * t173) - mul_add(t1017, t170, t1012 * t172),
+            t992,
+            mul_add(t982, t174, t977 * t173) - mul_add(t982, t170, t977 * t172),
         ),
     );
-    let t1048 = mul_add(t1026, -t164, t1030 * t161)
+    let t1013 = mul_add(t991, -t164, t995 * t161)
         + mul_add(
             p.lift_wrist_inertia_zz,
-            t1025,
-            mul_add(t1014, t170, t1012 * t171) - mul_add(t1014, t168, t1012 * t167),
+            t990,
+            mul_add(t979, t170, t977 * t171) - mul_add(t979, t168, t977 * t167),
         );
-    let t1049 = mul_add(
-        -t1029,
+    let t1014 = mul_add(
+        -t994,
         t161,
         mul_add(
             p.lift_wrist_inertia_yy,
-            t1028,
-            mul_add(t1017, t167, t1014 * t169) - mul_add(t1017, t175, t1014 * t173),
+            t993,
+            mul_add(t982, t167, t979 * t169) - mul_add(t982, t175, t979 * t173),
         ),
     );
-    let t1050 = s_lift_wrist * t1049;
-    let t1051 = mul_add(p.lift_shoulder_inertia_xx, t1022, mul_add(w_lift_shoulder_y, t117, -t484))
+    let t1015 = s_lift_wrist * t1014;
+    let t1016 = mul_add(p.lift_shoulder_inertia_xx, t987, mul_add(w_lift_shoulder_y, t117, -t449))
         + mul_add(
             0.004 * lift_wrist,
-            t1039,
-            mul_add(0.8, -t1050, mul_add(t134, t1048, t133 * t1047)),
+            t1004,
+            mul_add(0.8, -t1015, mul_add(t134, t1013, t133 * t1012)),
         );
-    let t1052 = mul_add(
-        t1038,
+    let t1017 = mul_add(
+        t1003,
         t106,
-        mul_add(p.lift_shoulder_inertia_zz, t1021, mul_add(t1010, -t112, t1010 * t113)),
+        mul_add(p.lift_shoulder_inertia_zz, t986, mul_add(t975, -t112, t975 * t113)),
     )
         + mul_add(
             t137,
-            t1039,
-            mul_add(t136, t1048, mul_add(t134, t1047, 0.5999999999999999 * t1050)),
+            t1004,
+            mul_add(t136, t1013, mul_add(t134, t1012, 0.5999999999999999 * t1015)),
         );
-    let t1053 = (mul_add(c_lift_shoulder, t1051, -t620) + mul_add(s_lift_shoulder, t1052, t619))
-        + mul_add(p.lift_shoulder_origin_z, -t1040, p.lift_shoulder_origin_y * t1042);
-    let t1054 = mul_add(
-        -t1034,
+    let t1018 = (mul_add(c_lift_shoulder, t1016, -t585) + mul_add(s_lift_shoulder, t1017, t584))
+        + mul_add(p.lift_shoulder_origin_z, -t1005, p.lift_shoulder_origin_y * t1007);
+    let t1019 = mul_add(
+        -t999,
         t106,
-        mul_add(t1010, t111, w_lift_shoulder_x * t110)
-            - mul_add(w_lift_shoulder_x, t117, t1010 * t116),
+        mul_add(t975, t111, w_lift_shoulder_x * t110)
+            - mul_add(w_lift_shoulder_x, t117, t975 * t116),
     )
         + (mul_add(
                 0.5999999999999999 * s_lift_wrist,
-                -t1048,
-                mul_add(0.8 * s_lift_wrist, t1047, c_lift_wrist * t1049),
+                -t1013,
+                mul_add(0.8 * s_lift_wrist, t1012, c_lift_wrist * t1014),
             )
-                + mul_add(0.004 * lift_wrist, -t1032, -t137 * t1035));
-    let t1055 = mul_add(p.lift_shoulder_origin_z, t1037, t1054);
-    let t1056 = mul_add(t60, t1041, mul_add(c_lift_screw, t1055, s_lift_screw * t1053))
-        + mul_add(p.lift_mount_x, -t1042, p.lift_mount_z * t1041);
-    let t1057 = mul_add(
+                + mul_add(0.004 * lift_wrist, -t997, -t137 * t1000));
+    let t1020 = mul_add(p.lift_shoulder_origin_z, t1002, t1019);
+    let t1021 = mul_add(t60, t1006, mul_add(c_lift_screw, t1020, s_lift_screw * t1018))
+        + mul_add(p.lift_mount_x, -t1007, p.lift_mount_z * t1006);
+    let t1022 = mul_add(
         p.lift_shoulder_origin_y,
-        -t1037,
-        mul_add(c_lift_shoulder, t1052, -t618) - mul_add(s_lift_shoulder, t1051, t617),
+        -t1002,
+        mul_add(c_lift_shoulder, t1017, -t583) - mul_add(s_lift_shoulder, t1016, t582),
     );
-    let t1058 = mul_add(p.lift_mount_x, t1044, t1057);
-    let t1059 = mul_add(
+    let t1023 = mul_add(p.lift_mount_x, t1009, t1022);
+    let t1024 = mul_add(
         p.lift_mount_z,
-        -t1044,
-        mul_add(t60, -t1044, mul_add(s_lift_screw, -t1055, c_lift_screw * t1053)),
+        -t1009,
+        mul_add(t60, -t1009, mul_add(s_lift_screw, -t1020, c_lift_screw * t1018)),
     );
-    let t1067 = mul_add(
+    let t1032 = mul_add(
         -0.004,
-        t568,
-        mul_add(w_lift_shoulder_z, -t1065, 0.002999999999999999 * t97),
+        t533,
+        mul_add(0.002999999999999999, t97, -w_lift_shoulder_z * t1030),
     );
-    let t1068 = mul_add(0.002999999999999999, t568, mul_add(w_lift_shoulder_x, t1065, 0.004 * t97));
-    let t1069 = mul_add(
+    let t1033 = mul_add(0.002999999999999999, t533, mul_add(w_lift_shoulder_x, t1030, 0.004 * t97));
+    let t1034 = mul_add(
         0.002999999999999999 * w_lift_shoulder_x,
         -w_lift_shoulder_y,
         -0.004 * w_lift_shoulder_z * w_lift_shoulder_y,
     )
-        + mul_add(0.002999999999999999, -t564, 0.004 * t562);
-    let t1070 = s_lift_wrist * t1069;
-    let t1071 = mul_add(
+        + mul_add(0.002999999999999999, -t529, 0.004 * t527);
+    let t1035 = s_lift_wrist * t1034;
+    let t1036 = mul_add(
         -0.5999999999999999,
-        t1061,
+        t1026,
         mul_add(
             0.3599999999999999,
-            -t565,
-            mul_add(0.4799999999999999, t563, -0.5999999999999999 * t571),
+            -t530,
+            mul_add(0.4799999999999999, t528, -0.5999999999999999 * t536),
         ),
     );
-    let t1072 = mul_add(2.0 * t1064, -t162, mul_add(w_lift_wrist_y, t1063, t185 * t1060))
+    let t1037 = mul_add(2.0 * t1029, -t162, mul_add(w_lift_wrist_y, t1028, t185 * t1025))
         + mul_add(
             p.lift_wrist_com_y,
-            -t1071,
-            mul_add(t133, t1067, -0.6400000000000001 * t574)
-                + mul_add(t134, t1068, 0.4799999999999999 * t578) + (0.8 * (t580 + t1070)),
+            -t1036,
+            mul_add(t133, t1032, -0.6400000000000001 * t539)
+                + mul_add(t134, t1033, 0.4799999999999999 * t543) + (0.8 * (t545 + t1035)),
         );
-    let t1073 = mul_add(
+    let t1038 = mul_add(
         0.8,
-        t1061,
-        mul_add(0.4799999999999999, t565, mul_add(0.6400000000000001, -t563, 0.8 * t571)),
+        t1026,
+        mul_add(0.4799999999999999, t530, mul_add(0.6400000000000001, -t528, 0.8 * t536)),
     );
-    let t1074 = mul_add(0.8 * lift_wrist_dot, -t1062, 0.5999999999999999 * lift_wrist_dot * t1064)
+    let t1039 = mul_add(0.8 * lift_wrist_dot, -t1027, 0.5999999999999999 * lift_wrist_dot * t1029)
         + mul_add(
             0.5999999999999999 * c_lift_wrist,
-            t564,
-            mul_add(0.8 * c_lift_wrist, -t562, -t570),
+            t529,
+            mul_add(0.8 * c_lift_wrist, -t527, -t535),
         );
-    let t1075 = (mul_add(t1064, t163, t1062 * t162) + mul_add(t1064, t166, t1060 * t165))
-        + ((-(0.5999999999999999 * (t580 + t1070))
-                    + mul_add(t134, t1067, 0.4799999999999999 * t574)
-                    + mul_add(t136, t1068, -0.3599999999999999 * t578))
-                + mul_add(p.lift_wrist_com_x, -t1074, p.lift_wrist_com_y * t1073));
-    let t1076 = mul_add(2.0 * t1064, -t165, -mul_add(w_lift_wrist_x, t1063, t185 * t1062))
+    let t1040 = (mul_add(t1029, t163, t1027 * t162) + mul_add(t1029, t166, t1025 * t165))
+        + ((-(0.5999999999999999 * (t545 + t1035))
+                    + mul_add(t134, t1032, 0.4799999999999999 * t539)
+                    + mul_add(t136, t1033, -0.3599999999999999 * t543))
+                + mul_add(p.lift_wrist_com_x, -t1039, p.lift_wrist_com_y * t1038));
+    let t1041 = mul_add(2.0 * t1029, -t165, -mul_add(w_lift_wrist_x, t1028, t185 * t1027))
         + mul_add(
             p.lift_wrist_com_x,
-            t1071,
-            mul_add(c_lift_wrist, t1069, -t579)
-                - (0.8 * mul_add(s_lift_wrist, t1067, c_lift_wrist * t573))
-                + (0.5999999999999999 * mul_add(s_lift_wrist, t1068, c_lift_wrist * t577)),
+            t1036,
+            mul_add(c_lift_wrist, t1034, -t544)
+                - (0.8 * mul_add(s_lift_wrist, t1032, c_lift_wrist * t538))
+                + (0.5999999999999999 * mul_add(s_lift_wrist, t1033, c_lift_wrist * t542)),
         );
-    let t1077 = mul_add(t1076, t155, t599);
-    let t1078 = mul_add(
+    let t1042 = mul_add(t1041, t155, t564);
+    let t1043 = mul_add(
         0.8,
-        -t1077,
-        mul_add(t1072, t158, -0.6400000000000001 * t600)
-            + mul_add(t1075, t156, 0.4799999999999999 * t601),
+        -t1042,
+        mul_add(t1037, t158, -0.6400000000000001 * t565)
+            + mul_add(t1040, t156, 0.4799999999999999 * t566),
     );
-    let t1079 = mul_add(0.5999999999999999, t1077, mul_add(t1072, t156, 0.4799999999999999 * t600))
-        + mul_add(t1075, t159, -0.3599999999999999 * t601);
-    let t1080 = mul_add(s_lift_shoulder, t1079, c_lift_shoulder * t1078);
-    let t1081 = mul_add(
+    let t1044 = mul_add(0.5999999999999999, t1042, mul_add(t1037, t156, 0.4799999999999999 * t565))
+        + mul_add(t1040, t159, -0.3599999999999999 * t566);
+    let t1045 = mul_add(s_lift_shoulder, t1044, c_lift_shoulder * t1043);
+    let t1046 = mul_add(
         0.5999999999999999,
-        -mul_add(t1075, t155, t591 * t157),
-        mul_add(0.8, mul_add(t1072, t155, t589 * t157), mul_add(t1076, t157, -t597)),
+        -mul_add(t1040, t155, t556 * t157),
+        mul_add(0.8, mul_add(t1037, t155, t554 * t157), mul_add(t1041, t157, -t562)),
     );
-    let t1082 = mul_add(s_lift_screw, -t1081, c_lift_screw * t1080);
-    let t1083 = mul_add(s_lift_shoulder, -t1078, c_lift_shoulder * t1079);
-    let t1084 = mul_add(s_pitch, t1083, c_pitch * t1082);
-    let t1085 = mul_add(c_lift_screw, t1081, s_lift_screw * t1080);
-    let t1086 = mul_add(s_pitch, -t1082, c_pitch * t1083);
-    let t1087 = mul_add(s_roll, -t1086, c_roll * t1085);
-    let t1088 = mul_add(
-        t1075,
+    let t1047 = mul_add(s_lift_screw, -t1046, c_lift_screw * t1045);
+    let t1048 = mul_add(s_lift_shoulder, -t1043, c_lift_shoulder * t1044);
+    let t1049 = mul_add(s_pitch, t1048, c_pitch * t1047);
+    let t1050 = mul_add(c_lift_screw, t1046, s_lift_screw * t1045);
+    let t1051 = mul_add(s_pitch, -t1047, c_pitch * t1048);
+    let t1052 = mul_add(s_roll, -t1051, c_roll * t1050);
+    let t1053 = mul_add(
+        t1040,
         t164,
         mul_add(
             p.lift_wrist_inertia_xx,
-            t1073,
-            mul_add(t1064, t174, t1060 * t173) - mul_add(t1064, t170, t1060 * t172),
+            t1038,
+            mul_add(t1029, t174, t1025 * t173) - mul_add(t1029, t170, t1025 * t172),
         ),
     );
-    let t1089 = mul_add(t1072, -t164, t1076 * t161)
+    let t1054 = mul_add(t1037, -t164, t1041 * t161)
         + mul_add(
             p.lift_wrist_inertia_zz,
-            t1071,
-            mul_add(t1062, t170, t1060 * t171) - mul_add(t1062, t168, t1060 * t167),
+            t1036,
+            mul_add(t1027, t170, t1025 * t171) - mul_add(t1027, t168, t1025 * t167),
         );
-    let t1090 = mul_add(
-        -t1075,
+    let t1055 = mul_add(
+        -t1040,
         t161,
         mul_add(
             p.lift_wrist_inertia_yy,
-            t1074,
-            mul_add(t1064, t167, t1062 * t169) - mul_add(t1064, t175, t1062 * t173),
+            t1039,
+            mul_add(t1029, t167, t1027 * t169) - mul_add(t1029, t175, t1027 * t173),
         ),
     );
-    let t1091 = s_lift_wrist * t1090;
-    let t1092 = (mul_add(t133, t1088, -0.6400000000000001 * t593)
-            + mul_add(t134, t1089, 0.4799999999999999 * t596) - (0.8 * (t605 + t1091)))
-        + (0.004 * mul_add(lift_wrist, t1081, t602));
-    let t1093 = ((0.5999999999999999 * (t605 + t1091))
-            + mul_add(t134, t1088, 0.4799999999999999 * t593)
-            + mul_add(t136, t1089, -0.3599999999999999 * t596))
-        + mul_add(t137, t1081, -0.002999999999999999 * t602);
-    let t1094 = mul_add(s_lift_shoulder, t1093, c_lift_shoulder * t1092)
-        + mul_add(p.lift_shoulder_origin_z, -t1081, p.lift_shoulder_origin_y * t1083);
-    let t1095 = (mul_add(c_lift_wrist, t1090, -t604)
-            + (0.8 * mul_add(s_lift_wrist, t1088, c_lift_wrist * t592))
-            - (0.5999999999999999 * mul_add(s_lift_wrist, t1089, c_lift_wrist * t595)))
-        + (-mul_add(t137, t1079, -0.002999999999999999 * t603)
-                - (0.004 * mul_add(lift_wrist, t1078, t598)));
-    let t1096 = mul_add(p.lift_shoulder_origin_z, t1080, t1095);
-    let t1097 = mul_add(t60, t1082, mul_add(c_lift_screw, t1096, s_lift_screw * t1094))
-        + mul_add(p.lift_mount_x, -t1083, p.lift_mount_z * t1082);
-    let t1098 = mul_add(
+    let t1056 = s_lift_wrist * t1055;
+    let t1057 = (mul_add(t133, t1053, -0.6400000000000001 * t558)
+            + mul_add(t134, t1054, 0.4799999999999999 * t561) - (0.8 * (t570 + t1056)))
+        + (0.004 * mul_add(lift_wrist, t1046, t567));
+    let t1058 = ((0.5999999999999999 * (t570 + t1056))
+            + mul_add(t134, t1053, 0.4799999999999999 * t558)
+            + mul_add(t136, t1054, -0.3599999999999999 * t561))
+        + mul_add(t137, t1046, -0.002999999999999999 * t567);
+    let t1059 = mul_add(s_lift_shoulder, t1058, c_lift_shoulder * t1057)
+        + mul_add(p.lift_shoulder_origin_z, -t1046, p.lift_shoulder_origin_y * t1048);
+    let t1060 = (mul_add(c_lift_wrist, t1055, -t569)
+            + (0.8 * mul_add(s_lift_wrist, t1053, c_lift_wrist * t557))
+            - (0.5999999999999999 * mul_add(s_lift_wrist, t1054, c_lift_wrist * t560)))
+        + (-mul_add(t137, t1044, -0.002999999999999999 * t568)
+                - (0.004 * mul_add(lift_wrist, t1043, t563)));
+    let t1061 = mul_add(p.lift_shoulder_origin_z, t1045, t1060);
+    let t1062 = mul_add(t60, t1047, mul_add(c_lift_screw, t1061, s_lift_screw * t1059))
+        + mul_add(p.lift_mount_x, -t1048, p.lift_mount_z * t1047);
+    let t1063 = mul_add(
         p.lift_shoulder_origin_y,
-        -t1080,
-        mul_add(s_lift_shoulder, -t1092, c_lift_shoulder * t1093),
+        -t1045,
+        mul_add(s_lift_shoulder, -t1057, c_lift_shoulder * t1058),
     );
-    let t1099 = mul_add(p.lift_mount_x, t1085, t1098);
-    let t1100 = mul_add(
+    let t1064 = mul_add(p.lift_mount_x, t1050, t1063);
+    let t1065 = mul_add(
         p.lift_mount_z,
-        -t1085,
-        mul_add(t60, -t1085, mul_add(s_lift_screw, -t1096, c_lift_screw * t1094)),
+        -t1050,
+        mul_add(t60, -t1050, mul_add(s_lift_screw, -t1061, c_lift_screw * t1059)),
     );
     dqdd_dq[0][0] = 0.0;
     dqdd_dq[0][1] = 0.0;
     dqdd_dq[0][2] = 0.0;
-    dqdd_dq[0][3] = -(mul_add(c_yaw, t695, -s_yaw * t643) - mul_add(s_yaw, t699, c_yaw * t651));
-    dqdd_dq[0][4] = -mul_add(s_yaw, -t792, c_yaw * t788);
-    dqdd_dq[0][5] = -mul_add(s_yaw, -t916, c_yaw * t913);
-    dqdd_dq[0][6] = -mul_add(s_yaw, -t995, c_yaw * t992);
-    dqdd_dq[0][7] = -mul_add(s_yaw, -t1046, c_yaw * t1043);
-    dqdd_dq[0][8] = -mul_add(s_yaw, -t1087, c_yaw * t1084);
+    dqdd_dq[0][3] = -(mul_add(c_yaw, t660, -s_yaw * t608) - mul_add(s_yaw, t664, c_yaw * t616));
+    dqdd_dq[0][4] = -mul_add(s_yaw, -t757, c_yaw * t753);
+    dqdd_dq[0][5] = -mul_add(s_yaw, -t881, c_yaw * t878);
+    dqdd_dq[0][6] = -mul_add(s_yaw, -t960, c_yaw * t957);
+    dqdd_dq[0][7] = -mul_add(s_yaw, -t1011, c_yaw * t1008);
+    dqdd_dq[0][8] = -mul_add(s_yaw, -t1052, c_yaw * t1049);
     dqdd_dq[1][0] = 0.0;
     dqdd_dq[1][1] = 0.0;
     dqdd_dq[1][2] = 0.0;
-    dqdd_dq[1][3] = -(mul_add(s_yaw, t695, c_yaw * t643) + mul_add(c_yaw, t699, -s_yaw * t651));
-    dqdd_dq[1][4] = -mul_add(c_yaw, t792, s_yaw * t788);
-    dqdd_dq[1][5] = -mul_add(c_yaw, t916, s_yaw * t913);
-    dqdd_dq[1][6] = -mul_add(c_yaw, t995, s_yaw * t992);
-    dqdd_dq[1][7] = -mul_add(c_yaw, t1046, s_yaw * t1043);
-    dqdd_dq[1][8] = -mul_add(c_yaw, t1087, s_yaw * t1084);
+    dqdd_dq[1][3] = -(mul_add(s_yaw, t660, c_yaw * t608) + mul_add(c_yaw, t664, -s_yaw * t616));
+    dqdd_dq[1][4] = -mul_add(c_yaw, t757, s_yaw * t753);
+    dqdd_dq[1][5] = -mul_add(c_yaw, t881, s_yaw * t878);
+    dqdd_dq[1][6] = -mul_add(c_yaw, t960, s_yaw * t957);
+    dqdd_dq[1][7] = -mul_add(c_yaw, t1011, s_yaw * t1008);
+    dqdd_dq[1][8] = -mul_add(c_yaw, t1052, s_yaw * t1049);
     dqdd_dq[2][0] = 0.0;
     dqdd_dq[2][1] = 0.0;
     dqdd_dq[2][2] = -(p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
             + p.rear_right_stiffness);
-    dqdd_dq[2][3] = -mul_add(c_roll, t698, s_roll * t697);
+    dqdd_dq[2][3] = -mul_add(c_roll, t663, s_roll * t662);
     dqdd_dq[2][4] = -(mul_add(
             p.front_left_damping,
-            t796,
+            t761,
             mul_add(
                 p.front_right_damping,
-                t795,
-                mul_add(p.rear_left_damping, t794, p.rear_right_damping * t793),
+                t760,
+                mul_add(p.rear_left_damping, t759, p.rear_right_damping * t758),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t800,
+                t765,
                 mul_add(
                     p.front_right_stiffness,
-                    t799,
-                    mul_add(p.rear_left_stiffness, t798, p.rear_right_stiffness * t797),
+                    t764,
+                    mul_add(p.rear_left_stiffness, t763, p.rear_right_stiffness * t762),
                 ),
             )
-            + (mul_add(s_roll, t790, t649) + mul_add(c_roll, t791, -t650)));
+            + (mul_add(s_roll, t755, t614) + mul_add(c_roll, t756, -t615)));
     dqdd_dq[2][5] = -(mul_add(
             p.front_left_damping,
-            t920,
+            t885,
             mul_add(
                 p.front_right_damping,
-                t919,
-                mul_add(p.rear_left_damping, t918, p.rear_right_damping * t917),
+                t884,
+                mul_add(p.rear_left_damping, t883, p.rear_right_damping * t882),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t924,
+                t889,
                 mul_add(
                     p.front_right_stiffness,
-                    t923,
-                    mul_add(p.rear_left_stiffness, t922, p.rear_right_stiffness * t921),
+                    t888,
+                    mul_add(p.rear_left_stiffness, t887, p.rear_right_stiffness * t886),
                 ),
             )
-            + mul_add(c_roll, t915, s_roll * t914));
-    dqdd_dq[2][6] = -mul_add(c_roll, t994, s_roll * t993);
-    dqdd_dq[2][7] = -mul_add(c_roll, t1045, s_roll * t1044);
-    dqdd_dq[2][8] = -mul_add(c_roll, t1086, s_roll * t1085);
+            + mul_add(c_roll, t880, s_roll * t879));
+    dqdd_dq[2][6] = -mul_add(c_roll, t959, s_roll * t958);
+    dqdd_dq[2][7] = -mul_add(c_roll, t1010, s_roll * t1009);
+    dqdd_dq[2][8] = -mul_add(c_roll, t1051, s_roll * t1050);
     dqdd_dq[3][0] = 0.0;
     dqdd_dq[3][1] = 0.0;
     dqdd_dq[3][2] = 0.0;
-    dqdd_dq[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t712, c_pitch * t711), s_roll * t709);
+    dqdd_dq[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t677, c_pitch * t676), s_roll * t674);
     dqdd_dq[3][4] = -(mul_add(
             s_roll,
-            t810,
-            c_roll * (mul_add(p.platform_inertia_yy, t542, t463)
-                    + (mul_add(t60, t628, t634 + t635)
-                            + mul_add(p.lift_mount_x, -t623, p.lift_mount_z * t628))),
+            t775,
+            c_roll * (mul_add(p.platform_inertia_yy, t507, t428)
+                    + (mul_add(t60, t593, t599 + t600)
+                            + mul_add(p.lift_mount_x, -t588, p.lift_mount_z * t593))),
         )
-            + mul_add(c_roll, mul_add(s_pitch, -t813, c_pitch * t812), -s_roll * (t647 - t648)));
+            + mul_add(c_roll, mul_add(s_pitch, -t778, c_pitch * t777), -s_roll * (t612 - t613)));
     dqdd_dq[3][5] = -mul_add(
         c_roll,
-        mul_add(c_pitch, t936, -s_pitch * t640) - mul_add(s_pitch, t937, c_pitch * t639),
-        s_roll * t934,
+        mul_add(c_pitch, t901, -s_pitch * t605) - mul_add(s_pitch, t902, c_pitch * t604),
+        s_roll * t899,
     );
-    dqdd_dq[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1008, c_pitch * t1007), s_roll * t1005);
-    dqdd_dq[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1059, c_pitch * t1058), s_roll * t1056);
-    dqdd_dq[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1100, c_pitch * t1099), s_roll * t1097);
+    dqdd_dq[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t973, c_pitch * t972), s_roll * t970);
+    dqdd_dq[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1024, c_pitch * t1023), s_roll * t1021);
+    dqdd_dq[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1065, c_pitch * t1064), s_roll * t1062);
     dqdd_dq[4][0] = 0.0;
     dqdd_dq[4][1] = 0.0;
     dqdd_dq[4][2] = -mul_add(
         s_roll,
-        -(-t652 - t653 - t654 - t655 + t656 + t657 + t658 + t659),
+        -(-t617 - t618 - t619 - t620 + t621 + t622 + t623 + t624),
         c_roll * (t195 + t192 + t189 + t186),
     );
-    dqdd_dq[4][3] = -mul_add(s_pitch, t711, c_pitch * t712);
-    dqdd_dq[4][4] = -((mul_add(t793, -t381, t814) + mul_add(t794, -t389, t815)
-                + mul_add(t795, -t397, t816) + mul_add(t796, -t405, t817)
-                - mul_add(t793, -t375, t818)
-                - mul_add(t793, -t819, -s_roll * p.rear_right_point_y * t197)
-                - mul_add(t794, -t383, t820)
-                - mul_add(t794, -t821, -s_roll * p.rear_left_point_y * t194)
-                - mul_add(t795, -t391, t822)
-                - mul_add(t795, -t823, -s_roll * p.front_right_point_y * t191)
-                - mul_add(t796, -t399, t824)
-                - mul_add(t796, -t825, -s_roll * p.front_left_point_y * t188))
+    dqdd_dq[4][3] = -mul_add(s_pitch, t676, c_pitch * t677);
+    dqdd_dq[4][4] = -((mul_add(t758, -t346, t779) + mul_add(t759, -t354, t780)
+                + mul_add(t760, -t362, t781) + mul_add(t761, -t370, t782)
+                - mul_add(t758, -t340, t783)
+                - mul_add(t758, -t784, -s_roll * p.rear_right_point_y * t197)
+                - mul_add(t759, -t348, t785)
+                - mul_add(t759, -t786, -s_roll * p.rear_left_point_y * t194)
+                - mul_add(t760, -t356, t787)
+                - mul_add(t760, -t788, -s_roll * p.front_right_point_y * t191)
+                - mul_add(t761, -t364, t789)
+                - mul_add(t761, -t790, -s_roll * p.front_left_point_y * t188))
             + (mul_add(
                     s_roll,
-                    -t527,
+                    -t492,
                     c_roll * mul_add(
-                        t800,
+                        t765,
                         t186,
-                        mul_add(t799, t189, mul_add(t798, t192, t797 * t195)),
+                        mul_add(t764, t189, mul_add(t763, t192, t762 * t195)),
                     ),
                 )
                     - mul_add(
                         s_roll,
                         mul_add(
-                            t655,
-                            -t800,
-                            mul_add(t654, -t799, mul_add(t653, -t798, -t652 * t797)),
+                            t620,
+                            -t765,
+                            mul_add(t619, -t764, mul_add(t618, -t763, -t617 * t762)),
                         )
                             + mul_add(
-                                t659,
-                                t800,
-                                mul_add(t658, t799, mul_add(t657, t798, t656 * t797)),
+                                t624,
+                                t765,
+                                mul_add(t623, t764, mul_add(t622, t763, t621 * t762)),
                             ),
-                        c_roll * t528,
+                        c_roll * t493,
                     ))
-            + mul_add(s_pitch, t812, c_pitch * t813));
-    dqdd_dq[4][5] = -((mul_add(t917, -t381, -t827) + mul_add(t918, -t389, -t829)
-                + mul_add(t919, -t397, -t831) + mul_add(t920, -t405, -t833)
+            + mul_add(s_pitch, t777, c_pitch * t778));
+    dqdd_dq[4][5] = -((mul_add(t882, -t346, -t792) + mul_add(t883, -t354, -t794)
+                + mul_add(t884, -t362, -t796) + mul_add(t885, -t370, -t798)
                 - mul_add(
-                    t821,
-                    -t918,
-                    mul_add(t819, -t917, mul_add(t917, -t375, t826)) + mul_add(t918, -t383, t828),
+                    t786,
+                    -t883,
+                    mul_add(t784, -t882, mul_add(t882, -t340, t791)) + mul_add(t883, -t348, t793),
                 )
                 - mul_add(
-                    t825,
-                    -t920,
-                    mul_add(t823, -t919, mul_add(t919, -t391, t830)) + mul_add(t920, -t399, t832),
+                    t790,
+                    -t885,
+                    mul_add(t788, -t884, mul_add(t884, -t356, t795)) + mul_add(t885, -t364, t797),
                 ))
             + mul_add(
                 s_roll,
-                -(mul_add(t652, -t921, c_pitch * t834) + mul_add(t653, -t922, c_pitch * t835)
-                        + mul_add(t654, -t923, c_pitch * t836)
-                        + mul_add(t655, -t924, c_pitch * t837)
-                        - mul_add(t656, -t921, -s_pitch * t838)
-                        - mul_add(t657, -t922, -s_pitch * t839)
-                        - mul_add(t658, -t923, -s_pitch * t840)
-                        - mul_add(t659, -t924, -s_pitch * t841)),
-                c_roll * mul_add(t924, t186, mul_add(t923, t189, mul_add(t922, t192, t921 * t195))),
+                -(mul_add(t617, -t886, c_pitch * t799) + mul_add(t618, -t887, c_pitch * t800)
+                        + mul_add(t619, -t888, c_pitch * t801)
+                        + mul_add(t620, -t889, c_pitch * t802)
+                        - mul_add(t621, -t886, -s_pitch * t803)
+                        - mul_add(t622, -t887, -s_pitch * t804)
+                        - mul_add(t623, -t888, -s_pitch * t805)
+                        - mul_add(t624, -t889, -s_pitch * t806)),
+                c_roll * mul_add(t889, t186, mul_add(t888, t189, mul_add(t887, t192, t886 * t195))),
             )
-            + (mul_add(c_pitch, t937, -t648) + mul_add(s_pitch, t936, t647)));
-    dqdd_dq[4][6] = -mul_add(s_pitch, t1007, c_pitch * t1008);
-    dqdd_dq[4][7] = -mul_add(s_pitch, t1058, c_pitch * t1059);
-    dqdd_dq[4][8] = -mul_add(s_pitch, t1099, c_pitch * t1100);
+            + (mul_add(c_pitch, t902, -t613) + mul_add(s_pitch, t901, t612)));
+    dqdd_dq[4][6] = -mul_add(s_pitch, t972, c_pitch * t973);
+    dqdd_dq[4][7] = -mul_add(s_pitch, t1023, c_pitch * t1024);
+    dqdd_dq[4][8] = -mul_add(s_pitch, t1064, c_pitch * t1065);
     dqdd_dq[5][0] = 0.0;
     dqdd_dq[5][1] = 0.0;
     dqdd_dq[5][2] = -mul_add(
         s_pitch,
-        -(t664 + t665 + t666 + t667),
-        c_pitch * (-t660 - t661 - t662 - t663),
+        -(t629 + t630 + t631 + t632),
+        c_pitch * (-t625 - t626 - t627 - t628),
     );
-    dqdd_dq[5][3] = -(t709);
-    dqdd_dq[5][4] = -(t810
-            + (mul_add(-t793, t377, -t826) + mul_add(-t793, t379, -t827)
-                    + mul_add(-t794, t385, -t828) + mul_add(-t794, t387, -t829)
-                    + mul_add(-t795, t393, -t830) + mul_add(-t795, t395, -t831)
-                    + mul_add(-t796, t401, -t832) + mul_add(-t796, t403, -t833))
+    dqdd_dq[5][3] = -(t674);
+    dqdd_dq[5][4] = -(t775
+            + (mul_add(-t758, t342, -t791) + mul_add(-t758, t344, -t792)
+                    + mul_add(-t759, t350, -t793) + mul_add(-t759, t352, -t794)
+                    + mul_add(-t760, t358, -t795) + mul_add(-t760, t360, -t796)
+                    + mul_add(-t761, t366, -t797) + mul_add(-t761, t368, -t798))
             + mul_add(
                 s_pitch,
-                -(-mul_add(t664, -t797, -s_roll * t838) - mul_add(t665, -t798, -s_roll * t839)
-                        - mul_add(t666, -t799, -s_roll * t840)
-                        - mul_add(t667, -t800, -s_roll * t841)),
-                c_pitch * (mul_add(t660, -t797, -s_roll * t834)
-                        + mul_add(t661, -t798, -s_roll * t835)
-                        + mul_add(t662, -t799, -s_roll * t836)
-                        + mul_add(t663, -t800, -s_roll * t837)),
+                -(-mul_add(t629, -t762, -s_roll * t803) - mul_add(t630, -t763, -s_roll * t804)
+                        - mul_add(t631, -t764, -s_roll * t805)
+                        - mul_add(t632, -t765, -s_roll * t806)),
+                c_pitch * (mul_add(t625, -t762, -s_roll * t799)
+                        + mul_add(t626, -t763, -s_roll * t800)
+                        + mul_add(t627, -t764, -s_roll * t801)
+                        + mul_add(t628, -t765, -s_roll * t802)),
             ));
-    dqdd_dq[5][5] = -(t934
-            + (mul_add(t917, -t377, -t818) + mul_add(t917, -t379, t814)
-                    + mul_add(t918, -t385, -t820) + mul_add(t918, -t387, t815)
-                    + mul_add(t919, -t393, -t822) + mul_add(t919, -t395, t816)
-                    + mul_add(t920, -t401, -t824) + mul_add(t920, -t403, t817))
+    dqdd_dq[5][5] = -(t899
+            + (mul_add(t882, -t342, -t783) + mul_add(t882, -t344, t779)
+                    + mul_add(t883, -t350, -t785) + mul_add(t883, -t352, t780)
+                    + mul_add(t884, -t358, -t787) + mul_add(t884, -t360, t781)
+                    + mul_add(t885, -t366, -t789) + mul_add(t885, -t368, t782))
             + (mul_add(
                     s_pitch,
-                    -t525,
+                    -t490,
                     c_pitch * mul_add(
-                        t663,
-                        -t924,
-                        mul_add(t662, -t923, mul_add(t661, -t922, -t660 * t921)),
+                        t628,
+                        -t889,
+                        mul_add(t627, -t888, mul_add(t626, -t887, -t625 * t886)),
                     ),
                 )
                     - mul_add(
                         s_pitch,
-                        mul_add(t667, t924, mul_add(t666, t923, mul_add(t665, t922, t664 * t921))),
-                        c_pitch * t526,
+                        mul_add(t632, t889, mul_add(t631, t888, mul_add(t630, t887, t629 * t886))),
+                        c_pitch * t491,
                     )));
-    dqdd_dq[5][6] = -(t1005);
-    dqdd_dq[5][7] = -(t1056);
-    dqdd_dq[5][8] = -(t1097);
+    dqdd_dq[5][6] = -(t970);
+    dqdd_dq[5][7] = -(t1021);
+    dqdd_dq[5][8] = -(t1062);
     dqdd_dq[6][0] = 0.0;
     dqdd_dq[6][1] = 0.0;
     dqdd_dq[6][2] = 0.0;
-    dqdd_dq[6][3] = -mul_add(0.02, t693, t710);
-    dqdd_dq[6][4] = -mul_add(0.02, t786, t811);
-    dqdd_dq[6][5] = -mul_add(0.02, t911, t935);
-    dqdd_dq[6][6] = -mul_add(0.02, t991, t1006);
-    dqdd_dq[6][7] = -mul_add(0.02, t1042, t1057);
-    dqdd_dq[6][8] = -mul_add(0.02, t1083, t1098);
+    dqdd_dq[6][3] = -mul_add(0.02, t658, t675);
+    dqdd_dq[6][4] = -mul_add(0.02, t751, t776);
+    dqdd_dq[6][5] = -mul_add(0.02, t876, t900);
+    dqdd_dq[6][6] = -mul_add(0.02, t956, t971);
+    dqdd_dq[6][7] = -mul_add(0.02, t1007, t1022);
+    dqdd_dq[6][8] = -mul_add(0.02, t1048, t1063);
     dqdd_dq[7][0] = 0.0;
     dqdd_dq[7][1] = 0.0;
     dqdd_dq[7][2] = 0.0;
-    dqdd_dq[7][3] = -(t707);
-    dqdd_dq[7][4] = -(t808);
-    dqdd_dq[7][5] = -(t932);
-    dqdd_dq[7][6] = -(t1003);
-    dqdd_dq[7][7] = -(t1054);
-    dqdd_dq[7][8] = -(t1095);
+    dqdd_dq[7][3] = -(t672);
+    dqdd_dq[7][4] = -(t773);
+    dqdd_dq[7][5] = -(t897);
+    dqdd_dq[7][6] = -(t968);
+    dqdd_dq[7][7] = -(t1019);
+    dqdd_dq[7][8] = -(t1060);
     dqdd_dq[8][0] = 0.0;
     dqdd_dq[8][1] = 0.0;
     dqdd_dq[8][2] = 0.0;
     dqdd_dq[8][3] = -mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t678, 0.5999999999999999 * p.lift_wrist_mass * t677),
-        mul_add(0.8, t701, 0.5999999999999999 * t700),
+        -mul_add(0.8 * p.lift_wrist_mass, t643, 0.5999999999999999 * p.lift_wrist_mass * t642),
+        mul_add(0.8, t666, 0.5999999999999999 * t665),
     );
     dqdd_dq[8][4] = -mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t766, 0.5999999999999999 * p.lift_wrist_mass * t763),
-        mul_add(0.8, t802, 0.5999999999999999 * t801),
+        -mul_add(0.8 * p.lift_wrist_mass, t731, 0.5999999999999999 * p.lift_wrist_mass * t728),
+        mul_add(0.8, t767, 0.5999999999999999 * t766),
     );
     dqdd_dq[8][5] = -mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t890, 0.5999999999999999 * p.lift_wrist_mass * t887),
-        mul_add(0.8, t926, 0.5999999999999999 * t925),
+        -mul_add(0.8 * p.lift_wrist_mass, t855, 0.5999999999999999 * p.lift_wrist_mass * t852),
+        mul_add(0.8, t891, 0.5999999999999999 * t890),
     );
     dqdd_dq[8][6] = -mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t973, 0.5999999999999999 * p.lift_wrist_mass * t970),
-        mul_add(0.8, t997, 0.5999999999999999 * t996),
+        -mul_add(0.8 * p.lift_wrist_mass, t938, 0.5999999999999999 * p.lift_wrist_mass * t935),
+        mul_add(0.8, t962, 0.5999999999999999 * t961),
     );
     dqdd_dq[8][7] = -mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t1029, 0.5999999999999999 * p.lift_wrist_mass * t1026),
-        mul_add(0.8, t1048, 0.5999999999999999 * t1047),
+        -mul_add(0.8 * p.lift_wrist_mass, t994, 0.5999999999999999 * p.lift_wrist_mass * t991),
+        mul_add(0.8, t1013, 0.5999999999999999 * t1012),
     );
     dqdd_dq[8][8] = -mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t1075, 0.5999999999999999 * p.lift_wrist_mass * t1072),
-        mul_add(0.8, t1089, 0.5999999999999999 * t1088),
+        -mul_add(0.8 * p.lift_wrist_mass, t1040, 0.5999999999999999 * p.lift_wrist_mass * t1037),
+        mul_add(0.8, t1054, 0.5999999999999999 * t1053),
     );
     for j in 0..DOF {
         let mut x_0 = dqdd_dq[0][j];
@@ -7979,111 +7975,111 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[0][0] = 0.0;
     dqdd_dqd[0][1] = 0.0;
     dqdd_dqd[0][2] = 0.0;
-    dqdd_dqd[0][3] = -mul_add(s_yaw, -t1149, c_yaw * t1146);
-    dqdd_dqd[0][4] = -mul_add(s_yaw, -t1212, c_yaw * t1209);
-    dqdd_dqd[0][5] = -mul_add(s_yaw, -t1272, c_yaw * t1269);
-    dqdd_dqd[0][6] = -mul_add(s_yaw, -t1325, c_yaw * t1322);
+    dqdd_dqd[0][3] = -mul_add(s_yaw, -t1121, c_yaw * t1118);
+    dqdd_dqd[0][4] = -mul_add(s_yaw, -t1198, c_yaw * t1195);
+    dqdd_dqd[0][5] = -mul_add(s_yaw, -t1265, c_yaw * t1262);
+    dqdd_dqd[0][6] = -mul_add(s_yaw, -t1324, c_yaw * t1321);
     dqdd_dqd[0][7] = -mul_add(s_yaw, -t1362, c_yaw * t1359);
     dqdd_dqd[0][8] = -mul_add(s_yaw, -t1393, c_yaw * t1390);
     dqdd_dqd[1][0] = 0.0;
     dqdd_dqd[1][1] = 0.0;
     dqdd_dqd[1][2] = 0.0;
-    dqdd_dqd[1][3] = -mul_add(c_yaw, t1149, s_yaw * t1146);
-    dqdd_dqd[1][4] = -mul_add(c_yaw, t1212, s_yaw * t1209);
-    dqdd_dqd[1][5] = -mul_add(c_yaw, t1272, s_yaw * t1269);
-    dqdd_dqd[1][6] = -mul_add(c_yaw, t1325, s_yaw * t1322);
+    dqdd_dqd[1][3] = -mul_add(c_yaw, t1121, s_yaw * t1118);
+    dqdd_dqd[1][4] = -mul_add(c_yaw, t1198, s_yaw * t1195);
+    dqdd_dqd[1][5] = -mul_add(c_yaw, t1265, s_yaw * t1262);
+    dqdd_dqd[1][6] = -mul_add(c_yaw, t1324, s_yaw * t1321);
     dqdd_dqd[1][7] = -mul_add(c_yaw, t1362, s_yaw * t1359);
     dqdd_dqd[1][8] = -mul_add(c_yaw, t1393, s_yaw * t1390);
     dqdd_dqd[2][0] = 0.0;
     dqdd_dqd[2][1] = 0.0;
     dqdd_dqd[2][2] = -(p.front_left_damping + p.front_right_damping + p.rear_left_damping
             + p.rear_right_damping);
-    dqdd_dqd[2][3] = -mul_add(c_roll, t1148, s_roll * t1147);
+    dqdd_dqd[2][3] = -mul_add(c_roll, t1120, s_roll * t1119);
     dqdd_dqd[2][4] = -(mul_add(
             p.front_left_damping,
-            t800,
+            t765,
             mul_add(
                 p.front_right_damping,
-                t799,
-                mul_add(p.rear_left_damping, t798, p.rear_right_damping * t797),
+                t764,
+                mul_add(p.rear_left_damping, t763, p.rear_right_damping * t762),
             ),
         )
-            + mul_add(c_roll, t1211, s_roll * t1210));
+            + mul_add(c_roll, t1197, s_roll * t1196));
     dqdd_dqd[2][5] = -(mul_add(
             p.front_left_damping,
-            t924,
+            t889,
             mul_add(
                 p.front_right_damping,
-                t923,
-                mul_add(p.rear_left_damping, t922, p.rear_right_damping * t921),
+                t888,
+                mul_add(p.rear_left_damping, t887, p.rear_right_damping * t886),
             ),
         )
-            + mul_add(c_roll, t1271, s_roll * t1270));
-    dqdd_dqd[2][6] = -mul_add(c_roll, t1324, s_roll * t1323);
+            + mul_add(c_roll, t1264, s_roll * t1263));
+    dqdd_dqd[2][6] = -mul_add(c_roll, t1323, s_roll * t1322);
     dqdd_dqd[2][7] = -mul_add(c_roll, t1361, s_roll * t1360);
     dqdd_dqd[2][8] = -mul_add(c_roll, t1392, s_roll * t1391);
     dqdd_dqd[3][0] = 0.0;
     dqdd_dqd[3][1] = 0.0;
     dqdd_dqd[3][2] = 0.0;
-    dqdd_dqd[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t1162, c_pitch * t1161), s_roll * t1159);
-    dqdd_dqd[3][4] = -mul_add(c_roll, mul_add(s_pitch, -t1225, c_pitch * t1224), s_roll * t1222);
-    dqdd_dqd[3][5] = -mul_add(c_roll, mul_add(s_pitch, -t1285, c_pitch * t1284), s_roll * t1282);
-    dqdd_dqd[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1338, c_pitch * t1337), s_roll * t1335);
+    dqdd_dqd[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t1134, c_pitch * t1133), s_roll * t1131);
+    dqdd_dqd[3][4] = -mul_add(c_roll, mul_add(s_pitch, -t1211, c_pitch * t1210), s_roll * t1208);
+    dqdd_dqd[3][5] = -mul_add(c_roll, mul_add(s_pitch, -t1278, c_pitch * t1277), s_roll * t1275);
+    dqdd_dqd[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1337, c_pitch * t1336), s_roll * t1334);
     dqdd_dqd[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1376, c_pitch * t1375), s_roll * t1373);
     dqdd_dqd[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1406, c_pitch * t1405), s_roll * t1403);
     dqdd_dqd[4][0] = 0.0;
     dqdd_dqd[4][1] = 0.0;
-    dqdd_dqd[4][2] = -(-t381 - t389 - t397 - t405 + t375 + t819 + t383 + t821 + t391 + t823 + t399
-            + t825);
-    dqdd_dqd[4][3] = -mul_add(s_pitch, t1161, c_pitch * t1162);
+    dqdd_dqd[4][2] = -(-t346 - t354 - t362 - t370 + t340 + t784 + t348 + t786 + t356 + t788 + t364
+            + t790);
+    dqdd_dqd[4][3] = -mul_add(s_pitch, t1133, c_pitch * t1134);
     dqdd_dqd[4][4] = -((mul_add(
-                t800,
-                -t405,
-                mul_add(t799, -t397, mul_add(t798, -t389, -t797 * t381)),
+                t765,
+                -t370,
+                mul_add(t764, -t362, mul_add(t763, -t354, -t762 * t346)),
             )
-                + mul_add(t798, t821, mul_add(t798, t383, mul_add(t797, t819, t797 * t375)))
-                + mul_add(t800, t825, mul_add(t800, t399, mul_add(t799, t823, t799 * t391))))
-            + mul_add(s_pitch, t1224, c_pitch * t1225));
+                + mul_add(t763, t786, mul_add(t763, t348, mul_add(t762, t784, t762 * t340)))
+                + mul_add(t765, t790, mul_add(t765, t364, mul_add(t764, t788, t764 * t356))))
+            + mul_add(s_pitch, t1210, c_pitch * t1211));
     dqdd_dqd[4][5] = -((mul_add(
-                t924,
-                -t405,
-                mul_add(t923, -t397, mul_add(t922, -t389, -t921 * t381)),
+                t889,
+                -t370,
+                mul_add(t888, -t362, mul_add(t887, -t354, -t886 * t346)),
             )
-                + mul_add(t821, t922, mul_add(t922, t383, mul_add(t819, t921, t921 * t375)))
-                + mul_add(t825, t924, mul_add(t924, t399, mul_add(t823, t923, t923 * t391))))
-            + mul_add(s_pitch, t1284, c_pitch * t1285));
-    dqdd_dqd[4][6] = -mul_add(s_pitch, t1337, c_pitch * t1338);
+                + mul_add(t786, t887, mul_add(t887, t348, mul_add(t784, t886, t886 * t340)))
+                + mul_add(t790, t889, mul_add(t889, t364, mul_add(t788, t888, t888 * t356))))
+            + mul_add(s_pitch, t1277, c_pitch * t1278));
+    dqdd_dqd[4][6] = -mul_add(s_pitch, t1336, c_pitch * t1337);
     dqdd_dqd[4][7] = -mul_add(s_pitch, t1375, c_pitch * t1376);
     dqdd_dqd[4][8] = -mul_add(s_pitch, t1405, c_pitch * t1406);
     dqdd_dqd[5][0] = 0.0;
     dqdd_dqd[5][1] = 0.0;
-    dqdd_dqd[5][2] = -(-t377 - t379 - t385 - t387 - t393 - t395 - t401 - t403);
-    dqdd_dqd[5][3] = -(t1159);
-    dqdd_dqd[5][4] = -(t1222
-            + (mul_add(t798, -t387, mul_add(t798, -t385, mul_add(t797, -t379, -t797 * t377)))
-                    - mul_add(t800, t403, mul_add(t800, t401, mul_add(t799, t395, t799 * t393)))));
-    dqdd_dqd[5][5] = -(t1282
-            + (mul_add(t922, -t387, mul_add(t922, -t385, mul_add(t921, -t379, -t921 * t377)))
-                    - mul_add(t924, t403, mul_add(t924, t401, mul_add(t923, t395, t923 * t393)))));
-    dqdd_dqd[5][6] = -(t1335);
+    dqdd_dqd[5][2] = -(-t342 - t344 - t350 - t352 - t358 - t360 - t366 - t368);
+    dqdd_dqd[5][3] = -(t1131);
+    dqdd_dqd[5][4] = -(t1208
+            + (mul_add(t763, -t352, mul_add(t763, -t350, mul_add(t762, -t344, -t762 * t342)))
+                    - mul_add(t765, t368, mul_add(t765, t366, mul_add(t764, t360, t764 * t358)))));
+    dqdd_dqd[5][5] = -(t1275
+            + (mul_add(t887, -t352, mul_add(t887, -t350, mul_add(t886, -t344, -t886 * t342)))
+                    - mul_add(t889, t368, mul_add(t889, t366, mul_add(t888, t360, t888 * t358)))));
+    dqdd_dqd[5][6] = -(t1334);
     dqdd_dqd[5][7] = -(t1373);
     dqdd_dqd[5][8] = -(t1403);
     dqdd_dqd[6][0] = 0.0;
     dqdd_dqd[6][1] = 0.0;
     dqdd_dqd[6][2] = 0.0;
-    dqdd_dqd[6][3] = -mul_add(0.02, t1145, t1160);
-    dqdd_dqd[6][4] = -mul_add(0.02, t1208, t1223);
-    dqdd_dqd[6][5] = -mul_add(0.02, t1268, t1283);
-    dqdd_dqd[6][6] = -mul_add(0.02, t1321, t1336);
+    dqdd_dqd[6][3] = -mul_add(0.02, t1117, t1132);
+    dqdd_dqd[6][4] = -mul_add(0.02, t1194, t1209);
+    dqdd_dqd[6][5] = -mul_add(0.02, t1261, t1276);
+    dqdd_dqd[6][6] = -mul_add(0.02, t1320, t1335);
     dqdd_dqd[6][7] = -mul_add(0.02, t1358, t1374);
     dqdd_dqd[6][8] = -mul_add(0.02, t1389, t1404);
     dqdd_dqd[7][0] = 0.0;
     dqdd_dqd[7][1] = 0.0;
     dqdd_dqd[7][2] = 0.0;
-    dqdd_dqd[7][3] = -(t1157);
-    dqdd_dqd[7][4] = -(t1220);
-    dqdd_dqd[7][5] = -(t1280);
-    dqdd_dqd[7][6] = -(t1333);
+    dqdd_dqd[7][3] = -(t1129);
+    dqdd_dqd[7][4] = -(t1206);
+    dqdd_dqd[7][5] = -(t1273);
+    dqdd_dqd[7][6] = -(t1332);
     dqdd_dqd[7][7] = -(t1371);
     dqdd_dqd[7][8] = -(t1401);
     dqdd_dqd[8][0] = 0.0;
@@ -8091,23 +8087,23 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[8][2] = 0.0;
     dqdd_dqd[8][3] = -mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t1127, 0.5999999999999999 * p.lift_wrist_mass * t1124),
-        mul_add(0.8, t1151, 0.5999999999999999 * t1150),
+        -mul_add(0.8 * p.lift_wrist_mass, t1098, 0.5999999999999999 * p.lift_wrist_mass * t1095),
+        mul_add(0.8, t1123, 0.5999999999999999 * t1122),
     );
     dqdd_dqd[8][4] = -mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t1190, 0.5999999999999999 * p.lift_wrist_mass * t1187),
-        mul_add(0.8, t1214, 0.5999999999999999 * t1213),
+        -mul_add(0.8 * p.lift_wrist_mass, t1175, 0.5999999999999999 * p.lift_wrist_mass * t1172),
+        mul_add(0.8, t1200, 0.5999999999999999 * t1199),
     );
     dqdd_dqd[8][5] = -mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t1250, 0.5999999999999999 * p.lift_wrist_mass * t1247),
-        mul_add(0.8, t1274, 0.5999999999999999 * t1273),
+        -mul_add(0.8 * p.lift_wrist_mass, t1243, 0.5999999999999999 * p.lift_wrist_mass * t1240),
+        mul_add(0.8, t1267, 0.5999999999999999 * t1266),
     );
     dqdd_dqd[8][6] = -mul_add(
         0.005,
-        -mul_add(0.8 * p.lift_wrist_mass, t1303, 0.5999999999999999 * p.lift_wrist_mass * t1300),
-        mul_add(0.8, t1327, 0.5999999999999999 * t1326),
+        -mul_add(0.8 * p.lift_wrist_mass, t1302, 0.5999999999999999 * p.lift_wrist_mass * t1299),
+        mul_add(0.8, t1326, 0.5999999999999999 * t1325),
     );
     dqdd_dqd[8][7] = -mul_add(
         0.005,

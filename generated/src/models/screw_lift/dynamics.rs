@@ -17,7 +17,7 @@
 //   forward_dynamics              790 add  1124 mul   9 div  12 sin/cos
 //   forward_dynamics_and_factor   790 add  1124 mul   9 div  12 sin/cos
 //   suspension                     60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 5739f6582d318ceb4695eb65540b9022ada3dc5e7bd6df677f3342205b3d9347
+// Content sha256: c64d3e3a52fe9ad085c7dc5a4d00fca9413dd14722646178e20eeb62bafa6d43
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -62,38 +62,38 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t12 = lift_wrist * p.lift_wrist_mass;
     let t13 = p.lift_wrist_mass * p.lift_wrist_com_x;
     let t14 = p.lift_wrist_mass * p.lift_wrist_com_y;
-    let t15 = p.lift_shoulder_com_x * t6;
-    let t16 = s_lift_wrist * t13;
-    let t17 = p.lift_screw_mass * mul_add(
+    let t15 = p.lift_screw_mass * mul_add(
         p.lift_screw_com_z,
         p.lift_screw_com_z,
         mul_add(p.lift_screw_com_y, p.lift_screw_com_y, p.lift_screw_com_x * p.lift_screw_com_x),
     );
-    let t18 = p.lift_wrist_mass * mul_add(
+    let t16 = p.lift_shoulder_com_x * t6;
+    let t17 = p.lift_wrist_mass * mul_add(
         p.lift_wrist_com_y,
         p.lift_wrist_com_y,
         p.lift_wrist_com_x * p.lift_wrist_com_x,
     );
-    let t19 = mul_add(p.lift_wrist_com_x, -t13, p.lift_wrist_inertia_xx) + t18;
-    let t20 = p.lift_wrist_com_x * t14;
-    let t21 = s_lift_wrist * t20;
-    let t22 = mul_add(p.lift_wrist_com_y, -t14, p.lift_wrist_inertia_yy + t18);
-    let t23 = s_lift_wrist * t22;
-    let t24 = p.lift_wrist_inertia_zz + t18;
-    let t25 = s_lift_wrist * t24;
-    let t26 = t8 * t24;
-    let t27 = s_lift_wrist * t14;
-    let t28 = mul_add(0.8, -t27, t7 * t13);
-    let t29 = mul_add(c_lift_wrist, t14, 0.8 * t16);
-    let t30 = mul_add(t8, t13, 0.5999999999999999 * t27);
+    let t18 = mul_add(p.lift_wrist_com_x, -t13, p.lift_wrist_inertia_xx) + t17;
+    let t19 = p.lift_wrist_com_x * t14;
+    let t20 = s_lift_wrist * t19;
+    let t21 = mul_add(p.lift_wrist_com_y, -t14, p.lift_wrist_inertia_yy + t17);
+    let t22 = s_lift_wrist * t21;
+    let t23 = p.lift_wrist_inertia_zz + t17;
+    let t24 = s_lift_wrist * t23;
+    let t25 = t8 * t23;
+    let t26 = s_lift_wrist * t14;
+    let t27 = mul_add(0.8, -t26, t7 * t13);
+    let t28 = s_lift_wrist * t13;
+    let t29 = mul_add(0.8, t28, c_lift_wrist * t14);
+    let t30 = mul_add(t8, t13, 0.5999999999999999 * t26);
     let t31 = lift_wrist * t30;
-    let t32 = 0.8 * t21;
-    let t33 = mul_add(t7, t19, t32);
-    let t34 = mul_add(0.8, -t23, -t7 * t20);
+    let t32 = 0.8 * t20;
+    let t33 = mul_add(t7, t18, t32);
+    let t34 = mul_add(0.8, -t22, -t7 * t19);
     let t35 = s_lift_wrist * t34;
-    let t36 = mul_add(c_lift_wrist, -t20, 0.8 * s_lift_wrist * t19);
-    let t37 = mul_add(c_lift_wrist, t22, -t32);
-    let t38 = t10 * t28;
+    let t36 = mul_add(c_lift_wrist, -t19, 0.8 * s_lift_wrist * t18);
+    let t37 = mul_add(c_lift_wrist, t21, -t32);
+    let t38 = t10 * t27;
     let t39 = mul_add(
         2.0,
         mul_add(0.004, -t31, t38),
@@ -104,37 +104,37 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         -t29,
         mul_add(
             0.5999999999999999 * t8,
-            -t25,
+            -t24,
             mul_add(0.8 * s_lift_wrist, t33, c_lift_wrist * t34),
         ),
     );
     let t41 = mul_add(
         0.004,
-        mul_add(lift_wrist, t28, t10 * t12),
-        mul_add(t10, -t30, mul_add(t9, t26, mul_add(t8, t33, 0.5999999999999999 * t35))),
+        mul_add(lift_wrist, t27, t10 * t12),
+        mul_add(t10, -t30, mul_add(t9, t25, mul_add(t8, t33, 0.5999999999999999 * t35))),
     );
     let t42 = mul_add(
         0.004 * lift_wrist,
         t29,
-        mul_add(0.5999999999999999, mul_add(t9, -t25, s_lift_wrist * t37), t8 * t36),
+        mul_add(0.5999999999999999, mul_add(t9, -t24, s_lift_wrist * t37), t8 * t36),
     );
     let t43 = mul_add(0.004, -t12, t30);
     let t44 = p.lift_shoulder_inertia_xx
         + (mul_add(
                 2.0,
                 -t38,
-                mul_add(p.lift_wrist_mass, -t11, mul_add(0.8, -t35, mul_add(t8, t26, t7 * t33))),
+                mul_add(p.lift_wrist_mass, -t11, mul_add(0.8, -t35, mul_add(t8, t25, t7 * t33))),
             )
                 + t39);
-    let t45 = (p.lift_shoulder_inertia_yy + t15)
+    let t45 = (p.lift_shoulder_inertia_yy + t16)
         + (mul_add(
                 0.3599999999999998 * s_lift_wrist,
-                t25,
+                t24,
                 mul_add(0.8 * s_lift_wrist, t36, c_lift_wrist * t37),
             )
                 + t39);
     h[7][7] = t45;
-    let t46 = (p.lift_shoulder_inertia_zz + t15)
+    let t46 = (p.lift_shoulder_inertia_zz + t16)
         + (mul_add(
                 0.008,
                 t31,
@@ -143,15 +143,15 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     -t12,
                     mul_add(
                         0.5999999999999999 * s_lift_wrist,
-                        mul_add(t8, -t20, 0.5999999999999999 * t23),
-                        mul_add(t9 * t9, t24, t8 * mul_add(t8, t19, -0.5999999999999999 * t21)),
+                        mul_add(t8, -t19, 0.5999999999999999 * t22),
+                        mul_add(t9 * t9, t23, t8 * mul_add(t8, t18, -0.5999999999999999 * t20)),
                     ),
                 ),
             )
                 + t39);
     let t47 = p.lift_shoulder_mass + p.lift_wrist_mass;
     let t48 = p.lift_shoulder_origin_y * t47;
-    let t49 = t6 + mul_add(t10, p.lift_wrist_mass, t28);
+    let t49 = t6 + mul_add(t10, p.lift_wrist_mass, t27);
     let t50 = mul_add(s_lift_shoulder, t43, c_lift_shoulder * t49);
     let t51 = mul_add(s_lift_shoulder, -t49, c_lift_shoulder * t43);
     let t52 = s_lift_screw * t51;
@@ -173,7 +173,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         -t51,
         mul_add(s_lift_shoulder, -t40, c_lift_shoulder * t42),
     );
-    let t63 = (mul_add(p.lift_screw_com_x, -t2, p.lift_screw_inertia_xx) + t17)
+    let t63 = (mul_add(p.lift_screw_com_x, -t2, p.lift_screw_inertia_xx) + t15)
         + (mul_add(s_lift_shoulder, t58, c_lift_shoulder * t55) + t61);
     let t64 = mul_add(-p.lift_screw_com_y, t2, mul_add(p.lift_shoulder_origin_y, -t50, t56));
     let t65 = mul_add(
@@ -185,14 +185,14 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             mul_add(s_lift_shoulder, -t55, c_lift_shoulder * t58),
         ),
     );
-    let t66 = (mul_add(p.lift_screw_com_y, -t3, p.lift_screw_inertia_yy) + t17)
+    let t66 = mul_add(p.lift_screw_com_y, -t3, p.lift_screw_inertia_yy + t15)
         + (mul_add(2.0, -t59, mul_add(p.lift_shoulder_origin_y, -t48, t45)) + t61);
     let t67 = mul_add(
         -p.lift_screw_com_z,
         t3,
         mul_add(p.lift_shoulder_origin_z, -t29, mul_add(-p.lift_shoulder_origin_z, t48, t62)),
     );
-    let t68 = mul_add(p.lift_screw_com_z, -t4, p.lift_screw_inertia_zz + t17)
+    let t68 = mul_add(p.lift_screw_com_z, -t4, p.lift_screw_inertia_zz + t15)
         + (mul_add(
                 2.0,
                 -t60,
@@ -384,22 +384,22 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[7][1] = h_1_7;
     let t130 = mul_add(0.8, -t14, -0.002999999999999999 * p.lift_wrist_mass);
     let t131 = mul_add(0.5999999999999999, t14, -0.004 * p.lift_wrist_mass);
-    let t132 = mul_add(0.5999999999999999, t19, -0.004 * t14);
-    let t133 = mul_add(0.5999999999999999, -t20, 0.004 * t13);
+    let t132 = mul_add(0.5999999999999999, t18, -0.004 * t14);
+    let t133 = mul_add(0.5999999999999999, -t19, 0.004 * t13);
     let t134 = s_lift_wrist * t133;
-    let t135 = mul_add(0.8, t24, 0.002999999999999999 * t14);
+    let t135 = mul_add(0.8, t23, 0.002999999999999999 * t14);
     h[8][8] = mul_add(
         0.005,
         -mul_add(0.8, t131, 0.5999999999999999 * t130),
         mul_add(0.8, t135, 0.5999999999999999 * t132),
     );
-    let t136 = mul_add(t8, t131, mul_add(t7, t130, -0.6400000000000001 * t16));
+    let t136 = mul_add(t8, t131, mul_add(t7, t130, -0.6400000000000001 * t28));
     let t137 = mul_add(
         0.8,
-        mul_add(s_lift_wrist, t130, c_lift_wrist * t13),
+        mul_add(c_lift_wrist, t13, s_lift_wrist * t130),
         -0.5999999999999999 * s_lift_wrist * t131,
     );
-    let t138 = mul_add(t9, t131, mul_add(t8, t130, 0.4799999999999999 * t16));
+    let t138 = mul_add(t9, t131, mul_add(t8, t130, 0.4799999999999999 * t28));
     let t139 = mul_add(0.004 * lift_wrist, t137, mul_add(0.8, -t134, mul_add(t8, t135, t7 * t132)));
     let t140 = mul_add(
         0.5999999999999999 * s_lift_wrist,
@@ -632,7 +632,7 @@ pub fn velocity_terms(
     let t49 = mul_add(
         lift_screw_dot,
         w_lift_screw_y,
-        mul_add(c_lift_screw, t46, s_lift_screw * t44),
+        mul_add(s_lift_screw, t44, c_lift_screw * t46),
     );
     let t50 = mul_add(
         lift_screw_dot,
@@ -654,8 +654,8 @@ pub fn velocity_terms(
         ),
     );
     let t53 = mul_add(
-        -0.04 * w_platform_x,
-        lift_screw_dot,
+        0.04 * w_platform_x,
+        -lift_screw_dot,
         mul_add(
             t11,
             t7,
@@ -700,8 +700,8 @@ pub fn velocity_terms(
         mul_add(t26, t60, mul_add(t25, t59, -0.5999999999999999 * t51)),
     );
     let t66 = mul_add(
-        -0.008,
-        t22,
+        0.008,
+        -t22,
         mul_add(t27, -t19, -w_lift_shoulder_z * t35) + mul_add(0.004 * lift_wrist, -t50, t61),
     );
     let t67 = mul_add(
@@ -1054,7 +1054,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         mul_add(
             p.lift_shoulder_origin_y,
             t22,
-            mul_add(c_lift_wrist, t15, 0.8 * s_lift_wrist * t14),
+            mul_add(0.8 * s_lift_wrist, t14, c_lift_wrist * t15),
         ),
     );
     g[6] = -mul_add(0.02 * t4, t24, mul_add(t5, -t26, t6 * t25));
@@ -1835,38 +1835,38 @@ pub fn dynamics_terms(
                             mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
                         )
                             - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
-    let t75 = p.lift_shoulder_com_x * t41;
-    let t76 = s_lift_wrist * t61;
-    let t77 = p.lift_screw_mass * mul_add(
+    let t75 = p.lift_screw_mass * mul_add(
         p.lift_screw_com_z,
         p.lift_screw_com_z,
         mul_add(p.lift_screw_com_y, p.lift_screw_com_y, p.lift_screw_com_x * p.lift_screw_com_x),
     );
-    let t78 = p.lift_wrist_mass * mul_add(
+    let t76 = p.lift_shoulder_com_x * t41;
+    let t77 = p.lift_wrist_mass * mul_add(
         p.lift_wrist_com_y,
         p.lift_wrist_com_y,
         p.lift_wrist_com_x * p.lift_wrist_com_x,
     );
-    let t79 = mul_add(p.lift_wrist_com_x, -t61, p.lift_wrist_inertia_xx) + t78;
-    let t80 = p.lift_wrist_com_x * t62;
-    let t81 = s_lift_wrist * t80;
-    let t82 = mul_add(p.lift_wrist_com_y, -t62, p.lift_wrist_inertia_yy + t78);
-    let t83 = s_lift_wrist * t82;
-    let t84 = p.lift_wrist_inertia_zz + t78;
-    let t85 = s_lift_wrist * t84;
-    let t86 = t46 * t84;
-    let t87 = s_lift_wrist * t62;
-    let t88 = mul_add(0.8, -t87, t45 * t61);
-    let t89 = mul_add(c_lift_wrist, t62, 0.8 * t76);
-    let t90 = mul_add(t46, t61, 0.5999999999999999 * t87);
+    let t78 = mul_add(p.lift_wrist_com_x, -t61, p.lift_wrist_inertia_xx) + t77;
+    let t79 = p.lift_wrist_com_x * t62;
+    let t80 = s_lift_wrist * t79;
+    let t81 = mul_add(p.lift_wrist_com_y, -t62, p.lift_wrist_inertia_yy + t77);
+    let t82 = s_lift_wrist * t81;
+    let t83 = p.lift_wrist_inertia_zz + t77;
+    let t84 = s_lift_wrist * t83;
+    let t85 = t46 * t83;
+    let t86 = s_lift_wrist * t62;
+    let t87 = mul_add(0.8, -t86, t45 * t61);
+    let t88 = s_lift_wrist * t61;
+    let t89 = mul_add(0.8, t88, c_lift_wrist * t62);
+    let t90 = mul_add(t46, t61, 0.5999999999999999 * t86);
     let t91 = lift_wrist * t90;
-    let t92 = 0.8 * t81;
-    let t93 = mul_add(t45, t79, t92);
-    let t94 = mul_add(0.8, -t83, -t45 * t80);
+    let t92 = 0.8 * t80;
+    let t93 = mul_add(t45, t78, t92);
+    let t94 = mul_add(0.8, -t82, -t45 * t79);
     let t95 = s_lift_wrist * t94;
-    let t96 = mul_add(c_lift_wrist, -t80, 0.8 * s_lift_wrist * t79);
-    let t97 = mul_add(c_lift_wrist, t82, -t92);
-    let t98 = t48 * t88;
+    let t96 = mul_add(c_lift_wrist, -t79, 0.8 * s_lift_wrist * t78);
+    let t97 = mul_add(c_lift_wrist, t81, -t92);
+    let t98 = t48 * t87;
     let t99 = mul_add(
         2.0,
         mul_add(0.004, -t91, t98),
@@ -1877,37 +1877,37 @@ pub fn dynamics_terms(
         -t89,
         mul_add(
             0.5999999999999999 * t46,
-            -t85,
+            -t84,
             mul_add(0.8 * s_lift_wrist, t93, c_lift_wrist * t94),
         ),
     );
     let t101 = mul_add(
         0.004,
-        mul_add(lift_wrist, t88, t48 * t60),
-        mul_add(t48, -t90, mul_add(t47, t86, mul_add(t46, t93, 0.5999999999999999 * t95))),
+        mul_add(lift_wrist, t87, t48 * t60),
+        mul_add(t48, -t90, mul_add(t47, t85, mul_add(t46, t93, 0.5999999999999999 * t95))),
     );
     let t102 = mul_add(
         0.004 * lift_wrist,
         t89,
-        mul_add(0.5999999999999999, mul_add(t47, -t85, s_lift_wrist * t97), t46 * t96),
+        mul_add(0.5999999999999999, mul_add(t47, -t84, s_lift_wrist * t97), t46 * t96),
     );
     let t103 = mul_add(0.004, -t60, t90);
     let t104 = p.lift_shoulder_inertia_xx
         + (mul_add(
                 2.0,
                 -t98,
-                mul_add(p.lift_wrist_mass, -t49, mul_add(0.8, -t95, mul_add(t46, t86, t45 * t93))),
+                mul_add(p.lift_wrist_mass, -t49, mul_add(0.8, -t95, mul_add(t46, t85, t45 * t93))),
             )
                 + t99);
-    let t105 = (p.lift_shoulder_inertia_yy + t75)
+    let t105 = (p.lift_shoulder_inertia_yy + t76)
         + (mul_add(
                 0.3599999999999998 * s_lift_wrist,
-                t85,
+                t84,
                 mul_add(0.8 * s_lift_wrist, t96, c_lift_wrist * t97),
             )
                 + t99);
     h[7][7] = t105;
-    let t106 = (p.lift_shoulder_inertia_zz + t75)
+    let t106 = (p.lift_shoulder_inertia_zz + t76)
         + (mul_add(
                 0.008,
                 t91,
@@ -1916,15 +1916,15 @@ pub fn dynamics_terms(
                     -t60,
                     mul_add(
                         0.5999999999999999 * s_lift_wrist,
-                        mul_add(t46, -t80, 0.5999999999999999 * t83),
-                        mul_add(t47 * t47, t84, t46 * mul_add(t46, t79, -0.5999999999999999 * t81)),
+                        mul_add(t46, -t79, 0.5999999999999999 * t82),
+                        mul_add(t47 * t47, t83, t46 * mul_add(t46, t78, -0.5999999999999999 * t80)),
                     ),
                 ),
             )
                 + t99);
     let t107 = p.lift_shoulder_mass + p.lift_wrist_mass;
     let t108 = p.lift_shoulder_origin_y * t107;
-    let t109 = t41 + mul_add(t48, p.lift_wrist_mass, t88);
+    let t109 = t41 + mul_add(t48, p.lift_wrist_mass, t87);
     g[7] = -mul_add(t40, -t109, t39 * t103);
     let t110 = mul_add(s_lift_shoulder, t103, c_lift_shoulder * t109);
     let t111 = mul_add(s_lift_shoulder, -t109, c_lift_shoulder * t103);
@@ -1947,7 +1947,7 @@ pub fn dynamics_terms(
         -t111,
         mul_add(s_lift_shoulder, -t100, c_lift_shoulder * t102),
     );
-    let t123 = (mul_add(p.lift_screw_com_x, -t30, p.lift_screw_inertia_xx) + t77)
+    let t123 = (mul_add(p.lift_screw_com_x, -t30, p.lift_screw_inertia_xx) + t75)
         + (mul_add(s_lift_shoulder, t118, c_lift_shoulder * t115) + t121);
     let t124 = mul_add(-p.lift_screw_com_y, t30, mul_add(p.lift_shoulder_origin_y, -t110, t116));
     let t125 = mul_add(
@@ -1959,14 +1959,14 @@ pub fn dynamics_terms(
             mul_add(s_lift_shoulder, -t115, c_lift_shoulder * t118),
         ),
     );
-    let t126 = (mul_add(p.lift_screw_com_y, -t31, p.lift_screw_inertia_yy) + t77)
+    let t126 = mul_add(p.lift_screw_com_y, -t31, p.lift_screw_inertia_yy + t75)
         + (mul_add(2.0, -t119, mul_add(p.lift_shoulder_origin_y, -t108, t105)) + t121);
     let t127 = mul_add(
         -p.lift_screw_com_z,
         t31,
         mul_add(p.lift_shoulder_origin_z, -t89, mul_add(-p.lift_shoulder_origin_z, t108, t122)),
     );
-    let t128 = mul_add(p.lift_screw_com_z, -t32, p.lift_screw_inertia_zz + t77)
+    let t128 = mul_add(p.lift_screw_com_z, -t32, p.lift_screw_inertia_zz + t75)
         + (mul_add(
                 2.0,
                 -t120,
@@ -2206,22 +2206,22 @@ pub fn dynamics_terms(
     h[7][1] = h_1_7;
     let t191 = mul_add(0.8, -t62, -0.002999999999999999 * p.lift_wrist_mass);
     let t192 = mul_add(0.5999999999999999, t62, -0.004 * p.lift_wrist_mass);
-    let t193 = mul_add(0.5999999999999999, t79, -0.004 * t62);
-    let t194 = mul_add(0.5999999999999999, -t80, 0.004 * t61);
+    let t193 = mul_add(0.5999999999999999, t78, -0.004 * t62);
+    let t194 = mul_add(0.5999999999999999, -t79, 0.004 * t61);
     let t195 = s_lift_wrist * t194;
-    let t196 = mul_add(0.8, t84, 0.002999999999999999 * t62);
+    let t196 = mul_add(0.8, t83, 0.002999999999999999 * t62);
     h[8][8] = mul_add(
         0.005,
         -mul_add(0.8, t192, 0.5999999999999999 * t191),
         mul_add(0.8, t196, 0.5999999999999999 * t193),
     );
-    let t197 = mul_add(t46, t192, mul_add(t45, t191, -0.6400000000000001 * t76));
+    let t197 = mul_add(t46, t192, mul_add(t45, t191, -0.6400000000000001 * t88));
     let t198 = mul_add(
         0.8,
-        mul_add(s_lift_wrist, t191, c_lift_wrist * t61),
+        mul_add(c_lift_wrist, t61, s_lift_wrist * t191),
         -0.5999999999999999 * s_lift_wrist * t192,
     );
-    let t199 = mul_add(t47, t192, mul_add(t46, t191, 0.4799999999999999 * t76));
+    let t199 = mul_add(t47, t192, mul_add(t46, t191, 0.4799999999999999 * t88));
     let t200 = mul_add(
         0.004 * lift_wrist,
         t198,
@@ -2292,7 +2292,7 @@ pub fn dynamics_terms(
     let t221 = mul_add(
         lift_screw_dot,
         w_lift_screw_y,
-        mul_add(c_lift_screw, t218, s_lift_screw * t216),
+        mul_add(s_lift_screw, t216, c_lift_screw * t218),
     );
     let t222 = mul_add(
         lift_screw_dot,
@@ -2314,8 +2314,8 @@ pub fn dynamics_terms(
         ),
     );
     let t225 = mul_add(
-        -0.04 * w_platform_x,
-        lift_screw_dot,
+        0.04 * w_platform_x,
+        -lift_screw_dot,
         mul_add(
             t23,
             t8,
@@ -2360,8 +2360,8 @@ pub fn dynamics_terms(
         mul_add(t47, t232, mul_add(t46, t231, -0.5999999999999999 * t223)),
     );
     let t238 = mul_add(
-        -0.008,
-        t42,
+        0.008,
+        -t42,
         mul_add(t48, -t37, -w_lift_shoulder_z * t57) + mul_add(0.004 * lift_wrist, -t222, t233),
     );
     let t239 = mul_add(
@@ -3389,38 +3389,38 @@ pub fn forward_dynamics(
                             mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
                         )
                             - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
-    let t75 = p.lift_shoulder_com_x * t41;
-    let t76 = s_lift_wrist * t61;
-    let t77 = p.lift_screw_mass * mul_add(
+    let t75 = p.lift_screw_mass * mul_add(
         p.lift_screw_com_z,
         p.lift_screw_com_z,
         mul_add(p.lift_screw_com_y, p.lift_screw_com_y, p.lift_screw_com_x * p.lift_screw_com_x),
     );
-    let t78 = p.lift_wrist_mass * mul_add(
+    let t76 = p.lift_shoulder_com_x * t41;
+    let t77 = p.lift_wrist_mass * mul_add(
         p.lift_wrist_com_y,
         p.lift_wrist_com_y,
         p.lift_wrist_com_x * p.lift_wrist_com_x,
     );
-    let t79 = mul_add(p.lift_wrist_com_x, -t61, p.lift_wrist_inertia_xx) + t78;
-    let t80 = p.lift_wrist_com_x * t62;
-    let t81 = s_lift_wrist * t80;
-    let t82 = mul_add(p.lift_wrist_com_y, -t62, p.lift_wrist_inertia_yy + t78);
-    let t83 = s_lift_wrist * t82;
-    let t84 = p.lift_wrist_inertia_zz + t78;
-    let t85 = s_lift_wrist * t84;
-    let t86 = t46 * t84;
-    let t87 = s_lift_wrist * t62;
-    let t88 = mul_add(0.8, -t87, t45 * t61);
-    let t89 = mul_add(c_lift_wrist, t62, 0.8 * t76);
-    let t90 = mul_add(t46, t61, 0.5999999999999999 * t87);
+    let t78 = mul_add(p.lift_wrist_com_x, -t61, p.lift_wrist_inertia_xx) + t77;
+    let t79 = p.lift_wrist_com_x * t62;
+    let t80 = s_lift_wrist * t79;
+    let t81 = mul_add(p.lift_wrist_com_y, -t62, p.lift_wrist_inertia_yy + t77);
+    let t82 = s_lift_wrist * t81;
+    let t83 = p.lift_wrist_inertia_zz + t77;
+    let t84 = s_lift_wrist * t83;
+    let t85 = t46 * t83;
+    let t86 = s_lift_wrist * t62;
+    let t87 = mul_add(0.8, -t86, t45 * t61);
+    let t88 = s_lift_wrist * t61;
+    let t89 = mul_add(0.8, t88, c_lift_wrist * t62);
+    let t90 = mul_add(t46, t61, 0.5999999999999999 * t86);
     let t91 = lift_wrist * t90;
-    let t92 = 0.8 * t81;
-    let t93 = mul_add(t45, t79, t92);
-    let t94 = mul_add(0.8, -t83, -t45 * t80);
+    let t92 = 0.8 * t80;
+    let t93 = mul_add(t45, t78, t92);
+    let t94 = mul_add(0.8, -t82, -t45 * t79);
     let t95 = s_lift_wrist * t94;
-    let t96 = mul_add(c_lift_wrist, -t80, 0.8 * s_lift_wrist * t79);
-    let t97 = mul_add(c_lift_wrist, t82, -t92);
-    let t98 = t48 * t88;
+    let t96 = mul_add(c_lift_wrist, -t79, 0.8 * s_lift_wrist * t78);
+    let t97 = mul_add(c_lift_wrist, t81, -t92);
+    let t98 = t48 * t87;
     let t99 = mul_add(
         2.0,
         mul_add(0.004, -t91, t98),
@@ -3431,36 +3431,36 @@ pub fn forward_dynamics(
         -t89,
         mul_add(
             0.5999999999999999 * t46,
-            -t85,
+            -t84,
             mul_add(0.8 * s_lift_wrist, t93, c_lift_wrist * t94),
         ),
     );
     let t101 = mul_add(
         0.004,
-        mul_add(lift_wrist, t88, t48 * t60),
-        mul_add(t48, -t90, mul_add(t47, t86, mul_add(t46, t93, 0.5999999999999999 * t95))),
+        mul_add(lift_wrist, t87, t48 * t60),
+        mul_add(t48, -t90, mul_add(t47, t85, mul_add(t46, t93, 0.5999999999999999 * t95))),
     );
     let t102 = mul_add(
         0.004 * lift_wrist,
         t89,
-        mul_add(0.5999999999999999, mul_add(t47, -t85, s_lift_wrist * t97), t46 * t96),
+        mul_add(0.5999999999999999, mul_add(t47, -t84, s_lift_wrist * t97), t46 * t96),
     );
     let t103 = mul_add(0.004, -t60, t90);
     let t104 = p.lift_shoulder_inertia_xx
         + (mul_add(
                 2.0,
                 -t98,
-                mul_add(p.lift_wrist_mass, -t49, mul_add(0.8, -t95, mul_add(t46, t86, t45 * t93))),
+                mul_add(p.lift_wrist_mass, -t49, mul_add(0.8, -t95, mul_add(t46, t85, t45 * t93))),
             )
                 + t99);
-    let t105 = (p.lift_shoulder_inertia_yy + t75)
+    let t105 = (p.lift_shoulder_inertia_yy + t76)
         + (mul_add(
                 0.3599999999999998 * s_lift_wrist,
-                t85,
+                t84,
                 mul_add(0.8 * s_lift_wrist, t96, c_lift_wrist * t97),
             )
                 + t99);
-    let t106 = (p.lift_shoulder_inertia_zz + t75)
+    let t106 = (p.lift_shoulder_inertia_zz + t76)
         + (mul_add(
                 0.008,
                 t91,
@@ -3469,15 +3469,15 @@ pub fn forward_dynamics(
                     -t60,
                     mul_add(
                         0.5999999999999999 * s_lift_wrist,
-                        mul_add(t46, -t80, 0.5999999999999999 * t83),
-                        mul_add(t47 * t47, t84, t46 * mul_add(t46, t79, -0.5999999999999999 * t81)),
+                        mul_add(t46, -t79, 0.5999999999999999 * t82),
+                        mul_add(t47 * t47, t83, t46 * mul_add(t46, t78, -0.5999999999999999 * t80)),
                     ),
                 ),
             )
                 + t99);
     let t107 = p.lift_shoulder_mass + p.lift_wrist_mass;
     let t108 = p.lift_shoulder_origin_y * t107;
-    let t109 = t41 + mul_add(t48, p.lift_wrist_mass, t88);
+    let t109 = t41 + mul_add(t48, p.lift_wrist_mass, t87);
     let t110 = mul_add(s_lift_shoulder, t103, c_lift_shoulder * t109);
     let t111 = mul_add(s_lift_shoulder, -t109, c_lift_shoulder * t103);
     let t112 = s_lift_screw * t111;
@@ -3499,7 +3499,7 @@ pub fn forward_dynamics(
         -t111,
         mul_add(s_lift_shoulder, -t100, c_lift_shoulder * t102),
     );
-    let t123 = (mul_add(p.lift_screw_com_x, -t30, p.lift_screw_inertia_xx) + t77)
+    let t123 = (mul_add(p.lift_screw_com_x, -t30, p.lift_screw_inertia_xx) + t75)
         + (mul_add(s_lift_shoulder, t118, c_lift_shoulder * t115) + t121);
     let t124 = mul_add(-p.lift_screw_com_y, t30, mul_add(p.lift_shoulder_origin_y, -t110, t116));
     let t125 = mul_add(
@@ -3511,14 +3511,14 @@ pub fn forward_dynamics(
             mul_add(s_lift_shoulder, -t115, c_lift_shoulder * t118),
         ),
     );
-    let t126 = (mul_add(p.lift_screw_com_y, -t31, p.lift_screw_inertia_yy) + t77)
+    let t126 = mul_add(p.lift_screw_com_y, -t31, p.lift_screw_inertia_yy + t75)
         + (mul_add(2.0, -t119, mul_add(p.lift_shoulder_origin_y, -t108, t105)) + t121);
     let t127 = mul_add(
         -p.lift_screw_com_z,
         t31,
         mul_add(p.lift_shoulder_origin_z, -t89, mul_add(-p.lift_shoulder_origin_z, t108, t122)),
     );
-    let t128 = mul_add(p.lift_screw_com_z, -t32, p.lift_screw_inertia_zz + t77)
+    let t128 = mul_add(p.lift_screw_com_z, -t32, p.lift_screw_inertia_zz + t75)
         + (mul_add(
                 2.0,
                 -t120,
@@ -3629,17 +3629,17 @@ pub fn forward_dynamics(
     let t190 = mul_add(s_roll, -t189, c_roll * t112);
     let t191 = mul_add(0.8, -t62, -0.002999999999999999 * p.lift_wrist_mass);
     let t192 = mul_add(0.5999999999999999, t62, -0.004 * p.lift_wrist_mass);
-    let t193 = mul_add(0.5999999999999999, t79, -0.004 * t62);
-    let t194 = mul_add(0.5999999999999999, -t80, 0.004 * t61);
+    let t193 = mul_add(0.5999999999999999, t78, -0.004 * t62);
+    let t194 = mul_add(0.5999999999999999, -t79, 0.004 * t61);
     let t195 = s_lift_wrist * t194;
-    let t196 = mul_add(0.8, t84, 0.002999999999999999 * t62);
-    let t197 = mul_add(t46, t192, mul_add(t45, t191, -0.6400000000000001 * t76));
+    let t196 = mul_add(0.8, t83, 0.002999999999999999 * t62);
+    let t197 = mul_add(t46, t192, mul_add(t45, t191, -0.6400000000000001 * t88));
     let t198 = mul_add(
         0.8,
-        mul_add(s_lift_wrist, t191, c_lift_wrist * t61),
+        mul_add(c_lift_wrist, t61, s_lift_wrist * t191),
         -0.5999999999999999 * s_lift_wrist * t192,
     );
-    let t199 = mul_add(t47, t192, mul_add(t46, t191, 0.4799999999999999 * t76));
+    let t199 = mul_add(t47, t192, mul_add(t46, t191, 0.4799999999999999 * t88));
     let t200 = mul_add(
         0.004 * lift_wrist,
         t198,
@@ -3688,7 +3688,7 @@ pub fn forward_dynamics(
     let t221 = mul_add(
         lift_screw_dot,
         w_lift_screw_y,
-        mul_add(c_lift_screw, t218, s_lift_screw * t216),
+        mul_add(s_lift_screw, t216, c_lift_screw * t218),
     );
     let t222 = mul_add(
         lift_screw_dot,
@@ -3710,8 +3710,8 @@ pub fn forward_dynamics(
         ),
     );
     let t225 = mul_add(
-        -0.04 * w_platform_x,
-        lift_screw_dot,
+        0.04 * w_platform_x,
+        -lift_screw_dot,
         mul_add(
             t23,
             t8,
@@ -3756,8 +3756,8 @@ pub fn forward_dynamics(
         mul_add(t47, t232, mul_add(t46, t231, -0.5999999999999999 * t223)),
     );
     let t238 = mul_add(
-        -0.008,
-        t42,
+        0.008,
+        -t42,
         mul_add(t48, -t37, -w_lift_shoulder_z * t57) + mul_add(0.004 * lift_wrist, -t222, t233),
     );
     let t239 = mul_add(
@@ -4598,38 +4598,38 @@ pub fn forward_dynamics_and_factor(
                             mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t20),
                         )
                             - mul_add(t1, -t19, pitch_dot * p.rear_right_point_x * t3))));
-    let t75 = p.lift_shoulder_com_x * t41;
-    let t76 = s_lift_wrist * t61;
-    let t77 = p.lift_screw_mass * mul_add(
+    let t75 = p.lift_screw_mass * mul_add(
         p.lift_screw_com_z,
         p.lift_screw_com_z,
         mul_add(p.lift_screw_com_y, p.lift_screw_com_y, p.lift_screw_com_x * p.lift_screw_com_x),
     );
-    let t78 = p.lift_wrist_mass * mul_add(
+    let t76 = p.lift_shoulder_com_x * t41;
+    let t77 = p.lift_wrist_mass * mul_add(
         p.lift_wrist_com_y,
         p.lift_wrist_com_y,
         p.lift_wrist_com_x * p.lift_wrist_com_x,
     );
-    let t79 = mul_add(p.lift_wrist_com_x, -t61, p.lift_wrist_inertia_xx) + t78;
-    let t80 = p.lift_wrist_com_x * t62;
-    let t81 = s_lift_wrist * t80;
-    let t82 = mul_add(p.lift_wrist_com_y, -t62, p.lift_wrist_inertia_yy + t78);
-    let t83 = s_lift_wrist * t82;
-    let t84 = p.lift_wrist_inertia_zz + t78;
-    let t85 = s_lift_wrist * t84;
-    let t86 = t46 * t84;
-    let t87 = s_lift_wrist * t62;
-    let t88 = mul_add(0.8, -t87, t45 * t61);
-    let t89 = mul_add(c_lift_wrist, t62, 0.8 * t76);
-    let t90 = mul_add(t46, t61, 0.5999999999999999 * t87);
+    let t78 = mul_add(p.lift_wrist_com_x, -t61, p.lift_wrist_inertia_xx) + t77;
+    let t79 = p.lift_wrist_com_x * t62;
+    let t80 = s_lift_wrist * t79;
+    let t81 = mul_add(p.lift_wrist_com_y, -t62, p.lift_wrist_inertia_yy + t77);
+    let t82 = s_lift_wrist * t81;
+    let t83 = p.lift_wrist_inertia_zz + t77;
+    let t84 = s_lift_wrist * t83;
+    let t85 = t46 * t83;
+    let t86 = s_lift_wrist * t62;
+    let t87 = mul_add(0.8, -t86, t45 * t61);
+    let t88 = s_lift_wrist * t61;
+    let t89 = mul_add(0.8, t88, c_lift_wrist * t62);
+    let t90 = mul_add(t46, t61, 0.5999999999999999 * t86);
     let t91 = lift_wrist * t90;
-    let t92 = 0.8 * t81;
-    let t93 = mul_add(t45, t79, t92);
-    let t94 = mul_add(0.8, -t83, -t45 * t80);
+    let t92 = 0.8 * t80;
+    let t93 = mul_add(t45, t78, t92);
+    let t94 = mul_add(0.8, -t82, -t45 * t79);
     let t95 = s_lift_wrist * t94;
-    let t96 = mul_add(c_lift_wrist, -t80, 0.8 * s_lift_wrist * t79);
-    let t97 = mul_add(c_lift_wrist, t82, -t92);
-    let t98 = t48 * t88;
+    let t96 = mul_add(c_lift_wrist, -t79, 0.8 * s_lift_wrist * t78);
+    let t97 = mul_add(c_lift_wrist, t81, -t92);
+    let t98 = t48 * t87;
     let t99 = mul_add(
         2.0,
         mul_add(0.004, -t91, t98),
@@ -4640,36 +4640,36 @@ pub fn forward_dynamics_and_factor(
         -t89,
         mul_add(
             0.5999999999999999 * t46,
-            -t85,
+            -t84,
             mul_add(0.8 * s_lift_wrist, t93, c_lift_wrist * t94),
         ),
     );
     let t101 = mul_add(
         0.004,
-        mul_add(lift_wrist, t88, t48 * t60),
-        mul_add(t48, -t90, mul_add(t47, t86, mul_add(t46, t93, 0.5999999999999999 * t95))),
+        mul_add(lift_wrist, t87, t48 * t60),
+        mul_add(t48, -t90, mul_add(t47, t85, mul_add(t46, t93, 0.5999999999999999 * t95))),
     );
     let t102 = mul_add(
         0.004 * lift_wrist,
         t89,
-        mul_add(0.5999999999999999, mul_add(t47, -t85, s_lift_wrist * t97), t46 * t96),
+        mul_add(0.5999999999999999, mul_add(t47, -t84, s_lift_wrist * t97), t46 * t96),
     );
     let t103 = mul_add(0.004, -t60, t90);
     let t104 = p.lift_shoulder_inertia_xx
         + (mul_add(
                 2.0,
                 -t98,
-                mul_add(p.lift_wrist_mass, -t49, mul_add(0.8, -t95, mul_add(t46, t86, t45 * t93))),
+                mul_add(p.lift_wrist_mass, -t49, mul_add(0.8, -t95, mul_add(t46, t85, t45 * t93))),
             )
                 + t99);
-    let t105 = (p.lift_shoulder_inertia_yy + t75)
+    let t105 = (p.lift_shoulder_inertia_yy + t76)
         + (mul_add(
                 0.3599999999999998 * s_lift_wrist,
-                t85,
+                t84,
                 mul_add(0.8 * s_lift_wrist, t96, c_lift_wrist * t97),
             )
                 + t99);
-    let t106 = (p.lift_shoulder_inertia_zz + t75)
+    let t106 = (p.lift_shoulder_inertia_zz + t76)
         + (mul_add(
                 0.008,
                 t91,
@@ -4678,15 +4678,15 @@ pub fn forward_dynamics_and_factor(
                     -t60,
                     mul_add(
                         0.5999999999999999 * s_lift_wrist,
-                        mul_add(t46, -t80, 0.5999999999999999 * t83),
-                        mul_add(t47 * t47, t84, t46 * mul_add(t46, t79, -0.5999999999999999 * t81)),
+                        mul_add(t46, -t79, 0.5999999999999999 * t82),
+                        mul_add(t47 * t47, t83, t46 * mul_add(t46, t78, -0.5999999999999999 * t80)),
                     ),
                 ),
             )
                 + t99);
     let t107 = p.lift_shoulder_mass + p.lift_wrist_mass;
     let t108 = p.lift_shoulder_origin_y * t107;
-    let t109 = t41 + mul_add(t48, p.lift_wrist_mass, t88);
+    let t109 = t41 + mul_add(t48, p.lift_wrist_mass, t87);
     let t110 = mul_add(s_lift_shoulder, t103, c_lift_shoulder * t109);
     let t111 = mul_add(s_lift_shoulder, -t109, c_lift_shoulder * t103);
     let t112 = s_lift_screw * t111;
@@ -4708,7 +4708,7 @@ pub fn forward_dynamics_and_factor(
         -t111,
         mul_add(s_lift_shoulder, -t100, c_lift_shoulder * t102),
     );
-    let t123 = (mul_add(p.lift_screw_com_x, -t30, p.lift_screw_inertia_xx) + t77)
+    let t123 = (mul_add(p.lift_screw_com_x, -t30, p.lift_screw_inertia_xx) + t75)
         + (mul_add(s_lift_shoulder, t118, c_lift_shoulder * t115) + t121);
     let t124 = mul_add(-p.lift_screw_com_y, t30, mul_add(p.lift_shoulder_origin_y, -t110, t116));
     let t125 = mul_add(
@@ -4720,14 +4720,14 @@ pub fn forward_dynamics_and_factor(
             mul_add(s_lift_shoulder, -t115, c_lift_shoulder * t118),
         ),
     );
-    let t126 = (mul_add(p.lift_screw_com_y, -t31, p.lift_screw_inertia_yy) + t77)
+    let t126 = mul_add(p.lift_screw_com_y, -t31, p.lift_screw_inertia_yy + t75)
         + (mul_add(2.0, -t119, mul_add(p.lift_shoulder_origin_y, -t108, t105)) + t121);
     let t127 = mul_add(
         -p.lift_screw_com_z,
         t31,
         mul_add(p.lift_shoulder_origin_z, -t89, mul_add(-p.lift_shoulder_origin_z, t108, t122)),
     );
-    let t128 = mul_add(p.lift_screw_com_z, -t32, p.lift_screw_inertia_zz + t77)
+    let t128 = mul_add(p.lift_screw_com_z, -t32, p.lift_screw_inertia_zz + t75)
         + (mul_add(
                 2.0,
                 -t120,
@@ -4838,17 +4838,17 @@ pub fn forward_dynamics_and_factor(
     let t190 = mul_add(s_roll, -t189, c_roll * t112);
     let t191 = mul_add(0.8, -t62, -0.002999999999999999 * p.lift_wrist_mass);
     let t192 = mul_add(0.5999999999999999, t62, -0.004 * p.lift_wrist_mass);
-    let t193 = mul_add(0.5999999999999999, t79, -0.004 * t62);
-    let t194 = mul_add(0.5999999999999999, -t80, 0.004 * t61);
+    let t193 = mul_add(0.5999999999999999, t78, -0.004 * t62);
+    let t194 = mul_add(0.5999999999999999, -t79, 0.004 * t61);
     let t195 = s_lift_wrist * t194;
-    let t196 = mul_add(0.8, t84, 0.002999999999999999 * t62);
-    let t197 = mul_add(t46, t192, mul_add(t45, t191, -0.6400000000000001 * t76));
+    let t196 = mul_add(0.8, t83, 0.002999999999999999 * t62);
+    let t197 = mul_add(t46, t192, mul_add(t45, t191, -0.6400000000000001 * t88));
     let t198 = mul_add(
         0.8,
-        mul_add(s_lift_wrist, t191, c_lift_wrist * t61),
+        mul_add(c_lift_wrist, t61, s_lift_wrist * t191),
         -0.5999999999999999 * s_lift_wrist * t192,
     );
-    let t199 = mul_add(t47, t192, mul_add(t46, t191, 0.4799999999999999 * t76));
+    let t199 = mul_add(t47, t192, mul_add(t46, t191, 0.4799999999999999 * t88));
     let t200 = mul_add(
         0.004 * lift_wrist,
         t198,
@@ -4897,7 +4897,7 @@ pub fn forward_dynamics_and_factor(
     let t221 = mul_add(
         lift_screw_dot,
         w_lift_screw_y,
-        mul_add(c_lift_screw, t218, s_lift_screw * t216),
+        mul_add(s_lift_screw, t216, c_lift_screw * t218),
     );
     let t222 = mul_add(
         lift_screw_dot,
@@ -4919,8 +4919,8 @@ pub fn forward_dynamics_and_factor(
         ),
     );
     let t225 = mul_add(
-        -0.04 * w_platform_x,
-        lift_screw_dot,
+        0.04 * w_platform_x,
+        -lift_screw_dot,
         mul_add(
             t23,
             t8,
@@ -4965,8 +4965,8 @@ pub fn forward_dynamics_and_factor(
         mul_add(t47, t232, mul_add(t46, t231, -0.5999999999999999 * t223)),
     );
     let t238 = mul_add(
-        -0.008,
-        t42,
+        0.008,
+        -t42,
         mul_add(t48, -t37, -w_lift_shoulder_z * t57) + mul_add(0.004 * lift_wrist, -t222, t233),
     );
     let t239 = mul_add(

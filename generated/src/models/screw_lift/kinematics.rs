@@ -16,7 +16,7 @@
 //   balance_terms                 756 add  1015 mul  23 div  12 sin/cos
 //   total_mass                      3 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    48 add    61 mul   0 div   4 sin/cos
-// Content sha256: f44dd5e33a20c3ab7aaf6b29718612650416a65408f4c80340e1e7fbe97fe47d
+// Content sha256: 4025d56ea3ae4860e9dfb67ba3f71e3e13110a7eea51f4b0d9945d4acba56b84
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -80,41 +80,41 @@ pub fn frame_poses(
         + mul_add(t21, p.hand_position_z, t20 * p.hand_position_x);
     rotation[0][2][2] = t21;
     let t22 = mul_add(s_lift_screw, -t1, t6 * c_lift_screw);
-    let t23 = mul_add(t7, c_lift_shoulder, s_lift_shoulder * t22);
-    let t24 = mul_add(t6, -s_lift_screw, -c_lift_screw * t1);
-    let t25 = s_lift_wrist * t24;
-    let t26 = mul_add(t7, -s_lift_shoulder, c_lift_shoulder * t22);
+    let t23 = mul_add(c_lift_screw, -t1, -t6 * s_lift_screw);
+    let t24 = s_lift_wrist * t23;
+    let t25 = mul_add(s_lift_screw, t0, t8 * c_lift_screw);
+    let t26 = mul_add(t8, -s_lift_screw, c_lift_screw * t0);
+    let t27 = s_lift_wrist * t26;
+    let t28 = mul_add(t7, -s_lift_shoulder, c_lift_shoulder * t22);
+    let t29 = mul_add(t7, c_lift_shoulder, s_lift_shoulder * t22);
     rotation[0][0][1] = mul_add(
         0.5999999999999999 * s_lift_wrist,
-        t23,
-        mul_add(0.8 * s_lift_wrist, -t26, c_lift_wrist * t24),
+        t29,
+        mul_add(0.8 * s_lift_wrist, -t28, c_lift_wrist * t23),
     );
-    let t27 = mul_add(t18, t23, mul_add(t17, t26, -0.5999999999999999 * t25));
-    rotation[0][0][2] = t27;
-    let t28 = mul_add(t17, t23, mul_add(t16, t26, 0.8 * t25));
-    position[0][0] = ((mul_add(t7, t10, x + mul_add(t7, p.lift_mount_z, t6 * p.lift_mount_x))
-                + mul_add(t7, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t24))
-            + mul_add(0.004 * lift_wrist, -t23, t19 * t26))
-        + mul_add(t27, p.hand_position_z, t28 * p.hand_position_x);
-    rotation[0][0][0] = t28;
-    let t29 = mul_add(s_lift_screw, t0, t8 * c_lift_screw);
-    let t30 = mul_add(t9, c_lift_shoulder, s_lift_shoulder * t29);
-    let t31 = mul_add(t8, -s_lift_screw, c_lift_screw * t0);
-    let t32 = s_lift_wrist * t31;
-    let t33 = mul_add(t9, -s_lift_shoulder, c_lift_shoulder * t29);
+    let t30 = mul_add(t9, -s_lift_shoulder, c_lift_shoulder * t25);
+    let t31 = mul_add(t9, c_lift_shoulder, s_lift_shoulder * t25);
     rotation[0][1][1] = mul_add(
         0.5999999999999999 * s_lift_wrist,
-        t30,
-        mul_add(0.8 * s_lift_wrist, -t33, c_lift_wrist * t31),
+        t31,
+        mul_add(0.8 * s_lift_wrist, -t30, c_lift_wrist * t26),
     );
-    let t34 = mul_add(t18, t30, mul_add(t17, t33, -0.5999999999999999 * t32));
-    rotation[0][1][2] = t34;
-    let t35 = mul_add(t17, t30, mul_add(t16, t33, 0.8 * t32));
+    let t32 = mul_add(0.8, t24, mul_add(t17, t29, t16 * t28));
+    rotation[0][0][0] = t32;
+    let t33 = mul_add(t18, t29, mul_add(t17, t28, -0.5999999999999999 * t24));
+    position[0][0] = ((mul_add(t7, t10, x + mul_add(t7, p.lift_mount_z, t6 * p.lift_mount_x))
+                + mul_add(t7, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t23))
+            + mul_add(0.004 * lift_wrist, -t29, t19 * t28))
+        + mul_add(t33, p.hand_position_z, t32 * p.hand_position_x);
+    rotation[0][0][2] = t33;
+    let t34 = mul_add(0.8, t27, mul_add(t17, t31, t16 * t30));
+    rotation[0][1][0] = t34;
+    let t35 = mul_add(t18, t31, mul_add(t17, t30, -0.5999999999999999 * t27));
     position[0][1] = ((mul_add(t9, t10, y + mul_add(t9, p.lift_mount_z, t8 * p.lift_mount_x))
-                + mul_add(t9, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t31))
-            + mul_add(0.004 * lift_wrist, -t30, t19 * t33))
-        + mul_add(t34, p.hand_position_z, t35 * p.hand_position_x);
-    rotation[0][1][0] = t35;
+                + mul_add(t9, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t26))
+            + mul_add(0.004 * lift_wrist, -t31, t19 * t30))
+        + mul_add(t35, p.hand_position_z, t34 * p.hand_position_x);
+    rotation[0][1][2] = t35;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -194,35 +194,35 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t24 = mul_add(t16, t21, mul_add(t15, t20, -0.5999999999999999 * t18));
     let t25 = t17 + mul_add(0.004 * t16, -lift_wrist, t15 * t22);
     let t26 = mul_add(s_lift_screw, -t1, t6 * c_lift_screw);
-    let t27 = mul_add(t7, c_lift_shoulder, s_lift_shoulder * t26);
-    let t28 = mul_add(t6, -s_lift_screw, -c_lift_screw * t1);
-    jacobian[0][3][7] = t28;
-    let t29 = s_lift_wrist * t28;
-    let t30 = mul_add(t7, -s_lift_shoulder, c_lift_shoulder * t26);
-    let t31 = mul_add(t21, t27, mul_add(t20, t30, -0.5999999999999999 * t29));
-    let t32 = mul_add(t20, t27, mul_add(t19, t30, 0.8 * t29));
-    let t33 = mul_add(s_lift_screw, t0, t8 * c_lift_screw);
-    let t34 = mul_add(t9, c_lift_shoulder, s_lift_shoulder * t33);
-    let t35 = mul_add(t8, -s_lift_screw, c_lift_screw * t0);
-    jacobian[0][4][7] = t35;
-    let t36 = s_lift_wrist * t35;
-    let t37 = mul_add(t9, -s_lift_shoulder, c_lift_shoulder * t33);
-    let t38 = mul_add(t21, t34, mul_add(t20, t37, -0.5999999999999999 * t36));
-    let t39 = mul_add(t20, t34, mul_add(t19, t37, 0.8 * t36));
-    let t40 = mul_add(t7, t11, x + mul_add(t7, p.lift_mount_z, t6 * p.lift_mount_x));
-    let t41 = mul_add(t9, t11, y + mul_add(t9, p.lift_mount_z, t8 * p.lift_mount_x));
-    let t42 = t40 + mul_add(t7, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t28);
-    let t43 = t41 + mul_add(t9, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t35);
-    let t44 = t42 + mul_add(0.004 * lift_wrist, -t27, t22 * t30);
-    let t45 = t43 + mul_add(0.004 * lift_wrist, -t34, t22 * t37);
-    let t46 = mul_add(0.5999999999999999, t32, 0.8 * t31);
+    let t27 = mul_add(c_lift_screw, -t1, -t6 * s_lift_screw);
+    jacobian[0][3][7] = t27;
+    let t28 = s_lift_wrist * t27;
+    let t29 = mul_add(s_lift_screw, t0, t8 * c_lift_screw);
+    let t30 = mul_add(t8, -s_lift_screw, c_lift_screw * t0);
+    jacobian[0][4][7] = t30;
+    let t31 = s_lift_wrist * t30;
+    let t32 = mul_add(t7, t11, x + mul_add(t7, p.lift_mount_z, t6 * p.lift_mount_x));
+    let t33 = mul_add(t9, t11, y + mul_add(t9, p.lift_mount_z, t8 * p.lift_mount_x));
+    let t34 = mul_add(t7, -s_lift_shoulder, c_lift_shoulder * t26);
+    let t35 = mul_add(t7, c_lift_shoulder, s_lift_shoulder * t26);
+    let t36 = mul_add(t9, -s_lift_shoulder, c_lift_shoulder * t29);
+    let t37 = mul_add(t9, c_lift_shoulder, s_lift_shoulder * t29);
+    let t38 = t32 + mul_add(t7, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t27);
+    let t39 = t33 + mul_add(t9, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t30);
+    let t40 = mul_add(0.8, t28, mul_add(t20, t35, t19 * t34));
+    let t41 = mul_add(t21, t35, mul_add(t20, t34, -0.5999999999999999 * t28));
+    let t42 = mul_add(0.8, t31, mul_add(t20, t37, t19 * t36));
+    let t43 = mul_add(t21, t37, mul_add(t20, t36, -0.5999999999999999 * t31));
+    let t44 = t38 + mul_add(0.004 * lift_wrist, -t35, t22 * t34);
+    let t45 = t39 + mul_add(0.004 * lift_wrist, -t37, t22 * t36);
+    let t46 = mul_add(0.8, t41, 0.5999999999999999 * t40);
     jacobian[0][3][8] = t46;
-    let t47 = mul_add(0.5999999999999999, t39, 0.8 * t38);
+    let t47 = mul_add(0.8, t43, 0.5999999999999999 * t42);
     jacobian[0][4][8] = t47;
     let t48 = mul_add(0.8, t24, 0.5999999999999999 * t23);
     jacobian[0][5][8] = t48;
-    let t49 = t44 + mul_add(t31, p.hand_position_z, t32 * p.hand_position_x);
-    let t50 = t45 + mul_add(t38, p.hand_position_z, t39 * p.hand_position_x);
+    let t49 = t44 + mul_add(t41, p.hand_position_z, t40 * p.hand_position_x);
+    let t50 = t45 + mul_add(t43, p.hand_position_z, t42 * p.hand_position_x);
     let t51 = t25 + mul_add(t24, p.hand_position_z, t23 * p.hand_position_x);
     let t52 = -t44 + t49;
     let t53 = -t45 + t50;
@@ -230,14 +230,14 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t54 = -t25 + t51;
     jacobian[0][0][8] = mul_add(-0.005, t46, mul_add(t48, -t53, t47 * t54));
     jacobian[0][1][8] = mul_add(-0.005, t47, mul_add(t46, -t54, t48 * t52));
-    let t55 = -t42 + t49;
-    let t56 = -t43 + t50;
-    jacobian[0][2][7] = mul_add(t35, -t55, t28 * t56);
+    let t55 = -t38 + t49;
+    let t56 = -t39 + t50;
+    jacobian[0][2][7] = mul_add(t30, -t55, t27 * t56);
     let t57 = -t17 + t51;
-    jacobian[0][0][7] = mul_add(t13, -t56, t35 * t57);
-    jacobian[0][1][7] = mul_add(t28, -t57, t13 * t55);
-    let t58 = -t40 + t49;
-    let t59 = -t41 + t50;
+    jacobian[0][0][7] = mul_add(t13, -t56, t30 * t57);
+    jacobian[0][1][7] = mul_add(t27, -t57, t13 * t55);
+    let t58 = -t32 + t49;
+    let t59 = -t33 + t50;
     jacobian[0][2][6] = mul_add(0.02, t10, mul_add(t9, -t58, t7 * t59));
     let t60 = -t14 + t51;
     jacobian[0][0][6] = mul_add(0.02, t7, mul_add(t59, -t4, t9 * t60));
@@ -312,26 +312,26 @@ pub fn frame_velocities(
     let t25 = mul_add(0.8, t20, mul_add(t18, t22, t17 * t21));
     let t26 = mul_add(t18, t23, mul_add(t17, t22, -0.5999999999999999 * t20));
     let t27 = mul_add(0.004 * t18, -lift_wrist, t17 * t24);
-    let t28 = mul_add(s_lift_screw, -t1, t6 * c_lift_screw);
-    let t29 = mul_add(t7, c_lift_shoulder, s_lift_shoulder * t28);
-    let t30 = mul_add(t6, -s_lift_screw, -c_lift_screw * t1);
-    let t31 = s_lift_wrist * t30;
-    let t32 = mul_add(t7, -s_lift_shoulder, c_lift_shoulder * t28);
-    let t33 = mul_add(t23, t29, mul_add(t22, t32, -0.5999999999999999 * t31));
-    let t34 = mul_add(t22, t29, mul_add(t21, t32, 0.8 * t31));
-    let t35 = mul_add(s_lift_screw, t0, t8 * c_lift_screw);
-    let t36 = mul_add(t9, c_lift_shoulder, s_lift_shoulder * t35);
-    let t37 = mul_add(t8, -s_lift_screw, c_lift_screw * t0);
-    let t38 = s_lift_wrist * t37;
-    let t39 = mul_add(t9, -s_lift_shoulder, c_lift_shoulder * t35);
-    let t40 = mul_add(t23, t36, mul_add(t22, t39, -0.5999999999999999 * t38));
-    let t41 = mul_add(t22, t36, mul_add(t21, t39, 0.8 * t38));
-    let t42 = mul_add(t7, p.lift_mount_z, t6 * p.lift_mount_x);
-    let t43 = mul_add(t9, p.lift_mount_z, t8 * p.lift_mount_x);
-    let t44 = mul_add(t7, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t30);
-    let t45 = mul_add(t9, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t37);
-    let t46 = mul_add(0.004 * lift_wrist, -t29, t24 * t32);
-    let t47 = mul_add(0.004 * lift_wrist, -t36, t24 * t39);
+    let t28 = mul_add(t7, p.lift_mount_z, t6 * p.lift_mount_x);
+    let t29 = mul_add(t9, p.lift_mount_z, t8 * p.lift_mount_x);
+    let t30 = mul_add(s_lift_screw, -t1, t6 * c_lift_screw);
+    let t31 = mul_add(c_lift_screw, -t1, -t6 * s_lift_screw);
+    let t32 = s_lift_wrist * t31;
+    let t33 = mul_add(s_lift_screw, t0, t8 * c_lift_screw);
+    let t34 = mul_add(t8, -s_lift_screw, c_lift_screw * t0);
+    let t35 = s_lift_wrist * t34;
+    let t36 = mul_add(t7, -s_lift_shoulder, c_lift_shoulder * t30);
+    let t37 = mul_add(t7, c_lift_shoulder, s_lift_shoulder * t30);
+    let t38 = mul_add(t9, -s_lift_shoulder, c_lift_shoulder * t33);
+    let t39 = mul_add(t9, c_lift_shoulder, s_lift_shoulder * t33);
+    let t40 = mul_add(t7, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t31);
+    let t41 = mul_add(t9, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t34);
+    let t42 = mul_add(0.8, t32, mul_add(t22, t37, t21 * t36));
+    let t43 = mul_add(t23, t37, mul_add(t22, t36, -0.5999999999999999 * t32));
+    let t44 = mul_add(0.8, t35, mul_add(t22, t39, t21 * t38));
+    let t45 = mul_add(t23, t39, mul_add(t22, t38, -0.5999999999999999 * t35));
+    let t46 = mul_add(0.004 * lift_wrist, -t37, t24 * t36);
+    let t47 = mul_add(0.004 * lift_wrist, -t39, t24 * t38);
     let t48 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     let t49 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
     let t50 = mul_add(s_roll, pitch_dot, yaw_dot);
@@ -341,11 +341,11 @@ pub fn frame_velocities(
     let t54 = t48 + t51;
     let t55 = t49 + t52;
     let t56 = t50 + t53;
-    let t57 = mul_add(lift_shoulder_dot, t30, t54);
-    let t58 = mul_add(lift_shoulder_dot, t37, t55);
+    let t57 = mul_add(lift_shoulder_dot, t31, t54);
+    let t58 = mul_add(lift_shoulder_dot, t34, t55);
     let t59 = mul_add(t15, lift_shoulder_dot, t56);
-    let t60 = lift_wrist_dot * mul_add(0.5999999999999999, t34, 0.8 * t33);
-    let t61 = lift_wrist_dot * mul_add(0.5999999999999999, t41, 0.8 * t40);
+    let t60 = lift_wrist_dot * mul_add(0.8, t43, 0.5999999999999999 * t42);
+    let t61 = lift_wrist_dot * mul_add(0.8, t45, 0.5999999999999999 * t44);
     let t62 = lift_wrist_dot * mul_add(0.8, t26, 0.5999999999999999 * t25);
     let t63 = t57 + t60;
     velocity[0][3] = t63;
@@ -353,17 +353,17 @@ pub fn frame_velocities(
     velocity[0][4] = t64;
     let t65 = t59 + t62;
     velocity[0][5] = t65;
-    let t66 = mul_add(t33, p.hand_position_z, t34 * p.hand_position_x);
-    let t67 = mul_add(t40, p.hand_position_z, t41 * p.hand_position_x);
+    let t66 = mul_add(t43, p.hand_position_z, t42 * p.hand_position_x);
+    let t67 = mul_add(t45, p.hand_position_z, t44 * p.hand_position_x);
     velocity[0][2] = mul_add(
         0.005,
         -t62,
         (mul_add(
                 0.02,
                 t53,
-                (z_dot + mul_add(t42, -t49, t43 * t48)) + mul_add(t49, -t12, t48 * t13),
+                (z_dot + mul_add(t28, -t49, t29 * t48)) + mul_add(t49, -t12, t48 * t13),
             )
-                + mul_add(t44, -t55, t45 * t54))
+                + mul_add(t40, -t55, t41 * t54))
             + mul_add(t46, -t58, t47 * t57),
     )
         + mul_add(t64, -t66, t63 * t67);
@@ -374,9 +374,9 @@ pub fn frame_velocities(
         (mul_add(
                 0.02,
                 t51,
-                (x_dot + mul_add(t43, -t50, t10 * t49)) + mul_add(t50, -t13, t16 * t49),
+                (x_dot + mul_add(t29, -t50, t10 * t49)) + mul_add(t50, -t13, t16 * t49),
             )
-                + mul_add(t45, -t56, t19 * t55))
+                + mul_add(t41, -t56, t19 * t55))
             + mul_add(t47, -t59, t27 * t58),
     )
         + mul_add(t65, -t67, t64 * t68);
@@ -386,9 +386,9 @@ pub fn frame_velocities(
         (mul_add(
                 0.02,
                 t52,
-                (y_dot + mul_add(t10, -t48, t42 * t50)) + mul_add(t16, -t48, t50 * t12),
+                (y_dot + mul_add(t10, -t48, t28 * t50)) + mul_add(t16, -t48, t50 * t12),
             )
-                + mul_add(t19, -t54, t44 * t56))
+                + mul_add(t19, -t54, t40 * t56))
             + mul_add(t27, -t57, t46 * t59),
     )
         + mul_add(t63, -t68, t65 * t66);
@@ -454,28 +454,28 @@ pub fn frame_bias_accelerations(
     let t31 = mul_add(0.8, t26, mul_add(t24, t28, t23 * t27));
     let t32 = mul_add(t24, t29, mul_add(t23, t28, -0.5999999999999999 * t26));
     let t33 = mul_add(0.004 * t24, -lift_wrist, t23 * t30);
-    let t34 = mul_add(s_lift_screw, -t3, t9 * c_lift_screw);
-    let t35 = mul_add(t10, c_lift_shoulder, s_lift_shoulder * t34);
-    let t36 = mul_add(t9, -s_lift_screw, -c_lift_screw * t3);
-    let t37 = lift_shoulder_dot * t36;
-    let t38 = s_lift_wrist * t36;
-    let t39 = mul_add(t10, -s_lift_shoulder, c_lift_shoulder * t34);
-    let t40 = mul_add(t29, t35, mul_add(t28, t39, -0.5999999999999999 * t38));
-    let t41 = mul_add(t28, t35, mul_add(t27, t39, 0.8 * t38));
-    let t42 = mul_add(s_lift_screw, t2, t11 * c_lift_screw);
-    let t43 = mul_add(t12, c_lift_shoulder, s_lift_shoulder * t42);
-    let t44 = mul_add(t11, -s_lift_screw, c_lift_screw * t2);
-    let t45 = lift_shoulder_dot * t44;
-    let t46 = s_lift_wrist * t44;
-    let t47 = mul_add(t12, -s_lift_shoulder, c_lift_shoulder * t42);
-    let t48 = mul_add(t29, t43, mul_add(t28, t47, -0.5999999999999999 * t46));
-    let t49 = mul_add(t28, t43, mul_add(t27, t47, 0.8 * t46));
-    let t50 = mul_add(t10, p.lift_mount_z, t9 * p.lift_mount_x);
-    let t51 = mul_add(t12, p.lift_mount_z, t11 * p.lift_mount_x);
-    let t52 = mul_add(t10, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t36);
-    let t53 = mul_add(t12, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t44);
-    let t54 = mul_add(0.004 * lift_wrist, -t35, t30 * t39);
-    let t55 = mul_add(0.004 * lift_wrist, -t43, t30 * t47);
+    let t34 = mul_add(t10, p.lift_mount_z, t9 * p.lift_mount_x);
+    let t35 = mul_add(t12, p.lift_mount_z, t11 * p.lift_mount_x);
+    let t36 = mul_add(s_lift_screw, -t3, t9 * c_lift_screw);
+    let t37 = mul_add(c_lift_screw, -t3, -t9 * s_lift_screw);
+    let t38 = lift_shoulder_dot * t37;
+    let t39 = s_lift_wrist * t37;
+    let t40 = mul_add(s_lift_screw, t2, t11 * c_lift_screw);
+    let t41 = mul_add(t11, -s_lift_screw, c_lift_screw * t2);
+    let t42 = lift_shoulder_dot * t41;
+    let t43 = s_lift_wrist * t41;
+    let t44 = mul_add(t10, -s_lift_shoulder, c_lift_shoulder * t36);
+    let t45 = mul_add(t10, c_lift_shoulder, s_lift_shoulder * t36);
+    let t46 = mul_add(t12, -s_lift_shoulder, c_lift_shoulder * t40);
+    let t47 = mul_add(t12, c_lift_shoulder, s_lift_shoulder * t40);
+    let t48 = mul_add(t10, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t37);
+    let t49 = mul_add(t12, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t41);
+    let t50 = mul_add(0.8, t39, mul_add(t28, t45, t27 * t44));
+    let t51 = mul_add(t29, t45, mul_add(t28, t44, -0.5999999999999999 * t39));
+    let t52 = mul_add(0.8, t43, mul_add(t28, t47, t27 * t46));
+    let t53 = mul_add(t29, t47, mul_add(t28, t46, -0.5999999999999999 * t43));
+    let t54 = mul_add(0.004 * lift_wrist, -t45, t30 * t44);
+    let t55 = mul_add(0.004 * lift_wrist, -t47, t30 * t46);
     let t56 = pitch_dot * t2;
     let t57 = pitch_dot * t3;
     let t58 = mul_add(t57, t1, t56 * t0);
@@ -484,9 +484,9 @@ pub fn frame_bias_accelerations(
     let t61 = yaw_dot + t6;
     let t62 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t56, t1 * t6));
     let t63 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t57, -t0 * t6));
-    let t64 = mul_add(t51, -t61, t13 * t60);
-    let t65 = mul_add(t13, -t59, t50 * t61);
-    let t66 = mul_add(t50, -t60, t51 * t59);
+    let t64 = mul_add(t35, -t61, t13 * t60);
+    let t65 = mul_add(t13, -t59, t34 * t61);
+    let t66 = mul_add(t34, -t60, t35 * t59);
     let t67 = mul_add(t61, -t18, t21 * t60);
     let t68 = mul_add(t21, -t59, t61 * t17);
     let t69 = mul_add(t60, -t17, t59 * t18);
@@ -500,20 +500,20 @@ pub fn frame_bias_accelerations(
     let t77 = t62 + t71;
     let t78 = t63 + t72;
     let t79 = t58 + t73;
-    let t80 = mul_add(t53, -t76, t25 * t75);
-    let t81 = mul_add(t25, -t74, t52 * t76);
-    let t82 = mul_add(t52, -t75, t53 * t74);
-    let t83 = t74 + t37;
-    let t84 = t75 + t45;
+    let t80 = mul_add(t49, -t76, t25 * t75);
+    let t81 = mul_add(t25, -t74, t48 * t76);
+    let t82 = mul_add(t48, -t75, t49 * t74);
+    let t83 = t74 + t38;
+    let t84 = t75 + t42;
     let t85 = t76 + t22;
-    let t86 = t77 + mul_add(t76, -t45, t75 * t22);
-    let t87 = t78 + mul_add(t74, -t22, t76 * t37);
-    let t88 = t79 + mul_add(t75, -t37, t74 * t45);
+    let t86 = t77 + mul_add(t76, -t42, t75 * t22);
+    let t87 = t78 + mul_add(t74, -t22, t76 * t38);
+    let t88 = t79 + mul_add(t75, -t38, t74 * t42);
     let t89 = mul_add(t55, -t85, t33 * t84);
     let t90 = mul_add(t33, -t83, t54 * t85);
     let t91 = mul_add(t54, -t84, t55 * t83);
-    let t92 = lift_wrist_dot * mul_add(0.5999999999999999, t41, 0.8 * t40);
-    let t93 = lift_wrist_dot * mul_add(0.5999999999999999, t49, 0.8 * t48);
+    let t92 = lift_wrist_dot * mul_add(0.8, t51, 0.5999999999999999 * t50);
+    let t93 = lift_wrist_dot * mul_add(0.8, t53, 0.5999999999999999 * t52);
     let t94 = lift_wrist_dot * mul_add(0.8, t32, 0.5999999999999999 * t31);
     let t95 = mul_add(t85, -t93, t84 * t94);
     let t96 = mul_add(t83, -t94, t85 * t92);
@@ -527,8 +527,8 @@ pub fn frame_bias_accelerations(
     bias[0][4] = t102;
     let t103 = t88 + t97;
     bias[0][5] = t103;
-    let t104 = mul_add(t40, p.hand_position_z, t41 * p.hand_position_x);
-    let t105 = mul_add(t48, p.hand_position_z, t49 * p.hand_position_x);
+    let t104 = mul_add(t51, p.hand_position_z, t50 * p.hand_position_x);
+    let t105 = mul_add(t53, p.hand_position_z, t52 * p.hand_position_x);
     let t106 = mul_add(t32, p.hand_position_z, t31 * p.hand_position_x);
     let t107 = mul_add(t100, -t105, t99 * t106);
     let t108 = mul_add(t98, -t106, t100 * t104);
@@ -538,10 +538,10 @@ pub fn frame_bias_accelerations(
         (mul_add(
                 0.04,
                 t73,
-                (mul_add(t50, -t63, t51 * t62) + mul_add(t60, -t64, t59 * t65))
+                (mul_add(t34, -t63, t35 * t62) + mul_add(t60, -t64, t59 * t65))
                     + (mul_add(t63, -t17, t62 * t18) + mul_add(t60, -t67, t59 * t68)),
             )
-                + (mul_add(t52, -t78, t53 * t77) + mul_add(t75, -t80, t74 * t81)))
+                + (mul_add(t48, -t78, t49 * t77) + mul_add(t75, -t80, t74 * t81)))
             + (mul_add(t54, -t87, t55 * t86) + mul_add(t84, -t89, t83 * t90)),
     )
         + (mul_add(t102, -t104, t101 * t105) + mul_add(t99, -t107, t98 * t108));
@@ -552,10 +552,10 @@ pub fn frame_bias_accelerations(
         (mul_add(
                 0.04,
                 t71,
-                (mul_add(t51, -t58, t13 * t63) + mul_add(t61, -t65, t60 * t66))
+                (mul_add(t35, -t58, t13 * t63) + mul_add(t61, -t65, t60 * t66))
                     + (mul_add(t58, -t18, t21 * t63) + mul_add(t61, -t68, t60 * t69)),
             )
-                + (mul_add(t53, -t79, t25 * t78) + mul_add(t76, -t81, t75 * t82)))
+                + (mul_add(t49, -t79, t25 * t78) + mul_add(t76, -t81, t75 * t82)))
             + (mul_add(t55, -t88, t33 * t87) + mul_add(t85, -t90, t84 * t91)),
     )
         + (mul_add(t103, -t105, t102 * t106) + mul_add(t100, -t108, t99 * t109));
@@ -565,10 +565,10 @@ pub fn frame_bias_accelerations(
         (mul_add(
                 0.04,
                 t72,
-                (mul_add(t13, -t62, t50 * t58) + mul_add(t59, -t66, t61 * t64))
+                (mul_add(t13, -t62, t34 * t58) + mul_add(t59, -t66, t61 * t64))
                     + (mul_add(t21, -t62, t58 * t17) + mul_add(t59, -t69, t61 * t67)),
             )
-                + (mul_add(t25, -t77, t52 * t79) + mul_add(t74, -t82, t76 * t80)))
+                + (mul_add(t25, -t77, t48 * t79) + mul_add(t74, -t82, t76 * t80)))
             + (mul_add(t33, -t86, t54 * t88) + mul_add(t83, -t91, t85 * t89)),
     )
         + (mul_add(t101, -t106, t103 * t104) + mul_add(t98, -t109, t100 * t107));
@@ -683,50 +683,50 @@ pub fn frame_kinematics(
     rotation[0][2][2] = t35;
     let t36 = mul_add(0.004 * t26, -lift_wrist, t25 * t33);
     let t37 = t28 + t36;
-    let t38 = mul_add(s_lift_screw, -t3, t9 * c_lift_screw);
-    let t39 = mul_add(t10, c_lift_shoulder, s_lift_shoulder * t38);
-    let t40 = mul_add(t9, -s_lift_screw, -c_lift_screw * t3);
-    jacobian[0][3][7] = t40;
-    let t41 = lift_shoulder_dot * t40;
-    let t42 = s_lift_wrist * t40;
-    let t43 = mul_add(t10, -s_lift_shoulder, c_lift_shoulder * t38);
+    let t38 = mul_add(t10, p.lift_mount_z, t9 * p.lift_mount_x);
+    let t39 = mul_add(t12, p.lift_mount_z, t11 * p.lift_mount_x);
+    let t40 = mul_add(s_lift_screw, -t3, t9 * c_lift_screw);
+    let t41 = mul_add(c_lift_screw, -t3, -t9 * s_lift_screw);
+    jacobian[0][3][7] = t41;
+    let t42 = lift_shoulder_dot * t41;
+    let t43 = s_lift_wrist * t41;
+    let t44 = mul_add(s_lift_screw, t2, t11 * c_lift_screw);
+    let t45 = mul_add(t11, -s_lift_screw, c_lift_screw * t2);
+    jacobian[0][4][7] = t45;
+    let t46 = lift_shoulder_dot * t45;
+    let t47 = s_lift_wrist * t45;
+    let t48 = (x + t38) + t18;
+    let t49 = (y + t39) + t19;
+    let t50 = mul_add(t10, -s_lift_shoulder, c_lift_shoulder * t40);
+    let t51 = mul_add(t10, c_lift_shoulder, s_lift_shoulder * t40);
     rotation[0][0][1] = mul_add(
         0.5999999999999999 * s_lift_wrist,
-        t39,
-        mul_add(0.8 * s_lift_wrist, -t43, c_lift_wrist * t40),
+        t51,
+        mul_add(0.8 * s_lift_wrist, -t50, c_lift_wrist * t41),
     );
-    let t44 = mul_add(t32, t39, mul_add(t31, t43, -0.5999999999999999 * t42));
-    rotation[0][0][2] = t44;
-    let t45 = mul_add(t31, t39, mul_add(t30, t43, 0.8 * t42));
-    rotation[0][0][0] = t45;
-    let t46 = mul_add(s_lift_screw, t2, t11 * c_lift_screw);
-    let t47 = mul_add(t12, c_lift_shoulder, s_lift_shoulder * t46);
-    let t48 = mul_add(t11, -s_lift_screw, c_lift_screw * t2);
-    jacobian[0][4][7] = t48;
-    let t49 = lift_shoulder_dot * t48;
-    let t50 = s_lift_wrist * t48;
-    let t51 = mul_add(t12, -s_lift_shoulder, c_lift_shoulder * t46);
+    let t52 = mul_add(t12, -s_lift_shoulder, c_lift_shoulder * t44);
+    let t53 = mul_add(t12, c_lift_shoulder, s_lift_shoulder * t44);
     rotation[0][1][1] = mul_add(
         0.5999999999999999 * s_lift_wrist,
-        t47,
-        mul_add(0.8 * s_lift_wrist, -t51, c_lift_wrist * t48),
+        t53,
+        mul_add(0.8 * s_lift_wrist, -t52, c_lift_wrist * t45),
     );
-    let t52 = mul_add(t32, t47, mul_add(t31, t51, -0.5999999999999999 * t50));
-    rotation[0][1][2] = t52;
-    let t53 = mul_add(t31, t47, mul_add(t30, t51, 0.8 * t50));
-    rotation[0][1][0] = t53;
-    let t54 = mul_add(t10, p.lift_mount_z, t9 * p.lift_mount_x);
-    let t55 = mul_add(t12, p.lift_mount_z, t11 * p.lift_mount_x);
-    let t56 = (x + t54) + t18;
-    let t57 = (y + t55) + t19;
-    let t58 = mul_add(t10, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t40);
-    let t59 = mul_add(t12, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t48);
-    let t60 = t56 + t58;
-    let t61 = t57 + t59;
-    let t62 = mul_add(0.004 * lift_wrist, -t39, t33 * t43);
-    let t63 = mul_add(0.004 * lift_wrist, -t47, t33 * t51);
-    let t64 = t60 + t62;
-    let t65 = t61 + t63;
+    let t54 = mul_add(t10, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t41);
+    let t55 = mul_add(t12, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t45);
+    let t56 = t48 + t54;
+    let t57 = t49 + t55;
+    let t58 = mul_add(0.8, t43, mul_add(t31, t51, t30 * t50));
+    rotation[0][0][0] = t58;
+    let t59 = mul_add(t32, t51, mul_add(t31, t50, -0.5999999999999999 * t43));
+    rotation[0][0][2] = t59;
+    let t60 = mul_add(0.8, t47, mul_add(t31, t53, t30 * t52));
+    rotation[0][1][0] = t60;
+    let t61 = mul_add(t32, t53, mul_add(t31, t52, -0.5999999999999999 * t47));
+    rotation[0][1][2] = t61;
+    let t62 = mul_add(0.004 * lift_wrist, -t51, t33 * t50);
+    let t63 = mul_add(0.004 * lift_wrist, -t53, t33 * t52);
+    let t64 = t56 + t62;
+    let t65 = t57 + t63;
     let t66 = pitch_dot * t2;
     let t67 = pitch_dot * t3;
     let t68 = mul_add(t67, t1, t66 * t0);
@@ -735,9 +735,9 @@ pub fn frame_kinematics(
     let t71 = yaw_dot + t6;
     let t72 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t66, t1 * t6));
     let t73 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t67, -t0 * t6));
-    let t74 = mul_add(t55, -t71, t14 * t70);
-    let t75 = mul_add(t14, -t69, t54 * t71);
-    let t76 = mul_add(t54, -t70, t55 * t69);
+    let t74 = mul_add(t39, -t71, t14 * t70);
+    let t75 = mul_add(t14, -t69, t38 * t71);
+    let t76 = mul_add(t38, -t70, t39 * t69);
     let t77 = mul_add(t71, -t19, t22 * t70);
     let t78 = mul_add(t22, -t69, t71 * t18);
     let t79 = mul_add(t70, -t18, t69 * t19);
@@ -751,22 +751,22 @@ pub fn frame_kinematics(
     let t87 = t72 + t81;
     let t88 = t73 + t82;
     let t89 = t68 + t83;
-    let t90 = mul_add(t59, -t86, t27 * t85);
-    let t91 = mul_add(t27, -t84, t58 * t86);
-    let t92 = mul_add(t58, -t85, t59 * t84);
-    let t93 = t84 + t41;
-    let t94 = t85 + t49;
+    let t90 = mul_add(t55, -t86, t27 * t85);
+    let t91 = mul_add(t27, -t84, t54 * t86);
+    let t92 = mul_add(t54, -t85, t55 * t84);
+    let t93 = t84 + t42;
+    let t94 = t85 + t46;
     let t95 = t86 + t24;
-    let t96 = t87 + mul_add(t86, -t49, t85 * t24);
-    let t97 = t88 + mul_add(t84, -t24, t86 * t41);
-    let t98 = t89 + mul_add(t85, -t41, t84 * t49);
+    let t96 = t87 + mul_add(t86, -t46, t85 * t24);
+    let t97 = t88 + mul_add(t84, -t24, t86 * t42);
+    let t98 = t89 + mul_add(t85, -t42, t84 * t46);
     let t99 = mul_add(t63, -t95, t36 * t94);
     let t100 = mul_add(t36, -t93, t62 * t95);
     let t101 = mul_add(t62, -t94, t63 * t93);
-    let t102 = mul_add(0.5999999999999999, t45, 0.8 * t44);
+    let t102 = mul_add(0.8, t59, 0.5999999999999999 * t58);
     jacobian[0][3][8] = t102;
     let t103 = lift_wrist_dot * t102;
-    let t104 = mul_add(0.5999999999999999, t53, 0.8 * t52);
+    let t104 = mul_add(0.8, t61, 0.5999999999999999 * t60);
     jacobian[0][4][8] = t104;
     let t105 = lift_wrist_dot * t104;
     let t106 = mul_add(0.8, t35, 0.5999999999999999 * t34);
@@ -784,8 +784,8 @@ pub fn frame_kinematics(
     bias[0][4] = t115;
     let t116 = t98 + t110;
     bias[0][5] = t116;
-    let t117 = mul_add(t44, p.hand_position_z, t45 * p.hand_position_x);
-    let t118 = mul_add(t52, p.hand_position_z, t53 * p.hand_position_x);
+    let t117 = mul_add(t59, p.hand_position_z, t58 * p.hand_position_x);
+    let t118 = mul_add(t61, p.hand_position_z, t60 * p.hand_position_x);
     let t119 = mul_add(t35, p.hand_position_z, t34 * p.hand_position_x);
     let t120 = t64 + t117;
     position[0][0] = t120;
@@ -801,10 +801,10 @@ pub fn frame_kinematics(
         (mul_add(
                 0.04,
                 t83,
-                (mul_add(t54, -t73, t55 * t72) + mul_add(t70, -t74, t69 * t75))
+                (mul_add(t38, -t73, t39 * t72) + mul_add(t70, -t74, t69 * t75))
                     + (mul_add(t73, -t18, t72 * t19) + mul_add(t70, -t77, t69 * t78)),
             )
-                + (mul_add(t58, -t88, t59 * t87) + mul_add(t85, -t90, t84 * t91)))
+                + (mul_add(t54, -t88, t55 * t87) + mul_add(t85, -t90, t84 * t91)))
             + (mul_add(t62, -t97, t63 * t96) + mul_add(t94, -t99, t93 * t100)),
     )
         + (mul_add(t115, -t117, t114 * t118) + mul_add(t112, -t123, t111 * t124));
@@ -815,10 +815,10 @@ pub fn frame_kinematics(
         (mul_add(
                 0.04,
                 t81,
-                (mul_add(t55, -t68, t14 * t73) + mul_add(t71, -t75, t70 * t76))
+                (mul_add(t39, -t68, t14 * t73) + mul_add(t71, -t75, t70 * t76))
                     + (mul_add(t68, -t19, t22 * t73) + mul_add(t71, -t78, t70 * t79)),
             )
-                + (mul_add(t59, -t89, t27 * t88) + mul_add(t86, -t91, t85 * t92)))
+                + (mul_add(t55, -t89, t27 * t88) + mul_add(t86, -t91, t85 * t92)))
             + (mul_add(t63, -t98, t36 * t97) + mul_add(t95, -t100, t94 * t101)),
     )
         + (mul_add(t116, -t118, t115 * t119) + mul_add(t113, -t124, t112 * t125));
@@ -828,10 +828,10 @@ pub fn frame_kinematics(
         (mul_add(
                 0.04,
                 t82,
-                (mul_add(t14, -t72, t54 * t68) + mul_add(t69, -t76, t71 * t74))
+                (mul_add(t14, -t72, t38 * t68) + mul_add(t69, -t76, t71 * t74))
                     + (mul_add(t22, -t72, t68 * t18) + mul_add(t69, -t79, t71 * t77)),
             )
-                + (mul_add(t27, -t87, t58 * t89) + mul_add(t84, -t92, t86 * t90)))
+                + (mul_add(t27, -t87, t54 * t89) + mul_add(t84, -t92, t86 * t90)))
             + (mul_add(t36, -t96, t62 * t98) + mul_add(t93, -t101, t95 * t99)),
     )
         + (mul_add(t114, -t119, t116 * t117) + mul_add(t111, -t125, t113 * t123));
@@ -841,14 +841,14 @@ pub fn frame_kinematics(
     let t128 = -t37 + t122;
     jacobian[0][0][8] = mul_add(-0.005, t102, mul_add(t106, -t127, t104 * t128));
     jacobian[0][1][8] = mul_add(-0.005, t104, mul_add(t102, -t128, t106 * t126));
-    let t129 = -t60 + t120;
-    let t130 = -t61 + t121;
-    jacobian[0][2][7] = mul_add(t48, -t129, t40 * t130);
+    let t129 = -t56 + t120;
+    let t130 = -t57 + t121;
+    jacobian[0][2][7] = mul_add(t45, -t129, t41 * t130);
     let t131 = -t28 + t122;
-    jacobian[0][0][7] = mul_add(t21, -t130, t48 * t131);
-    jacobian[0][1][7] = mul_add(t40, -t131, t21 * t129);
-    let t132 = -t56 + t120;
-    let t133 = -t57 + t121;
+    jacobian[0][0][7] = mul_add(t21, -t130, t45 * t131);
+    jacobian[0][1][7] = mul_add(t41, -t131, t21 * t129);
+    let t132 = -t48 + t120;
+    let t133 = -t49 + t121;
     jacobian[0][2][6] = mul_add(0.02, t13, mul_add(t12, -t132, t10 * t133));
     let t134 = -t23 + t122;
     jacobian[0][0][6] = mul_add(0.02, t10, mul_add(t133, -t7, t12 * t134));
@@ -945,35 +945,35 @@ pub fn center_of_mass(
     let t35 = mul_add(0.004 * t25, -lift_wrist, t24 * t33);
     let t36 = t27 + t35;
     let t37 = p.lift_shoulder_mass + p.lift_wrist_mass;
-    let t38 = mul_add(s_lift_screw, -t3, t9 * c_lift_screw);
-    let t39 = mul_add(t10, c_lift_shoulder, s_lift_shoulder * t38);
-    let t40 = mul_add(t9, -s_lift_screw, -c_lift_screw * t3);
-    let t41 = lift_shoulder_dot * t40;
-    let t42 = s_lift_wrist * t40;
-    let t43 = mul_add(t10, -s_lift_shoulder, c_lift_shoulder * t38);
-    let t44 = p.lift_shoulder_com_x * t43;
-    let t45 = mul_add(t31, t39, mul_add(t30, t43, 0.8 * t42));
-    let t46 = mul_add(s_lift_screw, t2, t11 * c_lift_screw);
-    let t47 = mul_add(t12, c_lift_shoulder, s_lift_shoulder * t46);
-    let t48 = mul_add(t11, -s_lift_screw, c_lift_screw * t2);
-    let t49 = lift_shoulder_dot * t48;
-    let t50 = s_lift_wrist * t48;
-    let t51 = mul_add(t12, -s_lift_shoulder, c_lift_shoulder * t46);
+    let t38 = t37;
+    let t39 = mul_add(t10, p.lift_mount_z, t9 * p.lift_mount_x);
+    let t40 = mul_add(t12, p.lift_mount_z, t11 * p.lift_mount_x);
+    let t41 = mul_add(s_lift_screw, -t3, t9 * c_lift_screw);
+    let t42 = mul_add(c_lift_screw, -t3, -t9 * s_lift_screw);
+    let t43 = lift_shoulder_dot * t42;
+    let t44 = s_lift_wrist * t42;
+    let t45 = mul_add(s_lift_screw, t2, t11 * c_lift_screw);
+    let t46 = mul_add(t11, -s_lift_screw, c_lift_screw * t2);
+    let t47 = lift_shoulder_dot * t46;
+    let t48 = s_lift_wrist * t46;
+    let t49 = (x + t39) + t17;
+    let t50 = (y + t40) + t18;
+    let t51 = mul_add(t10, -s_lift_shoulder, c_lift_shoulder * t41);
     let t52 = p.lift_shoulder_com_x * t51;
-    let t53 = mul_add(t31, t47, mul_add(t30, t51, 0.8 * t50));
-    let t54 = t37;
-    let t55 = mul_add(t10, p.lift_mount_z, t9 * p.lift_mount_x);
-    let t56 = mul_add(t12, p.lift_mount_z, t11 * p.lift_mount_x);
-    let t57 = (x + t55) + t17;
-    let t58 = (y + t56) + t18;
-    let t59 = mul_add(t10, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t40);
-    let t60 = mul_add(t12, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t48);
-    let t61 = t57 + t59;
-    let t62 = t58 + t60;
-    let t63 = mul_add(0.004 * lift_wrist, -t39, t33 * t43);
-    let t64 = mul_add(0.004 * lift_wrist, -t47, t33 * t51);
-    let t65 = t61 + t63;
-    let t66 = t62 + t64;
+    let t53 = mul_add(t10, c_lift_shoulder, s_lift_shoulder * t41);
+    let t54 = mul_add(t12, -s_lift_shoulder, c_lift_shoulder * t45);
+    let t55 = p.lift_shoulder_com_x * t54;
+    let t56 = mul_add(t12, c_lift_shoulder, s_lift_shoulder * t45);
+    let t57 = mul_add(t10, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t42);
+    let t58 = mul_add(t12, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t46);
+    let t59 = t49 + t57;
+    let t60 = t50 + t58;
+    let t61 = mul_add(0.8, t44, mul_add(t31, t53, t30 * t51));
+    let t62 = mul_add(0.8, t48, mul_add(t31, t56, t30 * t54));
+    let t63 = mul_add(0.004 * lift_wrist, -t53, t33 * t51);
+    let t64 = mul_add(0.004 * lift_wrist, -t56, t33 * t54);
+    let t65 = t59 + t63;
+    let t66 = t60 + t64;
     let t67 = pitch_dot * t2;
     let t68 = pitch_dot * t3;
     let t69 = mul_add(t68, t1, t67 * t0);
@@ -982,9 +982,9 @@ pub fn center_of_mass(
     let t72 = yaw_dot + t6;
     let t73 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t67, t1 * t6));
     let t74 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t68, -t0 * t6));
-    let t75 = mul_add(t56, -t72, t13 * t71);
-    let t76 = mul_add(t13, -t70, t55 * t72);
-    let t77 = mul_add(t55, -t71, t56 * t70);
+    let t75 = mul_add(t40, -t72, t13 * t71);
+    let t76 = mul_add(t13, -t70, t39 * t72);
+    let t77 = mul_add(t39, -t71, t40 * t70);
     let t78 = mul_add(t72, -t18, t21 * t71);
     let t79 = mul_add(t21, -t70, t72 * t17);
     let t80 = mul_add(t71, -t17, t70 * t18);
@@ -1001,46 +1001,46 @@ pub fn center_of_mass(
     let t91 = mul_add(
         0.04,
         t82,
-        (mul_add(t56, -t69, t13 * t74) + mul_add(t72, -t76, t71 * t77))
+        (mul_add(t40, -t69, t13 * t74) + mul_add(t72, -t76, t71 * t77))
             + (mul_add(t69, -t18, t21 * t74) + mul_add(t72, -t79, t71 * t80)),
     );
     let t92 = mul_add(
         0.04,
         t83,
-        (mul_add(t13, -t73, t55 * t69) + mul_add(t70, -t77, t72 * t75))
+        (mul_add(t13, -t73, t39 * t69) + mul_add(t70, -t77, t72 * t75))
             + (mul_add(t21, -t73, t69 * t17) + mul_add(t70, -t80, t72 * t78)),
     );
     let t93 = mul_add(
         0.04,
         t84,
-        (mul_add(t55, -t74, t56 * t73) + mul_add(t71, -t75, t70 * t76))
+        (mul_add(t39, -t74, t40 * t73) + mul_add(t71, -t75, t70 * t76))
             + (mul_add(t74, -t17, t73 * t18) + mul_add(t71, -t78, t70 * t79)),
     );
-    let t94 = mul_add(t60, -t87, t26 * t86);
-    let t95 = mul_add(t26, -t85, t59 * t87);
-    let t96 = mul_add(t59, -t86, t60 * t85);
-    let t97 = t91 + (mul_add(t60, -t90, t26 * t89) + mul_add(t87, -t95, t86 * t96));
-    let t98 = t92 + (mul_add(t26, -t88, t59 * t90) + mul_add(t85, -t96, t87 * t94));
-    let t99 = t93 + (mul_add(t59, -t89, t60 * t88) + mul_add(t86, -t94, t85 * t95));
-    let t100 = t85 + t41;
-    let t101 = t86 + t49;
+    let t94 = mul_add(t58, -t87, t26 * t86);
+    let t95 = mul_add(t26, -t85, t57 * t87);
+    let t96 = mul_add(t57, -t86, t58 * t85);
+    let t97 = t91 + (mul_add(t58, -t90, t26 * t89) + mul_add(t87, -t95, t86 * t96));
+    let t98 = t92 + (mul_add(t26, -t88, t57 * t90) + mul_add(t85, -t96, t87 * t94));
+    let t99 = t93 + (mul_add(t57, -t89, t58 * t88) + mul_add(t86, -t94, t85 * t95));
+    let t100 = t85 + t43;
+    let t101 = t86 + t47;
     let t102 = t87 + t23;
-    let t103 = t88 + mul_add(t87, -t49, t86 * t23);
-    let t104 = t89 + mul_add(t85, -t23, t87 * t41);
-    let t105 = t90 + mul_add(t86, -t41, t85 * t49);
+    let t103 = t88 + mul_add(t87, -t47, t86 * t23);
+    let t104 = t89 + mul_add(t85, -t23, t87 * t43);
+    let t105 = t90 + mul_add(t86, -t43, t85 * t47);
     let t106 = mul_add(t64, -t102, t35 * t101);
     let t107 = mul_add(t35, -t100, t63 * t102);
     let t108 = mul_add(t63, -t101, t64 * t100);
     let t109 = mul_add(
-        0.5999999999999999,
-        t45,
-        0.8 * mul_add(t32, t39, mul_add(t31, t43, -0.5999999999999999 * t42)),
+        0.8,
+        mul_add(t32, t53, mul_add(t31, t51, -0.5999999999999999 * t44)),
+        0.5999999999999999 * t61,
     );
     let t110 = lift_wrist_dot * t109;
     let t111 = mul_add(
-        0.5999999999999999,
-        t53,
-        0.8 * mul_add(t32, t47, mul_add(t31, t51, -0.5999999999999999 * t50)),
+        0.8,
+        mul_add(t32, t56, mul_add(t31, t54, -0.5999999999999999 * t48)),
+        0.5999999999999999 * t62,
     );
     let t112 = lift_wrist_dot * t111;
     let t113 = mul_add(
@@ -1061,44 +1061,44 @@ pub fn center_of_mass(
     let t124 = mul_add(
         t10,
         p.lift_screw_com_z,
-        mul_add(p.lift_screw_com_y, t40, p.lift_screw_com_x * t38),
+        mul_add(p.lift_screw_com_y, t42, p.lift_screw_com_x * t41),
     );
     let t125 = mul_add(
         t12,
         p.lift_screw_com_z,
-        mul_add(p.lift_screw_com_y, t48, p.lift_screw_com_x * t46),
+        mul_add(p.lift_screw_com_y, t46, p.lift_screw_com_x * t45),
     );
     let t126 = mul_add(
         p.lift_screw_com_z,
         t7,
         mul_add(t20, p.lift_screw_com_y, t19 * p.lift_screw_com_x),
     );
-    let t127 = p.lift_screw_mass * (t57 + t124);
-    let t128 = p.lift_screw_mass * (t58 + t125);
+    let t127 = p.lift_screw_mass * (t49 + t124);
+    let t128 = p.lift_screw_mass * (t50 + t125);
     let t129 = p.lift_screw_mass * (t22 + t126);
     let t130 = mul_add(t87, -t125, t86 * t126);
     let t131 = mul_add(t85, -t126, t87 * t124);
     let t132 = mul_add(t86, -t124, t85 * t125);
-    let t133 = mul_add(t102, -t52, t101 * t28);
-    let t134 = mul_add(t100, -t28, t102 * t44);
-    let t135 = mul_add(t101, -t44, t100 * t52);
+    let t133 = mul_add(t102, -t55, t101 * t28);
+    let t134 = mul_add(t100, -t28, t102 * t52);
+    let t135 = mul_add(t101, -t52, t100 * t55);
     let t136 = mul_add(
         p.lift_wrist_com_y,
         mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t39,
-            mul_add(0.8 * s_lift_wrist, -t43, c_lift_wrist * t40),
+            t53,
+            mul_add(0.8 * s_lift_wrist, -t51, c_lift_wrist * t42),
         ),
-        p.lift_wrist_com_x * t45,
+        p.lift_wrist_com_x * t61,
     );
     let t137 = mul_add(
         p.lift_wrist_com_y,
         mul_add(
             0.5999999999999999 * s_lift_wrist,
-            t47,
-            mul_add(0.8 * s_lift_wrist, -t51, c_lift_wrist * t48),
+            t56,
+            mul_add(0.8 * s_lift_wrist, -t54, c_lift_wrist * t46),
         ),
-        p.lift_wrist_com_x * t53,
+        p.lift_wrist_com_x * t62,
     );
     let t138 = mul_add(
         mul_add(
@@ -1110,9 +1110,9 @@ pub fn center_of_mass(
         t34 * p.lift_wrist_com_x,
     );
     let t139 = p.lift_wrist_mass * (t65 + t136);
-    let t140 = mul_add(p.lift_shoulder_mass, t61 + t44, t139);
+    let t140 = mul_add(p.lift_shoulder_mass, t59 + t52, t139);
     let t141 = p.lift_wrist_mass * (t66 + t137);
-    let t142 = mul_add(p.lift_shoulder_mass, t62 + t52, t141);
+    let t142 = mul_add(p.lift_shoulder_mass, t60 + t55, t141);
     let t143 = p.lift_wrist_mass * (t36 + t138);
     let t144 = mul_add(p.lift_shoulder_mass, t27 + t28, t143);
     let t145 = mul_add(t120, -t137, t119 * t138);
@@ -1129,7 +1129,7 @@ pub fn center_of_mass(
             + (mul_add(t123, -t137, t122 * t138) + mul_add(t120, -t146, t119 * t147)),
         mul_add(
             p.lift_shoulder_mass,
-            t97 + (mul_add(t105, -t52, t104 * t28) + mul_add(t102, -t134, t101 * t135)),
+            t97 + (mul_add(t105, -t55, t104 * t28) + mul_add(t102, -t134, t101 * t135)),
             p.lift_screw_mass * (t91
                     + (mul_add(t90, -t125, t89 * t126) + mul_add(t87, -t131, t86 * t132))),
         ),
@@ -1144,7 +1144,7 @@ pub fn center_of_mass(
             + (mul_add(t121, -t138, t123 * t136) + mul_add(t118, -t147, t120 * t145)),
         mul_add(
             p.lift_shoulder_mass,
-            t98 + (mul_add(t103, -t28, t105 * t44) + mul_add(t100, -t135, t102 * t133)),
+            t98 + (mul_add(t103, -t28, t105 * t52) + mul_add(t100, -t135, t102 * t133)),
             p.lift_screw_mass * (t92
                     + (mul_add(t88, -t126, t90 * t124) + mul_add(t85, -t132, t87 * t130))),
         ),
@@ -1159,7 +1159,7 @@ pub fn center_of_mass(
             + (mul_add(t122, -t136, t121 * t137) + mul_add(t119, -t145, t118 * t146)),
         mul_add(
             p.lift_shoulder_mass,
-            t99 + (mul_add(t104, -t44, t103 * t52) + mul_add(t101, -t133, t100 * t134)),
+            t99 + (mul_add(t104, -t52, t103 * t55) + mul_add(t101, -t133, t100 * t134)),
             p.lift_screw_mass * (t93
                     + (mul_add(t89, -t124, t88 * t125) + mul_add(t86, -t130, t85 * t131))),
         ),
@@ -1182,18 +1182,18 @@ pub fn center_of_mass(
     com_jacobian[1][4] = -c_yaw * t154 / t148;
     com_jacobian[1][5] = mul_add(t154, t3, s_roll * t152) / t148;
     let t155 = p.lift_screw_mass + t37;
-    let t156 = mul_add(t57, -t155, t127 + t140);
-    let t157 = mul_add(t58, -t155, t128 + t142);
+    let t156 = mul_add(t49, -t155, t127 + t140);
+    let t157 = mul_add(t50, -t155, t128 + t142);
     com_jacobian[2][6] = mul_add(0.02 * t155, t7, mul_add(t12, -t156, t10 * t157)) / t148;
     let t158 = mul_add(t22, -t155, t129 + t144);
     com_jacobian[0][6] = mul_add(0.02 * t10, t155, mul_add(t157, -t7, t12 * t158)) / t148;
     com_jacobian[1][6] = mul_add(0.02 * t12, t155, mul_add(t10, -t158, t156 * t7)) / t148;
-    let t159 = mul_add(t54, -t61, t140);
-    let t160 = mul_add(t54, -t62, t142);
-    com_jacobian[2][7] = mul_add(t48, -t159, t40 * t160) / t148;
-    let t161 = mul_add(t27, -t54, t144);
-    com_jacobian[0][7] = mul_add(t20, -t160, t48 * t161) / t148;
-    com_jacobian[1][7] = mul_add(t40, -t161, t20 * t159) / t148;
+    let t159 = mul_add(t38, -t59, t140);
+    let t160 = mul_add(t38, -t60, t142);
+    com_jacobian[2][7] = mul_add(t46, -t159, t42 * t160) / t148;
+    let t161 = mul_add(t27, -t38, t144);
+    com_jacobian[0][7] = mul_add(t20, -t160, t46 * t161) / t148;
+    com_jacobian[1][7] = mul_add(t42, -t161, t20 * t159) / t148;
     let t162 = mul_add(p.lift_wrist_mass, -t65, t139);
     let t163 = mul_add(p.lift_wrist_mass, -t66, t141);
     com_jacobian[2][8] = mul_add(
@@ -1307,288 +1307,288 @@ pub fn centroidal_angular_momentum(
     let t47 = p.lift_shoulder_mass + p.lift_wrist_mass;
     let t48 = p.lift_wrist_mass * p.lift_wrist_com_x;
     let t49 = p.lift_wrist_mass * p.lift_wrist_com_y;
-    let t50 = mul_add(s_lift_screw, -t3, t9 * c_lift_screw);
-    let t51 = mul_add(t10, c_lift_shoulder, s_lift_shoulder * t50);
-    let t52 = mul_add(t9, -s_lift_screw, -c_lift_screw * t3);
-    let t53 = lift_shoulder_dot * t52;
-    let t54 = s_lift_wrist * t52;
-    let t55 = mul_add(t10, -s_lift_shoulder, c_lift_shoulder * t50);
-    let t56 = p.lift_shoulder_com_x * t55;
-    let t57 = mul_add(t38, t51, mul_add(t37, t55, -0.5999999999999999 * t54));
-    let t58 = mul_add(t37, t51, mul_add(t36, t55, 0.8 * t54));
-    let t59 = mul_add(
-        0.5999999999999999 * s_lift_wrist,
-        t51,
-        mul_add(0.8 * s_lift_wrist, -t55, c_lift_wrist * t52),
-    );
-    let t60 = mul_add(s_lift_screw, t2, t11 * c_lift_screw);
-    let t61 = mul_add(t12, c_lift_shoulder, s_lift_shoulder * t60);
-    let t62 = mul_add(t11, -s_lift_screw, c_lift_screw * t2);
-    let t63 = lift_shoulder_dot * t62;
-    let t64 = s_lift_wrist * t62;
-    let t65 = mul_add(t12, -s_lift_shoulder, c_lift_shoulder * t60);
-    let t66 = p.lift_shoulder_com_x * t65;
-    let t67 = mul_add(t38, t61, mul_add(t37, t65, -0.5999999999999999 * t64));
-    let t68 = mul_add(t37, t61, mul_add(t36, t65, 0.8 * t64));
-    let t69 = mul_add(
-        0.5999999999999999 * s_lift_wrist,
-        t61,
-        mul_add(0.8 * s_lift_wrist, -t65, c_lift_wrist * t62),
-    );
-    let t70 = p.lift_shoulder_com_x * t34;
-    let t71 = p.lift_screw_mass * mul_add(
+    let t50 = p.lift_screw_mass * mul_add(
         p.lift_screw_com_z,
         p.lift_screw_com_z,
         mul_add(p.lift_screw_com_y, p.lift_screw_com_y, p.lift_screw_com_x * p.lift_screw_com_x),
     );
-    let t72 = p.lift_wrist_mass * mul_add(
+    let t51 = p.lift_shoulder_com_x * t34;
+    let t52 = p.lift_wrist_mass * mul_add(
         p.lift_wrist_com_y,
         p.lift_wrist_com_y,
         p.lift_wrist_com_x * p.lift_wrist_com_x,
     );
-    let t73 = mul_add(p.lift_wrist_com_x, -t48, p.lift_wrist_inertia_xx) + t72;
-    let t74 = p.lift_wrist_com_y * t48;
-    let t75 = s_lift_wrist * t74;
-    let t76 = mul_add(p.lift_wrist_com_y, -t49, p.lift_wrist_inertia_yy + t72);
-    let t77 = s_lift_wrist * t76;
-    let t78 = p.lift_wrist_inertia_zz + t72;
-    let t79 = s_lift_wrist * t78;
-    let t80 = t37 * t78;
-    let t81 = s_lift_wrist * t49;
-    let t82 = mul_add(0.8, -t81, t36 * t48);
-    let t83 = mul_add(c_lift_wrist, t49, 0.8 * s_lift_wrist * t48);
-    let t84 = mul_add(t37, t48, 0.5999999999999999 * t81);
-    let t85 = lift_wrist * t84;
-    let t86 = 0.8 * t75;
-    let t87 = mul_add(t36, t73, t86);
-    let t88 = mul_add(0.8, -t77, -t36 * t74);
-    let t89 = s_lift_wrist * t88;
-    let t90 = mul_add(c_lift_wrist, -t74, 0.8 * s_lift_wrist * t73);
-    let t91 = mul_add(c_lift_wrist, t76, -t86);
-    let t92 = t39 * t82;
-    let t93 = mul_add(
+    let t53 = mul_add(p.lift_wrist_com_x, -t48, p.lift_wrist_inertia_xx) + t52;
+    let t54 = p.lift_wrist_com_y * t48;
+    let t55 = s_lift_wrist * t54;
+    let t56 = mul_add(p.lift_wrist_com_y, -t49, p.lift_wrist_inertia_yy + t52);
+    let t57 = s_lift_wrist * t56;
+    let t58 = p.lift_wrist_inertia_zz + t52;
+    let t59 = s_lift_wrist * t58;
+    let t60 = t37 * t58;
+    let t61 = s_lift_wrist * t49;
+    let t62 = mul_add(0.8, -t61, t36 * t48);
+    let t63 = mul_add(0.8 * s_lift_wrist, t48, c_lift_wrist * t49);
+    let t64 = mul_add(t37, t48, 0.5999999999999999 * t61);
+    let t65 = lift_wrist * t64;
+    let t66 = 0.8 * t55;
+    let t67 = mul_add(t36, t53, t66);
+    let t68 = mul_add(0.8, -t57, -t36 * t54);
+    let t69 = s_lift_wrist * t68;
+    let t70 = mul_add(c_lift_wrist, -t54, 0.8 * s_lift_wrist * t53);
+    let t71 = mul_add(c_lift_wrist, t56, -t66);
+    let t72 = t39 * t62;
+    let t73 = mul_add(
         2.0,
-        mul_add(0.004, -t85, t92),
+        mul_add(0.004, -t65, t72),
         p.lift_wrist_mass * mul_add(0.000016 * lift_wrist, lift_wrist, t40),
     );
-    let t94 = mul_add(
+    let t74 = mul_add(
         t39,
-        -t83,
+        -t63,
         mul_add(
             0.5999999999999999 * t37,
-            -t79,
-            mul_add(0.8 * s_lift_wrist, t87, c_lift_wrist * t88),
+            -t59,
+            mul_add(0.8 * s_lift_wrist, t67, c_lift_wrist * t68),
         ),
     );
-    let t95 = mul_add(
+    let t75 = mul_add(
         0.004,
-        mul_add(lift_wrist, t82, t39 * t46),
-        mul_add(t39, -t84, mul_add(t38, t80, mul_add(t37, t87, 0.5999999999999999 * t89))),
+        mul_add(lift_wrist, t62, t39 * t46),
+        mul_add(t39, -t64, mul_add(t38, t60, mul_add(t37, t67, 0.5999999999999999 * t69))),
     );
-    let t96 = mul_add(
+    let t76 = mul_add(
         0.004 * lift_wrist,
-        t83,
-        mul_add(0.5999999999999999, mul_add(t38, -t79, s_lift_wrist * t91), t37 * t90),
+        t63,
+        mul_add(0.5999999999999999, mul_add(t38, -t59, s_lift_wrist * t71), t37 * t70),
     );
-    let t97 = mul_add(0.004, -t46, t84);
-    let t98 = p.lift_shoulder_inertia_xx
+    let t77 = mul_add(0.004, -t46, t64);
+    let t78 = p.lift_shoulder_inertia_xx
         + (mul_add(
                 2.0,
-                -t92,
-                mul_add(p.lift_wrist_mass, -t40, mul_add(0.8, -t89, mul_add(t37, t80, t36 * t87))),
+                -t72,
+                mul_add(p.lift_wrist_mass, -t40, mul_add(0.8, -t69, mul_add(t37, t60, t36 * t67))),
             )
-                + t93);
-    let t99 = (p.lift_shoulder_inertia_yy + t70)
+                + t73);
+    let t79 = (p.lift_shoulder_inertia_yy + t51)
         + (mul_add(
                 0.3599999999999998 * s_lift_wrist,
-                t79,
-                mul_add(0.8 * s_lift_wrist, t90, c_lift_wrist * t91),
+                t59,
+                mul_add(0.8 * s_lift_wrist, t70, c_lift_wrist * t71),
             )
-                + t93);
-    let t100 = (p.lift_shoulder_inertia_zz + t70)
+                + t73);
+    let t80 = (p.lift_shoulder_inertia_zz + t51)
         + (mul_add(
                 0.008,
-                t85,
+                t65,
                 mul_add(
                     0.000016 * lift_wrist,
                     -t46,
                     mul_add(
                         0.5999999999999999 * s_lift_wrist,
-                        mul_add(t37, -t74, 0.5999999999999999 * t77),
-                        mul_add(t38 * t38, t78, t37 * mul_add(t37, t73, -0.5999999999999999 * t75)),
+                        mul_add(t37, -t54, 0.5999999999999999 * t57),
+                        mul_add(t38 * t38, t58, t37 * mul_add(t37, t53, -0.5999999999999999 * t55)),
                     ),
                 ),
             )
-                + t93);
-    let t101 = t47;
-    let t102 = p.lift_shoulder_origin_y * t101;
-    let t103 = t34 + mul_add(t39, p.lift_wrist_mass, t82);
-    let t104 = mul_add(s_lift_shoulder, t97, c_lift_shoulder * t103);
-    let t105 = mul_add(s_lift_shoulder, -t103, c_lift_shoulder * t97);
-    let t106 = s_lift_shoulder * t95;
-    let t107 = mul_add(c_lift_shoulder, t98, t106);
-    let t108 = c_lift_shoulder * t95;
-    let t109 = mul_add(s_lift_shoulder, t100, t108);
-    let t110 = p.lift_shoulder_origin_y * t83;
-    let t111 = p.lift_shoulder_origin_z * t105;
-    let t112 = mul_add(
+                + t73);
+    let t81 = t47;
+    let t82 = p.lift_shoulder_origin_y * t81;
+    let t83 = t34 + mul_add(t39, p.lift_wrist_mass, t62);
+    let t84 = mul_add(s_lift_shoulder, t77, c_lift_shoulder * t83);
+    let t85 = mul_add(s_lift_shoulder, -t83, c_lift_shoulder * t77);
+    let t86 = s_lift_shoulder * t75;
+    let t87 = mul_add(c_lift_shoulder, t78, t86);
+    let t88 = c_lift_shoulder * t75;
+    let t89 = mul_add(s_lift_shoulder, t80, t88);
+    let t90 = p.lift_shoulder_origin_y * t63;
+    let t91 = p.lift_shoulder_origin_z * t85;
+    let t92 = mul_add(
         2.0,
-        t110 + t111,
-        t101 * mul_add(p.lift_shoulder_origin_y, p.lift_shoulder_origin_y, t28),
+        t90 + t91,
+        t81 * mul_add(p.lift_shoulder_origin_y, p.lift_shoulder_origin_y, t28),
     );
-    let t113 = (mul_add(p.lift_screw_com_x, -t24, p.lift_screw_inertia_xx) + t71)
-        + (mul_add(s_lift_shoulder, t109, c_lift_shoulder * t107) + t112);
-    let t114 = mul_add(
+    let t93 = (mul_add(p.lift_screw_com_x, -t24, p.lift_screw_inertia_xx) + t50)
+        + (mul_add(s_lift_shoulder, t89, c_lift_shoulder * t87) + t92);
+    let t94 = mul_add(
         -p.lift_screw_com_y,
         t24,
         mul_add(
             p.lift_shoulder_origin_y,
-            -t104,
-            mul_add(s_lift_shoulder, t96, c_lift_shoulder * t94),
+            -t84,
+            mul_add(s_lift_shoulder, t76, c_lift_shoulder * t74),
         ),
     );
-    let t115 = mul_add(
+    let t95 = mul_add(
         -p.lift_screw_com_z,
         t24,
         mul_add(
             p.lift_shoulder_origin_z,
-            -t104,
-            mul_add(s_lift_shoulder, -t107, c_lift_shoulder * t109),
+            -t84,
+            mul_add(s_lift_shoulder, -t87, c_lift_shoulder * t89),
         ),
     );
-    let t116 = (mul_add(p.lift_screw_com_y, -t25, p.lift_screw_inertia_yy) + t71)
-        + (mul_add(2.0, -t110, mul_add(p.lift_shoulder_origin_y, -t102, t99)) + t112);
-    let t117 = mul_add(
+    let t96 = mul_add(p.lift_screw_com_y, -t25, p.lift_screw_inertia_yy + t50)
+        + (mul_add(2.0, -t90, mul_add(p.lift_shoulder_origin_y, -t82, t79)) + t92);
+    let t97 = mul_add(
         -p.lift_screw_com_z,
         t25,
         mul_add(
             p.lift_shoulder_origin_z,
-            -t83,
+            -t63,
             mul_add(
                 p.lift_shoulder_origin_y,
-                -t105,
+                -t85,
                 mul_add(
                     p.lift_shoulder_origin_z,
-                    -t102,
-                    mul_add(s_lift_shoulder, -t94, c_lift_shoulder * t96),
+                    -t82,
+                    mul_add(s_lift_shoulder, -t74, c_lift_shoulder * t76),
                 ),
             ),
         ),
     );
-    let t118 = mul_add(p.lift_screw_com_z, -t26, p.lift_screw_inertia_zz + t71)
+    let t98 = mul_add(p.lift_screw_com_z, -t26, p.lift_screw_inertia_zz + t50)
         + (mul_add(
                 2.0,
-                -t111,
+                -t91,
                 mul_add(
-                    t101,
+                    t81,
                     -t28,
                     mul_add(
                         s_lift_shoulder,
-                        -mul_add(s_lift_shoulder, -t98, t108),
-                        c_lift_shoulder * mul_add(c_lift_shoulder, t100, -t106),
+                        -mul_add(s_lift_shoulder, -t78, t88),
+                        c_lift_shoulder * mul_add(c_lift_shoulder, t80, -t86),
                     ),
                 ),
             )
-                + t112);
-    let t119 = p.lift_screw_mass + t101;
-    let t120 = p.lift_mount_x * t119;
-    let t121 = t17 * t119;
-    let t122 = t24 + t104;
-    let t123 = t25 + (t83 + t102);
-    let t124 = t26 + mul_add(p.lift_shoulder_origin_z, t101, t105);
-    let t125 = mul_add(s_lift_screw, -t123, c_lift_screw * t122);
-    let t126 = mul_add(c_lift_screw, t123, s_lift_screw * t122);
-    let t127 = s_lift_screw * t114;
-    let t128 = mul_add(c_lift_screw, t113, -t127);
-    let t129 = c_lift_screw * t114;
-    let t130 = mul_add(s_lift_screw, -t116, t129);
-    let t131 = mul_add(2.0 * t17, t124, t17 * t121);
-    let t132 = t124 + t121;
-    let t133 = p.lift_mount_x * t125;
-    let t134 = p.lift_mount_z * t132;
-    let t135 = mul_add(2.0, t133 + t134, t119 * mul_add(p.lift_mount_x, p.lift_mount_x, t13));
-    let t136 = mul_add(p.lift_mount_x, -t126, mul_add(c_lift_screw, t130, s_lift_screw * t128));
-    let t137 = mul_add(
+                + t92);
+    let t99 = p.lift_screw_mass + t81;
+    let t100 = p.lift_mount_x * t99;
+    let t101 = t17 * t99;
+    let t102 = t24 + t84;
+    let t103 = t25 + (t63 + t82);
+    let t104 = t26 + mul_add(p.lift_shoulder_origin_z, t81, t85);
+    let t105 = mul_add(s_lift_screw, -t103, c_lift_screw * t102);
+    let t106 = mul_add(c_lift_screw, t103, s_lift_screw * t102);
+    let t107 = s_lift_screw * t94;
+    let t108 = mul_add(c_lift_screw, t93, -t107);
+    let t109 = c_lift_screw * t94;
+    let t110 = mul_add(s_lift_screw, -t96, t109);
+    let t111 = mul_add(2.0 * t17, t104, t17 * t101);
+    let t112 = t104 + t101;
+    let t113 = p.lift_mount_x * t105;
+    let t114 = p.lift_mount_z * t112;
+    let t115 = mul_add(2.0, t113 + t114, t99 * mul_add(p.lift_mount_x, p.lift_mount_x, t13));
+    let t116 = mul_add(p.lift_mount_x, -t106, mul_add(c_lift_screw, t110, s_lift_screw * t108));
+    let t117 = mul_add(
         p.lift_mount_z,
-        -t125,
+        -t105,
         mul_add(
             p.lift_mount_x,
-            -t132,
+            -t112,
             mul_add(
                 p.lift_mount_z,
-                -t120,
-                mul_add(t17, -t125, mul_add(s_lift_screw, -t117, c_lift_screw * t115)),
+                -t100,
+                mul_add(t17, -t105, mul_add(s_lift_screw, -t97, c_lift_screw * t95)),
             ),
         ),
     );
-    let t138 = mul_add(
+    let t118 = mul_add(
         p.lift_mount_z,
-        -t126,
-        mul_add(t17, -t126, mul_add(c_lift_screw, t117, s_lift_screw * t115)),
+        -t106,
+        mul_add(t17, -t106, mul_add(c_lift_screw, t97, s_lift_screw * t95)),
     );
-    let t139 = t125 + t120;
-    let t140 = mul_add(p.lift_mount_z, t119, t132);
-    let t141 = p.platform_inertia_xx
+    let t119 = t105 + t100;
+    let t120 = mul_add(p.lift_mount_z, t99, t112);
+    let t121 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t133,
+                -t113,
                 mul_add(
                     p.lift_mount_x,
-                    -t120,
-                    mul_add(s_lift_screw, -t130, c_lift_screw * t128) + t131,
+                    -t100,
+                    mul_add(s_lift_screw, -t110, c_lift_screw * t108) + t111,
                 ),
             )
-                + t135);
-    let t142 = p.platform_inertia_yy
+                + t115);
+    let t122 = p.platform_inertia_yy
         + ((mul_add(
                     c_lift_screw,
-                    mul_add(c_lift_screw, t116, t127),
-                    s_lift_screw * mul_add(s_lift_screw, t113, t129),
+                    mul_add(c_lift_screw, t96, t107),
+                    s_lift_screw * mul_add(s_lift_screw, t93, t109),
                 )
-                    + t131)
-                + t135);
-    let t143 = p.platform_inertia_zz + (mul_add(2.0, -t134, mul_add(t119, -t13, t118)) + t135);
-    let t144 = mul_add(s_pitch, t140, c_pitch * t139);
-    let t145 = mul_add(s_pitch, -t139, c_pitch * t140);
-    let t146 = s_pitch * t137;
-    let t147 = mul_add(c_pitch, t141, t146);
-    let t148 = mul_add(s_pitch, t138, c_pitch * t136);
-    let t149 = c_pitch * t137;
-    let t150 = mul_add(s_pitch, t143, t149);
-    let t151 = mul_add(s_pitch, -t136, c_pitch * t138);
-    let t152 = mul_add(s_pitch, t150, c_pitch * t147);
-    let t153 = mul_add(s_pitch, -t147, c_pitch * t150);
-    let t154 = mul_add(
+                    + t111)
+                + t115);
+    let t123 = p.platform_inertia_zz + (mul_add(2.0, -t114, mul_add(t99, -t13, t98)) + t115);
+    let t124 = mul_add(s_pitch, t120, c_pitch * t119);
+    let t125 = mul_add(s_pitch, -t119, c_pitch * t120);
+    let t126 = s_pitch * t117;
+    let t127 = mul_add(c_pitch, t121, t126);
+    let t128 = mul_add(s_pitch, t118, c_pitch * t116);
+    let t129 = c_pitch * t117;
+    let t130 = mul_add(s_pitch, t123, t129);
+    let t131 = mul_add(s_pitch, -t116, c_pitch * t118);
+    let t132 = mul_add(s_pitch, t130, c_pitch * t127);
+    let t133 = mul_add(s_pitch, -t127, c_pitch * t130);
+    let t134 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t141, t149),
-        c_pitch * mul_add(c_pitch, t143, -t146),
+        -mul_add(s_pitch, -t121, t129),
+        c_pitch * mul_add(c_pitch, t123, -t126),
     );
-    let t155 = mul_add(s_roll, -t145, c_roll * t126);
-    let t156 = s_roll * t126;
-    let t157 = mul_add(c_roll, t145, t156);
-    let t158 = c_yaw * t157;
-    let t159 = s_yaw * t157;
-    let t160 = s_roll * t151;
-    let t161 = c_roll * t151;
-    let t162 = mul_add(c_roll, t153, s_roll * t148);
-    let t163 = s_roll * t142;
-    let t164 = mul_add(c_roll, mul_add(s_roll, -t154, t161), s_roll * mul_add(c_roll, t142, -t160));
-    let t165 = c_yaw * t144;
-    let t166 = mul_add(s_yaw, -t155, t165);
-    let t167 = s_yaw * t144;
-    let t168 = mul_add(c_yaw, t155, t167);
-    let t169 = mul_add(t10, p.lift_mount_z, t9 * p.lift_mount_x);
-    let t170 = mul_add(t12, p.lift_mount_z, t11 * p.lift_mount_x);
-    let t171 = (x + t169) + t18;
-    let t172 = (y + t170) + t19;
-    let t173 = mul_add(t10, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t52);
-    let t174 = mul_add(t12, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t62);
-    let t175 = t171 + t173;
-    let t176 = t172 + t174;
-    let t177 = mul_add(0.004 * lift_wrist, -t51, t39 * t55);
-    let t178 = mul_add(0.004 * lift_wrist, -t61, t39 * t65);
-    let t179 = t175 + t177;
-    let t180 = t176 + t178;
+    let t135 = mul_add(s_roll, -t125, c_roll * t106);
+    let t136 = s_roll * t106;
+    let t137 = mul_add(c_roll, t125, t136);
+    let t138 = c_yaw * t137;
+    let t139 = s_yaw * t137;
+    let t140 = s_roll * t131;
+    let t141 = c_roll * t131;
+    let t142 = mul_add(c_roll, t133, s_roll * t128);
+    let t143 = s_roll * t122;
+    let t144 = mul_add(c_roll, mul_add(s_roll, -t134, t141), s_roll * mul_add(c_roll, t122, -t140));
+    let t145 = c_yaw * t124;
+    let t146 = mul_add(s_yaw, -t135, t145);
+    let t147 = s_yaw * t124;
+    let t148 = mul_add(c_yaw, t135, t147);
+    let t149 = mul_add(t10, p.lift_mount_z, t9 * p.lift_mount_x);
+    let t150 = mul_add(t12, p.lift_mount_z, t11 * p.lift_mount_x);
+    let t151 = mul_add(s_lift_screw, -t3, t9 * c_lift_screw);
+    let t152 = mul_add(c_lift_screw, -t3, -t9 * s_lift_screw);
+    let t153 = lift_shoulder_dot * t152;
+    let t154 = s_lift_wrist * t152;
+    let t155 = mul_add(s_lift_screw, t2, t11 * c_lift_screw);
+    let t156 = mul_add(t11, -s_lift_screw, c_lift_screw * t2);
+    let t157 = lift_shoulder_dot * t156;
+    let t158 = s_lift_wrist * t156;
+    let t159 = (x + t149) + t18;
+    let t160 = (y + t150) + t19;
+    let t161 = mul_add(t10, -s_lift_shoulder, c_lift_shoulder * t151);
+    let t162 = p.lift_shoulder_com_x * t161;
+    let t163 = mul_add(t10, c_lift_shoulder, s_lift_shoulder * t151);
+    let t164 = mul_add(t12, -s_lift_shoulder, c_lift_shoulder * t155);
+    let t165 = p.lift_shoulder_com_x * t164;
+    let t166 = mul_add(t12, c_lift_shoulder, s_lift_shoulder * t155);
+    let t167 = mul_add(t10, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t152);
+    let t168 = mul_add(t12, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t156);
+    let t169 = t159 + t167;
+    let t170 = t160 + t168;
+    let t171 = mul_add(0.8, t154, mul_add(t37, t163, t36 * t161));
+    let t172 = mul_add(
+        0.5999999999999999 * s_lift_wrist,
+        t163,
+        mul_add(0.8 * s_lift_wrist, -t161, c_lift_wrist * t152),
+    );
+    let t173 = mul_add(t38, t163, mul_add(t37, t161, -0.5999999999999999 * t154));
+    let t174 = mul_add(0.8, t158, mul_add(t37, t166, t36 * t164));
+    let t175 = mul_add(
+        0.5999999999999999 * s_lift_wrist,
+        t166,
+        mul_add(0.8 * s_lift_wrist, -t164, c_lift_wrist * t156),
+    );
+    let t176 = mul_add(t38, t166, mul_add(t37, t164, -0.5999999999999999 * t158));
+    let t177 = mul_add(0.004 * lift_wrist, -t163, t39 * t161);
+    let t178 = mul_add(0.004 * lift_wrist, -t166, t39 * t164);
+    let t179 = t169 + t177;
+    let t180 = t170 + t178;
     let t181 = pitch_dot * t2;
     let t182 = pitch_dot * t3;
     let t183 = mul_add(t182, t1, t181 * t0);
@@ -1597,9 +1597,9 @@ pub fn centroidal_angular_momentum(
     let t186 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t187 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t181, t5 * t6));
     let t188 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t182, -t4 * t6));
-    let t189 = mul_add(t170, -t186, t14 * t185);
-    let t190 = mul_add(t14, -t184, t169 * t186);
-    let t191 = mul_add(t169, -t185, t170 * t184);
+    let t189 = mul_add(t150, -t186, t14 * t185);
+    let t190 = mul_add(t14, -t184, t149 * t186);
+    let t191 = mul_add(t149, -t185, t150 * t184);
     let t192 = mul_add(t186, -t19, t22 * t185);
     let t193 = mul_add(t22, -t184, t186 * t18);
     let t194 = mul_add(t185, -t18, t184 * t19);
@@ -1616,39 +1616,39 @@ pub fn centroidal_angular_momentum(
     let t205 = mul_add(
         0.04,
         t196,
-        (mul_add(t170, -t183, t14 * t188) + mul_add(t186, -t190, t185 * t191))
+        (mul_add(t150, -t183, t14 * t188) + mul_add(t186, -t190, t185 * t191))
             + (mul_add(t183, -t19, t22 * t188) + mul_add(t186, -t193, t185 * t194)),
     );
     let t206 = mul_add(
         0.04,
         t197,
-        (mul_add(t14, -t187, t169 * t183) + mul_add(t184, -t191, t186 * t189))
+        (mul_add(t14, -t187, t149 * t183) + mul_add(t184, -t191, t186 * t189))
             + (mul_add(t22, -t187, t183 * t18) + mul_add(t184, -t194, t186 * t192)),
     );
     let t207 = mul_add(
         0.04,
         t198,
-        (mul_add(t169, -t188, t170 * t187) + mul_add(t185, -t189, t184 * t190))
+        (mul_add(t149, -t188, t150 * t187) + mul_add(t185, -t189, t184 * t190))
             + (mul_add(t188, -t18, t187 * t19) + mul_add(t185, -t192, t184 * t193)),
     );
-    let t208 = mul_add(t174, -t201, t31 * t200);
-    let t209 = mul_add(t31, -t199, t173 * t201);
-    let t210 = mul_add(t173, -t200, t174 * t199);
-    let t211 = t205 + (mul_add(t174, -t204, t31 * t203) + mul_add(t201, -t209, t200 * t210));
-    let t212 = t206 + (mul_add(t31, -t202, t173 * t204) + mul_add(t199, -t210, t201 * t208));
-    let t213 = t207 + (mul_add(t173, -t203, t174 * t202) + mul_add(t200, -t208, t199 * t209));
-    let t214 = t199 + t53;
-    let t215 = t200 + t63;
+    let t208 = mul_add(t168, -t201, t31 * t200);
+    let t209 = mul_add(t31, -t199, t167 * t201);
+    let t210 = mul_add(t167, -t200, t168 * t199);
+    let t211 = t205 + (mul_add(t168, -t204, t31 * t203) + mul_add(t201, -t209, t200 * t210));
+    let t212 = t206 + (mul_add(t31, -t202, t167 * t204) + mul_add(t199, -t210, t201 * t208));
+    let t213 = t207 + (mul_add(t167, -t203, t168 * t202) + mul_add(t200, -t208, t199 * t209));
+    let t214 = t199 + t153;
+    let t215 = t200 + t157;
     let t216 = t201 + t27;
-    let t217 = t202 + mul_add(t201, -t63, t200 * t27);
-    let t218 = t203 + mul_add(t199, -t27, t201 * t53);
-    let t219 = t204 + mul_add(t200, -t53, t199 * t63);
+    let t217 = t202 + mul_add(t201, -t157, t200 * t27);
+    let t218 = t203 + mul_add(t199, -t27, t201 * t153);
+    let t219 = t204 + mul_add(t200, -t153, t199 * t157);
     let t220 = mul_add(t178, -t216, t44 * t215);
     let t221 = mul_add(t44, -t214, t177 * t216);
     let t222 = mul_add(t177, -t215, t178 * t214);
-    let t223 = mul_add(0.5999999999999999, t58, 0.8 * t57);
+    let t223 = mul_add(0.8, t173, 0.5999999999999999 * t171);
     let t224 = lift_wrist_dot * t223;
-    let t225 = mul_add(0.5999999999999999, t68, 0.8 * t67);
+    let t225 = mul_add(0.8, t176, 0.5999999999999999 * t174);
     let t226 = lift_wrist_dot * t225;
     let t227 = mul_add(0.8, t43, 0.5999999999999999 * t41);
     let t228 = lift_wrist_dot * t227;
@@ -1664,20 +1664,20 @@ pub fn centroidal_angular_momentum(
     let t238 = mul_add(
         t10,
         p.lift_screw_com_z,
-        mul_add(p.lift_screw_com_y, t52, p.lift_screw_com_x * t50),
+        mul_add(p.lift_screw_com_y, t152, p.lift_screw_com_x * t151),
     );
     let t239 = mul_add(
         t12,
         p.lift_screw_com_z,
-        mul_add(p.lift_screw_com_y, t62, p.lift_screw_com_x * t60),
+        mul_add(p.lift_screw_com_y, t156, p.lift_screw_com_x * t155),
     );
     let t240 = mul_add(
         p.lift_screw_com_z,
         t7,
         mul_add(t21, p.lift_screw_com_y, t20 * p.lift_screw_com_x),
     );
-    let t241 = t171 + t238;
-    let t242 = t172 + t239;
+    let t241 = t159 + t238;
+    let t242 = t160 + t239;
     let t243 = t23 + t240;
     let t244 = mul_add(t201, -t239, t200 * t240);
     let t245 = mul_add(t199, -t240, t201 * t238);
@@ -1685,17 +1685,17 @@ pub fn centroidal_angular_momentum(
     let t247 = t205 + (mul_add(t204, -t239, t203 * t240) + mul_add(t201, -t245, t200 * t246));
     let t248 = t206 + (mul_add(t202, -t240, t204 * t238) + mul_add(t199, -t246, t201 * t244));
     let t249 = t207 + (mul_add(t203, -t238, t202 * t239) + mul_add(t200, -t244, t199 * t245));
-    let t250 = t175 + t56;
-    let t251 = t176 + t66;
+    let t250 = t169 + t162;
+    let t251 = t170 + t165;
     let t252 = t32 + t33;
-    let t253 = mul_add(t216, -t66, t215 * t33);
-    let t254 = mul_add(t214, -t33, t216 * t56);
-    let t255 = mul_add(t215, -t56, t214 * t66);
-    let t256 = t211 + (mul_add(t219, -t66, t218 * t33) + mul_add(t216, -t254, t215 * t255));
-    let t257 = t212 + (mul_add(t217, -t33, t219 * t56) + mul_add(t214, -t255, t216 * t253));
-    let t258 = t213 + (mul_add(t218, -t56, t217 * t66) + mul_add(t215, -t253, t214 * t254));
-    let t259 = mul_add(p.lift_wrist_com_y, t59, p.lift_wrist_com_x * t58);
-    let t260 = mul_add(p.lift_wrist_com_y, t69, p.lift_wrist_com_x * t68);
+    let t253 = mul_add(t216, -t165, t215 * t33);
+    let t254 = mul_add(t214, -t33, t216 * t162);
+    let t255 = mul_add(t215, -t162, t214 * t165);
+    let t256 = t211 + (mul_add(t219, -t165, t218 * t33) + mul_add(t216, -t254, t215 * t255));
+    let t257 = t212 + (mul_add(t217, -t33, t219 * t162) + mul_add(t214, -t255, t216 * t253));
+    let t258 = t213 + (mul_add(t218, -t162, t217 * t165) + mul_add(t215, -t253, t214 * t254));
+    let t259 = mul_add(p.lift_wrist_com_y, t172, p.lift_wrist_com_x * t171);
+    let t260 = mul_add(p.lift_wrist_com_y, t175, p.lift_wrist_com_x * t174);
     let t261 = mul_add(t42, p.lift_wrist_com_y, t41 * p.lift_wrist_com_x);
     let t262 = t179 + t259;
     let t263 = t180 + t260;
@@ -1748,45 +1748,45 @@ pub fn centroidal_angular_momentum(
     let t283 = p.platform_inertia_zz * mul_add(t183, t7, mul_add(t12, t188, t10 * t187));
     let t284 = x - t272;
     let t285 = y - t273;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t154, t160), s_roll * (t161 + t163))
-        + mul_add(t168, t285, t166 * t284);
-    momentum_jacobian[2][4] = t162 + mul_add(t284, -t158, -t285 * t159);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t134, t140), s_roll * (t141 + t143))
+        + mul_add(t148, t285, t146 * t284);
+    momentum_jacobian[2][4] = t142 + mul_add(t284, -t138, -t285 * t139);
     let t286 = z - t274;
-    momentum_jacobian[0][3] = mul_add(t166, -t286, mul_add(s_yaw, -t164, c_yaw * t162));
-    momentum_jacobian[1][3] = mul_add(t168, -t286, mul_add(c_yaw, t164, s_yaw * t162));
-    let t287 = p.lift_screw_inertia_xx * mul_add(t20, t201, mul_add(t60, t200, t50 * t199));
-    let t288 = p.lift_screw_inertia_yy * mul_add(t21, t201, mul_add(t62, t200, t52 * t199));
+    momentum_jacobian[0][3] = mul_add(t146, -t286, mul_add(s_yaw, -t144, c_yaw * t142));
+    momentum_jacobian[1][3] = mul_add(t148, -t286, mul_add(c_yaw, t144, s_yaw * t142));
+    let t287 = p.lift_screw_inertia_xx * mul_add(t20, t201, mul_add(t155, t200, t151 * t199));
+    let t288 = p.lift_screw_inertia_yy * mul_add(t21, t201, mul_add(t156, t200, t152 * t199));
     let t289 = p.lift_screw_inertia_zz * mul_add(t201, t7, mul_add(t12, t200, t10 * t199));
-    let t290 = mul_add(t10, t289, mul_add(t52, t288, t50 * t287));
-    let t291 = mul_add(t12, t289, mul_add(t62, t288, t60 * t287));
+    let t290 = mul_add(t10, t289, mul_add(t152, t288, t151 * t287));
+    let t291 = mul_add(t12, t289, mul_add(t156, t288, t155 * t287));
     let t292 = mul_add(t7, t289, mul_add(t21, t288, t20 * t287));
-    let t293 = p.lift_screw_inertia_xx * mul_add(t20, t204, mul_add(t60, t203, t50 * t202));
-    let t294 = p.lift_screw_inertia_yy * mul_add(t21, t204, mul_add(t62, t203, t52 * t202));
+    let t293 = p.lift_screw_inertia_xx * mul_add(t20, t204, mul_add(t155, t203, t151 * t202));
+    let t294 = p.lift_screw_inertia_yy * mul_add(t21, t204, mul_add(t156, t203, t152 * t202));
     let t295 = p.lift_screw_inertia_zz * mul_add(t204, t7, mul_add(t12, t203, t10 * t202));
     let t296 = t241 - t272;
     let t297 = t242 - t273;
     let t298 = t243 - t274;
-    let t299 = p.lift_shoulder_inertia_xx * mul_add(t29, t216, mul_add(t65, t215, t55 * t214));
-    let t300 = p.lift_shoulder_inertia_yy * mul_add(t21, t216, mul_add(t62, t215, t52 * t214));
-    let t301 = p.lift_shoulder_inertia_zz * mul_add(t30, t216, mul_add(t61, t215, t51 * t214));
-    let t302 = mul_add(t51, t301, mul_add(t52, t300, t55 * t299));
-    let t303 = mul_add(t61, t301, mul_add(t62, t300, t65 * t299));
+    let t299 = p.lift_shoulder_inertia_xx * mul_add(t29, t216, mul_add(t164, t215, t161 * t214));
+    let t300 = p.lift_shoulder_inertia_yy * mul_add(t21, t216, mul_add(t156, t215, t152 * t214));
+    let t301 = p.lift_shoulder_inertia_zz * mul_add(t30, t216, mul_add(t166, t215, t163 * t214));
+    let t302 = mul_add(t163, t301, mul_add(t152, t300, t161 * t299));
+    let t303 = mul_add(t166, t301, mul_add(t156, t300, t164 * t299));
     let t304 = mul_add(t30, t301, mul_add(t21, t300, t29 * t299));
-    let t305 = p.lift_shoulder_inertia_xx * mul_add(t29, t219, mul_add(t65, t218, t55 * t217));
-    let t306 = p.lift_shoulder_inertia_yy * mul_add(t21, t219, mul_add(t62, t218, t52 * t217));
-    let t307 = p.lift_shoulder_inertia_zz * mul_add(t30, t219, mul_add(t61, t218, t51 * t217));
+    let t305 = p.lift_shoulder_inertia_xx * mul_add(t29, t219, mul_add(t164, t218, t161 * t217));
+    let t306 = p.lift_shoulder_inertia_yy * mul_add(t21, t219, mul_add(t156, t218, t152 * t217));
+    let t307 = p.lift_shoulder_inertia_zz * mul_add(t30, t219, mul_add(t166, t218, t163 * t217));
     let t308 = t250 - t272;
     let t309 = t251 - t273;
     let t310 = t252 - t274;
-    let t311 = p.lift_wrist_inertia_xx * mul_add(t41, t234, mul_add(t68, t233, t58 * t232));
-    let t312 = p.lift_wrist_inertia_yy * mul_add(t42, t234, mul_add(t69, t233, t59 * t232));
-    let t313 = p.lift_wrist_inertia_zz * mul_add(t43, t234, mul_add(t67, t233, t57 * t232));
-    let t314 = mul_add(t57, t313, mul_add(t59, t312, t58 * t311));
-    let t315 = mul_add(t67, t313, mul_add(t69, t312, t68 * t311));
+    let t311 = p.lift_wrist_inertia_xx * mul_add(t41, t234, mul_add(t174, t233, t171 * t232));
+    let t312 = p.lift_wrist_inertia_yy * mul_add(t42, t234, mul_add(t175, t233, t172 * t232));
+    let t313 = p.lift_wrist_inertia_zz * mul_add(t43, t234, mul_add(t176, t233, t173 * t232));
+    let t314 = mul_add(t173, t313, mul_add(t172, t312, t171 * t311));
+    let t315 = mul_add(t176, t313, mul_add(t175, t312, t174 * t311));
     let t316 = mul_add(t43, t313, mul_add(t42, t312, t41 * t311));
-    let t317 = p.lift_wrist_inertia_xx * mul_add(t41, t237, mul_add(t68, t236, t58 * t235));
-    let t318 = p.lift_wrist_inertia_yy * mul_add(t42, t237, mul_add(t69, t236, t59 * t235));
-    let t319 = p.lift_wrist_inertia_zz * mul_add(t43, t237, mul_add(t67, t236, t57 * t235));
+    let t317 = p.lift_wrist_inertia_xx * mul_add(t41, t237, mul_add(t174, t236, t171 * t235));
+    let t318 = p.lift_wrist_inertia_yy * mul_add(t42, t237, mul_add(t175, t236, t172 * t235));
+    let t319 = p.lift_wrist_inertia_zz * mul_add(t43, t237, mul_add(t176, t236, t173 * t235));
     let t320 = t262 - t272;
     let t321 = t263 - t273;
     momentum_bias[2] = mul_add(t8, -t281, mul_add(t7, t283, s_roll * t282))
@@ -1809,7 +1809,7 @@ pub fn centroidal_angular_momentum(
         );
     let t322 = t264 - t274;
     momentum_bias[0] = mul_add(t3, -t282, mul_add(t10, t283, t9 * t281))
-        + mul_add(t186, -t279, t185 * t280) + mul_add(t10, t295, mul_add(t52, t294, t50 * t293))
+        + mul_add(t186, -t279, t185 * t280) + mul_add(t10, t295, mul_add(t152, t294, t151 * t293))
         + mul_add(t201, -t291, t200 * t292)
         + mul_add(
             p.lift_shoulder_mass,
@@ -1817,17 +1817,18 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.lift_screw_mass,
                 mul_add(t248, -t298, t249 * t297),
-                mul_add(t51, t307, mul_add(t52, t306, t55 * t305)),
+                mul_add(t163, t307, mul_add(t152, t306, t161 * t305)),
             )
                 + mul_add(t216, -t303, t215 * t304),
         )
         + mul_add(
             p.lift_wrist_mass,
             mul_add(t269, -t322, t270 * t321),
-            mul_add(t57, t319, mul_add(t59, t318, t58 * t317)) + mul_add(t234, -t315, t233 * t316),
+            mul_add(t173, t319, mul_add(t172, t318, t171 * t317))
+                + mul_add(t234, -t315, t233 * t316),
         );
     momentum_bias[1] = mul_add(t12, t283, mul_add(t2, t282, t11 * t281))
-        + mul_add(t184, -t280, t186 * t278) + mul_add(t12, t295, mul_add(t62, t294, t60 * t293))
+        + mul_add(t184, -t280, t186 * t278) + mul_add(t12, t295, mul_add(t156, t294, t155 * t293))
         + mul_add(t199, -t292, t201 * t290)
         + mul_add(
             p.lift_shoulder_mass,
@@ -1835,82 +1836,83 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.lift_screw_mass,
                 mul_add(t249, -t296, t247 * t298),
-                mul_add(t61, t307, mul_add(t62, t306, t65 * t305)),
+                mul_add(t166, t307, mul_add(t156, t306, t164 * t305)),
             )
                 + mul_add(t214, -t304, t216 * t302),
         )
         + mul_add(
             p.lift_wrist_mass,
             mul_add(t270, -t320, t268 * t322),
-            mul_add(t67, t319, mul_add(t69, t318, t68 * t317)) + mul_add(t232, -t316, t234 * t314),
+            mul_add(t176, t319, mul_add(t175, t318, t174 * t317))
+                + mul_add(t232, -t316, t234 * t314),
         );
-    let t323 = t126 * t3;
-    let t324 = t126 * t2;
+    let t323 = t106 * t3;
+    let t324 = t106 * t2;
     let t325 = mul_add(
         s_yaw,
-        -(mul_add(t145, t5, t165) - t323),
-        c_yaw * mul_add(t145, -t4, t167 + t324),
+        -(mul_add(t125, t5, t145) - t323),
+        c_yaw * mul_add(t125, -t4, t147 + t324),
     );
-    momentum_jacobian[0][4] = mul_add(t148, -t3, mul_add(t153, t5, c_yaw * t152))
-        + mul_add(t286, t158, t285 * t325);
-    momentum_jacobian[1][4] = mul_add(t153, -t4, mul_add(t148, t2, s_yaw * t152))
-        + mul_add(t284, -t325, t286 * t159);
-    let t326 = mul_add(t10, t140, mul_add(t9, t139, -t323));
-    let t327 = mul_add(t12, t140, mul_add(t11, t139, t324));
-    let t328 = mul_add(t139, -t8, mul_add(t140, t7, t156));
+    momentum_jacobian[0][4] = mul_add(t128, -t3, mul_add(t133, t5, c_yaw * t132))
+        + mul_add(t286, t138, t285 * t325);
+    momentum_jacobian[1][4] = mul_add(t133, -t4, mul_add(t128, t2, s_yaw * t132))
+        + mul_add(t284, -t325, t286 * t139);
+    let t326 = mul_add(t10, t120, mul_add(t9, t119, -t323));
+    let t327 = mul_add(t12, t120, mul_add(t11, t119, t324));
+    let t328 = mul_add(t119, -t8, mul_add(t120, t7, t136));
     let t329 = mul_add(s_roll, -t327, t328 * t2);
     let t330 = mul_add(t328, t3, s_roll * t326);
-    momentum_jacobian[2][5] = mul_add(t136, -t8, mul_add(t138, t7, t163))
+    momentum_jacobian[2][5] = mul_add(t116, -t8, mul_add(t118, t7, t143))
         + mul_add(t285, -t329, t284 * t330);
     let t331 = mul_add(t327, -t3, -t326 * t2);
-    momentum_jacobian[0][5] = mul_add(t142, -t3, mul_add(t10, t138, t9 * t136))
+    momentum_jacobian[0][5] = mul_add(t122, -t3, mul_add(t10, t118, t9 * t116))
         + mul_add(t286, -t330, t285 * t331);
-    momentum_jacobian[1][5] = mul_add(t12, t138, mul_add(t142, t2, t11 * t136))
+    momentum_jacobian[1][5] = mul_add(t12, t118, mul_add(t122, t2, t11 * t116))
         + mul_add(t284, -t331, t286 * t329);
-    let t332 = mul_add(t10, t124, mul_add(t52, t123, t50 * t122));
-    let t333 = mul_add(t12, t124, mul_add(t62, t123, t60 * t122));
-    let t334 = mul_add(t124, t7, mul_add(t21, t123, t20 * t122));
-    let t335 = t171 - t272;
-    let t336 = t172 - t273;
+    let t332 = mul_add(t10, t104, mul_add(t103, t152, t102 * t151));
+    let t333 = mul_add(t12, t104, mul_add(t103, t156, t102 * t155));
+    let t334 = mul_add(t104, t7, mul_add(t21, t103, t20 * t102));
+    let t335 = t159 - t272;
+    let t336 = t160 - t273;
     let t337 = t23 - t274;
     let t338 = mul_add(t333, -t7, t12 * t334);
     let t339 = mul_add(t10, -t334, t332 * t7);
     let t340 = mul_add(t12, -t332, t10 * t333);
-    let t341 = mul_add(t119, t335, t332);
-    let t342 = mul_add(t119, t336, t333);
+    let t341 = mul_add(t99, t335, t332);
+    let t342 = mul_add(t99, t336, t333);
     momentum_jacobian[2][6] = mul_add(
         0.02,
         mul_add(t10, -t342, t12 * t341),
-        mul_add(t118, t7, mul_add(t21, t117, t20 * t115)) + mul_add(t336, -t338, t335 * t339),
+        mul_add(t98, t7, mul_add(t21, t97, t20 * t95)) + mul_add(t336, -t338, t335 * t339),
     );
-    let t343 = mul_add(t119, t337, t334);
+    let t343 = mul_add(t99, t337, t334);
     momentum_jacobian[0][6] = mul_add(
         0.02,
         mul_add(t12, -t343, t342 * t7),
-        mul_add(t10, t118, mul_add(t52, t117, t50 * t115)) + mul_add(t337, -t339, t336 * t340),
+        mul_add(t10, t98, mul_add(t97, t152, t95 * t151)) + mul_add(t337, -t339, t336 * t340),
     );
     momentum_jacobian[1][6] = mul_add(
         0.02,
         mul_add(t341, -t7, t10 * t343),
-        mul_add(t12, t118, mul_add(t62, t117, t60 * t115)) + mul_add(t335, -t340, t337 * t338),
+        mul_add(t12, t98, mul_add(t97, t156, t95 * t155)) + mul_add(t335, -t340, t337 * t338),
     );
-    let t344 = mul_add(t51, t97, mul_add(t52, t83, t55 * t103));
-    let t345 = mul_add(t61, t97, mul_add(t62, t83, t65 * t103));
-    let t346 = mul_add(t30, t97, mul_add(t21, t83, t29 * t103));
-    let t347 = t175 - t272;
-    let t348 = t176 - t273;
+    let t344 = mul_add(t77, t163, mul_add(t63, t152, t83 * t161));
+    let t345 = mul_add(t77, t166, mul_add(t63, t156, t83 * t164));
+    let t346 = mul_add(t30, t77, mul_add(t21, t63, t29 * t83));
+    let t347 = t169 - t272;
+    let t348 = t170 - t273;
     let t349 = t32 - t274;
-    let t350 = mul_add(t21, -t345, t62 * t346);
-    let t351 = mul_add(t52, -t346, t21 * t344);
-    momentum_jacobian[2][7] = mul_add(t30, t96, mul_add(t21, t99, t29 * t94))
+    let t350 = mul_add(t21, -t345, t156 * t346);
+    let t351 = mul_add(t152, -t346, t21 * t344);
+    momentum_jacobian[2][7] = mul_add(t30, t76, mul_add(t21, t79, t29 * t74))
         + mul_add(t348, -t350, t347 * t351);
-    let t352 = mul_add(t62, -t344, t52 * t345);
-    momentum_jacobian[0][7] = mul_add(t51, t96, mul_add(t52, t99, t55 * t94))
+    let t352 = mul_add(t156, -t344, t152 * t345);
+    momentum_jacobian[0][7] = mul_add(t76, t163, mul_add(t79, t152, t74 * t161))
         + mul_add(t349, -t351, t348 * t352);
-    momentum_jacobian[1][7] = mul_add(t61, t96, mul_add(t62, t99, t65 * t94))
+    momentum_jacobian[1][7] = mul_add(t76, t166, mul_add(t79, t156, t74 * t164))
         + mul_add(t347, -t352, t349 * t350);
-    let t353 = mul_add(t59, t49, t58 * t48);
-    let t354 = mul_add(t69, t49, t68 * t48);
+    let t353 = mul_add(t172, t49, t171 * t48);
+    let t354 = mul_add(t175, t49, t174 * t48);
     let t355 = mul_add(t42, t49, t41 * t48);
     let t356 = t179 - t272;
     let t357 = t180 - t273;
@@ -1923,20 +1925,20 @@ pub fn centroidal_angular_momentum(
     momentum_jacobian[2][8] = mul_add(
         0.005,
         -mul_add(t223, -t363, t225 * t362),
-        mul_add(0.5999999999999999, mul_add(t42, -t74, t41 * t73), 0.8 * t43 * t78)
+        mul_add(0.5999999999999999, mul_add(t42, -t54, t41 * t53), 0.8 * t43 * t58)
             + mul_add(t357, -t359, t356 * t360),
     );
     let t364 = mul_add(p.lift_wrist_mass, t358, t355);
     momentum_jacobian[0][8] = mul_add(
         0.005,
         -mul_add(t225, -t364, t227 * t363),
-        mul_add(0.5999999999999999, mul_add(t59, -t74, t58 * t73), 0.8 * t57 * t78)
+        mul_add(0.5999999999999999, mul_add(t54, -t172, t53 * t171), 0.8 * t58 * t173)
             + mul_add(t358, -t360, t357 * t361),
     );
     momentum_jacobian[1][8] = mul_add(
         0.005,
         -mul_add(t227, -t362, t223 * t364),
-        mul_add(0.5999999999999999, mul_add(t69, -t74, t68 * t73), 0.8 * t67 * t78)
+        mul_add(0.5999999999999999, mul_add(t54, -t175, t53 * t174), 0.8 * t58 * t176)
             + mul_add(t356, -t361, t358 * t359),
     );
 }
@@ -2221,288 +2223,288 @@ pub fn balance_terms(
     let t47 = p.lift_shoulder_mass + p.lift_wrist_mass;
     let t48 = p.lift_wrist_mass * p.lift_wrist_com_x;
     let t49 = p.lift_wrist_mass * p.lift_wrist_com_y;
-    let t50 = mul_add(s_lift_screw, -t3, t9 * c_lift_screw);
-    let t51 = mul_add(t10, c_lift_shoulder, s_lift_shoulder * t50);
-    let t52 = mul_add(t9, -s_lift_screw, -c_lift_screw * t3);
-    let t53 = lift_shoulder_dot * t52;
-    let t54 = s_lift_wrist * t52;
-    let t55 = mul_add(t10, -s_lift_shoulder, c_lift_shoulder * t50);
-    let t56 = p.lift_shoulder_com_x * t55;
-    let t57 = mul_add(t38, t51, mul_add(t37, t55, -0.5999999999999999 * t54));
-    let t58 = mul_add(t37, t51, mul_add(t36, t55, 0.8 * t54));
-    let t59 = mul_add(
-        0.5999999999999999 * s_lift_wrist,
-        t51,
-        mul_add(0.8 * s_lift_wrist, -t55, c_lift_wrist * t52),
-    );
-    let t60 = mul_add(s_lift_screw, t2, t11 * c_lift_screw);
-    let t61 = mul_add(t12, c_lift_shoulder, s_lift_shoulder * t60);
-    let t62 = mul_add(t11, -s_lift_screw, c_lift_screw * t2);
-    let t63 = lift_shoulder_dot * t62;
-    let t64 = s_lift_wrist * t62;
-    let t65 = mul_add(t12, -s_lift_shoulder, c_lift_shoulder * t60);
-    let t66 = p.lift_shoulder_com_x * t65;
-    let t67 = mul_add(t38, t61, mul_add(t37, t65, -0.5999999999999999 * t64));
-    let t68 = mul_add(t37, t61, mul_add(t36, t65, 0.8 * t64));
-    let t69 = mul_add(
-        0.5999999999999999 * s_lift_wrist,
-        t61,
-        mul_add(0.8 * s_lift_wrist, -t65, c_lift_wrist * t62),
-    );
-    let t70 = p.lift_shoulder_com_x * t34;
-    let t71 = p.lift_screw_mass * mul_add(
+    let t50 = p.lift_screw_mass * mul_add(
         p.lift_screw_com_z,
         p.lift_screw_com_z,
         mul_add(p.lift_screw_com_y, p.lift_screw_com_y, p.lift_screw_com_x * p.lift_screw_com_x),
     );
-    let t72 = p.lift_wrist_mass * mul_add(
+    let t51 = p.lift_shoulder_com_x * t34;
+    let t52 = p.lift_wrist_mass * mul_add(
         p.lift_wrist_com_y,
         p.lift_wrist_com_y,
         p.lift_wrist_com_x * p.lift_wrist_com_x,
     );
-    let t73 = mul_add(p.lift_wrist_com_x, -t48, p.lift_wrist_inertia_xx) + t72;
-    let t74 = p.lift_wrist_com_y * t48;
-    let t75 = s_lift_wrist * t74;
-    let t76 = mul_add(p.lift_wrist_com_y, -t49, p.lift_wrist_inertia_yy + t72);
-    let t77 = s_lift_wrist * t76;
-    let t78 = p.lift_wrist_inertia_zz + t72;
-    let t79 = s_lift_wrist * t78;
-    let t80 = t37 * t78;
-    let t81 = s_lift_wrist * t49;
-    let t82 = mul_add(0.8, -t81, t36 * t48);
-    let t83 = mul_add(c_lift_wrist, t49, 0.8 * s_lift_wrist * t48);
-    let t84 = mul_add(t37, t48, 0.5999999999999999 * t81);
-    let t85 = lift_wrist * t84;
-    let t86 = 0.8 * t75;
-    let t87 = mul_add(t36, t73, t86);
-    let t88 = mul_add(0.8, -t77, -t36 * t74);
-    let t89 = s_lift_wrist * t88;
-    let t90 = mul_add(c_lift_wrist, -t74, 0.8 * s_lift_wrist * t73);
-    let t91 = mul_add(c_lift_wrist, t76, -t86);
-    let t92 = t39 * t82;
-    let t93 = mul_add(
+    let t53 = mul_add(p.lift_wrist_com_x, -t48, p.lift_wrist_inertia_xx) + t52;
+    let t54 = p.lift_wrist_com_y * t48;
+    let t55 = s_lift_wrist * t54;
+    let t56 = mul_add(p.lift_wrist_com_y, -t49, p.lift_wrist_inertia_yy + t52);
+    let t57 = s_lift_wrist * t56;
+    let t58 = p.lift_wrist_inertia_zz + t52;
+    let t59 = s_lift_wrist * t58;
+    let t60 = t37 * t58;
+    let t61 = s_lift_wrist * t49;
+    let t62 = mul_add(0.8, -t61, t36 * t48);
+    let t63 = mul_add(0.8 * s_lift_wrist, t48, c_lift_wrist * t49);
+    let t64 = mul_add(t37, t48, 0.5999999999999999 * t61);
+    let t65 = lift_wrist * t64;
+    let t66 = 0.8 * t55;
+    let t67 = mul_add(t36, t53, t66);
+    let t68 = mul_add(0.8, -t57, -t36 * t54);
+    let t69 = s_lift_wrist * t68;
+    let t70 = mul_add(c_lift_wrist, -t54, 0.8 * s_lift_wrist * t53);
+    let t71 = mul_add(c_lift_wrist, t56, -t66);
+    let t72 = t39 * t62;
+    let t73 = mul_add(
         2.0,
-        mul_add(0.004, -t85, t92),
+        mul_add(0.004, -t65, t72),
         p.lift_wrist_mass * mul_add(0.000016 * lift_wrist, lift_wrist, t40),
     );
-    let t94 = mul_add(
+    let t74 = mul_add(
         t39,
-        -t83,
+        -t63,
         mul_add(
             0.5999999999999999 * t37,
-            -t79,
-            mul_add(0.8 * s_lift_wrist, t87, c_lift_wrist * t88),
+            -t59,
+            mul_add(0.8 * s_lift_wrist, t67, c_lift_wrist * t68),
         ),
     );
-    let t95 = mul_add(
+    let t75 = mul_add(
         0.004,
-        mul_add(lift_wrist, t82, t39 * t46),
-        mul_add(t39, -t84, mul_add(t38, t80, mul_add(t37, t87, 0.5999999999999999 * t89))),
+        mul_add(lift_wrist, t62, t39 * t46),
+        mul_add(t39, -t64, mul_add(t38, t60, mul_add(t37, t67, 0.5999999999999999 * t69))),
     );
-    let t96 = mul_add(
+    let t76 = mul_add(
         0.004 * lift_wrist,
-        t83,
-        mul_add(0.5999999999999999, mul_add(t38, -t79, s_lift_wrist * t91), t37 * t90),
+        t63,
+        mul_add(0.5999999999999999, mul_add(t38, -t59, s_lift_wrist * t71), t37 * t70),
     );
-    let t97 = mul_add(0.004, -t46, t84);
-    let t98 = p.lift_shoulder_inertia_xx
+    let t77 = mul_add(0.004, -t46, t64);
+    let t78 = p.lift_shoulder_inertia_xx
         + (mul_add(
                 2.0,
-                -t92,
-                mul_add(p.lift_wrist_mass, -t40, mul_add(0.8, -t89, mul_add(t37, t80, t36 * t87))),
+                -t72,
+                mul_add(p.lift_wrist_mass, -t40, mul_add(0.8, -t69, mul_add(t37, t60, t36 * t67))),
             )
-                + t93);
-    let t99 = (p.lift_shoulder_inertia_yy + t70)
+                + t73);
+    let t79 = (p.lift_shoulder_inertia_yy + t51)
         + (mul_add(
                 0.3599999999999998 * s_lift_wrist,
-                t79,
-                mul_add(0.8 * s_lift_wrist, t90, c_lift_wrist * t91),
+                t59,
+                mul_add(0.8 * s_lift_wrist, t70, c_lift_wrist * t71),
             )
-                + t93);
-    let t100 = (p.lift_shoulder_inertia_zz + t70)
+                + t73);
+    let t80 = (p.lift_shoulder_inertia_zz + t51)
         + (mul_add(
                 0.008,
-                t85,
+                t65,
                 mul_add(
                     0.000016 * lift_wrist,
                     -t46,
                     mul_add(
                         0.5999999999999999 * s_lift_wrist,
-                        mul_add(t37, -t74, 0.5999999999999999 * t77),
-                        mul_add(t38 * t38, t78, t37 * mul_add(t37, t73, -0.5999999999999999 * t75)),
+                        mul_add(t37, -t54, 0.5999999999999999 * t57),
+                        mul_add(t38 * t38, t58, t37 * mul_add(t37, t53, -0.5999999999999999 * t55)),
                     ),
                 ),
             )
-                + t93);
-    let t101 = t47;
-    let t102 = p.lift_shoulder_origin_y * t101;
-    let t103 = t34 + mul_add(t39, p.lift_wrist_mass, t82);
-    let t104 = mul_add(s_lift_shoulder, t97, c_lift_shoulder * t103);
-    let t105 = mul_add(s_lift_shoulder, -t103, c_lift_shoulder * t97);
-    let t106 = s_lift_shoulder * t95;
-    let t107 = mul_add(c_lift_shoulder, t98, t106);
-    let t108 = c_lift_shoulder * t95;
-    let t109 = mul_add(s_lift_shoulder, t100, t108);
-    let t110 = p.lift_shoulder_origin_y * t83;
-    let t111 = p.lift_shoulder_origin_z * t105;
-    let t112 = mul_add(
+                + t73);
+    let t81 = t47;
+    let t82 = p.lift_shoulder_origin_y * t81;
+    let t83 = t34 + mul_add(t39, p.lift_wrist_mass, t62);
+    let t84 = mul_add(s_lift_shoulder, t77, c_lift_shoulder * t83);
+    let t85 = mul_add(s_lift_shoulder, -t83, c_lift_shoulder * t77);
+    let t86 = s_lift_shoulder * t75;
+    let t87 = mul_add(c_lift_shoulder, t78, t86);
+    let t88 = c_lift_shoulder * t75;
+    let t89 = mul_add(s_lift_shoulder, t80, t88);
+    let t90 = p.lift_shoulder_origin_y * t63;
+    let t91 = p.lift_shoulder_origin_z * t85;
+    let t92 = mul_add(
         2.0,
-        t110 + t111,
-        t101 * mul_add(p.lift_shoulder_origin_y, p.lift_shoulder_origin_y, t28),
+        t90 + t91,
+        t81 * mul_add(p.lift_shoulder_origin_y, p.lift_shoulder_origin_y, t28),
     );
-    let t113 = (mul_add(p.lift_screw_com_x, -t24, p.lift_screw_inertia_xx) + t71)
-        + (mul_add(s_lift_shoulder, t109, c_lift_shoulder * t107) + t112);
-    let t114 = mul_add(
+    let t93 = (mul_add(p.lift_screw_com_x, -t24, p.lift_screw_inertia_xx) + t50)
+        + (mul_add(s_lift_shoulder, t89, c_lift_shoulder * t87) + t92);
+    let t94 = mul_add(
         -p.lift_screw_com_y,
         t24,
         mul_add(
             p.lift_shoulder_origin_y,
-            -t104,
-            mul_add(s_lift_shoulder, t96, c_lift_shoulder * t94),
+            -t84,
+            mul_add(s_lift_shoulder, t76, c_lift_shoulder * t74),
         ),
     );
-    let t115 = mul_add(
+    let t95 = mul_add(
         -p.lift_screw_com_z,
         t24,
         mul_add(
             p.lift_shoulder_origin_z,
-            -t104,
-            mul_add(s_lift_shoulder, -t107, c_lift_shoulder * t109),
+            -t84,
+            mul_add(s_lift_shoulder, -t87, c_lift_shoulder * t89),
         ),
     );
-    let t116 = (mul_add(p.lift_screw_com_y, -t25, p.lift_screw_inertia_yy) + t71)
-        + (mul_add(2.0, -t110, mul_add(p.lift_shoulder_origin_y, -t102, t99)) + t112);
-    let t117 = mul_add(
+    let t96 = mul_add(p.lift_screw_com_y, -t25, p.lift_screw_inertia_yy + t50)
+        + (mul_add(2.0, -t90, mul_add(p.lift_shoulder_origin_y, -t82, t79)) + t92);
+    let t97 = mul_add(
         -p.lift_screw_com_z,
         t25,
         mul_add(
             p.lift_shoulder_origin_z,
-            -t83,
+            -t63,
             mul_add(
                 p.lift_shoulder_origin_y,
-                -t105,
+                -t85,
                 mul_add(
                     p.lift_shoulder_origin_z,
-                    -t102,
-                    mul_add(s_lift_shoulder, -t94, c_lift_shoulder * t96),
+                    -t82,
+                    mul_add(s_lift_shoulder, -t74, c_lift_shoulder * t76),
                 ),
             ),
         ),
     );
-    let t118 = mul_add(p.lift_screw_com_z, -t26, p.lift_screw_inertia_zz + t71)
+    let t98 = mul_add(p.lift_screw_com_z, -t26, p.lift_screw_inertia_zz + t50)
         + (mul_add(
                 2.0,
-                -t111,
+                -t91,
                 mul_add(
-                    t101,
+                    t81,
                     -t28,
                     mul_add(
                         s_lift_shoulder,
-                        -mul_add(s_lift_shoulder, -t98, t108),
-                        c_lift_shoulder * mul_add(c_lift_shoulder, t100, -t106),
+                        -mul_add(s_lift_shoulder, -t78, t88),
+                        c_lift_shoulder * mul_add(c_lift_shoulder, t80, -t86),
                     ),
                 ),
             )
-                + t112);
-    let t119 = p.lift_screw_mass + t101;
-    let t120 = p.lift_mount_x * t119;
-    let t121 = t17 * t119;
-    let t122 = t24 + t104;
-    let t123 = t25 + (t83 + t102);
-    let t124 = t26 + mul_add(p.lift_shoulder_origin_z, t101, t105);
-    let t125 = mul_add(s_lift_screw, -t123, c_lift_screw * t122);
-    let t126 = mul_add(c_lift_screw, t123, s_lift_screw * t122);
-    let t127 = s_lift_screw * t114;
-    let t128 = mul_add(c_lift_screw, t113, -t127);
-    let t129 = c_lift_screw * t114;
-    let t130 = mul_add(s_lift_screw, -t116, t129);
-    let t131 = mul_add(2.0 * t17, t124, t17 * t121);
-    let t132 = t124 + t121;
-    let t133 = p.lift_mount_x * t125;
-    let t134 = p.lift_mount_z * t132;
-    let t135 = mul_add(2.0, t133 + t134, t119 * mul_add(p.lift_mount_x, p.lift_mount_x, t13));
-    let t136 = mul_add(p.lift_mount_x, -t126, mul_add(c_lift_screw, t130, s_lift_screw * t128));
-    let t137 = mul_add(
+                + t92);
+    let t99 = p.lift_screw_mass + t81;
+    let t100 = p.lift_mount_x * t99;
+    let t101 = t17 * t99;
+    let t102 = t24 + t84;
+    let t103 = t25 + (t63 + t82);
+    let t104 = t26 + mul_add(p.lift_shoulder_origin_z, t81, t85);
+    let t105 = mul_add(s_lift_screw, -t103, c_lift_screw * t102);
+    let t106 = mul_add(c_lift_screw, t103, s_lift_screw * t102);
+    let t107 = s_lift_screw * t94;
+    let t108 = mul_add(c_lift_screw, t93, -t107);
+    let t109 = c_lift_screw * t94;
+    let t110 = mul_add(s_lift_screw, -t96, t109);
+    let t111 = mul_add(2.0 * t17, t104, t17 * t101);
+    let t112 = t104 + t101;
+    let t113 = p.lift_mount_x * t105;
+    let t114 = p.lift_mount_z * t112;
+    let t115 = mul_add(2.0, t113 + t114, t99 * mul_add(p.lift_mount_x, p.lift_mount_x, t13));
+    let t116 = mul_add(p.lift_mount_x, -t106, mul_add(c_lift_screw, t110, s_lift_screw * t108));
+    let t117 = mul_add(
         p.lift_mount_z,
-        -t125,
+        -t105,
         mul_add(
             p.lift_mount_x,
-            -t132,
+            -t112,
             mul_add(
                 p.lift_mount_z,
-                -t120,
-                mul_add(t17, -t125, mul_add(s_lift_screw, -t117, c_lift_screw * t115)),
+                -t100,
+                mul_add(t17, -t105, mul_add(s_lift_screw, -t97, c_lift_screw * t95)),
             ),
         ),
     );
-    let t138 = mul_add(
+    let t118 = mul_add(
         p.lift_mount_z,
-        -t126,
-        mul_add(t17, -t126, mul_add(c_lift_screw, t117, s_lift_screw * t115)),
+        -t106,
+        mul_add(t17, -t106, mul_add(c_lift_screw, t97, s_lift_screw * t95)),
     );
-    let t139 = t125 + t120;
-    let t140 = mul_add(p.lift_mount_z, t119, t132);
-    let t141 = p.platform_inertia_xx
+    let t119 = t105 + t100;
+    let t120 = mul_add(p.lift_mount_z, t99, t112);
+    let t121 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t133,
+                -t113,
                 mul_add(
                     p.lift_mount_x,
-                    -t120,
-                    mul_add(s_lift_screw, -t130, c_lift_screw * t128) + t131,
+                    -t100,
+                    mul_add(s_lift_screw, -t110, c_lift_screw * t108) + t111,
                 ),
             )
-                + t135);
-    let t142 = p.platform_inertia_yy
+                + t115);
+    let t122 = p.platform_inertia_yy
         + ((mul_add(
                     c_lift_screw,
-                    mul_add(c_lift_screw, t116, t127),
-                    s_lift_screw * mul_add(s_lift_screw, t113, t129),
+                    mul_add(c_lift_screw, t96, t107),
+                    s_lift_screw * mul_add(s_lift_screw, t93, t109),
                 )
-                    + t131)
-                + t135);
-    let t143 = p.platform_inertia_zz + (mul_add(2.0, -t134, mul_add(t119, -t13, t118)) + t135);
-    let t144 = mul_add(s_pitch, t140, c_pitch * t139);
-    let t145 = mul_add(s_pitch, -t139, c_pitch * t140);
-    let t146 = s_pitch * t137;
-    let t147 = mul_add(c_pitch, t141, t146);
-    let t148 = mul_add(s_pitch, t138, c_pitch * t136);
-    let t149 = c_pitch * t137;
-    let t150 = mul_add(s_pitch, t143, t149);
-    let t151 = mul_add(s_pitch, -t136, c_pitch * t138);
-    let t152 = mul_add(s_pitch, t150, c_pitch * t147);
-    let t153 = mul_add(s_pitch, -t147, c_pitch * t150);
-    let t154 = mul_add(
+                    + t111)
+                + t115);
+    let t123 = p.platform_inertia_zz + (mul_add(2.0, -t114, mul_add(t99, -t13, t98)) + t115);
+    let t124 = mul_add(s_pitch, t120, c_pitch * t119);
+    let t125 = mul_add(s_pitch, -t119, c_pitch * t120);
+    let t126 = s_pitch * t117;
+    let t127 = mul_add(c_pitch, t121, t126);
+    let t128 = mul_add(s_pitch, t118, c_pitch * t116);
+    let t129 = c_pitch * t117;
+    let t130 = mul_add(s_pitch, t123, t129);
+    let t131 = mul_add(s_pitch, -t116, c_pitch * t118);
+    let t132 = mul_add(s_pitch, t130, c_pitch * t127);
+    let t133 = mul_add(s_pitch, -t127, c_pitch * t130);
+    let t134 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t141, t149),
-        c_pitch * mul_add(c_pitch, t143, -t146),
+        -mul_add(s_pitch, -t121, t129),
+        c_pitch * mul_add(c_pitch, t123, -t126),
     );
-    let t155 = mul_add(s_roll, -t145, c_roll * t126);
-    let t156 = s_roll * t126;
-    let t157 = mul_add(c_roll, t145, t156);
-    let t158 = c_yaw * t157;
-    let t159 = s_yaw * t157;
-    let t160 = s_roll * t151;
-    let t161 = c_roll * t151;
-    let t162 = mul_add(c_roll, t153, s_roll * t148);
-    let t163 = s_roll * t142;
-    let t164 = mul_add(c_roll, mul_add(s_roll, -t154, t161), s_roll * mul_add(c_roll, t142, -t160));
-    let t165 = c_yaw * t144;
-    let t166 = mul_add(s_yaw, -t155, t165);
-    let t167 = s_yaw * t144;
-    let t168 = mul_add(c_yaw, t155, t167);
-    let t169 = mul_add(t10, p.lift_mount_z, t9 * p.lift_mount_x);
-    let t170 = mul_add(t12, p.lift_mount_z, t11 * p.lift_mount_x);
-    let t171 = (x + t169) + t18;
-    let t172 = (y + t170) + t19;
-    let t173 = mul_add(t10, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t52);
-    let t174 = mul_add(t12, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t62);
-    let t175 = t171 + t173;
-    let t176 = t172 + t174;
-    let t177 = mul_add(0.004 * lift_wrist, -t51, t39 * t55);
-    let t178 = mul_add(0.004 * lift_wrist, -t61, t39 * t65);
-    let t179 = t175 + t177;
-    let t180 = t176 + t178;
+    let t135 = mul_add(s_roll, -t125, c_roll * t106);
+    let t136 = s_roll * t106;
+    let t137 = mul_add(c_roll, t125, t136);
+    let t138 = c_yaw * t137;
+    let t139 = s_yaw * t137;
+    let t140 = s_roll * t131;
+    let t141 = c_roll * t131;
+    let t142 = mul_add(c_roll, t133, s_roll * t128);
+    let t143 = s_roll * t122;
+    let t144 = mul_add(c_roll, mul_add(s_roll, -t134, t141), s_roll * mul_add(c_roll, t122, -t140));
+    let t145 = c_yaw * t124;
+    let t146 = mul_add(s_yaw, -t135, t145);
+    let t147 = s_yaw * t124;
+    let t148 = mul_add(c_yaw, t135, t147);
+    let t149 = mul_add(t10, p.lift_mount_z, t9 * p.lift_mount_x);
+    let t150 = mul_add(t12, p.lift_mount_z, t11 * p.lift_mount_x);
+    let t151 = mul_add(s_lift_screw, -t3, t9 * c_lift_screw);
+    let t152 = mul_add(c_lift_screw, -t3, -t9 * s_lift_screw);
+    let t153 = lift_shoulder_dot * t152;
+    let t154 = s_lift_wrist * t152;
+    let t155 = mul_add(s_lift_screw, t2, t11 * c_lift_screw);
+    let t156 = mul_add(t11, -s_lift_screw, c_lift_screw * t2);
+    let t157 = lift_shoulder_dot * t156;
+    let t158 = s_lift_wrist * t156;
+    let t159 = (x + t149) + t18;
+    let t160 = (y + t150) + t19;
+    let t161 = mul_add(t10, -s_lift_shoulder, c_lift_shoulder * t151);
+    let t162 = p.lift_shoulder_com_x * t161;
+    let t163 = mul_add(t10, c_lift_shoulder, s_lift_shoulder * t151);
+    let t164 = mul_add(t12, -s_lift_shoulder, c_lift_shoulder * t155);
+    let t165 = p.lift_shoulder_com_x * t164;
+    let t166 = mul_add(t12, c_lift_shoulder, s_lift_shoulder * t155);
+    let t167 = mul_add(t10, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t152);
+    let t168 = mul_add(t12, p.lift_shoulder_origin_z, p.lift_shoulder_origin_y * t156);
+    let t169 = t159 + t167;
+    let t170 = t160 + t168;
+    let t171 = mul_add(0.8, t154, mul_add(t37, t163, t36 * t161));
+    let t172 = mul_add(
+        0.5999999999999999 * s_lift_wrist,
+        t163,
+        mul_add(0.8 * s_lift_wrist, -t161, c_lift_wrist * t152),
+    );
+    let t173 = mul_add(t38, t163, mul_add(t37, t161, -0.5999999999999999 * t154));
+    let t174 = mul_add(0.8, t158, mul_add(t37, t166, t36 * t164));
+    let t175 = mul_add(
+        0.5999999999999999 * s_lift_wrist,
+        t166,
+        mul_add(0.8 * s_lift_wrist, -t164, c_lift_wrist * t156),
+    );
+    let t176 = mul_add(t38, t166, mul_add(t37, t164, -0.5999999999999999 * t158));
+    let t177 = mul_add(0.004 * lift_wrist, -t163, t39 * t161);
+    let t178 = mul_add(0.004 * lift_wrist, -t166, t39 * t164);
+    let t179 = t169 + t177;
+    let t180 = t170 + t178;
     let t181 = pitch_dot * t2;
     let t182 = pitch_dot * t3;
     let t183 = mul_add(t182, t1, t181 * t0);
@@ -2511,9 +2513,9 @@ pub fn balance_terms(
     let t186 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t187 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t181, t5 * t6));
     let t188 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t182, -t4 * t6));
-    let t189 = mul_add(t170, -t186, t14 * t185);
-    let t190 = mul_add(t14, -t184, t169 * t186);
-    let t191 = mul_add(t169, -t185, t170 * t184);
+    let t189 = mul_add(t150, -t186, t14 * t185);
+    let t190 = mul_add(t14, -t184, t149 * t186);
+    let t191 = mul_add(t149, -t185, t150 * t184);
     let t192 = mul_add(t186, -t19, t22 * t185);
     let t193 = mul_add(t22, -t184, t186 * t18);
     let t194 = mul_add(t185, -t18, t184 * t19);
@@ -2530,39 +2532,39 @@ pub fn balance_terms(
     let t205 = mul_add(
         0.04,
         t196,
-        (mul_add(t170, -t183, t14 * t188) + mul_add(t186, -t190, t185 * t191))
+        (mul_add(t150, -t183, t14 * t188) + mul_add(t186, -t190, t185 * t191))
             + (mul_add(t183, -t19, t22 * t188) + mul_add(t186, -t193, t185 * t194)),
     );
     let t206 = mul_add(
         0.04,
         t197,
-        (mul_add(t14, -t187, t169 * t183) + mul_add(t184, -t191, t186 * t189))
+        (mul_add(t14, -t187, t149 * t183) + mul_add(t184, -t191, t186 * t189))
             + (mul_add(t22, -t187, t183 * t18) + mul_add(t184, -t194, t186 * t192)),
     );
     let t207 = mul_add(
         0.04,
         t198,
-        (mul_add(t169, -t188, t170 * t187) + mul_add(t185, -t189, t184 * t190))
+        (mul_add(t149, -t188, t150 * t187) + mul_add(t185, -t189, t184 * t190))
             + (mul_add(t188, -t18, t187 * t19) + mul_add(t185, -t192, t184 * t193)),
     );
-    let t208 = mul_add(t174, -t201, t31 * t200);
-    let t209 = mul_add(t31, -t199, t173 * t201);
-    let t210 = mul_add(t173, -t200, t174 * t199);
-    let t211 = t205 + (mul_add(t174, -t204, t31 * t203) + mul_add(t201, -t209, t200 * t210));
-    let t212 = t206 + (mul_add(t31, -t202, t173 * t204) + mul_add(t199, -t210, t201 * t208));
-    let t213 = t207 + (mul_add(t173, -t203, t174 * t202) + mul_add(t200, -t208, t199 * t209));
-    let t214 = t199 + t53;
-    let t215 = t200 + t63;
+    let t208 = mul_add(t168, -t201, t31 * t200);
+    let t209 = mul_add(t31, -t199, t167 * t201);
+    let t210 = mul_add(t167, -t200, t168 * t199);
+    let t211 = t205 + (mul_add(t168, -t204, t31 * t203) + mul_add(t201, -t209, t200 * t210));
+    let t212 = t206 + (mul_add(t31, -t202, t167 * t204) + mul_add(t199, -t210, t201 * t208));
+    let t213 = t207 + (mul_add(t167, -t203, t168 * t202) + mul_add(t200, -t208, t199 * t209));
+    let t214 = t199 + t153;
+    let t215 = t200 + t157;
     let t216 = t201 + t27;
-    let t217 = t202 + mul_add(t201, -t63, t200 * t27);
-    let t218 = t203 + mul_add(t199, -t27, t201 * t53);
-    let t219 = t204 + mul_add(t200, -t53, t199 * t63);
+    let t217 = t202 + mul_add(t201, -t157, t200 * t27);
+    let t218 = t203 + mul_add(t199, -t27, t201 * t153);
+    let t219 = t204 + mul_add(t200, -t153, t199 * t157);
     let t220 = mul_add(t178, -t216, t44 * t215);
     let t221 = mul_add(t44, -t214, t177 * t216);
     let t222 = mul_add(t177, -t215, t178 * t214);
-    let t223 = mul_add(0.5999999999999999, t58, 0.8 * t57);
+    let t223 = mul_add(0.8, t173, 0.5999999999999999 * t171);
     let t224 = lift_wrist_dot * t223;
-    let t225 = mul_add(0.5999999999999999, t68, 0.8 * t67);
+    let t225 = mul_add(0.8, t176, 0.5999999999999999 * t174);
     let t226 = lift_wrist_dot * t225;
     let t227 = mul_add(0.8, t43, 0.5999999999999999 * t41);
     let t228 = lift_wrist_dot * t227;
@@ -2578,20 +2580,20 @@ pub fn balance_terms(
     let t238 = mul_add(
         t10,
         p.lift_screw_com_z,
-        mul_add(p.lift_screw_com_y, t52, p.lift_screw_com_x * t50),
+        mul_add(p.lift_screw_com_y, t152, p.lift_screw_com_x * t151),
     );
     let t239 = mul_add(
         t12,
         p.lift_screw_com_z,
-        mul_add(p.lift_screw_com_y, t62, p.lift_screw_com_x * t60),
+        mul_add(p.lift_screw_com_y, t156, p.lift_screw_com_x * t155),
     );
     let t240 = mul_add(
         p.lift_screw_com_z,
         t7,
         mul_add(t21, p.lift_screw_com_y, t20 * p.lift_screw_com_x),
     );
-    let t241 = t171 + t238;
-    let t242 = t172 + t239;
+    let t241 = t159 + t238;
+    let t242 = t160 + t239;
     let t243 = t23 + t240;
     let t244 = p.lift_screw_mass * t241;
     let t245 = p.lift_screw_mass * t242;
@@ -2602,17 +2604,17 @@ pub fn balance_terms(
     let t250 = t205 + (mul_add(t204, -t239, t203 * t240) + mul_add(t201, -t248, t200 * t249));
     let t251 = t206 + (mul_add(t202, -t240, t204 * t238) + mul_add(t199, -t249, t201 * t247));
     let t252 = t207 + (mul_add(t203, -t238, t202 * t239) + mul_add(t200, -t247, t199 * t248));
-    let t253 = t175 + t56;
-    let t254 = t176 + t66;
+    let t253 = t169 + t162;
+    let t254 = t170 + t165;
     let t255 = t32 + t33;
-    let t256 = mul_add(t216, -t66, t215 * t33);
-    let t257 = mul_add(t214, -t33, t216 * t56);
-    let t258 = mul_add(t215, -t56, t214 * t66);
-    let t259 = t211 + (mul_add(t219, -t66, t218 * t33) + mul_add(t216, -t257, t215 * t258));
-    let t260 = t212 + (mul_add(t217, -t33, t219 * t56) + mul_add(t214, -t258, t216 * t256));
-    let t261 = t213 + (mul_add(t218, -t56, t217 * t66) + mul_add(t215, -t256, t214 * t257));
-    let t262 = mul_add(p.lift_wrist_com_y, t59, p.lift_wrist_com_x * t58);
-    let t263 = mul_add(p.lift_wrist_com_y, t69, p.lift_wrist_com_x * t68);
+    let t256 = mul_add(t216, -t165, t215 * t33);
+    let t257 = mul_add(t214, -t33, t216 * t162);
+    let t258 = mul_add(t215, -t162, t214 * t165);
+    let t259 = t211 + (mul_add(t219, -t165, t218 * t33) + mul_add(t216, -t257, t215 * t258));
+    let t260 = t212 + (mul_add(t217, -t33, t219 * t162) + mul_add(t214, -t258, t216 * t256));
+    let t261 = t213 + (mul_add(t218, -t162, t217 * t165) + mul_add(t215, -t256, t214 * t257));
+    let t262 = mul_add(p.lift_wrist_com_y, t172, p.lift_wrist_com_x * t171);
+    let t263 = mul_add(p.lift_wrist_com_y, t175, p.lift_wrist_com_x * t174);
     let t264 = mul_add(t42, p.lift_wrist_com_y, t41 * p.lift_wrist_com_x);
     let t265 = t179 + t262;
     let t266 = t180 + t263;
@@ -2681,18 +2683,18 @@ pub fn balance_terms(
     com_jacobian[1][4] = -c_yaw * t289 / t280;
     com_jacobian[1][5] = mul_add(t289, t3, s_roll * t287) / t280;
     let t290 = p.lift_screw_mass + t47;
-    let t291 = mul_add(t171, -t290, t244 + t269);
-    let t292 = mul_add(t172, -t290, t245 + t271);
+    let t291 = mul_add(t159, -t290, t244 + t269);
+    let t292 = mul_add(t160, -t290, t245 + t271);
     com_jacobian[2][6] = mul_add(0.02 * t290, t7, mul_add(t12, -t291, t10 * t292)) / t280;
     let t293 = mul_add(t23, -t290, t246 + t273);
     com_jacobian[0][6] = mul_add(0.02 * t10, t290, mul_add(t292, -t7, t12 * t293)) / t280;
     com_jacobian[1][6] = mul_add(0.02 * t12, t290, mul_add(t10, -t293, t291 * t7)) / t280;
-    let t294 = mul_add(t101, -t175, t269);
-    let t295 = mul_add(t101, -t176, t271);
-    com_jacobian[2][7] = mul_add(t62, -t294, t52 * t295) / t280;
-    let t296 = mul_add(t32, -t101, t273);
-    com_jacobian[0][7] = mul_add(t21, -t295, t62 * t296) / t280;
-    com_jacobian[1][7] = mul_add(t52, -t296, t21 * t294) / t280;
+    let t294 = mul_add(t81, -t169, t269);
+    let t295 = mul_add(t81, -t170, t271);
+    com_jacobian[2][7] = mul_add(t156, -t294, t152 * t295) / t280;
+    let t296 = mul_add(t32, -t81, t273);
+    com_jacobian[0][7] = mul_add(t21, -t295, t156 * t296) / t280;
+    com_jacobian[1][7] = mul_add(t152, -t296, t21 * t294) / t280;
     let t297 = mul_add(p.lift_wrist_mass, -t179, t268);
     let t298 = mul_add(p.lift_wrist_mass, -t180, t270);
     com_jacobian[2][8] = mul_add(
@@ -2722,45 +2724,45 @@ pub fn balance_terms(
     let t308 = p.platform_inertia_zz * mul_add(t183, t7, mul_add(t12, t188, t10 * t187));
     let t309 = x - t284;
     let t310 = y - t285;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t154, t160), s_roll * (t161 + t163))
-        + mul_add(t168, t310, t166 * t309);
-    momentum_jacobian[2][4] = t162 + mul_add(t309, -t158, -t310 * t159);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t134, t140), s_roll * (t141 + t143))
+        + mul_add(t148, t310, t146 * t309);
+    momentum_jacobian[2][4] = t142 + mul_add(t309, -t138, -t310 * t139);
     let t311 = z - t286;
-    momentum_jacobian[0][3] = mul_add(t166, -t311, mul_add(s_yaw, -t164, c_yaw * t162));
-    momentum_jacobian[1][3] = mul_add(t168, -t311, mul_add(c_yaw, t164, s_yaw * t162));
-    let t312 = p.lift_screw_inertia_xx * mul_add(t20, t201, mul_add(t60, t200, t50 * t199));
-    let t313 = p.lift_screw_inertia_yy * mul_add(t21, t201, mul_add(t62, t200, t52 * t199));
+    momentum_jacobian[0][3] = mul_add(t146, -t311, mul_add(s_yaw, -t144, c_yaw * t142));
+    momentum_jacobian[1][3] = mul_add(t148, -t311, mul_add(c_yaw, t144, s_yaw * t142));
+    let t312 = p.lift_screw_inertia_xx * mul_add(t20, t201, mul_add(t155, t200, t151 * t199));
+    let t313 = p.lift_screw_inertia_yy * mul_add(t21, t201, mul_add(t156, t200, t152 * t199));
     let t314 = p.lift_screw_inertia_zz * mul_add(t201, t7, mul_add(t12, t200, t10 * t199));
-    let t315 = mul_add(t10, t314, mul_add(t52, t313, t50 * t312));
-    let t316 = mul_add(t12, t314, mul_add(t62, t313, t60 * t312));
+    let t315 = mul_add(t10, t314, mul_add(t152, t313, t151 * t312));
+    let t316 = mul_add(t12, t314, mul_add(t156, t313, t155 * t312));
     let t317 = mul_add(t7, t314, mul_add(t21, t313, t20 * t312));
-    let t318 = p.lift_screw_inertia_xx * mul_add(t20, t204, mul_add(t60, t203, t50 * t202));
-    let t319 = p.lift_screw_inertia_yy * mul_add(t21, t204, mul_add(t62, t203, t52 * t202));
+    let t318 = p.lift_screw_inertia_xx * mul_add(t20, t204, mul_add(t155, t203, t151 * t202));
+    let t319 = p.lift_screw_inertia_yy * mul_add(t21, t204, mul_add(t156, t203, t152 * t202));
     let t320 = p.lift_screw_inertia_zz * mul_add(t204, t7, mul_add(t12, t203, t10 * t202));
     let t321 = t241 - t284;
     let t322 = t242 - t285;
     let t323 = t243 - t286;
-    let t324 = p.lift_shoulder_inertia_xx * mul_add(t29, t216, mul_add(t65, t215, t55 * t214));
-    let t325 = p.lift_shoulder_inertia_yy * mul_add(t21, t216, mul_add(t62, t215, t52 * t214));
-    let t326 = p.lift_shoulder_inertia_zz * mul_add(t30, t216, mul_add(t61, t215, t51 * t214));
-    let t327 = mul_add(t51, t326, mul_add(t52, t325, t55 * t324));
-    let t328 = mul_add(t61, t326, mul_add(t62, t325, t65 * t324));
+    let t324 = p.lift_shoulder_inertia_xx * mul_add(t29, t216, mul_add(t164, t215, t161 * t214));
+    let t325 = p.lift_shoulder_inertia_yy * mul_add(t21, t216, mul_add(t156, t215, t152 * t214));
+    let t326 = p.lift_shoulder_inertia_zz * mul_add(t30, t216, mul_add(t166, t215, t163 * t214));
+    let t327 = mul_add(t163, t326, mul_add(t152, t325, t161 * t324));
+    let t328 = mul_add(t166, t326, mul_add(t156, t325, t164 * t324));
     let t329 = mul_add(t30, t326, mul_add(t21, t325, t29 * t324));
-    let t330 = p.lift_shoulder_inertia_xx * mul_add(t29, t219, mul_add(t65, t218, t55 * t217));
-    let t331 = p.lift_shoulder_inertia_yy * mul_add(t21, t219, mul_add(t62, t218, t52 * t217));
-    let t332 = p.lift_shoulder_inertia_zz * mul_add(t30, t219, mul_add(t61, t218, t51 * t217));
+    let t330 = p.lift_shoulder_inertia_xx * mul_add(t29, t219, mul_add(t164, t218, t161 * t217));
+    let t331 = p.lift_shoulder_inertia_yy * mul_add(t21, t219, mul_add(t156, t218, t152 * t217));
+    let t332 = p.lift_shoulder_inertia_zz * mul_add(t30, t219, mul_add(t166, t218, t163 * t217));
     let t333 = t253 - t284;
     let t334 = t254 - t285;
     let t335 = t255 - t286;
-    let t336 = p.lift_wrist_inertia_xx * mul_add(t41, t234, mul_add(t68, t233, t58 * t232));
-    let t337 = p.lift_wrist_inertia_yy * mul_add(t42, t234, mul_add(t69, t233, t59 * t232));
-    let t338 = p.lift_wrist_inertia_zz * mul_add(t43, t234, mul_add(t67, t233, t57 * t232));
-    let t339 = mul_add(t57, t338, mul_add(t59, t337, t58 * t336));
-    let t340 = mul_add(t67, t338, mul_add(t69, t337, t68 * t336));
+    let t336 = p.lift_wrist_inertia_xx * mul_add(t41, t234, mul_add(t174, t233, t171 * t232));
+    let t337 = p.lift_wrist_inertia_yy * mul_add(t42, t234, mul_add(t175, t233, t172 * t232));
+    let t338 = p.lift_wrist_inertia_zz * mul_add(t43, t234, mul_add(t176, t233, t173 * t232));
+    let t339 = mul_add(t173, t338, mul_add(t172, t337, t171 * t336));
+    let t340 = mul_add(t176, t338, mul_add(t175, t337, t174 * t336));
     let t341 = mul_add(t43, t338, mul_add(t42, t337, t41 * t336));
-    let t342 = p.lift_wrist_inertia_xx * mul_add(t41, t237, mul_add(t68, t236, t58 * t235));
-    let t343 = p.lift_wrist_inertia_yy * mul_add(t42, t237, mul_add(t69, t236, t59 * t235));
-    let t344 = p.lift_wrist_inertia_zz * mul_add(t43, t237, mul_add(t67, t236, t57 * t235));
+    let t342 = p.lift_wrist_inertia_xx * mul_add(t41, t237, mul_add(t174, t236, t171 * t235));
+    let t343 = p.lift_wrist_inertia_yy * mul_add(t42, t237, mul_add(t175, t236, t172 * t235));
+    let t344 = p.lift_wrist_inertia_zz * mul_add(t43, t237, mul_add(t176, t236, t173 * t235));
     let t345 = t265 - t284;
     let t346 = t266 - t285;
     momentum_bias[2] = mul_add(t8, -t306, mul_add(t7, t308, s_roll * t307))
@@ -2783,7 +2785,7 @@ pub fn balance_terms(
         );
     let t347 = t267 - t286;
     momentum_bias[0] = mul_add(t3, -t307, mul_add(t10, t308, t9 * t306))
-        + mul_add(t186, -t304, t185 * t305) + mul_add(t10, t320, mul_add(t52, t319, t50 * t318))
+        + mul_add(t186, -t304, t185 * t305) + mul_add(t10, t320, mul_add(t152, t319, t151 * t318))
         + mul_add(t201, -t316, t200 * t317)
         + mul_add(
             p.lift_shoulder_mass,
@@ -2791,17 +2793,18 @@ pub fn balance_terms(
             mul_add(
                 p.lift_screw_mass,
                 mul_add(t251, -t323, t252 * t322),
-                mul_add(t51, t332, mul_add(t52, t331, t55 * t330)),
+                mul_add(t163, t332, mul_add(t152, t331, t161 * t330)),
             )
                 + mul_add(t216, -t328, t215 * t329),
         )
         + mul_add(
             p.lift_wrist_mass,
             mul_add(t278, -t347, t279 * t346),
-            mul_add(t57, t344, mul_add(t59, t343, t58 * t342)) + mul_add(t234, -t340, t233 * t341),
+            mul_add(t173, t344, mul_add(t172, t343, t171 * t342))
+                + mul_add(t234, -t340, t233 * t341),
         );
     momentum_bias[1] = mul_add(t12, t308, mul_add(t2, t307, t11 * t306))
-        + mul_add(t184, -t305, t186 * t303) + mul_add(t12, t320, mul_add(t62, t319, t60 * t318))
+        + mul_add(t184, -t305, t186 * t303) + mul_add(t12, t320, mul_add(t156, t319, t155 * t318))
         + mul_add(t199, -t317, t201 * t315)
         + mul_add(
             p.lift_shoulder_mass,
@@ -2809,82 +2812,83 @@ pub fn balance_terms(
             mul_add(
                 p.lift_screw_mass,
                 mul_add(t252, -t321, t250 * t323),
-                mul_add(t61, t332, mul_add(t62, t331, t65 * t330)),
+                mul_add(t166, t332, mul_add(t156, t331, t164 * t330)),
             )
                 + mul_add(t214, -t329, t216 * t327),
         )
         + mul_add(
             p.lift_wrist_mass,
             mul_add(t279, -t345, t277 * t347),
-            mul_add(t67, t344, mul_add(t69, t343, t68 * t342)) + mul_add(t232, -t341, t234 * t339),
+            mul_add(t176, t344, mul_add(t175, t343, t174 * t342))
+                + mul_add(t232, -t341, t234 * t339),
         );
-    let t348 = t126 * t3;
-    let t349 = t126 * t2;
+    let t348 = t106 * t3;
+    let t349 = t106 * t2;
     let t350 = mul_add(
         s_yaw,
-        -(mul_add(t145, t5, t165) - t348),
-        c_yaw * mul_add(t145, -t4, t167 + t349),
+        -(mul_add(t125, t5, t145) - t348),
+        c_yaw * mul_add(t125, -t4, t147 + t349),
     );
-    momentum_jacobian[0][4] = mul_add(t148, -t3, mul_add(t153, t5, c_yaw * t152))
-        + mul_add(t311, t158, t310 * t350);
-    momentum_jacobian[1][4] = mul_add(t153, -t4, mul_add(t148, t2, s_yaw * t152))
-        + mul_add(t309, -t350, t311 * t159);
-    let t351 = mul_add(t10, t140, mul_add(t9, t139, -t348));
-    let t352 = mul_add(t12, t140, mul_add(t11, t139, t349));
-    let t353 = mul_add(t139, -t8, mul_add(t140, t7, t156));
+    momentum_jacobian[0][4] = mul_add(t128, -t3, mul_add(t133, t5, c_yaw * t132))
+        + mul_add(t311, t138, t310 * t350);
+    momentum_jacobian[1][4] = mul_add(t133, -t4, mul_add(t128, t2, s_yaw * t132))
+        + mul_add(t309, -t350, t311 * t139);
+    let t351 = mul_add(t10, t120, mul_add(t9, t119, -t348));
+    let t352 = mul_add(t12, t120, mul_add(t11, t119, t349));
+    let t353 = mul_add(t119, -t8, mul_add(t120, t7, t136));
     let t354 = mul_add(s_roll, -t352, t353 * t2);
     let t355 = mul_add(t353, t3, s_roll * t351);
-    momentum_jacobian[2][5] = mul_add(t136, -t8, mul_add(t138, t7, t163))
+    momentum_jacobian[2][5] = mul_add(t116, -t8, mul_add(t118, t7, t143))
         + mul_add(t310, -t354, t309 * t355);
     let t356 = mul_add(t352, -t3, -t351 * t2);
-    momentum_jacobian[0][5] = mul_add(t142, -t3, mul_add(t10, t138, t9 * t136))
+    momentum_jacobian[0][5] = mul_add(t122, -t3, mul_add(t10, t118, t9 * t116))
         + mul_add(t311, -t355, t310 * t356);
-    momentum_jacobian[1][5] = mul_add(t12, t138, mul_add(t142, t2, t11 * t136))
+    momentum_jacobian[1][5] = mul_add(t12, t118, mul_add(t122, t2, t11 * t116))
         + mul_add(t309, -t356, t311 * t354);
-    let t357 = mul_add(t10, t124, mul_add(t52, t123, t50 * t122));
-    let t358 = mul_add(t12, t124, mul_add(t62, t123, t60 * t122));
-    let t359 = mul_add(t124, t7, mul_add(t21, t123, t20 * t122));
-    let t360 = t171 - t284;
-    let t361 = t172 - t285;
+    let t357 = mul_add(t10, t104, mul_add(t103, t152, t102 * t151));
+    let t358 = mul_add(t12, t104, mul_add(t103, t156, t102 * t155));
+    let t359 = mul_add(t104, t7, mul_add(t21, t103, t20 * t102));
+    let t360 = t159 - t284;
+    let t361 = t160 - t285;
     let t362 = t23 - t286;
     let t363 = mul_add(t358, -t7, t12 * t359);
     let t364 = mul_add(t10, -t359, t357 * t7);
     let t365 = mul_add(t12, -t357, t10 * t358);
-    let t366 = mul_add(t119, t360, t357);
-    let t367 = mul_add(t119, t361, t358);
+    let t366 = mul_add(t99, t360, t357);
+    let t367 = mul_add(t99, t361, t358);
     momentum_jacobian[2][6] = mul_add(
         0.02,
         mul_add(t10, -t367, t12 * t366),
-        mul_add(t118, t7, mul_add(t21, t117, t20 * t115)) + mul_add(t361, -t363, t360 * t364),
+        mul_add(t98, t7, mul_add(t21, t97, t20 * t95)) + mul_add(t361, -t363, t360 * t364),
     );
-    let t368 = mul_add(t119, t362, t359);
+    let t368 = mul_add(t99, t362, t359);
     momentum_jacobian[0][6] = mul_add(
         0.02,
         mul_add(t12, -t368, t367 * t7),
-        mul_add(t10, t118, mul_add(t52, t117, t50 * t115)) + mul_add(t362, -t364, t361 * t365),
+        mul_add(t10, t98, mul_add(t97, t152, t95 * t151)) + mul_add(t362, -t364, t361 * t365),
     );
     momentum_jacobian[1][6] = mul_add(
         0.02,
         mul_add(t366, -t7, t10 * t368),
-        mul_add(t12, t118, mul_add(t62, t117, t60 * t115)) + mul_add(t360, -t365, t362 * t363),
+        mul_add(t12, t98, mul_add(t97, t156, t95 * t155)) + mul_add(t360, -t365, t362 * t363),
     );
-    let t369 = mul_add(t51, t97, mul_add(t52, t83, t55 * t103));
-    let t370 = mul_add(t61, t97, mul_add(t62, t83, t65 * t103));
-    let t371 = mul_add(t30, t97, mul_add(t21, t83, t29 * t103));
-    let t372 = t175 - t284;
-    let t373 = t176 - t285;
+    let t369 = mul_add(t77, t163, mul_add(t63, t152, t83 * t161));
+    let t370 = mul_add(t77, t166, mul_add(t63, t156, t83 * t164));
+    let t371 = mul_add(t30, t77, mul_add(t21, t63, t29 * t83));
+    let t372 = t169 - t284;
+    let t373 = t170 - t285;
     let t374 = t32 - t286;
-    let t375 = mul_add(t21, -t370, t62 * t371);
-    let t376 = mul_add(t52, -t371, t21 * t369);
-    momentum_jacobian[2][7] = mul_add(t30, t96, mul_add(t21, t99, t29 * t94))
+    let t375 = mul_add(t21, -t370, t156 * t371);
+    let t376 = mul_add(t152, -t371, t21 * t369);
+    momentum_jacobian[2][7] = mul_add(t30, t76, mul_add(t21, t79, t29 * t74))
         + mul_add(t373, -t375, t372 * t376);
-    let t377 = mul_add(t62, -t369, t52 * t370);
-    momentum_jacobian[0][7] = mul_add(t51, t96, mul_add(t52, t99, t55 * t94))
+    let t377 = mul_add(t156, -t369, t152 * t370);
+    momentum_jacobian[0][7] = mul_add(t76, t163, mul_add(t79, t152, t74 * t161))
         + mul_add(t374, -t376, t373 * t377);
-    momentum_jacobian[1][7] = mul_add(t61, t96, mul_add(t62, t99, t65 * t94))
+    momentum_jacobian[1][7] = mul_add(t76, t166, mul_add(t79, t156, t74 * t164))
         + mul_add(t372, -t377, t374 * t375);
-    let t378 = mul_add(t59, t49, t58 * t48);
-    let t379 = mul_add(t69, t49, t68 * t48);
+    let t378 = mul_add(t172, t49, t171 * t48);
+    let t379 = mul_add(t175, t49, t174 * t48);
     let t380 = mul_add(t42, t49, t41 * t48);
     let t381 = t179 - t284;
     let t382 = t180 - t285;
@@ -2897,20 +2901,20 @@ pub fn balance_terms(
     momentum_jacobian[2][8] = mul_add(
         0.005,
         -mul_add(t223, -t388, t225 * t387),
-        mul_add(0.5999999999999999, mul_add(t42, -t74, t41 * t73), 0.8 * t43 * t78)
+        mul_add(0.5999999999999999, mul_add(t42, -t54, t41 * t53), 0.8 * t43 * t58)
             + mul_add(t382, -t384, t381 * t385),
     );
     let t389 = mul_add(p.lift_wrist_mass, t383, t380);
     momentum_jacobian[0][8] = mul_add(
         0.005,
         -mul_add(t225, -t389, t227 * t388),
-        mul_add(0.5999999999999999, mul_add(t59, -t74, t58 * t73), 0.8 * t57 * t78)
+        mul_add(0.5999999999999999, mul_add(t54, -t172, t53 * t171), 0.8 * t58 * t173)
             + mul_add(t383, -t385, t382 * t386),
     );
     momentum_jacobian[1][8] = mul_add(
         0.005,
         -mul_add(t227, -t387, t223 * t389),
-        mul_add(0.5999999999999999, mul_add(t69, -t74, t68 * t73), 0.8 * t67 * t78)
+        mul_add(0.5999999999999999, mul_add(t54, -t175, t53 * t174), 0.8 * t58 * t176)
             + mul_add(t381, -t386, t383 * t384),
     );
 }

@@ -19,7 +19,7 @@
 //   balance_terms                4085 add  4739 mul  65 div  38 sin/cos
 //   total_mass                     17 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 015a7ee89d2bf815084675ab581300f753225279ba55c6b7371187009f459e77
+// Content sha256: 33e89cecf4057d95ffbbe7fa5693be7635fa656082eaad539244328043e818dd
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -503,320 +503,182 @@ pub fn frame_poses(
         t109,
         mul_add(0.00000000000000018369701987210297, t107, t108),
     );
-    let t110 = mul_add(t63, -t1, t6 * t64);
-    let t111 = 0.00000000000000006123233995736766 * t7;
-    let t112 = t111 + t110;
-    let t113 = mul_add(t65, -t1, t6 * t63);
-    let t114 = mul_add(
-        t7,
-        -s_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-            t110,
-            c_upper_arm_right_2_joint * t113,
-        ),
-    );
-    let t115 = mul_add(
-        t7,
-        -c_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-            t110,
-            -s_upper_arm_right_2_joint * t113,
-        ),
-    );
-    let t116 = mul_add(0.00000000000000006123233995736766, t112 + t115, -t114);
-    let t117 = mul_add(s_upper_arm_right_3_joint, -t112, mul_add(t75, t115, t73 * t114));
-    let t118 = mul_add(c_upper_arm_right_3_joint, -t112, mul_add(t76, t115, t74 * t114));
-    let t119 = mul_add(
-        0.00000000000000006123233995736766,
-        -t117,
-        mul_add(0.000000000000000000000000000000003749399456654644, t116, t118),
-    );
-    let t120 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-        t118,
-        mul_add(t81, t116, t80 * t117),
-    );
-    let t121 = mul_add(0.000000000000000000000000000000003749399456654644, t119, -t120);
-    let t122 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-        t118,
-        mul_add(t82, t116, t81 * t117),
-    );
-    let t123 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-        t120,
-        mul_add(t87, t119, t86 * t122),
-    );
-    let t124 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-        -t120,
-        mul_add(t88, t119, t87 * t122),
-    );
-    let t125 = mul_add(c_upper_arm_right_6_joint, t121, mul_add(t96, t124, t92 * t123));
-    let t126 = mul_add(s_upper_arm_right_6_joint, -t121, mul_add(t97, t124, t93 * t123));
-    let t127 = mul_add(0.00000000000000006123233995736766, t121 - t123, t124);
-    let t128 = mul_add(0.00000000000000006123233995736766, -(t126 - t127), t125);
-    let t129 = mul_add(c_upper_arm_right_7_joint, t127, mul_add(t106, t126, t104 * t125));
-    let t130 = mul_add(s_upper_arm_right_7_joint, t127, mul_add(t105, t126, t103 * t125));
-    rotation[1][0][0] = mul_add(
-        0.00000000000000006123233995736766,
-        -t130,
-        mul_add(0.000000000000000000000000000000007498798913309288, t129, t128),
-    );
-    rotation[1][0][1] = mul_add(
-        0.00000000000000018369701987210297,
-        -t129,
-        mul_add(0.00000000000000006123233995736766, t128, t130),
-    );
-    rotation[1][0][2] = mul_add(
-        0.00000000000000018369701987210297,
-        t130,
-        mul_add(0.000000000000000000000000000000003749399456654644, t128, t129),
-    );
-    let t131 = mul_add(
-        0.00000000000000012246467991473532,
-        t6,
-        mul_add(0.000000000000000000000000000000007498798913309288, t1, -t7),
-    );
-    let t132 = mul_add(
-        0.00000000000000012246467991473532 * t7,
-        c_upper_arm_left_1_joint,
-        mul_add(t18, -t1, t6 * t17),
-    );
-    let t133 = mul_add(0.00000000000000006123233995736766, t131, -t132);
-    let t134 = mul_add(
-        0.00000000000000012246467991473532 * t7,
-        s_upper_arm_left_1_joint,
-        mul_add(t17, -t1, t6 * t16),
-    );
-    let t135 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-        t132,
-        mul_add(s_upper_arm_left_2_joint, t131, c_upper_arm_left_2_joint * t134),
-    );
-    let t136 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-        t132,
-        mul_add(s_upper_arm_left_2_joint, -t134, c_upper_arm_left_2_joint * t131),
-    );
-    let t137 = mul_add(
-        0.00000000000000006123233995736765,
-        t136,
-        mul_add(-0.00000000000000006123233995736766, t133, t135),
-    );
-    let t138 = mul_add(t29, t133, mul_add(t27, t136, t25 * t135));
-    let t139 = mul_add(t27, t133, mul_add(t28, t136, t26 * t135));
-    let t140 = mul_add(
-        0.00000000000000006123233995736766,
-        -t138,
-        mul_add(0.000000000000000000000000000000003749399456654644, t137, -t139),
-    );
-    let t141 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-        t139,
-        mul_add(t35, t137, t33 * t138),
-    );
-    let t142 = mul_add(0.000000000000000000000000000000003749399456654644, t140, -t141);
-    let t143 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-        t139,
-        mul_add(t33, t137, t34 * t138),
-    );
-    let t144 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-        t141,
-        mul_add(t40, t140, t39 * t143),
-    );
-    let t145 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-        -t141,
-        mul_add(t41, t140, t40 * t143),
-    );
-    let t146 = mul_add(c_upper_arm_left_6_joint, t142, mul_add(t49, t145, t45 * t144));
-    let t147 = mul_add(s_upper_arm_left_6_joint, -t142, mul_add(t50, t145, t46 * t144));
-    let t148 = mul_add(0.00000000000000006123233995736766, t142 - t144, t145);
-    let t149 = mul_add(0.00000000000000006123233995736766, -(t147 - t148), t146);
-    let t150 = mul_add(c_upper_arm_left_7_joint, t148, mul_add(t59, t147, t57 * t146));
-    let t151 = mul_add(s_upper_arm_left_7_joint, t148, mul_add(t58, t147, t56 * t146));
-    rotation[0][0][1] = mul_add(0.00000000000000006123233995736766, t149 + t150, -t151);
-    let t152 = mul_add(t6, -s_upper_head_1_joint, -c_upper_head_1_joint * t1);
-    rotation[2][0][2] = t111 - t152;
-    let t153 = mul_add(s_upper_head_1_joint, -t1, t6 * c_upper_head_1_joint);
-    rotation[2][0][0] = mul_add(
-        0.00000000000000006123233995736766 * s_upper_head_2_joint,
-        t152,
-        mul_add(t7, s_upper_head_2_joint, c_upper_head_2_joint * t153),
-    );
-    rotation[2][0][1] = mul_add(
-        0.00000000000000006123233995736766 * c_upper_head_2_joint,
-        t152,
-        mul_add(s_upper_head_2_joint, -t153, t7 * c_upper_head_2_joint),
-    );
-    let t154 = mul_add(t63, t0, t8 * t64);
-    let t155 = 0.00000000000000006123233995736766 * t9;
-    let t156 = t155 + t154;
-    let t157 = mul_add(t65, t0, t8 * t63);
-    let t158 = mul_add(
-        t9,
-        -s_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-            t154,
-            c_upper_arm_right_2_joint * t157,
-        ),
-    );
-    let t159 = mul_add(
-        t9,
-        -c_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-            t154,
-            -s_upper_arm_right_2_joint * t157,
-        ),
-    );
-    let t160 = mul_add(0.00000000000000006123233995736766, t156 + t159, -t158);
-    let t161 = mul_add(s_upper_arm_right_3_joint, -t156, mul_add(t75, t159, t73 * t158));
-    let t162 = mul_add(c_upper_arm_right_3_joint, -t156, mul_add(t76, t159, t74 * t158));
-    let t163 = mul_add(
-        0.00000000000000006123233995736766,
-        -t161,
-        mul_add(0.000000000000000000000000000000003749399456654644, t160, t162),
-    );
-    let t164 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-        t162,
-        mul_add(t81, t160, t80 * t161),
-    );
-    let t165 = mul_add(0.000000000000000000000000000000003749399456654644, t163, -t164);
-    let t166 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-        t162,
-        mul_add(t82, t160, t81 * t161),
-    );
-    let t167 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-        t164,
-        mul_add(t87, t163, t86 * t166),
-    );
-    let t168 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-        -t164,
-        mul_add(t88, t163, t87 * t166),
-    );
-    let t169 = mul_add(c_upper_arm_right_6_joint, t165, mul_add(t96, t168, t92 * t167));
-    let t170 = mul_add(s_upper_arm_right_6_joint, -t165, mul_add(t97, t168, t93 * t167));
-    let t171 = mul_add(0.00000000000000006123233995736766, t165 - t167, t168);
-    let t172 = mul_add(0.00000000000000006123233995736766, -(t170 - t171), t169);
-    let t173 = mul_add(c_upper_arm_right_7_joint, t171, mul_add(t106, t170, t104 * t169));
-    let t174 = mul_add(s_upper_arm_right_7_joint, t171, mul_add(t105, t170, t103 * t169));
-    rotation[1][1][0] = mul_add(
-        0.00000000000000006123233995736766,
-        -t174,
-        mul_add(0.000000000000000000000000000000007498798913309288, t173, t172),
-    );
-    rotation[1][1][1] = mul_add(
-        0.00000000000000018369701987210297,
-        -t173,
-        mul_add(0.00000000000000006123233995736766, t172, t174),
-    );
-    rotation[1][1][2] = mul_add(
-        0.00000000000000018369701987210297,
-        t174,
-        mul_add(0.000000000000000000000000000000003749399456654644, t172, t173),
-    );
-    let t175 = mul_add(
-        0.00000000000000012246467991473532,
-        t8,
-        mul_add(-0.000000000000000000000000000000007498798913309288, t0, -t9),
-    );
-    let t176 = mul_add(
-        0.00000000000000012246467991473532 * t9,
-        c_upper_arm_left_1_joint,
-        mul_add(t18, t0, t8 * t17),
-    );
-    let t177 = mul_add(0.00000000000000006123233995736766, t175, -t176);
-    let t178 = mul_add(
-        0.00000000000000012246467991473532 * t9,
-        s_upper_arm_left_1_joint,
-        mul_add(t17, t0, t8 * t16),
-    );
-    let t179 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-        t176,
-        mul_add(s_upper_arm_left_2_joint, t175, c_upper_arm_left_2_joint * t178),
-    );
-    let t180 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-        t176,
-        mul_add(s_upper_arm_left_2_joint, -t178, c_upper_arm_left_2_joint * t175),
-    );
-    let t181 = mul_add(
-        0.00000000000000006123233995736765,
-        t180,
-        mul_add(-0.00000000000000006123233995736766, t177, t179),
-    );
-    let t182 = mul_add(t29, t177, mul_add(t27, t180, t25 * t179));
-    let t183 = mul_add(t27, t177, mul_add(t28, t180, t26 * t179));
-    let t184 = mul_add(
-        0.00000000000000006123233995736766,
-        -t182,
-        mul_add(0.000000000000000000000000000000003749399456654644, t181, -t183),
-    );
-    let t185 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-        t183,
-        mul_add(t35, t181, t33 * t182),
-    );
-    let t186 = mul_add(0.000000000000000000000000000000003749399456654644, t184, -t185);
-    let t187 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-        t183,
-        mul_add(t33, t181, t34 * t182),
-    );
-    let t188 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-        t185,
-        mul_add(t40, t184, t39 * t187),
-    );
-    let t189 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-        -t185,
-        mul_add(t41, t184, t40 * t187),
-    );
-    let t190 = mul_add(c_upper_arm_left_6_joint, t186, mul_add(t49, t189, t45 * t188));
-    let t191 = mul_add(s_upper_arm_left_6_joint, -t186, mul_add(t50, t189, t46 * t188));
-    let t192 = mul_add(0.00000000000000006123233995736766, t186 - t188, t189);
-    let t193 = mul_add(0.00000000000000006123233995736766, -(t191 - t192), t190);
-    let t194 = mul_add(c_upper_arm_left_7_joint, t192, mul_add(t59, t191, t57 * t190));
-    let t195 = mul_add(s_upper_arm_left_7_joint, t192, mul_add(t58, t191, t56 * t190));
-    rotation[0][1][1] = mul_add(0.00000000000000006123233995736766, t193 + t194, -t195);
-    let t196 = mul_add(t8, -s_upper_head_1_joint, c_upper_head_1_joint * t0);
-    rotation[2][1][2] = t155 - t196;
-    let t197 = mul_add(s_upper_head_1_joint, t0, t8 * c_upper_head_1_joint);
-    rotation[2][1][0] = mul_add(
-        0.00000000000000006123233995736766 * s_upper_head_2_joint,
-        t196,
-        mul_add(t9, s_upper_head_2_joint, c_upper_head_2_joint * t197),
-    );
-    rotation[2][1][1] = mul_add(
-        0.00000000000000006123233995736766 * c_upper_head_2_joint,
-        t196,
-        mul_add(s_upper_head_2_joint, -t197, t9 * c_upper_head_2_joint),
-    );
-    let t198 = mul_add(
+    let t110 = mul_add(
         t7,
         t11,
         x + mul_add(p.upper_mount_y, -t1, mul_add(t7, p.upper_mount_z, t6 * p.upper_mount_x)),
     );
+    let t111 = mul_add(
+        t9,
+        t11,
+        y + mul_add(t9, p.upper_mount_z, mul_add(p.upper_mount_y, t0, t8 * p.upper_mount_x)),
+    );
+    let t112 = mul_add(s_upper_head_1_joint, -t1, t6 * c_upper_head_1_joint);
+    position[2][0] = mul_add(t6, p.upper_head_1_joint_origin_x, t110)
+        + mul_add(t7, p.upper_head_2_joint_origin_z, p.upper_head_2_joint_origin_x * t112);
+    let t113 = mul_add(c_upper_head_1_joint, -t1, -t6 * s_upper_head_1_joint);
+    rotation[2][0][0] = mul_add(
+        0.00000000000000006123233995736766 * s_upper_head_2_joint,
+        t113,
+        mul_add(t7, s_upper_head_2_joint, c_upper_head_2_joint * t112),
+    );
+    rotation[2][0][1] = mul_add(
+        0.00000000000000006123233995736766 * c_upper_head_2_joint,
+        t113,
+        mul_add(s_upper_head_2_joint, -t112, t7 * c_upper_head_2_joint),
+    );
+    let t114 = mul_add(s_upper_head_1_joint, t0, t8 * c_upper_head_1_joint);
+    position[2][1] = mul_add(t8, p.upper_head_1_joint_origin_x, t111)
+        + mul_add(t9, p.upper_head_2_joint_origin_z, p.upper_head_2_joint_origin_x * t114);
+    let t115 = mul_add(t8, -s_upper_head_1_joint, c_upper_head_1_joint * t0);
+    rotation[2][1][0] = mul_add(
+        0.00000000000000006123233995736766 * s_upper_head_2_joint,
+        t115,
+        mul_add(t9, s_upper_head_2_joint, c_upper_head_2_joint * t114),
+    );
+    rotation[2][1][1] = mul_add(
+        0.00000000000000006123233995736766 * c_upper_head_2_joint,
+        t115,
+        mul_add(s_upper_head_2_joint, -t114, t9 * c_upper_head_2_joint),
+    );
+    let t116 = 0.00000000000000006123233995736766 * t7;
+    rotation[2][0][2] = t116 - t113;
+    let t117 = 0.00000000000000006123233995736766 * t9;
+    rotation[2][1][2] = t117 - t115;
+    let t118 = mul_add(
+        0.00000000000000012246467991473532 * t7,
+        s_upper_arm_left_1_joint,
+        mul_add(t17, -t1, t6 * t16),
+    );
+    let t119 = mul_add(
+        0.00000000000000012246467991473532 * t7,
+        c_upper_arm_left_1_joint,
+        mul_add(t18, -t1, t6 * t17),
+    );
+    let t120 = mul_add(
+        0.00000000000000012246467991473532,
+        t6,
+        mul_add(0.000000000000000000000000000000007498798913309288, t1, -t7),
+    );
+    let t121 = mul_add(
+        0.00000000000000012246467991473532 * t9,
+        s_upper_arm_left_1_joint,
+        mul_add(t17, t0, t8 * t16),
+    );
+    let t122 = mul_add(
+        0.00000000000000012246467991473532 * t9,
+        c_upper_arm_left_1_joint,
+        mul_add(t18, t0, t8 * t17),
+    );
+    let t123 = mul_add(
+        0.00000000000000012246467991473532,
+        t8,
+        mul_add(-0.000000000000000000000000000000007498798913309288, t0, -t9),
+    );
+    let t124 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+        t119,
+        mul_add(s_upper_arm_left_2_joint, t120, c_upper_arm_left_2_joint * t118),
+    );
+    let t125 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+        t119,
+        mul_add(s_upper_arm_left_2_joint, -t118, c_upper_arm_left_2_joint * t120),
+    );
+    let t126 = mul_add(0.00000000000000006123233995736766, t120, -t119);
+    let t127 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+        t122,
+        mul_add(s_upper_arm_left_2_joint, t123, c_upper_arm_left_2_joint * t121),
+    );
+    let t128 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+        t122,
+        mul_add(s_upper_arm_left_2_joint, -t121, c_upper_arm_left_2_joint * t123),
+    );
+    let t129 = mul_add(0.00000000000000006123233995736766, t123, -t122);
+    let t130 = mul_add(t29, t126, mul_add(t27, t125, t25 * t124));
+    let t131 = mul_add(t27, t126, mul_add(t28, t125, t26 * t124));
+    let t132 = mul_add(
+        0.00000000000000006123233995736766,
+        -t126,
+        mul_add(0.00000000000000006123233995736765, t125, t124),
+    );
+    let t133 = mul_add(t29, t129, mul_add(t27, t128, t25 * t127));
+    let t134 = mul_add(t27, t129, mul_add(t28, t128, t26 * t127));
+    let t135 = mul_add(
+        0.00000000000000006123233995736766,
+        -t129,
+        mul_add(0.00000000000000006123233995736765, t128, t127),
+    );
+    let t136 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+        t131,
+        mul_add(t35, t132, t33 * t130),
+    );
+    let t137 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+        t131,
+        mul_add(t33, t132, t34 * t130),
+    );
+    let t138 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t132,
+        mul_add(-0.00000000000000006123233995736766, t130, -t131),
+    );
+    let t139 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+        t134,
+        mul_add(t35, t135, t33 * t133),
+    );
+    let t140 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+        t134,
+        mul_add(t33, t135, t34 * t133),
+    );
+    let t141 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t135,
+        mul_add(-0.00000000000000006123233995736766, t133, -t134),
+    );
+    let t142 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+        t136,
+        mul_add(t40, t138, t39 * t137),
+    );
+    let t143 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+        -t136,
+        mul_add(t41, t138, t40 * t137),
+    );
+    let t144 = mul_add(0.000000000000000000000000000000003749399456654644, t138, -t136);
+    let t145 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+        t139,
+        mul_add(t40, t141, t39 * t140),
+    );
+    let t146 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+        -t139,
+        mul_add(t41, t141, t40 * t140),
+    );
+    let t147 = mul_add(0.000000000000000000000000000000003749399456654644, t141, -t139);
+    let t148 = mul_add(c_upper_arm_left_6_joint, t144, mul_add(t49, t143, t45 * t142));
+    let t149 = mul_add(s_upper_arm_left_6_joint, -t144, mul_add(t50, t143, t46 * t142));
+    let t150 = mul_add(0.00000000000000006123233995736766, -(t142 - t144), t143);
+    let t151 = mul_add(c_upper_arm_left_6_joint, t147, mul_add(t49, t146, t45 * t145));
+    let t152 = mul_add(s_upper_arm_left_6_joint, -t147, mul_add(t50, t146, t46 * t145));
+    let t153 = mul_add(0.00000000000000006123233995736766, -(t145 - t147), t146);
+    let t154 = mul_add(s_upper_arm_left_7_joint, t150, mul_add(t58, t149, t56 * t148));
+    let t155 = mul_add(c_upper_arm_left_7_joint, t150, mul_add(t59, t149, t57 * t148));
+    let t156 = mul_add(0.00000000000000006123233995736766, -(t149 - t150), t148);
     position[0][0] = mul_add(
-        t149,
+        t156,
         p.left_tool_position_z,
         mul_add(
             p.upper_arm_left_6_joint_origin_z,
-            t142,
-            ((((t198
+            t144,
+            ((((t110
                                 + mul_add(
                                     p.upper_arm_left_1_joint_origin_y,
                                     -t1,
@@ -828,45 +690,209 @@ pub fn frame_poses(
                                 ))
                             + mul_add(
                                 p.upper_arm_left_2_joint_origin_z,
-                                t131,
+                                t120,
                                 mul_add(
                                     p.upper_arm_left_2_joint_origin_y,
-                                    t132,
-                                    p.upper_arm_left_2_joint_origin_x * t134,
+                                    t119,
+                                    p.upper_arm_left_2_joint_origin_x * t118,
                                 ),
                             ))
                         + mul_add(
                             p.upper_arm_left_3_joint_origin_z,
-                            t133,
-                            p.upper_arm_left_3_joint_origin_x * t135,
+                            t126,
+                            p.upper_arm_left_3_joint_origin_x * t124,
                         ))
                     + mul_add(
                         p.upper_arm_left_4_joint_origin_z,
-                        t137,
+                        t132,
                         mul_add(
                             p.upper_arm_left_4_joint_origin_y,
-                            t139,
-                            p.upper_arm_left_4_joint_origin_x * t138,
+                            t131,
+                            p.upper_arm_left_4_joint_origin_x * t130,
                         ),
                     ))
                 + mul_add(
                     p.upper_arm_left_5_joint_origin_z,
-                    t140,
+                    t138,
                     mul_add(
                         p.upper_arm_left_5_joint_origin_y,
-                        t143,
-                        p.upper_arm_left_5_joint_origin_x * t141,
+                        t137,
+                        p.upper_arm_left_5_joint_origin_x * t136,
                     ),
                 ),
         ),
     );
+    rotation[0][0][1] = mul_add(0.00000000000000006123233995736766, t155 + t156, -t154);
+    let t157 = mul_add(s_upper_arm_left_7_joint, t153, mul_add(t58, t152, t56 * t151));
+    let t158 = mul_add(c_upper_arm_left_7_joint, t153, mul_add(t59, t152, t57 * t151));
+    let t159 = mul_add(0.00000000000000006123233995736766, -(t152 - t153), t151);
+    position[0][1] = mul_add(
+        t159,
+        p.left_tool_position_z,
+        mul_add(
+            p.upper_arm_left_6_joint_origin_z,
+            t147,
+            ((((t111
+                                + mul_add(
+                                    t9,
+                                    p.upper_arm_left_1_joint_origin_z,
+                                    mul_add(
+                                        p.upper_arm_left_1_joint_origin_y,
+                                        t0,
+                                        t8 * p.upper_arm_left_1_joint_origin_x,
+                                    ),
+                                ))
+                            + mul_add(
+                                p.upper_arm_left_2_joint_origin_z,
+                                t123,
+                                mul_add(
+                                    p.upper_arm_left_2_joint_origin_y,
+                                    t122,
+                                    p.upper_arm_left_2_joint_origin_x * t121,
+                                ),
+                            ))
+                        + mul_add(
+                            p.upper_arm_left_3_joint_origin_z,
+                            t129,
+                            p.upper_arm_left_3_joint_origin_x * t127,
+                        ))
+                    + mul_add(
+                        p.upper_arm_left_4_joint_origin_z,
+                        t135,
+                        mul_add(
+                            p.upper_arm_left_4_joint_origin_y,
+                            t134,
+                            p.upper_arm_left_4_joint_origin_x * t133,
+                        ),
+                    ))
+                + mul_add(
+                    p.upper_arm_left_5_joint_origin_z,
+                    t141,
+                    mul_add(
+                        p.upper_arm_left_5_joint_origin_y,
+                        t140,
+                        p.upper_arm_left_5_joint_origin_x * t139,
+                    ),
+                ),
+        ),
+    );
+    rotation[0][1][1] = mul_add(0.00000000000000006123233995736766, t158 + t159, -t157);
+    let t160 = mul_add(t65, -t1, t6 * t63);
+    let t161 = mul_add(t63, -t1, t6 * t64);
+    let t162 = mul_add(t65, t0, t8 * t63);
+    let t163 = mul_add(t63, t0, t8 * t64);
+    let t164 = mul_add(
+        t7,
+        -s_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+            t161,
+            c_upper_arm_right_2_joint * t160,
+        ),
+    );
+    let t165 = mul_add(
+        t7,
+        -c_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+            t161,
+            -s_upper_arm_right_2_joint * t160,
+        ),
+    );
+    let t166 = t116 + t161;
+    let t167 = mul_add(
+        t9,
+        -s_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+            t163,
+            c_upper_arm_right_2_joint * t162,
+        ),
+    );
+    let t168 = mul_add(
+        t9,
+        -c_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+            t163,
+            -s_upper_arm_right_2_joint * t162,
+        ),
+    );
+    let t169 = t117 + t163;
+    let t170 = mul_add(s_upper_arm_right_3_joint, -t166, mul_add(t75, t165, t73 * t164));
+    let t171 = mul_add(c_upper_arm_right_3_joint, -t166, mul_add(t76, t165, t74 * t164));
+    let t172 = mul_add(0.00000000000000006123233995736766, t165 + t166, -t164);
+    let t173 = mul_add(s_upper_arm_right_3_joint, -t169, mul_add(t75, t168, t73 * t167));
+    let t174 = mul_add(c_upper_arm_right_3_joint, -t169, mul_add(t76, t168, t74 * t167));
+    let t175 = mul_add(0.00000000000000006123233995736766, t168 + t169, -t167);
+    let t176 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+        t171,
+        mul_add(t81, t172, t80 * t170),
+    );
+    let t177 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+        t171,
+        mul_add(t82, t172, t81 * t170),
+    );
+    let t178 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t172,
+        mul_add(-0.00000000000000006123233995736766, t170, t171),
+    );
+    let t179 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+        t174,
+        mul_add(t81, t175, t80 * t173),
+    );
+    let t180 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+        t174,
+        mul_add(t82, t175, t81 * t173),
+    );
+    let t181 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t175,
+        mul_add(-0.00000000000000006123233995736766, t173, t174),
+    );
+    let t182 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+        t176,
+        mul_add(t87, t178, t86 * t177),
+    );
+    let t183 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+        -t176,
+        mul_add(t88, t178, t87 * t177),
+    );
+    let t184 = mul_add(0.000000000000000000000000000000003749399456654644, t178, -t176);
+    let t185 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+        t179,
+        mul_add(t87, t181, t86 * t180),
+    );
+    let t186 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+        -t179,
+        mul_add(t88, t181, t87 * t180),
+    );
+    let t187 = mul_add(0.000000000000000000000000000000003749399456654644, t181, -t179);
+    let t188 = mul_add(c_upper_arm_right_6_joint, t184, mul_add(t96, t183, t92 * t182));
+    let t189 = mul_add(s_upper_arm_right_6_joint, -t184, mul_add(t97, t183, t93 * t182));
+    let t190 = mul_add(0.00000000000000006123233995736766, -(t182 - t184), t183);
+    let t191 = mul_add(c_upper_arm_right_6_joint, t187, mul_add(t96, t186, t92 * t185));
+    let t192 = mul_add(s_upper_arm_right_6_joint, -t187, mul_add(t97, t186, t93 * t185));
+    let t193 = mul_add(0.00000000000000006123233995736766, -(t185 - t187), t186);
+    let t194 = mul_add(s_upper_arm_right_7_joint, t190, mul_add(t105, t189, t103 * t188));
+    let t195 = mul_add(c_upper_arm_right_7_joint, t190, mul_add(t106, t189, t104 * t188));
+    let t196 = mul_add(0.00000000000000006123233995736766, -(t189 - t190), t188);
     position[1][0] = mul_add(
-        t128,
+        t196,
         p.right_tool_position_z,
         mul_add(
             p.upper_arm_right_6_joint_origin_z,
-            t121,
-            ((((t198
+            t184,
+            ((((t110
                                 + mul_add(
                                     p.upper_arm_right_1_joint_origin_y,
                                     -t1,
@@ -881,99 +907,60 @@ pub fn frame_poses(
                                 p.upper_arm_right_2_joint_origin_z,
                                 mul_add(
                                     p.upper_arm_right_2_joint_origin_y,
-                                    t110,
-                                    p.upper_arm_right_2_joint_origin_x * t113,
+                                    t161,
+                                    p.upper_arm_right_2_joint_origin_x * t160,
                                 ),
                             ))
                         + mul_add(
                             p.upper_arm_right_3_joint_origin_z,
-                            t112,
-                            p.upper_arm_right_3_joint_origin_x * t114,
+                            t166,
+                            p.upper_arm_right_3_joint_origin_x * t164,
                         ))
                     + mul_add(
                         p.upper_arm_right_4_joint_origin_z,
-                        t116,
+                        t172,
                         mul_add(
                             p.upper_arm_right_4_joint_origin_y,
-                            t118,
-                            p.upper_arm_right_4_joint_origin_x * t117,
+                            t171,
+                            p.upper_arm_right_4_joint_origin_x * t170,
                         ),
                     ))
                 + mul_add(
                     p.upper_arm_right_5_joint_origin_z,
-                    t119,
+                    t178,
                     mul_add(
                         p.upper_arm_right_5_joint_origin_y,
-                        t122,
-                        p.upper_arm_right_5_joint_origin_x * t120,
+                        t177,
+                        p.upper_arm_right_5_joint_origin_x * t176,
                     ),
                 ),
         ),
     );
-    position[2][0] = mul_add(t6, p.upper_head_1_joint_origin_x, t198)
-        + mul_add(t7, p.upper_head_2_joint_origin_z, p.upper_head_2_joint_origin_x * t153);
-    let t199 = mul_add(
-        t9,
-        t11,
-        y + mul_add(t9, p.upper_mount_z, mul_add(p.upper_mount_y, t0, t8 * p.upper_mount_x)),
+    rotation[1][0][0] = mul_add(
+        0.000000000000000000000000000000007498798913309288,
+        t195,
+        mul_add(-0.00000000000000006123233995736766, t194, t196),
     );
-    position[0][1] = mul_add(
-        t193,
-        p.left_tool_position_z,
-        mul_add(
-            p.upper_arm_left_6_joint_origin_z,
-            t186,
-            ((((t199
-                                + mul_add(
-                                    t9,
-                                    p.upper_arm_left_1_joint_origin_z,
-                                    mul_add(
-                                        p.upper_arm_left_1_joint_origin_y,
-                                        t0,
-                                        t8 * p.upper_arm_left_1_joint_origin_x,
-                                    ),
-                                ))
-                            + mul_add(
-                                p.upper_arm_left_2_joint_origin_z,
-                                t175,
-                                mul_add(
-                                    p.upper_arm_left_2_joint_origin_y,
-                                    t176,
-                                    p.upper_arm_left_2_joint_origin_x * t178,
-                                ),
-                            ))
-                        + mul_add(
-                            p.upper_arm_left_3_joint_origin_z,
-                            t177,
-                            p.upper_arm_left_3_joint_origin_x * t179,
-                        ))
-                    + mul_add(
-                        p.upper_arm_left_4_joint_origin_z,
-                        t181,
-                        mul_add(
-                            p.upper_arm_left_4_joint_origin_y,
-                            t183,
-                            p.upper_arm_left_4_joint_origin_x * t182,
-                        ),
-                    ))
-                + mul_add(
-                    p.upper_arm_left_5_joint_origin_z,
-                    t184,
-                    mul_add(
-                        p.upper_arm_left_5_joint_origin_y,
-                        t187,
-                        p.upper_arm_left_5_joint_origin_x * t185,
-                    ),
-                ),
-        ),
+    rotation[1][0][1] = mul_add(
+        0.00000000000000006123233995736766,
+        t196,
+        mul_add(0.00000000000000018369701987210297, -t195, t194),
     );
+    rotation[1][0][2] = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t196,
+        mul_add(0.00000000000000018369701987210297, t194, t195),
+    );
+    let t197 = mul_add(s_upper_arm_right_7_joint, t193, mul_add(t105, t192, t103 * t191));
+    let t198 = mul_add(c_upper_arm_right_7_joint, t193, mul_add(t106, t192, t104 * t191));
+    let t199 = mul_add(0.00000000000000006123233995736766, -(t192 - t193), t191);
     position[1][1] = mul_add(
-        t172,
+        t199,
         p.right_tool_position_z,
         mul_add(
             p.upper_arm_right_6_joint_origin_z,
-            t165,
-            ((((t199
+            t187,
+            ((((t111
                                 + mul_add(
                                     t9,
                                     p.upper_arm_right_1_joint_origin_z,
@@ -988,47 +975,66 @@ pub fn frame_poses(
                                 p.upper_arm_right_2_joint_origin_z,
                                 mul_add(
                                     p.upper_arm_right_2_joint_origin_y,
-                                    t154,
-                                    p.upper_arm_right_2_joint_origin_x * t157,
+                                    t163,
+                                    p.upper_arm_right_2_joint_origin_x * t162,
                                 ),
                             ))
                         + mul_add(
                             p.upper_arm_right_3_joint_origin_z,
-                            t156,
-                            p.upper_arm_right_3_joint_origin_x * t158,
+                            t169,
+                            p.upper_arm_right_3_joint_origin_x * t167,
                         ))
                     + mul_add(
                         p.upper_arm_right_4_joint_origin_z,
-                        t160,
+                        t175,
                         mul_add(
                             p.upper_arm_right_4_joint_origin_y,
-                            t162,
-                            p.upper_arm_right_4_joint_origin_x * t161,
+                            t174,
+                            p.upper_arm_right_4_joint_origin_x * t173,
                         ),
                     ))
                 + mul_add(
                     p.upper_arm_right_5_joint_origin_z,
-                    t163,
+                    t181,
                     mul_add(
                         p.upper_arm_right_5_joint_origin_y,
-                        t166,
-                        p.upper_arm_right_5_joint_origin_x * t164,
+                        t180,
+                        p.upper_arm_right_5_joint_origin_x * t179,
                     ),
                 ),
         ),
     );
-    position[2][1] = mul_add(t8, p.upper_head_1_joint_origin_x, t199)
-        + mul_add(t9, p.upper_head_2_joint_origin_z, p.upper_head_2_joint_origin_x * t197);
-    let t200 = 0.00000000000000006123233995736766 * t151;
-    rotation[0][0][0] = mul_add(0.000000000000000000000000000000007498798913309288, t150, -t149)
-        - t200;
-    rotation[0][0][2] = mul_add(0.000000000000000000000000000000003749399456654644, t149, t150)
-        + t200;
-    let t201 = 0.00000000000000006123233995736766 * t195;
-    rotation[0][1][0] = mul_add(0.000000000000000000000000000000007498798913309288, t194, -t193)
-        - t201;
-    rotation[0][1][2] = mul_add(0.000000000000000000000000000000003749399456654644, t193, t194)
-        + t201;
+    rotation[1][1][0] = mul_add(
+        0.000000000000000000000000000000007498798913309288,
+        t198,
+        mul_add(-0.00000000000000006123233995736766, t197, t199),
+    );
+    rotation[1][1][1] = mul_add(
+        0.00000000000000006123233995736766,
+        t199,
+        mul_add(0.00000000000000018369701987210297, -t198, t197),
+    );
+    rotation[1][1][2] = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t199,
+        mul_add(0.00000000000000018369701987210297, t197, t198),
+    );
+    let t200 = 0.00000000000000006123233995736766 * t154;
+    rotation[0][0][0] = mul_add(0.000000000000000000000000000000007498798913309288, t155, -t200)
+        - t156;
+    rotation[0][0][2] = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t156,
+        t200 + t155,
+    );
+    let t201 = 0.00000000000000006123233995736766 * t157;
+    rotation[0][1][0] = mul_add(0.000000000000000000000000000000007498798913309288, t158, -t201)
+        - t159;
+    rotation[0][1][2] = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t159,
+        t201 + t158,
+    );
     let t202 = 0.00000000000000006123233995736766 * t60;
     rotation[0][2][0] = mul_add(0.000000000000000000000000000000007498798913309288, t61, -t202)
         - t62;
@@ -1766,291 +1772,23 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
         mul_add(t93, c_upper_arm_right_6_joint, mul_add(t92, t99, t91 * t95)),
     );
     jacobian[1][5][22] = t103;
-    let t104 = mul_add(t61, -t0, t8 * t62);
-    let t105 = 0.00000000000000006123233995736766 * t9;
-    jacobian[2][3][8] = t105 - mul_add(t8, -s_upper_head_1_joint, -c_upper_head_1_joint * t0);
-    let t106 = t105 + t104;
-    jacobian[1][3][17] = t106;
-    let t107 = mul_add(t63, -t0, t8 * t61);
-    let t108 = mul_add(
-        t9,
-        -s_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-            t104,
-            c_upper_arm_right_2_joint * t107,
-        ),
-    );
-    let t109 = mul_add(
-        t9,
-        -c_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-            t104,
-            -s_upper_arm_right_2_joint * t107,
-        ),
-    );
-    let t110 = mul_add(0.00000000000000006123233995736766, t106 + t109, -t108);
-    jacobian[1][3][18] = t110;
-    let t111 = mul_add(s_upper_arm_right_3_joint, -t106, mul_add(t75, t109, t73 * t108));
-    let t112 = mul_add(c_upper_arm_right_3_joint, -t106, mul_add(t76, t109, t74 * t108));
-    let t113 = mul_add(
-        0.00000000000000006123233995736766,
-        -t111,
-        mul_add(0.000000000000000000000000000000003749399456654644, t110, t112),
-    );
-    jacobian[1][3][19] = t113;
-    let t114 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-        t112,
-        mul_add(t82, t110, t81 * t111),
-    );
-    let t115 = mul_add(0.000000000000000000000000000000003749399456654644, t113, -t114);
-    jacobian[1][3][20] = t115;
-    let t116 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-        t112,
-        mul_add(t83, t110, t82 * t111),
-    );
-    let t117 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-        t114,
-        mul_add(t89, t113, t88 * t116),
-    );
-    let t118 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-        -t114,
-        mul_add(t90, t113, t89 * t116),
-    );
-    let t119 = mul_add(0.00000000000000006123233995736766, t115 - t117, t118);
-    jacobian[1][3][21] = t119;
-    let t120 = mul_add(
-        0.00000000000000006123233995736766,
-        -(mul_add(s_upper_arm_right_6_joint, -t115, mul_add(t100, t118, t96 * t117)) - t119),
-        mul_add(c_upper_arm_right_6_joint, t115, mul_add(t99, t118, t95 * t117)),
-    );
-    jacobian[1][3][22] = t120;
-    let t121 = mul_add(
-        0.00000000000000012246467991473532,
-        t8,
-        mul_add(0.000000000000000000000000000000007498798913309288, t0, -t9),
-    );
-    jacobian[0][3][9] = t121;
-    let t122 = mul_add(
-        0.00000000000000012246467991473532 * t9,
-        c_upper_arm_left_1_joint,
-        mul_add(t20, -t0, t8 * t19),
-    );
-    let t123 = mul_add(0.00000000000000006123233995736766, t121, -t122);
-    jacobian[0][3][10] = t123;
-    let t124 = mul_add(
-        0.00000000000000012246467991473532 * t9,
-        s_upper_arm_left_1_joint,
-        mul_add(t19, -t0, t8 * t18),
-    );
-    let t125 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-        t122,
-        mul_add(s_upper_arm_left_2_joint, t121, c_upper_arm_left_2_joint * t124),
-    );
-    let t126 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-        t122,
-        mul_add(s_upper_arm_left_2_joint, -t124, c_upper_arm_left_2_joint * t121),
-    );
-    let t127 = mul_add(
-        0.00000000000000006123233995736765,
-        t126,
-        mul_add(-0.00000000000000006123233995736766, t123, t125),
-    );
-    jacobian[0][3][11] = t127;
-    let t128 = mul_add(t33, t123, mul_add(t31, t126, t29 * t125));
-    let t129 = mul_add(t31, t123, mul_add(t32, t126, t30 * t125));
-    let t130 = mul_add(
-        0.00000000000000006123233995736766,
-        -t128,
-        mul_add(0.000000000000000000000000000000003749399456654644, t127, -t129),
-    );
-    jacobian[0][3][12] = t130;
-    let t131 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-        t129,
-        mul_add(t40, t127, t38 * t128),
-    );
-    let t132 = mul_add(0.000000000000000000000000000000003749399456654644, t130, -t131);
-    jacobian[0][3][13] = t132;
-    let t133 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-        t129,
-        mul_add(t38, t127, t39 * t128),
-    );
-    let t134 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-        t131,
-        mul_add(t46, t130, t45 * t133),
-    );
-    let t135 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-        -t131,
-        mul_add(t47, t130, t46 * t133),
-    );
-    let t136 = mul_add(0.00000000000000006123233995736766, t132 - t134, t135);
-    jacobian[0][3][14] = t136;
-    let t137 = mul_add(
-        0.00000000000000006123233995736766,
-        -(mul_add(s_upper_arm_left_6_joint, -t132, mul_add(t57, t135, t53 * t134)) - t136),
-        mul_add(c_upper_arm_left_6_joint, t132, mul_add(t56, t135, t52 * t134)),
-    );
-    jacobian[0][3][15] = t137;
-    let t138 = mul_add(t61, t1, t10 * t62);
-    let t139 = 0.00000000000000006123233995736766 * t11;
-    jacobian[2][4][8] = t139 - mul_add(t10, -s_upper_head_1_joint, c_upper_head_1_joint * t1);
-    let t140 = t139 + t138;
-    jacobian[1][4][17] = t140;
-    let t141 = mul_add(t63, t1, t10 * t61);
-    let t142 = mul_add(
-        t11,
-        -s_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-            t138,
-            c_upper_arm_right_2_joint * t141,
-        ),
-    );
-    let t143 = mul_add(
-        t11,
-        -c_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-            t138,
-            -s_upper_arm_right_2_joint * t141,
-        ),
-    );
-    let t144 = mul_add(0.00000000000000006123233995736766, t140 + t143, -t142);
-    jacobian[1][4][18] = t144;
-    let t145 = mul_add(s_upper_arm_right_3_joint, -t140, mul_add(t75, t143, t73 * t142));
-    let t146 = mul_add(c_upper_arm_right_3_joint, -t140, mul_add(t76, t143, t74 * t142));
-    let t147 = mul_add(
-        0.00000000000000006123233995736766,
-        -t145,
-        mul_add(0.000000000000000000000000000000003749399456654644, t144, t146),
-    );
-    jacobian[1][4][19] = t147;
-    let t148 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-        t146,
-        mul_add(t82, t144, t81 * t145),
-    );
-    let t149 = mul_add(0.000000000000000000000000000000003749399456654644, t147, -t148);
-    jacobian[1][4][20] = t149;
-    let t150 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-        t146,
-        mul_add(t83, t144, t82 * t145),
-    );
-    let t151 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-        t148,
-        mul_add(t89, t147, t88 * t150),
-    );
-    let t152 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-        -t148,
-        mul_add(t90, t147, t89 * t150),
-    );
-    let t153 = mul_add(0.00000000000000006123233995736766, t149 - t151, t152);
-    jacobian[1][4][21] = t153;
-    let t154 = mul_add(
-        0.00000000000000006123233995736766,
-        -(mul_add(s_upper_arm_right_6_joint, -t149, mul_add(t100, t152, t96 * t151)) - t153),
-        mul_add(c_upper_arm_right_6_joint, t149, mul_add(t99, t152, t95 * t151)),
-    );
-    jacobian[1][4][22] = t154;
-    let t155 = mul_add(
-        0.00000000000000012246467991473532,
-        t10,
-        mul_add(-0.000000000000000000000000000000007498798913309288, t5, -t11),
-    );
-    jacobian[0][4][9] = t155;
-    let t156 = mul_add(
-        0.00000000000000012246467991473532 * t11,
-        c_upper_arm_left_1_joint,
-        mul_add(t20, t1, t10 * t19),
-    );
-    let t157 = mul_add(0.00000000000000006123233995736766, t155, -t156);
-    jacobian[0][4][10] = t157;
-    let t158 = mul_add(
-        0.00000000000000012246467991473532 * t11,
-        s_upper_arm_left_1_joint,
-        mul_add(t19, t1, t10 * t18),
-    );
-    let t159 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-        t156,
-        mul_add(s_upper_arm_left_2_joint, t155, c_upper_arm_left_2_joint * t158),
-    );
-    let t160 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-        t156,
-        mul_add(s_upper_arm_left_2_joint, -t158, c_upper_arm_left_2_joint * t155),
-    );
-    let t161 = mul_add(
-        0.00000000000000006123233995736765,
-        t160,
-        mul_add(-0.00000000000000006123233995736766, t157, t159),
-    );
-    jacobian[0][4][11] = t161;
-    let t162 = mul_add(t33, t157, mul_add(t31, t160, t29 * t159));
-    let t163 = mul_add(t31, t157, mul_add(t32, t160, t30 * t159));
-    let t164 = mul_add(
-        0.00000000000000006123233995736766,
-        -t162,
-        mul_add(0.000000000000000000000000000000003749399456654644, t161, -t163),
-    );
-    jacobian[0][4][12] = t164;
-    let t165 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-        t163,
-        mul_add(t40, t161, t38 * t162),
-    );
-    let t166 = mul_add(0.000000000000000000000000000000003749399456654644, t164, -t165);
-    jacobian[0][4][13] = t166;
-    let t167 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-        t163,
-        mul_add(t38, t161, t39 * t162),
-    );
-    let t168 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-        t165,
-        mul_add(t46, t164, t45 * t167),
-    );
-    let t169 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-        -t165,
-        mul_add(t47, t164, t46 * t167),
-    );
-    let t170 = mul_add(0.00000000000000006123233995736766, t166 - t168, t169);
-    jacobian[0][4][14] = t170;
-    let t171 = mul_add(
-        0.00000000000000006123233995736766,
-        -(mul_add(s_upper_arm_left_6_joint, -t166, mul_add(t57, t169, t53 * t168)) - t170),
-        mul_add(c_upper_arm_left_6_joint, t166, mul_add(t56, t169, t52 * t168)),
-    );
-    jacobian[0][4][15] = t171;
-    let t172 = mul_add(
+    let t104 = mul_add(
         t9,
         t13,
         x + mul_add(p.upper_mount_y, -t0, mul_add(t9, p.upper_mount_z, t8 * p.upper_mount_x)),
     );
-    let t173 = mul_add(
+    let t105 = mul_add(
         t11,
         t13,
         y + mul_add(t11, p.upper_mount_z, mul_add(p.upper_mount_y, t1, t10 * p.upper_mount_x)),
     );
-    let t174 = mul_add(t8, p.upper_head_1_joint_origin_x, t172);
-    let t175 = mul_add(t10, p.upper_head_1_joint_origin_x, t173);
-    let t176 = t174
+    let t106 = mul_add(t8, p.upper_head_1_joint_origin_x, t104);
+    let t107 = mul_add(t10, p.upper_head_1_joint_origin_x, t105);
+    let t108 = 0.00000000000000006123233995736766 * t9;
+    jacobian[2][3][8] = t108 - mul_add(c_upper_head_1_joint, -t0, -t8 * s_upper_head_1_joint);
+    let t109 = 0.00000000000000006123233995736766 * t11;
+    jacobian[2][4][8] = t109 - mul_add(t10, -s_upper_head_1_joint, c_upper_head_1_joint * t1);
+    let t110 = t106
         + mul_add(
             t9,
             p.upper_head_2_joint_origin_z,
@@ -2060,7 +1798,7 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
                 t8 * c_upper_head_1_joint,
             ),
         );
-    let t177 = t175
+    let t111 = t107
         + mul_add(
             t11,
             p.upper_head_2_joint_origin_z,
@@ -2070,93 +1808,241 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
                 t10 * c_upper_head_1_joint,
             ),
         );
-    let t178 = t172
+    let t112 = mul_add(
+        0.00000000000000012246467991473532 * t9,
+        s_upper_arm_left_1_joint,
+        mul_add(t19, -t0, t8 * t18),
+    );
+    let t113 = mul_add(
+        0.00000000000000012246467991473532 * t9,
+        c_upper_arm_left_1_joint,
+        mul_add(t20, -t0, t8 * t19),
+    );
+    let t114 = mul_add(
+        0.00000000000000012246467991473532,
+        t8,
+        mul_add(0.000000000000000000000000000000007498798913309288, t0, -t9),
+    );
+    jacobian[0][3][9] = t114;
+    let t115 = mul_add(
+        0.00000000000000012246467991473532 * t11,
+        s_upper_arm_left_1_joint,
+        mul_add(t19, t1, t10 * t18),
+    );
+    let t116 = mul_add(
+        0.00000000000000012246467991473532 * t11,
+        c_upper_arm_left_1_joint,
+        mul_add(t20, t1, t10 * t19),
+    );
+    let t117 = mul_add(
+        0.00000000000000012246467991473532,
+        t10,
+        mul_add(-0.000000000000000000000000000000007498798913309288, t5, -t11),
+    );
+    jacobian[0][4][9] = t117;
+    let t118 = t104
         + mul_add(
             p.upper_arm_left_1_joint_origin_y,
             -t0,
             mul_add(t9, p.upper_arm_left_1_joint_origin_z, t8 * p.upper_arm_left_1_joint_origin_x),
         );
-    let t179 = t173
+    let t119 = t105
         + mul_add(
             t11,
             p.upper_arm_left_1_joint_origin_z,
             mul_add(p.upper_arm_left_1_joint_origin_y, t1, t10 * p.upper_arm_left_1_joint_origin_x),
         );
-    let t180 = t178
+    let t120 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+        t113,
+        mul_add(s_upper_arm_left_2_joint, t114, c_upper_arm_left_2_joint * t112),
+    );
+    let t121 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+        t113,
+        mul_add(s_upper_arm_left_2_joint, -t112, c_upper_arm_left_2_joint * t114),
+    );
+    let t122 = mul_add(0.00000000000000006123233995736766, t114, -t113);
+    jacobian[0][3][10] = t122;
+    let t123 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+        t116,
+        mul_add(s_upper_arm_left_2_joint, t117, c_upper_arm_left_2_joint * t115),
+    );
+    let t124 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+        t116,
+        mul_add(s_upper_arm_left_2_joint, -t115, c_upper_arm_left_2_joint * t117),
+    );
+    let t125 = mul_add(0.00000000000000006123233995736766, t117, -t116);
+    jacobian[0][4][10] = t125;
+    let t126 = t118
         + mul_add(
             p.upper_arm_left_2_joint_origin_z,
-            t121,
+            t114,
             mul_add(
                 p.upper_arm_left_2_joint_origin_y,
-                t122,
-                p.upper_arm_left_2_joint_origin_x * t124,
+                t113,
+                p.upper_arm_left_2_joint_origin_x * t112,
             ),
         );
-    let t181 = t179
+    let t127 = t119
         + mul_add(
             p.upper_arm_left_2_joint_origin_z,
-            t155,
+            t117,
             mul_add(
                 p.upper_arm_left_2_joint_origin_y,
-                t156,
-                p.upper_arm_left_2_joint_origin_x * t158,
+                t116,
+                p.upper_arm_left_2_joint_origin_x * t115,
             ),
         );
-    let t182 = t180
+    let t128 = mul_add(t33, t122, mul_add(t31, t121, t29 * t120));
+    let t129 = mul_add(t31, t122, mul_add(t32, t121, t30 * t120));
+    let t130 = mul_add(
+        0.00000000000000006123233995736766,
+        -t122,
+        mul_add(0.00000000000000006123233995736765, t121, t120),
+    );
+    jacobian[0][3][11] = t130;
+    let t131 = mul_add(t33, t125, mul_add(t31, t124, t29 * t123));
+    let t132 = mul_add(t31, t125, mul_add(t32, t124, t30 * t123));
+    let t133 = mul_add(
+        0.00000000000000006123233995736766,
+        -t125,
+        mul_add(0.00000000000000006123233995736765, t124, t123),
+    );
+    jacobian[0][4][11] = t133;
+    let t134 = t126
         + mul_add(
             p.upper_arm_left_3_joint_origin_z,
-            t123,
-            p.upper_arm_left_3_joint_origin_x * t125,
+            t122,
+            p.upper_arm_left_3_joint_origin_x * t120,
         );
-    let t183 = t181
+    let t135 = t127
         + mul_add(
             p.upper_arm_left_3_joint_origin_z,
-            t157,
-            p.upper_arm_left_3_joint_origin_x * t159,
+            t125,
+            p.upper_arm_left_3_joint_origin_x * t123,
         );
-    let t184 = t182
+    let t136 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+        t129,
+        mul_add(t40, t130, t38 * t128),
+    );
+    let t137 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+        t129,
+        mul_add(t38, t130, t39 * t128),
+    );
+    let t138 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t130,
+        mul_add(-0.00000000000000006123233995736766, t128, -t129),
+    );
+    jacobian[0][3][12] = t138;
+    let t139 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+        t132,
+        mul_add(t40, t133, t38 * t131),
+    );
+    let t140 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+        t132,
+        mul_add(t38, t133, t39 * t131),
+    );
+    let t141 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t133,
+        mul_add(-0.00000000000000006123233995736766, t131, -t132),
+    );
+    jacobian[0][4][12] = t141;
+    let t142 = t134
         + mul_add(
             p.upper_arm_left_4_joint_origin_z,
-            t127,
+            t130,
             mul_add(
                 p.upper_arm_left_4_joint_origin_y,
                 t129,
                 p.upper_arm_left_4_joint_origin_x * t128,
             ),
         );
-    let t185 = t183
+    let t143 = t135
         + mul_add(
             p.upper_arm_left_4_joint_origin_z,
-            t161,
+            t133,
             mul_add(
                 p.upper_arm_left_4_joint_origin_y,
-                t163,
-                p.upper_arm_left_4_joint_origin_x * t162,
+                t132,
+                p.upper_arm_left_4_joint_origin_x * t131,
             ),
         );
-    let t186 = t184
+    let t144 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+        t136,
+        mul_add(t46, t138, t45 * t137),
+    );
+    let t145 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+        -t136,
+        mul_add(t47, t138, t46 * t137),
+    );
+    let t146 = mul_add(0.000000000000000000000000000000003749399456654644, t138, -t136);
+    jacobian[0][3][13] = t146;
+    let t147 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+        t139,
+        mul_add(t46, t141, t45 * t140),
+    );
+    let t148 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+        -t139,
+        mul_add(t47, t141, t46 * t140),
+    );
+    let t149 = mul_add(0.000000000000000000000000000000003749399456654644, t141, -t139);
+    jacobian[0][4][13] = t149;
+    let t150 = t142
         + mul_add(
             p.upper_arm_left_5_joint_origin_z,
-            t130,
+            t138,
             mul_add(
                 p.upper_arm_left_5_joint_origin_y,
-                t133,
-                p.upper_arm_left_5_joint_origin_x * t131,
+                t137,
+                p.upper_arm_left_5_joint_origin_x * t136,
             ),
         );
-    let t187 = t185
+    let t151 = t143
         + mul_add(
             p.upper_arm_left_5_joint_origin_z,
-            t164,
+            t141,
             mul_add(
                 p.upper_arm_left_5_joint_origin_y,
-                t167,
-                p.upper_arm_left_5_joint_origin_x * t165,
+                t140,
+                p.upper_arm_left_5_joint_origin_x * t139,
             ),
         );
-    let t188 = mul_add(p.upper_arm_left_6_joint_origin_z, t132, t186);
-    let t189 = mul_add(p.upper_arm_left_6_joint_origin_z, t166, t187);
-    let t190 = t172
+    let t152 = mul_add(0.00000000000000006123233995736766, -(t144 - t146), t145);
+    jacobian[0][3][14] = t152;
+    let t153 = mul_add(0.00000000000000006123233995736766, -(t147 - t149), t148);
+    jacobian[0][4][14] = t153;
+    let t154 = mul_add(p.upper_arm_left_6_joint_origin_z, t146, t150);
+    let t155 = mul_add(p.upper_arm_left_6_joint_origin_z, t149, t151);
+    let t156 = mul_add(
+        0.00000000000000006123233995736766,
+        -(mul_add(s_upper_arm_left_6_joint, -t146, mul_add(t57, t145, t53 * t144)) - t152),
+        mul_add(c_upper_arm_left_6_joint, t146, mul_add(t56, t145, t52 * t144)),
+    );
+    jacobian[0][3][15] = t156;
+    let t157 = mul_add(
+        0.00000000000000006123233995736766,
+        -(mul_add(s_upper_arm_left_6_joint, -t149, mul_add(t57, t148, t53 * t147)) - t153),
+        mul_add(c_upper_arm_left_6_joint, t149, mul_add(t56, t148, t52 * t147)),
+    );
+    jacobian[0][4][15] = t157;
+    let t158 = mul_add(t63, -t0, t8 * t61);
+    let t159 = mul_add(t61, -t0, t8 * t62);
+    let t160 = mul_add(t63, t1, t10 * t61);
+    let t161 = mul_add(t61, t1, t10 * t62);
+    let t162 = t104
         + mul_add(
             p.upper_arm_right_1_joint_origin_y,
             -t0,
@@ -2166,7 +2052,7 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
                 t8 * p.upper_arm_right_1_joint_origin_x,
             ),
         );
-    let t191 = t173
+    let t163 = t105
         + mul_add(
             t11,
             p.upper_arm_right_1_joint_origin_z,
@@ -2176,122 +2062,242 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
                 t10 * p.upper_arm_right_1_joint_origin_x,
             ),
         );
-    let t192 = t190
+    let t164 = mul_add(
+        t9,
+        -s_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+            t159,
+            c_upper_arm_right_2_joint * t158,
+        ),
+    );
+    let t165 = mul_add(
+        t9,
+        -c_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+            t159,
+            -s_upper_arm_right_2_joint * t158,
+        ),
+    );
+    let t166 = t108 + t159;
+    jacobian[1][3][17] = t166;
+    let t167 = mul_add(
+        t11,
+        -s_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+            t161,
+            c_upper_arm_right_2_joint * t160,
+        ),
+    );
+    let t168 = mul_add(
+        t11,
+        -c_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+            t161,
+            -s_upper_arm_right_2_joint * t160,
+        ),
+    );
+    let t169 = t109 + t161;
+    jacobian[1][4][17] = t169;
+    let t170 = t162
         + mul_add(
             t9,
             p.upper_arm_right_2_joint_origin_z,
             mul_add(
                 p.upper_arm_right_2_joint_origin_y,
-                t104,
-                p.upper_arm_right_2_joint_origin_x * t107,
+                t159,
+                p.upper_arm_right_2_joint_origin_x * t158,
             ),
         );
-    let t193 = t191
+    let t171 = t163
         + mul_add(
             t11,
             p.upper_arm_right_2_joint_origin_z,
             mul_add(
                 p.upper_arm_right_2_joint_origin_y,
-                t138,
-                p.upper_arm_right_2_joint_origin_x * t141,
+                t161,
+                p.upper_arm_right_2_joint_origin_x * t160,
             ),
         );
-    let t194 = t192
+    let t172 = mul_add(s_upper_arm_right_3_joint, -t166, mul_add(t75, t165, t73 * t164));
+    let t173 = mul_add(c_upper_arm_right_3_joint, -t166, mul_add(t76, t165, t74 * t164));
+    let t174 = mul_add(0.00000000000000006123233995736766, t165 + t166, -t164);
+    jacobian[1][3][18] = t174;
+    let t175 = mul_add(s_upper_arm_right_3_joint, -t169, mul_add(t75, t168, t73 * t167));
+    let t176 = mul_add(c_upper_arm_right_3_joint, -t169, mul_add(t76, t168, t74 * t167));
+    let t177 = mul_add(0.00000000000000006123233995736766, t168 + t169, -t167);
+    jacobian[1][4][18] = t177;
+    let t178 = t170
         + mul_add(
             p.upper_arm_right_3_joint_origin_z,
-            t106,
-            p.upper_arm_right_3_joint_origin_x * t108,
+            t166,
+            p.upper_arm_right_3_joint_origin_x * t164,
         );
-    let t195 = t193
+    let t179 = t171
         + mul_add(
             p.upper_arm_right_3_joint_origin_z,
-            t140,
-            p.upper_arm_right_3_joint_origin_x * t142,
+            t169,
+            p.upper_arm_right_3_joint_origin_x * t167,
         );
-    let t196 = t194
+    let t180 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+        t173,
+        mul_add(t82, t174, t81 * t172),
+    );
+    let t181 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+        t173,
+        mul_add(t83, t174, t82 * t172),
+    );
+    let t182 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t174,
+        mul_add(-0.00000000000000006123233995736766, t172, t173),
+    );
+    jacobian[1][3][19] = t182;
+    let t183 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+        t176,
+        mul_add(t82, t177, t81 * t175),
+    );
+    let t184 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+        t176,
+        mul_add(t83, t177, t82 * t175),
+    );
+    let t185 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t177,
+        mul_add(-0.00000000000000006123233995736766, t175, t176),
+    );
+    jacobian[1][4][19] = t185;
+    let t186 = t178
         + mul_add(
             p.upper_arm_right_4_joint_origin_z,
-            t110,
+            t174,
             mul_add(
                 p.upper_arm_right_4_joint_origin_y,
-                t112,
-                p.upper_arm_right_4_joint_origin_x * t111,
+                t173,
+                p.upper_arm_right_4_joint_origin_x * t172,
             ),
         );
-    let t197 = t195
+    let t187 = t179
         + mul_add(
             p.upper_arm_right_4_joint_origin_z,
-            t144,
+            t177,
             mul_add(
                 p.upper_arm_right_4_joint_origin_y,
-                t146,
-                p.upper_arm_right_4_joint_origin_x * t145,
+                t176,
+                p.upper_arm_right_4_joint_origin_x * t175,
             ),
         );
-    let t198 = t196
+    let t188 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+        t180,
+        mul_add(t89, t182, t88 * t181),
+    );
+    let t189 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+        -t180,
+        mul_add(t90, t182, t89 * t181),
+    );
+    let t190 = mul_add(0.000000000000000000000000000000003749399456654644, t182, -t180);
+    jacobian[1][3][20] = t190;
+    let t191 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+        t183,
+        mul_add(t89, t185, t88 * t184),
+    );
+    let t192 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+        -t183,
+        mul_add(t90, t185, t89 * t184),
+    );
+    let t193 = mul_add(0.000000000000000000000000000000003749399456654644, t185, -t183);
+    jacobian[1][4][20] = t193;
+    let t194 = t186
         + mul_add(
             p.upper_arm_right_5_joint_origin_z,
-            t113,
+            t182,
             mul_add(
                 p.upper_arm_right_5_joint_origin_y,
-                t116,
-                p.upper_arm_right_5_joint_origin_x * t114,
+                t181,
+                p.upper_arm_right_5_joint_origin_x * t180,
             ),
         );
-    let t199 = t197
+    let t195 = t187
         + mul_add(
             p.upper_arm_right_5_joint_origin_z,
-            t147,
+            t185,
             mul_add(
                 p.upper_arm_right_5_joint_origin_y,
-                t150,
-                p.upper_arm_right_5_joint_origin_x * t148,
+                t184,
+                p.upper_arm_right_5_joint_origin_x * t183,
             ),
         );
-    let t200 = mul_add(p.upper_arm_right_6_joint_origin_z, t115, t198);
-    let t201 = mul_add(p.upper_arm_right_6_joint_origin_z, t149, t199);
-    let t202 = mul_add(t137, p.left_tool_position_z, t188);
-    let t203 = mul_add(t171, p.left_tool_position_z, t189);
+    let t196 = mul_add(0.00000000000000006123233995736766, -(t188 - t190), t189);
+    jacobian[1][3][21] = t196;
+    let t197 = mul_add(0.00000000000000006123233995736766, -(t191 - t193), t192);
+    jacobian[1][4][21] = t197;
+    let t198 = mul_add(p.upper_arm_right_6_joint_origin_z, t190, t194);
+    let t199 = mul_add(p.upper_arm_right_6_joint_origin_z, t193, t195);
+    let t200 = mul_add(
+        0.00000000000000006123233995736766,
+        -(mul_add(s_upper_arm_right_6_joint, -t190, mul_add(t100, t189, t96 * t188)) - t196),
+        mul_add(c_upper_arm_right_6_joint, t190, mul_add(t99, t189, t95 * t188)),
+    );
+    jacobian[1][3][22] = t200;
+    let t201 = mul_add(
+        0.00000000000000006123233995736766,
+        -(mul_add(s_upper_arm_right_6_joint, -t193, mul_add(t100, t192, t96 * t191)) - t197),
+        mul_add(c_upper_arm_right_6_joint, t193, mul_add(t99, t192, t95 * t191)),
+    );
+    jacobian[1][4][22] = t201;
+    let t202 = mul_add(t156, p.left_tool_position_z, t154);
+    let t203 = mul_add(t157, p.left_tool_position_z, t155);
     let t204 = mul_add(t60, p.left_tool_position_z, t59);
-    let t205 = -t188 + t202;
-    let t206 = -t189 + t203;
-    jacobian[0][2][14] = mul_add(t170, -t205, t136 * t206);
-    jacobian[0][2][15] = mul_add(t171, -t205, t137 * t206);
+    let t205 = -t154 + t202;
+    let t206 = -t155 + t203;
+    jacobian[0][2][14] = mul_add(t153, -t205, t152 * t206);
+    jacobian[0][2][15] = mul_add(t157, -t205, t156 * t206);
     let t207 = -t59 + t204;
-    jacobian[0][0][14] = mul_add(t58, -t206, t170 * t207);
-    jacobian[0][0][15] = mul_add(t60, -t206, t171 * t207);
-    jacobian[0][1][14] = mul_add(t136, -t207, t58 * t205);
-    jacobian[0][1][15] = mul_add(t137, -t207, t60 * t205);
-    let t208 = -t186 + t202;
-    let t209 = -t187 + t203;
-    jacobian[0][2][13] = mul_add(t166, -t208, t132 * t209);
+    jacobian[0][0][14] = mul_add(t58, -t206, t153 * t207);
+    jacobian[0][0][15] = mul_add(t60, -t206, t157 * t207);
+    jacobian[0][1][14] = mul_add(t152, -t207, t58 * t205);
+    jacobian[0][1][15] = mul_add(t156, -t207, t60 * t205);
+    let t208 = -t150 + t202;
+    let t209 = -t151 + t203;
+    jacobian[0][2][13] = mul_add(t149, -t208, t146 * t209);
     let t210 = -t51 + t204;
-    jacobian[0][0][13] = mul_add(t50, -t209, t166 * t210);
-    jacobian[0][1][13] = mul_add(t132, -t210, t50 * t208);
-    let t211 = -t184 + t202;
-    let t212 = -t185 + t203;
-    jacobian[0][2][12] = mul_add(t164, -t211, t130 * t212);
+    jacobian[0][0][13] = mul_add(t50, -t209, t149 * t210);
+    jacobian[0][1][13] = mul_add(t146, -t210, t50 * t208);
+    let t211 = -t142 + t202;
+    let t212 = -t143 + t203;
+    jacobian[0][2][12] = mul_add(t141, -t211, t138 * t212);
     let t213 = -t44 + t204;
-    jacobian[0][0][12] = mul_add(t43, -t212, t164 * t213);
-    jacobian[0][1][12] = mul_add(t130, -t213, t43 * t211);
-    let t214 = -t182 + t202;
-    let t215 = -t183 + t203;
-    jacobian[0][2][11] = mul_add(t161, -t214, t127 * t215);
+    jacobian[0][0][12] = mul_add(t43, -t212, t141 * t213);
+    jacobian[0][1][12] = mul_add(t138, -t213, t43 * t211);
+    let t214 = -t134 + t202;
+    let t215 = -t135 + t203;
+    jacobian[0][2][11] = mul_add(t133, -t214, t130 * t215);
     let t216 = -t37 + t204;
-    jacobian[0][0][11] = mul_add(t36, -t215, t161 * t216);
-    jacobian[0][1][11] = mul_add(t127, -t216, t36 * t214);
-    let t217 = -t180 + t202;
-    let t218 = -t181 + t203;
-    jacobian[0][2][10] = mul_add(t157, -t217, t123 * t218);
+    jacobian[0][0][11] = mul_add(t36, -t215, t133 * t216);
+    jacobian[0][1][11] = mul_add(t130, -t216, t36 * t214);
+    let t217 = -t126 + t202;
+    let t218 = -t127 + t203;
+    jacobian[0][2][10] = mul_add(t125, -t217, t122 * t218);
     let t219 = -t28 + t204;
-    jacobian[0][0][10] = mul_add(t27, -t218, t157 * t219);
-    jacobian[0][1][10] = mul_add(t123, -t219, t27 * t217);
-    let t220 = -t178 + t202;
-    let t221 = -t179 + t203;
-    jacobian[0][2][9] = mul_add(t155, -t220, t121 * t221);
+    jacobian[0][0][10] = mul_add(t27, -t218, t125 * t219);
+    jacobian[0][1][10] = mul_add(t122, -t219, t27 * t217);
+    let t220 = -t118 + t202;
+    let t221 = -t119 + t203;
+    jacobian[0][2][9] = mul_add(t117, -t220, t114 * t221);
     let t222 = -t24 + t204;
-    jacobian[0][0][9] = mul_add(t23, -t221, t155 * t222);
-    jacobian[0][1][9] = mul_add(t121, -t222, t23 * t220);
+    jacobian[0][0][9] = mul_add(t23, -t221, t117 * t222);
+    jacobian[0][1][9] = mul_add(t114, -t222, t23 * t220);
     let t223 = -x + t202;
     jacobian[0][1][3] = t223;
     let t224 = -y + t203;
@@ -2303,44 +2309,44 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][0][5] = mul_add(s_roll, -t224, t225 * t1);
     jacobian[0][1][4] = -c_yaw * t225;
     jacobian[0][1][5] = mul_add(t225, t0, s_roll * t223);
-    let t226 = mul_add(t120, p.right_tool_position_z, t200);
-    let t227 = mul_add(t154, p.right_tool_position_z, t201);
+    let t226 = mul_add(t200, p.right_tool_position_z, t198);
+    let t227 = mul_add(t201, p.right_tool_position_z, t199);
     let t228 = mul_add(t103, p.right_tool_position_z, t102);
-    let t229 = -t200 + t226;
-    let t230 = -t201 + t227;
-    jacobian[1][2][21] = mul_add(t153, -t229, t119 * t230);
-    jacobian[1][2][22] = mul_add(t154, -t229, t120 * t230);
+    let t229 = -t198 + t226;
+    let t230 = -t199 + t227;
+    jacobian[1][2][21] = mul_add(t197, -t229, t196 * t230);
+    jacobian[1][2][22] = mul_add(t201, -t229, t200 * t230);
     let t231 = -t102 + t228;
-    jacobian[1][0][21] = mul_add(t101, -t230, t153 * t231);
-    jacobian[1][0][22] = mul_add(t103, -t230, t154 * t231);
-    jacobian[1][1][21] = mul_add(t119, -t231, t101 * t229);
-    jacobian[1][1][22] = mul_add(t120, -t231, t103 * t229);
-    let t232 = -t198 + t226;
-    let t233 = -t199 + t227;
-    jacobian[1][2][20] = mul_add(t149, -t232, t115 * t233);
+    jacobian[1][0][21] = mul_add(t101, -t230, t197 * t231);
+    jacobian[1][0][22] = mul_add(t103, -t230, t201 * t231);
+    jacobian[1][1][21] = mul_add(t196, -t231, t101 * t229);
+    jacobian[1][1][22] = mul_add(t200, -t231, t103 * t229);
+    let t232 = -t194 + t226;
+    let t233 = -t195 + t227;
+    jacobian[1][2][20] = mul_add(t193, -t232, t190 * t233);
     let t234 = -t94 + t228;
-    jacobian[1][0][20] = mul_add(t93, -t233, t149 * t234);
-    jacobian[1][1][20] = mul_add(t115, -t234, t93 * t232);
-    let t235 = -t196 + t226;
-    let t236 = -t197 + t227;
-    jacobian[1][2][19] = mul_add(t147, -t235, t113 * t236);
+    jacobian[1][0][20] = mul_add(t93, -t233, t193 * t234);
+    jacobian[1][1][20] = mul_add(t190, -t234, t93 * t232);
+    let t235 = -t186 + t226;
+    let t236 = -t187 + t227;
+    jacobian[1][2][19] = mul_add(t185, -t235, t182 * t236);
     let t237 = -t87 + t228;
-    jacobian[1][0][19] = mul_add(t86, -t236, t147 * t237);
-    jacobian[1][1][19] = mul_add(t113, -t237, t86 * t235);
-    let t238 = -t194 + t226;
-    let t239 = -t195 + t227;
-    jacobian[1][2][18] = mul_add(t144, -t238, t110 * t239);
+    jacobian[1][0][19] = mul_add(t86, -t236, t185 * t237);
+    jacobian[1][1][19] = mul_add(t182, -t237, t86 * t235);
+    let t238 = -t178 + t226;
+    let t239 = -t179 + t227;
+    jacobian[1][2][18] = mul_add(t177, -t238, t174 * t239);
     let t240 = -t80 + t228;
-    jacobian[1][0][18] = mul_add(t79, -t239, t144 * t240);
-    jacobian[1][1][18] = mul_add(t110, -t240, t79 * t238);
-    let t241 = -t192 + t226;
-    let t242 = -t193 + t227;
-    jacobian[1][2][17] = mul_add(t140, -t241, t106 * t242);
+    jacobian[1][0][18] = mul_add(t79, -t239, t177 * t240);
+    jacobian[1][1][18] = mul_add(t174, -t240, t79 * t238);
+    let t241 = -t170 + t226;
+    let t242 = -t171 + t227;
+    jacobian[1][2][17] = mul_add(t169, -t241, t166 * t242);
     let t243 = -t70 + t228;
-    jacobian[1][0][17] = mul_add(t69, -t242, t140 * t243);
-    jacobian[1][1][17] = mul_add(t106, -t243, t69 * t241);
-    let t244 = -t190 + t226;
-    let t245 = -t191 + t227;
+    jacobian[1][0][17] = mul_add(t69, -t242, t169 * t243);
+    jacobian[1][1][17] = mul_add(t166, -t243, t69 * t241);
+    let t244 = -t162 + t226;
+    let t245 = -t163 + t227;
     jacobian[1][2][16] = mul_add(t11, -t244, t9 * t245);
     let t246 = -t66 + t228;
     jacobian[1][0][16] = mul_add(t245, -t6, t11 * t246);
@@ -2356,15 +2362,15 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[1][0][5] = mul_add(s_roll, -t248, t249 * t1);
     jacobian[1][1][4] = -c_yaw * t249;
     jacobian[1][1][5] = mul_add(t249, t0, s_roll * t247);
-    let t250 = -t174 + t176;
-    let t251 = -t175 + t177;
+    let t250 = -t106 + t110;
+    let t251 = -t107 + t111;
     jacobian[2][2][7] = mul_add(t11, -t250, t9 * t251);
     let t252 = -t15 + t17;
     jacobian[2][0][7] = mul_add(t251, -t6, t11 * t252);
     jacobian[2][1][7] = mul_add(t9, -t252, t250 * t6);
-    let t253 = -x + t176;
+    let t253 = -x + t110;
     jacobian[2][1][3] = t253;
-    let t254 = -y + t177;
+    let t254 = -y + t111;
     jacobian[2][0][3] = -t254;
     jacobian[2][2][4] = mul_add(s_yaw, -t253, c_yaw * t254);
     jacobian[2][2][5] = mul_add(t254, -t0, -t253 * t1);
@@ -2774,257 +2780,11 @@ pub fn frame_velocities(
         -(mul_add(t96, -s_upper_arm_right_6_joint, mul_add(t95, t104, t94 * t100)) - t105),
         mul_add(t96, c_upper_arm_right_6_joint, mul_add(t95, t103, t94 * t99)),
     );
-    let t107 = mul_add(t64, -t1, t6 * t65);
-    let t108 = 0.00000000000000006123233995736766 * t7;
-    let t109 = t108 + t107;
-    let t110 = mul_add(t66, -t1, t6 * t64);
+    let t107 = mul_add(p.upper_mount_y, -t1, mul_add(t7, p.upper_mount_z, t6 * p.upper_mount_x));
+    let t108 = mul_add(t9, p.upper_mount_z, mul_add(p.upper_mount_y, t0, t8 * p.upper_mount_x));
+    let t109 = 0.00000000000000006123233995736766 * t7;
+    let t110 = 0.00000000000000006123233995736766 * t9;
     let t111 = mul_add(
-        t7,
-        -s_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-            t107,
-            c_upper_arm_right_2_joint * t110,
-        ),
-    );
-    let t112 = mul_add(
-        t7,
-        -c_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-            t107,
-            -s_upper_arm_right_2_joint * t110,
-        ),
-    );
-    let t113 = mul_add(0.00000000000000006123233995736766, t109 + t112, -t111);
-    let t114 = mul_add(s_upper_arm_right_3_joint, -t109, mul_add(t78, t112, t76 * t111));
-    let t115 = mul_add(c_upper_arm_right_3_joint, -t109, mul_add(t79, t112, t77 * t111));
-    let t116 = mul_add(
-        0.00000000000000006123233995736766,
-        -t114,
-        mul_add(0.000000000000000000000000000000003749399456654644, t113, t115),
-    );
-    let t117 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-        t115,
-        mul_add(t85, t113, t84 * t114),
-    );
-    let t118 = mul_add(0.000000000000000000000000000000003749399456654644, t116, -t117);
-    let t119 = p.upper_arm_right_6_joint_origin_z * t118;
-    let t120 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-        t115,
-        mul_add(t86, t113, t85 * t114),
-    );
-    let t121 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-        t117,
-        mul_add(t92, t116, t91 * t120),
-    );
-    let t122 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-        -t117,
-        mul_add(t93, t116, t92 * t120),
-    );
-    let t123 = mul_add(0.00000000000000006123233995736766, t118 - t121, t122);
-    let t124 = mul_add(
-        0.00000000000000006123233995736766,
-        -(mul_add(s_upper_arm_right_6_joint, -t118, mul_add(t104, t122, t100 * t121)) - t123),
-        mul_add(c_upper_arm_right_6_joint, t118, mul_add(t103, t122, t99 * t121)),
-    );
-    let t125 = mul_add(
-        0.00000000000000012246467991473532,
-        t6,
-        mul_add(0.000000000000000000000000000000007498798913309288, t1, -t7),
-    );
-    let t126 = mul_add(
-        0.00000000000000012246467991473532 * t7,
-        c_upper_arm_left_1_joint,
-        mul_add(t23, -t1, t6 * t22),
-    );
-    let t127 = mul_add(0.00000000000000006123233995736766, t125, -t126);
-    let t128 = mul_add(
-        0.00000000000000012246467991473532 * t7,
-        s_upper_arm_left_1_joint,
-        mul_add(t22, -t1, t6 * t21),
-    );
-    let t129 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-        t126,
-        mul_add(s_upper_arm_left_2_joint, t125, c_upper_arm_left_2_joint * t128),
-    );
-    let t130 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-        t126,
-        mul_add(s_upper_arm_left_2_joint, -t128, c_upper_arm_left_2_joint * t125),
-    );
-    let t131 = mul_add(
-        0.00000000000000006123233995736765,
-        t130,
-        mul_add(-0.00000000000000006123233995736766, t127, t129),
-    );
-    let t132 = mul_add(t36, t127, mul_add(t34, t130, t32 * t129));
-    let t133 = mul_add(t34, t127, mul_add(t35, t130, t33 * t129));
-    let t134 = mul_add(
-        0.00000000000000006123233995736766,
-        -t132,
-        mul_add(0.000000000000000000000000000000003749399456654644, t131, -t133),
-    );
-    let t135 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-        t133,
-        mul_add(t43, t131, t41 * t132),
-    );
-    let t136 = mul_add(0.000000000000000000000000000000003749399456654644, t134, -t135);
-    let t137 = p.upper_arm_left_6_joint_origin_z * t136;
-    let t138 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-        t133,
-        mul_add(t41, t131, t42 * t132),
-    );
-    let t139 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-        t135,
-        mul_add(t49, t134, t48 * t138),
-    );
-    let t140 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-        -t135,
-        mul_add(t50, t134, t49 * t138),
-    );
-    let t141 = mul_add(0.00000000000000006123233995736766, t136 - t139, t140);
-    let t142 = mul_add(
-        0.00000000000000006123233995736766,
-        -(mul_add(s_upper_arm_left_6_joint, -t136, mul_add(t61, t140, t57 * t139)) - t141),
-        mul_add(c_upper_arm_left_6_joint, t136, mul_add(t60, t140, t56 * t139)),
-    );
-    let t143 = mul_add(t64, t0, t8 * t65);
-    let t144 = 0.00000000000000006123233995736766 * t9;
-    let t145 = t144 + t143;
-    let t146 = mul_add(t66, t0, t8 * t64);
-    let t147 = mul_add(
-        t9,
-        -s_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-            t143,
-            c_upper_arm_right_2_joint * t146,
-        ),
-    );
-    let t148 = mul_add(
-        t9,
-        -c_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-            t143,
-            -s_upper_arm_right_2_joint * t146,
-        ),
-    );
-    let t149 = mul_add(0.00000000000000006123233995736766, t145 + t148, -t147);
-    let t150 = mul_add(s_upper_arm_right_3_joint, -t145, mul_add(t78, t148, t76 * t147));
-    let t151 = mul_add(c_upper_arm_right_3_joint, -t145, mul_add(t79, t148, t77 * t147));
-    let t152 = mul_add(
-        0.00000000000000006123233995736766,
-        -t150,
-        mul_add(0.000000000000000000000000000000003749399456654644, t149, t151),
-    );
-    let t153 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-        t151,
-        mul_add(t85, t149, t84 * t150),
-    );
-    let t154 = mul_add(0.000000000000000000000000000000003749399456654644, t152, -t153);
-    let t155 = p.upper_arm_right_6_joint_origin_z * t154;
-    let t156 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-        t151,
-        mul_add(t86, t149, t85 * t150),
-    );
-    let t157 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-        t153,
-        mul_add(t92, t152, t91 * t156),
-    );
-    let t158 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-        -t153,
-        mul_add(t93, t152, t92 * t156),
-    );
-    let t159 = mul_add(0.00000000000000006123233995736766, t154 - t157, t158);
-    let t160 = mul_add(
-        0.00000000000000006123233995736766,
-        -(mul_add(s_upper_arm_right_6_joint, -t154, mul_add(t104, t158, t100 * t157)) - t159),
-        mul_add(c_upper_arm_right_6_joint, t154, mul_add(t103, t158, t99 * t157)),
-    );
-    let t161 = mul_add(
-        0.00000000000000012246467991473532,
-        t8,
-        mul_add(-0.000000000000000000000000000000007498798913309288, t0, -t9),
-    );
-    let t162 = mul_add(
-        0.00000000000000012246467991473532 * t9,
-        c_upper_arm_left_1_joint,
-        mul_add(t23, t0, t8 * t22),
-    );
-    let t163 = mul_add(0.00000000000000006123233995736766, t161, -t162);
-    let t164 = mul_add(
-        0.00000000000000012246467991473532 * t9,
-        s_upper_arm_left_1_joint,
-        mul_add(t22, t0, t8 * t21),
-    );
-    let t165 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-        t162,
-        mul_add(s_upper_arm_left_2_joint, t161, c_upper_arm_left_2_joint * t164),
-    );
-    let t166 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-        t162,
-        mul_add(s_upper_arm_left_2_joint, -t164, c_upper_arm_left_2_joint * t161),
-    );
-    let t167 = mul_add(
-        0.00000000000000006123233995736765,
-        t166,
-        mul_add(-0.00000000000000006123233995736766, t163, t165),
-    );
-    let t168 = mul_add(t36, t163, mul_add(t34, t166, t32 * t165));
-    let t169 = mul_add(t34, t163, mul_add(t35, t166, t33 * t165));
-    let t170 = mul_add(
-        0.00000000000000006123233995736766,
-        -t168,
-        mul_add(0.000000000000000000000000000000003749399456654644, t167, -t169),
-    );
-    let t171 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-        t169,
-        mul_add(t43, t167, t41 * t168),
-    );
-    let t172 = mul_add(0.000000000000000000000000000000003749399456654644, t170, -t171);
-    let t173 = p.upper_arm_left_6_joint_origin_z * t172;
-    let t174 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-        t169,
-        mul_add(t41, t167, t42 * t168),
-    );
-    let t175 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-        t171,
-        mul_add(t49, t170, t48 * t174),
-    );
-    let t176 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-        -t171,
-        mul_add(t50, t170, t49 * t174),
-    );
-    let t177 = mul_add(0.00000000000000006123233995736766, t172 - t175, t176);
-    let t178 = mul_add(
-        0.00000000000000006123233995736766,
-        -(mul_add(s_upper_arm_left_6_joint, -t172, mul_add(t61, t176, t57 * t175)) - t177),
-        mul_add(c_upper_arm_left_6_joint, t172, mul_add(t60, t176, t56 * t175)),
-    );
-    let t179 = mul_add(p.upper_mount_y, -t1, mul_add(t7, p.upper_mount_z, t6 * p.upper_mount_x));
-    let t180 = mul_add(t9, p.upper_mount_z, mul_add(p.upper_mount_y, t0, t8 * p.upper_mount_x));
-    let t181 = mul_add(
         t7,
         p.upper_head_2_joint_origin_z,
         p.upper_head_2_joint_origin_x * mul_add(
@@ -3033,7 +2793,7 @@ pub fn frame_velocities(
             t6 * c_upper_head_1_joint,
         ),
     );
-    let t182 = mul_add(
+    let t112 = mul_add(
         t9,
         p.upper_head_2_joint_origin_z,
         p.upper_head_2_joint_origin_x * mul_add(
@@ -3042,129 +2802,375 @@ pub fn frame_velocities(
             t8 * c_upper_head_1_joint,
         ),
     );
-    let t183 = mul_add(
+    let t113 = mul_add(
+        0.00000000000000012246467991473532 * t7,
+        s_upper_arm_left_1_joint,
+        mul_add(t22, -t1, t6 * t21),
+    );
+    let t114 = mul_add(
+        0.00000000000000012246467991473532 * t7,
+        c_upper_arm_left_1_joint,
+        mul_add(t23, -t1, t6 * t22),
+    );
+    let t115 = mul_add(
+        0.00000000000000012246467991473532,
+        t6,
+        mul_add(0.000000000000000000000000000000007498798913309288, t1, -t7),
+    );
+    let t116 = mul_add(
+        0.00000000000000012246467991473532 * t9,
+        s_upper_arm_left_1_joint,
+        mul_add(t22, t0, t8 * t21),
+    );
+    let t117 = mul_add(
+        0.00000000000000012246467991473532 * t9,
+        c_upper_arm_left_1_joint,
+        mul_add(t23, t0, t8 * t22),
+    );
+    let t118 = mul_add(
+        0.00000000000000012246467991473532,
+        t8,
+        mul_add(-0.000000000000000000000000000000007498798913309288, t0, -t9),
+    );
+    let t119 = mul_add(
         p.upper_arm_left_1_joint_origin_y,
         -t1,
         mul_add(t7, p.upper_arm_left_1_joint_origin_z, t6 * p.upper_arm_left_1_joint_origin_x),
     );
-    let t184 = mul_add(
+    let t120 = mul_add(
         t9,
         p.upper_arm_left_1_joint_origin_z,
         mul_add(p.upper_arm_left_1_joint_origin_y, t0, t8 * p.upper_arm_left_1_joint_origin_x),
     );
-    let t185 = mul_add(
+    let t121 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+        t114,
+        mul_add(s_upper_arm_left_2_joint, t115, c_upper_arm_left_2_joint * t113),
+    );
+    let t122 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+        t114,
+        mul_add(s_upper_arm_left_2_joint, -t113, c_upper_arm_left_2_joint * t115),
+    );
+    let t123 = mul_add(0.00000000000000006123233995736766, t115, -t114);
+    let t124 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+        t117,
+        mul_add(s_upper_arm_left_2_joint, t118, c_upper_arm_left_2_joint * t116),
+    );
+    let t125 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+        t117,
+        mul_add(s_upper_arm_left_2_joint, -t116, c_upper_arm_left_2_joint * t118),
+    );
+    let t126 = mul_add(0.00000000000000006123233995736766, t118, -t117);
+    let t127 = mul_add(
         p.upper_arm_left_2_joint_origin_z,
-        t125,
-        mul_add(p.upper_arm_left_2_joint_origin_y, t126, p.upper_arm_left_2_joint_origin_x * t128),
+        t115,
+        mul_add(p.upper_arm_left_2_joint_origin_y, t114, p.upper_arm_left_2_joint_origin_x * t113),
     );
-    let t186 = mul_add(
+    let t128 = mul_add(
         p.upper_arm_left_2_joint_origin_z,
-        t161,
-        mul_add(p.upper_arm_left_2_joint_origin_y, t162, p.upper_arm_left_2_joint_origin_x * t164),
+        t118,
+        mul_add(p.upper_arm_left_2_joint_origin_y, t117, p.upper_arm_left_2_joint_origin_x * t116),
     );
-    let t187 = mul_add(
+    let t129 = mul_add(t36, t123, mul_add(t34, t122, t32 * t121));
+    let t130 = mul_add(t34, t123, mul_add(t35, t122, t33 * t121));
+    let t131 = mul_add(
+        0.00000000000000006123233995736766,
+        -t123,
+        mul_add(0.00000000000000006123233995736765, t122, t121),
+    );
+    let t132 = mul_add(t36, t126, mul_add(t34, t125, t32 * t124));
+    let t133 = mul_add(t34, t126, mul_add(t35, t125, t33 * t124));
+    let t134 = mul_add(
+        0.00000000000000006123233995736766,
+        -t126,
+        mul_add(0.00000000000000006123233995736765, t125, t124),
+    );
+    let t135 = mul_add(
         p.upper_arm_left_3_joint_origin_z,
-        t127,
-        p.upper_arm_left_3_joint_origin_x * t129,
+        t123,
+        p.upper_arm_left_3_joint_origin_x * t121,
     );
-    let t188 = mul_add(
+    let t136 = mul_add(
         p.upper_arm_left_3_joint_origin_z,
-        t163,
-        p.upper_arm_left_3_joint_origin_x * t165,
+        t126,
+        p.upper_arm_left_3_joint_origin_x * t124,
     );
-    let t189 = mul_add(
+    let t137 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+        t130,
+        mul_add(t43, t131, t41 * t129),
+    );
+    let t138 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+        t130,
+        mul_add(t41, t131, t42 * t129),
+    );
+    let t139 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t131,
+        mul_add(-0.00000000000000006123233995736766, t129, -t130),
+    );
+    let t140 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+        t133,
+        mul_add(t43, t134, t41 * t132),
+    );
+    let t141 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+        t133,
+        mul_add(t41, t134, t42 * t132),
+    );
+    let t142 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t134,
+        mul_add(-0.00000000000000006123233995736766, t132, -t133),
+    );
+    let t143 = mul_add(
         p.upper_arm_left_4_joint_origin_z,
         t131,
+        mul_add(p.upper_arm_left_4_joint_origin_y, t130, p.upper_arm_left_4_joint_origin_x * t129),
+    );
+    let t144 = mul_add(
+        p.upper_arm_left_4_joint_origin_z,
+        t134,
         mul_add(p.upper_arm_left_4_joint_origin_y, t133, p.upper_arm_left_4_joint_origin_x * t132),
     );
-    let t190 = mul_add(
-        p.upper_arm_left_4_joint_origin_z,
-        t167,
-        mul_add(p.upper_arm_left_4_joint_origin_y, t169, p.upper_arm_left_4_joint_origin_x * t168),
+    let t145 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+        t137,
+        mul_add(t49, t139, t48 * t138),
     );
-    let t191 = mul_add(
+    let t146 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+        -t137,
+        mul_add(t50, t139, t49 * t138),
+    );
+    let t147 = mul_add(0.000000000000000000000000000000003749399456654644, t139, -t137);
+    let t148 = p.upper_arm_left_6_joint_origin_z * t147;
+    let t149 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+        t140,
+        mul_add(t49, t142, t48 * t141),
+    );
+    let t150 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+        -t140,
+        mul_add(t50, t142, t49 * t141),
+    );
+    let t151 = mul_add(0.000000000000000000000000000000003749399456654644, t142, -t140);
+    let t152 = p.upper_arm_left_6_joint_origin_z * t151;
+    let t153 = mul_add(
         p.upper_arm_left_5_joint_origin_z,
-        t134,
-        mul_add(p.upper_arm_left_5_joint_origin_y, t138, p.upper_arm_left_5_joint_origin_x * t135),
+        t139,
+        mul_add(p.upper_arm_left_5_joint_origin_y, t138, p.upper_arm_left_5_joint_origin_x * t137),
     );
-    let t192 = mul_add(
+    let t154 = mul_add(
         p.upper_arm_left_5_joint_origin_z,
-        t170,
-        mul_add(p.upper_arm_left_5_joint_origin_y, t174, p.upper_arm_left_5_joint_origin_x * t171),
+        t142,
+        mul_add(p.upper_arm_left_5_joint_origin_y, t141, p.upper_arm_left_5_joint_origin_x * t140),
     );
-    let t193 = mul_add(
+    let t155 = mul_add(0.00000000000000006123233995736766, -(t145 - t147), t146);
+    let t156 = mul_add(0.00000000000000006123233995736766, -(t149 - t151), t150);
+    let t157 = mul_add(
+        0.00000000000000006123233995736766,
+        -(mul_add(s_upper_arm_left_6_joint, -t147, mul_add(t61, t146, t57 * t145)) - t155),
+        mul_add(c_upper_arm_left_6_joint, t147, mul_add(t60, t146, t56 * t145)),
+    );
+    let t158 = mul_add(
+        0.00000000000000006123233995736766,
+        -(mul_add(s_upper_arm_left_6_joint, -t151, mul_add(t61, t150, t57 * t149)) - t156),
+        mul_add(c_upper_arm_left_6_joint, t151, mul_add(t60, t150, t56 * t149)),
+    );
+    let t159 = mul_add(t66, -t1, t6 * t64);
+    let t160 = mul_add(t64, -t1, t6 * t65);
+    let t161 = mul_add(t66, t0, t8 * t64);
+    let t162 = mul_add(t64, t0, t8 * t65);
+    let t163 = mul_add(
         p.upper_arm_right_1_joint_origin_y,
         -t1,
         mul_add(t7, p.upper_arm_right_1_joint_origin_z, t6 * p.upper_arm_right_1_joint_origin_x),
     );
-    let t194 = mul_add(
+    let t164 = mul_add(
         t9,
         p.upper_arm_right_1_joint_origin_z,
         mul_add(p.upper_arm_right_1_joint_origin_y, t0, t8 * p.upper_arm_right_1_joint_origin_x),
     );
-    let t195 = mul_add(
+    let t165 = mul_add(
+        t7,
+        -s_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+            t160,
+            c_upper_arm_right_2_joint * t159,
+        ),
+    );
+    let t166 = mul_add(
+        t7,
+        -c_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+            t160,
+            -s_upper_arm_right_2_joint * t159,
+        ),
+    );
+    let t167 = t109 + t160;
+    let t168 = mul_add(
+        t9,
+        -s_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+            t162,
+            c_upper_arm_right_2_joint * t161,
+        ),
+    );
+    let t169 = mul_add(
+        t9,
+        -c_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+            t162,
+            -s_upper_arm_right_2_joint * t161,
+        ),
+    );
+    let t170 = t110 + t162;
+    let t171 = mul_add(
         t7,
         p.upper_arm_right_2_joint_origin_z,
         mul_add(
             p.upper_arm_right_2_joint_origin_y,
-            t107,
-            p.upper_arm_right_2_joint_origin_x * t110,
+            t160,
+            p.upper_arm_right_2_joint_origin_x * t159,
         ),
     );
-    let t196 = mul_add(
+    let t172 = mul_add(
         t9,
         p.upper_arm_right_2_joint_origin_z,
         mul_add(
             p.upper_arm_right_2_joint_origin_y,
-            t143,
-            p.upper_arm_right_2_joint_origin_x * t146,
+            t162,
+            p.upper_arm_right_2_joint_origin_x * t161,
         ),
     );
-    let t197 = mul_add(
+    let t173 = mul_add(s_upper_arm_right_3_joint, -t167, mul_add(t78, t166, t76 * t165));
+    let t174 = mul_add(c_upper_arm_right_3_joint, -t167, mul_add(t79, t166, t77 * t165));
+    let t175 = mul_add(0.00000000000000006123233995736766, t166 + t167, -t165);
+    let t176 = mul_add(s_upper_arm_right_3_joint, -t170, mul_add(t78, t169, t76 * t168));
+    let t177 = mul_add(c_upper_arm_right_3_joint, -t170, mul_add(t79, t169, t77 * t168));
+    let t178 = mul_add(0.00000000000000006123233995736766, t169 + t170, -t168);
+    let t179 = mul_add(
         p.upper_arm_right_3_joint_origin_z,
-        t109,
-        p.upper_arm_right_3_joint_origin_x * t111,
+        t167,
+        p.upper_arm_right_3_joint_origin_x * t165,
+    );
+    let t180 = mul_add(
+        p.upper_arm_right_3_joint_origin_z,
+        t170,
+        p.upper_arm_right_3_joint_origin_x * t168,
+    );
+    let t181 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+        t174,
+        mul_add(t85, t175, t84 * t173),
+    );
+    let t182 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+        t174,
+        mul_add(t86, t175, t85 * t173),
+    );
+    let t183 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t175,
+        mul_add(-0.00000000000000006123233995736766, t173, t174),
+    );
+    let t184 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+        t177,
+        mul_add(t85, t178, t84 * t176),
+    );
+    let t185 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+        t177,
+        mul_add(t86, t178, t85 * t176),
+    );
+    let t186 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t178,
+        mul_add(-0.00000000000000006123233995736766, t176, t177),
+    );
+    let t187 = mul_add(
+        p.upper_arm_right_4_joint_origin_z,
+        t175,
+        mul_add(
+            p.upper_arm_right_4_joint_origin_y,
+            t174,
+            p.upper_arm_right_4_joint_origin_x * t173,
+        ),
+    );
+    let t188 = mul_add(
+        p.upper_arm_right_4_joint_origin_z,
+        t178,
+        mul_add(
+            p.upper_arm_right_4_joint_origin_y,
+            t177,
+            p.upper_arm_right_4_joint_origin_x * t176,
+        ),
+    );
+    let t189 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+        t181,
+        mul_add(t92, t183, t91 * t182),
+    );
+    let t190 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+        -t181,
+        mul_add(t93, t183, t92 * t182),
+    );
+    let t191 = mul_add(0.000000000000000000000000000000003749399456654644, t183, -t181);
+    let t192 = p.upper_arm_right_6_joint_origin_z * t191;
+    let t193 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+        t184,
+        mul_add(t92, t186, t91 * t185),
+    );
+    let t194 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+        -t184,
+        mul_add(t93, t186, t92 * t185),
+    );
+    let t195 = mul_add(0.000000000000000000000000000000003749399456654644, t186, -t184);
+    let t196 = p.upper_arm_right_6_joint_origin_z * t195;
+    let t197 = mul_add(
+        p.upper_arm_right_5_joint_origin_z,
+        t183,
+        mul_add(
+            p.upper_arm_right_5_joint_origin_y,
+            t182,
+            p.upper_arm_right_5_joint_origin_x * t181,
+        ),
     );
     let t198 = mul_add(
-        p.upper_arm_right_3_joint_origin_z,
-        t145,
-        p.upper_arm_right_3_joint_origin_x * t147,
-    );
-    let t199 = mul_add(
-        p.upper_arm_right_4_joint_origin_z,
-        t113,
-        mul_add(
-            p.upper_arm_right_4_joint_origin_y,
-            t115,
-            p.upper_arm_right_4_joint_origin_x * t114,
-        ),
-    );
-    let t200 = mul_add(
-        p.upper_arm_right_4_joint_origin_z,
-        t149,
-        mul_add(
-            p.upper_arm_right_4_joint_origin_y,
-            t151,
-            p.upper_arm_right_4_joint_origin_x * t150,
-        ),
-    );
-    let t201 = mul_add(
         p.upper_arm_right_5_joint_origin_z,
-        t116,
+        t186,
         mul_add(
             p.upper_arm_right_5_joint_origin_y,
-            t120,
-            p.upper_arm_right_5_joint_origin_x * t117,
+            t185,
+            p.upper_arm_right_5_joint_origin_x * t184,
         ),
+    );
+    let t199 = mul_add(0.00000000000000006123233995736766, -(t189 - t191), t190);
+    let t200 = mul_add(0.00000000000000006123233995736766, -(t193 - t195), t194);
+    let t201 = mul_add(
+        0.00000000000000006123233995736766,
+        -(mul_add(s_upper_arm_right_6_joint, -t191, mul_add(t104, t190, t100 * t189)) - t199),
+        mul_add(c_upper_arm_right_6_joint, t191, mul_add(t103, t190, t99 * t189)),
     );
     let t202 = mul_add(
-        p.upper_arm_right_5_joint_origin_z,
-        t152,
-        mul_add(
-            p.upper_arm_right_5_joint_origin_y,
-            t156,
-            p.upper_arm_right_5_joint_origin_x * t153,
-        ),
+        0.00000000000000006123233995736766,
+        -(mul_add(s_upper_arm_right_6_joint, -t195, mul_add(t104, t194, t100 * t193)) - t200),
+        mul_add(c_upper_arm_right_6_joint, t195, mul_add(t103, t194, t99 * t193)),
     );
     let t203 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     let t204 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
@@ -3172,64 +3178,64 @@ pub fn frame_velocities(
     let t206 = mul_add(
         t7,
         upper_torso_lift_joint_dot,
-        (x_dot + mul_add(t180, -t205, t11 * t204)) + mul_add(t205, -t14, t15 * t204),
+        (x_dot + mul_add(t108, -t205, t11 * t204)) + mul_add(t205, -t14, t15 * t204),
     );
     let t207 = mul_add(
         t9,
         upper_torso_lift_joint_dot,
-        (y_dot + mul_add(t11, -t203, t179 * t205)) + mul_add(t15, -t203, t205 * t13),
+        (y_dot + mul_add(t11, -t203, t107 * t205)) + mul_add(t15, -t203, t205 * t13),
     );
     let t208 = mul_add(
         upper_torso_lift_joint_dot,
         t4,
-        (z_dot + mul_add(t179, -t204, t180 * t203)) + mul_add(t204, -t13, t203 * t14),
+        (z_dot + mul_add(t107, -t204, t108 * t203)) + mul_add(t204, -t13, t203 * t14),
     );
     let t209 = mul_add(t7, upper_head_1_joint_dot, t203);
     velocity[2][3] = mul_add(
         upper_head_2_joint_dot,
-        t108 - mul_add(t6, -s_upper_head_1_joint, -c_upper_head_1_joint * t1),
+        t109 - mul_add(c_upper_head_1_joint, -t1, -t6 * s_upper_head_1_joint),
         t209,
     );
     let t210 = mul_add(t9, upper_head_1_joint_dot, t204);
-    velocity[2][2] = (t208 + mul_add(t204, -t16, t203 * t17)) + mul_add(t181, -t210, t182 * t209);
+    velocity[2][2] = (t208 + mul_add(t204, -t16, t203 * t17)) + mul_add(t111, -t210, t112 * t209);
     velocity[2][4] = mul_add(
         upper_head_2_joint_dot,
-        t144 - mul_add(t8, -s_upper_head_1_joint, c_upper_head_1_joint * t0),
+        t110 - mul_add(t8, -s_upper_head_1_joint, c_upper_head_1_joint * t0),
         t210,
     );
     let t211 = mul_add(upper_head_1_joint_dot, t4, t205);
-    velocity[2][0] = (t206 + mul_add(t18, -t204, -t205 * t17)) + mul_add(t182, -t211, t20 * t210);
-    velocity[2][1] = (t207 + mul_add(t18, t203, t205 * t16)) + mul_add(t20, -t209, t181 * t211);
+    velocity[2][0] = (t206 + mul_add(t18, -t204, -t205 * t17)) + mul_add(t112, -t211, t20 * t210);
+    velocity[2][1] = (t207 + mul_add(t18, t203, t205 * t16)) + mul_add(t20, -t209, t111 * t211);
     velocity[2][5] = mul_add(
         upper_head_2_joint_dot,
         t19 - mul_add(s_roll, c_upper_head_1_joint, s_upper_head_1_joint * t5),
         t211,
     );
-    let t212 = mul_add(upper_arm_left_1_joint_dot, t125, t203);
-    let t213 = mul_add(upper_arm_left_1_joint_dot, t161, t204);
+    let t212 = mul_add(upper_arm_left_1_joint_dot, t115, t203);
+    let t213 = mul_add(upper_arm_left_1_joint_dot, t118, t204);
     let t214 = mul_add(upper_arm_left_1_joint_dot, t26, t205);
-    let t215 = mul_add(upper_arm_left_2_joint_dot, t127, t212);
-    let t216 = mul_add(upper_arm_left_2_joint_dot, t163, t213);
+    let t215 = mul_add(upper_arm_left_2_joint_dot, t123, t212);
+    let t216 = mul_add(upper_arm_left_2_joint_dot, t126, t213);
     let t217 = mul_add(upper_arm_left_2_joint_dot, t30, t214);
     let t218 = mul_add(upper_arm_left_3_joint_dot, t131, t215);
-    let t219 = mul_add(upper_arm_left_3_joint_dot, t167, t216);
+    let t219 = mul_add(upper_arm_left_3_joint_dot, t134, t216);
     let t220 = mul_add(upper_arm_left_3_joint_dot, t39, t217);
-    let t221 = mul_add(upper_arm_left_4_joint_dot, t134, t218);
-    let t222 = mul_add(upper_arm_left_4_joint_dot, t170, t219);
+    let t221 = mul_add(upper_arm_left_4_joint_dot, t139, t218);
+    let t222 = mul_add(upper_arm_left_4_joint_dot, t142, t219);
     let t223 = mul_add(upper_arm_left_4_joint_dot, t46, t220);
-    let t224 = mul_add(upper_arm_left_5_joint_dot, t136, t221);
-    let t225 = mul_add(upper_arm_left_5_joint_dot, t172, t222);
+    let t224 = mul_add(upper_arm_left_5_joint_dot, t147, t221);
+    let t225 = mul_add(upper_arm_left_5_joint_dot, t151, t222);
     let t226 = mul_add(upper_arm_left_5_joint_dot, t53, t223);
     let t227 = mul_add(
         upper_arm_left_7_joint_dot,
-        t142,
-        mul_add(upper_arm_left_6_joint_dot, t141, t224),
+        t157,
+        mul_add(upper_arm_left_6_joint_dot, t155, t224),
     );
     velocity[0][3] = t227;
     let t228 = mul_add(
         upper_arm_left_7_joint_dot,
-        t178,
-        mul_add(upper_arm_left_6_joint_dot, t177, t225),
+        t158,
+        mul_add(upper_arm_left_6_joint_dot, t156, t225),
     );
     velocity[0][4] = t228;
     let t229 = mul_add(
@@ -3241,28 +3247,28 @@ pub fn frame_velocities(
     let t230 = mul_add(t7, upper_arm_right_1_joint_dot, t203);
     let t231 = mul_add(t9, upper_arm_right_1_joint_dot, t204);
     let t232 = mul_add(upper_arm_right_1_joint_dot, t4, t205);
-    let t233 = mul_add(upper_arm_right_2_joint_dot, t109, t230);
-    let t234 = mul_add(upper_arm_right_2_joint_dot, t145, t231);
+    let t233 = mul_add(upper_arm_right_2_joint_dot, t167, t230);
+    let t234 = mul_add(upper_arm_right_2_joint_dot, t170, t231);
     let t235 = mul_add(upper_arm_right_2_joint_dot, t72, t232);
-    let t236 = mul_add(upper_arm_right_3_joint_dot, t113, t233);
-    let t237 = mul_add(upper_arm_right_3_joint_dot, t149, t234);
+    let t236 = mul_add(upper_arm_right_3_joint_dot, t175, t233);
+    let t237 = mul_add(upper_arm_right_3_joint_dot, t178, t234);
     let t238 = mul_add(upper_arm_right_3_joint_dot, t82, t235);
-    let t239 = mul_add(upper_arm_right_4_joint_dot, t116, t236);
-    let t240 = mul_add(upper_arm_right_4_joint_dot, t152, t237);
+    let t239 = mul_add(upper_arm_right_4_joint_dot, t183, t236);
+    let t240 = mul_add(upper_arm_right_4_joint_dot, t186, t237);
     let t241 = mul_add(upper_arm_right_4_joint_dot, t89, t238);
-    let t242 = mul_add(upper_arm_right_5_joint_dot, t118, t239);
-    let t243 = mul_add(upper_arm_right_5_joint_dot, t154, t240);
+    let t242 = mul_add(upper_arm_right_5_joint_dot, t191, t239);
+    let t243 = mul_add(upper_arm_right_5_joint_dot, t195, t240);
     let t244 = mul_add(upper_arm_right_5_joint_dot, t96, t241);
     let t245 = mul_add(
         upper_arm_right_7_joint_dot,
-        t124,
-        mul_add(upper_arm_right_6_joint_dot, t123, t242),
+        t201,
+        mul_add(upper_arm_right_6_joint_dot, t199, t242),
     );
     velocity[1][3] = t245;
     let t246 = mul_add(
         upper_arm_right_7_joint_dot,
-        t160,
-        mul_add(upper_arm_right_6_joint_dot, t159, t243),
+        t202,
+        mul_add(upper_arm_right_6_joint_dot, t200, t243),
     );
     velocity[1][4] = t246;
     let t247 = mul_add(
@@ -3272,52 +3278,52 @@ pub fn frame_velocities(
     );
     velocity[1][5] = t247;
     let t248 = t63 * p.left_tool_position_z;
-    let t249 = t142 * p.left_tool_position_z;
-    velocity[0][1] = ((((((t207 + mul_add(t27, -t203, t183 * t205))
-                            + mul_add(t31, -t212, t185 * t214))
-                        + mul_add(t40, -t215, t187 * t217))
-                    + mul_add(t47, -t218, t189 * t220))
-                + mul_add(t54, -t221, t191 * t223))
-            + mul_add(t224, -t55, t226 * t137))
+    let t249 = t157 * p.left_tool_position_z;
+    velocity[0][1] = ((((((t207 + mul_add(t27, -t203, t119 * t205))
+                            + mul_add(t31, -t212, t127 * t214))
+                        + mul_add(t40, -t215, t135 * t217))
+                    + mul_add(t47, -t218, t143 * t220))
+                + mul_add(t54, -t221, t153 * t223))
+            + mul_add(t224, -t55, t226 * t148))
         + mul_add(t227, -t248, t229 * t249);
-    let t250 = t178 * p.left_tool_position_z;
-    velocity[0][0] = ((((((t206 + mul_add(t184, -t205, t27 * t204))
-                            + mul_add(t186, -t214, t31 * t213))
-                        + mul_add(t188, -t217, t40 * t216))
-                    + mul_add(t190, -t220, t47 * t219))
-                + mul_add(t192, -t223, t54 * t222))
-            + mul_add(t226, -t173, t225 * t55))
+    let t250 = t158 * p.left_tool_position_z;
+    velocity[0][0] = ((((((t206 + mul_add(t120, -t205, t27 * t204))
+                            + mul_add(t128, -t214, t31 * t213))
+                        + mul_add(t136, -t217, t40 * t216))
+                    + mul_add(t144, -t220, t47 * t219))
+                + mul_add(t154, -t223, t54 * t222))
+            + mul_add(t226, -t152, t225 * t55))
         + mul_add(t229, -t250, t228 * t248);
-    velocity[0][2] = ((((((t208 + mul_add(t183, -t204, t184 * t203))
-                            + mul_add(t185, -t213, t186 * t212))
-                        + mul_add(t187, -t216, t188 * t215))
-                    + mul_add(t189, -t219, t190 * t218))
-                + mul_add(t191, -t222, t192 * t221))
-            + mul_add(t225, -t137, t224 * t173))
+    velocity[0][2] = ((((((t208 + mul_add(t119, -t204, t120 * t203))
+                            + mul_add(t127, -t213, t128 * t212))
+                        + mul_add(t135, -t216, t136 * t215))
+                    + mul_add(t143, -t219, t144 * t218))
+                + mul_add(t153, -t222, t154 * t221))
+            + mul_add(t225, -t148, t224 * t152))
         + mul_add(t228, -t249, t227 * t250);
     let t251 = t106 * p.right_tool_position_z;
-    let t252 = t124 * p.right_tool_position_z;
-    velocity[1][1] = ((((((t207 + mul_add(t69, -t203, t193 * t205))
-                            + mul_add(t73, -t230, t195 * t232))
-                        + mul_add(t83, -t233, t197 * t235))
-                    + mul_add(t90, -t236, t199 * t238))
-                + mul_add(t97, -t239, t201 * t241))
-            + mul_add(t242, -t98, t244 * t119))
+    let t252 = t201 * p.right_tool_position_z;
+    velocity[1][1] = ((((((t207 + mul_add(t69, -t203, t163 * t205))
+                            + mul_add(t73, -t230, t171 * t232))
+                        + mul_add(t83, -t233, t179 * t235))
+                    + mul_add(t90, -t236, t187 * t238))
+                + mul_add(t97, -t239, t197 * t241))
+            + mul_add(t242, -t98, t244 * t192))
         + mul_add(t245, -t251, t247 * t252);
-    let t253 = t160 * p.right_tool_position_z;
-    velocity[1][0] = ((((((t206 + mul_add(t194, -t205, t69 * t204))
-                            + mul_add(t196, -t232, t73 * t231))
-                        + mul_add(t198, -t235, t83 * t234))
-                    + mul_add(t200, -t238, t90 * t237))
-                + mul_add(t202, -t241, t97 * t240))
-            + mul_add(t244, -t155, t243 * t98))
+    let t253 = t202 * p.right_tool_position_z;
+    velocity[1][0] = ((((((t206 + mul_add(t164, -t205, t69 * t204))
+                            + mul_add(t172, -t232, t73 * t231))
+                        + mul_add(t180, -t235, t83 * t234))
+                    + mul_add(t188, -t238, t90 * t237))
+                + mul_add(t198, -t241, t97 * t240))
+            + mul_add(t244, -t196, t243 * t98))
         + mul_add(t247, -t253, t246 * t251);
-    velocity[1][2] = ((((((t208 + mul_add(t193, -t204, t194 * t203))
-                            + mul_add(t195, -t231, t196 * t230))
-                        + mul_add(t197, -t234, t198 * t233))
-                    + mul_add(t199, -t237, t200 * t236))
-                + mul_add(t201, -t240, t202 * t239))
-            + mul_add(t243, -t119, t242 * t155))
+    velocity[1][2] = ((((((t208 + mul_add(t163, -t204, t164 * t203))
+                            + mul_add(t171, -t231, t172 * t230))
+                        + mul_add(t179, -t234, t180 * t233))
+                    + mul_add(t187, -t237, t188 * t236))
+                + mul_add(t197, -t240, t198 * t239))
+            + mul_add(t243, -t192, t242 * t196))
         + mul_add(t246, -t252, t245 * t253);
 }
 
@@ -3745,287 +3751,15 @@ pub fn frame_bias_accelerations(
         mul_add(t116, c_upper_arm_right_6_joint, mul_add(t115, t124, t114 * t120)),
     );
     let t129 = upper_arm_right_7_joint_dot * t128;
-    let t130 = mul_add(t81, -t3, t9 * t82);
-    let t131 = 0.00000000000000006123233995736766 * t10;
-    let t132 = t131 + t130;
-    let t133 = upper_arm_right_2_joint_dot * t132;
-    let t134 = mul_add(t83, -t3, t9 * t81);
-    let t135 = mul_add(
-        t10,
-        -s_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-            t130,
-            c_upper_arm_right_2_joint * t134,
-        ),
-    );
-    let t136 = mul_add(
-        t10,
-        -c_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-            t130,
-            -s_upper_arm_right_2_joint * t134,
-        ),
-    );
-    let t137 = mul_add(0.00000000000000006123233995736766, t132 + t136, -t135);
-    let t138 = upper_arm_right_3_joint_dot * t137;
-    let t139 = mul_add(s_upper_arm_right_3_joint, -t132, mul_add(t96, t136, t94 * t135));
-    let t140 = mul_add(c_upper_arm_right_3_joint, -t132, mul_add(t97, t136, t95 * t135));
-    let t141 = mul_add(
-        0.00000000000000006123233995736766,
-        -t139,
-        mul_add(0.000000000000000000000000000000003749399456654644, t137, t140),
-    );
-    let t142 = upper_arm_right_4_joint_dot * t141;
-    let t143 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-        t140,
-        mul_add(t104, t137, t103 * t139),
-    );
-    let t144 = mul_add(0.000000000000000000000000000000003749399456654644, t141, -t143);
-    let t145 = p.upper_arm_right_6_joint_origin_z * t144;
-    let t146 = upper_arm_right_5_joint_dot * t144;
-    let t147 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-        t140,
-        mul_add(t105, t137, t104 * t139),
-    );
-    let t148 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-        t143,
-        mul_add(t112, t141, t111 * t147),
-    );
-    let t149 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-        -t143,
-        mul_add(t113, t141, t112 * t147),
-    );
-    let t150 = mul_add(0.00000000000000006123233995736766, t144 - t148, t149);
-    let t151 = upper_arm_right_6_joint_dot * t150;
-    let t152 = mul_add(
-        0.00000000000000006123233995736766,
-        -(mul_add(s_upper_arm_right_6_joint, -t144, mul_add(t125, t149, t121 * t148)) - t150),
-        mul_add(c_upper_arm_right_6_joint, t144, mul_add(t124, t149, t120 * t148)),
-    );
-    let t153 = upper_arm_right_7_joint_dot * t152;
-    let t154 = mul_add(
-        0.00000000000000012246467991473532,
-        t9,
-        mul_add(0.000000000000000000000000000000007498798913309288, t3, -t10),
-    );
-    let t155 = upper_arm_left_1_joint_dot * t154;
-    let t156 = mul_add(
-        0.00000000000000012246467991473532 * t10,
-        c_upper_arm_left_1_joint,
-        mul_add(t31, -t3, t9 * t30),
-    );
-    let t157 = mul_add(0.00000000000000006123233995736766, t154, -t156);
-    let t158 = upper_arm_left_2_joint_dot * t157;
-    let t159 = mul_add(
-        0.00000000000000012246467991473532 * t10,
-        s_upper_arm_left_1_joint,
-        mul_add(t30, -t3, t9 * t29),
-    );
-    let t160 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-        t156,
-        mul_add(s_upper_arm_left_2_joint, t154, c_upper_arm_left_2_joint * t159),
-    );
-    let t161 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-        t156,
-        mul_add(s_upper_arm_left_2_joint, -t159, c_upper_arm_left_2_joint * t154),
-    );
-    let t162 = mul_add(
-        0.00000000000000006123233995736765,
-        t161,
-        mul_add(-0.00000000000000006123233995736766, t157, t160),
-    );
-    let t163 = upper_arm_left_3_joint_dot * t162;
-    let t164 = mul_add(t46, t157, mul_add(t44, t161, t42 * t160));
-    let t165 = mul_add(t44, t157, mul_add(t45, t161, t43 * t160));
-    let t166 = mul_add(
-        0.00000000000000006123233995736766,
-        -t164,
-        mul_add(0.000000000000000000000000000000003749399456654644, t162, -t165),
-    );
-    let t167 = upper_arm_left_4_joint_dot * t166;
-    let t168 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-        t165,
-        mul_add(t54, t162, t52 * t164),
-    );
-    let t169 = mul_add(0.000000000000000000000000000000003749399456654644, t166, -t168);
-    let t170 = p.upper_arm_left_6_joint_origin_z * t169;
-    let t171 = upper_arm_left_5_joint_dot * t169;
-    let t172 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-        t165,
-        mul_add(t52, t162, t53 * t164),
-    );
-    let t173 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-        t168,
-        mul_add(t61, t166, t60 * t172),
-    );
-    let t174 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-        -t168,
-        mul_add(t62, t166, t61 * t172),
-    );
-    let t175 = mul_add(0.00000000000000006123233995736766, t169 - t173, t174);
-    let t176 = upper_arm_left_6_joint_dot * t175;
-    let t177 = mul_add(
-        0.00000000000000006123233995736766,
-        -(mul_add(s_upper_arm_left_6_joint, -t169, mul_add(t74, t174, t70 * t173)) - t175),
-        mul_add(c_upper_arm_left_6_joint, t169, mul_add(t73, t174, t69 * t173)),
-    );
-    let t178 = upper_arm_left_7_joint_dot * t177;
-    let t179 = upper_head_2_joint_dot * (t131
-            - mul_add(t9, -s_upper_head_1_joint, -c_upper_head_1_joint * t3));
-    let t180 = mul_add(t81, t2, t11 * t82);
-    let t181 = 0.00000000000000006123233995736766 * t12;
-    let t182 = t181 + t180;
-    let t183 = upper_arm_right_2_joint_dot * t182;
-    let t184 = mul_add(t83, t2, t11 * t81);
-    let t185 = mul_add(
-        t12,
-        -s_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-            t180,
-            c_upper_arm_right_2_joint * t184,
-        ),
-    );
-    let t186 = mul_add(
-        t12,
-        -c_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-            t180,
-            -s_upper_arm_right_2_joint * t184,
-        ),
-    );
-    let t187 = mul_add(0.00000000000000006123233995736766, t182 + t186, -t185);
-    let t188 = upper_arm_right_3_joint_dot * t187;
-    let t189 = mul_add(s_upper_arm_right_3_joint, -t182, mul_add(t96, t186, t94 * t185));
-    let t190 = mul_add(c_upper_arm_right_3_joint, -t182, mul_add(t97, t186, t95 * t185));
-    let t191 = mul_add(
-        0.00000000000000006123233995736766,
-        -t189,
-        mul_add(0.000000000000000000000000000000003749399456654644, t187, t190),
-    );
-    let t192 = upper_arm_right_4_joint_dot * t191;
-    let t193 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-        t190,
-        mul_add(t104, t187, t103 * t189),
-    );
-    let t194 = mul_add(0.000000000000000000000000000000003749399456654644, t191, -t193);
-    let t195 = p.upper_arm_right_6_joint_origin_z * t194;
-    let t196 = upper_arm_right_5_joint_dot * t194;
-    let t197 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-        t190,
-        mul_add(t105, t187, t104 * t189),
-    );
-    let t198 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-        t193,
-        mul_add(t112, t191, t111 * t197),
-    );
-    let t199 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-        -t193,
-        mul_add(t113, t191, t112 * t197),
-    );
-    let t200 = mul_add(0.00000000000000006123233995736766, t194 - t198, t199);
-    let t201 = upper_arm_right_6_joint_dot * t200;
-    let t202 = mul_add(
-        0.00000000000000006123233995736766,
-        -(mul_add(s_upper_arm_right_6_joint, -t194, mul_add(t125, t199, t121 * t198)) - t200),
-        mul_add(c_upper_arm_right_6_joint, t194, mul_add(t124, t199, t120 * t198)),
-    );
-    let t203 = upper_arm_right_7_joint_dot * t202;
-    let t204 = mul_add(
-        0.00000000000000012246467991473532,
-        t11,
-        mul_add(-0.000000000000000000000000000000007498798913309288, t2, -t12),
-    );
-    let t205 = upper_arm_left_1_joint_dot * t204;
-    let t206 = mul_add(
-        0.00000000000000012246467991473532 * t12,
-        c_upper_arm_left_1_joint,
-        mul_add(t31, t2, t11 * t30),
-    );
-    let t207 = mul_add(0.00000000000000006123233995736766, t204, -t206);
-    let t208 = upper_arm_left_2_joint_dot * t207;
-    let t209 = mul_add(
-        0.00000000000000012246467991473532 * t12,
-        s_upper_arm_left_1_joint,
-        mul_add(t30, t2, t11 * t29),
-    );
-    let t210 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-        t206,
-        mul_add(s_upper_arm_left_2_joint, t204, c_upper_arm_left_2_joint * t209),
-    );
-    let t211 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-        t206,
-        mul_add(s_upper_arm_left_2_joint, -t209, c_upper_arm_left_2_joint * t204),
-    );
-    let t212 = mul_add(
-        0.00000000000000006123233995736765,
-        t211,
-        mul_add(-0.00000000000000006123233995736766, t207, t210),
-    );
-    let t213 = upper_arm_left_3_joint_dot * t212;
-    let t214 = mul_add(t46, t207, mul_add(t44, t211, t42 * t210));
-    let t215 = mul_add(t44, t207, mul_add(t45, t211, t43 * t210));
-    let t216 = mul_add(
-        0.00000000000000006123233995736766,
-        -t214,
-        mul_add(0.000000000000000000000000000000003749399456654644, t212, -t215),
-    );
-    let t217 = upper_arm_left_4_joint_dot * t216;
-    let t218 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-        t215,
-        mul_add(t54, t212, t52 * t214),
-    );
-    let t219 = mul_add(0.000000000000000000000000000000003749399456654644, t216, -t218);
-    let t220 = p.upper_arm_left_6_joint_origin_z * t219;
-    let t221 = upper_arm_left_5_joint_dot * t219;
-    let t222 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-        t215,
-        mul_add(t52, t212, t53 * t214),
-    );
-    let t223 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-        t218,
-        mul_add(t61, t216, t60 * t222),
-    );
-    let t224 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-        -t218,
-        mul_add(t62, t216, t61 * t222),
-    );
-    let t225 = mul_add(0.00000000000000006123233995736766, t219 - t223, t224);
-    let t226 = upper_arm_left_6_joint_dot * t225;
-    let t227 = mul_add(
-        0.00000000000000006123233995736766,
-        -(mul_add(s_upper_arm_left_6_joint, -t219, mul_add(t74, t224, t70 * t223)) - t225),
-        mul_add(c_upper_arm_left_6_joint, t219, mul_add(t73, t224, t69 * t223)),
-    );
-    let t228 = upper_arm_left_7_joint_dot * t227;
-    let t229 = upper_head_2_joint_dot * (t181
+    let t130 = mul_add(p.upper_mount_y, -t3, mul_add(t10, p.upper_mount_z, t9 * p.upper_mount_x));
+    let t131 = mul_add(t12, p.upper_mount_z, mul_add(p.upper_mount_y, t2, t11 * p.upper_mount_x));
+    let t132 = 0.00000000000000006123233995736766 * t10;
+    let t133 = upper_head_2_joint_dot * (t132
+            - mul_add(c_upper_head_1_joint, -t3, -t9 * s_upper_head_1_joint));
+    let t134 = 0.00000000000000006123233995736766 * t12;
+    let t135 = upper_head_2_joint_dot * (t134
             - mul_add(t11, -s_upper_head_1_joint, c_upper_head_1_joint * t2));
-    let t230 = mul_add(p.upper_mount_y, -t3, mul_add(t10, p.upper_mount_z, t9 * p.upper_mount_x));
-    let t231 = mul_add(t12, p.upper_mount_z, mul_add(p.upper_mount_y, t2, t11 * p.upper_mount_x));
-    let t232 = mul_add(
+    let t136 = mul_add(
         t10,
         p.upper_head_2_joint_origin_z,
         p.upper_head_2_joint_origin_x * mul_add(
@@ -4034,7 +3768,7 @@ pub fn frame_bias_accelerations(
             t9 * c_upper_head_1_joint,
         ),
     );
-    let t233 = mul_add(
+    let t137 = mul_add(
         t12,
         p.upper_head_2_joint_origin_z,
         p.upper_head_2_joint_origin_x * mul_add(
@@ -4043,130 +3777,402 @@ pub fn frame_bias_accelerations(
             t11 * c_upper_head_1_joint,
         ),
     );
-    let t234 = mul_add(
+    let t138 = mul_add(
+        0.00000000000000012246467991473532 * t10,
+        s_upper_arm_left_1_joint,
+        mul_add(t30, -t3, t9 * t29),
+    );
+    let t139 = mul_add(
+        0.00000000000000012246467991473532 * t10,
+        c_upper_arm_left_1_joint,
+        mul_add(t31, -t3, t9 * t30),
+    );
+    let t140 = mul_add(
+        0.00000000000000012246467991473532,
+        t9,
+        mul_add(0.000000000000000000000000000000007498798913309288, t3, -t10),
+    );
+    let t141 = upper_arm_left_1_joint_dot * t140;
+    let t142 = mul_add(
+        0.00000000000000012246467991473532 * t12,
+        s_upper_arm_left_1_joint,
+        mul_add(t30, t2, t11 * t29),
+    );
+    let t143 = mul_add(
+        0.00000000000000012246467991473532 * t12,
+        c_upper_arm_left_1_joint,
+        mul_add(t31, t2, t11 * t30),
+    );
+    let t144 = mul_add(
+        0.00000000000000012246467991473532,
+        t11,
+        mul_add(-0.000000000000000000000000000000007498798913309288, t2, -t12),
+    );
+    let t145 = upper_arm_left_1_joint_dot * t144;
+    let t146 = mul_add(
         p.upper_arm_left_1_joint_origin_y,
         -t3,
         mul_add(t10, p.upper_arm_left_1_joint_origin_z, t9 * p.upper_arm_left_1_joint_origin_x),
     );
-    let t235 = mul_add(
+    let t147 = mul_add(
         t12,
         p.upper_arm_left_1_joint_origin_z,
         mul_add(p.upper_arm_left_1_joint_origin_y, t2, t11 * p.upper_arm_left_1_joint_origin_x),
     );
-    let t236 = mul_add(
+    let t148 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+        t139,
+        mul_add(s_upper_arm_left_2_joint, t140, c_upper_arm_left_2_joint * t138),
+    );
+    let t149 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+        t139,
+        mul_add(s_upper_arm_left_2_joint, -t138, c_upper_arm_left_2_joint * t140),
+    );
+    let t150 = mul_add(0.00000000000000006123233995736766, t140, -t139);
+    let t151 = upper_arm_left_2_joint_dot * t150;
+    let t152 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+        t143,
+        mul_add(s_upper_arm_left_2_joint, t144, c_upper_arm_left_2_joint * t142),
+    );
+    let t153 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+        t143,
+        mul_add(s_upper_arm_left_2_joint, -t142, c_upper_arm_left_2_joint * t144),
+    );
+    let t154 = mul_add(0.00000000000000006123233995736766, t144, -t143);
+    let t155 = upper_arm_left_2_joint_dot * t154;
+    let t156 = mul_add(
         p.upper_arm_left_2_joint_origin_z,
+        t140,
+        mul_add(p.upper_arm_left_2_joint_origin_y, t139, p.upper_arm_left_2_joint_origin_x * t138),
+    );
+    let t157 = mul_add(
+        p.upper_arm_left_2_joint_origin_z,
+        t144,
+        mul_add(p.upper_arm_left_2_joint_origin_y, t143, p.upper_arm_left_2_joint_origin_x * t142),
+    );
+    let t158 = mul_add(t46, t150, mul_add(t44, t149, t42 * t148));
+    let t159 = mul_add(t44, t150, mul_add(t45, t149, t43 * t148));
+    let t160 = mul_add(
+        0.00000000000000006123233995736766,
+        -t150,
+        mul_add(0.00000000000000006123233995736765, t149, t148),
+    );
+    let t161 = upper_arm_left_3_joint_dot * t160;
+    let t162 = mul_add(t46, t154, mul_add(t44, t153, t42 * t152));
+    let t163 = mul_add(t44, t154, mul_add(t45, t153, t43 * t152));
+    let t164 = mul_add(
+        0.00000000000000006123233995736766,
+        -t154,
+        mul_add(0.00000000000000006123233995736765, t153, t152),
+    );
+    let t165 = upper_arm_left_3_joint_dot * t164;
+    let t166 = mul_add(
+        p.upper_arm_left_3_joint_origin_z,
+        t150,
+        p.upper_arm_left_3_joint_origin_x * t148,
+    );
+    let t167 = mul_add(
+        p.upper_arm_left_3_joint_origin_z,
         t154,
-        mul_add(p.upper_arm_left_2_joint_origin_y, t156, p.upper_arm_left_2_joint_origin_x * t159),
+        p.upper_arm_left_3_joint_origin_x * t152,
     );
-    let t237 = mul_add(
-        p.upper_arm_left_2_joint_origin_z,
-        t204,
-        mul_add(p.upper_arm_left_2_joint_origin_y, t206, p.upper_arm_left_2_joint_origin_x * t209),
+    let t168 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+        t159,
+        mul_add(t54, t160, t52 * t158),
     );
-    let t238 = mul_add(
-        p.upper_arm_left_3_joint_origin_z,
-        t157,
-        p.upper_arm_left_3_joint_origin_x * t160,
+    let t169 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+        t159,
+        mul_add(t52, t160, t53 * t158),
     );
-    let t239 = mul_add(
-        p.upper_arm_left_3_joint_origin_z,
-        t207,
-        p.upper_arm_left_3_joint_origin_x * t210,
+    let t170 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t160,
+        mul_add(-0.00000000000000006123233995736766, t158, -t159),
     );
-    let t240 = mul_add(
+    let t171 = upper_arm_left_4_joint_dot * t170;
+    let t172 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+        t163,
+        mul_add(t54, t164, t52 * t162),
+    );
+    let t173 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+        t163,
+        mul_add(t52, t164, t53 * t162),
+    );
+    let t174 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t164,
+        mul_add(-0.00000000000000006123233995736766, t162, -t163),
+    );
+    let t175 = upper_arm_left_4_joint_dot * t174;
+    let t176 = mul_add(
         p.upper_arm_left_4_joint_origin_z,
-        t162,
-        mul_add(p.upper_arm_left_4_joint_origin_y, t165, p.upper_arm_left_4_joint_origin_x * t164),
+        t160,
+        mul_add(p.upper_arm_left_4_joint_origin_y, t159, p.upper_arm_left_4_joint_origin_x * t158),
     );
-    let t241 = mul_add(
+    let t177 = mul_add(
         p.upper_arm_left_4_joint_origin_z,
-        t212,
-        mul_add(p.upper_arm_left_4_joint_origin_y, t215, p.upper_arm_left_4_joint_origin_x * t214),
+        t164,
+        mul_add(p.upper_arm_left_4_joint_origin_y, t163, p.upper_arm_left_4_joint_origin_x * t162),
     );
-    let t242 = mul_add(
+    let t178 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+        t168,
+        mul_add(t61, t170, t60 * t169),
+    );
+    let t179 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+        -t168,
+        mul_add(t62, t170, t61 * t169),
+    );
+    let t180 = mul_add(0.000000000000000000000000000000003749399456654644, t170, -t168);
+    let t181 = p.upper_arm_left_6_joint_origin_z * t180;
+    let t182 = upper_arm_left_5_joint_dot * t180;
+    let t183 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+        t172,
+        mul_add(t61, t174, t60 * t173),
+    );
+    let t184 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+        -t172,
+        mul_add(t62, t174, t61 * t173),
+    );
+    let t185 = mul_add(0.000000000000000000000000000000003749399456654644, t174, -t172);
+    let t186 = p.upper_arm_left_6_joint_origin_z * t185;
+    let t187 = upper_arm_left_5_joint_dot * t185;
+    let t188 = mul_add(
         p.upper_arm_left_5_joint_origin_z,
-        t166,
-        mul_add(p.upper_arm_left_5_joint_origin_y, t172, p.upper_arm_left_5_joint_origin_x * t168),
+        t170,
+        mul_add(p.upper_arm_left_5_joint_origin_y, t169, p.upper_arm_left_5_joint_origin_x * t168),
     );
-    let t243 = mul_add(
+    let t189 = mul_add(
         p.upper_arm_left_5_joint_origin_z,
-        t216,
-        mul_add(p.upper_arm_left_5_joint_origin_y, t222, p.upper_arm_left_5_joint_origin_x * t218),
+        t174,
+        mul_add(p.upper_arm_left_5_joint_origin_y, t173, p.upper_arm_left_5_joint_origin_x * t172),
     );
-    let t244 = mul_add(
+    let t190 = mul_add(0.00000000000000006123233995736766, -(t178 - t180), t179);
+    let t191 = upper_arm_left_6_joint_dot * t190;
+    let t192 = mul_add(0.00000000000000006123233995736766, -(t183 - t185), t184);
+    let t193 = upper_arm_left_6_joint_dot * t192;
+    let t194 = mul_add(
+        0.00000000000000006123233995736766,
+        -(mul_add(s_upper_arm_left_6_joint, -t180, mul_add(t74, t179, t70 * t178)) - t190),
+        mul_add(c_upper_arm_left_6_joint, t180, mul_add(t73, t179, t69 * t178)),
+    );
+    let t195 = upper_arm_left_7_joint_dot * t194;
+    let t196 = mul_add(
+        0.00000000000000006123233995736766,
+        -(mul_add(s_upper_arm_left_6_joint, -t185, mul_add(t74, t184, t70 * t183)) - t192),
+        mul_add(c_upper_arm_left_6_joint, t185, mul_add(t73, t184, t69 * t183)),
+    );
+    let t197 = upper_arm_left_7_joint_dot * t196;
+    let t198 = mul_add(t83, -t3, t9 * t81);
+    let t199 = mul_add(t81, -t3, t9 * t82);
+    let t200 = mul_add(t83, t2, t11 * t81);
+    let t201 = mul_add(t81, t2, t11 * t82);
+    let t202 = mul_add(
         p.upper_arm_right_1_joint_origin_y,
         -t3,
         mul_add(t10, p.upper_arm_right_1_joint_origin_z, t9 * p.upper_arm_right_1_joint_origin_x),
     );
-    let t245 = mul_add(
+    let t203 = mul_add(
         t12,
         p.upper_arm_right_1_joint_origin_z,
         mul_add(p.upper_arm_right_1_joint_origin_y, t2, t11 * p.upper_arm_right_1_joint_origin_x),
     );
-    let t246 = mul_add(
+    let t204 = mul_add(
+        t10,
+        -s_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+            t199,
+            c_upper_arm_right_2_joint * t198,
+        ),
+    );
+    let t205 = mul_add(
+        t10,
+        -c_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+            t199,
+            -s_upper_arm_right_2_joint * t198,
+        ),
+    );
+    let t206 = t132 + t199;
+    let t207 = upper_arm_right_2_joint_dot * t206;
+    let t208 = mul_add(
+        t12,
+        -s_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+            t201,
+            c_upper_arm_right_2_joint * t200,
+        ),
+    );
+    let t209 = mul_add(
+        t12,
+        -c_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+            t201,
+            -s_upper_arm_right_2_joint * t200,
+        ),
+    );
+    let t210 = t134 + t201;
+    let t211 = upper_arm_right_2_joint_dot * t210;
+    let t212 = mul_add(
         t10,
         p.upper_arm_right_2_joint_origin_z,
         mul_add(
             p.upper_arm_right_2_joint_origin_y,
-            t130,
-            p.upper_arm_right_2_joint_origin_x * t134,
+            t199,
+            p.upper_arm_right_2_joint_origin_x * t198,
         ),
     );
-    let t247 = mul_add(
+    let t213 = mul_add(
         t12,
         p.upper_arm_right_2_joint_origin_z,
         mul_add(
             p.upper_arm_right_2_joint_origin_y,
-            t180,
-            p.upper_arm_right_2_joint_origin_x * t184,
+            t201,
+            p.upper_arm_right_2_joint_origin_x * t200,
         ),
     );
-    let t248 = mul_add(
+    let t214 = mul_add(s_upper_arm_right_3_joint, -t206, mul_add(t96, t205, t94 * t204));
+    let t215 = mul_add(c_upper_arm_right_3_joint, -t206, mul_add(t97, t205, t95 * t204));
+    let t216 = mul_add(0.00000000000000006123233995736766, t205 + t206, -t204);
+    let t217 = upper_arm_right_3_joint_dot * t216;
+    let t218 = mul_add(s_upper_arm_right_3_joint, -t210, mul_add(t96, t209, t94 * t208));
+    let t219 = mul_add(c_upper_arm_right_3_joint, -t210, mul_add(t97, t209, t95 * t208));
+    let t220 = mul_add(0.00000000000000006123233995736766, t209 + t210, -t208);
+    let t221 = upper_arm_right_3_joint_dot * t220;
+    let t222 = mul_add(
         p.upper_arm_right_3_joint_origin_z,
-        t132,
-        p.upper_arm_right_3_joint_origin_x * t135,
+        t206,
+        p.upper_arm_right_3_joint_origin_x * t204,
     );
-    let t249 = mul_add(
+    let t223 = mul_add(
         p.upper_arm_right_3_joint_origin_z,
-        t182,
-        p.upper_arm_right_3_joint_origin_x * t185,
+        t210,
+        p.upper_arm_right_3_joint_origin_x * t208,
     );
+    let t224 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+        t215,
+        mul_add(t104, t216, t103 * t214),
+    );
+    let t225 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+        t215,
+        mul_add(t105, t216, t104 * t214),
+    );
+    let t226 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t216,
+        mul_add(-0.00000000000000006123233995736766, t214, t215),
+    );
+    let t227 = upper_arm_right_4_joint_dot * t226;
+    let t228 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+        t219,
+        mul_add(t104, t220, t103 * t218),
+    );
+    let t229 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+        t219,
+        mul_add(t105, t220, t104 * t218),
+    );
+    let t230 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t220,
+        mul_add(-0.00000000000000006123233995736766, t218, t219),
+    );
+    let t231 = upper_arm_right_4_joint_dot * t230;
+    let t232 = mul_add(
+        p.upper_arm_right_4_joint_origin_z,
+        t216,
+        mul_add(
+            p.upper_arm_right_4_joint_origin_y,
+            t215,
+            p.upper_arm_right_4_joint_origin_x * t214,
+        ),
+    );
+    let t233 = mul_add(
+        p.upper_arm_right_4_joint_origin_z,
+        t220,
+        mul_add(
+            p.upper_arm_right_4_joint_origin_y,
+            t219,
+            p.upper_arm_right_4_joint_origin_x * t218,
+        ),
+    );
+    let t234 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+        t224,
+        mul_add(t112, t226, t111 * t225),
+    );
+    let t235 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+        -t224,
+        mul_add(t113, t226, t112 * t225),
+    );
+    let t236 = mul_add(0.000000000000000000000000000000003749399456654644, t226, -t224);
+    let t237 = p.upper_arm_right_6_joint_origin_z * t236;
+    let t238 = upper_arm_right_5_joint_dot * t236;
+    let t239 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+        t228,
+        mul_add(t112, t230, t111 * t229),
+    );
+    let t240 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+        -t228,
+        mul_add(t113, t230, t112 * t229),
+    );
+    let t241 = mul_add(0.000000000000000000000000000000003749399456654644, t230, -t228);
+    let t242 = p.upper_arm_right_6_joint_origin_z * t241;
+    let t243 = upper_arm_right_5_joint_dot * t241;
+    let t244 = mul_add(
+        p.upper_arm_right_5_joint_origin_z,
+        t226,
+        mul_add(
+            p.upper_arm_right_5_joint_origin_y,
+            t225,
+            p.upper_arm_right_5_joint_origin_x * t224,
+        ),
+    );
+    let t245 = mul_add(
+        p.upper_arm_right_5_joint_origin_z,
+        t230,
+        mul_add(
+            p.upper_arm_right_5_joint_origin_y,
+            t229,
+            p.upper_arm_right_5_joint_origin_x * t228,
+        ),
+    );
+    let t246 = mul_add(0.00000000000000006123233995736766, -(t234 - t236), t235);
+    let t247 = upper_arm_right_6_joint_dot * t246;
+    let t248 = mul_add(0.00000000000000006123233995736766, -(t239 - t241), t240);
+    let t249 = upper_arm_right_6_joint_dot * t248;
     let t250 = mul_add(
-        p.upper_arm_right_4_joint_origin_z,
-        t137,
-        mul_add(
-            p.upper_arm_right_4_joint_origin_y,
-            t140,
-            p.upper_arm_right_4_joint_origin_x * t139,
-        ),
+        0.00000000000000006123233995736766,
+        -(mul_add(s_upper_arm_right_6_joint, -t236, mul_add(t125, t235, t121 * t234)) - t246),
+        mul_add(c_upper_arm_right_6_joint, t236, mul_add(t124, t235, t120 * t234)),
     );
-    let t251 = mul_add(
-        p.upper_arm_right_4_joint_origin_z,
-        t187,
-        mul_add(
-            p.upper_arm_right_4_joint_origin_y,
-            t190,
-            p.upper_arm_right_4_joint_origin_x * t189,
-        ),
-    );
+    let t251 = upper_arm_right_7_joint_dot * t250;
     let t252 = mul_add(
-        p.upper_arm_right_5_joint_origin_z,
-        t141,
-        mul_add(
-            p.upper_arm_right_5_joint_origin_y,
-            t147,
-            p.upper_arm_right_5_joint_origin_x * t143,
-        ),
+        0.00000000000000006123233995736766,
+        -(mul_add(s_upper_arm_right_6_joint, -t241, mul_add(t125, t240, t121 * t239)) - t248),
+        mul_add(c_upper_arm_right_6_joint, t241, mul_add(t124, t240, t120 * t239)),
     );
-    let t253 = mul_add(
-        p.upper_arm_right_5_joint_origin_z,
-        t191,
-        mul_add(
-            p.upper_arm_right_5_joint_origin_y,
-            t197,
-            p.upper_arm_right_5_joint_origin_x * t193,
-        ),
-    );
+    let t253 = upper_arm_right_7_joint_dot * t252;
     let t254 = pitch_dot * t2;
     let t255 = pitch_dot * t3;
     let t256 = mul_add(t255, t1, t254 * t0);
@@ -4175,9 +4181,9 @@ pub fn frame_bias_accelerations(
     let t259 = yaw_dot + t6;
     let t260 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t254, t1 * t6));
     let t261 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t255, -t0 * t6));
-    let t262 = mul_add(t231, -t259, t14 * t258);
-    let t263 = mul_add(t14, -t257, t230 * t259);
-    let t264 = mul_add(t230, -t258, t231 * t257);
+    let t262 = mul_add(t131, -t259, t14 * t258);
+    let t263 = mul_add(t14, -t257, t130 * t259);
+    let t264 = mul_add(t130, -t258, t131 * t257);
     let t265 = mul_add(t259, -t19, t20 * t258);
     let t266 = mul_add(t20, -t257, t259 * t18);
     let t267 = mul_add(t258, -t18, t257 * t19);
@@ -4185,19 +4191,19 @@ pub fn frame_bias_accelerations(
     let t269 = mul_add(
         2.0,
         mul_add(t259, -t16, t258 * t268),
-        (mul_add(t231, -t256, t14 * t261) + mul_add(t259, -t263, t258 * t264))
+        (mul_add(t131, -t256, t14 * t261) + mul_add(t259, -t263, t258 * t264))
             + (mul_add(t256, -t19, t20 * t261) + mul_add(t259, -t266, t258 * t267)),
     );
     let t270 = mul_add(
         2.0,
         mul_add(t257, -t268, t259 * t15),
-        (mul_add(t14, -t260, t230 * t256) + mul_add(t257, -t264, t259 * t262))
+        (mul_add(t14, -t260, t130 * t256) + mul_add(t257, -t264, t259 * t262))
             + (mul_add(t20, -t260, t256 * t18) + mul_add(t257, -t267, t259 * t265)),
     );
     let t271 = mul_add(
         2.0,
         mul_add(t258, -t15, t257 * t16),
-        (mul_add(t230, -t261, t231 * t260) + mul_add(t258, -t262, t257 * t263))
+        (mul_add(t130, -t261, t131 * t260) + mul_add(t258, -t262, t257 * t263))
             + (mul_add(t261, -t18, t260 * t19) + mul_add(t258, -t265, t257 * t266)),
     );
     let t272 = mul_add(t25, -t258, -t259 * t24);
@@ -4208,83 +4214,83 @@ pub fn frame_bias_accelerations(
     let t277 = t258 + t22;
     let t278 = t259 + t275;
     let t279 = t260 + mul_add(t259, -t22, t258 * t275);
-    bias[2][3] = t279 + mul_add(t278, -t229, t277 * t27);
+    bias[2][3] = t279 + mul_add(t278, -t135, t277 * t27);
     let t280 = t261 + mul_add(t257, -t275, t259 * t21);
-    bias[2][4] = t280 + mul_add(t276, -t27, t278 * t179);
+    bias[2][4] = t280 + mul_add(t276, -t27, t278 * t133);
     let t281 = t256 + mul_add(t258, -t21, t257 * t22);
-    bias[2][5] = t281 + mul_add(t277, -t179, t276 * t229);
-    let t282 = mul_add(t233, -t278, t28 * t277);
-    let t283 = mul_add(t28, -t276, t232 * t278);
+    bias[2][5] = t281 + mul_add(t277, -t133, t276 * t135);
+    let t282 = mul_add(t137, -t278, t28 * t277);
+    let t283 = mul_add(t28, -t276, t136 * t278);
     bias[2][2] = (t271 + (mul_add(t261, -t23, t260 * t24) + mul_add(t258, -t272, t257 * t273)))
-        + (mul_add(t232, -t280, t233 * t279) + mul_add(t277, -t282, t276 * t283));
-    let t284 = mul_add(t232, -t277, t233 * t276);
+        + (mul_add(t136, -t280, t137 * t279) + mul_add(t277, -t282, t276 * t283));
+    let t284 = mul_add(t136, -t277, t137 * t276);
     bias[2][0] = (t269 + (mul_add(t25, -t261, -t256 * t24) + mul_add(t259, -t273, t258 * t274)))
-        + (mul_add(t233, -t281, t28 * t280) + mul_add(t278, -t283, t277 * t284));
+        + (mul_add(t137, -t281, t28 * t280) + mul_add(t278, -t283, t277 * t284));
     bias[2][1] = (t270 + (mul_add(t25, t260, t256 * t23) + mul_add(t257, -t274, t259 * t272)))
-        + (mul_add(t28, -t279, t232 * t281) + mul_add(t276, -t284, t278 * t282));
-    let t285 = mul_add(t235, -t259, t36 * t258);
-    let t286 = mul_add(t36, -t257, t234 * t259);
-    let t287 = mul_add(t234, -t258, t235 * t257);
-    let t288 = t257 + t155;
-    let t289 = t258 + t205;
+        + (mul_add(t28, -t279, t136 * t281) + mul_add(t276, -t284, t278 * t282));
+    let t285 = mul_add(t147, -t259, t36 * t258);
+    let t286 = mul_add(t36, -t257, t146 * t259);
+    let t287 = mul_add(t146, -t258, t147 * t257);
+    let t288 = t257 + t141;
+    let t289 = t258 + t145;
     let t290 = t259 + t35;
-    let t291 = t260 + mul_add(t259, -t205, t258 * t35);
-    let t292 = t261 + mul_add(t257, -t35, t259 * t155);
-    let t293 = t256 + mul_add(t258, -t155, t257 * t205);
-    let t294 = mul_add(t237, -t290, t41 * t289);
-    let t295 = mul_add(t41, -t288, t236 * t290);
-    let t296 = mul_add(t236, -t289, t237 * t288);
-    let t297 = t288 + t158;
-    let t298 = t289 + t208;
+    let t291 = t260 + mul_add(t259, -t145, t258 * t35);
+    let t292 = t261 + mul_add(t257, -t35, t259 * t141);
+    let t293 = t256 + mul_add(t258, -t141, t257 * t145);
+    let t294 = mul_add(t157, -t290, t41 * t289);
+    let t295 = mul_add(t41, -t288, t156 * t290);
+    let t296 = mul_add(t156, -t289, t157 * t288);
+    let t297 = t288 + t151;
+    let t298 = t289 + t155;
     let t299 = t290 + t40;
-    let t300 = t291 + mul_add(t290, -t208, t289 * t40);
-    let t301 = t292 + mul_add(t288, -t40, t290 * t158);
-    let t302 = t293 + mul_add(t289, -t158, t288 * t208);
-    let t303 = mul_add(t239, -t299, t51 * t298);
-    let t304 = mul_add(t51, -t297, t238 * t299);
-    let t305 = mul_add(t238, -t298, t239 * t297);
-    let t306 = t297 + t163;
-    let t307 = t298 + t213;
+    let t300 = t291 + mul_add(t290, -t155, t289 * t40);
+    let t301 = t292 + mul_add(t288, -t40, t290 * t151);
+    let t302 = t293 + mul_add(t289, -t151, t288 * t155);
+    let t303 = mul_add(t167, -t299, t51 * t298);
+    let t304 = mul_add(t51, -t297, t166 * t299);
+    let t305 = mul_add(t166, -t298, t167 * t297);
+    let t306 = t297 + t161;
+    let t307 = t298 + t165;
     let t308 = t299 + t50;
-    let t309 = t300 + mul_add(t299, -t213, t298 * t50);
-    let t310 = t301 + mul_add(t297, -t50, t299 * t163);
-    let t311 = t302 + mul_add(t298, -t163, t297 * t213);
-    let t312 = mul_add(t241, -t308, t59 * t307);
-    let t313 = mul_add(t59, -t306, t240 * t308);
-    let t314 = mul_add(t240, -t307, t241 * t306);
-    let t315 = t306 + t167;
-    let t316 = t307 + t217;
+    let t309 = t300 + mul_add(t299, -t165, t298 * t50);
+    let t310 = t301 + mul_add(t297, -t50, t299 * t161);
+    let t311 = t302 + mul_add(t298, -t161, t297 * t165);
+    let t312 = mul_add(t177, -t308, t59 * t307);
+    let t313 = mul_add(t59, -t306, t176 * t308);
+    let t314 = mul_add(t176, -t307, t177 * t306);
+    let t315 = t306 + t171;
+    let t316 = t307 + t175;
     let t317 = t308 + t58;
-    let t318 = t309 + mul_add(t308, -t217, t307 * t58);
-    let t319 = t310 + mul_add(t306, -t58, t308 * t167);
-    let t320 = t311 + mul_add(t307, -t167, t306 * t217);
-    let t321 = mul_add(t243, -t317, t67 * t316);
-    let t322 = mul_add(t67, -t315, t242 * t317);
-    let t323 = mul_add(t242, -t316, t243 * t315);
-    let t324 = t315 + t171;
-    let t325 = t316 + t221;
+    let t318 = t309 + mul_add(t308, -t175, t307 * t58);
+    let t319 = t310 + mul_add(t306, -t58, t308 * t171);
+    let t320 = t311 + mul_add(t307, -t171, t306 * t175);
+    let t321 = mul_add(t189, -t317, t67 * t316);
+    let t322 = mul_add(t67, -t315, t188 * t317);
+    let t323 = mul_add(t188, -t316, t189 * t315);
+    let t324 = t315 + t182;
+    let t325 = t316 + t187;
     let t326 = t317 + t66;
-    let t327 = t318 + mul_add(t317, -t221, t316 * t66);
-    let t328 = t319 + mul_add(t315, -t66, t317 * t171);
-    let t329 = t320 + mul_add(t316, -t171, t315 * t221);
-    let t330 = mul_add(t326, -t220, t325 * t68);
-    let t331 = mul_add(t324, -t68, t326 * t170);
-    let t332 = mul_add(t325, -t170, t324 * t220);
-    let t333 = t324 + t176;
-    let t334 = t325 + t226;
+    let t327 = t318 + mul_add(t317, -t187, t316 * t66);
+    let t328 = t319 + mul_add(t315, -t66, t317 * t182);
+    let t329 = t320 + mul_add(t316, -t182, t315 * t187);
+    let t330 = mul_add(t326, -t186, t325 * t68);
+    let t331 = mul_add(t324, -t68, t326 * t181);
+    let t332 = mul_add(t325, -t181, t324 * t186);
+    let t333 = t324 + t191;
+    let t334 = t325 + t193;
     let t335 = t326 + t76;
-    let t336 = t333 + t178;
-    let t337 = t334 + t228;
+    let t336 = t333 + t195;
+    let t337 = t334 + t197;
     let t338 = t335 + t78;
-    let t339 = (t327 + mul_add(t326, -t226, t325 * t76)) + mul_add(t335, -t228, t334 * t78);
+    let t339 = (t327 + mul_add(t326, -t193, t325 * t76)) + mul_add(t335, -t197, t334 * t78);
     bias[0][3] = t339;
-    let t340 = (t328 + mul_add(t324, -t76, t326 * t176)) + mul_add(t333, -t78, t335 * t178);
+    let t340 = (t328 + mul_add(t324, -t76, t326 * t191)) + mul_add(t333, -t78, t335 * t195);
     bias[0][4] = t340;
-    let t341 = (t329 + mul_add(t325, -t176, t324 * t226)) + mul_add(t334, -t178, t333 * t228);
+    let t341 = (t329 + mul_add(t325, -t191, t324 * t193)) + mul_add(t334, -t195, t333 * t197);
     bias[0][5] = t341;
-    let t342 = mul_add(t245, -t259, t86 * t258);
-    let t343 = mul_add(t86, -t257, t244 * t259);
-    let t344 = mul_add(t244, -t258, t245 * t257);
+    let t342 = mul_add(t203, -t259, t86 * t258);
+    let t343 = mul_add(t86, -t257, t202 * t259);
+    let t344 = mul_add(t202, -t258, t203 * t257);
     let t345 = upper_arm_right_1_joint_dot * t7;
     let t346 = t257 + t79;
     let t347 = t258 + t80;
@@ -4292,124 +4298,124 @@ pub fn frame_bias_accelerations(
     let t349 = t260 + mul_add(t259, -t80, t258 * t345);
     let t350 = t261 + mul_add(t257, -t345, t259 * t79);
     let t351 = t256 + mul_add(t258, -t79, t257 * t80);
-    let t352 = mul_add(t247, -t348, t91 * t347);
-    let t353 = mul_add(t91, -t346, t246 * t348);
-    let t354 = mul_add(t246, -t347, t247 * t346);
-    let t355 = t346 + t133;
-    let t356 = t347 + t183;
+    let t352 = mul_add(t213, -t348, t91 * t347);
+    let t353 = mul_add(t91, -t346, t212 * t348);
+    let t354 = mul_add(t212, -t347, t213 * t346);
+    let t355 = t346 + t207;
+    let t356 = t347 + t211;
     let t357 = t348 + t90;
-    let t358 = t349 + mul_add(t348, -t183, t347 * t90);
-    let t359 = t350 + mul_add(t346, -t90, t348 * t133);
-    let t360 = t351 + mul_add(t347, -t133, t346 * t183);
-    let t361 = mul_add(t249, -t357, t102 * t356);
-    let t362 = mul_add(t102, -t355, t248 * t357);
-    let t363 = mul_add(t248, -t356, t249 * t355);
-    let t364 = t355 + t138;
-    let t365 = t356 + t188;
+    let t358 = t349 + mul_add(t348, -t211, t347 * t90);
+    let t359 = t350 + mul_add(t346, -t90, t348 * t207);
+    let t360 = t351 + mul_add(t347, -t207, t346 * t211);
+    let t361 = mul_add(t223, -t357, t102 * t356);
+    let t362 = mul_add(t102, -t355, t222 * t357);
+    let t363 = mul_add(t222, -t356, t223 * t355);
+    let t364 = t355 + t217;
+    let t365 = t356 + t221;
     let t366 = t357 + t101;
-    let t367 = t358 + mul_add(t357, -t188, t356 * t101);
-    let t368 = t359 + mul_add(t355, -t101, t357 * t138);
-    let t369 = t360 + mul_add(t356, -t138, t355 * t188);
-    let t370 = mul_add(t251, -t366, t110 * t365);
-    let t371 = mul_add(t110, -t364, t250 * t366);
-    let t372 = mul_add(t250, -t365, t251 * t364);
-    let t373 = t364 + t142;
-    let t374 = t365 + t192;
+    let t367 = t358 + mul_add(t357, -t221, t356 * t101);
+    let t368 = t359 + mul_add(t355, -t101, t357 * t217);
+    let t369 = t360 + mul_add(t356, -t217, t355 * t221);
+    let t370 = mul_add(t233, -t366, t110 * t365);
+    let t371 = mul_add(t110, -t364, t232 * t366);
+    let t372 = mul_add(t232, -t365, t233 * t364);
+    let t373 = t364 + t227;
+    let t374 = t365 + t231;
     let t375 = t366 + t109;
-    let t376 = t367 + mul_add(t366, -t192, t365 * t109);
-    let t377 = t368 + mul_add(t364, -t109, t366 * t142);
-    let t378 = t369 + mul_add(t365, -t142, t364 * t192);
-    let t379 = mul_add(t253, -t375, t118 * t374);
-    let t380 = mul_add(t118, -t373, t252 * t375);
-    let t381 = mul_add(t252, -t374, t253 * t373);
-    let t382 = t373 + t146;
-    let t383 = t374 + t196;
+    let t376 = t367 + mul_add(t366, -t231, t365 * t109);
+    let t377 = t368 + mul_add(t364, -t109, t366 * t227);
+    let t378 = t369 + mul_add(t365, -t227, t364 * t231);
+    let t379 = mul_add(t245, -t375, t118 * t374);
+    let t380 = mul_add(t118, -t373, t244 * t375);
+    let t381 = mul_add(t244, -t374, t245 * t373);
+    let t382 = t373 + t238;
+    let t383 = t374 + t243;
     let t384 = t375 + t117;
-    let t385 = t376 + mul_add(t375, -t196, t374 * t117);
-    let t386 = t377 + mul_add(t373, -t117, t375 * t146);
-    let t387 = t378 + mul_add(t374, -t146, t373 * t196);
-    let t388 = mul_add(t384, -t195, t383 * t119);
-    let t389 = mul_add(t382, -t119, t384 * t145);
-    let t390 = mul_add(t383, -t145, t382 * t195);
-    let t391 = t382 + t151;
-    let t392 = t383 + t201;
+    let t385 = t376 + mul_add(t375, -t243, t374 * t117);
+    let t386 = t377 + mul_add(t373, -t117, t375 * t238);
+    let t387 = t378 + mul_add(t374, -t238, t373 * t243);
+    let t388 = mul_add(t384, -t242, t383 * t119);
+    let t389 = mul_add(t382, -t119, t384 * t237);
+    let t390 = mul_add(t383, -t237, t382 * t242);
+    let t391 = t382 + t247;
+    let t392 = t383 + t249;
     let t393 = t384 + t127;
-    let t394 = t391 + t153;
-    let t395 = t392 + t203;
+    let t394 = t391 + t251;
+    let t395 = t392 + t253;
     let t396 = t393 + t129;
-    let t397 = (t385 + mul_add(t384, -t201, t383 * t127)) + mul_add(t393, -t203, t392 * t129);
+    let t397 = (t385 + mul_add(t384, -t249, t383 * t127)) + mul_add(t393, -t253, t392 * t129);
     bias[1][3] = t397;
-    let t398 = (t386 + mul_add(t382, -t127, t384 * t151)) + mul_add(t391, -t129, t393 * t153);
+    let t398 = (t386 + mul_add(t382, -t127, t384 * t247)) + mul_add(t391, -t129, t393 * t251);
     bias[1][4] = t398;
-    let t399 = (t387 + mul_add(t383, -t151, t382 * t201)) + mul_add(t392, -t153, t391 * t203);
+    let t399 = (t387 + mul_add(t383, -t247, t382 * t249)) + mul_add(t392, -t251, t391 * t253);
     bias[1][5] = t399;
     let t400 = t77 * p.left_tool_position_z;
-    let t401 = t177 * p.left_tool_position_z;
-    let t402 = t227 * p.left_tool_position_z;
+    let t401 = t194 * p.left_tool_position_z;
+    let t402 = t196 * p.left_tool_position_z;
     let t403 = mul_add(t338, -t402, t337 * t400);
     let t404 = mul_add(t336, -t400, t338 * t401);
     bias[0][2] = ((((((t271
-                                + (mul_add(t234, -t261, t235 * t260)
+                                + (mul_add(t146, -t261, t147 * t260)
                                         + mul_add(t258, -t285, t257 * t286)))
-                            + (mul_add(t236, -t292, t237 * t291)
+                            + (mul_add(t156, -t292, t157 * t291)
                                     + mul_add(t289, -t294, t288 * t295)))
-                        + (mul_add(t238, -t301, t239 * t300) + mul_add(t298, -t303, t297 * t304)))
-                    + (mul_add(t240, -t310, t241 * t309) + mul_add(t307, -t312, t306 * t313)))
-                + (mul_add(t242, -t319, t243 * t318) + mul_add(t316, -t321, t315 * t322)))
-            + (mul_add(t328, -t170, t327 * t220) + mul_add(t325, -t330, t324 * t331)))
+                        + (mul_add(t166, -t301, t167 * t300) + mul_add(t298, -t303, t297 * t304)))
+                    + (mul_add(t176, -t310, t177 * t309) + mul_add(t307, -t312, t306 * t313)))
+                + (mul_add(t188, -t319, t189 * t318) + mul_add(t316, -t321, t315 * t322)))
+            + (mul_add(t328, -t181, t327 * t186) + mul_add(t325, -t330, t324 * t331)))
         + (mul_add(t340, -t401, t339 * t402) + mul_add(t337, -t403, t336 * t404));
     let t405 = mul_add(t337, -t401, t336 * t402);
     bias[0][0] = ((((((t269
-                                + (mul_add(t235, -t256, t36 * t261)
+                                + (mul_add(t147, -t256, t36 * t261)
                                         + mul_add(t259, -t286, t258 * t287)))
-                            + (mul_add(t237, -t293, t41 * t292) + mul_add(t290, -t295, t289 * t296)))
-                        + (mul_add(t239, -t302, t51 * t301) + mul_add(t299, -t304, t298 * t305)))
-                    + (mul_add(t241, -t311, t59 * t310) + mul_add(t308, -t313, t307 * t314)))
-                + (mul_add(t243, -t320, t67 * t319) + mul_add(t317, -t322, t316 * t323)))
-            + (mul_add(t329, -t220, t328 * t68) + mul_add(t326, -t331, t325 * t332)))
+                            + (mul_add(t157, -t293, t41 * t292) + mul_add(t290, -t295, t289 * t296)))
+                        + (mul_add(t167, -t302, t51 * t301) + mul_add(t299, -t304, t298 * t305)))
+                    + (mul_add(t177, -t311, t59 * t310) + mul_add(t308, -t313, t307 * t314)))
+                + (mul_add(t189, -t320, t67 * t319) + mul_add(t317, -t322, t316 * t323)))
+            + (mul_add(t329, -t186, t328 * t68) + mul_add(t326, -t331, t325 * t332)))
         + (mul_add(t341, -t402, t340 * t400) + mul_add(t338, -t404, t337 * t405));
     bias[0][1] = ((((((t270
-                                + (mul_add(t36, -t260, t234 * t256)
+                                + (mul_add(t36, -t260, t146 * t256)
                                         + mul_add(t257, -t287, t259 * t285)))
-                            + (mul_add(t41, -t291, t236 * t293) + mul_add(t288, -t296, t290 * t294)))
-                        + (mul_add(t51, -t300, t238 * t302) + mul_add(t297, -t305, t299 * t303)))
-                    + (mul_add(t59, -t309, t240 * t311) + mul_add(t306, -t314, t308 * t312)))
-                + (mul_add(t67, -t318, t242 * t320) + mul_add(t315, -t323, t317 * t321)))
-            + (mul_add(t327, -t68, t329 * t170) + mul_add(t324, -t332, t326 * t330)))
+                            + (mul_add(t41, -t291, t156 * t293) + mul_add(t288, -t296, t290 * t294)))
+                        + (mul_add(t51, -t300, t166 * t302) + mul_add(t297, -t305, t299 * t303)))
+                    + (mul_add(t59, -t309, t176 * t311) + mul_add(t306, -t314, t308 * t312)))
+                + (mul_add(t67, -t318, t188 * t320) + mul_add(t315, -t323, t317 * t321)))
+            + (mul_add(t327, -t68, t329 * t181) + mul_add(t324, -t332, t326 * t330)))
         + (mul_add(t339, -t400, t341 * t401) + mul_add(t336, -t405, t338 * t403));
     let t406 = t128 * p.right_tool_position_z;
-    let t407 = t152 * p.right_tool_position_z;
-    let t408 = t202 * p.right_tool_position_z;
+    let t407 = t250 * p.right_tool_position_z;
+    let t408 = t252 * p.right_tool_position_z;
     let t409 = mul_add(t396, -t408, t395 * t406);
     let t410 = mul_add(t394, -t406, t396 * t407);
     bias[1][2] = ((((((t271
-                                + (mul_add(t244, -t261, t245 * t260)
+                                + (mul_add(t202, -t261, t203 * t260)
                                         + mul_add(t258, -t342, t257 * t343)))
-                            + (mul_add(t246, -t350, t247 * t349)
+                            + (mul_add(t212, -t350, t213 * t349)
                                     + mul_add(t347, -t352, t346 * t353)))
-                        + (mul_add(t248, -t359, t249 * t358) + mul_add(t356, -t361, t355 * t362)))
-                    + (mul_add(t250, -t368, t251 * t367) + mul_add(t365, -t370, t364 * t371)))
-                + (mul_add(t252, -t377, t253 * t376) + mul_add(t374, -t379, t373 * t380)))
-            + (mul_add(t386, -t145, t385 * t195) + mul_add(t383, -t388, t382 * t389)))
+                        + (mul_add(t222, -t359, t223 * t358) + mul_add(t356, -t361, t355 * t362)))
+                    + (mul_add(t232, -t368, t233 * t367) + mul_add(t365, -t370, t364 * t371)))
+                + (mul_add(t244, -t377, t245 * t376) + mul_add(t374, -t379, t373 * t380)))
+            + (mul_add(t386, -t237, t385 * t242) + mul_add(t383, -t388, t382 * t389)))
         + (mul_add(t398, -t407, t397 * t408) + mul_add(t395, -t409, t394 * t410));
     let t411 = mul_add(t395, -t407, t394 * t408);
     bias[1][0] = ((((((t269
-                                + (mul_add(t245, -t256, t86 * t261)
+                                + (mul_add(t203, -t256, t86 * t261)
                                         + mul_add(t259, -t343, t258 * t344)))
-                            + (mul_add(t247, -t351, t91 * t350) + mul_add(t348, -t353, t347 * t354)))
-                        + (mul_add(t249, -t360, t102 * t359) + mul_add(t357, -t362, t356 * t363)))
-                    + (mul_add(t251, -t369, t110 * t368) + mul_add(t366, -t371, t365 * t372)))
-                + (mul_add(t253, -t378, t118 * t377) + mul_add(t375, -t380, t374 * t381)))
-            + (mul_add(t387, -t195, t386 * t119) + mul_add(t384, -t389, t383 * t390)))
+                            + (mul_add(t213, -t351, t91 * t350) + mul_add(t348, -t353, t347 * t354)))
+                        + (mul_add(t223, -t360, t102 * t359) + mul_add(t357, -t362, t356 * t363)))
+                    + (mul_add(t233, -t369, t110 * t368) + mul_add(t366, -t371, t365 * t372)))
+                + (mul_add(t245, -t378, t118 * t377) + mul_add(t375, -t380, t374 * t381)))
+            + (mul_add(t387, -t242, t386 * t119) + mul_add(t384, -t389, t383 * t390)))
         + (mul_add(t399, -t408, t398 * t406) + mul_add(t396, -t410, t395 * t411));
     bias[1][1] = ((((((t270
-                                + (mul_add(t86, -t260, t244 * t256)
+                                + (mul_add(t86, -t260, t202 * t256)
                                         + mul_add(t257, -t344, t259 * t342)))
-                            + (mul_add(t91, -t349, t246 * t351) + mul_add(t346, -t354, t348 * t352)))
-                        + (mul_add(t102, -t358, t248 * t360) + mul_add(t355, -t363, t357 * t361)))
-                    + (mul_add(t110, -t367, t250 * t369) + mul_add(t364, -t372, t366 * t370)))
-                + (mul_add(t118, -t376, t252 * t378) + mul_add(t373, -t381, t375 * t379)))
-            + (mul_add(t385, -t119, t387 * t145) + mul_add(t382, -t390, t384 * t388)))
+                            + (mul_add(t91, -t349, t212 * t351) + mul_add(t346, -t354, t348 * t352)))
+                        + (mul_add(t102, -t358, t222 * t360) + mul_add(t355, -t363, t357 * t361)))
+                    + (mul_add(t110, -t367, t232 * t369) + mul_add(t364, -t372, t366 * t370)))
+                + (mul_add(t118, -t376, t244 * t378) + mul_add(t373, -t381, t375 * t379)))
+            + (mul_add(t385, -t119, t387 * t237) + mul_add(t382, -t390, t384 * t388)))
         + (mul_add(t397, -t406, t399 * t407) + mul_add(t394, -t411, t396 * t409));
 }
 
@@ -5245,530 +5251,530 @@ pub fn frame_kinematics(
     );
     jacobian[1][5][22] = t168;
     let t169 = upper_arm_right_7_joint_dot * t168;
-    let t170 = mul_add(t105, -t2, t11 * t106);
-    let t171 = 0.00000000000000006123233995736766 * t12;
-    let t172 = t171 + t170;
-    jacobian[1][3][17] = t172;
-    let t173 = upper_arm_right_2_joint_dot * t172;
-    let t174 = mul_add(t107, -t2, t11 * t105);
-    let t175 = mul_add(
-        t12,
-        -s_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-            t170,
-            c_upper_arm_right_2_joint * t174,
-        ),
+    let t170 = mul_add(p.upper_mount_y, -t2, mul_add(t12, p.upper_mount_z, t11 * p.upper_mount_x));
+    let t171 = mul_add(t14, p.upper_mount_z, mul_add(p.upper_mount_y, t3, t13 * p.upper_mount_x));
+    let t172 = (x + t170) + t20;
+    let t173 = (y + t171) + t21;
+    let t174 = mul_add(s_upper_head_1_joint, -t2, t11 * c_upper_head_1_joint);
+    let t175 = mul_add(c_upper_head_1_joint, -t2, -t11 * s_upper_head_1_joint);
+    rotation[2][0][0] = mul_add(
+        0.00000000000000006123233995736766 * s_upper_head_2_joint,
+        t175,
+        mul_add(t12, s_upper_head_2_joint, c_upper_head_2_joint * t174),
     );
-    let t176 = mul_add(
-        t12,
-        -c_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-            t170,
-            -s_upper_arm_right_2_joint * t174,
-        ),
+    rotation[2][0][1] = mul_add(
+        0.00000000000000006123233995736766 * c_upper_head_2_joint,
+        t175,
+        mul_add(s_upper_head_2_joint, -t174, t12 * c_upper_head_2_joint),
     );
-    let t177 = mul_add(0.00000000000000006123233995736766, t172 + t176, -t175);
-    jacobian[1][3][18] = t177;
-    let t178 = upper_arm_right_3_joint_dot * t177;
-    let t179 = mul_add(s_upper_arm_right_3_joint, -t172, mul_add(t122, t176, t120 * t175));
-    let t180 = mul_add(c_upper_arm_right_3_joint, -t172, mul_add(t123, t176, t121 * t175));
-    let t181 = mul_add(
-        0.00000000000000006123233995736766,
-        -t179,
-        mul_add(0.000000000000000000000000000000003749399456654644, t177, t180),
+    let t176 = mul_add(s_upper_head_1_joint, t3, t13 * c_upper_head_1_joint);
+    let t177 = mul_add(t13, -s_upper_head_1_joint, c_upper_head_1_joint * t3);
+    rotation[2][1][0] = mul_add(
+        0.00000000000000006123233995736766 * s_upper_head_2_joint,
+        t177,
+        mul_add(t14, s_upper_head_2_joint, c_upper_head_2_joint * t176),
     );
-    jacobian[1][3][19] = t181;
-    let t182 = upper_arm_right_4_joint_dot * t181;
-    let t183 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-        t180,
-        mul_add(t131, t177, t130 * t179),
+    rotation[2][1][1] = mul_add(
+        0.00000000000000006123233995736766 * c_upper_head_2_joint,
+        t177,
+        mul_add(s_upper_head_2_joint, -t176, t14 * c_upper_head_2_joint),
     );
-    let t184 = mul_add(0.000000000000000000000000000000003749399456654644, t181, -t183);
-    jacobian[1][3][20] = t184;
-    let t185 = p.upper_arm_right_6_joint_origin_z * t184;
-    let t186 = upper_arm_right_5_joint_dot * t184;
-    let t187 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-        t180,
-        mul_add(t132, t177, t131 * t179),
-    );
-    let t188 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-        t183,
-        mul_add(t140, t181, t139 * t187),
-    );
-    let t189 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-        -t183,
-        mul_add(t141, t181, t140 * t187),
-    );
-    let t190 = mul_add(c_upper_arm_right_6_joint, t184, mul_add(t153, t189, t149 * t188));
-    let t191 = mul_add(s_upper_arm_right_6_joint, -t184, mul_add(t154, t189, t150 * t188));
-    let t192 = mul_add(0.00000000000000006123233995736766, t184 - t188, t189);
-    jacobian[1][3][21] = t192;
-    let t193 = upper_arm_right_6_joint_dot * t192;
-    let t194 = mul_add(0.00000000000000006123233995736766, -(t191 - t192), t190);
-    jacobian[1][3][22] = t194;
-    let t195 = upper_arm_right_7_joint_dot * t194;
-    let t196 = mul_add(c_upper_arm_right_7_joint, t192, mul_add(t165, t191, t163 * t190));
-    let t197 = mul_add(s_upper_arm_right_7_joint, t192, mul_add(t164, t191, t162 * t190));
-    rotation[1][0][0] = mul_add(
-        0.00000000000000006123233995736766,
-        -t197,
-        mul_add(0.000000000000000000000000000000007498798913309288, t196, t194),
-    );
-    rotation[1][0][1] = mul_add(
-        0.00000000000000018369701987210297,
-        -t196,
-        mul_add(0.00000000000000006123233995736766, t194, t197),
-    );
-    rotation[1][0][2] = mul_add(
-        0.00000000000000018369701987210297,
-        t197,
-        mul_add(0.000000000000000000000000000000003749399456654644, t194, t196),
-    );
-    let t198 = mul_add(
-        0.00000000000000012246467991473532,
-        t11,
-        mul_add(0.000000000000000000000000000000007498798913309288, t2, -t12),
-    );
-    jacobian[0][3][9] = t198;
-    let t199 = upper_arm_left_1_joint_dot * t198;
-    let t200 = mul_add(
-        0.00000000000000012246467991473532 * t12,
-        c_upper_arm_left_1_joint,
-        mul_add(t39, -t2, t11 * t38),
-    );
-    let t201 = mul_add(0.00000000000000006123233995736766, t198, -t200);
-    jacobian[0][3][10] = t201;
-    let t202 = upper_arm_left_2_joint_dot * t201;
-    let t203 = mul_add(
+    let t178 = t172 + t26;
+    let t179 = t173 + t27;
+    let t180 = 0.00000000000000006123233995736766 * t12;
+    let t181 = t180 - t175;
+    rotation[2][0][2] = t181;
+    jacobian[2][3][8] = t181;
+    let t182 = upper_head_2_joint_dot * t181;
+    let t183 = 0.00000000000000006123233995736766 * t14;
+    let t184 = t183 - t177;
+    rotation[2][1][2] = t184;
+    jacobian[2][4][8] = t184;
+    let t185 = upper_head_2_joint_dot * t184;
+    let t186 = mul_add(t12, p.upper_head_2_joint_origin_z, p.upper_head_2_joint_origin_x * t174);
+    let t187 = mul_add(t14, p.upper_head_2_joint_origin_z, p.upper_head_2_joint_origin_x * t176);
+    let t188 = t178 + t186;
+    position[2][0] = t188;
+    let t189 = t179 + t187;
+    position[2][1] = t189;
+    let t190 = mul_add(
         0.00000000000000012246467991473532 * t12,
         s_upper_arm_left_1_joint,
         mul_add(t38, -t2, t11 * t37),
     );
-    let t204 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-        t200,
-        mul_add(s_upper_arm_left_2_joint, t198, c_upper_arm_left_2_joint * t203),
-    );
-    let t205 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-        t200,
-        mul_add(s_upper_arm_left_2_joint, -t203, c_upper_arm_left_2_joint * t198),
-    );
-    let t206 = mul_add(
-        0.00000000000000006123233995736765,
-        t205,
-        mul_add(-0.00000000000000006123233995736766, t201, t204),
-    );
-    jacobian[0][3][11] = t206;
-    let t207 = upper_arm_left_3_joint_dot * t206;
-    let t208 = mul_add(t56, t201, mul_add(t54, t205, t52 * t204));
-    let t209 = mul_add(t54, t201, mul_add(t55, t205, t53 * t204));
-    let t210 = mul_add(
-        0.00000000000000006123233995736766,
-        -t208,
-        mul_add(0.000000000000000000000000000000003749399456654644, t206, -t209),
-    );
-    jacobian[0][3][12] = t210;
-    let t211 = upper_arm_left_4_joint_dot * t210;
-    let t212 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-        t209,
-        mul_add(t65, t206, t63 * t208),
-    );
-    let t213 = mul_add(0.000000000000000000000000000000003749399456654644, t210, -t212);
-    jacobian[0][3][13] = t213;
-    let t214 = p.upper_arm_left_6_joint_origin_z * t213;
-    let t215 = upper_arm_left_5_joint_dot * t213;
-    let t216 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-        t209,
-        mul_add(t63, t206, t64 * t208),
-    );
-    let t217 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-        t212,
-        mul_add(t73, t210, t72 * t216),
-    );
-    let t218 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-        -t212,
-        mul_add(t74, t210, t73 * t216),
-    );
-    let t219 = mul_add(c_upper_arm_left_6_joint, t213, mul_add(t86, t218, t82 * t217));
-    let t220 = mul_add(s_upper_arm_left_6_joint, -t213, mul_add(t87, t218, t83 * t217));
-    let t221 = mul_add(0.00000000000000006123233995736766, t213 - t217, t218);
-    jacobian[0][3][14] = t221;
-    let t222 = upper_arm_left_6_joint_dot * t221;
-    let t223 = mul_add(0.00000000000000006123233995736766, -(t220 - t221), t219);
-    jacobian[0][3][15] = t223;
-    let t224 = upper_arm_left_7_joint_dot * t223;
-    let t225 = mul_add(c_upper_arm_left_7_joint, t221, mul_add(t98, t220, t96 * t219));
-    let t226 = mul_add(s_upper_arm_left_7_joint, t221, mul_add(t97, t220, t95 * t219));
-    rotation[0][0][1] = mul_add(0.00000000000000006123233995736766, t223 + t225, -t226);
-    let t227 = mul_add(t11, -s_upper_head_1_joint, -c_upper_head_1_joint * t2);
-    let t228 = t171 - t227;
-    rotation[2][0][2] = t228;
-    jacobian[2][3][8] = t228;
-    let t229 = upper_head_2_joint_dot * t228;
-    let t230 = mul_add(s_upper_head_1_joint, -t2, t11 * c_upper_head_1_joint);
-    rotation[2][0][0] = mul_add(
-        0.00000000000000006123233995736766 * s_upper_head_2_joint,
-        t227,
-        mul_add(t12, s_upper_head_2_joint, c_upper_head_2_joint * t230),
-    );
-    rotation[2][0][1] = mul_add(
-        0.00000000000000006123233995736766 * c_upper_head_2_joint,
-        t227,
-        mul_add(s_upper_head_2_joint, -t230, t12 * c_upper_head_2_joint),
-    );
-    let t231 = mul_add(t105, t3, t13 * t106);
-    let t232 = 0.00000000000000006123233995736766 * t14;
-    let t233 = t232 + t231;
-    jacobian[1][4][17] = t233;
-    let t234 = upper_arm_right_2_joint_dot * t233;
-    let t235 = mul_add(t107, t3, t13 * t105);
-    let t236 = mul_add(
-        t14,
-        -s_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-            t231,
-            c_upper_arm_right_2_joint * t235,
-        ),
-    );
-    let t237 = mul_add(
-        t14,
-        -c_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-            t231,
-            -s_upper_arm_right_2_joint * t235,
-        ),
-    );
-    let t238 = mul_add(0.00000000000000006123233995736766, t233 + t237, -t236);
-    jacobian[1][4][18] = t238;
-    let t239 = upper_arm_right_3_joint_dot * t238;
-    let t240 = mul_add(s_upper_arm_right_3_joint, -t233, mul_add(t122, t237, t120 * t236));
-    let t241 = mul_add(c_upper_arm_right_3_joint, -t233, mul_add(t123, t237, t121 * t236));
-    let t242 = mul_add(
-        0.00000000000000006123233995736766,
-        -t240,
-        mul_add(0.000000000000000000000000000000003749399456654644, t238, t241),
-    );
-    jacobian[1][4][19] = t242;
-    let t243 = upper_arm_right_4_joint_dot * t242;
-    let t244 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-        t241,
-        mul_add(t131, t238, t130 * t240),
-    );
-    let t245 = mul_add(0.000000000000000000000000000000003749399456654644, t242, -t244);
-    jacobian[1][4][20] = t245;
-    let t246 = p.upper_arm_right_6_joint_origin_z * t245;
-    let t247 = upper_arm_right_5_joint_dot * t245;
-    let t248 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-        t241,
-        mul_add(t132, t238, t131 * t240),
-    );
-    let t249 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-        t244,
-        mul_add(t140, t242, t139 * t248),
-    );
-    let t250 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-        -t244,
-        mul_add(t141, t242, t140 * t248),
-    );
-    let t251 = mul_add(c_upper_arm_right_6_joint, t245, mul_add(t153, t250, t149 * t249));
-    let t252 = mul_add(s_upper_arm_right_6_joint, -t245, mul_add(t154, t250, t150 * t249));
-    let t253 = mul_add(0.00000000000000006123233995736766, t245 - t249, t250);
-    jacobian[1][4][21] = t253;
-    let t254 = upper_arm_right_6_joint_dot * t253;
-    let t255 = mul_add(0.00000000000000006123233995736766, -(t252 - t253), t251);
-    jacobian[1][4][22] = t255;
-    let t256 = upper_arm_right_7_joint_dot * t255;
-    let t257 = mul_add(c_upper_arm_right_7_joint, t253, mul_add(t165, t252, t163 * t251));
-    let t258 = mul_add(s_upper_arm_right_7_joint, t253, mul_add(t164, t252, t162 * t251));
-    rotation[1][1][0] = mul_add(
-        0.00000000000000006123233995736766,
-        -t258,
-        mul_add(0.000000000000000000000000000000007498798913309288, t257, t255),
-    );
-    rotation[1][1][1] = mul_add(
-        0.00000000000000018369701987210297,
-        -t257,
-        mul_add(0.00000000000000006123233995736766, t255, t258),
-    );
-    rotation[1][1][2] = mul_add(
-        0.00000000000000018369701987210297,
-        t258,
-        mul_add(0.000000000000000000000000000000003749399456654644, t255, t257),
-    );
-    let t259 = mul_add(
-        0.00000000000000012246467991473532,
-        t13,
-        mul_add(-0.000000000000000000000000000000007498798913309288, t7, -t14),
-    );
-    jacobian[0][4][9] = t259;
-    let t260 = upper_arm_left_1_joint_dot * t259;
-    let t261 = mul_add(
-        0.00000000000000012246467991473532 * t14,
+    let t191 = mul_add(
+        0.00000000000000012246467991473532 * t12,
         c_upper_arm_left_1_joint,
-        mul_add(t39, t3, t13 * t38),
+        mul_add(t39, -t2, t11 * t38),
     );
-    let t262 = mul_add(0.00000000000000006123233995736766, t259, -t261);
-    jacobian[0][4][10] = t262;
-    let t263 = upper_arm_left_2_joint_dot * t262;
-    let t264 = mul_add(
+    let t192 = mul_add(
+        0.00000000000000012246467991473532,
+        t11,
+        mul_add(0.000000000000000000000000000000007498798913309288, t2, -t12),
+    );
+    jacobian[0][3][9] = t192;
+    let t193 = upper_arm_left_1_joint_dot * t192;
+    let t194 = mul_add(
         0.00000000000000012246467991473532 * t14,
         s_upper_arm_left_1_joint,
         mul_add(t38, t3, t13 * t37),
     );
-    let t265 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-        t261,
-        mul_add(s_upper_arm_left_2_joint, t259, c_upper_arm_left_2_joint * t264),
+    let t195 = mul_add(
+        0.00000000000000012246467991473532 * t14,
+        c_upper_arm_left_1_joint,
+        mul_add(t39, t3, t13 * t38),
     );
-    let t266 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-        t261,
-        mul_add(s_upper_arm_left_2_joint, -t264, c_upper_arm_left_2_joint * t259),
+    let t196 = mul_add(
+        0.00000000000000012246467991473532,
+        t13,
+        mul_add(-0.000000000000000000000000000000007498798913309288, t7, -t14),
     );
-    let t267 = mul_add(
-        0.00000000000000006123233995736765,
-        t266,
-        mul_add(-0.00000000000000006123233995736766, t262, t265),
-    );
-    jacobian[0][4][11] = t267;
-    let t268 = upper_arm_left_3_joint_dot * t267;
-    let t269 = mul_add(t56, t262, mul_add(t54, t266, t52 * t265));
-    let t270 = mul_add(t54, t262, mul_add(t55, t266, t53 * t265));
-    let t271 = mul_add(
-        0.00000000000000006123233995736766,
-        -t269,
-        mul_add(0.000000000000000000000000000000003749399456654644, t267, -t270),
-    );
-    jacobian[0][4][12] = t271;
-    let t272 = upper_arm_left_4_joint_dot * t271;
-    let t273 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-        t270,
-        mul_add(t65, t267, t63 * t269),
-    );
-    let t274 = mul_add(0.000000000000000000000000000000003749399456654644, t271, -t273);
-    jacobian[0][4][13] = t274;
-    let t275 = p.upper_arm_left_6_joint_origin_z * t274;
-    let t276 = upper_arm_left_5_joint_dot * t274;
-    let t277 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-        t270,
-        mul_add(t63, t267, t64 * t269),
-    );
-    let t278 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-        t273,
-        mul_add(t73, t271, t72 * t277),
-    );
-    let t279 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-        -t273,
-        mul_add(t74, t271, t73 * t277),
-    );
-    let t280 = mul_add(c_upper_arm_left_6_joint, t274, mul_add(t86, t279, t82 * t278));
-    let t281 = mul_add(s_upper_arm_left_6_joint, -t274, mul_add(t87, t279, t83 * t278));
-    let t282 = mul_add(0.00000000000000006123233995736766, t274 - t278, t279);
-    jacobian[0][4][14] = t282;
-    let t283 = upper_arm_left_6_joint_dot * t282;
-    let t284 = mul_add(0.00000000000000006123233995736766, -(t281 - t282), t280);
-    jacobian[0][4][15] = t284;
-    let t285 = upper_arm_left_7_joint_dot * t284;
-    let t286 = mul_add(c_upper_arm_left_7_joint, t282, mul_add(t98, t281, t96 * t280));
-    let t287 = mul_add(s_upper_arm_left_7_joint, t282, mul_add(t97, t281, t95 * t280));
-    rotation[0][1][1] = mul_add(0.00000000000000006123233995736766, t284 + t286, -t287);
-    let t288 = mul_add(t13, -s_upper_head_1_joint, c_upper_head_1_joint * t3);
-    let t289 = t232 - t288;
-    rotation[2][1][2] = t289;
-    jacobian[2][4][8] = t289;
-    let t290 = upper_head_2_joint_dot * t289;
-    let t291 = mul_add(s_upper_head_1_joint, t3, t13 * c_upper_head_1_joint);
-    rotation[2][1][0] = mul_add(
-        0.00000000000000006123233995736766 * s_upper_head_2_joint,
-        t288,
-        mul_add(t14, s_upper_head_2_joint, c_upper_head_2_joint * t291),
-    );
-    rotation[2][1][1] = mul_add(
-        0.00000000000000006123233995736766 * c_upper_head_2_joint,
-        t288,
-        mul_add(s_upper_head_2_joint, -t291, t14 * c_upper_head_2_joint),
-    );
-    let t292 = mul_add(p.upper_mount_y, -t2, mul_add(t12, p.upper_mount_z, t11 * p.upper_mount_x));
-    let t293 = mul_add(t14, p.upper_mount_z, mul_add(p.upper_mount_y, t3, t13 * p.upper_mount_x));
-    let t294 = (x + t292) + t20;
-    let t295 = (y + t293) + t21;
-    let t296 = t294 + t26;
-    let t297 = t295 + t27;
-    let t298 = mul_add(t12, p.upper_head_2_joint_origin_z, p.upper_head_2_joint_origin_x * t230);
-    let t299 = mul_add(t14, p.upper_head_2_joint_origin_z, p.upper_head_2_joint_origin_x * t291);
-    let t300 = t296 + t298;
-    position[2][0] = t300;
-    let t301 = t297 + t299;
-    position[2][1] = t301;
-    let t302 = mul_add(
+    jacobian[0][4][9] = t196;
+    let t197 = upper_arm_left_1_joint_dot * t196;
+    let t198 = mul_add(
         p.upper_arm_left_1_joint_origin_y,
         -t2,
         mul_add(t12, p.upper_arm_left_1_joint_origin_z, t11 * p.upper_arm_left_1_joint_origin_x),
     );
-    let t303 = mul_add(
+    let t199 = mul_add(
         t14,
         p.upper_arm_left_1_joint_origin_z,
         mul_add(p.upper_arm_left_1_joint_origin_y, t3, t13 * p.upper_arm_left_1_joint_origin_x),
     );
-    let t304 = t294 + t302;
-    let t305 = t295 + t303;
-    let t306 = mul_add(
+    let t200 = t172 + t198;
+    let t201 = t173 + t199;
+    let t202 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+        t191,
+        mul_add(s_upper_arm_left_2_joint, t192, c_upper_arm_left_2_joint * t190),
+    );
+    let t203 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+        t191,
+        mul_add(s_upper_arm_left_2_joint, -t190, c_upper_arm_left_2_joint * t192),
+    );
+    let t204 = mul_add(0.00000000000000006123233995736766, t192, -t191);
+    jacobian[0][3][10] = t204;
+    let t205 = upper_arm_left_2_joint_dot * t204;
+    let t206 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+        t195,
+        mul_add(s_upper_arm_left_2_joint, t196, c_upper_arm_left_2_joint * t194),
+    );
+    let t207 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+        t195,
+        mul_add(s_upper_arm_left_2_joint, -t194, c_upper_arm_left_2_joint * t196),
+    );
+    let t208 = mul_add(0.00000000000000006123233995736766, t196, -t195);
+    jacobian[0][4][10] = t208;
+    let t209 = upper_arm_left_2_joint_dot * t208;
+    let t210 = mul_add(
         p.upper_arm_left_2_joint_origin_z,
-        t198,
-        mul_add(p.upper_arm_left_2_joint_origin_y, t200, p.upper_arm_left_2_joint_origin_x * t203),
+        t192,
+        mul_add(p.upper_arm_left_2_joint_origin_y, t191, p.upper_arm_left_2_joint_origin_x * t190),
     );
-    let t307 = mul_add(
+    let t211 = mul_add(
         p.upper_arm_left_2_joint_origin_z,
-        t259,
-        mul_add(p.upper_arm_left_2_joint_origin_y, t261, p.upper_arm_left_2_joint_origin_x * t264),
+        t196,
+        mul_add(p.upper_arm_left_2_joint_origin_y, t195, p.upper_arm_left_2_joint_origin_x * t194),
     );
-    let t308 = t304 + t306;
-    let t309 = t305 + t307;
-    let t310 = mul_add(
+    let t212 = t200 + t210;
+    let t213 = t201 + t211;
+    let t214 = mul_add(t56, t204, mul_add(t54, t203, t52 * t202));
+    let t215 = mul_add(t54, t204, mul_add(t55, t203, t53 * t202));
+    let t216 = mul_add(
+        0.00000000000000006123233995736766,
+        -t204,
+        mul_add(0.00000000000000006123233995736765, t203, t202),
+    );
+    jacobian[0][3][11] = t216;
+    let t217 = upper_arm_left_3_joint_dot * t216;
+    let t218 = mul_add(t56, t208, mul_add(t54, t207, t52 * t206));
+    let t219 = mul_add(t54, t208, mul_add(t55, t207, t53 * t206));
+    let t220 = mul_add(
+        0.00000000000000006123233995736766,
+        -t208,
+        mul_add(0.00000000000000006123233995736765, t207, t206),
+    );
+    jacobian[0][4][11] = t220;
+    let t221 = upper_arm_left_3_joint_dot * t220;
+    let t222 = mul_add(
         p.upper_arm_left_3_joint_origin_z,
-        t201,
-        p.upper_arm_left_3_joint_origin_x * t204,
+        t204,
+        p.upper_arm_left_3_joint_origin_x * t202,
     );
-    let t311 = mul_add(
+    let t223 = mul_add(
         p.upper_arm_left_3_joint_origin_z,
-        t262,
-        p.upper_arm_left_3_joint_origin_x * t265,
+        t208,
+        p.upper_arm_left_3_joint_origin_x * t206,
     );
-    let t312 = t308 + t310;
-    let t313 = t309 + t311;
-    let t314 = mul_add(
+    let t224 = t212 + t222;
+    let t225 = t213 + t223;
+    let t226 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+        t215,
+        mul_add(t65, t216, t63 * t214),
+    );
+    let t227 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+        t215,
+        mul_add(t63, t216, t64 * t214),
+    );
+    let t228 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t216,
+        mul_add(-0.00000000000000006123233995736766, t214, -t215),
+    );
+    jacobian[0][3][12] = t228;
+    let t229 = upper_arm_left_4_joint_dot * t228;
+    let t230 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+        t219,
+        mul_add(t65, t220, t63 * t218),
+    );
+    let t231 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+        t219,
+        mul_add(t63, t220, t64 * t218),
+    );
+    let t232 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t220,
+        mul_add(-0.00000000000000006123233995736766, t218, -t219),
+    );
+    jacobian[0][4][12] = t232;
+    let t233 = upper_arm_left_4_joint_dot * t232;
+    let t234 = mul_add(
         p.upper_arm_left_4_joint_origin_z,
-        t206,
-        mul_add(p.upper_arm_left_4_joint_origin_y, t209, p.upper_arm_left_4_joint_origin_x * t208),
+        t216,
+        mul_add(p.upper_arm_left_4_joint_origin_y, t215, p.upper_arm_left_4_joint_origin_x * t214),
     );
-    let t315 = mul_add(
+    let t235 = mul_add(
         p.upper_arm_left_4_joint_origin_z,
-        t267,
-        mul_add(p.upper_arm_left_4_joint_origin_y, t270, p.upper_arm_left_4_joint_origin_x * t269),
+        t220,
+        mul_add(p.upper_arm_left_4_joint_origin_y, t219, p.upper_arm_left_4_joint_origin_x * t218),
     );
-    let t316 = t312 + t314;
-    let t317 = t313 + t315;
-    let t318 = mul_add(
+    let t236 = t224 + t234;
+    let t237 = t225 + t235;
+    let t238 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+        t226,
+        mul_add(t73, t228, t72 * t227),
+    );
+    let t239 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+        -t226,
+        mul_add(t74, t228, t73 * t227),
+    );
+    let t240 = mul_add(0.000000000000000000000000000000003749399456654644, t228, -t226);
+    jacobian[0][3][13] = t240;
+    let t241 = p.upper_arm_left_6_joint_origin_z * t240;
+    let t242 = upper_arm_left_5_joint_dot * t240;
+    let t243 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+        t230,
+        mul_add(t73, t232, t72 * t231),
+    );
+    let t244 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+        -t230,
+        mul_add(t74, t232, t73 * t231),
+    );
+    let t245 = mul_add(0.000000000000000000000000000000003749399456654644, t232, -t230);
+    jacobian[0][4][13] = t245;
+    let t246 = p.upper_arm_left_6_joint_origin_z * t245;
+    let t247 = upper_arm_left_5_joint_dot * t245;
+    let t248 = mul_add(
         p.upper_arm_left_5_joint_origin_z,
-        t210,
-        mul_add(p.upper_arm_left_5_joint_origin_y, t216, p.upper_arm_left_5_joint_origin_x * t212),
+        t228,
+        mul_add(p.upper_arm_left_5_joint_origin_y, t227, p.upper_arm_left_5_joint_origin_x * t226),
     );
-    let t319 = mul_add(
+    let t249 = mul_add(
         p.upper_arm_left_5_joint_origin_z,
-        t271,
-        mul_add(p.upper_arm_left_5_joint_origin_y, t277, p.upper_arm_left_5_joint_origin_x * t273),
+        t232,
+        mul_add(p.upper_arm_left_5_joint_origin_y, t231, p.upper_arm_left_5_joint_origin_x * t230),
     );
-    let t320 = t316 + t318;
-    let t321 = t317 + t319;
-    let t322 = t320 + t214;
-    let t323 = t321 + t275;
-    let t324 = mul_add(
+    let t250 = t236 + t248;
+    let t251 = t237 + t249;
+    let t252 = mul_add(c_upper_arm_left_6_joint, t240, mul_add(t86, t239, t82 * t238));
+    let t253 = mul_add(s_upper_arm_left_6_joint, -t240, mul_add(t87, t239, t83 * t238));
+    let t254 = mul_add(0.00000000000000006123233995736766, -(t238 - t240), t239);
+    jacobian[0][3][14] = t254;
+    let t255 = upper_arm_left_6_joint_dot * t254;
+    let t256 = mul_add(c_upper_arm_left_6_joint, t245, mul_add(t86, t244, t82 * t243));
+    let t257 = mul_add(s_upper_arm_left_6_joint, -t245, mul_add(t87, t244, t83 * t243));
+    let t258 = mul_add(0.00000000000000006123233995736766, -(t243 - t245), t244);
+    jacobian[0][4][14] = t258;
+    let t259 = upper_arm_left_6_joint_dot * t258;
+    let t260 = t250 + t241;
+    let t261 = t251 + t246;
+    let t262 = mul_add(s_upper_arm_left_7_joint, t254, mul_add(t97, t253, t95 * t252));
+    let t263 = mul_add(c_upper_arm_left_7_joint, t254, mul_add(t98, t253, t96 * t252));
+    let t264 = mul_add(0.00000000000000006123233995736766, -(t253 - t254), t252);
+    rotation[0][0][1] = mul_add(0.00000000000000006123233995736766, t263 + t264, -t262);
+    jacobian[0][3][15] = t264;
+    let t265 = upper_arm_left_7_joint_dot * t264;
+    let t266 = mul_add(s_upper_arm_left_7_joint, t258, mul_add(t97, t257, t95 * t256));
+    let t267 = mul_add(c_upper_arm_left_7_joint, t258, mul_add(t98, t257, t96 * t256));
+    let t268 = mul_add(0.00000000000000006123233995736766, -(t257 - t258), t256);
+    rotation[0][1][1] = mul_add(0.00000000000000006123233995736766, t267 + t268, -t266);
+    jacobian[0][4][15] = t268;
+    let t269 = upper_arm_left_7_joint_dot * t268;
+    let t270 = mul_add(t107, -t2, t11 * t105);
+    let t271 = mul_add(t105, -t2, t11 * t106);
+    let t272 = mul_add(t107, t3, t13 * t105);
+    let t273 = mul_add(t105, t3, t13 * t106);
+    let t274 = mul_add(
         p.upper_arm_right_1_joint_origin_y,
         -t2,
         mul_add(t12, p.upper_arm_right_1_joint_origin_z, t11 * p.upper_arm_right_1_joint_origin_x),
     );
-    let t325 = mul_add(
+    let t275 = mul_add(
         t14,
         p.upper_arm_right_1_joint_origin_z,
         mul_add(p.upper_arm_right_1_joint_origin_y, t3, t13 * p.upper_arm_right_1_joint_origin_x),
     );
-    let t326 = t294 + t324;
-    let t327 = t295 + t325;
-    let t328 = mul_add(
+    let t276 = t172 + t274;
+    let t277 = t173 + t275;
+    let t278 = mul_add(
+        t12,
+        -s_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+            t271,
+            c_upper_arm_right_2_joint * t270,
+        ),
+    );
+    let t279 = mul_add(
+        t12,
+        -c_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+            t271,
+            -s_upper_arm_right_2_joint * t270,
+        ),
+    );
+    let t280 = t180 + t271;
+    jacobian[1][3][17] = t280;
+    let t281 = upper_arm_right_2_joint_dot * t280;
+    let t282 = mul_add(
+        t14,
+        -s_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+            t273,
+            c_upper_arm_right_2_joint * t272,
+        ),
+    );
+    let t283 = mul_add(
+        t14,
+        -c_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+            t273,
+            -s_upper_arm_right_2_joint * t272,
+        ),
+    );
+    let t284 = t183 + t273;
+    jacobian[1][4][17] = t284;
+    let t285 = upper_arm_right_2_joint_dot * t284;
+    let t286 = mul_add(
         t12,
         p.upper_arm_right_2_joint_origin_z,
         mul_add(
             p.upper_arm_right_2_joint_origin_y,
-            t170,
-            p.upper_arm_right_2_joint_origin_x * t174,
+            t271,
+            p.upper_arm_right_2_joint_origin_x * t270,
         ),
     );
-    let t329 = mul_add(
+    let t287 = mul_add(
         t14,
         p.upper_arm_right_2_joint_origin_z,
         mul_add(
             p.upper_arm_right_2_joint_origin_y,
-            t231,
-            p.upper_arm_right_2_joint_origin_x * t235,
+            t273,
+            p.upper_arm_right_2_joint_origin_x * t272,
         ),
     );
-    let t330 = t326 + t328;
-    let t331 = t327 + t329;
-    let t332 = mul_add(
+    let t288 = t276 + t286;
+    let t289 = t277 + t287;
+    let t290 = mul_add(s_upper_arm_right_3_joint, -t280, mul_add(t122, t279, t120 * t278));
+    let t291 = mul_add(c_upper_arm_right_3_joint, -t280, mul_add(t123, t279, t121 * t278));
+    let t292 = mul_add(0.00000000000000006123233995736766, t279 + t280, -t278);
+    jacobian[1][3][18] = t292;
+    let t293 = upper_arm_right_3_joint_dot * t292;
+    let t294 = mul_add(s_upper_arm_right_3_joint, -t284, mul_add(t122, t283, t120 * t282));
+    let t295 = mul_add(c_upper_arm_right_3_joint, -t284, mul_add(t123, t283, t121 * t282));
+    let t296 = mul_add(0.00000000000000006123233995736766, t283 + t284, -t282);
+    jacobian[1][4][18] = t296;
+    let t297 = upper_arm_right_3_joint_dot * t296;
+    let t298 = mul_add(
         p.upper_arm_right_3_joint_origin_z,
-        t172,
-        p.upper_arm_right_3_joint_origin_x * t175,
+        t280,
+        p.upper_arm_right_3_joint_origin_x * t278,
     );
-    let t333 = mul_add(
+    let t299 = mul_add(
         p.upper_arm_right_3_joint_origin_z,
-        t233,
-        p.upper_arm_right_3_joint_origin_x * t236,
+        t284,
+        p.upper_arm_right_3_joint_origin_x * t282,
     );
-    let t334 = t330 + t332;
-    let t335 = t331 + t333;
-    let t336 = mul_add(
+    let t300 = t288 + t298;
+    let t301 = t289 + t299;
+    let t302 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+        t291,
+        mul_add(t131, t292, t130 * t290),
+    );
+    let t303 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+        t291,
+        mul_add(t132, t292, t131 * t290),
+    );
+    let t304 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t292,
+        mul_add(-0.00000000000000006123233995736766, t290, t291),
+    );
+    jacobian[1][3][19] = t304;
+    let t305 = upper_arm_right_4_joint_dot * t304;
+    let t306 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+        t295,
+        mul_add(t131, t296, t130 * t294),
+    );
+    let t307 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+        t295,
+        mul_add(t132, t296, t131 * t294),
+    );
+    let t308 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t296,
+        mul_add(-0.00000000000000006123233995736766, t294, t295),
+    );
+    jacobian[1][4][19] = t308;
+    let t309 = upper_arm_right_4_joint_dot * t308;
+    let t310 = mul_add(
         p.upper_arm_right_4_joint_origin_z,
-        t177,
+        t292,
         mul_add(
             p.upper_arm_right_4_joint_origin_y,
-            t180,
-            p.upper_arm_right_4_joint_origin_x * t179,
+            t291,
+            p.upper_arm_right_4_joint_origin_x * t290,
         ),
     );
-    let t337 = mul_add(
+    let t311 = mul_add(
         p.upper_arm_right_4_joint_origin_z,
-        t238,
+        t296,
         mul_add(
             p.upper_arm_right_4_joint_origin_y,
-            t241,
-            p.upper_arm_right_4_joint_origin_x * t240,
+            t295,
+            p.upper_arm_right_4_joint_origin_x * t294,
         ),
     );
-    let t338 = t334 + t336;
-    let t339 = t335 + t337;
-    let t340 = mul_add(
+    let t312 = t300 + t310;
+    let t313 = t301 + t311;
+    let t314 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+        t302,
+        mul_add(t140, t304, t139 * t303),
+    );
+    let t315 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+        -t302,
+        mul_add(t141, t304, t140 * t303),
+    );
+    let t316 = mul_add(0.000000000000000000000000000000003749399456654644, t304, -t302);
+    jacobian[1][3][20] = t316;
+    let t317 = p.upper_arm_right_6_joint_origin_z * t316;
+    let t318 = upper_arm_right_5_joint_dot * t316;
+    let t319 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+        t306,
+        mul_add(t140, t308, t139 * t307),
+    );
+    let t320 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+        -t306,
+        mul_add(t141, t308, t140 * t307),
+    );
+    let t321 = mul_add(0.000000000000000000000000000000003749399456654644, t308, -t306);
+    jacobian[1][4][20] = t321;
+    let t322 = p.upper_arm_right_6_joint_origin_z * t321;
+    let t323 = upper_arm_right_5_joint_dot * t321;
+    let t324 = mul_add(
         p.upper_arm_right_5_joint_origin_z,
-        t181,
+        t304,
         mul_add(
             p.upper_arm_right_5_joint_origin_y,
-            t187,
-            p.upper_arm_right_5_joint_origin_x * t183,
+            t303,
+            p.upper_arm_right_5_joint_origin_x * t302,
         ),
     );
-    let t341 = mul_add(
+    let t325 = mul_add(
         p.upper_arm_right_5_joint_origin_z,
-        t242,
+        t308,
         mul_add(
             p.upper_arm_right_5_joint_origin_y,
-            t248,
-            p.upper_arm_right_5_joint_origin_x * t244,
+            t307,
+            p.upper_arm_right_5_joint_origin_x * t306,
         ),
     );
-    let t342 = t338 + t340;
-    let t343 = t339 + t341;
-    let t344 = t342 + t185;
-    let t345 = t343 + t246;
+    let t326 = t312 + t324;
+    let t327 = t313 + t325;
+    let t328 = mul_add(c_upper_arm_right_6_joint, t316, mul_add(t153, t315, t149 * t314));
+    let t329 = mul_add(s_upper_arm_right_6_joint, -t316, mul_add(t154, t315, t150 * t314));
+    let t330 = mul_add(0.00000000000000006123233995736766, -(t314 - t316), t315);
+    jacobian[1][3][21] = t330;
+    let t331 = upper_arm_right_6_joint_dot * t330;
+    let t332 = mul_add(c_upper_arm_right_6_joint, t321, mul_add(t153, t320, t149 * t319));
+    let t333 = mul_add(s_upper_arm_right_6_joint, -t321, mul_add(t154, t320, t150 * t319));
+    let t334 = mul_add(0.00000000000000006123233995736766, -(t319 - t321), t320);
+    jacobian[1][4][21] = t334;
+    let t335 = upper_arm_right_6_joint_dot * t334;
+    let t336 = t326 + t317;
+    let t337 = t327 + t322;
+    let t338 = mul_add(s_upper_arm_right_7_joint, t330, mul_add(t164, t329, t162 * t328));
+    let t339 = mul_add(c_upper_arm_right_7_joint, t330, mul_add(t165, t329, t163 * t328));
+    let t340 = mul_add(0.00000000000000006123233995736766, -(t329 - t330), t328);
+    rotation[1][0][0] = mul_add(
+        0.000000000000000000000000000000007498798913309288,
+        t339,
+        mul_add(-0.00000000000000006123233995736766, t338, t340),
+    );
+    rotation[1][0][1] = mul_add(
+        0.00000000000000006123233995736766,
+        t340,
+        mul_add(0.00000000000000018369701987210297, -t339, t338),
+    );
+    rotation[1][0][2] = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t340,
+        mul_add(0.00000000000000018369701987210297, t338, t339),
+    );
+    jacobian[1][3][22] = t340;
+    let t341 = upper_arm_right_7_joint_dot * t340;
+    let t342 = mul_add(s_upper_arm_right_7_joint, t334, mul_add(t164, t333, t162 * t332));
+    let t343 = mul_add(c_upper_arm_right_7_joint, t334, mul_add(t165, t333, t163 * t332));
+    let t344 = mul_add(0.00000000000000006123233995736766, -(t333 - t334), t332);
+    rotation[1][1][0] = mul_add(
+        0.000000000000000000000000000000007498798913309288,
+        t343,
+        mul_add(-0.00000000000000006123233995736766, t342, t344),
+    );
+    rotation[1][1][1] = mul_add(
+        0.00000000000000006123233995736766,
+        t344,
+        mul_add(0.00000000000000018369701987210297, -t343, t342),
+    );
+    rotation[1][1][2] = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t344,
+        mul_add(0.00000000000000018369701987210297, t342, t343),
+    );
+    jacobian[1][4][22] = t344;
+    let t345 = upper_arm_right_7_joint_dot * t344;
     let t346 = pitch_dot * t3;
     let t347 = pitch_dot * t2;
     let t348 = mul_add(t347, t1, t346 * t0);
@@ -5777,9 +5783,9 @@ pub fn frame_kinematics(
     let t351 = yaw_dot + t8;
     let t352 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t346, t1 * t8));
     let t353 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t347, -t0 * t8));
-    let t354 = mul_add(t293, -t351, t16 * t350);
-    let t355 = mul_add(t16, -t349, t292 * t351);
-    let t356 = mul_add(t292, -t350, t293 * t349);
+    let t354 = mul_add(t171, -t351, t16 * t350);
+    let t355 = mul_add(t16, -t349, t170 * t351);
+    let t356 = mul_add(t170, -t350, t171 * t349);
     let t357 = mul_add(t351, -t21, t22 * t350);
     let t358 = mul_add(t22, -t349, t351 * t20);
     let t359 = mul_add(t350, -t20, t349 * t21);
@@ -5787,19 +5793,19 @@ pub fn frame_kinematics(
     let t361 = mul_add(
         2.0,
         mul_add(t351, -t18, t350 * t360),
-        (mul_add(t293, -t348, t16 * t353) + mul_add(t351, -t355, t350 * t356))
+        (mul_add(t171, -t348, t16 * t353) + mul_add(t351, -t355, t350 * t356))
             + (mul_add(t348, -t21, t22 * t353) + mul_add(t351, -t358, t350 * t359)),
     );
     let t362 = mul_add(
         2.0,
         mul_add(t349, -t360, t351 * t17),
-        (mul_add(t16, -t352, t292 * t348) + mul_add(t349, -t356, t351 * t354))
+        (mul_add(t16, -t352, t170 * t348) + mul_add(t349, -t356, t351 * t354))
             + (mul_add(t22, -t352, t348 * t20) + mul_add(t349, -t359, t351 * t357)),
     );
     let t363 = mul_add(
         2.0,
         mul_add(t350, -t17, t349 * t18),
-        (mul_add(t292, -t353, t293 * t352) + mul_add(t350, -t354, t349 * t355))
+        (mul_add(t170, -t353, t171 * t352) + mul_add(t350, -t354, t349 * t355))
             + (mul_add(t353, -t20, t352 * t21) + mul_add(t350, -t357, t349 * t358)),
     );
     let t364 = mul_add(t30, -t350, -t351 * t27);
@@ -5810,83 +5816,83 @@ pub fn frame_kinematics(
     let t369 = t350 + t25;
     let t370 = t351 + t367;
     let t371 = t352 + mul_add(t351, -t25, t350 * t367);
-    bias[2][3] = t371 + mul_add(t370, -t290, t369 * t34);
+    bias[2][3] = t371 + mul_add(t370, -t185, t369 * t34);
     let t372 = t353 + mul_add(t349, -t367, t351 * t24);
-    bias[2][4] = t372 + mul_add(t368, -t34, t370 * t229);
+    bias[2][4] = t372 + mul_add(t368, -t34, t370 * t182);
     let t373 = t348 + mul_add(t350, -t24, t349 * t25);
-    bias[2][5] = t373 + mul_add(t369, -t229, t368 * t290);
-    let t374 = mul_add(t299, -t370, t35 * t369);
-    let t375 = mul_add(t35, -t368, t298 * t370);
+    bias[2][5] = t373 + mul_add(t369, -t182, t368 * t185);
+    let t374 = mul_add(t187, -t370, t35 * t369);
+    let t375 = mul_add(t35, -t368, t186 * t370);
     bias[2][2] = (t363 + (mul_add(t353, -t26, t352 * t27) + mul_add(t350, -t364, t349 * t365)))
-        + (mul_add(t298, -t372, t299 * t371) + mul_add(t369, -t374, t368 * t375));
-    let t376 = mul_add(t298, -t369, t299 * t368);
+        + (mul_add(t186, -t372, t187 * t371) + mul_add(t369, -t374, t368 * t375));
+    let t376 = mul_add(t186, -t369, t187 * t368);
     bias[2][0] = (t361 + (mul_add(t30, -t353, -t348 * t27) + mul_add(t351, -t365, t350 * t366)))
-        + (mul_add(t299, -t373, t35 * t372) + mul_add(t370, -t375, t369 * t376));
+        + (mul_add(t187, -t373, t35 * t372) + mul_add(t370, -t375, t369 * t376));
     bias[2][1] = (t362 + (mul_add(t30, t352, t348 * t26) + mul_add(t349, -t366, t351 * t364)))
-        + (mul_add(t35, -t371, t298 * t373) + mul_add(t368, -t376, t370 * t374));
-    let t377 = mul_add(t303, -t351, t44 * t350);
-    let t378 = mul_add(t44, -t349, t302 * t351);
-    let t379 = mul_add(t302, -t350, t303 * t349);
-    let t380 = t349 + t199;
-    let t381 = t350 + t260;
+        + (mul_add(t35, -t371, t186 * t373) + mul_add(t368, -t376, t370 * t374));
+    let t377 = mul_add(t199, -t351, t44 * t350);
+    let t378 = mul_add(t44, -t349, t198 * t351);
+    let t379 = mul_add(t198, -t350, t199 * t349);
+    let t380 = t349 + t193;
+    let t381 = t350 + t197;
     let t382 = t351 + t43;
-    let t383 = t352 + mul_add(t351, -t260, t350 * t43);
-    let t384 = t353 + mul_add(t349, -t43, t351 * t199);
-    let t385 = t348 + mul_add(t350, -t199, t349 * t260);
-    let t386 = mul_add(t307, -t382, t50 * t381);
-    let t387 = mul_add(t50, -t380, t306 * t382);
-    let t388 = mul_add(t306, -t381, t307 * t380);
-    let t389 = t380 + t202;
-    let t390 = t381 + t263;
+    let t383 = t352 + mul_add(t351, -t197, t350 * t43);
+    let t384 = t353 + mul_add(t349, -t43, t351 * t193);
+    let t385 = t348 + mul_add(t350, -t193, t349 * t197);
+    let t386 = mul_add(t211, -t382, t50 * t381);
+    let t387 = mul_add(t50, -t380, t210 * t382);
+    let t388 = mul_add(t210, -t381, t211 * t380);
+    let t389 = t380 + t205;
+    let t390 = t381 + t209;
     let t391 = t382 + t49;
-    let t392 = t383 + mul_add(t382, -t263, t381 * t49);
-    let t393 = t384 + mul_add(t380, -t49, t382 * t202);
-    let t394 = t385 + mul_add(t381, -t202, t380 * t263);
-    let t395 = mul_add(t311, -t391, t61 * t390);
-    let t396 = mul_add(t61, -t389, t310 * t391);
-    let t397 = mul_add(t310, -t390, t311 * t389);
-    let t398 = t389 + t207;
-    let t399 = t390 + t268;
+    let t392 = t383 + mul_add(t382, -t209, t381 * t49);
+    let t393 = t384 + mul_add(t380, -t49, t382 * t205);
+    let t394 = t385 + mul_add(t381, -t205, t380 * t209);
+    let t395 = mul_add(t223, -t391, t61 * t390);
+    let t396 = mul_add(t61, -t389, t222 * t391);
+    let t397 = mul_add(t222, -t390, t223 * t389);
+    let t398 = t389 + t217;
+    let t399 = t390 + t221;
     let t400 = t391 + t60;
-    let t401 = t392 + mul_add(t391, -t268, t390 * t60);
-    let t402 = t393 + mul_add(t389, -t60, t391 * t207);
-    let t403 = t394 + mul_add(t390, -t207, t389 * t268);
-    let t404 = mul_add(t315, -t400, t70 * t399);
-    let t405 = mul_add(t70, -t398, t314 * t400);
-    let t406 = mul_add(t314, -t399, t315 * t398);
-    let t407 = t398 + t211;
-    let t408 = t399 + t272;
+    let t401 = t392 + mul_add(t391, -t221, t390 * t60);
+    let t402 = t393 + mul_add(t389, -t60, t391 * t217);
+    let t403 = t394 + mul_add(t390, -t217, t389 * t221);
+    let t404 = mul_add(t235, -t400, t70 * t399);
+    let t405 = mul_add(t70, -t398, t234 * t400);
+    let t406 = mul_add(t234, -t399, t235 * t398);
+    let t407 = t398 + t229;
+    let t408 = t399 + t233;
     let t409 = t400 + t69;
-    let t410 = t401 + mul_add(t400, -t272, t399 * t69);
-    let t411 = t402 + mul_add(t398, -t69, t400 * t211);
-    let t412 = t403 + mul_add(t399, -t211, t398 * t272);
-    let t413 = mul_add(t319, -t409, t79 * t408);
-    let t414 = mul_add(t79, -t407, t318 * t409);
-    let t415 = mul_add(t318, -t408, t319 * t407);
-    let t416 = t407 + t215;
-    let t417 = t408 + t276;
+    let t410 = t401 + mul_add(t400, -t233, t399 * t69);
+    let t411 = t402 + mul_add(t398, -t69, t400 * t229);
+    let t412 = t403 + mul_add(t399, -t229, t398 * t233);
+    let t413 = mul_add(t249, -t409, t79 * t408);
+    let t414 = mul_add(t79, -t407, t248 * t409);
+    let t415 = mul_add(t248, -t408, t249 * t407);
+    let t416 = t407 + t242;
+    let t417 = t408 + t247;
     let t418 = t409 + t78;
-    let t419 = t410 + mul_add(t409, -t276, t408 * t78);
-    let t420 = t411 + mul_add(t407, -t78, t409 * t215);
-    let t421 = t412 + mul_add(t408, -t215, t407 * t276);
-    let t422 = mul_add(t418, -t275, t417 * t81);
-    let t423 = mul_add(t416, -t81, t418 * t214);
-    let t424 = mul_add(t417, -t214, t416 * t275);
-    let t425 = t416 + t222;
-    let t426 = t417 + t283;
+    let t419 = t410 + mul_add(t409, -t247, t408 * t78);
+    let t420 = t411 + mul_add(t407, -t78, t409 * t242);
+    let t421 = t412 + mul_add(t408, -t242, t407 * t247);
+    let t422 = mul_add(t418, -t246, t417 * t81);
+    let t423 = mul_add(t416, -t81, t418 * t241);
+    let t424 = mul_add(t417, -t241, t416 * t246);
+    let t425 = t416 + t255;
+    let t426 = t417 + t259;
     let t427 = t418 + t91;
-    let t428 = t425 + t224;
-    let t429 = t426 + t285;
+    let t428 = t425 + t265;
+    let t429 = t426 + t269;
     let t430 = t427 + t102;
-    let t431 = (t419 + mul_add(t418, -t283, t417 * t91)) + mul_add(t427, -t285, t426 * t102);
+    let t431 = (t419 + mul_add(t418, -t259, t417 * t91)) + mul_add(t427, -t269, t426 * t102);
     bias[0][3] = t431;
-    let t432 = (t420 + mul_add(t416, -t91, t418 * t222)) + mul_add(t425, -t102, t427 * t224);
+    let t432 = (t420 + mul_add(t416, -t91, t418 * t255)) + mul_add(t425, -t102, t427 * t265);
     bias[0][4] = t432;
-    let t433 = (t421 + mul_add(t417, -t222, t416 * t283)) + mul_add(t426, -t224, t425 * t285);
+    let t433 = (t421 + mul_add(t417, -t255, t416 * t259)) + mul_add(t426, -t265, t425 * t269);
     bias[0][5] = t433;
-    let t434 = mul_add(t325, -t351, t110 * t350);
-    let t435 = mul_add(t110, -t349, t324 * t351);
-    let t436 = mul_add(t324, -t350, t325 * t349);
+    let t434 = mul_add(t275, -t351, t110 * t350);
+    let t435 = mul_add(t110, -t349, t274 * t351);
+    let t436 = mul_add(t274, -t350, t275 * t349);
     let t437 = upper_arm_right_1_joint_dot * t9;
     let t438 = t349 + t103;
     let t439 = t350 + t104;
@@ -5894,70 +5900,76 @@ pub fn frame_kinematics(
     let t441 = t352 + mul_add(t351, -t104, t350 * t437);
     let t442 = t353 + mul_add(t349, -t437, t351 * t103);
     let t443 = t348 + mul_add(t350, -t103, t349 * t104);
-    let t444 = mul_add(t329, -t440, t116 * t439);
-    let t445 = mul_add(t116, -t438, t328 * t440);
-    let t446 = mul_add(t328, -t439, t329 * t438);
-    let t447 = t438 + t173;
-    let t448 = t439 + t234;
+    let t444 = mul_add(t287, -t440, t116 * t439);
+    let t445 = mul_add(t116, -t438, t286 * t440);
+    let t446 = mul_add(t286, -t439, t287 * t438);
+    let t447 = t438 + t281;
+    let t448 = t439 + t285;
     let t449 = t440 + t115;
-    let t450 = t441 + mul_add(t440, -t234, t439 * t115);
-    let t451 = t442 + mul_add(t438, -t115, t440 * t173);
-    let t452 = t443 + mul_add(t439, -t173, t438 * t234);
-    let t453 = mul_add(t333, -t449, t128 * t448);
-    let t454 = mul_add(t128, -t447, t332 * t449);
-    let t455 = mul_add(t332, -t448, t333 * t447);
-    let t456 = t447 + t178;
-    let t457 = t448 + t239;
+    let t450 = t441 + mul_add(t440, -t285, t439 * t115);
+    let t451 = t442 + mul_add(t438, -t115, t440 * t281);
+    let t452 = t443 + mul_add(t439, -t281, t438 * t285);
+    let t453 = mul_add(t299, -t449, t128 * t448);
+    let t454 = mul_add(t128, -t447, t298 * t449);
+    let t455 = mul_add(t298, -t448, t299 * t447);
+    let t456 = t447 + t293;
+    let t457 = t448 + t297;
     let t458 = t449 + t127;
-    let t459 = t450 + mul_add(t449, -t239, t448 * t127);
-    let t460 = t451 + mul_add(t447, -t127, t449 * t178);
-    let t461 = t452 + mul_add(t448, -t178, t447 * t239);
-    let t462 = mul_add(t337, -t458, t137 * t457);
-    let t463 = mul_add(t137, -t456, t336 * t458);
-    let t464 = mul_add(t336, -t457, t337 * t456);
-    let t465 = t456 + t182;
-    let t466 = t457 + t243;
+    let t459 = t450 + mul_add(t449, -t297, t448 * t127);
+    let t460 = t451 + mul_add(t447, -t127, t449 * t293);
+    let t461 = t452 + mul_add(t448, -t293, t447 * t297);
+    let t462 = mul_add(t311, -t458, t137 * t457);
+    let t463 = mul_add(t137, -t456, t310 * t458);
+    let t464 = mul_add(t310, -t457, t311 * t456);
+    let t465 = t456 + t305;
+    let t466 = t457 + t309;
     let t467 = t458 + t136;
-    let t468 = t459 + mul_add(t458, -t243, t457 * t136);
-    let t469 = t460 + mul_add(t456, -t136, t458 * t182);
-    let t470 = t461 + mul_add(t457, -t182, t456 * t243);
-    let t471 = mul_add(t341, -t467, t146 * t466);
-    let t472 = mul_add(t146, -t465, t340 * t467);
-    let t473 = mul_add(t340, -t466, t341 * t465);
-    let t474 = t465 + t186;
-    let t475 = t466 + t247;
+    let t468 = t459 + mul_add(t458, -t309, t457 * t136);
+    let t469 = t460 + mul_add(t456, -t136, t458 * t305);
+    let t470 = t461 + mul_add(t457, -t305, t456 * t309);
+    let t471 = mul_add(t325, -t467, t146 * t466);
+    let t472 = mul_add(t146, -t465, t324 * t467);
+    let t473 = mul_add(t324, -t466, t325 * t465);
+    let t474 = t465 + t318;
+    let t475 = t466 + t323;
     let t476 = t467 + t145;
-    let t477 = t468 + mul_add(t467, -t247, t466 * t145);
-    let t478 = t469 + mul_add(t465, -t145, t467 * t186);
-    let t479 = t470 + mul_add(t466, -t186, t465 * t247);
-    let t480 = mul_add(t476, -t246, t475 * t148);
-    let t481 = mul_add(t474, -t148, t476 * t185);
-    let t482 = mul_add(t475, -t185, t474 * t246);
-    let t483 = t474 + t193;
-    let t484 = t475 + t254;
+    let t477 = t468 + mul_add(t467, -t323, t466 * t145);
+    let t478 = t469 + mul_add(t465, -t145, t467 * t318);
+    let t479 = t470 + mul_add(t466, -t318, t465 * t323);
+    let t480 = mul_add(t476, -t322, t475 * t148);
+    let t481 = mul_add(t474, -t148, t476 * t317);
+    let t482 = mul_add(t475, -t317, t474 * t322);
+    let t483 = t474 + t331;
+    let t484 = t475 + t335;
     let t485 = t476 + t158;
-    let t486 = t483 + t195;
-    let t487 = t484 + t256;
+    let t486 = t483 + t341;
+    let t487 = t484 + t345;
     let t488 = t485 + t169;
-    let t489 = (t477 + mul_add(t476, -t254, t475 * t158)) + mul_add(t485, -t256, t484 * t169);
+    let t489 = (t477 + mul_add(t476, -t335, t475 * t158)) + mul_add(t485, -t345, t484 * t169);
     bias[1][3] = t489;
-    let t490 = (t478 + mul_add(t474, -t158, t476 * t193)) + mul_add(t483, -t169, t485 * t195);
+    let t490 = (t478 + mul_add(t474, -t158, t476 * t331)) + mul_add(t483, -t169, t485 * t341);
     bias[1][4] = t490;
-    let t491 = (t479 + mul_add(t475, -t193, t474 * t254)) + mul_add(t484, -t195, t483 * t256);
+    let t491 = (t479 + mul_add(t475, -t331, t474 * t335)) + mul_add(t484, -t341, t483 * t345);
     bias[1][5] = t491;
     let t492 = t101 * p.left_tool_position_z;
-    let t493 = t223 * p.left_tool_position_z;
-    let t494 = t284 * p.left_tool_position_z;
-    let t495 = 0.00000000000000006123233995736766 * t226;
-    rotation[0][0][0] = mul_add(0.000000000000000000000000000000007498798913309288, t225, -t223)
-        - t495;
-    rotation[0][0][2] = mul_add(0.000000000000000000000000000000003749399456654644, t223, t225)
-        + t495;
-    let t496 = 0.00000000000000006123233995736766 * t287;
-    rotation[0][1][0] = mul_add(0.000000000000000000000000000000007498798913309288, t286, -t284)
-        - t496;
-    rotation[0][1][2] = mul_add(0.000000000000000000000000000000003749399456654644, t284, t286)
-        + t496;
+    let t493 = t264 * p.left_tool_position_z;
+    let t494 = t268 * p.left_tool_position_z;
+    let t495 = 0.00000000000000006123233995736766 * t262;
+    rotation[0][0][0] = mul_add(0.000000000000000000000000000000007498798913309288, t263, -t495)
+        - t264;
+    rotation[0][0][2] = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t264,
+        t495 + t263,
+    );
+    let t496 = 0.00000000000000006123233995736766 * t266;
+    rotation[0][1][0] = mul_add(0.000000000000000000000000000000007498798913309288, t267, -t496)
+        - t268;
+    rotation[0][1][2] = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t268,
+        t496 + t267,
+    );
     let t497 = 0.00000000000000006123233995736766 * t99;
     rotation[0][2][0] = mul_add(0.000000000000000000000000000000007498798913309288, t100, -t497)
         - t101;
@@ -5966,82 +5978,82 @@ pub fn frame_kinematics(
         t101,
         t497 + t100,
     );
-    let t498 = t322 + t493;
+    let t498 = t260 + t493;
     position[0][0] = t498;
-    let t499 = t323 + t494;
+    let t499 = t261 + t494;
     position[0][1] = t499;
     let t500 = t92 + t492;
     position[0][2] = t500;
     let t501 = mul_add(t430, -t494, t429 * t492);
     let t502 = mul_add(t428, -t492, t430 * t493);
     bias[0][2] = ((((((t363
-                                + (mul_add(t302, -t353, t303 * t352)
+                                + (mul_add(t198, -t353, t199 * t352)
                                         + mul_add(t350, -t377, t349 * t378)))
-                            + (mul_add(t306, -t384, t307 * t383)
+                            + (mul_add(t210, -t384, t211 * t383)
                                     + mul_add(t381, -t386, t380 * t387)))
-                        + (mul_add(t310, -t393, t311 * t392) + mul_add(t390, -t395, t389 * t396)))
-                    + (mul_add(t314, -t402, t315 * t401) + mul_add(t399, -t404, t398 * t405)))
-                + (mul_add(t318, -t411, t319 * t410) + mul_add(t408, -t413, t407 * t414)))
-            + (mul_add(t420, -t214, t419 * t275) + mul_add(t417, -t422, t416 * t423)))
+                        + (mul_add(t222, -t393, t223 * t392) + mul_add(t390, -t395, t389 * t396)))
+                    + (mul_add(t234, -t402, t235 * t401) + mul_add(t399, -t404, t398 * t405)))
+                + (mul_add(t248, -t411, t249 * t410) + mul_add(t408, -t413, t407 * t414)))
+            + (mul_add(t420, -t241, t419 * t246) + mul_add(t417, -t422, t416 * t423)))
         + (mul_add(t432, -t493, t431 * t494) + mul_add(t429, -t501, t428 * t502));
     let t503 = mul_add(t429, -t493, t428 * t494);
     bias[0][0] = ((((((t361
-                                + (mul_add(t303, -t348, t44 * t353)
+                                + (mul_add(t199, -t348, t44 * t353)
                                         + mul_add(t351, -t378, t350 * t379)))
-                            + (mul_add(t307, -t385, t50 * t384) + mul_add(t382, -t387, t381 * t388)))
-                        + (mul_add(t311, -t394, t61 * t393) + mul_add(t391, -t396, t390 * t397)))
-                    + (mul_add(t315, -t403, t70 * t402) + mul_add(t400, -t405, t399 * t406)))
-                + (mul_add(t319, -t412, t79 * t411) + mul_add(t409, -t414, t408 * t415)))
-            + (mul_add(t421, -t275, t420 * t81) + mul_add(t418, -t423, t417 * t424)))
+                            + (mul_add(t211, -t385, t50 * t384) + mul_add(t382, -t387, t381 * t388)))
+                        + (mul_add(t223, -t394, t61 * t393) + mul_add(t391, -t396, t390 * t397)))
+                    + (mul_add(t235, -t403, t70 * t402) + mul_add(t400, -t405, t399 * t406)))
+                + (mul_add(t249, -t412, t79 * t411) + mul_add(t409, -t414, t408 * t415)))
+            + (mul_add(t421, -t246, t420 * t81) + mul_add(t418, -t423, t417 * t424)))
         + (mul_add(t433, -t494, t432 * t492) + mul_add(t430, -t502, t429 * t503));
     bias[0][1] = ((((((t362
-                                + (mul_add(t44, -t352, t302 * t348)
+                                + (mul_add(t44, -t352, t198 * t348)
                                         + mul_add(t349, -t379, t351 * t377)))
-                            + (mul_add(t50, -t383, t306 * t385) + mul_add(t380, -t388, t382 * t386)))
-                        + (mul_add(t61, -t392, t310 * t394) + mul_add(t389, -t397, t391 * t395)))
-                    + (mul_add(t70, -t401, t314 * t403) + mul_add(t398, -t406, t400 * t404)))
-                + (mul_add(t79, -t410, t318 * t412) + mul_add(t407, -t415, t409 * t413)))
-            + (mul_add(t419, -t81, t421 * t214) + mul_add(t416, -t424, t418 * t422)))
+                            + (mul_add(t50, -t383, t210 * t385) + mul_add(t380, -t388, t382 * t386)))
+                        + (mul_add(t61, -t392, t222 * t394) + mul_add(t389, -t397, t391 * t395)))
+                    + (mul_add(t70, -t401, t234 * t403) + mul_add(t398, -t406, t400 * t404)))
+                + (mul_add(t79, -t410, t248 * t412) + mul_add(t407, -t415, t409 * t413)))
+            + (mul_add(t419, -t81, t421 * t241) + mul_add(t416, -t424, t418 * t422)))
         + (mul_add(t431, -t492, t433 * t493) + mul_add(t428, -t503, t430 * t501));
-    let t504 = -t322 + t498;
-    let t505 = -t323 + t499;
-    jacobian[0][2][14] = mul_add(t282, -t504, t221 * t505);
-    jacobian[0][2][15] = mul_add(t284, -t504, t223 * t505);
+    let t504 = -t260 + t498;
+    let t505 = -t261 + t499;
+    jacobian[0][2][14] = mul_add(t258, -t504, t254 * t505);
+    jacobian[0][2][15] = mul_add(t268, -t504, t264 * t505);
     let t506 = -t92 + t500;
-    jacobian[0][0][14] = mul_add(t90, -t505, t282 * t506);
-    jacobian[0][0][15] = mul_add(t101, -t505, t284 * t506);
-    jacobian[0][1][14] = mul_add(t221, -t506, t90 * t504);
-    jacobian[0][1][15] = mul_add(t223, -t506, t101 * t504);
-    let t507 = -t320 + t498;
-    let t508 = -t321 + t499;
-    jacobian[0][2][13] = mul_add(t274, -t507, t213 * t508);
+    jacobian[0][0][14] = mul_add(t90, -t505, t258 * t506);
+    jacobian[0][0][15] = mul_add(t101, -t505, t268 * t506);
+    jacobian[0][1][14] = mul_add(t254, -t506, t90 * t504);
+    jacobian[0][1][15] = mul_add(t264, -t506, t101 * t504);
+    let t507 = -t250 + t498;
+    let t508 = -t251 + t499;
+    jacobian[0][2][13] = mul_add(t245, -t507, t240 * t508);
     let t509 = -t80 + t500;
-    jacobian[0][0][13] = mul_add(t77, -t508, t274 * t509);
-    jacobian[0][1][13] = mul_add(t213, -t509, t77 * t507);
-    let t510 = -t316 + t498;
-    let t511 = -t317 + t499;
-    jacobian[0][2][12] = mul_add(t271, -t510, t210 * t511);
+    jacobian[0][0][13] = mul_add(t77, -t508, t245 * t509);
+    jacobian[0][1][13] = mul_add(t240, -t509, t77 * t507);
+    let t510 = -t236 + t498;
+    let t511 = -t237 + t499;
+    jacobian[0][2][12] = mul_add(t232, -t510, t228 * t511);
     let t512 = -t71 + t500;
-    jacobian[0][0][12] = mul_add(t68, -t511, t271 * t512);
-    jacobian[0][1][12] = mul_add(t210, -t512, t68 * t510);
-    let t513 = -t312 + t498;
-    let t514 = -t313 + t499;
-    jacobian[0][2][11] = mul_add(t267, -t513, t206 * t514);
+    jacobian[0][0][12] = mul_add(t68, -t511, t232 * t512);
+    jacobian[0][1][12] = mul_add(t228, -t512, t68 * t510);
+    let t513 = -t224 + t498;
+    let t514 = -t225 + t499;
+    jacobian[0][2][11] = mul_add(t220, -t513, t216 * t514);
     let t515 = -t62 + t500;
-    jacobian[0][0][11] = mul_add(t59, -t514, t267 * t515);
-    jacobian[0][1][11] = mul_add(t206, -t515, t59 * t513);
-    let t516 = -t308 + t498;
-    let t517 = -t309 + t499;
-    jacobian[0][2][10] = mul_add(t262, -t516, t201 * t517);
+    jacobian[0][0][11] = mul_add(t59, -t514, t220 * t515);
+    jacobian[0][1][11] = mul_add(t216, -t515, t59 * t513);
+    let t516 = -t212 + t498;
+    let t517 = -t213 + t499;
+    jacobian[0][2][10] = mul_add(t208, -t516, t204 * t517);
     let t518 = -t51 + t500;
-    jacobian[0][0][10] = mul_add(t48, -t517, t262 * t518);
-    jacobian[0][1][10] = mul_add(t201, -t518, t48 * t516);
-    let t519 = -t304 + t498;
-    let t520 = -t305 + t499;
-    jacobian[0][2][9] = mul_add(t259, -t519, t198 * t520);
+    jacobian[0][0][10] = mul_add(t48, -t517, t208 * t518);
+    jacobian[0][1][10] = mul_add(t204, -t518, t48 * t516);
+    let t519 = -t200 + t498;
+    let t520 = -t201 + t499;
+    jacobian[0][2][9] = mul_add(t196, -t519, t192 * t520);
     let t521 = -t45 + t500;
-    jacobian[0][0][9] = mul_add(t42, -t520, t259 * t521);
-    jacobian[0][1][9] = mul_add(t198, -t521, t42 * t519);
+    jacobian[0][0][9] = mul_add(t42, -t520, t196 * t521);
+    jacobian[0][1][9] = mul_add(t192, -t521, t42 * t519);
     let t522 = -x + t498;
     jacobian[0][1][3] = t522;
     let t523 = -y + t499;
@@ -6054,82 +6066,82 @@ pub fn frame_kinematics(
     jacobian[0][1][4] = -c_yaw * t524;
     jacobian[0][1][5] = mul_add(t524, t2, s_roll * t522);
     let t525 = t168 * p.right_tool_position_z;
-    let t526 = t194 * p.right_tool_position_z;
-    let t527 = t255 * p.right_tool_position_z;
-    let t528 = t344 + t526;
+    let t526 = t340 * p.right_tool_position_z;
+    let t527 = t344 * p.right_tool_position_z;
+    let t528 = t336 + t526;
     position[1][0] = t528;
-    let t529 = t345 + t527;
+    let t529 = t337 + t527;
     position[1][1] = t529;
     let t530 = t159 + t525;
     position[1][2] = t530;
     let t531 = mul_add(t488, -t527, t487 * t525);
     let t532 = mul_add(t486, -t525, t488 * t526);
     bias[1][2] = ((((((t363
-                                + (mul_add(t324, -t353, t325 * t352)
+                                + (mul_add(t274, -t353, t275 * t352)
                                         + mul_add(t350, -t434, t349 * t435)))
-                            + (mul_add(t328, -t442, t329 * t441)
+                            + (mul_add(t286, -t442, t287 * t441)
                                     + mul_add(t439, -t444, t438 * t445)))
-                        + (mul_add(t332, -t451, t333 * t450) + mul_add(t448, -t453, t447 * t454)))
-                    + (mul_add(t336, -t460, t337 * t459) + mul_add(t457, -t462, t456 * t463)))
-                + (mul_add(t340, -t469, t341 * t468) + mul_add(t466, -t471, t465 * t472)))
-            + (mul_add(t478, -t185, t477 * t246) + mul_add(t475, -t480, t474 * t481)))
+                        + (mul_add(t298, -t451, t299 * t450) + mul_add(t448, -t453, t447 * t454)))
+                    + (mul_add(t310, -t460, t311 * t459) + mul_add(t457, -t462, t456 * t463)))
+                + (mul_add(t324, -t469, t325 * t468) + mul_add(t466, -t471, t465 * t472)))
+            + (mul_add(t478, -t317, t477 * t322) + mul_add(t475, -t480, t474 * t481)))
         + (mul_add(t490, -t526, t489 * t527) + mul_add(t487, -t531, t486 * t532));
     let t533 = mul_add(t487, -t526, t486 * t527);
     bias[1][0] = ((((((t361
-                                + (mul_add(t325, -t348, t110 * t353)
+                                + (mul_add(t275, -t348, t110 * t353)
                                         + mul_add(t351, -t435, t350 * t436)))
-                            + (mul_add(t329, -t443, t116 * t442)
+                            + (mul_add(t287, -t443, t116 * t442)
                                     + mul_add(t440, -t445, t439 * t446)))
-                        + (mul_add(t333, -t452, t128 * t451) + mul_add(t449, -t454, t448 * t455)))
-                    + (mul_add(t337, -t461, t137 * t460) + mul_add(t458, -t463, t457 * t464)))
-                + (mul_add(t341, -t470, t146 * t469) + mul_add(t467, -t472, t466 * t473)))
-            + (mul_add(t479, -t246, t478 * t148) + mul_add(t476, -t481, t475 * t482)))
+                        + (mul_add(t299, -t452, t128 * t451) + mul_add(t449, -t454, t448 * t455)))
+                    + (mul_add(t311, -t461, t137 * t460) + mul_add(t458, -t463, t457 * t464)))
+                + (mul_add(t325, -t470, t146 * t469) + mul_add(t467, -t472, t466 * t473)))
+            + (mul_add(t479, -t322, t478 * t148) + mul_add(t476, -t481, t475 * t482)))
         + (mul_add(t491, -t527, t490 * t525) + mul_add(t488, -t532, t487 * t533));
     bias[1][1] = ((((((t362
-                                + (mul_add(t110, -t352, t324 * t348)
+                                + (mul_add(t110, -t352, t274 * t348)
                                         + mul_add(t349, -t436, t351 * t434)))
-                            + (mul_add(t116, -t441, t328 * t443)
+                            + (mul_add(t116, -t441, t286 * t443)
                                     + mul_add(t438, -t446, t440 * t444)))
-                        + (mul_add(t128, -t450, t332 * t452) + mul_add(t447, -t455, t449 * t453)))
-                    + (mul_add(t137, -t459, t336 * t461) + mul_add(t456, -t464, t458 * t462)))
-                + (mul_add(t146, -t468, t340 * t470) + mul_add(t465, -t473, t467 * t471)))
-            + (mul_add(t477, -t148, t479 * t185) + mul_add(t474, -t482, t476 * t480)))
+                        + (mul_add(t128, -t450, t298 * t452) + mul_add(t447, -t455, t449 * t453)))
+                    + (mul_add(t137, -t459, t310 * t461) + mul_add(t456, -t464, t458 * t462)))
+                + (mul_add(t146, -t468, t324 * t470) + mul_add(t465, -t473, t467 * t471)))
+            + (mul_add(t477, -t148, t479 * t317) + mul_add(t474, -t482, t476 * t480)))
         + (mul_add(t489, -t525, t491 * t526) + mul_add(t486, -t533, t488 * t531));
-    let t534 = -t344 + t528;
-    let t535 = -t345 + t529;
-    jacobian[1][2][21] = mul_add(t253, -t534, t192 * t535);
-    jacobian[1][2][22] = mul_add(t255, -t534, t194 * t535);
+    let t534 = -t336 + t528;
+    let t535 = -t337 + t529;
+    jacobian[1][2][21] = mul_add(t334, -t534, t330 * t535);
+    jacobian[1][2][22] = mul_add(t344, -t534, t340 * t535);
     let t536 = -t159 + t530;
-    jacobian[1][0][21] = mul_add(t157, -t535, t253 * t536);
-    jacobian[1][0][22] = mul_add(t168, -t535, t255 * t536);
-    jacobian[1][1][21] = mul_add(t192, -t536, t157 * t534);
-    jacobian[1][1][22] = mul_add(t194, -t536, t168 * t534);
-    let t537 = -t342 + t528;
-    let t538 = -t343 + t529;
-    jacobian[1][2][20] = mul_add(t245, -t537, t184 * t538);
+    jacobian[1][0][21] = mul_add(t157, -t535, t334 * t536);
+    jacobian[1][0][22] = mul_add(t168, -t535, t344 * t536);
+    jacobian[1][1][21] = mul_add(t330, -t536, t157 * t534);
+    jacobian[1][1][22] = mul_add(t340, -t536, t168 * t534);
+    let t537 = -t326 + t528;
+    let t538 = -t327 + t529;
+    jacobian[1][2][20] = mul_add(t321, -t537, t316 * t538);
     let t539 = -t147 + t530;
-    jacobian[1][0][20] = mul_add(t144, -t538, t245 * t539);
-    jacobian[1][1][20] = mul_add(t184, -t539, t144 * t537);
-    let t540 = -t338 + t528;
-    let t541 = -t339 + t529;
-    jacobian[1][2][19] = mul_add(t242, -t540, t181 * t541);
+    jacobian[1][0][20] = mul_add(t144, -t538, t321 * t539);
+    jacobian[1][1][20] = mul_add(t316, -t539, t144 * t537);
+    let t540 = -t312 + t528;
+    let t541 = -t313 + t529;
+    jacobian[1][2][19] = mul_add(t308, -t540, t304 * t541);
     let t542 = -t138 + t530;
-    jacobian[1][0][19] = mul_add(t135, -t541, t242 * t542);
-    jacobian[1][1][19] = mul_add(t181, -t542, t135 * t540);
-    let t543 = -t334 + t528;
-    let t544 = -t335 + t529;
-    jacobian[1][2][18] = mul_add(t238, -t543, t177 * t544);
+    jacobian[1][0][19] = mul_add(t135, -t541, t308 * t542);
+    jacobian[1][1][19] = mul_add(t304, -t542, t135 * t540);
+    let t543 = -t300 + t528;
+    let t544 = -t301 + t529;
+    jacobian[1][2][18] = mul_add(t296, -t543, t292 * t544);
     let t545 = -t129 + t530;
-    jacobian[1][0][18] = mul_add(t126, -t544, t238 * t545);
-    jacobian[1][1][18] = mul_add(t177, -t545, t126 * t543);
-    let t546 = -t330 + t528;
-    let t547 = -t331 + t529;
-    jacobian[1][2][17] = mul_add(t233, -t546, t172 * t547);
+    jacobian[1][0][18] = mul_add(t126, -t544, t296 * t545);
+    jacobian[1][1][18] = mul_add(t292, -t545, t126 * t543);
+    let t546 = -t288 + t528;
+    let t547 = -t289 + t529;
+    jacobian[1][2][17] = mul_add(t284, -t546, t280 * t547);
     let t548 = -t117 + t530;
-    jacobian[1][0][17] = mul_add(t114, -t547, t233 * t548);
-    jacobian[1][1][17] = mul_add(t172, -t548, t114 * t546);
-    let t549 = -t326 + t528;
-    let t550 = -t327 + t529;
+    jacobian[1][0][17] = mul_add(t114, -t547, t284 * t548);
+    jacobian[1][1][17] = mul_add(t280, -t548, t114 * t546);
+    let t549 = -t276 + t528;
+    let t550 = -t277 + t529;
     jacobian[1][2][16] = mul_add(t14, -t549, t12 * t550);
     let t551 = -t111 + t530;
     jacobian[1][0][16] = mul_add(t550, -t9, t14 * t551);
@@ -6145,15 +6157,15 @@ pub fn frame_kinematics(
     jacobian[1][0][5] = mul_add(s_roll, -t553, t554 * t3);
     jacobian[1][1][4] = -c_yaw * t554;
     jacobian[1][1][5] = mul_add(t554, t2, s_roll * t552);
-    let t555 = -t296 + t300;
-    let t556 = -t297 + t301;
+    let t555 = -t178 + t188;
+    let t556 = -t179 + t189;
     jacobian[2][2][7] = mul_add(t14, -t555, t12 * t556);
     let t557 = -t31 + t36;
     jacobian[2][0][7] = mul_add(t556, -t9, t14 * t557);
     jacobian[2][1][7] = mul_add(t12, -t557, t555 * t9);
-    let t558 = -x + t300;
+    let t558 = -x + t188;
     jacobian[2][1][3] = t558;
-    let t559 = -y + t301;
+    let t559 = -y + t189;
     jacobian[2][0][3] = -t559;
     jacobian[2][2][4] = mul_add(s_yaw, -t558, c_yaw * t559);
     jacobian[2][2][5] = mul_add(t559, -t2, -t558 * t3);
@@ -6658,441 +6670,441 @@ pub fn center_of_mass(
     let t169 = mul_add(0.00000000000000006123233995736766, -(t159 - t160), t158);
     let t170 = upper_arm_right_7_joint_dot * t169;
     let t171 = p.upper_arm_right_6_joint_mass + p.upper_arm_right_7_joint_mass;
-    let t172 = mul_add(t106, -t3, t9 * t107);
-    let t173 = 0.00000000000000006123233995736766 * t10;
-    let t174 = t173 + t172;
-    let t175 = upper_arm_right_2_joint_dot * t174;
-    let t176 = mul_add(t108, -t3, t9 * t106);
-    let t177 = mul_add(
-        t10,
-        -s_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-            t172,
-            c_upper_arm_right_2_joint * t176,
-        ),
-    );
-    let t178 = mul_add(
-        t10,
-        -c_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-            t172,
-            -s_upper_arm_right_2_joint * t176,
-        ),
-    );
-    let t179 = mul_add(0.00000000000000006123233995736766, t174 + t178, -t177);
-    let t180 = upper_arm_right_3_joint_dot * t179;
-    let t181 = mul_add(s_upper_arm_right_3_joint, -t174, mul_add(t123, t178, t121 * t177));
-    let t182 = mul_add(c_upper_arm_right_3_joint, -t174, mul_add(t124, t178, t122 * t177));
-    let t183 = mul_add(
-        0.00000000000000006123233995736766,
-        -t181,
-        mul_add(0.000000000000000000000000000000003749399456654644, t179, t182),
-    );
-    let t184 = upper_arm_right_4_joint_dot * t183;
-    let t185 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-        t182,
-        mul_add(t133, t179, t132 * t181),
-    );
-    let t186 = mul_add(0.000000000000000000000000000000003749399456654644, t183, -t185);
-    let t187 = p.upper_arm_right_6_joint_origin_z * t186;
-    let t188 = upper_arm_right_5_joint_dot * t186;
-    let t189 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-        t182,
-        mul_add(t134, t179, t133 * t181),
-    );
-    let t190 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-        t185,
-        mul_add(t142, t183, t141 * t189),
-    );
-    let t191 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-        -t185,
-        mul_add(t143, t183, t142 * t189),
-    );
-    let t192 = mul_add(c_upper_arm_right_6_joint, t186, mul_add(t156, t191, t152 * t190));
-    let t193 = mul_add(s_upper_arm_right_6_joint, -t186, mul_add(t157, t191, t153 * t190));
-    let t194 = mul_add(0.00000000000000006123233995736766, t186 - t190, t191);
-    let t195 = upper_arm_right_6_joint_dot * t194;
-    let t196 = mul_add(0.00000000000000006123233995736766, -(t193 - t194), t192);
-    let t197 = upper_arm_right_7_joint_dot * t196;
-    let t198 = mul_add(
-        0.00000000000000012246467991473532,
-        t9,
-        mul_add(0.000000000000000000000000000000007498798913309288, t3, -t10),
-    );
-    let t199 = upper_arm_left_1_joint_dot * t198;
-    let t200 = mul_add(
-        0.00000000000000012246467991473532 * t10,
-        c_upper_arm_left_1_joint,
-        mul_add(t38, -t3, t9 * t37),
-    );
-    let t201 = mul_add(0.00000000000000006123233995736766, t198, -t200);
-    let t202 = upper_arm_left_2_joint_dot * t201;
-    let t203 = mul_add(
+    let t172 = t171;
+    let t173 = t103;
+    let t174 = t35;
+    let t175 = mul_add(p.upper_mount_y, -t3, mul_add(t10, p.upper_mount_z, t9 * p.upper_mount_x));
+    let t176 = mul_add(t12, p.upper_mount_z, mul_add(p.upper_mount_y, t2, t11 * p.upper_mount_x));
+    let t177 = (x + t175) + t18;
+    let t178 = (y + t176) + t19;
+    let t179 = mul_add(s_upper_head_1_joint, -t3, t9 * c_upper_head_1_joint);
+    let t180 = mul_add(c_upper_head_1_joint, -t3, -t9 * s_upper_head_1_joint);
+    let t181 = mul_add(s_upper_head_1_joint, t2, t11 * c_upper_head_1_joint);
+    let t182 = mul_add(t11, -s_upper_head_1_joint, c_upper_head_1_joint * t2);
+    let t183 = t177 + t24;
+    let t184 = t178 + t25;
+    let t185 = 0.00000000000000006123233995736766 * t10;
+    let t186 = t185 - t180;
+    let t187 = upper_head_2_joint_dot * t186;
+    let t188 = 0.00000000000000006123233995736766 * t12;
+    let t189 = t188 - t182;
+    let t190 = upper_head_2_joint_dot * t189;
+    let t191 = mul_add(t10, p.upper_head_2_joint_origin_z, p.upper_head_2_joint_origin_x * t179);
+    let t192 = mul_add(t12, p.upper_head_2_joint_origin_z, p.upper_head_2_joint_origin_x * t181);
+    let t193 = t183 + t191;
+    let t194 = t184 + t192;
+    let t195 = mul_add(
         0.00000000000000012246467991473532 * t10,
         s_upper_arm_left_1_joint,
         mul_add(t37, -t3, t9 * t36),
     );
-    let t204 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-        t200,
-        mul_add(s_upper_arm_left_2_joint, t198, c_upper_arm_left_2_joint * t203),
-    );
-    let t205 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-        t200,
-        mul_add(s_upper_arm_left_2_joint, -t203, c_upper_arm_left_2_joint * t198),
-    );
-    let t206 = mul_add(
-        0.00000000000000006123233995736765,
-        t205,
-        mul_add(-0.00000000000000006123233995736766, t201, t204),
-    );
-    let t207 = upper_arm_left_3_joint_dot * t206;
-    let t208 = mul_add(t56, t201, mul_add(t54, t205, t52 * t204));
-    let t209 = mul_add(t54, t201, mul_add(t55, t205, t53 * t204));
-    let t210 = mul_add(
-        0.00000000000000006123233995736766,
-        -t208,
-        mul_add(0.000000000000000000000000000000003749399456654644, t206, -t209),
-    );
-    let t211 = upper_arm_left_4_joint_dot * t210;
-    let t212 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-        t209,
-        mul_add(t66, t206, t64 * t208),
-    );
-    let t213 = mul_add(0.000000000000000000000000000000003749399456654644, t210, -t212);
-    let t214 = p.upper_arm_left_6_joint_origin_z * t213;
-    let t215 = upper_arm_left_5_joint_dot * t213;
-    let t216 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-        t209,
-        mul_add(t64, t206, t65 * t208),
-    );
-    let t217 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-        t212,
-        mul_add(t74, t210, t73 * t216),
-    );
-    let t218 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-        -t212,
-        mul_add(t75, t210, t74 * t216),
-    );
-    let t219 = mul_add(c_upper_arm_left_6_joint, t213, mul_add(t88, t218, t84 * t217));
-    let t220 = mul_add(s_upper_arm_left_6_joint, -t213, mul_add(t89, t218, t85 * t217));
-    let t221 = mul_add(0.00000000000000006123233995736766, t213 - t217, t218);
-    let t222 = upper_arm_left_6_joint_dot * t221;
-    let t223 = mul_add(0.00000000000000006123233995736766, -(t220 - t221), t219);
-    let t224 = upper_arm_left_7_joint_dot * t223;
-    let t225 = mul_add(t9, -s_upper_head_1_joint, -c_upper_head_1_joint * t3);
-    let t226 = t173 - t225;
-    let t227 = upper_head_2_joint_dot * t226;
-    let t228 = mul_add(s_upper_head_1_joint, -t3, t9 * c_upper_head_1_joint);
-    let t229 = mul_add(t106, t2, t11 * t107);
-    let t230 = 0.00000000000000006123233995736766 * t12;
-    let t231 = t230 + t229;
-    let t232 = upper_arm_right_2_joint_dot * t231;
-    let t233 = mul_add(t108, t2, t11 * t106);
-    let t234 = mul_add(
-        t12,
-        -s_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-            t229,
-            c_upper_arm_right_2_joint * t233,
-        ),
-    );
-    let t235 = mul_add(
-        t12,
-        -c_upper_arm_right_2_joint,
-        mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-            t229,
-            -s_upper_arm_right_2_joint * t233,
-        ),
-    );
-    let t236 = mul_add(0.00000000000000006123233995736766, t231 + t235, -t234);
-    let t237 = upper_arm_right_3_joint_dot * t236;
-    let t238 = mul_add(s_upper_arm_right_3_joint, -t231, mul_add(t123, t235, t121 * t234));
-    let t239 = mul_add(c_upper_arm_right_3_joint, -t231, mul_add(t124, t235, t122 * t234));
-    let t240 = mul_add(
-        0.00000000000000006123233995736766,
-        -t238,
-        mul_add(0.000000000000000000000000000000003749399456654644, t236, t239),
-    );
-    let t241 = upper_arm_right_4_joint_dot * t240;
-    let t242 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-        t239,
-        mul_add(t133, t236, t132 * t238),
-    );
-    let t243 = mul_add(0.000000000000000000000000000000003749399456654644, t240, -t242);
-    let t244 = p.upper_arm_right_6_joint_origin_z * t243;
-    let t245 = upper_arm_right_5_joint_dot * t243;
-    let t246 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-        t239,
-        mul_add(t134, t236, t133 * t238),
-    );
-    let t247 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-        t242,
-        mul_add(t142, t240, t141 * t246),
-    );
-    let t248 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-        -t242,
-        mul_add(t143, t240, t142 * t246),
-    );
-    let t249 = mul_add(c_upper_arm_right_6_joint, t243, mul_add(t156, t248, t152 * t247));
-    let t250 = mul_add(s_upper_arm_right_6_joint, -t243, mul_add(t157, t248, t153 * t247));
-    let t251 = mul_add(0.00000000000000006123233995736766, t243 - t247, t248);
-    let t252 = upper_arm_right_6_joint_dot * t251;
-    let t253 = mul_add(0.00000000000000006123233995736766, -(t250 - t251), t249);
-    let t254 = upper_arm_right_7_joint_dot * t253;
-    let t255 = mul_add(
-        0.00000000000000012246467991473532,
-        t11,
-        mul_add(-0.000000000000000000000000000000007498798913309288, t2, -t12),
-    );
-    let t256 = upper_arm_left_1_joint_dot * t255;
-    let t257 = mul_add(
-        0.00000000000000012246467991473532 * t12,
+    let t196 = mul_add(
+        0.00000000000000012246467991473532 * t10,
         c_upper_arm_left_1_joint,
-        mul_add(t38, t2, t11 * t37),
+        mul_add(t38, -t3, t9 * t37),
     );
-    let t258 = mul_add(0.00000000000000006123233995736766, t255, -t257);
-    let t259 = upper_arm_left_2_joint_dot * t258;
-    let t260 = mul_add(
+    let t197 = mul_add(
+        0.00000000000000012246467991473532,
+        t9,
+        mul_add(0.000000000000000000000000000000007498798913309288, t3, -t10),
+    );
+    let t198 = upper_arm_left_1_joint_dot * t197;
+    let t199 = mul_add(
         0.00000000000000012246467991473532 * t12,
         s_upper_arm_left_1_joint,
         mul_add(t37, t2, t11 * t36),
     );
-    let t261 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-        t257,
-        mul_add(s_upper_arm_left_2_joint, t255, c_upper_arm_left_2_joint * t260),
+    let t200 = mul_add(
+        0.00000000000000012246467991473532 * t12,
+        c_upper_arm_left_1_joint,
+        mul_add(t38, t2, t11 * t37),
     );
-    let t262 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-        t257,
-        mul_add(s_upper_arm_left_2_joint, -t260, c_upper_arm_left_2_joint * t255),
+    let t201 = mul_add(
+        0.00000000000000012246467991473532,
+        t11,
+        mul_add(-0.000000000000000000000000000000007498798913309288, t2, -t12),
     );
-    let t263 = mul_add(
-        0.00000000000000006123233995736765,
-        t262,
-        mul_add(-0.00000000000000006123233995736766, t258, t261),
-    );
-    let t264 = upper_arm_left_3_joint_dot * t263;
-    let t265 = mul_add(t56, t258, mul_add(t54, t262, t52 * t261));
-    let t266 = mul_add(t54, t258, mul_add(t55, t262, t53 * t261));
-    let t267 = mul_add(
-        0.00000000000000006123233995736766,
-        -t265,
-        mul_add(0.000000000000000000000000000000003749399456654644, t263, -t266),
-    );
-    let t268 = upper_arm_left_4_joint_dot * t267;
-    let t269 = mul_add(
-        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-        t266,
-        mul_add(t66, t263, t64 * t265),
-    );
-    let t270 = mul_add(0.000000000000000000000000000000003749399456654644, t267, -t269);
-    let t271 = p.upper_arm_left_6_joint_origin_z * t270;
-    let t272 = upper_arm_left_5_joint_dot * t270;
-    let t273 = mul_add(
-        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-        t266,
-        mul_add(t64, t263, t65 * t265),
-    );
-    let t274 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-        t269,
-        mul_add(t74, t267, t73 * t273),
-    );
-    let t275 = mul_add(
-        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-        -t269,
-        mul_add(t75, t267, t74 * t273),
-    );
-    let t276 = mul_add(c_upper_arm_left_6_joint, t270, mul_add(t88, t275, t84 * t274));
-    let t277 = mul_add(s_upper_arm_left_6_joint, -t270, mul_add(t89, t275, t85 * t274));
-    let t278 = mul_add(0.00000000000000006123233995736766, t270 - t274, t275);
-    let t279 = upper_arm_left_6_joint_dot * t278;
-    let t280 = mul_add(0.00000000000000006123233995736766, -(t277 - t278), t276);
-    let t281 = upper_arm_left_7_joint_dot * t280;
-    let t282 = mul_add(t11, -s_upper_head_1_joint, c_upper_head_1_joint * t2);
-    let t283 = t230 - t282;
-    let t284 = upper_head_2_joint_dot * t283;
-    let t285 = mul_add(s_upper_head_1_joint, t2, t11 * c_upper_head_1_joint);
-    let t286 = t171;
-    let t287 = t103;
-    let t288 = t35;
-    let t289 = mul_add(p.upper_mount_y, -t3, mul_add(t10, p.upper_mount_z, t9 * p.upper_mount_x));
-    let t290 = mul_add(t12, p.upper_mount_z, mul_add(p.upper_mount_y, t2, t11 * p.upper_mount_x));
-    let t291 = (x + t289) + t18;
-    let t292 = (y + t290) + t19;
-    let t293 = t291 + t24;
-    let t294 = t292 + t25;
-    let t295 = mul_add(t10, p.upper_head_2_joint_origin_z, p.upper_head_2_joint_origin_x * t228);
-    let t296 = mul_add(t12, p.upper_head_2_joint_origin_z, p.upper_head_2_joint_origin_x * t285);
-    let t297 = t293 + t295;
-    let t298 = t294 + t296;
-    let t299 = mul_add(
+    let t202 = upper_arm_left_1_joint_dot * t201;
+    let t203 = mul_add(
         p.upper_arm_left_1_joint_origin_y,
         -t3,
         mul_add(t10, p.upper_arm_left_1_joint_origin_z, t9 * p.upper_arm_left_1_joint_origin_x),
     );
-    let t300 = mul_add(
+    let t204 = mul_add(
         t12,
         p.upper_arm_left_1_joint_origin_z,
         mul_add(p.upper_arm_left_1_joint_origin_y, t2, t11 * p.upper_arm_left_1_joint_origin_x),
     );
-    let t301 = t291 + t299;
-    let t302 = t292 + t300;
-    let t303 = mul_add(
-        p.upper_arm_left_2_joint_origin_z,
-        t198,
-        mul_add(p.upper_arm_left_2_joint_origin_y, t200, p.upper_arm_left_2_joint_origin_x * t203),
+    let t205 = t177 + t203;
+    let t206 = t178 + t204;
+    let t207 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+        t196,
+        mul_add(s_upper_arm_left_2_joint, t197, c_upper_arm_left_2_joint * t195),
     );
-    let t304 = mul_add(
-        p.upper_arm_left_2_joint_origin_z,
-        t255,
-        mul_add(p.upper_arm_left_2_joint_origin_y, t257, p.upper_arm_left_2_joint_origin_x * t260),
+    let t208 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+        t196,
+        mul_add(s_upper_arm_left_2_joint, -t195, c_upper_arm_left_2_joint * t197),
     );
-    let t305 = t301 + t303;
-    let t306 = t302 + t304;
-    let t307 = mul_add(
-        p.upper_arm_left_3_joint_origin_z,
+    let t209 = mul_add(0.00000000000000006123233995736766, t197, -t196);
+    let t210 = upper_arm_left_2_joint_dot * t209;
+    let t211 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+        t200,
+        mul_add(s_upper_arm_left_2_joint, t201, c_upper_arm_left_2_joint * t199),
+    );
+    let t212 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+        t200,
+        mul_add(s_upper_arm_left_2_joint, -t199, c_upper_arm_left_2_joint * t201),
+    );
+    let t213 = mul_add(0.00000000000000006123233995736766, t201, -t200);
+    let t214 = upper_arm_left_2_joint_dot * t213;
+    let t215 = mul_add(
+        p.upper_arm_left_2_joint_origin_z,
+        t197,
+        mul_add(p.upper_arm_left_2_joint_origin_y, t196, p.upper_arm_left_2_joint_origin_x * t195),
+    );
+    let t216 = mul_add(
+        p.upper_arm_left_2_joint_origin_z,
         t201,
-        p.upper_arm_left_3_joint_origin_x * t204,
+        mul_add(p.upper_arm_left_2_joint_origin_y, t200, p.upper_arm_left_2_joint_origin_x * t199),
     );
-    let t308 = mul_add(
+    let t217 = t205 + t215;
+    let t218 = t206 + t216;
+    let t219 = mul_add(t56, t209, mul_add(t54, t208, t52 * t207));
+    let t220 = mul_add(t54, t209, mul_add(t55, t208, t53 * t207));
+    let t221 = mul_add(
+        0.00000000000000006123233995736766,
+        -t209,
+        mul_add(0.00000000000000006123233995736765, t208, t207),
+    );
+    let t222 = upper_arm_left_3_joint_dot * t221;
+    let t223 = mul_add(t56, t213, mul_add(t54, t212, t52 * t211));
+    let t224 = mul_add(t54, t213, mul_add(t55, t212, t53 * t211));
+    let t225 = mul_add(
+        0.00000000000000006123233995736766,
+        -t213,
+        mul_add(0.00000000000000006123233995736765, t212, t211),
+    );
+    let t226 = upper_arm_left_3_joint_dot * t225;
+    let t227 = mul_add(
         p.upper_arm_left_3_joint_origin_z,
-        t258,
-        p.upper_arm_left_3_joint_origin_x * t261,
+        t209,
+        p.upper_arm_left_3_joint_origin_x * t207,
     );
-    let t309 = t305 + t307;
-    let t310 = t306 + t308;
-    let t311 = mul_add(
+    let t228 = mul_add(
+        p.upper_arm_left_3_joint_origin_z,
+        t213,
+        p.upper_arm_left_3_joint_origin_x * t211,
+    );
+    let t229 = t217 + t227;
+    let t230 = t218 + t228;
+    let t231 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+        t220,
+        mul_add(t66, t221, t64 * t219),
+    );
+    let t232 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+        t220,
+        mul_add(t64, t221, t65 * t219),
+    );
+    let t233 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t221,
+        mul_add(-0.00000000000000006123233995736766, t219, -t220),
+    );
+    let t234 = upper_arm_left_4_joint_dot * t233;
+    let t235 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+        t224,
+        mul_add(t66, t225, t64 * t223),
+    );
+    let t236 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+        t224,
+        mul_add(t64, t225, t65 * t223),
+    );
+    let t237 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t225,
+        mul_add(-0.00000000000000006123233995736766, t223, -t224),
+    );
+    let t238 = upper_arm_left_4_joint_dot * t237;
+    let t239 = mul_add(
         p.upper_arm_left_4_joint_origin_z,
-        t206,
-        mul_add(p.upper_arm_left_4_joint_origin_y, t209, p.upper_arm_left_4_joint_origin_x * t208),
+        t221,
+        mul_add(p.upper_arm_left_4_joint_origin_y, t220, p.upper_arm_left_4_joint_origin_x * t219),
     );
-    let t312 = mul_add(
+    let t240 = mul_add(
         p.upper_arm_left_4_joint_origin_z,
-        t263,
-        mul_add(p.upper_arm_left_4_joint_origin_y, t266, p.upper_arm_left_4_joint_origin_x * t265),
+        t225,
+        mul_add(p.upper_arm_left_4_joint_origin_y, t224, p.upper_arm_left_4_joint_origin_x * t223),
     );
-    let t313 = t309 + t311;
-    let t314 = t310 + t312;
-    let t315 = mul_add(
+    let t241 = t229 + t239;
+    let t242 = t230 + t240;
+    let t243 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+        t231,
+        mul_add(t74, t233, t73 * t232),
+    );
+    let t244 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+        -t231,
+        mul_add(t75, t233, t74 * t232),
+    );
+    let t245 = mul_add(0.000000000000000000000000000000003749399456654644, t233, -t231);
+    let t246 = p.upper_arm_left_6_joint_origin_z * t245;
+    let t247 = upper_arm_left_5_joint_dot * t245;
+    let t248 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+        t235,
+        mul_add(t74, t237, t73 * t236),
+    );
+    let t249 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+        -t235,
+        mul_add(t75, t237, t74 * t236),
+    );
+    let t250 = mul_add(0.000000000000000000000000000000003749399456654644, t237, -t235);
+    let t251 = p.upper_arm_left_6_joint_origin_z * t250;
+    let t252 = upper_arm_left_5_joint_dot * t250;
+    let t253 = mul_add(
         p.upper_arm_left_5_joint_origin_z,
-        t210,
-        mul_add(p.upper_arm_left_5_joint_origin_y, t216, p.upper_arm_left_5_joint_origin_x * t212),
+        t233,
+        mul_add(p.upper_arm_left_5_joint_origin_y, t232, p.upper_arm_left_5_joint_origin_x * t231),
     );
-    let t316 = mul_add(
+    let t254 = mul_add(
         p.upper_arm_left_5_joint_origin_z,
-        t267,
-        mul_add(p.upper_arm_left_5_joint_origin_y, t273, p.upper_arm_left_5_joint_origin_x * t269),
+        t237,
+        mul_add(p.upper_arm_left_5_joint_origin_y, t236, p.upper_arm_left_5_joint_origin_x * t235),
     );
-    let t317 = t313 + t315;
-    let t318 = t314 + t316;
-    let t319 = t317 + t214;
-    let t320 = t318 + t271;
-    let t321 = mul_add(
+    let t255 = t241 + t253;
+    let t256 = t242 + t254;
+    let t257 = mul_add(c_upper_arm_left_6_joint, t245, mul_add(t88, t244, t84 * t243));
+    let t258 = mul_add(s_upper_arm_left_6_joint, -t245, mul_add(t89, t244, t85 * t243));
+    let t259 = mul_add(0.00000000000000006123233995736766, -(t243 - t245), t244);
+    let t260 = upper_arm_left_6_joint_dot * t259;
+    let t261 = mul_add(c_upper_arm_left_6_joint, t250, mul_add(t88, t249, t84 * t248));
+    let t262 = mul_add(s_upper_arm_left_6_joint, -t250, mul_add(t89, t249, t85 * t248));
+    let t263 = mul_add(0.00000000000000006123233995736766, -(t248 - t250), t249);
+    let t264 = upper_arm_left_6_joint_dot * t263;
+    let t265 = t255 + t246;
+    let t266 = t256 + t251;
+    let t267 = mul_add(0.00000000000000006123233995736766, -(t258 - t259), t257);
+    let t268 = upper_arm_left_7_joint_dot * t267;
+    let t269 = mul_add(0.00000000000000006123233995736766, -(t262 - t263), t261);
+    let t270 = upper_arm_left_7_joint_dot * t269;
+    let t271 = mul_add(t108, -t3, t9 * t106);
+    let t272 = mul_add(t106, -t3, t9 * t107);
+    let t273 = mul_add(t108, t2, t11 * t106);
+    let t274 = mul_add(t106, t2, t11 * t107);
+    let t275 = mul_add(
         p.upper_arm_right_1_joint_origin_y,
         -t3,
         mul_add(t10, p.upper_arm_right_1_joint_origin_z, t9 * p.upper_arm_right_1_joint_origin_x),
     );
-    let t322 = mul_add(
+    let t276 = mul_add(
         t12,
         p.upper_arm_right_1_joint_origin_z,
         mul_add(p.upper_arm_right_1_joint_origin_y, t2, t11 * p.upper_arm_right_1_joint_origin_x),
     );
-    let t323 = t291 + t321;
-    let t324 = t292 + t322;
-    let t325 = mul_add(
+    let t277 = t177 + t275;
+    let t278 = t178 + t276;
+    let t279 = mul_add(
+        t10,
+        -s_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+            t272,
+            c_upper_arm_right_2_joint * t271,
+        ),
+    );
+    let t280 = mul_add(
+        t10,
+        -c_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+            t272,
+            -s_upper_arm_right_2_joint * t271,
+        ),
+    );
+    let t281 = t185 + t272;
+    let t282 = upper_arm_right_2_joint_dot * t281;
+    let t283 = mul_add(
+        t12,
+        -s_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+            t274,
+            c_upper_arm_right_2_joint * t273,
+        ),
+    );
+    let t284 = mul_add(
+        t12,
+        -c_upper_arm_right_2_joint,
+        mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+            t274,
+            -s_upper_arm_right_2_joint * t273,
+        ),
+    );
+    let t285 = t188 + t274;
+    let t286 = upper_arm_right_2_joint_dot * t285;
+    let t287 = mul_add(
         t10,
         p.upper_arm_right_2_joint_origin_z,
         mul_add(
             p.upper_arm_right_2_joint_origin_y,
-            t172,
-            p.upper_arm_right_2_joint_origin_x * t176,
+            t272,
+            p.upper_arm_right_2_joint_origin_x * t271,
         ),
     );
-    let t326 = mul_add(
+    let t288 = mul_add(
         t12,
         p.upper_arm_right_2_joint_origin_z,
         mul_add(
             p.upper_arm_right_2_joint_origin_y,
-            t229,
-            p.upper_arm_right_2_joint_origin_x * t233,
+            t274,
+            p.upper_arm_right_2_joint_origin_x * t273,
         ),
     );
-    let t327 = t323 + t325;
-    let t328 = t324 + t326;
-    let t329 = mul_add(
+    let t289 = t277 + t287;
+    let t290 = t278 + t288;
+    let t291 = mul_add(s_upper_arm_right_3_joint, -t281, mul_add(t123, t280, t121 * t279));
+    let t292 = mul_add(c_upper_arm_right_3_joint, -t281, mul_add(t124, t280, t122 * t279));
+    let t293 = mul_add(0.00000000000000006123233995736766, t280 + t281, -t279);
+    let t294 = upper_arm_right_3_joint_dot * t293;
+    let t295 = mul_add(s_upper_arm_right_3_joint, -t285, mul_add(t123, t284, t121 * t283));
+    let t296 = mul_add(c_upper_arm_right_3_joint, -t285, mul_add(t124, t284, t122 * t283));
+    let t297 = mul_add(0.00000000000000006123233995736766, t284 + t285, -t283);
+    let t298 = upper_arm_right_3_joint_dot * t297;
+    let t299 = mul_add(
         p.upper_arm_right_3_joint_origin_z,
-        t174,
-        p.upper_arm_right_3_joint_origin_x * t177,
+        t281,
+        p.upper_arm_right_3_joint_origin_x * t279,
     );
-    let t330 = mul_add(
+    let t300 = mul_add(
         p.upper_arm_right_3_joint_origin_z,
-        t231,
-        p.upper_arm_right_3_joint_origin_x * t234,
+        t285,
+        p.upper_arm_right_3_joint_origin_x * t283,
     );
-    let t331 = t327 + t329;
-    let t332 = t328 + t330;
-    let t333 = mul_add(
+    let t301 = t289 + t299;
+    let t302 = t290 + t300;
+    let t303 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+        t292,
+        mul_add(t133, t293, t132 * t291),
+    );
+    let t304 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+        t292,
+        mul_add(t134, t293, t133 * t291),
+    );
+    let t305 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t293,
+        mul_add(-0.00000000000000006123233995736766, t291, t292),
+    );
+    let t306 = upper_arm_right_4_joint_dot * t305;
+    let t307 = mul_add(
+        0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+        t296,
+        mul_add(t133, t297, t132 * t295),
+    );
+    let t308 = mul_add(
+        0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+        t296,
+        mul_add(t134, t297, t133 * t295),
+    );
+    let t309 = mul_add(
+        0.000000000000000000000000000000003749399456654644,
+        t297,
+        mul_add(-0.00000000000000006123233995736766, t295, t296),
+    );
+    let t310 = upper_arm_right_4_joint_dot * t309;
+    let t311 = mul_add(
         p.upper_arm_right_4_joint_origin_z,
-        t179,
+        t293,
         mul_add(
             p.upper_arm_right_4_joint_origin_y,
-            t182,
-            p.upper_arm_right_4_joint_origin_x * t181,
+            t292,
+            p.upper_arm_right_4_joint_origin_x * t291,
         ),
     );
-    let t334 = mul_add(
+    let t312 = mul_add(
         p.upper_arm_right_4_joint_origin_z,
-        t236,
+        t297,
         mul_add(
             p.upper_arm_right_4_joint_origin_y,
-            t239,
-            p.upper_arm_right_4_joint_origin_x * t238,
+            t296,
+            p.upper_arm_right_4_joint_origin_x * t295,
         ),
     );
-    let t335 = t331 + t333;
-    let t336 = t332 + t334;
-    let t337 = mul_add(
+    let t313 = t301 + t311;
+    let t314 = t302 + t312;
+    let t315 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+        t303,
+        mul_add(t142, t305, t141 * t304),
+    );
+    let t316 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+        -t303,
+        mul_add(t143, t305, t142 * t304),
+    );
+    let t317 = mul_add(0.000000000000000000000000000000003749399456654644, t305, -t303);
+    let t318 = p.upper_arm_right_6_joint_origin_z * t317;
+    let t319 = upper_arm_right_5_joint_dot * t317;
+    let t320 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+        t307,
+        mul_add(t142, t309, t141 * t308),
+    );
+    let t321 = mul_add(
+        0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+        -t307,
+        mul_add(t143, t309, t142 * t308),
+    );
+    let t322 = mul_add(0.000000000000000000000000000000003749399456654644, t309, -t307);
+    let t323 = p.upper_arm_right_6_joint_origin_z * t322;
+    let t324 = upper_arm_right_5_joint_dot * t322;
+    let t325 = mul_add(
         p.upper_arm_right_5_joint_origin_z,
-        t183,
+        t305,
         mul_add(
             p.upper_arm_right_5_joint_origin_y,
-            t189,
-            p.upper_arm_right_5_joint_origin_x * t185,
+            t304,
+            p.upper_arm_right_5_joint_origin_x * t303,
         ),
     );
-    let t338 = mul_add(
+    let t326 = mul_add(
         p.upper_arm_right_5_joint_origin_z,
-        t240,
+        t309,
         mul_add(
             p.upper_arm_right_5_joint_origin_y,
-            t246,
-            p.upper_arm_right_5_joint_origin_x * t242,
+            t308,
+            p.upper_arm_right_5_joint_origin_x * t307,
         ),
     );
-    let t339 = t335 + t337;
-    let t340 = t336 + t338;
-    let t341 = t339 + t187;
-    let t342 = t340 + t244;
+    let t327 = t313 + t325;
+    let t328 = t314 + t326;
+    let t329 = mul_add(c_upper_arm_right_6_joint, t317, mul_add(t156, t316, t152 * t315));
+    let t330 = mul_add(s_upper_arm_right_6_joint, -t317, mul_add(t157, t316, t153 * t315));
+    let t331 = mul_add(0.00000000000000006123233995736766, -(t315 - t317), t316);
+    let t332 = upper_arm_right_6_joint_dot * t331;
+    let t333 = mul_add(c_upper_arm_right_6_joint, t322, mul_add(t156, t321, t152 * t320));
+    let t334 = mul_add(s_upper_arm_right_6_joint, -t322, mul_add(t157, t321, t153 * t320));
+    let t335 = mul_add(0.00000000000000006123233995736766, -(t320 - t322), t321);
+    let t336 = upper_arm_right_6_joint_dot * t335;
+    let t337 = t327 + t318;
+    let t338 = t328 + t323;
+    let t339 = mul_add(0.00000000000000006123233995736766, -(t330 - t331), t329);
+    let t340 = upper_arm_right_7_joint_dot * t339;
+    let t341 = mul_add(0.00000000000000006123233995736766, -(t334 - t335), t333);
+    let t342 = upper_arm_right_7_joint_dot * t341;
     let t343 = pitch_dot * t2;
     let t344 = pitch_dot * t3;
     let t345 = mul_add(t344, t1, t343 * t0);
@@ -7101,9 +7113,9 @@ pub fn center_of_mass(
     let t348 = yaw_dot + t6;
     let t349 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t343, t1 * t6));
     let t350 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t344, -t0 * t6));
-    let t351 = mul_add(t290, -t348, t14 * t347);
-    let t352 = mul_add(t14, -t346, t289 * t348);
-    let t353 = mul_add(t289, -t347, t290 * t346);
+    let t351 = mul_add(t176, -t348, t14 * t347);
+    let t352 = mul_add(t14, -t346, t175 * t348);
+    let t353 = mul_add(t175, -t347, t176 * t346);
     let t354 = mul_add(t348, -t19, t20 * t347);
     let t355 = mul_add(t20, -t346, t348 * t18);
     let t356 = mul_add(t347, -t18, t346 * t19);
@@ -7111,19 +7123,19 @@ pub fn center_of_mass(
     let t358 = mul_add(
         2.0,
         mul_add(t348, -t16, t347 * t357),
-        (mul_add(t290, -t345, t14 * t350) + mul_add(t348, -t352, t347 * t353))
+        (mul_add(t176, -t345, t14 * t350) + mul_add(t348, -t352, t347 * t353))
             + (mul_add(t345, -t19, t20 * t350) + mul_add(t348, -t355, t347 * t356)),
     );
     let t359 = mul_add(
         2.0,
         mul_add(t346, -t357, t348 * t15),
-        (mul_add(t14, -t349, t289 * t345) + mul_add(t346, -t353, t348 * t351))
+        (mul_add(t14, -t349, t175 * t345) + mul_add(t346, -t353, t348 * t351))
             + (mul_add(t20, -t349, t345 * t18) + mul_add(t346, -t356, t348 * t354)),
     );
     let t360 = mul_add(
         2.0,
         mul_add(t347, -t15, t346 * t16),
-        (mul_add(t289, -t350, t290 * t349) + mul_add(t347, -t351, t346 * t352))
+        (mul_add(t175, -t350, t176 * t349) + mul_add(t347, -t351, t346 * t352))
             + (mul_add(t350, -t18, t349 * t19) + mul_add(t347, -t354, t346 * t355)),
     );
     let t361 = mul_add(t28, -t347, -t348 * t25);
@@ -7139,99 +7151,99 @@ pub fn center_of_mass(
     let t371 = t349 + mul_add(t348, -t23, t347 * t367);
     let t372 = t350 + mul_add(t346, -t367, t348 * t22);
     let t373 = t345 + mul_add(t347, -t22, t346 * t23);
-    let t374 = mul_add(t296, -t370, t33 * t369);
-    let t375 = mul_add(t33, -t368, t295 * t370);
-    let t376 = mul_add(t295, -t369, t296 * t368);
-    let t377 = t368 + t227;
-    let t378 = t369 + t284;
+    let t374 = mul_add(t192, -t370, t33 * t369);
+    let t375 = mul_add(t33, -t368, t191 * t370);
+    let t376 = mul_add(t191, -t369, t192 * t368);
+    let t377 = t368 + t187;
+    let t378 = t369 + t190;
     let t379 = t370 + t32;
-    let t380 = t371 + mul_add(t370, -t284, t369 * t32);
-    let t381 = t372 + mul_add(t368, -t32, t370 * t227);
-    let t382 = t373 + mul_add(t369, -t227, t368 * t284);
-    let t383 = mul_add(t300, -t348, t43 * t347);
-    let t384 = mul_add(t43, -t346, t299 * t348);
-    let t385 = mul_add(t299, -t347, t300 * t346);
-    let t386 = t358 + (mul_add(t300, -t345, t43 * t350) + mul_add(t348, -t384, t347 * t385));
-    let t387 = t359 + (mul_add(t43, -t349, t299 * t345) + mul_add(t346, -t385, t348 * t383));
-    let t388 = t360 + (mul_add(t299, -t350, t300 * t349) + mul_add(t347, -t383, t346 * t384));
-    let t389 = t346 + t199;
-    let t390 = t347 + t256;
+    let t380 = t371 + mul_add(t370, -t190, t369 * t32);
+    let t381 = t372 + mul_add(t368, -t32, t370 * t187);
+    let t382 = t373 + mul_add(t369, -t187, t368 * t190);
+    let t383 = mul_add(t204, -t348, t43 * t347);
+    let t384 = mul_add(t43, -t346, t203 * t348);
+    let t385 = mul_add(t203, -t347, t204 * t346);
+    let t386 = t358 + (mul_add(t204, -t345, t43 * t350) + mul_add(t348, -t384, t347 * t385));
+    let t387 = t359 + (mul_add(t43, -t349, t203 * t345) + mul_add(t346, -t385, t348 * t383));
+    let t388 = t360 + (mul_add(t203, -t350, t204 * t349) + mul_add(t347, -t383, t346 * t384));
+    let t389 = t346 + t198;
+    let t390 = t347 + t202;
     let t391 = t348 + t42;
-    let t392 = t349 + mul_add(t348, -t256, t347 * t42);
-    let t393 = t350 + mul_add(t346, -t42, t348 * t199);
-    let t394 = t345 + mul_add(t347, -t199, t346 * t256);
-    let t395 = mul_add(t304, -t391, t50 * t390);
-    let t396 = mul_add(t50, -t389, t303 * t391);
-    let t397 = mul_add(t303, -t390, t304 * t389);
-    let t398 = t386 + (mul_add(t304, -t394, t50 * t393) + mul_add(t391, -t396, t390 * t397));
-    let t399 = t387 + (mul_add(t50, -t392, t303 * t394) + mul_add(t389, -t397, t391 * t395));
-    let t400 = t388 + (mul_add(t303, -t393, t304 * t392) + mul_add(t390, -t395, t389 * t396));
-    let t401 = t389 + t202;
-    let t402 = t390 + t259;
+    let t392 = t349 + mul_add(t348, -t202, t347 * t42);
+    let t393 = t350 + mul_add(t346, -t42, t348 * t198);
+    let t394 = t345 + mul_add(t347, -t198, t346 * t202);
+    let t395 = mul_add(t216, -t391, t50 * t390);
+    let t396 = mul_add(t50, -t389, t215 * t391);
+    let t397 = mul_add(t215, -t390, t216 * t389);
+    let t398 = t386 + (mul_add(t216, -t394, t50 * t393) + mul_add(t391, -t396, t390 * t397));
+    let t399 = t387 + (mul_add(t50, -t392, t215 * t394) + mul_add(t389, -t397, t391 * t395));
+    let t400 = t388 + (mul_add(t215, -t393, t216 * t392) + mul_add(t390, -t395, t389 * t396));
+    let t401 = t389 + t210;
+    let t402 = t390 + t214;
     let t403 = t391 + t49;
-    let t404 = t392 + mul_add(t391, -t259, t390 * t49);
-    let t405 = t393 + mul_add(t389, -t49, t391 * t202);
-    let t406 = t394 + mul_add(t390, -t202, t389 * t259);
-    let t407 = mul_add(t308, -t403, t61 * t402);
-    let t408 = mul_add(t61, -t401, t307 * t403);
-    let t409 = mul_add(t307, -t402, t308 * t401);
-    let t410 = t398 + (mul_add(t308, -t406, t61 * t405) + mul_add(t403, -t408, t402 * t409));
-    let t411 = t399 + (mul_add(t61, -t404, t307 * t406) + mul_add(t401, -t409, t403 * t407));
-    let t412 = t400 + (mul_add(t307, -t405, t308 * t404) + mul_add(t402, -t407, t401 * t408));
-    let t413 = t401 + t207;
-    let t414 = t402 + t264;
+    let t404 = t392 + mul_add(t391, -t214, t390 * t49);
+    let t405 = t393 + mul_add(t389, -t49, t391 * t210);
+    let t406 = t394 + mul_add(t390, -t210, t389 * t214);
+    let t407 = mul_add(t228, -t403, t61 * t402);
+    let t408 = mul_add(t61, -t401, t227 * t403);
+    let t409 = mul_add(t227, -t402, t228 * t401);
+    let t410 = t398 + (mul_add(t228, -t406, t61 * t405) + mul_add(t403, -t408, t402 * t409));
+    let t411 = t399 + (mul_add(t61, -t404, t227 * t406) + mul_add(t401, -t409, t403 * t407));
+    let t412 = t400 + (mul_add(t227, -t405, t228 * t404) + mul_add(t402, -t407, t401 * t408));
+    let t413 = t401 + t222;
+    let t414 = t402 + t226;
     let t415 = t403 + t60;
-    let t416 = t404 + mul_add(t403, -t264, t402 * t60);
-    let t417 = t405 + mul_add(t401, -t60, t403 * t207);
-    let t418 = t406 + mul_add(t402, -t207, t401 * t264);
-    let t419 = mul_add(t312, -t415, t71 * t414);
-    let t420 = mul_add(t71, -t413, t311 * t415);
-    let t421 = mul_add(t311, -t414, t312 * t413);
-    let t422 = t410 + (mul_add(t312, -t418, t71 * t417) + mul_add(t415, -t420, t414 * t421));
-    let t423 = t411 + (mul_add(t71, -t416, t311 * t418) + mul_add(t413, -t421, t415 * t419));
-    let t424 = t412 + (mul_add(t311, -t417, t312 * t416) + mul_add(t414, -t419, t413 * t420));
-    let t425 = t413 + t211;
-    let t426 = t414 + t268;
+    let t416 = t404 + mul_add(t403, -t226, t402 * t60);
+    let t417 = t405 + mul_add(t401, -t60, t403 * t222);
+    let t418 = t406 + mul_add(t402, -t222, t401 * t226);
+    let t419 = mul_add(t240, -t415, t71 * t414);
+    let t420 = mul_add(t71, -t413, t239 * t415);
+    let t421 = mul_add(t239, -t414, t240 * t413);
+    let t422 = t410 + (mul_add(t240, -t418, t71 * t417) + mul_add(t415, -t420, t414 * t421));
+    let t423 = t411 + (mul_add(t71, -t416, t239 * t418) + mul_add(t413, -t421, t415 * t419));
+    let t424 = t412 + (mul_add(t239, -t417, t240 * t416) + mul_add(t414, -t419, t413 * t420));
+    let t425 = t413 + t234;
+    let t426 = t414 + t238;
     let t427 = t415 + t70;
-    let t428 = t416 + mul_add(t415, -t268, t414 * t70);
-    let t429 = t417 + mul_add(t413, -t70, t415 * t211);
-    let t430 = t418 + mul_add(t414, -t211, t413 * t268);
-    let t431 = mul_add(t316, -t427, t80 * t426);
-    let t432 = mul_add(t80, -t425, t315 * t427);
-    let t433 = mul_add(t315, -t426, t316 * t425);
-    let t434 = t422 + (mul_add(t316, -t430, t80 * t429) + mul_add(t427, -t432, t426 * t433));
-    let t435 = t423 + (mul_add(t80, -t428, t315 * t430) + mul_add(t425, -t433, t427 * t431));
-    let t436 = t424 + (mul_add(t315, -t429, t316 * t428) + mul_add(t426, -t431, t425 * t432));
-    let t437 = t425 + t215;
-    let t438 = t426 + t272;
+    let t428 = t416 + mul_add(t415, -t238, t414 * t70);
+    let t429 = t417 + mul_add(t413, -t70, t415 * t234);
+    let t430 = t418 + mul_add(t414, -t234, t413 * t238);
+    let t431 = mul_add(t254, -t427, t80 * t426);
+    let t432 = mul_add(t80, -t425, t253 * t427);
+    let t433 = mul_add(t253, -t426, t254 * t425);
+    let t434 = t422 + (mul_add(t254, -t430, t80 * t429) + mul_add(t427, -t432, t426 * t433));
+    let t435 = t423 + (mul_add(t80, -t428, t253 * t430) + mul_add(t425, -t433, t427 * t431));
+    let t436 = t424 + (mul_add(t253, -t429, t254 * t428) + mul_add(t426, -t431, t425 * t432));
+    let t437 = t425 + t247;
+    let t438 = t426 + t252;
     let t439 = t427 + t79;
-    let t440 = t428 + mul_add(t427, -t272, t426 * t79);
-    let t441 = t429 + mul_add(t425, -t79, t427 * t215);
-    let t442 = t430 + mul_add(t426, -t215, t425 * t272);
-    let t443 = mul_add(t439, -t271, t438 * t83);
-    let t444 = mul_add(t437, -t83, t439 * t214);
-    let t445 = mul_add(t438, -t214, t437 * t271);
-    let t446 = t434 + (mul_add(t442, -t271, t441 * t83) + mul_add(t439, -t444, t438 * t445));
-    let t447 = t435 + (mul_add(t440, -t83, t442 * t214) + mul_add(t437, -t445, t439 * t443));
-    let t448 = t436 + (mul_add(t441, -t214, t440 * t271) + mul_add(t438, -t443, t437 * t444));
-    let t449 = t437 + t222;
-    let t450 = t438 + t279;
+    let t440 = t428 + mul_add(t427, -t252, t426 * t79);
+    let t441 = t429 + mul_add(t425, -t79, t427 * t247);
+    let t442 = t430 + mul_add(t426, -t247, t425 * t252);
+    let t443 = mul_add(t439, -t251, t438 * t83);
+    let t444 = mul_add(t437, -t83, t439 * t246);
+    let t445 = mul_add(t438, -t246, t437 * t251);
+    let t446 = t434 + (mul_add(t442, -t251, t441 * t83) + mul_add(t439, -t444, t438 * t445));
+    let t447 = t435 + (mul_add(t440, -t83, t442 * t246) + mul_add(t437, -t445, t439 * t443));
+    let t448 = t436 + (mul_add(t441, -t246, t440 * t251) + mul_add(t438, -t443, t437 * t444));
+    let t449 = t437 + t260;
+    let t450 = t438 + t264;
     let t451 = t439 + t93;
-    let t452 = t440 + mul_add(t439, -t279, t438 * t93);
-    let t453 = t441 + mul_add(t437, -t93, t439 * t222);
-    let t454 = t442 + mul_add(t438, -t222, t437 * t279);
-    let t455 = t449 + t224;
-    let t456 = t450 + t281;
+    let t452 = t440 + mul_add(t439, -t264, t438 * t93);
+    let t453 = t441 + mul_add(t437, -t93, t439 * t260);
+    let t454 = t442 + mul_add(t438, -t260, t437 * t264);
+    let t455 = t449 + t268;
+    let t456 = t450 + t270;
     let t457 = t451 + t102;
-    let t458 = t452 + mul_add(t451, -t281, t450 * t102);
-    let t459 = t453 + mul_add(t449, -t102, t451 * t224);
-    let t460 = t454 + mul_add(t450, -t224, t449 * t281);
-    let t461 = mul_add(t322, -t348, t111 * t347);
-    let t462 = mul_add(t111, -t346, t321 * t348);
-    let t463 = mul_add(t321, -t347, t322 * t346);
-    let t464 = t358 + (mul_add(t322, -t345, t111 * t350) + mul_add(t348, -t462, t347 * t463));
-    let t465 = t359 + (mul_add(t111, -t349, t321 * t345) + mul_add(t346, -t463, t348 * t461));
-    let t466 = t360 + (mul_add(t321, -t350, t322 * t349) + mul_add(t347, -t461, t346 * t462));
+    let t458 = t452 + mul_add(t451, -t270, t450 * t102);
+    let t459 = t453 + mul_add(t449, -t102, t451 * t268);
+    let t460 = t454 + mul_add(t450, -t268, t449 * t270);
+    let t461 = mul_add(t276, -t348, t111 * t347);
+    let t462 = mul_add(t111, -t346, t275 * t348);
+    let t463 = mul_add(t275, -t347, t276 * t346);
+    let t464 = t358 + (mul_add(t276, -t345, t111 * t350) + mul_add(t348, -t462, t347 * t463));
+    let t465 = t359 + (mul_add(t111, -t349, t275 * t345) + mul_add(t346, -t463, t348 * t461));
+    let t466 = t360 + (mul_add(t275, -t350, t276 * t349) + mul_add(t347, -t461, t346 * t462));
     let t467 = upper_arm_right_1_joint_dot * t7;
     let t468 = t346 + t104;
     let t469 = t347 + t105;
@@ -7239,72 +7251,72 @@ pub fn center_of_mass(
     let t471 = t349 + mul_add(t348, -t105, t347 * t467);
     let t472 = t350 + mul_add(t346, -t467, t348 * t104);
     let t473 = t345 + mul_add(t347, -t104, t346 * t105);
-    let t474 = mul_add(t326, -t470, t117 * t469);
-    let t475 = mul_add(t117, -t468, t325 * t470);
-    let t476 = mul_add(t325, -t469, t326 * t468);
-    let t477 = t464 + (mul_add(t326, -t473, t117 * t472) + mul_add(t470, -t475, t469 * t476));
-    let t478 = t465 + (mul_add(t117, -t471, t325 * t473) + mul_add(t468, -t476, t470 * t474));
-    let t479 = t466 + (mul_add(t325, -t472, t326 * t471) + mul_add(t469, -t474, t468 * t475));
-    let t480 = t468 + t175;
-    let t481 = t469 + t232;
+    let t474 = mul_add(t288, -t470, t117 * t469);
+    let t475 = mul_add(t117, -t468, t287 * t470);
+    let t476 = mul_add(t287, -t469, t288 * t468);
+    let t477 = t464 + (mul_add(t288, -t473, t117 * t472) + mul_add(t470, -t475, t469 * t476));
+    let t478 = t465 + (mul_add(t117, -t471, t287 * t473) + mul_add(t468, -t476, t470 * t474));
+    let t479 = t466 + (mul_add(t287, -t472, t288 * t471) + mul_add(t469, -t474, t468 * t475));
+    let t480 = t468 + t282;
+    let t481 = t469 + t286;
     let t482 = t470 + t116;
-    let t483 = t471 + mul_add(t470, -t232, t469 * t116);
-    let t484 = t472 + mul_add(t468, -t116, t470 * t175);
-    let t485 = t473 + mul_add(t469, -t175, t468 * t232);
-    let t486 = mul_add(t330, -t482, t129 * t481);
-    let t487 = mul_add(t129, -t480, t329 * t482);
-    let t488 = mul_add(t329, -t481, t330 * t480);
-    let t489 = t477 + (mul_add(t330, -t485, t129 * t484) + mul_add(t482, -t487, t481 * t488));
-    let t490 = t478 + (mul_add(t129, -t483, t329 * t485) + mul_add(t480, -t488, t482 * t486));
-    let t491 = t479 + (mul_add(t329, -t484, t330 * t483) + mul_add(t481, -t486, t480 * t487));
-    let t492 = t480 + t180;
-    let t493 = t481 + t237;
+    let t483 = t471 + mul_add(t470, -t286, t469 * t116);
+    let t484 = t472 + mul_add(t468, -t116, t470 * t282);
+    let t485 = t473 + mul_add(t469, -t282, t468 * t286);
+    let t486 = mul_add(t300, -t482, t129 * t481);
+    let t487 = mul_add(t129, -t480, t299 * t482);
+    let t488 = mul_add(t299, -t481, t300 * t480);
+    let t489 = t477 + (mul_add(t300, -t485, t129 * t484) + mul_add(t482, -t487, t481 * t488));
+    let t490 = t478 + (mul_add(t129, -t483, t299 * t485) + mul_add(t480, -t488, t482 * t486));
+    let t491 = t479 + (mul_add(t299, -t484, t300 * t483) + mul_add(t481, -t486, t480 * t487));
+    let t492 = t480 + t294;
+    let t493 = t481 + t298;
     let t494 = t482 + t128;
-    let t495 = t483 + mul_add(t482, -t237, t481 * t128);
-    let t496 = t484 + mul_add(t480, -t128, t482 * t180);
-    let t497 = t485 + mul_add(t481, -t180, t480 * t237);
-    let t498 = mul_add(t334, -t494, t139 * t493);
-    let t499 = mul_add(t139, -t492, t333 * t494);
-    let t500 = mul_add(t333, -t493, t334 * t492);
-    let t501 = t489 + (mul_add(t334, -t497, t139 * t496) + mul_add(t494, -t499, t493 * t500));
-    let t502 = t490 + (mul_add(t139, -t495, t333 * t497) + mul_add(t492, -t500, t494 * t498));
-    let t503 = t491 + (mul_add(t333, -t496, t334 * t495) + mul_add(t493, -t498, t492 * t499));
-    let t504 = t492 + t184;
-    let t505 = t493 + t241;
+    let t495 = t483 + mul_add(t482, -t298, t481 * t128);
+    let t496 = t484 + mul_add(t480, -t128, t482 * t294);
+    let t497 = t485 + mul_add(t481, -t294, t480 * t298);
+    let t498 = mul_add(t312, -t494, t139 * t493);
+    let t499 = mul_add(t139, -t492, t311 * t494);
+    let t500 = mul_add(t311, -t493, t312 * t492);
+    let t501 = t489 + (mul_add(t312, -t497, t139 * t496) + mul_add(t494, -t499, t493 * t500));
+    let t502 = t490 + (mul_add(t139, -t495, t311 * t497) + mul_add(t492, -t500, t494 * t498));
+    let t503 = t491 + (mul_add(t311, -t496, t312 * t495) + mul_add(t493, -t498, t492 * t499));
+    let t504 = t492 + t306;
+    let t505 = t493 + t310;
     let t506 = t494 + t138;
-    let t507 = t495 + mul_add(t494, -t241, t493 * t138);
-    let t508 = t496 + mul_add(t492, -t138, t494 * t184);
-    let t509 = t497 + mul_add(t493, -t184, t492 * t241);
-    let t510 = mul_add(t338, -t506, t148 * t505);
-    let t511 = mul_add(t148, -t504, t337 * t506);
-    let t512 = mul_add(t337, -t505, t338 * t504);
-    let t513 = t501 + (mul_add(t338, -t509, t148 * t508) + mul_add(t506, -t511, t505 * t512));
-    let t514 = t502 + (mul_add(t148, -t507, t337 * t509) + mul_add(t504, -t512, t506 * t510));
-    let t515 = t503 + (mul_add(t337, -t508, t338 * t507) + mul_add(t505, -t510, t504 * t511));
-    let t516 = t504 + t188;
-    let t517 = t505 + t245;
+    let t507 = t495 + mul_add(t494, -t310, t493 * t138);
+    let t508 = t496 + mul_add(t492, -t138, t494 * t306);
+    let t509 = t497 + mul_add(t493, -t306, t492 * t310);
+    let t510 = mul_add(t326, -t506, t148 * t505);
+    let t511 = mul_add(t148, -t504, t325 * t506);
+    let t512 = mul_add(t325, -t505, t326 * t504);
+    let t513 = t501 + (mul_add(t326, -t509, t148 * t508) + mul_add(t506, -t511, t505 * t512));
+    let t514 = t502 + (mul_add(t148, -t507, t325 * t509) + mul_add(t504, -t512, t506 * t510));
+    let t515 = t503 + (mul_add(t325, -t508, t326 * t507) + mul_add(t505, -t510, t504 * t511));
+    let t516 = t504 + t319;
+    let t517 = t505 + t324;
     let t518 = t506 + t147;
-    let t519 = t507 + mul_add(t506, -t245, t505 * t147);
-    let t520 = t508 + mul_add(t504, -t147, t506 * t188);
-    let t521 = t509 + mul_add(t505, -t188, t504 * t245);
-    let t522 = mul_add(t518, -t244, t517 * t151);
-    let t523 = mul_add(t516, -t151, t518 * t187);
-    let t524 = mul_add(t517, -t187, t516 * t244);
-    let t525 = t513 + (mul_add(t521, -t244, t520 * t151) + mul_add(t518, -t523, t517 * t524));
-    let t526 = t514 + (mul_add(t519, -t151, t521 * t187) + mul_add(t516, -t524, t518 * t522));
-    let t527 = t515 + (mul_add(t520, -t187, t519 * t244) + mul_add(t517, -t522, t516 * t523));
-    let t528 = t516 + t195;
-    let t529 = t517 + t252;
+    let t519 = t507 + mul_add(t506, -t324, t505 * t147);
+    let t520 = t508 + mul_add(t504, -t147, t506 * t319);
+    let t521 = t509 + mul_add(t505, -t319, t504 * t324);
+    let t522 = mul_add(t518, -t323, t517 * t151);
+    let t523 = mul_add(t516, -t151, t518 * t318);
+    let t524 = mul_add(t517, -t318, t516 * t323);
+    let t525 = t513 + (mul_add(t521, -t323, t520 * t151) + mul_add(t518, -t523, t517 * t524));
+    let t526 = t514 + (mul_add(t519, -t151, t521 * t318) + mul_add(t516, -t524, t518 * t522));
+    let t527 = t515 + (mul_add(t520, -t318, t519 * t323) + mul_add(t517, -t522, t516 * t523));
+    let t528 = t516 + t332;
+    let t529 = t517 + t336;
     let t530 = t518 + t161;
-    let t531 = t519 + mul_add(t518, -t252, t517 * t161);
-    let t532 = t520 + mul_add(t516, -t161, t518 * t195);
-    let t533 = t521 + mul_add(t517, -t195, t516 * t252);
-    let t534 = t528 + t197;
-    let t535 = t529 + t254;
+    let t531 = t519 + mul_add(t518, -t336, t517 * t161);
+    let t532 = t520 + mul_add(t516, -t161, t518 * t332);
+    let t533 = t521 + mul_add(t517, -t332, t516 * t336);
+    let t534 = t528 + t340;
+    let t535 = t529 + t342;
     let t536 = t530 + t170;
-    let t537 = t531 + mul_add(t530, -t254, t529 * t170);
-    let t538 = t532 + mul_add(t528, -t170, t530 * t197);
-    let t539 = t533 + mul_add(t529, -t197, t528 * t254);
+    let t537 = t531 + mul_add(t530, -t342, t529 * t170);
+    let t538 = t532 + mul_add(t528, -t170, t530 * t340);
+    let t539 = t533 + mul_add(t529, -t340, t528 * t342);
     let t540 = mul_add(
         p.upper_torso_lift_joint_com_y,
         -t3,
@@ -7326,12 +7338,12 @@ pub fn center_of_mass(
     let t546 = mul_add(
         t10,
         p.upper_head_1_joint_com_z,
-        mul_add(p.upper_head_1_joint_com_y, t225, p.upper_head_1_joint_com_x * t228),
+        mul_add(p.upper_head_1_joint_com_y, t180, p.upper_head_1_joint_com_x * t179),
     );
     let t547 = mul_add(
         t12,
         p.upper_head_1_joint_com_z,
-        mul_add(p.upper_head_1_joint_com_y, t282, p.upper_head_1_joint_com_x * t285),
+        mul_add(p.upper_head_1_joint_com_y, t182, p.upper_head_1_joint_com_x * t181),
     );
     let t548 = mul_add(
         p.upper_head_1_joint_com_z,
@@ -7343,35 +7355,35 @@ pub fn center_of_mass(
     let t551 = mul_add(t369, -t546, t368 * t547);
     let t552 = mul_add(
         p.upper_head_2_joint_com_z,
-        t226,
+        t186,
         mul_add(
             p.upper_head_2_joint_com_y,
             mul_add(
                 0.00000000000000006123233995736766 * c_upper_head_2_joint,
-                t225,
-                mul_add(s_upper_head_2_joint, -t228, t10 * c_upper_head_2_joint),
+                t180,
+                mul_add(s_upper_head_2_joint, -t179, t10 * c_upper_head_2_joint),
             ),
             p.upper_head_2_joint_com_x * mul_add(
                 0.00000000000000006123233995736766 * s_upper_head_2_joint,
-                t225,
-                mul_add(t10, s_upper_head_2_joint, c_upper_head_2_joint * t228),
+                t180,
+                mul_add(t10, s_upper_head_2_joint, c_upper_head_2_joint * t179),
             ),
         ),
     );
     let t553 = mul_add(
         p.upper_head_2_joint_com_z,
-        t283,
+        t189,
         mul_add(
             p.upper_head_2_joint_com_y,
             mul_add(
                 0.00000000000000006123233995736766 * c_upper_head_2_joint,
-                t282,
-                mul_add(s_upper_head_2_joint, -t285, t12 * c_upper_head_2_joint),
+                t182,
+                mul_add(s_upper_head_2_joint, -t181, t12 * c_upper_head_2_joint),
             ),
             p.upper_head_2_joint_com_x * mul_add(
                 0.00000000000000006123233995736766 * s_upper_head_2_joint,
-                t282,
-                mul_add(t12, s_upper_head_2_joint, c_upper_head_2_joint * t285),
+                t182,
+                mul_add(t12, s_upper_head_2_joint, c_upper_head_2_joint * t181),
             ),
         ),
     );
@@ -7392,10 +7404,10 @@ pub fn center_of_mass(
             ) * p.upper_head_2_joint_com_x,
         ),
     );
-    let t555 = p.upper_head_2_joint_mass * (t297 + t552);
-    let t556 = mul_add(p.upper_head_1_joint_mass, t293 + t546, t555);
-    let t557 = p.upper_head_2_joint_mass * (t298 + t553);
-    let t558 = mul_add(p.upper_head_1_joint_mass, t294 + t547, t557);
+    let t555 = p.upper_head_2_joint_mass * (t193 + t552);
+    let t556 = mul_add(p.upper_head_1_joint_mass, t183 + t546, t555);
+    let t557 = p.upper_head_2_joint_mass * (t194 + t553);
+    let t558 = mul_add(p.upper_head_1_joint_mass, t184 + t547, t557);
     let t559 = p.upper_head_2_joint_mass * (t34 + t554);
     let t560 = mul_add(p.upper_head_1_joint_mass, t29 + t548, t559);
     let t561 = mul_add(t379, -t553, t378 * t554);
@@ -7403,34 +7415,34 @@ pub fn center_of_mass(
     let t563 = mul_add(t378, -t552, t377 * t553);
     let t564 = mul_add(
         p.upper_arm_left_1_joint_com_z,
-        t198,
-        mul_add(p.upper_arm_left_1_joint_com_y, t200, p.upper_arm_left_1_joint_com_x * t203),
+        t197,
+        mul_add(p.upper_arm_left_1_joint_com_y, t196, p.upper_arm_left_1_joint_com_x * t195),
     );
     let t565 = mul_add(
         p.upper_arm_left_1_joint_com_z,
-        t255,
-        mul_add(p.upper_arm_left_1_joint_com_y, t257, p.upper_arm_left_1_joint_com_x * t260),
+        t201,
+        mul_add(p.upper_arm_left_1_joint_com_y, t200, p.upper_arm_left_1_joint_com_x * t199),
     );
     let t566 = mul_add(
         t41,
         p.upper_arm_left_1_joint_com_z,
         mul_add(t40, p.upper_arm_left_1_joint_com_y, t39 * p.upper_arm_left_1_joint_com_x),
     );
-    let t567 = p.upper_arm_left_1_joint_mass * (t301 + t564);
-    let t568 = p.upper_arm_left_1_joint_mass * (t302 + t565);
+    let t567 = p.upper_arm_left_1_joint_mass * (t205 + t564);
+    let t568 = p.upper_arm_left_1_joint_mass * (t206 + t565);
     let t569 = p.upper_arm_left_1_joint_mass * (t44 + t566);
     let t570 = mul_add(t391, -t565, t390 * t566);
     let t571 = mul_add(t389, -t566, t391 * t564);
     let t572 = mul_add(t390, -t564, t389 * t565);
     let t573 = mul_add(
         p.upper_arm_left_2_joint_com_z,
-        t201,
-        mul_add(p.upper_arm_left_2_joint_com_y, t205, p.upper_arm_left_2_joint_com_x * t204),
+        t209,
+        mul_add(p.upper_arm_left_2_joint_com_y, t208, p.upper_arm_left_2_joint_com_x * t207),
     );
     let t574 = mul_add(
         p.upper_arm_left_2_joint_com_z,
-        t258,
-        mul_add(p.upper_arm_left_2_joint_com_y, t262, p.upper_arm_left_2_joint_com_x * t261),
+        t213,
+        mul_add(p.upper_arm_left_2_joint_com_y, t212, p.upper_arm_left_2_joint_com_x * t211),
     );
     let t575 = mul_add(
         t48,
@@ -7442,23 +7454,23 @@ pub fn center_of_mass(
     let t578 = mul_add(t402, -t573, t401 * t574);
     let t579 = mul_add(
         p.upper_arm_left_3_joint_com_z,
-        t206,
-        mul_add(p.upper_arm_left_3_joint_com_y, t209, p.upper_arm_left_3_joint_com_x * t208),
+        t221,
+        mul_add(p.upper_arm_left_3_joint_com_y, t220, p.upper_arm_left_3_joint_com_x * t219),
     );
     let t580 = mul_add(
         p.upper_arm_left_3_joint_com_z,
-        t263,
-        mul_add(p.upper_arm_left_3_joint_com_y, t266, p.upper_arm_left_3_joint_com_x * t265),
+        t225,
+        mul_add(p.upper_arm_left_3_joint_com_y, t224, p.upper_arm_left_3_joint_com_x * t223),
     );
     let t581 = mul_add(
         t59,
         p.upper_arm_left_3_joint_com_z,
         mul_add(t58, p.upper_arm_left_3_joint_com_y, t57 * p.upper_arm_left_3_joint_com_x),
     );
-    let t582 = p.upper_arm_left_3_joint_mass * (t309 + t579);
-    let t583 = mul_add(p.upper_arm_left_2_joint_mass, t305 + t573, t582);
-    let t584 = p.upper_arm_left_3_joint_mass * (t310 + t580);
-    let t585 = mul_add(p.upper_arm_left_2_joint_mass, t306 + t574, t584);
+    let t582 = p.upper_arm_left_3_joint_mass * (t229 + t579);
+    let t583 = mul_add(p.upper_arm_left_2_joint_mass, t217 + t573, t582);
+    let t584 = p.upper_arm_left_3_joint_mass * (t230 + t580);
+    let t585 = mul_add(p.upper_arm_left_2_joint_mass, t218 + t574, t584);
     let t586 = p.upper_arm_left_3_joint_mass * (t62 + t581);
     let t587 = mul_add(p.upper_arm_left_2_joint_mass, t51 + t575, t586);
     let t588 = mul_add(t415, -t580, t414 * t581);
@@ -7466,13 +7478,13 @@ pub fn center_of_mass(
     let t590 = mul_add(t414, -t579, t413 * t580);
     let t591 = mul_add(
         p.upper_arm_left_4_joint_com_z,
-        t210,
-        mul_add(p.upper_arm_left_4_joint_com_y, t216, p.upper_arm_left_4_joint_com_x * t212),
+        t233,
+        mul_add(p.upper_arm_left_4_joint_com_y, t232, p.upper_arm_left_4_joint_com_x * t231),
     );
     let t592 = mul_add(
         p.upper_arm_left_4_joint_com_z,
-        t267,
-        mul_add(p.upper_arm_left_4_joint_com_y, t273, p.upper_arm_left_4_joint_com_x * t269),
+        t237,
+        mul_add(p.upper_arm_left_4_joint_com_y, t236, p.upper_arm_left_4_joint_com_x * t235),
     );
     let t593 = mul_add(
         t69,
@@ -7484,23 +7496,23 @@ pub fn center_of_mass(
     let t596 = mul_add(t426, -t591, t425 * t592);
     let t597 = mul_add(
         p.upper_arm_left_5_joint_com_z,
-        t213,
-        mul_add(p.upper_arm_left_5_joint_com_y, t218, p.upper_arm_left_5_joint_com_x * t217),
+        t245,
+        mul_add(p.upper_arm_left_5_joint_com_y, t244, p.upper_arm_left_5_joint_com_x * t243),
     );
     let t598 = mul_add(
         p.upper_arm_left_5_joint_com_z,
-        t270,
-        mul_add(p.upper_arm_left_5_joint_com_y, t275, p.upper_arm_left_5_joint_com_x * t274),
+        t250,
+        mul_add(p.upper_arm_left_5_joint_com_y, t249, p.upper_arm_left_5_joint_com_x * t248),
     );
     let t599 = mul_add(
         t78,
         p.upper_arm_left_5_joint_com_z,
         mul_add(t77, p.upper_arm_left_5_joint_com_y, t76 * p.upper_arm_left_5_joint_com_x),
     );
-    let t600 = p.upper_arm_left_5_joint_mass * (t317 + t597);
-    let t601 = mul_add(p.upper_arm_left_4_joint_mass, t313 + t591, t600);
-    let t602 = p.upper_arm_left_5_joint_mass * (t318 + t598);
-    let t603 = mul_add(p.upper_arm_left_4_joint_mass, t314 + t592, t602);
+    let t600 = p.upper_arm_left_5_joint_mass * (t255 + t597);
+    let t601 = mul_add(p.upper_arm_left_4_joint_mass, t241 + t591, t600);
+    let t602 = p.upper_arm_left_5_joint_mass * (t256 + t598);
+    let t603 = mul_add(p.upper_arm_left_4_joint_mass, t242 + t592, t602);
     let t604 = p.upper_arm_left_5_joint_mass * (t81 + t599);
     let t605 = mul_add(p.upper_arm_left_4_joint_mass, t72 + t593, t604);
     let t606 = mul_add(t439, -t598, t438 * t599);
@@ -7508,13 +7520,13 @@ pub fn center_of_mass(
     let t608 = mul_add(t438, -t597, t437 * t598);
     let t609 = mul_add(
         p.upper_arm_left_6_joint_com_z,
-        t221,
-        mul_add(p.upper_arm_left_6_joint_com_y, t220, p.upper_arm_left_6_joint_com_x * t219),
+        t259,
+        mul_add(p.upper_arm_left_6_joint_com_y, t258, p.upper_arm_left_6_joint_com_x * t257),
     );
     let t610 = mul_add(
         p.upper_arm_left_6_joint_com_z,
-        t278,
-        mul_add(p.upper_arm_left_6_joint_com_y, t277, p.upper_arm_left_6_joint_com_x * t276),
+        t263,
+        mul_add(p.upper_arm_left_6_joint_com_y, t262, p.upper_arm_left_6_joint_com_x * t261),
     );
     let t611 = mul_add(
         t92,
@@ -7526,27 +7538,27 @@ pub fn center_of_mass(
     let t614 = mul_add(t450, -t609, t449 * t610);
     let t615 = mul_add(
         p.upper_arm_left_7_joint_com_z,
-        t223,
+        t267,
         mul_add(
             p.upper_arm_left_7_joint_com_y,
-            mul_add(c_upper_arm_left_7_joint, t221, mul_add(t100, t220, t98 * t219)),
+            mul_add(c_upper_arm_left_7_joint, t259, mul_add(t100, t258, t98 * t257)),
             p.upper_arm_left_7_joint_com_x * mul_add(
                 s_upper_arm_left_7_joint,
-                t221,
-                mul_add(t99, t220, t97 * t219),
+                t259,
+                mul_add(t99, t258, t97 * t257),
             ),
         ),
     );
     let t616 = mul_add(
         p.upper_arm_left_7_joint_com_z,
-        t280,
+        t269,
         mul_add(
             p.upper_arm_left_7_joint_com_y,
-            mul_add(c_upper_arm_left_7_joint, t278, mul_add(t100, t277, t98 * t276)),
+            mul_add(c_upper_arm_left_7_joint, t263, mul_add(t100, t262, t98 * t261)),
             p.upper_arm_left_7_joint_com_x * mul_add(
                 s_upper_arm_left_7_joint,
-                t278,
-                mul_add(t99, t277, t97 * t276),
+                t263,
+                mul_add(t99, t262, t97 * t261),
             ),
         ),
     );
@@ -7563,10 +7575,10 @@ pub fn center_of_mass(
             ) * p.upper_arm_left_7_joint_com_x,
         ),
     );
-    let t618 = p.upper_arm_left_7_joint_mass * (t319 + t615);
-    let t619 = mul_add(p.upper_arm_left_6_joint_mass, t319 + t609, t618);
-    let t620 = p.upper_arm_left_7_joint_mass * (t320 + t616);
-    let t621 = mul_add(p.upper_arm_left_6_joint_mass, t320 + t610, t620);
+    let t618 = p.upper_arm_left_7_joint_mass * (t265 + t615);
+    let t619 = mul_add(p.upper_arm_left_6_joint_mass, t265 + t609, t618);
+    let t620 = p.upper_arm_left_7_joint_mass * (t266 + t616);
+    let t621 = mul_add(p.upper_arm_left_6_joint_mass, t266 + t610, t620);
     let t622 = p.upper_arm_left_7_joint_mass * (t94 + t617);
     let t623 = mul_add(p.upper_arm_left_6_joint_mass, t94 + t611, t622);
     let t624 = mul_add(t457, -t616, t456 * t617);
@@ -7575,33 +7587,33 @@ pub fn center_of_mass(
     let t627 = mul_add(
         t10,
         p.upper_arm_right_1_joint_com_z,
-        mul_add(p.upper_arm_right_1_joint_com_y, t172, p.upper_arm_right_1_joint_com_x * t176),
+        mul_add(p.upper_arm_right_1_joint_com_y, t272, p.upper_arm_right_1_joint_com_x * t271),
     );
     let t628 = mul_add(
         t12,
         p.upper_arm_right_1_joint_com_z,
-        mul_add(p.upper_arm_right_1_joint_com_y, t229, p.upper_arm_right_1_joint_com_x * t233),
+        mul_add(p.upper_arm_right_1_joint_com_y, t274, p.upper_arm_right_1_joint_com_x * t273),
     );
     let t629 = mul_add(
         p.upper_arm_right_1_joint_com_z,
         t7,
         mul_add(t110, p.upper_arm_right_1_joint_com_y, t109 * p.upper_arm_right_1_joint_com_x),
     );
-    let t630 = p.upper_arm_right_1_joint_mass * (t323 + t627);
-    let t631 = p.upper_arm_right_1_joint_mass * (t324 + t628);
+    let t630 = p.upper_arm_right_1_joint_mass * (t277 + t627);
+    let t631 = p.upper_arm_right_1_joint_mass * (t278 + t628);
     let t632 = p.upper_arm_right_1_joint_mass * (t112 + t629);
     let t633 = mul_add(t470, -t628, t469 * t629);
     let t634 = mul_add(t468, -t629, t470 * t627);
     let t635 = mul_add(t469, -t627, t468 * t628);
     let t636 = mul_add(
         p.upper_arm_right_2_joint_com_z,
-        t174,
-        mul_add(p.upper_arm_right_2_joint_com_y, t178, p.upper_arm_right_2_joint_com_x * t177),
+        t281,
+        mul_add(p.upper_arm_right_2_joint_com_y, t280, p.upper_arm_right_2_joint_com_x * t279),
     );
     let t637 = mul_add(
         p.upper_arm_right_2_joint_com_z,
-        t231,
-        mul_add(p.upper_arm_right_2_joint_com_y, t235, p.upper_arm_right_2_joint_com_x * t234),
+        t285,
+        mul_add(p.upper_arm_right_2_joint_com_y, t284, p.upper_arm_right_2_joint_com_x * t283),
     );
     let t638 = mul_add(
         t115,
@@ -7613,23 +7625,23 @@ pub fn center_of_mass(
     let t641 = mul_add(t481, -t636, t480 * t637);
     let t642 = mul_add(
         p.upper_arm_right_3_joint_com_z,
-        t179,
-        mul_add(p.upper_arm_right_3_joint_com_y, t182, p.upper_arm_right_3_joint_com_x * t181),
+        t293,
+        mul_add(p.upper_arm_right_3_joint_com_y, t292, p.upper_arm_right_3_joint_com_x * t291),
     );
     let t643 = mul_add(
         p.upper_arm_right_3_joint_com_z,
-        t236,
-        mul_add(p.upper_arm_right_3_joint_com_y, t239, p.upper_arm_right_3_joint_com_x * t238),
+        t297,
+        mul_add(p.upper_arm_right_3_joint_com_y, t296, p.upper_arm_right_3_joint_com_x * t295),
     );
     let t644 = mul_add(
         t127,
         p.upper_arm_right_3_joint_com_z,
         mul_add(t126, p.upper_arm_right_3_joint_com_y, t125 * p.upper_arm_right_3_joint_com_x),
     );
-    let t645 = p.upper_arm_right_3_joint_mass * (t331 + t642);
-    let t646 = mul_add(p.upper_arm_right_2_joint_mass, t327 + t636, t645);
-    let t647 = p.upper_arm_right_3_joint_mass * (t332 + t643);
-    let t648 = mul_add(p.upper_arm_right_2_joint_mass, t328 + t637, t647);
+    let t645 = p.upper_arm_right_3_joint_mass * (t301 + t642);
+    let t646 = mul_add(p.upper_arm_right_2_joint_mass, t289 + t636, t645);
+    let t647 = p.upper_arm_right_3_joint_mass * (t302 + t643);
+    let t648 = mul_add(p.upper_arm_right_2_joint_mass, t290 + t637, t647);
     let t649 = p.upper_arm_right_3_joint_mass * (t130 + t644);
     let t650 = mul_add(p.upper_arm_right_2_joint_mass, t118 + t638, t649);
     let t651 = mul_add(t494, -t643, t493 * t644);
@@ -7637,13 +7649,13 @@ pub fn center_of_mass(
     let t653 = mul_add(t493, -t642, t492 * t643);
     let t654 = mul_add(
         p.upper_arm_right_4_joint_com_z,
-        t183,
-        mul_add(p.upper_arm_right_4_joint_com_y, t189, p.upper_arm_right_4_joint_com_x * t185),
+        t305,
+        mul_add(p.upper_arm_right_4_joint_com_y, t304, p.upper_arm_right_4_joint_com_x * t303),
     );
     let t655 = mul_add(
         p.upper_arm_right_4_joint_com_z,
-        t240,
-        mul_add(p.upper_arm_right_4_joint_com_y, t246, p.upper_arm_right_4_joint_com_x * t242),
+        t309,
+        mul_add(p.upper_arm_right_4_joint_com_y, t308, p.upper_arm_right_4_joint_com_x * t307),
     );
     let t656 = mul_add(
         t137,
@@ -7655,23 +7667,23 @@ pub fn center_of_mass(
     let t659 = mul_add(t505, -t654, t504 * t655);
     let t660 = mul_add(
         p.upper_arm_right_5_joint_com_z,
-        t186,
-        mul_add(p.upper_arm_right_5_joint_com_y, t191, p.upper_arm_right_5_joint_com_x * t190),
+        t317,
+        mul_add(p.upper_arm_right_5_joint_com_y, t316, p.upper_arm_right_5_joint_com_x * t315),
     );
     let t661 = mul_add(
         p.upper_arm_right_5_joint_com_z,
-        t243,
-        mul_add(p.upper_arm_right_5_joint_com_y, t248, p.upper_arm_right_5_joint_com_x * t247),
+        t322,
+        mul_add(p.upper_arm_right_5_joint_com_y, t321, p.upper_arm_right_5_joint_com_x * t320),
     );
     let t662 = mul_add(
         t146,
         p.upper_arm_right_5_joint_com_z,
         mul_add(t145, p.upper_arm_right_5_joint_com_y, t144 * p.upper_arm_right_5_joint_com_x),
     );
-    let t663 = p.upper_arm_right_5_joint_mass * (t339 + t660);
-    let t664 = mul_add(p.upper_arm_right_4_joint_mass, t335 + t654, t663);
-    let t665 = p.upper_arm_right_5_joint_mass * (t340 + t661);
-    let t666 = mul_add(p.upper_arm_right_4_joint_mass, t336 + t655, t665);
+    let t663 = p.upper_arm_right_5_joint_mass * (t327 + t660);
+    let t664 = mul_add(p.upper_arm_right_4_joint_mass, t313 + t654, t663);
+    let t665 = p.upper_arm_right_5_joint_mass * (t328 + t661);
+    let t666 = mul_add(p.upper_arm_right_4_joint_mass, t314 + t655, t665);
     let t667 = p.upper_arm_right_5_joint_mass * (t149 + t662);
     let t668 = mul_add(p.upper_arm_right_4_joint_mass, t140 + t656, t667);
     let t669 = mul_add(t518, -t661, t517 * t662);
@@ -7679,13 +7691,13 @@ pub fn center_of_mass(
     let t671 = mul_add(t517, -t660, t516 * t661);
     let t672 = mul_add(
         p.upper_arm_right_6_joint_com_z,
-        t194,
-        mul_add(p.upper_arm_right_6_joint_com_y, t193, p.upper_arm_right_6_joint_com_x * t192),
+        t331,
+        mul_add(p.upper_arm_right_6_joint_com_y, t330, p.upper_arm_right_6_joint_com_x * t329),
     );
     let t673 = mul_add(
         p.upper_arm_right_6_joint_com_z,
-        t251,
-        mul_add(p.upper_arm_right_6_joint_com_y, t250, p.upper_arm_right_6_joint_com_x * t249),
+        t335,
+        mul_add(p.upper_arm_right_6_joint_com_y, t334, p.upper_arm_right_6_joint_com_x * t333),
     );
     let t674 = mul_add(
         t160,
@@ -7697,27 +7709,27 @@ pub fn center_of_mass(
     let t677 = mul_add(t529, -t672, t528 * t673);
     let t678 = mul_add(
         p.upper_arm_right_7_joint_com_z,
-        t196,
+        t339,
         mul_add(
             p.upper_arm_right_7_joint_com_y,
-            mul_add(c_upper_arm_right_7_joint, t194, mul_add(t168, t193, t166 * t192)),
+            mul_add(c_upper_arm_right_7_joint, t331, mul_add(t168, t330, t166 * t329)),
             p.upper_arm_right_7_joint_com_x * mul_add(
                 s_upper_arm_right_7_joint,
-                t194,
-                mul_add(t167, t193, t165 * t192),
+                t331,
+                mul_add(t167, t330, t165 * t329),
             ),
         ),
     );
     let t679 = mul_add(
         p.upper_arm_right_7_joint_com_z,
-        t253,
+        t341,
         mul_add(
             p.upper_arm_right_7_joint_com_y,
-            mul_add(c_upper_arm_right_7_joint, t251, mul_add(t168, t250, t166 * t249)),
+            mul_add(c_upper_arm_right_7_joint, t335, mul_add(t168, t334, t166 * t333)),
             p.upper_arm_right_7_joint_com_x * mul_add(
                 s_upper_arm_right_7_joint,
-                t251,
-                mul_add(t167, t250, t165 * t249),
+                t335,
+                mul_add(t167, t334, t165 * t333),
             ),
         ),
     );
@@ -7734,10 +7746,10 @@ pub fn center_of_mass(
             ) * p.upper_arm_right_7_joint_com_x,
         ),
     );
-    let t681 = p.upper_arm_right_7_joint_mass * (t341 + t678);
-    let t682 = mul_add(p.upper_arm_right_6_joint_mass, t341 + t672, t681);
-    let t683 = p.upper_arm_right_7_joint_mass * (t342 + t679);
-    let t684 = mul_add(p.upper_arm_right_6_joint_mass, t342 + t673, t683);
+    let t681 = p.upper_arm_right_7_joint_mass * (t337 + t678);
+    let t682 = mul_add(p.upper_arm_right_6_joint_mass, t337 + t672, t681);
+    let t683 = p.upper_arm_right_7_joint_mass * (t338 + t679);
+    let t684 = mul_add(p.upper_arm_right_6_joint_mass, t338 + t673, t683);
     let t685 = p.upper_arm_right_7_joint_mass * (t162 + t680);
     let t686 = mul_add(p.upper_arm_right_6_joint_mass, t162 + t674, t685);
     let t687 = mul_add(t536, -t679, t535 * t680);
@@ -7750,7 +7762,7 @@ pub fn center_of_mass(
             t386 + (mul_add(t394, -t565, t393 * t566) + mul_add(t391, -t571, t390 * t572)),
             mul_add(
                 p.upper_head_2_joint_mass,
-                (t364 + (mul_add(t296, -t373, t33 * t372) + mul_add(t370, -t375, t369 * t376)))
+                (t364 + (mul_add(t192, -t373, t33 * t372) + mul_add(t370, -t375, t369 * t376)))
                     + (mul_add(t382, -t553, t381 * t554) + mul_add(t379, -t562, t378 * t563)),
                 mul_add(
                     p.upper_head_1_joint_mass,
@@ -7819,7 +7831,7 @@ pub fn center_of_mass(
             t387 + (mul_add(t392, -t566, t394 * t564) + mul_add(t389, -t572, t391 * t570)),
             mul_add(
                 p.upper_head_2_joint_mass,
-                (t365 + (mul_add(t33, -t371, t295 * t373) + mul_add(t368, -t376, t370 * t374)))
+                (t365 + (mul_add(t33, -t371, t191 * t373) + mul_add(t368, -t376, t370 * t374)))
                     + (mul_add(t380, -t554, t382 * t552) + mul_add(t377, -t563, t379 * t561)),
                 mul_add(
                     p.upper_head_1_joint_mass,
@@ -7888,7 +7900,7 @@ pub fn center_of_mass(
             t388 + (mul_add(t393, -t564, t392 * t565) + mul_add(t390, -t570, t389 * t571)),
             mul_add(
                 p.upper_head_2_joint_mass,
-                (t366 + (mul_add(t295, -t372, t296 * t371) + mul_add(t369, -t374, t368 * t375)))
+                (t366 + (mul_add(t191, -t372, t192 * t371) + mul_add(t369, -t374, t368 * t375)))
                     + (mul_add(t381, -t552, t380 * t553) + mul_add(t378, -t561, t377 * t562)),
                 mul_add(
                     p.upper_head_1_joint_mass,
@@ -7954,14 +7966,14 @@ pub fn center_of_mass(
                     + (mul_add(t538, -t678, t537 * t679) + mul_add(t535, -t687, t534 * t688)))) / t690;
     let t691 = mul_add(
         p.upper_torso_lift_joint_mass,
-        t291 + t540,
+        t177 + t540,
         mul_add(x, p.platform_mass, t567),
     )
         + t630 + (t619 + t682 + t601 + t664) + (t583 + t646 + t556);
     com[0] = t691 / t690;
     let t692 = mul_add(
         p.upper_torso_lift_joint_mass,
-        t292 + t541,
+        t178 + t541,
         mul_add(y, p.platform_mass, t568),
     )
         + t631 + (t621 + t684 + t603 + t666) + (t585 + t648 + t558);
@@ -7984,112 +7996,112 @@ pub fn center_of_mass(
     com_jacobian[0][6] = t10 * t697 / t690;
     com_jacobian[1][6] = t12 * t697 / t690;
     com_jacobian[2][6] = t697 * t7 / t690;
-    let t698 = mul_add(t288, -t293, t556);
-    let t699 = mul_add(t288, -t294, t558);
+    let t698 = mul_add(t174, -t183, t556);
+    let t699 = mul_add(t174, -t184, t558);
     com_jacobian[2][7] = mul_add(t12, -t698, t10 * t699) / t690;
-    let t700 = mul_add(t29, -t288, t560);
+    let t700 = mul_add(t29, -t174, t560);
     com_jacobian[0][7] = mul_add(t699, -t7, t12 * t700) / t690;
     com_jacobian[1][7] = mul_add(t10, -t700, t698 * t7) / t690;
-    let t701 = mul_add(p.upper_head_2_joint_mass, -t297, t555);
-    let t702 = mul_add(p.upper_head_2_joint_mass, -t298, t557);
-    com_jacobian[2][8] = mul_add(t283, -t701, t226 * t702) / t690;
+    let t701 = mul_add(p.upper_head_2_joint_mass, -t193, t555);
+    let t702 = mul_add(p.upper_head_2_joint_mass, -t194, t557);
+    com_jacobian[2][8] = mul_add(t189, -t701, t186 * t702) / t690;
     let t703 = mul_add(t34, -p.upper_head_2_joint_mass, t559);
-    com_jacobian[0][8] = mul_add(t31, -t702, t283 * t703) / t690;
-    com_jacobian[1][8] = mul_add(t226, -t703, t31 * t701) / t690;
+    com_jacobian[0][8] = mul_add(t31, -t702, t189 * t703) / t690;
+    com_jacobian[1][8] = mul_add(t186, -t703, t31 * t701) / t690;
     let t704 = p.upper_arm_left_1_joint_mass + t103 + t82 + t63;
-    let t705 = mul_add(t301, -t704, t567 + t619 + t601 + t583);
-    let t706 = mul_add(t302, -t704, t568 + t621 + t603 + t585);
-    com_jacobian[2][9] = mul_add(t255, -t705, t198 * t706) / t690;
+    let t705 = mul_add(t205, -t704, t567 + t619 + t601 + t583);
+    let t706 = mul_add(t206, -t704, t568 + t621 + t603 + t585);
+    com_jacobian[2][9] = mul_add(t201, -t705, t197 * t706) / t690;
     let t707 = mul_add(t44, -t704, t569 + t623 + t605 + t587);
-    com_jacobian[0][9] = mul_add(t41, -t706, t255 * t707) / t690;
-    com_jacobian[1][9] = mul_add(t198, -t707, t41 * t705) / t690;
+    com_jacobian[0][9] = mul_add(t41, -t706, t201 * t707) / t690;
+    com_jacobian[1][9] = mul_add(t197, -t707, t41 * t705) / t690;
     let t708 = t103 + t82 + t63;
-    let t709 = mul_add(t305, -t708, t619 + t601 + t583);
-    let t710 = mul_add(t306, -t708, t621 + t603 + t585);
-    com_jacobian[2][10] = mul_add(t258, -t709, t201 * t710) / t690;
+    let t709 = mul_add(t217, -t708, t619 + t601 + t583);
+    let t710 = mul_add(t218, -t708, t621 + t603 + t585);
+    com_jacobian[2][10] = mul_add(t213, -t709, t209 * t710) / t690;
     let t711 = mul_add(t51, -t708, t623 + t605 + t587);
-    com_jacobian[0][10] = mul_add(t48, -t710, t258 * t711) / t690;
-    com_jacobian[1][10] = mul_add(t201, -t711, t48 * t709) / t690;
+    com_jacobian[0][10] = mul_add(t48, -t710, t213 * t711) / t690;
+    com_jacobian[1][10] = mul_add(t209, -t711, t48 * t709) / t690;
     let t712 = p.upper_arm_left_3_joint_mass + t103 + t82;
-    let t713 = mul_add(t309, -t712, t582 + t619 + t601);
-    let t714 = mul_add(t310, -t712, t584 + t621 + t603);
-    com_jacobian[2][11] = mul_add(t263, -t713, t206 * t714) / t690;
+    let t713 = mul_add(t229, -t712, t582 + t619 + t601);
+    let t714 = mul_add(t230, -t712, t584 + t621 + t603);
+    com_jacobian[2][11] = mul_add(t225, -t713, t221 * t714) / t690;
     let t715 = mul_add(t62, -t712, t586 + t623 + t605);
-    com_jacobian[0][11] = mul_add(t59, -t714, t263 * t715) / t690;
-    com_jacobian[1][11] = mul_add(t206, -t715, t59 * t713) / t690;
+    com_jacobian[0][11] = mul_add(t59, -t714, t225 * t715) / t690;
+    com_jacobian[1][11] = mul_add(t221, -t715, t59 * t713) / t690;
     let t716 = t103 + t82;
-    let t717 = mul_add(t313, -t716, t619 + t601);
-    let t718 = mul_add(t314, -t716, t621 + t603);
-    com_jacobian[2][12] = mul_add(t267, -t717, t210 * t718) / t690;
+    let t717 = mul_add(t241, -t716, t619 + t601);
+    let t718 = mul_add(t242, -t716, t621 + t603);
+    com_jacobian[2][12] = mul_add(t237, -t717, t233 * t718) / t690;
     let t719 = mul_add(t72, -t716, t623 + t605);
-    com_jacobian[0][12] = mul_add(t69, -t718, t267 * t719) / t690;
-    com_jacobian[1][12] = mul_add(t210, -t719, t69 * t717) / t690;
+    com_jacobian[0][12] = mul_add(t69, -t718, t237 * t719) / t690;
+    com_jacobian[1][12] = mul_add(t233, -t719, t69 * t717) / t690;
     let t720 = p.upper_arm_left_5_joint_mass + t103;
-    let t721 = mul_add(t317, -t720, t600 + t619);
-    let t722 = mul_add(t318, -t720, t602 + t621);
-    com_jacobian[2][13] = mul_add(t270, -t721, t213 * t722) / t690;
+    let t721 = mul_add(t255, -t720, t600 + t619);
+    let t722 = mul_add(t256, -t720, t602 + t621);
+    com_jacobian[2][13] = mul_add(t250, -t721, t245 * t722) / t690;
     let t723 = mul_add(t81, -t720, t604 + t623);
-    com_jacobian[0][13] = mul_add(t78, -t722, t270 * t723) / t690;
-    com_jacobian[1][13] = mul_add(t213, -t723, t78 * t721) / t690;
-    let t724 = mul_add(t287, -t319, t619);
-    let t725 = mul_add(t287, -t320, t621);
-    com_jacobian[2][14] = mul_add(t278, -t724, t221 * t725) / t690;
-    let t726 = mul_add(t94, -t287, t623);
-    com_jacobian[0][14] = mul_add(t92, -t725, t278 * t726) / t690;
-    com_jacobian[1][14] = mul_add(t221, -t726, t92 * t724) / t690;
-    let t727 = mul_add(p.upper_arm_left_7_joint_mass, -t319, t618);
-    let t728 = mul_add(p.upper_arm_left_7_joint_mass, -t320, t620);
-    com_jacobian[2][15] = mul_add(t280, -t727, t223 * t728) / t690;
+    com_jacobian[0][13] = mul_add(t78, -t722, t250 * t723) / t690;
+    com_jacobian[1][13] = mul_add(t245, -t723, t78 * t721) / t690;
+    let t724 = mul_add(t173, -t265, t619);
+    let t725 = mul_add(t173, -t266, t621);
+    com_jacobian[2][14] = mul_add(t263, -t724, t259 * t725) / t690;
+    let t726 = mul_add(t94, -t173, t623);
+    com_jacobian[0][14] = mul_add(t92, -t725, t263 * t726) / t690;
+    com_jacobian[1][14] = mul_add(t259, -t726, t92 * t724) / t690;
+    let t727 = mul_add(p.upper_arm_left_7_joint_mass, -t265, t618);
+    let t728 = mul_add(p.upper_arm_left_7_joint_mass, -t266, t620);
+    com_jacobian[2][15] = mul_add(t269, -t727, t267 * t728) / t690;
     let t729 = mul_add(t94, -p.upper_arm_left_7_joint_mass, t622);
-    com_jacobian[0][15] = mul_add(t101, -t728, t280 * t729) / t690;
-    com_jacobian[1][15] = mul_add(t223, -t729, t101 * t727) / t690;
+    com_jacobian[0][15] = mul_add(t101, -t728, t269 * t729) / t690;
+    com_jacobian[1][15] = mul_add(t267, -t729, t101 * t727) / t690;
     let t730 = p.upper_arm_right_1_joint_mass + t171 + t150 + t131;
-    let t731 = mul_add(t323, -t730, t630 + t682 + t664 + t646);
-    let t732 = mul_add(t324, -t730, t631 + t684 + t666 + t648);
+    let t731 = mul_add(t277, -t730, t630 + t682 + t664 + t646);
+    let t732 = mul_add(t278, -t730, t631 + t684 + t666 + t648);
     com_jacobian[2][16] = mul_add(t12, -t731, t10 * t732) / t690;
     let t733 = mul_add(t112, -t730, t632 + t686 + t668 + t650);
     com_jacobian[0][16] = mul_add(t732, -t7, t12 * t733) / t690;
     com_jacobian[1][16] = mul_add(t10, -t733, t731 * t7) / t690;
     let t734 = t171 + t150 + t131;
-    let t735 = mul_add(t327, -t734, t682 + t664 + t646);
-    let t736 = mul_add(t328, -t734, t684 + t666 + t648);
-    com_jacobian[2][17] = mul_add(t231, -t735, t174 * t736) / t690;
+    let t735 = mul_add(t289, -t734, t682 + t664 + t646);
+    let t736 = mul_add(t290, -t734, t684 + t666 + t648);
+    com_jacobian[2][17] = mul_add(t285, -t735, t281 * t736) / t690;
     let t737 = mul_add(t118, -t734, t686 + t668 + t650);
-    com_jacobian[0][17] = mul_add(t115, -t736, t231 * t737) / t690;
-    com_jacobian[1][17] = mul_add(t174, -t737, t115 * t735) / t690;
+    com_jacobian[0][17] = mul_add(t115, -t736, t285 * t737) / t690;
+    com_jacobian[1][17] = mul_add(t281, -t737, t115 * t735) / t690;
     let t738 = p.upper_arm_right_3_joint_mass + t171 + t150;
-    let t739 = mul_add(t331, -t738, t645 + t682 + t664);
-    let t740 = mul_add(t332, -t738, t647 + t684 + t666);
-    com_jacobian[2][18] = mul_add(t236, -t739, t179 * t740) / t690;
+    let t739 = mul_add(t301, -t738, t645 + t682 + t664);
+    let t740 = mul_add(t302, -t738, t647 + t684 + t666);
+    com_jacobian[2][18] = mul_add(t297, -t739, t293 * t740) / t690;
     let t741 = mul_add(t130, -t738, t649 + t686 + t668);
-    com_jacobian[0][18] = mul_add(t127, -t740, t236 * t741) / t690;
-    com_jacobian[1][18] = mul_add(t179, -t741, t127 * t739) / t690;
+    com_jacobian[0][18] = mul_add(t127, -t740, t297 * t741) / t690;
+    com_jacobian[1][18] = mul_add(t293, -t741, t127 * t739) / t690;
     let t742 = t171 + t150;
-    let t743 = mul_add(t335, -t742, t682 + t664);
-    let t744 = mul_add(t336, -t742, t684 + t666);
-    com_jacobian[2][19] = mul_add(t240, -t743, t183 * t744) / t690;
+    let t743 = mul_add(t313, -t742, t682 + t664);
+    let t744 = mul_add(t314, -t742, t684 + t666);
+    com_jacobian[2][19] = mul_add(t309, -t743, t305 * t744) / t690;
     let t745 = mul_add(t140, -t742, t686 + t668);
-    com_jacobian[0][19] = mul_add(t137, -t744, t240 * t745) / t690;
-    com_jacobian[1][19] = mul_add(t183, -t745, t137 * t743) / t690;
+    com_jacobian[0][19] = mul_add(t137, -t744, t309 * t745) / t690;
+    com_jacobian[1][19] = mul_add(t305, -t745, t137 * t743) / t690;
     let t746 = p.upper_arm_right_5_joint_mass + t171;
-    let t747 = mul_add(t339, -t746, t663 + t682);
-    let t748 = mul_add(t340, -t746, t665 + t684);
-    com_jacobian[2][20] = mul_add(t243, -t747, t186 * t748) / t690;
+    let t747 = mul_add(t327, -t746, t663 + t682);
+    let t748 = mul_add(t328, -t746, t665 + t684);
+    com_jacobian[2][20] = mul_add(t322, -t747, t317 * t748) / t690;
     let t749 = mul_add(t149, -t746, t667 + t686);
-    com_jacobian[0][20] = mul_add(t146, -t748, t243 * t749) / t690;
-    com_jacobian[1][20] = mul_add(t186, -t749, t146 * t747) / t690;
-    let t750 = mul_add(t286, -t341, t682);
-    let t751 = mul_add(t286, -t342, t684);
-    com_jacobian[2][21] = mul_add(t251, -t750, t194 * t751) / t690;
-    let t752 = mul_add(t162, -t286, t686);
-    com_jacobian[0][21] = mul_add(t160, -t751, t251 * t752) / t690;
-    com_jacobian[1][21] = mul_add(t194, -t752, t160 * t750) / t690;
-    let t753 = mul_add(p.upper_arm_right_7_joint_mass, -t341, t681);
-    let t754 = mul_add(p.upper_arm_right_7_joint_mass, -t342, t683);
-    com_jacobian[2][22] = mul_add(t253, -t753, t196 * t754) / t690;
+    com_jacobian[0][20] = mul_add(t146, -t748, t322 * t749) / t690;
+    com_jacobian[1][20] = mul_add(t317, -t749, t146 * t747) / t690;
+    let t750 = mul_add(t172, -t337, t682);
+    let t751 = mul_add(t172, -t338, t684);
+    com_jacobian[2][21] = mul_add(t335, -t750, t331 * t751) / t690;
+    let t752 = mul_add(t162, -t172, t686);
+    com_jacobian[0][21] = mul_add(t160, -t751, t335 * t752) / t690;
+    com_jacobian[1][21] = mul_add(t331, -t752, t160 * t750) / t690;
+    let t753 = mul_add(p.upper_arm_right_7_joint_mass, -t337, t681);
+    let t754 = mul_add(p.upper_arm_right_7_joint_mass, -t338, t683);
+    com_jacobian[2][22] = mul_add(t341, -t753, t339 * t754) / t690;
     let t755 = mul_add(t162, -p.upper_arm_right_7_joint_mass, t685);
-    com_jacobian[0][22] = mul_add(t169, -t754, t253 * t755) / t690;
-    com_jacobian[1][22] = mul_add(t196, -t755, t169 * t753) / t690;
+    com_jacobian[0][22] = mul_add(t169, -t754, t341 * t755) / t690;
+    com_jacobian[1][22] = mul_add(t339, -t755, t169 * t753) / t690;
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -8109,23 +8121,23 @@ pub fn centroidal_angular_momentum(
         t136, t137, t138, t139, t140, t141, t142, t143, t144, t149, t150, t151, t152, t157, t158,
         t159, t160, t161, t162, t173, t174, t175, t176, t177, t178, t186, t187, t188, t189, t190,
         t191, t199, t200, t201, t202, t203, t204, t208, t215, t216, t217, t218, t219, t229, t230,
-        t231, t232, t233, t234, t235, t236, t237, t239, t240, t241, t242, t243, t244, t245, t246,
-        t247, t248, t249, t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260, t261,
-        t262, t263, t264, t265, t266, t267, t268, t269, t270, t271, t272, t273, t274, t275, t276,
-        t277, t278, t279, t280, t281, t282, t283, t284, t285, t286, t287, t288, t289, t290, t291,
-        t292, t293, t294, t295, t297, t298, t299, t300, t302, t303, t304, t305, t306, t307, t308,
-        t309, t310, t311, t312, t313, t314, t315, t316, t317, t318, t319, t320, t321, t322, t323,
-        t324, t325, t326, t327, t328, t329, t330, t331, t332, t333, t334, t335, t336, t337, t338,
-        t339, t340, t341, t342, t343, t344, t345, t346, t347, t348, t349, t350, t351, t352, t353,
-        t354, t355, t356, t357, t358, t360, t361, t362, t369, t371, t374, t375, t376, t377, t386,
-        t397, t408, t422, t424, t425, t428, t429, t430, t448, t450, t451, t455, t456, t457, t473,
-        t475, t476, t480, t481, t482, t499, t501, t502, t505, t506, t507, t528, t532, t534, t538,
-        t540, t542, t562, t564, t565, t569, t570, t571, t594, t596, t597, t600, t601, t602, t620,
-        t622, t623, t627, t628, t629, t645, t647, t648, t652, t653, t654, t671, t673, t674, t677,
-        t678, t679, t696, t700, t702, t706, t708, t710, t730, t732, t733, t737, t738, t739, t770,
-        t772, t773, t776, t777, t778, t786, t790, t791, t792, t799, t800, t801, t803, t805, t806,
-        t809, t812, t816, t817, t818, t820, t822, t823, t824, t825, t826, t827, t828, t829, t830,
-        t831, t832, t835, t836, t837, t838, t839, t840, t841, t842, t845, t846, t847, t848, t849,
+        t231, t232, t233, t234, t235, t236, t244, t248, t250, t261, t263, t264, t275, t277, t278,
+        t292, t294, t295, t298, t299, t300, t318, t320, t321, t325, t326, t327, t343, t345, t346,
+        t350, t351, t352, t369, t371, t372, t375, t376, t377, t398, t402, t404, t408, t410, t412,
+        t432, t434, t435, t439, t440, t441, t464, t466, t467, t470, t471, t472, t490, t492, t493,
+        t497, t498, t499, t515, t517, t518, t522, t523, t524, t541, t543, t544, t547, t548, t549,
+        t566, t570, t572, t576, t578, t580, t600, t602, t603, t607, t608, t609, t644, t646, t647,
+        t650, t651, t652, t660, t664, t665, t666, t673, t674, t675, t677, t679, t680, t683, t686,
+        t690, t691, t692, t694, t696, t697, t698, t699, t700, t701, t702, t703, t704, t705, t706,
+        t709, t710, t711, t712, t713, t714, t715, t716, t717, t718, t720, t722, t723, t725, t727,
+        t728, t729, t730, t731, t732, t733, t734, t735, t736, t737, t738, t741, t742, t743, t744,
+        t745, t746, t747, t748, t749, t750, t751, t752, t753, t754, t755, t756, t757, t758, t759,
+        t760, t761, t762, t763, t764, t765, t766, t767, t768, t769, t770, t771, t772, t773, t774,
+        t775, t776, t777, t778, t779, t780, t781, t782, t783, t784, t785, t786, t787, t788, t789,
+        t790, t791, t792, t793, t794, t795, t796, t797, t798, t799, t800, t801, t802, t803, t804,
+        t805, t806, t807, t808, t809, t810, t811, t812, t813, t814, t815, t816, t817, t818, t819,
+        t820, t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t831, t832, t833, t834,
+        t835, t836, t837, t838, t839, t840, t841, t842, t843, t844, t845, t846, t847, t848, t849,
         t850, t851, t852, t853, t854, t855, t856, t857, t858, t859, t860, t861, t862, t863, t864,
         t865, t866, t867, t868, t869, t870, t871, t872, t873, t874, t875, t876, t877, t878, t879,
         t880, t881, t882, t883, t884, t885, t886, t889, t890, t891, t892, t893, t894, t902, t903,
@@ -8730,340 +8742,7 @@ pub fn centroidal_angular_momentum(
         let t234 = p.upper_arm_right_7_joint_mass * p.upper_arm_right_7_joint_com_x;
         let t235 = p.upper_arm_right_7_joint_mass * p.upper_arm_right_7_joint_com_y;
         let t236 = p.upper_arm_right_7_joint_mass * p.upper_arm_right_7_joint_com_z;
-        let t237 = mul_add(t146, -t3, t9 * t147);
-        let t238 = 0.00000000000000006123233995736766 * t10;
-        let t239 = t238 + t237;
-        let t240 = upper_arm_right_2_joint_dot * t239;
-        let t241 = mul_add(t148, -t3, t9 * t146);
-        let t242 = mul_add(
-            t10,
-            -s_upper_arm_right_2_joint,
-            mul_add(
-                0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-                t237,
-                c_upper_arm_right_2_joint * t241,
-            ),
-        );
-        let t243 = mul_add(
-            t10,
-            -c_upper_arm_right_2_joint,
-            mul_add(
-                0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-                t237,
-                -s_upper_arm_right_2_joint * t241,
-            ),
-        );
-        let t244 = mul_add(0.00000000000000006123233995736766, t239 + t243, -t242);
-        let t245 = upper_arm_right_3_joint_dot * t244;
-        let t246 = mul_add(s_upper_arm_right_3_joint, -t239, mul_add(t171, t243, t169 * t242));
-        let t247 = mul_add(c_upper_arm_right_3_joint, -t239, mul_add(t172, t243, t170 * t242));
-        let t248 = mul_add(
-            0.00000000000000006123233995736766,
-            -t246,
-            mul_add(0.000000000000000000000000000000003749399456654644, t244, t247),
-        );
-        let t249 = upper_arm_right_4_joint_dot * t248;
-        let t250 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-            t247,
-            mul_add(t184, t244, t183 * t246),
-        );
-        let t251 = mul_add(0.000000000000000000000000000000003749399456654644, t248, -t250);
-        let t252 = p.upper_arm_right_6_joint_origin_z * t251;
-        let t253 = upper_arm_right_5_joint_dot * t251;
-        let t254 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-            t247,
-            mul_add(t185, t244, t184 * t246),
-        );
-        let t255 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-            t250,
-            mul_add(t197, t248, t196 * t254),
-        );
-        let t256 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-            -t250,
-            mul_add(t198, t248, t197 * t254),
-        );
-        let t257 = mul_add(c_upper_arm_right_6_joint, t251, mul_add(t213, t256, t209 * t255));
-        let t258 = mul_add(s_upper_arm_right_6_joint, -t251, mul_add(t214, t256, t210 * t255));
-        let t259 = mul_add(0.00000000000000006123233995736766, t251 - t255, t256);
-        let t260 = upper_arm_right_6_joint_dot * t259;
-        let t261 = mul_add(0.00000000000000006123233995736766, -(t258 - t259), t257);
-        let t262 = upper_arm_right_7_joint_dot * t261;
-        let t263 = mul_add(c_upper_arm_right_7_joint, t259, mul_add(t228, t258, t226 * t257));
-        let t264 = mul_add(s_upper_arm_right_7_joint, t259, mul_add(t227, t258, t225 * t257));
-        let t265 = mul_add(
-            0.00000000000000012246467991473532,
-            t9,
-            mul_add(0.000000000000000000000000000000007498798913309288, t3, -t10),
-        );
-        let t266 = upper_arm_left_1_joint_dot * t265;
-        let t267 = mul_add(
-            0.00000000000000012246467991473532 * t10,
-            c_upper_arm_left_1_joint,
-            mul_add(t53, -t3, t9 * t52),
-        );
-        let t268 = mul_add(0.00000000000000006123233995736766, t265, -t267);
-        let t269 = upper_arm_left_2_joint_dot * t268;
-        let t270 = mul_add(
-            0.00000000000000012246467991473532 * t10,
-            s_upper_arm_left_1_joint,
-            mul_add(t52, -t3, t9 * t51),
-        );
-        let t271 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-            t267,
-            mul_add(s_upper_arm_left_2_joint, t265, c_upper_arm_left_2_joint * t270),
-        );
-        let t272 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-            t267,
-            mul_add(s_upper_arm_left_2_joint, -t270, c_upper_arm_left_2_joint * t265),
-        );
-        let t273 = mul_add(
-            0.00000000000000006123233995736765,
-            t272,
-            mul_add(-0.00000000000000006123233995736766, t268, t271),
-        );
-        let t274 = upper_arm_left_3_joint_dot * t273;
-        let t275 = mul_add(t78, t268, mul_add(t76, t272, t74 * t271));
-        let t276 = mul_add(t76, t268, mul_add(t77, t272, t75 * t271));
-        let t277 = mul_add(
-            0.00000000000000006123233995736766,
-            -t275,
-            mul_add(0.000000000000000000000000000000003749399456654644, t273, -t276),
-        );
-        let t278 = upper_arm_left_4_joint_dot * t277;
-        let t279 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-            t276,
-            mul_add(t91, t273, t89 * t275),
-        );
-        let t280 = mul_add(0.000000000000000000000000000000003749399456654644, t277, -t279);
-        let t281 = p.upper_arm_left_6_joint_origin_z * t280;
-        let t282 = upper_arm_left_5_joint_dot * t280;
-        let t283 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-            t276,
-            mul_add(t89, t273, t90 * t275),
-        );
-        let t284 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-            t279,
-            mul_add(t103, t277, t102 * t283),
-        );
-        let t285 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-            -t279,
-            mul_add(t104, t277, t103 * t283),
-        );
-        let t286 = mul_add(c_upper_arm_left_6_joint, t280, mul_add(t119, t285, t115 * t284));
-        let t287 = mul_add(s_upper_arm_left_6_joint, -t280, mul_add(t120, t285, t116 * t284));
-        let t288 = mul_add(0.00000000000000006123233995736766, t280 - t284, t285);
-        let t289 = upper_arm_left_6_joint_dot * t288;
-        let t290 = mul_add(0.00000000000000006123233995736766, -(t287 - t288), t286);
-        let t291 = upper_arm_left_7_joint_dot * t290;
-        let t292 = mul_add(c_upper_arm_left_7_joint, t288, mul_add(t134, t287, t132 * t286));
-        let t293 = mul_add(s_upper_arm_left_7_joint, t288, mul_add(t133, t287, t131 * t286));
-        let t294 = mul_add(t9, -s_upper_head_1_joint, -c_upper_head_1_joint * t3);
-        let t295 = t238 - t294;
-        let t296 = upper_head_2_joint_dot * t295;
-        let t297 = mul_add(s_upper_head_1_joint, -t3, t9 * c_upper_head_1_joint);
-        let t298 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_head_2_joint,
-            t294,
-            mul_add(s_upper_head_2_joint, -t297, t10 * c_upper_head_2_joint),
-        );
-        let t299 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_head_2_joint,
-            t294,
-            mul_add(t10, s_upper_head_2_joint, c_upper_head_2_joint * t297),
-        );
-        let t300 = mul_add(t146, t2, t11 * t147);
-        let t301 = 0.00000000000000006123233995736766 * t12;
-        let t302 = t301 + t300;
-        let t303 = upper_arm_right_2_joint_dot * t302;
-        let t304 = mul_add(t148, t2, t11 * t146);
-        let t305 = mul_add(
-            t12,
-            -s_upper_arm_right_2_joint,
-            mul_add(
-                0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-                t300,
-                c_upper_arm_right_2_joint * t304,
-            ),
-        );
-        let t306 = mul_add(
-            t12,
-            -c_upper_arm_right_2_joint,
-            mul_add(
-                0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-                t300,
-                -s_upper_arm_right_2_joint * t304,
-            ),
-        );
-        let t307 = mul_add(0.00000000000000006123233995736766, t302 + t306, -t305);
-        let t308 = upper_arm_right_3_joint_dot * t307;
-        let t309 = mul_add(s_upper_arm_right_3_joint, -t302, mul_add(t171, t306, t169 * t305));
-        let t310 = mul_add(c_upper_arm_right_3_joint, -t302, mul_add(t172, t306, t170 * t305));
-        let t311 = mul_add(
-            0.00000000000000006123233995736766,
-            -t309,
-            mul_add(0.000000000000000000000000000000003749399456654644, t307, t310),
-        );
-        let t312 = upper_arm_right_4_joint_dot * t311;
-        let t313 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-            t310,
-            mul_add(t184, t307, t183 * t309),
-        );
-        let t314 = mul_add(0.000000000000000000000000000000003749399456654644, t311, -t313);
-        let t315 = p.upper_arm_right_6_joint_origin_z * t314;
-        let t316 = upper_arm_right_5_joint_dot * t314;
-        let t317 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-            t310,
-            mul_add(t185, t307, t184 * t309),
-        );
-        let t318 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-            t313,
-            mul_add(t197, t311, t196 * t317),
-        );
-        let t319 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-            -t313,
-            mul_add(t198, t311, t197 * t317),
-        );
-        let t320 = mul_add(c_upper_arm_right_6_joint, t314, mul_add(t213, t319, t209 * t318));
-        let t321 = mul_add(s_upper_arm_right_6_joint, -t314, mul_add(t214, t319, t210 * t318));
-        let t322 = mul_add(0.00000000000000006123233995736766, t314 - t318, t319);
-        let t323 = upper_arm_right_6_joint_dot * t322;
-        let t324 = mul_add(0.00000000000000006123233995736766, -(t321 - t322), t320);
-        let t325 = upper_arm_right_7_joint_dot * t324;
-        let t326 = mul_add(c_upper_arm_right_7_joint, t322, mul_add(t228, t321, t226 * t320));
-        let t327 = mul_add(s_upper_arm_right_7_joint, t322, mul_add(t227, t321, t225 * t320));
-        let t328 = mul_add(
-            0.00000000000000012246467991473532,
-            t11,
-            mul_add(-0.000000000000000000000000000000007498798913309288, t2, -t12),
-        );
-        let t329 = upper_arm_left_1_joint_dot * t328;
-        let t330 = mul_add(
-            0.00000000000000012246467991473532 * t12,
-            c_upper_arm_left_1_joint,
-            mul_add(t53, t2, t11 * t52),
-        );
-        let t331 = mul_add(0.00000000000000006123233995736766, t328, -t330);
-        let t332 = upper_arm_left_2_joint_dot * t331;
-        let t333 = mul_add(
-            0.00000000000000012246467991473532 * t12,
-            s_upper_arm_left_1_joint,
-            mul_add(t52, t2, t11 * t51),
-        );
-        let t334 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-            t330,
-            mul_add(s_upper_arm_left_2_joint, t328, c_upper_arm_left_2_joint * t333),
-        );
-        let t335 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-            t330,
-            mul_add(s_upper_arm_left_2_joint, -t333, c_upper_arm_left_2_joint * t328),
-        );
-        let t336 = mul_add(
-            0.00000000000000006123233995736765,
-            t335,
-            mul_add(-0.00000000000000006123233995736766, t331, t334),
-        );
-        let t337 = upper_arm_left_3_joint_dot * t336;
-        let t338 = mul_add(t78, t331, mul_add(t76, t335, t74 * t334));
-        let t339 = mul_add(t76, t331, mul_add(t77, t335, t75 * t334));
-        let t340 = mul_add(
-            0.00000000000000006123233995736766,
-            -t338,
-            mul_add(0.000000000000000000000000000000003749399456654644, t336, -t339),
-        );
-        let t341 = upper_arm_left_4_joint_dot * t340;
-        let t342 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-            t339,
-            mul_add(t91, t336, t89 * t338),
-        );
-        let t343 = mul_add(0.000000000000000000000000000000003749399456654644, t340, -t342);
-        let t344 = p.upper_arm_left_6_joint_origin_z * t343;
-        let t345 = upper_arm_left_5_joint_dot * t343;
-        let t346 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-            t339,
-            mul_add(t89, t336, t90 * t338),
-        );
-        let t347 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-            t342,
-            mul_add(t103, t340, t102 * t346),
-        );
-        let t348 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-            -t342,
-            mul_add(t104, t340, t103 * t346),
-        );
-        let t349 = mul_add(c_upper_arm_left_6_joint, t343, mul_add(t119, t348, t115 * t347));
-        let t350 = mul_add(s_upper_arm_left_6_joint, -t343, mul_add(t120, t348, t116 * t347));
-        let t351 = mul_add(0.00000000000000006123233995736766, t343 - t347, t348);
-        let t352 = upper_arm_left_6_joint_dot * t351;
-        let t353 = mul_add(0.00000000000000006123233995736766, -(t350 - t351), t349);
-        let t354 = upper_arm_left_7_joint_dot * t353;
-        let t355 = mul_add(c_upper_arm_left_7_joint, t351, mul_add(t134, t350, t132 * t349));
-        let t356 = mul_add(s_upper_arm_left_7_joint, t351, mul_add(t133, t350, t131 * t349));
-        let t357 = mul_add(t11, -s_upper_head_1_joint, c_upper_head_1_joint * t2);
-        let t358 = t301 - t357;
-        let t359 = upper_head_2_joint_dot * t358;
-        let t360 = mul_add(s_upper_head_1_joint, t2, t11 * c_upper_head_1_joint);
-        let t361 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_head_2_joint,
-            t357,
-            mul_add(s_upper_head_2_joint, -t360, t12 * c_upper_head_2_joint),
-        );
-        let t362 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_head_2_joint,
-            t357,
-            mul_add(t12, s_upper_head_2_joint, c_upper_head_2_joint * t360),
-        );
-        let t363 = t236;
-        let t364 = t142;
-        let t365 = t49;
-        let t366 = mul_add(s_upper_head_2_joint, -t48, c_upper_head_2_joint * t47);
-        let t367 = c_upper_head_2_joint * t48;
-        let t368 = s_upper_head_2_joint * t47;
-        let t369 = mul_add(p.upper_head_2_joint_com_z, -t48, p.upper_head_2_joint_inertia_yz);
-        let t370 = c_upper_head_2_joint * t369;
-        let t371 = mul_add(p.upper_head_2_joint_com_z, -t47, p.upper_head_2_joint_inertia_xz);
-        let t372 = s_upper_head_2_joint * t371;
-        let t373 = p.upper_head_2_joint_origin_x * t366;
-        let t374 = mul_add(
-            p.upper_arm_left_7_joint_com_z,
-            -t141,
-            p.upper_arm_left_7_joint_inertia_yz,
-        );
-        let t375 = mul_add(
-            p.upper_arm_left_7_joint_com_z,
-            -t140,
-            p.upper_arm_left_7_joint_inertia_xz,
-        );
-        let t376 = mul_add(
-            p.upper_arm_right_7_joint_com_z,
-            -t235,
-            p.upper_arm_right_7_joint_inertia_yz,
-        );
-        let t377 = mul_add(
-            p.upper_arm_right_7_joint_com_z,
-            -t234,
-            p.upper_arm_right_7_joint_inertia_xz,
-        );
-        let t378 = p.upper_torso_lift_joint_mass * mul_add(
+        let t237 = p.upper_torso_lift_joint_mass * mul_add(
             p.upper_torso_lift_joint_com_z,
             p.upper_torso_lift_joint_com_z,
             mul_add(
@@ -9072,7 +8751,7 @@ pub fn centroidal_angular_momentum(
                 p.upper_torso_lift_joint_com_x * p.upper_torso_lift_joint_com_x,
             ),
         );
-        let t379 = p.upper_head_1_joint_mass * mul_add(
+        let t238 = p.upper_head_1_joint_mass * mul_add(
             p.upper_head_1_joint_com_z,
             p.upper_head_1_joint_com_z,
             mul_add(
@@ -9081,7 +8760,8 @@ pub fn centroidal_angular_momentum(
                 p.upper_head_1_joint_com_x * p.upper_head_1_joint_com_x,
             ),
         );
-        let t380 = p.upper_head_2_joint_mass * mul_add(
+        let t239 = t49;
+        let t240 = p.upper_head_2_joint_mass * mul_add(
             p.upper_head_2_joint_com_z,
             p.upper_head_2_joint_com_z,
             mul_add(
@@ -9090,19 +8770,26 @@ pub fn centroidal_angular_momentum(
                 p.upper_head_2_joint_com_x * p.upper_head_2_joint_com_x,
             ),
         );
-        let t381 = mul_add(p.upper_head_2_joint_com_x, -t47, p.upper_head_2_joint_inertia_xx)
-            + t380;
-        let t382 = s_upper_head_2_joint * t381;
-        let t383 = mul_add(p.upper_head_2_joint_com_y, -t47, p.upper_head_2_joint_inertia_xy);
-        let t384 = mul_add(p.upper_head_2_joint_com_y, -t48, p.upper_head_2_joint_inertia_yy)
-            + t380;
-        let t385 = c_upper_head_2_joint * t384;
-        let t386 = mul_add(
+        let t241 = mul_add(p.upper_head_2_joint_com_x, -t47, p.upper_head_2_joint_inertia_xx)
+            + t240;
+        let t242 = s_upper_head_2_joint * t241;
+        let t243 = mul_add(p.upper_head_2_joint_com_y, -t47, p.upper_head_2_joint_inertia_xy);
+        let t244 = mul_add(p.upper_head_2_joint_com_z, -t47, p.upper_head_2_joint_inertia_xz);
+        let t245 = s_upper_head_2_joint * t244;
+        let t246 = mul_add(
+            p.upper_head_2_joint_com_y,
+            -t48,
+            p.upper_head_2_joint_inertia_yy + t240,
+        );
+        let t247 = c_upper_head_2_joint * t246;
+        let t248 = mul_add(p.upper_head_2_joint_com_z, -t48, p.upper_head_2_joint_inertia_yz);
+        let t249 = c_upper_head_2_joint * t248;
+        let t250 = mul_add(
             p.upper_head_2_joint_com_z,
             -t49,
-            p.upper_head_2_joint_inertia_zz + t380,
+            p.upper_head_2_joint_inertia_zz + t240,
         );
-        let t387 = p.upper_arm_left_1_joint_mass * mul_add(
+        let t251 = p.upper_arm_left_1_joint_mass * mul_add(
             p.upper_arm_left_1_joint_com_z,
             p.upper_arm_left_1_joint_com_z,
             mul_add(
@@ -9111,7 +8798,7 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_left_1_joint_com_x * p.upper_arm_left_1_joint_com_x,
             ),
         );
-        let t388 = p.upper_arm_left_2_joint_mass * mul_add(
+        let t252 = p.upper_arm_left_2_joint_mass * mul_add(
             p.upper_arm_left_2_joint_com_z,
             p.upper_arm_left_2_joint_com_z,
             mul_add(
@@ -9120,7 +8807,7 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_left_2_joint_com_x * p.upper_arm_left_2_joint_com_x,
             ),
         );
-        let t389 = p.upper_arm_left_3_joint_mass * mul_add(
+        let t253 = p.upper_arm_left_3_joint_mass * mul_add(
             p.upper_arm_left_3_joint_com_z,
             p.upper_arm_left_3_joint_com_z,
             mul_add(
@@ -9129,7 +8816,7 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_left_3_joint_com_x * p.upper_arm_left_3_joint_com_x,
             ),
         );
-        let t390 = p.upper_arm_left_4_joint_mass * mul_add(
+        let t254 = p.upper_arm_left_4_joint_mass * mul_add(
             p.upper_arm_left_4_joint_com_z,
             p.upper_arm_left_4_joint_com_z,
             mul_add(
@@ -9138,7 +8825,7 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_left_4_joint_com_x * p.upper_arm_left_4_joint_com_x,
             ),
         );
-        let t391 = p.upper_arm_left_5_joint_mass * mul_add(
+        let t255 = p.upper_arm_left_5_joint_mass * mul_add(
             p.upper_arm_left_5_joint_com_z,
             p.upper_arm_left_5_joint_com_z,
             mul_add(
@@ -9147,7 +8834,7 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_left_5_joint_com_x * p.upper_arm_left_5_joint_com_x,
             ),
         );
-        let t392 = p.upper_arm_left_6_joint_mass * mul_add(
+        let t256 = p.upper_arm_left_6_joint_mass * mul_add(
             p.upper_arm_left_6_joint_com_z,
             p.upper_arm_left_6_joint_com_z,
             mul_add(
@@ -9156,7 +8843,8 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_left_6_joint_com_x * p.upper_arm_left_6_joint_com_x,
             ),
         );
-        let t393 = p.upper_arm_left_7_joint_mass * mul_add(
+        let t257 = t142;
+        let t258 = p.upper_arm_left_7_joint_mass * mul_add(
             p.upper_arm_left_7_joint_com_z,
             p.upper_arm_left_7_joint_com_z,
             mul_add(
@@ -9165,29 +8853,38 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_left_7_joint_com_x * p.upper_arm_left_7_joint_com_x,
             ),
         );
-        let t394 = mul_add(
+        let t259 = mul_add(
             p.upper_arm_left_7_joint_com_x,
             -t140,
             p.upper_arm_left_7_joint_inertia_xx,
         )
-            + t393;
-        let t395 = mul_add(
+            + t258;
+        let t260 = mul_add(
             p.upper_arm_left_7_joint_com_y,
             -t140,
             p.upper_arm_left_7_joint_inertia_xy,
         );
-        let t396 = mul_add(
+        let t261 = mul_add(
+            p.upper_arm_left_7_joint_com_z,
+            -t140,
+            p.upper_arm_left_7_joint_inertia_xz,
+        );
+        let t262 = mul_add(
             p.upper_arm_left_7_joint_com_y,
             -t141,
-            p.upper_arm_left_7_joint_inertia_yy,
-        )
-            + t393;
-        let t397 = mul_add(
+            p.upper_arm_left_7_joint_inertia_yy + t258,
+        );
+        let t263 = mul_add(
+            p.upper_arm_left_7_joint_com_z,
+            -t141,
+            p.upper_arm_left_7_joint_inertia_yz,
+        );
+        let t264 = mul_add(
             p.upper_arm_left_7_joint_com_z,
             -t142,
-            p.upper_arm_left_7_joint_inertia_zz + t393,
+            p.upper_arm_left_7_joint_inertia_zz + t258,
         );
-        let t398 = p.upper_arm_right_1_joint_mass * mul_add(
+        let t265 = p.upper_arm_right_1_joint_mass * mul_add(
             p.upper_arm_right_1_joint_com_z,
             p.upper_arm_right_1_joint_com_z,
             mul_add(
@@ -9196,7 +8893,7 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_right_1_joint_com_x * p.upper_arm_right_1_joint_com_x,
             ),
         );
-        let t399 = p.upper_arm_right_2_joint_mass * mul_add(
+        let t266 = p.upper_arm_right_2_joint_mass * mul_add(
             p.upper_arm_right_2_joint_com_z,
             p.upper_arm_right_2_joint_com_z,
             mul_add(
@@ -9205,7 +8902,7 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_right_2_joint_com_x * p.upper_arm_right_2_joint_com_x,
             ),
         );
-        let t400 = p.upper_arm_right_3_joint_mass * mul_add(
+        let t267 = p.upper_arm_right_3_joint_mass * mul_add(
             p.upper_arm_right_3_joint_com_z,
             p.upper_arm_right_3_joint_com_z,
             mul_add(
@@ -9214,7 +8911,7 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_right_3_joint_com_x * p.upper_arm_right_3_joint_com_x,
             ),
         );
-        let t401 = p.upper_arm_right_4_joint_mass * mul_add(
+        let t268 = p.upper_arm_right_4_joint_mass * mul_add(
             p.upper_arm_right_4_joint_com_z,
             p.upper_arm_right_4_joint_com_z,
             mul_add(
@@ -9223,7 +8920,7 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_right_4_joint_com_x * p.upper_arm_right_4_joint_com_x,
             ),
         );
-        let t402 = p.upper_arm_right_5_joint_mass * mul_add(
+        let t269 = p.upper_arm_right_5_joint_mass * mul_add(
             p.upper_arm_right_5_joint_com_z,
             p.upper_arm_right_5_joint_com_z,
             mul_add(
@@ -9232,7 +8929,7 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_right_5_joint_com_x * p.upper_arm_right_5_joint_com_x,
             ),
         );
-        let t403 = p.upper_arm_right_6_joint_mass * mul_add(
+        let t270 = p.upper_arm_right_6_joint_mass * mul_add(
             p.upper_arm_right_6_joint_com_z,
             p.upper_arm_right_6_joint_com_z,
             mul_add(
@@ -9241,7 +8938,8 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_right_6_joint_com_x * p.upper_arm_right_6_joint_com_x,
             ),
         );
-        let t404 = p.upper_arm_right_7_joint_mass * mul_add(
+        let t271 = t236;
+        let t272 = p.upper_arm_right_7_joint_mass * mul_add(
             p.upper_arm_right_7_joint_com_z,
             p.upper_arm_right_7_joint_com_z,
             mul_add(
@@ -9250,260 +8948,267 @@ pub fn centroidal_angular_momentum(
                 p.upper_arm_right_7_joint_com_x * p.upper_arm_right_7_joint_com_x,
             ),
         );
-        let t405 = mul_add(
+        let t273 = mul_add(
             p.upper_arm_right_7_joint_com_x,
             -t234,
             p.upper_arm_right_7_joint_inertia_xx,
         )
-            + t404;
-        let t406 = mul_add(
+            + t272;
+        let t274 = mul_add(
             p.upper_arm_right_7_joint_com_y,
             -t234,
             p.upper_arm_right_7_joint_inertia_xy,
         );
-        let t407 = mul_add(
+        let t275 = mul_add(
+            p.upper_arm_right_7_joint_com_z,
+            -t234,
+            p.upper_arm_right_7_joint_inertia_xz,
+        );
+        let t276 = mul_add(
             p.upper_arm_right_7_joint_com_y,
             -t235,
-            p.upper_arm_right_7_joint_inertia_yy,
-        )
-            + t404;
-        let t408 = mul_add(
+            p.upper_arm_right_7_joint_inertia_yy + t272,
+        );
+        let t277 = mul_add(
+            p.upper_arm_right_7_joint_com_z,
+            -t235,
+            p.upper_arm_right_7_joint_inertia_yz,
+        );
+        let t278 = mul_add(
             p.upper_arm_right_7_joint_com_z,
             -t236,
-            p.upper_arm_right_7_joint_inertia_zz + t404,
+            p.upper_arm_right_7_joint_inertia_zz + t272,
         );
-        let t409 = 0.00000000000000006123233995736766 * t363;
-        let t410 = mul_add(t226, t406, mul_add(t225, t405, t377));
-        let t411 = mul_add(t226, t407, mul_add(t225, t406, t376));
-        let t412 = mul_add(t225, t377, mul_add(t226, t376, t408));
-        let t413 = 0.00000000000000006123233995736766 * t377;
-        let t414 = mul_add(t228, t406, mul_add(t227, t405, -t413));
-        let t415 = 0.00000000000000006123233995736766 * t376;
-        let t416 = mul_add(t228, t407, mul_add(t227, t406, -t415));
-        let t417 = 0.00000000000000006123233995736766 * t408;
-        let t418 = 0.00000000000000006123233995736766 * t412;
-        let t419 = 0.00000000000000006123233995736766 * mul_add(
-            t227,
-            t377,
-            mul_add(t228, t376, -t417),
+        let t279 = 0.00000000000000006123233995736766 * t271;
+        let t280 = mul_add(t226, t274, mul_add(t225, t273, t275));
+        let t281 = mul_add(t226, t276, mul_add(t225, t274, t277));
+        let t282 = mul_add(t226, t277, mul_add(t225, t275, t278));
+        let t283 = 0.00000000000000006123233995736766 * t275;
+        let t284 = mul_add(t228, t274, mul_add(t227, t273, -t283));
+        let t285 = 0.00000000000000006123233995736766 * t277;
+        let t286 = mul_add(t228, t276, mul_add(t227, t274, -t285));
+        let t287 = 0.00000000000000006123233995736766 * t278;
+        let t288 = 0.00000000000000006123233995736766 * t282;
+        let t289 = 0.00000000000000006123233995736766 * mul_add(
+            t228,
+            t277,
+            mul_add(t227, t275, -t287),
         );
-        let t420 = (mul_add(
+        let t290 = (mul_add(
                 p.upper_arm_right_6_joint_com_x,
                 -t220,
                 p.upper_arm_right_6_joint_inertia_xx,
             )
-                + t403)
-            + mul_add(t226, t411, mul_add(t225, t410, t412));
-        let t421 = mul_add(
+                + t270)
+            + mul_add(t226, t281, mul_add(t225, t280, t282));
+        let t291 = mul_add(
             -p.upper_arm_right_6_joint_com_y,
             t220,
-            mul_add(t228, t411, mul_add(t227, t410, -t418)),
+            mul_add(t228, t281, mul_add(t227, t280, -t288)),
         );
-        let t422 = mul_add(
+        let t292 = mul_add(
             -p.upper_arm_right_6_joint_com_z,
             t220,
             mul_add(
                 c_upper_arm_right_7_joint,
-                t411,
-                mul_add(s_upper_arm_right_7_joint, t410, t418),
+                t281,
+                mul_add(s_upper_arm_right_7_joint, t280, t288),
             ),
         );
-        let t423 = (mul_add(
-                p.upper_arm_right_6_joint_com_y,
-                -t221,
-                p.upper_arm_right_6_joint_inertia_yy,
-            )
-                + t403)
-            + mul_add(t228, t416, mul_add(t227, t414, -t419));
-        let t424 = mul_add(
+        let t293 = mul_add(
+            p.upper_arm_right_6_joint_com_y,
+            -t221,
+            p.upper_arm_right_6_joint_inertia_yy + t270,
+        )
+            + mul_add(t228, t286, mul_add(t227, t284, -t289));
+        let t294 = mul_add(
             p.upper_arm_right_6_joint_com_z,
             -t221,
             p.upper_arm_right_6_joint_inertia_yz,
         )
             + mul_add(
                 c_upper_arm_right_7_joint,
-                t416,
-                mul_add(s_upper_arm_right_7_joint, t414, t419),
+                t286,
+                mul_add(s_upper_arm_right_7_joint, t284, t289),
             );
-        let t425 = mul_add(
+        let t295 = mul_add(
             p.upper_arm_right_6_joint_com_z,
             -t222,
-            p.upper_arm_right_6_joint_inertia_zz + t403,
+            p.upper_arm_right_6_joint_inertia_zz + t270,
         )
             + mul_add(
                 c_upper_arm_right_7_joint,
                 mul_add(
                     c_upper_arm_right_7_joint,
-                    t407,
-                    mul_add(s_upper_arm_right_7_joint, t406, t415),
+                    t276,
+                    mul_add(s_upper_arm_right_7_joint, t274, t285),
                 ),
                 mul_add(
                     s_upper_arm_right_7_joint,
                     mul_add(
                         c_upper_arm_right_7_joint,
-                        t406,
-                        mul_add(s_upper_arm_right_7_joint, t405, t413),
+                        t274,
+                        mul_add(s_upper_arm_right_7_joint, t273, t283),
                     ),
                     0.00000000000000006123233995736766 * mul_add(
-                        s_upper_arm_right_7_joint,
-                        t377,
-                        mul_add(c_upper_arm_right_7_joint, t376, t417),
+                        c_upper_arm_right_7_joint,
+                        t277,
+                        mul_add(s_upper_arm_right_7_joint, t275, t287),
                     ),
                 ),
             );
-        let t426 = t233;
-        let t427 = p.upper_arm_right_6_joint_origin_z * t426;
-        let t428 = t220 + mul_add(t226, t235, mul_add(t225, t234, t363));
-        let t429 = t221 + mul_add(t228, t235, mul_add(t227, t234, -t409));
-        let t430 = t222
+        let t296 = t233;
+        let t297 = p.upper_arm_right_6_joint_origin_z * t296;
+        let t298 = t220 + mul_add(t226, t235, mul_add(t225, t234, t271));
+        let t299 = t221 + mul_add(t228, t235, mul_add(t227, t234, -t279));
+        let t300 = t222
             + mul_add(
                 c_upper_arm_right_7_joint,
                 t235,
-                mul_add(s_upper_arm_right_7_joint, t234, t409),
+                mul_add(s_upper_arm_right_7_joint, t234, t279),
             );
-        let t431 = 0.00000000000000006123233995736766 * t430;
-        let t432 = mul_add(t210, t429, mul_add(t209, t428, -t431));
-        let t433 = mul_add(t214, t429, mul_add(t213, t428, t430));
-        let t434 = mul_add(
+        let t301 = 0.00000000000000006123233995736766 * t300;
+        let t302 = mul_add(t210, t299, mul_add(t209, t298, -t301));
+        let t303 = mul_add(t214, t299, mul_add(t213, t298, t300));
+        let t304 = mul_add(
             s_upper_arm_right_6_joint,
-            -t429,
-            mul_add(c_upper_arm_right_6_joint, t428, t431),
+            -t299,
+            mul_add(c_upper_arm_right_6_joint, t298, t301),
         );
-        let t435 = 0.00000000000000006123233995736766 * t422;
-        let t436 = mul_add(t210, t421, mul_add(t209, t420, -t435));
-        let t437 = 0.00000000000000006123233995736766 * t424;
-        let t438 = mul_add(t210, t423, mul_add(t209, t421, -t437));
-        let t439 = 0.00000000000000006123233995736766 * t425;
-        let t440 = mul_add(t210, t424, mul_add(t209, t422, -t439));
-        let t441 = mul_add(t214, t421, mul_add(t213, t420, t422));
-        let t442 = mul_add(t214, t423, mul_add(t213, t421, t424));
-        let t443 = mul_add(t214, t424, mul_add(t213, t422, t425));
-        let t444 = 0.00000000000000006123233995736766 * t440;
-        let t445 = mul_add(
+        let t305 = 0.00000000000000006123233995736766 * t292;
+        let t306 = mul_add(t210, t291, mul_add(t209, t290, -t305));
+        let t307 = 0.00000000000000006123233995736766 * t294;
+        let t308 = mul_add(t210, t293, mul_add(t209, t291, -t307));
+        let t309 = 0.00000000000000006123233995736766 * t295;
+        let t310 = mul_add(t210, t294, mul_add(t209, t292, -t309));
+        let t311 = mul_add(t214, t291, mul_add(t213, t290, t292));
+        let t312 = mul_add(t214, t293, mul_add(t213, t291, t294));
+        let t313 = mul_add(t214, t294, mul_add(t213, t292, t295));
+        let t314 = 0.00000000000000006123233995736766 * t310;
+        let t315 = mul_add(
             2.0 * p.upper_arm_right_6_joint_origin_z,
-            t434,
-            p.upper_arm_right_6_joint_origin_z * t427,
+            t304,
+            p.upper_arm_right_6_joint_origin_z * t297,
         );
-        let t446 = (mul_add(
+        let t316 = (mul_add(
                 p.upper_arm_right_5_joint_com_x,
                 -t205,
                 p.upper_arm_right_5_joint_inertia_xx,
             )
-                + t402)
-            + (mul_add(t210, t438, mul_add(t209, t436, -t444)) + t445);
-        let t447 = mul_add(
+                + t269)
+            + (mul_add(t210, t308, mul_add(t209, t306, -t314)) + t315);
+        let t317 = mul_add(
             p.upper_arm_right_5_joint_com_y,
             -t205,
             p.upper_arm_right_5_joint_inertia_xy,
         )
-            + mul_add(t214, t438, mul_add(t213, t436, t440));
-        let t448 = mul_add(
+            + mul_add(t214, t308, mul_add(t213, t306, t310));
+        let t318 = mul_add(
             p.upper_arm_right_5_joint_com_z,
             -t205,
             p.upper_arm_right_5_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_right_6_joint_origin_z,
-                -t432,
+                -t302,
                 mul_add(
                     s_upper_arm_right_6_joint,
-                    -t438,
-                    mul_add(c_upper_arm_right_6_joint, t436, t444),
+                    -t308,
+                    mul_add(c_upper_arm_right_6_joint, t306, t314),
                 ),
             );
-        let t449 = (mul_add(
-                p.upper_arm_right_5_joint_com_y,
-                -t206,
-                p.upper_arm_right_5_joint_inertia_yy,
-            )
-                + t402)
-            + (mul_add(t214, t442, mul_add(t213, t441, t443)) + t445);
-        let t450 = mul_add(
+        let t319 = mul_add(
+            p.upper_arm_right_5_joint_com_y,
+            -t206,
+            p.upper_arm_right_5_joint_inertia_yy + t269,
+        )
+            + (mul_add(t214, t312, mul_add(t213, t311, t313)) + t315);
+        let t320 = mul_add(
             p.upper_arm_right_5_joint_com_z,
             -t206,
             p.upper_arm_right_5_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_right_6_joint_origin_z,
-                -t433,
+                -t303,
                 mul_add(
                     s_upper_arm_right_6_joint,
-                    -t442,
+                    -t312,
                     mul_add(
                         c_upper_arm_right_6_joint,
-                        t441,
-                        0.00000000000000006123233995736766 * t443,
+                        t311,
+                        0.00000000000000006123233995736766 * t313,
                     ),
                 ),
             );
-        let t451 = mul_add(
+        let t321 = mul_add(
             p.upper_arm_right_5_joint_com_z,
             -t207,
-            p.upper_arm_right_5_joint_inertia_zz + t402,
+            p.upper_arm_right_5_joint_inertia_zz + t269,
         )
             + mul_add(
                 s_upper_arm_right_6_joint,
                 -mul_add(
                     s_upper_arm_right_6_joint,
-                    -t423,
-                    mul_add(c_upper_arm_right_6_joint, t421, t437),
+                    -t293,
+                    mul_add(c_upper_arm_right_6_joint, t291, t307),
                 ),
                 mul_add(
                     c_upper_arm_right_6_joint,
                     mul_add(
                         s_upper_arm_right_6_joint,
-                        -t421,
-                        mul_add(c_upper_arm_right_6_joint, t420, t435),
+                        -t291,
+                        mul_add(c_upper_arm_right_6_joint, t290, t305),
                     ),
                     0.00000000000000006123233995736766 * mul_add(
                         s_upper_arm_right_6_joint,
-                        -t424,
-                        mul_add(c_upper_arm_right_6_joint, t422, t439),
+                        -t294,
+                        mul_add(c_upper_arm_right_6_joint, t292, t309),
                     ),
                 ),
             );
-        let t452 = p.upper_arm_right_5_joint_mass + t426;
-        let t453 = p.upper_arm_right_5_joint_origin_x * t452;
-        let t454 = p.upper_arm_right_5_joint_origin_y * t452;
-        let t455 = t205 + t432;
-        let t456 = t206 + t433;
-        let t457 = t207 + (t434 + t427);
-        let t458 = mul_add(
+        let t322 = p.upper_arm_right_5_joint_mass + t296;
+        let t323 = p.upper_arm_right_5_joint_origin_x * t322;
+        let t324 = p.upper_arm_right_5_joint_origin_y * t322;
+        let t325 = t205 + t302;
+        let t326 = t206 + t303;
+        let t327 = t207 + (t304 + t297);
+        let t328 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_right_5_joint, -t456, c_upper_arm_right_5_joint * t455),
-            -t457,
+            mul_add(s_upper_arm_right_5_joint, -t326, c_upper_arm_right_5_joint * t325),
+            -t327,
         );
-        let t459 = mul_add(t197, t456, t196 * t455);
-        let t460 = mul_add(
+        let t329 = mul_add(t197, t326, t196 * t325);
+        let t330 = mul_add(
             t198,
-            t456,
-            mul_add(t197, t455, 0.000000000000000000000000000000003749399456654644 * t457),
+            t326,
+            mul_add(t197, t325, 0.000000000000000000000000000000003749399456654644 * t327),
         );
-        let t461 = mul_add(
+        let t331 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_right_5_joint, -t447, c_upper_arm_right_5_joint * t446),
-            -t448,
+            mul_add(s_upper_arm_right_5_joint, -t317, c_upper_arm_right_5_joint * t316),
+            -t318,
         );
-        let t462 = mul_add(
+        let t332 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_right_5_joint, -t449, c_upper_arm_right_5_joint * t447),
-            -t450,
+            mul_add(s_upper_arm_right_5_joint, -t319, c_upper_arm_right_5_joint * t317),
+            -t320,
         );
-        let t463 = mul_add(
+        let t333 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_right_5_joint, -t450, c_upper_arm_right_5_joint * t448),
-            -t451,
+            mul_add(s_upper_arm_right_5_joint, -t320, c_upper_arm_right_5_joint * t318),
+            -t321,
         );
-        let t464 = t197 * t447;
-        let t465 = mul_add(t196, t446, t464);
-        let t466 = mul_add(t197, t449, t196 * t447);
-        let t467 = p.upper_arm_right_5_joint_origin_x * t458;
-        let t468 = p.upper_arm_right_5_joint_origin_y * t459;
-        let t469 = p.upper_arm_right_5_joint_origin_z * t460;
-        let t470 = mul_add(
+        let t334 = t197 * t317;
+        let t335 = mul_add(t196, t316, t334);
+        let t336 = mul_add(t197, t319, t196 * t317);
+        let t337 = p.upper_arm_right_5_joint_origin_x * t328;
+        let t338 = p.upper_arm_right_5_joint_origin_y * t329;
+        let t339 = p.upper_arm_right_5_joint_origin_z * t330;
+        let t340 = mul_add(
             2.0,
-            t467 + t468 + t469,
-            t452 * mul_add(
+            t337 + t338 + t339,
+            t322 * mul_add(
                 p.upper_arm_right_5_joint_origin_y,
                 p.upper_arm_right_5_joint_origin_y,
                 mul_add(
@@ -9513,222 +9218,221 @@ pub fn centroidal_angular_momentum(
                 ),
             ),
         );
-        let t471 = (mul_add(
+        let t341 = (mul_add(
                 p.upper_arm_right_4_joint_com_x,
                 -t192,
                 p.upper_arm_right_4_joint_inertia_xx,
             )
-                + t401)
+                + t268)
             + (mul_add(
                     2.0,
-                    -t467,
+                    -t337,
                     mul_add(
                         p.upper_arm_right_5_joint_origin_x,
-                        -t453,
+                        -t323,
                         mul_add(
                             0.000000000000000000000000000000003749399456654644,
                             mul_add(
                                 s_upper_arm_right_5_joint,
-                                -t462,
-                                c_upper_arm_right_5_joint * t461,
+                                -t332,
+                                c_upper_arm_right_5_joint * t331,
                             ),
-                            -t463,
+                            -t333,
                         ),
                     ),
                 )
-                    + t470);
-        let t472 = mul_add(
+                    + t340);
+        let t342 = mul_add(
             p.upper_arm_right_4_joint_com_y,
             -t192,
             p.upper_arm_right_4_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_right_5_joint_origin_y,
-                -t458,
+                -t328,
                 mul_add(
                     p.upper_arm_right_5_joint_origin_x,
-                    -t459,
+                    -t329,
                     mul_add(
                         p.upper_arm_right_5_joint_origin_y,
-                        -t453,
-                        mul_add(t197, t462, t196 * t461),
+                        -t323,
+                        mul_add(t197, t332, t196 * t331),
                     ),
                 ),
             );
-        let t473 = mul_add(
+        let t343 = mul_add(
             p.upper_arm_right_4_joint_com_z,
             -t192,
             p.upper_arm_right_4_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_right_5_joint_origin_z,
-                -t458,
+                -t328,
                 mul_add(
                     p.upper_arm_right_5_joint_origin_x,
-                    -t460,
+                    -t330,
                     mul_add(
                         p.upper_arm_right_5_joint_origin_z,
-                        -t453,
+                        -t323,
                         mul_add(
                             t198,
-                            t462,
+                            t332,
                             mul_add(
                                 t197,
-                                t461,
-                                0.000000000000000000000000000000003749399456654644 * t463,
+                                t331,
+                                0.000000000000000000000000000000003749399456654644 * t333,
                             ),
                         ),
                     ),
                 ),
             );
-        let t474 = (mul_add(
-                p.upper_arm_right_4_joint_com_y,
-                -t193,
-                p.upper_arm_right_4_joint_inertia_yy,
-            )
-                + t401)
+        let t344 = mul_add(
+            p.upper_arm_right_4_joint_com_y,
+            -t193,
+            p.upper_arm_right_4_joint_inertia_yy + t268,
+        )
             + (mul_add(
                     2.0,
-                    -t468,
+                    -t338,
                     mul_add(
                         p.upper_arm_right_5_joint_origin_y,
-                        -t454,
-                        mul_add(t197, t466, t196 * t465),
+                        -t324,
+                        mul_add(t197, t336, t196 * t335),
                     ),
                 )
-                    + t470);
-        let t475 = mul_add(
+                    + t340);
+        let t345 = mul_add(
             p.upper_arm_right_4_joint_com_z,
             -t193,
             p.upper_arm_right_4_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_right_5_joint_origin_z,
-                -t459,
+                -t329,
                 mul_add(
                     p.upper_arm_right_5_joint_origin_y,
-                    -t460,
+                    -t330,
                     mul_add(
                         p.upper_arm_right_5_joint_origin_z,
-                        -t454,
+                        -t324,
                         mul_add(
                             t198,
-                            t466,
+                            t336,
                             mul_add(
                                 t197,
-                                t465,
+                                t335,
                                 0.000000000000000000000000000000003749399456654644 * mul_add(
                                     t197,
-                                    t450,
-                                    t196 * t448,
+                                    t320,
+                                    t196 * t318,
                                 ),
                             ),
                         ),
                     ),
                 ),
             );
-        let t476 = mul_add(
+        let t346 = mul_add(
             p.upper_arm_right_4_joint_com_z,
             -t194,
-            p.upper_arm_right_4_joint_inertia_zz + t401,
+            p.upper_arm_right_4_joint_inertia_zz + t268,
         )
             + (mul_add(
                     2.0,
-                    -t469,
+                    -t339,
                     mul_add(
-                        t452,
+                        t322,
                         -t195,
                         mul_add(
                             t198,
                             mul_add(
                                 t198,
-                                t449,
+                                t319,
                                 mul_add(
                                     0.000000000000000000000000000000003749399456654644,
-                                    t450,
-                                    t464,
+                                    t320,
+                                    t334,
                                 ),
                             ),
                             mul_add(
                                 t197,
                                 mul_add(
                                     t198,
-                                    t447,
+                                    t317,
                                     mul_add(
                                         t197,
-                                        t446,
-                                        0.000000000000000000000000000000003749399456654644 * t448,
+                                        t316,
+                                        0.000000000000000000000000000000003749399456654644 * t318,
                                     ),
                                 ),
                                 0.000000000000000000000000000000003749399456654644 * mul_add(
                                     t198,
-                                    t450,
+                                    t320,
                                     mul_add(
                                         t197,
-                                        t448,
-                                        0.000000000000000000000000000000003749399456654644 * t451,
+                                        t318,
+                                        0.000000000000000000000000000000003749399456654644 * t321,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t470);
-        let t477 = p.upper_arm_right_4_joint_mass + t452;
-        let t478 = p.upper_arm_right_4_joint_origin_x * t477;
-        let t479 = p.upper_arm_right_4_joint_origin_y * t477;
-        let t480 = t192 + (t458 + t453);
-        let t481 = t193 + (t459 + t454);
-        let t482 = t194 + mul_add(p.upper_arm_right_5_joint_origin_z, t452, t460);
-        let t483 = mul_add(
+                    + t340);
+        let t347 = p.upper_arm_right_4_joint_mass + t322;
+        let t348 = p.upper_arm_right_4_joint_origin_x * t347;
+        let t349 = p.upper_arm_right_4_joint_origin_y * t347;
+        let t350 = t192 + (t328 + t323);
+        let t351 = t193 + (t329 + t324);
+        let t352 = t194 + mul_add(p.upper_arm_right_5_joint_origin_z, t322, t330);
+        let t353 = mul_add(
             t184,
-            t481,
-            mul_add(t183, t480, -0.00000000000000006123233995736766 * t482),
+            t351,
+            mul_add(t183, t350, -0.00000000000000006123233995736766 * t352),
         );
-        let t484 = mul_add(
+        let t354 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_right_4_joint, t481, s_upper_arm_right_4_joint * t480),
-            t482,
+            mul_add(c_upper_arm_right_4_joint, t351, s_upper_arm_right_4_joint * t350),
+            t352,
         );
-        let t485 = mul_add(
+        let t355 = mul_add(
             t185,
-            t481,
-            mul_add(t184, t480, 0.000000000000000000000000000000003749399456654644 * t482),
+            t351,
+            mul_add(t184, t350, 0.000000000000000000000000000000003749399456654644 * t352),
         );
-        let t486 = t184 * t472;
-        let t487 = mul_add(t183, t471, mul_add(-0.00000000000000006123233995736766, t473, t486));
-        let t488 = mul_add(
+        let t356 = t184 * t342;
+        let t357 = mul_add(t183, t341, mul_add(-0.00000000000000006123233995736766, t343, t356));
+        let t358 = mul_add(
             t184,
-            t474,
-            mul_add(t183, t472, -0.00000000000000006123233995736766 * t475),
+            t344,
+            mul_add(t183, t342, -0.00000000000000006123233995736766 * t345),
         );
-        let t489 = mul_add(
+        let t359 = mul_add(
             t184,
-            t475,
-            mul_add(t183, t473, -0.00000000000000006123233995736766 * t476),
+            t345,
+            mul_add(t183, t343, -0.00000000000000006123233995736766 * t346),
         );
-        let t490 = mul_add(
+        let t360 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_right_4_joint, t472, s_upper_arm_right_4_joint * t471),
-            t473,
+            mul_add(c_upper_arm_right_4_joint, t342, s_upper_arm_right_4_joint * t341),
+            t343,
         );
-        let t491 = mul_add(
+        let t361 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_right_4_joint, t474, s_upper_arm_right_4_joint * t472),
-            t475,
+            mul_add(c_upper_arm_right_4_joint, t344, s_upper_arm_right_4_joint * t342),
+            t345,
         );
-        let t492 = mul_add(
+        let t362 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_right_4_joint, t475, s_upper_arm_right_4_joint * t473),
-            t476,
+            mul_add(c_upper_arm_right_4_joint, t345, s_upper_arm_right_4_joint * t343),
+            t346,
         );
-        let t493 = p.upper_arm_right_4_joint_origin_x * t483;
-        let t494 = p.upper_arm_right_4_joint_origin_y * t484;
-        let t495 = p.upper_arm_right_4_joint_origin_z * t485;
-        let t496 = mul_add(
+        let t363 = p.upper_arm_right_4_joint_origin_x * t353;
+        let t364 = p.upper_arm_right_4_joint_origin_y * t354;
+        let t365 = p.upper_arm_right_4_joint_origin_z * t355;
+        let t366 = mul_add(
             2.0,
-            t493 + t494 + t495,
-            t477 * mul_add(
+            t363 + t364 + t365,
+            t347 * mul_add(
                 p.upper_arm_right_4_joint_origin_y,
                 p.upper_arm_right_4_joint_origin_y,
                 mul_add(
@@ -9738,357 +9442,355 @@ pub fn centroidal_angular_momentum(
                 ),
             ),
         );
-        let t497 = (mul_add(
+        let t367 = (mul_add(
                 p.upper_arm_right_3_joint_com_x,
                 -t179,
                 p.upper_arm_right_3_joint_inertia_xx,
             )
-                + t400)
+                + t267)
             + (mul_add(
                     2.0,
-                    -t493,
+                    -t363,
                     mul_add(
                         p.upper_arm_right_4_joint_origin_x,
-                        -t478,
+                        -t348,
                         mul_add(
                             t184,
-                            t488,
-                            mul_add(t183, t487, -0.00000000000000006123233995736766 * t489),
+                            t358,
+                            mul_add(t183, t357, -0.00000000000000006123233995736766 * t359),
                         ),
                     ),
                 )
-                    + t496);
-        let t498 = mul_add(
+                    + t366);
+        let t368 = mul_add(
             p.upper_arm_right_3_joint_com_y,
             -t179,
             p.upper_arm_right_3_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_right_4_joint_origin_y,
-                -t483,
+                -t353,
                 mul_add(
                     p.upper_arm_right_4_joint_origin_x,
-                    -t484,
+                    -t354,
                     mul_add(
                         p.upper_arm_right_4_joint_origin_y,
-                        -t478,
+                        -t348,
                         mul_add(
                             0.00000000000000006123233995736766,
                             mul_add(
                                 c_upper_arm_right_4_joint,
-                                t488,
-                                s_upper_arm_right_4_joint * t487,
+                                t358,
+                                s_upper_arm_right_4_joint * t357,
                             ),
-                            t489,
+                            t359,
                         ),
                     ),
                 ),
             );
-        let t499 = mul_add(
+        let t369 = mul_add(
             p.upper_arm_right_3_joint_com_z,
             -t179,
             p.upper_arm_right_3_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_right_4_joint_origin_z,
-                -t483,
+                -t353,
                 mul_add(
                     p.upper_arm_right_4_joint_origin_x,
-                    -t485,
+                    -t355,
                     mul_add(
                         p.upper_arm_right_4_joint_origin_z,
-                        -t478,
+                        -t348,
                         mul_add(
                             t185,
-                            t488,
+                            t358,
                             mul_add(
                                 t184,
-                                t487,
-                                0.000000000000000000000000000000003749399456654644 * t489,
+                                t357,
+                                0.000000000000000000000000000000003749399456654644 * t359,
                             ),
                         ),
                     ),
                 ),
             );
-        let t500 = (mul_add(
-                p.upper_arm_right_3_joint_com_y,
-                -t180,
-                p.upper_arm_right_3_joint_inertia_yy,
-            )
-                + t400)
+        let t370 = mul_add(
+            p.upper_arm_right_3_joint_com_y,
+            -t180,
+            p.upper_arm_right_3_joint_inertia_yy + t267,
+        )
             + (mul_add(
                     2.0,
-                    -t494,
+                    -t364,
                     mul_add(
                         p.upper_arm_right_4_joint_origin_y,
-                        -t479,
+                        -t349,
                         mul_add(
                             0.00000000000000006123233995736766,
                             mul_add(
                                 c_upper_arm_right_4_joint,
-                                t491,
-                                s_upper_arm_right_4_joint * t490,
+                                t361,
+                                s_upper_arm_right_4_joint * t360,
                             ),
-                            t492,
+                            t362,
                         ),
                     ),
                 )
-                    + t496);
-        let t501 = mul_add(
+                    + t366);
+        let t371 = mul_add(
             p.upper_arm_right_3_joint_com_z,
             -t180,
             p.upper_arm_right_3_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_right_4_joint_origin_z,
-                -t484,
+                -t354,
                 mul_add(
                     p.upper_arm_right_4_joint_origin_y,
-                    -t485,
+                    -t355,
                     mul_add(
                         p.upper_arm_right_4_joint_origin_z,
-                        -t479,
+                        -t349,
                         mul_add(
                             t185,
-                            t491,
+                            t361,
                             mul_add(
                                 t184,
-                                t490,
-                                0.000000000000000000000000000000003749399456654644 * t492,
+                                t360,
+                                0.000000000000000000000000000000003749399456654644 * t362,
                             ),
                         ),
                     ),
                 ),
             );
-        let t502 = mul_add(
+        let t372 = mul_add(
             p.upper_arm_right_3_joint_com_z,
             -t181,
-            p.upper_arm_right_3_joint_inertia_zz + t400,
+            p.upper_arm_right_3_joint_inertia_zz + t267,
         )
             + (mul_add(
                     2.0,
-                    -t495,
+                    -t365,
                     mul_add(
-                        t477,
+                        t347,
                         -t182,
                         mul_add(
                             t185,
                             mul_add(
                                 t185,
-                                t474,
+                                t344,
                                 mul_add(
                                     0.000000000000000000000000000000003749399456654644,
-                                    t475,
-                                    t486,
+                                    t345,
+                                    t356,
                                 ),
                             ),
                             mul_add(
                                 t184,
                                 mul_add(
                                     t185,
-                                    t472,
+                                    t342,
                                     mul_add(
                                         t184,
-                                        t471,
-                                        0.000000000000000000000000000000003749399456654644 * t473,
+                                        t341,
+                                        0.000000000000000000000000000000003749399456654644 * t343,
                                     ),
                                 ),
                                 0.000000000000000000000000000000003749399456654644 * mul_add(
                                     t185,
-                                    t475,
+                                    t345,
                                     mul_add(
                                         t184,
-                                        t473,
-                                        0.000000000000000000000000000000003749399456654644 * t476,
+                                        t343,
+                                        0.000000000000000000000000000000003749399456654644 * t346,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t496);
-        let t503 = p.upper_arm_right_3_joint_mass + t477;
-        let t504 = p.upper_arm_right_3_joint_origin_x * t503;
-        let t505 = t179 + (t483 + t478);
-        let t506 = t180 + (t484 + t479);
-        let t507 = t181 + mul_add(p.upper_arm_right_4_joint_origin_z, t477, t485);
-        let t508 = mul_add(t170, t506, mul_add(t169, t505, -t507));
-        let t509 = 0.00000000000000006123233995736766 * t507;
-        let t510 = mul_add(t172, t506, mul_add(t171, t505, t509));
-        let t511 = mul_add(
+                    + t366);
+        let t373 = p.upper_arm_right_3_joint_mass + t347;
+        let t374 = p.upper_arm_right_3_joint_origin_x * t373;
+        let t375 = t179 + (t353 + t348);
+        let t376 = t180 + (t354 + t349);
+        let t377 = t181 + mul_add(p.upper_arm_right_4_joint_origin_z, t347, t355);
+        let t378 = mul_add(t170, t376, mul_add(t169, t375, -t377));
+        let t379 = 0.00000000000000006123233995736766 * t377;
+        let t380 = mul_add(t172, t376, mul_add(t171, t375, t379));
+        let t381 = mul_add(
             c_upper_arm_right_3_joint,
-            -t506,
-            mul_add(s_upper_arm_right_3_joint, -t505, t509),
+            -t376,
+            mul_add(s_upper_arm_right_3_joint, -t375, t379),
         );
-        let t512 = mul_add(t170, t498, mul_add(t169, t497, -t499));
-        let t513 = mul_add(t170, t500, mul_add(t169, t498, -t501));
-        let t514 = mul_add(t170, t501, mul_add(t169, t499, -t502));
-        let t515 = 0.00000000000000006123233995736766 * t499;
-        let t516 = mul_add(t172, t498, mul_add(t171, t497, t515));
-        let t517 = 0.00000000000000006123233995736766 * t501;
-        let t518 = mul_add(t172, t500, mul_add(t171, t498, t517));
-        let t519 = 0.00000000000000006123233995736766 * t502;
-        let t520 = 0.00000000000000006123233995736766 * t514;
-        let t521 = 0.00000000000000006123233995736766 * mul_add(
+        let t382 = mul_add(t170, t368, mul_add(t169, t367, -t369));
+        let t383 = mul_add(t170, t370, mul_add(t169, t368, -t371));
+        let t384 = mul_add(t170, t371, mul_add(t169, t369, -t372));
+        let t385 = 0.00000000000000006123233995736766 * t369;
+        let t386 = mul_add(t172, t368, mul_add(t171, t367, t385));
+        let t387 = 0.00000000000000006123233995736766 * t371;
+        let t388 = mul_add(t172, t370, mul_add(t171, t368, t387));
+        let t389 = 0.00000000000000006123233995736766 * t372;
+        let t390 = 0.00000000000000006123233995736766 * t384;
+        let t391 = 0.00000000000000006123233995736766 * mul_add(
             t172,
-            t501,
-            mul_add(t171, t499, t519),
+            t371,
+            mul_add(t171, t369, t389),
         );
-        let t522 = p.upper_arm_right_3_joint_origin_x * t508;
-        let t523 = p.upper_arm_right_3_joint_origin_z * t511;
-        let t524 = mul_add(
+        let t392 = p.upper_arm_right_3_joint_origin_x * t378;
+        let t393 = p.upper_arm_right_3_joint_origin_z * t381;
+        let t394 = mul_add(
             2.0,
-            t522 + t523,
-            t503 * mul_add(
+            t392 + t393,
+            t373 * mul_add(
                 p.upper_arm_right_3_joint_origin_x,
                 p.upper_arm_right_3_joint_origin_x,
                 t166,
             ),
         );
-        let t525 = (mul_add(
+        let t395 = (mul_add(
                 p.upper_arm_right_2_joint_com_x,
                 -t163,
                 p.upper_arm_right_2_joint_inertia_xx,
             )
-                + t399)
+                + t266)
             + (mul_add(
                     2.0,
-                    -t522,
+                    -t392,
                     mul_add(
                         p.upper_arm_right_3_joint_origin_x,
-                        -t504,
-                        mul_add(t170, t513, mul_add(t169, t512, -t514)),
+                        -t374,
+                        mul_add(t170, t383, mul_add(t169, t382, -t384)),
                     ),
                 )
-                    + t524);
-        let t526 = s_upper_arm_right_2_joint * t525;
-        let t527 = mul_add(
+                    + t394);
+        let t396 = s_upper_arm_right_2_joint * t395;
+        let t397 = mul_add(
             p.upper_arm_right_2_joint_com_y,
             -t163,
             p.upper_arm_right_2_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_right_3_joint_origin_x,
-                -t510,
-                mul_add(t172, t513, mul_add(t171, t512, t520)),
+                -t380,
+                mul_add(t172, t383, mul_add(t171, t382, t390)),
             );
-        let t528 = mul_add(
+        let t398 = mul_add(
             p.upper_arm_right_2_joint_com_z,
             -t163,
             p.upper_arm_right_2_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_right_3_joint_origin_z,
-                -t508,
+                -t378,
                 mul_add(
                     p.upper_arm_right_3_joint_origin_x,
-                    -t511,
+                    -t381,
                     mul_add(
                         p.upper_arm_right_3_joint_origin_z,
-                        -t504,
+                        -t374,
                         mul_add(
                             c_upper_arm_right_3_joint,
-                            -t513,
-                            mul_add(s_upper_arm_right_3_joint, -t512, t520),
+                            -t383,
+                            mul_add(s_upper_arm_right_3_joint, -t382, t390),
                         ),
                     ),
                 ),
             );
-        let t529 = s_upper_arm_right_2_joint * t528;
-        let t530 = (mul_add(
-                p.upper_arm_right_2_joint_com_y,
-                -t164,
-                p.upper_arm_right_2_joint_inertia_yy,
-            )
-                + t399)
-            + (mul_add(t172, t518, mul_add(t171, t516, t521)) + t524);
-        let t531 = c_upper_arm_right_2_joint * t530;
-        let t532 = mul_add(
+        let t399 = s_upper_arm_right_2_joint * t398;
+        let t400 = mul_add(
+            p.upper_arm_right_2_joint_com_y,
+            -t164,
+            p.upper_arm_right_2_joint_inertia_yy + t266,
+        )
+            + (mul_add(t172, t388, mul_add(t171, t386, t391)) + t394);
+        let t401 = c_upper_arm_right_2_joint * t400;
+        let t402 = mul_add(
             p.upper_arm_right_2_joint_com_z,
             -t164,
             p.upper_arm_right_2_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_right_3_joint_origin_z,
-                -t510,
+                -t380,
                 mul_add(
                     c_upper_arm_right_3_joint,
-                    -t518,
-                    mul_add(s_upper_arm_right_3_joint, -t516, t521),
+                    -t388,
+                    mul_add(s_upper_arm_right_3_joint, -t386, t391),
                 ),
             );
-        let t533 = c_upper_arm_right_2_joint * t532;
-        let t534 = mul_add(
+        let t403 = c_upper_arm_right_2_joint * t402;
+        let t404 = mul_add(
             p.upper_arm_right_2_joint_com_z,
             -t165,
-            p.upper_arm_right_2_joint_inertia_zz + t399,
+            p.upper_arm_right_2_joint_inertia_zz + t266,
         )
             + (mul_add(
                     2.0,
-                    -t523,
+                    -t393,
                     mul_add(
-                        t503,
+                        t373,
                         -t166,
                         mul_add(
                             c_upper_arm_right_3_joint,
                             -mul_add(
                                 c_upper_arm_right_3_joint,
-                                -t500,
-                                mul_add(s_upper_arm_right_3_joint, -t498, t517),
+                                -t370,
+                                mul_add(s_upper_arm_right_3_joint, -t368, t387),
                             ),
                             mul_add(
                                 s_upper_arm_right_3_joint,
                                 -mul_add(
                                     c_upper_arm_right_3_joint,
-                                    -t498,
-                                    mul_add(s_upper_arm_right_3_joint, -t497, t515),
+                                    -t368,
+                                    mul_add(s_upper_arm_right_3_joint, -t367, t385),
                                 ),
                                 0.00000000000000006123233995736766 * mul_add(
                                     c_upper_arm_right_3_joint,
-                                    -t501,
-                                    mul_add(s_upper_arm_right_3_joint, -t499, t519),
+                                    -t371,
+                                    mul_add(s_upper_arm_right_3_joint, -t369, t389),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t524);
-        let t535 = p.upper_arm_right_2_joint_mass + t503;
-        let t536 = p.upper_arm_right_2_joint_origin_x * t535;
-        let t537 = p.upper_arm_right_2_joint_origin_y * t535;
-        let t538 = t163 + (t508 + t504);
-        let t539 = s_upper_arm_right_2_joint * t538;
-        let t540 = t164 + t510;
-        let t541 = c_upper_arm_right_2_joint * t540;
-        let t542 = t165 + mul_add(p.upper_arm_right_3_joint_origin_z, t503, t511);
-        let t543 = mul_add(s_upper_arm_right_2_joint, -t540, c_upper_arm_right_2_joint * t538);
-        let t544 = mul_add(0.00000000000000006123233995736766, t539 + t541, t542);
-        let t545 = mul_add(0.00000000000000006123233995736766, t542, -t539) - t541;
-        let t546 = s_upper_arm_right_2_joint * t527;
-        let t547 = mul_add(c_upper_arm_right_2_joint, t525, -t546);
-        let t548 = s_upper_arm_right_2_joint * t547;
-        let t549 = c_upper_arm_right_2_joint * t527;
-        let t550 = mul_add(s_upper_arm_right_2_joint, -t530, t549);
-        let t551 = c_upper_arm_right_2_joint * t550;
-        let t552 = mul_add(s_upper_arm_right_2_joint, -t532, c_upper_arm_right_2_joint * t528);
-        let t553 = s_upper_arm_right_2_joint * mul_add(
+                    + t394);
+        let t405 = p.upper_arm_right_2_joint_mass + t373;
+        let t406 = p.upper_arm_right_2_joint_origin_x * t405;
+        let t407 = p.upper_arm_right_2_joint_origin_y * t405;
+        let t408 = t163 + (t378 + t374);
+        let t409 = s_upper_arm_right_2_joint * t408;
+        let t410 = t164 + t380;
+        let t411 = c_upper_arm_right_2_joint * t410;
+        let t412 = t165 + mul_add(p.upper_arm_right_3_joint_origin_z, t373, t381);
+        let t413 = mul_add(s_upper_arm_right_2_joint, -t410, c_upper_arm_right_2_joint * t408);
+        let t414 = mul_add(0.00000000000000006123233995736766, t409 + t411, t412);
+        let t415 = mul_add(0.00000000000000006123233995736766, t412, -t409) - t411;
+        let t416 = s_upper_arm_right_2_joint * t397;
+        let t417 = mul_add(c_upper_arm_right_2_joint, t395, -t416);
+        let t418 = s_upper_arm_right_2_joint * t417;
+        let t419 = c_upper_arm_right_2_joint * t397;
+        let t420 = mul_add(s_upper_arm_right_2_joint, -t400, t419);
+        let t421 = c_upper_arm_right_2_joint * t420;
+        let t422 = mul_add(s_upper_arm_right_2_joint, -t402, c_upper_arm_right_2_joint * t398);
+        let t423 = s_upper_arm_right_2_joint * mul_add(
             0.00000000000000006123233995736766,
-            t549 + t526,
-            t528,
+            t419 + t396,
+            t398,
         );
-        let t554 = c_upper_arm_right_2_joint * mul_add(
+        let t424 = c_upper_arm_right_2_joint * mul_add(
             0.00000000000000006123233995736766,
-            t546 + t531,
-            t532,
+            t416 + t401,
+            t402,
         );
-        let t555 = mul_add(0.00000000000000006123233995736766, t529 + t533, t534);
-        let t556 = p.upper_arm_right_2_joint_origin_x * t543;
-        let t557 = p.upper_arm_right_2_joint_origin_y * t544;
-        let t558 = p.upper_arm_right_2_joint_origin_z * t545;
-        let t559 = mul_add(
+        let t425 = mul_add(0.00000000000000006123233995736766, t399 + t403, t404);
+        let t426 = p.upper_arm_right_2_joint_origin_x * t413;
+        let t427 = p.upper_arm_right_2_joint_origin_y * t414;
+        let t428 = p.upper_arm_right_2_joint_origin_z * t415;
+        let t429 = mul_add(
             2.0,
-            t556 + t557 + t558,
-            t535 * mul_add(
+            t426 + t427 + t428,
+            t405 * mul_add(
                 p.upper_arm_right_2_joint_origin_y,
                 p.upper_arm_right_2_joint_origin_y,
                 mul_add(
@@ -10098,138 +9800,137 @@ pub fn centroidal_angular_momentum(
                 ),
             ),
         );
-        let t560 = (mul_add(
+        let t430 = (mul_add(
                 p.upper_arm_right_1_joint_com_x,
                 -t153,
                 p.upper_arm_right_1_joint_inertia_xx,
             )
-                + t398)
+                + t265)
             + (mul_add(
                     2.0,
-                    -t556,
+                    -t426,
                     mul_add(
                         p.upper_arm_right_2_joint_origin_x,
-                        -t536,
-                        mul_add(s_upper_arm_right_2_joint, -t550, c_upper_arm_right_2_joint * t547),
+                        -t406,
+                        mul_add(s_upper_arm_right_2_joint, -t420, c_upper_arm_right_2_joint * t417),
                     ),
                 )
-                    + t559);
-        let t561 = mul_add(
+                    + t429);
+        let t431 = mul_add(
             p.upper_arm_right_1_joint_com_y,
             -t153,
             p.upper_arm_right_1_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_right_2_joint_origin_y,
-                -t543,
+                -t413,
                 mul_add(
                     p.upper_arm_right_2_joint_origin_x,
-                    -t544,
+                    -t414,
                     mul_add(
                         p.upper_arm_right_2_joint_origin_y,
-                        -t536,
-                        mul_add(0.00000000000000006123233995736766, t548 + t551, t552),
+                        -t406,
+                        mul_add(0.00000000000000006123233995736766, t418 + t421, t422),
                     ),
                 ),
             );
-        let t562 = mul_add(
+        let t432 = mul_add(
             p.upper_arm_right_1_joint_com_z,
             -t153,
             p.upper_arm_right_1_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_right_2_joint_origin_z,
-                -t543,
+                -t413,
                 mul_add(
                     p.upper_arm_right_2_joint_origin_x,
-                    -t545,
+                    -t415,
                     mul_add(
                         p.upper_arm_right_2_joint_origin_z,
-                        -t536,
-                        mul_add(0.00000000000000006123233995736766, t552, -t548) - t551,
+                        -t406,
+                        mul_add(0.00000000000000006123233995736766, t422, -t418) - t421,
                     ),
                 ),
             );
-        let t563 = (mul_add(
-                p.upper_arm_right_1_joint_com_y,
-                -t154,
-                p.upper_arm_right_1_joint_inertia_yy,
-            )
-                + t398)
+        let t433 = mul_add(
+            p.upper_arm_right_1_joint_com_y,
+            -t154,
+            p.upper_arm_right_1_joint_inertia_yy + t265,
+        )
             + (mul_add(
                     2.0,
-                    -t557,
+                    -t427,
                     mul_add(
                         p.upper_arm_right_2_joint_origin_y,
-                        -t537,
-                        mul_add(0.00000000000000006123233995736766, t553 + t554, t555),
+                        -t407,
+                        mul_add(0.00000000000000006123233995736766, t423 + t424, t425),
                     ),
                 )
-                    + t559);
-        let t564 = mul_add(
+                    + t429);
+        let t434 = mul_add(
             p.upper_arm_right_1_joint_com_z,
             -t154,
             p.upper_arm_right_1_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_right_2_joint_origin_z,
-                -t544,
+                -t414,
                 mul_add(
                     p.upper_arm_right_2_joint_origin_y,
-                    -t545,
+                    -t415,
                     mul_add(
                         p.upper_arm_right_2_joint_origin_z,
-                        -t537,
-                        mul_add(0.00000000000000006123233995736766, t555, -t553) - t554,
+                        -t407,
+                        mul_add(0.00000000000000006123233995736766, t425, -t423) - t424,
                     ),
                 ),
             );
-        let t565 = mul_add(
+        let t435 = mul_add(
             p.upper_arm_right_1_joint_com_z,
             -t155,
-            p.upper_arm_right_1_joint_inertia_zz + t398,
+            p.upper_arm_right_1_joint_inertia_zz + t265,
         )
             + (mul_add(
                     2.0,
-                    -t558,
+                    -t428,
                     mul_add(
-                        t535,
+                        t405,
                         -t156,
                         mul_add(
                             c_upper_arm_right_2_joint,
-                            -(mul_add(0.00000000000000006123233995736766, t532, -t546) - t531),
+                            -(mul_add(0.00000000000000006123233995736766, t402, -t416) - t401),
                             mul_add(
                                 s_upper_arm_right_2_joint,
-                                -(mul_add(0.00000000000000006123233995736766, t528, -t549) - t526),
+                                -(mul_add(0.00000000000000006123233995736766, t398, -t419) - t396),
                                 0.00000000000000006123233995736766 * (mul_add(
                                         0.00000000000000006123233995736766,
-                                        t534,
-                                        -t529,
+                                        t404,
+                                        -t399,
                                     )
-                                        - t533),
+                                        - t403),
                             ),
                         ),
                     ),
                 )
-                    + t559);
-        let t566 = p.upper_arm_right_1_joint_mass + t535;
-        let t567 = p.upper_arm_right_1_joint_origin_x * t566;
-        let t568 = p.upper_arm_right_1_joint_origin_y * t566;
-        let t569 = t153 + (t543 + t536);
-        let t570 = t154 + (t544 + t537);
-        let t571 = t155 + mul_add(p.upper_arm_right_2_joint_origin_z, t535, t545);
-        let t572 = mul_add(t147, t570, t146 * t569);
-        let t573 = mul_add(t146, t570, t148 * t569);
-        let t574 = mul_add(t147, t561, t146 * t560);
-        let t575 = t146 * t561;
-        let t576 = mul_add(t147, t563, t575);
-        let t577 = p.upper_arm_right_1_joint_origin_x * t572;
-        let t578 = p.upper_arm_right_1_joint_origin_y * t573;
-        let t579 = p.upper_arm_right_1_joint_origin_z * t571;
-        let t580 = mul_add(
+                    + t429);
+        let t436 = p.upper_arm_right_1_joint_mass + t405;
+        let t437 = p.upper_arm_right_1_joint_origin_x * t436;
+        let t438 = p.upper_arm_right_1_joint_origin_y * t436;
+        let t439 = t153 + (t413 + t406);
+        let t440 = t154 + (t414 + t407);
+        let t441 = t155 + mul_add(p.upper_arm_right_2_joint_origin_z, t405, t415);
+        let t442 = mul_add(t147, t440, t146 * t439);
+        let t443 = mul_add(t146, t440, t148 * t439);
+        let t444 = mul_add(t147, t431, t146 * t430);
+        let t445 = t146 * t431;
+        let t446 = mul_add(t147, t433, t445);
+        let t447 = p.upper_arm_right_1_joint_origin_x * t442;
+        let t448 = p.upper_arm_right_1_joint_origin_y * t443;
+        let t449 = p.upper_arm_right_1_joint_origin_z * t441;
+        let t450 = mul_add(
             2.0,
-            t577 + t578 + t579,
-            t566 * mul_add(
+            t447 + t448 + t449,
+            t436 * mul_add(
                 p.upper_arm_right_1_joint_origin_y,
                 p.upper_arm_right_1_joint_origin_y,
                 mul_add(
@@ -10239,1183 +9940,1181 @@ pub fn centroidal_angular_momentum(
                 ),
             ),
         );
-        let t581 = 0.00000000000000006123233995736766 * t364;
-        let t582 = mul_add(t132, t395, mul_add(t131, t394, t375));
-        let t583 = mul_add(t132, t396, mul_add(t131, t395, t374));
-        let t584 = mul_add(t131, t375, mul_add(t132, t374, t397));
-        let t585 = 0.00000000000000006123233995736766 * t375;
-        let t586 = mul_add(t134, t395, mul_add(t133, t394, -t585));
-        let t587 = 0.00000000000000006123233995736766 * t374;
-        let t588 = mul_add(t134, t396, mul_add(t133, t395, -t587));
-        let t589 = 0.00000000000000006123233995736766 * t397;
-        let t590 = 0.00000000000000006123233995736766 * t584;
-        let t591 = 0.00000000000000006123233995736766 * mul_add(
-            t133,
-            t375,
-            mul_add(t134, t374, -t589),
+        let t451 = 0.00000000000000006123233995736766 * t257;
+        let t452 = mul_add(t132, t260, mul_add(t131, t259, t261));
+        let t453 = mul_add(t132, t262, mul_add(t131, t260, t263));
+        let t454 = mul_add(t132, t263, mul_add(t131, t261, t264));
+        let t455 = 0.00000000000000006123233995736766 * t261;
+        let t456 = mul_add(t134, t260, mul_add(t133, t259, -t455));
+        let t457 = 0.00000000000000006123233995736766 * t263;
+        let t458 = mul_add(t134, t262, mul_add(t133, t260, -t457));
+        let t459 = 0.00000000000000006123233995736766 * t264;
+        let t460 = 0.00000000000000006123233995736766 * t454;
+        let t461 = 0.00000000000000006123233995736766 * mul_add(
+            t134,
+            t263,
+            mul_add(t133, t261, -t459),
         );
-        let t592 = (mul_add(
+        let t462 = (mul_add(
                 p.upper_arm_left_6_joint_com_x,
                 -t126,
                 p.upper_arm_left_6_joint_inertia_xx,
             )
-                + t392)
-            + mul_add(t132, t583, mul_add(t131, t582, t584));
-        let t593 = mul_add(
+                + t256)
+            + mul_add(t132, t453, mul_add(t131, t452, t454));
+        let t463 = mul_add(
             -p.upper_arm_left_6_joint_com_y,
             t126,
-            mul_add(t134, t583, mul_add(t133, t582, -t590)),
+            mul_add(t134, t453, mul_add(t133, t452, -t460)),
         );
-        let t594 = mul_add(
+        let t464 = mul_add(
             -p.upper_arm_left_6_joint_com_z,
             t126,
-            mul_add(c_upper_arm_left_7_joint, t583, mul_add(s_upper_arm_left_7_joint, t582, t590)),
+            mul_add(c_upper_arm_left_7_joint, t453, mul_add(s_upper_arm_left_7_joint, t452, t460)),
         );
-        let t595 = (mul_add(
-                p.upper_arm_left_6_joint_com_y,
-                -t127,
-                p.upper_arm_left_6_joint_inertia_yy,
-            )
-                + t392)
-            + mul_add(t134, t588, mul_add(t133, t586, -t591));
-        let t596 = mul_add(
+        let t465 = mul_add(
+            p.upper_arm_left_6_joint_com_y,
+            -t127,
+            p.upper_arm_left_6_joint_inertia_yy + t256,
+        )
+            + mul_add(t134, t458, mul_add(t133, t456, -t461));
+        let t466 = mul_add(
             p.upper_arm_left_6_joint_com_z,
             -t127,
             p.upper_arm_left_6_joint_inertia_yz,
         )
             + mul_add(
                 c_upper_arm_left_7_joint,
-                t588,
-                mul_add(s_upper_arm_left_7_joint, t586, t591),
+                t458,
+                mul_add(s_upper_arm_left_7_joint, t456, t461),
             );
-        let t597 = mul_add(
+        let t467 = mul_add(
             p.upper_arm_left_6_joint_com_z,
             -t128,
-            p.upper_arm_left_6_joint_inertia_zz + t392,
+            p.upper_arm_left_6_joint_inertia_zz + t256,
         )
             + mul_add(
                 c_upper_arm_left_7_joint,
                 mul_add(
                     c_upper_arm_left_7_joint,
-                    t396,
-                    mul_add(s_upper_arm_left_7_joint, t395, t587),
+                    t262,
+                    mul_add(s_upper_arm_left_7_joint, t260, t457),
                 ),
                 mul_add(
                     s_upper_arm_left_7_joint,
                     mul_add(
                         c_upper_arm_left_7_joint,
-                        t395,
-                        mul_add(s_upper_arm_left_7_joint, t394, t585),
+                        t260,
+                        mul_add(s_upper_arm_left_7_joint, t259, t455),
                     ),
                     0.00000000000000006123233995736766 * mul_add(
-                        s_upper_arm_left_7_joint,
-                        t375,
-                        mul_add(c_upper_arm_left_7_joint, t374, t589),
+                        c_upper_arm_left_7_joint,
+                        t263,
+                        mul_add(s_upper_arm_left_7_joint, t261, t459),
                     ),
                 ),
             );
-        let t598 = t139;
-        let t599 = p.upper_arm_left_6_joint_origin_z * t598;
-        let t600 = t126 + mul_add(t132, t141, mul_add(t131, t140, t364));
-        let t601 = t127 + mul_add(t134, t141, mul_add(t133, t140, -t581));
-        let t602 = t128
+        let t468 = t139;
+        let t469 = p.upper_arm_left_6_joint_origin_z * t468;
+        let t470 = t126 + mul_add(t132, t141, mul_add(t131, t140, t257));
+        let t471 = t127 + mul_add(t134, t141, mul_add(t133, t140, -t451));
+        let t472 = t128
             + mul_add(
                 c_upper_arm_left_7_joint,
                 t141,
-                mul_add(s_upper_arm_left_7_joint, t140, t581),
+                mul_add(s_upper_arm_left_7_joint, t140, t451),
             );
-        let t603 = 0.00000000000000006123233995736766 * t602;
-        let t604 = mul_add(t116, t601, mul_add(t115, t600, -t603));
-        let t605 = mul_add(t120, t601, mul_add(t119, t600, t602));
-        let t606 = mul_add(
+        let t473 = 0.00000000000000006123233995736766 * t472;
+        let t474 = mul_add(t116, t471, mul_add(t115, t470, -t473));
+        let t475 = mul_add(t120, t471, mul_add(t119, t470, t472));
+        let t476 = mul_add(
             s_upper_arm_left_6_joint,
-            -t601,
-            mul_add(c_upper_arm_left_6_joint, t600, t603),
+            -t471,
+            mul_add(c_upper_arm_left_6_joint, t470, t473),
         );
-        let t607 = 0.00000000000000006123233995736766 * t594;
-        let t608 = mul_add(t116, t593, mul_add(t115, t592, -t607));
-        let t609 = 0.00000000000000006123233995736766 * t596;
-        let t610 = mul_add(t116, t595, mul_add(t115, t593, -t609));
-        let t611 = 0.00000000000000006123233995736766 * t597;
-        let t612 = mul_add(t116, t596, mul_add(t115, t594, -t611));
-        let t613 = mul_add(t120, t593, mul_add(t119, t592, t594));
-        let t614 = mul_add(t120, t595, mul_add(t119, t593, t596));
-        let t615 = mul_add(t120, t596, mul_add(t119, t594, t597));
-        let t616 = 0.00000000000000006123233995736766 * t612;
-        let t617 = mul_add(
+        let t477 = 0.00000000000000006123233995736766 * t464;
+        let t478 = mul_add(t116, t463, mul_add(t115, t462, -t477));
+        let t479 = 0.00000000000000006123233995736766 * t466;
+        let t480 = mul_add(t116, t465, mul_add(t115, t463, -t479));
+        let t481 = 0.00000000000000006123233995736766 * t467;
+        let t482 = mul_add(t116, t466, mul_add(t115, t464, -t481));
+        let t483 = mul_add(t120, t463, mul_add(t119, t462, t464));
+        let t484 = mul_add(t120, t465, mul_add(t119, t463, t466));
+        let t485 = mul_add(t120, t466, mul_add(t119, t464, t467));
+        let t486 = 0.00000000000000006123233995736766 * t482;
+        let t487 = mul_add(
             2.0 * p.upper_arm_left_6_joint_origin_z,
-            t606,
-            p.upper_arm_left_6_joint_origin_z * t599,
+            t476,
+            p.upper_arm_left_6_joint_origin_z * t469,
         );
-        let t618 = (mul_add(
+        let t488 = (mul_add(
                 p.upper_arm_left_5_joint_com_x,
                 -t111,
                 p.upper_arm_left_5_joint_inertia_xx,
             )
-                + t391)
-            + (mul_add(t116, t610, mul_add(t115, t608, -t616)) + t617);
-        let t619 = mul_add(
+                + t255)
+            + (mul_add(t116, t480, mul_add(t115, t478, -t486)) + t487);
+        let t489 = mul_add(
             p.upper_arm_left_5_joint_com_y,
             -t111,
             p.upper_arm_left_5_joint_inertia_xy,
         )
-            + mul_add(t120, t610, mul_add(t119, t608, t612));
-        let t620 = mul_add(
+            + mul_add(t120, t480, mul_add(t119, t478, t482));
+        let t490 = mul_add(
             p.upper_arm_left_5_joint_com_z,
             -t111,
             p.upper_arm_left_5_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_left_6_joint_origin_z,
-                -t604,
+                -t474,
                 mul_add(
                     s_upper_arm_left_6_joint,
-                    -t610,
-                    mul_add(c_upper_arm_left_6_joint, t608, t616),
+                    -t480,
+                    mul_add(c_upper_arm_left_6_joint, t478, t486),
                 ),
             );
-        let t621 = (mul_add(
-                p.upper_arm_left_5_joint_com_y,
-                -t112,
-                p.upper_arm_left_5_joint_inertia_yy,
-            )
-                + t391)
-            + (mul_add(t120, t614, mul_add(t119, t613, t615)) + t617);
-        let t622 = mul_add(
+        let t491 = mul_add(
+            p.upper_arm_left_5_joint_com_y,
+            -t112,
+            p.upper_arm_left_5_joint_inertia_yy + t255,
+        )
+            + (mul_add(t120, t484, mul_add(t119, t483, t485)) + t487);
+        let t492 = mul_add(
             p.upper_arm_left_5_joint_com_z,
             -t112,
             p.upper_arm_left_5_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_left_6_joint_origin_z,
-                -t605,
+                -t475,
                 mul_add(
                     s_upper_arm_left_6_joint,
-                    -t614,
+                    -t484,
                     mul_add(
                         c_upper_arm_left_6_joint,
-                        t613,
-                        0.00000000000000006123233995736766 * t615,
+                        t483,
+                        0.00000000000000006123233995736766 * t485,
                     ),
                 ),
             );
-        let t623 = mul_add(
+        let t493 = mul_add(
             p.upper_arm_left_5_joint_com_z,
             -t113,
-            p.upper_arm_left_5_joint_inertia_zz + t391,
+            p.upper_arm_left_5_joint_inertia_zz + t255,
         )
             + mul_add(
                 s_upper_arm_left_6_joint,
                 -mul_add(
                     s_upper_arm_left_6_joint,
-                    -t595,
-                    mul_add(c_upper_arm_left_6_joint, t593, t609),
+                    -t465,
+                    mul_add(c_upper_arm_left_6_joint, t463, t479),
                 ),
                 mul_add(
                     c_upper_arm_left_6_joint,
                     mul_add(
                         s_upper_arm_left_6_joint,
-                        -t593,
-                        mul_add(c_upper_arm_left_6_joint, t592, t607),
+                        -t463,
+                        mul_add(c_upper_arm_left_6_joint, t462, t477),
                     ),
                     0.00000000000000006123233995736766 * mul_add(
                         s_upper_arm_left_6_joint,
-                        -t596,
-                        mul_add(c_upper_arm_left_6_joint, t594, t611),
+                        -t466,
+                        mul_add(c_upper_arm_left_6_joint, t464, t481),
                     ),
                 ),
             );
-        let t624 = p.upper_arm_left_5_joint_mass + t598;
-        let t625 = p.upper_arm_left_5_joint_origin_x * t624;
-        let t626 = p.upper_arm_left_5_joint_origin_y * t624;
-        let t627 = t111 + t604;
-        let t628 = t112 + t605;
-        let t629 = t113 + (t606 + t599);
-        let t630 = mul_add(
+        let t494 = p.upper_arm_left_5_joint_mass + t468;
+        let t495 = p.upper_arm_left_5_joint_origin_x * t494;
+        let t496 = p.upper_arm_left_5_joint_origin_y * t494;
+        let t497 = t111 + t474;
+        let t498 = t112 + t475;
+        let t499 = t113 + (t476 + t469);
+        let t500 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_left_5_joint, -t628, c_upper_arm_left_5_joint * t627),
-            -t629,
+            mul_add(s_upper_arm_left_5_joint, -t498, c_upper_arm_left_5_joint * t497),
+            -t499,
         );
-        let t631 = mul_add(t103, t628, t102 * t627);
-        let t632 = mul_add(
+        let t501 = mul_add(t103, t498, t102 * t497);
+        let t502 = mul_add(
             t104,
-            t628,
-            mul_add(t103, t627, 0.000000000000000000000000000000003749399456654644 * t629),
+            t498,
+            mul_add(t103, t497, 0.000000000000000000000000000000003749399456654644 * t499),
         );
-        let t633 = mul_add(
+        let t503 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_left_5_joint, -t619, c_upper_arm_left_5_joint * t618),
-            -t620,
+            mul_add(s_upper_arm_left_5_joint, -t489, c_upper_arm_left_5_joint * t488),
+            -t490,
         );
-        let t634 = mul_add(
+        let t504 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_left_5_joint, -t621, c_upper_arm_left_5_joint * t619),
-            -t622,
+            mul_add(s_upper_arm_left_5_joint, -t491, c_upper_arm_left_5_joint * t489),
+            -t492,
         );
-        let t635 = mul_add(
+        let t505 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_left_5_joint, -t622, c_upper_arm_left_5_joint * t620),
-            -t623,
+            mul_add(s_upper_arm_left_5_joint, -t492, c_upper_arm_left_5_joint * t490),
+            -t493,
         );
-        let t636 = t103 * t619;
-        let t637 = mul_add(t102, t618, t636);
-        let t638 = mul_add(t103, t621, t102 * t619);
-        let t639 = p.upper_arm_left_5_joint_origin_x * t630;
-        let t640 = p.upper_arm_left_5_joint_origin_y * t631;
-        let t641 = p.upper_arm_left_5_joint_origin_z * t632;
-        let t642 = mul_add(
+        let t506 = t103 * t489;
+        let t507 = mul_add(t102, t488, t506);
+        let t508 = mul_add(t103, t491, t102 * t489);
+        let t509 = p.upper_arm_left_5_joint_origin_x * t500;
+        let t510 = p.upper_arm_left_5_joint_origin_y * t501;
+        let t511 = p.upper_arm_left_5_joint_origin_z * t502;
+        let t512 = mul_add(
             2.0,
-            t639 + t640 + t641,
-            t624 * mul_add(
+            t509 + t510 + t511,
+            t494 * mul_add(
                 p.upper_arm_left_5_joint_origin_y,
                 p.upper_arm_left_5_joint_origin_y,
                 mul_add(p.upper_arm_left_5_joint_origin_x, p.upper_arm_left_5_joint_origin_x, t101),
             ),
         );
-        let t643 = (mul_add(
+        let t513 = (mul_add(
                 p.upper_arm_left_4_joint_com_x,
                 -t98,
                 p.upper_arm_left_4_joint_inertia_xx,
             )
-                + t390)
+                + t254)
             + (mul_add(
                     2.0,
-                    -t639,
+                    -t509,
                     mul_add(
                         p.upper_arm_left_5_joint_origin_x,
-                        -t625,
+                        -t495,
                         mul_add(
                             0.000000000000000000000000000000003749399456654644,
                             mul_add(
                                 s_upper_arm_left_5_joint,
-                                -t634,
-                                c_upper_arm_left_5_joint * t633,
+                                -t504,
+                                c_upper_arm_left_5_joint * t503,
                             ),
-                            -t635,
+                            -t505,
                         ),
                     ),
                 )
-                    + t642);
-        let t644 = mul_add(
+                    + t512);
+        let t514 = mul_add(
             p.upper_arm_left_4_joint_com_y,
             -t98,
             p.upper_arm_left_4_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_left_5_joint_origin_y,
-                -t630,
+                -t500,
                 mul_add(
                     p.upper_arm_left_5_joint_origin_x,
-                    -t631,
+                    -t501,
                     mul_add(
                         p.upper_arm_left_5_joint_origin_y,
-                        -t625,
-                        mul_add(t103, t634, t102 * t633),
+                        -t495,
+                        mul_add(t103, t504, t102 * t503),
                     ),
                 ),
             );
-        let t645 = mul_add(
+        let t515 = mul_add(
             p.upper_arm_left_4_joint_com_z,
             -t98,
             p.upper_arm_left_4_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_left_5_joint_origin_z,
-                -t630,
+                -t500,
                 mul_add(
                     p.upper_arm_left_5_joint_origin_x,
-                    -t632,
+                    -t502,
                     mul_add(
                         p.upper_arm_left_5_joint_origin_z,
-                        -t625,
+                        -t495,
                         mul_add(
                             t104,
-                            t634,
+                            t504,
                             mul_add(
                                 t103,
-                                t633,
-                                0.000000000000000000000000000000003749399456654644 * t635,
+                                t503,
+                                0.000000000000000000000000000000003749399456654644 * t505,
                             ),
                         ),
                     ),
                 ),
             );
-        let t646 = (mul_add(
-                p.upper_arm_left_4_joint_com_y,
-                -t99,
-                p.upper_arm_left_4_joint_inertia_yy,
-            )
-                + t390)
+        let t516 = mul_add(
+            p.upper_arm_left_4_joint_com_y,
+            -t99,
+            p.upper_arm_left_4_joint_inertia_yy + t254,
+        )
             + (mul_add(
                     2.0,
-                    -t640,
+                    -t510,
                     mul_add(
                         p.upper_arm_left_5_joint_origin_y,
-                        -t626,
-                        mul_add(t103, t638, t102 * t637),
+                        -t496,
+                        mul_add(t103, t508, t102 * t507),
                     ),
                 )
-                    + t642);
-        let t647 = mul_add(
+                    + t512);
+        let t517 = mul_add(
             p.upper_arm_left_4_joint_com_z,
             -t99,
             p.upper_arm_left_4_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_left_5_joint_origin_z,
-                -t631,
+                -t501,
                 mul_add(
                     p.upper_arm_left_5_joint_origin_y,
-                    -t632,
+                    -t502,
                     mul_add(
                         p.upper_arm_left_5_joint_origin_z,
-                        -t626,
+                        -t496,
                         mul_add(
                             t104,
-                            t638,
+                            t508,
                             mul_add(
                                 t103,
-                                t637,
+                                t507,
                                 0.000000000000000000000000000000003749399456654644 * mul_add(
                                     t103,
-                                    t622,
-                                    t102 * t620,
+                                    t492,
+                                    t102 * t490,
                                 ),
                             ),
                         ),
                     ),
                 ),
             );
-        let t648 = mul_add(
+        let t518 = mul_add(
             p.upper_arm_left_4_joint_com_z,
             -t100,
-            p.upper_arm_left_4_joint_inertia_zz + t390,
+            p.upper_arm_left_4_joint_inertia_zz + t254,
         )
             + (mul_add(
                     2.0,
-                    -t641,
+                    -t511,
                     mul_add(
-                        t624,
+                        t494,
                         -t101,
                         mul_add(
                             t104,
                             mul_add(
                                 t104,
-                                t621,
+                                t491,
                                 mul_add(
                                     0.000000000000000000000000000000003749399456654644,
-                                    t622,
-                                    t636,
+                                    t492,
+                                    t506,
                                 ),
                             ),
                             mul_add(
                                 t103,
                                 mul_add(
                                     t104,
-                                    t619,
+                                    t489,
                                     mul_add(
                                         t103,
-                                        t618,
-                                        0.000000000000000000000000000000003749399456654644 * t620,
+                                        t488,
+                                        0.000000000000000000000000000000003749399456654644 * t490,
                                     ),
                                 ),
                                 0.000000000000000000000000000000003749399456654644 * mul_add(
                                     t104,
-                                    t622,
+                                    t492,
                                     mul_add(
                                         t103,
-                                        t620,
-                                        0.000000000000000000000000000000003749399456654644 * t623,
+                                        t490,
+                                        0.000000000000000000000000000000003749399456654644 * t493,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t642);
-        let t649 = p.upper_arm_left_4_joint_mass + t624;
-        let t650 = p.upper_arm_left_4_joint_origin_x * t649;
-        let t651 = p.upper_arm_left_4_joint_origin_y * t649;
-        let t652 = t98 + (t630 + t625);
-        let t653 = t99 + (t631 + t626);
-        let t654 = t100 + mul_add(p.upper_arm_left_5_joint_origin_z, t624, t632);
-        let t655 = mul_add(
+                    + t512);
+        let t519 = p.upper_arm_left_4_joint_mass + t494;
+        let t520 = p.upper_arm_left_4_joint_origin_x * t519;
+        let t521 = p.upper_arm_left_4_joint_origin_y * t519;
+        let t522 = t98 + (t500 + t495);
+        let t523 = t99 + (t501 + t496);
+        let t524 = t100 + mul_add(p.upper_arm_left_5_joint_origin_z, t494, t502);
+        let t525 = mul_add(
             t90,
-            t653,
-            mul_add(t89, t652, -0.00000000000000006123233995736766 * t654),
+            t523,
+            mul_add(t89, t522, -0.00000000000000006123233995736766 * t524),
         );
-        let t656 = mul_add(
+        let t526 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_left_4_joint, t653, s_upper_arm_left_4_joint * t652),
-            -t654,
+            mul_add(c_upper_arm_left_4_joint, t523, s_upper_arm_left_4_joint * t522),
+            -t524,
         );
-        let t657 = mul_add(
+        let t527 = mul_add(
             t89,
-            t653,
-            mul_add(t91, t652, 0.000000000000000000000000000000003749399456654644 * t654),
+            t523,
+            mul_add(t91, t522, 0.000000000000000000000000000000003749399456654644 * t524),
         );
-        let t658 = mul_add(
+        let t528 = mul_add(
             t90,
-            t644,
-            mul_add(t89, t643, -0.00000000000000006123233995736766 * t645),
+            t514,
+            mul_add(t89, t513, -0.00000000000000006123233995736766 * t515),
         );
-        let t659 = t89 * t644;
-        let t660 = mul_add(t90, t646, mul_add(-0.00000000000000006123233995736766, t647, t659));
-        let t661 = mul_add(
+        let t529 = t89 * t514;
+        let t530 = mul_add(t90, t516, mul_add(-0.00000000000000006123233995736766, t517, t529));
+        let t531 = mul_add(
             t90,
-            t647,
-            mul_add(t89, t645, -0.00000000000000006123233995736766 * t648),
+            t517,
+            mul_add(t89, t515, -0.00000000000000006123233995736766 * t518),
         );
-        let t662 = mul_add(
+        let t532 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_left_4_joint, t644, s_upper_arm_left_4_joint * t643),
-            -t645,
+            mul_add(c_upper_arm_left_4_joint, t514, s_upper_arm_left_4_joint * t513),
+            -t515,
         );
-        let t663 = mul_add(
+        let t533 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_left_4_joint, t646, s_upper_arm_left_4_joint * t644),
-            -t647,
+            mul_add(c_upper_arm_left_4_joint, t516, s_upper_arm_left_4_joint * t514),
+            -t517,
         );
-        let t664 = mul_add(
+        let t534 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_left_4_joint, t647, s_upper_arm_left_4_joint * t645),
-            -t648,
+            mul_add(c_upper_arm_left_4_joint, t517, s_upper_arm_left_4_joint * t515),
+            -t518,
         );
-        let t665 = p.upper_arm_left_4_joint_origin_x * t655;
-        let t666 = p.upper_arm_left_4_joint_origin_y * t656;
-        let t667 = p.upper_arm_left_4_joint_origin_z * t657;
-        let t668 = mul_add(
+        let t535 = p.upper_arm_left_4_joint_origin_x * t525;
+        let t536 = p.upper_arm_left_4_joint_origin_y * t526;
+        let t537 = p.upper_arm_left_4_joint_origin_z * t527;
+        let t538 = mul_add(
             2.0,
-            t665 + t666 + t667,
-            t649 * mul_add(
+            t535 + t536 + t537,
+            t519 * mul_add(
                 p.upper_arm_left_4_joint_origin_y,
                 p.upper_arm_left_4_joint_origin_y,
                 mul_add(p.upper_arm_left_4_joint_origin_x, p.upper_arm_left_4_joint_origin_x, t88),
             ),
         );
-        let t669 = (mul_add(
+        let t539 = (mul_add(
                 p.upper_arm_left_3_joint_com_x,
                 -t85,
                 p.upper_arm_left_3_joint_inertia_xx,
             )
-                + t389)
+                + t253)
             + (mul_add(
                     2.0,
-                    -t665,
+                    -t535,
                     mul_add(
                         p.upper_arm_left_4_joint_origin_x,
-                        -t650,
+                        -t520,
                         mul_add(
                             t90,
-                            t660,
-                            mul_add(t89, t658, -0.00000000000000006123233995736766 * t661),
+                            t530,
+                            mul_add(t89, t528, -0.00000000000000006123233995736766 * t531),
                         ),
                     ),
                 )
-                    + t668);
-        let t670 = mul_add(
+                    + t538);
+        let t540 = mul_add(
             p.upper_arm_left_3_joint_com_y,
             -t85,
             p.upper_arm_left_3_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_left_4_joint_origin_y,
-                -t655,
+                -t525,
                 mul_add(
                     p.upper_arm_left_4_joint_origin_x,
-                    -t656,
+                    -t526,
                     mul_add(
                         p.upper_arm_left_4_joint_origin_y,
-                        -t650,
+                        -t520,
                         mul_add(
                             0.00000000000000006123233995736766,
                             mul_add(
                                 c_upper_arm_left_4_joint,
-                                t660,
-                                s_upper_arm_left_4_joint * t658,
+                                t530,
+                                s_upper_arm_left_4_joint * t528,
                             ),
-                            -t661,
+                            -t531,
                         ),
                     ),
                 ),
             );
-        let t671 = mul_add(
+        let t541 = mul_add(
             p.upper_arm_left_3_joint_com_z,
             -t85,
             p.upper_arm_left_3_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_left_4_joint_origin_z,
-                -t655,
+                -t525,
                 mul_add(
                     p.upper_arm_left_4_joint_origin_x,
-                    -t657,
+                    -t527,
                     mul_add(
                         p.upper_arm_left_4_joint_origin_z,
-                        -t650,
+                        -t520,
                         mul_add(
                             t89,
-                            t660,
+                            t530,
                             mul_add(
                                 t91,
-                                t658,
-                                0.000000000000000000000000000000003749399456654644 * t661,
+                                t528,
+                                0.000000000000000000000000000000003749399456654644 * t531,
                             ),
                         ),
                     ),
                 ),
             );
-        let t672 = (mul_add(
-                p.upper_arm_left_3_joint_com_y,
-                -t86,
-                p.upper_arm_left_3_joint_inertia_yy,
-            )
-                + t389)
+        let t542 = mul_add(
+            p.upper_arm_left_3_joint_com_y,
+            -t86,
+            p.upper_arm_left_3_joint_inertia_yy + t253,
+        )
             + (mul_add(
                     2.0,
-                    -t666,
+                    -t536,
                     mul_add(
                         p.upper_arm_left_4_joint_origin_y,
-                        -t651,
+                        -t521,
                         mul_add(
                             0.00000000000000006123233995736766,
                             mul_add(
                                 c_upper_arm_left_4_joint,
-                                t663,
-                                s_upper_arm_left_4_joint * t662,
+                                t533,
+                                s_upper_arm_left_4_joint * t532,
                             ),
-                            -t664,
+                            -t534,
                         ),
                     ),
                 )
-                    + t668);
-        let t673 = mul_add(
+                    + t538);
+        let t543 = mul_add(
             p.upper_arm_left_3_joint_com_z,
             -t86,
             p.upper_arm_left_3_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_left_4_joint_origin_z,
-                -t656,
+                -t526,
                 mul_add(
                     p.upper_arm_left_4_joint_origin_y,
-                    -t657,
+                    -t527,
                     mul_add(
                         p.upper_arm_left_4_joint_origin_z,
-                        -t651,
+                        -t521,
                         mul_add(
                             t89,
-                            t663,
+                            t533,
                             mul_add(
                                 t91,
-                                t662,
-                                0.000000000000000000000000000000003749399456654644 * t664,
+                                t532,
+                                0.000000000000000000000000000000003749399456654644 * t534,
                             ),
                         ),
                     ),
                 ),
             );
-        let t674 = mul_add(
+        let t544 = mul_add(
             p.upper_arm_left_3_joint_com_z,
             -t87,
-            p.upper_arm_left_3_joint_inertia_zz + t389,
+            p.upper_arm_left_3_joint_inertia_zz + t253,
         )
             + (mul_add(
                     2.0,
-                    -t667,
+                    -t537,
                     mul_add(
-                        t649,
+                        t519,
                         -t88,
                         mul_add(
                             t89,
                             mul_add(
                                 t89,
-                                t646,
+                                t516,
                                 mul_add(
                                     t91,
-                                    t644,
-                                    0.000000000000000000000000000000003749399456654644 * t647,
+                                    t514,
+                                    0.000000000000000000000000000000003749399456654644 * t517,
                                 ),
                             ),
                             mul_add(
                                 t91,
                                 mul_add(
                                     t91,
-                                    t643,
+                                    t513,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t645,
-                                        t659,
+                                        t515,
+                                        t529,
                                     ),
                                 ),
                                 0.000000000000000000000000000000003749399456654644 * mul_add(
                                     t89,
-                                    t647,
+                                    t517,
                                     mul_add(
                                         t91,
-                                        t645,
-                                        0.000000000000000000000000000000003749399456654644 * t648,
+                                        t515,
+                                        0.000000000000000000000000000000003749399456654644 * t518,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t668);
-        let t675 = p.upper_arm_left_3_joint_mass + t649;
-        let t676 = p.upper_arm_left_3_joint_origin_x * t675;
-        let t677 = t85 + (t655 + t650);
-        let t678 = t86 + (t656 + t651);
-        let t679 = t87 + mul_add(p.upper_arm_left_4_joint_origin_z, t649, t657);
-        let t680 = mul_add(t75, t678, mul_add(t74, t677, t679));
-        let t681 = mul_add(
+                    + t538);
+        let t545 = p.upper_arm_left_3_joint_mass + t519;
+        let t546 = p.upper_arm_left_3_joint_origin_x * t545;
+        let t547 = t85 + (t525 + t520);
+        let t548 = t86 + (t526 + t521);
+        let t549 = t87 + mul_add(p.upper_arm_left_4_joint_origin_z, t519, t527);
+        let t550 = mul_add(t75, t548, mul_add(t74, t547, t549));
+        let t551 = mul_add(
             t77,
-            t678,
-            mul_add(t76, t677, 0.00000000000000006123233995736765 * t679),
+            t548,
+            mul_add(t76, t547, 0.00000000000000006123233995736765 * t549),
         );
-        let t682 = mul_add(
+        let t552 = mul_add(
             t76,
-            t678,
-            mul_add(t78, t677, -0.00000000000000006123233995736766 * t679),
+            t548,
+            mul_add(t78, t547, -0.00000000000000006123233995736766 * t549),
         );
-        let t683 = mul_add(t75, t670, mul_add(t74, t669, t671));
-        let t684 = mul_add(t75, t672, mul_add(t74, t670, t673));
-        let t685 = mul_add(t75, t673, mul_add(t74, t671, t674));
-        let t686 = mul_add(
+        let t553 = mul_add(t75, t540, mul_add(t74, t539, t541));
+        let t554 = mul_add(t75, t542, mul_add(t74, t540, t543));
+        let t555 = mul_add(t75, t543, mul_add(t74, t541, t544));
+        let t556 = mul_add(
             t77,
-            t670,
-            mul_add(t76, t669, 0.00000000000000006123233995736765 * t671),
+            t540,
+            mul_add(t76, t539, 0.00000000000000006123233995736765 * t541),
         );
-        let t687 = t76 * t670;
-        let t688 = mul_add(t77, t672, mul_add(0.00000000000000006123233995736765, t673, t687));
-        let t689 = mul_add(
+        let t557 = t76 * t540;
+        let t558 = mul_add(t77, t542, mul_add(0.00000000000000006123233995736765, t543, t557));
+        let t559 = mul_add(
             t77,
-            t673,
-            mul_add(t76, t671, 0.00000000000000006123233995736765 * t674),
+            t543,
+            mul_add(t76, t541, 0.00000000000000006123233995736765 * t544),
         );
-        let t690 = p.upper_arm_left_3_joint_origin_x * t680;
-        let t691 = p.upper_arm_left_3_joint_origin_z * t682;
-        let t692 = mul_add(
+        let t560 = p.upper_arm_left_3_joint_origin_x * t550;
+        let t561 = p.upper_arm_left_3_joint_origin_z * t552;
+        let t562 = mul_add(
             2.0,
-            t690 + t691,
-            t675 * mul_add(
+            t560 + t561,
+            t545 * mul_add(
                 p.upper_arm_left_3_joint_origin_x,
                 p.upper_arm_left_3_joint_origin_x,
                 t73,
             ),
         );
-        let t693 = (mul_add(
+        let t563 = (mul_add(
                 p.upper_arm_left_2_joint_com_x,
                 -t70,
                 p.upper_arm_left_2_joint_inertia_xx,
             )
-                + t388)
+                + t252)
             + (mul_add(
                     2.0,
-                    -t690,
+                    -t560,
                     mul_add(
                         p.upper_arm_left_3_joint_origin_x,
-                        -t676,
-                        mul_add(t75, t684, mul_add(t74, t683, t685)),
+                        -t546,
+                        mul_add(t75, t554, mul_add(t74, t553, t555)),
                     ),
                 )
-                    + t692);
-        let t694 = s_upper_arm_left_2_joint * t693;
-        let t695 = mul_add(
+                    + t562);
+        let t564 = s_upper_arm_left_2_joint * t563;
+        let t565 = mul_add(
             p.upper_arm_left_2_joint_com_y,
             -t70,
             p.upper_arm_left_2_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_left_3_joint_origin_x,
-                -t681,
-                mul_add(t77, t684, mul_add(t76, t683, 0.00000000000000006123233995736765 * t685)),
+                -t551,
+                mul_add(t77, t554, mul_add(t76, t553, 0.00000000000000006123233995736765 * t555)),
             );
-        let t696 = mul_add(
+        let t566 = mul_add(
             p.upper_arm_left_2_joint_com_z,
             -t70,
             p.upper_arm_left_2_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_left_3_joint_origin_z,
-                -t680,
+                -t550,
                 mul_add(
                     p.upper_arm_left_3_joint_origin_x,
-                    -t682,
+                    -t552,
                     mul_add(
                         p.upper_arm_left_3_joint_origin_z,
-                        -t676,
+                        -t546,
                         mul_add(
                             t76,
-                            t684,
-                            mul_add(t78, t683, -0.00000000000000006123233995736766 * t685),
+                            t554,
+                            mul_add(t78, t553, -0.00000000000000006123233995736766 * t555),
                         ),
                     ),
                 ),
             );
-        let t697 = s_upper_arm_left_2_joint * t696;
-        let t698 = (mul_add(
-                p.upper_arm_left_2_joint_com_y,
-                -t71,
-                p.upper_arm_left_2_joint_inertia_yy,
-            )
-                + t388)
-            + (mul_add(t77, t688, mul_add(t76, t686, 0.00000000000000006123233995736765 * t689))
-                    + t692);
-        let t699 = c_upper_arm_left_2_joint * t698;
-        let t700 = mul_add(
+        let t567 = s_upper_arm_left_2_joint * t566;
+        let t568 = mul_add(
+            p.upper_arm_left_2_joint_com_y,
+            -t71,
+            p.upper_arm_left_2_joint_inertia_yy + t252,
+        )
+            + (mul_add(t77, t558, mul_add(t76, t556, 0.00000000000000006123233995736765 * t559))
+                    + t562);
+        let t569 = c_upper_arm_left_2_joint * t568;
+        let t570 = mul_add(
             p.upper_arm_left_2_joint_com_z,
             -t71,
             p.upper_arm_left_2_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_left_3_joint_origin_z,
-                -t681,
-                mul_add(t76, t688, mul_add(t78, t686, -0.00000000000000006123233995736766 * t689)),
+                -t551,
+                mul_add(t76, t558, mul_add(t78, t556, -0.00000000000000006123233995736766 * t559)),
             );
-        let t701 = c_upper_arm_left_2_joint * t700;
-        let t702 = mul_add(
+        let t571 = c_upper_arm_left_2_joint * t570;
+        let t572 = mul_add(
             p.upper_arm_left_2_joint_com_z,
             -t72,
-            p.upper_arm_left_2_joint_inertia_zz + t388,
+            p.upper_arm_left_2_joint_inertia_zz + t252,
         )
             + (mul_add(
                     2.0,
-                    -t691,
+                    -t561,
                     mul_add(
-                        t675,
+                        t545,
                         -t73,
                         mul_add(
                             t76,
                             mul_add(
                                 t76,
-                                t672,
-                                mul_add(t78, t670, -0.00000000000000006123233995736766 * t673),
+                                t542,
+                                mul_add(t78, t540, -0.00000000000000006123233995736766 * t543),
                             ),
                             mul_add(
                                 t78,
                                 mul_add(
                                     t78,
-                                    t669,
-                                    mul_add(-0.00000000000000006123233995736766, t671, t687),
+                                    t539,
+                                    mul_add(-0.00000000000000006123233995736766, t541, t557),
                                 ),
                                 -0.00000000000000006123233995736766 * mul_add(
                                     t76,
-                                    t673,
-                                    mul_add(t78, t671, -0.00000000000000006123233995736766 * t674),
+                                    t543,
+                                    mul_add(t78, t541, -0.00000000000000006123233995736766 * t544),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t692);
-        let t703 = p.upper_arm_left_2_joint_mass + t675;
-        let t704 = p.upper_arm_left_2_joint_origin_x * t703;
-        let t705 = p.upper_arm_left_2_joint_origin_y * t703;
-        let t706 = t70 + (t680 + t676);
-        let t707 = s_upper_arm_left_2_joint * t706;
-        let t708 = t71 + t681;
-        let t709 = c_upper_arm_left_2_joint * t708;
-        let t710 = t72 + mul_add(p.upper_arm_left_3_joint_origin_z, t675, t682);
-        let t711 = mul_add(s_upper_arm_left_2_joint, -t708, c_upper_arm_left_2_joint * t706);
-        let t712 = mul_add(0.00000000000000006123233995736766, t707 + t709, -t710);
-        let t713 = mul_add(0.00000000000000006123233995736766, t710, t707) + t709;
-        let t714 = s_upper_arm_left_2_joint * t695;
-        let t715 = mul_add(c_upper_arm_left_2_joint, t693, -t714);
-        let t716 = s_upper_arm_left_2_joint * t715;
-        let t717 = c_upper_arm_left_2_joint * t695;
-        let t718 = mul_add(s_upper_arm_left_2_joint, -t698, t717);
-        let t719 = c_upper_arm_left_2_joint * t718;
-        let t720 = mul_add(s_upper_arm_left_2_joint, -t700, c_upper_arm_left_2_joint * t696);
-        let t721 = s_upper_arm_left_2_joint * mul_add(
+                    + t562);
+        let t573 = p.upper_arm_left_2_joint_mass + t545;
+        let t574 = p.upper_arm_left_2_joint_origin_x * t573;
+        let t575 = p.upper_arm_left_2_joint_origin_y * t573;
+        let t576 = t70 + (t550 + t546);
+        let t577 = s_upper_arm_left_2_joint * t576;
+        let t578 = t71 + t551;
+        let t579 = c_upper_arm_left_2_joint * t578;
+        let t580 = t72 + mul_add(p.upper_arm_left_3_joint_origin_z, t545, t552);
+        let t581 = mul_add(s_upper_arm_left_2_joint, -t578, c_upper_arm_left_2_joint * t576);
+        let t582 = mul_add(0.00000000000000006123233995736766, t577 + t579, -t580);
+        let t583 = mul_add(0.00000000000000006123233995736766, t580, t577) + t579;
+        let t584 = s_upper_arm_left_2_joint * t565;
+        let t585 = mul_add(c_upper_arm_left_2_joint, t563, -t584);
+        let t586 = s_upper_arm_left_2_joint * t585;
+        let t587 = c_upper_arm_left_2_joint * t565;
+        let t588 = mul_add(s_upper_arm_left_2_joint, -t568, t587);
+        let t589 = c_upper_arm_left_2_joint * t588;
+        let t590 = mul_add(s_upper_arm_left_2_joint, -t570, c_upper_arm_left_2_joint * t566);
+        let t591 = s_upper_arm_left_2_joint * mul_add(
             0.00000000000000006123233995736766,
-            t717 + t694,
-            -t696,
+            t587 + t564,
+            -t566,
         );
-        let t722 = c_upper_arm_left_2_joint * mul_add(
+        let t592 = c_upper_arm_left_2_joint * mul_add(
             0.00000000000000006123233995736766,
-            t714 + t699,
-            -t700,
+            t584 + t569,
+            -t570,
         );
-        let t723 = mul_add(0.00000000000000006123233995736766, t697 + t701, -t702);
-        let t724 = p.upper_arm_left_2_joint_origin_x * t711;
-        let t725 = p.upper_arm_left_2_joint_origin_y * t712;
-        let t726 = p.upper_arm_left_2_joint_origin_z * t713;
-        let t727 = mul_add(
+        let t593 = mul_add(0.00000000000000006123233995736766, t567 + t571, -t572);
+        let t594 = p.upper_arm_left_2_joint_origin_x * t581;
+        let t595 = p.upper_arm_left_2_joint_origin_y * t582;
+        let t596 = p.upper_arm_left_2_joint_origin_z * t583;
+        let t597 = mul_add(
             2.0,
-            t724 + t725 + t726,
-            t703 * mul_add(
+            t594 + t595 + t596,
+            t573 * mul_add(
                 p.upper_arm_left_2_joint_origin_y,
                 p.upper_arm_left_2_joint_origin_y,
                 mul_add(p.upper_arm_left_2_joint_origin_x, p.upper_arm_left_2_joint_origin_x, t63),
             ),
         );
-        let t728 = (mul_add(
+        let t598 = (mul_add(
                 p.upper_arm_left_1_joint_com_x,
                 -t60,
                 p.upper_arm_left_1_joint_inertia_xx,
             )
-                + t387)
+                + t251)
             + (mul_add(
                     2.0,
-                    -t724,
+                    -t594,
                     mul_add(
                         p.upper_arm_left_2_joint_origin_x,
-                        -t704,
-                        mul_add(s_upper_arm_left_2_joint, -t718, c_upper_arm_left_2_joint * t715),
+                        -t574,
+                        mul_add(s_upper_arm_left_2_joint, -t588, c_upper_arm_left_2_joint * t585),
                     ),
                 )
-                    + t727);
-        let t729 = mul_add(
+                    + t597);
+        let t599 = mul_add(
             p.upper_arm_left_1_joint_com_y,
             -t60,
             p.upper_arm_left_1_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_left_2_joint_origin_y,
-                -t711,
+                -t581,
                 mul_add(
                     p.upper_arm_left_2_joint_origin_x,
-                    -t712,
+                    -t582,
                     mul_add(
                         p.upper_arm_left_2_joint_origin_y,
-                        -t704,
-                        mul_add(0.00000000000000006123233995736766, t716 + t719, -t720),
+                        -t574,
+                        mul_add(0.00000000000000006123233995736766, t586 + t589, -t590),
                     ),
                 ),
             );
-        let t730 = mul_add(
+        let t600 = mul_add(
             p.upper_arm_left_1_joint_com_z,
             -t60,
             p.upper_arm_left_1_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_left_2_joint_origin_z,
-                -t711,
+                -t581,
                 mul_add(
                     p.upper_arm_left_2_joint_origin_x,
-                    -t713,
+                    -t583,
                     mul_add(
                         p.upper_arm_left_2_joint_origin_z,
-                        -t704,
-                        mul_add(0.00000000000000006123233995736766, t720, t716) + t719,
+                        -t574,
+                        mul_add(0.00000000000000006123233995736766, t590, t586) + t589,
                     ),
                 ),
             );
-        let t731 = (mul_add(
-                p.upper_arm_left_1_joint_com_y,
-                -t61,
-                p.upper_arm_left_1_joint_inertia_yy,
-            )
-                + t387)
+        let t601 = mul_add(
+            p.upper_arm_left_1_joint_com_y,
+            -t61,
+            p.upper_arm_left_1_joint_inertia_yy + t251,
+        )
             + (mul_add(
                     2.0,
-                    -t725,
+                    -t595,
                     mul_add(
                         p.upper_arm_left_2_joint_origin_y,
-                        -t705,
-                        mul_add(0.00000000000000006123233995736766, t721 + t722, -t723),
+                        -t575,
+                        mul_add(0.00000000000000006123233995736766, t591 + t592, -t593),
                     ),
                 )
-                    + t727);
-        let t732 = mul_add(
+                    + t597);
+        let t602 = mul_add(
             p.upper_arm_left_1_joint_com_z,
             -t61,
             p.upper_arm_left_1_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_left_2_joint_origin_z,
-                -t712,
+                -t582,
                 mul_add(
                     p.upper_arm_left_2_joint_origin_y,
-                    -t713,
+                    -t583,
                     mul_add(
                         p.upper_arm_left_2_joint_origin_z,
-                        -t705,
-                        mul_add(0.00000000000000006123233995736766, t723, t721) + t722,
+                        -t575,
+                        mul_add(0.00000000000000006123233995736766, t593, t591) + t592,
                     ),
                 ),
             );
-        let t733 = mul_add(
+        let t603 = mul_add(
             p.upper_arm_left_1_joint_com_z,
             -t62,
-            p.upper_arm_left_1_joint_inertia_zz + t387,
+            p.upper_arm_left_1_joint_inertia_zz + t251,
         )
             + (mul_add(
                     2.0,
-                    -t726,
+                    -t596,
                     mul_add(
-                        t703,
+                        t573,
                         -t63,
                         mul_add(
                             c_upper_arm_left_2_joint,
-                            mul_add(0.00000000000000006123233995736766, t700, t714) + t699,
+                            mul_add(0.00000000000000006123233995736766, t570, t584) + t569,
                             mul_add(
                                 s_upper_arm_left_2_joint,
-                                mul_add(0.00000000000000006123233995736766, t696, t717) + t694,
+                                mul_add(0.00000000000000006123233995736766, t566, t587) + t564,
                                 0.00000000000000006123233995736766 * (mul_add(
                                         0.00000000000000006123233995736766,
-                                        t702,
-                                        t697,
+                                        t572,
+                                        t567,
                                     )
-                                        + t701),
+                                        + t571),
                             ),
                         ),
                     ),
                 )
-                    + t727);
-        let t734 = p.upper_arm_left_1_joint_mass + t703;
-        let t735 = p.upper_arm_left_1_joint_origin_x * t734;
-        let t736 = p.upper_arm_left_1_joint_origin_y * t734;
-        let t737 = t60 + (t711 + t704);
-        let t738 = t61 + (t712 + t705);
-        let t739 = t62 + mul_add(p.upper_arm_left_2_joint_origin_z, t703, t713);
-        let t740 = mul_add(
+                    + t597);
+        let t604 = p.upper_arm_left_1_joint_mass + t573;
+        let t605 = p.upper_arm_left_1_joint_origin_x * t604;
+        let t606 = p.upper_arm_left_1_joint_origin_y * t604;
+        let t607 = t60 + (t581 + t574);
+        let t608 = t61 + (t582 + t575);
+        let t609 = t62 + mul_add(p.upper_arm_left_2_joint_origin_z, t573, t583);
+        let t610 = mul_add(
             t52,
-            t738,
-            mul_add(t51, t737, 0.00000000000000012246467991473532 * t739),
+            t608,
+            mul_add(t51, t607, 0.00000000000000012246467991473532 * t609),
         );
-        let t741 = mul_add(
+        let t611 = mul_add(
             t53,
-            t738,
-            mul_add(t52, t737, -0.000000000000000000000000000000007498798913309288 * t739),
+            t608,
+            mul_add(t52, t607, -0.000000000000000000000000000000007498798913309288 * t609),
         );
-        let t742 = mul_add(
+        let t612 = mul_add(
             0.00000000000000012246467991473532,
-            mul_add(c_upper_arm_left_1_joint, t738, s_upper_arm_left_1_joint * t737),
-            -t739,
+            mul_add(c_upper_arm_left_1_joint, t608, s_upper_arm_left_1_joint * t607),
+            -t609,
         );
-        let t743 = t52 * t729;
-        let t744 = mul_add(t51, t728, mul_add(0.00000000000000012246467991473532, t730, t743));
-        let t745 = mul_add(
+        let t613 = t52 * t599;
+        let t614 = mul_add(t51, t598, mul_add(0.00000000000000012246467991473532, t600, t613));
+        let t615 = mul_add(
             t52,
-            t731,
-            mul_add(t51, t729, 0.00000000000000012246467991473532 * t732),
+            t601,
+            mul_add(t51, t599, 0.00000000000000012246467991473532 * t602),
         );
-        let t746 = mul_add(
+        let t616 = mul_add(
             t52,
-            t732,
-            mul_add(t51, t730, 0.00000000000000012246467991473532 * t733),
+            t602,
+            mul_add(t51, t600, 0.00000000000000012246467991473532 * t603),
         );
-        let t747 = mul_add(
+        let t617 = mul_add(
             t53,
-            t729,
-            mul_add(t52, t728, -0.000000000000000000000000000000007498798913309288 * t730),
+            t599,
+            mul_add(t52, t598, -0.000000000000000000000000000000007498798913309288 * t600),
         );
-        let t748 = mul_add(
+        let t618 = mul_add(
             t53,
-            t731,
-            mul_add(-0.000000000000000000000000000000007498798913309288, t732, t743),
+            t601,
+            mul_add(-0.000000000000000000000000000000007498798913309288, t602, t613),
         );
-        let t749 = mul_add(
+        let t619 = mul_add(
             t53,
-            t732,
-            mul_add(t52, t730, -0.000000000000000000000000000000007498798913309288 * t733),
+            t602,
+            mul_add(t52, t600, -0.000000000000000000000000000000007498798913309288 * t603),
         );
-        let t750 = p.upper_arm_left_1_joint_origin_x * t740;
-        let t751 = p.upper_arm_left_1_joint_origin_y * t741;
-        let t752 = p.upper_arm_left_1_joint_origin_z * t742;
-        let t753 = mul_add(
+        let t620 = p.upper_arm_left_1_joint_origin_x * t610;
+        let t621 = p.upper_arm_left_1_joint_origin_y * t611;
+        let t622 = p.upper_arm_left_1_joint_origin_z * t612;
+        let t623 = mul_add(
             2.0,
-            t750 + t751 + t752,
-            t734 * mul_add(
+            t620 + t621 + t622,
+            t604 * mul_add(
                 p.upper_arm_left_1_joint_origin_y,
                 p.upper_arm_left_1_joint_origin_y,
                 mul_add(p.upper_arm_left_1_joint_origin_x, p.upper_arm_left_1_joint_origin_x, t50),
             ),
         );
-        let t754 = mul_add(0.00000000000000006123233995736766, t367 + t368, -t365);
-        let t755 = mul_add(0.00000000000000006123233995736766, t365, t367) + t368;
-        let t756 = s_upper_head_2_joint * t383;
-        let t757 = mul_add(c_upper_head_2_joint, t381, -t756);
-        let t758 = s_upper_head_2_joint * t757;
-        let t759 = c_upper_head_2_joint * t383;
-        let t760 = mul_add(s_upper_head_2_joint, -t384, t759);
-        let t761 = c_upper_head_2_joint * t760;
-        let t762 = mul_add(s_upper_head_2_joint, -t369, c_upper_head_2_joint * t371);
-        let t763 = s_upper_head_2_joint * mul_add(
+        let t624 = mul_add(s_upper_head_2_joint, -t48, c_upper_head_2_joint * t47);
+        let t625 = s_upper_head_2_joint * t47;
+        let t626 = c_upper_head_2_joint * t48;
+        let t627 = mul_add(0.00000000000000006123233995736766, t625 + t626, -t239);
+        let t628 = mul_add(0.00000000000000006123233995736766, t239, t625) + t626;
+        let t629 = s_upper_head_2_joint * t243;
+        let t630 = mul_add(c_upper_head_2_joint, t241, -t629);
+        let t631 = s_upper_head_2_joint * t630;
+        let t632 = c_upper_head_2_joint * t243;
+        let t633 = mul_add(s_upper_head_2_joint, -t246, t632);
+        let t634 = c_upper_head_2_joint * t633;
+        let t635 = mul_add(s_upper_head_2_joint, -t248, c_upper_head_2_joint * t244);
+        let t636 = s_upper_head_2_joint * mul_add(
             0.00000000000000006123233995736766,
-            t759 + t382,
-            -t371,
+            t632 + t242,
+            -t244,
         );
-        let t764 = c_upper_head_2_joint * mul_add(
+        let t637 = c_upper_head_2_joint * mul_add(
             0.00000000000000006123233995736766,
-            t756 + t385,
-            -t369,
+            t629 + t247,
+            -t248,
         );
-        let t765 = mul_add(0.00000000000000006123233995736766, t370 + t372, -t386);
-        let t766 = p.upper_head_2_joint_origin_z * t755;
-        let t767 = mul_add(
+        let t638 = mul_add(0.00000000000000006123233995736766, t245 + t249, -t250);
+        let t639 = p.upper_head_2_joint_origin_x * t624;
+        let t640 = p.upper_head_2_joint_origin_z * t628;
+        let t641 = mul_add(
             2.0,
-            t373 + t766,
+            t639 + t640,
             p.upper_head_2_joint_mass * mul_add(
                 p.upper_head_2_joint_origin_x,
                 p.upper_head_2_joint_origin_x,
                 t37,
             ),
         );
-        let t768 = (mul_add(p.upper_head_1_joint_com_x, -t34, p.upper_head_1_joint_inertia_xx)
-                + t379)
+        let t642 = (mul_add(p.upper_head_1_joint_com_x, -t34, p.upper_head_1_joint_inertia_xx)
+                + t238)
             + (mul_add(
                     2.0,
-                    -t373,
+                    -t639,
                     mul_add(
                         p.upper_head_2_joint_origin_x,
                         -t45,
-                        mul_add(s_upper_head_2_joint, -t760, c_upper_head_2_joint * t757),
+                        mul_add(s_upper_head_2_joint, -t633, c_upper_head_2_joint * t630),
                     ),
                 )
-                    + t767);
-        let t769 = mul_add(p.upper_head_1_joint_com_y, -t34, p.upper_head_1_joint_inertia_xy)
+                    + t641);
+        let t643 = mul_add(p.upper_head_1_joint_com_y, -t34, p.upper_head_1_joint_inertia_xy)
             + mul_add(
                 p.upper_head_2_joint_origin_x,
-                -t754,
-                mul_add(0.00000000000000006123233995736766, t758 + t761, -t762),
+                -t627,
+                mul_add(0.00000000000000006123233995736766, t631 + t634, -t635),
             );
-        let t770 = mul_add(p.upper_head_1_joint_com_z, -t34, p.upper_head_1_joint_inertia_xz)
+        let t644 = mul_add(p.upper_head_1_joint_com_z, -t34, p.upper_head_1_joint_inertia_xz)
             + mul_add(
                 p.upper_head_2_joint_origin_z,
-                -t366,
+                -t624,
                 mul_add(
                     p.upper_head_2_joint_origin_x,
-                    -t755,
+                    -t628,
                     mul_add(
                         p.upper_head_2_joint_origin_z,
                         -t45,
-                        mul_add(0.00000000000000006123233995736766, t762, t758) + t761,
+                        mul_add(0.00000000000000006123233995736766, t635, t631) + t634,
                     ),
                 ),
             );
-        let t771 = (mul_add(p.upper_head_1_joint_com_y, -t35, p.upper_head_1_joint_inertia_yy)
-                + t379)
-            + (mul_add(0.00000000000000006123233995736766, t763 + t764, -t765) + t767);
-        let t772 = mul_add(p.upper_head_1_joint_com_z, -t35, p.upper_head_1_joint_inertia_yz)
+        let t645 = mul_add(p.upper_head_1_joint_com_y, -t35, p.upper_head_1_joint_inertia_yy + t238)
+            + (mul_add(0.00000000000000006123233995736766, t636 + t637, -t638) + t641);
+        let t646 = mul_add(p.upper_head_1_joint_com_z, -t35, p.upper_head_1_joint_inertia_yz)
             + mul_add(
                 p.upper_head_2_joint_origin_z,
-                -t754,
-                mul_add(0.00000000000000006123233995736766, t765, t763) + t764,
+                -t627,
+                mul_add(0.00000000000000006123233995736766, t638, t636) + t637,
             );
-        let t773 = mul_add(p.upper_head_1_joint_com_z, -t36, p.upper_head_1_joint_inertia_zz + t379)
+        let t647 = mul_add(p.upper_head_1_joint_com_z, -t36, p.upper_head_1_joint_inertia_zz + t238)
             + (mul_add(
                     2.0,
-                    -t766,
+                    -t640,
                     mul_add(
                         p.upper_head_2_joint_mass,
                         -t37,
                         mul_add(
                             c_upper_head_2_joint,
-                            mul_add(0.00000000000000006123233995736766, t369, t756) + t385,
+                            mul_add(0.00000000000000006123233995736766, t248, t629) + t247,
                             mul_add(
                                 s_upper_head_2_joint,
-                                mul_add(0.00000000000000006123233995736766, t371, t759) + t382,
-                                0.00000000000000006123233995736766 * mul_add(
-                                    0.00000000000000006123233995736766,
-                                    t386,
-                                    t370 + t372,
-                                ),
+                                mul_add(0.00000000000000006123233995736766, t244, t632) + t242,
+                                0.00000000000000006123233995736766 * (mul_add(
+                                        0.00000000000000006123233995736766,
+                                        t250,
+                                        t245,
+                                    )
+                                        + t249),
                             ),
                         ),
                     ),
                 )
-                    + t767);
-        let t774 = t46;
-        let t775 = p.upper_head_1_joint_origin_x * t774;
-        let t776 = t34 + (t366 + t45);
-        let t777 = t35 + t754;
-        let t778 = t36 + mul_add(p.upper_head_2_joint_origin_z, p.upper_head_2_joint_mass, t755);
-        let t779 = mul_add(s_upper_head_1_joint, -t777, c_upper_head_1_joint * t776);
-        let t780 = mul_add(c_upper_head_1_joint, t777, s_upper_head_1_joint * t776);
-        let t781 = s_upper_head_1_joint * t769;
-        let t782 = mul_add(c_upper_head_1_joint, t768, -t781);
-        let t783 = c_upper_head_1_joint * t769;
-        let t784 = mul_add(s_upper_head_1_joint, -t771, t783);
-        let t785 = mul_add(
+                    + t641);
+        let t648 = t46;
+        let t649 = p.upper_head_1_joint_origin_x * t648;
+        let t650 = t34 + (t624 + t45);
+        let t651 = t35 + t627;
+        let t652 = t36 + mul_add(p.upper_head_2_joint_origin_z, p.upper_head_2_joint_mass, t628);
+        let t653 = mul_add(s_upper_head_1_joint, -t651, c_upper_head_1_joint * t650);
+        let t654 = mul_add(c_upper_head_1_joint, t651, s_upper_head_1_joint * t650);
+        let t655 = s_upper_head_1_joint * t643;
+        let t656 = mul_add(c_upper_head_1_joint, t642, -t655);
+        let t657 = c_upper_head_1_joint * t643;
+        let t658 = mul_add(s_upper_head_1_joint, -t645, t657);
+        let t659 = mul_add(
             2.0 * p.upper_head_1_joint_origin_x,
-            t779,
-            p.upper_head_1_joint_origin_x * t775,
+            t653,
+            p.upper_head_1_joint_origin_x * t649,
         );
-        let t786 = ((p.upper_torso_lift_joint_mass + t566) + t734) + t774;
-        let t787 = p.upper_mount_x * t786;
-        let t788 = p.upper_mount_y * t786;
-        let t789 = t18 * t786;
-        let t790 = ((t23 + (t572 + t567)) + (t740 + t735)) + (t779 + t775);
-        let t791 = ((t24 + (t573 + t568)) + (t741 + t736)) + t780;
-        let t792 = ((t25 + mul_add(p.upper_arm_right_1_joint_origin_z, t566, t571))
-                + mul_add(p.upper_arm_left_1_joint_origin_z, t734, t742))
-            + t778;
-        let t793 = mul_add(2.0 * t18, t792, t18 * t789);
-        let t794 = t792 + t789;
-        let t795 = p.upper_mount_x * t790;
-        let t796 = p.upper_mount_y * t791;
-        let t797 = p.upper_mount_z * t794;
-        let t798 = mul_add(
+        let t660 = ((p.upper_torso_lift_joint_mass + t436) + t604) + t648;
+        let t661 = p.upper_mount_x * t660;
+        let t662 = p.upper_mount_y * t660;
+        let t663 = t18 * t660;
+        let t664 = ((t23 + (t442 + t437)) + (t610 + t605)) + (t653 + t649);
+        let t665 = ((t24 + (t443 + t438)) + (t611 + t606)) + t654;
+        let t666 = ((t25 + mul_add(p.upper_arm_right_1_joint_origin_z, t436, t441))
+                + mul_add(p.upper_arm_left_1_joint_origin_z, t604, t612))
+            + t652;
+        let t667 = mul_add(2.0 * t18, t666, t18 * t663);
+        let t668 = t666 + t663;
+        let t669 = p.upper_mount_x * t664;
+        let t670 = p.upper_mount_y * t665;
+        let t671 = p.upper_mount_z * t668;
+        let t672 = mul_add(
             2.0,
-            t795 + t796 + t797,
-            t786 * mul_add(
+            t669 + t670 + t671,
+            t660 * mul_add(
                 p.upper_mount_y,
                 p.upper_mount_y,
                 mul_add(p.upper_mount_x, p.upper_mount_x, t14),
             ),
         );
-        let t799 = t790 + t787;
-        let t800 = t791 + t788;
-        let t801 = mul_add(p.upper_mount_z, t786, t794);
-        let t802 = p.platform_inertia_xx
+        let t673 = t664 + t661;
+        let t674 = t665 + t662;
+        let t675 = mul_add(p.upper_mount_z, t660, t668);
+        let t676 = p.platform_inertia_xx
             + (mul_add(
                     2.0,
-                    -t795,
+                    -t669,
                     mul_add(
                         p.upper_mount_x,
-                        -t787,
+                        -t661,
                         ((((mul_add(
                                             p.upper_torso_lift_joint_com_x,
                                             -t23,
                                             p.upper_torso_lift_joint_inertia_xx,
                                         )
-                                            + t378)
+                                            + t237)
                                         + (mul_add(
                                                 2.0,
-                                                -t577,
+                                                -t447,
                                                 mul_add(
                                                     p.upper_arm_right_1_joint_origin_x,
-                                                    -t567,
-                                                    mul_add(t147, t576, t146 * t574),
+                                                    -t437,
+                                                    mul_add(t147, t446, t146 * t444),
                                                 ),
                                             )
-                                                + t580))
+                                                + t450))
                                     + (mul_add(
                                             2.0,
-                                            -t750,
+                                            -t620,
                                             mul_add(
                                                 p.upper_arm_left_1_joint_origin_x,
-                                                -t735,
+                                                -t605,
                                                 mul_add(
                                                     t52,
-                                                    t745,
+                                                    t615,
                                                     mul_add(
                                                         t51,
-                                                        t744,
-                                                        0.00000000000000012246467991473532 * t746,
+                                                        t614,
+                                                        0.00000000000000012246467991473532 * t616,
                                                     ),
                                                 ),
                                             ),
                                         )
-                                            + t753))
-                                + mul_add(s_upper_head_1_joint, -t784, c_upper_head_1_joint * t782))
-                            + t793,
+                                            + t623))
+                                + mul_add(s_upper_head_1_joint, -t658, c_upper_head_1_joint * t656))
+                            + t667,
                     ),
                 )
-                    + t798);
-        let t803 = p.platform_inertia_xy
+                    + t672);
+        let t677 = p.platform_inertia_xy
             + mul_add(
                 p.upper_mount_y,
-                -t790,
+                -t664,
                 mul_add(
                     p.upper_mount_x,
-                    -t791,
+                    -t665,
                     mul_add(
                         p.upper_mount_y,
-                        -t787,
+                        -t661,
                         ((mul_add(
                                     p.upper_torso_lift_joint_com_y,
                                     -t23,
@@ -11423,33 +11122,33 @@ pub fn centroidal_angular_momentum(
                                 )
                                     + mul_add(
                                         p.upper_arm_right_1_joint_origin_y,
-                                        -t572,
+                                        -t442,
                                         mul_add(
                                             p.upper_arm_right_1_joint_origin_x,
-                                            -t573,
+                                            -t443,
                                             mul_add(
                                                 p.upper_arm_right_1_joint_origin_y,
-                                                -t567,
-                                                mul_add(t146, t576, t148 * t574),
+                                                -t437,
+                                                mul_add(t146, t446, t148 * t444),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.upper_arm_left_1_joint_origin_y,
-                                    -t740,
+                                    -t610,
                                     mul_add(
                                         p.upper_arm_left_1_joint_origin_x,
-                                        -t741,
+                                        -t611,
                                         mul_add(
                                             p.upper_arm_left_1_joint_origin_y,
-                                            -t735,
+                                            -t605,
                                             mul_add(
                                                 t53,
-                                                t745,
+                                                t615,
                                                 mul_add(
                                                     t52,
-                                                    t744,
-                                                    -0.000000000000000000000000000000007498798913309288 * t746,
+                                                    t614,
+                                                    -0.000000000000000000000000000000007498798913309288 * t616,
                                                 ),
                                             ),
                                         ),
@@ -11457,25 +11156,25 @@ pub fn centroidal_angular_momentum(
                                 ))
                             + mul_add(
                                 p.upper_head_1_joint_origin_x,
-                                -t780,
-                                mul_add(c_upper_head_1_joint, t784, s_upper_head_1_joint * t782),
+                                -t654,
+                                mul_add(c_upper_head_1_joint, t658, s_upper_head_1_joint * t656),
                             ),
                     ),
                 ),
             );
-        let t804 = p.platform_inertia_xz
+        let t678 = p.platform_inertia_xz
             + mul_add(
                 p.upper_mount_z,
-                -t790,
+                -t664,
                 mul_add(
                     p.upper_mount_x,
-                    -t794,
+                    -t668,
                     mul_add(
                         p.upper_mount_z,
-                        -t787,
+                        -t661,
                         mul_add(
                             t18,
-                            -t790,
+                            -t664,
                             ((mul_add(
                                         p.upper_torso_lift_joint_com_z,
                                         -t23,
@@ -11483,122 +11182,122 @@ pub fn centroidal_angular_momentum(
                                     )
                                         + mul_add(
                                             p.upper_arm_right_1_joint_origin_z,
-                                            -t572,
+                                            -t442,
                                             mul_add(
                                                 p.upper_arm_right_1_joint_origin_x,
-                                                -t571,
+                                                -t441,
                                                 mul_add(
                                                     p.upper_arm_right_1_joint_origin_z,
-                                                    -t567,
-                                                    mul_add(t147, t564, t146 * t562),
+                                                    -t437,
+                                                    mul_add(t147, t434, t146 * t432),
                                                 ),
                                             ),
                                         ))
                                     + mul_add(
                                         p.upper_arm_left_1_joint_origin_z,
-                                        -t740,
+                                        -t610,
                                         mul_add(
                                             p.upper_arm_left_1_joint_origin_x,
-                                            -t742,
+                                            -t612,
                                             mul_add(
                                                 p.upper_arm_left_1_joint_origin_z,
-                                                -t735,
+                                                -t605,
                                                 mul_add(
                                                     0.00000000000000012246467991473532,
                                                     mul_add(
                                                         c_upper_arm_left_1_joint,
-                                                        t745,
-                                                        s_upper_arm_left_1_joint * t744,
+                                                        t615,
+                                                        s_upper_arm_left_1_joint * t614,
                                                     ),
-                                                    -t746,
+                                                    -t616,
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.upper_head_1_joint_origin_x,
-                                    -t778,
+                                    -t652,
                                     mul_add(
                                         s_upper_head_1_joint,
-                                        -t772,
-                                        c_upper_head_1_joint * t770,
+                                        -t646,
+                                        c_upper_head_1_joint * t644,
                                     ),
                                 ),
                         ),
                     ),
                 ),
             );
-        let t805 = p.platform_inertia_yy
+        let t679 = p.platform_inertia_yy
             + (mul_add(
                     2.0,
-                    -t796,
+                    -t670,
                     mul_add(
                         p.upper_mount_y,
-                        -t788,
+                        -t662,
                         (((mul_add(
                                         p.upper_torso_lift_joint_com_y,
                                         -t24,
-                                        p.upper_torso_lift_joint_inertia_yy + t378,
+                                        p.upper_torso_lift_joint_inertia_yy + t237,
                                     )
                                         + (mul_add(
                                                 2.0,
-                                                -t578,
+                                                -t448,
                                                 mul_add(
                                                     p.upper_arm_right_1_joint_origin_y,
-                                                    -t568,
+                                                    -t438,
                                                     mul_add(
                                                         t146,
-                                                        mul_add(t146, t563, t148 * t561),
-                                                        t148 * mul_add(t148, t560, t575),
+                                                        mul_add(t146, t433, t148 * t431),
+                                                        t148 * mul_add(t148, t430, t445),
                                                     ),
                                                 ),
                                             )
-                                                + t580))
+                                                + t450))
                                     + (mul_add(
                                             2.0,
-                                            -t751,
+                                            -t621,
                                             mul_add(
                                                 p.upper_arm_left_1_joint_origin_y,
-                                                -t736,
+                                                -t606,
                                                 mul_add(
                                                     t53,
-                                                    t748,
+                                                    t618,
                                                     mul_add(
                                                         t52,
-                                                        t747,
-                                                        -0.000000000000000000000000000000007498798913309288 * t749,
+                                                        t617,
+                                                        -0.000000000000000000000000000000007498798913309288 * t619,
                                                     ),
                                                 ),
                                             ),
                                         )
-                                            + t753))
+                                            + t623))
                                 + (mul_add(
                                         c_upper_head_1_joint,
-                                        mul_add(c_upper_head_1_joint, t771, t781),
+                                        mul_add(c_upper_head_1_joint, t645, t655),
                                         s_upper_head_1_joint * mul_add(
                                             s_upper_head_1_joint,
-                                            t768,
-                                            t783,
+                                            t642,
+                                            t657,
                                         ),
                                     )
-                                        + t785))
-                            + t793,
+                                        + t659))
+                            + t667,
                     ),
                 )
-                    + t798);
-        let t806 = p.platform_inertia_yz
+                    + t672);
+        let t680 = p.platform_inertia_yz
             + mul_add(
                 p.upper_mount_z,
-                -t791,
+                -t665,
                 mul_add(
                     p.upper_mount_y,
-                    -t794,
+                    -t668,
                     mul_add(
                         p.upper_mount_z,
-                        -t788,
+                        -t662,
                         mul_add(
                             t18,
-                            -t791,
+                            -t665,
                             ((mul_add(
                                         p.upper_torso_lift_joint_com_z,
                                         -t24,
@@ -11606,61 +11305,61 @@ pub fn centroidal_angular_momentum(
                                     )
                                         + mul_add(
                                             p.upper_arm_right_1_joint_origin_z,
-                                            -t573,
+                                            -t443,
                                             mul_add(
                                                 p.upper_arm_right_1_joint_origin_y,
-                                                -t571,
+                                                -t441,
                                                 mul_add(
                                                     p.upper_arm_right_1_joint_origin_z,
-                                                    -t568,
-                                                    mul_add(t146, t564, t148 * t562),
+                                                    -t438,
+                                                    mul_add(t146, t434, t148 * t432),
                                                 ),
                                             ),
                                         ))
                                     + mul_add(
                                         p.upper_arm_left_1_joint_origin_z,
-                                        -t741,
+                                        -t611,
                                         mul_add(
                                             p.upper_arm_left_1_joint_origin_y,
-                                            -t742,
+                                            -t612,
                                             mul_add(
                                                 p.upper_arm_left_1_joint_origin_z,
-                                                -t736,
+                                                -t606,
                                                 mul_add(
                                                     0.00000000000000012246467991473532,
                                                     mul_add(
                                                         c_upper_arm_left_1_joint,
-                                                        t748,
-                                                        s_upper_arm_left_1_joint * t747,
+                                                        t618,
+                                                        s_upper_arm_left_1_joint * t617,
                                                     ),
-                                                    -t749,
+                                                    -t619,
                                                 ),
                                             ),
                                         ),
                                     ))
-                                + mul_add(c_upper_head_1_joint, t772, s_upper_head_1_joint * t770),
+                                + mul_add(c_upper_head_1_joint, t646, s_upper_head_1_joint * t644),
                         ),
                     ),
                 ),
             );
-        let t807 = p.platform_inertia_zz
+        let t681 = p.platform_inertia_zz
             + (mul_add(
                     2.0,
-                    -t797,
+                    -t671,
                     mul_add(
-                        t786,
+                        t660,
                         -t14,
                         ((mul_add(
                                     p.upper_torso_lift_joint_com_z,
                                     -t25,
-                                    p.upper_torso_lift_joint_inertia_zz + t378,
+                                    p.upper_torso_lift_joint_inertia_zz + t237,
                                 )
-                                    + (mul_add(2.0, -t579, mul_add(t566, -t145, t565)) + t580))
+                                    + (mul_add(2.0, -t449, mul_add(t436, -t145, t435)) + t450))
                                 + (mul_add(
                                         2.0,
-                                        -t752,
+                                        -t622,
                                         mul_add(
-                                            t734,
+                                            t604,
                                             -t50,
                                             mul_add(
                                                 0.00000000000000012246467991473532,
@@ -11670,184 +11369,364 @@ pub fn centroidal_angular_momentum(
                                                         0.00000000000000012246467991473532,
                                                         mul_add(
                                                             c_upper_arm_left_1_joint,
-                                                            t731,
-                                                            s_upper_arm_left_1_joint * t729,
+                                                            t601,
+                                                            s_upper_arm_left_1_joint * t599,
                                                         ),
-                                                        -t732,
+                                                        -t602,
                                                     ),
                                                     s_upper_arm_left_1_joint * mul_add(
                                                         0.00000000000000012246467991473532,
                                                         mul_add(
                                                             c_upper_arm_left_1_joint,
-                                                            t729,
-                                                            s_upper_arm_left_1_joint * t728,
+                                                            t599,
+                                                            s_upper_arm_left_1_joint * t598,
                                                         ),
-                                                        -t730,
+                                                        -t600,
                                                     ),
                                                 ),
                                                 -mul_add(
                                                     0.00000000000000012246467991473532,
                                                     mul_add(
                                                         c_upper_arm_left_1_joint,
-                                                        t732,
-                                                        s_upper_arm_left_1_joint * t730,
+                                                        t602,
+                                                        s_upper_arm_left_1_joint * t600,
                                                     ),
-                                                    -t733,
+                                                    -t603,
                                                 ),
                                             ),
                                         ),
                                     )
-                                        + t753))
-                            + (t773 + t785),
+                                        + t623))
+                            + (t647 + t659),
                     ),
                 )
-                    + t798);
-        let t808 = mul_add(s_pitch, t801, c_pitch * t799);
-        let t809 = mul_add(s_pitch, -t799, c_pitch * t801);
-        let t810 = s_pitch * t804;
-        let t811 = mul_add(c_pitch, t802, t810);
-        let t812 = mul_add(s_pitch, t806, c_pitch * t803);
-        let t813 = c_pitch * t804;
-        let t814 = mul_add(s_pitch, t807, t813);
-        let t815 = mul_add(s_pitch, -t803, c_pitch * t806);
-        let t816 = mul_add(s_pitch, t814, c_pitch * t811);
-        let t817 = mul_add(s_pitch, -t811, c_pitch * t814);
-        let t818 = mul_add(
+                    + t672);
+        let t682 = mul_add(s_pitch, t675, c_pitch * t673);
+        let t683 = mul_add(s_pitch, -t673, c_pitch * t675);
+        let t684 = s_pitch * t678;
+        let t685 = mul_add(c_pitch, t676, t684);
+        let t686 = mul_add(s_pitch, t680, c_pitch * t677);
+        let t687 = c_pitch * t678;
+        let t688 = mul_add(s_pitch, t681, t687);
+        let t689 = mul_add(s_pitch, -t677, c_pitch * t680);
+        let t690 = mul_add(s_pitch, t688, c_pitch * t685);
+        let t691 = mul_add(s_pitch, -t685, c_pitch * t688);
+        let t692 = mul_add(
             s_pitch,
-            -mul_add(s_pitch, -t802, t813),
-            c_pitch * mul_add(c_pitch, t807, -t810),
+            -mul_add(s_pitch, -t676, t687),
+            c_pitch * mul_add(c_pitch, t681, -t684),
         );
-        let t819 = mul_add(s_roll, -t809, c_roll * t800);
-        let t820 = s_roll * t800;
-        let t821 = mul_add(c_roll, t809, t820);
-        let t822 = c_yaw * t821;
-        let t823 = s_yaw * t821;
-        let t824 = s_roll * t815;
-        let t825 = c_roll * t815;
-        let t826 = mul_add(c_roll, t817, s_roll * t812);
-        let t827 = s_roll * t805;
-        let t828 = mul_add(
+        let t693 = mul_add(s_roll, -t683, c_roll * t674);
+        let t694 = s_roll * t674;
+        let t695 = mul_add(c_roll, t683, t694);
+        let t696 = c_yaw * t695;
+        let t697 = s_yaw * t695;
+        let t698 = s_roll * t689;
+        let t699 = c_roll * t689;
+        let t700 = mul_add(c_roll, t691, s_roll * t686);
+        let t701 = s_roll * t679;
+        let t702 = mul_add(
             c_roll,
-            mul_add(s_roll, -t818, t825),
-            s_roll * mul_add(c_roll, t805, -t824),
+            mul_add(s_roll, -t692, t699),
+            s_roll * mul_add(c_roll, t679, -t698),
         );
-        let t829 = c_yaw * t808;
-        let t830 = mul_add(s_yaw, -t819, t829);
-        let t831 = s_yaw * t808;
-        let t832 = mul_add(c_yaw, t819, t831);
-        let t833 = mul_add(
+        let t703 = c_yaw * t682;
+        let t704 = mul_add(s_yaw, -t693, t703);
+        let t705 = s_yaw * t682;
+        let t706 = mul_add(c_yaw, t693, t705);
+        let t707 = mul_add(
             p.upper_mount_y,
             -t3,
             mul_add(t10, p.upper_mount_z, t9 * p.upper_mount_x),
         );
-        let t834 = mul_add(
+        let t708 = mul_add(
             t12,
             p.upper_mount_z,
             mul_add(p.upper_mount_y, t2, t11 * p.upper_mount_x),
         );
-        let t835 = (x + t833) + t19;
-        let t836 = (y + t834) + t20;
-        let t837 = t835 + t28;
-        let t838 = t836 + t29;
-        let t839 = mul_add(
+        let t709 = (x + t707) + t19;
+        let t710 = (y + t708) + t20;
+        let t711 = mul_add(s_upper_head_1_joint, -t3, t9 * c_upper_head_1_joint);
+        let t712 = mul_add(c_upper_head_1_joint, -t3, -t9 * s_upper_head_1_joint);
+        let t713 = mul_add(s_upper_head_1_joint, t2, t11 * c_upper_head_1_joint);
+        let t714 = mul_add(t11, -s_upper_head_1_joint, c_upper_head_1_joint * t2);
+        let t715 = t709 + t28;
+        let t716 = t710 + t29;
+        let t717 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_head_2_joint,
+            t712,
+            mul_add(t10, s_upper_head_2_joint, c_upper_head_2_joint * t711),
+        );
+        let t718 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_head_2_joint,
+            t712,
+            mul_add(s_upper_head_2_joint, -t711, t10 * c_upper_head_2_joint),
+        );
+        let t719 = 0.00000000000000006123233995736766 * t10;
+        let t720 = t719 - t712;
+        let t721 = upper_head_2_joint_dot * t720;
+        let t722 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_head_2_joint,
+            t714,
+            mul_add(t12, s_upper_head_2_joint, c_upper_head_2_joint * t713),
+        );
+        let t723 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_head_2_joint,
+            t714,
+            mul_add(s_upper_head_2_joint, -t713, t12 * c_upper_head_2_joint),
+        );
+        let t724 = 0.00000000000000006123233995736766 * t12;
+        let t725 = t724 - t714;
+        let t726 = upper_head_2_joint_dot * t725;
+        let t727 = mul_add(
             t10,
             p.upper_head_2_joint_origin_z,
-            p.upper_head_2_joint_origin_x * t297,
+            p.upper_head_2_joint_origin_x * t711,
         );
-        let t840 = mul_add(
+        let t728 = mul_add(
             t12,
             p.upper_head_2_joint_origin_z,
-            p.upper_head_2_joint_origin_x * t360,
+            p.upper_head_2_joint_origin_x * t713,
         );
-        let t841 = t837 + t839;
-        let t842 = t838 + t840;
-        let t843 = mul_add(
+        let t729 = t715 + t727;
+        let t730 = t716 + t728;
+        let t731 = mul_add(
+            0.00000000000000012246467991473532 * t10,
+            s_upper_arm_left_1_joint,
+            mul_add(t52, -t3, t9 * t51),
+        );
+        let t732 = mul_add(
+            0.00000000000000012246467991473532 * t10,
+            c_upper_arm_left_1_joint,
+            mul_add(t53, -t3, t9 * t52),
+        );
+        let t733 = mul_add(
+            0.00000000000000012246467991473532,
+            t9,
+            mul_add(0.000000000000000000000000000000007498798913309288, t3, -t10),
+        );
+        let t734 = upper_arm_left_1_joint_dot * t733;
+        let t735 = mul_add(
+            0.00000000000000012246467991473532 * t12,
+            s_upper_arm_left_1_joint,
+            mul_add(t52, t2, t11 * t51),
+        );
+        let t736 = mul_add(
+            0.00000000000000012246467991473532 * t12,
+            c_upper_arm_left_1_joint,
+            mul_add(t53, t2, t11 * t52),
+        );
+        let t737 = mul_add(
+            0.00000000000000012246467991473532,
+            t11,
+            mul_add(-0.000000000000000000000000000000007498798913309288, t2, -t12),
+        );
+        let t738 = upper_arm_left_1_joint_dot * t737;
+        let t739 = mul_add(
             p.upper_arm_left_1_joint_origin_y,
             -t3,
             mul_add(t10, p.upper_arm_left_1_joint_origin_z, t9 * p.upper_arm_left_1_joint_origin_x),
         );
-        let t844 = mul_add(
+        let t740 = mul_add(
             t12,
             p.upper_arm_left_1_joint_origin_z,
             mul_add(p.upper_arm_left_1_joint_origin_y, t2, t11 * p.upper_arm_left_1_joint_origin_x),
         );
-        let t845 = t835 + t843;
-        let t846 = t836 + t844;
-        let t847 = mul_add(
+        let t741 = t709 + t739;
+        let t742 = t710 + t740;
+        let t743 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+            t732,
+            mul_add(s_upper_arm_left_2_joint, t733, c_upper_arm_left_2_joint * t731),
+        );
+        let t744 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+            t732,
+            mul_add(s_upper_arm_left_2_joint, -t731, c_upper_arm_left_2_joint * t733),
+        );
+        let t745 = mul_add(0.00000000000000006123233995736766, t733, -t732);
+        let t746 = upper_arm_left_2_joint_dot * t745;
+        let t747 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+            t736,
+            mul_add(s_upper_arm_left_2_joint, t737, c_upper_arm_left_2_joint * t735),
+        );
+        let t748 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+            t736,
+            mul_add(s_upper_arm_left_2_joint, -t735, c_upper_arm_left_2_joint * t737),
+        );
+        let t749 = mul_add(0.00000000000000006123233995736766, t737, -t736);
+        let t750 = upper_arm_left_2_joint_dot * t749;
+        let t751 = mul_add(
             p.upper_arm_left_2_joint_origin_z,
-            t265,
+            t733,
             mul_add(
                 p.upper_arm_left_2_joint_origin_y,
-                t267,
-                p.upper_arm_left_2_joint_origin_x * t270,
+                t732,
+                p.upper_arm_left_2_joint_origin_x * t731,
             ),
         );
-        let t848 = mul_add(
+        let t752 = mul_add(
             p.upper_arm_left_2_joint_origin_z,
-            t328,
+            t737,
             mul_add(
                 p.upper_arm_left_2_joint_origin_y,
-                t330,
-                p.upper_arm_left_2_joint_origin_x * t333,
+                t736,
+                p.upper_arm_left_2_joint_origin_x * t735,
             ),
         );
-        let t849 = t845 + t847;
-        let t850 = t846 + t848;
-        let t851 = mul_add(
-            p.upper_arm_left_3_joint_origin_z,
-            t268,
-            p.upper_arm_left_3_joint_origin_x * t271,
+        let t753 = t741 + t751;
+        let t754 = t742 + t752;
+        let t755 = mul_add(t78, t745, mul_add(t76, t744, t74 * t743));
+        let t756 = mul_add(t76, t745, mul_add(t77, t744, t75 * t743));
+        let t757 = mul_add(
+            0.00000000000000006123233995736766,
+            -t745,
+            mul_add(0.00000000000000006123233995736765, t744, t743),
         );
-        let t852 = mul_add(
-            p.upper_arm_left_3_joint_origin_z,
-            t331,
-            p.upper_arm_left_3_joint_origin_x * t334,
+        let t758 = upper_arm_left_3_joint_dot * t757;
+        let t759 = mul_add(t78, t749, mul_add(t76, t748, t74 * t747));
+        let t760 = mul_add(t76, t749, mul_add(t77, t748, t75 * t747));
+        let t761 = mul_add(
+            0.00000000000000006123233995736766,
+            -t749,
+            mul_add(0.00000000000000006123233995736765, t748, t747),
         );
-        let t853 = t849 + t851;
-        let t854 = t850 + t852;
-        let t855 = mul_add(
+        let t762 = upper_arm_left_3_joint_dot * t761;
+        let t763 = mul_add(
+            p.upper_arm_left_3_joint_origin_z,
+            t745,
+            p.upper_arm_left_3_joint_origin_x * t743,
+        );
+        let t764 = mul_add(
+            p.upper_arm_left_3_joint_origin_z,
+            t749,
+            p.upper_arm_left_3_joint_origin_x * t747,
+        );
+        let t765 = t753 + t763;
+        let t766 = t754 + t764;
+        let t767 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+            t756,
+            mul_add(t91, t757, t89 * t755),
+        );
+        let t768 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+            t756,
+            mul_add(t89, t757, t90 * t755),
+        );
+        let t769 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            t757,
+            mul_add(-0.00000000000000006123233995736766, t755, -t756),
+        );
+        let t770 = upper_arm_left_4_joint_dot * t769;
+        let t771 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+            t760,
+            mul_add(t91, t761, t89 * t759),
+        );
+        let t772 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+            t760,
+            mul_add(t89, t761, t90 * t759),
+        );
+        let t773 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            t761,
+            mul_add(-0.00000000000000006123233995736766, t759, -t760),
+        );
+        let t774 = upper_arm_left_4_joint_dot * t773;
+        let t775 = mul_add(
             p.upper_arm_left_4_joint_origin_z,
-            t273,
+            t757,
             mul_add(
                 p.upper_arm_left_4_joint_origin_y,
-                t276,
-                p.upper_arm_left_4_joint_origin_x * t275,
+                t756,
+                p.upper_arm_left_4_joint_origin_x * t755,
             ),
         );
-        let t856 = mul_add(
+        let t776 = mul_add(
             p.upper_arm_left_4_joint_origin_z,
-            t336,
+            t761,
             mul_add(
                 p.upper_arm_left_4_joint_origin_y,
-                t339,
-                p.upper_arm_left_4_joint_origin_x * t338,
+                t760,
+                p.upper_arm_left_4_joint_origin_x * t759,
             ),
         );
-        let t857 = t853 + t855;
-        let t858 = t854 + t856;
-        let t859 = mul_add(
+        let t777 = t765 + t775;
+        let t778 = t766 + t776;
+        let t779 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+            t767,
+            mul_add(t103, t769, t102 * t768),
+        );
+        let t780 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+            -t767,
+            mul_add(t104, t769, t103 * t768),
+        );
+        let t781 = mul_add(0.000000000000000000000000000000003749399456654644, t769, -t767);
+        let t782 = p.upper_arm_left_6_joint_origin_z * t781;
+        let t783 = upper_arm_left_5_joint_dot * t781;
+        let t784 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+            t771,
+            mul_add(t103, t773, t102 * t772),
+        );
+        let t785 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+            -t771,
+            mul_add(t104, t773, t103 * t772),
+        );
+        let t786 = mul_add(0.000000000000000000000000000000003749399456654644, t773, -t771);
+        let t787 = p.upper_arm_left_6_joint_origin_z * t786;
+        let t788 = upper_arm_left_5_joint_dot * t786;
+        let t789 = mul_add(
             p.upper_arm_left_5_joint_origin_z,
-            t277,
+            t769,
             mul_add(
                 p.upper_arm_left_5_joint_origin_y,
-                t283,
-                p.upper_arm_left_5_joint_origin_x * t279,
+                t768,
+                p.upper_arm_left_5_joint_origin_x * t767,
             ),
         );
-        let t860 = mul_add(
+        let t790 = mul_add(
             p.upper_arm_left_5_joint_origin_z,
-            t340,
+            t773,
             mul_add(
                 p.upper_arm_left_5_joint_origin_y,
-                t346,
-                p.upper_arm_left_5_joint_origin_x * t342,
+                t772,
+                p.upper_arm_left_5_joint_origin_x * t771,
             ),
         );
-        let t861 = t857 + t859;
-        let t862 = t858 + t860;
-        let t863 = t861 + t281;
-        let t864 = t862 + t344;
-        let t865 = mul_add(
+        let t791 = t777 + t789;
+        let t792 = t778 + t790;
+        let t793 = mul_add(c_upper_arm_left_6_joint, t781, mul_add(t119, t780, t115 * t779));
+        let t794 = mul_add(s_upper_arm_left_6_joint, -t781, mul_add(t120, t780, t116 * t779));
+        let t795 = mul_add(0.00000000000000006123233995736766, -(t779 - t781), t780);
+        let t796 = upper_arm_left_6_joint_dot * t795;
+        let t797 = mul_add(c_upper_arm_left_6_joint, t786, mul_add(t119, t785, t115 * t784));
+        let t798 = mul_add(s_upper_arm_left_6_joint, -t786, mul_add(t120, t785, t116 * t784));
+        let t799 = mul_add(0.00000000000000006123233995736766, -(t784 - t786), t785);
+        let t800 = upper_arm_left_6_joint_dot * t799;
+        let t801 = t791 + t782;
+        let t802 = t792 + t787;
+        let t803 = mul_add(s_upper_arm_left_7_joint, t795, mul_add(t133, t794, t131 * t793));
+        let t804 = mul_add(c_upper_arm_left_7_joint, t795, mul_add(t134, t794, t132 * t793));
+        let t805 = mul_add(0.00000000000000006123233995736766, -(t794 - t795), t793);
+        let t806 = upper_arm_left_7_joint_dot * t805;
+        let t807 = mul_add(s_upper_arm_left_7_joint, t799, mul_add(t133, t798, t131 * t797));
+        let t808 = mul_add(c_upper_arm_left_7_joint, t799, mul_add(t134, t798, t132 * t797));
+        let t809 = mul_add(0.00000000000000006123233995736766, -(t798 - t799), t797);
+        let t810 = upper_arm_left_7_joint_dot * t809;
+        let t811 = mul_add(t148, -t3, t9 * t146);
+        let t812 = mul_add(t146, -t3, t9 * t147);
+        let t813 = mul_add(t148, t2, t11 * t146);
+        let t814 = mul_add(t146, t2, t11 * t147);
+        let t815 = mul_add(
             p.upper_arm_right_1_joint_origin_y,
             -t3,
             mul_add(
@@ -11856,7 +11735,7 @@ pub fn centroidal_angular_momentum(
                 t9 * p.upper_arm_right_1_joint_origin_x,
             ),
         );
-        let t866 = mul_add(
+        let t816 = mul_add(
             t12,
             p.upper_arm_right_1_joint_origin_z,
             mul_add(
@@ -11865,82 +11744,204 @@ pub fn centroidal_angular_momentum(
                 t11 * p.upper_arm_right_1_joint_origin_x,
             ),
         );
-        let t867 = t835 + t865;
-        let t868 = t836 + t866;
-        let t869 = mul_add(
+        let t817 = t709 + t815;
+        let t818 = t710 + t816;
+        let t819 = mul_add(
+            t10,
+            -s_upper_arm_right_2_joint,
+            mul_add(
+                0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+                t812,
+                c_upper_arm_right_2_joint * t811,
+            ),
+        );
+        let t820 = mul_add(
+            t10,
+            -c_upper_arm_right_2_joint,
+            mul_add(
+                0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+                t812,
+                -s_upper_arm_right_2_joint * t811,
+            ),
+        );
+        let t821 = t719 + t812;
+        let t822 = upper_arm_right_2_joint_dot * t821;
+        let t823 = mul_add(
+            t12,
+            -s_upper_arm_right_2_joint,
+            mul_add(
+                0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+                t814,
+                c_upper_arm_right_2_joint * t813,
+            ),
+        );
+        let t824 = mul_add(
+            t12,
+            -c_upper_arm_right_2_joint,
+            mul_add(
+                0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+                t814,
+                -s_upper_arm_right_2_joint * t813,
+            ),
+        );
+        let t825 = t724 + t814;
+        let t826 = upper_arm_right_2_joint_dot * t825;
+        let t827 = mul_add(
             t10,
             p.upper_arm_right_2_joint_origin_z,
             mul_add(
                 p.upper_arm_right_2_joint_origin_y,
-                t237,
-                p.upper_arm_right_2_joint_origin_x * t241,
+                t812,
+                p.upper_arm_right_2_joint_origin_x * t811,
             ),
         );
-        let t870 = mul_add(
+        let t828 = mul_add(
             t12,
             p.upper_arm_right_2_joint_origin_z,
             mul_add(
                 p.upper_arm_right_2_joint_origin_y,
-                t300,
-                p.upper_arm_right_2_joint_origin_x * t304,
+                t814,
+                p.upper_arm_right_2_joint_origin_x * t813,
             ),
         );
-        let t871 = t867 + t869;
-        let t872 = t868 + t870;
-        let t873 = mul_add(
+        let t829 = t817 + t827;
+        let t830 = t818 + t828;
+        let t831 = mul_add(s_upper_arm_right_3_joint, -t821, mul_add(t171, t820, t169 * t819));
+        let t832 = mul_add(c_upper_arm_right_3_joint, -t821, mul_add(t172, t820, t170 * t819));
+        let t833 = mul_add(0.00000000000000006123233995736766, t820 + t821, -t819);
+        let t834 = upper_arm_right_3_joint_dot * t833;
+        let t835 = mul_add(s_upper_arm_right_3_joint, -t825, mul_add(t171, t824, t169 * t823));
+        let t836 = mul_add(c_upper_arm_right_3_joint, -t825, mul_add(t172, t824, t170 * t823));
+        let t837 = mul_add(0.00000000000000006123233995736766, t824 + t825, -t823);
+        let t838 = upper_arm_right_3_joint_dot * t837;
+        let t839 = mul_add(
             p.upper_arm_right_3_joint_origin_z,
-            t239,
-            p.upper_arm_right_3_joint_origin_x * t242,
+            t821,
+            p.upper_arm_right_3_joint_origin_x * t819,
         );
-        let t874 = mul_add(
+        let t840 = mul_add(
             p.upper_arm_right_3_joint_origin_z,
-            t302,
-            p.upper_arm_right_3_joint_origin_x * t305,
+            t825,
+            p.upper_arm_right_3_joint_origin_x * t823,
         );
-        let t875 = t871 + t873;
-        let t876 = t872 + t874;
-        let t877 = mul_add(
+        let t841 = t829 + t839;
+        let t842 = t830 + t840;
+        let t843 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+            t832,
+            mul_add(t184, t833, t183 * t831),
+        );
+        let t844 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+            t832,
+            mul_add(t185, t833, t184 * t831),
+        );
+        let t845 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            t833,
+            mul_add(-0.00000000000000006123233995736766, t831, t832),
+        );
+        let t846 = upper_arm_right_4_joint_dot * t845;
+        let t847 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+            t836,
+            mul_add(t184, t837, t183 * t835),
+        );
+        let t848 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+            t836,
+            mul_add(t185, t837, t184 * t835),
+        );
+        let t849 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            t837,
+            mul_add(-0.00000000000000006123233995736766, t835, t836),
+        );
+        let t850 = upper_arm_right_4_joint_dot * t849;
+        let t851 = mul_add(
             p.upper_arm_right_4_joint_origin_z,
-            t244,
+            t833,
             mul_add(
                 p.upper_arm_right_4_joint_origin_y,
-                t247,
-                p.upper_arm_right_4_joint_origin_x * t246,
+                t832,
+                p.upper_arm_right_4_joint_origin_x * t831,
             ),
         );
-        let t878 = mul_add(
+        let t852 = mul_add(
             p.upper_arm_right_4_joint_origin_z,
-            t307,
+            t837,
             mul_add(
                 p.upper_arm_right_4_joint_origin_y,
-                t310,
-                p.upper_arm_right_4_joint_origin_x * t309,
+                t836,
+                p.upper_arm_right_4_joint_origin_x * t835,
             ),
         );
-        let t879 = t875 + t877;
-        let t880 = t876 + t878;
-        let t881 = mul_add(
+        let t853 = t841 + t851;
+        let t854 = t842 + t852;
+        let t855 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+            t843,
+            mul_add(t197, t845, t196 * t844),
+        );
+        let t856 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+            -t843,
+            mul_add(t198, t845, t197 * t844),
+        );
+        let t857 = mul_add(0.000000000000000000000000000000003749399456654644, t845, -t843);
+        let t858 = p.upper_arm_right_6_joint_origin_z * t857;
+        let t859 = upper_arm_right_5_joint_dot * t857;
+        let t860 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+            t847,
+            mul_add(t197, t849, t196 * t848),
+        );
+        let t861 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+            -t847,
+            mul_add(t198, t849, t197 * t848),
+        );
+        let t862 = mul_add(0.000000000000000000000000000000003749399456654644, t849, -t847);
+        let t863 = p.upper_arm_right_6_joint_origin_z * t862;
+        let t864 = upper_arm_right_5_joint_dot * t862;
+        let t865 = mul_add(
             p.upper_arm_right_5_joint_origin_z,
-            t248,
+            t845,
             mul_add(
                 p.upper_arm_right_5_joint_origin_y,
-                t254,
-                p.upper_arm_right_5_joint_origin_x * t250,
+                t844,
+                p.upper_arm_right_5_joint_origin_x * t843,
             ),
         );
-        let t882 = mul_add(
+        let t866 = mul_add(
             p.upper_arm_right_5_joint_origin_z,
-            t311,
+            t849,
             mul_add(
                 p.upper_arm_right_5_joint_origin_y,
-                t317,
-                p.upper_arm_right_5_joint_origin_x * t313,
+                t848,
+                p.upper_arm_right_5_joint_origin_x * t847,
             ),
         );
-        let t883 = t879 + t881;
-        let t884 = t880 + t882;
-        let t885 = t883 + t252;
-        let t886 = t884 + t315;
+        let t867 = t853 + t865;
+        let t868 = t854 + t866;
+        let t869 = mul_add(c_upper_arm_right_6_joint, t857, mul_add(t213, t856, t209 * t855));
+        let t870 = mul_add(s_upper_arm_right_6_joint, -t857, mul_add(t214, t856, t210 * t855));
+        let t871 = mul_add(0.00000000000000006123233995736766, -(t855 - t857), t856);
+        let t872 = upper_arm_right_6_joint_dot * t871;
+        let t873 = mul_add(c_upper_arm_right_6_joint, t862, mul_add(t213, t861, t209 * t860));
+        let t874 = mul_add(s_upper_arm_right_6_joint, -t862, mul_add(t214, t861, t210 * t860));
+        let t875 = mul_add(0.00000000000000006123233995736766, -(t860 - t862), t861);
+        let t876 = upper_arm_right_6_joint_dot * t875;
+        let t877 = t867 + t858;
+        let t878 = t868 + t863;
+        let t879 = mul_add(s_upper_arm_right_7_joint, t871, mul_add(t227, t870, t225 * t869));
+        let t880 = mul_add(c_upper_arm_right_7_joint, t871, mul_add(t228, t870, t226 * t869));
+        let t881 = mul_add(0.00000000000000006123233995736766, -(t870 - t871), t869);
+        let t882 = upper_arm_right_7_joint_dot * t881;
+        let t883 = mul_add(s_upper_arm_right_7_joint, t875, mul_add(t227, t874, t225 * t873));
+        let t884 = mul_add(c_upper_arm_right_7_joint, t875, mul_add(t228, t874, t226 * t873));
+        let t885 = mul_add(0.00000000000000006123233995736766, -(t874 - t875), t873);
+        let t886 = upper_arm_right_7_joint_dot * t885;
         let t887 = pitch_dot * t2;
         let t888 = pitch_dot * t3;
         let t889 = mul_add(t888, t1, t887 * t0);
@@ -11949,9 +11950,9 @@ pub fn centroidal_angular_momentum(
         let t892 = mul_add(s_roll, pitch_dot, yaw_dot);
         let t893 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t887, t5 * t6));
         let t894 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t888, -t4 * t6));
-        let t895 = mul_add(t834, -t892, t15 * t891);
-        let t896 = mul_add(t15, -t890, t833 * t892);
-        let t897 = mul_add(t833, -t891, t834 * t890);
+        let t895 = mul_add(t708, -t892, t15 * t891);
+        let t896 = mul_add(t15, -t890, t707 * t892);
+        let t897 = mul_add(t707, -t891, t708 * t890);
         let t898 = mul_add(t892, -t20, t21 * t891);
         let t899 = mul_add(t21, -t890, t892 * t19);
         let t900 = mul_add(t891, -t19, t890 * t20);
@@ -11959,19 +11960,19 @@ pub fn centroidal_angular_momentum(
         let t902 = mul_add(
             2.0,
             mul_add(t892, -t17, t891 * t901),
-            (mul_add(t834, -t889, t15 * t894) + mul_add(t892, -t896, t891 * t897))
+            (mul_add(t708, -t889, t15 * t894) + mul_add(t892, -t896, t891 * t897))
                 + (mul_add(t889, -t20, t21 * t894) + mul_add(t892, -t899, t891 * t900)),
         );
         let t903 = mul_add(
             2.0,
             mul_add(t890, -t901, t892 * t16),
-            (mul_add(t15, -t893, t833 * t889) + mul_add(t890, -t897, t892 * t895))
+            (mul_add(t15, -t893, t707 * t889) + mul_add(t890, -t897, t892 * t895))
                 + (mul_add(t21, -t893, t889 * t19) + mul_add(t890, -t900, t892 * t898)),
         );
         let t904 = mul_add(
             2.0,
             mul_add(t891, -t16, t890 * t17),
-            (mul_add(t833, -t894, t834 * t893) + mul_add(t891, -t895, t890 * t896))
+            (mul_add(t707, -t894, t708 * t893) + mul_add(t891, -t895, t890 * t896))
                 + (mul_add(t894, -t19, t893 * t20) + mul_add(t891, -t898, t890 * t899)),
         );
         let t905 = mul_add(t32, -t891, -t892 * t29);
@@ -11987,26 +11988,26 @@ pub fn centroidal_angular_momentum(
         let t915 = t893 + mul_add(t892, -t27, t891 * t911);
         let t916 = t894 + mul_add(t890, -t911, t892 * t26);
         let t917 = t889 + mul_add(t891, -t26, t890 * t27);
-        let t918 = mul_add(t840, -t914, t43 * t913);
-        let t919 = mul_add(t43, -t912, t839 * t914);
-        let t920 = mul_add(t839, -t913, t840 * t912);
-        let t921 = t912 + t296;
-        let t922 = t913 + t359;
+        let t918 = mul_add(t728, -t914, t43 * t913);
+        let t919 = mul_add(t43, -t912, t727 * t914);
+        let t920 = mul_add(t727, -t913, t728 * t912);
+        let t921 = t912 + t721;
+        let t922 = t913 + t726;
         let t923 = t914 + t42;
-        let t924 = t915 + mul_add(t914, -t359, t913 * t42);
-        let t925 = t916 + mul_add(t912, -t42, t914 * t296);
-        let t926 = t917 + mul_add(t913, -t296, t912 * t359);
-        let t927 = mul_add(t844, -t892, t58 * t891);
-        let t928 = mul_add(t58, -t890, t843 * t892);
-        let t929 = mul_add(t843, -t891, t844 * t890);
-        let t930 = t902 + (mul_add(t844, -t889, t58 * t894) + mul_add(t892, -t928, t891 * t929));
-        let t931 = t903 + (mul_add(t58, -t893, t843 * t889) + mul_add(t890, -t929, t892 * t927));
-        let t932 = t904 + (mul_add(t843, -t894, t844 * t893) + mul_add(t891, -t927, t890 * t928));
-        let t933 = t890 + t266;
-        let t934 = t891 + t329;
+        let t924 = t915 + mul_add(t914, -t726, t913 * t42);
+        let t925 = t916 + mul_add(t912, -t42, t914 * t721);
+        let t926 = t917 + mul_add(t913, -t721, t912 * t726);
+        let t927 = mul_add(t740, -t892, t58 * t891);
+        let t928 = mul_add(t58, -t890, t739 * t892);
+        let t929 = mul_add(t739, -t891, t740 * t890);
+        let t930 = t902 + (mul_add(t740, -t889, t58 * t894) + mul_add(t892, -t928, t891 * t929));
+        let t931 = t903 + (mul_add(t58, -t893, t739 * t889) + mul_add(t890, -t929, t892 * t927));
+        let t932 = t904 + (mul_add(t739, -t894, t740 * t893) + mul_add(t891, -t927, t890 * t928));
+        let t933 = t890 + t734;
+        let t934 = t891 + t738;
         let t935 = t892 + t57;
-        let t936 = t893 + mul_add(t892, -t329, t891 * t57);
-        let t937 = t894 + mul_add(t890, -t57, t892 * t266);
+        let t936 = t893 + mul_add(t892, -t738, t891 * t57);
+        let t937 = t894 + mul_add(t890, -t57, t892 * t734);
         (
             x, y, z, upper_arm_right_1_joint_dot, s_yaw, c_yaw, s_roll, c_roll, t2, t3, t4, t5, t7,
             t8, t9, t10, t11, t12, t22, t30, t31, t33, t38, t39, t41, t43, t44, t46, t47, t48, t49,
@@ -12015,25 +12016,25 @@ pub fn centroidal_angular_momentum(
             t124, t125, t135, t136, t137, t138, t139, t140, t141, t142, t143, t144, t149, t150,
             t151, t152, t157, t158, t159, t160, t161, t162, t173, t174, t175, t176, t177, t178,
             t186, t187, t188, t189, t190, t191, t199, t200, t201, t202, t203, t204, t208, t215,
-            t216, t217, t218, t219, t229, t230, t231, t232, t233, t234, t235, t236, t237, t239,
-            t240, t241, t242, t243, t244, t245, t246, t247, t248, t249, t250, t251, t252, t253,
-            t254, t255, t256, t257, t258, t259, t260, t261, t262, t263, t264, t265, t266, t267,
-            t268, t269, t270, t271, t272, t273, t274, t275, t276, t277, t278, t279, t280, t281,
-            t282, t283, t284, t285, t286, t287, t288, t289, t290, t291, t292, t293, t294, t295,
-            t297, t298, t299, t300, t302, t303, t304, t305, t306, t307, t308, t309, t310, t311,
-            t312, t313, t314, t315, t316, t317, t318, t319, t320, t321, t322, t323, t324, t325,
-            t326, t327, t328, t329, t330, t331, t332, t333, t334, t335, t336, t337, t338, t339,
-            t340, t341, t342, t343, t344, t345, t346, t347, t348, t349, t350, t351, t352, t353,
-            t354, t355, t356, t357, t358, t360, t361, t362, t369, t371, t374, t375, t376, t377,
-            t386, t397, t408, t422, t424, t425, t428, t429, t430, t448, t450, t451, t455, t456,
-            t457, t473, t475, t476, t480, t481, t482, t499, t501, t502, t505, t506, t507, t528,
-            t532, t534, t538, t540, t542, t562, t564, t565, t569, t570, t571, t594, t596, t597,
-            t600, t601, t602, t620, t622, t623, t627, t628, t629, t645, t647, t648, t652, t653,
-            t654, t671, t673, t674, t677, t678, t679, t696, t700, t702, t706, t708, t710, t730,
-            t732, t733, t737, t738, t739, t770, t772, t773, t776, t777, t778, t786, t790, t791,
-            t792, t799, t800, t801, t803, t805, t806, t809, t812, t816, t817, t818, t820, t822,
-            t823, t824, t825, t826, t827, t828, t829, t830, t831, t832, t835, t836, t837, t838,
-            t839, t840, t841, t842, t845, t846, t847, t848, t849, t850, t851, t852, t853, t854,
+            t216, t217, t218, t219, t229, t230, t231, t232, t233, t234, t235, t236, t244, t248,
+            t250, t261, t263, t264, t275, t277, t278, t292, t294, t295, t298, t299, t300, t318,
+            t320, t321, t325, t326, t327, t343, t345, t346, t350, t351, t352, t369, t371, t372,
+            t375, t376, t377, t398, t402, t404, t408, t410, t412, t432, t434, t435, t439, t440,
+            t441, t464, t466, t467, t470, t471, t472, t490, t492, t493, t497, t498, t499, t515,
+            t517, t518, t522, t523, t524, t541, t543, t544, t547, t548, t549, t566, t570, t572,
+            t576, t578, t580, t600, t602, t603, t607, t608, t609, t644, t646, t647, t650, t651,
+            t652, t660, t664, t665, t666, t673, t674, t675, t677, t679, t680, t683, t686, t690,
+            t691, t692, t694, t696, t697, t698, t699, t700, t701, t702, t703, t704, t705, t706,
+            t709, t710, t711, t712, t713, t714, t715, t716, t717, t718, t720, t722, t723, t725,
+            t727, t728, t729, t730, t731, t732, t733, t734, t735, t736, t737, t738, t741, t742,
+            t743, t744, t745, t746, t747, t748, t749, t750, t751, t752, t753, t754, t755, t756,
+            t757, t758, t759, t760, t761, t762, t763, t764, t765, t766, t767, t768, t769, t770,
+            t771, t772, t773, t774, t775, t776, t777, t778, t779, t780, t781, t782, t783, t784,
+            t785, t786, t787, t788, t789, t790, t791, t792, t793, t794, t795, t796, t797, t798,
+            t799, t800, t801, t802, t803, t804, t805, t806, t807, t808, t809, t810, t811, t812,
+            t813, t814, t815, t816, t817, t818, t819, t820, t821, t822, t823, t824, t825, t826,
+            t827, t828, t829, t830, t831, t832, t833, t834, t835, t836, t837, t838, t839, t840,
+            t841, t842, t843, t844, t845, t846, t847, t848, t849, t850, t851, t852, t853, t854,
             t855, t856, t857, t858, t859, t860, t861, t862, t863, t864, t865, t866, t867, t868,
             t869, t870, t871, t872, t873, t874, t875, t876, t877, t878, t879, t880, t881, t882,
             t883, t884, t885, t886, t889, t890, t891, t892, t893, t894, t902, t903, t904, t908,
@@ -12041,79 +12042,79 @@ pub fn centroidal_angular_momentum(
             t924, t925, t926, t930, t931, t932, t933, t934, t935, t936, t937,
         )
     };
-    let t938 = t889 + mul_add(t891, -t266, t890 * t329);
-    let t939 = mul_add(t848, -t935, t68 * t934);
-    let t940 = mul_add(t68, -t933, t847 * t935);
-    let t941 = mul_add(t847, -t934, t848 * t933);
-    let t942 = t930 + (mul_add(t848, -t938, t68 * t937) + mul_add(t935, -t940, t934 * t941));
-    let t943 = t931 + (mul_add(t68, -t936, t847 * t938) + mul_add(t933, -t941, t935 * t939));
-    let t944 = t932 + (mul_add(t847, -t937, t848 * t936) + mul_add(t934, -t939, t933 * t940));
-    let t945 = t933 + t269;
-    let t946 = t934 + t332;
+    let t938 = t889 + mul_add(t891, -t734, t890 * t738);
+    let t939 = mul_add(t752, -t935, t68 * t934);
+    let t940 = mul_add(t68, -t933, t751 * t935);
+    let t941 = mul_add(t751, -t934, t752 * t933);
+    let t942 = t930 + (mul_add(t752, -t938, t68 * t937) + mul_add(t935, -t940, t934 * t941));
+    let t943 = t931 + (mul_add(t68, -t936, t751 * t938) + mul_add(t933, -t941, t935 * t939));
+    let t944 = t932 + (mul_add(t751, -t937, t752 * t936) + mul_add(t934, -t939, t933 * t940));
+    let t945 = t933 + t746;
+    let t946 = t934 + t750;
     let t947 = t935 + t67;
-    let t948 = t936 + mul_add(t935, -t332, t934 * t67);
-    let t949 = t937 + mul_add(t933, -t67, t935 * t269);
-    let t950 = t938 + mul_add(t934, -t269, t933 * t332);
-    let t951 = mul_add(t852, -t947, t83 * t946);
-    let t952 = mul_add(t83, -t945, t851 * t947);
-    let t953 = mul_add(t851, -t946, t852 * t945);
-    let t954 = t942 + (mul_add(t852, -t950, t83 * t949) + mul_add(t947, -t952, t946 * t953));
-    let t955 = t943 + (mul_add(t83, -t948, t851 * t950) + mul_add(t945, -t953, t947 * t951));
-    let t956 = t944 + (mul_add(t851, -t949, t852 * t948) + mul_add(t946, -t951, t945 * t952));
-    let t957 = t945 + t274;
-    let t958 = t946 + t337;
+    let t948 = t936 + mul_add(t935, -t750, t934 * t67);
+    let t949 = t937 + mul_add(t933, -t67, t935 * t746);
+    let t950 = t938 + mul_add(t934, -t746, t933 * t750);
+    let t951 = mul_add(t764, -t947, t83 * t946);
+    let t952 = mul_add(t83, -t945, t763 * t947);
+    let t953 = mul_add(t763, -t946, t764 * t945);
+    let t954 = t942 + (mul_add(t764, -t950, t83 * t949) + mul_add(t947, -t952, t946 * t953));
+    let t955 = t943 + (mul_add(t83, -t948, t763 * t950) + mul_add(t945, -t953, t947 * t951));
+    let t956 = t944 + (mul_add(t763, -t949, t764 * t948) + mul_add(t946, -t951, t945 * t952));
+    let t957 = t945 + t758;
+    let t958 = t946 + t762;
     let t959 = t947 + t82;
-    let t960 = t948 + mul_add(t947, -t337, t946 * t82);
-    let t961 = t949 + mul_add(t945, -t82, t947 * t274);
-    let t962 = t950 + mul_add(t946, -t274, t945 * t337);
-    let t963 = mul_add(t856, -t959, t96 * t958);
-    let t964 = mul_add(t96, -t957, t855 * t959);
-    let t965 = mul_add(t855, -t958, t856 * t957);
-    let t966 = t954 + (mul_add(t856, -t962, t96 * t961) + mul_add(t959, -t964, t958 * t965));
-    let t967 = t955 + (mul_add(t96, -t960, t855 * t962) + mul_add(t957, -t965, t959 * t963));
-    let t968 = t956 + (mul_add(t855, -t961, t856 * t960) + mul_add(t958, -t963, t957 * t964));
-    let t969 = t957 + t278;
-    let t970 = t958 + t341;
+    let t960 = t948 + mul_add(t947, -t762, t946 * t82);
+    let t961 = t949 + mul_add(t945, -t82, t947 * t758);
+    let t962 = t950 + mul_add(t946, -t758, t945 * t762);
+    let t963 = mul_add(t776, -t959, t96 * t958);
+    let t964 = mul_add(t96, -t957, t775 * t959);
+    let t965 = mul_add(t775, -t958, t776 * t957);
+    let t966 = t954 + (mul_add(t776, -t962, t96 * t961) + mul_add(t959, -t964, t958 * t965));
+    let t967 = t955 + (mul_add(t96, -t960, t775 * t962) + mul_add(t957, -t965, t959 * t963));
+    let t968 = t956 + (mul_add(t775, -t961, t776 * t960) + mul_add(t958, -t963, t957 * t964));
+    let t969 = t957 + t770;
+    let t970 = t958 + t774;
     let t971 = t959 + t95;
-    let t972 = t960 + mul_add(t959, -t341, t958 * t95);
-    let t973 = t961 + mul_add(t957, -t95, t959 * t278);
-    let t974 = t962 + mul_add(t958, -t278, t957 * t341);
-    let t975 = mul_add(t860, -t971, t109 * t970);
-    let t976 = mul_add(t109, -t969, t859 * t971);
-    let t977 = mul_add(t859, -t970, t860 * t969);
-    let t978 = t966 + (mul_add(t860, -t974, t109 * t973) + mul_add(t971, -t976, t970 * t977));
-    let t979 = t967 + (mul_add(t109, -t972, t859 * t974) + mul_add(t969, -t977, t971 * t975));
-    let t980 = t968 + (mul_add(t859, -t973, t860 * t972) + mul_add(t970, -t975, t969 * t976));
-    let t981 = t969 + t282;
-    let t982 = t970 + t345;
+    let t972 = t960 + mul_add(t959, -t774, t958 * t95);
+    let t973 = t961 + mul_add(t957, -t95, t959 * t770);
+    let t974 = t962 + mul_add(t958, -t770, t957 * t774);
+    let t975 = mul_add(t790, -t971, t109 * t970);
+    let t976 = mul_add(t109, -t969, t789 * t971);
+    let t977 = mul_add(t789, -t970, t790 * t969);
+    let t978 = t966 + (mul_add(t790, -t974, t109 * t973) + mul_add(t971, -t976, t970 * t977));
+    let t979 = t967 + (mul_add(t109, -t972, t789 * t974) + mul_add(t969, -t977, t971 * t975));
+    let t980 = t968 + (mul_add(t789, -t973, t790 * t972) + mul_add(t970, -t975, t969 * t976));
+    let t981 = t969 + t783;
+    let t982 = t970 + t788;
     let t983 = t971 + t108;
-    let t984 = t972 + mul_add(t971, -t345, t970 * t108);
-    let t985 = t973 + mul_add(t969, -t108, t971 * t282);
-    let t986 = t974 + mul_add(t970, -t282, t969 * t345);
-    let t987 = mul_add(t983, -t344, t982 * t114);
-    let t988 = mul_add(t981, -t114, t983 * t281);
-    let t989 = mul_add(t982, -t281, t981 * t344);
-    let t990 = t978 + (mul_add(t986, -t344, t985 * t114) + mul_add(t983, -t988, t982 * t989));
-    let t991 = t979 + (mul_add(t984, -t114, t986 * t281) + mul_add(t981, -t989, t983 * t987));
-    let t992 = t980 + (mul_add(t985, -t281, t984 * t344) + mul_add(t982, -t987, t981 * t988));
-    let t993 = t981 + t289;
-    let t994 = t982 + t352;
+    let t984 = t972 + mul_add(t971, -t788, t970 * t108);
+    let t985 = t973 + mul_add(t969, -t108, t971 * t783);
+    let t986 = t974 + mul_add(t970, -t783, t969 * t788);
+    let t987 = mul_add(t983, -t787, t982 * t114);
+    let t988 = mul_add(t981, -t114, t983 * t782);
+    let t989 = mul_add(t982, -t782, t981 * t787);
+    let t990 = t978 + (mul_add(t986, -t787, t985 * t114) + mul_add(t983, -t988, t982 * t989));
+    let t991 = t979 + (mul_add(t984, -t114, t986 * t782) + mul_add(t981, -t989, t983 * t987));
+    let t992 = t980 + (mul_add(t985, -t782, t984 * t787) + mul_add(t982, -t987, t981 * t988));
+    let t993 = t981 + t796;
+    let t994 = t982 + t800;
     let t995 = t983 + t124;
-    let t996 = t984 + mul_add(t983, -t352, t982 * t124);
-    let t997 = t985 + mul_add(t981, -t124, t983 * t289);
-    let t998 = t986 + mul_add(t982, -t289, t981 * t352);
-    let t999 = t993 + t291;
-    let t1000 = t994 + t354;
+    let t996 = t984 + mul_add(t983, -t800, t982 * t124);
+    let t997 = t985 + mul_add(t981, -t124, t983 * t796);
+    let t998 = t986 + mul_add(t982, -t796, t981 * t800);
+    let t999 = t993 + t806;
+    let t1000 = t994 + t810;
     let t1001 = t995 + t138;
-    let t1002 = t996 + mul_add(t995, -t354, t994 * t138);
-    let t1003 = t997 + mul_add(t993, -t138, t995 * t291);
-    let t1004 = t998 + mul_add(t994, -t291, t993 * t354);
-    let t1005 = mul_add(t866, -t892, t151 * t891);
-    let t1006 = mul_add(t151, -t890, t865 * t892);
-    let t1007 = mul_add(t865, -t891, t866 * t890);
-    let t1008 = t902 + (mul_add(t866, -t889, t151 * t894) + mul_add(t892, -t1006, t891 * t1007));
-    let t1009 = t903 + (mul_add(t151, -t893, t865 * t889) + mul_add(t890, -t1007, t892 * t1005));
-    let t1010 = t904 + (mul_add(t865, -t894, t866 * t893) + mul_add(t891, -t1005, t890 * t1006));
+    let t1002 = t996 + mul_add(t995, -t810, t994 * t138);
+    let t1003 = t997 + mul_add(t993, -t138, t995 * t806);
+    let t1004 = t998 + mul_add(t994, -t806, t993 * t810);
+    let t1005 = mul_add(t816, -t892, t151 * t891);
+    let t1006 = mul_add(t151, -t890, t815 * t892);
+    let t1007 = mul_add(t815, -t891, t816 * t890);
+    let t1008 = t902 + (mul_add(t816, -t889, t151 * t894) + mul_add(t892, -t1006, t891 * t1007));
+    let t1009 = t903 + (mul_add(t151, -t893, t815 * t889) + mul_add(t890, -t1007, t892 * t1005));
+    let t1010 = t904 + (mul_add(t815, -t894, t816 * t893) + mul_add(t891, -t1005, t890 * t1006));
     let t1011 = upper_arm_right_1_joint_dot * t7;
     let t1012 = t890 + t143;
     let t1013 = t891 + t144;
@@ -12121,87 +12122,87 @@ pub fn centroidal_angular_momentum(
     let t1015 = t893 + mul_add(t892, -t144, t891 * t1011);
     let t1016 = t894 + mul_add(t890, -t1011, t892 * t143);
     let t1017 = t889 + mul_add(t891, -t143, t890 * t144);
-    let t1018 = mul_add(t870, -t1014, t161 * t1013);
-    let t1019 = mul_add(t161, -t1012, t869 * t1014);
-    let t1020 = mul_add(t869, -t1013, t870 * t1012);
+    let t1018 = mul_add(t828, -t1014, t161 * t1013);
+    let t1019 = mul_add(t161, -t1012, t827 * t1014);
+    let t1020 = mul_add(t827, -t1013, t828 * t1012);
     let t1021 = t1008
-        + (mul_add(t870, -t1017, t161 * t1016) + mul_add(t1014, -t1019, t1013 * t1020));
+        + (mul_add(t828, -t1017, t161 * t1016) + mul_add(t1014, -t1019, t1013 * t1020));
     let t1022 = t1009
-        + (mul_add(t161, -t1015, t869 * t1017) + mul_add(t1012, -t1020, t1014 * t1018));
+        + (mul_add(t161, -t1015, t827 * t1017) + mul_add(t1012, -t1020, t1014 * t1018));
     let t1023 = t1010
-        + (mul_add(t869, -t1016, t870 * t1015) + mul_add(t1013, -t1018, t1012 * t1019));
-    let t1024 = t1012 + t240;
-    let t1025 = t1013 + t303;
+        + (mul_add(t827, -t1016, t828 * t1015) + mul_add(t1013, -t1018, t1012 * t1019));
+    let t1024 = t1012 + t822;
+    let t1025 = t1013 + t826;
     let t1026 = t1014 + t160;
-    let t1027 = t1015 + mul_add(t1014, -t303, t1013 * t160);
-    let t1028 = t1016 + mul_add(t1012, -t160, t1014 * t240);
-    let t1029 = t1017 + mul_add(t1013, -t240, t1012 * t303);
-    let t1030 = mul_add(t874, -t1026, t177 * t1025);
-    let t1031 = mul_add(t177, -t1024, t873 * t1026);
-    let t1032 = mul_add(t873, -t1025, t874 * t1024);
+    let t1027 = t1015 + mul_add(t1014, -t826, t1013 * t160);
+    let t1028 = t1016 + mul_add(t1012, -t160, t1014 * t822);
+    let t1029 = t1017 + mul_add(t1013, -t822, t1012 * t826);
+    let t1030 = mul_add(t840, -t1026, t177 * t1025);
+    let t1031 = mul_add(t177, -t1024, t839 * t1026);
+    let t1032 = mul_add(t839, -t1025, t840 * t1024);
     let t1033 = t1021
-        + (mul_add(t874, -t1029, t177 * t1028) + mul_add(t1026, -t1031, t1025 * t1032));
+        + (mul_add(t840, -t1029, t177 * t1028) + mul_add(t1026, -t1031, t1025 * t1032));
     let t1034 = t1022
-        + (mul_add(t177, -t1027, t873 * t1029) + mul_add(t1024, -t1032, t1026 * t1030));
+        + (mul_add(t177, -t1027, t839 * t1029) + mul_add(t1024, -t1032, t1026 * t1030));
     let t1035 = t1023
-        + (mul_add(t873, -t1028, t874 * t1027) + mul_add(t1025, -t1030, t1024 * t1031));
-    let t1036 = t1024 + t245;
-    let t1037 = t1025 + t308;
+        + (mul_add(t839, -t1028, t840 * t1027) + mul_add(t1025, -t1030, t1024 * t1031));
+    let t1036 = t1024 + t834;
+    let t1037 = t1025 + t838;
     let t1038 = t1026 + t176;
-    let t1039 = t1027 + mul_add(t1026, -t308, t1025 * t176);
-    let t1040 = t1028 + mul_add(t1024, -t176, t1026 * t245);
-    let t1041 = t1029 + mul_add(t1025, -t245, t1024 * t308);
-    let t1042 = mul_add(t878, -t1038, t190 * t1037);
-    let t1043 = mul_add(t190, -t1036, t877 * t1038);
-    let t1044 = mul_add(t877, -t1037, t878 * t1036);
+    let t1039 = t1027 + mul_add(t1026, -t838, t1025 * t176);
+    let t1040 = t1028 + mul_add(t1024, -t176, t1026 * t834);
+    let t1041 = t1029 + mul_add(t1025, -t834, t1024 * t838);
+    let t1042 = mul_add(t852, -t1038, t190 * t1037);
+    let t1043 = mul_add(t190, -t1036, t851 * t1038);
+    let t1044 = mul_add(t851, -t1037, t852 * t1036);
     let t1045 = t1033
-        + (mul_add(t878, -t1041, t190 * t1040) + mul_add(t1038, -t1043, t1037 * t1044));
+        + (mul_add(t852, -t1041, t190 * t1040) + mul_add(t1038, -t1043, t1037 * t1044));
     let t1046 = t1034
-        + (mul_add(t190, -t1039, t877 * t1041) + mul_add(t1036, -t1044, t1038 * t1042));
+        + (mul_add(t190, -t1039, t851 * t1041) + mul_add(t1036, -t1044, t1038 * t1042));
     let t1047 = t1035
-        + (mul_add(t877, -t1040, t878 * t1039) + mul_add(t1037, -t1042, t1036 * t1043));
-    let t1048 = t1036 + t249;
-    let t1049 = t1037 + t312;
+        + (mul_add(t851, -t1040, t852 * t1039) + mul_add(t1037, -t1042, t1036 * t1043));
+    let t1048 = t1036 + t846;
+    let t1049 = t1037 + t850;
     let t1050 = t1038 + t189;
-    let t1051 = t1039 + mul_add(t1038, -t312, t1037 * t189);
-    let t1052 = t1040 + mul_add(t1036, -t189, t1038 * t249);
-    let t1053 = t1041 + mul_add(t1037, -t249, t1036 * t312);
-    let t1054 = mul_add(t882, -t1050, t203 * t1049);
-    let t1055 = mul_add(t203, -t1048, t881 * t1050);
-    let t1056 = mul_add(t881, -t1049, t882 * t1048);
+    let t1051 = t1039 + mul_add(t1038, -t850, t1037 * t189);
+    let t1052 = t1040 + mul_add(t1036, -t189, t1038 * t846);
+    let t1053 = t1041 + mul_add(t1037, -t846, t1036 * t850);
+    let t1054 = mul_add(t866, -t1050, t203 * t1049);
+    let t1055 = mul_add(t203, -t1048, t865 * t1050);
+    let t1056 = mul_add(t865, -t1049, t866 * t1048);
     let t1057 = t1045
-        + (mul_add(t882, -t1053, t203 * t1052) + mul_add(t1050, -t1055, t1049 * t1056));
+        + (mul_add(t866, -t1053, t203 * t1052) + mul_add(t1050, -t1055, t1049 * t1056));
     let t1058 = t1046
-        + (mul_add(t203, -t1051, t881 * t1053) + mul_add(t1048, -t1056, t1050 * t1054));
+        + (mul_add(t203, -t1051, t865 * t1053) + mul_add(t1048, -t1056, t1050 * t1054));
     let t1059 = t1047
-        + (mul_add(t881, -t1052, t882 * t1051) + mul_add(t1049, -t1054, t1048 * t1055));
-    let t1060 = t1048 + t253;
-    let t1061 = t1049 + t316;
+        + (mul_add(t865, -t1052, t866 * t1051) + mul_add(t1049, -t1054, t1048 * t1055));
+    let t1060 = t1048 + t859;
+    let t1061 = t1049 + t864;
     let t1062 = t1050 + t202;
-    let t1063 = t1051 + mul_add(t1050, -t316, t1049 * t202);
-    let t1064 = t1052 + mul_add(t1048, -t202, t1050 * t253);
-    let t1065 = t1053 + mul_add(t1049, -t253, t1048 * t316);
-    let t1066 = mul_add(t1062, -t315, t1061 * t208);
-    let t1067 = mul_add(t1060, -t208, t1062 * t252);
-    let t1068 = mul_add(t1061, -t252, t1060 * t315);
+    let t1063 = t1051 + mul_add(t1050, -t864, t1049 * t202);
+    let t1064 = t1052 + mul_add(t1048, -t202, t1050 * t859);
+    let t1065 = t1053 + mul_add(t1049, -t859, t1048 * t864);
+    let t1066 = mul_add(t1062, -t863, t1061 * t208);
+    let t1067 = mul_add(t1060, -t208, t1062 * t858);
+    let t1068 = mul_add(t1061, -t858, t1060 * t863);
     let t1069 = t1057
-        + (mul_add(t1065, -t315, t1064 * t208) + mul_add(t1062, -t1067, t1061 * t1068));
+        + (mul_add(t1065, -t863, t1064 * t208) + mul_add(t1062, -t1067, t1061 * t1068));
     let t1070 = t1058
-        + (mul_add(t1063, -t208, t1065 * t252) + mul_add(t1060, -t1068, t1062 * t1066));
+        + (mul_add(t1063, -t208, t1065 * t858) + mul_add(t1060, -t1068, t1062 * t1066));
     let t1071 = t1059
-        + (mul_add(t1064, -t252, t1063 * t315) + mul_add(t1061, -t1066, t1060 * t1067));
-    let t1072 = t1060 + t260;
-    let t1073 = t1061 + t323;
+        + (mul_add(t1064, -t858, t1063 * t863) + mul_add(t1061, -t1066, t1060 * t1067));
+    let t1072 = t1060 + t872;
+    let t1073 = t1061 + t876;
     let t1074 = t1062 + t218;
-    let t1075 = t1063 + mul_add(t1062, -t323, t1061 * t218);
-    let t1076 = t1064 + mul_add(t1060, -t218, t1062 * t260);
-    let t1077 = t1065 + mul_add(t1061, -t260, t1060 * t323);
-    let t1078 = t1072 + t262;
-    let t1079 = t1073 + t325;
+    let t1075 = t1063 + mul_add(t1062, -t876, t1061 * t218);
+    let t1076 = t1064 + mul_add(t1060, -t218, t1062 * t872);
+    let t1077 = t1065 + mul_add(t1061, -t872, t1060 * t876);
+    let t1078 = t1072 + t882;
+    let t1079 = t1073 + t886;
     let t1080 = t1074 + t232;
-    let t1081 = t1075 + mul_add(t1074, -t325, t1073 * t232);
-    let t1082 = t1076 + mul_add(t1072, -t232, t1074 * t262);
-    let t1083 = t1077 + mul_add(t1073, -t262, t1072 * t325);
+    let t1081 = t1075 + mul_add(t1074, -t886, t1073 * t232);
+    let t1082 = t1076 + mul_add(t1072, -t232, t1074 * t882);
+    let t1083 = t1077 + mul_add(t1073, -t882, t1072 * t886);
     let t1084 = mul_add(
         p.upper_torso_lift_joint_com_y,
         -t3,
@@ -12217,8 +12218,8 @@ pub fn centroidal_angular_momentum(
         -t8,
         mul_add(p.upper_torso_lift_joint_com_z, t7, s_roll * p.upper_torso_lift_joint_com_y),
     );
-    let t1087 = t835 + t1084;
-    let t1088 = t836 + t1085;
+    let t1087 = t709 + t1084;
+    let t1088 = t710 + t1085;
     let t1089 = t22 + t1086;
     let t1090 = mul_add(t892, -t1085, t891 * t1086);
     let t1091 = mul_add(t890, -t1086, t892 * t1084);
@@ -12229,20 +12230,20 @@ pub fn centroidal_angular_momentum(
     let t1096 = mul_add(
         t10,
         p.upper_head_1_joint_com_z,
-        mul_add(p.upper_head_1_joint_com_y, t294, p.upper_head_1_joint_com_x * t297),
+        mul_add(p.upper_head_1_joint_com_y, t712, p.upper_head_1_joint_com_x * t711),
     );
     let t1097 = mul_add(
         t12,
         p.upper_head_1_joint_com_z,
-        mul_add(p.upper_head_1_joint_com_y, t357, p.upper_head_1_joint_com_x * t360),
+        mul_add(p.upper_head_1_joint_com_y, t714, p.upper_head_1_joint_com_x * t713),
     );
     let t1098 = mul_add(
         p.upper_head_1_joint_com_z,
         t7,
         mul_add(t31, p.upper_head_1_joint_com_y, t30 * p.upper_head_1_joint_com_x),
     );
-    let t1099 = t837 + t1096;
-    let t1100 = t838 + t1097;
+    let t1099 = t715 + t1096;
+    let t1100 = t716 + t1097;
     let t1101 = t33 + t1098;
     let t1102 = mul_add(t914, -t1097, t913 * t1098);
     let t1103 = mul_add(t912, -t1098, t914 * t1096);
@@ -12252,48 +12253,48 @@ pub fn centroidal_angular_momentum(
     let t1107 = t910 + (mul_add(t916, -t1096, t915 * t1097) + mul_add(t913, -t1102, t912 * t1103));
     let t1108 = mul_add(
         p.upper_head_2_joint_com_z,
-        t295,
-        mul_add(p.upper_head_2_joint_com_y, t298, p.upper_head_2_joint_com_x * t299),
+        t720,
+        mul_add(p.upper_head_2_joint_com_y, t718, p.upper_head_2_joint_com_x * t717),
     );
     let t1109 = mul_add(
         p.upper_head_2_joint_com_z,
-        t358,
-        mul_add(p.upper_head_2_joint_com_y, t361, p.upper_head_2_joint_com_x * t362),
+        t725,
+        mul_add(p.upper_head_2_joint_com_y, t723, p.upper_head_2_joint_com_x * t722),
     );
     let t1110 = mul_add(
         t41,
         p.upper_head_2_joint_com_z,
         mul_add(t39, p.upper_head_2_joint_com_y, t38 * p.upper_head_2_joint_com_x),
     );
-    let t1111 = t841 + t1108;
-    let t1112 = t842 + t1109;
+    let t1111 = t729 + t1108;
+    let t1112 = t730 + t1109;
     let t1113 = t44 + t1110;
     let t1114 = mul_add(t923, -t1109, t922 * t1110);
     let t1115 = mul_add(t921, -t1110, t923 * t1108);
     let t1116 = mul_add(t922, -t1108, t921 * t1109);
-    let t1117 = (t908 + (mul_add(t840, -t917, t43 * t916) + mul_add(t914, -t919, t913 * t920)))
+    let t1117 = (t908 + (mul_add(t728, -t917, t43 * t916) + mul_add(t914, -t919, t913 * t920)))
         + (mul_add(t926, -t1109, t925 * t1110) + mul_add(t923, -t1115, t922 * t1116));
-    let t1118 = (t909 + (mul_add(t43, -t915, t839 * t917) + mul_add(t912, -t920, t914 * t918)))
+    let t1118 = (t909 + (mul_add(t43, -t915, t727 * t917) + mul_add(t912, -t920, t914 * t918)))
         + (mul_add(t924, -t1110, t926 * t1108) + mul_add(t921, -t1116, t923 * t1114));
-    let t1119 = (t910 + (mul_add(t839, -t916, t840 * t915) + mul_add(t913, -t918, t912 * t919)))
+    let t1119 = (t910 + (mul_add(t727, -t916, t728 * t915) + mul_add(t913, -t918, t912 * t919)))
         + (mul_add(t925, -t1108, t924 * t1109) + mul_add(t922, -t1114, t921 * t1115));
     let t1120 = mul_add(
         p.upper_arm_left_1_joint_com_z,
-        t265,
-        mul_add(p.upper_arm_left_1_joint_com_y, t267, p.upper_arm_left_1_joint_com_x * t270),
+        t733,
+        mul_add(p.upper_arm_left_1_joint_com_y, t732, p.upper_arm_left_1_joint_com_x * t731),
     );
     let t1121 = mul_add(
         p.upper_arm_left_1_joint_com_z,
-        t328,
-        mul_add(p.upper_arm_left_1_joint_com_y, t330, p.upper_arm_left_1_joint_com_x * t333),
+        t737,
+        mul_add(p.upper_arm_left_1_joint_com_y, t736, p.upper_arm_left_1_joint_com_x * t735),
     );
     let t1122 = mul_add(
         t56,
         p.upper_arm_left_1_joint_com_z,
         mul_add(t55, p.upper_arm_left_1_joint_com_y, t54 * p.upper_arm_left_1_joint_com_x),
     );
-    let t1123 = t845 + t1120;
-    let t1124 = t846 + t1121;
+    let t1123 = t741 + t1120;
+    let t1124 = t742 + t1121;
     let t1125 = t59 + t1122;
     let t1126 = mul_add(t935, -t1121, t934 * t1122);
     let t1127 = mul_add(t933, -t1122, t935 * t1120);
@@ -12303,21 +12304,21 @@ pub fn centroidal_angular_momentum(
     let t1131 = t932 + (mul_add(t937, -t1120, t936 * t1121) + mul_add(t934, -t1126, t933 * t1127));
     let t1132 = mul_add(
         p.upper_arm_left_2_joint_com_z,
-        t268,
-        mul_add(p.upper_arm_left_2_joint_com_y, t272, p.upper_arm_left_2_joint_com_x * t271),
+        t745,
+        mul_add(p.upper_arm_left_2_joint_com_y, t744, p.upper_arm_left_2_joint_com_x * t743),
     );
     let t1133 = mul_add(
         p.upper_arm_left_2_joint_com_z,
-        t331,
-        mul_add(p.upper_arm_left_2_joint_com_y, t335, p.upper_arm_left_2_joint_com_x * t334),
+        t749,
+        mul_add(p.upper_arm_left_2_joint_com_y, t748, p.upper_arm_left_2_joint_com_x * t747),
     );
     let t1134 = mul_add(
         t66,
         p.upper_arm_left_2_joint_com_z,
         mul_add(t65, p.upper_arm_left_2_joint_com_y, t64 * p.upper_arm_left_2_joint_com_x),
     );
-    let t1135 = t849 + t1132;
-    let t1136 = t850 + t1133;
+    let t1135 = t753 + t1132;
+    let t1136 = t754 + t1133;
     let t1137 = t69 + t1134;
     let t1138 = mul_add(t947, -t1133, t946 * t1134);
     let t1139 = mul_add(t945, -t1134, t947 * t1132);
@@ -12327,21 +12328,21 @@ pub fn centroidal_angular_momentum(
     let t1143 = t944 + (mul_add(t949, -t1132, t948 * t1133) + mul_add(t946, -t1138, t945 * t1139));
     let t1144 = mul_add(
         p.upper_arm_left_3_joint_com_z,
-        t273,
-        mul_add(p.upper_arm_left_3_joint_com_y, t276, p.upper_arm_left_3_joint_com_x * t275),
+        t757,
+        mul_add(p.upper_arm_left_3_joint_com_y, t756, p.upper_arm_left_3_joint_com_x * t755),
     );
     let t1145 = mul_add(
         p.upper_arm_left_3_joint_com_z,
-        t336,
-        mul_add(p.upper_arm_left_3_joint_com_y, t339, p.upper_arm_left_3_joint_com_x * t338),
+        t761,
+        mul_add(p.upper_arm_left_3_joint_com_y, t760, p.upper_arm_left_3_joint_com_x * t759),
     );
     let t1146 = mul_add(
         t81,
         p.upper_arm_left_3_joint_com_z,
         mul_add(t80, p.upper_arm_left_3_joint_com_y, t79 * p.upper_arm_left_3_joint_com_x),
     );
-    let t1147 = t853 + t1144;
-    let t1148 = t854 + t1145;
+    let t1147 = t765 + t1144;
+    let t1148 = t766 + t1145;
     let t1149 = t84 + t1146;
     let t1150 = mul_add(t959, -t1145, t958 * t1146);
     let t1151 = mul_add(t957, -t1146, t959 * t1144);
@@ -12351,21 +12352,21 @@ pub fn centroidal_angular_momentum(
     let t1155 = t956 + (mul_add(t961, -t1144, t960 * t1145) + mul_add(t958, -t1150, t957 * t1151));
     let t1156 = mul_add(
         p.upper_arm_left_4_joint_com_z,
-        t277,
-        mul_add(p.upper_arm_left_4_joint_com_y, t283, p.upper_arm_left_4_joint_com_x * t279),
+        t769,
+        mul_add(p.upper_arm_left_4_joint_com_y, t768, p.upper_arm_left_4_joint_com_x * t767),
     );
     let t1157 = mul_add(
         p.upper_arm_left_4_joint_com_z,
-        t340,
-        mul_add(p.upper_arm_left_4_joint_com_y, t346, p.upper_arm_left_4_joint_com_x * t342),
+        t773,
+        mul_add(p.upper_arm_left_4_joint_com_y, t772, p.upper_arm_left_4_joint_com_x * t771),
     );
     let t1158 = mul_add(
         t94,
         p.upper_arm_left_4_joint_com_z,
         mul_add(t93, p.upper_arm_left_4_joint_com_y, t92 * p.upper_arm_left_4_joint_com_x),
     );
-    let t1159 = t857 + t1156;
-    let t1160 = t858 + t1157;
+    let t1159 = t777 + t1156;
+    let t1160 = t778 + t1157;
     let t1161 = t97 + t1158;
     let t1162 = mul_add(t971, -t1157, t970 * t1158);
     let t1163 = mul_add(t969, -t1158, t971 * t1156);
@@ -12375,21 +12376,21 @@ pub fn centroidal_angular_momentum(
     let t1167 = t968 + (mul_add(t973, -t1156, t972 * t1157) + mul_add(t970, -t1162, t969 * t1163));
     let t1168 = mul_add(
         p.upper_arm_left_5_joint_com_z,
-        t280,
-        mul_add(p.upper_arm_left_5_joint_com_y, t285, p.upper_arm_left_5_joint_com_x * t284),
+        t781,
+        mul_add(p.upper_arm_left_5_joint_com_y, t780, p.upper_arm_left_5_joint_com_x * t779),
     );
     let t1169 = mul_add(
         p.upper_arm_left_5_joint_com_z,
-        t343,
-        mul_add(p.upper_arm_left_5_joint_com_y, t348, p.upper_arm_left_5_joint_com_x * t347),
+        t786,
+        mul_add(p.upper_arm_left_5_joint_com_y, t785, p.upper_arm_left_5_joint_com_x * t784),
     );
     let t1170 = mul_add(
         t107,
         p.upper_arm_left_5_joint_com_z,
         mul_add(t106, p.upper_arm_left_5_joint_com_y, t105 * p.upper_arm_left_5_joint_com_x),
     );
-    let t1171 = t861 + t1168;
-    let t1172 = t862 + t1169;
+    let t1171 = t791 + t1168;
+    let t1172 = t792 + t1169;
     let t1173 = t110 + t1170;
     let t1174 = mul_add(t983, -t1169, t982 * t1170);
     let t1175 = mul_add(t981, -t1170, t983 * t1168);
@@ -12399,21 +12400,21 @@ pub fn centroidal_angular_momentum(
     let t1179 = t980 + (mul_add(t985, -t1168, t984 * t1169) + mul_add(t982, -t1174, t981 * t1175));
     let t1180 = mul_add(
         p.upper_arm_left_6_joint_com_z,
-        t288,
-        mul_add(p.upper_arm_left_6_joint_com_y, t287, p.upper_arm_left_6_joint_com_x * t286),
+        t795,
+        mul_add(p.upper_arm_left_6_joint_com_y, t794, p.upper_arm_left_6_joint_com_x * t793),
     );
     let t1181 = mul_add(
         p.upper_arm_left_6_joint_com_z,
-        t351,
-        mul_add(p.upper_arm_left_6_joint_com_y, t350, p.upper_arm_left_6_joint_com_x * t349),
+        t799,
+        mul_add(p.upper_arm_left_6_joint_com_y, t798, p.upper_arm_left_6_joint_com_x * t797),
     );
     let t1182 = mul_add(
         t123,
         p.upper_arm_left_6_joint_com_z,
         mul_add(t122, p.upper_arm_left_6_joint_com_y, t121 * p.upper_arm_left_6_joint_com_x),
     );
-    let t1183 = t863 + t1180;
-    let t1184 = t864 + t1181;
+    let t1183 = t801 + t1180;
+    let t1184 = t802 + t1181;
     let t1185 = t125 + t1182;
     let t1186 = mul_add(t995, -t1181, t994 * t1182);
     let t1187 = mul_add(t993, -t1182, t995 * t1180);
@@ -12423,21 +12424,21 @@ pub fn centroidal_angular_momentum(
     let t1191 = t992 + (mul_add(t997, -t1180, t996 * t1181) + mul_add(t994, -t1186, t993 * t1187));
     let t1192 = mul_add(
         p.upper_arm_left_7_joint_com_z,
-        t290,
-        mul_add(p.upper_arm_left_7_joint_com_y, t292, p.upper_arm_left_7_joint_com_x * t293),
+        t805,
+        mul_add(p.upper_arm_left_7_joint_com_y, t804, p.upper_arm_left_7_joint_com_x * t803),
     );
     let t1193 = mul_add(
         p.upper_arm_left_7_joint_com_z,
-        t353,
-        mul_add(p.upper_arm_left_7_joint_com_y, t355, p.upper_arm_left_7_joint_com_x * t356),
+        t809,
+        mul_add(p.upper_arm_left_7_joint_com_y, t808, p.upper_arm_left_7_joint_com_x * t807),
     );
     let t1194 = mul_add(
         t137,
         p.upper_arm_left_7_joint_com_z,
         mul_add(t136, p.upper_arm_left_7_joint_com_y, t135 * p.upper_arm_left_7_joint_com_x),
     );
-    let t1195 = t863 + t1192;
-    let t1196 = t864 + t1193;
+    let t1195 = t801 + t1192;
+    let t1196 = t802 + t1193;
     let t1197 = t125 + t1194;
     let t1198 = mul_add(t1001, -t1193, t1000 * t1194);
     let t1199 = mul_add(t999, -t1194, t1001 * t1192);
@@ -12451,20 +12452,20 @@ pub fn centroidal_angular_momentum(
     let t1204 = mul_add(
         t10,
         p.upper_arm_right_1_joint_com_z,
-        mul_add(p.upper_arm_right_1_joint_com_y, t237, p.upper_arm_right_1_joint_com_x * t241),
+        mul_add(p.upper_arm_right_1_joint_com_y, t812, p.upper_arm_right_1_joint_com_x * t811),
     );
     let t1205 = mul_add(
         t12,
         p.upper_arm_right_1_joint_com_z,
-        mul_add(p.upper_arm_right_1_joint_com_y, t300, p.upper_arm_right_1_joint_com_x * t304),
+        mul_add(p.upper_arm_right_1_joint_com_y, t814, p.upper_arm_right_1_joint_com_x * t813),
     );
     let t1206 = mul_add(
         p.upper_arm_right_1_joint_com_z,
         t7,
         mul_add(t150, p.upper_arm_right_1_joint_com_y, t149 * p.upper_arm_right_1_joint_com_x),
     );
-    let t1207 = t867 + t1204;
-    let t1208 = t868 + t1205;
+    let t1207 = t817 + t1204;
+    let t1208 = t818 + t1205;
     let t1209 = t152 + t1206;
     let t1210 = mul_add(t1014, -t1205, t1013 * t1206);
     let t1211 = mul_add(t1012, -t1206, t1014 * t1204);
@@ -12477,21 +12478,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1016, -t1204, t1015 * t1205) + mul_add(t1013, -t1210, t1012 * t1211));
     let t1216 = mul_add(
         p.upper_arm_right_2_joint_com_z,
-        t239,
-        mul_add(p.upper_arm_right_2_joint_com_y, t243, p.upper_arm_right_2_joint_com_x * t242),
+        t821,
+        mul_add(p.upper_arm_right_2_joint_com_y, t820, p.upper_arm_right_2_joint_com_x * t819),
     );
     let t1217 = mul_add(
         p.upper_arm_right_2_joint_com_z,
-        t302,
-        mul_add(p.upper_arm_right_2_joint_com_y, t306, p.upper_arm_right_2_joint_com_x * t305),
+        t825,
+        mul_add(p.upper_arm_right_2_joint_com_y, t824, p.upper_arm_right_2_joint_com_x * t823),
     );
     let t1218 = mul_add(
         t159,
         p.upper_arm_right_2_joint_com_z,
         mul_add(t158, p.upper_arm_right_2_joint_com_y, t157 * p.upper_arm_right_2_joint_com_x),
     );
-    let t1219 = t871 + t1216;
-    let t1220 = t872 + t1217;
+    let t1219 = t829 + t1216;
+    let t1220 = t830 + t1217;
     let t1221 = t162 + t1218;
     let t1222 = mul_add(t1026, -t1217, t1025 * t1218);
     let t1223 = mul_add(t1024, -t1218, t1026 * t1216);
@@ -12504,21 +12505,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1028, -t1216, t1027 * t1217) + mul_add(t1025, -t1222, t1024 * t1223));
     let t1228 = mul_add(
         p.upper_arm_right_3_joint_com_z,
-        t244,
-        mul_add(p.upper_arm_right_3_joint_com_y, t247, p.upper_arm_right_3_joint_com_x * t246),
+        t833,
+        mul_add(p.upper_arm_right_3_joint_com_y, t832, p.upper_arm_right_3_joint_com_x * t831),
     );
     let t1229 = mul_add(
         p.upper_arm_right_3_joint_com_z,
-        t307,
-        mul_add(p.upper_arm_right_3_joint_com_y, t310, p.upper_arm_right_3_joint_com_x * t309),
+        t837,
+        mul_add(p.upper_arm_right_3_joint_com_y, t836, p.upper_arm_right_3_joint_com_x * t835),
     );
     let t1230 = mul_add(
         t175,
         p.upper_arm_right_3_joint_com_z,
         mul_add(t174, p.upper_arm_right_3_joint_com_y, t173 * p.upper_arm_right_3_joint_com_x),
     );
-    let t1231 = t875 + t1228;
-    let t1232 = t876 + t1229;
+    let t1231 = t841 + t1228;
+    let t1232 = t842 + t1229;
     let t1233 = t178 + t1230;
     let t1234 = mul_add(t1038, -t1229, t1037 * t1230);
     let t1235 = mul_add(t1036, -t1230, t1038 * t1228);
@@ -12531,21 +12532,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1040, -t1228, t1039 * t1229) + mul_add(t1037, -t1234, t1036 * t1235));
     let t1240 = mul_add(
         p.upper_arm_right_4_joint_com_z,
-        t248,
-        mul_add(p.upper_arm_right_4_joint_com_y, t254, p.upper_arm_right_4_joint_com_x * t250),
+        t845,
+        mul_add(p.upper_arm_right_4_joint_com_y, t844, p.upper_arm_right_4_joint_com_x * t843),
     );
     let t1241 = mul_add(
         p.upper_arm_right_4_joint_com_z,
-        t311,
-        mul_add(p.upper_arm_right_4_joint_com_y, t317, p.upper_arm_right_4_joint_com_x * t313),
+        t849,
+        mul_add(p.upper_arm_right_4_joint_com_y, t848, p.upper_arm_right_4_joint_com_x * t847),
     );
     let t1242 = mul_add(
         t188,
         p.upper_arm_right_4_joint_com_z,
         mul_add(t187, p.upper_arm_right_4_joint_com_y, t186 * p.upper_arm_right_4_joint_com_x),
     );
-    let t1243 = t879 + t1240;
-    let t1244 = t880 + t1241;
+    let t1243 = t853 + t1240;
+    let t1244 = t854 + t1241;
     let t1245 = t191 + t1242;
     let t1246 = mul_add(t1050, -t1241, t1049 * t1242);
     let t1247 = mul_add(t1048, -t1242, t1050 * t1240);
@@ -12558,21 +12559,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1052, -t1240, t1051 * t1241) + mul_add(t1049, -t1246, t1048 * t1247));
     let t1252 = mul_add(
         p.upper_arm_right_5_joint_com_z,
-        t251,
-        mul_add(p.upper_arm_right_5_joint_com_y, t256, p.upper_arm_right_5_joint_com_x * t255),
+        t857,
+        mul_add(p.upper_arm_right_5_joint_com_y, t856, p.upper_arm_right_5_joint_com_x * t855),
     );
     let t1253 = mul_add(
         p.upper_arm_right_5_joint_com_z,
-        t314,
-        mul_add(p.upper_arm_right_5_joint_com_y, t319, p.upper_arm_right_5_joint_com_x * t318),
+        t862,
+        mul_add(p.upper_arm_right_5_joint_com_y, t861, p.upper_arm_right_5_joint_com_x * t860),
     );
     let t1254 = mul_add(
         t201,
         p.upper_arm_right_5_joint_com_z,
         mul_add(t200, p.upper_arm_right_5_joint_com_y, t199 * p.upper_arm_right_5_joint_com_x),
     );
-    let t1255 = t883 + t1252;
-    let t1256 = t884 + t1253;
+    let t1255 = t867 + t1252;
+    let t1256 = t868 + t1253;
     let t1257 = t204 + t1254;
     let t1258 = mul_add(t1062, -t1253, t1061 * t1254);
     let t1259 = mul_add(t1060, -t1254, t1062 * t1252);
@@ -12585,21 +12586,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1064, -t1252, t1063 * t1253) + mul_add(t1061, -t1258, t1060 * t1259));
     let t1264 = mul_add(
         p.upper_arm_right_6_joint_com_z,
-        t259,
-        mul_add(p.upper_arm_right_6_joint_com_y, t258, p.upper_arm_right_6_joint_com_x * t257),
+        t871,
+        mul_add(p.upper_arm_right_6_joint_com_y, t870, p.upper_arm_right_6_joint_com_x * t869),
     );
     let t1265 = mul_add(
         p.upper_arm_right_6_joint_com_z,
-        t322,
-        mul_add(p.upper_arm_right_6_joint_com_y, t321, p.upper_arm_right_6_joint_com_x * t320),
+        t875,
+        mul_add(p.upper_arm_right_6_joint_com_y, t874, p.upper_arm_right_6_joint_com_x * t873),
     );
     let t1266 = mul_add(
         t217,
         p.upper_arm_right_6_joint_com_z,
         mul_add(t216, p.upper_arm_right_6_joint_com_y, t215 * p.upper_arm_right_6_joint_com_x),
     );
-    let t1267 = t885 + t1264;
-    let t1268 = t886 + t1265;
+    let t1267 = t877 + t1264;
+    let t1268 = t878 + t1265;
     let t1269 = t219 + t1266;
     let t1270 = mul_add(t1074, -t1265, t1073 * t1266);
     let t1271 = mul_add(t1072, -t1266, t1074 * t1264);
@@ -12612,21 +12613,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1076, -t1264, t1075 * t1265) + mul_add(t1073, -t1270, t1072 * t1271));
     let t1276 = mul_add(
         p.upper_arm_right_7_joint_com_z,
-        t261,
-        mul_add(p.upper_arm_right_7_joint_com_y, t263, p.upper_arm_right_7_joint_com_x * t264),
+        t881,
+        mul_add(p.upper_arm_right_7_joint_com_y, t880, p.upper_arm_right_7_joint_com_x * t879),
     );
     let t1277 = mul_add(
         p.upper_arm_right_7_joint_com_z,
-        t324,
-        mul_add(p.upper_arm_right_7_joint_com_y, t326, p.upper_arm_right_7_joint_com_x * t327),
+        t885,
+        mul_add(p.upper_arm_right_7_joint_com_y, t884, p.upper_arm_right_7_joint_com_x * t883),
     );
     let t1278 = mul_add(
         t231,
         p.upper_arm_right_7_joint_com_z,
         mul_add(t230, p.upper_arm_right_7_joint_com_y, t229 * p.upper_arm_right_7_joint_com_x),
     );
-    let t1279 = t885 + t1276;
-    let t1280 = t886 + t1277;
+    let t1279 = t877 + t1276;
+    let t1280 = t878 + t1277;
     let t1281 = t219 + t1278;
     let t1282 = mul_add(t1080, -t1277, t1079 * t1278);
     let t1283 = mul_add(t1078, -t1278, t1080 * t1276);
@@ -12831,12 +12832,12 @@ pub fn centroidal_angular_momentum(
     );
     let t1307 = x - t1289;
     let t1308 = y - t1290;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t818, t824), s_roll * (t825 + t827))
-        + mul_add(t832, t1308, t830 * t1307);
-    momentum_jacobian[2][4] = t826 + mul_add(t1307, -t822, -t1308 * t823);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t692, t698), s_roll * (t699 + t701))
+        + mul_add(t706, t1308, t704 * t1307);
+    momentum_jacobian[2][4] = t700 + mul_add(t1307, -t696, -t1308 * t697);
     let t1309 = z - t1291;
-    momentum_jacobian[0][3] = mul_add(t830, -t1309, mul_add(s_yaw, -t828, c_yaw * t826));
-    momentum_jacobian[1][3] = mul_add(t832, -t1309, mul_add(c_yaw, t828, s_yaw * t826));
+    momentum_jacobian[0][3] = mul_add(t704, -t1309, mul_add(s_yaw, -t702, c_yaw * t700));
+    momentum_jacobian[1][3] = mul_add(t706, -t1309, mul_add(c_yaw, t702, s_yaw * t700));
     let t1310 = mul_add(
         p.upper_torso_lift_joint_inertia_xz,
         t1294,
@@ -12897,8 +12898,8 @@ pub fn centroidal_angular_momentum(
     let t1319 = t1087 - t1289;
     let t1320 = t1088 - t1290;
     let t1321 = t1089 - t1291;
-    let t1322 = mul_add(t30, t914, mul_add(t360, t913, t297 * t912));
-    let t1323 = mul_add(t31, t914, mul_add(t357, t913, t294 * t912));
+    let t1322 = mul_add(t30, t914, mul_add(t713, t913, t711 * t912));
+    let t1323 = mul_add(t31, t914, mul_add(t714, t913, t712 * t912));
     let t1324 = mul_add(t914, t7, mul_add(t12, t913, t10 * t912));
     let t1325 = mul_add(
         p.upper_head_1_joint_inertia_xz,
@@ -12915,11 +12916,11 @@ pub fn centroidal_angular_momentum(
         t1324,
         mul_add(p.upper_head_1_joint_inertia_yz, t1323, p.upper_head_1_joint_inertia_xz * t1322),
     );
-    let t1328 = mul_add(t10, t1327, mul_add(t294, t1326, t297 * t1325));
-    let t1329 = mul_add(t12, t1327, mul_add(t357, t1326, t360 * t1325));
+    let t1328 = mul_add(t10, t1327, mul_add(t712, t1326, t711 * t1325));
+    let t1329 = mul_add(t12, t1327, mul_add(t714, t1326, t713 * t1325));
     let t1330 = mul_add(t1327, t7, mul_add(t31, t1326, t30 * t1325));
-    let t1331 = mul_add(t30, t917, mul_add(t360, t916, t297 * t915));
-    let t1332 = mul_add(t31, t917, mul_add(t357, t916, t294 * t915));
+    let t1331 = mul_add(t30, t917, mul_add(t713, t916, t711 * t915));
+    let t1332 = mul_add(t31, t917, mul_add(t714, t916, t712 * t915));
     let t1333 = mul_add(t917, t7, mul_add(t12, t916, t10 * t915));
     let t1334 = mul_add(
         p.upper_head_1_joint_inertia_xz,
@@ -12939,9 +12940,9 @@ pub fn centroidal_angular_momentum(
     let t1337 = t1099 - t1289;
     let t1338 = t1100 - t1290;
     let t1339 = t1101 - t1291;
-    let t1340 = mul_add(t38, t923, mul_add(t362, t922, t299 * t921));
-    let t1341 = mul_add(t39, t923, mul_add(t361, t922, t298 * t921));
-    let t1342 = mul_add(t41, t923, mul_add(t358, t922, t295 * t921));
+    let t1340 = mul_add(t38, t923, mul_add(t722, t922, t717 * t921));
+    let t1341 = mul_add(t39, t923, mul_add(t723, t922, t718 * t921));
+    let t1342 = mul_add(t41, t923, mul_add(t725, t922, t720 * t921));
     let t1343 = mul_add(
         p.upper_head_2_joint_inertia_xz,
         t1342,
@@ -12957,12 +12958,12 @@ pub fn centroidal_angular_momentum(
         t1342,
         mul_add(p.upper_head_2_joint_inertia_yz, t1341, p.upper_head_2_joint_inertia_xz * t1340),
     );
-    let t1346 = mul_add(t295, t1345, mul_add(t298, t1344, t299 * t1343));
-    let t1347 = mul_add(t358, t1345, mul_add(t361, t1344, t362 * t1343));
+    let t1346 = mul_add(t720, t1345, mul_add(t718, t1344, t717 * t1343));
+    let t1347 = mul_add(t725, t1345, mul_add(t723, t1344, t722 * t1343));
     let t1348 = mul_add(t41, t1345, mul_add(t39, t1344, t38 * t1343));
-    let t1349 = mul_add(t38, t926, mul_add(t362, t925, t299 * t924));
-    let t1350 = mul_add(t39, t926, mul_add(t361, t925, t298 * t924));
-    let t1351 = mul_add(t41, t926, mul_add(t358, t925, t295 * t924));
+    let t1349 = mul_add(t38, t926, mul_add(t722, t925, t717 * t924));
+    let t1350 = mul_add(t39, t926, mul_add(t723, t925, t718 * t924));
+    let t1351 = mul_add(t41, t926, mul_add(t725, t925, t720 * t924));
     let t1352 = mul_add(
         p.upper_head_2_joint_inertia_xz,
         t1351,
@@ -12981,9 +12982,9 @@ pub fn centroidal_angular_momentum(
     let t1355 = t1111 - t1289;
     let t1356 = t1112 - t1290;
     let t1357 = t1113 - t1291;
-    let t1358 = mul_add(t54, t935, mul_add(t333, t934, t270 * t933));
-    let t1359 = mul_add(t55, t935, mul_add(t330, t934, t267 * t933));
-    let t1360 = mul_add(t56, t935, mul_add(t328, t934, t265 * t933));
+    let t1358 = mul_add(t54, t935, mul_add(t735, t934, t731 * t933));
+    let t1359 = mul_add(t55, t935, mul_add(t736, t934, t732 * t933));
+    let t1360 = mul_add(t56, t935, mul_add(t737, t934, t733 * t933));
     let t1361 = mul_add(
         p.upper_arm_left_1_joint_inertia_xz,
         t1360,
@@ -13011,12 +13012,12 @@ pub fn centroidal_angular_momentum(
             p.upper_arm_left_1_joint_inertia_xz * t1358,
         ),
     );
-    let t1364 = mul_add(t265, t1363, mul_add(t267, t1362, t270 * t1361));
-    let t1365 = mul_add(t328, t1363, mul_add(t330, t1362, t333 * t1361));
+    let t1364 = mul_add(t733, t1363, mul_add(t732, t1362, t731 * t1361));
+    let t1365 = mul_add(t737, t1363, mul_add(t736, t1362, t735 * t1361));
     let t1366 = mul_add(t56, t1363, mul_add(t55, t1362, t54 * t1361));
-    let t1367 = mul_add(t54, t938, mul_add(t333, t937, t270 * t936));
-    let t1368 = mul_add(t55, t938, mul_add(t330, t937, t267 * t936));
-    let t1369 = mul_add(t56, t938, mul_add(t328, t937, t265 * t936));
+    let t1367 = mul_add(t54, t938, mul_add(t735, t937, t731 * t936));
+    let t1368 = mul_add(t55, t938, mul_add(t736, t937, t732 * t936));
+    let t1369 = mul_add(t56, t938, mul_add(t737, t937, t733 * t936));
     let t1370 = mul_add(
         p.upper_arm_left_1_joint_inertia_xz,
         t1369,
@@ -13047,9 +13048,9 @@ pub fn centroidal_angular_momentum(
     let t1373 = t1123 - t1289;
     let t1374 = t1124 - t1290;
     let t1375 = t1125 - t1291;
-    let t1376 = mul_add(t64, t947, mul_add(t334, t946, t271 * t945));
-    let t1377 = mul_add(t65, t947, mul_add(t335, t946, t272 * t945));
-    let t1378 = mul_add(t66, t947, mul_add(t331, t946, t268 * t945));
+    let t1376 = mul_add(t64, t947, mul_add(t747, t946, t743 * t945));
+    let t1377 = mul_add(t65, t947, mul_add(t748, t946, t744 * t945));
+    let t1378 = mul_add(t66, t947, mul_add(t749, t946, t745 * t945));
     let t1379 = mul_add(
         p.upper_arm_left_2_joint_inertia_xz,
         t1378,
@@ -13077,12 +13078,12 @@ pub fn centroidal_angular_momentum(
             p.upper_arm_left_2_joint_inertia_xz * t1376,
         ),
     );
-    let t1382 = mul_add(t268, t1381, mul_add(t272, t1380, t271 * t1379));
-    let t1383 = mul_add(t331, t1381, mul_add(t335, t1380, t334 * t1379));
+    let t1382 = mul_add(t745, t1381, mul_add(t744, t1380, t743 * t1379));
+    let t1383 = mul_add(t749, t1381, mul_add(t748, t1380, t747 * t1379));
     let t1384 = mul_add(t66, t1381, mul_add(t65, t1380, t64 * t1379));
-    let t1385 = mul_add(t64, t950, mul_add(t334, t949, t271 * t948));
-    let t1386 = mul_add(t65, t950, mul_add(t335, t949, t272 * t948));
-    let t1387 = mul_add(t66, t950, mul_add(t331, t949, t268 * t948));
+    let t1385 = mul_add(t64, t950, mul_add(t747, t949, t743 * t948));
+    let t1386 = mul_add(t65, t950, mul_add(t748, t949, t744 * t948));
+    let t1387 = mul_add(t66, t950, mul_add(t749, t949, t745 * t948));
     let t1388 = mul_add(
         p.upper_arm_left_2_joint_inertia_xz,
         t1387,
@@ -13113,9 +13114,9 @@ pub fn centroidal_angular_momentum(
     let t1391 = t1135 - t1289;
     let t1392 = t1136 - t1290;
     let t1393 = t1137 - t1291;
-    let t1394 = mul_add(t79, t959, mul_add(t338, t958, t275 * t957));
-    let t1395 = mul_add(t80, t959, mul_add(t339, t958, t276 * t957));
-    let t1396 = mul_add(t81, t959, mul_add(t336, t958, t273 * t957));
+    let t1394 = mul_add(t79, t959, mul_add(t759, t958, t755 * t957));
+    let t1395 = mul_add(t80, t959, mul_add(t760, t958, t756 * t957));
+    let t1396 = mul_add(t81, t959, mul_add(t761, t958, t757 * t957));
     let t1397 = mul_add(
         p.upper_arm_left_3_joint_inertia_xz,
         t1396,
@@ -13143,12 +13144,12 @@ pub fn centroidal_angular_momentum(
             p.upper_arm_left_3_joint_inertia_xz * t1394,
         ),
     );
-    let t1400 = mul_add(t273, t1399, mul_add(t276, t1398, t275 * t1397));
-    let t1401 = mul_add(t336, t1399, mul_add(t339, t1398, t338 * t1397));
+    let t1400 = mul_add(t757, t1399, mul_add(t756, t1398, t755 * t1397));
+    let t1401 = mul_add(t761, t1399, mul_add(t760, t1398, t759 * t1397));
     let t1402 = mul_add(t81, t1399, mul_add(t80, t1398, t79 * t1397));
-    let t1403 = mul_add(t79, t962, mul_add(t338, t961, t275 * t960));
-    let t1404 = mul_add(t80, t962, mul_add(t339, t961, t276 * t960));
-    let t1405 = mul_add(t81, t962, mul_add(t336, t961, t273 * t960));
+    let t1403 = mul_add(t79, t962, mul_add(t759, t961, t755 * t960));
+    let t1404 = mul_add(t80, t962, mul_add(t760, t961, t756 * t960));
+    let t1405 = mul_add(t81, t962, mul_add(t761, t961, t757 * t960));
     let t1406 = mul_add(
         p.upper_arm_left_3_joint_inertia_xz,
         t1405,
@@ -13179,9 +13180,9 @@ pub fn centroidal_angular_momentum(
     let t1409 = t1147 - t1289;
     let t1410 = t1148 - t1290;
     let t1411 = t1149 - t1291;
-    let t1412 = mul_add(t92, t971, mul_add(t342, t970, t279 * t969));
-    let t1413 = mul_add(t93, t971, mul_add(t346, t970, t283 * t969));
-    let t1414 = mul_add(t94, t971, mul_add(t340, t970, t277 * t969));
+    let t1412 = mul_add(t92, t971, mul_add(t771, t970, t767 * t969));
+    let t1413 = mul_add(t93, t971, mul_add(t772, t970, t768 * t969));
+    let t1414 = mul_add(t94, t971, mul_add(t773, t970, t769 * t969));
     let t1415 = mul_add(
         p.upper_arm_left_4_joint_inertia_xz,
         t1414,
@@ -13209,12 +13210,12 @@ pub fn centroidal_angular_momentum(
             p.upper_arm_left_4_joint_inertia_xz * t1412,
         ),
     );
-    let t1418 = mul_add(t277, t1417, mul_add(t283, t1416, t279 * t1415));
-    let t1419 = mul_add(t340, t1417, mul_add(t346, t1416, t342 * t1415));
+    let t1418 = mul_add(t769, t1417, mul_add(t768, t1416, t767 * t1415));
+    let t1419 = mul_add(t773, t1417, mul_add(t772, t1416, t771 * t1415));
     let t1420 = mul_add(t94, t1417, mul_add(t93, t1416, t92 * t1415));
-    let t1421 = mul_add(t92, t974, mul_add(t342, t973, t279 * t972));
-    let t1422 = mul_add(t93, t974, mul_add(t346, t973, t283 * t972));
-    let t1423 = mul_add(t94, t974, mul_add(t340, t973, t277 * t972));
+    let t1421 = mul_add(t92, t974, mul_add(t771, t973, t767 * t972));
+    let t1422 = mul_add(t93, t974, mul_add(t772, t973, t768 * t972));
+    let t1423 = mul_add(t94, t974, mul_add(t773, t973, t769 * t972));
     let t1424 = mul_add(
         p.upper_arm_left_4_joint_inertia_xz,
         t1423,
@@ -13245,9 +13246,9 @@ pub fn centroidal_angular_momentum(
     let t1427 = t1159 - t1289;
     let t1428 = t1160 - t1290;
     let t1429 = t1161 - t1291;
-    let t1430 = mul_add(t105, t983, mul_add(t347, t982, t284 * t981));
-    let t1431 = mul_add(t106, t983, mul_add(t348, t982, t285 * t981));
-    let t1432 = mul_add(t107, t983, mul_add(t343, t982, t280 * t981));
+    let t1430 = mul_add(t105, t983, mul_add(t784, t982, t779 * t981));
+    let t1431 = mul_add(t106, t983, mul_add(t785, t982, t780 * t981));
+    let t1432 = mul_add(t107, t983, mul_add(t786, t982, t781 * t981));
     let t1433 = mul_add(
         p.upper_arm_left_5_joint_inertia_xz,
         t1432,
@@ -13275,12 +13276,12 @@ pub fn centroidal_angular_momentum(
             p.upper_arm_left_5_joint_inertia_xz * t1430,
         ),
     );
-    let t1436 = mul_add(t280, t1435, mul_add(t285, t1434, t284 * t1433));
-    let t1437 = mul_add(t343, t1435, mul_add(t348, t1434, t347 * t1433));
+    let t1436 = mul_add(t781, t1435, mul_add(t780, t1434, t779 * t1433));
+    let t1437 = mul_add(t786, t1435, mul_add(t785, t1434, t784 * t1433));
     let t1438 = mul_add(t107, t1435, mul_add(t106, t1434, t105 * t1433));
-    let t1439 = mul_add(t105, t986, mul_add(t347, t985, t284 * t984));
-    let t1440 = mul_add(t106, t986, mul_add(t348, t985, t285 * t984));
-    let t1441 = mul_add(t107, t986, mul_add(t343, t985, t280 * t984));
+    let t1439 = mul_add(t105, t986, mul_add(t784, t985, t779 * t984));
+    let t1440 = mul_add(t106, t986, mul_add(t785, t985, t780 * t984));
+    let t1441 = mul_add(t107, t986, mul_add(t786, t985, t781 * t984));
     let t1442 = mul_add(
         p.upper_arm_left_5_joint_inertia_xz,
         t1441,
@@ -13314,10 +13315,10 @@ pub fn centroidal_angular_momentum(
     let t1448 = p.upper_arm_left_6_joint_inertia_xx * mul_add(
         t121,
         t995,
-        mul_add(t349, t994, t286 * t993),
+        mul_add(t797, t994, t793 * t993),
     );
-    let t1449 = mul_add(t122, t995, mul_add(t350, t994, t287 * t993));
-    let t1450 = mul_add(t123, t995, mul_add(t351, t994, t288 * t993));
+    let t1449 = mul_add(t122, t995, mul_add(t798, t994, t794 * t993));
+    let t1450 = mul_add(t123, t995, mul_add(t799, t994, t795 * t993));
     let t1451 = mul_add(
         p.upper_arm_left_6_joint_inertia_yz,
         t1450,
@@ -13328,16 +13329,16 @@ pub fn centroidal_angular_momentum(
         t1450,
         p.upper_arm_left_6_joint_inertia_yz * t1449,
     );
-    let t1453 = mul_add(t288, t1452, mul_add(t287, t1451, t286 * t1448));
-    let t1454 = mul_add(t351, t1452, mul_add(t350, t1451, t349 * t1448));
+    let t1453 = mul_add(t795, t1452, mul_add(t794, t1451, t793 * t1448));
+    let t1454 = mul_add(t799, t1452, mul_add(t798, t1451, t797 * t1448));
     let t1455 = mul_add(t123, t1452, mul_add(t122, t1451, t121 * t1448));
     let t1456 = p.upper_arm_left_6_joint_inertia_xx * mul_add(
         t121,
         t998,
-        mul_add(t349, t997, t286 * t996),
+        mul_add(t797, t997, t793 * t996),
     );
-    let t1457 = mul_add(t122, t998, mul_add(t350, t997, t287 * t996));
-    let t1458 = mul_add(t123, t998, mul_add(t351, t997, t288 * t996));
+    let t1457 = mul_add(t122, t998, mul_add(t798, t997, t794 * t996));
+    let t1458 = mul_add(t123, t998, mul_add(t799, t997, t795 * t996));
     let t1459 = mul_add(
         p.upper_arm_left_6_joint_inertia_yz,
         t1458,
@@ -13351,9 +13352,9 @@ pub fn centroidal_angular_momentum(
     let t1461 = t1183 - t1289;
     let t1462 = t1184 - t1290;
     let t1463 = t1185 - t1291;
-    let t1464 = mul_add(t135, t1001, mul_add(t356, t1000, t293 * t999));
-    let t1465 = mul_add(t136, t1001, mul_add(t355, t1000, t292 * t999));
-    let t1466 = mul_add(t137, t1001, mul_add(t353, t1000, t290 * t999));
+    let t1464 = mul_add(t135, t1001, mul_add(t807, t1000, t803 * t999));
+    let t1465 = mul_add(t136, t1001, mul_add(t808, t1000, t804 * t999));
+    let t1466 = mul_add(t137, t1001, mul_add(t809, t1000, t805 * t999));
     let t1467 = mul_add(
         p.upper_arm_left_7_joint_inertia_xz,
         t1466,
@@ -13381,12 +13382,12 @@ pub fn centroidal_angular_momentum(
             p.upper_arm_left_7_joint_inertia_xz * t1464,
         ),
     );
-    let t1470 = mul_add(t290, t1469, mul_add(t292, t1468, t293 * t1467));
-    let t1471 = mul_add(t353, t1469, mul_add(t355, t1468, t356 * t1467));
+    let t1470 = mul_add(t805, t1469, mul_add(t804, t1468, t803 * t1467));
+    let t1471 = mul_add(t809, t1469, mul_add(t808, t1468, t807 * t1467));
     let t1472 = mul_add(t137, t1469, mul_add(t136, t1468, t135 * t1467));
-    let t1473 = mul_add(t135, t1004, mul_add(t356, t1003, t293 * t1002));
-    let t1474 = mul_add(t136, t1004, mul_add(t355, t1003, t292 * t1002));
-    let t1475 = mul_add(t137, t1004, mul_add(t353, t1003, t290 * t1002));
+    let t1473 = mul_add(t135, t1004, mul_add(t807, t1003, t803 * t1002));
+    let t1474 = mul_add(t136, t1004, mul_add(t808, t1003, t804 * t1002));
+    let t1475 = mul_add(t137, t1004, mul_add(t809, t1003, t805 * t1002));
     let t1476 = mul_add(
         p.upper_arm_left_7_joint_inertia_xz,
         t1475,
@@ -13417,8 +13418,8 @@ pub fn centroidal_angular_momentum(
     let t1479 = t1195 - t1289;
     let t1480 = t1196 - t1290;
     let t1481 = t1197 - t1291;
-    let t1482 = mul_add(t149, t1014, mul_add(t304, t1013, t241 * t1012));
-    let t1483 = mul_add(t150, t1014, mul_add(t300, t1013, t237 * t1012));
+    let t1482 = mul_add(t149, t1014, mul_add(t813, t1013, t811 * t1012));
+    let t1483 = mul_add(t150, t1014, mul_add(t814, t1013, t812 * t1012));
     let t1484 = mul_add(t1014, t7, mul_add(t12, t1013, t10 * t1012));
     let t1485 = mul_add(
         p.upper_arm_right_1_joint_inertia_xz,
@@ -13447,11 +13448,11 @@ pub fn centroidal_angular_momentum(
             p.upper_arm_right_1_joint_inertia_xz * t1482,
         ),
     );
-    let t1488 = mul_add(t10, t1487, mul_add(t237, t1486, t241 * t1485));
-    let t1489 = mul_add(t12, t1487, mul_add(t300, t1486, t304 * t1485));
+    let t1488 = mul_add(t10, t1487, mul_add(t812, t1486, t811 * t1485));
+    let t1489 = mul_add(t12, t1487, mul_add(t814, t1486, t813 * t1485));
     let t1490 = mul_add(t1487, t7, mul_add(t150, t1486, t149 * t1485));
-    let t1491 = mul_add(t149, t1017, mul_add(t304, t1016, t241 * t1015));
-    let t1492 = mul_add(t150, t1017, mul_add(t300, t1016, t237 * t1015));
+    let t1491 = mul_add(t149, t1017, mul_add(t813, t1016, t811 * t1015));
+    let t1492 = mul_add(t150, t1017, mul_add(t814, t1016, t812 * t1015));
     let t1493 = mul_add(t1017, t7, mul_add(t12, t1016, t10 * t1015));
     let t1494 = mul_add(
         p.upper_arm_right_1_joint_inertia_xz,
@@ -13483,9 +13484,9 @@ pub fn centroidal_angular_momentum(
     let t1497 = t1207 - t1289;
     let t1498 = t1208 - t1290;
     let t1499 = t1209 - t1291;
-    let t1500 = mul_add(t157, t1026, mul_add(t305, t1025, t242 * t1024));
-    let t1501 = mul_add(t158, t1026, mul_add(t306, t1025, t243 * t1024));
-    let t1502 = mul_add(t159, t1026, mul_add(t302, t1025, t239 * t1024));
+    let t1500 = mul_add(t157, t1026, mul_add(t823, t1025, t819 * t1024));
+    let t1501 = mul_add(t158, t1026, mul_add(t824, t1025, t820 * t1024));
+    let t1502 = mul_add(t159, t1026, mul_add(t825, t1025, t821 * t1024));
     let t1503 = mul_add(
         p.upper_arm_right_2_joint_inertia_xz,
         t1502,
@@ -13513,12 +13514,12 @@ pub fn centroidal_angular_momentum(
             p.upper_arm_right_2_joint_inertia_xz * t1500,
         ),
     );
-    let t1506 = mul_add(t239, t1505, mul_add(t243, t1504, t242 * t1503));
-    let t1507 = mul_add(t302, t1505, mul_add(t306, t1504, t305 * t1503));
+    let t1506 = mul_add(t821, t1505, mul_add(t820, t1504, t819 * t1503));
+    let t1507 = mul_add(t825, t1505, mul_add(t824, t1504, t823 * t1503));
     let t1508 = mul_add(t159, t1505, mul_add(t158, t1504, t157 * t1503));
-    let t1509 = mul_add(t157, t1029, mul_add(t305, t1028, t242 * t1027));
-    let t1510 = mul_add(t158, t1029, mul_add(t306, t1028, t243 * t1027));
-    let t1511 = mul_add(t159, t1029, mul_add(t302, t1028, t239 * t1027));
+    let t1509 = mul_add(t157, t1029, mul_add(t823, t1028, t819 * t1027));
+    let t1510 = mul_add(t158, t1029, mul_add(t824, t1028, t820 * t1027));
+    let t1511 = mul_add(t159, t1029, mul_add(t825, t1028, t821 * t1027));
     let t1512 = mul_add(
         p.upper_arm_right_2_joint_inertia_xz,
         t1511,
@@ -13549,9 +13550,9 @@ pub fn centroidal_angular_momentum(
     let t1515 = t1219 - t1289;
     let t1516 = t1220 - t1290;
     let t1517 = t1221 - t1291;
-    let t1518 = mul_add(t173, t1038, mul_add(t309, t1037, t246 * t1036));
-    let t1519 = mul_add(t174, t1038, mul_add(t310, t1037, t247 * t1036));
-    let t1520 = mul_add(t175, t1038, mul_add(t307, t1037, t244 * t1036));
+    let t1518 = mul_add(t173, t1038, mul_add(t835, t1037, t831 * t1036));
+    let t1519 = mul_add(t174, t1038, mul_add(t836, t1037, t832 * t1036));
+    let t1520 = mul_add(t175, t1038, mul_add(t837, t1037, t833 * t1036));
     let t1521 = mul_add(
         p.upper_arm_right_3_joint_inertia_xz,
         t1520,
@@ -13579,12 +13580,12 @@ pub fn centroidal_angular_momentum(
             p.upper_arm_right_3_joint_inertia_xz * t1518,
         ),
     );
-    let t1524 = mul_add(t244, t1523, mul_add(t247, t1522, t246 * t1521));
-    let t1525 = mul_add(t307, t1523, mul_add(t310, t1522, t309 * t1521));
+    let t1524 = mul_add(t833, t1523, mul_add(t832, t1522, t831 * t1521));
+    let t1525 = mul_add(t837, t1523, mul_add(t836, t1522, t835 * t1521));
     let t1526 = mul_add(t175, t1523, mul_add(t174, t1522, t173 * t1521));
-    let t1527 = mul_add(t173, t1041, mul_add(t309, t1040, t246 * t1039));
-    let t1528 = mul_add(t174, t1041, mul_add(t310, t1040, t247 * t1039));
-    let t1529 = mul_add(t175, t1041, mul_add(t307, t1040, t244 * t1039));
+    let t1527 = mul_add(t173, t1041, mul_add(t835, t1040, t831 * t1039));
+    let t1528 = mul_add(t174, t1041, mul_add(t836, t1040, t832 * t1039));
+    let t1529 = mul_add(t175, t1041, mul_add(t837, t1040, t833 * t1039));
     let t1530 = mul_add(
         p.upper_arm_right_3_joint_inertia_xz,
         t1529,
@@ -13615,9 +13616,9 @@ pub fn centroidal_angular_momentum(
     let t1533 = t1231 - t1289;
     let t1534 = t1232 - t1290;
     let t1535 = t1233 - t1291;
-    let t1536 = mul_add(t186, t1050, mul_add(t313, t1049, t250 * t1048));
-    let t1537 = mul_add(t187, t1050, mul_add(t317, t1049, t254 * t1048));
-    let t1538 = mul_add(t188, t1050, mul_add(t311, t1049, t248 * t1048));
+    let t1536 = mul_add(t186, t1050, mul_add(t847, t1049, t843 * t1048));
+    let t1537 = mul_add(t187, t1050, mul_add(t848, t1049, t844 * t1048));
+    let t1538 = mul_add(t188, t1050, mul_add(t849, t1049, t845 * t1048));
     let t1539 = mul_add(
         p.upper_arm_right_4_joint_inertia_xz,
         t1538,
@@ -13645,12 +13646,12 @@ pub fn centroidal_angular_momentum(
             p.upper_arm_right_4_joint_inertia_xz * t1536,
         ),
     );
-    let t1542 = mul_add(t248, t1541, mul_add(t254, t1540, t250 * t1539));
-    let t1543 = mul_add(t311, t1541, mul_add(t317, t1540, t313 * t1539));
+    let t1542 = mul_add(t845, t1541, mul_add(t844, t1540, t843 * t1539));
+    let t1543 = mul_add(t849, t1541, mul_add(t848, t1540, t847 * t1539));
     let t1544 = mul_add(t188, t1541, mul_add(t187, t1540, t186 * t1539));
-    let t1545 = mul_add(t186, t1053, mul_add(t313, t1052, t250 * t1051));
-    let t1546 = mul_add(t187, t1053, mul_add(t317, t1052, t254 * t1051));
-    let t1547 = mul_add(t188, t1053, mul_add(t311, t1052, t248 * t1051));
+    let t1545 = mul_add(t186, t1053, mul_add(t847, t1052, t843 * t1051));
+    let t1546 = mul_add(t187, t1053, mul_add(t848, t1052, t844 * t1051));
+    let t1547 = mul_add(t188, t1053, mul_add(t849, t1052, t845 * t1051));
     let t1548 = mul_add(
         p.upper_arm_right_4_joint_inertia_xz,
         t1547,
@@ -13681,9 +13682,9 @@ pub fn centroidal_angular_momentum(
     let t1551 = t1243 - t1289;
     let t1552 = t1244 - t1290;
     let t1553 = t1245 - t1291;
-    let t1554 = mul_add(t199, t1062, mul_add(t318, t1061, t255 * t1060));
-    let t1555 = mul_add(t200, t1062, mul_add(t319, t1061, t256 * t1060));
-    let t1556 = mul_add(t201, t1062, mul_add(t314, t1061, t251 * t1060));
+    let t1554 = mul_add(t199, t1062, mul_add(t860, t1061, t855 * t1060));
+    let t1555 = mul_add(t200, t1062, mul_add(t861, t1061, t856 * t1060));
+    let t1556 = mul_add(t201, t1062, mul_add(t862, t1061, t857 * t1060));
     let t1557 = mul_add(
         p.upper_arm_right_5_joint_inertia_xz,
         t1556,
@@ -13711,12 +13712,12 @@ pub fn centroidal_angular_momentum(
             p.upper_arm_right_5_joint_inertia_xz * t1554,
         ),
     );
-    let t1560 = mul_add(t251, t1559, mul_add(t256, t1558, t255 * t1557));
-    let t1561 = mul_add(t314, t1559, mul_add(t319, t1558, t318 * t1557));
+    let t1560 = mul_add(t857, t1559, mul_add(t856, t1558, t855 * t1557));
+    let t1561 = mul_add(t862, t1559, mul_add(t861, t1558, t860 * t1557));
     let t1562 = mul_add(t201, t1559, mul_add(t200, t1558, t199 * t1557));
-    let t1563 = mul_add(t199, t1065, mul_add(t318, t1064, t255 * t1063));
-    let t1564 = mul_add(t200, t1065, mul_add(t319, t1064, t256 * t1063));
-    let t1565 = mul_add(t201, t1065, mul_add(t314, t1064, t251 * t1063));
+    let t1563 = mul_add(t199, t1065, mul_add(t860, t1064, t855 * t1063));
+    let t1564 = mul_add(t200, t1065, mul_add(t861, t1064, t856 * t1063));
+    let t1565 = mul_add(t201, t1065, mul_add(t862, t1064, t857 * t1063));
     let t1566 = mul_add(
         p.upper_arm_right_5_joint_inertia_xz,
         t1565,
@@ -13750,10 +13751,10 @@ pub fn centroidal_angular_momentum(
     let t1572 = p.upper_arm_right_6_joint_inertia_xx * mul_add(
         t215,
         t1074,
-        mul_add(t320, t1073, t257 * t1072),
+        mul_add(t873, t1073, t869 * t1072),
     );
-    let t1573 = mul_add(t216, t1074, mul_add(t321, t1073, t258 * t1072));
-    let t1574 = mul_add(t217, t1074, mul_add(t322, t1073, t259 * t1072));
+    let t1573 = mul_add(t216, t1074, mul_add(t874, t1073, t870 * t1072));
+    let t1574 = mul_add(t217, t1074, mul_add(t875, t1073, t871 * t1072));
     let t1575 = mul_add(
         p.upper_arm_right_6_joint_inertia_yz,
         t1574,
@@ -13764,16 +13765,16 @@ pub fn centroidal_angular_momentum(
         t1574,
         p.upper_arm_right_6_joint_inertia_yz * t1573,
     );
-    let t1577 = mul_add(t259, t1576, mul_add(t258, t1575, t257 * t1572));
-    let t1578 = mul_add(t322, t1576, mul_add(t321, t1575, t320 * t1572));
+    let t1577 = mul_add(t871, t1576, mul_add(t870, t1575, t869 * t1572));
+    let t1578 = mul_add(t875, t1576, mul_add(t874, t1575, t873 * t1572));
     let t1579 = mul_add(t217, t1576, mul_add(t216, t1575, t215 * t1572));
     let t1580 = p.upper_arm_right_6_joint_inertia_xx * mul_add(
         t215,
         t1077,
-        mul_add(t320, t1076, t257 * t1075),
+        mul_add(t873, t1076, t869 * t1075),
     );
-    let t1581 = mul_add(t216, t1077, mul_add(t321, t1076, t258 * t1075));
-    let t1582 = mul_add(t217, t1077, mul_add(t322, t1076, t259 * t1075));
+    let t1581 = mul_add(t216, t1077, mul_add(t874, t1076, t870 * t1075));
+    let t1582 = mul_add(t217, t1077, mul_add(t875, t1076, t871 * t1075));
     let t1583 = mul_add(
         p.upper_arm_right_6_joint_inertia_yz,
         t1582,
@@ -13787,9 +13788,9 @@ pub fn centroidal_angular_momentum(
     let t1585 = t1267 - t1289;
     let t1586 = t1268 - t1290;
     let t1587 = t1269 - t1291;
-    let t1588 = mul_add(t229, t1080, mul_add(t327, t1079, t264 * t1078));
-    let t1589 = mul_add(t230, t1080, mul_add(t326, t1079, t263 * t1078));
-    let t1590 = mul_add(t231, t1080, mul_add(t324, t1079, t261 * t1078));
+    let t1588 = mul_add(t229, t1080, mul_add(t883, t1079, t879 * t1078));
+    let t1589 = mul_add(t230, t1080, mul_add(t884, t1079, t880 * t1078));
+    let t1590 = mul_add(t231, t1080, mul_add(t885, t1079, t881 * t1078));
     let t1591 = mul_add(
         p.upper_arm_right_7_joint_inertia_xz,
         t1590,
@@ -13817,12 +13818,12 @@ pub fn centroidal_angular_momentum(
             p.upper_arm_right_7_joint_inertia_xz * t1588,
         ),
     );
-    let t1594 = mul_add(t261, t1593, mul_add(t263, t1592, t264 * t1591));
-    let t1595 = mul_add(t324, t1593, mul_add(t326, t1592, t327 * t1591));
+    let t1594 = mul_add(t881, t1593, mul_add(t880, t1592, t879 * t1591));
+    let t1595 = mul_add(t885, t1593, mul_add(t884, t1592, t883 * t1591));
     let t1596 = mul_add(t231, t1593, mul_add(t230, t1592, t229 * t1591));
-    let t1597 = mul_add(t229, t1083, mul_add(t327, t1082, t264 * t1081));
-    let t1598 = mul_add(t230, t1083, mul_add(t326, t1082, t263 * t1081));
-    let t1599 = mul_add(t231, t1083, mul_add(t324, t1082, t261 * t1081));
+    let t1597 = mul_add(t229, t1083, mul_add(t883, t1082, t879 * t1081));
+    let t1598 = mul_add(t230, t1083, mul_add(t884, t1082, t880 * t1081));
+    let t1599 = mul_add(t231, t1083, mul_add(t885, t1082, t881 * t1081));
     let t1600 = mul_add(
         p.upper_arm_right_7_joint_inertia_xz,
         t1599,
@@ -13963,23 +13964,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.upper_torso_lift_joint_mass,
                 mul_add(t1094, -t1321, t1095 * t1320),
-                mul_add(t10, t1336, mul_add(t294, t1335, t297 * t1334)),
+                mul_add(t10, t1336, mul_add(t712, t1335, t711 * t1334)),
             )
                 + mul_add(t914, -t1329, t913 * t1330),
         )
         + (mul_add(
                 p.upper_head_2_joint_mass,
                 mul_add(t1118, -t1357, t1119 * t1356),
-                mul_add(t295, t1354, mul_add(t298, t1353, t299 * t1352))
+                mul_add(t720, t1354, mul_add(t718, t1353, t717 * t1352))
                     + mul_add(t923, -t1347, t922 * t1348),
             )
-                + mul_add(t265, t1372, mul_add(t267, t1371, t270 * t1370)))
+                + mul_add(t733, t1372, mul_add(t732, t1371, t731 * t1370)))
         + (mul_add(
                 p.upper_arm_left_1_joint_mass,
                 mul_add(t1130, -t1375, t1131 * t1374),
                 mul_add(t935, -t1365, t934 * t1366),
             )
-                + mul_add(t268, t1390, mul_add(t272, t1389, t271 * t1388))
+                + mul_add(t745, t1390, mul_add(t744, t1389, t743 * t1388))
                 + mul_add(t947, -t1383, t946 * t1384))
         + mul_add(
             p.upper_arm_left_3_joint_mass,
@@ -13987,23 +13988,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.upper_arm_left_2_joint_mass,
                 mul_add(t1142, -t1393, t1143 * t1392),
-                mul_add(t273, t1408, mul_add(t276, t1407, t275 * t1406)),
+                mul_add(t757, t1408, mul_add(t756, t1407, t755 * t1406)),
             )
                 + mul_add(t959, -t1401, t958 * t1402),
         )
         + (mul_add(
                 p.upper_arm_left_4_joint_mass,
                 mul_add(t1166, -t1429, t1167 * t1428),
-                mul_add(t277, t1426, mul_add(t283, t1425, t279 * t1424))
+                mul_add(t769, t1426, mul_add(t768, t1425, t767 * t1424))
                     + mul_add(t971, -t1419, t970 * t1420),
             )
-                + mul_add(t280, t1444, mul_add(t285, t1443, t284 * t1442)))
+                + mul_add(t781, t1444, mul_add(t780, t1443, t779 * t1442)))
         + (mul_add(
                 p.upper_arm_left_5_joint_mass,
                 mul_add(t1178, -t1447, t1179 * t1446),
                 mul_add(t983, -t1437, t982 * t1438),
             )
-                + mul_add(t288, t1460, mul_add(t287, t1459, t286 * t1456))
+                + mul_add(t795, t1460, mul_add(t794, t1459, t793 * t1456))
                 + mul_add(t995, -t1454, t994 * t1455))
         + mul_add(
             p.upper_arm_left_7_joint_mass,
@@ -14011,23 +14012,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.upper_arm_left_6_joint_mass,
                 mul_add(t1190, -t1463, t1191 * t1462),
-                mul_add(t290, t1478, mul_add(t292, t1477, t293 * t1476)),
+                mul_add(t805, t1478, mul_add(t804, t1477, t803 * t1476)),
             )
                 + mul_add(t1001, -t1471, t1000 * t1472),
         )
         + (mul_add(
                 p.upper_arm_right_1_joint_mass,
                 mul_add(t1214, -t1499, t1215 * t1498),
-                mul_add(t10, t1496, mul_add(t237, t1495, t241 * t1494))
+                mul_add(t10, t1496, mul_add(t812, t1495, t811 * t1494))
                     + mul_add(t1014, -t1489, t1013 * t1490),
             )
-                + mul_add(t239, t1514, mul_add(t243, t1513, t242 * t1512)))
+                + mul_add(t821, t1514, mul_add(t820, t1513, t819 * t1512)))
         + (mul_add(
                 p.upper_arm_right_2_joint_mass,
                 mul_add(t1226, -t1517, t1227 * t1516),
                 mul_add(t1026, -t1507, t1025 * t1508),
             )
-                + mul_add(t244, t1532, mul_add(t247, t1531, t246 * t1530))
+                + mul_add(t833, t1532, mul_add(t832, t1531, t831 * t1530))
                 + mul_add(t1038, -t1525, t1037 * t1526))
         + mul_add(
             p.upper_arm_right_4_joint_mass,
@@ -14035,23 +14036,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.upper_arm_right_3_joint_mass,
                 mul_add(t1238, -t1535, t1239 * t1534),
-                mul_add(t248, t1550, mul_add(t254, t1549, t250 * t1548)),
+                mul_add(t845, t1550, mul_add(t844, t1549, t843 * t1548)),
             )
                 + mul_add(t1050, -t1543, t1049 * t1544),
         )
         + (mul_add(
                 p.upper_arm_right_5_joint_mass,
                 mul_add(t1262, -t1571, t1263 * t1570),
-                mul_add(t251, t1568, mul_add(t256, t1567, t255 * t1566))
+                mul_add(t857, t1568, mul_add(t856, t1567, t855 * t1566))
                     + mul_add(t1062, -t1561, t1061 * t1562),
             )
-                + mul_add(t259, t1584, mul_add(t258, t1583, t257 * t1580)))
+                + mul_add(t871, t1584, mul_add(t870, t1583, t869 * t1580)))
         + (mul_add(
                 p.upper_arm_right_6_joint_mass,
                 mul_add(t1274, -t1587, t1275 * t1586),
                 mul_add(t1074, -t1578, t1073 * t1579),
             )
-                + mul_add(t261, t1602, mul_add(t263, t1601, t264 * t1600))
+                + mul_add(t881, t1602, mul_add(t880, t1601, t879 * t1600))
                 + mul_add(t1080, -t1595, t1079 * t1596))
         + p.upper_arm_right_7_joint_mass * mul_add(t1286, -t1605, t1287 * t1604);
     momentum_bias[1] = mul_add(t12, t1306, mul_add(t1305, t2, t11 * t1304))
@@ -14063,23 +14064,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.upper_torso_lift_joint_mass,
                 mul_add(t1095, -t1319, t1093 * t1321),
-                mul_add(t12, t1336, mul_add(t357, t1335, t360 * t1334)),
+                mul_add(t12, t1336, mul_add(t714, t1335, t713 * t1334)),
             )
                 + mul_add(t912, -t1330, t914 * t1328),
         )
         + (mul_add(
                 p.upper_head_2_joint_mass,
                 mul_add(t1119, -t1355, t1117 * t1357),
-                mul_add(t358, t1354, mul_add(t361, t1353, t362 * t1352))
+                mul_add(t725, t1354, mul_add(t723, t1353, t722 * t1352))
                     + mul_add(t921, -t1348, t923 * t1346),
             )
-                + mul_add(t328, t1372, mul_add(t330, t1371, t333 * t1370)))
+                + mul_add(t737, t1372, mul_add(t736, t1371, t735 * t1370)))
         + (mul_add(
                 p.upper_arm_left_1_joint_mass,
                 mul_add(t1131, -t1373, t1129 * t1375),
                 mul_add(t933, -t1366, t935 * t1364),
             )
-                + mul_add(t331, t1390, mul_add(t335, t1389, t334 * t1388))
+                + mul_add(t749, t1390, mul_add(t748, t1389, t747 * t1388))
                 + mul_add(t945, -t1384, t947 * t1382))
         + mul_add(
             p.upper_arm_left_3_joint_mass,
@@ -14087,23 +14088,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.upper_arm_left_2_joint_mass,
                 mul_add(t1143, -t1391, t1141 * t1393),
-                mul_add(t336, t1408, mul_add(t339, t1407, t338 * t1406)),
+                mul_add(t761, t1408, mul_add(t760, t1407, t759 * t1406)),
             )
                 + mul_add(t957, -t1402, t959 * t1400),
         )
         + (mul_add(
                 p.upper_arm_left_4_joint_mass,
                 mul_add(t1167, -t1427, t1165 * t1429),
-                mul_add(t340, t1426, mul_add(t346, t1425, t342 * t1424))
+                mul_add(t773, t1426, mul_add(t772, t1425, t771 * t1424))
                     + mul_add(t969, -t1420, t971 * t1418),
             )
-                + mul_add(t343, t1444, mul_add(t348, t1443, t347 * t1442)))
+                + mul_add(t786, t1444, mul_add(t785, t1443, t784 * t1442)))
         + (mul_add(
                 p.upper_arm_left_5_joint_mass,
                 mul_add(t1179, -t1445, t1177 * t1447),
                 mul_add(t981, -t1438, t983 * t1436),
             )
-                + mul_add(t351, t1460, mul_add(t350, t1459, t349 * t1456))
+                + mul_add(t799, t1460, mul_add(t798, t1459, t797 * t1456))
                 + mul_add(t993, -t1455, t995 * t1453))
         + mul_add(
             p.upper_arm_left_7_joint_mass,
@@ -14111,23 +14112,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.upper_arm_left_6_joint_mass,
                 mul_add(t1191, -t1461, t1189 * t1463),
-                mul_add(t353, t1478, mul_add(t355, t1477, t356 * t1476)),
+                mul_add(t809, t1478, mul_add(t808, t1477, t807 * t1476)),
             )
                 + mul_add(t999, -t1472, t1001 * t1470),
         )
         + (mul_add(
                 p.upper_arm_right_1_joint_mass,
                 mul_add(t1215, -t1497, t1213 * t1499),
-                mul_add(t12, t1496, mul_add(t300, t1495, t304 * t1494))
+                mul_add(t12, t1496, mul_add(t814, t1495, t813 * t1494))
                     + mul_add(t1012, -t1490, t1014 * t1488),
             )
-                + mul_add(t302, t1514, mul_add(t306, t1513, t305 * t1512)))
+                + mul_add(t825, t1514, mul_add(t824, t1513, t823 * t1512)))
         + (mul_add(
                 p.upper_arm_right_2_joint_mass,
                 mul_add(t1227, -t1515, t1225 * t1517),
                 mul_add(t1024, -t1508, t1026 * t1506),
             )
-                + mul_add(t307, t1532, mul_add(t310, t1531, t309 * t1530))
+                + mul_add(t837, t1532, mul_add(t836, t1531, t835 * t1530))
                 + mul_add(t1036, -t1526, t1038 * t1524))
         + mul_add(
             p.upper_arm_right_4_joint_mass,
@@ -14135,287 +14136,287 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.upper_arm_right_3_joint_mass,
                 mul_add(t1239, -t1533, t1237 * t1535),
-                mul_add(t311, t1550, mul_add(t317, t1549, t313 * t1548)),
+                mul_add(t849, t1550, mul_add(t848, t1549, t847 * t1548)),
             )
                 + mul_add(t1048, -t1544, t1050 * t1542),
         )
         + (mul_add(
                 p.upper_arm_right_5_joint_mass,
                 mul_add(t1263, -t1569, t1261 * t1571),
-                mul_add(t314, t1568, mul_add(t319, t1567, t318 * t1566))
+                mul_add(t862, t1568, mul_add(t861, t1567, t860 * t1566))
                     + mul_add(t1060, -t1562, t1062 * t1560),
             )
-                + mul_add(t322, t1584, mul_add(t321, t1583, t320 * t1580)))
+                + mul_add(t875, t1584, mul_add(t874, t1583, t873 * t1580)))
         + (mul_add(
                 p.upper_arm_right_6_joint_mass,
                 mul_add(t1275, -t1585, t1273 * t1587),
                 mul_add(t1072, -t1579, t1074 * t1577),
             )
-                + mul_add(t324, t1602, mul_add(t326, t1601, t327 * t1600))
+                + mul_add(t885, t1602, mul_add(t884, t1601, t883 * t1600))
                 + mul_add(t1078, -t1596, t1080 * t1594))
         + p.upper_arm_right_7_joint_mass * mul_add(t1287, -t1603, t1285 * t1605);
-    let t1606 = t800 * t3;
-    let t1607 = t800 * t2;
+    let t1606 = t674 * t3;
+    let t1607 = t674 * t2;
     let t1608 = mul_add(
         s_yaw,
-        -(mul_add(t809, t5, t829) - t1606),
-        c_yaw * mul_add(t809, -t4, t831 + t1607),
+        -(mul_add(t683, t5, t703) - t1606),
+        c_yaw * mul_add(t683, -t4, t705 + t1607),
     );
-    momentum_jacobian[0][4] = mul_add(t812, -t3, mul_add(t817, t5, c_yaw * t816))
-        + mul_add(t1309, t822, t1308 * t1608);
-    momentum_jacobian[1][4] = mul_add(t817, -t4, mul_add(t812, t2, s_yaw * t816))
-        + mul_add(t1307, -t1608, t1309 * t823);
-    let t1609 = mul_add(t10, t801, mul_add(t9, t799, -t1606));
-    let t1610 = mul_add(t12, t801, mul_add(t11, t799, t1607));
-    let t1611 = mul_add(t799, -t8, mul_add(t801, t7, t820));
+    momentum_jacobian[0][4] = mul_add(t686, -t3, mul_add(t691, t5, c_yaw * t690))
+        + mul_add(t1309, t696, t1308 * t1608);
+    momentum_jacobian[1][4] = mul_add(t691, -t4, mul_add(t686, t2, s_yaw * t690))
+        + mul_add(t1307, -t1608, t1309 * t697);
+    let t1609 = mul_add(t10, t675, mul_add(t9, t673, -t1606));
+    let t1610 = mul_add(t12, t675, mul_add(t11, t673, t1607));
+    let t1611 = mul_add(t673, -t8, mul_add(t675, t7, t694));
     let t1612 = mul_add(s_roll, -t1610, t1611 * t2);
     let t1613 = mul_add(t1611, t3, s_roll * t1609);
-    momentum_jacobian[2][5] = mul_add(t803, -t8, mul_add(t806, t7, t827))
+    momentum_jacobian[2][5] = mul_add(t677, -t8, mul_add(t680, t7, t701))
         + mul_add(t1308, -t1612, t1307 * t1613);
     let t1614 = mul_add(t1610, -t3, -t1609 * t2);
-    momentum_jacobian[0][5] = mul_add(t805, -t3, mul_add(t10, t806, t9 * t803))
+    momentum_jacobian[0][5] = mul_add(t679, -t3, mul_add(t10, t680, t9 * t677))
         + mul_add(t1309, -t1613, t1308 * t1614);
-    momentum_jacobian[1][5] = mul_add(t12, t806, mul_add(t805, t2, t11 * t803))
+    momentum_jacobian[1][5] = mul_add(t12, t680, mul_add(t679, t2, t11 * t677))
         + mul_add(t1307, -t1614, t1309 * t1612);
-    let t1615 = mul_add(t786, t835 - t1289, mul_add(t791, -t3, mul_add(t10, t792, t9 * t790)));
-    let t1616 = mul_add(t786, t836 - t1290, mul_add(t12, t792, mul_add(t791, t2, t11 * t790)));
+    let t1615 = mul_add(t660, t709 - t1289, mul_add(t665, -t3, mul_add(t10, t666, t9 * t664)));
+    let t1616 = mul_add(t660, t710 - t1290, mul_add(t12, t666, mul_add(t665, t2, t11 * t664)));
     momentum_jacobian[2][6] = mul_add(t10, -t1616, t12 * t1615);
-    let t1617 = mul_add(t786, t22 - t1291, mul_add(t790, -t8, mul_add(t792, t7, s_roll * t791)));
+    let t1617 = mul_add(t660, t22 - t1291, mul_add(t664, -t8, mul_add(t666, t7, s_roll * t665)));
     momentum_jacobian[0][6] = mul_add(t12, -t1617, t1616 * t7);
     momentum_jacobian[1][6] = mul_add(t1615, -t7, t10 * t1617);
-    let t1618 = mul_add(t10, t778, mul_add(t294, t777, t297 * t776));
-    let t1619 = mul_add(t12, t778, mul_add(t357, t777, t360 * t776));
-    let t1620 = mul_add(t778, t7, mul_add(t31, t777, t30 * t776));
-    let t1621 = t837 - t1289;
-    let t1622 = t838 - t1290;
+    let t1618 = mul_add(t10, t652, mul_add(t651, t712, t650 * t711));
+    let t1619 = mul_add(t12, t652, mul_add(t651, t714, t650 * t713));
+    let t1620 = mul_add(t652, t7, mul_add(t31, t651, t30 * t650));
+    let t1621 = t715 - t1289;
+    let t1622 = t716 - t1290;
     let t1623 = t33 - t1291;
     let t1624 = mul_add(t1619, -t7, t12 * t1620);
     let t1625 = mul_add(t10, -t1620, t1618 * t7);
-    momentum_jacobian[2][7] = mul_add(t773, t7, mul_add(t31, t772, t30 * t770))
+    momentum_jacobian[2][7] = mul_add(t647, t7, mul_add(t31, t646, t30 * t644))
         + mul_add(t1622, -t1624, t1621 * t1625);
     let t1626 = mul_add(t12, -t1618, t10 * t1619);
-    momentum_jacobian[0][7] = mul_add(t10, t773, mul_add(t294, t772, t297 * t770))
+    momentum_jacobian[0][7] = mul_add(t10, t647, mul_add(t646, t712, t644 * t711))
         + mul_add(t1623, -t1625, t1622 * t1626);
-    momentum_jacobian[1][7] = mul_add(t12, t773, mul_add(t357, t772, t360 * t770))
+    momentum_jacobian[1][7] = mul_add(t12, t647, mul_add(t646, t714, t644 * t713))
         + mul_add(t1621, -t1626, t1623 * t1624);
-    let t1627 = mul_add(t295, t49, mul_add(t298, t48, t299 * t47));
-    let t1628 = mul_add(t358, t49, mul_add(t361, t48, t362 * t47));
+    let t1627 = mul_add(t720, t49, mul_add(t718, t48, t717 * t47));
+    let t1628 = mul_add(t725, t49, mul_add(t723, t48, t722 * t47));
     let t1629 = mul_add(t41, t49, mul_add(t39, t48, t38 * t47));
-    let t1630 = t841 - t1289;
-    let t1631 = t842 - t1290;
+    let t1630 = t729 - t1289;
+    let t1631 = t730 - t1290;
     let t1632 = t44 - t1291;
-    let t1633 = mul_add(t41, -t1628, t358 * t1629);
-    let t1634 = mul_add(t295, -t1629, t41 * t1627);
-    momentum_jacobian[2][8] = mul_add(t41, t386, mul_add(t39, t369, t38 * t371))
+    let t1633 = mul_add(t41, -t1628, t725 * t1629);
+    let t1634 = mul_add(t720, -t1629, t41 * t1627);
+    momentum_jacobian[2][8] = mul_add(t41, t250, mul_add(t39, t248, t38 * t244))
         + mul_add(t1631, -t1633, t1630 * t1634);
-    let t1635 = mul_add(t358, -t1627, t295 * t1628);
-    momentum_jacobian[0][8] = mul_add(t295, t386, mul_add(t298, t369, t299 * t371))
+    let t1635 = mul_add(t725, -t1627, t720 * t1628);
+    momentum_jacobian[0][8] = mul_add(t250, t720, mul_add(t248, t718, t244 * t717))
         + mul_add(t1632, -t1634, t1631 * t1635);
-    momentum_jacobian[1][8] = mul_add(t358, t386, mul_add(t361, t369, t362 * t371))
+    momentum_jacobian[1][8] = mul_add(t250, t725, mul_add(t248, t723, t244 * t722))
         + mul_add(t1630, -t1635, t1632 * t1633);
-    let t1636 = mul_add(t265, t739, mul_add(t267, t738, t270 * t737));
-    let t1637 = mul_add(t328, t739, mul_add(t330, t738, t333 * t737));
-    let t1638 = mul_add(t56, t739, mul_add(t55, t738, t54 * t737));
-    let t1639 = t845 - t1289;
-    let t1640 = t846 - t1290;
+    let t1636 = mul_add(t609, t733, mul_add(t608, t732, t607 * t731));
+    let t1637 = mul_add(t609, t737, mul_add(t608, t736, t607 * t735));
+    let t1638 = mul_add(t56, t609, mul_add(t55, t608, t54 * t607));
+    let t1639 = t741 - t1289;
+    let t1640 = t742 - t1290;
     let t1641 = t59 - t1291;
-    let t1642 = mul_add(t56, -t1637, t328 * t1638);
-    let t1643 = mul_add(t265, -t1638, t56 * t1636);
-    momentum_jacobian[2][9] = mul_add(t56, t733, mul_add(t55, t732, t54 * t730))
+    let t1642 = mul_add(t56, -t1637, t737 * t1638);
+    let t1643 = mul_add(t733, -t1638, t56 * t1636);
+    momentum_jacobian[2][9] = mul_add(t56, t603, mul_add(t55, t602, t54 * t600))
         + mul_add(t1640, -t1642, t1639 * t1643);
-    let t1644 = mul_add(t328, -t1636, t265 * t1637);
-    momentum_jacobian[0][9] = mul_add(t265, t733, mul_add(t267, t732, t270 * t730))
+    let t1644 = mul_add(t737, -t1636, t733 * t1637);
+    momentum_jacobian[0][9] = mul_add(t603, t733, mul_add(t602, t732, t600 * t731))
         + mul_add(t1641, -t1643, t1640 * t1644);
-    momentum_jacobian[1][9] = mul_add(t328, t733, mul_add(t330, t732, t333 * t730))
+    momentum_jacobian[1][9] = mul_add(t603, t737, mul_add(t602, t736, t600 * t735))
         + mul_add(t1639, -t1644, t1641 * t1642);
-    let t1645 = mul_add(t268, t710, mul_add(t272, t708, t271 * t706));
-    let t1646 = mul_add(t331, t710, mul_add(t335, t708, t334 * t706));
-    let t1647 = mul_add(t66, t710, mul_add(t65, t708, t64 * t706));
-    let t1648 = t849 - t1289;
-    let t1649 = t850 - t1290;
+    let t1645 = mul_add(t580, t745, mul_add(t578, t744, t576 * t743));
+    let t1646 = mul_add(t580, t749, mul_add(t578, t748, t576 * t747));
+    let t1647 = mul_add(t66, t580, mul_add(t65, t578, t64 * t576));
+    let t1648 = t753 - t1289;
+    let t1649 = t754 - t1290;
     let t1650 = t69 - t1291;
-    let t1651 = mul_add(t66, -t1646, t331 * t1647);
-    let t1652 = mul_add(t268, -t1647, t66 * t1645);
-    momentum_jacobian[2][10] = mul_add(t66, t702, mul_add(t65, t700, t64 * t696))
+    let t1651 = mul_add(t66, -t1646, t749 * t1647);
+    let t1652 = mul_add(t745, -t1647, t66 * t1645);
+    momentum_jacobian[2][10] = mul_add(t66, t572, mul_add(t65, t570, t64 * t566))
         + mul_add(t1649, -t1651, t1648 * t1652);
-    let t1653 = mul_add(t331, -t1645, t268 * t1646);
-    momentum_jacobian[0][10] = mul_add(t268, t702, mul_add(t272, t700, t271 * t696))
+    let t1653 = mul_add(t749, -t1645, t745 * t1646);
+    momentum_jacobian[0][10] = mul_add(t572, t745, mul_add(t570, t744, t566 * t743))
         + mul_add(t1650, -t1652, t1649 * t1653);
-    momentum_jacobian[1][10] = mul_add(t331, t702, mul_add(t335, t700, t334 * t696))
+    momentum_jacobian[1][10] = mul_add(t572, t749, mul_add(t570, t748, t566 * t747))
         + mul_add(t1648, -t1653, t1650 * t1651);
-    let t1654 = mul_add(t273, t679, mul_add(t276, t678, t275 * t677));
-    let t1655 = mul_add(t336, t679, mul_add(t339, t678, t338 * t677));
-    let t1656 = mul_add(t81, t679, mul_add(t80, t678, t79 * t677));
-    let t1657 = t853 - t1289;
-    let t1658 = t854 - t1290;
+    let t1654 = mul_add(t549, t757, mul_add(t548, t756, t547 * t755));
+    let t1655 = mul_add(t549, t761, mul_add(t548, t760, t547 * t759));
+    let t1656 = mul_add(t81, t549, mul_add(t80, t548, t79 * t547));
+    let t1657 = t765 - t1289;
+    let t1658 = t766 - t1290;
     let t1659 = t84 - t1291;
-    let t1660 = mul_add(t81, -t1655, t336 * t1656);
-    let t1661 = mul_add(t273, -t1656, t81 * t1654);
-    momentum_jacobian[2][11] = mul_add(t81, t674, mul_add(t80, t673, t79 * t671))
+    let t1660 = mul_add(t81, -t1655, t761 * t1656);
+    let t1661 = mul_add(t757, -t1656, t81 * t1654);
+    momentum_jacobian[2][11] = mul_add(t81, t544, mul_add(t80, t543, t79 * t541))
         + mul_add(t1658, -t1660, t1657 * t1661);
-    let t1662 = mul_add(t336, -t1654, t273 * t1655);
-    momentum_jacobian[0][11] = mul_add(t273, t674, mul_add(t276, t673, t275 * t671))
+    let t1662 = mul_add(t761, -t1654, t757 * t1655);
+    momentum_jacobian[0][11] = mul_add(t544, t757, mul_add(t543, t756, t541 * t755))
         + mul_add(t1659, -t1661, t1658 * t1662);
-    momentum_jacobian[1][11] = mul_add(t336, t674, mul_add(t339, t673, t338 * t671))
+    momentum_jacobian[1][11] = mul_add(t544, t761, mul_add(t543, t760, t541 * t759))
         + mul_add(t1657, -t1662, t1659 * t1660);
-    let t1663 = mul_add(t277, t654, mul_add(t283, t653, t279 * t652));
-    let t1664 = mul_add(t340, t654, mul_add(t346, t653, t342 * t652));
-    let t1665 = mul_add(t94, t654, mul_add(t93, t653, t92 * t652));
-    let t1666 = t857 - t1289;
-    let t1667 = t858 - t1290;
+    let t1663 = mul_add(t524, t769, mul_add(t523, t768, t522 * t767));
+    let t1664 = mul_add(t524, t773, mul_add(t523, t772, t522 * t771));
+    let t1665 = mul_add(t94, t524, mul_add(t93, t523, t92 * t522));
+    let t1666 = t777 - t1289;
+    let t1667 = t778 - t1290;
     let t1668 = t97 - t1291;
-    let t1669 = mul_add(t94, -t1664, t340 * t1665);
-    let t1670 = mul_add(t277, -t1665, t94 * t1663);
-    momentum_jacobian[2][12] = mul_add(t94, t648, mul_add(t93, t647, t92 * t645))
+    let t1669 = mul_add(t94, -t1664, t773 * t1665);
+    let t1670 = mul_add(t769, -t1665, t94 * t1663);
+    momentum_jacobian[2][12] = mul_add(t94, t518, mul_add(t93, t517, t92 * t515))
         + mul_add(t1667, -t1669, t1666 * t1670);
-    let t1671 = mul_add(t340, -t1663, t277 * t1664);
-    momentum_jacobian[0][12] = mul_add(t277, t648, mul_add(t283, t647, t279 * t645))
+    let t1671 = mul_add(t773, -t1663, t769 * t1664);
+    momentum_jacobian[0][12] = mul_add(t518, t769, mul_add(t517, t768, t515 * t767))
         + mul_add(t1668, -t1670, t1667 * t1671);
-    momentum_jacobian[1][12] = mul_add(t340, t648, mul_add(t346, t647, t342 * t645))
+    momentum_jacobian[1][12] = mul_add(t518, t773, mul_add(t517, t772, t515 * t771))
         + mul_add(t1666, -t1671, t1668 * t1669);
-    let t1672 = mul_add(t280, t629, mul_add(t285, t628, t284 * t627));
-    let t1673 = mul_add(t343, t629, mul_add(t348, t628, t347 * t627));
-    let t1674 = mul_add(t107, t629, mul_add(t106, t628, t105 * t627));
-    let t1675 = t861 - t1289;
-    let t1676 = t862 - t1290;
+    let t1672 = mul_add(t499, t781, mul_add(t498, t780, t497 * t779));
+    let t1673 = mul_add(t499, t786, mul_add(t498, t785, t497 * t784));
+    let t1674 = mul_add(t107, t499, mul_add(t106, t498, t105 * t497));
+    let t1675 = t791 - t1289;
+    let t1676 = t792 - t1290;
     let t1677 = t110 - t1291;
-    let t1678 = mul_add(t107, -t1673, t343 * t1674);
-    let t1679 = mul_add(t280, -t1674, t107 * t1672);
-    momentum_jacobian[2][13] = mul_add(t107, t623, mul_add(t106, t622, t105 * t620))
+    let t1678 = mul_add(t107, -t1673, t786 * t1674);
+    let t1679 = mul_add(t781, -t1674, t107 * t1672);
+    momentum_jacobian[2][13] = mul_add(t107, t493, mul_add(t106, t492, t105 * t490))
         + mul_add(t1676, -t1678, t1675 * t1679);
-    let t1680 = mul_add(t343, -t1672, t280 * t1673);
-    momentum_jacobian[0][13] = mul_add(t280, t623, mul_add(t285, t622, t284 * t620))
+    let t1680 = mul_add(t786, -t1672, t781 * t1673);
+    momentum_jacobian[0][13] = mul_add(t493, t781, mul_add(t492, t780, t490 * t779))
         + mul_add(t1677, -t1679, t1676 * t1680);
-    momentum_jacobian[1][13] = mul_add(t343, t623, mul_add(t348, t622, t347 * t620))
+    momentum_jacobian[1][13] = mul_add(t493, t786, mul_add(t492, t785, t490 * t784))
         + mul_add(t1675, -t1680, t1677 * t1678);
-    let t1681 = mul_add(t288, t602, mul_add(t287, t601, t286 * t600));
-    let t1682 = mul_add(t351, t602, mul_add(t350, t601, t349 * t600));
-    let t1683 = mul_add(t123, t602, mul_add(t122, t601, t121 * t600));
-    let t1684 = t863 - t1289;
-    let t1685 = t864 - t1290;
+    let t1681 = mul_add(t472, t795, mul_add(t471, t794, t470 * t793));
+    let t1682 = mul_add(t472, t799, mul_add(t471, t798, t470 * t797));
+    let t1683 = mul_add(t123, t472, mul_add(t122, t471, t121 * t470));
+    let t1684 = t801 - t1289;
+    let t1685 = t802 - t1290;
     let t1686 = t125 - t1291;
-    let t1687 = mul_add(t123, -t1682, t351 * t1683);
-    let t1688 = mul_add(t288, -t1683, t123 * t1681);
-    momentum_jacobian[2][14] = mul_add(t123, t597, mul_add(t122, t596, t121 * t594))
+    let t1687 = mul_add(t123, -t1682, t799 * t1683);
+    let t1688 = mul_add(t795, -t1683, t123 * t1681);
+    momentum_jacobian[2][14] = mul_add(t123, t467, mul_add(t122, t466, t121 * t464))
         + mul_add(t1685, -t1687, t1684 * t1688);
-    let t1689 = mul_add(t351, -t1681, t288 * t1682);
-    momentum_jacobian[0][14] = mul_add(t288, t597, mul_add(t287, t596, t286 * t594))
+    let t1689 = mul_add(t799, -t1681, t795 * t1682);
+    momentum_jacobian[0][14] = mul_add(t467, t795, mul_add(t466, t794, t464 * t793))
         + mul_add(t1686, -t1688, t1685 * t1689);
-    momentum_jacobian[1][14] = mul_add(t351, t597, mul_add(t350, t596, t349 * t594))
+    momentum_jacobian[1][14] = mul_add(t467, t799, mul_add(t466, t798, t464 * t797))
         + mul_add(t1684, -t1689, t1686 * t1687);
-    let t1690 = mul_add(t290, t142, mul_add(t292, t141, t293 * t140));
-    let t1691 = mul_add(t353, t142, mul_add(t355, t141, t356 * t140));
+    let t1690 = mul_add(t805, t142, mul_add(t804, t141, t803 * t140));
+    let t1691 = mul_add(t809, t142, mul_add(t808, t141, t807 * t140));
     let t1692 = mul_add(t137, t142, mul_add(t136, t141, t135 * t140));
-    let t1693 = mul_add(t137, -t1691, t353 * t1692);
-    let t1694 = mul_add(t290, -t1692, t137 * t1690);
-    momentum_jacobian[2][15] = mul_add(t137, t397, mul_add(t136, t374, t135 * t375))
+    let t1693 = mul_add(t137, -t1691, t809 * t1692);
+    let t1694 = mul_add(t805, -t1692, t137 * t1690);
+    momentum_jacobian[2][15] = mul_add(t137, t264, mul_add(t136, t263, t135 * t261))
         + mul_add(t1685, -t1693, t1684 * t1694);
-    let t1695 = mul_add(t353, -t1690, t290 * t1691);
-    momentum_jacobian[0][15] = mul_add(t290, t397, mul_add(t292, t374, t293 * t375))
+    let t1695 = mul_add(t809, -t1690, t805 * t1691);
+    momentum_jacobian[0][15] = mul_add(t264, t805, mul_add(t263, t804, t261 * t803))
         + mul_add(t1686, -t1694, t1685 * t1695);
-    momentum_jacobian[1][15] = mul_add(t353, t397, mul_add(t355, t374, t356 * t375))
+    momentum_jacobian[1][15] = mul_add(t264, t809, mul_add(t263, t808, t261 * t807))
         + mul_add(t1684, -t1695, t1686 * t1693);
-    let t1696 = mul_add(t10, t571, mul_add(t237, t570, t241 * t569));
-    let t1697 = mul_add(t12, t571, mul_add(t300, t570, t304 * t569));
-    let t1698 = mul_add(t571, t7, mul_add(t150, t570, t149 * t569));
-    let t1699 = t867 - t1289;
-    let t1700 = t868 - t1290;
+    let t1696 = mul_add(t10, t441, mul_add(t440, t812, t439 * t811));
+    let t1697 = mul_add(t12, t441, mul_add(t440, t814, t439 * t813));
+    let t1698 = mul_add(t441, t7, mul_add(t150, t440, t149 * t439));
+    let t1699 = t817 - t1289;
+    let t1700 = t818 - t1290;
     let t1701 = t152 - t1291;
     let t1702 = mul_add(t1697, -t7, t12 * t1698);
     let t1703 = mul_add(t10, -t1698, t1696 * t7);
-    momentum_jacobian[2][16] = mul_add(t565, t7, mul_add(t150, t564, t149 * t562))
+    momentum_jacobian[2][16] = mul_add(t435, t7, mul_add(t150, t434, t149 * t432))
         + mul_add(t1700, -t1702, t1699 * t1703);
     let t1704 = mul_add(t12, -t1696, t10 * t1697);
-    momentum_jacobian[0][16] = mul_add(t10, t565, mul_add(t237, t564, t241 * t562))
+    momentum_jacobian[0][16] = mul_add(t10, t435, mul_add(t434, t812, t432 * t811))
         + mul_add(t1701, -t1703, t1700 * t1704);
-    momentum_jacobian[1][16] = mul_add(t12, t565, mul_add(t300, t564, t304 * t562))
+    momentum_jacobian[1][16] = mul_add(t12, t435, mul_add(t434, t814, t432 * t813))
         + mul_add(t1699, -t1704, t1701 * t1702);
-    let t1705 = mul_add(t239, t542, mul_add(t243, t540, t242 * t538));
-    let t1706 = mul_add(t302, t542, mul_add(t306, t540, t305 * t538));
-    let t1707 = mul_add(t159, t542, mul_add(t158, t540, t157 * t538));
-    let t1708 = t871 - t1289;
-    let t1709 = t872 - t1290;
+    let t1705 = mul_add(t412, t821, mul_add(t410, t820, t408 * t819));
+    let t1706 = mul_add(t412, t825, mul_add(t410, t824, t408 * t823));
+    let t1707 = mul_add(t159, t412, mul_add(t158, t410, t157 * t408));
+    let t1708 = t829 - t1289;
+    let t1709 = t830 - t1290;
     let t1710 = t162 - t1291;
-    let t1711 = mul_add(t159, -t1706, t302 * t1707);
-    let t1712 = mul_add(t239, -t1707, t159 * t1705);
-    momentum_jacobian[2][17] = mul_add(t159, t534, mul_add(t158, t532, t157 * t528))
+    let t1711 = mul_add(t159, -t1706, t825 * t1707);
+    let t1712 = mul_add(t821, -t1707, t159 * t1705);
+    momentum_jacobian[2][17] = mul_add(t159, t404, mul_add(t158, t402, t157 * t398))
         + mul_add(t1709, -t1711, t1708 * t1712);
-    let t1713 = mul_add(t302, -t1705, t239 * t1706);
-    momentum_jacobian[0][17] = mul_add(t239, t534, mul_add(t243, t532, t242 * t528))
+    let t1713 = mul_add(t825, -t1705, t821 * t1706);
+    momentum_jacobian[0][17] = mul_add(t404, t821, mul_add(t402, t820, t398 * t819))
         + mul_add(t1710, -t1712, t1709 * t1713);
-    momentum_jacobian[1][17] = mul_add(t302, t534, mul_add(t306, t532, t305 * t528))
+    momentum_jacobian[1][17] = mul_add(t404, t825, mul_add(t402, t824, t398 * t823))
         + mul_add(t1708, -t1713, t1710 * t1711);
-    let t1714 = mul_add(t244, t507, mul_add(t247, t506, t246 * t505));
-    let t1715 = mul_add(t307, t507, mul_add(t310, t506, t309 * t505));
-    let t1716 = mul_add(t175, t507, mul_add(t174, t506, t173 * t505));
-    let t1717 = t875 - t1289;
-    let t1718 = t876 - t1290;
+    let t1714 = mul_add(t377, t833, mul_add(t376, t832, t375 * t831));
+    let t1715 = mul_add(t377, t837, mul_add(t376, t836, t375 * t835));
+    let t1716 = mul_add(t175, t377, mul_add(t174, t376, t173 * t375));
+    let t1717 = t841 - t1289;
+    let t1718 = t842 - t1290;
     let t1719 = t178 - t1291;
-    let t1720 = mul_add(t175, -t1715, t307 * t1716);
-    let t1721 = mul_add(t244, -t1716, t175 * t1714);
-    momentum_jacobian[2][18] = mul_add(t175, t502, mul_add(t174, t501, t173 * t499))
+    let t1720 = mul_add(t175, -t1715, t837 * t1716);
+    let t1721 = mul_add(t833, -t1716, t175 * t1714);
+    momentum_jacobian[2][18] = mul_add(t175, t372, mul_add(t174, t371, t173 * t369))
         + mul_add(t1718, -t1720, t1717 * t1721);
-    let t1722 = mul_add(t307, -t1714, t244 * t1715);
-    momentum_jacobian[0][18] = mul_add(t244, t502, mul_add(t247, t501, t246 * t499))
+    let t1722 = mul_add(t837, -t1714, t833 * t1715);
+    momentum_jacobian[0][18] = mul_add(t372, t833, mul_add(t371, t832, t369 * t831))
         + mul_add(t1719, -t1721, t1718 * t1722);
-    momentum_jacobian[1][18] = mul_add(t307, t502, mul_add(t310, t501, t309 * t499))
+    momentum_jacobian[1][18] = mul_add(t372, t837, mul_add(t371, t836, t369 * t835))
         + mul_add(t1717, -t1722, t1719 * t1720);
-    let t1723 = mul_add(t248, t482, mul_add(t254, t481, t250 * t480));
-    let t1724 = mul_add(t311, t482, mul_add(t317, t481, t313 * t480));
-    let t1725 = mul_add(t188, t482, mul_add(t187, t481, t186 * t480));
-    let t1726 = t879 - t1289;
-    let t1727 = t880 - t1290;
+    let t1723 = mul_add(t352, t845, mul_add(t351, t844, t350 * t843));
+    let t1724 = mul_add(t352, t849, mul_add(t351, t848, t350 * t847));
+    let t1725 = mul_add(t188, t352, mul_add(t187, t351, t186 * t350));
+    let t1726 = t853 - t1289;
+    let t1727 = t854 - t1290;
     let t1728 = t191 - t1291;
-    let t1729 = mul_add(t188, -t1724, t311 * t1725);
-    let t1730 = mul_add(t248, -t1725, t188 * t1723);
-    momentum_jacobian[2][19] = mul_add(t188, t476, mul_add(t187, t475, t186 * t473))
+    let t1729 = mul_add(t188, -t1724, t849 * t1725);
+    let t1730 = mul_add(t845, -t1725, t188 * t1723);
+    momentum_jacobian[2][19] = mul_add(t188, t346, mul_add(t187, t345, t186 * t343))
         + mul_add(t1727, -t1729, t1726 * t1730);
-    let t1731 = mul_add(t311, -t1723, t248 * t1724);
-    momentum_jacobian[0][19] = mul_add(t248, t476, mul_add(t254, t475, t250 * t473))
+    let t1731 = mul_add(t849, -t1723, t845 * t1724);
+    momentum_jacobian[0][19] = mul_add(t346, t845, mul_add(t345, t844, t343 * t843))
         + mul_add(t1728, -t1730, t1727 * t1731);
-    momentum_jacobian[1][19] = mul_add(t311, t476, mul_add(t317, t475, t313 * t473))
+    momentum_jacobian[1][19] = mul_add(t346, t849, mul_add(t345, t848, t343 * t847))
         + mul_add(t1726, -t1731, t1728 * t1729);
-    let t1732 = mul_add(t251, t457, mul_add(t256, t456, t255 * t455));
-    let t1733 = mul_add(t314, t457, mul_add(t319, t456, t318 * t455));
-    let t1734 = mul_add(t201, t457, mul_add(t200, t456, t199 * t455));
-    let t1735 = t883 - t1289;
-    let t1736 = t884 - t1290;
+    let t1732 = mul_add(t327, t857, mul_add(t326, t856, t325 * t855));
+    let t1733 = mul_add(t327, t862, mul_add(t326, t861, t325 * t860));
+    let t1734 = mul_add(t201, t327, mul_add(t200, t326, t199 * t325));
+    let t1735 = t867 - t1289;
+    let t1736 = t868 - t1290;
     let t1737 = t204 - t1291;
-    let t1738 = mul_add(t201, -t1733, t314 * t1734);
-    let t1739 = mul_add(t251, -t1734, t201 * t1732);
-    momentum_jacobian[2][20] = mul_add(t201, t451, mul_add(t200, t450, t199 * t448))
+    let t1738 = mul_add(t201, -t1733, t862 * t1734);
+    let t1739 = mul_add(t857, -t1734, t201 * t1732);
+    momentum_jacobian[2][20] = mul_add(t201, t321, mul_add(t200, t320, t199 * t318))
         + mul_add(t1736, -t1738, t1735 * t1739);
-    let t1740 = mul_add(t314, -t1732, t251 * t1733);
-    momentum_jacobian[0][20] = mul_add(t251, t451, mul_add(t256, t450, t255 * t448))
+    let t1740 = mul_add(t862, -t1732, t857 * t1733);
+    momentum_jacobian[0][20] = mul_add(t321, t857, mul_add(t320, t856, t318 * t855))
         + mul_add(t1737, -t1739, t1736 * t1740);
-    momentum_jacobian[1][20] = mul_add(t314, t451, mul_add(t319, t450, t318 * t448))
+    momentum_jacobian[1][20] = mul_add(t321, t862, mul_add(t320, t861, t318 * t860))
         + mul_add(t1735, -t1740, t1737 * t1738);
-    let t1741 = mul_add(t259, t430, mul_add(t258, t429, t257 * t428));
-    let t1742 = mul_add(t322, t430, mul_add(t321, t429, t320 * t428));
-    let t1743 = mul_add(t217, t430, mul_add(t216, t429, t215 * t428));
-    let t1744 = t885 - t1289;
-    let t1745 = t886 - t1290;
+    let t1741 = mul_add(t300, t871, mul_add(t299, t870, t298 * t869));
+    let t1742 = mul_add(t300, t875, mul_add(t299, t874, t298 * t873));
+    let t1743 = mul_add(t217, t300, mul_add(t216, t299, t215 * t298));
+    let t1744 = t877 - t1289;
+    let t1745 = t878 - t1290;
     let t1746 = t219 - t1291;
-    let t1747 = mul_add(t217, -t1742, t322 * t1743);
-    let t1748 = mul_add(t259, -t1743, t217 * t1741);
-    momentum_jacobian[2][21] = mul_add(t217, t425, mul_add(t216, t424, t215 * t422))
+    let t1747 = mul_add(t217, -t1742, t875 * t1743);
+    let t1748 = mul_add(t871, -t1743, t217 * t1741);
+    momentum_jacobian[2][21] = mul_add(t217, t295, mul_add(t216, t294, t215 * t292))
         + mul_add(t1745, -t1747, t1744 * t1748);
-    let t1749 = mul_add(t322, -t1741, t259 * t1742);
-    momentum_jacobian[0][21] = mul_add(t259, t425, mul_add(t258, t424, t257 * t422))
+    let t1749 = mul_add(t875, -t1741, t871 * t1742);
+    momentum_jacobian[0][21] = mul_add(t295, t871, mul_add(t294, t870, t292 * t869))
         + mul_add(t1746, -t1748, t1745 * t1749);
-    momentum_jacobian[1][21] = mul_add(t322, t425, mul_add(t321, t424, t320 * t422))
+    momentum_jacobian[1][21] = mul_add(t295, t875, mul_add(t294, t874, t292 * t873))
         + mul_add(t1744, -t1749, t1746 * t1747);
-    let t1750 = mul_add(t261, t236, mul_add(t263, t235, t264 * t234));
-    let t1751 = mul_add(t324, t236, mul_add(t326, t235, t327 * t234));
+    let t1750 = mul_add(t881, t236, mul_add(t880, t235, t879 * t234));
+    let t1751 = mul_add(t885, t236, mul_add(t884, t235, t883 * t234));
     let t1752 = mul_add(t231, t236, mul_add(t230, t235, t229 * t234));
-    let t1753 = mul_add(t231, -t1751, t324 * t1752);
-    let t1754 = mul_add(t261, -t1752, t231 * t1750);
-    momentum_jacobian[2][22] = mul_add(t231, t408, mul_add(t230, t376, t229 * t377))
+    let t1753 = mul_add(t231, -t1751, t885 * t1752);
+    let t1754 = mul_add(t881, -t1752, t231 * t1750);
+    momentum_jacobian[2][22] = mul_add(t231, t278, mul_add(t230, t277, t229 * t275))
         + mul_add(t1745, -t1753, t1744 * t1754);
-    let t1755 = mul_add(t324, -t1750, t261 * t1751);
-    momentum_jacobian[0][22] = mul_add(t261, t408, mul_add(t263, t376, t264 * t377))
+    let t1755 = mul_add(t885, -t1750, t881 * t1751);
+    momentum_jacobian[0][22] = mul_add(t278, t881, mul_add(t277, t880, t275 * t879))
         + mul_add(t1746, -t1754, t1745 * t1755);
-    momentum_jacobian[1][22] = mul_add(t324, t408, mul_add(t326, t376, t327 * t377))
+    momentum_jacobian[1][22] = mul_add(t278, t885, mul_add(t277, t884, t275 * t883))
         + mul_add(t1744, -t1755, t1746 * t1753);
 }
 
@@ -14538,24 +14539,24 @@ pub fn balance_terms(
         t126, t127, t128, t138, t139, t140, t141, t142, t143, t144, t145, t146, t147, t152, t153,
         t154, t155, t160, t161, t162, t163, t164, t165, t176, t177, t178, t179, t180, t181, t182,
         t190, t191, t192, t193, t194, t195, t203, t204, t205, t206, t207, t208, t209, t213, t220,
-        t221, t222, t223, t224, t234, t235, t236, t237, t238, t239, t240, t241, t242, t244, t245,
-        t246, t247, t248, t249, t250, t251, t252, t253, t254, t255, t256, t257, t258, t259, t260,
-        t261, t262, t263, t264, t265, t266, t267, t268, t269, t270, t271, t272, t273, t274, t275,
-        t276, t277, t278, t279, t280, t281, t282, t283, t284, t285, t286, t287, t288, t289, t290,
-        t291, t292, t293, t294, t295, t296, t297, t298, t299, t300, t302, t303, t304, t305, t307,
-        t308, t309, t310, t311, t312, t313, t314, t315, t316, t317, t318, t319, t320, t321, t322,
-        t323, t324, t325, t326, t327, t328, t329, t330, t331, t332, t333, t334, t335, t336, t337,
-        t338, t339, t340, t341, t342, t343, t344, t345, t346, t347, t348, t349, t350, t351, t352,
-        t353, t354, t355, t356, t357, t358, t359, t360, t361, t362, t363, t365, t366, t367, t374,
-        t376, t379, t380, t381, t382, t391, t402, t413, t427, t429, t430, t431, t433, t434, t435,
-        t453, t455, t456, t460, t461, t462, t478, t480, t481, t485, t486, t487, t504, t506, t507,
-        t510, t511, t512, t533, t537, t539, t543, t545, t547, t567, t569, t570, t574, t575, t576,
-        t599, t601, t602, t603, t605, t606, t607, t625, t627, t628, t632, t633, t634, t650, t652,
-        t653, t657, t658, t659, t676, t678, t679, t682, t683, t684, t701, t705, t707, t711, t713,
-        t715, t735, t737, t738, t742, t743, t744, t775, t777, t778, t779, t781, t782, t783, t791,
-        t795, t796, t797, t804, t805, t806, t808, t810, t811, t814, t817, t821, t822, t823, t825,
-        t827, t828, t829, t830, t831, t832, t833, t834, t835, t836, t837, t840, t841, t842, t843,
-        t844, t845, t846, t847, t850, t851, t852, t853, t854, t855, t856, t857, t858, t859, t860,
+        t221, t222, t223, t224, t234, t235, t236, t237, t238, t239, t240, t241, t249, t253, t255,
+        t266, t268, t269, t280, t282, t283, t297, t299, t300, t301, t303, t304, t305, t323, t325,
+        t326, t330, t331, t332, t348, t350, t351, t355, t356, t357, t374, t376, t377, t380, t381,
+        t382, t403, t407, t409, t413, t415, t417, t437, t439, t440, t444, t445, t446, t469, t471,
+        t472, t473, t475, t476, t477, t495, t497, t498, t502, t503, t504, t520, t522, t523, t527,
+        t528, t529, t546, t548, t549, t552, t553, t554, t571, t575, t577, t581, t583, t585, t605,
+        t607, t608, t612, t613, t614, t649, t651, t652, t653, t655, t656, t657, t665, t669, t670,
+        t671, t678, t679, t680, t682, t684, t685, t688, t691, t695, t696, t697, t699, t701, t702,
+        t703, t704, t705, t706, t707, t708, t709, t710, t711, t714, t715, t716, t717, t718, t719,
+        t720, t721, t722, t723, t725, t727, t728, t730, t732, t733, t734, t735, t736, t737, t738,
+        t739, t740, t741, t742, t743, t746, t747, t748, t749, t750, t751, t752, t753, t754, t755,
+        t756, t757, t758, t759, t760, t761, t762, t763, t764, t765, t766, t767, t768, t769, t770,
+        t771, t772, t773, t774, t775, t776, t777, t778, t779, t780, t781, t782, t783, t784, t785,
+        t786, t787, t788, t789, t790, t791, t792, t793, t794, t795, t796, t797, t798, t799, t800,
+        t801, t802, t803, t804, t805, t806, t807, t808, t809, t810, t811, t812, t813, t814, t815,
+        t816, t817, t818, t819, t820, t821, t822, t823, t824, t825, t826, t827, t828, t829, t830,
+        t831, t832, t833, t834, t835, t836, t837, t838, t839, t840, t841, t842, t843, t844, t845,
+        t846, t847, t848, t849, t850, t851, t852, t853, t854, t855, t856, t857, t858, t859, t860,
         t861, t862, t863, t864, t865, t866, t867, t868, t869, t870, t871, t872, t873, t874, t875,
         t876, t877, t878, t879, t880, t881, t882, t883, t884, t885, t886, t887, t888, t889, t890,
         t891, t894, t895, t896, t897, t898, t899, t907, t908, t909, t913, t914, t915, t917, t918,
@@ -15250,340 +15251,7 @@ pub fn balance_terms(
         let t239 = p.upper_arm_right_7_joint_mass * p.upper_arm_right_7_joint_com_x;
         let t240 = p.upper_arm_right_7_joint_mass * p.upper_arm_right_7_joint_com_y;
         let t241 = p.upper_arm_right_7_joint_mass * p.upper_arm_right_7_joint_com_z;
-        let t242 = mul_add(t149, -t3, t9 * t150);
-        let t243 = 0.00000000000000006123233995736766 * t10;
-        let t244 = t243 + t242;
-        let t245 = upper_arm_right_2_joint_dot * t244;
-        let t246 = mul_add(t151, -t3, t9 * t149);
-        let t247 = mul_add(
-            t10,
-            -s_upper_arm_right_2_joint,
-            mul_add(
-                0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-                t242,
-                c_upper_arm_right_2_joint * t246,
-            ),
-        );
-        let t248 = mul_add(
-            t10,
-            -c_upper_arm_right_2_joint,
-            mul_add(
-                0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-                t242,
-                -s_upper_arm_right_2_joint * t246,
-            ),
-        );
-        let t249 = mul_add(0.00000000000000006123233995736766, t244 + t248, -t247);
-        let t250 = upper_arm_right_3_joint_dot * t249;
-        let t251 = mul_add(s_upper_arm_right_3_joint, -t244, mul_add(t174, t248, t172 * t247));
-        let t252 = mul_add(c_upper_arm_right_3_joint, -t244, mul_add(t175, t248, t173 * t247));
-        let t253 = mul_add(
-            0.00000000000000006123233995736766,
-            -t251,
-            mul_add(0.000000000000000000000000000000003749399456654644, t249, t252),
-        );
-        let t254 = upper_arm_right_4_joint_dot * t253;
-        let t255 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-            t252,
-            mul_add(t188, t249, t187 * t251),
-        );
-        let t256 = mul_add(0.000000000000000000000000000000003749399456654644, t253, -t255);
-        let t257 = p.upper_arm_right_6_joint_origin_z * t256;
-        let t258 = upper_arm_right_5_joint_dot * t256;
-        let t259 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-            t252,
-            mul_add(t189, t249, t188 * t251),
-        );
-        let t260 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-            t255,
-            mul_add(t201, t253, t200 * t259),
-        );
-        let t261 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-            -t255,
-            mul_add(t202, t253, t201 * t259),
-        );
-        let t262 = mul_add(c_upper_arm_right_6_joint, t256, mul_add(t218, t261, t214 * t260));
-        let t263 = mul_add(s_upper_arm_right_6_joint, -t256, mul_add(t219, t261, t215 * t260));
-        let t264 = mul_add(0.00000000000000006123233995736766, t256 - t260, t261);
-        let t265 = upper_arm_right_6_joint_dot * t264;
-        let t266 = mul_add(0.00000000000000006123233995736766, -(t263 - t264), t262);
-        let t267 = upper_arm_right_7_joint_dot * t266;
-        let t268 = mul_add(c_upper_arm_right_7_joint, t264, mul_add(t233, t263, t231 * t262));
-        let t269 = mul_add(s_upper_arm_right_7_joint, t264, mul_add(t232, t263, t230 * t262));
-        let t270 = mul_add(
-            0.00000000000000012246467991473532,
-            t9,
-            mul_add(0.000000000000000000000000000000007498798913309288, t3, -t10),
-        );
-        let t271 = upper_arm_left_1_joint_dot * t270;
-        let t272 = mul_add(
-            0.00000000000000012246467991473532 * t10,
-            c_upper_arm_left_1_joint,
-            mul_add(t53, -t3, t9 * t52),
-        );
-        let t273 = mul_add(0.00000000000000006123233995736766, t270, -t272);
-        let t274 = upper_arm_left_2_joint_dot * t273;
-        let t275 = mul_add(
-            0.00000000000000012246467991473532 * t10,
-            s_upper_arm_left_1_joint,
-            mul_add(t52, -t3, t9 * t51),
-        );
-        let t276 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-            t272,
-            mul_add(s_upper_arm_left_2_joint, t270, c_upper_arm_left_2_joint * t275),
-        );
-        let t277 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-            t272,
-            mul_add(s_upper_arm_left_2_joint, -t275, c_upper_arm_left_2_joint * t270),
-        );
-        let t278 = mul_add(
-            0.00000000000000006123233995736765,
-            t277,
-            mul_add(-0.00000000000000006123233995736766, t273, t276),
-        );
-        let t279 = upper_arm_left_3_joint_dot * t278;
-        let t280 = mul_add(t79, t273, mul_add(t77, t277, t75 * t276));
-        let t281 = mul_add(t77, t273, mul_add(t78, t277, t76 * t276));
-        let t282 = mul_add(
-            0.00000000000000006123233995736766,
-            -t280,
-            mul_add(0.000000000000000000000000000000003749399456654644, t278, -t281),
-        );
-        let t283 = upper_arm_left_4_joint_dot * t282;
-        let t284 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-            t281,
-            mul_add(t93, t278, t91 * t280),
-        );
-        let t285 = mul_add(0.000000000000000000000000000000003749399456654644, t282, -t284);
-        let t286 = p.upper_arm_left_6_joint_origin_z * t285;
-        let t287 = upper_arm_left_5_joint_dot * t285;
-        let t288 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-            t281,
-            mul_add(t91, t278, t92 * t280),
-        );
-        let t289 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-            t284,
-            mul_add(t105, t282, t104 * t288),
-        );
-        let t290 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-            -t284,
-            mul_add(t106, t282, t105 * t288),
-        );
-        let t291 = mul_add(c_upper_arm_left_6_joint, t285, mul_add(t122, t290, t118 * t289));
-        let t292 = mul_add(s_upper_arm_left_6_joint, -t285, mul_add(t123, t290, t119 * t289));
-        let t293 = mul_add(0.00000000000000006123233995736766, t285 - t289, t290);
-        let t294 = upper_arm_left_6_joint_dot * t293;
-        let t295 = mul_add(0.00000000000000006123233995736766, -(t292 - t293), t291);
-        let t296 = upper_arm_left_7_joint_dot * t295;
-        let t297 = mul_add(c_upper_arm_left_7_joint, t293, mul_add(t137, t292, t135 * t291));
-        let t298 = mul_add(s_upper_arm_left_7_joint, t293, mul_add(t136, t292, t134 * t291));
-        let t299 = mul_add(t9, -s_upper_head_1_joint, -c_upper_head_1_joint * t3);
-        let t300 = t243 - t299;
-        let t301 = upper_head_2_joint_dot * t300;
-        let t302 = mul_add(s_upper_head_1_joint, -t3, t9 * c_upper_head_1_joint);
-        let t303 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_head_2_joint,
-            t299,
-            mul_add(s_upper_head_2_joint, -t302, t10 * c_upper_head_2_joint),
-        );
-        let t304 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_head_2_joint,
-            t299,
-            mul_add(t10, s_upper_head_2_joint, c_upper_head_2_joint * t302),
-        );
-        let t305 = mul_add(t149, t2, t11 * t150);
-        let t306 = 0.00000000000000006123233995736766 * t12;
-        let t307 = t306 + t305;
-        let t308 = upper_arm_right_2_joint_dot * t307;
-        let t309 = mul_add(t151, t2, t11 * t149);
-        let t310 = mul_add(
-            t12,
-            -s_upper_arm_right_2_joint,
-            mul_add(
-                0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
-                t305,
-                c_upper_arm_right_2_joint * t309,
-            ),
-        );
-        let t311 = mul_add(
-            t12,
-            -c_upper_arm_right_2_joint,
-            mul_add(
-                0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
-                t305,
-                -s_upper_arm_right_2_joint * t309,
-            ),
-        );
-        let t312 = mul_add(0.00000000000000006123233995736766, t307 + t311, -t310);
-        let t313 = upper_arm_right_3_joint_dot * t312;
-        let t314 = mul_add(s_upper_arm_right_3_joint, -t307, mul_add(t174, t311, t172 * t310));
-        let t315 = mul_add(c_upper_arm_right_3_joint, -t307, mul_add(t175, t311, t173 * t310));
-        let t316 = mul_add(
-            0.00000000000000006123233995736766,
-            -t314,
-            mul_add(0.000000000000000000000000000000003749399456654644, t312, t315),
-        );
-        let t317 = upper_arm_right_4_joint_dot * t316;
-        let t318 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
-            t315,
-            mul_add(t188, t312, t187 * t314),
-        );
-        let t319 = mul_add(0.000000000000000000000000000000003749399456654644, t316, -t318);
-        let t320 = p.upper_arm_right_6_joint_origin_z * t319;
-        let t321 = upper_arm_right_5_joint_dot * t319;
-        let t322 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
-            t315,
-            mul_add(t189, t312, t188 * t314),
-        );
-        let t323 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
-            t318,
-            mul_add(t201, t316, t200 * t322),
-        );
-        let t324 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
-            -t318,
-            mul_add(t202, t316, t201 * t322),
-        );
-        let t325 = mul_add(c_upper_arm_right_6_joint, t319, mul_add(t218, t324, t214 * t323));
-        let t326 = mul_add(s_upper_arm_right_6_joint, -t319, mul_add(t219, t324, t215 * t323));
-        let t327 = mul_add(0.00000000000000006123233995736766, t319 - t323, t324);
-        let t328 = upper_arm_right_6_joint_dot * t327;
-        let t329 = mul_add(0.00000000000000006123233995736766, -(t326 - t327), t325);
-        let t330 = upper_arm_right_7_joint_dot * t329;
-        let t331 = mul_add(c_upper_arm_right_7_joint, t327, mul_add(t233, t326, t231 * t325));
-        let t332 = mul_add(s_upper_arm_right_7_joint, t327, mul_add(t232, t326, t230 * t325));
-        let t333 = mul_add(
-            0.00000000000000012246467991473532,
-            t11,
-            mul_add(-0.000000000000000000000000000000007498798913309288, t2, -t12),
-        );
-        let t334 = upper_arm_left_1_joint_dot * t333;
-        let t335 = mul_add(
-            0.00000000000000012246467991473532 * t12,
-            c_upper_arm_left_1_joint,
-            mul_add(t53, t2, t11 * t52),
-        );
-        let t336 = mul_add(0.00000000000000006123233995736766, t333, -t335);
-        let t337 = upper_arm_left_2_joint_dot * t336;
-        let t338 = mul_add(
-            0.00000000000000012246467991473532 * t12,
-            s_upper_arm_left_1_joint,
-            mul_add(t52, t2, t11 * t51),
-        );
-        let t339 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
-            t335,
-            mul_add(s_upper_arm_left_2_joint, t333, c_upper_arm_left_2_joint * t338),
-        );
-        let t340 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
-            t335,
-            mul_add(s_upper_arm_left_2_joint, -t338, c_upper_arm_left_2_joint * t333),
-        );
-        let t341 = mul_add(
-            0.00000000000000006123233995736765,
-            t340,
-            mul_add(-0.00000000000000006123233995736766, t336, t339),
-        );
-        let t342 = upper_arm_left_3_joint_dot * t341;
-        let t343 = mul_add(t79, t336, mul_add(t77, t340, t75 * t339));
-        let t344 = mul_add(t77, t336, mul_add(t78, t340, t76 * t339));
-        let t345 = mul_add(
-            0.00000000000000006123233995736766,
-            -t343,
-            mul_add(0.000000000000000000000000000000003749399456654644, t341, -t344),
-        );
-        let t346 = upper_arm_left_4_joint_dot * t345;
-        let t347 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
-            t344,
-            mul_add(t93, t341, t91 * t343),
-        );
-        let t348 = mul_add(0.000000000000000000000000000000003749399456654644, t345, -t347);
-        let t349 = p.upper_arm_left_6_joint_origin_z * t348;
-        let t350 = upper_arm_left_5_joint_dot * t348;
-        let t351 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
-            t344,
-            mul_add(t91, t341, t92 * t343),
-        );
-        let t352 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
-            t347,
-            mul_add(t105, t345, t104 * t351),
-        );
-        let t353 = mul_add(
-            0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
-            -t347,
-            mul_add(t106, t345, t105 * t351),
-        );
-        let t354 = mul_add(c_upper_arm_left_6_joint, t348, mul_add(t122, t353, t118 * t352));
-        let t355 = mul_add(s_upper_arm_left_6_joint, -t348, mul_add(t123, t353, t119 * t352));
-        let t356 = mul_add(0.00000000000000006123233995736766, t348 - t352, t353);
-        let t357 = upper_arm_left_6_joint_dot * t356;
-        let t358 = mul_add(0.00000000000000006123233995736766, -(t355 - t356), t354);
-        let t359 = upper_arm_left_7_joint_dot * t358;
-        let t360 = mul_add(c_upper_arm_left_7_joint, t356, mul_add(t137, t355, t135 * t354));
-        let t361 = mul_add(s_upper_arm_left_7_joint, t356, mul_add(t136, t355, t134 * t354));
-        let t362 = mul_add(t11, -s_upper_head_1_joint, c_upper_head_1_joint * t2);
-        let t363 = t306 - t362;
-        let t364 = upper_head_2_joint_dot * t363;
-        let t365 = mul_add(s_upper_head_1_joint, t2, t11 * c_upper_head_1_joint);
-        let t366 = mul_add(
-            0.00000000000000006123233995736766 * c_upper_head_2_joint,
-            t362,
-            mul_add(s_upper_head_2_joint, -t365, t12 * c_upper_head_2_joint),
-        );
-        let t367 = mul_add(
-            0.00000000000000006123233995736766 * s_upper_head_2_joint,
-            t362,
-            mul_add(t12, s_upper_head_2_joint, c_upper_head_2_joint * t365),
-        );
-        let t368 = t241;
-        let t369 = t145;
-        let t370 = t49;
-        let t371 = mul_add(s_upper_head_2_joint, -t48, c_upper_head_2_joint * t47);
-        let t372 = c_upper_head_2_joint * t48;
-        let t373 = s_upper_head_2_joint * t47;
-        let t374 = mul_add(p.upper_head_2_joint_com_z, -t48, p.upper_head_2_joint_inertia_yz);
-        let t375 = c_upper_head_2_joint * t374;
-        let t376 = mul_add(p.upper_head_2_joint_com_z, -t47, p.upper_head_2_joint_inertia_xz);
-        let t377 = s_upper_head_2_joint * t376;
-        let t378 = p.upper_head_2_joint_origin_x * t371;
-        let t379 = mul_add(
-            p.upper_arm_left_7_joint_com_z,
-            -t144,
-            p.upper_arm_left_7_joint_inertia_yz,
-        );
-        let t380 = mul_add(
-            p.upper_arm_left_7_joint_com_z,
-            -t143,
-            p.upper_arm_left_7_joint_inertia_xz,
-        );
-        let t381 = mul_add(
-            p.upper_arm_right_7_joint_com_z,
-            -t240,
-            p.upper_arm_right_7_joint_inertia_yz,
-        );
-        let t382 = mul_add(
-            p.upper_arm_right_7_joint_com_z,
-            -t239,
-            p.upper_arm_right_7_joint_inertia_xz,
-        );
-        let t383 = p.upper_torso_lift_joint_mass * mul_add(
+        let t242 = p.upper_torso_lift_joint_mass * mul_add(
             p.upper_torso_lift_joint_com_z,
             p.upper_torso_lift_joint_com_z,
             mul_add(
@@ -15592,7 +15260,7 @@ pub fn balance_terms(
                 p.upper_torso_lift_joint_com_x * p.upper_torso_lift_joint_com_x,
             ),
         );
-        let t384 = p.upper_head_1_joint_mass * mul_add(
+        let t243 = p.upper_head_1_joint_mass * mul_add(
             p.upper_head_1_joint_com_z,
             p.upper_head_1_joint_com_z,
             mul_add(
@@ -15601,7 +15269,8 @@ pub fn balance_terms(
                 p.upper_head_1_joint_com_x * p.upper_head_1_joint_com_x,
             ),
         );
-        let t385 = p.upper_head_2_joint_mass * mul_add(
+        let t244 = t49;
+        let t245 = p.upper_head_2_joint_mass * mul_add(
             p.upper_head_2_joint_com_z,
             p.upper_head_2_joint_com_z,
             mul_add(
@@ -15610,19 +15279,26 @@ pub fn balance_terms(
                 p.upper_head_2_joint_com_x * p.upper_head_2_joint_com_x,
             ),
         );
-        let t386 = mul_add(p.upper_head_2_joint_com_x, -t47, p.upper_head_2_joint_inertia_xx)
-            + t385;
-        let t387 = s_upper_head_2_joint * t386;
-        let t388 = mul_add(p.upper_head_2_joint_com_y, -t47, p.upper_head_2_joint_inertia_xy);
-        let t389 = mul_add(p.upper_head_2_joint_com_y, -t48, p.upper_head_2_joint_inertia_yy)
-            + t385;
-        let t390 = c_upper_head_2_joint * t389;
-        let t391 = mul_add(
+        let t246 = mul_add(p.upper_head_2_joint_com_x, -t47, p.upper_head_2_joint_inertia_xx)
+            + t245;
+        let t247 = s_upper_head_2_joint * t246;
+        let t248 = mul_add(p.upper_head_2_joint_com_y, -t47, p.upper_head_2_joint_inertia_xy);
+        let t249 = mul_add(p.upper_head_2_joint_com_z, -t47, p.upper_head_2_joint_inertia_xz);
+        let t250 = s_upper_head_2_joint * t249;
+        let t251 = mul_add(
+            p.upper_head_2_joint_com_y,
+            -t48,
+            p.upper_head_2_joint_inertia_yy + t245,
+        );
+        let t252 = c_upper_head_2_joint * t251;
+        let t253 = mul_add(p.upper_head_2_joint_com_z, -t48, p.upper_head_2_joint_inertia_yz);
+        let t254 = c_upper_head_2_joint * t253;
+        let t255 = mul_add(
             p.upper_head_2_joint_com_z,
             -t49,
-            p.upper_head_2_joint_inertia_zz + t385,
+            p.upper_head_2_joint_inertia_zz + t245,
         );
-        let t392 = p.upper_arm_left_1_joint_mass * mul_add(
+        let t256 = p.upper_arm_left_1_joint_mass * mul_add(
             p.upper_arm_left_1_joint_com_z,
             p.upper_arm_left_1_joint_com_z,
             mul_add(
@@ -15631,7 +15307,7 @@ pub fn balance_terms(
                 p.upper_arm_left_1_joint_com_x * p.upper_arm_left_1_joint_com_x,
             ),
         );
-        let t393 = p.upper_arm_left_2_joint_mass * mul_add(
+        let t257 = p.upper_arm_left_2_joint_mass * mul_add(
             p.upper_arm_left_2_joint_com_z,
             p.upper_arm_left_2_joint_com_z,
             mul_add(
@@ -15640,7 +15316,7 @@ pub fn balance_terms(
                 p.upper_arm_left_2_joint_com_x * p.upper_arm_left_2_joint_com_x,
             ),
         );
-        let t394 = p.upper_arm_left_3_joint_mass * mul_add(
+        let t258 = p.upper_arm_left_3_joint_mass * mul_add(
             p.upper_arm_left_3_joint_com_z,
             p.upper_arm_left_3_joint_com_z,
             mul_add(
@@ -15649,7 +15325,7 @@ pub fn balance_terms(
                 p.upper_arm_left_3_joint_com_x * p.upper_arm_left_3_joint_com_x,
             ),
         );
-        let t395 = p.upper_arm_left_4_joint_mass * mul_add(
+        let t259 = p.upper_arm_left_4_joint_mass * mul_add(
             p.upper_arm_left_4_joint_com_z,
             p.upper_arm_left_4_joint_com_z,
             mul_add(
@@ -15658,7 +15334,7 @@ pub fn balance_terms(
                 p.upper_arm_left_4_joint_com_x * p.upper_arm_left_4_joint_com_x,
             ),
         );
-        let t396 = p.upper_arm_left_5_joint_mass * mul_add(
+        let t260 = p.upper_arm_left_5_joint_mass * mul_add(
             p.upper_arm_left_5_joint_com_z,
             p.upper_arm_left_5_joint_com_z,
             mul_add(
@@ -15667,7 +15343,7 @@ pub fn balance_terms(
                 p.upper_arm_left_5_joint_com_x * p.upper_arm_left_5_joint_com_x,
             ),
         );
-        let t397 = p.upper_arm_left_6_joint_mass * mul_add(
+        let t261 = p.upper_arm_left_6_joint_mass * mul_add(
             p.upper_arm_left_6_joint_com_z,
             p.upper_arm_left_6_joint_com_z,
             mul_add(
@@ -15676,7 +15352,8 @@ pub fn balance_terms(
                 p.upper_arm_left_6_joint_com_x * p.upper_arm_left_6_joint_com_x,
             ),
         );
-        let t398 = p.upper_arm_left_7_joint_mass * mul_add(
+        let t262 = t145;
+        let t263 = p.upper_arm_left_7_joint_mass * mul_add(
             p.upper_arm_left_7_joint_com_z,
             p.upper_arm_left_7_joint_com_z,
             mul_add(
@@ -15685,29 +15362,38 @@ pub fn balance_terms(
                 p.upper_arm_left_7_joint_com_x * p.upper_arm_left_7_joint_com_x,
             ),
         );
-        let t399 = mul_add(
+        let t264 = mul_add(
             p.upper_arm_left_7_joint_com_x,
             -t143,
             p.upper_arm_left_7_joint_inertia_xx,
         )
-            + t398;
-        let t400 = mul_add(
+            + t263;
+        let t265 = mul_add(
             p.upper_arm_left_7_joint_com_y,
             -t143,
             p.upper_arm_left_7_joint_inertia_xy,
         );
-        let t401 = mul_add(
+        let t266 = mul_add(
+            p.upper_arm_left_7_joint_com_z,
+            -t143,
+            p.upper_arm_left_7_joint_inertia_xz,
+        );
+        let t267 = mul_add(
             p.upper_arm_left_7_joint_com_y,
             -t144,
-            p.upper_arm_left_7_joint_inertia_yy,
-        )
-            + t398;
-        let t402 = mul_add(
+            p.upper_arm_left_7_joint_inertia_yy + t263,
+        );
+        let t268 = mul_add(
+            p.upper_arm_left_7_joint_com_z,
+            -t144,
+            p.upper_arm_left_7_joint_inertia_yz,
+        );
+        let t269 = mul_add(
             p.upper_arm_left_7_joint_com_z,
             -t145,
-            p.upper_arm_left_7_joint_inertia_zz + t398,
+            p.upper_arm_left_7_joint_inertia_zz + t263,
         );
-        let t403 = p.upper_arm_right_1_joint_mass * mul_add(
+        let t270 = p.upper_arm_right_1_joint_mass * mul_add(
             p.upper_arm_right_1_joint_com_z,
             p.upper_arm_right_1_joint_com_z,
             mul_add(
@@ -15716,7 +15402,7 @@ pub fn balance_terms(
                 p.upper_arm_right_1_joint_com_x * p.upper_arm_right_1_joint_com_x,
             ),
         );
-        let t404 = p.upper_arm_right_2_joint_mass * mul_add(
+        let t271 = p.upper_arm_right_2_joint_mass * mul_add(
             p.upper_arm_right_2_joint_com_z,
             p.upper_arm_right_2_joint_com_z,
             mul_add(
@@ -15725,7 +15411,7 @@ pub fn balance_terms(
                 p.upper_arm_right_2_joint_com_x * p.upper_arm_right_2_joint_com_x,
             ),
         );
-        let t405 = p.upper_arm_right_3_joint_mass * mul_add(
+        let t272 = p.upper_arm_right_3_joint_mass * mul_add(
             p.upper_arm_right_3_joint_com_z,
             p.upper_arm_right_3_joint_com_z,
             mul_add(
@@ -15734,7 +15420,7 @@ pub fn balance_terms(
                 p.upper_arm_right_3_joint_com_x * p.upper_arm_right_3_joint_com_x,
             ),
         );
-        let t406 = p.upper_arm_right_4_joint_mass * mul_add(
+        let t273 = p.upper_arm_right_4_joint_mass * mul_add(
             p.upper_arm_right_4_joint_com_z,
             p.upper_arm_right_4_joint_com_z,
             mul_add(
@@ -15743,7 +15429,7 @@ pub fn balance_terms(
                 p.upper_arm_right_4_joint_com_x * p.upper_arm_right_4_joint_com_x,
             ),
         );
-        let t407 = p.upper_arm_right_5_joint_mass * mul_add(
+        let t274 = p.upper_arm_right_5_joint_mass * mul_add(
             p.upper_arm_right_5_joint_com_z,
             p.upper_arm_right_5_joint_com_z,
             mul_add(
@@ -15752,7 +15438,7 @@ pub fn balance_terms(
                 p.upper_arm_right_5_joint_com_x * p.upper_arm_right_5_joint_com_x,
             ),
         );
-        let t408 = p.upper_arm_right_6_joint_mass * mul_add(
+        let t275 = p.upper_arm_right_6_joint_mass * mul_add(
             p.upper_arm_right_6_joint_com_z,
             p.upper_arm_right_6_joint_com_z,
             mul_add(
@@ -15761,7 +15447,8 @@ pub fn balance_terms(
                 p.upper_arm_right_6_joint_com_x * p.upper_arm_right_6_joint_com_x,
             ),
         );
-        let t409 = p.upper_arm_right_7_joint_mass * mul_add(
+        let t276 = t241;
+        let t277 = p.upper_arm_right_7_joint_mass * mul_add(
             p.upper_arm_right_7_joint_com_z,
             p.upper_arm_right_7_joint_com_z,
             mul_add(
@@ -15770,260 +15457,267 @@ pub fn balance_terms(
                 p.upper_arm_right_7_joint_com_x * p.upper_arm_right_7_joint_com_x,
             ),
         );
-        let t410 = mul_add(
+        let t278 = mul_add(
             p.upper_arm_right_7_joint_com_x,
             -t239,
             p.upper_arm_right_7_joint_inertia_xx,
         )
-            + t409;
-        let t411 = mul_add(
+            + t277;
+        let t279 = mul_add(
             p.upper_arm_right_7_joint_com_y,
             -t239,
             p.upper_arm_right_7_joint_inertia_xy,
         );
-        let t412 = mul_add(
+        let t280 = mul_add(
+            p.upper_arm_right_7_joint_com_z,
+            -t239,
+            p.upper_arm_right_7_joint_inertia_xz,
+        );
+        let t281 = mul_add(
             p.upper_arm_right_7_joint_com_y,
             -t240,
-            p.upper_arm_right_7_joint_inertia_yy,
-        )
-            + t409;
-        let t413 = mul_add(
+            p.upper_arm_right_7_joint_inertia_yy + t277,
+        );
+        let t282 = mul_add(
+            p.upper_arm_right_7_joint_com_z,
+            -t240,
+            p.upper_arm_right_7_joint_inertia_yz,
+        );
+        let t283 = mul_add(
             p.upper_arm_right_7_joint_com_z,
             -t241,
-            p.upper_arm_right_7_joint_inertia_zz + t409,
+            p.upper_arm_right_7_joint_inertia_zz + t277,
         );
-        let t414 = 0.00000000000000006123233995736766 * t368;
-        let t415 = mul_add(t231, t411, mul_add(t230, t410, t382));
-        let t416 = mul_add(t231, t412, mul_add(t230, t411, t381));
-        let t417 = mul_add(t230, t382, mul_add(t231, t381, t413));
-        let t418 = 0.00000000000000006123233995736766 * t382;
-        let t419 = mul_add(t233, t411, mul_add(t232, t410, -t418));
-        let t420 = 0.00000000000000006123233995736766 * t381;
-        let t421 = mul_add(t233, t412, mul_add(t232, t411, -t420));
-        let t422 = 0.00000000000000006123233995736766 * t413;
-        let t423 = 0.00000000000000006123233995736766 * t417;
-        let t424 = 0.00000000000000006123233995736766 * mul_add(
-            t232,
-            t382,
-            mul_add(t233, t381, -t422),
+        let t284 = 0.00000000000000006123233995736766 * t276;
+        let t285 = mul_add(t231, t279, mul_add(t230, t278, t280));
+        let t286 = mul_add(t231, t281, mul_add(t230, t279, t282));
+        let t287 = mul_add(t231, t282, mul_add(t230, t280, t283));
+        let t288 = 0.00000000000000006123233995736766 * t280;
+        let t289 = mul_add(t233, t279, mul_add(t232, t278, -t288));
+        let t290 = 0.00000000000000006123233995736766 * t282;
+        let t291 = mul_add(t233, t281, mul_add(t232, t279, -t290));
+        let t292 = 0.00000000000000006123233995736766 * t283;
+        let t293 = 0.00000000000000006123233995736766 * t287;
+        let t294 = 0.00000000000000006123233995736766 * mul_add(
+            t233,
+            t282,
+            mul_add(t232, t280, -t292),
         );
-        let t425 = (mul_add(
+        let t295 = (mul_add(
                 p.upper_arm_right_6_joint_com_x,
                 -t225,
                 p.upper_arm_right_6_joint_inertia_xx,
             )
-                + t408)
-            + mul_add(t231, t416, mul_add(t230, t415, t417));
-        let t426 = mul_add(
+                + t275)
+            + mul_add(t231, t286, mul_add(t230, t285, t287));
+        let t296 = mul_add(
             -p.upper_arm_right_6_joint_com_y,
             t225,
-            mul_add(t233, t416, mul_add(t232, t415, -t423)),
+            mul_add(t233, t286, mul_add(t232, t285, -t293)),
         );
-        let t427 = mul_add(
+        let t297 = mul_add(
             -p.upper_arm_right_6_joint_com_z,
             t225,
             mul_add(
                 c_upper_arm_right_7_joint,
-                t416,
-                mul_add(s_upper_arm_right_7_joint, t415, t423),
+                t286,
+                mul_add(s_upper_arm_right_7_joint, t285, t293),
             ),
         );
-        let t428 = (mul_add(
-                p.upper_arm_right_6_joint_com_y,
-                -t226,
-                p.upper_arm_right_6_joint_inertia_yy,
-            )
-                + t408)
-            + mul_add(t233, t421, mul_add(t232, t419, -t424));
-        let t429 = mul_add(
+        let t298 = mul_add(
+            p.upper_arm_right_6_joint_com_y,
+            -t226,
+            p.upper_arm_right_6_joint_inertia_yy + t275,
+        )
+            + mul_add(t233, t291, mul_add(t232, t289, -t294));
+        let t299 = mul_add(
             p.upper_arm_right_6_joint_com_z,
             -t226,
             p.upper_arm_right_6_joint_inertia_yz,
         )
             + mul_add(
                 c_upper_arm_right_7_joint,
-                t421,
-                mul_add(s_upper_arm_right_7_joint, t419, t424),
+                t291,
+                mul_add(s_upper_arm_right_7_joint, t289, t294),
             );
-        let t430 = mul_add(
+        let t300 = mul_add(
             p.upper_arm_right_6_joint_com_z,
             -t227,
-            p.upper_arm_right_6_joint_inertia_zz + t408,
+            p.upper_arm_right_6_joint_inertia_zz + t275,
         )
             + mul_add(
                 c_upper_arm_right_7_joint,
                 mul_add(
                     c_upper_arm_right_7_joint,
-                    t412,
-                    mul_add(s_upper_arm_right_7_joint, t411, t420),
+                    t281,
+                    mul_add(s_upper_arm_right_7_joint, t279, t290),
                 ),
                 mul_add(
                     s_upper_arm_right_7_joint,
                     mul_add(
                         c_upper_arm_right_7_joint,
-                        t411,
-                        mul_add(s_upper_arm_right_7_joint, t410, t418),
+                        t279,
+                        mul_add(s_upper_arm_right_7_joint, t278, t288),
                     ),
                     0.00000000000000006123233995736766 * mul_add(
-                        s_upper_arm_right_7_joint,
-                        t382,
-                        mul_add(c_upper_arm_right_7_joint, t381, t422),
+                        c_upper_arm_right_7_joint,
+                        t282,
+                        mul_add(s_upper_arm_right_7_joint, t280, t292),
                     ),
                 ),
             );
-        let t431 = t238;
-        let t432 = p.upper_arm_right_6_joint_origin_z * t431;
-        let t433 = t225 + mul_add(t231, t240, mul_add(t230, t239, t368));
-        let t434 = t226 + mul_add(t233, t240, mul_add(t232, t239, -t414));
-        let t435 = t227
+        let t301 = t238;
+        let t302 = p.upper_arm_right_6_joint_origin_z * t301;
+        let t303 = t225 + mul_add(t231, t240, mul_add(t230, t239, t276));
+        let t304 = t226 + mul_add(t233, t240, mul_add(t232, t239, -t284));
+        let t305 = t227
             + mul_add(
                 c_upper_arm_right_7_joint,
                 t240,
-                mul_add(s_upper_arm_right_7_joint, t239, t414),
+                mul_add(s_upper_arm_right_7_joint, t239, t284),
             );
-        let t436 = 0.00000000000000006123233995736766 * t435;
-        let t437 = mul_add(t215, t434, mul_add(t214, t433, -t436));
-        let t438 = mul_add(t219, t434, mul_add(t218, t433, t435));
-        let t439 = mul_add(
+        let t306 = 0.00000000000000006123233995736766 * t305;
+        let t307 = mul_add(t215, t304, mul_add(t214, t303, -t306));
+        let t308 = mul_add(t219, t304, mul_add(t218, t303, t305));
+        let t309 = mul_add(
             s_upper_arm_right_6_joint,
-            -t434,
-            mul_add(c_upper_arm_right_6_joint, t433, t436),
+            -t304,
+            mul_add(c_upper_arm_right_6_joint, t303, t306),
         );
-        let t440 = 0.00000000000000006123233995736766 * t427;
-        let t441 = mul_add(t215, t426, mul_add(t214, t425, -t440));
-        let t442 = 0.00000000000000006123233995736766 * t429;
-        let t443 = mul_add(t215, t428, mul_add(t214, t426, -t442));
-        let t444 = 0.00000000000000006123233995736766 * t430;
-        let t445 = mul_add(t215, t429, mul_add(t214, t427, -t444));
-        let t446 = mul_add(t219, t426, mul_add(t218, t425, t427));
-        let t447 = mul_add(t219, t428, mul_add(t218, t426, t429));
-        let t448 = mul_add(t219, t429, mul_add(t218, t427, t430));
-        let t449 = 0.00000000000000006123233995736766 * t445;
-        let t450 = mul_add(
+        let t310 = 0.00000000000000006123233995736766 * t297;
+        let t311 = mul_add(t215, t296, mul_add(t214, t295, -t310));
+        let t312 = 0.00000000000000006123233995736766 * t299;
+        let t313 = mul_add(t215, t298, mul_add(t214, t296, -t312));
+        let t314 = 0.00000000000000006123233995736766 * t300;
+        let t315 = mul_add(t215, t299, mul_add(t214, t297, -t314));
+        let t316 = mul_add(t219, t296, mul_add(t218, t295, t297));
+        let t317 = mul_add(t219, t298, mul_add(t218, t296, t299));
+        let t318 = mul_add(t219, t299, mul_add(t218, t297, t300));
+        let t319 = 0.00000000000000006123233995736766 * t315;
+        let t320 = mul_add(
             2.0 * p.upper_arm_right_6_joint_origin_z,
-            t439,
-            p.upper_arm_right_6_joint_origin_z * t432,
+            t309,
+            p.upper_arm_right_6_joint_origin_z * t302,
         );
-        let t451 = (mul_add(
+        let t321 = (mul_add(
                 p.upper_arm_right_5_joint_com_x,
                 -t210,
                 p.upper_arm_right_5_joint_inertia_xx,
             )
-                + t407)
-            + (mul_add(t215, t443, mul_add(t214, t441, -t449)) + t450);
-        let t452 = mul_add(
+                + t274)
+            + (mul_add(t215, t313, mul_add(t214, t311, -t319)) + t320);
+        let t322 = mul_add(
             p.upper_arm_right_5_joint_com_y,
             -t210,
             p.upper_arm_right_5_joint_inertia_xy,
         )
-            + mul_add(t219, t443, mul_add(t218, t441, t445));
-        let t453 = mul_add(
+            + mul_add(t219, t313, mul_add(t218, t311, t315));
+        let t323 = mul_add(
             p.upper_arm_right_5_joint_com_z,
             -t210,
             p.upper_arm_right_5_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_right_6_joint_origin_z,
-                -t437,
+                -t307,
                 mul_add(
                     s_upper_arm_right_6_joint,
-                    -t443,
-                    mul_add(c_upper_arm_right_6_joint, t441, t449),
+                    -t313,
+                    mul_add(c_upper_arm_right_6_joint, t311, t319),
                 ),
             );
-        let t454 = (mul_add(
-                p.upper_arm_right_5_joint_com_y,
-                -t211,
-                p.upper_arm_right_5_joint_inertia_yy,
-            )
-                + t407)
-            + (mul_add(t219, t447, mul_add(t218, t446, t448)) + t450);
-        let t455 = mul_add(
+        let t324 = mul_add(
+            p.upper_arm_right_5_joint_com_y,
+            -t211,
+            p.upper_arm_right_5_joint_inertia_yy + t274,
+        )
+            + (mul_add(t219, t317, mul_add(t218, t316, t318)) + t320);
+        let t325 = mul_add(
             p.upper_arm_right_5_joint_com_z,
             -t211,
             p.upper_arm_right_5_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_right_6_joint_origin_z,
-                -t438,
+                -t308,
                 mul_add(
                     s_upper_arm_right_6_joint,
-                    -t447,
+                    -t317,
                     mul_add(
                         c_upper_arm_right_6_joint,
-                        t446,
-                        0.00000000000000006123233995736766 * t448,
+                        t316,
+                        0.00000000000000006123233995736766 * t318,
                     ),
                 ),
             );
-        let t456 = mul_add(
+        let t326 = mul_add(
             p.upper_arm_right_5_joint_com_z,
             -t212,
-            p.upper_arm_right_5_joint_inertia_zz + t407,
+            p.upper_arm_right_5_joint_inertia_zz + t274,
         )
             + mul_add(
                 s_upper_arm_right_6_joint,
                 -mul_add(
                     s_upper_arm_right_6_joint,
-                    -t428,
-                    mul_add(c_upper_arm_right_6_joint, t426, t442),
+                    -t298,
+                    mul_add(c_upper_arm_right_6_joint, t296, t312),
                 ),
                 mul_add(
                     c_upper_arm_right_6_joint,
                     mul_add(
                         s_upper_arm_right_6_joint,
-                        -t426,
-                        mul_add(c_upper_arm_right_6_joint, t425, t440),
+                        -t296,
+                        mul_add(c_upper_arm_right_6_joint, t295, t310),
                     ),
                     0.00000000000000006123233995736766 * mul_add(
                         s_upper_arm_right_6_joint,
-                        -t429,
-                        mul_add(c_upper_arm_right_6_joint, t427, t444),
+                        -t299,
+                        mul_add(c_upper_arm_right_6_joint, t297, t314),
                     ),
                 ),
             );
-        let t457 = p.upper_arm_right_5_joint_mass + t431;
-        let t458 = p.upper_arm_right_5_joint_origin_x * t457;
-        let t459 = p.upper_arm_right_5_joint_origin_y * t457;
-        let t460 = t210 + t437;
-        let t461 = t211 + t438;
-        let t462 = t212 + (t439 + t432);
-        let t463 = mul_add(
+        let t327 = p.upper_arm_right_5_joint_mass + t301;
+        let t328 = p.upper_arm_right_5_joint_origin_x * t327;
+        let t329 = p.upper_arm_right_5_joint_origin_y * t327;
+        let t330 = t210 + t307;
+        let t331 = t211 + t308;
+        let t332 = t212 + (t309 + t302);
+        let t333 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_right_5_joint, -t461, c_upper_arm_right_5_joint * t460),
-            -t462,
+            mul_add(s_upper_arm_right_5_joint, -t331, c_upper_arm_right_5_joint * t330),
+            -t332,
         );
-        let t464 = mul_add(t201, t461, t200 * t460);
-        let t465 = mul_add(
+        let t334 = mul_add(t201, t331, t200 * t330);
+        let t335 = mul_add(
             t202,
-            t461,
-            mul_add(t201, t460, 0.000000000000000000000000000000003749399456654644 * t462),
+            t331,
+            mul_add(t201, t330, 0.000000000000000000000000000000003749399456654644 * t332),
         );
-        let t466 = mul_add(
+        let t336 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_right_5_joint, -t452, c_upper_arm_right_5_joint * t451),
-            -t453,
+            mul_add(s_upper_arm_right_5_joint, -t322, c_upper_arm_right_5_joint * t321),
+            -t323,
         );
-        let t467 = mul_add(
+        let t337 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_right_5_joint, -t454, c_upper_arm_right_5_joint * t452),
-            -t455,
+            mul_add(s_upper_arm_right_5_joint, -t324, c_upper_arm_right_5_joint * t322),
+            -t325,
         );
-        let t468 = mul_add(
+        let t338 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_right_5_joint, -t455, c_upper_arm_right_5_joint * t453),
-            -t456,
+            mul_add(s_upper_arm_right_5_joint, -t325, c_upper_arm_right_5_joint * t323),
+            -t326,
         );
-        let t469 = t201 * t452;
-        let t470 = mul_add(t200, t451, t469);
-        let t471 = mul_add(t201, t454, t200 * t452);
-        let t472 = p.upper_arm_right_5_joint_origin_x * t463;
-        let t473 = p.upper_arm_right_5_joint_origin_y * t464;
-        let t474 = p.upper_arm_right_5_joint_origin_z * t465;
-        let t475 = mul_add(
+        let t339 = t201 * t322;
+        let t340 = mul_add(t200, t321, t339);
+        let t341 = mul_add(t201, t324, t200 * t322);
+        let t342 = p.upper_arm_right_5_joint_origin_x * t333;
+        let t343 = p.upper_arm_right_5_joint_origin_y * t334;
+        let t344 = p.upper_arm_right_5_joint_origin_z * t335;
+        let t345 = mul_add(
             2.0,
-            t472 + t473 + t474,
-            t457 * mul_add(
+            t342 + t343 + t344,
+            t327 * mul_add(
                 p.upper_arm_right_5_joint_origin_y,
                 p.upper_arm_right_5_joint_origin_y,
                 mul_add(
@@ -16033,222 +15727,221 @@ pub fn balance_terms(
                 ),
             ),
         );
-        let t476 = (mul_add(
+        let t346 = (mul_add(
                 p.upper_arm_right_4_joint_com_x,
                 -t196,
                 p.upper_arm_right_4_joint_inertia_xx,
             )
-                + t406)
+                + t273)
             + (mul_add(
                     2.0,
-                    -t472,
+                    -t342,
                     mul_add(
                         p.upper_arm_right_5_joint_origin_x,
-                        -t458,
+                        -t328,
                         mul_add(
                             0.000000000000000000000000000000003749399456654644,
                             mul_add(
                                 s_upper_arm_right_5_joint,
-                                -t467,
-                                c_upper_arm_right_5_joint * t466,
+                                -t337,
+                                c_upper_arm_right_5_joint * t336,
                             ),
-                            -t468,
+                            -t338,
                         ),
                     ),
                 )
-                    + t475);
-        let t477 = mul_add(
+                    + t345);
+        let t347 = mul_add(
             p.upper_arm_right_4_joint_com_y,
             -t196,
             p.upper_arm_right_4_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_right_5_joint_origin_y,
-                -t463,
+                -t333,
                 mul_add(
                     p.upper_arm_right_5_joint_origin_x,
-                    -t464,
+                    -t334,
                     mul_add(
                         p.upper_arm_right_5_joint_origin_y,
-                        -t458,
-                        mul_add(t201, t467, t200 * t466),
+                        -t328,
+                        mul_add(t201, t337, t200 * t336),
                     ),
                 ),
             );
-        let t478 = mul_add(
+        let t348 = mul_add(
             p.upper_arm_right_4_joint_com_z,
             -t196,
             p.upper_arm_right_4_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_right_5_joint_origin_z,
-                -t463,
+                -t333,
                 mul_add(
                     p.upper_arm_right_5_joint_origin_x,
-                    -t465,
+                    -t335,
                     mul_add(
                         p.upper_arm_right_5_joint_origin_z,
-                        -t458,
+                        -t328,
                         mul_add(
                             t202,
-                            t467,
+                            t337,
                             mul_add(
                                 t201,
-                                t466,
-                                0.000000000000000000000000000000003749399456654644 * t468,
+                                t336,
+                                0.000000000000000000000000000000003749399456654644 * t338,
                             ),
                         ),
                     ),
                 ),
             );
-        let t479 = (mul_add(
-                p.upper_arm_right_4_joint_com_y,
-                -t197,
-                p.upper_arm_right_4_joint_inertia_yy,
-            )
-                + t406)
+        let t349 = mul_add(
+            p.upper_arm_right_4_joint_com_y,
+            -t197,
+            p.upper_arm_right_4_joint_inertia_yy + t273,
+        )
             + (mul_add(
                     2.0,
-                    -t473,
+                    -t343,
                     mul_add(
                         p.upper_arm_right_5_joint_origin_y,
-                        -t459,
-                        mul_add(t201, t471, t200 * t470),
+                        -t329,
+                        mul_add(t201, t341, t200 * t340),
                     ),
                 )
-                    + t475);
-        let t480 = mul_add(
+                    + t345);
+        let t350 = mul_add(
             p.upper_arm_right_4_joint_com_z,
             -t197,
             p.upper_arm_right_4_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_right_5_joint_origin_z,
-                -t464,
+                -t334,
                 mul_add(
                     p.upper_arm_right_5_joint_origin_y,
-                    -t465,
+                    -t335,
                     mul_add(
                         p.upper_arm_right_5_joint_origin_z,
-                        -t459,
+                        -t329,
                         mul_add(
                             t202,
-                            t471,
+                            t341,
                             mul_add(
                                 t201,
-                                t470,
+                                t340,
                                 0.000000000000000000000000000000003749399456654644 * mul_add(
                                     t201,
-                                    t455,
-                                    t200 * t453,
+                                    t325,
+                                    t200 * t323,
                                 ),
                             ),
                         ),
                     ),
                 ),
             );
-        let t481 = mul_add(
+        let t351 = mul_add(
             p.upper_arm_right_4_joint_com_z,
             -t198,
-            p.upper_arm_right_4_joint_inertia_zz + t406,
+            p.upper_arm_right_4_joint_inertia_zz + t273,
         )
             + (mul_add(
                     2.0,
-                    -t474,
+                    -t344,
                     mul_add(
-                        t457,
+                        t327,
                         -t199,
                         mul_add(
                             t202,
                             mul_add(
                                 t202,
-                                t454,
+                                t324,
                                 mul_add(
                                     0.000000000000000000000000000000003749399456654644,
-                                    t455,
-                                    t469,
+                                    t325,
+                                    t339,
                                 ),
                             ),
                             mul_add(
                                 t201,
                                 mul_add(
                                     t202,
-                                    t452,
+                                    t322,
                                     mul_add(
                                         t201,
-                                        t451,
-                                        0.000000000000000000000000000000003749399456654644 * t453,
+                                        t321,
+                                        0.000000000000000000000000000000003749399456654644 * t323,
                                     ),
                                 ),
                                 0.000000000000000000000000000000003749399456654644 * mul_add(
                                     t202,
-                                    t455,
+                                    t325,
                                     mul_add(
                                         t201,
-                                        t453,
-                                        0.000000000000000000000000000000003749399456654644 * t456,
+                                        t323,
+                                        0.000000000000000000000000000000003749399456654644 * t326,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t475);
-        let t482 = p.upper_arm_right_4_joint_mass + t457;
-        let t483 = p.upper_arm_right_4_joint_origin_x * t482;
-        let t484 = p.upper_arm_right_4_joint_origin_y * t482;
-        let t485 = t196 + (t463 + t458);
-        let t486 = t197 + (t464 + t459);
-        let t487 = t198 + mul_add(p.upper_arm_right_5_joint_origin_z, t457, t465);
-        let t488 = mul_add(
+                    + t345);
+        let t352 = p.upper_arm_right_4_joint_mass + t327;
+        let t353 = p.upper_arm_right_4_joint_origin_x * t352;
+        let t354 = p.upper_arm_right_4_joint_origin_y * t352;
+        let t355 = t196 + (t333 + t328);
+        let t356 = t197 + (t334 + t329);
+        let t357 = t198 + mul_add(p.upper_arm_right_5_joint_origin_z, t327, t335);
+        let t358 = mul_add(
             t188,
-            t486,
-            mul_add(t187, t485, -0.00000000000000006123233995736766 * t487),
+            t356,
+            mul_add(t187, t355, -0.00000000000000006123233995736766 * t357),
         );
-        let t489 = mul_add(
+        let t359 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_right_4_joint, t486, s_upper_arm_right_4_joint * t485),
-            t487,
+            mul_add(c_upper_arm_right_4_joint, t356, s_upper_arm_right_4_joint * t355),
+            t357,
         );
-        let t490 = mul_add(
+        let t360 = mul_add(
             t189,
-            t486,
-            mul_add(t188, t485, 0.000000000000000000000000000000003749399456654644 * t487),
+            t356,
+            mul_add(t188, t355, 0.000000000000000000000000000000003749399456654644 * t357),
         );
-        let t491 = t188 * t477;
-        let t492 = mul_add(t187, t476, mul_add(-0.00000000000000006123233995736766, t478, t491));
-        let t493 = mul_add(
+        let t361 = t188 * t347;
+        let t362 = mul_add(t187, t346, mul_add(-0.00000000000000006123233995736766, t348, t361));
+        let t363 = mul_add(
             t188,
-            t479,
-            mul_add(t187, t477, -0.00000000000000006123233995736766 * t480),
+            t349,
+            mul_add(t187, t347, -0.00000000000000006123233995736766 * t350),
         );
-        let t494 = mul_add(
+        let t364 = mul_add(
             t188,
-            t480,
-            mul_add(t187, t478, -0.00000000000000006123233995736766 * t481),
+            t350,
+            mul_add(t187, t348, -0.00000000000000006123233995736766 * t351),
         );
-        let t495 = mul_add(
+        let t365 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_right_4_joint, t477, s_upper_arm_right_4_joint * t476),
-            t478,
+            mul_add(c_upper_arm_right_4_joint, t347, s_upper_arm_right_4_joint * t346),
+            t348,
         );
-        let t496 = mul_add(
+        let t366 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_right_4_joint, t479, s_upper_arm_right_4_joint * t477),
-            t480,
+            mul_add(c_upper_arm_right_4_joint, t349, s_upper_arm_right_4_joint * t347),
+            t350,
         );
-        let t497 = mul_add(
+        let t367 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_right_4_joint, t480, s_upper_arm_right_4_joint * t478),
-            t481,
+            mul_add(c_upper_arm_right_4_joint, t350, s_upper_arm_right_4_joint * t348),
+            t351,
         );
-        let t498 = p.upper_arm_right_4_joint_origin_x * t488;
-        let t499 = p.upper_arm_right_4_joint_origin_y * t489;
-        let t500 = p.upper_arm_right_4_joint_origin_z * t490;
-        let t501 = mul_add(
+        let t368 = p.upper_arm_right_4_joint_origin_x * t358;
+        let t369 = p.upper_arm_right_4_joint_origin_y * t359;
+        let t370 = p.upper_arm_right_4_joint_origin_z * t360;
+        let t371 = mul_add(
             2.0,
-            t498 + t499 + t500,
-            t482 * mul_add(
+            t368 + t369 + t370,
+            t352 * mul_add(
                 p.upper_arm_right_4_joint_origin_y,
                 p.upper_arm_right_4_joint_origin_y,
                 mul_add(
@@ -16258,357 +15951,355 @@ pub fn balance_terms(
                 ),
             ),
         );
-        let t502 = (mul_add(
+        let t372 = (mul_add(
                 p.upper_arm_right_3_joint_com_x,
                 -t183,
                 p.upper_arm_right_3_joint_inertia_xx,
             )
-                + t405)
+                + t272)
             + (mul_add(
                     2.0,
-                    -t498,
+                    -t368,
                     mul_add(
                         p.upper_arm_right_4_joint_origin_x,
-                        -t483,
+                        -t353,
                         mul_add(
                             t188,
-                            t493,
-                            mul_add(t187, t492, -0.00000000000000006123233995736766 * t494),
+                            t363,
+                            mul_add(t187, t362, -0.00000000000000006123233995736766 * t364),
                         ),
                     ),
                 )
-                    + t501);
-        let t503 = mul_add(
+                    + t371);
+        let t373 = mul_add(
             p.upper_arm_right_3_joint_com_y,
             -t183,
             p.upper_arm_right_3_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_right_4_joint_origin_y,
-                -t488,
+                -t358,
                 mul_add(
                     p.upper_arm_right_4_joint_origin_x,
-                    -t489,
+                    -t359,
                     mul_add(
                         p.upper_arm_right_4_joint_origin_y,
-                        -t483,
+                        -t353,
                         mul_add(
                             0.00000000000000006123233995736766,
                             mul_add(
                                 c_upper_arm_right_4_joint,
-                                t493,
-                                s_upper_arm_right_4_joint * t492,
+                                t363,
+                                s_upper_arm_right_4_joint * t362,
                             ),
-                            t494,
+                            t364,
                         ),
                     ),
                 ),
             );
-        let t504 = mul_add(
+        let t374 = mul_add(
             p.upper_arm_right_3_joint_com_z,
             -t183,
             p.upper_arm_right_3_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_right_4_joint_origin_z,
-                -t488,
+                -t358,
                 mul_add(
                     p.upper_arm_right_4_joint_origin_x,
-                    -t490,
+                    -t360,
                     mul_add(
                         p.upper_arm_right_4_joint_origin_z,
-                        -t483,
+                        -t353,
                         mul_add(
                             t189,
-                            t493,
+                            t363,
                             mul_add(
                                 t188,
-                                t492,
-                                0.000000000000000000000000000000003749399456654644 * t494,
+                                t362,
+                                0.000000000000000000000000000000003749399456654644 * t364,
                             ),
                         ),
                     ),
                 ),
             );
-        let t505 = (mul_add(
-                p.upper_arm_right_3_joint_com_y,
-                -t184,
-                p.upper_arm_right_3_joint_inertia_yy,
-            )
-                + t405)
+        let t375 = mul_add(
+            p.upper_arm_right_3_joint_com_y,
+            -t184,
+            p.upper_arm_right_3_joint_inertia_yy + t272,
+        )
             + (mul_add(
                     2.0,
-                    -t499,
+                    -t369,
                     mul_add(
                         p.upper_arm_right_4_joint_origin_y,
-                        -t484,
+                        -t354,
                         mul_add(
                             0.00000000000000006123233995736766,
                             mul_add(
                                 c_upper_arm_right_4_joint,
-                                t496,
-                                s_upper_arm_right_4_joint * t495,
+                                t366,
+                                s_upper_arm_right_4_joint * t365,
                             ),
-                            t497,
+                            t367,
                         ),
                     ),
                 )
-                    + t501);
-        let t506 = mul_add(
+                    + t371);
+        let t376 = mul_add(
             p.upper_arm_right_3_joint_com_z,
             -t184,
             p.upper_arm_right_3_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_right_4_joint_origin_z,
-                -t489,
+                -t359,
                 mul_add(
                     p.upper_arm_right_4_joint_origin_y,
-                    -t490,
+                    -t360,
                     mul_add(
                         p.upper_arm_right_4_joint_origin_z,
-                        -t484,
+                        -t354,
                         mul_add(
                             t189,
-                            t496,
+                            t366,
                             mul_add(
                                 t188,
-                                t495,
-                                0.000000000000000000000000000000003749399456654644 * t497,
+                                t365,
+                                0.000000000000000000000000000000003749399456654644 * t367,
                             ),
                         ),
                     ),
                 ),
             );
-        let t507 = mul_add(
+        let t377 = mul_add(
             p.upper_arm_right_3_joint_com_z,
             -t185,
-            p.upper_arm_right_3_joint_inertia_zz + t405,
+            p.upper_arm_right_3_joint_inertia_zz + t272,
         )
             + (mul_add(
                     2.0,
-                    -t500,
+                    -t370,
                     mul_add(
-                        t482,
+                        t352,
                         -t186,
                         mul_add(
                             t189,
                             mul_add(
                                 t189,
-                                t479,
+                                t349,
                                 mul_add(
                                     0.000000000000000000000000000000003749399456654644,
-                                    t480,
-                                    t491,
+                                    t350,
+                                    t361,
                                 ),
                             ),
                             mul_add(
                                 t188,
                                 mul_add(
                                     t189,
-                                    t477,
+                                    t347,
                                     mul_add(
                                         t188,
-                                        t476,
-                                        0.000000000000000000000000000000003749399456654644 * t478,
+                                        t346,
+                                        0.000000000000000000000000000000003749399456654644 * t348,
                                     ),
                                 ),
                                 0.000000000000000000000000000000003749399456654644 * mul_add(
                                     t189,
-                                    t480,
+                                    t350,
                                     mul_add(
                                         t188,
-                                        t478,
-                                        0.000000000000000000000000000000003749399456654644 * t481,
+                                        t348,
+                                        0.000000000000000000000000000000003749399456654644 * t351,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t501);
-        let t508 = p.upper_arm_right_3_joint_mass + t482;
-        let t509 = p.upper_arm_right_3_joint_origin_x * t508;
-        let t510 = t183 + (t488 + t483);
-        let t511 = t184 + (t489 + t484);
-        let t512 = t185 + mul_add(p.upper_arm_right_4_joint_origin_z, t482, t490);
-        let t513 = mul_add(t173, t511, mul_add(t172, t510, -t512));
-        let t514 = 0.00000000000000006123233995736766 * t512;
-        let t515 = mul_add(t175, t511, mul_add(t174, t510, t514));
-        let t516 = mul_add(
+                    + t371);
+        let t378 = p.upper_arm_right_3_joint_mass + t352;
+        let t379 = p.upper_arm_right_3_joint_origin_x * t378;
+        let t380 = t183 + (t358 + t353);
+        let t381 = t184 + (t359 + t354);
+        let t382 = t185 + mul_add(p.upper_arm_right_4_joint_origin_z, t352, t360);
+        let t383 = mul_add(t173, t381, mul_add(t172, t380, -t382));
+        let t384 = 0.00000000000000006123233995736766 * t382;
+        let t385 = mul_add(t175, t381, mul_add(t174, t380, t384));
+        let t386 = mul_add(
             c_upper_arm_right_3_joint,
-            -t511,
-            mul_add(s_upper_arm_right_3_joint, -t510, t514),
+            -t381,
+            mul_add(s_upper_arm_right_3_joint, -t380, t384),
         );
-        let t517 = mul_add(t173, t503, mul_add(t172, t502, -t504));
-        let t518 = mul_add(t173, t505, mul_add(t172, t503, -t506));
-        let t519 = mul_add(t173, t506, mul_add(t172, t504, -t507));
-        let t520 = 0.00000000000000006123233995736766 * t504;
-        let t521 = mul_add(t175, t503, mul_add(t174, t502, t520));
-        let t522 = 0.00000000000000006123233995736766 * t506;
-        let t523 = mul_add(t175, t505, mul_add(t174, t503, t522));
-        let t524 = 0.00000000000000006123233995736766 * t507;
-        let t525 = 0.00000000000000006123233995736766 * t519;
-        let t526 = 0.00000000000000006123233995736766 * mul_add(
+        let t387 = mul_add(t173, t373, mul_add(t172, t372, -t374));
+        let t388 = mul_add(t173, t375, mul_add(t172, t373, -t376));
+        let t389 = mul_add(t173, t376, mul_add(t172, t374, -t377));
+        let t390 = 0.00000000000000006123233995736766 * t374;
+        let t391 = mul_add(t175, t373, mul_add(t174, t372, t390));
+        let t392 = 0.00000000000000006123233995736766 * t376;
+        let t393 = mul_add(t175, t375, mul_add(t174, t373, t392));
+        let t394 = 0.00000000000000006123233995736766 * t377;
+        let t395 = 0.00000000000000006123233995736766 * t389;
+        let t396 = 0.00000000000000006123233995736766 * mul_add(
             t175,
-            t506,
-            mul_add(t174, t504, t524),
+            t376,
+            mul_add(t174, t374, t394),
         );
-        let t527 = p.upper_arm_right_3_joint_origin_x * t513;
-        let t528 = p.upper_arm_right_3_joint_origin_z * t516;
-        let t529 = mul_add(
+        let t397 = p.upper_arm_right_3_joint_origin_x * t383;
+        let t398 = p.upper_arm_right_3_joint_origin_z * t386;
+        let t399 = mul_add(
             2.0,
-            t527 + t528,
-            t508 * mul_add(
+            t397 + t398,
+            t378 * mul_add(
                 p.upper_arm_right_3_joint_origin_x,
                 p.upper_arm_right_3_joint_origin_x,
                 t169,
             ),
         );
-        let t530 = (mul_add(
+        let t400 = (mul_add(
                 p.upper_arm_right_2_joint_com_x,
                 -t166,
                 p.upper_arm_right_2_joint_inertia_xx,
             )
-                + t404)
+                + t271)
             + (mul_add(
                     2.0,
-                    -t527,
+                    -t397,
                     mul_add(
                         p.upper_arm_right_3_joint_origin_x,
-                        -t509,
-                        mul_add(t173, t518, mul_add(t172, t517, -t519)),
+                        -t379,
+                        mul_add(t173, t388, mul_add(t172, t387, -t389)),
                     ),
                 )
-                    + t529);
-        let t531 = s_upper_arm_right_2_joint * t530;
-        let t532 = mul_add(
+                    + t399);
+        let t401 = s_upper_arm_right_2_joint * t400;
+        let t402 = mul_add(
             p.upper_arm_right_2_joint_com_y,
             -t166,
             p.upper_arm_right_2_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_right_3_joint_origin_x,
-                -t515,
-                mul_add(t175, t518, mul_add(t174, t517, t525)),
+                -t385,
+                mul_add(t175, t388, mul_add(t174, t387, t395)),
             );
-        let t533 = mul_add(
+        let t403 = mul_add(
             p.upper_arm_right_2_joint_com_z,
             -t166,
             p.upper_arm_right_2_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_right_3_joint_origin_z,
-                -t513,
+                -t383,
                 mul_add(
                     p.upper_arm_right_3_joint_origin_x,
-                    -t516,
+                    -t386,
                     mul_add(
                         p.upper_arm_right_3_joint_origin_z,
-                        -t509,
+                        -t379,
                         mul_add(
                             c_upper_arm_right_3_joint,
-                            -t518,
-                            mul_add(s_upper_arm_right_3_joint, -t517, t525),
+                            -t388,
+                            mul_add(s_upper_arm_right_3_joint, -t387, t395),
                         ),
                     ),
                 ),
             );
-        let t534 = s_upper_arm_right_2_joint * t533;
-        let t535 = (mul_add(
-                p.upper_arm_right_2_joint_com_y,
-                -t167,
-                p.upper_arm_right_2_joint_inertia_yy,
-            )
-                + t404)
-            + (mul_add(t175, t523, mul_add(t174, t521, t526)) + t529);
-        let t536 = c_upper_arm_right_2_joint * t535;
-        let t537 = mul_add(
+        let t404 = s_upper_arm_right_2_joint * t403;
+        let t405 = mul_add(
+            p.upper_arm_right_2_joint_com_y,
+            -t167,
+            p.upper_arm_right_2_joint_inertia_yy + t271,
+        )
+            + (mul_add(t175, t393, mul_add(t174, t391, t396)) + t399);
+        let t406 = c_upper_arm_right_2_joint * t405;
+        let t407 = mul_add(
             p.upper_arm_right_2_joint_com_z,
             -t167,
             p.upper_arm_right_2_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_right_3_joint_origin_z,
-                -t515,
+                -t385,
                 mul_add(
                     c_upper_arm_right_3_joint,
-                    -t523,
-                    mul_add(s_upper_arm_right_3_joint, -t521, t526),
+                    -t393,
+                    mul_add(s_upper_arm_right_3_joint, -t391, t396),
                 ),
             );
-        let t538 = c_upper_arm_right_2_joint * t537;
-        let t539 = mul_add(
+        let t408 = c_upper_arm_right_2_joint * t407;
+        let t409 = mul_add(
             p.upper_arm_right_2_joint_com_z,
             -t168,
-            p.upper_arm_right_2_joint_inertia_zz + t404,
+            p.upper_arm_right_2_joint_inertia_zz + t271,
         )
             + (mul_add(
                     2.0,
-                    -t528,
+                    -t398,
                     mul_add(
-                        t508,
+                        t378,
                         -t169,
                         mul_add(
                             c_upper_arm_right_3_joint,
                             -mul_add(
                                 c_upper_arm_right_3_joint,
-                                -t505,
-                                mul_add(s_upper_arm_right_3_joint, -t503, t522),
+                                -t375,
+                                mul_add(s_upper_arm_right_3_joint, -t373, t392),
                             ),
                             mul_add(
                                 s_upper_arm_right_3_joint,
                                 -mul_add(
                                     c_upper_arm_right_3_joint,
-                                    -t503,
-                                    mul_add(s_upper_arm_right_3_joint, -t502, t520),
+                                    -t373,
+                                    mul_add(s_upper_arm_right_3_joint, -t372, t390),
                                 ),
                                 0.00000000000000006123233995736766 * mul_add(
                                     c_upper_arm_right_3_joint,
-                                    -t506,
-                                    mul_add(s_upper_arm_right_3_joint, -t504, t524),
+                                    -t376,
+                                    mul_add(s_upper_arm_right_3_joint, -t374, t394),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t529);
-        let t540 = p.upper_arm_right_2_joint_mass + t508;
-        let t541 = p.upper_arm_right_2_joint_origin_x * t540;
-        let t542 = p.upper_arm_right_2_joint_origin_y * t540;
-        let t543 = t166 + (t513 + t509);
-        let t544 = s_upper_arm_right_2_joint * t543;
-        let t545 = t167 + t515;
-        let t546 = c_upper_arm_right_2_joint * t545;
-        let t547 = t168 + mul_add(p.upper_arm_right_3_joint_origin_z, t508, t516);
-        let t548 = mul_add(s_upper_arm_right_2_joint, -t545, c_upper_arm_right_2_joint * t543);
-        let t549 = mul_add(0.00000000000000006123233995736766, t544 + t546, t547);
-        let t550 = mul_add(0.00000000000000006123233995736766, t547, -t544) - t546;
-        let t551 = s_upper_arm_right_2_joint * t532;
-        let t552 = mul_add(c_upper_arm_right_2_joint, t530, -t551);
-        let t553 = s_upper_arm_right_2_joint * t552;
-        let t554 = c_upper_arm_right_2_joint * t532;
-        let t555 = mul_add(s_upper_arm_right_2_joint, -t535, t554);
-        let t556 = c_upper_arm_right_2_joint * t555;
-        let t557 = mul_add(s_upper_arm_right_2_joint, -t537, c_upper_arm_right_2_joint * t533);
-        let t558 = s_upper_arm_right_2_joint * mul_add(
+                    + t399);
+        let t410 = p.upper_arm_right_2_joint_mass + t378;
+        let t411 = p.upper_arm_right_2_joint_origin_x * t410;
+        let t412 = p.upper_arm_right_2_joint_origin_y * t410;
+        let t413 = t166 + (t383 + t379);
+        let t414 = s_upper_arm_right_2_joint * t413;
+        let t415 = t167 + t385;
+        let t416 = c_upper_arm_right_2_joint * t415;
+        let t417 = t168 + mul_add(p.upper_arm_right_3_joint_origin_z, t378, t386);
+        let t418 = mul_add(s_upper_arm_right_2_joint, -t415, c_upper_arm_right_2_joint * t413);
+        let t419 = mul_add(0.00000000000000006123233995736766, t414 + t416, t417);
+        let t420 = mul_add(0.00000000000000006123233995736766, t417, -t414) - t416;
+        let t421 = s_upper_arm_right_2_joint * t402;
+        let t422 = mul_add(c_upper_arm_right_2_joint, t400, -t421);
+        let t423 = s_upper_arm_right_2_joint * t422;
+        let t424 = c_upper_arm_right_2_joint * t402;
+        let t425 = mul_add(s_upper_arm_right_2_joint, -t405, t424);
+        let t426 = c_upper_arm_right_2_joint * t425;
+        let t427 = mul_add(s_upper_arm_right_2_joint, -t407, c_upper_arm_right_2_joint * t403);
+        let t428 = s_upper_arm_right_2_joint * mul_add(
             0.00000000000000006123233995736766,
-            t554 + t531,
-            t533,
+            t424 + t401,
+            t403,
         );
-        let t559 = c_upper_arm_right_2_joint * mul_add(
+        let t429 = c_upper_arm_right_2_joint * mul_add(
             0.00000000000000006123233995736766,
-            t551 + t536,
-            t537,
+            t421 + t406,
+            t407,
         );
-        let t560 = mul_add(0.00000000000000006123233995736766, t534 + t538, t539);
-        let t561 = p.upper_arm_right_2_joint_origin_x * t548;
-        let t562 = p.upper_arm_right_2_joint_origin_y * t549;
-        let t563 = p.upper_arm_right_2_joint_origin_z * t550;
-        let t564 = mul_add(
+        let t430 = mul_add(0.00000000000000006123233995736766, t404 + t408, t409);
+        let t431 = p.upper_arm_right_2_joint_origin_x * t418;
+        let t432 = p.upper_arm_right_2_joint_origin_y * t419;
+        let t433 = p.upper_arm_right_2_joint_origin_z * t420;
+        let t434 = mul_add(
             2.0,
-            t561 + t562 + t563,
-            t540 * mul_add(
+            t431 + t432 + t433,
+            t410 * mul_add(
                 p.upper_arm_right_2_joint_origin_y,
                 p.upper_arm_right_2_joint_origin_y,
                 mul_add(
@@ -16618,138 +16309,137 @@ pub fn balance_terms(
                 ),
             ),
         );
-        let t565 = (mul_add(
+        let t435 = (mul_add(
                 p.upper_arm_right_1_joint_com_x,
                 -t156,
                 p.upper_arm_right_1_joint_inertia_xx,
             )
-                + t403)
+                + t270)
             + (mul_add(
                     2.0,
-                    -t561,
+                    -t431,
                     mul_add(
                         p.upper_arm_right_2_joint_origin_x,
-                        -t541,
-                        mul_add(s_upper_arm_right_2_joint, -t555, c_upper_arm_right_2_joint * t552),
+                        -t411,
+                        mul_add(s_upper_arm_right_2_joint, -t425, c_upper_arm_right_2_joint * t422),
                     ),
                 )
-                    + t564);
-        let t566 = mul_add(
+                    + t434);
+        let t436 = mul_add(
             p.upper_arm_right_1_joint_com_y,
             -t156,
             p.upper_arm_right_1_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_right_2_joint_origin_y,
-                -t548,
+                -t418,
                 mul_add(
                     p.upper_arm_right_2_joint_origin_x,
-                    -t549,
+                    -t419,
                     mul_add(
                         p.upper_arm_right_2_joint_origin_y,
-                        -t541,
-                        mul_add(0.00000000000000006123233995736766, t553 + t556, t557),
+                        -t411,
+                        mul_add(0.00000000000000006123233995736766, t423 + t426, t427),
                     ),
                 ),
             );
-        let t567 = mul_add(
+        let t437 = mul_add(
             p.upper_arm_right_1_joint_com_z,
             -t156,
             p.upper_arm_right_1_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_right_2_joint_origin_z,
-                -t548,
+                -t418,
                 mul_add(
                     p.upper_arm_right_2_joint_origin_x,
-                    -t550,
+                    -t420,
                     mul_add(
                         p.upper_arm_right_2_joint_origin_z,
-                        -t541,
-                        mul_add(0.00000000000000006123233995736766, t557, -t553) - t556,
+                        -t411,
+                        mul_add(0.00000000000000006123233995736766, t427, -t423) - t426,
                     ),
                 ),
             );
-        let t568 = (mul_add(
-                p.upper_arm_right_1_joint_com_y,
-                -t157,
-                p.upper_arm_right_1_joint_inertia_yy,
-            )
-                + t403)
+        let t438 = mul_add(
+            p.upper_arm_right_1_joint_com_y,
+            -t157,
+            p.upper_arm_right_1_joint_inertia_yy + t270,
+        )
             + (mul_add(
                     2.0,
-                    -t562,
+                    -t432,
                     mul_add(
                         p.upper_arm_right_2_joint_origin_y,
-                        -t542,
-                        mul_add(0.00000000000000006123233995736766, t558 + t559, t560),
+                        -t412,
+                        mul_add(0.00000000000000006123233995736766, t428 + t429, t430),
                     ),
                 )
-                    + t564);
-        let t569 = mul_add(
+                    + t434);
+        let t439 = mul_add(
             p.upper_arm_right_1_joint_com_z,
             -t157,
             p.upper_arm_right_1_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_right_2_joint_origin_z,
-                -t549,
+                -t419,
                 mul_add(
                     p.upper_arm_right_2_joint_origin_y,
-                    -t550,
+                    -t420,
                     mul_add(
                         p.upper_arm_right_2_joint_origin_z,
-                        -t542,
-                        mul_add(0.00000000000000006123233995736766, t560, -t558) - t559,
+                        -t412,
+                        mul_add(0.00000000000000006123233995736766, t430, -t428) - t429,
                     ),
                 ),
             );
-        let t570 = mul_add(
+        let t440 = mul_add(
             p.upper_arm_right_1_joint_com_z,
             -t158,
-            p.upper_arm_right_1_joint_inertia_zz + t403,
+            p.upper_arm_right_1_joint_inertia_zz + t270,
         )
             + (mul_add(
                     2.0,
-                    -t563,
+                    -t433,
                     mul_add(
-                        t540,
+                        t410,
                         -t159,
                         mul_add(
                             c_upper_arm_right_2_joint,
-                            -(mul_add(0.00000000000000006123233995736766, t537, -t551) - t536),
+                            -(mul_add(0.00000000000000006123233995736766, t407, -t421) - t406),
                             mul_add(
                                 s_upper_arm_right_2_joint,
-                                -(mul_add(0.00000000000000006123233995736766, t533, -t554) - t531),
+                                -(mul_add(0.00000000000000006123233995736766, t403, -t424) - t401),
                                 0.00000000000000006123233995736766 * (mul_add(
                                         0.00000000000000006123233995736766,
-                                        t539,
-                                        -t534,
+                                        t409,
+                                        -t404,
                                     )
-                                        - t538),
+                                        - t408),
                             ),
                         ),
                     ),
                 )
-                    + t564);
-        let t571 = p.upper_arm_right_1_joint_mass + t540;
-        let t572 = p.upper_arm_right_1_joint_origin_x * t571;
-        let t573 = p.upper_arm_right_1_joint_origin_y * t571;
-        let t574 = t156 + (t548 + t541);
-        let t575 = t157 + (t549 + t542);
-        let t576 = t158 + mul_add(p.upper_arm_right_2_joint_origin_z, t540, t550);
-        let t577 = mul_add(t150, t575, t149 * t574);
-        let t578 = mul_add(t149, t575, t151 * t574);
-        let t579 = mul_add(t150, t566, t149 * t565);
-        let t580 = t149 * t566;
-        let t581 = mul_add(t150, t568, t580);
-        let t582 = p.upper_arm_right_1_joint_origin_x * t577;
-        let t583 = p.upper_arm_right_1_joint_origin_y * t578;
-        let t584 = p.upper_arm_right_1_joint_origin_z * t576;
-        let t585 = mul_add(
+                    + t434);
+        let t441 = p.upper_arm_right_1_joint_mass + t410;
+        let t442 = p.upper_arm_right_1_joint_origin_x * t441;
+        let t443 = p.upper_arm_right_1_joint_origin_y * t441;
+        let t444 = t156 + (t418 + t411);
+        let t445 = t157 + (t419 + t412);
+        let t446 = t158 + mul_add(p.upper_arm_right_2_joint_origin_z, t410, t420);
+        let t447 = mul_add(t150, t445, t149 * t444);
+        let t448 = mul_add(t149, t445, t151 * t444);
+        let t449 = mul_add(t150, t436, t149 * t435);
+        let t450 = t149 * t436;
+        let t451 = mul_add(t150, t438, t450);
+        let t452 = p.upper_arm_right_1_joint_origin_x * t447;
+        let t453 = p.upper_arm_right_1_joint_origin_y * t448;
+        let t454 = p.upper_arm_right_1_joint_origin_z * t446;
+        let t455 = mul_add(
             2.0,
-            t582 + t583 + t584,
-            t571 * mul_add(
+            t452 + t453 + t454,
+            t441 * mul_add(
                 p.upper_arm_right_1_joint_origin_y,
                 p.upper_arm_right_1_joint_origin_y,
                 mul_add(
@@ -16759,1183 +16449,1181 @@ pub fn balance_terms(
                 ),
             ),
         );
-        let t586 = 0.00000000000000006123233995736766 * t369;
-        let t587 = mul_add(t135, t400, mul_add(t134, t399, t380));
-        let t588 = mul_add(t135, t401, mul_add(t134, t400, t379));
-        let t589 = mul_add(t134, t380, mul_add(t135, t379, t402));
-        let t590 = 0.00000000000000006123233995736766 * t380;
-        let t591 = mul_add(t137, t400, mul_add(t136, t399, -t590));
-        let t592 = 0.00000000000000006123233995736766 * t379;
-        let t593 = mul_add(t137, t401, mul_add(t136, t400, -t592));
-        let t594 = 0.00000000000000006123233995736766 * t402;
-        let t595 = 0.00000000000000006123233995736766 * t589;
-        let t596 = 0.00000000000000006123233995736766 * mul_add(
-            t136,
-            t380,
-            mul_add(t137, t379, -t594),
+        let t456 = 0.00000000000000006123233995736766 * t262;
+        let t457 = mul_add(t135, t265, mul_add(t134, t264, t266));
+        let t458 = mul_add(t135, t267, mul_add(t134, t265, t268));
+        let t459 = mul_add(t135, t268, mul_add(t134, t266, t269));
+        let t460 = 0.00000000000000006123233995736766 * t266;
+        let t461 = mul_add(t137, t265, mul_add(t136, t264, -t460));
+        let t462 = 0.00000000000000006123233995736766 * t268;
+        let t463 = mul_add(t137, t267, mul_add(t136, t265, -t462));
+        let t464 = 0.00000000000000006123233995736766 * t269;
+        let t465 = 0.00000000000000006123233995736766 * t459;
+        let t466 = 0.00000000000000006123233995736766 * mul_add(
+            t137,
+            t268,
+            mul_add(t136, t266, -t464),
         );
-        let t597 = (mul_add(
+        let t467 = (mul_add(
                 p.upper_arm_left_6_joint_com_x,
                 -t129,
                 p.upper_arm_left_6_joint_inertia_xx,
             )
-                + t397)
-            + mul_add(t135, t588, mul_add(t134, t587, t589));
-        let t598 = mul_add(
+                + t261)
+            + mul_add(t135, t458, mul_add(t134, t457, t459));
+        let t468 = mul_add(
             -p.upper_arm_left_6_joint_com_y,
             t129,
-            mul_add(t137, t588, mul_add(t136, t587, -t595)),
+            mul_add(t137, t458, mul_add(t136, t457, -t465)),
         );
-        let t599 = mul_add(
+        let t469 = mul_add(
             -p.upper_arm_left_6_joint_com_z,
             t129,
-            mul_add(c_upper_arm_left_7_joint, t588, mul_add(s_upper_arm_left_7_joint, t587, t595)),
+            mul_add(c_upper_arm_left_7_joint, t458, mul_add(s_upper_arm_left_7_joint, t457, t465)),
         );
-        let t600 = (mul_add(
-                p.upper_arm_left_6_joint_com_y,
-                -t130,
-                p.upper_arm_left_6_joint_inertia_yy,
-            )
-                + t397)
-            + mul_add(t137, t593, mul_add(t136, t591, -t596));
-        let t601 = mul_add(
+        let t470 = mul_add(
+            p.upper_arm_left_6_joint_com_y,
+            -t130,
+            p.upper_arm_left_6_joint_inertia_yy + t261,
+        )
+            + mul_add(t137, t463, mul_add(t136, t461, -t466));
+        let t471 = mul_add(
             p.upper_arm_left_6_joint_com_z,
             -t130,
             p.upper_arm_left_6_joint_inertia_yz,
         )
             + mul_add(
                 c_upper_arm_left_7_joint,
-                t593,
-                mul_add(s_upper_arm_left_7_joint, t591, t596),
+                t463,
+                mul_add(s_upper_arm_left_7_joint, t461, t466),
             );
-        let t602 = mul_add(
+        let t472 = mul_add(
             p.upper_arm_left_6_joint_com_z,
             -t131,
-            p.upper_arm_left_6_joint_inertia_zz + t397,
+            p.upper_arm_left_6_joint_inertia_zz + t261,
         )
             + mul_add(
                 c_upper_arm_left_7_joint,
                 mul_add(
                     c_upper_arm_left_7_joint,
-                    t401,
-                    mul_add(s_upper_arm_left_7_joint, t400, t592),
+                    t267,
+                    mul_add(s_upper_arm_left_7_joint, t265, t462),
                 ),
                 mul_add(
                     s_upper_arm_left_7_joint,
                     mul_add(
                         c_upper_arm_left_7_joint,
-                        t400,
-                        mul_add(s_upper_arm_left_7_joint, t399, t590),
+                        t265,
+                        mul_add(s_upper_arm_left_7_joint, t264, t460),
                     ),
                     0.00000000000000006123233995736766 * mul_add(
-                        s_upper_arm_left_7_joint,
-                        t380,
-                        mul_add(c_upper_arm_left_7_joint, t379, t594),
+                        c_upper_arm_left_7_joint,
+                        t268,
+                        mul_add(s_upper_arm_left_7_joint, t266, t464),
                     ),
                 ),
             );
-        let t603 = t142;
-        let t604 = p.upper_arm_left_6_joint_origin_z * t603;
-        let t605 = t129 + mul_add(t135, t144, mul_add(t134, t143, t369));
-        let t606 = t130 + mul_add(t137, t144, mul_add(t136, t143, -t586));
-        let t607 = t131
+        let t473 = t142;
+        let t474 = p.upper_arm_left_6_joint_origin_z * t473;
+        let t475 = t129 + mul_add(t135, t144, mul_add(t134, t143, t262));
+        let t476 = t130 + mul_add(t137, t144, mul_add(t136, t143, -t456));
+        let t477 = t131
             + mul_add(
                 c_upper_arm_left_7_joint,
                 t144,
-                mul_add(s_upper_arm_left_7_joint, t143, t586),
+                mul_add(s_upper_arm_left_7_joint, t143, t456),
             );
-        let t608 = 0.00000000000000006123233995736766 * t607;
-        let t609 = mul_add(t119, t606, mul_add(t118, t605, -t608));
-        let t610 = mul_add(t123, t606, mul_add(t122, t605, t607));
-        let t611 = mul_add(
+        let t478 = 0.00000000000000006123233995736766 * t477;
+        let t479 = mul_add(t119, t476, mul_add(t118, t475, -t478));
+        let t480 = mul_add(t123, t476, mul_add(t122, t475, t477));
+        let t481 = mul_add(
             s_upper_arm_left_6_joint,
-            -t606,
-            mul_add(c_upper_arm_left_6_joint, t605, t608),
+            -t476,
+            mul_add(c_upper_arm_left_6_joint, t475, t478),
         );
-        let t612 = 0.00000000000000006123233995736766 * t599;
-        let t613 = mul_add(t119, t598, mul_add(t118, t597, -t612));
-        let t614 = 0.00000000000000006123233995736766 * t601;
-        let t615 = mul_add(t119, t600, mul_add(t118, t598, -t614));
-        let t616 = 0.00000000000000006123233995736766 * t602;
-        let t617 = mul_add(t119, t601, mul_add(t118, t599, -t616));
-        let t618 = mul_add(t123, t598, mul_add(t122, t597, t599));
-        let t619 = mul_add(t123, t600, mul_add(t122, t598, t601));
-        let t620 = mul_add(t123, t601, mul_add(t122, t599, t602));
-        let t621 = 0.00000000000000006123233995736766 * t617;
-        let t622 = mul_add(
+        let t482 = 0.00000000000000006123233995736766 * t469;
+        let t483 = mul_add(t119, t468, mul_add(t118, t467, -t482));
+        let t484 = 0.00000000000000006123233995736766 * t471;
+        let t485 = mul_add(t119, t470, mul_add(t118, t468, -t484));
+        let t486 = 0.00000000000000006123233995736766 * t472;
+        let t487 = mul_add(t119, t471, mul_add(t118, t469, -t486));
+        let t488 = mul_add(t123, t468, mul_add(t122, t467, t469));
+        let t489 = mul_add(t123, t470, mul_add(t122, t468, t471));
+        let t490 = mul_add(t123, t471, mul_add(t122, t469, t472));
+        let t491 = 0.00000000000000006123233995736766 * t487;
+        let t492 = mul_add(
             2.0 * p.upper_arm_left_6_joint_origin_z,
-            t611,
-            p.upper_arm_left_6_joint_origin_z * t604,
+            t481,
+            p.upper_arm_left_6_joint_origin_z * t474,
         );
-        let t623 = (mul_add(
+        let t493 = (mul_add(
                 p.upper_arm_left_5_joint_com_x,
                 -t114,
                 p.upper_arm_left_5_joint_inertia_xx,
             )
-                + t396)
-            + (mul_add(t119, t615, mul_add(t118, t613, -t621)) + t622);
-        let t624 = mul_add(
+                + t260)
+            + (mul_add(t119, t485, mul_add(t118, t483, -t491)) + t492);
+        let t494 = mul_add(
             p.upper_arm_left_5_joint_com_y,
             -t114,
             p.upper_arm_left_5_joint_inertia_xy,
         )
-            + mul_add(t123, t615, mul_add(t122, t613, t617));
-        let t625 = mul_add(
+            + mul_add(t123, t485, mul_add(t122, t483, t487));
+        let t495 = mul_add(
             p.upper_arm_left_5_joint_com_z,
             -t114,
             p.upper_arm_left_5_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_left_6_joint_origin_z,
-                -t609,
+                -t479,
                 mul_add(
                     s_upper_arm_left_6_joint,
-                    -t615,
-                    mul_add(c_upper_arm_left_6_joint, t613, t621),
+                    -t485,
+                    mul_add(c_upper_arm_left_6_joint, t483, t491),
                 ),
             );
-        let t626 = (mul_add(
-                p.upper_arm_left_5_joint_com_y,
-                -t115,
-                p.upper_arm_left_5_joint_inertia_yy,
-            )
-                + t396)
-            + (mul_add(t123, t619, mul_add(t122, t618, t620)) + t622);
-        let t627 = mul_add(
+        let t496 = mul_add(
+            p.upper_arm_left_5_joint_com_y,
+            -t115,
+            p.upper_arm_left_5_joint_inertia_yy + t260,
+        )
+            + (mul_add(t123, t489, mul_add(t122, t488, t490)) + t492);
+        let t497 = mul_add(
             p.upper_arm_left_5_joint_com_z,
             -t115,
             p.upper_arm_left_5_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_left_6_joint_origin_z,
-                -t610,
+                -t480,
                 mul_add(
                     s_upper_arm_left_6_joint,
-                    -t619,
+                    -t489,
                     mul_add(
                         c_upper_arm_left_6_joint,
-                        t618,
-                        0.00000000000000006123233995736766 * t620,
+                        t488,
+                        0.00000000000000006123233995736766 * t490,
                     ),
                 ),
             );
-        let t628 = mul_add(
+        let t498 = mul_add(
             p.upper_arm_left_5_joint_com_z,
             -t116,
-            p.upper_arm_left_5_joint_inertia_zz + t396,
+            p.upper_arm_left_5_joint_inertia_zz + t260,
         )
             + mul_add(
                 s_upper_arm_left_6_joint,
                 -mul_add(
                     s_upper_arm_left_6_joint,
-                    -t600,
-                    mul_add(c_upper_arm_left_6_joint, t598, t614),
+                    -t470,
+                    mul_add(c_upper_arm_left_6_joint, t468, t484),
                 ),
                 mul_add(
                     c_upper_arm_left_6_joint,
                     mul_add(
                         s_upper_arm_left_6_joint,
-                        -t598,
-                        mul_add(c_upper_arm_left_6_joint, t597, t612),
+                        -t468,
+                        mul_add(c_upper_arm_left_6_joint, t467, t482),
                     ),
                     0.00000000000000006123233995736766 * mul_add(
                         s_upper_arm_left_6_joint,
-                        -t601,
-                        mul_add(c_upper_arm_left_6_joint, t599, t616),
+                        -t471,
+                        mul_add(c_upper_arm_left_6_joint, t469, t486),
                     ),
                 ),
             );
-        let t629 = p.upper_arm_left_5_joint_mass + t603;
-        let t630 = p.upper_arm_left_5_joint_origin_x * t629;
-        let t631 = p.upper_arm_left_5_joint_origin_y * t629;
-        let t632 = t114 + t609;
-        let t633 = t115 + t610;
-        let t634 = t116 + (t611 + t604);
-        let t635 = mul_add(
+        let t499 = p.upper_arm_left_5_joint_mass + t473;
+        let t500 = p.upper_arm_left_5_joint_origin_x * t499;
+        let t501 = p.upper_arm_left_5_joint_origin_y * t499;
+        let t502 = t114 + t479;
+        let t503 = t115 + t480;
+        let t504 = t116 + (t481 + t474);
+        let t505 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_left_5_joint, -t633, c_upper_arm_left_5_joint * t632),
-            -t634,
+            mul_add(s_upper_arm_left_5_joint, -t503, c_upper_arm_left_5_joint * t502),
+            -t504,
         );
-        let t636 = mul_add(t105, t633, t104 * t632);
-        let t637 = mul_add(
+        let t506 = mul_add(t105, t503, t104 * t502);
+        let t507 = mul_add(
             t106,
-            t633,
-            mul_add(t105, t632, 0.000000000000000000000000000000003749399456654644 * t634),
+            t503,
+            mul_add(t105, t502, 0.000000000000000000000000000000003749399456654644 * t504),
         );
-        let t638 = mul_add(
+        let t508 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_left_5_joint, -t624, c_upper_arm_left_5_joint * t623),
-            -t625,
+            mul_add(s_upper_arm_left_5_joint, -t494, c_upper_arm_left_5_joint * t493),
+            -t495,
         );
-        let t639 = mul_add(
+        let t509 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_left_5_joint, -t626, c_upper_arm_left_5_joint * t624),
-            -t627,
+            mul_add(s_upper_arm_left_5_joint, -t496, c_upper_arm_left_5_joint * t494),
+            -t497,
         );
-        let t640 = mul_add(
+        let t510 = mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(s_upper_arm_left_5_joint, -t627, c_upper_arm_left_5_joint * t625),
-            -t628,
+            mul_add(s_upper_arm_left_5_joint, -t497, c_upper_arm_left_5_joint * t495),
+            -t498,
         );
-        let t641 = t105 * t624;
-        let t642 = mul_add(t104, t623, t641);
-        let t643 = mul_add(t105, t626, t104 * t624);
-        let t644 = p.upper_arm_left_5_joint_origin_x * t635;
-        let t645 = p.upper_arm_left_5_joint_origin_y * t636;
-        let t646 = p.upper_arm_left_5_joint_origin_z * t637;
-        let t647 = mul_add(
+        let t511 = t105 * t494;
+        let t512 = mul_add(t104, t493, t511);
+        let t513 = mul_add(t105, t496, t104 * t494);
+        let t514 = p.upper_arm_left_5_joint_origin_x * t505;
+        let t515 = p.upper_arm_left_5_joint_origin_y * t506;
+        let t516 = p.upper_arm_left_5_joint_origin_z * t507;
+        let t517 = mul_add(
             2.0,
-            t644 + t645 + t646,
-            t629 * mul_add(
+            t514 + t515 + t516,
+            t499 * mul_add(
                 p.upper_arm_left_5_joint_origin_y,
                 p.upper_arm_left_5_joint_origin_y,
                 mul_add(p.upper_arm_left_5_joint_origin_x, p.upper_arm_left_5_joint_origin_x, t103),
             ),
         );
-        let t648 = (mul_add(
+        let t518 = (mul_add(
                 p.upper_arm_left_4_joint_com_x,
                 -t100,
                 p.upper_arm_left_4_joint_inertia_xx,
             )
-                + t395)
+                + t259)
             + (mul_add(
                     2.0,
-                    -t644,
+                    -t514,
                     mul_add(
                         p.upper_arm_left_5_joint_origin_x,
-                        -t630,
+                        -t500,
                         mul_add(
                             0.000000000000000000000000000000003749399456654644,
                             mul_add(
                                 s_upper_arm_left_5_joint,
-                                -t639,
-                                c_upper_arm_left_5_joint * t638,
+                                -t509,
+                                c_upper_arm_left_5_joint * t508,
                             ),
-                            -t640,
+                            -t510,
                         ),
                     ),
                 )
-                    + t647);
-        let t649 = mul_add(
+                    + t517);
+        let t519 = mul_add(
             p.upper_arm_left_4_joint_com_y,
             -t100,
             p.upper_arm_left_4_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_left_5_joint_origin_y,
-                -t635,
+                -t505,
                 mul_add(
                     p.upper_arm_left_5_joint_origin_x,
-                    -t636,
+                    -t506,
                     mul_add(
                         p.upper_arm_left_5_joint_origin_y,
-                        -t630,
-                        mul_add(t105, t639, t104 * t638),
+                        -t500,
+                        mul_add(t105, t509, t104 * t508),
                     ),
                 ),
             );
-        let t650 = mul_add(
+        let t520 = mul_add(
             p.upper_arm_left_4_joint_com_z,
             -t100,
             p.upper_arm_left_4_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_left_5_joint_origin_z,
-                -t635,
+                -t505,
                 mul_add(
                     p.upper_arm_left_5_joint_origin_x,
-                    -t637,
+                    -t507,
                     mul_add(
                         p.upper_arm_left_5_joint_origin_z,
-                        -t630,
+                        -t500,
                         mul_add(
                             t106,
-                            t639,
+                            t509,
                             mul_add(
                                 t105,
-                                t638,
-                                0.000000000000000000000000000000003749399456654644 * t640,
+                                t508,
+                                0.000000000000000000000000000000003749399456654644 * t510,
                             ),
                         ),
                     ),
                 ),
             );
-        let t651 = (mul_add(
-                p.upper_arm_left_4_joint_com_y,
-                -t101,
-                p.upper_arm_left_4_joint_inertia_yy,
-            )
-                + t395)
+        let t521 = mul_add(
+            p.upper_arm_left_4_joint_com_y,
+            -t101,
+            p.upper_arm_left_4_joint_inertia_yy + t259,
+        )
             + (mul_add(
                     2.0,
-                    -t645,
+                    -t515,
                     mul_add(
                         p.upper_arm_left_5_joint_origin_y,
-                        -t631,
-                        mul_add(t105, t643, t104 * t642),
+                        -t501,
+                        mul_add(t105, t513, t104 * t512),
                     ),
                 )
-                    + t647);
-        let t652 = mul_add(
+                    + t517);
+        let t522 = mul_add(
             p.upper_arm_left_4_joint_com_z,
             -t101,
             p.upper_arm_left_4_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_left_5_joint_origin_z,
-                -t636,
+                -t506,
                 mul_add(
                     p.upper_arm_left_5_joint_origin_y,
-                    -t637,
+                    -t507,
                     mul_add(
                         p.upper_arm_left_5_joint_origin_z,
-                        -t631,
+                        -t501,
                         mul_add(
                             t106,
-                            t643,
+                            t513,
                             mul_add(
                                 t105,
-                                t642,
+                                t512,
                                 0.000000000000000000000000000000003749399456654644 * mul_add(
                                     t105,
-                                    t627,
-                                    t104 * t625,
+                                    t497,
+                                    t104 * t495,
                                 ),
                             ),
                         ),
                     ),
                 ),
             );
-        let t653 = mul_add(
+        let t523 = mul_add(
             p.upper_arm_left_4_joint_com_z,
             -t102,
-            p.upper_arm_left_4_joint_inertia_zz + t395,
+            p.upper_arm_left_4_joint_inertia_zz + t259,
         )
             + (mul_add(
                     2.0,
-                    -t646,
+                    -t516,
                     mul_add(
-                        t629,
+                        t499,
                         -t103,
                         mul_add(
                             t106,
                             mul_add(
                                 t106,
-                                t626,
+                                t496,
                                 mul_add(
                                     0.000000000000000000000000000000003749399456654644,
-                                    t627,
-                                    t641,
+                                    t497,
+                                    t511,
                                 ),
                             ),
                             mul_add(
                                 t105,
                                 mul_add(
                                     t106,
-                                    t624,
+                                    t494,
                                     mul_add(
                                         t105,
-                                        t623,
-                                        0.000000000000000000000000000000003749399456654644 * t625,
+                                        t493,
+                                        0.000000000000000000000000000000003749399456654644 * t495,
                                     ),
                                 ),
                                 0.000000000000000000000000000000003749399456654644 * mul_add(
                                     t106,
-                                    t627,
+                                    t497,
                                     mul_add(
                                         t105,
-                                        t625,
-                                        0.000000000000000000000000000000003749399456654644 * t628,
+                                        t495,
+                                        0.000000000000000000000000000000003749399456654644 * t498,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t647);
-        let t654 = p.upper_arm_left_4_joint_mass + t629;
-        let t655 = p.upper_arm_left_4_joint_origin_x * t654;
-        let t656 = p.upper_arm_left_4_joint_origin_y * t654;
-        let t657 = t100 + (t635 + t630);
-        let t658 = t101 + (t636 + t631);
-        let t659 = t102 + mul_add(p.upper_arm_left_5_joint_origin_z, t629, t637);
-        let t660 = mul_add(
+                    + t517);
+        let t524 = p.upper_arm_left_4_joint_mass + t499;
+        let t525 = p.upper_arm_left_4_joint_origin_x * t524;
+        let t526 = p.upper_arm_left_4_joint_origin_y * t524;
+        let t527 = t100 + (t505 + t500);
+        let t528 = t101 + (t506 + t501);
+        let t529 = t102 + mul_add(p.upper_arm_left_5_joint_origin_z, t499, t507);
+        let t530 = mul_add(
             t92,
-            t658,
-            mul_add(t91, t657, -0.00000000000000006123233995736766 * t659),
+            t528,
+            mul_add(t91, t527, -0.00000000000000006123233995736766 * t529),
         );
-        let t661 = mul_add(
+        let t531 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_left_4_joint, t658, s_upper_arm_left_4_joint * t657),
-            -t659,
+            mul_add(c_upper_arm_left_4_joint, t528, s_upper_arm_left_4_joint * t527),
+            -t529,
         );
-        let t662 = mul_add(
+        let t532 = mul_add(
             t91,
-            t658,
-            mul_add(t93, t657, 0.000000000000000000000000000000003749399456654644 * t659),
+            t528,
+            mul_add(t93, t527, 0.000000000000000000000000000000003749399456654644 * t529),
         );
-        let t663 = mul_add(
+        let t533 = mul_add(
             t92,
-            t649,
-            mul_add(t91, t648, -0.00000000000000006123233995736766 * t650),
+            t519,
+            mul_add(t91, t518, -0.00000000000000006123233995736766 * t520),
         );
-        let t664 = t91 * t649;
-        let t665 = mul_add(t92, t651, mul_add(-0.00000000000000006123233995736766, t652, t664));
-        let t666 = mul_add(
+        let t534 = t91 * t519;
+        let t535 = mul_add(t92, t521, mul_add(-0.00000000000000006123233995736766, t522, t534));
+        let t536 = mul_add(
             t92,
-            t652,
-            mul_add(t91, t650, -0.00000000000000006123233995736766 * t653),
+            t522,
+            mul_add(t91, t520, -0.00000000000000006123233995736766 * t523),
         );
-        let t667 = mul_add(
+        let t537 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_left_4_joint, t649, s_upper_arm_left_4_joint * t648),
-            -t650,
+            mul_add(c_upper_arm_left_4_joint, t519, s_upper_arm_left_4_joint * t518),
+            -t520,
         );
-        let t668 = mul_add(
+        let t538 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_left_4_joint, t651, s_upper_arm_left_4_joint * t649),
-            -t652,
+            mul_add(c_upper_arm_left_4_joint, t521, s_upper_arm_left_4_joint * t519),
+            -t522,
         );
-        let t669 = mul_add(
+        let t539 = mul_add(
             0.00000000000000006123233995736766,
-            mul_add(c_upper_arm_left_4_joint, t652, s_upper_arm_left_4_joint * t650),
-            -t653,
+            mul_add(c_upper_arm_left_4_joint, t522, s_upper_arm_left_4_joint * t520),
+            -t523,
         );
-        let t670 = p.upper_arm_left_4_joint_origin_x * t660;
-        let t671 = p.upper_arm_left_4_joint_origin_y * t661;
-        let t672 = p.upper_arm_left_4_joint_origin_z * t662;
-        let t673 = mul_add(
+        let t540 = p.upper_arm_left_4_joint_origin_x * t530;
+        let t541 = p.upper_arm_left_4_joint_origin_y * t531;
+        let t542 = p.upper_arm_left_4_joint_origin_z * t532;
+        let t543 = mul_add(
             2.0,
-            t670 + t671 + t672,
-            t654 * mul_add(
+            t540 + t541 + t542,
+            t524 * mul_add(
                 p.upper_arm_left_4_joint_origin_y,
                 p.upper_arm_left_4_joint_origin_y,
                 mul_add(p.upper_arm_left_4_joint_origin_x, p.upper_arm_left_4_joint_origin_x, t90),
             ),
         );
-        let t674 = (mul_add(
+        let t544 = (mul_add(
                 p.upper_arm_left_3_joint_com_x,
                 -t87,
                 p.upper_arm_left_3_joint_inertia_xx,
             )
-                + t394)
+                + t258)
             + (mul_add(
                     2.0,
-                    -t670,
+                    -t540,
                     mul_add(
                         p.upper_arm_left_4_joint_origin_x,
-                        -t655,
+                        -t525,
                         mul_add(
                             t92,
-                            t665,
-                            mul_add(t91, t663, -0.00000000000000006123233995736766 * t666),
+                            t535,
+                            mul_add(t91, t533, -0.00000000000000006123233995736766 * t536),
                         ),
                     ),
                 )
-                    + t673);
-        let t675 = mul_add(
+                    + t543);
+        let t545 = mul_add(
             p.upper_arm_left_3_joint_com_y,
             -t87,
             p.upper_arm_left_3_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_left_4_joint_origin_y,
-                -t660,
+                -t530,
                 mul_add(
                     p.upper_arm_left_4_joint_origin_x,
-                    -t661,
+                    -t531,
                     mul_add(
                         p.upper_arm_left_4_joint_origin_y,
-                        -t655,
+                        -t525,
                         mul_add(
                             0.00000000000000006123233995736766,
                             mul_add(
                                 c_upper_arm_left_4_joint,
-                                t665,
-                                s_upper_arm_left_4_joint * t663,
+                                t535,
+                                s_upper_arm_left_4_joint * t533,
                             ),
-                            -t666,
+                            -t536,
                         ),
                     ),
                 ),
             );
-        let t676 = mul_add(
+        let t546 = mul_add(
             p.upper_arm_left_3_joint_com_z,
             -t87,
             p.upper_arm_left_3_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_left_4_joint_origin_z,
-                -t660,
+                -t530,
                 mul_add(
                     p.upper_arm_left_4_joint_origin_x,
-                    -t662,
+                    -t532,
                     mul_add(
                         p.upper_arm_left_4_joint_origin_z,
-                        -t655,
+                        -t525,
                         mul_add(
                             t91,
-                            t665,
+                            t535,
                             mul_add(
                                 t93,
-                                t663,
-                                0.000000000000000000000000000000003749399456654644 * t666,
+                                t533,
+                                0.000000000000000000000000000000003749399456654644 * t536,
                             ),
                         ),
                     ),
                 ),
             );
-        let t677 = (mul_add(
-                p.upper_arm_left_3_joint_com_y,
-                -t88,
-                p.upper_arm_left_3_joint_inertia_yy,
-            )
-                + t394)
+        let t547 = mul_add(
+            p.upper_arm_left_3_joint_com_y,
+            -t88,
+            p.upper_arm_left_3_joint_inertia_yy + t258,
+        )
             + (mul_add(
                     2.0,
-                    -t671,
+                    -t541,
                     mul_add(
                         p.upper_arm_left_4_joint_origin_y,
-                        -t656,
+                        -t526,
                         mul_add(
                             0.00000000000000006123233995736766,
                             mul_add(
                                 c_upper_arm_left_4_joint,
-                                t668,
-                                s_upper_arm_left_4_joint * t667,
+                                t538,
+                                s_upper_arm_left_4_joint * t537,
                             ),
-                            -t669,
+                            -t539,
                         ),
                     ),
                 )
-                    + t673);
-        let t678 = mul_add(
+                    + t543);
+        let t548 = mul_add(
             p.upper_arm_left_3_joint_com_z,
             -t88,
             p.upper_arm_left_3_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_left_4_joint_origin_z,
-                -t661,
+                -t531,
                 mul_add(
                     p.upper_arm_left_4_joint_origin_y,
-                    -t662,
+                    -t532,
                     mul_add(
                         p.upper_arm_left_4_joint_origin_z,
-                        -t656,
+                        -t526,
                         mul_add(
                             t91,
-                            t668,
+                            t538,
                             mul_add(
                                 t93,
-                                t667,
-                                0.000000000000000000000000000000003749399456654644 * t669,
+                                t537,
+                                0.000000000000000000000000000000003749399456654644 * t539,
                             ),
                         ),
                     ),
                 ),
             );
-        let t679 = mul_add(
+        let t549 = mul_add(
             p.upper_arm_left_3_joint_com_z,
             -t89,
-            p.upper_arm_left_3_joint_inertia_zz + t394,
+            p.upper_arm_left_3_joint_inertia_zz + t258,
         )
             + (mul_add(
                     2.0,
-                    -t672,
+                    -t542,
                     mul_add(
-                        t654,
+                        t524,
                         -t90,
                         mul_add(
                             t91,
                             mul_add(
                                 t91,
-                                t651,
+                                t521,
                                 mul_add(
                                     t93,
-                                    t649,
-                                    0.000000000000000000000000000000003749399456654644 * t652,
+                                    t519,
+                                    0.000000000000000000000000000000003749399456654644 * t522,
                                 ),
                             ),
                             mul_add(
                                 t93,
                                 mul_add(
                                     t93,
-                                    t648,
+                                    t518,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t650,
-                                        t664,
+                                        t520,
+                                        t534,
                                     ),
                                 ),
                                 0.000000000000000000000000000000003749399456654644 * mul_add(
                                     t91,
-                                    t652,
+                                    t522,
                                     mul_add(
                                         t93,
-                                        t650,
-                                        0.000000000000000000000000000000003749399456654644 * t653,
+                                        t520,
+                                        0.000000000000000000000000000000003749399456654644 * t523,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t673);
-        let t680 = p.upper_arm_left_3_joint_mass + t654;
-        let t681 = p.upper_arm_left_3_joint_origin_x * t680;
-        let t682 = t87 + (t660 + t655);
-        let t683 = t88 + (t661 + t656);
-        let t684 = t89 + mul_add(p.upper_arm_left_4_joint_origin_z, t654, t662);
-        let t685 = mul_add(t76, t683, mul_add(t75, t682, t684));
-        let t686 = mul_add(
+                    + t543);
+        let t550 = p.upper_arm_left_3_joint_mass + t524;
+        let t551 = p.upper_arm_left_3_joint_origin_x * t550;
+        let t552 = t87 + (t530 + t525);
+        let t553 = t88 + (t531 + t526);
+        let t554 = t89 + mul_add(p.upper_arm_left_4_joint_origin_z, t524, t532);
+        let t555 = mul_add(t76, t553, mul_add(t75, t552, t554));
+        let t556 = mul_add(
             t78,
-            t683,
-            mul_add(t77, t682, 0.00000000000000006123233995736765 * t684),
+            t553,
+            mul_add(t77, t552, 0.00000000000000006123233995736765 * t554),
         );
-        let t687 = mul_add(
+        let t557 = mul_add(
             t77,
-            t683,
-            mul_add(t79, t682, -0.00000000000000006123233995736766 * t684),
+            t553,
+            mul_add(t79, t552, -0.00000000000000006123233995736766 * t554),
         );
-        let t688 = mul_add(t76, t675, mul_add(t75, t674, t676));
-        let t689 = mul_add(t76, t677, mul_add(t75, t675, t678));
-        let t690 = mul_add(t76, t678, mul_add(t75, t676, t679));
-        let t691 = mul_add(
+        let t558 = mul_add(t76, t545, mul_add(t75, t544, t546));
+        let t559 = mul_add(t76, t547, mul_add(t75, t545, t548));
+        let t560 = mul_add(t76, t548, mul_add(t75, t546, t549));
+        let t561 = mul_add(
             t78,
-            t675,
-            mul_add(t77, t674, 0.00000000000000006123233995736765 * t676),
+            t545,
+            mul_add(t77, t544, 0.00000000000000006123233995736765 * t546),
         );
-        let t692 = t77 * t675;
-        let t693 = mul_add(t78, t677, mul_add(0.00000000000000006123233995736765, t678, t692));
-        let t694 = mul_add(
+        let t562 = t77 * t545;
+        let t563 = mul_add(t78, t547, mul_add(0.00000000000000006123233995736765, t548, t562));
+        let t564 = mul_add(
             t78,
-            t678,
-            mul_add(t77, t676, 0.00000000000000006123233995736765 * t679),
+            t548,
+            mul_add(t77, t546, 0.00000000000000006123233995736765 * t549),
         );
-        let t695 = p.upper_arm_left_3_joint_origin_x * t685;
-        let t696 = p.upper_arm_left_3_joint_origin_z * t687;
-        let t697 = mul_add(
+        let t565 = p.upper_arm_left_3_joint_origin_x * t555;
+        let t566 = p.upper_arm_left_3_joint_origin_z * t557;
+        let t567 = mul_add(
             2.0,
-            t695 + t696,
-            t680 * mul_add(
+            t565 + t566,
+            t550 * mul_add(
                 p.upper_arm_left_3_joint_origin_x,
                 p.upper_arm_left_3_joint_origin_x,
                 t74,
             ),
         );
-        let t698 = (mul_add(
+        let t568 = (mul_add(
                 p.upper_arm_left_2_joint_com_x,
                 -t71,
                 p.upper_arm_left_2_joint_inertia_xx,
             )
-                + t393)
+                + t257)
             + (mul_add(
                     2.0,
-                    -t695,
+                    -t565,
                     mul_add(
                         p.upper_arm_left_3_joint_origin_x,
-                        -t681,
-                        mul_add(t76, t689, mul_add(t75, t688, t690)),
+                        -t551,
+                        mul_add(t76, t559, mul_add(t75, t558, t560)),
                     ),
                 )
-                    + t697);
-        let t699 = s_upper_arm_left_2_joint * t698;
-        let t700 = mul_add(
+                    + t567);
+        let t569 = s_upper_arm_left_2_joint * t568;
+        let t570 = mul_add(
             p.upper_arm_left_2_joint_com_y,
             -t71,
             p.upper_arm_left_2_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_left_3_joint_origin_x,
-                -t686,
-                mul_add(t78, t689, mul_add(t77, t688, 0.00000000000000006123233995736765 * t690)),
+                -t556,
+                mul_add(t78, t559, mul_add(t77, t558, 0.00000000000000006123233995736765 * t560)),
             );
-        let t701 = mul_add(
+        let t571 = mul_add(
             p.upper_arm_left_2_joint_com_z,
             -t71,
             p.upper_arm_left_2_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_left_3_joint_origin_z,
-                -t685,
+                -t555,
                 mul_add(
                     p.upper_arm_left_3_joint_origin_x,
-                    -t687,
+                    -t557,
                     mul_add(
                         p.upper_arm_left_3_joint_origin_z,
-                        -t681,
+                        -t551,
                         mul_add(
                             t77,
-                            t689,
-                            mul_add(t79, t688, -0.00000000000000006123233995736766 * t690),
+                            t559,
+                            mul_add(t79, t558, -0.00000000000000006123233995736766 * t560),
                         ),
                     ),
                 ),
             );
-        let t702 = s_upper_arm_left_2_joint * t701;
-        let t703 = (mul_add(
-                p.upper_arm_left_2_joint_com_y,
-                -t72,
-                p.upper_arm_left_2_joint_inertia_yy,
-            )
-                + t393)
-            + (mul_add(t78, t693, mul_add(t77, t691, 0.00000000000000006123233995736765 * t694))
-                    + t697);
-        let t704 = c_upper_arm_left_2_joint * t703;
-        let t705 = mul_add(
+        let t572 = s_upper_arm_left_2_joint * t571;
+        let t573 = mul_add(
+            p.upper_arm_left_2_joint_com_y,
+            -t72,
+            p.upper_arm_left_2_joint_inertia_yy + t257,
+        )
+            + (mul_add(t78, t563, mul_add(t77, t561, 0.00000000000000006123233995736765 * t564))
+                    + t567);
+        let t574 = c_upper_arm_left_2_joint * t573;
+        let t575 = mul_add(
             p.upper_arm_left_2_joint_com_z,
             -t72,
             p.upper_arm_left_2_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_left_3_joint_origin_z,
-                -t686,
-                mul_add(t77, t693, mul_add(t79, t691, -0.00000000000000006123233995736766 * t694)),
+                -t556,
+                mul_add(t77, t563, mul_add(t79, t561, -0.00000000000000006123233995736766 * t564)),
             );
-        let t706 = c_upper_arm_left_2_joint * t705;
-        let t707 = mul_add(
+        let t576 = c_upper_arm_left_2_joint * t575;
+        let t577 = mul_add(
             p.upper_arm_left_2_joint_com_z,
             -t73,
-            p.upper_arm_left_2_joint_inertia_zz + t393,
+            p.upper_arm_left_2_joint_inertia_zz + t257,
         )
             + (mul_add(
                     2.0,
-                    -t696,
+                    -t566,
                     mul_add(
-                        t680,
+                        t550,
                         -t74,
                         mul_add(
                             t77,
                             mul_add(
                                 t77,
-                                t677,
-                                mul_add(t79, t675, -0.00000000000000006123233995736766 * t678),
+                                t547,
+                                mul_add(t79, t545, -0.00000000000000006123233995736766 * t548),
                             ),
                             mul_add(
                                 t79,
                                 mul_add(
                                     t79,
-                                    t674,
-                                    mul_add(-0.00000000000000006123233995736766, t676, t692),
+                                    t544,
+                                    mul_add(-0.00000000000000006123233995736766, t546, t562),
                                 ),
                                 -0.00000000000000006123233995736766 * mul_add(
                                     t77,
-                                    t678,
-                                    mul_add(t79, t676, -0.00000000000000006123233995736766 * t679),
+                                    t548,
+                                    mul_add(t79, t546, -0.00000000000000006123233995736766 * t549),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t697);
-        let t708 = p.upper_arm_left_2_joint_mass + t680;
-        let t709 = p.upper_arm_left_2_joint_origin_x * t708;
-        let t710 = p.upper_arm_left_2_joint_origin_y * t708;
-        let t711 = t71 + (t685 + t681);
-        let t712 = s_upper_arm_left_2_joint * t711;
-        let t713 = t72 + t686;
-        let t714 = c_upper_arm_left_2_joint * t713;
-        let t715 = t73 + mul_add(p.upper_arm_left_3_joint_origin_z, t680, t687);
-        let t716 = mul_add(s_upper_arm_left_2_joint, -t713, c_upper_arm_left_2_joint * t711);
-        let t717 = mul_add(0.00000000000000006123233995736766, t712 + t714, -t715);
-        let t718 = mul_add(0.00000000000000006123233995736766, t715, t712) + t714;
-        let t719 = s_upper_arm_left_2_joint * t700;
-        let t720 = mul_add(c_upper_arm_left_2_joint, t698, -t719);
-        let t721 = s_upper_arm_left_2_joint * t720;
-        let t722 = c_upper_arm_left_2_joint * t700;
-        let t723 = mul_add(s_upper_arm_left_2_joint, -t703, t722);
-        let t724 = c_upper_arm_left_2_joint * t723;
-        let t725 = mul_add(s_upper_arm_left_2_joint, -t705, c_upper_arm_left_2_joint * t701);
-        let t726 = s_upper_arm_left_2_joint * mul_add(
+                    + t567);
+        let t578 = p.upper_arm_left_2_joint_mass + t550;
+        let t579 = p.upper_arm_left_2_joint_origin_x * t578;
+        let t580 = p.upper_arm_left_2_joint_origin_y * t578;
+        let t581 = t71 + (t555 + t551);
+        let t582 = s_upper_arm_left_2_joint * t581;
+        let t583 = t72 + t556;
+        let t584 = c_upper_arm_left_2_joint * t583;
+        let t585 = t73 + mul_add(p.upper_arm_left_3_joint_origin_z, t550, t557);
+        let t586 = mul_add(s_upper_arm_left_2_joint, -t583, c_upper_arm_left_2_joint * t581);
+        let t587 = mul_add(0.00000000000000006123233995736766, t582 + t584, -t585);
+        let t588 = mul_add(0.00000000000000006123233995736766, t585, t582) + t584;
+        let t589 = s_upper_arm_left_2_joint * t570;
+        let t590 = mul_add(c_upper_arm_left_2_joint, t568, -t589);
+        let t591 = s_upper_arm_left_2_joint * t590;
+        let t592 = c_upper_arm_left_2_joint * t570;
+        let t593 = mul_add(s_upper_arm_left_2_joint, -t573, t592);
+        let t594 = c_upper_arm_left_2_joint * t593;
+        let t595 = mul_add(s_upper_arm_left_2_joint, -t575, c_upper_arm_left_2_joint * t571);
+        let t596 = s_upper_arm_left_2_joint * mul_add(
             0.00000000000000006123233995736766,
-            t722 + t699,
-            -t701,
+            t592 + t569,
+            -t571,
         );
-        let t727 = c_upper_arm_left_2_joint * mul_add(
+        let t597 = c_upper_arm_left_2_joint * mul_add(
             0.00000000000000006123233995736766,
-            t719 + t704,
-            -t705,
+            t589 + t574,
+            -t575,
         );
-        let t728 = mul_add(0.00000000000000006123233995736766, t702 + t706, -t707);
-        let t729 = p.upper_arm_left_2_joint_origin_x * t716;
-        let t730 = p.upper_arm_left_2_joint_origin_y * t717;
-        let t731 = p.upper_arm_left_2_joint_origin_z * t718;
-        let t732 = mul_add(
+        let t598 = mul_add(0.00000000000000006123233995736766, t572 + t576, -t577);
+        let t599 = p.upper_arm_left_2_joint_origin_x * t586;
+        let t600 = p.upper_arm_left_2_joint_origin_y * t587;
+        let t601 = p.upper_arm_left_2_joint_origin_z * t588;
+        let t602 = mul_add(
             2.0,
-            t729 + t730 + t731,
-            t708 * mul_add(
+            t599 + t600 + t601,
+            t578 * mul_add(
                 p.upper_arm_left_2_joint_origin_y,
                 p.upper_arm_left_2_joint_origin_y,
                 mul_add(p.upper_arm_left_2_joint_origin_x, p.upper_arm_left_2_joint_origin_x, t64),
             ),
         );
-        let t733 = (mul_add(
+        let t603 = (mul_add(
                 p.upper_arm_left_1_joint_com_x,
                 -t61,
                 p.upper_arm_left_1_joint_inertia_xx,
             )
-                + t392)
+                + t256)
             + (mul_add(
                     2.0,
-                    -t729,
+                    -t599,
                     mul_add(
                         p.upper_arm_left_2_joint_origin_x,
-                        -t709,
-                        mul_add(s_upper_arm_left_2_joint, -t723, c_upper_arm_left_2_joint * t720),
+                        -t579,
+                        mul_add(s_upper_arm_left_2_joint, -t593, c_upper_arm_left_2_joint * t590),
                     ),
                 )
-                    + t732);
-        let t734 = mul_add(
+                    + t602);
+        let t604 = mul_add(
             p.upper_arm_left_1_joint_com_y,
             -t61,
             p.upper_arm_left_1_joint_inertia_xy,
         )
             + mul_add(
                 p.upper_arm_left_2_joint_origin_y,
-                -t716,
+                -t586,
                 mul_add(
                     p.upper_arm_left_2_joint_origin_x,
-                    -t717,
+                    -t587,
                     mul_add(
                         p.upper_arm_left_2_joint_origin_y,
-                        -t709,
-                        mul_add(0.00000000000000006123233995736766, t721 + t724, -t725),
+                        -t579,
+                        mul_add(0.00000000000000006123233995736766, t591 + t594, -t595),
                     ),
                 ),
             );
-        let t735 = mul_add(
+        let t605 = mul_add(
             p.upper_arm_left_1_joint_com_z,
             -t61,
             p.upper_arm_left_1_joint_inertia_xz,
         )
             + mul_add(
                 p.upper_arm_left_2_joint_origin_z,
-                -t716,
+                -t586,
                 mul_add(
                     p.upper_arm_left_2_joint_origin_x,
-                    -t718,
+                    -t588,
                     mul_add(
                         p.upper_arm_left_2_joint_origin_z,
-                        -t709,
-                        mul_add(0.00000000000000006123233995736766, t725, t721) + t724,
+                        -t579,
+                        mul_add(0.00000000000000006123233995736766, t595, t591) + t594,
                     ),
                 ),
             );
-        let t736 = (mul_add(
-                p.upper_arm_left_1_joint_com_y,
-                -t62,
-                p.upper_arm_left_1_joint_inertia_yy,
-            )
-                + t392)
+        let t606 = mul_add(
+            p.upper_arm_left_1_joint_com_y,
+            -t62,
+            p.upper_arm_left_1_joint_inertia_yy + t256,
+        )
             + (mul_add(
                     2.0,
-                    -t730,
+                    -t600,
                     mul_add(
                         p.upper_arm_left_2_joint_origin_y,
-                        -t710,
-                        mul_add(0.00000000000000006123233995736766, t726 + t727, -t728),
+                        -t580,
+                        mul_add(0.00000000000000006123233995736766, t596 + t597, -t598),
                     ),
                 )
-                    + t732);
-        let t737 = mul_add(
+                    + t602);
+        let t607 = mul_add(
             p.upper_arm_left_1_joint_com_z,
             -t62,
             p.upper_arm_left_1_joint_inertia_yz,
         )
             + mul_add(
                 p.upper_arm_left_2_joint_origin_z,
-                -t717,
+                -t587,
                 mul_add(
                     p.upper_arm_left_2_joint_origin_y,
-                    -t718,
+                    -t588,
                     mul_add(
                         p.upper_arm_left_2_joint_origin_z,
-                        -t710,
-                        mul_add(0.00000000000000006123233995736766, t728, t726) + t727,
+                        -t580,
+                        mul_add(0.00000000000000006123233995736766, t598, t596) + t597,
                     ),
                 ),
             );
-        let t738 = mul_add(
+        let t608 = mul_add(
             p.upper_arm_left_1_joint_com_z,
             -t63,
-            p.upper_arm_left_1_joint_inertia_zz + t392,
+            p.upper_arm_left_1_joint_inertia_zz + t256,
         )
             + (mul_add(
                     2.0,
-                    -t731,
+                    -t601,
                     mul_add(
-                        t708,
+                        t578,
                         -t64,
                         mul_add(
                             c_upper_arm_left_2_joint,
-                            mul_add(0.00000000000000006123233995736766, t705, t719) + t704,
+                            mul_add(0.00000000000000006123233995736766, t575, t589) + t574,
                             mul_add(
                                 s_upper_arm_left_2_joint,
-                                mul_add(0.00000000000000006123233995736766, t701, t722) + t699,
+                                mul_add(0.00000000000000006123233995736766, t571, t592) + t569,
                                 0.00000000000000006123233995736766 * (mul_add(
                                         0.00000000000000006123233995736766,
-                                        t707,
-                                        t702,
+                                        t577,
+                                        t572,
                                     )
-                                        + t706),
+                                        + t576),
                             ),
                         ),
                     ),
                 )
-                    + t732);
-        let t739 = p.upper_arm_left_1_joint_mass + t708;
-        let t740 = p.upper_arm_left_1_joint_origin_x * t739;
-        let t741 = p.upper_arm_left_1_joint_origin_y * t739;
-        let t742 = t61 + (t716 + t709);
-        let t743 = t62 + (t717 + t710);
-        let t744 = t63 + mul_add(p.upper_arm_left_2_joint_origin_z, t708, t718);
-        let t745 = mul_add(
+                    + t602);
+        let t609 = p.upper_arm_left_1_joint_mass + t578;
+        let t610 = p.upper_arm_left_1_joint_origin_x * t609;
+        let t611 = p.upper_arm_left_1_joint_origin_y * t609;
+        let t612 = t61 + (t586 + t579);
+        let t613 = t62 + (t587 + t580);
+        let t614 = t63 + mul_add(p.upper_arm_left_2_joint_origin_z, t578, t588);
+        let t615 = mul_add(
             t52,
-            t743,
-            mul_add(t51, t742, 0.00000000000000012246467991473532 * t744),
+            t613,
+            mul_add(t51, t612, 0.00000000000000012246467991473532 * t614),
         );
-        let t746 = mul_add(
+        let t616 = mul_add(
             t53,
-            t743,
-            mul_add(t52, t742, -0.000000000000000000000000000000007498798913309288 * t744),
+            t613,
+            mul_add(t52, t612, -0.000000000000000000000000000000007498798913309288 * t614),
         );
-        let t747 = mul_add(
+        let t617 = mul_add(
             0.00000000000000012246467991473532,
-            mul_add(c_upper_arm_left_1_joint, t743, s_upper_arm_left_1_joint * t742),
-            -t744,
+            mul_add(c_upper_arm_left_1_joint, t613, s_upper_arm_left_1_joint * t612),
+            -t614,
         );
-        let t748 = t52 * t734;
-        let t749 = mul_add(t51, t733, mul_add(0.00000000000000012246467991473532, t735, t748));
-        let t750 = mul_add(
+        let t618 = t52 * t604;
+        let t619 = mul_add(t51, t603, mul_add(0.00000000000000012246467991473532, t605, t618));
+        let t620 = mul_add(
             t52,
-            t736,
-            mul_add(t51, t734, 0.00000000000000012246467991473532 * t737),
+            t606,
+            mul_add(t51, t604, 0.00000000000000012246467991473532 * t607),
         );
-        let t751 = mul_add(
+        let t621 = mul_add(
             t52,
-            t737,
-            mul_add(t51, t735, 0.00000000000000012246467991473532 * t738),
+            t607,
+            mul_add(t51, t605, 0.00000000000000012246467991473532 * t608),
         );
-        let t752 = mul_add(
+        let t622 = mul_add(
             t53,
-            t734,
-            mul_add(t52, t733, -0.000000000000000000000000000000007498798913309288 * t735),
+            t604,
+            mul_add(t52, t603, -0.000000000000000000000000000000007498798913309288 * t605),
         );
-        let t753 = mul_add(
+        let t623 = mul_add(
             t53,
-            t736,
-            mul_add(-0.000000000000000000000000000000007498798913309288, t737, t748),
+            t606,
+            mul_add(-0.000000000000000000000000000000007498798913309288, t607, t618),
         );
-        let t754 = mul_add(
+        let t624 = mul_add(
             t53,
-            t737,
-            mul_add(t52, t735, -0.000000000000000000000000000000007498798913309288 * t738),
+            t607,
+            mul_add(t52, t605, -0.000000000000000000000000000000007498798913309288 * t608),
         );
-        let t755 = p.upper_arm_left_1_joint_origin_x * t745;
-        let t756 = p.upper_arm_left_1_joint_origin_y * t746;
-        let t757 = p.upper_arm_left_1_joint_origin_z * t747;
-        let t758 = mul_add(
+        let t625 = p.upper_arm_left_1_joint_origin_x * t615;
+        let t626 = p.upper_arm_left_1_joint_origin_y * t616;
+        let t627 = p.upper_arm_left_1_joint_origin_z * t617;
+        let t628 = mul_add(
             2.0,
-            t755 + t756 + t757,
-            t739 * mul_add(
+            t625 + t626 + t627,
+            t609 * mul_add(
                 p.upper_arm_left_1_joint_origin_y,
                 p.upper_arm_left_1_joint_origin_y,
                 mul_add(p.upper_arm_left_1_joint_origin_x, p.upper_arm_left_1_joint_origin_x, t50),
             ),
         );
-        let t759 = mul_add(0.00000000000000006123233995736766, t372 + t373, -t370);
-        let t760 = mul_add(0.00000000000000006123233995736766, t370, t372) + t373;
-        let t761 = s_upper_head_2_joint * t388;
-        let t762 = mul_add(c_upper_head_2_joint, t386, -t761);
-        let t763 = s_upper_head_2_joint * t762;
-        let t764 = c_upper_head_2_joint * t388;
-        let t765 = mul_add(s_upper_head_2_joint, -t389, t764);
-        let t766 = c_upper_head_2_joint * t765;
-        let t767 = mul_add(s_upper_head_2_joint, -t374, c_upper_head_2_joint * t376);
-        let t768 = s_upper_head_2_joint * mul_add(
+        let t629 = mul_add(s_upper_head_2_joint, -t48, c_upper_head_2_joint * t47);
+        let t630 = s_upper_head_2_joint * t47;
+        let t631 = c_upper_head_2_joint * t48;
+        let t632 = mul_add(0.00000000000000006123233995736766, t630 + t631, -t244);
+        let t633 = mul_add(0.00000000000000006123233995736766, t244, t630) + t631;
+        let t634 = s_upper_head_2_joint * t248;
+        let t635 = mul_add(c_upper_head_2_joint, t246, -t634);
+        let t636 = s_upper_head_2_joint * t635;
+        let t637 = c_upper_head_2_joint * t248;
+        let t638 = mul_add(s_upper_head_2_joint, -t251, t637);
+        let t639 = c_upper_head_2_joint * t638;
+        let t640 = mul_add(s_upper_head_2_joint, -t253, c_upper_head_2_joint * t249);
+        let t641 = s_upper_head_2_joint * mul_add(
             0.00000000000000006123233995736766,
-            t764 + t387,
-            -t376,
+            t637 + t247,
+            -t249,
         );
-        let t769 = c_upper_head_2_joint * mul_add(
+        let t642 = c_upper_head_2_joint * mul_add(
             0.00000000000000006123233995736766,
-            t761 + t390,
-            -t374,
+            t634 + t252,
+            -t253,
         );
-        let t770 = mul_add(0.00000000000000006123233995736766, t375 + t377, -t391);
-        let t771 = p.upper_head_2_joint_origin_z * t760;
-        let t772 = mul_add(
+        let t643 = mul_add(0.00000000000000006123233995736766, t250 + t254, -t255);
+        let t644 = p.upper_head_2_joint_origin_x * t629;
+        let t645 = p.upper_head_2_joint_origin_z * t633;
+        let t646 = mul_add(
             2.0,
-            t378 + t771,
+            t644 + t645,
             p.upper_head_2_joint_mass * mul_add(
                 p.upper_head_2_joint_origin_x,
                 p.upper_head_2_joint_origin_x,
                 t37,
             ),
         );
-        let t773 = (mul_add(p.upper_head_1_joint_com_x, -t34, p.upper_head_1_joint_inertia_xx)
-                + t384)
+        let t647 = (mul_add(p.upper_head_1_joint_com_x, -t34, p.upper_head_1_joint_inertia_xx)
+                + t243)
             + (mul_add(
                     2.0,
-                    -t378,
+                    -t644,
                     mul_add(
                         p.upper_head_2_joint_origin_x,
                         -t45,
-                        mul_add(s_upper_head_2_joint, -t765, c_upper_head_2_joint * t762),
+                        mul_add(s_upper_head_2_joint, -t638, c_upper_head_2_joint * t635),
                     ),
                 )
-                    + t772);
-        let t774 = mul_add(p.upper_head_1_joint_com_y, -t34, p.upper_head_1_joint_inertia_xy)
+                    + t646);
+        let t648 = mul_add(p.upper_head_1_joint_com_y, -t34, p.upper_head_1_joint_inertia_xy)
             + mul_add(
                 p.upper_head_2_joint_origin_x,
-                -t759,
-                mul_add(0.00000000000000006123233995736766, t763 + t766, -t767),
+                -t632,
+                mul_add(0.00000000000000006123233995736766, t636 + t639, -t640),
             );
-        let t775 = mul_add(p.upper_head_1_joint_com_z, -t34, p.upper_head_1_joint_inertia_xz)
+        let t649 = mul_add(p.upper_head_1_joint_com_z, -t34, p.upper_head_1_joint_inertia_xz)
             + mul_add(
                 p.upper_head_2_joint_origin_z,
-                -t371,
+                -t629,
                 mul_add(
                     p.upper_head_2_joint_origin_x,
-                    -t760,
+                    -t633,
                     mul_add(
                         p.upper_head_2_joint_origin_z,
                         -t45,
-                        mul_add(0.00000000000000006123233995736766, t767, t763) + t766,
+                        mul_add(0.00000000000000006123233995736766, t640, t636) + t639,
                     ),
                 ),
             );
-        let t776 = (mul_add(p.upper_head_1_joint_com_y, -t35, p.upper_head_1_joint_inertia_yy)
-                + t384)
-            + (mul_add(0.00000000000000006123233995736766, t768 + t769, -t770) + t772);
-        let t777 = mul_add(p.upper_head_1_joint_com_z, -t35, p.upper_head_1_joint_inertia_yz)
+        let t650 = mul_add(p.upper_head_1_joint_com_y, -t35, p.upper_head_1_joint_inertia_yy + t243)
+            + (mul_add(0.00000000000000006123233995736766, t641 + t642, -t643) + t646);
+        let t651 = mul_add(p.upper_head_1_joint_com_z, -t35, p.upper_head_1_joint_inertia_yz)
             + mul_add(
                 p.upper_head_2_joint_origin_z,
-                -t759,
-                mul_add(0.00000000000000006123233995736766, t770, t768) + t769,
+                -t632,
+                mul_add(0.00000000000000006123233995736766, t643, t641) + t642,
             );
-        let t778 = mul_add(p.upper_head_1_joint_com_z, -t36, p.upper_head_1_joint_inertia_zz + t384)
+        let t652 = mul_add(p.upper_head_1_joint_com_z, -t36, p.upper_head_1_joint_inertia_zz + t243)
             + (mul_add(
                     2.0,
-                    -t771,
+                    -t645,
                     mul_add(
                         p.upper_head_2_joint_mass,
                         -t37,
                         mul_add(
                             c_upper_head_2_joint,
-                            mul_add(0.00000000000000006123233995736766, t374, t761) + t390,
+                            mul_add(0.00000000000000006123233995736766, t253, t634) + t252,
                             mul_add(
                                 s_upper_head_2_joint,
-                                mul_add(0.00000000000000006123233995736766, t376, t764) + t387,
-                                0.00000000000000006123233995736766 * mul_add(
-                                    0.00000000000000006123233995736766,
-                                    t391,
-                                    t375 + t377,
-                                ),
+                                mul_add(0.00000000000000006123233995736766, t249, t637) + t247,
+                                0.00000000000000006123233995736766 * (mul_add(
+                                        0.00000000000000006123233995736766,
+                                        t255,
+                                        t250,
+                                    )
+                                        + t254),
                             ),
                         ),
                     ),
                 )
-                    + t772);
-        let t779 = t46;
-        let t780 = p.upper_head_1_joint_origin_x * t779;
-        let t781 = t34 + (t371 + t45);
-        let t782 = t35 + t759;
-        let t783 = t36 + mul_add(p.upper_head_2_joint_origin_z, p.upper_head_2_joint_mass, t760);
-        let t784 = mul_add(s_upper_head_1_joint, -t782, c_upper_head_1_joint * t781);
-        let t785 = mul_add(c_upper_head_1_joint, t782, s_upper_head_1_joint * t781);
-        let t786 = s_upper_head_1_joint * t774;
-        let t787 = mul_add(c_upper_head_1_joint, t773, -t786);
-        let t788 = c_upper_head_1_joint * t774;
-        let t789 = mul_add(s_upper_head_1_joint, -t776, t788);
-        let t790 = mul_add(
+                    + t646);
+        let t653 = t46;
+        let t654 = p.upper_head_1_joint_origin_x * t653;
+        let t655 = t34 + (t629 + t45);
+        let t656 = t35 + t632;
+        let t657 = t36 + mul_add(p.upper_head_2_joint_origin_z, p.upper_head_2_joint_mass, t633);
+        let t658 = mul_add(s_upper_head_1_joint, -t656, c_upper_head_1_joint * t655);
+        let t659 = mul_add(c_upper_head_1_joint, t656, s_upper_head_1_joint * t655);
+        let t660 = s_upper_head_1_joint * t648;
+        let t661 = mul_add(c_upper_head_1_joint, t647, -t660);
+        let t662 = c_upper_head_1_joint * t648;
+        let t663 = mul_add(s_upper_head_1_joint, -t650, t662);
+        let t664 = mul_add(
             2.0 * p.upper_head_1_joint_origin_x,
-            t784,
-            p.upper_head_1_joint_origin_x * t780,
+            t658,
+            p.upper_head_1_joint_origin_x * t654,
         );
-        let t791 = ((p.upper_torso_lift_joint_mass + t571) + t739) + t779;
-        let t792 = p.upper_mount_x * t791;
-        let t793 = p.upper_mount_y * t791;
-        let t794 = t18 * t791;
-        let t795 = ((t23 + (t577 + t572)) + (t745 + t740)) + (t784 + t780);
-        let t796 = ((t24 + (t578 + t573)) + (t746 + t741)) + t785;
-        let t797 = ((t25 + mul_add(p.upper_arm_right_1_joint_origin_z, t571, t576))
-                + mul_add(p.upper_arm_left_1_joint_origin_z, t739, t747))
-            + t783;
-        let t798 = mul_add(2.0 * t18, t797, t18 * t794);
-        let t799 = t797 + t794;
-        let t800 = p.upper_mount_x * t795;
-        let t801 = p.upper_mount_y * t796;
-        let t802 = p.upper_mount_z * t799;
-        let t803 = mul_add(
+        let t665 = ((p.upper_torso_lift_joint_mass + t441) + t609) + t653;
+        let t666 = p.upper_mount_x * t665;
+        let t667 = p.upper_mount_y * t665;
+        let t668 = t18 * t665;
+        let t669 = ((t23 + (t447 + t442)) + (t615 + t610)) + (t658 + t654);
+        let t670 = ((t24 + (t448 + t443)) + (t616 + t611)) + t659;
+        let t671 = ((t25 + mul_add(p.upper_arm_right_1_joint_origin_z, t441, t446))
+                + mul_add(p.upper_arm_left_1_joint_origin_z, t609, t617))
+            + t657;
+        let t672 = mul_add(2.0 * t18, t671, t18 * t668);
+        let t673 = t671 + t668;
+        let t674 = p.upper_mount_x * t669;
+        let t675 = p.upper_mount_y * t670;
+        let t676 = p.upper_mount_z * t673;
+        let t677 = mul_add(
             2.0,
-            t800 + t801 + t802,
-            t791 * mul_add(
+            t674 + t675 + t676,
+            t665 * mul_add(
                 p.upper_mount_y,
                 p.upper_mount_y,
                 mul_add(p.upper_mount_x, p.upper_mount_x, t14),
             ),
         );
-        let t804 = t795 + t792;
-        let t805 = t796 + t793;
-        let t806 = mul_add(p.upper_mount_z, t791, t799);
-        let t807 = p.platform_inertia_xx
+        let t678 = t669 + t666;
+        let t679 = t670 + t667;
+        let t680 = mul_add(p.upper_mount_z, t665, t673);
+        let t681 = p.platform_inertia_xx
             + (mul_add(
                     2.0,
-                    -t800,
+                    -t674,
                     mul_add(
                         p.upper_mount_x,
-                        -t792,
+                        -t666,
                         ((((mul_add(
                                             p.upper_torso_lift_joint_com_x,
                                             -t23,
                                             p.upper_torso_lift_joint_inertia_xx,
                                         )
-                                            + t383)
+                                            + t242)
                                         + (mul_add(
                                                 2.0,
-                                                -t582,
+                                                -t452,
                                                 mul_add(
                                                     p.upper_arm_right_1_joint_origin_x,
-                                                    -t572,
-                                                    mul_add(t150, t581, t149 * t579),
+                                                    -t442,
+                                                    mul_add(t150, t451, t149 * t449),
                                                 ),
                                             )
-                                                + t585))
+                                                + t455))
                                     + (mul_add(
                                             2.0,
-                                            -t755,
+                                            -t625,
                                             mul_add(
                                                 p.upper_arm_left_1_joint_origin_x,
-                                                -t740,
+                                                -t610,
                                                 mul_add(
                                                     t52,
-                                                    t750,
+                                                    t620,
                                                     mul_add(
                                                         t51,
-                                                        t749,
-                                                        0.00000000000000012246467991473532 * t751,
+                                                        t619,
+                                                        0.00000000000000012246467991473532 * t621,
                                                     ),
                                                 ),
                                             ),
                                         )
-                                            + t758))
-                                + mul_add(s_upper_head_1_joint, -t789, c_upper_head_1_joint * t787))
-                            + t798,
+                                            + t628))
+                                + mul_add(s_upper_head_1_joint, -t663, c_upper_head_1_joint * t661))
+                            + t672,
                     ),
                 )
-                    + t803);
-        let t808 = p.platform_inertia_xy
+                    + t677);
+        let t682 = p.platform_inertia_xy
             + mul_add(
                 p.upper_mount_y,
-                -t795,
+                -t669,
                 mul_add(
                     p.upper_mount_x,
-                    -t796,
+                    -t670,
                     mul_add(
                         p.upper_mount_y,
-                        -t792,
+                        -t666,
                         ((mul_add(
                                     p.upper_torso_lift_joint_com_y,
                                     -t23,
@@ -17943,33 +17631,33 @@ pub fn balance_terms(
                                 )
                                     + mul_add(
                                         p.upper_arm_right_1_joint_origin_y,
-                                        -t577,
+                                        -t447,
                                         mul_add(
                                             p.upper_arm_right_1_joint_origin_x,
-                                            -t578,
+                                            -t448,
                                             mul_add(
                                                 p.upper_arm_right_1_joint_origin_y,
-                                                -t572,
-                                                mul_add(t149, t581, t151 * t579),
+                                                -t442,
+                                                mul_add(t149, t451, t151 * t449),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.upper_arm_left_1_joint_origin_y,
-                                    -t745,
+                                    -t615,
                                     mul_add(
                                         p.upper_arm_left_1_joint_origin_x,
-                                        -t746,
+                                        -t616,
                                         mul_add(
                                             p.upper_arm_left_1_joint_origin_y,
-                                            -t740,
+                                            -t610,
                                             mul_add(
                                                 t53,
-                                                t750,
+                                                t620,
                                                 mul_add(
                                                     t52,
-                                                    t749,
-                                                    -0.000000000000000000000000000000007498798913309288 * t751,
+                                                    t619,
+                                                    -0.000000000000000000000000000000007498798913309288 * t621,
                                                 ),
                                             ),
                                         ),
@@ -17977,25 +17665,25 @@ pub fn balance_terms(
                                 ))
                             + mul_add(
                                 p.upper_head_1_joint_origin_x,
-                                -t785,
-                                mul_add(c_upper_head_1_joint, t789, s_upper_head_1_joint * t787),
+                                -t659,
+                                mul_add(c_upper_head_1_joint, t663, s_upper_head_1_joint * t661),
                             ),
                     ),
                 ),
             );
-        let t809 = p.platform_inertia_xz
+        let t683 = p.platform_inertia_xz
             + mul_add(
                 p.upper_mount_z,
-                -t795,
+                -t669,
                 mul_add(
                     p.upper_mount_x,
-                    -t799,
+                    -t673,
                     mul_add(
                         p.upper_mount_z,
-                        -t792,
+                        -t666,
                         mul_add(
                             t18,
-                            -t795,
+                            -t669,
                             ((mul_add(
                                         p.upper_torso_lift_joint_com_z,
                                         -t23,
@@ -18003,122 +17691,122 @@ pub fn balance_terms(
                                     )
                                         + mul_add(
                                             p.upper_arm_right_1_joint_origin_z,
-                                            -t577,
+                                            -t447,
                                             mul_add(
                                                 p.upper_arm_right_1_joint_origin_x,
-                                                -t576,
+                                                -t446,
                                                 mul_add(
                                                     p.upper_arm_right_1_joint_origin_z,
-                                                    -t572,
-                                                    mul_add(t150, t569, t149 * t567),
+                                                    -t442,
+                                                    mul_add(t150, t439, t149 * t437),
                                                 ),
                                             ),
                                         ))
                                     + mul_add(
                                         p.upper_arm_left_1_joint_origin_z,
-                                        -t745,
+                                        -t615,
                                         mul_add(
                                             p.upper_arm_left_1_joint_origin_x,
-                                            -t747,
+                                            -t617,
                                             mul_add(
                                                 p.upper_arm_left_1_joint_origin_z,
-                                                -t740,
+                                                -t610,
                                                 mul_add(
                                                     0.00000000000000012246467991473532,
                                                     mul_add(
                                                         c_upper_arm_left_1_joint,
-                                                        t750,
-                                                        s_upper_arm_left_1_joint * t749,
+                                                        t620,
+                                                        s_upper_arm_left_1_joint * t619,
                                                     ),
-                                                    -t751,
+                                                    -t621,
                                                 ),
                                             ),
                                         ),
                                     ))
                                 + mul_add(
                                     p.upper_head_1_joint_origin_x,
-                                    -t783,
+                                    -t657,
                                     mul_add(
                                         s_upper_head_1_joint,
-                                        -t777,
-                                        c_upper_head_1_joint * t775,
+                                        -t651,
+                                        c_upper_head_1_joint * t649,
                                     ),
                                 ),
                         ),
                     ),
                 ),
             );
-        let t810 = p.platform_inertia_yy
+        let t684 = p.platform_inertia_yy
             + (mul_add(
                     2.0,
-                    -t801,
+                    -t675,
                     mul_add(
                         p.upper_mount_y,
-                        -t793,
+                        -t667,
                         (((mul_add(
                                         p.upper_torso_lift_joint_com_y,
                                         -t24,
-                                        p.upper_torso_lift_joint_inertia_yy + t383,
+                                        p.upper_torso_lift_joint_inertia_yy + t242,
                                     )
                                         + (mul_add(
                                                 2.0,
-                                                -t583,
+                                                -t453,
                                                 mul_add(
                                                     p.upper_arm_right_1_joint_origin_y,
-                                                    -t573,
+                                                    -t443,
                                                     mul_add(
                                                         t149,
-                                                        mul_add(t149, t568, t151 * t566),
-                                                        t151 * mul_add(t151, t565, t580),
+                                                        mul_add(t149, t438, t151 * t436),
+                                                        t151 * mul_add(t151, t435, t450),
                                                     ),
                                                 ),
                                             )
-                                                + t585))
+                                                + t455))
                                     + (mul_add(
                                             2.0,
-                                            -t756,
+                                            -t626,
                                             mul_add(
                                                 p.upper_arm_left_1_joint_origin_y,
-                                                -t741,
+                                                -t611,
                                                 mul_add(
                                                     t53,
-                                                    t753,
+                                                    t623,
                                                     mul_add(
                                                         t52,
-                                                        t752,
-                                                        -0.000000000000000000000000000000007498798913309288 * t754,
+                                                        t622,
+                                                        -0.000000000000000000000000000000007498798913309288 * t624,
                                                     ),
                                                 ),
                                             ),
                                         )
-                                            + t758))
+                                            + t628))
                                 + (mul_add(
                                         c_upper_head_1_joint,
-                                        mul_add(c_upper_head_1_joint, t776, t786),
+                                        mul_add(c_upper_head_1_joint, t650, t660),
                                         s_upper_head_1_joint * mul_add(
                                             s_upper_head_1_joint,
-                                            t773,
-                                            t788,
+                                            t647,
+                                            t662,
                                         ),
                                     )
-                                        + t790))
-                            + t798,
+                                        + t664))
+                            + t672,
                     ),
                 )
-                    + t803);
-        let t811 = p.platform_inertia_yz
+                    + t677);
+        let t685 = p.platform_inertia_yz
             + mul_add(
                 p.upper_mount_z,
-                -t796,
+                -t670,
                 mul_add(
                     p.upper_mount_y,
-                    -t799,
+                    -t673,
                     mul_add(
                         p.upper_mount_z,
-                        -t793,
+                        -t667,
                         mul_add(
                             t18,
-                            -t796,
+                            -t670,
                             ((mul_add(
                                         p.upper_torso_lift_joint_com_z,
                                         -t24,
@@ -18126,61 +17814,61 @@ pub fn balance_terms(
                                     )
                                         + mul_add(
                                             p.upper_arm_right_1_joint_origin_z,
-                                            -t578,
+                                            -t448,
                                             mul_add(
                                                 p.upper_arm_right_1_joint_origin_y,
-                                                -t576,
+                                                -t446,
                                                 mul_add(
                                                     p.upper_arm_right_1_joint_origin_z,
-                                                    -t573,
-                                                    mul_add(t149, t569, t151 * t567),
+                                                    -t443,
+                                                    mul_add(t149, t439, t151 * t437),
                                                 ),
                                             ),
                                         ))
                                     + mul_add(
                                         p.upper_arm_left_1_joint_origin_z,
-                                        -t746,
+                                        -t616,
                                         mul_add(
                                             p.upper_arm_left_1_joint_origin_y,
-                                            -t747,
+                                            -t617,
                                             mul_add(
                                                 p.upper_arm_left_1_joint_origin_z,
-                                                -t741,
+                                                -t611,
                                                 mul_add(
                                                     0.00000000000000012246467991473532,
                                                     mul_add(
                                                         c_upper_arm_left_1_joint,
-                                                        t753,
-                                                        s_upper_arm_left_1_joint * t752,
+                                                        t623,
+                                                        s_upper_arm_left_1_joint * t622,
                                                     ),
-                                                    -t754,
+                                                    -t624,
                                                 ),
                                             ),
                                         ),
                                     ))
-                                + mul_add(c_upper_head_1_joint, t777, s_upper_head_1_joint * t775),
+                                + mul_add(c_upper_head_1_joint, t651, s_upper_head_1_joint * t649),
                         ),
                     ),
                 ),
             );
-        let t812 = p.platform_inertia_zz
+        let t686 = p.platform_inertia_zz
             + (mul_add(
                     2.0,
-                    -t802,
+                    -t676,
                     mul_add(
-                        t791,
+                        t665,
                         -t14,
                         ((mul_add(
                                     p.upper_torso_lift_joint_com_z,
                                     -t25,
-                                    p.upper_torso_lift_joint_inertia_zz + t383,
+                                    p.upper_torso_lift_joint_inertia_zz + t242,
                                 )
-                                    + (mul_add(2.0, -t584, mul_add(t571, -t148, t570)) + t585))
+                                    + (mul_add(2.0, -t454, mul_add(t441, -t148, t440)) + t455))
                                 + (mul_add(
                                         2.0,
-                                        -t757,
+                                        -t627,
                                         mul_add(
-                                            t739,
+                                            t609,
                                             -t50,
                                             mul_add(
                                                 0.00000000000000012246467991473532,
@@ -18190,184 +17878,364 @@ pub fn balance_terms(
                                                         0.00000000000000012246467991473532,
                                                         mul_add(
                                                             c_upper_arm_left_1_joint,
-                                                            t736,
-                                                            s_upper_arm_left_1_joint * t734,
+                                                            t606,
+                                                            s_upper_arm_left_1_joint * t604,
                                                         ),
-                                                        -t737,
+                                                        -t607,
                                                     ),
                                                     s_upper_arm_left_1_joint * mul_add(
                                                         0.00000000000000012246467991473532,
                                                         mul_add(
                                                             c_upper_arm_left_1_joint,
-                                                            t734,
-                                                            s_upper_arm_left_1_joint * t733,
+                                                            t604,
+                                                            s_upper_arm_left_1_joint * t603,
                                                         ),
-                                                        -t735,
+                                                        -t605,
                                                     ),
                                                 ),
                                                 -mul_add(
                                                     0.00000000000000012246467991473532,
                                                     mul_add(
                                                         c_upper_arm_left_1_joint,
-                                                        t737,
-                                                        s_upper_arm_left_1_joint * t735,
+                                                        t607,
+                                                        s_upper_arm_left_1_joint * t605,
                                                     ),
-                                                    -t738,
+                                                    -t608,
                                                 ),
                                             ),
                                         ),
                                     )
-                                        + t758))
-                            + (t778 + t790),
+                                        + t628))
+                            + (t652 + t664),
                     ),
                 )
-                    + t803);
-        let t813 = mul_add(s_pitch, t806, c_pitch * t804);
-        let t814 = mul_add(s_pitch, -t804, c_pitch * t806);
-        let t815 = s_pitch * t809;
-        let t816 = mul_add(c_pitch, t807, t815);
-        let t817 = mul_add(s_pitch, t811, c_pitch * t808);
-        let t818 = c_pitch * t809;
-        let t819 = mul_add(s_pitch, t812, t818);
-        let t820 = mul_add(s_pitch, -t808, c_pitch * t811);
-        let t821 = mul_add(s_pitch, t819, c_pitch * t816);
-        let t822 = mul_add(s_pitch, -t816, c_pitch * t819);
-        let t823 = mul_add(
+                    + t677);
+        let t687 = mul_add(s_pitch, t680, c_pitch * t678);
+        let t688 = mul_add(s_pitch, -t678, c_pitch * t680);
+        let t689 = s_pitch * t683;
+        let t690 = mul_add(c_pitch, t681, t689);
+        let t691 = mul_add(s_pitch, t685, c_pitch * t682);
+        let t692 = c_pitch * t683;
+        let t693 = mul_add(s_pitch, t686, t692);
+        let t694 = mul_add(s_pitch, -t682, c_pitch * t685);
+        let t695 = mul_add(s_pitch, t693, c_pitch * t690);
+        let t696 = mul_add(s_pitch, -t690, c_pitch * t693);
+        let t697 = mul_add(
             s_pitch,
-            -mul_add(s_pitch, -t807, t818),
-            c_pitch * mul_add(c_pitch, t812, -t815),
+            -mul_add(s_pitch, -t681, t692),
+            c_pitch * mul_add(c_pitch, t686, -t689),
         );
-        let t824 = mul_add(s_roll, -t814, c_roll * t805);
-        let t825 = s_roll * t805;
-        let t826 = mul_add(c_roll, t814, t825);
-        let t827 = c_yaw * t826;
-        let t828 = s_yaw * t826;
-        let t829 = s_roll * t820;
-        let t830 = c_roll * t820;
-        let t831 = mul_add(c_roll, t822, s_roll * t817);
-        let t832 = s_roll * t810;
-        let t833 = mul_add(
+        let t698 = mul_add(s_roll, -t688, c_roll * t679);
+        let t699 = s_roll * t679;
+        let t700 = mul_add(c_roll, t688, t699);
+        let t701 = c_yaw * t700;
+        let t702 = s_yaw * t700;
+        let t703 = s_roll * t694;
+        let t704 = c_roll * t694;
+        let t705 = mul_add(c_roll, t696, s_roll * t691);
+        let t706 = s_roll * t684;
+        let t707 = mul_add(
             c_roll,
-            mul_add(s_roll, -t823, t830),
-            s_roll * mul_add(c_roll, t810, -t829),
+            mul_add(s_roll, -t697, t704),
+            s_roll * mul_add(c_roll, t684, -t703),
         );
-        let t834 = c_yaw * t813;
-        let t835 = mul_add(s_yaw, -t824, t834);
-        let t836 = s_yaw * t813;
-        let t837 = mul_add(c_yaw, t824, t836);
-        let t838 = mul_add(
+        let t708 = c_yaw * t687;
+        let t709 = mul_add(s_yaw, -t698, t708);
+        let t710 = s_yaw * t687;
+        let t711 = mul_add(c_yaw, t698, t710);
+        let t712 = mul_add(
             p.upper_mount_y,
             -t3,
             mul_add(t10, p.upper_mount_z, t9 * p.upper_mount_x),
         );
-        let t839 = mul_add(
+        let t713 = mul_add(
             t12,
             p.upper_mount_z,
             mul_add(p.upper_mount_y, t2, t11 * p.upper_mount_x),
         );
-        let t840 = (x + t838) + t19;
-        let t841 = (y + t839) + t20;
-        let t842 = t840 + t28;
-        let t843 = t841 + t29;
-        let t844 = mul_add(
+        let t714 = (x + t712) + t19;
+        let t715 = (y + t713) + t20;
+        let t716 = mul_add(s_upper_head_1_joint, -t3, t9 * c_upper_head_1_joint);
+        let t717 = mul_add(c_upper_head_1_joint, -t3, -t9 * s_upper_head_1_joint);
+        let t718 = mul_add(s_upper_head_1_joint, t2, t11 * c_upper_head_1_joint);
+        let t719 = mul_add(t11, -s_upper_head_1_joint, c_upper_head_1_joint * t2);
+        let t720 = t714 + t28;
+        let t721 = t715 + t29;
+        let t722 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_head_2_joint,
+            t717,
+            mul_add(t10, s_upper_head_2_joint, c_upper_head_2_joint * t716),
+        );
+        let t723 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_head_2_joint,
+            t717,
+            mul_add(s_upper_head_2_joint, -t716, t10 * c_upper_head_2_joint),
+        );
+        let t724 = 0.00000000000000006123233995736766 * t10;
+        let t725 = t724 - t717;
+        let t726 = upper_head_2_joint_dot * t725;
+        let t727 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_head_2_joint,
+            t719,
+            mul_add(t12, s_upper_head_2_joint, c_upper_head_2_joint * t718),
+        );
+        let t728 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_head_2_joint,
+            t719,
+            mul_add(s_upper_head_2_joint, -t718, t12 * c_upper_head_2_joint),
+        );
+        let t729 = 0.00000000000000006123233995736766 * t12;
+        let t730 = t729 - t719;
+        let t731 = upper_head_2_joint_dot * t730;
+        let t732 = mul_add(
             t10,
             p.upper_head_2_joint_origin_z,
-            p.upper_head_2_joint_origin_x * t302,
+            p.upper_head_2_joint_origin_x * t716,
         );
-        let t845 = mul_add(
+        let t733 = mul_add(
             t12,
             p.upper_head_2_joint_origin_z,
-            p.upper_head_2_joint_origin_x * t365,
+            p.upper_head_2_joint_origin_x * t718,
         );
-        let t846 = t842 + t844;
-        let t847 = t843 + t845;
-        let t848 = mul_add(
+        let t734 = t720 + t732;
+        let t735 = t721 + t733;
+        let t736 = mul_add(
+            0.00000000000000012246467991473532 * t10,
+            s_upper_arm_left_1_joint,
+            mul_add(t52, -t3, t9 * t51),
+        );
+        let t737 = mul_add(
+            0.00000000000000012246467991473532 * t10,
+            c_upper_arm_left_1_joint,
+            mul_add(t53, -t3, t9 * t52),
+        );
+        let t738 = mul_add(
+            0.00000000000000012246467991473532,
+            t9,
+            mul_add(0.000000000000000000000000000000007498798913309288, t3, -t10),
+        );
+        let t739 = upper_arm_left_1_joint_dot * t738;
+        let t740 = mul_add(
+            0.00000000000000012246467991473532 * t12,
+            s_upper_arm_left_1_joint,
+            mul_add(t52, t2, t11 * t51),
+        );
+        let t741 = mul_add(
+            0.00000000000000012246467991473532 * t12,
+            c_upper_arm_left_1_joint,
+            mul_add(t53, t2, t11 * t52),
+        );
+        let t742 = mul_add(
+            0.00000000000000012246467991473532,
+            t11,
+            mul_add(-0.000000000000000000000000000000007498798913309288, t2, -t12),
+        );
+        let t743 = upper_arm_left_1_joint_dot * t742;
+        let t744 = mul_add(
             p.upper_arm_left_1_joint_origin_y,
             -t3,
             mul_add(t10, p.upper_arm_left_1_joint_origin_z, t9 * p.upper_arm_left_1_joint_origin_x),
         );
-        let t849 = mul_add(
+        let t745 = mul_add(
             t12,
             p.upper_arm_left_1_joint_origin_z,
             mul_add(p.upper_arm_left_1_joint_origin_y, t2, t11 * p.upper_arm_left_1_joint_origin_x),
         );
-        let t850 = t840 + t848;
-        let t851 = t841 + t849;
-        let t852 = mul_add(
+        let t746 = t714 + t744;
+        let t747 = t715 + t745;
+        let t748 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+            t737,
+            mul_add(s_upper_arm_left_2_joint, t738, c_upper_arm_left_2_joint * t736),
+        );
+        let t749 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+            t737,
+            mul_add(s_upper_arm_left_2_joint, -t736, c_upper_arm_left_2_joint * t738),
+        );
+        let t750 = mul_add(0.00000000000000006123233995736766, t738, -t737);
+        let t751 = upper_arm_left_2_joint_dot * t750;
+        let t752 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_left_2_joint,
+            t741,
+            mul_add(s_upper_arm_left_2_joint, t742, c_upper_arm_left_2_joint * t740),
+        );
+        let t753 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_left_2_joint,
+            t741,
+            mul_add(s_upper_arm_left_2_joint, -t740, c_upper_arm_left_2_joint * t742),
+        );
+        let t754 = mul_add(0.00000000000000006123233995736766, t742, -t741);
+        let t755 = upper_arm_left_2_joint_dot * t754;
+        let t756 = mul_add(
             p.upper_arm_left_2_joint_origin_z,
-            t270,
+            t738,
             mul_add(
                 p.upper_arm_left_2_joint_origin_y,
-                t272,
-                p.upper_arm_left_2_joint_origin_x * t275,
+                t737,
+                p.upper_arm_left_2_joint_origin_x * t736,
             ),
         );
-        let t853 = mul_add(
+        let t757 = mul_add(
             p.upper_arm_left_2_joint_origin_z,
-            t333,
+            t742,
             mul_add(
                 p.upper_arm_left_2_joint_origin_y,
-                t335,
-                p.upper_arm_left_2_joint_origin_x * t338,
+                t741,
+                p.upper_arm_left_2_joint_origin_x * t740,
             ),
         );
-        let t854 = t850 + t852;
-        let t855 = t851 + t853;
-        let t856 = mul_add(
-            p.upper_arm_left_3_joint_origin_z,
-            t273,
-            p.upper_arm_left_3_joint_origin_x * t276,
+        let t758 = t746 + t756;
+        let t759 = t747 + t757;
+        let t760 = mul_add(t79, t750, mul_add(t77, t749, t75 * t748));
+        let t761 = mul_add(t77, t750, mul_add(t78, t749, t76 * t748));
+        let t762 = mul_add(
+            0.00000000000000006123233995736766,
+            -t750,
+            mul_add(0.00000000000000006123233995736765, t749, t748),
         );
-        let t857 = mul_add(
-            p.upper_arm_left_3_joint_origin_z,
-            t336,
-            p.upper_arm_left_3_joint_origin_x * t339,
+        let t763 = upper_arm_left_3_joint_dot * t762;
+        let t764 = mul_add(t79, t754, mul_add(t77, t753, t75 * t752));
+        let t765 = mul_add(t77, t754, mul_add(t78, t753, t76 * t752));
+        let t766 = mul_add(
+            0.00000000000000006123233995736766,
+            -t754,
+            mul_add(0.00000000000000006123233995736765, t753, t752),
         );
-        let t858 = t854 + t856;
-        let t859 = t855 + t857;
-        let t860 = mul_add(
+        let t767 = upper_arm_left_3_joint_dot * t766;
+        let t768 = mul_add(
+            p.upper_arm_left_3_joint_origin_z,
+            t750,
+            p.upper_arm_left_3_joint_origin_x * t748,
+        );
+        let t769 = mul_add(
+            p.upper_arm_left_3_joint_origin_z,
+            t754,
+            p.upper_arm_left_3_joint_origin_x * t752,
+        );
+        let t770 = t758 + t768;
+        let t771 = t759 + t769;
+        let t772 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+            t761,
+            mul_add(t93, t762, t91 * t760),
+        );
+        let t773 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+            t761,
+            mul_add(t91, t762, t92 * t760),
+        );
+        let t774 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            t762,
+            mul_add(-0.00000000000000006123233995736766, t760, -t761),
+        );
+        let t775 = upper_arm_left_4_joint_dot * t774;
+        let t776 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_left_4_joint,
+            t765,
+            mul_add(t93, t766, t91 * t764),
+        );
+        let t777 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_left_4_joint,
+            t765,
+            mul_add(t91, t766, t92 * t764),
+        );
+        let t778 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            t766,
+            mul_add(-0.00000000000000006123233995736766, t764, -t765),
+        );
+        let t779 = upper_arm_left_4_joint_dot * t778;
+        let t780 = mul_add(
             p.upper_arm_left_4_joint_origin_z,
-            t278,
+            t762,
             mul_add(
                 p.upper_arm_left_4_joint_origin_y,
-                t281,
-                p.upper_arm_left_4_joint_origin_x * t280,
+                t761,
+                p.upper_arm_left_4_joint_origin_x * t760,
             ),
         );
-        let t861 = mul_add(
+        let t781 = mul_add(
             p.upper_arm_left_4_joint_origin_z,
-            t341,
+            t766,
             mul_add(
                 p.upper_arm_left_4_joint_origin_y,
-                t344,
-                p.upper_arm_left_4_joint_origin_x * t343,
+                t765,
+                p.upper_arm_left_4_joint_origin_x * t764,
             ),
         );
-        let t862 = t858 + t860;
-        let t863 = t859 + t861;
-        let t864 = mul_add(
+        let t782 = t770 + t780;
+        let t783 = t771 + t781;
+        let t784 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+            t772,
+            mul_add(t105, t774, t104 * t773),
+        );
+        let t785 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+            -t772,
+            mul_add(t106, t774, t105 * t773),
+        );
+        let t786 = mul_add(0.000000000000000000000000000000003749399456654644, t774, -t772);
+        let t787 = p.upper_arm_left_6_joint_origin_z * t786;
+        let t788 = upper_arm_left_5_joint_dot * t786;
+        let t789 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * c_upper_arm_left_5_joint,
+            t776,
+            mul_add(t105, t778, t104 * t777),
+        );
+        let t790 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * s_upper_arm_left_5_joint,
+            -t776,
+            mul_add(t106, t778, t105 * t777),
+        );
+        let t791 = mul_add(0.000000000000000000000000000000003749399456654644, t778, -t776);
+        let t792 = p.upper_arm_left_6_joint_origin_z * t791;
+        let t793 = upper_arm_left_5_joint_dot * t791;
+        let t794 = mul_add(
             p.upper_arm_left_5_joint_origin_z,
-            t282,
+            t774,
             mul_add(
                 p.upper_arm_left_5_joint_origin_y,
-                t288,
-                p.upper_arm_left_5_joint_origin_x * t284,
+                t773,
+                p.upper_arm_left_5_joint_origin_x * t772,
             ),
         );
-        let t865 = mul_add(
+        let t795 = mul_add(
             p.upper_arm_left_5_joint_origin_z,
-            t345,
+            t778,
             mul_add(
                 p.upper_arm_left_5_joint_origin_y,
-                t351,
-                p.upper_arm_left_5_joint_origin_x * t347,
+                t777,
+                p.upper_arm_left_5_joint_origin_x * t776,
             ),
         );
-        let t866 = t862 + t864;
-        let t867 = t863 + t865;
-        let t868 = t866 + t286;
-        let t869 = t867 + t349;
-        let t870 = mul_add(
+        let t796 = t782 + t794;
+        let t797 = t783 + t795;
+        let t798 = mul_add(c_upper_arm_left_6_joint, t786, mul_add(t122, t785, t118 * t784));
+        let t799 = mul_add(s_upper_arm_left_6_joint, -t786, mul_add(t123, t785, t119 * t784));
+        let t800 = mul_add(0.00000000000000006123233995736766, -(t784 - t786), t785);
+        let t801 = upper_arm_left_6_joint_dot * t800;
+        let t802 = mul_add(c_upper_arm_left_6_joint, t791, mul_add(t122, t790, t118 * t789));
+        let t803 = mul_add(s_upper_arm_left_6_joint, -t791, mul_add(t123, t790, t119 * t789));
+        let t804 = mul_add(0.00000000000000006123233995736766, -(t789 - t791), t790);
+        let t805 = upper_arm_left_6_joint_dot * t804;
+        let t806 = t796 + t787;
+        let t807 = t797 + t792;
+        let t808 = mul_add(s_upper_arm_left_7_joint, t800, mul_add(t136, t799, t134 * t798));
+        let t809 = mul_add(c_upper_arm_left_7_joint, t800, mul_add(t137, t799, t135 * t798));
+        let t810 = mul_add(0.00000000000000006123233995736766, -(t799 - t800), t798);
+        let t811 = upper_arm_left_7_joint_dot * t810;
+        let t812 = mul_add(s_upper_arm_left_7_joint, t804, mul_add(t136, t803, t134 * t802));
+        let t813 = mul_add(c_upper_arm_left_7_joint, t804, mul_add(t137, t803, t135 * t802));
+        let t814 = mul_add(0.00000000000000006123233995736766, -(t803 - t804), t802);
+        let t815 = upper_arm_left_7_joint_dot * t814;
+        let t816 = mul_add(t151, -t3, t9 * t149);
+        let t817 = mul_add(t149, -t3, t9 * t150);
+        let t818 = mul_add(t151, t2, t11 * t149);
+        let t819 = mul_add(t149, t2, t11 * t150);
+        let t820 = mul_add(
             p.upper_arm_right_1_joint_origin_y,
             -t3,
             mul_add(
@@ -18376,7 +18244,7 @@ pub fn balance_terms(
                 t9 * p.upper_arm_right_1_joint_origin_x,
             ),
         );
-        let t871 = mul_add(
+        let t821 = mul_add(
             t12,
             p.upper_arm_right_1_joint_origin_z,
             mul_add(
@@ -18385,82 +18253,204 @@ pub fn balance_terms(
                 t11 * p.upper_arm_right_1_joint_origin_x,
             ),
         );
-        let t872 = t840 + t870;
-        let t873 = t841 + t871;
-        let t874 = mul_add(
+        let t822 = t714 + t820;
+        let t823 = t715 + t821;
+        let t824 = mul_add(
+            t10,
+            -s_upper_arm_right_2_joint,
+            mul_add(
+                0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+                t817,
+                c_upper_arm_right_2_joint * t816,
+            ),
+        );
+        let t825 = mul_add(
+            t10,
+            -c_upper_arm_right_2_joint,
+            mul_add(
+                0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+                t817,
+                -s_upper_arm_right_2_joint * t816,
+            ),
+        );
+        let t826 = t724 + t817;
+        let t827 = upper_arm_right_2_joint_dot * t826;
+        let t828 = mul_add(
+            t12,
+            -s_upper_arm_right_2_joint,
+            mul_add(
+                0.00000000000000006123233995736766 * s_upper_arm_right_2_joint,
+                t819,
+                c_upper_arm_right_2_joint * t818,
+            ),
+        );
+        let t829 = mul_add(
+            t12,
+            -c_upper_arm_right_2_joint,
+            mul_add(
+                0.00000000000000006123233995736766 * c_upper_arm_right_2_joint,
+                t819,
+                -s_upper_arm_right_2_joint * t818,
+            ),
+        );
+        let t830 = t729 + t819;
+        let t831 = upper_arm_right_2_joint_dot * t830;
+        let t832 = mul_add(
             t10,
             p.upper_arm_right_2_joint_origin_z,
             mul_add(
                 p.upper_arm_right_2_joint_origin_y,
-                t242,
-                p.upper_arm_right_2_joint_origin_x * t246,
+                t817,
+                p.upper_arm_right_2_joint_origin_x * t816,
             ),
         );
-        let t875 = mul_add(
+        let t833 = mul_add(
             t12,
             p.upper_arm_right_2_joint_origin_z,
             mul_add(
                 p.upper_arm_right_2_joint_origin_y,
-                t305,
-                p.upper_arm_right_2_joint_origin_x * t309,
+                t819,
+                p.upper_arm_right_2_joint_origin_x * t818,
             ),
         );
-        let t876 = t872 + t874;
-        let t877 = t873 + t875;
-        let t878 = mul_add(
+        let t834 = t822 + t832;
+        let t835 = t823 + t833;
+        let t836 = mul_add(s_upper_arm_right_3_joint, -t826, mul_add(t174, t825, t172 * t824));
+        let t837 = mul_add(c_upper_arm_right_3_joint, -t826, mul_add(t175, t825, t173 * t824));
+        let t838 = mul_add(0.00000000000000006123233995736766, t825 + t826, -t824);
+        let t839 = upper_arm_right_3_joint_dot * t838;
+        let t840 = mul_add(s_upper_arm_right_3_joint, -t830, mul_add(t174, t829, t172 * t828));
+        let t841 = mul_add(c_upper_arm_right_3_joint, -t830, mul_add(t175, t829, t173 * t828));
+        let t842 = mul_add(0.00000000000000006123233995736766, t829 + t830, -t828);
+        let t843 = upper_arm_right_3_joint_dot * t842;
+        let t844 = mul_add(
             p.upper_arm_right_3_joint_origin_z,
-            t244,
-            p.upper_arm_right_3_joint_origin_x * t247,
+            t826,
+            p.upper_arm_right_3_joint_origin_x * t824,
         );
-        let t879 = mul_add(
+        let t845 = mul_add(
             p.upper_arm_right_3_joint_origin_z,
-            t307,
-            p.upper_arm_right_3_joint_origin_x * t310,
+            t830,
+            p.upper_arm_right_3_joint_origin_x * t828,
         );
-        let t880 = t876 + t878;
-        let t881 = t877 + t879;
-        let t882 = mul_add(
+        let t846 = t834 + t844;
+        let t847 = t835 + t845;
+        let t848 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+            t837,
+            mul_add(t188, t838, t187 * t836),
+        );
+        let t849 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+            t837,
+            mul_add(t189, t838, t188 * t836),
+        );
+        let t850 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            t838,
+            mul_add(-0.00000000000000006123233995736766, t836, t837),
+        );
+        let t851 = upper_arm_right_4_joint_dot * t850;
+        let t852 = mul_add(
+            0.00000000000000006123233995736766 * s_upper_arm_right_4_joint,
+            t841,
+            mul_add(t188, t842, t187 * t840),
+        );
+        let t853 = mul_add(
+            0.00000000000000006123233995736766 * c_upper_arm_right_4_joint,
+            t841,
+            mul_add(t189, t842, t188 * t840),
+        );
+        let t854 = mul_add(
+            0.000000000000000000000000000000003749399456654644,
+            t842,
+            mul_add(-0.00000000000000006123233995736766, t840, t841),
+        );
+        let t855 = upper_arm_right_4_joint_dot * t854;
+        let t856 = mul_add(
             p.upper_arm_right_4_joint_origin_z,
-            t249,
+            t838,
             mul_add(
                 p.upper_arm_right_4_joint_origin_y,
-                t252,
-                p.upper_arm_right_4_joint_origin_x * t251,
+                t837,
+                p.upper_arm_right_4_joint_origin_x * t836,
             ),
         );
-        let t883 = mul_add(
+        let t857 = mul_add(
             p.upper_arm_right_4_joint_origin_z,
-            t312,
+            t842,
             mul_add(
                 p.upper_arm_right_4_joint_origin_y,
-                t315,
-                p.upper_arm_right_4_joint_origin_x * t314,
+                t841,
+                p.upper_arm_right_4_joint_origin_x * t840,
             ),
         );
-        let t884 = t880 + t882;
-        let t885 = t881 + t883;
-        let t886 = mul_add(
+        let t858 = t846 + t856;
+        let t859 = t847 + t857;
+        let t860 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+            t848,
+            mul_add(t201, t850, t200 * t849),
+        );
+        let t861 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+            -t848,
+            mul_add(t202, t850, t201 * t849),
+        );
+        let t862 = mul_add(0.000000000000000000000000000000003749399456654644, t850, -t848);
+        let t863 = p.upper_arm_right_6_joint_origin_z * t862;
+        let t864 = upper_arm_right_5_joint_dot * t862;
+        let t865 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * c_upper_arm_right_5_joint,
+            t852,
+            mul_add(t201, t854, t200 * t853),
+        );
+        let t866 = mul_add(
+            0.000000000000000000000000000000003749399456654644 * s_upper_arm_right_5_joint,
+            -t852,
+            mul_add(t202, t854, t201 * t853),
+        );
+        let t867 = mul_add(0.000000000000000000000000000000003749399456654644, t854, -t852);
+        let t868 = p.upper_arm_right_6_joint_origin_z * t867;
+        let t869 = upper_arm_right_5_joint_dot * t867;
+        let t870 = mul_add(
             p.upper_arm_right_5_joint_origin_z,
-            t253,
+            t850,
             mul_add(
                 p.upper_arm_right_5_joint_origin_y,
-                t259,
-                p.upper_arm_right_5_joint_origin_x * t255,
+                t849,
+                p.upper_arm_right_5_joint_origin_x * t848,
             ),
         );
-        let t887 = mul_add(
+        let t871 = mul_add(
             p.upper_arm_right_5_joint_origin_z,
-            t316,
+            t854,
             mul_add(
                 p.upper_arm_right_5_joint_origin_y,
-                t322,
-                p.upper_arm_right_5_joint_origin_x * t318,
+                t853,
+                p.upper_arm_right_5_joint_origin_x * t852,
             ),
         );
-        let t888 = t884 + t886;
-        let t889 = t885 + t887;
-        let t890 = t888 + t257;
-        let t891 = t889 + t320;
+        let t872 = t858 + t870;
+        let t873 = t859 + t871;
+        let t874 = mul_add(c_upper_arm_right_6_joint, t862, mul_add(t218, t861, t214 * t860));
+        let t875 = mul_add(s_upper_arm_right_6_joint, -t862, mul_add(t219, t861, t215 * t860));
+        let t876 = mul_add(0.00000000000000006123233995736766, -(t860 - t862), t861);
+        let t877 = upper_arm_right_6_joint_dot * t876;
+        let t878 = mul_add(c_upper_arm_right_6_joint, t867, mul_add(t218, t866, t214 * t865));
+        let t879 = mul_add(s_upper_arm_right_6_joint, -t867, mul_add(t219, t866, t215 * t865));
+        let t880 = mul_add(0.00000000000000006123233995736766, -(t865 - t867), t866);
+        let t881 = upper_arm_right_6_joint_dot * t880;
+        let t882 = t872 + t863;
+        let t883 = t873 + t868;
+        let t884 = mul_add(s_upper_arm_right_7_joint, t876, mul_add(t232, t875, t230 * t874));
+        let t885 = mul_add(c_upper_arm_right_7_joint, t876, mul_add(t233, t875, t231 * t874));
+        let t886 = mul_add(0.00000000000000006123233995736766, -(t875 - t876), t874);
+        let t887 = upper_arm_right_7_joint_dot * t886;
+        let t888 = mul_add(s_upper_arm_right_7_joint, t880, mul_add(t232, t879, t230 * t878));
+        let t889 = mul_add(c_upper_arm_right_7_joint, t880, mul_add(t233, t879, t231 * t878));
+        let t890 = mul_add(0.00000000000000006123233995736766, -(t879 - t880), t878);
+        let t891 = upper_arm_right_7_joint_dot * t890;
         let t892 = pitch_dot * t2;
         let t893 = pitch_dot * t3;
         let t894 = mul_add(t893, t1, t892 * t0);
@@ -18469,9 +18459,9 @@ pub fn balance_terms(
         let t897 = mul_add(s_roll, pitch_dot, yaw_dot);
         let t898 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t892, t5 * t6));
         let t899 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t893, -t4 * t6));
-        let t900 = mul_add(t839, -t897, t15 * t896);
-        let t901 = mul_add(t15, -t895, t838 * t897);
-        let t902 = mul_add(t838, -t896, t839 * t895);
+        let t900 = mul_add(t713, -t897, t15 * t896);
+        let t901 = mul_add(t15, -t895, t712 * t897);
+        let t902 = mul_add(t712, -t896, t713 * t895);
         let t903 = mul_add(t897, -t20, t21 * t896);
         let t904 = mul_add(t21, -t895, t897 * t19);
         let t905 = mul_add(t896, -t19, t895 * t20);
@@ -18479,19 +18469,19 @@ pub fn balance_terms(
         let t907 = mul_add(
             2.0,
             mul_add(t897, -t17, t896 * t906),
-            (mul_add(t839, -t894, t15 * t899) + mul_add(t897, -t901, t896 * t902))
+            (mul_add(t713, -t894, t15 * t899) + mul_add(t897, -t901, t896 * t902))
                 + (mul_add(t894, -t20, t21 * t899) + mul_add(t897, -t904, t896 * t905)),
         );
         let t908 = mul_add(
             2.0,
             mul_add(t895, -t906, t897 * t16),
-            (mul_add(t15, -t898, t838 * t894) + mul_add(t895, -t902, t897 * t900))
+            (mul_add(t15, -t898, t712 * t894) + mul_add(t895, -t902, t897 * t900))
                 + (mul_add(t21, -t898, t894 * t19) + mul_add(t895, -t905, t897 * t903)),
         );
         let t909 = mul_add(
             2.0,
             mul_add(t896, -t16, t895 * t17),
-            (mul_add(t838, -t899, t839 * t898) + mul_add(t896, -t900, t895 * t901))
+            (mul_add(t712, -t899, t713 * t898) + mul_add(t896, -t900, t895 * t901))
                 + (mul_add(t899, -t19, t898 * t20) + mul_add(t896, -t903, t895 * t904)),
         );
         let t910 = mul_add(t32, -t896, -t897 * t29);
@@ -18507,21 +18497,21 @@ pub fn balance_terms(
         let t920 = t898 + mul_add(t897, -t27, t896 * t916);
         let t921 = t899 + mul_add(t895, -t916, t897 * t26);
         let t922 = t894 + mul_add(t896, -t26, t895 * t27);
-        let t923 = mul_add(t845, -t919, t43 * t918);
-        let t924 = mul_add(t43, -t917, t844 * t919);
-        let t925 = mul_add(t844, -t918, t845 * t917);
-        let t926 = t917 + t301;
-        let t927 = t918 + t364;
+        let t923 = mul_add(t733, -t919, t43 * t918);
+        let t924 = mul_add(t43, -t917, t732 * t919);
+        let t925 = mul_add(t732, -t918, t733 * t917);
+        let t926 = t917 + t726;
+        let t927 = t918 + t731;
         let t928 = t919 + t42;
-        let t929 = t920 + mul_add(t919, -t364, t918 * t42);
-        let t930 = t921 + mul_add(t917, -t42, t919 * t301);
-        let t931 = t922 + mul_add(t918, -t301, t917 * t364);
-        let t932 = mul_add(t849, -t897, t58 * t896);
-        let t933 = mul_add(t58, -t895, t848 * t897);
-        let t934 = mul_add(t848, -t896, t849 * t895);
-        let t935 = t907 + (mul_add(t849, -t894, t58 * t899) + mul_add(t897, -t933, t896 * t934));
-        let t936 = t908 + (mul_add(t58, -t898, t848 * t894) + mul_add(t895, -t934, t897 * t932));
-        let t937 = t909 + (mul_add(t848, -t899, t849 * t898) + mul_add(t896, -t932, t895 * t933));
+        let t929 = t920 + mul_add(t919, -t731, t918 * t42);
+        let t930 = t921 + mul_add(t917, -t42, t919 * t726);
+        let t931 = t922 + mul_add(t918, -t726, t917 * t731);
+        let t932 = mul_add(t745, -t897, t58 * t896);
+        let t933 = mul_add(t58, -t895, t744 * t897);
+        let t934 = mul_add(t744, -t896, t745 * t895);
+        let t935 = t907 + (mul_add(t745, -t894, t58 * t899) + mul_add(t897, -t933, t896 * t934));
+        let t936 = t908 + (mul_add(t58, -t898, t744 * t894) + mul_add(t895, -t934, t897 * t932));
+        let t937 = t909 + (mul_add(t744, -t899, t745 * t898) + mul_add(t896, -t932, t895 * t933));
         (
             x, y, z, upper_arm_right_1_joint_dot, s_yaw, c_yaw, s_roll, c_roll, t2, t3, t4, t5, t7,
             t8, t9, t10, t11, t12, t22, t30, t31, t33, t38, t39, t41, t43, t44, t46, t47, t48, t49,
@@ -18531,24 +18521,24 @@ pub fn balance_terms(
             t147, t152, t153, t154, t155, t160, t161, t162, t163, t164, t165, t176, t177, t178,
             t179, t180, t181, t182, t190, t191, t192, t193, t194, t195, t203, t204, t205, t206,
             t207, t208, t209, t213, t220, t221, t222, t223, t224, t234, t235, t236, t237, t238,
-            t239, t240, t241, t242, t244, t245, t246, t247, t248, t249, t250, t251, t252, t253,
-            t254, t255, t256, t257, t258, t259, t260, t261, t262, t263, t264, t265, t266, t267,
-            t268, t269, t270, t271, t272, t273, t274, t275, t276, t277, t278, t279, t280, t281,
-            t282, t283, t284, t285, t286, t287, t288, t289, t290, t291, t292, t293, t294, t295,
-            t296, t297, t298, t299, t300, t302, t303, t304, t305, t307, t308, t309, t310, t311,
-            t312, t313, t314, t315, t316, t317, t318, t319, t320, t321, t322, t323, t324, t325,
-            t326, t327, t328, t329, t330, t331, t332, t333, t334, t335, t336, t337, t338, t339,
-            t340, t341, t342, t343, t344, t345, t346, t347, t348, t349, t350, t351, t352, t353,
-            t354, t355, t356, t357, t358, t359, t360, t361, t362, t363, t365, t366, t367, t374,
-            t376, t379, t380, t381, t382, t391, t402, t413, t427, t429, t430, t431, t433, t434,
-            t435, t453, t455, t456, t460, t461, t462, t478, t480, t481, t485, t486, t487, t504,
-            t506, t507, t510, t511, t512, t533, t537, t539, t543, t545, t547, t567, t569, t570,
-            t574, t575, t576, t599, t601, t602, t603, t605, t606, t607, t625, t627, t628, t632,
-            t633, t634, t650, t652, t653, t657, t658, t659, t676, t678, t679, t682, t683, t684,
-            t701, t705, t707, t711, t713, t715, t735, t737, t738, t742, t743, t744, t775, t777,
-            t778, t779, t781, t782, t783, t791, t795, t796, t797, t804, t805, t806, t808, t810,
-            t811, t814, t817, t821, t822, t823, t825, t827, t828, t829, t830, t831, t832, t833,
-            t834, t835, t836, t837, t840, t841, t842, t843, t844, t845, t846, t847, t850, t851,
+            t239, t240, t241, t249, t253, t255, t266, t268, t269, t280, t282, t283, t297, t299,
+            t300, t301, t303, t304, t305, t323, t325, t326, t330, t331, t332, t348, t350, t351,
+            t355, t356, t357, t374, t376, t377, t380, t381, t382, t403, t407, t409, t413, t415,
+            t417, t437, t439, t440, t444, t445, t446, t469, t471, t472, t473, t475, t476, t477,
+            t495, t497, t498, t502, t503, t504, t520, t522, t523, t527, t528, t529, t546, t548,
+            t549, t552, t553, t554, t571, t575, t577, t581, t583, t585, t605, t607, t608, t612,
+            t613, t614, t649, t651, t652, t653, t655, t656, t657, t665, t669, t670, t671, t678,
+            t679, t680, t682, t684, t685, t688, t691, t695, t696, t697, t699, t701, t702, t703,
+            t704, t705, t706, t707, t708, t709, t710, t711, t714, t715, t716, t717, t718, t719,
+            t720, t721, t722, t723, t725, t727, t728, t730, t732, t733, t734, t735, t736, t737,
+            t738, t739, t740, t741, t742, t743, t746, t747, t748, t749, t750, t751, t752, t753,
+            t754, t755, t756, t757, t758, t759, t760, t761, t762, t763, t764, t765, t766, t767,
+            t768, t769, t770, t771, t772, t773, t774, t775, t776, t777, t778, t779, t780, t781,
+            t782, t783, t784, t785, t786, t787, t788, t789, t790, t791, t792, t793, t794, t795,
+            t796, t797, t798, t799, t800, t801, t802, t803, t804, t805, t806, t807, t808, t809,
+            t810, t811, t812, t813, t814, t815, t816, t817, t818, t819, t820, t821, t822, t823,
+            t824, t825, t826, t827, t828, t829, t830, t831, t832, t833, t834, t835, t836, t837,
+            t838, t839, t840, t841, t842, t843, t844, t845, t846, t847, t848, t849, t850, t851,
             t852, t853, t854, t855, t856, t857, t858, t859, t860, t861, t862, t863, t864, t865,
             t866, t867, t868, t869, t870, t871, t872, t873, t874, t875, t876, t877, t878, t879,
             t880, t881, t882, t883, t884, t885, t886, t887, t888, t889, t890, t891, t894, t895,
@@ -18556,84 +18546,84 @@ pub fn balance_terms(
             t921, t922, t923, t924, t925, t926, t927, t928, t929, t930, t931, t935, t936, t937,
         )
     };
-    let t938 = t895 + t271;
-    let t939 = t896 + t334;
+    let t938 = t895 + t739;
+    let t939 = t896 + t743;
     let t940 = t897 + t57;
-    let t941 = t898 + mul_add(t897, -t334, t896 * t57);
-    let t942 = t899 + mul_add(t895, -t57, t897 * t271);
-    let t943 = t894 + mul_add(t896, -t271, t895 * t334);
-    let t944 = mul_add(t853, -t940, t69 * t939);
-    let t945 = mul_add(t69, -t938, t852 * t940);
-    let t946 = mul_add(t852, -t939, t853 * t938);
-    let t947 = t935 + (mul_add(t853, -t943, t69 * t942) + mul_add(t940, -t945, t939 * t946));
-    let t948 = t936 + (mul_add(t69, -t941, t852 * t943) + mul_add(t938, -t946, t940 * t944));
-    let t949 = t937 + (mul_add(t852, -t942, t853 * t941) + mul_add(t939, -t944, t938 * t945));
-    let t950 = t938 + t274;
-    let t951 = t939 + t337;
+    let t941 = t898 + mul_add(t897, -t743, t896 * t57);
+    let t942 = t899 + mul_add(t895, -t57, t897 * t739);
+    let t943 = t894 + mul_add(t896, -t739, t895 * t743);
+    let t944 = mul_add(t757, -t940, t69 * t939);
+    let t945 = mul_add(t69, -t938, t756 * t940);
+    let t946 = mul_add(t756, -t939, t757 * t938);
+    let t947 = t935 + (mul_add(t757, -t943, t69 * t942) + mul_add(t940, -t945, t939 * t946));
+    let t948 = t936 + (mul_add(t69, -t941, t756 * t943) + mul_add(t938, -t946, t940 * t944));
+    let t949 = t937 + (mul_add(t756, -t942, t757 * t941) + mul_add(t939, -t944, t938 * t945));
+    let t950 = t938 + t751;
+    let t951 = t939 + t755;
     let t952 = t940 + t68;
-    let t953 = t941 + mul_add(t940, -t337, t939 * t68);
-    let t954 = t942 + mul_add(t938, -t68, t940 * t274);
-    let t955 = t943 + mul_add(t939, -t274, t938 * t337);
-    let t956 = mul_add(t857, -t952, t84 * t951);
-    let t957 = mul_add(t84, -t950, t856 * t952);
-    let t958 = mul_add(t856, -t951, t857 * t950);
-    let t959 = t947 + (mul_add(t857, -t955, t84 * t954) + mul_add(t952, -t957, t951 * t958));
-    let t960 = t948 + (mul_add(t84, -t953, t856 * t955) + mul_add(t950, -t958, t952 * t956));
-    let t961 = t949 + (mul_add(t856, -t954, t857 * t953) + mul_add(t951, -t956, t950 * t957));
-    let t962 = t950 + t279;
-    let t963 = t951 + t342;
+    let t953 = t941 + mul_add(t940, -t755, t939 * t68);
+    let t954 = t942 + mul_add(t938, -t68, t940 * t751);
+    let t955 = t943 + mul_add(t939, -t751, t938 * t755);
+    let t956 = mul_add(t769, -t952, t84 * t951);
+    let t957 = mul_add(t84, -t950, t768 * t952);
+    let t958 = mul_add(t768, -t951, t769 * t950);
+    let t959 = t947 + (mul_add(t769, -t955, t84 * t954) + mul_add(t952, -t957, t951 * t958));
+    let t960 = t948 + (mul_add(t84, -t953, t768 * t955) + mul_add(t950, -t958, t952 * t956));
+    let t961 = t949 + (mul_add(t768, -t954, t769 * t953) + mul_add(t951, -t956, t950 * t957));
+    let t962 = t950 + t763;
+    let t963 = t951 + t767;
     let t964 = t952 + t83;
-    let t965 = t953 + mul_add(t952, -t342, t951 * t83);
-    let t966 = t954 + mul_add(t950, -t83, t952 * t279);
-    let t967 = t955 + mul_add(t951, -t279, t950 * t342);
-    let t968 = mul_add(t861, -t964, t98 * t963);
-    let t969 = mul_add(t98, -t962, t860 * t964);
-    let t970 = mul_add(t860, -t963, t861 * t962);
-    let t971 = t959 + (mul_add(t861, -t967, t98 * t966) + mul_add(t964, -t969, t963 * t970));
-    let t972 = t960 + (mul_add(t98, -t965, t860 * t967) + mul_add(t962, -t970, t964 * t968));
-    let t973 = t961 + (mul_add(t860, -t966, t861 * t965) + mul_add(t963, -t968, t962 * t969));
-    let t974 = t962 + t283;
-    let t975 = t963 + t346;
+    let t965 = t953 + mul_add(t952, -t767, t951 * t83);
+    let t966 = t954 + mul_add(t950, -t83, t952 * t763);
+    let t967 = t955 + mul_add(t951, -t763, t950 * t767);
+    let t968 = mul_add(t781, -t964, t98 * t963);
+    let t969 = mul_add(t98, -t962, t780 * t964);
+    let t970 = mul_add(t780, -t963, t781 * t962);
+    let t971 = t959 + (mul_add(t781, -t967, t98 * t966) + mul_add(t964, -t969, t963 * t970));
+    let t972 = t960 + (mul_add(t98, -t965, t780 * t967) + mul_add(t962, -t970, t964 * t968));
+    let t973 = t961 + (mul_add(t780, -t966, t781 * t965) + mul_add(t963, -t968, t962 * t969));
+    let t974 = t962 + t775;
+    let t975 = t963 + t779;
     let t976 = t964 + t97;
-    let t977 = t965 + mul_add(t964, -t346, t963 * t97);
-    let t978 = t966 + mul_add(t962, -t97, t964 * t283);
-    let t979 = t967 + mul_add(t963, -t283, t962 * t346);
-    let t980 = mul_add(t865, -t976, t111 * t975);
-    let t981 = mul_add(t111, -t974, t864 * t976);
-    let t982 = mul_add(t864, -t975, t865 * t974);
-    let t983 = t971 + (mul_add(t865, -t979, t111 * t978) + mul_add(t976, -t981, t975 * t982));
-    let t984 = t972 + (mul_add(t111, -t977, t864 * t979) + mul_add(t974, -t982, t976 * t980));
-    let t985 = t973 + (mul_add(t864, -t978, t865 * t977) + mul_add(t975, -t980, t974 * t981));
-    let t986 = t974 + t287;
-    let t987 = t975 + t350;
+    let t977 = t965 + mul_add(t964, -t779, t963 * t97);
+    let t978 = t966 + mul_add(t962, -t97, t964 * t775);
+    let t979 = t967 + mul_add(t963, -t775, t962 * t779);
+    let t980 = mul_add(t795, -t976, t111 * t975);
+    let t981 = mul_add(t111, -t974, t794 * t976);
+    let t982 = mul_add(t794, -t975, t795 * t974);
+    let t983 = t971 + (mul_add(t795, -t979, t111 * t978) + mul_add(t976, -t981, t975 * t982));
+    let t984 = t972 + (mul_add(t111, -t977, t794 * t979) + mul_add(t974, -t982, t976 * t980));
+    let t985 = t973 + (mul_add(t794, -t978, t795 * t977) + mul_add(t975, -t980, t974 * t981));
+    let t986 = t974 + t788;
+    let t987 = t975 + t793;
     let t988 = t976 + t110;
-    let t989 = t977 + mul_add(t976, -t350, t975 * t110);
-    let t990 = t978 + mul_add(t974, -t110, t976 * t287);
-    let t991 = t979 + mul_add(t975, -t287, t974 * t350);
-    let t992 = mul_add(t988, -t349, t987 * t117);
-    let t993 = mul_add(t986, -t117, t988 * t286);
-    let t994 = mul_add(t987, -t286, t986 * t349);
-    let t995 = t983 + (mul_add(t991, -t349, t990 * t117) + mul_add(t988, -t993, t987 * t994));
-    let t996 = t984 + (mul_add(t989, -t117, t991 * t286) + mul_add(t986, -t994, t988 * t992));
-    let t997 = t985 + (mul_add(t990, -t286, t989 * t349) + mul_add(t987, -t992, t986 * t993));
-    let t998 = t986 + t294;
-    let t999 = t987 + t357;
+    let t989 = t977 + mul_add(t976, -t793, t975 * t110);
+    let t990 = t978 + mul_add(t974, -t110, t976 * t788);
+    let t991 = t979 + mul_add(t975, -t788, t974 * t793);
+    let t992 = mul_add(t988, -t792, t987 * t117);
+    let t993 = mul_add(t986, -t117, t988 * t787);
+    let t994 = mul_add(t987, -t787, t986 * t792);
+    let t995 = t983 + (mul_add(t991, -t792, t990 * t117) + mul_add(t988, -t993, t987 * t994));
+    let t996 = t984 + (mul_add(t989, -t117, t991 * t787) + mul_add(t986, -t994, t988 * t992));
+    let t997 = t985 + (mul_add(t990, -t787, t989 * t792) + mul_add(t987, -t992, t986 * t993));
+    let t998 = t986 + t801;
+    let t999 = t987 + t805;
     let t1000 = t988 + t127;
-    let t1001 = t989 + mul_add(t988, -t357, t987 * t127);
-    let t1002 = t990 + mul_add(t986, -t127, t988 * t294);
-    let t1003 = t991 + mul_add(t987, -t294, t986 * t357);
-    let t1004 = t998 + t296;
-    let t1005 = t999 + t359;
+    let t1001 = t989 + mul_add(t988, -t805, t987 * t127);
+    let t1002 = t990 + mul_add(t986, -t127, t988 * t801);
+    let t1003 = t991 + mul_add(t987, -t801, t986 * t805);
+    let t1004 = t998 + t811;
+    let t1005 = t999 + t815;
     let t1006 = t1000 + t141;
-    let t1007 = t1001 + mul_add(t1000, -t359, t999 * t141);
-    let t1008 = t1002 + mul_add(t998, -t141, t1000 * t296);
-    let t1009 = t1003 + mul_add(t999, -t296, t998 * t359);
-    let t1010 = mul_add(t871, -t897, t154 * t896);
-    let t1011 = mul_add(t154, -t895, t870 * t897);
-    let t1012 = mul_add(t870, -t896, t871 * t895);
-    let t1013 = t907 + (mul_add(t871, -t894, t154 * t899) + mul_add(t897, -t1011, t896 * t1012));
-    let t1014 = t908 + (mul_add(t154, -t898, t870 * t894) + mul_add(t895, -t1012, t897 * t1010));
-    let t1015 = t909 + (mul_add(t870, -t899, t871 * t898) + mul_add(t896, -t1010, t895 * t1011));
+    let t1007 = t1001 + mul_add(t1000, -t815, t999 * t141);
+    let t1008 = t1002 + mul_add(t998, -t141, t1000 * t811);
+    let t1009 = t1003 + mul_add(t999, -t811, t998 * t815);
+    let t1010 = mul_add(t821, -t897, t154 * t896);
+    let t1011 = mul_add(t154, -t895, t820 * t897);
+    let t1012 = mul_add(t820, -t896, t821 * t895);
+    let t1013 = t907 + (mul_add(t821, -t894, t154 * t899) + mul_add(t897, -t1011, t896 * t1012));
+    let t1014 = t908 + (mul_add(t154, -t898, t820 * t894) + mul_add(t895, -t1012, t897 * t1010));
+    let t1015 = t909 + (mul_add(t820, -t899, t821 * t898) + mul_add(t896, -t1010, t895 * t1011));
     let t1016 = upper_arm_right_1_joint_dot * t7;
     let t1017 = t895 + t146;
     let t1018 = t896 + t147;
@@ -18641,87 +18631,87 @@ pub fn balance_terms(
     let t1020 = t898 + mul_add(t897, -t147, t896 * t1016);
     let t1021 = t899 + mul_add(t895, -t1016, t897 * t146);
     let t1022 = t894 + mul_add(t896, -t146, t895 * t147);
-    let t1023 = mul_add(t875, -t1019, t164 * t1018);
-    let t1024 = mul_add(t164, -t1017, t874 * t1019);
-    let t1025 = mul_add(t874, -t1018, t875 * t1017);
+    let t1023 = mul_add(t833, -t1019, t164 * t1018);
+    let t1024 = mul_add(t164, -t1017, t832 * t1019);
+    let t1025 = mul_add(t832, -t1018, t833 * t1017);
     let t1026 = t1013
-        + (mul_add(t875, -t1022, t164 * t1021) + mul_add(t1019, -t1024, t1018 * t1025));
+        + (mul_add(t833, -t1022, t164 * t1021) + mul_add(t1019, -t1024, t1018 * t1025));
     let t1027 = t1014
-        + (mul_add(t164, -t1020, t874 * t1022) + mul_add(t1017, -t1025, t1019 * t1023));
+        + (mul_add(t164, -t1020, t832 * t1022) + mul_add(t1017, -t1025, t1019 * t1023));
     let t1028 = t1015
-        + (mul_add(t874, -t1021, t875 * t1020) + mul_add(t1018, -t1023, t1017 * t1024));
-    let t1029 = t1017 + t245;
-    let t1030 = t1018 + t308;
+        + (mul_add(t832, -t1021, t833 * t1020) + mul_add(t1018, -t1023, t1017 * t1024));
+    let t1029 = t1017 + t827;
+    let t1030 = t1018 + t831;
     let t1031 = t1019 + t163;
-    let t1032 = t1020 + mul_add(t1019, -t308, t1018 * t163);
-    let t1033 = t1021 + mul_add(t1017, -t163, t1019 * t245);
-    let t1034 = t1022 + mul_add(t1018, -t245, t1017 * t308);
-    let t1035 = mul_add(t879, -t1031, t180 * t1030);
-    let t1036 = mul_add(t180, -t1029, t878 * t1031);
-    let t1037 = mul_add(t878, -t1030, t879 * t1029);
+    let t1032 = t1020 + mul_add(t1019, -t831, t1018 * t163);
+    let t1033 = t1021 + mul_add(t1017, -t163, t1019 * t827);
+    let t1034 = t1022 + mul_add(t1018, -t827, t1017 * t831);
+    let t1035 = mul_add(t845, -t1031, t180 * t1030);
+    let t1036 = mul_add(t180, -t1029, t844 * t1031);
+    let t1037 = mul_add(t844, -t1030, t845 * t1029);
     let t1038 = t1026
-        + (mul_add(t879, -t1034, t180 * t1033) + mul_add(t1031, -t1036, t1030 * t1037));
+        + (mul_add(t845, -t1034, t180 * t1033) + mul_add(t1031, -t1036, t1030 * t1037));
     let t1039 = t1027
-        + (mul_add(t180, -t1032, t878 * t1034) + mul_add(t1029, -t1037, t1031 * t1035));
+        + (mul_add(t180, -t1032, t844 * t1034) + mul_add(t1029, -t1037, t1031 * t1035));
     let t1040 = t1028
-        + (mul_add(t878, -t1033, t879 * t1032) + mul_add(t1030, -t1035, t1029 * t1036));
-    let t1041 = t1029 + t250;
-    let t1042 = t1030 + t313;
+        + (mul_add(t844, -t1033, t845 * t1032) + mul_add(t1030, -t1035, t1029 * t1036));
+    let t1041 = t1029 + t839;
+    let t1042 = t1030 + t843;
     let t1043 = t1031 + t179;
-    let t1044 = t1032 + mul_add(t1031, -t313, t1030 * t179);
-    let t1045 = t1033 + mul_add(t1029, -t179, t1031 * t250);
-    let t1046 = t1034 + mul_add(t1030, -t250, t1029 * t313);
-    let t1047 = mul_add(t883, -t1043, t194 * t1042);
-    let t1048 = mul_add(t194, -t1041, t882 * t1043);
-    let t1049 = mul_add(t882, -t1042, t883 * t1041);
+    let t1044 = t1032 + mul_add(t1031, -t843, t1030 * t179);
+    let t1045 = t1033 + mul_add(t1029, -t179, t1031 * t839);
+    let t1046 = t1034 + mul_add(t1030, -t839, t1029 * t843);
+    let t1047 = mul_add(t857, -t1043, t194 * t1042);
+    let t1048 = mul_add(t194, -t1041, t856 * t1043);
+    let t1049 = mul_add(t856, -t1042, t857 * t1041);
     let t1050 = t1038
-        + (mul_add(t883, -t1046, t194 * t1045) + mul_add(t1043, -t1048, t1042 * t1049));
+        + (mul_add(t857, -t1046, t194 * t1045) + mul_add(t1043, -t1048, t1042 * t1049));
     let t1051 = t1039
-        + (mul_add(t194, -t1044, t882 * t1046) + mul_add(t1041, -t1049, t1043 * t1047));
+        + (mul_add(t194, -t1044, t856 * t1046) + mul_add(t1041, -t1049, t1043 * t1047));
     let t1052 = t1040
-        + (mul_add(t882, -t1045, t883 * t1044) + mul_add(t1042, -t1047, t1041 * t1048));
-    let t1053 = t1041 + t254;
-    let t1054 = t1042 + t317;
+        + (mul_add(t856, -t1045, t857 * t1044) + mul_add(t1042, -t1047, t1041 * t1048));
+    let t1053 = t1041 + t851;
+    let t1054 = t1042 + t855;
     let t1055 = t1043 + t193;
-    let t1056 = t1044 + mul_add(t1043, -t317, t1042 * t193);
-    let t1057 = t1045 + mul_add(t1041, -t193, t1043 * t254);
-    let t1058 = t1046 + mul_add(t1042, -t254, t1041 * t317);
-    let t1059 = mul_add(t887, -t1055, t207 * t1054);
-    let t1060 = mul_add(t207, -t1053, t886 * t1055);
-    let t1061 = mul_add(t886, -t1054, t887 * t1053);
+    let t1056 = t1044 + mul_add(t1043, -t855, t1042 * t193);
+    let t1057 = t1045 + mul_add(t1041, -t193, t1043 * t851);
+    let t1058 = t1046 + mul_add(t1042, -t851, t1041 * t855);
+    let t1059 = mul_add(t871, -t1055, t207 * t1054);
+    let t1060 = mul_add(t207, -t1053, t870 * t1055);
+    let t1061 = mul_add(t870, -t1054, t871 * t1053);
     let t1062 = t1050
-        + (mul_add(t887, -t1058, t207 * t1057) + mul_add(t1055, -t1060, t1054 * t1061));
+        + (mul_add(t871, -t1058, t207 * t1057) + mul_add(t1055, -t1060, t1054 * t1061));
     let t1063 = t1051
-        + (mul_add(t207, -t1056, t886 * t1058) + mul_add(t1053, -t1061, t1055 * t1059));
+        + (mul_add(t207, -t1056, t870 * t1058) + mul_add(t1053, -t1061, t1055 * t1059));
     let t1064 = t1052
-        + (mul_add(t886, -t1057, t887 * t1056) + mul_add(t1054, -t1059, t1053 * t1060));
-    let t1065 = t1053 + t258;
-    let t1066 = t1054 + t321;
+        + (mul_add(t870, -t1057, t871 * t1056) + mul_add(t1054, -t1059, t1053 * t1060));
+    let t1065 = t1053 + t864;
+    let t1066 = t1054 + t869;
     let t1067 = t1055 + t206;
-    let t1068 = t1056 + mul_add(t1055, -t321, t1054 * t206);
-    let t1069 = t1057 + mul_add(t1053, -t206, t1055 * t258);
-    let t1070 = t1058 + mul_add(t1054, -t258, t1053 * t321);
-    let t1071 = mul_add(t1067, -t320, t1066 * t213);
-    let t1072 = mul_add(t1065, -t213, t1067 * t257);
-    let t1073 = mul_add(t1066, -t257, t1065 * t320);
+    let t1068 = t1056 + mul_add(t1055, -t869, t1054 * t206);
+    let t1069 = t1057 + mul_add(t1053, -t206, t1055 * t864);
+    let t1070 = t1058 + mul_add(t1054, -t864, t1053 * t869);
+    let t1071 = mul_add(t1067, -t868, t1066 * t213);
+    let t1072 = mul_add(t1065, -t213, t1067 * t863);
+    let t1073 = mul_add(t1066, -t863, t1065 * t868);
     let t1074 = t1062
-        + (mul_add(t1070, -t320, t1069 * t213) + mul_add(t1067, -t1072, t1066 * t1073));
+        + (mul_add(t1070, -t868, t1069 * t213) + mul_add(t1067, -t1072, t1066 * t1073));
     let t1075 = t1063
-        + (mul_add(t1068, -t213, t1070 * t257) + mul_add(t1065, -t1073, t1067 * t1071));
+        + (mul_add(t1068, -t213, t1070 * t863) + mul_add(t1065, -t1073, t1067 * t1071));
     let t1076 = t1064
-        + (mul_add(t1069, -t257, t1068 * t320) + mul_add(t1066, -t1071, t1065 * t1072));
-    let t1077 = t1065 + t265;
-    let t1078 = t1066 + t328;
+        + (mul_add(t1069, -t863, t1068 * t868) + mul_add(t1066, -t1071, t1065 * t1072));
+    let t1077 = t1065 + t877;
+    let t1078 = t1066 + t881;
     let t1079 = t1067 + t223;
-    let t1080 = t1068 + mul_add(t1067, -t328, t1066 * t223);
-    let t1081 = t1069 + mul_add(t1065, -t223, t1067 * t265);
-    let t1082 = t1070 + mul_add(t1066, -t265, t1065 * t328);
-    let t1083 = t1077 + t267;
-    let t1084 = t1078 + t330;
+    let t1080 = t1068 + mul_add(t1067, -t881, t1066 * t223);
+    let t1081 = t1069 + mul_add(t1065, -t223, t1067 * t877);
+    let t1082 = t1070 + mul_add(t1066, -t877, t1065 * t881);
+    let t1083 = t1077 + t887;
+    let t1084 = t1078 + t891;
     let t1085 = t1079 + t237;
-    let t1086 = t1080 + mul_add(t1079, -t330, t1078 * t237);
-    let t1087 = t1081 + mul_add(t1077, -t237, t1079 * t267);
-    let t1088 = t1082 + mul_add(t1078, -t267, t1077 * t330);
+    let t1086 = t1080 + mul_add(t1079, -t891, t1078 * t237);
+    let t1087 = t1081 + mul_add(t1077, -t237, t1079 * t887);
+    let t1088 = t1082 + mul_add(t1078, -t887, t1077 * t891);
     let t1089 = mul_add(
         p.upper_torso_lift_joint_com_y,
         -t3,
@@ -18737,8 +18727,8 @@ pub fn balance_terms(
         -t8,
         mul_add(p.upper_torso_lift_joint_com_z, t7, s_roll * p.upper_torso_lift_joint_com_y),
     );
-    let t1092 = t840 + t1089;
-    let t1093 = t841 + t1090;
+    let t1092 = t714 + t1089;
+    let t1093 = t715 + t1090;
     let t1094 = t22 + t1091;
     let t1095 = mul_add(t897, -t1090, t896 * t1091);
     let t1096 = mul_add(t895, -t1091, t897 * t1089);
@@ -18749,20 +18739,20 @@ pub fn balance_terms(
     let t1101 = mul_add(
         t10,
         p.upper_head_1_joint_com_z,
-        mul_add(p.upper_head_1_joint_com_y, t299, p.upper_head_1_joint_com_x * t302),
+        mul_add(p.upper_head_1_joint_com_y, t717, p.upper_head_1_joint_com_x * t716),
     );
     let t1102 = mul_add(
         t12,
         p.upper_head_1_joint_com_z,
-        mul_add(p.upper_head_1_joint_com_y, t362, p.upper_head_1_joint_com_x * t365),
+        mul_add(p.upper_head_1_joint_com_y, t719, p.upper_head_1_joint_com_x * t718),
     );
     let t1103 = mul_add(
         p.upper_head_1_joint_com_z,
         t7,
         mul_add(t31, p.upper_head_1_joint_com_y, t30 * p.upper_head_1_joint_com_x),
     );
-    let t1104 = t842 + t1101;
-    let t1105 = t843 + t1102;
+    let t1104 = t720 + t1101;
+    let t1105 = t721 + t1102;
     let t1106 = t33 + t1103;
     let t1107 = mul_add(t919, -t1102, t918 * t1103);
     let t1108 = mul_add(t917, -t1103, t919 * t1101);
@@ -18772,21 +18762,21 @@ pub fn balance_terms(
     let t1112 = t915 + (mul_add(t921, -t1101, t920 * t1102) + mul_add(t918, -t1107, t917 * t1108));
     let t1113 = mul_add(
         p.upper_head_2_joint_com_z,
-        t300,
-        mul_add(p.upper_head_2_joint_com_y, t303, p.upper_head_2_joint_com_x * t304),
+        t725,
+        mul_add(p.upper_head_2_joint_com_y, t723, p.upper_head_2_joint_com_x * t722),
     );
     let t1114 = mul_add(
         p.upper_head_2_joint_com_z,
-        t363,
-        mul_add(p.upper_head_2_joint_com_y, t366, p.upper_head_2_joint_com_x * t367),
+        t730,
+        mul_add(p.upper_head_2_joint_com_y, t728, p.upper_head_2_joint_com_x * t727),
     );
     let t1115 = mul_add(
         t41,
         p.upper_head_2_joint_com_z,
         mul_add(t39, p.upper_head_2_joint_com_y, t38 * p.upper_head_2_joint_com_x),
     );
-    let t1116 = t846 + t1113;
-    let t1117 = t847 + t1114;
+    let t1116 = t734 + t1113;
+    let t1117 = t735 + t1114;
     let t1118 = t44 + t1115;
     let t1119 = p.upper_head_2_joint_mass * t1116;
     let t1120 = mul_add(p.upper_head_1_joint_mass, t1104, t1119);
@@ -18797,29 +18787,29 @@ pub fn balance_terms(
     let t1125 = mul_add(t928, -t1114, t927 * t1115);
     let t1126 = mul_add(t926, -t1115, t928 * t1113);
     let t1127 = mul_add(t927, -t1113, t926 * t1114);
-    let t1128 = (t913 + (mul_add(t845, -t922, t43 * t921) + mul_add(t919, -t924, t918 * t925)))
+    let t1128 = (t913 + (mul_add(t733, -t922, t43 * t921) + mul_add(t919, -t924, t918 * t925)))
         + (mul_add(t931, -t1114, t930 * t1115) + mul_add(t928, -t1126, t927 * t1127));
-    let t1129 = (t914 + (mul_add(t43, -t920, t844 * t922) + mul_add(t917, -t925, t919 * t923)))
+    let t1129 = (t914 + (mul_add(t43, -t920, t732 * t922) + mul_add(t917, -t925, t919 * t923)))
         + (mul_add(t929, -t1115, t931 * t1113) + mul_add(t926, -t1127, t928 * t1125));
-    let t1130 = (t915 + (mul_add(t844, -t921, t845 * t920) + mul_add(t918, -t923, t917 * t924)))
+    let t1130 = (t915 + (mul_add(t732, -t921, t733 * t920) + mul_add(t918, -t923, t917 * t924)))
         + (mul_add(t930, -t1113, t929 * t1114) + mul_add(t927, -t1125, t926 * t1126));
     let t1131 = mul_add(
         p.upper_arm_left_1_joint_com_z,
-        t270,
-        mul_add(p.upper_arm_left_1_joint_com_y, t272, p.upper_arm_left_1_joint_com_x * t275),
+        t738,
+        mul_add(p.upper_arm_left_1_joint_com_y, t737, p.upper_arm_left_1_joint_com_x * t736),
     );
     let t1132 = mul_add(
         p.upper_arm_left_1_joint_com_z,
-        t333,
-        mul_add(p.upper_arm_left_1_joint_com_y, t335, p.upper_arm_left_1_joint_com_x * t338),
+        t742,
+        mul_add(p.upper_arm_left_1_joint_com_y, t741, p.upper_arm_left_1_joint_com_x * t740),
     );
     let t1133 = mul_add(
         t56,
         p.upper_arm_left_1_joint_com_z,
         mul_add(t55, p.upper_arm_left_1_joint_com_y, t54 * p.upper_arm_left_1_joint_com_x),
     );
-    let t1134 = t850 + t1131;
-    let t1135 = t851 + t1132;
+    let t1134 = t746 + t1131;
+    let t1135 = t747 + t1132;
     let t1136 = t59 + t1133;
     let t1137 = p.upper_arm_left_1_joint_mass * t1134;
     let t1138 = p.upper_arm_left_1_joint_mass * t1135;
@@ -18832,21 +18822,21 @@ pub fn balance_terms(
     let t1145 = t937 + (mul_add(t942, -t1131, t941 * t1132) + mul_add(t939, -t1140, t938 * t1141));
     let t1146 = mul_add(
         p.upper_arm_left_2_joint_com_z,
-        t273,
-        mul_add(p.upper_arm_left_2_joint_com_y, t277, p.upper_arm_left_2_joint_com_x * t276),
+        t750,
+        mul_add(p.upper_arm_left_2_joint_com_y, t749, p.upper_arm_left_2_joint_com_x * t748),
     );
     let t1147 = mul_add(
         p.upper_arm_left_2_joint_com_z,
-        t336,
-        mul_add(p.upper_arm_left_2_joint_com_y, t340, p.upper_arm_left_2_joint_com_x * t339),
+        t754,
+        mul_add(p.upper_arm_left_2_joint_com_y, t753, p.upper_arm_left_2_joint_com_x * t752),
     );
     let t1148 = mul_add(
         t67,
         p.upper_arm_left_2_joint_com_z,
         mul_add(t66, p.upper_arm_left_2_joint_com_y, t65 * p.upper_arm_left_2_joint_com_x),
     );
-    let t1149 = t854 + t1146;
-    let t1150 = t855 + t1147;
+    let t1149 = t758 + t1146;
+    let t1150 = t759 + t1147;
     let t1151 = t70 + t1148;
     let t1152 = mul_add(t952, -t1147, t951 * t1148);
     let t1153 = mul_add(t950, -t1148, t952 * t1146);
@@ -18856,21 +18846,21 @@ pub fn balance_terms(
     let t1157 = t949 + (mul_add(t954, -t1146, t953 * t1147) + mul_add(t951, -t1152, t950 * t1153));
     let t1158 = mul_add(
         p.upper_arm_left_3_joint_com_z,
-        t278,
-        mul_add(p.upper_arm_left_3_joint_com_y, t281, p.upper_arm_left_3_joint_com_x * t280),
+        t762,
+        mul_add(p.upper_arm_left_3_joint_com_y, t761, p.upper_arm_left_3_joint_com_x * t760),
     );
     let t1159 = mul_add(
         p.upper_arm_left_3_joint_com_z,
-        t341,
-        mul_add(p.upper_arm_left_3_joint_com_y, t344, p.upper_arm_left_3_joint_com_x * t343),
+        t766,
+        mul_add(p.upper_arm_left_3_joint_com_y, t765, p.upper_arm_left_3_joint_com_x * t764),
     );
     let t1160 = mul_add(
         t82,
         p.upper_arm_left_3_joint_com_z,
         mul_add(t81, p.upper_arm_left_3_joint_com_y, t80 * p.upper_arm_left_3_joint_com_x),
     );
-    let t1161 = t858 + t1158;
-    let t1162 = t859 + t1159;
+    let t1161 = t770 + t1158;
+    let t1162 = t771 + t1159;
     let t1163 = t85 + t1160;
     let t1164 = p.upper_arm_left_3_joint_mass * t1161;
     let t1165 = mul_add(p.upper_arm_left_2_joint_mass, t1149, t1164);
@@ -18886,21 +18876,21 @@ pub fn balance_terms(
     let t1175 = t961 + (mul_add(t966, -t1158, t965 * t1159) + mul_add(t963, -t1170, t962 * t1171));
     let t1176 = mul_add(
         p.upper_arm_left_4_joint_com_z,
-        t282,
-        mul_add(p.upper_arm_left_4_joint_com_y, t288, p.upper_arm_left_4_joint_com_x * t284),
+        t774,
+        mul_add(p.upper_arm_left_4_joint_com_y, t773, p.upper_arm_left_4_joint_com_x * t772),
     );
     let t1177 = mul_add(
         p.upper_arm_left_4_joint_com_z,
-        t345,
-        mul_add(p.upper_arm_left_4_joint_com_y, t351, p.upper_arm_left_4_joint_com_x * t347),
+        t778,
+        mul_add(p.upper_arm_left_4_joint_com_y, t777, p.upper_arm_left_4_joint_com_x * t776),
     );
     let t1178 = mul_add(
         t96,
         p.upper_arm_left_4_joint_com_z,
         mul_add(t95, p.upper_arm_left_4_joint_com_y, t94 * p.upper_arm_left_4_joint_com_x),
     );
-    let t1179 = t862 + t1176;
-    let t1180 = t863 + t1177;
+    let t1179 = t782 + t1176;
+    let t1180 = t783 + t1177;
     let t1181 = t99 + t1178;
     let t1182 = mul_add(t976, -t1177, t975 * t1178);
     let t1183 = mul_add(t974, -t1178, t976 * t1176);
@@ -18910,21 +18900,21 @@ pub fn balance_terms(
     let t1187 = t973 + (mul_add(t978, -t1176, t977 * t1177) + mul_add(t975, -t1182, t974 * t1183));
     let t1188 = mul_add(
         p.upper_arm_left_5_joint_com_z,
-        t285,
-        mul_add(p.upper_arm_left_5_joint_com_y, t290, p.upper_arm_left_5_joint_com_x * t289),
+        t786,
+        mul_add(p.upper_arm_left_5_joint_com_y, t785, p.upper_arm_left_5_joint_com_x * t784),
     );
     let t1189 = mul_add(
         p.upper_arm_left_5_joint_com_z,
-        t348,
-        mul_add(p.upper_arm_left_5_joint_com_y, t353, p.upper_arm_left_5_joint_com_x * t352),
+        t791,
+        mul_add(p.upper_arm_left_5_joint_com_y, t790, p.upper_arm_left_5_joint_com_x * t789),
     );
     let t1190 = mul_add(
         t109,
         p.upper_arm_left_5_joint_com_z,
         mul_add(t108, p.upper_arm_left_5_joint_com_y, t107 * p.upper_arm_left_5_joint_com_x),
     );
-    let t1191 = t866 + t1188;
-    let t1192 = t867 + t1189;
+    let t1191 = t796 + t1188;
+    let t1192 = t797 + t1189;
     let t1193 = t112 + t1190;
     let t1194 = p.upper_arm_left_5_joint_mass * t1191;
     let t1195 = mul_add(p.upper_arm_left_4_joint_mass, t1179, t1194);
@@ -18940,21 +18930,21 @@ pub fn balance_terms(
     let t1205 = t985 + (mul_add(t990, -t1188, t989 * t1189) + mul_add(t987, -t1200, t986 * t1201));
     let t1206 = mul_add(
         p.upper_arm_left_6_joint_com_z,
-        t293,
-        mul_add(p.upper_arm_left_6_joint_com_y, t292, p.upper_arm_left_6_joint_com_x * t291),
+        t800,
+        mul_add(p.upper_arm_left_6_joint_com_y, t799, p.upper_arm_left_6_joint_com_x * t798),
     );
     let t1207 = mul_add(
         p.upper_arm_left_6_joint_com_z,
-        t356,
-        mul_add(p.upper_arm_left_6_joint_com_y, t355, p.upper_arm_left_6_joint_com_x * t354),
+        t804,
+        mul_add(p.upper_arm_left_6_joint_com_y, t803, p.upper_arm_left_6_joint_com_x * t802),
     );
     let t1208 = mul_add(
         t126,
         p.upper_arm_left_6_joint_com_z,
         mul_add(t125, p.upper_arm_left_6_joint_com_y, t124 * p.upper_arm_left_6_joint_com_x),
     );
-    let t1209 = t868 + t1206;
-    let t1210 = t869 + t1207;
+    let t1209 = t806 + t1206;
+    let t1210 = t807 + t1207;
     let t1211 = t128 + t1208;
     let t1212 = mul_add(t1000, -t1207, t999 * t1208);
     let t1213 = mul_add(t998, -t1208, t1000 * t1206);
@@ -18967,21 +18957,21 @@ pub fn balance_terms(
         + (mul_add(t1002, -t1206, t1001 * t1207) + mul_add(t999, -t1212, t998 * t1213));
     let t1218 = mul_add(
         p.upper_arm_left_7_joint_com_z,
-        t295,
-        mul_add(p.upper_arm_left_7_joint_com_y, t297, p.upper_arm_left_7_joint_com_x * t298),
+        t810,
+        mul_add(p.upper_arm_left_7_joint_com_y, t809, p.upper_arm_left_7_joint_com_x * t808),
     );
     let t1219 = mul_add(
         p.upper_arm_left_7_joint_com_z,
-        t358,
-        mul_add(p.upper_arm_left_7_joint_com_y, t360, p.upper_arm_left_7_joint_com_x * t361),
+        t814,
+        mul_add(p.upper_arm_left_7_joint_com_y, t813, p.upper_arm_left_7_joint_com_x * t812),
     );
     let t1220 = mul_add(
         t140,
         p.upper_arm_left_7_joint_com_z,
         mul_add(t139, p.upper_arm_left_7_joint_com_y, t138 * p.upper_arm_left_7_joint_com_x),
     );
-    let t1221 = t868 + t1218;
-    let t1222 = t869 + t1219;
+    let t1221 = t806 + t1218;
+    let t1222 = t807 + t1219;
     let t1223 = t128 + t1220;
     let t1224 = p.upper_arm_left_7_joint_mass * t1221;
     let t1225 = mul_add(p.upper_arm_left_6_joint_mass, t1209, t1224);
@@ -19001,20 +18991,20 @@ pub fn balance_terms(
     let t1236 = mul_add(
         t10,
         p.upper_arm_right_1_joint_com_z,
-        mul_add(p.upper_arm_right_1_joint_com_y, t242, p.upper_arm_right_1_joint_com_x * t246),
+        mul_add(p.upper_arm_right_1_joint_com_y, t817, p.upper_arm_right_1_joint_com_x * t816),
     );
     let t1237 = mul_add(
         t12,
         p.upper_arm_right_1_joint_com_z,
-        mul_add(p.upper_arm_right_1_joint_com_y, t305, p.upper_arm_right_1_joint_com_x * t309),
+        mul_add(p.upper_arm_right_1_joint_com_y, t819, p.upper_arm_right_1_joint_com_x * t818),
     );
     let t1238 = mul_add(
         p.upper_arm_right_1_joint_com_z,
         t7,
         mul_add(t153, p.upper_arm_right_1_joint_com_y, t152 * p.upper_arm_right_1_joint_com_x),
     );
-    let t1239 = t872 + t1236;
-    let t1240 = t873 + t1237;
+    let t1239 = t822 + t1236;
+    let t1240 = t823 + t1237;
     let t1241 = t155 + t1238;
     let t1242 = p.upper_arm_right_1_joint_mass * t1239;
     let t1243 = p.upper_arm_right_1_joint_mass * t1240;
@@ -19030,21 +19020,21 @@ pub fn balance_terms(
         + (mul_add(t1021, -t1236, t1020 * t1237) + mul_add(t1018, -t1245, t1017 * t1246));
     let t1251 = mul_add(
         p.upper_arm_right_2_joint_com_z,
-        t244,
-        mul_add(p.upper_arm_right_2_joint_com_y, t248, p.upper_arm_right_2_joint_com_x * t247),
+        t826,
+        mul_add(p.upper_arm_right_2_joint_com_y, t825, p.upper_arm_right_2_joint_com_x * t824),
     );
     let t1252 = mul_add(
         p.upper_arm_right_2_joint_com_z,
-        t307,
-        mul_add(p.upper_arm_right_2_joint_com_y, t311, p.upper_arm_right_2_joint_com_x * t310),
+        t830,
+        mul_add(p.upper_arm_right_2_joint_com_y, t829, p.upper_arm_right_2_joint_com_x * t828),
     );
     let t1253 = mul_add(
         t162,
         p.upper_arm_right_2_joint_com_z,
         mul_add(t161, p.upper_arm_right_2_joint_com_y, t160 * p.upper_arm_right_2_joint_com_x),
     );
-    let t1254 = t876 + t1251;
-    let t1255 = t877 + t1252;
+    let t1254 = t834 + t1251;
+    let t1255 = t835 + t1252;
     let t1256 = t165 + t1253;
     let t1257 = mul_add(t1031, -t1252, t1030 * t1253);
     let t1258 = mul_add(t1029, -t1253, t1031 * t1251);
@@ -19057,21 +19047,21 @@ pub fn balance_terms(
         + (mul_add(t1033, -t1251, t1032 * t1252) + mul_add(t1030, -t1257, t1029 * t1258));
     let t1263 = mul_add(
         p.upper_arm_right_3_joint_com_z,
-        t249,
-        mul_add(p.upper_arm_right_3_joint_com_y, t252, p.upper_arm_right_3_joint_com_x * t251),
+        t838,
+        mul_add(p.upper_arm_right_3_joint_com_y, t837, p.upper_arm_right_3_joint_com_x * t836),
     );
     let t1264 = mul_add(
         p.upper_arm_right_3_joint_com_z,
-        t312,
-        mul_add(p.upper_arm_right_3_joint_com_y, t315, p.upper_arm_right_3_joint_com_x * t314),
+        t842,
+        mul_add(p.upper_arm_right_3_joint_com_y, t841, p.upper_arm_right_3_joint_com_x * t840),
     );
     let t1265 = mul_add(
         t178,
         p.upper_arm_right_3_joint_com_z,
         mul_add(t177, p.upper_arm_right_3_joint_com_y, t176 * p.upper_arm_right_3_joint_com_x),
     );
-    let t1266 = t880 + t1263;
-    let t1267 = t881 + t1264;
+    let t1266 = t846 + t1263;
+    let t1267 = t847 + t1264;
     let t1268 = t181 + t1265;
     let t1269 = p.upper_arm_right_3_joint_mass * t1266;
     let t1270 = mul_add(p.upper_arm_right_2_joint_mass, t1254, t1269);
@@ -19090,21 +19080,21 @@ pub fn balance_terms(
         + (mul_add(t1045, -t1263, t1044 * t1264) + mul_add(t1042, -t1275, t1041 * t1276));
     let t1281 = mul_add(
         p.upper_arm_right_4_joint_com_z,
-        t253,
-        mul_add(p.upper_arm_right_4_joint_com_y, t259, p.upper_arm_right_4_joint_com_x * t255),
+        t850,
+        mul_add(p.upper_arm_right_4_joint_com_y, t849, p.upper_arm_right_4_joint_com_x * t848),
     );
     let t1282 = mul_add(
         p.upper_arm_right_4_joint_com_z,
-        t316,
-        mul_add(p.upper_arm_right_4_joint_com_y, t322, p.upper_arm_right_4_joint_com_x * t318),
+        t854,
+        mul_add(p.upper_arm_right_4_joint_com_y, t853, p.upper_arm_right_4_joint_com_x * t852),
     );
     let t1283 = mul_add(
         t192,
         p.upper_arm_right_4_joint_com_z,
         mul_add(t191, p.upper_arm_right_4_joint_com_y, t190 * p.upper_arm_right_4_joint_com_x),
     );
-    let t1284 = t884 + t1281;
-    let t1285 = t885 + t1282;
+    let t1284 = t858 + t1281;
+    let t1285 = t859 + t1282;
     let t1286 = t195 + t1283;
     let t1287 = mul_add(t1055, -t1282, t1054 * t1283);
     let t1288 = mul_add(t1053, -t1283, t1055 * t1281);
@@ -19117,21 +19107,21 @@ pub fn balance_terms(
         + (mul_add(t1057, -t1281, t1056 * t1282) + mul_add(t1054, -t1287, t1053 * t1288));
     let t1293 = mul_add(
         p.upper_arm_right_5_joint_com_z,
-        t256,
-        mul_add(p.upper_arm_right_5_joint_com_y, t261, p.upper_arm_right_5_joint_com_x * t260),
+        t862,
+        mul_add(p.upper_arm_right_5_joint_com_y, t861, p.upper_arm_right_5_joint_com_x * t860),
     );
     let t1294 = mul_add(
         p.upper_arm_right_5_joint_com_z,
-        t319,
-        mul_add(p.upper_arm_right_5_joint_com_y, t324, p.upper_arm_right_5_joint_com_x * t323),
+        t867,
+        mul_add(p.upper_arm_right_5_joint_com_y, t866, p.upper_arm_right_5_joint_com_x * t865),
     );
     let t1295 = mul_add(
         t205,
         p.upper_arm_right_5_joint_com_z,
         mul_add(t204, p.upper_arm_right_5_joint_com_y, t203 * p.upper_arm_right_5_joint_com_x),
     );
-    let t1296 = t888 + t1293;
-    let t1297 = t889 + t1294;
+    let t1296 = t872 + t1293;
+    let t1297 = t873 + t1294;
     let t1298 = t208 + t1295;
     let t1299 = p.upper_arm_right_5_joint_mass * t1296;
     let t1300 = mul_add(p.upper_arm_right_4_joint_mass, t1284, t1299);
@@ -19150,21 +19140,21 @@ pub fn balance_terms(
         + (mul_add(t1069, -t1293, t1068 * t1294) + mul_add(t1066, -t1305, t1065 * t1306));
     let t1311 = mul_add(
         p.upper_arm_right_6_joint_com_z,
-        t264,
-        mul_add(p.upper_arm_right_6_joint_com_y, t263, p.upper_arm_right_6_joint_com_x * t262),
+        t876,
+        mul_add(p.upper_arm_right_6_joint_com_y, t875, p.upper_arm_right_6_joint_com_x * t874),
     );
     let t1312 = mul_add(
         p.upper_arm_right_6_joint_com_z,
-        t327,
-        mul_add(p.upper_arm_right_6_joint_com_y, t326, p.upper_arm_right_6_joint_com_x * t325),
+        t880,
+        mul_add(p.upper_arm_right_6_joint_com_y, t879, p.upper_arm_right_6_joint_com_x * t878),
     );
     let t1313 = mul_add(
         t222,
         p.upper_arm_right_6_joint_com_z,
         mul_add(t221, p.upper_arm_right_6_joint_com_y, t220 * p.upper_arm_right_6_joint_com_x),
     );
-    let t1314 = t890 + t1311;
-    let t1315 = t891 + t1312;
+    let t1314 = t882 + t1311;
+    let t1315 = t883 + t1312;
     let t1316 = t224 + t1313;
     let t1317 = mul_add(t1079, -t1312, t1078 * t1313);
     let t1318 = mul_add(t1077, -t1313, t1079 * t1311);
@@ -19177,21 +19167,21 @@ pub fn balance_terms(
         + (mul_add(t1081, -t1311, t1080 * t1312) + mul_add(t1078, -t1317, t1077 * t1318));
     let t1323 = mul_add(
         p.upper_arm_right_7_joint_com_z,
-        t266,
-        mul_add(p.upper_arm_right_7_joint_com_y, t268, p.upper_arm_right_7_joint_com_x * t269),
+        t886,
+        mul_add(p.upper_arm_right_7_joint_com_y, t885, p.upper_arm_right_7_joint_com_x * t884),
     );
     let t1324 = mul_add(
         p.upper_arm_right_7_joint_com_z,
-        t329,
-        mul_add(p.upper_arm_right_7_joint_com_y, t331, p.upper_arm_right_7_joint_com_x * t332),
+        t890,
+        mul_add(p.upper_arm_right_7_joint_com_y, t889, p.upper_arm_right_7_joint_com_x * t888),
     );
     let t1325 = mul_add(
         t236,
         p.upper_arm_right_7_joint_com_z,
         mul_add(t235, p.upper_arm_right_7_joint_com_y, t234 * p.upper_arm_right_7_joint_com_x),
     );
-    let t1326 = t890 + t1323;
-    let t1327 = t891 + t1324;
+    let t1326 = t882 + t1323;
+    let t1327 = t883 + t1324;
     let t1328 = t224 + t1325;
     let t1329 = p.upper_arm_right_7_joint_mass * t1326;
     let t1330 = mul_add(p.upper_arm_right_6_joint_mass, t1314, t1329);
@@ -19384,112 +19374,112 @@ pub fn balance_terms(
     com_jacobian[0][6] = t10 * t1351 / t1341;
     com_jacobian[1][6] = t12 * t1351 / t1341;
     com_jacobian[2][6] = t1351 * t7 / t1341;
-    let t1352 = mul_add(t779, -t842, t1120);
-    let t1353 = mul_add(t779, -t843, t1122);
+    let t1352 = mul_add(t653, -t720, t1120);
+    let t1353 = mul_add(t653, -t721, t1122);
     com_jacobian[2][7] = mul_add(t12, -t1352, t10 * t1353) / t1341;
-    let t1354 = mul_add(t33, -t779, t1124);
+    let t1354 = mul_add(t33, -t653, t1124);
     com_jacobian[0][7] = mul_add(t1353, -t7, t12 * t1354) / t1341;
     com_jacobian[1][7] = mul_add(t10, -t1354, t1352 * t7) / t1341;
-    let t1355 = mul_add(p.upper_head_2_joint_mass, -t846, t1119);
-    let t1356 = mul_add(p.upper_head_2_joint_mass, -t847, t1121);
-    com_jacobian[2][8] = mul_add(t363, -t1355, t300 * t1356) / t1341;
+    let t1355 = mul_add(p.upper_head_2_joint_mass, -t734, t1119);
+    let t1356 = mul_add(p.upper_head_2_joint_mass, -t735, t1121);
+    com_jacobian[2][8] = mul_add(t730, -t1355, t725 * t1356) / t1341;
     let t1357 = mul_add(t44, -p.upper_head_2_joint_mass, t1123);
-    com_jacobian[0][8] = mul_add(t41, -t1356, t363 * t1357) / t1341;
-    com_jacobian[1][8] = mul_add(t300, -t1357, t41 * t1355) / t1341;
+    com_jacobian[0][8] = mul_add(t41, -t1356, t730 * t1357) / t1341;
+    com_jacobian[1][8] = mul_add(t725, -t1357, t41 * t1355) / t1341;
     let t1358 = p.upper_arm_left_1_joint_mass + t142 + t113 + t86;
-    let t1359 = mul_add(t850, -t1358, t1137 + t1225 + t1195 + t1165);
-    let t1360 = mul_add(t851, -t1358, t1138 + t1227 + t1197 + t1167);
-    com_jacobian[2][9] = mul_add(t333, -t1359, t270 * t1360) / t1341;
+    let t1359 = mul_add(t746, -t1358, t1137 + t1225 + t1195 + t1165);
+    let t1360 = mul_add(t747, -t1358, t1138 + t1227 + t1197 + t1167);
+    com_jacobian[2][9] = mul_add(t742, -t1359, t738 * t1360) / t1341;
     let t1361 = mul_add(t59, -t1358, t1139 + t1229 + t1199 + t1169);
-    com_jacobian[0][9] = mul_add(t56, -t1360, t333 * t1361) / t1341;
-    com_jacobian[1][9] = mul_add(t270, -t1361, t56 * t1359) / t1341;
+    com_jacobian[0][9] = mul_add(t56, -t1360, t742 * t1361) / t1341;
+    com_jacobian[1][9] = mul_add(t738, -t1361, t56 * t1359) / t1341;
     let t1362 = t142 + t113 + t86;
-    let t1363 = mul_add(t854, -t1362, t1225 + t1195 + t1165);
-    let t1364 = mul_add(t855, -t1362, t1227 + t1197 + t1167);
-    com_jacobian[2][10] = mul_add(t336, -t1363, t273 * t1364) / t1341;
+    let t1363 = mul_add(t758, -t1362, t1225 + t1195 + t1165);
+    let t1364 = mul_add(t759, -t1362, t1227 + t1197 + t1167);
+    com_jacobian[2][10] = mul_add(t754, -t1363, t750 * t1364) / t1341;
     let t1365 = mul_add(t70, -t1362, t1229 + t1199 + t1169);
-    com_jacobian[0][10] = mul_add(t67, -t1364, t336 * t1365) / t1341;
-    com_jacobian[1][10] = mul_add(t273, -t1365, t67 * t1363) / t1341;
+    com_jacobian[0][10] = mul_add(t67, -t1364, t754 * t1365) / t1341;
+    com_jacobian[1][10] = mul_add(t750, -t1365, t67 * t1363) / t1341;
     let t1366 = p.upper_arm_left_3_joint_mass + t142 + t113;
-    let t1367 = mul_add(t858, -t1366, t1164 + t1225 + t1195);
-    let t1368 = mul_add(t859, -t1366, t1166 + t1227 + t1197);
-    com_jacobian[2][11] = mul_add(t341, -t1367, t278 * t1368) / t1341;
+    let t1367 = mul_add(t770, -t1366, t1164 + t1225 + t1195);
+    let t1368 = mul_add(t771, -t1366, t1166 + t1227 + t1197);
+    com_jacobian[2][11] = mul_add(t766, -t1367, t762 * t1368) / t1341;
     let t1369 = mul_add(t85, -t1366, t1168 + t1229 + t1199);
-    com_jacobian[0][11] = mul_add(t82, -t1368, t341 * t1369) / t1341;
-    com_jacobian[1][11] = mul_add(t278, -t1369, t82 * t1367) / t1341;
+    com_jacobian[0][11] = mul_add(t82, -t1368, t766 * t1369) / t1341;
+    com_jacobian[1][11] = mul_add(t762, -t1369, t82 * t1367) / t1341;
     let t1370 = t142 + t113;
-    let t1371 = mul_add(t862, -t1370, t1225 + t1195);
-    let t1372 = mul_add(t863, -t1370, t1227 + t1197);
-    com_jacobian[2][12] = mul_add(t345, -t1371, t282 * t1372) / t1341;
+    let t1371 = mul_add(t782, -t1370, t1225 + t1195);
+    let t1372 = mul_add(t783, -t1370, t1227 + t1197);
+    com_jacobian[2][12] = mul_add(t778, -t1371, t774 * t1372) / t1341;
     let t1373 = mul_add(t99, -t1370, t1229 + t1199);
-    com_jacobian[0][12] = mul_add(t96, -t1372, t345 * t1373) / t1341;
-    com_jacobian[1][12] = mul_add(t282, -t1373, t96 * t1371) / t1341;
+    com_jacobian[0][12] = mul_add(t96, -t1372, t778 * t1373) / t1341;
+    com_jacobian[1][12] = mul_add(t774, -t1373, t96 * t1371) / t1341;
     let t1374 = p.upper_arm_left_5_joint_mass + t142;
-    let t1375 = mul_add(t866, -t1374, t1194 + t1225);
-    let t1376 = mul_add(t867, -t1374, t1196 + t1227);
-    com_jacobian[2][13] = mul_add(t348, -t1375, t285 * t1376) / t1341;
+    let t1375 = mul_add(t796, -t1374, t1194 + t1225);
+    let t1376 = mul_add(t797, -t1374, t1196 + t1227);
+    com_jacobian[2][13] = mul_add(t791, -t1375, t786 * t1376) / t1341;
     let t1377 = mul_add(t112, -t1374, t1198 + t1229);
-    com_jacobian[0][13] = mul_add(t109, -t1376, t348 * t1377) / t1341;
-    com_jacobian[1][13] = mul_add(t285, -t1377, t109 * t1375) / t1341;
-    let t1378 = mul_add(t603, -t868, t1225);
-    let t1379 = mul_add(t603, -t869, t1227);
-    com_jacobian[2][14] = mul_add(t356, -t1378, t293 * t1379) / t1341;
-    let t1380 = mul_add(t128, -t603, t1229);
-    com_jacobian[0][14] = mul_add(t126, -t1379, t356 * t1380) / t1341;
-    com_jacobian[1][14] = mul_add(t293, -t1380, t126 * t1378) / t1341;
-    let t1381 = mul_add(p.upper_arm_left_7_joint_mass, -t868, t1224);
-    let t1382 = mul_add(p.upper_arm_left_7_joint_mass, -t869, t1226);
-    com_jacobian[2][15] = mul_add(t358, -t1381, t295 * t1382) / t1341;
+    com_jacobian[0][13] = mul_add(t109, -t1376, t791 * t1377) / t1341;
+    com_jacobian[1][13] = mul_add(t786, -t1377, t109 * t1375) / t1341;
+    let t1378 = mul_add(t473, -t806, t1225);
+    let t1379 = mul_add(t473, -t807, t1227);
+    com_jacobian[2][14] = mul_add(t804, -t1378, t800 * t1379) / t1341;
+    let t1380 = mul_add(t128, -t473, t1229);
+    com_jacobian[0][14] = mul_add(t126, -t1379, t804 * t1380) / t1341;
+    com_jacobian[1][14] = mul_add(t800, -t1380, t126 * t1378) / t1341;
+    let t1381 = mul_add(p.upper_arm_left_7_joint_mass, -t806, t1224);
+    let t1382 = mul_add(p.upper_arm_left_7_joint_mass, -t807, t1226);
+    com_jacobian[2][15] = mul_add(t814, -t1381, t810 * t1382) / t1341;
     let t1383 = mul_add(t128, -p.upper_arm_left_7_joint_mass, t1228);
-    com_jacobian[0][15] = mul_add(t140, -t1382, t358 * t1383) / t1341;
-    com_jacobian[1][15] = mul_add(t295, -t1383, t140 * t1381) / t1341;
+    com_jacobian[0][15] = mul_add(t140, -t1382, t814 * t1383) / t1341;
+    com_jacobian[1][15] = mul_add(t810, -t1383, t140 * t1381) / t1341;
     let t1384 = p.upper_arm_right_1_joint_mass + t238 + t209 + t182;
-    let t1385 = mul_add(t872, -t1384, t1242 + t1330 + t1300 + t1270);
-    let t1386 = mul_add(t873, -t1384, t1243 + t1332 + t1302 + t1272);
+    let t1385 = mul_add(t822, -t1384, t1242 + t1330 + t1300 + t1270);
+    let t1386 = mul_add(t823, -t1384, t1243 + t1332 + t1302 + t1272);
     com_jacobian[2][16] = mul_add(t12, -t1385, t10 * t1386) / t1341;
     let t1387 = mul_add(t155, -t1384, t1244 + t1334 + t1304 + t1274);
     com_jacobian[0][16] = mul_add(t1386, -t7, t12 * t1387) / t1341;
     com_jacobian[1][16] = mul_add(t10, -t1387, t1385 * t7) / t1341;
     let t1388 = t238 + t209 + t182;
-    let t1389 = mul_add(t876, -t1388, t1330 + t1300 + t1270);
-    let t1390 = mul_add(t877, -t1388, t1332 + t1302 + t1272);
-    com_jacobian[2][17] = mul_add(t307, -t1389, t244 * t1390) / t1341;
+    let t1389 = mul_add(t834, -t1388, t1330 + t1300 + t1270);
+    let t1390 = mul_add(t835, -t1388, t1332 + t1302 + t1272);
+    com_jacobian[2][17] = mul_add(t830, -t1389, t826 * t1390) / t1341;
     let t1391 = mul_add(t165, -t1388, t1334 + t1304 + t1274);
-    com_jacobian[0][17] = mul_add(t162, -t1390, t307 * t1391) / t1341;
-    com_jacobian[1][17] = mul_add(t244, -t1391, t162 * t1389) / t1341;
+    com_jacobian[0][17] = mul_add(t162, -t1390, t830 * t1391) / t1341;
+    com_jacobian[1][17] = mul_add(t826, -t1391, t162 * t1389) / t1341;
     let t1392 = p.upper_arm_right_3_joint_mass + t238 + t209;
-    let t1393 = mul_add(t880, -t1392, t1269 + t1330 + t1300);
-    let t1394 = mul_add(t881, -t1392, t1271 + t1332 + t1302);
-    com_jacobian[2][18] = mul_add(t312, -t1393, t249 * t1394) / t1341;
+    let t1393 = mul_add(t846, -t1392, t1269 + t1330 + t1300);
+    let t1394 = mul_add(t847, -t1392, t1271 + t1332 + t1302);
+    com_jacobian[2][18] = mul_add(t842, -t1393, t838 * t1394) / t1341;
     let t1395 = mul_add(t181, -t1392, t1273 + t1334 + t1304);
-    com_jacobian[0][18] = mul_add(t178, -t1394, t312 * t1395) / t1341;
-    com_jacobian[1][18] = mul_add(t249, -t1395, t178 * t1393) / t1341;
+    com_jacobian[0][18] = mul_add(t178, -t1394, t842 * t1395) / t1341;
+    com_jacobian[1][18] = mul_add(t838, -t1395, t178 * t1393) / t1341;
     let t1396 = t238 + t209;
-    let t1397 = mul_add(t884, -t1396, t1330 + t1300);
-    let t1398 = mul_add(t885, -t1396, t1332 + t1302);
-    com_jacobian[2][19] = mul_add(t316, -t1397, t253 * t1398) / t1341;
+    let t1397 = mul_add(t858, -t1396, t1330 + t1300);
+    let t1398 = mul_add(t859, -t1396, t1332 + t1302);
+    com_jacobian[2][19] = mul_add(t854, -t1397, t850 * t1398) / t1341;
     let t1399 = mul_add(t195, -t1396, t1334 + t1304);
-    com_jacobian[0][19] = mul_add(t192, -t1398, t316 * t1399) / t1341;
-    com_jacobian[1][19] = mul_add(t253, -t1399, t192 * t1397) / t1341;
+    com_jacobian[0][19] = mul_add(t192, -t1398, t854 * t1399) / t1341;
+    com_jacobian[1][19] = mul_add(t850, -t1399, t192 * t1397) / t1341;
     let t1400 = p.upper_arm_right_5_joint_mass + t238;
-    let t1401 = mul_add(t888, -t1400, t1299 + t1330);
-    let t1402 = mul_add(t889, -t1400, t1301 + t1332);
-    com_jacobian[2][20] = mul_add(t319, -t1401, t256 * t1402) / t1341;
+    let t1401 = mul_add(t872, -t1400, t1299 + t1330);
+    let t1402 = mul_add(t873, -t1400, t1301 + t1332);
+    com_jacobian[2][20] = mul_add(t867, -t1401, t862 * t1402) / t1341;
     let t1403 = mul_add(t208, -t1400, t1303 + t1334);
-    com_jacobian[0][20] = mul_add(t205, -t1402, t319 * t1403) / t1341;
-    com_jacobian[1][20] = mul_add(t256, -t1403, t205 * t1401) / t1341;
-    let t1404 = mul_add(t431, -t890, t1330);
-    let t1405 = mul_add(t431, -t891, t1332);
-    com_jacobian[2][21] = mul_add(t327, -t1404, t264 * t1405) / t1341;
-    let t1406 = mul_add(t224, -t431, t1334);
-    com_jacobian[0][21] = mul_add(t222, -t1405, t327 * t1406) / t1341;
-    com_jacobian[1][21] = mul_add(t264, -t1406, t222 * t1404) / t1341;
-    let t1407 = mul_add(p.upper_arm_right_7_joint_mass, -t890, t1329);
-    let t1408 = mul_add(p.upper_arm_right_7_joint_mass, -t891, t1331);
-    com_jacobian[2][22] = mul_add(t329, -t1407, t266 * t1408) / t1341;
+    com_jacobian[0][20] = mul_add(t205, -t1402, t867 * t1403) / t1341;
+    com_jacobian[1][20] = mul_add(t862, -t1403, t205 * t1401) / t1341;
+    let t1404 = mul_add(t301, -t882, t1330);
+    let t1405 = mul_add(t301, -t883, t1332);
+    com_jacobian[2][21] = mul_add(t880, -t1404, t876 * t1405) / t1341;
+    let t1406 = mul_add(t224, -t301, t1334);
+    com_jacobian[0][21] = mul_add(t222, -t1405, t880 * t1406) / t1341;
+    com_jacobian[1][21] = mul_add(t876, -t1406, t222 * t1404) / t1341;
+    let t1407 = mul_add(p.upper_arm_right_7_joint_mass, -t882, t1329);
+    let t1408 = mul_add(p.upper_arm_right_7_joint_mass, -t883, t1331);
+    com_jacobian[2][22] = mul_add(t890, -t1407, t886 * t1408) / t1341;
     let t1409 = mul_add(t224, -p.upper_arm_right_7_joint_mass, t1333);
-    com_jacobian[0][22] = mul_add(t236, -t1408, t329 * t1409) / t1341;
-    com_jacobian[1][22] = mul_add(t266, -t1409, t236 * t1407) / t1341;
+    com_jacobian[0][22] = mul_add(t236, -t1408, t890 * t1409) / t1341;
+    com_jacobian[1][22] = mul_add(t886, -t1409, t236 * t1407) / t1341;
     let t1410 = mul_add(t897, -t8, mul_add(t11, t896, t9 * t895));
     let t1411 = mul_add(t895, -t3, mul_add(s_roll, t897, t896 * t2));
     let t1412 = mul_add(t897, t7, mul_add(t12, t896, t10 * t895));
@@ -19531,12 +19521,12 @@ pub fn balance_terms(
     );
     let t1425 = x - t1345;
     let t1426 = y - t1346;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t823, t829), s_roll * (t830 + t832))
-        + mul_add(t837, t1426, t835 * t1425);
-    momentum_jacobian[2][4] = t831 + mul_add(t1425, -t827, -t1426 * t828);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t697, t703), s_roll * (t704 + t706))
+        + mul_add(t711, t1426, t709 * t1425);
+    momentum_jacobian[2][4] = t705 + mul_add(t1425, -t701, -t1426 * t702);
     let t1427 = z - t1347;
-    momentum_jacobian[0][3] = mul_add(t835, -t1427, mul_add(s_yaw, -t833, c_yaw * t831));
-    momentum_jacobian[1][3] = mul_add(t837, -t1427, mul_add(c_yaw, t833, s_yaw * t831));
+    momentum_jacobian[0][3] = mul_add(t709, -t1427, mul_add(s_yaw, -t707, c_yaw * t705));
+    momentum_jacobian[1][3] = mul_add(t711, -t1427, mul_add(c_yaw, t707, s_yaw * t705));
     let t1428 = mul_add(
         p.upper_torso_lift_joint_inertia_xz,
         t1412,
@@ -19597,8 +19587,8 @@ pub fn balance_terms(
     let t1437 = t1092 - t1345;
     let t1438 = t1093 - t1346;
     let t1439 = t1094 - t1347;
-    let t1440 = mul_add(t30, t919, mul_add(t365, t918, t302 * t917));
-    let t1441 = mul_add(t31, t919, mul_add(t362, t918, t299 * t917));
+    let t1440 = mul_add(t30, t919, mul_add(t718, t918, t716 * t917));
+    let t1441 = mul_add(t31, t919, mul_add(t719, t918, t717 * t917));
     let t1442 = mul_add(t919, t7, mul_add(t12, t918, t10 * t917));
     let t1443 = mul_add(
         p.upper_head_1_joint_inertia_xz,
@@ -19615,11 +19605,11 @@ pub fn balance_terms(
         t1442,
         mul_add(p.upper_head_1_joint_inertia_yz, t1441, p.upper_head_1_joint_inertia_xz * t1440),
     );
-    let t1446 = mul_add(t10, t1445, mul_add(t299, t1444, t302 * t1443));
-    let t1447 = mul_add(t12, t1445, mul_add(t362, t1444, t365 * t1443));
+    let t1446 = mul_add(t10, t1445, mul_add(t717, t1444, t716 * t1443));
+    let t1447 = mul_add(t12, t1445, mul_add(t719, t1444, t718 * t1443));
     let t1448 = mul_add(t1445, t7, mul_add(t31, t1444, t30 * t1443));
-    let t1449 = mul_add(t30, t922, mul_add(t365, t921, t302 * t920));
-    let t1450 = mul_add(t31, t922, mul_add(t362, t921, t299 * t920));
+    let t1449 = mul_add(t30, t922, mul_add(t718, t921, t716 * t920));
+    let t1450 = mul_add(t31, t922, mul_add(t719, t921, t717 * t920));
     let t1451 = mul_add(t922, t7, mul_add(t12, t921, t10 * t920));
     let t1452 = mul_add(
         p.upper_head_1_joint_inertia_xz,
@@ -19639,9 +19629,9 @@ pub fn balance_terms(
     let t1455 = t1104 - t1345;
     let t1456 = t1105 - t1346;
     let t1457 = t1106 - t1347;
-    let t1458 = mul_add(t38, t928, mul_add(t367, t927, t304 * t926));
-    let t1459 = mul_add(t39, t928, mul_add(t366, t927, t303 * t926));
-    let t1460 = mul_add(t41, t928, mul_add(t363, t927, t300 * t926));
+    let t1458 = mul_add(t38, t928, mul_add(t727, t927, t722 * t926));
+    let t1459 = mul_add(t39, t928, mul_add(t728, t927, t723 * t926));
+    let t1460 = mul_add(t41, t928, mul_add(t730, t927, t725 * t926));
     let t1461 = mul_add(
         p.upper_head_2_joint_inertia_xz,
         t1460,
@@ -19657,12 +19647,12 @@ pub fn balance_terms(
         t1460,
         mul_add(p.upper_head_2_joint_inertia_yz, t1459, p.upper_head_2_joint_inertia_xz * t1458),
     );
-    let t1464 = mul_add(t300, t1463, mul_add(t303, t1462, t304 * t1461));
-    let t1465 = mul_add(t363, t1463, mul_add(t366, t1462, t367 * t1461));
+    let t1464 = mul_add(t725, t1463, mul_add(t723, t1462, t722 * t1461));
+    let t1465 = mul_add(t730, t1463, mul_add(t728, t1462, t727 * t1461));
     let t1466 = mul_add(t41, t1463, mul_add(t39, t1462, t38 * t1461));
-    let t1467 = mul_add(t38, t931, mul_add(t367, t930, t304 * t929));
-    let t1468 = mul_add(t39, t931, mul_add(t366, t930, t303 * t929));
-    let t1469 = mul_add(t41, t931, mul_add(t363, t930, t300 * t929));
+    let t1467 = mul_add(t38, t931, mul_add(t727, t930, t722 * t929));
+    let t1468 = mul_add(t39, t931, mul_add(t728, t930, t723 * t929));
+    let t1469 = mul_add(t41, t931, mul_add(t730, t930, t725 * t929));
     let t1470 = mul_add(
         p.upper_head_2_joint_inertia_xz,
         t1469,
@@ -19681,9 +19671,9 @@ pub fn balance_terms(
     let t1473 = t1116 - t1345;
     let t1474 = t1117 - t1346;
     let t1475 = t1118 - t1347;
-    let t1476 = mul_add(t54, t940, mul_add(t338, t939, t275 * t938));
-    let t1477 = mul_add(t55, t940, mul_add(t335, t939, t272 * t938));
-    let t1478 = mul_add(t56, t940, mul_add(t333, t939, t270 * t938));
+    let t1476 = mul_add(t54, t940, mul_add(t740, t939, t736 * t938));
+    let t1477 = mul_add(t55, t940, mul_add(t741, t939, t737 * t938));
+    let t1478 = mul_add(t56, t940, mul_add(t742, t939, t738 * t938));
     let t1479 = mul_add(
         p.upper_arm_left_1_joint_inertia_xz,
         t1478,
@@ -19711,12 +19701,12 @@ pub fn balance_terms(
             p.upper_arm_left_1_joint_inertia_xz * t1476,
         ),
     );
-    let t1482 = mul_add(t270, t1481, mul_add(t272, t1480, t275 * t1479));
-    let t1483 = mul_add(t333, t1481, mul_add(t335, t1480, t338 * t1479));
+    let t1482 = mul_add(t738, t1481, mul_add(t737, t1480, t736 * t1479));
+    let t1483 = mul_add(t742, t1481, mul_add(t741, t1480, t740 * t1479));
     let t1484 = mul_add(t56, t1481, mul_add(t55, t1480, t54 * t1479));
-    let t1485 = mul_add(t54, t943, mul_add(t338, t942, t275 * t941));
-    let t1486 = mul_add(t55, t943, mul_add(t335, t942, t272 * t941));
-    let t1487 = mul_add(t56, t943, mul_add(t333, t942, t270 * t941));
+    let t1485 = mul_add(t54, t943, mul_add(t740, t942, t736 * t941));
+    let t1486 = mul_add(t55, t943, mul_add(t741, t942, t737 * t941));
+    let t1487 = mul_add(t56, t943, mul_add(t742, t942, t738 * t941));
     let t1488 = mul_add(
         p.upper_arm_left_1_joint_inertia_xz,
         t1487,
@@ -19747,9 +19737,9 @@ pub fn balance_terms(
     let t1491 = t1134 - t1345;
     let t1492 = t1135 - t1346;
     let t1493 = t1136 - t1347;
-    let t1494 = mul_add(t65, t952, mul_add(t339, t951, t276 * t950));
-    let t1495 = mul_add(t66, t952, mul_add(t340, t951, t277 * t950));
-    let t1496 = mul_add(t67, t952, mul_add(t336, t951, t273 * t950));
+    let t1494 = mul_add(t65, t952, mul_add(t752, t951, t748 * t950));
+    let t1495 = mul_add(t66, t952, mul_add(t753, t951, t749 * t950));
+    let t1496 = mul_add(t67, t952, mul_add(t754, t951, t750 * t950));
     let t1497 = mul_add(
         p.upper_arm_left_2_joint_inertia_xz,
         t1496,
@@ -19777,12 +19767,12 @@ pub fn balance_terms(
             p.upper_arm_left_2_joint_inertia_xz * t1494,
         ),
     );
-    let t1500 = mul_add(t273, t1499, mul_add(t277, t1498, t276 * t1497));
-    let t1501 = mul_add(t336, t1499, mul_add(t340, t1498, t339 * t1497));
+    let t1500 = mul_add(t750, t1499, mul_add(t749, t1498, t748 * t1497));
+    let t1501 = mul_add(t754, t1499, mul_add(t753, t1498, t752 * t1497));
     let t1502 = mul_add(t67, t1499, mul_add(t66, t1498, t65 * t1497));
-    let t1503 = mul_add(t65, t955, mul_add(t339, t954, t276 * t953));
-    let t1504 = mul_add(t66, t955, mul_add(t340, t954, t277 * t953));
-    let t1505 = mul_add(t67, t955, mul_add(t336, t954, t273 * t953));
+    let t1503 = mul_add(t65, t955, mul_add(t752, t954, t748 * t953));
+    let t1504 = mul_add(t66, t955, mul_add(t753, t954, t749 * t953));
+    let t1505 = mul_add(t67, t955, mul_add(t754, t954, t750 * t953));
     let t1506 = mul_add(
         p.upper_arm_left_2_joint_inertia_xz,
         t1505,
@@ -19813,9 +19803,9 @@ pub fn balance_terms(
     let t1509 = t1149 - t1345;
     let t1510 = t1150 - t1346;
     let t1511 = t1151 - t1347;
-    let t1512 = mul_add(t80, t964, mul_add(t343, t963, t280 * t962));
-    let t1513 = mul_add(t81, t964, mul_add(t344, t963, t281 * t962));
-    let t1514 = mul_add(t82, t964, mul_add(t341, t963, t278 * t962));
+    let t1512 = mul_add(t80, t964, mul_add(t764, t963, t760 * t962));
+    let t1513 = mul_add(t81, t964, mul_add(t765, t963, t761 * t962));
+    let t1514 = mul_add(t82, t964, mul_add(t766, t963, t762 * t962));
     let t1515 = mul_add(
         p.upper_arm_left_3_joint_inertia_xz,
         t1514,
@@ -19843,12 +19833,12 @@ pub fn balance_terms(
             p.upper_arm_left_3_joint_inertia_xz * t1512,
         ),
     );
-    let t1518 = mul_add(t278, t1517, mul_add(t281, t1516, t280 * t1515));
-    let t1519 = mul_add(t341, t1517, mul_add(t344, t1516, t343 * t1515));
+    let t1518 = mul_add(t762, t1517, mul_add(t761, t1516, t760 * t1515));
+    let t1519 = mul_add(t766, t1517, mul_add(t765, t1516, t764 * t1515));
     let t1520 = mul_add(t82, t1517, mul_add(t81, t1516, t80 * t1515));
-    let t1521 = mul_add(t80, t967, mul_add(t343, t966, t280 * t965));
-    let t1522 = mul_add(t81, t967, mul_add(t344, t966, t281 * t965));
-    let t1523 = mul_add(t82, t967, mul_add(t341, t966, t278 * t965));
+    let t1521 = mul_add(t80, t967, mul_add(t764, t966, t760 * t965));
+    let t1522 = mul_add(t81, t967, mul_add(t765, t966, t761 * t965));
+    let t1523 = mul_add(t82, t967, mul_add(t766, t966, t762 * t965));
     let t1524 = mul_add(
         p.upper_arm_left_3_joint_inertia_xz,
         t1523,
@@ -19879,9 +19869,9 @@ pub fn balance_terms(
     let t1527 = t1161 - t1345;
     let t1528 = t1162 - t1346;
     let t1529 = t1163 - t1347;
-    let t1530 = mul_add(t94, t976, mul_add(t347, t975, t284 * t974));
-    let t1531 = mul_add(t95, t976, mul_add(t351, t975, t288 * t974));
-    let t1532 = mul_add(t96, t976, mul_add(t345, t975, t282 * t974));
+    let t1530 = mul_add(t94, t976, mul_add(t776, t975, t772 * t974));
+    let t1531 = mul_add(t95, t976, mul_add(t777, t975, t773 * t974));
+    let t1532 = mul_add(t96, t976, mul_add(t778, t975, t774 * t974));
     let t1533 = mul_add(
         p.upper_arm_left_4_joint_inertia_xz,
         t1532,
@@ -19909,12 +19899,12 @@ pub fn balance_terms(
             p.upper_arm_left_4_joint_inertia_xz * t1530,
         ),
     );
-    let t1536 = mul_add(t282, t1535, mul_add(t288, t1534, t284 * t1533));
-    let t1537 = mul_add(t345, t1535, mul_add(t351, t1534, t347 * t1533));
+    let t1536 = mul_add(t774, t1535, mul_add(t773, t1534, t772 * t1533));
+    let t1537 = mul_add(t778, t1535, mul_add(t777, t1534, t776 * t1533));
     let t1538 = mul_add(t96, t1535, mul_add(t95, t1534, t94 * t1533));
-    let t1539 = mul_add(t94, t979, mul_add(t347, t978, t284 * t977));
-    let t1540 = mul_add(t95, t979, mul_add(t351, t978, t288 * t977));
-    let t1541 = mul_add(t96, t979, mul_add(t345, t978, t282 * t977));
+    let t1539 = mul_add(t94, t979, mul_add(t776, t978, t772 * t977));
+    let t1540 = mul_add(t95, t979, mul_add(t777, t978, t773 * t977));
+    let t1541 = mul_add(t96, t979, mul_add(t778, t978, t774 * t977));
     let t1542 = mul_add(
         p.upper_arm_left_4_joint_inertia_xz,
         t1541,
@@ -19945,9 +19935,9 @@ pub fn balance_terms(
     let t1545 = t1179 - t1345;
     let t1546 = t1180 - t1346;
     let t1547 = t1181 - t1347;
-    let t1548 = mul_add(t107, t988, mul_add(t352, t987, t289 * t986));
-    let t1549 = mul_add(t108, t988, mul_add(t353, t987, t290 * t986));
-    let t1550 = mul_add(t109, t988, mul_add(t348, t987, t285 * t986));
+    let t1548 = mul_add(t107, t988, mul_add(t789, t987, t784 * t986));
+    let t1549 = mul_add(t108, t988, mul_add(t790, t987, t785 * t986));
+    let t1550 = mul_add(t109, t988, mul_add(t791, t987, t786 * t986));
     let t1551 = mul_add(
         p.upper_arm_left_5_joint_inertia_xz,
         t1550,
@@ -19975,12 +19965,12 @@ pub fn balance_terms(
             p.upper_arm_left_5_joint_inertia_xz * t1548,
         ),
     );
-    let t1554 = mul_add(t285, t1553, mul_add(t290, t1552, t289 * t1551));
-    let t1555 = mul_add(t348, t1553, mul_add(t353, t1552, t352 * t1551));
+    let t1554 = mul_add(t786, t1553, mul_add(t785, t1552, t784 * t1551));
+    let t1555 = mul_add(t791, t1553, mul_add(t790, t1552, t789 * t1551));
     let t1556 = mul_add(t109, t1553, mul_add(t108, t1552, t107 * t1551));
-    let t1557 = mul_add(t107, t991, mul_add(t352, t990, t289 * t989));
-    let t1558 = mul_add(t108, t991, mul_add(t353, t990, t290 * t989));
-    let t1559 = mul_add(t109, t991, mul_add(t348, t990, t285 * t989));
+    let t1557 = mul_add(t107, t991, mul_add(t789, t990, t784 * t989));
+    let t1558 = mul_add(t108, t991, mul_add(t790, t990, t785 * t989));
+    let t1559 = mul_add(t109, t991, mul_add(t791, t990, t786 * t989));
     let t1560 = mul_add(
         p.upper_arm_left_5_joint_inertia_xz,
         t1559,
@@ -20014,10 +20004,10 @@ pub fn balance_terms(
     let t1566 = p.upper_arm_left_6_joint_inertia_xx * mul_add(
         t124,
         t1000,
-        mul_add(t354, t999, t291 * t998),
+        mul_add(t802, t999, t798 * t998),
     );
-    let t1567 = mul_add(t125, t1000, mul_add(t355, t999, t292 * t998));
-    let t1568 = mul_add(t126, t1000, mul_add(t356, t999, t293 * t998));
+    let t1567 = mul_add(t125, t1000, mul_add(t803, t999, t799 * t998));
+    let t1568 = mul_add(t126, t1000, mul_add(t804, t999, t800 * t998));
     let t1569 = mul_add(
         p.upper_arm_left_6_joint_inertia_yz,
         t1568,
@@ -20028,16 +20018,16 @@ pub fn balance_terms(
         t1568,
         p.upper_arm_left_6_joint_inertia_yz * t1567,
     );
-    let t1571 = mul_add(t293, t1570, mul_add(t292, t1569, t291 * t1566));
-    let t1572 = mul_add(t356, t1570, mul_add(t355, t1569, t354 * t1566));
+    let t1571 = mul_add(t800, t1570, mul_add(t799, t1569, t798 * t1566));
+    let t1572 = mul_add(t804, t1570, mul_add(t803, t1569, t802 * t1566));
     let t1573 = mul_add(t126, t1570, mul_add(t125, t1569, t124 * t1566));
     let t1574 = p.upper_arm_left_6_joint_inertia_xx * mul_add(
         t124,
         t1003,
-        mul_add(t354, t1002, t291 * t1001),
+        mul_add(t802, t1002, t798 * t1001),
     );
-    let t1575 = mul_add(t125, t1003, mul_add(t355, t1002, t292 * t1001));
-    let t1576 = mul_add(t126, t1003, mul_add(t356, t1002, t293 * t1001));
+    let t1575 = mul_add(t125, t1003, mul_add(t803, t1002, t799 * t1001));
+    let t1576 = mul_add(t126, t1003, mul_add(t804, t1002, t800 * t1001));
     let t1577 = mul_add(
         p.upper_arm_left_6_joint_inertia_yz,
         t1576,
@@ -20051,9 +20041,9 @@ pub fn balance_terms(
     let t1579 = t1209 - t1345;
     let t1580 = t1210 - t1346;
     let t1581 = t1211 - t1347;
-    let t1582 = mul_add(t138, t1006, mul_add(t361, t1005, t298 * t1004));
-    let t1583 = mul_add(t139, t1006, mul_add(t360, t1005, t297 * t1004));
-    let t1584 = mul_add(t140, t1006, mul_add(t358, t1005, t295 * t1004));
+    let t1582 = mul_add(t138, t1006, mul_add(t812, t1005, t808 * t1004));
+    let t1583 = mul_add(t139, t1006, mul_add(t813, t1005, t809 * t1004));
+    let t1584 = mul_add(t140, t1006, mul_add(t814, t1005, t810 * t1004));
     let t1585 = mul_add(
         p.upper_arm_left_7_joint_inertia_xz,
         t1584,
@@ -20081,12 +20071,12 @@ pub fn balance_terms(
             p.upper_arm_left_7_joint_inertia_xz * t1582,
         ),
     );
-    let t1588 = mul_add(t295, t1587, mul_add(t297, t1586, t298 * t1585));
-    let t1589 = mul_add(t358, t1587, mul_add(t360, t1586, t361 * t1585));
+    let t1588 = mul_add(t810, t1587, mul_add(t809, t1586, t808 * t1585));
+    let t1589 = mul_add(t814, t1587, mul_add(t813, t1586, t812 * t1585));
     let t1590 = mul_add(t140, t1587, mul_add(t139, t1586, t138 * t1585));
-    let t1591 = mul_add(t138, t1009, mul_add(t361, t1008, t298 * t1007));
-    let t1592 = mul_add(t139, t1009, mul_add(t360, t1008, t297 * t1007));
-    let t1593 = mul_add(t140, t1009, mul_add(t358, t1008, t295 * t1007));
+    let t1591 = mul_add(t138, t1009, mul_add(t812, t1008, t808 * t1007));
+    let t1592 = mul_add(t139, t1009, mul_add(t813, t1008, t809 * t1007));
+    let t1593 = mul_add(t140, t1009, mul_add(t814, t1008, t810 * t1007));
     let t1594 = mul_add(
         p.upper_arm_left_7_joint_inertia_xz,
         t1593,
@@ -20117,8 +20107,8 @@ pub fn balance_terms(
     let t1597 = t1221 - t1345;
     let t1598 = t1222 - t1346;
     let t1599 = t1223 - t1347;
-    let t1600 = mul_add(t152, t1019, mul_add(t309, t1018, t246 * t1017));
-    let t1601 = mul_add(t153, t1019, mul_add(t305, t1018, t242 * t1017));
+    let t1600 = mul_add(t152, t1019, mul_add(t818, t1018, t816 * t1017));
+    let t1601 = mul_add(t153, t1019, mul_add(t819, t1018, t817 * t1017));
     let t1602 = mul_add(t1019, t7, mul_add(t12, t1018, t10 * t1017));
     let t1603 = mul_add(
         p.upper_arm_right_1_joint_inertia_xz,
@@ -20147,11 +20137,11 @@ pub fn balance_terms(
             p.upper_arm_right_1_joint_inertia_xz * t1600,
         ),
     );
-    let t1606 = mul_add(t10, t1605, mul_add(t242, t1604, t246 * t1603));
-    let t1607 = mul_add(t12, t1605, mul_add(t305, t1604, t309 * t1603));
+    let t1606 = mul_add(t10, t1605, mul_add(t817, t1604, t816 * t1603));
+    let t1607 = mul_add(t12, t1605, mul_add(t819, t1604, t818 * t1603));
     let t1608 = mul_add(t1605, t7, mul_add(t153, t1604, t152 * t1603));
-    let t1609 = mul_add(t152, t1022, mul_add(t309, t1021, t246 * t1020));
-    let t1610 = mul_add(t153, t1022, mul_add(t305, t1021, t242 * t1020));
+    let t1609 = mul_add(t152, t1022, mul_add(t818, t1021, t816 * t1020));
+    let t1610 = mul_add(t153, t1022, mul_add(t819, t1021, t817 * t1020));
     let t1611 = mul_add(t1022, t7, mul_add(t12, t1021, t10 * t1020));
     let t1612 = mul_add(
         p.upper_arm_right_1_joint_inertia_xz,
@@ -20183,9 +20173,9 @@ pub fn balance_terms(
     let t1615 = t1239 - t1345;
     let t1616 = t1240 - t1346;
     let t1617 = t1241 - t1347;
-    let t1618 = mul_add(t160, t1031, mul_add(t310, t1030, t247 * t1029));
-    let t1619 = mul_add(t161, t1031, mul_add(t311, t1030, t248 * t1029));
-    let t1620 = mul_add(t162, t1031, mul_add(t307, t1030, t244 * t1029));
+    let t1618 = mul_add(t160, t1031, mul_add(t828, t1030, t824 * t1029));
+    let t1619 = mul_add(t161, t1031, mul_add(t829, t1030, t825 * t1029));
+    let t1620 = mul_add(t162, t1031, mul_add(t830, t1030, t826 * t1029));
     let t1621 = mul_add(
         p.upper_arm_right_2_joint_inertia_xz,
         t1620,
@@ -20213,12 +20203,12 @@ pub fn balance_terms(
             p.upper_arm_right_2_joint_inertia_xz * t1618,
         ),
     );
-    let t1624 = mul_add(t244, t1623, mul_add(t248, t1622, t247 * t1621));
-    let t1625 = mul_add(t307, t1623, mul_add(t311, t1622, t310 * t1621));
+    let t1624 = mul_add(t826, t1623, mul_add(t825, t1622, t824 * t1621));
+    let t1625 = mul_add(t830, t1623, mul_add(t829, t1622, t828 * t1621));
     let t1626 = mul_add(t162, t1623, mul_add(t161, t1622, t160 * t1621));
-    let t1627 = mul_add(t160, t1034, mul_add(t310, t1033, t247 * t1032));
-    let t1628 = mul_add(t161, t1034, mul_add(t311, t1033, t248 * t1032));
-    let t1629 = mul_add(t162, t1034, mul_add(t307, t1033, t244 * t1032));
+    let t1627 = mul_add(t160, t1034, mul_add(t828, t1033, t824 * t1032));
+    let t1628 = mul_add(t161, t1034, mul_add(t829, t1033, t825 * t1032));
+    let t1629 = mul_add(t162, t1034, mul_add(t830, t1033, t826 * t1032));
     let t1630 = mul_add(
         p.upper_arm_right_2_joint_inertia_xz,
         t1629,
@@ -20249,9 +20239,9 @@ pub fn balance_terms(
     let t1633 = t1254 - t1345;
     let t1634 = t1255 - t1346;
     let t1635 = t1256 - t1347;
-    let t1636 = mul_add(t176, t1043, mul_add(t314, t1042, t251 * t1041));
-    let t1637 = mul_add(t177, t1043, mul_add(t315, t1042, t252 * t1041));
-    let t1638 = mul_add(t178, t1043, mul_add(t312, t1042, t249 * t1041));
+    let t1636 = mul_add(t176, t1043, mul_add(t840, t1042, t836 * t1041));
+    let t1637 = mul_add(t177, t1043, mul_add(t841, t1042, t837 * t1041));
+    let t1638 = mul_add(t178, t1043, mul_add(t842, t1042, t838 * t1041));
     let t1639 = mul_add(
         p.upper_arm_right_3_joint_inertia_xz,
         t1638,
@@ -20279,12 +20269,12 @@ pub fn balance_terms(
             p.upper_arm_right_3_joint_inertia_xz * t1636,
         ),
     );
-    let t1642 = mul_add(t249, t1641, mul_add(t252, t1640, t251 * t1639));
-    let t1643 = mul_add(t312, t1641, mul_add(t315, t1640, t314 * t1639));
+    let t1642 = mul_add(t838, t1641, mul_add(t837, t1640, t836 * t1639));
+    let t1643 = mul_add(t842, t1641, mul_add(t841, t1640, t840 * t1639));
     let t1644 = mul_add(t178, t1641, mul_add(t177, t1640, t176 * t1639));
-    let t1645 = mul_add(t176, t1046, mul_add(t314, t1045, t251 * t1044));
-    let t1646 = mul_add(t177, t1046, mul_add(t315, t1045, t252 * t1044));
-    let t1647 = mul_add(t178, t1046, mul_add(t312, t1045, t249 * t1044));
+    let t1645 = mul_add(t176, t1046, mul_add(t840, t1045, t836 * t1044));
+    let t1646 = mul_add(t177, t1046, mul_add(t841, t1045, t837 * t1044));
+    let t1647 = mul_add(t178, t1046, mul_add(t842, t1045, t838 * t1044));
     let t1648 = mul_add(
         p.upper_arm_right_3_joint_inertia_xz,
         t1647,
@@ -20315,9 +20305,9 @@ pub fn balance_terms(
     let t1651 = t1266 - t1345;
     let t1652 = t1267 - t1346;
     let t1653 = t1268 - t1347;
-    let t1654 = mul_add(t190, t1055, mul_add(t318, t1054, t255 * t1053));
-    let t1655 = mul_add(t191, t1055, mul_add(t322, t1054, t259 * t1053));
-    let t1656 = mul_add(t192, t1055, mul_add(t316, t1054, t253 * t1053));
+    let t1654 = mul_add(t190, t1055, mul_add(t852, t1054, t848 * t1053));
+    let t1655 = mul_add(t191, t1055, mul_add(t853, t1054, t849 * t1053));
+    let t1656 = mul_add(t192, t1055, mul_add(t854, t1054, t850 * t1053));
     let t1657 = mul_add(
         p.upper_arm_right_4_joint_inertia_xz,
         t1656,
@@ -20345,12 +20335,12 @@ pub fn balance_terms(
             p.upper_arm_right_4_joint_inertia_xz * t1654,
         ),
     );
-    let t1660 = mul_add(t253, t1659, mul_add(t259, t1658, t255 * t1657));
-    let t1661 = mul_add(t316, t1659, mul_add(t322, t1658, t318 * t1657));
+    let t1660 = mul_add(t850, t1659, mul_add(t849, t1658, t848 * t1657));
+    let t1661 = mul_add(t854, t1659, mul_add(t853, t1658, t852 * t1657));
     let t1662 = mul_add(t192, t1659, mul_add(t191, t1658, t190 * t1657));
-    let t1663 = mul_add(t190, t1058, mul_add(t318, t1057, t255 * t1056));
-    let t1664 = mul_add(t191, t1058, mul_add(t322, t1057, t259 * t1056));
-    let t1665 = mul_add(t192, t1058, mul_add(t316, t1057, t253 * t1056));
+    let t1663 = mul_add(t190, t1058, mul_add(t852, t1057, t848 * t1056));
+    let t1664 = mul_add(t191, t1058, mul_add(t853, t1057, t849 * t1056));
+    let t1665 = mul_add(t192, t1058, mul_add(t854, t1057, t850 * t1056));
     let t1666 = mul_add(
         p.upper_arm_right_4_joint_inertia_xz,
         t1665,
@@ -20381,9 +20371,9 @@ pub fn balance_terms(
     let t1669 = t1284 - t1345;
     let t1670 = t1285 - t1346;
     let t1671 = t1286 - t1347;
-    let t1672 = mul_add(t203, t1067, mul_add(t323, t1066, t260 * t1065));
-    let t1673 = mul_add(t204, t1067, mul_add(t324, t1066, t261 * t1065));
-    let t1674 = mul_add(t205, t1067, mul_add(t319, t1066, t256 * t1065));
+    let t1672 = mul_add(t203, t1067, mul_add(t865, t1066, t860 * t1065));
+    let t1673 = mul_add(t204, t1067, mul_add(t866, t1066, t861 * t1065));
+    let t1674 = mul_add(t205, t1067, mul_add(t867, t1066, t862 * t1065));
     let t1675 = mul_add(
         p.upper_arm_right_5_joint_inertia_xz,
         t1674,
@@ -20411,12 +20401,12 @@ pub fn balance_terms(
             p.upper_arm_right_5_joint_inertia_xz * t1672,
         ),
     );
-    let t1678 = mul_add(t256, t1677, mul_add(t261, t1676, t260 * t1675));
-    let t1679 = mul_add(t319, t1677, mul_add(t324, t1676, t323 * t1675));
+    let t1678 = mul_add(t862, t1677, mul_add(t861, t1676, t860 * t1675));
+    let t1679 = mul_add(t867, t1677, mul_add(t866, t1676, t865 * t1675));
     let t1680 = mul_add(t205, t1677, mul_add(t204, t1676, t203 * t1675));
-    let t1681 = mul_add(t203, t1070, mul_add(t323, t1069, t260 * t1068));
-    let t1682 = mul_add(t204, t1070, mul_add(t324, t1069, t261 * t1068));
-    let t1683 = mul_add(t205, t1070, mul_add(t319, t1069, t256 * t1068));
+    let t1681 = mul_add(t203, t1070, mul_add(t865, t1069, t860 * t1068));
+    let t1682 = mul_add(t204, t1070, mul_add(t866, t1069, t861 * t1068));
+    let t1683 = mul_add(t205, t1070, mul_add(t867, t1069, t862 * t1068));
     let t1684 = mul_add(
         p.upper_arm_right_5_joint_inertia_xz,
         t1683,
@@ -20450,10 +20440,10 @@ pub fn balance_terms(
     let t1690 = p.upper_arm_right_6_joint_inertia_xx * mul_add(
         t220,
         t1079,
-        mul_add(t325, t1078, t262 * t1077),
+        mul_add(t878, t1078, t874 * t1077),
     );
-    let t1691 = mul_add(t221, t1079, mul_add(t326, t1078, t263 * t1077));
-    let t1692 = mul_add(t222, t1079, mul_add(t327, t1078, t264 * t1077));
+    let t1691 = mul_add(t221, t1079, mul_add(t879, t1078, t875 * t1077));
+    let t1692 = mul_add(t222, t1079, mul_add(t880, t1078, t876 * t1077));
     let t1693 = mul_add(
         p.upper_arm_right_6_joint_inertia_yz,
         t1692,
@@ -20464,16 +20454,16 @@ pub fn balance_terms(
         t1692,
         p.upper_arm_right_6_joint_inertia_yz * t1691,
     );
-    let t1695 = mul_add(t264, t1694, mul_add(t263, t1693, t262 * t1690));
-    let t1696 = mul_add(t327, t1694, mul_add(t326, t1693, t325 * t1690));
+    let t1695 = mul_add(t876, t1694, mul_add(t875, t1693, t874 * t1690));
+    let t1696 = mul_add(t880, t1694, mul_add(t879, t1693, t878 * t1690));
     let t1697 = mul_add(t222, t1694, mul_add(t221, t1693, t220 * t1690));
     let t1698 = p.upper_arm_right_6_joint_inertia_xx * mul_add(
         t220,
         t1082,
-        mul_add(t325, t1081, t262 * t1080),
+        mul_add(t878, t1081, t874 * t1080),
     );
-    let t1699 = mul_add(t221, t1082, mul_add(t326, t1081, t263 * t1080));
-    let t1700 = mul_add(t222, t1082, mul_add(t327, t1081, t264 * t1080));
+    let t1699 = mul_add(t221, t1082, mul_add(t879, t1081, t875 * t1080));
+    let t1700 = mul_add(t222, t1082, mul_add(t880, t1081, t876 * t1080));
     let t1701 = mul_add(
         p.upper_arm_right_6_joint_inertia_yz,
         t1700,
@@ -20487,9 +20477,9 @@ pub fn balance_terms(
     let t1703 = t1314 - t1345;
     let t1704 = t1315 - t1346;
     let t1705 = t1316 - t1347;
-    let t1706 = mul_add(t234, t1085, mul_add(t332, t1084, t269 * t1083));
-    let t1707 = mul_add(t235, t1085, mul_add(t331, t1084, t268 * t1083));
-    let t1708 = mul_add(t236, t1085, mul_add(t329, t1084, t266 * t1083));
+    let t1706 = mul_add(t234, t1085, mul_add(t888, t1084, t884 * t1083));
+    let t1707 = mul_add(t235, t1085, mul_add(t889, t1084, t885 * t1083));
+    let t1708 = mul_add(t236, t1085, mul_add(t890, t1084, t886 * t1083));
     let t1709 = mul_add(
         p.upper_arm_right_7_joint_inertia_xz,
         t1708,
@@ -20517,12 +20507,12 @@ pub fn balance_terms(
             p.upper_arm_right_7_joint_inertia_xz * t1706,
         ),
     );
-    let t1712 = mul_add(t266, t1711, mul_add(t268, t1710, t269 * t1709));
-    let t1713 = mul_add(t329, t1711, mul_add(t331, t1710, t332 * t1709));
+    let t1712 = mul_add(t886, t1711, mul_add(t885, t1710, t884 * t1709));
+    let t1713 = mul_add(t890, t1711, mul_add(t889, t1710, t888 * t1709));
     let t1714 = mul_add(t236, t1711, mul_add(t235, t1710, t234 * t1709));
-    let t1715 = mul_add(t234, t1088, mul_add(t332, t1087, t269 * t1086));
-    let t1716 = mul_add(t235, t1088, mul_add(t331, t1087, t268 * t1086));
-    let t1717 = mul_add(t236, t1088, mul_add(t329, t1087, t266 * t1086));
+    let t1715 = mul_add(t234, t1088, mul_add(t888, t1087, t884 * t1086));
+    let t1716 = mul_add(t235, t1088, mul_add(t889, t1087, t885 * t1086));
+    let t1717 = mul_add(t236, t1088, mul_add(t890, t1087, t886 * t1086));
     let t1718 = mul_add(
         p.upper_arm_right_7_joint_inertia_xz,
         t1717,
@@ -20663,23 +20653,23 @@ pub fn balance_terms(
             mul_add(
                 p.upper_torso_lift_joint_mass,
                 mul_add(t1099, -t1439, t1100 * t1438),
-                mul_add(t10, t1454, mul_add(t299, t1453, t302 * t1452)),
+                mul_add(t10, t1454, mul_add(t717, t1453, t716 * t1452)),
             )
                 + mul_add(t919, -t1447, t918 * t1448),
         )
         + (mul_add(
                 p.upper_head_2_joint_mass,
                 mul_add(t1129, -t1475, t1130 * t1474),
-                mul_add(t300, t1472, mul_add(t303, t1471, t304 * t1470))
+                mul_add(t725, t1472, mul_add(t723, t1471, t722 * t1470))
                     + mul_add(t928, -t1465, t927 * t1466),
             )
-                + mul_add(t270, t1490, mul_add(t272, t1489, t275 * t1488)))
+                + mul_add(t738, t1490, mul_add(t737, t1489, t736 * t1488)))
         + (mul_add(
                 p.upper_arm_left_1_joint_mass,
                 mul_add(t1144, -t1493, t1145 * t1492),
                 mul_add(t940, -t1483, t939 * t1484),
             )
-                + mul_add(t273, t1508, mul_add(t277, t1507, t276 * t1506))
+                + mul_add(t750, t1508, mul_add(t749, t1507, t748 * t1506))
                 + mul_add(t952, -t1501, t951 * t1502))
         + mul_add(
             p.upper_arm_left_3_joint_mass,
@@ -20687,23 +20677,23 @@ pub fn balance_terms(
             mul_add(
                 p.upper_arm_left_2_joint_mass,
                 mul_add(t1156, -t1511, t1157 * t1510),
-                mul_add(t278, t1526, mul_add(t281, t1525, t280 * t1524)),
+                mul_add(t762, t1526, mul_add(t761, t1525, t760 * t1524)),
             )
                 + mul_add(t964, -t1519, t963 * t1520),
         )
         + (mul_add(
                 p.upper_arm_left_4_joint_mass,
                 mul_add(t1186, -t1547, t1187 * t1546),
-                mul_add(t282, t1544, mul_add(t288, t1543, t284 * t1542))
+                mul_add(t774, t1544, mul_add(t773, t1543, t772 * t1542))
                     + mul_add(t976, -t1537, t975 * t1538),
             )
-                + mul_add(t285, t1562, mul_add(t290, t1561, t289 * t1560)))
+                + mul_add(t786, t1562, mul_add(t785, t1561, t784 * t1560)))
         + (mul_add(
                 p.upper_arm_left_5_joint_mass,
                 mul_add(t1204, -t1565, t1205 * t1564),
                 mul_add(t988, -t1555, t987 * t1556),
             )
-                + mul_add(t293, t1578, mul_add(t292, t1577, t291 * t1574))
+                + mul_add(t800, t1578, mul_add(t799, t1577, t798 * t1574))
                 + mul_add(t1000, -t1572, t999 * t1573))
         + mul_add(
             p.upper_arm_left_7_joint_mass,
@@ -20711,23 +20701,23 @@ pub fn balance_terms(
             mul_add(
                 p.upper_arm_left_6_joint_mass,
                 mul_add(t1216, -t1581, t1217 * t1580),
-                mul_add(t295, t1596, mul_add(t297, t1595, t298 * t1594)),
+                mul_add(t810, t1596, mul_add(t809, t1595, t808 * t1594)),
             )
                 + mul_add(t1006, -t1589, t1005 * t1590),
         )
         + (mul_add(
                 p.upper_arm_right_1_joint_mass,
                 mul_add(t1249, -t1617, t1250 * t1616),
-                mul_add(t10, t1614, mul_add(t242, t1613, t246 * t1612))
+                mul_add(t10, t1614, mul_add(t817, t1613, t816 * t1612))
                     + mul_add(t1019, -t1607, t1018 * t1608),
             )
-                + mul_add(t244, t1632, mul_add(t248, t1631, t247 * t1630)))
+                + mul_add(t826, t1632, mul_add(t825, t1631, t824 * t1630)))
         + (mul_add(
                 p.upper_arm_right_2_joint_mass,
                 mul_add(t1261, -t1635, t1262 * t1634),
                 mul_add(t1031, -t1625, t1030 * t1626),
             )
-                + mul_add(t249, t1650, mul_add(t252, t1649, t251 * t1648))
+                + mul_add(t838, t1650, mul_add(t837, t1649, t836 * t1648))
                 + mul_add(t1043, -t1643, t1042 * t1644))
         + mul_add(
             p.upper_arm_right_4_joint_mass,
@@ -20735,23 +20725,23 @@ pub fn balance_terms(
             mul_add(
                 p.upper_arm_right_3_joint_mass,
                 mul_add(t1279, -t1653, t1280 * t1652),
-                mul_add(t253, t1668, mul_add(t259, t1667, t255 * t1666)),
+                mul_add(t850, t1668, mul_add(t849, t1667, t848 * t1666)),
             )
                 + mul_add(t1055, -t1661, t1054 * t1662),
         )
         + (mul_add(
                 p.upper_arm_right_5_joint_mass,
                 mul_add(t1309, -t1689, t1310 * t1688),
-                mul_add(t256, t1686, mul_add(t261, t1685, t260 * t1684))
+                mul_add(t862, t1686, mul_add(t861, t1685, t860 * t1684))
                     + mul_add(t1067, -t1679, t1066 * t1680),
             )
-                + mul_add(t264, t1702, mul_add(t263, t1701, t262 * t1698)))
+                + mul_add(t876, t1702, mul_add(t875, t1701, t874 * t1698)))
         + (mul_add(
                 p.upper_arm_right_6_joint_mass,
                 mul_add(t1321, -t1705, t1322 * t1704),
                 mul_add(t1079, -t1696, t1078 * t1697),
             )
-                + mul_add(t266, t1720, mul_add(t268, t1719, t269 * t1718))
+                + mul_add(t886, t1720, mul_add(t885, t1719, t884 * t1718))
                 + mul_add(t1085, -t1713, t1084 * t1714))
         + p.upper_arm_right_7_joint_mass * mul_add(t1339, -t1723, t1340 * t1722);
     momentum_bias[1] = mul_add(t12, t1424, mul_add(t1423, t2, t11 * t1422))
@@ -20763,23 +20753,23 @@ pub fn balance_terms(
             mul_add(
                 p.upper_torso_lift_joint_mass,
                 mul_add(t1100, -t1437, t1098 * t1439),
-                mul_add(t12, t1454, mul_add(t362, t1453, t365 * t1452)),
+                mul_add(t12, t1454, mul_add(t719, t1453, t718 * t1452)),
             )
                 + mul_add(t917, -t1448, t919 * t1446),
         )
         + (mul_add(
                 p.upper_head_2_joint_mass,
                 mul_add(t1130, -t1473, t1128 * t1475),
-                mul_add(t363, t1472, mul_add(t366, t1471, t367 * t1470))
+                mul_add(t730, t1472, mul_add(t728, t1471, t727 * t1470))
                     + mul_add(t926, -t1466, t928 * t1464),
             )
-                + mul_add(t333, t1490, mul_add(t335, t1489, t338 * t1488)))
+                + mul_add(t742, t1490, mul_add(t741, t1489, t740 * t1488)))
         + (mul_add(
                 p.upper_arm_left_1_joint_mass,
                 mul_add(t1145, -t1491, t1143 * t1493),
                 mul_add(t938, -t1484, t940 * t1482),
             )
-                + mul_add(t336, t1508, mul_add(t340, t1507, t339 * t1506))
+                + mul_add(t754, t1508, mul_add(t753, t1507, t752 * t1506))
                 + mul_add(t950, -t1502, t952 * t1500))
         + mul_add(
             p.upper_arm_left_3_joint_mass,
@@ -20787,23 +20777,23 @@ pub fn balance_terms(
             mul_add(
                 p.upper_arm_left_2_joint_mass,
                 mul_add(t1157, -t1509, t1155 * t1511),
-                mul_add(t341, t1526, mul_add(t344, t1525, t343 * t1524)),
+                mul_add(t766, t1526, mul_add(t765, t1525, t764 * t1524)),
             )
                 + mul_add(t962, -t1520, t964 * t1518),
         )
         + (mul_add(
                 p.upper_arm_left_4_joint_mass,
                 mul_add(t1187, -t1545, t1185 * t1547),
-                mul_add(t345, t1544, mul_add(t351, t1543, t347 * t1542))
+                mul_add(t778, t1544, mul_add(t777, t1543, t776 * t1542))
                     + mul_add(t974, -t1538, t976 * t1536),
             )
-                + mul_add(t348, t1562, mul_add(t353, t1561, t352 * t1560)))
+                + mul_add(t791, t1562, mul_add(t790, t1561, t789 * t1560)))
         + (mul_add(
                 p.upper_arm_left_5_joint_mass,
                 mul_add(t1205, -t1563, t1203 * t1565),
                 mul_add(t986, -t1556, t988 * t1554),
             )
-                + mul_add(t356, t1578, mul_add(t355, t1577, t354 * t1574))
+                + mul_add(t804, t1578, mul_add(t803, t1577, t802 * t1574))
                 + mul_add(t998, -t1573, t1000 * t1571))
         + mul_add(
             p.upper_arm_left_7_joint_mass,
@@ -20811,23 +20801,23 @@ pub fn balance_terms(
             mul_add(
                 p.upper_arm_left_6_joint_mass,
                 mul_add(t1217, -t1579, t1215 * t1581),
-                mul_add(t358, t1596, mul_add(t360, t1595, t361 * t1594)),
+                mul_add(t814, t1596, mul_add(t813, t1595, t812 * t1594)),
             )
                 + mul_add(t1004, -t1590, t1006 * t1588),
         )
         + (mul_add(
                 p.upper_arm_right_1_joint_mass,
                 mul_add(t1250, -t1615, t1248 * t1617),
-                mul_add(t12, t1614, mul_add(t305, t1613, t309 * t1612))
+                mul_add(t12, t1614, mul_add(t819, t1613, t818 * t1612))
                     + mul_add(t1017, -t1608, t1019 * t1606),
             )
-                + mul_add(t307, t1632, mul_add(t311, t1631, t310 * t1630)))
+                + mul_add(t830, t1632, mul_add(t829, t1631, t828 * t1630)))
         + (mul_add(
                 p.upper_arm_right_2_joint_mass,
                 mul_add(t1262, -t1633, t1260 * t1635),
                 mul_add(t1029, -t1626, t1031 * t1624),
             )
-                + mul_add(t312, t1650, mul_add(t315, t1649, t314 * t1648))
+                + mul_add(t842, t1650, mul_add(t841, t1649, t840 * t1648))
                 + mul_add(t1041, -t1644, t1043 * t1642))
         + mul_add(
             p.upper_arm_right_4_joint_mass,
@@ -20835,287 +20825,287 @@ pub fn balance_terms(
             mul_add(
                 p.upper_arm_right_3_joint_mass,
                 mul_add(t1280, -t1651, t1278 * t1653),
-                mul_add(t316, t1668, mul_add(t322, t1667, t318 * t1666)),
+                mul_add(t854, t1668, mul_add(t853, t1667, t852 * t1666)),
             )
                 + mul_add(t1053, -t1662, t1055 * t1660),
         )
         + (mul_add(
                 p.upper_arm_right_5_joint_mass,
                 mul_add(t1310, -t1687, t1308 * t1689),
-                mul_add(t319, t1686, mul_add(t324, t1685, t323 * t1684))
+                mul_add(t867, t1686, mul_add(t866, t1685, t865 * t1684))
                     + mul_add(t1065, -t1680, t1067 * t1678),
             )
-                + mul_add(t327, t1702, mul_add(t326, t1701, t325 * t1698)))
+                + mul_add(t880, t1702, mul_add(t879, t1701, t878 * t1698)))
         + (mul_add(
                 p.upper_arm_right_6_joint_mass,
                 mul_add(t1322, -t1703, t1320 * t1705),
                 mul_add(t1077, -t1697, t1079 * t1695),
             )
-                + mul_add(t329, t1720, mul_add(t331, t1719, t332 * t1718))
+                + mul_add(t890, t1720, mul_add(t889, t1719, t888 * t1718))
                 + mul_add(t1083, -t1714, t1085 * t1712))
         + p.upper_arm_right_7_joint_mass * mul_add(t1340, -t1721, t1338 * t1723);
-    let t1724 = t805 * t3;
-    let t1725 = t805 * t2;
+    let t1724 = t679 * t3;
+    let t1725 = t679 * t2;
     let t1726 = mul_add(
         s_yaw,
-        -(mul_add(t814, t5, t834) - t1724),
-        c_yaw * mul_add(t814, -t4, t836 + t1725),
+        -(mul_add(t688, t5, t708) - t1724),
+        c_yaw * mul_add(t688, -t4, t710 + t1725),
     );
-    momentum_jacobian[0][4] = mul_add(t817, -t3, mul_add(t822, t5, c_yaw * t821))
-        + mul_add(t1427, t827, t1426 * t1726);
-    momentum_jacobian[1][4] = mul_add(t822, -t4, mul_add(t817, t2, s_yaw * t821))
-        + mul_add(t1425, -t1726, t1427 * t828);
-    let t1727 = mul_add(t10, t806, mul_add(t9, t804, -t1724));
-    let t1728 = mul_add(t12, t806, mul_add(t11, t804, t1725));
-    let t1729 = mul_add(t804, -t8, mul_add(t806, t7, t825));
+    momentum_jacobian[0][4] = mul_add(t691, -t3, mul_add(t696, t5, c_yaw * t695))
+        + mul_add(t1427, t701, t1426 * t1726);
+    momentum_jacobian[1][4] = mul_add(t696, -t4, mul_add(t691, t2, s_yaw * t695))
+        + mul_add(t1425, -t1726, t1427 * t702);
+    let t1727 = mul_add(t10, t680, mul_add(t9, t678, -t1724));
+    let t1728 = mul_add(t12, t680, mul_add(t11, t678, t1725));
+    let t1729 = mul_add(t678, -t8, mul_add(t680, t7, t699));
     let t1730 = mul_add(s_roll, -t1728, t1729 * t2);
     let t1731 = mul_add(t1729, t3, s_roll * t1727);
-    momentum_jacobian[2][5] = mul_add(t808, -t8, mul_add(t811, t7, t832))
+    momentum_jacobian[2][5] = mul_add(t682, -t8, mul_add(t685, t7, t706))
         + mul_add(t1426, -t1730, t1425 * t1731);
     let t1732 = mul_add(t1728, -t3, -t1727 * t2);
-    momentum_jacobian[0][5] = mul_add(t810, -t3, mul_add(t10, t811, t9 * t808))
+    momentum_jacobian[0][5] = mul_add(t684, -t3, mul_add(t10, t685, t9 * t682))
         + mul_add(t1427, -t1731, t1426 * t1732);
-    momentum_jacobian[1][5] = mul_add(t12, t811, mul_add(t810, t2, t11 * t808))
+    momentum_jacobian[1][5] = mul_add(t12, t685, mul_add(t684, t2, t11 * t682))
         + mul_add(t1425, -t1732, t1427 * t1730);
-    let t1733 = mul_add(t791, t840 - t1345, mul_add(t796, -t3, mul_add(t10, t797, t9 * t795)));
-    let t1734 = mul_add(t791, t841 - t1346, mul_add(t12, t797, mul_add(t796, t2, t11 * t795)));
+    let t1733 = mul_add(t665, t714 - t1345, mul_add(t670, -t3, mul_add(t10, t671, t9 * t669)));
+    let t1734 = mul_add(t665, t715 - t1346, mul_add(t12, t671, mul_add(t670, t2, t11 * t669)));
     momentum_jacobian[2][6] = mul_add(t10, -t1734, t12 * t1733);
-    let t1735 = mul_add(t791, t22 - t1347, mul_add(t795, -t8, mul_add(t797, t7, s_roll * t796)));
+    let t1735 = mul_add(t665, t22 - t1347, mul_add(t669, -t8, mul_add(t671, t7, s_roll * t670)));
     momentum_jacobian[0][6] = mul_add(t12, -t1735, t1734 * t7);
     momentum_jacobian[1][6] = mul_add(t1733, -t7, t10 * t1735);
-    let t1736 = mul_add(t10, t783, mul_add(t299, t782, t302 * t781));
-    let t1737 = mul_add(t12, t783, mul_add(t362, t782, t365 * t781));
-    let t1738 = mul_add(t783, t7, mul_add(t31, t782, t30 * t781));
-    let t1739 = t842 - t1345;
-    let t1740 = t843 - t1346;
+    let t1736 = mul_add(t10, t657, mul_add(t656, t717, t655 * t716));
+    let t1737 = mul_add(t12, t657, mul_add(t656, t719, t655 * t718));
+    let t1738 = mul_add(t657, t7, mul_add(t31, t656, t30 * t655));
+    let t1739 = t720 - t1345;
+    let t1740 = t721 - t1346;
     let t1741 = t33 - t1347;
     let t1742 = mul_add(t1737, -t7, t12 * t1738);
     let t1743 = mul_add(t10, -t1738, t1736 * t7);
-    momentum_jacobian[2][7] = mul_add(t778, t7, mul_add(t31, t777, t30 * t775))
+    momentum_jacobian[2][7] = mul_add(t652, t7, mul_add(t31, t651, t30 * t649))
         + mul_add(t1740, -t1742, t1739 * t1743);
     let t1744 = mul_add(t12, -t1736, t10 * t1737);
-    momentum_jacobian[0][7] = mul_add(t10, t778, mul_add(t299, t777, t302 * t775))
+    momentum_jacobian[0][7] = mul_add(t10, t652, mul_add(t651, t717, t649 * t716))
         + mul_add(t1741, -t1743, t1740 * t1744);
-    momentum_jacobian[1][7] = mul_add(t12, t778, mul_add(t362, t777, t365 * t775))
+    momentum_jacobian[1][7] = mul_add(t12, t652, mul_add(t651, t719, t649 * t718))
         + mul_add(t1739, -t1744, t1741 * t1742);
-    let t1745 = mul_add(t300, t49, mul_add(t303, t48, t304 * t47));
-    let t1746 = mul_add(t363, t49, mul_add(t366, t48, t367 * t47));
+    let t1745 = mul_add(t725, t49, mul_add(t723, t48, t722 * t47));
+    let t1746 = mul_add(t730, t49, mul_add(t728, t48, t727 * t47));
     let t1747 = mul_add(t41, t49, mul_add(t39, t48, t38 * t47));
-    let t1748 = t846 - t1345;
-    let t1749 = t847 - t1346;
+    let t1748 = t734 - t1345;
+    let t1749 = t735 - t1346;
     let t1750 = t44 - t1347;
-    let t1751 = mul_add(t41, -t1746, t363 * t1747);
-    let t1752 = mul_add(t300, -t1747, t41 * t1745);
-    momentum_jacobian[2][8] = mul_add(t41, t391, mul_add(t39, t374, t38 * t376))
+    let t1751 = mul_add(t41, -t1746, t730 * t1747);
+    let t1752 = mul_add(t725, -t1747, t41 * t1745);
+    momentum_jacobian[2][8] = mul_add(t41, t255, mul_add(t39, t253, t38 * t249))
         + mul_add(t1749, -t1751, t1748 * t1752);
-    let t1753 = mul_add(t363, -t1745, t300 * t1746);
-    momentum_jacobian[0][8] = mul_add(t300, t391, mul_add(t303, t374, t304 * t376))
+    let t1753 = mul_add(t730, -t1745, t725 * t1746);
+    momentum_jacobian[0][8] = mul_add(t255, t725, mul_add(t253, t723, t249 * t722))
         + mul_add(t1750, -t1752, t1749 * t1753);
-    momentum_jacobian[1][8] = mul_add(t363, t391, mul_add(t366, t374, t367 * t376))
+    momentum_jacobian[1][8] = mul_add(t255, t730, mul_add(t253, t728, t249 * t727))
         + mul_add(t1748, -t1753, t1750 * t1751);
-    let t1754 = mul_add(t270, t744, mul_add(t272, t743, t275 * t742));
-    let t1755 = mul_add(t333, t744, mul_add(t335, t743, t338 * t742));
-    let t1756 = mul_add(t56, t744, mul_add(t55, t743, t54 * t742));
-    let t1757 = t850 - t1345;
-    let t1758 = t851 - t1346;
+    let t1754 = mul_add(t614, t738, mul_add(t613, t737, t612 * t736));
+    let t1755 = mul_add(t614, t742, mul_add(t613, t741, t612 * t740));
+    let t1756 = mul_add(t56, t614, mul_add(t55, t613, t54 * t612));
+    let t1757 = t746 - t1345;
+    let t1758 = t747 - t1346;
     let t1759 = t59 - t1347;
-    let t1760 = mul_add(t56, -t1755, t333 * t1756);
-    let t1761 = mul_add(t270, -t1756, t56 * t1754);
-    momentum_jacobian[2][9] = mul_add(t56, t738, mul_add(t55, t737, t54 * t735))
+    let t1760 = mul_add(t56, -t1755, t742 * t1756);
+    let t1761 = mul_add(t738, -t1756, t56 * t1754);
+    momentum_jacobian[2][9] = mul_add(t56, t608, mul_add(t55, t607, t54 * t605))
         + mul_add(t1758, -t1760, t1757 * t1761);
-    let t1762 = mul_add(t333, -t1754, t270 * t1755);
-    momentum_jacobian[0][9] = mul_add(t270, t738, mul_add(t272, t737, t275 * t735))
+    let t1762 = mul_add(t742, -t1754, t738 * t1755);
+    momentum_jacobian[0][9] = mul_add(t608, t738, mul_add(t607, t737, t605 * t736))
         + mul_add(t1759, -t1761, t1758 * t1762);
-    momentum_jacobian[1][9] = mul_add(t333, t738, mul_add(t335, t737, t338 * t735))
+    momentum_jacobian[1][9] = mul_add(t608, t742, mul_add(t607, t741, t605 * t740))
         + mul_add(t1757, -t1762, t1759 * t1760);
-    let t1763 = mul_add(t273, t715, mul_add(t277, t713, t276 * t711));
-    let t1764 = mul_add(t336, t715, mul_add(t340, t713, t339 * t711));
-    let t1765 = mul_add(t67, t715, mul_add(t66, t713, t65 * t711));
-    let t1766 = t854 - t1345;
-    let t1767 = t855 - t1346;
+    let t1763 = mul_add(t585, t750, mul_add(t583, t749, t581 * t748));
+    let t1764 = mul_add(t585, t754, mul_add(t583, t753, t581 * t752));
+    let t1765 = mul_add(t67, t585, mul_add(t66, t583, t65 * t581));
+    let t1766 = t758 - t1345;
+    let t1767 = t759 - t1346;
     let t1768 = t70 - t1347;
-    let t1769 = mul_add(t67, -t1764, t336 * t1765);
-    let t1770 = mul_add(t273, -t1765, t67 * t1763);
-    momentum_jacobian[2][10] = mul_add(t67, t707, mul_add(t66, t705, t65 * t701))
+    let t1769 = mul_add(t67, -t1764, t754 * t1765);
+    let t1770 = mul_add(t750, -t1765, t67 * t1763);
+    momentum_jacobian[2][10] = mul_add(t67, t577, mul_add(t66, t575, t65 * t571))
         + mul_add(t1767, -t1769, t1766 * t1770);
-    let t1771 = mul_add(t336, -t1763, t273 * t1764);
-    momentum_jacobian[0][10] = mul_add(t273, t707, mul_add(t277, t705, t276 * t701))
+    let t1771 = mul_add(t754, -t1763, t750 * t1764);
+    momentum_jacobian[0][10] = mul_add(t577, t750, mul_add(t575, t749, t571 * t748))
         + mul_add(t1768, -t1770, t1767 * t1771);
-    momentum_jacobian[1][10] = mul_add(t336, t707, mul_add(t340, t705, t339 * t701))
+    momentum_jacobian[1][10] = mul_add(t577, t754, mul_add(t575, t753, t571 * t752))
         + mul_add(t1766, -t1771, t1768 * t1769);
-    let t1772 = mul_add(t278, t684, mul_add(t281, t683, t280 * t682));
-    let t1773 = mul_add(t341, t684, mul_add(t344, t683, t343 * t682));
-    let t1774 = mul_add(t82, t684, mul_add(t81, t683, t80 * t682));
-    let t1775 = t858 - t1345;
-    let t1776 = t859 - t1346;
+    let t1772 = mul_add(t554, t762, mul_add(t553, t761, t552 * t760));
+    let t1773 = mul_add(t554, t766, mul_add(t553, t765, t552 * t764));
+    let t1774 = mul_add(t82, t554, mul_add(t81, t553, t80 * t552));
+    let t1775 = t770 - t1345;
+    let t1776 = t771 - t1346;
     let t1777 = t85 - t1347;
-    let t1778 = mul_add(t82, -t1773, t341 * t1774);
-    let t1779 = mul_add(t278, -t1774, t82 * t1772);
-    momentum_jacobian[2][11] = mul_add(t82, t679, mul_add(t81, t678, t80 * t676))
+    let t1778 = mul_add(t82, -t1773, t766 * t1774);
+    let t1779 = mul_add(t762, -t1774, t82 * t1772);
+    momentum_jacobian[2][11] = mul_add(t82, t549, mul_add(t81, t548, t80 * t546))
         + mul_add(t1776, -t1778, t1775 * t1779);
-    let t1780 = mul_add(t341, -t1772, t278 * t1773);
-    momentum_jacobian[0][11] = mul_add(t278, t679, mul_add(t281, t678, t280 * t676))
+    let t1780 = mul_add(t766, -t1772, t762 * t1773);
+    momentum_jacobian[0][11] = mul_add(t549, t762, mul_add(t548, t761, t546 * t760))
         + mul_add(t1777, -t1779, t1776 * t1780);
-    momentum_jacobian[1][11] = mul_add(t341, t679, mul_add(t344, t678, t343 * t676))
+    momentum_jacobian[1][11] = mul_add(t549, t766, mul_add(t548, t765, t546 * t764))
         + mul_add(t1775, -t1780, t1777 * t1778);
-    let t1781 = mul_add(t282, t659, mul_add(t288, t658, t284 * t657));
-    let t1782 = mul_add(t345, t659, mul_add(t351, t658, t347 * t657));
-    let t1783 = mul_add(t96, t659, mul_add(t95, t658, t94 * t657));
-    let t1784 = t862 - t1345;
-    let t1785 = t863 - t1346;
+    let t1781 = mul_add(t529, t774, mul_add(t528, t773, t527 * t772));
+    let t1782 = mul_add(t529, t778, mul_add(t528, t777, t527 * t776));
+    let t1783 = mul_add(t96, t529, mul_add(t95, t528, t94 * t527));
+    let t1784 = t782 - t1345;
+    let t1785 = t783 - t1346;
     let t1786 = t99 - t1347;
-    let t1787 = mul_add(t96, -t1782, t345 * t1783);
-    let t1788 = mul_add(t282, -t1783, t96 * t1781);
-    momentum_jacobian[2][12] = mul_add(t96, t653, mul_add(t95, t652, t94 * t650))
+    let t1787 = mul_add(t96, -t1782, t778 * t1783);
+    let t1788 = mul_add(t774, -t1783, t96 * t1781);
+    momentum_jacobian[2][12] = mul_add(t96, t523, mul_add(t95, t522, t94 * t520))
         + mul_add(t1785, -t1787, t1784 * t1788);
-    let t1789 = mul_add(t345, -t1781, t282 * t1782);
-    momentum_jacobian[0][12] = mul_add(t282, t653, mul_add(t288, t652, t284 * t650))
+    let t1789 = mul_add(t778, -t1781, t774 * t1782);
+    momentum_jacobian[0][12] = mul_add(t523, t774, mul_add(t522, t773, t520 * t772))
         + mul_add(t1786, -t1788, t1785 * t1789);
-    momentum_jacobian[1][12] = mul_add(t345, t653, mul_add(t351, t652, t347 * t650))
+    momentum_jacobian[1][12] = mul_add(t523, t778, mul_add(t522, t777, t520 * t776))
         + mul_add(t1784, -t1789, t1786 * t1787);
-    let t1790 = mul_add(t285, t634, mul_add(t290, t633, t289 * t632));
-    let t1791 = mul_add(t348, t634, mul_add(t353, t633, t352 * t632));
-    let t1792 = mul_add(t109, t634, mul_add(t108, t633, t107 * t632));
-    let t1793 = t866 - t1345;
-    let t1794 = t867 - t1346;
+    let t1790 = mul_add(t504, t786, mul_add(t503, t785, t502 * t784));
+    let t1791 = mul_add(t504, t791, mul_add(t503, t790, t502 * t789));
+    let t1792 = mul_add(t109, t504, mul_add(t108, t503, t107 * t502));
+    let t1793 = t796 - t1345;
+    let t1794 = t797 - t1346;
     let t1795 = t112 - t1347;
-    let t1796 = mul_add(t109, -t1791, t348 * t1792);
-    let t1797 = mul_add(t285, -t1792, t109 * t1790);
-    momentum_jacobian[2][13] = mul_add(t109, t628, mul_add(t108, t627, t107 * t625))
+    let t1796 = mul_add(t109, -t1791, t791 * t1792);
+    let t1797 = mul_add(t786, -t1792, t109 * t1790);
+    momentum_jacobian[2][13] = mul_add(t109, t498, mul_add(t108, t497, t107 * t495))
         + mul_add(t1794, -t1796, t1793 * t1797);
-    let t1798 = mul_add(t348, -t1790, t285 * t1791);
-    momentum_jacobian[0][13] = mul_add(t285, t628, mul_add(t290, t627, t289 * t625))
+    let t1798 = mul_add(t791, -t1790, t786 * t1791);
+    momentum_jacobian[0][13] = mul_add(t498, t786, mul_add(t497, t785, t495 * t784))
         + mul_add(t1795, -t1797, t1794 * t1798);
-    momentum_jacobian[1][13] = mul_add(t348, t628, mul_add(t353, t627, t352 * t625))
+    momentum_jacobian[1][13] = mul_add(t498, t791, mul_add(t497, t790, t495 * t789))
         + mul_add(t1793, -t1798, t1795 * t1796);
-    let t1799 = mul_add(t293, t607, mul_add(t292, t606, t291 * t605));
-    let t1800 = mul_add(t356, t607, mul_add(t355, t606, t354 * t605));
-    let t1801 = mul_add(t126, t607, mul_add(t125, t606, t124 * t605));
-    let t1802 = t868 - t1345;
-    let t1803 = t869 - t1346;
+    let t1799 = mul_add(t477, t800, mul_add(t476, t799, t475 * t798));
+    let t1800 = mul_add(t477, t804, mul_add(t476, t803, t475 * t802));
+    let t1801 = mul_add(t126, t477, mul_add(t125, t476, t124 * t475));
+    let t1802 = t806 - t1345;
+    let t1803 = t807 - t1346;
     let t1804 = t128 - t1347;
-    let t1805 = mul_add(t126, -t1800, t356 * t1801);
-    let t1806 = mul_add(t293, -t1801, t126 * t1799);
-    momentum_jacobian[2][14] = mul_add(t126, t602, mul_add(t125, t601, t124 * t599))
+    let t1805 = mul_add(t126, -t1800, t804 * t1801);
+    let t1806 = mul_add(t800, -t1801, t126 * t1799);
+    momentum_jacobian[2][14] = mul_add(t126, t472, mul_add(t125, t471, t124 * t469))
         + mul_add(t1803, -t1805, t1802 * t1806);
-    let t1807 = mul_add(t356, -t1799, t293 * t1800);
-    momentum_jacobian[0][14] = mul_add(t293, t602, mul_add(t292, t601, t291 * t599))
+    let t1807 = mul_add(t804, -t1799, t800 * t1800);
+    momentum_jacobian[0][14] = mul_add(t472, t800, mul_add(t471, t799, t469 * t798))
         + mul_add(t1804, -t1806, t1803 * t1807);
-    momentum_jacobian[1][14] = mul_add(t356, t602, mul_add(t355, t601, t354 * t599))
+    momentum_jacobian[1][14] = mul_add(t472, t804, mul_add(t471, t803, t469 * t802))
         + mul_add(t1802, -t1807, t1804 * t1805);
-    let t1808 = mul_add(t295, t145, mul_add(t297, t144, t298 * t143));
-    let t1809 = mul_add(t358, t145, mul_add(t360, t144, t361 * t143));
+    let t1808 = mul_add(t810, t145, mul_add(t809, t144, t808 * t143));
+    let t1809 = mul_add(t814, t145, mul_add(t813, t144, t812 * t143));
     let t1810 = mul_add(t140, t145, mul_add(t139, t144, t138 * t143));
-    let t1811 = mul_add(t140, -t1809, t358 * t1810);
-    let t1812 = mul_add(t295, -t1810, t140 * t1808);
-    momentum_jacobian[2][15] = mul_add(t140, t402, mul_add(t139, t379, t138 * t380))
+    let t1811 = mul_add(t140, -t1809, t814 * t1810);
+    let t1812 = mul_add(t810, -t1810, t140 * t1808);
+    momentum_jacobian[2][15] = mul_add(t140, t269, mul_add(t139, t268, t138 * t266))
         + mul_add(t1803, -t1811, t1802 * t1812);
-    let t1813 = mul_add(t358, -t1808, t295 * t1809);
-    momentum_jacobian[0][15] = mul_add(t295, t402, mul_add(t297, t379, t298 * t380))
+    let t1813 = mul_add(t814, -t1808, t810 * t1809);
+    momentum_jacobian[0][15] = mul_add(t269, t810, mul_add(t268, t809, t266 * t808))
         + mul_add(t1804, -t1812, t1803 * t1813);
-    momentum_jacobian[1][15] = mul_add(t358, t402, mul_add(t360, t379, t361 * t380))
+    momentum_jacobian[1][15] = mul_add(t269, t814, mul_add(t268, t813, t266 * t812))
         + mul_add(t1802, -t1813, t1804 * t1811);
-    let t1814 = mul_add(t10, t576, mul_add(t242, t575, t246 * t574));
-    let t1815 = mul_add(t12, t576, mul_add(t305, t575, t309 * t574));
-    let t1816 = mul_add(t576, t7, mul_add(t153, t575, t152 * t574));
-    let t1817 = t872 - t1345;
-    let t1818 = t873 - t1346;
+    let t1814 = mul_add(t10, t446, mul_add(t445, t817, t444 * t816));
+    let t1815 = mul_add(t12, t446, mul_add(t445, t819, t444 * t818));
+    let t1816 = mul_add(t446, t7, mul_add(t153, t445, t152 * t444));
+    let t1817 = t822 - t1345;
+    let t1818 = t823 - t1346;
     let t1819 = t155 - t1347;
     let t1820 = mul_add(t1815, -t7, t12 * t1816);
     let t1821 = mul_add(t10, -t1816, t1814 * t7);
-    momentum_jacobian[2][16] = mul_add(t570, t7, mul_add(t153, t569, t152 * t567))
+    momentum_jacobian[2][16] = mul_add(t440, t7, mul_add(t153, t439, t152 * t437))
         + mul_add(t1818, -t1820, t1817 * t1821);
     let t1822 = mul_add(t12, -t1814, t10 * t1815);
-    momentum_jacobian[0][16] = mul_add(t10, t570, mul_add(t242, t569, t246 * t567))
+    momentum_jacobian[0][16] = mul_add(t10, t440, mul_add(t439, t817, t437 * t816))
         + mul_add(t1819, -t1821, t1818 * t1822);
-    momentum_jacobian[1][16] = mul_add(t12, t570, mul_add(t305, t569, t309 * t567))
+    momentum_jacobian[1][16] = mul_add(t12, t440, mul_add(t439, t819, t437 * t818))
         + mul_add(t1817, -t1822, t1819 * t1820);
-    let t1823 = mul_add(t244, t547, mul_add(t248, t545, t247 * t543));
-    let t1824 = mul_add(t307, t547, mul_add(t311, t545, t310 * t543));
-    let t1825 = mul_add(t162, t547, mul_add(t161, t545, t160 * t543));
-    let t1826 = t876 - t1345;
-    let t1827 = t877 - t1346;
+    let t1823 = mul_add(t417, t826, mul_add(t415, t825, t413 * t824));
+    let t1824 = mul_add(t417, t830, mul_add(t415, t829, t413 * t828));
+    let t1825 = mul_add(t162, t417, mul_add(t161, t415, t160 * t413));
+    let t1826 = t834 - t1345;
+    let t1827 = t835 - t1346;
     let t1828 = t165 - t1347;
-    let t1829 = mul_add(t162, -t1824, t307 * t1825);
-    let t1830 = mul_add(t244, -t1825, t162 * t1823);
-    momentum_jacobian[2][17] = mul_add(t162, t539, mul_add(t161, t537, t160 * t533))
+    let t1829 = mul_add(t162, -t1824, t830 * t1825);
+    let t1830 = mul_add(t826, -t1825, t162 * t1823);
+    momentum_jacobian[2][17] = mul_add(t162, t409, mul_add(t161, t407, t160 * t403))
         + mul_add(t1827, -t1829, t1826 * t1830);
-    let t1831 = mul_add(t307, -t1823, t244 * t1824);
-    momentum_jacobian[0][17] = mul_add(t244, t539, mul_add(t248, t537, t247 * t533))
+    let t1831 = mul_add(t830, -t1823, t826 * t1824);
+    momentum_jacobian[0][17] = mul_add(t409, t826, mul_add(t407, t825, t403 * t824))
         + mul_add(t1828, -t1830, t1827 * t1831);
-    momentum_jacobian[1][17] = mul_add(t307, t539, mul_add(t311, t537, t310 * t533))
+    momentum_jacobian[1][17] = mul_add(t409, t830, mul_add(t407, t829, t403 * t828))
         + mul_add(t1826, -t1831, t1828 * t1829);
-    let t1832 = mul_add(t249, t512, mul_add(t252, t511, t251 * t510));
-    let t1833 = mul_add(t312, t512, mul_add(t315, t511, t314 * t510));
-    let t1834 = mul_add(t178, t512, mul_add(t177, t511, t176 * t510));
-    let t1835 = t880 - t1345;
-    let t1836 = t881 - t1346;
+    let t1832 = mul_add(t382, t838, mul_add(t381, t837, t380 * t836));
+    let t1833 = mul_add(t382, t842, mul_add(t381, t841, t380 * t840));
+    let t1834 = mul_add(t178, t382, mul_add(t177, t381, t176 * t380));
+    let t1835 = t846 - t1345;
+    let t1836 = t847 - t1346;
     let t1837 = t181 - t1347;
-    let t1838 = mul_add(t178, -t1833, t312 * t1834);
-    let t1839 = mul_add(t249, -t1834, t178 * t1832);
-    momentum_jacobian[2][18] = mul_add(t178, t507, mul_add(t177, t506, t176 * t504))
+    let t1838 = mul_add(t178, -t1833, t842 * t1834);
+    let t1839 = mul_add(t838, -t1834, t178 * t1832);
+    momentum_jacobian[2][18] = mul_add(t178, t377, mul_add(t177, t376, t176 * t374))
         + mul_add(t1836, -t1838, t1835 * t1839);
-    let t1840 = mul_add(t312, -t1832, t249 * t1833);
-    momentum_jacobian[0][18] = mul_add(t249, t507, mul_add(t252, t506, t251 * t504))
+    let t1840 = mul_add(t842, -t1832, t838 * t1833);
+    momentum_jacobian[0][18] = mul_add(t377, t838, mul_add(t376, t837, t374 * t836))
         + mul_add(t1837, -t1839, t1836 * t1840);
-    momentum_jacobian[1][18] = mul_add(t312, t507, mul_add(t315, t506, t314 * t504))
+    momentum_jacobian[1][18] = mul_add(t377, t842, mul_add(t376, t841, t374 * t840))
         + mul_add(t1835, -t1840, t1837 * t1838);
-    let t1841 = mul_add(t253, t487, mul_add(t259, t486, t255 * t485));
-    let t1842 = mul_add(t316, t487, mul_add(t322, t486, t318 * t485));
-    let t1843 = mul_add(t192, t487, mul_add(t191, t486, t190 * t485));
-    let t1844 = t884 - t1345;
-    let t1845 = t885 - t1346;
+    let t1841 = mul_add(t357, t850, mul_add(t356, t849, t355 * t848));
+    let t1842 = mul_add(t357, t854, mul_add(t356, t853, t355 * t852));
+    let t1843 = mul_add(t192, t357, mul_add(t191, t356, t190 * t355));
+    let t1844 = t858 - t1345;
+    let t1845 = t859 - t1346;
     let t1846 = t195 - t1347;
-    let t1847 = mul_add(t192, -t1842, t316 * t1843);
-    let t1848 = mul_add(t253, -t1843, t192 * t1841);
-    momentum_jacobian[2][19] = mul_add(t192, t481, mul_add(t191, t480, t190 * t478))
+    let t1847 = mul_add(t192, -t1842, t854 * t1843);
+    let t1848 = mul_add(t850, -t1843, t192 * t1841);
+    momentum_jacobian[2][19] = mul_add(t192, t351, mul_add(t191, t350, t190 * t348))
         + mul_add(t1845, -t1847, t1844 * t1848);
-    let t1849 = mul_add(t316, -t1841, t253 * t1842);
-    momentum_jacobian[0][19] = mul_add(t253, t481, mul_add(t259, t480, t255 * t478))
+    let t1849 = mul_add(t854, -t1841, t850 * t1842);
+    momentum_jacobian[0][19] = mul_add(t351, t850, mul_add(t350, t849, t348 * t848))
         + mul_add(t1846, -t1848, t1845 * t1849);
-    momentum_jacobian[1][19] = mul_add(t316, t481, mul_add(t322, t480, t318 * t478))
+    momentum_jacobian[1][19] = mul_add(t351, t854, mul_add(t350, t853, t348 * t852))
         + mul_add(t1844, -t1849, t1846 * t1847);
-    let t1850 = mul_add(t256, t462, mul_add(t261, t461, t260 * t460));
-    let t1851 = mul_add(t319, t462, mul_add(t324, t461, t323 * t460));
-    let t1852 = mul_add(t205, t462, mul_add(t204, t461, t203 * t460));
-    let t1853 = t888 - t1345;
-    let t1854 = t889 - t1346;
+    let t1850 = mul_add(t332, t862, mul_add(t331, t861, t330 * t860));
+    let t1851 = mul_add(t332, t867, mul_add(t331, t866, t330 * t865));
+    let t1852 = mul_add(t205, t332, mul_add(t204, t331, t203 * t330));
+    let t1853 = t872 - t1345;
+    let t1854 = t873 - t1346;
     let t1855 = t208 - t1347;
-    let t1856 = mul_add(t205, -t1851, t319 * t1852);
-    let t1857 = mul_add(t256, -t1852, t205 * t1850);
-    momentum_jacobian[2][20] = mul_add(t205, t456, mul_add(t204, t455, t203 * t453))
+    let t1856 = mul_add(t205, -t1851, t867 * t1852);
+    let t1857 = mul_add(t862, -t1852, t205 * t1850);
+    momentum_jacobian[2][20] = mul_add(t205, t326, mul_add(t204, t325, t203 * t323))
         + mul_add(t1854, -t1856, t1853 * t1857);
-    let t1858 = mul_add(t319, -t1850, t256 * t1851);
-    momentum_jacobian[0][20] = mul_add(t256, t456, mul_add(t261, t455, t260 * t453))
+    let t1858 = mul_add(t867, -t1850, t862 * t1851);
+    momentum_jacobian[0][20] = mul_add(t326, t862, mul_add(t325, t861, t323 * t860))
         + mul_add(t1855, -t1857, t1854 * t1858);
-    momentum_jacobian[1][20] = mul_add(t319, t456, mul_add(t324, t455, t323 * t453))
+    momentum_jacobian[1][20] = mul_add(t326, t867, mul_add(t325, t866, t323 * t865))
         + mul_add(t1853, -t1858, t1855 * t1856);
-    let t1859 = mul_add(t264, t435, mul_add(t263, t434, t262 * t433));
-    let t1860 = mul_add(t327, t435, mul_add(t326, t434, t325 * t433));
-    let t1861 = mul_add(t222, t435, mul_add(t221, t434, t220 * t433));
-    let t1862 = t890 - t1345;
-    let t1863 = t891 - t1346;
+    let t1859 = mul_add(t305, t876, mul_add(t304, t875, t303 * t874));
+    let t1860 = mul_add(t305, t880, mul_add(t304, t879, t303 * t878));
+    let t1861 = mul_add(t222, t305, mul_add(t221, t304, t220 * t303));
+    let t1862 = t882 - t1345;
+    let t1863 = t883 - t1346;
     let t1864 = t224 - t1347;
-    let t1865 = mul_add(t222, -t1860, t327 * t1861);
-    let t1866 = mul_add(t264, -t1861, t222 * t1859);
-    momentum_jacobian[2][21] = mul_add(t222, t430, mul_add(t221, t429, t220 * t427))
+    let t1865 = mul_add(t222, -t1860, t880 * t1861);
+    let t1866 = mul_add(t876, -t1861, t222 * t1859);
+    momentum_jacobian[2][21] = mul_add(t222, t300, mul_add(t221, t299, t220 * t297))
         + mul_add(t1863, -t1865, t1862 * t1866);
-    let t1867 = mul_add(t327, -t1859, t264 * t1860);
-    momentum_jacobian[0][21] = mul_add(t264, t430, mul_add(t263, t429, t262 * t427))
+    let t1867 = mul_add(t880, -t1859, t876 * t1860);
+    momentum_jacobian[0][21] = mul_add(t300, t876, mul_add(t299, t875, t297 * t874))
         + mul_add(t1864, -t1866, t1863 * t1867);
-    momentum_jacobian[1][21] = mul_add(t327, t430, mul_add(t326, t429, t325 * t427))
+    momentum_jacobian[1][21] = mul_add(t300, t880, mul_add(t299, t879, t297 * t878))
         + mul_add(t1862, -t1867, t1864 * t1865);
-    let t1868 = mul_add(t266, t241, mul_add(t268, t240, t269 * t239));
-    let t1869 = mul_add(t329, t241, mul_add(t331, t240, t332 * t239));
+    let t1868 = mul_add(t886, t241, mul_add(t885, t240, t884 * t239));
+    let t1869 = mul_add(t890, t241, mul_add(t889, t240, t888 * t239));
     let t1870 = mul_add(t236, t241, mul_add(t235, t240, t234 * t239));
-    let t1871 = mul_add(t236, -t1869, t329 * t1870);
-    let t1872 = mul_add(t266, -t1870, t236 * t1868);
-    momentum_jacobian[2][22] = mul_add(t236, t413, mul_add(t235, t381, t234 * t382))
+    let t1871 = mul_add(t236, -t1869, t890 * t1870);
+    let t1872 = mul_add(t886, -t1870, t236 * t1868);
+    momentum_jacobian[2][22] = mul_add(t236, t283, mul_add(t235, t282, t234 * t280))
         + mul_add(t1863, -t1871, t1862 * t1872);
-    let t1873 = mul_add(t329, -t1868, t266 * t1869);
-    momentum_jacobian[0][22] = mul_add(t266, t413, mul_add(t268, t381, t269 * t382))
+    let t1873 = mul_add(t890, -t1868, t886 * t1869);
+    momentum_jacobian[0][22] = mul_add(t283, t886, mul_add(t282, t885, t280 * t884))
         + mul_add(t1864, -t1872, t1863 * t1873);
-    momentum_jacobian[1][22] = mul_add(t329, t413, mul_add(t331, t381, t332 * t382))
+    momentum_jacobian[1][22] = mul_add(t283, t890, mul_add(t282, t889, t280 * t888))
         + mul_add(t1862, -t1873, t1864 * t1871);
 }
 

@@ -10,7 +10,7 @@
 //   inverse_dynamics_derivatives  3052 add  3992 mul   0 div  14 sin/cos
 //   forward_dynamics_derivatives  6930 add  8278 mul  11 div  14 sin/cos
 //   suspension_derivatives         132 add   255 mul   0 div   4 sin/cos
-// Content sha256: 8a81f6a8622eab29c13c9094b09887ce0c6f180f5a40c0890053f80fa6d577f5
+// Content sha256: a1e9965495e5708674f38e1c08c8b5b8e086d16a83f084c7f3d16a03c5de4d91
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -48,23 +48,22 @@ pub fn inverse_dynamics_derivatives(
         t162, t163, t164, t165, t166, t167, t168, t169, t170, t171, t172, s_right_elbow,
         c_right_elbow, t174, t175, t178, w_right_elbow_x, t179, w_right_elbow_y, w_right_elbow_z,
         t180, t181, t182, t183, t184, t185, t186, t187, t188, t189, t190, t191, t192, t193, t194,
-        t195, t196, t197, t198, t200, t202, t205, t208, t211, t212, t213, t214, t215, t216, t217,
-        t218, t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232,
-        t233, t234, t373, t374, t375, t376, t377, t379, t381, t382, t383, t384, t385, t387, t389,
-        t390, t391, t392, t393, t395, t397, t398, t399, t400, t401, t403, t409, t410, t411, t414,
-        t415, t416, t417, t419, t420, t421, t422, t423, t424, t425, t426, t427, t428, t429, t441,
-        t445, t457, t458, t461, t462, t466, t467, t469, t470, t478, t479, t482, t483, t487, t488,
-        t490, t491, t493, t512, t513, t514, t515, t517, t518, t519, t520, t527, t528, t530, t531,
-        t533, t534, t535, t536, t540, t541, t542, t543, t545, t546, t547, t548, t555, t556, t558,
-        t559, t561, t562, t563, t564, t568, t569, t577, t578, t580, t581, t583, t584, t585, t586,
-        t597, t598, t599, t600, t601, t602, t603, t604, t605, t606, t607, t608, t609, t610, t611,
-        t612, t673, t677, t678, t681, t687, t690, t694, t696, t704, t708, t715, t725, t727, t733,
-        t737, t743, t787, t788, t789, t790, t793, t794, t796, t799, t804, t805, t807, t810, t816,
-        t817, t818, t819, t820, t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t831,
-        t832, t833, t834, t835, t836, t837, t838, t839, t840, t841, t842, t843, t846, t847, t848,
-        t851, t852, t853, t855, t856, t858, t862, t863, t868, t869, t871, t872, t874, t875, t881,
-        t882, t887, t888, t889, t890, t891, t892, t893, t894, t895, t897, t898, t899, t900, t901,
-        t902, t903, t904, t905,
+        t195, t196, t197, t198, t200, t202, t205, t208, t349, t350, t351, t352, t353, t355, t357,
+        t358, t359, t360, t361, t363, t365, t366, t367, t368, t369, t371, t373, t374, t375, t376,
+        t377, t379, t385, t386, t387, t390, t391, t392, t393, t395, t396, t397, t398, t399, t400,
+        t401, t402, t403, t404, t405, t406, t407, t408, t409, t410, t411, t412, t413, t425, t429,
+        t441, t442, t445, t446, t450, t451, t453, t454, t462, t463, t466, t467, t471, t472, t474,
+        t475, t496, t497, t498, t499, t501, t502, t503, t504, t511, t512, t514, t515, t517, t518,
+        t519, t520, t524, t525, t526, t527, t529, t530, t531, t532, t539, t540, t542, t543, t545,
+        t546, t547, t548, t552, t553, t567, t568, t569, t570, t581, t582, t583, t584, t585, t586,
+        t587, t588, t589, t590, t591, t592, t593, t594, t595, t596, t657, t661, t662, t665, t671,
+        t674, t678, t680, t688, t692, t699, t709, t711, t717, t721, t727, t771, t772, t773, t774,
+        t777, t778, t780, t783, t788, t789, t791, t794, t800, t801, t802, t803, t804, t805, t806,
+        t807, t808, t809, t810, t811, t812, t813, t814, t815, t816, t817, t818, t819, t820, t821,
+        t822, t823, t824, t825, t826, t827, t830, t832, t835, t836, t837, t839, t846, t847, t852,
+        t853, t855, t856, t858, t859, t865, t866, t871, t872, t874, t875, t877, t878, t881, t882,
+        t883, t884, t885, t888, t890, t891, t892, t893, t894, t897, t898, t900, t901, t902, t903,
+        t904, t905,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         dtau_dq[0][0] = 0.0;
@@ -470,630 +469,598 @@ pub fn inverse_dynamics_derivatives(
                                 mul_add(pitch_dot * p.rear_right_point_z, -t9, -t2 * t57),
                             )
                                 - mul_add(t2, -t54, pitch_dot * p.rear_right_point_x * t5))));
-        let t211 = t192;
-        let t212 = t189;
-        let t213 = t164;
-        let t214 = t161;
-        let t215 = t136;
-        let t216 = t133;
-        let t217 = t108;
-        let t218 = t105;
-        let t219 = mul_add(p.torso_mount_z, t9, p.torso_mount_x * t5);
-        let t220 = mul_add(p.right_mount_y, -t5, s_roll * p.right_mount_z);
-        let t221 = mul_add(p.left_mount_y, -t5, s_roll * p.left_mount_z);
-        let t222 = mul_add(c_pitch, -p.torso_mount_z, s_pitch * p.torso_mount_x);
-        let t223 = mul_add(c_pitch, -s_right_shoulder, s_pitch * c_right_shoulder);
-        let t224 = mul_add(s_pitch, s_right_shoulder, c_pitch * c_right_shoulder);
-        let t225 = mul_add(s_right_elbow, -t224, c_right_elbow * t223);
-        let t226 = mul_add(c_pitch, -s_left_shoulder, -s_pitch * c_left_shoulder);
-        let t227 = mul_add(s_pitch, -s_left_shoulder, c_pitch * c_left_shoulder);
-        let t228 = mul_add(s_left_elbow, -t227, c_left_elbow * t226);
-        let t229 = mul_add(s_right_elbow, t223, c_right_elbow * t224);
-        let t230 = mul_add(s_left_elbow, t226, c_left_elbow * t227);
-        let t231 = 0.00000000000000006123233995736766 * mul_add(
-            c_right_shoulder,
-            c_right_elbow,
-            -t175,
-        );
-        let t232 = 0.00000000000000006123233995736766 * mul_add(
-            c_left_shoulder,
-            c_left_elbow,
-            -t119,
-        );
-        let t233 = 0.00000000000000006123233995736766 * mul_add(
-            s_right_shoulder,
-            c_right_elbow,
-            t174,
-        );
-        let t234 = 0.00000000000000006123233995736766 * mul_add(
-            s_left_shoulder,
-            c_left_elbow,
-            t118,
-        );
-        let t235 = c_right_elbow * t185;
-        let t236 = s_right_elbow * t185;
-        let t237 = s_right_shoulder * t236;
-        let t238 = c_left_elbow * t129;
-        let t239 = s_left_elbow * t129;
-        let t240 = s_left_shoulder * t239;
-        let t241 = c_right_shoulder * t236;
-        let t242 = c_left_shoulder * t239;
-        let t243 = p.left_shoulder_com_x * t101;
-        let t244 = mul_add(c_left_shoulder, t238, -t240);
-        let dtau_dqdd_6_8 = -t244;
-        dtau_dqdd[6][8] = dtau_dqdd_6_8;
-        dtau_dqdd[8][6] = dtau_dqdd_6_8;
-        let t245 = p.torso_mount_x * t244;
-        let t246 = mul_add(s_left_shoulder, -t238, -t242);
-        let t247 = mul_add(c_pitch, t246, -s_pitch * t244);
-        let t248 = mul_add(s_pitch, -t246, -c_pitch * t244);
-        let dtau_dqdd_2_8 = mul_add(
-            0.00000000000000006123233995736766 * s_roll,
-            t244,
-            c_roll * t248,
-        );
-        dtau_dqdd[2][8] = dtau_dqdd_2_8;
-        dtau_dqdd[8][2] = dtau_dqdd_2_8;
-        let t249 = mul_add(s_roll, -t248, 0.00000000000000006123233995736766 * c_roll * t244);
-        let dtau_dqdd_0_8 = mul_add(s_yaw, -t249, c_yaw * t247);
-        dtau_dqdd[0][8] = dtau_dqdd_0_8;
-        dtau_dqdd[8][0] = dtau_dqdd_0_8;
-        let dtau_dqdd_1_8 = mul_add(s_yaw, t247, c_yaw * t249);
-        dtau_dqdd[1][8] = dtau_dqdd_1_8;
-        dtau_dqdd[8][1] = dtau_dqdd_1_8;
-        let t250 = p.left_elbow_origin_x * t238;
-        let t251 = p.left_elbow_com_x * t129;
-        let t252 = p.left_elbow_inertia_zz + t251;
-        dtau_dqdd[8][8] = t252;
-        let t253 = t250 + t252;
-        dtau_dqdd[7][8] = t253;
-        dtau_dqdd[8][7] = t253;
-        let t254 = p.right_shoulder_com_x * t157;
-        let t255 = mul_add(c_right_shoulder, t235, -t237);
-        dtau_dqdd[6][10] = t255;
-        dtau_dqdd[10][6] = t255;
-        let t256 = p.torso_mount_x * t255;
-        let t257 = mul_add(s_right_shoulder, -t235, -t241);
-        let t258 = mul_add(c_pitch, t257, s_pitch * t255);
-        let t259 = mul_add(s_pitch, -t257, c_pitch * t255);
-        let dtau_dqdd_2_10 = mul_add(
-            0.00000000000000006123233995736766 * s_roll,
-            t255,
-            c_roll * t259,
-        );
-        dtau_dqdd[2][10] = dtau_dqdd_2_10;
-        dtau_dqdd[10][2] = dtau_dqdd_2_10;
-        let t260 = mul_add(s_roll, -t259, 0.00000000000000006123233995736766 * c_roll * t255);
-        let dtau_dqdd_0_10 = mul_add(s_yaw, -t260, c_yaw * t258);
-        dtau_dqdd[0][10] = dtau_dqdd_0_10;
-        dtau_dqdd[10][0] = dtau_dqdd_0_10;
-        let dtau_dqdd_1_10 = mul_add(s_yaw, t258, c_yaw * t260);
-        dtau_dqdd[1][10] = dtau_dqdd_1_10;
-        dtau_dqdd[10][1] = dtau_dqdd_1_10;
-        let t261 = p.right_elbow_origin_x * t235;
-        let t262 = p.right_elbow_com_x * t185;
-        let t263 = p.right_elbow_inertia_zz + t262;
-        dtau_dqdd[10][10] = t263;
-        let t264 = t261 + t263;
-        dtau_dqdd[9][10] = t264;
-        dtau_dqdd[10][9] = t264;
-        let t265 = p.torso_lift_com_z * t71;
-        let t266 = p.left_elbow_inertia_yy + t251;
-        let t267 = p.right_elbow_inertia_yy + t262;
-        let t268 = mul_add(
+        let t211 = p.torso_lift_com_z * t71;
+        let t212 = p.left_shoulder_com_x * t101;
+        let t213 = p.left_elbow_com_x * t129;
+        let t214 = p.left_elbow_inertia_yy + t213;
+        let t215 = p.left_elbow_inertia_zz + t213;
+        dtau_dqdd[8][8] = t215;
+        let t216 = p.right_shoulder_com_x * t157;
+        let t217 = p.right_elbow_com_x * t185;
+        let t218 = p.right_elbow_inertia_yy + t217;
+        let t219 = p.right_elbow_inertia_zz + t217;
+        dtau_dqdd[10][10] = t219;
+        let t220 = c_right_elbow * t185;
+        let t221 = s_right_elbow * t185;
+        let t222 = p.right_elbow_origin_x * t220;
+        let t223 = mul_add(
             p.right_elbow_origin_x,
-            -t236,
-            mul_add(t267, -t176, p.right_elbow_inertia_xx * t176),
+            -t221,
+            mul_add(t218, -t176, p.right_elbow_inertia_xx * t176),
         );
-        let t269 = mul_add(2.0, t261, p.right_elbow_origin_x * t184);
-        let t270 = p.right_shoulder_inertia_xx
-            + mul_add(t267, t177, p.right_elbow_inertia_xx * t173);
-        let t271 = (p.right_shoulder_inertia_yy + t254)
-            + (mul_add(t267, t173, p.right_elbow_inertia_xx * t177) + t269);
-        let t272 = (p.right_shoulder_inertia_zz + t254) + (t263 + t269);
-        dtau_dqdd[9][9] = t272;
-        let t273 = p.right_shoulder_mass + p.right_elbow_mass;
-        let t274 = p.right_mount_y * t273;
-        let t275 = t157 + (t184 + t235);
-        let t276 = mul_add(c_right_shoulder, t275, -t237);
-        dtau_dqdd[6][9] = t276;
-        dtau_dqdd[9][6] = t276;
-        let t277 = mul_add(s_right_shoulder, t275, t241);
-        let t278 = p.right_mount_y * t277;
-        let t279 = s_right_shoulder * t268;
-        let t280 = mul_add(c_right_shoulder, t270, -t279);
-        let t281 = c_right_shoulder * t268;
-        let t282 = mul_add(s_right_shoulder, -t271, t281);
-        let t283 = mul_add(c_right_shoulder, t282, s_right_shoulder * t280);
-        let t284 = mul_add(
+        let t224 = mul_add(2.0, t222, p.right_elbow_origin_x * t184);
+        let t225 = p.right_shoulder_inertia_xx
+            + mul_add(t218, t177, p.right_elbow_inertia_xx * t173);
+        let t226 = (p.right_shoulder_inertia_yy + t216)
+            + (mul_add(t218, t173, p.right_elbow_inertia_xx * t177) + t224);
+        let t227 = (p.right_shoulder_inertia_zz + t216) + (t219 + t224);
+        dtau_dqdd[9][9] = t227;
+        let t228 = p.right_shoulder_mass + p.right_elbow_mass;
+        let t229 = p.right_mount_y * t228;
+        let t230 = t157 + (t220 + t184);
+        let t231 = s_right_shoulder * t221;
+        let t232 = mul_add(c_right_shoulder, t230, -t231);
+        dtau_dqdd[6][9] = t232;
+        dtau_dqdd[9][6] = t232;
+        let t233 = c_right_shoulder * t221;
+        let t234 = mul_add(s_right_shoulder, t230, t233);
+        let t235 = p.right_mount_y * t234;
+        let t236 = s_right_shoulder * t223;
+        let t237 = mul_add(c_right_shoulder, t225, -t236);
+        let t238 = c_right_shoulder * t223;
+        let t239 = mul_add(s_right_shoulder, -t226, t238);
+        let t240 = mul_add(c_right_shoulder, t239, s_right_shoulder * t237);
+        let t241 = mul_add(
             c_right_shoulder,
-            mul_add(c_right_shoulder, t271, t279),
-            s_right_shoulder * mul_add(s_right_shoulder, t270, t281),
+            mul_add(c_right_shoulder, t226, t236),
+            s_right_shoulder * mul_add(s_right_shoulder, t225, t238),
         );
-        let t285 = 0.00000000000000006123233995736766 * t272;
-        let t286 = p.right_mount_z * t277;
-        let t287 = t278;
-        let t288 = mul_add(
+        let t242 = 0.00000000000000006123233995736766 * t227;
+        let t243 = p.right_mount_z * t234;
+        let t244 = t235;
+        let t245 = mul_add(
             2.0,
-            mul_add(0.00000000000000006123233995736766, t278, t286),
-            t273 * mul_add(p.right_mount_y, p.right_mount_y, t145),
+            mul_add(0.00000000000000006123233995736766, t235, t243),
+            t228 * mul_add(p.right_mount_y, p.right_mount_y, t145),
         );
-        let t289 = p.right_mount_y * t276;
-        let t290 = p.right_mount_z * t276;
-        let t291 = mul_add(
+        let t246 = p.right_mount_y * t232;
+        let t247 = p.right_mount_z * t232;
+        let t248 = c_left_elbow * t129;
+        let t249 = s_left_elbow * t129;
+        let t250 = p.left_elbow_origin_x * t248;
+        let t251 = mul_add(
             p.left_elbow_origin_x,
-            -t239,
-            mul_add(t266, -t120, p.left_elbow_inertia_xx * t120),
+            -t249,
+            mul_add(t214, -t120, p.left_elbow_inertia_xx * t120),
         );
-        let t292 = mul_add(2.0, t250, p.left_elbow_origin_x * t128);
-        let t293 = p.left_shoulder_inertia_xx + mul_add(t266, t121, p.left_elbow_inertia_xx * t117);
-        let t294 = (p.left_shoulder_inertia_yy + t243)
-            + (mul_add(t266, t117, p.left_elbow_inertia_xx * t121) + t292);
-        let t295 = (p.left_shoulder_inertia_zz + t243) + (t252 + t292);
-        dtau_dqdd[7][7] = t295;
-        let t296 = p.left_shoulder_mass + p.left_elbow_mass;
-        let t297 = p.left_mount_y * t296;
-        let t298 = t101 + (t128 + t238);
-        let t299 = mul_add(c_left_shoulder, t298, -t240);
-        let dtau_dqdd_6_7 = -t299;
+        let t252 = mul_add(2.0, t250, p.left_elbow_origin_x * t128);
+        let t253 = p.left_shoulder_inertia_xx + mul_add(t214, t121, p.left_elbow_inertia_xx * t117);
+        let t254 = (p.left_shoulder_inertia_yy + t212)
+            + (mul_add(t214, t117, p.left_elbow_inertia_xx * t121) + t252);
+        let t255 = (p.left_shoulder_inertia_zz + t212) + (t215 + t252);
+        dtau_dqdd[7][7] = t255;
+        let t256 = p.left_shoulder_mass + p.left_elbow_mass;
+        let t257 = p.left_mount_y * t256;
+        let t258 = t101 + (t248 + t128);
+        let t259 = s_left_shoulder * t249;
+        let t260 = mul_add(c_left_shoulder, t258, -t259);
+        let dtau_dqdd_6_7 = -t260;
         dtau_dqdd[6][7] = dtau_dqdd_6_7;
         dtau_dqdd[7][6] = dtau_dqdd_6_7;
-        let t300 = mul_add(s_left_shoulder, t298, t242);
-        let t301 = p.left_mount_y * t300;
-        let t302 = s_left_shoulder * t291;
-        let t303 = mul_add(c_left_shoulder, t293, -t302);
-        let t304 = c_left_shoulder * t291;
-        let t305 = mul_add(s_left_shoulder, -t294, t304);
-        let t306 = mul_add(c_left_shoulder, t305, s_left_shoulder * t303);
-        let t307 = mul_add(
+        let t261 = c_left_shoulder * t249;
+        let t262 = mul_add(s_left_shoulder, t258, t261);
+        let t263 = p.left_mount_y * t262;
+        let t264 = s_left_shoulder * t251;
+        let t265 = mul_add(c_left_shoulder, t253, -t264);
+        let t266 = c_left_shoulder * t251;
+        let t267 = mul_add(s_left_shoulder, -t254, t266);
+        let t268 = mul_add(c_left_shoulder, t267, s_left_shoulder * t265);
+        let t269 = mul_add(
             c_left_shoulder,
-            mul_add(c_left_shoulder, t294, t302),
-            s_left_shoulder * mul_add(s_left_shoulder, t293, t304),
+            mul_add(c_left_shoulder, t254, t264),
+            s_left_shoulder * mul_add(s_left_shoulder, t253, t266),
         );
-        let t308 = 0.00000000000000006123233995736766 * t295;
-        let t309 = t301;
-        let t310 = p.left_mount_z * t300;
-        let t311 = mul_add(
+        let t270 = 0.00000000000000006123233995736766 * t255;
+        let t271 = t263;
+        let t272 = p.left_mount_z * t262;
+        let t273 = mul_add(
             2.0,
-            mul_add(0.00000000000000006123233995736766, t301, -t310),
-            t296 * mul_add(p.left_mount_y, p.left_mount_y, t85),
+            mul_add(0.00000000000000006123233995736766, t263, -t272),
+            t256 * mul_add(p.left_mount_y, p.left_mount_y, t85),
         );
-        let t312 = p.left_mount_y * t299;
-        let t313 = p.left_mount_z * t299;
-        let t314 = (p.torso_lift_mass + t273) + t296;
-        let dtau_dqdd_2_6 = t314 * t5;
+        let t274 = p.left_mount_y * t260;
+        let t275 = p.left_mount_z * t260;
+        let t276 = (p.torso_lift_mass + t228) + t256;
+        let dtau_dqdd_2_6 = t276 * t5;
         dtau_dqdd[2][6] = dtau_dqdd_2_6;
         dtau_dqdd[6][2] = dtau_dqdd_2_6;
-        dtau_dqdd[6][6] = t314;
-        let t315 = p.torso_mount_x * t314;
-        let t316 = s_pitch * t314;
-        let t317 = t67 * t314;
-        let t318 = t276 + t299;
-        let t319 = mul_add(0.00000000000000006123233995736766, t277, t274)
-            + mul_add(0.00000000000000006123233995736766, t300, t297);
-        let dtau_dqdd_4_6 = c_pitch * t319;
+        dtau_dqdd[6][6] = t276;
+        let t277 = p.torso_mount_x * t276;
+        let t278 = s_pitch * t276;
+        let t279 = t67 * t276;
+        let t280 = t232 + t260;
+        let t281 = mul_add(0.00000000000000006123233995736766, t234, t229)
+            + mul_add(0.00000000000000006123233995736766, t262, t257);
+        let dtau_dqdd_4_6 = c_pitch * t281;
         dtau_dqdd[4][6] = dtau_dqdd_4_6;
         dtau_dqdd[6][4] = dtau_dqdd_4_6;
-        let t320 = (t71 + mul_add(p.right_mount_z, t273, t277))
-            + mul_add(p.left_mount_z, t296, -t300);
-        let t321 = mul_add(2.0 * t67, t320, t67 * t317);
-        let t322 = t320 + t317;
-        let t323 = p.torso_mount_x * t318;
-        let t324 = p.torso_mount_z * t322;
-        let t325 = mul_add(2.0, t323 + t324, t314 * mul_add(p.torso_mount_x, p.torso_mount_x, t65));
-        let t326 = mul_add(
+        let t282 = (t71 + mul_add(p.right_mount_z, t228, t234))
+            + mul_add(p.left_mount_z, t256, -t262);
+        let t283 = mul_add(2.0 * t67, t282, t67 * t279);
+        let t284 = t282 + t279;
+        let t285 = p.torso_mount_x * t280;
+        let t286 = p.torso_mount_z * t284;
+        let t287 = mul_add(2.0, t285 + t286, t276 * mul_add(p.torso_mount_x, p.torso_mount_x, t65));
+        let t288 = mul_add(
             p.torso_mount_x,
-            -t319,
-            mul_add(0.00000000000000006123233995736766, t283, -t289)
-                + mul_add(0.00000000000000006123233995736766, t306, -t312),
+            -t281,
+            mul_add(0.00000000000000006123233995736766, t240, -t246)
+                + mul_add(0.00000000000000006123233995736766, t268, -t274),
         );
-        let t327 = mul_add(
+        let t289 = mul_add(
             p.torso_mount_z,
-            -t318,
+            -t280,
             mul_add(
                 p.torso_mount_x,
-                -t322,
+                -t284,
                 mul_add(
                     p.torso_mount_z,
-                    -t315,
-                    mul_add(t67, -t318, (t283 - t290) + (-t306 - t313)),
+                    -t277,
+                    mul_add(t67, -t280, (t240 - t247) + (-t268 - t275)),
                 ),
             ),
         );
-        let t328 = mul_add(
+        let t290 = mul_add(
             p.torso_mount_z,
-            -t319,
+            -t281,
             mul_add(
                 t67,
-                -t319,
+                -t281,
                 mul_add(
                     p.right_mount_z,
-                    -t274,
+                    -t229,
                     mul_add(
                         0.00000000000000006123233995736766,
-                        -t286,
-                        mul_add(0.00000000000000006123233995736766, t284, -t285),
+                        -t243,
+                        mul_add(0.00000000000000006123233995736766, t241, -t242),
                     )
-                        - t287,
+                        - t244,
                 )
                     + mul_add(
                         p.left_mount_z,
-                        -t297,
+                        -t257,
                         mul_add(
                             0.00000000000000006123233995736766,
-                            -t310,
-                            mul_add(0.00000000000000006123233995736766, -t307, t308) + t309,
+                            -t272,
+                            mul_add(0.00000000000000006123233995736766, -t269, t270) + t271,
                         ),
                     ),
             ),
         );
-        let t329 = t318 + t315;
-        let t330 = mul_add(p.torso_mount_z, t314, t322);
-        let t331 = p.platform_inertia_xx
+        let t291 = t280 + t277;
+        let t292 = mul_add(p.torso_mount_z, t276, t284);
+        let t293 = p.platform_inertia_xx
             + (mul_add(
                     2.0,
-                    -t323,
+                    -t285,
                     mul_add(
                         p.torso_mount_x,
-                        -t315,
-                        (((p.torso_lift_inertia_xx + t265)
-                                    + (mul_add(s_right_shoulder, -t282, c_right_shoulder * t280)
-                                            + t288))
-                                + (mul_add(s_left_shoulder, -t305, c_left_shoulder * t303) + t311))
-                            + t321,
+                        -t277,
+                        (((p.torso_lift_inertia_xx + t211)
+                                    + (mul_add(s_right_shoulder, -t239, c_right_shoulder * t237)
+                                            + t245))
+                                + (mul_add(s_left_shoulder, -t267, c_left_shoulder * t265) + t273))
+                            + t283,
                     ),
                 )
-                    + t325);
-        let t332 = p.platform_inertia_yy
-            + (((((p.torso_lift_inertia_yy + t265)
+                    + t287);
+        let t294 = p.platform_inertia_yy
+            + (((((p.torso_lift_inertia_yy + t211)
                                 + (mul_add(
                                         0.00000000000000012246467991473532,
-                                        -t287,
+                                        -t244,
                                         mul_add(
                                             p.right_mount_y,
-                                            -t274,
+                                            -t229,
                                             mul_add(
                                                 0.000000000000000000000000000000003749399456654644,
-                                                t284,
-                                                t272,
+                                                t241,
+                                                t227,
                                             ),
                                         ),
                                     )
-                                        + t288))
+                                        + t245))
                             + (mul_add(
                                     0.00000000000000012246467991473532,
-                                    -t309,
+                                    -t271,
                                     mul_add(
                                         p.left_mount_y,
-                                        -t297,
+                                        -t257,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t307,
-                                            t295,
+                                            t269,
+                                            t255,
                                         ),
                                     ),
                                 )
-                                    + t311))
-                        + t321)
-                    + t325);
-        dtau_dqdd[5][5] = t332;
-        let t333 = p.platform_inertia_zz
+                                    + t273))
+                        + t283)
+                    + t287);
+        dtau_dqdd[5][5] = t294;
+        let t295 = p.platform_inertia_zz
             + (mul_add(
                     2.0,
-                    -t324,
+                    -t286,
                     mul_add(
-                        t314,
+                        t276,
                         -t65,
                         (p.torso_lift_inertia_zz
                                 + (mul_add(
                                         2.0,
-                                        -t286,
+                                        -t243,
                                         mul_add(
-                                            t273,
+                                            t228,
                                             -t145,
                                             mul_add(
                                                 0.000000000000000000000000000000003749399456654644,
-                                                t272,
-                                                t284,
+                                                t227,
+                                                t241,
                                             ),
                                         ),
                                     )
-                                        + t288))
+                                        + t245))
                             + (mul_add(
                                     2.0,
-                                    t310,
+                                    t272,
                                     mul_add(
-                                        t296,
+                                        t256,
                                         -t85,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t295,
-                                            t307,
+                                            t255,
+                                            t269,
                                         ),
                                     ),
                                 )
-                                    + t311),
+                                    + t273),
                     ),
                 )
-                    + t325);
-        let t334 = p.platform_mass + t314;
-        dtau_dqdd[0][0] = t334;
-        dtau_dqdd[1][1] = t334;
-        dtau_dqdd[2][2] = t334;
-        let t335 = mul_add(s_pitch, t330, c_pitch * t329);
-        let t336 = mul_add(s_pitch, -t329, c_pitch * t330);
-        let t337 = s_pitch * t327;
-        let t338 = mul_add(c_pitch, t331, t337);
-        let t339 = mul_add(s_pitch, t328, c_pitch * t326);
-        dtau_dqdd[4][5] = t339;
-        dtau_dqdd[5][4] = t339;
-        let t340 = c_pitch * t327;
-        let t341 = mul_add(s_pitch, t333, t340);
-        let dtau_dqdd_3_4 = mul_add(c_roll, mul_add(s_pitch, -t338, c_pitch * t341), s_roll * t339);
+                    + t287);
+        let t296 = p.platform_mass + t276;
+        dtau_dqdd[0][0] = t296;
+        dtau_dqdd[1][1] = t296;
+        dtau_dqdd[2][2] = t296;
+        let t297 = mul_add(s_pitch, t292, c_pitch * t291);
+        let t298 = mul_add(s_pitch, -t291, c_pitch * t292);
+        let t299 = s_pitch * t289;
+        let t300 = mul_add(c_pitch, t293, t299);
+        let t301 = mul_add(s_pitch, t290, c_pitch * t288);
+        dtau_dqdd[4][5] = t301;
+        dtau_dqdd[5][4] = t301;
+        let t302 = c_pitch * t289;
+        let t303 = mul_add(s_pitch, t295, t302);
+        let dtau_dqdd_3_4 = mul_add(c_roll, mul_add(s_pitch, -t300, c_pitch * t303), s_roll * t301);
         dtau_dqdd[3][4] = dtau_dqdd_3_4;
         dtau_dqdd[4][3] = dtau_dqdd_3_4;
-        dtau_dqdd[4][4] = mul_add(s_pitch, t341, c_pitch * t338);
-        let t342 = mul_add(s_pitch, -t326, c_pitch * t328);
-        let t343 = mul_add(s_roll, -t336, c_roll * t319);
-        let dtau_dqdd_0_3 = mul_add(c_yaw, -t343, -s_yaw * t335);
+        dtau_dqdd[4][4] = mul_add(s_pitch, t303, c_pitch * t300);
+        let t304 = mul_add(s_pitch, -t288, c_pitch * t290);
+        let t305 = mul_add(s_roll, -t298, c_roll * t281);
+        let dtau_dqdd_0_3 = mul_add(c_yaw, -t305, -s_yaw * t297);
         dtau_dqdd[0][3] = dtau_dqdd_0_3;
         dtau_dqdd[3][0] = dtau_dqdd_0_3;
-        let dtau_dqdd_1_3 = mul_add(s_yaw, -t343, c_yaw * t335);
+        let dtau_dqdd_1_3 = mul_add(s_yaw, -t305, c_yaw * t297);
         dtau_dqdd[1][3] = dtau_dqdd_1_3;
         dtau_dqdd[3][1] = dtau_dqdd_1_3;
-        dtau_dqdd[2][4] = t343;
-        dtau_dqdd[4][2] = t343;
-        let t344 = mul_add(s_roll, t332, c_roll * t342);
+        dtau_dqdd[2][4] = t305;
+        dtau_dqdd[4][2] = t305;
+        let t306 = mul_add(s_roll, t294, c_roll * t304);
         dtau_dqdd[3][3] = mul_add(
             c_roll,
             mul_add(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t331, t340),
-                    c_pitch * mul_add(c_pitch, t333, -t337),
+                    -mul_add(s_pitch, -t293, t302),
+                    c_pitch * mul_add(c_pitch, t295, -t299),
                 ),
-                s_roll * t342,
+                s_roll * t304,
             ),
-            s_roll * t344,
+            s_roll * t306,
         );
-        dtau_dqdd[3][5] = t344;
-        dtau_dqdd[5][3] = t344;
-        let t345 = mul_add(c_roll, -t336, -s_roll * t319);
-        let dtau_dqdd_0_4 = -s_yaw * t345;
+        dtau_dqdd[3][5] = t306;
+        dtau_dqdd[5][3] = t306;
+        let t307 = mul_add(c_roll, -t298, -s_roll * t281);
+        let dtau_dqdd_0_4 = -s_yaw * t307;
         dtau_dqdd[0][4] = dtau_dqdd_0_4;
         dtau_dqdd[4][0] = dtau_dqdd_0_4;
-        let dtau_dqdd_1_4 = c_yaw * t345;
+        let dtau_dqdd_1_4 = c_yaw * t307;
         dtau_dqdd[1][4] = dtau_dqdd_1_4;
         dtau_dqdd[4][1] = dtau_dqdd_1_4;
-        let t346 = -t335;
-        let dtau_dqdd_2_5 = c_roll * t346;
+        let t308 = -t297;
+        let dtau_dqdd_2_5 = c_roll * t308;
         dtau_dqdd[2][5] = dtau_dqdd_2_5;
         dtau_dqdd[5][2] = dtau_dqdd_2_5;
-        let t347 = s_roll * t346;
-        let dtau_dqdd_0_5 = mul_add(s_yaw, t347, c_yaw * t336);
+        let t309 = s_roll * t308;
+        let dtau_dqdd_0_5 = mul_add(s_yaw, t309, c_yaw * t298);
         dtau_dqdd[0][5] = dtau_dqdd_0_5;
         dtau_dqdd[5][0] = dtau_dqdd_0_5;
-        let dtau_dqdd_1_5 = mul_add(c_yaw, -t347, s_yaw * t336);
+        let dtau_dqdd_1_5 = mul_add(c_yaw, -t309, s_yaw * t298);
         dtau_dqdd[1][5] = dtau_dqdd_1_5;
         dtau_dqdd[5][1] = dtau_dqdd_1_5;
-        let t348 = -t329;
-        let dtau_dqdd_3_6 = mul_add(t319, -t9, s_roll * t348);
+        let t310 = -t291;
+        let dtau_dqdd_3_6 = mul_add(t281, -t9, s_roll * t310);
         dtau_dqdd[3][6] = dtau_dqdd_3_6;
         dtau_dqdd[6][3] = dtau_dqdd_3_6;
-        dtau_dqdd[5][6] = t348;
-        dtau_dqdd[6][5] = t348;
-        let t349 = t314 * t6;
-        let dtau_dqdd_0_6 = mul_add(s_yaw, t349, c_yaw * t316);
+        dtau_dqdd[5][6] = t310;
+        dtau_dqdd[6][5] = t310;
+        let t311 = t276 * t6;
+        let dtau_dqdd_0_6 = mul_add(s_yaw, t311, c_yaw * t278);
         dtau_dqdd[0][6] = dtau_dqdd_0_6;
         dtau_dqdd[6][0] = dtau_dqdd_0_6;
-        let dtau_dqdd_1_6 = mul_add(c_yaw, -t349, s_yaw * t316);
+        let dtau_dqdd_1_6 = mul_add(c_yaw, -t311, s_yaw * t278);
         dtau_dqdd[1][6] = dtau_dqdd_1_6;
         dtau_dqdd[6][1] = dtau_dqdd_1_6;
-        let t350 = -t300;
-        let t351 = p.torso_mount_x * t299;
-        let t352 = mul_add(
+        let t312 = -t262;
+        let t313 = p.torso_mount_x * t260;
+        let t314 = mul_add(
             0.00000000000000006123233995736766 * p.torso_mount_z,
-            -t299,
+            -t260,
             mul_add(
                 0.00000000000000006123233995736766 * t67,
-                -t299,
-                mul_add(0.00000000000000006123233995736766, -t313, -t312),
+                -t260,
+                mul_add(0.00000000000000006123233995736766, -t275, -t274),
             ),
         );
-        let t353 = mul_add(t67, t350, mul_add(p.left_mount_z, t350, t295))
-            + mul_add(p.torso_mount_z, t350, t351);
-        dtau_dqdd[5][7] = t353;
-        dtau_dqdd[7][5] = t353;
-        let t354 = mul_add(
+        let t315 = mul_add(t67, t312, mul_add(p.left_mount_z, t312, t255))
+            + mul_add(p.torso_mount_z, t312, t313);
+        dtau_dqdd[5][7] = t315;
+        dtau_dqdd[7][5] = t315;
+        let t316 = mul_add(
             0.00000000000000006123233995736766,
-            t351,
-            mul_add(p.left_mount_y, -t350, t308),
+            t313,
+            mul_add(p.left_mount_y, -t312, t270),
         );
-        let dtau_dqdd_3_7 = mul_add(c_roll, mul_add(s_pitch, -t352, c_pitch * t354), s_roll * t353);
+        let dtau_dqdd_3_7 = mul_add(c_roll, mul_add(s_pitch, -t314, c_pitch * t316), s_roll * t315);
         dtau_dqdd[3][7] = dtau_dqdd_3_7;
         dtau_dqdd[7][3] = dtau_dqdd_3_7;
-        let dtau_dqdd_4_7 = mul_add(s_pitch, t354, c_pitch * t352);
+        let dtau_dqdd_4_7 = mul_add(s_pitch, t316, c_pitch * t314);
         dtau_dqdd[4][7] = dtau_dqdd_4_7;
         dtau_dqdd[7][4] = dtau_dqdd_4_7;
-        let t355 = mul_add(s_pitch, -t299, c_pitch * t350);
-        let t356 = mul_add(c_pitch, -t299, -s_pitch * t350);
+        let t317 = mul_add(s_pitch, -t260, c_pitch * t312);
+        let t318 = mul_add(c_pitch, -t260, -s_pitch * t312);
         let dtau_dqdd_2_7 = mul_add(
             0.00000000000000006123233995736766 * s_roll,
-            t299,
-            c_roll * t356,
+            t260,
+            c_roll * t318,
         );
         dtau_dqdd[2][7] = dtau_dqdd_2_7;
         dtau_dqdd[7][2] = dtau_dqdd_2_7;
-        let t357 = mul_add(s_roll, -t356, 0.00000000000000006123233995736766 * c_roll * t299);
-        let dtau_dqdd_0_7 = mul_add(s_yaw, -t357, c_yaw * t355);
+        let t319 = mul_add(s_roll, -t318, 0.00000000000000006123233995736766 * c_roll * t260);
+        let dtau_dqdd_0_7 = mul_add(s_yaw, -t319, c_yaw * t317);
         dtau_dqdd[0][7] = dtau_dqdd_0_7;
         dtau_dqdd[7][0] = dtau_dqdd_0_7;
-        let dtau_dqdd_1_7 = mul_add(c_yaw, t357, s_yaw * t355);
+        let dtau_dqdd_1_7 = mul_add(c_yaw, t319, s_yaw * t317);
         dtau_dqdd[1][7] = dtau_dqdd_1_7;
         dtau_dqdd[7][1] = dtau_dqdd_1_7;
-        let t358 = mul_add(
-            -0.00000000000000006123233995736766 * p.torso_mount_z,
-            t244,
+        let t320 = t215 + t250;
+        dtau_dqdd[7][8] = t320;
+        dtau_dqdd[8][7] = t320;
+        let t321 = mul_add(s_left_shoulder, -t248, -t261);
+        let t322 = mul_add(c_left_shoulder, t248, -t259);
+        let dtau_dqdd_6_8 = -t322;
+        dtau_dqdd[6][8] = dtau_dqdd_6_8;
+        dtau_dqdd[8][6] = dtau_dqdd_6_8;
+        let t323 = p.torso_mount_x * t322;
+        let t324 = mul_add(
+            0.00000000000000006123233995736766 * p.torso_mount_z,
+            -t322,
             mul_add(
-                -0.00000000000000006123233995736766 * t67,
-                t244,
+                0.00000000000000006123233995736766 * t67,
+                -t322,
                 mul_add(
                     0.00000000000000006123233995736766 * p.left_mount_z,
-                    -t244,
-                    -p.left_mount_y * t244,
+                    -t322,
+                    -p.left_mount_y * t322,
                 ),
             ),
         );
-        let t359 = mul_add(t67, t246, mul_add(p.left_mount_z, t246, t253))
-            + mul_add(p.torso_mount_z, t246, t245);
-        dtau_dqdd[5][8] = t359;
-        dtau_dqdd[8][5] = t359;
-        let t360 = mul_add(
+        let t325 = mul_add(t67, t321, mul_add(p.left_mount_z, t321, t320))
+            + mul_add(p.torso_mount_z, t321, t323);
+        dtau_dqdd[5][8] = t325;
+        dtau_dqdd[8][5] = t325;
+        let t326 = mul_add(
             0.00000000000000006123233995736766,
-            t245,
-            mul_add(p.left_mount_y, -t246, 0.00000000000000006123233995736766 * t253),
+            t323,
+            mul_add(p.left_mount_y, -t321, 0.00000000000000006123233995736766 * t320),
         );
-        let dtau_dqdd_3_8 = mul_add(c_roll, mul_add(s_pitch, -t358, c_pitch * t360), s_roll * t359);
+        let dtau_dqdd_3_8 = mul_add(c_roll, mul_add(s_pitch, -t324, c_pitch * t326), s_roll * t325);
         dtau_dqdd[3][8] = dtau_dqdd_3_8;
         dtau_dqdd[8][3] = dtau_dqdd_3_8;
-        let dtau_dqdd_4_8 = mul_add(s_pitch, t360, c_pitch * t358);
+        let dtau_dqdd_4_8 = mul_add(s_pitch, t326, c_pitch * t324);
         dtau_dqdd[4][8] = dtau_dqdd_4_8;
         dtau_dqdd[8][4] = dtau_dqdd_4_8;
-        let t361 = -t277;
-        let t362 = p.torso_mount_x * t276;
-        let t363 = mul_add(
+        let t327 = mul_add(s_pitch, -t322, c_pitch * t321);
+        let t328 = mul_add(c_pitch, -t322, -s_pitch * t321);
+        let dtau_dqdd_2_8 = mul_add(
+            0.00000000000000006123233995736766 * s_roll,
+            t322,
+            c_roll * t328,
+        );
+        dtau_dqdd[2][8] = dtau_dqdd_2_8;
+        dtau_dqdd[8][2] = dtau_dqdd_2_8;
+        let t329 = mul_add(s_roll, -t328, 0.00000000000000006123233995736766 * c_roll * t322);
+        let dtau_dqdd_0_8 = mul_add(s_yaw, -t329, c_yaw * t327);
+        dtau_dqdd[0][8] = dtau_dqdd_0_8;
+        dtau_dqdd[8][0] = dtau_dqdd_0_8;
+        let dtau_dqdd_1_8 = mul_add(c_yaw, t329, s_yaw * t327);
+        dtau_dqdd[1][8] = dtau_dqdd_1_8;
+        dtau_dqdd[8][1] = dtau_dqdd_1_8;
+        let t330 = -t234;
+        let t331 = p.torso_mount_x * t232;
+        let t332 = mul_add(
             0.00000000000000006123233995736766 * p.torso_mount_z,
-            -t276,
+            -t232,
             mul_add(
                 0.00000000000000006123233995736766 * t67,
-                -t276,
-                mul_add(0.00000000000000006123233995736766, -t290, t289),
+                -t232,
+                mul_add(0.00000000000000006123233995736766, -t247, t246),
             ),
         );
-        let t364 = mul_add(t67, t361, mul_add(p.right_mount_z, t361, -t272))
-            + mul_add(p.torso_mount_z, t361, -t362);
-        dtau_dqdd[5][9] = t364;
-        dtau_dqdd[9][5] = t364;
-        let t365 = mul_add(
+        let t333 = mul_add(t67, t330, mul_add(p.right_mount_z, t330, -t227))
+            + mul_add(p.torso_mount_z, t330, -t331);
+        dtau_dqdd[5][9] = t333;
+        dtau_dqdd[9][5] = t333;
+        let t334 = mul_add(
             0.00000000000000006123233995736766,
-            t362,
-            mul_add(p.right_mount_y, -t361, t285),
+            t331,
+            mul_add(p.right_mount_y, -t330, t242),
         );
-        let dtau_dqdd_3_9 = mul_add(c_roll, mul_add(s_pitch, -t363, c_pitch * t365), s_roll * t364);
+        let dtau_dqdd_3_9 = mul_add(c_roll, mul_add(s_pitch, -t332, c_pitch * t334), s_roll * t333);
         dtau_dqdd[3][9] = dtau_dqdd_3_9;
         dtau_dqdd[9][3] = dtau_dqdd_3_9;
-        let dtau_dqdd_4_9 = mul_add(s_pitch, t365, c_pitch * t363);
+        let dtau_dqdd_4_9 = mul_add(s_pitch, t334, c_pitch * t332);
         dtau_dqdd[4][9] = dtau_dqdd_4_9;
         dtau_dqdd[9][4] = dtau_dqdd_4_9;
-        let t366 = mul_add(s_pitch, t276, c_pitch * t361);
-        let t367 = mul_add(s_pitch, -t361, c_pitch * t276);
+        let t335 = mul_add(s_pitch, t232, c_pitch * t330);
+        let t336 = mul_add(s_pitch, -t330, c_pitch * t232);
         let dtau_dqdd_2_9 = mul_add(
             0.00000000000000006123233995736766 * s_roll,
-            t276,
-            c_roll * t367,
+            t232,
+            c_roll * t336,
         );
         dtau_dqdd[2][9] = dtau_dqdd_2_9;
         dtau_dqdd[9][2] = dtau_dqdd_2_9;
-        let t368 = mul_add(s_roll, -t367, 0.00000000000000006123233995736766 * c_roll * t276);
-        let dtau_dqdd_0_9 = mul_add(s_yaw, -t368, c_yaw * t366);
+        let t337 = mul_add(s_roll, -t336, 0.00000000000000006123233995736766 * c_roll * t232);
+        let dtau_dqdd_0_9 = mul_add(s_yaw, -t337, c_yaw * t335);
         dtau_dqdd[0][9] = dtau_dqdd_0_9;
         dtau_dqdd[9][0] = dtau_dqdd_0_9;
-        let dtau_dqdd_1_9 = mul_add(c_yaw, t368, s_yaw * t366);
+        let dtau_dqdd_1_9 = mul_add(c_yaw, t337, s_yaw * t335);
         dtau_dqdd[1][9] = dtau_dqdd_1_9;
         dtau_dqdd[9][1] = dtau_dqdd_1_9;
-        let t369 = mul_add(
-            -0.00000000000000006123233995736766 * p.torso_mount_z,
-            t255,
+        let t338 = t219 + t222;
+        dtau_dqdd[9][10] = t338;
+        dtau_dqdd[10][9] = t338;
+        let t339 = mul_add(s_right_shoulder, -t220, -t233);
+        let t340 = mul_add(c_right_shoulder, t220, -t231);
+        dtau_dqdd[6][10] = t340;
+        dtau_dqdd[10][6] = t340;
+        let t341 = p.torso_mount_x * t340;
+        let t342 = mul_add(
+            0.00000000000000006123233995736766 * p.torso_mount_z,
+            -t340,
             mul_add(
-                -0.00000000000000006123233995736766 * t67,
-                t255,
+                0.00000000000000006123233995736766 * t67,
+                -t340,
                 mul_add(
                     0.00000000000000006123233995736766 * p.right_mount_z,
-                    -t255,
-                    p.right_mount_y * t255,
+                    -t340,
+                    p.right_mount_y * t340,
                 ),
             ),
         );
-        let t370 = mul_add(t67, t257, mul_add(p.right_mount_z, t257, -t264))
-            + mul_add(p.torso_mount_z, t257, -t256);
-        dtau_dqdd[5][10] = t370;
-        dtau_dqdd[10][5] = t370;
-        let t371 = mul_add(
+        let t343 = mul_add(t67, t339, mul_add(p.right_mount_z, t339, -t338))
+            + mul_add(p.torso_mount_z, t339, -t341);
+        dtau_dqdd[5][10] = t343;
+        dtau_dqdd[10][5] = t343;
+        let t344 = mul_add(
             0.00000000000000006123233995736766,
-            t256,
-            mul_add(p.right_mount_y, -t257, 0.00000000000000006123233995736766 * t264),
+            t341,
+            mul_add(p.right_mount_y, -t339, 0.00000000000000006123233995736766 * t338),
         );
         let dtau_dqdd_3_10 = mul_add(
             c_roll,
-            mul_add(s_pitch, -t369, c_pitch * t371),
-            s_roll * t370,
+            mul_add(s_pitch, -t342, c_pitch * t344),
+            s_roll * t343,
         );
         dtau_dqdd[3][10] = dtau_dqdd_3_10;
         dtau_dqdd[10][3] = dtau_dqdd_3_10;
-        let dtau_dqdd_4_10 = mul_add(s_pitch, t371, c_pitch * t369);
+        let dtau_dqdd_4_10 = mul_add(s_pitch, t344, c_pitch * t342);
         dtau_dqdd[4][10] = dtau_dqdd_4_10;
         dtau_dqdd[10][4] = dtau_dqdd_4_10;
-        let t372 = p.rear_right_point_x * t10;
-        let t373 = p.rear_right_damping * t372;
-        let t374 = p.rear_right_point_x * t5;
-        let t375 = p.rear_right_damping * t374;
-        let t376 = p.rear_right_point_z * t9;
-        let t377 = p.rear_right_damping * t376;
-        let t378 = p.rear_right_point_z * t6;
-        let t379 = p.rear_right_damping * t378;
-        let t380 = p.rear_left_point_x * t10;
-        let t381 = p.rear_left_damping * t380;
-        let t382 = p.rear_left_point_x * t5;
-        let t383 = p.rear_left_damping * t382;
-        let t384 = p.rear_left_point_z * t9;
-        let t385 = p.rear_left_damping * t384;
-        let t386 = p.rear_left_point_z * t6;
-        let t387 = p.rear_left_damping * t386;
-        let t388 = p.front_right_point_x * t10;
-        let t389 = p.front_right_damping * t388;
-        let t390 = p.front_right_point_x * t5;
-        let t391 = p.front_right_damping * t390;
-        let t392 = p.front_right_point_z * t9;
-        let t393 = p.front_right_damping * t392;
-        let t394 = p.front_right_point_z * t6;
-        let t395 = p.front_right_damping * t394;
-        let t396 = p.front_left_point_x * t10;
-        let t397 = p.front_left_damping * t396;
-        let t398 = p.front_left_point_x * t5;
-        let t399 = p.front_left_damping * t398;
-        let t400 = p.front_left_point_z * t9;
-        let t401 = p.front_left_damping * t400;
-        dtau_dqd[5][2] = -t375 - t377 - t383 - t385 - t391 - t393 - t399 - t401;
-        let t402 = p.front_left_point_z * t6;
-        let t403 = p.front_left_damping * t402;
-        let t404 = pitch_dot * w_platform_x;
-        let t405 = w_platform_x * t66;
-        let t406 = t67 * t14;
-        let t407 = p.left_mount_y * t22;
-        let t408 = p.left_mount_z * t14;
-        let t409 = left_shoulder_dot * w_left_shoulder_y;
-        let t410 = w_left_shoulder_y * t115;
-        let t411 = left_elbow_dot * w_left_elbow_y;
-        let t412 = p.right_mount_y * t22;
-        let t413 = p.right_mount_z * t14;
-        let t414 = right_shoulder_dot * w_right_shoulder_y;
-        let t415 = w_right_shoulder_y * t171;
-        let t416 = right_elbow_dot * w_right_elbow_y;
-        let t417 = p.platform_inertia_yy * t22;
-        let t418 = p.torso_lift_com_z * t14;
-        let t419 = p.torso_lift_inertia_yy * t22;
-        let t420 = w_left_shoulder_y * t103;
-        let t421 = w_left_shoulder_y * t111;
-        let t422 = w_left_elbow_y * t130;
-        let t423 = w_left_elbow_y * t139;
-        let t424 = w_right_shoulder_y * t159;
-        let t425 = w_right_shoulder_y * t167;
-        let t426 = w_right_elbow_y * t186;
-        let t427 = w_right_elbow_y * t195;
-        let t428 = mul_add(t199, t34, mul_add(t203, t41, mul_add(t206, t48, t209 * t55)));
-        let t429 = mul_add(t199, -t37, mul_add(t203, -t44, mul_add(t206, -t51, -t209 * t58)));
-        let t430 = mul_add(
+        let t345 = mul_add(s_pitch, t340, c_pitch * t339);
+        let t346 = mul_add(s_pitch, -t339, c_pitch * t340);
+        let dtau_dqdd_2_10 = mul_add(
+            0.00000000000000006123233995736766 * s_roll,
+            t340,
+            c_roll * t346,
+        );
+        dtau_dqdd[2][10] = dtau_dqdd_2_10;
+        dtau_dqdd[10][2] = dtau_dqdd_2_10;
+        let t347 = mul_add(s_roll, -t346, 0.00000000000000006123233995736766 * c_roll * t340);
+        let dtau_dqdd_0_10 = mul_add(s_yaw, -t347, c_yaw * t345);
+        dtau_dqdd[0][10] = dtau_dqdd_0_10;
+        dtau_dqdd[10][0] = dtau_dqdd_0_10;
+        let dtau_dqdd_1_10 = mul_add(c_yaw, t347, s_yaw * t345);
+        dtau_dqdd[1][10] = dtau_dqdd_1_10;
+        dtau_dqdd[10][1] = dtau_dqdd_1_10;
+        let t348 = p.rear_right_point_x * t10;
+        let t349 = p.rear_right_damping * t348;
+        let t350 = p.rear_right_point_x * t5;
+        let t351 = p.rear_right_damping * t350;
+        let t352 = p.rear_right_point_z * t9;
+        let t353 = p.rear_right_damping * t352;
+        let t354 = p.rear_right_point_z * t6;
+        let t355 = p.rear_right_damping * t354;
+        let t356 = p.rear_left_point_x * t10;
+        let t357 = p.rear_left_damping * t356;
+        let t358 = p.rear_left_point_x * t5;
+        let t359 = p.rear_left_damping * t358;
+        let t360 = p.rear_left_point_z * t9;
+        let t361 = p.rear_left_damping * t360;
+        let t362 = p.rear_left_point_z * t6;
+        let t363 = p.rear_left_damping * t362;
+        let t364 = p.front_right_point_x * t10;
+        let t365 = p.front_right_damping * t364;
+        let t366 = p.front_right_point_x * t5;
+        let t367 = p.front_right_damping * t366;
+        let t368 = p.front_right_point_z * t9;
+        let t369 = p.front_right_damping * t368;
+        let t370 = p.front_right_point_z * t6;
+        let t371 = p.front_right_damping * t370;
+        let t372 = p.front_left_point_x * t10;
+        let t373 = p.front_left_damping * t372;
+        let t374 = p.front_left_point_x * t5;
+        let t375 = p.front_left_damping * t374;
+        let t376 = p.front_left_point_z * t9;
+        let t377 = p.front_left_damping * t376;
+        dtau_dqd[5][2] = -t351 - t353 - t359 - t361 - t367 - t369 - t375 - t377;
+        let t378 = p.front_left_point_z * t6;
+        let t379 = p.front_left_damping * t378;
+        let t380 = pitch_dot * w_platform_x;
+        let t381 = w_platform_x * t66;
+        let t382 = t67 * t14;
+        let t383 = p.left_mount_y * t22;
+        let t384 = p.left_mount_z * t14;
+        let t385 = left_shoulder_dot * w_left_shoulder_y;
+        let t386 = w_left_shoulder_y * t115;
+        let t387 = left_elbow_dot * w_left_elbow_y;
+        let t388 = p.right_mount_y * t22;
+        let t389 = p.right_mount_z * t14;
+        let t390 = right_shoulder_dot * w_right_shoulder_y;
+        let t391 = w_right_shoulder_y * t171;
+        let t392 = right_elbow_dot * w_right_elbow_y;
+        let t393 = p.platform_inertia_yy * t22;
+        let t394 = p.torso_lift_com_z * t14;
+        let t395 = p.torso_lift_inertia_yy * t22;
+        let t396 = w_left_shoulder_y * t103;
+        let t397 = t105;
+        let t398 = t108;
+        let t399 = w_left_shoulder_y * t111;
+        let t400 = w_left_elbow_y * t130;
+        let t401 = t133;
+        let t402 = t136;
+        let t403 = w_left_elbow_y * t139;
+        let t404 = w_right_shoulder_y * t159;
+        let t405 = t161;
+        let t406 = t164;
+        let t407 = w_right_shoulder_y * t167;
+        let t408 = w_right_elbow_y * t186;
+        let t409 = t189;
+        let t410 = t192;
+        let t411 = w_right_elbow_y * t195;
+        let t412 = mul_add(t199, t34, mul_add(t203, t41, mul_add(t206, t48, t209 * t55)));
+        let t413 = mul_add(t199, -t37, mul_add(t203, -t44, mul_add(t206, -t51, -t209 * t58)));
+        let t414 = mul_add(
             p.front_left_point_y,
             -t199,
             mul_add(
@@ -1102,23 +1069,23 @@ pub fn inverse_dynamics_derivatives(
                 mul_add(p.rear_left_point_y, -t206, -p.rear_right_point_y * t209),
             ),
         );
-        let t431 = mul_add(t199, t33, mul_add(t203, t40, mul_add(t206, t47, t209 * t54)))
+        let t415 = mul_add(t199, t33, mul_add(t203, t40, mul_add(t206, t47, t209 * t54)))
             - mul_add(t199, t36, mul_add(t203, t43, mul_add(t206, t50, t209 * t57)));
-        let t432 = -p.gravity_z + z_ddot;
-        let t433 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-        let t434 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-        let t435 = mul_add(s_roll, yaw_ddot, roll_dot * t0);
-        let t436 = mul_add(c_roll, yaw_ddot, -yaw_dot * t2);
-        let t437 = mul_add(s_roll, t432, c_roll * t434);
-        let t438 = mul_add(s_roll, -t434, c_roll * t432);
-        let t439 = mul_add(s_pitch, -t436, c_pitch * roll_ddot);
-        let t440 = mul_add(c_pitch, t436, s_pitch * roll_ddot);
-        let t441 = mul_add(-pitch_dot, w_platform_z, t439);
-        let t442 = t404 + t440;
-        let t443 = mul_add(s_pitch, -t438, c_pitch * t433);
-        let t444 = mul_add(c_pitch, t438, s_pitch * t433);
-        let t445 = t435 + pitch_ddot;
-        let t446 = mul_add(
+        let t416 = -p.gravity_z + z_ddot;
+        let t417 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+        let t418 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+        let t419 = mul_add(s_roll, yaw_ddot, roll_dot * t0);
+        let t420 = mul_add(c_roll, yaw_ddot, -yaw_dot * t2);
+        let t421 = mul_add(s_roll, t416, c_roll * t418);
+        let t422 = mul_add(s_roll, -t418, c_roll * t416);
+        let t423 = mul_add(s_pitch, -t420, c_pitch * roll_ddot);
+        let t424 = mul_add(c_pitch, t420, s_pitch * roll_ddot);
+        let t425 = mul_add(-pitch_dot, w_platform_z, t423);
+        let t426 = t380 + t424;
+        let t427 = mul_add(s_pitch, -t422, c_pitch * t417);
+        let t428 = mul_add(c_pitch, t422, s_pitch * t417);
+        let t429 = t419 + pitch_ddot;
+        let t430 = mul_add(
             2.0 * w_platform_y,
             torso_lift_dot,
             mul_add(
@@ -1126,13 +1093,13 @@ pub fn inverse_dynamics_derivatives(
                 t18,
                 mul_add(
                     t67,
-                    t445,
+                    t429,
                     mul_add(w_platform_y, -t61, -w_platform_z * t66)
-                        + mul_add(p.torso_mount_z, t445, t443),
+                        + mul_add(p.torso_mount_z, t429, t427),
                 ),
             ),
         );
-        let t447 = mul_add(
+        let t431 = mul_add(
             -2.0 * w_platform_x,
             torso_lift_dot,
             mul_add(
@@ -1140,277 +1107,277 @@ pub fn inverse_dynamics_derivatives(
                 t24,
                 mul_add(
                     t67,
-                    -t441,
+                    -t425,
                     mul_add(p.torso_mount_x, t22, p.torso_mount_z * t24)
-                        + (t437 + mul_add(p.torso_mount_z, -t441, p.torso_mount_x * t442)),
+                        + (t421 + mul_add(p.torso_mount_z, -t425, p.torso_mount_x * t426)),
                 ),
             ),
         );
-        let t448 = (mul_add(-w_platform_y, t68, -t406)
-                + (mul_add(w_platform_y, -t63, t405) + mul_add(p.torso_mount_x, -t445, t444)))
+        let t432 = (mul_add(-w_platform_y, t68, -t382)
+                + (mul_add(w_platform_y, -t63, t381) + mul_add(p.torso_mount_x, -t429, t428)))
             + torso_lift_ddot;
-        let t449 = mul_add(p.left_mount_z, t18, t407)
-            + (t446 + mul_add(p.left_mount_y, -t442, p.left_mount_z * t445));
-        let t450 = mul_add(p.left_mount_y, -t14, w_platform_z * t91)
-            + mul_add(p.left_mount_z, -t441, t447);
-        let t451 = mul_add(-w_platform_y, t91, -t408) + mul_add(p.left_mount_y, t441, t448);
-        let t452 = 0.00000000000000006123233995736766 * t445;
-        let t453 = -t442 + t452;
-        let t454 = 0.00000000000000006123233995736766 * t442;
-        let t455 = mul_add(0.00000000000000006123233995736766, t450, -t451);
-        let t456 = mul_add(0.00000000000000006123233995736766, t451, t450);
-        let t457 = mul_add(s_left_shoulder, t453, c_left_shoulder * t441);
-        let t458 = mul_add(s_left_shoulder, -t441, c_left_shoulder * t453);
-        let t459 = t409 + t457;
-        let t460 = mul_add(-left_shoulder_dot, w_left_shoulder_x, t458);
-        let t461 = mul_add(s_left_shoulder, t455, c_left_shoulder * t449);
-        let t462 = mul_add(s_left_shoulder, -t449, c_left_shoulder * t455);
-        let t463 = (t454 + t445) + left_shoulder_ddot;
-        let t464 = mul_add(-w_left_shoulder_z, t114, -t410) + t461;
-        let t465 = mul_add(w_left_shoulder_x, t115, mul_add(p.left_elbow_origin_x, t463, t462));
-        let t466 = mul_add(s_left_elbow, t460, c_left_elbow * t459);
-        let t467 = mul_add(s_left_elbow, -t459, c_left_elbow * t460);
-        let t468 = mul_add(-left_elbow_dot, w_left_elbow_x, t467);
-        let t469 = mul_add(s_left_elbow, t465, c_left_elbow * t464);
-        let t470 = mul_add(s_left_elbow, -t464, c_left_elbow * t465);
-        let t471 = t463 + left_elbow_ddot;
-        let t472 = mul_add(p.right_mount_z, t18, t412)
-            + (t446 + mul_add(p.right_mount_y, -t442, p.right_mount_z * t445));
-        let t473 = mul_add(p.right_mount_y, -t14, w_platform_z * t149)
-            + mul_add(p.right_mount_z, -t441, t447);
-        let t474 = mul_add(-w_platform_y, t149, -t413) + mul_add(p.right_mount_y, t441, t448);
-        let t475 = t442 + t452;
-        let t476 = mul_add(0.00000000000000006123233995736766, t473, t474);
-        let t477 = mul_add(0.00000000000000006123233995736766, t474, -t473);
-        let t478 = mul_add(s_right_shoulder, t475, c_right_shoulder * t441);
-        let t479 = mul_add(s_right_shoulder, -t441, c_right_shoulder * t475);
-        let t480 = t414 + t478;
-        let t481 = mul_add(-right_shoulder_dot, w_right_shoulder_x, t479);
-        let t482 = mul_add(s_right_shoulder, t476, c_right_shoulder * t472);
-        let t483 = mul_add(s_right_shoulder, -t472, c_right_shoulder * t476);
-        let t484 = (t454 - t445) + right_shoulder_ddot;
-        let t485 = mul_add(-w_right_shoulder_z, t170, -t415) + t482;
-        let t486 = mul_add(w_right_shoulder_x, t171, mul_add(p.right_elbow_origin_x, t484, t483));
-        let t487 = mul_add(s_right_elbow, t481, c_right_elbow * t480);
-        let t488 = mul_add(s_right_elbow, -t480, c_right_elbow * t481);
-        let t489 = mul_add(-right_elbow_dot, w_right_elbow_x, t488);
-        let t490 = mul_add(s_right_elbow, t486, c_right_elbow * t485);
-        let t491 = mul_add(s_right_elbow, -t485, c_right_elbow * t486);
-        let t492 = t484 + right_elbow_ddot;
-        let t493 = p.platform_mass * t443;
-        let t494 = mul_add(p.torso_lift_com_z, t18, mul_add(p.torso_lift_com_z, t445, t446));
-        let t495 = mul_add(p.torso_lift_com_z, t24, mul_add(p.torso_lift_com_z, -t441, t447));
-        let t496 = mul_add(w_left_shoulder_y, t102, mul_add(p.left_shoulder_com_x, t463, t462));
-        let t497 = mul_add(w_left_shoulder_z, t102, mul_add(p.left_shoulder_com_x, -t460, t456));
-        let t498 = mul_add(-w_left_elbow_z, t132, -t422) + t469;
-        let t499 = mul_add(w_left_elbow_x, t130, mul_add(p.left_elbow_com_x, t471, t470));
-        let t500 = mul_add(
+        let t433 = mul_add(p.left_mount_z, t18, t383)
+            + (t430 + mul_add(p.left_mount_y, -t426, p.left_mount_z * t429));
+        let t434 = mul_add(p.left_mount_y, -t14, w_platform_z * t91)
+            + mul_add(p.left_mount_z, -t425, t431);
+        let t435 = mul_add(-w_platform_y, t91, -t384) + mul_add(p.left_mount_y, t425, t432);
+        let t436 = 0.00000000000000006123233995736766 * t429;
+        let t437 = -t426 + t436;
+        let t438 = 0.00000000000000006123233995736766 * t426;
+        let t439 = mul_add(0.00000000000000006123233995736766, t434, -t435);
+        let t440 = mul_add(0.00000000000000006123233995736766, t435, t434);
+        let t441 = mul_add(s_left_shoulder, t437, c_left_shoulder * t425);
+        let t442 = mul_add(s_left_shoulder, -t425, c_left_shoulder * t437);
+        let t443 = t385 + t441;
+        let t444 = mul_add(-left_shoulder_dot, w_left_shoulder_x, t442);
+        let t445 = mul_add(s_left_shoulder, t439, c_left_shoulder * t433);
+        let t446 = mul_add(s_left_shoulder, -t433, c_left_shoulder * t439);
+        let t447 = (t438 + t429) + left_shoulder_ddot;
+        let t448 = mul_add(-w_left_shoulder_z, t114, -t386) + t445;
+        let t449 = mul_add(w_left_shoulder_x, t115, mul_add(p.left_elbow_origin_x, t447, t446));
+        let t450 = mul_add(s_left_elbow, t444, c_left_elbow * t443);
+        let t451 = mul_add(s_left_elbow, -t443, c_left_elbow * t444);
+        let t452 = mul_add(-left_elbow_dot, w_left_elbow_x, t451);
+        let t453 = mul_add(s_left_elbow, t449, c_left_elbow * t448);
+        let t454 = mul_add(s_left_elbow, -t448, c_left_elbow * t449);
+        let t455 = t447 + left_elbow_ddot;
+        let t456 = mul_add(p.right_mount_z, t18, t388)
+            + (t430 + mul_add(p.right_mount_y, -t426, p.right_mount_z * t429));
+        let t457 = mul_add(p.right_mount_y, -t14, w_platform_z * t149)
+            + mul_add(p.right_mount_z, -t425, t431);
+        let t458 = mul_add(-w_platform_y, t149, -t389) + mul_add(p.right_mount_y, t425, t432);
+        let t459 = t426 + t436;
+        let t460 = mul_add(0.00000000000000006123233995736766, t457, t458);
+        let t461 = mul_add(0.00000000000000006123233995736766, t458, -t457);
+        let t462 = mul_add(s_right_shoulder, t459, c_right_shoulder * t425);
+        let t463 = mul_add(s_right_shoulder, -t425, c_right_shoulder * t459);
+        let t464 = t390 + t462;
+        let t465 = mul_add(-right_shoulder_dot, w_right_shoulder_x, t463);
+        let t466 = mul_add(s_right_shoulder, t460, c_right_shoulder * t456);
+        let t467 = mul_add(s_right_shoulder, -t456, c_right_shoulder * t460);
+        let t468 = (t438 - t429) + right_shoulder_ddot;
+        let t469 = mul_add(-w_right_shoulder_z, t170, -t391) + t466;
+        let t470 = mul_add(w_right_shoulder_x, t171, mul_add(p.right_elbow_origin_x, t468, t467));
+        let t471 = mul_add(s_right_elbow, t465, c_right_elbow * t464);
+        let t472 = mul_add(s_right_elbow, -t464, c_right_elbow * t465);
+        let t473 = mul_add(-right_elbow_dot, w_right_elbow_x, t472);
+        let t474 = mul_add(s_right_elbow, t470, c_right_elbow * t469);
+        let t475 = mul_add(s_right_elbow, -t469, c_right_elbow * t470);
+        let t476 = t468 + right_elbow_ddot;
+        let t477 = p.platform_mass * t427;
+        let t478 = mul_add(p.torso_lift_com_z, t18, mul_add(p.torso_lift_com_z, t429, t430));
+        let t479 = mul_add(p.torso_lift_com_z, t24, mul_add(p.torso_lift_com_z, -t425, t431));
+        let t480 = mul_add(w_left_shoulder_y, t102, mul_add(p.left_shoulder_com_x, t447, t446));
+        let t481 = mul_add(w_left_shoulder_z, t102, mul_add(p.left_shoulder_com_x, -t444, t440));
+        let t482 = mul_add(-w_left_elbow_z, t132, -t400) + t453;
+        let t483 = mul_add(w_left_elbow_x, t130, mul_add(p.left_elbow_com_x, t455, t454));
+        let t484 = mul_add(
             w_left_elbow_z,
             t131,
             mul_add(
                 p.left_elbow_com_x,
-                -t468,
-                mul_add(w_left_shoulder_x, t114, mul_add(p.left_elbow_origin_x, -t460, t456)),
+                -t452,
+                mul_add(w_left_shoulder_x, t114, mul_add(p.left_elbow_origin_x, -t444, t440)),
             ),
         );
-        let t501 = mul_add(
+        let t485 = mul_add(
             p.left_elbow_inertia_xx,
-            t411 + t466,
-            mul_add(w_left_elbow_z, -t136, t423),
+            t387 + t450,
+            mul_add(w_left_elbow_z, -t136, t403),
         );
-        let t502 = mul_add(
-            -t500,
+        let t486 = mul_add(
+            -t484,
             t129,
             mul_add(
                 p.left_elbow_inertia_yy,
-                t468,
+                t452,
                 mul_add(w_left_elbow_x, -t139, w_left_elbow_z * t133),
             ),
         );
-        let t503 = mul_add(
-            t499,
+        let t487 = mul_add(
+            t483,
             t129,
             mul_add(
                 p.left_elbow_inertia_zz,
-                t471,
+                t455,
                 mul_add(w_left_elbow_y, -t133, w_left_elbow_x * t136),
             ),
         );
-        tau[8] = t503;
-        let t504 = mul_add(w_right_shoulder_y, t158, mul_add(p.right_shoulder_com_x, t484, t483));
-        let t505 = mul_add(w_right_shoulder_z, t158, mul_add(p.right_shoulder_com_x, -t481, t477));
-        let t506 = mul_add(-w_right_elbow_z, t188, -t426) + t490;
-        let t507 = mul_add(w_right_elbow_x, t186, mul_add(p.right_elbow_com_x, t492, t491));
-        let t508 = mul_add(
+        tau[8] = t487;
+        let t488 = mul_add(w_right_shoulder_y, t158, mul_add(p.right_shoulder_com_x, t468, t467));
+        let t489 = mul_add(w_right_shoulder_z, t158, mul_add(p.right_shoulder_com_x, -t465, t461));
+        let t490 = mul_add(-w_right_elbow_z, t188, -t408) + t474;
+        let t491 = mul_add(w_right_elbow_x, t186, mul_add(p.right_elbow_com_x, t476, t475));
+        let t492 = mul_add(
             w_right_elbow_z,
             t187,
             mul_add(
                 p.right_elbow_com_x,
-                -t489,
-                mul_add(w_right_shoulder_x, t170, mul_add(p.right_elbow_origin_x, -t481, t477)),
+                -t473,
+                mul_add(w_right_shoulder_x, t170, mul_add(p.right_elbow_origin_x, -t465, t461)),
             ),
         );
-        let t509 = mul_add(
+        let t493 = mul_add(
             p.right_elbow_inertia_xx,
-            t416 + t487,
-            mul_add(w_right_elbow_z, -t192, t427),
+            t392 + t471,
+            mul_add(w_right_elbow_z, -t192, t411),
         );
-        let t510 = mul_add(
-            -t508,
+        let t494 = mul_add(
+            -t492,
             t185,
             mul_add(
                 p.right_elbow_inertia_yy,
-                t489,
+                t473,
                 mul_add(w_right_elbow_x, -t195, w_right_elbow_z * t189),
             ),
         );
-        let t511 = mul_add(
-            t507,
+        let t495 = mul_add(
+            t491,
             t185,
             mul_add(
                 p.right_elbow_inertia_zz,
-                t492,
+                t476,
                 mul_add(w_right_elbow_y, -t189, w_right_elbow_x * t192),
             ),
         );
-        tau[10] = t511;
-        let t512 = t506 * t182;
-        let t513 = t507 * t183;
-        let t514 = t506 * t183;
-        let t515 = t507 * t182;
-        let t516 = t514 + t515;
-        let t517 = c_right_elbow * t509;
-        let t518 = s_right_elbow * t510;
-        let t519 = s_right_elbow * t509;
-        let t520 = c_right_elbow * t510;
-        let t521 = mul_add(
+        tau[10] = t495;
+        let t496 = t490 * t182;
+        let t497 = t491 * t183;
+        let t498 = t490 * t183;
+        let t499 = t491 * t182;
+        let t500 = t498 + t499;
+        let t501 = c_right_elbow * t493;
+        let t502 = s_right_elbow * t494;
+        let t503 = s_right_elbow * t493;
+        let t504 = c_right_elbow * t494;
+        let t505 = mul_add(
             p.right_shoulder_mass,
-            mul_add(-w_right_shoulder_z, t160, -t424) + t482,
-            t512 - t513,
+            mul_add(-w_right_shoulder_z, t160, -t404) + t466,
+            t496 - t497,
         );
-        let t522 = mul_add(p.right_shoulder_mass, t504, t516);
-        let t523 = mul_add(p.right_elbow_mass, t508, p.right_shoulder_mass * t505);
-        let t524 = mul_add(
+        let t506 = mul_add(p.right_shoulder_mass, t488, t500);
+        let t507 = mul_add(p.right_elbow_mass, t492, p.right_shoulder_mass * t489);
+        let t508 = mul_add(
             p.right_shoulder_inertia_xx,
-            t480,
-            mul_add(w_right_shoulder_z, -t164, t425),
+            t464,
+            mul_add(w_right_shoulder_z, -t164, t407),
         )
-            + (t517 - t518);
-        let t525 = mul_add(
-            -t505,
+            + (t501 - t502);
+        let t509 = mul_add(
+            -t489,
             t157,
             mul_add(
                 p.right_shoulder_inertia_yy,
-                t481,
+                t465,
                 mul_add(w_right_shoulder_x, -t167, w_right_shoulder_z * t161),
             ),
         )
-            + mul_add(t508, -t184, t519 + t520);
-        let t526 = mul_add(
-            t504,
+            + mul_add(t492, -t184, t503 + t504);
+        let t510 = mul_add(
+            t488,
             t157,
             mul_add(
                 p.right_shoulder_inertia_zz,
-                t484,
+                t468,
                 mul_add(w_right_shoulder_y, -t161, w_right_shoulder_x * t164),
             ),
         )
-            + mul_add(p.right_elbow_origin_x, t516, t511);
-        tau[9] = t526;
-        let t527 = c_right_shoulder * t521;
-        let t528 = s_right_shoulder * t522;
-        let t529 = t527 - t528;
-        let t530 = s_right_shoulder * t521;
-        let t531 = c_right_shoulder * t522;
-        let t532 = t530 + t531;
-        let t533 = c_right_shoulder * t524;
-        let t534 = s_right_shoulder * t525;
-        let t535 = s_right_shoulder * t524;
-        let t536 = c_right_shoulder * t525;
-        let t537 = t535 + t536;
-        let t538 = mul_add(0.00000000000000006123233995736766, t532, -t523);
-        let t539 = mul_add(0.00000000000000006123233995736766, t523, t532);
-        let t540 = t498 * t126;
-        let t541 = t499 * t127;
-        let t542 = t498 * t127;
-        let t543 = t499 * t126;
-        let t544 = t542 + t543;
-        let t545 = c_left_elbow * t501;
-        let t546 = s_left_elbow * t502;
-        let t547 = s_left_elbow * t501;
-        let t548 = c_left_elbow * t502;
-        let t549 = mul_add(
+            + mul_add(p.right_elbow_origin_x, t500, t495);
+        tau[9] = t510;
+        let t511 = c_right_shoulder * t505;
+        let t512 = s_right_shoulder * t506;
+        let t513 = t511 - t512;
+        let t514 = s_right_shoulder * t505;
+        let t515 = c_right_shoulder * t506;
+        let t516 = t514 + t515;
+        let t517 = c_right_shoulder * t508;
+        let t518 = s_right_shoulder * t509;
+        let t519 = s_right_shoulder * t508;
+        let t520 = c_right_shoulder * t509;
+        let t521 = t519 + t520;
+        let t522 = mul_add(0.00000000000000006123233995736766, t516, -t507);
+        let t523 = mul_add(0.00000000000000006123233995736766, t507, t516);
+        let t524 = t482 * t126;
+        let t525 = t483 * t127;
+        let t526 = t482 * t127;
+        let t527 = t483 * t126;
+        let t528 = t526 + t527;
+        let t529 = c_left_elbow * t485;
+        let t530 = s_left_elbow * t486;
+        let t531 = s_left_elbow * t485;
+        let t532 = c_left_elbow * t486;
+        let t533 = mul_add(
             p.left_shoulder_mass,
-            mul_add(-w_left_shoulder_z, t104, -t420) + t461,
-            t540 - t541,
+            mul_add(-w_left_shoulder_z, t104, -t396) + t445,
+            t524 - t525,
         );
-        let t550 = mul_add(p.left_shoulder_mass, t496, t544);
-        let t551 = mul_add(p.left_elbow_mass, t500, p.left_shoulder_mass * t497);
-        let t552 = mul_add(
+        let t534 = mul_add(p.left_shoulder_mass, t480, t528);
+        let t535 = mul_add(p.left_elbow_mass, t484, p.left_shoulder_mass * t481);
+        let t536 = mul_add(
             p.left_shoulder_inertia_xx,
-            t459,
-            mul_add(w_left_shoulder_z, -t108, t421),
+            t443,
+            mul_add(w_left_shoulder_z, -t108, t399),
         )
-            + (t545 - t546);
-        let t553 = mul_add(
-            -t497,
+            + (t529 - t530);
+        let t537 = mul_add(
+            -t481,
             t101,
             mul_add(
                 p.left_shoulder_inertia_yy,
-                t460,
+                t444,
                 mul_add(w_left_shoulder_x, -t111, w_left_shoulder_z * t105),
             ),
         )
-            + mul_add(t500, -t128, t547 + t548);
-        let t554 = mul_add(
-            t496,
+            + mul_add(t484, -t128, t531 + t532);
+        let t538 = mul_add(
+            t480,
             t101,
             mul_add(
                 p.left_shoulder_inertia_zz,
-                t463,
+                t447,
                 mul_add(w_left_shoulder_y, -t105, w_left_shoulder_x * t108),
             ),
         )
-            + mul_add(p.left_elbow_origin_x, t544, t503);
-        tau[7] = t554;
-        let t555 = c_left_shoulder * t549;
-        let t556 = s_left_shoulder * t550;
-        let t557 = t555 - t556;
-        let t558 = s_left_shoulder * t549;
-        let t559 = c_left_shoulder * t550;
-        let t560 = t558 + t559;
-        let t561 = c_left_shoulder * t552;
-        let t562 = s_left_shoulder * t553;
-        let t563 = s_left_shoulder * t552;
-        let t564 = c_left_shoulder * t553;
-        let t565 = t563 + t564;
-        let t566 = mul_add(0.00000000000000006123233995736766, t560, t551);
-        let t567 = mul_add(0.00000000000000006123233995736766, t551, -t560);
-        let t568 = mul_add(p.torso_lift_mass, t494, t529) + t557;
-        let t569 = mul_add(p.torso_lift_mass, t495, t538) + t566;
-        let t570 = mul_add(p.torso_lift_mass, mul_add(-w_platform_y, t72, -t418) + t448, t539)
-            + t567;
-        tau[6] = t570;
-        let t571 = t493 + t568;
-        let t572 = mul_add(p.platform_mass, t437, t569);
-        let t573 = mul_add(p.platform_mass, t444, t570);
-        let t574 = mul_add(
+            + mul_add(p.left_elbow_origin_x, t528, t487);
+        tau[7] = t538;
+        let t539 = c_left_shoulder * t533;
+        let t540 = s_left_shoulder * t534;
+        let t541 = t539 - t540;
+        let t542 = s_left_shoulder * t533;
+        let t543 = c_left_shoulder * t534;
+        let t544 = t542 + t543;
+        let t545 = c_left_shoulder * t536;
+        let t546 = s_left_shoulder * t537;
+        let t547 = s_left_shoulder * t536;
+        let t548 = c_left_shoulder * t537;
+        let t549 = t547 + t548;
+        let t550 = mul_add(0.00000000000000006123233995736766, t544, t535);
+        let t551 = mul_add(0.00000000000000006123233995736766, t535, -t544);
+        let t552 = mul_add(p.torso_lift_mass, t478, t513) + t541;
+        let t553 = mul_add(p.torso_lift_mass, t479, t522) + t550;
+        let t554 = mul_add(p.torso_lift_mass, mul_add(-w_platform_y, t72, -t394) + t432, t523)
+            + t551;
+        tau[6] = t554;
+        let t555 = t477 + t552;
+        let t556 = mul_add(p.platform_mass, t421, t553);
+        let t557 = mul_add(p.platform_mass, t428, t554);
+        let t558 = mul_add(
             p.platform_inertia_xx,
-            t441,
+            t425,
             mul_add(p.platform_inertia_yy, -t24, p.platform_inertia_zz * t24),
         )
             + mul_add(
                 p.torso_mount_z,
-                -t569,
+                -t553,
                 mul_add(
                     t67,
-                    -t569,
+                    -t553,
                     (mul_add(
-                            -t495,
+                            -t479,
                             t71,
                             mul_add(
                                 p.torso_lift_inertia_xx,
-                                t441,
+                                t425,
                                 mul_add(
                                     p.torso_lift_inertia_yy,
                                     -t24,
@@ -1418,25 +1385,25 @@ pub fn inverse_dynamics_derivatives(
                                 ),
                             ),
                         )
-                            + ((t533 - t534)
-                                    + mul_add(p.right_mount_z, -t538, p.right_mount_y * t539)))
-                        + ((t561 - t562) + mul_add(p.left_mount_z, -t566, p.left_mount_y * t567)),
+                            + ((t517 - t518)
+                                    + mul_add(p.right_mount_z, -t522, p.right_mount_y * t523)))
+                        + ((t545 - t546) + mul_add(p.left_mount_z, -t550, p.left_mount_y * t551)),
                 ),
             );
-        let t575 = mul_add(
+        let t559 = mul_add(
             p.platform_inertia_yy,
-            t445,
+            t429,
             mul_add(p.platform_inertia_zz, -t18, p.platform_inertia_xx * t18),
         )
             + (mul_add(
                     t67,
-                    t568,
+                    t552,
                     (mul_add(
-                            t494,
+                            t478,
                             t71,
                             mul_add(
                                 p.torso_lift_inertia_yy,
-                                t445,
+                                t429,
                                 mul_add(
                                     p.torso_lift_inertia_zz,
                                     -t18,
@@ -1446,882 +1413,919 @@ pub fn inverse_dynamics_derivatives(
                         )
                             + mul_add(
                                 p.right_mount_z,
-                                t529,
-                                mul_add(0.00000000000000006123233995736766, t537, -t526),
+                                t513,
+                                mul_add(0.00000000000000006123233995736766, t521, -t510),
                             ))
                         + mul_add(
                             p.left_mount_z,
-                            t557,
-                            mul_add(0.00000000000000006123233995736766, t565, t554),
+                            t541,
+                            mul_add(0.00000000000000006123233995736766, t549, t538),
                         ),
                 )
-                    + mul_add(p.torso_mount_x, -t570, p.torso_mount_z * t568));
-        tau[5] = (mul_add(t384, t207, mul_add(t382, t207, mul_add(t376, t210, t374 * t210)))
-                + mul_add(t400, t201, mul_add(t398, t201, mul_add(t392, t204, t390 * t204))))
-            + mul_add(s_pitch, -t429, c_pitch * t428) + t575;
-        let t576 = mul_add(p.platform_inertia_zz, t442, mul_add(p.platform_inertia_xx, -t22, t417))
+                    + mul_add(p.torso_mount_x, -t554, p.torso_mount_z * t552));
+        tau[5] = (mul_add(t360, t207, mul_add(t358, t207, mul_add(t352, t210, t350 * t210)))
+                + mul_add(t376, t201, mul_add(t374, t201, mul_add(t368, t204, t366 * t204))))
+            + mul_add(s_pitch, -t413, c_pitch * t412) + t559;
+        let t560 = mul_add(p.platform_inertia_zz, t426, mul_add(p.platform_inertia_xx, -t22, t393))
             + mul_add(
                 p.torso_mount_x,
-                t569,
+                t553,
                 (mul_add(
                         p.torso_lift_inertia_zz,
-                        t442,
-                        mul_add(p.torso_lift_inertia_xx, -t22, t419),
+                        t426,
+                        mul_add(p.torso_lift_inertia_xx, -t22, t395),
                     )
                         + mul_add(
                             p.right_mount_y,
-                            -t529,
-                            mul_add(0.00000000000000006123233995736766, t526, t537),
+                            -t513,
+                            mul_add(0.00000000000000006123233995736766, t510, t521),
                         ))
                     + mul_add(
                         p.left_mount_y,
-                        -t557,
-                        mul_add(0.00000000000000006123233995736766, t554, -t565),
+                        -t541,
+                        mul_add(0.00000000000000006123233995736766, t538, -t549),
                     ),
             );
-        let t577 = c_pitch * t571;
-        let t578 = s_pitch * t573;
-        let t579 = t577 + t578;
-        let t580 = c_pitch * t573;
-        let t581 = s_pitch * t571;
-        let t582 = t580 - t581;
-        let t583 = c_pitch * t574;
-        let t584 = s_pitch * t576;
-        tau[4] = (mul_add(t402, t201, mul_add(t394, t204, mul_add(t386, t207, t378 * t210)))
-                - mul_add(t207, t49, mul_add(t380, t207, mul_add(t210, t56, t372 * t210)))
-                - mul_add(t201, t35, mul_add(t396, t201, mul_add(t204, t42, t388 * t204))))
-            + mul_add(s_roll, -t431, c_roll * t430) + (t583 + t584);
-        let t585 = c_pitch * t576;
-        let t586 = s_pitch * t574;
-        let t587 = t585 - t586;
-        tau[3] = mul_add(c_roll, t587, s_roll * t575);
-        let t588 = c_roll * t572;
-        let t589 = s_roll * t582;
-        let t590 = t588 - t589;
-        let t591 = s_roll * t572;
-        let t592 = c_roll * t582;
-        tau[2] = (-t210 - t207 - t204 - t201) + (-t209 - t206 - t203 - t199) + (t591 + t592);
-        let t593 = c_yaw * t579;
-        let t594 = s_yaw * t590;
-        tau[0] = t593 - t594;
-        let t595 = s_yaw * t579;
-        let t596 = c_yaw * t590;
-        tau[1] = t595 + t596;
-        let t597 = p.rear_right_stiffness * t54;
-        let t598 = p.rear_left_stiffness * t47;
-        let t599 = p.front_right_stiffness * t40;
-        let t600 = p.front_left_stiffness * t33;
-        let t601 = p.rear_right_stiffness * t57;
-        let t602 = p.rear_left_stiffness * t50;
-        let t603 = p.front_right_stiffness * t43;
-        let t604 = p.front_left_stiffness * t36;
+        let t561 = c_pitch * t555;
+        let t562 = s_pitch * t557;
+        let t563 = t561 + t562;
+        let t564 = c_pitch * t557;
+        let t565 = s_pitch * t555;
+        let t566 = t564 - t565;
+        let t567 = c_pitch * t558;
+        let t568 = s_pitch * t560;
+        tau[4] = (mul_add(t378, t201, mul_add(t370, t204, mul_add(t362, t207, t354 * t210)))
+                - mul_add(t207, t49, mul_add(t356, t207, mul_add(t210, t56, t348 * t210)))
+                - mul_add(t201, t35, mul_add(t372, t201, mul_add(t204, t42, t364 * t204))))
+            + mul_add(s_roll, -t415, c_roll * t414) + (t567 + t568);
+        let t569 = c_pitch * t560;
+        let t570 = s_pitch * t558;
+        let t571 = t569 - t570;
+        tau[3] = mul_add(c_roll, t571, s_roll * t559);
+        let t572 = c_roll * t556;
+        let t573 = s_roll * t566;
+        let t574 = t572 - t573;
+        let t575 = s_roll * t556;
+        let t576 = c_roll * t566;
+        tau[2] = (-t210 - t207 - t204 - t201) + (-t209 - t206 - t203 - t199) + (t575 + t576);
+        let t577 = c_yaw * t563;
+        let t578 = s_yaw * t574;
+        tau[0] = t577 - t578;
+        let t579 = s_yaw * t563;
+        let t580 = c_yaw * t574;
+        tau[1] = t579 + t580;
+        let t581 = p.rear_right_stiffness * t54;
+        let t582 = p.rear_left_stiffness * t47;
+        let t583 = p.front_right_stiffness * t40;
+        let t584 = p.front_left_stiffness * t33;
+        let t585 = p.rear_right_stiffness * t57;
+        let t586 = p.rear_left_stiffness * t50;
+        let t587 = p.front_right_stiffness * t43;
+        let t588 = p.front_left_stiffness * t36;
         dtau_dq[4][2] = mul_add(
             s_roll,
-            -(-t597 - t598 - t599 - t600 + t601 + t602 + t603 + t604),
+            -(-t581 - t582 - t583 - t584 + t585 + t586 + t587 + t588),
             c_roll * (t208 + t205 + t202 + t198),
         );
-        let t605 = p.rear_right_stiffness * t55;
-        let t606 = p.rear_left_stiffness * t48;
-        let t607 = p.front_right_stiffness * t41;
-        let t608 = p.front_left_stiffness * t34;
-        let t609 = p.rear_right_stiffness * t58;
-        let t610 = p.rear_left_stiffness * t51;
-        let t611 = p.front_right_stiffness * t44;
-        let t612 = p.front_left_stiffness * t37;
+        let t589 = p.rear_right_stiffness * t55;
+        let t590 = p.rear_left_stiffness * t48;
+        let t591 = p.front_right_stiffness * t41;
+        let t592 = p.front_left_stiffness * t34;
+        let t593 = p.rear_right_stiffness * t58;
+        let t594 = p.rear_left_stiffness * t51;
+        let t595 = p.front_right_stiffness * t44;
+        let t596 = p.front_left_stiffness * t37;
         dtau_dq[5][2] = mul_add(
             s_pitch,
-            -(t609 + t610 + t611 + t612),
-            c_pitch * (-t605 - t606 - t607 - t608),
+            -(t593 + t594 + t595 + t596),
+            c_pitch * (-t589 - t590 - t591 - t592),
         );
-        let t613 = -t433;
-        let t614 = c_roll * t613;
-        let t615 = mul_add(t613, t10, c_pitch * t434);
-        let t616 = t614;
-        let t617 = 0.00000000000000006123233995736766 * t616;
-        let t618 = mul_add(t613, -t6, s_pitch * t434);
-        let t619 = t617 + t618;
-        let t620 = mul_add(s_right_shoulder, t619, c_right_shoulder * t615);
-        let t621 = mul_add(s_right_shoulder, -t615, c_right_shoulder * t619);
-        let t622 = mul_add(s_right_elbow, t621, c_right_elbow * t620);
-        let t623 = mul_add(s_right_elbow, -t620, c_right_elbow * t621);
-        let t624 = mul_add(p.right_shoulder_mass, t620, mul_add(t623, -t183, t622 * t182));
-        let t625 = mul_add(t623, t182, t622 * t183);
-        let t626 = mul_add(p.right_shoulder_mass, t621, t625);
-        let t627 = mul_add(s_right_shoulder, -t626, c_right_shoulder * t624);
-        let t628 = t617 - t618;
-        let t629 = mul_add(s_left_shoulder, t628, c_left_shoulder * t615);
-        let t630 = mul_add(s_left_shoulder, -t615, c_left_shoulder * t628);
-        let t631 = mul_add(s_left_elbow, t630, c_left_elbow * t629);
-        let t632 = mul_add(s_left_elbow, -t629, c_left_elbow * t630);
-        let t633 = mul_add(p.left_shoulder_mass, t629, mul_add(t632, -t127, t631 * t126));
-        let t634 = mul_add(t632, t126, t631 * t127);
-        let t635 = mul_add(p.left_shoulder_mass, t630, t634);
-        let t636 = mul_add(s_left_shoulder, -t635, c_left_shoulder * t633);
-        let t637 = mul_add(p.torso_lift_mass, t615, t627) + t636;
-        let t638 = mul_add(p.platform_mass, t615, t637);
-        let t639 = 0.00000000000000006123233995736766 * t618;
-        let t640 = -t616 + t639;
-        let t641 = mul_add(p.right_elbow_mass, t640, p.right_shoulder_mass * t640);
-        let t642 = mul_add(c_right_shoulder, t626, s_right_shoulder * t624);
-        let t643 = mul_add(0.00000000000000006123233995736766, t641, t642);
-        let t644 = t616 + t639;
-        let t645 = mul_add(p.left_elbow_mass, t644, p.left_shoulder_mass * t644);
-        let t646 = mul_add(c_left_shoulder, t635, s_left_shoulder * t633);
-        let t647 = mul_add(0.00000000000000006123233995736766, t645, -t646);
-        let t648 = mul_add(p.torso_lift_mass, t618, t643) + t647;
-        dtau_dq[6][3] = t648;
-        let t649 = mul_add(p.platform_mass, t618, t648);
-        let t650 = mul_add(s_pitch, t649, c_pitch * t638);
-        let t651 = mul_add(0.00000000000000006123233995736766, t642, -t641);
-        let t652 = mul_add(0.00000000000000006123233995736766, t646, t645);
-        let t653 = mul_add(p.torso_lift_mass, t614, t651) + t652;
-        let t654 = mul_add(p.platform_mass, t614, t653);
-        let t655 = mul_add(s_pitch, -t638, c_pitch * t649);
-        dtau_dq[2][3] = mul_add(c_roll, t655, s_roll * t654);
-        let t656 = mul_add(s_roll, -t655, c_roll * t654);
-        dtau_dq[0][3] = mul_add(c_yaw, t650, -t595) - mul_add(s_yaw, t656, t596);
-        dtau_dq[1][3] = mul_add(s_yaw, t650, t593) + mul_add(c_yaw, t656, -t594);
-        let t657 = t623 * t185;
-        dtau_dq[10][3] = t657;
-        let t658 = mul_add(t621, t157, mul_add(p.right_elbow_origin_x, t625, t657));
-        dtau_dq[9][3] = t658;
-        let t659 = t640 * t185;
-        let t660 = mul_add(-t640, t157, mul_add(t640, -t184, -c_right_elbow * t659));
-        let t661 = mul_add(c_right_shoulder, t660, t659 * t175);
-        let t662 = t632 * t129;
-        dtau_dq[8][3] = t662;
-        let t663 = mul_add(t630, t101, mul_add(p.left_elbow_origin_x, t634, t662));
-        dtau_dq[7][3] = t663;
-        let t664 = t644 * t129;
-        let t665 = mul_add(-t644, t101, mul_add(t644, -t128, -c_left_elbow * t664));
-        let t666 = mul_add(c_left_shoulder, t665, t664 * t119);
-        let t667 = mul_add(
+        let t597 = -t417;
+        let t598 = c_roll * t597;
+        let t599 = mul_add(t597, t10, c_pitch * t418);
+        let t600 = t598;
+        let t601 = 0.00000000000000006123233995736766 * t600;
+        let t602 = mul_add(t597, -t6, s_pitch * t418);
+        let t603 = t601 + t602;
+        let t604 = mul_add(s_right_shoulder, t603, c_right_shoulder * t599);
+        let t605 = mul_add(s_right_shoulder, -t599, c_right_shoulder * t603);
+        let t606 = mul_add(s_right_elbow, t605, c_right_elbow * t604);
+        let t607 = mul_add(s_right_elbow, -t604, c_right_elbow * t605);
+        let t608 = mul_add(p.right_shoulder_mass, t604, mul_add(t607, -t183, t606 * t182));
+        let t609 = mul_add(t607, t182, t606 * t183);
+        let t610 = mul_add(p.right_shoulder_mass, t605, t609);
+        let t611 = mul_add(s_right_shoulder, -t610, c_right_shoulder * t608);
+        let t612 = t601 - t602;
+        let t613 = mul_add(s_left_shoulder, t612, c_left_shoulder * t599);
+        let t614 = mul_add(s_left_shoulder, -t599, c_left_shoulder * t612);
+        let t615 = mul_add(s_left_elbow, t614, c_left_elbow * t613);
+        let t616 = mul_add(s_left_elbow, -t613, c_left_elbow * t614);
+        let t617 = mul_add(p.left_shoulder_mass, t613, mul_add(t616, -t127, t615 * t126));
+        let t618 = mul_add(t616, t126, t615 * t127);
+        let t619 = mul_add(p.left_shoulder_mass, t614, t618);
+        let t620 = mul_add(s_left_shoulder, -t619, c_left_shoulder * t617);
+        let t621 = mul_add(p.torso_lift_mass, t599, t611) + t620;
+        let t622 = mul_add(p.platform_mass, t599, t621);
+        let t623 = 0.00000000000000006123233995736766 * t602;
+        let t624 = -t600 + t623;
+        let t625 = mul_add(p.right_elbow_mass, t624, p.right_shoulder_mass * t624);
+        let t626 = mul_add(c_right_shoulder, t610, s_right_shoulder * t608);
+        let t627 = mul_add(0.00000000000000006123233995736766, t625, t626);
+        let t628 = t600 + t623;
+        let t629 = mul_add(p.left_elbow_mass, t628, p.left_shoulder_mass * t628);
+        let t630 = mul_add(c_left_shoulder, t619, s_left_shoulder * t617);
+        let t631 = mul_add(0.00000000000000006123233995736766, t629, -t630);
+        let t632 = mul_add(p.torso_lift_mass, t602, t627) + t631;
+        dtau_dq[6][3] = t632;
+        let t633 = mul_add(p.platform_mass, t602, t632);
+        let t634 = mul_add(s_pitch, t633, c_pitch * t622);
+        let t635 = mul_add(0.00000000000000006123233995736766, t626, -t625);
+        let t636 = mul_add(0.00000000000000006123233995736766, t630, t629);
+        let t637 = mul_add(p.torso_lift_mass, t598, t635) + t636;
+        let t638 = mul_add(p.platform_mass, t598, t637);
+        let t639 = mul_add(s_pitch, -t622, c_pitch * t633);
+        dtau_dq[2][3] = mul_add(c_roll, t639, s_roll * t638);
+        let t640 = mul_add(s_roll, -t639, c_roll * t638);
+        dtau_dq[0][3] = mul_add(c_yaw, t634, -t579) - mul_add(s_yaw, t640, t580);
+        dtau_dq[1][3] = mul_add(s_yaw, t634, t577) + mul_add(c_yaw, t640, -t578);
+        let t641 = t607 * t185;
+        dtau_dq[10][3] = t641;
+        let t642 = mul_add(t605, t157, mul_add(p.right_elbow_origin_x, t609, t641));
+        dtau_dq[9][3] = t642;
+        let t643 = t624 * t185;
+        let t644 = mul_add(-t624, t157, mul_add(t624, -t184, -c_right_elbow * t643));
+        let t645 = mul_add(c_right_shoulder, t644, t643 * t175);
+        let t646 = t616 * t129;
+        dtau_dq[8][3] = t646;
+        let t647 = mul_add(t614, t101, mul_add(p.left_elbow_origin_x, t618, t646));
+        dtau_dq[7][3] = t647;
+        let t648 = t628 * t129;
+        let t649 = mul_add(-t628, t101, mul_add(t628, -t128, -c_left_elbow * t648));
+        let t650 = mul_add(c_left_shoulder, t649, t648 * t119);
+        let t651 = mul_add(
             t67,
-            t637,
+            t621,
             mul_add(
-                t615,
+                t599,
                 t71,
                 mul_add(
                     p.right_mount_z,
-                    t627,
-                    mul_add(0.00000000000000006123233995736766, t661, -t658),
+                    t611,
+                    mul_add(0.00000000000000006123233995736766, t645, -t642),
                 ),
             )
                 + mul_add(
                     p.left_mount_z,
-                    t636,
-                    mul_add(0.00000000000000006123233995736766, t666, t663),
+                    t620,
+                    mul_add(0.00000000000000006123233995736766, t650, t647),
                 ),
         )
-            + mul_add(p.torso_mount_x, -t648, p.torso_mount_z * t637);
-        dtau_dq[5][3] = t667;
-        let t668 = mul_add(
+            + mul_add(p.torso_mount_x, -t632, p.torso_mount_z * t621);
+        dtau_dq[5][3] = t651;
+        let t652 = mul_add(
             p.torso_mount_x,
-            t653,
-            mul_add(p.right_mount_y, -t627, mul_add(0.00000000000000006123233995736766, t658, t661))
+            t637,
+            mul_add(p.right_mount_y, -t611, mul_add(0.00000000000000006123233995736766, t642, t645))
                 + mul_add(
                     p.left_mount_y,
-                    -t636,
-                    mul_add(0.00000000000000006123233995736766, t663, -t666),
+                    -t620,
+                    mul_add(0.00000000000000006123233995736766, t647, -t650),
                 ),
         );
-        let t669 = mul_add(
+        let t653 = mul_add(
             p.torso_mount_z,
-            -t653,
+            -t637,
             mul_add(
                 t67,
-                -t653,
+                -t637,
                 mul_add(
                     -t71,
-                    t614,
-                    mul_add(s_right_shoulder, -t660, t659 * t174)
-                        + mul_add(p.right_mount_z, -t651, p.right_mount_y * t643),
+                    t598,
+                    mul_add(s_right_shoulder, -t644, t643 * t174)
+                        + mul_add(p.right_mount_z, -t635, p.right_mount_y * t627),
                 )
-                    + (mul_add(s_left_shoulder, -t665, t664 * t118)
-                            + mul_add(p.left_mount_z, -t652, p.left_mount_y * t647)),
+                    + (mul_add(s_left_shoulder, -t649, t648 * t118)
+                            + mul_add(p.left_mount_z, -t636, p.left_mount_y * t631)),
             ),
         );
-        dtau_dq[3][3] = mul_add(c_roll, mul_add(s_pitch, -t669, c_pitch * t668), s_roll * t667);
-        dtau_dq[4][3] = mul_add(s_pitch, t668, c_pitch * t669);
-        let t670 = -t437;
-        let t671 = c_pitch * t670;
-        let t672 = s_pitch * t670;
-        let t673 = yaw_dot * t10;
-        let t674 = w_platform_z * t673;
-        let t675 = w_platform_x * t673;
-        let t676 = w_platform_y * t673;
-        let t677 = t73;
-        let t678 = yaw_dot * t6;
-        let t679 = w_platform_x * t678;
-        let t680 = w_platform_y * t678;
-        let t681 = t69;
-        let t682 = mul_add(p.torso_mount_z, -t673, -p.torso_mount_x * t678);
-        let t683 = mul_add(
+        dtau_dq[3][3] = mul_add(c_roll, mul_add(s_pitch, -t653, c_pitch * t652), s_roll * t651);
+        dtau_dq[4][3] = mul_add(s_pitch, t652, c_pitch * t653);
+        let t654 = -t421;
+        let t655 = c_pitch * t654;
+        let t656 = s_pitch * t654;
+        let t657 = yaw_dot * t10;
+        let t658 = w_platform_z * t657;
+        let t659 = w_platform_x * t657;
+        let t660 = w_platform_y * t657;
+        let t661 = t73;
+        let t662 = yaw_dot * t6;
+        let t663 = w_platform_x * t662;
+        let t664 = w_platform_y * t662;
+        let t665 = t69;
+        let t666 = mul_add(p.torso_mount_z, -t657, -p.torso_mount_x * t662);
+        let t667 = mul_add(
             2.0 * torso_lift_dot,
             t0,
-            mul_add(t67, -t679, t67 * t674)
+            mul_add(t67, -t663, t67 * t658)
                 + mul_add(
                     t67,
-                    t436,
-                    mul_add(2.0 * t0, -t61, -mul_add(t66, -t678, w_platform_z * t682))
-                        + mul_add(p.torso_mount_z, t436, -t672),
+                    t420,
+                    mul_add(2.0 * t0, -t61, -mul_add(t66, -t662, w_platform_z * t666))
+                        + mul_add(p.torso_mount_z, t420, -t656),
                 ),
         );
-        let t684 = mul_add(p.torso_lift_com_z, -t679, p.torso_lift_com_z * t674)
-            + mul_add(p.torso_lift_com_z, t436, t683);
-        let t685 = 0.00000000000000006123233995736766 * t678;
-        let t686 = -t3 - t685;
-        let t687 = 0.00000000000000006123233995736766 * t3;
-        let t688 = t687 - t678;
-        let t689 = mul_add(s_right_shoulder, -t673, c_right_shoulder * t688);
-        let t690 = t144;
-        let t691 = -t435;
-        let t692 = mul_add(c_pitch, t691, pitch_dot * t673);
-        let t693 = (mul_add(t0, t142, p.right_mount_y * t676)
-                + mul_add(p.right_mount_z, -t679, p.right_mount_z * t674))
-            + (t683 + mul_add(p.right_mount_y, -t692, p.right_mount_z * t436));
-        let t694 = p.right_mount_z * t0;
-        let t695 = mul_add(p.right_mount_y, t678, t694);
-        let t696 = t62;
-        let t697 = mul_add(s_pitch, -t691, pitch_dot * t678);
-        let t698 = mul_add(
+        let t668 = mul_add(p.torso_lift_com_z, -t663, p.torso_lift_com_z * t658)
+            + mul_add(p.torso_lift_com_z, t420, t667);
+        let t669 = 0.00000000000000006123233995736766 * t662;
+        let t670 = -t3 - t669;
+        let t671 = 0.00000000000000006123233995736766 * t3;
+        let t672 = t671 - t662;
+        let t673 = mul_add(s_right_shoulder, -t657, c_right_shoulder * t672);
+        let t674 = t144;
+        let t675 = -t419;
+        let t676 = mul_add(c_pitch, t675, pitch_dot * t657);
+        let t677 = (mul_add(t0, t142, p.right_mount_y * t660)
+                + mul_add(p.right_mount_z, -t663, p.right_mount_z * t658))
+            + (t667 + mul_add(p.right_mount_y, -t676, p.right_mount_z * t420));
+        let t678 = p.right_mount_z * t0;
+        let t679 = mul_add(p.right_mount_y, t662, t678);
+        let t680 = t62;
+        let t681 = mul_add(s_pitch, -t675, pitch_dot * t662);
+        let t682 = mul_add(
             -2.0 * torso_lift_dot,
-            t673,
-            mul_add(t67, -t680, t0 * t69)
+            t657,
+            mul_add(t67, -t664, t0 * t69)
                 + mul_add(
                     t67,
-                    -t697,
-                    (mul_add(p.torso_mount_z, -t680, t0 * t64) + mul_add(t0, t62, t673 * t61))
-                        + (t438 + mul_add(p.torso_mount_z, -t697, p.torso_mount_x * t692)),
+                    -t681,
+                    (mul_add(p.torso_mount_z, -t664, t0 * t64) + mul_add(t0, t62, t657 * t61))
+                        + (t422 + mul_add(p.torso_mount_z, -t681, p.torso_mount_x * t676)),
                 ),
         );
-        let t699 = mul_add(2.0 * p.right_mount_y, -t675, mul_add(t149, -t678, w_platform_z * t695))
-            + mul_add(p.right_mount_z, -t697, t698);
-        let t700 = (-2.0 * mul_add(t67, t675, t0 * t68))
-            + (mul_add(2.0 * t0, -t63, mul_add(w_platform_x, t682, t66 * t673))
-                    + mul_add(p.torso_mount_x, -t436, t671));
-        let t701 = mul_add(2.0 * p.right_mount_z, -t675, -mul_add(w_platform_y, t695, t149 * t0))
-            + mul_add(p.right_mount_y, t697, t700);
-        let t702 = mul_add(0.00000000000000006123233995736766, t699, t701);
-        let t703 = mul_add(s_right_shoulder, t702, c_right_shoulder * t693);
-        let t704 = 2.0 * t188;
-        let t705 = mul_add(s_right_shoulder, t688, c_right_shoulder * t673);
-        let t706 = mul_add(s_right_elbow, -t705, c_right_elbow * t689);
-        let t707 = t703 + (-2.0 * mul_add(t689, t171, t686 * t170));
-        let t708 = t172;
-        let t709 = mul_add(s_right_shoulder, -t693, c_right_shoulder * t702);
-        let t710 = 0.00000000000000006123233995736766 * t692;
-        let t711 = -t436 + t710;
-        let t712 = mul_add(t689, t172, t705 * t171) + mul_add(p.right_elbow_origin_x, t711, t709);
-        let t713 = (-2.0 * mul_add(t706, t186, t686 * t188))
-            + mul_add(s_right_elbow, t712, c_right_elbow * t707);
-        let t714 = mul_add(s_right_elbow, t689, c_right_elbow * t705);
-        let t715 = t187;
-        let t716 = mul_add(t706, t187, t714 * t186)
+        let t683 = mul_add(2.0 * p.right_mount_y, -t659, mul_add(t149, -t662, w_platform_z * t679))
+            + mul_add(p.right_mount_z, -t681, t682);
+        let t684 = (-2.0 * mul_add(t67, t659, t0 * t68))
+            + (mul_add(2.0 * t0, -t63, mul_add(w_platform_x, t666, t66 * t657))
+                    + mul_add(p.torso_mount_x, -t420, t655));
+        let t685 = mul_add(2.0 * p.right_mount_z, -t659, -mul_add(w_platform_y, t679, t149 * t0))
+            + mul_add(p.right_mount_y, t681, t684);
+        let t686 = mul_add(0.00000000000000006123233995736766, t683, t685);
+        let t687 = mul_add(s_right_shoulder, t686, c_right_shoulder * t677);
+        let t688 = 2.0 * t188;
+        let t689 = mul_add(s_right_shoulder, t672, c_right_shoulder * t657);
+        let t690 = mul_add(s_right_elbow, -t689, c_right_elbow * t673);
+        let t691 = t687 + (-2.0 * mul_add(t673, t171, t670 * t170));
+        let t692 = t172;
+        let t693 = mul_add(s_right_shoulder, -t677, c_right_shoulder * t686);
+        let t694 = 0.00000000000000006123233995736766 * t676;
+        let t695 = -t420 + t694;
+        let t696 = mul_add(t673, t172, t689 * t171) + mul_add(p.right_elbow_origin_x, t695, t693);
+        let t697 = (-2.0 * mul_add(t690, t186, t670 * t188))
+            + mul_add(s_right_elbow, t696, c_right_elbow * t691);
+        let t698 = mul_add(s_right_elbow, t673, c_right_elbow * t689);
+        let t699 = t187;
+        let t700 = mul_add(t690, t187, t698 * t186)
             + mul_add(
                 p.right_elbow_com_x,
-                t711,
-                mul_add(s_right_elbow, -t707, c_right_elbow * t712),
+                t695,
+                mul_add(s_right_elbow, -t691, c_right_elbow * t696),
             );
-        let t717 = mul_add(
+        let t701 = mul_add(
             p.right_shoulder_mass,
-            (-2.0 * mul_add(t689, t159, t686 * t160)) + t703,
-            mul_add(t716, -t183, t713 * t182),
+            (-2.0 * mul_add(t673, t159, t670 * t160)) + t687,
+            mul_add(t700, -t183, t697 * t182),
         );
-        let t718 = mul_add(t689, t158, t705 * t159) + mul_add(p.right_shoulder_com_x, t711, t709);
-        let t719 = mul_add(t716, t182, t713 * t183);
-        let t720 = mul_add(p.right_shoulder_mass, t718, t719);
-        let t721 = mul_add(s_right_shoulder, -t720, c_right_shoulder * t717);
-        let t722 = t3 - t685;
-        let t723 = t687 + t678;
-        let t724 = mul_add(s_left_shoulder, -t673, c_left_shoulder * t723);
-        let t725 = t84;
-        let t726 = (mul_add(t0, t82, p.left_mount_y * t676)
-                + mul_add(p.left_mount_z, -t679, p.left_mount_z * t674))
-            + (t683 + mul_add(p.left_mount_y, -t692, p.left_mount_z * t436));
-        let t727 = p.left_mount_z * t0;
-        let t728 = mul_add(p.left_mount_y, t678, t727);
-        let t729 = mul_add(2.0 * p.left_mount_y, -t675, mul_add(t91, -t678, w_platform_z * t728))
-            + mul_add(p.left_mount_z, -t697, t698);
-        let t730 = mul_add(2.0 * p.left_mount_z, -t675, -mul_add(w_platform_y, t728, t91 * t0))
-            + mul_add(p.left_mount_y, t697, t700);
-        let t731 = mul_add(0.00000000000000006123233995736766, t729, -t730);
-        let t732 = mul_add(s_left_shoulder, t731, c_left_shoulder * t726);
-        let t733 = 2.0 * t132;
-        let t734 = mul_add(s_left_shoulder, t723, c_left_shoulder * t673);
-        let t735 = mul_add(s_left_elbow, -t734, c_left_elbow * t724);
-        let t736 = t732 + (-2.0 * mul_add(t724, t115, t722 * t114));
-        let t737 = t116;
-        let t738 = mul_add(s_left_shoulder, -t726, c_left_shoulder * t731);
-        let t739 = t436 + t710;
-        let t740 = mul_add(t724, t116, t734 * t115) + mul_add(p.left_elbow_origin_x, t739, t738);
-        let t741 = (-2.0 * mul_add(t735, t130, t722 * t132))
-            + mul_add(s_left_elbow, t740, c_left_elbow * t736);
-        let t742 = mul_add(s_left_elbow, t724, c_left_elbow * t734);
-        let t743 = t131;
-        let t744 = mul_add(t735, t131, t742 * t130)
-            + mul_add(p.left_elbow_com_x, t739, mul_add(s_left_elbow, -t736, c_left_elbow * t740));
-        let t745 = mul_add(
+        let t702 = mul_add(t673, t158, t689 * t159) + mul_add(p.right_shoulder_com_x, t695, t693);
+        let t703 = mul_add(t700, t182, t697 * t183);
+        let t704 = mul_add(p.right_shoulder_mass, t702, t703);
+        let t705 = mul_add(s_right_shoulder, -t704, c_right_shoulder * t701);
+        let t706 = t3 - t669;
+        let t707 = t671 + t662;
+        let t708 = mul_add(s_left_shoulder, -t657, c_left_shoulder * t707);
+        let t709 = t84;
+        let t710 = (mul_add(t0, t82, p.left_mount_y * t660)
+                + mul_add(p.left_mount_z, -t663, p.left_mount_z * t658))
+            + (t667 + mul_add(p.left_mount_y, -t676, p.left_mount_z * t420));
+        let t711 = p.left_mount_z * t0;
+        let t712 = mul_add(p.left_mount_y, t662, t711);
+        let t713 = mul_add(2.0 * p.left_mount_y, -t659, mul_add(t91, -t662, w_platform_z * t712))
+            + mul_add(p.left_mount_z, -t681, t682);
+        let t714 = mul_add(2.0 * p.left_mount_z, -t659, -mul_add(w_platform_y, t712, t91 * t0))
+            + mul_add(p.left_mount_y, t681, t684);
+        let t715 = mul_add(0.00000000000000006123233995736766, t713, -t714);
+        let t716 = mul_add(s_left_shoulder, t715, c_left_shoulder * t710);
+        let t717 = 2.0 * t132;
+        let t718 = mul_add(s_left_shoulder, t707, c_left_shoulder * t657);
+        let t719 = mul_add(s_left_elbow, -t718, c_left_elbow * t708);
+        let t720 = t716 + (-2.0 * mul_add(t708, t115, t706 * t114));
+        let t721 = t116;
+        let t722 = mul_add(s_left_shoulder, -t710, c_left_shoulder * t715);
+        let t723 = t420 + t694;
+        let t724 = mul_add(t708, t116, t718 * t115) + mul_add(p.left_elbow_origin_x, t723, t722);
+        let t725 = (-2.0 * mul_add(t719, t130, t706 * t132))
+            + mul_add(s_left_elbow, t724, c_left_elbow * t720);
+        let t726 = mul_add(s_left_elbow, t708, c_left_elbow * t718);
+        let t727 = t131;
+        let t728 = mul_add(t719, t131, t726 * t130)
+            + mul_add(p.left_elbow_com_x, t723, mul_add(s_left_elbow, -t720, c_left_elbow * t724));
+        let t729 = mul_add(
             p.left_shoulder_mass,
-            (-2.0 * mul_add(t724, t103, t722 * t104)) + t732,
-            mul_add(t744, -t127, t741 * t126),
+            (-2.0 * mul_add(t708, t103, t706 * t104)) + t716,
+            mul_add(t728, -t127, t725 * t126),
         );
-        let t746 = mul_add(t724, t102, t734 * t103) + mul_add(p.left_shoulder_com_x, t739, t738);
-        let t747 = mul_add(t744, t126, t741 * t127);
-        let t748 = mul_add(p.left_shoulder_mass, t746, t747);
-        let t749 = mul_add(s_left_shoulder, -t748, c_left_shoulder * t745);
-        let t750 = mul_add(p.torso_lift_mass, t684, t721) + t749;
-        let t751 = mul_add(-p.platform_mass, t672, t750);
-        let t752 = mul_add(0.00000000000000006123233995736766, t701, -t699);
-        let t753 = 0.00000000000000006123233995736766 * t436;
-        let t754 = t753 + t692;
-        let t755 = mul_add(
+        let t730 = mul_add(t708, t102, t718 * t103) + mul_add(p.left_shoulder_com_x, t723, t722);
+        let t731 = mul_add(t728, t126, t725 * t127);
+        let t732 = mul_add(p.left_shoulder_mass, t730, t731);
+        let t733 = mul_add(s_left_shoulder, -t732, c_left_shoulder * t729);
+        let t734 = mul_add(p.torso_lift_mass, t668, t705) + t733;
+        let t735 = mul_add(-p.platform_mass, t656, t734);
+        let t736 = mul_add(0.00000000000000006123233995736766, t685, -t683);
+        let t737 = 0.00000000000000006123233995736766 * t420;
+        let t738 = t737 + t676;
+        let t739 = mul_add(
             -right_shoulder_dot,
-            t705,
-            mul_add(s_right_shoulder, -t697, c_right_shoulder * t754),
-        );
-        let t756 = mul_add(t686, t158, t705 * t160) + mul_add(p.right_shoulder_com_x, -t755, t752);
-        let t757 = mul_add(
-            right_shoulder_dot,
             t689,
-            mul_add(s_right_shoulder, t754, c_right_shoulder * t697),
+            mul_add(s_right_shoulder, -t681, c_right_shoulder * t738),
         );
-        let t758 = mul_add(
+        let t740 = mul_add(t670, t158, t689 * t160) + mul_add(p.right_shoulder_com_x, -t739, t736);
+        let t741 = mul_add(
+            right_shoulder_dot,
+            t673,
+            mul_add(s_right_shoulder, t738, c_right_shoulder * t681),
+        );
+        let t742 = mul_add(
             -right_elbow_dot,
-            t714,
-            mul_add(s_right_elbow, -t757, c_right_elbow * t755),
+            t698,
+            mul_add(s_right_elbow, -t741, c_right_elbow * t739),
         );
-        let t759 = mul_add(t686, t187, t714 * t188)
+        let t743 = mul_add(t670, t187, t698 * t188)
             + mul_add(
                 p.right_elbow_com_x,
-                -t758,
-                mul_add(t686, t172, t705 * t170) + mul_add(p.right_elbow_origin_x, -t755, t752),
+                -t742,
+                mul_add(t670, t172, t689 * t170) + mul_add(p.right_elbow_origin_x, -t739, t736),
             );
-        let t760 = mul_add(p.right_elbow_mass, t759, p.right_shoulder_mass * t756);
-        let t761 = mul_add(c_right_shoulder, t720, s_right_shoulder * t717);
-        let t762 = mul_add(0.00000000000000006123233995736766, t760, t761);
-        let t763 = mul_add(0.00000000000000006123233995736766, t730, t729);
-        let t764 = t753 - t692;
-        let t765 = mul_add(
+        let t744 = mul_add(p.right_elbow_mass, t743, p.right_shoulder_mass * t740);
+        let t745 = mul_add(c_right_shoulder, t704, s_right_shoulder * t701);
+        let t746 = mul_add(0.00000000000000006123233995736766, t744, t745);
+        let t747 = mul_add(0.00000000000000006123233995736766, t714, t713);
+        let t748 = t737 - t676;
+        let t749 = mul_add(
             -left_shoulder_dot,
-            t734,
-            mul_add(s_left_shoulder, -t697, c_left_shoulder * t764),
+            t718,
+            mul_add(s_left_shoulder, -t681, c_left_shoulder * t748),
         );
-        let t766 = mul_add(t722, t102, t734 * t104) + mul_add(p.left_shoulder_com_x, -t765, t763);
-        let t767 = mul_add(
+        let t750 = mul_add(t706, t102, t718 * t104) + mul_add(p.left_shoulder_com_x, -t749, t747);
+        let t751 = mul_add(
             left_shoulder_dot,
-            t724,
-            mul_add(s_left_shoulder, t764, c_left_shoulder * t697),
+            t708,
+            mul_add(s_left_shoulder, t748, c_left_shoulder * t681),
         );
-        let t768 = mul_add(
+        let t752 = mul_add(
             -left_elbow_dot,
-            t742,
-            mul_add(s_left_elbow, -t767, c_left_elbow * t765),
+            t726,
+            mul_add(s_left_elbow, -t751, c_left_elbow * t749),
         );
-        let t769 = mul_add(t722, t131, t742 * t132)
+        let t753 = mul_add(t706, t131, t726 * t132)
             + mul_add(
                 p.left_elbow_com_x,
-                -t768,
-                mul_add(t722, t116, t734 * t114) + mul_add(p.left_elbow_origin_x, -t765, t763),
+                -t752,
+                mul_add(t706, t116, t718 * t114) + mul_add(p.left_elbow_origin_x, -t749, t747),
             );
-        let t770 = mul_add(p.left_elbow_mass, t769, p.left_shoulder_mass * t766);
-        let t771 = mul_add(c_left_shoulder, t748, s_left_shoulder * t745);
-        let t772 = mul_add(0.00000000000000006123233995736766, t770, -t771);
-        let t773 = mul_add(
+        let t754 = mul_add(p.left_elbow_mass, t753, p.left_shoulder_mass * t750);
+        let t755 = mul_add(c_left_shoulder, t732, s_left_shoulder * t729);
+        let t756 = mul_add(0.00000000000000006123233995736766, t754, -t755);
+        let t757 = mul_add(
             p.torso_lift_mass,
-            t700 + (-2.0 * mul_add(p.torso_lift_com_z, t675, t0 * t72)),
-            t762,
+            t684 + (-2.0 * mul_add(p.torso_lift_com_z, t659, t0 * t72)),
+            t746,
         )
-            + t772;
-        dtau_dq[6][4] = t773;
-        let t774 = mul_add(p.platform_mass, t671, t773);
-        let t775 = mul_add(s_pitch, t774, c_pitch * t751);
-        let t776 = mul_add(p.torso_lift_com_z, -t680, t0 * t73)
-            + mul_add(p.torso_lift_com_z, -t697, t698);
-        let t777 = mul_add(0.00000000000000006123233995736766, t761, -t760);
-        let t778 = mul_add(0.00000000000000006123233995736766, t771, t770);
-        let t779 = mul_add(p.torso_lift_mass, t776, t777) + t778;
-        let t780 = mul_add(p.platform_mass, t438, t779);
-        let t781 = mul_add(s_pitch, -t751, c_pitch * t774);
-        let t782 = mul_add(c_roll, t780, -t591) - mul_add(s_roll, t781, t592);
-        dtau_dq[0][4] = mul_add(s_yaw, -t782, c_yaw * t775);
-        dtau_dq[1][4] = mul_add(c_yaw, t782, s_yaw * t775);
-        let t783 = mul_add(
+            + t756;
+        dtau_dq[6][4] = t757;
+        let t758 = mul_add(p.platform_mass, t655, t757);
+        let t759 = mul_add(s_pitch, t758, c_pitch * t735);
+        let t760 = mul_add(p.torso_lift_com_z, -t664, t0 * t73)
+            + mul_add(p.torso_lift_com_z, -t681, t682);
+        let t761 = mul_add(0.00000000000000006123233995736766, t745, -t744);
+        let t762 = mul_add(0.00000000000000006123233995736766, t755, t754);
+        let t763 = mul_add(p.torso_lift_mass, t760, t761) + t762;
+        let t764 = mul_add(p.platform_mass, t422, t763);
+        let t765 = mul_add(s_pitch, -t735, c_pitch * t758);
+        let t766 = mul_add(c_roll, t764, -t575) - mul_add(s_roll, t765, t576);
+        dtau_dq[0][4] = mul_add(s_yaw, -t766, c_yaw * t759);
+        dtau_dq[1][4] = mul_add(c_yaw, t766, s_yaw * t759);
+        let t767 = mul_add(
             -p.rear_right_point_y,
             t2,
             mul_add(s_roll * p.rear_right_point_z, t12, -c_roll * p.rear_right_point_z * t7),
         )
             - mul_add(c_roll * p.rear_right_point_x, -t11, -s_roll * p.rear_right_point_x * t8);
-        let t784 = mul_add(
+        let t768 = mul_add(
             -p.rear_left_point_y,
             t2,
             mul_add(s_roll * p.rear_left_point_z, t12, -c_roll * p.rear_left_point_z * t7),
         )
             - mul_add(c_roll * p.rear_left_point_x, -t11, -s_roll * p.rear_left_point_x * t8);
-        let t785 = mul_add(
+        let t769 = mul_add(
             -p.front_right_point_y,
             t2,
             mul_add(s_roll * p.front_right_point_z, t12, -c_roll * p.front_right_point_z * t7),
         )
             - mul_add(c_roll * p.front_right_point_x, -t11, -s_roll * p.front_right_point_x * t8);
-        let t786 = mul_add(
+        let t770 = mul_add(
             -p.front_left_point_y,
             t2,
             mul_add(s_roll * p.front_left_point_z, t12, -c_roll * p.front_left_point_z * t7),
         )
             - mul_add(c_roll * p.front_left_point_x, -t11, -s_roll * p.front_left_point_x * t8);
-        let t787 = t372 - t378 + t56;
-        let t788 = t380 - t386 + t49;
-        let t789 = t388 - t394 + t42;
-        let t790 = t396 - t402 + t35;
+        let t771 = t348 - t354 + t56;
+        let t772 = t356 - t362 + t49;
+        let t773 = t364 - t370 + t42;
+        let t774 = t372 - t378 + t35;
         dtau_dq[2][4] = mul_add(
             p.front_left_damping,
-            t786,
+            t770,
             mul_add(
                 p.front_right_damping,
-                t785,
-                mul_add(p.rear_left_damping, t784, p.rear_right_damping * t783),
+                t769,
+                mul_add(p.rear_left_damping, t768, p.rear_right_damping * t767),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t790,
+                t774,
                 mul_add(
                     p.front_right_stiffness,
-                    t789,
-                    mul_add(p.rear_left_stiffness, t788, p.rear_right_stiffness * t787),
+                    t773,
+                    mul_add(p.rear_left_stiffness, t772, p.rear_right_stiffness * t771),
                 ),
             )
-            + (mul_add(s_roll, t780, t588) + mul_add(c_roll, t781, -t589));
-        let t791 = mul_add(
-            t716,
+            + (mul_add(s_roll, t764, t572) + mul_add(c_roll, t765, -t573));
+        let t775 = mul_add(
+            t700,
             t185,
             mul_add(
                 p.right_elbow_inertia_zz,
-                t711,
-                mul_add(t706, t193, t714 * t192) - mul_add(t706, t189, t714 * t190),
+                t695,
+                mul_add(t690, t193, t698 * t192) - mul_add(t690, t189, t698 * t190),
             ),
         );
-        dtau_dq[10][4] = t791;
-        let t792 = mul_add(
-            t718,
+        dtau_dq[10][4] = t775;
+        let t776 = mul_add(
+            t702,
             t157,
             mul_add(
                 p.right_shoulder_inertia_zz,
-                t711,
-                mul_add(t689, t165, t705 * t164) - mul_add(t689, t161, t705 * t162),
+                t695,
+                mul_add(t673, t165, t689 * t164) - mul_add(t673, t161, t689 * t162),
             ),
         )
-            + mul_add(p.right_elbow_origin_x, t719, t791);
-        dtau_dq[9][4] = t792;
-        let t793 = t169;
-        let t794 = t197;
-        let t795 = mul_add(
+            + mul_add(p.right_elbow_origin_x, t703, t775);
+        dtau_dq[9][4] = t776;
+        let t777 = t169;
+        let t778 = t197;
+        let t779 = mul_add(
             p.right_elbow_inertia_xx,
-            mul_add(right_elbow_dot, t706, mul_add(s_right_elbow, t755, c_right_elbow * t757)),
-            mul_add(t686, t197, t706 * t195) - mul_add(t686, t192, t706 * t194),
+            mul_add(right_elbow_dot, t690, mul_add(s_right_elbow, t739, c_right_elbow * t741)),
+            mul_add(t670, t197, t690 * t195) - mul_add(t670, t192, t690 * t194),
         );
-        let t796 = t196;
-        let t797 = mul_add(
-            -t759,
+        let t780 = t196;
+        let t781 = mul_add(
+            -t743,
             t185,
             mul_add(
                 p.right_elbow_inertia_yy,
-                t758,
-                mul_add(t686, t189, t714 * t191) - mul_add(t686, t196, t714 * t195),
+                t742,
+                mul_add(t670, t189, t698 * t191) - mul_add(t670, t196, t698 * t195),
             ),
         );
-        let t798 = mul_add(
+        let t782 = mul_add(
             p.right_shoulder_inertia_xx,
-            t757,
-            mul_add(t686, t169, t689 * t167) - mul_add(t686, t164, t689 * t166),
+            t741,
+            mul_add(t670, t169, t673 * t167) - mul_add(t670, t164, t673 * t166),
         )
-            + mul_add(s_right_elbow, -t797, c_right_elbow * t795);
-        let t799 = t168;
-        let t800 = mul_add(
-            -t756,
+            + mul_add(s_right_elbow, -t781, c_right_elbow * t779);
+        let t783 = t168;
+        let t784 = mul_add(
+            -t740,
             t157,
             mul_add(
                 p.right_shoulder_inertia_yy,
-                t755,
-                mul_add(t686, t161, t705 * t163) - mul_add(t686, t168, t705 * t167),
+                t739,
+                mul_add(t670, t161, t689 * t163) - mul_add(t670, t168, t689 * t167),
             ),
         )
-            + mul_add(t759, -t184, mul_add(c_right_elbow, t797, s_right_elbow * t795));
-        let t801 = mul_add(c_right_shoulder, t800, s_right_shoulder * t798);
-        let t802 = mul_add(
-            t744,
+            + mul_add(t743, -t184, mul_add(c_right_elbow, t781, s_right_elbow * t779));
+        let t785 = mul_add(c_right_shoulder, t784, s_right_shoulder * t782);
+        let t786 = mul_add(
+            t728,
             t129,
             mul_add(
                 p.left_elbow_inertia_zz,
-                t739,
-                mul_add(t735, t137, t742 * t136) - mul_add(t735, t133, t742 * t134),
+                t723,
+                mul_add(t719, t137, t726 * t136) - mul_add(t719, t133, t726 * t134),
             ),
         );
-        dtau_dq[8][4] = t802;
-        let t803 = mul_add(
-            t746,
+        dtau_dq[8][4] = t786;
+        let t787 = mul_add(
+            t730,
             t101,
             mul_add(
                 p.left_shoulder_inertia_zz,
-                t739,
-                mul_add(t724, t109, t734 * t108) - mul_add(t724, t105, t734 * t106),
+                t723,
+                mul_add(t708, t109, t718 * t108) - mul_add(t708, t105, t718 * t106),
             ),
         )
-            + mul_add(p.left_elbow_origin_x, t747, t802);
-        dtau_dq[7][4] = t803;
-        let t804 = t113;
-        let t805 = t141;
-        let t806 = mul_add(
+            + mul_add(p.left_elbow_origin_x, t731, t786);
+        dtau_dq[7][4] = t787;
+        let t788 = t113;
+        let t789 = t141;
+        let t790 = mul_add(
             p.left_elbow_inertia_xx,
-            mul_add(left_elbow_dot, t735, mul_add(s_left_elbow, t765, c_left_elbow * t767)),
-            mul_add(t722, t141, t735 * t139) - mul_add(t722, t136, t735 * t138),
+            mul_add(left_elbow_dot, t719, mul_add(s_left_elbow, t749, c_left_elbow * t751)),
+            mul_add(t706, t141, t719 * t139) - mul_add(t706, t136, t719 * t138),
         );
-        let t807 = t140;
-        let t808 = mul_add(
-            -t769,
+        let t791 = t140;
+        let t792 = mul_add(
+            -t753,
             t129,
             mul_add(
                 p.left_elbow_inertia_yy,
-                t768,
-                mul_add(t722, t133, t742 * t135) - mul_add(t722, t140, t742 * t139),
+                t752,
+                mul_add(t706, t133, t726 * t135) - mul_add(t706, t140, t726 * t139),
             ),
         );
-        let t809 = mul_add(
+        let t793 = mul_add(
             p.left_shoulder_inertia_xx,
-            t767,
-            mul_add(t722, t113, t724 * t111) - mul_add(t722, t108, t724 * t110),
+            t751,
+            mul_add(t706, t113, t708 * t111) - mul_add(t706, t108, t708 * t110),
         )
-            + mul_add(s_left_elbow, -t808, c_left_elbow * t806);
-        let t810 = t112;
-        let t811 = mul_add(
-            -t766,
+            + mul_add(s_left_elbow, -t792, c_left_elbow * t790);
+        let t794 = t112;
+        let t795 = mul_add(
+            -t750,
             t101,
             mul_add(
                 p.left_shoulder_inertia_yy,
-                t765,
-                mul_add(t722, t105, t734 * t107) - mul_add(t722, t112, t734 * t111),
+                t749,
+                mul_add(t706, t105, t718 * t107) - mul_add(t706, t112, t718 * t111),
             ),
         )
-            + mul_add(t769, -t128, mul_add(c_left_elbow, t808, s_left_elbow * t806));
-        let t812 = mul_add(c_left_shoulder, t811, s_left_shoulder * t809);
-        let t813 = mul_add(
+            + mul_add(t753, -t128, mul_add(c_left_elbow, t792, s_left_elbow * t790));
+        let t796 = mul_add(c_left_shoulder, t795, s_left_shoulder * t793);
+        let t797 = mul_add(
             p.platform_inertia_yy,
-            t436,
-            mul_add(p.platform_inertia_xx, -t679, p.platform_inertia_xx * t674)
-                - mul_add(p.platform_inertia_zz, -t679, p.platform_inertia_zz * t674),
+            t420,
+            mul_add(p.platform_inertia_xx, -t663, p.platform_inertia_xx * t658)
+                - mul_add(p.platform_inertia_zz, -t663, p.platform_inertia_zz * t658),
         )
             + (mul_add(
                     t67,
-                    t750,
+                    t734,
                     (mul_add(
-                            t684,
+                            t668,
                             t71,
                             mul_add(
                                 p.torso_lift_inertia_yy,
-                                t436,
+                                t420,
                                 mul_add(
                                     p.torso_lift_inertia_xx,
-                                    -t679,
-                                    p.torso_lift_inertia_xx * t674,
+                                    -t663,
+                                    p.torso_lift_inertia_xx * t658,
                                 )
                                     - mul_add(
                                         p.torso_lift_inertia_zz,
-                                        -t679,
-                                        p.torso_lift_inertia_zz * t674,
+                                        -t663,
+                                        p.torso_lift_inertia_zz * t658,
                                     ),
                             ),
                         )
                             + mul_add(
                                 p.right_mount_z,
-                                t721,
-                                mul_add(0.00000000000000006123233995736766, t801, -t792),
+                                t705,
+                                mul_add(0.00000000000000006123233995736766, t785, -t776),
                             ))
                         + mul_add(
                             p.left_mount_z,
-                            t749,
-                            mul_add(0.00000000000000006123233995736766, t812, t803),
+                            t733,
+                            mul_add(0.00000000000000006123233995736766, t796, t787),
                         ),
                 )
-                    + mul_add(p.torso_mount_x, -t773, p.torso_mount_z * t750));
-        let t814 = mul_add(
+                    + mul_add(p.torso_mount_x, -t757, p.torso_mount_z * t734));
+        let t798 = mul_add(
             p.platform_inertia_zz,
-            t692,
-            mul_add(t0, t28, p.platform_inertia_yy * t676)
-                - mul_add(t0, t26, p.platform_inertia_xx * t676),
+            t676,
+            mul_add(t0, t28, p.platform_inertia_yy * t660)
+                - mul_add(t0, t26, p.platform_inertia_xx * t660),
         )
             + mul_add(
                 p.torso_mount_x,
-                t779,
+                t763,
                 (mul_add(
                         p.torso_lift_inertia_zz,
-                        t692,
-                        mul_add(t0, t77, p.torso_lift_inertia_yy * t676)
-                            - mul_add(t0, t75, p.torso_lift_inertia_xx * t676),
+                        t676,
+                        mul_add(t0, t77, p.torso_lift_inertia_yy * t660)
+                            - mul_add(t0, t75, p.torso_lift_inertia_xx * t660),
                     )
                         + mul_add(
                             p.right_mount_y,
-                            -t721,
-                            mul_add(0.00000000000000006123233995736766, t792, t801),
+                            -t705,
+                            mul_add(0.00000000000000006123233995736766, t776, t785),
                         ))
                     + mul_add(
                         p.left_mount_y,
-                        -t749,
-                        mul_add(0.00000000000000006123233995736766, t803, -t812),
+                        -t733,
+                        mul_add(0.00000000000000006123233995736766, t787, -t796),
                     ),
             );
-        let t815 = mul_add(
+        let t799 = mul_add(
             p.platform_inertia_xx,
-            t697,
-            mul_add(p.platform_inertia_zz, -t680, t0 * t31)
-                - mul_add(p.platform_inertia_yy, -t680, t0 * t29),
+            t681,
+            mul_add(p.platform_inertia_zz, -t664, t0 * t31)
+                - mul_add(p.platform_inertia_yy, -t664, t0 * t29),
         )
             + mul_add(
                 p.torso_mount_z,
-                -t779,
+                -t763,
                 mul_add(
                     t67,
-                    -t779,
+                    -t763,
                     (mul_add(
-                            -t776,
+                            -t760,
                             t71,
                             mul_add(
                                 p.torso_lift_inertia_xx,
-                                t697,
-                                mul_add(p.torso_lift_inertia_zz, -t680, t0 * t80)
-                                    - mul_add(p.torso_lift_inertia_yy, -t680, t0 * t78),
+                                t681,
+                                mul_add(p.torso_lift_inertia_zz, -t664, t0 * t80)
+                                    - mul_add(p.torso_lift_inertia_yy, -t664, t0 * t78),
                             ),
                         )
-                            + (mul_add(s_right_shoulder, -t800, c_right_shoulder * t798)
-                                    + mul_add(p.right_mount_z, -t777, p.right_mount_y * t762)))
-                        + (mul_add(s_left_shoulder, -t811, c_left_shoulder * t809)
-                                + mul_add(p.left_mount_z, -t778, p.left_mount_y * t772)),
+                            + (mul_add(s_right_shoulder, -t784, c_right_shoulder * t782)
+                                    + mul_add(p.right_mount_z, -t761, p.right_mount_y * t746)))
+                        + (mul_add(s_left_shoulder, -t795, c_left_shoulder * t793)
+                                + mul_add(p.left_mount_z, -t762, p.left_mount_y * t756)),
                 ),
             );
-        dtau_dq[3][4] = mul_add(s_roll, t813, c_roll * t575)
-            + mul_add(c_roll, mul_add(s_pitch, -t815, c_pitch * t814), -s_roll * t587);
-        let t816 = t59 * t210;
-        let t817 = t52 * t207;
-        let t818 = t45 * t204;
-        let t819 = t38 * t201;
-        let t820 = t60 * t210;
-        let t821 = p.rear_right_damping * t56;
-        let t822 = t53 * t207;
-        let t823 = p.rear_left_damping * t49;
-        let t824 = t46 * t204;
-        let t825 = p.front_right_damping * t42;
-        let t826 = t39 * t201;
-        let t827 = p.front_left_damping * t35;
-        dtau_dq[4][4] = (mul_add(t783, -t379, t816) + mul_add(t784, -t387, t817)
-                + mul_add(t785, -t395, t818) + mul_add(t786, -t403, t819)
-                - mul_add(t783, -t373, t820)
-                - mul_add(t783, -t821, -s_roll * p.rear_right_point_y * t210)
-                - mul_add(t784, -t381, t822)
-                - mul_add(t784, -t823, -s_roll * p.rear_left_point_y * t207)
-                - mul_add(t785, -t389, t824)
-                - mul_add(t785, -t825, -s_roll * p.front_right_point_y * t204)
-                - mul_add(t786, -t397, t826)
-                - mul_add(t786, -t827, -s_roll * p.front_left_point_y * t201))
+        dtau_dq[3][4] = mul_add(s_roll, t797, c_roll * t559)
+            + mul_add(c_roll, mul_add(s_pitch, -t799, c_pitch * t798), -s_roll * t571);
+        let t800 = t59 * t210;
+        let t801 = t52 * t207;
+        let t802 = t45 * t204;
+        let t803 = t38 * t201;
+        let t804 = t60 * t210;
+        let t805 = p.rear_right_damping * t56;
+        let t806 = t53 * t207;
+        let t807 = p.rear_left_damping * t49;
+        let t808 = t46 * t204;
+        let t809 = p.front_right_damping * t42;
+        let t810 = t39 * t201;
+        let t811 = p.front_left_damping * t35;
+        dtau_dq[4][4] = (mul_add(t767, -t355, t800) + mul_add(t768, -t363, t801)
+                + mul_add(t769, -t371, t802) + mul_add(t770, -t379, t803)
+                - mul_add(t767, -t349, t804)
+                - mul_add(t767, -t805, -s_roll * p.rear_right_point_y * t210)
+                - mul_add(t768, -t357, t806)
+                - mul_add(t768, -t807, -s_roll * p.rear_left_point_y * t207)
+                - mul_add(t769, -t365, t808)
+                - mul_add(t769, -t809, -s_roll * p.front_right_point_y * t204)
+                - mul_add(t770, -t373, t810)
+                - mul_add(t770, -t811, -s_roll * p.front_left_point_y * t201))
             + (mul_add(
                     s_roll,
-                    -t430,
+                    -t414,
                     c_roll * mul_add(
-                        t790,
+                        t774,
                         t198,
-                        mul_add(t789, t202, mul_add(t788, t205, t787 * t208)),
+                        mul_add(t773, t202, mul_add(t772, t205, t771 * t208)),
                     ),
                 )
                     - mul_add(
                         s_roll,
                         mul_add(
-                            t600,
-                            -t790,
-                            mul_add(t599, -t789, mul_add(t598, -t788, -t597 * t787)),
+                            t584,
+                            -t774,
+                            mul_add(t583, -t773, mul_add(t582, -t772, -t581 * t771)),
                         )
                             + mul_add(
-                                t604,
-                                t790,
-                                mul_add(t603, t789, mul_add(t602, t788, t601 * t787)),
+                                t588,
+                                t774,
+                                mul_add(t587, t773, mul_add(t586, t772, t585 * t771)),
                             ),
-                        c_roll * t431,
+                        c_roll * t415,
                     ))
-            + mul_add(s_pitch, t814, c_pitch * t815);
-        dtau_dqd[4][2] = -t379 - t387 - t395 - t403 + t373 + t821 + t381 + t823 + t389 + t825 + t397
-            + t827;
-        let t828 = p.rear_right_point_x * t6 * t210;
-        let t829 = p.rear_right_point_z * t10 * t210;
-        let t830 = p.rear_left_point_x * t6 * t207;
-        let t831 = p.rear_left_point_z * t10 * t207;
-        let t832 = p.front_right_point_x * t6 * t204;
-        let t833 = p.front_right_point_z * t10 * t204;
-        let t834 = p.front_left_point_x * t6 * t201;
-        let t835 = p.front_left_point_z * t10 * t201;
-        let t836 = p.rear_right_point_x * t209;
-        let t837 = p.rear_left_point_x * t206;
-        let t838 = p.front_right_point_x * t203;
-        let t839 = p.front_left_point_x * t199;
-        let t840 = p.rear_right_point_z * t209;
-        let t841 = p.rear_left_point_z * t206;
-        let t842 = p.front_right_point_z * t203;
-        let t843 = p.front_left_point_z * t199;
-        dtau_dq[5][4] = t813
-            + (mul_add(-t783, t375, -t828) + mul_add(-t783, t377, -t829)
-                    + mul_add(-t784, t383, -t830) + mul_add(-t784, t385, -t831)
-                    + mul_add(-t785, t391, -t832) + mul_add(-t785, t393, -t833)
-                    + mul_add(-t786, t399, -t834) + mul_add(-t786, t401, -t835))
+            + mul_add(s_pitch, t798, c_pitch * t799);
+        dtau_dqd[4][2] = -t355 - t363 - t371 - t379 + t349 + t805 + t357 + t807 + t365 + t809 + t373
+            + t811;
+        let t812 = p.rear_right_point_x * t6 * t210;
+        let t813 = p.rear_right_point_z * t10 * t210;
+        let t814 = p.rear_left_point_x * t6 * t207;
+        let t815 = p.rear_left_point_z * t10 * t207;
+        let t816 = p.front_right_point_x * t6 * t204;
+        let t817 = p.front_right_point_z * t10 * t204;
+        let t818 = p.front_left_point_x * t6 * t201;
+        let t819 = p.front_left_point_z * t10 * t201;
+        let t820 = p.rear_right_point_x * t209;
+        let t821 = p.rear_left_point_x * t206;
+        let t822 = p.front_right_point_x * t203;
+        let t823 = p.front_left_point_x * t199;
+        let t824 = p.rear_right_point_z * t209;
+        let t825 = p.rear_left_point_z * t206;
+        let t826 = p.front_right_point_z * t203;
+        let t827 = p.front_left_point_z * t199;
+        dtau_dq[5][4] = t797
+            + (mul_add(-t767, t351, -t812) + mul_add(-t767, t353, -t813)
+                    + mul_add(-t768, t359, -t814) + mul_add(-t768, t361, -t815)
+                    + mul_add(-t769, t367, -t816) + mul_add(-t769, t369, -t817)
+                    + mul_add(-t770, t375, -t818) + mul_add(-t770, t377, -t819))
             + mul_add(
                 s_pitch,
-                -(-mul_add(t609, -t787, -s_roll * t840) - mul_add(t610, -t788, -s_roll * t841)
-                        - mul_add(t611, -t789, -s_roll * t842)
-                        - mul_add(t612, -t790, -s_roll * t843)),
-                c_pitch * (mul_add(t605, -t787, -s_roll * t836)
-                        + mul_add(t606, -t788, -s_roll * t837)
-                        + mul_add(t607, -t789, -s_roll * t838)
-                        + mul_add(t608, -t790, -s_roll * t839)),
+                -(-mul_add(t593, -t771, -s_roll * t824) - mul_add(t594, -t772, -s_roll * t825)
+                        - mul_add(t595, -t773, -s_roll * t826)
+                        - mul_add(t596, -t774, -s_roll * t827)),
+                c_pitch * (mul_add(t589, -t771, -s_roll * t820)
+                        + mul_add(t590, -t772, -s_roll * t821)
+                        + mul_add(t591, -t773, -s_roll * t822)
+                        + mul_add(t592, -t774, -s_roll * t823)),
             );
-        let t844 = -t444;
-        let t845 = -w_platform_z;
-        let t846 = w_platform_z * t845;
-        let t847 = w_platform_x * t845;
-        let t848 = w_platform_y * t845;
-        let t849 = mul_add(p.torso_mount_z, -t845, t696);
-        let t850 = mul_add(t67, t846, t406) + (t844 - mul_add(w_platform_z, t849, t405));
-        let t851 = mul_add(p.torso_lift_com_z, t846, t418) + t850;
-        let t852 = mul_add(s_right_shoulder, -t845, t153);
-        let t853 = mul_add(pitch_dot, t845, t439);
-        let t854 = mul_add(p.right_mount_y, t848, mul_add(p.right_mount_z, t846, t413))
-            + mul_add(p.right_mount_y, -t853, t850);
-        let t855 = -t404 - t440;
-        let t856 = mul_add(
+        let t828 = -t428;
+        let t829 = -w_platform_z;
+        let t830 = w_platform_z * t829;
+        let t831 = w_platform_x * t829;
+        let t832 = w_platform_y * t829;
+        let t833 = mul_add(p.torso_mount_z, -t829, t680);
+        let t834 = mul_add(t67, t830, t382) + (t828 - mul_add(w_platform_z, t833, t381));
+        let t835 = mul_add(p.torso_lift_com_z, t830, t394) + t834;
+        let t836 = mul_add(s_right_shoulder, -t829, t153);
+        let t837 = mul_add(pitch_dot, t829, t423);
+        let t838 = mul_add(p.right_mount_y, t832, mul_add(p.right_mount_z, t830, t389))
+            + mul_add(p.right_mount_y, -t837, t834);
+        let t839 = -t380 - t424;
+        let t840 = mul_add(
             -2.0 * torso_lift_dot,
-            t845,
+            t829,
             mul_add(
                 t67,
                 t22,
                 mul_add(
                     t67,
-                    -t855,
-                    mul_add(t845, t61, p.torso_mount_z * t22)
-                        + mul_add(p.torso_mount_z, -t855, p.torso_mount_x * t853),
+                    -t839,
+                    mul_add(t829, t61, p.torso_mount_z * t22)
+                        + mul_add(p.torso_mount_z, -t839, p.torso_mount_x * t837),
                 ),
             ),
         );
-        let t857 = mul_add(
+        let t841 = mul_add(
             2.0 * p.right_mount_y,
-            -t847,
+            -t831,
             mul_add(p.right_mount_y, -t18, w_platform_x * t149),
         )
-            + mul_add(p.right_mount_z, -t855, t856);
-        let t858 = mul_add(-2.0 * t67, t847, t443 + mul_add(w_platform_x, t849, t66 * t845));
-        let t859 = mul_add(2.0 * p.right_mount_z, -t847, t412)
-            + mul_add(p.right_mount_y, t855, t858);
-        let t860 = mul_add(0.00000000000000006123233995736766, t857, t859);
-        let t861 = mul_add(s_right_shoulder, t860, c_right_shoulder * t854);
-        let t862 = mul_add(c_right_shoulder, t845, t154);
-        let t863 = mul_add(s_right_elbow, -t862, c_right_elbow * t852);
-        let t864 = t861
-            + mul_add(2.0 * t852, -t171, -0.00000000000000012246467991473532 * w_platform_x * t170);
-        let t865 = mul_add(s_right_shoulder, -t854, c_right_shoulder * t860);
-        let t866 = mul_add(t852, t172, t862 * t171)
-            + mul_add(0.00000000000000006123233995736766 * p.right_elbow_origin_x, t853, t865);
-        let t867 = mul_add(
-            2.0 * t863,
+            + mul_add(p.right_mount_z, -t839, t840);
+        let t842 = mul_add(-2.0 * t67, t831, t427 + mul_add(w_platform_x, t833, t66 * t829));
+        let t843 = mul_add(2.0 * p.right_mount_z, -t831, t388)
+            + mul_add(p.right_mount_y, t839, t842);
+        let t844 = mul_add(0.00000000000000006123233995736766, t841, t843);
+        let t845 = mul_add(s_right_shoulder, t844, c_right_shoulder * t838);
+        let t846 = mul_add(c_right_shoulder, t829, t154);
+        let t847 = mul_add(s_right_elbow, -t846, c_right_elbow * t836);
+        let t848 = t845
+            + mul_add(2.0 * t836, -t171, -0.00000000000000012246467991473532 * w_platform_x * t170);
+        let t849 = mul_add(s_right_shoulder, -t838, c_right_shoulder * t844);
+        let t850 = mul_add(t836, t172, t846 * t171)
+            + mul_add(0.00000000000000006123233995736766 * p.right_elbow_origin_x, t837, t849);
+        let t851 = mul_add(
+            2.0 * t847,
             -t186,
             -0.00000000000000012246467991473532 * w_platform_x * t188,
         )
-            + mul_add(s_right_elbow, t866, c_right_elbow * t864);
-        let t868 = mul_add(s_right_elbow, t852, c_right_elbow * t862);
-        let t869 = mul_add(t863, t187, t868 * t186)
+            + mul_add(s_right_elbow, t850, c_right_elbow * t848);
+        let t852 = mul_add(s_right_elbow, t836, c_right_elbow * t846);
+        let t853 = mul_add(t847, t187, t852 * t186)
             + mul_add(
                 0.00000000000000006123233995736766 * p.right_elbow_com_x,
-                t853,
-                mul_add(s_right_elbow, -t864, c_right_elbow * t866),
+                t837,
+                mul_add(s_right_elbow, -t848, c_right_elbow * t850),
             );
-        let t870 = mul_add(
+        let t854 = mul_add(
             p.right_shoulder_mass,
-            mul_add(2.0 * t852, -t159, -0.00000000000000012246467991473532 * w_platform_x * t160)
-                + t861,
-            mul_add(t869, -t183, t867 * t182),
+            mul_add(2.0 * t836, -t159, -0.00000000000000012246467991473532 * w_platform_x * t160)
+                + t845,
+            mul_add(t853, -t183, t851 * t182),
         );
-        let t871 = mul_add(t852, t158, t862 * t159)
-            + mul_add(0.00000000000000006123233995736766 * p.right_shoulder_com_x, t853, t865);
-        let t872 = mul_add(t869, t182, t867 * t183);
-        let t873 = mul_add(p.right_shoulder_mass, t871, t872);
-        let t874 = mul_add(s_right_shoulder, -t873, c_right_shoulder * t870);
-        let t875 = mul_add(s_left_shoulder, -t845, -t97);
-        let t876 = mul_add(p.left_mount_y, t848, mul_add(p.left_mount_z, t846, t408))
-            + mul_add(p.left_mount_y, -t853, t850);
-        let t877 = mul_add(
+        let t855 = mul_add(t836, t158, t846 * t159)
+            + mul_add(0.00000000000000006123233995736766 * p.right_shoulder_com_x, t837, t849);
+        let t856 = mul_add(t853, t182, t851 * t183);
+        let t857 = mul_add(p.right_shoulder_mass, t855, t856);
+        let t858 = mul_add(s_right_shoulder, -t857, c_right_shoulder * t854);
+        let t859 = mul_add(s_left_shoulder, -t829, -t97);
+        let t860 = mul_add(p.left_mount_y, t832, mul_add(p.left_mount_z, t830, t384))
+            + mul_add(p.left_mount_y, -t837, t834);
+        let t861 = mul_add(
             2.0 * p.left_mount_y,
-            -t847,
+            -t831,
             mul_add(p.left_mount_y, -t18, w_platform_x * t91),
         )
-            + mul_add(p.left_mount_z, -t855, t856);
-        let t878 = mul_add(2.0 * p.left_mount_z, -t847, t407) + mul_add(p.left_mount_y, t855, t858);
-        let t879 = mul_add(0.00000000000000006123233995736766, t877, -t878);
-        let t880 = mul_add(s_left_shoulder, t879, c_left_shoulder * t876);
-        let t881 = mul_add(c_left_shoulder, t845, -t98);
-        let t882 = mul_add(s_left_elbow, -t881, c_left_elbow * t875);
-        let t883 = t880
-            + mul_add(2.0 * t875, -t115, -0.00000000000000012246467991473532 * w_platform_x * t114);
-        let t884 = mul_add(s_left_shoulder, -t876, c_left_shoulder * t879);
-        let t885 = mul_add(t875, t116, t881 * t115)
-            + mul_add(0.00000000000000006123233995736766 * p.left_elbow_origin_x, t853, t884);
-        let t886 = mul_add(
-            2.0 * t882,
+            + mul_add(p.left_mount_z, -t839, t840);
+        let t862 = mul_add(2.0 * p.left_mount_z, -t831, t383) + mul_add(p.left_mount_y, t839, t842);
+        let t863 = mul_add(0.00000000000000006123233995736766, t861, -t862);
+        let t864 = mul_add(s_left_shoulder, t863, c_left_shoulder * t860);
+        let t865 = mul_add(c_left_shoulder, t829, -t98);
+        let t866 = mul_add(s_left_elbow, -t865, c_left_elbow * t859);
+        let t867 = t864
+            + mul_add(2.0 * t859, -t115, -0.00000000000000012246467991473532 * w_platform_x * t114);
+        let t868 = mul_add(s_left_shoulder, -t860, c_left_shoulder * t863);
+        let t869 = mul_add(t859, t116, t865 * t115)
+            + mul_add(0.00000000000000006123233995736766 * p.left_elbow_origin_x, t837, t868);
+        let t870 = mul_add(
+            2.0 * t866,
             -t130,
             -0.00000000000000012246467991473532 * w_platform_x * t132,
         )
-            + mul_add(s_left_elbow, t885, c_left_elbow * t883);
-        let t887 = mul_add(s_left_elbow, t875, c_left_elbow * t881);
-        let t888 = mul_add(t882, t131, t887 * t130)
+            + mul_add(s_left_elbow, t869, c_left_elbow * t867);
+        let t871 = mul_add(s_left_elbow, t859, c_left_elbow * t865);
+        let t872 = mul_add(t866, t131, t871 * t130)
             + mul_add(
                 0.00000000000000006123233995736766 * p.left_elbow_com_x,
-                t853,
-                mul_add(s_left_elbow, -t883, c_left_elbow * t885),
+                t837,
+                mul_add(s_left_elbow, -t867, c_left_elbow * t869),
             );
-        let t889 = mul_add(
+        let t873 = mul_add(
             p.left_shoulder_mass,
-            mul_add(2.0 * t875, -t103, -0.00000000000000012246467991473532 * w_platform_x * t104)
-                + t880,
-            mul_add(t888, -t127, t886 * t126),
+            mul_add(2.0 * t859, -t103, -0.00000000000000012246467991473532 * w_platform_x * t104)
+                + t864,
+            mul_add(t872, -t127, t870 * t126),
         );
-        let t890 = mul_add(t875, t102, t881 * t103)
-            + mul_add(0.00000000000000006123233995736766 * p.left_shoulder_com_x, t853, t884);
-        let t891 = mul_add(t888, t126, t886 * t127);
-        let t892 = mul_add(p.left_shoulder_mass, t890, t891);
-        let t893 = mul_add(s_left_shoulder, -t892, c_left_shoulder * t889);
-        let t894 = mul_add(p.torso_lift_mass, t851, t874) + t893;
-        let t895 = mul_add(p.platform_mass, t844, t894);
-        let t896 = mul_add(0.00000000000000006123233995736766, t859, -t857);
-        let t897 = mul_add(
+        let t874 = mul_add(t859, t102, t865 * t103)
+            + mul_add(0.00000000000000006123233995736766 * p.left_shoulder_com_x, t837, t868);
+        let t875 = mul_add(t872, t126, t870 * t127);
+        let t876 = mul_add(p.left_shoulder_mass, t874, t875);
+        let t877 = mul_add(s_left_shoulder, -t876, c_left_shoulder * t873);
+        let t878 = mul_add(p.torso_lift_mass, t835, t858) + t877;
+        let t879 = mul_add(p.platform_mass, t828, t878);
+        let t880 = mul_add(0.00000000000000006123233995736766, t843, -t841);
+        let t881 = mul_add(
             -right_shoulder_dot,
-            t862,
-            mul_add(s_right_shoulder, -t855, c_right_shoulder * t853),
+            t846,
+            mul_add(s_right_shoulder, -t839, c_right_shoulder * t837),
         );
-        let t898 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t158, t862 * t160)
-            + mul_add(p.right_shoulder_com_x, -t897, t896);
-        let t899 = mul_add(
+        let t882 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t158, t846 * t160)
+            + mul_add(p.right_shoulder_com_x, -t881, t880);
+        let t883 = mul_add(
             right_shoulder_dot,
-            t852,
-            mul_add(s_right_shoulder, t853, c_right_shoulder * t855),
+            t836,
+            mul_add(s_right_shoulder, t837, c_right_shoulder * t839),
         );
-        let t900 = mul_add(
+        let t884 = mul_add(
             -right_elbow_dot,
-            t868,
-            mul_add(s_right_elbow, -t899, c_right_elbow * t897),
+            t852,
+            mul_add(s_right_elbow, -t883, c_right_elbow * t881),
         );
-        let t901 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t187, t868 * t188)
+        let t885 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t187, t852 * t188)
             + mul_add(
                 p.right_elbow_com_x,
-                -t900,
-                mul_add(0.00000000000000006123233995736766 * w_platform_x, t172, t862 * t170)
-                    + mul_add(p.right_elbow_origin_x, -t897, t896),
+                -t884,
+                mul_add(0.00000000000000006123233995736766 * w_platform_x, t172, t846 * t170)
+                    + mul_add(p.right_elbow_origin_x, -t881, t880),
             );
-        let t902 = mul_add(p.right_elbow_mass, t901, p.right_shoulder_mass * t898);
-        let t903 = mul_add(c_right_shoulder, t873, s_right_shoulder * t870);
-        let t904 = mul_add(0.00000000000000006123233995736766, t902, t903);
-        let t905 = mul_add(0.00000000000000006123233995736766, t878, t877);
+        let t886 = mul_add(p.right_elbow_mass, t885, p.right_shoulder_mass * t882);
+        let t887 = mul_add(c_right_shoulder, t857, s_right_shoulder * t854);
+        let t888 = mul_add(0.00000000000000006123233995736766, t886, t887);
+        let t889 = mul_add(0.00000000000000006123233995736766, t862, t861);
+        let t890 = mul_add(
+            -left_shoulder_dot,
+            t865,
+            mul_add(s_left_shoulder, -t839, -c_left_shoulder * t837),
+        );
+        let t891 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t102, t865 * t104)
+            + mul_add(p.left_shoulder_com_x, -t890, t889);
+        let t892 = mul_add(
+            left_shoulder_dot,
+            t859,
+            mul_add(s_left_shoulder, -t837, c_left_shoulder * t839),
+        );
+        let t893 = mul_add(
+            -left_elbow_dot,
+            t871,
+            mul_add(s_left_elbow, -t892, c_left_elbow * t890),
+        );
+        let t894 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t131, t871 * t132)
+            + mul_add(
+                p.left_elbow_com_x,
+                -t893,
+                mul_add(0.00000000000000006123233995736766 * w_platform_x, t116, t865 * t114)
+                    + mul_add(p.left_elbow_origin_x, -t890, t889),
+            );
+        let t895 = mul_add(p.left_elbow_mass, t894, p.left_shoulder_mass * t891);
+        let t896 = mul_add(c_left_shoulder, t876, s_left_shoulder * t873);
+        let t897 = mul_add(0.00000000000000006123233995736766, t895, -t896);
+        let t898 = mul_add(p.torso_lift_mass, mul_add(2.0 * p.torso_lift_com_z, -t831, t842), t888)
+            + t897;
+        dtau_dq[6][5] = t898;
+        let t899 = t477 + t898;
+        let t900 = mul_add(c_pitch, t879, -t565) + mul_add(s_pitch, t899, t564);
+        let t901 = mul_add(p.torso_lift_com_z, t22, mul_add(p.torso_lift_com_z, -t839, t840));
+        let t902 = mul_add(0.00000000000000006123233995736766, t887, -t886);
+        let t903 = mul_add(0.00000000000000006123233995736766, t896, t895);
+        let t904 = mul_add(p.torso_lift_mass, t901, t902) + t903;
+        let t905 = mul_add(c_pitch, t899, -t562) - mul_add(s_pitch, t879, t561);
         (
             pitch_dot, torso_lift_dot, left_shoulder_dot, left_elbow_dot, right_shoulder_dot,
             right_elbow_dot, s_yaw, c_yaw, s_roll, c_roll, t0, t1, t2, t3, t4, s_pitch, c_pitch, t5,
@@ -2339,761 +2343,722 @@ pub fn inverse_dynamics_derivatives(
             t166, t167, t168, t169, t170, t171, t172, s_right_elbow, c_right_elbow, t174, t175,
             t178, w_right_elbow_x, t179, w_right_elbow_y, w_right_elbow_z, t180, t181, t182, t183,
             t184, t185, t186, t187, t188, t189, t190, t191, t192, t193, t194, t195, t196, t197,
-            t198, t200, t202, t205, t208, t211, t212, t213, t214, t215, t216, t217, t218, t219,
-            t220, t221, t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233,
-            t234, t373, t374, t375, t376, t377, t379, t381, t382, t383, t384, t385, t387, t389,
-            t390, t391, t392, t393, t395, t397, t398, t399, t400, t401, t403, t409, t410, t411,
-            t414, t415, t416, t417, t419, t420, t421, t422, t423, t424, t425, t426, t427, t428,
-            t429, t441, t445, t457, t458, t461, t462, t466, t467, t469, t470, t478, t479, t482,
-            t483, t487, t488, t490, t491, t493, t512, t513, t514, t515, t517, t518, t519, t520,
-            t527, t528, t530, t531, t533, t534, t535, t536, t540, t541, t542, t543, t545, t546,
-            t547, t548, t555, t556, t558, t559, t561, t562, t563, t564, t568, t569, t577, t578,
-            t580, t581, t583, t584, t585, t586, t597, t598, t599, t600, t601, t602, t603, t604,
-            t605, t606, t607, t608, t609, t610, t611, t612, t673, t677, t678, t681, t687, t690,
-            t694, t696, t704, t708, t715, t725, t727, t733, t737, t743, t787, t788, t789, t790,
-            t793, t794, t796, t799, t804, t805, t807, t810, t816, t817, t818, t819, t820, t821,
-            t822, t823, t824, t825, t826, t827, t828, t829, t830, t831, t832, t833, t834, t835,
-            t836, t837, t838, t839, t840, t841, t842, t843, t846, t847, t848, t851, t852, t853,
-            t855, t856, t858, t862, t863, t868, t869, t871, t872, t874, t875, t881, t882, t887,
-            t888, t889, t890, t891, t892, t893, t894, t895, t897, t898, t899, t900, t901, t902,
-            t903, t904, t905,
+            t198, t200, t202, t205, t208, t349, t350, t351, t352, t353, t355, t357, t358, t359,
+            t360, t361, t363, t365, t366, t367, t368, t369, t371, t373, t374, t375, t376, t377,
+            t379, t385, t386, t387, t390, t391, t392, t393, t395, t396, t397, t398, t399, t400,
+            t401, t402, t403, t404, t405, t406, t407, t408, t409, t410, t411, t412, t413, t425,
+            t429, t441, t442, t445, t446, t450, t451, t453, t454, t462, t463, t466, t467, t471,
+            t472, t474, t475, t496, t497, t498, t499, t501, t502, t503, t504, t511, t512, t514,
+            t515, t517, t518, t519, t520, t524, t525, t526, t527, t529, t530, t531, t532, t539,
+            t540, t542, t543, t545, t546, t547, t548, t552, t553, t567, t568, t569, t570, t581,
+            t582, t583, t584, t585, t586, t587, t588, t589, t590, t591, t592, t593, t594, t595,
+            t596, t657, t661, t662, t665, t671, t674, t678, t680, t688, t692, t699, t709, t711,
+            t717, t721, t727, t771, t772, t773, t774, t777, t778, t780, t783, t788, t789, t791,
+            t794, t800, t801, t802, t803, t804, t805, t806, t807, t808, t809, t810, t811, t812,
+            t813, t814, t815, t816, t817, t818, t819, t820, t821, t822, t823, t824, t825, t826,
+            t827, t830, t832, t835, t836, t837, t839, t846, t847, t852, t853, t855, t856, t858,
+            t859, t865, t866, t871, t872, t874, t875, t877, t878, t881, t882, t883, t884, t885,
+            t888, t890, t891, t892, t893, t894, t897, t898, t900, t901, t902, t903, t904, t905,
         )
     };
-    let t906 = mul_add(
-        -left_shoulder_dot,
-        t881,
-        mul_add(s_left_shoulder, -t855, -c_left_shoulder * t853),
-    );
-    let t907 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t102, t881 * t104)
-        + mul_add(p.left_shoulder_com_x, -t906, t905);
-    let t908 = mul_add(
-        left_shoulder_dot,
-        t875,
-        mul_add(s_left_shoulder, -t853, c_left_shoulder * t855),
-    );
-    let t909 = mul_add(-left_elbow_dot, t887, mul_add(s_left_elbow, -t908, c_left_elbow * t906));
-    let t910 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t131, t887 * t132)
-        + mul_add(
-            p.left_elbow_com_x,
-            -t909,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t116, t881 * t114)
-                + mul_add(p.left_elbow_origin_x, -t906, t905),
-        );
-    let t911 = mul_add(p.left_elbow_mass, t910, p.left_shoulder_mass * t907);
-    let t912 = mul_add(c_left_shoulder, t892, s_left_shoulder * t889);
-    let t913 = mul_add(0.00000000000000006123233995736766, t911, -t912);
-    let t914 = mul_add(p.torso_lift_mass, mul_add(2.0 * p.torso_lift_com_z, -t847, t858), t904)
-        + t913;
-    dtau_dq[6][5] = t914;
-    let t915 = t493 + t914;
-    let t916 = mul_add(c_pitch, t895, -t581) + mul_add(s_pitch, t915, t580);
-    let t917 = mul_add(p.torso_lift_com_z, t22, mul_add(p.torso_lift_com_z, -t855, t856));
-    let t918 = mul_add(0.00000000000000006123233995736766, t903, -t902);
-    let t919 = mul_add(0.00000000000000006123233995736766, t912, t911);
-    let t920 = mul_add(p.torso_lift_mass, t917, t918) + t919;
-    let t921 = mul_add(c_pitch, t915, -t578) - mul_add(s_pitch, t895, t577);
-    let t922 = mul_add(s_roll, -t921, c_roll * t920);
-    dtau_dq[0][5] = mul_add(s_yaw, -t922, c_yaw * t916);
-    dtau_dq[1][5] = mul_add(c_yaw, t922, s_yaw * t916);
-    let t923 = mul_add(c_pitch * p.rear_right_point_z, -t4, s_pitch * p.rear_right_point_z * t2)
+    let t906 = mul_add(s_roll, -t905, c_roll * t904);
+    dtau_dq[0][5] = mul_add(s_yaw, -t906, c_yaw * t900);
+    dtau_dq[1][5] = mul_add(c_yaw, t906, s_yaw * t900);
+    let t907 = mul_add(c_pitch * p.rear_right_point_z, -t4, s_pitch * p.rear_right_point_z * t2)
         - mul_add(c_pitch * p.rear_right_point_x, -t2, -s_pitch * p.rear_right_point_x * t4);
-    let t924 = mul_add(c_pitch * p.rear_left_point_z, -t4, s_pitch * p.rear_left_point_z * t2)
+    let t908 = mul_add(c_pitch * p.rear_left_point_z, -t4, s_pitch * p.rear_left_point_z * t2)
         - mul_add(c_pitch * p.rear_left_point_x, -t2, -s_pitch * p.rear_left_point_x * t4);
-    let t925 = mul_add(c_pitch * p.front_right_point_z, -t4, s_pitch * p.front_right_point_z * t2)
+    let t909 = mul_add(c_pitch * p.front_right_point_z, -t4, s_pitch * p.front_right_point_z * t2)
         - mul_add(c_pitch * p.front_right_point_x, -t2, -s_pitch * p.front_right_point_x * t4);
-    let t926 = mul_add(c_pitch * p.front_left_point_z, -t4, s_pitch * p.front_left_point_z * t2)
+    let t910 = mul_add(c_pitch * p.front_left_point_z, -t4, s_pitch * p.front_left_point_z * t2)
         - mul_add(c_pitch * p.front_left_point_x, -t2, -s_pitch * p.front_left_point_x * t4);
-    let t927 = -t374 - t376;
-    let t928 = -t382 - t384;
-    let t929 = -t390 - t392;
-    let t930 = -t398 - t400;
+    let t911 = -t350 - t352;
+    let t912 = -t358 - t360;
+    let t913 = -t366 - t368;
+    let t914 = -t374 - t376;
     dtau_dq[2][5] = mul_add(
         p.front_left_damping,
-        t926,
+        t910,
         mul_add(
             p.front_right_damping,
-            t925,
-            mul_add(p.rear_left_damping, t924, p.rear_right_damping * t923),
+            t909,
+            mul_add(p.rear_left_damping, t908, p.rear_right_damping * t907),
         ),
     )
         + mul_add(
             p.front_left_stiffness,
-            t930,
+            t914,
             mul_add(
                 p.front_right_stiffness,
-                t929,
-                mul_add(p.rear_left_stiffness, t928, p.rear_right_stiffness * t927),
+                t913,
+                mul_add(p.rear_left_stiffness, t912, p.rear_right_stiffness * t911),
             ),
         )
-        + mul_add(c_roll, t921, s_roll * t920);
-    let t931 = mul_add(
-        t869,
+        + mul_add(c_roll, t905, s_roll * t904);
+    let t915 = mul_add(
+        t853,
         t185,
         mul_add(
             0.00000000000000006123233995736766 * p.right_elbow_inertia_zz,
-            t853,
-            mul_add(t863, t193, t868 * t192) - mul_add(t863, t189, t868 * t190),
+            t837,
+            mul_add(t847, t193, t852 * t192) - mul_add(t847, t189, t852 * t190),
         ),
     );
-    dtau_dq[10][5] = t931;
-    let t932 = mul_add(
-        t871,
+    dtau_dq[10][5] = t915;
+    let t916 = mul_add(
+        t855,
         t157,
         mul_add(
             0.00000000000000006123233995736766 * p.right_shoulder_inertia_zz,
-            t853,
-            mul_add(t852, t165, t862 * t164) - mul_add(t852, t161, t862 * t162),
+            t837,
+            mul_add(t836, t165, t846 * t164) - mul_add(t836, t161, t846 * t162),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t872, t931);
-    dtau_dq[9][5] = t932;
-    let t933 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t856, t915);
+    dtau_dq[9][5] = t916;
+    let t917 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t863, mul_add(s_right_elbow, t897, c_right_elbow * t899)),
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t197, t863 * t195)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t192, t863 * t194),
+        mul_add(right_elbow_dot, t847, mul_add(s_right_elbow, t881, c_right_elbow * t883)),
+        mul_add(0.00000000000000006123233995736766 * w_platform_x, t197, t847 * t195)
+            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t192, t847 * t194),
     );
-    let t934 = mul_add(
-        -t901,
+    let t918 = mul_add(
+        -t885,
         t185,
         mul_add(
             p.right_elbow_inertia_yy,
-            t900,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t189, t868 * t191)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t196, t868 * t195),
+            t884,
+            mul_add(0.00000000000000006123233995736766 * w_platform_x, t189, t852 * t191)
+                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t196, t852 * t195),
         ),
     );
-    let t935 = mul_add(
+    let t919 = mul_add(
         p.right_shoulder_inertia_xx,
-        t899,
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t169, t852 * t167)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t164, t852 * t166),
+        t883,
+        mul_add(0.00000000000000006123233995736766 * w_platform_x, t169, t836 * t167)
+            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t164, t836 * t166),
     )
-        + mul_add(s_right_elbow, -t934, c_right_elbow * t933);
-    let t936 = mul_add(
-        -t898,
+        + mul_add(s_right_elbow, -t918, c_right_elbow * t917);
+    let t920 = mul_add(
+        -t882,
         t157,
         mul_add(
             p.right_shoulder_inertia_yy,
-            t897,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t161, t862 * t163)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t168, t862 * t167),
+            t881,
+            mul_add(0.00000000000000006123233995736766 * w_platform_x, t161, t846 * t163)
+                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t168, t846 * t167),
         ),
     )
-        + mul_add(t901, -t184, mul_add(c_right_elbow, t934, s_right_elbow * t933));
-    let t937 = mul_add(c_right_shoulder, t936, s_right_shoulder * t935);
-    let t938 = mul_add(
-        t888,
+        + mul_add(t885, -t184, mul_add(c_right_elbow, t918, s_right_elbow * t917));
+    let t921 = mul_add(c_right_shoulder, t920, s_right_shoulder * t919);
+    let t922 = mul_add(
+        t872,
         t129,
         mul_add(
             0.00000000000000006123233995736766 * p.left_elbow_inertia_zz,
-            t853,
-            mul_add(t882, t137, t887 * t136) - mul_add(t882, t133, t887 * t134),
+            t837,
+            mul_add(t866, t137, t871 * t136) - mul_add(t866, t133, t871 * t134),
         ),
     );
-    dtau_dq[8][5] = t938;
-    let t939 = mul_add(
-        t890,
+    dtau_dq[8][5] = t922;
+    let t923 = mul_add(
+        t874,
         t101,
         mul_add(
             0.00000000000000006123233995736766 * p.left_shoulder_inertia_zz,
-            t853,
-            mul_add(t875, t109, t881 * t108) - mul_add(t875, t105, t881 * t106),
+            t837,
+            mul_add(t859, t109, t865 * t108) - mul_add(t859, t105, t865 * t106),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t891, t938);
-    dtau_dq[7][5] = t939;
-    let t940 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t875, t922);
+    dtau_dq[7][5] = t923;
+    let t924 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t882, mul_add(s_left_elbow, t906, c_left_elbow * t908)),
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t141, t882 * t139)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t136, t882 * t138),
+        mul_add(left_elbow_dot, t866, mul_add(s_left_elbow, t890, c_left_elbow * t892)),
+        mul_add(0.00000000000000006123233995736766 * w_platform_x, t141, t866 * t139)
+            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t136, t866 * t138),
     );
-    let t941 = mul_add(
-        -t910,
+    let t925 = mul_add(
+        -t894,
         t129,
         mul_add(
             p.left_elbow_inertia_yy,
-            t909,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t133, t887 * t135)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t140, t887 * t139),
+            t893,
+            mul_add(0.00000000000000006123233995736766 * w_platform_x, t133, t871 * t135)
+                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t140, t871 * t139),
         ),
     );
-    let t942 = mul_add(
+    let t926 = mul_add(
         p.left_shoulder_inertia_xx,
-        t908,
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t113, t875 * t111)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t108, t875 * t110),
+        t892,
+        mul_add(0.00000000000000006123233995736766 * w_platform_x, t113, t859 * t111)
+            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t108, t859 * t110),
     )
-        + mul_add(s_left_elbow, -t941, c_left_elbow * t940);
-    let t943 = mul_add(
-        -t907,
+        + mul_add(s_left_elbow, -t925, c_left_elbow * t924);
+    let t927 = mul_add(
+        -t891,
         t101,
         mul_add(
             p.left_shoulder_inertia_yy,
-            t906,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t105, t881 * t107)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t112, t881 * t111),
+            t890,
+            mul_add(0.00000000000000006123233995736766 * w_platform_x, t105, t865 * t107)
+                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t112, t865 * t111),
         ),
     )
-        + mul_add(t910, -t128, mul_add(c_left_elbow, t941, s_left_elbow * t940));
-    let t944 = mul_add(c_left_shoulder, t943, s_left_shoulder * t942);
-    let t945 = (mul_add(p.platform_inertia_xx, t846, p.platform_inertia_xx * t14)
-            - mul_add(p.platform_inertia_zz, t14, p.platform_inertia_zz * t846))
+        + mul_add(t894, -t128, mul_add(c_left_elbow, t925, s_left_elbow * t924));
+    let t928 = mul_add(c_left_shoulder, t927, s_left_shoulder * t926);
+    let t929 = (mul_add(p.platform_inertia_xx, t830, p.platform_inertia_xx * t14)
+            - mul_add(p.platform_inertia_zz, t14, p.platform_inertia_zz * t830))
         + (mul_add(
                 t67,
-                t894,
+                t878,
                 (mul_add(
-                        t851,
+                        t835,
                         t71,
-                        mul_add(p.torso_lift_inertia_xx, t846, p.torso_lift_inertia_xx * t14)
-                            - mul_add(p.torso_lift_inertia_zz, t14, p.torso_lift_inertia_zz * t846),
+                        mul_add(p.torso_lift_inertia_xx, t830, p.torso_lift_inertia_xx * t14)
+                            - mul_add(p.torso_lift_inertia_zz, t14, p.torso_lift_inertia_zz * t830),
                     )
                         + mul_add(
                             p.right_mount_z,
-                            t874,
-                            mul_add(0.00000000000000006123233995736766, t937, -t932),
+                            t858,
+                            mul_add(0.00000000000000006123233995736766, t921, -t916),
                         ))
                     + mul_add(
                         p.left_mount_z,
-                        t893,
-                        mul_add(0.00000000000000006123233995736766, t944, t939),
+                        t877,
+                        mul_add(0.00000000000000006123233995736766, t928, t923),
                     ),
             )
-                + mul_add(p.torso_mount_x, -t914, p.torso_mount_z * t894));
-    dtau_dq[5][5] = t945
-        + (mul_add(t923, -t375, -t820) + mul_add(t923, -t377, t816) + mul_add(t924, -t383, -t822)
-                + mul_add(t924, -t385, t817) + mul_add(t925, -t391, -t824)
-                + mul_add(t925, -t393, t818) + mul_add(t926, -t399, -t826)
-                + mul_add(t926, -t401, t819))
+                + mul_add(p.torso_mount_x, -t898, p.torso_mount_z * t878));
+    dtau_dq[5][5] = t929
+        + (mul_add(t907, -t351, -t804) + mul_add(t907, -t353, t800) + mul_add(t908, -t359, -t806)
+                + mul_add(t908, -t361, t801) + mul_add(t909, -t367, -t808)
+                + mul_add(t909, -t369, t802) + mul_add(t910, -t375, -t810)
+                + mul_add(t910, -t377, t803))
         + (mul_add(
                 s_pitch,
-                -t428,
+                -t412,
                 c_pitch * mul_add(
-                    t608,
-                    -t930,
-                    mul_add(t607, -t929, mul_add(t606, -t928, -t605 * t927)),
+                    t592,
+                    -t914,
+                    mul_add(t591, -t913, mul_add(t590, -t912, -t589 * t911)),
                 ),
             )
                 - mul_add(
                     s_pitch,
-                    mul_add(t612, t930, mul_add(t611, t929, mul_add(t610, t928, t609 * t927))),
-                    c_pitch * t429,
+                    mul_add(t596, t914, mul_add(t595, t913, mul_add(t594, t912, t593 * t911))),
+                    c_pitch * t413,
                 ));
-    let t946 = mul_add(
+    let t930 = mul_add(
         p.platform_inertia_zz,
-        t853,
-        mul_add(p.platform_inertia_xx, -t848, p.platform_inertia_yy * t848),
+        t837,
+        mul_add(p.platform_inertia_xx, -t832, p.platform_inertia_yy * t832),
     )
         + mul_add(
             p.torso_mount_x,
-            t920,
+            t904,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t853,
-                    mul_add(p.torso_lift_inertia_xx, -t848, p.torso_lift_inertia_yy * t848),
+                    t837,
+                    mul_add(p.torso_lift_inertia_xx, -t832, p.torso_lift_inertia_yy * t832),
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t874,
-                        mul_add(0.00000000000000006123233995736766, t932, t937),
+                        -t858,
+                        mul_add(0.00000000000000006123233995736766, t916, t921),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t893,
-                    mul_add(0.00000000000000006123233995736766, t939, -t944),
+                    -t877,
+                    mul_add(0.00000000000000006123233995736766, t923, -t928),
                 ),
         );
-    let t947 = mul_add(p.platform_inertia_xx, t855, mul_add(p.platform_inertia_zz, t22, -t417))
+    let t931 = mul_add(p.platform_inertia_xx, t839, mul_add(p.platform_inertia_zz, t22, -t393))
         + mul_add(
             p.torso_mount_z,
-            -t920,
+            -t904,
             mul_add(
                 t67,
-                -t920,
+                -t904,
                 (mul_add(
-                        -t917,
+                        -t901,
                         t71,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t855,
-                            mul_add(p.torso_lift_inertia_zz, t22, -t419),
+                            t839,
+                            mul_add(p.torso_lift_inertia_zz, t22, -t395),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t936, c_right_shoulder * t935)
-                                + mul_add(p.right_mount_z, -t918, p.right_mount_y * t904)))
-                    + (mul_add(s_left_shoulder, -t943, c_left_shoulder * t942)
-                            + mul_add(p.left_mount_z, -t919, p.left_mount_y * t913)),
+                        + (mul_add(s_right_shoulder, -t920, c_right_shoulder * t919)
+                                + mul_add(p.right_mount_z, -t902, p.right_mount_y * t888)))
+                    + (mul_add(s_left_shoulder, -t927, c_left_shoulder * t926)
+                            + mul_add(p.left_mount_z, -t903, p.left_mount_y * t897)),
             ),
         );
     dtau_dq[3][5] = mul_add(
         c_roll,
-        mul_add(c_pitch, t946, -t584) - mul_add(s_pitch, t947, t583),
-        s_roll * t945,
+        mul_add(c_pitch, t930, -t568) - mul_add(s_pitch, t931, t567),
+        s_roll * t929,
     );
-    dtau_dq[4][5] = (mul_add(t923, -t379, -t829) + mul_add(t924, -t387, -t831)
-            + mul_add(t925, -t395, -t833) + mul_add(t926, -t403, -t835)
+    dtau_dq[4][5] = (mul_add(t907, -t355, -t813) + mul_add(t908, -t363, -t815)
+            + mul_add(t909, -t371, -t817) + mul_add(t910, -t379, -t819)
             - mul_add(
-                t823,
-                -t924,
-                mul_add(t821, -t923, mul_add(t923, -t373, t828)) + mul_add(t924, -t381, t830),
+                t807,
+                -t908,
+                mul_add(t805, -t907, mul_add(t907, -t349, t812)) + mul_add(t908, -t357, t814),
             )
             - mul_add(
-                t827,
-                -t926,
-                mul_add(t825, -t925, mul_add(t925, -t389, t832)) + mul_add(t926, -t397, t834),
+                t811,
+                -t910,
+                mul_add(t809, -t909, mul_add(t909, -t365, t816)) + mul_add(t910, -t373, t818),
             ))
         + mul_add(
             s_roll,
-            -(mul_add(t597, -t927, c_pitch * t836) + mul_add(t598, -t928, c_pitch * t837)
-                    + mul_add(t599, -t929, c_pitch * t838) + mul_add(t600, -t930, c_pitch * t839)
-                    - mul_add(t601, -t927, -s_pitch * t840) - mul_add(t602, -t928, -s_pitch * t841)
-                    - mul_add(t603, -t929, -s_pitch * t842) - mul_add(t604, -t930, -s_pitch * t843)),
-            c_roll * mul_add(t930, t198, mul_add(t929, t202, mul_add(t928, t205, t927 * t208))),
+            -(mul_add(t581, -t911, c_pitch * t820) + mul_add(t582, -t912, c_pitch * t821)
+                    + mul_add(t583, -t913, c_pitch * t822) + mul_add(t584, -t914, c_pitch * t823)
+                    - mul_add(t585, -t911, -s_pitch * t824) - mul_add(t586, -t912, -s_pitch * t825)
+                    - mul_add(t587, -t913, -s_pitch * t826) - mul_add(t588, -t914, -s_pitch * t827)),
+            c_roll * mul_add(t914, t198, mul_add(t913, t202, mul_add(t912, t205, t911 * t208))),
         )
-        + (mul_add(c_pitch, t947, -t586) + mul_add(s_pitch, t946, t585));
-    let t948 = t445 + t18;
-    let t949 = -t441 + t24;
-    let t950 = 0.00000000000000006123233995736766 * t949;
-    let t951 = mul_add(-w_platform_y, w_platform_y, -t14);
-    let t952 = t950 + t951;
-    let t953 = mul_add(s_right_shoulder, t952, c_right_shoulder * t948);
-    let t954 = mul_add(s_right_shoulder, -t948, c_right_shoulder * t952);
-    let t955 = mul_add(s_right_elbow, t954, c_right_elbow * t953);
-    let t956 = mul_add(s_right_elbow, -t953, c_right_elbow * t954);
-    let t957 = mul_add(p.right_shoulder_mass, t953, mul_add(t956, -t183, t955 * t182));
-    let t958 = mul_add(t956, t182, t955 * t183);
-    let t959 = mul_add(p.right_shoulder_mass, t954, t958);
-    let t960 = mul_add(s_right_shoulder, -t959, c_right_shoulder * t957);
-    let t961 = t950 - t951;
-    let t962 = mul_add(s_left_shoulder, t961, c_left_shoulder * t948);
-    let t963 = mul_add(s_left_shoulder, -t948, c_left_shoulder * t961);
-    let t964 = mul_add(s_left_elbow, t963, c_left_elbow * t962);
-    let t965 = mul_add(s_left_elbow, -t962, c_left_elbow * t963);
-    let t966 = mul_add(p.left_shoulder_mass, t962, mul_add(t965, -t127, t964 * t126));
-    let t967 = mul_add(t965, t126, t964 * t127);
-    let t968 = mul_add(p.left_shoulder_mass, t963, t967);
-    let t969 = mul_add(s_left_shoulder, -t968, c_left_shoulder * t966);
-    let t970 = mul_add(p.torso_lift_mass, t948, t960) + t969;
-    let t971 = 0.00000000000000006123233995736766 * t951;
-    let t972 = -t949 + t971;
-    let t973 = mul_add(p.right_elbow_mass, t972, p.right_shoulder_mass * t972);
-    let t974 = mul_add(c_right_shoulder, t959, s_right_shoulder * t957);
-    let t975 = mul_add(0.00000000000000006123233995736766, t973, t974);
-    let t976 = t949 + t971;
-    let t977 = mul_add(p.left_elbow_mass, t976, p.left_shoulder_mass * t976);
-    let t978 = mul_add(c_left_shoulder, t968, s_left_shoulder * t966);
-    let t979 = mul_add(0.00000000000000006123233995736766, t977, -t978);
-    let t980 = mul_add(p.torso_lift_mass, t951, t975) + t979;
-    dtau_dq[6][6] = t980;
-    let t981 = mul_add(s_pitch, t980, c_pitch * t970);
-    let t982 = mul_add(0.00000000000000006123233995736766, t974, -t973);
-    let t983 = mul_add(0.00000000000000006123233995736766, t978, t977);
-    let t984 = mul_add(p.torso_lift_mass, t949, t982) + t983;
-    let t985 = mul_add(s_pitch, -t970, c_pitch * t980);
-    dtau_dq[2][6] = mul_add(c_roll, t985, s_roll * t984);
-    let t986 = mul_add(s_roll, -t985, c_roll * t984);
-    dtau_dq[0][6] = mul_add(s_yaw, -t986, c_yaw * t981);
-    dtau_dq[1][6] = mul_add(c_yaw, t986, s_yaw * t981);
-    let t987 = t956 * t185;
-    dtau_dq[10][6] = t987;
-    let t988 = mul_add(t954, t157, mul_add(p.right_elbow_origin_x, t958, t987));
-    dtau_dq[9][6] = t988;
-    let t989 = t972 * t185;
-    let t990 = mul_add(-t972, t157, mul_add(t972, -t184, -c_right_elbow * t989));
-    let t991 = mul_add(c_right_shoulder, t990, t989 * t175);
-    let t992 = t965 * t129;
-    dtau_dq[8][6] = t992;
-    let t993 = mul_add(t963, t101, mul_add(p.left_elbow_origin_x, t967, t992));
-    dtau_dq[7][6] = t993;
-    let t994 = t976 * t129;
-    let t995 = mul_add(-t976, t101, mul_add(t976, -t128, -c_left_elbow * t994));
-    let t996 = mul_add(c_left_shoulder, t995, t994 * t119);
-    let t997 = ((mul_add(
-                t948,
+        + (mul_add(c_pitch, t931, -t570) + mul_add(s_pitch, t930, t569));
+    let t932 = t429 + t18;
+    let t933 = -t425 + t24;
+    let t934 = 0.00000000000000006123233995736766 * t933;
+    let t935 = mul_add(-w_platform_y, w_platform_y, -t14);
+    let t936 = t934 + t935;
+    let t937 = mul_add(s_right_shoulder, t936, c_right_shoulder * t932);
+    let t938 = mul_add(s_right_shoulder, -t932, c_right_shoulder * t936);
+    let t939 = mul_add(s_right_elbow, t938, c_right_elbow * t937);
+    let t940 = mul_add(s_right_elbow, -t937, c_right_elbow * t938);
+    let t941 = mul_add(p.right_shoulder_mass, t937, mul_add(t940, -t183, t939 * t182));
+    let t942 = mul_add(t940, t182, t939 * t183);
+    let t943 = mul_add(p.right_shoulder_mass, t938, t942);
+    let t944 = mul_add(s_right_shoulder, -t943, c_right_shoulder * t941);
+    let t945 = t934 - t935;
+    let t946 = mul_add(s_left_shoulder, t945, c_left_shoulder * t932);
+    let t947 = mul_add(s_left_shoulder, -t932, c_left_shoulder * t945);
+    let t948 = mul_add(s_left_elbow, t947, c_left_elbow * t946);
+    let t949 = mul_add(s_left_elbow, -t946, c_left_elbow * t947);
+    let t950 = mul_add(p.left_shoulder_mass, t946, mul_add(t949, -t127, t948 * t126));
+    let t951 = mul_add(t949, t126, t948 * t127);
+    let t952 = mul_add(p.left_shoulder_mass, t947, t951);
+    let t953 = mul_add(s_left_shoulder, -t952, c_left_shoulder * t950);
+    let t954 = mul_add(p.torso_lift_mass, t932, t944) + t953;
+    let t955 = 0.00000000000000006123233995736766 * t935;
+    let t956 = -t933 + t955;
+    let t957 = mul_add(p.right_elbow_mass, t956, p.right_shoulder_mass * t956);
+    let t958 = mul_add(c_right_shoulder, t943, s_right_shoulder * t941);
+    let t959 = mul_add(0.00000000000000006123233995736766, t957, t958);
+    let t960 = t933 + t955;
+    let t961 = mul_add(p.left_elbow_mass, t960, p.left_shoulder_mass * t960);
+    let t962 = mul_add(c_left_shoulder, t952, s_left_shoulder * t950);
+    let t963 = mul_add(0.00000000000000006123233995736766, t961, -t962);
+    let t964 = mul_add(p.torso_lift_mass, t935, t959) + t963;
+    dtau_dq[6][6] = t964;
+    let t965 = mul_add(s_pitch, t964, c_pitch * t954);
+    let t966 = mul_add(0.00000000000000006123233995736766, t958, -t957);
+    let t967 = mul_add(0.00000000000000006123233995736766, t962, t961);
+    let t968 = mul_add(p.torso_lift_mass, t933, t966) + t967;
+    let t969 = mul_add(s_pitch, -t954, c_pitch * t964);
+    dtau_dq[2][6] = mul_add(c_roll, t969, s_roll * t968);
+    let t970 = mul_add(s_roll, -t969, c_roll * t968);
+    dtau_dq[0][6] = mul_add(s_yaw, -t970, c_yaw * t965);
+    dtau_dq[1][6] = mul_add(c_yaw, t970, s_yaw * t965);
+    let t971 = t940 * t185;
+    dtau_dq[10][6] = t971;
+    let t972 = mul_add(t938, t157, mul_add(p.right_elbow_origin_x, t942, t971));
+    dtau_dq[9][6] = t972;
+    let t973 = t956 * t185;
+    let t974 = mul_add(-t956, t157, mul_add(t956, -t184, -c_right_elbow * t973));
+    let t975 = mul_add(c_right_shoulder, t974, t973 * t175);
+    let t976 = t949 * t129;
+    dtau_dq[8][6] = t976;
+    let t977 = mul_add(t947, t101, mul_add(p.left_elbow_origin_x, t951, t976));
+    dtau_dq[7][6] = t977;
+    let t978 = t960 * t129;
+    let t979 = mul_add(-t960, t101, mul_add(t960, -t128, -c_left_elbow * t978));
+    let t980 = mul_add(c_left_shoulder, t979, t978 * t119);
+    let t981 = ((mul_add(
+                t932,
                 t71,
                 mul_add(
                     p.right_mount_z,
-                    t960,
-                    mul_add(0.00000000000000006123233995736766, t991, -t988),
+                    t944,
+                    mul_add(0.00000000000000006123233995736766, t975, -t972),
                 ),
             )
                 + mul_add(
                     p.left_mount_z,
-                    t969,
-                    mul_add(0.00000000000000006123233995736766, t996, t993),
+                    t953,
+                    mul_add(0.00000000000000006123233995736766, t980, t977),
                 ))
-            + mul_add(t67, t970, t568))
-        + mul_add(p.torso_mount_x, -t980, p.torso_mount_z * t970);
-    dtau_dq[5][6] = t997;
-    let t998 = mul_add(
+            + mul_add(t67, t954, t552))
+        + mul_add(p.torso_mount_x, -t964, p.torso_mount_z * t954);
+    dtau_dq[5][6] = t981;
+    let t982 = mul_add(
         p.torso_mount_x,
-        t984,
-        mul_add(p.right_mount_y, -t960, mul_add(0.00000000000000006123233995736766, t988, t991))
+        t968,
+        mul_add(p.right_mount_y, -t944, mul_add(0.00000000000000006123233995736766, t972, t975))
             + mul_add(
                 p.left_mount_y,
-                -t969,
-                mul_add(0.00000000000000006123233995736766, t993, -t996),
+                -t953,
+                mul_add(0.00000000000000006123233995736766, t977, -t980),
             ),
     );
-    let t999 = mul_add(
+    let t983 = mul_add(
         p.torso_mount_z,
-        -t984,
+        -t968,
         (mul_add(
-                -t949,
+                -t933,
                 t71,
-                mul_add(s_right_shoulder, -t990, t989 * t174)
-                    + mul_add(p.right_mount_z, -t982, p.right_mount_y * t975),
+                mul_add(s_right_shoulder, -t974, t973 * t174)
+                    + mul_add(p.right_mount_z, -t966, p.right_mount_y * t959),
             )
-                + (mul_add(s_left_shoulder, -t995, t994 * t118)
-                        + mul_add(p.left_mount_z, -t983, p.left_mount_y * t979)))
-            - mul_add(t67, t984, t569),
+                + (mul_add(s_left_shoulder, -t979, t978 * t118)
+                        + mul_add(p.left_mount_z, -t967, p.left_mount_y * t963)))
+            - mul_add(t67, t968, t553),
     );
-    dtau_dq[3][6] = mul_add(c_roll, mul_add(s_pitch, -t999, c_pitch * t998), s_roll * t997);
-    dtau_dq[4][6] = mul_add(s_pitch, t998, c_pitch * t999);
-    let t1000 = -w_left_shoulder_x;
-    let t1001 = mul_add(c_left_elbow, t1000, -t122);
-    let t1002 = mul_add(2.0 * t1000, -t115, t462);
-    let t1003 = -t461;
-    let t1004 = mul_add(t1000, t116, t410) + t1003;
-    let t1005 = mul_add(-2.0 * t1001, t130, mul_add(s_left_elbow, t1004, c_left_elbow * t1002));
-    let t1006 = mul_add(s_left_elbow, t1000, t123);
-    let t1007 = mul_add(t1001, t131, t1006 * t130)
-        + mul_add(s_left_elbow, -t1002, c_left_elbow * t1004);
-    let t1008 = mul_add(
+    dtau_dq[3][6] = mul_add(c_roll, mul_add(s_pitch, -t983, c_pitch * t982), s_roll * t981);
+    dtau_dq[4][6] = mul_add(s_pitch, t982, c_pitch * t983);
+    let t984 = -w_left_shoulder_x;
+    let t985 = mul_add(c_left_elbow, t984, -t122);
+    let t986 = mul_add(2.0 * t984, -t115, t446);
+    let t987 = -t445;
+    let t988 = mul_add(t984, t116, t386) + t987;
+    let t989 = mul_add(-2.0 * t985, t130, mul_add(s_left_elbow, t988, c_left_elbow * t986));
+    let t990 = mul_add(s_left_elbow, t984, t123);
+    let t991 = mul_add(t985, t131, t990 * t130) + mul_add(s_left_elbow, -t986, c_left_elbow * t988);
+    let t992 = mul_add(
         p.left_shoulder_mass,
-        mul_add(2.0 * t1000, -t103, t462),
-        mul_add(t1007, -t127, t1005 * t126),
+        mul_add(2.0 * t984, -t103, t446),
+        mul_add(t991, -t127, t989 * t126),
     );
-    let t1009 = t1003 + mul_add(t1000, t102, t420);
-    let t1010 = mul_add(t1007, t126, t1005 * t127);
-    let t1011 = mul_add(p.left_shoulder_mass, t1009, t1010);
-    let t1012 = mul_add(c_left_shoulder, t1008, -t558) - mul_add(s_left_shoulder, t1011, t559);
-    let t1013 = -t409 - t457;
-    let t1014 = mul_add(p.left_shoulder_com_x, -t1013, w_left_shoulder_z * t103);
-    let t1015 = mul_add(left_shoulder_dot, t1000, t458);
-    let t1016 = mul_add(
-        -left_elbow_dot,
-        t1006,
-        mul_add(s_left_elbow, -t1015, c_left_elbow * t1013),
-    );
-    let t1017 = mul_add(
-        t1006,
+    let t993 = t987 + mul_add(t984, t102, t396);
+    let t994 = mul_add(t991, t126, t989 * t127);
+    let t995 = mul_add(p.left_shoulder_mass, t993, t994);
+    let t996 = mul_add(c_left_shoulder, t992, -t542) - mul_add(s_left_shoulder, t995, t543);
+    let t997 = -t385 - t441;
+    let t998 = mul_add(p.left_shoulder_com_x, -t997, w_left_shoulder_z * t103);
+    let t999 = mul_add(left_shoulder_dot, t984, t442);
+    let t1000 = mul_add(-left_elbow_dot, t990, mul_add(s_left_elbow, -t999, c_left_elbow * t997));
+    let t1001 = mul_add(
+        t990,
         t132,
         mul_add(
             p.left_elbow_com_x,
-            -t1016,
-            mul_add(p.left_elbow_origin_x, -t1013, w_left_shoulder_y * t114),
+            -t1000,
+            mul_add(p.left_elbow_origin_x, -t997, w_left_shoulder_y * t114),
         ),
     );
-    let t1018 = mul_add(p.left_elbow_mass, t1017, p.left_shoulder_mass * t1014);
-    let t1019 = mul_add(s_left_shoulder, t1008, t555) + mul_add(c_left_shoulder, t1011, -t556);
-    let t1020 = mul_add(0.00000000000000006123233995736766, t1018, -t1019);
-    dtau_dq[6][7] = t1020;
-    let t1021 = mul_add(s_pitch, t1020, c_pitch * t1012);
-    let t1022 = mul_add(0.00000000000000006123233995736766, t1019, t1018);
-    let t1023 = mul_add(s_pitch, -t1012, c_pitch * t1020);
-    dtau_dq[2][7] = mul_add(c_roll, t1023, s_roll * t1022);
-    let t1024 = mul_add(s_roll, -t1023, c_roll * t1022);
-    dtau_dq[0][7] = mul_add(s_yaw, -t1024, c_yaw * t1021);
-    dtau_dq[1][7] = mul_add(c_yaw, t1024, s_yaw * t1021);
-    let t1025 = mul_add(
-        t1007,
+    let t1002 = mul_add(p.left_elbow_mass, t1001, p.left_shoulder_mass * t998);
+    let t1003 = mul_add(s_left_shoulder, t992, t539) + mul_add(c_left_shoulder, t995, -t540);
+    let t1004 = mul_add(0.00000000000000006123233995736766, t1002, -t1003);
+    dtau_dq[6][7] = t1004;
+    let t1005 = mul_add(s_pitch, t1004, c_pitch * t996);
+    let t1006 = mul_add(0.00000000000000006123233995736766, t1003, t1002);
+    let t1007 = mul_add(s_pitch, -t996, c_pitch * t1004);
+    dtau_dq[2][7] = mul_add(c_roll, t1007, s_roll * t1006);
+    let t1008 = mul_add(s_roll, -t1007, c_roll * t1006);
+    dtau_dq[0][7] = mul_add(s_yaw, -t1008, c_yaw * t1005);
+    dtau_dq[1][7] = mul_add(c_yaw, t1008, s_yaw * t1005);
+    let t1009 = mul_add(
+        t991,
         t129,
-        mul_add(t1001, t137, t1006 * t136) - mul_add(t1001, t133, t1006 * t134),
+        mul_add(t985, t137, t990 * t136) - mul_add(t985, t133, t990 * t134),
     );
-    dtau_dq[8][7] = t1025;
-    let t1026 = mul_add(
-        t1009,
+    dtau_dq[8][7] = t1009;
+    let t1010 = mul_add(
+        t993,
         t101,
-        mul_add(t1000, t109, w_left_shoulder_y * t108)
-            - mul_add(t1000, t105, w_left_shoulder_y * t106),
+        mul_add(t984, t109, w_left_shoulder_y * t108)
+            - mul_add(t984, t105, w_left_shoulder_y * t106),
     )
-        + mul_add(p.left_elbow_origin_x, t1010, t1025);
-    dtau_dq[7][7] = t1026;
-    let t1027 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t994, t1009);
+    dtau_dq[7][7] = t1010;
+    let t1011 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t1001, mul_add(s_left_elbow, t1013, c_left_elbow * t1015)),
-        mul_add(t1001, -t138, t1001 * t139),
+        mul_add(left_elbow_dot, t985, mul_add(s_left_elbow, t997, c_left_elbow * t999)),
+        mul_add(t985, -t138, t985 * t139),
     );
-    let t1028 = mul_add(
-        -t1017,
+    let t1012 = mul_add(
+        -t1001,
         t129,
-        mul_add(p.left_elbow_inertia_yy, t1016, mul_add(t1006, -t139, t1006 * t135)),
+        mul_add(p.left_elbow_inertia_yy, t1000, mul_add(t990, -t139, t990 * t135)),
     );
-    let t1029 = mul_add(p.left_shoulder_inertia_xx, t1015, mul_add(t1000, -t110, t1000 * t111))
-        + mul_add(s_left_elbow, -t1028, c_left_elbow * t1027);
-    let t1030 = mul_add(
-        -t1014,
+    let t1013 = mul_add(p.left_shoulder_inertia_xx, t999, mul_add(t984, -t110, t984 * t111))
+        + mul_add(s_left_elbow, -t1012, c_left_elbow * t1011);
+    let t1014 = mul_add(
+        -t998,
         t101,
-        mul_add(p.left_shoulder_inertia_yy, t1013, mul_add(w_left_shoulder_z, t106, -t421)),
+        mul_add(p.left_shoulder_inertia_yy, t997, mul_add(w_left_shoulder_z, t106, -t399)),
     )
-        + mul_add(t1017, -t128, mul_add(c_left_elbow, t1028, s_left_elbow * t1027));
-    let t1031 = mul_add(s_left_shoulder, t1029, t561) + mul_add(c_left_shoulder, t1030, -t562);
-    let t1032 = mul_add(
+        + mul_add(t1001, -t128, mul_add(c_left_elbow, t1012, s_left_elbow * t1011));
+    let t1015 = mul_add(s_left_shoulder, t1013, t545) + mul_add(c_left_shoulder, t1014, -t546);
+    let t1016 = mul_add(
         t67,
-        t1012,
-        mul_add(p.left_mount_z, t1012, mul_add(0.00000000000000006123233995736766, t1031, t1026)),
+        t996,
+        mul_add(p.left_mount_z, t996, mul_add(0.00000000000000006123233995736766, t1015, t1010)),
     )
-        + mul_add(p.torso_mount_x, -t1020, p.torso_mount_z * t1012);
-    dtau_dq[5][7] = t1032;
-    let t1033 = mul_add(
+        + mul_add(p.torso_mount_x, -t1004, p.torso_mount_z * t996);
+    dtau_dq[5][7] = t1016;
+    let t1017 = mul_add(
         p.torso_mount_x,
-        t1022,
-        mul_add(p.left_mount_y, -t1012, mul_add(0.00000000000000006123233995736766, t1026, -t1031)),
+        t1006,
+        mul_add(p.left_mount_y, -t996, mul_add(0.00000000000000006123233995736766, t1010, -t1015)),
     );
+    let t1018 = mul_add(
+        p.torso_mount_z,
+        -t1006,
+        mul_add(
+            t67,
+            -t1006,
+            (mul_add(c_left_shoulder, t1013, -t547) - mul_add(s_left_shoulder, t1014, t548))
+                + mul_add(p.left_mount_z, -t1006, p.left_mount_y * t1004),
+        ),
+    );
+    dtau_dq[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1018, c_pitch * t1017), s_roll * t1016);
+    dtau_dq[4][7] = mul_add(s_pitch, t1017, c_pitch * t1018);
+    let t1019 = -w_left_elbow_x;
+    let t1020 = mul_add(2.0 * t1019, -t130, t454);
+    let t1021 = mul_add(t1019, t131, t400) - t453;
+    let t1022 = mul_add(t1020, t126, -t526) - mul_add(t1021, t127, t527);
+    let t1023 = mul_add(t1020, t127, t524) + mul_add(t1021, t126, -t525);
+    let t1024 = mul_add(s_left_shoulder, -t1023, c_left_shoulder * t1022);
+    let t1025 = -t387 - t450;
+    let t1026 = mul_add(p.left_elbow_com_x, -t1025, w_left_elbow_z * t130);
+    let t1027 = p.left_elbow_mass * t1026;
+    let t1028 = mul_add(c_left_shoulder, t1023, s_left_shoulder * t1022);
+    let t1029 = mul_add(0.00000000000000006123233995736766, t1027, -t1028);
+    dtau_dq[6][8] = t1029;
+    let t1030 = mul_add(s_pitch, t1029, c_pitch * t1024);
+    let t1031 = mul_add(0.00000000000000006123233995736766, t1028, t1027);
+    let t1032 = mul_add(s_pitch, -t1024, c_pitch * t1029);
+    dtau_dq[2][8] = mul_add(c_roll, t1032, s_roll * t1031);
+    let t1033 = mul_add(s_roll, -t1032, c_roll * t1031);
+    dtau_dq[0][8] = mul_add(s_yaw, -t1033, c_yaw * t1030);
+    dtau_dq[1][8] = mul_add(c_yaw, t1033, s_yaw * t1030);
     let t1034 = mul_add(
-        p.torso_mount_z,
-        -t1022,
-        mul_add(
-            t67,
-            -t1022,
-            (mul_add(c_left_shoulder, t1029, -t563) - mul_add(s_left_shoulder, t1030, t564))
-                + mul_add(p.left_mount_z, -t1022, p.left_mount_y * t1020),
-        ),
-    );
-    dtau_dq[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1034, c_pitch * t1033), s_roll * t1032);
-    dtau_dq[4][7] = mul_add(s_pitch, t1033, c_pitch * t1034);
-    let t1035 = -w_left_elbow_x;
-    let t1036 = mul_add(2.0 * t1035, -t130, t470);
-    let t1037 = mul_add(t1035, t131, t422) - t469;
-    let t1038 = mul_add(t1036, t126, -t542) - mul_add(t1037, t127, t543);
-    let t1039 = mul_add(t1036, t127, t540) + mul_add(t1037, t126, -t541);
-    let t1040 = mul_add(s_left_shoulder, -t1039, c_left_shoulder * t1038);
-    let t1041 = -t411 - t466;
-    let t1042 = mul_add(p.left_elbow_com_x, -t1041, w_left_elbow_z * t130);
-    let t1043 = p.left_elbow_mass * t1042;
-    let t1044 = mul_add(c_left_shoulder, t1039, s_left_shoulder * t1038);
-    let t1045 = mul_add(0.00000000000000006123233995736766, t1043, -t1044);
-    dtau_dq[6][8] = t1045;
-    let t1046 = mul_add(s_pitch, t1045, c_pitch * t1040);
-    let t1047 = mul_add(0.00000000000000006123233995736766, t1044, t1043);
-    let t1048 = mul_add(s_pitch, -t1040, c_pitch * t1045);
-    dtau_dq[2][8] = mul_add(c_roll, t1048, s_roll * t1047);
-    let t1049 = mul_add(s_roll, -t1048, c_roll * t1047);
-    dtau_dq[0][8] = mul_add(s_yaw, -t1049, c_yaw * t1046);
-    dtau_dq[1][8] = mul_add(c_yaw, t1049, s_yaw * t1046);
-    let t1050 = mul_add(
-        t1037,
+        t1021,
         t129,
-        mul_add(t1035, t137, w_left_elbow_y * t136) - mul_add(t1035, t133, w_left_elbow_y * t134),
+        mul_add(t1019, t137, w_left_elbow_y * t136) - mul_add(t1019, t133, w_left_elbow_y * t134),
     );
-    dtau_dq[8][8] = t1050;
-    let t1051 = mul_add(p.left_elbow_origin_x, t1039, t1050);
-    dtau_dq[7][8] = t1051;
-    let t1052 = mul_add(
+    dtau_dq[8][8] = t1034;
+    let t1035 = mul_add(p.left_elbow_origin_x, t1023, t1034);
+    dtau_dq[7][8] = t1035;
+    let t1036 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t1035, t467),
-        mul_add(t1035, -t138, t1035 * t139),
+        mul_add(left_elbow_dot, t1019, t451),
+        mul_add(t1019, -t138, t1019 * t139),
     );
-    let t1053 = mul_add(
-        -t1042,
+    let t1037 = mul_add(
+        -t1026,
         t129,
-        mul_add(p.left_elbow_inertia_yy, t1041, mul_add(w_left_elbow_z, t134, -t423)),
+        mul_add(p.left_elbow_inertia_yy, t1025, mul_add(w_left_elbow_z, t134, -t403)),
     );
-    let t1054 = mul_add(c_left_elbow, t1052, -t547) - mul_add(s_left_elbow, t1053, t548);
-    let t1055 = mul_add(
-        t1042,
+    let t1038 = mul_add(c_left_elbow, t1036, -t531) - mul_add(s_left_elbow, t1037, t532);
+    let t1039 = mul_add(
+        t1026,
         -t128,
-        mul_add(s_left_elbow, t1052, t545) + mul_add(c_left_elbow, t1053, -t546),
+        mul_add(s_left_elbow, t1036, t529) + mul_add(c_left_elbow, t1037, -t530),
     );
-    let t1056 = mul_add(c_left_shoulder, t1055, s_left_shoulder * t1054);
-    let t1057 = mul_add(
+    let t1040 = mul_add(c_left_shoulder, t1039, s_left_shoulder * t1038);
+    let t1041 = mul_add(
         t67,
-        t1040,
-        mul_add(p.left_mount_z, t1040, mul_add(0.00000000000000006123233995736766, t1056, t1051)),
+        t1024,
+        mul_add(p.left_mount_z, t1024, mul_add(0.00000000000000006123233995736766, t1040, t1035)),
     )
-        + mul_add(p.torso_mount_x, -t1045, p.torso_mount_z * t1040);
-    dtau_dq[5][8] = t1057;
-    let t1058 = mul_add(
+        + mul_add(p.torso_mount_x, -t1029, p.torso_mount_z * t1024);
+    dtau_dq[5][8] = t1041;
+    let t1042 = mul_add(
         p.torso_mount_x,
-        t1047,
-        mul_add(p.left_mount_y, -t1040, mul_add(0.00000000000000006123233995736766, t1051, -t1056)),
+        t1031,
+        mul_add(p.left_mount_y, -t1024, mul_add(0.00000000000000006123233995736766, t1035, -t1040)),
     );
-    let t1059 = mul_add(
+    let t1043 = mul_add(
         p.torso_mount_z,
-        -t1047,
+        -t1031,
         mul_add(
             t67,
-            -t1047,
-            mul_add(s_left_shoulder, -t1055, c_left_shoulder * t1054)
-                + mul_add(p.left_mount_z, -t1047, p.left_mount_y * t1045),
+            -t1031,
+            mul_add(s_left_shoulder, -t1039, c_left_shoulder * t1038)
+                + mul_add(p.left_mount_z, -t1031, p.left_mount_y * t1029),
         ),
     );
-    dtau_dq[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1059, c_pitch * t1058), s_roll * t1057);
-    dtau_dq[4][8] = mul_add(s_pitch, t1058, c_pitch * t1059);
-    let t1060 = -w_right_shoulder_x;
-    let t1061 = mul_add(c_right_elbow, t1060, -t178);
-    let t1062 = mul_add(2.0 * t1060, -t171, t483);
-    let t1063 = -t482;
-    let t1064 = mul_add(t1060, t172, t415) + t1063;
-    let t1065 = mul_add(-2.0 * t1061, t186, mul_add(s_right_elbow, t1064, c_right_elbow * t1062));
-    let t1066 = mul_add(s_right_elbow, t1060, t179);
-    let t1067 = mul_add(t1061, t187, t1066 * t186)
-        + mul_add(s_right_elbow, -t1062, c_right_elbow * t1064);
-    let t1068 = mul_add(
+    dtau_dq[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1043, c_pitch * t1042), s_roll * t1041);
+    dtau_dq[4][8] = mul_add(s_pitch, t1042, c_pitch * t1043);
+    let t1044 = -w_right_shoulder_x;
+    let t1045 = mul_add(c_right_elbow, t1044, -t178);
+    let t1046 = mul_add(2.0 * t1044, -t171, t467);
+    let t1047 = -t466;
+    let t1048 = mul_add(t1044, t172, t391) + t1047;
+    let t1049 = mul_add(-2.0 * t1045, t186, mul_add(s_right_elbow, t1048, c_right_elbow * t1046));
+    let t1050 = mul_add(s_right_elbow, t1044, t179);
+    let t1051 = mul_add(t1045, t187, t1050 * t186)
+        + mul_add(s_right_elbow, -t1046, c_right_elbow * t1048);
+    let t1052 = mul_add(
         p.right_shoulder_mass,
-        mul_add(2.0 * t1060, -t159, t483),
-        mul_add(t1067, -t183, t1065 * t182),
+        mul_add(2.0 * t1044, -t159, t467),
+        mul_add(t1051, -t183, t1049 * t182),
     );
-    let t1069 = t1063 + mul_add(t1060, t158, t424);
-    let t1070 = mul_add(t1067, t182, t1065 * t183);
-    let t1071 = mul_add(p.right_shoulder_mass, t1069, t1070);
-    let t1072 = mul_add(c_right_shoulder, t1068, -t530) - mul_add(s_right_shoulder, t1071, t531);
-    let t1073 = -t414 - t478;
-    let t1074 = mul_add(p.right_shoulder_com_x, -t1073, w_right_shoulder_z * t159);
-    let t1075 = mul_add(right_shoulder_dot, t1060, t479);
-    let t1076 = mul_add(
+    let t1053 = t1047 + mul_add(t1044, t158, t404);
+    let t1054 = mul_add(t1051, t182, t1049 * t183);
+    let t1055 = mul_add(p.right_shoulder_mass, t1053, t1054);
+    let t1056 = mul_add(c_right_shoulder, t1052, -t514) - mul_add(s_right_shoulder, t1055, t515);
+    let t1057 = -t390 - t462;
+    let t1058 = mul_add(p.right_shoulder_com_x, -t1057, w_right_shoulder_z * t159);
+    let t1059 = mul_add(right_shoulder_dot, t1044, t463);
+    let t1060 = mul_add(
         -right_elbow_dot,
-        t1066,
-        mul_add(s_right_elbow, -t1075, c_right_elbow * t1073),
+        t1050,
+        mul_add(s_right_elbow, -t1059, c_right_elbow * t1057),
     );
-    let t1077 = mul_add(
-        t1066,
+    let t1061 = mul_add(
+        t1050,
         t188,
         mul_add(
             p.right_elbow_com_x,
-            -t1076,
-            mul_add(p.right_elbow_origin_x, -t1073, w_right_shoulder_y * t170),
+            -t1060,
+            mul_add(p.right_elbow_origin_x, -t1057, w_right_shoulder_y * t170),
         ),
     );
-    let t1078 = mul_add(p.right_elbow_mass, t1077, p.right_shoulder_mass * t1074);
-    let t1079 = mul_add(s_right_shoulder, t1068, t527) + mul_add(c_right_shoulder, t1071, -t528);
-    let t1080 = mul_add(0.00000000000000006123233995736766, t1078, t1079);
-    dtau_dq[6][9] = t1080;
-    let t1081 = mul_add(s_pitch, t1080, c_pitch * t1072);
-    let t1082 = mul_add(0.00000000000000006123233995736766, t1079, -t1078);
-    let t1083 = mul_add(s_pitch, -t1072, c_pitch * t1080);
-    dtau_dq[2][9] = mul_add(c_roll, t1083, s_roll * t1082);
-    let t1084 = mul_add(s_roll, -t1083, c_roll * t1082);
-    dtau_dq[0][9] = mul_add(s_yaw, -t1084, c_yaw * t1081);
-    dtau_dq[1][9] = mul_add(c_yaw, t1084, s_yaw * t1081);
-    let t1085 = mul_add(
-        t1067,
+    let t1062 = mul_add(p.right_elbow_mass, t1061, p.right_shoulder_mass * t1058);
+    let t1063 = mul_add(s_right_shoulder, t1052, t511) + mul_add(c_right_shoulder, t1055, -t512);
+    let t1064 = mul_add(0.00000000000000006123233995736766, t1062, t1063);
+    dtau_dq[6][9] = t1064;
+    let t1065 = mul_add(s_pitch, t1064, c_pitch * t1056);
+    let t1066 = mul_add(0.00000000000000006123233995736766, t1063, -t1062);
+    let t1067 = mul_add(s_pitch, -t1056, c_pitch * t1064);
+    dtau_dq[2][9] = mul_add(c_roll, t1067, s_roll * t1066);
+    let t1068 = mul_add(s_roll, -t1067, c_roll * t1066);
+    dtau_dq[0][9] = mul_add(s_yaw, -t1068, c_yaw * t1065);
+    dtau_dq[1][9] = mul_add(c_yaw, t1068, s_yaw * t1065);
+    let t1069 = mul_add(
+        t1051,
         t185,
-        mul_add(t1061, t193, t1066 * t192) - mul_add(t1061, t189, t1066 * t190),
+        mul_add(t1045, t193, t1050 * t192) - mul_add(t1045, t189, t1050 * t190),
     );
-    dtau_dq[10][9] = t1085;
-    let t1086 = mul_add(
-        t1069,
+    dtau_dq[10][9] = t1069;
+    let t1070 = mul_add(
+        t1053,
         t157,
-        mul_add(t1060, t165, w_right_shoulder_y * t164)
-            - mul_add(t1060, t161, w_right_shoulder_y * t162),
+        mul_add(t1044, t165, w_right_shoulder_y * t164)
+            - mul_add(t1044, t161, w_right_shoulder_y * t162),
     )
-        + mul_add(p.right_elbow_origin_x, t1070, t1085);
-    dtau_dq[9][9] = t1086;
-    let t1087 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t1054, t1069);
+    dtau_dq[9][9] = t1070;
+    let t1071 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t1061, mul_add(s_right_elbow, t1073, c_right_elbow * t1075)),
-        mul_add(t1061, -t194, t1061 * t195),
+        mul_add(right_elbow_dot, t1045, mul_add(s_right_elbow, t1057, c_right_elbow * t1059)),
+        mul_add(t1045, -t194, t1045 * t195),
     );
-    let t1088 = mul_add(
-        -t1077,
+    let t1072 = mul_add(
+        -t1061,
         t185,
-        mul_add(p.right_elbow_inertia_yy, t1076, mul_add(t1066, -t195, t1066 * t191)),
+        mul_add(p.right_elbow_inertia_yy, t1060, mul_add(t1050, -t195, t1050 * t191)),
     );
-    let t1089 = mul_add(p.right_shoulder_inertia_xx, t1075, mul_add(t1060, -t166, t1060 * t167))
-        + mul_add(s_right_elbow, -t1088, c_right_elbow * t1087);
-    let t1090 = mul_add(
-        -t1074,
+    let t1073 = mul_add(p.right_shoulder_inertia_xx, t1059, mul_add(t1044, -t166, t1044 * t167))
+        + mul_add(s_right_elbow, -t1072, c_right_elbow * t1071);
+    let t1074 = mul_add(
+        -t1058,
         t157,
-        mul_add(p.right_shoulder_inertia_yy, t1073, mul_add(w_right_shoulder_z, t162, -t425)),
+        mul_add(p.right_shoulder_inertia_yy, t1057, mul_add(w_right_shoulder_z, t162, -t407)),
     )
-        + mul_add(t1077, -t184, mul_add(c_right_elbow, t1088, s_right_elbow * t1087));
-    let t1091 = mul_add(s_right_shoulder, t1089, t533) + mul_add(c_right_shoulder, t1090, -t534);
-    let t1092 = mul_add(
+        + mul_add(t1061, -t184, mul_add(c_right_elbow, t1072, s_right_elbow * t1071));
+    let t1075 = mul_add(s_right_shoulder, t1073, t517) + mul_add(c_right_shoulder, t1074, -t518);
+    let t1076 = mul_add(
         t67,
-        t1072,
-        mul_add(p.right_mount_z, t1072, mul_add(0.00000000000000006123233995736766, t1091, -t1086)),
+        t1056,
+        mul_add(p.right_mount_z, t1056, mul_add(0.00000000000000006123233995736766, t1075, -t1070)),
     )
-        + mul_add(p.torso_mount_x, -t1080, p.torso_mount_z * t1072);
-    dtau_dq[5][9] = t1092;
-    let t1093 = mul_add(
+        + mul_add(p.torso_mount_x, -t1064, p.torso_mount_z * t1056);
+    dtau_dq[5][9] = t1076;
+    let t1077 = mul_add(
         p.torso_mount_x,
-        t1082,
-        mul_add(p.right_mount_y, -t1072, mul_add(0.00000000000000006123233995736766, t1086, t1091)),
+        t1066,
+        mul_add(p.right_mount_y, -t1056, mul_add(0.00000000000000006123233995736766, t1070, t1075)),
     );
+    let t1078 = mul_add(
+        p.torso_mount_z,
+        -t1066,
+        mul_add(
+            t67,
+            -t1066,
+            (mul_add(c_right_shoulder, t1073, -t519) - mul_add(s_right_shoulder, t1074, t520))
+                + mul_add(p.right_mount_z, -t1066, p.right_mount_y * t1064),
+        ),
+    );
+    dtau_dq[3][9] = mul_add(c_roll, mul_add(s_pitch, -t1078, c_pitch * t1077), s_roll * t1076);
+    dtau_dq[4][9] = mul_add(s_pitch, t1077, c_pitch * t1078);
+    let t1079 = -w_right_elbow_x;
+    let t1080 = mul_add(2.0 * t1079, -t186, t475);
+    let t1081 = mul_add(t1079, t187, t408) - t474;
+    let t1082 = mul_add(t1080, t182, -t498) - mul_add(t1081, t183, t499);
+    let t1083 = mul_add(t1080, t183, t496) + mul_add(t1081, t182, -t497);
+    let t1084 = mul_add(s_right_shoulder, -t1083, c_right_shoulder * t1082);
+    let t1085 = -t392 - t471;
+    let t1086 = mul_add(p.right_elbow_com_x, -t1085, w_right_elbow_z * t186);
+    let t1087 = p.right_elbow_mass * t1086;
+    let t1088 = mul_add(c_right_shoulder, t1083, s_right_shoulder * t1082);
+    let t1089 = mul_add(0.00000000000000006123233995736766, t1087, t1088);
+    dtau_dq[6][10] = t1089;
+    let t1090 = mul_add(s_pitch, t1089, c_pitch * t1084);
+    let t1091 = mul_add(0.00000000000000006123233995736766, t1088, -t1087);
+    let t1092 = mul_add(s_pitch, -t1084, c_pitch * t1089);
+    dtau_dq[2][10] = mul_add(c_roll, t1092, s_roll * t1091);
+    let t1093 = mul_add(s_roll, -t1092, c_roll * t1091);
+    dtau_dq[0][10] = mul_add(s_yaw, -t1093, c_yaw * t1090);
+    dtau_dq[1][10] = mul_add(c_yaw, t1093, s_yaw * t1090);
     let t1094 = mul_add(
-        p.torso_mount_z,
-        -t1082,
-        mul_add(
-            t67,
-            -t1082,
-            (mul_add(c_right_shoulder, t1089, -t535) - mul_add(s_right_shoulder, t1090, t536))
-                + mul_add(p.right_mount_z, -t1082, p.right_mount_y * t1080),
-        ),
-    );
-    dtau_dq[3][9] = mul_add(c_roll, mul_add(s_pitch, -t1094, c_pitch * t1093), s_roll * t1092);
-    dtau_dq[4][9] = mul_add(s_pitch, t1093, c_pitch * t1094);
-    let t1095 = -w_right_elbow_x;
-    let t1096 = mul_add(2.0 * t1095, -t186, t491);
-    let t1097 = mul_add(t1095, t187, t426) - t490;
-    let t1098 = mul_add(t1096, t182, -t514) - mul_add(t1097, t183, t515);
-    let t1099 = mul_add(t1096, t183, t512) + mul_add(t1097, t182, -t513);
-    let t1100 = mul_add(s_right_shoulder, -t1099, c_right_shoulder * t1098);
-    let t1101 = -t416 - t487;
-    let t1102 = mul_add(p.right_elbow_com_x, -t1101, w_right_elbow_z * t186);
-    let t1103 = p.right_elbow_mass * t1102;
-    let t1104 = mul_add(c_right_shoulder, t1099, s_right_shoulder * t1098);
-    let t1105 = mul_add(0.00000000000000006123233995736766, t1103, t1104);
-    dtau_dq[6][10] = t1105;
-    let t1106 = mul_add(s_pitch, t1105, c_pitch * t1100);
-    let t1107 = mul_add(0.00000000000000006123233995736766, t1104, -t1103);
-    let t1108 = mul_add(s_pitch, -t1100, c_pitch * t1105);
-    dtau_dq[2][10] = mul_add(c_roll, t1108, s_roll * t1107);
-    let t1109 = mul_add(s_roll, -t1108, c_roll * t1107);
-    dtau_dq[0][10] = mul_add(s_yaw, -t1109, c_yaw * t1106);
-    dtau_dq[1][10] = mul_add(c_yaw, t1109, s_yaw * t1106);
-    let t1110 = mul_add(
-        t1097,
+        t1081,
         t185,
-        mul_add(t1095, t193, w_right_elbow_y * t192) - mul_add(t1095, t189, w_right_elbow_y * t190),
+        mul_add(t1079, t193, w_right_elbow_y * t192) - mul_add(t1079, t189, w_right_elbow_y * t190),
     );
-    dtau_dq[10][10] = t1110;
-    let t1111 = mul_add(p.right_elbow_origin_x, t1099, t1110);
-    dtau_dq[9][10] = t1111;
-    let t1112 = mul_add(
+    dtau_dq[10][10] = t1094;
+    let t1095 = mul_add(p.right_elbow_origin_x, t1083, t1094);
+    dtau_dq[9][10] = t1095;
+    let t1096 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t1095, t488),
-        mul_add(t1095, -t194, t1095 * t195),
+        mul_add(right_elbow_dot, t1079, t472),
+        mul_add(t1079, -t194, t1079 * t195),
     );
-    let t1113 = mul_add(
-        -t1102,
+    let t1097 = mul_add(
+        -t1086,
         t185,
-        mul_add(p.right_elbow_inertia_yy, t1101, mul_add(w_right_elbow_z, t190, -t427)),
+        mul_add(p.right_elbow_inertia_yy, t1085, mul_add(w_right_elbow_z, t190, -t411)),
     );
-    let t1114 = mul_add(c_right_elbow, t1112, -t519) - mul_add(s_right_elbow, t1113, t520);
-    let t1115 = mul_add(
-        t1102,
+    let t1098 = mul_add(c_right_elbow, t1096, -t503) - mul_add(s_right_elbow, t1097, t504);
+    let t1099 = mul_add(
+        t1086,
         -t184,
-        mul_add(s_right_elbow, t1112, t517) + mul_add(c_right_elbow, t1113, -t518),
+        mul_add(s_right_elbow, t1096, t501) + mul_add(c_right_elbow, t1097, -t502),
     );
-    let t1116 = mul_add(c_right_shoulder, t1115, s_right_shoulder * t1114);
-    let t1117 = mul_add(
+    let t1100 = mul_add(c_right_shoulder, t1099, s_right_shoulder * t1098);
+    let t1101 = mul_add(
         t67,
-        t1100,
-        mul_add(p.right_mount_z, t1100, mul_add(0.00000000000000006123233995736766, t1116, -t1111)),
+        t1084,
+        mul_add(p.right_mount_z, t1084, mul_add(0.00000000000000006123233995736766, t1100, -t1095)),
     )
-        + mul_add(p.torso_mount_x, -t1105, p.torso_mount_z * t1100);
-    dtau_dq[5][10] = t1117;
-    let t1118 = mul_add(
+        + mul_add(p.torso_mount_x, -t1089, p.torso_mount_z * t1084);
+    dtau_dq[5][10] = t1101;
+    let t1102 = mul_add(
         p.torso_mount_x,
-        t1107,
-        mul_add(p.right_mount_y, -t1100, mul_add(0.00000000000000006123233995736766, t1111, t1116)),
+        t1091,
+        mul_add(p.right_mount_y, -t1084, mul_add(0.00000000000000006123233995736766, t1095, t1100)),
     );
-    let t1119 = mul_add(
+    let t1103 = mul_add(
         p.torso_mount_z,
-        -t1107,
+        -t1091,
         mul_add(
             t67,
-            -t1107,
-            mul_add(s_right_shoulder, -t1115, c_right_shoulder * t1114)
-                + mul_add(p.right_mount_z, -t1107, p.right_mount_y * t1105),
+            -t1091,
+            mul_add(s_right_shoulder, -t1099, c_right_shoulder * t1098)
+                + mul_add(p.right_mount_z, -t1091, p.right_mount_y * t1089),
         ),
     );
-    dtau_dq[3][10] = mul_add(c_roll, mul_add(s_pitch, -t1119, c_pitch * t1118), s_roll * t1117);
-    dtau_dq[4][10] = mul_add(s_pitch, t1118, c_pitch * t1119);
-    let t1120 = mul_add(
+    dtau_dq[3][10] = mul_add(c_roll, mul_add(s_pitch, -t1103, c_pitch * t1102), s_roll * t1101);
+    dtau_dq[4][10] = mul_add(s_pitch, t1102, c_pitch * t1103);
+    let t1104 = mul_add(p.torso_mount_z, t9, p.torso_mount_x * t5);
+    let t1105 = mul_add(
         2.0 * s_roll,
         torso_lift_dot,
         mul_add(t9, -t69, t5 * t70)
@@ -3103,267 +3068,269 @@ pub fn inverse_dynamics_derivatives(
                 mul_add(
                     p.torso_mount_z,
                     t1,
-                    mul_add(2.0 * s_roll, -t61, -mul_add(w_platform_z, t219, t66 * t5)),
+                    mul_add(2.0 * s_roll, -t61, -mul_add(w_platform_z, t1104, t66 * t5)),
                 ),
             ),
     );
-    let t1121 = mul_add(t9, -t73, t5 * t74) + mul_add(p.torso_lift_com_z, t1, t1120);
-    let t1122 = mul_add(c_pitch, -t2, -pitch_dot * t9);
-    let t1123 = (mul_add(w_platform_y * p.right_mount_y, -t9, p.right_mount_y * t16)
+    let t1106 = mul_add(t9, -t73, t5 * t74) + mul_add(p.torso_lift_com_z, t1, t1105);
+    let t1107 = mul_add(c_pitch, -t2, -pitch_dot * t9);
+    let t1108 = (mul_add(w_platform_y * p.right_mount_y, -t9, p.right_mount_y * t16)
             + mul_add(t9, -t144, t5 * t143))
-        + (t1120 + mul_add(p.right_mount_y, -t1122, p.right_mount_z * t1));
-    let t1124 = mul_add(pitch_dot, -t5, s_pitch * t2);
-    let t1125 = mul_add(
+        + (t1105 + mul_add(p.right_mount_y, -t1107, p.right_mount_z * t1));
+    let t1109 = mul_add(p.right_mount_y, -t5, s_roll * p.right_mount_z);
+    let t1110 = mul_add(pitch_dot, -t5, s_pitch * t2);
+    let t1111 = mul_add(
         2.0 * torso_lift_dot,
         t9,
         mul_add(t67, t20, t5 * t68)
             + mul_add(
                 t67,
-                -t1124,
+                -t1110,
                 (mul_add(p.torso_mount_z, t20, t5 * t63) + mul_add(t9, -t61, p.torso_mount_x * t16))
-                    + mul_add(p.torso_mount_z, -t1124, p.torso_mount_x * t1122),
+                    + mul_add(p.torso_mount_z, -t1110, p.torso_mount_x * t1107),
             ),
     );
-    let t1126 = mul_add(2.0 * t9, t142, mul_add(w_platform_z, t220, t149 * t5))
-        + mul_add(p.right_mount_z, -t1124, t1125);
-    let t1127 = (-2.0 * mul_add(t9, -t70, s_roll * t68))
+    let t1112 = mul_add(2.0 * t9, t142, mul_add(w_platform_z, t1109, t149 * t5))
+        + mul_add(p.right_mount_z, -t1110, t1111);
+    let t1113 = (-2.0 * mul_add(t9, -t70, s_roll * t68))
         + mul_add(
             p.torso_mount_x,
             -t1,
-            mul_add(2.0 * s_roll, -t63, mul_add(t66, -t9, w_platform_x * t219)),
+            mul_add(2.0 * s_roll, -t63, mul_add(t66, -t9, w_platform_x * t1104)),
         );
-    let t1128 = mul_add(2.0 * t9, t143, -mul_add(w_platform_y, t220, s_roll * t149))
-        + mul_add(p.right_mount_y, t1124, t1127);
-    let t1129 = mul_add(0.00000000000000006123233995736766, t1126, t1128);
-    let t1130 = mul_add(s_right_shoulder, t1129, c_right_shoulder * t1123);
-    let t1131 = t1130 + (-2.0 * mul_add(t156, t171, t152 * t170));
-    let t1132 = mul_add(s_right_shoulder, -t1123, c_right_shoulder * t1129);
-    let t1133 = 0.00000000000000006123233995736766 * t1122;
-    let t1134 = -t200 + t1133;
-    let t1135 = mul_add(t156, t172, t155 * t171) + mul_add(p.right_elbow_origin_x, t1134, t1132);
-    let t1136 = (-2.0 * mul_add(t181, t186, t152 * t188))
-        + mul_add(s_right_elbow, t1135, c_right_elbow * t1131);
-    let t1137 = mul_add(t181, t187, t180 * t186)
+    let t1114 = mul_add(2.0 * t9, t143, -mul_add(w_platform_y, t1109, s_roll * t149))
+        + mul_add(p.right_mount_y, t1110, t1113);
+    let t1115 = mul_add(0.00000000000000006123233995736766, t1112, t1114);
+    let t1116 = mul_add(s_right_shoulder, t1115, c_right_shoulder * t1108);
+    let t1117 = t1116 + (-2.0 * mul_add(t156, t171, t152 * t170));
+    let t1118 = mul_add(s_right_shoulder, -t1108, c_right_shoulder * t1115);
+    let t1119 = 0.00000000000000006123233995736766 * t1107;
+    let t1120 = -t200 + t1119;
+    let t1121 = mul_add(t156, t172, t155 * t171) + mul_add(p.right_elbow_origin_x, t1120, t1118);
+    let t1122 = (-2.0 * mul_add(t181, t186, t152 * t188))
+        + mul_add(s_right_elbow, t1121, c_right_elbow * t1117);
+    let t1123 = mul_add(t181, t187, t180 * t186)
         + mul_add(
             p.right_elbow_com_x,
-            t1134,
-            mul_add(s_right_elbow, -t1131, c_right_elbow * t1135),
+            t1120,
+            mul_add(s_right_elbow, -t1117, c_right_elbow * t1121),
         );
-    let t1138 = mul_add(
+    let t1124 = mul_add(
         p.right_shoulder_mass,
-        (-2.0 * mul_add(t156, t159, t152 * t160)) + t1130,
-        mul_add(t1137, -t183, t1136 * t182),
+        (-2.0 * mul_add(t156, t159, t152 * t160)) + t1116,
+        mul_add(t1123, -t183, t1122 * t182),
     );
-    let t1139 = mul_add(t156, t158, t155 * t159) + mul_add(p.right_shoulder_com_x, t1134, t1132);
-    let t1140 = mul_add(t1137, t182, t1136 * t183);
-    let t1141 = mul_add(p.right_shoulder_mass, t1139, t1140);
-    let t1142 = mul_add(s_right_shoulder, -t1141, c_right_shoulder * t1138);
-    let t1143 = (mul_add(w_platform_y * p.left_mount_y, -t9, p.left_mount_y * t16)
+    let t1125 = mul_add(t156, t158, t155 * t159) + mul_add(p.right_shoulder_com_x, t1120, t1118);
+    let t1126 = mul_add(t1123, t182, t1122 * t183);
+    let t1127 = mul_add(p.right_shoulder_mass, t1125, t1126);
+    let t1128 = mul_add(s_right_shoulder, -t1127, c_right_shoulder * t1124);
+    let t1129 = (mul_add(w_platform_y * p.left_mount_y, -t9, p.left_mount_y * t16)
             + mul_add(t9, -t84, t5 * t83))
-        + (t1120 + mul_add(p.left_mount_y, -t1122, p.left_mount_z * t1));
-    let t1144 = mul_add(2.0 * t9, t82, mul_add(w_platform_z, t221, t91 * t5))
-        + mul_add(p.left_mount_z, -t1124, t1125);
-    let t1145 = mul_add(2.0 * t9, t83, -mul_add(w_platform_y, t221, s_roll * t91))
-        + mul_add(p.left_mount_y, t1124, t1127);
-    let t1146 = mul_add(0.00000000000000006123233995736766, t1144, -t1145);
-    let t1147 = mul_add(s_left_shoulder, t1146, c_left_shoulder * t1143);
-    let t1148 = t1147 + (-2.0 * mul_add(t100, t115, t96 * t114));
-    let t1149 = mul_add(s_left_shoulder, -t1143, c_left_shoulder * t1146);
-    let t1150 = t200 + t1133;
-    let t1151 = mul_add(t100, t116, t99 * t115) + mul_add(p.left_elbow_origin_x, t1150, t1149);
-    let t1152 = (-2.0 * mul_add(t125, t130, t96 * t132))
-        + mul_add(s_left_elbow, t1151, c_left_elbow * t1148);
-    let t1153 = mul_add(t125, t131, t124 * t130)
-        + mul_add(p.left_elbow_com_x, t1150, mul_add(s_left_elbow, -t1148, c_left_elbow * t1151));
-    let t1154 = mul_add(
+        + (t1105 + mul_add(p.left_mount_y, -t1107, p.left_mount_z * t1));
+    let t1130 = mul_add(p.left_mount_y, -t5, s_roll * p.left_mount_z);
+    let t1131 = mul_add(2.0 * t9, t82, mul_add(w_platform_z, t1130, t91 * t5))
+        + mul_add(p.left_mount_z, -t1110, t1111);
+    let t1132 = mul_add(2.0 * t9, t83, -mul_add(w_platform_y, t1130, s_roll * t91))
+        + mul_add(p.left_mount_y, t1110, t1113);
+    let t1133 = mul_add(0.00000000000000006123233995736766, t1131, -t1132);
+    let t1134 = mul_add(s_left_shoulder, t1133, c_left_shoulder * t1129);
+    let t1135 = t1134 + (-2.0 * mul_add(t100, t115, t96 * t114));
+    let t1136 = mul_add(s_left_shoulder, -t1129, c_left_shoulder * t1133);
+    let t1137 = t200 + t1119;
+    let t1138 = mul_add(t100, t116, t99 * t115) + mul_add(p.left_elbow_origin_x, t1137, t1136);
+    let t1139 = (-2.0 * mul_add(t125, t130, t96 * t132))
+        + mul_add(s_left_elbow, t1138, c_left_elbow * t1135);
+    let t1140 = mul_add(t125, t131, t124 * t130)
+        + mul_add(p.left_elbow_com_x, t1137, mul_add(s_left_elbow, -t1135, c_left_elbow * t1138));
+    let t1141 = mul_add(
         p.left_shoulder_mass,
-        (-2.0 * mul_add(t100, t103, t96 * t104)) + t1147,
-        mul_add(t1153, -t127, t1152 * t126),
+        (-2.0 * mul_add(t100, t103, t96 * t104)) + t1134,
+        mul_add(t1140, -t127, t1139 * t126),
     );
-    let t1155 = mul_add(t100, t102, t99 * t103) + mul_add(p.left_shoulder_com_x, t1150, t1149);
-    let t1156 = mul_add(t1153, t126, t1152 * t127);
-    let t1157 = mul_add(p.left_shoulder_mass, t1155, t1156);
-    let t1158 = mul_add(s_left_shoulder, -t1157, c_left_shoulder * t1154);
-    let t1159 = mul_add(p.torso_lift_mass, t1121, t1142) + t1158;
-    let t1160 = mul_add(0.00000000000000006123233995736766, t1128, -t1126);
-    let t1161 = 0.00000000000000006123233995736766 * t200;
-    let t1162 = t1161 + t1122;
-    let t1163 = mul_add(
+    let t1142 = mul_add(t100, t102, t99 * t103) + mul_add(p.left_shoulder_com_x, t1137, t1136);
+    let t1143 = mul_add(t1140, t126, t1139 * t127);
+    let t1144 = mul_add(p.left_shoulder_mass, t1142, t1143);
+    let t1145 = mul_add(s_left_shoulder, -t1144, c_left_shoulder * t1141);
+    let t1146 = mul_add(p.torso_lift_mass, t1106, t1128) + t1145;
+    let t1147 = mul_add(0.00000000000000006123233995736766, t1114, -t1112);
+    let t1148 = 0.00000000000000006123233995736766 * t200;
+    let t1149 = t1148 + t1107;
+    let t1150 = mul_add(
         -right_shoulder_dot,
         t155,
-        mul_add(s_right_shoulder, -t1124, c_right_shoulder * t1162),
+        mul_add(s_right_shoulder, -t1110, c_right_shoulder * t1149),
     );
-    let t1164 = mul_add(t152, t158, t155 * t160) + mul_add(p.right_shoulder_com_x, -t1163, t1160);
-    let t1165 = mul_add(
+    let t1151 = mul_add(t152, t158, t155 * t160) + mul_add(p.right_shoulder_com_x, -t1150, t1147);
+    let t1152 = mul_add(
         right_shoulder_dot,
         t156,
-        mul_add(s_right_shoulder, t1162, c_right_shoulder * t1124),
+        mul_add(s_right_shoulder, t1149, c_right_shoulder * t1110),
     );
-    let t1166 = mul_add(
+    let t1153 = mul_add(
         -right_elbow_dot,
         t180,
-        mul_add(s_right_elbow, -t1165, c_right_elbow * t1163),
+        mul_add(s_right_elbow, -t1152, c_right_elbow * t1150),
     );
-    let t1167 = mul_add(t152, t187, t180 * t188)
+    let t1154 = mul_add(t152, t187, t180 * t188)
         + mul_add(
             p.right_elbow_com_x,
-            -t1166,
-            mul_add(t152, t172, t155 * t170) + mul_add(p.right_elbow_origin_x, -t1163, t1160),
+            -t1153,
+            mul_add(t152, t172, t155 * t170) + mul_add(p.right_elbow_origin_x, -t1150, t1147),
         );
-    let t1168 = mul_add(p.right_elbow_mass, t1167, p.right_shoulder_mass * t1164);
-    let t1169 = mul_add(c_right_shoulder, t1141, s_right_shoulder * t1138);
-    let t1170 = mul_add(0.00000000000000006123233995736766, t1168, t1169);
-    let t1171 = mul_add(0.00000000000000006123233995736766, t1145, t1144);
-    let t1172 = t1161 - t1122;
-    let t1173 = mul_add(
+    let t1155 = mul_add(p.right_elbow_mass, t1154, p.right_shoulder_mass * t1151);
+    let t1156 = mul_add(c_right_shoulder, t1127, s_right_shoulder * t1124);
+    let t1157 = mul_add(0.00000000000000006123233995736766, t1155, t1156);
+    let t1158 = mul_add(0.00000000000000006123233995736766, t1132, t1131);
+    let t1159 = t1148 - t1107;
+    let t1160 = mul_add(
         -left_shoulder_dot,
         t99,
-        mul_add(s_left_shoulder, -t1124, c_left_shoulder * t1172),
+        mul_add(s_left_shoulder, -t1110, c_left_shoulder * t1159),
     );
-    let t1174 = mul_add(t96, t102, t99 * t104) + mul_add(p.left_shoulder_com_x, -t1173, t1171);
-    let t1175 = mul_add(
+    let t1161 = mul_add(t96, t102, t99 * t104) + mul_add(p.left_shoulder_com_x, -t1160, t1158);
+    let t1162 = mul_add(
         left_shoulder_dot,
         t100,
-        mul_add(s_left_shoulder, t1172, c_left_shoulder * t1124),
+        mul_add(s_left_shoulder, t1159, c_left_shoulder * t1110),
     );
-    let t1176 = mul_add(-left_elbow_dot, t124, mul_add(s_left_elbow, -t1175, c_left_elbow * t1173));
-    let t1177 = mul_add(t96, t131, t124 * t132)
+    let t1163 = mul_add(-left_elbow_dot, t124, mul_add(s_left_elbow, -t1162, c_left_elbow * t1160));
+    let t1164 = mul_add(t96, t131, t124 * t132)
         + mul_add(
             p.left_elbow_com_x,
-            -t1176,
-            mul_add(t96, t116, t99 * t114) + mul_add(p.left_elbow_origin_x, -t1173, t1171),
+            -t1163,
+            mul_add(t96, t116, t99 * t114) + mul_add(p.left_elbow_origin_x, -t1160, t1158),
         );
-    let t1178 = mul_add(p.left_elbow_mass, t1177, p.left_shoulder_mass * t1174);
-    let t1179 = mul_add(c_left_shoulder, t1157, s_left_shoulder * t1154);
-    let t1180 = mul_add(0.00000000000000006123233995736766, t1178, -t1179);
-    let t1181 = mul_add(p.torso_lift_mass, t1127 + (-2.0 * mul_add(t9, -t74, s_roll * t72)), t1170)
-        + t1180;
-    dtau_dqd[6][3] = t1181;
-    let t1182 = mul_add(s_pitch, t1181, c_pitch * t1159);
-    let t1183 = mul_add(p.torso_lift_com_z, t20, t5 * t72)
-        + mul_add(p.torso_lift_com_z, -t1124, t1125);
-    let t1184 = mul_add(0.00000000000000006123233995736766, t1169, -t1168);
-    let t1185 = mul_add(0.00000000000000006123233995736766, t1179, t1178);
-    let t1186 = mul_add(p.torso_lift_mass, t1183, t1184) + t1185;
-    let t1187 = mul_add(s_pitch, -t1159, c_pitch * t1181);
-    dtau_dqd[2][3] = mul_add(c_roll, t1187, s_roll * t1186);
-    let t1188 = mul_add(s_roll, -t1187, c_roll * t1186);
-    dtau_dqd[0][3] = mul_add(s_yaw, -t1188, c_yaw * t1182);
-    dtau_dqd[1][3] = mul_add(c_yaw, t1188, s_yaw * t1182);
-    let t1189 = mul_add(
-        t1137,
+    let t1165 = mul_add(p.left_elbow_mass, t1164, p.left_shoulder_mass * t1161);
+    let t1166 = mul_add(c_left_shoulder, t1144, s_left_shoulder * t1141);
+    let t1167 = mul_add(0.00000000000000006123233995736766, t1165, -t1166);
+    let t1168 = mul_add(p.torso_lift_mass, t1113 + (-2.0 * mul_add(t9, -t74, s_roll * t72)), t1157)
+        + t1167;
+    dtau_dqd[6][3] = t1168;
+    let t1169 = mul_add(s_pitch, t1168, c_pitch * t1146);
+    let t1170 = mul_add(p.torso_lift_com_z, t20, t5 * t72)
+        + mul_add(p.torso_lift_com_z, -t1110, t1111);
+    let t1171 = mul_add(0.00000000000000006123233995736766, t1156, -t1155);
+    let t1172 = mul_add(0.00000000000000006123233995736766, t1166, t1165);
+    let t1173 = mul_add(p.torso_lift_mass, t1170, t1171) + t1172;
+    let t1174 = mul_add(s_pitch, -t1146, c_pitch * t1168);
+    dtau_dqd[2][3] = mul_add(c_roll, t1174, s_roll * t1173);
+    let t1175 = mul_add(s_roll, -t1174, c_roll * t1173);
+    dtau_dqd[0][3] = mul_add(s_yaw, -t1175, c_yaw * t1169);
+    dtau_dqd[1][3] = mul_add(c_yaw, t1175, s_yaw * t1169);
+    let t1176 = mul_add(
+        t1123,
         t185,
         mul_add(
             p.right_elbow_inertia_zz,
-            t1134,
+            t1120,
             mul_add(t181, t193, t180 * t192) - mul_add(t181, t189, t180 * t190),
         ),
     );
-    dtau_dqd[10][3] = t1189;
-    let t1190 = mul_add(
-        t1139,
+    dtau_dqd[10][3] = t1176;
+    let t1177 = mul_add(
+        t1125,
         t157,
         mul_add(
             p.right_shoulder_inertia_zz,
-            t1134,
+            t1120,
             mul_add(t156, t165, t155 * t164) - mul_add(t156, t161, t155 * t162),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t1140, t1189);
-    dtau_dqd[9][3] = t1190;
-    let t1191 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t1126, t1176);
+    dtau_dqd[9][3] = t1177;
+    let t1178 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t181, mul_add(s_right_elbow, t1163, c_right_elbow * t1165)),
+        mul_add(right_elbow_dot, t181, mul_add(s_right_elbow, t1150, c_right_elbow * t1152)),
         mul_add(t152, t197, t181 * t195) - mul_add(t152, t192, t181 * t194),
     );
-    let t1192 = mul_add(
-        -t1167,
+    let t1179 = mul_add(
+        -t1154,
         t185,
         mul_add(
             p.right_elbow_inertia_yy,
-            t1166,
+            t1153,
             mul_add(t152, t189, t180 * t191) - mul_add(t152, t196, t180 * t195),
         ),
     );
-    let t1193 = mul_add(
+    let t1180 = mul_add(
         p.right_shoulder_inertia_xx,
-        t1165,
+        t1152,
         mul_add(t152, t169, t156 * t167) - mul_add(t152, t164, t156 * t166),
     )
-        + mul_add(s_right_elbow, -t1192, c_right_elbow * t1191);
-    let t1194 = mul_add(
-        -t1164,
+        + mul_add(s_right_elbow, -t1179, c_right_elbow * t1178);
+    let t1181 = mul_add(
+        -t1151,
         t157,
         mul_add(
             p.right_shoulder_inertia_yy,
-            t1163,
+            t1150,
             mul_add(t152, t161, t155 * t163) - mul_add(t152, t168, t155 * t167),
         ),
     )
-        + mul_add(t1167, -t184, mul_add(c_right_elbow, t1192, s_right_elbow * t1191));
-    let t1195 = mul_add(c_right_shoulder, t1194, s_right_shoulder * t1193);
-    let t1196 = mul_add(
-        t1153,
+        + mul_add(t1154, -t184, mul_add(c_right_elbow, t1179, s_right_elbow * t1178));
+    let t1182 = mul_add(c_right_shoulder, t1181, s_right_shoulder * t1180);
+    let t1183 = mul_add(
+        t1140,
         t129,
         mul_add(
             p.left_elbow_inertia_zz,
-            t1150,
+            t1137,
             mul_add(t125, t137, t124 * t136) - mul_add(t125, t133, t124 * t134),
         ),
     );
-    dtau_dqd[8][3] = t1196;
-    let t1197 = mul_add(
-        t1155,
+    dtau_dqd[8][3] = t1183;
+    let t1184 = mul_add(
+        t1142,
         t101,
         mul_add(
             p.left_shoulder_inertia_zz,
-            t1150,
+            t1137,
             mul_add(t100, t109, t99 * t108) - mul_add(t100, t105, t99 * t106),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t1156, t1196);
-    dtau_dqd[7][3] = t1197;
-    let t1198 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t1143, t1183);
+    dtau_dqd[7][3] = t1184;
+    let t1185 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t125, mul_add(s_left_elbow, t1173, c_left_elbow * t1175)),
+        mul_add(left_elbow_dot, t125, mul_add(s_left_elbow, t1160, c_left_elbow * t1162)),
         mul_add(t96, t141, t125 * t139) - mul_add(t96, t136, t125 * t138),
     );
-    let t1199 = mul_add(
-        -t1177,
+    let t1186 = mul_add(
+        -t1164,
         t129,
         mul_add(
             p.left_elbow_inertia_yy,
-            t1176,
+            t1163,
             mul_add(t96, t133, t124 * t135) - mul_add(t96, t140, t124 * t139),
         ),
     );
-    let t1200 = mul_add(
+    let t1187 = mul_add(
         p.left_shoulder_inertia_xx,
-        t1175,
+        t1162,
         mul_add(t96, t113, t100 * t111) - mul_add(t96, t108, t100 * t110),
     )
-        + mul_add(s_left_elbow, -t1199, c_left_elbow * t1198);
-    let t1201 = mul_add(
-        -t1174,
+        + mul_add(s_left_elbow, -t1186, c_left_elbow * t1185);
+    let t1188 = mul_add(
+        -t1161,
         t101,
         mul_add(
             p.left_shoulder_inertia_yy,
-            t1173,
+            t1160,
             mul_add(t96, t105, t99 * t107) - mul_add(t96, t112, t99 * t111),
         ),
     )
-        + mul_add(t1177, -t128, mul_add(c_left_elbow, t1199, s_left_elbow * t1198));
-    let t1202 = mul_add(c_left_shoulder, t1201, s_left_shoulder * t1200);
-    let t1203 = mul_add(
+        + mul_add(t1164, -t128, mul_add(c_left_elbow, t1186, s_left_elbow * t1185));
+    let t1189 = mul_add(c_left_shoulder, t1188, s_left_shoulder * t1187);
+    let t1190 = mul_add(
         p.platform_inertia_yy,
         t1,
         mul_add(t9, -t27, t5 * t26) - mul_add(t9, -t31, t5 * t32),
     )
         + (mul_add(
                 t67,
-                t1159,
+                t1146,
                 (mul_add(
-                        t1121,
+                        t1106,
                         t71,
                         mul_add(
                             p.torso_lift_inertia_yy,
@@ -3373,29 +3340,29 @@ pub fn inverse_dynamics_derivatives(
                     )
                         + mul_add(
                             p.right_mount_z,
-                            t1142,
-                            mul_add(0.00000000000000006123233995736766, t1195, -t1190),
+                            t1128,
+                            mul_add(0.00000000000000006123233995736766, t1182, -t1177),
                         ))
                     + mul_add(
                         p.left_mount_z,
-                        t1158,
-                        mul_add(0.00000000000000006123233995736766, t1202, t1197),
+                        t1145,
+                        mul_add(0.00000000000000006123233995736766, t1189, t1184),
                     ),
             )
-                + mul_add(p.torso_mount_x, -t1181, p.torso_mount_z * t1159));
-    dtau_dqd[5][3] = t1203;
-    let t1204 = mul_add(
+                + mul_add(p.torso_mount_x, -t1168, p.torso_mount_z * t1146));
+    dtau_dqd[5][3] = t1190;
+    let t1191 = mul_add(
         p.platform_inertia_zz,
-        t1122,
+        t1107,
         mul_add(t9, -t30, p.platform_inertia_yy * t16)
             - mul_add(w_platform_y * p.platform_inertia_xx, -t9, p.platform_inertia_xx * t16),
     )
         + mul_add(
             p.torso_mount_x,
-            t1186,
+            t1173,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t1122,
+                    t1107,
                     mul_add(t9, -t79, p.torso_lift_inertia_yy * t16)
                         - mul_add(
                             w_platform_y * p.torso_lift_inertia_xx,
@@ -3405,33 +3372,33 @@ pub fn inverse_dynamics_derivatives(
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t1142,
-                        mul_add(0.00000000000000006123233995736766, t1190, t1195),
+                        -t1128,
+                        mul_add(0.00000000000000006123233995736766, t1177, t1182),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t1158,
-                    mul_add(0.00000000000000006123233995736766, t1197, -t1202),
+                    -t1145,
+                    mul_add(0.00000000000000006123233995736766, t1184, -t1189),
                 ),
         );
-    let t1205 = mul_add(
+    let t1192 = mul_add(
         p.platform_inertia_xx,
-        t1124,
+        t1110,
         mul_add(p.platform_inertia_zz, t20, w_platform_y * p.platform_inertia_zz * t5)
             - mul_add(p.platform_inertia_yy, t20, t5 * t30),
     )
         + mul_add(
             p.torso_mount_z,
-            -t1186,
+            -t1173,
             mul_add(
                 t67,
-                -t1186,
+                -t1173,
                 (mul_add(
-                        -t1183,
+                        -t1170,
                         t71,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t1124,
+                            t1110,
                             mul_add(
                                 p.torso_lift_inertia_zz,
                                 t20,
@@ -3440,27 +3407,29 @@ pub fn inverse_dynamics_derivatives(
                                 - mul_add(p.torso_lift_inertia_yy, t20, t5 * t79),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t1194, c_right_shoulder * t1193)
-                                + mul_add(p.right_mount_z, -t1184, p.right_mount_y * t1170)))
-                    + (mul_add(s_left_shoulder, -t1201, c_left_shoulder * t1200)
-                            + mul_add(p.left_mount_z, -t1185, p.left_mount_y * t1180)),
+                        + (mul_add(s_right_shoulder, -t1181, c_right_shoulder * t1180)
+                                + mul_add(p.right_mount_z, -t1171, p.right_mount_y * t1157)))
+                    + (mul_add(s_left_shoulder, -t1188, c_left_shoulder * t1187)
+                            + mul_add(p.left_mount_z, -t1172, p.left_mount_y * t1167)),
             ),
         );
-    dtau_dqd[3][3] = mul_add(c_roll, mul_add(s_pitch, -t1205, c_pitch * t1204), s_roll * t1203);
-    dtau_dqd[4][3] = mul_add(s_pitch, t1204, c_pitch * t1205);
-    let t1206 = mul_add(t67, t15, t67 * t19)
+    dtau_dqd[3][3] = mul_add(c_roll, mul_add(s_pitch, -t1192, c_pitch * t1191), s_roll * t1190);
+    dtau_dqd[4][3] = mul_add(s_pitch, t1191, c_pitch * t1192);
+    let t1193 = mul_add(c_pitch, -p.torso_mount_z, s_pitch * p.torso_mount_x);
+    let t1194 = mul_add(t67, t15, t67 * t19)
         + mul_add(
             t67,
             t0,
-            mul_add(p.torso_mount_z, t0, -mul_add(w_platform_z, t222, s_pitch * t66)),
+            mul_add(p.torso_mount_z, t0, -mul_add(w_platform_z, t1193, s_pitch * t66)),
         );
-    let t1207 = mul_add(p.torso_lift_com_z, t15, p.torso_lift_com_z * t19)
-        + mul_add(p.torso_lift_com_z, t0, t1206);
-    let t1208 = t8 - t678;
-    let t1209 = mul_add(p.right_mount_y, t25, mul_add(p.right_mount_z, t15, p.right_mount_z * t19))
-        + (t1206 + mul_add(p.right_mount_y, -t1208, t694));
-    let t1210 = t673 - t12;
-    let t1211 = mul_add(
+    let t1195 = mul_add(p.torso_lift_com_z, t15, p.torso_lift_com_z * t19)
+        + mul_add(p.torso_lift_com_z, t0, t1194);
+    let t1196 = mul_add(c_pitch, -s_right_shoulder, s_pitch * c_right_shoulder);
+    let t1197 = t8 - t662;
+    let t1198 = mul_add(p.right_mount_y, t25, mul_add(p.right_mount_z, t15, p.right_mount_z * t19))
+        + (t1194 + mul_add(p.right_mount_y, -t1197, t678));
+    let t1199 = t657 - t12;
+    let t1200 = mul_add(
         -2.0 * c_pitch,
         torso_lift_dot,
         mul_add(
@@ -3468,262 +3437,273 @@ pub fn inverse_dynamics_derivatives(
             t23,
             mul_add(
                 t67,
-                -t1210,
+                -t1199,
                 mul_add(c_pitch, t61, p.torso_mount_z * t23)
-                    + mul_add(p.torso_mount_z, -t1210, p.torso_mount_x * t1208),
+                    + mul_add(p.torso_mount_z, -t1199, p.torso_mount_x * t1197),
             ),
         ),
     );
-    let t1212 = mul_add(2.0 * p.right_mount_y, -t17, mul_add(p.right_mount_y, -t21, s_pitch * t149))
-        + mul_add(p.right_mount_z, -t1210, t1211);
-    let t1213 = mul_add(
+    let t1201 = mul_add(2.0 * p.right_mount_y, -t17, mul_add(p.right_mount_y, -t21, s_pitch * t149))
+        + mul_add(p.right_mount_z, -t1199, t1200);
+    let t1202 = mul_add(
         -2.0 * t67,
         t17,
-        mul_add(p.torso_mount_x, -t0, mul_add(w_platform_x, t222, c_pitch * t66)),
+        mul_add(p.torso_mount_x, -t0, mul_add(w_platform_x, t1193, c_pitch * t66)),
     );
-    let t1214 = mul_add(2.0 * p.right_mount_z, -t17, p.right_mount_y * t23)
-        + mul_add(p.right_mount_y, t1210, t1213);
-    let t1215 = mul_add(0.00000000000000006123233995736766, t1212, t1214);
-    let t1216 = mul_add(s_right_shoulder, t1215, c_right_shoulder * t1209);
-    let t1217 = t1216
-        + mul_add(2.0 * t223, -t171, -0.00000000000000012246467991473532 * s_pitch * t170);
-    let t1218 = mul_add(s_right_shoulder, -t1209, c_right_shoulder * t1215);
-    let t1219 = 0.00000000000000006123233995736766 * t1208;
-    let t1220 = -t3 + t1219;
-    let t1221 = mul_add(t223, t172, t224 * t171) + mul_add(p.right_elbow_origin_x, t1220, t1218);
-    let t1222 = mul_add(2.0 * t225, -t186, -0.00000000000000012246467991473532 * s_pitch * t188)
-        + mul_add(s_right_elbow, t1221, c_right_elbow * t1217);
-    let t1223 = mul_add(t225, t187, t229 * t186)
+    let t1203 = mul_add(2.0 * p.right_mount_z, -t17, p.right_mount_y * t23)
+        + mul_add(p.right_mount_y, t1199, t1202);
+    let t1204 = mul_add(0.00000000000000006123233995736766, t1201, t1203);
+    let t1205 = mul_add(s_right_shoulder, t1204, c_right_shoulder * t1198);
+    let t1206 = mul_add(s_pitch, s_right_shoulder, c_pitch * c_right_shoulder);
+    let t1207 = mul_add(s_right_elbow, -t1206, c_right_elbow * t1196);
+    let t1208 = t1205
+        + mul_add(2.0 * t1196, -t171, -0.00000000000000012246467991473532 * s_pitch * t170);
+    let t1209 = mul_add(s_right_shoulder, -t1198, c_right_shoulder * t1204);
+    let t1210 = 0.00000000000000006123233995736766 * t1197;
+    let t1211 = -t3 + t1210;
+    let t1212 = mul_add(t1196, t172, t1206 * t171) + mul_add(p.right_elbow_origin_x, t1211, t1209);
+    let t1213 = mul_add(2.0 * t1207, -t186, -0.00000000000000012246467991473532 * s_pitch * t188)
+        + mul_add(s_right_elbow, t1212, c_right_elbow * t1208);
+    let t1214 = mul_add(s_right_elbow, t1196, c_right_elbow * t1206);
+    let t1215 = mul_add(t1207, t187, t1214 * t186)
         + mul_add(
             p.right_elbow_com_x,
-            t1220,
-            mul_add(s_right_elbow, -t1217, c_right_elbow * t1221),
+            t1211,
+            mul_add(s_right_elbow, -t1208, c_right_elbow * t1212),
         );
-    let t1224 = mul_add(
+    let t1216 = mul_add(
         p.right_shoulder_mass,
-        mul_add(2.0 * t223, -t159, -0.00000000000000012246467991473532 * s_pitch * t160) + t1216,
-        mul_add(t1223, -t183, t1222 * t182),
+        mul_add(2.0 * t1196, -t159, -0.00000000000000012246467991473532 * s_pitch * t160) + t1205,
+        mul_add(t1215, -t183, t1213 * t182),
     );
-    let t1225 = mul_add(t223, t158, t224 * t159) + mul_add(p.right_shoulder_com_x, t1220, t1218);
-    let t1226 = mul_add(t1223, t182, t1222 * t183);
-    let t1227 = mul_add(p.right_shoulder_mass, t1225, t1226);
-    let t1228 = mul_add(s_right_shoulder, -t1227, c_right_shoulder * t1224);
-    let t1229 = mul_add(p.left_mount_y, t25, mul_add(p.left_mount_z, t15, p.left_mount_z * t19))
-        + (t1206 + mul_add(p.left_mount_y, -t1208, t727));
-    let t1230 = mul_add(2.0 * p.left_mount_y, -t17, mul_add(p.left_mount_y, -t21, s_pitch * t91))
-        + mul_add(p.left_mount_z, -t1210, t1211);
-    let t1231 = mul_add(2.0 * p.left_mount_z, -t17, p.left_mount_y * t23)
-        + mul_add(p.left_mount_y, t1210, t1213);
-    let t1232 = mul_add(0.00000000000000006123233995736766, t1230, -t1231);
-    let t1233 = mul_add(s_left_shoulder, t1232, c_left_shoulder * t1229);
-    let t1234 = t1233
-        + mul_add(2.0 * t226, -t115, -0.00000000000000012246467991473532 * s_pitch * t114);
-    let t1235 = mul_add(s_left_shoulder, -t1229, c_left_shoulder * t1232);
-    let t1236 = t3 + t1219;
-    let t1237 = mul_add(t226, t116, t227 * t115) + mul_add(p.left_elbow_origin_x, t1236, t1235);
-    let t1238 = mul_add(2.0 * t228, -t130, -0.00000000000000012246467991473532 * s_pitch * t132)
-        + mul_add(s_left_elbow, t1237, c_left_elbow * t1234);
-    let t1239 = mul_add(t228, t131, t230 * t130)
-        + mul_add(p.left_elbow_com_x, t1236, mul_add(s_left_elbow, -t1234, c_left_elbow * t1237));
-    let t1240 = mul_add(
+    let t1217 = mul_add(t1196, t158, t1206 * t159) + mul_add(p.right_shoulder_com_x, t1211, t1209);
+    let t1218 = mul_add(t1215, t182, t1213 * t183);
+    let t1219 = mul_add(p.right_shoulder_mass, t1217, t1218);
+    let t1220 = mul_add(s_right_shoulder, -t1219, c_right_shoulder * t1216);
+    let t1221 = mul_add(c_pitch, -s_left_shoulder, -s_pitch * c_left_shoulder);
+    let t1222 = mul_add(p.left_mount_y, t25, mul_add(p.left_mount_z, t15, p.left_mount_z * t19))
+        + (t1194 + mul_add(p.left_mount_y, -t1197, t711));
+    let t1223 = mul_add(2.0 * p.left_mount_y, -t17, mul_add(p.left_mount_y, -t21, s_pitch * t91))
+        + mul_add(p.left_mount_z, -t1199, t1200);
+    let t1224 = mul_add(2.0 * p.left_mount_z, -t17, p.left_mount_y * t23)
+        + mul_add(p.left_mount_y, t1199, t1202);
+    let t1225 = mul_add(0.00000000000000006123233995736766, t1223, -t1224);
+    let t1226 = mul_add(s_left_shoulder, t1225, c_left_shoulder * t1222);
+    let t1227 = mul_add(s_pitch, -s_left_shoulder, c_pitch * c_left_shoulder);
+    let t1228 = mul_add(s_left_elbow, -t1227, c_left_elbow * t1221);
+    let t1229 = t1226
+        + mul_add(2.0 * t1221, -t115, -0.00000000000000012246467991473532 * s_pitch * t114);
+    let t1230 = mul_add(s_left_shoulder, -t1222, c_left_shoulder * t1225);
+    let t1231 = t3 + t1210;
+    let t1232 = mul_add(t1221, t116, t1227 * t115) + mul_add(p.left_elbow_origin_x, t1231, t1230);
+    let t1233 = mul_add(2.0 * t1228, -t130, -0.00000000000000012246467991473532 * s_pitch * t132)
+        + mul_add(s_left_elbow, t1232, c_left_elbow * t1229);
+    let t1234 = mul_add(s_left_elbow, t1221, c_left_elbow * t1227);
+    let t1235 = mul_add(t1228, t131, t1234 * t130)
+        + mul_add(p.left_elbow_com_x, t1231, mul_add(s_left_elbow, -t1229, c_left_elbow * t1232));
+    let t1236 = mul_add(
         p.left_shoulder_mass,
-        mul_add(2.0 * t226, -t103, -0.00000000000000012246467991473532 * s_pitch * t104) + t1233,
-        mul_add(t1239, -t127, t1238 * t126),
+        mul_add(2.0 * t1221, -t103, -0.00000000000000012246467991473532 * s_pitch * t104) + t1226,
+        mul_add(t1235, -t127, t1233 * t126),
     );
-    let t1241 = mul_add(t226, t102, t227 * t103) + mul_add(p.left_shoulder_com_x, t1236, t1235);
-    let t1242 = mul_add(t1239, t126, t1238 * t127);
-    let t1243 = mul_add(p.left_shoulder_mass, t1241, t1242);
-    let t1244 = mul_add(s_left_shoulder, -t1243, c_left_shoulder * t1240);
-    let t1245 = mul_add(p.torso_lift_mass, t1207, t1228) + t1244;
-    let t1246 = mul_add(0.00000000000000006123233995736766, t1214, -t1212);
-    let t1247 = t687 + t1208;
-    let t1248 = mul_add(
+    let t1237 = mul_add(t1221, t102, t1227 * t103) + mul_add(p.left_shoulder_com_x, t1231, t1230);
+    let t1238 = mul_add(t1235, t126, t1233 * t127);
+    let t1239 = mul_add(p.left_shoulder_mass, t1237, t1238);
+    let t1240 = mul_add(s_left_shoulder, -t1239, c_left_shoulder * t1236);
+    let t1241 = mul_add(p.torso_lift_mass, t1195, t1220) + t1240;
+    let t1242 = mul_add(0.00000000000000006123233995736766, t1203, -t1201);
+    let t1243 = t671 + t1197;
+    let t1244 = mul_add(
         -right_shoulder_dot,
-        t224,
-        mul_add(s_right_shoulder, -t1210, c_right_shoulder * t1247),
+        t1206,
+        mul_add(s_right_shoulder, -t1199, c_right_shoulder * t1243),
     );
-    let t1249 = mul_add(0.00000000000000006123233995736766 * s_pitch, t158, t224 * t160)
-        + mul_add(p.right_shoulder_com_x, -t1248, t1246);
-    let t1250 = mul_add(
+    let t1245 = mul_add(0.00000000000000006123233995736766 * s_pitch, t158, t1206 * t160)
+        + mul_add(p.right_shoulder_com_x, -t1244, t1242);
+    let t1246 = mul_add(
         right_shoulder_dot,
-        t223,
-        mul_add(s_right_shoulder, t1247, c_right_shoulder * t1210),
+        t1196,
+        mul_add(s_right_shoulder, t1243, c_right_shoulder * t1199),
     );
-    let t1251 = mul_add(
+    let t1247 = mul_add(
         -right_elbow_dot,
-        t229,
-        mul_add(s_right_elbow, -t1250, c_right_elbow * t1248),
+        t1214,
+        mul_add(s_right_elbow, -t1246, c_right_elbow * t1244),
     );
-    let t1252 = mul_add(0.00000000000000006123233995736766 * s_pitch, t187, t229 * t188)
+    let t1248 = mul_add(0.00000000000000006123233995736766 * s_pitch, t187, t1214 * t188)
         + mul_add(
             p.right_elbow_com_x,
-            -t1251,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t172, t224 * t170)
-                + mul_add(p.right_elbow_origin_x, -t1248, t1246),
+            -t1247,
+            mul_add(0.00000000000000006123233995736766 * s_pitch, t172, t1206 * t170)
+                + mul_add(p.right_elbow_origin_x, -t1244, t1242),
         );
-    let t1253 = mul_add(p.right_elbow_mass, t1252, p.right_shoulder_mass * t1249);
-    let t1254 = mul_add(c_right_shoulder, t1227, s_right_shoulder * t1224);
-    let t1255 = mul_add(0.00000000000000006123233995736766, t1253, t1254);
-    let t1256 = mul_add(0.00000000000000006123233995736766, t1231, t1230);
-    let t1257 = t687 - t1208;
-    let t1258 = mul_add(
+    let t1249 = mul_add(p.right_elbow_mass, t1248, p.right_shoulder_mass * t1245);
+    let t1250 = mul_add(c_right_shoulder, t1219, s_right_shoulder * t1216);
+    let t1251 = mul_add(0.00000000000000006123233995736766, t1249, t1250);
+    let t1252 = mul_add(0.00000000000000006123233995736766, t1224, t1223);
+    let t1253 = t671 - t1197;
+    let t1254 = mul_add(
         -left_shoulder_dot,
-        t227,
-        mul_add(s_left_shoulder, -t1210, c_left_shoulder * t1257),
+        t1227,
+        mul_add(s_left_shoulder, -t1199, c_left_shoulder * t1253),
     );
-    let t1259 = mul_add(0.00000000000000006123233995736766 * s_pitch, t102, t227 * t104)
-        + mul_add(p.left_shoulder_com_x, -t1258, t1256);
-    let t1260 = mul_add(
+    let t1255 = mul_add(0.00000000000000006123233995736766 * s_pitch, t102, t1227 * t104)
+        + mul_add(p.left_shoulder_com_x, -t1254, t1252);
+    let t1256 = mul_add(
         left_shoulder_dot,
-        t226,
-        mul_add(s_left_shoulder, t1257, c_left_shoulder * t1210),
+        t1221,
+        mul_add(s_left_shoulder, t1253, c_left_shoulder * t1199),
     );
-    let t1261 = mul_add(-left_elbow_dot, t230, mul_add(s_left_elbow, -t1260, c_left_elbow * t1258));
-    let t1262 = mul_add(0.00000000000000006123233995736766 * s_pitch, t131, t230 * t132)
+    let t1257 = mul_add(
+        -left_elbow_dot,
+        t1234,
+        mul_add(s_left_elbow, -t1256, c_left_elbow * t1254),
+    );
+    let t1258 = mul_add(0.00000000000000006123233995736766 * s_pitch, t131, t1234 * t132)
         + mul_add(
             p.left_elbow_com_x,
-            -t1261,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t116, t227 * t114)
-                + mul_add(p.left_elbow_origin_x, -t1258, t1256),
+            -t1257,
+            mul_add(0.00000000000000006123233995736766 * s_pitch, t116, t1227 * t114)
+                + mul_add(p.left_elbow_origin_x, -t1254, t1252),
         );
-    let t1263 = mul_add(p.left_elbow_mass, t1262, p.left_shoulder_mass * t1259);
-    let t1264 = mul_add(c_left_shoulder, t1243, s_left_shoulder * t1240);
-    let t1265 = mul_add(0.00000000000000006123233995736766, t1263, -t1264);
-    let t1266 = mul_add(p.torso_lift_mass, mul_add(2.0 * p.torso_lift_com_z, -t17, t1213), t1255)
-        + t1265;
-    dtau_dqd[6][4] = t1266;
-    let t1267 = mul_add(s_pitch, t1266, c_pitch * t1245);
-    let t1268 = mul_add(p.torso_lift_com_z, t23, mul_add(p.torso_lift_com_z, -t1210, t1211));
-    let t1269 = mul_add(0.00000000000000006123233995736766, t1254, -t1253);
-    let t1270 = mul_add(0.00000000000000006123233995736766, t1264, t1263);
-    let t1271 = mul_add(p.torso_lift_mass, t1268, t1269) + t1270;
-    let t1272 = mul_add(s_pitch, -t1245, c_pitch * t1266);
+    let t1259 = mul_add(p.left_elbow_mass, t1258, p.left_shoulder_mass * t1255);
+    let t1260 = mul_add(c_left_shoulder, t1239, s_left_shoulder * t1236);
+    let t1261 = mul_add(0.00000000000000006123233995736766, t1259, -t1260);
+    let t1262 = mul_add(p.torso_lift_mass, mul_add(2.0 * p.torso_lift_com_z, -t17, t1202), t1251)
+        + t1261;
+    dtau_dqd[6][4] = t1262;
+    let t1263 = mul_add(s_pitch, t1262, c_pitch * t1241);
+    let t1264 = mul_add(p.torso_lift_com_z, t23, mul_add(p.torso_lift_com_z, -t1199, t1200));
+    let t1265 = mul_add(0.00000000000000006123233995736766, t1250, -t1249);
+    let t1266 = mul_add(0.00000000000000006123233995736766, t1260, t1259);
+    let t1267 = mul_add(p.torso_lift_mass, t1264, t1265) + t1266;
+    let t1268 = mul_add(s_pitch, -t1241, c_pitch * t1262);
     dtau_dqd[2][4] = mul_add(
         p.front_left_damping,
-        t790,
+        t774,
         mul_add(
             p.front_right_damping,
-            t789,
-            mul_add(p.rear_left_damping, t788, p.rear_right_damping * t787),
+            t773,
+            mul_add(p.rear_left_damping, t772, p.rear_right_damping * t771),
         ),
     )
-        + mul_add(c_roll, t1272, s_roll * t1271);
-    let t1273 = mul_add(s_roll, -t1272, c_roll * t1271);
-    dtau_dqd[0][4] = mul_add(s_yaw, -t1273, c_yaw * t1267);
-    dtau_dqd[1][4] = mul_add(c_yaw, t1273, s_yaw * t1267);
-    let t1274 = mul_add(
-        t1223,
+        + mul_add(c_roll, t1268, s_roll * t1267);
+    let t1269 = mul_add(s_roll, -t1268, c_roll * t1267);
+    dtau_dqd[0][4] = mul_add(s_yaw, -t1269, c_yaw * t1263);
+    dtau_dqd[1][4] = mul_add(c_yaw, t1269, s_yaw * t1263);
+    let t1270 = mul_add(
+        t1215,
         t185,
         mul_add(
             p.right_elbow_inertia_zz,
-            t1220,
-            mul_add(t225, t193, t229 * t192) - mul_add(t225, t189, t229 * t190),
+            t1211,
+            mul_add(t1207, t193, t1214 * t192) - mul_add(t1207, t189, t1214 * t190),
         ),
     );
-    dtau_dqd[10][4] = t1274;
-    let t1275 = mul_add(
-        t1225,
+    dtau_dqd[10][4] = t1270;
+    let t1271 = mul_add(
+        t1217,
         t157,
         mul_add(
             p.right_shoulder_inertia_zz,
-            t1220,
-            mul_add(t223, t165, t224 * t164) - mul_add(t223, t161, t224 * t162),
+            t1211,
+            mul_add(t1196, t165, t1206 * t164) - mul_add(t1196, t161, t1206 * t162),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t1226, t1274);
-    dtau_dqd[9][4] = t1275;
-    let t1276 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t1218, t1270);
+    dtau_dqd[9][4] = t1271;
+    let t1272 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t225, mul_add(s_right_elbow, t1248, c_right_elbow * t1250)),
-        mul_add(0.00000000000000006123233995736766 * s_pitch, t197, t225 * t195)
-            - mul_add(0.00000000000000006123233995736766 * s_pitch, t192, t225 * t194),
+        mul_add(right_elbow_dot, t1207, mul_add(s_right_elbow, t1244, c_right_elbow * t1246)),
+        mul_add(0.00000000000000006123233995736766 * s_pitch, t197, t1207 * t195)
+            - mul_add(0.00000000000000006123233995736766 * s_pitch, t192, t1207 * t194),
     );
-    let t1277 = mul_add(
-        -t1252,
+    let t1273 = mul_add(
+        -t1248,
         t185,
         mul_add(
             p.right_elbow_inertia_yy,
-            t1251,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t189, t229 * t191)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t196, t229 * t195),
+            t1247,
+            mul_add(0.00000000000000006123233995736766 * s_pitch, t189, t1214 * t191)
+                - mul_add(0.00000000000000006123233995736766 * s_pitch, t196, t1214 * t195),
         ),
     );
-    let t1278 = mul_add(
+    let t1274 = mul_add(
         p.right_shoulder_inertia_xx,
-        t1250,
-        mul_add(0.00000000000000006123233995736766 * s_pitch, t169, t223 * t167)
-            - mul_add(0.00000000000000006123233995736766 * s_pitch, t164, t223 * t166),
+        t1246,
+        mul_add(0.00000000000000006123233995736766 * s_pitch, t169, t1196 * t167)
+            - mul_add(0.00000000000000006123233995736766 * s_pitch, t164, t1196 * t166),
     )
-        + mul_add(s_right_elbow, -t1277, c_right_elbow * t1276);
-    let t1279 = mul_add(
-        -t1249,
+        + mul_add(s_right_elbow, -t1273, c_right_elbow * t1272);
+    let t1275 = mul_add(
+        -t1245,
         t157,
         mul_add(
             p.right_shoulder_inertia_yy,
-            t1248,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t161, t224 * t163)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t168, t224 * t167),
+            t1244,
+            mul_add(0.00000000000000006123233995736766 * s_pitch, t161, t1206 * t163)
+                - mul_add(0.00000000000000006123233995736766 * s_pitch, t168, t1206 * t167),
         ),
     )
-        + mul_add(t1252, -t184, mul_add(c_right_elbow, t1277, s_right_elbow * t1276));
-    let t1280 = mul_add(c_right_shoulder, t1279, s_right_shoulder * t1278);
-    let t1281 = mul_add(
-        t1239,
+        + mul_add(t1248, -t184, mul_add(c_right_elbow, t1273, s_right_elbow * t1272));
+    let t1276 = mul_add(c_right_shoulder, t1275, s_right_shoulder * t1274);
+    let t1277 = mul_add(
+        t1235,
         t129,
         mul_add(
             p.left_elbow_inertia_zz,
-            t1236,
-            mul_add(t228, t137, t230 * t136) - mul_add(t228, t133, t230 * t134),
+            t1231,
+            mul_add(t1228, t137, t1234 * t136) - mul_add(t1228, t133, t1234 * t134),
         ),
     );
-    dtau_dqd[8][4] = t1281;
-    let t1282 = mul_add(
-        t1241,
+    dtau_dqd[8][4] = t1277;
+    let t1278 = mul_add(
+        t1237,
         t101,
         mul_add(
             p.left_shoulder_inertia_zz,
-            t1236,
-            mul_add(t226, t109, t227 * t108) - mul_add(t226, t105, t227 * t106),
+            t1231,
+            mul_add(t1221, t109, t1227 * t108) - mul_add(t1221, t105, t1227 * t106),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t1242, t1281);
-    dtau_dqd[7][4] = t1282;
-    let t1283 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t1238, t1277);
+    dtau_dqd[7][4] = t1278;
+    let t1279 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t228, mul_add(s_left_elbow, t1258, c_left_elbow * t1260)),
-        mul_add(0.00000000000000006123233995736766 * s_pitch, t141, t228 * t139)
-            - mul_add(0.00000000000000006123233995736766 * s_pitch, t136, t228 * t138),
+        mul_add(left_elbow_dot, t1228, mul_add(s_left_elbow, t1254, c_left_elbow * t1256)),
+        mul_add(0.00000000000000006123233995736766 * s_pitch, t141, t1228 * t139)
+            - mul_add(0.00000000000000006123233995736766 * s_pitch, t136, t1228 * t138),
     );
-    let t1284 = mul_add(
-        -t1262,
+    let t1280 = mul_add(
+        -t1258,
         t129,
         mul_add(
             p.left_elbow_inertia_yy,
-            t1261,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t133, t230 * t135)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t140, t230 * t139),
+            t1257,
+            mul_add(0.00000000000000006123233995736766 * s_pitch, t133, t1234 * t135)
+                - mul_add(0.00000000000000006123233995736766 * s_pitch, t140, t1234 * t139),
         ),
     );
-    let t1285 = mul_add(
+    let t1281 = mul_add(
         p.left_shoulder_inertia_xx,
-        t1260,
-        mul_add(0.00000000000000006123233995736766 * s_pitch, t113, t226 * t111)
-            - mul_add(0.00000000000000006123233995736766 * s_pitch, t108, t226 * t110),
+        t1256,
+        mul_add(0.00000000000000006123233995736766 * s_pitch, t113, t1221 * t111)
+            - mul_add(0.00000000000000006123233995736766 * s_pitch, t108, t1221 * t110),
     )
-        + mul_add(s_left_elbow, -t1284, c_left_elbow * t1283);
-    let t1286 = mul_add(
-        -t1259,
+        + mul_add(s_left_elbow, -t1280, c_left_elbow * t1279);
+    let t1282 = mul_add(
+        -t1255,
         t101,
         mul_add(
             p.left_shoulder_inertia_yy,
-            t1258,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t105, t227 * t107)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t112, t227 * t111),
+            t1254,
+            mul_add(0.00000000000000006123233995736766 * s_pitch, t105, t1227 * t107)
+                - mul_add(0.00000000000000006123233995736766 * s_pitch, t112, t1227 * t111),
         ),
     )
-        + mul_add(t1262, -t128, mul_add(c_left_elbow, t1284, s_left_elbow * t1283));
-    let t1287 = mul_add(c_left_shoulder, t1286, s_left_shoulder * t1285);
-    let t1288 = mul_add(
+        + mul_add(t1258, -t128, mul_add(c_left_elbow, t1280, s_left_elbow * t1279));
+    let t1283 = mul_add(c_left_shoulder, t1282, s_left_shoulder * t1281);
+    let t1284 = mul_add(
         p.platform_inertia_yy,
         t0,
         mul_add(p.platform_inertia_xx, t15, p.platform_inertia_xx * t19)
@@ -3731,9 +3711,9 @@ pub fn inverse_dynamics_derivatives(
     )
         + (mul_add(
                 t67,
-                t1245,
+                t1241,
                 (mul_add(
-                        t1207,
+                        t1195,
                         t71,
                         mul_add(
                             p.torso_lift_inertia_yy,
@@ -3748,151 +3728,159 @@ pub fn inverse_dynamics_derivatives(
                     )
                         + mul_add(
                             p.right_mount_z,
-                            t1228,
-                            mul_add(0.00000000000000006123233995736766, t1280, -t1275),
+                            t1220,
+                            mul_add(0.00000000000000006123233995736766, t1276, -t1271),
                         ))
                     + mul_add(
                         p.left_mount_z,
-                        t1244,
-                        mul_add(0.00000000000000006123233995736766, t1287, t1282),
+                        t1240,
+                        mul_add(0.00000000000000006123233995736766, t1283, t1278),
                     ),
             )
-                + mul_add(p.torso_mount_x, -t1266, p.torso_mount_z * t1245));
-    dtau_dqd[5][4] = t1288
-        + (mul_add(t788, -t385, mul_add(t788, -t383, mul_add(t787, -t377, -t787 * t375)))
-                - mul_add(t790, t401, mul_add(t790, t399, mul_add(t789, t393, t789 * t391))));
-    let t1289 = mul_add(
+                + mul_add(p.torso_mount_x, -t1262, p.torso_mount_z * t1241));
+    dtau_dqd[5][4] = t1284
+        + (mul_add(t772, -t361, mul_add(t772, -t359, mul_add(t771, -t353, -t771 * t351)))
+                - mul_add(t774, t377, mul_add(t774, t375, mul_add(t773, t369, t773 * t367))));
+    let t1285 = mul_add(
         p.platform_inertia_zz,
-        t1208,
+        t1197,
         mul_add(p.platform_inertia_xx, -t25, p.platform_inertia_yy * t25),
     )
         + mul_add(
             p.torso_mount_x,
-            t1271,
+            t1267,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t1208,
+                    t1197,
                     mul_add(p.torso_lift_inertia_xx, -t25, p.torso_lift_inertia_yy * t25),
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t1228,
-                        mul_add(0.00000000000000006123233995736766, t1275, t1280),
+                        -t1220,
+                        mul_add(0.00000000000000006123233995736766, t1271, t1276),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t1244,
-                    mul_add(0.00000000000000006123233995736766, t1282, -t1287),
+                    -t1240,
+                    mul_add(0.00000000000000006123233995736766, t1278, -t1283),
                 ),
         );
-    let t1290 = mul_add(
+    let t1286 = mul_add(
         p.platform_inertia_xx,
-        t1210,
+        t1199,
         mul_add(p.platform_inertia_yy, -t23, p.platform_inertia_zz * t23),
     )
         + mul_add(
             p.torso_mount_z,
-            -t1271,
+            -t1267,
             mul_add(
                 t67,
-                -t1271,
+                -t1267,
                 (mul_add(
-                        -t1268,
+                        -t1264,
                         t71,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t1210,
+                            t1199,
                             mul_add(p.torso_lift_inertia_yy, -t23, p.torso_lift_inertia_zz * t23),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t1279, c_right_shoulder * t1278)
-                                + mul_add(p.right_mount_z, -t1269, p.right_mount_y * t1255)))
-                    + (mul_add(s_left_shoulder, -t1286, c_left_shoulder * t1285)
-                            + mul_add(p.left_mount_z, -t1270, p.left_mount_y * t1265)),
+                        + (mul_add(s_right_shoulder, -t1275, c_right_shoulder * t1274)
+                                + mul_add(p.right_mount_z, -t1265, p.right_mount_y * t1251)))
+                    + (mul_add(s_left_shoulder, -t1282, c_left_shoulder * t1281)
+                            + mul_add(p.left_mount_z, -t1266, p.left_mount_y * t1261)),
             ),
         );
-    dtau_dqd[3][4] = mul_add(c_roll, mul_add(s_pitch, -t1290, c_pitch * t1289), s_roll * t1288);
-    dtau_dqd[4][4] = (mul_add(t790, -t403, mul_add(t789, -t395, mul_add(t788, -t387, -t787 * t379)))
-            + mul_add(t788, t823, mul_add(t788, t381, mul_add(t787, t821, t787 * t373)))
-            + mul_add(t790, t827, mul_add(t790, t397, mul_add(t789, t825, t789 * t389))))
-        + mul_add(s_pitch, t1289, c_pitch * t1290);
-    let t1291 = -2.0 * (t61 - torso_lift_dot);
-    let t1292 = t150 + (-t150 + t1291);
-    let t1293 = t681 + mul_add(2.0, t64 + t696, t681);
-    let t1294 = t690 + (t690 + t1293);
-    let t1295 = -2.0 * (t63 + t68);
-    let t1296 = -(t147 + t149) + (-t148 + t1295);
-    let t1297 = mul_add(0.00000000000000006123233995736766, t1294, t1296);
-    let t1298 = mul_add(s_right_shoulder, t1297, c_right_shoulder * t1292);
-    let t1299 = t1298
+    dtau_dqd[3][4] = mul_add(c_roll, mul_add(s_pitch, -t1286, c_pitch * t1285), s_roll * t1284);
+    dtau_dqd[4][4] = (mul_add(t774, -t379, mul_add(t773, -t371, mul_add(t772, -t363, -t771 * t355)))
+            + mul_add(t772, t807, mul_add(t772, t357, mul_add(t771, t805, t771 * t349)))
+            + mul_add(t774, t811, mul_add(t774, t373, mul_add(t773, t809, t773 * t365))))
+        + mul_add(s_pitch, t1285, c_pitch * t1286);
+    let t1287 = -2.0 * (t61 - torso_lift_dot);
+    let t1288 = t150 + (-t150 + t1287);
+    let t1289 = t665 + mul_add(2.0, t64 + t680, t665);
+    let t1290 = t674 + (t674 + t1289);
+    let t1291 = -2.0 * (t63 + t68);
+    let t1292 = -(t147 + t149) + (-t148 + t1291);
+    let t1293 = mul_add(0.00000000000000006123233995736766, t1290, t1292);
+    let t1294 = mul_add(s_right_shoulder, t1293, c_right_shoulder * t1288);
+    let t1295 = 0.00000000000000006123233995736766 * mul_add(
+        c_right_shoulder,
+        c_right_elbow,
+        -t175,
+    );
+    let t1296 = t1294
         + mul_add(0.00000000000000012246467991473532 * c_right_shoulder, -t171, 2.0 * t170);
-    let t1300 = mul_add(s_right_shoulder, -t1292, c_right_shoulder * t1297);
-    let t1301 = (0.00000000000000006123233995736766 * mul_add(
+    let t1297 = mul_add(s_right_shoulder, -t1288, c_right_shoulder * t1293);
+    let t1298 = (0.00000000000000006123233995736766 * mul_add(
             c_right_shoulder,
             t172,
             s_right_shoulder * t171,
         ))
-        + mul_add(0.00000000000000006123233995736766 * w_platform_x, p.right_elbow_origin_x, t1300);
-    let t1302 = mul_add(2.0 * t231, -t186, t704)
-        + mul_add(s_right_elbow, t1301, c_right_elbow * t1299);
-    let t1303 = mul_add(t231, t187, t233 * t186)
+        + mul_add(0.00000000000000006123233995736766 * w_platform_x, p.right_elbow_origin_x, t1297);
+    let t1299 = mul_add(2.0 * t1295, -t186, t688)
+        + mul_add(s_right_elbow, t1298, c_right_elbow * t1296);
+    let t1300 = 0.00000000000000006123233995736766 * mul_add(s_right_shoulder, c_right_elbow, t174);
+    let t1301 = mul_add(t1295, t187, t1300 * t186)
         + mul_add(
             0.00000000000000006123233995736766 * w_platform_x,
             p.right_elbow_com_x,
-            mul_add(s_right_elbow, -t1299, c_right_elbow * t1301),
+            mul_add(s_right_elbow, -t1296, c_right_elbow * t1298),
         );
-    let t1304 = mul_add(
+    let t1302 = mul_add(
         p.right_shoulder_mass,
-        mul_add(0.00000000000000012246467991473532 * c_right_shoulder, -t159, 2.0 * t160) + t1298,
-        mul_add(t1303, -t183, t1302 * t182),
+        mul_add(0.00000000000000012246467991473532 * c_right_shoulder, -t159, 2.0 * t160) + t1294,
+        mul_add(t1301, -t183, t1299 * t182),
     );
-    let t1305 = (0.00000000000000006123233995736766 * mul_add(
+    let t1303 = (0.00000000000000006123233995736766 * mul_add(
             c_right_shoulder,
             t158,
             s_right_shoulder * t159,
         ))
-        + mul_add(0.00000000000000006123233995736766 * w_platform_x, p.right_shoulder_com_x, t1300);
-    let t1306 = mul_add(t1303, t182, t1302 * t183);
-    let t1307 = mul_add(p.right_shoulder_mass, t1305, t1306);
-    let t1308 = mul_add(s_right_shoulder, -t1307, c_right_shoulder * t1304);
-    let t1309 = t92 + (-t92 + t1291);
-    let t1310 = t725 + (t725 + t1293);
-    let t1311 = -(t89 + t91) + (-t90 + t1295);
-    let t1312 = mul_add(0.00000000000000006123233995736766, t1310, -t1311);
-    let t1313 = mul_add(s_left_shoulder, t1312, c_left_shoulder * t1309);
-    let t1314 = t1313
+        + mul_add(0.00000000000000006123233995736766 * w_platform_x, p.right_shoulder_com_x, t1297);
+    let t1304 = mul_add(t1301, t182, t1299 * t183);
+    let t1305 = mul_add(p.right_shoulder_mass, t1303, t1304);
+    let t1306 = mul_add(s_right_shoulder, -t1305, c_right_shoulder * t1302);
+    let t1307 = t92 + (-t92 + t1287);
+    let t1308 = t709 + (t709 + t1289);
+    let t1309 = -(t89 + t91) + (-t90 + t1291);
+    let t1310 = mul_add(0.00000000000000006123233995736766, t1308, -t1309);
+    let t1311 = mul_add(s_left_shoulder, t1310, c_left_shoulder * t1307);
+    let t1312 = 0.00000000000000006123233995736766 * mul_add(c_left_shoulder, c_left_elbow, -t119);
+    let t1313 = t1311
         + mul_add(0.00000000000000012246467991473532 * c_left_shoulder, -t115, -2.0 * t114);
-    let t1315 = mul_add(s_left_shoulder, -t1309, c_left_shoulder * t1312);
-    let t1316 = (0.00000000000000006123233995736766 * mul_add(
+    let t1314 = mul_add(s_left_shoulder, -t1307, c_left_shoulder * t1310);
+    let t1315 = (0.00000000000000006123233995736766 * mul_add(
             c_left_shoulder,
             t116,
             s_left_shoulder * t115,
         ))
-        + mul_add(0.00000000000000006123233995736766 * w_platform_x, p.left_elbow_origin_x, t1315);
-    let t1317 = mul_add(2.0 * t232, -t130, -t733)
-        + mul_add(s_left_elbow, t1316, c_left_elbow * t1314);
-    let t1318 = mul_add(t232, t131, t234 * t130)
+        + mul_add(0.00000000000000006123233995736766 * w_platform_x, p.left_elbow_origin_x, t1314);
+    let t1316 = mul_add(2.0 * t1312, -t130, -t717)
+        + mul_add(s_left_elbow, t1315, c_left_elbow * t1313);
+    let t1317 = 0.00000000000000006123233995736766 * mul_add(s_left_shoulder, c_left_elbow, t118);
+    let t1318 = mul_add(t1312, t131, t1317 * t130)
         + mul_add(
             0.00000000000000006123233995736766 * w_platform_x,
             p.left_elbow_com_x,
-            mul_add(s_left_elbow, -t1314, c_left_elbow * t1316),
+            mul_add(s_left_elbow, -t1313, c_left_elbow * t1315),
         );
     let t1319 = mul_add(
         p.left_shoulder_mass,
-        mul_add(0.00000000000000012246467991473532 * c_left_shoulder, -t103, -2.0 * t104) + t1313,
-        mul_add(t1318, -t127, t1317 * t126),
+        mul_add(0.00000000000000012246467991473532 * c_left_shoulder, -t103, -2.0 * t104) + t1311,
+        mul_add(t1318, -t127, t1316 * t126),
     );
     let t1320 = (0.00000000000000006123233995736766 * mul_add(
             c_left_shoulder,
             t102,
             s_left_shoulder * t103,
         ))
-        + mul_add(0.00000000000000006123233995736766 * w_platform_x, p.left_shoulder_com_x, t1315);
-    let t1321 = mul_add(t1318, t126, t1317 * t127);
+        + mul_add(0.00000000000000006123233995736766 * w_platform_x, p.left_shoulder_com_x, t1314);
+    let t1321 = mul_add(t1318, t126, t1316 * t127);
     let t1322 = mul_add(p.left_shoulder_mass, t1320, t1321);
     let t1323 = mul_add(s_left_shoulder, -t1322, c_left_shoulder * t1319);
-    let t1324 = mul_add(p.torso_lift_mass, t1291, t1308) + t1323;
-    let t1325 = mul_add(0.00000000000000006123233995736766, t1296, -t1294);
+    let t1324 = mul_add(p.torso_lift_mass, t1287, t1306) + t1323;
+    let t1325 = mul_add(0.00000000000000006123233995736766, t1292, -t1290);
     let t1326 = mul_add(
         -0.00000000000000006123233995736766 * right_shoulder_dot,
         s_right_shoulder,
@@ -3907,20 +3895,20 @@ pub fn inverse_dynamics_derivatives(
     );
     let t1329 = mul_add(
         -right_elbow_dot,
-        t233,
+        t1300,
         mul_add(s_right_elbow, -t1328, c_right_elbow * t1326),
     );
-    let t1330 = mul_add(t233, t188, -t715)
+    let t1330 = mul_add(t1300, t188, -t699)
         + mul_add(
             p.right_elbow_com_x,
             -t1329,
-            mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t170, -t708)
+            mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t170, -t692)
                 + mul_add(p.right_elbow_origin_x, -t1326, t1325),
         );
     let t1331 = mul_add(p.right_elbow_mass, t1330, p.right_shoulder_mass * t1327);
-    let t1332 = mul_add(c_right_shoulder, t1307, s_right_shoulder * t1304);
+    let t1332 = mul_add(c_right_shoulder, t1305, s_right_shoulder * t1302);
     let t1333 = mul_add(0.00000000000000006123233995736766, t1331, t1332);
-    let t1334 = mul_add(0.00000000000000006123233995736766, t1311, t1310);
+    let t1334 = mul_add(0.00000000000000006123233995736766, t1309, t1308);
     let t1335 = mul_add(
         -0.00000000000000006123233995736766 * left_shoulder_dot,
         s_left_shoulder,
@@ -3933,32 +3921,36 @@ pub fn inverse_dynamics_derivatives(
         c_left_shoulder,
         mul_add(w_platform_z, -c_left_shoulder, -t98),
     );
-    let t1338 = mul_add(-left_elbow_dot, t234, mul_add(s_left_elbow, -t1337, c_left_elbow * t1335));
-    let t1339 = mul_add(t234, t132, t743)
+    let t1338 = mul_add(
+        -left_elbow_dot,
+        t1317,
+        mul_add(s_left_elbow, -t1337, c_left_elbow * t1335),
+    );
+    let t1339 = mul_add(t1317, t132, t727)
         + mul_add(
             p.left_elbow_com_x,
             -t1338,
-            mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t114, t737)
+            mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t114, t721)
                 + mul_add(p.left_elbow_origin_x, -t1335, t1334),
         );
     let t1340 = mul_add(p.left_elbow_mass, t1339, p.left_shoulder_mass * t1336);
     let t1341 = mul_add(c_left_shoulder, t1322, s_left_shoulder * t1319);
     let t1342 = mul_add(0.00000000000000006123233995736766, t1340, -t1341);
-    let t1343 = mul_add(p.torso_lift_mass, mul_add(-2.0, t72, t1295), t1333) + t1342;
+    let t1343 = mul_add(p.torso_lift_mass, mul_add(-2.0, t72, t1291), t1333) + t1342;
     dtau_dqd[6][5] = t1343;
     let t1344 = mul_add(s_pitch, t1343, c_pitch * t1324);
-    let t1345 = t677 + (t677 + t1293);
+    let t1345 = t661 + (t661 + t1289);
     let t1346 = mul_add(0.00000000000000006123233995736766, t1332, -t1331);
     let t1347 = mul_add(0.00000000000000006123233995736766, t1341, t1340);
     let t1348 = mul_add(p.torso_lift_mass, t1345, t1346) + t1347;
     let t1349 = mul_add(s_pitch, -t1324, c_pitch * t1343);
     dtau_dqd[2][5] = mul_add(
         p.front_left_damping,
-        t930,
+        t914,
         mul_add(
             p.front_right_damping,
-            t929,
-            mul_add(p.rear_left_damping, t928, p.rear_right_damping * t927),
+            t913,
+            mul_add(p.rear_left_damping, t912, p.rear_right_damping * t911),
         ),
     )
         + mul_add(c_roll, t1349, s_roll * t1348);
@@ -3966,17 +3958,17 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqd[0][5] = mul_add(s_yaw, -t1350, c_yaw * t1344);
     dtau_dqd[1][5] = mul_add(c_yaw, t1350, s_yaw * t1344);
     let t1351 = mul_add(
-        t1303,
+        t1301,
         t185,
         mul_add(
             0.00000000000000006123233995736766 * w_platform_x,
             p.right_elbow_inertia_zz,
-            mul_add(t231, t193, t233 * t192) - mul_add(t231, t189, t233 * t190),
+            mul_add(t1295, t193, t1300 * t192) - mul_add(t1295, t189, t1300 * t190),
         ),
     );
     dtau_dqd[10][5] = t1351;
     let t1352 = mul_add(
-        t1305,
+        t1303,
         t157,
         mul_add(
             0.00000000000000006123233995736766 * w_platform_x,
@@ -3993,12 +3985,12 @@ pub fn inverse_dynamics_derivatives(
                     )),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t1306, t1351);
+        + mul_add(p.right_elbow_origin_x, t1304, t1351);
     dtau_dqd[9][5] = t1352;
     let t1353 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t231, mul_add(s_right_elbow, t1326, c_right_elbow * t1328)),
-        mul_add(t231, t195, -t794) - mul_add(t231, t194, -t211),
+        mul_add(right_elbow_dot, t1295, mul_add(s_right_elbow, t1326, c_right_elbow * t1328)),
+        mul_add(t1295, t195, -t778) - mul_add(t1295, t194, -t410),
     );
     let t1354 = mul_add(
         -t1330,
@@ -4006,14 +3998,14 @@ pub fn inverse_dynamics_derivatives(
         mul_add(
             p.right_elbow_inertia_yy,
             t1329,
-            mul_add(t233, t191, -t212) - mul_add(t233, t195, -t796),
+            mul_add(t1300, t191, -t409) - mul_add(t1300, t195, -t780),
         ),
     );
     let t1355 = mul_add(
         p.right_shoulder_inertia_xx,
         t1328,
-        mul_add(0.00000000000000006123233995736766 * c_right_shoulder, t167, -t793)
-            - mul_add(0.00000000000000006123233995736766 * c_right_shoulder, t166, -t213),
+        mul_add(0.00000000000000006123233995736766 * c_right_shoulder, t167, -t777)
+            - mul_add(0.00000000000000006123233995736766 * c_right_shoulder, t166, -t406),
     )
         + mul_add(s_right_elbow, -t1354, c_right_elbow * t1353);
     let t1356 = mul_add(
@@ -4022,8 +4014,8 @@ pub fn inverse_dynamics_derivatives(
         mul_add(
             p.right_shoulder_inertia_yy,
             t1326,
-            mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t163, -t214)
-                - mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t167, -t799),
+            mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t163, -t405)
+                - mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t167, -t783),
         ),
     )
         + mul_add(t1330, -t184, mul_add(c_right_elbow, t1354, s_right_elbow * t1353));
@@ -4034,7 +4026,7 @@ pub fn inverse_dynamics_derivatives(
         mul_add(
             0.00000000000000006123233995736766 * w_platform_x,
             p.left_elbow_inertia_zz,
-            mul_add(t232, t137, t234 * t136) - mul_add(t232, t133, t234 * t134),
+            mul_add(t1312, t137, t1317 * t136) - mul_add(t1312, t133, t1317 * t134),
         ),
     );
     dtau_dqd[8][5] = t1358;
@@ -4060,8 +4052,8 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqd[7][5] = t1359;
     let t1360 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t232, mul_add(s_left_elbow, t1335, c_left_elbow * t1337)),
-        mul_add(t232, t139, t805) - mul_add(t232, t138, t215),
+        mul_add(left_elbow_dot, t1312, mul_add(s_left_elbow, t1335, c_left_elbow * t1337)),
+        mul_add(t1312, t139, t789) - mul_add(t1312, t138, t402),
     );
     let t1361 = mul_add(
         -t1339,
@@ -4069,14 +4061,14 @@ pub fn inverse_dynamics_derivatives(
         mul_add(
             p.left_elbow_inertia_yy,
             t1338,
-            mul_add(t234, t135, t216) - mul_add(t234, t139, t807),
+            mul_add(t1317, t135, t401) - mul_add(t1317, t139, t791),
         ),
     );
     let t1362 = mul_add(
         p.left_shoulder_inertia_xx,
         t1337,
-        mul_add(0.00000000000000006123233995736766 * c_left_shoulder, t111, t804)
-            - mul_add(0.00000000000000006123233995736766 * c_left_shoulder, t110, t217),
+        mul_add(0.00000000000000006123233995736766 * c_left_shoulder, t111, t788)
+            - mul_add(0.00000000000000006123233995736766 * c_left_shoulder, t110, t398),
     )
         + mul_add(s_left_elbow, -t1361, c_left_elbow * t1360);
     let t1363 = mul_add(
@@ -4085,8 +4077,8 @@ pub fn inverse_dynamics_derivatives(
         mul_add(
             p.left_shoulder_inertia_yy,
             t1335,
-            mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t107, t218)
-                - mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t111, t810),
+            mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t107, t397)
+                - mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t111, t794),
         ),
     )
         + mul_add(t1339, -t128, mul_add(c_left_elbow, t1361, s_left_elbow * t1360));
@@ -4095,11 +4087,11 @@ pub fn inverse_dynamics_derivatives(
         t67,
         t1324,
         mul_add(
-            t1291,
+            t1287,
             t71,
             mul_add(
                 p.right_mount_z,
-                t1308,
+                t1306,
                 mul_add(0.00000000000000006123233995736766, t1357, -t1352),
             ),
         )
@@ -4111,8 +4103,8 @@ pub fn inverse_dynamics_derivatives(
     )
         + mul_add(p.torso_mount_x, -t1343, p.torso_mount_z * t1324);
     dtau_dqd[5][5] = t1365
-        + (mul_add(t928, -t385, mul_add(t928, -t383, mul_add(t927, -t377, -t927 * t375)))
-                - mul_add(t930, t401, mul_add(t930, t399, mul_add(t929, t393, t929 * t391))));
+        + (mul_add(t912, -t361, mul_add(t912, -t359, mul_add(t911, -t353, -t911 * t351)))
+                - mul_add(t914, t377, mul_add(t914, t375, mul_add(t913, t369, t913 * t367))));
     let t1366 = (t32 + (-t26 + t28))
         + mul_add(
             p.torso_mount_x,
@@ -4120,7 +4112,7 @@ pub fn inverse_dynamics_derivatives(
             ((t81 + (-t75 + t77))
                     + mul_add(
                         p.right_mount_y,
-                        -t1308,
+                        -t1306,
                         mul_add(0.00000000000000006123233995736766, t1352, t1357),
                     ))
                 + mul_add(
@@ -4144,9 +4136,9 @@ pub fn inverse_dynamics_derivatives(
             ),
         );
     dtau_dqd[3][5] = mul_add(c_roll, mul_add(s_pitch, -t1367, c_pitch * t1366), s_roll * t1365);
-    dtau_dqd[4][5] = (mul_add(t930, -t403, mul_add(t929, -t395, mul_add(t928, -t387, -t927 * t379)))
-            + mul_add(t823, t928, mul_add(t928, t381, mul_add(t821, t927, t927 * t373)))
-            + mul_add(t827, t930, mul_add(t930, t397, mul_add(t825, t929, t929 * t389))))
+    dtau_dqd[4][5] = (mul_add(t914, -t379, mul_add(t913, -t371, mul_add(t912, -t363, -t911 * t355)))
+            + mul_add(t807, t912, mul_add(t912, t357, mul_add(t805, t911, t911 * t349)))
+            + mul_add(t811, t914, mul_add(t914, t373, mul_add(t809, t913, t913 * t365))))
         + mul_add(s_pitch, t1366, c_pitch * t1367);
     let t1368 = mul_add(
         2.0 * w_platform_y,
@@ -4276,12 +4268,12 @@ pub fn inverse_dynamics_derivatives(
     );
     dtau_dqd[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1410, c_pitch * t1409), s_roll * t1408);
     dtau_dqd[4][6] = mul_add(s_pitch, t1409, c_pitch * t1410);
-    let t1411 = mul_add(2.0 * c_left_elbow, -t114, -t733);
+    let t1411 = mul_add(2.0 * c_left_elbow, -t114, -t717);
     let t1412 = s_left_elbow * t114;
     let t1413 = mul_add(-2.0 * w_left_shoulder_z, t101, mul_add(2.0 * t1412, -t127, t1411 * t126));
     let t1414 = mul_add(2.0 * t1412, t126, t1411 * t127);
     let t1415 = mul_add(s_left_shoulder, -t1414, c_left_shoulder * t1413);
-    let t1416 = t743 + mul_add(p.left_elbow_com_x, -t1035, 2.0 * t737);
+    let t1416 = t727 + mul_add(p.left_elbow_com_x, -t1019, 2.0 * t721);
     let t1417 = mul_add(p.left_elbow_mass, t1416, 2.0 * w_left_shoulder_x * t101);
     let t1418 = mul_add(c_left_shoulder, t1414, s_left_shoulder * t1413);
     let t1419 = mul_add(0.00000000000000006123233995736766, t1417, -t1418);
@@ -4297,13 +4289,13 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqd[8][7] = t1424;
     let t1425 = mul_add(p.left_elbow_origin_x, t1414, t1424);
     dtau_dqd[7][7] = t1425;
-    let t1426 = t134 + (-t215 + t805);
+    let t1426 = t134 + (-t402 + t789);
     let t1427 = c_left_elbow * t1426;
-    let t1428 = t216 - t807;
-    let t1429 = mul_add(-t1416, t129, mul_add(p.left_elbow_inertia_yy, t1035, t1428));
-    let t1430 = (t106 + (-t217 + t804)) + mul_add(s_left_elbow, -t1429, t1427);
+    let t1428 = t401 - t791;
+    let t1429 = mul_add(-t1416, t129, mul_add(p.left_elbow_inertia_yy, t1019, t1428));
+    let t1430 = (t106 + (-t398 + t788)) + mul_add(s_left_elbow, -t1429, t1427);
     let t1431 = s_left_elbow * t1426;
-    let t1432 = mul_add(-2.0 * t101, t102, -t109 + (t218 - t810))
+    let t1432 = mul_add(-2.0 * t101, t102, -t109 + (t397 - t794))
         + mul_add(t1416, -t128, mul_add(c_left_elbow, t1429, t1431));
     let t1433 = mul_add(c_left_shoulder, t1432, s_left_shoulder * t1430);
     let t1434 = mul_add(
@@ -4386,12 +4378,12 @@ pub fn inverse_dynamics_derivatives(
     );
     dtau_dqd[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1454, c_pitch * t1453), s_roll * t1452);
     dtau_dqd[4][8] = mul_add(s_pitch, t1453, c_pitch * t1454);
-    let t1455 = mul_add(2.0 * c_right_elbow, -t170, -t704);
+    let t1455 = mul_add(2.0 * c_right_elbow, -t170, -t688);
     let t1456 = s_right_elbow * t170;
     let t1457 = mul_add(-2.0 * w_right_shoulder_z, t157, mul_add(2.0 * t1456, -t183, t1455 * t182));
     let t1458 = mul_add(2.0 * t1456, t182, t1455 * t183);
     let t1459 = mul_add(s_right_shoulder, -t1458, c_right_shoulder * t1457);
-    let t1460 = t715 + mul_add(p.right_elbow_com_x, -t1095, 2.0 * t708);
+    let t1460 = t699 + mul_add(p.right_elbow_com_x, -t1079, 2.0 * t692);
     let t1461 = mul_add(p.right_elbow_mass, t1460, 2.0 * w_right_shoulder_x * t157);
     let t1462 = mul_add(c_right_shoulder, t1458, s_right_shoulder * t1457);
     let t1463 = mul_add(0.00000000000000006123233995736766, t1461, t1462);
@@ -4407,13 +4399,13 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqd[10][9] = t1468;
     let t1469 = mul_add(p.right_elbow_origin_x, t1458, t1468);
     dtau_dqd[9][9] = t1469;
-    let t1470 = t190 + (-t211 + t794);
+    let t1470 = t190 + (-t410 + t778);
     let t1471 = c_right_elbow * t1470;
-    let t1472 = t212 - t796;
-    let t1473 = mul_add(-t1460, t185, mul_add(p.right_elbow_inertia_yy, t1095, t1472));
-    let t1474 = (t162 + (-t213 + t793)) + mul_add(s_right_elbow, -t1473, t1471);
+    let t1472 = t409 - t780;
+    let t1473 = mul_add(-t1460, t185, mul_add(p.right_elbow_inertia_yy, t1079, t1472));
+    let t1474 = (t162 + (-t406 + t777)) + mul_add(s_right_elbow, -t1473, t1471);
     let t1475 = s_right_elbow * t1470;
-    let t1476 = mul_add(-2.0 * t157, t158, -t165 + (t214 - t799))
+    let t1476 = mul_add(-2.0 * t157, t158, -t165 + (t405 - t783))
         + mul_add(t1460, -t184, mul_add(c_right_elbow, t1473, t1475));
     let t1477 = mul_add(c_right_shoulder, t1476, s_right_shoulder * t1474);
     let t1478 = mul_add(
@@ -4530,32 +4522,32 @@ pub fn forward_dynamics_derivatives(
         t169, t170, t171, t172, t173, t174, t175, t176, t177, t178, t179, t180, t181, t182,
         s_right_elbow, c_right_elbow, t184, t185, w_right_elbow_x, w_right_elbow_y, w_right_elbow_z,
         t192, t193, t194, t195, t196, t197, t198, t199, t200, t201, t202, t203, t204, t205, t206,
-        t207, t208, t209, t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t221, t222,
-        t223, t224, t225, t226, t227, t228, t241, t242, t243, t244, t246, t249, t254, t257, t258,
-        t259, t262, t263, t265, t268, t269, t270, t273, t274, t282, t285, t286, t305, t308, t309,
-        t324, t326, t329, t330, t340, t341, t342, t343, t344, t345, t346, t347, t348, t349, t350,
-        t351, t352, t353, t354, t355, t356, t357, t358, t359, t360, t363, t364, t365, t366, t367,
-        t368, t369, t370, t371, t374, t375, t376, t377, t378, t379, t380, t381, t382, t383, t384,
-        t385, t386, t387, t388, t389, t390, t391, t392, t393, t394, t395, t396, t397, t398, t399,
-        t400, t401, t402, t403, t404, t405, t406, t407, t408, t409, t410, t411, t412, t413, t414,
-        t415, t417, t418, t419, t422, t423, t424, t425, t426, t427, t428, t429, t431, t433, t435,
-        t436, t437, t438, t439, t448, t449, t454, t455, t456, t457, t460, t461, t463, t464, t465,
-        t466, t467, t475, t476, t481, t482, t483, t484, t487, t488, t490, t491, t492, t493, t494,
-        t495, t496, t497, t500, t501, t502, t503, t504, t505, t506, t507, t510, t511, t512, t513,
-        t514, t515, t516, t517, t521, t522, t523, t524, t527, t528, t529, t530, t531, t534, t535,
-        t536, t537, t538, t539, t540, t541, t545, t546, t547, t548, t551, t558, t570, t577, t578,
-        t579, t580, t581, t582, t583, t584, t585, t586, t587, t588, t742, t743, t744, t745, t746,
-        t747, t748, t749, t750, t751, t752, t753, t754, t755, t756, t757, t818, t819, t820, t821,
-        t822, t823, t824, t825, t827, t831, t834, t840, t849, t850, t851, t853, t859, t860, t867,
-        t869, t873, t878, t879, t880, t882, t887, t888, t928, t929, t930, t931, t932, t933, t934,
-        t935, t938, t939, t941, t944, t949, t950, t952, t955, t961, t962, t963, t964, t965, t966,
-        t967, t968, t969, t970, t971, t972, t973, t974, t975, t976, t977, t978, t979, t980, t981,
-        t982, t983, t984, t985, t986, t987, t988, t990, t991, t992, t993, t994, t997, t1007, t1008,
-        t1013, t1020, t1026, t1027, t1032, t1068, t1069, t1070, t1071, t1072, t1073, t1074, t1075,
-        t1096, t1116, t1145, t1146, t1151, t1180, t1205, t1206, t1211, t1240, t1326, t1327, t1331,
-        t1332, t1333, t1334, t1335, t1341, t1342, t1348, t1349, t1350, t1411, t1412, t1416, t1417,
-        t1418, t1419, t1420, t1426, t1427, t1433, t1434, t1435, t1436, t1438, t1448, t1450, t1451,
-        t1453, t1463, t1465, t1466, t1468, t1469, t1471, t1472, t1473, t1474, t1475, t1476, t1477,
+        t207, t208, t209, t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t225, t229,
+        t231, t237, t240, t242, t259, t265, t268, t270, t286, t288, t291, t292, t302, t303, t304,
+        t305, t306, t307, t308, t309, t310, t311, t312, t313, t314, t315, t316, t317, t318, t319,
+        t320, t321, t322, t325, t326, t327, t328, t329, t330, t331, t333, t335, t336, t337, t338,
+        t339, t340, t343, t344, t345, t346, t347, t348, t349, t351, t353, t354, t355, t356, t357,
+        t358, t359, t360, t361, t362, t363, t364, t365, t366, t367, t368, t369, t370, t371, t372,
+        t373, t374, t375, t376, t377, t378, t379, t380, t381, t382, t383, t384, t385, t386, t387,
+        t388, t389, t390, t391, t392, t393, t394, t397, t398, t399, t400, t401, t402, t403, t404,
+        t406, t408, t410, t411, t412, t413, t414, t424, t425, t430, t431, t432, t433, t436, t437,
+        t439, t440, t441, t442, t443, t451, t452, t457, t458, t459, t460, t463, t464, t466, t467,
+        t468, t469, t470, t471, t472, t473, t476, t477, t478, t479, t480, t481, t482, t483, t486,
+        t487, t488, t489, t490, t491, t492, t493, t494, t495, t499, t500, t501, t502, t503, t504,
+        t507, t508, t509, t510, t511, t514, t515, t516, t517, t518, t519, t520, t521, t522, t523,
+        t527, t528, t529, t530, t531, t532, t535, t542, t554, t561, t562, t563, t564, t565, t566,
+        t567, t568, t569, t570, t571, t572, t726, t727, t728, t729, t730, t731, t732, t733, t734,
+        t735, t736, t737, t738, t739, t740, t741, t802, t803, t804, t805, t806, t807, t808, t809,
+        t811, t815, t818, t824, t833, t834, t835, t837, t843, t844, t851, t853, t857, t862, t863,
+        t864, t866, t871, t872, t912, t913, t914, t915, t916, t917, t918, t919, t922, t923, t925,
+        t928, t933, t934, t936, t939, t945, t946, t947, t948, t949, t950, t951, t952, t953, t954,
+        t955, t956, t957, t958, t959, t960, t961, t962, t963, t964, t965, t966, t967, t968, t969,
+        t970, t971, t972, t974, t975, t976, t977, t978, t981, t991, t992, t997, t1004, t1010, t1011,
+        t1016, t1052, t1053, t1054, t1055, t1056, t1057, t1058, t1059, t1080, t1100, t1129, t1130,
+        t1135, t1164, t1189, t1190, t1195, t1224, t1313, t1314, t1318, t1319, t1320, t1321, t1322,
+        t1328, t1329, t1335, t1336, t1337, t1407, t1408, t1412, t1413, t1414, t1415, t1416, t1422,
+        t1423, t1429, t1430, t1431, t1432, t1434, t1440, t1445, t1446, t1448, t1449, t1451, t1457,
+        t1462, t1463, t1465, t1466, t1468, t1469, t1471, t1472, t1473, t1474, t1475, t1476, t1477,
         t1478, t1480, t1481, t1482, t1483, t1484, t1485, t1486, t1487, t1488,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
@@ -4874,684 +4866,652 @@ pub fn forward_dynamics_derivatives(
                                 mul_add(pitch_dot * p.rear_right_point_z, -t10, -t2 * t60),
                             )
                                 - mul_add(t2, -t57, pitch_dot * p.rear_right_point_x * t6))));
-        let t221 = t202;
-        let t222 = t199;
-        let t223 = t174;
-        let t224 = t171;
-        let t225 = t143;
-        let t226 = t140;
-        let t227 = t115;
-        let t228 = t112;
-        let t229 = mul_add(p.torso_mount_z, t10, p.torso_mount_x * t6);
-        let t230 = mul_add(p.right_mount_y, -t6, s_roll * p.right_mount_z);
-        let t231 = mul_add(p.left_mount_y, -t6, s_roll * p.left_mount_z);
-        let t232 = mul_add(c_pitch, -p.torso_mount_z, s_pitch * p.torso_mount_x);
-        let t233 = mul_add(c_pitch, -s_right_shoulder, s_pitch * c_right_shoulder);
-        let t234 = mul_add(s_pitch, s_right_shoulder, c_pitch * c_right_shoulder);
-        let t235 = mul_add(s_right_elbow, -t234, c_right_elbow * t233);
-        let t236 = mul_add(c_pitch, -s_left_shoulder, -s_pitch * c_left_shoulder);
-        let t237 = mul_add(s_pitch, -s_left_shoulder, c_pitch * c_left_shoulder);
-        let t238 = mul_add(s_left_elbow, -t237, c_left_elbow * t236);
-        let t239 = mul_add(s_right_elbow, t233, c_right_elbow * t234);
-        let t240 = mul_add(s_left_elbow, t236, c_left_elbow * t237);
-        let t241 = 0.00000000000000006123233995736766 * mul_add(
-            c_right_shoulder,
-            c_right_elbow,
-            -t185,
-        );
-        let t242 = 0.00000000000000006123233995736766 * mul_add(
-            c_left_shoulder,
-            c_left_elbow,
-            -t126,
-        );
-        let t243 = 0.00000000000000006123233995736766 * mul_add(
-            s_right_shoulder,
-            c_right_elbow,
-            t184,
-        );
-        let t244 = 0.00000000000000006123233995736766 * mul_add(
-            s_left_shoulder,
-            c_left_elbow,
-            t125,
-        );
-        let t245 = c_right_elbow * t195;
-        let t246 = s_right_elbow * t195;
-        let t247 = s_right_shoulder * t246;
-        let t248 = c_left_elbow * t136;
-        let t249 = s_left_elbow * t136;
-        let t250 = s_left_shoulder * t249;
-        let t251 = c_right_shoulder * t246;
-        let t252 = c_left_shoulder * t249;
-        let t253 = p.left_shoulder_com_x * t108;
-        let t254 = mul_add(c_left_shoulder, t248, -t250);
-        let t255 = p.torso_mount_x * t254;
-        let t256 = mul_add(s_left_shoulder, -t248, -t252);
-        let t257 = mul_add(c_pitch, t256, -s_pitch * t254);
-        let t258 = mul_add(s_pitch, -t256, -c_pitch * t254);
-        let t259 = mul_add(s_roll, -t258, 0.00000000000000006123233995736766 * c_roll * t254);
-        let t260 = p.left_elbow_origin_x * t248;
-        let t261 = p.left_elbow_com_x * t136;
-        let t262 = p.left_elbow_inertia_zz + t261;
-        let t263 = t260 + t262;
-        let t264 = p.right_shoulder_com_x * t167;
-        let t265 = mul_add(c_right_shoulder, t245, -t247);
-        let t266 = p.torso_mount_x * t265;
-        let t267 = mul_add(s_right_shoulder, -t245, -t251);
-        let t268 = mul_add(c_pitch, t267, s_pitch * t265);
-        let t269 = mul_add(s_pitch, -t267, c_pitch * t265);
-        let t270 = mul_add(s_roll, -t269, 0.00000000000000006123233995736766 * c_roll * t265);
-        let t271 = p.right_elbow_origin_x * t245;
-        let t272 = p.right_elbow_com_x * t195;
-        let t273 = p.right_elbow_inertia_zz + t272;
-        let t274 = t271 + t273;
-        let t275 = p.torso_lift_com_z * t74;
-        let t276 = p.left_elbow_inertia_yy + t261;
-        let t277 = p.right_elbow_inertia_yy + t272;
-        let t278 = mul_add(
+        let t221 = p.torso_lift_com_z * t74;
+        let t222 = p.left_shoulder_com_x * t108;
+        let t223 = p.left_elbow_com_x * t136;
+        let t224 = p.left_elbow_inertia_yy + t223;
+        let t225 = p.left_elbow_inertia_zz + t223;
+        let t226 = p.right_shoulder_com_x * t167;
+        let t227 = p.right_elbow_com_x * t195;
+        let t228 = p.right_elbow_inertia_yy + t227;
+        let t229 = p.right_elbow_inertia_zz + t227;
+        let t230 = c_right_elbow * t195;
+        let t231 = s_right_elbow * t195;
+        let t232 = p.right_elbow_origin_x * t230;
+        let t233 = mul_add(
             p.right_elbow_origin_x,
-            -t246,
-            mul_add(t277, -t186, p.right_elbow_inertia_xx * t186),
+            -t231,
+            mul_add(t228, -t186, p.right_elbow_inertia_xx * t186),
         );
-        let t279 = mul_add(2.0, t271, p.right_elbow_origin_x * t194);
-        let t280 = p.right_shoulder_inertia_xx
-            + mul_add(t277, t187, p.right_elbow_inertia_xx * t183);
-        let t281 = (p.right_shoulder_inertia_yy + t264)
-            + (mul_add(t277, t183, p.right_elbow_inertia_xx * t187) + t279);
-        let t282 = (p.right_shoulder_inertia_zz + t264) + (t273 + t279);
-        let t283 = p.right_shoulder_mass + p.right_elbow_mass;
-        let t284 = p.right_mount_y * t283;
-        let t285 = t167 + (t194 + t245);
-        let t286 = mul_add(c_right_shoulder, t285, -t247);
-        let t287 = mul_add(s_right_shoulder, t285, t251);
-        let t288 = p.right_mount_y * t287;
-        let t289 = s_right_shoulder * t278;
-        let t290 = mul_add(c_right_shoulder, t280, -t289);
-        let t291 = c_right_shoulder * t278;
-        let t292 = mul_add(s_right_shoulder, -t281, t291);
-        let t293 = mul_add(c_right_shoulder, t292, s_right_shoulder * t290);
-        let t294 = mul_add(
+        let t234 = mul_add(2.0, t232, p.right_elbow_origin_x * t194);
+        let t235 = p.right_shoulder_inertia_xx
+            + mul_add(t228, t187, p.right_elbow_inertia_xx * t183);
+        let t236 = (p.right_shoulder_inertia_yy + t226)
+            + (mul_add(t228, t183, p.right_elbow_inertia_xx * t187) + t234);
+        let t237 = (p.right_shoulder_inertia_zz + t226) + (t229 + t234);
+        let t238 = p.right_shoulder_mass + p.right_elbow_mass;
+        let t239 = p.right_mount_y * t238;
+        let t240 = t167 + (t230 + t194);
+        let t241 = s_right_shoulder * t231;
+        let t242 = mul_add(c_right_shoulder, t240, -t241);
+        let t243 = c_right_shoulder * t231;
+        let t244 = mul_add(s_right_shoulder, t240, t243);
+        let t245 = p.right_mount_y * t244;
+        let t246 = s_right_shoulder * t233;
+        let t247 = mul_add(c_right_shoulder, t235, -t246);
+        let t248 = c_right_shoulder * t233;
+        let t249 = mul_add(s_right_shoulder, -t236, t248);
+        let t250 = mul_add(c_right_shoulder, t249, s_right_shoulder * t247);
+        let t251 = mul_add(
             c_right_shoulder,
-            mul_add(c_right_shoulder, t281, t289),
-            s_right_shoulder * mul_add(s_right_shoulder, t280, t291),
+            mul_add(c_right_shoulder, t236, t246),
+            s_right_shoulder * mul_add(s_right_shoulder, t235, t248),
         );
-        let t295 = 0.00000000000000006123233995736766 * t282;
-        let t296 = p.right_mount_z * t287;
-        let t297 = t288;
-        let t298 = mul_add(
+        let t252 = 0.00000000000000006123233995736766 * t237;
+        let t253 = p.right_mount_z * t244;
+        let t254 = t245;
+        let t255 = mul_add(
             2.0,
-            mul_add(0.00000000000000006123233995736766, t288, t296),
-            t283 * mul_add(p.right_mount_y, p.right_mount_y, t152),
+            mul_add(0.00000000000000006123233995736766, t245, t253),
+            t238 * mul_add(p.right_mount_y, p.right_mount_y, t152),
         );
-        let t299 = p.right_mount_y * t286;
-        let t300 = p.right_mount_z * t286;
-        let t301 = mul_add(
+        let t256 = p.right_mount_y * t242;
+        let t257 = p.right_mount_z * t242;
+        let t258 = c_left_elbow * t136;
+        let t259 = s_left_elbow * t136;
+        let t260 = p.left_elbow_origin_x * t258;
+        let t261 = mul_add(
             p.left_elbow_origin_x,
-            -t249,
-            mul_add(t276, -t127, p.left_elbow_inertia_xx * t127),
+            -t259,
+            mul_add(t224, -t127, p.left_elbow_inertia_xx * t127),
         );
-        let t302 = mul_add(2.0, t260, p.left_elbow_origin_x * t135);
-        let t303 = p.left_shoulder_inertia_xx + mul_add(t276, t128, p.left_elbow_inertia_xx * t124);
-        let t304 = (p.left_shoulder_inertia_yy + t253)
-            + (mul_add(t276, t124, p.left_elbow_inertia_xx * t128) + t302);
-        let t305 = (p.left_shoulder_inertia_zz + t253) + (t262 + t302);
-        let t306 = p.left_shoulder_mass + p.left_elbow_mass;
-        let t307 = p.left_mount_y * t306;
-        let t308 = t108 + (t135 + t248);
-        let t309 = mul_add(c_left_shoulder, t308, -t250);
-        let t310 = mul_add(s_left_shoulder, t308, t252);
-        let t311 = p.left_mount_y * t310;
-        let t312 = s_left_shoulder * t301;
-        let t313 = mul_add(c_left_shoulder, t303, -t312);
-        let t314 = c_left_shoulder * t301;
-        let t315 = mul_add(s_left_shoulder, -t304, t314);
-        let t316 = mul_add(c_left_shoulder, t315, s_left_shoulder * t313);
-        let t317 = mul_add(
+        let t262 = mul_add(2.0, t260, p.left_elbow_origin_x * t135);
+        let t263 = p.left_shoulder_inertia_xx + mul_add(t224, t128, p.left_elbow_inertia_xx * t124);
+        let t264 = (p.left_shoulder_inertia_yy + t222)
+            + (mul_add(t224, t124, p.left_elbow_inertia_xx * t128) + t262);
+        let t265 = (p.left_shoulder_inertia_zz + t222) + (t225 + t262);
+        let t266 = p.left_shoulder_mass + p.left_elbow_mass;
+        let t267 = p.left_mount_y * t266;
+        let t268 = t108 + (t258 + t135);
+        let t269 = s_left_shoulder * t259;
+        let t270 = mul_add(c_left_shoulder, t268, -t269);
+        let t271 = c_left_shoulder * t259;
+        let t272 = mul_add(s_left_shoulder, t268, t271);
+        let t273 = p.left_mount_y * t272;
+        let t274 = s_left_shoulder * t261;
+        let t275 = mul_add(c_left_shoulder, t263, -t274);
+        let t276 = c_left_shoulder * t261;
+        let t277 = mul_add(s_left_shoulder, -t264, t276);
+        let t278 = mul_add(c_left_shoulder, t277, s_left_shoulder * t275);
+        let t279 = mul_add(
             c_left_shoulder,
-            mul_add(c_left_shoulder, t304, t312),
-            s_left_shoulder * mul_add(s_left_shoulder, t303, t314),
+            mul_add(c_left_shoulder, t264, t274),
+            s_left_shoulder * mul_add(s_left_shoulder, t263, t276),
         );
-        let t318 = 0.00000000000000006123233995736766 * t305;
-        let t319 = t311;
-        let t320 = p.left_mount_z * t310;
-        let t321 = mul_add(
+        let t280 = 0.00000000000000006123233995736766 * t265;
+        let t281 = t273;
+        let t282 = p.left_mount_z * t272;
+        let t283 = mul_add(
             2.0,
-            mul_add(0.00000000000000006123233995736766, t311, -t320),
-            t306 * mul_add(p.left_mount_y, p.left_mount_y, t88),
+            mul_add(0.00000000000000006123233995736766, t273, -t282),
+            t266 * mul_add(p.left_mount_y, p.left_mount_y, t88),
         );
-        let t322 = p.left_mount_y * t309;
-        let t323 = p.left_mount_z * t309;
-        let t324 = (p.torso_lift_mass + t283) + t306;
-        let t325 = p.torso_mount_x * t324;
-        let t326 = s_pitch * t324;
-        let t327 = t70 * t324;
-        let t328 = t286 + t309;
-        let t329 = mul_add(0.00000000000000006123233995736766, t287, t284)
-            + mul_add(0.00000000000000006123233995736766, t310, t307);
-        let t330 = c_roll * t329;
-        let t331 = (t74 + mul_add(p.right_mount_z, t283, t287))
-            + mul_add(p.left_mount_z, t306, -t310);
-        let t332 = mul_add(2.0 * t70, t331, t70 * t327);
-        let t333 = t331 + t327;
-        let t334 = p.torso_mount_x * t328;
-        let t335 = p.torso_mount_z * t333;
-        let t336 = mul_add(2.0, t334 + t335, t324 * mul_add(p.torso_mount_x, p.torso_mount_x, t68));
-        let t337 = mul_add(
+        let t284 = p.left_mount_y * t270;
+        let t285 = p.left_mount_z * t270;
+        let t286 = (p.torso_lift_mass + t238) + t266;
+        let t287 = p.torso_mount_x * t286;
+        let t288 = s_pitch * t286;
+        let t289 = t70 * t286;
+        let t290 = t242 + t270;
+        let t291 = mul_add(0.00000000000000006123233995736766, t244, t239)
+            + mul_add(0.00000000000000006123233995736766, t272, t267);
+        let t292 = c_roll * t291;
+        let t293 = (t74 + mul_add(p.right_mount_z, t238, t244))
+            + mul_add(p.left_mount_z, t266, -t272);
+        let t294 = mul_add(2.0 * t70, t293, t70 * t289);
+        let t295 = t293 + t289;
+        let t296 = p.torso_mount_x * t290;
+        let t297 = p.torso_mount_z * t295;
+        let t298 = mul_add(2.0, t296 + t297, t286 * mul_add(p.torso_mount_x, p.torso_mount_x, t68));
+        let t299 = mul_add(
             p.torso_mount_x,
-            -t329,
-            mul_add(0.00000000000000006123233995736766, t293, -t299)
-                + mul_add(0.00000000000000006123233995736766, t316, -t322),
+            -t291,
+            mul_add(0.00000000000000006123233995736766, t250, -t256)
+                + mul_add(0.00000000000000006123233995736766, t278, -t284),
         );
-        let t338 = mul_add(
+        let t300 = mul_add(
             p.torso_mount_z,
-            -t328,
+            -t290,
             mul_add(
                 p.torso_mount_x,
-                -t333,
+                -t295,
                 mul_add(
                     p.torso_mount_z,
-                    -t325,
-                    mul_add(t70, -t328, (t293 - t300) + (-t316 - t323)),
+                    -t287,
+                    mul_add(t70, -t290, (t250 - t257) + (-t278 - t285)),
                 ),
             ),
         );
-        let t339 = mul_add(
+        let t301 = mul_add(
             p.torso_mount_z,
-            -t329,
+            -t291,
             mul_add(
                 t70,
-                -t329,
+                -t291,
                 mul_add(
                     p.right_mount_z,
-                    -t284,
+                    -t239,
                     mul_add(
                         0.00000000000000006123233995736766,
-                        -t296,
-                        mul_add(0.00000000000000006123233995736766, t294, -t295),
+                        -t253,
+                        mul_add(0.00000000000000006123233995736766, t251, -t252),
                     )
-                        - t297,
+                        - t254,
                 )
                     + mul_add(
                         p.left_mount_z,
-                        -t307,
+                        -t267,
                         mul_add(
                             0.00000000000000006123233995736766,
-                            -t320,
-                            mul_add(0.00000000000000006123233995736766, -t317, t318) + t319,
+                            -t282,
+                            mul_add(0.00000000000000006123233995736766, -t279, t280) + t281,
                         ),
                     ),
             ),
         );
-        let t340 = t328 + t325;
-        let t341 = mul_add(p.torso_mount_z, t324, t333);
-        let t342 = p.platform_inertia_xx
+        let t302 = t290 + t287;
+        let t303 = mul_add(p.torso_mount_z, t286, t295);
+        let t304 = p.platform_inertia_xx
             + (mul_add(
                     2.0,
-                    -t334,
+                    -t296,
                     mul_add(
                         p.torso_mount_x,
-                        -t325,
-                        (((p.torso_lift_inertia_xx + t275)
-                                    + (mul_add(s_right_shoulder, -t292, c_right_shoulder * t290)
-                                            + t298))
-                                + (mul_add(s_left_shoulder, -t315, c_left_shoulder * t313) + t321))
-                            + t332,
+                        -t287,
+                        (((p.torso_lift_inertia_xx + t221)
+                                    + (mul_add(s_right_shoulder, -t249, c_right_shoulder * t247)
+                                            + t255))
+                                + (mul_add(s_left_shoulder, -t277, c_left_shoulder * t275) + t283))
+                            + t294,
                     ),
                 )
-                    + t336);
-        let t343 = p.platform_inertia_yy
-            + (((((p.torso_lift_inertia_yy + t275)
+                    + t298);
+        let t305 = p.platform_inertia_yy
+            + (((((p.torso_lift_inertia_yy + t221)
                                 + (mul_add(
                                         0.00000000000000012246467991473532,
-                                        -t297,
+                                        -t254,
                                         mul_add(
                                             p.right_mount_y,
-                                            -t284,
+                                            -t239,
                                             mul_add(
                                                 0.000000000000000000000000000000003749399456654644,
-                                                t294,
-                                                t282,
+                                                t251,
+                                                t237,
                                             ),
                                         ),
                                     )
-                                        + t298))
+                                        + t255))
                             + (mul_add(
                                     0.00000000000000012246467991473532,
-                                    -t319,
+                                    -t281,
                                     mul_add(
                                         p.left_mount_y,
-                                        -t307,
+                                        -t267,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t317,
-                                            t305,
+                                            t279,
+                                            t265,
                                         ),
                                     ),
                                 )
-                                    + t321))
-                        + t332)
-                    + t336);
-        let t344 = p.platform_inertia_zz
+                                    + t283))
+                        + t294)
+                    + t298);
+        let t306 = p.platform_inertia_zz
             + (mul_add(
                     2.0,
-                    -t335,
+                    -t297,
                     mul_add(
-                        t324,
+                        t286,
                         -t68,
                         (p.torso_lift_inertia_zz
                                 + (mul_add(
                                         2.0,
-                                        -t296,
+                                        -t253,
                                         mul_add(
-                                            t283,
+                                            t238,
                                             -t152,
                                             mul_add(
                                                 0.000000000000000000000000000000003749399456654644,
-                                                t282,
-                                                t294,
+                                                t237,
+                                                t251,
                                             ),
                                         ),
                                     )
-                                        + t298))
+                                        + t255))
                             + (mul_add(
                                     2.0,
-                                    t320,
+                                    t282,
                                     mul_add(
-                                        t306,
+                                        t266,
                                         -t88,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t305,
-                                            t317,
+                                            t265,
+                                            t279,
                                         ),
                                     ),
                                 )
-                                    + t321),
+                                    + t283),
                     ),
                 )
-                    + t336);
-        let t345 = p.platform_mass + t324;
-        let t346 = mul_add(s_pitch, t341, c_pitch * t340);
-        let t347 = mul_add(s_pitch, -t340, c_pitch * t341);
-        let t348 = s_pitch * t338;
-        let t349 = mul_add(c_pitch, t342, t348);
-        let t350 = mul_add(s_pitch, t339, c_pitch * t337);
-        let t351 = c_pitch * t338;
-        let t352 = mul_add(s_pitch, t344, t351);
-        let t353 = mul_add(s_pitch, -t337, c_pitch * t339);
-        let t354 = mul_add(s_roll, -t347, t330);
-        let t355 = mul_add(s_roll, t343, c_roll * t353);
-        let t356 = mul_add(c_roll, -t347, -s_roll * t329);
-        let t357 = -t346;
-        let t358 = s_roll * t357;
-        let t359 = -t340;
-        let t360 = t324 * t7;
-        let t361 = -t310;
-        let t362 = p.torso_mount_x * t309;
-        let t363 = mul_add(
+                    + t298);
+        let t307 = p.platform_mass + t286;
+        let t308 = mul_add(s_pitch, t303, c_pitch * t302);
+        let t309 = mul_add(s_pitch, -t302, c_pitch * t303);
+        let t310 = s_pitch * t300;
+        let t311 = mul_add(c_pitch, t304, t310);
+        let t312 = mul_add(s_pitch, t301, c_pitch * t299);
+        let t313 = c_pitch * t300;
+        let t314 = mul_add(s_pitch, t306, t313);
+        let t315 = mul_add(s_pitch, -t299, c_pitch * t301);
+        let t316 = mul_add(s_roll, -t309, t292);
+        let t317 = mul_add(s_roll, t305, c_roll * t315);
+        let t318 = mul_add(c_roll, -t309, -s_roll * t291);
+        let t319 = -t308;
+        let t320 = s_roll * t319;
+        let t321 = -t302;
+        let t322 = t286 * t7;
+        let t323 = -t272;
+        let t324 = p.torso_mount_x * t270;
+        let t325 = mul_add(
             0.00000000000000006123233995736766 * p.torso_mount_z,
-            -t309,
+            -t270,
             mul_add(
                 0.00000000000000006123233995736766 * t70,
-                -t309,
-                mul_add(0.00000000000000006123233995736766, -t323, -t322),
+                -t270,
+                mul_add(0.00000000000000006123233995736766, -t285, -t284),
             ),
         );
-        let t364 = mul_add(t70, t361, mul_add(p.left_mount_z, t361, t305))
-            + mul_add(p.torso_mount_z, t361, t362);
-        let t365 = mul_add(
+        let t326 = mul_add(t70, t323, mul_add(p.left_mount_z, t323, t265))
+            + mul_add(p.torso_mount_z, t323, t324);
+        let t327 = mul_add(
             0.00000000000000006123233995736766,
-            t362,
-            mul_add(p.left_mount_y, -t361, t318),
+            t324,
+            mul_add(p.left_mount_y, -t323, t280),
         );
-        let t366 = mul_add(s_pitch, -t309, c_pitch * t361);
-        let t367 = mul_add(c_pitch, -t309, -s_pitch * t361);
-        let t368 = mul_add(s_roll, -t367, 0.00000000000000006123233995736766 * c_roll * t309);
-        let t369 = mul_add(
-            -0.00000000000000006123233995736766 * p.torso_mount_z,
-            t254,
+        let t328 = mul_add(s_pitch, -t270, c_pitch * t323);
+        let t329 = mul_add(c_pitch, -t270, -s_pitch * t323);
+        let t330 = mul_add(s_roll, -t329, 0.00000000000000006123233995736766 * c_roll * t270);
+        let t331 = t225 + t260;
+        let t332 = mul_add(s_left_shoulder, -t258, -t271);
+        let t333 = mul_add(c_left_shoulder, t258, -t269);
+        let t334 = p.torso_mount_x * t333;
+        let t335 = mul_add(
+            0.00000000000000006123233995736766 * p.torso_mount_z,
+            -t333,
             mul_add(
-                -0.00000000000000006123233995736766 * t70,
-                t254,
+                0.00000000000000006123233995736766 * t70,
+                -t333,
                 mul_add(
                     0.00000000000000006123233995736766 * p.left_mount_z,
-                    -t254,
-                    -p.left_mount_y * t254,
+                    -t333,
+                    -p.left_mount_y * t333,
                 ),
             ),
         );
-        let t370 = mul_add(t70, t256, mul_add(p.left_mount_z, t256, t263))
-            + mul_add(p.torso_mount_z, t256, t255);
-        let t371 = mul_add(
+        let t336 = mul_add(t70, t332, mul_add(p.left_mount_z, t332, t331))
+            + mul_add(p.torso_mount_z, t332, t334);
+        let t337 = mul_add(
             0.00000000000000006123233995736766,
-            t255,
-            mul_add(p.left_mount_y, -t256, 0.00000000000000006123233995736766 * t263),
+            t334,
+            mul_add(p.left_mount_y, -t332, 0.00000000000000006123233995736766 * t331),
         );
-        let t372 = -t287;
-        let t373 = p.torso_mount_x * t286;
-        let t374 = mul_add(
+        let t338 = mul_add(s_pitch, -t333, c_pitch * t332);
+        let t339 = mul_add(c_pitch, -t333, -s_pitch * t332);
+        let t340 = mul_add(s_roll, -t339, 0.00000000000000006123233995736766 * c_roll * t333);
+        let t341 = -t244;
+        let t342 = p.torso_mount_x * t242;
+        let t343 = mul_add(
             0.00000000000000006123233995736766 * p.torso_mount_z,
-            -t286,
+            -t242,
             mul_add(
                 0.00000000000000006123233995736766 * t70,
-                -t286,
-                mul_add(0.00000000000000006123233995736766, -t300, t299),
+                -t242,
+                mul_add(0.00000000000000006123233995736766, -t257, t256),
             ),
         );
-        let t375 = mul_add(t70, t372, mul_add(p.right_mount_z, t372, -t282))
-            + mul_add(p.torso_mount_z, t372, -t373);
-        let t376 = mul_add(
+        let t344 = mul_add(t70, t341, mul_add(p.right_mount_z, t341, -t237))
+            + mul_add(p.torso_mount_z, t341, -t342);
+        let t345 = mul_add(
             0.00000000000000006123233995736766,
-            t373,
-            mul_add(p.right_mount_y, -t372, t295),
+            t342,
+            mul_add(p.right_mount_y, -t341, t252),
         );
-        let t377 = mul_add(s_pitch, t286, c_pitch * t372);
-        let t378 = mul_add(s_pitch, -t372, c_pitch * t286);
-        let t379 = mul_add(s_roll, -t378, 0.00000000000000006123233995736766 * c_roll * t286);
-        let t380 = mul_add(
-            -0.00000000000000006123233995736766 * p.torso_mount_z,
-            t265,
+        let t346 = mul_add(s_pitch, t242, c_pitch * t341);
+        let t347 = mul_add(s_pitch, -t341, c_pitch * t242);
+        let t348 = mul_add(s_roll, -t347, 0.00000000000000006123233995736766 * c_roll * t242);
+        let t349 = t229 + t232;
+        let t350 = mul_add(s_right_shoulder, -t230, -t243);
+        let t351 = mul_add(c_right_shoulder, t230, -t241);
+        let t352 = p.torso_mount_x * t351;
+        let t353 = mul_add(
+            0.00000000000000006123233995736766 * p.torso_mount_z,
+            -t351,
             mul_add(
-                -0.00000000000000006123233995736766 * t70,
-                t265,
+                0.00000000000000006123233995736766 * t70,
+                -t351,
                 mul_add(
                     0.00000000000000006123233995736766 * p.right_mount_z,
-                    -t265,
-                    p.right_mount_y * t265,
+                    -t351,
+                    p.right_mount_y * t351,
                 ),
             ),
         );
-        let t381 = mul_add(t70, t267, mul_add(p.right_mount_z, t267, -t274))
-            + mul_add(p.torso_mount_z, t267, -t266);
-        let t382 = mul_add(
+        let t354 = mul_add(t70, t350, mul_add(p.right_mount_z, t350, -t349))
+            + mul_add(p.torso_mount_z, t350, -t352);
+        let t355 = mul_add(
             0.00000000000000006123233995736766,
-            t266,
-            mul_add(p.right_mount_y, -t267, 0.00000000000000006123233995736766 * t274),
+            t352,
+            mul_add(p.right_mount_y, -t350, 0.00000000000000006123233995736766 * t349),
         );
-        let t383 = p.rear_right_point_x * t11;
-        let t384 = p.rear_right_damping * t383;
-        let t385 = p.rear_right_point_x * t6;
-        let t386 = p.rear_right_damping * t385;
-        let t387 = p.rear_right_point_z * t10;
-        let t388 = p.rear_right_damping * t387;
-        let t389 = p.rear_right_point_z * t7;
-        let t390 = p.rear_right_damping * t389;
-        let t391 = p.rear_left_point_x * t11;
-        let t392 = p.rear_left_damping * t391;
-        let t393 = p.rear_left_point_x * t6;
-        let t394 = p.rear_left_damping * t393;
-        let t395 = p.rear_left_point_z * t10;
-        let t396 = p.rear_left_damping * t395;
-        let t397 = p.rear_left_point_z * t7;
-        let t398 = p.rear_left_damping * t397;
-        let t399 = p.front_right_point_x * t11;
-        let t400 = p.front_right_damping * t399;
-        let t401 = p.front_right_point_x * t6;
-        let t402 = p.front_right_damping * t401;
-        let t403 = p.front_right_point_z * t10;
-        let t404 = p.front_right_damping * t403;
-        let t405 = p.front_right_point_z * t7;
-        let t406 = p.front_right_damping * t405;
-        let t407 = p.front_left_point_x * t11;
-        let t408 = p.front_left_damping * t407;
-        let t409 = p.front_left_point_x * t6;
-        let t410 = p.front_left_damping * t409;
-        let t411 = p.front_left_point_z * t10;
-        let t412 = p.front_left_damping * t411;
-        let t413 = p.front_left_point_z * t7;
-        let t414 = p.front_left_damping * t413;
-        let t415 = roll_dot * t0;
-        let t416 = 0.00000000000000006123233995736766 * t415;
-        let t417 = yaw_dot * t2;
-        let t418 = pitch_dot * w_platform_z;
-        let t419 = pitch_dot * w_platform_x;
-        let t420 = mul_add(s_pitch, t417, -t418);
-        let t421 = mul_add(-c_pitch, t417, t419);
-        let t422 = mul_add(w_platform_y, -t64, -w_platform_z * t69);
-        let t423 = mul_add(p.torso_mount_x, t23, p.torso_mount_z * t25);
-        let t424 = w_platform_x * t69;
-        let t425 = mul_add(w_platform_y, -t66, t424);
-        let t426 = t70 * t19;
-        let t427 = t70 * t25;
-        let t428 = t70 * t15;
-        let t429 = mul_add(-w_platform_y, t71, -t428);
-        let t430 = mul_add(-p.torso_mount_x, t415, t425) + t429;
-        let t431 = 2.0 * w_platform_y * torso_lift_dot;
-        let t432 = t431 + (t426 + mul_add(t70, t415, mul_add(p.torso_mount_z, t415, t422)));
-        let t433 = 2.0 * w_platform_x * torso_lift_dot;
-        let t434 = -t433
-            + (t427
-                    + mul_add(
-                        t70,
-                        -t420,
-                        mul_add(p.torso_mount_z, -t420, p.torso_mount_x * t421) + t423,
-                    ));
-        let t435 = p.left_mount_y * t23;
-        let t436 = mul_add(p.left_mount_z, t19, t435);
-        let t437 = mul_add(p.left_mount_y, -t15, w_platform_z * t94);
-        let t438 = p.left_mount_z * t15;
-        let t439 = mul_add(-w_platform_y, t94, -t438);
-        let t440 = t436 + (t432 + mul_add(p.left_mount_y, -t421, p.left_mount_z * t415));
-        let t441 = t437 + mul_add(p.left_mount_z, -t420, t434);
-        let t442 = t439 + mul_add(p.left_mount_y, t420, t430);
-        let t443 = t416 - t421;
-        let t444 = 0.00000000000000006123233995736766 * t421;
-        let t445 = t415 + t444;
-        let t446 = mul_add(0.00000000000000006123233995736766, t441, -t442);
-        let t447 = mul_add(0.00000000000000006123233995736766, t442, t441);
-        let t448 = left_shoulder_dot * w_left_shoulder_y;
-        let t449 = left_shoulder_dot * w_left_shoulder_x;
-        let t450 = mul_add(s_left_shoulder, t443, c_left_shoulder * t420) + t448;
-        let t451 = mul_add(s_left_shoulder, -t420, c_left_shoulder * t443) - t449;
-        let t452 = mul_add(s_left_shoulder, t446, c_left_shoulder * t440);
-        let t453 = mul_add(s_left_shoulder, -t440, c_left_shoulder * t446);
-        let t454 = w_left_shoulder_y * t122;
-        let t455 = mul_add(-w_left_shoulder_z, t121, -t454);
-        let t456 = w_left_shoulder_x * t122;
-        let t457 = w_left_shoulder_x * t121;
-        let t458 = t452 + t455;
-        let t459 = t456 + mul_add(p.left_elbow_origin_x, t445, t453);
-        let t460 = left_elbow_dot * w_left_elbow_y;
-        let t461 = left_elbow_dot * w_left_elbow_x;
-        let t462 = mul_add(s_left_elbow, -t450, c_left_elbow * t451) - t461;
-        let t463 = p.right_mount_y * t23;
-        let t464 = mul_add(p.right_mount_z, t19, t463);
-        let t465 = mul_add(p.right_mount_y, -t15, w_platform_z * t156);
-        let t466 = p.right_mount_z * t15;
-        let t467 = mul_add(-w_platform_y, t156, -t466);
-        let t468 = t464 + (t432 + mul_add(p.right_mount_y, -t421, p.right_mount_z * t415));
-        let t469 = t465 + mul_add(p.right_mount_z, -t420, t434);
-        let t470 = t467 + mul_add(p.right_mount_y, t420, t430);
-        let t471 = t416 + t421;
-        let t472 = -t415 + t444;
-        let t473 = mul_add(0.00000000000000006123233995736766, t469, t470);
-        let t474 = mul_add(0.00000000000000006123233995736766, t470, -t469);
-        let t475 = right_shoulder_dot * w_right_shoulder_y;
-        let t476 = right_shoulder_dot * w_right_shoulder_x;
-        let t477 = mul_add(s_right_shoulder, t471, c_right_shoulder * t420) + t475;
-        let t478 = mul_add(s_right_shoulder, -t420, c_right_shoulder * t471) - t476;
-        let t479 = mul_add(s_right_shoulder, t473, c_right_shoulder * t468);
-        let t480 = mul_add(s_right_shoulder, -t468, c_right_shoulder * t473);
-        let t481 = w_right_shoulder_y * t181;
-        let t482 = mul_add(-w_right_shoulder_z, t180, -t481);
-        let t483 = w_right_shoulder_x * t181;
-        let t484 = w_right_shoulder_x * t180;
-        let t485 = t479 + t482;
-        let t486 = t483 + mul_add(p.right_elbow_origin_x, t472, t480);
-        let t487 = right_elbow_dot * w_right_elbow_y;
-        let t488 = right_elbow_dot * w_right_elbow_x;
-        let t489 = mul_add(s_right_elbow, -t477, c_right_elbow * t478) - t488;
-        let t490 = mul_add(p.platform_inertia_yy, -t25, p.platform_inertia_zz * t25);
-        let t491 = mul_add(p.platform_inertia_zz, -t19, p.platform_inertia_xx * t19);
-        let t492 = p.platform_inertia_yy * t23;
-        let t493 = mul_add(p.platform_inertia_xx, -t23, t492);
-        let t494 = p.torso_lift_com_z * t19;
-        let t495 = p.torso_lift_com_z * t25;
-        let t496 = p.torso_lift_com_z * t15;
-        let t497 = mul_add(-w_platform_y, t75, -t496);
-        let t498 = t494 + mul_add(p.torso_lift_com_z, t415, t432);
-        let t499 = t495 + mul_add(p.torso_lift_com_z, -t420, t434);
-        let t500 = mul_add(p.torso_lift_inertia_yy, -t25, p.torso_lift_inertia_zz * t25);
-        let t501 = mul_add(p.torso_lift_inertia_zz, -t19, p.torso_lift_inertia_xx * t19);
-        let t502 = p.torso_lift_inertia_yy * t23;
-        let t503 = mul_add(p.torso_lift_inertia_xx, -t23, t502);
-        let t504 = w_left_shoulder_y * t110;
-        let t505 = mul_add(-w_left_shoulder_z, t111, -t504);
-        let t506 = w_left_shoulder_y * t109;
-        let t507 = w_left_shoulder_z * t109;
-        let t508 = t506 + mul_add(p.left_shoulder_com_x, t445, t453);
-        let t509 = t507 + mul_add(p.left_shoulder_com_x, -t451, t447);
-        let t510 = w_left_shoulder_y * t118;
-        let t511 = mul_add(w_left_shoulder_z, -t115, t510);
-        let t512 = mul_add(w_left_shoulder_x, -t118, w_left_shoulder_z * t112);
-        let t513 = mul_add(w_left_shoulder_y, -t112, w_left_shoulder_x * t115);
-        let t514 = w_left_elbow_y * t137;
-        let t515 = mul_add(-w_left_elbow_z, t139, -t514);
-        let t516 = w_left_elbow_x * t137;
-        let t517 = w_left_elbow_z * t138;
-        let t518 = mul_add(s_left_elbow, t459, c_left_elbow * t458) + t515;
-        let t519 = t516
-            + mul_add(p.left_elbow_com_x, t445, mul_add(s_left_elbow, -t458, c_left_elbow * t459));
-        let t520 = t517
+        let t356 = mul_add(s_pitch, t351, c_pitch * t350);
+        let t357 = mul_add(s_pitch, -t350, c_pitch * t351);
+        let t358 = mul_add(s_roll, -t357, 0.00000000000000006123233995736766 * c_roll * t351);
+        let t359 = p.rear_right_point_x * t11;
+        let t360 = p.rear_right_damping * t359;
+        let t361 = p.rear_right_point_x * t6;
+        let t362 = p.rear_right_damping * t361;
+        let t363 = p.rear_right_point_z * t10;
+        let t364 = p.rear_right_damping * t363;
+        let t365 = p.rear_right_point_z * t7;
+        let t366 = p.rear_right_damping * t365;
+        let t367 = p.rear_left_point_x * t11;
+        let t368 = p.rear_left_damping * t367;
+        let t369 = p.rear_left_point_x * t6;
+        let t370 = p.rear_left_damping * t369;
+        let t371 = p.rear_left_point_z * t10;
+        let t372 = p.rear_left_damping * t371;
+        let t373 = p.rear_left_point_z * t7;
+        let t374 = p.rear_left_damping * t373;
+        let t375 = p.front_right_point_x * t11;
+        let t376 = p.front_right_damping * t375;
+        let t377 = p.front_right_point_x * t6;
+        let t378 = p.front_right_damping * t377;
+        let t379 = p.front_right_point_z * t10;
+        let t380 = p.front_right_damping * t379;
+        let t381 = p.front_right_point_z * t7;
+        let t382 = p.front_right_damping * t381;
+        let t383 = p.front_left_point_x * t11;
+        let t384 = p.front_left_damping * t383;
+        let t385 = p.front_left_point_x * t6;
+        let t386 = p.front_left_damping * t385;
+        let t387 = p.front_left_point_z * t10;
+        let t388 = p.front_left_damping * t387;
+        let t389 = p.front_left_point_z * t7;
+        let t390 = p.front_left_damping * t389;
+        let t391 = roll_dot * t0;
+        let t392 = yaw_dot * t2;
+        let t393 = pitch_dot * w_platform_z;
+        let t394 = pitch_dot * w_platform_x;
+        let t395 = mul_add(s_pitch, t392, -t393);
+        let t396 = mul_add(-c_pitch, t392, t394);
+        let t397 = mul_add(w_platform_y, -t64, -w_platform_z * t69);
+        let t398 = mul_add(p.torso_mount_x, t23, p.torso_mount_z * t25);
+        let t399 = w_platform_x * t69;
+        let t400 = mul_add(w_platform_y, -t66, t399);
+        let t401 = t70 * t19;
+        let t402 = t70 * t25;
+        let t403 = t70 * t15;
+        let t404 = mul_add(-w_platform_y, t71, -t403);
+        let t405 = mul_add(-p.torso_mount_x, t391, t400) + t404;
+        let t406 = 2.0 * w_platform_y * torso_lift_dot;
+        let t407 = (t401 + mul_add(t70, t391, mul_add(p.torso_mount_z, t391, t397))) + t406;
+        let t408 = 2.0 * w_platform_x * torso_lift_dot;
+        let t409 = (t402
+                + mul_add(
+                    t70,
+                    -t395,
+                    mul_add(p.torso_mount_z, -t395, p.torso_mount_x * t396) + t398,
+                ))
+            - t408;
+        let t410 = p.left_mount_y * t23;
+        let t411 = mul_add(p.left_mount_z, t19, t410);
+        let t412 = mul_add(p.left_mount_y, -t15, w_platform_z * t94);
+        let t413 = p.left_mount_z * t15;
+        let t414 = mul_add(-w_platform_y, t94, -t413);
+        let t415 = t411 + (t407 + mul_add(p.left_mount_y, -t396, p.left_mount_z * t391));
+        let t416 = t412 + mul_add(p.left_mount_z, -t395, t409);
+        let t417 = t414 + mul_add(p.left_mount_y, t395, t405);
+        let t418 = 0.00000000000000006123233995736766 * t391;
+        let t419 = t418 - t396;
+        let t420 = 0.00000000000000006123233995736766 * t396;
+        let t421 = t391 + t420;
+        let t422 = mul_add(0.00000000000000006123233995736766, t416, -t417);
+        let t423 = mul_add(0.00000000000000006123233995736766, t417, t416);
+        let t424 = left_shoulder_dot * w_left_shoulder_y;
+        let t425 = left_shoulder_dot * w_left_shoulder_x;
+        let t426 = mul_add(s_left_shoulder, t419, c_left_shoulder * t395) + t424;
+        let t427 = mul_add(s_left_shoulder, -t395, c_left_shoulder * t419) - t425;
+        let t428 = mul_add(s_left_shoulder, t422, c_left_shoulder * t415);
+        let t429 = mul_add(s_left_shoulder, -t415, c_left_shoulder * t422);
+        let t430 = w_left_shoulder_y * t122;
+        let t431 = mul_add(-w_left_shoulder_z, t121, -t430);
+        let t432 = w_left_shoulder_x * t122;
+        let t433 = w_left_shoulder_x * t121;
+        let t434 = t428 + t431;
+        let t435 = t432 + mul_add(p.left_elbow_origin_x, t421, t429);
+        let t436 = left_elbow_dot * w_left_elbow_y;
+        let t437 = left_elbow_dot * w_left_elbow_x;
+        let t438 = mul_add(s_left_elbow, -t426, c_left_elbow * t427) - t437;
+        let t439 = p.right_mount_y * t23;
+        let t440 = mul_add(p.right_mount_z, t19, t439);
+        let t441 = mul_add(p.right_mount_y, -t15, w_platform_z * t156);
+        let t442 = p.right_mount_z * t15;
+        let t443 = mul_add(-w_platform_y, t156, -t442);
+        let t444 = t440 + (t407 + mul_add(p.right_mount_y, -t396, p.right_mount_z * t391));
+        let t445 = t441 + mul_add(p.right_mount_z, -t395, t409);
+        let t446 = t443 + mul_add(p.right_mount_y, t395, t405);
+        let t447 = t418 + t396;
+        let t448 = -t391 + t420;
+        let t449 = mul_add(0.00000000000000006123233995736766, t445, t446);
+        let t450 = mul_add(0.00000000000000006123233995736766, t446, -t445);
+        let t451 = right_shoulder_dot * w_right_shoulder_y;
+        let t452 = right_shoulder_dot * w_right_shoulder_x;
+        let t453 = mul_add(s_right_shoulder, t447, c_right_shoulder * t395) + t451;
+        let t454 = mul_add(s_right_shoulder, -t395, c_right_shoulder * t447) - t452;
+        let t455 = mul_add(s_right_shoulder, t449, c_right_shoulder * t444);
+        let t456 = mul_add(s_right_shoulder, -t444, c_right_shoulder * t449);
+        let t457 = w_right_shoulder_y * t181;
+        let t458 = mul_add(-w_right_shoulder_z, t180, -t457);
+        let t459 = w_right_shoulder_x * t181;
+        let t460 = w_right_shoulder_x * t180;
+        let t461 = t455 + t458;
+        let t462 = t459 + mul_add(p.right_elbow_origin_x, t448, t456);
+        let t463 = right_elbow_dot * w_right_elbow_y;
+        let t464 = right_elbow_dot * w_right_elbow_x;
+        let t465 = mul_add(s_right_elbow, -t453, c_right_elbow * t454) - t464;
+        let t466 = mul_add(p.platform_inertia_yy, -t25, p.platform_inertia_zz * t25);
+        let t467 = mul_add(p.platform_inertia_zz, -t19, p.platform_inertia_xx * t19);
+        let t468 = p.platform_inertia_yy * t23;
+        let t469 = mul_add(p.platform_inertia_xx, -t23, t468);
+        let t470 = p.torso_lift_com_z * t19;
+        let t471 = p.torso_lift_com_z * t25;
+        let t472 = p.torso_lift_com_z * t15;
+        let t473 = mul_add(-w_platform_y, t75, -t472);
+        let t474 = t470 + mul_add(p.torso_lift_com_z, t391, t407);
+        let t475 = t471 + mul_add(p.torso_lift_com_z, -t395, t409);
+        let t476 = mul_add(p.torso_lift_inertia_yy, -t25, p.torso_lift_inertia_zz * t25);
+        let t477 = mul_add(p.torso_lift_inertia_zz, -t19, p.torso_lift_inertia_xx * t19);
+        let t478 = p.torso_lift_inertia_yy * t23;
+        let t479 = mul_add(p.torso_lift_inertia_xx, -t23, t478);
+        let t480 = w_left_shoulder_y * t110;
+        let t481 = mul_add(-w_left_shoulder_z, t111, -t480);
+        let t482 = w_left_shoulder_y * t109;
+        let t483 = w_left_shoulder_z * t109;
+        let t484 = t482 + mul_add(p.left_shoulder_com_x, t421, t429);
+        let t485 = t483 + mul_add(p.left_shoulder_com_x, -t427, t423);
+        let t486 = t112;
+        let t487 = t115;
+        let t488 = w_left_shoulder_y * t118;
+        let t489 = mul_add(w_left_shoulder_z, -t115, t488);
+        let t490 = mul_add(w_left_shoulder_x, -t118, w_left_shoulder_z * t112);
+        let t491 = mul_add(w_left_shoulder_y, -t112, w_left_shoulder_x * t115);
+        let t492 = w_left_elbow_y * t137;
+        let t493 = mul_add(-w_left_elbow_z, t139, -t492);
+        let t494 = w_left_elbow_x * t137;
+        let t495 = w_left_elbow_z * t138;
+        let t496 = mul_add(s_left_elbow, t435, c_left_elbow * t434) + t493;
+        let t497 = t494
+            + mul_add(p.left_elbow_com_x, t421, mul_add(s_left_elbow, -t434, c_left_elbow * t435));
+        let t498 = t495
             + mul_add(
                 p.left_elbow_com_x,
-                -t462,
-                t457 + mul_add(p.left_elbow_origin_x, -t451, t447),
+                -t438,
+                t433 + mul_add(p.left_elbow_origin_x, -t427, t423),
             );
-        let t521 = w_left_elbow_y * t146;
-        let t522 = mul_add(w_left_elbow_z, -t143, t521);
-        let t523 = mul_add(w_left_elbow_x, -t146, w_left_elbow_z * t140);
-        let t524 = mul_add(w_left_elbow_y, -t140, w_left_elbow_x * t143);
-        let t525 = mul_add(
+        let t499 = t140;
+        let t500 = t143;
+        let t501 = w_left_elbow_y * t146;
+        let t502 = mul_add(w_left_elbow_z, -t143, t501);
+        let t503 = mul_add(w_left_elbow_x, -t146, w_left_elbow_z * t140);
+        let t504 = mul_add(w_left_elbow_y, -t140, w_left_elbow_x * t143);
+        let t505 = mul_add(
             p.left_elbow_inertia_xx,
-            mul_add(s_left_elbow, t451, c_left_elbow * t450) + t460,
-            t522,
+            mul_add(s_left_elbow, t427, c_left_elbow * t426) + t436,
+            t502,
         );
-        let t526 = mul_add(-t520, t136, mul_add(p.left_elbow_inertia_yy, t462, t523));
-        let t527 = mul_add(t519, t136, mul_add(p.left_elbow_inertia_zz, t445, t524));
-        let t528 = w_right_shoulder_y * t169;
-        let t529 = mul_add(-w_right_shoulder_z, t170, -t528);
-        let t530 = w_right_shoulder_y * t168;
-        let t531 = w_right_shoulder_z * t168;
-        let t532 = t530 + mul_add(p.right_shoulder_com_x, t472, t480);
-        let t533 = t531 + mul_add(p.right_shoulder_com_x, -t478, t474);
-        let t534 = w_right_shoulder_y * t177;
-        let t535 = mul_add(w_right_shoulder_z, -t174, t534);
-        let t536 = mul_add(w_right_shoulder_x, -t177, w_right_shoulder_z * t171);
-        let t537 = mul_add(w_right_shoulder_y, -t171, w_right_shoulder_x * t174);
-        let t538 = w_right_elbow_y * t196;
-        let t539 = mul_add(-w_right_elbow_z, t198, -t538);
-        let t540 = w_right_elbow_x * t196;
-        let t541 = w_right_elbow_z * t197;
-        let t542 = mul_add(s_right_elbow, t486, c_right_elbow * t485) + t539;
-        let t543 = t540
+        let t506 = mul_add(-t498, t136, mul_add(p.left_elbow_inertia_yy, t438, t503));
+        let t507 = mul_add(t497, t136, mul_add(p.left_elbow_inertia_zz, t421, t504));
+        let t508 = w_right_shoulder_y * t169;
+        let t509 = mul_add(-w_right_shoulder_z, t170, -t508);
+        let t510 = w_right_shoulder_y * t168;
+        let t511 = w_right_shoulder_z * t168;
+        let t512 = t510 + mul_add(p.right_shoulder_com_x, t448, t456);
+        let t513 = t511 + mul_add(p.right_shoulder_com_x, -t454, t450);
+        let t514 = t171;
+        let t515 = t174;
+        let t516 = w_right_shoulder_y * t177;
+        let t517 = mul_add(w_right_shoulder_z, -t174, t516);
+        let t518 = mul_add(w_right_shoulder_x, -t177, w_right_shoulder_z * t171);
+        let t519 = mul_add(w_right_shoulder_y, -t171, w_right_shoulder_x * t174);
+        let t520 = w_right_elbow_y * t196;
+        let t521 = mul_add(-w_right_elbow_z, t198, -t520);
+        let t522 = w_right_elbow_x * t196;
+        let t523 = w_right_elbow_z * t197;
+        let t524 = mul_add(s_right_elbow, t462, c_right_elbow * t461) + t521;
+        let t525 = t522
             + mul_add(
                 p.right_elbow_com_x,
-                t472,
-                mul_add(s_right_elbow, -t485, c_right_elbow * t486),
+                t448,
+                mul_add(s_right_elbow, -t461, c_right_elbow * t462),
             );
-        let t544 = t541
+        let t526 = t523
             + mul_add(
                 p.right_elbow_com_x,
-                -t489,
-                t484 + mul_add(p.right_elbow_origin_x, -t478, t474),
+                -t465,
+                t460 + mul_add(p.right_elbow_origin_x, -t454, t450),
             );
-        let t545 = w_right_elbow_y * t205;
-        let t546 = mul_add(w_right_elbow_z, -t202, t545);
-        let t547 = mul_add(w_right_elbow_x, -t205, w_right_elbow_z * t199);
-        let t548 = mul_add(w_right_elbow_y, -t199, w_right_elbow_x * t202);
-        let t549 = mul_add(
+        let t527 = t199;
+        let t528 = t202;
+        let t529 = w_right_elbow_y * t205;
+        let t530 = mul_add(w_right_elbow_z, -t202, t529);
+        let t531 = mul_add(w_right_elbow_x, -t205, w_right_elbow_z * t199);
+        let t532 = mul_add(w_right_elbow_y, -t199, w_right_elbow_x * t202);
+        let t533 = mul_add(
             p.right_elbow_inertia_xx,
-            mul_add(s_right_elbow, t478, c_right_elbow * t477) + t487,
-            t546,
+            mul_add(s_right_elbow, t454, c_right_elbow * t453) + t463,
+            t530,
         );
-        let t550 = mul_add(-t544, t195, mul_add(p.right_elbow_inertia_yy, t489, t547));
-        let t551 = mul_add(t543, t195, mul_add(p.right_elbow_inertia_zz, t472, t548));
-        let t552 = mul_add(t543, t192, t542 * t193);
-        let t553 = mul_add(p.right_shoulder_mass, t479 + t529, mul_add(t543, -t193, t542 * t192));
-        let t554 = mul_add(p.right_shoulder_mass, t532, t552);
-        let t555 = mul_add(p.right_elbow_mass, t544, p.right_shoulder_mass * t533);
-        let t556 = mul_add(p.right_shoulder_inertia_xx, t477, t535)
-            + mul_add(s_right_elbow, -t550, c_right_elbow * t549);
-        let t557 = mul_add(-t533, t167, mul_add(p.right_shoulder_inertia_yy, t478, t536))
-            + mul_add(t544, -t194, mul_add(c_right_elbow, t550, s_right_elbow * t549));
-        let t558 = mul_add(t532, t167, mul_add(p.right_shoulder_inertia_zz, t472, t537))
-            + mul_add(p.right_elbow_origin_x, t552, t551);
-        let t559 = mul_add(s_right_shoulder, -t554, c_right_shoulder * t553);
-        let t560 = mul_add(c_right_shoulder, t554, s_right_shoulder * t553);
-        let t561 = mul_add(c_right_shoulder, t557, s_right_shoulder * t556);
-        let t562 = mul_add(0.00000000000000006123233995736766, t560, -t555);
-        let t563 = mul_add(0.00000000000000006123233995736766, t555, t560);
-        let t564 = mul_add(t519, t133, t518 * t134);
-        let t565 = mul_add(p.left_shoulder_mass, t452 + t505, mul_add(t519, -t134, t518 * t133));
-        let t566 = mul_add(p.left_shoulder_mass, t508, t564);
-        let t567 = mul_add(p.left_elbow_mass, t520, p.left_shoulder_mass * t509);
-        let t568 = mul_add(p.left_shoulder_inertia_xx, t450, t511)
-            + mul_add(s_left_elbow, -t526, c_left_elbow * t525);
-        let t569 = mul_add(-t509, t108, mul_add(p.left_shoulder_inertia_yy, t451, t512))
-            + mul_add(t520, -t135, mul_add(c_left_elbow, t526, s_left_elbow * t525));
-        let t570 = mul_add(t508, t108, mul_add(p.left_shoulder_inertia_zz, t445, t513))
-            + mul_add(p.left_elbow_origin_x, t564, t527);
-        let t571 = mul_add(s_left_shoulder, -t566, c_left_shoulder * t565);
-        let t572 = mul_add(c_left_shoulder, t566, s_left_shoulder * t565);
-        let t573 = mul_add(c_left_shoulder, t569, s_left_shoulder * t568);
-        let t574 = mul_add(0.00000000000000006123233995736766, t572, t567);
-        let t575 = mul_add(0.00000000000000006123233995736766, t567, -t572);
-        let t576 = mul_add(p.torso_lift_mass, t498, t559) + t571;
-        let t577 = mul_add(p.torso_lift_mass, t499, t562) + t574;
-        let t578 = mul_add(p.torso_lift_mass, t430 + t497, t563) + t575;
-        let t579 = mul_add(p.platform_inertia_xx, t420, t490)
+        let t534 = mul_add(-t526, t195, mul_add(p.right_elbow_inertia_yy, t465, t531));
+        let t535 = mul_add(t525, t195, mul_add(p.right_elbow_inertia_zz, t448, t532));
+        let t536 = mul_add(t525, t192, t524 * t193);
+        let t537 = mul_add(p.right_shoulder_mass, t455 + t509, mul_add(t525, -t193, t524 * t192));
+        let t538 = mul_add(p.right_shoulder_mass, t512, t536);
+        let t539 = mul_add(p.right_elbow_mass, t526, p.right_shoulder_mass * t513);
+        let t540 = mul_add(p.right_shoulder_inertia_xx, t453, t517)
+            + mul_add(s_right_elbow, -t534, c_right_elbow * t533);
+        let t541 = mul_add(-t513, t167, mul_add(p.right_shoulder_inertia_yy, t454, t518))
+            + mul_add(t526, -t194, mul_add(c_right_elbow, t534, s_right_elbow * t533));
+        let t542 = mul_add(t512, t167, mul_add(p.right_shoulder_inertia_zz, t448, t519))
+            + mul_add(p.right_elbow_origin_x, t536, t535);
+        let t543 = mul_add(s_right_shoulder, -t538, c_right_shoulder * t537);
+        let t544 = mul_add(c_right_shoulder, t538, s_right_shoulder * t537);
+        let t545 = mul_add(c_right_shoulder, t541, s_right_shoulder * t540);
+        let t546 = mul_add(0.00000000000000006123233995736766, t544, -t539);
+        let t547 = mul_add(0.00000000000000006123233995736766, t539, t544);
+        let t548 = mul_add(t497, t133, t496 * t134);
+        let t549 = mul_add(p.left_shoulder_mass, t428 + t481, mul_add(t497, -t134, t496 * t133));
+        let t550 = mul_add(p.left_shoulder_mass, t484, t548);
+        let t551 = mul_add(p.left_elbow_mass, t498, p.left_shoulder_mass * t485);
+        let t552 = mul_add(p.left_shoulder_inertia_xx, t426, t489)
+            + mul_add(s_left_elbow, -t506, c_left_elbow * t505);
+        let t553 = mul_add(-t485, t108, mul_add(p.left_shoulder_inertia_yy, t427, t490))
+            + mul_add(t498, -t135, mul_add(c_left_elbow, t506, s_left_elbow * t505));
+        let t554 = mul_add(t484, t108, mul_add(p.left_shoulder_inertia_zz, t421, t491))
+            + mul_add(p.left_elbow_origin_x, t548, t507);
+        let t555 = mul_add(s_left_shoulder, -t550, c_left_shoulder * t549);
+        let t556 = mul_add(c_left_shoulder, t550, s_left_shoulder * t549);
+        let t557 = mul_add(c_left_shoulder, t553, s_left_shoulder * t552);
+        let t558 = mul_add(0.00000000000000006123233995736766, t556, t551);
+        let t559 = mul_add(0.00000000000000006123233995736766, t551, -t556);
+        let t560 = mul_add(p.torso_lift_mass, t474, t543) + t555;
+        let t561 = mul_add(p.torso_lift_mass, t475, t546) + t558;
+        let t562 = mul_add(p.torso_lift_mass, t405 + t473, t547) + t559;
+        let t563 = mul_add(p.platform_inertia_xx, t395, t466)
             + mul_add(
                 p.torso_mount_z,
-                -t577,
+                -t561,
                 mul_add(
                     t70,
-                    -t577,
-                    (mul_add(-t499, t74, mul_add(p.torso_lift_inertia_xx, t420, t500))
-                            + (mul_add(s_right_shoulder, -t557, c_right_shoulder * t556)
-                                    + mul_add(p.right_mount_z, -t562, p.right_mount_y * t563)))
-                        + (mul_add(s_left_shoulder, -t569, c_left_shoulder * t568)
-                                + mul_add(p.left_mount_z, -t574, p.left_mount_y * t575)),
+                    -t561,
+                    (mul_add(-t475, t74, mul_add(p.torso_lift_inertia_xx, t395, t476))
+                            + (mul_add(s_right_shoulder, -t541, c_right_shoulder * t540)
+                                    + mul_add(p.right_mount_z, -t546, p.right_mount_y * t547)))
+                        + (mul_add(s_left_shoulder, -t553, c_left_shoulder * t552)
+                                + mul_add(p.left_mount_z, -t558, p.left_mount_y * t559)),
                 ),
             );
-        let t580 = mul_add(p.platform_inertia_yy, t415, t491)
+        let t564 = mul_add(p.platform_inertia_yy, t391, t467)
             + (mul_add(
                     t70,
-                    t576,
-                    (mul_add(t498, t74, mul_add(p.torso_lift_inertia_yy, t415, t501))
+                    t560,
+                    (mul_add(t474, t74, mul_add(p.torso_lift_inertia_yy, t391, t477))
                             + mul_add(
                                 p.right_mount_z,
-                                t559,
-                                mul_add(0.00000000000000006123233995736766, t561, -t558),
+                                t543,
+                                mul_add(0.00000000000000006123233995736766, t545, -t542),
                             ))
                         + mul_add(
                             p.left_mount_z,
-                            t571,
-                            mul_add(0.00000000000000006123233995736766, t573, t570),
+                            t555,
+                            mul_add(0.00000000000000006123233995736766, t557, t554),
                         ),
                 )
-                    + mul_add(p.torso_mount_x, -t578, p.torso_mount_z * t576));
-        let t581 = mul_add(p.platform_inertia_zz, t421, t493)
+                    + mul_add(p.torso_mount_x, -t562, p.torso_mount_z * t560));
+        let t565 = mul_add(p.platform_inertia_zz, t396, t469)
             + mul_add(
                 p.torso_mount_x,
-                t577,
-                (mul_add(p.torso_lift_inertia_zz, t421, t503)
+                t561,
+                (mul_add(p.torso_lift_inertia_zz, t396, t479)
                         + mul_add(
                             p.right_mount_y,
-                            -t559,
-                            mul_add(0.00000000000000006123233995736766, t558, t561),
+                            -t543,
+                            mul_add(0.00000000000000006123233995736766, t542, t545),
                         ))
                     + mul_add(
                         p.left_mount_y,
-                        -t571,
-                        mul_add(0.00000000000000006123233995736766, t570, -t573),
+                        -t555,
+                        mul_add(0.00000000000000006123233995736766, t554, -t557),
                     ),
             );
-        let t582 = mul_add(s_pitch, t578, c_pitch * t576);
-        let t583 = mul_add(s_pitch, -t576, c_pitch * t578);
-        let t584 = mul_add(s_roll, -t583, c_roll * t577);
-        let t585 = mul_add(t209, t37, mul_add(t213, t44, mul_add(t216, t51, t219 * t58)));
-        let t586 = mul_add(t209, -t40, mul_add(t213, -t47, mul_add(t216, -t54, -t219 * t61)));
-        let t587 = mul_add(
+        let t566 = mul_add(s_pitch, t562, c_pitch * t560);
+        let t567 = mul_add(s_pitch, -t560, c_pitch * t562);
+        let t568 = mul_add(s_roll, -t567, c_roll * t561);
+        let t569 = mul_add(t209, t37, mul_add(t213, t44, mul_add(t216, t51, t219 * t58)));
+        let t570 = mul_add(t209, -t40, mul_add(t213, -t47, mul_add(t216, -t54, -t219 * t61)));
+        let t571 = mul_add(
             p.front_left_point_y,
             -t209,
             mul_add(
@@ -5560,173 +5520,174 @@ pub fn forward_dynamics_derivatives(
                 mul_add(p.rear_left_point_y, -t216, -p.rear_right_point_y * t219),
             ),
         );
-        let t588 = mul_add(t209, t36, mul_add(t213, t43, mul_add(t216, t50, t219 * t57)))
+        let t572 = mul_add(t209, t36, mul_add(t213, t43, mul_add(t216, t50, t219 * t57)))
             - mul_add(t209, t39, mul_add(t213, t46, mul_add(t216, t53, t219 * t60)));
-        let t742 = p.rear_right_stiffness * t57;
-        let t743 = p.rear_left_stiffness * t50;
-        let t744 = p.front_right_stiffness * t43;
-        let t745 = p.front_left_stiffness * t36;
-        let t746 = p.rear_right_stiffness * t60;
-        let t747 = p.rear_left_stiffness * t53;
-        let t748 = p.front_right_stiffness * t46;
-        let t749 = p.front_left_stiffness * t39;
-        let t750 = p.rear_right_stiffness * t58;
-        let t751 = p.rear_left_stiffness * t51;
-        let t752 = p.front_right_stiffness * t44;
-        let t753 = p.front_left_stiffness * t37;
-        let t754 = p.rear_right_stiffness * t61;
-        let t755 = p.rear_left_stiffness * t54;
-        let t756 = p.front_right_stiffness * t47;
-        let t757 = p.front_left_stiffness * t40;
-        let t818 = yaw_dot * t11;
-        let t819 = w_platform_z * t818;
-        let t820 = w_platform_x * t818;
-        let t821 = w_platform_y * t818;
-        let t822 = t76;
-        let t823 = yaw_dot * t7;
-        let t824 = w_platform_x * t823;
-        let t825 = w_platform_y * t823;
-        let t826 = t72;
-        let t827 = mul_add(p.torso_mount_z, -t818, -p.torso_mount_x * t823);
-        let t830 = 0.00000000000000006123233995736766 * t823;
-        let t831 = -t4 - t830;
-        let t832 = 0.00000000000000006123233995736766 * t4;
-        let t833 = t832 - t823;
-        let t834 = mul_add(s_right_shoulder, -t818, c_right_shoulder * t833);
-        let t835 = t151;
-        let t839 = p.right_mount_z * t0;
-        let t840 = mul_add(p.right_mount_y, t823, t839);
-        let t841 = t65;
-        let t849 = 2.0 * t198;
-        let t850 = mul_add(s_right_shoulder, t833, c_right_shoulder * t818);
-        let t851 = mul_add(s_right_elbow, -t850, c_right_elbow * t834);
-        let t853 = t182;
-        let t859 = mul_add(s_right_elbow, t834, c_right_elbow * t850);
-        let t860 = t197;
-        let t867 = t4 - t830;
-        let t868 = t832 + t823;
-        let t869 = mul_add(s_left_shoulder, -t818, c_left_shoulder * t868);
-        let t870 = t87;
-        let t872 = p.left_mount_z * t0;
-        let t873 = mul_add(p.left_mount_y, t823, t872);
-        let t878 = 2.0 * t139;
-        let t879 = mul_add(s_left_shoulder, t868, c_left_shoulder * t818);
-        let t880 = mul_add(s_left_elbow, -t879, c_left_elbow * t869);
-        let t882 = t123;
-        let t887 = mul_add(s_left_elbow, t869, c_left_elbow * t879);
-        let t888 = t138;
-        let t928 = mul_add(
+        let t726 = p.rear_right_stiffness * t57;
+        let t727 = p.rear_left_stiffness * t50;
+        let t728 = p.front_right_stiffness * t43;
+        let t729 = p.front_left_stiffness * t36;
+        let t730 = p.rear_right_stiffness * t60;
+        let t731 = p.rear_left_stiffness * t53;
+        let t732 = p.front_right_stiffness * t46;
+        let t733 = p.front_left_stiffness * t39;
+        let t734 = p.rear_right_stiffness * t58;
+        let t735 = p.rear_left_stiffness * t51;
+        let t736 = p.front_right_stiffness * t44;
+        let t737 = p.front_left_stiffness * t37;
+        let t738 = p.rear_right_stiffness * t61;
+        let t739 = p.rear_left_stiffness * t54;
+        let t740 = p.front_right_stiffness * t47;
+        let t741 = p.front_left_stiffness * t40;
+        let t802 = yaw_dot * t11;
+        let t803 = w_platform_z * t802;
+        let t804 = w_platform_x * t802;
+        let t805 = w_platform_y * t802;
+        let t806 = t76;
+        let t807 = yaw_dot * t7;
+        let t808 = w_platform_x * t807;
+        let t809 = w_platform_y * t807;
+        let t810 = t72;
+        let t811 = mul_add(p.torso_mount_z, -t802, -p.torso_mount_x * t807);
+        let t814 = 0.00000000000000006123233995736766 * t807;
+        let t815 = -t4 - t814;
+        let t816 = 0.00000000000000006123233995736766 * t4;
+        let t817 = t816 - t807;
+        let t818 = mul_add(s_right_shoulder, -t802, c_right_shoulder * t817);
+        let t819 = t151;
+        let t823 = p.right_mount_z * t0;
+        let t824 = mul_add(p.right_mount_y, t807, t823);
+        let t825 = t65;
+        let t833 = 2.0 * t198;
+        let t834 = mul_add(s_right_shoulder, t817, c_right_shoulder * t802);
+        let t835 = mul_add(s_right_elbow, -t834, c_right_elbow * t818);
+        let t837 = t182;
+        let t843 = mul_add(s_right_elbow, t818, c_right_elbow * t834);
+        let t844 = t197;
+        let t851 = t4 - t814;
+        let t852 = t816 + t807;
+        let t853 = mul_add(s_left_shoulder, -t802, c_left_shoulder * t852);
+        let t854 = t87;
+        let t856 = p.left_mount_z * t0;
+        let t857 = mul_add(p.left_mount_y, t807, t856);
+        let t862 = 2.0 * t139;
+        let t863 = mul_add(s_left_shoulder, t852, c_left_shoulder * t802);
+        let t864 = mul_add(s_left_elbow, -t863, c_left_elbow * t853);
+        let t866 = t123;
+        let t871 = mul_add(s_left_elbow, t853, c_left_elbow * t863);
+        let t872 = t138;
+        let t912 = mul_add(
             -p.rear_right_point_y,
             t2,
             mul_add(s_roll * p.rear_right_point_z, t13, -c_roll * p.rear_right_point_z * t8),
         )
             - mul_add(c_roll * p.rear_right_point_x, -t12, -s_roll * p.rear_right_point_x * t9);
-        let t929 = mul_add(
+        let t913 = mul_add(
             -p.rear_left_point_y,
             t2,
             mul_add(s_roll * p.rear_left_point_z, t13, -c_roll * p.rear_left_point_z * t8),
         )
             - mul_add(c_roll * p.rear_left_point_x, -t12, -s_roll * p.rear_left_point_x * t9);
-        let t930 = mul_add(
+        let t914 = mul_add(
             -p.front_right_point_y,
             t2,
             mul_add(s_roll * p.front_right_point_z, t13, -c_roll * p.front_right_point_z * t8),
         )
             - mul_add(c_roll * p.front_right_point_x, -t12, -s_roll * p.front_right_point_x * t9);
-        let t931 = mul_add(
+        let t915 = mul_add(
             -p.front_left_point_y,
             t2,
             mul_add(s_roll * p.front_left_point_z, t13, -c_roll * p.front_left_point_z * t8),
         )
             - mul_add(c_roll * p.front_left_point_x, -t12, -s_roll * p.front_left_point_x * t9);
-        let t932 = t383 - t389 + t59;
-        let t933 = t391 - t397 + t52;
-        let t934 = t399 - t405 + t45;
-        let t935 = t407 - t413 + t38;
-        let t938 = t179;
-        let t939 = t207;
-        let t941 = t206;
-        let t944 = t178;
-        let t949 = t120;
-        let t950 = t148;
-        let t952 = t147;
-        let t955 = t119;
-        let t961 = t62 * t220;
-        let t962 = t55 * t217;
-        let t963 = t48 * t214;
-        let t964 = t41 * t211;
-        let t965 = t63 * t220;
-        let t966 = p.rear_right_damping * t59;
-        let t967 = t56 * t217;
-        let t968 = p.rear_left_damping * t52;
-        let t969 = t49 * t214;
-        let t970 = p.front_right_damping * t45;
-        let t971 = t42 * t211;
-        let t972 = p.front_left_damping * t38;
-        let t973 = p.rear_right_point_x * t7 * t220;
-        let t974 = p.rear_right_point_z * t11 * t220;
-        let t975 = p.rear_left_point_x * t7 * t217;
-        let t976 = p.rear_left_point_z * t11 * t217;
-        let t977 = p.front_right_point_x * t7 * t214;
-        let t978 = p.front_right_point_z * t11 * t214;
-        let t979 = p.front_left_point_x * t7 * t211;
-        let t980 = p.front_left_point_z * t11 * t211;
-        let t981 = p.rear_right_point_x * t219;
-        let t982 = p.rear_left_point_x * t216;
-        let t983 = p.front_right_point_x * t213;
-        let t984 = p.front_left_point_x * t209;
-        let t985 = p.rear_right_point_z * t219;
-        let t986 = p.rear_left_point_z * t216;
-        let t987 = p.front_right_point_z * t213;
-        let t988 = p.front_left_point_z * t209;
-        let t990 = -w_platform_z;
-        let t991 = w_platform_z * t990;
-        let t992 = w_platform_x * t990;
-        let t993 = w_platform_y * t990;
-        let t994 = mul_add(p.torso_mount_z, -t990, t841);
-        let t997 = mul_add(s_right_shoulder, -t990, t161);
-        let t1007 = mul_add(c_right_shoulder, t990, t162);
-        let t1008 = mul_add(s_right_elbow, -t1007, c_right_elbow * t997);
-        let t1013 = mul_add(s_right_elbow, t997, c_right_elbow * t1007);
-        let t1020 = mul_add(s_left_shoulder, -t990, -t102);
-        let t1026 = mul_add(c_left_shoulder, t990, -t103);
-        let t1027 = mul_add(s_left_elbow, -t1026, c_left_elbow * t1020);
-        let t1032 = mul_add(s_left_elbow, t1020, c_left_elbow * t1026);
-        let t1068 = mul_add(
+        let t916 = t359 - t365 + t59;
+        let t917 = t367 - t373 + t52;
+        let t918 = t375 - t381 + t45;
+        let t919 = t383 - t389 + t38;
+        let t922 = t179;
+        let t923 = t207;
+        let t925 = t206;
+        let t928 = t178;
+        let t933 = t120;
+        let t934 = t148;
+        let t936 = t147;
+        let t939 = t119;
+        let t945 = t62 * t220;
+        let t946 = t55 * t217;
+        let t947 = t48 * t214;
+        let t948 = t41 * t211;
+        let t949 = t63 * t220;
+        let t950 = p.rear_right_damping * t59;
+        let t951 = t56 * t217;
+        let t952 = p.rear_left_damping * t52;
+        let t953 = t49 * t214;
+        let t954 = p.front_right_damping * t45;
+        let t955 = t42 * t211;
+        let t956 = p.front_left_damping * t38;
+        let t957 = p.rear_right_point_x * t7 * t220;
+        let t958 = p.rear_right_point_z * t11 * t220;
+        let t959 = p.rear_left_point_x * t7 * t217;
+        let t960 = p.rear_left_point_z * t11 * t217;
+        let t961 = p.front_right_point_x * t7 * t214;
+        let t962 = p.front_right_point_z * t11 * t214;
+        let t963 = p.front_left_point_x * t7 * t211;
+        let t964 = p.front_left_point_z * t11 * t211;
+        let t965 = p.rear_right_point_x * t219;
+        let t966 = p.rear_left_point_x * t216;
+        let t967 = p.front_right_point_x * t213;
+        let t968 = p.front_left_point_x * t209;
+        let t969 = p.rear_right_point_z * t219;
+        let t970 = p.rear_left_point_z * t216;
+        let t971 = p.front_right_point_z * t213;
+        let t972 = p.front_left_point_z * t209;
+        let t974 = -w_platform_z;
+        let t975 = w_platform_z * t974;
+        let t976 = w_platform_x * t974;
+        let t977 = w_platform_y * t974;
+        let t978 = mul_add(p.torso_mount_z, -t974, t825);
+        let t981 = mul_add(s_right_shoulder, -t974, t161);
+        let t991 = mul_add(c_right_shoulder, t974, t162);
+        let t992 = mul_add(s_right_elbow, -t991, c_right_elbow * t981);
+        let t997 = mul_add(s_right_elbow, t981, c_right_elbow * t991);
+        let t1004 = mul_add(s_left_shoulder, -t974, -t102);
+        let t1010 = mul_add(c_left_shoulder, t974, -t103);
+        let t1011 = mul_add(s_left_elbow, -t1010, c_left_elbow * t1004);
+        let t1016 = mul_add(s_left_elbow, t1004, c_left_elbow * t1010);
+        let t1052 = mul_add(
             c_pitch * p.rear_right_point_z,
             -t5,
             s_pitch * p.rear_right_point_z * t2,
         )
             - mul_add(c_pitch * p.rear_right_point_x, -t2, -s_pitch * p.rear_right_point_x * t5);
-        let t1069 = mul_add(c_pitch * p.rear_left_point_z, -t5, s_pitch * p.rear_left_point_z * t2)
+        let t1053 = mul_add(c_pitch * p.rear_left_point_z, -t5, s_pitch * p.rear_left_point_z * t2)
             - mul_add(c_pitch * p.rear_left_point_x, -t2, -s_pitch * p.rear_left_point_x * t5);
-        let t1070 = mul_add(
+        let t1054 = mul_add(
             c_pitch * p.front_right_point_z,
             -t5,
             s_pitch * p.front_right_point_z * t2,
         )
             - mul_add(c_pitch * p.front_right_point_x, -t2, -s_pitch * p.front_right_point_x * t5);
-        let t1071 = mul_add(
+        let t1055 = mul_add(
             c_pitch * p.front_left_point_z,
             -t5,
             s_pitch * p.front_left_point_z * t2,
         )
             - mul_add(c_pitch * p.front_left_point_x, -t2, -s_pitch * p.front_left_point_x * t5);
-        let t1072 = -t385 - t387;
-        let t1073 = -t393 - t395;
-        let t1074 = -t401 - t403;
-        let t1075 = -t409 - t411;
-        let t1096 = mul_add(-w_platform_y, w_platform_y, -t15);
-        let t1116 = 0.00000000000000006123233995736766 * t1096;
-        let t1145 = -w_left_shoulder_x;
-        let t1146 = mul_add(c_left_elbow, t1145, -t129);
-        let t1151 = mul_add(s_left_elbow, t1145, t130);
-        let t1180 = -w_left_elbow_x;
-        let t1205 = -w_right_shoulder_x;
-        let t1206 = mul_add(c_right_elbow, t1205, -t188);
-        let t1211 = mul_add(s_right_elbow, t1205, t189);
-        let t1240 = -w_right_elbow_x;
-        let t1265 = mul_add(
+        let t1056 = -t361 - t363;
+        let t1057 = -t369 - t371;
+        let t1058 = -t377 - t379;
+        let t1059 = -t385 - t387;
+        let t1080 = mul_add(-w_platform_y, w_platform_y, -t15);
+        let t1100 = 0.00000000000000006123233995736766 * t1080;
+        let t1129 = -w_left_shoulder_x;
+        let t1130 = mul_add(c_left_elbow, t1129, -t129);
+        let t1135 = mul_add(s_left_elbow, t1129, t130);
+        let t1164 = -w_left_elbow_x;
+        let t1189 = -w_right_shoulder_x;
+        let t1190 = mul_add(c_right_elbow, t1189, -t188);
+        let t1195 = mul_add(s_right_elbow, t1189, t189);
+        let t1224 = -w_right_elbow_x;
+        let t1249 = mul_add(p.torso_mount_z, t10, p.torso_mount_x * t6);
+        let t1250 = mul_add(
             2.0 * s_roll,
             torso_lift_dot,
             mul_add(t10, -t72, t6 * t73)
@@ -5736,276 +5697,278 @@ pub fn forward_dynamics_derivatives(
                     mul_add(
                         p.torso_mount_z,
                         t1,
-                        mul_add(2.0 * s_roll, -t64, -mul_add(w_platform_z, t229, t69 * t6)),
+                        mul_add(2.0 * s_roll, -t64, -mul_add(w_platform_z, t1249, t69 * t6)),
                     ),
                 ),
         );
-        let t1266 = mul_add(t10, -t76, t6 * t77) + mul_add(p.torso_lift_com_z, t1, t1265);
-        let t1267 = mul_add(c_pitch, -t2, -pitch_dot * t10);
-        let t1268 = (mul_add(w_platform_y * p.right_mount_y, -t10, p.right_mount_y * t17)
+        let t1251 = mul_add(t10, -t76, t6 * t77) + mul_add(p.torso_lift_com_z, t1, t1250);
+        let t1252 = mul_add(c_pitch, -t2, -pitch_dot * t10);
+        let t1253 = (mul_add(w_platform_y * p.right_mount_y, -t10, p.right_mount_y * t17)
                 + mul_add(t10, -t151, t6 * t150))
-            + (t1265 + mul_add(p.right_mount_y, -t1267, p.right_mount_z * t1));
-        let t1269 = mul_add(pitch_dot, -t6, s_pitch * t2);
-        let t1270 = mul_add(
+            + (t1250 + mul_add(p.right_mount_y, -t1252, p.right_mount_z * t1));
+        let t1254 = mul_add(p.right_mount_y, -t6, s_roll * p.right_mount_z);
+        let t1255 = mul_add(pitch_dot, -t6, s_pitch * t2);
+        let t1256 = mul_add(
             2.0 * torso_lift_dot,
             t10,
             mul_add(t70, t21, t6 * t71)
                 + mul_add(
                     t70,
-                    -t1269,
+                    -t1255,
                     (mul_add(p.torso_mount_z, t21, t6 * t66)
                             + mul_add(t10, -t64, p.torso_mount_x * t17))
-                        + mul_add(p.torso_mount_z, -t1269, p.torso_mount_x * t1267),
+                        + mul_add(p.torso_mount_z, -t1255, p.torso_mount_x * t1252),
                 ),
         );
-        let t1271 = mul_add(2.0 * t10, t149, mul_add(w_platform_z, t230, t156 * t6))
-            + mul_add(p.right_mount_z, -t1269, t1270);
-        let t1272 = (-2.0 * mul_add(t10, -t73, s_roll * t71))
+        let t1257 = mul_add(2.0 * t10, t149, mul_add(w_platform_z, t1254, t156 * t6))
+            + mul_add(p.right_mount_z, -t1255, t1256);
+        let t1258 = (-2.0 * mul_add(t10, -t73, s_roll * t71))
             + mul_add(
                 p.torso_mount_x,
                 -t1,
-                mul_add(2.0 * s_roll, -t66, mul_add(t69, -t10, w_platform_x * t229)),
+                mul_add(2.0 * s_roll, -t66, mul_add(t69, -t10, w_platform_x * t1249)),
             );
-        let t1273 = mul_add(2.0 * t10, t150, -mul_add(w_platform_y, t230, s_roll * t156))
-            + mul_add(p.right_mount_y, t1269, t1272);
-        let t1274 = mul_add(0.00000000000000006123233995736766, t1271, t1273);
-        let t1275 = mul_add(s_right_shoulder, t1274, c_right_shoulder * t1268);
-        let t1276 = t1275 + (-2.0 * mul_add(t166, t181, t160 * t180));
-        let t1277 = mul_add(s_right_shoulder, -t1268, c_right_shoulder * t1274);
-        let t1278 = 0.00000000000000006123233995736766 * t1267;
-        let t1279 = -t210 + t1278;
-        let t1280 = mul_add(t166, t182, t165 * t181)
-            + mul_add(p.right_elbow_origin_x, t1279, t1277);
-        let t1281 = (-2.0 * mul_add(t191, t196, t160 * t198))
-            + mul_add(s_right_elbow, t1280, c_right_elbow * t1276);
-        let t1282 = mul_add(t191, t197, t190 * t196)
+        let t1259 = mul_add(2.0 * t10, t150, -mul_add(w_platform_y, t1254, s_roll * t156))
+            + mul_add(p.right_mount_y, t1255, t1258);
+        let t1260 = mul_add(0.00000000000000006123233995736766, t1257, t1259);
+        let t1261 = mul_add(s_right_shoulder, t1260, c_right_shoulder * t1253);
+        let t1262 = t1261 + (-2.0 * mul_add(t166, t181, t160 * t180));
+        let t1263 = mul_add(s_right_shoulder, -t1253, c_right_shoulder * t1260);
+        let t1264 = 0.00000000000000006123233995736766 * t1252;
+        let t1265 = -t210 + t1264;
+        let t1266 = mul_add(t166, t182, t165 * t181)
+            + mul_add(p.right_elbow_origin_x, t1265, t1263);
+        let t1267 = (-2.0 * mul_add(t191, t196, t160 * t198))
+            + mul_add(s_right_elbow, t1266, c_right_elbow * t1262);
+        let t1268 = mul_add(t191, t197, t190 * t196)
             + mul_add(
                 p.right_elbow_com_x,
-                t1279,
-                mul_add(s_right_elbow, -t1276, c_right_elbow * t1280),
+                t1265,
+                mul_add(s_right_elbow, -t1262, c_right_elbow * t1266),
             );
-        let t1283 = mul_add(
+        let t1269 = mul_add(
             p.right_shoulder_mass,
-            (-2.0 * mul_add(t166, t169, t160 * t170)) + t1275,
-            mul_add(t1282, -t193, t1281 * t192),
+            (-2.0 * mul_add(t166, t169, t160 * t170)) + t1261,
+            mul_add(t1268, -t193, t1267 * t192),
         );
-        let t1284 = mul_add(t166, t168, t165 * t169)
-            + mul_add(p.right_shoulder_com_x, t1279, t1277);
-        let t1285 = mul_add(t1282, t192, t1281 * t193);
-        let t1286 = mul_add(p.right_shoulder_mass, t1284, t1285);
-        let t1287 = mul_add(s_right_shoulder, -t1286, c_right_shoulder * t1283);
-        let t1288 = (mul_add(w_platform_y * p.left_mount_y, -t10, p.left_mount_y * t17)
+        let t1270 = mul_add(t166, t168, t165 * t169)
+            + mul_add(p.right_shoulder_com_x, t1265, t1263);
+        let t1271 = mul_add(t1268, t192, t1267 * t193);
+        let t1272 = mul_add(p.right_shoulder_mass, t1270, t1271);
+        let t1273 = mul_add(s_right_shoulder, -t1272, c_right_shoulder * t1269);
+        let t1274 = (mul_add(w_platform_y * p.left_mount_y, -t10, p.left_mount_y * t17)
                 + mul_add(t10, -t87, t6 * t86))
-            + (t1265 + mul_add(p.left_mount_y, -t1267, p.left_mount_z * t1));
-        let t1289 = mul_add(2.0 * t10, t85, mul_add(w_platform_z, t231, t94 * t6))
-            + mul_add(p.left_mount_z, -t1269, t1270);
-        let t1290 = mul_add(2.0 * t10, t86, -mul_add(w_platform_y, t231, s_roll * t94))
-            + mul_add(p.left_mount_y, t1269, t1272);
-        let t1291 = mul_add(0.00000000000000006123233995736766, t1289, -t1290);
-        let t1292 = mul_add(s_left_shoulder, t1291, c_left_shoulder * t1288);
-        let t1293 = t1292 + (-2.0 * mul_add(t107, t122, t101 * t121));
-        let t1294 = mul_add(s_left_shoulder, -t1288, c_left_shoulder * t1291);
-        let t1295 = t210 + t1278;
-        let t1296 = mul_add(t107, t123, t106 * t122) + mul_add(p.left_elbow_origin_x, t1295, t1294);
-        let t1297 = (-2.0 * mul_add(t132, t137, t101 * t139))
-            + mul_add(s_left_elbow, t1296, c_left_elbow * t1293);
-        let t1298 = mul_add(t132, t138, t131 * t137)
+            + (t1250 + mul_add(p.left_mount_y, -t1252, p.left_mount_z * t1));
+        let t1275 = mul_add(p.left_mount_y, -t6, s_roll * p.left_mount_z);
+        let t1276 = mul_add(2.0 * t10, t85, mul_add(w_platform_z, t1275, t94 * t6))
+            + mul_add(p.left_mount_z, -t1255, t1256);
+        let t1277 = mul_add(2.0 * t10, t86, -mul_add(w_platform_y, t1275, s_roll * t94))
+            + mul_add(p.left_mount_y, t1255, t1258);
+        let t1278 = mul_add(0.00000000000000006123233995736766, t1276, -t1277);
+        let t1279 = mul_add(s_left_shoulder, t1278, c_left_shoulder * t1274);
+        let t1280 = t1279 + (-2.0 * mul_add(t107, t122, t101 * t121));
+        let t1281 = mul_add(s_left_shoulder, -t1274, c_left_shoulder * t1278);
+        let t1282 = t210 + t1264;
+        let t1283 = mul_add(t107, t123, t106 * t122) + mul_add(p.left_elbow_origin_x, t1282, t1281);
+        let t1284 = (-2.0 * mul_add(t132, t137, t101 * t139))
+            + mul_add(s_left_elbow, t1283, c_left_elbow * t1280);
+        let t1285 = mul_add(t132, t138, t131 * t137)
             + mul_add(
                 p.left_elbow_com_x,
-                t1295,
-                mul_add(s_left_elbow, -t1293, c_left_elbow * t1296),
+                t1282,
+                mul_add(s_left_elbow, -t1280, c_left_elbow * t1283),
             );
-        let t1299 = mul_add(
+        let t1286 = mul_add(
             p.left_shoulder_mass,
-            (-2.0 * mul_add(t107, t110, t101 * t111)) + t1292,
-            mul_add(t1298, -t134, t1297 * t133),
+            (-2.0 * mul_add(t107, t110, t101 * t111)) + t1279,
+            mul_add(t1285, -t134, t1284 * t133),
         );
-        let t1300 = mul_add(t107, t109, t106 * t110) + mul_add(p.left_shoulder_com_x, t1295, t1294);
-        let t1301 = mul_add(t1298, t133, t1297 * t134);
-        let t1302 = mul_add(p.left_shoulder_mass, t1300, t1301);
-        let t1303 = mul_add(s_left_shoulder, -t1302, c_left_shoulder * t1299);
-        let t1304 = mul_add(p.torso_lift_mass, t1266, t1287) + t1303;
-        let t1305 = mul_add(0.00000000000000006123233995736766, t1273, -t1271);
-        let t1306 = 0.00000000000000006123233995736766 * t210;
-        let t1307 = t1306 + t1267;
-        let t1308 = mul_add(
+        let t1287 = mul_add(t107, t109, t106 * t110) + mul_add(p.left_shoulder_com_x, t1282, t1281);
+        let t1288 = mul_add(t1285, t133, t1284 * t134);
+        let t1289 = mul_add(p.left_shoulder_mass, t1287, t1288);
+        let t1290 = mul_add(s_left_shoulder, -t1289, c_left_shoulder * t1286);
+        let t1291 = mul_add(p.torso_lift_mass, t1251, t1273) + t1290;
+        let t1292 = mul_add(0.00000000000000006123233995736766, t1259, -t1257);
+        let t1293 = 0.00000000000000006123233995736766 * t210;
+        let t1294 = t1293 + t1252;
+        let t1295 = mul_add(
             -right_shoulder_dot,
             t165,
-            mul_add(s_right_shoulder, -t1269, c_right_shoulder * t1307),
+            mul_add(s_right_shoulder, -t1255, c_right_shoulder * t1294),
         );
-        let t1309 = mul_add(t160, t168, t165 * t170)
-            + mul_add(p.right_shoulder_com_x, -t1308, t1305);
-        let t1310 = mul_add(
+        let t1296 = mul_add(t160, t168, t165 * t170)
+            + mul_add(p.right_shoulder_com_x, -t1295, t1292);
+        let t1297 = mul_add(
             right_shoulder_dot,
             t166,
-            mul_add(s_right_shoulder, t1307, c_right_shoulder * t1269),
+            mul_add(s_right_shoulder, t1294, c_right_shoulder * t1255),
         );
-        let t1311 = mul_add(
+        let t1298 = mul_add(
             -right_elbow_dot,
             t190,
-            mul_add(s_right_elbow, -t1310, c_right_elbow * t1308),
+            mul_add(s_right_elbow, -t1297, c_right_elbow * t1295),
         );
-        let t1312 = mul_add(t160, t197, t190 * t198)
+        let t1299 = mul_add(t160, t197, t190 * t198)
             + mul_add(
                 p.right_elbow_com_x,
-                -t1311,
-                mul_add(t160, t182, t165 * t180) + mul_add(p.right_elbow_origin_x, -t1308, t1305),
+                -t1298,
+                mul_add(t160, t182, t165 * t180) + mul_add(p.right_elbow_origin_x, -t1295, t1292),
             );
-        let t1313 = mul_add(p.right_elbow_mass, t1312, p.right_shoulder_mass * t1309);
-        let t1314 = mul_add(c_right_shoulder, t1286, s_right_shoulder * t1283);
-        let t1315 = mul_add(0.00000000000000006123233995736766, t1313, t1314);
-        let t1316 = mul_add(0.00000000000000006123233995736766, t1290, t1289);
-        let t1317 = t1306 - t1267;
-        let t1318 = mul_add(
+        let t1300 = mul_add(p.right_elbow_mass, t1299, p.right_shoulder_mass * t1296);
+        let t1301 = mul_add(c_right_shoulder, t1272, s_right_shoulder * t1269);
+        let t1302 = mul_add(0.00000000000000006123233995736766, t1300, t1301);
+        let t1303 = mul_add(0.00000000000000006123233995736766, t1277, t1276);
+        let t1304 = t1293 - t1252;
+        let t1305 = mul_add(
             -left_shoulder_dot,
             t106,
-            mul_add(s_left_shoulder, -t1269, c_left_shoulder * t1317),
+            mul_add(s_left_shoulder, -t1255, c_left_shoulder * t1304),
         );
-        let t1319 = mul_add(t101, t109, t106 * t111)
-            + mul_add(p.left_shoulder_com_x, -t1318, t1316);
-        let t1320 = mul_add(
+        let t1306 = mul_add(t101, t109, t106 * t111)
+            + mul_add(p.left_shoulder_com_x, -t1305, t1303);
+        let t1307 = mul_add(
             left_shoulder_dot,
             t107,
-            mul_add(s_left_shoulder, t1317, c_left_shoulder * t1269),
+            mul_add(s_left_shoulder, t1304, c_left_shoulder * t1255),
         );
-        let t1321 = mul_add(
+        let t1308 = mul_add(
             -left_elbow_dot,
             t131,
-            mul_add(s_left_elbow, -t1320, c_left_elbow * t1318),
+            mul_add(s_left_elbow, -t1307, c_left_elbow * t1305),
         );
-        let t1322 = mul_add(t101, t138, t131 * t139)
+        let t1309 = mul_add(t101, t138, t131 * t139)
             + mul_add(
                 p.left_elbow_com_x,
-                -t1321,
-                mul_add(t101, t123, t106 * t121) + mul_add(p.left_elbow_origin_x, -t1318, t1316),
+                -t1308,
+                mul_add(t101, t123, t106 * t121) + mul_add(p.left_elbow_origin_x, -t1305, t1303),
             );
-        let t1323 = mul_add(p.left_elbow_mass, t1322, p.left_shoulder_mass * t1319);
-        let t1324 = mul_add(c_left_shoulder, t1302, s_left_shoulder * t1299);
-        let t1325 = mul_add(0.00000000000000006123233995736766, t1323, -t1324);
-        let t1326 = mul_add(
+        let t1310 = mul_add(p.left_elbow_mass, t1309, p.left_shoulder_mass * t1306);
+        let t1311 = mul_add(c_left_shoulder, t1289, s_left_shoulder * t1286);
+        let t1312 = mul_add(0.00000000000000006123233995736766, t1310, -t1311);
+        let t1313 = mul_add(
             p.torso_lift_mass,
-            t1272 + (-2.0 * mul_add(t10, -t77, s_roll * t75)),
-            t1315,
+            t1258 + (-2.0 * mul_add(t10, -t77, s_roll * t75)),
+            t1302,
         )
-            + t1325;
-        let t1327 = mul_add(s_pitch, t1326, c_pitch * t1304);
-        let t1328 = mul_add(p.torso_lift_com_z, t21, t6 * t75)
-            + mul_add(p.torso_lift_com_z, -t1269, t1270);
-        let t1329 = mul_add(0.00000000000000006123233995736766, t1314, -t1313);
-        let t1330 = mul_add(0.00000000000000006123233995736766, t1324, t1323);
-        let t1331 = mul_add(p.torso_lift_mass, t1328, t1329) + t1330;
-        let t1332 = mul_add(s_pitch, -t1304, c_pitch * t1326);
-        let t1333 = mul_add(s_roll, -t1332, c_roll * t1331);
-        let t1334 = mul_add(
-            t1282,
+            + t1312;
+        let t1314 = mul_add(s_pitch, t1313, c_pitch * t1291);
+        let t1315 = mul_add(p.torso_lift_com_z, t21, t6 * t75)
+            + mul_add(p.torso_lift_com_z, -t1255, t1256);
+        let t1316 = mul_add(0.00000000000000006123233995736766, t1301, -t1300);
+        let t1317 = mul_add(0.00000000000000006123233995736766, t1311, t1310);
+        let t1318 = mul_add(p.torso_lift_mass, t1315, t1316) + t1317;
+        let t1319 = mul_add(s_pitch, -t1291, c_pitch * t1313);
+        let t1320 = mul_add(s_roll, -t1319, c_roll * t1318);
+        let t1321 = mul_add(
+            t1268,
             t195,
             mul_add(
                 p.right_elbow_inertia_zz,
-                t1279,
+                t1265,
                 mul_add(t191, t203, t190 * t202) - mul_add(t191, t199, t190 * t200),
             ),
         );
-        let t1335 = mul_add(
-            t1284,
+        let t1322 = mul_add(
+            t1270,
             t167,
             mul_add(
                 p.right_shoulder_inertia_zz,
-                t1279,
+                t1265,
                 mul_add(t166, t175, t165 * t174) - mul_add(t166, t171, t165 * t172),
             ),
         )
-            + mul_add(p.right_elbow_origin_x, t1285, t1334);
-        let t1336 = mul_add(
+            + mul_add(p.right_elbow_origin_x, t1271, t1321);
+        let t1323 = mul_add(
             p.right_elbow_inertia_xx,
-            mul_add(right_elbow_dot, t191, mul_add(s_right_elbow, t1308, c_right_elbow * t1310)),
+            mul_add(right_elbow_dot, t191, mul_add(s_right_elbow, t1295, c_right_elbow * t1297)),
             mul_add(t160, t207, t191 * t205) - mul_add(t160, t202, t191 * t204),
         );
-        let t1337 = mul_add(
-            -t1312,
+        let t1324 = mul_add(
+            -t1299,
             t195,
             mul_add(
                 p.right_elbow_inertia_yy,
-                t1311,
+                t1298,
                 mul_add(t160, t199, t190 * t201) - mul_add(t160, t206, t190 * t205),
             ),
         );
-        let t1338 = mul_add(
+        let t1325 = mul_add(
             p.right_shoulder_inertia_xx,
-            t1310,
+            t1297,
             mul_add(t160, t179, t166 * t177) - mul_add(t160, t174, t166 * t176),
         )
-            + mul_add(s_right_elbow, -t1337, c_right_elbow * t1336);
-        let t1339 = mul_add(
-            -t1309,
+            + mul_add(s_right_elbow, -t1324, c_right_elbow * t1323);
+        let t1326 = mul_add(
+            -t1296,
             t167,
             mul_add(
                 p.right_shoulder_inertia_yy,
-                t1308,
+                t1295,
                 mul_add(t160, t171, t165 * t173) - mul_add(t160, t178, t165 * t177),
             ),
         )
-            + mul_add(t1312, -t194, mul_add(c_right_elbow, t1337, s_right_elbow * t1336));
-        let t1340 = mul_add(c_right_shoulder, t1339, s_right_shoulder * t1338);
-        let t1341 = mul_add(
-            t1298,
+            + mul_add(t1299, -t194, mul_add(c_right_elbow, t1324, s_right_elbow * t1323));
+        let t1327 = mul_add(c_right_shoulder, t1326, s_right_shoulder * t1325);
+        let t1328 = mul_add(
+            t1285,
             t136,
             mul_add(
                 p.left_elbow_inertia_zz,
-                t1295,
+                t1282,
                 mul_add(t132, t144, t131 * t143) - mul_add(t132, t140, t131 * t141),
             ),
         );
-        let t1342 = mul_add(
-            t1300,
+        let t1329 = mul_add(
+            t1287,
             t108,
             mul_add(
                 p.left_shoulder_inertia_zz,
-                t1295,
+                t1282,
                 mul_add(t107, t116, t106 * t115) - mul_add(t107, t112, t106 * t113),
             ),
         )
-            + mul_add(p.left_elbow_origin_x, t1301, t1341);
-        let t1343 = mul_add(
+            + mul_add(p.left_elbow_origin_x, t1288, t1328);
+        let t1330 = mul_add(
             p.left_elbow_inertia_xx,
-            mul_add(left_elbow_dot, t132, mul_add(s_left_elbow, t1318, c_left_elbow * t1320)),
+            mul_add(left_elbow_dot, t132, mul_add(s_left_elbow, t1305, c_left_elbow * t1307)),
             mul_add(t101, t148, t132 * t146) - mul_add(t101, t143, t132 * t145),
         );
-        let t1344 = mul_add(
-            -t1322,
+        let t1331 = mul_add(
+            -t1309,
             t136,
             mul_add(
                 p.left_elbow_inertia_yy,
-                t1321,
+                t1308,
                 mul_add(t101, t140, t131 * t142) - mul_add(t101, t147, t131 * t146),
             ),
         );
-        let t1345 = mul_add(
+        let t1332 = mul_add(
             p.left_shoulder_inertia_xx,
-            t1320,
+            t1307,
             mul_add(t101, t120, t107 * t118) - mul_add(t101, t115, t107 * t117),
         )
-            + mul_add(s_left_elbow, -t1344, c_left_elbow * t1343);
-        let t1346 = mul_add(
-            -t1319,
+            + mul_add(s_left_elbow, -t1331, c_left_elbow * t1330);
+        let t1333 = mul_add(
+            -t1306,
             t108,
             mul_add(
                 p.left_shoulder_inertia_yy,
-                t1318,
+                t1305,
                 mul_add(t101, t112, t106 * t114) - mul_add(t101, t119, t106 * t118),
             ),
         )
-            + mul_add(t1322, -t135, mul_add(c_left_elbow, t1344, s_left_elbow * t1343));
-        let t1347 = mul_add(c_left_shoulder, t1346, s_left_shoulder * t1345);
-        let t1348 = mul_add(
+            + mul_add(t1309, -t135, mul_add(c_left_elbow, t1331, s_left_elbow * t1330));
+        let t1334 = mul_add(c_left_shoulder, t1333, s_left_shoulder * t1332);
+        let t1335 = mul_add(
             p.platform_inertia_yy,
             t1,
             mul_add(t10, -t30, t6 * t29) - mul_add(t10, -t34, t6 * t35),
         )
             + (mul_add(
                     t70,
-                    t1304,
+                    t1291,
                     (mul_add(
-                            t1266,
+                            t1251,
                             t74,
                             mul_add(
                                 p.torso_lift_inertia_yy,
@@ -6015,28 +5978,28 @@ pub fn forward_dynamics_derivatives(
                         )
                             + mul_add(
                                 p.right_mount_z,
-                                t1287,
-                                mul_add(0.00000000000000006123233995736766, t1340, -t1335),
+                                t1273,
+                                mul_add(0.00000000000000006123233995736766, t1327, -t1322),
                             ))
                         + mul_add(
                             p.left_mount_z,
-                            t1303,
-                            mul_add(0.00000000000000006123233995736766, t1347, t1342),
+                            t1290,
+                            mul_add(0.00000000000000006123233995736766, t1334, t1329),
                         ),
                 )
-                    + mul_add(p.torso_mount_x, -t1326, p.torso_mount_z * t1304));
-        let t1349 = mul_add(
+                    + mul_add(p.torso_mount_x, -t1313, p.torso_mount_z * t1291));
+        let t1336 = mul_add(
             p.platform_inertia_zz,
-            t1267,
+            t1252,
             mul_add(t10, -t33, p.platform_inertia_yy * t17)
                 - mul_add(w_platform_y * p.platform_inertia_xx, -t10, p.platform_inertia_xx * t17),
         )
             + mul_add(
                 p.torso_mount_x,
-                t1331,
+                t1318,
                 (mul_add(
                         p.torso_lift_inertia_zz,
-                        t1267,
+                        t1252,
                         mul_add(t10, -t82, p.torso_lift_inertia_yy * t17)
                             - mul_add(
                                 w_platform_y * p.torso_lift_inertia_xx,
@@ -6046,33 +6009,33 @@ pub fn forward_dynamics_derivatives(
                     )
                         + mul_add(
                             p.right_mount_y,
-                            -t1287,
-                            mul_add(0.00000000000000006123233995736766, t1335, t1340),
+                            -t1273,
+                            mul_add(0.00000000000000006123233995736766, t1322, t1327),
                         ))
                     + mul_add(
                         p.left_mount_y,
-                        -t1303,
-                        mul_add(0.00000000000000006123233995736766, t1342, -t1347),
+                        -t1290,
+                        mul_add(0.00000000000000006123233995736766, t1329, -t1334),
                     ),
             );
-        let t1350 = mul_add(
+        let t1337 = mul_add(
             p.platform_inertia_xx,
-            t1269,
+            t1255,
             mul_add(p.platform_inertia_zz, t21, w_platform_y * p.platform_inertia_zz * t6)
                 - mul_add(p.platform_inertia_yy, t21, t6 * t33),
         )
             + mul_add(
                 p.torso_mount_z,
-                -t1331,
+                -t1318,
                 mul_add(
                     t70,
-                    -t1331,
+                    -t1318,
                     (mul_add(
-                            -t1328,
+                            -t1315,
                             t74,
                             mul_add(
                                 p.torso_lift_inertia_xx,
-                                t1269,
+                                t1255,
                                 mul_add(
                                     p.torso_lift_inertia_zz,
                                     t21,
@@ -6081,29 +6044,31 @@ pub fn forward_dynamics_derivatives(
                                     - mul_add(p.torso_lift_inertia_yy, t21, t6 * t82),
                             ),
                         )
-                            + (mul_add(s_right_shoulder, -t1339, c_right_shoulder * t1338)
-                                    + mul_add(p.right_mount_z, -t1329, p.right_mount_y * t1315)))
-                        + (mul_add(s_left_shoulder, -t1346, c_left_shoulder * t1345)
-                                + mul_add(p.left_mount_z, -t1330, p.left_mount_y * t1325)),
+                            + (mul_add(s_right_shoulder, -t1326, c_right_shoulder * t1325)
+                                    + mul_add(p.right_mount_z, -t1316, p.right_mount_y * t1302)))
+                        + (mul_add(s_left_shoulder, -t1333, c_left_shoulder * t1332)
+                                + mul_add(p.left_mount_z, -t1317, p.left_mount_y * t1312)),
                 ),
             );
-        let t1351 = mul_add(t70, t16, t70 * t20)
+        let t1338 = mul_add(c_pitch, -p.torso_mount_z, s_pitch * p.torso_mount_x);
+        let t1339 = mul_add(t70, t16, t70 * t20)
             + mul_add(
                 t70,
                 t0,
-                mul_add(p.torso_mount_z, t0, -mul_add(w_platform_z, t232, s_pitch * t69)),
+                mul_add(p.torso_mount_z, t0, -mul_add(w_platform_z, t1338, s_pitch * t69)),
             );
-        let t1352 = mul_add(p.torso_lift_com_z, t16, p.torso_lift_com_z * t20)
-            + mul_add(p.torso_lift_com_z, t0, t1351);
-        let t1353 = t9 - t823;
-        let t1354 = mul_add(
+        let t1340 = mul_add(p.torso_lift_com_z, t16, p.torso_lift_com_z * t20)
+            + mul_add(p.torso_lift_com_z, t0, t1339);
+        let t1341 = mul_add(c_pitch, -s_right_shoulder, s_pitch * c_right_shoulder);
+        let t1342 = t9 - t807;
+        let t1343 = mul_add(
             p.right_mount_y,
             t26,
             mul_add(p.right_mount_z, t16, p.right_mount_z * t20),
         )
-            + (t1351 + mul_add(p.right_mount_y, -t1353, t839));
-        let t1355 = t818 - t13;
-        let t1356 = mul_add(
+            + (t1339 + mul_add(p.right_mount_y, -t1342, t823));
+        let t1344 = t802 - t13;
+        let t1345 = mul_add(
             -2.0 * c_pitch,
             torso_lift_dot,
             mul_add(
@@ -6111,269 +6076,286 @@ pub fn forward_dynamics_derivatives(
                 t24,
                 mul_add(
                     t70,
-                    -t1355,
+                    -t1344,
                     mul_add(c_pitch, t64, p.torso_mount_z * t24)
-                        + mul_add(p.torso_mount_z, -t1355, p.torso_mount_x * t1353),
+                        + mul_add(p.torso_mount_z, -t1344, p.torso_mount_x * t1342),
                 ),
             ),
         );
-        let t1357 = mul_add(
+        let t1346 = mul_add(
             2.0 * p.right_mount_y,
             -t18,
             mul_add(p.right_mount_y, -t22, s_pitch * t156),
         )
-            + mul_add(p.right_mount_z, -t1355, t1356);
-        let t1358 = mul_add(
+            + mul_add(p.right_mount_z, -t1344, t1345);
+        let t1347 = mul_add(
             -2.0 * t70,
             t18,
-            mul_add(p.torso_mount_x, -t0, mul_add(w_platform_x, t232, c_pitch * t69)),
+            mul_add(p.torso_mount_x, -t0, mul_add(w_platform_x, t1338, c_pitch * t69)),
         );
-        let t1359 = mul_add(2.0 * p.right_mount_z, -t18, p.right_mount_y * t24)
-            + mul_add(p.right_mount_y, t1355, t1358);
-        let t1360 = mul_add(0.00000000000000006123233995736766, t1357, t1359);
-        let t1361 = mul_add(s_right_shoulder, t1360, c_right_shoulder * t1354);
-        let t1362 = t1361
-            + mul_add(2.0 * t233, -t181, -0.00000000000000012246467991473532 * s_pitch * t180);
-        let t1363 = mul_add(s_right_shoulder, -t1354, c_right_shoulder * t1360);
-        let t1364 = 0.00000000000000006123233995736766 * t1353;
-        let t1365 = -t4 + t1364;
-        let t1366 = mul_add(t233, t182, t234 * t181)
-            + mul_add(p.right_elbow_origin_x, t1365, t1363);
-        let t1367 = mul_add(2.0 * t235, -t196, -0.00000000000000012246467991473532 * s_pitch * t198)
-            + mul_add(s_right_elbow, t1366, c_right_elbow * t1362);
-        let t1368 = mul_add(t235, t197, t239 * t196)
+        let t1348 = mul_add(2.0 * p.right_mount_z, -t18, p.right_mount_y * t24)
+            + mul_add(p.right_mount_y, t1344, t1347);
+        let t1349 = mul_add(0.00000000000000006123233995736766, t1346, t1348);
+        let t1350 = mul_add(s_right_shoulder, t1349, c_right_shoulder * t1343);
+        let t1351 = mul_add(s_pitch, s_right_shoulder, c_pitch * c_right_shoulder);
+        let t1352 = mul_add(s_right_elbow, -t1351, c_right_elbow * t1341);
+        let t1353 = t1350
+            + mul_add(2.0 * t1341, -t181, -0.00000000000000012246467991473532 * s_pitch * t180);
+        let t1354 = mul_add(s_right_shoulder, -t1343, c_right_shoulder * t1349);
+        let t1355 = 0.00000000000000006123233995736766 * t1342;
+        let t1356 = -t4 + t1355;
+        let t1357 = mul_add(t1341, t182, t1351 * t181)
+            + mul_add(p.right_elbow_origin_x, t1356, t1354);
+        let t1358 = mul_add(
+            2.0 * t1352,
+            -t196,
+            -0.00000000000000012246467991473532 * s_pitch * t198,
+        )
+            + mul_add(s_right_elbow, t1357, c_right_elbow * t1353);
+        let t1359 = mul_add(s_right_elbow, t1341, c_right_elbow * t1351);
+        let t1360 = mul_add(t1352, t197, t1359 * t196)
             + mul_add(
                 p.right_elbow_com_x,
-                t1365,
-                mul_add(s_right_elbow, -t1362, c_right_elbow * t1366),
+                t1356,
+                mul_add(s_right_elbow, -t1353, c_right_elbow * t1357),
             );
-        let t1369 = mul_add(
+        let t1361 = mul_add(
             p.right_shoulder_mass,
-            mul_add(2.0 * t233, -t169, -0.00000000000000012246467991473532 * s_pitch * t170)
-                + t1361,
-            mul_add(t1368, -t193, t1367 * t192),
+            mul_add(2.0 * t1341, -t169, -0.00000000000000012246467991473532 * s_pitch * t170)
+                + t1350,
+            mul_add(t1360, -t193, t1358 * t192),
         );
-        let t1370 = mul_add(t233, t168, t234 * t169)
-            + mul_add(p.right_shoulder_com_x, t1365, t1363);
-        let t1371 = mul_add(t1368, t192, t1367 * t193);
-        let t1372 = mul_add(p.right_shoulder_mass, t1370, t1371);
-        let t1373 = mul_add(s_right_shoulder, -t1372, c_right_shoulder * t1369);
-        let t1374 = mul_add(p.left_mount_y, t26, mul_add(p.left_mount_z, t16, p.left_mount_z * t20))
-            + (t1351 + mul_add(p.left_mount_y, -t1353, t872));
-        let t1375 = mul_add(
+        let t1362 = mul_add(t1341, t168, t1351 * t169)
+            + mul_add(p.right_shoulder_com_x, t1356, t1354);
+        let t1363 = mul_add(t1360, t192, t1358 * t193);
+        let t1364 = mul_add(p.right_shoulder_mass, t1362, t1363);
+        let t1365 = mul_add(s_right_shoulder, -t1364, c_right_shoulder * t1361);
+        let t1366 = mul_add(c_pitch, -s_left_shoulder, -s_pitch * c_left_shoulder);
+        let t1367 = mul_add(p.left_mount_y, t26, mul_add(p.left_mount_z, t16, p.left_mount_z * t20))
+            + (t1339 + mul_add(p.left_mount_y, -t1342, t856));
+        let t1368 = mul_add(
             2.0 * p.left_mount_y,
             -t18,
             mul_add(p.left_mount_y, -t22, s_pitch * t94),
         )
-            + mul_add(p.left_mount_z, -t1355, t1356);
-        let t1376 = mul_add(2.0 * p.left_mount_z, -t18, p.left_mount_y * t24)
-            + mul_add(p.left_mount_y, t1355, t1358);
-        let t1377 = mul_add(0.00000000000000006123233995736766, t1375, -t1376);
-        let t1378 = mul_add(s_left_shoulder, t1377, c_left_shoulder * t1374);
-        let t1379 = t1378
-            + mul_add(2.0 * t236, -t122, -0.00000000000000012246467991473532 * s_pitch * t121);
-        let t1380 = mul_add(s_left_shoulder, -t1374, c_left_shoulder * t1377);
-        let t1381 = t4 + t1364;
-        let t1382 = mul_add(t236, t123, t237 * t122) + mul_add(p.left_elbow_origin_x, t1381, t1380);
-        let t1383 = mul_add(2.0 * t238, -t137, -0.00000000000000012246467991473532 * s_pitch * t139)
-            + mul_add(s_left_elbow, t1382, c_left_elbow * t1379);
-        let t1384 = mul_add(t238, t138, t240 * t137)
+            + mul_add(p.left_mount_z, -t1344, t1345);
+        let t1369 = mul_add(2.0 * p.left_mount_z, -t18, p.left_mount_y * t24)
+            + mul_add(p.left_mount_y, t1344, t1347);
+        let t1370 = mul_add(0.00000000000000006123233995736766, t1368, -t1369);
+        let t1371 = mul_add(s_left_shoulder, t1370, c_left_shoulder * t1367);
+        let t1372 = mul_add(s_pitch, -s_left_shoulder, c_pitch * c_left_shoulder);
+        let t1373 = mul_add(s_left_elbow, -t1372, c_left_elbow * t1366);
+        let t1374 = t1371
+            + mul_add(2.0 * t1366, -t122, -0.00000000000000012246467991473532 * s_pitch * t121);
+        let t1375 = mul_add(s_left_shoulder, -t1367, c_left_shoulder * t1370);
+        let t1376 = t4 + t1355;
+        let t1377 = mul_add(t1366, t123, t1372 * t122)
+            + mul_add(p.left_elbow_origin_x, t1376, t1375);
+        let t1378 = mul_add(
+            2.0 * t1373,
+            -t137,
+            -0.00000000000000012246467991473532 * s_pitch * t139,
+        )
+            + mul_add(s_left_elbow, t1377, c_left_elbow * t1374);
+        let t1379 = mul_add(s_left_elbow, t1366, c_left_elbow * t1372);
+        let t1380 = mul_add(t1373, t138, t1379 * t137)
             + mul_add(
                 p.left_elbow_com_x,
-                t1381,
-                mul_add(s_left_elbow, -t1379, c_left_elbow * t1382),
+                t1376,
+                mul_add(s_left_elbow, -t1374, c_left_elbow * t1377),
             );
-        let t1385 = mul_add(
+        let t1381 = mul_add(
             p.left_shoulder_mass,
-            mul_add(2.0 * t236, -t110, -0.00000000000000012246467991473532 * s_pitch * t111)
-                + t1378,
-            mul_add(t1384, -t134, t1383 * t133),
+            mul_add(2.0 * t1366, -t110, -0.00000000000000012246467991473532 * s_pitch * t111)
+                + t1371,
+            mul_add(t1380, -t134, t1378 * t133),
         );
-        let t1386 = mul_add(t236, t109, t237 * t110) + mul_add(p.left_shoulder_com_x, t1381, t1380);
-        let t1387 = mul_add(t1384, t133, t1383 * t134);
-        let t1388 = mul_add(p.left_shoulder_mass, t1386, t1387);
-        let t1389 = mul_add(s_left_shoulder, -t1388, c_left_shoulder * t1385);
-        let t1390 = mul_add(p.torso_lift_mass, t1352, t1373) + t1389;
-        let t1391 = mul_add(0.00000000000000006123233995736766, t1359, -t1357);
-        let t1392 = t832 + t1353;
-        let t1393 = mul_add(
+        let t1382 = mul_add(t1366, t109, t1372 * t110)
+            + mul_add(p.left_shoulder_com_x, t1376, t1375);
+        let t1383 = mul_add(t1380, t133, t1378 * t134);
+        let t1384 = mul_add(p.left_shoulder_mass, t1382, t1383);
+        let t1385 = mul_add(s_left_shoulder, -t1384, c_left_shoulder * t1381);
+        let t1386 = mul_add(p.torso_lift_mass, t1340, t1365) + t1385;
+        let t1387 = mul_add(0.00000000000000006123233995736766, t1348, -t1346);
+        let t1388 = t816 + t1342;
+        let t1389 = mul_add(
             -right_shoulder_dot,
-            t234,
-            mul_add(s_right_shoulder, -t1355, c_right_shoulder * t1392),
+            t1351,
+            mul_add(s_right_shoulder, -t1344, c_right_shoulder * t1388),
         );
-        let t1394 = mul_add(0.00000000000000006123233995736766 * s_pitch, t168, t234 * t170)
-            + mul_add(p.right_shoulder_com_x, -t1393, t1391);
-        let t1395 = mul_add(
+        let t1390 = mul_add(0.00000000000000006123233995736766 * s_pitch, t168, t1351 * t170)
+            + mul_add(p.right_shoulder_com_x, -t1389, t1387);
+        let t1391 = mul_add(
             right_shoulder_dot,
-            t233,
-            mul_add(s_right_shoulder, t1392, c_right_shoulder * t1355),
+            t1341,
+            mul_add(s_right_shoulder, t1388, c_right_shoulder * t1344),
         );
-        let t1396 = mul_add(
+        let t1392 = mul_add(
             -right_elbow_dot,
-            t239,
-            mul_add(s_right_elbow, -t1395, c_right_elbow * t1393),
+            t1359,
+            mul_add(s_right_elbow, -t1391, c_right_elbow * t1389),
         );
-        let t1397 = mul_add(0.00000000000000006123233995736766 * s_pitch, t197, t239 * t198)
+        let t1393 = mul_add(0.00000000000000006123233995736766 * s_pitch, t197, t1359 * t198)
             + mul_add(
                 p.right_elbow_com_x,
-                -t1396,
-                mul_add(0.00000000000000006123233995736766 * s_pitch, t182, t234 * t180)
-                    + mul_add(p.right_elbow_origin_x, -t1393, t1391),
+                -t1392,
+                mul_add(0.00000000000000006123233995736766 * s_pitch, t182, t1351 * t180)
+                    + mul_add(p.right_elbow_origin_x, -t1389, t1387),
             );
-        let t1398 = mul_add(p.right_elbow_mass, t1397, p.right_shoulder_mass * t1394);
-        let t1399 = mul_add(c_right_shoulder, t1372, s_right_shoulder * t1369);
-        let t1400 = mul_add(0.00000000000000006123233995736766, t1398, t1399);
-        let t1401 = mul_add(0.00000000000000006123233995736766, t1376, t1375);
-        let t1402 = t832 - t1353;
-        let t1403 = mul_add(
+        let t1394 = mul_add(p.right_elbow_mass, t1393, p.right_shoulder_mass * t1390);
+        let t1395 = mul_add(c_right_shoulder, t1364, s_right_shoulder * t1361);
+        let t1396 = mul_add(0.00000000000000006123233995736766, t1394, t1395);
+        let t1397 = mul_add(0.00000000000000006123233995736766, t1369, t1368);
+        let t1398 = t816 - t1342;
+        let t1399 = mul_add(
             -left_shoulder_dot,
-            t237,
-            mul_add(s_left_shoulder, -t1355, c_left_shoulder * t1402),
+            t1372,
+            mul_add(s_left_shoulder, -t1344, c_left_shoulder * t1398),
         );
-        let t1404 = mul_add(0.00000000000000006123233995736766 * s_pitch, t109, t237 * t111)
-            + mul_add(p.left_shoulder_com_x, -t1403, t1401);
-        let t1405 = mul_add(
+        let t1400 = mul_add(0.00000000000000006123233995736766 * s_pitch, t109, t1372 * t111)
+            + mul_add(p.left_shoulder_com_x, -t1399, t1397);
+        let t1401 = mul_add(
             left_shoulder_dot,
-            t236,
-            mul_add(s_left_shoulder, t1402, c_left_shoulder * t1355),
+            t1366,
+            mul_add(s_left_shoulder, t1398, c_left_shoulder * t1344),
         );
-        let t1406 = mul_add(
+        let t1402 = mul_add(
             -left_elbow_dot,
-            t240,
-            mul_add(s_left_elbow, -t1405, c_left_elbow * t1403),
+            t1379,
+            mul_add(s_left_elbow, -t1401, c_left_elbow * t1399),
         );
-        let t1407 = mul_add(0.00000000000000006123233995736766 * s_pitch, t138, t240 * t139)
+        let t1403 = mul_add(0.00000000000000006123233995736766 * s_pitch, t138, t1379 * t139)
             + mul_add(
                 p.left_elbow_com_x,
-                -t1406,
-                mul_add(0.00000000000000006123233995736766 * s_pitch, t123, t237 * t121)
-                    + mul_add(p.left_elbow_origin_x, -t1403, t1401),
+                -t1402,
+                mul_add(0.00000000000000006123233995736766 * s_pitch, t123, t1372 * t121)
+                    + mul_add(p.left_elbow_origin_x, -t1399, t1397),
             );
-        let t1408 = mul_add(p.left_elbow_mass, t1407, p.left_shoulder_mass * t1404);
-        let t1409 = mul_add(c_left_shoulder, t1388, s_left_shoulder * t1385);
-        let t1410 = mul_add(0.00000000000000006123233995736766, t1408, -t1409);
-        let t1411 = mul_add(
+        let t1404 = mul_add(p.left_elbow_mass, t1403, p.left_shoulder_mass * t1400);
+        let t1405 = mul_add(c_left_shoulder, t1384, s_left_shoulder * t1381);
+        let t1406 = mul_add(0.00000000000000006123233995736766, t1404, -t1405);
+        let t1407 = mul_add(
             p.torso_lift_mass,
-            mul_add(2.0 * p.torso_lift_com_z, -t18, t1358),
-            t1400,
+            mul_add(2.0 * p.torso_lift_com_z, -t18, t1347),
+            t1396,
         )
-            + t1410;
-        let t1412 = mul_add(s_pitch, t1411, c_pitch * t1390);
-        let t1413 = mul_add(p.torso_lift_com_z, t24, mul_add(p.torso_lift_com_z, -t1355, t1356));
-        let t1414 = mul_add(0.00000000000000006123233995736766, t1399, -t1398);
-        let t1415 = mul_add(0.00000000000000006123233995736766, t1409, t1408);
-        let t1416 = mul_add(p.torso_lift_mass, t1413, t1414) + t1415;
-        let t1417 = mul_add(s_pitch, -t1390, c_pitch * t1411);
-        let t1418 = mul_add(s_roll, -t1417, c_roll * t1416);
-        let t1419 = mul_add(
-            t1368,
+            + t1406;
+        let t1408 = mul_add(s_pitch, t1407, c_pitch * t1386);
+        let t1409 = mul_add(p.torso_lift_com_z, t24, mul_add(p.torso_lift_com_z, -t1344, t1345));
+        let t1410 = mul_add(0.00000000000000006123233995736766, t1395, -t1394);
+        let t1411 = mul_add(0.00000000000000006123233995736766, t1405, t1404);
+        let t1412 = mul_add(p.torso_lift_mass, t1409, t1410) + t1411;
+        let t1413 = mul_add(s_pitch, -t1386, c_pitch * t1407);
+        let t1414 = mul_add(s_roll, -t1413, c_roll * t1412);
+        let t1415 = mul_add(
+            t1360,
             t195,
             mul_add(
                 p.right_elbow_inertia_zz,
-                t1365,
-                mul_add(t235, t203, t239 * t202) - mul_add(t235, t199, t239 * t200),
+                t1356,
+                mul_add(t1352, t203, t1359 * t202) - mul_add(t1352, t199, t1359 * t200),
             ),
         );
-        let t1420 = mul_add(
-            t1370,
+        let t1416 = mul_add(
+            t1362,
             t167,
             mul_add(
                 p.right_shoulder_inertia_zz,
-                t1365,
-                mul_add(t233, t175, t234 * t174) - mul_add(t233, t171, t234 * t172),
+                t1356,
+                mul_add(t1341, t175, t1351 * t174) - mul_add(t1341, t171, t1351 * t172),
             ),
         )
-            + mul_add(p.right_elbow_origin_x, t1371, t1419);
-        let t1421 = mul_add(
+            + mul_add(p.right_elbow_origin_x, t1363, t1415);
+        let t1417 = mul_add(
             p.right_elbow_inertia_xx,
-            mul_add(right_elbow_dot, t235, mul_add(s_right_elbow, t1393, c_right_elbow * t1395)),
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t207, t235 * t205)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t202, t235 * t204),
+            mul_add(right_elbow_dot, t1352, mul_add(s_right_elbow, t1389, c_right_elbow * t1391)),
+            mul_add(0.00000000000000006123233995736766 * s_pitch, t207, t1352 * t205)
+                - mul_add(0.00000000000000006123233995736766 * s_pitch, t202, t1352 * t204),
         );
-        let t1422 = mul_add(
-            -t1397,
+        let t1418 = mul_add(
+            -t1393,
             t195,
             mul_add(
                 p.right_elbow_inertia_yy,
-                t1396,
-                mul_add(0.00000000000000006123233995736766 * s_pitch, t199, t239 * t201)
-                    - mul_add(0.00000000000000006123233995736766 * s_pitch, t206, t239 * t205),
+                t1392,
+                mul_add(0.00000000000000006123233995736766 * s_pitch, t199, t1359 * t201)
+                    - mul_add(0.00000000000000006123233995736766 * s_pitch, t206, t1359 * t205),
             ),
         );
-        let t1423 = mul_add(
+        let t1419 = mul_add(
             p.right_shoulder_inertia_xx,
-            t1395,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t179, t233 * t177)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t174, t233 * t176),
+            t1391,
+            mul_add(0.00000000000000006123233995736766 * s_pitch, t179, t1341 * t177)
+                - mul_add(0.00000000000000006123233995736766 * s_pitch, t174, t1341 * t176),
         )
-            + mul_add(s_right_elbow, -t1422, c_right_elbow * t1421);
-        let t1424 = mul_add(
-            -t1394,
+            + mul_add(s_right_elbow, -t1418, c_right_elbow * t1417);
+        let t1420 = mul_add(
+            -t1390,
             t167,
             mul_add(
                 p.right_shoulder_inertia_yy,
-                t1393,
-                mul_add(0.00000000000000006123233995736766 * s_pitch, t171, t234 * t173)
-                    - mul_add(0.00000000000000006123233995736766 * s_pitch, t178, t234 * t177),
+                t1389,
+                mul_add(0.00000000000000006123233995736766 * s_pitch, t171, t1351 * t173)
+                    - mul_add(0.00000000000000006123233995736766 * s_pitch, t178, t1351 * t177),
             ),
         )
-            + mul_add(t1397, -t194, mul_add(c_right_elbow, t1422, s_right_elbow * t1421));
-        let t1425 = mul_add(c_right_shoulder, t1424, s_right_shoulder * t1423);
-        let t1426 = mul_add(
-            t1384,
+            + mul_add(t1393, -t194, mul_add(c_right_elbow, t1418, s_right_elbow * t1417));
+        let t1421 = mul_add(c_right_shoulder, t1420, s_right_shoulder * t1419);
+        let t1422 = mul_add(
+            t1380,
             t136,
             mul_add(
                 p.left_elbow_inertia_zz,
-                t1381,
-                mul_add(t238, t144, t240 * t143) - mul_add(t238, t140, t240 * t141),
+                t1376,
+                mul_add(t1373, t144, t1379 * t143) - mul_add(t1373, t140, t1379 * t141),
             ),
         );
-        let t1427 = mul_add(
-            t1386,
+        let t1423 = mul_add(
+            t1382,
             t108,
             mul_add(
                 p.left_shoulder_inertia_zz,
-                t1381,
-                mul_add(t236, t116, t237 * t115) - mul_add(t236, t112, t237 * t113),
+                t1376,
+                mul_add(t1366, t116, t1372 * t115) - mul_add(t1366, t112, t1372 * t113),
             ),
         )
-            + mul_add(p.left_elbow_origin_x, t1387, t1426);
-        let t1428 = mul_add(
+            + mul_add(p.left_elbow_origin_x, t1383, t1422);
+        let t1424 = mul_add(
             p.left_elbow_inertia_xx,
-            mul_add(left_elbow_dot, t238, mul_add(s_left_elbow, t1403, c_left_elbow * t1405)),
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t148, t238 * t146)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t143, t238 * t145),
+            mul_add(left_elbow_dot, t1373, mul_add(s_left_elbow, t1399, c_left_elbow * t1401)),
+            mul_add(0.00000000000000006123233995736766 * s_pitch, t148, t1373 * t146)
+                - mul_add(0.00000000000000006123233995736766 * s_pitch, t143, t1373 * t145),
         );
-        let t1429 = mul_add(
-            -t1407,
+        let t1425 = mul_add(
+            -t1403,
             t136,
             mul_add(
                 p.left_elbow_inertia_yy,
-                t1406,
-                mul_add(0.00000000000000006123233995736766 * s_pitch, t140, t240 * t142)
-                    - mul_add(0.00000000000000006123233995736766 * s_pitch, t147, t240 * t146),
+                t1402,
+                mul_add(0.00000000000000006123233995736766 * s_pitch, t140, t1379 * t142)
+                    - mul_add(0.00000000000000006123233995736766 * s_pitch, t147, t1379 * t146),
             ),
         );
-        let t1430 = mul_add(
+        let t1426 = mul_add(
             p.left_shoulder_inertia_xx,
-            t1405,
-            mul_add(0.00000000000000006123233995736766 * s_pitch, t120, t236 * t118)
-                - mul_add(0.00000000000000006123233995736766 * s_pitch, t115, t236 * t117),
+            t1401,
+            mul_add(0.00000000000000006123233995736766 * s_pitch, t120, t1366 * t118)
+                - mul_add(0.00000000000000006123233995736766 * s_pitch, t115, t1366 * t117),
         )
-            + mul_add(s_left_elbow, -t1429, c_left_elbow * t1428);
-        let t1431 = mul_add(
-            -t1404,
+            + mul_add(s_left_elbow, -t1425, c_left_elbow * t1424);
+        let t1427 = mul_add(
+            -t1400,
             t108,
             mul_add(
                 p.left_shoulder_inertia_yy,
-                t1403,
-                mul_add(0.00000000000000006123233995736766 * s_pitch, t112, t237 * t114)
-                    - mul_add(0.00000000000000006123233995736766 * s_pitch, t119, t237 * t118),
+                t1399,
+                mul_add(0.00000000000000006123233995736766 * s_pitch, t112, t1372 * t114)
+                    - mul_add(0.00000000000000006123233995736766 * s_pitch, t119, t1372 * t118),
             ),
         )
-            + mul_add(t1407, -t135, mul_add(c_left_elbow, t1429, s_left_elbow * t1428));
-        let t1432 = mul_add(c_left_shoulder, t1431, s_left_shoulder * t1430);
-        let t1433 = mul_add(
+            + mul_add(t1403, -t135, mul_add(c_left_elbow, t1425, s_left_elbow * t1424));
+        let t1428 = mul_add(c_left_shoulder, t1427, s_left_shoulder * t1426);
+        let t1429 = mul_add(
             p.platform_inertia_yy,
             t0,
             mul_add(p.platform_inertia_xx, t16, p.platform_inertia_xx * t20)
@@ -6381,9 +6363,9 @@ pub fn forward_dynamics_derivatives(
         )
             + (mul_add(
                     t70,
-                    t1390,
+                    t1386,
                     (mul_add(
-                            t1352,
+                            t1340,
                             t74,
                             mul_add(
                                 p.torso_lift_inertia_yy,
@@ -6398,57 +6380,57 @@ pub fn forward_dynamics_derivatives(
                         )
                             + mul_add(
                                 p.right_mount_z,
-                                t1373,
-                                mul_add(0.00000000000000006123233995736766, t1425, -t1420),
+                                t1365,
+                                mul_add(0.00000000000000006123233995736766, t1421, -t1416),
                             ))
                         + mul_add(
                             p.left_mount_z,
-                            t1389,
-                            mul_add(0.00000000000000006123233995736766, t1432, t1427),
+                            t1385,
+                            mul_add(0.00000000000000006123233995736766, t1428, t1423),
                         ),
                 )
-                    + mul_add(p.torso_mount_x, -t1411, p.torso_mount_z * t1390));
-        let t1434 = mul_add(
+                    + mul_add(p.torso_mount_x, -t1407, p.torso_mount_z * t1386));
+        let t1430 = mul_add(
             p.platform_inertia_zz,
-            t1353,
+            t1342,
             mul_add(p.platform_inertia_xx, -t26, p.platform_inertia_yy * t26),
         )
             + mul_add(
                 p.torso_mount_x,
-                t1416,
+                t1412,
                 (mul_add(
                         p.torso_lift_inertia_zz,
-                        t1353,
+                        t1342,
                         mul_add(p.torso_lift_inertia_xx, -t26, p.torso_lift_inertia_yy * t26),
                     )
                         + mul_add(
                             p.right_mount_y,
-                            -t1373,
-                            mul_add(0.00000000000000006123233995736766, t1420, t1425),
+                            -t1365,
+                            mul_add(0.00000000000000006123233995736766, t1416, t1421),
                         ))
                     + mul_add(
                         p.left_mount_y,
-                        -t1389,
-                        mul_add(0.00000000000000006123233995736766, t1427, -t1432),
+                        -t1385,
+                        mul_add(0.00000000000000006123233995736766, t1423, -t1428),
                     ),
             );
-        let t1435 = mul_add(
+        let t1431 = mul_add(
             p.platform_inertia_xx,
-            t1355,
+            t1344,
             mul_add(p.platform_inertia_yy, -t24, p.platform_inertia_zz * t24),
         )
             + mul_add(
                 p.torso_mount_z,
-                -t1416,
+                -t1412,
                 mul_add(
                     t70,
-                    -t1416,
+                    -t1412,
                     (mul_add(
-                            -t1413,
+                            -t1409,
                             t74,
                             mul_add(
                                 p.torso_lift_inertia_xx,
-                                t1355,
+                                t1344,
                                 mul_add(
                                     p.torso_lift_inertia_yy,
                                     -t24,
@@ -6456,24 +6438,29 @@ pub fn forward_dynamics_derivatives(
                                 ),
                             ),
                         )
-                            + (mul_add(s_right_shoulder, -t1424, c_right_shoulder * t1423)
-                                    + mul_add(p.right_mount_z, -t1414, p.right_mount_y * t1400)))
-                        + (mul_add(s_left_shoulder, -t1431, c_left_shoulder * t1430)
-                                + mul_add(p.left_mount_z, -t1415, p.left_mount_y * t1410)),
+                            + (mul_add(s_right_shoulder, -t1420, c_right_shoulder * t1419)
+                                    + mul_add(p.right_mount_z, -t1410, p.right_mount_y * t1396)))
+                        + (mul_add(s_left_shoulder, -t1427, c_left_shoulder * t1426)
+                                + mul_add(p.left_mount_z, -t1411, p.left_mount_y * t1406)),
                 ),
             );
-        let t1436 = -2.0 * (t64 - torso_lift_dot);
-        let t1437 = t157 + (-t157 + t1436);
-        let t1438 = t826 + mul_add(2.0, t67 + t841, t826);
-        let t1439 = t835 + (t835 + t1438);
-        let t1440 = -2.0 * (t66 + t71);
-        let t1441 = -(t154 + t156) + (-t155 + t1440);
-        let t1442 = mul_add(0.00000000000000006123233995736766, t1439, t1441);
-        let t1443 = mul_add(s_right_shoulder, t1442, c_right_shoulder * t1437);
-        let t1444 = t1443
+        let t1432 = -2.0 * (t64 - torso_lift_dot);
+        let t1433 = t157 + (-t157 + t1432);
+        let t1434 = t810 + mul_add(2.0, t67 + t825, t810);
+        let t1435 = t819 + (t819 + t1434);
+        let t1436 = -2.0 * (t66 + t71);
+        let t1437 = -(t154 + t156) + (-t155 + t1436);
+        let t1438 = mul_add(0.00000000000000006123233995736766, t1435, t1437);
+        let t1439 = mul_add(s_right_shoulder, t1438, c_right_shoulder * t1433);
+        let t1440 = 0.00000000000000006123233995736766 * mul_add(
+            c_right_shoulder,
+            c_right_elbow,
+            -t185,
+        );
+        let t1441 = t1439
             + mul_add(0.00000000000000012246467991473532 * c_right_shoulder, -t181, 2.0 * t180);
-        let t1445 = mul_add(s_right_shoulder, -t1437, c_right_shoulder * t1442);
-        let t1446 = (0.00000000000000006123233995736766 * mul_add(
+        let t1442 = mul_add(s_right_shoulder, -t1433, c_right_shoulder * t1438);
+        let t1443 = (0.00000000000000006123233995736766 * mul_add(
                 c_right_shoulder,
                 t182,
                 s_right_shoulder * t181,
@@ -6481,23 +6468,28 @@ pub fn forward_dynamics_derivatives(
             + mul_add(
                 0.00000000000000006123233995736766 * w_platform_x,
                 p.right_elbow_origin_x,
-                t1445,
+                t1442,
             );
-        let t1447 = mul_add(2.0 * t241, -t196, t849)
-            + mul_add(s_right_elbow, t1446, c_right_elbow * t1444);
-        let t1448 = mul_add(t241, t197, t243 * t196)
+        let t1444 = mul_add(2.0 * t1440, -t196, t833)
+            + mul_add(s_right_elbow, t1443, c_right_elbow * t1441);
+        let t1445 = 0.00000000000000006123233995736766 * mul_add(
+            s_right_shoulder,
+            c_right_elbow,
+            t184,
+        );
+        let t1446 = mul_add(t1440, t197, t1445 * t196)
             + mul_add(
                 0.00000000000000006123233995736766 * w_platform_x,
                 p.right_elbow_com_x,
-                mul_add(s_right_elbow, -t1444, c_right_elbow * t1446),
+                mul_add(s_right_elbow, -t1441, c_right_elbow * t1443),
             );
-        let t1449 = mul_add(
+        let t1447 = mul_add(
             p.right_shoulder_mass,
             mul_add(0.00000000000000012246467991473532 * c_right_shoulder, -t169, 2.0 * t170)
-                + t1443,
-            mul_add(t1448, -t193, t1447 * t192),
+                + t1439,
+            mul_add(t1446, -t193, t1444 * t192),
         );
-        let t1450 = (0.00000000000000006123233995736766 * mul_add(
+        let t1448 = (0.00000000000000006123233995736766 * mul_add(
                 c_right_shoulder,
                 t168,
                 s_right_shoulder * t169,
@@ -6505,20 +6497,25 @@ pub fn forward_dynamics_derivatives(
             + mul_add(
                 0.00000000000000006123233995736766 * w_platform_x,
                 p.right_shoulder_com_x,
-                t1445,
+                t1442,
             );
-        let t1451 = mul_add(t1448, t192, t1447 * t193);
-        let t1452 = mul_add(p.right_shoulder_mass, t1450, t1451);
-        let t1453 = mul_add(s_right_shoulder, -t1452, c_right_shoulder * t1449);
-        let t1454 = t95 + (-t95 + t1436);
-        let t1455 = t870 + (t870 + t1438);
-        let t1456 = -(t92 + t94) + (-t93 + t1440);
-        let t1457 = mul_add(0.00000000000000006123233995736766, t1455, -t1456);
-        let t1458 = mul_add(s_left_shoulder, t1457, c_left_shoulder * t1454);
-        let t1459 = t1458
+        let t1449 = mul_add(t1446, t192, t1444 * t193);
+        let t1450 = mul_add(p.right_shoulder_mass, t1448, t1449);
+        let t1451 = mul_add(s_right_shoulder, -t1450, c_right_shoulder * t1447);
+        let t1452 = t95 + (-t95 + t1432);
+        let t1453 = t854 + (t854 + t1434);
+        let t1454 = -(t92 + t94) + (-t93 + t1436);
+        let t1455 = mul_add(0.00000000000000006123233995736766, t1453, -t1454);
+        let t1456 = mul_add(s_left_shoulder, t1455, c_left_shoulder * t1452);
+        let t1457 = 0.00000000000000006123233995736766 * mul_add(
+            c_left_shoulder,
+            c_left_elbow,
+            -t126,
+        );
+        let t1458 = t1456
             + mul_add(0.00000000000000012246467991473532 * c_left_shoulder, -t122, -2.0 * t121);
-        let t1460 = mul_add(s_left_shoulder, -t1454, c_left_shoulder * t1457);
-        let t1461 = (0.00000000000000006123233995736766 * mul_add(
+        let t1459 = mul_add(s_left_shoulder, -t1452, c_left_shoulder * t1455);
+        let t1460 = (0.00000000000000006123233995736766 * mul_add(
                 c_left_shoulder,
                 t123,
                 s_left_shoulder * t122,
@@ -6526,21 +6523,26 @@ pub fn forward_dynamics_derivatives(
             + mul_add(
                 0.00000000000000006123233995736766 * w_platform_x,
                 p.left_elbow_origin_x,
-                t1460,
+                t1459,
             );
-        let t1462 = mul_add(2.0 * t242, -t137, -t878)
-            + mul_add(s_left_elbow, t1461, c_left_elbow * t1459);
-        let t1463 = mul_add(t242, t138, t244 * t137)
+        let t1461 = mul_add(2.0 * t1457, -t137, -t862)
+            + mul_add(s_left_elbow, t1460, c_left_elbow * t1458);
+        let t1462 = 0.00000000000000006123233995736766 * mul_add(
+            s_left_shoulder,
+            c_left_elbow,
+            t125,
+        );
+        let t1463 = mul_add(t1457, t138, t1462 * t137)
             + mul_add(
                 0.00000000000000006123233995736766 * w_platform_x,
                 p.left_elbow_com_x,
-                mul_add(s_left_elbow, -t1459, c_left_elbow * t1461),
+                mul_add(s_left_elbow, -t1458, c_left_elbow * t1460),
             );
         let t1464 = mul_add(
             p.left_shoulder_mass,
             mul_add(0.00000000000000012246467991473532 * c_left_shoulder, -t110, -2.0 * t111)
-                + t1458,
-            mul_add(t1463, -t134, t1462 * t133),
+                + t1456,
+            mul_add(t1463, -t134, t1461 * t133),
         );
         let t1465 = (0.00000000000000006123233995736766 * mul_add(
                 c_left_shoulder,
@@ -6550,13 +6552,13 @@ pub fn forward_dynamics_derivatives(
             + mul_add(
                 0.00000000000000006123233995736766 * w_platform_x,
                 p.left_shoulder_com_x,
-                t1460,
+                t1459,
             );
-        let t1466 = mul_add(t1463, t133, t1462 * t134);
+        let t1466 = mul_add(t1463, t133, t1461 * t134);
         let t1467 = mul_add(p.left_shoulder_mass, t1465, t1466);
         let t1468 = mul_add(s_left_shoulder, -t1467, c_left_shoulder * t1464);
-        let t1469 = mul_add(p.torso_lift_mass, t1436, t1453) + t1468;
-        let t1470 = mul_add(0.00000000000000006123233995736766, t1441, -t1439);
+        let t1469 = mul_add(p.torso_lift_mass, t1432, t1451) + t1468;
+        let t1470 = mul_add(0.00000000000000006123233995736766, t1437, -t1435);
         let t1471 = mul_add(
             -0.00000000000000006123233995736766 * right_shoulder_dot,
             s_right_shoulder,
@@ -6571,20 +6573,20 @@ pub fn forward_dynamics_derivatives(
         );
         let t1474 = mul_add(
             -right_elbow_dot,
-            t243,
+            t1445,
             mul_add(s_right_elbow, -t1473, c_right_elbow * t1471),
         );
-        let t1475 = mul_add(t243, t198, -t860)
+        let t1475 = mul_add(t1445, t198, -t844)
             + mul_add(
                 p.right_elbow_com_x,
                 -t1474,
-                mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t180, -t853)
+                mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t180, -t837)
                     + mul_add(p.right_elbow_origin_x, -t1471, t1470),
             );
         let t1476 = mul_add(p.right_elbow_mass, t1475, p.right_shoulder_mass * t1472);
-        let t1477 = mul_add(c_right_shoulder, t1452, s_right_shoulder * t1449);
+        let t1477 = mul_add(c_right_shoulder, t1450, s_right_shoulder * t1447);
         let t1478 = mul_add(0.00000000000000006123233995736766, t1476, t1477);
-        let t1479 = mul_add(0.00000000000000006123233995736766, t1456, t1455);
+        let t1479 = mul_add(0.00000000000000006123233995736766, t1454, t1453);
         let t1480 = mul_add(
             -0.00000000000000006123233995736766 * left_shoulder_dot,
             s_left_shoulder,
@@ -6599,20 +6601,20 @@ pub fn forward_dynamics_derivatives(
         );
         let t1483 = mul_add(
             -left_elbow_dot,
-            t244,
+            t1462,
             mul_add(s_left_elbow, -t1482, c_left_elbow * t1480),
         );
-        let t1484 = mul_add(t244, t139, t888)
+        let t1484 = mul_add(t1462, t139, t872)
             + mul_add(
                 p.left_elbow_com_x,
                 -t1483,
-                mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t121, t882)
+                mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t121, t866)
                     + mul_add(p.left_elbow_origin_x, -t1480, t1479),
             );
         let t1485 = mul_add(p.left_elbow_mass, t1484, p.left_shoulder_mass * t1481);
         let t1486 = mul_add(c_left_shoulder, t1467, s_left_shoulder * t1464);
         let t1487 = mul_add(0.00000000000000006123233995736766, t1485, -t1486);
-        let t1488 = mul_add(p.torso_lift_mass, mul_add(-2.0, t75, t1440), t1478) + t1487;
+        let t1488 = mul_add(p.torso_lift_mass, mul_add(-2.0, t75, t1436), t1478) + t1487;
         (
             pitch_dot, torso_lift_dot, left_shoulder_dot, left_elbow_dot, right_shoulder_dot,
             right_elbow_dot, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_torso_lift,
@@ -6630,55 +6632,55 @@ pub fn forward_dynamics_derivatives(
             t173, t174, t175, t176, t177, t178, t179, t180, t181, t182, s_right_elbow,
             c_right_elbow, t184, t185, w_right_elbow_x, w_right_elbow_y, w_right_elbow_z, t192,
             t193, t194, t195, t196, t197, t198, t199, t200, t201, t202, t203, t204, t205, t206,
-            t207, t208, t209, t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t221,
-            t222, t223, t224, t225, t226, t227, t228, t241, t242, t243, t244, t246, t249, t254,
-            t257, t258, t259, t262, t263, t265, t268, t269, t270, t273, t274, t282, t285, t286,
-            t305, t308, t309, t324, t326, t329, t330, t340, t341, t342, t343, t344, t345, t346,
-            t347, t348, t349, t350, t351, t352, t353, t354, t355, t356, t357, t358, t359, t360,
-            t363, t364, t365, t366, t367, t368, t369, t370, t371, t374, t375, t376, t377, t378,
-            t379, t380, t381, t382, t383, t384, t385, t386, t387, t388, t389, t390, t391, t392,
-            t393, t394, t395, t396, t397, t398, t399, t400, t401, t402, t403, t404, t405, t406,
-            t407, t408, t409, t410, t411, t412, t413, t414, t415, t417, t418, t419, t422, t423,
-            t424, t425, t426, t427, t428, t429, t431, t433, t435, t436, t437, t438, t439, t448,
-            t449, t454, t455, t456, t457, t460, t461, t463, t464, t465, t466, t467, t475, t476,
-            t481, t482, t483, t484, t487, t488, t490, t491, t492, t493, t494, t495, t496, t497,
-            t500, t501, t502, t503, t504, t505, t506, t507, t510, t511, t512, t513, t514, t515,
-            t516, t517, t521, t522, t523, t524, t527, t528, t529, t530, t531, t534, t535, t536,
-            t537, t538, t539, t540, t541, t545, t546, t547, t548, t551, t558, t570, t577, t578,
-            t579, t580, t581, t582, t583, t584, t585, t586, t587, t588, t742, t743, t744, t745,
-            t746, t747, t748, t749, t750, t751, t752, t753, t754, t755, t756, t757, t818, t819,
-            t820, t821, t822, t823, t824, t825, t827, t831, t834, t840, t849, t850, t851, t853,
-            t859, t860, t867, t869, t873, t878, t879, t880, t882, t887, t888, t928, t929, t930,
-            t931, t932, t933, t934, t935, t938, t939, t941, t944, t949, t950, t952, t955, t961,
-            t962, t963, t964, t965, t966, t967, t968, t969, t970, t971, t972, t973, t974, t975,
-            t976, t977, t978, t979, t980, t981, t982, t983, t984, t985, t986, t987, t988, t990,
-            t991, t992, t993, t994, t997, t1007, t1008, t1013, t1020, t1026, t1027, t1032, t1068,
-            t1069, t1070, t1071, t1072, t1073, t1074, t1075, t1096, t1116, t1145, t1146, t1151,
-            t1180, t1205, t1206, t1211, t1240, t1326, t1327, t1331, t1332, t1333, t1334, t1335,
-            t1341, t1342, t1348, t1349, t1350, t1411, t1412, t1416, t1417, t1418, t1419, t1420,
-            t1426, t1427, t1433, t1434, t1435, t1436, t1438, t1448, t1450, t1451, t1453, t1463,
+            t207, t208, t209, t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t225,
+            t229, t231, t237, t240, t242, t259, t265, t268, t270, t286, t288, t291, t292, t302,
+            t303, t304, t305, t306, t307, t308, t309, t310, t311, t312, t313, t314, t315, t316,
+            t317, t318, t319, t320, t321, t322, t325, t326, t327, t328, t329, t330, t331, t333,
+            t335, t336, t337, t338, t339, t340, t343, t344, t345, t346, t347, t348, t349, t351,
+            t353, t354, t355, t356, t357, t358, t359, t360, t361, t362, t363, t364, t365, t366,
+            t367, t368, t369, t370, t371, t372, t373, t374, t375, t376, t377, t378, t379, t380,
+            t381, t382, t383, t384, t385, t386, t387, t388, t389, t390, t391, t392, t393, t394,
+            t397, t398, t399, t400, t401, t402, t403, t404, t406, t408, t410, t411, t412, t413,
+            t414, t424, t425, t430, t431, t432, t433, t436, t437, t439, t440, t441, t442, t443,
+            t451, t452, t457, t458, t459, t460, t463, t464, t466, t467, t468, t469, t470, t471,
+            t472, t473, t476, t477, t478, t479, t480, t481, t482, t483, t486, t487, t488, t489,
+            t490, t491, t492, t493, t494, t495, t499, t500, t501, t502, t503, t504, t507, t508,
+            t509, t510, t511, t514, t515, t516, t517, t518, t519, t520, t521, t522, t523, t527,
+            t528, t529, t530, t531, t532, t535, t542, t554, t561, t562, t563, t564, t565, t566,
+            t567, t568, t569, t570, t571, t572, t726, t727, t728, t729, t730, t731, t732, t733,
+            t734, t735, t736, t737, t738, t739, t740, t741, t802, t803, t804, t805, t806, t807,
+            t808, t809, t811, t815, t818, t824, t833, t834, t835, t837, t843, t844, t851, t853,
+            t857, t862, t863, t864, t866, t871, t872, t912, t913, t914, t915, t916, t917, t918,
+            t919, t922, t923, t925, t928, t933, t934, t936, t939, t945, t946, t947, t948, t949,
+            t950, t951, t952, t953, t954, t955, t956, t957, t958, t959, t960, t961, t962, t963,
+            t964, t965, t966, t967, t968, t969, t970, t971, t972, t974, t975, t976, t977, t978,
+            t981, t991, t992, t997, t1004, t1010, t1011, t1016, t1052, t1053, t1054, t1055, t1056,
+            t1057, t1058, t1059, t1080, t1100, t1129, t1130, t1135, t1164, t1189, t1190, t1195,
+            t1224, t1313, t1314, t1318, t1319, t1320, t1321, t1322, t1328, t1329, t1335, t1336,
+            t1337, t1407, t1408, t1412, t1413, t1414, t1415, t1416, t1422, t1423, t1429, t1430,
+            t1431, t1432, t1434, t1440, t1445, t1446, t1448, t1449, t1451, t1457, t1462, t1463,
             t1465, t1466, t1468, t1469, t1471, t1472, t1473, t1474, t1475, t1476, t1477, t1478,
             t1480, t1481, t1482, t1483, t1484, t1485, t1486, t1487, t1488,
         )
     };
     let t1489 = mul_add(s_pitch, t1488, c_pitch * t1469);
-    let t1490 = t822 + (t822 + t1438);
+    let t1490 = t806 + (t806 + t1434);
     let t1491 = mul_add(0.00000000000000006123233995736766, t1477, -t1476);
     let t1492 = mul_add(0.00000000000000006123233995736766, t1486, t1485);
     let t1493 = mul_add(p.torso_lift_mass, t1490, t1491) + t1492;
     let t1494 = mul_add(s_pitch, -t1469, c_pitch * t1488);
     let t1495 = mul_add(s_roll, -t1494, c_roll * t1493);
     let t1496 = mul_add(
-        t1448,
+        t1446,
         t195,
         mul_add(
             0.00000000000000006123233995736766 * w_platform_x,
             p.right_elbow_inertia_zz,
-            mul_add(t241, t203, t243 * t202) - mul_add(t241, t199, t243 * t200),
+            mul_add(t1440, t203, t1445 * t202) - mul_add(t1440, t199, t1445 * t200),
         ),
     );
     let t1497 = mul_add(
-        t1450,
+        t1448,
         t167,
         mul_add(
             0.00000000000000006123233995736766 * w_platform_x,
@@ -6695,11 +6697,11 @@ pub fn forward_dynamics_derivatives(
                     )),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t1451, t1496);
+        + mul_add(p.right_elbow_origin_x, t1449, t1496);
     let t1498 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t241, mul_add(s_right_elbow, t1471, c_right_elbow * t1473)),
-        mul_add(t241, t205, -t939) - mul_add(t241, t204, -t221),
+        mul_add(right_elbow_dot, t1440, mul_add(s_right_elbow, t1471, c_right_elbow * t1473)),
+        mul_add(t1440, t205, -t923) - mul_add(t1440, t204, -t528),
     );
     let t1499 = mul_add(
         -t1475,
@@ -6707,14 +6709,14 @@ pub fn forward_dynamics_derivatives(
         mul_add(
             p.right_elbow_inertia_yy,
             t1474,
-            mul_add(t243, t201, -t222) - mul_add(t243, t205, -t941),
+            mul_add(t1445, t201, -t527) - mul_add(t1445, t205, -t925),
         ),
     );
     let t1500 = mul_add(
         p.right_shoulder_inertia_xx,
         t1473,
-        mul_add(0.00000000000000006123233995736766 * c_right_shoulder, t177, -t938)
-            - mul_add(0.00000000000000006123233995736766 * c_right_shoulder, t176, -t223),
+        mul_add(0.00000000000000006123233995736766 * c_right_shoulder, t177, -t922)
+            - mul_add(0.00000000000000006123233995736766 * c_right_shoulder, t176, -t515),
     )
         + mul_add(s_right_elbow, -t1499, c_right_elbow * t1498);
     let t1501 = mul_add(
@@ -6723,8 +6725,8 @@ pub fn forward_dynamics_derivatives(
         mul_add(
             p.right_shoulder_inertia_yy,
             t1471,
-            mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t173, -t224)
-                - mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t177, -t944),
+            mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t173, -t514)
+                - mul_add(0.00000000000000006123233995736766 * s_right_shoulder, t177, -t928),
         ),
     )
         + mul_add(t1475, -t194, mul_add(c_right_elbow, t1499, s_right_elbow * t1498));
@@ -6735,7 +6737,7 @@ pub fn forward_dynamics_derivatives(
         mul_add(
             0.00000000000000006123233995736766 * w_platform_x,
             p.left_elbow_inertia_zz,
-            mul_add(t242, t144, t244 * t143) - mul_add(t242, t140, t244 * t141),
+            mul_add(t1457, t144, t1462 * t143) - mul_add(t1457, t140, t1462 * t141),
         ),
     );
     let t1504 = mul_add(
@@ -6759,8 +6761,8 @@ pub fn forward_dynamics_derivatives(
         + mul_add(p.left_elbow_origin_x, t1466, t1503);
     let t1505 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t242, mul_add(s_left_elbow, t1480, c_left_elbow * t1482)),
-        mul_add(t242, t146, t950) - mul_add(t242, t145, t225),
+        mul_add(left_elbow_dot, t1457, mul_add(s_left_elbow, t1480, c_left_elbow * t1482)),
+        mul_add(t1457, t146, t934) - mul_add(t1457, t145, t500),
     );
     let t1506 = mul_add(
         -t1484,
@@ -6768,14 +6770,14 @@ pub fn forward_dynamics_derivatives(
         mul_add(
             p.left_elbow_inertia_yy,
             t1483,
-            mul_add(t244, t142, t226) - mul_add(t244, t146, t952),
+            mul_add(t1462, t142, t499) - mul_add(t1462, t146, t936),
         ),
     );
     let t1507 = mul_add(
         p.left_shoulder_inertia_xx,
         t1482,
-        mul_add(0.00000000000000006123233995736766 * c_left_shoulder, t118, t949)
-            - mul_add(0.00000000000000006123233995736766 * c_left_shoulder, t117, t227),
+        mul_add(0.00000000000000006123233995736766 * c_left_shoulder, t118, t933)
+            - mul_add(0.00000000000000006123233995736766 * c_left_shoulder, t117, t487),
     )
         + mul_add(s_left_elbow, -t1506, c_left_elbow * t1505);
     let t1508 = mul_add(
@@ -6784,8 +6786,8 @@ pub fn forward_dynamics_derivatives(
         mul_add(
             p.left_shoulder_inertia_yy,
             t1480,
-            mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t114, t228)
-                - mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t118, t955),
+            mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t114, t486)
+                - mul_add(0.00000000000000006123233995736766 * s_left_shoulder, t118, t939),
         ),
     )
         + mul_add(t1484, -t135, mul_add(c_left_elbow, t1506, s_left_elbow * t1505));
@@ -6794,11 +6796,11 @@ pub fn forward_dynamics_derivatives(
         t70,
         t1469,
         mul_add(
-            t1436,
+            t1432,
             t74,
             mul_add(
                 p.right_mount_z,
-                t1453,
+                t1451,
                 mul_add(0.00000000000000006123233995736766, t1502, -t1497),
             ),
         )
@@ -6816,7 +6818,7 @@ pub fn forward_dynamics_derivatives(
             ((t84 + (-t78 + t80))
                     + mul_add(
                         p.right_mount_y,
-                        -t1453,
+                        -t1451,
                         mul_add(0.00000000000000006123233995736766, t1497, t1502),
                     ))
                 + mul_add(
@@ -6956,12 +6958,12 @@ pub fn forward_dynamics_derivatives(
                         + mul_add(p.left_mount_z, -t1539, p.left_mount_y * t1535)),
         ),
     );
-    let t1556 = mul_add(2.0 * c_left_elbow, -t121, -t878);
+    let t1556 = mul_add(2.0 * c_left_elbow, -t121, -t862);
     let t1557 = s_left_elbow * t121;
     let t1558 = mul_add(-2.0 * w_left_shoulder_z, t108, mul_add(2.0 * t1557, -t134, t1556 * t133));
     let t1559 = mul_add(2.0 * t1557, t133, t1556 * t134);
     let t1560 = mul_add(s_left_shoulder, -t1559, c_left_shoulder * t1558);
-    let t1561 = t888 + mul_add(p.left_elbow_com_x, -t1180, 2.0 * t882);
+    let t1561 = t872 + mul_add(p.left_elbow_com_x, -t1164, 2.0 * t866);
     let t1562 = mul_add(p.left_elbow_mass, t1561, 2.0 * w_left_shoulder_x * t108);
     let t1563 = mul_add(c_left_shoulder, t1559, s_left_shoulder * t1558);
     let t1564 = mul_add(0.00000000000000006123233995736766, t1562, -t1563);
@@ -6971,13 +6973,13 @@ pub fn forward_dynamics_derivatives(
     let t1568 = mul_add(s_roll, -t1567, c_roll * t1566);
     let t1569 = 2.0 * t1557 * t136;
     let t1570 = mul_add(p.left_elbow_origin_x, t1559, t1569);
-    let t1571 = t141 + (-t225 + t950);
+    let t1571 = t141 + (-t500 + t934);
     let t1572 = c_left_elbow * t1571;
-    let t1573 = t226 - t952;
-    let t1574 = mul_add(-t1561, t136, mul_add(p.left_elbow_inertia_yy, t1180, t1573));
-    let t1575 = (t113 + (-t227 + t949)) + mul_add(s_left_elbow, -t1574, t1572);
+    let t1573 = t499 - t936;
+    let t1574 = mul_add(-t1561, t136, mul_add(p.left_elbow_inertia_yy, t1164, t1573));
+    let t1575 = (t113 + (-t487 + t933)) + mul_add(s_left_elbow, -t1574, t1572);
     let t1576 = s_left_elbow * t1571;
-    let t1577 = mul_add(-2.0 * t108, t109, -t116 + (t228 - t955))
+    let t1577 = mul_add(-2.0 * t108, t109, -t116 + (t486 - t939))
         + mul_add(t1561, -t135, mul_add(c_left_elbow, t1574, t1576));
     let t1578 = mul_add(c_left_shoulder, t1577, s_left_shoulder * t1575);
     let t1579 = mul_add(
@@ -7049,12 +7051,12 @@ pub fn forward_dynamics_derivatives(
                 + mul_add(p.left_mount_z, -t1590, p.left_mount_y * t1588),
         ),
     );
-    let t1600 = mul_add(2.0 * c_right_elbow, -t180, -t849);
+    let t1600 = mul_add(2.0 * c_right_elbow, -t180, -t833);
     let t1601 = s_right_elbow * t180;
     let t1602 = mul_add(-2.0 * w_right_shoulder_z, t167, mul_add(2.0 * t1601, -t193, t1600 * t192));
     let t1603 = mul_add(2.0 * t1601, t192, t1600 * t193);
     let t1604 = mul_add(s_right_shoulder, -t1603, c_right_shoulder * t1602);
-    let t1605 = t860 + mul_add(p.right_elbow_com_x, -t1240, 2.0 * t853);
+    let t1605 = t844 + mul_add(p.right_elbow_com_x, -t1224, 2.0 * t837);
     let t1606 = mul_add(p.right_elbow_mass, t1605, 2.0 * w_right_shoulder_x * t167);
     let t1607 = mul_add(c_right_shoulder, t1603, s_right_shoulder * t1602);
     let t1608 = mul_add(0.00000000000000006123233995736766, t1606, t1607);
@@ -7064,13 +7066,13 @@ pub fn forward_dynamics_derivatives(
     let t1612 = mul_add(s_roll, -t1611, c_roll * t1610);
     let t1613 = 2.0 * t1601 * t195;
     let t1614 = mul_add(p.right_elbow_origin_x, t1603, t1613);
-    let t1615 = t200 + (-t221 + t939);
+    let t1615 = t200 + (-t528 + t923);
     let t1616 = c_right_elbow * t1615;
-    let t1617 = t222 - t941;
-    let t1618 = mul_add(-t1605, t195, mul_add(p.right_elbow_inertia_yy, t1240, t1617));
-    let t1619 = (t172 + (-t223 + t938)) + mul_add(s_right_elbow, -t1618, t1616);
+    let t1617 = t527 - t925;
+    let t1618 = mul_add(-t1605, t195, mul_add(p.right_elbow_inertia_yy, t1224, t1617));
+    let t1619 = (t172 + (-t515 + t922)) + mul_add(s_right_elbow, -t1618, t1616);
     let t1620 = s_right_elbow * t1615;
-    let t1621 = mul_add(-2.0 * t167, t168, -t175 + (t224 - t944))
+    let t1621 = mul_add(-2.0 * t167, t168, -t175 + (t514 - t928))
         + mul_add(t1605, -t194, mul_add(c_right_elbow, t1618, t1620));
     let t1622 = mul_add(c_right_shoulder, t1621, s_right_shoulder * t1619);
     let t1623 = mul_add(
@@ -7142,14 +7144,14 @@ pub fn forward_dynamics_derivatives(
                 + mul_add(p.right_mount_z, -t1634, p.right_mount_y * t1632),
         ),
     );
-    let mut h_0_0 = t345;
+    let mut h_0_0 = t307;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t345;
+    let mut h_1_1 = t307;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t345;
-    let mut h_3_0 = mul_add(c_yaw, -t354, -s_yaw * t346);
-    let mut h_3_1 = mul_add(s_yaw, -t354, c_yaw * t346);
+    let mut h_2_2 = t307;
+    let mut h_3_0 = mul_add(c_yaw, -t316, -s_yaw * t308);
+    let mut h_3_1 = mul_add(s_yaw, -t316, c_yaw * t308);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -7157,65 +7159,65 @@ pub fn forward_dynamics_derivatives(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t342, t351),
-                c_pitch * mul_add(c_pitch, t344, -t348),
+                -mul_add(s_pitch, -t304, t313),
+                c_pitch * mul_add(c_pitch, t306, -t310),
             ),
-            s_roll * t353,
+            s_roll * t315,
         ),
-        s_roll * t355,
+        s_roll * t317,
     );
-    let mut h_4_0 = -s_yaw * t356;
-    let mut h_4_1 = c_yaw * t356;
-    let mut h_4_2 = t354;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t349, c_pitch * t352), s_roll * t350);
-    let mut h_4_4 = mul_add(s_pitch, t352, c_pitch * t349);
-    let mut h_5_0 = mul_add(s_yaw, t358, c_yaw * t347);
-    let mut h_5_1 = mul_add(c_yaw, -t358, s_yaw * t347);
-    let mut h_5_2 = c_roll * t357;
-    let mut h_5_3 = t355;
-    let mut h_5_4 = t350;
-    let mut h_5_5 = t343;
-    let mut h_6_0 = mul_add(s_yaw, t360, c_yaw * t326);
-    let mut h_6_1 = mul_add(c_yaw, -t360, s_yaw * t326);
-    let mut h_6_2 = t324 * t6;
-    let mut h_6_3 = mul_add(t329, -t10, s_roll * t359);
-    let mut h_6_4 = c_pitch * t329;
-    let mut h_6_5 = t359;
-    let mut h_6_6 = t324;
-    let mut h_7_0 = mul_add(s_yaw, -t368, c_yaw * t366);
-    let mut h_7_1 = mul_add(c_yaw, t368, s_yaw * t366);
-    let mut h_7_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t309, c_roll * t367);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t363, c_pitch * t365), s_roll * t364);
-    let mut h_7_4 = mul_add(s_pitch, t365, c_pitch * t363);
-    let mut h_7_5 = t364;
-    let mut h_7_6 = -t309;
-    let mut h_7_7 = t305;
-    let h_8_0 = mul_add(s_yaw, -t259, c_yaw * t257);
-    let h_8_1 = mul_add(s_yaw, t257, c_yaw * t259);
-    let h_8_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t254, c_roll * t258);
-    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t369, c_pitch * t371), s_roll * t370);
-    let h_8_4 = mul_add(s_pitch, t371, c_pitch * t369);
-    let h_8_5 = t370;
-    let h_8_6 = -t254;
-    let h_8_7 = t263;
-    let h_8_8 = t262;
-    let mut h_9_0 = mul_add(s_yaw, -t379, c_yaw * t377);
-    let mut h_9_1 = mul_add(c_yaw, t379, s_yaw * t377);
-    let mut h_9_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t286, c_roll * t378);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t374, c_pitch * t376), s_roll * t375);
-    let mut h_9_4 = mul_add(s_pitch, t376, c_pitch * t374);
-    let mut h_9_5 = t375;
-    let mut h_9_6 = t286;
-    let mut h_9_9 = t282;
-    let h_10_0 = mul_add(s_yaw, -t270, c_yaw * t268);
-    let h_10_1 = mul_add(s_yaw, t268, c_yaw * t270);
-    let h_10_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t265, c_roll * t269);
-    let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t380, c_pitch * t382), s_roll * t381);
-    let h_10_4 = mul_add(s_pitch, t382, c_pitch * t380);
-    let h_10_5 = t381;
-    let h_10_6 = t265;
-    let h_10_9 = t274;
-    let h_10_10 = t273;
+    let mut h_4_0 = -s_yaw * t318;
+    let mut h_4_1 = c_yaw * t318;
+    let mut h_4_2 = t316;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t311, c_pitch * t314), s_roll * t312);
+    let mut h_4_4 = mul_add(s_pitch, t314, c_pitch * t311);
+    let mut h_5_0 = mul_add(s_yaw, t320, c_yaw * t309);
+    let mut h_5_1 = mul_add(c_yaw, -t320, s_yaw * t309);
+    let mut h_5_2 = c_roll * t319;
+    let mut h_5_3 = t317;
+    let mut h_5_4 = t312;
+    let mut h_5_5 = t305;
+    let mut h_6_0 = mul_add(s_yaw, t322, c_yaw * t288);
+    let mut h_6_1 = mul_add(c_yaw, -t322, s_yaw * t288);
+    let mut h_6_2 = t286 * t6;
+    let mut h_6_3 = mul_add(t291, -t10, s_roll * t321);
+    let mut h_6_4 = c_pitch * t291;
+    let mut h_6_5 = t321;
+    let mut h_6_6 = t286;
+    let mut h_7_0 = mul_add(s_yaw, -t330, c_yaw * t328);
+    let mut h_7_1 = mul_add(c_yaw, t330, s_yaw * t328);
+    let mut h_7_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t270, c_roll * t329);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t325, c_pitch * t327), s_roll * t326);
+    let mut h_7_4 = mul_add(s_pitch, t327, c_pitch * t325);
+    let mut h_7_5 = t326;
+    let mut h_7_6 = -t270;
+    let mut h_7_7 = t265;
+    let h_8_0 = mul_add(s_yaw, -t340, c_yaw * t338);
+    let h_8_1 = mul_add(c_yaw, t340, s_yaw * t338);
+    let h_8_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t333, c_roll * t339);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t335, c_pitch * t337), s_roll * t336);
+    let h_8_4 = mul_add(s_pitch, t337, c_pitch * t335);
+    let h_8_5 = t336;
+    let h_8_6 = -t333;
+    let h_8_7 = t331;
+    let h_8_8 = t225;
+    let mut h_9_0 = mul_add(s_yaw, -t348, c_yaw * t346);
+    let mut h_9_1 = mul_add(c_yaw, t348, s_yaw * t346);
+    let mut h_9_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t242, c_roll * t347);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t343, c_pitch * t345), s_roll * t344);
+    let mut h_9_4 = mul_add(s_pitch, t345, c_pitch * t343);
+    let mut h_9_5 = t344;
+    let mut h_9_6 = t242;
+    let mut h_9_9 = t237;
+    let h_10_0 = mul_add(s_yaw, -t358, c_yaw * t356);
+    let h_10_1 = mul_add(c_yaw, t358, s_yaw * t356);
+    let h_10_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t351, c_roll * t357);
+    let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t353, c_pitch * t355), s_roll * t354);
+    let h_10_4 = mul_add(s_pitch, t355, c_pitch * t353);
+    let h_10_5 = t354;
+    let h_10_6 = t351;
+    let h_10_9 = t349;
+    let h_10_10 = t229;
     let inv_d_10 = 1.0 / h_10_10;
     let l_10_9 = h_10_9 * inv_d_10;
     h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
@@ -7462,28 +7464,28 @@ pub fn forward_dynamics_derivatives(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -mul_add(s_yaw, -t584, c_yaw * t582) + tau_x;
-    let mut x_1 = -mul_add(c_yaw, t584, s_yaw * t582) + tau_y;
-    let mut x_2 = -((-t220 - t217 - t214 - t211) + mul_add(c_roll, t583, s_roll * t577))
-        - mul_add(-p.gravity_z, t345, -t219 - t216 - t213 - t209) + tau_z;
-    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t579, c_pitch * t581), s_roll * t580)
+    let mut x_0 = -mul_add(s_yaw, -t568, c_yaw * t566) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t568, s_yaw * t566) + tau_y;
+    let mut x_2 = -((-t220 - t217 - t214 - t211) + mul_add(c_roll, t567, s_roll * t561))
+        - mul_add(-p.gravity_z, t307, -t219 - t216 - t213 - t209) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t563, c_pitch * t565), s_roll * t564)
         + tau_yaw;
-    let mut x_4 = -((mul_add(t413, t211, mul_add(t405, t214, mul_add(t397, t217, t389 * t220)))
-                - mul_add(t217, t52, mul_add(t391, t217, mul_add(t220, t59, t383 * t220)))
-                - mul_add(t211, t38, mul_add(t407, t211, mul_add(t214, t45, t399 * t214))))
-            + mul_add(s_pitch, t581, c_pitch * t579))
-        - (-mul_add(t347, -t3, p.gravity_z * t330) + mul_add(s_roll, -t588, c_roll * t587))
+    let mut x_4 = -((mul_add(t389, t211, mul_add(t381, t214, mul_add(t373, t217, t365 * t220)))
+                - mul_add(t217, t52, mul_add(t367, t217, mul_add(t220, t59, t359 * t220)))
+                - mul_add(t211, t38, mul_add(t383, t211, mul_add(t214, t45, t375 * t214))))
+            + mul_add(s_pitch, t565, c_pitch * t563))
+        - (-mul_add(t309, -t3, p.gravity_z * t292) + mul_add(s_roll, -t572, c_roll * t571))
         + tau_roll;
-    let mut x_5 = -((mul_add(t395, t217, mul_add(t393, t217, mul_add(t387, t220, t385 * t220)))
-                + mul_add(t411, t211, mul_add(t409, t211, mul_add(t403, t214, t401 * t214))))
-            + t580)
-        - (-mul_add(t27, -t341, -t28 * t340) + mul_add(s_pitch, -t586, c_pitch * t585)) + tau_pitch;
-    let mut x_6 = mul_add(t28, t324, -t578) + tau_torso_lift;
-    let mut x_7 = -t570 + mul_add(t104, -t249, t105 * t308) + tau_left_shoulder;
-    let mut x_8 = mul_add(mul_add(t104, -s_left_elbow, t105 * c_left_elbow), t136, -t527)
+    let mut x_5 = -((mul_add(t371, t217, mul_add(t369, t217, mul_add(t363, t220, t361 * t220)))
+                + mul_add(t387, t211, mul_add(t385, t211, mul_add(t379, t214, t377 * t214))))
+            + t564)
+        - (-mul_add(t27, -t303, -t28 * t302) + mul_add(s_pitch, -t570, c_pitch * t569)) + tau_pitch;
+    let mut x_6 = mul_add(t28, t286, -t562) + tau_torso_lift;
+    let mut x_7 = -t554 + mul_add(t104, -t259, t105 * t268) + tau_left_shoulder;
+    let mut x_8 = mul_add(mul_add(t104, -s_left_elbow, t105 * c_left_elbow), t136, -t507)
         + tau_left_elbow;
-    let mut x_9 = -t558 + mul_add(t163, -t246, t164 * t285) + tau_right_shoulder;
-    let mut x_10 = mul_add(mul_add(t163, -s_right_elbow, t164 * c_right_elbow), t195, -t551)
+    let mut x_9 = -t542 + mul_add(t163, -t231, t164 * t240) + tau_right_shoulder;
+    let mut x_10 = mul_add(mul_add(t163, -s_right_elbow, t164 * c_right_elbow), t195, -t535)
         + tau_right_elbow;
     x_9 = mul_add(l_10_9, -x_10, x_9);
     x_6 = mul_add(l_10_6, -x_10, x_6);
@@ -7620,1661 +7622,1656 @@ pub fn forward_dynamics_derivatives(
     let left_elbow_ddot = qdd[8];
     let right_shoulder_ddot = qdd[9];
     let right_elbow_ddot = qdd[10];
-    let t589 = -p.gravity_z + z_ddot;
-    let t590 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-    let t591 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-    let t592 = mul_add(s_roll, yaw_ddot, t415);
-    let t593 = mul_add(c_roll, yaw_ddot, -t417);
-    let t594 = mul_add(s_roll, t589, c_roll * t591);
-    let t595 = mul_add(s_roll, -t591, c_roll * t589);
-    let t596 = mul_add(s_pitch, -t593, c_pitch * roll_ddot);
-    let t597 = mul_add(c_pitch, t593, s_pitch * roll_ddot);
-    let t598 = -t418 + t596;
-    let t599 = t419 + t597;
-    let t600 = mul_add(s_pitch, -t595, c_pitch * t590);
-    let t601 = mul_add(c_pitch, t595, s_pitch * t590);
-    let t602 = t592 + pitch_ddot;
-    let t603 = t431 + (t426 + mul_add(t70, t602, t422 + mul_add(p.torso_mount_z, t602, t600)));
-    let t604 = -t433
-        + (t427
+    let t573 = -p.gravity_z + z_ddot;
+    let t574 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t575 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t576 = mul_add(s_roll, yaw_ddot, t391);
+    let t577 = mul_add(c_roll, yaw_ddot, -t392);
+    let t578 = mul_add(s_roll, t573, c_roll * t575);
+    let t579 = mul_add(s_roll, -t575, c_roll * t573);
+    let t580 = mul_add(s_pitch, -t577, c_pitch * roll_ddot);
+    let t581 = mul_add(c_pitch, t577, s_pitch * roll_ddot);
+    let t582 = -t393 + t580;
+    let t583 = t394 + t581;
+    let t584 = mul_add(s_pitch, -t579, c_pitch * t574);
+    let t585 = mul_add(c_pitch, t579, s_pitch * t574);
+    let t586 = t576 + pitch_ddot;
+    let t587 = t406 + (t401 + mul_add(t70, t586, t397 + mul_add(p.torso_mount_z, t586, t584)));
+    let t588 = -t408
+        + (t402
                 + mul_add(
                     t70,
-                    -t598,
-                    t423 + (t594 + mul_add(p.torso_mount_z, -t598, p.torso_mount_x * t599)),
+                    -t582,
+                    t398 + (t578 + mul_add(p.torso_mount_z, -t582, p.torso_mount_x * t583)),
                 ));
-    let t605 = (t429 + (t425 + mul_add(p.torso_mount_x, -t602, t601))) + torso_lift_ddot;
-    let t606 = t436 + (t603 + mul_add(p.left_mount_y, -t599, p.left_mount_z * t602));
-    let t607 = t437 + mul_add(p.left_mount_z, -t598, t604);
-    let t608 = t439 + mul_add(p.left_mount_y, t598, t605);
-    let t609 = 0.00000000000000006123233995736766 * t602;
-    let t610 = -t599 + t609;
-    let t611 = 0.00000000000000006123233995736766 * t599;
-    let t612 = mul_add(0.00000000000000006123233995736766, t607, -t608);
-    let t613 = mul_add(0.00000000000000006123233995736766, t608, t607);
-    let t614 = mul_add(s_left_shoulder, t610, c_left_shoulder * t598);
-    let t615 = mul_add(s_left_shoulder, -t598, c_left_shoulder * t610);
-    let t616 = t448 + t614;
-    let t617 = -t449 + t615;
-    let t618 = mul_add(s_left_shoulder, t612, c_left_shoulder * t606);
-    let t619 = mul_add(s_left_shoulder, -t606, c_left_shoulder * t612);
-    let t620 = (t611 + t602) + left_shoulder_ddot;
-    let t621 = t455 + t618;
-    let t622 = t456 + mul_add(p.left_elbow_origin_x, t620, t619);
-    let t623 = mul_add(s_left_elbow, t617, c_left_elbow * t616);
-    let t624 = mul_add(s_left_elbow, -t616, c_left_elbow * t617);
-    let t625 = -t461 + t624;
-    let t626 = mul_add(s_left_elbow, t622, c_left_elbow * t621);
-    let t627 = mul_add(s_left_elbow, -t621, c_left_elbow * t622);
-    let t628 = t620 + left_elbow_ddot;
-    let t629 = t464 + (t603 + mul_add(p.right_mount_y, -t599, p.right_mount_z * t602));
-    let t630 = t465 + mul_add(p.right_mount_z, -t598, t604);
-    let t631 = t467 + mul_add(p.right_mount_y, t598, t605);
-    let t632 = t599 + t609;
-    let t633 = mul_add(0.00000000000000006123233995736766, t630, t631);
-    let t634 = mul_add(0.00000000000000006123233995736766, t631, -t630);
-    let t635 = mul_add(s_right_shoulder, t632, c_right_shoulder * t598);
-    let t636 = mul_add(s_right_shoulder, -t598, c_right_shoulder * t632);
-    let t637 = t475 + t635;
-    let t638 = -t476 + t636;
-    let t639 = mul_add(s_right_shoulder, t633, c_right_shoulder * t629);
-    let t640 = mul_add(s_right_shoulder, -t629, c_right_shoulder * t633);
-    let t641 = (t611 - t602) + right_shoulder_ddot;
-    let t642 = t482 + t639;
-    let t643 = t483 + mul_add(p.right_elbow_origin_x, t641, t640);
-    let t644 = mul_add(s_right_elbow, t638, c_right_elbow * t637);
-    let t645 = mul_add(s_right_elbow, -t637, c_right_elbow * t638);
-    let t646 = -t488 + t645;
-    let t647 = mul_add(s_right_elbow, t643, c_right_elbow * t642);
-    let t648 = mul_add(s_right_elbow, -t642, c_right_elbow * t643);
-    let t649 = t641 + right_elbow_ddot;
-    let t650 = p.platform_mass * t600;
-    let t651 = t494 + mul_add(p.torso_lift_com_z, t602, t603);
-    let t652 = t495 + mul_add(p.torso_lift_com_z, -t598, t604);
-    let t653 = t506 + mul_add(p.left_shoulder_com_x, t620, t619);
-    let t654 = t507 + mul_add(p.left_shoulder_com_x, -t617, t613);
-    let t655 = t515 + t626;
-    let t656 = t516 + mul_add(p.left_elbow_com_x, t628, t627);
-    let t657 = t517
-        + mul_add(p.left_elbow_com_x, -t625, t457 + mul_add(p.left_elbow_origin_x, -t617, t613));
-    let t658 = mul_add(p.left_elbow_inertia_xx, t460 + t623, t522);
-    let t659 = mul_add(-t657, t136, mul_add(p.left_elbow_inertia_yy, t625, t523));
-    let t660 = t530 + mul_add(p.right_shoulder_com_x, t641, t640);
-    let t661 = t531 + mul_add(p.right_shoulder_com_x, -t638, t634);
-    let t662 = t539 + t647;
-    let t663 = t540 + mul_add(p.right_elbow_com_x, t649, t648);
-    let t664 = t541
-        + mul_add(p.right_elbow_com_x, -t646, t484 + mul_add(p.right_elbow_origin_x, -t638, t634));
-    let t665 = mul_add(p.right_elbow_inertia_xx, t487 + t644, t546);
-    let t666 = mul_add(-t664, t195, mul_add(p.right_elbow_inertia_yy, t646, t547));
-    let t667 = t662 * t192;
-    let t668 = t663 * t193;
-    let t669 = t662 * t193;
-    let t670 = t663 * t192;
-    let t671 = t669 + t670;
-    let t672 = c_right_elbow * t665;
-    let t673 = s_right_elbow * t666;
-    let t674 = s_right_elbow * t665;
-    let t675 = c_right_elbow * t666;
-    let t676 = mul_add(p.right_shoulder_mass, t529 + t639, t667 - t668);
-    let t677 = mul_add(p.right_shoulder_mass, t660, t671);
-    let t678 = mul_add(p.right_elbow_mass, t664, p.right_shoulder_mass * t661);
-    let t679 = mul_add(p.right_shoulder_inertia_xx, t637, t535) + (t672 - t673);
-    let t680 = mul_add(-t661, t167, mul_add(p.right_shoulder_inertia_yy, t638, t536))
-        + mul_add(t664, -t194, t674 + t675);
-    let t681 = mul_add(t660, t167, mul_add(p.right_shoulder_inertia_zz, t641, t537))
+    let t589 = (t404 + (t400 + mul_add(p.torso_mount_x, -t586, t585))) + torso_lift_ddot;
+    let t590 = t411 + (t587 + mul_add(p.left_mount_y, -t583, p.left_mount_z * t586));
+    let t591 = t412 + mul_add(p.left_mount_z, -t582, t588);
+    let t592 = t414 + mul_add(p.left_mount_y, t582, t589);
+    let t593 = 0.00000000000000006123233995736766 * t586;
+    let t594 = -t583 + t593;
+    let t595 = 0.00000000000000006123233995736766 * t583;
+    let t596 = mul_add(0.00000000000000006123233995736766, t591, -t592);
+    let t597 = mul_add(0.00000000000000006123233995736766, t592, t591);
+    let t598 = mul_add(s_left_shoulder, t594, c_left_shoulder * t582);
+    let t599 = mul_add(s_left_shoulder, -t582, c_left_shoulder * t594);
+    let t600 = t424 + t598;
+    let t601 = -t425 + t599;
+    let t602 = mul_add(s_left_shoulder, t596, c_left_shoulder * t590);
+    let t603 = mul_add(s_left_shoulder, -t590, c_left_shoulder * t596);
+    let t604 = (t595 + t586) + left_shoulder_ddot;
+    let t605 = t431 + t602;
+    let t606 = t432 + mul_add(p.left_elbow_origin_x, t604, t603);
+    let t607 = mul_add(s_left_elbow, t601, c_left_elbow * t600);
+    let t608 = mul_add(s_left_elbow, -t600, c_left_elbow * t601);
+    let t609 = -t437 + t608;
+    let t610 = mul_add(s_left_elbow, t606, c_left_elbow * t605);
+    let t611 = mul_add(s_left_elbow, -t605, c_left_elbow * t606);
+    let t612 = t604 + left_elbow_ddot;
+    let t613 = t440 + (t587 + mul_add(p.right_mount_y, -t583, p.right_mount_z * t586));
+    let t614 = t441 + mul_add(p.right_mount_z, -t582, t588);
+    let t615 = t443 + mul_add(p.right_mount_y, t582, t589);
+    let t616 = t583 + t593;
+    let t617 = mul_add(0.00000000000000006123233995736766, t614, t615);
+    let t618 = mul_add(0.00000000000000006123233995736766, t615, -t614);
+    let t619 = mul_add(s_right_shoulder, t616, c_right_shoulder * t582);
+    let t620 = mul_add(s_right_shoulder, -t582, c_right_shoulder * t616);
+    let t621 = t451 + t619;
+    let t622 = -t452 + t620;
+    let t623 = mul_add(s_right_shoulder, t617, c_right_shoulder * t613);
+    let t624 = mul_add(s_right_shoulder, -t613, c_right_shoulder * t617);
+    let t625 = (t595 - t586) + right_shoulder_ddot;
+    let t626 = t458 + t623;
+    let t627 = t459 + mul_add(p.right_elbow_origin_x, t625, t624);
+    let t628 = mul_add(s_right_elbow, t622, c_right_elbow * t621);
+    let t629 = mul_add(s_right_elbow, -t621, c_right_elbow * t622);
+    let t630 = -t464 + t629;
+    let t631 = mul_add(s_right_elbow, t627, c_right_elbow * t626);
+    let t632 = mul_add(s_right_elbow, -t626, c_right_elbow * t627);
+    let t633 = t625 + right_elbow_ddot;
+    let t634 = p.platform_mass * t584;
+    let t635 = t470 + mul_add(p.torso_lift_com_z, t586, t587);
+    let t636 = t471 + mul_add(p.torso_lift_com_z, -t582, t588);
+    let t637 = t482 + mul_add(p.left_shoulder_com_x, t604, t603);
+    let t638 = t483 + mul_add(p.left_shoulder_com_x, -t601, t597);
+    let t639 = t493 + t610;
+    let t640 = t494 + mul_add(p.left_elbow_com_x, t612, t611);
+    let t641 = t495
+        + mul_add(p.left_elbow_com_x, -t609, t433 + mul_add(p.left_elbow_origin_x, -t601, t597));
+    let t642 = mul_add(p.left_elbow_inertia_xx, t436 + t607, t502);
+    let t643 = mul_add(-t641, t136, mul_add(p.left_elbow_inertia_yy, t609, t503));
+    let t644 = t510 + mul_add(p.right_shoulder_com_x, t625, t624);
+    let t645 = t511 + mul_add(p.right_shoulder_com_x, -t622, t618);
+    let t646 = t521 + t631;
+    let t647 = t522 + mul_add(p.right_elbow_com_x, t633, t632);
+    let t648 = t523
+        + mul_add(p.right_elbow_com_x, -t630, t460 + mul_add(p.right_elbow_origin_x, -t622, t618));
+    let t649 = mul_add(p.right_elbow_inertia_xx, t463 + t628, t530);
+    let t650 = mul_add(-t648, t195, mul_add(p.right_elbow_inertia_yy, t630, t531));
+    let t651 = t646 * t192;
+    let t652 = t647 * t193;
+    let t653 = t646 * t193;
+    let t654 = t647 * t192;
+    let t655 = t653 + t654;
+    let t656 = c_right_elbow * t649;
+    let t657 = s_right_elbow * t650;
+    let t658 = s_right_elbow * t649;
+    let t659 = c_right_elbow * t650;
+    let t660 = mul_add(p.right_shoulder_mass, t509 + t623, t651 - t652);
+    let t661 = mul_add(p.right_shoulder_mass, t644, t655);
+    let t662 = mul_add(p.right_elbow_mass, t648, p.right_shoulder_mass * t645);
+    let t663 = mul_add(p.right_shoulder_inertia_xx, t621, t517) + (t656 - t657);
+    let t664 = mul_add(-t645, t167, mul_add(p.right_shoulder_inertia_yy, t622, t518))
+        + mul_add(t648, -t194, t658 + t659);
+    let t665 = mul_add(t644, t167, mul_add(p.right_shoulder_inertia_zz, t625, t519))
         + mul_add(
             p.right_elbow_origin_x,
-            t671,
-            mul_add(t663, t195, mul_add(p.right_elbow_inertia_zz, t649, t548)),
+            t655,
+            mul_add(t647, t195, mul_add(p.right_elbow_inertia_zz, t633, t532)),
         );
-    let t682 = c_right_shoulder * t676;
-    let t683 = s_right_shoulder * t677;
-    let t684 = t682 - t683;
-    let t685 = s_right_shoulder * t676;
-    let t686 = c_right_shoulder * t677;
-    let t687 = t685 + t686;
-    let t688 = c_right_shoulder * t679;
-    let t689 = s_right_shoulder * t680;
-    let t690 = s_right_shoulder * t679;
-    let t691 = c_right_shoulder * t680;
-    let t692 = t690 + t691;
-    let t693 = mul_add(0.00000000000000006123233995736766, t687, -t678);
-    let t694 = mul_add(0.00000000000000006123233995736766, t678, t687);
-    let t695 = t655 * t133;
-    let t696 = t656 * t134;
-    let t697 = t655 * t134;
-    let t698 = t656 * t133;
-    let t699 = t697 + t698;
-    let t700 = c_left_elbow * t658;
-    let t701 = s_left_elbow * t659;
-    let t702 = s_left_elbow * t658;
-    let t703 = c_left_elbow * t659;
-    let t704 = mul_add(p.left_shoulder_mass, t505 + t618, t695 - t696);
-    let t705 = mul_add(p.left_shoulder_mass, t653, t699);
-    let t706 = mul_add(p.left_elbow_mass, t657, p.left_shoulder_mass * t654);
-    let t707 = mul_add(p.left_shoulder_inertia_xx, t616, t511) + (t700 - t701);
-    let t708 = mul_add(-t654, t108, mul_add(p.left_shoulder_inertia_yy, t617, t512))
-        + mul_add(t657, -t135, t702 + t703);
-    let t709 = mul_add(t653, t108, mul_add(p.left_shoulder_inertia_zz, t620, t513))
+    let t666 = c_right_shoulder * t660;
+    let t667 = s_right_shoulder * t661;
+    let t668 = t666 - t667;
+    let t669 = s_right_shoulder * t660;
+    let t670 = c_right_shoulder * t661;
+    let t671 = t669 + t670;
+    let t672 = c_right_shoulder * t663;
+    let t673 = s_right_shoulder * t664;
+    let t674 = s_right_shoulder * t663;
+    let t675 = c_right_shoulder * t664;
+    let t676 = t674 + t675;
+    let t677 = mul_add(0.00000000000000006123233995736766, t671, -t662);
+    let t678 = mul_add(0.00000000000000006123233995736766, t662, t671);
+    let t679 = t639 * t133;
+    let t680 = t640 * t134;
+    let t681 = t639 * t134;
+    let t682 = t640 * t133;
+    let t683 = t681 + t682;
+    let t684 = c_left_elbow * t642;
+    let t685 = s_left_elbow * t643;
+    let t686 = s_left_elbow * t642;
+    let t687 = c_left_elbow * t643;
+    let t688 = mul_add(p.left_shoulder_mass, t481 + t602, t679 - t680);
+    let t689 = mul_add(p.left_shoulder_mass, t637, t683);
+    let t690 = mul_add(p.left_elbow_mass, t641, p.left_shoulder_mass * t638);
+    let t691 = mul_add(p.left_shoulder_inertia_xx, t600, t489) + (t684 - t685);
+    let t692 = mul_add(-t638, t108, mul_add(p.left_shoulder_inertia_yy, t601, t490))
+        + mul_add(t641, -t135, t686 + t687);
+    let t693 = mul_add(t637, t108, mul_add(p.left_shoulder_inertia_zz, t604, t491))
         + mul_add(
             p.left_elbow_origin_x,
-            t699,
-            mul_add(t656, t136, mul_add(p.left_elbow_inertia_zz, t628, t524)),
+            t683,
+            mul_add(t640, t136, mul_add(p.left_elbow_inertia_zz, t612, t504)),
         );
-    let t710 = c_left_shoulder * t704;
-    let t711 = s_left_shoulder * t705;
-    let t712 = t710 - t711;
-    let t713 = s_left_shoulder * t704;
-    let t714 = c_left_shoulder * t705;
-    let t715 = t713 + t714;
-    let t716 = c_left_shoulder * t707;
-    let t717 = s_left_shoulder * t708;
-    let t718 = s_left_shoulder * t707;
-    let t719 = c_left_shoulder * t708;
-    let t720 = t718 + t719;
-    let t721 = mul_add(0.00000000000000006123233995736766, t715, t706);
-    let t722 = mul_add(0.00000000000000006123233995736766, t706, -t715);
-    let t723 = mul_add(p.torso_lift_mass, t651, t684) + t712;
-    let t724 = mul_add(p.torso_lift_mass, t652, t693) + t721;
-    let t725 = mul_add(p.torso_lift_mass, t497 + t605, t694) + t722;
-    let t726 = t650 + t723;
-    let t727 = mul_add(p.platform_mass, t594, t724);
-    let t728 = mul_add(p.platform_mass, t601, t725);
-    let t729 = mul_add(p.platform_inertia_xx, t598, t490)
+    let t694 = c_left_shoulder * t688;
+    let t695 = s_left_shoulder * t689;
+    let t696 = t694 - t695;
+    let t697 = s_left_shoulder * t688;
+    let t698 = c_left_shoulder * t689;
+    let t699 = t697 + t698;
+    let t700 = c_left_shoulder * t691;
+    let t701 = s_left_shoulder * t692;
+    let t702 = s_left_shoulder * t691;
+    let t703 = c_left_shoulder * t692;
+    let t704 = t702 + t703;
+    let t705 = mul_add(0.00000000000000006123233995736766, t699, t690);
+    let t706 = mul_add(0.00000000000000006123233995736766, t690, -t699);
+    let t707 = mul_add(p.torso_lift_mass, t635, t668) + t696;
+    let t708 = mul_add(p.torso_lift_mass, t636, t677) + t705;
+    let t709 = mul_add(p.torso_lift_mass, t473 + t589, t678) + t706;
+    let t710 = t634 + t707;
+    let t711 = mul_add(p.platform_mass, t578, t708);
+    let t712 = mul_add(p.platform_mass, t585, t709);
+    let t713 = mul_add(p.platform_inertia_xx, t582, t466)
         + mul_add(
             p.torso_mount_z,
-            -t724,
+            -t708,
             mul_add(
                 t70,
-                -t724,
-                (mul_add(-t652, t74, mul_add(p.torso_lift_inertia_xx, t598, t500))
-                        + ((t688 - t689) + mul_add(p.right_mount_z, -t693, p.right_mount_y * t694)))
-                    + ((t716 - t717) + mul_add(p.left_mount_z, -t721, p.left_mount_y * t722)),
+                -t708,
+                (mul_add(-t636, t74, mul_add(p.torso_lift_inertia_xx, t582, t476))
+                        + ((t672 - t673) + mul_add(p.right_mount_z, -t677, p.right_mount_y * t678)))
+                    + ((t700 - t701) + mul_add(p.left_mount_z, -t705, p.left_mount_y * t706)),
             ),
         );
-    let t730 = mul_add(p.platform_inertia_zz, t599, t493)
+    let t714 = mul_add(p.platform_inertia_zz, t583, t469)
         + mul_add(
             p.torso_mount_x,
-            t724,
-            (mul_add(p.torso_lift_inertia_zz, t599, t503)
+            t708,
+            (mul_add(p.torso_lift_inertia_zz, t583, t479)
                     + mul_add(
                         p.right_mount_y,
-                        -t684,
-                        mul_add(0.00000000000000006123233995736766, t681, t692),
+                        -t668,
+                        mul_add(0.00000000000000006123233995736766, t665, t676),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t712,
-                    mul_add(0.00000000000000006123233995736766, t709, -t720),
+                    -t696,
+                    mul_add(0.00000000000000006123233995736766, t693, -t704),
                 ),
         );
-    let t731 = c_pitch * t726;
-    let t732 = s_pitch * t728;
-    let t733 = t731 + t732;
-    let t734 = c_pitch * t728;
-    let t735 = s_pitch * t726;
-    let t736 = t734 - t735;
-    let t737 = c_pitch * t730;
-    let t738 = s_pitch * t729;
-    let t739 = c_roll * t727;
-    let t740 = s_roll * t736;
-    let t741 = t739 - t740;
-    let t758 = -t590;
-    let t759 = c_roll * t758;
-    let t760 = mul_add(t758, t11, c_pitch * t591);
-    let t761 = t759;
-    let t762 = 0.00000000000000006123233995736766 * t761;
-    let t763 = mul_add(t758, -t7, s_pitch * t591);
-    let t764 = t762 + t763;
-    let t765 = mul_add(s_right_shoulder, t764, c_right_shoulder * t760);
-    let t766 = mul_add(s_right_shoulder, -t760, c_right_shoulder * t764);
-    let t767 = mul_add(s_right_elbow, t766, c_right_elbow * t765);
-    let t768 = mul_add(s_right_elbow, -t765, c_right_elbow * t766);
-    let t769 = mul_add(p.right_shoulder_mass, t765, mul_add(t768, -t193, t767 * t192));
-    let t770 = mul_add(t768, t192, t767 * t193);
-    let t771 = mul_add(p.right_shoulder_mass, t766, t770);
-    let t772 = mul_add(s_right_shoulder, -t771, c_right_shoulder * t769);
-    let t773 = t762 - t763;
-    let t774 = mul_add(s_left_shoulder, t773, c_left_shoulder * t760);
-    let t775 = mul_add(s_left_shoulder, -t760, c_left_shoulder * t773);
-    let t776 = mul_add(s_left_elbow, t775, c_left_elbow * t774);
-    let t777 = mul_add(s_left_elbow, -t774, c_left_elbow * t775);
-    let t778 = mul_add(p.left_shoulder_mass, t774, mul_add(t777, -t134, t776 * t133));
-    let t779 = mul_add(t777, t133, t776 * t134);
-    let t780 = mul_add(p.left_shoulder_mass, t775, t779);
-    let t781 = mul_add(s_left_shoulder, -t780, c_left_shoulder * t778);
-    let t782 = mul_add(p.torso_lift_mass, t760, t772) + t781;
-    let t783 = mul_add(p.platform_mass, t760, t782);
-    let t784 = 0.00000000000000006123233995736766 * t763;
-    let t785 = -t761 + t784;
-    let t786 = mul_add(p.right_elbow_mass, t785, p.right_shoulder_mass * t785);
-    let t787 = mul_add(c_right_shoulder, t771, s_right_shoulder * t769);
-    let t788 = mul_add(0.00000000000000006123233995736766, t786, t787);
-    let t789 = t761 + t784;
-    let t790 = mul_add(p.left_elbow_mass, t789, p.left_shoulder_mass * t789);
-    let t791 = mul_add(c_left_shoulder, t780, s_left_shoulder * t778);
-    let t792 = mul_add(0.00000000000000006123233995736766, t790, -t791);
-    let t793 = mul_add(p.torso_lift_mass, t763, t788) + t792;
-    let t794 = mul_add(p.platform_mass, t763, t793);
-    let t795 = mul_add(s_pitch, t794, c_pitch * t783);
-    let t796 = mul_add(0.00000000000000006123233995736766, t787, -t786);
-    let t797 = mul_add(0.00000000000000006123233995736766, t791, t790);
-    let t798 = mul_add(p.torso_lift_mass, t759, t796) + t797;
-    let t799 = mul_add(p.platform_mass, t759, t798);
-    let t800 = mul_add(s_pitch, -t783, c_pitch * t794);
-    let t801 = mul_add(s_roll, -t800, c_roll * t799);
-    let t802 = t768 * t195;
-    let t803 = mul_add(t766, t167, mul_add(p.right_elbow_origin_x, t770, t802));
-    let t804 = t785 * t195;
-    let t805 = mul_add(-t785, t167, mul_add(t785, -t194, -c_right_elbow * t804));
-    let t806 = mul_add(c_right_shoulder, t805, t804 * t185);
-    let t807 = t777 * t136;
-    let t808 = mul_add(t775, t108, mul_add(p.left_elbow_origin_x, t779, t807));
-    let t809 = t789 * t136;
-    let t810 = mul_add(-t789, t108, mul_add(t789, -t135, -c_left_elbow * t809));
-    let t811 = mul_add(c_left_shoulder, t810, t809 * t126);
-    let t812 = mul_add(
+    let t715 = c_pitch * t710;
+    let t716 = s_pitch * t712;
+    let t717 = t715 + t716;
+    let t718 = c_pitch * t712;
+    let t719 = s_pitch * t710;
+    let t720 = t718 - t719;
+    let t721 = c_pitch * t714;
+    let t722 = s_pitch * t713;
+    let t723 = c_roll * t711;
+    let t724 = s_roll * t720;
+    let t725 = t723 - t724;
+    let t742 = -t574;
+    let t743 = c_roll * t742;
+    let t744 = mul_add(t742, t11, c_pitch * t575);
+    let t745 = t743;
+    let t746 = 0.00000000000000006123233995736766 * t745;
+    let t747 = mul_add(t742, -t7, s_pitch * t575);
+    let t748 = t746 + t747;
+    let t749 = mul_add(s_right_shoulder, t748, c_right_shoulder * t744);
+    let t750 = mul_add(s_right_shoulder, -t744, c_right_shoulder * t748);
+    let t751 = mul_add(s_right_elbow, t750, c_right_elbow * t749);
+    let t752 = mul_add(s_right_elbow, -t749, c_right_elbow * t750);
+    let t753 = mul_add(p.right_shoulder_mass, t749, mul_add(t752, -t193, t751 * t192));
+    let t754 = mul_add(t752, t192, t751 * t193);
+    let t755 = mul_add(p.right_shoulder_mass, t750, t754);
+    let t756 = mul_add(s_right_shoulder, -t755, c_right_shoulder * t753);
+    let t757 = t746 - t747;
+    let t758 = mul_add(s_left_shoulder, t757, c_left_shoulder * t744);
+    let t759 = mul_add(s_left_shoulder, -t744, c_left_shoulder * t757);
+    let t760 = mul_add(s_left_elbow, t759, c_left_elbow * t758);
+    let t761 = mul_add(s_left_elbow, -t758, c_left_elbow * t759);
+    let t762 = mul_add(p.left_shoulder_mass, t758, mul_add(t761, -t134, t760 * t133));
+    let t763 = mul_add(t761, t133, t760 * t134);
+    let t764 = mul_add(p.left_shoulder_mass, t759, t763);
+    let t765 = mul_add(s_left_shoulder, -t764, c_left_shoulder * t762);
+    let t766 = mul_add(p.torso_lift_mass, t744, t756) + t765;
+    let t767 = mul_add(p.platform_mass, t744, t766);
+    let t768 = 0.00000000000000006123233995736766 * t747;
+    let t769 = -t745 + t768;
+    let t770 = mul_add(p.right_elbow_mass, t769, p.right_shoulder_mass * t769);
+    let t771 = mul_add(c_right_shoulder, t755, s_right_shoulder * t753);
+    let t772 = mul_add(0.00000000000000006123233995736766, t770, t771);
+    let t773 = t745 + t768;
+    let t774 = mul_add(p.left_elbow_mass, t773, p.left_shoulder_mass * t773);
+    let t775 = mul_add(c_left_shoulder, t764, s_left_shoulder * t762);
+    let t776 = mul_add(0.00000000000000006123233995736766, t774, -t775);
+    let t777 = mul_add(p.torso_lift_mass, t747, t772) + t776;
+    let t778 = mul_add(p.platform_mass, t747, t777);
+    let t779 = mul_add(s_pitch, t778, c_pitch * t767);
+    let t780 = mul_add(0.00000000000000006123233995736766, t771, -t770);
+    let t781 = mul_add(0.00000000000000006123233995736766, t775, t774);
+    let t782 = mul_add(p.torso_lift_mass, t743, t780) + t781;
+    let t783 = mul_add(p.platform_mass, t743, t782);
+    let t784 = mul_add(s_pitch, -t767, c_pitch * t778);
+    let t785 = mul_add(s_roll, -t784, c_roll * t783);
+    let t786 = t752 * t195;
+    let t787 = mul_add(t750, t167, mul_add(p.right_elbow_origin_x, t754, t786));
+    let t788 = t769 * t195;
+    let t789 = mul_add(-t769, t167, mul_add(t769, -t194, -c_right_elbow * t788));
+    let t790 = mul_add(c_right_shoulder, t789, t788 * t185);
+    let t791 = t761 * t136;
+    let t792 = mul_add(t759, t108, mul_add(p.left_elbow_origin_x, t763, t791));
+    let t793 = t773 * t136;
+    let t794 = mul_add(-t773, t108, mul_add(t773, -t135, -c_left_elbow * t793));
+    let t795 = mul_add(c_left_shoulder, t794, t793 * t126);
+    let t796 = mul_add(
         t70,
-        t782,
+        t766,
         mul_add(
-            t760,
+            t744,
             t74,
             mul_add(
                 p.right_mount_z,
-                t772,
-                mul_add(0.00000000000000006123233995736766, t806, -t803),
+                t756,
+                mul_add(0.00000000000000006123233995736766, t790, -t787),
             ),
         )
             + mul_add(
                 p.left_mount_z,
-                t781,
-                mul_add(0.00000000000000006123233995736766, t811, t808),
+                t765,
+                mul_add(0.00000000000000006123233995736766, t795, t792),
             ),
     )
-        + mul_add(p.torso_mount_x, -t793, p.torso_mount_z * t782);
-    let t813 = mul_add(
+        + mul_add(p.torso_mount_x, -t777, p.torso_mount_z * t766);
+    let t797 = mul_add(
         p.torso_mount_x,
-        t798,
-        mul_add(p.right_mount_y, -t772, mul_add(0.00000000000000006123233995736766, t803, t806))
+        t782,
+        mul_add(p.right_mount_y, -t756, mul_add(0.00000000000000006123233995736766, t787, t790))
             + mul_add(
                 p.left_mount_y,
-                -t781,
-                mul_add(0.00000000000000006123233995736766, t808, -t811),
+                -t765,
+                mul_add(0.00000000000000006123233995736766, t792, -t795),
             ),
     );
-    let t814 = mul_add(
+    let t798 = mul_add(
         p.torso_mount_z,
-        -t798,
+        -t782,
         mul_add(
             t70,
-            -t798,
+            -t782,
             mul_add(
                 -t74,
-                t759,
-                mul_add(s_right_shoulder, -t805, t804 * t184)
-                    + mul_add(p.right_mount_z, -t796, p.right_mount_y * t788),
+                t743,
+                mul_add(s_right_shoulder, -t789, t788 * t184)
+                    + mul_add(p.right_mount_z, -t780, p.right_mount_y * t772),
             )
-                + (mul_add(s_left_shoulder, -t810, t809 * t125)
-                        + mul_add(p.left_mount_z, -t797, p.left_mount_y * t792)),
+                + (mul_add(s_left_shoulder, -t794, t793 * t125)
+                        + mul_add(p.left_mount_z, -t781, p.left_mount_y * t776)),
         ),
     );
-    let t815 = -t594;
-    let t816 = c_pitch * t815;
-    let t817 = s_pitch * t815;
-    let t828 = mul_add(
+    let t799 = -t578;
+    let t800 = c_pitch * t799;
+    let t801 = s_pitch * t799;
+    let t812 = mul_add(
         2.0 * torso_lift_dot,
         t0,
-        mul_add(t70, -t824, t70 * t819)
+        mul_add(t70, -t808, t70 * t803)
             + mul_add(
                 t70,
-                t593,
-                mul_add(2.0 * t0, -t64, -mul_add(t69, -t823, w_platform_z * t827))
-                    + mul_add(p.torso_mount_z, t593, -t817),
+                t577,
+                mul_add(2.0 * t0, -t64, -mul_add(t69, -t807, w_platform_z * t811))
+                    + mul_add(p.torso_mount_z, t577, -t801),
             ),
     );
-    let t829 = mul_add(p.torso_lift_com_z, -t824, p.torso_lift_com_z * t819)
-        + mul_add(p.torso_lift_com_z, t593, t828);
-    let t836 = -t592;
-    let t837 = mul_add(c_pitch, t836, pitch_dot * t818);
-    let t838 = (mul_add(t0, t149, p.right_mount_y * t821)
-            + mul_add(p.right_mount_z, -t824, p.right_mount_z * t819))
-        + (t828 + mul_add(p.right_mount_y, -t837, p.right_mount_z * t593));
-    let t842 = mul_add(s_pitch, -t836, pitch_dot * t823);
-    let t843 = mul_add(
+    let t813 = mul_add(p.torso_lift_com_z, -t808, p.torso_lift_com_z * t803)
+        + mul_add(p.torso_lift_com_z, t577, t812);
+    let t820 = -t576;
+    let t821 = mul_add(c_pitch, t820, pitch_dot * t802);
+    let t822 = (mul_add(t0, t149, p.right_mount_y * t805)
+            + mul_add(p.right_mount_z, -t808, p.right_mount_z * t803))
+        + (t812 + mul_add(p.right_mount_y, -t821, p.right_mount_z * t577));
+    let t826 = mul_add(s_pitch, -t820, pitch_dot * t807);
+    let t827 = mul_add(
         -2.0 * torso_lift_dot,
-        t818,
-        mul_add(t70, -t825, t0 * t72)
+        t802,
+        mul_add(t70, -t809, t0 * t72)
             + mul_add(
                 t70,
-                -t842,
-                (mul_add(p.torso_mount_z, -t825, t0 * t67) + mul_add(t0, t65, t818 * t64))
-                    + (t595 + mul_add(p.torso_mount_z, -t842, p.torso_mount_x * t837)),
+                -t826,
+                (mul_add(p.torso_mount_z, -t809, t0 * t67) + mul_add(t0, t65, t802 * t64))
+                    + (t579 + mul_add(p.torso_mount_z, -t826, p.torso_mount_x * t821)),
             ),
     );
-    let t844 = mul_add(2.0 * p.right_mount_y, -t820, mul_add(t156, -t823, w_platform_z * t840))
-        + mul_add(p.right_mount_z, -t842, t843);
-    let t845 = (-2.0 * mul_add(t70, t820, t0 * t71))
-        + (mul_add(2.0 * t0, -t66, mul_add(w_platform_x, t827, t69 * t818))
-                + mul_add(p.torso_mount_x, -t593, t816));
-    let t846 = mul_add(2.0 * p.right_mount_z, -t820, -mul_add(w_platform_y, t840, t156 * t0))
-        + mul_add(p.right_mount_y, t842, t845);
-    let t847 = mul_add(0.00000000000000006123233995736766, t844, t846);
-    let t848 = mul_add(s_right_shoulder, t847, c_right_shoulder * t838);
-    let t852 = t848 + (-2.0 * mul_add(t834, t181, t831 * t180));
-    let t854 = mul_add(s_right_shoulder, -t838, c_right_shoulder * t847);
-    let t855 = 0.00000000000000006123233995736766 * t837;
-    let t856 = -t593 + t855;
-    let t857 = mul_add(t834, t182, t850 * t181) + mul_add(p.right_elbow_origin_x, t856, t854);
-    let t858 = (-2.0 * mul_add(t851, t196, t831 * t198))
-        + mul_add(s_right_elbow, t857, c_right_elbow * t852);
-    let t861 = mul_add(t851, t197, t859 * t196)
-        + mul_add(p.right_elbow_com_x, t856, mul_add(s_right_elbow, -t852, c_right_elbow * t857));
-    let t862 = mul_add(
+    let t828 = mul_add(2.0 * p.right_mount_y, -t804, mul_add(t156, -t807, w_platform_z * t824))
+        + mul_add(p.right_mount_z, -t826, t827);
+    let t829 = (-2.0 * mul_add(t70, t804, t0 * t71))
+        + (mul_add(2.0 * t0, -t66, mul_add(w_platform_x, t811, t69 * t802))
+                + mul_add(p.torso_mount_x, -t577, t800));
+    let t830 = mul_add(2.0 * p.right_mount_z, -t804, -mul_add(w_platform_y, t824, t156 * t0))
+        + mul_add(p.right_mount_y, t826, t829);
+    let t831 = mul_add(0.00000000000000006123233995736766, t828, t830);
+    let t832 = mul_add(s_right_shoulder, t831, c_right_shoulder * t822);
+    let t836 = t832 + (-2.0 * mul_add(t818, t181, t815 * t180));
+    let t838 = mul_add(s_right_shoulder, -t822, c_right_shoulder * t831);
+    let t839 = 0.00000000000000006123233995736766 * t821;
+    let t840 = -t577 + t839;
+    let t841 = mul_add(t818, t182, t834 * t181) + mul_add(p.right_elbow_origin_x, t840, t838);
+    let t842 = (-2.0 * mul_add(t835, t196, t815 * t198))
+        + mul_add(s_right_elbow, t841, c_right_elbow * t836);
+    let t845 = mul_add(t835, t197, t843 * t196)
+        + mul_add(p.right_elbow_com_x, t840, mul_add(s_right_elbow, -t836, c_right_elbow * t841));
+    let t846 = mul_add(
         p.right_shoulder_mass,
-        (-2.0 * mul_add(t834, t169, t831 * t170)) + t848,
-        mul_add(t861, -t193, t858 * t192),
+        (-2.0 * mul_add(t818, t169, t815 * t170)) + t832,
+        mul_add(t845, -t193, t842 * t192),
     );
-    let t863 = mul_add(t834, t168, t850 * t169) + mul_add(p.right_shoulder_com_x, t856, t854);
-    let t864 = mul_add(t861, t192, t858 * t193);
-    let t865 = mul_add(p.right_shoulder_mass, t863, t864);
-    let t866 = mul_add(s_right_shoulder, -t865, c_right_shoulder * t862);
-    let t871 = (mul_add(t0, t85, p.left_mount_y * t821)
-            + mul_add(p.left_mount_z, -t824, p.left_mount_z * t819))
-        + (t828 + mul_add(p.left_mount_y, -t837, p.left_mount_z * t593));
-    let t874 = mul_add(2.0 * p.left_mount_y, -t820, mul_add(t94, -t823, w_platform_z * t873))
-        + mul_add(p.left_mount_z, -t842, t843);
-    let t875 = mul_add(2.0 * p.left_mount_z, -t820, -mul_add(w_platform_y, t873, t94 * t0))
-        + mul_add(p.left_mount_y, t842, t845);
-    let t876 = mul_add(0.00000000000000006123233995736766, t874, -t875);
-    let t877 = mul_add(s_left_shoulder, t876, c_left_shoulder * t871);
-    let t881 = t877 + (-2.0 * mul_add(t869, t122, t867 * t121));
-    let t883 = mul_add(s_left_shoulder, -t871, c_left_shoulder * t876);
-    let t884 = t593 + t855;
-    let t885 = mul_add(t869, t123, t879 * t122) + mul_add(p.left_elbow_origin_x, t884, t883);
-    let t886 = (-2.0 * mul_add(t880, t137, t867 * t139))
-        + mul_add(s_left_elbow, t885, c_left_elbow * t881);
-    let t889 = mul_add(t880, t138, t887 * t137)
-        + mul_add(p.left_elbow_com_x, t884, mul_add(s_left_elbow, -t881, c_left_elbow * t885));
-    let t890 = mul_add(
+    let t847 = mul_add(t818, t168, t834 * t169) + mul_add(p.right_shoulder_com_x, t840, t838);
+    let t848 = mul_add(t845, t192, t842 * t193);
+    let t849 = mul_add(p.right_shoulder_mass, t847, t848);
+    let t850 = mul_add(s_right_shoulder, -t849, c_right_shoulder * t846);
+    let t855 = (mul_add(t0, t85, p.left_mount_y * t805)
+            + mul_add(p.left_mount_z, -t808, p.left_mount_z * t803))
+        + (t812 + mul_add(p.left_mount_y, -t821, p.left_mount_z * t577));
+    let t858 = mul_add(2.0 * p.left_mount_y, -t804, mul_add(t94, -t807, w_platform_z * t857))
+        + mul_add(p.left_mount_z, -t826, t827);
+    let t859 = mul_add(2.0 * p.left_mount_z, -t804, -mul_add(w_platform_y, t857, t94 * t0))
+        + mul_add(p.left_mount_y, t826, t829);
+    let t860 = mul_add(0.00000000000000006123233995736766, t858, -t859);
+    let t861 = mul_add(s_left_shoulder, t860, c_left_shoulder * t855);
+    let t865 = t861 + (-2.0 * mul_add(t853, t122, t851 * t121));
+    let t867 = mul_add(s_left_shoulder, -t855, c_left_shoulder * t860);
+    let t868 = t577 + t839;
+    let t869 = mul_add(t853, t123, t863 * t122) + mul_add(p.left_elbow_origin_x, t868, t867);
+    let t870 = (-2.0 * mul_add(t864, t137, t851 * t139))
+        + mul_add(s_left_elbow, t869, c_left_elbow * t865);
+    let t873 = mul_add(t864, t138, t871 * t137)
+        + mul_add(p.left_elbow_com_x, t868, mul_add(s_left_elbow, -t865, c_left_elbow * t869));
+    let t874 = mul_add(
         p.left_shoulder_mass,
-        (-2.0 * mul_add(t869, t110, t867 * t111)) + t877,
-        mul_add(t889, -t134, t886 * t133),
+        (-2.0 * mul_add(t853, t110, t851 * t111)) + t861,
+        mul_add(t873, -t134, t870 * t133),
     );
-    let t891 = mul_add(t869, t109, t879 * t110) + mul_add(p.left_shoulder_com_x, t884, t883);
-    let t892 = mul_add(t889, t133, t886 * t134);
-    let t893 = mul_add(p.left_shoulder_mass, t891, t892);
-    let t894 = mul_add(s_left_shoulder, -t893, c_left_shoulder * t890);
-    let t895 = mul_add(p.torso_lift_mass, t829, t866) + t894;
-    let t896 = mul_add(-p.platform_mass, t817, t895);
-    let t897 = mul_add(0.00000000000000006123233995736766, t846, -t844);
-    let t898 = 0.00000000000000006123233995736766 * t593;
-    let t899 = t898 + t837;
-    let t900 = mul_add(
+    let t875 = mul_add(t853, t109, t863 * t110) + mul_add(p.left_shoulder_com_x, t868, t867);
+    let t876 = mul_add(t873, t133, t870 * t134);
+    let t877 = mul_add(p.left_shoulder_mass, t875, t876);
+    let t878 = mul_add(s_left_shoulder, -t877, c_left_shoulder * t874);
+    let t879 = mul_add(p.torso_lift_mass, t813, t850) + t878;
+    let t880 = mul_add(-p.platform_mass, t801, t879);
+    let t881 = mul_add(0.00000000000000006123233995736766, t830, -t828);
+    let t882 = 0.00000000000000006123233995736766 * t577;
+    let t883 = t882 + t821;
+    let t884 = mul_add(
         -right_shoulder_dot,
-        t850,
-        mul_add(s_right_shoulder, -t842, c_right_shoulder * t899),
-    );
-    let t901 = mul_add(t831, t168, t850 * t170) + mul_add(p.right_shoulder_com_x, -t900, t897);
-    let t902 = mul_add(
-        right_shoulder_dot,
         t834,
-        mul_add(s_right_shoulder, t899, c_right_shoulder * t842),
+        mul_add(s_right_shoulder, -t826, c_right_shoulder * t883),
     );
-    let t903 = mul_add(-right_elbow_dot, t859, mul_add(s_right_elbow, -t902, c_right_elbow * t900));
-    let t904 = mul_add(t831, t197, t859 * t198)
+    let t885 = mul_add(t815, t168, t834 * t170) + mul_add(p.right_shoulder_com_x, -t884, t881);
+    let t886 = mul_add(
+        right_shoulder_dot,
+        t818,
+        mul_add(s_right_shoulder, t883, c_right_shoulder * t826),
+    );
+    let t887 = mul_add(-right_elbow_dot, t843, mul_add(s_right_elbow, -t886, c_right_elbow * t884));
+    let t888 = mul_add(t815, t197, t843 * t198)
         + mul_add(
             p.right_elbow_com_x,
-            -t903,
-            mul_add(t831, t182, t850 * t180) + mul_add(p.right_elbow_origin_x, -t900, t897),
+            -t887,
+            mul_add(t815, t182, t834 * t180) + mul_add(p.right_elbow_origin_x, -t884, t881),
         );
-    let t905 = mul_add(p.right_elbow_mass, t904, p.right_shoulder_mass * t901);
-    let t906 = mul_add(c_right_shoulder, t865, s_right_shoulder * t862);
-    let t907 = mul_add(0.00000000000000006123233995736766, t905, t906);
-    let t908 = mul_add(0.00000000000000006123233995736766, t875, t874);
-    let t909 = t898 - t837;
-    let t910 = mul_add(
+    let t889 = mul_add(p.right_elbow_mass, t888, p.right_shoulder_mass * t885);
+    let t890 = mul_add(c_right_shoulder, t849, s_right_shoulder * t846);
+    let t891 = mul_add(0.00000000000000006123233995736766, t889, t890);
+    let t892 = mul_add(0.00000000000000006123233995736766, t859, t858);
+    let t893 = t882 - t821;
+    let t894 = mul_add(
         -left_shoulder_dot,
-        t879,
-        mul_add(s_left_shoulder, -t842, c_left_shoulder * t909),
+        t863,
+        mul_add(s_left_shoulder, -t826, c_left_shoulder * t893),
     );
-    let t911 = mul_add(t867, t109, t879 * t111) + mul_add(p.left_shoulder_com_x, -t910, t908);
-    let t912 = mul_add(
+    let t895 = mul_add(t851, t109, t863 * t111) + mul_add(p.left_shoulder_com_x, -t894, t892);
+    let t896 = mul_add(
         left_shoulder_dot,
-        t869,
-        mul_add(s_left_shoulder, t909, c_left_shoulder * t842),
+        t853,
+        mul_add(s_left_shoulder, t893, c_left_shoulder * t826),
     );
-    let t913 = mul_add(-left_elbow_dot, t887, mul_add(s_left_elbow, -t912, c_left_elbow * t910));
-    let t914 = mul_add(t867, t138, t887 * t139)
+    let t897 = mul_add(-left_elbow_dot, t871, mul_add(s_left_elbow, -t896, c_left_elbow * t894));
+    let t898 = mul_add(t851, t138, t871 * t139)
         + mul_add(
             p.left_elbow_com_x,
-            -t913,
-            mul_add(t867, t123, t879 * t121) + mul_add(p.left_elbow_origin_x, -t910, t908),
+            -t897,
+            mul_add(t851, t123, t863 * t121) + mul_add(p.left_elbow_origin_x, -t894, t892),
         );
-    let t915 = mul_add(p.left_elbow_mass, t914, p.left_shoulder_mass * t911);
-    let t916 = mul_add(c_left_shoulder, t893, s_left_shoulder * t890);
-    let t917 = mul_add(0.00000000000000006123233995736766, t915, -t916);
-    let t918 = mul_add(
+    let t899 = mul_add(p.left_elbow_mass, t898, p.left_shoulder_mass * t895);
+    let t900 = mul_add(c_left_shoulder, t877, s_left_shoulder * t874);
+    let t901 = mul_add(0.00000000000000006123233995736766, t899, -t900);
+    let t902 = mul_add(
         p.torso_lift_mass,
-        t845 + (-2.0 * mul_add(p.torso_lift_com_z, t820, t0 * t75)),
-        t907,
+        t829 + (-2.0 * mul_add(p.torso_lift_com_z, t804, t0 * t75)),
+        t891,
     )
-        + t917;
-    let t919 = mul_add(p.platform_mass, t816, t918);
-    let t920 = mul_add(s_pitch, t919, c_pitch * t896);
-    let t921 = mul_add(p.torso_lift_com_z, -t825, t0 * t76)
-        + mul_add(p.torso_lift_com_z, -t842, t843);
-    let t922 = mul_add(0.00000000000000006123233995736766, t906, -t905);
-    let t923 = mul_add(0.00000000000000006123233995736766, t916, t915);
-    let t924 = mul_add(p.torso_lift_mass, t921, t922) + t923;
-    let t925 = mul_add(p.platform_mass, t595, t924);
-    let t926 = mul_add(s_pitch, -t896, c_pitch * t919);
-    let t927 = mul_add(c_roll, t925, -s_roll * t727) - mul_add(s_roll, t926, c_roll * t736);
-    let t936 = mul_add(
-        t861,
+        + t901;
+    let t903 = mul_add(p.platform_mass, t800, t902);
+    let t904 = mul_add(s_pitch, t903, c_pitch * t880);
+    let t905 = mul_add(p.torso_lift_com_z, -t809, t0 * t76)
+        + mul_add(p.torso_lift_com_z, -t826, t827);
+    let t906 = mul_add(0.00000000000000006123233995736766, t890, -t889);
+    let t907 = mul_add(0.00000000000000006123233995736766, t900, t899);
+    let t908 = mul_add(p.torso_lift_mass, t905, t906) + t907;
+    let t909 = mul_add(p.platform_mass, t579, t908);
+    let t910 = mul_add(s_pitch, -t880, c_pitch * t903);
+    let t911 = mul_add(c_roll, t909, -s_roll * t711) - mul_add(s_roll, t910, c_roll * t720);
+    let t920 = mul_add(
+        t845,
         t195,
         mul_add(
             p.right_elbow_inertia_zz,
-            t856,
-            mul_add(t851, t203, t859 * t202) - mul_add(t851, t199, t859 * t200),
+            t840,
+            mul_add(t835, t203, t843 * t202) - mul_add(t835, t199, t843 * t200),
         ),
     );
-    let t937 = mul_add(
-        t863,
+    let t921 = mul_add(
+        t847,
         t167,
         mul_add(
             p.right_shoulder_inertia_zz,
-            t856,
-            mul_add(t834, t175, t850 * t174) - mul_add(t834, t171, t850 * t172),
+            t840,
+            mul_add(t818, t175, t834 * t174) - mul_add(t818, t171, t834 * t172),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t864, t936);
-    let t940 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t848, t920);
+    let t924 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t851, mul_add(s_right_elbow, t900, c_right_elbow * t902)),
-        mul_add(t831, t207, t851 * t205) - mul_add(t831, t202, t851 * t204),
+        mul_add(right_elbow_dot, t835, mul_add(s_right_elbow, t884, c_right_elbow * t886)),
+        mul_add(t815, t207, t835 * t205) - mul_add(t815, t202, t835 * t204),
     );
-    let t942 = mul_add(
-        -t904,
+    let t926 = mul_add(
+        -t888,
         t195,
         mul_add(
             p.right_elbow_inertia_yy,
-            t903,
-            mul_add(t831, t199, t859 * t201) - mul_add(t831, t206, t859 * t205),
+            t887,
+            mul_add(t815, t199, t843 * t201) - mul_add(t815, t206, t843 * t205),
         ),
     );
-    let t943 = mul_add(
+    let t927 = mul_add(
         p.right_shoulder_inertia_xx,
-        t902,
-        mul_add(t831, t179, t834 * t177) - mul_add(t831, t174, t834 * t176),
+        t886,
+        mul_add(t815, t179, t818 * t177) - mul_add(t815, t174, t818 * t176),
     )
-        + mul_add(s_right_elbow, -t942, c_right_elbow * t940);
-    let t945 = mul_add(
-        -t901,
+        + mul_add(s_right_elbow, -t926, c_right_elbow * t924);
+    let t929 = mul_add(
+        -t885,
         t167,
         mul_add(
             p.right_shoulder_inertia_yy,
-            t900,
-            mul_add(t831, t171, t850 * t173) - mul_add(t831, t178, t850 * t177),
+            t884,
+            mul_add(t815, t171, t834 * t173) - mul_add(t815, t178, t834 * t177),
         ),
     )
-        + mul_add(t904, -t194, mul_add(c_right_elbow, t942, s_right_elbow * t940));
-    let t946 = mul_add(c_right_shoulder, t945, s_right_shoulder * t943);
-    let t947 = mul_add(
-        t889,
+        + mul_add(t888, -t194, mul_add(c_right_elbow, t926, s_right_elbow * t924));
+    let t930 = mul_add(c_right_shoulder, t929, s_right_shoulder * t927);
+    let t931 = mul_add(
+        t873,
         t136,
         mul_add(
             p.left_elbow_inertia_zz,
-            t884,
-            mul_add(t880, t144, t887 * t143) - mul_add(t880, t140, t887 * t141),
+            t868,
+            mul_add(t864, t144, t871 * t143) - mul_add(t864, t140, t871 * t141),
         ),
     );
-    let t948 = mul_add(
-        t891,
+    let t932 = mul_add(
+        t875,
         t108,
         mul_add(
             p.left_shoulder_inertia_zz,
-            t884,
-            mul_add(t869, t116, t879 * t115) - mul_add(t869, t112, t879 * t113),
+            t868,
+            mul_add(t853, t116, t863 * t115) - mul_add(t853, t112, t863 * t113),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t892, t947);
-    let t951 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t876, t931);
+    let t935 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t880, mul_add(s_left_elbow, t910, c_left_elbow * t912)),
-        mul_add(t867, t148, t880 * t146) - mul_add(t867, t143, t880 * t145),
+        mul_add(left_elbow_dot, t864, mul_add(s_left_elbow, t894, c_left_elbow * t896)),
+        mul_add(t851, t148, t864 * t146) - mul_add(t851, t143, t864 * t145),
     );
-    let t953 = mul_add(
-        -t914,
+    let t937 = mul_add(
+        -t898,
         t136,
         mul_add(
             p.left_elbow_inertia_yy,
-            t913,
-            mul_add(t867, t140, t887 * t142) - mul_add(t867, t147, t887 * t146),
+            t897,
+            mul_add(t851, t140, t871 * t142) - mul_add(t851, t147, t871 * t146),
         ),
     );
-    let t954 = mul_add(
+    let t938 = mul_add(
         p.left_shoulder_inertia_xx,
-        t912,
-        mul_add(t867, t120, t869 * t118) - mul_add(t867, t115, t869 * t117),
+        t896,
+        mul_add(t851, t120, t853 * t118) - mul_add(t851, t115, t853 * t117),
     )
-        + mul_add(s_left_elbow, -t953, c_left_elbow * t951);
-    let t956 = mul_add(
-        -t911,
+        + mul_add(s_left_elbow, -t937, c_left_elbow * t935);
+    let t940 = mul_add(
+        -t895,
         t108,
         mul_add(
             p.left_shoulder_inertia_yy,
-            t910,
-            mul_add(t867, t112, t879 * t114) - mul_add(t867, t119, t879 * t118),
+            t894,
+            mul_add(t851, t112, t863 * t114) - mul_add(t851, t119, t863 * t118),
         ),
     )
-        + mul_add(t914, -t135, mul_add(c_left_elbow, t953, s_left_elbow * t951));
-    let t957 = mul_add(c_left_shoulder, t956, s_left_shoulder * t954);
-    let t958 = mul_add(
+        + mul_add(t898, -t135, mul_add(c_left_elbow, t937, s_left_elbow * t935));
+    let t941 = mul_add(c_left_shoulder, t940, s_left_shoulder * t938);
+    let t942 = mul_add(
         p.platform_inertia_yy,
-        t593,
-        mul_add(p.platform_inertia_xx, -t824, p.platform_inertia_xx * t819)
-            - mul_add(p.platform_inertia_zz, -t824, p.platform_inertia_zz * t819),
+        t577,
+        mul_add(p.platform_inertia_xx, -t808, p.platform_inertia_xx * t803)
+            - mul_add(p.platform_inertia_zz, -t808, p.platform_inertia_zz * t803),
     )
         + (mul_add(
                 t70,
-                t895,
+                t879,
                 (mul_add(
-                        t829,
+                        t813,
                         t74,
                         mul_add(
                             p.torso_lift_inertia_yy,
-                            t593,
-                            mul_add(p.torso_lift_inertia_xx, -t824, p.torso_lift_inertia_xx * t819)
+                            t577,
+                            mul_add(p.torso_lift_inertia_xx, -t808, p.torso_lift_inertia_xx * t803)
                                 - mul_add(
                                     p.torso_lift_inertia_zz,
-                                    -t824,
-                                    p.torso_lift_inertia_zz * t819,
+                                    -t808,
+                                    p.torso_lift_inertia_zz * t803,
                                 ),
                         ),
                     )
                         + mul_add(
                             p.right_mount_z,
-                            t866,
-                            mul_add(0.00000000000000006123233995736766, t946, -t937),
+                            t850,
+                            mul_add(0.00000000000000006123233995736766, t930, -t921),
                         ))
                     + mul_add(
                         p.left_mount_z,
-                        t894,
-                        mul_add(0.00000000000000006123233995736766, t957, t948),
+                        t878,
+                        mul_add(0.00000000000000006123233995736766, t941, t932),
                     ),
             )
-                + mul_add(p.torso_mount_x, -t918, p.torso_mount_z * t895));
-    let t959 = mul_add(
+                + mul_add(p.torso_mount_x, -t902, p.torso_mount_z * t879));
+    let t943 = mul_add(
         p.platform_inertia_zz,
-        t837,
-        mul_add(t0, t31, p.platform_inertia_yy * t821)
-            - mul_add(t0, t29, p.platform_inertia_xx * t821),
+        t821,
+        mul_add(t0, t31, p.platform_inertia_yy * t805)
+            - mul_add(t0, t29, p.platform_inertia_xx * t805),
     )
         + mul_add(
             p.torso_mount_x,
-            t924,
+            t908,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t837,
-                    mul_add(t0, t80, p.torso_lift_inertia_yy * t821)
-                        - mul_add(t0, t78, p.torso_lift_inertia_xx * t821),
+                    t821,
+                    mul_add(t0, t80, p.torso_lift_inertia_yy * t805)
+                        - mul_add(t0, t78, p.torso_lift_inertia_xx * t805),
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t866,
-                        mul_add(0.00000000000000006123233995736766, t937, t946),
+                        -t850,
+                        mul_add(0.00000000000000006123233995736766, t921, t930),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t894,
-                    mul_add(0.00000000000000006123233995736766, t948, -t957),
+                    -t878,
+                    mul_add(0.00000000000000006123233995736766, t932, -t941),
                 ),
         );
-    let t960 = mul_add(
+    let t944 = mul_add(
         p.platform_inertia_xx,
-        t842,
-        mul_add(p.platform_inertia_zz, -t825, t0 * t34)
-            - mul_add(p.platform_inertia_yy, -t825, t0 * t32),
+        t826,
+        mul_add(p.platform_inertia_zz, -t809, t0 * t34)
+            - mul_add(p.platform_inertia_yy, -t809, t0 * t32),
     )
         + mul_add(
             p.torso_mount_z,
-            -t924,
+            -t908,
             mul_add(
                 t70,
-                -t924,
+                -t908,
                 (mul_add(
-                        -t921,
+                        -t905,
                         t74,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t842,
-                            mul_add(p.torso_lift_inertia_zz, -t825, t0 * t83)
-                                - mul_add(p.torso_lift_inertia_yy, -t825, t0 * t81),
+                            t826,
+                            mul_add(p.torso_lift_inertia_zz, -t809, t0 * t83)
+                                - mul_add(p.torso_lift_inertia_yy, -t809, t0 * t81),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t945, c_right_shoulder * t943)
-                                + mul_add(p.right_mount_z, -t922, p.right_mount_y * t907)))
-                    + (mul_add(s_left_shoulder, -t956, c_left_shoulder * t954)
-                            + mul_add(p.left_mount_z, -t923, p.left_mount_y * t917)),
+                        + (mul_add(s_right_shoulder, -t929, c_right_shoulder * t927)
+                                + mul_add(p.right_mount_z, -t906, p.right_mount_y * t891)))
+                    + (mul_add(s_left_shoulder, -t940, c_left_shoulder * t938)
+                            + mul_add(p.left_mount_z, -t907, p.left_mount_y * t901)),
             ),
         );
-    let t989 = -t601;
-    let t995 = mul_add(t70, t991, t428) + (t989 - mul_add(w_platform_z, t994, t424));
-    let t996 = mul_add(p.torso_lift_com_z, t991, t496) + t995;
-    let t998 = mul_add(pitch_dot, t990, t596);
-    let t999 = mul_add(p.right_mount_y, t993, mul_add(p.right_mount_z, t991, t466))
-        + mul_add(p.right_mount_y, -t998, t995);
-    let t1000 = -t419 - t597;
-    let t1001 = mul_add(
+    let t973 = -t585;
+    let t979 = mul_add(t70, t975, t403) + (t973 - mul_add(w_platform_z, t978, t399));
+    let t980 = mul_add(p.torso_lift_com_z, t975, t472) + t979;
+    let t982 = mul_add(pitch_dot, t974, t580);
+    let t983 = mul_add(p.right_mount_y, t977, mul_add(p.right_mount_z, t975, t442))
+        + mul_add(p.right_mount_y, -t982, t979);
+    let t984 = -t394 - t581;
+    let t985 = mul_add(
         -2.0 * torso_lift_dot,
-        t990,
+        t974,
         mul_add(
             t70,
             t23,
             mul_add(
                 t70,
-                -t1000,
-                mul_add(t990, t64, p.torso_mount_z * t23)
-                    + mul_add(p.torso_mount_z, -t1000, p.torso_mount_x * t998),
+                -t984,
+                mul_add(t974, t64, p.torso_mount_z * t23)
+                    + mul_add(p.torso_mount_z, -t984, p.torso_mount_x * t982),
             ),
         ),
     );
-    let t1002 = mul_add(
+    let t986 = mul_add(
         2.0 * p.right_mount_y,
-        -t992,
+        -t976,
         mul_add(p.right_mount_y, -t19, w_platform_x * t156),
     )
-        + mul_add(p.right_mount_z, -t1000, t1001);
-    let t1003 = mul_add(-2.0 * t70, t992, t600 + mul_add(w_platform_x, t994, t69 * t990));
-    let t1004 = mul_add(2.0 * p.right_mount_z, -t992, t463)
-        + mul_add(p.right_mount_y, t1000, t1003);
-    let t1005 = mul_add(0.00000000000000006123233995736766, t1002, t1004);
-    let t1006 = mul_add(s_right_shoulder, t1005, c_right_shoulder * t999);
-    let t1009 = t1006
-        + mul_add(2.0 * t997, -t181, -0.00000000000000012246467991473532 * w_platform_x * t180);
-    let t1010 = mul_add(s_right_shoulder, -t999, c_right_shoulder * t1005);
-    let t1011 = mul_add(t997, t182, t1007 * t181)
-        + mul_add(0.00000000000000006123233995736766 * p.right_elbow_origin_x, t998, t1010);
-    let t1012 = mul_add(
-        2.0 * t1008,
-        -t196,
-        -0.00000000000000012246467991473532 * w_platform_x * t198,
-    )
-        + mul_add(s_right_elbow, t1011, c_right_elbow * t1009);
-    let t1014 = mul_add(t1008, t197, t1013 * t196)
+        + mul_add(p.right_mount_z, -t984, t985);
+    let t987 = mul_add(-2.0 * t70, t976, t584 + mul_add(w_platform_x, t978, t69 * t974));
+    let t988 = mul_add(2.0 * p.right_mount_z, -t976, t439) + mul_add(p.right_mount_y, t984, t987);
+    let t989 = mul_add(0.00000000000000006123233995736766, t986, t988);
+    let t990 = mul_add(s_right_shoulder, t989, c_right_shoulder * t983);
+    let t993 = t990
+        + mul_add(2.0 * t981, -t181, -0.00000000000000012246467991473532 * w_platform_x * t180);
+    let t994 = mul_add(s_right_shoulder, -t983, c_right_shoulder * t989);
+    let t995 = mul_add(t981, t182, t991 * t181)
+        + mul_add(0.00000000000000006123233995736766 * p.right_elbow_origin_x, t982, t994);
+    let t996 = mul_add(2.0 * t992, -t196, -0.00000000000000012246467991473532 * w_platform_x * t198)
+        + mul_add(s_right_elbow, t995, c_right_elbow * t993);
+    let t998 = mul_add(t992, t197, t997 * t196)
         + mul_add(
             0.00000000000000006123233995736766 * p.right_elbow_com_x,
-            t998,
-            mul_add(s_right_elbow, -t1009, c_right_elbow * t1011),
+            t982,
+            mul_add(s_right_elbow, -t993, c_right_elbow * t995),
         );
-    let t1015 = mul_add(
+    let t999 = mul_add(
         p.right_shoulder_mass,
-        mul_add(2.0 * t997, -t169, -0.00000000000000012246467991473532 * w_platform_x * t170)
-            + t1006,
-        mul_add(t1014, -t193, t1012 * t192),
+        mul_add(2.0 * t981, -t169, -0.00000000000000012246467991473532 * w_platform_x * t170)
+            + t990,
+        mul_add(t998, -t193, t996 * t192),
     );
-    let t1016 = mul_add(t997, t168, t1007 * t169)
-        + mul_add(0.00000000000000006123233995736766 * p.right_shoulder_com_x, t998, t1010);
-    let t1017 = mul_add(t1014, t192, t1012 * t193);
-    let t1018 = mul_add(p.right_shoulder_mass, t1016, t1017);
-    let t1019 = mul_add(s_right_shoulder, -t1018, c_right_shoulder * t1015);
-    let t1021 = mul_add(p.left_mount_y, t993, mul_add(p.left_mount_z, t991, t438))
-        + mul_add(p.left_mount_y, -t998, t995);
-    let t1022 = mul_add(
+    let t1000 = mul_add(t981, t168, t991 * t169)
+        + mul_add(0.00000000000000006123233995736766 * p.right_shoulder_com_x, t982, t994);
+    let t1001 = mul_add(t998, t192, t996 * t193);
+    let t1002 = mul_add(p.right_shoulder_mass, t1000, t1001);
+    let t1003 = mul_add(s_right_shoulder, -t1002, c_right_shoulder * t999);
+    let t1005 = mul_add(p.left_mount_y, t977, mul_add(p.left_mount_z, t975, t413))
+        + mul_add(p.left_mount_y, -t982, t979);
+    let t1006 = mul_add(
         2.0 * p.left_mount_y,
-        -t992,
+        -t976,
         mul_add(p.left_mount_y, -t19, w_platform_x * t94),
     )
-        + mul_add(p.left_mount_z, -t1000, t1001);
-    let t1023 = mul_add(2.0 * p.left_mount_z, -t992, t435) + mul_add(p.left_mount_y, t1000, t1003);
-    let t1024 = mul_add(0.00000000000000006123233995736766, t1022, -t1023);
-    let t1025 = mul_add(s_left_shoulder, t1024, c_left_shoulder * t1021);
-    let t1028 = t1025
-        + mul_add(2.0 * t1020, -t122, -0.00000000000000012246467991473532 * w_platform_x * t121);
-    let t1029 = mul_add(s_left_shoulder, -t1021, c_left_shoulder * t1024);
-    let t1030 = mul_add(t1020, t123, t1026 * t122)
-        + mul_add(0.00000000000000006123233995736766 * p.left_elbow_origin_x, t998, t1029);
-    let t1031 = mul_add(
-        2.0 * t1027,
+        + mul_add(p.left_mount_z, -t984, t985);
+    let t1007 = mul_add(2.0 * p.left_mount_z, -t976, t410) + mul_add(p.left_mount_y, t984, t987);
+    let t1008 = mul_add(0.00000000000000006123233995736766, t1006, -t1007);
+    let t1009 = mul_add(s_left_shoulder, t1008, c_left_shoulder * t1005);
+    let t1012 = t1009
+        + mul_add(2.0 * t1004, -t122, -0.00000000000000012246467991473532 * w_platform_x * t121);
+    let t1013 = mul_add(s_left_shoulder, -t1005, c_left_shoulder * t1008);
+    let t1014 = mul_add(t1004, t123, t1010 * t122)
+        + mul_add(0.00000000000000006123233995736766 * p.left_elbow_origin_x, t982, t1013);
+    let t1015 = mul_add(
+        2.0 * t1011,
         -t137,
         -0.00000000000000012246467991473532 * w_platform_x * t139,
     )
-        + mul_add(s_left_elbow, t1030, c_left_elbow * t1028);
-    let t1033 = mul_add(t1027, t138, t1032 * t137)
+        + mul_add(s_left_elbow, t1014, c_left_elbow * t1012);
+    let t1017 = mul_add(t1011, t138, t1016 * t137)
         + mul_add(
             0.00000000000000006123233995736766 * p.left_elbow_com_x,
-            t998,
-            mul_add(s_left_elbow, -t1028, c_left_elbow * t1030),
+            t982,
+            mul_add(s_left_elbow, -t1012, c_left_elbow * t1014),
         );
-    let t1034 = mul_add(
+    let t1018 = mul_add(
         p.left_shoulder_mass,
-        mul_add(2.0 * t1020, -t110, -0.00000000000000012246467991473532 * w_platform_x * t111)
-            + t1025,
-        mul_add(t1033, -t134, t1031 * t133),
+        mul_add(2.0 * t1004, -t110, -0.00000000000000012246467991473532 * w_platform_x * t111)
+            + t1009,
+        mul_add(t1017, -t134, t1015 * t133),
     );
-    let t1035 = mul_add(t1020, t109, t1026 * t110)
-        + mul_add(0.00000000000000006123233995736766 * p.left_shoulder_com_x, t998, t1029);
-    let t1036 = mul_add(t1033, t133, t1031 * t134);
-    let t1037 = mul_add(p.left_shoulder_mass, t1035, t1036);
-    let t1038 = mul_add(s_left_shoulder, -t1037, c_left_shoulder * t1034);
-    let t1039 = mul_add(p.torso_lift_mass, t996, t1019) + t1038;
-    let t1040 = mul_add(p.platform_mass, t989, t1039);
-    let t1041 = mul_add(0.00000000000000006123233995736766, t1004, -t1002);
-    let t1042 = mul_add(
+    let t1019 = mul_add(t1004, t109, t1010 * t110)
+        + mul_add(0.00000000000000006123233995736766 * p.left_shoulder_com_x, t982, t1013);
+    let t1020 = mul_add(t1017, t133, t1015 * t134);
+    let t1021 = mul_add(p.left_shoulder_mass, t1019, t1020);
+    let t1022 = mul_add(s_left_shoulder, -t1021, c_left_shoulder * t1018);
+    let t1023 = mul_add(p.torso_lift_mass, t980, t1003) + t1022;
+    let t1024 = mul_add(p.platform_mass, t973, t1023);
+    let t1025 = mul_add(0.00000000000000006123233995736766, t988, -t986);
+    let t1026 = mul_add(
         -right_shoulder_dot,
-        t1007,
-        mul_add(s_right_shoulder, -t1000, c_right_shoulder * t998),
+        t991,
+        mul_add(s_right_shoulder, -t984, c_right_shoulder * t982),
     );
-    let t1043 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t168, t1007 * t170)
-        + mul_add(p.right_shoulder_com_x, -t1042, t1041);
-    let t1044 = mul_add(
+    let t1027 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t168, t991 * t170)
+        + mul_add(p.right_shoulder_com_x, -t1026, t1025);
+    let t1028 = mul_add(
         right_shoulder_dot,
-        t997,
-        mul_add(s_right_shoulder, t998, c_right_shoulder * t1000),
+        t981,
+        mul_add(s_right_shoulder, t982, c_right_shoulder * t984),
     );
-    let t1045 = mul_add(
+    let t1029 = mul_add(
         -right_elbow_dot,
-        t1013,
-        mul_add(s_right_elbow, -t1044, c_right_elbow * t1042),
+        t997,
+        mul_add(s_right_elbow, -t1028, c_right_elbow * t1026),
     );
-    let t1046 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t197, t1013 * t198)
+    let t1030 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t197, t997 * t198)
         + mul_add(
             p.right_elbow_com_x,
-            -t1045,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t182, t1007 * t180)
-                + mul_add(p.right_elbow_origin_x, -t1042, t1041),
+            -t1029,
+            mul_add(0.00000000000000006123233995736766 * w_platform_x, t182, t991 * t180)
+                + mul_add(p.right_elbow_origin_x, -t1026, t1025),
         );
-    let t1047 = mul_add(p.right_elbow_mass, t1046, p.right_shoulder_mass * t1043);
-    let t1048 = mul_add(c_right_shoulder, t1018, s_right_shoulder * t1015);
-    let t1049 = mul_add(0.00000000000000006123233995736766, t1047, t1048);
-    let t1050 = mul_add(0.00000000000000006123233995736766, t1023, t1022);
-    let t1051 = mul_add(
+    let t1031 = mul_add(p.right_elbow_mass, t1030, p.right_shoulder_mass * t1027);
+    let t1032 = mul_add(c_right_shoulder, t1002, s_right_shoulder * t999);
+    let t1033 = mul_add(0.00000000000000006123233995736766, t1031, t1032);
+    let t1034 = mul_add(0.00000000000000006123233995736766, t1007, t1006);
+    let t1035 = mul_add(
         -left_shoulder_dot,
-        t1026,
-        mul_add(s_left_shoulder, -t1000, -c_left_shoulder * t998),
+        t1010,
+        mul_add(s_left_shoulder, -t984, -c_left_shoulder * t982),
     );
-    let t1052 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t109, t1026 * t111)
-        + mul_add(p.left_shoulder_com_x, -t1051, t1050);
-    let t1053 = mul_add(
+    let t1036 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t109, t1010 * t111)
+        + mul_add(p.left_shoulder_com_x, -t1035, t1034);
+    let t1037 = mul_add(
         left_shoulder_dot,
-        t1020,
-        mul_add(s_left_shoulder, -t998, c_left_shoulder * t1000),
+        t1004,
+        mul_add(s_left_shoulder, -t982, c_left_shoulder * t984),
     );
-    let t1054 = mul_add(
+    let t1038 = mul_add(
         -left_elbow_dot,
-        t1032,
-        mul_add(s_left_elbow, -t1053, c_left_elbow * t1051),
+        t1016,
+        mul_add(s_left_elbow, -t1037, c_left_elbow * t1035),
     );
-    let t1055 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t138, t1032 * t139)
+    let t1039 = mul_add(0.00000000000000006123233995736766 * w_platform_x, t138, t1016 * t139)
         + mul_add(
             p.left_elbow_com_x,
-            -t1054,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t123, t1026 * t121)
-                + mul_add(p.left_elbow_origin_x, -t1051, t1050),
+            -t1038,
+            mul_add(0.00000000000000006123233995736766 * w_platform_x, t123, t1010 * t121)
+                + mul_add(p.left_elbow_origin_x, -t1035, t1034),
         );
-    let t1056 = mul_add(p.left_elbow_mass, t1055, p.left_shoulder_mass * t1052);
-    let t1057 = mul_add(c_left_shoulder, t1037, s_left_shoulder * t1034);
-    let t1058 = mul_add(0.00000000000000006123233995736766, t1056, -t1057);
-    let t1059 = mul_add(p.torso_lift_mass, mul_add(2.0 * p.torso_lift_com_z, -t992, t1003), t1049)
-        + t1058;
-    let t1060 = t650 + t1059;
-    let t1061 = mul_add(c_pitch, t1040, -t735) + mul_add(s_pitch, t1060, t734);
-    let t1062 = mul_add(p.torso_lift_com_z, t23, mul_add(p.torso_lift_com_z, -t1000, t1001));
-    let t1063 = mul_add(0.00000000000000006123233995736766, t1048, -t1047);
-    let t1064 = mul_add(0.00000000000000006123233995736766, t1057, t1056);
-    let t1065 = mul_add(p.torso_lift_mass, t1062, t1063) + t1064;
-    let t1066 = mul_add(c_pitch, t1060, -t732) - mul_add(s_pitch, t1040, t731);
-    let t1067 = mul_add(s_roll, -t1066, c_roll * t1065);
-    let t1076 = mul_add(
-        t1014,
+    let t1040 = mul_add(p.left_elbow_mass, t1039, p.left_shoulder_mass * t1036);
+    let t1041 = mul_add(c_left_shoulder, t1021, s_left_shoulder * t1018);
+    let t1042 = mul_add(0.00000000000000006123233995736766, t1040, -t1041);
+    let t1043 = mul_add(p.torso_lift_mass, mul_add(2.0 * p.torso_lift_com_z, -t976, t987), t1033)
+        + t1042;
+    let t1044 = t634 + t1043;
+    let t1045 = mul_add(c_pitch, t1024, -t719) + mul_add(s_pitch, t1044, t718);
+    let t1046 = mul_add(p.torso_lift_com_z, t23, mul_add(p.torso_lift_com_z, -t984, t985));
+    let t1047 = mul_add(0.00000000000000006123233995736766, t1032, -t1031);
+    let t1048 = mul_add(0.00000000000000006123233995736766, t1041, t1040);
+    let t1049 = mul_add(p.torso_lift_mass, t1046, t1047) + t1048;
+    let t1050 = mul_add(c_pitch, t1044, -t716) - mul_add(s_pitch, t1024, t715);
+    let t1051 = mul_add(s_roll, -t1050, c_roll * t1049);
+    let t1060 = mul_add(
+        t998,
         t195,
         mul_add(
             0.00000000000000006123233995736766 * p.right_elbow_inertia_zz,
-            t998,
-            mul_add(t1008, t203, t1013 * t202) - mul_add(t1008, t199, t1013 * t200),
+            t982,
+            mul_add(t992, t203, t997 * t202) - mul_add(t992, t199, t997 * t200),
         ),
     );
-    let t1077 = mul_add(
-        t1016,
+    let t1061 = mul_add(
+        t1000,
         t167,
         mul_add(
             0.00000000000000006123233995736766 * p.right_shoulder_inertia_zz,
-            t998,
-            mul_add(t997, t175, t1007 * t174) - mul_add(t997, t171, t1007 * t172),
+            t982,
+            mul_add(t981, t175, t991 * t174) - mul_add(t981, t171, t991 * t172),
         ),
     )
-        + mul_add(p.right_elbow_origin_x, t1017, t1076);
-    let t1078 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t1001, t1060);
+    let t1062 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t1008, mul_add(s_right_elbow, t1042, c_right_elbow * t1044)),
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t207, t1008 * t205)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t202, t1008 * t204),
+        mul_add(right_elbow_dot, t992, mul_add(s_right_elbow, t1026, c_right_elbow * t1028)),
+        mul_add(0.00000000000000006123233995736766 * w_platform_x, t207, t992 * t205)
+            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t202, t992 * t204),
     );
-    let t1079 = mul_add(
-        -t1046,
+    let t1063 = mul_add(
+        -t1030,
         t195,
         mul_add(
             p.right_elbow_inertia_yy,
-            t1045,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t199, t1013 * t201)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t206, t1013 * t205),
+            t1029,
+            mul_add(0.00000000000000006123233995736766 * w_platform_x, t199, t997 * t201)
+                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t206, t997 * t205),
         ),
     );
-    let t1080 = mul_add(
+    let t1064 = mul_add(
         p.right_shoulder_inertia_xx,
-        t1044,
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t179, t997 * t177)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t174, t997 * t176),
+        t1028,
+        mul_add(0.00000000000000006123233995736766 * w_platform_x, t179, t981 * t177)
+            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t174, t981 * t176),
     )
-        + mul_add(s_right_elbow, -t1079, c_right_elbow * t1078);
-    let t1081 = mul_add(
-        -t1043,
+        + mul_add(s_right_elbow, -t1063, c_right_elbow * t1062);
+    let t1065 = mul_add(
+        -t1027,
         t167,
         mul_add(
             p.right_shoulder_inertia_yy,
-            t1042,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t171, t1007 * t173)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t178, t1007 * t177),
+            t1026,
+            mul_add(0.00000000000000006123233995736766 * w_platform_x, t171, t991 * t173)
+                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t178, t991 * t177),
         ),
     )
-        + mul_add(t1046, -t194, mul_add(c_right_elbow, t1079, s_right_elbow * t1078));
-    let t1082 = mul_add(c_right_shoulder, t1081, s_right_shoulder * t1080);
-    let t1083 = mul_add(
-        t1033,
+        + mul_add(t1030, -t194, mul_add(c_right_elbow, t1063, s_right_elbow * t1062));
+    let t1066 = mul_add(c_right_shoulder, t1065, s_right_shoulder * t1064);
+    let t1067 = mul_add(
+        t1017,
         t136,
         mul_add(
             0.00000000000000006123233995736766 * p.left_elbow_inertia_zz,
-            t998,
-            mul_add(t1027, t144, t1032 * t143) - mul_add(t1027, t140, t1032 * t141),
+            t982,
+            mul_add(t1011, t144, t1016 * t143) - mul_add(t1011, t140, t1016 * t141),
         ),
     );
-    let t1084 = mul_add(
-        t1035,
+    let t1068 = mul_add(
+        t1019,
         t108,
         mul_add(
             0.00000000000000006123233995736766 * p.left_shoulder_inertia_zz,
-            t998,
-            mul_add(t1020, t116, t1026 * t115) - mul_add(t1020, t112, t1026 * t113),
+            t982,
+            mul_add(t1004, t116, t1010 * t115) - mul_add(t1004, t112, t1010 * t113),
         ),
     )
-        + mul_add(p.left_elbow_origin_x, t1036, t1083);
-    let t1085 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t1020, t1067);
+    let t1069 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t1027, mul_add(s_left_elbow, t1051, c_left_elbow * t1053)),
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t148, t1027 * t146)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t143, t1027 * t145),
+        mul_add(left_elbow_dot, t1011, mul_add(s_left_elbow, t1035, c_left_elbow * t1037)),
+        mul_add(0.00000000000000006123233995736766 * w_platform_x, t148, t1011 * t146)
+            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t143, t1011 * t145),
     );
-    let t1086 = mul_add(
-        -t1055,
+    let t1070 = mul_add(
+        -t1039,
         t136,
         mul_add(
             p.left_elbow_inertia_yy,
-            t1054,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t140, t1032 * t142)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t147, t1032 * t146),
+            t1038,
+            mul_add(0.00000000000000006123233995736766 * w_platform_x, t140, t1016 * t142)
+                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t147, t1016 * t146),
         ),
     );
-    let t1087 = mul_add(
+    let t1071 = mul_add(
         p.left_shoulder_inertia_xx,
-        t1053,
-        mul_add(0.00000000000000006123233995736766 * w_platform_x, t120, t1020 * t118)
-            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t115, t1020 * t117),
+        t1037,
+        mul_add(0.00000000000000006123233995736766 * w_platform_x, t120, t1004 * t118)
+            - mul_add(0.00000000000000006123233995736766 * w_platform_x, t115, t1004 * t117),
     )
-        + mul_add(s_left_elbow, -t1086, c_left_elbow * t1085);
-    let t1088 = mul_add(
-        -t1052,
+        + mul_add(s_left_elbow, -t1070, c_left_elbow * t1069);
+    let t1072 = mul_add(
+        -t1036,
         t108,
         mul_add(
             p.left_shoulder_inertia_yy,
-            t1051,
-            mul_add(0.00000000000000006123233995736766 * w_platform_x, t112, t1026 * t114)
-                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t119, t1026 * t118),
+            t1035,
+            mul_add(0.00000000000000006123233995736766 * w_platform_x, t112, t1010 * t114)
+                - mul_add(0.00000000000000006123233995736766 * w_platform_x, t119, t1010 * t118),
         ),
     )
-        + mul_add(t1055, -t135, mul_add(c_left_elbow, t1086, s_left_elbow * t1085));
-    let t1089 = mul_add(c_left_shoulder, t1088, s_left_shoulder * t1087);
-    let t1090 = (mul_add(p.platform_inertia_xx, t991, p.platform_inertia_xx * t15)
-            - mul_add(p.platform_inertia_zz, t15, p.platform_inertia_zz * t991))
+        + mul_add(t1039, -t135, mul_add(c_left_elbow, t1070, s_left_elbow * t1069));
+    let t1073 = mul_add(c_left_shoulder, t1072, s_left_shoulder * t1071);
+    let t1074 = (mul_add(p.platform_inertia_xx, t975, p.platform_inertia_xx * t15)
+            - mul_add(p.platform_inertia_zz, t15, p.platform_inertia_zz * t975))
         + (mul_add(
                 t70,
-                t1039,
+                t1023,
                 (mul_add(
-                        t996,
+                        t980,
                         t74,
-                        mul_add(p.torso_lift_inertia_xx, t991, p.torso_lift_inertia_xx * t15)
-                            - mul_add(p.torso_lift_inertia_zz, t15, p.torso_lift_inertia_zz * t991),
+                        mul_add(p.torso_lift_inertia_xx, t975, p.torso_lift_inertia_xx * t15)
+                            - mul_add(p.torso_lift_inertia_zz, t15, p.torso_lift_inertia_zz * t975),
                     )
                         + mul_add(
                             p.right_mount_z,
-                            t1019,
-                            mul_add(0.00000000000000006123233995736766, t1082, -t1077),
+                            t1003,
+                            mul_add(0.00000000000000006123233995736766, t1066, -t1061),
                         ))
                     + mul_add(
                         p.left_mount_z,
-                        t1038,
-                        mul_add(0.00000000000000006123233995736766, t1089, t1084),
+                        t1022,
+                        mul_add(0.00000000000000006123233995736766, t1073, t1068),
                     ),
             )
-                + mul_add(p.torso_mount_x, -t1059, p.torso_mount_z * t1039));
-    let t1091 = mul_add(
+                + mul_add(p.torso_mount_x, -t1043, p.torso_mount_z * t1023));
+    let t1075 = mul_add(
         p.platform_inertia_zz,
-        t998,
-        mul_add(p.platform_inertia_xx, -t993, p.platform_inertia_yy * t993),
+        t982,
+        mul_add(p.platform_inertia_xx, -t977, p.platform_inertia_yy * t977),
     )
         + mul_add(
             p.torso_mount_x,
-            t1065,
+            t1049,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t998,
-                    mul_add(p.torso_lift_inertia_xx, -t993, p.torso_lift_inertia_yy * t993),
+                    t982,
+                    mul_add(p.torso_lift_inertia_xx, -t977, p.torso_lift_inertia_yy * t977),
                 )
                     + mul_add(
                         p.right_mount_y,
-                        -t1019,
-                        mul_add(0.00000000000000006123233995736766, t1077, t1082),
+                        -t1003,
+                        mul_add(0.00000000000000006123233995736766, t1061, t1066),
                     ))
                 + mul_add(
                     p.left_mount_y,
-                    -t1038,
-                    mul_add(0.00000000000000006123233995736766, t1084, -t1089),
+                    -t1022,
+                    mul_add(0.00000000000000006123233995736766, t1068, -t1073),
                 ),
         );
-    let t1092 = mul_add(p.platform_inertia_xx, t1000, mul_add(p.platform_inertia_zz, t23, -t492))
+    let t1076 = mul_add(p.platform_inertia_xx, t984, mul_add(p.platform_inertia_zz, t23, -t468))
         + mul_add(
             p.torso_mount_z,
-            -t1065,
+            -t1049,
             mul_add(
                 t70,
-                -t1065,
+                -t1049,
                 (mul_add(
-                        -t1062,
+                        -t1046,
                         t74,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t1000,
-                            mul_add(p.torso_lift_inertia_zz, t23, -t502),
+                            t984,
+                            mul_add(p.torso_lift_inertia_zz, t23, -t478),
                         ),
                     )
-                        + (mul_add(s_right_shoulder, -t1081, c_right_shoulder * t1080)
-                                + mul_add(p.right_mount_z, -t1063, p.right_mount_y * t1049)))
-                    + (mul_add(s_left_shoulder, -t1088, c_left_shoulder * t1087)
-                            + mul_add(p.left_mount_z, -t1064, p.left_mount_y * t1058)),
+                        + (mul_add(s_right_shoulder, -t1065, c_right_shoulder * t1064)
+                                + mul_add(p.right_mount_z, -t1047, p.right_mount_y * t1033)))
+                    + (mul_add(s_left_shoulder, -t1072, c_left_shoulder * t1071)
+                            + mul_add(p.left_mount_z, -t1048, p.left_mount_y * t1042)),
             ),
         );
-    let t1093 = t602 + t19;
-    let t1094 = -t598 + t25;
-    let t1095 = 0.00000000000000006123233995736766 * t1094;
-    let t1097 = t1095 + t1096;
-    let t1098 = mul_add(s_right_shoulder, t1097, c_right_shoulder * t1093);
-    let t1099 = mul_add(s_right_shoulder, -t1093, c_right_shoulder * t1097);
-    let t1100 = mul_add(s_right_elbow, t1099, c_right_elbow * t1098);
-    let t1101 = mul_add(s_right_elbow, -t1098, c_right_elbow * t1099);
-    let t1102 = mul_add(p.right_shoulder_mass, t1098, mul_add(t1101, -t193, t1100 * t192));
-    let t1103 = mul_add(t1101, t192, t1100 * t193);
-    let t1104 = mul_add(p.right_shoulder_mass, t1099, t1103);
-    let t1105 = mul_add(s_right_shoulder, -t1104, c_right_shoulder * t1102);
-    let t1106 = t1095 - t1096;
-    let t1107 = mul_add(s_left_shoulder, t1106, c_left_shoulder * t1093);
-    let t1108 = mul_add(s_left_shoulder, -t1093, c_left_shoulder * t1106);
-    let t1109 = mul_add(s_left_elbow, t1108, c_left_elbow * t1107);
-    let t1110 = mul_add(s_left_elbow, -t1107, c_left_elbow * t1108);
-    let t1111 = mul_add(p.left_shoulder_mass, t1107, mul_add(t1110, -t134, t1109 * t133));
-    let t1112 = mul_add(t1110, t133, t1109 * t134);
-    let t1113 = mul_add(p.left_shoulder_mass, t1108, t1112);
-    let t1114 = mul_add(s_left_shoulder, -t1113, c_left_shoulder * t1111);
-    let t1115 = mul_add(p.torso_lift_mass, t1093, t1105) + t1114;
-    let t1117 = -t1094 + t1116;
-    let t1118 = mul_add(p.right_elbow_mass, t1117, p.right_shoulder_mass * t1117);
-    let t1119 = mul_add(c_right_shoulder, t1104, s_right_shoulder * t1102);
-    let t1120 = mul_add(0.00000000000000006123233995736766, t1118, t1119);
-    let t1121 = t1094 + t1116;
-    let t1122 = mul_add(p.left_elbow_mass, t1121, p.left_shoulder_mass * t1121);
-    let t1123 = mul_add(c_left_shoulder, t1113, s_left_shoulder * t1111);
-    let t1124 = mul_add(0.00000000000000006123233995736766, t1122, -t1123);
-    let t1125 = mul_add(p.torso_lift_mass, t1096, t1120) + t1124;
-    let t1126 = mul_add(s_pitch, t1125, c_pitch * t1115);
-    let t1127 = mul_add(0.00000000000000006123233995736766, t1119, -t1118);
-    let t1128 = mul_add(0.00000000000000006123233995736766, t1123, t1122);
-    let t1129 = mul_add(p.torso_lift_mass, t1094, t1127) + t1128;
-    let t1130 = mul_add(s_pitch, -t1115, c_pitch * t1125);
-    let t1131 = mul_add(s_roll, -t1130, c_roll * t1129);
-    let t1132 = t1101 * t195;
-    let t1133 = mul_add(t1099, t167, mul_add(p.right_elbow_origin_x, t1103, t1132));
-    let t1134 = t1117 * t195;
-    let t1135 = mul_add(-t1117, t167, mul_add(t1117, -t194, -c_right_elbow * t1134));
-    let t1136 = mul_add(c_right_shoulder, t1135, t1134 * t185);
-    let t1137 = t1110 * t136;
-    let t1138 = mul_add(t1108, t108, mul_add(p.left_elbow_origin_x, t1112, t1137));
-    let t1139 = t1121 * t136;
-    let t1140 = mul_add(-t1121, t108, mul_add(t1121, -t135, -c_left_elbow * t1139));
-    let t1141 = mul_add(c_left_shoulder, t1140, t1139 * t126);
-    let t1142 = ((mul_add(
-                t1093,
+    let t1077 = t586 + t19;
+    let t1078 = -t582 + t25;
+    let t1079 = 0.00000000000000006123233995736766 * t1078;
+    let t1081 = t1079 + t1080;
+    let t1082 = mul_add(s_right_shoulder, t1081, c_right_shoulder * t1077);
+    let t1083 = mul_add(s_right_shoulder, -t1077, c_right_shoulder * t1081);
+    let t1084 = mul_add(s_right_elbow, t1083, c_right_elbow * t1082);
+    let t1085 = mul_add(s_right_elbow, -t1082, c_right_elbow * t1083);
+    let t1086 = mul_add(p.right_shoulder_mass, t1082, mul_add(t1085, -t193, t1084 * t192));
+    let t1087 = mul_add(t1085, t192, t1084 * t193);
+    let t1088 = mul_add(p.right_shoulder_mass, t1083, t1087);
+    let t1089 = mul_add(s_right_shoulder, -t1088, c_right_shoulder * t1086);
+    let t1090 = t1079 - t1080;
+    let t1091 = mul_add(s_left_shoulder, t1090, c_left_shoulder * t1077);
+    let t1092 = mul_add(s_left_shoulder, -t1077, c_left_shoulder * t1090);
+    let t1093 = mul_add(s_left_elbow, t1092, c_left_elbow * t1091);
+    let t1094 = mul_add(s_left_elbow, -t1091, c_left_elbow * t1092);
+    let t1095 = mul_add(p.left_shoulder_mass, t1091, mul_add(t1094, -t134, t1093 * t133));
+    let t1096 = mul_add(t1094, t133, t1093 * t134);
+    let t1097 = mul_add(p.left_shoulder_mass, t1092, t1096);
+    let t1098 = mul_add(s_left_shoulder, -t1097, c_left_shoulder * t1095);
+    let t1099 = mul_add(p.torso_lift_mass, t1077, t1089) + t1098;
+    let t1101 = -t1078 + t1100;
+    let t1102 = mul_add(p.right_elbow_mass, t1101, p.right_shoulder_mass * t1101);
+    let t1103 = mul_add(c_right_shoulder, t1088, s_right_shoulder * t1086);
+    let t1104 = mul_add(0.00000000000000006123233995736766, t1102, t1103);
+    let t1105 = t1078 + t1100;
+    let t1106 = mul_add(p.left_elbow_mass, t1105, p.left_shoulder_mass * t1105);
+    let t1107 = mul_add(c_left_shoulder, t1097, s_left_shoulder * t1095);
+    let t1108 = mul_add(0.00000000000000006123233995736766, t1106, -t1107);
+    let t1109 = mul_add(p.torso_lift_mass, t1080, t1104) + t1108;
+    let t1110 = mul_add(s_pitch, t1109, c_pitch * t1099);
+    let t1111 = mul_add(0.00000000000000006123233995736766, t1103, -t1102);
+    let t1112 = mul_add(0.00000000000000006123233995736766, t1107, t1106);
+    let t1113 = mul_add(p.torso_lift_mass, t1078, t1111) + t1112;
+    let t1114 = mul_add(s_pitch, -t1099, c_pitch * t1109);
+    let t1115 = mul_add(s_roll, -t1114, c_roll * t1113);
+    let t1116 = t1085 * t195;
+    let t1117 = mul_add(t1083, t167, mul_add(p.right_elbow_origin_x, t1087, t1116));
+    let t1118 = t1101 * t195;
+    let t1119 = mul_add(-t1101, t167, mul_add(t1101, -t194, -c_right_elbow * t1118));
+    let t1120 = mul_add(c_right_shoulder, t1119, t1118 * t185);
+    let t1121 = t1094 * t136;
+    let t1122 = mul_add(t1092, t108, mul_add(p.left_elbow_origin_x, t1096, t1121));
+    let t1123 = t1105 * t136;
+    let t1124 = mul_add(-t1105, t108, mul_add(t1105, -t135, -c_left_elbow * t1123));
+    let t1125 = mul_add(c_left_shoulder, t1124, t1123 * t126);
+    let t1126 = ((mul_add(
+                t1077,
                 t74,
                 mul_add(
                     p.right_mount_z,
-                    t1105,
-                    mul_add(0.00000000000000006123233995736766, t1136, -t1133),
+                    t1089,
+                    mul_add(0.00000000000000006123233995736766, t1120, -t1117),
                 ),
             )
                 + mul_add(
                     p.left_mount_z,
-                    t1114,
-                    mul_add(0.00000000000000006123233995736766, t1141, t1138),
+                    t1098,
+                    mul_add(0.00000000000000006123233995736766, t1125, t1122),
                 ))
-            + mul_add(t70, t1115, t723))
-        + mul_add(p.torso_mount_x, -t1125, p.torso_mount_z * t1115);
-    let t1143 = mul_add(
+            + mul_add(t70, t1099, t707))
+        + mul_add(p.torso_mount_x, -t1109, p.torso_mount_z * t1099);
+    let t1127 = mul_add(
         p.torso_mount_x,
-        t1129,
-        mul_add(p.right_mount_y, -t1105, mul_add(0.00000000000000006123233995736766, t1133, t1136))
+        t1113,
+        mul_add(p.right_mount_y, -t1089, mul_add(0.00000000000000006123233995736766, t1117, t1120))
             + mul_add(
                 p.left_mount_y,
-                -t1114,
-                mul_add(0.00000000000000006123233995736766, t1138, -t1141),
+                -t1098,
+                mul_add(0.00000000000000006123233995736766, t1122, -t1125),
             ),
     );
-    let t1144 = mul_add(
+    let t1128 = mul_add(
         p.torso_mount_z,
-        -t1129,
+        -t1113,
         (mul_add(
-                -t1094,
+                -t1078,
                 t74,
-                mul_add(s_right_shoulder, -t1135, t1134 * t184)
-                    + mul_add(p.right_mount_z, -t1127, p.right_mount_y * t1120),
+                mul_add(s_right_shoulder, -t1119, t1118 * t184)
+                    + mul_add(p.right_mount_z, -t1111, p.right_mount_y * t1104),
             )
-                + (mul_add(s_left_shoulder, -t1140, t1139 * t125)
-                        + mul_add(p.left_mount_z, -t1128, p.left_mount_y * t1124)))
-            - mul_add(t70, t1129, t724),
+                + (mul_add(s_left_shoulder, -t1124, t1123 * t125)
+                        + mul_add(p.left_mount_z, -t1112, p.left_mount_y * t1108)))
+            - mul_add(t70, t1113, t708),
     );
-    let t1147 = mul_add(2.0 * t1145, -t122, t619);
-    let t1148 = -t618;
-    let t1149 = mul_add(t1145, t123, t454) + t1148;
-    let t1150 = mul_add(-2.0 * t1146, t137, mul_add(s_left_elbow, t1149, c_left_elbow * t1147));
-    let t1152 = mul_add(t1146, t138, t1151 * t137)
-        + mul_add(s_left_elbow, -t1147, c_left_elbow * t1149);
-    let t1153 = mul_add(
+    let t1131 = mul_add(2.0 * t1129, -t122, t603);
+    let t1132 = -t602;
+    let t1133 = mul_add(t1129, t123, t430) + t1132;
+    let t1134 = mul_add(-2.0 * t1130, t137, mul_add(s_left_elbow, t1133, c_left_elbow * t1131));
+    let t1136 = mul_add(t1130, t138, t1135 * t137)
+        + mul_add(s_left_elbow, -t1131, c_left_elbow * t1133);
+    let t1137 = mul_add(
         p.left_shoulder_mass,
-        mul_add(2.0 * t1145, -t110, t619),
-        mul_add(t1152, -t134, t1150 * t133),
+        mul_add(2.0 * t1129, -t110, t603),
+        mul_add(t1136, -t134, t1134 * t133),
     );
-    let t1154 = t1148 + mul_add(t1145, t109, t504);
-    let t1155 = mul_add(t1152, t133, t1150 * t134);
-    let t1156 = mul_add(p.left_shoulder_mass, t1154, t1155);
-    let t1157 = mul_add(c_left_shoulder, t1153, -t713) - mul_add(s_left_shoulder, t1156, t714);
-    let t1158 = -t448 - t614;
-    let t1159 = mul_add(p.left_shoulder_com_x, -t1158, w_left_shoulder_z * t110);
-    let t1160 = mul_add(left_shoulder_dot, t1145, t615);
-    let t1161 = mul_add(
+    let t1138 = t1132 + mul_add(t1129, t109, t480);
+    let t1139 = mul_add(t1136, t133, t1134 * t134);
+    let t1140 = mul_add(p.left_shoulder_mass, t1138, t1139);
+    let t1141 = mul_add(c_left_shoulder, t1137, -t697) - mul_add(s_left_shoulder, t1140, t698);
+    let t1142 = -t424 - t598;
+    let t1143 = mul_add(p.left_shoulder_com_x, -t1142, w_left_shoulder_z * t110);
+    let t1144 = mul_add(left_shoulder_dot, t1129, t599);
+    let t1145 = mul_add(
         -left_elbow_dot,
-        t1151,
-        mul_add(s_left_elbow, -t1160, c_left_elbow * t1158),
+        t1135,
+        mul_add(s_left_elbow, -t1144, c_left_elbow * t1142),
     );
-    let t1162 = mul_add(
-        t1151,
+    let t1146 = mul_add(
+        t1135,
         t139,
         mul_add(
             p.left_elbow_com_x,
-            -t1161,
-            mul_add(p.left_elbow_origin_x, -t1158, w_left_shoulder_y * t121),
+            -t1145,
+            mul_add(p.left_elbow_origin_x, -t1142, w_left_shoulder_y * t121),
         ),
     );
-    let t1163 = mul_add(p.left_elbow_mass, t1162, p.left_shoulder_mass * t1159);
-    let t1164 = mul_add(s_left_shoulder, t1153, t710) + mul_add(c_left_shoulder, t1156, -t711);
-    let t1165 = mul_add(0.00000000000000006123233995736766, t1163, -t1164);
-    let t1166 = mul_add(s_pitch, t1165, c_pitch * t1157);
-    let t1167 = mul_add(0.00000000000000006123233995736766, t1164, t1163);
-    let t1168 = mul_add(s_pitch, -t1157, c_pitch * t1165);
-    let t1169 = mul_add(s_roll, -t1168, c_roll * t1167);
-    let t1170 = mul_add(
-        t1152,
+    let t1147 = mul_add(p.left_elbow_mass, t1146, p.left_shoulder_mass * t1143);
+    let t1148 = mul_add(s_left_shoulder, t1137, t694) + mul_add(c_left_shoulder, t1140, -t695);
+    let t1149 = mul_add(0.00000000000000006123233995736766, t1147, -t1148);
+    let t1150 = mul_add(s_pitch, t1149, c_pitch * t1141);
+    let t1151 = mul_add(0.00000000000000006123233995736766, t1148, t1147);
+    let t1152 = mul_add(s_pitch, -t1141, c_pitch * t1149);
+    let t1153 = mul_add(s_roll, -t1152, c_roll * t1151);
+    let t1154 = mul_add(
+        t1136,
         t136,
-        mul_add(t1146, t144, t1151 * t143) - mul_add(t1146, t140, t1151 * t141),
+        mul_add(t1130, t144, t1135 * t143) - mul_add(t1130, t140, t1135 * t141),
     );
-    let t1171 = mul_add(
-        t1154,
+    let t1155 = mul_add(
+        t1138,
         t108,
-        mul_add(t1145, t116, w_left_shoulder_y * t115)
-            - mul_add(t1145, t112, w_left_shoulder_y * t113),
+        mul_add(t1129, t116, w_left_shoulder_y * t115)
+            - mul_add(t1129, t112, w_left_shoulder_y * t113),
     )
-        + mul_add(p.left_elbow_origin_x, t1155, t1170);
-    let t1172 = mul_add(
+        + mul_add(p.left_elbow_origin_x, t1139, t1154);
+    let t1156 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t1146, mul_add(s_left_elbow, t1158, c_left_elbow * t1160)),
-        mul_add(t1146, -t145, t1146 * t146),
+        mul_add(left_elbow_dot, t1130, mul_add(s_left_elbow, t1142, c_left_elbow * t1144)),
+        mul_add(t1130, -t145, t1130 * t146),
     );
-    let t1173 = mul_add(
-        -t1162,
+    let t1157 = mul_add(
+        -t1146,
         t136,
-        mul_add(p.left_elbow_inertia_yy, t1161, mul_add(t1151, -t146, t1151 * t142)),
+        mul_add(p.left_elbow_inertia_yy, t1145, mul_add(t1135, -t146, t1135 * t142)),
     );
-    let t1174 = mul_add(p.left_shoulder_inertia_xx, t1160, mul_add(t1145, -t117, t1145 * t118))
-        + mul_add(s_left_elbow, -t1173, c_left_elbow * t1172);
-    let t1175 = mul_add(
-        -t1159,
+    let t1158 = mul_add(p.left_shoulder_inertia_xx, t1144, mul_add(t1129, -t117, t1129 * t118))
+        + mul_add(s_left_elbow, -t1157, c_left_elbow * t1156);
+    let t1159 = mul_add(
+        -t1143,
         t108,
-        mul_add(p.left_shoulder_inertia_yy, t1158, mul_add(w_left_shoulder_z, t113, -t510)),
+        mul_add(p.left_shoulder_inertia_yy, t1142, mul_add(w_left_shoulder_z, t113, -t488)),
     )
-        + mul_add(t1162, -t135, mul_add(c_left_elbow, t1173, s_left_elbow * t1172));
-    let t1176 = mul_add(s_left_shoulder, t1174, t716) + mul_add(c_left_shoulder, t1175, -t717);
-    let t1177 = mul_add(
+        + mul_add(t1146, -t135, mul_add(c_left_elbow, t1157, s_left_elbow * t1156));
+    let t1160 = mul_add(s_left_shoulder, t1158, t700) + mul_add(c_left_shoulder, t1159, -t701);
+    let t1161 = mul_add(
         t70,
-        t1157,
-        mul_add(p.left_mount_z, t1157, mul_add(0.00000000000000006123233995736766, t1176, t1171)),
+        t1141,
+        mul_add(p.left_mount_z, t1141, mul_add(0.00000000000000006123233995736766, t1160, t1155)),
     )
-        + mul_add(p.torso_mount_x, -t1165, p.torso_mount_z * t1157);
-    let t1178 = mul_add(
+        + mul_add(p.torso_mount_x, -t1149, p.torso_mount_z * t1141);
+    let t1162 = mul_add(
         p.torso_mount_x,
-        t1167,
-        mul_add(p.left_mount_y, -t1157, mul_add(0.00000000000000006123233995736766, t1171, -t1176)),
+        t1151,
+        mul_add(p.left_mount_y, -t1141, mul_add(0.00000000000000006123233995736766, t1155, -t1160)),
     );
+    let t1163 = mul_add(
+        p.torso_mount_z,
+        -t1151,
+        mul_add(
+            t70,
+            -t1151,
+            (mul_add(c_left_shoulder, t1158, -t702) - mul_add(s_left_shoulder, t1159, t703))
+                + mul_add(p.left_mount_z, -t1151, p.left_mount_y * t1149),
+        ),
+    );
+    let t1165 = mul_add(2.0 * t1164, -t137, t611);
+    let t1166 = mul_add(t1164, t138, t492) - t610;
+    let t1167 = mul_add(t1165, t133, -t681) - mul_add(t1166, t134, t682);
+    let t1168 = mul_add(t1165, t134, t679) + mul_add(t1166, t133, -t680);
+    let t1169 = mul_add(s_left_shoulder, -t1168, c_left_shoulder * t1167);
+    let t1170 = -t436 - t607;
+    let t1171 = mul_add(p.left_elbow_com_x, -t1170, w_left_elbow_z * t137);
+    let t1172 = p.left_elbow_mass * t1171;
+    let t1173 = mul_add(c_left_shoulder, t1168, s_left_shoulder * t1167);
+    let t1174 = mul_add(0.00000000000000006123233995736766, t1172, -t1173);
+    let t1175 = mul_add(s_pitch, t1174, c_pitch * t1169);
+    let t1176 = mul_add(0.00000000000000006123233995736766, t1173, t1172);
+    let t1177 = mul_add(s_pitch, -t1169, c_pitch * t1174);
+    let t1178 = mul_add(s_roll, -t1177, c_roll * t1176);
     let t1179 = mul_add(
-        p.torso_mount_z,
-        -t1167,
-        mul_add(
-            t70,
-            -t1167,
-            (mul_add(c_left_shoulder, t1174, -t718) - mul_add(s_left_shoulder, t1175, t719))
-                + mul_add(p.left_mount_z, -t1167, p.left_mount_y * t1165),
-        ),
-    );
-    let t1181 = mul_add(2.0 * t1180, -t137, t627);
-    let t1182 = mul_add(t1180, t138, t514) - t626;
-    let t1183 = mul_add(t1181, t133, -t697) - mul_add(t1182, t134, t698);
-    let t1184 = mul_add(t1181, t134, t695) + mul_add(t1182, t133, -t696);
-    let t1185 = mul_add(s_left_shoulder, -t1184, c_left_shoulder * t1183);
-    let t1186 = -t460 - t623;
-    let t1187 = mul_add(p.left_elbow_com_x, -t1186, w_left_elbow_z * t137);
-    let t1188 = p.left_elbow_mass * t1187;
-    let t1189 = mul_add(c_left_shoulder, t1184, s_left_shoulder * t1183);
-    let t1190 = mul_add(0.00000000000000006123233995736766, t1188, -t1189);
-    let t1191 = mul_add(s_pitch, t1190, c_pitch * t1185);
-    let t1192 = mul_add(0.00000000000000006123233995736766, t1189, t1188);
-    let t1193 = mul_add(s_pitch, -t1185, c_pitch * t1190);
-    let t1194 = mul_add(s_roll, -t1193, c_roll * t1192);
-    let t1195 = mul_add(
-        t1182,
+        t1166,
         t136,
-        mul_add(t1180, t144, w_left_elbow_y * t143) - mul_add(t1180, t140, w_left_elbow_y * t141),
+        mul_add(t1164, t144, w_left_elbow_y * t143) - mul_add(t1164, t140, w_left_elbow_y * t141),
     );
-    let t1196 = mul_add(p.left_elbow_origin_x, t1184, t1195);
-    let t1197 = mul_add(
+    let t1180 = mul_add(p.left_elbow_origin_x, t1168, t1179);
+    let t1181 = mul_add(
         p.left_elbow_inertia_xx,
-        mul_add(left_elbow_dot, t1180, t624),
-        mul_add(t1180, -t145, t1180 * t146),
+        mul_add(left_elbow_dot, t1164, t608),
+        mul_add(t1164, -t145, t1164 * t146),
     );
-    let t1198 = mul_add(
-        -t1187,
+    let t1182 = mul_add(
+        -t1171,
         t136,
-        mul_add(p.left_elbow_inertia_yy, t1186, mul_add(w_left_elbow_z, t141, -t521)),
+        mul_add(p.left_elbow_inertia_yy, t1170, mul_add(w_left_elbow_z, t141, -t501)),
     );
-    let t1199 = mul_add(c_left_elbow, t1197, -t702) - mul_add(s_left_elbow, t1198, t703);
-    let t1200 = mul_add(
-        t1187,
+    let t1183 = mul_add(c_left_elbow, t1181, -t686) - mul_add(s_left_elbow, t1182, t687);
+    let t1184 = mul_add(
+        t1171,
         -t135,
-        mul_add(s_left_elbow, t1197, t700) + mul_add(c_left_elbow, t1198, -t701),
+        mul_add(s_left_elbow, t1181, t684) + mul_add(c_left_elbow, t1182, -t685),
     );
-    let t1201 = mul_add(c_left_shoulder, t1200, s_left_shoulder * t1199);
-    let t1202 = mul_add(
+    let t1185 = mul_add(c_left_shoulder, t1184, s_left_shoulder * t1183);
+    let t1186 = mul_add(
         t70,
-        t1185,
-        mul_add(p.left_mount_z, t1185, mul_add(0.00000000000000006123233995736766, t1201, t1196)),
+        t1169,
+        mul_add(p.left_mount_z, t1169, mul_add(0.00000000000000006123233995736766, t1185, t1180)),
     )
-        + mul_add(p.torso_mount_x, -t1190, p.torso_mount_z * t1185);
-    let t1203 = mul_add(
+        + mul_add(p.torso_mount_x, -t1174, p.torso_mount_z * t1169);
+    let t1187 = mul_add(
         p.torso_mount_x,
-        t1192,
-        mul_add(p.left_mount_y, -t1185, mul_add(0.00000000000000006123233995736766, t1196, -t1201)),
+        t1176,
+        mul_add(p.left_mount_y, -t1169, mul_add(0.00000000000000006123233995736766, t1180, -t1185)),
     );
-    let t1204 = mul_add(
+    let t1188 = mul_add(
         p.torso_mount_z,
-        -t1192,
+        -t1176,
         mul_add(
             t70,
-            -t1192,
-            mul_add(s_left_shoulder, -t1200, c_left_shoulder * t1199)
-                + mul_add(p.left_mount_z, -t1192, p.left_mount_y * t1190),
+            -t1176,
+            mul_add(s_left_shoulder, -t1184, c_left_shoulder * t1183)
+                + mul_add(p.left_mount_z, -t1176, p.left_mount_y * t1174),
         ),
     );
-    let t1207 = mul_add(2.0 * t1205, -t181, t640);
-    let t1208 = -t639;
-    let t1209 = mul_add(t1205, t182, t481) + t1208;
-    let t1210 = mul_add(-2.0 * t1206, t196, mul_add(s_right_elbow, t1209, c_right_elbow * t1207));
-    let t1212 = mul_add(t1206, t197, t1211 * t196)
-        + mul_add(s_right_elbow, -t1207, c_right_elbow * t1209);
-    let t1213 = mul_add(
+    let t1191 = mul_add(2.0 * t1189, -t181, t624);
+    let t1192 = -t623;
+    let t1193 = mul_add(t1189, t182, t457) + t1192;
+    let t1194 = mul_add(-2.0 * t1190, t196, mul_add(s_right_elbow, t1193, c_right_elbow * t1191));
+    let t1196 = mul_add(t1190, t197, t1195 * t196)
+        + mul_add(s_right_elbow, -t1191, c_right_elbow * t1193);
+    let t1197 = mul_add(
         p.right_shoulder_mass,
-        mul_add(2.0 * t1205, -t169, t640),
-        mul_add(t1212, -t193, t1210 * t192),
+        mul_add(2.0 * t1189, -t169, t624),
+        mul_add(t1196, -t193, t1194 * t192),
     );
-    let t1214 = t1208 + mul_add(t1205, t168, t528);
-    let t1215 = mul_add(t1212, t192, t1210 * t193);
-    let t1216 = mul_add(p.right_shoulder_mass, t1214, t1215);
-    let t1217 = mul_add(c_right_shoulder, t1213, -t685) - mul_add(s_right_shoulder, t1216, t686);
-    let t1218 = -t475 - t635;
-    let t1219 = mul_add(p.right_shoulder_com_x, -t1218, w_right_shoulder_z * t169);
-    let t1220 = mul_add(right_shoulder_dot, t1205, t636);
-    let t1221 = mul_add(
+    let t1198 = t1192 + mul_add(t1189, t168, t508);
+    let t1199 = mul_add(t1196, t192, t1194 * t193);
+    let t1200 = mul_add(p.right_shoulder_mass, t1198, t1199);
+    let t1201 = mul_add(c_right_shoulder, t1197, -t669) - mul_add(s_right_shoulder, t1200, t670);
+    let t1202 = -t451 - t619;
+    let t1203 = mul_add(p.right_shoulder_com_x, -t1202, w_right_shoulder_z * t169);
+    let t1204 = mul_add(right_shoulder_dot, t1189, t620);
+    let t1205 = mul_add(
         -right_elbow_dot,
-        t1211,
-        mul_add(s_right_elbow, -t1220, c_right_elbow * t1218),
+        t1195,
+        mul_add(s_right_elbow, -t1204, c_right_elbow * t1202),
     );
-    let t1222 = mul_add(
-        t1211,
+    let t1206 = mul_add(
+        t1195,
         t198,
         mul_add(
             p.right_elbow_com_x,
-            -t1221,
-            mul_add(p.right_elbow_origin_x, -t1218, w_right_shoulder_y * t180),
+            -t1205,
+            mul_add(p.right_elbow_origin_x, -t1202, w_right_shoulder_y * t180),
         ),
     );
-    let t1223 = mul_add(p.right_elbow_mass, t1222, p.right_shoulder_mass * t1219);
-    let t1224 = mul_add(s_right_shoulder, t1213, t682) + mul_add(c_right_shoulder, t1216, -t683);
-    let t1225 = mul_add(0.00000000000000006123233995736766, t1223, t1224);
-    let t1226 = mul_add(s_pitch, t1225, c_pitch * t1217);
-    let t1227 = mul_add(0.00000000000000006123233995736766, t1224, -t1223);
-    let t1228 = mul_add(s_pitch, -t1217, c_pitch * t1225);
-    let t1229 = mul_add(s_roll, -t1228, c_roll * t1227);
-    let t1230 = mul_add(
-        t1212,
+    let t1207 = mul_add(p.right_elbow_mass, t1206, p.right_shoulder_mass * t1203);
+    let t1208 = mul_add(s_right_shoulder, t1197, t666) + mul_add(c_right_shoulder, t1200, -t667);
+    let t1209 = mul_add(0.00000000000000006123233995736766, t1207, t1208);
+    let t1210 = mul_add(s_pitch, t1209, c_pitch * t1201);
+    let t1211 = mul_add(0.00000000000000006123233995736766, t1208, -t1207);
+    let t1212 = mul_add(s_pitch, -t1201, c_pitch * t1209);
+    let t1213 = mul_add(s_roll, -t1212, c_roll * t1211);
+    let t1214 = mul_add(
+        t1196,
         t195,
-        mul_add(t1206, t203, t1211 * t202) - mul_add(t1206, t199, t1211 * t200),
+        mul_add(t1190, t203, t1195 * t202) - mul_add(t1190, t199, t1195 * t200),
     );
-    let t1231 = mul_add(
-        t1214,
+    let t1215 = mul_add(
+        t1198,
         t167,
-        mul_add(t1205, t175, w_right_shoulder_y * t174)
-            - mul_add(t1205, t171, w_right_shoulder_y * t172),
+        mul_add(t1189, t175, w_right_shoulder_y * t174)
+            - mul_add(t1189, t171, w_right_shoulder_y * t172),
     )
-        + mul_add(p.right_elbow_origin_x, t1215, t1230);
-    let t1232 = mul_add(
+        + mul_add(p.right_elbow_origin_x, t1199, t1214);
+    let t1216 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t1206, mul_add(s_right_elbow, t1218, c_right_elbow * t1220)),
-        mul_add(t1206, -t204, t1206 * t205),
+        mul_add(right_elbow_dot, t1190, mul_add(s_right_elbow, t1202, c_right_elbow * t1204)),
+        mul_add(t1190, -t204, t1190 * t205),
     );
-    let t1233 = mul_add(
-        -t1222,
+    let t1217 = mul_add(
+        -t1206,
         t195,
-        mul_add(p.right_elbow_inertia_yy, t1221, mul_add(t1211, -t205, t1211 * t201)),
+        mul_add(p.right_elbow_inertia_yy, t1205, mul_add(t1195, -t205, t1195 * t201)),
     );
-    let t1234 = mul_add(p.right_shoulder_inertia_xx, t1220, mul_add(t1205, -t176, t1205 * t177))
-        + mul_add(s_right_elbow, -t1233, c_right_elbow * t1232);
-    let t1235 = mul_add(
-        -t1219,
+    let t1218 = mul_add(p.right_shoulder_inertia_xx, t1204, mul_add(t1189, -t176, t1189 * t177))
+        + mul_add(s_right_elbow, -t1217, c_right_elbow * t1216);
+    let t1219 = mul_add(
+        -t1203,
         t167,
-        mul_add(p.right_shoulder_inertia_yy, t1218, mul_add(w_right_shoulder_z, t172, -t534)),
+        mul_add(p.right_shoulder_inertia_yy, t1202, mul_add(w_right_shoulder_z, t172, -t516)),
     )
-        + mul_add(t1222, -t194, mul_add(c_right_elbow, t1233, s_right_elbow * t1232));
-    let t1236 = mul_add(s_right_shoulder, t1234, t688) + mul_add(c_right_shoulder, t1235, -t689);
-    let t1237 = mul_add(
+        + mul_add(t1206, -t194, mul_add(c_right_elbow, t1217, s_right_elbow * t1216));
+    let t1220 = mul_add(s_right_shoulder, t1218, t672) + mul_add(c_right_shoulder, t1219, -t673);
+    let t1221 = mul_add(
         t70,
-        t1217,
-        mul_add(p.right_mount_z, t1217, mul_add(0.00000000000000006123233995736766, t1236, -t1231)),
+        t1201,
+        mul_add(p.right_mount_z, t1201, mul_add(0.00000000000000006123233995736766, t1220, -t1215)),
     )
-        + mul_add(p.torso_mount_x, -t1225, p.torso_mount_z * t1217);
-    let t1238 = mul_add(
+        + mul_add(p.torso_mount_x, -t1209, p.torso_mount_z * t1201);
+    let t1222 = mul_add(
         p.torso_mount_x,
-        t1227,
-        mul_add(p.right_mount_y, -t1217, mul_add(0.00000000000000006123233995736766, t1231, t1236)),
+        t1211,
+        mul_add(p.right_mount_y, -t1201, mul_add(0.00000000000000006123233995736766, t1215, t1220)),
     );
+    let t1223 = mul_add(
+        p.torso_mount_z,
+        -t1211,
+        mul_add(
+            t70,
+            -t1211,
+            (mul_add(c_right_shoulder, t1218, -t674) - mul_add(s_right_shoulder, t1219, t675))
+                + mul_add(p.right_mount_z, -t1211, p.right_mount_y * t1209),
+        ),
+    );
+    let t1225 = mul_add(2.0 * t1224, -t196, t632);
+    let t1226 = mul_add(t1224, t197, t520) - t631;
+    let t1227 = mul_add(t1225, t192, -t653) - mul_add(t1226, t193, t654);
+    let t1228 = mul_add(t1225, t193, t651) + mul_add(t1226, t192, -t652);
+    let t1229 = mul_add(s_right_shoulder, -t1228, c_right_shoulder * t1227);
+    let t1230 = -t463 - t628;
+    let t1231 = mul_add(p.right_elbow_com_x, -t1230, w_right_elbow_z * t196);
+    let t1232 = p.right_elbow_mass * t1231;
+    let t1233 = mul_add(c_right_shoulder, t1228, s_right_shoulder * t1227);
+    let t1234 = mul_add(0.00000000000000006123233995736766, t1232, t1233);
+    let t1235 = mul_add(s_pitch, t1234, c_pitch * t1229);
+    let t1236 = mul_add(0.00000000000000006123233995736766, t1233, -t1232);
+    let t1237 = mul_add(s_pitch, -t1229, c_pitch * t1234);
+    let t1238 = mul_add(s_roll, -t1237, c_roll * t1236);
     let t1239 = mul_add(
-        p.torso_mount_z,
-        -t1227,
-        mul_add(
-            t70,
-            -t1227,
-            (mul_add(c_right_shoulder, t1234, -t690) - mul_add(s_right_shoulder, t1235, t691))
-                + mul_add(p.right_mount_z, -t1227, p.right_mount_y * t1225),
-        ),
-    );
-    let t1241 = mul_add(2.0 * t1240, -t196, t648);
-    let t1242 = mul_add(t1240, t197, t538) - t647;
-    let t1243 = mul_add(t1241, t192, -t669) - mul_add(t1242, t193, t670);
-    let t1244 = mul_add(t1241, t193, t667) + mul_add(t1242, t192, -t668);
-    let t1245 = mul_add(s_right_shoulder, -t1244, c_right_shoulder * t1243);
-    let t1246 = -t487 - t644;
-    let t1247 = mul_add(p.right_elbow_com_x, -t1246, w_right_elbow_z * t196);
-    let t1248 = p.right_elbow_mass * t1247;
-    let t1249 = mul_add(c_right_shoulder, t1244, s_right_shoulder * t1243);
-    let t1250 = mul_add(0.00000000000000006123233995736766, t1248, t1249);
-    let t1251 = mul_add(s_pitch, t1250, c_pitch * t1245);
-    let t1252 = mul_add(0.00000000000000006123233995736766, t1249, -t1248);
-    let t1253 = mul_add(s_pitch, -t1245, c_pitch * t1250);
-    let t1254 = mul_add(s_roll, -t1253, c_roll * t1252);
-    let t1255 = mul_add(
-        t1242,
+        t1226,
         t195,
-        mul_add(t1240, t203, w_right_elbow_y * t202) - mul_add(t1240, t199, w_right_elbow_y * t200),
+        mul_add(t1224, t203, w_right_elbow_y * t202) - mul_add(t1224, t199, w_right_elbow_y * t200),
     );
-    let t1256 = mul_add(p.right_elbow_origin_x, t1244, t1255);
-    let t1257 = mul_add(
+    let t1240 = mul_add(p.right_elbow_origin_x, t1228, t1239);
+    let t1241 = mul_add(
         p.right_elbow_inertia_xx,
-        mul_add(right_elbow_dot, t1240, t645),
-        mul_add(t1240, -t204, t1240 * t205),
+        mul_add(right_elbow_dot, t1224, t629),
+        mul_add(t1224, -t204, t1224 * t205),
     );
-    let t1258 = mul_add(
-        -t1247,
+    let t1242 = mul_add(
+        -t1231,
         t195,
-        mul_add(p.right_elbow_inertia_yy, t1246, mul_add(w_right_elbow_z, t200, -t545)),
+        mul_add(p.right_elbow_inertia_yy, t1230, mul_add(w_right_elbow_z, t200, -t529)),
     );
-    let t1259 = mul_add(c_right_elbow, t1257, -t674) - mul_add(s_right_elbow, t1258, t675);
-    let t1260 = mul_add(
-        t1247,
+    let t1243 = mul_add(c_right_elbow, t1241, -t658) - mul_add(s_right_elbow, t1242, t659);
+    let t1244 = mul_add(
+        t1231,
         -t194,
-        mul_add(s_right_elbow, t1257, t672) + mul_add(c_right_elbow, t1258, -t673),
+        mul_add(s_right_elbow, t1241, t656) + mul_add(c_right_elbow, t1242, -t657),
     );
-    let t1261 = mul_add(c_right_shoulder, t1260, s_right_shoulder * t1259);
-    let t1262 = mul_add(
+    let t1245 = mul_add(c_right_shoulder, t1244, s_right_shoulder * t1243);
+    let t1246 = mul_add(
         t70,
-        t1245,
-        mul_add(p.right_mount_z, t1245, mul_add(0.00000000000000006123233995736766, t1261, -t1256)),
+        t1229,
+        mul_add(p.right_mount_z, t1229, mul_add(0.00000000000000006123233995736766, t1245, -t1240)),
     )
-        + mul_add(p.torso_mount_x, -t1250, p.torso_mount_z * t1245);
-    let t1263 = mul_add(
+        + mul_add(p.torso_mount_x, -t1234, p.torso_mount_z * t1229);
+    let t1247 = mul_add(
         p.torso_mount_x,
-        t1252,
-        mul_add(p.right_mount_y, -t1245, mul_add(0.00000000000000006123233995736766, t1256, t1261)),
+        t1236,
+        mul_add(p.right_mount_y, -t1229, mul_add(0.00000000000000006123233995736766, t1240, t1245)),
     );
-    let t1264 = mul_add(
+    let t1248 = mul_add(
         p.torso_mount_z,
-        -t1252,
+        -t1236,
         mul_add(
             t70,
-            -t1252,
-            mul_add(s_right_shoulder, -t1260, c_right_shoulder * t1259)
-                + mul_add(p.right_mount_z, -t1252, p.right_mount_y * t1250),
+            -t1236,
+            mul_add(s_right_shoulder, -t1244, c_right_shoulder * t1243)
+                + mul_add(p.right_mount_z, -t1236, p.right_mount_y * t1234),
         ),
     );
     dqdd_dq[0][0] = 0.0;
     dqdd_dq[0][1] = 0.0;
     dqdd_dq[0][2] = 0.0;
-    dqdd_dq[0][3] = -(mul_add(c_yaw, t795, -s_yaw * t733) - mul_add(s_yaw, t801, c_yaw * t741));
-    dqdd_dq[0][4] = -mul_add(s_yaw, -t927, c_yaw * t920);
-    dqdd_dq[0][5] = -mul_add(s_yaw, -t1067, c_yaw * t1061);
-    dqdd_dq[0][6] = -mul_add(s_yaw, -t1131, c_yaw * t1126);
-    dqdd_dq[0][7] = -mul_add(s_yaw, -t1169, c_yaw * t1166);
-    dqdd_dq[0][8] = -mul_add(s_yaw, -t1194, c_yaw * t1191);
-    dqdd_dq[0][9] = -mul_add(s_yaw, -t1229, c_yaw * t1226);
-    dqdd_dq[0][10] = -mul_add(s_yaw, -t1254, c_yaw * t1251);
+    dqdd_dq[0][3] = -(mul_add(c_yaw, t779, -s_yaw * t717) - mul_add(s_yaw, t785, c_yaw * t725));
+    dqdd_dq[0][4] = -mul_add(s_yaw, -t911, c_yaw * t904);
+    dqdd_dq[0][5] = -mul_add(s_yaw, -t1051, c_yaw * t1045);
+    dqdd_dq[0][6] = -mul_add(s_yaw, -t1115, c_yaw * t1110);
+    dqdd_dq[0][7] = -mul_add(s_yaw, -t1153, c_yaw * t1150);
+    dqdd_dq[0][8] = -mul_add(s_yaw, -t1178, c_yaw * t1175);
+    dqdd_dq[0][9] = -mul_add(s_yaw, -t1213, c_yaw * t1210);
+    dqdd_dq[0][10] = -mul_add(s_yaw, -t1238, c_yaw * t1235);
     dqdd_dq[1][0] = 0.0;
     dqdd_dq[1][1] = 0.0;
     dqdd_dq[1][2] = 0.0;
-    dqdd_dq[1][3] = -(mul_add(s_yaw, t795, c_yaw * t733) + mul_add(c_yaw, t801, -s_yaw * t741));
-    dqdd_dq[1][4] = -mul_add(c_yaw, t927, s_yaw * t920);
-    dqdd_dq[1][5] = -mul_add(c_yaw, t1067, s_yaw * t1061);
-    dqdd_dq[1][6] = -mul_add(c_yaw, t1131, s_yaw * t1126);
-    dqdd_dq[1][7] = -mul_add(c_yaw, t1169, s_yaw * t1166);
-    dqdd_dq[1][8] = -mul_add(c_yaw, t1194, s_yaw * t1191);
-    dqdd_dq[1][9] = -mul_add(c_yaw, t1229, s_yaw * t1226);
-    dqdd_dq[1][10] = -mul_add(c_yaw, t1254, s_yaw * t1251);
+    dqdd_dq[1][3] = -(mul_add(s_yaw, t779, c_yaw * t717) + mul_add(c_yaw, t785, -s_yaw * t725));
+    dqdd_dq[1][4] = -mul_add(c_yaw, t911, s_yaw * t904);
+    dqdd_dq[1][5] = -mul_add(c_yaw, t1051, s_yaw * t1045);
+    dqdd_dq[1][6] = -mul_add(c_yaw, t1115, s_yaw * t1110);
+    dqdd_dq[1][7] = -mul_add(c_yaw, t1153, s_yaw * t1150);
+    dqdd_dq[1][8] = -mul_add(c_yaw, t1178, s_yaw * t1175);
+    dqdd_dq[1][9] = -mul_add(c_yaw, t1213, s_yaw * t1210);
+    dqdd_dq[1][10] = -mul_add(c_yaw, t1238, s_yaw * t1235);
     dqdd_dq[2][0] = 0.0;
     dqdd_dq[2][1] = 0.0;
     dqdd_dq[2][2] = -(p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
             + p.rear_right_stiffness);
-    dqdd_dq[2][3] = -mul_add(c_roll, t800, s_roll * t799);
+    dqdd_dq[2][3] = -mul_add(c_roll, t784, s_roll * t783);
     dqdd_dq[2][4] = -(mul_add(
             p.front_left_damping,
-            t931,
+            t915,
             mul_add(
                 p.front_right_damping,
-                t930,
-                mul_add(p.rear_left_damping, t929, p.rear_right_damping * t928),
+                t914,
+                mul_add(p.rear_left_damping, t913, p.rear_right_damping * t912),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t935,
+                t919,
                 mul_add(
                     p.front_right_stiffness,
-                    t934,
-                    mul_add(p.rear_left_stiffness, t933, p.rear_right_stiffness * t932),
+                    t918,
+                    mul_add(p.rear_left_stiffness, t917, p.rear_right_stiffness * t916),
                 ),
             )
-            + (mul_add(s_roll, t925, t739) + mul_add(c_roll, t926, -t740)));
+            + (mul_add(s_roll, t909, t723) + mul_add(c_roll, t910, -t724)));
     dqdd_dq[2][5] = -(mul_add(
             p.front_left_damping,
-            t1071,
+            t1055,
             mul_add(
                 p.front_right_damping,
-                t1070,
-                mul_add(p.rear_left_damping, t1069, p.rear_right_damping * t1068),
+                t1054,
+                mul_add(p.rear_left_damping, t1053, p.rear_right_damping * t1052),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t1075,
+                t1059,
                 mul_add(
                     p.front_right_stiffness,
-                    t1074,
-                    mul_add(p.rear_left_stiffness, t1073, p.rear_right_stiffness * t1072),
+                    t1058,
+                    mul_add(p.rear_left_stiffness, t1057, p.rear_right_stiffness * t1056),
                 ),
             )
-            + mul_add(c_roll, t1066, s_roll * t1065));
-    dqdd_dq[2][6] = -mul_add(c_roll, t1130, s_roll * t1129);
-    dqdd_dq[2][7] = -mul_add(c_roll, t1168, s_roll * t1167);
-    dqdd_dq[2][8] = -mul_add(c_roll, t1193, s_roll * t1192);
-    dqdd_dq[2][9] = -mul_add(c_roll, t1228, s_roll * t1227);
-    dqdd_dq[2][10] = -mul_add(c_roll, t1253, s_roll * t1252);
+            + mul_add(c_roll, t1050, s_roll * t1049));
+    dqdd_dq[2][6] = -mul_add(c_roll, t1114, s_roll * t1113);
+    dqdd_dq[2][7] = -mul_add(c_roll, t1152, s_roll * t1151);
+    dqdd_dq[2][8] = -mul_add(c_roll, t1177, s_roll * t1176);
+    dqdd_dq[2][9] = -mul_add(c_roll, t1212, s_roll * t1211);
+    dqdd_dq[2][10] = -mul_add(c_roll, t1237, s_roll * t1236);
     dqdd_dq[3][0] = 0.0;
     dqdd_dq[3][1] = 0.0;
     dqdd_dq[3][2] = 0.0;
-    dqdd_dq[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t814, c_pitch * t813), s_roll * t812);
+    dqdd_dq[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t798, c_pitch * t797), s_roll * t796);
     dqdd_dq[3][4] = -(mul_add(
             s_roll,
-            t958,
-            c_roll * (mul_add(p.platform_inertia_yy, t602, t491)
+            t942,
+            c_roll * (mul_add(p.platform_inertia_yy, t586, t467)
                     + (mul_add(
                             t70,
-                            t723,
-                            (mul_add(t651, t74, mul_add(p.torso_lift_inertia_yy, t602, t501))
+                            t707,
+                            (mul_add(t635, t74, mul_add(p.torso_lift_inertia_yy, t586, t477))
                                     + mul_add(
                                         p.right_mount_z,
-                                        t684,
-                                        mul_add(0.00000000000000006123233995736766, t692, -t681),
+                                        t668,
+                                        mul_add(0.00000000000000006123233995736766, t676, -t665),
                                     ))
                                 + mul_add(
                                     p.left_mount_z,
-                                    t712,
-                                    mul_add(0.00000000000000006123233995736766, t720, t709),
+                                    t696,
+                                    mul_add(0.00000000000000006123233995736766, t704, t693),
                                 ),
                         )
-                            + mul_add(p.torso_mount_x, -t725, p.torso_mount_z * t723))),
+                            + mul_add(p.torso_mount_x, -t709, p.torso_mount_z * t707))),
         )
-            + mul_add(c_roll, mul_add(s_pitch, -t960, c_pitch * t959), -s_roll * (t737 - t738)));
+            + mul_add(c_roll, mul_add(s_pitch, -t944, c_pitch * t943), -s_roll * (t721 - t722)));
     dqdd_dq[3][5] = -mul_add(
         c_roll,
-        mul_add(c_pitch, t1091, -s_pitch * t730) - mul_add(s_pitch, t1092, c_pitch * t729),
-        s_roll * t1090,
+        mul_add(c_pitch, t1075, -s_pitch * t714) - mul_add(s_pitch, t1076, c_pitch * t713),
+        s_roll * t1074,
     );
-    dqdd_dq[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1144, c_pitch * t1143), s_roll * t1142);
-    dqdd_dq[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1179, c_pitch * t1178), s_roll * t1177);
-    dqdd_dq[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1204, c_pitch * t1203), s_roll * t1202);
-    dqdd_dq[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1239, c_pitch * t1238), s_roll * t1237);
-    dqdd_dq[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1264, c_pitch * t1263), s_roll * t1262);
+    dqdd_dq[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1128, c_pitch * t1127), s_roll * t1126);
+    dqdd_dq[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1163, c_pitch * t1162), s_roll * t1161);
+    dqdd_dq[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1188, c_pitch * t1187), s_roll * t1186);
+    dqdd_dq[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1223, c_pitch * t1222), s_roll * t1221);
+    dqdd_dq[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1248, c_pitch * t1247), s_roll * t1246);
     dqdd_dq[4][0] = 0.0;
     dqdd_dq[4][1] = 0.0;
     dqdd_dq[4][2] = -mul_add(
         s_roll,
-        -(-t742 - t743 - t744 - t745 + t746 + t747 + t748 + t749),
+        -(-t726 - t727 - t728 - t729 + t730 + t731 + t732 + t733),
         c_roll * (t218 + t215 + t212 + t208),
     );
-    dqdd_dq[4][3] = -mul_add(s_pitch, t813, c_pitch * t814);
-    dqdd_dq[4][4] = -((mul_add(t928, -t390, t961) + mul_add(t929, -t398, t962)
-                + mul_add(t930, -t406, t963) + mul_add(t931, -t414, t964)
-                - mul_add(t928, -t384, t965)
-                - mul_add(t928, -t966, -s_roll * p.rear_right_point_y * t220)
-                - mul_add(t929, -t392, t967)
-                - mul_add(t929, -t968, -s_roll * p.rear_left_point_y * t217)
-                - mul_add(t930, -t400, t969)
-                - mul_add(t930, -t970, -s_roll * p.front_right_point_y * t214)
-                - mul_add(t931, -t408, t971)
-                - mul_add(t931, -t972, -s_roll * p.front_left_point_y * t211))
+    dqdd_dq[4][3] = -mul_add(s_pitch, t797, c_pitch * t798);
+    dqdd_dq[4][4] = -((mul_add(t912, -t366, t945) + mul_add(t913, -t374, t946)
+                + mul_add(t914, -t382, t947) + mul_add(t915, -t390, t948)
+                - mul_add(t912, -t360, t949)
+                - mul_add(t912, -t950, -s_roll * p.rear_right_point_y * t220)
+                - mul_add(t913, -t368, t951)
+                - mul_add(t913, -t952, -s_roll * p.rear_left_point_y * t217)
+                - mul_add(t914, -t376, t953)
+                - mul_add(t914, -t954, -s_roll * p.front_right_point_y * t214)
+                - mul_add(t915, -t384, t955)
+                - mul_add(t915, -t956, -s_roll * p.front_left_point_y * t211))
             + (mul_add(
                     s_roll,
-                    -t587,
+                    -t571,
                     c_roll * mul_add(
-                        t935,
+                        t919,
                         t208,
-                        mul_add(t934, t212, mul_add(t933, t215, t932 * t218)),
+                        mul_add(t918, t212, mul_add(t917, t215, t916 * t218)),
                     ),
                 )
                     - mul_add(
                         s_roll,
                         mul_add(
-                            t745,
-                            -t935,
-                            mul_add(t744, -t934, mul_add(t743, -t933, -t742 * t932)),
+                            t729,
+                            -t919,
+                            mul_add(t728, -t918, mul_add(t727, -t917, -t726 * t916)),
                         )
                             + mul_add(
-                                t749,
-                                t935,
-                                mul_add(t748, t934, mul_add(t747, t933, t746 * t932)),
+                                t733,
+                                t919,
+                                mul_add(t732, t918, mul_add(t731, t917, t730 * t916)),
                             ),
-                        c_roll * t588,
+                        c_roll * t572,
                     ))
-            + mul_add(s_pitch, t959, c_pitch * t960));
-    dqdd_dq[4][5] = -((mul_add(t1068, -t390, -t974) + mul_add(t1069, -t398, -t976)
-                + mul_add(t1070, -t406, -t978) + mul_add(t1071, -t414, -t980)
+            + mul_add(s_pitch, t943, c_pitch * t944));
+    dqdd_dq[4][5] = -((mul_add(t1052, -t366, -t958) + mul_add(t1053, -t374, -t960)
+                + mul_add(t1054, -t382, -t962) + mul_add(t1055, -t390, -t964)
                 - mul_add(
-                    t968,
-                    -t1069,
-                    mul_add(t966, -t1068, mul_add(t1068, -t384, t973))
-                        + mul_add(t1069, -t392, t975),
+                    t952,
+                    -t1053,
+                    mul_add(t950, -t1052, mul_add(t1052, -t360, t957))
+                        + mul_add(t1053, -t368, t959),
                 )
                 - mul_add(
-                    t972,
-                    -t1071,
-                    mul_add(t970, -t1070, mul_add(t1070, -t400, t977))
-                        + mul_add(t1071, -t408, t979),
+                    t956,
+                    -t1055,
+                    mul_add(t954, -t1054, mul_add(t1054, -t376, t961))
+                        + mul_add(t1055, -t384, t963),
                 ))
             + mul_add(
                 s_roll,
-                -(mul_add(t742, -t1072, c_pitch * t981) + mul_add(t743, -t1073, c_pitch * t982)
-                        + mul_add(t744, -t1074, c_pitch * t983)
-                        + mul_add(t745, -t1075, c_pitch * t984)
-                        - mul_add(t746, -t1072, -s_pitch * t985)
-                        - mul_add(t747, -t1073, -s_pitch * t986)
-                        - mul_add(t748, -t1074, -s_pitch * t987)
-                        - mul_add(t749, -t1075, -s_pitch * t988)),
+                -(mul_add(t726, -t1056, c_pitch * t965) + mul_add(t727, -t1057, c_pitch * t966)
+                        + mul_add(t728, -t1058, c_pitch * t967)
+                        + mul_add(t729, -t1059, c_pitch * t968)
+                        - mul_add(t730, -t1056, -s_pitch * t969)
+                        - mul_add(t731, -t1057, -s_pitch * t970)
+                        - mul_add(t732, -t1058, -s_pitch * t971)
+                        - mul_add(t733, -t1059, -s_pitch * t972)),
                 c_roll * mul_add(
-                    t1075,
+                    t1059,
                     t208,
-                    mul_add(t1074, t212, mul_add(t1073, t215, t1072 * t218)),
+                    mul_add(t1058, t212, mul_add(t1057, t215, t1056 * t218)),
                 ),
             )
-            + (mul_add(c_pitch, t1092, -t738) + mul_add(s_pitch, t1091, t737)));
-    dqdd_dq[4][6] = -mul_add(s_pitch, t1143, c_pitch * t1144);
-    dqdd_dq[4][7] = -mul_add(s_pitch, t1178, c_pitch * t1179);
-    dqdd_dq[4][8] = -mul_add(s_pitch, t1203, c_pitch * t1204);
-    dqdd_dq[4][9] = -mul_add(s_pitch, t1238, c_pitch * t1239);
-    dqdd_dq[4][10] = -mul_add(s_pitch, t1263, c_pitch * t1264);
+            + (mul_add(c_pitch, t1076, -t722) + mul_add(s_pitch, t1075, t721)));
+    dqdd_dq[4][6] = -mul_add(s_pitch, t1127, c_pitch * t1128);
+    dqdd_dq[4][7] = -mul_add(s_pitch, t1162, c_pitch * t1163);
+    dqdd_dq[4][8] = -mul_add(s_pitch, t1187, c_pitch * t1188);
+    dqdd_dq[4][9] = -mul_add(s_pitch, t1222, c_pitch * t1223);
+    dqdd_dq[4][10] = -mul_add(s_pitch, t1247, c_pitch * t1248);
     dqdd_dq[5][0] = 0.0;
     dqdd_dq[5][1] = 0.0;
     dqdd_dq[5][2] = -mul_add(
         s_pitch,
-        -(t754 + t755 + t756 + t757),
-        c_pitch * (-t750 - t751 - t752 - t753),
+        -(t738 + t739 + t740 + t741),
+        c_pitch * (-t734 - t735 - t736 - t737),
     );
-    dqdd_dq[5][3] = -(t812);
-    dqdd_dq[5][4] = -(t958
-            + (mul_add(-t928, t386, -t973) + mul_add(-t928, t388, -t974)
-                    + mul_add(-t929, t394, -t975) + mul_add(-t929, t396, -t976)
-                    + mul_add(-t930, t402, -t977) + mul_add(-t930, t404, -t978)
-                    + mul_add(-t931, t410, -t979) + mul_add(-t931, t412, -t980))
+    dqdd_dq[5][3] = -(t796);
+    dqdd_dq[5][4] = -(t942
+            + (mul_add(-t912, t362, -t957) + mul_add(-t912, t364, -t958)
+                    + mul_add(-t913, t370, -t959) + mul_add(-t913, t372, -t960)
+                    + mul_add(-t914, t378, -t961) + mul_add(-t914, t380, -t962)
+                    + mul_add(-t915, t386, -t963) + mul_add(-t915, t388, -t964))
             + mul_add(
                 s_pitch,
-                -(-mul_add(t754, -t932, -s_roll * t985) - mul_add(t755, -t933, -s_roll * t986)
-                        - mul_add(t756, -t934, -s_roll * t987)
-                        - mul_add(t757, -t935, -s_roll * t988)),
-                c_pitch * (mul_add(t750, -t932, -s_roll * t981)
-                        + mul_add(t751, -t933, -s_roll * t982)
-                        + mul_add(t752, -t934, -s_roll * t983)
-                        + mul_add(t753, -t935, -s_roll * t984)),
+                -(-mul_add(t738, -t916, -s_roll * t969) - mul_add(t739, -t917, -s_roll * t970)
+                        - mul_add(t740, -t918, -s_roll * t971)
+                        - mul_add(t741, -t919, -s_roll * t972)),
+                c_pitch * (mul_add(t734, -t916, -s_roll * t965)
+                        + mul_add(t735, -t917, -s_roll * t966)
+                        + mul_add(t736, -t918, -s_roll * t967)
+                        + mul_add(t737, -t919, -s_roll * t968)),
             ));
-    dqdd_dq[5][5] = -(t1090
-            + (mul_add(t1068, -t386, -t965) + mul_add(t1068, -t388, t961)
-                    + mul_add(t1069, -t394, -t967) + mul_add(t1069, -t396, t962)
-                    + mul_add(t1070, -t402, -t969) + mul_add(t1070, -t404, t963)
-                    + mul_add(t1071, -t410, -t971) + mul_add(t1071, -t412, t964))
+    dqdd_dq[5][5] = -(t1074
+            + (mul_add(t1052, -t362, -t949) + mul_add(t1052, -t364, t945)
+                    + mul_add(t1053, -t370, -t951) + mul_add(t1053, -t372, t946)
+                    + mul_add(t1054, -t378, -t953) + mul_add(t1054, -t380, t947)
+                    + mul_add(t1055, -t386, -t955) + mul_add(t1055, -t388, t948))
             + (mul_add(
                     s_pitch,
-                    -t585,
+                    -t569,
                     c_pitch * mul_add(
-                        t753,
-                        -t1075,
-                        mul_add(t752, -t1074, mul_add(t751, -t1073, -t750 * t1072)),
+                        t737,
+                        -t1059,
+                        mul_add(t736, -t1058, mul_add(t735, -t1057, -t734 * t1056)),
                     ),
                 )
                     - mul_add(
                         s_pitch,
                         mul_add(
-                            t757,
-                            t1075,
-                            mul_add(t756, t1074, mul_add(t755, t1073, t754 * t1072)),
+                            t741,
+                            t1059,
+                            mul_add(t740, t1058, mul_add(t739, t1057, t738 * t1056)),
                         ),
-                        c_pitch * t586,
+                        c_pitch * t570,
                     )));
-    dqdd_dq[5][6] = -(t1142);
-    dqdd_dq[5][7] = -(t1177);
-    dqdd_dq[5][8] = -(t1202);
-    dqdd_dq[5][9] = -(t1237);
-    dqdd_dq[5][10] = -(t1262);
+    dqdd_dq[5][6] = -(t1126);
+    dqdd_dq[5][7] = -(t1161);
+    dqdd_dq[5][8] = -(t1186);
+    dqdd_dq[5][9] = -(t1221);
+    dqdd_dq[5][10] = -(t1246);
     dqdd_dq[6][0] = 0.0;
     dqdd_dq[6][1] = 0.0;
     dqdd_dq[6][2] = 0.0;
-    dqdd_dq[6][3] = -(t793);
-    dqdd_dq[6][4] = -(t918);
-    dqdd_dq[6][5] = -(t1059);
-    dqdd_dq[6][6] = -(t1125);
-    dqdd_dq[6][7] = -(t1165);
-    dqdd_dq[6][8] = -(t1190);
-    dqdd_dq[6][9] = -(t1225);
-    dqdd_dq[6][10] = -(t1250);
+    dqdd_dq[6][3] = -(t777);
+    dqdd_dq[6][4] = -(t902);
+    dqdd_dq[6][5] = -(t1043);
+    dqdd_dq[6][6] = -(t1109);
+    dqdd_dq[6][7] = -(t1149);
+    dqdd_dq[6][8] = -(t1174);
+    dqdd_dq[6][9] = -(t1209);
+    dqdd_dq[6][10] = -(t1234);
     dqdd_dq[7][0] = 0.0;
     dqdd_dq[7][1] = 0.0;
     dqdd_dq[7][2] = 0.0;
-    dqdd_dq[7][3] = -(t808);
-    dqdd_dq[7][4] = -(t948);
-    dqdd_dq[7][5] = -(t1084);
-    dqdd_dq[7][6] = -(t1138);
-    dqdd_dq[7][7] = -(t1171);
-    dqdd_dq[7][8] = -(t1196);
+    dqdd_dq[7][3] = -(t792);
+    dqdd_dq[7][4] = -(t932);
+    dqdd_dq[7][5] = -(t1068);
+    dqdd_dq[7][6] = -(t1122);
+    dqdd_dq[7][7] = -(t1155);
+    dqdd_dq[7][8] = -(t1180);
     dqdd_dq[7][9] = 0.0;
     dqdd_dq[7][10] = 0.0;
     dqdd_dq[8][0] = 0.0;
     dqdd_dq[8][1] = 0.0;
     dqdd_dq[8][2] = 0.0;
-    dqdd_dq[8][3] = -(t807);
-    dqdd_dq[8][4] = -(t947);
-    dqdd_dq[8][5] = -(t1083);
-    dqdd_dq[8][6] = -(t1137);
-    dqdd_dq[8][7] = -(t1170);
-    dqdd_dq[8][8] = -(t1195);
+    dqdd_dq[8][3] = -(t791);
+    dqdd_dq[8][4] = -(t931);
+    dqdd_dq[8][5] = -(t1067);
+    dqdd_dq[8][6] = -(t1121);
+    dqdd_dq[8][7] = -(t1154);
+    dqdd_dq[8][8] = -(t1179);
     dqdd_dq[8][9] = 0.0;
     dqdd_dq[8][10] = 0.0;
     dqdd_dq[9][0] = 0.0;
     dqdd_dq[9][1] = 0.0;
     dqdd_dq[9][2] = 0.0;
-    dqdd_dq[9][3] = -(t803);
-    dqdd_dq[9][4] = -(t937);
-    dqdd_dq[9][5] = -(t1077);
-    dqdd_dq[9][6] = -(t1133);
+    dqdd_dq[9][3] = -(t787);
+    dqdd_dq[9][4] = -(t921);
+    dqdd_dq[9][5] = -(t1061);
+    dqdd_dq[9][6] = -(t1117);
     dqdd_dq[9][7] = 0.0;
     dqdd_dq[9][8] = 0.0;
-    dqdd_dq[9][9] = -(t1231);
-    dqdd_dq[9][10] = -(t1256);
+    dqdd_dq[9][9] = -(t1215);
+    dqdd_dq[9][10] = -(t1240);
     dqdd_dq[10][0] = 0.0;
     dqdd_dq[10][1] = 0.0;
     dqdd_dq[10][2] = 0.0;
-    dqdd_dq[10][3] = -(t802);
-    dqdd_dq[10][4] = -(t936);
-    dqdd_dq[10][5] = -(t1076);
-    dqdd_dq[10][6] = -(t1132);
+    dqdd_dq[10][3] = -(t786);
+    dqdd_dq[10][4] = -(t920);
+    dqdd_dq[10][5] = -(t1060);
+    dqdd_dq[10][6] = -(t1116);
     dqdd_dq[10][7] = 0.0;
     dqdd_dq[10][8] = 0.0;
-    dqdd_dq[10][9] = -(t1230);
-    dqdd_dq[10][10] = -(t1255);
+    dqdd_dq[10][9] = -(t1214);
+    dqdd_dq[10][10] = -(t1239);
     for j in 0..DOF {
         let mut x_0 = dqdd_dq[0][j];
         let mut x_1 = dqdd_dq[1][j];
@@ -9415,8 +9412,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[0][0] = 0.0;
     dqdd_dqd[0][1] = 0.0;
     dqdd_dqd[0][2] = 0.0;
-    dqdd_dqd[0][3] = -mul_add(s_yaw, -t1333, c_yaw * t1327);
-    dqdd_dqd[0][4] = -mul_add(s_yaw, -t1418, c_yaw * t1412);
+    dqdd_dqd[0][3] = -mul_add(s_yaw, -t1320, c_yaw * t1314);
+    dqdd_dqd[0][4] = -mul_add(s_yaw, -t1414, c_yaw * t1408);
     dqdd_dqd[0][5] = -mul_add(s_yaw, -t1495, c_yaw * t1489);
     dqdd_dqd[0][6] = -mul_add(s_yaw, -t1542, c_yaw * t1537);
     dqdd_dqd[0][7] = -mul_add(s_yaw, -t1568, c_yaw * t1565);
@@ -9426,8 +9423,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[1][0] = 0.0;
     dqdd_dqd[1][1] = 0.0;
     dqdd_dqd[1][2] = 0.0;
-    dqdd_dqd[1][3] = -mul_add(c_yaw, t1333, s_yaw * t1327);
-    dqdd_dqd[1][4] = -mul_add(c_yaw, t1418, s_yaw * t1412);
+    dqdd_dqd[1][3] = -mul_add(c_yaw, t1320, s_yaw * t1314);
+    dqdd_dqd[1][4] = -mul_add(c_yaw, t1414, s_yaw * t1408);
     dqdd_dqd[1][5] = -mul_add(c_yaw, t1495, s_yaw * t1489);
     dqdd_dqd[1][6] = -mul_add(c_yaw, t1542, s_yaw * t1537);
     dqdd_dqd[1][7] = -mul_add(c_yaw, t1568, s_yaw * t1565);
@@ -9438,24 +9435,24 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[2][1] = 0.0;
     dqdd_dqd[2][2] = -(p.front_left_damping + p.front_right_damping + p.rear_left_damping
             + p.rear_right_damping);
-    dqdd_dqd[2][3] = -mul_add(c_roll, t1332, s_roll * t1331);
+    dqdd_dqd[2][3] = -mul_add(c_roll, t1319, s_roll * t1318);
     dqdd_dqd[2][4] = -(mul_add(
             p.front_left_damping,
-            t935,
+            t919,
             mul_add(
                 p.front_right_damping,
-                t934,
-                mul_add(p.rear_left_damping, t933, p.rear_right_damping * t932),
+                t918,
+                mul_add(p.rear_left_damping, t917, p.rear_right_damping * t916),
             ),
         )
-            + mul_add(c_roll, t1417, s_roll * t1416));
+            + mul_add(c_roll, t1413, s_roll * t1412));
     dqdd_dqd[2][5] = -(mul_add(
             p.front_left_damping,
-            t1075,
+            t1059,
             mul_add(
                 p.front_right_damping,
-                t1074,
-                mul_add(p.rear_left_damping, t1073, p.rear_right_damping * t1072),
+                t1058,
+                mul_add(p.rear_left_damping, t1057, p.rear_right_damping * t1056),
             ),
         )
             + mul_add(c_roll, t1494, s_roll * t1493));
@@ -9467,8 +9464,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[3][0] = 0.0;
     dqdd_dqd[3][1] = 0.0;
     dqdd_dqd[3][2] = 0.0;
-    dqdd_dqd[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t1350, c_pitch * t1349), s_roll * t1348);
-    dqdd_dqd[3][4] = -mul_add(c_roll, mul_add(s_pitch, -t1435, c_pitch * t1434), s_roll * t1433);
+    dqdd_dqd[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t1337, c_pitch * t1336), s_roll * t1335);
+    dqdd_dqd[3][4] = -mul_add(c_roll, mul_add(s_pitch, -t1431, c_pitch * t1430), s_roll * t1429);
     dqdd_dqd[3][5] = -mul_add(c_roll, mul_add(s_pitch, -t1512, c_pitch * t1511), s_roll * t1510);
     dqdd_dqd[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1555, c_pitch * t1554), s_roll * t1553);
     dqdd_dqd[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1581, c_pitch * t1580), s_roll * t1579);
@@ -9477,24 +9474,24 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1643, c_pitch * t1642), s_roll * t1641);
     dqdd_dqd[4][0] = 0.0;
     dqdd_dqd[4][1] = 0.0;
-    dqdd_dqd[4][2] = -(-t390 - t398 - t406 - t414 + t384 + t966 + t392 + t968 + t400 + t970 + t408
-            + t972);
-    dqdd_dqd[4][3] = -mul_add(s_pitch, t1349, c_pitch * t1350);
+    dqdd_dqd[4][2] = -(-t366 - t374 - t382 - t390 + t360 + t950 + t368 + t952 + t376 + t954 + t384
+            + t956);
+    dqdd_dqd[4][3] = -mul_add(s_pitch, t1336, c_pitch * t1337);
     dqdd_dqd[4][4] = -((mul_add(
-                t935,
-                -t414,
-                mul_add(t934, -t406, mul_add(t933, -t398, -t932 * t390)),
+                t919,
+                -t390,
+                mul_add(t918, -t382, mul_add(t917, -t374, -t916 * t366)),
             )
-                + mul_add(t933, t968, mul_add(t933, t392, mul_add(t932, t966, t932 * t384)))
-                + mul_add(t935, t972, mul_add(t935, t408, mul_add(t934, t970, t934 * t400))))
-            + mul_add(s_pitch, t1434, c_pitch * t1435));
+                + mul_add(t917, t952, mul_add(t917, t368, mul_add(t916, t950, t916 * t360)))
+                + mul_add(t919, t956, mul_add(t919, t384, mul_add(t918, t954, t918 * t376))))
+            + mul_add(s_pitch, t1430, c_pitch * t1431));
     dqdd_dqd[4][5] = -((mul_add(
-                t1075,
-                -t414,
-                mul_add(t1074, -t406, mul_add(t1073, -t398, -t1072 * t390)),
+                t1059,
+                -t390,
+                mul_add(t1058, -t382, mul_add(t1057, -t374, -t1056 * t366)),
             )
-                + mul_add(t968, t1073, mul_add(t1073, t392, mul_add(t966, t1072, t1072 * t384)))
-                + mul_add(t972, t1075, mul_add(t1075, t408, mul_add(t970, t1074, t1074 * t400))))
+                + mul_add(t952, t1057, mul_add(t1057, t368, mul_add(t950, t1056, t1056 * t360)))
+                + mul_add(t956, t1059, mul_add(t1059, t384, mul_add(t954, t1058, t1058 * t376))))
             + mul_add(s_pitch, t1511, c_pitch * t1512));
     dqdd_dqd[4][6] = -mul_add(s_pitch, t1554, c_pitch * t1555);
     dqdd_dqd[4][7] = -mul_add(s_pitch, t1580, c_pitch * t1581);
@@ -9503,14 +9500,14 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[4][10] = -mul_add(s_pitch, t1642, c_pitch * t1643);
     dqdd_dqd[5][0] = 0.0;
     dqdd_dqd[5][1] = 0.0;
-    dqdd_dqd[5][2] = -(-t386 - t388 - t394 - t396 - t402 - t404 - t410 - t412);
-    dqdd_dqd[5][3] = -(t1348);
-    dqdd_dqd[5][4] = -(t1433
-            + (mul_add(t933, -t396, mul_add(t933, -t394, mul_add(t932, -t388, -t932 * t386)))
-                    - mul_add(t935, t412, mul_add(t935, t410, mul_add(t934, t404, t934 * t402)))));
+    dqdd_dqd[5][2] = -(-t362 - t364 - t370 - t372 - t378 - t380 - t386 - t388);
+    dqdd_dqd[5][3] = -(t1335);
+    dqdd_dqd[5][4] = -(t1429
+            + (mul_add(t917, -t372, mul_add(t917, -t370, mul_add(t916, -t364, -t916 * t362)))
+                    - mul_add(t919, t388, mul_add(t919, t386, mul_add(t918, t380, t918 * t378)))));
     dqdd_dqd[5][5] = -(t1510
-            + (mul_add(t1073, -t396, mul_add(t1073, -t394, mul_add(t1072, -t388, -t1072 * t386)))
-                    - mul_add(t1075, t412, mul_add(t1075, t410, mul_add(t1074, t404, t1074 * t402)))));
+            + (mul_add(t1057, -t372, mul_add(t1057, -t370, mul_add(t1056, -t364, -t1056 * t362)))
+                    - mul_add(t1059, t388, mul_add(t1059, t386, mul_add(t1058, t380, t1058 * t378)))));
     dqdd_dqd[5][6] = -(t1553);
     dqdd_dqd[5][7] = -(t1579);
     dqdd_dqd[5][8] = -(t1597);
@@ -9519,8 +9516,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[6][0] = 0.0;
     dqdd_dqd[6][1] = 0.0;
     dqdd_dqd[6][2] = 0.0;
-    dqdd_dqd[6][3] = -(t1326);
-    dqdd_dqd[6][4] = -(t1411);
+    dqdd_dqd[6][3] = -(t1313);
+    dqdd_dqd[6][4] = -(t1407);
     dqdd_dqd[6][5] = -(t1488);
     dqdd_dqd[6][6] = -(t1536);
     dqdd_dqd[6][7] = -(t1564);
@@ -9530,8 +9527,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[7][0] = 0.0;
     dqdd_dqd[7][1] = 0.0;
     dqdd_dqd[7][2] = 0.0;
-    dqdd_dqd[7][3] = -(t1342);
-    dqdd_dqd[7][4] = -(t1427);
+    dqdd_dqd[7][3] = -(t1329);
+    dqdd_dqd[7][4] = -(t1423);
     dqdd_dqd[7][5] = -(t1504);
     dqdd_dqd[7][6] = -(t1549);
     dqdd_dqd[7][7] = -(t1570);
@@ -9541,8 +9538,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[8][0] = 0.0;
     dqdd_dqd[8][1] = 0.0;
     dqdd_dqd[8][2] = 0.0;
-    dqdd_dqd[8][3] = -(t1341);
-    dqdd_dqd[8][4] = -(t1426);
+    dqdd_dqd[8][3] = -(t1328);
+    dqdd_dqd[8][4] = -(t1422);
     dqdd_dqd[8][5] = -(t1503);
     dqdd_dqd[8][6] = -(t1548);
     dqdd_dqd[8][7] = -(t1569);
@@ -9552,8 +9549,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[9][0] = 0.0;
     dqdd_dqd[9][1] = 0.0;
     dqdd_dqd[9][2] = 0.0;
-    dqdd_dqd[9][3] = -(t1335);
-    dqdd_dqd[9][4] = -(t1420);
+    dqdd_dqd[9][3] = -(t1322);
+    dqdd_dqd[9][4] = -(t1416);
     dqdd_dqd[9][5] = -(t1497);
     dqdd_dqd[9][6] = -(t1544);
     dqdd_dqd[9][7] = 0.0;
@@ -9563,8 +9560,8 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[10][0] = 0.0;
     dqdd_dqd[10][1] = 0.0;
     dqdd_dqd[10][2] = 0.0;
-    dqdd_dqd[10][3] = -(t1334);
-    dqdd_dqd[10][4] = -(t1419);
+    dqdd_dqd[10][3] = -(t1321);
+    dqdd_dqd[10][4] = -(t1415);
     dqdd_dqd[10][5] = -(t1496);
     dqdd_dqd[10][6] = -(t1543);
     dqdd_dqd[10][7] = 0.0;

@@ -19,7 +19,7 @@
 //   forward_dynamics              905 add  1184 mul  11 div  14 sin/cos
 //   forward_dynamics_and_factor   905 add  1184 mul  11 div  14 sin/cos
 //   suspension                     60 add    76 mul   0 div   4 sin/cos
-// Content sha256: 63413df2ed269c9b5c9e9e480668dead45a61915531e159a9f8423dcdfa61653
+// Content sha256: 3d11767eccf870321f97cbfcd0fd921bf257ecf80e1b4583fe8fd0fa134f5ee9
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -77,501 +77,501 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t14 = s_right_elbow * s_right_elbow;
     let t15 = p.right_elbow_origin_x * p.right_elbow_mass;
     let t16 = p.right_elbow_mass * p.right_elbow_com_x;
-    let t17 = c_right_elbow * t16;
-    let t18 = s_right_elbow * t16;
-    let t19 = s_right_shoulder * t18;
-    let t20 = c_left_elbow * t9;
-    let t21 = s_left_elbow * t9;
-    let t22 = s_left_shoulder * t21;
-    let t23 = c_right_shoulder * t18;
-    let t24 = c_left_shoulder * t21;
-    let t25 = p.left_shoulder_com_x * t4;
-    let t26 = mul_add(c_left_shoulder, t20, -t22);
-    let h_6_8 = -t26;
-    h[6][8] = h_6_8;
-    h[8][6] = h_6_8;
-    let t27 = p.torso_mount_x * t26;
-    let t28 = mul_add(s_left_shoulder, -t20, -t24);
-    let t29 = mul_add(c_pitch, t28, -s_pitch * t26);
-    let t30 = mul_add(s_pitch, -t28, -c_pitch * t26);
-    let h_2_8 = mul_add(0.00000000000000006123233995736766 * s_roll, t26, c_roll * t30);
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let t31 = mul_add(s_roll, -t30, 0.00000000000000006123233995736766 * c_roll * t26);
-    let h_0_8 = mul_add(s_yaw, -t31, c_yaw * t29);
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_1_8 = mul_add(s_yaw, t29, c_yaw * t31);
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let t32 = p.left_elbow_origin_x * t20;
-    let t33 = p.left_elbow_com_x * t9;
-    let t34 = p.left_elbow_inertia_zz + t33;
-    h[8][8] = t34;
-    let t35 = t32 + t34;
-    h[7][8] = t35;
-    h[8][7] = t35;
-    let t36 = p.right_shoulder_com_x * t11;
-    let t37 = mul_add(c_right_shoulder, t17, -t19);
-    h[6][10] = t37;
-    h[10][6] = t37;
-    let t38 = p.torso_mount_x * t37;
-    let t39 = mul_add(s_right_shoulder, -t17, -t23);
-    let t40 = mul_add(c_pitch, t39, s_pitch * t37);
-    let t41 = mul_add(s_pitch, -t39, c_pitch * t37);
-    let h_2_10 = mul_add(0.00000000000000006123233995736766 * s_roll, t37, c_roll * t41);
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let t42 = mul_add(s_roll, -t41, 0.00000000000000006123233995736766 * c_roll * t37);
-    let h_0_10 = mul_add(s_yaw, -t42, c_yaw * t40);
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_1_10 = mul_add(s_yaw, t40, c_yaw * t42);
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let t43 = p.right_elbow_origin_x * t17;
-    let t44 = p.right_elbow_com_x * t16;
-    let t45 = p.right_elbow_inertia_zz + t44;
-    h[10][10] = t45;
-    let t46 = t43 + t45;
-    h[9][10] = t46;
-    h[10][9] = t46;
-    let t47 = p.torso_lift_com_z * t2;
-    let t48 = p.left_elbow_inertia_yy + t33;
-    let t49 = p.right_elbow_inertia_yy + t44;
-    let t50 = mul_add(
+    let t17 = p.torso_lift_com_z * t2;
+    let t18 = p.left_shoulder_com_x * t4;
+    let t19 = p.left_elbow_com_x * t9;
+    let t20 = p.left_elbow_inertia_yy + t19;
+    let t21 = p.left_elbow_inertia_zz + t19;
+    h[8][8] = t21;
+    let t22 = p.right_shoulder_com_x * t11;
+    let t23 = p.right_elbow_com_x * t16;
+    let t24 = p.right_elbow_inertia_yy + t23;
+    let t25 = p.right_elbow_inertia_zz + t23;
+    h[10][10] = t25;
+    let t26 = c_right_elbow * t16;
+    let t27 = s_right_elbow * t16;
+    let t28 = p.right_elbow_origin_x * t26;
+    let t29 = mul_add(
         p.right_elbow_origin_x,
-        -t18,
-        mul_add(t49, -t13, p.right_elbow_inertia_xx * t13),
+        -t27,
+        mul_add(t24, -t13, p.right_elbow_inertia_xx * t13),
     );
-    let t51 = mul_add(2.0, t43, p.right_elbow_origin_x * t15);
-    let t52 = p.right_shoulder_inertia_xx + mul_add(t49, t14, p.right_elbow_inertia_xx * t12);
-    let t53 = (p.right_shoulder_inertia_yy + t36)
-        + (mul_add(t49, t12, p.right_elbow_inertia_xx * t14) + t51);
-    let t54 = (p.right_shoulder_inertia_zz + t36) + (t45 + t51);
-    h[9][9] = t54;
-    let t55 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t56 = p.right_mount_y * t55;
-    let t57 = t11 + (t15 + t17);
-    let t58 = mul_add(c_right_shoulder, t57, -t19);
-    h[6][9] = t58;
-    h[9][6] = t58;
-    let t59 = mul_add(s_right_shoulder, t57, t23);
-    let t60 = p.right_mount_y * t59;
-    let t61 = s_right_shoulder * t50;
-    let t62 = mul_add(c_right_shoulder, t52, -t61);
-    let t63 = c_right_shoulder * t50;
-    let t64 = mul_add(s_right_shoulder, -t53, t63);
-    let t65 = mul_add(c_right_shoulder, t64, s_right_shoulder * t62);
-    let t66 = mul_add(
+    let t30 = mul_add(2.0, t28, p.right_elbow_origin_x * t15);
+    let t31 = p.right_shoulder_inertia_xx + mul_add(t24, t14, p.right_elbow_inertia_xx * t12);
+    let t32 = (p.right_shoulder_inertia_yy + t22)
+        + (mul_add(t24, t12, p.right_elbow_inertia_xx * t14) + t30);
+    let t33 = (p.right_shoulder_inertia_zz + t22) + (t25 + t30);
+    h[9][9] = t33;
+    let t34 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t35 = p.right_mount_y * t34;
+    let t36 = t11 + (t26 + t15);
+    let t37 = s_right_shoulder * t27;
+    let t38 = mul_add(c_right_shoulder, t36, -t37);
+    h[6][9] = t38;
+    h[9][6] = t38;
+    let t39 = c_right_shoulder * t27;
+    let t40 = mul_add(s_right_shoulder, t36, t39);
+    let t41 = p.right_mount_y * t40;
+    let t42 = s_right_shoulder * t29;
+    let t43 = mul_add(c_right_shoulder, t31, -t42);
+    let t44 = c_right_shoulder * t29;
+    let t45 = mul_add(s_right_shoulder, -t32, t44);
+    let t46 = mul_add(c_right_shoulder, t45, s_right_shoulder * t43);
+    let t47 = mul_add(
         c_right_shoulder,
-        mul_add(c_right_shoulder, t53, t61),
-        s_right_shoulder * mul_add(s_right_shoulder, t52, t63),
+        mul_add(c_right_shoulder, t32, t42),
+        s_right_shoulder * mul_add(s_right_shoulder, t31, t44),
     );
-    let t67 = 0.00000000000000006123233995736766 * t54;
-    let t68 = p.right_mount_z * t59;
-    let t69 = t60;
-    let t70 = mul_add(
+    let t48 = 0.00000000000000006123233995736766 * t33;
+    let t49 = p.right_mount_z * t40;
+    let t50 = t41;
+    let t51 = mul_add(
         2.0,
-        mul_add(0.00000000000000006123233995736766, t60, t68),
-        t55 * mul_add(p.right_mount_y, p.right_mount_y, t10),
+        mul_add(0.00000000000000006123233995736766, t41, t49),
+        t34 * mul_add(p.right_mount_y, p.right_mount_y, t10),
     );
-    let t71 = p.right_mount_y * t58;
-    let t72 = p.right_mount_z * t58;
-    let t73 = mul_add(p.left_elbow_origin_x, -t21, mul_add(t48, -t6, p.left_elbow_inertia_xx * t6));
-    let t74 = mul_add(2.0, t32, p.left_elbow_origin_x * t8);
-    let t75 = p.left_shoulder_inertia_xx + mul_add(t48, t7, p.left_elbow_inertia_xx * t5);
-    let t76 = (p.left_shoulder_inertia_yy + t25)
-        + (mul_add(t48, t5, p.left_elbow_inertia_xx * t7) + t74);
-    let t77 = (p.left_shoulder_inertia_zz + t25) + (t34 + t74);
-    h[7][7] = t77;
-    let t78 = p.left_shoulder_mass + p.left_elbow_mass;
-    let t79 = p.left_mount_y * t78;
-    let t80 = t4 + (t8 + t20);
-    let t81 = mul_add(c_left_shoulder, t80, -t22);
-    let h_6_7 = -t81;
+    let t52 = p.right_mount_y * t38;
+    let t53 = p.right_mount_z * t38;
+    let t54 = c_left_elbow * t9;
+    let t55 = s_left_elbow * t9;
+    let t56 = p.left_elbow_origin_x * t54;
+    let t57 = mul_add(p.left_elbow_origin_x, -t55, mul_add(t20, -t6, p.left_elbow_inertia_xx * t6));
+    let t58 = mul_add(2.0, t56, p.left_elbow_origin_x * t8);
+    let t59 = p.left_shoulder_inertia_xx + mul_add(t20, t7, p.left_elbow_inertia_xx * t5);
+    let t60 = (p.left_shoulder_inertia_yy + t18)
+        + (mul_add(t20, t5, p.left_elbow_inertia_xx * t7) + t58);
+    let t61 = (p.left_shoulder_inertia_zz + t18) + (t21 + t58);
+    h[7][7] = t61;
+    let t62 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t63 = p.left_mount_y * t62;
+    let t64 = t4 + (t54 + t8);
+    let t65 = s_left_shoulder * t55;
+    let t66 = mul_add(c_left_shoulder, t64, -t65);
+    let h_6_7 = -t66;
     h[6][7] = h_6_7;
     h[7][6] = h_6_7;
-    let t82 = mul_add(s_left_shoulder, t80, t24);
-    let t83 = p.left_mount_y * t82;
-    let t84 = s_left_shoulder * t73;
-    let t85 = mul_add(c_left_shoulder, t75, -t84);
-    let t86 = c_left_shoulder * t73;
-    let t87 = mul_add(s_left_shoulder, -t76, t86);
-    let t88 = mul_add(c_left_shoulder, t87, s_left_shoulder * t85);
-    let t89 = mul_add(
+    let t67 = c_left_shoulder * t55;
+    let t68 = mul_add(s_left_shoulder, t64, t67);
+    let t69 = p.left_mount_y * t68;
+    let t70 = s_left_shoulder * t57;
+    let t71 = mul_add(c_left_shoulder, t59, -t70);
+    let t72 = c_left_shoulder * t57;
+    let t73 = mul_add(s_left_shoulder, -t60, t72);
+    let t74 = mul_add(c_left_shoulder, t73, s_left_shoulder * t71);
+    let t75 = mul_add(
         c_left_shoulder,
-        mul_add(c_left_shoulder, t76, t84),
-        s_left_shoulder * mul_add(s_left_shoulder, t75, t86),
+        mul_add(c_left_shoulder, t60, t70),
+        s_left_shoulder * mul_add(s_left_shoulder, t59, t72),
     );
-    let t90 = 0.00000000000000006123233995736766 * t77;
-    let t91 = t83;
-    let t92 = p.left_mount_z * t82;
-    let t93 = mul_add(
+    let t76 = 0.00000000000000006123233995736766 * t61;
+    let t77 = t69;
+    let t78 = p.left_mount_z * t68;
+    let t79 = mul_add(
         2.0,
-        mul_add(0.00000000000000006123233995736766, t83, -t92),
-        t78 * mul_add(p.left_mount_y, p.left_mount_y, t3),
+        mul_add(0.00000000000000006123233995736766, t69, -t78),
+        t62 * mul_add(p.left_mount_y, p.left_mount_y, t3),
     );
-    let t94 = p.left_mount_y * t81;
-    let t95 = p.left_mount_z * t81;
-    let t96 = (p.torso_lift_mass + t55) + t78;
-    h[6][6] = t96;
-    let t97 = p.torso_mount_x * t96;
-    let t98 = c_pitch * t96;
-    let h_2_6 = c_roll * t98;
+    let t80 = p.left_mount_y * t66;
+    let t81 = p.left_mount_z * t66;
+    let t82 = (p.torso_lift_mass + t34) + t62;
+    h[6][6] = t82;
+    let t83 = p.torso_mount_x * t82;
+    let t84 = c_pitch * t82;
+    let h_2_6 = c_roll * t84;
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t99 = s_pitch * t96;
-    let t100 = t1 * t96;
-    let t101 = t58 + t81;
-    let t102 = mul_add(0.00000000000000006123233995736766, t59, t56)
-        + mul_add(0.00000000000000006123233995736766, t82, t79);
-    let h_4_6 = c_pitch * t102;
+    let t85 = s_pitch * t82;
+    let t86 = t1 * t82;
+    let t87 = t38 + t66;
+    let t88 = mul_add(0.00000000000000006123233995736766, t40, t35)
+        + mul_add(0.00000000000000006123233995736766, t68, t63);
+    let h_4_6 = c_pitch * t88;
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t103 = c_roll * t102;
-    let t104 = (t2 + mul_add(p.right_mount_z, t55, t59)) + mul_add(p.left_mount_z, t78, -t82);
-    let t105 = mul_add(2.0 * t1, t104, t1 * t100);
-    let t106 = t104 + t100;
-    let t107 = p.torso_mount_x * t101;
-    let t108 = p.torso_mount_z * t106;
-    let t109 = mul_add(2.0, t107 + t108, t96 * mul_add(p.torso_mount_x, p.torso_mount_x, t0));
-    let t110 = mul_add(
+    let t89 = c_roll * t88;
+    let t90 = (t2 + mul_add(p.right_mount_z, t34, t40)) + mul_add(p.left_mount_z, t62, -t68);
+    let t91 = mul_add(2.0 * t1, t90, t1 * t86);
+    let t92 = t90 + t86;
+    let t93 = p.torso_mount_x * t87;
+    let t94 = p.torso_mount_z * t92;
+    let t95 = mul_add(2.0, t93 + t94, t82 * mul_add(p.torso_mount_x, p.torso_mount_x, t0));
+    let t96 = mul_add(
         p.torso_mount_x,
-        -t102,
-        mul_add(0.00000000000000006123233995736766, t65, -t71)
-            + mul_add(0.00000000000000006123233995736766, t88, -t94),
+        -t88,
+        mul_add(0.00000000000000006123233995736766, t46, -t52)
+            + mul_add(0.00000000000000006123233995736766, t74, -t80),
     );
-    let t111 = mul_add(
+    let t97 = mul_add(
         p.torso_mount_z,
-        -t101,
+        -t87,
         mul_add(
             p.torso_mount_x,
-            -t106,
-            mul_add(p.torso_mount_z, -t97, mul_add(t1, -t101, (t65 - t72) + (-t88 - t95))),
+            -t92,
+            mul_add(p.torso_mount_z, -t83, mul_add(t1, -t87, (t46 - t53) + (-t74 - t81))),
         ),
     );
-    let t112 = mul_add(
+    let t98 = mul_add(
         p.torso_mount_z,
-        -t102,
+        -t88,
         mul_add(
             t1,
-            -t102,
+            -t88,
             mul_add(
                 p.right_mount_z,
-                -t56,
+                -t35,
                 mul_add(
                     0.00000000000000006123233995736766,
-                    -t68,
-                    mul_add(0.00000000000000006123233995736766, t66, -t67),
+                    -t49,
+                    mul_add(0.00000000000000006123233995736766, t47, -t48),
                 )
-                    - t69,
+                    - t50,
             )
                 + mul_add(
                     p.left_mount_z,
-                    -t79,
+                    -t63,
                     mul_add(
                         0.00000000000000006123233995736766,
-                        -t92,
-                        mul_add(0.00000000000000006123233995736766, -t89, t90) + t91,
+                        -t78,
+                        mul_add(0.00000000000000006123233995736766, -t75, t76) + t77,
                     ),
                 ),
         ),
     );
-    let t113 = t101 + t97;
-    let t114 = mul_add(p.torso_mount_z, t96, t106);
-    let t115 = p.platform_inertia_xx
+    let t99 = t87 + t83;
+    let t100 = mul_add(p.torso_mount_z, t82, t92);
+    let t101 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t107,
+                -t93,
                 mul_add(
                     p.torso_mount_x,
-                    -t97,
-                    (((p.torso_lift_inertia_xx + t47)
-                                + (mul_add(s_right_shoulder, -t64, c_right_shoulder * t62) + t70))
-                            + (mul_add(s_left_shoulder, -t87, c_left_shoulder * t85) + t93))
-                        + t105,
+                    -t83,
+                    (((p.torso_lift_inertia_xx + t17)
+                                + (mul_add(s_right_shoulder, -t45, c_right_shoulder * t43) + t51))
+                            + (mul_add(s_left_shoulder, -t73, c_left_shoulder * t71) + t79))
+                        + t91,
                 ),
             )
-                + t109);
-    let t116 = p.platform_inertia_yy
-        + (((((p.torso_lift_inertia_yy + t47)
+                + t95);
+    let t102 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t17)
                             + (mul_add(
                                     0.00000000000000012246467991473532,
-                                    -t69,
+                                    -t50,
                                     mul_add(
                                         p.right_mount_y,
-                                        -t56,
+                                        -t35,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t66,
-                                            t54,
+                                            t47,
+                                            t33,
                                         ),
                                     ),
                                 )
-                                    + t70))
+                                    + t51))
                         + (mul_add(
                                 0.00000000000000012246467991473532,
-                                -t91,
+                                -t77,
                                 mul_add(
                                     p.left_mount_y,
-                                    -t79,
+                                    -t63,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t89,
-                                        t77,
+                                        t75,
+                                        t61,
                                     ),
                                 ),
                             )
-                                + t93))
-                    + t105)
-                + t109);
-    h[5][5] = t116;
-    let t117 = p.platform_inertia_zz
+                                + t79))
+                    + t91)
+                + t95);
+    h[5][5] = t102;
+    let t103 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t108,
+                -t94,
                 mul_add(
-                    t96,
+                    t82,
                     -t0,
                     (p.torso_lift_inertia_zz
                             + (mul_add(
                                     2.0,
-                                    -t68,
+                                    -t49,
                                     mul_add(
-                                        t55,
+                                        t34,
                                         -t10,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t54,
-                                            t66,
+                                            t33,
+                                            t47,
                                         ),
                                     ),
                                 )
-                                    + t70))
+                                    + t51))
                         + (mul_add(
                                 2.0,
-                                t92,
+                                t78,
                                 mul_add(
-                                    t78,
+                                    t62,
                                     -t3,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t77,
-                                        t89,
+                                        t61,
+                                        t75,
                                     ),
                                 ),
                             )
-                                + t93),
+                                + t79),
                 ),
             )
-                + t109);
-    let t118 = p.platform_mass + t96;
-    h[0][0] = t118;
-    h[1][1] = t118;
-    h[2][2] = t118;
-    let t119 = mul_add(s_pitch, t114, c_pitch * t113);
-    let t120 = mul_add(s_pitch, -t113, c_pitch * t114);
-    let t121 = s_pitch * t111;
-    let t122 = mul_add(c_pitch, t115, t121);
-    let t123 = mul_add(s_pitch, t112, c_pitch * t110);
-    h[4][5] = t123;
-    h[5][4] = t123;
-    let t124 = c_pitch * t111;
-    let t125 = mul_add(s_pitch, t117, t124);
-    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t122, c_pitch * t125), s_roll * t123);
+                + t95);
+    let t104 = p.platform_mass + t82;
+    h[0][0] = t104;
+    h[1][1] = t104;
+    h[2][2] = t104;
+    let t105 = mul_add(s_pitch, t100, c_pitch * t99);
+    let t106 = mul_add(s_pitch, -t99, c_pitch * t100);
+    let t107 = s_pitch * t97;
+    let t108 = mul_add(c_pitch, t101, t107);
+    let t109 = mul_add(s_pitch, t98, c_pitch * t96);
+    h[4][5] = t109;
+    h[5][4] = t109;
+    let t110 = c_pitch * t97;
+    let t111 = mul_add(s_pitch, t103, t110);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t108, c_pitch * t111), s_roll * t109);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_pitch, t125, c_pitch * t122);
-    let t126 = mul_add(s_pitch, -t110, c_pitch * t112);
-    let t127 = mul_add(s_roll, -t120, t103);
-    let h_0_3 = mul_add(c_yaw, -t127, -s_yaw * t119);
+    h[4][4] = mul_add(s_pitch, t111, c_pitch * t108);
+    let t112 = mul_add(s_pitch, -t96, c_pitch * t98);
+    let t113 = mul_add(s_roll, -t106, t89);
+    let h_0_3 = mul_add(c_yaw, -t113, -s_yaw * t105);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_yaw, -t127, c_yaw * t119);
+    let h_1_3 = mul_add(s_yaw, -t113, c_yaw * t105);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t127;
-    h[4][2] = t127;
-    let t128 = mul_add(s_roll, t116, c_roll * t126);
+    h[2][4] = t113;
+    h[4][2] = t113;
+    let t114 = mul_add(s_roll, t102, c_roll * t112);
     h[3][3] = mul_add(
         c_roll,
         mul_add(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t115, t124),
-                c_pitch * mul_add(c_pitch, t117, -t121),
+                -mul_add(s_pitch, -t101, t110),
+                c_pitch * mul_add(c_pitch, t103, -t107),
             ),
-            s_roll * t126,
+            s_roll * t112,
         ),
-        s_roll * t128,
+        s_roll * t114,
     );
-    h[3][5] = t128;
-    h[5][3] = t128;
-    let t129 = mul_add(c_roll, -t120, -s_roll * t102);
-    let h_0_4 = -s_yaw * t129;
+    h[3][5] = t114;
+    h[5][3] = t114;
+    let t115 = mul_add(c_roll, -t106, -s_roll * t88);
+    let h_0_4 = -s_yaw * t115;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_yaw * t129;
+    let h_1_4 = c_yaw * t115;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t130 = -t119;
-    let h_2_5 = c_roll * t130;
+    let t116 = -t105;
+    let h_2_5 = c_roll * t116;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
-    let t131 = s_roll * t130;
-    let h_0_5 = mul_add(s_yaw, t131, c_yaw * t120);
+    let t117 = s_roll * t116;
+    let h_0_5 = mul_add(s_yaw, t117, c_yaw * t106);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(c_yaw, -t131, s_yaw * t120);
+    let h_1_5 = mul_add(c_yaw, -t117, s_yaw * t106);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t132 = -t113;
-    let h_3_6 = mul_add(s_pitch, -t103, s_roll * t132);
+    let t118 = -t99;
+    let h_3_6 = mul_add(s_pitch, -t89, s_roll * t118);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    h[5][6] = t132;
-    h[6][5] = t132;
-    let t133 = s_roll * t98;
-    let h_0_6 = mul_add(s_yaw, t133, c_yaw * t99);
+    h[5][6] = t118;
+    h[6][5] = t118;
+    let t119 = s_roll * t84;
+    let h_0_6 = mul_add(s_yaw, t119, c_yaw * t85);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = mul_add(c_yaw, -t133, s_yaw * t99);
+    let h_1_6 = mul_add(c_yaw, -t119, s_yaw * t85);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t134 = -t82;
-    let t135 = p.torso_mount_x * t81;
-    let t136 = mul_add(
+    let t120 = -t68;
+    let t121 = p.torso_mount_x * t66;
+    let t122 = mul_add(
         0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t81,
+        -t66,
         mul_add(
             0.00000000000000006123233995736766 * t1,
-            -t81,
-            mul_add(0.00000000000000006123233995736766, -t95, -t94),
+            -t66,
+            mul_add(0.00000000000000006123233995736766, -t81, -t80),
         ),
     );
-    let t137 = mul_add(t1, t134, mul_add(p.left_mount_z, t134, t77))
-        + mul_add(p.torso_mount_z, t134, t135);
-    h[5][7] = t137;
-    h[7][5] = t137;
-    let t138 = mul_add(
+    let t123 = mul_add(t1, t120, mul_add(p.left_mount_z, t120, t61))
+        + mul_add(p.torso_mount_z, t120, t121);
+    h[5][7] = t123;
+    h[7][5] = t123;
+    let t124 = mul_add(
         0.00000000000000006123233995736766,
-        t135,
-        mul_add(p.left_mount_y, -t134, t90),
+        t121,
+        mul_add(p.left_mount_y, -t120, t76),
     );
-    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t136, c_pitch * t138), s_roll * t137);
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t122, c_pitch * t124), s_roll * t123);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = mul_add(s_pitch, t138, c_pitch * t136);
+    let h_4_7 = mul_add(s_pitch, t124, c_pitch * t122);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t139 = mul_add(s_pitch, -t81, c_pitch * t134);
-    let t140 = mul_add(c_pitch, -t81, -s_pitch * t134);
-    let h_2_7 = mul_add(0.00000000000000006123233995736766 * s_roll, t81, c_roll * t140);
+    let t125 = mul_add(s_pitch, -t66, c_pitch * t120);
+    let t126 = mul_add(c_pitch, -t66, -s_pitch * t120);
+    let h_2_7 = mul_add(0.00000000000000006123233995736766 * s_roll, t66, c_roll * t126);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t141 = mul_add(s_roll, -t140, 0.00000000000000006123233995736766 * c_roll * t81);
-    let h_0_7 = mul_add(s_yaw, -t141, c_yaw * t139);
+    let t127 = mul_add(s_roll, -t126, 0.00000000000000006123233995736766 * c_roll * t66);
+    let h_0_7 = mul_add(s_yaw, -t127, c_yaw * t125);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = mul_add(c_yaw, t141, s_yaw * t139);
+    let h_1_7 = mul_add(c_yaw, t127, s_yaw * t125);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t142 = mul_add(
-        -0.00000000000000006123233995736766 * p.torso_mount_z,
-        t26,
-        mul_add(
-            -0.00000000000000006123233995736766 * t1,
-            t26,
-            mul_add(
-                0.00000000000000006123233995736766 * p.left_mount_z,
-                -t26,
-                -p.left_mount_y * t26,
-            ),
-        ),
-    );
-    let t143 = mul_add(t1, t28, mul_add(p.left_mount_z, t28, t35))
-        + mul_add(p.torso_mount_z, t28, t27);
-    h[5][8] = t143;
-    h[8][5] = t143;
-    let t144 = mul_add(
-        0.00000000000000006123233995736766,
-        t27,
-        mul_add(p.left_mount_y, -t28, 0.00000000000000006123233995736766 * t35),
-    );
-    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t142, c_pitch * t144), s_roll * t143);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_4_8 = mul_add(s_pitch, t144, c_pitch * t142);
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let t145 = -t59;
-    let t146 = p.torso_mount_x * t58;
-    let t147 = mul_add(
+    let t128 = t21 + t56;
+    h[7][8] = t128;
+    h[8][7] = t128;
+    let t129 = mul_add(s_left_shoulder, -t54, -t67);
+    let t130 = mul_add(c_left_shoulder, t54, -t65);
+    let h_6_8 = -t130;
+    h[6][8] = h_6_8;
+    h[8][6] = h_6_8;
+    let t131 = p.torso_mount_x * t130;
+    let t132 = mul_add(
         0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t58,
+        -t130,
         mul_add(
             0.00000000000000006123233995736766 * t1,
-            -t58,
-            mul_add(0.00000000000000006123233995736766, -t72, t71),
-        ),
-    );
-    let t148 = mul_add(t1, t145, mul_add(p.right_mount_z, t145, -t54))
-        + mul_add(p.torso_mount_z, t145, -t146);
-    h[5][9] = t148;
-    h[9][5] = t148;
-    let t149 = mul_add(
-        0.00000000000000006123233995736766,
-        t146,
-        mul_add(p.right_mount_y, -t145, t67),
-    );
-    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t147, c_pitch * t149), s_roll * t148);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_pitch, t149, c_pitch * t147);
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let t150 = mul_add(s_pitch, t58, c_pitch * t145);
-    let t151 = mul_add(s_pitch, -t145, c_pitch * t58);
-    let h_2_9 = mul_add(0.00000000000000006123233995736766 * s_roll, t58, c_roll * t151);
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let t152 = mul_add(s_roll, -t151, 0.00000000000000006123233995736766 * c_roll * t58);
-    let h_0_9 = mul_add(s_yaw, -t152, c_yaw * t150);
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_1_9 = mul_add(c_yaw, t152, s_yaw * t150);
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let t153 = mul_add(
-        -0.00000000000000006123233995736766 * p.torso_mount_z,
-        t37,
-        mul_add(
-            -0.00000000000000006123233995736766 * t1,
-            t37,
+            -t130,
             mul_add(
-                0.00000000000000006123233995736766 * p.right_mount_z,
-                -t37,
-                p.right_mount_y * t37,
+                0.00000000000000006123233995736766 * p.left_mount_z,
+                -t130,
+                -p.left_mount_y * t130,
             ),
         ),
     );
-    let t154 = mul_add(t1, t39, mul_add(p.right_mount_z, t39, -t46))
-        + mul_add(p.torso_mount_z, t39, -t38);
-    h[5][10] = t154;
-    h[10][5] = t154;
-    let t155 = mul_add(
+    let t133 = mul_add(t1, t129, mul_add(p.left_mount_z, t129, t128))
+        + mul_add(p.torso_mount_z, t129, t131);
+    h[5][8] = t133;
+    h[8][5] = t133;
+    let t134 = mul_add(
         0.00000000000000006123233995736766,
-        t38,
-        mul_add(p.right_mount_y, -t39, 0.00000000000000006123233995736766 * t46),
+        t131,
+        mul_add(p.left_mount_y, -t129, 0.00000000000000006123233995736766 * t128),
     );
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t153, c_pitch * t155), s_roll * t154);
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t132, c_pitch * t134), s_roll * t133);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    let h_4_8 = mul_add(s_pitch, t134, c_pitch * t132);
+    h[4][8] = h_4_8;
+    h[8][4] = h_4_8;
+    let t135 = mul_add(s_pitch, -t130, c_pitch * t129);
+    let t136 = mul_add(c_pitch, -t130, -s_pitch * t129);
+    let h_2_8 = mul_add(0.00000000000000006123233995736766 * s_roll, t130, c_roll * t136);
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
+    let t137 = mul_add(s_roll, -t136, 0.00000000000000006123233995736766 * c_roll * t130);
+    let h_0_8 = mul_add(s_yaw, -t137, c_yaw * t135);
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = mul_add(c_yaw, t137, s_yaw * t135);
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
+    let t138 = -t40;
+    let t139 = p.torso_mount_x * t38;
+    let t140 = mul_add(
+        0.00000000000000006123233995736766 * p.torso_mount_z,
+        -t38,
+        mul_add(
+            0.00000000000000006123233995736766 * t1,
+            -t38,
+            mul_add(0.00000000000000006123233995736766, -t53, t52),
+        ),
+    );
+    let t141 = mul_add(t1, t138, mul_add(p.right_mount_z, t138, -t33))
+        + mul_add(p.torso_mount_z, t138, -t139);
+    h[5][9] = t141;
+    h[9][5] = t141;
+    let t142 = mul_add(
+        0.00000000000000006123233995736766,
+        t139,
+        mul_add(p.right_mount_y, -t138, t48),
+    );
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t140, c_pitch * t142), s_roll * t141);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    let h_4_9 = mul_add(s_pitch, t142, c_pitch * t140);
+    h[4][9] = h_4_9;
+    h[9][4] = h_4_9;
+    let t143 = mul_add(s_pitch, t38, c_pitch * t138);
+    let t144 = mul_add(s_pitch, -t138, c_pitch * t38);
+    let h_2_9 = mul_add(0.00000000000000006123233995736766 * s_roll, t38, c_roll * t144);
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
+    let t145 = mul_add(s_roll, -t144, 0.00000000000000006123233995736766 * c_roll * t38);
+    let h_0_9 = mul_add(s_yaw, -t145, c_yaw * t143);
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = mul_add(c_yaw, t145, s_yaw * t143);
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
+    let t146 = t25 + t28;
+    h[9][10] = t146;
+    h[10][9] = t146;
+    let t147 = mul_add(s_right_shoulder, -t26, -t39);
+    let t148 = mul_add(c_right_shoulder, t26, -t37);
+    h[6][10] = t148;
+    h[10][6] = t148;
+    let t149 = p.torso_mount_x * t148;
+    let t150 = mul_add(
+        0.00000000000000006123233995736766 * p.torso_mount_z,
+        -t148,
+        mul_add(
+            0.00000000000000006123233995736766 * t1,
+            -t148,
+            mul_add(
+                0.00000000000000006123233995736766 * p.right_mount_z,
+                -t148,
+                p.right_mount_y * t148,
+            ),
+        ),
+    );
+    let t151 = mul_add(t1, t147, mul_add(p.right_mount_z, t147, -t146))
+        + mul_add(p.torso_mount_z, t147, -t149);
+    h[5][10] = t151;
+    h[10][5] = t151;
+    let t152 = mul_add(
+        0.00000000000000006123233995736766,
+        t149,
+        mul_add(p.right_mount_y, -t147, 0.00000000000000006123233995736766 * t146),
+    );
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t150, c_pitch * t152), s_roll * t151);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = mul_add(s_pitch, t155, c_pitch * t153);
+    let h_4_10 = mul_add(s_pitch, t152, c_pitch * t150);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
+    let t153 = mul_add(s_pitch, t148, c_pitch * t147);
+    let t154 = mul_add(s_pitch, -t147, c_pitch * t148);
+    let h_2_10 = mul_add(0.00000000000000006123233995736766 * s_roll, t148, c_roll * t154);
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
+    let t155 = mul_add(s_roll, -t154, 0.00000000000000006123233995736766 * c_roll * t148);
+    let h_0_10 = mul_add(s_yaw, -t155, c_yaw * t153);
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = mul_add(c_yaw, t155, s_yaw * t153);
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -741,13 +741,12 @@ pub fn velocity_terms(
                                 pitch_dot * p.rear_right_point_x * t2,
                             ))));
     let t42 = yaw_dot * t0;
-    let t43 = 0.00000000000000006123233995736766 * t42;
-    let t44 = yaw_dot * t1;
-    let t45 = mul_add(pitch_dot, -w_platform_z, s_pitch * t44);
-    let t46 = mul_add(pitch_dot, w_platform_x, -c_pitch * t44);
-    let t47 = mul_add(-p.torso_mount_x, t42, mul_add(p.torso_mount_z, -t10, w_platform_x * t11))
+    let t43 = yaw_dot * t1;
+    let t44 = mul_add(pitch_dot, -w_platform_z, s_pitch * t43);
+    let t45 = mul_add(pitch_dot, w_platform_x, -c_pitch * t43);
+    let t46 = mul_add(-p.torso_mount_x, t42, mul_add(p.torso_mount_z, -t10, w_platform_x * t11))
         + mul_add(t12, -t6, -t12 * t10);
-    let t48 = mul_add(
+    let t47 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
@@ -760,41 +759,42 @@ pub fn velocity_terms(
             ),
         ),
     );
-    let t49 = mul_add(
-        -2.0 * w_platform_x,
-        torso_lift_dot,
+    let t48 = mul_add(
+        2.0 * w_platform_x,
+        -torso_lift_dot,
         mul_add(
             t12,
             t9,
             mul_add(
                 t12,
-                -t45,
-                mul_add(p.torso_mount_z, -t45, p.torso_mount_x * t46)
+                -t44,
+                mul_add(p.torso_mount_z, -t44, p.torso_mount_x * t45)
                     + mul_add(p.torso_mount_x, t8, p.torso_mount_z * t9),
             ),
         ),
     );
-    let t50 = mul_add(p.left_mount_z, t7, p.left_mount_y * t8)
-        + (t48 + mul_add(p.left_mount_y, -t46, p.left_mount_z * t42));
-    let t51 = mul_add(p.left_mount_y, -t6, w_platform_z * t17) + mul_add(p.left_mount_z, -t45, t49);
-    let t52 = mul_add(p.left_mount_z, -t6, -w_platform_y * t17) + mul_add(p.left_mount_y, t45, t47);
-    let t53 = t43 - t46;
-    let t54 = 0.00000000000000006123233995736766 * t46;
+    let t49 = mul_add(p.left_mount_z, t7, p.left_mount_y * t8)
+        + (t47 + mul_add(p.left_mount_y, -t45, p.left_mount_z * t42));
+    let t50 = mul_add(p.left_mount_y, -t6, w_platform_z * t17) + mul_add(p.left_mount_z, -t44, t48);
+    let t51 = mul_add(p.left_mount_z, -t6, -w_platform_y * t17) + mul_add(p.left_mount_y, t44, t46);
+    let t52 = 0.00000000000000006123233995736766 * t42;
+    let t53 = t52 - t45;
+    let t54 = 0.00000000000000006123233995736766 * t45;
     let t55 = t42 + t54;
-    let t56 = mul_add(0.00000000000000006123233995736766, t51, -t52);
-    let t57 = mul_add(0.00000000000000006123233995736766, t52, t51);
+    let t56 = mul_add(0.00000000000000006123233995736766, t50, -t51);
+    let t57 = mul_add(0.00000000000000006123233995736766, t51, t50);
     let t58 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t53, c_left_shoulder * t45),
+        mul_add(s_left_shoulder, t53, c_left_shoulder * t44),
     );
     let t59 = mul_add(
         left_shoulder_dot,
         -w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t45, c_left_shoulder * t53),
+        mul_add(s_left_shoulder, -t44, c_left_shoulder * t53),
     );
-    let t60 = mul_add(s_left_shoulder, t56, c_left_shoulder * t50);
-    let t61 = mul_add(s_left_shoulder, -t50, c_left_shoulder * t56);
+    let t60 = mul_add(s_left_shoulder, t56, c_left_shoulder * t49);
+    let t61 = mul_add(s_left_shoulder, -t49, c_left_shoulder * t56);
     let t62 = t60 + mul_add(p.left_elbow_origin_x, -t19, -p.left_elbow_origin_x * t22);
     let t63 = mul_add(p.left_elbow_origin_x, t18, mul_add(p.left_elbow_origin_x, t55, t61));
     let t64 = mul_add(
@@ -803,24 +803,24 @@ pub fn velocity_terms(
         mul_add(s_left_elbow, -t58, c_left_elbow * t59),
     );
     let t65 = mul_add(p.right_mount_z, t7, p.right_mount_y * t8)
-        + (t48 + mul_add(p.right_mount_y, -t46, p.right_mount_z * t42));
+        + (t47 + mul_add(p.right_mount_y, -t45, p.right_mount_z * t42));
     let t66 = mul_add(p.right_mount_y, -t6, w_platform_z * t28)
-        + mul_add(p.right_mount_z, -t45, t49);
+        + mul_add(p.right_mount_z, -t44, t48);
     let t67 = mul_add(p.right_mount_z, -t6, -w_platform_y * t28)
-        + mul_add(p.right_mount_y, t45, t47);
-    let t68 = t43 + t46;
+        + mul_add(p.right_mount_y, t44, t46);
+    let t68 = t52 + t45;
     let t69 = -t42 + t54;
     let t70 = mul_add(0.00000000000000006123233995736766, t66, t67);
     let t71 = mul_add(0.00000000000000006123233995736766, t67, -t66);
     let t72 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t68, c_right_shoulder * t45),
+        mul_add(s_right_shoulder, t68, c_right_shoulder * t44),
     );
     let t73 = mul_add(
         right_shoulder_dot,
         -w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t45, c_right_shoulder * t68),
+        mul_add(s_right_shoulder, -t44, c_right_shoulder * t68),
     );
     let t74 = mul_add(s_right_shoulder, t70, c_right_shoulder * t65);
     let t75 = mul_add(s_right_shoulder, -t65, c_right_shoulder * t70);
@@ -831,8 +831,8 @@ pub fn velocity_terms(
         -w_right_elbow_x,
         mul_add(s_right_elbow, -t72, c_right_elbow * t73),
     );
-    let t79 = mul_add(p.torso_lift_com_z, t7, mul_add(p.torso_lift_com_z, t42, t48));
-    let t80 = mul_add(p.torso_lift_com_z, t9, mul_add(p.torso_lift_com_z, -t45, t49));
+    let t79 = mul_add(p.torso_lift_com_z, t7, mul_add(p.torso_lift_com_z, t42, t47));
+    let t80 = mul_add(p.torso_lift_com_z, t9, mul_add(p.torso_lift_com_z, -t44, t48));
     let t81 = mul_add(p.left_shoulder_com_x, t18, mul_add(p.left_shoulder_com_x, t55, t61));
     let t82 = mul_add(p.left_shoulder_com_x, t20, mul_add(p.left_shoulder_com_x, -t59, t57));
     let t83 = p.left_elbow_mass * (mul_add(s_left_elbow, t63, c_left_elbow * t62)
@@ -1009,14 +1009,14 @@ pub fn velocity_terms(
     let t122 = mul_add(p.torso_lift_mass, t80, t107) + t119;
     let t123 = mul_add(
         p.torso_lift_mass,
-        t47 + mul_add(p.torso_lift_com_z, -t6, -p.torso_lift_com_z * t10),
+        t46 + mul_add(p.torso_lift_com_z, -t6, -p.torso_lift_com_z * t10),
         t108,
     )
         + t120;
     c[6] = t123;
     let t124 = mul_add(
         p.platform_inertia_xx,
-        t45,
+        t44,
         mul_add(p.platform_inertia_yy, -t9, p.platform_inertia_zz * t9),
     )
         + mul_add(
@@ -1030,7 +1030,7 @@ pub fn velocity_terms(
                         t13,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t45,
+                            t44,
                             mul_add(p.torso_lift_inertia_yy, -t9, p.torso_lift_inertia_zz * t9),
                         ),
                     )
@@ -1090,7 +1090,7 @@ pub fn velocity_terms(
         + t125;
     let t126 = mul_add(
         p.platform_inertia_zz,
-        t46,
+        t45,
         mul_add(p.platform_inertia_xx, -t8, p.platform_inertia_yy * t8),
     )
         + mul_add(
@@ -1098,7 +1098,7 @@ pub fn velocity_terms(
             t122,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t46,
+                    t45,
                     mul_add(p.torso_lift_inertia_xx, -t8, p.torso_lift_inertia_yy * t8),
                 )
                     + mul_add(
@@ -1218,31 +1218,31 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                 ))
             + p.rear_right_free_length + h_rear_right);
     let t18 = s_right_elbow * t13;
-    let t19 = s_left_elbow * t9;
-    let t20 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t21 = mul_add(
+    let t19 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t20 = mul_add(
         p.right_shoulder_mass,
         p.right_shoulder_com_x,
-        mul_add(c_right_elbow, t13, p.right_elbow_origin_x * p.right_elbow_mass),
+        mul_add(p.right_elbow_origin_x, p.right_elbow_mass, c_right_elbow * t13),
     );
-    g[9] = -mul_add(t11, -t18, t12 * t21);
-    let t22 = mul_add(s_right_shoulder, t21, c_right_shoulder * t18);
+    g[9] = -mul_add(t11, -t18, t12 * t20);
+    let t21 = mul_add(c_right_shoulder, t18, s_right_shoulder * t20);
+    let t22 = s_left_elbow * t9;
     let t23 = p.left_shoulder_mass + p.left_elbow_mass;
     let t24 = mul_add(
         p.left_shoulder_mass,
         p.left_shoulder_com_x,
-        mul_add(c_left_elbow, t9, p.left_elbow_origin_x * p.left_elbow_mass),
+        mul_add(p.left_elbow_origin_x, p.left_elbow_mass, c_left_elbow * t9),
     );
-    g[7] = -mul_add(t7, -t19, t8 * t24);
-    let t25 = mul_add(s_left_shoulder, t24, c_left_shoulder * t19);
-    let t26 = (p.torso_lift_mass + t20) + t23;
+    g[7] = -mul_add(t7, -t22, t8 * t24);
+    let t25 = mul_add(c_left_shoulder, t22, s_left_shoulder * t24);
+    let t26 = (p.torso_lift_mass + t19) + t23;
     g[2] = mul_add(-p.gravity_z, p.platform_mass + t26, -t17 - t16 - t15 - t14);
     g[6] = -t4 * t26;
     let t27 = mul_add(
         p.torso_mount_x,
         t26,
-        mul_add(c_right_shoulder, t21, -s_right_shoulder * t18)
-            + mul_add(c_left_shoulder, t24, -s_left_shoulder * t19),
+        mul_add(s_right_shoulder, -t18, c_right_shoulder * t20)
+            + mul_add(s_left_shoulder, -t22, c_left_shoulder * t24),
     );
     let t28 = mul_add(
         p.torso_mount_z,
@@ -1250,7 +1250,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         mul_add(
             torso_lift + p.torso_lift_origin_z,
             t26,
-            mul_add(p.torso_lift_mass, p.torso_lift_com_z, mul_add(p.right_mount_z, t20, t22))
+            mul_add(p.torso_lift_mass, p.torso_lift_com_z, mul_add(p.right_mount_z, t19, t21))
                 + mul_add(p.left_mount_z, t23, -t25),
         ),
     );
@@ -1259,8 +1259,8 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
         -t0,
         p.gravity_z * c_roll * (mul_add(
                 p.right_mount_y,
-                t20,
-                0.00000000000000006123233995736766 * t22,
+                t19,
+                0.00000000000000006123233995736766 * t21,
             )
                 + mul_add(p.left_mount_y, t23, 0.00000000000000006123233995736766 * t25)),
     )
@@ -2049,216 +2049,175 @@ pub fn dynamics_terms(
                             mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t21),
                         )
                             - mul_add(t1, -t20, pitch_dot * p.rear_right_point_x * t3))));
-    let t81 = c_right_elbow * t72;
-    let t82 = s_right_elbow * t72;
-    let t83 = s_right_shoulder * t82;
-    let t84 = c_left_elbow * t50;
-    let t85 = s_left_elbow * t50;
-    let t86 = s_left_shoulder * t85;
-    let t87 = c_right_shoulder * t82;
-    let t88 = c_left_shoulder * t85;
-    let t89 = p.left_shoulder_com_x * t40;
-    let t90 = mul_add(c_left_shoulder, t84, -t86);
-    let h_6_8 = -t90;
-    h[6][8] = h_6_8;
-    h[8][6] = h_6_8;
-    let t91 = p.torso_mount_x * t90;
-    let t92 = mul_add(s_left_shoulder, -t84, -t88);
-    let t93 = mul_add(c_pitch, t92, -s_pitch * t90);
-    let t94 = mul_add(s_pitch, -t92, -c_pitch * t90);
-    let h_2_8 = mul_add(0.00000000000000006123233995736766 * s_roll, t90, c_roll * t94);
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let t95 = mul_add(s_roll, -t94, 0.00000000000000006123233995736766 * c_roll * t90);
-    let h_0_8 = mul_add(s_yaw, -t95, c_yaw * t93);
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_1_8 = mul_add(s_yaw, t93, c_yaw * t95);
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let t96 = p.left_elbow_origin_x * t84;
-    let t97 = p.left_elbow_com_x * t50;
-    let t98 = p.left_elbow_inertia_zz + t97;
-    h[8][8] = t98;
-    let t99 = t96 + t98;
-    h[7][8] = t99;
-    h[8][7] = t99;
-    let t100 = p.right_shoulder_com_x * t62;
-    let t101 = mul_add(c_right_shoulder, t81, -t83);
-    h[6][10] = t101;
-    h[10][6] = t101;
-    let t102 = p.torso_mount_x * t101;
-    let t103 = mul_add(s_right_shoulder, -t81, -t87);
-    let t104 = mul_add(c_pitch, t103, s_pitch * t101);
-    let t105 = mul_add(s_pitch, -t103, c_pitch * t101);
-    let h_2_10 = mul_add(0.00000000000000006123233995736766 * s_roll, t101, c_roll * t105);
-    h[2][10] = h_2_10;
-    h[10][2] = h_2_10;
-    let t106 = mul_add(s_roll, -t105, 0.00000000000000006123233995736766 * c_roll * t101);
-    let h_0_10 = mul_add(s_yaw, -t106, c_yaw * t104);
-    h[0][10] = h_0_10;
-    h[10][0] = h_0_10;
-    let h_1_10 = mul_add(s_yaw, t104, c_yaw * t106);
-    h[1][10] = h_1_10;
-    h[10][1] = h_1_10;
-    let t107 = p.right_elbow_origin_x * t81;
-    let t108 = p.right_elbow_com_x * t72;
-    let t109 = p.right_elbow_inertia_zz + t108;
-    h[10][10] = t109;
-    let t110 = t107 + t109;
-    h[9][10] = t110;
-    h[10][9] = t110;
-    let t111 = p.torso_lift_com_z * t25;
-    let t112 = p.left_elbow_inertia_yy + t97;
-    let t113 = p.right_elbow_inertia_yy + t108;
-    let t114 = mul_add(
+    let t81 = p.torso_lift_com_z * t25;
+    let t82 = p.left_shoulder_com_x * t40;
+    let t83 = p.left_elbow_com_x * t50;
+    let t84 = p.left_elbow_inertia_yy + t83;
+    let t85 = p.left_elbow_inertia_zz + t83;
+    h[8][8] = t85;
+    let t86 = p.right_shoulder_com_x * t62;
+    let t87 = p.right_elbow_com_x * t72;
+    let t88 = p.right_elbow_inertia_yy + t87;
+    let t89 = p.right_elbow_inertia_zz + t87;
+    h[10][10] = t89;
+    let t90 = c_right_elbow * t72;
+    let t91 = s_right_elbow * t72;
+    let t92 = p.right_elbow_origin_x * t90;
+    let t93 = mul_add(
         p.right_elbow_origin_x,
-        -t82,
-        mul_add(t113, -t64, p.right_elbow_inertia_xx * t64),
+        -t91,
+        mul_add(t88, -t64, p.right_elbow_inertia_xx * t64),
     );
-    let t115 = mul_add(2.0, t107, p.right_elbow_origin_x * t69);
-    let t116 = p.right_shoulder_inertia_xx + mul_add(t113, t65, p.right_elbow_inertia_xx * t63);
-    let t117 = (p.right_shoulder_inertia_yy + t100)
-        + (mul_add(t113, t63, p.right_elbow_inertia_xx * t65) + t115);
-    let t118 = (p.right_shoulder_inertia_zz + t100) + (t109 + t115);
-    h[9][9] = t118;
-    let t119 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t120 = p.right_mount_y * t119;
-    let t121 = t62 + (t69 + t81);
-    g[9] = -mul_add(t60, -t82, t61 * t121);
-    let t122 = mul_add(c_right_shoulder, t121, -t83);
-    h[6][9] = t122;
-    h[9][6] = t122;
-    let t123 = mul_add(s_right_shoulder, t121, t87);
-    let t124 = p.right_mount_y * t123;
-    let t125 = s_right_shoulder * t114;
-    let t126 = mul_add(c_right_shoulder, t116, -t125);
-    let t127 = c_right_shoulder * t114;
-    let t128 = mul_add(s_right_shoulder, -t117, t127);
-    let t129 = mul_add(c_right_shoulder, t128, s_right_shoulder * t126);
-    let t130 = mul_add(
+    let t94 = mul_add(2.0, t92, p.right_elbow_origin_x * t69);
+    let t95 = p.right_shoulder_inertia_xx + mul_add(t88, t65, p.right_elbow_inertia_xx * t63);
+    let t96 = (p.right_shoulder_inertia_yy + t86)
+        + (mul_add(t88, t63, p.right_elbow_inertia_xx * t65) + t94);
+    let t97 = (p.right_shoulder_inertia_zz + t86) + (t89 + t94);
+    h[9][9] = t97;
+    let t98 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t99 = p.right_mount_y * t98;
+    let t100 = t62 + (t90 + t69);
+    g[9] = -mul_add(t60, -t91, t61 * t100);
+    let t101 = s_right_shoulder * t91;
+    let t102 = mul_add(c_right_shoulder, t100, -t101);
+    h[6][9] = t102;
+    h[9][6] = t102;
+    let t103 = c_right_shoulder * t91;
+    let t104 = mul_add(s_right_shoulder, t100, t103);
+    let t105 = p.right_mount_y * t104;
+    let t106 = s_right_shoulder * t93;
+    let t107 = mul_add(c_right_shoulder, t95, -t106);
+    let t108 = c_right_shoulder * t93;
+    let t109 = mul_add(s_right_shoulder, -t96, t108);
+    let t110 = mul_add(c_right_shoulder, t109, s_right_shoulder * t107);
+    let t111 = mul_add(
         c_right_shoulder,
-        mul_add(c_right_shoulder, t117, t125),
-        s_right_shoulder * mul_add(s_right_shoulder, t116, t127),
+        mul_add(c_right_shoulder, t96, t106),
+        s_right_shoulder * mul_add(s_right_shoulder, t95, t108),
     );
-    let t131 = 0.00000000000000006123233995736766 * t118;
-    let t132 = p.right_mount_z * t123;
-    let t133 = t124;
-    let t134 = mul_add(
+    let t112 = 0.00000000000000006123233995736766 * t97;
+    let t113 = p.right_mount_z * t104;
+    let t114 = t105;
+    let t115 = mul_add(
         2.0,
-        mul_add(0.00000000000000006123233995736766, t124, t132),
-        t119 * mul_add(p.right_mount_y, p.right_mount_y, t51),
+        mul_add(0.00000000000000006123233995736766, t105, t113),
+        t98 * mul_add(p.right_mount_y, p.right_mount_y, t51),
     );
-    let t135 = p.right_mount_y * t122;
-    let t136 = p.right_mount_z * t122;
-    let t137 = mul_add(
+    let t116 = p.right_mount_y * t102;
+    let t117 = p.right_mount_z * t102;
+    let t118 = c_left_elbow * t50;
+    let t119 = s_left_elbow * t50;
+    let t120 = p.left_elbow_origin_x * t118;
+    let t121 = mul_add(
         p.left_elbow_origin_x,
-        -t85,
-        mul_add(t112, -t42, p.left_elbow_inertia_xx * t42),
+        -t119,
+        mul_add(t84, -t42, p.left_elbow_inertia_xx * t42),
     );
-    let t138 = mul_add(2.0, t96, p.left_elbow_origin_x * t47);
-    let t139 = p.left_shoulder_inertia_xx + mul_add(t112, t43, p.left_elbow_inertia_xx * t41);
-    let t140 = (p.left_shoulder_inertia_yy + t89)
-        + (mul_add(t112, t41, p.left_elbow_inertia_xx * t43) + t138);
-    let t141 = (p.left_shoulder_inertia_zz + t89) + (t98 + t138);
-    h[7][7] = t141;
-    let t142 = p.left_shoulder_mass + p.left_elbow_mass;
-    let t143 = p.left_mount_y * t142;
-    let t144 = t40 + (t47 + t84);
-    g[7] = -mul_add(t38, -t85, t39 * t144);
-    let t145 = mul_add(c_left_shoulder, t144, -t86);
-    let h_6_7 = -t145;
+    let t122 = mul_add(2.0, t120, p.left_elbow_origin_x * t47);
+    let t123 = p.left_shoulder_inertia_xx + mul_add(t84, t43, p.left_elbow_inertia_xx * t41);
+    let t124 = (p.left_shoulder_inertia_yy + t82)
+        + (mul_add(t84, t41, p.left_elbow_inertia_xx * t43) + t122);
+    let t125 = (p.left_shoulder_inertia_zz + t82) + (t85 + t122);
+    h[7][7] = t125;
+    let t126 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t127 = p.left_mount_y * t126;
+    let t128 = t40 + (t118 + t47);
+    g[7] = -mul_add(t38, -t119, t39 * t128);
+    let t129 = s_left_shoulder * t119;
+    let t130 = mul_add(c_left_shoulder, t128, -t129);
+    let h_6_7 = -t130;
     h[6][7] = h_6_7;
     h[7][6] = h_6_7;
-    let t146 = mul_add(s_left_shoulder, t144, t88);
-    let t147 = p.left_mount_y * t146;
-    let t148 = s_left_shoulder * t137;
-    let t149 = mul_add(c_left_shoulder, t139, -t148);
-    let t150 = c_left_shoulder * t137;
-    let t151 = mul_add(s_left_shoulder, -t140, t150);
-    let t152 = mul_add(c_left_shoulder, t151, s_left_shoulder * t149);
-    let t153 = mul_add(
+    let t131 = c_left_shoulder * t119;
+    let t132 = mul_add(s_left_shoulder, t128, t131);
+    let t133 = p.left_mount_y * t132;
+    let t134 = s_left_shoulder * t121;
+    let t135 = mul_add(c_left_shoulder, t123, -t134);
+    let t136 = c_left_shoulder * t121;
+    let t137 = mul_add(s_left_shoulder, -t124, t136);
+    let t138 = mul_add(c_left_shoulder, t137, s_left_shoulder * t135);
+    let t139 = mul_add(
         c_left_shoulder,
-        mul_add(c_left_shoulder, t140, t148),
-        s_left_shoulder * mul_add(s_left_shoulder, t139, t150),
+        mul_add(c_left_shoulder, t124, t134),
+        s_left_shoulder * mul_add(s_left_shoulder, t123, t136),
     );
-    let t154 = 0.00000000000000006123233995736766 * t141;
-    let t155 = t147;
-    let t156 = p.left_mount_z * t146;
-    let t157 = mul_add(
+    let t140 = 0.00000000000000006123233995736766 * t125;
+    let t141 = t133;
+    let t142 = p.left_mount_z * t132;
+    let t143 = mul_add(
         2.0,
-        mul_add(0.00000000000000006123233995736766, t147, -t156),
-        t142 * mul_add(p.left_mount_y, p.left_mount_y, t26),
+        mul_add(0.00000000000000006123233995736766, t133, -t142),
+        t126 * mul_add(p.left_mount_y, p.left_mount_y, t26),
     );
-    let t158 = p.left_mount_y * t145;
-    let t159 = p.left_mount_z * t145;
-    let t160 = (p.torso_lift_mass + t119) + t142;
-    let h_2_6 = t160 * t3;
+    let t144 = p.left_mount_y * t130;
+    let t145 = p.left_mount_z * t130;
+    let t146 = (p.torso_lift_mass + t98) + t126;
+    let h_2_6 = t146 * t3;
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    h[6][6] = t160;
-    g[6] = -t13 * t160;
-    let t161 = p.torso_mount_x * t160;
-    let t162 = s_pitch * t160;
-    let t163 = t24 * t160;
-    let t164 = t122 + t145;
-    let t165 = mul_add(0.00000000000000006123233995736766, t123, t120)
-        + mul_add(0.00000000000000006123233995736766, t146, t143);
-    let h_4_6 = c_pitch * t165;
+    h[6][6] = t146;
+    g[6] = -t13 * t146;
+    let t147 = p.torso_mount_x * t146;
+    let t148 = s_pitch * t146;
+    let t149 = t24 * t146;
+    let t150 = t102 + t130;
+    let t151 = mul_add(0.00000000000000006123233995736766, t104, t99)
+        + mul_add(0.00000000000000006123233995736766, t132, t127);
+    let h_4_6 = c_pitch * t151;
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t166 = c_roll * t165;
-    let t167 = (t25 + mul_add(p.right_mount_z, t119, t123)) + mul_add(p.left_mount_z, t142, -t146);
-    let t168 = mul_add(2.0 * t24, t167, t24 * t163);
-    let t169 = t167 + t163;
-    let t170 = p.torso_mount_x * t164;
-    let t171 = p.torso_mount_z * t169;
-    let t172 = mul_add(2.0, t170 + t171, t160 * mul_add(p.torso_mount_x, p.torso_mount_x, t22));
-    let t173 = mul_add(
+    let t152 = c_roll * t151;
+    let t153 = (t25 + mul_add(p.right_mount_z, t98, t104)) + mul_add(p.left_mount_z, t126, -t132);
+    let t154 = mul_add(2.0 * t24, t153, t24 * t149);
+    let t155 = t153 + t149;
+    let t156 = p.torso_mount_x * t150;
+    let t157 = p.torso_mount_z * t155;
+    let t158 = mul_add(2.0, t156 + t157, t146 * mul_add(p.torso_mount_x, p.torso_mount_x, t22));
+    let t159 = mul_add(
         p.torso_mount_x,
-        -t165,
-        mul_add(0.00000000000000006123233995736766, t129, -t135)
-            + mul_add(0.00000000000000006123233995736766, t152, -t158),
+        -t151,
+        mul_add(0.00000000000000006123233995736766, t110, -t116)
+            + mul_add(0.00000000000000006123233995736766, t138, -t144),
     );
-    let t174 = mul_add(
+    let t160 = mul_add(
         p.torso_mount_z,
-        -t164,
+        -t150,
         mul_add(
             p.torso_mount_x,
-            -t169,
-            mul_add(p.torso_mount_z, -t161, mul_add(t24, -t164, (t129 - t136) + (-t152 - t159))),
+            -t155,
+            mul_add(p.torso_mount_z, -t147, mul_add(t24, -t150, (t110 - t117) + (-t138 - t145))),
         ),
     );
-    let t175 = mul_add(
+    let t161 = mul_add(
         p.torso_mount_z,
-        -t165,
+        -t151,
         mul_add(
             t24,
-            -t165,
+            -t151,
             mul_add(
                 p.right_mount_z,
-                -t120,
+                -t99,
                 mul_add(
                     0.00000000000000006123233995736766,
-                    -t132,
-                    mul_add(0.00000000000000006123233995736766, t130, -t131),
+                    -t113,
+                    mul_add(0.00000000000000006123233995736766, t111, -t112),
                 )
-                    - t133,
+                    - t114,
             )
                 + mul_add(
                     p.left_mount_z,
-                    -t143,
+                    -t127,
                     mul_add(
                         0.00000000000000006123233995736766,
-                        -t156,
-                        mul_add(0.00000000000000006123233995736766, -t153, t154) + t155,
+                        -t142,
+                        mul_add(0.00000000000000006123233995736766, -t139, t140) + t141,
                     ),
                 ),
         ),
     );
-    let t176 = t164 + t161;
-    let t177 = mul_add(p.torso_mount_z, t160, t169);
-    g[5] = -mul_add(t12, -t177, -t13 * t176)
+    let t162 = t150 + t147;
+    let t163 = mul_add(p.torso_mount_z, t146, t155);
+    g[5] = -mul_add(t12, -t163, -t13 * t162)
         + mul_add(
             s_pitch,
             -mul_add(
@@ -2284,100 +2243,100 @@ pub fn dynamics_terms(
                 ),
             ),
         );
-    let t178 = p.platform_inertia_xx
+    let t164 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t170,
+                -t156,
                 mul_add(
                     p.torso_mount_x,
-                    -t161,
-                    (((p.torso_lift_inertia_xx + t111)
-                                + (mul_add(s_right_shoulder, -t128, c_right_shoulder * t126) + t134))
-                            + (mul_add(s_left_shoulder, -t151, c_left_shoulder * t149) + t157))
-                        + t168,
+                    -t147,
+                    (((p.torso_lift_inertia_xx + t81)
+                                + (mul_add(s_right_shoulder, -t109, c_right_shoulder * t107) + t115))
+                            + (mul_add(s_left_shoulder, -t137, c_left_shoulder * t135) + t143))
+                        + t154,
                 ),
             )
-                + t172);
-    let t179 = p.platform_inertia_yy
-        + (((((p.torso_lift_inertia_yy + t111)
+                + t158);
+    let t165 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t81)
                             + (mul_add(
                                     0.00000000000000012246467991473532,
-                                    -t133,
+                                    -t114,
                                     mul_add(
                                         p.right_mount_y,
-                                        -t120,
+                                        -t99,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t130,
-                                            t118,
+                                            t111,
+                                            t97,
                                         ),
                                     ),
                                 )
-                                    + t134))
+                                    + t115))
                         + (mul_add(
                                 0.00000000000000012246467991473532,
-                                -t155,
+                                -t141,
                                 mul_add(
                                     p.left_mount_y,
-                                    -t143,
+                                    -t127,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t153,
-                                        t141,
+                                        t139,
+                                        t125,
                                     ),
                                 ),
                             )
-                                + t157))
-                    + t168)
-                + t172);
-    h[5][5] = t179;
-    let t180 = p.platform_inertia_zz
+                                + t143))
+                    + t154)
+                + t158);
+    h[5][5] = t165;
+    let t166 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t171,
+                -t157,
                 mul_add(
-                    t160,
+                    t146,
                     -t22,
                     (p.torso_lift_inertia_zz
                             + (mul_add(
                                     2.0,
-                                    -t132,
+                                    -t113,
                                     mul_add(
-                                        t119,
+                                        t98,
                                         -t51,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t118,
-                                            t130,
+                                            t97,
+                                            t111,
                                         ),
                                     ),
                                 )
-                                    + t134))
+                                    + t115))
                         + (mul_add(
                                 2.0,
-                                t156,
+                                t142,
                                 mul_add(
-                                    t142,
+                                    t126,
                                     -t26,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t141,
-                                        t153,
+                                        t125,
+                                        t139,
                                     ),
                                 ),
                             )
-                                + t157),
+                                + t143),
                 ),
             )
-                + t172);
-    let t181 = p.platform_mass + t160;
-    h[0][0] = t181;
-    h[1][1] = t181;
-    h[2][2] = t181;
-    g[2] = mul_add(-p.gravity_z, t181, -t79 - t77 - t75 - t73);
-    let t182 = mul_add(s_pitch, t177, c_pitch * t176);
-    let t183 = mul_add(s_pitch, -t176, c_pitch * t177);
-    g[4] = -mul_add(t183, -t2, p.gravity_z * t166)
+                + t158);
+    let t167 = p.platform_mass + t146;
+    h[0][0] = t167;
+    h[1][1] = t167;
+    h[2][2] = t167;
+    g[2] = mul_add(-p.gravity_z, t167, -t79 - t77 - t75 - t73);
+    let t168 = mul_add(s_pitch, t163, c_pitch * t162);
+    let t169 = mul_add(s_pitch, -t162, c_pitch * t163);
+    g[4] = -mul_add(t169, -t2, p.gravity_z * t152)
         + mul_add(
             s_roll,
             -(mul_add(t73, t14, mul_add(t75, t16, mul_add(t77, t18, t79 * t20)))
@@ -2392,214 +2351,254 @@ pub fn dynamics_terms(
                 ),
             ),
         );
-    let t184 = s_pitch * t174;
-    let t185 = mul_add(c_pitch, t178, t184);
-    let t186 = mul_add(s_pitch, t175, c_pitch * t173);
-    h[4][5] = t186;
-    h[5][4] = t186;
-    let t187 = c_pitch * t174;
-    let t188 = mul_add(s_pitch, t180, t187);
-    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t185, c_pitch * t188), s_roll * t186);
+    let t170 = s_pitch * t160;
+    let t171 = mul_add(c_pitch, t164, t170);
+    let t172 = mul_add(s_pitch, t161, c_pitch * t159);
+    h[4][5] = t172;
+    h[5][4] = t172;
+    let t173 = c_pitch * t160;
+    let t174 = mul_add(s_pitch, t166, t173);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t171, c_pitch * t174), s_roll * t172);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_pitch, t188, c_pitch * t185);
-    let t189 = mul_add(s_pitch, -t173, c_pitch * t175);
-    let t190 = mul_add(s_roll, -t183, t166);
-    let h_0_3 = mul_add(c_yaw, -t190, -s_yaw * t182);
+    h[4][4] = mul_add(s_pitch, t174, c_pitch * t171);
+    let t175 = mul_add(s_pitch, -t159, c_pitch * t161);
+    let t176 = mul_add(s_roll, -t169, t152);
+    let h_0_3 = mul_add(c_yaw, -t176, -s_yaw * t168);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_yaw, -t190, c_yaw * t182);
+    let h_1_3 = mul_add(s_yaw, -t176, c_yaw * t168);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t190;
-    h[4][2] = t190;
-    let t191 = mul_add(s_roll, t179, c_roll * t189);
+    h[2][4] = t176;
+    h[4][2] = t176;
+    let t177 = mul_add(s_roll, t165, c_roll * t175);
     h[3][3] = mul_add(
         c_roll,
         mul_add(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t178, t187),
-                c_pitch * mul_add(c_pitch, t180, -t184),
+                -mul_add(s_pitch, -t164, t173),
+                c_pitch * mul_add(c_pitch, t166, -t170),
             ),
-            s_roll * t189,
+            s_roll * t175,
         ),
-        s_roll * t191,
+        s_roll * t177,
     );
-    h[3][5] = t191;
-    h[5][3] = t191;
-    let t192 = mul_add(c_roll, -t183, -s_roll * t165);
-    let h_0_4 = -s_yaw * t192;
+    h[3][5] = t177;
+    h[5][3] = t177;
+    let t178 = mul_add(c_roll, -t169, -s_roll * t151);
+    let h_0_4 = -s_yaw * t178;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_yaw * t192;
+    let h_1_4 = c_yaw * t178;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t193 = -t182;
-    let h_2_5 = c_roll * t193;
+    let t179 = -t168;
+    let h_2_5 = c_roll * t179;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
-    let t194 = s_roll * t193;
-    let h_0_5 = mul_add(s_yaw, t194, c_yaw * t183);
+    let t180 = s_roll * t179;
+    let h_0_5 = mul_add(s_yaw, t180, c_yaw * t169);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(c_yaw, -t194, s_yaw * t183);
+    let h_1_5 = mul_add(c_yaw, -t180, s_yaw * t169);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t195 = -t176;
-    let h_3_6 = mul_add(t165, -t5, s_roll * t195);
+    let t181 = -t162;
+    let h_3_6 = mul_add(t151, -t5, s_roll * t181);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    h[5][6] = t195;
-    h[6][5] = t195;
-    let t196 = t160 * t4;
-    let h_0_6 = mul_add(s_yaw, t196, c_yaw * t162);
+    h[5][6] = t181;
+    h[6][5] = t181;
+    let t182 = t146 * t4;
+    let h_0_6 = mul_add(s_yaw, t182, c_yaw * t148);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = mul_add(c_yaw, -t196, s_yaw * t162);
+    let h_1_6 = mul_add(c_yaw, -t182, s_yaw * t148);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t197 = -t146;
-    let t198 = p.torso_mount_x * t145;
-    let t199 = mul_add(
+    let t183 = -t132;
+    let t184 = p.torso_mount_x * t130;
+    let t185 = mul_add(
         0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t145,
+        -t130,
         mul_add(
             0.00000000000000006123233995736766 * t24,
-            -t145,
-            mul_add(0.00000000000000006123233995736766, -t159, -t158),
+            -t130,
+            mul_add(0.00000000000000006123233995736766, -t145, -t144),
         ),
     );
-    let t200 = mul_add(t24, t197, mul_add(p.left_mount_z, t197, t141))
-        + mul_add(p.torso_mount_z, t197, t198);
-    h[5][7] = t200;
-    h[7][5] = t200;
-    let t201 = mul_add(
+    let t186 = mul_add(t24, t183, mul_add(p.left_mount_z, t183, t125))
+        + mul_add(p.torso_mount_z, t183, t184);
+    h[5][7] = t186;
+    h[7][5] = t186;
+    let t187 = mul_add(
         0.00000000000000006123233995736766,
-        t198,
-        mul_add(p.left_mount_y, -t197, t154),
+        t184,
+        mul_add(p.left_mount_y, -t183, t140),
     );
-    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t199, c_pitch * t201), s_roll * t200);
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t185, c_pitch * t187), s_roll * t186);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = mul_add(s_pitch, t201, c_pitch * t199);
+    let h_4_7 = mul_add(s_pitch, t187, c_pitch * t185);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t202 = mul_add(s_pitch, -t145, c_pitch * t197);
-    let t203 = mul_add(c_pitch, -t145, -s_pitch * t197);
-    let h_2_7 = mul_add(0.00000000000000006123233995736766 * s_roll, t145, c_roll * t203);
+    let t188 = mul_add(s_pitch, -t130, c_pitch * t183);
+    let t189 = mul_add(c_pitch, -t130, -s_pitch * t183);
+    let h_2_7 = mul_add(0.00000000000000006123233995736766 * s_roll, t130, c_roll * t189);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t204 = mul_add(s_roll, -t203, 0.00000000000000006123233995736766 * c_roll * t145);
-    let h_0_7 = mul_add(s_yaw, -t204, c_yaw * t202);
+    let t190 = mul_add(s_roll, -t189, 0.00000000000000006123233995736766 * c_roll * t130);
+    let h_0_7 = mul_add(s_yaw, -t190, c_yaw * t188);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = mul_add(c_yaw, t204, s_yaw * t202);
+    let h_1_7 = mul_add(c_yaw, t190, s_yaw * t188);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t205 = mul_add(
-        -0.00000000000000006123233995736766 * p.torso_mount_z,
-        t90,
-        mul_add(
-            -0.00000000000000006123233995736766 * t24,
-            t90,
-            mul_add(
-                0.00000000000000006123233995736766 * p.left_mount_z,
-                -t90,
-                -p.left_mount_y * t90,
-            ),
-        ),
-    );
-    let t206 = mul_add(t24, t92, mul_add(p.left_mount_z, t92, t99))
-        + mul_add(p.torso_mount_z, t92, t91);
-    h[5][8] = t206;
-    h[8][5] = t206;
-    let t207 = mul_add(
-        0.00000000000000006123233995736766,
-        t91,
-        mul_add(p.left_mount_y, -t92, 0.00000000000000006123233995736766 * t99),
-    );
-    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t205, c_pitch * t207), s_roll * t206);
-    h[3][8] = h_3_8;
-    h[8][3] = h_3_8;
-    let h_4_8 = mul_add(s_pitch, t207, c_pitch * t205);
-    h[4][8] = h_4_8;
-    h[8][4] = h_4_8;
-    let t208 = -t123;
-    let t209 = p.torso_mount_x * t122;
-    let t210 = mul_add(
+    let t191 = t85 + t120;
+    h[7][8] = t191;
+    h[8][7] = t191;
+    let t192 = mul_add(s_left_shoulder, -t118, -t131);
+    let t193 = mul_add(c_left_shoulder, t118, -t129);
+    let h_6_8 = -t193;
+    h[6][8] = h_6_8;
+    h[8][6] = h_6_8;
+    let t194 = p.torso_mount_x * t193;
+    let t195 = mul_add(
         0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t122,
+        -t193,
         mul_add(
             0.00000000000000006123233995736766 * t24,
-            -t122,
-            mul_add(0.00000000000000006123233995736766, -t136, t135),
-        ),
-    );
-    let t211 = mul_add(t24, t208, mul_add(p.right_mount_z, t208, -t118))
-        + mul_add(p.torso_mount_z, t208, -t209);
-    h[5][9] = t211;
-    h[9][5] = t211;
-    let t212 = mul_add(
-        0.00000000000000006123233995736766,
-        t209,
-        mul_add(p.right_mount_y, -t208, t131),
-    );
-    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t210, c_pitch * t212), s_roll * t211);
-    h[3][9] = h_3_9;
-    h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_pitch, t212, c_pitch * t210);
-    h[4][9] = h_4_9;
-    h[9][4] = h_4_9;
-    let t213 = mul_add(s_pitch, t122, c_pitch * t208);
-    let t214 = mul_add(s_pitch, -t208, c_pitch * t122);
-    let h_2_9 = mul_add(0.00000000000000006123233995736766 * s_roll, t122, c_roll * t214);
-    h[2][9] = h_2_9;
-    h[9][2] = h_2_9;
-    let t215 = mul_add(s_roll, -t214, 0.00000000000000006123233995736766 * c_roll * t122);
-    let h_0_9 = mul_add(s_yaw, -t215, c_yaw * t213);
-    h[0][9] = h_0_9;
-    h[9][0] = h_0_9;
-    let h_1_9 = mul_add(c_yaw, t215, s_yaw * t213);
-    h[1][9] = h_1_9;
-    h[9][1] = h_1_9;
-    let t216 = mul_add(
-        -0.00000000000000006123233995736766 * p.torso_mount_z,
-        t101,
-        mul_add(
-            -0.00000000000000006123233995736766 * t24,
-            t101,
+            -t193,
             mul_add(
-                0.00000000000000006123233995736766 * p.right_mount_z,
-                -t101,
-                p.right_mount_y * t101,
+                0.00000000000000006123233995736766 * p.left_mount_z,
+                -t193,
+                -p.left_mount_y * t193,
             ),
         ),
     );
-    let t217 = mul_add(t24, t103, mul_add(p.right_mount_z, t103, -t110))
-        + mul_add(p.torso_mount_z, t103, -t102);
-    h[5][10] = t217;
-    h[10][5] = t217;
-    let t218 = mul_add(
+    let t196 = mul_add(t24, t192, mul_add(p.left_mount_z, t192, t191))
+        + mul_add(p.torso_mount_z, t192, t194);
+    h[5][8] = t196;
+    h[8][5] = t196;
+    let t197 = mul_add(
         0.00000000000000006123233995736766,
-        t102,
-        mul_add(p.right_mount_y, -t103, 0.00000000000000006123233995736766 * t110),
+        t194,
+        mul_add(p.left_mount_y, -t192, 0.00000000000000006123233995736766 * t191),
     );
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t216, c_pitch * t218), s_roll * t217);
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t195, c_pitch * t197), s_roll * t196);
+    h[3][8] = h_3_8;
+    h[8][3] = h_3_8;
+    let h_4_8 = mul_add(s_pitch, t197, c_pitch * t195);
+    h[4][8] = h_4_8;
+    h[8][4] = h_4_8;
+    let t198 = mul_add(s_pitch, -t193, c_pitch * t192);
+    let t199 = mul_add(c_pitch, -t193, -s_pitch * t192);
+    let h_2_8 = mul_add(0.00000000000000006123233995736766 * s_roll, t193, c_roll * t199);
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
+    let t200 = mul_add(s_roll, -t199, 0.00000000000000006123233995736766 * c_roll * t193);
+    let h_0_8 = mul_add(s_yaw, -t200, c_yaw * t198);
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = mul_add(c_yaw, t200, s_yaw * t198);
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
+    let t201 = -t104;
+    let t202 = p.torso_mount_x * t102;
+    let t203 = mul_add(
+        0.00000000000000006123233995736766 * p.torso_mount_z,
+        -t102,
+        mul_add(
+            0.00000000000000006123233995736766 * t24,
+            -t102,
+            mul_add(0.00000000000000006123233995736766, -t117, t116),
+        ),
+    );
+    let t204 = mul_add(t24, t201, mul_add(p.right_mount_z, t201, -t97))
+        + mul_add(p.torso_mount_z, t201, -t202);
+    h[5][9] = t204;
+    h[9][5] = t204;
+    let t205 = mul_add(
+        0.00000000000000006123233995736766,
+        t202,
+        mul_add(p.right_mount_y, -t201, t112),
+    );
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t203, c_pitch * t205), s_roll * t204);
+    h[3][9] = h_3_9;
+    h[9][3] = h_3_9;
+    let h_4_9 = mul_add(s_pitch, t205, c_pitch * t203);
+    h[4][9] = h_4_9;
+    h[9][4] = h_4_9;
+    let t206 = mul_add(s_pitch, t102, c_pitch * t201);
+    let t207 = mul_add(s_pitch, -t201, c_pitch * t102);
+    let h_2_9 = mul_add(0.00000000000000006123233995736766 * s_roll, t102, c_roll * t207);
+    h[2][9] = h_2_9;
+    h[9][2] = h_2_9;
+    let t208 = mul_add(s_roll, -t207, 0.00000000000000006123233995736766 * c_roll * t102);
+    let h_0_9 = mul_add(s_yaw, -t208, c_yaw * t206);
+    h[0][9] = h_0_9;
+    h[9][0] = h_0_9;
+    let h_1_9 = mul_add(c_yaw, t208, s_yaw * t206);
+    h[1][9] = h_1_9;
+    h[9][1] = h_1_9;
+    let t209 = t89 + t92;
+    h[9][10] = t209;
+    h[10][9] = t209;
+    let t210 = mul_add(s_right_shoulder, -t90, -t103);
+    let t211 = mul_add(c_right_shoulder, t90, -t101);
+    h[6][10] = t211;
+    h[10][6] = t211;
+    let t212 = p.torso_mount_x * t211;
+    let t213 = mul_add(
+        0.00000000000000006123233995736766 * p.torso_mount_z,
+        -t211,
+        mul_add(
+            0.00000000000000006123233995736766 * t24,
+            -t211,
+            mul_add(
+                0.00000000000000006123233995736766 * p.right_mount_z,
+                -t211,
+                p.right_mount_y * t211,
+            ),
+        ),
+    );
+    let t214 = mul_add(t24, t210, mul_add(p.right_mount_z, t210, -t209))
+        + mul_add(p.torso_mount_z, t210, -t212);
+    h[5][10] = t214;
+    h[10][5] = t214;
+    let t215 = mul_add(
+        0.00000000000000006123233995736766,
+        t212,
+        mul_add(p.right_mount_y, -t210, 0.00000000000000006123233995736766 * t209),
+    );
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t213, c_pitch * t215), s_roll * t214);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = mul_add(s_pitch, t218, c_pitch * t216);
+    let h_4_10 = mul_add(s_pitch, t215, c_pitch * t213);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
+    let t216 = mul_add(s_pitch, t211, c_pitch * t210);
+    let t217 = mul_add(s_pitch, -t210, c_pitch * t211);
+    let h_2_10 = mul_add(0.00000000000000006123233995736766 * s_roll, t211, c_roll * t217);
+    h[2][10] = h_2_10;
+    h[10][2] = h_2_10;
+    let t218 = mul_add(s_roll, -t217, 0.00000000000000006123233995736766 * c_roll * t211);
+    let h_0_10 = mul_add(s_yaw, -t218, c_yaw * t216);
+    h[0][10] = h_0_10;
+    h[10][0] = h_0_10;
+    let h_1_10 = mul_add(c_yaw, t218, s_yaw * t216);
+    h[1][10] = h_1_10;
+    h[10][1] = h_1_10;
     let t219 = yaw_dot * t0;
-    let t220 = 0.00000000000000006123233995736766 * t219;
-    let t221 = yaw_dot * t1;
-    let t222 = mul_add(pitch_dot, -w_platform_z, s_pitch * t221);
-    let t223 = mul_add(pitch_dot, w_platform_x, -c_pitch * t221);
-    let t224 = mul_add(-p.torso_mount_x, t219, mul_add(p.torso_mount_z, -t11, w_platform_x * t23))
+    let t220 = yaw_dot * t1;
+    let t221 = mul_add(pitch_dot, -w_platform_z, s_pitch * t220);
+    let t222 = mul_add(pitch_dot, w_platform_x, -c_pitch * t220);
+    let t223 = mul_add(-p.torso_mount_x, t219, mul_add(p.torso_mount_z, -t11, w_platform_x * t23))
         + mul_add(t24, -t7, -t24 * t11);
-    let t225 = mul_add(
+    let t224 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
@@ -2612,43 +2611,44 @@ pub fn dynamics_terms(
             ),
         ),
     );
-    let t226 = mul_add(
-        -2.0 * w_platform_x,
-        torso_lift_dot,
+    let t225 = mul_add(
+        2.0 * w_platform_x,
+        -torso_lift_dot,
         mul_add(
             t24,
             t10,
             mul_add(
                 t24,
-                -t222,
-                mul_add(p.torso_mount_z, -t222, p.torso_mount_x * t223)
+                -t221,
+                mul_add(p.torso_mount_z, -t221, p.torso_mount_x * t222)
                     + mul_add(p.torso_mount_x, t9, p.torso_mount_z * t10),
             ),
         ),
     );
-    let t227 = mul_add(p.left_mount_z, t8, p.left_mount_y * t9)
-        + (t225 + mul_add(p.left_mount_y, -t223, p.left_mount_z * t219));
-    let t228 = mul_add(p.left_mount_y, -t7, w_platform_z * t30)
-        + mul_add(p.left_mount_z, -t222, t226);
-    let t229 = mul_add(p.left_mount_z, -t7, -w_platform_y * t30)
-        + mul_add(p.left_mount_y, t222, t224);
-    let t230 = t220 - t223;
-    let t231 = 0.00000000000000006123233995736766 * t223;
+    let t226 = mul_add(p.left_mount_z, t8, p.left_mount_y * t9)
+        + (t224 + mul_add(p.left_mount_y, -t222, p.left_mount_z * t219));
+    let t227 = mul_add(p.left_mount_y, -t7, w_platform_z * t30)
+        + mul_add(p.left_mount_z, -t221, t225);
+    let t228 = mul_add(p.left_mount_z, -t7, -w_platform_y * t30)
+        + mul_add(p.left_mount_y, t221, t223);
+    let t229 = 0.00000000000000006123233995736766 * t219;
+    let t230 = t229 - t222;
+    let t231 = 0.00000000000000006123233995736766 * t222;
     let t232 = t219 + t231;
-    let t233 = mul_add(0.00000000000000006123233995736766, t228, -t229);
-    let t234 = mul_add(0.00000000000000006123233995736766, t229, t228);
+    let t233 = mul_add(0.00000000000000006123233995736766, t227, -t228);
+    let t234 = mul_add(0.00000000000000006123233995736766, t228, t227);
     let t235 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t230, c_left_shoulder * t222),
+        mul_add(s_left_shoulder, t230, c_left_shoulder * t221),
     );
     let t236 = mul_add(
         left_shoulder_dot,
         -w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t222, c_left_shoulder * t230),
+        mul_add(s_left_shoulder, -t221, c_left_shoulder * t230),
     );
-    let t237 = mul_add(s_left_shoulder, t233, c_left_shoulder * t227);
-    let t238 = mul_add(s_left_shoulder, -t227, c_left_shoulder * t233);
+    let t237 = mul_add(s_left_shoulder, t233, c_left_shoulder * t226);
+    let t238 = mul_add(s_left_shoulder, -t226, c_left_shoulder * t233);
     let t239 = t237 + mul_add(p.left_elbow_origin_x, -t34, -p.left_elbow_origin_x * t37);
     let t240 = mul_add(p.left_elbow_origin_x, t33, mul_add(p.left_elbow_origin_x, t232, t238));
     let t241 = mul_add(
@@ -2657,24 +2657,24 @@ pub fn dynamics_terms(
         mul_add(s_left_elbow, -t235, c_left_elbow * t236),
     );
     let t242 = mul_add(p.right_mount_z, t8, p.right_mount_y * t9)
-        + (t225 + mul_add(p.right_mount_y, -t223, p.right_mount_z * t219));
+        + (t224 + mul_add(p.right_mount_y, -t222, p.right_mount_z * t219));
     let t243 = mul_add(p.right_mount_y, -t7, w_platform_z * t53)
-        + mul_add(p.right_mount_z, -t222, t226);
+        + mul_add(p.right_mount_z, -t221, t225);
     let t244 = mul_add(p.right_mount_z, -t7, -w_platform_y * t53)
-        + mul_add(p.right_mount_y, t222, t224);
-    let t245 = t220 + t223;
+        + mul_add(p.right_mount_y, t221, t223);
+    let t245 = t229 + t222;
     let t246 = -t219 + t231;
     let t247 = mul_add(0.00000000000000006123233995736766, t243, t244);
     let t248 = mul_add(0.00000000000000006123233995736766, t244, -t243);
     let t249 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t245, c_right_shoulder * t222),
+        mul_add(s_right_shoulder, t245, c_right_shoulder * t221),
     );
     let t250 = mul_add(
         right_shoulder_dot,
         -w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t222, c_right_shoulder * t245),
+        mul_add(s_right_shoulder, -t221, c_right_shoulder * t245),
     );
     let t251 = mul_add(s_right_shoulder, t247, c_right_shoulder * t242);
     let t252 = mul_add(s_right_shoulder, -t242, c_right_shoulder * t247);
@@ -2685,8 +2685,8 @@ pub fn dynamics_terms(
         -w_right_elbow_x,
         mul_add(s_right_elbow, -t249, c_right_elbow * t250),
     );
-    let t256 = mul_add(p.torso_lift_com_z, t8, mul_add(p.torso_lift_com_z, t219, t225));
-    let t257 = mul_add(p.torso_lift_com_z, t10, mul_add(p.torso_lift_com_z, -t222, t226));
+    let t256 = mul_add(p.torso_lift_com_z, t8, mul_add(p.torso_lift_com_z, t219, t224));
+    let t257 = mul_add(p.torso_lift_com_z, t10, mul_add(p.torso_lift_com_z, -t221, t225));
     let t258 = mul_add(p.left_shoulder_com_x, t33, mul_add(p.left_shoulder_com_x, t232, t238));
     let t259 = mul_add(p.left_shoulder_com_x, t35, mul_add(p.left_shoulder_com_x, -t236, t234));
     let t260 = mul_add(s_left_elbow, t240, c_left_elbow * t239)
@@ -2867,14 +2867,14 @@ pub fn dynamics_terms(
     let t299 = mul_add(p.torso_lift_mass, t257, t284) + t296;
     let t300 = mul_add(
         p.torso_lift_mass,
-        t224 + mul_add(p.torso_lift_com_z, -t7, -p.torso_lift_com_z * t11),
+        t223 + mul_add(p.torso_lift_com_z, -t7, -p.torso_lift_com_z * t11),
         t285,
     )
         + t297;
     c[6] = t300;
     let t301 = mul_add(
         p.platform_inertia_xx,
-        t222,
+        t221,
         mul_add(p.platform_inertia_yy, -t10, p.platform_inertia_zz * t10),
     )
         + mul_add(
@@ -2888,7 +2888,7 @@ pub fn dynamics_terms(
                         t25,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t222,
+                            t221,
                             mul_add(p.torso_lift_inertia_yy, -t10, p.torso_lift_inertia_zz * t10),
                         ),
                     )
@@ -2948,7 +2948,7 @@ pub fn dynamics_terms(
         + t302;
     let t303 = mul_add(
         p.platform_inertia_zz,
-        t223,
+        t222,
         mul_add(p.platform_inertia_xx, -t9, p.platform_inertia_yy * t9),
     )
         + mul_add(
@@ -2956,7 +2956,7 @@ pub fn dynamics_terms(
             t299,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t223,
+                    t222,
                     mul_add(p.torso_lift_inertia_xx, -t9, p.torso_lift_inertia_yy * t9),
                 )
                     + mul_add(
@@ -3878,360 +3878,359 @@ pub fn forward_dynamics(
                             mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t21),
                         )
                             - mul_add(t1, -t20, pitch_dot * p.rear_right_point_x * t3))));
-    let t81 = c_right_elbow * t72;
-    let t82 = s_right_elbow * t72;
-    let t83 = s_right_shoulder * t82;
-    let t84 = c_left_elbow * t50;
-    let t85 = s_left_elbow * t50;
-    let t86 = s_left_shoulder * t85;
-    let t87 = c_right_shoulder * t82;
-    let t88 = c_left_shoulder * t85;
-    let t89 = p.left_shoulder_com_x * t40;
-    let t90 = mul_add(c_left_shoulder, t84, -t86);
-    let t91 = p.torso_mount_x * t90;
-    let t92 = mul_add(s_left_shoulder, -t84, -t88);
-    let t93 = mul_add(c_pitch, t92, -s_pitch * t90);
-    let t94 = mul_add(s_pitch, -t92, -c_pitch * t90);
-    let t95 = mul_add(s_roll, -t94, 0.00000000000000006123233995736766 * c_roll * t90);
-    let t96 = p.left_elbow_origin_x * t84;
-    let t97 = p.left_elbow_com_x * t50;
-    let t98 = p.left_elbow_inertia_zz + t97;
-    let t99 = t96 + t98;
-    let t100 = p.right_shoulder_com_x * t62;
-    let t101 = mul_add(c_right_shoulder, t81, -t83);
-    let t102 = p.torso_mount_x * t101;
-    let t103 = mul_add(s_right_shoulder, -t81, -t87);
-    let t104 = mul_add(c_pitch, t103, s_pitch * t101);
-    let t105 = mul_add(s_pitch, -t103, c_pitch * t101);
-    let t106 = mul_add(s_roll, -t105, 0.00000000000000006123233995736766 * c_roll * t101);
-    let t107 = p.right_elbow_origin_x * t81;
-    let t108 = p.right_elbow_com_x * t72;
-    let t109 = p.right_elbow_inertia_zz + t108;
-    let t110 = t107 + t109;
-    let t111 = p.torso_lift_com_z * t25;
-    let t112 = p.left_elbow_inertia_yy + t97;
-    let t113 = p.right_elbow_inertia_yy + t108;
-    let t114 = mul_add(
+    let t81 = p.torso_lift_com_z * t25;
+    let t82 = p.left_shoulder_com_x * t40;
+    let t83 = p.left_elbow_com_x * t50;
+    let t84 = p.left_elbow_inertia_yy + t83;
+    let t85 = p.left_elbow_inertia_zz + t83;
+    let t86 = p.right_shoulder_com_x * t62;
+    let t87 = p.right_elbow_com_x * t72;
+    let t88 = p.right_elbow_inertia_yy + t87;
+    let t89 = p.right_elbow_inertia_zz + t87;
+    let t90 = c_right_elbow * t72;
+    let t91 = s_right_elbow * t72;
+    let t92 = p.right_elbow_origin_x * t90;
+    let t93 = mul_add(
         p.right_elbow_origin_x,
-        -t82,
-        mul_add(t113, -t64, p.right_elbow_inertia_xx * t64),
+        -t91,
+        mul_add(t88, -t64, p.right_elbow_inertia_xx * t64),
     );
-    let t115 = mul_add(2.0, t107, p.right_elbow_origin_x * t69);
-    let t116 = p.right_shoulder_inertia_xx + mul_add(t113, t65, p.right_elbow_inertia_xx * t63);
-    let t117 = (p.right_shoulder_inertia_yy + t100)
-        + (mul_add(t113, t63, p.right_elbow_inertia_xx * t65) + t115);
-    let t118 = (p.right_shoulder_inertia_zz + t100) + (t109 + t115);
-    let t119 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t120 = p.right_mount_y * t119;
-    let t121 = t62 + (t69 + t81);
-    let t122 = mul_add(c_right_shoulder, t121, -t83);
-    let t123 = mul_add(s_right_shoulder, t121, t87);
-    let t124 = p.right_mount_y * t123;
-    let t125 = s_right_shoulder * t114;
-    let t126 = mul_add(c_right_shoulder, t116, -t125);
-    let t127 = c_right_shoulder * t114;
-    let t128 = mul_add(s_right_shoulder, -t117, t127);
-    let t129 = mul_add(c_right_shoulder, t128, s_right_shoulder * t126);
-    let t130 = mul_add(
+    let t94 = mul_add(2.0, t92, p.right_elbow_origin_x * t69);
+    let t95 = p.right_shoulder_inertia_xx + mul_add(t88, t65, p.right_elbow_inertia_xx * t63);
+    let t96 = (p.right_shoulder_inertia_yy + t86)
+        + (mul_add(t88, t63, p.right_elbow_inertia_xx * t65) + t94);
+    let t97 = (p.right_shoulder_inertia_zz + t86) + (t89 + t94);
+    let t98 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t99 = p.right_mount_y * t98;
+    let t100 = t62 + (t90 + t69);
+    let t101 = s_right_shoulder * t91;
+    let t102 = mul_add(c_right_shoulder, t100, -t101);
+    let t103 = c_right_shoulder * t91;
+    let t104 = mul_add(s_right_shoulder, t100, t103);
+    let t105 = p.right_mount_y * t104;
+    let t106 = s_right_shoulder * t93;
+    let t107 = mul_add(c_right_shoulder, t95, -t106);
+    let t108 = c_right_shoulder * t93;
+    let t109 = mul_add(s_right_shoulder, -t96, t108);
+    let t110 = mul_add(c_right_shoulder, t109, s_right_shoulder * t107);
+    let t111 = mul_add(
         c_right_shoulder,
-        mul_add(c_right_shoulder, t117, t125),
-        s_right_shoulder * mul_add(s_right_shoulder, t116, t127),
+        mul_add(c_right_shoulder, t96, t106),
+        s_right_shoulder * mul_add(s_right_shoulder, t95, t108),
     );
-    let t131 = 0.00000000000000006123233995736766 * t118;
-    let t132 = p.right_mount_z * t123;
-    let t133 = t124;
-    let t134 = mul_add(
+    let t112 = 0.00000000000000006123233995736766 * t97;
+    let t113 = p.right_mount_z * t104;
+    let t114 = t105;
+    let t115 = mul_add(
         2.0,
-        mul_add(0.00000000000000006123233995736766, t124, t132),
-        t119 * mul_add(p.right_mount_y, p.right_mount_y, t51),
+        mul_add(0.00000000000000006123233995736766, t105, t113),
+        t98 * mul_add(p.right_mount_y, p.right_mount_y, t51),
     );
-    let t135 = p.right_mount_y * t122;
-    let t136 = p.right_mount_z * t122;
-    let t137 = mul_add(
+    let t116 = p.right_mount_y * t102;
+    let t117 = p.right_mount_z * t102;
+    let t118 = c_left_elbow * t50;
+    let t119 = s_left_elbow * t50;
+    let t120 = p.left_elbow_origin_x * t118;
+    let t121 = mul_add(
         p.left_elbow_origin_x,
-        -t85,
-        mul_add(t112, -t42, p.left_elbow_inertia_xx * t42),
+        -t119,
+        mul_add(t84, -t42, p.left_elbow_inertia_xx * t42),
     );
-    let t138 = mul_add(2.0, t96, p.left_elbow_origin_x * t47);
-    let t139 = p.left_shoulder_inertia_xx + mul_add(t112, t43, p.left_elbow_inertia_xx * t41);
-    let t140 = (p.left_shoulder_inertia_yy + t89)
-        + (mul_add(t112, t41, p.left_elbow_inertia_xx * t43) + t138);
-    let t141 = (p.left_shoulder_inertia_zz + t89) + (t98 + t138);
-    let t142 = p.left_shoulder_mass + p.left_elbow_mass;
-    let t143 = p.left_mount_y * t142;
-    let t144 = t40 + (t47 + t84);
-    let t145 = mul_add(c_left_shoulder, t144, -t86);
-    let t146 = mul_add(s_left_shoulder, t144, t88);
-    let t147 = p.left_mount_y * t146;
-    let t148 = s_left_shoulder * t137;
-    let t149 = mul_add(c_left_shoulder, t139, -t148);
-    let t150 = c_left_shoulder * t137;
-    let t151 = mul_add(s_left_shoulder, -t140, t150);
-    let t152 = mul_add(c_left_shoulder, t151, s_left_shoulder * t149);
-    let t153 = mul_add(
+    let t122 = mul_add(2.0, t120, p.left_elbow_origin_x * t47);
+    let t123 = p.left_shoulder_inertia_xx + mul_add(t84, t43, p.left_elbow_inertia_xx * t41);
+    let t124 = (p.left_shoulder_inertia_yy + t82)
+        + (mul_add(t84, t41, p.left_elbow_inertia_xx * t43) + t122);
+    let t125 = (p.left_shoulder_inertia_zz + t82) + (t85 + t122);
+    let t126 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t127 = p.left_mount_y * t126;
+    let t128 = t40 + (t118 + t47);
+    let t129 = s_left_shoulder * t119;
+    let t130 = mul_add(c_left_shoulder, t128, -t129);
+    let t131 = c_left_shoulder * t119;
+    let t132 = mul_add(s_left_shoulder, t128, t131);
+    let t133 = p.left_mount_y * t132;
+    let t134 = s_left_shoulder * t121;
+    let t135 = mul_add(c_left_shoulder, t123, -t134);
+    let t136 = c_left_shoulder * t121;
+    let t137 = mul_add(s_left_shoulder, -t124, t136);
+    let t138 = mul_add(c_left_shoulder, t137, s_left_shoulder * t135);
+    let t139 = mul_add(
         c_left_shoulder,
-        mul_add(c_left_shoulder, t140, t148),
-        s_left_shoulder * mul_add(s_left_shoulder, t139, t150),
+        mul_add(c_left_shoulder, t124, t134),
+        s_left_shoulder * mul_add(s_left_shoulder, t123, t136),
     );
-    let t154 = 0.00000000000000006123233995736766 * t141;
-    let t155 = t147;
-    let t156 = p.left_mount_z * t146;
-    let t157 = mul_add(
+    let t140 = 0.00000000000000006123233995736766 * t125;
+    let t141 = t133;
+    let t142 = p.left_mount_z * t132;
+    let t143 = mul_add(
         2.0,
-        mul_add(0.00000000000000006123233995736766, t147, -t156),
-        t142 * mul_add(p.left_mount_y, p.left_mount_y, t26),
+        mul_add(0.00000000000000006123233995736766, t133, -t142),
+        t126 * mul_add(p.left_mount_y, p.left_mount_y, t26),
     );
-    let t158 = p.left_mount_y * t145;
-    let t159 = p.left_mount_z * t145;
-    let t160 = (p.torso_lift_mass + t119) + t142;
-    let t161 = p.torso_mount_x * t160;
-    let t162 = s_pitch * t160;
-    let t163 = t24 * t160;
-    let t164 = t122 + t145;
-    let t165 = mul_add(0.00000000000000006123233995736766, t123, t120)
-        + mul_add(0.00000000000000006123233995736766, t146, t143);
-    let t166 = c_roll * t165;
-    let t167 = (t25 + mul_add(p.right_mount_z, t119, t123)) + mul_add(p.left_mount_z, t142, -t146);
-    let t168 = mul_add(2.0 * t24, t167, t24 * t163);
-    let t169 = t167 + t163;
-    let t170 = p.torso_mount_x * t164;
-    let t171 = p.torso_mount_z * t169;
-    let t172 = mul_add(2.0, t170 + t171, t160 * mul_add(p.torso_mount_x, p.torso_mount_x, t22));
-    let t173 = mul_add(
+    let t144 = p.left_mount_y * t130;
+    let t145 = p.left_mount_z * t130;
+    let t146 = (p.torso_lift_mass + t98) + t126;
+    let t147 = p.torso_mount_x * t146;
+    let t148 = s_pitch * t146;
+    let t149 = t24 * t146;
+    let t150 = t102 + t130;
+    let t151 = mul_add(0.00000000000000006123233995736766, t104, t99)
+        + mul_add(0.00000000000000006123233995736766, t132, t127);
+    let t152 = c_roll * t151;
+    let t153 = (t25 + mul_add(p.right_mount_z, t98, t104)) + mul_add(p.left_mount_z, t126, -t132);
+    let t154 = mul_add(2.0 * t24, t153, t24 * t149);
+    let t155 = t153 + t149;
+    let t156 = p.torso_mount_x * t150;
+    let t157 = p.torso_mount_z * t155;
+    let t158 = mul_add(2.0, t156 + t157, t146 * mul_add(p.torso_mount_x, p.torso_mount_x, t22));
+    let t159 = mul_add(
         p.torso_mount_x,
-        -t165,
-        mul_add(0.00000000000000006123233995736766, t129, -t135)
-            + mul_add(0.00000000000000006123233995736766, t152, -t158),
+        -t151,
+        mul_add(0.00000000000000006123233995736766, t110, -t116)
+            + mul_add(0.00000000000000006123233995736766, t138, -t144),
     );
-    let t174 = mul_add(
+    let t160 = mul_add(
         p.torso_mount_z,
-        -t164,
+        -t150,
         mul_add(
             p.torso_mount_x,
-            -t169,
-            mul_add(p.torso_mount_z, -t161, mul_add(t24, -t164, (t129 - t136) + (-t152 - t159))),
+            -t155,
+            mul_add(p.torso_mount_z, -t147, mul_add(t24, -t150, (t110 - t117) + (-t138 - t145))),
         ),
     );
-    let t175 = mul_add(
+    let t161 = mul_add(
         p.torso_mount_z,
-        -t165,
+        -t151,
         mul_add(
             t24,
-            -t165,
+            -t151,
             mul_add(
                 p.right_mount_z,
-                -t120,
+                -t99,
                 mul_add(
                     0.00000000000000006123233995736766,
-                    -t132,
-                    mul_add(0.00000000000000006123233995736766, t130, -t131),
+                    -t113,
+                    mul_add(0.00000000000000006123233995736766, t111, -t112),
                 )
-                    - t133,
+                    - t114,
             )
                 + mul_add(
                     p.left_mount_z,
-                    -t143,
+                    -t127,
                     mul_add(
                         0.00000000000000006123233995736766,
-                        -t156,
-                        mul_add(0.00000000000000006123233995736766, -t153, t154) + t155,
+                        -t142,
+                        mul_add(0.00000000000000006123233995736766, -t139, t140) + t141,
                     ),
                 ),
         ),
     );
-    let t176 = t164 + t161;
-    let t177 = mul_add(p.torso_mount_z, t160, t169);
-    let t178 = p.platform_inertia_xx
+    let t162 = t150 + t147;
+    let t163 = mul_add(p.torso_mount_z, t146, t155);
+    let t164 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t170,
+                -t156,
                 mul_add(
                     p.torso_mount_x,
-                    -t161,
-                    (((p.torso_lift_inertia_xx + t111)
-                                + (mul_add(s_right_shoulder, -t128, c_right_shoulder * t126) + t134))
-                            + (mul_add(s_left_shoulder, -t151, c_left_shoulder * t149) + t157))
-                        + t168,
+                    -t147,
+                    (((p.torso_lift_inertia_xx + t81)
+                                + (mul_add(s_right_shoulder, -t109, c_right_shoulder * t107) + t115))
+                            + (mul_add(s_left_shoulder, -t137, c_left_shoulder * t135) + t143))
+                        + t154,
                 ),
             )
-                + t172);
-    let t179 = p.platform_inertia_yy
-        + (((((p.torso_lift_inertia_yy + t111)
+                + t158);
+    let t165 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t81)
                             + (mul_add(
                                     0.00000000000000012246467991473532,
-                                    -t133,
+                                    -t114,
                                     mul_add(
                                         p.right_mount_y,
-                                        -t120,
+                                        -t99,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t130,
-                                            t118,
+                                            t111,
+                                            t97,
                                         ),
                                     ),
                                 )
-                                    + t134))
+                                    + t115))
                         + (mul_add(
                                 0.00000000000000012246467991473532,
-                                -t155,
+                                -t141,
                                 mul_add(
                                     p.left_mount_y,
-                                    -t143,
+                                    -t127,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t153,
-                                        t141,
+                                        t139,
+                                        t125,
                                     ),
                                 ),
                             )
-                                + t157))
-                    + t168)
-                + t172);
-    let t180 = p.platform_inertia_zz
+                                + t143))
+                    + t154)
+                + t158);
+    let t166 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t171,
+                -t157,
                 mul_add(
-                    t160,
+                    t146,
                     -t22,
                     (p.torso_lift_inertia_zz
                             + (mul_add(
                                     2.0,
-                                    -t132,
+                                    -t113,
                                     mul_add(
-                                        t119,
+                                        t98,
                                         -t51,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t118,
-                                            t130,
+                                            t97,
+                                            t111,
                                         ),
                                     ),
                                 )
-                                    + t134))
+                                    + t115))
                         + (mul_add(
                                 2.0,
-                                t156,
+                                t142,
                                 mul_add(
-                                    t142,
+                                    t126,
                                     -t26,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t141,
-                                        t153,
+                                        t125,
+                                        t139,
                                     ),
                                 ),
                             )
-                                + t157),
+                                + t143),
                 ),
             )
-                + t172);
-    let t181 = p.platform_mass + t160;
-    let t182 = mul_add(s_pitch, t177, c_pitch * t176);
-    let t183 = mul_add(s_pitch, -t176, c_pitch * t177);
-    let t184 = s_pitch * t174;
-    let t185 = mul_add(c_pitch, t178, t184);
-    let t186 = mul_add(s_pitch, t175, c_pitch * t173);
-    let t187 = c_pitch * t174;
-    let t188 = mul_add(s_pitch, t180, t187);
-    let t189 = mul_add(s_pitch, -t173, c_pitch * t175);
-    let t190 = mul_add(s_roll, -t183, t166);
-    let t191 = mul_add(s_roll, t179, c_roll * t189);
-    let t192 = mul_add(c_roll, -t183, -s_roll * t165);
-    let t193 = -t182;
-    let t194 = s_roll * t193;
-    let t195 = -t176;
-    let t196 = t160 * t4;
-    let t197 = -t146;
-    let t198 = p.torso_mount_x * t145;
-    let t199 = mul_add(
+                + t158);
+    let t167 = p.platform_mass + t146;
+    let t168 = mul_add(s_pitch, t163, c_pitch * t162);
+    let t169 = mul_add(s_pitch, -t162, c_pitch * t163);
+    let t170 = s_pitch * t160;
+    let t171 = mul_add(c_pitch, t164, t170);
+    let t172 = mul_add(s_pitch, t161, c_pitch * t159);
+    let t173 = c_pitch * t160;
+    let t174 = mul_add(s_pitch, t166, t173);
+    let t175 = mul_add(s_pitch, -t159, c_pitch * t161);
+    let t176 = mul_add(s_roll, -t169, t152);
+    let t177 = mul_add(s_roll, t165, c_roll * t175);
+    let t178 = mul_add(c_roll, -t169, -s_roll * t151);
+    let t179 = -t168;
+    let t180 = s_roll * t179;
+    let t181 = -t162;
+    let t182 = t146 * t4;
+    let t183 = -t132;
+    let t184 = p.torso_mount_x * t130;
+    let t185 = mul_add(
         0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t145,
+        -t130,
         mul_add(
             0.00000000000000006123233995736766 * t24,
-            -t145,
-            mul_add(0.00000000000000006123233995736766, -t159, -t158),
+            -t130,
+            mul_add(0.00000000000000006123233995736766, -t145, -t144),
         ),
     );
-    let t200 = mul_add(t24, t197, mul_add(p.left_mount_z, t197, t141))
-        + mul_add(p.torso_mount_z, t197, t198);
-    let t201 = mul_add(
+    let t186 = mul_add(t24, t183, mul_add(p.left_mount_z, t183, t125))
+        + mul_add(p.torso_mount_z, t183, t184);
+    let t187 = mul_add(
         0.00000000000000006123233995736766,
-        t198,
-        mul_add(p.left_mount_y, -t197, t154),
+        t184,
+        mul_add(p.left_mount_y, -t183, t140),
     );
-    let t202 = mul_add(s_pitch, -t145, c_pitch * t197);
-    let t203 = mul_add(c_pitch, -t145, -s_pitch * t197);
-    let t204 = mul_add(s_roll, -t203, 0.00000000000000006123233995736766 * c_roll * t145);
-    let t205 = mul_add(
-        -0.00000000000000006123233995736766 * p.torso_mount_z,
-        t90,
+    let t188 = mul_add(s_pitch, -t130, c_pitch * t183);
+    let t189 = mul_add(c_pitch, -t130, -s_pitch * t183);
+    let t190 = mul_add(s_roll, -t189, 0.00000000000000006123233995736766 * c_roll * t130);
+    let t191 = t85 + t120;
+    let t192 = mul_add(s_left_shoulder, -t118, -t131);
+    let t193 = mul_add(c_left_shoulder, t118, -t129);
+    let t194 = p.torso_mount_x * t193;
+    let t195 = mul_add(
+        0.00000000000000006123233995736766 * p.torso_mount_z,
+        -t193,
         mul_add(
-            -0.00000000000000006123233995736766 * t24,
-            t90,
+            0.00000000000000006123233995736766 * t24,
+            -t193,
             mul_add(
                 0.00000000000000006123233995736766 * p.left_mount_z,
-                -t90,
-                -p.left_mount_y * t90,
+                -t193,
+                -p.left_mount_y * t193,
             ),
         ),
     );
-    let t206 = mul_add(t24, t92, mul_add(p.left_mount_z, t92, t99))
-        + mul_add(p.torso_mount_z, t92, t91);
-    let t207 = mul_add(
+    let t196 = mul_add(t24, t192, mul_add(p.left_mount_z, t192, t191))
+        + mul_add(p.torso_mount_z, t192, t194);
+    let t197 = mul_add(
         0.00000000000000006123233995736766,
-        t91,
-        mul_add(p.left_mount_y, -t92, 0.00000000000000006123233995736766 * t99),
+        t194,
+        mul_add(p.left_mount_y, -t192, 0.00000000000000006123233995736766 * t191),
     );
-    let t208 = -t123;
-    let t209 = p.torso_mount_x * t122;
-    let t210 = mul_add(
+    let t198 = mul_add(s_pitch, -t193, c_pitch * t192);
+    let t199 = mul_add(c_pitch, -t193, -s_pitch * t192);
+    let t200 = mul_add(s_roll, -t199, 0.00000000000000006123233995736766 * c_roll * t193);
+    let t201 = -t104;
+    let t202 = p.torso_mount_x * t102;
+    let t203 = mul_add(
         0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t122,
+        -t102,
         mul_add(
             0.00000000000000006123233995736766 * t24,
-            -t122,
-            mul_add(0.00000000000000006123233995736766, -t136, t135),
+            -t102,
+            mul_add(0.00000000000000006123233995736766, -t117, t116),
         ),
     );
-    let t211 = mul_add(t24, t208, mul_add(p.right_mount_z, t208, -t118))
-        + mul_add(p.torso_mount_z, t208, -t209);
-    let t212 = mul_add(
+    let t204 = mul_add(t24, t201, mul_add(p.right_mount_z, t201, -t97))
+        + mul_add(p.torso_mount_z, t201, -t202);
+    let t205 = mul_add(
         0.00000000000000006123233995736766,
-        t209,
-        mul_add(p.right_mount_y, -t208, t131),
+        t202,
+        mul_add(p.right_mount_y, -t201, t112),
     );
-    let t213 = mul_add(s_pitch, t122, c_pitch * t208);
-    let t214 = mul_add(s_pitch, -t208, c_pitch * t122);
-    let t215 = mul_add(s_roll, -t214, 0.00000000000000006123233995736766 * c_roll * t122);
-    let t216 = mul_add(
-        -0.00000000000000006123233995736766 * p.torso_mount_z,
-        t101,
+    let t206 = mul_add(s_pitch, t102, c_pitch * t201);
+    let t207 = mul_add(s_pitch, -t201, c_pitch * t102);
+    let t208 = mul_add(s_roll, -t207, 0.00000000000000006123233995736766 * c_roll * t102);
+    let t209 = t89 + t92;
+    let t210 = mul_add(s_right_shoulder, -t90, -t103);
+    let t211 = mul_add(c_right_shoulder, t90, -t101);
+    let t212 = p.torso_mount_x * t211;
+    let t213 = mul_add(
+        0.00000000000000006123233995736766 * p.torso_mount_z,
+        -t211,
         mul_add(
-            -0.00000000000000006123233995736766 * t24,
-            t101,
+            0.00000000000000006123233995736766 * t24,
+            -t211,
             mul_add(
                 0.00000000000000006123233995736766 * p.right_mount_z,
-                -t101,
-                p.right_mount_y * t101,
+                -t211,
+                p.right_mount_y * t211,
             ),
         ),
     );
-    let t217 = mul_add(t24, t103, mul_add(p.right_mount_z, t103, -t110))
-        + mul_add(p.torso_mount_z, t103, -t102);
-    let t218 = mul_add(
+    let t214 = mul_add(t24, t210, mul_add(p.right_mount_z, t210, -t209))
+        + mul_add(p.torso_mount_z, t210, -t212);
+    let t215 = mul_add(
         0.00000000000000006123233995736766,
-        t102,
-        mul_add(p.right_mount_y, -t103, 0.00000000000000006123233995736766 * t110),
+        t212,
+        mul_add(p.right_mount_y, -t210, 0.00000000000000006123233995736766 * t209),
     );
+    let t216 = mul_add(s_pitch, t211, c_pitch * t210);
+    let t217 = mul_add(s_pitch, -t210, c_pitch * t211);
+    let t218 = mul_add(s_roll, -t217, 0.00000000000000006123233995736766 * c_roll * t211);
     let t219 = yaw_dot * t0;
-    let t220 = 0.00000000000000006123233995736766 * t219;
-    let t221 = yaw_dot * t1;
-    let t222 = mul_add(pitch_dot, -w_platform_z, s_pitch * t221);
-    let t223 = mul_add(pitch_dot, w_platform_x, -c_pitch * t221);
-    let t224 = mul_add(-p.torso_mount_x, t219, mul_add(p.torso_mount_z, -t11, w_platform_x * t23))
+    let t220 = yaw_dot * t1;
+    let t221 = mul_add(pitch_dot, -w_platform_z, s_pitch * t220);
+    let t222 = mul_add(pitch_dot, w_platform_x, -c_pitch * t220);
+    let t223 = mul_add(-p.torso_mount_x, t219, mul_add(p.torso_mount_z, -t11, w_platform_x * t23))
         + mul_add(t24, -t7, -t24 * t11);
-    let t225 = mul_add(
+    let t224 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
@@ -4244,43 +4243,44 @@ pub fn forward_dynamics(
             ),
         ),
     );
-    let t226 = mul_add(
-        -2.0 * w_platform_x,
-        torso_lift_dot,
+    let t225 = mul_add(
+        2.0 * w_platform_x,
+        -torso_lift_dot,
         mul_add(
             t24,
             t10,
             mul_add(
                 t24,
-                -t222,
-                mul_add(p.torso_mount_z, -t222, p.torso_mount_x * t223)
+                -t221,
+                mul_add(p.torso_mount_z, -t221, p.torso_mount_x * t222)
                     + mul_add(p.torso_mount_x, t9, p.torso_mount_z * t10),
             ),
         ),
     );
-    let t227 = mul_add(p.left_mount_z, t8, p.left_mount_y * t9)
-        + (t225 + mul_add(p.left_mount_y, -t223, p.left_mount_z * t219));
-    let t228 = mul_add(p.left_mount_y, -t7, w_platform_z * t30)
-        + mul_add(p.left_mount_z, -t222, t226);
-    let t229 = mul_add(p.left_mount_z, -t7, -w_platform_y * t30)
-        + mul_add(p.left_mount_y, t222, t224);
-    let t230 = t220 - t223;
-    let t231 = 0.00000000000000006123233995736766 * t223;
+    let t226 = mul_add(p.left_mount_z, t8, p.left_mount_y * t9)
+        + (t224 + mul_add(p.left_mount_y, -t222, p.left_mount_z * t219));
+    let t227 = mul_add(p.left_mount_y, -t7, w_platform_z * t30)
+        + mul_add(p.left_mount_z, -t221, t225);
+    let t228 = mul_add(p.left_mount_z, -t7, -w_platform_y * t30)
+        + mul_add(p.left_mount_y, t221, t223);
+    let t229 = 0.00000000000000006123233995736766 * t219;
+    let t230 = t229 - t222;
+    let t231 = 0.00000000000000006123233995736766 * t222;
     let t232 = t219 + t231;
-    let t233 = mul_add(0.00000000000000006123233995736766, t228, -t229);
-    let t234 = mul_add(0.00000000000000006123233995736766, t229, t228);
+    let t233 = mul_add(0.00000000000000006123233995736766, t227, -t228);
+    let t234 = mul_add(0.00000000000000006123233995736766, t228, t227);
     let t235 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t230, c_left_shoulder * t222),
+        mul_add(s_left_shoulder, t230, c_left_shoulder * t221),
     );
     let t236 = mul_add(
         left_shoulder_dot,
         -w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t222, c_left_shoulder * t230),
+        mul_add(s_left_shoulder, -t221, c_left_shoulder * t230),
     );
-    let t237 = mul_add(s_left_shoulder, t233, c_left_shoulder * t227);
-    let t238 = mul_add(s_left_shoulder, -t227, c_left_shoulder * t233);
+    let t237 = mul_add(s_left_shoulder, t233, c_left_shoulder * t226);
+    let t238 = mul_add(s_left_shoulder, -t226, c_left_shoulder * t233);
     let t239 = t237 + mul_add(p.left_elbow_origin_x, -t34, -p.left_elbow_origin_x * t37);
     let t240 = mul_add(p.left_elbow_origin_x, t33, mul_add(p.left_elbow_origin_x, t232, t238));
     let t241 = mul_add(
@@ -4289,24 +4289,24 @@ pub fn forward_dynamics(
         mul_add(s_left_elbow, -t235, c_left_elbow * t236),
     );
     let t242 = mul_add(p.right_mount_z, t8, p.right_mount_y * t9)
-        + (t225 + mul_add(p.right_mount_y, -t223, p.right_mount_z * t219));
+        + (t224 + mul_add(p.right_mount_y, -t222, p.right_mount_z * t219));
     let t243 = mul_add(p.right_mount_y, -t7, w_platform_z * t53)
-        + mul_add(p.right_mount_z, -t222, t226);
+        + mul_add(p.right_mount_z, -t221, t225);
     let t244 = mul_add(p.right_mount_z, -t7, -w_platform_y * t53)
-        + mul_add(p.right_mount_y, t222, t224);
-    let t245 = t220 + t223;
+        + mul_add(p.right_mount_y, t221, t223);
+    let t245 = t229 + t222;
     let t246 = -t219 + t231;
     let t247 = mul_add(0.00000000000000006123233995736766, t243, t244);
     let t248 = mul_add(0.00000000000000006123233995736766, t244, -t243);
     let t249 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t245, c_right_shoulder * t222),
+        mul_add(s_right_shoulder, t245, c_right_shoulder * t221),
     );
     let t250 = mul_add(
         right_shoulder_dot,
         -w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t222, c_right_shoulder * t245),
+        mul_add(s_right_shoulder, -t221, c_right_shoulder * t245),
     );
     let t251 = mul_add(s_right_shoulder, t247, c_right_shoulder * t242);
     let t252 = mul_add(s_right_shoulder, -t242, c_right_shoulder * t247);
@@ -4317,8 +4317,8 @@ pub fn forward_dynamics(
         -w_right_elbow_x,
         mul_add(s_right_elbow, -t249, c_right_elbow * t250),
     );
-    let t256 = mul_add(p.torso_lift_com_z, t8, mul_add(p.torso_lift_com_z, t219, t225));
-    let t257 = mul_add(p.torso_lift_com_z, t10, mul_add(p.torso_lift_com_z, -t222, t226));
+    let t256 = mul_add(p.torso_lift_com_z, t8, mul_add(p.torso_lift_com_z, t219, t224));
+    let t257 = mul_add(p.torso_lift_com_z, t10, mul_add(p.torso_lift_com_z, -t221, t225));
     let t258 = mul_add(p.left_shoulder_com_x, t33, mul_add(p.left_shoulder_com_x, t232, t238));
     let t259 = mul_add(p.left_shoulder_com_x, t35, mul_add(p.left_shoulder_com_x, -t236, t234));
     let t260 = mul_add(s_left_elbow, t240, c_left_elbow * t239)
@@ -4495,13 +4495,13 @@ pub fn forward_dynamics(
     let t299 = mul_add(p.torso_lift_mass, t257, t284) + t296;
     let t300 = mul_add(
         p.torso_lift_mass,
-        t224 + mul_add(p.torso_lift_com_z, -t7, -p.torso_lift_com_z * t11),
+        t223 + mul_add(p.torso_lift_com_z, -t7, -p.torso_lift_com_z * t11),
         t285,
     )
         + t297;
     let t301 = mul_add(
         p.platform_inertia_xx,
-        t222,
+        t221,
         mul_add(p.platform_inertia_yy, -t10, p.platform_inertia_zz * t10),
     )
         + mul_add(
@@ -4515,7 +4515,7 @@ pub fn forward_dynamics(
                         t25,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t222,
+                            t221,
                             mul_add(p.torso_lift_inertia_yy, -t10, p.torso_lift_inertia_zz * t10),
                         ),
                     )
@@ -4556,7 +4556,7 @@ pub fn forward_dynamics(
                 + mul_add(p.torso_mount_x, -t300, p.torso_mount_z * t298));
     let t303 = mul_add(
         p.platform_inertia_zz,
-        t223,
+        t222,
         mul_add(p.platform_inertia_xx, -t9, p.platform_inertia_yy * t9),
     )
         + mul_add(
@@ -4564,7 +4564,7 @@ pub fn forward_dynamics(
             t299,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t223,
+                    t222,
                     mul_add(p.torso_lift_inertia_xx, -t9, p.torso_lift_inertia_yy * t9),
                 )
                     + mul_add(
@@ -4581,14 +4581,14 @@ pub fn forward_dynamics(
     let t304 = mul_add(s_pitch, t300, c_pitch * t298);
     let t305 = mul_add(s_pitch, -t298, c_pitch * t300);
     let t306 = mul_add(s_roll, -t305, c_roll * t299);
-    let mut h_0_0 = t181;
+    let mut h_0_0 = t167;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t181;
+    let mut h_1_1 = t167;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t181;
-    let mut h_3_0 = mul_add(c_yaw, -t190, -s_yaw * t182);
-    let mut h_3_1 = mul_add(s_yaw, -t190, c_yaw * t182);
+    let mut h_2_2 = t167;
+    let mut h_3_0 = mul_add(c_yaw, -t176, -s_yaw * t168);
+    let mut h_3_1 = mul_add(s_yaw, -t176, c_yaw * t168);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -4596,65 +4596,65 @@ pub fn forward_dynamics(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t178, t187),
-                c_pitch * mul_add(c_pitch, t180, -t184),
+                -mul_add(s_pitch, -t164, t173),
+                c_pitch * mul_add(c_pitch, t166, -t170),
             ),
-            s_roll * t189,
+            s_roll * t175,
         ),
-        s_roll * t191,
+        s_roll * t177,
     );
-    let mut h_4_0 = -s_yaw * t192;
-    let mut h_4_1 = c_yaw * t192;
-    let mut h_4_2 = t190;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t185, c_pitch * t188), s_roll * t186);
-    let mut h_4_4 = mul_add(s_pitch, t188, c_pitch * t185);
-    let mut h_5_0 = mul_add(s_yaw, t194, c_yaw * t183);
-    let mut h_5_1 = mul_add(c_yaw, -t194, s_yaw * t183);
-    let mut h_5_2 = c_roll * t193;
-    let mut h_5_3 = t191;
-    let mut h_5_4 = t186;
-    let mut h_5_5 = t179;
-    let mut h_6_0 = mul_add(s_yaw, t196, c_yaw * t162);
-    let mut h_6_1 = mul_add(c_yaw, -t196, s_yaw * t162);
-    let mut h_6_2 = t160 * t3;
-    let mut h_6_3 = mul_add(t165, -t5, s_roll * t195);
-    let mut h_6_4 = c_pitch * t165;
-    let mut h_6_5 = t195;
-    let mut h_6_6 = t160;
-    let mut h_7_0 = mul_add(s_yaw, -t204, c_yaw * t202);
-    let mut h_7_1 = mul_add(c_yaw, t204, s_yaw * t202);
-    let mut h_7_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t145, c_roll * t203);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t199, c_pitch * t201), s_roll * t200);
-    let mut h_7_4 = mul_add(s_pitch, t201, c_pitch * t199);
-    let mut h_7_5 = t200;
-    let mut h_7_6 = -t145;
-    let mut h_7_7 = t141;
-    let h_8_0 = mul_add(s_yaw, -t95, c_yaw * t93);
-    let h_8_1 = mul_add(s_yaw, t93, c_yaw * t95);
-    let h_8_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t90, c_roll * t94);
-    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t205, c_pitch * t207), s_roll * t206);
-    let h_8_4 = mul_add(s_pitch, t207, c_pitch * t205);
-    let h_8_5 = t206;
-    let h_8_6 = -t90;
-    let h_8_7 = t99;
-    let h_8_8 = t98;
-    let mut h_9_0 = mul_add(s_yaw, -t215, c_yaw * t213);
-    let mut h_9_1 = mul_add(c_yaw, t215, s_yaw * t213);
-    let mut h_9_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t122, c_roll * t214);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t210, c_pitch * t212), s_roll * t211);
-    let mut h_9_4 = mul_add(s_pitch, t212, c_pitch * t210);
-    let mut h_9_5 = t211;
-    let mut h_9_6 = t122;
-    let mut h_9_9 = t118;
-    let h_10_0 = mul_add(s_yaw, -t106, c_yaw * t104);
-    let h_10_1 = mul_add(s_yaw, t104, c_yaw * t106);
-    let h_10_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t101, c_roll * t105);
-    let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t216, c_pitch * t218), s_roll * t217);
-    let h_10_4 = mul_add(s_pitch, t218, c_pitch * t216);
-    let h_10_5 = t217;
-    let h_10_6 = t101;
-    let h_10_9 = t110;
-    let h_10_10 = t109;
+    let mut h_4_0 = -s_yaw * t178;
+    let mut h_4_1 = c_yaw * t178;
+    let mut h_4_2 = t176;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t171, c_pitch * t174), s_roll * t172);
+    let mut h_4_4 = mul_add(s_pitch, t174, c_pitch * t171);
+    let mut h_5_0 = mul_add(s_yaw, t180, c_yaw * t169);
+    let mut h_5_1 = mul_add(c_yaw, -t180, s_yaw * t169);
+    let mut h_5_2 = c_roll * t179;
+    let mut h_5_3 = t177;
+    let mut h_5_4 = t172;
+    let mut h_5_5 = t165;
+    let mut h_6_0 = mul_add(s_yaw, t182, c_yaw * t148);
+    let mut h_6_1 = mul_add(c_yaw, -t182, s_yaw * t148);
+    let mut h_6_2 = t146 * t3;
+    let mut h_6_3 = mul_add(t151, -t5, s_roll * t181);
+    let mut h_6_4 = c_pitch * t151;
+    let mut h_6_5 = t181;
+    let mut h_6_6 = t146;
+    let mut h_7_0 = mul_add(s_yaw, -t190, c_yaw * t188);
+    let mut h_7_1 = mul_add(c_yaw, t190, s_yaw * t188);
+    let mut h_7_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t130, c_roll * t189);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t185, c_pitch * t187), s_roll * t186);
+    let mut h_7_4 = mul_add(s_pitch, t187, c_pitch * t185);
+    let mut h_7_5 = t186;
+    let mut h_7_6 = -t130;
+    let mut h_7_7 = t125;
+    let h_8_0 = mul_add(s_yaw, -t200, c_yaw * t198);
+    let h_8_1 = mul_add(c_yaw, t200, s_yaw * t198);
+    let h_8_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t193, c_roll * t199);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t195, c_pitch * t197), s_roll * t196);
+    let h_8_4 = mul_add(s_pitch, t197, c_pitch * t195);
+    let h_8_5 = t196;
+    let h_8_6 = -t193;
+    let h_8_7 = t191;
+    let h_8_8 = t85;
+    let mut h_9_0 = mul_add(s_yaw, -t208, c_yaw * t206);
+    let mut h_9_1 = mul_add(c_yaw, t208, s_yaw * t206);
+    let mut h_9_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t102, c_roll * t207);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t203, c_pitch * t205), s_roll * t204);
+    let mut h_9_4 = mul_add(s_pitch, t205, c_pitch * t203);
+    let mut h_9_5 = t204;
+    let mut h_9_6 = t102;
+    let mut h_9_9 = t97;
+    let h_10_0 = mul_add(s_yaw, -t218, c_yaw * t216);
+    let h_10_1 = mul_add(c_yaw, t218, s_yaw * t216);
+    let h_10_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t211, c_roll * t217);
+    let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t213, c_pitch * t215), s_roll * t214);
+    let h_10_4 = mul_add(s_pitch, t215, c_pitch * t213);
+    let h_10_5 = t214;
+    let h_10_6 = t211;
+    let h_10_9 = t209;
+    let h_10_10 = t89;
     let inv_d_10 = 1.0 / h_10_10;
     let l_10_9 = h_10_9 * inv_d_10;
     h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
@@ -4904,7 +4904,7 @@ pub fn forward_dynamics(
     let mut x_0 = -mul_add(s_yaw, -t306, c_yaw * t304) + tau_x;
     let mut x_1 = -mul_add(c_yaw, t306, s_yaw * t304) + tau_y;
     let mut x_2 = -((-t80 - t78 - t76 - t74) + mul_add(c_roll, t305, s_roll * t299))
-        - mul_add(-p.gravity_z, t181, -t79 - t77 - t75 - t73) + tau_z;
+        - mul_add(-p.gravity_z, t167, -t79 - t77 - t75 - t73) + tau_z;
     let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t301, c_pitch * t303), s_roll * t302)
         + tau_yaw;
     let mut x_4 = -((mul_add(
@@ -4943,7 +4943,7 @@ pub fn forward_dynamics(
                     ),
                 ))
             + mul_add(s_pitch, t303, c_pitch * t301))
-        - (-mul_add(t183, -t2, p.gravity_z * t166)
+        - (-mul_add(t169, -t2, p.gravity_z * t152)
                 + mul_add(
                     s_roll,
                     -(mul_add(t73, t14, mul_add(t75, t16, mul_add(t77, t18, t79 * t20)))
@@ -4978,7 +4978,7 @@ pub fn forward_dynamics(
                     ),
                 ))
             + t302)
-        - (-mul_add(t12, -t177, -t13 * t176)
+        - (-mul_add(t12, -t163, -t13 * t162)
                 + mul_add(
                     s_pitch,
                     -mul_add(
@@ -5009,11 +5009,11 @@ pub fn forward_dynamics(
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = mul_add(t13, t160, -t300) + tau_torso_lift;
-    let mut x_7 = -t292 + mul_add(t38, -t85, t39 * t144) + tau_left_shoulder;
+    let mut x_6 = mul_add(t13, t146, -t300) + tau_torso_lift;
+    let mut x_7 = -t292 + mul_add(t38, -t119, t39 * t128) + tau_left_shoulder;
     let mut x_8 = mul_add(mul_add(t38, -s_left_elbow, t39 * c_left_elbow), t50, -t265)
         + tau_left_elbow;
-    let mut x_9 = -t280 + mul_add(t60, -t82, t61 * t121) + tau_right_shoulder;
+    let mut x_9 = -t280 + mul_add(t60, -t91, t61 * t100) + tau_right_shoulder;
     let mut x_10 = mul_add(mul_add(t60, -s_right_elbow, t61 * c_right_elbow), t72, -t273)
         + tau_right_elbow;
     x_9 = mul_add(l_10_9, -x_10, x_9);
@@ -5359,360 +5359,359 @@ pub fn forward_dynamics_and_factor(
                             mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t21),
                         )
                             - mul_add(t1, -t20, pitch_dot * p.rear_right_point_x * t3))));
-    let t81 = c_right_elbow * t72;
-    let t82 = s_right_elbow * t72;
-    let t83 = s_right_shoulder * t82;
-    let t84 = c_left_elbow * t50;
-    let t85 = s_left_elbow * t50;
-    let t86 = s_left_shoulder * t85;
-    let t87 = c_right_shoulder * t82;
-    let t88 = c_left_shoulder * t85;
-    let t89 = p.left_shoulder_com_x * t40;
-    let t90 = mul_add(c_left_shoulder, t84, -t86);
-    let t91 = p.torso_mount_x * t90;
-    let t92 = mul_add(s_left_shoulder, -t84, -t88);
-    let t93 = mul_add(c_pitch, t92, -s_pitch * t90);
-    let t94 = mul_add(s_pitch, -t92, -c_pitch * t90);
-    let t95 = mul_add(s_roll, -t94, 0.00000000000000006123233995736766 * c_roll * t90);
-    let t96 = p.left_elbow_origin_x * t84;
-    let t97 = p.left_elbow_com_x * t50;
-    let t98 = p.left_elbow_inertia_zz + t97;
-    let t99 = t96 + t98;
-    let t100 = p.right_shoulder_com_x * t62;
-    let t101 = mul_add(c_right_shoulder, t81, -t83);
-    let t102 = p.torso_mount_x * t101;
-    let t103 = mul_add(s_right_shoulder, -t81, -t87);
-    let t104 = mul_add(c_pitch, t103, s_pitch * t101);
-    let t105 = mul_add(s_pitch, -t103, c_pitch * t101);
-    let t106 = mul_add(s_roll, -t105, 0.00000000000000006123233995736766 * c_roll * t101);
-    let t107 = p.right_elbow_origin_x * t81;
-    let t108 = p.right_elbow_com_x * t72;
-    let t109 = p.right_elbow_inertia_zz + t108;
-    let t110 = t107 + t109;
-    let t111 = p.torso_lift_com_z * t25;
-    let t112 = p.left_elbow_inertia_yy + t97;
-    let t113 = p.right_elbow_inertia_yy + t108;
-    let t114 = mul_add(
+    let t81 = p.torso_lift_com_z * t25;
+    let t82 = p.left_shoulder_com_x * t40;
+    let t83 = p.left_elbow_com_x * t50;
+    let t84 = p.left_elbow_inertia_yy + t83;
+    let t85 = p.left_elbow_inertia_zz + t83;
+    let t86 = p.right_shoulder_com_x * t62;
+    let t87 = p.right_elbow_com_x * t72;
+    let t88 = p.right_elbow_inertia_yy + t87;
+    let t89 = p.right_elbow_inertia_zz + t87;
+    let t90 = c_right_elbow * t72;
+    let t91 = s_right_elbow * t72;
+    let t92 = p.right_elbow_origin_x * t90;
+    let t93 = mul_add(
         p.right_elbow_origin_x,
-        -t82,
-        mul_add(t113, -t64, p.right_elbow_inertia_xx * t64),
+        -t91,
+        mul_add(t88, -t64, p.right_elbow_inertia_xx * t64),
     );
-    let t115 = mul_add(2.0, t107, p.right_elbow_origin_x * t69);
-    let t116 = p.right_shoulder_inertia_xx + mul_add(t113, t65, p.right_elbow_inertia_xx * t63);
-    let t117 = (p.right_shoulder_inertia_yy + t100)
-        + (mul_add(t113, t63, p.right_elbow_inertia_xx * t65) + t115);
-    let t118 = (p.right_shoulder_inertia_zz + t100) + (t109 + t115);
-    let t119 = p.right_shoulder_mass + p.right_elbow_mass;
-    let t120 = p.right_mount_y * t119;
-    let t121 = t62 + (t69 + t81);
-    let t122 = mul_add(c_right_shoulder, t121, -t83);
-    let t123 = mul_add(s_right_shoulder, t121, t87);
-    let t124 = p.right_mount_y * t123;
-    let t125 = s_right_shoulder * t114;
-    let t126 = mul_add(c_right_shoulder, t116, -t125);
-    let t127 = c_right_shoulder * t114;
-    let t128 = mul_add(s_right_shoulder, -t117, t127);
-    let t129 = mul_add(c_right_shoulder, t128, s_right_shoulder * t126);
-    let t130 = mul_add(
+    let t94 = mul_add(2.0, t92, p.right_elbow_origin_x * t69);
+    let t95 = p.right_shoulder_inertia_xx + mul_add(t88, t65, p.right_elbow_inertia_xx * t63);
+    let t96 = (p.right_shoulder_inertia_yy + t86)
+        + (mul_add(t88, t63, p.right_elbow_inertia_xx * t65) + t94);
+    let t97 = (p.right_shoulder_inertia_zz + t86) + (t89 + t94);
+    let t98 = p.right_shoulder_mass + p.right_elbow_mass;
+    let t99 = p.right_mount_y * t98;
+    let t100 = t62 + (t90 + t69);
+    let t101 = s_right_shoulder * t91;
+    let t102 = mul_add(c_right_shoulder, t100, -t101);
+    let t103 = c_right_shoulder * t91;
+    let t104 = mul_add(s_right_shoulder, t100, t103);
+    let t105 = p.right_mount_y * t104;
+    let t106 = s_right_shoulder * t93;
+    let t107 = mul_add(c_right_shoulder, t95, -t106);
+    let t108 = c_right_shoulder * t93;
+    let t109 = mul_add(s_right_shoulder, -t96, t108);
+    let t110 = mul_add(c_right_shoulder, t109, s_right_shoulder * t107);
+    let t111 = mul_add(
         c_right_shoulder,
-        mul_add(c_right_shoulder, t117, t125),
-        s_right_shoulder * mul_add(s_right_shoulder, t116, t127),
+        mul_add(c_right_shoulder, t96, t106),
+        s_right_shoulder * mul_add(s_right_shoulder, t95, t108),
     );
-    let t131 = 0.00000000000000006123233995736766 * t118;
-    let t132 = p.right_mount_z * t123;
-    let t133 = t124;
-    let t134 = mul_add(
+    let t112 = 0.00000000000000006123233995736766 * t97;
+    let t113 = p.right_mount_z * t104;
+    let t114 = t105;
+    let t115 = mul_add(
         2.0,
-        mul_add(0.00000000000000006123233995736766, t124, t132),
-        t119 * mul_add(p.right_mount_y, p.right_mount_y, t51),
+        mul_add(0.00000000000000006123233995736766, t105, t113),
+        t98 * mul_add(p.right_mount_y, p.right_mount_y, t51),
     );
-    let t135 = p.right_mount_y * t122;
-    let t136 = p.right_mount_z * t122;
-    let t137 = mul_add(
+    let t116 = p.right_mount_y * t102;
+    let t117 = p.right_mount_z * t102;
+    let t118 = c_left_elbow * t50;
+    let t119 = s_left_elbow * t50;
+    let t120 = p.left_elbow_origin_x * t118;
+    let t121 = mul_add(
         p.left_elbow_origin_x,
-        -t85,
-        mul_add(t112, -t42, p.left_elbow_inertia_xx * t42),
+        -t119,
+        mul_add(t84, -t42, p.left_elbow_inertia_xx * t42),
     );
-    let t138 = mul_add(2.0, t96, p.left_elbow_origin_x * t47);
-    let t139 = p.left_shoulder_inertia_xx + mul_add(t112, t43, p.left_elbow_inertia_xx * t41);
-    let t140 = (p.left_shoulder_inertia_yy + t89)
-        + (mul_add(t112, t41, p.left_elbow_inertia_xx * t43) + t138);
-    let t141 = (p.left_shoulder_inertia_zz + t89) + (t98 + t138);
-    let t142 = p.left_shoulder_mass + p.left_elbow_mass;
-    let t143 = p.left_mount_y * t142;
-    let t144 = t40 + (t47 + t84);
-    let t145 = mul_add(c_left_shoulder, t144, -t86);
-    let t146 = mul_add(s_left_shoulder, t144, t88);
-    let t147 = p.left_mount_y * t146;
-    let t148 = s_left_shoulder * t137;
-    let t149 = mul_add(c_left_shoulder, t139, -t148);
-    let t150 = c_left_shoulder * t137;
-    let t151 = mul_add(s_left_shoulder, -t140, t150);
-    let t152 = mul_add(c_left_shoulder, t151, s_left_shoulder * t149);
-    let t153 = mul_add(
+    let t122 = mul_add(2.0, t120, p.left_elbow_origin_x * t47);
+    let t123 = p.left_shoulder_inertia_xx + mul_add(t84, t43, p.left_elbow_inertia_xx * t41);
+    let t124 = (p.left_shoulder_inertia_yy + t82)
+        + (mul_add(t84, t41, p.left_elbow_inertia_xx * t43) + t122);
+    let t125 = (p.left_shoulder_inertia_zz + t82) + (t85 + t122);
+    let t126 = p.left_shoulder_mass + p.left_elbow_mass;
+    let t127 = p.left_mount_y * t126;
+    let t128 = t40 + (t118 + t47);
+    let t129 = s_left_shoulder * t119;
+    let t130 = mul_add(c_left_shoulder, t128, -t129);
+    let t131 = c_left_shoulder * t119;
+    let t132 = mul_add(s_left_shoulder, t128, t131);
+    let t133 = p.left_mount_y * t132;
+    let t134 = s_left_shoulder * t121;
+    let t135 = mul_add(c_left_shoulder, t123, -t134);
+    let t136 = c_left_shoulder * t121;
+    let t137 = mul_add(s_left_shoulder, -t124, t136);
+    let t138 = mul_add(c_left_shoulder, t137, s_left_shoulder * t135);
+    let t139 = mul_add(
         c_left_shoulder,
-        mul_add(c_left_shoulder, t140, t148),
-        s_left_shoulder * mul_add(s_left_shoulder, t139, t150),
+        mul_add(c_left_shoulder, t124, t134),
+        s_left_shoulder * mul_add(s_left_shoulder, t123, t136),
     );
-    let t154 = 0.00000000000000006123233995736766 * t141;
-    let t155 = t147;
-    let t156 = p.left_mount_z * t146;
-    let t157 = mul_add(
+    let t140 = 0.00000000000000006123233995736766 * t125;
+    let t141 = t133;
+    let t142 = p.left_mount_z * t132;
+    let t143 = mul_add(
         2.0,
-        mul_add(0.00000000000000006123233995736766, t147, -t156),
-        t142 * mul_add(p.left_mount_y, p.left_mount_y, t26),
+        mul_add(0.00000000000000006123233995736766, t133, -t142),
+        t126 * mul_add(p.left_mount_y, p.left_mount_y, t26),
     );
-    let t158 = p.left_mount_y * t145;
-    let t159 = p.left_mount_z * t145;
-    let t160 = (p.torso_lift_mass + t119) + t142;
-    let t161 = p.torso_mount_x * t160;
-    let t162 = s_pitch * t160;
-    let t163 = t24 * t160;
-    let t164 = t122 + t145;
-    let t165 = mul_add(0.00000000000000006123233995736766, t123, t120)
-        + mul_add(0.00000000000000006123233995736766, t146, t143);
-    let t166 = c_roll * t165;
-    let t167 = (t25 + mul_add(p.right_mount_z, t119, t123)) + mul_add(p.left_mount_z, t142, -t146);
-    let t168 = mul_add(2.0 * t24, t167, t24 * t163);
-    let t169 = t167 + t163;
-    let t170 = p.torso_mount_x * t164;
-    let t171 = p.torso_mount_z * t169;
-    let t172 = mul_add(2.0, t170 + t171, t160 * mul_add(p.torso_mount_x, p.torso_mount_x, t22));
-    let t173 = mul_add(
+    let t144 = p.left_mount_y * t130;
+    let t145 = p.left_mount_z * t130;
+    let t146 = (p.torso_lift_mass + t98) + t126;
+    let t147 = p.torso_mount_x * t146;
+    let t148 = s_pitch * t146;
+    let t149 = t24 * t146;
+    let t150 = t102 + t130;
+    let t151 = mul_add(0.00000000000000006123233995736766, t104, t99)
+        + mul_add(0.00000000000000006123233995736766, t132, t127);
+    let t152 = c_roll * t151;
+    let t153 = (t25 + mul_add(p.right_mount_z, t98, t104)) + mul_add(p.left_mount_z, t126, -t132);
+    let t154 = mul_add(2.0 * t24, t153, t24 * t149);
+    let t155 = t153 + t149;
+    let t156 = p.torso_mount_x * t150;
+    let t157 = p.torso_mount_z * t155;
+    let t158 = mul_add(2.0, t156 + t157, t146 * mul_add(p.torso_mount_x, p.torso_mount_x, t22));
+    let t159 = mul_add(
         p.torso_mount_x,
-        -t165,
-        mul_add(0.00000000000000006123233995736766, t129, -t135)
-            + mul_add(0.00000000000000006123233995736766, t152, -t158),
+        -t151,
+        mul_add(0.00000000000000006123233995736766, t110, -t116)
+            + mul_add(0.00000000000000006123233995736766, t138, -t144),
     );
-    let t174 = mul_add(
+    let t160 = mul_add(
         p.torso_mount_z,
-        -t164,
+        -t150,
         mul_add(
             p.torso_mount_x,
-            -t169,
-            mul_add(p.torso_mount_z, -t161, mul_add(t24, -t164, (t129 - t136) + (-t152 - t159))),
+            -t155,
+            mul_add(p.torso_mount_z, -t147, mul_add(t24, -t150, (t110 - t117) + (-t138 - t145))),
         ),
     );
-    let t175 = mul_add(
+    let t161 = mul_add(
         p.torso_mount_z,
-        -t165,
+        -t151,
         mul_add(
             t24,
-            -t165,
+            -t151,
             mul_add(
                 p.right_mount_z,
-                -t120,
+                -t99,
                 mul_add(
                     0.00000000000000006123233995736766,
-                    -t132,
-                    mul_add(0.00000000000000006123233995736766, t130, -t131),
+                    -t113,
+                    mul_add(0.00000000000000006123233995736766, t111, -t112),
                 )
-                    - t133,
+                    - t114,
             )
                 + mul_add(
                     p.left_mount_z,
-                    -t143,
+                    -t127,
                     mul_add(
                         0.00000000000000006123233995736766,
-                        -t156,
-                        mul_add(0.00000000000000006123233995736766, -t153, t154) + t155,
+                        -t142,
+                        mul_add(0.00000000000000006123233995736766, -t139, t140) + t141,
                     ),
                 ),
         ),
     );
-    let t176 = t164 + t161;
-    let t177 = mul_add(p.torso_mount_z, t160, t169);
-    let t178 = p.platform_inertia_xx
+    let t162 = t150 + t147;
+    let t163 = mul_add(p.torso_mount_z, t146, t155);
+    let t164 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t170,
+                -t156,
                 mul_add(
                     p.torso_mount_x,
-                    -t161,
-                    (((p.torso_lift_inertia_xx + t111)
-                                + (mul_add(s_right_shoulder, -t128, c_right_shoulder * t126) + t134))
-                            + (mul_add(s_left_shoulder, -t151, c_left_shoulder * t149) + t157))
-                        + t168,
+                    -t147,
+                    (((p.torso_lift_inertia_xx + t81)
+                                + (mul_add(s_right_shoulder, -t109, c_right_shoulder * t107) + t115))
+                            + (mul_add(s_left_shoulder, -t137, c_left_shoulder * t135) + t143))
+                        + t154,
                 ),
             )
-                + t172);
-    let t179 = p.platform_inertia_yy
-        + (((((p.torso_lift_inertia_yy + t111)
+                + t158);
+    let t165 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t81)
                             + (mul_add(
                                     0.00000000000000012246467991473532,
-                                    -t133,
+                                    -t114,
                                     mul_add(
                                         p.right_mount_y,
-                                        -t120,
+                                        -t99,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t130,
-                                            t118,
+                                            t111,
+                                            t97,
                                         ),
                                     ),
                                 )
-                                    + t134))
+                                    + t115))
                         + (mul_add(
                                 0.00000000000000012246467991473532,
-                                -t155,
+                                -t141,
                                 mul_add(
                                     p.left_mount_y,
-                                    -t143,
+                                    -t127,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t153,
-                                        t141,
+                                        t139,
+                                        t125,
                                     ),
                                 ),
                             )
-                                + t157))
-                    + t168)
-                + t172);
-    let t180 = p.platform_inertia_zz
+                                + t143))
+                    + t154)
+                + t158);
+    let t166 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t171,
+                -t157,
                 mul_add(
-                    t160,
+                    t146,
                     -t22,
                     (p.torso_lift_inertia_zz
                             + (mul_add(
                                     2.0,
-                                    -t132,
+                                    -t113,
                                     mul_add(
-                                        t119,
+                                        t98,
                                         -t51,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t118,
-                                            t130,
+                                            t97,
+                                            t111,
                                         ),
                                     ),
                                 )
-                                    + t134))
+                                    + t115))
                         + (mul_add(
                                 2.0,
-                                t156,
+                                t142,
                                 mul_add(
-                                    t142,
+                                    t126,
                                     -t26,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t141,
-                                        t153,
+                                        t125,
+                                        t139,
                                     ),
                                 ),
                             )
-                                + t157),
+                                + t143),
                 ),
             )
-                + t172);
-    let t181 = p.platform_mass + t160;
-    let t182 = mul_add(s_pitch, t177, c_pitch * t176);
-    let t183 = mul_add(s_pitch, -t176, c_pitch * t177);
-    let t184 = s_pitch * t174;
-    let t185 = mul_add(c_pitch, t178, t184);
-    let t186 = mul_add(s_pitch, t175, c_pitch * t173);
-    let t187 = c_pitch * t174;
-    let t188 = mul_add(s_pitch, t180, t187);
-    let t189 = mul_add(s_pitch, -t173, c_pitch * t175);
-    let t190 = mul_add(s_roll, -t183, t166);
-    let t191 = mul_add(s_roll, t179, c_roll * t189);
-    let t192 = mul_add(c_roll, -t183, -s_roll * t165);
-    let t193 = -t182;
-    let t194 = s_roll * t193;
-    let t195 = -t176;
-    let t196 = t160 * t4;
-    let t197 = -t146;
-    let t198 = p.torso_mount_x * t145;
-    let t199 = mul_add(
+                + t158);
+    let t167 = p.platform_mass + t146;
+    let t168 = mul_add(s_pitch, t163, c_pitch * t162);
+    let t169 = mul_add(s_pitch, -t162, c_pitch * t163);
+    let t170 = s_pitch * t160;
+    let t171 = mul_add(c_pitch, t164, t170);
+    let t172 = mul_add(s_pitch, t161, c_pitch * t159);
+    let t173 = c_pitch * t160;
+    let t174 = mul_add(s_pitch, t166, t173);
+    let t175 = mul_add(s_pitch, -t159, c_pitch * t161);
+    let t176 = mul_add(s_roll, -t169, t152);
+    let t177 = mul_add(s_roll, t165, c_roll * t175);
+    let t178 = mul_add(c_roll, -t169, -s_roll * t151);
+    let t179 = -t168;
+    let t180 = s_roll * t179;
+    let t181 = -t162;
+    let t182 = t146 * t4;
+    let t183 = -t132;
+    let t184 = p.torso_mount_x * t130;
+    let t185 = mul_add(
         0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t145,
+        -t130,
         mul_add(
             0.00000000000000006123233995736766 * t24,
-            -t145,
-            mul_add(0.00000000000000006123233995736766, -t159, -t158),
+            -t130,
+            mul_add(0.00000000000000006123233995736766, -t145, -t144),
         ),
     );
-    let t200 = mul_add(t24, t197, mul_add(p.left_mount_z, t197, t141))
-        + mul_add(p.torso_mount_z, t197, t198);
-    let t201 = mul_add(
+    let t186 = mul_add(t24, t183, mul_add(p.left_mount_z, t183, t125))
+        + mul_add(p.torso_mount_z, t183, t184);
+    let t187 = mul_add(
         0.00000000000000006123233995736766,
-        t198,
-        mul_add(p.left_mount_y, -t197, t154),
+        t184,
+        mul_add(p.left_mount_y, -t183, t140),
     );
-    let t202 = mul_add(s_pitch, -t145, c_pitch * t197);
-    let t203 = mul_add(c_pitch, -t145, -s_pitch * t197);
-    let t204 = mul_add(s_roll, -t203, 0.00000000000000006123233995736766 * c_roll * t145);
-    let t205 = mul_add(
-        -0.00000000000000006123233995736766 * p.torso_mount_z,
-        t90,
+    let t188 = mul_add(s_pitch, -t130, c_pitch * t183);
+    let t189 = mul_add(c_pitch, -t130, -s_pitch * t183);
+    let t190 = mul_add(s_roll, -t189, 0.00000000000000006123233995736766 * c_roll * t130);
+    let t191 = t85 + t120;
+    let t192 = mul_add(s_left_shoulder, -t118, -t131);
+    let t193 = mul_add(c_left_shoulder, t118, -t129);
+    let t194 = p.torso_mount_x * t193;
+    let t195 = mul_add(
+        0.00000000000000006123233995736766 * p.torso_mount_z,
+        -t193,
         mul_add(
-            -0.00000000000000006123233995736766 * t24,
-            t90,
+            0.00000000000000006123233995736766 * t24,
+            -t193,
             mul_add(
                 0.00000000000000006123233995736766 * p.left_mount_z,
-                -t90,
-                -p.left_mount_y * t90,
+                -t193,
+                -p.left_mount_y * t193,
             ),
         ),
     );
-    let t206 = mul_add(t24, t92, mul_add(p.left_mount_z, t92, t99))
-        + mul_add(p.torso_mount_z, t92, t91);
-    let t207 = mul_add(
+    let t196 = mul_add(t24, t192, mul_add(p.left_mount_z, t192, t191))
+        + mul_add(p.torso_mount_z, t192, t194);
+    let t197 = mul_add(
         0.00000000000000006123233995736766,
-        t91,
-        mul_add(p.left_mount_y, -t92, 0.00000000000000006123233995736766 * t99),
+        t194,
+        mul_add(p.left_mount_y, -t192, 0.00000000000000006123233995736766 * t191),
     );
-    let t208 = -t123;
-    let t209 = p.torso_mount_x * t122;
-    let t210 = mul_add(
+    let t198 = mul_add(s_pitch, -t193, c_pitch * t192);
+    let t199 = mul_add(c_pitch, -t193, -s_pitch * t192);
+    let t200 = mul_add(s_roll, -t199, 0.00000000000000006123233995736766 * c_roll * t193);
+    let t201 = -t104;
+    let t202 = p.torso_mount_x * t102;
+    let t203 = mul_add(
         0.00000000000000006123233995736766 * p.torso_mount_z,
-        -t122,
+        -t102,
         mul_add(
             0.00000000000000006123233995736766 * t24,
-            -t122,
-            mul_add(0.00000000000000006123233995736766, -t136, t135),
+            -t102,
+            mul_add(0.00000000000000006123233995736766, -t117, t116),
         ),
     );
-    let t211 = mul_add(t24, t208, mul_add(p.right_mount_z, t208, -t118))
-        + mul_add(p.torso_mount_z, t208, -t209);
-    let t212 = mul_add(
+    let t204 = mul_add(t24, t201, mul_add(p.right_mount_z, t201, -t97))
+        + mul_add(p.torso_mount_z, t201, -t202);
+    let t205 = mul_add(
         0.00000000000000006123233995736766,
-        t209,
-        mul_add(p.right_mount_y, -t208, t131),
+        t202,
+        mul_add(p.right_mount_y, -t201, t112),
     );
-    let t213 = mul_add(s_pitch, t122, c_pitch * t208);
-    let t214 = mul_add(s_pitch, -t208, c_pitch * t122);
-    let t215 = mul_add(s_roll, -t214, 0.00000000000000006123233995736766 * c_roll * t122);
-    let t216 = mul_add(
-        -0.00000000000000006123233995736766 * p.torso_mount_z,
-        t101,
+    let t206 = mul_add(s_pitch, t102, c_pitch * t201);
+    let t207 = mul_add(s_pitch, -t201, c_pitch * t102);
+    let t208 = mul_add(s_roll, -t207, 0.00000000000000006123233995736766 * c_roll * t102);
+    let t209 = t89 + t92;
+    let t210 = mul_add(s_right_shoulder, -t90, -t103);
+    let t211 = mul_add(c_right_shoulder, t90, -t101);
+    let t212 = p.torso_mount_x * t211;
+    let t213 = mul_add(
+        0.00000000000000006123233995736766 * p.torso_mount_z,
+        -t211,
         mul_add(
-            -0.00000000000000006123233995736766 * t24,
-            t101,
+            0.00000000000000006123233995736766 * t24,
+            -t211,
             mul_add(
                 0.00000000000000006123233995736766 * p.right_mount_z,
-                -t101,
-                p.right_mount_y * t101,
+                -t211,
+                p.right_mount_y * t211,
             ),
         ),
     );
-    let t217 = mul_add(t24, t103, mul_add(p.right_mount_z, t103, -t110))
-        + mul_add(p.torso_mount_z, t103, -t102);
-    let t218 = mul_add(
+    let t214 = mul_add(t24, t210, mul_add(p.right_mount_z, t210, -t209))
+        + mul_add(p.torso_mount_z, t210, -t212);
+    let t215 = mul_add(
         0.00000000000000006123233995736766,
-        t102,
-        mul_add(p.right_mount_y, -t103, 0.00000000000000006123233995736766 * t110),
+        t212,
+        mul_add(p.right_mount_y, -t210, 0.00000000000000006123233995736766 * t209),
     );
+    let t216 = mul_add(s_pitch, t211, c_pitch * t210);
+    let t217 = mul_add(s_pitch, -t210, c_pitch * t211);
+    let t218 = mul_add(s_roll, -t217, 0.00000000000000006123233995736766 * c_roll * t211);
     let t219 = yaw_dot * t0;
-    let t220 = 0.00000000000000006123233995736766 * t219;
-    let t221 = yaw_dot * t1;
-    let t222 = mul_add(pitch_dot, -w_platform_z, s_pitch * t221);
-    let t223 = mul_add(pitch_dot, w_platform_x, -c_pitch * t221);
-    let t224 = mul_add(-p.torso_mount_x, t219, mul_add(p.torso_mount_z, -t11, w_platform_x * t23))
+    let t220 = yaw_dot * t1;
+    let t221 = mul_add(pitch_dot, -w_platform_z, s_pitch * t220);
+    let t222 = mul_add(pitch_dot, w_platform_x, -c_pitch * t220);
+    let t223 = mul_add(-p.torso_mount_x, t219, mul_add(p.torso_mount_z, -t11, w_platform_x * t23))
         + mul_add(t24, -t7, -t24 * t11);
-    let t225 = mul_add(
+    let t224 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
@@ -5725,43 +5724,44 @@ pub fn forward_dynamics_and_factor(
             ),
         ),
     );
-    let t226 = mul_add(
-        -2.0 * w_platform_x,
-        torso_lift_dot,
+    let t225 = mul_add(
+        2.0 * w_platform_x,
+        -torso_lift_dot,
         mul_add(
             t24,
             t10,
             mul_add(
                 t24,
-                -t222,
-                mul_add(p.torso_mount_z, -t222, p.torso_mount_x * t223)
+                -t221,
+                mul_add(p.torso_mount_z, -t221, p.torso_mount_x * t222)
                     + mul_add(p.torso_mount_x, t9, p.torso_mount_z * t10),
             ),
         ),
     );
-    let t227 = mul_add(p.left_mount_z, t8, p.left_mount_y * t9)
-        + (t225 + mul_add(p.left_mount_y, -t223, p.left_mount_z * t219));
-    let t228 = mul_add(p.left_mount_y, -t7, w_platform_z * t30)
-        + mul_add(p.left_mount_z, -t222, t226);
-    let t229 = mul_add(p.left_mount_z, -t7, -w_platform_y * t30)
-        + mul_add(p.left_mount_y, t222, t224);
-    let t230 = t220 - t223;
-    let t231 = 0.00000000000000006123233995736766 * t223;
+    let t226 = mul_add(p.left_mount_z, t8, p.left_mount_y * t9)
+        + (t224 + mul_add(p.left_mount_y, -t222, p.left_mount_z * t219));
+    let t227 = mul_add(p.left_mount_y, -t7, w_platform_z * t30)
+        + mul_add(p.left_mount_z, -t221, t225);
+    let t228 = mul_add(p.left_mount_z, -t7, -w_platform_y * t30)
+        + mul_add(p.left_mount_y, t221, t223);
+    let t229 = 0.00000000000000006123233995736766 * t219;
+    let t230 = t229 - t222;
+    let t231 = 0.00000000000000006123233995736766 * t222;
     let t232 = t219 + t231;
-    let t233 = mul_add(0.00000000000000006123233995736766, t228, -t229);
-    let t234 = mul_add(0.00000000000000006123233995736766, t229, t228);
+    let t233 = mul_add(0.00000000000000006123233995736766, t227, -t228);
+    let t234 = mul_add(0.00000000000000006123233995736766, t228, t227);
     let t235 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t230, c_left_shoulder * t222),
+        mul_add(s_left_shoulder, t230, c_left_shoulder * t221),
     );
     let t236 = mul_add(
         left_shoulder_dot,
         -w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t222, c_left_shoulder * t230),
+        mul_add(s_left_shoulder, -t221, c_left_shoulder * t230),
     );
-    let t237 = mul_add(s_left_shoulder, t233, c_left_shoulder * t227);
-    let t238 = mul_add(s_left_shoulder, -t227, c_left_shoulder * t233);
+    let t237 = mul_add(s_left_shoulder, t233, c_left_shoulder * t226);
+    let t238 = mul_add(s_left_shoulder, -t226, c_left_shoulder * t233);
     let t239 = t237 + mul_add(p.left_elbow_origin_x, -t34, -p.left_elbow_origin_x * t37);
     let t240 = mul_add(p.left_elbow_origin_x, t33, mul_add(p.left_elbow_origin_x, t232, t238));
     let t241 = mul_add(
@@ -5770,24 +5770,24 @@ pub fn forward_dynamics_and_factor(
         mul_add(s_left_elbow, -t235, c_left_elbow * t236),
     );
     let t242 = mul_add(p.right_mount_z, t8, p.right_mount_y * t9)
-        + (t225 + mul_add(p.right_mount_y, -t223, p.right_mount_z * t219));
+        + (t224 + mul_add(p.right_mount_y, -t222, p.right_mount_z * t219));
     let t243 = mul_add(p.right_mount_y, -t7, w_platform_z * t53)
-        + mul_add(p.right_mount_z, -t222, t226);
+        + mul_add(p.right_mount_z, -t221, t225);
     let t244 = mul_add(p.right_mount_z, -t7, -w_platform_y * t53)
-        + mul_add(p.right_mount_y, t222, t224);
-    let t245 = t220 + t223;
+        + mul_add(p.right_mount_y, t221, t223);
+    let t245 = t229 + t222;
     let t246 = -t219 + t231;
     let t247 = mul_add(0.00000000000000006123233995736766, t243, t244);
     let t248 = mul_add(0.00000000000000006123233995736766, t244, -t243);
     let t249 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t245, c_right_shoulder * t222),
+        mul_add(s_right_shoulder, t245, c_right_shoulder * t221),
     );
     let t250 = mul_add(
         right_shoulder_dot,
         -w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t222, c_right_shoulder * t245),
+        mul_add(s_right_shoulder, -t221, c_right_shoulder * t245),
     );
     let t251 = mul_add(s_right_shoulder, t247, c_right_shoulder * t242);
     let t252 = mul_add(s_right_shoulder, -t242, c_right_shoulder * t247);
@@ -5798,8 +5798,8 @@ pub fn forward_dynamics_and_factor(
         -w_right_elbow_x,
         mul_add(s_right_elbow, -t249, c_right_elbow * t250),
     );
-    let t256 = mul_add(p.torso_lift_com_z, t8, mul_add(p.torso_lift_com_z, t219, t225));
-    let t257 = mul_add(p.torso_lift_com_z, t10, mul_add(p.torso_lift_com_z, -t222, t226));
+    let t256 = mul_add(p.torso_lift_com_z, t8, mul_add(p.torso_lift_com_z, t219, t224));
+    let t257 = mul_add(p.torso_lift_com_z, t10, mul_add(p.torso_lift_com_z, -t221, t225));
     let t258 = mul_add(p.left_shoulder_com_x, t33, mul_add(p.left_shoulder_com_x, t232, t238));
     let t259 = mul_add(p.left_shoulder_com_x, t35, mul_add(p.left_shoulder_com_x, -t236, t234));
     let t260 = mul_add(s_left_elbow, t240, c_left_elbow * t239)
@@ -5976,13 +5976,13 @@ pub fn forward_dynamics_and_factor(
     let t299 = mul_add(p.torso_lift_mass, t257, t284) + t296;
     let t300 = mul_add(
         p.torso_lift_mass,
-        t224 + mul_add(p.torso_lift_com_z, -t7, -p.torso_lift_com_z * t11),
+        t223 + mul_add(p.torso_lift_com_z, -t7, -p.torso_lift_com_z * t11),
         t285,
     )
         + t297;
     let t301 = mul_add(
         p.platform_inertia_xx,
-        t222,
+        t221,
         mul_add(p.platform_inertia_yy, -t10, p.platform_inertia_zz * t10),
     )
         + mul_add(
@@ -5996,7 +5996,7 @@ pub fn forward_dynamics_and_factor(
                         t25,
                         mul_add(
                             p.torso_lift_inertia_xx,
-                            t222,
+                            t221,
                             mul_add(p.torso_lift_inertia_yy, -t10, p.torso_lift_inertia_zz * t10),
                         ),
                     )
@@ -6037,7 +6037,7 @@ pub fn forward_dynamics_and_factor(
                 + mul_add(p.torso_mount_x, -t300, p.torso_mount_z * t298));
     let t303 = mul_add(
         p.platform_inertia_zz,
-        t223,
+        t222,
         mul_add(p.platform_inertia_xx, -t9, p.platform_inertia_yy * t9),
     )
         + mul_add(
@@ -6045,7 +6045,7 @@ pub fn forward_dynamics_and_factor(
             t299,
             (mul_add(
                     p.torso_lift_inertia_zz,
-                    t223,
+                    t222,
                     mul_add(p.torso_lift_inertia_xx, -t9, p.torso_lift_inertia_yy * t9),
                 )
                     + mul_add(
@@ -6062,14 +6062,14 @@ pub fn forward_dynamics_and_factor(
     let t304 = mul_add(s_pitch, t300, c_pitch * t298);
     let t305 = mul_add(s_pitch, -t298, c_pitch * t300);
     let t306 = mul_add(s_roll, -t305, c_roll * t299);
-    let mut h_0_0 = t181;
+    let mut h_0_0 = t167;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t181;
+    let mut h_1_1 = t167;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t181;
-    let mut h_3_0 = mul_add(c_yaw, -t190, -s_yaw * t182);
-    let mut h_3_1 = mul_add(s_yaw, -t190, c_yaw * t182);
+    let mut h_2_2 = t167;
+    let mut h_3_0 = mul_add(c_yaw, -t176, -s_yaw * t168);
+    let mut h_3_1 = mul_add(s_yaw, -t176, c_yaw * t168);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -6077,65 +6077,65 @@ pub fn forward_dynamics_and_factor(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t178, t187),
-                c_pitch * mul_add(c_pitch, t180, -t184),
+                -mul_add(s_pitch, -t164, t173),
+                c_pitch * mul_add(c_pitch, t166, -t170),
             ),
-            s_roll * t189,
+            s_roll * t175,
         ),
-        s_roll * t191,
+        s_roll * t177,
     );
-    let mut h_4_0 = -s_yaw * t192;
-    let mut h_4_1 = c_yaw * t192;
-    let mut h_4_2 = t190;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t185, c_pitch * t188), s_roll * t186);
-    let mut h_4_4 = mul_add(s_pitch, t188, c_pitch * t185);
-    let mut h_5_0 = mul_add(s_yaw, t194, c_yaw * t183);
-    let mut h_5_1 = mul_add(c_yaw, -t194, s_yaw * t183);
-    let mut h_5_2 = c_roll * t193;
-    let mut h_5_3 = t191;
-    let mut h_5_4 = t186;
-    let mut h_5_5 = t179;
-    let mut h_6_0 = mul_add(s_yaw, t196, c_yaw * t162);
-    let mut h_6_1 = mul_add(c_yaw, -t196, s_yaw * t162);
-    let mut h_6_2 = t160 * t3;
-    let mut h_6_3 = mul_add(t165, -t5, s_roll * t195);
-    let mut h_6_4 = c_pitch * t165;
-    let mut h_6_5 = t195;
-    let mut h_6_6 = t160;
-    let mut h_7_0 = mul_add(s_yaw, -t204, c_yaw * t202);
-    let mut h_7_1 = mul_add(c_yaw, t204, s_yaw * t202);
-    let mut h_7_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t145, c_roll * t203);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t199, c_pitch * t201), s_roll * t200);
-    let mut h_7_4 = mul_add(s_pitch, t201, c_pitch * t199);
-    let mut h_7_5 = t200;
-    let mut h_7_6 = -t145;
-    let mut h_7_7 = t141;
-    let h_8_0 = mul_add(s_yaw, -t95, c_yaw * t93);
-    let h_8_1 = mul_add(s_yaw, t93, c_yaw * t95);
-    let h_8_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t90, c_roll * t94);
-    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t205, c_pitch * t207), s_roll * t206);
-    let h_8_4 = mul_add(s_pitch, t207, c_pitch * t205);
-    let h_8_5 = t206;
-    let h_8_6 = -t90;
-    let h_8_7 = t99;
-    let h_8_8 = t98;
-    let mut h_9_0 = mul_add(s_yaw, -t215, c_yaw * t213);
-    let mut h_9_1 = mul_add(c_yaw, t215, s_yaw * t213);
-    let mut h_9_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t122, c_roll * t214);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t210, c_pitch * t212), s_roll * t211);
-    let mut h_9_4 = mul_add(s_pitch, t212, c_pitch * t210);
-    let mut h_9_5 = t211;
-    let mut h_9_6 = t122;
-    let mut h_9_9 = t118;
-    let h_10_0 = mul_add(s_yaw, -t106, c_yaw * t104);
-    let h_10_1 = mul_add(s_yaw, t104, c_yaw * t106);
-    let h_10_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t101, c_roll * t105);
-    let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t216, c_pitch * t218), s_roll * t217);
-    let h_10_4 = mul_add(s_pitch, t218, c_pitch * t216);
-    let h_10_5 = t217;
-    let h_10_6 = t101;
-    let h_10_9 = t110;
-    let h_10_10 = t109;
+    let mut h_4_0 = -s_yaw * t178;
+    let mut h_4_1 = c_yaw * t178;
+    let mut h_4_2 = t176;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t171, c_pitch * t174), s_roll * t172);
+    let mut h_4_4 = mul_add(s_pitch, t174, c_pitch * t171);
+    let mut h_5_0 = mul_add(s_yaw, t180, c_yaw * t169);
+    let mut h_5_1 = mul_add(c_yaw, -t180, s_yaw * t169);
+    let mut h_5_2 = c_roll * t179;
+    let mut h_5_3 = t177;
+    let mut h_5_4 = t172;
+    let mut h_5_5 = t165;
+    let mut h_6_0 = mul_add(s_yaw, t182, c_yaw * t148);
+    let mut h_6_1 = mul_add(c_yaw, -t182, s_yaw * t148);
+    let mut h_6_2 = t146 * t3;
+    let mut h_6_3 = mul_add(t151, -t5, s_roll * t181);
+    let mut h_6_4 = c_pitch * t151;
+    let mut h_6_5 = t181;
+    let mut h_6_6 = t146;
+    let mut h_7_0 = mul_add(s_yaw, -t190, c_yaw * t188);
+    let mut h_7_1 = mul_add(c_yaw, t190, s_yaw * t188);
+    let mut h_7_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t130, c_roll * t189);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t185, c_pitch * t187), s_roll * t186);
+    let mut h_7_4 = mul_add(s_pitch, t187, c_pitch * t185);
+    let mut h_7_5 = t186;
+    let mut h_7_6 = -t130;
+    let mut h_7_7 = t125;
+    let h_8_0 = mul_add(s_yaw, -t200, c_yaw * t198);
+    let h_8_1 = mul_add(c_yaw, t200, s_yaw * t198);
+    let h_8_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t193, c_roll * t199);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t195, c_pitch * t197), s_roll * t196);
+    let h_8_4 = mul_add(s_pitch, t197, c_pitch * t195);
+    let h_8_5 = t196;
+    let h_8_6 = -t193;
+    let h_8_7 = t191;
+    let h_8_8 = t85;
+    let mut h_9_0 = mul_add(s_yaw, -t208, c_yaw * t206);
+    let mut h_9_1 = mul_add(c_yaw, t208, s_yaw * t206);
+    let mut h_9_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t102, c_roll * t207);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t203, c_pitch * t205), s_roll * t204);
+    let mut h_9_4 = mul_add(s_pitch, t205, c_pitch * t203);
+    let mut h_9_5 = t204;
+    let mut h_9_6 = t102;
+    let mut h_9_9 = t97;
+    let h_10_0 = mul_add(s_yaw, -t218, c_yaw * t216);
+    let h_10_1 = mul_add(c_yaw, t218, s_yaw * t216);
+    let h_10_2 = mul_add(0.00000000000000006123233995736766 * s_roll, t211, c_roll * t217);
+    let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t213, c_pitch * t215), s_roll * t214);
+    let h_10_4 = mul_add(s_pitch, t215, c_pitch * t213);
+    let h_10_5 = t214;
+    let h_10_6 = t211;
+    let h_10_9 = t209;
+    let h_10_10 = t89;
     let inv_d_10 = 1.0 / h_10_10;
     let l_10_9 = h_10_9 * inv_d_10;
     h_9_9 = mul_add(l_10_9, -h_10_9, h_9_9);
@@ -6385,7 +6385,7 @@ pub fn forward_dynamics_and_factor(
     let mut x_0 = -mul_add(s_yaw, -t306, c_yaw * t304) + tau_x;
     let mut x_1 = -mul_add(c_yaw, t306, s_yaw * t304) + tau_y;
     let mut x_2 = -((-t80 - t78 - t76 - t74) + mul_add(c_roll, t305, s_roll * t299))
-        - mul_add(-p.gravity_z, t181, -t79 - t77 - t75 - t73) + tau_z;
+        - mul_add(-p.gravity_z, t167, -t79 - t77 - t75 - t73) + tau_z;
     let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t301, c_pitch * t303), s_roll * t302)
         + tau_yaw;
     let mut x_4 = -((mul_add(
@@ -6424,7 +6424,7 @@ pub fn forward_dynamics_and_factor(
                     ),
                 ))
             + mul_add(s_pitch, t303, c_pitch * t301))
-        - (-mul_add(t183, -t2, p.gravity_z * t166)
+        - (-mul_add(t169, -t2, p.gravity_z * t152)
                 + mul_add(
                     s_roll,
                     -(mul_add(t73, t14, mul_add(t75, t16, mul_add(t77, t18, t79 * t20)))
@@ -6459,7 +6459,7 @@ pub fn forward_dynamics_and_factor(
                     ),
                 ))
             + t302)
-        - (-mul_add(t12, -t177, -t13 * t176)
+        - (-mul_add(t12, -t163, -t13 * t162)
                 + mul_add(
                     s_pitch,
                     -mul_add(
@@ -6490,11 +6490,11 @@ pub fn forward_dynamics_and_factor(
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = mul_add(t13, t160, -t300) + tau_torso_lift;
-    let mut x_7 = -t292 + mul_add(t38, -t85, t39 * t144) + tau_left_shoulder;
+    let mut x_6 = mul_add(t13, t146, -t300) + tau_torso_lift;
+    let mut x_7 = -t292 + mul_add(t38, -t119, t39 * t128) + tau_left_shoulder;
     let mut x_8 = mul_add(mul_add(t38, -s_left_elbow, t39 * c_left_elbow), t50, -t265)
         + tau_left_elbow;
-    let mut x_9 = -t280 + mul_add(t60, -t82, t61 * t121) + tau_right_shoulder;
+    let mut x_9 = -t280 + mul_add(t60, -t91, t61 * t100) + tau_right_shoulder;
     let mut x_10 = mul_add(mul_add(t60, -s_right_elbow, t61 * c_right_elbow), t72, -t273)
         + tau_right_elbow;
     x_9 = mul_add(l_10_9, -x_10, x_9);

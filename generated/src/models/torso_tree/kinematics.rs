@@ -18,7 +18,7 @@
 //   balance_terms                 893 add  1134 mul  29 div  14 sin/cos
 //   total_mass                      5 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 08c5fddd5899bafb3b2169740fdbd7876055498210478bb179237068aa843d0a
+// Content sha256: eea4f34e7915aa07ebf9b8ef92501330cd20910439ad43a24db609fa4696af53
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -100,76 +100,76 @@ pub fn frame_poses(
         ),
     );
     rotation[1][2][0] = t24;
-    let t25 = 0.00000000000000006123233995736766 * t9;
-    rotation[0][0][2] = -t4 + t25;
-    rotation[1][0][2] = t4 + t25;
-    let t26 = 0.00000000000000006123233995736766 * t4;
-    let t27 = -t26 + t9;
-    let t28 = mul_add(t8, -s_right_shoulder, c_right_shoulder * t27);
-    let t29 = mul_add(s_right_shoulder, t27, t8 * c_right_shoulder);
-    rotation[1][0][1] = mul_add(s_right_elbow, -t29, c_right_elbow * t28);
-    let t30 = mul_add(s_right_elbow, t28, c_right_elbow * t29);
-    rotation[1][0][0] = t30;
-    let t31 = -t26 - t9;
-    let t32 = mul_add(t8, -s_left_shoulder, c_left_shoulder * t31);
-    let t33 = mul_add(s_left_shoulder, t31, t8 * c_left_shoulder);
-    rotation[0][0][1] = mul_add(s_left_elbow, -t33, c_left_elbow * t32);
-    let t34 = mul_add(s_left_elbow, t32, c_left_elbow * t33);
-    rotation[0][0][0] = t34;
-    let t35 = 0.00000000000000006123233995736766 * t11;
-    rotation[0][1][2] = t5 + t35;
-    rotation[1][1][2] = -t5 + t35;
-    let t36 = 0.00000000000000006123233995736766 * t5;
-    let t37 = t36 + t11;
-    let t38 = mul_add(t10, -s_right_shoulder, c_right_shoulder * t37);
-    let t39 = mul_add(s_right_shoulder, t37, t10 * c_right_shoulder);
-    rotation[1][1][1] = mul_add(s_right_elbow, -t39, c_right_elbow * t38);
-    let t40 = mul_add(s_right_elbow, t38, c_right_elbow * t39);
-    rotation[1][1][0] = t40;
-    let t41 = t36 - t11;
-    let t42 = mul_add(t10, -s_left_shoulder, c_left_shoulder * t41);
-    let t43 = mul_add(s_left_shoulder, t41, t10 * c_left_shoulder);
-    rotation[0][1][1] = mul_add(s_left_elbow, -t43, c_left_elbow * t42);
-    let t44 = mul_add(s_left_elbow, t42, c_left_elbow * t43);
-    rotation[0][1][0] = t44;
-    let t45 = mul_add(t9, t13, x + mul_add(t9, p.torso_mount_z, t8 * p.torso_mount_x));
+    let t25 = mul_add(t9, t13, x + mul_add(t9, p.torso_mount_z, t8 * p.torso_mount_x));
+    let t26 = mul_add(t11, t13, y + mul_add(t11, p.torso_mount_z, t10 * p.torso_mount_x));
+    let t27 = 0.00000000000000006123233995736766 * t4;
+    let t28 = -t27 - t9;
+    let t29 = 0.00000000000000006123233995736766 * t9;
+    rotation[0][0][2] = -t4 + t29;
+    rotation[1][0][2] = t4 + t29;
+    let t30 = 0.00000000000000006123233995736766 * t5;
+    let t31 = t30 - t11;
+    let t32 = 0.00000000000000006123233995736766 * t11;
+    rotation[0][1][2] = t5 + t32;
+    rotation[1][1][2] = -t5 + t32;
+    let t33 = mul_add(s_left_shoulder, t28, t8 * c_left_shoulder);
+    let t34 = mul_add(t8, -s_left_shoulder, c_left_shoulder * t28);
+    rotation[0][0][1] = mul_add(s_left_elbow, -t33, c_left_elbow * t34);
+    let t35 = mul_add(s_left_shoulder, t31, t10 * c_left_shoulder);
+    let t36 = mul_add(t10, -s_left_shoulder, c_left_shoulder * t31);
+    rotation[0][1][1] = mul_add(s_left_elbow, -t35, c_left_elbow * t36);
+    let t37 = mul_add(s_left_elbow, t34, c_left_elbow * t33);
     position[0][0] = mul_add(
-        t34,
+        t37,
         p.left_hand_position_x,
         mul_add(
             p.left_elbow_origin_x,
             t33,
-            t45 + mul_add(p.left_mount_y, -t1, t9 * p.left_mount_z),
+            t25 + mul_add(p.left_mount_y, -t1, t9 * p.left_mount_z),
         ),
     );
-    position[1][0] = mul_add(
-        t30,
-        p.right_hand_position_x,
-        mul_add(
-            p.right_elbow_origin_x,
-            t29,
-            t45 + mul_add(p.right_mount_y, -t1, t9 * p.right_mount_z),
-        ),
-    );
-    let t46 = mul_add(t11, t13, y + mul_add(t11, p.torso_mount_z, t10 * p.torso_mount_x));
+    rotation[0][0][0] = t37;
+    let t38 = mul_add(s_left_elbow, t36, c_left_elbow * t35);
     position[0][1] = mul_add(
-        t44,
+        t38,
         p.left_hand_position_x,
         mul_add(
             p.left_elbow_origin_x,
-            t43,
-            t46 + mul_add(t11, p.left_mount_z, p.left_mount_y * t0),
+            t35,
+            t26 + mul_add(t11, p.left_mount_z, p.left_mount_y * t0),
         ),
     );
-    position[1][1] = mul_add(
-        t40,
+    rotation[0][1][0] = t38;
+    let t39 = -t27 + t9;
+    let t40 = t30 + t11;
+    let t41 = mul_add(s_right_shoulder, t39, t8 * c_right_shoulder);
+    let t42 = mul_add(t8, -s_right_shoulder, c_right_shoulder * t39);
+    rotation[1][0][1] = mul_add(s_right_elbow, -t41, c_right_elbow * t42);
+    let t43 = mul_add(s_right_shoulder, t40, t10 * c_right_shoulder);
+    let t44 = mul_add(t10, -s_right_shoulder, c_right_shoulder * t40);
+    rotation[1][1][1] = mul_add(s_right_elbow, -t43, c_right_elbow * t44);
+    let t45 = mul_add(s_right_elbow, t42, c_right_elbow * t41);
+    position[1][0] = mul_add(
+        t45,
         p.right_hand_position_x,
         mul_add(
             p.right_elbow_origin_x,
-            t39,
-            t46 + mul_add(t11, p.right_mount_z, p.right_mount_y * t0),
+            t41,
+            t25 + mul_add(p.right_mount_y, -t1, t9 * p.right_mount_z),
         ),
     );
+    rotation[1][0][0] = t45;
+    let t46 = mul_add(s_right_elbow, t44, c_right_elbow * t43);
+    position[1][1] = mul_add(
+        t46,
+        p.right_hand_position_x,
+        mul_add(
+            p.right_elbow_origin_x,
+            t43,
+            t26 + mul_add(t11, p.right_mount_z, p.right_mount_y * t0),
+        ),
+    );
+    rotation[1][1][0] = t46;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -317,57 +317,57 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t26 = mul_add(c_right_shoulder, -t8, t23 * s_right_shoulder);
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
     let t27 = mul_add(t26, p.right_elbow_origin_x, t25);
-    let t28 = 0.00000000000000006123233995736766 * t10;
-    let t29 = t5 + t28;
-    jacobian[1][3][9] = t29;
-    jacobian[1][3][10] = t29;
+    let t28 = mul_add(t10, t14, x + mul_add(t10, p.torso_mount_z, t9 * p.torso_mount_x));
+    let t29 = mul_add(t12, t14, y + mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x));
     let t30 = 0.00000000000000006123233995736766 * t5;
-    let t31 = -t30 + t10;
-    let t32 = mul_add(s_right_shoulder, t31, t9 * c_right_shoulder);
-    let t33 = -t5 + t28;
+    let t31 = -t30 - t10;
+    let t32 = 0.00000000000000006123233995736766 * t10;
+    let t33 = -t5 + t32;
     jacobian[0][3][7] = t33;
     jacobian[0][3][8] = t33;
-    let t34 = -t30 - t10;
-    let t35 = mul_add(s_left_shoulder, t34, t9 * c_left_shoulder);
+    let t34 = 0.00000000000000006123233995736766 * t6;
+    let t35 = t34 - t12;
     let t36 = 0.00000000000000006123233995736766 * t12;
-    let t37 = -t6 + t36;
-    jacobian[1][4][9] = t37;
-    jacobian[1][4][10] = t37;
-    let t38 = 0.00000000000000006123233995736766 * t6;
-    let t39 = t38 + t12;
-    let t40 = mul_add(s_right_shoulder, t39, t11 * c_right_shoulder);
-    let t41 = t6 + t36;
-    jacobian[0][4][7] = t41;
-    jacobian[0][4][8] = t41;
-    let t42 = t38 - t12;
-    let t43 = mul_add(s_left_shoulder, t42, t11 * c_left_shoulder);
-    let t44 = mul_add(t10, t14, x + mul_add(t10, p.torso_mount_z, t9 * p.torso_mount_x));
-    let t45 = mul_add(t12, t14, y + mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x));
-    let t46 = t44 + mul_add(p.left_mount_y, -t0, t10 * p.left_mount_z);
-    let t47 = t45 + mul_add(t12, p.left_mount_z, p.left_mount_y * t1);
-    let t48 = mul_add(p.left_elbow_origin_x, t35, t46);
-    let t49 = mul_add(p.left_elbow_origin_x, t43, t47);
-    let t50 = t44 + mul_add(p.right_mount_y, -t0, t10 * p.right_mount_z);
-    let t51 = t45 + mul_add(t12, p.right_mount_z, p.right_mount_y * t1);
-    let t52 = mul_add(p.right_elbow_origin_x, t32, t50);
-    let t53 = mul_add(p.right_elbow_origin_x, t40, t51);
+    let t37 = t6 + t36;
+    jacobian[0][4][7] = t37;
+    jacobian[0][4][8] = t37;
+    let t38 = t28 + mul_add(p.left_mount_y, -t0, t10 * p.left_mount_z);
+    let t39 = t29 + mul_add(t12, p.left_mount_z, p.left_mount_y * t1);
+    let t40 = mul_add(s_left_shoulder, t31, t9 * c_left_shoulder);
+    let t41 = mul_add(s_left_shoulder, t35, t11 * c_left_shoulder);
+    let t42 = mul_add(p.left_elbow_origin_x, t40, t38);
+    let t43 = mul_add(p.left_elbow_origin_x, t41, t39);
+    let t44 = -t30 + t10;
+    let t45 = t5 + t32;
+    jacobian[1][3][9] = t45;
+    jacobian[1][3][10] = t45;
+    let t46 = t34 + t12;
+    let t47 = -t6 + t36;
+    jacobian[1][4][9] = t47;
+    jacobian[1][4][10] = t47;
+    let t48 = t28 + mul_add(p.right_mount_y, -t0, t10 * p.right_mount_z);
+    let t49 = t29 + mul_add(t12, p.right_mount_z, p.right_mount_y * t1);
+    let t50 = mul_add(s_right_shoulder, t44, t9 * c_right_shoulder);
+    let t51 = mul_add(s_right_shoulder, t46, t11 * c_right_shoulder);
+    let t52 = mul_add(p.right_elbow_origin_x, t50, t48);
+    let t53 = mul_add(p.right_elbow_origin_x, t51, t49);
     let t54 = mul_add(
         mul_add(
             s_left_elbow,
-            mul_add(t9, -s_left_shoulder, c_left_shoulder * t34),
-            c_left_elbow * t35,
+            mul_add(t9, -s_left_shoulder, c_left_shoulder * t31),
+            c_left_elbow * t40,
         ),
         p.left_hand_position_x,
-        t48,
+        t42,
     );
     let t55 = mul_add(
         mul_add(
             s_left_elbow,
-            mul_add(t11, -s_left_shoulder, c_left_shoulder * t42),
-            c_left_elbow * t43,
+            mul_add(t11, -s_left_shoulder, c_left_shoulder * t35),
+            c_left_elbow * t41,
         ),
         p.left_hand_position_x,
-        t49,
+        t43,
     );
     let t56 = mul_add(
         mul_add(
@@ -378,17 +378,17 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
         p.left_hand_position_x,
         t22,
     );
-    let t57 = -t48 + t54;
-    let t58 = -t49 + t55;
-    jacobian[0][2][8] = mul_add(t41, -t57, t33 * t58);
+    let t57 = -t42 + t54;
+    let t58 = -t43 + t55;
+    jacobian[0][2][8] = mul_add(t37, -t57, t33 * t58);
     let t59 = -t22 + t56;
-    jacobian[0][0][8] = mul_add(t19, -t58, t41 * t59);
+    jacobian[0][0][8] = mul_add(t19, -t58, t37 * t59);
     jacobian[0][1][8] = mul_add(t33, -t59, t19 * t57);
-    let t60 = -t46 + t54;
-    let t61 = -t47 + t55;
-    jacobian[0][2][7] = mul_add(t41, -t60, t33 * t61);
+    let t60 = -t38 + t54;
+    let t61 = -t39 + t55;
+    jacobian[0][2][7] = mul_add(t37, -t60, t33 * t61);
     let t62 = -t20 + t56;
-    jacobian[0][0][7] = mul_add(t19, -t61, t41 * t62);
+    jacobian[0][0][7] = mul_add(t19, -t61, t37 * t62);
     jacobian[0][1][7] = mul_add(t33, -t62, t19 * t60);
     let t63 = -x + t54;
     jacobian[0][1][3] = t63;
@@ -404,8 +404,8 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t66 = mul_add(
         mul_add(
             s_right_elbow,
-            mul_add(t9, -s_right_shoulder, c_right_shoulder * t31),
-            c_right_elbow * t32,
+            mul_add(t9, -s_right_shoulder, c_right_shoulder * t44),
+            c_right_elbow * t50,
         ),
         p.right_hand_position_x,
         t52,
@@ -413,8 +413,8 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t67 = mul_add(
         mul_add(
             s_right_elbow,
-            mul_add(t11, -s_right_shoulder, c_right_shoulder * t39),
-            c_right_elbow * t40,
+            mul_add(t11, -s_right_shoulder, c_right_shoulder * t46),
+            c_right_elbow * t51,
         ),
         p.right_hand_position_x,
         t53,
@@ -430,16 +430,16 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     );
     let t69 = -t52 + t66;
     let t70 = -t53 + t67;
-    jacobian[1][2][10] = mul_add(t37, -t69, t29 * t70);
+    jacobian[1][2][10] = mul_add(t47, -t69, t45 * t70);
     let t71 = -t27 + t68;
-    jacobian[1][0][10] = mul_add(t24, -t70, t37 * t71);
-    jacobian[1][1][10] = mul_add(t29, -t71, t24 * t69);
-    let t72 = -t50 + t66;
-    let t73 = -t51 + t67;
-    jacobian[1][2][9] = mul_add(t37, -t72, t29 * t73);
+    jacobian[1][0][10] = mul_add(t24, -t70, t47 * t71);
+    jacobian[1][1][10] = mul_add(t45, -t71, t24 * t69);
+    let t72 = -t48 + t66;
+    let t73 = -t49 + t67;
+    jacobian[1][2][9] = mul_add(t47, -t72, t45 * t73);
     let t74 = -t25 + t68;
-    jacobian[1][0][9] = mul_add(t24, -t73, t37 * t74);
-    jacobian[1][1][9] = mul_add(t29, -t74, t24 * t72);
+    jacobian[1][0][9] = mul_add(t24, -t73, t47 * t74);
+    jacobian[1][1][9] = mul_add(t45, -t74, t24 * t72);
     let t75 = -x + t66;
     jacobian[1][1][3] = t75;
     let t76 = -y + t67;
@@ -517,65 +517,65 @@ pub fn frame_velocities(
     let t28 = mul_add(c_right_shoulder, -t7, t25 * s_right_shoulder);
     let t29 = t28 * p.right_elbow_origin_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t30 = 0.00000000000000006123233995736766 * t9;
-    let t31 = t4 + t30;
+    let t30 = mul_add(t9, p.torso_mount_z, t8 * p.torso_mount_x);
+    let t31 = mul_add(t11, p.torso_mount_z, t10 * p.torso_mount_x);
     let t32 = 0.00000000000000006123233995736766 * t4;
-    let t33 = -t32 + t9;
-    let t34 = mul_add(s_right_shoulder, t33, t8 * c_right_shoulder);
-    let t35 = p.right_elbow_origin_x * t34;
-    let t36 = -t4 + t30;
-    let t37 = -t32 - t9;
-    let t38 = mul_add(s_left_shoulder, t37, t8 * c_left_shoulder);
-    let t39 = p.left_elbow_origin_x * t38;
-    let t40 = 0.00000000000000006123233995736766 * t11;
-    let t41 = -t5 + t40;
-    let t42 = 0.00000000000000006123233995736766 * t5;
-    let t43 = t42 + t11;
-    let t44 = mul_add(s_right_shoulder, t43, t10 * c_right_shoulder);
-    let t45 = p.right_elbow_origin_x * t44;
-    let t46 = t5 + t40;
-    let t47 = t42 - t11;
-    let t48 = mul_add(s_left_shoulder, t47, t10 * c_left_shoulder);
-    let t49 = p.left_elbow_origin_x * t48;
-    let t50 = mul_add(t9, p.torso_mount_z, t8 * p.torso_mount_x);
-    let t51 = mul_add(t11, p.torso_mount_z, t10 * p.torso_mount_x);
-    let t52 = mul_add(p.left_mount_y, -t1, t9 * p.left_mount_z);
-    let t53 = mul_add(t11, p.left_mount_z, p.left_mount_y * t0);
-    let t54 = mul_add(p.right_mount_y, -t1, t9 * p.right_mount_z);
-    let t55 = mul_add(t11, p.right_mount_z, p.right_mount_y * t0);
+    let t33 = -t32 - t9;
+    let t34 = 0.00000000000000006123233995736766 * t9;
+    let t35 = -t4 + t34;
+    let t36 = 0.00000000000000006123233995736766 * t5;
+    let t37 = t36 - t11;
+    let t38 = 0.00000000000000006123233995736766 * t11;
+    let t39 = t5 + t38;
+    let t40 = mul_add(p.left_mount_y, -t1, t9 * p.left_mount_z);
+    let t41 = mul_add(t11, p.left_mount_z, p.left_mount_y * t0);
+    let t42 = mul_add(s_left_shoulder, t33, t8 * c_left_shoulder);
+    let t43 = p.left_elbow_origin_x * t42;
+    let t44 = mul_add(s_left_shoulder, t37, t10 * c_left_shoulder);
+    let t45 = p.left_elbow_origin_x * t44;
+    let t46 = -t32 + t9;
+    let t47 = t4 + t34;
+    let t48 = t36 + t11;
+    let t49 = -t5 + t38;
+    let t50 = mul_add(p.right_mount_y, -t1, t9 * p.right_mount_z);
+    let t51 = mul_add(t11, p.right_mount_z, p.right_mount_y * t0);
+    let t52 = mul_add(s_right_shoulder, t46, t8 * c_right_shoulder);
+    let t53 = p.right_elbow_origin_x * t52;
+    let t54 = mul_add(s_right_shoulder, t48, t10 * c_right_shoulder);
+    let t55 = p.right_elbow_origin_x * t54;
     let t56 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     let t57 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
     let t58 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t59 = mul_add(
         t9,
         torso_lift_dot,
-        (x_dot + mul_add(t51, -t58, t13 * t57)) + mul_add(t58, -t16, t17 * t57),
+        (x_dot + mul_add(t31, -t58, t13 * t57)) + mul_add(t58, -t16, t17 * t57),
     );
     let t60 = mul_add(
         t11,
         torso_lift_dot,
-        (y_dot + mul_add(t13, -t56, t50 * t58)) + mul_add(t17, -t56, t58 * t15),
+        (y_dot + mul_add(t13, -t56, t30 * t58)) + mul_add(t17, -t56, t58 * t15),
     );
     let t61 = mul_add(
         torso_lift_dot,
         t6,
-        (z_dot + mul_add(t50, -t57, t51 * t56)) + mul_add(t57, -t15, t56 * t16),
+        (z_dot + mul_add(t30, -t57, t31 * t56)) + mul_add(t57, -t15, t56 * t16),
     );
-    let t62 = mul_add(left_shoulder_dot, t36, t56);
-    let t63 = mul_add(left_shoulder_dot, t46, t57);
+    let t62 = mul_add(left_shoulder_dot, t35, t56);
+    let t63 = mul_add(left_shoulder_dot, t39, t57);
     let t64 = mul_add(t21, left_shoulder_dot, t58);
-    let t65 = mul_add(left_elbow_dot, t36, t62);
+    let t65 = mul_add(left_elbow_dot, t35, t62);
     velocity[0][3] = t65;
-    let t66 = mul_add(left_elbow_dot, t46, t63);
+    let t66 = mul_add(left_elbow_dot, t39, t63);
     velocity[0][4] = t66;
     let t67 = mul_add(t21, left_elbow_dot, t64);
     velocity[0][5] = t67;
-    let t68 = mul_add(right_shoulder_dot, t31, t56);
-    let t69 = mul_add(right_shoulder_dot, t41, t57);
+    let t68 = mul_add(right_shoulder_dot, t47, t56);
+    let t69 = mul_add(right_shoulder_dot, t49, t57);
     let t70 = mul_add(t26, right_shoulder_dot, t58);
-    let t71 = mul_add(right_elbow_dot, t31, t68);
+    let t71 = mul_add(right_elbow_dot, t47, t68);
     velocity[1][3] = t71;
-    let t72 = mul_add(right_elbow_dot, t41, t69);
+    let t72 = mul_add(right_elbow_dot, t49, t69);
     velocity[1][4] = t72;
     let t73 = mul_add(t26, right_elbow_dot, t70);
     velocity[1][5] = t73;
@@ -586,19 +586,19 @@ pub fn frame_velocities(
     ) * p.left_hand_position_x;
     let t75 = mul_add(
         s_left_elbow,
-        mul_add(t8, -s_left_shoulder, c_left_shoulder * t37),
-        c_left_elbow * t38,
+        mul_add(t8, -s_left_shoulder, c_left_shoulder * t33),
+        c_left_elbow * t42,
     ) * p.left_hand_position_x;
-    velocity[0][1] = ((t60 + mul_add(t22, -t56, t52 * t58)) + mul_add(t62, -t24, t64 * t39))
+    velocity[0][1] = ((t60 + mul_add(t22, -t56, t40 * t58)) + mul_add(t62, -t24, t64 * t43))
         + mul_add(t65, -t74, t67 * t75);
     let t76 = mul_add(
         s_left_elbow,
-        mul_add(t10, -s_left_shoulder, c_left_shoulder * t47),
-        c_left_elbow * t48,
+        mul_add(t10, -s_left_shoulder, c_left_shoulder * t37),
+        c_left_elbow * t44,
     ) * p.left_hand_position_x;
-    velocity[0][0] = ((t59 + mul_add(t53, -t58, t22 * t57)) + mul_add(t64, -t49, t63 * t24))
+    velocity[0][0] = ((t59 + mul_add(t41, -t58, t22 * t57)) + mul_add(t64, -t45, t63 * t24))
         + mul_add(t67, -t76, t66 * t74);
-    velocity[0][2] = ((t61 + mul_add(t52, -t57, t53 * t56)) + mul_add(t63, -t39, t62 * t49))
+    velocity[0][2] = ((t61 + mul_add(t40, -t57, t41 * t56)) + mul_add(t63, -t43, t62 * t45))
         + mul_add(t66, -t75, t65 * t76);
     let t77 = mul_add(
         mul_add(t25, c_right_shoulder, s_right_shoulder * t7),
@@ -607,19 +607,19 @@ pub fn frame_velocities(
     ) * p.right_hand_position_x;
     let t78 = mul_add(
         s_right_elbow,
-        mul_add(t8, -s_right_shoulder, c_right_shoulder * t33),
-        c_right_elbow * t34,
+        mul_add(t8, -s_right_shoulder, c_right_shoulder * t46),
+        c_right_elbow * t52,
     ) * p.right_hand_position_x;
-    velocity[1][1] = ((t60 + mul_add(t27, -t56, t54 * t58)) + mul_add(t68, -t29, t70 * t35))
+    velocity[1][1] = ((t60 + mul_add(t27, -t56, t50 * t58)) + mul_add(t68, -t29, t70 * t53))
         + mul_add(t71, -t77, t73 * t78);
     let t79 = mul_add(
         s_right_elbow,
-        mul_add(t10, -s_right_shoulder, c_right_shoulder * t43),
-        c_right_elbow * t44,
+        mul_add(t10, -s_right_shoulder, c_right_shoulder * t48),
+        c_right_elbow * t54,
     ) * p.right_hand_position_x;
-    velocity[1][0] = ((t59 + mul_add(t55, -t58, t27 * t57)) + mul_add(t70, -t45, t69 * t29))
+    velocity[1][0] = ((t59 + mul_add(t51, -t58, t27 * t57)) + mul_add(t70, -t55, t69 * t29))
         + mul_add(t73, -t79, t72 * t77);
-    velocity[1][2] = ((t61 + mul_add(t54, -t57, t55 * t56)) + mul_add(t69, -t35, t68 * t45))
+    velocity[1][2] = ((t61 + mul_add(t50, -t57, t51 * t56)) + mul_add(t69, -t53, t68 * t55))
         + mul_add(t72, -t78, t71 * t79);
 }
 
@@ -693,40 +693,40 @@ pub fn frame_bias_accelerations(
     let t37 = t33 * right_elbow_dot;
     let t38 = t36 * p.right_elbow_origin_x;
     let (s_right_elbow, c_right_elbow) = sincos(right_elbow);
-    let t39 = 0.00000000000000006123233995736766 * t12;
-    let t40 = t6 + t39;
-    let t41 = right_shoulder_dot * t40;
-    let t42 = right_elbow_dot * t40;
-    let t43 = 0.00000000000000006123233995736766 * t6;
-    let t44 = -t43 + t12;
-    let t45 = mul_add(s_right_shoulder, t44, t11 * c_right_shoulder);
-    let t46 = p.right_elbow_origin_x * t45;
-    let t47 = -t6 + t39;
-    let t48 = left_shoulder_dot * t47;
-    let t49 = left_elbow_dot * t47;
-    let t50 = -t43 - t12;
-    let t51 = mul_add(s_left_shoulder, t50, t11 * c_left_shoulder);
-    let t52 = p.left_elbow_origin_x * t51;
-    let t53 = 0.00000000000000006123233995736766 * t14;
-    let t54 = -t7 + t53;
-    let t55 = right_shoulder_dot * t54;
-    let t56 = right_elbow_dot * t54;
-    let t57 = 0.00000000000000006123233995736766 * t7;
-    let t58 = t57 + t14;
-    let t59 = mul_add(s_right_shoulder, t58, t13 * c_right_shoulder);
-    let t60 = p.right_elbow_origin_x * t59;
-    let t61 = t7 + t53;
-    let t62 = left_shoulder_dot * t61;
-    let t63 = left_elbow_dot * t61;
-    let t64 = t57 - t14;
-    let t65 = mul_add(s_left_shoulder, t64, t13 * c_left_shoulder);
-    let t66 = p.left_elbow_origin_x * t65;
-    let t67 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
-    let t68 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
-    let t69 = mul_add(p.left_mount_y, -t3, t12 * p.left_mount_z);
-    let t70 = mul_add(t14, p.left_mount_z, p.left_mount_y * t2);
-    let t71 = mul_add(p.right_mount_y, -t3, t12 * p.right_mount_z);
-    let t72 = mul_add(t14, p.right_mount_z, p.right_mount_y * t2);
+    let t39 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
+    let t40 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
+    let t41 = 0.00000000000000006123233995736766 * t6;
+    let t42 = -t41 - t12;
+    let t43 = 0.00000000000000006123233995736766 * t12;
+    let t44 = -t6 + t43;
+    let t45 = left_shoulder_dot * t44;
+    let t46 = left_elbow_dot * t44;
+    let t47 = 0.00000000000000006123233995736766 * t7;
+    let t48 = t47 - t14;
+    let t49 = 0.00000000000000006123233995736766 * t14;
+    let t50 = t7 + t49;
+    let t51 = left_shoulder_dot * t50;
+    let t52 = left_elbow_dot * t50;
+    let t53 = mul_add(p.left_mount_y, -t3, t12 * p.left_mount_z);
+    let t54 = mul_add(t14, p.left_mount_z, p.left_mount_y * t2);
+    let t55 = mul_add(s_left_shoulder, t42, t11 * c_left_shoulder);
+    let t56 = p.left_elbow_origin_x * t55;
+    let t57 = mul_add(s_left_shoulder, t48, t13 * c_left_shoulder);
+    let t58 = p.left_elbow_origin_x * t57;
+    let t59 = -t41 + t12;
+    let t60 = t6 + t43;
+    let t61 = right_shoulder_dot * t60;
+    let t62 = right_elbow_dot * t60;
+    let t63 = t47 + t14;
+    let t64 = -t7 + t49;
+    let t65 = right_shoulder_dot * t64;
+    let t66 = right_elbow_dot * t64;
+    let t67 = mul_add(p.right_mount_y, -t3, t12 * p.right_mount_z);
+    let t68 = mul_add(t14, p.right_mount_z, p.right_mount_y * t2);
+    let t69 = mul_add(s_right_shoulder, t59, t11 * c_right_shoulder);
+    let t70 = p.right_elbow_origin_x * t69;
+    let t71 = mul_add(s_right_shoulder, t63, t13 * c_right_shoulder);
+    let t72 = p.right_elbow_origin_x * t71;
     let t73 = pitch_dot * t2;
     let t74 = pitch_dot * t3;
     let t75 = mul_add(t74, t1, t73 * t0);
@@ -735,9 +735,9 @@ pub fn frame_bias_accelerations(
     let t78 = yaw_dot + t8;
     let t79 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t73, t1 * t8));
     let t80 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t74, -t0 * t8));
-    let t81 = mul_add(t68, -t78, t16 * t77);
-    let t82 = mul_add(t16, -t76, t67 * t78);
-    let t83 = mul_add(t67, -t77, t68 * t76);
+    let t81 = mul_add(t40, -t78, t16 * t77);
+    let t82 = mul_add(t16, -t76, t39 * t78);
+    let t83 = mul_add(t39, -t77, t40 * t76);
     let t84 = mul_add(t78, -t21, t22 * t77);
     let t85 = mul_add(t22, -t76, t78 * t20);
     let t86 = mul_add(t77, -t20, t76 * t21);
@@ -745,62 +745,62 @@ pub fn frame_bias_accelerations(
     let t88 = mul_add(
         2.0,
         mul_add(t78, -t18, t77 * t87),
-        (mul_add(t68, -t75, t16 * t80) + mul_add(t78, -t82, t77 * t83))
+        (mul_add(t40, -t75, t16 * t80) + mul_add(t78, -t82, t77 * t83))
             + (mul_add(t75, -t21, t22 * t80) + mul_add(t78, -t85, t77 * t86)),
     );
     let t89 = mul_add(
         2.0,
         mul_add(t76, -t87, t78 * t17),
-        (mul_add(t16, -t79, t67 * t75) + mul_add(t76, -t83, t78 * t81))
+        (mul_add(t16, -t79, t39 * t75) + mul_add(t76, -t83, t78 * t81))
             + (mul_add(t22, -t79, t75 * t20) + mul_add(t76, -t86, t78 * t84)),
     );
     let t90 = mul_add(
         2.0,
         mul_add(t77, -t17, t76 * t18),
-        (mul_add(t67, -t80, t68 * t79) + mul_add(t77, -t81, t76 * t82))
+        (mul_add(t39, -t80, t40 * t79) + mul_add(t77, -t81, t76 * t82))
             + (mul_add(t80, -t20, t79 * t21) + mul_add(t77, -t84, t76 * t85)),
     );
-    let t91 = mul_add(t70, -t78, t27 * t77);
-    let t92 = mul_add(t27, -t76, t69 * t78);
-    let t93 = mul_add(t69, -t77, t70 * t76);
-    let t94 = t76 + t48;
-    let t95 = t77 + t62;
+    let t91 = mul_add(t54, -t78, t27 * t77);
+    let t92 = mul_add(t27, -t76, t53 * t78);
+    let t93 = mul_add(t53, -t77, t54 * t76);
+    let t94 = t76 + t45;
+    let t95 = t77 + t51;
     let t96 = t78 + t28;
-    let t97 = t79 + mul_add(t78, -t62, t77 * t28);
-    let t98 = t80 + mul_add(t76, -t28, t78 * t48);
-    let t99 = t75 + mul_add(t77, -t48, t76 * t62);
-    let t100 = mul_add(t96, -t66, t95 * t31);
-    let t101 = mul_add(t94, -t31, t96 * t52);
-    let t102 = mul_add(t95, -t52, t94 * t66);
-    let t103 = t94 + t49;
-    let t104 = t95 + t63;
+    let t97 = t79 + mul_add(t78, -t51, t77 * t28);
+    let t98 = t80 + mul_add(t76, -t28, t78 * t45);
+    let t99 = t75 + mul_add(t77, -t45, t76 * t51);
+    let t100 = mul_add(t96, -t58, t95 * t31);
+    let t101 = mul_add(t94, -t31, t96 * t56);
+    let t102 = mul_add(t95, -t56, t94 * t58);
+    let t103 = t94 + t46;
+    let t104 = t95 + t52;
     let t105 = t96 + t30;
-    let t106 = t97 + mul_add(t96, -t63, t95 * t30);
+    let t106 = t97 + mul_add(t96, -t52, t95 * t30);
     bias[0][3] = t106;
-    let t107 = t98 + mul_add(t94, -t30, t96 * t49);
+    let t107 = t98 + mul_add(t94, -t30, t96 * t46);
     bias[0][4] = t107;
-    let t108 = t99 + mul_add(t95, -t49, t94 * t63);
+    let t108 = t99 + mul_add(t95, -t46, t94 * t52);
     bias[0][5] = t108;
-    let t109 = mul_add(t72, -t78, t34 * t77);
-    let t110 = mul_add(t34, -t76, t71 * t78);
-    let t111 = mul_add(t71, -t77, t72 * t76);
-    let t112 = t76 + t41;
-    let t113 = t77 + t55;
+    let t109 = mul_add(t68, -t78, t34 * t77);
+    let t110 = mul_add(t34, -t76, t67 * t78);
+    let t111 = mul_add(t67, -t77, t68 * t76);
+    let t112 = t76 + t61;
+    let t113 = t77 + t65;
     let t114 = t78 + t35;
-    let t115 = t79 + mul_add(t78, -t55, t77 * t35);
-    let t116 = t80 + mul_add(t76, -t35, t78 * t41);
-    let t117 = t75 + mul_add(t77, -t41, t76 * t55);
-    let t118 = mul_add(t114, -t60, t113 * t38);
-    let t119 = mul_add(t112, -t38, t114 * t46);
-    let t120 = mul_add(t113, -t46, t112 * t60);
-    let t121 = t112 + t42;
-    let t122 = t113 + t56;
+    let t115 = t79 + mul_add(t78, -t65, t77 * t35);
+    let t116 = t80 + mul_add(t76, -t35, t78 * t61);
+    let t117 = t75 + mul_add(t77, -t61, t76 * t65);
+    let t118 = mul_add(t114, -t72, t113 * t38);
+    let t119 = mul_add(t112, -t38, t114 * t70);
+    let t120 = mul_add(t113, -t70, t112 * t72);
+    let t121 = t112 + t62;
+    let t122 = t113 + t66;
     let t123 = t114 + t37;
-    let t124 = t115 + mul_add(t114, -t56, t113 * t37);
+    let t124 = t115 + mul_add(t114, -t66, t113 * t37);
     bias[1][3] = t124;
-    let t125 = t116 + mul_add(t112, -t37, t114 * t42);
+    let t125 = t116 + mul_add(t112, -t37, t114 * t62);
     bias[1][4] = t125;
-    let t126 = t117 + mul_add(t113, -t42, t112 * t56);
+    let t126 = t117 + mul_add(t113, -t62, t112 * t66);
     bias[1][5] = t126;
     let t127 = mul_add(
         mul_add(t24, c_left_shoulder, s_left_shoulder * t10),
@@ -809,25 +809,25 @@ pub fn frame_bias_accelerations(
     ) * p.left_hand_position_x;
     let t128 = mul_add(
         s_left_elbow,
-        mul_add(t11, -s_left_shoulder, c_left_shoulder * t50),
-        c_left_elbow * t51,
+        mul_add(t11, -s_left_shoulder, c_left_shoulder * t42),
+        c_left_elbow * t55,
     ) * p.left_hand_position_x;
     let t129 = mul_add(
         s_left_elbow,
-        mul_add(t13, -s_left_shoulder, c_left_shoulder * t64),
-        c_left_elbow * t65,
+        mul_add(t13, -s_left_shoulder, c_left_shoulder * t48),
+        c_left_elbow * t57,
     ) * p.left_hand_position_x;
     let t130 = mul_add(t105, -t129, t104 * t127);
     let t131 = mul_add(t103, -t127, t105 * t128);
-    bias[0][2] = ((t90 + (mul_add(t69, -t80, t70 * t79) + mul_add(t77, -t91, t76 * t92)))
-            + (mul_add(t98, -t52, t97 * t66) + mul_add(t95, -t100, t94 * t101)))
+    bias[0][2] = ((t90 + (mul_add(t53, -t80, t54 * t79) + mul_add(t77, -t91, t76 * t92)))
+            + (mul_add(t98, -t56, t97 * t58) + mul_add(t95, -t100, t94 * t101)))
         + (mul_add(t107, -t128, t106 * t129) + mul_add(t104, -t130, t103 * t131));
     let t132 = mul_add(t104, -t128, t103 * t129);
-    bias[0][0] = ((t88 + (mul_add(t70, -t75, t27 * t80) + mul_add(t78, -t92, t77 * t93)))
-            + (mul_add(t99, -t66, t98 * t31) + mul_add(t96, -t101, t95 * t102)))
+    bias[0][0] = ((t88 + (mul_add(t54, -t75, t27 * t80) + mul_add(t78, -t92, t77 * t93)))
+            + (mul_add(t99, -t58, t98 * t31) + mul_add(t96, -t101, t95 * t102)))
         + (mul_add(t108, -t129, t107 * t127) + mul_add(t105, -t131, t104 * t132));
-    bias[0][1] = ((t89 + (mul_add(t27, -t79, t69 * t75) + mul_add(t76, -t93, t78 * t91)))
-            + (mul_add(t97, -t31, t99 * t52) + mul_add(t94, -t102, t96 * t100)))
+    bias[0][1] = ((t89 + (mul_add(t27, -t79, t53 * t75) + mul_add(t76, -t93, t78 * t91)))
+            + (mul_add(t97, -t31, t99 * t56) + mul_add(t94, -t102, t96 * t100)))
         + (mul_add(t106, -t127, t108 * t128) + mul_add(t103, -t132, t105 * t130));
     let t133 = mul_add(
         mul_add(t32, c_right_shoulder, s_right_shoulder * t10),
@@ -836,25 +836,25 @@ pub fn frame_bias_accelerations(
     ) * p.right_hand_position_x;
     let t134 = mul_add(
         s_right_elbow,
-        mul_add(t11, -s_right_shoulder, c_right_shoulder * t44),
-        c_right_elbow * t45,
+        mul_add(t11, -s_right_shoulder, c_right_shoulder * t59),
+        c_right_elbow * t69,
     ) * p.right_hand_position_x;
     let t135 = mul_add(
         s_right_elbow,
-        mul_add(t13, -s_right_shoulder, c_right_shoulder * t58),
-        c_right_elbow * t59,
+        mul_add(t13, -s_right_shoulder, c_right_shoulder * t63),
+        c_right_elbow * t71,
     ) * p.right_hand_position_x;
     let t136 = mul_add(t123, -t135, t122 * t133);
     let t137 = mul_add(t121, -t133, t123 * t134);
-    bias[1][2] = ((t90 + (mul_add(t71, -t80, t72 * t79) + mul_add(t77, -t109, t76 * t110)))
-            + (mul_add(t116, -t46, t115 * t60) + mul_add(t113, -t118, t112 * t119)))
+    bias[1][2] = ((t90 + (mul_add(t67, -t80, t68 * t79) + mul_add(t77, -t109, t76 * t110)))
+            + (mul_add(t116, -t70, t115 * t72) + mul_add(t113, -t118, t112 * t119)))
         + (mul_add(t125, -t134, t124 * t135) + mul_add(t122, -t136, t121 * t137));
     let t138 = mul_add(t122, -t134, t121 * t135);
-    bias[1][0] = ((t88 + (mul_add(t72, -t75, t34 * t80) + mul_add(t78, -t110, t77 * t111)))
-            + (mul_add(t117, -t60, t116 * t38) + mul_add(t114, -t119, t113 * t120)))
+    bias[1][0] = ((t88 + (mul_add(t68, -t75, t34 * t80) + mul_add(t78, -t110, t77 * t111)))
+            + (mul_add(t117, -t72, t116 * t38) + mul_add(t114, -t119, t113 * t120)))
         + (mul_add(t126, -t135, t125 * t133) + mul_add(t123, -t137, t122 * t138));
-    bias[1][1] = ((t89 + (mul_add(t34, -t79, t71 * t75) + mul_add(t76, -t111, t78 * t109)))
-            + (mul_add(t115, -t38, t117 * t46) + mul_add(t112, -t120, t114 * t118)))
+    bias[1][1] = ((t89 + (mul_add(t34, -t79, t67 * t75) + mul_add(t76, -t111, t78 * t109)))
+            + (mul_add(t115, -t38, t117 * t70) + mul_add(t112, -t120, t114 * t118)))
         + (mul_add(t124, -t133, t126 * t134) + mul_add(t121, -t138, t123 * t136));
 }
 
@@ -1046,78 +1046,78 @@ pub fn frame_kinematics(
     let t47 = mul_add(t44, s_right_elbow, t43 * c_right_elbow);
     rotation[1][2][0] = t47;
     let t48 = t41 + t46;
-    let t49 = 0.00000000000000006123233995736766 * t13;
-    let t50 = t7 + t49;
-    rotation[1][0][2] = t50;
-    jacobian[1][3][9] = t50;
-    jacobian[1][3][10] = t50;
-    let t51 = right_shoulder_dot * t50;
-    let t52 = right_elbow_dot * t50;
+    let t49 = mul_add(t13, p.torso_mount_z, t12 * p.torso_mount_x);
+    let t50 = mul_add(t15, p.torso_mount_z, t14 * p.torso_mount_x);
+    let t51 = (x + t49) + t21;
+    let t52 = (y + t50) + t22;
     let t53 = 0.00000000000000006123233995736766 * t7;
-    let t54 = -t53 + t13;
-    let t55 = mul_add(t12, -s_right_shoulder, c_right_shoulder * t54);
-    let t56 = mul_add(s_right_shoulder, t54, t12 * c_right_shoulder);
-    rotation[1][0][1] = mul_add(s_right_elbow, -t56, c_right_elbow * t55);
-    let t57 = p.right_elbow_origin_x * t56;
-    let t58 = mul_add(s_right_elbow, t55, c_right_elbow * t56);
-    rotation[1][0][0] = t58;
-    let t59 = -t7 + t49;
-    rotation[0][0][2] = t59;
-    jacobian[0][3][7] = t59;
-    jacobian[0][3][8] = t59;
-    let t60 = left_shoulder_dot * t59;
-    let t61 = left_elbow_dot * t59;
-    let t62 = -t53 - t13;
-    let t63 = mul_add(t12, -s_left_shoulder, c_left_shoulder * t62);
-    let t64 = mul_add(s_left_shoulder, t62, t12 * c_left_shoulder);
-    rotation[0][0][1] = mul_add(s_left_elbow, -t64, c_left_elbow * t63);
-    let t65 = p.left_elbow_origin_x * t64;
-    let t66 = mul_add(s_left_elbow, t63, c_left_elbow * t64);
-    rotation[0][0][0] = t66;
-    let t67 = 0.00000000000000006123233995736766 * t15;
-    let t68 = -t8 + t67;
-    rotation[1][1][2] = t68;
-    jacobian[1][4][9] = t68;
-    jacobian[1][4][10] = t68;
-    let t69 = right_shoulder_dot * t68;
-    let t70 = right_elbow_dot * t68;
-    let t71 = 0.00000000000000006123233995736766 * t8;
-    let t72 = t71 + t15;
-    let t73 = mul_add(t14, -s_right_shoulder, c_right_shoulder * t72);
-    let t74 = mul_add(s_right_shoulder, t72, t14 * c_right_shoulder);
-    rotation[1][1][1] = mul_add(s_right_elbow, -t74, c_right_elbow * t73);
-    let t75 = p.right_elbow_origin_x * t74;
-    let t76 = mul_add(s_right_elbow, t73, c_right_elbow * t74);
-    rotation[1][1][0] = t76;
-    let t77 = t8 + t67;
-    rotation[0][1][2] = t77;
-    jacobian[0][4][7] = t77;
-    jacobian[0][4][8] = t77;
-    let t78 = left_shoulder_dot * t77;
-    let t79 = left_elbow_dot * t77;
-    let t80 = t71 - t15;
-    let t81 = mul_add(t14, -s_left_shoulder, c_left_shoulder * t80);
-    let t82 = mul_add(s_left_shoulder, t80, t14 * c_left_shoulder);
-    rotation[0][1][1] = mul_add(s_left_elbow, -t82, c_left_elbow * t81);
-    let t83 = p.left_elbow_origin_x * t82;
-    let t84 = mul_add(s_left_elbow, t81, c_left_elbow * t82);
-    rotation[0][1][0] = t84;
-    let t85 = mul_add(t13, p.torso_mount_z, t12 * p.torso_mount_x);
-    let t86 = mul_add(t15, p.torso_mount_z, t14 * p.torso_mount_x);
-    let t87 = (x + t85) + t21;
-    let t88 = (y + t86) + t22;
-    let t89 = mul_add(p.left_mount_y, -t2, t13 * p.left_mount_z);
-    let t90 = mul_add(t15, p.left_mount_z, p.left_mount_y * t3);
-    let t91 = t87 + t89;
-    let t92 = t88 + t90;
-    let t93 = t91 + t65;
-    let t94 = t92 + t83;
-    let t95 = mul_add(p.right_mount_y, -t2, t13 * p.right_mount_z);
-    let t96 = mul_add(t15, p.right_mount_z, p.right_mount_y * t3);
-    let t97 = t87 + t95;
-    let t98 = t88 + t96;
-    let t99 = t97 + t57;
-    let t100 = t98 + t75;
+    let t54 = -t53 - t13;
+    let t55 = 0.00000000000000006123233995736766 * t13;
+    let t56 = -t7 + t55;
+    rotation[0][0][2] = t56;
+    jacobian[0][3][7] = t56;
+    jacobian[0][3][8] = t56;
+    let t57 = left_shoulder_dot * t56;
+    let t58 = left_elbow_dot * t56;
+    let t59 = 0.00000000000000006123233995736766 * t8;
+    let t60 = t59 - t15;
+    let t61 = 0.00000000000000006123233995736766 * t15;
+    let t62 = t8 + t61;
+    rotation[0][1][2] = t62;
+    jacobian[0][4][7] = t62;
+    jacobian[0][4][8] = t62;
+    let t63 = left_shoulder_dot * t62;
+    let t64 = left_elbow_dot * t62;
+    let t65 = mul_add(p.left_mount_y, -t2, t13 * p.left_mount_z);
+    let t66 = mul_add(t15, p.left_mount_z, p.left_mount_y * t3);
+    let t67 = t51 + t65;
+    let t68 = t52 + t66;
+    let t69 = mul_add(s_left_shoulder, t54, t12 * c_left_shoulder);
+    let t70 = p.left_elbow_origin_x * t69;
+    let t71 = mul_add(t12, -s_left_shoulder, c_left_shoulder * t54);
+    rotation[0][0][1] = mul_add(s_left_elbow, -t69, c_left_elbow * t71);
+    let t72 = mul_add(s_left_shoulder, t60, t14 * c_left_shoulder);
+    let t73 = p.left_elbow_origin_x * t72;
+    let t74 = mul_add(t14, -s_left_shoulder, c_left_shoulder * t60);
+    rotation[0][1][1] = mul_add(s_left_elbow, -t72, c_left_elbow * t74);
+    let t75 = mul_add(s_left_elbow, t71, c_left_elbow * t69);
+    rotation[0][0][0] = t75;
+    let t76 = mul_add(s_left_elbow, t74, c_left_elbow * t72);
+    rotation[0][1][0] = t76;
+    let t77 = t67 + t70;
+    let t78 = t68 + t73;
+    let t79 = -t53 + t13;
+    let t80 = t7 + t55;
+    rotation[1][0][2] = t80;
+    jacobian[1][3][9] = t80;
+    jacobian[1][3][10] = t80;
+    let t81 = right_shoulder_dot * t80;
+    let t82 = right_elbow_dot * t80;
+    let t83 = t59 + t15;
+    let t84 = -t8 + t61;
+    rotation[1][1][2] = t84;
+    jacobian[1][4][9] = t84;
+    jacobian[1][4][10] = t84;
+    let t85 = right_shoulder_dot * t84;
+    let t86 = right_elbow_dot * t84;
+    let t87 = mul_add(p.right_mount_y, -t2, t13 * p.right_mount_z);
+    let t88 = mul_add(t15, p.right_mount_z, p.right_mount_y * t3);
+    let t89 = t51 + t87;
+    let t90 = t52 + t88;
+    let t91 = mul_add(s_right_shoulder, t79, t12 * c_right_shoulder);
+    let t92 = p.right_elbow_origin_x * t91;
+    let t93 = mul_add(t12, -s_right_shoulder, c_right_shoulder * t79);
+    rotation[1][0][1] = mul_add(s_right_elbow, -t91, c_right_elbow * t93);
+    let t94 = mul_add(s_right_shoulder, t83, t14 * c_right_shoulder);
+    let t95 = p.right_elbow_origin_x * t94;
+    let t96 = mul_add(t14, -s_right_shoulder, c_right_shoulder * t83);
+    rotation[1][1][1] = mul_add(s_right_elbow, -t94, c_right_elbow * t96);
+    let t97 = mul_add(s_right_elbow, t93, c_right_elbow * t91);
+    rotation[1][0][0] = t97;
+    let t98 = mul_add(s_right_elbow, t96, c_right_elbow * t94);
+    rotation[1][1][0] = t98;
+    let t99 = t89 + t92;
+    let t100 = t90 + t95;
     let t101 = pitch_dot * t3;
     let t102 = pitch_dot * t2;
     let t103 = mul_add(t102, t1, t101 * t0);
@@ -1126,9 +1126,9 @@ pub fn frame_kinematics(
     let t106 = yaw_dot + t9;
     let t107 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t101, t1 * t9));
     let t108 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t102, -t0 * t9));
-    let t109 = mul_add(t86, -t106, t17 * t105);
-    let t110 = mul_add(t17, -t104, t85 * t106);
-    let t111 = mul_add(t85, -t105, t86 * t104);
+    let t109 = mul_add(t50, -t106, t17 * t105);
+    let t110 = mul_add(t17, -t104, t49 * t106);
+    let t111 = mul_add(t49, -t105, t50 * t104);
     let t112 = mul_add(t106, -t22, t23 * t105);
     let t113 = mul_add(t23, -t104, t106 * t21);
     let t114 = mul_add(t105, -t21, t104 * t22);
@@ -1136,96 +1136,96 @@ pub fn frame_kinematics(
     let t116 = mul_add(
         2.0,
         mul_add(t106, -t19, t105 * t115),
-        (mul_add(t86, -t103, t17 * t108) + mul_add(t106, -t110, t105 * t111))
+        (mul_add(t50, -t103, t17 * t108) + mul_add(t106, -t110, t105 * t111))
             + (mul_add(t103, -t22, t23 * t108) + mul_add(t106, -t113, t105 * t114)),
     );
     let t117 = mul_add(
         2.0,
         mul_add(t104, -t115, t106 * t18),
-        (mul_add(t17, -t107, t85 * t103) + mul_add(t104, -t111, t106 * t109))
+        (mul_add(t17, -t107, t49 * t103) + mul_add(t104, -t111, t106 * t109))
             + (mul_add(t23, -t107, t103 * t21) + mul_add(t104, -t114, t106 * t112)),
     );
     let t118 = mul_add(
         2.0,
         mul_add(t105, -t18, t104 * t19),
-        (mul_add(t85, -t108, t86 * t107) + mul_add(t105, -t109, t104 * t110))
+        (mul_add(t49, -t108, t50 * t107) + mul_add(t105, -t109, t104 * t110))
             + (mul_add(t108, -t21, t107 * t22) + mul_add(t105, -t112, t104 * t113)),
     );
-    let t119 = mul_add(t90, -t106, t29 * t105);
-    let t120 = mul_add(t29, -t104, t89 * t106);
-    let t121 = mul_add(t89, -t105, t90 * t104);
-    let t122 = t104 + t60;
-    let t123 = t105 + t78;
+    let t119 = mul_add(t66, -t106, t29 * t105);
+    let t120 = mul_add(t29, -t104, t65 * t106);
+    let t121 = mul_add(t65, -t105, t66 * t104);
+    let t122 = t104 + t57;
+    let t123 = t105 + t63;
     let t124 = t106 + t31;
-    let t125 = t107 + mul_add(t106, -t78, t105 * t31);
-    let t126 = t108 + mul_add(t104, -t31, t106 * t60);
-    let t127 = t103 + mul_add(t105, -t60, t104 * t78);
-    let t128 = mul_add(t124, -t83, t123 * t35);
-    let t129 = mul_add(t122, -t35, t124 * t65);
-    let t130 = mul_add(t123, -t65, t122 * t83);
-    let t131 = t122 + t61;
-    let t132 = t123 + t79;
+    let t125 = t107 + mul_add(t106, -t63, t105 * t31);
+    let t126 = t108 + mul_add(t104, -t31, t106 * t57);
+    let t127 = t103 + mul_add(t105, -t57, t104 * t63);
+    let t128 = mul_add(t124, -t73, t123 * t35);
+    let t129 = mul_add(t122, -t35, t124 * t70);
+    let t130 = mul_add(t123, -t70, t122 * t73);
+    let t131 = t122 + t58;
+    let t132 = t123 + t64;
     let t133 = t124 + t34;
-    let t134 = t125 + mul_add(t124, -t79, t123 * t34);
+    let t134 = t125 + mul_add(t124, -t64, t123 * t34);
     bias[0][3] = t134;
-    let t135 = t126 + mul_add(t122, -t34, t124 * t61);
+    let t135 = t126 + mul_add(t122, -t34, t124 * t58);
     bias[0][4] = t135;
-    let t136 = t127 + mul_add(t123, -t61, t122 * t79);
+    let t136 = t127 + mul_add(t123, -t58, t122 * t64);
     bias[0][5] = t136;
-    let t137 = mul_add(t96, -t106, t40 * t105);
-    let t138 = mul_add(t40, -t104, t95 * t106);
-    let t139 = mul_add(t95, -t105, t96 * t104);
-    let t140 = t104 + t51;
-    let t141 = t105 + t69;
+    let t137 = mul_add(t88, -t106, t40 * t105);
+    let t138 = mul_add(t40, -t104, t87 * t106);
+    let t139 = mul_add(t87, -t105, t88 * t104);
+    let t140 = t104 + t81;
+    let t141 = t105 + t85;
     let t142 = t106 + t42;
-    let t143 = t107 + mul_add(t106, -t69, t105 * t42);
-    let t144 = t108 + mul_add(t104, -t42, t106 * t51);
-    let t145 = t103 + mul_add(t105, -t51, t104 * t69);
-    let t146 = mul_add(t142, -t75, t141 * t46);
-    let t147 = mul_add(t140, -t46, t142 * t57);
-    let t148 = mul_add(t141, -t57, t140 * t75);
-    let t149 = t140 + t52;
-    let t150 = t141 + t70;
+    let t143 = t107 + mul_add(t106, -t85, t105 * t42);
+    let t144 = t108 + mul_add(t104, -t42, t106 * t81);
+    let t145 = t103 + mul_add(t105, -t81, t104 * t85);
+    let t146 = mul_add(t142, -t95, t141 * t46);
+    let t147 = mul_add(t140, -t46, t142 * t92);
+    let t148 = mul_add(t141, -t92, t140 * t95);
+    let t149 = t140 + t82;
+    let t150 = t141 + t86;
     let t151 = t142 + t45;
-    let t152 = t143 + mul_add(t142, -t70, t141 * t45);
+    let t152 = t143 + mul_add(t142, -t86, t141 * t45);
     bias[1][3] = t152;
-    let t153 = t144 + mul_add(t140, -t45, t142 * t52);
+    let t153 = t144 + mul_add(t140, -t45, t142 * t82);
     bias[1][4] = t153;
-    let t154 = t145 + mul_add(t141, -t52, t140 * t70);
+    let t154 = t145 + mul_add(t141, -t82, t140 * t86);
     bias[1][5] = t154;
     let t155 = t36 * p.left_hand_position_x;
-    let t156 = t66 * p.left_hand_position_x;
-    let t157 = t84 * p.left_hand_position_x;
-    let t158 = t93 + t156;
+    let t156 = t75 * p.left_hand_position_x;
+    let t157 = t76 * p.left_hand_position_x;
+    let t158 = t77 + t156;
     position[0][0] = t158;
-    let t159 = t94 + t157;
+    let t159 = t78 + t157;
     position[0][1] = t159;
     let t160 = t37 + t155;
     position[0][2] = t160;
     let t161 = mul_add(t133, -t157, t132 * t155);
     let t162 = mul_add(t131, -t155, t133 * t156);
-    bias[0][2] = ((t118 + (mul_add(t89, -t108, t90 * t107) + mul_add(t105, -t119, t104 * t120)))
-            + (mul_add(t126, -t65, t125 * t83) + mul_add(t123, -t128, t122 * t129)))
+    bias[0][2] = ((t118 + (mul_add(t65, -t108, t66 * t107) + mul_add(t105, -t119, t104 * t120)))
+            + (mul_add(t126, -t70, t125 * t73) + mul_add(t123, -t128, t122 * t129)))
         + (mul_add(t135, -t156, t134 * t157) + mul_add(t132, -t161, t131 * t162));
     let t163 = mul_add(t132, -t156, t131 * t157);
-    bias[0][0] = ((t116 + (mul_add(t90, -t103, t29 * t108) + mul_add(t106, -t120, t105 * t121)))
-            + (mul_add(t127, -t83, t126 * t35) + mul_add(t124, -t129, t123 * t130)))
+    bias[0][0] = ((t116 + (mul_add(t66, -t103, t29 * t108) + mul_add(t106, -t120, t105 * t121)))
+            + (mul_add(t127, -t73, t126 * t35) + mul_add(t124, -t129, t123 * t130)))
         + (mul_add(t136, -t157, t135 * t155) + mul_add(t133, -t162, t132 * t163));
-    bias[0][1] = ((t117 + (mul_add(t29, -t107, t89 * t103) + mul_add(t104, -t121, t106 * t119)))
-            + (mul_add(t125, -t35, t127 * t65) + mul_add(t122, -t130, t124 * t128)))
+    bias[0][1] = ((t117 + (mul_add(t29, -t107, t65 * t103) + mul_add(t104, -t121, t106 * t119)))
+            + (mul_add(t125, -t35, t127 * t70) + mul_add(t122, -t130, t124 * t128)))
         + (mul_add(t134, -t155, t136 * t156) + mul_add(t131, -t163, t133 * t161));
-    let t164 = -t93 + t158;
-    let t165 = -t94 + t159;
-    jacobian[0][2][8] = mul_add(t77, -t164, t59 * t165);
+    let t164 = -t77 + t158;
+    let t165 = -t78 + t159;
+    jacobian[0][2][8] = mul_add(t62, -t164, t56 * t165);
     let t166 = -t37 + t160;
-    jacobian[0][0][8] = mul_add(t28, -t165, t77 * t166);
-    jacobian[0][1][8] = mul_add(t59, -t166, t28 * t164);
-    let t167 = -t91 + t158;
-    let t168 = -t92 + t159;
-    jacobian[0][2][7] = mul_add(t77, -t167, t59 * t168);
+    jacobian[0][0][8] = mul_add(t28, -t165, t62 * t166);
+    jacobian[0][1][8] = mul_add(t56, -t166, t28 * t164);
+    let t167 = -t67 + t158;
+    let t168 = -t68 + t159;
+    jacobian[0][2][7] = mul_add(t62, -t167, t56 * t168);
     let t169 = -t30 + t160;
-    jacobian[0][0][7] = mul_add(t28, -t168, t77 * t169);
-    jacobian[0][1][7] = mul_add(t59, -t169, t28 * t167);
+    jacobian[0][0][7] = mul_add(t28, -t168, t62 * t169);
+    jacobian[0][1][7] = mul_add(t56, -t169, t28 * t167);
     let t170 = -x + t158;
     jacobian[0][1][3] = t170;
     let t171 = -y + t159;
@@ -1238,8 +1238,8 @@ pub fn frame_kinematics(
     jacobian[0][1][4] = -c_yaw * t172;
     jacobian[0][1][5] = mul_add(t172, t2, s_roll * t170);
     let t173 = t47 * p.right_hand_position_x;
-    let t174 = t58 * p.right_hand_position_x;
-    let t175 = t76 * p.right_hand_position_x;
+    let t174 = t97 * p.right_hand_position_x;
+    let t175 = t98 * p.right_hand_position_x;
     let t176 = t99 + t174;
     position[1][0] = t176;
     let t177 = t100 + t175;
@@ -1248,28 +1248,28 @@ pub fn frame_kinematics(
     position[1][2] = t178;
     let t179 = mul_add(t151, -t175, t150 * t173);
     let t180 = mul_add(t149, -t173, t151 * t174);
-    bias[1][2] = ((t118 + (mul_add(t95, -t108, t96 * t107) + mul_add(t105, -t137, t104 * t138)))
-            + (mul_add(t144, -t57, t143 * t75) + mul_add(t141, -t146, t140 * t147)))
+    bias[1][2] = ((t118 + (mul_add(t87, -t108, t88 * t107) + mul_add(t105, -t137, t104 * t138)))
+            + (mul_add(t144, -t92, t143 * t95) + mul_add(t141, -t146, t140 * t147)))
         + (mul_add(t153, -t174, t152 * t175) + mul_add(t150, -t179, t149 * t180));
     let t181 = mul_add(t150, -t174, t149 * t175);
-    bias[1][0] = ((t116 + (mul_add(t96, -t103, t40 * t108) + mul_add(t106, -t138, t105 * t139)))
-            + (mul_add(t145, -t75, t144 * t46) + mul_add(t142, -t147, t141 * t148)))
+    bias[1][0] = ((t116 + (mul_add(t88, -t103, t40 * t108) + mul_add(t106, -t138, t105 * t139)))
+            + (mul_add(t145, -t95, t144 * t46) + mul_add(t142, -t147, t141 * t148)))
         + (mul_add(t154, -t175, t153 * t173) + mul_add(t151, -t180, t150 * t181));
-    bias[1][1] = ((t117 + (mul_add(t40, -t107, t95 * t103) + mul_add(t104, -t139, t106 * t137)))
-            + (mul_add(t143, -t46, t145 * t57) + mul_add(t140, -t148, t142 * t146)))
+    bias[1][1] = ((t117 + (mul_add(t40, -t107, t87 * t103) + mul_add(t104, -t139, t106 * t137)))
+            + (mul_add(t143, -t46, t145 * t92) + mul_add(t140, -t148, t142 * t146)))
         + (mul_add(t152, -t173, t154 * t174) + mul_add(t149, -t181, t151 * t179));
     let t182 = -t99 + t176;
     let t183 = -t100 + t177;
-    jacobian[1][2][10] = mul_add(t68, -t182, t50 * t183);
+    jacobian[1][2][10] = mul_add(t84, -t182, t80 * t183);
     let t184 = -t48 + t178;
-    jacobian[1][0][10] = mul_add(t39, -t183, t68 * t184);
-    jacobian[1][1][10] = mul_add(t50, -t184, t39 * t182);
-    let t185 = -t97 + t176;
-    let t186 = -t98 + t177;
-    jacobian[1][2][9] = mul_add(t68, -t185, t50 * t186);
+    jacobian[1][0][10] = mul_add(t39, -t183, t84 * t184);
+    jacobian[1][1][10] = mul_add(t80, -t184, t39 * t182);
+    let t185 = -t89 + t176;
+    let t186 = -t90 + t177;
+    jacobian[1][2][9] = mul_add(t84, -t185, t80 * t186);
     let t187 = -t41 + t178;
-    jacobian[1][0][9] = mul_add(t39, -t186, t68 * t187);
-    jacobian[1][1][9] = mul_add(t50, -t187, t39 * t185);
+    jacobian[1][0][9] = mul_add(t39, -t186, t84 * t187);
+    jacobian[1][1][9] = mul_add(t80, -t187, t39 * t185);
     let t188 = -x + t176;
     jacobian[1][1][3] = t188;
     let t189 = -y + t177;
@@ -1389,76 +1389,76 @@ pub fn center_of_mass(
         s_right_elbow,
         t45 * c_right_elbow,
     ) * p.right_elbow_com_x;
-    let t52 = 0.00000000000000006123233995736766 * t12;
-    let t53 = t6 + t52;
-    let t54 = right_shoulder_dot * t53;
-    let t55 = right_elbow_dot * t53;
-    let t56 = 0.00000000000000006123233995736766 * t6;
-    let t57 = -t56 + t12;
-    let t58 = mul_add(s_right_shoulder, t57, t11 * c_right_shoulder);
-    let t59 = p.right_shoulder_com_x * t58;
-    let t60 = p.right_elbow_origin_x * t58;
-    let t61 = p.right_elbow_com_x * mul_add(
-        s_right_elbow,
-        mul_add(t11, -s_right_shoulder, c_right_shoulder * t57),
-        c_right_elbow * t58,
-    );
-    let t62 = -t6 + t52;
-    let t63 = left_shoulder_dot * t62;
-    let t64 = left_elbow_dot * t62;
-    let t65 = -t56 - t12;
-    let t66 = mul_add(s_left_shoulder, t65, t11 * c_left_shoulder);
-    let t67 = p.left_shoulder_com_x * t66;
-    let t68 = p.left_elbow_origin_x * t66;
-    let t69 = p.left_elbow_com_x * mul_add(
+    let t52 = t50;
+    let t53 = t38;
+    let t54 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
+    let t55 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
+    let t56 = (x + t54) + t20;
+    let t57 = (y + t55) + t21;
+    let t58 = 0.00000000000000006123233995736766 * t6;
+    let t59 = -t58 - t12;
+    let t60 = 0.00000000000000006123233995736766 * t12;
+    let t61 = -t6 + t60;
+    let t62 = left_shoulder_dot * t61;
+    let t63 = left_elbow_dot * t61;
+    let t64 = 0.00000000000000006123233995736766 * t7;
+    let t65 = t64 - t14;
+    let t66 = 0.00000000000000006123233995736766 * t14;
+    let t67 = t7 + t66;
+    let t68 = left_shoulder_dot * t67;
+    let t69 = left_elbow_dot * t67;
+    let t70 = mul_add(p.left_mount_y, -t3, t12 * p.left_mount_z);
+    let t71 = mul_add(t14, p.left_mount_z, p.left_mount_y * t2);
+    let t72 = t56 + t70;
+    let t73 = t57 + t71;
+    let t74 = mul_add(s_left_shoulder, t59, t11 * c_left_shoulder);
+    let t75 = p.left_shoulder_com_x * t74;
+    let t76 = p.left_elbow_origin_x * t74;
+    let t77 = mul_add(s_left_shoulder, t65, t13 * c_left_shoulder);
+    let t78 = p.left_shoulder_com_x * t77;
+    let t79 = p.left_elbow_origin_x * t77;
+    let t80 = p.left_elbow_com_x * mul_add(
         s_left_elbow,
-        mul_add(t11, -s_left_shoulder, c_left_shoulder * t65),
-        c_left_elbow * t66,
+        mul_add(t11, -s_left_shoulder, c_left_shoulder * t59),
+        c_left_elbow * t74,
     );
-    let t70 = 0.00000000000000006123233995736766 * t14;
-    let t71 = -t7 + t70;
-    let t72 = right_shoulder_dot * t71;
-    let t73 = right_elbow_dot * t71;
-    let t74 = 0.00000000000000006123233995736766 * t7;
-    let t75 = t74 + t14;
-    let t76 = mul_add(s_right_shoulder, t75, t13 * c_right_shoulder);
-    let t77 = p.right_shoulder_com_x * t76;
-    let t78 = p.right_elbow_origin_x * t76;
-    let t79 = p.right_elbow_com_x * mul_add(
-        s_right_elbow,
-        mul_add(t13, -s_right_shoulder, c_right_shoulder * t75),
-        c_right_elbow * t76,
-    );
-    let t80 = t7 + t70;
-    let t81 = left_shoulder_dot * t80;
-    let t82 = left_elbow_dot * t80;
-    let t83 = t74 - t14;
-    let t84 = mul_add(s_left_shoulder, t83, t13 * c_left_shoulder);
-    let t85 = p.left_shoulder_com_x * t84;
-    let t86 = p.left_elbow_origin_x * t84;
-    let t87 = p.left_elbow_com_x * mul_add(
+    let t81 = p.left_elbow_com_x * mul_add(
         s_left_elbow,
-        mul_add(t13, -s_left_shoulder, c_left_shoulder * t83),
-        c_left_elbow * t84,
+        mul_add(t13, -s_left_shoulder, c_left_shoulder * t65),
+        c_left_elbow * t77,
     );
-    let t88 = t50;
-    let t89 = t38;
-    let t90 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
-    let t91 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
-    let t92 = (x + t90) + t20;
-    let t93 = (y + t91) + t21;
-    let t94 = mul_add(p.left_mount_y, -t3, t12 * p.left_mount_z);
-    let t95 = mul_add(t14, p.left_mount_z, p.left_mount_y * t2);
-    let t96 = t92 + t94;
-    let t97 = t93 + t95;
-    let t98 = t96 + t68;
-    let t99 = t97 + t86;
-    let t100 = mul_add(p.right_mount_y, -t3, t12 * p.right_mount_z);
-    let t101 = mul_add(t14, p.right_mount_z, p.right_mount_y * t2);
-    let t102 = t92 + t100;
-    let t103 = t93 + t101;
-    let t104 = t102 + t60;
-    let t105 = t103 + t78;
+    let t82 = t72 + t76;
+    let t83 = t73 + t79;
+    let t84 = -t58 + t12;
+    let t85 = t6 + t60;
+    let t86 = right_shoulder_dot * t85;
+    let t87 = right_elbow_dot * t85;
+    let t88 = t64 + t14;
+    let t89 = -t7 + t66;
+    let t90 = right_shoulder_dot * t89;
+    let t91 = right_elbow_dot * t89;
+    let t92 = mul_add(p.right_mount_y, -t3, t12 * p.right_mount_z);
+    let t93 = mul_add(t14, p.right_mount_z, p.right_mount_y * t2);
+    let t94 = t56 + t92;
+    let t95 = t57 + t93;
+    let t96 = mul_add(s_right_shoulder, t84, t11 * c_right_shoulder);
+    let t97 = p.right_shoulder_com_x * t96;
+    let t98 = p.right_elbow_origin_x * t96;
+    let t99 = mul_add(s_right_shoulder, t88, t13 * c_right_shoulder);
+    let t100 = p.right_shoulder_com_x * t99;
+    let t101 = p.right_elbow_origin_x * t99;
+    let t102 = p.right_elbow_com_x * mul_add(
+        s_right_elbow,
+        mul_add(t11, -s_right_shoulder, c_right_shoulder * t84),
+        c_right_elbow * t96,
+    );
+    let t103 = p.right_elbow_com_x * mul_add(
+        s_right_elbow,
+        mul_add(t13, -s_right_shoulder, c_right_shoulder * t88),
+        c_right_elbow * t99,
+    );
+    let t104 = t94 + t98;
+    let t105 = t95 + t101;
     let t106 = pitch_dot * t2;
     let t107 = pitch_dot * t3;
     let t108 = mul_add(t107, t1, t106 * t0);
@@ -1467,9 +1467,9 @@ pub fn center_of_mass(
     let t111 = yaw_dot + t8;
     let t112 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t106, t1 * t8));
     let t113 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t107, -t0 * t8));
-    let t114 = mul_add(t91, -t111, t16 * t110);
-    let t115 = mul_add(t16, -t109, t90 * t111);
-    let t116 = mul_add(t90, -t110, t91 * t109);
+    let t114 = mul_add(t55, -t111, t16 * t110);
+    let t115 = mul_add(t16, -t109, t54 * t111);
+    let t116 = mul_add(t54, -t110, t55 * t109);
     let t117 = mul_add(t111, -t21, t22 * t110);
     let t118 = mul_add(t22, -t109, t111 * t20);
     let t119 = mul_add(t110, -t20, t109 * t21);
@@ -1477,149 +1477,149 @@ pub fn center_of_mass(
     let t121 = mul_add(
         2.0,
         mul_add(t111, -t18, t110 * t120),
-        (mul_add(t91, -t108, t16 * t113) + mul_add(t111, -t115, t110 * t116))
+        (mul_add(t55, -t108, t16 * t113) + mul_add(t111, -t115, t110 * t116))
             + (mul_add(t108, -t21, t22 * t113) + mul_add(t111, -t118, t110 * t119)),
     );
     let t122 = mul_add(
         2.0,
         mul_add(t109, -t120, t111 * t17),
-        (mul_add(t16, -t112, t90 * t108) + mul_add(t109, -t116, t111 * t114))
+        (mul_add(t16, -t112, t54 * t108) + mul_add(t109, -t116, t111 * t114))
             + (mul_add(t22, -t112, t108 * t20) + mul_add(t109, -t119, t111 * t117)),
     );
     let t123 = mul_add(
         2.0,
         mul_add(t110, -t17, t109 * t18),
-        (mul_add(t90, -t113, t91 * t112) + mul_add(t110, -t114, t109 * t115))
+        (mul_add(t54, -t113, t55 * t112) + mul_add(t110, -t114, t109 * t115))
             + (mul_add(t113, -t20, t112 * t21) + mul_add(t110, -t117, t109 * t118)),
     );
-    let t124 = mul_add(t95, -t111, t30 * t110);
-    let t125 = mul_add(t30, -t109, t94 * t111);
-    let t126 = mul_add(t94, -t110, t95 * t109);
-    let t127 = t121 + (mul_add(t95, -t108, t30 * t113) + mul_add(t111, -t125, t110 * t126));
-    let t128 = t122 + (mul_add(t30, -t112, t94 * t108) + mul_add(t109, -t126, t111 * t124));
-    let t129 = t123 + (mul_add(t94, -t113, t95 * t112) + mul_add(t110, -t124, t109 * t125));
-    let t130 = t109 + t63;
-    let t131 = t110 + t81;
+    let t124 = mul_add(t71, -t111, t30 * t110);
+    let t125 = mul_add(t30, -t109, t70 * t111);
+    let t126 = mul_add(t70, -t110, t71 * t109);
+    let t127 = t121 + (mul_add(t71, -t108, t30 * t113) + mul_add(t111, -t125, t110 * t126));
+    let t128 = t122 + (mul_add(t30, -t112, t70 * t108) + mul_add(t109, -t126, t111 * t124));
+    let t129 = t123 + (mul_add(t70, -t113, t71 * t112) + mul_add(t110, -t124, t109 * t125));
+    let t130 = t109 + t62;
+    let t131 = t110 + t68;
     let t132 = t111 + t32;
-    let t133 = t112 + mul_add(t111, -t81, t110 * t32);
-    let t134 = t113 + mul_add(t109, -t32, t111 * t63);
-    let t135 = t108 + mul_add(t110, -t63, t109 * t81);
-    let t136 = mul_add(t132, -t86, t131 * t36);
-    let t137 = mul_add(t130, -t36, t132 * t68);
-    let t138 = mul_add(t131, -t68, t130 * t86);
-    let t139 = t130 + t64;
-    let t140 = t131 + t82;
+    let t133 = t112 + mul_add(t111, -t68, t110 * t32);
+    let t134 = t113 + mul_add(t109, -t32, t111 * t62);
+    let t135 = t108 + mul_add(t110, -t62, t109 * t68);
+    let t136 = mul_add(t132, -t79, t131 * t36);
+    let t137 = mul_add(t130, -t36, t132 * t76);
+    let t138 = mul_add(t131, -t76, t130 * t79);
+    let t139 = t130 + t63;
+    let t140 = t131 + t69;
     let t141 = t132 + t35;
-    let t142 = t133 + mul_add(t132, -t82, t131 * t35);
-    let t143 = t134 + mul_add(t130, -t35, t132 * t64);
-    let t144 = t135 + mul_add(t131, -t64, t130 * t82);
-    let t145 = mul_add(t101, -t111, t42 * t110);
-    let t146 = mul_add(t42, -t109, t100 * t111);
-    let t147 = mul_add(t100, -t110, t101 * t109);
-    let t148 = t121 + (mul_add(t101, -t108, t42 * t113) + mul_add(t111, -t146, t110 * t147));
-    let t149 = t122 + (mul_add(t42, -t112, t100 * t108) + mul_add(t109, -t147, t111 * t145));
-    let t150 = t123 + (mul_add(t100, -t113, t101 * t112) + mul_add(t110, -t145, t109 * t146));
-    let t151 = t109 + t54;
-    let t152 = t110 + t72;
+    let t142 = t133 + mul_add(t132, -t69, t131 * t35);
+    let t143 = t134 + mul_add(t130, -t35, t132 * t63);
+    let t144 = t135 + mul_add(t131, -t63, t130 * t69);
+    let t145 = mul_add(t93, -t111, t42 * t110);
+    let t146 = mul_add(t42, -t109, t92 * t111);
+    let t147 = mul_add(t92, -t110, t93 * t109);
+    let t148 = t121 + (mul_add(t93, -t108, t42 * t113) + mul_add(t111, -t146, t110 * t147));
+    let t149 = t122 + (mul_add(t42, -t112, t92 * t108) + mul_add(t109, -t147, t111 * t145));
+    let t150 = t123 + (mul_add(t92, -t113, t93 * t112) + mul_add(t110, -t145, t109 * t146));
+    let t151 = t109 + t86;
+    let t152 = t110 + t90;
     let t153 = t111 + t44;
-    let t154 = t112 + mul_add(t111, -t72, t110 * t44);
-    let t155 = t113 + mul_add(t109, -t44, t111 * t54);
-    let t156 = t108 + mul_add(t110, -t54, t109 * t72);
-    let t157 = mul_add(t153, -t78, t152 * t48);
-    let t158 = mul_add(t151, -t48, t153 * t60);
-    let t159 = mul_add(t152, -t60, t151 * t78);
-    let t160 = t151 + t55;
-    let t161 = t152 + t73;
+    let t154 = t112 + mul_add(t111, -t90, t110 * t44);
+    let t155 = t113 + mul_add(t109, -t44, t111 * t86);
+    let t156 = t108 + mul_add(t110, -t86, t109 * t90);
+    let t157 = mul_add(t153, -t101, t152 * t48);
+    let t158 = mul_add(t151, -t48, t153 * t98);
+    let t159 = mul_add(t152, -t98, t151 * t101);
+    let t160 = t151 + t87;
+    let t161 = t152 + t91;
     let t162 = t153 + t47;
-    let t163 = t154 + mul_add(t153, -t73, t152 * t47);
-    let t164 = t155 + mul_add(t151, -t47, t153 * t55);
-    let t165 = t156 + mul_add(t152, -t55, t151 * t73);
+    let t163 = t154 + mul_add(t153, -t91, t152 * t47);
+    let t164 = t155 + mul_add(t151, -t47, t153 * t87);
+    let t165 = t156 + mul_add(t152, -t87, t151 * t91);
     let t166 = p.torso_lift_com_z * t9;
     let t167 = mul_add(t111, -t25, t110 * t166);
     let t168 = mul_add(t109, -t166, t111 * t24);
     let t169 = mul_add(t110, -t24, t109 * t25);
-    let t170 = mul_add(t132, -t85, t131 * t34);
-    let t171 = mul_add(t130, -t34, t132 * t67);
-    let t172 = mul_add(t131, -t67, t130 * t85);
-    let t173 = p.left_elbow_mass * (t98 + t69);
-    let t174 = mul_add(p.left_shoulder_mass, t96 + t67, t173);
-    let t175 = p.left_elbow_mass * (t99 + t87);
-    let t176 = mul_add(p.left_shoulder_mass, t97 + t85, t175);
+    let t170 = mul_add(t132, -t78, t131 * t34);
+    let t171 = mul_add(t130, -t34, t132 * t75);
+    let t172 = mul_add(t131, -t75, t130 * t78);
+    let t173 = p.left_elbow_mass * (t82 + t80);
+    let t174 = mul_add(p.left_shoulder_mass, t72 + t75, t173);
+    let t175 = p.left_elbow_mass * (t83 + t81);
+    let t176 = mul_add(p.left_shoulder_mass, t73 + t78, t175);
     let t177 = p.left_elbow_mass * (t37 + t39);
     let t178 = mul_add(p.left_shoulder_mass, t31 + t34, t177);
-    let t179 = mul_add(t141, -t87, t140 * t39);
-    let t180 = mul_add(t139, -t39, t141 * t69);
-    let t181 = mul_add(t140, -t69, t139 * t87);
-    let t182 = mul_add(t153, -t77, t152 * t46);
-    let t183 = mul_add(t151, -t46, t153 * t59);
-    let t184 = mul_add(t152, -t59, t151 * t77);
-    let t185 = p.right_elbow_mass * (t104 + t61);
-    let t186 = mul_add(p.right_shoulder_mass, t102 + t59, t185);
-    let t187 = p.right_elbow_mass * (t105 + t79);
-    let t188 = mul_add(p.right_shoulder_mass, t103 + t77, t187);
+    let t179 = mul_add(t141, -t81, t140 * t39);
+    let t180 = mul_add(t139, -t39, t141 * t80);
+    let t181 = mul_add(t140, -t80, t139 * t81);
+    let t182 = mul_add(t153, -t100, t152 * t46);
+    let t183 = mul_add(t151, -t46, t153 * t97);
+    let t184 = mul_add(t152, -t97, t151 * t100);
+    let t185 = p.right_elbow_mass * (t104 + t102);
+    let t186 = mul_add(p.right_shoulder_mass, t94 + t97, t185);
+    let t187 = p.right_elbow_mass * (t105 + t103);
+    let t188 = mul_add(p.right_shoulder_mass, t95 + t100, t187);
     let t189 = p.right_elbow_mass * (t49 + t51);
     let t190 = mul_add(p.right_shoulder_mass, t43 + t46, t189);
-    let t191 = mul_add(t162, -t79, t161 * t51);
-    let t192 = mul_add(t160, -t51, t162 * t61);
-    let t193 = mul_add(t161, -t61, t160 * t79);
+    let t191 = mul_add(t162, -t103, t161 * t51);
+    let t192 = mul_add(t160, -t51, t162 * t102);
+    let t193 = mul_add(t161, -t102, t160 * t103);
     let t194 = p.platform_mass + p.torso_lift_mass + t38 + t50;
     com_bias[0] = (mul_add(
             p.right_shoulder_mass,
-            t148 + (mul_add(t156, -t77, t155 * t46) + mul_add(t153, -t183, t152 * t184)),
+            t148 + (mul_add(t156, -t100, t155 * t46) + mul_add(t153, -t183, t152 * t184)),
             mul_add(
                 p.left_elbow_mass,
-                (t127 + (mul_add(t135, -t86, t134 * t36) + mul_add(t132, -t137, t131 * t138)))
-                    + (mul_add(t144, -t87, t143 * t39) + mul_add(t141, -t180, t140 * t181)),
+                (t127 + (mul_add(t135, -t79, t134 * t36) + mul_add(t132, -t137, t131 * t138)))
+                    + (mul_add(t144, -t81, t143 * t39) + mul_add(t141, -t180, t140 * t181)),
                 mul_add(
                     p.left_shoulder_mass,
-                    t127 + (mul_add(t135, -t85, t134 * t34) + mul_add(t132, -t171, t131 * t172)),
+                    t127 + (mul_add(t135, -t78, t134 * t34) + mul_add(t132, -t171, t131 * t172)),
                     p.torso_lift_mass * (t121
                             + (mul_add(t108, -t25, t113 * t166) + mul_add(t111, -t168, t110 * t169))),
                 ),
             ),
         )
             + p.right_elbow_mass * ((t148
-                        + (mul_add(t156, -t78, t155 * t48) + mul_add(t153, -t158, t152 * t159)))
-                    + (mul_add(t165, -t79, t164 * t51) + mul_add(t162, -t192, t161 * t193)))) / t194;
+                        + (mul_add(t156, -t101, t155 * t48) + mul_add(t153, -t158, t152 * t159)))
+                    + (mul_add(t165, -t103, t164 * t51) + mul_add(t162, -t192, t161 * t193)))) / t194;
     com_bias[1] = (mul_add(
             p.right_shoulder_mass,
-            t149 + (mul_add(t154, -t46, t156 * t59) + mul_add(t151, -t184, t153 * t182)),
+            t149 + (mul_add(t154, -t46, t156 * t97) + mul_add(t151, -t184, t153 * t182)),
             mul_add(
                 p.left_elbow_mass,
-                (t128 + (mul_add(t133, -t36, t135 * t68) + mul_add(t130, -t138, t132 * t136)))
-                    + (mul_add(t142, -t39, t144 * t69) + mul_add(t139, -t181, t141 * t179)),
+                (t128 + (mul_add(t133, -t36, t135 * t76) + mul_add(t130, -t138, t132 * t136)))
+                    + (mul_add(t142, -t39, t144 * t80) + mul_add(t139, -t181, t141 * t179)),
                 mul_add(
                     p.left_shoulder_mass,
-                    t128 + (mul_add(t133, -t34, t135 * t67) + mul_add(t130, -t172, t132 * t170)),
+                    t128 + (mul_add(t133, -t34, t135 * t75) + mul_add(t130, -t172, t132 * t170)),
                     p.torso_lift_mass * (t122
                             + (mul_add(t112, -t166, t108 * t24) + mul_add(t109, -t169, t111 * t167))),
                 ),
             ),
         )
             + p.right_elbow_mass * ((t149
-                        + (mul_add(t154, -t48, t156 * t60) + mul_add(t151, -t159, t153 * t157)))
-                    + (mul_add(t163, -t51, t165 * t61) + mul_add(t160, -t193, t162 * t191)))) / t194;
+                        + (mul_add(t154, -t48, t156 * t98) + mul_add(t151, -t159, t153 * t157)))
+                    + (mul_add(t163, -t51, t165 * t102) + mul_add(t160, -t193, t162 * t191)))) / t194;
     com_bias[2] = (mul_add(
             p.right_shoulder_mass,
-            t150 + (mul_add(t155, -t59, t154 * t77) + mul_add(t152, -t182, t151 * t183)),
+            t150 + (mul_add(t155, -t97, t154 * t100) + mul_add(t152, -t182, t151 * t183)),
             mul_add(
                 p.left_elbow_mass,
-                (t129 + (mul_add(t134, -t68, t133 * t86) + mul_add(t131, -t136, t130 * t137)))
-                    + (mul_add(t143, -t69, t142 * t87) + mul_add(t140, -t179, t139 * t180)),
+                (t129 + (mul_add(t134, -t76, t133 * t79) + mul_add(t131, -t136, t130 * t137)))
+                    + (mul_add(t143, -t80, t142 * t81) + mul_add(t140, -t179, t139 * t180)),
                 mul_add(
                     p.left_shoulder_mass,
-                    t129 + (mul_add(t134, -t67, t133 * t85) + mul_add(t131, -t170, t130 * t171)),
+                    t129 + (mul_add(t134, -t75, t133 * t78) + mul_add(t131, -t170, t130 * t171)),
                     p.torso_lift_mass * (t123
                             + (mul_add(t113, -t24, t112 * t25) + mul_add(t110, -t167, t109 * t168))),
                 ),
             ),
         )
             + p.right_elbow_mass * ((t150
-                        + (mul_add(t155, -t60, t154 * t78) + mul_add(t152, -t157, t151 * t158)))
-                    + (mul_add(t164, -t61, t163 * t79) + mul_add(t161, -t191, t160 * t192)))) / t194;
-    let t195 = mul_add(p.torso_lift_mass, t92 + t24, mul_add(x, p.platform_mass, t174)) + t186;
+                        + (mul_add(t155, -t98, t154 * t101) + mul_add(t152, -t157, t151 * t158)))
+                    + (mul_add(t164, -t102, t163 * t103) + mul_add(t161, -t191, t160 * t192)))) / t194;
+    let t195 = mul_add(p.torso_lift_mass, t56 + t24, mul_add(x, p.platform_mass, t174)) + t186;
     com[0] = t195 / t194;
-    let t196 = mul_add(p.torso_lift_mass, t93 + t25, mul_add(y, p.platform_mass, t176)) + t188;
+    let t196 = mul_add(p.torso_lift_mass, t57 + t25, mul_add(y, p.platform_mass, t176)) + t188;
     com[1] = t196 / t194;
     let t197 = mul_add(p.torso_lift_mass, t23 + t166, mul_add(z, p.platform_mass, t178)) + t190;
     com[2] = t197 / t194;
@@ -1638,30 +1638,30 @@ pub fn center_of_mass(
     com_jacobian[0][6] = t12 * t201 / t194;
     com_jacobian[1][6] = t14 * t201 / t194;
     com_jacobian[2][6] = t201 * t9 / t194;
-    let t202 = mul_add(t89, -t96, t174);
-    let t203 = mul_add(t89, -t97, t176);
-    com_jacobian[2][7] = mul_add(t80, -t202, t62 * t203) / t194;
-    let t204 = mul_add(t31, -t89, t178);
-    com_jacobian[0][7] = mul_add(t29, -t203, t80 * t204) / t194;
-    com_jacobian[1][7] = mul_add(t62, -t204, t29 * t202) / t194;
-    let t205 = mul_add(p.left_elbow_mass, -t98, t173);
-    let t206 = mul_add(p.left_elbow_mass, -t99, t175);
-    com_jacobian[2][8] = mul_add(t80, -t205, t62 * t206) / t194;
+    let t202 = mul_add(t53, -t72, t174);
+    let t203 = mul_add(t53, -t73, t176);
+    com_jacobian[2][7] = mul_add(t67, -t202, t61 * t203) / t194;
+    let t204 = mul_add(t31, -t53, t178);
+    com_jacobian[0][7] = mul_add(t29, -t203, t67 * t204) / t194;
+    com_jacobian[1][7] = mul_add(t61, -t204, t29 * t202) / t194;
+    let t205 = mul_add(p.left_elbow_mass, -t82, t173);
+    let t206 = mul_add(p.left_elbow_mass, -t83, t175);
+    com_jacobian[2][8] = mul_add(t67, -t205, t61 * t206) / t194;
     let t207 = mul_add(t37, -p.left_elbow_mass, t177);
-    com_jacobian[0][8] = mul_add(t29, -t206, t80 * t207) / t194;
-    com_jacobian[1][8] = mul_add(t62, -t207, t29 * t205) / t194;
-    let t208 = mul_add(t88, -t102, t186);
-    let t209 = mul_add(t88, -t103, t188);
-    com_jacobian[2][9] = mul_add(t71, -t208, t53 * t209) / t194;
-    let t210 = mul_add(t43, -t88, t190);
-    com_jacobian[0][9] = mul_add(t41, -t209, t71 * t210) / t194;
-    com_jacobian[1][9] = mul_add(t53, -t210, t41 * t208) / t194;
+    com_jacobian[0][8] = mul_add(t29, -t206, t67 * t207) / t194;
+    com_jacobian[1][8] = mul_add(t61, -t207, t29 * t205) / t194;
+    let t208 = mul_add(t52, -t94, t186);
+    let t209 = mul_add(t52, -t95, t188);
+    com_jacobian[2][9] = mul_add(t89, -t208, t85 * t209) / t194;
+    let t210 = mul_add(t43, -t52, t190);
+    com_jacobian[0][9] = mul_add(t41, -t209, t89 * t210) / t194;
+    com_jacobian[1][9] = mul_add(t85, -t210, t41 * t208) / t194;
     let t211 = mul_add(p.right_elbow_mass, -t104, t185);
     let t212 = mul_add(p.right_elbow_mass, -t105, t187);
-    com_jacobian[2][10] = mul_add(t71, -t211, t53 * t212) / t194;
+    com_jacobian[2][10] = mul_add(t89, -t211, t85 * t212) / t194;
     let t213 = mul_add(t49, -p.right_elbow_mass, t189);
-    com_jacobian[0][10] = mul_add(t41, -t212, t71 * t213) / t194;
-    com_jacobian[1][10] = mul_add(t53, -t213, t41 * t211) / t194;
+    com_jacobian[0][10] = mul_add(t41, -t212, t89 * t213) / t194;
+    com_jacobian[1][10] = mul_add(t85, -t213, t41 * t211) / t194;
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -1782,327 +1782,327 @@ pub fn centroidal_angular_momentum(
     let t71 = p.right_shoulder_mass + p.right_elbow_mass;
     let t72 = t67 * p.right_elbow_com_x;
     let t73 = p.right_elbow_mass * p.right_elbow_com_x;
-    let t74 = 0.00000000000000006123233995736766 * t12;
-    let t75 = t6 + t74;
-    let t76 = right_shoulder_dot * t75;
-    let t77 = right_elbow_dot * t75;
-    let t78 = 0.00000000000000006123233995736766 * t6;
-    let t79 = -t78 + t12;
-    let t80 = mul_add(t11, -s_right_shoulder, c_right_shoulder * t79);
-    let t81 = mul_add(s_right_shoulder, t79, t11 * c_right_shoulder);
-    let t82 = p.right_shoulder_com_x * t81;
-    let t83 = p.right_elbow_origin_x * t81;
-    let t84 = mul_add(s_right_elbow, -t81, c_right_elbow * t80);
-    let t85 = mul_add(s_right_elbow, t80, c_right_elbow * t81);
-    let t86 = p.right_elbow_com_x * t85;
-    let t87 = -t6 + t74;
-    let t88 = left_shoulder_dot * t87;
-    let t89 = left_elbow_dot * t87;
-    let t90 = -t78 - t12;
-    let t91 = mul_add(t11, -s_left_shoulder, c_left_shoulder * t90);
-    let t92 = mul_add(s_left_shoulder, t90, t11 * c_left_shoulder);
-    let t93 = p.left_shoulder_com_x * t92;
-    let t94 = p.left_elbow_origin_x * t92;
-    let t95 = mul_add(s_left_elbow, -t92, c_left_elbow * t91);
-    let t96 = mul_add(s_left_elbow, t91, c_left_elbow * t92);
-    let t97 = p.left_elbow_com_x * t96;
-    let t98 = 0.00000000000000006123233995736766 * t14;
-    let t99 = -t7 + t98;
-    let t100 = right_shoulder_dot * t99;
-    let t101 = right_elbow_dot * t99;
-    let t102 = 0.00000000000000006123233995736766 * t7;
-    let t103 = t102 + t14;
-    let t104 = mul_add(t13, -s_right_shoulder, c_right_shoulder * t103);
-    let t105 = mul_add(s_right_shoulder, t103, t13 * c_right_shoulder);
-    let t106 = p.right_shoulder_com_x * t105;
-    let t107 = p.right_elbow_origin_x * t105;
-    let t108 = mul_add(s_right_elbow, -t105, c_right_elbow * t104);
-    let t109 = mul_add(s_right_elbow, t104, c_right_elbow * t105);
-    let t110 = p.right_elbow_com_x * t109;
-    let t111 = t7 + t98;
-    let t112 = left_shoulder_dot * t111;
-    let t113 = left_elbow_dot * t111;
-    let t114 = t102 - t14;
-    let t115 = mul_add(t13, -s_left_shoulder, c_left_shoulder * t114);
-    let t116 = mul_add(s_left_shoulder, t114, t13 * c_left_shoulder);
-    let t117 = p.left_shoulder_com_x * t116;
-    let t118 = p.left_elbow_origin_x * t116;
-    let t119 = mul_add(s_left_elbow, -t116, c_left_elbow * t115);
-    let t120 = mul_add(s_left_elbow, t115, c_left_elbow * t116);
-    let t121 = p.left_elbow_com_x * t120;
-    let t122 = c_right_elbow * t73;
-    let t123 = s_right_elbow * t73;
-    let t124 = c_left_elbow * t51;
-    let t125 = s_left_elbow * t51;
-    let t126 = p.left_shoulder_com_x * t39;
-    let t127 = p.left_elbow_com_x * t51;
-    let t128 = p.left_elbow_inertia_zz + t127;
-    let t129 = p.right_shoulder_com_x * t61;
-    let t130 = p.right_elbow_com_x * t73;
-    let t131 = p.right_elbow_inertia_zz + t130;
-    let t132 = p.torso_lift_com_z * t27;
-    let t133 = p.left_elbow_inertia_yy + t127;
-    let t134 = p.right_elbow_inertia_yy + t130;
-    let t135 = mul_add(
+    let t74 = p.torso_lift_com_z * t27;
+    let t75 = p.left_shoulder_com_x * t39;
+    let t76 = p.left_elbow_com_x * t51;
+    let t77 = p.left_elbow_inertia_yy + t76;
+    let t78 = p.left_elbow_inertia_zz + t76;
+    let t79 = p.right_shoulder_com_x * t61;
+    let t80 = p.right_elbow_com_x * t73;
+    let t81 = p.right_elbow_inertia_yy + t80;
+    let t82 = p.right_elbow_inertia_zz + t80;
+    let t83 = c_right_elbow * t73;
+    let t84 = s_right_elbow * t73;
+    let t85 = mul_add(
         p.right_elbow_origin_x,
-        -t123,
-        mul_add(t134, -t65, p.right_elbow_inertia_xx * t65),
+        -t84,
+        mul_add(t81, -t65, p.right_elbow_inertia_xx * t65),
     );
-    let t136 = mul_add(2.0 * p.right_elbow_origin_x, t122, p.right_elbow_origin_x * t70);
-    let t137 = p.right_shoulder_inertia_xx + mul_add(t134, t66, p.right_elbow_inertia_xx * t64);
-    let t138 = (p.right_shoulder_inertia_yy + t129)
-        + (mul_add(t134, t64, p.right_elbow_inertia_xx * t66) + t136);
-    let t139 = (p.right_shoulder_inertia_zz + t129) + (t131 + t136);
-    let t140 = t71;
-    let t141 = p.right_mount_y * t140;
-    let t142 = t61 + (t70 + t122);
-    let t143 = mul_add(c_right_shoulder, t142, -s_right_shoulder * t123);
-    let t144 = mul_add(s_right_shoulder, t142, c_right_shoulder * t123);
-    let t145 = p.right_mount_y * t144;
-    let t146 = s_right_shoulder * t135;
-    let t147 = mul_add(c_right_shoulder, t137, -t146);
-    let t148 = c_right_shoulder * t135;
-    let t149 = mul_add(s_right_shoulder, -t138, t148);
-    let t150 = mul_add(c_right_shoulder, t149, s_right_shoulder * t147);
-    let t151 = mul_add(
+    let t86 = mul_add(2.0 * p.right_elbow_origin_x, t83, p.right_elbow_origin_x * t70);
+    let t87 = p.right_shoulder_inertia_xx + mul_add(t81, t66, p.right_elbow_inertia_xx * t64);
+    let t88 = (p.right_shoulder_inertia_yy + t79)
+        + (mul_add(t81, t64, p.right_elbow_inertia_xx * t66) + t86);
+    let t89 = (p.right_shoulder_inertia_zz + t79) + (t82 + t86);
+    let t90 = t71;
+    let t91 = p.right_mount_y * t90;
+    let t92 = t61 + (t83 + t70);
+    let t93 = mul_add(s_right_shoulder, -t84, c_right_shoulder * t92);
+    let t94 = mul_add(c_right_shoulder, t84, s_right_shoulder * t92);
+    let t95 = p.right_mount_y * t94;
+    let t96 = s_right_shoulder * t85;
+    let t97 = mul_add(c_right_shoulder, t87, -t96);
+    let t98 = c_right_shoulder * t85;
+    let t99 = mul_add(s_right_shoulder, -t88, t98);
+    let t100 = mul_add(c_right_shoulder, t99, s_right_shoulder * t97);
+    let t101 = mul_add(
         c_right_shoulder,
-        mul_add(c_right_shoulder, t138, t146),
-        s_right_shoulder * mul_add(s_right_shoulder, t137, t148),
+        mul_add(c_right_shoulder, t88, t96),
+        s_right_shoulder * mul_add(s_right_shoulder, t87, t98),
     );
-    let t152 = p.right_mount_z * t144;
-    let t153 = t145;
-    let t154 = mul_add(
+    let t102 = p.right_mount_z * t94;
+    let t103 = t95;
+    let t104 = mul_add(
         2.0,
-        mul_add(0.00000000000000006123233995736766, t145, t152),
-        t140 * mul_add(p.right_mount_y, p.right_mount_y, t52),
+        mul_add(0.00000000000000006123233995736766, t95, t102),
+        t90 * mul_add(p.right_mount_y, p.right_mount_y, t52),
     );
-    let t155 = mul_add(
+    let t105 = c_left_elbow * t51;
+    let t106 = s_left_elbow * t51;
+    let t107 = mul_add(
         p.left_elbow_origin_x,
-        -t125,
-        mul_add(t133, -t43, p.left_elbow_inertia_xx * t43),
+        -t106,
+        mul_add(t77, -t43, p.left_elbow_inertia_xx * t43),
     );
-    let t156 = mul_add(2.0 * p.left_elbow_origin_x, t124, p.left_elbow_origin_x * t48);
-    let t157 = p.left_shoulder_inertia_xx + mul_add(t133, t44, p.left_elbow_inertia_xx * t42);
-    let t158 = (p.left_shoulder_inertia_yy + t126)
-        + (mul_add(t133, t42, p.left_elbow_inertia_xx * t44) + t156);
-    let t159 = (p.left_shoulder_inertia_zz + t126) + (t128 + t156);
-    let t160 = t49;
-    let t161 = p.left_mount_y * t160;
-    let t162 = t39 + (t48 + t124);
-    let t163 = mul_add(c_left_shoulder, t162, -s_left_shoulder * t125);
-    let t164 = mul_add(s_left_shoulder, t162, c_left_shoulder * t125);
-    let t165 = p.left_mount_y * t164;
-    let t166 = s_left_shoulder * t155;
-    let t167 = mul_add(c_left_shoulder, t157, -t166);
-    let t168 = c_left_shoulder * t155;
-    let t169 = mul_add(s_left_shoulder, -t158, t168);
-    let t170 = mul_add(c_left_shoulder, t169, s_left_shoulder * t167);
-    let t171 = mul_add(
+    let t108 = mul_add(2.0 * p.left_elbow_origin_x, t105, p.left_elbow_origin_x * t48);
+    let t109 = p.left_shoulder_inertia_xx + mul_add(t77, t44, p.left_elbow_inertia_xx * t42);
+    let t110 = (p.left_shoulder_inertia_yy + t75)
+        + (mul_add(t77, t42, p.left_elbow_inertia_xx * t44) + t108);
+    let t111 = (p.left_shoulder_inertia_zz + t75) + (t78 + t108);
+    let t112 = t49;
+    let t113 = p.left_mount_y * t112;
+    let t114 = t39 + (t105 + t48);
+    let t115 = mul_add(s_left_shoulder, -t106, c_left_shoulder * t114);
+    let t116 = mul_add(c_left_shoulder, t106, s_left_shoulder * t114);
+    let t117 = p.left_mount_y * t116;
+    let t118 = s_left_shoulder * t107;
+    let t119 = mul_add(c_left_shoulder, t109, -t118);
+    let t120 = c_left_shoulder * t107;
+    let t121 = mul_add(s_left_shoulder, -t110, t120);
+    let t122 = mul_add(c_left_shoulder, t121, s_left_shoulder * t119);
+    let t123 = mul_add(
         c_left_shoulder,
-        mul_add(c_left_shoulder, t158, t166),
-        s_left_shoulder * mul_add(s_left_shoulder, t157, t168),
+        mul_add(c_left_shoulder, t110, t118),
+        s_left_shoulder * mul_add(s_left_shoulder, t109, t120),
     );
-    let t172 = t165;
-    let t173 = p.left_mount_z * t164;
-    let t174 = mul_add(
+    let t124 = t117;
+    let t125 = p.left_mount_z * t116;
+    let t126 = mul_add(
         2.0,
-        mul_add(0.00000000000000006123233995736766, t165, -t173),
-        t160 * mul_add(p.left_mount_y, p.left_mount_y, t28),
+        mul_add(0.00000000000000006123233995736766, t117, -t125),
+        t112 * mul_add(p.left_mount_y, p.left_mount_y, t28),
     );
-    let t175 = (p.torso_lift_mass + t140) + t160;
-    let t176 = p.torso_mount_x * t175;
-    let t177 = t20 * t175;
-    let t178 = t143 + t163;
-    let t179 = mul_add(0.00000000000000006123233995736766, t144, t141)
-        + mul_add(0.00000000000000006123233995736766, t164, t161);
-    let t180 = (t27 + mul_add(p.right_mount_z, t140, t144)) + mul_add(p.left_mount_z, t160, -t164);
-    let t181 = mul_add(2.0 * t20, t180, t20 * t177);
-    let t182 = t180 + t177;
-    let t183 = p.torso_mount_x * t178;
-    let t184 = p.torso_mount_z * t182;
-    let t185 = mul_add(2.0, t183 + t184, t175 * mul_add(p.torso_mount_x, p.torso_mount_x, t16));
-    let t186 = mul_add(
+    let t127 = (p.torso_lift_mass + t90) + t112;
+    let t128 = p.torso_mount_x * t127;
+    let t129 = t20 * t127;
+    let t130 = t93 + t115;
+    let t131 = mul_add(0.00000000000000006123233995736766, t94, t91)
+        + mul_add(0.00000000000000006123233995736766, t116, t113);
+    let t132 = (t27 + mul_add(p.right_mount_z, t90, t94)) + mul_add(p.left_mount_z, t112, -t116);
+    let t133 = mul_add(2.0 * t20, t132, t20 * t129);
+    let t134 = t132 + t129;
+    let t135 = p.torso_mount_x * t130;
+    let t136 = p.torso_mount_z * t134;
+    let t137 = mul_add(2.0, t135 + t136, t127 * mul_add(p.torso_mount_x, p.torso_mount_x, t16));
+    let t138 = mul_add(
         p.torso_mount_x,
-        -t179,
-        mul_add(p.right_mount_y, -t143, 0.00000000000000006123233995736766 * t150)
-            + mul_add(p.left_mount_y, -t163, 0.00000000000000006123233995736766 * t170),
+        -t131,
+        mul_add(p.right_mount_y, -t93, 0.00000000000000006123233995736766 * t100)
+            + mul_add(p.left_mount_y, -t115, 0.00000000000000006123233995736766 * t122),
     );
-    let t187 = mul_add(
+    let t139 = mul_add(
         p.torso_mount_z,
-        -t178,
+        -t130,
         mul_add(
             p.torso_mount_x,
-            -t182,
+            -t134,
             mul_add(
                 p.torso_mount_z,
-                -t176,
+                -t128,
                 mul_add(
                     t20,
-                    -t178,
-                    mul_add(p.right_mount_z, -t143, t150) + mul_add(p.left_mount_z, -t163, -t170),
+                    -t130,
+                    mul_add(p.right_mount_z, -t93, t100) + mul_add(p.left_mount_z, -t115, -t122),
                 ),
             ),
         ),
     );
-    let t188 = mul_add(
+    let t140 = mul_add(
         p.torso_mount_z,
-        -t179,
+        -t131,
         mul_add(
             t20,
-            -t179,
+            -t131,
             mul_add(
                 p.right_mount_z,
-                -t141,
+                -t91,
                 mul_add(
                     0.00000000000000006123233995736766,
-                    -t152,
-                    -0.00000000000000006123233995736766 * (t139 - t151),
+                    -t102,
+                    -0.00000000000000006123233995736766 * (t89 - t101),
                 )
-                    - t153,
+                    - t103,
             )
                 + mul_add(
                     p.left_mount_z,
-                    -t161,
+                    -t113,
                     mul_add(
                         0.00000000000000006123233995736766,
-                        -t173,
-                        (0.00000000000000006123233995736766 * (t159 - t171)) + t172,
+                        -t125,
+                        (0.00000000000000006123233995736766 * (t111 - t123)) + t124,
                     ),
                 ),
         ),
     );
-    let t189 = t178 + t176;
-    let t190 = mul_add(p.torso_mount_z, t175, t182);
-    let t191 = p.platform_inertia_xx
+    let t141 = t130 + t128;
+    let t142 = mul_add(p.torso_mount_z, t127, t134);
+    let t143 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t183,
+                -t135,
                 mul_add(
                     p.torso_mount_x,
-                    -t176,
-                    (((p.torso_lift_inertia_xx + t132)
-                                + (mul_add(s_right_shoulder, -t149, c_right_shoulder * t147) + t154))
-                            + (mul_add(s_left_shoulder, -t169, c_left_shoulder * t167) + t174))
-                        + t181,
+                    -t128,
+                    (((p.torso_lift_inertia_xx + t74)
+                                + (mul_add(s_right_shoulder, -t99, c_right_shoulder * t97) + t104))
+                            + (mul_add(s_left_shoulder, -t121, c_left_shoulder * t119) + t126))
+                        + t133,
                 ),
             )
-                + t185);
-    let t192 = p.platform_inertia_yy
-        + (((((p.torso_lift_inertia_yy + t132)
+                + t137);
+    let t144 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t74)
                             + (mul_add(
                                     0.00000000000000012246467991473532,
-                                    -t153,
+                                    -t103,
                                     mul_add(
                                         p.right_mount_y,
-                                        -t141,
+                                        -t91,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t151,
-                                            t139,
+                                            t101,
+                                            t89,
                                         ),
                                     ),
                                 )
-                                    + t154))
+                                    + t104))
                         + (mul_add(
                                 0.00000000000000012246467991473532,
-                                -t172,
+                                -t124,
                                 mul_add(
                                     p.left_mount_y,
-                                    -t161,
+                                    -t113,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t171,
-                                        t159,
+                                        t123,
+                                        t111,
                                     ),
                                 ),
                             )
-                                + t174))
-                    + t181)
-                + t185);
-    let t193 = p.platform_inertia_zz
+                                + t126))
+                    + t133)
+                + t137);
+    let t145 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t184,
+                -t136,
                 mul_add(
-                    t175,
+                    t127,
                     -t16,
                     (p.torso_lift_inertia_zz
                             + (mul_add(
                                     2.0,
-                                    -t152,
+                                    -t102,
                                     mul_add(
-                                        t140,
+                                        t90,
                                         -t52,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t139,
-                                            t151,
+                                            t89,
+                                            t101,
                                         ),
                                     ),
                                 )
-                                    + t154))
+                                    + t104))
                         + (mul_add(
                                 2.0,
-                                t173,
+                                t125,
                                 mul_add(
-                                    t160,
+                                    t112,
                                     -t28,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t159,
-                                        t171,
+                                        t111,
+                                        t123,
                                     ),
                                 ),
                             )
-                                + t174),
+                                + t126),
                 ),
             )
-                + t185);
-    let t194 = mul_add(s_pitch, t190, c_pitch * t189);
-    let t195 = mul_add(s_pitch, -t189, c_pitch * t190);
-    let t196 = s_pitch * t187;
-    let t197 = mul_add(c_pitch, t191, t196);
-    let t198 = mul_add(s_pitch, t188, c_pitch * t186);
-    let t199 = c_pitch * t187;
-    let t200 = mul_add(s_pitch, t193, t199);
-    let t201 = mul_add(s_pitch, -t186, c_pitch * t188);
-    let t202 = mul_add(s_pitch, t200, c_pitch * t197);
-    let t203 = mul_add(s_pitch, -t197, c_pitch * t200);
-    let t204 = mul_add(
+                + t137);
+    let t146 = mul_add(s_pitch, t142, c_pitch * t141);
+    let t147 = mul_add(s_pitch, -t141, c_pitch * t142);
+    let t148 = s_pitch * t139;
+    let t149 = mul_add(c_pitch, t143, t148);
+    let t150 = mul_add(s_pitch, t140, c_pitch * t138);
+    let t151 = c_pitch * t139;
+    let t152 = mul_add(s_pitch, t145, t151);
+    let t153 = mul_add(s_pitch, -t138, c_pitch * t140);
+    let t154 = mul_add(s_pitch, t152, c_pitch * t149);
+    let t155 = mul_add(s_pitch, -t149, c_pitch * t152);
+    let t156 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t191, t199),
-        c_pitch * mul_add(c_pitch, t193, -t196),
+        -mul_add(s_pitch, -t143, t151),
+        c_pitch * mul_add(c_pitch, t145, -t148),
     );
-    let t205 = mul_add(s_roll, -t195, c_roll * t179);
-    let t206 = s_roll * t179;
-    let t207 = mul_add(c_roll, t195, t206);
-    let t208 = c_yaw * t207;
-    let t209 = s_yaw * t207;
-    let t210 = s_roll * t201;
-    let t211 = c_roll * t201;
-    let t212 = mul_add(c_roll, t203, s_roll * t198);
-    let t213 = s_roll * t192;
-    let t214 = mul_add(c_roll, mul_add(s_roll, -t204, t211), s_roll * mul_add(c_roll, t192, -t210));
-    let t215 = c_yaw * t194;
-    let t216 = mul_add(s_yaw, -t205, t215);
-    let t217 = s_yaw * t194;
-    let t218 = mul_add(c_yaw, t205, t217);
-    let t219 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
-    let t220 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
-    let t221 = (x + t219) + t21;
-    let t222 = (y + t220) + t22;
-    let t223 = mul_add(p.left_mount_y, -t3, t12 * p.left_mount_z);
-    let t224 = mul_add(t14, p.left_mount_z, p.left_mount_y * t2);
-    let t225 = t221 + t223;
-    let t226 = t222 + t224;
-    let t227 = t225 + t94;
-    let t228 = t226 + t118;
-    let t229 = mul_add(p.right_mount_y, -t3, t12 * p.right_mount_z);
-    let t230 = mul_add(t14, p.right_mount_z, p.right_mount_y * t2);
-    let t231 = t221 + t229;
-    let t232 = t222 + t230;
-    let t233 = t231 + t83;
-    let t234 = t232 + t107;
+    let t157 = mul_add(s_roll, -t147, c_roll * t131);
+    let t158 = s_roll * t131;
+    let t159 = mul_add(c_roll, t147, t158);
+    let t160 = c_yaw * t159;
+    let t161 = s_yaw * t159;
+    let t162 = s_roll * t153;
+    let t163 = c_roll * t153;
+    let t164 = mul_add(c_roll, t155, s_roll * t150);
+    let t165 = s_roll * t144;
+    let t166 = mul_add(c_roll, mul_add(s_roll, -t156, t163), s_roll * mul_add(c_roll, t144, -t162));
+    let t167 = c_yaw * t146;
+    let t168 = mul_add(s_yaw, -t157, t167);
+    let t169 = s_yaw * t146;
+    let t170 = mul_add(c_yaw, t157, t169);
+    let t171 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
+    let t172 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
+    let t173 = (x + t171) + t21;
+    let t174 = (y + t172) + t22;
+    let t175 = 0.00000000000000006123233995736766 * t6;
+    let t176 = -t175 - t12;
+    let t177 = 0.00000000000000006123233995736766 * t12;
+    let t178 = -t6 + t177;
+    let t179 = left_shoulder_dot * t178;
+    let t180 = left_elbow_dot * t178;
+    let t181 = 0.00000000000000006123233995736766 * t7;
+    let t182 = t181 - t14;
+    let t183 = 0.00000000000000006123233995736766 * t14;
+    let t184 = t7 + t183;
+    let t185 = left_shoulder_dot * t184;
+    let t186 = left_elbow_dot * t184;
+    let t187 = mul_add(p.left_mount_y, -t3, t12 * p.left_mount_z);
+    let t188 = mul_add(t14, p.left_mount_z, p.left_mount_y * t2);
+    let t189 = t173 + t187;
+    let t190 = t174 + t188;
+    let t191 = mul_add(s_left_shoulder, t176, t11 * c_left_shoulder);
+    let t192 = p.left_shoulder_com_x * t191;
+    let t193 = p.left_elbow_origin_x * t191;
+    let t194 = mul_add(t11, -s_left_shoulder, c_left_shoulder * t176);
+    let t195 = mul_add(s_left_shoulder, t182, t13 * c_left_shoulder);
+    let t196 = p.left_shoulder_com_x * t195;
+    let t197 = p.left_elbow_origin_x * t195;
+    let t198 = mul_add(t13, -s_left_shoulder, c_left_shoulder * t182);
+    let t199 = mul_add(s_left_elbow, t194, c_left_elbow * t191);
+    let t200 = p.left_elbow_com_x * t199;
+    let t201 = mul_add(s_left_elbow, -t191, c_left_elbow * t194);
+    let t202 = mul_add(s_left_elbow, t198, c_left_elbow * t195);
+    let t203 = p.left_elbow_com_x * t202;
+    let t204 = mul_add(s_left_elbow, -t195, c_left_elbow * t198);
+    let t205 = t189 + t193;
+    let t206 = t190 + t197;
+    let t207 = -t175 + t12;
+    let t208 = t6 + t177;
+    let t209 = right_shoulder_dot * t208;
+    let t210 = right_elbow_dot * t208;
+    let t211 = t181 + t14;
+    let t212 = -t7 + t183;
+    let t213 = right_shoulder_dot * t212;
+    let t214 = right_elbow_dot * t212;
+    let t215 = mul_add(p.right_mount_y, -t3, t12 * p.right_mount_z);
+    let t216 = mul_add(t14, p.right_mount_z, p.right_mount_y * t2);
+    let t217 = t173 + t215;
+    let t218 = t174 + t216;
+    let t219 = mul_add(s_right_shoulder, t207, t11 * c_right_shoulder);
+    let t220 = p.right_shoulder_com_x * t219;
+    let t221 = p.right_elbow_origin_x * t219;
+    let t222 = mul_add(t11, -s_right_shoulder, c_right_shoulder * t207);
+    let t223 = mul_add(s_right_shoulder, t211, t13 * c_right_shoulder);
+    let t224 = p.right_shoulder_com_x * t223;
+    let t225 = p.right_elbow_origin_x * t223;
+    let t226 = mul_add(t13, -s_right_shoulder, c_right_shoulder * t211);
+    let t227 = mul_add(s_right_elbow, t222, c_right_elbow * t219);
+    let t228 = p.right_elbow_com_x * t227;
+    let t229 = mul_add(s_right_elbow, -t219, c_right_elbow * t222);
+    let t230 = mul_add(s_right_elbow, t226, c_right_elbow * t223);
+    let t231 = p.right_elbow_com_x * t230;
+    let t232 = mul_add(s_right_elbow, -t223, c_right_elbow * t226);
+    let t233 = t217 + t221;
+    let t234 = t218 + t225;
     let t235 = pitch_dot * t2;
     let t236 = pitch_dot * t3;
     let t237 = mul_add(t236, t1, t235 * t0);
@@ -2111,9 +2111,9 @@ pub fn centroidal_angular_momentum(
     let t240 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t241 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t235, t5 * t8));
     let t242 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t236, -t4 * t8));
-    let t243 = mul_add(t220, -t240, t17 * t239);
-    let t244 = mul_add(t17, -t238, t219 * t240);
-    let t245 = mul_add(t219, -t239, t220 * t238);
+    let t243 = mul_add(t172, -t240, t17 * t239);
+    let t244 = mul_add(t17, -t238, t171 * t240);
+    let t245 = mul_add(t171, -t239, t172 * t238);
     let t246 = mul_add(t240, -t22, t23 * t239);
     let t247 = mul_add(t23, -t238, t240 * t21);
     let t248 = mul_add(t239, -t21, t238 * t22);
@@ -2121,66 +2121,66 @@ pub fn centroidal_angular_momentum(
     let t250 = mul_add(
         2.0,
         mul_add(t240, -t19, t239 * t249),
-        (mul_add(t220, -t237, t17 * t242) + mul_add(t240, -t244, t239 * t245))
+        (mul_add(t172, -t237, t17 * t242) + mul_add(t240, -t244, t239 * t245))
             + (mul_add(t237, -t22, t23 * t242) + mul_add(t240, -t247, t239 * t248)),
     );
     let t251 = mul_add(
         2.0,
         mul_add(t238, -t249, t240 * t18),
-        (mul_add(t17, -t241, t219 * t237) + mul_add(t238, -t245, t240 * t243))
+        (mul_add(t17, -t241, t171 * t237) + mul_add(t238, -t245, t240 * t243))
             + (mul_add(t23, -t241, t237 * t21) + mul_add(t238, -t248, t240 * t246)),
     );
     let t252 = mul_add(
         2.0,
         mul_add(t239, -t18, t238 * t19),
-        (mul_add(t219, -t242, t220 * t241) + mul_add(t239, -t243, t238 * t244))
+        (mul_add(t171, -t242, t172 * t241) + mul_add(t239, -t243, t238 * t244))
             + (mul_add(t242, -t21, t241 * t22) + mul_add(t239, -t246, t238 * t247)),
     );
-    let t253 = mul_add(t224, -t240, t33 * t239);
-    let t254 = mul_add(t33, -t238, t223 * t240);
-    let t255 = mul_add(t223, -t239, t224 * t238);
-    let t256 = t250 + (mul_add(t224, -t237, t33 * t242) + mul_add(t240, -t254, t239 * t255));
-    let t257 = t251 + (mul_add(t33, -t241, t223 * t237) + mul_add(t238, -t255, t240 * t253));
-    let t258 = t252 + (mul_add(t223, -t242, t224 * t241) + mul_add(t239, -t253, t238 * t254));
-    let t259 = t238 + t88;
-    let t260 = t239 + t112;
+    let t253 = mul_add(t188, -t240, t33 * t239);
+    let t254 = mul_add(t33, -t238, t187 * t240);
+    let t255 = mul_add(t187, -t239, t188 * t238);
+    let t256 = t250 + (mul_add(t188, -t237, t33 * t242) + mul_add(t240, -t254, t239 * t255));
+    let t257 = t251 + (mul_add(t33, -t241, t187 * t237) + mul_add(t238, -t255, t240 * t253));
+    let t258 = t252 + (mul_add(t187, -t242, t188 * t241) + mul_add(t239, -t253, t238 * t254));
+    let t259 = t238 + t179;
+    let t260 = t239 + t185;
     let t261 = t240 + t35;
-    let t262 = t241 + mul_add(t240, -t112, t239 * t35);
-    let t263 = t242 + mul_add(t238, -t35, t240 * t88);
-    let t264 = t237 + mul_add(t239, -t88, t238 * t112);
-    let t265 = mul_add(t261, -t118, t260 * t41);
-    let t266 = mul_add(t259, -t41, t261 * t94);
-    let t267 = mul_add(t260, -t94, t259 * t118);
-    let t268 = t259 + t89;
-    let t269 = t260 + t113;
+    let t262 = t241 + mul_add(t240, -t185, t239 * t35);
+    let t263 = t242 + mul_add(t238, -t35, t240 * t179);
+    let t264 = t237 + mul_add(t239, -t179, t238 * t185);
+    let t265 = mul_add(t261, -t197, t260 * t41);
+    let t266 = mul_add(t259, -t41, t261 * t193);
+    let t267 = mul_add(t260, -t193, t259 * t197);
+    let t268 = t259 + t180;
+    let t269 = t260 + t186;
     let t270 = t261 + t40;
-    let t271 = t262 + mul_add(t261, -t113, t260 * t40);
-    let t272 = t263 + mul_add(t259, -t40, t261 * t89);
-    let t273 = t264 + mul_add(t260, -t89, t259 * t113);
-    let t274 = mul_add(t230, -t240, t55 * t239);
-    let t275 = mul_add(t55, -t238, t229 * t240);
-    let t276 = mul_add(t229, -t239, t230 * t238);
-    let t277 = t250 + (mul_add(t230, -t237, t55 * t242) + mul_add(t240, -t275, t239 * t276));
-    let t278 = t251 + (mul_add(t55, -t241, t229 * t237) + mul_add(t238, -t276, t240 * t274));
-    let t279 = t252 + (mul_add(t229, -t242, t230 * t241) + mul_add(t239, -t274, t238 * t275));
-    let t280 = t238 + t76;
-    let t281 = t239 + t100;
+    let t271 = t262 + mul_add(t261, -t186, t260 * t40);
+    let t272 = t263 + mul_add(t259, -t40, t261 * t180);
+    let t273 = t264 + mul_add(t260, -t180, t259 * t186);
+    let t274 = mul_add(t216, -t240, t55 * t239);
+    let t275 = mul_add(t55, -t238, t215 * t240);
+    let t276 = mul_add(t215, -t239, t216 * t238);
+    let t277 = t250 + (mul_add(t216, -t237, t55 * t242) + mul_add(t240, -t275, t239 * t276));
+    let t278 = t251 + (mul_add(t55, -t241, t215 * t237) + mul_add(t238, -t276, t240 * t274));
+    let t279 = t252 + (mul_add(t215, -t242, t216 * t241) + mul_add(t239, -t274, t238 * t275));
+    let t280 = t238 + t209;
+    let t281 = t239 + t213;
     let t282 = t240 + t57;
-    let t283 = t241 + mul_add(t240, -t100, t239 * t57);
-    let t284 = t242 + mul_add(t238, -t57, t240 * t76);
-    let t285 = t237 + mul_add(t239, -t76, t238 * t100);
-    let t286 = mul_add(t282, -t107, t281 * t63);
-    let t287 = mul_add(t280, -t63, t282 * t83);
-    let t288 = mul_add(t281, -t83, t280 * t107);
-    let t289 = t280 + t77;
-    let t290 = t281 + t101;
+    let t283 = t241 + mul_add(t240, -t213, t239 * t57);
+    let t284 = t242 + mul_add(t238, -t57, t240 * t209);
+    let t285 = t237 + mul_add(t239, -t209, t238 * t213);
+    let t286 = mul_add(t282, -t225, t281 * t63);
+    let t287 = mul_add(t280, -t63, t282 * t221);
+    let t288 = mul_add(t281, -t221, t280 * t225);
+    let t289 = t280 + t210;
+    let t290 = t281 + t214;
     let t291 = t282 + t62;
-    let t292 = t283 + mul_add(t282, -t101, t281 * t62);
-    let t293 = t284 + mul_add(t280, -t62, t282 * t77);
-    let t294 = t285 + mul_add(t281, -t77, t280 * t101);
+    let t292 = t283 + mul_add(t282, -t214, t281 * t62);
+    let t293 = t284 + mul_add(t280, -t62, t282 * t210);
+    let t294 = t285 + mul_add(t281, -t210, t280 * t214);
     let t295 = p.torso_lift_com_z * t9;
-    let t296 = t221 + t25;
-    let t297 = t222 + t26;
+    let t296 = t173 + t25;
+    let t297 = t174 + t26;
     let t298 = t24 + t295;
     let t299 = mul_add(t240, -t26, t239 * t295);
     let t300 = mul_add(t238, -t295, t240 * t25);
@@ -2188,48 +2188,48 @@ pub fn centroidal_angular_momentum(
     let t302 = t250 + (mul_add(t237, -t26, t242 * t295) + mul_add(t240, -t300, t239 * t301));
     let t303 = t251 + (mul_add(t241, -t295, t237 * t25) + mul_add(t238, -t301, t240 * t299));
     let t304 = t252 + (mul_add(t242, -t25, t241 * t26) + mul_add(t239, -t299, t238 * t300));
-    let t305 = t225 + t93;
-    let t306 = t226 + t117;
+    let t305 = t189 + t192;
+    let t306 = t190 + t196;
     let t307 = t34 + t38;
-    let t308 = mul_add(t261, -t117, t260 * t38);
-    let t309 = mul_add(t259, -t38, t261 * t93);
-    let t310 = mul_add(t260, -t93, t259 * t117);
-    let t311 = t256 + (mul_add(t264, -t117, t263 * t38) + mul_add(t261, -t309, t260 * t310));
-    let t312 = t257 + (mul_add(t262, -t38, t264 * t93) + mul_add(t259, -t310, t261 * t308));
-    let t313 = t258 + (mul_add(t263, -t93, t262 * t117) + mul_add(t260, -t308, t259 * t309));
-    let t314 = t227 + t97;
-    let t315 = t228 + t121;
+    let t308 = mul_add(t261, -t196, t260 * t38);
+    let t309 = mul_add(t259, -t38, t261 * t192);
+    let t310 = mul_add(t260, -t192, t259 * t196);
+    let t311 = t256 + (mul_add(t264, -t196, t263 * t38) + mul_add(t261, -t309, t260 * t310));
+    let t312 = t257 + (mul_add(t262, -t38, t264 * t192) + mul_add(t259, -t310, t261 * t308));
+    let t313 = t258 + (mul_add(t263, -t192, t262 * t196) + mul_add(t260, -t308, t259 * t309));
+    let t314 = t205 + t200;
+    let t315 = t206 + t203;
     let t316 = t47 + t50;
-    let t317 = mul_add(t270, -t121, t269 * t50);
-    let t318 = mul_add(t268, -t50, t270 * t97);
-    let t319 = mul_add(t269, -t97, t268 * t121);
-    let t320 = (t256 + (mul_add(t264, -t118, t263 * t41) + mul_add(t261, -t266, t260 * t267)))
-        + (mul_add(t273, -t121, t272 * t50) + mul_add(t270, -t318, t269 * t319));
-    let t321 = (t257 + (mul_add(t262, -t41, t264 * t94) + mul_add(t259, -t267, t261 * t265)))
-        + (mul_add(t271, -t50, t273 * t97) + mul_add(t268, -t319, t270 * t317));
-    let t322 = (t258 + (mul_add(t263, -t94, t262 * t118) + mul_add(t260, -t265, t259 * t266)))
-        + (mul_add(t272, -t97, t271 * t121) + mul_add(t269, -t317, t268 * t318));
-    let t323 = t231 + t82;
-    let t324 = t232 + t106;
+    let t317 = mul_add(t270, -t203, t269 * t50);
+    let t318 = mul_add(t268, -t50, t270 * t200);
+    let t319 = mul_add(t269, -t200, t268 * t203);
+    let t320 = (t256 + (mul_add(t264, -t197, t263 * t41) + mul_add(t261, -t266, t260 * t267)))
+        + (mul_add(t273, -t203, t272 * t50) + mul_add(t270, -t318, t269 * t319));
+    let t321 = (t257 + (mul_add(t262, -t41, t264 * t193) + mul_add(t259, -t267, t261 * t265)))
+        + (mul_add(t271, -t50, t273 * t200) + mul_add(t268, -t319, t270 * t317));
+    let t322 = (t258 + (mul_add(t263, -t193, t262 * t197) + mul_add(t260, -t265, t259 * t266)))
+        + (mul_add(t272, -t200, t271 * t203) + mul_add(t269, -t317, t268 * t318));
+    let t323 = t217 + t220;
+    let t324 = t218 + t224;
     let t325 = t56 + t60;
-    let t326 = mul_add(t282, -t106, t281 * t60);
-    let t327 = mul_add(t280, -t60, t282 * t82);
-    let t328 = mul_add(t281, -t82, t280 * t106);
-    let t329 = t277 + (mul_add(t285, -t106, t284 * t60) + mul_add(t282, -t327, t281 * t328));
-    let t330 = t278 + (mul_add(t283, -t60, t285 * t82) + mul_add(t280, -t328, t282 * t326));
-    let t331 = t279 + (mul_add(t284, -t82, t283 * t106) + mul_add(t281, -t326, t280 * t327));
-    let t332 = t233 + t86;
-    let t333 = t234 + t110;
+    let t326 = mul_add(t282, -t224, t281 * t60);
+    let t327 = mul_add(t280, -t60, t282 * t220);
+    let t328 = mul_add(t281, -t220, t280 * t224);
+    let t329 = t277 + (mul_add(t285, -t224, t284 * t60) + mul_add(t282, -t327, t281 * t328));
+    let t330 = t278 + (mul_add(t283, -t60, t285 * t220) + mul_add(t280, -t328, t282 * t326));
+    let t331 = t279 + (mul_add(t284, -t220, t283 * t224) + mul_add(t281, -t326, t280 * t327));
+    let t332 = t233 + t228;
+    let t333 = t234 + t231;
     let t334 = t69 + t72;
-    let t335 = mul_add(t291, -t110, t290 * t72);
-    let t336 = mul_add(t289, -t72, t291 * t86);
-    let t337 = mul_add(t290, -t86, t289 * t110);
-    let t338 = (t277 + (mul_add(t285, -t107, t284 * t63) + mul_add(t282, -t287, t281 * t288)))
-        + (mul_add(t294, -t110, t293 * t72) + mul_add(t291, -t336, t290 * t337));
-    let t339 = (t278 + (mul_add(t283, -t63, t285 * t83) + mul_add(t280, -t288, t282 * t286)))
-        + (mul_add(t292, -t72, t294 * t86) + mul_add(t289, -t337, t291 * t335));
-    let t340 = (t279 + (mul_add(t284, -t83, t283 * t107) + mul_add(t281, -t286, t280 * t287)))
-        + (mul_add(t293, -t86, t292 * t110) + mul_add(t290, -t335, t289 * t336));
+    let t335 = mul_add(t291, -t231, t290 * t72);
+    let t336 = mul_add(t289, -t72, t291 * t228);
+    let t337 = mul_add(t290, -t228, t289 * t231);
+    let t338 = (t277 + (mul_add(t285, -t225, t284 * t63) + mul_add(t282, -t287, t281 * t288)))
+        + (mul_add(t294, -t231, t293 * t72) + mul_add(t291, -t336, t290 * t337));
+    let t339 = (t278 + (mul_add(t283, -t63, t285 * t221) + mul_add(t280, -t288, t282 * t286)))
+        + (mul_add(t292, -t72, t294 * t228) + mul_add(t289, -t337, t291 * t335));
+    let t340 = (t279 + (mul_add(t284, -t221, t283 * t225) + mul_add(t281, -t286, t280 * t287)))
+        + (mul_add(t293, -t228, t292 * t231) + mul_add(t290, -t335, t289 * t336));
     let t341 = p.platform_mass + p.torso_lift_mass + t49 + t71;
     let t342 = (mul_add(
             p.left_elbow_mass,
@@ -2284,63 +2284,63 @@ pub fn centroidal_angular_momentum(
     let t365 = p.torso_lift_inertia_zz * t363;
     let t366 = x - t342;
     let t367 = y - t343;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t204, t210), s_roll * (t211 + t213))
-        + mul_add(t218, t367, t216 * t366);
-    momentum_jacobian[2][4] = t212 + mul_add(t366, -t208, -t367 * t209);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t156, t162), s_roll * (t163 + t165))
+        + mul_add(t170, t367, t168 * t366);
+    momentum_jacobian[2][4] = t164 + mul_add(t366, -t160, -t367 * t161);
     let t368 = z - t344;
-    momentum_jacobian[0][3] = mul_add(t216, -t368, mul_add(s_yaw, -t214, c_yaw * t212));
-    momentum_jacobian[1][3] = mul_add(t218, -t368, mul_add(c_yaw, t214, s_yaw * t212));
+    momentum_jacobian[0][3] = mul_add(t168, -t368, mul_add(s_yaw, -t166, c_yaw * t164));
+    momentum_jacobian[1][3] = mul_add(t170, -t368, mul_add(c_yaw, t166, s_yaw * t164));
     let t369 = mul_add(t3, -t350, mul_add(t12, t353, t11 * t347));
     let t370 = mul_add(t14, t353, mul_add(t2, t350, t13 * t347));
     let t371 = mul_add(t10, -t347, mul_add(t9, t353, s_roll * t350));
     let t372 = t296 - t342;
     let t373 = t297 - t343;
     let t374 = t298 - t344;
-    let t375 = p.left_shoulder_inertia_xx * mul_add(t36, t261, mul_add(t116, t260, t92 * t259));
-    let t376 = p.left_shoulder_inertia_yy * mul_add(t37, t261, mul_add(t115, t260, t91 * t259));
-    let t377 = p.left_shoulder_inertia_zz * mul_add(t32, t261, mul_add(t111, t260, t87 * t259));
-    let t378 = mul_add(t87, t377, mul_add(t91, t376, t92 * t375));
-    let t379 = mul_add(t111, t377, mul_add(t115, t376, t116 * t375));
+    let t375 = p.left_shoulder_inertia_xx * mul_add(t36, t261, mul_add(t195, t260, t191 * t259));
+    let t376 = p.left_shoulder_inertia_yy * mul_add(t37, t261, mul_add(t198, t260, t194 * t259));
+    let t377 = p.left_shoulder_inertia_zz * mul_add(t32, t261, mul_add(t184, t260, t178 * t259));
+    let t378 = mul_add(t178, t377, mul_add(t194, t376, t191 * t375));
+    let t379 = mul_add(t184, t377, mul_add(t198, t376, t195 * t375));
     let t380 = mul_add(t32, t377, mul_add(t37, t376, t36 * t375));
-    let t381 = p.left_shoulder_inertia_xx * mul_add(t36, t264, mul_add(t116, t263, t92 * t262));
-    let t382 = p.left_shoulder_inertia_yy * mul_add(t37, t264, mul_add(t115, t263, t91 * t262));
-    let t383 = p.left_shoulder_inertia_zz * mul_add(t32, t264, mul_add(t111, t263, t87 * t262));
+    let t381 = p.left_shoulder_inertia_xx * mul_add(t36, t264, mul_add(t195, t263, t191 * t262));
+    let t382 = p.left_shoulder_inertia_yy * mul_add(t37, t264, mul_add(t198, t263, t194 * t262));
+    let t383 = p.left_shoulder_inertia_zz * mul_add(t32, t264, mul_add(t184, t263, t178 * t262));
     let t384 = t305 - t342;
     let t385 = t306 - t343;
     let t386 = t307 - t344;
-    let t387 = p.left_elbow_inertia_xx * mul_add(t45, t270, mul_add(t120, t269, t96 * t268));
-    let t388 = p.left_elbow_inertia_yy * mul_add(t46, t270, mul_add(t119, t269, t95 * t268));
-    let t389 = p.left_elbow_inertia_zz * mul_add(t32, t270, mul_add(t111, t269, t87 * t268));
-    let t390 = mul_add(t87, t389, mul_add(t95, t388, t96 * t387));
-    let t391 = mul_add(t111, t389, mul_add(t119, t388, t120 * t387));
+    let t387 = p.left_elbow_inertia_xx * mul_add(t45, t270, mul_add(t202, t269, t199 * t268));
+    let t388 = p.left_elbow_inertia_yy * mul_add(t46, t270, mul_add(t204, t269, t201 * t268));
+    let t389 = p.left_elbow_inertia_zz * mul_add(t32, t270, mul_add(t184, t269, t178 * t268));
+    let t390 = mul_add(t178, t389, mul_add(t201, t388, t199 * t387));
+    let t391 = mul_add(t184, t389, mul_add(t204, t388, t202 * t387));
     let t392 = mul_add(t32, t389, mul_add(t46, t388, t45 * t387));
-    let t393 = p.left_elbow_inertia_xx * mul_add(t45, t273, mul_add(t120, t272, t96 * t271));
-    let t394 = p.left_elbow_inertia_yy * mul_add(t46, t273, mul_add(t119, t272, t95 * t271));
-    let t395 = p.left_elbow_inertia_zz * mul_add(t32, t273, mul_add(t111, t272, t87 * t271));
+    let t393 = p.left_elbow_inertia_xx * mul_add(t45, t273, mul_add(t202, t272, t199 * t271));
+    let t394 = p.left_elbow_inertia_yy * mul_add(t46, t273, mul_add(t204, t272, t201 * t271));
+    let t395 = p.left_elbow_inertia_zz * mul_add(t32, t273, mul_add(t184, t272, t178 * t271));
     let t396 = t314 - t342;
     let t397 = t315 - t343;
     let t398 = t316 - t344;
-    let t399 = p.right_shoulder_inertia_xx * mul_add(t58, t282, mul_add(t105, t281, t81 * t280));
-    let t400 = p.right_shoulder_inertia_yy * mul_add(t59, t282, mul_add(t104, t281, t80 * t280));
-    let t401 = p.right_shoulder_inertia_zz * mul_add(t54, t282, mul_add(t99, t281, t75 * t280));
-    let t402 = mul_add(t75, t401, mul_add(t80, t400, t81 * t399));
-    let t403 = mul_add(t99, t401, mul_add(t104, t400, t105 * t399));
+    let t399 = p.right_shoulder_inertia_xx * mul_add(t58, t282, mul_add(t223, t281, t219 * t280));
+    let t400 = p.right_shoulder_inertia_yy * mul_add(t59, t282, mul_add(t226, t281, t222 * t280));
+    let t401 = p.right_shoulder_inertia_zz * mul_add(t54, t282, mul_add(t212, t281, t208 * t280));
+    let t402 = mul_add(t208, t401, mul_add(t222, t400, t219 * t399));
+    let t403 = mul_add(t212, t401, mul_add(t226, t400, t223 * t399));
     let t404 = mul_add(t54, t401, mul_add(t59, t400, t58 * t399));
-    let t405 = p.right_shoulder_inertia_xx * mul_add(t58, t285, mul_add(t105, t284, t81 * t283));
-    let t406 = p.right_shoulder_inertia_yy * mul_add(t59, t285, mul_add(t104, t284, t80 * t283));
-    let t407 = p.right_shoulder_inertia_zz * mul_add(t54, t285, mul_add(t99, t284, t75 * t283));
+    let t405 = p.right_shoulder_inertia_xx * mul_add(t58, t285, mul_add(t223, t284, t219 * t283));
+    let t406 = p.right_shoulder_inertia_yy * mul_add(t59, t285, mul_add(t226, t284, t222 * t283));
+    let t407 = p.right_shoulder_inertia_zz * mul_add(t54, t285, mul_add(t212, t284, t208 * t283));
     let t408 = t323 - t342;
     let t409 = t324 - t343;
     let t410 = t325 - t344;
-    let t411 = p.right_elbow_inertia_xx * mul_add(t67, t291, mul_add(t109, t290, t85 * t289));
-    let t412 = p.right_elbow_inertia_yy * mul_add(t68, t291, mul_add(t108, t290, t84 * t289));
-    let t413 = p.right_elbow_inertia_zz * mul_add(t54, t291, mul_add(t99, t290, t75 * t289));
-    let t414 = mul_add(t75, t413, mul_add(t84, t412, t85 * t411));
-    let t415 = mul_add(t99, t413, mul_add(t108, t412, t109 * t411));
+    let t411 = p.right_elbow_inertia_xx * mul_add(t67, t291, mul_add(t230, t290, t227 * t289));
+    let t412 = p.right_elbow_inertia_yy * mul_add(t68, t291, mul_add(t232, t290, t229 * t289));
+    let t413 = p.right_elbow_inertia_zz * mul_add(t54, t291, mul_add(t212, t290, t208 * t289));
+    let t414 = mul_add(t208, t413, mul_add(t229, t412, t227 * t411));
+    let t415 = mul_add(t212, t413, mul_add(t232, t412, t230 * t411));
     let t416 = mul_add(t54, t413, mul_add(t68, t412, t67 * t411));
-    let t417 = p.right_elbow_inertia_xx * mul_add(t67, t294, mul_add(t109, t293, t85 * t292));
-    let t418 = p.right_elbow_inertia_yy * mul_add(t68, t294, mul_add(t108, t293, t84 * t292));
-    let t419 = p.right_elbow_inertia_zz * mul_add(t54, t294, mul_add(t99, t293, t75 * t292));
+    let t417 = p.right_elbow_inertia_xx * mul_add(t67, t294, mul_add(t230, t293, t227 * t292));
+    let t418 = p.right_elbow_inertia_yy * mul_add(t68, t294, mul_add(t232, t293, t229 * t292));
+    let t419 = p.right_elbow_inertia_zz * mul_add(t54, t294, mul_add(t212, t293, t208 * t292));
     let t420 = t332 - t342;
     let t421 = t333 - t343;
     momentum_bias[2] = mul_add(t10, -t358, mul_add(t9, t364, s_roll * t361))
@@ -2381,23 +2381,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.torso_lift_mass,
                 mul_add(t303, -t374, t304 * t373),
-                mul_add(t87, t383, mul_add(t91, t382, t92 * t381)),
+                mul_add(t178, t383, mul_add(t194, t382, t191 * t381)),
             )
                 + mul_add(t261, -t379, t260 * t380),
         )
         + (mul_add(
                 p.left_elbow_mass,
                 mul_add(t321, -t398, t322 * t397),
-                mul_add(t87, t395, mul_add(t95, t394, t96 * t393))
+                mul_add(t178, t395, mul_add(t201, t394, t199 * t393))
                     + mul_add(t270, -t391, t269 * t392),
             )
-                + mul_add(t75, t407, mul_add(t80, t406, t81 * t405)))
+                + mul_add(t208, t407, mul_add(t222, t406, t219 * t405)))
         + (mul_add(
                 p.right_shoulder_mass,
                 mul_add(t330, -t410, t331 * t409),
                 mul_add(t282, -t403, t281 * t404),
             )
-                + mul_add(t75, t419, mul_add(t84, t418, t85 * t417))
+                + mul_add(t208, t419, mul_add(t229, t418, t227 * t417))
                 + mul_add(t291, -t415, t290 * t416))
         + p.right_elbow_mass * mul_add(t339, -t422, t340 * t421);
     momentum_bias[1] = mul_add(t14, t364, mul_add(t2, t361, t13 * t358))
@@ -2409,102 +2409,102 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.torso_lift_mass,
                 mul_add(t304, -t372, t302 * t374),
-                mul_add(t111, t383, mul_add(t115, t382, t116 * t381)),
+                mul_add(t184, t383, mul_add(t198, t382, t195 * t381)),
             )
                 + mul_add(t259, -t380, t261 * t378),
         )
         + (mul_add(
                 p.left_elbow_mass,
                 mul_add(t322, -t396, t320 * t398),
-                mul_add(t111, t395, mul_add(t119, t394, t120 * t393))
+                mul_add(t184, t395, mul_add(t204, t394, t202 * t393))
                     + mul_add(t268, -t392, t270 * t390),
             )
-                + mul_add(t99, t407, mul_add(t104, t406, t105 * t405)))
+                + mul_add(t212, t407, mul_add(t226, t406, t223 * t405)))
         + (mul_add(
                 p.right_shoulder_mass,
                 mul_add(t331, -t408, t329 * t410),
                 mul_add(t280, -t404, t282 * t402),
             )
-                + mul_add(t99, t419, mul_add(t108, t418, t109 * t417))
+                + mul_add(t212, t419, mul_add(t232, t418, t230 * t417))
                 + mul_add(t289, -t416, t291 * t414))
         + p.right_elbow_mass * mul_add(t340, -t420, t338 * t422);
-    let t423 = t179 * t3;
-    let t424 = t179 * t2;
+    let t423 = t131 * t3;
+    let t424 = t131 * t2;
     let t425 = mul_add(
         s_yaw,
-        -(mul_add(t195, t5, t215) - t423),
-        c_yaw * mul_add(t195, -t4, t217 + t424),
+        -(mul_add(t147, t5, t167) - t423),
+        c_yaw * mul_add(t147, -t4, t169 + t424),
     );
-    momentum_jacobian[0][4] = mul_add(t198, -t3, mul_add(t203, t5, c_yaw * t202))
-        + mul_add(t368, t208, t367 * t425);
-    momentum_jacobian[1][4] = mul_add(t203, -t4, mul_add(t198, t2, s_yaw * t202))
-        + mul_add(t366, -t425, t368 * t209);
-    let t426 = mul_add(t12, t190, mul_add(t11, t189, -t423));
-    let t427 = mul_add(t14, t190, mul_add(t13, t189, t424));
-    let t428 = mul_add(t189, -t10, mul_add(t190, t9, t206));
+    momentum_jacobian[0][4] = mul_add(t150, -t3, mul_add(t155, t5, c_yaw * t154))
+        + mul_add(t368, t160, t367 * t425);
+    momentum_jacobian[1][4] = mul_add(t155, -t4, mul_add(t150, t2, s_yaw * t154))
+        + mul_add(t366, -t425, t368 * t161);
+    let t426 = mul_add(t12, t142, mul_add(t11, t141, -t423));
+    let t427 = mul_add(t14, t142, mul_add(t13, t141, t424));
+    let t428 = mul_add(t141, -t10, mul_add(t142, t9, t158));
     let t429 = mul_add(s_roll, -t427, t428 * t2);
     let t430 = mul_add(t428, t3, s_roll * t426);
-    momentum_jacobian[2][5] = mul_add(t186, -t10, mul_add(t188, t9, t213))
+    momentum_jacobian[2][5] = mul_add(t138, -t10, mul_add(t140, t9, t165))
         + mul_add(t367, -t429, t366 * t430);
     let t431 = mul_add(t427, -t3, -t426 * t2);
-    momentum_jacobian[0][5] = mul_add(t192, -t3, mul_add(t12, t188, t11 * t186))
+    momentum_jacobian[0][5] = mul_add(t144, -t3, mul_add(t12, t140, t11 * t138))
         + mul_add(t368, -t430, t367 * t431);
-    momentum_jacobian[1][5] = mul_add(t14, t188, mul_add(t192, t2, t13 * t186))
+    momentum_jacobian[1][5] = mul_add(t14, t140, mul_add(t144, t2, t13 * t138))
         + mul_add(t366, -t431, t368 * t429);
-    let t432 = mul_add(t175, t221 - t342, mul_add(t12, t180, mul_add(t11, t178, -t423)));
-    let t433 = mul_add(t175, t222 - t343, mul_add(t14, t180, mul_add(t13, t178, t424)));
+    let t432 = mul_add(t127, t173 - t342, mul_add(t12, t132, mul_add(t11, t130, -t423)));
+    let t433 = mul_add(t127, t174 - t343, mul_add(t14, t132, mul_add(t13, t130, t424)));
     momentum_jacobian[2][6] = mul_add(t12, -t433, t14 * t432);
-    let t434 = mul_add(t175, t24 - t344, mul_add(t178, -t10, mul_add(t180, t9, t206)));
+    let t434 = mul_add(t127, t24 - t344, mul_add(t130, -t10, mul_add(t132, t9, t158)));
     momentum_jacobian[0][6] = mul_add(t14, -t434, t433 * t9);
     momentum_jacobian[1][6] = mul_add(t432, -t9, t12 * t434);
-    let t435 = mul_add(t91, t125, t92 * t162);
-    let t436 = mul_add(t115, t125, t116 * t162);
-    let t437 = mul_add(t37, t125, t36 * t162);
-    let t438 = t225 - t342;
-    let t439 = t226 - t343;
+    let t435 = mul_add(t106, t194, t114 * t191);
+    let t436 = mul_add(t106, t198, t114 * t195);
+    let t437 = mul_add(t37, t106, t36 * t114);
+    let t438 = t189 - t342;
+    let t439 = t190 - t343;
     let t440 = t34 - t344;
-    let t441 = mul_add(t32, -t436, t111 * t437);
-    let t442 = mul_add(t87, -t437, t32 * t435);
-    momentum_jacobian[2][7] = mul_add(t32, t159, mul_add(t439, -t441, t438 * t442));
-    let t443 = mul_add(t111, -t435, t87 * t436);
-    momentum_jacobian[0][7] = mul_add(t87, t159, mul_add(t440, -t442, t439 * t443));
-    momentum_jacobian[1][7] = mul_add(t111, t159, mul_add(t438, -t443, t440 * t441));
-    let t444 = p.left_elbow_mass * t97;
-    let t445 = p.left_elbow_mass * t121;
+    let t441 = mul_add(t32, -t436, t184 * t437);
+    let t442 = mul_add(t178, -t437, t32 * t435);
+    momentum_jacobian[2][7] = mul_add(t32, t111, mul_add(t439, -t441, t438 * t442));
+    let t443 = mul_add(t184, -t435, t178 * t436);
+    momentum_jacobian[0][7] = mul_add(t111, t178, mul_add(t440, -t442, t439 * t443));
+    momentum_jacobian[1][7] = mul_add(t111, t184, mul_add(t438, -t443, t440 * t441));
+    let t444 = p.left_elbow_mass * t200;
+    let t445 = p.left_elbow_mass * t203;
     let t446 = p.left_elbow_mass * t50;
-    let t447 = t227 - t342;
-    let t448 = t228 - t343;
+    let t447 = t205 - t342;
+    let t448 = t206 - t343;
     let t449 = t47 - t344;
-    let t450 = mul_add(t32, -t445, t111 * t446);
-    let t451 = mul_add(t87, -t446, t32 * t444);
-    momentum_jacobian[2][8] = mul_add(t32, t128, mul_add(t448, -t450, t447 * t451));
-    let t452 = mul_add(t111, -t444, t87 * t445);
-    momentum_jacobian[0][8] = mul_add(t87, t128, mul_add(t449, -t451, t448 * t452));
-    momentum_jacobian[1][8] = mul_add(t111, t128, mul_add(t447, -t452, t449 * t450));
-    let t453 = mul_add(t80, t123, t81 * t142);
-    let t454 = mul_add(t104, t123, t105 * t142);
-    let t455 = mul_add(t59, t123, t58 * t142);
-    let t456 = t231 - t342;
-    let t457 = t232 - t343;
+    let t450 = mul_add(t32, -t445, t184 * t446);
+    let t451 = mul_add(t178, -t446, t32 * t444);
+    momentum_jacobian[2][8] = mul_add(t32, t78, mul_add(t448, -t450, t447 * t451));
+    let t452 = mul_add(t184, -t444, t178 * t445);
+    momentum_jacobian[0][8] = mul_add(t78, t178, mul_add(t449, -t451, t448 * t452));
+    momentum_jacobian[1][8] = mul_add(t78, t184, mul_add(t447, -t452, t449 * t450));
+    let t453 = mul_add(t84, t222, t92 * t219);
+    let t454 = mul_add(t84, t226, t92 * t223);
+    let t455 = mul_add(t59, t84, t58 * t92);
+    let t456 = t217 - t342;
+    let t457 = t218 - t343;
     let t458 = t56 - t344;
-    let t459 = mul_add(t54, -t454, t99 * t455);
-    let t460 = mul_add(t75, -t455, t54 * t453);
-    momentum_jacobian[2][9] = mul_add(t54, t139, mul_add(t457, -t459, t456 * t460));
-    let t461 = mul_add(t99, -t453, t75 * t454);
-    momentum_jacobian[0][9] = mul_add(t75, t139, mul_add(t458, -t460, t457 * t461));
-    momentum_jacobian[1][9] = mul_add(t99, t139, mul_add(t456, -t461, t458 * t459));
-    let t462 = p.right_elbow_mass * t86;
-    let t463 = p.right_elbow_mass * t110;
+    let t459 = mul_add(t54, -t454, t212 * t455);
+    let t460 = mul_add(t208, -t455, t54 * t453);
+    momentum_jacobian[2][9] = mul_add(t54, t89, mul_add(t457, -t459, t456 * t460));
+    let t461 = mul_add(t212, -t453, t208 * t454);
+    momentum_jacobian[0][9] = mul_add(t89, t208, mul_add(t458, -t460, t457 * t461));
+    momentum_jacobian[1][9] = mul_add(t89, t212, mul_add(t456, -t461, t458 * t459));
+    let t462 = p.right_elbow_mass * t228;
+    let t463 = p.right_elbow_mass * t231;
     let t464 = p.right_elbow_mass * t72;
     let t465 = t233 - t342;
     let t466 = t234 - t343;
     let t467 = t69 - t344;
-    let t468 = mul_add(t54, -t463, t99 * t464);
-    let t469 = mul_add(t75, -t464, t54 * t462);
-    momentum_jacobian[2][10] = mul_add(t54, t131, mul_add(t466, -t468, t465 * t469));
-    let t470 = mul_add(t99, -t462, t75 * t463);
-    momentum_jacobian[0][10] = mul_add(t75, t131, mul_add(t467, -t469, t466 * t470));
-    momentum_jacobian[1][10] = mul_add(t99, t131, mul_add(t465, -t470, t467 * t468));
+    let t468 = mul_add(t54, -t463, t212 * t464);
+    let t469 = mul_add(t208, -t464, t54 * t462);
+    momentum_jacobian[2][10] = mul_add(t54, t82, mul_add(t466, -t468, t465 * t469));
+    let t470 = mul_add(t212, -t462, t208 * t463);
+    momentum_jacobian[0][10] = mul_add(t82, t208, mul_add(t467, -t469, t466 * t470));
+    momentum_jacobian[1][10] = mul_add(t82, t212, mul_add(t465, -t470, t467 * t468));
 }
 
 /// Each suspension corner's upper point in the inertial frame, m. Its spring-damper is vertical: the wheel touches the road straight below it, at the road's height.
@@ -2812,327 +2812,327 @@ pub fn balance_terms(
     let t71 = p.right_shoulder_mass + p.right_elbow_mass;
     let t72 = t67 * p.right_elbow_com_x;
     let t73 = p.right_elbow_mass * p.right_elbow_com_x;
-    let t74 = 0.00000000000000006123233995736766 * t12;
-    let t75 = t6 + t74;
-    let t76 = right_shoulder_dot * t75;
-    let t77 = right_elbow_dot * t75;
-    let t78 = 0.00000000000000006123233995736766 * t6;
-    let t79 = -t78 + t12;
-    let t80 = mul_add(t11, -s_right_shoulder, c_right_shoulder * t79);
-    let t81 = mul_add(s_right_shoulder, t79, t11 * c_right_shoulder);
-    let t82 = p.right_shoulder_com_x * t81;
-    let t83 = p.right_elbow_origin_x * t81;
-    let t84 = mul_add(s_right_elbow, -t81, c_right_elbow * t80);
-    let t85 = mul_add(s_right_elbow, t80, c_right_elbow * t81);
-    let t86 = p.right_elbow_com_x * t85;
-    let t87 = -t6 + t74;
-    let t88 = left_shoulder_dot * t87;
-    let t89 = left_elbow_dot * t87;
-    let t90 = -t78 - t12;
-    let t91 = mul_add(t11, -s_left_shoulder, c_left_shoulder * t90);
-    let t92 = mul_add(s_left_shoulder, t90, t11 * c_left_shoulder);
-    let t93 = p.left_shoulder_com_x * t92;
-    let t94 = p.left_elbow_origin_x * t92;
-    let t95 = mul_add(s_left_elbow, -t92, c_left_elbow * t91);
-    let t96 = mul_add(s_left_elbow, t91, c_left_elbow * t92);
-    let t97 = p.left_elbow_com_x * t96;
-    let t98 = 0.00000000000000006123233995736766 * t14;
-    let t99 = -t7 + t98;
-    let t100 = right_shoulder_dot * t99;
-    let t101 = right_elbow_dot * t99;
-    let t102 = 0.00000000000000006123233995736766 * t7;
-    let t103 = t102 + t14;
-    let t104 = mul_add(t13, -s_right_shoulder, c_right_shoulder * t103);
-    let t105 = mul_add(s_right_shoulder, t103, t13 * c_right_shoulder);
-    let t106 = p.right_shoulder_com_x * t105;
-    let t107 = p.right_elbow_origin_x * t105;
-    let t108 = mul_add(s_right_elbow, -t105, c_right_elbow * t104);
-    let t109 = mul_add(s_right_elbow, t104, c_right_elbow * t105);
-    let t110 = p.right_elbow_com_x * t109;
-    let t111 = t7 + t98;
-    let t112 = left_shoulder_dot * t111;
-    let t113 = left_elbow_dot * t111;
-    let t114 = t102 - t14;
-    let t115 = mul_add(t13, -s_left_shoulder, c_left_shoulder * t114);
-    let t116 = mul_add(s_left_shoulder, t114, t13 * c_left_shoulder);
-    let t117 = p.left_shoulder_com_x * t116;
-    let t118 = p.left_elbow_origin_x * t116;
-    let t119 = mul_add(s_left_elbow, -t116, c_left_elbow * t115);
-    let t120 = mul_add(s_left_elbow, t115, c_left_elbow * t116);
-    let t121 = p.left_elbow_com_x * t120;
-    let t122 = c_right_elbow * t73;
-    let t123 = s_right_elbow * t73;
-    let t124 = c_left_elbow * t51;
-    let t125 = s_left_elbow * t51;
-    let t126 = p.left_shoulder_com_x * t39;
-    let t127 = p.left_elbow_com_x * t51;
-    let t128 = p.left_elbow_inertia_zz + t127;
-    let t129 = p.right_shoulder_com_x * t61;
-    let t130 = p.right_elbow_com_x * t73;
-    let t131 = p.right_elbow_inertia_zz + t130;
-    let t132 = p.torso_lift_com_z * t27;
-    let t133 = p.left_elbow_inertia_yy + t127;
-    let t134 = p.right_elbow_inertia_yy + t130;
-    let t135 = mul_add(
+    let t74 = p.torso_lift_com_z * t27;
+    let t75 = p.left_shoulder_com_x * t39;
+    let t76 = p.left_elbow_com_x * t51;
+    let t77 = p.left_elbow_inertia_yy + t76;
+    let t78 = p.left_elbow_inertia_zz + t76;
+    let t79 = p.right_shoulder_com_x * t61;
+    let t80 = p.right_elbow_com_x * t73;
+    let t81 = p.right_elbow_inertia_yy + t80;
+    let t82 = p.right_elbow_inertia_zz + t80;
+    let t83 = c_right_elbow * t73;
+    let t84 = s_right_elbow * t73;
+    let t85 = mul_add(
         p.right_elbow_origin_x,
-        -t123,
-        mul_add(t134, -t65, p.right_elbow_inertia_xx * t65),
+        -t84,
+        mul_add(t81, -t65, p.right_elbow_inertia_xx * t65),
     );
-    let t136 = mul_add(2.0 * p.right_elbow_origin_x, t122, p.right_elbow_origin_x * t70);
-    let t137 = p.right_shoulder_inertia_xx + mul_add(t134, t66, p.right_elbow_inertia_xx * t64);
-    let t138 = (p.right_shoulder_inertia_yy + t129)
-        + (mul_add(t134, t64, p.right_elbow_inertia_xx * t66) + t136);
-    let t139 = (p.right_shoulder_inertia_zz + t129) + (t131 + t136);
-    let t140 = t71;
-    let t141 = p.right_mount_y * t140;
-    let t142 = t61 + (t70 + t122);
-    let t143 = mul_add(c_right_shoulder, t142, -s_right_shoulder * t123);
-    let t144 = mul_add(s_right_shoulder, t142, c_right_shoulder * t123);
-    let t145 = p.right_mount_y * t144;
-    let t146 = s_right_shoulder * t135;
-    let t147 = mul_add(c_right_shoulder, t137, -t146);
-    let t148 = c_right_shoulder * t135;
-    let t149 = mul_add(s_right_shoulder, -t138, t148);
-    let t150 = mul_add(c_right_shoulder, t149, s_right_shoulder * t147);
-    let t151 = mul_add(
+    let t86 = mul_add(2.0 * p.right_elbow_origin_x, t83, p.right_elbow_origin_x * t70);
+    let t87 = p.right_shoulder_inertia_xx + mul_add(t81, t66, p.right_elbow_inertia_xx * t64);
+    let t88 = (p.right_shoulder_inertia_yy + t79)
+        + (mul_add(t81, t64, p.right_elbow_inertia_xx * t66) + t86);
+    let t89 = (p.right_shoulder_inertia_zz + t79) + (t82 + t86);
+    let t90 = t71;
+    let t91 = p.right_mount_y * t90;
+    let t92 = t61 + (t83 + t70);
+    let t93 = mul_add(s_right_shoulder, -t84, c_right_shoulder * t92);
+    let t94 = mul_add(c_right_shoulder, t84, s_right_shoulder * t92);
+    let t95 = p.right_mount_y * t94;
+    let t96 = s_right_shoulder * t85;
+    let t97 = mul_add(c_right_shoulder, t87, -t96);
+    let t98 = c_right_shoulder * t85;
+    let t99 = mul_add(s_right_shoulder, -t88, t98);
+    let t100 = mul_add(c_right_shoulder, t99, s_right_shoulder * t97);
+    let t101 = mul_add(
         c_right_shoulder,
-        mul_add(c_right_shoulder, t138, t146),
-        s_right_shoulder * mul_add(s_right_shoulder, t137, t148),
+        mul_add(c_right_shoulder, t88, t96),
+        s_right_shoulder * mul_add(s_right_shoulder, t87, t98),
     );
-    let t152 = p.right_mount_z * t144;
-    let t153 = t145;
-    let t154 = mul_add(
+    let t102 = p.right_mount_z * t94;
+    let t103 = t95;
+    let t104 = mul_add(
         2.0,
-        mul_add(0.00000000000000006123233995736766, t145, t152),
-        t140 * mul_add(p.right_mount_y, p.right_mount_y, t52),
+        mul_add(0.00000000000000006123233995736766, t95, t102),
+        t90 * mul_add(p.right_mount_y, p.right_mount_y, t52),
     );
-    let t155 = mul_add(
+    let t105 = c_left_elbow * t51;
+    let t106 = s_left_elbow * t51;
+    let t107 = mul_add(
         p.left_elbow_origin_x,
-        -t125,
-        mul_add(t133, -t43, p.left_elbow_inertia_xx * t43),
+        -t106,
+        mul_add(t77, -t43, p.left_elbow_inertia_xx * t43),
     );
-    let t156 = mul_add(2.0 * p.left_elbow_origin_x, t124, p.left_elbow_origin_x * t48);
-    let t157 = p.left_shoulder_inertia_xx + mul_add(t133, t44, p.left_elbow_inertia_xx * t42);
-    let t158 = (p.left_shoulder_inertia_yy + t126)
-        + (mul_add(t133, t42, p.left_elbow_inertia_xx * t44) + t156);
-    let t159 = (p.left_shoulder_inertia_zz + t126) + (t128 + t156);
-    let t160 = t49;
-    let t161 = p.left_mount_y * t160;
-    let t162 = t39 + (t48 + t124);
-    let t163 = mul_add(c_left_shoulder, t162, -s_left_shoulder * t125);
-    let t164 = mul_add(s_left_shoulder, t162, c_left_shoulder * t125);
-    let t165 = p.left_mount_y * t164;
-    let t166 = s_left_shoulder * t155;
-    let t167 = mul_add(c_left_shoulder, t157, -t166);
-    let t168 = c_left_shoulder * t155;
-    let t169 = mul_add(s_left_shoulder, -t158, t168);
-    let t170 = mul_add(c_left_shoulder, t169, s_left_shoulder * t167);
-    let t171 = mul_add(
+    let t108 = mul_add(2.0 * p.left_elbow_origin_x, t105, p.left_elbow_origin_x * t48);
+    let t109 = p.left_shoulder_inertia_xx + mul_add(t77, t44, p.left_elbow_inertia_xx * t42);
+    let t110 = (p.left_shoulder_inertia_yy + t75)
+        + (mul_add(t77, t42, p.left_elbow_inertia_xx * t44) + t108);
+    let t111 = (p.left_shoulder_inertia_zz + t75) + (t78 + t108);
+    let t112 = t49;
+    let t113 = p.left_mount_y * t112;
+    let t114 = t39 + (t105 + t48);
+    let t115 = mul_add(s_left_shoulder, -t106, c_left_shoulder * t114);
+    let t116 = mul_add(c_left_shoulder, t106, s_left_shoulder * t114);
+    let t117 = p.left_mount_y * t116;
+    let t118 = s_left_shoulder * t107;
+    let t119 = mul_add(c_left_shoulder, t109, -t118);
+    let t120 = c_left_shoulder * t107;
+    let t121 = mul_add(s_left_shoulder, -t110, t120);
+    let t122 = mul_add(c_left_shoulder, t121, s_left_shoulder * t119);
+    let t123 = mul_add(
         c_left_shoulder,
-        mul_add(c_left_shoulder, t158, t166),
-        s_left_shoulder * mul_add(s_left_shoulder, t157, t168),
+        mul_add(c_left_shoulder, t110, t118),
+        s_left_shoulder * mul_add(s_left_shoulder, t109, t120),
     );
-    let t172 = t165;
-    let t173 = p.left_mount_z * t164;
-    let t174 = mul_add(
+    let t124 = t117;
+    let t125 = p.left_mount_z * t116;
+    let t126 = mul_add(
         2.0,
-        mul_add(0.00000000000000006123233995736766, t165, -t173),
-        t160 * mul_add(p.left_mount_y, p.left_mount_y, t28),
+        mul_add(0.00000000000000006123233995736766, t117, -t125),
+        t112 * mul_add(p.left_mount_y, p.left_mount_y, t28),
     );
-    let t175 = (p.torso_lift_mass + t140) + t160;
-    let t176 = p.torso_mount_x * t175;
-    let t177 = t20 * t175;
-    let t178 = t143 + t163;
-    let t179 = mul_add(0.00000000000000006123233995736766, t144, t141)
-        + mul_add(0.00000000000000006123233995736766, t164, t161);
-    let t180 = (t27 + mul_add(p.right_mount_z, t140, t144)) + mul_add(p.left_mount_z, t160, -t164);
-    let t181 = mul_add(2.0 * t20, t180, t20 * t177);
-    let t182 = t180 + t177;
-    let t183 = p.torso_mount_x * t178;
-    let t184 = p.torso_mount_z * t182;
-    let t185 = mul_add(2.0, t183 + t184, t175 * mul_add(p.torso_mount_x, p.torso_mount_x, t16));
-    let t186 = mul_add(
+    let t127 = (p.torso_lift_mass + t90) + t112;
+    let t128 = p.torso_mount_x * t127;
+    let t129 = t20 * t127;
+    let t130 = t93 + t115;
+    let t131 = mul_add(0.00000000000000006123233995736766, t94, t91)
+        + mul_add(0.00000000000000006123233995736766, t116, t113);
+    let t132 = (t27 + mul_add(p.right_mount_z, t90, t94)) + mul_add(p.left_mount_z, t112, -t116);
+    let t133 = mul_add(2.0 * t20, t132, t20 * t129);
+    let t134 = t132 + t129;
+    let t135 = p.torso_mount_x * t130;
+    let t136 = p.torso_mount_z * t134;
+    let t137 = mul_add(2.0, t135 + t136, t127 * mul_add(p.torso_mount_x, p.torso_mount_x, t16));
+    let t138 = mul_add(
         p.torso_mount_x,
-        -t179,
-        mul_add(p.right_mount_y, -t143, 0.00000000000000006123233995736766 * t150)
-            + mul_add(p.left_mount_y, -t163, 0.00000000000000006123233995736766 * t170),
+        -t131,
+        mul_add(p.right_mount_y, -t93, 0.00000000000000006123233995736766 * t100)
+            + mul_add(p.left_mount_y, -t115, 0.00000000000000006123233995736766 * t122),
     );
-    let t187 = mul_add(
+    let t139 = mul_add(
         p.torso_mount_z,
-        -t178,
+        -t130,
         mul_add(
             p.torso_mount_x,
-            -t182,
+            -t134,
             mul_add(
                 p.torso_mount_z,
-                -t176,
+                -t128,
                 mul_add(
                     t20,
-                    -t178,
-                    mul_add(p.right_mount_z, -t143, t150) + mul_add(p.left_mount_z, -t163, -t170),
+                    -t130,
+                    mul_add(p.right_mount_z, -t93, t100) + mul_add(p.left_mount_z, -t115, -t122),
                 ),
             ),
         ),
     );
-    let t188 = mul_add(
+    let t140 = mul_add(
         p.torso_mount_z,
-        -t179,
+        -t131,
         mul_add(
             t20,
-            -t179,
+            -t131,
             mul_add(
                 p.right_mount_z,
-                -t141,
+                -t91,
                 mul_add(
                     0.00000000000000006123233995736766,
-                    -t152,
-                    -0.00000000000000006123233995736766 * (t139 - t151),
+                    -t102,
+                    -0.00000000000000006123233995736766 * (t89 - t101),
                 )
-                    - t153,
+                    - t103,
             )
                 + mul_add(
                     p.left_mount_z,
-                    -t161,
+                    -t113,
                     mul_add(
                         0.00000000000000006123233995736766,
-                        -t173,
-                        (0.00000000000000006123233995736766 * (t159 - t171)) + t172,
+                        -t125,
+                        (0.00000000000000006123233995736766 * (t111 - t123)) + t124,
                     ),
                 ),
         ),
     );
-    let t189 = t178 + t176;
-    let t190 = mul_add(p.torso_mount_z, t175, t182);
-    let t191 = p.platform_inertia_xx
+    let t141 = t130 + t128;
+    let t142 = mul_add(p.torso_mount_z, t127, t134);
+    let t143 = p.platform_inertia_xx
         + (mul_add(
                 2.0,
-                -t183,
+                -t135,
                 mul_add(
                     p.torso_mount_x,
-                    -t176,
-                    (((p.torso_lift_inertia_xx + t132)
-                                + (mul_add(s_right_shoulder, -t149, c_right_shoulder * t147) + t154))
-                            + (mul_add(s_left_shoulder, -t169, c_left_shoulder * t167) + t174))
-                        + t181,
+                    -t128,
+                    (((p.torso_lift_inertia_xx + t74)
+                                + (mul_add(s_right_shoulder, -t99, c_right_shoulder * t97) + t104))
+                            + (mul_add(s_left_shoulder, -t121, c_left_shoulder * t119) + t126))
+                        + t133,
                 ),
             )
-                + t185);
-    let t192 = p.platform_inertia_yy
-        + (((((p.torso_lift_inertia_yy + t132)
+                + t137);
+    let t144 = p.platform_inertia_yy
+        + (((((p.torso_lift_inertia_yy + t74)
                             + (mul_add(
                                     0.00000000000000012246467991473532,
-                                    -t153,
+                                    -t103,
                                     mul_add(
                                         p.right_mount_y,
-                                        -t141,
+                                        -t91,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t151,
-                                            t139,
+                                            t101,
+                                            t89,
                                         ),
                                     ),
                                 )
-                                    + t154))
+                                    + t104))
                         + (mul_add(
                                 0.00000000000000012246467991473532,
-                                -t172,
+                                -t124,
                                 mul_add(
                                     p.left_mount_y,
-                                    -t161,
+                                    -t113,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t171,
-                                        t159,
+                                        t123,
+                                        t111,
                                     ),
                                 ),
                             )
-                                + t174))
-                    + t181)
-                + t185);
-    let t193 = p.platform_inertia_zz
+                                + t126))
+                    + t133)
+                + t137);
+    let t145 = p.platform_inertia_zz
         + (mul_add(
                 2.0,
-                -t184,
+                -t136,
                 mul_add(
-                    t175,
+                    t127,
                     -t16,
                     (p.torso_lift_inertia_zz
                             + (mul_add(
                                     2.0,
-                                    -t152,
+                                    -t102,
                                     mul_add(
-                                        t140,
+                                        t90,
                                         -t52,
                                         mul_add(
                                             0.000000000000000000000000000000003749399456654644,
-                                            t139,
-                                            t151,
+                                            t89,
+                                            t101,
                                         ),
                                     ),
                                 )
-                                    + t154))
+                                    + t104))
                         + (mul_add(
                                 2.0,
-                                t173,
+                                t125,
                                 mul_add(
-                                    t160,
+                                    t112,
                                     -t28,
                                     mul_add(
                                         0.000000000000000000000000000000003749399456654644,
-                                        t159,
-                                        t171,
+                                        t111,
+                                        t123,
                                     ),
                                 ),
                             )
-                                + t174),
+                                + t126),
                 ),
             )
-                + t185);
-    let t194 = mul_add(s_pitch, t190, c_pitch * t189);
-    let t195 = mul_add(s_pitch, -t189, c_pitch * t190);
-    let t196 = s_pitch * t187;
-    let t197 = mul_add(c_pitch, t191, t196);
-    let t198 = mul_add(s_pitch, t188, c_pitch * t186);
-    let t199 = c_pitch * t187;
-    let t200 = mul_add(s_pitch, t193, t199);
-    let t201 = mul_add(s_pitch, -t186, c_pitch * t188);
-    let t202 = mul_add(s_pitch, t200, c_pitch * t197);
-    let t203 = mul_add(s_pitch, -t197, c_pitch * t200);
-    let t204 = mul_add(
+                + t137);
+    let t146 = mul_add(s_pitch, t142, c_pitch * t141);
+    let t147 = mul_add(s_pitch, -t141, c_pitch * t142);
+    let t148 = s_pitch * t139;
+    let t149 = mul_add(c_pitch, t143, t148);
+    let t150 = mul_add(s_pitch, t140, c_pitch * t138);
+    let t151 = c_pitch * t139;
+    let t152 = mul_add(s_pitch, t145, t151);
+    let t153 = mul_add(s_pitch, -t138, c_pitch * t140);
+    let t154 = mul_add(s_pitch, t152, c_pitch * t149);
+    let t155 = mul_add(s_pitch, -t149, c_pitch * t152);
+    let t156 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t191, t199),
-        c_pitch * mul_add(c_pitch, t193, -t196),
+        -mul_add(s_pitch, -t143, t151),
+        c_pitch * mul_add(c_pitch, t145, -t148),
     );
-    let t205 = mul_add(s_roll, -t195, c_roll * t179);
-    let t206 = s_roll * t179;
-    let t207 = mul_add(c_roll, t195, t206);
-    let t208 = c_yaw * t207;
-    let t209 = s_yaw * t207;
-    let t210 = s_roll * t201;
-    let t211 = c_roll * t201;
-    let t212 = mul_add(c_roll, t203, s_roll * t198);
-    let t213 = s_roll * t192;
-    let t214 = mul_add(c_roll, mul_add(s_roll, -t204, t211), s_roll * mul_add(c_roll, t192, -t210));
-    let t215 = c_yaw * t194;
-    let t216 = mul_add(s_yaw, -t205, t215);
-    let t217 = s_yaw * t194;
-    let t218 = mul_add(c_yaw, t205, t217);
-    let t219 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
-    let t220 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
-    let t221 = (x + t219) + t21;
-    let t222 = (y + t220) + t22;
-    let t223 = mul_add(p.left_mount_y, -t3, t12 * p.left_mount_z);
-    let t224 = mul_add(t14, p.left_mount_z, p.left_mount_y * t2);
-    let t225 = t221 + t223;
-    let t226 = t222 + t224;
-    let t227 = t225 + t94;
-    let t228 = t226 + t118;
-    let t229 = mul_add(p.right_mount_y, -t3, t12 * p.right_mount_z);
-    let t230 = mul_add(t14, p.right_mount_z, p.right_mount_y * t2);
-    let t231 = t221 + t229;
-    let t232 = t222 + t230;
-    let t233 = t231 + t83;
-    let t234 = t232 + t107;
+    let t157 = mul_add(s_roll, -t147, c_roll * t131);
+    let t158 = s_roll * t131;
+    let t159 = mul_add(c_roll, t147, t158);
+    let t160 = c_yaw * t159;
+    let t161 = s_yaw * t159;
+    let t162 = s_roll * t153;
+    let t163 = c_roll * t153;
+    let t164 = mul_add(c_roll, t155, s_roll * t150);
+    let t165 = s_roll * t144;
+    let t166 = mul_add(c_roll, mul_add(s_roll, -t156, t163), s_roll * mul_add(c_roll, t144, -t162));
+    let t167 = c_yaw * t146;
+    let t168 = mul_add(s_yaw, -t157, t167);
+    let t169 = s_yaw * t146;
+    let t170 = mul_add(c_yaw, t157, t169);
+    let t171 = mul_add(t12, p.torso_mount_z, t11 * p.torso_mount_x);
+    let t172 = mul_add(t14, p.torso_mount_z, t13 * p.torso_mount_x);
+    let t173 = (x + t171) + t21;
+    let t174 = (y + t172) + t22;
+    let t175 = 0.00000000000000006123233995736766 * t6;
+    let t176 = -t175 - t12;
+    let t177 = 0.00000000000000006123233995736766 * t12;
+    let t178 = -t6 + t177;
+    let t179 = left_shoulder_dot * t178;
+    let t180 = left_elbow_dot * t178;
+    let t181 = 0.00000000000000006123233995736766 * t7;
+    let t182 = t181 - t14;
+    let t183 = 0.00000000000000006123233995736766 * t14;
+    let t184 = t7 + t183;
+    let t185 = left_shoulder_dot * t184;
+    let t186 = left_elbow_dot * t184;
+    let t187 = mul_add(p.left_mount_y, -t3, t12 * p.left_mount_z);
+    let t188 = mul_add(t14, p.left_mount_z, p.left_mount_y * t2);
+    let t189 = t173 + t187;
+    let t190 = t174 + t188;
+    let t191 = mul_add(s_left_shoulder, t176, t11 * c_left_shoulder);
+    let t192 = p.left_shoulder_com_x * t191;
+    let t193 = p.left_elbow_origin_x * t191;
+    let t194 = mul_add(t11, -s_left_shoulder, c_left_shoulder * t176);
+    let t195 = mul_add(s_left_shoulder, t182, t13 * c_left_shoulder);
+    let t196 = p.left_shoulder_com_x * t195;
+    let t197 = p.left_elbow_origin_x * t195;
+    let t198 = mul_add(t13, -s_left_shoulder, c_left_shoulder * t182);
+    let t199 = mul_add(s_left_elbow, t194, c_left_elbow * t191);
+    let t200 = p.left_elbow_com_x * t199;
+    let t201 = mul_add(s_left_elbow, -t191, c_left_elbow * t194);
+    let t202 = mul_add(s_left_elbow, t198, c_left_elbow * t195);
+    let t203 = p.left_elbow_com_x * t202;
+    let t204 = mul_add(s_left_elbow, -t195, c_left_elbow * t198);
+    let t205 = t189 + t193;
+    let t206 = t190 + t197;
+    let t207 = -t175 + t12;
+    let t208 = t6 + t177;
+    let t209 = right_shoulder_dot * t208;
+    let t210 = right_elbow_dot * t208;
+    let t211 = t181 + t14;
+    let t212 = -t7 + t183;
+    let t213 = right_shoulder_dot * t212;
+    let t214 = right_elbow_dot * t212;
+    let t215 = mul_add(p.right_mount_y, -t3, t12 * p.right_mount_z);
+    let t216 = mul_add(t14, p.right_mount_z, p.right_mount_y * t2);
+    let t217 = t173 + t215;
+    let t218 = t174 + t216;
+    let t219 = mul_add(s_right_shoulder, t207, t11 * c_right_shoulder);
+    let t220 = p.right_shoulder_com_x * t219;
+    let t221 = p.right_elbow_origin_x * t219;
+    let t222 = mul_add(t11, -s_right_shoulder, c_right_shoulder * t207);
+    let t223 = mul_add(s_right_shoulder, t211, t13 * c_right_shoulder);
+    let t224 = p.right_shoulder_com_x * t223;
+    let t225 = p.right_elbow_origin_x * t223;
+    let t226 = mul_add(t13, -s_right_shoulder, c_right_shoulder * t211);
+    let t227 = mul_add(s_right_elbow, t222, c_right_elbow * t219);
+    let t228 = p.right_elbow_com_x * t227;
+    let t229 = mul_add(s_right_elbow, -t219, c_right_elbow * t222);
+    let t230 = mul_add(s_right_elbow, t226, c_right_elbow * t223);
+    let t231 = p.right_elbow_com_x * t230;
+    let t232 = mul_add(s_right_elbow, -t223, c_right_elbow * t226);
+    let t233 = t217 + t221;
+    let t234 = t218 + t225;
     let t235 = pitch_dot * t2;
     let t236 = pitch_dot * t3;
     let t237 = mul_add(t236, t1, t235 * t0);
@@ -3141,9 +3141,9 @@ pub fn balance_terms(
     let t240 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t241 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t235, t5 * t8));
     let t242 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t236, -t4 * t8));
-    let t243 = mul_add(t220, -t240, t17 * t239);
-    let t244 = mul_add(t17, -t238, t219 * t240);
-    let t245 = mul_add(t219, -t239, t220 * t238);
+    let t243 = mul_add(t172, -t240, t17 * t239);
+    let t244 = mul_add(t17, -t238, t171 * t240);
+    let t245 = mul_add(t171, -t239, t172 * t238);
     let t246 = mul_add(t240, -t22, t23 * t239);
     let t247 = mul_add(t23, -t238, t240 * t21);
     let t248 = mul_add(t239, -t21, t238 * t22);
@@ -3151,66 +3151,66 @@ pub fn balance_terms(
     let t250 = mul_add(
         2.0,
         mul_add(t240, -t19, t239 * t249),
-        (mul_add(t220, -t237, t17 * t242) + mul_add(t240, -t244, t239 * t245))
+        (mul_add(t172, -t237, t17 * t242) + mul_add(t240, -t244, t239 * t245))
             + (mul_add(t237, -t22, t23 * t242) + mul_add(t240, -t247, t239 * t248)),
     );
     let t251 = mul_add(
         2.0,
         mul_add(t238, -t249, t240 * t18),
-        (mul_add(t17, -t241, t219 * t237) + mul_add(t238, -t245, t240 * t243))
+        (mul_add(t17, -t241, t171 * t237) + mul_add(t238, -t245, t240 * t243))
             + (mul_add(t23, -t241, t237 * t21) + mul_add(t238, -t248, t240 * t246)),
     );
     let t252 = mul_add(
         2.0,
         mul_add(t239, -t18, t238 * t19),
-        (mul_add(t219, -t242, t220 * t241) + mul_add(t239, -t243, t238 * t244))
+        (mul_add(t171, -t242, t172 * t241) + mul_add(t239, -t243, t238 * t244))
             + (mul_add(t242, -t21, t241 * t22) + mul_add(t239, -t246, t238 * t247)),
     );
-    let t253 = mul_add(t224, -t240, t33 * t239);
-    let t254 = mul_add(t33, -t238, t223 * t240);
-    let t255 = mul_add(t223, -t239, t224 * t238);
-    let t256 = t250 + (mul_add(t224, -t237, t33 * t242) + mul_add(t240, -t254, t239 * t255));
-    let t257 = t251 + (mul_add(t33, -t241, t223 * t237) + mul_add(t238, -t255, t240 * t253));
-    let t258 = t252 + (mul_add(t223, -t242, t224 * t241) + mul_add(t239, -t253, t238 * t254));
-    let t259 = t238 + t88;
-    let t260 = t239 + t112;
+    let t253 = mul_add(t188, -t240, t33 * t239);
+    let t254 = mul_add(t33, -t238, t187 * t240);
+    let t255 = mul_add(t187, -t239, t188 * t238);
+    let t256 = t250 + (mul_add(t188, -t237, t33 * t242) + mul_add(t240, -t254, t239 * t255));
+    let t257 = t251 + (mul_add(t33, -t241, t187 * t237) + mul_add(t238, -t255, t240 * t253));
+    let t258 = t252 + (mul_add(t187, -t242, t188 * t241) + mul_add(t239, -t253, t238 * t254));
+    let t259 = t238 + t179;
+    let t260 = t239 + t185;
     let t261 = t240 + t35;
-    let t262 = t241 + mul_add(t240, -t112, t239 * t35);
-    let t263 = t242 + mul_add(t238, -t35, t240 * t88);
-    let t264 = t237 + mul_add(t239, -t88, t238 * t112);
-    let t265 = mul_add(t261, -t118, t260 * t41);
-    let t266 = mul_add(t259, -t41, t261 * t94);
-    let t267 = mul_add(t260, -t94, t259 * t118);
-    let t268 = t259 + t89;
-    let t269 = t260 + t113;
+    let t262 = t241 + mul_add(t240, -t185, t239 * t35);
+    let t263 = t242 + mul_add(t238, -t35, t240 * t179);
+    let t264 = t237 + mul_add(t239, -t179, t238 * t185);
+    let t265 = mul_add(t261, -t197, t260 * t41);
+    let t266 = mul_add(t259, -t41, t261 * t193);
+    let t267 = mul_add(t260, -t193, t259 * t197);
+    let t268 = t259 + t180;
+    let t269 = t260 + t186;
     let t270 = t261 + t40;
-    let t271 = t262 + mul_add(t261, -t113, t260 * t40);
-    let t272 = t263 + mul_add(t259, -t40, t261 * t89);
-    let t273 = t264 + mul_add(t260, -t89, t259 * t113);
-    let t274 = mul_add(t230, -t240, t55 * t239);
-    let t275 = mul_add(t55, -t238, t229 * t240);
-    let t276 = mul_add(t229, -t239, t230 * t238);
-    let t277 = t250 + (mul_add(t230, -t237, t55 * t242) + mul_add(t240, -t275, t239 * t276));
-    let t278 = t251 + (mul_add(t55, -t241, t229 * t237) + mul_add(t238, -t276, t240 * t274));
-    let t279 = t252 + (mul_add(t229, -t242, t230 * t241) + mul_add(t239, -t274, t238 * t275));
-    let t280 = t238 + t76;
-    let t281 = t239 + t100;
+    let t271 = t262 + mul_add(t261, -t186, t260 * t40);
+    let t272 = t263 + mul_add(t259, -t40, t261 * t180);
+    let t273 = t264 + mul_add(t260, -t180, t259 * t186);
+    let t274 = mul_add(t216, -t240, t55 * t239);
+    let t275 = mul_add(t55, -t238, t215 * t240);
+    let t276 = mul_add(t215, -t239, t216 * t238);
+    let t277 = t250 + (mul_add(t216, -t237, t55 * t242) + mul_add(t240, -t275, t239 * t276));
+    let t278 = t251 + (mul_add(t55, -t241, t215 * t237) + mul_add(t238, -t276, t240 * t274));
+    let t279 = t252 + (mul_add(t215, -t242, t216 * t241) + mul_add(t239, -t274, t238 * t275));
+    let t280 = t238 + t209;
+    let t281 = t239 + t213;
     let t282 = t240 + t57;
-    let t283 = t241 + mul_add(t240, -t100, t239 * t57);
-    let t284 = t242 + mul_add(t238, -t57, t240 * t76);
-    let t285 = t237 + mul_add(t239, -t76, t238 * t100);
-    let t286 = mul_add(t282, -t107, t281 * t63);
-    let t287 = mul_add(t280, -t63, t282 * t83);
-    let t288 = mul_add(t281, -t83, t280 * t107);
-    let t289 = t280 + t77;
-    let t290 = t281 + t101;
+    let t283 = t241 + mul_add(t240, -t213, t239 * t57);
+    let t284 = t242 + mul_add(t238, -t57, t240 * t209);
+    let t285 = t237 + mul_add(t239, -t209, t238 * t213);
+    let t286 = mul_add(t282, -t225, t281 * t63);
+    let t287 = mul_add(t280, -t63, t282 * t221);
+    let t288 = mul_add(t281, -t221, t280 * t225);
+    let t289 = t280 + t210;
+    let t290 = t281 + t214;
     let t291 = t282 + t62;
-    let t292 = t283 + mul_add(t282, -t101, t281 * t62);
-    let t293 = t284 + mul_add(t280, -t62, t282 * t77);
-    let t294 = t285 + mul_add(t281, -t77, t280 * t101);
+    let t292 = t283 + mul_add(t282, -t214, t281 * t62);
+    let t293 = t284 + mul_add(t280, -t62, t282 * t210);
+    let t294 = t285 + mul_add(t281, -t210, t280 * t214);
     let t295 = p.torso_lift_com_z * t9;
-    let t296 = t221 + t25;
-    let t297 = t222 + t26;
+    let t296 = t173 + t25;
+    let t297 = t174 + t26;
     let t298 = t24 + t295;
     let t299 = mul_add(t240, -t26, t239 * t295);
     let t300 = mul_add(t238, -t295, t240 * t25);
@@ -3218,17 +3218,17 @@ pub fn balance_terms(
     let t302 = t250 + (mul_add(t237, -t26, t242 * t295) + mul_add(t240, -t300, t239 * t301));
     let t303 = t251 + (mul_add(t241, -t295, t237 * t25) + mul_add(t238, -t301, t240 * t299));
     let t304 = t252 + (mul_add(t242, -t25, t241 * t26) + mul_add(t239, -t299, t238 * t300));
-    let t305 = t225 + t93;
-    let t306 = t226 + t117;
+    let t305 = t189 + t192;
+    let t306 = t190 + t196;
     let t307 = t34 + t38;
-    let t308 = mul_add(t261, -t117, t260 * t38);
-    let t309 = mul_add(t259, -t38, t261 * t93);
-    let t310 = mul_add(t260, -t93, t259 * t117);
-    let t311 = t256 + (mul_add(t264, -t117, t263 * t38) + mul_add(t261, -t309, t260 * t310));
-    let t312 = t257 + (mul_add(t262, -t38, t264 * t93) + mul_add(t259, -t310, t261 * t308));
-    let t313 = t258 + (mul_add(t263, -t93, t262 * t117) + mul_add(t260, -t308, t259 * t309));
-    let t314 = t227 + t97;
-    let t315 = t228 + t121;
+    let t308 = mul_add(t261, -t196, t260 * t38);
+    let t309 = mul_add(t259, -t38, t261 * t192);
+    let t310 = mul_add(t260, -t192, t259 * t196);
+    let t311 = t256 + (mul_add(t264, -t196, t263 * t38) + mul_add(t261, -t309, t260 * t310));
+    let t312 = t257 + (mul_add(t262, -t38, t264 * t192) + mul_add(t259, -t310, t261 * t308));
+    let t313 = t258 + (mul_add(t263, -t192, t262 * t196) + mul_add(t260, -t308, t259 * t309));
+    let t314 = t205 + t200;
+    let t315 = t206 + t203;
     let t316 = t47 + t50;
     let t317 = p.left_elbow_mass * t314;
     let t318 = mul_add(p.left_shoulder_mass, t305, t317);
@@ -3236,26 +3236,26 @@ pub fn balance_terms(
     let t320 = mul_add(p.left_shoulder_mass, t306, t319);
     let t321 = p.left_elbow_mass * t316;
     let t322 = mul_add(p.left_shoulder_mass, t307, t321);
-    let t323 = mul_add(t270, -t121, t269 * t50);
-    let t324 = mul_add(t268, -t50, t270 * t97);
-    let t325 = mul_add(t269, -t97, t268 * t121);
-    let t326 = (t256 + (mul_add(t264, -t118, t263 * t41) + mul_add(t261, -t266, t260 * t267)))
-        + (mul_add(t273, -t121, t272 * t50) + mul_add(t270, -t324, t269 * t325));
-    let t327 = (t257 + (mul_add(t262, -t41, t264 * t94) + mul_add(t259, -t267, t261 * t265)))
-        + (mul_add(t271, -t50, t273 * t97) + mul_add(t268, -t325, t270 * t323));
-    let t328 = (t258 + (mul_add(t263, -t94, t262 * t118) + mul_add(t260, -t265, t259 * t266)))
-        + (mul_add(t272, -t97, t271 * t121) + mul_add(t269, -t323, t268 * t324));
-    let t329 = t231 + t82;
-    let t330 = t232 + t106;
+    let t323 = mul_add(t270, -t203, t269 * t50);
+    let t324 = mul_add(t268, -t50, t270 * t200);
+    let t325 = mul_add(t269, -t200, t268 * t203);
+    let t326 = (t256 + (mul_add(t264, -t197, t263 * t41) + mul_add(t261, -t266, t260 * t267)))
+        + (mul_add(t273, -t203, t272 * t50) + mul_add(t270, -t324, t269 * t325));
+    let t327 = (t257 + (mul_add(t262, -t41, t264 * t193) + mul_add(t259, -t267, t261 * t265)))
+        + (mul_add(t271, -t50, t273 * t200) + mul_add(t268, -t325, t270 * t323));
+    let t328 = (t258 + (mul_add(t263, -t193, t262 * t197) + mul_add(t260, -t265, t259 * t266)))
+        + (mul_add(t272, -t200, t271 * t203) + mul_add(t269, -t323, t268 * t324));
+    let t329 = t217 + t220;
+    let t330 = t218 + t224;
     let t331 = t56 + t60;
-    let t332 = mul_add(t282, -t106, t281 * t60);
-    let t333 = mul_add(t280, -t60, t282 * t82);
-    let t334 = mul_add(t281, -t82, t280 * t106);
-    let t335 = t277 + (mul_add(t285, -t106, t284 * t60) + mul_add(t282, -t333, t281 * t334));
-    let t336 = t278 + (mul_add(t283, -t60, t285 * t82) + mul_add(t280, -t334, t282 * t332));
-    let t337 = t279 + (mul_add(t284, -t82, t283 * t106) + mul_add(t281, -t332, t280 * t333));
-    let t338 = t233 + t86;
-    let t339 = t234 + t110;
+    let t332 = mul_add(t282, -t224, t281 * t60);
+    let t333 = mul_add(t280, -t60, t282 * t220);
+    let t334 = mul_add(t281, -t220, t280 * t224);
+    let t335 = t277 + (mul_add(t285, -t224, t284 * t60) + mul_add(t282, -t333, t281 * t334));
+    let t336 = t278 + (mul_add(t283, -t60, t285 * t220) + mul_add(t280, -t334, t282 * t332));
+    let t337 = t279 + (mul_add(t284, -t220, t283 * t224) + mul_add(t281, -t332, t280 * t333));
+    let t338 = t233 + t228;
+    let t339 = t234 + t231;
     let t340 = t69 + t72;
     let t341 = p.right_elbow_mass * t338;
     let t342 = mul_add(p.right_shoulder_mass, t329, t341);
@@ -3263,15 +3263,15 @@ pub fn balance_terms(
     let t344 = mul_add(p.right_shoulder_mass, t330, t343);
     let t345 = p.right_elbow_mass * t340;
     let t346 = mul_add(p.right_shoulder_mass, t331, t345);
-    let t347 = mul_add(t291, -t110, t290 * t72);
-    let t348 = mul_add(t289, -t72, t291 * t86);
-    let t349 = mul_add(t290, -t86, t289 * t110);
-    let t350 = (t277 + (mul_add(t285, -t107, t284 * t63) + mul_add(t282, -t287, t281 * t288)))
-        + (mul_add(t294, -t110, t293 * t72) + mul_add(t291, -t348, t290 * t349));
-    let t351 = (t278 + (mul_add(t283, -t63, t285 * t83) + mul_add(t280, -t288, t282 * t286)))
-        + (mul_add(t292, -t72, t294 * t86) + mul_add(t289, -t349, t291 * t347));
-    let t352 = (t279 + (mul_add(t284, -t83, t283 * t107) + mul_add(t281, -t286, t280 * t287)))
-        + (mul_add(t293, -t86, t292 * t110) + mul_add(t290, -t347, t289 * t348));
+    let t347 = mul_add(t291, -t231, t290 * t72);
+    let t348 = mul_add(t289, -t72, t291 * t228);
+    let t349 = mul_add(t290, -t228, t289 * t231);
+    let t350 = (t277 + (mul_add(t285, -t225, t284 * t63) + mul_add(t282, -t287, t281 * t288)))
+        + (mul_add(t294, -t231, t293 * t72) + mul_add(t291, -t348, t290 * t349));
+    let t351 = (t278 + (mul_add(t283, -t63, t285 * t221) + mul_add(t280, -t288, t282 * t286)))
+        + (mul_add(t292, -t72, t294 * t228) + mul_add(t289, -t349, t291 * t347));
+    let t352 = (t279 + (mul_add(t284, -t221, t283 * t225) + mul_add(t281, -t286, t280 * t287)))
+        + (mul_add(t293, -t228, t292 * t231) + mul_add(t290, -t347, t289 * t348));
     let t353 = p.platform_mass + p.torso_lift_mass + t49 + t71;
     com_bias[0] = (mul_add(
             p.right_shoulder_mass,
@@ -3327,30 +3327,30 @@ pub fn balance_terms(
     com_jacobian[0][6] = t12 * t363 / t353;
     com_jacobian[1][6] = t14 * t363 / t353;
     com_jacobian[2][6] = t363 * t9 / t353;
-    let t364 = mul_add(t160, -t225, t318);
-    let t365 = mul_add(t160, -t226, t320);
-    com_jacobian[2][7] = mul_add(t111, -t364, t87 * t365) / t353;
-    let t366 = mul_add(t34, -t160, t322);
-    com_jacobian[0][7] = mul_add(t32, -t365, t111 * t366) / t353;
-    com_jacobian[1][7] = mul_add(t87, -t366, t32 * t364) / t353;
-    let t367 = mul_add(p.left_elbow_mass, -t227, t317);
-    let t368 = mul_add(p.left_elbow_mass, -t228, t319);
-    com_jacobian[2][8] = mul_add(t111, -t367, t87 * t368) / t353;
+    let t364 = mul_add(t112, -t189, t318);
+    let t365 = mul_add(t112, -t190, t320);
+    com_jacobian[2][7] = mul_add(t184, -t364, t178 * t365) / t353;
+    let t366 = mul_add(t34, -t112, t322);
+    com_jacobian[0][7] = mul_add(t32, -t365, t184 * t366) / t353;
+    com_jacobian[1][7] = mul_add(t178, -t366, t32 * t364) / t353;
+    let t367 = mul_add(p.left_elbow_mass, -t205, t317);
+    let t368 = mul_add(p.left_elbow_mass, -t206, t319);
+    com_jacobian[2][8] = mul_add(t184, -t367, t178 * t368) / t353;
     let t369 = mul_add(t47, -p.left_elbow_mass, t321);
-    com_jacobian[0][8] = mul_add(t32, -t368, t111 * t369) / t353;
-    com_jacobian[1][8] = mul_add(t87, -t369, t32 * t367) / t353;
-    let t370 = mul_add(t140, -t231, t342);
-    let t371 = mul_add(t140, -t232, t344);
-    com_jacobian[2][9] = mul_add(t99, -t370, t75 * t371) / t353;
-    let t372 = mul_add(t56, -t140, t346);
-    com_jacobian[0][9] = mul_add(t54, -t371, t99 * t372) / t353;
-    com_jacobian[1][9] = mul_add(t75, -t372, t54 * t370) / t353;
+    com_jacobian[0][8] = mul_add(t32, -t368, t184 * t369) / t353;
+    com_jacobian[1][8] = mul_add(t178, -t369, t32 * t367) / t353;
+    let t370 = mul_add(t90, -t217, t342);
+    let t371 = mul_add(t90, -t218, t344);
+    com_jacobian[2][9] = mul_add(t212, -t370, t208 * t371) / t353;
+    let t372 = mul_add(t56, -t90, t346);
+    com_jacobian[0][9] = mul_add(t54, -t371, t212 * t372) / t353;
+    com_jacobian[1][9] = mul_add(t208, -t372, t54 * t370) / t353;
     let t373 = mul_add(p.right_elbow_mass, -t233, t341);
     let t374 = mul_add(p.right_elbow_mass, -t234, t343);
-    com_jacobian[2][10] = mul_add(t99, -t373, t75 * t374) / t353;
+    com_jacobian[2][10] = mul_add(t212, -t373, t208 * t374) / t353;
     let t375 = mul_add(t69, -p.right_elbow_mass, t345);
-    com_jacobian[0][10] = mul_add(t54, -t374, t99 * t375) / t353;
-    com_jacobian[1][10] = mul_add(t75, -t375, t54 * t373) / t353;
+    com_jacobian[0][10] = mul_add(t54, -t374, t212 * t375) / t353;
+    com_jacobian[1][10] = mul_add(t208, -t375, t54 * t373) / t353;
     let t376 = mul_add(t240, -t10, mul_add(t13, t239, t11 * t238));
     let t377 = p.platform_inertia_xx * t376;
     let t378 = p.torso_lift_inertia_xx * t376;
@@ -3374,63 +3374,63 @@ pub fn balance_terms(
     let t396 = p.torso_lift_inertia_zz * t394;
     let t397 = x - t357;
     let t398 = y - t358;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t204, t210), s_roll * (t211 + t213))
-        + mul_add(t218, t398, t216 * t397);
-    momentum_jacobian[2][4] = t212 + mul_add(t397, -t208, -t398 * t209);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t156, t162), s_roll * (t163 + t165))
+        + mul_add(t170, t398, t168 * t397);
+    momentum_jacobian[2][4] = t164 + mul_add(t397, -t160, -t398 * t161);
     let t399 = z - t359;
-    momentum_jacobian[0][3] = mul_add(t216, -t399, mul_add(s_yaw, -t214, c_yaw * t212));
-    momentum_jacobian[1][3] = mul_add(t218, -t399, mul_add(c_yaw, t214, s_yaw * t212));
+    momentum_jacobian[0][3] = mul_add(t168, -t399, mul_add(s_yaw, -t166, c_yaw * t164));
+    momentum_jacobian[1][3] = mul_add(t170, -t399, mul_add(c_yaw, t166, s_yaw * t164));
     let t400 = mul_add(t3, -t381, mul_add(t12, t384, t11 * t378));
     let t401 = mul_add(t14, t384, mul_add(t2, t381, t13 * t378));
     let t402 = mul_add(t10, -t378, mul_add(t9, t384, s_roll * t381));
     let t403 = t296 - t357;
     let t404 = t297 - t358;
     let t405 = t298 - t359;
-    let t406 = p.left_shoulder_inertia_xx * mul_add(t36, t261, mul_add(t116, t260, t92 * t259));
-    let t407 = p.left_shoulder_inertia_yy * mul_add(t37, t261, mul_add(t115, t260, t91 * t259));
-    let t408 = p.left_shoulder_inertia_zz * mul_add(t32, t261, mul_add(t111, t260, t87 * t259));
-    let t409 = mul_add(t87, t408, mul_add(t91, t407, t92 * t406));
-    let t410 = mul_add(t111, t408, mul_add(t115, t407, t116 * t406));
+    let t406 = p.left_shoulder_inertia_xx * mul_add(t36, t261, mul_add(t195, t260, t191 * t259));
+    let t407 = p.left_shoulder_inertia_yy * mul_add(t37, t261, mul_add(t198, t260, t194 * t259));
+    let t408 = p.left_shoulder_inertia_zz * mul_add(t32, t261, mul_add(t184, t260, t178 * t259));
+    let t409 = mul_add(t178, t408, mul_add(t194, t407, t191 * t406));
+    let t410 = mul_add(t184, t408, mul_add(t198, t407, t195 * t406));
     let t411 = mul_add(t32, t408, mul_add(t37, t407, t36 * t406));
-    let t412 = p.left_shoulder_inertia_xx * mul_add(t36, t264, mul_add(t116, t263, t92 * t262));
-    let t413 = p.left_shoulder_inertia_yy * mul_add(t37, t264, mul_add(t115, t263, t91 * t262));
-    let t414 = p.left_shoulder_inertia_zz * mul_add(t32, t264, mul_add(t111, t263, t87 * t262));
+    let t412 = p.left_shoulder_inertia_xx * mul_add(t36, t264, mul_add(t195, t263, t191 * t262));
+    let t413 = p.left_shoulder_inertia_yy * mul_add(t37, t264, mul_add(t198, t263, t194 * t262));
+    let t414 = p.left_shoulder_inertia_zz * mul_add(t32, t264, mul_add(t184, t263, t178 * t262));
     let t415 = t305 - t357;
     let t416 = t306 - t358;
     let t417 = t307 - t359;
-    let t418 = p.left_elbow_inertia_xx * mul_add(t45, t270, mul_add(t120, t269, t96 * t268));
-    let t419 = p.left_elbow_inertia_yy * mul_add(t46, t270, mul_add(t119, t269, t95 * t268));
-    let t420 = p.left_elbow_inertia_zz * mul_add(t32, t270, mul_add(t111, t269, t87 * t268));
-    let t421 = mul_add(t87, t420, mul_add(t95, t419, t96 * t418));
-    let t422 = mul_add(t111, t420, mul_add(t119, t419, t120 * t418));
+    let t418 = p.left_elbow_inertia_xx * mul_add(t45, t270, mul_add(t202, t269, t199 * t268));
+    let t419 = p.left_elbow_inertia_yy * mul_add(t46, t270, mul_add(t204, t269, t201 * t268));
+    let t420 = p.left_elbow_inertia_zz * mul_add(t32, t270, mul_add(t184, t269, t178 * t268));
+    let t421 = mul_add(t178, t420, mul_add(t201, t419, t199 * t418));
+    let t422 = mul_add(t184, t420, mul_add(t204, t419, t202 * t418));
     let t423 = mul_add(t32, t420, mul_add(t46, t419, t45 * t418));
-    let t424 = p.left_elbow_inertia_xx * mul_add(t45, t273, mul_add(t120, t272, t96 * t271));
-    let t425 = p.left_elbow_inertia_yy * mul_add(t46, t273, mul_add(t119, t272, t95 * t271));
-    let t426 = p.left_elbow_inertia_zz * mul_add(t32, t273, mul_add(t111, t272, t87 * t271));
+    let t424 = p.left_elbow_inertia_xx * mul_add(t45, t273, mul_add(t202, t272, t199 * t271));
+    let t425 = p.left_elbow_inertia_yy * mul_add(t46, t273, mul_add(t204, t272, t201 * t271));
+    let t426 = p.left_elbow_inertia_zz * mul_add(t32, t273, mul_add(t184, t272, t178 * t271));
     let t427 = t314 - t357;
     let t428 = t315 - t358;
     let t429 = t316 - t359;
-    let t430 = p.right_shoulder_inertia_xx * mul_add(t58, t282, mul_add(t105, t281, t81 * t280));
-    let t431 = p.right_shoulder_inertia_yy * mul_add(t59, t282, mul_add(t104, t281, t80 * t280));
-    let t432 = p.right_shoulder_inertia_zz * mul_add(t54, t282, mul_add(t99, t281, t75 * t280));
-    let t433 = mul_add(t75, t432, mul_add(t80, t431, t81 * t430));
-    let t434 = mul_add(t99, t432, mul_add(t104, t431, t105 * t430));
+    let t430 = p.right_shoulder_inertia_xx * mul_add(t58, t282, mul_add(t223, t281, t219 * t280));
+    let t431 = p.right_shoulder_inertia_yy * mul_add(t59, t282, mul_add(t226, t281, t222 * t280));
+    let t432 = p.right_shoulder_inertia_zz * mul_add(t54, t282, mul_add(t212, t281, t208 * t280));
+    let t433 = mul_add(t208, t432, mul_add(t222, t431, t219 * t430));
+    let t434 = mul_add(t212, t432, mul_add(t226, t431, t223 * t430));
     let t435 = mul_add(t54, t432, mul_add(t59, t431, t58 * t430));
-    let t436 = p.right_shoulder_inertia_xx * mul_add(t58, t285, mul_add(t105, t284, t81 * t283));
-    let t437 = p.right_shoulder_inertia_yy * mul_add(t59, t285, mul_add(t104, t284, t80 * t283));
-    let t438 = p.right_shoulder_inertia_zz * mul_add(t54, t285, mul_add(t99, t284, t75 * t283));
+    let t436 = p.right_shoulder_inertia_xx * mul_add(t58, t285, mul_add(t223, t284, t219 * t283));
+    let t437 = p.right_shoulder_inertia_yy * mul_add(t59, t285, mul_add(t226, t284, t222 * t283));
+    let t438 = p.right_shoulder_inertia_zz * mul_add(t54, t285, mul_add(t212, t284, t208 * t283));
     let t439 = t329 - t357;
     let t440 = t330 - t358;
     let t441 = t331 - t359;
-    let t442 = p.right_elbow_inertia_xx * mul_add(t67, t291, mul_add(t109, t290, t85 * t289));
-    let t443 = p.right_elbow_inertia_yy * mul_add(t68, t291, mul_add(t108, t290, t84 * t289));
-    let t444 = p.right_elbow_inertia_zz * mul_add(t54, t291, mul_add(t99, t290, t75 * t289));
-    let t445 = mul_add(t75, t444, mul_add(t84, t443, t85 * t442));
-    let t446 = mul_add(t99, t444, mul_add(t108, t443, t109 * t442));
+    let t442 = p.right_elbow_inertia_xx * mul_add(t67, t291, mul_add(t230, t290, t227 * t289));
+    let t443 = p.right_elbow_inertia_yy * mul_add(t68, t291, mul_add(t232, t290, t229 * t289));
+    let t444 = p.right_elbow_inertia_zz * mul_add(t54, t291, mul_add(t212, t290, t208 * t289));
+    let t445 = mul_add(t208, t444, mul_add(t229, t443, t227 * t442));
+    let t446 = mul_add(t212, t444, mul_add(t232, t443, t230 * t442));
     let t447 = mul_add(t54, t444, mul_add(t68, t443, t67 * t442));
-    let t448 = p.right_elbow_inertia_xx * mul_add(t67, t294, mul_add(t109, t293, t85 * t292));
-    let t449 = p.right_elbow_inertia_yy * mul_add(t68, t294, mul_add(t108, t293, t84 * t292));
-    let t450 = p.right_elbow_inertia_zz * mul_add(t54, t294, mul_add(t99, t293, t75 * t292));
+    let t448 = p.right_elbow_inertia_xx * mul_add(t67, t294, mul_add(t230, t293, t227 * t292));
+    let t449 = p.right_elbow_inertia_yy * mul_add(t68, t294, mul_add(t232, t293, t229 * t292));
+    let t450 = p.right_elbow_inertia_zz * mul_add(t54, t294, mul_add(t212, t293, t208 * t292));
     let t451 = t338 - t357;
     let t452 = t339 - t358;
     momentum_bias[2] = mul_add(t10, -t389, mul_add(t9, t395, s_roll * t392))
@@ -3471,23 +3471,23 @@ pub fn balance_terms(
             mul_add(
                 p.torso_lift_mass,
                 mul_add(t303, -t405, t304 * t404),
-                mul_add(t87, t414, mul_add(t91, t413, t92 * t412)),
+                mul_add(t178, t414, mul_add(t194, t413, t191 * t412)),
             )
                 + mul_add(t261, -t410, t260 * t411),
         )
         + (mul_add(
                 p.left_elbow_mass,
                 mul_add(t327, -t429, t328 * t428),
-                mul_add(t87, t426, mul_add(t95, t425, t96 * t424))
+                mul_add(t178, t426, mul_add(t201, t425, t199 * t424))
                     + mul_add(t270, -t422, t269 * t423),
             )
-                + mul_add(t75, t438, mul_add(t80, t437, t81 * t436)))
+                + mul_add(t208, t438, mul_add(t222, t437, t219 * t436)))
         + (mul_add(
                 p.right_shoulder_mass,
                 mul_add(t336, -t441, t337 * t440),
                 mul_add(t282, -t434, t281 * t435),
             )
-                + mul_add(t75, t450, mul_add(t84, t449, t85 * t448))
+                + mul_add(t208, t450, mul_add(t229, t449, t227 * t448))
                 + mul_add(t291, -t446, t290 * t447))
         + p.right_elbow_mass * mul_add(t351, -t453, t352 * t452);
     momentum_bias[1] = mul_add(t14, t395, mul_add(t2, t392, t13 * t389))
@@ -3499,102 +3499,102 @@ pub fn balance_terms(
             mul_add(
                 p.torso_lift_mass,
                 mul_add(t304, -t403, t302 * t405),
-                mul_add(t111, t414, mul_add(t115, t413, t116 * t412)),
+                mul_add(t184, t414, mul_add(t198, t413, t195 * t412)),
             )
                 + mul_add(t259, -t411, t261 * t409),
         )
         + (mul_add(
                 p.left_elbow_mass,
                 mul_add(t328, -t427, t326 * t429),
-                mul_add(t111, t426, mul_add(t119, t425, t120 * t424))
+                mul_add(t184, t426, mul_add(t204, t425, t202 * t424))
                     + mul_add(t268, -t423, t270 * t421),
             )
-                + mul_add(t99, t438, mul_add(t104, t437, t105 * t436)))
+                + mul_add(t212, t438, mul_add(t226, t437, t223 * t436)))
         + (mul_add(
                 p.right_shoulder_mass,
                 mul_add(t337, -t439, t335 * t441),
                 mul_add(t280, -t435, t282 * t433),
             )
-                + mul_add(t99, t450, mul_add(t108, t449, t109 * t448))
+                + mul_add(t212, t450, mul_add(t232, t449, t230 * t448))
                 + mul_add(t289, -t447, t291 * t445))
         + p.right_elbow_mass * mul_add(t352, -t451, t350 * t453);
-    let t454 = t179 * t3;
-    let t455 = t179 * t2;
+    let t454 = t131 * t3;
+    let t455 = t131 * t2;
     let t456 = mul_add(
         s_yaw,
-        -(mul_add(t195, t5, t215) - t454),
-        c_yaw * mul_add(t195, -t4, t217 + t455),
+        -(mul_add(t147, t5, t167) - t454),
+        c_yaw * mul_add(t147, -t4, t169 + t455),
     );
-    momentum_jacobian[0][4] = mul_add(t198, -t3, mul_add(t203, t5, c_yaw * t202))
-        + mul_add(t399, t208, t398 * t456);
-    momentum_jacobian[1][4] = mul_add(t203, -t4, mul_add(t198, t2, s_yaw * t202))
-        + mul_add(t397, -t456, t399 * t209);
-    let t457 = mul_add(t12, t190, mul_add(t11, t189, -t454));
-    let t458 = mul_add(t14, t190, mul_add(t13, t189, t455));
-    let t459 = mul_add(t189, -t10, mul_add(t190, t9, t206));
+    momentum_jacobian[0][4] = mul_add(t150, -t3, mul_add(t155, t5, c_yaw * t154))
+        + mul_add(t399, t160, t398 * t456);
+    momentum_jacobian[1][4] = mul_add(t155, -t4, mul_add(t150, t2, s_yaw * t154))
+        + mul_add(t397, -t456, t399 * t161);
+    let t457 = mul_add(t12, t142, mul_add(t11, t141, -t454));
+    let t458 = mul_add(t14, t142, mul_add(t13, t141, t455));
+    let t459 = mul_add(t141, -t10, mul_add(t142, t9, t158));
     let t460 = mul_add(s_roll, -t458, t459 * t2);
     let t461 = mul_add(t459, t3, s_roll * t457);
-    momentum_jacobian[2][5] = mul_add(t186, -t10, mul_add(t188, t9, t213))
+    momentum_jacobian[2][5] = mul_add(t138, -t10, mul_add(t140, t9, t165))
         + mul_add(t398, -t460, t397 * t461);
     let t462 = mul_add(t458, -t3, -t457 * t2);
-    momentum_jacobian[0][5] = mul_add(t192, -t3, mul_add(t12, t188, t11 * t186))
+    momentum_jacobian[0][5] = mul_add(t144, -t3, mul_add(t12, t140, t11 * t138))
         + mul_add(t399, -t461, t398 * t462);
-    momentum_jacobian[1][5] = mul_add(t14, t188, mul_add(t192, t2, t13 * t186))
+    momentum_jacobian[1][5] = mul_add(t14, t140, mul_add(t144, t2, t13 * t138))
         + mul_add(t397, -t462, t399 * t460);
-    let t463 = mul_add(t175, t221 - t357, mul_add(t12, t180, mul_add(t11, t178, -t454)));
-    let t464 = mul_add(t175, t222 - t358, mul_add(t14, t180, mul_add(t13, t178, t455)));
+    let t463 = mul_add(t127, t173 - t357, mul_add(t12, t132, mul_add(t11, t130, -t454)));
+    let t464 = mul_add(t127, t174 - t358, mul_add(t14, t132, mul_add(t13, t130, t455)));
     momentum_jacobian[2][6] = mul_add(t12, -t464, t14 * t463);
-    let t465 = mul_add(t175, t24 - t359, mul_add(t178, -t10, mul_add(t180, t9, t206)));
+    let t465 = mul_add(t127, t24 - t359, mul_add(t130, -t10, mul_add(t132, t9, t158)));
     momentum_jacobian[0][6] = mul_add(t14, -t465, t464 * t9);
     momentum_jacobian[1][6] = mul_add(t463, -t9, t12 * t465);
-    let t466 = mul_add(t91, t125, t92 * t162);
-    let t467 = mul_add(t115, t125, t116 * t162);
-    let t468 = mul_add(t37, t125, t36 * t162);
-    let t469 = t225 - t357;
-    let t470 = t226 - t358;
+    let t466 = mul_add(t106, t194, t114 * t191);
+    let t467 = mul_add(t106, t198, t114 * t195);
+    let t468 = mul_add(t37, t106, t36 * t114);
+    let t469 = t189 - t357;
+    let t470 = t190 - t358;
     let t471 = t34 - t359;
-    let t472 = mul_add(t32, -t467, t111 * t468);
-    let t473 = mul_add(t87, -t468, t32 * t466);
-    momentum_jacobian[2][7] = mul_add(t32, t159, mul_add(t470, -t472, t469 * t473));
-    let t474 = mul_add(t111, -t466, t87 * t467);
-    momentum_jacobian[0][7] = mul_add(t87, t159, mul_add(t471, -t473, t470 * t474));
-    momentum_jacobian[1][7] = mul_add(t111, t159, mul_add(t469, -t474, t471 * t472));
-    let t475 = p.left_elbow_mass * t97;
-    let t476 = p.left_elbow_mass * t121;
+    let t472 = mul_add(t32, -t467, t184 * t468);
+    let t473 = mul_add(t178, -t468, t32 * t466);
+    momentum_jacobian[2][7] = mul_add(t32, t111, mul_add(t470, -t472, t469 * t473));
+    let t474 = mul_add(t184, -t466, t178 * t467);
+    momentum_jacobian[0][7] = mul_add(t111, t178, mul_add(t471, -t473, t470 * t474));
+    momentum_jacobian[1][7] = mul_add(t111, t184, mul_add(t469, -t474, t471 * t472));
+    let t475 = p.left_elbow_mass * t200;
+    let t476 = p.left_elbow_mass * t203;
     let t477 = p.left_elbow_mass * t50;
-    let t478 = t227 - t357;
-    let t479 = t228 - t358;
+    let t478 = t205 - t357;
+    let t479 = t206 - t358;
     let t480 = t47 - t359;
-    let t481 = mul_add(t32, -t476, t111 * t477);
-    let t482 = mul_add(t87, -t477, t32 * t475);
-    momentum_jacobian[2][8] = mul_add(t32, t128, mul_add(t479, -t481, t478 * t482));
-    let t483 = mul_add(t111, -t475, t87 * t476);
-    momentum_jacobian[0][8] = mul_add(t87, t128, mul_add(t480, -t482, t479 * t483));
-    momentum_jacobian[1][8] = mul_add(t111, t128, mul_add(t478, -t483, t480 * t481));
-    let t484 = mul_add(t80, t123, t81 * t142);
-    let t485 = mul_add(t104, t123, t105 * t142);
-    let t486 = mul_add(t59, t123, t58 * t142);
-    let t487 = t231 - t357;
-    let t488 = t232 - t358;
+    let t481 = mul_add(t32, -t476, t184 * t477);
+    let t482 = mul_add(t178, -t477, t32 * t475);
+    momentum_jacobian[2][8] = mul_add(t32, t78, mul_add(t479, -t481, t478 * t482));
+    let t483 = mul_add(t184, -t475, t178 * t476);
+    momentum_jacobian[0][8] = mul_add(t78, t178, mul_add(t480, -t482, t479 * t483));
+    momentum_jacobian[1][8] = mul_add(t78, t184, mul_add(t478, -t483, t480 * t481));
+    let t484 = mul_add(t84, t222, t92 * t219);
+    let t485 = mul_add(t84, t226, t92 * t223);
+    let t486 = mul_add(t59, t84, t58 * t92);
+    let t487 = t217 - t357;
+    let t488 = t218 - t358;
     let t489 = t56 - t359;
-    let t490 = mul_add(t54, -t485, t99 * t486);
-    let t491 = mul_add(t75, -t486, t54 * t484);
-    momentum_jacobian[2][9] = mul_add(t54, t139, mul_add(t488, -t490, t487 * t491));
-    let t492 = mul_add(t99, -t484, t75 * t485);
-    momentum_jacobian[0][9] = mul_add(t75, t139, mul_add(t489, -t491, t488 * t492));
-    momentum_jacobian[1][9] = mul_add(t99, t139, mul_add(t487, -t492, t489 * t490));
-    let t493 = p.right_elbow_mass * t86;
-    let t494 = p.right_elbow_mass * t110;
+    let t490 = mul_add(t54, -t485, t212 * t486);
+    let t491 = mul_add(t208, -t486, t54 * t484);
+    momentum_jacobian[2][9] = mul_add(t54, t89, mul_add(t488, -t490, t487 * t491));
+    let t492 = mul_add(t212, -t484, t208 * t485);
+    momentum_jacobian[0][9] = mul_add(t89, t208, mul_add(t489, -t491, t488 * t492));
+    momentum_jacobian[1][9] = mul_add(t89, t212, mul_add(t487, -t492, t489 * t490));
+    let t493 = p.right_elbow_mass * t228;
+    let t494 = p.right_elbow_mass * t231;
     let t495 = p.right_elbow_mass * t72;
     let t496 = t233 - t357;
     let t497 = t234 - t358;
     let t498 = t69 - t359;
-    let t499 = mul_add(t54, -t494, t99 * t495);
-    let t500 = mul_add(t75, -t495, t54 * t493);
-    momentum_jacobian[2][10] = mul_add(t54, t131, mul_add(t497, -t499, t496 * t500));
-    let t501 = mul_add(t99, -t493, t75 * t494);
-    momentum_jacobian[0][10] = mul_add(t75, t131, mul_add(t498, -t500, t497 * t501));
-    momentum_jacobian[1][10] = mul_add(t99, t131, mul_add(t496, -t501, t498 * t499));
+    let t499 = mul_add(t54, -t494, t212 * t495);
+    let t500 = mul_add(t208, -t495, t54 * t493);
+    momentum_jacobian[2][10] = mul_add(t54, t82, mul_add(t497, -t499, t496 * t500));
+    let t501 = mul_add(t212, -t493, t208 * t494);
+    momentum_jacobian[0][10] = mul_add(t82, t208, mul_add(t498, -t500, t497 * t501));
+    momentum_jacobian[1][10] = mul_add(t82, t212, mul_add(t496, -t501, t498 * t499));
 }
 
 /// Total mass of the platform and every link, kg.

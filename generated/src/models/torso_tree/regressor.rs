@@ -11,7 +11,7 @@
 //   standard_parameters           10 add    14 mul   0 div   0 sin/cos
 //   base_regressor               844 add  1205 mul   0 div  19 sin/cos
 //   base_parameters               58 add    26 mul   0 div   0 sin/cos
-// Content sha256: 6383989e7102a2e4972f80961ee9f0726164408988b710d2b66462a559e90d75
+// Content sha256: 551b07211dfaa89f1d75832d43945ff34cbb23f3a1652679cf3aa110519d6fa9
 
 //! The inverse dynamics regressor `tau = Y π`, for identification: `π` the standard parameters (`PARAMETER_NAMES`).
 
@@ -775,114 +775,33 @@ pub fn inverse_dynamics_regressor(
     let w_right_elbow_z = w_right_shoulder_z + right_elbow_dot;
     let t67 = mul_add(t59, s_right_elbow, t58 * c_right_elbow);
     let t68 = mul_add(t58, -s_right_elbow, t59 * c_right_elbow);
-    let t69 = t14;
-    y[6][13] = -t19 - t69;
-    let t70 = 0.00000000000000006123233995736766 * t10;
-    let t71 = t5 + t70;
-    let t72 = 0.00000000000000006123233995736766 * t5;
-    let t73 = -t72 + t10;
-    let t74 = mul_add(t9, -s_right_shoulder, c_right_shoulder * t73);
-    let t75 = mul_add(s_right_shoulder, t73, t9 * c_right_shoulder);
-    let t76 = mul_add(s_right_elbow, -t75, c_right_elbow * t74);
-    let t77 = mul_add(s_right_elbow, t74, c_right_elbow * t75);
-    let t78 = -t5 + t70;
-    let t79 = -t72 - t10;
-    let t80 = mul_add(t9, -s_left_shoulder, c_left_shoulder * t79);
-    let t81 = mul_add(s_left_shoulder, t79, t9 * c_left_shoulder);
-    let t82 = mul_add(s_left_elbow, -t81, c_left_elbow * t80);
-    let t83 = mul_add(s_left_elbow, t80, c_left_elbow * t81);
-    let t84 = 0.00000000000000006123233995736766 * t12;
-    let t85 = -t6 + t84;
-    let t86 = 0.00000000000000006123233995736766 * t6;
-    let t87 = t86 + t12;
-    let t88 = mul_add(t11, -s_right_shoulder, c_right_shoulder * t87);
-    let t89 = mul_add(s_right_shoulder, t87, t11 * c_right_shoulder);
-    let t90 = mul_add(s_right_elbow, -t89, c_right_elbow * t88);
-    let t91 = mul_add(s_right_elbow, t88, c_right_elbow * t89);
-    let t92 = t6 + t84;
-    let t93 = t86 - t12;
-    let t94 = mul_add(t11, -s_left_shoulder, c_left_shoulder * t93);
-    let t95 = mul_add(s_left_shoulder, t93, t11 * c_left_shoulder);
-    let t96 = mul_add(s_left_elbow, -t95, c_left_elbow * t94);
-    let t97 = mul_add(s_left_elbow, t94, c_left_elbow * t95);
-    let t98 = t20;
-    let t99 = mul_add(p.right_mount_y, -t8, -t98);
-    let t100 = mul_add(s_roll, t22, s_roll * p.torso_mount_z);
-    let t101 = mul_add(p.left_mount_y, -t8, -t98);
-    let t102 = c_pitch * p.right_mount_y;
-    let t103 = mul_add(c_pitch, -s_right_shoulder, s_pitch * c_right_shoulder);
-    let t104 = mul_add(s_pitch, s_right_shoulder, c_pitch * c_right_shoulder);
-    let t105 = mul_add(s_right_elbow, -t104, c_right_elbow * t103);
-    let t106 = c_pitch * p.left_mount_y;
-    let t107 = mul_add(c_pitch, -s_left_shoulder, -s_pitch * c_left_shoulder);
-    let t108 = mul_add(s_pitch, -s_left_shoulder, c_pitch * c_left_shoulder);
-    let t109 = mul_add(s_left_elbow, -t108, c_left_elbow * t107);
-    let t110 = mul_add(s_right_elbow, t103, c_right_elbow * t104);
-    let t111 = mul_add(s_left_elbow, t107, c_left_elbow * t108);
-    let t112 = 0.00000000000000006123233995736766 * p.torso_mount_x;
-    let t113 = mul_add(
-        0.00000000000000006123233995736766 * c_right_shoulder,
-        -p.right_elbow_origin_x,
-        -t112,
-    );
-    let t114 = 0.00000000000000006123233995736766 * (t61 - t65);
-    let t115 = p.torso_mount_z + t22;
-    let t116 = p.right_mount_z + t115;
-    let t117 = mul_add(s_right_shoulder, -t116, -p.torso_mount_x * c_right_shoulder);
-    let t118 = -p.right_elbow_origin_x + t117;
-    let t119 = mul_add(p.torso_mount_x, -s_right_shoulder, c_right_shoulder * t116);
-    let t120 = mul_add(s_right_elbow, -t119, c_right_elbow * t118);
-    let t121 = mul_add(s_right_elbow, t118, c_right_elbow * t119);
-    let t122 = mul_add(
-        0.00000000000000006123233995736766 * c_left_shoulder,
-        -p.left_elbow_origin_x,
-        -t112,
-    );
-    let t123 = 0.00000000000000006123233995736766 * (t40 - t44);
-    let t124 = p.left_mount_z + t115;
-    let t125 = mul_add(s_left_shoulder, -t124, p.torso_mount_x * c_left_shoulder);
-    let t126 = p.left_elbow_origin_x + t125;
-    let t127 = mul_add(p.torso_mount_x, s_left_shoulder, c_left_shoulder * t124);
-    let t128 = mul_add(s_left_elbow, -t127, c_left_elbow * t126);
-    let t129 = mul_add(s_left_elbow, t126, c_left_elbow * t127);
-    let t130 = 0.00000000000000006123233995736766 * (t62 + t64);
-    let t131 = 0.00000000000000006123233995736766 * (t41 + t43);
-    let t132 = t61 - t65;
-    let t133 = t62 + t64;
-    let t134 = -t40 + t44;
-    let t135 = -t41 - t43;
-    let t136 = p.torso_mount_x * t19;
-    let t137 = -p.gravity_z + z_ddot;
-    let t138 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-    let t139 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-    let t140 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
-    let t141 = mul_add(s_roll, t137, c_roll * t139);
-    y[4][1] = s_pitch * t141;
-    y[4][3] = -c_pitch * t141;
-    let t142 = mul_add(s_roll, -t139, c_roll * t137);
-    let t143 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t140, c_pitch * roll_ddot));
-    let t144 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t140, s_pitch * roll_ddot));
-    y[5][12] = mul_add(
-        t115,
-        -t144,
-        mul_add(p.torso_mount_x, -t143, mul_add(p.torso_mount_x, -t18, t115 * t17)),
-    );
-    let t145 = mul_add(s_pitch, -t142, c_pitch * t138);
-    y[3][3] = mul_add(t141, t8, s_roll * t145);
-    y[5][3] = t145;
-    let t146 = mul_add(c_pitch, t142, s_pitch * t138);
-    y[0][0] = mul_add(t141, -t2, mul_add(t9, t145, t10 * t146));
-    y[1][0] = mul_add(t11, t145, mul_add(t141, t1, t12 * t146));
-    y[2][0] = mul_add(t145, -t8, mul_add(s_roll, t141, t146 * t7));
-    y[3][1] = mul_add(s_roll, -t146, t141 * t7);
-    y[3][2] = mul_add(t146, -t8, -t145 * t7);
-    y[4][2] = mul_add(s_pitch, -t145, c_pitch * t146);
-    y[5][1] = -t146;
-    let t147 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
-    y[5][7] = t147;
-    y[5][17] = t147;
-    let t148 = p.torso_mount_x * t147;
-    let t149 = mul_add(
+    let t69 = p.torso_mount_x * t19;
+    let t70 = -p.gravity_z + z_ddot;
+    let t71 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t72 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t73 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
+    let t74 = mul_add(s_roll, t70, c_roll * t72);
+    y[4][1] = s_pitch * t74;
+    y[4][3] = -c_pitch * t74;
+    let t75 = mul_add(s_roll, -t72, c_roll * t70);
+    let t76 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t73, c_pitch * roll_ddot));
+    let t77 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t73, s_pitch * roll_ddot));
+    let t78 = mul_add(s_pitch, -t75, c_pitch * t71);
+    y[3][3] = mul_add(t74, t8, s_roll * t78);
+    y[5][3] = t78;
+    let t79 = mul_add(c_pitch, t75, s_pitch * t71);
+    y[0][0] = mul_add(t74, -t2, mul_add(t9, t78, t10 * t79));
+    y[1][0] = mul_add(t11, t78, mul_add(t74, t1, t12 * t79));
+    y[2][0] = mul_add(t78, -t8, mul_add(s_roll, t74, t79 * t7));
+    y[3][1] = mul_add(s_roll, -t79, t74 * t7);
+    y[3][2] = mul_add(t79, -t8, -t78 * t7);
+    y[4][2] = mul_add(s_pitch, -t78, c_pitch * t79);
+    y[5][1] = -t79;
+    let t80 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
+    y[5][7] = t80;
+    y[5][17] = t80;
+    let t81 = p.torso_mount_x * t80;
+    let t82 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
@@ -890,12 +809,12 @@ pub fn inverse_dynamics_regressor(
             t15,
             mul_add(
                 t22,
-                t147,
-                mul_add(-w_platform_z, t21, -t136) + mul_add(p.torso_mount_z, t147, t145),
+                t80,
+                mul_add(-w_platform_z, t21, -t69) + mul_add(p.torso_mount_z, t80, t78),
             ),
         ),
     );
-    let t150 = mul_add(
+    let t83 = mul_add(
         -2.0 * w_platform_x,
         torso_lift_dot,
         mul_add(
@@ -903,1169 +822,1226 @@ pub fn inverse_dynamics_regressor(
             t18,
             mul_add(
                 t22,
-                -t143,
+                -t76,
                 mul_add(p.torso_mount_x, t17, p.torso_mount_z * t18)
-                    + (t141 + mul_add(p.torso_mount_z, -t143, p.torso_mount_x * t144)),
+                    + (t74 + mul_add(p.torso_mount_z, -t76, p.torso_mount_x * t77)),
             ),
         ),
     );
-    let t151 = (mul_add(t22, -t14, -t22 * t19)
-            + (mul_add(p.torso_mount_z, -t19, w_platform_x * t21) + (t146 - t148)))
+    let t84 = (mul_add(t22, -t14, -t22 * t19)
+            + (mul_add(p.torso_mount_z, -t19, w_platform_x * t21) + (t79 - t81)))
         + torso_lift_ddot;
-    y[0][10] = mul_add(t150, -t2, mul_add(t9, t149, t10 * t151));
-    y[1][10] = mul_add(t11, t149, mul_add(t150, t1, t12 * t151));
-    y[2][10] = mul_add(t149, -t8, mul_add(s_roll, t150, t151 * t7));
-    y[5][10] = mul_add(p.torso_mount_x, -t151, t115 * t149);
-    y[6][10] = t151;
-    let t152 = mul_add(p.left_mount_z, t15, p.left_mount_y * t17)
-        + (t149 + mul_add(p.left_mount_y, -t144, p.left_mount_z * t147));
-    let t153 = mul_add(p.left_mount_y, -t14, w_platform_z * t27)
-        + mul_add(p.left_mount_z, -t143, t150);
-    let t154 = mul_add(p.left_mount_z, -t14, -w_platform_y * t27)
-        + mul_add(p.left_mount_y, t143, t151);
-    let t155 = 0.00000000000000006123233995736766 * t147;
-    let t156 = -t144 + t155;
-    let t157 = 0.00000000000000006123233995736766 * t144;
-    let t158 = mul_add(0.00000000000000006123233995736766, t153, -t154);
-    let t159 = mul_add(0.00000000000000006123233995736766, t154, t153);
-    let t160 = mul_add(
+    y[0][10] = mul_add(t83, -t2, mul_add(t9, t82, t10 * t84));
+    y[1][10] = mul_add(t11, t82, mul_add(t83, t1, t12 * t84));
+    y[2][10] = mul_add(t82, -t8, mul_add(s_roll, t83, t84 * t7));
+    y[6][10] = t84;
+    let t85 = mul_add(p.left_mount_z, t15, p.left_mount_y * t17)
+        + (t82 + mul_add(p.left_mount_y, -t77, p.left_mount_z * t80));
+    let t86 = mul_add(p.left_mount_y, -t14, w_platform_z * t27)
+        + mul_add(p.left_mount_z, -t76, t83);
+    let t87 = mul_add(p.left_mount_z, -t14, -w_platform_y * t27)
+        + mul_add(p.left_mount_y, t76, t84);
+    let t88 = 0.00000000000000006123233995736766 * t80;
+    let t89 = -t77 + t88;
+    let t90 = 0.00000000000000006123233995736766 * t77;
+    let t91 = mul_add(0.00000000000000006123233995736766, t86, -t87);
+    let t92 = mul_add(0.00000000000000006123233995736766, t87, t86);
+    let t93 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t156, c_left_shoulder * t143),
+        mul_add(s_left_shoulder, t89, c_left_shoulder * t76),
     );
-    y[7][26] = mul_add(w_left_shoulder_y, -w_left_shoulder_z, t160);
-    let t161 = c_left_shoulder * t160;
-    let t162 = mul_add(
+    y[7][26] = mul_add(w_left_shoulder_y, -w_left_shoulder_z, t93);
+    let t94 = c_left_shoulder * t93;
+    let t95 = mul_add(
         -left_shoulder_dot,
         w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t143, c_left_shoulder * t156),
+        mul_add(s_left_shoulder, -t76, c_left_shoulder * t89),
     );
-    y[7][28] = t162 + t36;
-    let t163 = s_left_shoulder * t162;
-    let t164 = mul_add(s_left_shoulder, t158, c_left_shoulder * t152);
-    y[7][22] = -t164;
-    let t165 = mul_add(s_left_shoulder, -t152, c_left_shoulder * t158);
-    y[0][20] = mul_add(t81, t164, mul_add(t80, t165, t78 * t159));
-    y[1][20] = mul_add(t95, t164, mul_add(t94, t165, t92 * t159));
-    y[2][20] = mul_add(t37, t164, mul_add(t38, t165, t31 * t159));
-    y[5][20] = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_x,
-        -t159,
-        mul_add(t127, t164, t125 * t165),
-    );
+    y[7][28] = t95 + t36;
+    let t96 = s_left_shoulder * t95;
+    let t97 = mul_add(s_left_shoulder, t91, c_left_shoulder * t85);
+    y[7][22] = -t97;
+    let t98 = mul_add(s_left_shoulder, -t85, c_left_shoulder * t91);
+    y[2][20] = mul_add(t37, t97, mul_add(t38, t98, t31 * t92));
     y[6][20] = mul_add(
         s_left_shoulder,
-        -t164,
-        mul_add(c_left_shoulder, -t165, 0.00000000000000006123233995736766 * t159),
+        -t97,
+        mul_add(c_left_shoulder, -t98, 0.00000000000000006123233995736766 * t92),
     );
-    y[7][21] = t165;
-    let t166 = (t157 + t147) + left_shoulder_ddot;
-    y[7][29] = t166;
-    let t167 = c_left_shoulder * t166;
-    let t168 = s_left_shoulder * t166;
-    let t169 = mul_add(
+    y[7][21] = t98;
+    let t99 = (t90 + t80) + left_shoulder_ddot;
+    y[7][29] = t99;
+    let t100 = c_left_shoulder * t99;
+    let t101 = s_left_shoulder * t99;
+    let t102 = mul_add(
         p.left_elbow_origin_x,
         -t34,
         -w_left_shoulder_z * w_left_shoulder_z * p.left_elbow_origin_x,
     )
-        + t164;
-    let t170 = mul_add(p.left_elbow_origin_x, t32, mul_add(p.left_elbow_origin_x, t166, t165));
-    let t171 = mul_add(p.left_elbow_origin_x, t36, mul_add(p.left_elbow_origin_x, -t162, t159));
-    let t172 = mul_add(
+        + t97;
+    let t103 = mul_add(p.left_elbow_origin_x, t32, mul_add(p.left_elbow_origin_x, t99, t98));
+    let t104 = mul_add(p.left_elbow_origin_x, t36, mul_add(p.left_elbow_origin_x, -t95, t92));
+    let t105 = mul_add(
         left_elbow_dot,
         w_left_elbow_y,
-        mul_add(s_left_elbow, t162, c_left_elbow * t160),
+        mul_add(s_left_elbow, t95, c_left_elbow * t93),
     );
-    let t173 = mul_add(
+    let t106 = mul_add(
         -left_elbow_dot,
         w_left_elbow_x,
-        mul_add(s_left_elbow, -t160, c_left_elbow * t162),
+        mul_add(s_left_elbow, -t93, c_left_elbow * t95),
     );
-    let t174 = mul_add(s_left_elbow, t170, c_left_elbow * t169);
-    y[8][32] = -t174;
-    let t175 = mul_add(s_left_elbow, -t169, c_left_elbow * t170);
-    y[0][30] = mul_add(t83, t174, mul_add(t82, t175, t78 * t171));
-    y[1][30] = mul_add(t97, t174, mul_add(t96, t175, t92 * t171));
-    y[2][30] = mul_add(t46, t174, mul_add(t47, t175, t31 * t171));
-    y[5][30] = mul_add(t129, t174, mul_add(t128, t175, t122 * t171));
-    y[6][30] = mul_add(t135, t174, mul_add(t134, t175, 0.00000000000000006123233995736766 * t171));
-    y[7][30] = mul_add(t174, t42, t175 * t39);
-    y[8][31] = t175;
-    let t176 = t166 + left_elbow_ddot;
-    y[7][39] = t176;
-    y[8][39] = t176;
-    let t177 = mul_add(p.right_mount_z, t15, p.right_mount_y * t17)
-        + (t149 + mul_add(p.right_mount_y, -t144, p.right_mount_z * t147));
-    let t178 = mul_add(p.right_mount_y, -t14, w_platform_z * t50)
-        + mul_add(p.right_mount_z, -t143, t150);
-    let t179 = mul_add(p.right_mount_z, -t14, -w_platform_y * t50)
-        + mul_add(p.right_mount_y, t143, t151);
-    let t180 = t144 + t155;
-    let t181 = mul_add(0.00000000000000006123233995736766, t178, t179);
-    let t182 = mul_add(0.00000000000000006123233995736766, t179, -t178);
-    let t183 = mul_add(
+    let t107 = mul_add(s_left_elbow, t103, c_left_elbow * t102);
+    y[8][32] = -t107;
+    let t108 = mul_add(s_left_elbow, -t102, c_left_elbow * t103);
+    y[2][30] = mul_add(t46, t107, mul_add(t47, t108, t31 * t104));
+    y[7][30] = mul_add(t107, t42, t108 * t39);
+    y[8][31] = t108;
+    let t109 = t99 + left_elbow_ddot;
+    y[7][39] = t109;
+    y[8][39] = t109;
+    let t110 = mul_add(p.right_mount_z, t15, p.right_mount_y * t17)
+        + (t82 + mul_add(p.right_mount_y, -t77, p.right_mount_z * t80));
+    let t111 = mul_add(p.right_mount_y, -t14, w_platform_z * t50)
+        + mul_add(p.right_mount_z, -t76, t83);
+    let t112 = mul_add(p.right_mount_z, -t14, -w_platform_y * t50)
+        + mul_add(p.right_mount_y, t76, t84);
+    let t113 = t77 + t88;
+    let t114 = mul_add(0.00000000000000006123233995736766, t111, t112);
+    let t115 = mul_add(0.00000000000000006123233995736766, t112, -t111);
+    let t116 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t180, c_right_shoulder * t143),
+        mul_add(s_right_shoulder, t113, c_right_shoulder * t76),
     );
-    y[9][46] = mul_add(w_right_shoulder_y, -w_right_shoulder_z, t183);
-    let t184 = c_right_shoulder * t183;
-    let t185 = mul_add(
+    y[9][46] = mul_add(w_right_shoulder_y, -w_right_shoulder_z, t116);
+    let t117 = c_right_shoulder * t116;
+    let t118 = mul_add(
         -right_shoulder_dot,
         w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t143, c_right_shoulder * t180),
+        mul_add(s_right_shoulder, -t76, c_right_shoulder * t113),
     );
-    y[9][48] = t185 + t57;
-    let t186 = s_right_shoulder * t185;
-    let t187 = mul_add(s_right_shoulder, t181, c_right_shoulder * t177);
-    y[9][42] = -t187;
-    let t188 = mul_add(s_right_shoulder, -t177, c_right_shoulder * t181);
-    y[0][40] = mul_add(t75, t187, mul_add(t74, t188, t71 * t182));
-    y[1][40] = mul_add(t89, t187, mul_add(t88, t188, t85 * t182));
-    y[2][40] = mul_add(t58, t187, mul_add(t59, t188, t52 * t182));
-    y[5][40] = mul_add(
-        0.00000000000000006123233995736766 * p.torso_mount_x,
-        -t182,
-        mul_add(t119, t187, t117 * t188),
-    );
+    y[9][48] = t118 + t57;
+    let t119 = s_right_shoulder * t118;
+    let t120 = mul_add(s_right_shoulder, t114, c_right_shoulder * t110);
+    y[9][42] = -t120;
+    let t121 = mul_add(s_right_shoulder, -t110, c_right_shoulder * t114);
+    y[2][40] = mul_add(t58, t120, mul_add(t59, t121, t52 * t115));
     y[6][40] = mul_add(
         s_right_shoulder,
-        t187,
-        mul_add(c_right_shoulder, t188, 0.00000000000000006123233995736766 * t182),
+        t120,
+        mul_add(c_right_shoulder, t121, 0.00000000000000006123233995736766 * t115),
     );
-    y[9][41] = t188;
-    let t189 = (t157 - t147) + right_shoulder_ddot;
-    y[9][49] = t189;
-    let t190 = c_right_shoulder * t189;
-    let t191 = s_right_shoulder * t189;
-    let t192 = mul_add(
+    y[9][41] = t121;
+    let t122 = (t90 - t80) + right_shoulder_ddot;
+    y[9][49] = t122;
+    let t123 = c_right_shoulder * t122;
+    let t124 = s_right_shoulder * t122;
+    let t125 = mul_add(
         p.right_elbow_origin_x,
         -t55,
         -w_right_shoulder_z * w_right_shoulder_z * p.right_elbow_origin_x,
     )
-        + t187;
-    let t193 = mul_add(p.right_elbow_origin_x, t53, mul_add(p.right_elbow_origin_x, t189, t188));
-    let t194 = mul_add(p.right_elbow_origin_x, t57, mul_add(p.right_elbow_origin_x, -t185, t182));
-    let t195 = mul_add(
+        + t120;
+    let t126 = mul_add(p.right_elbow_origin_x, t53, mul_add(p.right_elbow_origin_x, t122, t121));
+    let t127 = mul_add(p.right_elbow_origin_x, t57, mul_add(p.right_elbow_origin_x, -t118, t115));
+    let t128 = mul_add(
         right_elbow_dot,
         w_right_elbow_y,
-        mul_add(s_right_elbow, t185, c_right_elbow * t183),
+        mul_add(s_right_elbow, t118, c_right_elbow * t116),
     );
-    let t196 = mul_add(
+    let t129 = mul_add(
         -right_elbow_dot,
         w_right_elbow_x,
-        mul_add(s_right_elbow, -t183, c_right_elbow * t185),
+        mul_add(s_right_elbow, -t116, c_right_elbow * t118),
     );
-    let t197 = mul_add(s_right_elbow, t193, c_right_elbow * t192);
-    y[10][52] = -t197;
-    let t198 = mul_add(s_right_elbow, -t192, c_right_elbow * t193);
-    y[0][50] = mul_add(t77, t197, mul_add(t76, t198, t71 * t194));
-    y[1][50] = mul_add(t91, t197, mul_add(t90, t198, t85 * t194));
-    y[2][50] = mul_add(t67, t197, mul_add(t68, t198, t52 * t194));
-    y[5][50] = mul_add(t121, t197, mul_add(t120, t198, t113 * t194));
-    y[6][50] = mul_add(t133, t197, mul_add(t132, t198, 0.00000000000000006123233995736766 * t194));
-    y[9][50] = mul_add(t197, t63, t198 * t60);
-    y[10][51] = t198;
-    let t199 = t189 + right_elbow_ddot;
-    y[9][59] = t199;
-    y[10][59] = t199;
-    let t200 = mul_add(p.rear_right_point_z, -t8, -p.rear_right_point_x * t7);
-    y[5][70] = -t200;
-    let t201 = mul_add(p.rear_left_point_z, -t8, -p.rear_left_point_x * t7);
-    y[5][67] = -t201;
-    let t202 = mul_add(p.front_right_point_z, -t8, -p.front_right_point_x * t7);
-    y[5][64] = -t202;
-    let t203 = mul_add(p.front_left_point_z, -t8, -p.front_left_point_x * t7);
-    y[5][61] = -t203;
-    let t204 = t15;
-    y[5][4] = t204;
-    y[5][14] = t204;
-    y[6][11] = -t147 + t204;
-    let t205 = mul_add(w_right_elbow_x, -t76, w_right_elbow_y * t77);
-    let t206 = mul_add(w_right_elbow_z, -t77, w_right_elbow_x * t71);
+    let t130 = mul_add(s_right_elbow, t126, c_right_elbow * t125);
+    y[10][52] = -t130;
+    let t131 = mul_add(s_right_elbow, -t125, c_right_elbow * t126);
+    y[2][50] = mul_add(t67, t130, mul_add(t68, t131, t52 * t127));
+    y[9][50] = mul_add(t130, t63, t131 * t60);
+    y[10][51] = t131;
+    let t132 = t122 + right_elbow_ddot;
+    y[9][59] = t132;
+    y[10][59] = t132;
+    let t133 = mul_add(p.rear_right_point_z, -t8, -p.rear_right_point_x * t7);
+    y[5][70] = -t133;
+    let t134 = mul_add(p.rear_left_point_z, -t8, -p.rear_left_point_x * t7);
+    y[5][67] = -t134;
+    let t135 = mul_add(p.front_right_point_z, -t8, -p.front_right_point_x * t7);
+    y[5][64] = -t135;
+    let t136 = mul_add(p.front_left_point_z, -t8, -p.front_left_point_x * t7);
+    y[5][61] = -t136;
+    let t137 = t15;
+    y[5][4] = t137;
+    y[5][14] = t137;
+    y[6][11] = -t80 + t137;
+    let t138 = t14;
+    y[6][13] = -t19 - t138;
+    let t139 = mul_add(c_pitch, -s_right_shoulder, s_pitch * c_right_shoulder);
+    let t140 = mul_add(s_pitch, s_right_shoulder, c_pitch * c_right_shoulder);
+    let t141 = mul_add(s_right_elbow, -t140, c_right_elbow * t139);
+    let t142 = mul_add(s_right_elbow, t139, c_right_elbow * t140);
+    let t143 = mul_add(c_pitch, -s_left_shoulder, -s_pitch * c_left_shoulder);
+    let t144 = mul_add(s_pitch, -s_left_shoulder, c_pitch * c_left_shoulder);
+    let t145 = mul_add(s_left_elbow, -t144, c_left_elbow * t143);
+    let t146 = mul_add(s_left_elbow, t143, c_left_elbow * t144);
+    let t147 = 0.00000000000000006123233995736766 * (t61 - t65);
+    let t148 = 0.00000000000000006123233995736766 * (t62 + t64);
+    let t149 = 0.00000000000000006123233995736766 * (t40 - t44);
+    let t150 = 0.00000000000000006123233995736766 * (t41 + t43);
+    let t151 = 0.00000000000000006123233995736766 * t5;
+    let t152 = -t151 - t10;
+    let t153 = 0.00000000000000006123233995736766 * t10;
+    let t154 = -t5 + t153;
+    let t155 = 0.00000000000000006123233995736766 * t6;
+    let t156 = t155 - t12;
+    let t157 = 0.00000000000000006123233995736766 * t12;
+    let t158 = t6 + t157;
+    let t159 = mul_add(s_left_shoulder, t152, t9 * c_left_shoulder);
+    let t160 = mul_add(t9, -s_left_shoulder, c_left_shoulder * t152);
+    y[0][20] = mul_add(t97, t159, mul_add(t98, t160, t92 * t154));
+    let t161 = mul_add(s_left_shoulder, t156, t11 * c_left_shoulder);
+    let t162 = mul_add(t11, -s_left_shoulder, c_left_shoulder * t156);
+    y[1][20] = mul_add(t97, t161, mul_add(t98, t162, t92 * t158));
+    let t163 = mul_add(s_left_elbow, t160, c_left_elbow * t159);
+    let t164 = mul_add(s_left_elbow, -t159, c_left_elbow * t160);
+    y[0][30] = mul_add(t107, t163, mul_add(t108, t164, t104 * t154));
+    let t165 = mul_add(s_left_elbow, t162, c_left_elbow * t161);
+    let t166 = mul_add(s_left_elbow, -t161, c_left_elbow * t162);
+    y[1][30] = mul_add(t107, t165, mul_add(t108, t166, t104 * t158));
+    let t167 = -t151 + t10;
+    let t168 = t5 + t153;
+    let t169 = t155 + t12;
+    let t170 = -t6 + t157;
+    let t171 = mul_add(s_right_shoulder, t167, t9 * c_right_shoulder);
+    let t172 = mul_add(t9, -s_right_shoulder, c_right_shoulder * t167);
+    y[0][40] = mul_add(t120, t171, mul_add(t121, t172, t115 * t168));
+    let t173 = mul_add(s_right_shoulder, t169, t11 * c_right_shoulder);
+    let t174 = mul_add(t11, -s_right_shoulder, c_right_shoulder * t169);
+    y[1][40] = mul_add(t120, t173, mul_add(t121, t174, t115 * t170));
+    let t175 = mul_add(s_right_elbow, t172, c_right_elbow * t171);
+    let t176 = mul_add(s_right_elbow, -t171, c_right_elbow * t172);
+    y[0][50] = mul_add(t130, t175, mul_add(t131, t176, t127 * t168));
+    let t177 = mul_add(s_right_elbow, t174, c_right_elbow * t173);
+    let t178 = mul_add(s_right_elbow, -t173, c_right_elbow * t174);
+    y[1][50] = mul_add(t130, t177, mul_add(t131, t178, t127 * t170));
+    let t179 = mul_add(w_right_elbow_x, -t176, w_right_elbow_y * t175);
+    let t180 = mul_add(w_right_elbow_z, -t175, w_right_elbow_x * t168);
     y[0][51] = mul_add(
-        t71,
-        -t196,
-        mul_add(w_right_elbow_y, -t205, mul_add(t76, t199, w_right_elbow_z * t206)),
+        t129,
+        -t168,
+        mul_add(w_right_elbow_y, -t179, mul_add(t132, t176, w_right_elbow_z * t180)),
     );
-    let t207 = mul_add(w_right_elbow_y, -t71, w_right_elbow_z * t76);
+    let t181 = mul_add(w_right_elbow_y, -t168, w_right_elbow_z * t176);
     y[0][52] = mul_add(
-        t77,
-        -t199,
-        mul_add(w_right_elbow_z, -t207, mul_add(t71, t195, w_right_elbow_x * t205)),
+        t132,
+        -t175,
+        mul_add(w_right_elbow_z, -t181, mul_add(t128, t168, w_right_elbow_x * t179)),
     );
     y[0][53] = mul_add(
-        t76,
-        -t195,
-        mul_add(w_right_elbow_x, -t206, mul_add(t77, t196, w_right_elbow_y * t207)),
+        t128,
+        -t176,
+        mul_add(w_right_elbow_x, -t180, mul_add(t129, t175, w_right_elbow_y * t181)),
     );
-    let t208 = mul_add(w_right_shoulder_x, -t74, w_right_shoulder_y * t75);
-    let t209 = mul_add(w_right_shoulder_z, -t75, w_right_shoulder_x * t71);
+    let t182 = mul_add(w_right_shoulder_x, -t172, w_right_shoulder_y * t171);
+    let t183 = mul_add(w_right_shoulder_z, -t171, w_right_shoulder_x * t168);
     y[0][41] = mul_add(
-        t71,
-        -t185,
-        mul_add(w_right_shoulder_y, -t208, mul_add(t74, t189, w_right_shoulder_z * t209)),
+        t118,
+        -t168,
+        mul_add(w_right_shoulder_y, -t182, mul_add(t122, t172, w_right_shoulder_z * t183)),
     );
-    let t210 = mul_add(w_right_shoulder_y, -t71, w_right_shoulder_z * t74);
+    let t184 = mul_add(w_right_shoulder_y, -t168, w_right_shoulder_z * t172);
     y[0][42] = mul_add(
-        t75,
-        -t189,
-        mul_add(w_right_shoulder_z, -t210, mul_add(t71, t183, w_right_shoulder_x * t208)),
+        t122,
+        -t171,
+        mul_add(w_right_shoulder_z, -t184, mul_add(t116, t168, w_right_shoulder_x * t182)),
     );
     y[0][43] = mul_add(
-        t74,
-        -t183,
-        mul_add(w_right_shoulder_x, -t209, mul_add(t75, t185, w_right_shoulder_y * t210)),
+        t116,
+        -t172,
+        mul_add(w_right_shoulder_x, -t183, mul_add(t118, t171, w_right_shoulder_y * t184)),
     );
-    let t211 = mul_add(w_left_elbow_x, -t82, w_left_elbow_y * t83);
-    let t212 = mul_add(w_left_elbow_z, -t83, w_left_elbow_x * t78);
+    let t185 = mul_add(w_left_elbow_x, -t164, w_left_elbow_y * t163);
+    let t186 = mul_add(w_left_elbow_z, -t163, w_left_elbow_x * t154);
     y[0][31] = mul_add(
-        t78,
-        -t173,
-        mul_add(w_left_elbow_y, -t211, mul_add(t82, t176, w_left_elbow_z * t212)),
+        t106,
+        -t154,
+        mul_add(w_left_elbow_y, -t185, mul_add(t109, t164, w_left_elbow_z * t186)),
     );
-    let t213 = mul_add(w_left_elbow_y, -t78, w_left_elbow_z * t82);
+    let t187 = mul_add(w_left_elbow_y, -t154, w_left_elbow_z * t164);
     y[0][32] = mul_add(
-        t83,
-        -t176,
-        mul_add(w_left_elbow_z, -t213, mul_add(t78, t172, w_left_elbow_x * t211)),
+        t109,
+        -t163,
+        mul_add(w_left_elbow_z, -t187, mul_add(t105, t154, w_left_elbow_x * t185)),
     );
     y[0][33] = mul_add(
-        t82,
-        -t172,
-        mul_add(w_left_elbow_x, -t212, mul_add(t83, t173, w_left_elbow_y * t213)),
+        t105,
+        -t164,
+        mul_add(w_left_elbow_x, -t186, mul_add(t106, t163, w_left_elbow_y * t187)),
     );
-    let t214 = mul_add(w_left_shoulder_x, -t80, w_left_shoulder_y * t81);
-    let t215 = mul_add(w_left_shoulder_z, -t81, w_left_shoulder_x * t78);
+    let t188 = mul_add(w_left_shoulder_x, -t160, w_left_shoulder_y * t159);
+    let t189 = mul_add(w_left_shoulder_z, -t159, w_left_shoulder_x * t154);
     y[0][21] = mul_add(
-        t78,
-        -t162,
-        mul_add(w_left_shoulder_y, -t214, mul_add(t80, t166, w_left_shoulder_z * t215)),
+        t95,
+        -t154,
+        mul_add(w_left_shoulder_y, -t188, mul_add(t99, t160, w_left_shoulder_z * t189)),
     );
-    let t216 = mul_add(w_left_shoulder_y, -t78, w_left_shoulder_z * t80);
+    let t190 = mul_add(w_left_shoulder_y, -t154, w_left_shoulder_z * t160);
     y[0][22] = mul_add(
-        t81,
-        -t166,
-        mul_add(w_left_shoulder_z, -t216, mul_add(t78, t160, w_left_shoulder_x * t214)),
+        t99,
+        -t159,
+        mul_add(w_left_shoulder_z, -t190, mul_add(t93, t154, w_left_shoulder_x * t188)),
     );
     y[0][23] = mul_add(
-        t80,
+        t93,
         -t160,
-        mul_add(w_left_shoulder_x, -t215, mul_add(t81, t162, w_left_shoulder_y * t216)),
+        mul_add(w_left_shoulder_x, -t189, mul_add(t95, t159, w_left_shoulder_y * t190)),
     );
-    let t217 = mul_add(t9, w_platform_y, w_platform_x * t2);
-    let t218 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
-    let t219 = mul_add(w_platform_z, -t2, -t10 * w_platform_y);
-    let t220 = mul_add(
+    let t191 = mul_add(t9, w_platform_y, w_platform_x * t2);
+    let t192 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
+    let t193 = mul_add(w_platform_z, -t2, -t10 * w_platform_y);
+    let t194 = mul_add(
         w_platform_x,
-        -t218,
-        mul_add(t9, t147, mul_add(t143, t2, w_platform_y * t219)),
+        -t192,
+        mul_add(t9, t80, mul_add(t76, t2, w_platform_y * t193)),
     );
-    y[0][3] = t220;
-    y[0][13] = t220;
-    let t221 = mul_add(
+    y[0][3] = t194;
+    y[0][13] = t194;
+    let t195 = mul_add(
         t9,
-        -t144,
-        mul_add(w_platform_z, -t219, mul_add(t10, t143, w_platform_x * t217)),
+        -t77,
+        mul_add(w_platform_z, -t193, mul_add(t10, t76, w_platform_x * t191)),
     );
-    y[0][2] = t221;
-    y[0][12] = t221;
-    let t222 = mul_add(
-        t144,
+    y[0][2] = t195;
+    y[0][12] = t195;
+    let t196 = mul_add(
+        t77,
         -t2,
-        mul_add(t10, -t147, mul_add(w_platform_y, -t217, w_platform_z * t218)),
+        mul_add(t10, -t80, mul_add(w_platform_y, -t191, w_platform_z * t192)),
     );
-    y[0][1] = t222;
-    y[0][11] = t222;
-    let t223 = mul_add(w_right_elbow_x, -t90, w_right_elbow_y * t91);
-    let t224 = mul_add(w_right_elbow_z, -t91, w_right_elbow_x * t85);
+    y[0][1] = t196;
+    y[0][11] = t196;
+    let t197 = mul_add(w_right_elbow_x, -t178, w_right_elbow_y * t177);
+    let t198 = mul_add(w_right_elbow_z, -t177, w_right_elbow_x * t170);
     y[1][51] = mul_add(
-        t85,
-        -t196,
-        mul_add(w_right_elbow_y, -t223, mul_add(t90, t199, w_right_elbow_z * t224)),
+        t129,
+        -t170,
+        mul_add(w_right_elbow_y, -t197, mul_add(t132, t178, w_right_elbow_z * t198)),
     );
-    let t225 = mul_add(w_right_elbow_y, -t85, w_right_elbow_z * t90);
+    let t199 = mul_add(w_right_elbow_y, -t170, w_right_elbow_z * t178);
     y[1][52] = mul_add(
-        t91,
-        -t199,
-        mul_add(w_right_elbow_z, -t225, mul_add(t85, t195, w_right_elbow_x * t223)),
+        t132,
+        -t177,
+        mul_add(w_right_elbow_z, -t199, mul_add(t128, t170, w_right_elbow_x * t197)),
     );
     y[1][53] = mul_add(
-        t90,
-        -t195,
-        mul_add(w_right_elbow_x, -t224, mul_add(t91, t196, w_right_elbow_y * t225)),
+        t128,
+        -t178,
+        mul_add(w_right_elbow_x, -t198, mul_add(t129, t177, w_right_elbow_y * t199)),
     );
-    let t226 = mul_add(w_right_shoulder_x, -t88, w_right_shoulder_y * t89);
-    let t227 = mul_add(w_right_shoulder_z, -t89, w_right_shoulder_x * t85);
+    let t200 = mul_add(w_right_shoulder_x, -t174, w_right_shoulder_y * t173);
+    let t201 = mul_add(w_right_shoulder_z, -t173, w_right_shoulder_x * t170);
     y[1][41] = mul_add(
-        t85,
-        -t185,
-        mul_add(w_right_shoulder_y, -t226, mul_add(t88, t189, w_right_shoulder_z * t227)),
+        t118,
+        -t170,
+        mul_add(w_right_shoulder_y, -t200, mul_add(t122, t174, w_right_shoulder_z * t201)),
     );
-    let t228 = mul_add(w_right_shoulder_y, -t85, w_right_shoulder_z * t88);
+    let t202 = mul_add(w_right_shoulder_y, -t170, w_right_shoulder_z * t174);
     y[1][42] = mul_add(
-        t89,
-        -t189,
-        mul_add(w_right_shoulder_z, -t228, mul_add(t85, t183, w_right_shoulder_x * t226)),
+        t122,
+        -t173,
+        mul_add(w_right_shoulder_z, -t202, mul_add(t116, t170, w_right_shoulder_x * t200)),
     );
     y[1][43] = mul_add(
-        t88,
-        -t183,
-        mul_add(w_right_shoulder_x, -t227, mul_add(t89, t185, w_right_shoulder_y * t228)),
+        t116,
+        -t174,
+        mul_add(w_right_shoulder_x, -t201, mul_add(t118, t173, w_right_shoulder_y * t202)),
     );
-    let t229 = mul_add(w_left_elbow_x, -t96, w_left_elbow_y * t97);
-    let t230 = mul_add(w_left_elbow_z, -t97, w_left_elbow_x * t92);
+    let t203 = mul_add(w_left_elbow_x, -t166, w_left_elbow_y * t165);
+    let t204 = mul_add(w_left_elbow_z, -t165, w_left_elbow_x * t158);
     y[1][31] = mul_add(
-        t92,
-        -t173,
-        mul_add(w_left_elbow_y, -t229, mul_add(t96, t176, w_left_elbow_z * t230)),
+        t106,
+        -t158,
+        mul_add(w_left_elbow_y, -t203, mul_add(t109, t166, w_left_elbow_z * t204)),
     );
-    let t231 = mul_add(w_left_elbow_y, -t92, w_left_elbow_z * t96);
+    let t205 = mul_add(w_left_elbow_y, -t158, w_left_elbow_z * t166);
     y[1][32] = mul_add(
-        t97,
-        -t176,
-        mul_add(w_left_elbow_z, -t231, mul_add(t92, t172, w_left_elbow_x * t229)),
+        t109,
+        -t165,
+        mul_add(w_left_elbow_z, -t205, mul_add(t105, t158, w_left_elbow_x * t203)),
     );
     y[1][33] = mul_add(
-        t96,
-        -t172,
-        mul_add(w_left_elbow_x, -t230, mul_add(t97, t173, w_left_elbow_y * t231)),
-    );
-    let t232 = mul_add(w_left_shoulder_x, -t94, w_left_shoulder_y * t95);
-    let t233 = mul_add(w_left_shoulder_z, -t95, w_left_shoulder_x * t92);
-    y[1][21] = mul_add(
-        t92,
-        -t162,
-        mul_add(w_left_shoulder_y, -t232, mul_add(t94, t166, w_left_shoulder_z * t233)),
-    );
-    let t234 = mul_add(w_left_shoulder_y, -t92, w_left_shoulder_z * t94);
-    y[1][22] = mul_add(
-        t95,
+        t105,
         -t166,
-        mul_add(w_left_shoulder_z, -t234, mul_add(t92, t160, w_left_shoulder_x * t232)),
+        mul_add(w_left_elbow_x, -t204, mul_add(t106, t165, w_left_elbow_y * t205)),
+    );
+    let t206 = mul_add(w_left_shoulder_x, -t162, w_left_shoulder_y * t161);
+    let t207 = mul_add(w_left_shoulder_z, -t161, w_left_shoulder_x * t158);
+    y[1][21] = mul_add(
+        t95,
+        -t158,
+        mul_add(w_left_shoulder_y, -t206, mul_add(t99, t162, w_left_shoulder_z * t207)),
+    );
+    let t208 = mul_add(w_left_shoulder_y, -t158, w_left_shoulder_z * t162);
+    y[1][22] = mul_add(
+        t99,
+        -t161,
+        mul_add(w_left_shoulder_z, -t208, mul_add(t93, t158, w_left_shoulder_x * t206)),
     );
     y[1][23] = mul_add(
-        t94,
-        -t160,
-        mul_add(w_left_shoulder_x, -t233, mul_add(t95, t162, w_left_shoulder_y * t234)),
+        t93,
+        -t162,
+        mul_add(w_left_shoulder_x, -t207, mul_add(t95, t161, w_left_shoulder_y * t208)),
     );
-    let t235 = mul_add(w_platform_x, -t1, t11 * w_platform_y);
-    let t236 = mul_add(t11, -w_platform_z, t12 * w_platform_x);
-    let t237 = mul_add(t12, -w_platform_y, w_platform_z * t1);
-    let t238 = mul_add(
-        t143,
+    let t209 = mul_add(w_platform_x, -t1, t11 * w_platform_y);
+    let t210 = mul_add(t11, -w_platform_z, t12 * w_platform_x);
+    let t211 = mul_add(t12, -w_platform_y, w_platform_z * t1);
+    let t212 = mul_add(
+        t76,
         -t1,
-        mul_add(w_platform_x, -t236, mul_add(t11, t147, w_platform_y * t237)),
+        mul_add(w_platform_x, -t210, mul_add(t11, t80, w_platform_y * t211)),
     );
-    y[1][3] = t238;
-    y[1][13] = t238;
-    let t239 = mul_add(
+    y[1][3] = t212;
+    y[1][13] = t212;
+    let t213 = mul_add(
         t11,
-        -t144,
-        mul_add(w_platform_z, -t237, mul_add(t12, t143, w_platform_x * t235)),
+        -t77,
+        mul_add(w_platform_z, -t211, mul_add(t12, t76, w_platform_x * t209)),
     );
-    y[1][2] = t239;
-    y[1][12] = t239;
-    let t240 = mul_add(
+    y[1][2] = t213;
+    y[1][12] = t213;
+    let t214 = mul_add(
         t12,
-        -t147,
-        mul_add(w_platform_y, -t235, mul_add(t144, t1, w_platform_z * t236)),
+        -t80,
+        mul_add(w_platform_y, -t209, mul_add(t77, t1, w_platform_z * t210)),
     );
-    y[1][1] = t240;
-    y[1][11] = t240;
-    let t241 = mul_add(w_right_elbow_x, -t68, w_right_elbow_y * t67);
-    y[3][59] = mul_add(t52, t199, w_right_elbow_z * t241);
-    let t242 = mul_add(w_right_elbow_z, -t67, t52 * w_right_elbow_x);
-    y[3][57] = mul_add(t68, t196, w_right_elbow_y * t242);
-    let t243 = mul_add(t52, -w_right_elbow_y, w_right_elbow_z * t68);
-    y[3][54] = mul_add(t67, t195, w_right_elbow_x * t243);
-    let t244 = mul_add(t52, t195, w_right_elbow_x * t241);
-    let t245 = mul_add(t68, t199, w_right_elbow_z * t242);
-    let t246 = mul_add(t67, t196, w_right_elbow_y * t243);
-    let t247 = mul_add(w_right_shoulder_x, -t59, w_right_shoulder_y * t58);
-    y[3][49] = mul_add(t52, t189, w_right_shoulder_z * t247);
-    let t248 = mul_add(w_right_shoulder_z, -t58, t52 * w_right_shoulder_x);
-    y[3][47] = mul_add(t59, t185, w_right_shoulder_y * t248);
-    let t249 = mul_add(t52, -w_right_shoulder_y, w_right_shoulder_z * t59);
-    y[3][44] = mul_add(t58, t183, w_right_shoulder_x * t249);
-    let t250 = mul_add(t52, t183, w_right_shoulder_x * t247);
-    let t251 = mul_add(t59, t189, w_right_shoulder_z * t248);
-    let t252 = mul_add(t58, t185, w_right_shoulder_y * t249);
-    let t253 = mul_add(w_left_elbow_x, -t47, w_left_elbow_y * t46);
-    y[3][39] = mul_add(t31, t176, w_left_elbow_z * t253);
-    let t254 = mul_add(w_left_elbow_z, -t46, t31 * w_left_elbow_x);
-    y[3][37] = mul_add(t47, t173, w_left_elbow_y * t254);
-    let t255 = mul_add(t31, -w_left_elbow_y, w_left_elbow_z * t47);
-    y[3][34] = mul_add(t46, t172, w_left_elbow_x * t255);
-    let t256 = mul_add(t31, t172, w_left_elbow_x * t253);
-    let t257 = mul_add(t47, t176, w_left_elbow_z * t254);
-    let t258 = mul_add(t46, t173, w_left_elbow_y * t255);
-    let t259 = mul_add(w_left_shoulder_x, -t38, w_left_shoulder_y * t37);
-    y[3][29] = mul_add(t31, t166, w_left_shoulder_z * t259);
-    let t260 = mul_add(w_left_shoulder_z, -t37, t31 * w_left_shoulder_x);
-    y[3][27] = mul_add(t38, t162, w_left_shoulder_y * t260);
-    let t261 = mul_add(t31, -w_left_shoulder_y, w_left_shoulder_z * t38);
-    y[3][24] = mul_add(t37, t160, w_left_shoulder_x * t261);
-    let t262 = mul_add(t31, t160, w_left_shoulder_x * t259);
-    let t263 = mul_add(t38, t166, w_left_shoulder_z * t260);
-    let t264 = mul_add(t37, t162, w_left_shoulder_y * t261);
-    let t265 = mul_add(w_platform_y, -t8, -s_roll * w_platform_x);
-    let t266 = mul_add(w_platform_z, t8, w_platform_x * t7);
-    let t267 = mul_add(w_platform_y, -t7, s_roll * w_platform_z);
-    let t268 = mul_add(t143, t7, w_platform_x * t265);
-    let t269 = mul_add(s_roll, t144, w_platform_z * t266);
-    let t270 = mul_add(t68, t195, w_right_elbow_x * t242);
-    y[2][53] = t246 - t270;
-    y[3][55] = t246 + t270;
-    let t271 = mul_add(t67, t199, w_right_elbow_z * t243);
-    y[2][52] = t244 - t271;
-    y[3][56] = t244 + t271;
-    let t272 = mul_add(t52, t196, w_right_elbow_y * t241);
-    y[2][51] = t245 - t272;
-    y[3][58] = t245 + t272;
-    let t273 = mul_add(t59, t183, w_right_shoulder_x * t248);
-    y[2][43] = t252 - t273;
-    y[3][45] = t252 + t273;
-    let t274 = mul_add(t58, t189, w_right_shoulder_z * t249);
-    y[2][42] = t250 - t274;
-    y[3][46] = t250 + t274;
-    let t275 = mul_add(t52, t185, w_right_shoulder_y * t247);
-    y[2][41] = t251 - t275;
-    y[3][48] = t251 + t275;
-    let t276 = mul_add(t47, t172, w_left_elbow_x * t254);
-    y[2][33] = t258 - t276;
-    y[3][35] = t258 + t276;
-    let t277 = mul_add(t46, t176, w_left_elbow_z * t255);
-    y[2][32] = t256 - t277;
-    y[3][36] = t256 + t277;
-    let t278 = mul_add(t31, t173, w_left_elbow_y * t253);
-    y[2][31] = t257 - t278;
-    y[3][38] = t257 + t278;
-    let t279 = mul_add(t38, t160, w_left_shoulder_x * t260);
-    y[2][23] = t264 - t279;
-    y[3][25] = t264 + t279;
-    let t280 = mul_add(t37, t166, w_left_shoulder_z * t261);
-    y[2][22] = t262 - t280;
-    y[3][26] = t262 + t280;
-    let t281 = mul_add(t31, t162, w_left_shoulder_y * t259);
-    y[2][21] = t263 - t281;
-    y[3][28] = t263 + t281;
-    let t282 = mul_add(s_roll, t143, w_platform_x * t266);
-    let t283 = mul_add(t147, -t8, w_platform_y * t267);
-    let t284 = t283 - t282;
-    y[2][3] = t284;
-    y[2][13] = t284;
-    let t285 = mul_add(w_platform_z, -t267, t144 * t8);
-    let t286 = t268 + t285;
-    y[2][2] = t286;
-    y[2][12] = t286;
-    let t287 = mul_add(t147, t7, w_platform_y * t265);
-    let t288 = t269 - t287;
-    y[2][1] = t288;
-    y[2][11] = t288;
-    let t289 = mul_add(t22, t8, mul_add(p.torso_mount_z, t8, p.torso_mount_x * t7));
-    y[3][10] = mul_add(t151, -t20, mul_add(t100, t149, t150 * t289));
-    let t290 = mul_add(p.left_mount_z, t8, t289);
-    let t291 = mul_add(0.00000000000000006123233995736766, t290, -t101);
-    let t292 = mul_add(p.left_mount_y, -t7, mul_add(s_roll, p.left_mount_z, t100));
-    let t293 = mul_add(0.00000000000000006123233995736766, t101, t290);
-    let t294 = mul_add(s_left_shoulder, -t292, c_left_shoulder * t291);
-    let t295 = mul_add(c_left_shoulder, t292, s_left_shoulder * t291);
-    y[3][20] = mul_add(t164, t295, mul_add(t165, t294, t159 * t293));
-    let t296 = mul_add(t31, p.left_elbow_origin_x, t294);
-    let t297 = mul_add(p.right_mount_z, t8, t289);
-    let t298 = mul_add(0.00000000000000006123233995736766, t297, t99);
-    let t299 = mul_add(p.right_mount_y, -t7, mul_add(s_roll, p.right_mount_z, t100));
-    let t300 = mul_add(0.00000000000000006123233995736766, t99, -t297);
-    let t301 = mul_add(s_right_shoulder, -t299, c_right_shoulder * t298);
-    let t302 = mul_add(c_right_shoulder, t299, s_right_shoulder * t298);
-    y[3][40] = mul_add(t187, t302, mul_add(t188, t301, t182 * t300));
-    let t303 = mul_add(t52, p.right_elbow_origin_x, t301);
-    let t304 = mul_add(-t59, p.right_elbow_origin_x, t300);
-    let t305 = mul_add(s_right_elbow, -t302, c_right_elbow * t303);
-    let t306 = mul_add(c_right_elbow, t302, s_right_elbow * t303);
-    y[3][50] = mul_add(t197, t306, mul_add(t198, t305, t194 * t304));
-    let t307 = mul_add(w_right_elbow_x, -t305, w_right_elbow_y * t306);
-    let t308 = mul_add(w_right_elbow_z, -t306, w_right_elbow_x * t304);
-    y[3][51] = mul_add(t68, -t194, mul_add(t199, t305, mul_add(w_right_elbow_z, t308, t52 * t198)))
-        - mul_add(t196, t304, w_right_elbow_y * t307);
-    let t309 = mul_add(w_right_elbow_y, -t304, w_right_elbow_z * t305);
-    y[3][52] = mul_add(t52, -t197, mul_add(t195, t304, mul_add(w_right_elbow_x, t307, t67 * t194)))
-        - mul_add(t199, t306, w_right_elbow_z * t309);
-    y[3][53] = mul_add(t67, -t198, mul_add(t196, t306, mul_add(w_right_elbow_y, t309, t68 * t197)))
-        - mul_add(t195, t305, w_right_elbow_x * t308);
-    let t310 = mul_add(w_right_shoulder_x, -t301, w_right_shoulder_y * t302);
-    let t311 = mul_add(w_right_shoulder_z, -t302, w_right_shoulder_x * t300);
+    y[1][1] = t214;
+    y[1][11] = t214;
+    let t215 = mul_add(w_right_elbow_x, -t68, w_right_elbow_y * t67);
+    y[3][59] = mul_add(t52, t132, w_right_elbow_z * t215);
+    let t216 = mul_add(w_right_elbow_z, -t67, t52 * w_right_elbow_x);
+    y[3][57] = mul_add(t68, t129, w_right_elbow_y * t216);
+    let t217 = mul_add(t52, -w_right_elbow_y, w_right_elbow_z * t68);
+    y[3][54] = mul_add(t67, t128, w_right_elbow_x * t217);
+    let t218 = mul_add(t52, t128, w_right_elbow_x * t215);
+    let t219 = mul_add(t68, t132, w_right_elbow_z * t216);
+    let t220 = mul_add(t67, t129, w_right_elbow_y * t217);
+    let t221 = mul_add(w_right_shoulder_x, -t59, w_right_shoulder_y * t58);
+    y[3][49] = mul_add(t52, t122, w_right_shoulder_z * t221);
+    let t222 = mul_add(w_right_shoulder_z, -t58, t52 * w_right_shoulder_x);
+    y[3][47] = mul_add(t59, t118, w_right_shoulder_y * t222);
+    let t223 = mul_add(t52, -w_right_shoulder_y, w_right_shoulder_z * t59);
+    y[3][44] = mul_add(t58, t116, w_right_shoulder_x * t223);
+    let t224 = mul_add(t52, t116, w_right_shoulder_x * t221);
+    let t225 = mul_add(t59, t122, w_right_shoulder_z * t222);
+    let t226 = mul_add(t58, t118, w_right_shoulder_y * t223);
+    let t227 = mul_add(w_left_elbow_x, -t47, w_left_elbow_y * t46);
+    y[3][39] = mul_add(t31, t109, w_left_elbow_z * t227);
+    let t228 = mul_add(w_left_elbow_z, -t46, t31 * w_left_elbow_x);
+    y[3][37] = mul_add(t47, t106, w_left_elbow_y * t228);
+    let t229 = mul_add(t31, -w_left_elbow_y, w_left_elbow_z * t47);
+    y[3][34] = mul_add(t46, t105, w_left_elbow_x * t229);
+    let t230 = mul_add(t31, t105, w_left_elbow_x * t227);
+    let t231 = mul_add(t47, t109, w_left_elbow_z * t228);
+    let t232 = mul_add(t46, t106, w_left_elbow_y * t229);
+    let t233 = mul_add(w_left_shoulder_x, -t38, w_left_shoulder_y * t37);
+    y[3][29] = mul_add(t31, t99, w_left_shoulder_z * t233);
+    let t234 = mul_add(w_left_shoulder_z, -t37, t31 * w_left_shoulder_x);
+    y[3][27] = mul_add(t38, t95, w_left_shoulder_y * t234);
+    let t235 = mul_add(t31, -w_left_shoulder_y, w_left_shoulder_z * t38);
+    y[3][24] = mul_add(t37, t93, w_left_shoulder_x * t235);
+    let t236 = mul_add(t31, t93, w_left_shoulder_x * t233);
+    let t237 = mul_add(t38, t99, w_left_shoulder_z * t234);
+    let t238 = mul_add(t37, t95, w_left_shoulder_y * t235);
+    let t239 = mul_add(w_platform_y, -t8, -s_roll * w_platform_x);
+    let t240 = mul_add(w_platform_z, t8, w_platform_x * t7);
+    let t241 = mul_add(w_platform_y, -t7, s_roll * w_platform_z);
+    let t242 = mul_add(t76, t7, w_platform_x * t239);
+    let t243 = mul_add(s_roll, t77, w_platform_z * t240);
+    let t244 = mul_add(t68, t128, w_right_elbow_x * t216);
+    y[2][53] = t220 - t244;
+    y[3][55] = t220 + t244;
+    let t245 = mul_add(t67, t132, w_right_elbow_z * t217);
+    y[2][52] = t218 - t245;
+    y[3][56] = t218 + t245;
+    let t246 = mul_add(t52, t129, w_right_elbow_y * t215);
+    y[2][51] = t219 - t246;
+    y[3][58] = t219 + t246;
+    let t247 = mul_add(t59, t116, w_right_shoulder_x * t222);
+    y[2][43] = t226 - t247;
+    y[3][45] = t226 + t247;
+    let t248 = mul_add(t58, t122, w_right_shoulder_z * t223);
+    y[2][42] = t224 - t248;
+    y[3][46] = t224 + t248;
+    let t249 = mul_add(t52, t118, w_right_shoulder_y * t221);
+    y[2][41] = t225 - t249;
+    y[3][48] = t225 + t249;
+    let t250 = mul_add(t47, t105, w_left_elbow_x * t228);
+    y[2][33] = t232 - t250;
+    y[3][35] = t232 + t250;
+    let t251 = mul_add(t46, t109, w_left_elbow_z * t229);
+    y[2][32] = t230 - t251;
+    y[3][36] = t230 + t251;
+    let t252 = mul_add(t31, t106, w_left_elbow_y * t227);
+    y[2][31] = t231 - t252;
+    y[3][38] = t231 + t252;
+    let t253 = mul_add(t38, t93, w_left_shoulder_x * t234);
+    y[2][23] = t238 - t253;
+    y[3][25] = t238 + t253;
+    let t254 = mul_add(t37, t99, w_left_shoulder_z * t235);
+    y[2][22] = t236 - t254;
+    y[3][26] = t236 + t254;
+    let t255 = mul_add(t31, t95, w_left_shoulder_y * t233);
+    y[2][21] = t237 - t255;
+    y[3][28] = t237 + t255;
+    let t256 = mul_add(s_roll, t76, w_platform_x * t240);
+    let t257 = mul_add(t80, -t8, w_platform_y * t241);
+    let t258 = t257 - t256;
+    y[2][3] = t258;
+    y[2][13] = t258;
+    let t259 = mul_add(w_platform_z, -t241, t77 * t8);
+    let t260 = t242 + t259;
+    y[2][2] = t260;
+    y[2][12] = t260;
+    let t261 = mul_add(t80, t7, w_platform_y * t239);
+    let t262 = t243 - t261;
+    y[2][1] = t262;
+    y[2][11] = t262;
+    let t263 = t20;
+    let t264 = mul_add(t22, t8, mul_add(p.torso_mount_z, t8, p.torso_mount_x * t7));
+    let t265 = mul_add(s_roll, t22, s_roll * p.torso_mount_z);
+    y[3][10] = mul_add(t84, -t20, mul_add(t82, t265, t83 * t264));
+    let t266 = mul_add(p.left_mount_y, -t8, -t263);
+    let t267 = mul_add(p.left_mount_z, t8, t264);
+    let t268 = mul_add(0.00000000000000006123233995736766, t267, -t266);
+    let t269 = mul_add(p.left_mount_y, -t7, mul_add(s_roll, p.left_mount_z, t265));
+    let t270 = mul_add(0.00000000000000006123233995736766, t266, t267);
+    let t271 = mul_add(s_left_shoulder, -t269, c_left_shoulder * t268);
+    let t272 = mul_add(c_left_shoulder, t269, s_left_shoulder * t268);
+    y[3][20] = mul_add(t97, t272, mul_add(t98, t271, t92 * t270));
+    let t273 = mul_add(t31, p.left_elbow_origin_x, t271);
+    let t274 = mul_add(p.right_mount_y, -t8, -t263);
+    let t275 = mul_add(p.right_mount_z, t8, t264);
+    let t276 = mul_add(0.00000000000000006123233995736766, t275, t274);
+    let t277 = mul_add(p.right_mount_y, -t7, mul_add(s_roll, p.right_mount_z, t265));
+    let t278 = mul_add(0.00000000000000006123233995736766, t274, -t275);
+    let t279 = mul_add(s_right_shoulder, -t277, c_right_shoulder * t276);
+    let t280 = mul_add(c_right_shoulder, t277, s_right_shoulder * t276);
+    y[3][40] = mul_add(t120, t280, mul_add(t121, t279, t115 * t278));
+    let t281 = mul_add(t52, p.right_elbow_origin_x, t279);
+    let t282 = mul_add(t59, -p.right_elbow_origin_x, t278);
+    let t283 = mul_add(s_right_elbow, -t280, c_right_elbow * t281);
+    let t284 = mul_add(c_right_elbow, t280, s_right_elbow * t281);
+    y[3][50] = mul_add(t130, t284, mul_add(t131, t283, t127 * t282));
+    let t285 = mul_add(w_right_elbow_x, -t283, w_right_elbow_y * t284);
+    let t286 = mul_add(w_right_elbow_z, -t284, w_right_elbow_x * t282);
+    y[3][51] = mul_add(t68, -t127, mul_add(t132, t283, mul_add(w_right_elbow_z, t286, t52 * t131)))
+        - mul_add(t129, t282, w_right_elbow_y * t285);
+    let t287 = mul_add(w_right_elbow_y, -t282, w_right_elbow_z * t283);
+    y[3][52] = mul_add(t52, -t130, mul_add(t128, t282, mul_add(w_right_elbow_x, t285, t67 * t127)))
+        - mul_add(t132, t284, w_right_elbow_z * t287);
+    y[3][53] = mul_add(t67, -t131, mul_add(t129, t284, mul_add(w_right_elbow_y, t287, t68 * t130)))
+        - mul_add(t128, t283, w_right_elbow_x * t286);
+    let t288 = mul_add(w_right_shoulder_x, -t279, w_right_shoulder_y * t280);
+    let t289 = mul_add(w_right_shoulder_z, -t280, w_right_shoulder_x * t278);
     y[3][41] = mul_add(
         t59,
-        -t182,
-        mul_add(t189, t301, mul_add(w_right_shoulder_z, t311, t52 * t188)),
+        -t115,
+        mul_add(t122, t279, mul_add(w_right_shoulder_z, t289, t52 * t121)),
     )
-        - mul_add(t185, t300, w_right_shoulder_y * t310);
-    let t312 = mul_add(w_right_shoulder_y, -t300, w_right_shoulder_z * t301);
+        - mul_add(t118, t278, w_right_shoulder_y * t288);
+    let t290 = mul_add(w_right_shoulder_y, -t278, w_right_shoulder_z * t279);
     y[3][42] = mul_add(
         t52,
-        -t187,
-        mul_add(t183, t300, mul_add(w_right_shoulder_x, t310, t58 * t182)),
+        -t120,
+        mul_add(t116, t278, mul_add(w_right_shoulder_x, t288, t58 * t115)),
     )
-        - mul_add(t189, t302, w_right_shoulder_z * t312);
+        - mul_add(t122, t280, w_right_shoulder_z * t290);
     y[3][43] = mul_add(
         t58,
-        -t188,
-        mul_add(t185, t302, mul_add(w_right_shoulder_y, t312, t59 * t187)),
+        -t121,
+        mul_add(t118, t280, mul_add(w_right_shoulder_y, t290, t59 * t120)),
     )
-        - mul_add(t183, t301, w_right_shoulder_x * t311);
-    let t313 = mul_add(-t38, p.left_elbow_origin_x, t293);
-    let t314 = mul_add(s_left_elbow, -t295, c_left_elbow * t296);
-    let t315 = mul_add(c_left_elbow, t295, s_left_elbow * t296);
-    y[3][30] = mul_add(t174, t315, mul_add(t175, t314, t171 * t313));
-    let t316 = mul_add(w_left_elbow_x, -t314, w_left_elbow_y * t315);
-    let t317 = mul_add(w_left_elbow_z, -t315, w_left_elbow_x * t313);
-    y[3][31] = mul_add(t47, -t171, mul_add(t176, t314, mul_add(w_left_elbow_z, t317, t31 * t175)))
-        - mul_add(t173, t313, w_left_elbow_y * t316);
-    let t318 = mul_add(w_left_elbow_y, -t313, w_left_elbow_z * t314);
-    y[3][32] = mul_add(t31, -t174, mul_add(t172, t313, mul_add(w_left_elbow_x, t316, t46 * t171)))
-        - mul_add(t176, t315, w_left_elbow_z * t318);
-    y[3][33] = mul_add(t46, -t175, mul_add(t173, t315, mul_add(w_left_elbow_y, t318, t47 * t174)))
-        - mul_add(t172, t314, w_left_elbow_x * t317);
-    let t319 = mul_add(w_left_shoulder_x, -t294, w_left_shoulder_y * t295);
-    let t320 = mul_add(w_left_shoulder_z, -t295, w_left_shoulder_x * t293);
-    y[3][21] = mul_add(
-        t38,
-        -t159,
-        mul_add(t166, t294, mul_add(w_left_shoulder_z, t320, t31 * t165)),
-    )
-        - mul_add(t162, t293, w_left_shoulder_y * t319);
-    let t321 = mul_add(w_left_shoulder_y, -t293, w_left_shoulder_z * t294);
-    y[3][22] = mul_add(
-        t31,
-        -t164,
-        mul_add(t160, t293, mul_add(w_left_shoulder_x, t319, t37 * t159)),
-    )
-        - mul_add(t166, t295, w_left_shoulder_z * t321);
-    y[3][23] = mul_add(
-        t37,
-        -t165,
-        mul_add(t162, t295, mul_add(w_left_shoulder_y, t321, t38 * t164)),
-    )
-        - mul_add(t160, t294, w_left_shoulder_x * t320);
-    let t322 = mul_add(w_platform_x, -t289, w_platform_y * t100);
-    let t323 = mul_add(w_platform_z, -t100, -w_platform_x * t20);
-    y[3][11] = mul_add(t144, t289, mul_add(t147, t20, mul_add(w_platform_z, t323, t150 * t7)))
-        - mul_add(w_platform_y, t322, s_roll * t151);
-    let t324 = mul_add(w_platform_z, t289, w_platform_y * t20);
+        - mul_add(t116, t279, w_right_shoulder_x * t289);
+    let t291 = mul_add(t38, -p.left_elbow_origin_x, t270);
+    let t292 = mul_add(s_left_elbow, -t272, c_left_elbow * t273);
+    let t293 = mul_add(c_left_elbow, t272, s_left_elbow * t273);
+    y[3][30] = mul_add(t107, t293, mul_add(t108, t292, t104 * t291));
+    let t294 = mul_add(w_left_elbow_x, -t292, w_left_elbow_y * t293);
+    let t295 = mul_add(w_left_elbow_z, -t293, w_left_elbow_x * t291);
+    y[3][31] = mul_add(t47, -t104, mul_add(t109, t292, mul_add(w_left_elbow_z, t295, t31 * t108)))
+        - mul_add(t106, t291, w_left_elbow_y * t294);
+    let t296 = mul_add(w_left_elbow_y, -t291, w_left_elbow_z * t292);
+    y[3][32] = mul_add(t31, -t107, mul_add(t105, t291, mul_add(w_left_elbow_x, t294, t46 * t104)))
+        - mul_add(t109, t293, w_left_elbow_z * t296);
+    y[3][33] = mul_add(t46, -t108, mul_add(t106, t293, mul_add(w_left_elbow_y, t296, t47 * t107)))
+        - mul_add(t105, t292, w_left_elbow_x * t295);
+    let t297 = mul_add(w_left_shoulder_x, -t271, w_left_shoulder_y * t272);
+    let t298 = mul_add(w_left_shoulder_z, -t272, w_left_shoulder_x * t270);
+    y[3][21] = mul_add(t38, -t92, mul_add(t99, t271, mul_add(w_left_shoulder_z, t298, t31 * t98)))
+        - mul_add(t95, t270, w_left_shoulder_y * t297);
+    let t299 = mul_add(w_left_shoulder_y, -t270, w_left_shoulder_z * t271);
+    y[3][22] = mul_add(t31, -t97, mul_add(t93, t270, mul_add(w_left_shoulder_x, t297, t37 * t92)))
+        - mul_add(t99, t272, w_left_shoulder_z * t299);
+    y[3][23] = mul_add(t37, -t98, mul_add(t95, t272, mul_add(w_left_shoulder_y, t299, t38 * t97)))
+        - mul_add(t93, t271, w_left_shoulder_x * t298);
+    let t300 = mul_add(w_platform_x, -t264, w_platform_y * t265);
+    let t301 = mul_add(w_platform_z, -t265, -w_platform_x * t20);
+    y[3][11] = mul_add(t77, t264, mul_add(t80, t20, mul_add(w_platform_z, t301, t83 * t7)))
+        - mul_add(w_platform_y, t300, s_roll * t84);
+    let t302 = mul_add(w_platform_z, t264, w_platform_y * t20);
     y[3][12] = mul_add(
         w_platform_z,
-        -t324,
-        mul_add(t151, -t8, mul_add(t149, -t7, w_platform_x * t322)),
+        -t302,
+        mul_add(t84, -t8, mul_add(t82, -t7, w_platform_x * t300)),
     )
-        - mul_add(t100, t144, t143 * t20);
-    y[3][13] = mul_add(t100, t147, mul_add(w_platform_y, t324, mul_add(t150, t8, s_roll * t149)))
-        - mul_add(t143, t289, w_platform_x * t323);
-    let t325 = mul_add(t144, t7, w_platform_z * t265);
-    y[3][9] = t325;
-    y[3][19] = t325;
-    let t326 = t269 + t287;
-    y[3][8] = t326;
-    y[3][18] = t326;
-    let t327 = mul_add(s_roll, t147, w_platform_y * t266);
-    y[3][7] = t327;
-    y[3][17] = t327;
-    let t328 = t268 - t285;
-    y[3][6] = t328;
-    y[3][16] = t328;
-    let t329 = t283 + t282;
-    y[3][5] = t329;
-    y[3][15] = t329;
-    let t330 = mul_add(t143, -t8, w_platform_x * t267);
-    y[3][4] = t330;
-    y[3][14] = t330;
-    let t331 = mul_add(
+        - mul_add(t77, t265, t76 * t20);
+    y[3][13] = mul_add(t80, t265, mul_add(w_platform_y, t302, mul_add(t83, t8, s_roll * t82)))
+        - mul_add(t76, t264, w_platform_x * t301);
+    let t303 = mul_add(t77, t7, w_platform_z * t239);
+    y[3][9] = t303;
+    y[3][19] = t303;
+    let t304 = t243 + t261;
+    y[3][8] = t304;
+    y[3][18] = t304;
+    let t305 = mul_add(s_roll, t80, w_platform_y * t240);
+    y[3][7] = t305;
+    y[3][17] = t305;
+    let t306 = t242 - t259;
+    y[3][6] = t306;
+    y[3][16] = t306;
+    let t307 = t257 + t256;
+    y[3][5] = t307;
+    y[3][15] = t307;
+    let t308 = mul_add(t76, -t8, w_platform_x * t241);
+    y[3][4] = t308;
+    y[3][14] = t308;
+    let t309 = mul_add(
         c_pitch,
         -t22,
         mul_add(c_pitch, -p.torso_mount_z, s_pitch * p.torso_mount_x),
     );
-    y[4][10] = t150 * t331;
-    y[4][11] = mul_add(t144, t331, mul_add(t331, t17, s_pitch * t150));
-    y[4][12] = mul_add(t331, -t16, mul_add(t331, -t14, mul_add(s_pitch, -t149, c_pitch * t151)));
-    y[4][13] = mul_add(t143, -t331, mul_add(c_pitch, -t150, t331 * t18));
-    let t332 = mul_add(-c_pitch, p.left_mount_z, t331);
-    let t333 = mul_add(0.00000000000000006123233995736766, t332, -t106);
-    let t334 = mul_add(0.00000000000000006123233995736766, t106, t332);
-    let t335 = mul_add(c_left_shoulder, t333, s_left_shoulder * t23);
-    let t336 = mul_add(s_left_shoulder, t333, -c_left_shoulder * t23);
-    y[4][20] = mul_add(t164, t336, mul_add(t165, t335, t159 * t334));
-    let t337 = mul_add(0.00000000000000006123233995736766 * s_pitch, p.left_elbow_origin_x, t335);
-    let t338 = mul_add(-c_pitch, p.right_mount_z, t331);
-    let t339 = mul_add(0.00000000000000006123233995736766, t338, t102);
-    let t340 = mul_add(0.00000000000000006123233995736766, t102, -t338);
-    let t341 = mul_add(c_right_shoulder, t339, s_right_shoulder * t48);
-    let t342 = mul_add(s_right_shoulder, t339, -c_right_shoulder * t48);
-    y[4][40] = mul_add(t187, t342, mul_add(t188, t341, t182 * t340));
-    let t343 = mul_add(0.00000000000000006123233995736766 * s_pitch, p.right_elbow_origin_x, t341);
-    let t344 = mul_add(w_right_elbow_x, -t105, w_right_elbow_y * t110);
-    y[4][59] = mul_add(0.00000000000000006123233995736766 * s_pitch, t199, w_right_elbow_z * t344);
-    let t345 = mul_add(
+    y[4][10] = t83 * t309;
+    y[4][11] = mul_add(t77, t309, mul_add(t309, t17, s_pitch * t83));
+    y[4][12] = mul_add(t309, -t16, mul_add(t309, -t14, mul_add(s_pitch, -t82, c_pitch * t84)));
+    y[4][13] = mul_add(t76, -t309, mul_add(c_pitch, -t83, t309 * t18));
+    let t310 = c_pitch * p.left_mount_y;
+    let t311 = mul_add(c_pitch, -p.left_mount_z, t309);
+    let t312 = mul_add(0.00000000000000006123233995736766, t311, -t310);
+    let t313 = mul_add(0.00000000000000006123233995736766, t310, t311);
+    let t314 = mul_add(s_left_shoulder, t23, c_left_shoulder * t312);
+    let t315 = mul_add(c_left_shoulder, -t23, s_left_shoulder * t312);
+    y[4][20] = mul_add(t97, t315, mul_add(t98, t314, t92 * t313));
+    let t316 = mul_add(0.00000000000000006123233995736766 * s_pitch, p.left_elbow_origin_x, t314);
+    let t317 = c_pitch * p.right_mount_y;
+    let t318 = mul_add(c_pitch, -p.right_mount_z, t309);
+    let t319 = mul_add(0.00000000000000006123233995736766, t318, t317);
+    let t320 = mul_add(0.00000000000000006123233995736766, t317, -t318);
+    let t321 = mul_add(s_right_shoulder, t48, c_right_shoulder * t319);
+    let t322 = mul_add(c_right_shoulder, -t48, s_right_shoulder * t319);
+    y[4][40] = mul_add(t120, t322, mul_add(t121, t321, t115 * t320));
+    let t323 = mul_add(0.00000000000000006123233995736766 * s_pitch, p.right_elbow_origin_x, t321);
+    let t324 = mul_add(w_right_elbow_x, -t141, w_right_elbow_y * t142);
+    y[4][59] = mul_add(0.00000000000000006123233995736766 * s_pitch, t132, w_right_elbow_z * t324);
+    let t325 = mul_add(
         w_right_elbow_z,
-        -t110,
+        -t142,
         0.00000000000000006123233995736766 * s_pitch * w_right_elbow_x,
     );
-    y[4][57] = mul_add(t105, t196, w_right_elbow_y * t345);
+    y[4][57] = mul_add(t129, t141, w_right_elbow_y * t325);
     y[4][58] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t196,
-        mul_add(t105, t199, mul_add(w_right_elbow_z, t345, w_right_elbow_y * t344)),
+        t129,
+        mul_add(t132, t141, mul_add(w_right_elbow_z, t325, w_right_elbow_y * t324)),
     );
-    let t346 = mul_add(
+    let t326 = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
         -w_right_elbow_y,
-        w_right_elbow_z * t105,
+        w_right_elbow_z * t141,
     );
-    y[4][54] = mul_add(t110, t195, w_right_elbow_x * t346);
+    y[4][54] = mul_add(t128, t142, w_right_elbow_x * t326);
     y[4][55] = mul_add(
-        t110,
-        t196,
-        mul_add(t105, t195, mul_add(w_right_elbow_y, t346, w_right_elbow_x * t345)),
+        t129,
+        t142,
+        mul_add(t128, t141, mul_add(w_right_elbow_y, t326, w_right_elbow_x * t325)),
     );
     y[4][56] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t195,
-        mul_add(t110, t199, mul_add(w_right_elbow_z, t346, w_right_elbow_x * t344)),
+        t128,
+        mul_add(t132, t142, mul_add(w_right_elbow_z, t326, w_right_elbow_x * t324)),
     );
-    let t347 = mul_add(-p.right_elbow_origin_x, t103, t340);
-    let t348 = mul_add(s_right_elbow, -t342, c_right_elbow * t343);
-    let t349 = mul_add(c_right_elbow, t342, s_right_elbow * t343);
-    y[4][50] = mul_add(t197, t349, mul_add(t198, t348, t194 * t347));
-    let t350 = mul_add(w_right_elbow_x, -t348, w_right_elbow_y * t349);
-    let t351 = mul_add(w_right_elbow_z, -t349, w_right_elbow_x * t347);
+    let t327 = mul_add(p.right_elbow_origin_x, -t139, t320);
+    let t328 = mul_add(s_right_elbow, -t322, c_right_elbow * t323);
+    let t329 = mul_add(c_right_elbow, t322, s_right_elbow * t323);
+    y[4][50] = mul_add(t130, t329, mul_add(t131, t328, t127 * t327));
+    let t330 = mul_add(w_right_elbow_x, -t328, w_right_elbow_y * t329);
+    let t331 = mul_add(w_right_elbow_z, -t329, w_right_elbow_x * t327);
     y[4][51] = mul_add(
-        t105,
-        -t194,
+        t127,
+        -t141,
         mul_add(
             0.00000000000000006123233995736766 * s_pitch,
-            t198,
-            mul_add(t199, t348, w_right_elbow_z * t351),
+            t131,
+            mul_add(t132, t328, w_right_elbow_z * t331),
         ),
     )
-        - mul_add(t196, t347, w_right_elbow_y * t350);
-    let t352 = mul_add(w_right_elbow_y, -t347, w_right_elbow_z * t348);
+        - mul_add(t129, t327, w_right_elbow_y * t330);
+    let t332 = mul_add(w_right_elbow_y, -t327, w_right_elbow_z * t328);
     y[4][52] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        -t197,
-        mul_add(t195, t347, mul_add(w_right_elbow_x, t350, t110 * t194)),
+        -t130,
+        mul_add(t128, t327, mul_add(w_right_elbow_x, t330, t127 * t142)),
     )
-        - mul_add(t199, t349, w_right_elbow_z * t352);
+        - mul_add(t132, t329, w_right_elbow_z * t332);
     y[4][53] = mul_add(
-        t110,
-        -t198,
-        mul_add(t196, t349, mul_add(w_right_elbow_y, t352, t105 * t197)),
+        t131,
+        -t142,
+        mul_add(t129, t329, mul_add(w_right_elbow_y, t332, t130 * t141)),
     )
-        - mul_add(t195, t348, w_right_elbow_x * t351);
-    let t353 = mul_add(w_right_shoulder_x, -t103, w_right_shoulder_y * t104);
+        - mul_add(t128, t328, w_right_elbow_x * t331);
+    let t333 = mul_add(w_right_shoulder_x, -t139, w_right_shoulder_y * t140);
     y[4][49] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t189,
-        w_right_shoulder_z * t353,
+        t122,
+        w_right_shoulder_z * t333,
     );
-    let t354 = mul_add(
+    let t334 = mul_add(
         w_right_shoulder_z,
-        -t104,
+        -t140,
         0.00000000000000006123233995736766 * s_pitch * w_right_shoulder_x,
     );
-    y[4][47] = mul_add(t103, t185, w_right_shoulder_y * t354);
+    y[4][47] = mul_add(t118, t139, w_right_shoulder_y * t334);
     y[4][48] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t185,
-        mul_add(t103, t189, mul_add(w_right_shoulder_z, t354, w_right_shoulder_y * t353)),
+        t118,
+        mul_add(t122, t139, mul_add(w_right_shoulder_z, t334, w_right_shoulder_y * t333)),
     );
-    let t355 = mul_add(
+    let t335 = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
         -w_right_shoulder_y,
-        w_right_shoulder_z * t103,
+        w_right_shoulder_z * t139,
     );
-    y[4][44] = mul_add(t104, t183, w_right_shoulder_x * t355);
+    y[4][44] = mul_add(t116, t140, w_right_shoulder_x * t335);
     y[4][45] = mul_add(
-        t104,
-        t185,
-        mul_add(t103, t183, mul_add(w_right_shoulder_y, t355, w_right_shoulder_x * t354)),
+        t118,
+        t140,
+        mul_add(t116, t139, mul_add(w_right_shoulder_y, t335, w_right_shoulder_x * t334)),
     );
     y[4][46] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t183,
-        mul_add(t104, t189, mul_add(w_right_shoulder_z, t355, w_right_shoulder_x * t353)),
+        t116,
+        mul_add(t122, t140, mul_add(w_right_shoulder_z, t335, w_right_shoulder_x * t333)),
     );
-    let t356 = mul_add(w_right_shoulder_x, -t341, w_right_shoulder_y * t342);
-    let t357 = mul_add(w_right_shoulder_z, -t342, w_right_shoulder_x * t340);
+    let t336 = mul_add(w_right_shoulder_x, -t321, w_right_shoulder_y * t322);
+    let t337 = mul_add(w_right_shoulder_z, -t322, w_right_shoulder_x * t320);
     y[4][41] = mul_add(
-        t103,
-        -t182,
+        t115,
+        -t139,
         mul_add(
             0.00000000000000006123233995736766 * s_pitch,
-            t188,
-            mul_add(t189, t341, w_right_shoulder_z * t357),
+            t121,
+            mul_add(t122, t321, w_right_shoulder_z * t337),
         ),
     )
-        - mul_add(t185, t340, w_right_shoulder_y * t356);
-    let t358 = mul_add(w_right_shoulder_y, -t340, w_right_shoulder_z * t341);
+        - mul_add(t118, t320, w_right_shoulder_y * t336);
+    let t338 = mul_add(w_right_shoulder_y, -t320, w_right_shoulder_z * t321);
     y[4][42] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        -t187,
-        mul_add(t183, t340, mul_add(w_right_shoulder_x, t356, t104 * t182)),
+        -t120,
+        mul_add(t116, t320, mul_add(w_right_shoulder_x, t336, t115 * t140)),
     )
-        - mul_add(t189, t342, w_right_shoulder_z * t358);
+        - mul_add(t122, t322, w_right_shoulder_z * t338);
     y[4][43] = mul_add(
-        t104,
-        -t188,
-        mul_add(t185, t342, mul_add(w_right_shoulder_y, t358, t103 * t187)),
+        t121,
+        -t140,
+        mul_add(t118, t322, mul_add(w_right_shoulder_y, t338, t120 * t139)),
     )
-        - mul_add(t183, t341, w_right_shoulder_x * t357);
-    let t359 = mul_add(w_left_elbow_x, -t109, w_left_elbow_y * t111);
-    y[4][39] = mul_add(0.00000000000000006123233995736766 * s_pitch, t176, w_left_elbow_z * t359);
-    let t360 = mul_add(
+        - mul_add(t116, t321, w_right_shoulder_x * t337);
+    let t339 = mul_add(w_left_elbow_x, -t145, w_left_elbow_y * t146);
+    y[4][39] = mul_add(0.00000000000000006123233995736766 * s_pitch, t109, w_left_elbow_z * t339);
+    let t340 = mul_add(
         w_left_elbow_z,
-        -t111,
+        -t146,
         0.00000000000000006123233995736766 * s_pitch * w_left_elbow_x,
     );
-    y[4][37] = mul_add(t109, t173, w_left_elbow_y * t360);
+    y[4][37] = mul_add(t106, t145, w_left_elbow_y * t340);
     y[4][38] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t173,
-        mul_add(t109, t176, mul_add(w_left_elbow_z, t360, w_left_elbow_y * t359)),
+        t106,
+        mul_add(t109, t145, mul_add(w_left_elbow_z, t340, w_left_elbow_y * t339)),
     );
-    let t361 = mul_add(
+    let t341 = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
         -w_left_elbow_y,
-        w_left_elbow_z * t109,
+        w_left_elbow_z * t145,
     );
-    y[4][34] = mul_add(t111, t172, w_left_elbow_x * t361);
+    y[4][34] = mul_add(t105, t146, w_left_elbow_x * t341);
     y[4][35] = mul_add(
-        t111,
-        t173,
-        mul_add(t109, t172, mul_add(w_left_elbow_y, t361, w_left_elbow_x * t360)),
+        t106,
+        t146,
+        mul_add(t105, t145, mul_add(w_left_elbow_y, t341, w_left_elbow_x * t340)),
     );
     y[4][36] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t172,
-        mul_add(t111, t176, mul_add(w_left_elbow_z, t361, w_left_elbow_x * t359)),
+        t105,
+        mul_add(t109, t146, mul_add(w_left_elbow_z, t341, w_left_elbow_x * t339)),
     );
-    let t362 = mul_add(-p.left_elbow_origin_x, t107, t334);
-    let t363 = mul_add(s_left_elbow, -t336, c_left_elbow * t337);
-    let t364 = mul_add(c_left_elbow, t336, s_left_elbow * t337);
-    y[4][30] = mul_add(t174, t364, mul_add(t175, t363, t171 * t362));
-    let t365 = mul_add(w_left_elbow_x, -t363, w_left_elbow_y * t364);
-    let t366 = mul_add(w_left_elbow_z, -t364, w_left_elbow_x * t362);
+    let t342 = mul_add(p.left_elbow_origin_x, -t143, t313);
+    let t343 = mul_add(s_left_elbow, -t315, c_left_elbow * t316);
+    let t344 = mul_add(c_left_elbow, t315, s_left_elbow * t316);
+    y[4][30] = mul_add(t107, t344, mul_add(t108, t343, t104 * t342));
+    let t345 = mul_add(w_left_elbow_x, -t343, w_left_elbow_y * t344);
+    let t346 = mul_add(w_left_elbow_z, -t344, w_left_elbow_x * t342);
     y[4][31] = mul_add(
-        t109,
-        -t171,
+        t104,
+        -t145,
         mul_add(
             0.00000000000000006123233995736766 * s_pitch,
-            t175,
-            mul_add(t176, t363, w_left_elbow_z * t366),
+            t108,
+            mul_add(t109, t343, w_left_elbow_z * t346),
         ),
     )
-        - mul_add(t173, t362, w_left_elbow_y * t365);
-    let t367 = mul_add(w_left_elbow_y, -t362, w_left_elbow_z * t363);
+        - mul_add(t106, t342, w_left_elbow_y * t345);
+    let t347 = mul_add(w_left_elbow_y, -t342, w_left_elbow_z * t343);
     y[4][32] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        -t174,
-        mul_add(t172, t362, mul_add(w_left_elbow_x, t365, t111 * t171)),
+        -t107,
+        mul_add(t105, t342, mul_add(w_left_elbow_x, t345, t104 * t146)),
     )
-        - mul_add(t176, t364, w_left_elbow_z * t367);
-    y[4][33] = mul_add(t111, -t175, mul_add(t173, t364, mul_add(w_left_elbow_y, t367, t109 * t174)))
-        - mul_add(t172, t363, w_left_elbow_x * t366);
-    let t368 = mul_add(w_left_shoulder_x, -t107, w_left_shoulder_y * t108);
-    y[4][29] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t166,
-        w_left_shoulder_z * t368,
-    );
-    let t369 = mul_add(
+        - mul_add(t109, t344, w_left_elbow_z * t347);
+    y[4][33] = mul_add(t108, -t146, mul_add(t106, t344, mul_add(w_left_elbow_y, t347, t107 * t145)))
+        - mul_add(t105, t343, w_left_elbow_x * t346);
+    let t348 = mul_add(w_left_shoulder_x, -t143, w_left_shoulder_y * t144);
+    y[4][29] = mul_add(0.00000000000000006123233995736766 * s_pitch, t99, w_left_shoulder_z * t348);
+    let t349 = mul_add(
         w_left_shoulder_z,
-        -t108,
+        -t144,
         0.00000000000000006123233995736766 * s_pitch * w_left_shoulder_x,
     );
-    y[4][27] = mul_add(t107, t162, w_left_shoulder_y * t369);
+    y[4][27] = mul_add(t95, t143, w_left_shoulder_y * t349);
     y[4][28] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t162,
-        mul_add(t107, t166, mul_add(w_left_shoulder_z, t369, w_left_shoulder_y * t368)),
+        t95,
+        mul_add(t99, t143, mul_add(w_left_shoulder_z, t349, w_left_shoulder_y * t348)),
     );
-    let t370 = mul_add(
+    let t350 = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
         -w_left_shoulder_y,
-        w_left_shoulder_z * t107,
+        w_left_shoulder_z * t143,
     );
-    y[4][24] = mul_add(t108, t160, w_left_shoulder_x * t370);
+    y[4][24] = mul_add(t93, t144, w_left_shoulder_x * t350);
     y[4][25] = mul_add(
-        t108,
-        t162,
-        mul_add(t107, t160, mul_add(w_left_shoulder_y, t370, w_left_shoulder_x * t369)),
+        t95,
+        t144,
+        mul_add(t93, t143, mul_add(w_left_shoulder_y, t350, w_left_shoulder_x * t349)),
     );
     y[4][26] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t160,
-        mul_add(t108, t166, mul_add(w_left_shoulder_z, t370, w_left_shoulder_x * t368)),
+        t93,
+        mul_add(t99, t144, mul_add(w_left_shoulder_z, t350, w_left_shoulder_x * t348)),
     );
-    let t371 = mul_add(w_left_shoulder_x, -t335, w_left_shoulder_y * t336);
-    let t372 = mul_add(w_left_shoulder_z, -t336, w_left_shoulder_x * t334);
+    let t351 = mul_add(w_left_shoulder_x, -t314, w_left_shoulder_y * t315);
+    let t352 = mul_add(w_left_shoulder_z, -t315, w_left_shoulder_x * t313);
     y[4][21] = mul_add(
-        t107,
-        -t159,
+        t92,
+        -t143,
         mul_add(
             0.00000000000000006123233995736766 * s_pitch,
-            t165,
-            mul_add(t166, t335, w_left_shoulder_z * t372),
+            t98,
+            mul_add(t99, t314, w_left_shoulder_z * t352),
         ),
     )
-        - mul_add(t162, t334, w_left_shoulder_y * t371);
-    let t373 = mul_add(w_left_shoulder_y, -t334, w_left_shoulder_z * t335);
+        - mul_add(t95, t313, w_left_shoulder_y * t351);
+    let t353 = mul_add(w_left_shoulder_y, -t313, w_left_shoulder_z * t314);
     y[4][22] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        -t164,
-        mul_add(t160, t334, mul_add(w_left_shoulder_x, t371, t108 * t159)),
+        -t97,
+        mul_add(t93, t313, mul_add(w_left_shoulder_x, t351, t92 * t144)),
     )
-        - mul_add(t166, t336, w_left_shoulder_z * t373);
-    y[4][23] = mul_add(
-        t108,
-        -t165,
-        mul_add(t162, t336, mul_add(w_left_shoulder_y, t373, t107 * t164)),
-    )
-        - mul_add(t160, t335, w_left_shoulder_x * t372);
-    let t374 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
-    let t375 = w_platform_y * t374;
-    y[4][7] = t375;
-    y[4][17] = t375;
-    let t376 = mul_add(s_pitch, t144, c_pitch * t18);
-    y[4][9] = t376;
-    y[4][19] = t376;
-    let t377 = mul_add(s_pitch, t147, mul_add(w_platform_z, t374, c_pitch * t19));
-    y[4][8] = t377;
-    y[4][18] = t377;
-    let t378 = mul_add(
-        s_pitch,
-        -t18,
-        mul_add(c_pitch, t144, mul_add(s_pitch, t143, c_pitch * t17)),
+        - mul_add(t99, t315, w_left_shoulder_z * t353);
+    y[4][23] = mul_add(t98, -t144, mul_add(t95, t315, mul_add(w_left_shoulder_y, t353, t97 * t143)))
+        - mul_add(t93, t314, w_left_shoulder_x * t352);
+    let t354 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
+    let t355 = w_platform_y * t354;
+    y[4][7] = t355;
+    y[4][17] = t355;
+    let t356 = mul_add(s_pitch, t77, c_pitch * t18);
+    y[4][9] = t356;
+    y[4][19] = t356;
+    let t357 = mul_add(s_pitch, t80, mul_add(w_platform_z, t354, c_pitch * t19));
+    y[4][8] = t357;
+    y[4][18] = t357;
+    let t358 = mul_add(s_pitch, -t18, mul_add(c_pitch, t77, mul_add(s_pitch, t76, c_pitch * t17)));
+    y[4][6] = t358;
+    y[4][16] = t358;
+    let t359 = mul_add(s_pitch, -t19, mul_add(c_pitch, t80, w_platform_x * t354));
+    y[4][5] = t359;
+    y[4][15] = t359;
+    let t360 = mul_add(s_pitch, -t17, c_pitch * t76);
+    y[4][4] = t360;
+    y[4][14] = t360;
+    let t361 = p.torso_mount_z + t22;
+    y[5][10] = mul_add(p.torso_mount_x, -t84, t82 * t361);
+    y[5][12] = mul_add(
+        t77,
+        -t361,
+        mul_add(p.torso_mount_x, -t76, mul_add(p.torso_mount_x, -t18, t361 * t17)),
     );
-    y[4][6] = t378;
-    y[4][16] = t378;
-    let t379 = mul_add(s_pitch, -t19, mul_add(c_pitch, t147, w_platform_x * t374));
-    y[4][5] = t379;
-    y[4][15] = t379;
-    let t380 = mul_add(s_pitch, -t17, c_pitch * t143);
-    y[4][4] = t380;
-    y[4][14] = t380;
-    let t381 = mul_add(w_right_elbow_x, -t114, w_right_elbow_y * t130);
-    y[5][59] = mul_add(w_right_elbow_z, t381, -t199);
-    let t382 = mul_add(w_right_elbow_z, -t130, -w_right_elbow_x);
-    y[5][57] = mul_add(t114, t196, w_right_elbow_y * t382);
+    let t362 = p.left_mount_z + t361;
+    let t363 = mul_add(s_left_shoulder, -t362, p.torso_mount_x * c_left_shoulder);
+    let t364 = mul_add(c_left_shoulder, t362, p.torso_mount_x * s_left_shoulder);
+    y[5][20] = mul_add(
+        0.00000000000000006123233995736766 * p.torso_mount_x,
+        -t92,
+        mul_add(t97, t364, t98 * t363),
+    );
+    let t365 = p.left_elbow_origin_x + t363;
+    let t366 = p.right_mount_z + t361;
+    let t367 = mul_add(s_right_shoulder, -t366, -p.torso_mount_x * c_right_shoulder);
+    let t368 = mul_add(p.torso_mount_x, -s_right_shoulder, c_right_shoulder * t366);
+    y[5][40] = mul_add(
+        0.00000000000000006123233995736766 * p.torso_mount_x,
+        -t115,
+        mul_add(t120, t368, t121 * t367),
+    );
+    let t369 = -p.right_elbow_origin_x + t367;
+    let t370 = mul_add(w_right_elbow_x, -t147, w_right_elbow_y * t148);
+    y[5][59] = mul_add(w_right_elbow_z, t370, -t132);
+    let t371 = mul_add(w_right_elbow_z, -t148, -w_right_elbow_x);
+    y[5][57] = mul_add(t129, t147, w_right_elbow_y * t371);
     y[5][58] = mul_add(
-        t114,
-        t199,
-        mul_add(w_right_elbow_z, t382, mul_add(w_right_elbow_y, t381, -t196)),
+        t132,
+        t147,
+        mul_add(w_right_elbow_z, t371, mul_add(w_right_elbow_y, t370, -t129)),
     );
-    let t383 = mul_add(w_right_elbow_z, t114, w_right_elbow_y);
-    y[5][54] = mul_add(t130, t195, w_right_elbow_x * t383);
+    let t372 = mul_add(w_right_elbow_z, t147, w_right_elbow_y);
+    y[5][54] = mul_add(t128, t148, w_right_elbow_x * t372);
     y[5][55] = mul_add(
-        t130,
-        t196,
-        mul_add(t114, t195, mul_add(w_right_elbow_y, t383, w_right_elbow_x * t382)),
+        t129,
+        t148,
+        mul_add(t128, t147, mul_add(w_right_elbow_y, t372, w_right_elbow_x * t371)),
     );
     y[5][56] = mul_add(
-        t130,
-        t199,
-        mul_add(w_right_elbow_z, t383, mul_add(w_right_elbow_x, t381, -t195)),
+        t132,
+        t148,
+        mul_add(w_right_elbow_z, t372, mul_add(w_right_elbow_x, t370, -t128)),
     );
-    let t384 = mul_add(w_right_elbow_x, -t120, w_right_elbow_y * t121);
-    let t385 = mul_add(w_right_elbow_z, -t121, w_right_elbow_x * t113);
-    y[5][51] = mul_add(t114, -t194, mul_add(t120, t199, mul_add(w_right_elbow_z, t385, -t198)))
-        - mul_add(t113, t196, w_right_elbow_y * t384);
-    let t386 = mul_add(w_right_elbow_y, -t113, w_right_elbow_z * t120);
-    y[5][52] = mul_add(t113, t195, mul_add(w_right_elbow_x, t384, mul_add(t130, t194, t197)))
-        - mul_add(t121, t199, w_right_elbow_z * t386);
+    let t373 = 0.00000000000000006123233995736766 * p.torso_mount_x;
+    let t374 = mul_add(
+        0.00000000000000006123233995736766 * c_right_shoulder,
+        -p.right_elbow_origin_x,
+        -t373,
+    );
+    let t375 = mul_add(s_right_elbow, -t368, c_right_elbow * t369);
+    let t376 = mul_add(c_right_elbow, t368, s_right_elbow * t369);
+    y[5][50] = mul_add(t130, t376, mul_add(t131, t375, t127 * t374));
+    let t377 = mul_add(w_right_elbow_x, -t375, w_right_elbow_y * t376);
+    let t378 = mul_add(w_right_elbow_z, -t376, w_right_elbow_x * t374);
+    y[5][51] = mul_add(t127, -t147, mul_add(t132, t375, mul_add(w_right_elbow_z, t378, -t131)))
+        - mul_add(t129, t374, w_right_elbow_y * t377);
+    let t379 = mul_add(w_right_elbow_y, -t374, w_right_elbow_z * t375);
+    y[5][52] = mul_add(t128, t374, mul_add(w_right_elbow_x, t377, mul_add(t127, t148, t130)))
+        - mul_add(t132, t376, w_right_elbow_z * t379);
     y[5][53] = mul_add(
-        t130,
-        -t198,
-        mul_add(t121, t196, mul_add(w_right_elbow_y, t386, t114 * t197)),
+        t131,
+        -t148,
+        mul_add(t129, t376, mul_add(w_right_elbow_y, t379, t130 * t147)),
     )
-        - mul_add(t120, t195, w_right_elbow_x * t385);
-    let t387 = c_right_shoulder * w_right_shoulder_x;
-    let t388 = -0.00000000000000006123233995736766 * (t387 - t54);
-    y[5][49] = mul_add(w_right_shoulder_z, t388, -t189);
-    let t389 = s_right_shoulder * w_right_shoulder_z;
-    let t390 = mul_add(0.00000000000000006123233995736766, -t389, -w_right_shoulder_x);
+        - mul_add(t128, t375, w_right_elbow_x * t378);
+    let t380 = c_right_shoulder * w_right_shoulder_x;
+    let t381 = -0.00000000000000006123233995736766 * (t380 - t54);
+    y[5][49] = mul_add(w_right_shoulder_z, t381, -t122);
+    let t382 = s_right_shoulder * w_right_shoulder_z;
+    let t383 = mul_add(0.00000000000000006123233995736766, -t382, -w_right_shoulder_x);
     y[5][47] = mul_add(
         0.00000000000000006123233995736766 * c_right_shoulder,
-        t185,
-        w_right_shoulder_y * t390,
+        t118,
+        w_right_shoulder_y * t383,
     );
     y[5][48] = mul_add(
         0.00000000000000006123233995736766,
-        t190,
-        mul_add(w_right_shoulder_z, t390, mul_add(w_right_shoulder_y, t388, -t185)),
+        t123,
+        mul_add(w_right_shoulder_z, t383, mul_add(w_right_shoulder_y, t381, -t118)),
     );
-    let t391 = mul_add(0.00000000000000006123233995736766, t56, w_right_shoulder_y);
+    let t384 = mul_add(0.00000000000000006123233995736766, t56, w_right_shoulder_y);
     y[5][44] = mul_add(
         0.00000000000000006123233995736766 * s_right_shoulder,
-        t183,
-        w_right_shoulder_x * t391,
+        t116,
+        w_right_shoulder_x * t384,
     );
     y[5][45] = mul_add(
         0.00000000000000006123233995736766,
-        t184 + t186,
-        mul_add(w_right_shoulder_y, t391, w_right_shoulder_x * t390),
+        t117 + t119,
+        mul_add(w_right_shoulder_y, t384, w_right_shoulder_x * t383),
     );
     y[5][46] = mul_add(
         0.00000000000000006123233995736766,
-        t191,
-        mul_add(w_right_shoulder_z, t391, mul_add(w_right_shoulder_x, t388, -t183)),
+        t124,
+        mul_add(w_right_shoulder_z, t384, mul_add(w_right_shoulder_x, t381, -t116)),
     );
-    let t392 = mul_add(w_right_shoulder_x, -t117, w_right_shoulder_y * t119);
-    let t393 = mul_add(
+    let t385 = mul_add(w_right_shoulder_x, -t367, w_right_shoulder_y * t368);
+    let t386 = mul_add(
         w_right_shoulder_z,
-        -t119,
+        -t368,
         -0.00000000000000006123233995736766 * p.torso_mount_x * w_right_shoulder_x,
     );
     y[5][41] = mul_add(
         w_right_shoulder_y,
-        -t392,
-        mul_add(t117, t189, mul_add(w_right_shoulder_z, t393, -t188)),
+        -t385,
+        mul_add(t122, t367, mul_add(w_right_shoulder_z, t386, -t121)),
     )
         - 0.00000000000000006123233995736766 * mul_add(
             p.torso_mount_x,
-            -t185,
-            c_right_shoulder * t182,
+            -t118,
+            c_right_shoulder * t115,
         );
-    let t394 = mul_add(
+    let t387 = mul_add(
         0.00000000000000006123233995736766 * p.torso_mount_x,
         w_right_shoulder_y,
-        w_right_shoulder_z * t117,
+        w_right_shoulder_z * t367,
     );
     y[5][42] = mul_add(
-        t119,
-        -t189,
-        mul_add(w_right_shoulder_z, -t394, mul_add(w_right_shoulder_x, t392, t187)),
+        t122,
+        -t368,
+        mul_add(w_right_shoulder_z, -t387, mul_add(w_right_shoulder_x, t385, t120)),
     )
         + 0.00000000000000006123233995736766 * mul_add(
             p.torso_mount_x,
-            -t183,
-            s_right_shoulder * t182,
+            -t116,
+            s_right_shoulder * t115,
         );
     y[5][43] = mul_add(
-        t117,
-        -t183,
-        mul_add(w_right_shoulder_x, -t393, mul_add(t119, t185, w_right_shoulder_y * t394)),
+        t116,
+        -t367,
+        mul_add(w_right_shoulder_x, -t386, mul_add(t118, t368, w_right_shoulder_y * t387)),
     )
         + 0.00000000000000006123233995736766 * mul_add(
             s_right_shoulder,
-            -t188,
-            c_right_shoulder * t187,
+            -t121,
+            c_right_shoulder * t120,
         );
-    let t395 = mul_add(w_left_elbow_x, -t123, w_left_elbow_y * t131);
-    y[5][39] = mul_add(w_left_elbow_z, t395, t176);
-    let t396 = mul_add(w_left_elbow_z, -t131, w_left_elbow_x);
-    y[5][37] = mul_add(t123, t173, w_left_elbow_y * t396);
+    let t388 = mul_add(w_left_elbow_x, -t149, w_left_elbow_y * t150);
+    y[5][39] = mul_add(w_left_elbow_z, t388, t109);
+    let t389 = mul_add(w_left_elbow_z, -t150, w_left_elbow_x);
+    y[5][37] = mul_add(t106, t149, w_left_elbow_y * t389);
     y[5][38] = mul_add(
-        t123,
-        t176,
-        mul_add(w_left_elbow_z, t396, mul_add(w_left_elbow_y, t395, t173)),
+        t109,
+        t149,
+        mul_add(w_left_elbow_z, t389, mul_add(w_left_elbow_y, t388, t106)),
     );
-    let t397 = mul_add(w_left_elbow_z, t123, -w_left_elbow_y);
-    y[5][34] = mul_add(t131, t172, w_left_elbow_x * t397);
+    let t390 = mul_add(w_left_elbow_z, t149, -w_left_elbow_y);
+    y[5][34] = mul_add(t105, t150, w_left_elbow_x * t390);
     y[5][35] = mul_add(
-        t131,
-        t173,
-        mul_add(t123, t172, mul_add(w_left_elbow_y, t397, w_left_elbow_x * t396)),
+        t106,
+        t150,
+        mul_add(t105, t149, mul_add(w_left_elbow_y, t390, w_left_elbow_x * t389)),
     );
     y[5][36] = mul_add(
-        t131,
-        t176,
-        mul_add(w_left_elbow_z, t397, mul_add(w_left_elbow_x, t395, t172)),
+        t109,
+        t150,
+        mul_add(w_left_elbow_z, t390, mul_add(w_left_elbow_x, t388, t105)),
     );
-    let t398 = mul_add(w_left_elbow_x, -t128, w_left_elbow_y * t129);
-    let t399 = mul_add(w_left_elbow_z, -t129, w_left_elbow_x * t122);
-    y[5][31] = mul_add(t123, -t171, mul_add(t128, t176, mul_add(w_left_elbow_z, t399, t175)))
-        - mul_add(t122, t173, w_left_elbow_y * t398);
-    let t400 = mul_add(w_left_elbow_y, -t122, w_left_elbow_z * t128);
-    y[5][32] = mul_add(t122, t172, mul_add(w_left_elbow_x, t398, mul_add(t131, t171, -t174)))
-        - mul_add(t129, t176, w_left_elbow_z * t400);
-    y[5][33] = mul_add(t131, -t175, mul_add(t129, t173, mul_add(w_left_elbow_y, t400, t123 * t174)))
-        - mul_add(t128, t172, w_left_elbow_x * t399);
-    let t401 = c_left_shoulder * w_left_shoulder_x;
-    let t402 = -0.00000000000000006123233995736766 * (t401 - t33);
-    y[5][29] = mul_add(w_left_shoulder_z, t402, t166);
-    let t403 = s_left_shoulder * w_left_shoulder_z;
-    let t404 = mul_add(0.00000000000000006123233995736766, -t403, w_left_shoulder_x);
+    let t391 = mul_add(
+        0.00000000000000006123233995736766 * c_left_shoulder,
+        -p.left_elbow_origin_x,
+        -t373,
+    );
+    let t392 = mul_add(s_left_elbow, -t364, c_left_elbow * t365);
+    let t393 = mul_add(c_left_elbow, t364, s_left_elbow * t365);
+    y[5][30] = mul_add(t107, t393, mul_add(t108, t392, t104 * t391));
+    let t394 = mul_add(w_left_elbow_x, -t392, w_left_elbow_y * t393);
+    let t395 = mul_add(w_left_elbow_z, -t393, w_left_elbow_x * t391);
+    y[5][31] = mul_add(t104, -t149, mul_add(t109, t392, mul_add(w_left_elbow_z, t395, t108)))
+        - mul_add(t106, t391, w_left_elbow_y * t394);
+    let t396 = mul_add(w_left_elbow_y, -t391, w_left_elbow_z * t392);
+    y[5][32] = mul_add(t105, t391, mul_add(w_left_elbow_x, t394, mul_add(t104, t150, -t107)))
+        - mul_add(t109, t393, w_left_elbow_z * t396);
+    y[5][33] = mul_add(t108, -t150, mul_add(t106, t393, mul_add(w_left_elbow_y, t396, t107 * t149)))
+        - mul_add(t105, t392, w_left_elbow_x * t395);
+    let t397 = c_left_shoulder * w_left_shoulder_x;
+    let t398 = -0.00000000000000006123233995736766 * (t397 - t33);
+    y[5][29] = mul_add(w_left_shoulder_z, t398, t99);
+    let t399 = s_left_shoulder * w_left_shoulder_z;
+    let t400 = mul_add(0.00000000000000006123233995736766, -t399, w_left_shoulder_x);
     y[5][27] = mul_add(
         0.00000000000000006123233995736766 * c_left_shoulder,
-        t162,
-        w_left_shoulder_y * t404,
+        t95,
+        w_left_shoulder_y * t400,
     );
     y[5][28] = mul_add(
         0.00000000000000006123233995736766,
-        t167,
-        mul_add(w_left_shoulder_z, t404, mul_add(w_left_shoulder_y, t402, t162)),
+        t100,
+        mul_add(w_left_shoulder_z, t400, mul_add(w_left_shoulder_y, t398, t95)),
     );
-    let t405 = mul_add(0.00000000000000006123233995736766, t35, -w_left_shoulder_y);
+    let t401 = mul_add(0.00000000000000006123233995736766, t35, -w_left_shoulder_y);
     y[5][24] = mul_add(
         0.00000000000000006123233995736766 * s_left_shoulder,
-        t160,
-        w_left_shoulder_x * t405,
+        t93,
+        w_left_shoulder_x * t401,
     );
     y[5][25] = mul_add(
         0.00000000000000006123233995736766,
-        t161 + t163,
-        mul_add(w_left_shoulder_y, t405, w_left_shoulder_x * t404),
+        t94 + t96,
+        mul_add(w_left_shoulder_y, t401, w_left_shoulder_x * t400),
     );
     y[5][26] = mul_add(
         0.00000000000000006123233995736766,
-        t168,
-        mul_add(w_left_shoulder_z, t405, mul_add(w_left_shoulder_x, t402, t160)),
+        t101,
+        mul_add(w_left_shoulder_z, t401, mul_add(w_left_shoulder_x, t398, t93)),
     );
-    let t406 = mul_add(w_left_shoulder_x, -t125, w_left_shoulder_y * t127);
-    let t407 = mul_add(
+    let t402 = mul_add(w_left_shoulder_x, -t363, w_left_shoulder_y * t364);
+    let t403 = mul_add(
         w_left_shoulder_z,
-        -t127,
+        -t364,
         -0.00000000000000006123233995736766 * p.torso_mount_x * w_left_shoulder_x,
     );
     y[5][21] = mul_add(
         w_left_shoulder_y,
-        -t406,
-        mul_add(t125, t166, mul_add(w_left_shoulder_z, t407, t165)),
+        -t402,
+        mul_add(t99, t363, mul_add(w_left_shoulder_z, t403, t98)),
     )
         - 0.00000000000000006123233995736766 * mul_add(
             p.torso_mount_x,
-            -t162,
-            c_left_shoulder * t159,
+            -t95,
+            c_left_shoulder * t92,
         );
-    let t408 = mul_add(
+    let t404 = mul_add(
         0.00000000000000006123233995736766 * p.torso_mount_x,
         w_left_shoulder_y,
-        w_left_shoulder_z * t125,
+        w_left_shoulder_z * t363,
     );
     y[5][22] = mul_add(
-        t127,
-        -t166,
-        mul_add(w_left_shoulder_z, -t408, mul_add(w_left_shoulder_x, t406, -t164)),
+        t99,
+        -t364,
+        mul_add(w_left_shoulder_z, -t404, mul_add(w_left_shoulder_x, t402, -t97)),
     )
         + 0.00000000000000006123233995736766 * mul_add(
             p.torso_mount_x,
-            -t160,
-            s_left_shoulder * t159,
+            -t93,
+            s_left_shoulder * t92,
         );
     y[5][23] = mul_add(
-        t125,
-        -t160,
-        mul_add(w_left_shoulder_x, -t407, mul_add(t127, t162, w_left_shoulder_y * t408)),
+        t93,
+        -t363,
+        mul_add(w_left_shoulder_x, -t403, mul_add(t95, t364, w_left_shoulder_y * t404)),
     )
         + 0.00000000000000006123233995736766 * mul_add(
             s_left_shoulder,
-            -t165,
-            c_left_shoulder * t164,
+            -t98,
+            c_left_shoulder * t97,
         );
-    let t409 = -t15;
-    y[5][9] = t409;
-    y[5][19] = t409;
-    let t410 = mul_add(w_platform_z, -t115, -w_platform_x * p.torso_mount_x);
-    y[5][11] = mul_add(t115, -t19, mul_add(w_platform_z, t410, t148 - t151));
-    y[5][13] = mul_add(w_platform_x, -t410, mul_add(t115, t147, t136 + t149));
-    let t411 = t144 - t17;
-    y[5][8] = t411;
-    y[5][18] = t411;
-    let t412 = t16 - t69;
-    y[5][6] = t412;
-    y[5][16] = t412;
-    let t413 = t143 + t18;
-    y[5][5] = t413;
-    y[5][15] = t413;
-    y[6][12] = t413;
-    let t414 = mul_add(w_right_elbow_x, -t132, w_right_elbow_y * t133);
-    let t415 = mul_add(
+    let t405 = -t15;
+    y[5][9] = t405;
+    y[5][19] = t405;
+    let t406 = mul_add(w_platform_z, -t361, -w_platform_x * p.torso_mount_x);
+    y[5][11] = mul_add(t361, -t19, mul_add(w_platform_z, t406, t81 - t84));
+    y[5][13] = mul_add(w_platform_x, -t406, mul_add(t80, t361, t69 + t82));
+    let t407 = t77 - t17;
+    y[5][8] = t407;
+    y[5][18] = t407;
+    let t408 = -t138 + t16;
+    y[5][6] = t408;
+    y[5][16] = t408;
+    let t409 = t76 + t18;
+    y[5][5] = t409;
+    y[5][15] = t409;
+    y[6][12] = t409;
+    let t410 = t61 - t65;
+    let t411 = t62 + t64;
+    y[6][50] = mul_add(t130, t411, mul_add(t131, t410, 0.00000000000000006123233995736766 * t127));
+    let t412 = mul_add(w_right_elbow_x, -t410, w_right_elbow_y * t411);
+    let t413 = mul_add(
         w_right_elbow_z,
-        -t133,
+        -t411,
         0.00000000000000006123233995736766 * w_right_elbow_x,
     );
     y[6][51] = mul_add(
         w_right_elbow_y,
-        -t414,
+        -t412,
         mul_add(
             t132,
-            t199,
-            mul_add(w_right_elbow_z, t415, -0.00000000000000006123233995736766 * t196),
+            t410,
+            mul_add(w_right_elbow_z, t413, -0.00000000000000006123233995736766 * t129),
         ),
     );
-    let t416 = mul_add(
+    let t414 = mul_add(
         w_right_elbow_z,
-        t132,
+        t410,
         -0.00000000000000006123233995736766 * w_right_elbow_y,
     );
     y[6][52] = mul_add(
-        t133,
-        -t199,
+        t132,
+        -t411,
         mul_add(
             w_right_elbow_z,
-            -t416,
-            mul_add(w_right_elbow_x, t414, 0.00000000000000006123233995736766 * t195),
+            -t414,
+            mul_add(w_right_elbow_x, t412, 0.00000000000000006123233995736766 * t128),
         ),
     );
     y[6][53] = mul_add(
-        t132,
-        -t195,
-        mul_add(w_right_elbow_x, -t415, mul_add(t133, t196, w_right_elbow_y * t416)),
+        t128,
+        -t410,
+        mul_add(w_right_elbow_x, -t413, mul_add(t129, t411, w_right_elbow_y * t414)),
     );
-    let t417 = -t387 + t54;
-    let t418 = mul_add(0.00000000000000006123233995736766, w_right_shoulder_x, -t389);
+    let t415 = -t380 + t54;
+    let t416 = mul_add(0.00000000000000006123233995736766, w_right_shoulder_x, -t382);
     y[6][41] = mul_add(
         w_right_shoulder_y,
-        -t417,
-        mul_add(w_right_shoulder_z, t418, mul_add(-0.00000000000000006123233995736766, t185, t190)),
+        -t415,
+        mul_add(w_right_shoulder_z, t416, mul_add(-0.00000000000000006123233995736766, t118, t123)),
     );
-    let t419 = mul_add(-0.00000000000000006123233995736766, w_right_shoulder_y, t56);
+    let t417 = mul_add(-0.00000000000000006123233995736766, w_right_shoulder_y, t56);
     y[6][42] = mul_add(
         w_right_shoulder_z,
-        -t419,
-        mul_add(w_right_shoulder_x, t417, mul_add(0.00000000000000006123233995736766, t183, -t191)),
+        -t417,
+        mul_add(w_right_shoulder_x, t415, mul_add(0.00000000000000006123233995736766, t116, -t124)),
     );
-    y[6][43] = mul_add(w_right_shoulder_x, -t418, mul_add(w_right_shoulder_y, t419, -t184 + t186));
-    let t420 = mul_add(w_left_elbow_x, -t134, w_left_elbow_y * t135);
-    let t421 = mul_add(w_left_elbow_z, -t135, 0.00000000000000006123233995736766 * w_left_elbow_x);
+    y[6][43] = mul_add(w_right_shoulder_x, -t416, mul_add(w_right_shoulder_y, t417, -t117 + t119));
+    let t418 = -t40 + t44;
+    let t419 = -t41 - t43;
+    y[6][30] = mul_add(t107, t419, mul_add(t108, t418, 0.00000000000000006123233995736766 * t104));
+    let t420 = mul_add(w_left_elbow_x, -t418, w_left_elbow_y * t419);
+    let t421 = mul_add(w_left_elbow_z, -t419, 0.00000000000000006123233995736766 * w_left_elbow_x);
     y[6][31] = mul_add(
         w_left_elbow_y,
         -t420,
         mul_add(
-            t134,
-            t176,
-            mul_add(w_left_elbow_z, t421, -0.00000000000000006123233995736766 * t173),
+            t109,
+            t418,
+            mul_add(w_left_elbow_z, t421, -0.00000000000000006123233995736766 * t106),
         ),
     );
-    let t422 = mul_add(w_left_elbow_z, t134, -0.00000000000000006123233995736766 * w_left_elbow_y);
+    let t422 = mul_add(w_left_elbow_z, t418, -0.00000000000000006123233995736766 * w_left_elbow_y);
     y[6][32] = mul_add(
-        t135,
-        -t176,
+        t109,
+        -t419,
         mul_add(
             w_left_elbow_z,
             -t422,
-            mul_add(w_left_elbow_x, t420, 0.00000000000000006123233995736766 * t172),
+            mul_add(w_left_elbow_x, t420, 0.00000000000000006123233995736766 * t105),
         ),
     );
     y[6][33] = mul_add(
-        t134,
-        -t172,
-        mul_add(w_left_elbow_x, -t421, mul_add(t135, t173, w_left_elbow_y * t422)),
+        t105,
+        -t418,
+        mul_add(w_left_elbow_x, -t421, mul_add(t106, t419, w_left_elbow_y * t422)),
     );
-    let t423 = t401 - t33;
-    let t424 = mul_add(0.00000000000000006123233995736766, w_left_shoulder_x, t403);
+    let t423 = t397 - t33;
+    let t424 = mul_add(0.00000000000000006123233995736766, w_left_shoulder_x, t399);
     y[6][21] = mul_add(
         w_left_shoulder_y,
         -t423,
-        mul_add(w_left_shoulder_z, t424, mul_add(-0.00000000000000006123233995736766, t162, -t167)),
+        mul_add(w_left_shoulder_z, t424, mul_add(-0.00000000000000006123233995736766, t95, -t100)),
     );
     let t425 = mul_add(-0.00000000000000006123233995736766, w_left_shoulder_y, -t35);
     y[6][22] = mul_add(
         w_left_shoulder_z,
         -t425,
-        mul_add(w_left_shoulder_x, t423, mul_add(0.00000000000000006123233995736766, t160, t168)),
+        mul_add(w_left_shoulder_x, t423, mul_add(0.00000000000000006123233995736766, t93, t101)),
     );
-    y[6][23] = mul_add(w_left_shoulder_x, -t424, mul_add(w_left_shoulder_y, t425, t161 - t163));
+    y[6][23] = mul_add(w_left_shoulder_x, -t424, mul_add(w_left_shoulder_y, t425, t94 - t96));
     let t426 = t45;
     y[7][37] = t426;
     y[8][37] = t426;
@@ -2075,28 +2051,28 @@ pub fn inverse_dynamics_regressor(
     let t428 = w_left_elbow_z * t39;
     let t429 = mul_add(w_left_elbow_x, -t39, w_left_elbow_y * t42);
     y[7][32] = mul_add(
-        t176,
+        t109,
         -t42,
-        mul_add(w_left_elbow_z, -t428, mul_add(w_left_elbow_x, t429, -t174)),
+        mul_add(w_left_elbow_z, -t428, mul_add(w_left_elbow_x, t429, -t107)),
     );
     let t430 = w_left_elbow_z * t42;
     y[7][31] = mul_add(
         w_left_elbow_z,
         -t430,
-        mul_add(w_left_elbow_y, -t429, mul_add(t176, t39, t175)),
+        mul_add(w_left_elbow_y, -t429, mul_add(t109, t39, t108)),
     );
     y[7][33] = mul_add(
-        t172,
+        t105,
         -t39,
-        mul_add(t173, t42, mul_add(w_left_elbow_y, t428, w_left_elbow_x * t430)),
+        mul_add(t106, t42, mul_add(w_left_elbow_y, t428, w_left_elbow_x * t430)),
     );
-    let t431 = mul_add(w_left_elbow_x, w_left_elbow_z, t173);
+    let t431 = mul_add(w_left_elbow_x, w_left_elbow_z, t106);
     y[7][38] = t431;
     y[8][38] = t431;
-    let t432 = mul_add(w_left_elbow_y, -w_left_elbow_z, t172);
+    let t432 = mul_add(w_left_elbow_y, -w_left_elbow_z, t105);
     y[7][36] = t432;
     y[8][36] = t432;
-    let t433 = mul_add(w_left_elbow_x, w_left_elbow_x, -w_left_elbow_y * w_left_elbow_y);
+    let t433 = mul_add(w_left_elbow_y, -w_left_elbow_y, w_left_elbow_x * w_left_elbow_x);
     y[7][35] = t433;
     y[8][35] = t433;
     let t434 = t66;
@@ -2108,28 +2084,28 @@ pub fn inverse_dynamics_regressor(
     let t436 = w_right_elbow_z * t60;
     let t437 = mul_add(w_right_elbow_x, -t60, w_right_elbow_y * t63);
     y[9][52] = mul_add(
-        t199,
+        t132,
         -t63,
-        mul_add(w_right_elbow_z, -t436, mul_add(w_right_elbow_x, t437, -t197)),
+        mul_add(w_right_elbow_z, -t436, mul_add(w_right_elbow_x, t437, -t130)),
     );
     let t438 = w_right_elbow_z * t63;
     y[9][51] = mul_add(
         w_right_elbow_z,
         -t438,
-        mul_add(w_right_elbow_y, -t437, mul_add(t199, t60, t198)),
+        mul_add(w_right_elbow_y, -t437, mul_add(t132, t60, t131)),
     );
     y[9][53] = mul_add(
-        t195,
+        t128,
         -t60,
-        mul_add(t196, t63, mul_add(w_right_elbow_y, t436, w_right_elbow_x * t438)),
+        mul_add(t129, t63, mul_add(w_right_elbow_y, t436, w_right_elbow_x * t438)),
     );
-    let t439 = mul_add(w_right_elbow_x, w_right_elbow_z, t196);
+    let t439 = mul_add(w_right_elbow_x, w_right_elbow_z, t129);
     y[9][58] = t439;
     y[10][58] = t439;
-    let t440 = mul_add(w_right_elbow_y, -w_right_elbow_z, t195);
+    let t440 = mul_add(w_right_elbow_y, -w_right_elbow_z, t128);
     y[9][56] = t440;
     y[10][56] = t440;
-    let t441 = mul_add(w_right_elbow_x, w_right_elbow_x, -w_right_elbow_y * w_right_elbow_y);
+    let t441 = mul_add(w_right_elbow_y, -w_right_elbow_y, w_right_elbow_x * w_right_elbow_x);
     y[9][55] = t441;
     y[10][55] = t441;
     let t442 = mul_add(
@@ -2147,11 +2123,11 @@ pub fn inverse_dynamics_regressor(
         - h_front_left;
     y[2][60] = t443;
     y[4][60] = t442 * t443;
-    y[5][60] = t203 * t443;
-    let t444 = -hd_front_left + mul_add(pitch_dot, t203, mul_add(roll_dot, t442, z_dot));
+    y[5][60] = t136 * t443;
+    let t444 = -hd_front_left + mul_add(pitch_dot, t136, mul_add(roll_dot, t442, z_dot));
     y[2][62] = t444;
     y[4][62] = t442 * t444;
-    y[5][62] = t203 * t444;
+    y[5][62] = t136 * t444;
     let t445 = mul_add(
         s_roll,
         -mul_add(s_pitch, -p.front_right_point_x, c_pitch * p.front_right_point_z),
@@ -2167,11 +2143,11 @@ pub fn inverse_dynamics_regressor(
         - h_front_right;
     y[2][63] = t446;
     y[4][63] = t445 * t446;
-    y[5][63] = t202 * t446;
-    let t447 = -hd_front_right + mul_add(pitch_dot, t202, mul_add(roll_dot, t445, z_dot));
+    y[5][63] = t135 * t446;
+    let t447 = -hd_front_right + mul_add(pitch_dot, t135, mul_add(roll_dot, t445, z_dot));
     y[2][65] = t447;
     y[4][65] = t445 * t447;
-    y[5][65] = t202 * t447;
+    y[5][65] = t135 * t447;
     let t448 = mul_add(
         s_roll,
         -mul_add(s_pitch, -p.rear_left_point_x, c_pitch * p.rear_left_point_z),
@@ -2187,11 +2163,11 @@ pub fn inverse_dynamics_regressor(
         - h_rear_left;
     y[2][66] = t449;
     y[4][66] = t448 * t449;
-    y[5][66] = t201 * t449;
-    let t450 = -hd_rear_left + mul_add(pitch_dot, t201, mul_add(roll_dot, t448, z_dot));
+    y[5][66] = t134 * t449;
+    let t450 = -hd_rear_left + mul_add(pitch_dot, t134, mul_add(roll_dot, t448, z_dot));
     y[2][68] = t450;
     y[4][68] = t448 * t450;
-    y[5][68] = t201 * t450;
+    y[5][68] = t134 * t450;
     let t451 = mul_add(
         s_roll,
         -mul_add(s_pitch, -p.rear_right_point_x, c_pitch * p.rear_right_point_z),
@@ -2207,11 +2183,11 @@ pub fn inverse_dynamics_regressor(
         - h_rear_right;
     y[2][69] = t452;
     y[4][69] = t451 * t452;
-    y[5][69] = t200 * t452;
-    let t453 = -hd_rear_right + mul_add(pitch_dot, t200, mul_add(roll_dot, t451, z_dot));
+    y[5][69] = t133 * t452;
+    let t453 = -hd_rear_right + mul_add(pitch_dot, t133, mul_add(roll_dot, t451, z_dot));
     y[2][71] = t453;
     y[4][71] = t451 * t453;
-    y[5][71] = t200 * t453;
+    y[5][71] = t133 * t453;
     let t454 = tanh(100.0 * torso_lift_dot);
     y[6][74] = t454;
     let t455 = tanh(100.0 * left_shoulder_dot);
@@ -2309,21 +2285,21 @@ pub fn standard_parameters(p: &Params, pi: &mut [f64; PARAMETERS]) {
     pi[41] = t3;
     let t4 = p.right_elbow_mass * p.right_elbow_com_x;
     pi[51] = t4;
-    let t5 = p.left_shoulder_com_x * t1;
-    pi[27] = p.left_shoulder_inertia_yy + t5;
-    pi[29] = p.left_shoulder_inertia_zz + t5;
-    let t6 = p.left_elbow_com_x * t2;
-    pi[37] = p.left_elbow_inertia_yy + t6;
-    pi[39] = p.left_elbow_inertia_zz + t6;
-    let t7 = p.right_shoulder_com_x * t3;
-    pi[47] = p.right_shoulder_inertia_yy + t7;
-    pi[49] = p.right_shoulder_inertia_zz + t7;
-    let t8 = p.right_elbow_com_x * t4;
-    pi[57] = p.right_elbow_inertia_yy + t8;
-    pi[59] = p.right_elbow_inertia_zz + t8;
-    let t9 = p.torso_lift_com_z * t0;
-    pi[14] = p.torso_lift_inertia_xx + t9;
-    pi[17] = p.torso_lift_inertia_yy + t9;
+    let t5 = p.torso_lift_com_z * t0;
+    pi[14] = p.torso_lift_inertia_xx + t5;
+    pi[17] = p.torso_lift_inertia_yy + t5;
+    let t6 = p.left_shoulder_com_x * t1;
+    pi[27] = p.left_shoulder_inertia_yy + t6;
+    pi[29] = p.left_shoulder_inertia_zz + t6;
+    let t7 = p.left_elbow_com_x * t2;
+    pi[37] = p.left_elbow_inertia_yy + t7;
+    pi[39] = p.left_elbow_inertia_zz + t7;
+    let t8 = p.right_shoulder_com_x * t3;
+    pi[47] = p.right_shoulder_inertia_yy + t8;
+    pi[49] = p.right_shoulder_inertia_zz + t8;
+    let t9 = p.right_elbow_com_x * t4;
+    pi[57] = p.right_elbow_inertia_yy + t9;
+    pi[59] = p.right_elbow_inertia_zz + t9;
 }
 
 /// The base regressor: `tau = Y_base β` with `β` the base parameters (`BASE_PARAMETER_NAMES`, each the combination of standard parameters that `BASE_PARAMETER_COMBINATIONS` writes out), the columns of `Y` that the motion can tell apart; full column rank over exciting motions, which least squares needs. The geometry is baked in: the fields `BASE_REGRESSOR_GEOMETRY` (joint origins, mounts, corner points, gravity) are taken at the model file's values whatever `p` holds, the geometry the combinations were found at; with another geometry, identify with `inverse_dynamics_regressor` and `standard_parameters`.
@@ -2954,796 +2930,784 @@ pub fn base_regressor(
     let t51 = w_right_elbow_z * w_right_elbow_z;
     let t52 = mul_add(t46, s_right_elbow, t45 * c_right_elbow);
     let t53 = mul_add(t45, -s_right_elbow, t46 * c_right_elbow);
-    let t54 = w_right_shoulder_y * w_right_shoulder_y;
-    y[9][31] = mul_add(w_right_shoulder_x, w_right_shoulder_x, -t54);
-    let t55 = w_left_shoulder_y * w_left_shoulder_y;
-    y[7][17] = mul_add(w_left_shoulder_x, w_left_shoulder_x, -t55);
-    let t56 = t19;
-    let t57 = t14;
-    y[5][6] = t16 - t57;
-    y[6][13] = -t56 - t57;
-    let t58 = 0.00000000000000006123233995736766 * t10;
-    let t59 = t5 + t58;
-    let t60 = 0.00000000000000006123233995736766 * t5;
-    let t61 = -t60 + t10;
-    let t62 = mul_add(t9, -s_right_shoulder, c_right_shoulder * t61);
-    let t63 = mul_add(s_right_shoulder, t61, t9 * c_right_shoulder);
-    let t64 = mul_add(s_right_elbow, -t63, c_right_elbow * t62);
-    let t65 = mul_add(s_right_elbow, t62, c_right_elbow * t63);
-    let t66 = -t5 + t58;
-    let t67 = -t60 - t10;
-    let t68 = mul_add(t9, -s_left_shoulder, c_left_shoulder * t67);
-    let t69 = mul_add(s_left_shoulder, t67, t9 * c_left_shoulder);
-    let t70 = mul_add(s_left_elbow, -t69, c_left_elbow * t68);
-    let t71 = mul_add(s_left_elbow, t68, c_left_elbow * t69);
-    let t72 = 0.00000000000000006123233995736766 * t12;
-    let t73 = -t6 + t72;
-    let t74 = 0.00000000000000006123233995736766 * t6;
-    let t75 = t74 + t12;
-    let t76 = mul_add(t11, -s_right_shoulder, c_right_shoulder * t75);
-    let t77 = mul_add(s_right_shoulder, t75, t11 * c_right_shoulder);
-    let t78 = mul_add(s_right_elbow, -t77, c_right_elbow * t76);
-    let t79 = mul_add(s_right_elbow, t76, c_right_elbow * t77);
-    let t80 = t6 + t72;
-    let t81 = t74 - t12;
-    let t82 = mul_add(t11, -s_left_shoulder, c_left_shoulder * t81);
-    let t83 = mul_add(s_left_shoulder, t81, t11 * c_left_shoulder);
-    let t84 = mul_add(s_left_elbow, -t83, c_left_elbow * t82);
-    let t85 = mul_add(s_left_elbow, t82, c_left_elbow * t83);
-    let t86 = s_pitch * c_right_shoulder;
-    let t87 = mul_add(c_pitch, -s_right_shoulder, t86);
-    let t88 = s_pitch * s_right_shoulder;
-    let t89 = mul_add(c_pitch, c_right_shoulder, t88);
-    let t90 = mul_add(s_right_elbow, -t89, c_right_elbow * t87);
-    let t91 = s_pitch * c_left_shoulder;
-    let t92 = mul_add(c_pitch, -s_left_shoulder, -t91);
-    let t93 = s_pitch * s_left_shoulder;
-    let t94 = mul_add(c_pitch, c_left_shoulder, -t93);
-    let t95 = mul_add(s_left_elbow, -t94, c_left_elbow * t92);
-    let t96 = mul_add(s_right_elbow, t87, c_right_elbow * t89);
-    let t97 = mul_add(s_left_elbow, t92, c_left_elbow * t94);
-    let t98 = 0.00000000000000006123233995736766 * (t47 - t50);
-    let t99 = 0.00000000000000006123233995736766 * (t32 - t35);
-    let t100 = 0.00000000000000006123233995736766 * (t48 + t49);
-    let t101 = 0.00000000000000006123233995736766 * (t33 + t34);
-    let t102 = t47 - t50;
-    let t103 = t48 + t49;
-    let t104 = -t32 + t35;
-    let t105 = -t33 - t34;
-    let t106 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-    let t107 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-    let t108 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
-    let t109 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t108, c_pitch * roll_ddot));
-    y[4][4] = mul_add(s_pitch, -t17, c_pitch * t109);
-    let t110 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t108, s_pitch * roll_ddot));
-    y[4][6] = mul_add(s_pitch, -t18, mul_add(c_pitch, t110, mul_add(s_pitch, t109, c_pitch * t17)));
-    y[4][9] = mul_add(s_pitch, t110, c_pitch * t18);
-    let t111 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
-    y[5][7] = t111;
-    let t112 = 0.00000000000000006123233995736766 * t111;
-    let t113 = -t110 + t112;
-    let t114 = 0.00000000000000006123233995736766 * t110;
-    let t115 = mul_add(
+    let t54 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t55 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t56 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
+    let t57 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t56, c_pitch * roll_ddot));
+    y[4][4] = mul_add(s_pitch, -t17, c_pitch * t57);
+    let t58 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t56, s_pitch * roll_ddot));
+    y[4][6] = mul_add(s_pitch, -t18, mul_add(c_pitch, t58, mul_add(s_pitch, t57, c_pitch * t17)));
+    y[4][9] = mul_add(s_pitch, t58, c_pitch * t18);
+    let t59 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
+    y[5][7] = t59;
+    let t60 = 0.00000000000000006123233995736766 * t59;
+    let t61 = -t58 + t60;
+    let t62 = 0.00000000000000006123233995736766 * t58;
+    let t63 = mul_add(
         left_shoulder_dot,
         w_left_shoulder_y,
-        mul_add(s_left_shoulder, t113, c_left_shoulder * t109),
+        mul_add(s_left_shoulder, t61, c_left_shoulder * t57),
     );
-    y[7][18] = mul_add(w_left_shoulder_y, -w_left_shoulder_z, t115);
-    let t116 = mul_add(
+    y[7][18] = mul_add(w_left_shoulder_y, -w_left_shoulder_z, t63);
+    let t64 = mul_add(
         -left_shoulder_dot,
         w_left_shoulder_x,
-        mul_add(s_left_shoulder, -t109, c_left_shoulder * t113),
+        mul_add(s_left_shoulder, -t57, c_left_shoulder * t61),
     );
-    let t117 = (t114 + t111) + left_shoulder_ddot;
-    y[7][20] = t117;
-    let t118 = c_left_shoulder * t117;
-    let t119 = s_left_shoulder * t117;
-    let t120 = mul_add(
+    let t65 = (t62 + t59) + left_shoulder_ddot;
+    y[7][20] = t65;
+    let t66 = c_left_shoulder * t65;
+    let t67 = s_left_shoulder * t65;
+    let t68 = mul_add(
         left_elbow_dot,
         w_left_elbow_y,
-        mul_add(s_left_elbow, t116, c_left_elbow * t115),
+        mul_add(s_left_elbow, t64, c_left_elbow * t63),
     );
-    let t121 = mul_add(
+    let t69 = mul_add(
         -left_elbow_dot,
         w_left_elbow_x,
-        mul_add(s_left_elbow, -t115, c_left_elbow * t116),
+        mul_add(s_left_elbow, -t63, c_left_elbow * t64),
     );
-    let t122 = t117 + left_elbow_ddot;
-    y[7][27] = t122;
-    y[8][27] = t122;
-    let t123 = t110 + t112;
-    let t124 = mul_add(
+    let t70 = t65 + left_elbow_ddot;
+    y[7][27] = t70;
+    y[8][27] = t70;
+    let t71 = t58 + t60;
+    let t72 = mul_add(
         right_shoulder_dot,
         w_right_shoulder_y,
-        mul_add(s_right_shoulder, t123, c_right_shoulder * t109),
+        mul_add(s_right_shoulder, t71, c_right_shoulder * t57),
     );
-    y[9][32] = mul_add(w_right_shoulder_y, -w_right_shoulder_z, t124);
-    let t125 = mul_add(
+    y[9][32] = mul_add(w_right_shoulder_y, -w_right_shoulder_z, t72);
+    let t73 = mul_add(
         -right_shoulder_dot,
         w_right_shoulder_x,
-        mul_add(s_right_shoulder, -t109, c_right_shoulder * t123),
+        mul_add(s_right_shoulder, -t57, c_right_shoulder * t71),
     );
-    let t126 = (t114 - t111) + right_shoulder_ddot;
-    y[9][34] = t126;
-    let t127 = c_right_shoulder * t126;
-    let t128 = s_right_shoulder * t126;
-    let t129 = mul_add(
+    let t74 = (t62 - t59) + right_shoulder_ddot;
+    y[9][34] = t74;
+    let t75 = c_right_shoulder * t74;
+    let t76 = s_right_shoulder * t74;
+    let t77 = mul_add(
         right_elbow_dot,
         w_right_elbow_y,
-        mul_add(s_right_elbow, t125, c_right_elbow * t124),
+        mul_add(s_right_elbow, t73, c_right_elbow * t72),
     );
-    let t130 = mul_add(
+    let t78 = mul_add(
         -right_elbow_dot,
         w_right_elbow_x,
-        mul_add(s_right_elbow, -t124, c_right_elbow * t125),
+        mul_add(s_right_elbow, -t72, c_right_elbow * t73),
     );
-    let t131 = t126 + right_elbow_ddot;
-    y[9][41] = t131;
-    y[10][41] = t131;
-    let t132 = t15;
-    y[5][4] = t132;
-    y[6][11] = -t111 + t132;
-    let t133 = t18;
-    let t134 = mul_add(w_right_elbow_x, -t64, w_right_elbow_y * t65);
+    let t79 = t74 + right_elbow_ddot;
+    y[9][41] = t79;
+    y[10][41] = t79;
+    let t80 = t15;
+    y[5][4] = t80;
+    y[6][11] = -t59 + t80;
+    let t81 = t18;
+    let t82 = t19;
+    let t83 = t14;
+    y[5][6] = -t83 + t16;
+    y[6][13] = -t82 - t83;
+    let t84 = s_pitch * c_right_shoulder;
+    let t85 = mul_add(c_pitch, -s_right_shoulder, t84);
+    let t86 = s_pitch * s_right_shoulder;
+    let t87 = mul_add(c_pitch, c_right_shoulder, t86);
+    let t88 = mul_add(s_right_elbow, -t87, c_right_elbow * t85);
+    let t89 = mul_add(s_right_elbow, t85, c_right_elbow * t87);
+    let t90 = s_pitch * c_left_shoulder;
+    let t91 = mul_add(c_pitch, -s_left_shoulder, -t90);
+    let t92 = s_pitch * s_left_shoulder;
+    let t93 = mul_add(c_pitch, c_left_shoulder, -t92);
+    let t94 = mul_add(s_left_elbow, -t93, c_left_elbow * t91);
+    let t95 = mul_add(s_left_elbow, t91, c_left_elbow * t93);
+    let t96 = 0.00000000000000006123233995736766 * (t47 - t50);
+    let t97 = 0.00000000000000006123233995736766 * (t48 + t49);
+    let t98 = 0.00000000000000006123233995736766 * (t32 - t35);
+    let t99 = 0.00000000000000006123233995736766 * (t33 + t34);
+    let t100 = 0.00000000000000006123233995736766 * t5;
+    let t101 = -t100 - t10;
+    let t102 = 0.00000000000000006123233995736766 * t10;
+    let t103 = -t5 + t102;
+    let t104 = 0.00000000000000006123233995736766 * t6;
+    let t105 = t104 - t12;
+    let t106 = 0.00000000000000006123233995736766 * t12;
+    let t107 = t6 + t106;
+    let t108 = mul_add(s_left_shoulder, t101, t9 * c_left_shoulder);
+    let t109 = mul_add(t9, -s_left_shoulder, c_left_shoulder * t101);
+    let t110 = mul_add(s_left_shoulder, t105, t11 * c_left_shoulder);
+    let t111 = mul_add(t11, -s_left_shoulder, c_left_shoulder * t105);
+    let t112 = mul_add(s_left_elbow, t109, c_left_elbow * t108);
+    let t113 = mul_add(s_left_elbow, -t108, c_left_elbow * t109);
+    let t114 = mul_add(s_left_elbow, t111, c_left_elbow * t110);
+    let t115 = mul_add(s_left_elbow, -t110, c_left_elbow * t111);
+    let t116 = -t100 + t10;
+    let t117 = t5 + t102;
+    let t118 = t104 + t12;
+    let t119 = -t6 + t106;
+    let t120 = mul_add(s_right_shoulder, t116, t9 * c_right_shoulder);
+    let t121 = mul_add(t9, -s_right_shoulder, c_right_shoulder * t116);
+    let t122 = mul_add(s_right_shoulder, t118, t11 * c_right_shoulder);
+    let t123 = mul_add(t11, -s_right_shoulder, c_right_shoulder * t118);
+    let t124 = mul_add(s_right_elbow, t121, c_right_elbow * t120);
+    let t125 = mul_add(s_right_elbow, -t120, c_right_elbow * t121);
+    let t126 = mul_add(s_right_elbow, t123, c_right_elbow * t122);
+    let t127 = mul_add(s_right_elbow, -t122, c_right_elbow * t123);
+    let t128 = mul_add(w_right_elbow_x, -t125, w_right_elbow_y * t124);
     y[0][35] = mul_add(
-        t59,
-        -t130,
+        t78,
+        -t117,
         mul_add(
             w_right_elbow_y,
-            -t134,
+            -t128,
             mul_add(
-                t64,
-                t131,
-                w_right_elbow_z * mul_add(w_right_elbow_z, -t65, w_right_elbow_x * t59),
+                t79,
+                t125,
+                w_right_elbow_z * mul_add(w_right_elbow_z, -t124, w_right_elbow_x * t117),
             ),
         ),
     );
     y[0][36] = mul_add(
-        t65,
-        -t131,
+        t79,
+        -t124,
         mul_add(
             w_right_elbow_z,
-            -mul_add(w_right_elbow_y, -t59, w_right_elbow_z * t64),
-            mul_add(t59, t129, w_right_elbow_x * t134),
+            -mul_add(w_right_elbow_y, -t117, w_right_elbow_z * t125),
+            mul_add(t77, t117, w_right_elbow_x * t128),
         ),
     );
-    let t135 = mul_add(w_right_shoulder_x, -t62, w_right_shoulder_y * t63);
+    let t129 = mul_add(w_right_shoulder_x, -t121, w_right_shoulder_y * t120);
     y[0][28] = mul_add(
-        t59,
-        -t125,
+        t73,
+        -t117,
         mul_add(
             w_right_shoulder_y,
-            -t135,
+            -t129,
             mul_add(
-                t62,
-                t126,
-                w_right_shoulder_z * mul_add(w_right_shoulder_z, -t63, w_right_shoulder_x * t59),
+                t74,
+                t121,
+                w_right_shoulder_z * mul_add(w_right_shoulder_z, -t120, w_right_shoulder_x * t117),
             ),
         ),
     );
     y[0][29] = mul_add(
-        t63,
-        -t126,
+        t74,
+        -t120,
         mul_add(
             w_right_shoulder_z,
-            -mul_add(w_right_shoulder_y, -t59, w_right_shoulder_z * t62),
-            mul_add(t59, t124, w_right_shoulder_x * t135),
+            -mul_add(w_right_shoulder_y, -t117, w_right_shoulder_z * t121),
+            mul_add(t72, t117, w_right_shoulder_x * t129),
         ),
     );
-    let t136 = mul_add(w_left_elbow_x, -t70, w_left_elbow_y * t71);
+    let t130 = mul_add(w_left_elbow_x, -t113, w_left_elbow_y * t112);
     y[0][21] = mul_add(
-        t66,
-        -t121,
+        t69,
+        -t103,
         mul_add(
             w_left_elbow_y,
-            -t136,
+            -t130,
             mul_add(
                 t70,
-                t122,
-                w_left_elbow_z * mul_add(w_left_elbow_z, -t71, w_left_elbow_x * t66),
+                t113,
+                w_left_elbow_z * mul_add(w_left_elbow_z, -t112, w_left_elbow_x * t103),
             ),
         ),
     );
     y[0][22] = mul_add(
-        t71,
-        -t122,
+        t70,
+        -t112,
         mul_add(
             w_left_elbow_z,
-            -mul_add(w_left_elbow_y, -t66, w_left_elbow_z * t70),
-            mul_add(t66, t120, w_left_elbow_x * t136),
+            -mul_add(w_left_elbow_y, -t103, w_left_elbow_z * t113),
+            mul_add(t68, t103, w_left_elbow_x * t130),
         ),
     );
-    let t137 = mul_add(w_left_shoulder_x, -t68, w_left_shoulder_y * t69);
+    let t131 = mul_add(w_left_shoulder_x, -t109, w_left_shoulder_y * t108);
     y[0][14] = mul_add(
-        t66,
-        -t116,
+        t64,
+        -t103,
         mul_add(
             w_left_shoulder_y,
-            -t137,
+            -t131,
             mul_add(
-                t68,
-                t117,
-                w_left_shoulder_z * mul_add(w_left_shoulder_z, -t69, w_left_shoulder_x * t66),
+                t65,
+                t109,
+                w_left_shoulder_z * mul_add(w_left_shoulder_z, -t108, w_left_shoulder_x * t103),
             ),
         ),
     );
     y[0][15] = mul_add(
-        t69,
-        -t117,
+        t65,
+        -t108,
         mul_add(
             w_left_shoulder_z,
-            -mul_add(w_left_shoulder_y, -t66, w_left_shoulder_z * t68),
-            mul_add(t66, t115, w_left_shoulder_x * t137),
+            -mul_add(w_left_shoulder_y, -t103, w_left_shoulder_z * t109),
+            mul_add(t63, t103, w_left_shoulder_x * t131),
         ),
     );
-    let t138 = mul_add(t9, w_platform_y, w_platform_x * t2);
-    let t139 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
-    let t140 = mul_add(w_platform_z, -t2, -t10 * w_platform_y);
-    let t141 = mul_add(
+    let t132 = mul_add(t9, w_platform_y, w_platform_x * t2);
+    let t133 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
+    let t134 = mul_add(w_platform_z, -t2, -t10 * w_platform_y);
+    let t135 = mul_add(
         w_platform_x,
-        -t139,
-        mul_add(t9, t111, mul_add(t109, t2, w_platform_y * t140)),
+        -t133,
+        mul_add(t9, t59, mul_add(t57, t2, w_platform_y * t134)),
     );
-    y[0][3] = t141;
-    y[0][13] = t141;
-    let t142 = mul_add(
+    y[0][3] = t135;
+    y[0][13] = t135;
+    let t136 = mul_add(
         t9,
-        -t110,
-        mul_add(w_platform_z, -t140, mul_add(t10, t109, w_platform_x * t138)),
+        -t58,
+        mul_add(w_platform_z, -t134, mul_add(t10, t57, w_platform_x * t132)),
     );
-    y[0][2] = t142;
-    y[0][12] = t142;
-    let t143 = mul_add(
-        t110,
+    y[0][2] = t136;
+    y[0][12] = t136;
+    let t137 = mul_add(
+        t58,
         -t2,
-        mul_add(t10, -t111, mul_add(w_platform_y, -t138, w_platform_z * t139)),
+        mul_add(t10, -t59, mul_add(w_platform_y, -t132, w_platform_z * t133)),
     );
-    y[0][1] = t143;
-    y[0][11] = t143;
-    let t144 = mul_add(w_right_elbow_x, -t78, w_right_elbow_y * t79);
+    y[0][1] = t137;
+    y[0][11] = t137;
+    let t138 = mul_add(w_right_elbow_x, -t127, w_right_elbow_y * t126);
     y[1][35] = mul_add(
-        t73,
-        -t130,
+        t78,
+        -t119,
         mul_add(
             w_right_elbow_y,
-            -t144,
+            -t138,
             mul_add(
-                t78,
-                t131,
-                w_right_elbow_z * mul_add(w_right_elbow_z, -t79, w_right_elbow_x * t73),
+                t79,
+                t127,
+                w_right_elbow_z * mul_add(w_right_elbow_z, -t126, w_right_elbow_x * t119),
             ),
         ),
     );
     y[1][36] = mul_add(
         t79,
-        -t131,
+        -t126,
         mul_add(
             w_right_elbow_z,
-            -mul_add(w_right_elbow_y, -t73, w_right_elbow_z * t78),
-            mul_add(t73, t129, w_right_elbow_x * t144),
+            -mul_add(w_right_elbow_y, -t119, w_right_elbow_z * t127),
+            mul_add(t77, t119, w_right_elbow_x * t138),
         ),
     );
-    let t145 = mul_add(w_right_shoulder_x, -t76, w_right_shoulder_y * t77);
+    let t139 = mul_add(w_right_shoulder_x, -t123, w_right_shoulder_y * t122);
     y[1][28] = mul_add(
         t73,
-        -t125,
+        -t119,
         mul_add(
             w_right_shoulder_y,
-            -t145,
+            -t139,
             mul_add(
-                t76,
-                t126,
-                w_right_shoulder_z * mul_add(w_right_shoulder_z, -t77, w_right_shoulder_x * t73),
+                t74,
+                t123,
+                w_right_shoulder_z * mul_add(w_right_shoulder_z, -t122, w_right_shoulder_x * t119),
             ),
         ),
     );
     y[1][29] = mul_add(
-        t77,
-        -t126,
+        t74,
+        -t122,
         mul_add(
             w_right_shoulder_z,
-            -mul_add(w_right_shoulder_y, -t73, w_right_shoulder_z * t76),
-            mul_add(t73, t124, w_right_shoulder_x * t145),
+            -mul_add(w_right_shoulder_y, -t119, w_right_shoulder_z * t123),
+            mul_add(t72, t119, w_right_shoulder_x * t139),
         ),
     );
-    let t146 = mul_add(w_left_elbow_x, -t84, w_left_elbow_y * t85);
+    let t140 = mul_add(w_left_elbow_x, -t115, w_left_elbow_y * t114);
     y[1][21] = mul_add(
-        t80,
-        -t121,
+        t69,
+        -t107,
         mul_add(
             w_left_elbow_y,
-            -t146,
+            -t140,
             mul_add(
-                t84,
-                t122,
-                w_left_elbow_z * mul_add(w_left_elbow_z, -t85, w_left_elbow_x * t80),
+                t70,
+                t115,
+                w_left_elbow_z * mul_add(w_left_elbow_z, -t114, w_left_elbow_x * t107),
             ),
         ),
     );
     y[1][22] = mul_add(
-        t85,
-        -t122,
+        t70,
+        -t114,
         mul_add(
             w_left_elbow_z,
-            -mul_add(w_left_elbow_y, -t80, w_left_elbow_z * t84),
-            mul_add(t80, t120, w_left_elbow_x * t146),
+            -mul_add(w_left_elbow_y, -t107, w_left_elbow_z * t115),
+            mul_add(t68, t107, w_left_elbow_x * t140),
         ),
     );
-    let t147 = mul_add(w_left_shoulder_x, -t82, w_left_shoulder_y * t83);
+    let t141 = mul_add(w_left_shoulder_x, -t111, w_left_shoulder_y * t110);
     y[1][14] = mul_add(
-        t80,
-        -t116,
+        t64,
+        -t107,
         mul_add(
             w_left_shoulder_y,
-            -t147,
+            -t141,
             mul_add(
-                t82,
-                t117,
-                w_left_shoulder_z * mul_add(w_left_shoulder_z, -t83, w_left_shoulder_x * t80),
+                t65,
+                t111,
+                w_left_shoulder_z * mul_add(w_left_shoulder_z, -t110, w_left_shoulder_x * t107),
             ),
         ),
     );
     y[1][15] = mul_add(
-        t83,
-        -t117,
+        t65,
+        -t110,
         mul_add(
             w_left_shoulder_z,
-            -mul_add(w_left_shoulder_y, -t80, w_left_shoulder_z * t82),
-            mul_add(t80, t115, w_left_shoulder_x * t147),
+            -mul_add(w_left_shoulder_y, -t107, w_left_shoulder_z * t111),
+            mul_add(t63, t107, w_left_shoulder_x * t141),
         ),
     );
-    let t148 = mul_add(w_platform_x, -t1, t11 * w_platform_y);
-    let t149 = mul_add(t11, -w_platform_z, t12 * w_platform_x);
-    let t150 = mul_add(t12, -w_platform_y, w_platform_z * t1);
-    let t151 = mul_add(
-        t109,
+    let t142 = mul_add(w_platform_x, -t1, t11 * w_platform_y);
+    let t143 = mul_add(t11, -w_platform_z, t12 * w_platform_x);
+    let t144 = mul_add(t12, -w_platform_y, w_platform_z * t1);
+    let t145 = mul_add(
+        t57,
         -t1,
-        mul_add(w_platform_x, -t149, mul_add(t11, t111, w_platform_y * t150)),
+        mul_add(w_platform_x, -t143, mul_add(t11, t59, w_platform_y * t144)),
     );
-    y[1][3] = t151;
-    y[1][13] = t151;
-    let t152 = mul_add(
+    y[1][3] = t145;
+    y[1][13] = t145;
+    let t146 = mul_add(
         t11,
-        -t110,
-        mul_add(w_platform_z, -t150, mul_add(t12, t109, w_platform_x * t148)),
+        -t58,
+        mul_add(w_platform_z, -t144, mul_add(t12, t57, w_platform_x * t142)),
     );
-    y[1][2] = t152;
-    y[1][12] = t152;
-    let t153 = mul_add(
+    y[1][2] = t146;
+    y[1][12] = t146;
+    let t147 = mul_add(
         t12,
-        -t111,
-        mul_add(w_platform_y, -t148, mul_add(t110, t1, w_platform_z * t149)),
+        -t59,
+        mul_add(w_platform_y, -t142, mul_add(t58, t1, w_platform_z * t143)),
     );
-    y[1][1] = t153;
-    y[1][11] = t153;
-    let t154 = mul_add(w_right_elbow_x, -t53, w_right_elbow_y * t52);
-    y[3][41] = mul_add(t41, t131, w_right_elbow_z * t154);
-    let t155 = mul_add(w_right_elbow_z, -t52, t41 * w_right_elbow_x);
-    let t156 = mul_add(t41, -w_right_elbow_y, w_right_elbow_z * t53);
-    y[3][37] = mul_add(t52, t129, w_right_elbow_x * t156);
+    y[1][1] = t147;
+    y[1][11] = t147;
+    let t148 = mul_add(w_right_elbow_x, -t53, w_right_elbow_y * t52);
+    y[3][41] = mul_add(t41, t79, w_right_elbow_z * t148);
+    let t149 = mul_add(w_right_elbow_z, -t52, t41 * w_right_elbow_x);
+    let t150 = mul_add(t41, -w_right_elbow_y, w_right_elbow_z * t53);
+    y[3][37] = mul_add(t52, t77, w_right_elbow_x * t150);
     y[3][38] = mul_add(
         t53,
-        t129,
-        mul_add(w_right_elbow_x, t155, mul_add(t52, t130, w_right_elbow_y * t156)),
+        t77,
+        mul_add(w_right_elbow_x, t149, mul_add(t52, t78, w_right_elbow_y * t150)),
     );
-    let t157 = mul_add(t41, t129, w_right_elbow_x * t154);
-    let t158 = mul_add(t53, t131, w_right_elbow_z * t155);
-    let t159 = mul_add(w_right_shoulder_x, -t46, w_right_shoulder_y * t45);
-    y[3][34] = mul_add(t41, t126, w_right_shoulder_z * t159);
-    let t160 = mul_add(w_right_shoulder_z, -t45, t41 * w_right_shoulder_x);
-    let t161 = mul_add(t41, -w_right_shoulder_y, w_right_shoulder_z * t46);
-    y[3][30] = mul_add(t45, t124, w_right_shoulder_x * t161);
+    let t151 = mul_add(t41, t77, w_right_elbow_x * t148);
+    let t152 = mul_add(t53, t79, w_right_elbow_z * t149);
+    let t153 = mul_add(w_right_shoulder_x, -t46, w_right_shoulder_y * t45);
+    y[3][34] = mul_add(t41, t74, w_right_shoulder_z * t153);
+    let t154 = mul_add(w_right_shoulder_z, -t45, t41 * w_right_shoulder_x);
+    let t155 = mul_add(t41, -w_right_shoulder_y, w_right_shoulder_z * t46);
+    y[3][30] = mul_add(t45, t72, w_right_shoulder_x * t155);
     y[3][31] = mul_add(
         t46,
-        t124,
-        mul_add(w_right_shoulder_x, t160, mul_add(t45, t125, w_right_shoulder_y * t161)),
+        t72,
+        mul_add(w_right_shoulder_x, t154, mul_add(t45, t73, w_right_shoulder_y * t155)),
     );
-    let t162 = mul_add(t41, t124, w_right_shoulder_x * t159);
-    let t163 = mul_add(t46, t126, w_right_shoulder_z * t160);
-    let t164 = mul_add(w_left_elbow_x, -t38, w_left_elbow_y * t37);
-    y[3][27] = mul_add(t26, t122, w_left_elbow_z * t164);
-    let t165 = mul_add(w_left_elbow_z, -t37, t26 * w_left_elbow_x);
-    let t166 = mul_add(t26, -w_left_elbow_y, w_left_elbow_z * t38);
-    y[3][23] = mul_add(t37, t120, w_left_elbow_x * t166);
+    let t156 = mul_add(t41, t72, w_right_shoulder_x * t153);
+    let t157 = mul_add(t46, t74, w_right_shoulder_z * t154);
+    let t158 = mul_add(w_left_elbow_x, -t38, w_left_elbow_y * t37);
+    y[3][27] = mul_add(t26, t70, w_left_elbow_z * t158);
+    let t159 = mul_add(w_left_elbow_z, -t37, t26 * w_left_elbow_x);
+    let t160 = mul_add(t26, -w_left_elbow_y, w_left_elbow_z * t38);
+    y[3][23] = mul_add(t37, t68, w_left_elbow_x * t160);
     y[3][24] = mul_add(
         t38,
-        t120,
-        mul_add(w_left_elbow_x, t165, mul_add(t37, t121, w_left_elbow_y * t166)),
+        t68,
+        mul_add(w_left_elbow_x, t159, mul_add(t37, t69, w_left_elbow_y * t160)),
     );
-    let t167 = mul_add(t26, t120, w_left_elbow_x * t164);
-    let t168 = mul_add(t38, t122, w_left_elbow_z * t165);
-    let t169 = mul_add(w_left_shoulder_x, -t31, w_left_shoulder_y * t30);
-    y[3][20] = mul_add(t26, t117, w_left_shoulder_z * t169);
-    let t170 = mul_add(w_left_shoulder_z, -t30, t26 * w_left_shoulder_x);
-    let t171 = mul_add(t26, -w_left_shoulder_y, w_left_shoulder_z * t31);
-    y[3][16] = mul_add(t30, t115, w_left_shoulder_x * t171);
+    let t161 = mul_add(t26, t68, w_left_elbow_x * t158);
+    let t162 = mul_add(t38, t70, w_left_elbow_z * t159);
+    let t163 = mul_add(w_left_shoulder_x, -t31, w_left_shoulder_y * t30);
+    y[3][20] = mul_add(t26, t65, w_left_shoulder_z * t163);
+    let t164 = mul_add(w_left_shoulder_z, -t30, t26 * w_left_shoulder_x);
+    let t165 = mul_add(t26, -w_left_shoulder_y, w_left_shoulder_z * t31);
+    y[3][16] = mul_add(t30, t63, w_left_shoulder_x * t165);
     y[3][17] = mul_add(
         t31,
-        t115,
-        mul_add(w_left_shoulder_x, t170, mul_add(t30, t116, w_left_shoulder_y * t171)),
+        t63,
+        mul_add(w_left_shoulder_x, t164, mul_add(t30, t64, w_left_shoulder_y * t165)),
     );
-    let t172 = mul_add(t26, t115, w_left_shoulder_x * t169);
-    let t173 = mul_add(t31, t117, w_left_shoulder_z * t170);
-    let t174 = s_roll * w_platform_x;
-    let t175 = mul_add(w_platform_y, -t8, -t174);
-    y[3][9] = mul_add(t110, t7, w_platform_z * t175);
-    let t176 = mul_add(w_platform_z, t8, w_platform_x * t7);
-    let t177 = mul_add(w_platform_y, -t7, s_roll * w_platform_z);
-    y[3][4] = mul_add(t109, -t8, w_platform_x * t177);
-    let t178 = mul_add(t109, t7, w_platform_x * t175);
-    let t179 = mul_add(s_roll, t110, w_platform_z * t176);
-    let t180 = mul_add(t52, t131, w_right_elbow_z * t156);
-    y[2][36] = t157 - t180;
-    y[3][39] = t157 + t180;
-    let t181 = mul_add(t41, t130, w_right_elbow_y * t154);
-    y[2][35] = t158 - t181;
-    y[3][40] = t158 + t181;
-    let t182 = mul_add(t45, t126, w_right_shoulder_z * t161);
-    y[2][29] = t162 - t182;
-    y[3][32] = t162 + t182;
-    let t183 = mul_add(t41, t125, w_right_shoulder_y * t159);
-    y[2][28] = t163 - t183;
-    y[3][33] = t163 + t183;
-    let t184 = mul_add(t37, t122, w_left_elbow_z * t166);
-    y[2][22] = t167 - t184;
-    y[3][25] = t167 + t184;
-    let t185 = mul_add(t26, t121, w_left_elbow_y * t164);
-    y[2][21] = t168 - t185;
-    y[3][26] = t168 + t185;
-    let t186 = mul_add(t30, t117, w_left_shoulder_z * t171);
-    y[2][15] = t172 - t186;
-    y[3][18] = t172 + t186;
-    let t187 = mul_add(t26, t116, w_left_shoulder_y * t169);
-    y[2][14] = t173 - t187;
-    y[3][19] = t173 + t187;
-    let t188 = s_roll * t109;
-    let t189 = mul_add(w_platform_x, t176, t188);
-    let t190 = mul_add(t111, -t8, w_platform_y * t177);
-    y[3][5] = t190 + t189;
-    let t191 = t190 - t189;
-    y[2][3] = t191;
-    y[2][13] = t191;
-    let t192 = mul_add(w_platform_z, -t177, t110 * t8);
-    y[3][6] = t178 - t192;
-    let t193 = t178 + t192;
-    y[2][2] = t193;
-    y[2][12] = t193;
-    let t194 = mul_add(t111, t7, w_platform_y * t175);
-    y[3][8] = t179 + t194;
-    let t195 = t179 - t194;
-    y[2][1] = t195;
-    y[2][11] = t195;
-    let t196 = s_roll * t111;
-    y[3][7] = mul_add(w_platform_y, t176, t196);
-    let t197 = mul_add(w_right_elbow_x, -t90, w_right_elbow_y * t96);
-    y[4][41] = mul_add(0.00000000000000006123233995736766 * s_pitch, t131, w_right_elbow_z * t197);
-    let t198 = mul_add(
+    let t166 = mul_add(t26, t63, w_left_shoulder_x * t163);
+    let t167 = mul_add(t31, t65, w_left_shoulder_z * t164);
+    let t168 = s_roll * w_platform_x;
+    let t169 = mul_add(w_platform_y, -t8, -t168);
+    y[3][9] = mul_add(t58, t7, w_platform_z * t169);
+    let t170 = mul_add(w_platform_z, t8, w_platform_x * t7);
+    let t171 = mul_add(w_platform_y, -t7, s_roll * w_platform_z);
+    y[3][4] = mul_add(t57, -t8, w_platform_x * t171);
+    let t172 = mul_add(t57, t7, w_platform_x * t169);
+    let t173 = mul_add(s_roll, t58, w_platform_z * t170);
+    let t174 = mul_add(t52, t79, w_right_elbow_z * t150);
+    y[2][36] = t151 - t174;
+    y[3][39] = t151 + t174;
+    let t175 = mul_add(t41, t78, w_right_elbow_y * t148);
+    y[2][35] = t152 - t175;
+    y[3][40] = t152 + t175;
+    let t176 = mul_add(t45, t74, w_right_shoulder_z * t155);
+    y[2][29] = t156 - t176;
+    y[3][32] = t156 + t176;
+    let t177 = mul_add(t41, t73, w_right_shoulder_y * t153);
+    y[2][28] = t157 - t177;
+    y[3][33] = t157 + t177;
+    let t178 = mul_add(t37, t70, w_left_elbow_z * t160);
+    y[2][22] = t161 - t178;
+    y[3][25] = t161 + t178;
+    let t179 = mul_add(t26, t69, w_left_elbow_y * t158);
+    y[2][21] = t162 - t179;
+    y[3][26] = t162 + t179;
+    let t180 = mul_add(t30, t65, w_left_shoulder_z * t165);
+    y[2][15] = t166 - t180;
+    y[3][18] = t166 + t180;
+    let t181 = mul_add(t26, t64, w_left_shoulder_y * t163);
+    y[2][14] = t167 - t181;
+    y[3][19] = t167 + t181;
+    let t182 = s_roll * t57;
+    let t183 = mul_add(w_platform_x, t170, t182);
+    let t184 = mul_add(t59, -t8, w_platform_y * t171);
+    y[3][5] = t184 + t183;
+    let t185 = t184 - t183;
+    y[2][3] = t185;
+    y[2][13] = t185;
+    let t186 = mul_add(w_platform_z, -t171, t58 * t8);
+    y[3][6] = t172 - t186;
+    let t187 = t172 + t186;
+    y[2][2] = t187;
+    y[2][12] = t187;
+    let t188 = mul_add(t59, t7, w_platform_y * t169);
+    y[3][8] = t173 + t188;
+    let t189 = t173 - t188;
+    y[2][1] = t189;
+    y[2][11] = t189;
+    let t190 = s_roll * t59;
+    y[3][7] = mul_add(w_platform_y, t170, t190);
+    let t191 = mul_add(w_right_elbow_x, -t88, w_right_elbow_y * t89);
+    y[4][41] = mul_add(0.00000000000000006123233995736766 * s_pitch, t79, w_right_elbow_z * t191);
+    let t192 = mul_add(
         w_right_elbow_z,
-        -t96,
+        -t89,
         0.00000000000000006123233995736766 * s_pitch * w_right_elbow_x,
     );
     y[4][40] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t130,
-        mul_add(t90, t131, mul_add(w_right_elbow_z, t198, w_right_elbow_y * t197)),
+        t78,
+        mul_add(t79, t88, mul_add(w_right_elbow_z, t192, w_right_elbow_y * t191)),
     );
-    let t199 = mul_add(
+    let t193 = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
         -w_right_elbow_y,
-        w_right_elbow_z * t90,
+        w_right_elbow_z * t88,
     );
-    y[4][37] = mul_add(t96, t129, w_right_elbow_x * t199);
+    y[4][37] = mul_add(t77, t89, w_right_elbow_x * t193);
     y[4][38] = mul_add(
-        t96,
-        t130,
-        mul_add(t90, t129, mul_add(w_right_elbow_y, t199, w_right_elbow_x * t198)),
+        t78,
+        t89,
+        mul_add(t77, t88, mul_add(w_right_elbow_y, t193, w_right_elbow_x * t192)),
     );
     y[4][39] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t129,
-        mul_add(t96, t131, mul_add(w_right_elbow_z, t199, w_right_elbow_x * t197)),
+        t77,
+        mul_add(t79, t89, mul_add(w_right_elbow_z, t193, w_right_elbow_x * t191)),
     );
-    let t200 = mul_add(w_right_shoulder_x, -t87, w_right_shoulder_y * t89);
+    let t194 = mul_add(w_right_shoulder_x, -t85, w_right_shoulder_y * t87);
     y[4][34] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t126,
-        w_right_shoulder_z * t200,
+        t74,
+        w_right_shoulder_z * t194,
     );
-    let t201 = mul_add(
+    let t195 = mul_add(
         w_right_shoulder_z,
-        -t89,
+        -t87,
         0.00000000000000006123233995736766 * s_pitch * w_right_shoulder_x,
     );
     y[4][33] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t125,
-        mul_add(t87, t126, mul_add(w_right_shoulder_z, t201, w_right_shoulder_y * t200)),
+        t73,
+        mul_add(t74, t85, mul_add(w_right_shoulder_z, t195, w_right_shoulder_y * t194)),
     );
-    let t202 = mul_add(
+    let t196 = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
         -w_right_shoulder_y,
-        w_right_shoulder_z * t87,
+        w_right_shoulder_z * t85,
     );
-    y[4][30] = mul_add(t89, t124, w_right_shoulder_x * t202);
+    y[4][30] = mul_add(t72, t87, w_right_shoulder_x * t196);
     y[4][31] = mul_add(
-        t89,
-        t125,
-        mul_add(t87, t124, mul_add(w_right_shoulder_y, t202, w_right_shoulder_x * t201)),
+        t73,
+        t87,
+        mul_add(t72, t85, mul_add(w_right_shoulder_y, t196, w_right_shoulder_x * t195)),
     );
     y[4][32] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t124,
-        mul_add(t89, t126, mul_add(w_right_shoulder_z, t202, w_right_shoulder_x * t200)),
+        t72,
+        mul_add(t74, t87, mul_add(w_right_shoulder_z, t196, w_right_shoulder_x * t194)),
     );
-    let t203 = mul_add(w_left_elbow_x, -t95, w_left_elbow_y * t97);
-    y[4][27] = mul_add(0.00000000000000006123233995736766 * s_pitch, t122, w_left_elbow_z * t203);
-    let t204 = mul_add(
+    let t197 = mul_add(w_left_elbow_x, -t94, w_left_elbow_y * t95);
+    y[4][27] = mul_add(0.00000000000000006123233995736766 * s_pitch, t70, w_left_elbow_z * t197);
+    let t198 = mul_add(
         w_left_elbow_z,
-        -t97,
+        -t95,
         0.00000000000000006123233995736766 * s_pitch * w_left_elbow_x,
     );
     y[4][26] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t121,
-        mul_add(t95, t122, mul_add(w_left_elbow_z, t204, w_left_elbow_y * t203)),
+        t69,
+        mul_add(t70, t94, mul_add(w_left_elbow_z, t198, w_left_elbow_y * t197)),
     );
-    let t205 = mul_add(
+    let t199 = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
         -w_left_elbow_y,
-        w_left_elbow_z * t95,
+        w_left_elbow_z * t94,
     );
-    y[4][23] = mul_add(t97, t120, w_left_elbow_x * t205);
+    y[4][23] = mul_add(t68, t95, w_left_elbow_x * t199);
     y[4][24] = mul_add(
-        t97,
-        t121,
-        mul_add(t95, t120, mul_add(w_left_elbow_y, t205, w_left_elbow_x * t204)),
+        t69,
+        t95,
+        mul_add(t68, t94, mul_add(w_left_elbow_y, t199, w_left_elbow_x * t198)),
     );
     y[4][25] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t120,
-        mul_add(t97, t122, mul_add(w_left_elbow_z, t205, w_left_elbow_x * t203)),
+        t68,
+        mul_add(t70, t95, mul_add(w_left_elbow_z, t199, w_left_elbow_x * t197)),
     );
-    let t206 = mul_add(w_left_shoulder_x, -t92, w_left_shoulder_y * t94);
-    y[4][20] = mul_add(
-        0.00000000000000006123233995736766 * s_pitch,
-        t117,
-        w_left_shoulder_z * t206,
-    );
-    let t207 = mul_add(
+    let t200 = mul_add(w_left_shoulder_x, -t91, w_left_shoulder_y * t93);
+    y[4][20] = mul_add(0.00000000000000006123233995736766 * s_pitch, t65, w_left_shoulder_z * t200);
+    let t201 = mul_add(
         w_left_shoulder_z,
-        -t94,
+        -t93,
         0.00000000000000006123233995736766 * s_pitch * w_left_shoulder_x,
     );
     y[4][19] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t116,
-        mul_add(t92, t117, mul_add(w_left_shoulder_z, t207, w_left_shoulder_y * t206)),
+        t64,
+        mul_add(t65, t91, mul_add(w_left_shoulder_z, t201, w_left_shoulder_y * t200)),
     );
-    let t208 = mul_add(
+    let t202 = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
         -w_left_shoulder_y,
-        w_left_shoulder_z * t92,
+        w_left_shoulder_z * t91,
     );
-    y[4][16] = mul_add(t94, t115, w_left_shoulder_x * t208);
+    y[4][16] = mul_add(t63, t93, w_left_shoulder_x * t202);
     y[4][17] = mul_add(
-        t94,
-        t116,
-        mul_add(t92, t115, mul_add(w_left_shoulder_y, t208, w_left_shoulder_x * t207)),
+        t64,
+        t93,
+        mul_add(t63, t91, mul_add(w_left_shoulder_y, t202, w_left_shoulder_x * t201)),
     );
     y[4][18] = mul_add(
         0.00000000000000006123233995736766 * s_pitch,
-        t115,
-        mul_add(t94, t117, mul_add(w_left_shoulder_z, t208, w_left_shoulder_x * t206)),
+        t63,
+        mul_add(t65, t93, mul_add(w_left_shoulder_z, t202, w_left_shoulder_x * t200)),
     );
-    let t209 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
-    y[4][5] = mul_add(s_pitch, -t19, mul_add(c_pitch, t111, w_platform_x * t209));
-    y[4][7] = w_platform_y * t209;
-    y[4][8] = mul_add(s_pitch, t111, mul_add(w_platform_z, t209, c_pitch * t19));
-    let t210 = mul_add(w_right_elbow_x, -t98, w_right_elbow_y * t100);
-    y[5][41] = mul_add(w_right_elbow_z, t210, -t131);
-    let t211 = mul_add(w_right_elbow_z, -t100, -w_right_elbow_x);
+    let t203 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
+    y[4][5] = mul_add(s_pitch, -t19, mul_add(c_pitch, t59, w_platform_x * t203));
+    y[4][7] = w_platform_y * t203;
+    y[4][8] = mul_add(s_pitch, t59, mul_add(w_platform_z, t203, c_pitch * t19));
+    let t204 = mul_add(w_right_elbow_x, -t96, w_right_elbow_y * t97);
+    y[5][41] = mul_add(w_right_elbow_z, t204, -t79);
+    let t205 = mul_add(w_right_elbow_z, -t97, -w_right_elbow_x);
     y[5][40] = mul_add(
-        t98,
-        t131,
-        mul_add(w_right_elbow_z, t211, mul_add(w_right_elbow_y, t210, -t130)),
+        t79,
+        t96,
+        mul_add(w_right_elbow_z, t205, mul_add(w_right_elbow_y, t204, -t78)),
     );
-    let t212 = mul_add(w_right_elbow_z, t98, w_right_elbow_y);
-    y[5][37] = mul_add(t100, t129, w_right_elbow_x * t212);
+    let t206 = mul_add(w_right_elbow_z, t96, w_right_elbow_y);
+    y[5][37] = mul_add(t77, t97, w_right_elbow_x * t206);
     y[5][38] = mul_add(
-        t100,
-        t130,
-        mul_add(t98, t129, mul_add(w_right_elbow_y, t212, w_right_elbow_x * t211)),
+        t78,
+        t97,
+        mul_add(t77, t96, mul_add(w_right_elbow_y, t206, w_right_elbow_x * t205)),
     );
     y[5][39] = mul_add(
-        t100,
-        t131,
-        mul_add(w_right_elbow_z, t212, mul_add(w_right_elbow_x, t210, -t129)),
+        t79,
+        t97,
+        mul_add(w_right_elbow_z, t206, mul_add(w_right_elbow_x, t204, -t77)),
     );
-    let t213 = c_right_shoulder * w_right_shoulder_x;
-    let t214 = -0.00000000000000006123233995736766 * (t213 - t42);
-    y[5][34] = mul_add(w_right_shoulder_z, t214, -t126);
-    let t215 = s_right_shoulder * w_right_shoulder_z;
-    let t216 = mul_add(0.00000000000000006123233995736766, -t215, -w_right_shoulder_x);
+    let t207 = c_right_shoulder * w_right_shoulder_x;
+    let t208 = -0.00000000000000006123233995736766 * (t207 - t42);
+    y[5][34] = mul_add(w_right_shoulder_z, t208, -t74);
+    let t209 = s_right_shoulder * w_right_shoulder_z;
+    let t210 = mul_add(0.00000000000000006123233995736766, -t209, -w_right_shoulder_x);
     y[5][33] = mul_add(
         0.00000000000000006123233995736766,
-        t127,
-        mul_add(w_right_shoulder_z, t216, mul_add(w_right_shoulder_y, t214, -t125)),
+        t75,
+        mul_add(w_right_shoulder_z, t210, mul_add(w_right_shoulder_y, t208, -t73)),
     );
-    let t217 = mul_add(0.00000000000000006123233995736766, t44, w_right_shoulder_y);
+    let t211 = mul_add(0.00000000000000006123233995736766, t44, w_right_shoulder_y);
     y[5][30] = mul_add(
         0.00000000000000006123233995736766 * s_right_shoulder,
-        t124,
-        w_right_shoulder_x * t217,
+        t72,
+        w_right_shoulder_x * t211,
     );
     y[5][31] = mul_add(
         0.00000000000000006123233995736766,
-        mul_add(s_right_shoulder, t125, c_right_shoulder * t124),
-        mul_add(w_right_shoulder_y, t217, w_right_shoulder_x * t216),
+        mul_add(s_right_shoulder, t73, c_right_shoulder * t72),
+        mul_add(w_right_shoulder_y, t211, w_right_shoulder_x * t210),
     );
     y[5][32] = mul_add(
         0.00000000000000006123233995736766,
-        t128,
-        mul_add(w_right_shoulder_z, t217, mul_add(w_right_shoulder_x, t214, -t124)),
+        t76,
+        mul_add(w_right_shoulder_z, t211, mul_add(w_right_shoulder_x, t208, -t72)),
     );
-    let t218 = mul_add(w_left_elbow_x, -t99, w_left_elbow_y * t101);
-    y[5][27] = mul_add(w_left_elbow_z, t218, t122);
-    let t219 = mul_add(w_left_elbow_z, -t101, w_left_elbow_x);
-    y[5][26] = mul_add(
-        t99,
-        t122,
-        mul_add(w_left_elbow_z, t219, mul_add(w_left_elbow_y, t218, t121)),
-    );
-    let t220 = mul_add(w_left_elbow_z, t99, -w_left_elbow_y);
-    y[5][23] = mul_add(t101, t120, w_left_elbow_x * t220);
+    let t212 = mul_add(w_left_elbow_x, -t98, w_left_elbow_y * t99);
+    y[5][27] = mul_add(w_left_elbow_z, t212, t70);
+    let t213 = mul_add(w_left_elbow_z, -t99, w_left_elbow_x);
+    y[5][26] = mul_add(t70, t98, mul_add(w_left_elbow_z, t213, mul_add(w_left_elbow_y, t212, t69)));
+    let t214 = mul_add(w_left_elbow_z, t98, -w_left_elbow_y);
+    y[5][23] = mul_add(t68, t99, w_left_elbow_x * t214);
     y[5][24] = mul_add(
-        t101,
-        t121,
-        mul_add(t99, t120, mul_add(w_left_elbow_y, t220, w_left_elbow_x * t219)),
+        t69,
+        t99,
+        mul_add(t68, t98, mul_add(w_left_elbow_y, t214, w_left_elbow_x * t213)),
     );
-    y[5][25] = mul_add(
-        t101,
-        t122,
-        mul_add(w_left_elbow_z, t220, mul_add(w_left_elbow_x, t218, t120)),
-    );
-    let t221 = c_left_shoulder * w_left_shoulder_x;
-    let t222 = -0.00000000000000006123233995736766 * (t221 - t27);
-    y[5][20] = mul_add(w_left_shoulder_z, t222, t117);
-    let t223 = s_left_shoulder * w_left_shoulder_z;
-    let t224 = mul_add(0.00000000000000006123233995736766, -t223, w_left_shoulder_x);
+    y[5][25] = mul_add(t70, t99, mul_add(w_left_elbow_z, t214, mul_add(w_left_elbow_x, t212, t68)));
+    let t215 = c_left_shoulder * w_left_shoulder_x;
+    let t216 = -0.00000000000000006123233995736766 * (t215 - t27);
+    y[5][20] = mul_add(w_left_shoulder_z, t216, t65);
+    let t217 = s_left_shoulder * w_left_shoulder_z;
+    let t218 = mul_add(0.00000000000000006123233995736766, -t217, w_left_shoulder_x);
     y[5][19] = mul_add(
         0.00000000000000006123233995736766,
-        t118,
-        mul_add(w_left_shoulder_z, t224, mul_add(w_left_shoulder_y, t222, t116)),
+        t66,
+        mul_add(w_left_shoulder_z, t218, mul_add(w_left_shoulder_y, t216, t64)),
     );
-    let t225 = mul_add(0.00000000000000006123233995736766, t29, -w_left_shoulder_y);
+    let t219 = mul_add(0.00000000000000006123233995736766, t29, -w_left_shoulder_y);
     y[5][16] = mul_add(
         0.00000000000000006123233995736766 * s_left_shoulder,
-        t115,
-        w_left_shoulder_x * t225,
+        t63,
+        w_left_shoulder_x * t219,
     );
     y[5][17] = mul_add(
         0.00000000000000006123233995736766,
-        mul_add(s_left_shoulder, t116, c_left_shoulder * t115),
-        mul_add(w_left_shoulder_y, t225, w_left_shoulder_x * t224),
+        mul_add(s_left_shoulder, t64, c_left_shoulder * t63),
+        mul_add(w_left_shoulder_y, t219, w_left_shoulder_x * t218),
     );
     y[5][18] = mul_add(
         0.00000000000000006123233995736766,
-        t119,
-        mul_add(w_left_shoulder_z, t225, mul_add(w_left_shoulder_x, t222, t115)),
+        t67,
+        mul_add(w_left_shoulder_z, t219, mul_add(w_left_shoulder_x, t216, t63)),
     );
-    let t226 = t17;
-    y[5][8] = t110 - t226;
-    let t227 = t109 + t133;
-    y[5][5] = t227;
-    y[6][12] = t227;
-    let t228 = mul_add(w_right_elbow_x, -t102, w_right_elbow_y * t103);
+    let t220 = t17;
+    y[5][8] = t58 - t220;
+    let t221 = t57 + t81;
+    y[5][5] = t221;
+    y[6][12] = t221;
+    let t222 = t47 - t50;
+    let t223 = t48 + t49;
+    let t224 = mul_add(w_right_elbow_x, -t222, w_right_elbow_y * t223);
     y[6][35] = mul_add(
         w_right_elbow_y,
-        -t228,
+        -t224,
         mul_add(
-            t102,
-            t131,
+            t79,
+            t222,
             mul_add(
                 w_right_elbow_z,
                 mul_add(
                     w_right_elbow_z,
-                    -t103,
+                    -t223,
                     0.00000000000000006123233995736766 * w_right_elbow_x,
                 ),
-                -0.00000000000000006123233995736766 * t130,
+                -0.00000000000000006123233995736766 * t78,
             ),
         ),
     );
     y[6][36] = mul_add(
-        t103,
-        -t131,
+        t79,
+        -t223,
         mul_add(
             w_right_elbow_z,
-            -mul_add(w_right_elbow_z, t102, -0.00000000000000006123233995736766 * w_right_elbow_y),
-            mul_add(w_right_elbow_x, t228, 0.00000000000000006123233995736766 * t129),
+            -mul_add(w_right_elbow_z, t222, -0.00000000000000006123233995736766 * w_right_elbow_y),
+            mul_add(w_right_elbow_x, t224, 0.00000000000000006123233995736766 * t77),
         ),
     );
-    let t229 = -t213 + t42;
+    let t225 = -t207 + t42;
     y[6][28] = mul_add(
         w_right_shoulder_y,
-        -t229,
+        -t225,
         mul_add(
             w_right_shoulder_z,
-            mul_add(0.00000000000000006123233995736766, w_right_shoulder_x, -t215),
-            mul_add(-0.00000000000000006123233995736766, t125, t127),
+            mul_add(0.00000000000000006123233995736766, w_right_shoulder_x, -t209),
+            mul_add(-0.00000000000000006123233995736766, t73, t75),
         ),
     );
     y[6][29] = mul_add(
         w_right_shoulder_z,
         -mul_add(-0.00000000000000006123233995736766, w_right_shoulder_y, t44),
-        mul_add(w_right_shoulder_x, t229, mul_add(0.00000000000000006123233995736766, t124, -t128)),
+        mul_add(w_right_shoulder_x, t225, mul_add(0.00000000000000006123233995736766, t72, -t76)),
     );
-    let t230 = mul_add(w_left_elbow_x, -t104, w_left_elbow_y * t105);
+    let t226 = -t32 + t35;
+    let t227 = -t33 - t34;
+    let t228 = mul_add(w_left_elbow_x, -t226, w_left_elbow_y * t227);
     y[6][21] = mul_add(
         w_left_elbow_y,
-        -t230,
+        -t228,
         mul_add(
-            t104,
-            t122,
+            t70,
+            t226,
             mul_add(
                 w_left_elbow_z,
-                mul_add(w_left_elbow_z, -t105, 0.00000000000000006123233995736766 * w_left_elbow_x),
-                -0.00000000000000006123233995736766 * t121,
+                mul_add(w_left_elbow_z, -t227, 0.00000000000000006123233995736766 * w_left_elbow_x),
+                -0.00000000000000006123233995736766 * t69,
             ),
         ),
     );
     y[6][22] = mul_add(
-        t105,
-        -t122,
+        t70,
+        -t227,
         mul_add(
             w_left_elbow_z,
-            -mul_add(w_left_elbow_z, t104, -0.00000000000000006123233995736766 * w_left_elbow_y),
-            mul_add(w_left_elbow_x, t230, 0.00000000000000006123233995736766 * t120),
+            -mul_add(w_left_elbow_z, t226, -0.00000000000000006123233995736766 * w_left_elbow_y),
+            mul_add(w_left_elbow_x, t228, 0.00000000000000006123233995736766 * t68),
         ),
     );
-    let t231 = t221 - t27;
+    let t229 = t215 - t27;
     y[6][14] = mul_add(
         w_left_shoulder_y,
-        -t231,
+        -t229,
         mul_add(
             w_left_shoulder_z,
-            mul_add(0.00000000000000006123233995736766, w_left_shoulder_x, t223),
-            mul_add(-0.00000000000000006123233995736766, t116, -t118),
+            mul_add(0.00000000000000006123233995736766, w_left_shoulder_x, t217),
+            mul_add(-0.00000000000000006123233995736766, t64, -t66),
         ),
     );
     y[6][15] = mul_add(
         w_left_shoulder_z,
         -mul_add(-0.00000000000000006123233995736766, w_left_shoulder_y, -t29),
-        mul_add(w_left_shoulder_x, t231, mul_add(0.00000000000000006123233995736766, t115, t119)),
+        mul_add(w_left_shoulder_x, t229, mul_add(0.00000000000000006123233995736766, t63, t67)),
     );
-    let t232 = -w_left_elbow_x * w_left_elbow_y;
-    y[7][23] = t232;
-    y[8][23] = t232;
-    let t233 = w_left_shoulder_x * w_left_shoulder_z;
-    y[7][19] = t116 + t233;
-    let t234 = mul_add(w_left_elbow_x, w_left_elbow_z, t121);
-    y[7][26] = t234;
-    y[8][26] = t234;
-    let t235 = mul_add(w_left_elbow_y, -w_left_elbow_z, t120);
-    y[7][25] = t235;
-    y[8][25] = t235;
-    let t236 = mul_add(w_left_elbow_x, w_left_elbow_x, -w_left_elbow_y * w_left_elbow_y);
-    y[7][24] = t236;
-    y[8][24] = t236;
-    let t237 = -w_right_elbow_x * w_right_elbow_y;
-    y[9][37] = t237;
-    y[10][37] = t237;
-    let t238 = w_right_shoulder_x * w_right_shoulder_z;
-    y[9][33] = t125 + t238;
-    let t239 = mul_add(w_right_elbow_x, w_right_elbow_z, t130);
-    y[9][40] = t239;
-    y[10][40] = t239;
-    let t240 = mul_add(w_right_elbow_y, -w_right_elbow_z, t129);
-    y[9][39] = t240;
-    y[10][39] = t240;
-    let t241 = mul_add(w_right_elbow_x, w_right_elbow_x, -w_right_elbow_y * w_right_elbow_y);
-    y[9][38] = t241;
-    y[10][38] = t241;
+    let t230 = -w_left_elbow_x * w_left_elbow_y;
+    y[7][23] = t230;
+    y[8][23] = t230;
+    let t231 = w_left_shoulder_x * w_left_shoulder_z;
+    y[7][19] = t64 + t231;
+    let t232 = mul_add(w_left_elbow_x, w_left_elbow_z, t69);
+    y[7][26] = t232;
+    y[8][26] = t232;
+    let t233 = mul_add(w_left_elbow_y, -w_left_elbow_z, t68);
+    y[7][25] = t233;
+    y[8][25] = t233;
+    let t234 = mul_add(w_left_elbow_y, -w_left_elbow_y, w_left_elbow_x * w_left_elbow_x);
+    y[7][24] = t234;
+    y[8][24] = t234;
+    let t235 = w_left_shoulder_y * w_left_shoulder_y;
+    y[7][17] = mul_add(w_left_shoulder_x, w_left_shoulder_x, -t235);
+    let t236 = -w_right_elbow_x * w_right_elbow_y;
+    y[9][37] = t236;
+    y[10][37] = t236;
+    let t237 = w_right_shoulder_x * w_right_shoulder_z;
+    y[9][33] = t73 + t237;
+    let t238 = mul_add(w_right_elbow_x, w_right_elbow_z, t78);
+    y[9][40] = t238;
+    y[10][40] = t238;
+    let t239 = mul_add(w_right_elbow_y, -w_right_elbow_z, t77);
+    y[9][39] = t239;
+    y[10][39] = t239;
+    let t240 = mul_add(w_right_elbow_y, -w_right_elbow_y, w_right_elbow_x * w_right_elbow_x);
+    y[9][38] = t240;
+    y[10][38] = t240;
+    let t241 = w_right_shoulder_y * w_right_shoulder_y;
+    y[9][31] = mul_add(w_right_shoulder_x, w_right_shoulder_x, -t241);
     let t242 = tanh(100.0 * torso_lift_dot);
     y[6][55] = t242;
     let t243 = tanh(100.0 * left_shoulder_dot);
@@ -3766,533 +3730,517 @@ pub fn base_regressor(
     let t256 = -t255 + t254;
     let t257 = t255 + t254;
     let t258 = 0.4 * s_pitch;
-    let t259 = 0.1 * s_roll;
-    let t260 = 0.2 * t8;
-    let t261 = -t259 + t260;
-    let t262 = mul_add(s_roll, t253, 0.2 * s_roll);
-    let t263 = mul_add(0.45, s_roll, t262);
-    let t264 = -t259 - t260;
-    let t265 = 0.2 * t13;
-    let t266 = 0.2 * c_pitch;
-    let t267 = 0.000000000000000018369701987210297 * s_pitch;
-    let t268 = mul_add(
-        -0.000000000000000018369701987210297,
-        c_right_shoulder,
-        -0.000000000000000006123233995736766,
-    );
-    let t269 = torso_lift + 0.30000000000000004;
-    y[5][12] = mul_add(0.1, -(t109 + t133), mul_add(t110, -t269, t269 * t17));
-    let t270 = torso_lift + 0.75;
-    let t271 = mul_add(s_right_shoulder, -t270, -0.1 * c_right_shoulder);
-    let t272 = t271 - 0.3;
-    let t273 = mul_add(c_right_shoulder, t270, -0.1 * s_right_shoulder);
-    let t274 = mul_add(s_right_elbow, -t273, c_right_elbow * t272);
-    let t275 = mul_add(s_right_elbow, t272, c_right_elbow * t273);
-    let t276 = mul_add(
-        -0.000000000000000018369701987210297,
-        c_left_shoulder,
-        -0.000000000000000006123233995736766,
-    );
-    let t277 = mul_add(s_left_shoulder, -t270, 0.1 * c_left_shoulder);
-    let t278 = t277 + 0.3;
-    let t279 = mul_add(c_left_shoulder, t270, 0.1 * s_left_shoulder);
-    let t280 = mul_add(s_left_elbow, -t279, c_left_elbow * t278);
-    let t281 = mul_add(s_left_elbow, t278, c_left_elbow * t279);
-    let t282 = 0.3 * c_roll;
-    let t283 = 0.4 * t13;
-    let t284 = 0.1 * t56;
-    let t285 = 0.2 * t226;
-    let t286 = 0.45 * t132;
-    let t287 = 0.2 * t57;
-    let t288 = 0.45 * t57;
-    let t289 = z_ddot + 9.81;
-    let t290 = mul_add(s_roll, t289, c_roll * t107);
-    y[4][1] = s_pitch * t290;
-    y[4][3] = -c_pitch * t290;
-    let t291 = mul_add(c_roll, t289, -s_roll * t107);
-    let t292 = mul_add(s_pitch, -t291, c_pitch * t106);
-    y[3][3] = mul_add(t290, t8, s_roll * t292);
-    y[5][3] = t292;
-    let t293 = mul_add(c_pitch, t291, s_pitch * t106);
-    y[0][0] = mul_add(t290, -t2, mul_add(t9, t292, t10 * t293));
-    y[1][0] = mul_add(t11, t292, mul_add(t290, t1, t12 * t293));
-    y[2][0] = mul_add(t292, -t8, mul_add(s_roll, t290, t293 * t7));
-    y[3][1] = mul_add(s_roll, -t293, t290 * t7);
-    y[3][2] = mul_add(t293, -t8, -t292 * t7);
-    y[4][2] = mul_add(s_pitch, -t292, c_pitch * t293);
-    y[5][1] = -t293;
-    let t294 = 0.2 * t109;
-    let t295 = 0.1 * t111;
-    let t296 = mul_add(
+    let t259 = 0.3 * c_roll;
+    let t260 = 0.4 * t13;
+    let t261 = 0.1 * t82;
+    let t262 = 0.2 * t220;
+    let t263 = 0.45 * t80;
+    let t264 = 0.2 * t83;
+    let t265 = 0.45 * t83;
+    let t266 = z_ddot + 9.81;
+    let t267 = mul_add(s_roll, t266, c_roll * t55);
+    y[4][1] = s_pitch * t267;
+    y[4][3] = -c_pitch * t267;
+    let t268 = mul_add(c_roll, t266, -s_roll * t55);
+    let t269 = mul_add(s_pitch, -t268, c_pitch * t54);
+    y[3][3] = mul_add(t267, t8, s_roll * t269);
+    y[5][3] = t269;
+    let t270 = mul_add(c_pitch, t268, s_pitch * t54);
+    y[0][0] = mul_add(t267, -t2, mul_add(t9, t269, t10 * t270));
+    y[1][0] = mul_add(t11, t269, mul_add(t267, t1, t12 * t270));
+    y[2][0] = mul_add(t269, -t8, mul_add(s_roll, t267, t270 * t7));
+    y[3][1] = mul_add(s_roll, -t270, t267 * t7);
+    y[3][2] = mul_add(t270, -t8, -t269 * t7);
+    y[4][2] = mul_add(s_pitch, -t269, c_pitch * t270);
+    y[5][1] = -t270;
+    let t271 = 0.2 * t57;
+    let t272 = 0.1 * t59;
+    let t273 = mul_add(
         2.0 * w_platform_y,
         torso_lift_dot,
         mul_add(
             t253,
             t15,
-            mul_add(t111, t253, mul_add(w_platform_z, -t252, -t284) + mul_add(0.2, t111, t292)),
+            mul_add(t59, t253, mul_add(w_platform_z, -t252, -t261) + mul_add(0.2, t59, t269)),
         ),
     );
-    let t297 = mul_add(
+    let t274 = mul_add(
         -2.0 * w_platform_x,
         torso_lift_dot,
         mul_add(
             t253,
             t18,
-            mul_add(
-                t109,
-                -t253,
-                mul_add(0.1, t226, 0.2 * t133) + (t290 + mul_add(0.1, t110, -t294)),
-            ),
+            mul_add(t57, -t253, mul_add(0.1, t220, 0.2 * t81) + (t267 + mul_add(0.1, t58, -t271))),
         ),
     );
-    let t298 = torso_lift_ddot
+    let t275 = torso_lift_ddot
         + (mul_add(t253, -t14, -t253 * t19)
-                + (mul_add(w_platform_x, t252, -0.2 * t56) + (-t295 + t293)));
-    y[0][10] = mul_add(t297, -t2, mul_add(t9, t296, t10 * t298));
-    y[1][10] = mul_add(t11, t296, mul_add(t297, t1, t12 * t298));
-    y[2][10] = mul_add(t296, -t8, mul_add(s_roll, t297, t298 * t7));
-    y[5][10] = mul_add(t269, t296, -0.1 * t298);
-    y[6][10] = t298;
-    let t299 = 0.45 * t111;
-    let t300 = 0.2 * t110;
-    let t301 = mul_add(-0.45, t109, t297);
-    let t302 = (t286 + t285) + (t296 + (-t300 + t299));
-    let t303 = mul_add(w_platform_z, t256, -t287) + t301;
-    let t304 = mul_add(w_platform_y, -t256, -t288) + (t294 + t298);
-    let t305 = mul_add(0.00000000000000006123233995736766, t303, -t304);
-    let t306 = mul_add(0.00000000000000006123233995736766, t304, t303);
-    let t307 = mul_add(s_left_shoulder, t305, c_left_shoulder * t302);
-    y[7][15] = -t307;
-    let t308 = mul_add(s_left_shoulder, -t302, c_left_shoulder * t305);
-    y[7][14] = t308;
-    let t309 = (-0.3 * mul_add(w_left_shoulder_z, w_left_shoulder_z, t55)) + t307;
-    let t310 = mul_add(0.3, t28, mul_add(0.3, t117, t308));
-    let t311 = mul_add(0.3, t233, mul_add(-0.3, t116, t306));
-    let t312 = mul_add(s_left_elbow, t310, c_left_elbow * t309);
-    y[8][22] = -t312;
-    let t313 = mul_add(s_left_elbow, -t309, c_left_elbow * t310);
-    y[8][21] = t313;
-    let t314 = (t286 - t285) + (t296 + (t300 + t299));
-    let t315 = mul_add(w_platform_z, t257, t287) + t301;
-    let t316 = mul_add(w_platform_y, -t257, -t288) + (-t294 + t298);
-    let t317 = mul_add(0.00000000000000006123233995736766, t315, t316);
-    let t318 = mul_add(0.00000000000000006123233995736766, t316, -t315);
-    let t319 = mul_add(s_right_shoulder, t317, c_right_shoulder * t314);
-    y[9][29] = -t319;
-    let t320 = mul_add(s_right_shoulder, -t314, c_right_shoulder * t317);
-    y[9][28] = t320;
-    let t321 = (-0.3 * mul_add(w_right_shoulder_z, w_right_shoulder_z, t54)) + t319;
-    let t322 = mul_add(0.3, t43, mul_add(0.3, t126, t320));
-    let t323 = mul_add(0.3, t238, mul_add(-0.3, t125, t318));
-    let t324 = mul_add(s_right_elbow, t322, c_right_elbow * t321);
-    y[10][36] = -t324;
-    let t325 = mul_add(s_right_elbow, -t321, c_right_elbow * t322);
-    y[10][35] = t325;
-    let t326 = 0.1 * t8;
-    let t327 = t326 + t283;
-    y[5][49] = -t327;
-    let t328 = t326 - t283;
-    let t329 = -t328;
-    y[5][43] = t329;
-    y[5][46] = t329;
-    let t330 = mul_add(t253, t8, t260 + t251);
-    let t331 = mul_add(0.45, t8, t330);
-    let t332 = 0.00000000000000006123233995736766 * t331;
-    let t333 = -t264 + t332;
-    let t334 = -t265 + t263;
-    let t335 = mul_add(0.00000000000000006123233995736766, t264, t331);
-    let t336 = mul_add(s_left_shoulder, -t334, c_left_shoulder * t333);
-    let t337 = mul_add(c_left_shoulder, t334, s_left_shoulder * t333);
-    let t338 = mul_add(0.3, t26, t336);
-    let t339 = t261 + t332;
-    let t340 = t265 + t263;
-    let t341 = mul_add(0.00000000000000006123233995736766, t261, -t331);
-    let t342 = mul_add(s_right_shoulder, -t340, c_right_shoulder * t339);
-    let t343 = mul_add(c_right_shoulder, t340, s_right_shoulder * t339);
-    let t344 = mul_add(0.3, t41, t342);
-    let t345 = mul_add(-0.3, t46, t341);
-    let t346 = mul_add(s_right_elbow, -t343, c_right_elbow * t344);
-    let t347 = mul_add(c_right_elbow, t343, s_right_elbow * t344);
-    let t348 = mul_add(w_right_elbow_x, -t346, w_right_elbow_y * t347);
+                + (mul_add(w_platform_x, t252, -0.2 * t82) + (-t272 + t270)));
+    y[0][10] = mul_add(t274, -t2, mul_add(t9, t273, t10 * t275));
+    y[1][10] = mul_add(t11, t273, mul_add(t274, t1, t12 * t275));
+    y[2][10] = mul_add(t273, -t8, mul_add(s_roll, t274, t275 * t7));
+    y[6][10] = t275;
+    let t276 = 0.45 * t59;
+    let t277 = 0.2 * t58;
+    let t278 = mul_add(-0.45, t57, t274);
+    let t279 = (t263 + t262) + (t273 + (-t277 + t276));
+    let t280 = mul_add(w_platform_z, t256, -t264) + t278;
+    let t281 = mul_add(w_platform_y, -t256, -t265) + (t271 + t275);
+    let t282 = mul_add(0.00000000000000006123233995736766, t280, -t281);
+    let t283 = mul_add(0.00000000000000006123233995736766, t281, t280);
+    let t284 = mul_add(s_left_shoulder, t282, c_left_shoulder * t279);
+    y[7][15] = -t284;
+    let t285 = mul_add(s_left_shoulder, -t279, c_left_shoulder * t282);
+    y[7][14] = t285;
+    let t286 = (-0.3 * mul_add(w_left_shoulder_z, w_left_shoulder_z, t235)) + t284;
+    let t287 = mul_add(0.3, t28, mul_add(0.3, t65, t285));
+    let t288 = mul_add(0.3, t231, mul_add(-0.3, t64, t283));
+    let t289 = mul_add(s_left_elbow, t287, c_left_elbow * t286);
+    y[8][22] = -t289;
+    let t290 = mul_add(s_left_elbow, -t286, c_left_elbow * t287);
+    y[8][21] = t290;
+    let t291 = (t263 - t262) + (t273 + (t277 + t276));
+    let t292 = mul_add(w_platform_z, t257, t264) + t278;
+    let t293 = mul_add(w_platform_y, -t257, -t265) + (-t271 + t275);
+    let t294 = mul_add(0.00000000000000006123233995736766, t292, t293);
+    let t295 = mul_add(0.00000000000000006123233995736766, t293, -t292);
+    let t296 = mul_add(s_right_shoulder, t294, c_right_shoulder * t291);
+    y[9][29] = -t296;
+    let t297 = mul_add(s_right_shoulder, -t291, c_right_shoulder * t294);
+    y[9][28] = t297;
+    let t298 = (-0.3 * mul_add(w_right_shoulder_z, w_right_shoulder_z, t241)) + t296;
+    let t299 = mul_add(0.3, t43, mul_add(0.3, t74, t297));
+    let t300 = mul_add(0.3, t237, mul_add(-0.3, t73, t295));
+    let t301 = mul_add(s_right_elbow, t299, c_right_elbow * t298);
+    y[10][36] = -t301;
+    let t302 = mul_add(s_right_elbow, -t298, c_right_elbow * t299);
+    y[10][35] = t302;
+    let t303 = 0.1 * t8;
+    let t304 = t303 + t260;
+    y[5][49] = -t304;
+    let t305 = t303 - t260;
+    let t306 = -t305;
+    y[5][43] = t306;
+    y[5][46] = t306;
+    let t307 = 0.2 * t8;
+    let t308 = 0.2 * t13;
+    let t309 = 0.2 * c_pitch;
+    let t310 = 0.1 * s_roll;
+    let t311 = mul_add(t253, t8, t307 + t251);
+    let t312 = mul_add(s_roll, t253, 0.2 * s_roll);
+    let t313 = mul_add(0.45, s_roll, t312);
+    let t314 = -t310 - t307;
+    let t315 = mul_add(0.45, t8, t311);
+    let t316 = 0.00000000000000006123233995736766 * t315;
+    let t317 = -t314 + t316;
+    let t318 = -t308 + t313;
+    let t319 = mul_add(0.00000000000000006123233995736766, t314, t315);
+    let t320 = mul_add(s_left_shoulder, -t318, c_left_shoulder * t317);
+    let t321 = mul_add(c_left_shoulder, t318, s_left_shoulder * t317);
+    let t322 = mul_add(0.3, t26, t320);
+    let t323 = -t310 + t307;
+    let t324 = t316 + t323;
+    let t325 = t308 + t313;
+    let t326 = mul_add(0.00000000000000006123233995736766, t323, -t315);
+    let t327 = mul_add(s_right_shoulder, -t325, c_right_shoulder * t324);
+    let t328 = mul_add(c_right_shoulder, t325, s_right_shoulder * t324);
+    let t329 = mul_add(0.3, t41, t327);
+    let t330 = mul_add(-0.3, t46, t326);
+    let t331 = mul_add(s_right_elbow, -t328, c_right_elbow * t329);
+    let t332 = mul_add(c_right_elbow, t328, s_right_elbow * t329);
+    let t333 = mul_add(w_right_elbow_x, -t331, w_right_elbow_y * t332);
     y[3][35] = mul_add(
         t53,
-        -t323,
+        -t300,
         mul_add(
-            t131,
-            t346,
+            t79,
+            t331,
             mul_add(
                 w_right_elbow_z,
-                mul_add(w_right_elbow_z, -t347, w_right_elbow_x * t345),
-                t41 * t325,
+                mul_add(w_right_elbow_z, -t332, w_right_elbow_x * t330),
+                t41 * t302,
             ),
         ),
     )
-        - mul_add(t130, t345, w_right_elbow_y * t348);
-    y[3][36] = mul_add(t41, -t324, mul_add(t129, t345, mul_add(w_right_elbow_x, t348, t52 * t323)))
+        - mul_add(t78, t330, w_right_elbow_y * t333);
+    y[3][36] = mul_add(t41, -t301, mul_add(t77, t330, mul_add(w_right_elbow_x, t333, t52 * t300)))
         - mul_add(
-            t131,
-            t347,
-            w_right_elbow_z * mul_add(w_right_elbow_y, -t345, w_right_elbow_z * t346),
+            t79,
+            t332,
+            w_right_elbow_z * mul_add(w_right_elbow_y, -t330, w_right_elbow_z * t331),
         );
-    let t349 = mul_add(w_right_shoulder_x, -t342, w_right_shoulder_y * t343);
+    let t334 = mul_add(w_right_shoulder_x, -t327, w_right_shoulder_y * t328);
     y[3][28] = mul_add(
         t46,
-        -t318,
+        -t295,
         mul_add(
-            t126,
-            t342,
+            t74,
+            t327,
             mul_add(
                 w_right_shoulder_z,
-                mul_add(w_right_shoulder_z, -t343, w_right_shoulder_x * t341),
-                t41 * t320,
+                mul_add(w_right_shoulder_z, -t328, w_right_shoulder_x * t326),
+                t41 * t297,
             ),
         ),
     )
-        - mul_add(t125, t341, w_right_shoulder_y * t349);
+        - mul_add(t73, t326, w_right_shoulder_y * t334);
     y[3][29] = mul_add(
         t41,
-        -t319,
-        mul_add(t124, t341, mul_add(w_right_shoulder_x, t349, t45 * t318)),
+        -t296,
+        mul_add(t72, t326, mul_add(w_right_shoulder_x, t334, t45 * t295)),
     )
         - mul_add(
-            t126,
-            t343,
-            w_right_shoulder_z * mul_add(w_right_shoulder_y, -t341, w_right_shoulder_z * t342),
+            t74,
+            t328,
+            w_right_shoulder_z * mul_add(w_right_shoulder_y, -t326, w_right_shoulder_z * t327),
         );
-    let t350 = mul_add(-0.3, t31, t335);
-    let t351 = mul_add(s_left_elbow, -t337, c_left_elbow * t338);
-    let t352 = mul_add(c_left_elbow, t337, s_left_elbow * t338);
-    let t353 = mul_add(w_left_elbow_x, -t351, w_left_elbow_y * t352);
+    let t335 = mul_add(-0.3, t31, t319);
+    let t336 = mul_add(s_left_elbow, -t321, c_left_elbow * t322);
+    let t337 = mul_add(c_left_elbow, t321, s_left_elbow * t322);
+    let t338 = mul_add(w_left_elbow_x, -t336, w_left_elbow_y * t337);
     y[3][21] = mul_add(
         t38,
-        -t311,
+        -t288,
         mul_add(
-            t122,
-            t351,
-            mul_add(
-                w_left_elbow_z,
-                mul_add(w_left_elbow_z, -t352, w_left_elbow_x * t350),
-                t26 * t313,
-            ),
-        ),
-    )
-        - mul_add(t121, t350, w_left_elbow_y * t353);
-    y[3][22] = mul_add(t26, -t312, mul_add(t120, t350, mul_add(w_left_elbow_x, t353, t37 * t311)))
-        - mul_add(
-            t122,
-            t352,
-            w_left_elbow_z * mul_add(w_left_elbow_y, -t350, w_left_elbow_z * t351),
-        );
-    let t354 = mul_add(w_left_shoulder_x, -t336, w_left_shoulder_y * t337);
-    y[3][14] = mul_add(
-        t31,
-        -t306,
-        mul_add(
-            t117,
+            t70,
             t336,
             mul_add(
-                w_left_shoulder_z,
-                mul_add(w_left_shoulder_z, -t337, w_left_shoulder_x * t335),
-                t26 * t308,
+                w_left_elbow_z,
+                mul_add(w_left_elbow_z, -t337, w_left_elbow_x * t335),
+                t26 * t290,
             ),
         ),
     )
-        - mul_add(t116, t335, w_left_shoulder_y * t354);
-    y[3][15] = mul_add(
-        t26,
-        -t307,
-        mul_add(t115, t335, mul_add(w_left_shoulder_x, t354, t30 * t306)),
-    )
+        - mul_add(t69, t335, w_left_elbow_y * t338);
+    y[3][22] = mul_add(t26, -t289, mul_add(t68, t335, mul_add(w_left_elbow_x, t338, t37 * t288)))
         - mul_add(
-            t117,
+            t70,
             t337,
-            w_left_shoulder_z * mul_add(w_left_shoulder_y, -t335, w_left_shoulder_z * t336),
+            w_left_elbow_z * mul_add(w_left_elbow_y, -t335, w_left_elbow_z * t336),
         );
-    let t355 = mul_add(w_platform_x, -t330, w_platform_y * t262);
-    let t356 = mul_add(w_platform_z, -t262, -0.1 * t174);
-    let t357 = mul_add(0.1 * s_roll, w_platform_y, w_platform_z * t330);
-    y[3][12] = mul_add(t298, -t8, mul_add(t296, -t7, mul_add(w_platform_x, t355, -0.1 * t188)))
-        - mul_add(t110, t262, w_platform_z * t357);
-    y[3][13] = mul_add(t111, t262, mul_add(w_platform_y, t357, mul_add(t297, t8, s_roll * t296)))
-        - mul_add(t109, t330, w_platform_x * t356);
-    let t358 = s_roll * t298;
-    y[3][10] = mul_add(0.1, -t358, mul_add(t262, t296, t297 * t330));
-    y[3][11] = mul_add(t110, t330, mul_add(w_platform_z, t356, mul_add(t297, t7, 0.1 * t196)))
-        - mul_add(w_platform_y, t355, t358);
-    let t359 = mul_add(c_pitch, -t253, mul_add(0.1, s_pitch, -t266));
-    y[4][10] = t297 * t359;
-    y[4][11] = mul_add(t110, t359, mul_add(t359, t17, s_pitch * t297));
-    y[4][12] = mul_add(t359, -t16, mul_add(t359, -t14, mul_add(s_pitch, -t296, c_pitch * t298)));
-    y[4][13] = mul_add(t109, -t359, mul_add(c_pitch, -t297, t359 * t18));
-    let t360 = mul_add(-0.45, c_pitch, t359);
-    let t361 = mul_add(0.00000000000000006123233995736766, t360, -t266);
-    let t362 = mul_add(0.000000000000000012246467991473533, c_pitch, t360);
-    let t363 = mul_add(c_left_shoulder, t361, 0.2 * t93);
-    let t364 = mul_add(s_left_shoulder, t361, -0.2 * t91);
-    let t365 = t267 + t363;
-    let t366 = -t362;
-    let t367 = mul_add(c_right_shoulder, t361, -0.2 * t88);
-    let t368 = mul_add(s_right_shoulder, t361, 0.2 * t86);
-    let t369 = t267 + t367;
-    let t370 = mul_add(-0.3, t87, t366);
-    let t371 = mul_add(s_right_elbow, -t368, c_right_elbow * t369);
-    let t372 = mul_add(c_right_elbow, t368, s_right_elbow * t369);
-    let t373 = mul_add(w_right_elbow_x, -t371, w_right_elbow_y * t372);
+    let t339 = mul_add(w_left_shoulder_x, -t320, w_left_shoulder_y * t321);
+    y[3][14] = mul_add(
+        t31,
+        -t283,
+        mul_add(
+            t65,
+            t320,
+            mul_add(
+                w_left_shoulder_z,
+                mul_add(w_left_shoulder_z, -t321, w_left_shoulder_x * t319),
+                t26 * t285,
+            ),
+        ),
+    )
+        - mul_add(t64, t319, w_left_shoulder_y * t339);
+    y[3][15] = mul_add(t26, -t284, mul_add(t63, t319, mul_add(w_left_shoulder_x, t339, t30 * t283)))
+        - mul_add(
+            t65,
+            t321,
+            w_left_shoulder_z * mul_add(w_left_shoulder_y, -t319, w_left_shoulder_z * t320),
+        );
+    let t340 = mul_add(w_platform_x, -t311, w_platform_y * t312);
+    let t341 = mul_add(w_platform_z, -t312, -0.1 * t168);
+    let t342 = mul_add(0.1 * s_roll, w_platform_y, w_platform_z * t311);
+    y[3][12] = mul_add(t275, -t8, mul_add(t273, -t7, mul_add(w_platform_x, t340, -0.1 * t182)))
+        - mul_add(t58, t312, w_platform_z * t342);
+    y[3][13] = mul_add(t59, t312, mul_add(w_platform_y, t342, mul_add(t274, t8, s_roll * t273)))
+        - mul_add(t57, t311, w_platform_x * t341);
+    let t343 = s_roll * t275;
+    y[3][10] = mul_add(0.1, -t343, mul_add(t273, t312, t274 * t311));
+    y[3][11] = mul_add(t58, t311, mul_add(w_platform_z, t341, mul_add(t274, t7, 0.1 * t190)))
+        - mul_add(w_platform_y, t340, t343);
+    let t344 = mul_add(c_pitch, -t253, mul_add(0.1, s_pitch, -t309));
+    y[4][10] = t274 * t344;
+    y[4][11] = mul_add(t58, t344, mul_add(t344, t17, s_pitch * t274));
+    y[4][12] = mul_add(t344, -t16, mul_add(t344, -t14, mul_add(s_pitch, -t273, c_pitch * t275)));
+    y[4][13] = mul_add(t57, -t344, mul_add(c_pitch, -t274, t344 * t18));
+    let t345 = mul_add(-0.45, c_pitch, t344);
+    let t346 = mul_add(0.00000000000000006123233995736766, t345, -t309);
+    let t347 = mul_add(0.000000000000000012246467991473533, c_pitch, t345);
+    let t348 = mul_add(c_left_shoulder, t346, 0.2 * t92);
+    let t349 = mul_add(s_left_shoulder, t346, -0.2 * t90);
+    let t350 = 0.000000000000000018369701987210297 * s_pitch;
+    let t351 = t350 + t348;
+    let t352 = -t347;
+    let t353 = mul_add(c_right_shoulder, t346, -0.2 * t86);
+    let t354 = mul_add(s_right_shoulder, t346, 0.2 * t84);
+    let t355 = t350 + t353;
+    let t356 = mul_add(-0.3, t85, t352);
+    let t357 = mul_add(s_right_elbow, -t354, c_right_elbow * t355);
+    let t358 = mul_add(c_right_elbow, t354, s_right_elbow * t355);
+    let t359 = mul_add(w_right_elbow_x, -t357, w_right_elbow_y * t358);
     y[4][35] = mul_add(
         w_right_elbow_y,
-        -t373,
+        -t359,
         mul_add(
-            t90,
-            -t323,
+            t88,
+            -t300,
             mul_add(
-                t131,
-                t371,
-                w_right_elbow_z * mul_add(w_right_elbow_z, -t372, w_right_elbow_x * t370),
+                t79,
+                t357,
+                w_right_elbow_z * mul_add(w_right_elbow_z, -t358, w_right_elbow_x * t356),
             ),
         ),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, -t325, t130 * t370);
+        - mul_add(0.00000000000000006123233995736766 * s_pitch, -t302, t78 * t356);
     y[4][36] = mul_add(
         w_right_elbow_z,
-        -mul_add(w_right_elbow_y, -t370, w_right_elbow_z * t371),
-        mul_add(t129, t370, mul_add(w_right_elbow_x, t373, t96 * t323)),
+        -mul_add(w_right_elbow_y, -t356, w_right_elbow_z * t357),
+        mul_add(t77, t356, mul_add(w_right_elbow_x, t359, t89 * t300)),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, t324, t131 * t372);
-    let t374 = mul_add(w_right_shoulder_x, -t367, w_right_shoulder_y * t368);
+        - mul_add(0.00000000000000006123233995736766 * s_pitch, t301, t79 * t358);
+    let t360 = mul_add(w_right_shoulder_x, -t353, w_right_shoulder_y * t354);
     y[4][28] = mul_add(
         w_right_shoulder_y,
-        -t374,
+        -t360,
         mul_add(
-            t87,
-            -t318,
+            t85,
+            -t295,
             mul_add(
-                t126,
-                t367,
-                w_right_shoulder_z * mul_add(w_right_shoulder_z, -t368, w_right_shoulder_x * t366),
+                t74,
+                t353,
+                w_right_shoulder_z * mul_add(w_right_shoulder_z, -t354, w_right_shoulder_x * t352),
             ),
         ),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, -t320, t125 * t366);
+        - mul_add(0.00000000000000006123233995736766 * s_pitch, -t297, t73 * t352);
     y[4][29] = mul_add(
         w_right_shoulder_z,
-        -mul_add(w_right_shoulder_y, -t366, w_right_shoulder_z * t367),
-        mul_add(t124, t366, mul_add(w_right_shoulder_x, t374, t89 * t318)),
+        -mul_add(w_right_shoulder_y, -t352, w_right_shoulder_z * t353),
+        mul_add(t72, t352, mul_add(w_right_shoulder_x, t360, t87 * t295)),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, t319, t126 * t368);
-    let t375 = mul_add(-0.3, t92, t362);
-    let t376 = mul_add(s_left_elbow, -t364, c_left_elbow * t365);
-    let t377 = mul_add(c_left_elbow, t364, s_left_elbow * t365);
-    let t378 = mul_add(w_left_elbow_x, -t376, w_left_elbow_y * t377);
+        - mul_add(0.00000000000000006123233995736766 * s_pitch, t296, t74 * t354);
+    let t361 = mul_add(-0.3, t91, t347);
+    let t362 = mul_add(s_left_elbow, -t349, c_left_elbow * t351);
+    let t363 = mul_add(c_left_elbow, t349, s_left_elbow * t351);
+    let t364 = mul_add(w_left_elbow_x, -t362, w_left_elbow_y * t363);
     y[4][21] = mul_add(
         w_left_elbow_y,
-        -t378,
+        -t364,
         mul_add(
-            t95,
-            -t311,
+            t94,
+            -t288,
             mul_add(
-                t122,
-                t376,
-                w_left_elbow_z * mul_add(w_left_elbow_z, -t377, w_left_elbow_x * t375),
+                t70,
+                t362,
+                w_left_elbow_z * mul_add(w_left_elbow_z, -t363, w_left_elbow_x * t361),
             ),
         ),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, -t313, t121 * t375);
+        - mul_add(0.00000000000000006123233995736766 * s_pitch, -t290, t69 * t361);
     y[4][22] = mul_add(
         w_left_elbow_z,
-        -mul_add(w_left_elbow_y, -t375, w_left_elbow_z * t376),
-        mul_add(t120, t375, mul_add(w_left_elbow_x, t378, t97 * t311)),
+        -mul_add(w_left_elbow_y, -t361, w_left_elbow_z * t362),
+        mul_add(t68, t361, mul_add(w_left_elbow_x, t364, t95 * t288)),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, t312, t122 * t377);
-    let t379 = mul_add(w_left_shoulder_x, -t363, w_left_shoulder_y * t364);
+        - mul_add(0.00000000000000006123233995736766 * s_pitch, t289, t70 * t363);
+    let t365 = mul_add(w_left_shoulder_x, -t348, w_left_shoulder_y * t349);
     y[4][14] = mul_add(
         w_left_shoulder_y,
-        -t379,
+        -t365,
         mul_add(
-            t92,
-            -t306,
+            t91,
+            -t283,
             mul_add(
-                t117,
-                t363,
-                w_left_shoulder_z * mul_add(w_left_shoulder_z, -t364, w_left_shoulder_x * t362),
+                t65,
+                t348,
+                w_left_shoulder_z * mul_add(w_left_shoulder_z, -t349, w_left_shoulder_x * t347),
             ),
         ),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, -t308, t116 * t362);
+        - mul_add(0.00000000000000006123233995736766 * s_pitch, -t285, t64 * t347);
     y[4][15] = mul_add(
         w_left_shoulder_z,
-        -mul_add(w_left_shoulder_y, -t362, w_left_shoulder_z * t363),
-        mul_add(t115, t362, mul_add(w_left_shoulder_x, t379, t94 * t306)),
+        -mul_add(w_left_shoulder_y, -t347, w_left_shoulder_z * t348),
+        mul_add(t63, t347, mul_add(w_left_shoulder_x, t365, t93 * t283)),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_pitch, t307, t117 * t364);
-    let t380 = mul_add(w_right_elbow_x, -t274, w_right_elbow_y * t275);
+        - mul_add(0.00000000000000006123233995736766 * s_pitch, t284, t65 * t349);
+    let t366 = torso_lift + 0.30000000000000004;
+    y[5][10] = mul_add(t273, t366, -0.1 * t275);
+    y[5][12] = mul_add(0.1, -(t57 + t81), mul_add(t58, -t366, t366 * t17));
+    let t367 = torso_lift + 0.75;
+    let t368 = mul_add(s_left_shoulder, -t367, 0.1 * c_left_shoulder);
+    let t369 = mul_add(c_left_shoulder, t367, 0.1 * s_left_shoulder);
+    let t370 = t368 + 0.3;
+    let t371 = mul_add(s_right_shoulder, -t367, -0.1 * c_right_shoulder);
+    let t372 = mul_add(c_right_shoulder, t367, -0.1 * s_right_shoulder);
+    let t373 = t371 - 0.3;
+    let t374 = mul_add(
+        -0.000000000000000018369701987210297,
+        c_right_shoulder,
+        -0.000000000000000006123233995736766,
+    );
+    let t375 = mul_add(s_right_elbow, -t372, c_right_elbow * t373);
+    let t376 = mul_add(c_right_elbow, t372, s_right_elbow * t373);
+    let t377 = mul_add(w_right_elbow_x, -t375, w_right_elbow_y * t376);
     y[5][35] = mul_add(
-        t98,
-        -t323,
+        t96,
+        -t300,
         mul_add(
-            t131,
-            t274,
+            t79,
+            t375,
             mul_add(
                 w_right_elbow_z,
-                mul_add(w_right_elbow_z, -t275, w_right_elbow_x * t268),
-                -t325,
+                mul_add(w_right_elbow_z, -t376, w_right_elbow_x * t374),
+                -t302,
             ),
         ),
     )
-        - mul_add(t130, t268, w_right_elbow_y * t380);
-    y[5][36] = mul_add(t129, t268, mul_add(w_right_elbow_x, t380, mul_add(t100, t323, t324)))
+        - mul_add(t78, t374, w_right_elbow_y * t377);
+    y[5][36] = mul_add(t77, t374, mul_add(w_right_elbow_x, t377, mul_add(t97, t300, t301)))
         - mul_add(
-            t131,
-            t275,
-            w_right_elbow_z * mul_add(w_right_elbow_y, -t268, w_right_elbow_z * t274),
+            t79,
+            t376,
+            w_right_elbow_z * mul_add(w_right_elbow_y, -t374, w_right_elbow_z * t375),
         );
-    let t381 = mul_add(w_right_shoulder_x, -t271, w_right_shoulder_y * t273);
+    let t378 = mul_add(w_right_shoulder_x, -t371, w_right_shoulder_y * t372);
     y[5][28] = mul_add(
-        t126,
-        t271,
+        t74,
+        t371,
         mul_add(
             w_right_shoulder_z,
             mul_add(
                 w_right_shoulder_z,
-                -t273,
+                -t372,
                 -0.000000000000000006123233995736766 * w_right_shoulder_x,
             ),
-            mul_add(0.000000000000000006123233995736766, t125, -t320),
+            mul_add(0.000000000000000006123233995736766, t73, -t297),
         ),
     )
         - mul_add(
             0.00000000000000006123233995736766 * c_right_shoulder,
-            t318,
-            w_right_shoulder_y * t381,
+            t295,
+            w_right_shoulder_y * t378,
         );
     y[5][29] = mul_add(
         w_right_shoulder_z,
         -mul_add(
             w_right_shoulder_z,
-            t271,
+            t371,
             0.000000000000000006123233995736766 * w_right_shoulder_y,
         ),
-        mul_add(
-            w_right_shoulder_x,
-            t381,
-            mul_add(-0.000000000000000006123233995736766, t124, t319),
-        ),
+        mul_add(w_right_shoulder_x, t378, mul_add(-0.000000000000000006123233995736766, t72, t296)),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_right_shoulder, -t318, t126 * t273);
-    let t382 = mul_add(w_left_elbow_x, -t280, w_left_elbow_y * t281);
+        - mul_add(0.00000000000000006123233995736766 * s_right_shoulder, -t295, t74 * t372);
+    let t379 = mul_add(
+        -0.000000000000000018369701987210297,
+        c_left_shoulder,
+        -0.000000000000000006123233995736766,
+    );
+    let t380 = mul_add(s_left_elbow, -t369, c_left_elbow * t370);
+    let t381 = mul_add(c_left_elbow, t369, s_left_elbow * t370);
+    let t382 = mul_add(w_left_elbow_x, -t380, w_left_elbow_y * t381);
     y[5][21] = mul_add(
-        t99,
-        -t311,
+        t98,
+        -t288,
         mul_add(
-            t122,
-            t280,
-            mul_add(w_left_elbow_z, mul_add(w_left_elbow_z, -t281, w_left_elbow_x * t276), t313),
+            t70,
+            t380,
+            mul_add(w_left_elbow_z, mul_add(w_left_elbow_z, -t381, w_left_elbow_x * t379), t290),
         ),
     )
-        - mul_add(t121, t276, w_left_elbow_y * t382);
-    y[5][22] = mul_add(t120, t276, mul_add(w_left_elbow_x, t382, mul_add(t101, t311, -t312)))
+        - mul_add(t69, t379, w_left_elbow_y * t382);
+    y[5][22] = mul_add(t68, t379, mul_add(w_left_elbow_x, t382, mul_add(t99, t288, -t289)))
         - mul_add(
-            t122,
-            t281,
-            w_left_elbow_z * mul_add(w_left_elbow_y, -t276, w_left_elbow_z * t280),
+            t70,
+            t381,
+            w_left_elbow_z * mul_add(w_left_elbow_y, -t379, w_left_elbow_z * t380),
         );
-    let t383 = mul_add(w_left_shoulder_x, -t277, w_left_shoulder_y * t279);
+    let t383 = mul_add(w_left_shoulder_x, -t368, w_left_shoulder_y * t369);
     y[5][14] = mul_add(
-        t117,
-        t277,
+        t65,
+        t368,
         mul_add(
             w_left_shoulder_z,
             mul_add(
                 w_left_shoulder_z,
-                -t279,
+                -t369,
                 -0.000000000000000006123233995736766 * w_left_shoulder_x,
             ),
-            mul_add(0.000000000000000006123233995736766, t116, t308),
+            mul_add(0.000000000000000006123233995736766, t64, t285),
         ),
     )
         - mul_add(
             0.00000000000000006123233995736766 * c_left_shoulder,
-            t306,
+            t283,
             w_left_shoulder_y * t383,
         );
     y[5][15] = mul_add(
         w_left_shoulder_z,
-        -mul_add(w_left_shoulder_z, t277, 0.000000000000000006123233995736766 * w_left_shoulder_y),
-        mul_add(
-            w_left_shoulder_x,
-            t383,
-            mul_add(-0.000000000000000006123233995736766, t115, -t307),
-        ),
+        -mul_add(w_left_shoulder_z, t368, 0.000000000000000006123233995736766 * w_left_shoulder_y),
+        mul_add(w_left_shoulder_x, t383, mul_add(-0.000000000000000006123233995736766, t63, -t284)),
     )
-        - mul_add(0.00000000000000006123233995736766 * s_left_shoulder, -t306, t117 * t279);
-    let t384 = mul_add(w_platform_z, -t269, -0.1 * w_platform_x);
-    y[5][11] = mul_add(t269, -t19, mul_add(w_platform_z, t384, t295 - t298));
-    y[5][13] = mul_add(w_platform_x, -t384, mul_add(t111, t269, t284 + t296));
+        - mul_add(0.00000000000000006123233995736766 * s_left_shoulder, -t283, t65 * t369);
+    let t384 = mul_add(w_platform_z, -t366, -0.1 * w_platform_x);
+    y[5][11] = mul_add(t366, -t19, mul_add(w_platform_z, t384, t272 - t275));
+    y[5][13] = mul_add(w_platform_x, -t384, mul_add(t59, t366, t261 + t273));
     let t385 = 0.3 * mul_add(c_left_elbow, -w_left_elbow_x, s_left_elbow * w_left_elbow_y);
     y[7][21] = mul_add(
         0.3,
-        mul_add(s_left_elbow, -t36, c_left_elbow * t122),
-        mul_add(w_left_elbow_y, -t385, t313),
+        mul_add(s_left_elbow, -t36, c_left_elbow * t70),
+        mul_add(w_left_elbow_y, -t385, t290),
     );
     y[7][22] = mul_add(
         0.3,
-        -mul_add(s_left_elbow, t122, c_left_elbow * t36),
-        mul_add(w_left_elbow_x, t385, -t312),
+        -mul_add(s_left_elbow, t70, c_left_elbow * t36),
+        mul_add(w_left_elbow_x, t385, -t289),
     );
     let t386 = 0.3 * mul_add(c_right_elbow, -w_right_elbow_x, s_right_elbow * w_right_elbow_y);
     y[9][35] = mul_add(
         0.3,
-        mul_add(s_right_elbow, -t51, c_right_elbow * t131),
-        mul_add(w_right_elbow_y, -t386, t325),
+        mul_add(s_right_elbow, -t51, c_right_elbow * t79),
+        mul_add(w_right_elbow_y, -t386, t302),
     );
     y[9][36] = mul_add(
         0.3,
-        -mul_add(s_right_elbow, t131, c_right_elbow * t51),
-        mul_add(w_right_elbow_x, t386, -t324),
+        -mul_add(s_right_elbow, t79, c_right_elbow * t51),
+        mul_add(w_right_elbow_x, t386, -t301),
     );
     let t387 = 0.1 * c_pitch;
     let t388 = s_roll * (-t387 - t258);
-    let t389 = t282 - t388;
+    let t389 = t259 - t388;
     y[4][43] = -t389;
-    let t390 = mul_add(pitch_dot, t328, z_dot);
+    let t390 = mul_add(pitch_dot, t305, z_dot);
     let t391 = -h_front_left + (z + (-t251 + t250));
     y[2][42] = t391;
     y[4][42] = t389 * t391;
-    y[5][42] = t328 * t391;
+    y[5][42] = t305 * t391;
     let t392 = -hd_front_left + mul_add(roll_dot, t389, t390);
     y[2][44] = t392;
     y[4][44] = t389 * t392;
-    y[5][44] = t328 * t392;
-    let t393 = -t282 - t388;
+    y[5][44] = t305 * t392;
+    let t393 = -t259 - t388;
     y[4][46] = -t393;
     let t394 = -h_front_right + (z + (-t251 - t249));
     y[2][45] = t394;
     y[4][45] = t393 * t394;
-    y[5][45] = t328 * t394;
+    y[5][45] = t305 * t394;
     let t395 = -hd_front_right + mul_add(roll_dot, t393, t390);
     y[2][47] = t395;
     y[4][47] = t393 * t395;
-    y[5][47] = t328 * t395;
+    y[5][47] = t305 * t395;
     let t396 = s_roll * (-t387 + t258);
-    let t397 = t282 - t396;
+    let t397 = t259 - t396;
     y[4][49] = -t397;
-    let t398 = mul_add(pitch_dot, t327, z_dot);
+    let t398 = mul_add(pitch_dot, t304, z_dot);
     let t399 = -h_rear_left + (z + (-t251 + t249));
     y[2][48] = t399;
     y[4][48] = t397 * t399;
-    y[5][48] = t327 * t399;
+    y[5][48] = t304 * t399;
     let t400 = -hd_rear_left + mul_add(roll_dot, t397, t398);
     y[2][50] = t400;
     y[4][50] = t397 * t400;
-    y[5][50] = t327 * t400;
-    let t401 = -t282 - t396;
+    y[5][50] = t304 * t400;
+    let t401 = -t259 - t396;
     let t402 = -h_rear_right + (z + (-t251 - t250));
     y[2][51] = t402;
     y[4][51] = t401 * t402;
-    y[5][51] = t327 * t402;
+    y[5][51] = t304 * t402;
     let t403 = -hd_rear_right + mul_add(roll_dot, t401, t398);
     y[2][52] = t403;
     y[4][52] = t401 * t403;
-    y[5][52] = t327 * t403;
+    y[5][52] = t304 * t403;
 }
 
 /// The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β` at the model file's geometry (`BASE_REGRESSOR_GEOMETRY`), with the coefficients found there.
@@ -4362,33 +4310,33 @@ pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
     beta[28] = mul_add(0.3, p.right_elbow_mass, t3);
     let t4 = p.right_elbow_mass * p.right_elbow_com_x;
     beta[35] = t4;
-    let t5 = p.left_shoulder_com_x * t1;
-    let t6 = p.left_elbow_com_x * t2;
-    beta[27] = p.left_elbow_inertia_zz + t6;
-    let t7 = p.right_shoulder_com_x * t3;
-    let t8 = p.right_elbow_com_x * t4;
-    beta[41] = p.right_elbow_inertia_zz + t8;
-    let t9 = p.torso_lift_com_z * t0;
+    let t5 = p.torso_lift_com_z * t0;
     beta[7] = mul_add(
         0.2025,
         p.left_shoulder_mass + p.left_elbow_mass + p.right_shoulder_mass + p.right_elbow_mass,
-        p.platform_inertia_yy + (p.torso_lift_inertia_yy + t9),
+        p.platform_inertia_yy + (p.torso_lift_inertia_yy + t5),
     );
-    let t10 = p.left_shoulder_inertia_yy + t5;
-    let t11 = p.left_elbow_inertia_yy + t6;
-    beta[23] = p.left_elbow_inertia_xx - t11;
-    let t12 = t10 + t11;
-    let t13 = p.right_shoulder_inertia_yy + t7;
-    let t14 = p.right_elbow_inertia_yy + t8;
+    let t6 = p.left_shoulder_com_x * t1;
+    let t7 = p.left_shoulder_inertia_yy + t6;
+    let t8 = p.left_elbow_com_x * t2;
+    beta[27] = p.left_elbow_inertia_zz + t8;
+    let t9 = p.left_elbow_inertia_yy + t8;
+    beta[23] = p.left_elbow_inertia_xx - t9;
+    let t10 = t7 + t9;
+    let t11 = p.right_shoulder_com_x * t3;
+    let t12 = p.right_shoulder_inertia_yy + t11;
+    let t13 = p.right_elbow_com_x * t4;
+    beta[41] = p.right_elbow_inertia_zz + t13;
+    let t14 = p.right_elbow_inertia_yy + t13;
     beta[37] = p.right_elbow_inertia_xx - t14;
-    let t15 = t13 + t14;
-    beta[4] = p.platform_inertia_xx + (p.torso_lift_inertia_xx + t9) + t12 + t15
+    let t15 = t12 + t14;
+    beta[4] = p.platform_inertia_xx + (p.torso_lift_inertia_xx + t5) + t10 + t15
         + mul_add(
             0.3325,
             p.left_elbow_mass + p.right_elbow_mass,
             0.2425 * (p.left_shoulder_mass + p.right_shoulder_mass),
         );
-    beta[9] = p.platform_inertia_zz + p.torso_lift_inertia_zz + t12 + t15
+    beta[9] = p.platform_inertia_zz + p.torso_lift_inertia_zz + t10 + t15
         + mul_add(
             0.13,
             p.left_elbow_mass + p.right_elbow_mass,
@@ -4399,10 +4347,10 @@ pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
     beta[46] = mul_add(p.front_right_stiffness, p.front_right_free_length, t16);
     beta[49] = mul_add(p.rear_left_stiffness, p.rear_left_free_length, t16);
     let t17 = 0.09 * p.left_elbow_mass;
-    beta[16] = p.left_shoulder_inertia_xx - t17 - t10;
-    beta[20] = t17 + (p.left_shoulder_inertia_zz + t5);
+    beta[16] = p.left_shoulder_inertia_xx - t17 - t7;
+    beta[20] = t17 + (p.left_shoulder_inertia_zz + t6);
     let t18 = 0.09 * p.right_elbow_mass;
     beta[8] = mul_add(0.09, -(p.left_shoulder_mass - p.right_shoulder_mass), -t17 + t18);
-    beta[30] = p.right_shoulder_inertia_xx - t18 - t13;
-    beta[34] = t18 + (p.right_shoulder_inertia_zz + t7);
+    beta[30] = p.right_shoulder_inertia_xx - t18 - t12;
+    beta[34] = t18 + (p.right_shoulder_inertia_zz + t11);
 }

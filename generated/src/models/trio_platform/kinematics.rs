@@ -16,7 +16,7 @@
 //   balance_terms                3813 add  4709 mul  68 div  44 sin/cos
 //   total_mass                     19 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 4f0d6dc62d2a8c76bf702f337f9a26d3e1da87aee437922d2e207d0da9e53ad4
+// Content sha256: fd393f158375ce3aa98203f06ee5dc1c427b04c1bc8c146a8effa9d6e6968e6e
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -427,217 +427,40 @@ pub fn frame_poses(
         -c_xarm_joint7,
         mul_add(0.000003673205103346574 * t80, -c_xarm_joint7, -t79 * s_xarm_joint7),
     );
-    let t82 = mul_add(t6, -s_xarm_joint1, -c_xarm_joint1 * t1);
-    let t83 = mul_add(0.9999999999932537, t82, -0.000003673205103346574 * t7);
-    let t84 = mul_add(s_xarm_joint1, -t1, t6 * c_xarm_joint1);
-    let t85 = mul_add(
-        0.9999999999932537 * t7,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t82, -s_xarm_joint2 * t84),
-    );
-    let t86 = mul_add(0.9999999999932537, -t85, -0.000003673205103346574 * t83);
-    let t87 = mul_add(
-        0.9999999999932537 * t7,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t82, c_xarm_joint2 * t84),
-    );
-    let t88 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t83,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t85, -s_xarm_joint3 * t87),
-    );
-    let t89 = mul_add(0.9999999999932537, -t88, -0.000003673205103346574 * t86);
-    let t90 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t83,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t85, c_xarm_joint3 * t87),
-    );
-    let t91 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t86,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t88, -s_xarm_joint4 * t90),
-    );
-    let t92 = mul_add(0.9999999999932537, -t91, -0.000003673205103346574 * t89);
-    let t93 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t86,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t88, c_xarm_joint4 * t90),
-    );
-    let t94 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t89,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t91, -s_xarm_joint5 * t93),
-    );
-    let t95 = mul_add(0.9999999999932537, -t94, -0.000003673205103346574 * t92);
-    let t96 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t89,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t91, c_xarm_joint5 * t93),
-    );
-    let t97 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t92,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t94, -s_xarm_joint6 * t96),
-    );
-    rotation[2][0][2] = mul_add(0.9999999999932537, t97, -0.000003673205103346574 * t95);
-    let t98 = mul_add(
-        0.9999999999932537 * s_xarm_joint6,
-        t92,
-        mul_add(0.000003673205103346574 * s_xarm_joint6, -t94, c_xarm_joint6 * t96),
-    );
-    position[2][0] = (mul_add(
-            p.xarm_joint4_origin_x,
-            t90,
-            mul_add(
-                p.xarm_joint3_origin_y,
-                t85,
-                mul_add(
-                    t7,
-                    p.xarm_joint1_origin_z,
-                    x + mul_add(t7, p.xarm_mount_z, t6 * p.xarm_mount_x),
-                ),
-            ),
-        )
-            + mul_add(p.xarm_joint5_origin_y, t91, p.xarm_joint5_origin_x * t93))
-        + mul_add(p.xarm_joint7_origin_y, t97, p.xarm_joint7_origin_x * t98);
-    rotation[2][0][0] = mul_add(
-        0.9999999999932537 * s_xarm_joint7,
-        -t95,
-        mul_add(0.000003673205103346574 * s_xarm_joint7, -t97, c_xarm_joint7 * t98),
-    );
-    rotation[2][0][1] = mul_add(
-        0.9999999999932537 * c_xarm_joint7,
-        -t95,
-        mul_add(0.000003673205103346574 * c_xarm_joint7, -t97, -s_xarm_joint7 * t98),
-    );
-    let t99 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t6,
-        mul_add(0.00000000000020682310711021444, t1, -t7),
-    );
-    let t100 = mul_add(
-        0.00000000000020682310711021444 * t7,
-        c_jaco_j2s6s200_joint_1,
-        mul_add(t29, -t1, t6 * t28),
-    );
-    let t101 = mul_add(
-        0.00000000000020682310711021444 * t7,
-        -s_jaco_j2s6s200_joint_1,
-        mul_add(t30, -t1, t6 * t29),
-    );
-    let t102 = mul_add(
-        0.00000000000020682310711021444,
-        t100,
-        mul_add(0.0000000000048965888601467475, t99, -t101),
-    );
-    let t103 = mul_add(s_jaco_j2s6s200_joint_2, -t99, mul_add(t36, t101, t34 * t100));
-    let t104 = mul_add(0.00000000000020682310711021444, -t103, -t102);
-    let t105 = mul_add(c_jaco_j2s6s200_joint_2, -t99, mul_add(t37, t101, t35 * t100));
-    let t106 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t102,
-        mul_add(c_jaco_j2s6s200_joint_3, -t103, s_jaco_j2s6s200_joint_3 * t105),
-    );
-    let t107 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t102,
-        mul_add(c_jaco_j2s6s200_joint_3, t105, s_jaco_j2s6s200_joint_3 * t103),
-    );
-    let t108 = mul_add(
-        0.00000000000020682310711021444,
-        t106,
-        mul_add(0.0000000000048965888601467475, t104, -t107),
-    );
-    let t109 = mul_add(s_jaco_j2s6s200_joint_4, -t104, mul_add(t46, t107, t44 * t106));
-    let t110 = mul_add(c_jaco_j2s6s200_joint_4, -t104, mul_add(t47, t107, t45 * t106));
-    let t111 = mul_add(
-        0.00000000000020682310711021444,
-        -t109,
-        mul_add(0.0000000000048965888601467475, t108, t110),
-    );
-    let t112 = mul_add(c_jaco_j2s6s200_joint_5, t108, mul_add(t54, t110, t52 * t109));
-    let t113 = mul_add(s_jaco_j2s6s200_joint_5, t108, mul_add(t53, t110, t51 * t109));
-    let t114 = mul_add(
-        0.00000000000020682310711021444,
-        t113,
-        mul_add(0.0000000000048965888601467475, t111, -t112),
-    );
-    position[1][0] = mul_add(
-        t114,
-        p.jaco_tool_position_z,
-        mul_add(
-            p.jaco_j2s6s200_joint_6_origin_y,
-            t112,
-            mul_add(
-                p.jaco_j2s6s200_joint_5_origin_z,
-                t108,
-                mul_add(
-                    p.jaco_j2s6s200_joint_3_origin_y,
-                    t105,
-                    mul_add(
-                        t7,
-                        p.jaco_j2s6s200_joint_1_origin_z,
-                        x
-                            + mul_add(
-                                p.jaco_mount_y,
-                                -t1,
-                                mul_add(t7, p.jaco_mount_z, t6 * p.jaco_mount_x),
-                            ),
-                    )
-                        + mul_add(
-                            p.jaco_j2s6s200_joint_2_origin_z,
-                            t99,
-                            p.jaco_j2s6s200_joint_2_origin_y * t101,
-                        ),
-                )
-                    + mul_add(
-                        p.jaco_j2s6s200_joint_4_origin_z,
-                        t104,
-                        p.jaco_j2s6s200_joint_4_origin_y * t107,
-                    ),
-            ),
-        ),
-    );
-    let t115 = mul_add(c_jaco_j2s6s200_joint_6, -t111, mul_add(t61, t112, t59 * t113));
-    let t116 = mul_add(s_jaco_j2s6s200_joint_6, -t111, mul_add(t60, t112, t58 * t113));
-    rotation[1][0][0] = mul_add(0.0000000000048965888601467475, t116, -t114);
-    rotation[1][0][1] = mul_add(
-        0.00000000000020682310711021444,
-        -t116,
-        mul_add(-0.0000000000000000000000010127277222968137, t114, -t115),
-    );
-    rotation[1][0][2] = mul_add(
-        0.00000000000020682310711021444,
-        t115,
-        mul_add(-0.0000000000048965888601467475, t114, -t116),
-    );
-    let t117 = mul_add(s_ur5_shoulder_pan_joint, -t1, t6 * c_ur5_shoulder_pan_joint);
-    let t118 = mul_add(t7, t13, t14 * t117);
-    let t119 = mul_add(t7, t15, t13 * t117);
-    let t120 = mul_add(c_ur5_elbow_joint, t118, s_ur5_elbow_joint * t119);
-    let t121 = mul_add(s_ur5_elbow_joint, -t118, c_ur5_elbow_joint * t119);
-    let t122 = mul_add(t20, t120, t21 * t121);
-    let t123 = mul_add(t22, t120, t20 * t121);
-    let t124 = mul_add(t6, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t1);
-    let t125 = mul_add(s_ur5_wrist_2_joint, t124, c_ur5_wrist_2_joint * t123);
-    rotation[0][0][0] = mul_add(s_ur5_wrist_3_joint, -t122, c_ur5_wrist_3_joint * t125);
-    let t126 = mul_add(c_ur5_wrist_3_joint, t122, s_ur5_wrist_3_joint * t125);
-    let t127 = mul_add(s_ur5_wrist_2_joint, -t123, c_ur5_wrist_2_joint * t124);
+    let t82 = mul_add(s_ur5_shoulder_pan_joint, -t1, t6 * c_ur5_shoulder_pan_joint);
+    let t83 = mul_add(c_ur5_shoulder_pan_joint, -t1, -t6 * s_ur5_shoulder_pan_joint);
+    let t84 = mul_add(s_ur5_shoulder_pan_joint, t0, t8 * c_ur5_shoulder_pan_joint);
+    let t85 = mul_add(t8, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t0);
+    let t86 = mul_add(t7, t15, t13 * t82);
+    let t87 = mul_add(t7, t13, t14 * t82);
+    let t88 = mul_add(t9, t15, t13 * t84);
+    let t89 = mul_add(t9, t13, t14 * t84);
+    let t90 = mul_add(s_ur5_elbow_joint, -t87, c_ur5_elbow_joint * t86);
+    let t91 = mul_add(c_ur5_elbow_joint, t87, s_ur5_elbow_joint * t86);
+    let t92 = mul_add(s_ur5_elbow_joint, -t89, c_ur5_elbow_joint * t88);
+    let t93 = mul_add(c_ur5_elbow_joint, t89, s_ur5_elbow_joint * t88);
+    let t94 = mul_add(t22, t91, t20 * t90);
+    let t95 = mul_add(t20, t91, t21 * t90);
+    let t96 = mul_add(t22, t93, t20 * t92);
+    let t97 = mul_add(t20, t93, t21 * t92);
+    let t98 = mul_add(s_ur5_wrist_2_joint, t83, c_ur5_wrist_2_joint * t94);
+    rotation[0][0][0] = mul_add(s_ur5_wrist_3_joint, -t95, c_ur5_wrist_3_joint * t98);
+    let t99 = mul_add(s_ur5_wrist_2_joint, -t94, c_ur5_wrist_2_joint * t83);
     position[0][0] = mul_add(
-        t127,
+        t99,
         p.ur5_tool_position_y,
         mul_add(
             p.ur5_wrist_3_joint_origin_z,
-            t122,
+            t95,
             mul_add(
                 p.ur5_wrist_2_joint_origin_y,
-                t124,
+                t83,
                 mul_add(
                     p.ur5_wrist_1_joint_origin_z,
-                    t120,
+                    t91,
                     mul_add(
                         p.ur5_shoulder_lift_joint_origin_y,
-                        t124,
+                        t83,
                         mul_add(
                             t7,
                             p.ur5_shoulder_pan_joint_origin_z,
@@ -651,226 +474,31 @@ pub fn frame_poses(
                     )
                         + mul_add(
                             p.ur5_elbow_joint_origin_z,
-                            t118,
-                            p.ur5_elbow_joint_origin_y * t124,
+                            t87,
+                            p.ur5_elbow_joint_origin_y * t83,
                         ),
                 ),
             ),
         ),
     );
-    rotation[0][0][1] = mul_add(0.0000000000048965888601467475, t127, -t126);
-    rotation[0][0][2] = mul_add(0.0000000000048965888601467475, t126, t127);
-    let t128 = mul_add(t8, -s_xarm_joint1, c_xarm_joint1 * t0);
-    let t129 = mul_add(0.9999999999932537, t128, -0.000003673205103346574 * t9);
-    let t130 = mul_add(s_xarm_joint1, t0, t8 * c_xarm_joint1);
-    let t131 = mul_add(
-        0.9999999999932537 * t9,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t128, -s_xarm_joint2 * t130),
-    );
-    let t132 = mul_add(0.9999999999932537, -t131, -0.000003673205103346574 * t129);
-    let t133 = mul_add(
-        0.9999999999932537 * t9,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t128, c_xarm_joint2 * t130),
-    );
-    let t134 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t129,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t131, -s_xarm_joint3 * t133),
-    );
-    let t135 = mul_add(0.9999999999932537, -t134, -0.000003673205103346574 * t132);
-    let t136 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t129,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t131, c_xarm_joint3 * t133),
-    );
-    let t137 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t132,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t134, -s_xarm_joint4 * t136),
-    );
-    let t138 = mul_add(0.9999999999932537, -t137, -0.000003673205103346574 * t135);
-    let t139 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t132,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t134, c_xarm_joint4 * t136),
-    );
-    let t140 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t135,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t137, -s_xarm_joint5 * t139),
-    );
-    let t141 = mul_add(0.9999999999932537, -t140, -0.000003673205103346574 * t138);
-    let t142 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t135,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t137, c_xarm_joint5 * t139),
-    );
-    let t143 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t138,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t140, -s_xarm_joint6 * t142),
-    );
-    rotation[2][1][2] = mul_add(0.9999999999932537, t143, -0.000003673205103346574 * t141);
-    let t144 = mul_add(
-        0.9999999999932537 * s_xarm_joint6,
-        t138,
-        mul_add(0.000003673205103346574 * s_xarm_joint6, -t140, c_xarm_joint6 * t142),
-    );
-    position[2][1] = (mul_add(
-            p.xarm_joint4_origin_x,
-            t136,
-            mul_add(
-                p.xarm_joint3_origin_y,
-                t131,
-                mul_add(
-                    t9,
-                    p.xarm_joint1_origin_z,
-                    y + mul_add(t9, p.xarm_mount_z, t8 * p.xarm_mount_x),
-                ),
-            ),
-        )
-            + mul_add(p.xarm_joint5_origin_y, t137, p.xarm_joint5_origin_x * t139))
-        + mul_add(p.xarm_joint7_origin_y, t143, p.xarm_joint7_origin_x * t144);
-    rotation[2][1][0] = mul_add(
-        0.9999999999932537 * s_xarm_joint7,
-        -t141,
-        mul_add(0.000003673205103346574 * s_xarm_joint7, -t143, c_xarm_joint7 * t144),
-    );
-    rotation[2][1][1] = mul_add(
-        0.9999999999932537 * c_xarm_joint7,
-        -t141,
-        mul_add(0.000003673205103346574 * c_xarm_joint7, -t143, -s_xarm_joint7 * t144),
-    );
-    let t145 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t8,
-        mul_add(-0.00000000000020682310711021444, t0, -t9),
-    );
-    let t146 = mul_add(
-        0.00000000000020682310711021444 * t9,
-        c_jaco_j2s6s200_joint_1,
-        mul_add(t29, t0, t8 * t28),
-    );
-    let t147 = mul_add(
-        0.00000000000020682310711021444 * t9,
-        -s_jaco_j2s6s200_joint_1,
-        mul_add(t30, t0, t8 * t29),
-    );
-    let t148 = mul_add(
-        0.00000000000020682310711021444,
-        t146,
-        mul_add(0.0000000000048965888601467475, t145, -t147),
-    );
-    let t149 = mul_add(s_jaco_j2s6s200_joint_2, -t145, mul_add(t36, t147, t34 * t146));
-    let t150 = mul_add(0.00000000000020682310711021444, -t149, -t148);
-    let t151 = mul_add(c_jaco_j2s6s200_joint_2, -t145, mul_add(t37, t147, t35 * t146));
-    let t152 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t148,
-        mul_add(c_jaco_j2s6s200_joint_3, -t149, s_jaco_j2s6s200_joint_3 * t151),
-    );
-    let t153 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t148,
-        mul_add(c_jaco_j2s6s200_joint_3, t151, s_jaco_j2s6s200_joint_3 * t149),
-    );
-    let t154 = mul_add(
-        0.00000000000020682310711021444,
-        t152,
-        mul_add(0.0000000000048965888601467475, t150, -t153),
-    );
-    let t155 = mul_add(s_jaco_j2s6s200_joint_4, -t150, mul_add(t46, t153, t44 * t152));
-    let t156 = mul_add(c_jaco_j2s6s200_joint_4, -t150, mul_add(t47, t153, t45 * t152));
-    let t157 = mul_add(
-        0.00000000000020682310711021444,
-        -t155,
-        mul_add(0.0000000000048965888601467475, t154, t156),
-    );
-    let t158 = mul_add(c_jaco_j2s6s200_joint_5, t154, mul_add(t54, t156, t52 * t155));
-    let t159 = mul_add(s_jaco_j2s6s200_joint_5, t154, mul_add(t53, t156, t51 * t155));
-    let t160 = mul_add(
-        0.00000000000020682310711021444,
-        t159,
-        mul_add(0.0000000000048965888601467475, t157, -t158),
-    );
-    position[1][1] = mul_add(
-        t160,
-        p.jaco_tool_position_z,
-        mul_add(
-            p.jaco_j2s6s200_joint_6_origin_y,
-            t158,
-            mul_add(
-                p.jaco_j2s6s200_joint_5_origin_z,
-                t154,
-                mul_add(
-                    p.jaco_j2s6s200_joint_3_origin_y,
-                    t151,
-                    mul_add(
-                        t9,
-                        p.jaco_j2s6s200_joint_1_origin_z,
-                        y
-                            + mul_add(
-                                t9,
-                                p.jaco_mount_z,
-                                mul_add(p.jaco_mount_y, t0, t8 * p.jaco_mount_x),
-                            ),
-                    )
-                        + mul_add(
-                            p.jaco_j2s6s200_joint_2_origin_z,
-                            t145,
-                            p.jaco_j2s6s200_joint_2_origin_y * t147,
-                        ),
-                )
-                    + mul_add(
-                        p.jaco_j2s6s200_joint_4_origin_z,
-                        t150,
-                        p.jaco_j2s6s200_joint_4_origin_y * t153,
-                    ),
-            ),
-        ),
-    );
-    let t161 = mul_add(c_jaco_j2s6s200_joint_6, -t157, mul_add(t61, t158, t59 * t159));
-    let t162 = mul_add(s_jaco_j2s6s200_joint_6, -t157, mul_add(t60, t158, t58 * t159));
-    rotation[1][1][0] = mul_add(0.0000000000048965888601467475, t162, -t160);
-    rotation[1][1][1] = mul_add(
-        0.00000000000020682310711021444,
-        -t162,
-        mul_add(-0.0000000000000000000000010127277222968137, t160, -t161),
-    );
-    rotation[1][1][2] = mul_add(
-        0.00000000000020682310711021444,
-        t161,
-        mul_add(-0.0000000000048965888601467475, t160, -t162),
-    );
-    let t163 = mul_add(s_ur5_shoulder_pan_joint, t0, t8 * c_ur5_shoulder_pan_joint);
-    let t164 = mul_add(t9, t13, t14 * t163);
-    let t165 = mul_add(t9, t15, t13 * t163);
-    let t166 = mul_add(c_ur5_elbow_joint, t164, s_ur5_elbow_joint * t165);
-    let t167 = mul_add(s_ur5_elbow_joint, -t164, c_ur5_elbow_joint * t165);
-    let t168 = mul_add(t20, t166, t21 * t167);
-    let t169 = mul_add(t22, t166, t20 * t167);
-    let t170 = mul_add(t8, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t0);
-    let t171 = mul_add(s_ur5_wrist_2_joint, t170, c_ur5_wrist_2_joint * t169);
-    rotation[0][1][0] = mul_add(s_ur5_wrist_3_joint, -t168, c_ur5_wrist_3_joint * t171);
-    let t172 = mul_add(c_ur5_wrist_3_joint, t168, s_ur5_wrist_3_joint * t171);
-    let t173 = mul_add(s_ur5_wrist_2_joint, -t169, c_ur5_wrist_2_joint * t170);
+    let t100 = mul_add(s_ur5_wrist_2_joint, t85, c_ur5_wrist_2_joint * t96);
+    rotation[0][1][0] = mul_add(s_ur5_wrist_3_joint, -t97, c_ur5_wrist_3_joint * t100);
+    let t101 = mul_add(s_ur5_wrist_2_joint, -t96, c_ur5_wrist_2_joint * t85);
     position[0][1] = mul_add(
-        t173,
+        t101,
         p.ur5_tool_position_y,
         mul_add(
             p.ur5_wrist_3_joint_origin_z,
-            t168,
+            t97,
             mul_add(
                 p.ur5_wrist_2_joint_origin_y,
-                t170,
+                t85,
                 mul_add(
                     p.ur5_wrist_1_joint_origin_z,
-                    t166,
+                    t93,
                     mul_add(
                         p.ur5_shoulder_lift_joint_origin_y,
-                        t170,
+                        t85,
                         mul_add(
                             t9,
                             p.ur5_shoulder_pan_joint_origin_z,
@@ -884,15 +512,387 @@ pub fn frame_poses(
                     )
                         + mul_add(
                             p.ur5_elbow_joint_origin_z,
-                            t164,
-                            p.ur5_elbow_joint_origin_y * t170,
+                            t89,
+                            p.ur5_elbow_joint_origin_y * t85,
                         ),
                 ),
             ),
         ),
     );
-    rotation[0][1][1] = mul_add(0.0000000000048965888601467475, t173, -t172);
-    rotation[0][1][2] = mul_add(0.0000000000048965888601467475, t172, t173);
+    let t102 = mul_add(c_ur5_wrist_3_joint, t95, s_ur5_wrist_3_joint * t98);
+    rotation[0][0][1] = mul_add(0.0000000000048965888601467475, t99, -t102);
+    rotation[0][0][2] = mul_add(0.0000000000048965888601467475, t102, t99);
+    let t103 = mul_add(c_ur5_wrist_3_joint, t97, s_ur5_wrist_3_joint * t100);
+    rotation[0][1][1] = mul_add(0.0000000000048965888601467475, t101, -t103);
+    rotation[0][1][2] = mul_add(0.0000000000048965888601467475, t103, t101);
+    let t104 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t29, -t1, t6 * t28),
+    );
+    let t105 = mul_add(
+        0.00000000000020682310711021444 * t7,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t30, -t1, t6 * t29),
+    );
+    let t106 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t6,
+        mul_add(0.00000000000020682310711021444, t1, -t7),
+    );
+    let t107 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t29, t0, t8 * t28),
+    );
+    let t108 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t30, t0, t8 * t29),
+    );
+    let t109 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(-0.00000000000020682310711021444, t0, -t9),
+    );
+    let t110 = mul_add(s_jaco_j2s6s200_joint_2, -t106, mul_add(t36, t105, t34 * t104));
+    let t111 = mul_add(c_jaco_j2s6s200_joint_2, -t106, mul_add(t37, t105, t35 * t104));
+    let t112 = mul_add(
+        0.0000000000048965888601467475,
+        t106,
+        mul_add(0.00000000000020682310711021444, t104, -t105),
+    );
+    let t113 = mul_add(s_jaco_j2s6s200_joint_2, -t109, mul_add(t36, t108, t34 * t107));
+    let t114 = mul_add(c_jaco_j2s6s200_joint_2, -t109, mul_add(t37, t108, t35 * t107));
+    let t115 = mul_add(
+        0.0000000000048965888601467475,
+        t109,
+        mul_add(0.00000000000020682310711021444, t107, -t108),
+    );
+    let t116 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t112,
+        mul_add(c_jaco_j2s6s200_joint_3, -t110, s_jaco_j2s6s200_joint_3 * t111),
+    );
+    let t117 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t112,
+        mul_add(c_jaco_j2s6s200_joint_3, t111, s_jaco_j2s6s200_joint_3 * t110),
+    );
+    let t118 = mul_add(-0.00000000000020682310711021444, t110, -t112);
+    let t119 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t115,
+        mul_add(c_jaco_j2s6s200_joint_3, -t113, s_jaco_j2s6s200_joint_3 * t114),
+    );
+    let t120 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t115,
+        mul_add(c_jaco_j2s6s200_joint_3, t114, s_jaco_j2s6s200_joint_3 * t113),
+    );
+    let t121 = mul_add(-0.00000000000020682310711021444, t113, -t115);
+    let t122 = mul_add(s_jaco_j2s6s200_joint_4, -t118, mul_add(t46, t117, t44 * t116));
+    let t123 = mul_add(c_jaco_j2s6s200_joint_4, -t118, mul_add(t47, t117, t45 * t116));
+    let t124 = mul_add(
+        0.0000000000048965888601467475,
+        t118,
+        mul_add(0.00000000000020682310711021444, t116, -t117),
+    );
+    let t125 = mul_add(s_jaco_j2s6s200_joint_4, -t121, mul_add(t46, t120, t44 * t119));
+    let t126 = mul_add(c_jaco_j2s6s200_joint_4, -t121, mul_add(t47, t120, t45 * t119));
+    let t127 = mul_add(
+        0.0000000000048965888601467475,
+        t121,
+        mul_add(0.00000000000020682310711021444, t119, -t120),
+    );
+    let t128 = mul_add(s_jaco_j2s6s200_joint_5, t124, mul_add(t53, t123, t51 * t122));
+    let t129 = mul_add(c_jaco_j2s6s200_joint_5, t124, mul_add(t54, t123, t52 * t122));
+    let t130 = mul_add(
+        0.0000000000048965888601467475,
+        t124,
+        mul_add(-0.00000000000020682310711021444, t122, t123),
+    );
+    let t131 = mul_add(s_jaco_j2s6s200_joint_5, t127, mul_add(t53, t126, t51 * t125));
+    let t132 = mul_add(c_jaco_j2s6s200_joint_5, t127, mul_add(t54, t126, t52 * t125));
+    let t133 = mul_add(
+        0.0000000000048965888601467475,
+        t127,
+        mul_add(-0.00000000000020682310711021444, t125, t126),
+    );
+    let t134 = mul_add(s_jaco_j2s6s200_joint_6, -t130, mul_add(t60, t129, t58 * t128));
+    let t135 = mul_add(c_jaco_j2s6s200_joint_6, -t130, mul_add(t61, t129, t59 * t128));
+    let t136 = mul_add(
+        0.0000000000048965888601467475,
+        t130,
+        mul_add(0.00000000000020682310711021444, t128, -t129),
+    );
+    position[1][0] = mul_add(
+        t136,
+        p.jaco_tool_position_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t129,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_origin_z,
+                t124,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_origin_y,
+                    t111,
+                    mul_add(
+                        t7,
+                        p.jaco_j2s6s200_joint_1_origin_z,
+                        x
+                            + mul_add(
+                                p.jaco_mount_y,
+                                -t1,
+                                mul_add(t7, p.jaco_mount_z, t6 * p.jaco_mount_x),
+                            ),
+                    )
+                        + mul_add(
+                            p.jaco_j2s6s200_joint_2_origin_z,
+                            t106,
+                            p.jaco_j2s6s200_joint_2_origin_y * t105,
+                        ),
+                )
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_4_origin_z,
+                        t118,
+                        p.jaco_j2s6s200_joint_4_origin_y * t117,
+                    ),
+            ),
+        ),
+    );
+    rotation[1][0][0] = mul_add(0.0000000000048965888601467475, t134, -t136);
+    rotation[1][0][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t136,
+        mul_add(-0.00000000000020682310711021444, t134, -t135),
+    );
+    rotation[1][0][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t136,
+        mul_add(0.00000000000020682310711021444, t135, -t134),
+    );
+    let t137 = mul_add(s_jaco_j2s6s200_joint_6, -t133, mul_add(t60, t132, t58 * t131));
+    let t138 = mul_add(c_jaco_j2s6s200_joint_6, -t133, mul_add(t61, t132, t59 * t131));
+    let t139 = mul_add(
+        0.0000000000048965888601467475,
+        t133,
+        mul_add(0.00000000000020682310711021444, t131, -t132),
+    );
+    position[1][1] = mul_add(
+        t139,
+        p.jaco_tool_position_z,
+        mul_add(
+            p.jaco_j2s6s200_joint_6_origin_y,
+            t132,
+            mul_add(
+                p.jaco_j2s6s200_joint_5_origin_z,
+                t127,
+                mul_add(
+                    p.jaco_j2s6s200_joint_3_origin_y,
+                    t114,
+                    mul_add(
+                        t9,
+                        p.jaco_j2s6s200_joint_1_origin_z,
+                        y
+                            + mul_add(
+                                t9,
+                                p.jaco_mount_z,
+                                mul_add(p.jaco_mount_y, t0, t8 * p.jaco_mount_x),
+                            ),
+                    )
+                        + mul_add(
+                            p.jaco_j2s6s200_joint_2_origin_z,
+                            t109,
+                            p.jaco_j2s6s200_joint_2_origin_y * t108,
+                        ),
+                )
+                    + mul_add(
+                        p.jaco_j2s6s200_joint_4_origin_z,
+                        t121,
+                        p.jaco_j2s6s200_joint_4_origin_y * t120,
+                    ),
+            ),
+        ),
+    );
+    rotation[1][1][0] = mul_add(0.0000000000048965888601467475, t137, -t139);
+    rotation[1][1][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t139,
+        mul_add(-0.00000000000020682310711021444, t137, -t138),
+    );
+    rotation[1][1][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t139,
+        mul_add(0.00000000000020682310711021444, t138, -t137),
+    );
+    let t140 = mul_add(s_xarm_joint1, -t1, t6 * c_xarm_joint1);
+    let t141 = mul_add(c_xarm_joint1, -t1, -t6 * s_xarm_joint1);
+    let t142 = mul_add(s_xarm_joint1, t0, t8 * c_xarm_joint1);
+    let t143 = mul_add(t8, -s_xarm_joint1, c_xarm_joint1 * t0);
+    let t144 = mul_add(
+        0.9999999999932537 * t7,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t141, c_xarm_joint2 * t140),
+    );
+    let t145 = mul_add(
+        0.9999999999932537 * t7,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t141, -s_xarm_joint2 * t140),
+    );
+    let t146 = mul_add(0.9999999999932537, t141, -0.000003673205103346574 * t7);
+    let t147 = mul_add(
+        0.9999999999932537 * t9,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t143, c_xarm_joint2 * t142),
+    );
+    let t148 = mul_add(
+        0.9999999999932537 * t9,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t143, -s_xarm_joint2 * t142),
+    );
+    let t149 = mul_add(0.9999999999932537, t143, -0.000003673205103346574 * t9);
+    let t150 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t146,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t145, c_xarm_joint3 * t144),
+    );
+    let t151 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t146,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t145, -s_xarm_joint3 * t144),
+    );
+    let t152 = mul_add(0.000003673205103346574, -t146, -0.9999999999932537 * t145);
+    let t153 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t149,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t148, c_xarm_joint3 * t147),
+    );
+    let t154 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t149,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t148, -s_xarm_joint3 * t147),
+    );
+    let t155 = mul_add(0.000003673205103346574, -t149, -0.9999999999932537 * t148);
+    let t156 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t152,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t151, c_xarm_joint4 * t150),
+    );
+    let t157 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t152,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t151, -s_xarm_joint4 * t150),
+    );
+    let t158 = mul_add(0.000003673205103346574, -t152, -0.9999999999932537 * t151);
+    let t159 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t155,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t154, c_xarm_joint4 * t153),
+    );
+    let t160 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t155,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t154, -s_xarm_joint4 * t153),
+    );
+    let t161 = mul_add(0.000003673205103346574, -t155, -0.9999999999932537 * t154);
+    let t162 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t158,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t157, c_xarm_joint5 * t156),
+    );
+    let t163 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t158,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t157, -s_xarm_joint5 * t156),
+    );
+    let t164 = mul_add(0.000003673205103346574, -t158, -0.9999999999932537 * t157);
+    let t165 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t161,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t160, c_xarm_joint5 * t159),
+    );
+    let t166 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t161,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t160, -s_xarm_joint5 * t159),
+    );
+    let t167 = mul_add(0.000003673205103346574, -t161, -0.9999999999932537 * t160);
+    let t168 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t164,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t163, c_xarm_joint6 * t162),
+    );
+    let t169 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t164,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t163, -s_xarm_joint6 * t162),
+    );
+    position[2][0] = (mul_add(
+            p.xarm_joint4_origin_x,
+            t150,
+            mul_add(
+                p.xarm_joint3_origin_y,
+                t145,
+                mul_add(
+                    t7,
+                    p.xarm_joint1_origin_z,
+                    x + mul_add(t7, p.xarm_mount_z, t6 * p.xarm_mount_x),
+                ),
+            ),
+        )
+            + mul_add(p.xarm_joint5_origin_y, t157, p.xarm_joint5_origin_x * t156))
+        + mul_add(p.xarm_joint7_origin_y, t169, p.xarm_joint7_origin_x * t168);
+    let t170 = mul_add(0.000003673205103346574, -t164, -0.9999999999932537 * t163);
+    rotation[2][0][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t170,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t169, c_xarm_joint7 * t168),
+    );
+    rotation[2][0][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t170,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t169, -s_xarm_joint7 * t168),
+    );
+    rotation[2][0][2] = mul_add(0.000003673205103346574, -t170, 0.9999999999932537 * t169);
+    let t171 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t167,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t166, c_xarm_joint6 * t165),
+    );
+    let t172 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t167,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t166, -s_xarm_joint6 * t165),
+    );
+    position[2][1] = (mul_add(
+            p.xarm_joint4_origin_x,
+            t153,
+            mul_add(
+                p.xarm_joint3_origin_y,
+                t148,
+                mul_add(
+                    t9,
+                    p.xarm_joint1_origin_z,
+                    y + mul_add(t9, p.xarm_mount_z, t8 * p.xarm_mount_x),
+                ),
+            ),
+        )
+            + mul_add(p.xarm_joint5_origin_y, t160, p.xarm_joint5_origin_x * t159))
+        + mul_add(p.xarm_joint7_origin_y, t172, p.xarm_joint7_origin_x * t171);
+    let t173 = mul_add(0.000003673205103346574, -t167, -0.9999999999932537 * t166);
+    rotation[2][1][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t173,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t172, c_xarm_joint7 * t171),
+    );
+    rotation[2][1][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t173,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t172, -s_xarm_joint7 * t171),
+    );
+    rotation[2][1][2] = mul_add(0.000003673205103346574, -t173, 0.9999999999932537 * t172);
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -1534,385 +1534,393 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
                 mul_add(0.000003673205103346574 * t84, -s_xarm_joint6, t83 * c_xarm_joint6),
             ) * p.xarm_joint7_origin_x,
         );
-    let t90 = mul_add(t8, -s_xarm_joint1, -c_xarm_joint1 * t0);
-    let t91 = mul_add(0.9999999999932537, t90, -0.000003673205103346574 * t9);
-    jacobian[2][3][19] = t91;
-    let t92 = mul_add(s_xarm_joint1, -t0, t8 * c_xarm_joint1);
-    let t93 = mul_add(
-        0.9999999999932537 * t9,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t90, -s_xarm_joint2 * t92),
-    );
-    let t94 = mul_add(0.9999999999932537, -t93, -0.000003673205103346574 * t91);
-    jacobian[2][3][20] = t94;
-    let t95 = mul_add(
-        0.9999999999932537 * t9,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t90, c_xarm_joint2 * t92),
-    );
-    let t96 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t91,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t93, -s_xarm_joint3 * t95),
-    );
-    let t97 = mul_add(0.9999999999932537, -t96, -0.000003673205103346574 * t94);
-    jacobian[2][3][21] = t97;
-    let t98 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t91,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t93, c_xarm_joint3 * t95),
-    );
-    let t99 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t94,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t96, -s_xarm_joint4 * t98),
-    );
-    let t100 = mul_add(0.9999999999932537, -t99, -0.000003673205103346574 * t97);
-    jacobian[2][3][22] = t100;
-    let t101 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t94,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t96, c_xarm_joint4 * t98),
-    );
-    let t102 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t97,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t99, -s_xarm_joint5 * t101),
-    );
-    let t103 = mul_add(0.9999999999932537, -t102, -0.000003673205103346574 * t100);
-    jacobian[2][3][23] = t103;
-    let t104 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t97,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t99, c_xarm_joint5 * t101),
-    );
-    let t105 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t100,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t102, -s_xarm_joint6 * t104),
-    );
-    jacobian[2][3][24] = mul_add(0.9999999999932537, t105, -0.000003673205103346574 * t103);
-    let t106 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t8,
-        mul_add(0.00000000000020682310711021444, t0, -t9),
-    );
-    jacobian[1][3][12] = t106;
-    let t107 = mul_add(
-        0.00000000000020682310711021444 * t9,
-        c_jaco_j2s6s200_joint_1,
-        mul_add(t34, -t0, t8 * t33),
-    );
-    let t108 = mul_add(
-        0.00000000000020682310711021444 * t9,
-        -s_jaco_j2s6s200_joint_1,
-        mul_add(t35, -t0, t8 * t34),
-    );
-    let t109 = mul_add(
-        0.00000000000020682310711021444,
-        t107,
-        mul_add(0.0000000000048965888601467475, t106, -t108),
-    );
-    jacobian[1][3][13] = t109;
-    let t110 = mul_add(s_jaco_j2s6s200_joint_2, -t106, mul_add(t42, t108, t40 * t107));
-    let t111 = mul_add(0.00000000000020682310711021444, -t110, -t109);
-    jacobian[1][3][14] = t111;
-    let t112 = mul_add(c_jaco_j2s6s200_joint_2, -t106, mul_add(t43, t108, t41 * t107));
-    let t113 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t109,
-        mul_add(c_jaco_j2s6s200_joint_3, -t110, s_jaco_j2s6s200_joint_3 * t112),
-    );
-    let t114 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t109,
-        mul_add(c_jaco_j2s6s200_joint_3, t112, s_jaco_j2s6s200_joint_3 * t110),
-    );
-    let t115 = mul_add(
-        0.00000000000020682310711021444,
-        t113,
-        mul_add(0.0000000000048965888601467475, t111, -t114),
-    );
-    jacobian[1][3][15] = t115;
-    let t116 = mul_add(s_jaco_j2s6s200_joint_4, -t111, mul_add(t54, t114, t52 * t113));
-    let t117 = mul_add(c_jaco_j2s6s200_joint_4, -t111, mul_add(t55, t114, t53 * t113));
-    let t118 = mul_add(
-        0.00000000000020682310711021444,
-        -t116,
-        mul_add(0.0000000000048965888601467475, t115, t117),
-    );
-    jacobian[1][3][16] = t118;
-    let t119 = mul_add(c_jaco_j2s6s200_joint_5, t115, mul_add(t63, t117, t61 * t116));
-    let t120 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t115, mul_add(t62, t117, t60 * t116)),
-        mul_add(0.0000000000048965888601467475, t118, -t119),
-    );
-    jacobian[1][3][17] = t120;
-    let t121 = mul_add(s_ur5_shoulder_pan_joint, -t0, t8 * c_ur5_shoulder_pan_joint);
-    let t122 = mul_add(t9, t16, t17 * t121);
-    let t123 = mul_add(t9, t18, t16 * t121);
-    let t124 = mul_add(c_ur5_elbow_joint, t122, s_ur5_elbow_joint * t123);
-    let t125 = mul_add(s_ur5_elbow_joint, -t122, c_ur5_elbow_joint * t123);
-    let t126 = mul_add(t25, t124, t26 * t125);
-    jacobian[0][3][10] = t126;
-    let t127 = mul_add(t8, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t0);
-    jacobian[0][3][7] = t127;
-    jacobian[0][3][8] = t127;
-    jacobian[0][3][9] = t127;
-    let t128 = mul_add(
-        s_ur5_wrist_2_joint,
-        -mul_add(t27, t124, t25 * t125),
-        c_ur5_wrist_2_joint * t127,
-    );
-    jacobian[0][3][11] = t128;
-    let t129 = mul_add(t10, -s_xarm_joint1, c_xarm_joint1 * t1);
-    let t130 = mul_add(0.9999999999932537, t129, -0.000003673205103346574 * t11);
-    jacobian[2][4][19] = t130;
-    let t131 = mul_add(s_xarm_joint1, t1, t10 * c_xarm_joint1);
-    let t132 = mul_add(
-        0.9999999999932537 * t11,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t129, -s_xarm_joint2 * t131),
-    );
-    let t133 = mul_add(0.9999999999932537, -t132, -0.000003673205103346574 * t130);
-    jacobian[2][4][20] = t133;
-    let t134 = mul_add(
-        0.9999999999932537 * t11,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t129, c_xarm_joint2 * t131),
-    );
-    let t135 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t130,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t132, -s_xarm_joint3 * t134),
-    );
-    let t136 = mul_add(0.9999999999932537, -t135, -0.000003673205103346574 * t133);
-    jacobian[2][4][21] = t136;
-    let t137 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t130,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t132, c_xarm_joint3 * t134),
-    );
-    let t138 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t133,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t135, -s_xarm_joint4 * t137),
-    );
-    let t139 = mul_add(0.9999999999932537, -t138, -0.000003673205103346574 * t136);
-    jacobian[2][4][22] = t139;
-    let t140 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t133,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t135, c_xarm_joint4 * t137),
-    );
-    let t141 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t136,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t138, -s_xarm_joint5 * t140),
-    );
-    let t142 = mul_add(0.9999999999932537, -t141, -0.000003673205103346574 * t139);
-    jacobian[2][4][23] = t142;
-    let t143 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t136,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t138, c_xarm_joint5 * t140),
-    );
-    let t144 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t139,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t141, -s_xarm_joint6 * t143),
-    );
-    jacobian[2][4][24] = mul_add(0.9999999999932537, t144, -0.000003673205103346574 * t142);
-    let t145 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t10,
-        mul_add(-0.00000000000020682310711021444, t5, -t11),
-    );
-    jacobian[1][4][12] = t145;
-    let t146 = mul_add(
-        0.00000000000020682310711021444 * t11,
-        c_jaco_j2s6s200_joint_1,
-        mul_add(t34, t1, t10 * t33),
-    );
-    let t147 = mul_add(
-        0.00000000000020682310711021444 * t11,
-        -s_jaco_j2s6s200_joint_1,
-        mul_add(t35, t1, t10 * t34),
-    );
-    let t148 = mul_add(
-        0.00000000000020682310711021444,
-        t146,
-        mul_add(0.0000000000048965888601467475, t145, -t147),
-    );
-    jacobian[1][4][13] = t148;
-    let t149 = mul_add(s_jaco_j2s6s200_joint_2, -t145, mul_add(t42, t147, t40 * t146));
-    let t150 = mul_add(0.00000000000020682310711021444, -t149, -t148);
-    jacobian[1][4][14] = t150;
-    let t151 = mul_add(c_jaco_j2s6s200_joint_2, -t145, mul_add(t43, t147, t41 * t146));
-    let t152 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t148,
-        mul_add(c_jaco_j2s6s200_joint_3, -t149, s_jaco_j2s6s200_joint_3 * t151),
-    );
-    let t153 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t148,
-        mul_add(c_jaco_j2s6s200_joint_3, t151, s_jaco_j2s6s200_joint_3 * t149),
-    );
-    let t154 = mul_add(
-        0.00000000000020682310711021444,
-        t152,
-        mul_add(0.0000000000048965888601467475, t150, -t153),
-    );
-    jacobian[1][4][15] = t154;
-    let t155 = mul_add(s_jaco_j2s6s200_joint_4, -t150, mul_add(t54, t153, t52 * t152));
-    let t156 = mul_add(c_jaco_j2s6s200_joint_4, -t150, mul_add(t55, t153, t53 * t152));
-    let t157 = mul_add(
-        0.00000000000020682310711021444,
-        -t155,
-        mul_add(0.0000000000048965888601467475, t154, t156),
-    );
-    jacobian[1][4][16] = t157;
-    let t158 = mul_add(c_jaco_j2s6s200_joint_5, t154, mul_add(t63, t156, t61 * t155));
-    let t159 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t154, mul_add(t62, t156, t60 * t155)),
-        mul_add(0.0000000000048965888601467475, t157, -t158),
-    );
-    jacobian[1][4][17] = t159;
-    let t160 = mul_add(s_ur5_shoulder_pan_joint, t1, t10 * c_ur5_shoulder_pan_joint);
-    let t161 = mul_add(t11, t16, t17 * t160);
-    let t162 = mul_add(t11, t18, t16 * t160);
-    let t163 = mul_add(c_ur5_elbow_joint, t161, s_ur5_elbow_joint * t162);
-    let t164 = mul_add(s_ur5_elbow_joint, -t161, c_ur5_elbow_joint * t162);
-    let t165 = mul_add(t25, t163, t26 * t164);
-    jacobian[0][4][10] = t165;
-    let t166 = mul_add(t10, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t1);
-    jacobian[0][4][7] = t166;
-    jacobian[0][4][8] = t166;
-    jacobian[0][4][9] = t166;
-    let t167 = mul_add(
-        s_ur5_wrist_2_joint,
-        -mul_add(t27, t163, t25 * t164),
-        c_ur5_wrist_2_joint * t166,
-    );
-    jacobian[0][4][11] = t167;
-    let t168 = mul_add(
+    let t90 = mul_add(s_ur5_shoulder_pan_joint, -t0, t8 * c_ur5_shoulder_pan_joint);
+    let t91 = mul_add(c_ur5_shoulder_pan_joint, -t0, -t8 * s_ur5_shoulder_pan_joint);
+    jacobian[0][3][7] = t91;
+    jacobian[0][3][8] = t91;
+    jacobian[0][3][9] = t91;
+    let t92 = mul_add(s_ur5_shoulder_pan_joint, t1, t10 * c_ur5_shoulder_pan_joint);
+    let t93 = mul_add(t10, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t1);
+    jacobian[0][4][7] = t93;
+    jacobian[0][4][8] = t93;
+    jacobian[0][4][9] = t93;
+    let t94 = mul_add(
         t9,
         p.ur5_shoulder_pan_joint_origin_z,
         x + mul_add(p.ur5_mount_y, -t0, mul_add(t9, p.ur5_mount_z, t8 * p.ur5_mount_x)),
     );
-    let t169 = mul_add(
+    let t95 = mul_add(
         t11,
         p.ur5_shoulder_pan_joint_origin_z,
         y + mul_add(t11, p.ur5_mount_z, mul_add(p.ur5_mount_y, t1, t10 * p.ur5_mount_x)),
     );
-    let t170 = mul_add(p.ur5_shoulder_lift_joint_origin_y, t127, t168);
-    let t171 = mul_add(p.ur5_shoulder_lift_joint_origin_y, t166, t169);
-    let t172 = t170 + mul_add(p.ur5_elbow_joint_origin_z, t122, p.ur5_elbow_joint_origin_y * t127);
-    let t173 = t171 + mul_add(p.ur5_elbow_joint_origin_z, t161, p.ur5_elbow_joint_origin_y * t166);
-    let t174 = mul_add(p.ur5_wrist_1_joint_origin_z, t124, t172);
-    let t175 = mul_add(p.ur5_wrist_1_joint_origin_z, t163, t173);
-    let t176 = mul_add(p.ur5_wrist_2_joint_origin_y, t127, t174);
-    let t177 = mul_add(p.ur5_wrist_2_joint_origin_y, t166, t175);
-    let t178 = mul_add(p.ur5_wrist_3_joint_origin_z, t126, t176);
-    let t179 = mul_add(p.ur5_wrist_3_joint_origin_z, t165, t177);
-    let t180 = mul_add(
+    let t96 = mul_add(t9, t18, t16 * t90);
+    let t97 = mul_add(t9, t16, t17 * t90);
+    let t98 = mul_add(t11, t18, t16 * t92);
+    let t99 = mul_add(t11, t16, t17 * t92);
+    let t100 = mul_add(p.ur5_shoulder_lift_joint_origin_y, t91, t94);
+    let t101 = mul_add(p.ur5_shoulder_lift_joint_origin_y, t93, t95);
+    let t102 = mul_add(s_ur5_elbow_joint, -t97, c_ur5_elbow_joint * t96);
+    let t103 = mul_add(c_ur5_elbow_joint, t97, s_ur5_elbow_joint * t96);
+    let t104 = mul_add(s_ur5_elbow_joint, -t99, c_ur5_elbow_joint * t98);
+    let t105 = mul_add(c_ur5_elbow_joint, t99, s_ur5_elbow_joint * t98);
+    let t106 = t100 + mul_add(p.ur5_elbow_joint_origin_z, t97, p.ur5_elbow_joint_origin_y * t91);
+    let t107 = t101 + mul_add(p.ur5_elbow_joint_origin_z, t99, p.ur5_elbow_joint_origin_y * t93);
+    let t108 = mul_add(t25, t103, t26 * t102);
+    jacobian[0][3][10] = t108;
+    let t109 = mul_add(t25, t105, t26 * t104);
+    jacobian[0][4][10] = t109;
+    let t110 = mul_add(p.ur5_wrist_1_joint_origin_z, t103, t106);
+    let t111 = mul_add(p.ur5_wrist_1_joint_origin_z, t105, t107);
+    let t112 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t27, t103, t25 * t102),
+        c_ur5_wrist_2_joint * t91,
+    );
+    jacobian[0][3][11] = t112;
+    let t113 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t27, t105, t25 * t104),
+        c_ur5_wrist_2_joint * t93,
+    );
+    jacobian[0][4][11] = t113;
+    let t114 = mul_add(p.ur5_wrist_2_joint_origin_y, t91, t110);
+    let t115 = mul_add(p.ur5_wrist_2_joint_origin_y, t93, t111);
+    let t116 = mul_add(p.ur5_wrist_3_joint_origin_z, t108, t114);
+    let t117 = mul_add(p.ur5_wrist_3_joint_origin_z, t109, t115);
+    let t118 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t34, -t0, t8 * t33),
+    );
+    let t119 = mul_add(
+        0.00000000000020682310711021444 * t9,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t35, -t0, t8 * t34),
+    );
+    let t120 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(0.00000000000020682310711021444, t0, -t9),
+    );
+    jacobian[1][3][12] = t120;
+    let t121 = mul_add(
+        0.00000000000020682310711021444 * t11,
+        c_jaco_j2s6s200_joint_1,
+        mul_add(t34, t1, t10 * t33),
+    );
+    let t122 = mul_add(
+        0.00000000000020682310711021444 * t11,
+        -s_jaco_j2s6s200_joint_1,
+        mul_add(t35, t1, t10 * t34),
+    );
+    let t123 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t10,
+        mul_add(-0.00000000000020682310711021444, t5, -t11),
+    );
+    jacobian[1][4][12] = t123;
+    let t124 = mul_add(
         t9,
         p.jaco_j2s6s200_joint_1_origin_z,
         x + mul_add(p.jaco_mount_y, -t0, mul_add(t9, p.jaco_mount_z, t8 * p.jaco_mount_x)),
     );
-    let t181 = mul_add(
+    let t125 = mul_add(
         t11,
         p.jaco_j2s6s200_joint_1_origin_z,
         y + mul_add(t11, p.jaco_mount_z, mul_add(p.jaco_mount_y, t1, t10 * p.jaco_mount_x)),
     );
-    let t182 = t180
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t106, p.jaco_j2s6s200_joint_2_origin_y * t108);
-    let t183 = t181
-        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t145, p.jaco_j2s6s200_joint_2_origin_y * t147);
-    let t184 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t112, t182);
-    let t185 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t151, t183);
-    let t186 = t184
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t111, p.jaco_j2s6s200_joint_4_origin_y * t114);
-    let t187 = t185
-        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t150, p.jaco_j2s6s200_joint_4_origin_y * t153);
-    let t188 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t115, t186);
-    let t189 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t154, t187);
-    let t190 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t119, t188);
-    let t191 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t158, t189);
-    let t192 = mul_add(
+    let t126 = mul_add(s_jaco_j2s6s200_joint_2, -t120, mul_add(t42, t119, t40 * t118));
+    let t127 = mul_add(c_jaco_j2s6s200_joint_2, -t120, mul_add(t43, t119, t41 * t118));
+    let t128 = mul_add(
+        0.0000000000048965888601467475,
+        t120,
+        mul_add(0.00000000000020682310711021444, t118, -t119),
+    );
+    jacobian[1][3][13] = t128;
+    let t129 = mul_add(s_jaco_j2s6s200_joint_2, -t123, mul_add(t42, t122, t40 * t121));
+    let t130 = mul_add(c_jaco_j2s6s200_joint_2, -t123, mul_add(t43, t122, t41 * t121));
+    let t131 = mul_add(
+        0.0000000000048965888601467475,
+        t123,
+        mul_add(0.00000000000020682310711021444, t121, -t122),
+    );
+    jacobian[1][4][13] = t131;
+    let t132 = t124
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t120, p.jaco_j2s6s200_joint_2_origin_y * t119);
+    let t133 = t125
+        + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t123, p.jaco_j2s6s200_joint_2_origin_y * t122);
+    let t134 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t128,
+        mul_add(c_jaco_j2s6s200_joint_3, -t126, s_jaco_j2s6s200_joint_3 * t127),
+    );
+    let t135 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t128,
+        mul_add(c_jaco_j2s6s200_joint_3, t127, s_jaco_j2s6s200_joint_3 * t126),
+    );
+    let t136 = mul_add(-0.00000000000020682310711021444, t126, -t128);
+    jacobian[1][3][14] = t136;
+    let t137 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t131,
+        mul_add(c_jaco_j2s6s200_joint_3, -t129, s_jaco_j2s6s200_joint_3 * t130),
+    );
+    let t138 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t131,
+        mul_add(c_jaco_j2s6s200_joint_3, t130, s_jaco_j2s6s200_joint_3 * t129),
+    );
+    let t139 = mul_add(-0.00000000000020682310711021444, t129, -t131);
+    jacobian[1][4][14] = t139;
+    let t140 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t127, t132);
+    let t141 = mul_add(p.jaco_j2s6s200_joint_3_origin_y, t130, t133);
+    let t142 = mul_add(s_jaco_j2s6s200_joint_4, -t136, mul_add(t54, t135, t52 * t134));
+    let t143 = mul_add(c_jaco_j2s6s200_joint_4, -t136, mul_add(t55, t135, t53 * t134));
+    let t144 = mul_add(
+        0.0000000000048965888601467475,
+        t136,
+        mul_add(0.00000000000020682310711021444, t134, -t135),
+    );
+    jacobian[1][3][15] = t144;
+    let t145 = mul_add(s_jaco_j2s6s200_joint_4, -t139, mul_add(t54, t138, t52 * t137));
+    let t146 = mul_add(c_jaco_j2s6s200_joint_4, -t139, mul_add(t55, t138, t53 * t137));
+    let t147 = mul_add(
+        0.0000000000048965888601467475,
+        t139,
+        mul_add(0.00000000000020682310711021444, t137, -t138),
+    );
+    jacobian[1][4][15] = t147;
+    let t148 = t140
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t136, p.jaco_j2s6s200_joint_4_origin_y * t135);
+    let t149 = t141
+        + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t139, p.jaco_j2s6s200_joint_4_origin_y * t138);
+    let t150 = mul_add(c_jaco_j2s6s200_joint_5, t144, mul_add(t63, t143, t61 * t142));
+    let t151 = mul_add(
+        0.0000000000048965888601467475,
+        t144,
+        mul_add(-0.00000000000020682310711021444, t142, t143),
+    );
+    jacobian[1][3][16] = t151;
+    let t152 = mul_add(c_jaco_j2s6s200_joint_5, t147, mul_add(t63, t146, t61 * t145));
+    let t153 = mul_add(
+        0.0000000000048965888601467475,
+        t147,
+        mul_add(-0.00000000000020682310711021444, t145, t146),
+    );
+    jacobian[1][4][16] = t153;
+    let t154 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t144, t148);
+    let t155 = mul_add(p.jaco_j2s6s200_joint_5_origin_z, t147, t149);
+    let t156 = mul_add(
+        0.0000000000048965888601467475,
+        t151,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t144, mul_add(t62, t143, t60 * t142)),
+            -t150,
+        ),
+    );
+    jacobian[1][3][17] = t156;
+    let t157 = mul_add(
+        0.0000000000048965888601467475,
+        t153,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t147, mul_add(t62, t146, t60 * t145)),
+            -t152,
+        ),
+    );
+    jacobian[1][4][17] = t157;
+    let t158 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t150, t154);
+    let t159 = mul_add(p.jaco_j2s6s200_joint_6_origin_y, t152, t155);
+    let t160 = mul_add(s_xarm_joint1, -t0, t8 * c_xarm_joint1);
+    let t161 = mul_add(c_xarm_joint1, -t0, -t8 * s_xarm_joint1);
+    let t162 = mul_add(s_xarm_joint1, t1, t10 * c_xarm_joint1);
+    let t163 = mul_add(t10, -s_xarm_joint1, c_xarm_joint1 * t1);
+    let t164 = mul_add(
         t9,
         p.xarm_joint1_origin_z,
         x + mul_add(t9, p.xarm_mount_z, t8 * p.xarm_mount_x),
     );
-    let t193 = mul_add(
+    let t165 = mul_add(
         t11,
         p.xarm_joint1_origin_z,
         y + mul_add(t11, p.xarm_mount_z, t10 * p.xarm_mount_x),
     );
-    let t194 = mul_add(p.xarm_joint3_origin_y, t93, t192);
-    let t195 = mul_add(p.xarm_joint3_origin_y, t132, t193);
-    let t196 = mul_add(p.xarm_joint4_origin_x, t98, t194);
-    let t197 = mul_add(p.xarm_joint4_origin_x, t137, t195);
-    let t198 = t196 + mul_add(p.xarm_joint5_origin_y, t99, p.xarm_joint5_origin_x * t101);
-    let t199 = t197 + mul_add(p.xarm_joint5_origin_y, t138, p.xarm_joint5_origin_x * t140);
-    let t200 = t198
+    let t166 = mul_add(
+        0.9999999999932537 * t9,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t161, c_xarm_joint2 * t160),
+    );
+    let t167 = mul_add(
+        0.9999999999932537 * t9,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t161, -s_xarm_joint2 * t160),
+    );
+    let t168 = mul_add(0.9999999999932537, t161, -0.000003673205103346574 * t9);
+    jacobian[2][3][19] = t168;
+    let t169 = mul_add(
+        0.9999999999932537 * t11,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t163, c_xarm_joint2 * t162),
+    );
+    let t170 = mul_add(
+        0.9999999999932537 * t11,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t163, -s_xarm_joint2 * t162),
+    );
+    let t171 = mul_add(0.9999999999932537, t163, -0.000003673205103346574 * t11);
+    jacobian[2][4][19] = t171;
+    let t172 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t168,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t167, c_xarm_joint3 * t166),
+    );
+    let t173 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t168,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t167, -s_xarm_joint3 * t166),
+    );
+    let t174 = mul_add(0.000003673205103346574, -t168, -0.9999999999932537 * t167);
+    jacobian[2][3][20] = t174;
+    let t175 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t171,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t170, c_xarm_joint3 * t169),
+    );
+    let t176 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t171,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t170, -s_xarm_joint3 * t169),
+    );
+    let t177 = mul_add(0.000003673205103346574, -t171, -0.9999999999932537 * t170);
+    jacobian[2][4][20] = t177;
+    let t178 = mul_add(p.xarm_joint3_origin_y, t167, t164);
+    let t179 = mul_add(p.xarm_joint3_origin_y, t170, t165);
+    let t180 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t174,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t173, c_xarm_joint4 * t172),
+    );
+    let t181 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t174,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t173, -s_xarm_joint4 * t172),
+    );
+    let t182 = mul_add(0.000003673205103346574, -t174, -0.9999999999932537 * t173);
+    jacobian[2][3][21] = t182;
+    let t183 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t177,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t176, c_xarm_joint4 * t175),
+    );
+    let t184 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t177,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t176, -s_xarm_joint4 * t175),
+    );
+    let t185 = mul_add(0.000003673205103346574, -t177, -0.9999999999932537 * t176);
+    jacobian[2][4][21] = t185;
+    let t186 = mul_add(p.xarm_joint4_origin_x, t172, t178);
+    let t187 = mul_add(p.xarm_joint4_origin_x, t175, t179);
+    let t188 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t182,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t181, c_xarm_joint5 * t180),
+    );
+    let t189 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t182,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t181, -s_xarm_joint5 * t180),
+    );
+    let t190 = mul_add(0.000003673205103346574, -t182, -0.9999999999932537 * t181);
+    jacobian[2][3][22] = t190;
+    let t191 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t185,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t184, c_xarm_joint5 * t183),
+    );
+    let t192 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t185,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t184, -s_xarm_joint5 * t183),
+    );
+    let t193 = mul_add(0.000003673205103346574, -t185, -0.9999999999932537 * t184);
+    jacobian[2][4][22] = t193;
+    let t194 = t186 + mul_add(p.xarm_joint5_origin_y, t181, p.xarm_joint5_origin_x * t180);
+    let t195 = t187 + mul_add(p.xarm_joint5_origin_y, t184, p.xarm_joint5_origin_x * t183);
+    let t196 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t190,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t189, -s_xarm_joint6 * t188),
+    );
+    let t197 = mul_add(0.000003673205103346574, -t190, -0.9999999999932537 * t189);
+    jacobian[2][3][23] = t197;
+    jacobian[2][3][24] = mul_add(0.000003673205103346574, -t197, 0.9999999999932537 * t196);
+    let t198 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t193,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t192, -s_xarm_joint6 * t191),
+    );
+    let t199 = mul_add(0.000003673205103346574, -t193, -0.9999999999932537 * t192);
+    jacobian[2][4][23] = t199;
+    jacobian[2][4][24] = mul_add(0.000003673205103346574, -t199, 0.9999999999932537 * t198);
+    let t200 = t194
         + mul_add(
             p.xarm_joint7_origin_y,
-            t105,
+            t196,
             p.xarm_joint7_origin_x * mul_add(
                 0.9999999999932537 * s_xarm_joint6,
-                t100,
-                mul_add(0.000003673205103346574 * s_xarm_joint6, -t102, c_xarm_joint6 * t104),
+                t190,
+                mul_add(0.000003673205103346574 * s_xarm_joint6, -t189, c_xarm_joint6 * t188),
             ),
         );
-    let t201 = t199
+    let t201 = t195
         + mul_add(
             p.xarm_joint7_origin_y,
-            t144,
+            t198,
             p.xarm_joint7_origin_x * mul_add(
                 0.9999999999932537 * s_xarm_joint6,
-                t139,
-                mul_add(0.000003673205103346574 * s_xarm_joint6, -t141, c_xarm_joint6 * t143),
+                t193,
+                mul_add(0.000003673205103346574 * s_xarm_joint6, -t192, c_xarm_joint6 * t191),
             ),
         );
-    let t202 = mul_add(t128, p.ur5_tool_position_y, t178);
-    let t203 = mul_add(t167, p.ur5_tool_position_y, t179);
+    let t202 = mul_add(t112, p.ur5_tool_position_y, t116);
+    let t203 = mul_add(t113, p.ur5_tool_position_y, t117);
     let t204 = mul_add(t30, p.ur5_tool_position_y, t32);
-    let t205 = -t178 + t202;
-    let t206 = -t179 + t203;
-    jacobian[0][2][11] = mul_add(t167, -t205, t128 * t206);
+    let t205 = -t116 + t202;
+    let t206 = -t117 + t203;
+    jacobian[0][2][11] = mul_add(t113, -t205, t112 * t206);
     let t207 = -t32 + t204;
-    jacobian[0][0][11] = mul_add(t30, -t206, t167 * t207);
-    jacobian[0][1][11] = mul_add(t128, -t207, t30 * t205);
-    let t208 = -t176 + t202;
-    let t209 = -t177 + t203;
-    jacobian[0][2][10] = mul_add(t165, -t208, t126 * t209);
+    jacobian[0][0][11] = mul_add(t30, -t206, t113 * t207);
+    jacobian[0][1][11] = mul_add(t112, -t207, t30 * t205);
+    let t208 = -t114 + t202;
+    let t209 = -t115 + t203;
+    jacobian[0][2][10] = mul_add(t109, -t208, t108 * t209);
     let t210 = -t31 + t204;
-    jacobian[0][0][10] = mul_add(t28, -t209, t165 * t210);
-    jacobian[0][1][10] = mul_add(t126, -t210, t28 * t208);
-    let t211 = -t174 + t202;
-    let t212 = -t175 + t203;
-    jacobian[0][2][9] = mul_add(t166, -t211, t127 * t212);
+    jacobian[0][0][10] = mul_add(t28, -t209, t109 * t210);
+    jacobian[0][1][10] = mul_add(t108, -t210, t28 * t208);
+    let t211 = -t110 + t202;
+    let t212 = -t111 + t203;
+    jacobian[0][2][9] = mul_add(t93, -t211, t91 * t212);
     let t213 = -t29 + t204;
-    jacobian[0][0][9] = mul_add(t14, -t212, t166 * t213);
-    jacobian[0][1][9] = mul_add(t127, -t213, t14 * t211);
-    let t214 = -t172 + t202;
-    let t215 = -t173 + t203;
-    jacobian[0][2][8] = mul_add(t166, -t214, t127 * t215);
+    jacobian[0][0][9] = mul_add(t14, -t212, t93 * t213);
+    jacobian[0][1][9] = mul_add(t91, -t213, t14 * t211);
+    let t214 = -t106 + t202;
+    let t215 = -t107 + t203;
+    jacobian[0][2][8] = mul_add(t93, -t214, t91 * t215);
     let t216 = -t24 + t204;
-    jacobian[0][0][8] = mul_add(t14, -t215, t166 * t216);
-    jacobian[0][1][8] = mul_add(t127, -t216, t14 * t214);
-    let t217 = -t170 + t202;
-    let t218 = -t171 + t203;
-    jacobian[0][2][7] = mul_add(t166, -t217, t127 * t218);
+    jacobian[0][0][8] = mul_add(t14, -t215, t93 * t216);
+    jacobian[0][1][8] = mul_add(t91, -t216, t14 * t214);
+    let t217 = -t100 + t202;
+    let t218 = -t101 + t203;
+    jacobian[0][2][7] = mul_add(t93, -t217, t91 * t218);
     let t219 = -t21 + t204;
-    jacobian[0][0][7] = mul_add(t14, -t218, t166 * t219);
-    jacobian[0][1][7] = mul_add(t127, -t219, t14 * t217);
-    let t220 = -t168 + t202;
-    let t221 = -t169 + t203;
+    jacobian[0][0][7] = mul_add(t14, -t218, t93 * t219);
+    jacobian[0][1][7] = mul_add(t91, -t219, t14 * t217);
+    let t220 = -t94 + t202;
+    let t221 = -t95 + t203;
     jacobian[0][2][6] = mul_add(t11, -t220, t9 * t221);
     let t222 = -t15 + t204;
     jacobian[0][0][6] = mul_add(t221, -t6, t11 * t222);
@@ -1928,45 +1936,45 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][0][5] = mul_add(s_roll, -t224, t225 * t1);
     jacobian[0][1][4] = -c_yaw * t225;
     jacobian[0][1][5] = mul_add(t225, t0, s_roll * t223);
-    let t226 = mul_add(t120, p.jaco_tool_position_z, t190);
-    let t227 = mul_add(t159, p.jaco_tool_position_z, t191);
+    let t226 = mul_add(t156, p.jaco_tool_position_z, t158);
+    let t227 = mul_add(t157, p.jaco_tool_position_z, t159);
     let t228 = mul_add(t67, p.jaco_tool_position_z, t68);
-    let t229 = -t190 + t226;
-    let t230 = -t191 + t227;
-    jacobian[1][2][17] = mul_add(t159, -t229, t120 * t230);
+    let t229 = -t158 + t226;
+    let t230 = -t159 + t227;
+    jacobian[1][2][17] = mul_add(t157, -t229, t156 * t230);
     let t231 = -t68 + t228;
-    jacobian[1][0][17] = mul_add(t67, -t230, t159 * t231);
-    jacobian[1][1][17] = mul_add(t120, -t231, t67 * t229);
-    let t232 = -t188 + t226;
-    let t233 = -t189 + t227;
-    jacobian[1][2][16] = mul_add(t157, -t232, t118 * t233);
+    jacobian[1][0][17] = mul_add(t67, -t230, t157 * t231);
+    jacobian[1][1][17] = mul_add(t156, -t231, t67 * t229);
+    let t232 = -t154 + t226;
+    let t233 = -t155 + t227;
+    jacobian[1][2][16] = mul_add(t153, -t232, t151 * t233);
     let t234 = -t66 + t228;
-    jacobian[1][0][16] = mul_add(t65, -t233, t157 * t234);
-    jacobian[1][1][16] = mul_add(t118, -t234, t65 * t232);
-    let t235 = -t186 + t226;
-    let t236 = -t187 + t227;
-    jacobian[1][2][15] = mul_add(t154, -t235, t115 * t236);
+    jacobian[1][0][16] = mul_add(t65, -t233, t153 * t234);
+    jacobian[1][1][16] = mul_add(t151, -t234, t65 * t232);
+    let t235 = -t148 + t226;
+    let t236 = -t149 + t227;
+    jacobian[1][2][15] = mul_add(t147, -t235, t144 * t236);
     let t237 = -t59 + t228;
-    jacobian[1][0][15] = mul_add(t58, -t236, t154 * t237);
-    jacobian[1][1][15] = mul_add(t115, -t237, t58 * t235);
-    let t238 = -t184 + t226;
-    let t239 = -t185 + t227;
-    jacobian[1][2][14] = mul_add(t150, -t238, t111 * t239);
+    jacobian[1][0][15] = mul_add(t58, -t236, t147 * t237);
+    jacobian[1][1][15] = mul_add(t144, -t237, t58 * t235);
+    let t238 = -t140 + t226;
+    let t239 = -t141 + t227;
+    jacobian[1][2][14] = mul_add(t139, -t238, t136 * t239);
     let t240 = -t51 + t228;
-    jacobian[1][0][14] = mul_add(t50, -t239, t150 * t240);
-    jacobian[1][1][14] = mul_add(t111, -t240, t50 * t238);
-    let t241 = -t182 + t226;
-    let t242 = -t183 + t227;
-    jacobian[1][2][13] = mul_add(t148, -t241, t109 * t242);
+    jacobian[1][0][14] = mul_add(t50, -t239, t139 * t240);
+    jacobian[1][1][14] = mul_add(t136, -t240, t50 * t238);
+    let t241 = -t132 + t226;
+    let t242 = -t133 + t227;
+    jacobian[1][2][13] = mul_add(t131, -t241, t128 * t242);
     let t243 = -t47 + t228;
-    jacobian[1][0][13] = mul_add(t46, -t242, t148 * t243);
-    jacobian[1][1][13] = mul_add(t109, -t243, t46 * t241);
-    let t244 = -t180 + t226;
-    let t245 = -t181 + t227;
-    jacobian[1][2][12] = mul_add(t145, -t244, t106 * t245);
+    jacobian[1][0][13] = mul_add(t46, -t242, t131 * t243);
+    jacobian[1][1][13] = mul_add(t128, -t243, t46 * t241);
+    let t244 = -t124 + t226;
+    let t245 = -t125 + t227;
+    jacobian[1][2][12] = mul_add(t123, -t244, t120 * t245);
     let t246 = -t39 + t228;
-    jacobian[1][0][12] = mul_add(t38, -t245, t145 * t246);
-    jacobian[1][1][12] = mul_add(t106, -t246, t38 * t244);
+    jacobian[1][0][12] = mul_add(t38, -t245, t123 * t246);
+    jacobian[1][1][12] = mul_add(t120, -t246, t38 * t244);
     let t247 = -x + t226;
     jacobian[1][1][3] = t247;
     let t248 = -y + t227;
@@ -1978,36 +1986,36 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[1][0][5] = mul_add(s_roll, -t248, t249 * t1);
     jacobian[1][1][4] = -c_yaw * t249;
     jacobian[1][1][5] = mul_add(t249, t0, s_roll * t247);
-    let t250 = -t198 + t200;
-    let t251 = -t199 + t201;
-    jacobian[2][2][22] = mul_add(t139, -t250, t100 * t251);
-    jacobian[2][2][23] = mul_add(t142, -t250, t103 * t251);
+    let t250 = -t194 + t200;
+    let t251 = -t195 + t201;
+    jacobian[2][2][22] = mul_add(t193, -t250, t190 * t251);
+    jacobian[2][2][23] = mul_add(t199, -t250, t197 * t251);
     let t252 = -t86 + t89;
-    jacobian[2][0][22] = mul_add(t85, -t251, t139 * t252);
-    jacobian[2][0][23] = mul_add(t88, -t251, t142 * t252);
-    jacobian[2][1][22] = mul_add(t100, -t252, t85 * t250);
-    jacobian[2][1][23] = mul_add(t103, -t252, t88 * t250);
-    let t253 = -t196 + t200;
-    let t254 = -t197 + t201;
-    jacobian[2][2][21] = mul_add(t136, -t253, t97 * t254);
+    jacobian[2][0][22] = mul_add(t85, -t251, t193 * t252);
+    jacobian[2][0][23] = mul_add(t88, -t251, t199 * t252);
+    jacobian[2][1][22] = mul_add(t190, -t252, t85 * t250);
+    jacobian[2][1][23] = mul_add(t197, -t252, t88 * t250);
+    let t253 = -t186 + t200;
+    let t254 = -t187 + t201;
+    jacobian[2][2][21] = mul_add(t185, -t253, t182 * t254);
     let t255 = -t82 + t89;
-    jacobian[2][0][21] = mul_add(t81, -t254, t136 * t255);
-    jacobian[2][1][21] = mul_add(t97, -t255, t81 * t253);
-    let t256 = -t194 + t200;
-    let t257 = -t195 + t201;
-    jacobian[2][2][20] = mul_add(t133, -t256, t94 * t257);
+    jacobian[2][0][21] = mul_add(t81, -t254, t185 * t255);
+    jacobian[2][1][21] = mul_add(t182, -t255, t81 * t253);
+    let t256 = -t178 + t200;
+    let t257 = -t179 + t201;
+    jacobian[2][2][20] = mul_add(t177, -t256, t174 * t257);
     let t258 = -t78 + t89;
-    jacobian[2][0][20] = mul_add(t77, -t257, t133 * t258);
-    jacobian[2][1][20] = mul_add(t94, -t258, t77 * t256);
-    let t259 = -t192 + t200;
-    let t260 = -t193 + t201;
+    jacobian[2][0][20] = mul_add(t77, -t257, t177 * t258);
+    jacobian[2][1][20] = mul_add(t174, -t258, t77 * t256);
+    let t259 = -t164 + t200;
+    let t260 = -t165 + t201;
     jacobian[2][2][18] = mul_add(t11, -t259, t9 * t260);
-    jacobian[2][2][19] = mul_add(t130, -t259, t91 * t260);
+    jacobian[2][2][19] = mul_add(t171, -t259, t168 * t260);
     let t261 = -t71 + t89;
     jacobian[2][0][18] = mul_add(t260, -t6, t11 * t261);
-    jacobian[2][0][19] = mul_add(t74, -t260, t130 * t261);
+    jacobian[2][0][19] = mul_add(t74, -t260, t171 * t261);
     jacobian[2][1][18] = mul_add(t9, -t261, t259 * t6);
-    jacobian[2][1][19] = mul_add(t91, -t261, t74 * t259);
+    jacobian[2][1][19] = mul_add(t168, -t261, t74 * t259);
     let t262 = -x + t200;
     jacobian[2][1][3] = t262;
     let t263 = -y + t201;
@@ -2343,300 +2351,308 @@ pub fn frame_velocities(
             mul_add(0.000003673205103346574 * t85, -s_xarm_joint6, t84 * c_xarm_joint6),
         ) * p.xarm_joint7_origin_x,
     );
-    let t91 = mul_add(t6, -s_xarm_joint1, -c_xarm_joint1 * t1);
-    let t92 = mul_add(0.9999999999932537, t91, -0.000003673205103346574 * t7);
-    let t93 = mul_add(s_xarm_joint1, -t1, t6 * c_xarm_joint1);
-    let t94 = mul_add(
-        0.9999999999932537 * t7,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t91, -s_xarm_joint2 * t93),
+    let t91 = mul_add(p.ur5_mount_y, -t1, mul_add(t7, p.ur5_mount_z, t6 * p.ur5_mount_x));
+    let t92 = mul_add(t9, p.ur5_mount_z, mul_add(p.ur5_mount_y, t0, t8 * p.ur5_mount_x));
+    let t93 = mul_add(s_ur5_shoulder_pan_joint, -t1, t6 * c_ur5_shoulder_pan_joint);
+    let t94 = mul_add(c_ur5_shoulder_pan_joint, -t1, -t6 * s_ur5_shoulder_pan_joint);
+    let t95 = p.ur5_shoulder_lift_joint_origin_y * t94;
+    let t96 = p.ur5_wrist_2_joint_origin_y * t94;
+    let t97 = mul_add(s_ur5_shoulder_pan_joint, t0, t8 * c_ur5_shoulder_pan_joint);
+    let t98 = mul_add(t8, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t0);
+    let t99 = p.ur5_shoulder_lift_joint_origin_y * t98;
+    let t100 = p.ur5_wrist_2_joint_origin_y * t98;
+    let t101 = mul_add(t7, t18, t16 * t93);
+    let t102 = mul_add(t7, t16, t17 * t93);
+    let t103 = mul_add(t9, t18, t16 * t97);
+    let t104 = mul_add(t9, t16, t17 * t97);
+    let t105 = mul_add(s_ur5_elbow_joint, -t102, c_ur5_elbow_joint * t101);
+    let t106 = mul_add(c_ur5_elbow_joint, t102, s_ur5_elbow_joint * t101);
+    let t107 = p.ur5_wrist_1_joint_origin_z * t106;
+    let t108 = mul_add(s_ur5_elbow_joint, -t104, c_ur5_elbow_joint * t103);
+    let t109 = mul_add(c_ur5_elbow_joint, t104, s_ur5_elbow_joint * t103);
+    let t110 = p.ur5_wrist_1_joint_origin_z * t109;
+    let t111 = mul_add(p.ur5_elbow_joint_origin_z, t102, p.ur5_elbow_joint_origin_y * t94);
+    let t112 = mul_add(p.ur5_elbow_joint_origin_z, t104, p.ur5_elbow_joint_origin_y * t98);
+    let t113 = mul_add(t25, t106, t26 * t105);
+    let t114 = p.ur5_wrist_3_joint_origin_z * t113;
+    let t115 = mul_add(t25, t109, t26 * t108);
+    let t116 = p.ur5_wrist_3_joint_origin_z * t115;
+    let t117 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t27, t106, t25 * t105),
+        c_ur5_wrist_2_joint * t94,
     );
-    let t95 = p.xarm_joint3_origin_y * t94;
-    let t96 = mul_add(0.9999999999932537, -t94, -0.000003673205103346574 * t92);
-    let t97 = mul_add(
-        0.9999999999932537 * t7,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t91, c_xarm_joint2 * t93),
+    let t118 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t27, t109, t25 * t108),
+        c_ur5_wrist_2_joint * t98,
     );
-    let t98 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t92,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t94, -s_xarm_joint3 * t97),
-    );
-    let t99 = mul_add(0.9999999999932537, -t98, -0.000003673205103346574 * t96);
-    let t100 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t92,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t94, c_xarm_joint3 * t97),
-    );
-    let t101 = p.xarm_joint4_origin_x * t100;
-    let t102 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t96,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t98, -s_xarm_joint4 * t100),
-    );
-    let t103 = mul_add(0.9999999999932537, -t102, -0.000003673205103346574 * t99);
-    let t104 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t96,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t98, c_xarm_joint4 * t100),
-    );
-    let t105 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t99,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t102, -s_xarm_joint5 * t104),
-    );
-    let t106 = mul_add(0.9999999999932537, -t105, -0.000003673205103346574 * t103);
-    let t107 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t99,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t102, c_xarm_joint5 * t104),
-    );
-    let t108 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t103,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t105, -s_xarm_joint6 * t107),
-    );
-    let t109 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t6,
-        mul_add(0.00000000000020682310711021444, t1, -t7),
-    );
-    let t110 = mul_add(
+    let t119 = mul_add(p.jaco_mount_y, -t1, mul_add(t7, p.jaco_mount_z, t6 * p.jaco_mount_x));
+    let t120 = mul_add(t9, p.jaco_mount_z, mul_add(p.jaco_mount_y, t0, t8 * p.jaco_mount_x));
+    let t121 = mul_add(
         0.00000000000020682310711021444 * t7,
         c_jaco_j2s6s200_joint_1,
         mul_add(t34, -t1, t6 * t33),
     );
-    let t111 = mul_add(
+    let t122 = mul_add(
         0.00000000000020682310711021444 * t7,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t35, -t1, t6 * t34),
     );
-    let t112 = mul_add(
-        0.00000000000020682310711021444,
-        t110,
-        mul_add(0.0000000000048965888601467475, t109, -t111),
-    );
-    let t113 = mul_add(s_jaco_j2s6s200_joint_2, -t109, mul_add(t42, t111, t40 * t110));
-    let t114 = mul_add(0.00000000000020682310711021444, -t113, -t112);
-    let t115 = mul_add(c_jaco_j2s6s200_joint_2, -t109, mul_add(t43, t111, t41 * t110));
-    let t116 = p.jaco_j2s6s200_joint_3_origin_y * t115;
-    let t117 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t112,
-        mul_add(c_jaco_j2s6s200_joint_3, -t113, s_jaco_j2s6s200_joint_3 * t115),
-    );
-    let t118 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t112,
-        mul_add(c_jaco_j2s6s200_joint_3, t115, s_jaco_j2s6s200_joint_3 * t113),
-    );
-    let t119 = mul_add(
-        0.00000000000020682310711021444,
-        t117,
-        mul_add(0.0000000000048965888601467475, t114, -t118),
-    );
-    let t120 = p.jaco_j2s6s200_joint_5_origin_z * t119;
-    let t121 = mul_add(s_jaco_j2s6s200_joint_4, -t114, mul_add(t54, t118, t52 * t117));
-    let t122 = mul_add(c_jaco_j2s6s200_joint_4, -t114, mul_add(t55, t118, t53 * t117));
     let t123 = mul_add(
-        0.00000000000020682310711021444,
-        -t121,
-        mul_add(0.0000000000048965888601467475, t119, t122),
-    );
-    let t124 = mul_add(c_jaco_j2s6s200_joint_5, t119, mul_add(t64, t122, t62 * t121));
-    let t125 = p.jaco_j2s6s200_joint_6_origin_y * t124;
-    let t126 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t119, mul_add(t63, t122, t61 * t121)),
-        mul_add(0.0000000000048965888601467475, t123, -t124),
-    );
-    let t127 = mul_add(s_ur5_shoulder_pan_joint, -t1, t6 * c_ur5_shoulder_pan_joint);
-    let t128 = mul_add(t7, t16, t17 * t127);
-    let t129 = mul_add(t7, t18, t16 * t127);
-    let t130 = mul_add(c_ur5_elbow_joint, t128, s_ur5_elbow_joint * t129);
-    let t131 = p.ur5_wrist_1_joint_origin_z * t130;
-    let t132 = mul_add(s_ur5_elbow_joint, -t128, c_ur5_elbow_joint * t129);
-    let t133 = mul_add(t25, t130, t26 * t132);
-    let t134 = p.ur5_wrist_3_joint_origin_z * t133;
-    let t135 = mul_add(t6, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t1);
-    let t136 = p.ur5_shoulder_lift_joint_origin_y * t135;
-    let t137 = p.ur5_wrist_2_joint_origin_y * t135;
-    let t138 = mul_add(
-        s_ur5_wrist_2_joint,
-        -mul_add(t27, t130, t25 * t132),
-        c_ur5_wrist_2_joint * t135,
-    );
-    let t139 = mul_add(t8, -s_xarm_joint1, c_xarm_joint1 * t0);
-    let t140 = mul_add(0.9999999999932537, t139, -0.000003673205103346574 * t9);
-    let t141 = mul_add(s_xarm_joint1, t0, t8 * c_xarm_joint1);
-    let t142 = mul_add(
-        0.9999999999932537 * t9,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t139, -s_xarm_joint2 * t141),
-    );
-    let t143 = p.xarm_joint3_origin_y * t142;
-    let t144 = mul_add(0.9999999999932537, -t142, -0.000003673205103346574 * t140);
-    let t145 = mul_add(
-        0.9999999999932537 * t9,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t139, c_xarm_joint2 * t141),
-    );
-    let t146 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t140,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t142, -s_xarm_joint3 * t145),
-    );
-    let t147 = mul_add(0.9999999999932537, -t146, -0.000003673205103346574 * t144);
-    let t148 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t140,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t142, c_xarm_joint3 * t145),
-    );
-    let t149 = p.xarm_joint4_origin_x * t148;
-    let t150 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t144,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t146, -s_xarm_joint4 * t148),
-    );
-    let t151 = mul_add(0.9999999999932537, -t150, -0.000003673205103346574 * t147);
-    let t152 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t144,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t146, c_xarm_joint4 * t148),
-    );
-    let t153 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t147,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t150, -s_xarm_joint5 * t152),
-    );
-    let t154 = mul_add(0.9999999999932537, -t153, -0.000003673205103346574 * t151);
-    let t155 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t147,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t150, c_xarm_joint5 * t152),
-    );
-    let t156 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t151,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t153, -s_xarm_joint6 * t155),
-    );
-    let t157 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t8,
-        mul_add(-0.00000000000020682310711021444, t0, -t9),
+        -t6,
+        mul_add(0.00000000000020682310711021444, t1, -t7),
     );
-    let t158 = mul_add(
+    let t124 = mul_add(
         0.00000000000020682310711021444 * t9,
         c_jaco_j2s6s200_joint_1,
         mul_add(t34, t0, t8 * t33),
     );
-    let t159 = mul_add(
+    let t125 = mul_add(
         0.00000000000020682310711021444 * t9,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t35, t0, t8 * t34),
     );
-    let t160 = mul_add(
-        0.00000000000020682310711021444,
-        t158,
-        mul_add(0.0000000000048965888601467475, t157, -t159),
+    let t126 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(-0.00000000000020682310711021444, t0, -t9),
     );
-    let t161 = mul_add(s_jaco_j2s6s200_joint_2, -t157, mul_add(t42, t159, t40 * t158));
-    let t162 = mul_add(0.00000000000020682310711021444, -t161, -t160);
-    let t163 = mul_add(c_jaco_j2s6s200_joint_2, -t157, mul_add(t43, t159, t41 * t158));
-    let t164 = p.jaco_j2s6s200_joint_3_origin_y * t163;
-    let t165 = mul_add(
+    let t127 = mul_add(s_jaco_j2s6s200_joint_2, -t123, mul_add(t42, t122, t40 * t121));
+    let t128 = mul_add(c_jaco_j2s6s200_joint_2, -t123, mul_add(t43, t122, t41 * t121));
+    let t129 = p.jaco_j2s6s200_joint_3_origin_y * t128;
+    let t130 = mul_add(
+        0.0000000000048965888601467475,
+        t123,
+        mul_add(0.00000000000020682310711021444, t121, -t122),
+    );
+    let t131 = mul_add(s_jaco_j2s6s200_joint_2, -t126, mul_add(t42, t125, t40 * t124));
+    let t132 = mul_add(c_jaco_j2s6s200_joint_2, -t126, mul_add(t43, t125, t41 * t124));
+    let t133 = p.jaco_j2s6s200_joint_3_origin_y * t132;
+    let t134 = mul_add(
+        0.0000000000048965888601467475,
+        t126,
+        mul_add(0.00000000000020682310711021444, t124, -t125),
+    );
+    let t135 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t123,
+        p.jaco_j2s6s200_joint_2_origin_y * t122,
+    );
+    let t136 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t126,
+        p.jaco_j2s6s200_joint_2_origin_y * t125,
+    );
+    let t137 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t160,
-        mul_add(c_jaco_j2s6s200_joint_3, -t161, s_jaco_j2s6s200_joint_3 * t163),
+        t130,
+        mul_add(c_jaco_j2s6s200_joint_3, -t127, s_jaco_j2s6s200_joint_3 * t128),
     );
-    let t166 = mul_add(
+    let t138 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t160,
-        mul_add(c_jaco_j2s6s200_joint_3, t163, s_jaco_j2s6s200_joint_3 * t161),
+        -t130,
+        mul_add(c_jaco_j2s6s200_joint_3, t128, s_jaco_j2s6s200_joint_3 * t127),
     );
+    let t139 = mul_add(-0.00000000000020682310711021444, t127, -t130);
+    let t140 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t134,
+        mul_add(c_jaco_j2s6s200_joint_3, -t131, s_jaco_j2s6s200_joint_3 * t132),
+    );
+    let t141 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t134,
+        mul_add(c_jaco_j2s6s200_joint_3, t132, s_jaco_j2s6s200_joint_3 * t131),
+    );
+    let t142 = mul_add(-0.00000000000020682310711021444, t131, -t134);
+    let t143 = mul_add(s_jaco_j2s6s200_joint_4, -t139, mul_add(t54, t138, t52 * t137));
+    let t144 = mul_add(c_jaco_j2s6s200_joint_4, -t139, mul_add(t55, t138, t53 * t137));
+    let t145 = mul_add(
+        0.0000000000048965888601467475,
+        t139,
+        mul_add(0.00000000000020682310711021444, t137, -t138),
+    );
+    let t146 = p.jaco_j2s6s200_joint_5_origin_z * t145;
+    let t147 = mul_add(s_jaco_j2s6s200_joint_4, -t142, mul_add(t54, t141, t52 * t140));
+    let t148 = mul_add(c_jaco_j2s6s200_joint_4, -t142, mul_add(t55, t141, t53 * t140));
+    let t149 = mul_add(
+        0.0000000000048965888601467475,
+        t142,
+        mul_add(0.00000000000020682310711021444, t140, -t141),
+    );
+    let t150 = p.jaco_j2s6s200_joint_5_origin_z * t149;
+    let t151 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t139,
+        p.jaco_j2s6s200_joint_4_origin_y * t138,
+    );
+    let t152 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t142,
+        p.jaco_j2s6s200_joint_4_origin_y * t141,
+    );
+    let t153 = mul_add(c_jaco_j2s6s200_joint_5, t145, mul_add(t64, t144, t62 * t143));
+    let t154 = p.jaco_j2s6s200_joint_6_origin_y * t153;
+    let t155 = mul_add(
+        0.0000000000048965888601467475,
+        t145,
+        mul_add(-0.00000000000020682310711021444, t143, t144),
+    );
+    let t156 = mul_add(c_jaco_j2s6s200_joint_5, t149, mul_add(t64, t148, t62 * t147));
+    let t157 = p.jaco_j2s6s200_joint_6_origin_y * t156;
+    let t158 = mul_add(
+        0.0000000000048965888601467475,
+        t149,
+        mul_add(-0.00000000000020682310711021444, t147, t148),
+    );
+    let t159 = mul_add(
+        0.0000000000048965888601467475,
+        t155,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t145, mul_add(t63, t144, t61 * t143)),
+            -t153,
+        ),
+    );
+    let t160 = mul_add(
+        0.0000000000048965888601467475,
+        t158,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t149, mul_add(t63, t148, t61 * t147)),
+            -t156,
+        ),
+    );
+    let t161 = mul_add(t7, p.xarm_mount_z, t6 * p.xarm_mount_x);
+    let t162 = mul_add(t9, p.xarm_mount_z, t8 * p.xarm_mount_x);
+    let t163 = mul_add(s_xarm_joint1, -t1, t6 * c_xarm_joint1);
+    let t164 = mul_add(c_xarm_joint1, -t1, -t6 * s_xarm_joint1);
+    let t165 = mul_add(s_xarm_joint1, t0, t8 * c_xarm_joint1);
+    let t166 = mul_add(t8, -s_xarm_joint1, c_xarm_joint1 * t0);
     let t167 = mul_add(
-        0.00000000000020682310711021444,
-        t165,
-        mul_add(0.0000000000048965888601467475, t162, -t166),
+        0.9999999999932537 * t7,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t164, c_xarm_joint2 * t163),
     );
-    let t168 = p.jaco_j2s6s200_joint_5_origin_z * t167;
-    let t169 = mul_add(s_jaco_j2s6s200_joint_4, -t162, mul_add(t54, t166, t52 * t165));
-    let t170 = mul_add(c_jaco_j2s6s200_joint_4, -t162, mul_add(t55, t166, t53 * t165));
+    let t168 = mul_add(
+        0.9999999999932537 * t7,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t164, -s_xarm_joint2 * t163),
+    );
+    let t169 = p.xarm_joint3_origin_y * t168;
+    let t170 = mul_add(0.9999999999932537, t164, -0.000003673205103346574 * t7);
     let t171 = mul_add(
-        0.00000000000020682310711021444,
-        -t169,
-        mul_add(0.0000000000048965888601467475, t167, t170),
+        0.9999999999932537 * t9,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t166, c_xarm_joint2 * t165),
     );
-    let t172 = mul_add(c_jaco_j2s6s200_joint_5, t167, mul_add(t64, t170, t62 * t169));
-    let t173 = p.jaco_j2s6s200_joint_6_origin_y * t172;
-    let t174 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t167, mul_add(t63, t170, t61 * t169)),
-        mul_add(0.0000000000048965888601467475, t171, -t172),
+    let t172 = mul_add(
+        0.9999999999932537 * t9,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t166, -s_xarm_joint2 * t165),
     );
-    let t175 = mul_add(s_ur5_shoulder_pan_joint, t0, t8 * c_ur5_shoulder_pan_joint);
-    let t176 = mul_add(t9, t16, t17 * t175);
-    let t177 = mul_add(t9, t18, t16 * t175);
-    let t178 = mul_add(c_ur5_elbow_joint, t176, s_ur5_elbow_joint * t177);
-    let t179 = p.ur5_wrist_1_joint_origin_z * t178;
-    let t180 = mul_add(s_ur5_elbow_joint, -t176, c_ur5_elbow_joint * t177);
-    let t181 = mul_add(t25, t178, t26 * t180);
-    let t182 = p.ur5_wrist_3_joint_origin_z * t181;
-    let t183 = mul_add(t8, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t0);
-    let t184 = p.ur5_shoulder_lift_joint_origin_y * t183;
-    let t185 = p.ur5_wrist_2_joint_origin_y * t183;
+    let t173 = p.xarm_joint3_origin_y * t172;
+    let t174 = mul_add(0.9999999999932537, t166, -0.000003673205103346574 * t9);
+    let t175 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t170,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t168, c_xarm_joint3 * t167),
+    );
+    let t176 = p.xarm_joint4_origin_x * t175;
+    let t177 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t170,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t168, -s_xarm_joint3 * t167),
+    );
+    let t178 = mul_add(0.000003673205103346574, -t170, -0.9999999999932537 * t168);
+    let t179 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t174,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t172, c_xarm_joint3 * t171),
+    );
+    let t180 = p.xarm_joint4_origin_x * t179;
+    let t181 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t174,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t172, -s_xarm_joint3 * t171),
+    );
+    let t182 = mul_add(0.000003673205103346574, -t174, -0.9999999999932537 * t172);
+    let t183 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t178,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t177, c_xarm_joint4 * t175),
+    );
+    let t184 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t178,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t177, -s_xarm_joint4 * t175),
+    );
+    let t185 = mul_add(0.000003673205103346574, -t178, -0.9999999999932537 * t177);
     let t186 = mul_add(
-        s_ur5_wrist_2_joint,
-        -mul_add(t27, t178, t25 * t180),
-        c_ur5_wrist_2_joint * t183,
+        0.9999999999932537 * s_xarm_joint4,
+        t182,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t181, c_xarm_joint4 * t179),
     );
-    let t187 = mul_add(p.ur5_mount_y, -t1, mul_add(t7, p.ur5_mount_z, t6 * p.ur5_mount_x));
-    let t188 = mul_add(t9, p.ur5_mount_z, mul_add(p.ur5_mount_y, t0, t8 * p.ur5_mount_x));
-    let t189 = mul_add(p.ur5_elbow_joint_origin_z, t128, p.ur5_elbow_joint_origin_y * t135);
-    let t190 = mul_add(p.ur5_elbow_joint_origin_z, t176, p.ur5_elbow_joint_origin_y * t183);
-    let t191 = mul_add(p.jaco_mount_y, -t1, mul_add(t7, p.jaco_mount_z, t6 * p.jaco_mount_x));
-    let t192 = mul_add(t9, p.jaco_mount_z, mul_add(p.jaco_mount_y, t0, t8 * p.jaco_mount_x));
+    let t187 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t182,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t181, -s_xarm_joint4 * t179),
+    );
+    let t188 = mul_add(0.000003673205103346574, -t182, -0.9999999999932537 * t181);
+    let t189 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t185,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t184, c_xarm_joint5 * t183),
+    );
+    let t190 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t185,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t184, -s_xarm_joint5 * t183),
+    );
+    let t191 = mul_add(0.000003673205103346574, -t185, -0.9999999999932537 * t184);
+    let t192 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t188,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t187, c_xarm_joint5 * t186),
+    );
     let t193 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t109,
-        p.jaco_j2s6s200_joint_2_origin_y * t111,
+        0.9999999999932537 * c_xarm_joint5,
+        t188,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t187, -s_xarm_joint5 * t186),
     );
-    let t194 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t157,
-        p.jaco_j2s6s200_joint_2_origin_y * t159,
+    let t194 = mul_add(0.000003673205103346574, -t188, -0.9999999999932537 * t187);
+    let t195 = mul_add(p.xarm_joint5_origin_y, t184, p.xarm_joint5_origin_x * t183);
+    let t196 = mul_add(p.xarm_joint5_origin_y, t187, p.xarm_joint5_origin_x * t186);
+    let t197 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t191,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t190, -s_xarm_joint6 * t189),
     );
-    let t195 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t114,
-        p.jaco_j2s6s200_joint_4_origin_y * t118,
+    let t198 = mul_add(0.000003673205103346574, -t191, -0.9999999999932537 * t190);
+    let t199 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t194,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t193, -s_xarm_joint6 * t192),
     );
-    let t196 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t162,
-        p.jaco_j2s6s200_joint_4_origin_y * t166,
-    );
-    let t197 = mul_add(t7, p.xarm_mount_z, t6 * p.xarm_mount_x);
-    let t198 = mul_add(t9, p.xarm_mount_z, t8 * p.xarm_mount_x);
-    let t199 = mul_add(p.xarm_joint5_origin_y, t102, p.xarm_joint5_origin_x * t104);
-    let t200 = mul_add(p.xarm_joint5_origin_y, t150, p.xarm_joint5_origin_x * t152);
+    let t200 = mul_add(0.000003673205103346574, -t194, -0.9999999999932537 * t193);
     let t201 = mul_add(
         p.xarm_joint7_origin_y,
-        t108,
+        t197,
         p.xarm_joint7_origin_x * mul_add(
             0.9999999999932537 * s_xarm_joint6,
-            t103,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t105, c_xarm_joint6 * t107),
+            t191,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t190, c_xarm_joint6 * t189),
         ),
     );
     let t202 = mul_add(
         p.xarm_joint7_origin_y,
-        t156,
+        t199,
         p.xarm_joint7_origin_x * mul_add(
             0.9999999999932537 * s_xarm_joint6,
-            t151,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t153, c_xarm_joint6 * t155),
+            t194,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t193, c_xarm_joint6 * t192),
         ),
     );
     let t203 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
@@ -2649,84 +2665,84 @@ pub fn frame_velocities(
     let t210 = mul_add(t7, ur5_shoulder_pan_joint_dot, t203);
     let t211 = mul_add(t9, ur5_shoulder_pan_joint_dot, t205);
     let t212 = mul_add(ur5_shoulder_pan_joint_dot, t4, t207);
-    let t213 = mul_add(ur5_shoulder_lift_joint_dot, t135, t210);
-    let t214 = mul_add(ur5_shoulder_lift_joint_dot, t183, t211);
+    let t213 = mul_add(ur5_shoulder_lift_joint_dot, t94, t210);
+    let t214 = mul_add(ur5_shoulder_lift_joint_dot, t98, t211);
     let t215 = mul_add(t13, ur5_shoulder_lift_joint_dot, t212);
-    let t216 = mul_add(ur5_elbow_joint_dot, t135, t213);
-    let t217 = mul_add(ur5_elbow_joint_dot, t183, t214);
+    let t216 = mul_add(ur5_elbow_joint_dot, t94, t213);
+    let t217 = mul_add(ur5_elbow_joint_dot, t98, t214);
     let t218 = mul_add(t13, ur5_elbow_joint_dot, t215);
-    let t219 = mul_add(ur5_wrist_1_joint_dot, t135, t216);
-    let t220 = mul_add(ur5_wrist_1_joint_dot, t183, t217);
+    let t219 = mul_add(ur5_wrist_1_joint_dot, t94, t216);
+    let t220 = mul_add(ur5_wrist_1_joint_dot, t98, t217);
     let t221 = mul_add(t13, ur5_wrist_1_joint_dot, t218);
-    let t222 = mul_add(ur5_wrist_2_joint_dot, t133, t219);
-    let t223 = mul_add(ur5_wrist_2_joint_dot, t181, t220);
+    let t222 = mul_add(ur5_wrist_2_joint_dot, t113, t219);
+    let t223 = mul_add(ur5_wrist_2_joint_dot, t115, t220);
     let t224 = mul_add(t28, ur5_wrist_2_joint_dot, t221);
-    let t225 = mul_add(ur5_wrist_3_joint_dot, t138, t222);
+    let t225 = mul_add(ur5_wrist_3_joint_dot, t117, t222);
     velocity[0][3] = t225;
-    let t226 = mul_add(ur5_wrist_3_joint_dot, t186, t223);
+    let t226 = mul_add(ur5_wrist_3_joint_dot, t118, t223);
     velocity[0][4] = t226;
     let t227 = mul_add(t30, ur5_wrist_3_joint_dot, t224);
     velocity[0][5] = t227;
-    let t228 = mul_add(jaco_j2s6s200_joint_1_dot, t109, t203);
-    let t229 = mul_add(jaco_j2s6s200_joint_1_dot, t157, t205);
+    let t228 = mul_add(jaco_j2s6s200_joint_1_dot, t123, t203);
+    let t229 = mul_add(jaco_j2s6s200_joint_1_dot, t126, t205);
     let t230 = mul_add(jaco_j2s6s200_joint_1_dot, t38, t207);
-    let t231 = mul_add(jaco_j2s6s200_joint_2_dot, t112, t228);
-    let t232 = mul_add(jaco_j2s6s200_joint_2_dot, t160, t229);
+    let t231 = mul_add(jaco_j2s6s200_joint_2_dot, t130, t228);
+    let t232 = mul_add(jaco_j2s6s200_joint_2_dot, t134, t229);
     let t233 = mul_add(jaco_j2s6s200_joint_2_dot, t46, t230);
-    let t234 = mul_add(jaco_j2s6s200_joint_3_dot, t114, t231);
-    let t235 = mul_add(jaco_j2s6s200_joint_3_dot, t162, t232);
+    let t234 = mul_add(jaco_j2s6s200_joint_3_dot, t139, t231);
+    let t235 = mul_add(jaco_j2s6s200_joint_3_dot, t142, t232);
     let t236 = mul_add(jaco_j2s6s200_joint_3_dot, t51, t233);
-    let t237 = mul_add(jaco_j2s6s200_joint_4_dot, t119, t234);
-    let t238 = mul_add(jaco_j2s6s200_joint_4_dot, t167, t235);
+    let t237 = mul_add(jaco_j2s6s200_joint_4_dot, t145, t234);
+    let t238 = mul_add(jaco_j2s6s200_joint_4_dot, t149, t235);
     let t239 = mul_add(jaco_j2s6s200_joint_4_dot, t58, t236);
-    let t240 = mul_add(jaco_j2s6s200_joint_5_dot, t123, t237);
-    let t241 = mul_add(jaco_j2s6s200_joint_5_dot, t171, t238);
+    let t240 = mul_add(jaco_j2s6s200_joint_5_dot, t155, t237);
+    let t241 = mul_add(jaco_j2s6s200_joint_5_dot, t158, t238);
     let t242 = mul_add(jaco_j2s6s200_joint_5_dot, t66, t239);
-    let t243 = mul_add(jaco_j2s6s200_joint_6_dot, t126, t240);
+    let t243 = mul_add(jaco_j2s6s200_joint_6_dot, t159, t240);
     velocity[1][3] = t243;
-    let t244 = mul_add(jaco_j2s6s200_joint_6_dot, t174, t241);
+    let t244 = mul_add(jaco_j2s6s200_joint_6_dot, t160, t241);
     velocity[1][4] = t244;
     let t245 = mul_add(jaco_j2s6s200_joint_6_dot, t68, t242);
     velocity[1][5] = t245;
-    let t246 = mul_add(xarm_joint2_dot, t92, mul_add(t7, xarm_joint1_dot, t203));
-    let t247 = mul_add(xarm_joint2_dot, t140, mul_add(t9, xarm_joint1_dot, t205));
+    let t246 = mul_add(xarm_joint2_dot, t170, mul_add(t7, xarm_joint1_dot, t203));
+    let t247 = mul_add(xarm_joint2_dot, t174, mul_add(t9, xarm_joint1_dot, t205));
     let t248 = mul_add(xarm_joint2_dot, t75, mul_add(xarm_joint1_dot, t4, t207));
-    let t249 = mul_add(xarm_joint3_dot, t96, t246);
-    let t250 = mul_add(xarm_joint3_dot, t144, t247);
+    let t249 = mul_add(xarm_joint3_dot, t178, t246);
+    let t250 = mul_add(xarm_joint3_dot, t182, t247);
     let t251 = mul_add(xarm_joint3_dot, t79, t248);
-    let t252 = mul_add(xarm_joint4_dot, t99, t249);
-    let t253 = mul_add(xarm_joint4_dot, t147, t250);
+    let t252 = mul_add(xarm_joint4_dot, t185, t249);
+    let t253 = mul_add(xarm_joint4_dot, t188, t250);
     let t254 = mul_add(xarm_joint4_dot, t83, t251);
-    let t255 = mul_add(xarm_joint6_dot, t106, mul_add(xarm_joint5_dot, t103, t252));
+    let t255 = mul_add(xarm_joint6_dot, t198, mul_add(xarm_joint5_dot, t191, t252));
     velocity[2][3] = mul_add(
         xarm_joint7_dot,
-        mul_add(0.9999999999932537, t108, -0.000003673205103346574 * t106),
+        mul_add(0.000003673205103346574, -t198, 0.9999999999932537 * t197),
         t255,
     );
-    let t256 = mul_add(xarm_joint6_dot, t154, mul_add(xarm_joint5_dot, t151, t253));
-    velocity[2][2] = (((((z_dot + mul_add(t197, -t205, t198 * t203))
+    let t256 = mul_add(xarm_joint6_dot, t200, mul_add(xarm_joint5_dot, t194, t253));
+    velocity[2][2] = (((((z_dot + mul_add(t161, -t205, t162 * t203))
                         + mul_add(p.xarm_joint1_origin_z, -t206, p.xarm_joint1_origin_z * t204))
-                    + mul_add(t247, -t95, t246 * t143))
-                + mul_add(t250, -t101, t249 * t149))
-            + mul_add(t199, -t253, t200 * t252))
+                    + mul_add(t247, -t169, t246 * t173))
+                + mul_add(t250, -t176, t249 * t180))
+            + mul_add(t195, -t253, t196 * t252))
         + mul_add(t201, -t256, t202 * t255);
     velocity[2][4] = mul_add(
         xarm_joint7_dot,
-        mul_add(0.9999999999932537, t156, -0.000003673205103346574 * t154),
+        mul_add(0.000003673205103346574, -t200, 0.9999999999932537 * t199),
         t256,
     );
     let t257 = mul_add(xarm_joint6_dot, t89, mul_add(xarm_joint5_dot, t86, t254));
-    velocity[2][0] = (((((x_dot + mul_add(t198, -t207, t69 * t205))
+    velocity[2][0] = (((((x_dot + mul_add(t162, -t207, t69 * t205))
                         + mul_add(p.xarm_joint1_origin_z, -t209, t72 * t205))
-                    + mul_add(t248, -t143, t247 * t76))
-                + mul_add(t251, -t149, t250 * t80))
-            + mul_add(t200, -t254, t87 * t253))
+                    + mul_add(t248, -t173, t247 * t76))
+                + mul_add(t251, -t180, t250 * t80))
+            + mul_add(t196, -t254, t87 * t253))
         + mul_add(t202, -t257, t90 * t256);
-    velocity[2][1] = (((((y_dot + mul_add(t69, -t203, t197 * t207))
+    velocity[2][1] = (((((y_dot + mul_add(t69, -t203, t161 * t207))
                         + mul_add(t72, -t203, p.xarm_joint1_origin_z * t208))
-                    + mul_add(t246, -t76, t248 * t95))
-                + mul_add(t249, -t80, t251 * t101))
-            + mul_add(t87, -t252, t199 * t254))
+                    + mul_add(t246, -t76, t248 * t169))
+                + mul_add(t249, -t80, t251 * t176))
+            + mul_add(t87, -t252, t195 * t254))
         + mul_add(t90, -t255, t201 * t257);
     velocity[2][5] = mul_add(
         xarm_joint7_dot,
@@ -2734,66 +2750,66 @@ pub fn frame_velocities(
         t257,
     );
     let t258 = t30 * p.ur5_tool_position_y;
-    let t259 = t138 * p.ur5_tool_position_y;
-    velocity[0][1] = (((((((y_dot + mul_add(t11, -t203, t187 * t207))
+    let t259 = t117 * p.ur5_tool_position_y;
+    velocity[0][1] = (((((((y_dot + mul_add(t11, -t203, t91 * t207))
                                 + mul_add(t14, -t203, p.ur5_shoulder_pan_joint_origin_z * t208))
-                            + mul_add(t210, -t15, t212 * t136))
-                        + mul_add(t23, -t213, t189 * t215))
-                    + mul_add(t216, -t24, t218 * t131))
-                + mul_add(t219, -t29, t221 * t137))
-            + mul_add(t222, -t31, t224 * t134))
+                            + mul_add(t210, -t15, t212 * t95))
+                        + mul_add(t23, -t213, t111 * t215))
+                    + mul_add(t216, -t24, t218 * t107))
+                + mul_add(t219, -t29, t221 * t96))
+            + mul_add(t222, -t31, t224 * t114))
         + mul_add(t225, -t258, t227 * t259);
-    let t260 = t186 * p.ur5_tool_position_y;
-    velocity[0][0] = (((((((x_dot + mul_add(t188, -t207, t11 * t205))
+    let t260 = t118 * p.ur5_tool_position_y;
+    velocity[0][0] = (((((((x_dot + mul_add(t92, -t207, t11 * t205))
                                 + mul_add(p.ur5_shoulder_pan_joint_origin_z, -t209, t14 * t205))
-                            + mul_add(t212, -t184, t211 * t15))
-                        + mul_add(t190, -t215, t23 * t214))
-                    + mul_add(t218, -t179, t217 * t24))
-                + mul_add(t221, -t185, t220 * t29))
-            + mul_add(t224, -t182, t223 * t31))
+                            + mul_add(t212, -t99, t211 * t15))
+                        + mul_add(t112, -t215, t23 * t214))
+                    + mul_add(t218, -t110, t217 * t24))
+                + mul_add(t221, -t100, t220 * t29))
+            + mul_add(t224, -t116, t223 * t31))
         + mul_add(t227, -t260, t226 * t258);
-    velocity[0][2] = (((((((z_dot + mul_add(t187, -t205, t188 * t203))
+    velocity[0][2] = (((((((z_dot + mul_add(t91, -t205, t92 * t203))
                                 + mul_add(
                                     p.ur5_shoulder_pan_joint_origin_z,
                                     -t206,
                                     p.ur5_shoulder_pan_joint_origin_z * t204,
                                 ))
-                            + mul_add(t211, -t136, t210 * t184))
-                        + mul_add(t189, -t214, t190 * t213))
-                    + mul_add(t217, -t131, t216 * t179))
-                + mul_add(t220, -t137, t219 * t185))
-            + mul_add(t223, -t134, t222 * t182))
+                            + mul_add(t211, -t95, t210 * t99))
+                        + mul_add(t111, -t214, t112 * t213))
+                    + mul_add(t217, -t107, t216 * t110))
+                + mul_add(t220, -t96, t219 * t100))
+            + mul_add(t223, -t114, t222 * t116))
         + mul_add(t226, -t259, t225 * t260);
     let t261 = t68 * p.jaco_tool_position_z;
-    let t262 = t126 * p.jaco_tool_position_z;
-    velocity[1][1] = (((((((y_dot + mul_add(t32, -t203, t191 * t207))
+    let t262 = t159 * p.jaco_tool_position_z;
+    velocity[1][1] = (((((((y_dot + mul_add(t32, -t203, t119 * t207))
                                 + mul_add(t39, -t203, p.jaco_j2s6s200_joint_1_origin_z * t208))
-                            + mul_add(t47, -t228, t193 * t230))
-                        + mul_add(t231, -t48, t233 * t116))
-                    + mul_add(t59, -t234, t195 * t236))
-                + mul_add(t237, -t60, t239 * t120))
-            + mul_add(t240, -t67, t242 * t125))
+                            + mul_add(t47, -t228, t135 * t230))
+                        + mul_add(t231, -t48, t233 * t129))
+                    + mul_add(t59, -t234, t151 * t236))
+                + mul_add(t237, -t60, t239 * t146))
+            + mul_add(t240, -t67, t242 * t154))
         + mul_add(t243, -t261, t245 * t262);
-    let t263 = t174 * p.jaco_tool_position_z;
-    velocity[1][0] = (((((((x_dot + mul_add(t192, -t207, t32 * t205))
+    let t263 = t160 * p.jaco_tool_position_z;
+    velocity[1][0] = (((((((x_dot + mul_add(t120, -t207, t32 * t205))
                                 + mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t209, t39 * t205))
-                            + mul_add(t194, -t230, t47 * t229))
-                        + mul_add(t233, -t164, t232 * t48))
-                    + mul_add(t196, -t236, t59 * t235))
-                + mul_add(t239, -t168, t238 * t60))
-            + mul_add(t242, -t173, t241 * t67))
+                            + mul_add(t136, -t230, t47 * t229))
+                        + mul_add(t233, -t133, t232 * t48))
+                    + mul_add(t152, -t236, t59 * t235))
+                + mul_add(t239, -t150, t238 * t60))
+            + mul_add(t242, -t157, t241 * t67))
         + mul_add(t245, -t263, t244 * t261);
-    velocity[1][2] = (((((((z_dot + mul_add(t191, -t205, t192 * t203))
+    velocity[1][2] = (((((((z_dot + mul_add(t119, -t205, t120 * t203))
                                 + mul_add(
                                     p.jaco_j2s6s200_joint_1_origin_z,
                                     -t206,
                                     p.jaco_j2s6s200_joint_1_origin_z * t204,
                                 ))
-                            + mul_add(t193, -t229, t194 * t228))
-                        + mul_add(t232, -t116, t231 * t164))
-                    + mul_add(t195, -t235, t196 * t234))
-                + mul_add(t238, -t120, t237 * t168))
-            + mul_add(t241, -t125, t240 * t173))
+                            + mul_add(t135, -t229, t136 * t228))
+                        + mul_add(t232, -t129, t231 * t133))
+                    + mul_add(t151, -t235, t152 * t234))
+                + mul_add(t238, -t146, t237 * t150))
+            + mul_add(t241, -t154, t240 * t157))
         + mul_add(t244, -t262, t243 * t263);
 }
 
@@ -3136,334 +3152,342 @@ pub fn frame_bias_accelerations(
             mul_add(0.000003673205103346574 * t102, -s_xarm_joint6, t101 * c_xarm_joint6),
         ) * p.xarm_joint7_origin_x,
     );
-    let t111 = mul_add(t9, -s_xarm_joint1, -c_xarm_joint1 * t3);
-    let t112 = mul_add(0.9999999999932537, t111, -0.000003673205103346574 * t10);
-    let t113 = xarm_joint2_dot * t112;
-    let t114 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
-    let t115 = mul_add(
-        0.9999999999932537 * t10,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t111, -s_xarm_joint2 * t114),
+    let t111 = mul_add(p.ur5_mount_y, -t3, mul_add(t10, p.ur5_mount_z, t9 * p.ur5_mount_x));
+    let t112 = mul_add(t12, p.ur5_mount_z, mul_add(p.ur5_mount_y, t2, t11 * p.ur5_mount_x));
+    let t113 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
+    let t114 = mul_add(c_ur5_shoulder_pan_joint, -t3, -t9 * s_ur5_shoulder_pan_joint);
+    let t115 = p.ur5_shoulder_lift_joint_origin_y * t114;
+    let t116 = p.ur5_wrist_2_joint_origin_y * t114;
+    let t117 = ur5_shoulder_lift_joint_dot * t114;
+    let t118 = ur5_elbow_joint_dot * t114;
+    let t119 = ur5_wrist_1_joint_dot * t114;
+    let t120 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
+    let t121 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
+    let t122 = p.ur5_shoulder_lift_joint_origin_y * t121;
+    let t123 = p.ur5_wrist_2_joint_origin_y * t121;
+    let t124 = ur5_shoulder_lift_joint_dot * t121;
+    let t125 = ur5_elbow_joint_dot * t121;
+    let t126 = ur5_wrist_1_joint_dot * t121;
+    let t127 = mul_add(t10, t22, t20 * t113);
+    let t128 = mul_add(t10, t20, t21 * t113);
+    let t129 = mul_add(t12, t22, t20 * t120);
+    let t130 = mul_add(t12, t20, t21 * t120);
+    let t131 = mul_add(s_ur5_elbow_joint, -t128, c_ur5_elbow_joint * t127);
+    let t132 = mul_add(c_ur5_elbow_joint, t128, s_ur5_elbow_joint * t127);
+    let t133 = p.ur5_wrist_1_joint_origin_z * t132;
+    let t134 = mul_add(s_ur5_elbow_joint, -t130, c_ur5_elbow_joint * t129);
+    let t135 = mul_add(c_ur5_elbow_joint, t130, s_ur5_elbow_joint * t129);
+    let t136 = p.ur5_wrist_1_joint_origin_z * t135;
+    let t137 = mul_add(p.ur5_elbow_joint_origin_z, t128, p.ur5_elbow_joint_origin_y * t114);
+    let t138 = mul_add(p.ur5_elbow_joint_origin_z, t130, p.ur5_elbow_joint_origin_y * t121);
+    let t139 = mul_add(t31, t132, t32 * t131);
+    let t140 = p.ur5_wrist_3_joint_origin_z * t139;
+    let t141 = ur5_wrist_2_joint_dot * t139;
+    let t142 = mul_add(t31, t135, t32 * t134);
+    let t143 = p.ur5_wrist_3_joint_origin_z * t142;
+    let t144 = ur5_wrist_2_joint_dot * t142;
+    let t145 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t33, t132, t31 * t131),
+        c_ur5_wrist_2_joint * t114,
     );
-    let t116 = p.xarm_joint3_origin_y * t115;
-    let t117 = mul_add(0.9999999999932537, -t115, -0.000003673205103346574 * t112);
-    let t118 = xarm_joint3_dot * t117;
-    let t119 = mul_add(
-        0.9999999999932537 * t10,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t111, c_xarm_joint2 * t114),
+    let t146 = ur5_wrist_3_joint_dot * t145;
+    let t147 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t33, t135, t31 * t134),
+        c_ur5_wrist_2_joint * t121,
     );
-    let t120 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t112,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t115, -s_xarm_joint3 * t119),
-    );
-    let t121 = mul_add(0.9999999999932537, -t120, -0.000003673205103346574 * t117);
-    let t122 = xarm_joint4_dot * t121;
-    let t123 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t112,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t115, c_xarm_joint3 * t119),
-    );
-    let t124 = p.xarm_joint4_origin_x * t123;
-    let t125 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t117,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t120, -s_xarm_joint4 * t123),
-    );
-    let t126 = mul_add(0.9999999999932537, -t125, -0.000003673205103346574 * t121);
-    let t127 = xarm_joint5_dot * t126;
-    let t128 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t117,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t120, c_xarm_joint4 * t123),
-    );
-    let t129 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t121,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t125, -s_xarm_joint5 * t128),
-    );
-    let t130 = mul_add(0.9999999999932537, -t129, -0.000003673205103346574 * t126);
-    let t131 = xarm_joint6_dot * t130;
-    let t132 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t121,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t125, c_xarm_joint5 * t128),
-    );
-    let t133 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t126,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t129, -s_xarm_joint6 * t132),
-    );
-    let t134 = xarm_joint7_dot * mul_add(0.9999999999932537, t133, -0.000003673205103346574 * t130);
-    let t135 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t9,
-        mul_add(0.00000000000020682310711021444, t3, -t10),
-    );
-    let t136 = jaco_j2s6s200_joint_1_dot * t135;
-    let t137 = mul_add(
+    let t148 = ur5_wrist_3_joint_dot * t147;
+    let t149 = mul_add(p.jaco_mount_y, -t3, mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x));
+    let t150 = mul_add(t12, p.jaco_mount_z, mul_add(p.jaco_mount_y, t2, t11 * p.jaco_mount_x));
+    let t151 = mul_add(
         0.00000000000020682310711021444 * t10,
         c_jaco_j2s6s200_joint_1,
         mul_add(t42, -t3, t9 * t41),
     );
-    let t138 = mul_add(
+    let t152 = mul_add(
         0.00000000000020682310711021444 * t10,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t43, -t3, t9 * t42),
     );
-    let t139 = mul_add(
-        0.00000000000020682310711021444,
-        t137,
-        mul_add(0.0000000000048965888601467475, t135, -t138),
-    );
-    let t140 = jaco_j2s6s200_joint_2_dot * t139;
-    let t141 = mul_add(s_jaco_j2s6s200_joint_2, -t135, mul_add(t51, t138, t49 * t137));
-    let t142 = mul_add(0.00000000000020682310711021444, -t141, -t139);
-    let t143 = jaco_j2s6s200_joint_3_dot * t142;
-    let t144 = mul_add(c_jaco_j2s6s200_joint_2, -t135, mul_add(t52, t138, t50 * t137));
-    let t145 = p.jaco_j2s6s200_joint_3_origin_y * t144;
-    let t146 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t139,
-        mul_add(c_jaco_j2s6s200_joint_3, -t141, s_jaco_j2s6s200_joint_3 * t144),
-    );
-    let t147 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t139,
-        mul_add(c_jaco_j2s6s200_joint_3, t144, s_jaco_j2s6s200_joint_3 * t141),
-    );
-    let t148 = mul_add(
-        0.00000000000020682310711021444,
-        t146,
-        mul_add(0.0000000000048965888601467475, t142, -t147),
-    );
-    let t149 = p.jaco_j2s6s200_joint_5_origin_z * t148;
-    let t150 = jaco_j2s6s200_joint_4_dot * t148;
-    let t151 = mul_add(s_jaco_j2s6s200_joint_4, -t142, mul_add(t65, t147, t63 * t146));
-    let t152 = mul_add(c_jaco_j2s6s200_joint_4, -t142, mul_add(t66, t147, t64 * t146));
     let t153 = mul_add(
-        0.00000000000020682310711021444,
-        -t151,
-        mul_add(0.0000000000048965888601467475, t148, t152),
-    );
-    let t154 = jaco_j2s6s200_joint_5_dot * t153;
-    let t155 = mul_add(c_jaco_j2s6s200_joint_5, t148, mul_add(t76, t152, t74 * t151));
-    let t156 = p.jaco_j2s6s200_joint_6_origin_y * t155;
-    let t157 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t148, mul_add(t75, t152, t73 * t151)),
-        mul_add(0.0000000000048965888601467475, t153, -t155),
-    );
-    let t158 = jaco_j2s6s200_joint_6_dot * t157;
-    let t159 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
-    let t160 = mul_add(t10, t20, t21 * t159);
-    let t161 = mul_add(t10, t22, t20 * t159);
-    let t162 = mul_add(c_ur5_elbow_joint, t160, s_ur5_elbow_joint * t161);
-    let t163 = p.ur5_wrist_1_joint_origin_z * t162;
-    let t164 = mul_add(s_ur5_elbow_joint, -t160, c_ur5_elbow_joint * t161);
-    let t165 = mul_add(t31, t162, t32 * t164);
-    let t166 = p.ur5_wrist_3_joint_origin_z * t165;
-    let t167 = ur5_wrist_2_joint_dot * t165;
-    let t168 = mul_add(t9, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t3);
-    let t169 = p.ur5_shoulder_lift_joint_origin_y * t168;
-    let t170 = p.ur5_wrist_2_joint_origin_y * t168;
-    let t171 = ur5_shoulder_lift_joint_dot * t168;
-    let t172 = ur5_elbow_joint_dot * t168;
-    let t173 = ur5_wrist_1_joint_dot * t168;
-    let t174 = mul_add(
-        s_ur5_wrist_2_joint,
-        -mul_add(t33, t162, t31 * t164),
-        c_ur5_wrist_2_joint * t168,
-    );
-    let t175 = ur5_wrist_3_joint_dot * t174;
-    let t176 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
-    let t177 = mul_add(0.9999999999932537, t176, -0.000003673205103346574 * t12);
-    let t178 = xarm_joint2_dot * t177;
-    let t179 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
-    let t180 = mul_add(
-        0.9999999999932537 * t12,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t176, -s_xarm_joint2 * t179),
-    );
-    let t181 = p.xarm_joint3_origin_y * t180;
-    let t182 = mul_add(0.9999999999932537, -t180, -0.000003673205103346574 * t177);
-    let t183 = xarm_joint3_dot * t182;
-    let t184 = mul_add(
-        0.9999999999932537 * t12,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t176, c_xarm_joint2 * t179),
-    );
-    let t185 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t177,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t180, -s_xarm_joint3 * t184),
-    );
-    let t186 = mul_add(0.9999999999932537, -t185, -0.000003673205103346574 * t182);
-    let t187 = xarm_joint4_dot * t186;
-    let t188 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t177,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t180, c_xarm_joint3 * t184),
-    );
-    let t189 = p.xarm_joint4_origin_x * t188;
-    let t190 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t182,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t185, -s_xarm_joint4 * t188),
-    );
-    let t191 = mul_add(0.9999999999932537, -t190, -0.000003673205103346574 * t186);
-    let t192 = xarm_joint5_dot * t191;
-    let t193 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t182,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t185, c_xarm_joint4 * t188),
-    );
-    let t194 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t186,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t190, -s_xarm_joint5 * t193),
-    );
-    let t195 = mul_add(0.9999999999932537, -t194, -0.000003673205103346574 * t191);
-    let t196 = xarm_joint6_dot * t195;
-    let t197 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t186,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t190, c_xarm_joint5 * t193),
-    );
-    let t198 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t191,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t194, -s_xarm_joint6 * t197),
-    );
-    let t199 = xarm_joint7_dot * mul_add(0.9999999999932537, t198, -0.000003673205103346574 * t195);
-    let t200 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t11,
-        mul_add(-0.00000000000020682310711021444, t2, -t12),
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
     );
-    let t201 = jaco_j2s6s200_joint_1_dot * t200;
-    let t202 = mul_add(
+    let t154 = jaco_j2s6s200_joint_1_dot * t153;
+    let t155 = mul_add(
         0.00000000000020682310711021444 * t12,
         c_jaco_j2s6s200_joint_1,
         mul_add(t42, t2, t11 * t41),
     );
-    let t203 = mul_add(
+    let t156 = mul_add(
         0.00000000000020682310711021444 * t12,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t43, t2, t11 * t42),
     );
-    let t204 = mul_add(
-        0.00000000000020682310711021444,
-        t202,
-        mul_add(0.0000000000048965888601467475, t200, -t203),
+    let t157 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
     );
-    let t205 = jaco_j2s6s200_joint_2_dot * t204;
-    let t206 = mul_add(s_jaco_j2s6s200_joint_2, -t200, mul_add(t51, t203, t49 * t202));
-    let t207 = mul_add(0.00000000000020682310711021444, -t206, -t204);
-    let t208 = jaco_j2s6s200_joint_3_dot * t207;
-    let t209 = mul_add(c_jaco_j2s6s200_joint_2, -t200, mul_add(t52, t203, t50 * t202));
-    let t210 = p.jaco_j2s6s200_joint_3_origin_y * t209;
-    let t211 = mul_add(
+    let t158 = jaco_j2s6s200_joint_1_dot * t157;
+    let t159 = mul_add(s_jaco_j2s6s200_joint_2, -t153, mul_add(t51, t152, t49 * t151));
+    let t160 = mul_add(c_jaco_j2s6s200_joint_2, -t153, mul_add(t52, t152, t50 * t151));
+    let t161 = p.jaco_j2s6s200_joint_3_origin_y * t160;
+    let t162 = mul_add(
+        0.0000000000048965888601467475,
+        t153,
+        mul_add(0.00000000000020682310711021444, t151, -t152),
+    );
+    let t163 = jaco_j2s6s200_joint_2_dot * t162;
+    let t164 = mul_add(s_jaco_j2s6s200_joint_2, -t157, mul_add(t51, t156, t49 * t155));
+    let t165 = mul_add(c_jaco_j2s6s200_joint_2, -t157, mul_add(t52, t156, t50 * t155));
+    let t166 = p.jaco_j2s6s200_joint_3_origin_y * t165;
+    let t167 = mul_add(
+        0.0000000000048965888601467475,
+        t157,
+        mul_add(0.00000000000020682310711021444, t155, -t156),
+    );
+    let t168 = jaco_j2s6s200_joint_2_dot * t167;
+    let t169 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t153,
+        p.jaco_j2s6s200_joint_2_origin_y * t152,
+    );
+    let t170 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t157,
+        p.jaco_j2s6s200_joint_2_origin_y * t156,
+    );
+    let t171 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t204,
-        mul_add(c_jaco_j2s6s200_joint_3, -t206, s_jaco_j2s6s200_joint_3 * t209),
+        t162,
+        mul_add(c_jaco_j2s6s200_joint_3, -t159, s_jaco_j2s6s200_joint_3 * t160),
     );
-    let t212 = mul_add(
+    let t172 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t204,
-        mul_add(c_jaco_j2s6s200_joint_3, t209, s_jaco_j2s6s200_joint_3 * t206),
+        -t162,
+        mul_add(c_jaco_j2s6s200_joint_3, t160, s_jaco_j2s6s200_joint_3 * t159),
     );
-    let t213 = mul_add(
-        0.00000000000020682310711021444,
-        t211,
-        mul_add(0.0000000000048965888601467475, t207, -t212),
+    let t173 = mul_add(-0.00000000000020682310711021444, t159, -t162);
+    let t174 = jaco_j2s6s200_joint_3_dot * t173;
+    let t175 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t167,
+        mul_add(c_jaco_j2s6s200_joint_3, -t164, s_jaco_j2s6s200_joint_3 * t165),
     );
-    let t214 = p.jaco_j2s6s200_joint_5_origin_z * t213;
-    let t215 = jaco_j2s6s200_joint_4_dot * t213;
-    let t216 = mul_add(s_jaco_j2s6s200_joint_4, -t207, mul_add(t65, t212, t63 * t211));
-    let t217 = mul_add(c_jaco_j2s6s200_joint_4, -t207, mul_add(t66, t212, t64 * t211));
-    let t218 = mul_add(
-        0.00000000000020682310711021444,
-        -t216,
-        mul_add(0.0000000000048965888601467475, t213, t217),
+    let t176 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t167,
+        mul_add(c_jaco_j2s6s200_joint_3, t165, s_jaco_j2s6s200_joint_3 * t164),
     );
-    let t219 = jaco_j2s6s200_joint_5_dot * t218;
-    let t220 = mul_add(c_jaco_j2s6s200_joint_5, t213, mul_add(t76, t217, t74 * t216));
-    let t221 = p.jaco_j2s6s200_joint_6_origin_y * t220;
-    let t222 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t213, mul_add(t75, t217, t73 * t216)),
-        mul_add(0.0000000000048965888601467475, t218, -t220),
+    let t177 = mul_add(-0.00000000000020682310711021444, t164, -t167);
+    let t178 = jaco_j2s6s200_joint_3_dot * t177;
+    let t179 = mul_add(s_jaco_j2s6s200_joint_4, -t173, mul_add(t65, t172, t63 * t171));
+    let t180 = mul_add(c_jaco_j2s6s200_joint_4, -t173, mul_add(t66, t172, t64 * t171));
+    let t181 = mul_add(
+        0.0000000000048965888601467475,
+        t173,
+        mul_add(0.00000000000020682310711021444, t171, -t172),
     );
-    let t223 = jaco_j2s6s200_joint_6_dot * t222;
-    let t224 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
-    let t225 = mul_add(t12, t20, t21 * t224);
-    let t226 = mul_add(t12, t22, t20 * t224);
-    let t227 = mul_add(c_ur5_elbow_joint, t225, s_ur5_elbow_joint * t226);
-    let t228 = p.ur5_wrist_1_joint_origin_z * t227;
-    let t229 = mul_add(s_ur5_elbow_joint, -t225, c_ur5_elbow_joint * t226);
-    let t230 = mul_add(t31, t227, t32 * t229);
-    let t231 = p.ur5_wrist_3_joint_origin_z * t230;
-    let t232 = ur5_wrist_2_joint_dot * t230;
-    let t233 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
-    let t234 = p.ur5_shoulder_lift_joint_origin_y * t233;
-    let t235 = p.ur5_wrist_2_joint_origin_y * t233;
-    let t236 = ur5_shoulder_lift_joint_dot * t233;
-    let t237 = ur5_elbow_joint_dot * t233;
-    let t238 = ur5_wrist_1_joint_dot * t233;
-    let t239 = mul_add(
-        s_ur5_wrist_2_joint,
-        -mul_add(t33, t227, t31 * t229),
-        c_ur5_wrist_2_joint * t233,
+    let t182 = p.jaco_j2s6s200_joint_5_origin_z * t181;
+    let t183 = jaco_j2s6s200_joint_4_dot * t181;
+    let t184 = mul_add(s_jaco_j2s6s200_joint_4, -t177, mul_add(t65, t176, t63 * t175));
+    let t185 = mul_add(c_jaco_j2s6s200_joint_4, -t177, mul_add(t66, t176, t64 * t175));
+    let t186 = mul_add(
+        0.0000000000048965888601467475,
+        t177,
+        mul_add(0.00000000000020682310711021444, t175, -t176),
     );
-    let t240 = ur5_wrist_3_joint_dot * t239;
-    let t241 = mul_add(p.ur5_mount_y, -t3, mul_add(t10, p.ur5_mount_z, t9 * p.ur5_mount_x));
-    let t242 = mul_add(t12, p.ur5_mount_z, mul_add(p.ur5_mount_y, t2, t11 * p.ur5_mount_x));
-    let t243 = mul_add(p.ur5_elbow_joint_origin_z, t160, p.ur5_elbow_joint_origin_y * t168);
-    let t244 = mul_add(p.ur5_elbow_joint_origin_z, t225, p.ur5_elbow_joint_origin_y * t233);
-    let t245 = mul_add(p.jaco_mount_y, -t3, mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x));
-    let t246 = mul_add(t12, p.jaco_mount_z, mul_add(p.jaco_mount_y, t2, t11 * p.jaco_mount_x));
+    let t187 = p.jaco_j2s6s200_joint_5_origin_z * t186;
+    let t188 = jaco_j2s6s200_joint_4_dot * t186;
+    let t189 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t173,
+        p.jaco_j2s6s200_joint_4_origin_y * t172,
+    );
+    let t190 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t177,
+        p.jaco_j2s6s200_joint_4_origin_y * t176,
+    );
+    let t191 = mul_add(c_jaco_j2s6s200_joint_5, t181, mul_add(t76, t180, t74 * t179));
+    let t192 = p.jaco_j2s6s200_joint_6_origin_y * t191;
+    let t193 = mul_add(
+        0.0000000000048965888601467475,
+        t181,
+        mul_add(-0.00000000000020682310711021444, t179, t180),
+    );
+    let t194 = jaco_j2s6s200_joint_5_dot * t193;
+    let t195 = mul_add(c_jaco_j2s6s200_joint_5, t186, mul_add(t76, t185, t74 * t184));
+    let t196 = p.jaco_j2s6s200_joint_6_origin_y * t195;
+    let t197 = mul_add(
+        0.0000000000048965888601467475,
+        t186,
+        mul_add(-0.00000000000020682310711021444, t184, t185),
+    );
+    let t198 = jaco_j2s6s200_joint_5_dot * t197;
+    let t199 = mul_add(
+        0.0000000000048965888601467475,
+        t193,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t181, mul_add(t75, t180, t73 * t179)),
+            -t191,
+        ),
+    );
+    let t200 = jaco_j2s6s200_joint_6_dot * t199;
+    let t201 = mul_add(
+        0.0000000000048965888601467475,
+        t197,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t186, mul_add(t75, t185, t73 * t184)),
+            -t195,
+        ),
+    );
+    let t202 = jaco_j2s6s200_joint_6_dot * t201;
+    let t203 = mul_add(t10, p.xarm_mount_z, t9 * p.xarm_mount_x);
+    let t204 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
+    let t205 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
+    let t206 = mul_add(c_xarm_joint1, -t3, -t9 * s_xarm_joint1);
+    let t207 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
+    let t208 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
+    let t209 = mul_add(
+        0.9999999999932537 * t10,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t206, c_xarm_joint2 * t205),
+    );
+    let t210 = mul_add(
+        0.9999999999932537 * t10,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t206, -s_xarm_joint2 * t205),
+    );
+    let t211 = p.xarm_joint3_origin_y * t210;
+    let t212 = mul_add(0.9999999999932537, t206, -0.000003673205103346574 * t10);
+    let t213 = xarm_joint2_dot * t212;
+    let t214 = mul_add(
+        0.9999999999932537 * t12,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t208, c_xarm_joint2 * t207),
+    );
+    let t215 = mul_add(
+        0.9999999999932537 * t12,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t208, -s_xarm_joint2 * t207),
+    );
+    let t216 = p.xarm_joint3_origin_y * t215;
+    let t217 = mul_add(0.9999999999932537, t208, -0.000003673205103346574 * t12);
+    let t218 = xarm_joint2_dot * t217;
+    let t219 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t212,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t210, c_xarm_joint3 * t209),
+    );
+    let t220 = p.xarm_joint4_origin_x * t219;
+    let t221 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t212,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t210, -s_xarm_joint3 * t209),
+    );
+    let t222 = mul_add(0.000003673205103346574, -t212, -0.9999999999932537 * t210);
+    let t223 = xarm_joint3_dot * t222;
+    let t224 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t217,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t215, c_xarm_joint3 * t214),
+    );
+    let t225 = p.xarm_joint4_origin_x * t224;
+    let t226 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t217,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t215, -s_xarm_joint3 * t214),
+    );
+    let t227 = mul_add(0.000003673205103346574, -t217, -0.9999999999932537 * t215);
+    let t228 = xarm_joint3_dot * t227;
+    let t229 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t222,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t221, c_xarm_joint4 * t219),
+    );
+    let t230 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t222,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t221, -s_xarm_joint4 * t219),
+    );
+    let t231 = mul_add(0.000003673205103346574, -t222, -0.9999999999932537 * t221);
+    let t232 = xarm_joint4_dot * t231;
+    let t233 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t227,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t226, c_xarm_joint4 * t224),
+    );
+    let t234 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t227,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t226, -s_xarm_joint4 * t224),
+    );
+    let t235 = mul_add(0.000003673205103346574, -t227, -0.9999999999932537 * t226);
+    let t236 = xarm_joint4_dot * t235;
+    let t237 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t231,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t230, c_xarm_joint5 * t229),
+    );
+    let t238 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t231,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t230, -s_xarm_joint5 * t229),
+    );
+    let t239 = mul_add(0.000003673205103346574, -t231, -0.9999999999932537 * t230);
+    let t240 = xarm_joint5_dot * t239;
+    let t241 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t235,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t234, c_xarm_joint5 * t233),
+    );
+    let t242 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t235,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t234, -s_xarm_joint5 * t233),
+    );
+    let t243 = mul_add(0.000003673205103346574, -t235, -0.9999999999932537 * t234);
+    let t244 = xarm_joint5_dot * t243;
+    let t245 = mul_add(p.xarm_joint5_origin_y, t230, p.xarm_joint5_origin_x * t229);
+    let t246 = mul_add(p.xarm_joint5_origin_y, t234, p.xarm_joint5_origin_x * t233);
     let t247 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t135,
-        p.jaco_j2s6s200_joint_2_origin_y * t138,
+        0.9999999999932537 * c_xarm_joint6,
+        t239,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t238, -s_xarm_joint6 * t237),
     );
-    let t248 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t200,
-        p.jaco_j2s6s200_joint_2_origin_y * t203,
-    );
-    let t249 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t142,
-        p.jaco_j2s6s200_joint_4_origin_y * t147,
-    );
+    let t248 = mul_add(0.000003673205103346574, -t239, -0.9999999999932537 * t238);
+    let t249 = xarm_joint6_dot * t248;
     let t250 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t207,
-        p.jaco_j2s6s200_joint_4_origin_y * t212,
+        0.9999999999932537 * c_xarm_joint6,
+        t243,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t242, -s_xarm_joint6 * t241),
     );
-    let t251 = mul_add(t10, p.xarm_mount_z, t9 * p.xarm_mount_x);
-    let t252 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
-    let t253 = mul_add(p.xarm_joint5_origin_y, t125, p.xarm_joint5_origin_x * t128);
-    let t254 = mul_add(p.xarm_joint5_origin_y, t190, p.xarm_joint5_origin_x * t193);
+    let t251 = mul_add(0.000003673205103346574, -t243, -0.9999999999932537 * t242);
+    let t252 = xarm_joint6_dot * t251;
+    let t253 = xarm_joint7_dot * mul_add(0.000003673205103346574, -t248, 0.9999999999932537 * t247);
+    let t254 = xarm_joint7_dot * mul_add(0.000003673205103346574, -t251, 0.9999999999932537 * t250);
     let t255 = mul_add(
         p.xarm_joint7_origin_y,
-        t133,
+        t247,
         p.xarm_joint7_origin_x * mul_add(
             0.9999999999932537 * s_xarm_joint6,
-            t126,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t129, c_xarm_joint6 * t132),
+            t239,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t238, c_xarm_joint6 * t237),
         ),
     );
     let t256 = mul_add(
         p.xarm_joint7_origin_y,
-        t198,
+        t250,
         p.xarm_joint7_origin_x * mul_add(
             0.9999999999932537 * s_xarm_joint6,
-            t191,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t194, c_xarm_joint6 * t197),
+            t243,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t242, c_xarm_joint6 * t241),
         ),
     );
     let t257 = pitch_dot * t2;
@@ -3482,9 +3506,9 @@ pub fn frame_bias_accelerations(
     let t270 = t12 * t269;
     let t271 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t258, -t0 * t6));
     let t272 = t10 * t271;
-    let t273 = mul_add(t242, -t266, t14 * t264);
-    let t274 = mul_add(t14, -t262, t241 * t266);
-    let t275 = mul_add(t241, -t264, t242 * t262);
+    let t273 = mul_add(t112, -t266, t14 * t264);
+    let t274 = mul_add(t14, -t262, t111 * t266);
+    let t275 = mul_add(t111, -t264, t112 * t262);
     let t276 = mul_add(p.ur5_shoulder_pan_joint_origin_z, -t268, t17 * t264);
     let t277 = mul_add(t17, -t262, p.ur5_shoulder_pan_joint_origin_z * t267);
     let t278 = mul_add(
@@ -3499,57 +3523,57 @@ pub fn frame_bias_accelerations(
     let t283 = t269 + mul_add(ur5_shoulder_pan_joint_dot, -t268, t264 * t279);
     let t284 = t271 + mul_add(t262, -t279, ur5_shoulder_pan_joint_dot * t267);
     let t285 = t259 + mul_add(ur5_shoulder_pan_joint_dot, -t265, ur5_shoulder_pan_joint_dot * t263);
-    let t286 = mul_add(t282, -t234, t281 * t19);
-    let t287 = mul_add(t280, -t19, t282 * t169);
-    let t288 = mul_add(t281, -t169, t280 * t234);
-    let t289 = t280 + t171;
-    let t290 = t281 + t236;
+    let t286 = mul_add(t282, -t122, t281 * t19);
+    let t287 = mul_add(t280, -t19, t282 * t115);
+    let t288 = mul_add(t281, -t115, t280 * t122);
+    let t289 = t280 + t117;
+    let t290 = t281 + t124;
     let t291 = t282 + t18;
-    let t292 = t283 + mul_add(t282, -t236, t281 * t18);
-    let t293 = t284 + mul_add(t280, -t18, t282 * t171);
-    let t294 = t285 + mul_add(t281, -t171, t280 * t236);
-    let t295 = mul_add(t244, -t291, t28 * t290);
-    let t296 = mul_add(t28, -t289, t243 * t291);
-    let t297 = mul_add(t243, -t290, t244 * t289);
-    let t298 = t289 + t172;
-    let t299 = t290 + t237;
+    let t292 = t283 + mul_add(t282, -t124, t281 * t18);
+    let t293 = t284 + mul_add(t280, -t18, t282 * t117);
+    let t294 = t285 + mul_add(t281, -t117, t280 * t124);
+    let t295 = mul_add(t138, -t291, t28 * t290);
+    let t296 = mul_add(t28, -t289, t137 * t291);
+    let t297 = mul_add(t137, -t290, t138 * t289);
+    let t298 = t289 + t118;
+    let t299 = t290 + t125;
     let t300 = t291 + t25;
-    let t301 = t292 + mul_add(t291, -t237, t290 * t25);
-    let t302 = t293 + mul_add(t289, -t25, t291 * t172);
-    let t303 = t294 + mul_add(t290, -t172, t289 * t237);
-    let t304 = mul_add(t300, -t228, t299 * t30);
-    let t305 = mul_add(t298, -t30, t300 * t163);
-    let t306 = mul_add(t299, -t163, t298 * t228);
-    let t307 = t298 + t173;
-    let t308 = t299 + t238;
+    let t301 = t292 + mul_add(t291, -t125, t290 * t25);
+    let t302 = t293 + mul_add(t289, -t25, t291 * t118);
+    let t303 = t294 + mul_add(t290, -t118, t289 * t125);
+    let t304 = mul_add(t300, -t136, t299 * t30);
+    let t305 = mul_add(t298, -t30, t300 * t133);
+    let t306 = mul_add(t299, -t133, t298 * t136);
+    let t307 = t298 + t119;
+    let t308 = t299 + t126;
     let t309 = t300 + t29;
-    let t310 = t301 + mul_add(t300, -t238, t299 * t29);
-    let t311 = t302 + mul_add(t298, -t29, t300 * t173);
-    let t312 = t303 + mul_add(t299, -t173, t298 * t238);
-    let t313 = mul_add(t309, -t235, t308 * t36);
-    let t314 = mul_add(t307, -t36, t309 * t170);
-    let t315 = mul_add(t308, -t170, t307 * t235);
-    let t316 = t307 + t167;
-    let t317 = t308 + t232;
+    let t310 = t301 + mul_add(t300, -t126, t299 * t29);
+    let t311 = t302 + mul_add(t298, -t29, t300 * t119);
+    let t312 = t303 + mul_add(t299, -t119, t298 * t126);
+    let t313 = mul_add(t309, -t123, t308 * t36);
+    let t314 = mul_add(t307, -t36, t309 * t116);
+    let t315 = mul_add(t308, -t116, t307 * t123);
+    let t316 = t307 + t141;
+    let t317 = t308 + t144;
     let t318 = t309 + t35;
-    let t319 = t310 + mul_add(t309, -t232, t308 * t35);
-    let t320 = t311 + mul_add(t307, -t35, t309 * t167);
-    let t321 = t312 + mul_add(t308, -t167, t307 * t232);
-    let t322 = mul_add(t318, -t231, t317 * t39);
-    let t323 = mul_add(t316, -t39, t318 * t166);
-    let t324 = mul_add(t317, -t166, t316 * t231);
-    let t325 = t316 + t175;
-    let t326 = t317 + t240;
+    let t319 = t310 + mul_add(t309, -t144, t308 * t35);
+    let t320 = t311 + mul_add(t307, -t35, t309 * t141);
+    let t321 = t312 + mul_add(t308, -t141, t307 * t144);
+    let t322 = mul_add(t318, -t143, t317 * t39);
+    let t323 = mul_add(t316, -t39, t318 * t140);
+    let t324 = mul_add(t317, -t140, t316 * t143);
+    let t325 = t316 + t146;
+    let t326 = t317 + t148;
     let t327 = t318 + t38;
-    let t328 = t319 + mul_add(t318, -t240, t317 * t38);
+    let t328 = t319 + mul_add(t318, -t148, t317 * t38);
     bias[0][3] = t328;
-    let t329 = t320 + mul_add(t316, -t38, t318 * t175);
+    let t329 = t320 + mul_add(t316, -t38, t318 * t146);
     bias[0][4] = t329;
-    let t330 = t321 + mul_add(t317, -t175, t316 * t240);
+    let t330 = t321 + mul_add(t317, -t146, t316 * t148);
     bias[0][5] = t330;
-    let t331 = mul_add(t246, -t266, t40 * t264);
-    let t332 = mul_add(t40, -t262, t245 * t266);
-    let t333 = mul_add(t245, -t264, t246 * t262);
+    let t331 = mul_add(t150, -t266, t40 * t264);
+    let t332 = mul_add(t40, -t262, t149 * t266);
+    let t333 = mul_add(t149, -t264, t150 * t262);
     let t334 = mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t268, t48 * t264);
     let t335 = mul_add(t48, -t262, p.jaco_j2s6s200_joint_1_origin_z * t267);
     let t336 = mul_add(
@@ -3557,63 +3581,63 @@ pub fn frame_bias_accelerations(
         -t265,
         p.jaco_j2s6s200_joint_1_origin_z * t263,
     );
-    let t337 = t262 + t136;
-    let t338 = t264 + t201;
+    let t337 = t262 + t154;
+    let t338 = t264 + t158;
     let t339 = t266 + t47;
-    let t340 = t269 + mul_add(t266, -t201, t264 * t47);
-    let t341 = t271 + mul_add(t262, -t47, t266 * t136);
-    let t342 = t259 + mul_add(t264, -t136, t262 * t201);
-    let t343 = mul_add(t248, -t339, t57 * t338);
-    let t344 = mul_add(t57, -t337, t247 * t339);
-    let t345 = mul_add(t247, -t338, t248 * t337);
-    let t346 = t337 + t140;
-    let t347 = t338 + t205;
+    let t340 = t269 + mul_add(t266, -t158, t264 * t47);
+    let t341 = t271 + mul_add(t262, -t47, t266 * t154);
+    let t342 = t259 + mul_add(t264, -t154, t262 * t158);
+    let t343 = mul_add(t170, -t339, t57 * t338);
+    let t344 = mul_add(t57, -t337, t169 * t339);
+    let t345 = mul_add(t169, -t338, t170 * t337);
+    let t346 = t337 + t163;
+    let t347 = t338 + t168;
     let t348 = t339 + t56;
-    let t349 = t340 + mul_add(t339, -t205, t338 * t56);
-    let t350 = t341 + mul_add(t337, -t56, t339 * t140);
-    let t351 = t342 + mul_add(t338, -t140, t337 * t205);
-    let t352 = mul_add(t348, -t210, t347 * t58);
-    let t353 = mul_add(t346, -t58, t348 * t145);
-    let t354 = mul_add(t347, -t145, t346 * t210);
-    let t355 = t346 + t143;
-    let t356 = t347 + t208;
+    let t349 = t340 + mul_add(t339, -t168, t338 * t56);
+    let t350 = t341 + mul_add(t337, -t56, t339 * t163);
+    let t351 = t342 + mul_add(t338, -t163, t337 * t168);
+    let t352 = mul_add(t348, -t166, t347 * t58);
+    let t353 = mul_add(t346, -t58, t348 * t161);
+    let t354 = mul_add(t347, -t161, t346 * t166);
+    let t355 = t346 + t174;
+    let t356 = t347 + t178;
     let t357 = t348 + t62;
-    let t358 = t349 + mul_add(t348, -t208, t347 * t62);
-    let t359 = t350 + mul_add(t346, -t62, t348 * t143);
-    let t360 = t351 + mul_add(t347, -t143, t346 * t208);
-    let t361 = mul_add(t250, -t357, t71 * t356);
-    let t362 = mul_add(t71, -t355, t249 * t357);
-    let t363 = mul_add(t249, -t356, t250 * t355);
-    let t364 = t355 + t150;
-    let t365 = t356 + t215;
+    let t358 = t349 + mul_add(t348, -t178, t347 * t62);
+    let t359 = t350 + mul_add(t346, -t62, t348 * t174);
+    let t360 = t351 + mul_add(t347, -t174, t346 * t178);
+    let t361 = mul_add(t190, -t357, t71 * t356);
+    let t362 = mul_add(t71, -t355, t189 * t357);
+    let t363 = mul_add(t189, -t356, t190 * t355);
+    let t364 = t355 + t183;
+    let t365 = t356 + t188;
     let t366 = t357 + t70;
-    let t367 = t358 + mul_add(t357, -t215, t356 * t70);
-    let t368 = t359 + mul_add(t355, -t70, t357 * t150);
-    let t369 = t360 + mul_add(t356, -t150, t355 * t215);
-    let t370 = mul_add(t366, -t214, t365 * t72);
-    let t371 = mul_add(t364, -t72, t366 * t149);
-    let t372 = mul_add(t365, -t149, t364 * t214);
-    let t373 = t364 + t154;
-    let t374 = t365 + t219;
+    let t367 = t358 + mul_add(t357, -t188, t356 * t70);
+    let t368 = t359 + mul_add(t355, -t70, t357 * t183);
+    let t369 = t360 + mul_add(t356, -t183, t355 * t188);
+    let t370 = mul_add(t366, -t187, t365 * t72);
+    let t371 = mul_add(t364, -t72, t366 * t182);
+    let t372 = mul_add(t365, -t182, t364 * t187);
+    let t373 = t364 + t194;
+    let t374 = t365 + t198;
     let t375 = t366 + t79;
-    let t376 = t367 + mul_add(t366, -t219, t365 * t79);
-    let t377 = t368 + mul_add(t364, -t79, t366 * t154);
-    let t378 = t369 + mul_add(t365, -t154, t364 * t219);
-    let t379 = mul_add(t375, -t221, t374 * t80);
-    let t380 = mul_add(t373, -t80, t375 * t156);
-    let t381 = mul_add(t374, -t156, t373 * t221);
-    let t382 = t373 + t158;
-    let t383 = t374 + t223;
+    let t376 = t367 + mul_add(t366, -t198, t365 * t79);
+    let t377 = t368 + mul_add(t364, -t79, t366 * t194);
+    let t378 = t369 + mul_add(t365, -t194, t364 * t198);
+    let t379 = mul_add(t375, -t196, t374 * t80);
+    let t380 = mul_add(t373, -t80, t375 * t192);
+    let t381 = mul_add(t374, -t192, t373 * t196);
+    let t382 = t373 + t200;
+    let t383 = t374 + t202;
     let t384 = t375 + t82;
-    let t385 = t376 + mul_add(t375, -t223, t374 * t82);
+    let t385 = t376 + mul_add(t375, -t202, t374 * t82);
     bias[1][3] = t385;
-    let t386 = t377 + mul_add(t373, -t82, t375 * t158);
+    let t386 = t377 + mul_add(t373, -t82, t375 * t200);
     bias[1][4] = t386;
-    let t387 = t378 + mul_add(t374, -t158, t373 * t223);
+    let t387 = t378 + mul_add(t374, -t200, t373 * t202);
     bias[1][5] = t387;
-    let t388 = mul_add(t252, -t266, t83 * t264);
-    let t389 = mul_add(t83, -t262, t251 * t266);
-    let t390 = mul_add(t251, -t264, t252 * t262);
+    let t388 = mul_add(t204, -t266, t83 * t264);
+    let t389 = mul_add(t83, -t262, t203 * t266);
+    let t390 = mul_add(t203, -t264, t204 * t262);
     let t391 = mul_add(p.xarm_joint1_origin_z, -t268, t86 * t264);
     let t392 = mul_add(t86, -t262, p.xarm_joint1_origin_z * t267);
     let t393 = mul_add(p.xarm_joint1_origin_z, -t265, p.xarm_joint1_origin_z * t263);
@@ -3621,147 +3645,147 @@ pub fn frame_bias_accelerations(
     let t395 = mul_add(t10, xarm_joint1_dot, t262);
     let t396 = mul_add(t12, xarm_joint1_dot, t264);
     let t397 = t266 + t394;
-    let t398 = t395 + t113;
-    let t399 = t396 + t178;
+    let t398 = t395 + t213;
+    let t399 = t396 + t218;
     let t400 = t397 + t90;
     let t401 = (t269 + mul_add(xarm_joint1_dot, -t268, t264 * t394))
-        + mul_add(t397, -t178, t396 * t90);
+        + mul_add(t397, -t218, t396 * t90);
     let t402 = (t271 + mul_add(t262, -t394, xarm_joint1_dot * t267))
-        + mul_add(t395, -t90, t397 * t113);
+        + mul_add(t395, -t90, t397 * t213);
     let t403 = (t259 + mul_add(xarm_joint1_dot, -t265, xarm_joint1_dot * t263))
-        + mul_add(t396, -t113, t395 * t178);
-    let t404 = mul_add(t400, -t181, t399 * t91);
-    let t405 = mul_add(t398, -t91, t400 * t116);
-    let t406 = mul_add(t399, -t116, t398 * t181);
-    let t407 = t398 + t118;
-    let t408 = t399 + t183;
+        + mul_add(t396, -t213, t395 * t218);
+    let t404 = mul_add(t400, -t216, t399 * t91);
+    let t405 = mul_add(t398, -t91, t400 * t211);
+    let t406 = mul_add(t399, -t211, t398 * t216);
+    let t407 = t398 + t223;
+    let t408 = t399 + t228;
     let t409 = t400 + t95;
-    let t410 = t401 + mul_add(t400, -t183, t399 * t95);
-    let t411 = t402 + mul_add(t398, -t95, t400 * t118);
-    let t412 = t403 + mul_add(t399, -t118, t398 * t183);
-    let t413 = mul_add(t409, -t189, t408 * t96);
-    let t414 = mul_add(t407, -t96, t409 * t124);
-    let t415 = mul_add(t408, -t124, t407 * t189);
-    let t416 = t407 + t122;
-    let t417 = t408 + t187;
+    let t410 = t401 + mul_add(t400, -t228, t399 * t95);
+    let t411 = t402 + mul_add(t398, -t95, t400 * t223);
+    let t412 = t403 + mul_add(t399, -t223, t398 * t228);
+    let t413 = mul_add(t409, -t225, t408 * t96);
+    let t414 = mul_add(t407, -t96, t409 * t220);
+    let t415 = mul_add(t408, -t220, t407 * t225);
+    let t416 = t407 + t232;
+    let t417 = t408 + t236;
     let t418 = t409 + t100;
-    let t419 = t410 + mul_add(t409, -t187, t408 * t100);
-    let t420 = t411 + mul_add(t407, -t100, t409 * t122);
-    let t421 = t412 + mul_add(t408, -t122, t407 * t187);
-    let t422 = mul_add(t254, -t418, t105 * t417);
-    let t423 = mul_add(t105, -t416, t253 * t418);
-    let t424 = mul_add(t253, -t417, t254 * t416);
-    let t425 = t416 + t127;
-    let t426 = t417 + t192;
+    let t419 = t410 + mul_add(t409, -t236, t408 * t100);
+    let t420 = t411 + mul_add(t407, -t100, t409 * t232);
+    let t421 = t412 + mul_add(t408, -t232, t407 * t236);
+    let t422 = mul_add(t246, -t418, t105 * t417);
+    let t423 = mul_add(t105, -t416, t245 * t418);
+    let t424 = mul_add(t245, -t417, t246 * t416);
+    let t425 = t416 + t240;
+    let t426 = t417 + t244;
     let t427 = t418 + t104;
-    let t428 = t425 + t131;
-    let t429 = t426 + t196;
+    let t428 = t425 + t249;
+    let t429 = t426 + t252;
     let t430 = t427 + t108;
-    let t431 = (t419 + mul_add(t418, -t192, t417 * t104)) + mul_add(t427, -t196, t426 * t108);
-    bias[2][3] = t431 + mul_add(t430, -t199, t429 * t109);
-    let t432 = (t420 + mul_add(t416, -t104, t418 * t127)) + mul_add(t425, -t108, t427 * t131);
-    bias[2][4] = t432 + mul_add(t428, -t109, t430 * t134);
-    let t433 = (t421 + mul_add(t417, -t127, t416 * t192)) + mul_add(t426, -t131, t425 * t196);
-    bias[2][5] = t433 + mul_add(t429, -t134, t428 * t199);
+    let t431 = (t419 + mul_add(t418, -t244, t417 * t104)) + mul_add(t427, -t252, t426 * t108);
+    bias[2][3] = t431 + mul_add(t430, -t254, t429 * t109);
+    let t432 = (t420 + mul_add(t416, -t104, t418 * t240)) + mul_add(t425, -t108, t427 * t249);
+    bias[2][4] = t432 + mul_add(t428, -t109, t430 * t253);
+    let t433 = (t421 + mul_add(t417, -t240, t416 * t244)) + mul_add(t426, -t249, t425 * t252);
+    bias[2][5] = t433 + mul_add(t429, -t253, t428 * t254);
     let t434 = mul_add(t256, -t430, t110 * t429);
     let t435 = mul_add(t110, -t428, t255 * t430);
-    bias[2][2] = (((((mul_add(t251, -t271, t252 * t269) + mul_add(t264, -t388, t262 * t389))
+    bias[2][2] = (((((mul_add(t203, -t271, t204 * t269) + mul_add(t264, -t388, t262 * t389))
                         + (mul_add(p.xarm_joint1_origin_z, -t272, p.xarm_joint1_origin_z * t270)
                                 + mul_add(t264, -t391, t262 * t392)))
-                    + (mul_add(t402, -t116, t401 * t181) + mul_add(t399, -t404, t398 * t405)))
-                + (mul_add(t411, -t124, t410 * t189) + mul_add(t408, -t413, t407 * t414)))
-            + (mul_add(t253, -t420, t254 * t419) + mul_add(t417, -t422, t416 * t423)))
+                    + (mul_add(t402, -t211, t401 * t216) + mul_add(t399, -t404, t398 * t405)))
+                + (mul_add(t411, -t220, t410 * t225) + mul_add(t408, -t413, t407 * t414)))
+            + (mul_add(t245, -t420, t246 * t419) + mul_add(t417, -t422, t416 * t423)))
         + (mul_add(t255, -t432, t256 * t431) + mul_add(t429, -t434, t428 * t435));
     let t436 = mul_add(t255, -t429, t256 * t428);
-    bias[2][0] = (((((mul_add(t252, -t259, t83 * t271) + mul_add(t266, -t389, t264 * t390))
+    bias[2][0] = (((((mul_add(t204, -t259, t83 * t271) + mul_add(t266, -t389, t264 * t390))
                         + (mul_add(p.xarm_joint1_origin_z, -t261, t86 * t271)
                                 + mul_add(t266, -t392, t264 * t393)))
-                    + (mul_add(t403, -t181, t402 * t91) + mul_add(t400, -t405, t399 * t406)))
-                + (mul_add(t412, -t189, t411 * t96) + mul_add(t409, -t414, t408 * t415)))
-            + (mul_add(t254, -t421, t105 * t420) + mul_add(t418, -t423, t417 * t424)))
+                    + (mul_add(t403, -t216, t402 * t91) + mul_add(t400, -t405, t399 * t406)))
+                + (mul_add(t412, -t225, t411 * t96) + mul_add(t409, -t414, t408 * t415)))
+            + (mul_add(t246, -t421, t105 * t420) + mul_add(t418, -t423, t417 * t424)))
         + (mul_add(t256, -t433, t110 * t432) + mul_add(t430, -t435, t429 * t436));
-    bias[2][1] = (((((mul_add(t83, -t269, t251 * t259) + mul_add(t262, -t390, t266 * t388))
+    bias[2][1] = (((((mul_add(t83, -t269, t203 * t259) + mul_add(t262, -t390, t266 * t388))
                         + (mul_add(t86, -t269, p.xarm_joint1_origin_z * t260)
                                 + mul_add(t262, -t393, t266 * t391)))
-                    + (mul_add(t401, -t91, t403 * t116) + mul_add(t398, -t406, t400 * t404)))
-                + (mul_add(t410, -t96, t412 * t124) + mul_add(t407, -t415, t409 * t413)))
-            + (mul_add(t105, -t419, t253 * t421) + mul_add(t416, -t424, t418 * t422)))
+                    + (mul_add(t401, -t91, t403 * t211) + mul_add(t398, -t406, t400 * t404)))
+                + (mul_add(t410, -t96, t412 * t220) + mul_add(t407, -t415, t409 * t413)))
+            + (mul_add(t105, -t419, t245 * t421) + mul_add(t416, -t424, t418 * t422)))
         + (mul_add(t110, -t431, t255 * t433) + mul_add(t428, -t436, t430 * t434));
     let t437 = t37 * p.ur5_tool_position_y;
-    let t438 = t174 * p.ur5_tool_position_y;
-    let t439 = t239 * p.ur5_tool_position_y;
+    let t438 = t145 * p.ur5_tool_position_y;
+    let t439 = t147 * p.ur5_tool_position_y;
     let t440 = mul_add(t327, -t439, t326 * t437);
     let t441 = mul_add(t325, -t437, t327 * t438);
-    bias[0][2] = (((((((mul_add(t241, -t271, t242 * t269) + mul_add(t264, -t273, t262 * t274))
+    bias[0][2] = (((((((mul_add(t111, -t271, t112 * t269) + mul_add(t264, -t273, t262 * t274))
                                 + (mul_add(
                                         p.ur5_shoulder_pan_joint_origin_z,
                                         -t272,
                                         p.ur5_shoulder_pan_joint_origin_z * t270,
                                     )
                                         + mul_add(t264, -t276, t262 * t277)))
-                            + (mul_add(t284, -t169, t283 * t234)
+                            + (mul_add(t284, -t115, t283 * t122)
                                     + mul_add(t281, -t286, t280 * t287)))
-                        + (mul_add(t243, -t293, t244 * t292) + mul_add(t290, -t295, t289 * t296)))
-                    + (mul_add(t302, -t163, t301 * t228) + mul_add(t299, -t304, t298 * t305)))
-                + (mul_add(t311, -t170, t310 * t235) + mul_add(t308, -t313, t307 * t314)))
-            + (mul_add(t320, -t166, t319 * t231) + mul_add(t317, -t322, t316 * t323)))
+                        + (mul_add(t137, -t293, t138 * t292) + mul_add(t290, -t295, t289 * t296)))
+                    + (mul_add(t302, -t133, t301 * t136) + mul_add(t299, -t304, t298 * t305)))
+                + (mul_add(t311, -t116, t310 * t123) + mul_add(t308, -t313, t307 * t314)))
+            + (mul_add(t320, -t140, t319 * t143) + mul_add(t317, -t322, t316 * t323)))
         + (mul_add(t329, -t438, t328 * t439) + mul_add(t326, -t440, t325 * t441));
     let t442 = mul_add(t326, -t438, t325 * t439);
-    bias[0][0] = (((((((mul_add(t242, -t259, t14 * t271) + mul_add(t266, -t274, t264 * t275))
+    bias[0][0] = (((((((mul_add(t112, -t259, t14 * t271) + mul_add(t266, -t274, t264 * t275))
                                 + (mul_add(p.ur5_shoulder_pan_joint_origin_z, -t261, t17 * t271)
                                         + mul_add(t266, -t277, t264 * t278)))
-                            + (mul_add(t285, -t234, t284 * t19) + mul_add(t282, -t287, t281 * t288)))
-                        + (mul_add(t244, -t294, t28 * t293) + mul_add(t291, -t296, t290 * t297)))
-                    + (mul_add(t303, -t228, t302 * t30) + mul_add(t300, -t305, t299 * t306)))
-                + (mul_add(t312, -t235, t311 * t36) + mul_add(t309, -t314, t308 * t315)))
-            + (mul_add(t321, -t231, t320 * t39) + mul_add(t318, -t323, t317 * t324)))
+                            + (mul_add(t285, -t122, t284 * t19) + mul_add(t282, -t287, t281 * t288)))
+                        + (mul_add(t138, -t294, t28 * t293) + mul_add(t291, -t296, t290 * t297)))
+                    + (mul_add(t303, -t136, t302 * t30) + mul_add(t300, -t305, t299 * t306)))
+                + (mul_add(t312, -t123, t311 * t36) + mul_add(t309, -t314, t308 * t315)))
+            + (mul_add(t321, -t143, t320 * t39) + mul_add(t318, -t323, t317 * t324)))
         + (mul_add(t330, -t439, t329 * t437) + mul_add(t327, -t441, t326 * t442));
-    bias[0][1] = (((((((mul_add(t14, -t269, t241 * t259) + mul_add(t262, -t275, t266 * t273))
+    bias[0][1] = (((((((mul_add(t14, -t269, t111 * t259) + mul_add(t262, -t275, t266 * t273))
                                 + (mul_add(t17, -t269, p.ur5_shoulder_pan_joint_origin_z * t260)
                                         + mul_add(t262, -t278, t266 * t276)))
-                            + (mul_add(t283, -t19, t285 * t169) + mul_add(t280, -t288, t282 * t286)))
-                        + (mul_add(t28, -t292, t243 * t294) + mul_add(t289, -t297, t291 * t295)))
-                    + (mul_add(t301, -t30, t303 * t163) + mul_add(t298, -t306, t300 * t304)))
-                + (mul_add(t310, -t36, t312 * t170) + mul_add(t307, -t315, t309 * t313)))
-            + (mul_add(t319, -t39, t321 * t166) + mul_add(t316, -t324, t318 * t322)))
+                            + (mul_add(t283, -t19, t285 * t115) + mul_add(t280, -t288, t282 * t286)))
+                        + (mul_add(t28, -t292, t137 * t294) + mul_add(t289, -t297, t291 * t295)))
+                    + (mul_add(t301, -t30, t303 * t133) + mul_add(t298, -t306, t300 * t304)))
+                + (mul_add(t310, -t36, t312 * t116) + mul_add(t307, -t315, t309 * t313)))
+            + (mul_add(t319, -t39, t321 * t140) + mul_add(t316, -t324, t318 * t322)))
         + (mul_add(t328, -t437, t330 * t438) + mul_add(t325, -t442, t327 * t440));
     let t443 = t81 * p.jaco_tool_position_z;
-    let t444 = t157 * p.jaco_tool_position_z;
-    let t445 = t222 * p.jaco_tool_position_z;
+    let t444 = t199 * p.jaco_tool_position_z;
+    let t445 = t201 * p.jaco_tool_position_z;
     let t446 = mul_add(t384, -t445, t383 * t443);
     let t447 = mul_add(t382, -t443, t384 * t444);
-    bias[1][2] = (((((((mul_add(t245, -t271, t246 * t269) + mul_add(t264, -t331, t262 * t332))
+    bias[1][2] = (((((((mul_add(t149, -t271, t150 * t269) + mul_add(t264, -t331, t262 * t332))
                                 + (mul_add(
                                         p.jaco_j2s6s200_joint_1_origin_z,
                                         -t272,
                                         p.jaco_j2s6s200_joint_1_origin_z * t270,
                                     )
                                         + mul_add(t264, -t334, t262 * t335)))
-                            + (mul_add(t247, -t341, t248 * t340)
+                            + (mul_add(t169, -t341, t170 * t340)
                                     + mul_add(t338, -t343, t337 * t344)))
-                        + (mul_add(t350, -t145, t349 * t210) + mul_add(t347, -t352, t346 * t353)))
-                    + (mul_add(t249, -t359, t250 * t358) + mul_add(t356, -t361, t355 * t362)))
-                + (mul_add(t368, -t149, t367 * t214) + mul_add(t365, -t370, t364 * t371)))
-            + (mul_add(t377, -t156, t376 * t221) + mul_add(t374, -t379, t373 * t380)))
+                        + (mul_add(t350, -t161, t349 * t166) + mul_add(t347, -t352, t346 * t353)))
+                    + (mul_add(t189, -t359, t190 * t358) + mul_add(t356, -t361, t355 * t362)))
+                + (mul_add(t368, -t182, t367 * t187) + mul_add(t365, -t370, t364 * t371)))
+            + (mul_add(t377, -t192, t376 * t196) + mul_add(t374, -t379, t373 * t380)))
         + (mul_add(t386, -t444, t385 * t445) + mul_add(t383, -t446, t382 * t447));
     let t448 = mul_add(t383, -t444, t382 * t445);
-    bias[1][0] = (((((((mul_add(t246, -t259, t40 * t271) + mul_add(t266, -t332, t264 * t333))
+    bias[1][0] = (((((((mul_add(t150, -t259, t40 * t271) + mul_add(t266, -t332, t264 * t333))
                                 + (mul_add(p.jaco_j2s6s200_joint_1_origin_z, -t261, t48 * t271)
                                         + mul_add(t266, -t335, t264 * t336)))
-                            + (mul_add(t248, -t342, t57 * t341) + mul_add(t339, -t344, t338 * t345)))
-                        + (mul_add(t351, -t210, t350 * t58) + mul_add(t348, -t353, t347 * t354)))
-                    + (mul_add(t250, -t360, t71 * t359) + mul_add(t357, -t362, t356 * t363)))
-                + (mul_add(t369, -t214, t368 * t72) + mul_add(t366, -t371, t365 * t372)))
-            + (mul_add(t378, -t221, t377 * t80) + mul_add(t375, -t380, t374 * t381)))
+                            + (mul_add(t170, -t342, t57 * t341) + mul_add(t339, -t344, t338 * t345)))
+                        + (mul_add(t351, -t166, t350 * t58) + mul_add(t348, -t353, t347 * t354)))
+                    + (mul_add(t190, -t360, t71 * t359) + mul_add(t357, -t362, t356 * t363)))
+                + (mul_add(t369, -t187, t368 * t72) + mul_add(t366, -t371, t365 * t372)))
+            + (mul_add(t378, -t196, t377 * t80) + mul_add(t375, -t380, t374 * t381)))
         + (mul_add(t387, -t445, t386 * t443) + mul_add(t384, -t447, t383 * t448));
-    bias[1][1] = (((((((mul_add(t40, -t269, t245 * t259) + mul_add(t262, -t333, t266 * t331))
+    bias[1][1] = (((((((mul_add(t40, -t269, t149 * t259) + mul_add(t262, -t333, t266 * t331))
                                 + (mul_add(t48, -t269, p.jaco_j2s6s200_joint_1_origin_z * t260)
                                         + mul_add(t262, -t336, t266 * t334)))
-                            + (mul_add(t57, -t340, t247 * t342) + mul_add(t337, -t345, t339 * t343)))
-                        + (mul_add(t349, -t58, t351 * t145) + mul_add(t346, -t354, t348 * t352)))
-                    + (mul_add(t71, -t358, t249 * t360) + mul_add(t355, -t363, t357 * t361)))
-                + (mul_add(t367, -t72, t369 * t149) + mul_add(t364, -t372, t366 * t370)))
-            + (mul_add(t376, -t80, t378 * t156) + mul_add(t373, -t381, t375 * t379)))
+                            + (mul_add(t57, -t340, t169 * t342) + mul_add(t337, -t345, t339 * t343)))
+                        + (mul_add(t349, -t58, t351 * t161) + mul_add(t346, -t354, t348 * t352)))
+                    + (mul_add(t71, -t358, t189 * t360) + mul_add(t355, -t363, t357 * t361)))
+                + (mul_add(t367, -t72, t369 * t182) + mul_add(t364, -t372, t366 * t370)))
+            + (mul_add(t376, -t80, t378 * t192) + mul_add(t373, -t381, t375 * t379)))
         + (mul_add(t385, -t443, t387 * t444) + mul_add(t382, -t448, t384 * t446));
 }
 
@@ -4525,455 +4549,455 @@ pub fn frame_kinematics(
     let t150 = mul_add(t145, p.xarm_joint7_origin_y, t144 * p.xarm_joint7_origin_x);
     let t151 = t143 + t150;
     position[2][2] = t151;
-    let t152 = mul_add(t11, -s_xarm_joint1, -c_xarm_joint1 * t2);
-    let t153 = mul_add(0.9999999999932537, t152, -0.000003673205103346574 * t12);
-    jacobian[2][3][19] = t153;
-    let t154 = xarm_joint2_dot * t153;
-    let t155 = mul_add(s_xarm_joint1, -t2, t11 * c_xarm_joint1);
-    let t156 = mul_add(
-        0.9999999999932537 * t12,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t152, -s_xarm_joint2 * t155),
-    );
-    let t157 = p.xarm_joint3_origin_y * t156;
-    let t158 = mul_add(0.9999999999932537, -t156, -0.000003673205103346574 * t153);
-    jacobian[2][3][20] = t158;
-    let t159 = xarm_joint3_dot * t158;
-    let t160 = mul_add(
-        0.9999999999932537 * t12,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t152, c_xarm_joint2 * t155),
-    );
-    let t161 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t153,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t156, -s_xarm_joint3 * t160),
-    );
-    let t162 = mul_add(0.9999999999932537, -t161, -0.000003673205103346574 * t158);
-    jacobian[2][3][21] = t162;
-    let t163 = xarm_joint4_dot * t162;
-    let t164 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t153,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t156, c_xarm_joint3 * t160),
-    );
-    let t165 = p.xarm_joint4_origin_x * t164;
-    let t166 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t158,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t161, -s_xarm_joint4 * t164),
-    );
-    let t167 = mul_add(0.9999999999932537, -t166, -0.000003673205103346574 * t162);
-    jacobian[2][3][22] = t167;
-    let t168 = xarm_joint5_dot * t167;
-    let t169 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t158,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t161, c_xarm_joint4 * t164),
-    );
-    let t170 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t162,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t166, -s_xarm_joint5 * t169),
-    );
-    let t171 = mul_add(0.9999999999932537, -t170, -0.000003673205103346574 * t167);
-    jacobian[2][3][23] = t171;
-    let t172 = xarm_joint6_dot * t171;
-    let t173 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t162,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t166, c_xarm_joint5 * t169),
-    );
-    let t174 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t167,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t170, -s_xarm_joint6 * t173),
-    );
-    let t175 = mul_add(0.9999999999932537, t174, -0.000003673205103346574 * t171);
-    rotation[2][0][2] = t175;
-    jacobian[2][3][24] = t175;
-    let t176 = xarm_joint7_dot * t175;
-    let t177 = mul_add(
-        0.9999999999932537 * s_xarm_joint6,
-        t167,
-        mul_add(0.000003673205103346574 * s_xarm_joint6, -t170, c_xarm_joint6 * t173),
-    );
-    rotation[2][0][0] = mul_add(
-        0.9999999999932537 * s_xarm_joint7,
-        -t171,
-        mul_add(0.000003673205103346574 * s_xarm_joint7, -t174, c_xarm_joint7 * t177),
-    );
-    rotation[2][0][1] = mul_add(
-        0.9999999999932537 * c_xarm_joint7,
-        -t171,
-        mul_add(0.000003673205103346574 * c_xarm_joint7, -t174, -s_xarm_joint7 * t177),
-    );
-    let t178 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t11,
-        mul_add(0.00000000000020682310711021444, t2, -t12),
-    );
-    jacobian[1][3][12] = t178;
-    let t179 = jaco_j2s6s200_joint_1_dot * t178;
-    let t180 = mul_add(
+    let t152 = mul_add(p.ur5_mount_y, -t2, mul_add(t12, p.ur5_mount_z, t11 * p.ur5_mount_x));
+    let t153 = mul_add(t14, p.ur5_mount_z, mul_add(p.ur5_mount_y, t3, t13 * p.ur5_mount_x));
+    let t154 = mul_add(s_ur5_shoulder_pan_joint, -t2, t11 * c_ur5_shoulder_pan_joint);
+    let t155 = mul_add(c_ur5_shoulder_pan_joint, -t2, -t11 * s_ur5_shoulder_pan_joint);
+    jacobian[0][3][7] = t155;
+    jacobian[0][3][8] = t155;
+    jacobian[0][3][9] = t155;
+    let t156 = p.ur5_shoulder_lift_joint_origin_y * t155;
+    let t157 = p.ur5_wrist_2_joint_origin_y * t155;
+    let t158 = ur5_shoulder_lift_joint_dot * t155;
+    let t159 = ur5_elbow_joint_dot * t155;
+    let t160 = ur5_wrist_1_joint_dot * t155;
+    let t161 = mul_add(s_ur5_shoulder_pan_joint, t3, t13 * c_ur5_shoulder_pan_joint);
+    let t162 = mul_add(t13, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t3);
+    jacobian[0][4][7] = t162;
+    jacobian[0][4][8] = t162;
+    jacobian[0][4][9] = t162;
+    let t163 = p.ur5_shoulder_lift_joint_origin_y * t162;
+    let t164 = p.ur5_wrist_2_joint_origin_y * t162;
+    let t165 = ur5_shoulder_lift_joint_dot * t162;
+    let t166 = ur5_elbow_joint_dot * t162;
+    let t167 = ur5_wrist_1_joint_dot * t162;
+    let t168 = (x + t152) + t19;
+    let t169 = (y + t153) + t20;
+    let t170 = mul_add(t12, t29, t27 * t154);
+    let t171 = mul_add(t12, t27, t28 * t154);
+    let t172 = mul_add(t14, t29, t27 * t161);
+    let t173 = mul_add(t14, t27, t28 * t161);
+    let t174 = t168 + t156;
+    let t175 = t169 + t163;
+    let t176 = mul_add(s_ur5_elbow_joint, -t171, c_ur5_elbow_joint * t170);
+    let t177 = mul_add(c_ur5_elbow_joint, t171, s_ur5_elbow_joint * t170);
+    let t178 = p.ur5_wrist_1_joint_origin_z * t177;
+    let t179 = mul_add(s_ur5_elbow_joint, -t173, c_ur5_elbow_joint * t172);
+    let t180 = mul_add(c_ur5_elbow_joint, t173, s_ur5_elbow_joint * t172);
+    let t181 = p.ur5_wrist_1_joint_origin_z * t180;
+    let t182 = mul_add(p.ur5_elbow_joint_origin_z, t171, p.ur5_elbow_joint_origin_y * t155);
+    let t183 = mul_add(p.ur5_elbow_joint_origin_z, t173, p.ur5_elbow_joint_origin_y * t162);
+    let t184 = t174 + t182;
+    let t185 = t175 + t183;
+    let t186 = mul_add(t42, t177, t40 * t176);
+    let t187 = mul_add(t40, t177, t41 * t176);
+    jacobian[0][3][10] = t187;
+    let t188 = p.ur5_wrist_3_joint_origin_z * t187;
+    let t189 = ur5_wrist_2_joint_dot * t187;
+    let t190 = mul_add(t42, t180, t40 * t179);
+    let t191 = mul_add(t40, t180, t41 * t179);
+    jacobian[0][4][10] = t191;
+    let t192 = p.ur5_wrist_3_joint_origin_z * t191;
+    let t193 = ur5_wrist_2_joint_dot * t191;
+    let t194 = t184 + t178;
+    let t195 = t185 + t181;
+    let t196 = mul_add(s_ur5_wrist_2_joint, t155, c_ur5_wrist_2_joint * t186);
+    rotation[0][0][0] = mul_add(s_ur5_wrist_3_joint, -t187, c_ur5_wrist_3_joint * t196);
+    let t197 = mul_add(s_ur5_wrist_2_joint, -t186, c_ur5_wrist_2_joint * t155);
+    jacobian[0][3][11] = t197;
+    let t198 = ur5_wrist_3_joint_dot * t197;
+    let t199 = mul_add(s_ur5_wrist_2_joint, t162, c_ur5_wrist_2_joint * t190);
+    rotation[0][1][0] = mul_add(s_ur5_wrist_3_joint, -t191, c_ur5_wrist_3_joint * t199);
+    let t200 = mul_add(s_ur5_wrist_2_joint, -t190, c_ur5_wrist_2_joint * t162);
+    jacobian[0][4][11] = t200;
+    let t201 = ur5_wrist_3_joint_dot * t200;
+    let t202 = t194 + t157;
+    let t203 = t195 + t164;
+    let t204 = mul_add(c_ur5_wrist_3_joint, t187, s_ur5_wrist_3_joint * t196);
+    rotation[0][0][1] = mul_add(0.0000000000048965888601467475, t197, -t204);
+    rotation[0][0][2] = mul_add(0.0000000000048965888601467475, t204, t197);
+    let t205 = mul_add(c_ur5_wrist_3_joint, t191, s_ur5_wrist_3_joint * t199);
+    rotation[0][1][1] = mul_add(0.0000000000048965888601467475, t200, -t205);
+    rotation[0][1][2] = mul_add(0.0000000000048965888601467475, t205, t200);
+    let t206 = t202 + t188;
+    let t207 = t203 + t192;
+    let t208 = mul_add(p.jaco_mount_y, -t2, mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x));
+    let t209 = mul_add(t14, p.jaco_mount_z, mul_add(p.jaco_mount_y, t3, t13 * p.jaco_mount_x));
+    let t210 = mul_add(
         0.00000000000020682310711021444 * t12,
         c_jaco_j2s6s200_joint_1,
         mul_add(t59, -t2, t11 * t58),
     );
-    let t181 = mul_add(
+    let t211 = mul_add(
         0.00000000000020682310711021444 * t12,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t60, -t2, t11 * t59),
     );
-    let t182 = mul_add(
-        0.00000000000020682310711021444,
-        t180,
-        mul_add(0.0000000000048965888601467475, t178, -t181),
-    );
-    jacobian[1][3][13] = t182;
-    let t183 = jaco_j2s6s200_joint_2_dot * t182;
-    let t184 = mul_add(s_jaco_j2s6s200_joint_2, -t178, mul_add(t69, t181, t67 * t180));
-    let t185 = mul_add(0.00000000000020682310711021444, -t184, -t182);
-    jacobian[1][3][14] = t185;
-    let t186 = jaco_j2s6s200_joint_3_dot * t185;
-    let t187 = mul_add(c_jaco_j2s6s200_joint_2, -t178, mul_add(t70, t181, t68 * t180));
-    let t188 = p.jaco_j2s6s200_joint_3_origin_y * t187;
-    let t189 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t182,
-        mul_add(c_jaco_j2s6s200_joint_3, -t184, s_jaco_j2s6s200_joint_3 * t187),
-    );
-    let t190 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t182,
-        mul_add(c_jaco_j2s6s200_joint_3, t187, s_jaco_j2s6s200_joint_3 * t184),
-    );
-    let t191 = mul_add(
-        0.00000000000020682310711021444,
-        t189,
-        mul_add(0.0000000000048965888601467475, t185, -t190),
-    );
-    jacobian[1][3][15] = t191;
-    let t192 = p.jaco_j2s6s200_joint_5_origin_z * t191;
-    let t193 = jaco_j2s6s200_joint_4_dot * t191;
-    let t194 = mul_add(s_jaco_j2s6s200_joint_4, -t185, mul_add(t85, t190, t83 * t189));
-    let t195 = mul_add(c_jaco_j2s6s200_joint_4, -t185, mul_add(t86, t190, t84 * t189));
-    let t196 = mul_add(
-        0.00000000000020682310711021444,
-        -t194,
-        mul_add(0.0000000000048965888601467475, t191, t195),
-    );
-    jacobian[1][3][16] = t196;
-    let t197 = jaco_j2s6s200_joint_5_dot * t196;
-    let t198 = mul_add(c_jaco_j2s6s200_joint_5, t191, mul_add(t97, t195, t95 * t194));
-    let t199 = p.jaco_j2s6s200_joint_6_origin_y * t198;
-    let t200 = mul_add(s_jaco_j2s6s200_joint_5, t191, mul_add(t96, t195, t94 * t194));
-    let t201 = mul_add(
-        0.00000000000020682310711021444,
-        t200,
-        mul_add(0.0000000000048965888601467475, t196, -t198),
-    );
-    jacobian[1][3][17] = t201;
-    let t202 = jaco_j2s6s200_joint_6_dot * t201;
-    let t203 = mul_add(c_jaco_j2s6s200_joint_6, -t196, mul_add(t107, t198, t105 * t200));
-    let t204 = mul_add(s_jaco_j2s6s200_joint_6, -t196, mul_add(t106, t198, t104 * t200));
-    rotation[1][0][0] = mul_add(0.0000000000048965888601467475, t204, -t201);
-    rotation[1][0][1] = mul_add(
-        0.00000000000020682310711021444,
-        -t204,
-        mul_add(-0.0000000000000000000000010127277222968137, t201, -t203),
-    );
-    rotation[1][0][2] = mul_add(
-        0.00000000000020682310711021444,
-        t203,
-        mul_add(-0.0000000000048965888601467475, t201, -t204),
-    );
-    let t205 = mul_add(s_ur5_shoulder_pan_joint, -t2, t11 * c_ur5_shoulder_pan_joint);
-    let t206 = mul_add(t12, t27, t28 * t205);
-    let t207 = mul_add(t12, t29, t27 * t205);
-    let t208 = mul_add(c_ur5_elbow_joint, t206, s_ur5_elbow_joint * t207);
-    let t209 = p.ur5_wrist_1_joint_origin_z * t208;
-    let t210 = mul_add(s_ur5_elbow_joint, -t206, c_ur5_elbow_joint * t207);
-    let t211 = mul_add(t40, t208, t41 * t210);
-    jacobian[0][3][10] = t211;
-    let t212 = p.ur5_wrist_3_joint_origin_z * t211;
-    let t213 = ur5_wrist_2_joint_dot * t211;
-    let t214 = mul_add(t42, t208, t40 * t210);
-    let t215 = mul_add(t11, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t2);
-    jacobian[0][3][7] = t215;
-    jacobian[0][3][8] = t215;
-    jacobian[0][3][9] = t215;
-    let t216 = p.ur5_shoulder_lift_joint_origin_y * t215;
-    let t217 = p.ur5_wrist_2_joint_origin_y * t215;
-    let t218 = ur5_shoulder_lift_joint_dot * t215;
-    let t219 = ur5_elbow_joint_dot * t215;
-    let t220 = ur5_wrist_1_joint_dot * t215;
-    let t221 = mul_add(s_ur5_wrist_2_joint, t215, c_ur5_wrist_2_joint * t214);
-    rotation[0][0][0] = mul_add(s_ur5_wrist_3_joint, -t211, c_ur5_wrist_3_joint * t221);
-    let t222 = mul_add(c_ur5_wrist_3_joint, t211, s_ur5_wrist_3_joint * t221);
-    let t223 = mul_add(s_ur5_wrist_2_joint, -t214, c_ur5_wrist_2_joint * t215);
-    rotation[0][0][1] = mul_add(0.0000000000048965888601467475, t223, -t222);
-    rotation[0][0][2] = mul_add(0.0000000000048965888601467475, t222, t223);
-    jacobian[0][3][11] = t223;
-    let t224 = ur5_wrist_3_joint_dot * t223;
-    let t225 = mul_add(t13, -s_xarm_joint1, c_xarm_joint1 * t3);
-    let t226 = mul_add(0.9999999999932537, t225, -0.000003673205103346574 * t14);
-    jacobian[2][4][19] = t226;
-    let t227 = xarm_joint2_dot * t226;
-    let t228 = mul_add(s_xarm_joint1, t3, t13 * c_xarm_joint1);
-    let t229 = mul_add(
-        0.9999999999932537 * t14,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t225, -s_xarm_joint2 * t228),
-    );
-    let t230 = p.xarm_joint3_origin_y * t229;
-    let t231 = mul_add(0.9999999999932537, -t229, -0.000003673205103346574 * t226);
-    jacobian[2][4][20] = t231;
-    let t232 = xarm_joint3_dot * t231;
-    let t233 = mul_add(
-        0.9999999999932537 * t14,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t225, c_xarm_joint2 * t228),
-    );
-    let t234 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t226,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t229, -s_xarm_joint3 * t233),
-    );
-    let t235 = mul_add(0.9999999999932537, -t234, -0.000003673205103346574 * t231);
-    jacobian[2][4][21] = t235;
-    let t236 = xarm_joint4_dot * t235;
-    let t237 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t226,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t229, c_xarm_joint3 * t233),
-    );
-    let t238 = p.xarm_joint4_origin_x * t237;
-    let t239 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t231,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t234, -s_xarm_joint4 * t237),
-    );
-    let t240 = mul_add(0.9999999999932537, -t239, -0.000003673205103346574 * t235);
-    jacobian[2][4][22] = t240;
-    let t241 = xarm_joint5_dot * t240;
-    let t242 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t231,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t234, c_xarm_joint4 * t237),
-    );
-    let t243 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t235,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t239, -s_xarm_joint5 * t242),
-    );
-    let t244 = mul_add(0.9999999999932537, -t243, -0.000003673205103346574 * t240);
-    jacobian[2][4][23] = t244;
-    let t245 = xarm_joint6_dot * t244;
-    let t246 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t235,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t239, c_xarm_joint5 * t242),
-    );
-    let t247 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t240,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t243, -s_xarm_joint6 * t246),
-    );
-    let t248 = mul_add(0.9999999999932537, t247, -0.000003673205103346574 * t244);
-    rotation[2][1][2] = t248;
-    jacobian[2][4][24] = t248;
-    let t249 = xarm_joint7_dot * t248;
-    let t250 = mul_add(
-        0.9999999999932537 * s_xarm_joint6,
-        t240,
-        mul_add(0.000003673205103346574 * s_xarm_joint6, -t243, c_xarm_joint6 * t246),
-    );
-    rotation[2][1][0] = mul_add(
-        0.9999999999932537 * s_xarm_joint7,
-        -t244,
-        mul_add(0.000003673205103346574 * s_xarm_joint7, -t247, c_xarm_joint7 * t250),
-    );
-    rotation[2][1][1] = mul_add(
-        0.9999999999932537 * c_xarm_joint7,
-        -t244,
-        mul_add(0.000003673205103346574 * c_xarm_joint7, -t247, -s_xarm_joint7 * t250),
-    );
-    let t251 = mul_add(
+    let t212 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t13,
-        mul_add(-0.00000000000020682310711021444, t7, -t14),
+        -t11,
+        mul_add(0.00000000000020682310711021444, t2, -t12),
     );
-    jacobian[1][4][12] = t251;
-    let t252 = jaco_j2s6s200_joint_1_dot * t251;
-    let t253 = mul_add(
+    jacobian[1][3][12] = t212;
+    let t213 = jaco_j2s6s200_joint_1_dot * t212;
+    let t214 = mul_add(
         0.00000000000020682310711021444 * t14,
         c_jaco_j2s6s200_joint_1,
         mul_add(t59, t3, t13 * t58),
     );
-    let t254 = mul_add(
+    let t215 = mul_add(
         0.00000000000020682310711021444 * t14,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t60, t3, t13 * t59),
     );
-    let t255 = mul_add(
-        0.00000000000020682310711021444,
-        t253,
-        mul_add(0.0000000000048965888601467475, t251, -t254),
+    let t216 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t13,
+        mul_add(-0.00000000000020682310711021444, t7, -t14),
     );
-    jacobian[1][4][13] = t255;
-    let t256 = jaco_j2s6s200_joint_2_dot * t255;
-    let t257 = mul_add(s_jaco_j2s6s200_joint_2, -t251, mul_add(t69, t254, t67 * t253));
-    let t258 = mul_add(0.00000000000020682310711021444, -t257, -t255);
-    jacobian[1][4][14] = t258;
-    let t259 = jaco_j2s6s200_joint_3_dot * t258;
-    let t260 = mul_add(c_jaco_j2s6s200_joint_2, -t251, mul_add(t70, t254, t68 * t253));
-    let t261 = p.jaco_j2s6s200_joint_3_origin_y * t260;
-    let t262 = mul_add(
+    jacobian[1][4][12] = t216;
+    let t217 = jaco_j2s6s200_joint_1_dot * t216;
+    let t218 = (x + t208) + t56;
+    let t219 = (y + t209) + t57;
+    let t220 = mul_add(s_jaco_j2s6s200_joint_2, -t212, mul_add(t69, t211, t67 * t210));
+    let t221 = mul_add(c_jaco_j2s6s200_joint_2, -t212, mul_add(t70, t211, t68 * t210));
+    let t222 = p.jaco_j2s6s200_joint_3_origin_y * t221;
+    let t223 = mul_add(
+        0.0000000000048965888601467475,
+        t212,
+        mul_add(0.00000000000020682310711021444, t210, -t211),
+    );
+    jacobian[1][3][13] = t223;
+    let t224 = jaco_j2s6s200_joint_2_dot * t223;
+    let t225 = mul_add(s_jaco_j2s6s200_joint_2, -t216, mul_add(t69, t215, t67 * t214));
+    let t226 = mul_add(c_jaco_j2s6s200_joint_2, -t216, mul_add(t70, t215, t68 * t214));
+    let t227 = p.jaco_j2s6s200_joint_3_origin_y * t226;
+    let t228 = mul_add(
+        0.0000000000048965888601467475,
+        t216,
+        mul_add(0.00000000000020682310711021444, t214, -t215),
+    );
+    jacobian[1][4][13] = t228;
+    let t229 = jaco_j2s6s200_joint_2_dot * t228;
+    let t230 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t212,
+        p.jaco_j2s6s200_joint_2_origin_y * t211,
+    );
+    let t231 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t216,
+        p.jaco_j2s6s200_joint_2_origin_y * t215,
+    );
+    let t232 = t218 + t230;
+    let t233 = t219 + t231;
+    let t234 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t255,
-        mul_add(c_jaco_j2s6s200_joint_3, -t257, s_jaco_j2s6s200_joint_3 * t260),
+        t223,
+        mul_add(c_jaco_j2s6s200_joint_3, -t220, s_jaco_j2s6s200_joint_3 * t221),
     );
-    let t263 = mul_add(
+    let t235 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t255,
-        mul_add(c_jaco_j2s6s200_joint_3, t260, s_jaco_j2s6s200_joint_3 * t257),
+        -t223,
+        mul_add(c_jaco_j2s6s200_joint_3, t221, s_jaco_j2s6s200_joint_3 * t220),
     );
-    let t264 = mul_add(
-        0.00000000000020682310711021444,
-        t262,
-        mul_add(0.0000000000048965888601467475, t258, -t263),
+    let t236 = mul_add(-0.00000000000020682310711021444, t220, -t223);
+    jacobian[1][3][14] = t236;
+    let t237 = jaco_j2s6s200_joint_3_dot * t236;
+    let t238 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t228,
+        mul_add(c_jaco_j2s6s200_joint_3, -t225, s_jaco_j2s6s200_joint_3 * t226),
     );
-    jacobian[1][4][15] = t264;
-    let t265 = p.jaco_j2s6s200_joint_5_origin_z * t264;
-    let t266 = jaco_j2s6s200_joint_4_dot * t264;
-    let t267 = mul_add(s_jaco_j2s6s200_joint_4, -t258, mul_add(t85, t263, t83 * t262));
-    let t268 = mul_add(c_jaco_j2s6s200_joint_4, -t258, mul_add(t86, t263, t84 * t262));
-    let t269 = mul_add(
-        0.00000000000020682310711021444,
-        -t267,
-        mul_add(0.0000000000048965888601467475, t264, t268),
+    let t239 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t228,
+        mul_add(c_jaco_j2s6s200_joint_3, t226, s_jaco_j2s6s200_joint_3 * t225),
     );
-    jacobian[1][4][16] = t269;
-    let t270 = jaco_j2s6s200_joint_5_dot * t269;
-    let t271 = mul_add(c_jaco_j2s6s200_joint_5, t264, mul_add(t97, t268, t95 * t267));
-    let t272 = p.jaco_j2s6s200_joint_6_origin_y * t271;
-    let t273 = mul_add(s_jaco_j2s6s200_joint_5, t264, mul_add(t96, t268, t94 * t267));
-    let t274 = mul_add(
-        0.00000000000020682310711021444,
-        t273,
-        mul_add(0.0000000000048965888601467475, t269, -t271),
+    let t240 = mul_add(-0.00000000000020682310711021444, t225, -t228);
+    jacobian[1][4][14] = t240;
+    let t241 = jaco_j2s6s200_joint_3_dot * t240;
+    let t242 = t232 + t222;
+    let t243 = t233 + t227;
+    let t244 = mul_add(s_jaco_j2s6s200_joint_4, -t236, mul_add(t85, t235, t83 * t234));
+    let t245 = mul_add(c_jaco_j2s6s200_joint_4, -t236, mul_add(t86, t235, t84 * t234));
+    let t246 = mul_add(
+        0.0000000000048965888601467475,
+        t236,
+        mul_add(0.00000000000020682310711021444, t234, -t235),
     );
-    jacobian[1][4][17] = t274;
-    let t275 = jaco_j2s6s200_joint_6_dot * t274;
-    let t276 = mul_add(c_jaco_j2s6s200_joint_6, -t269, mul_add(t107, t271, t105 * t273));
-    let t277 = mul_add(s_jaco_j2s6s200_joint_6, -t269, mul_add(t106, t271, t104 * t273));
-    rotation[1][1][0] = mul_add(0.0000000000048965888601467475, t277, -t274);
+    jacobian[1][3][15] = t246;
+    let t247 = p.jaco_j2s6s200_joint_5_origin_z * t246;
+    let t248 = jaco_j2s6s200_joint_4_dot * t246;
+    let t249 = mul_add(s_jaco_j2s6s200_joint_4, -t240, mul_add(t85, t239, t83 * t238));
+    let t250 = mul_add(c_jaco_j2s6s200_joint_4, -t240, mul_add(t86, t239, t84 * t238));
+    let t251 = mul_add(
+        0.0000000000048965888601467475,
+        t240,
+        mul_add(0.00000000000020682310711021444, t238, -t239),
+    );
+    jacobian[1][4][15] = t251;
+    let t252 = p.jaco_j2s6s200_joint_5_origin_z * t251;
+    let t253 = jaco_j2s6s200_joint_4_dot * t251;
+    let t254 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t236,
+        p.jaco_j2s6s200_joint_4_origin_y * t235,
+    );
+    let t255 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t240,
+        p.jaco_j2s6s200_joint_4_origin_y * t239,
+    );
+    let t256 = t242 + t254;
+    let t257 = t243 + t255;
+    let t258 = mul_add(s_jaco_j2s6s200_joint_5, t246, mul_add(t96, t245, t94 * t244));
+    let t259 = mul_add(c_jaco_j2s6s200_joint_5, t246, mul_add(t97, t245, t95 * t244));
+    let t260 = p.jaco_j2s6s200_joint_6_origin_y * t259;
+    let t261 = mul_add(
+        0.0000000000048965888601467475,
+        t246,
+        mul_add(-0.00000000000020682310711021444, t244, t245),
+    );
+    jacobian[1][3][16] = t261;
+    let t262 = jaco_j2s6s200_joint_5_dot * t261;
+    let t263 = mul_add(s_jaco_j2s6s200_joint_5, t251, mul_add(t96, t250, t94 * t249));
+    let t264 = mul_add(c_jaco_j2s6s200_joint_5, t251, mul_add(t97, t250, t95 * t249));
+    let t265 = p.jaco_j2s6s200_joint_6_origin_y * t264;
+    let t266 = mul_add(
+        0.0000000000048965888601467475,
+        t251,
+        mul_add(-0.00000000000020682310711021444, t249, t250),
+    );
+    jacobian[1][4][16] = t266;
+    let t267 = jaco_j2s6s200_joint_5_dot * t266;
+    let t268 = t256 + t247;
+    let t269 = t257 + t252;
+    let t270 = mul_add(s_jaco_j2s6s200_joint_6, -t261, mul_add(t106, t259, t104 * t258));
+    let t271 = mul_add(c_jaco_j2s6s200_joint_6, -t261, mul_add(t107, t259, t105 * t258));
+    let t272 = mul_add(
+        0.0000000000048965888601467475,
+        t261,
+        mul_add(0.00000000000020682310711021444, t258, -t259),
+    );
+    rotation[1][0][0] = mul_add(0.0000000000048965888601467475, t270, -t272);
+    rotation[1][0][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t272,
+        mul_add(-0.00000000000020682310711021444, t270, -t271),
+    );
+    rotation[1][0][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t272,
+        mul_add(0.00000000000020682310711021444, t271, -t270),
+    );
+    jacobian[1][3][17] = t272;
+    let t273 = jaco_j2s6s200_joint_6_dot * t272;
+    let t274 = mul_add(s_jaco_j2s6s200_joint_6, -t266, mul_add(t106, t264, t104 * t263));
+    let t275 = mul_add(c_jaco_j2s6s200_joint_6, -t266, mul_add(t107, t264, t105 * t263));
+    let t276 = mul_add(
+        0.0000000000048965888601467475,
+        t266,
+        mul_add(0.00000000000020682310711021444, t263, -t264),
+    );
+    rotation[1][1][0] = mul_add(0.0000000000048965888601467475, t274, -t276);
     rotation[1][1][1] = mul_add(
-        0.00000000000020682310711021444,
-        -t277,
-        mul_add(-0.0000000000000000000000010127277222968137, t274, -t276),
+        0.0000000000000000000000010127277222968137,
+        -t276,
+        mul_add(-0.00000000000020682310711021444, t274, -t275),
     );
     rotation[1][1][2] = mul_add(
-        0.00000000000020682310711021444,
-        t276,
-        mul_add(-0.0000000000048965888601467475, t274, -t277),
+        0.0000000000048965888601467475,
+        -t276,
+        mul_add(0.00000000000020682310711021444, t275, -t274),
     );
-    let t278 = mul_add(s_ur5_shoulder_pan_joint, t3, t13 * c_ur5_shoulder_pan_joint);
-    let t279 = mul_add(t14, t27, t28 * t278);
-    let t280 = mul_add(t14, t29, t27 * t278);
-    let t281 = mul_add(c_ur5_elbow_joint, t279, s_ur5_elbow_joint * t280);
-    let t282 = p.ur5_wrist_1_joint_origin_z * t281;
-    let t283 = mul_add(s_ur5_elbow_joint, -t279, c_ur5_elbow_joint * t280);
-    let t284 = mul_add(t40, t281, t41 * t283);
-    jacobian[0][4][10] = t284;
-    let t285 = p.ur5_wrist_3_joint_origin_z * t284;
-    let t286 = ur5_wrist_2_joint_dot * t284;
-    let t287 = mul_add(t42, t281, t40 * t283);
-    let t288 = mul_add(t13, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t3);
-    jacobian[0][4][7] = t288;
-    jacobian[0][4][8] = t288;
-    jacobian[0][4][9] = t288;
-    let t289 = p.ur5_shoulder_lift_joint_origin_y * t288;
-    let t290 = p.ur5_wrist_2_joint_origin_y * t288;
-    let t291 = ur5_shoulder_lift_joint_dot * t288;
-    let t292 = ur5_elbow_joint_dot * t288;
-    let t293 = ur5_wrist_1_joint_dot * t288;
-    let t294 = mul_add(s_ur5_wrist_2_joint, t288, c_ur5_wrist_2_joint * t287);
-    rotation[0][1][0] = mul_add(s_ur5_wrist_3_joint, -t284, c_ur5_wrist_3_joint * t294);
-    let t295 = mul_add(c_ur5_wrist_3_joint, t284, s_ur5_wrist_3_joint * t294);
-    let t296 = mul_add(s_ur5_wrist_2_joint, -t287, c_ur5_wrist_2_joint * t288);
-    rotation[0][1][1] = mul_add(0.0000000000048965888601467475, t296, -t295);
-    rotation[0][1][2] = mul_add(0.0000000000048965888601467475, t295, t296);
-    jacobian[0][4][11] = t296;
-    let t297 = ur5_wrist_3_joint_dot * t296;
-    let t298 = mul_add(p.ur5_mount_y, -t2, mul_add(t12, p.ur5_mount_z, t11 * p.ur5_mount_x));
-    let t299 = mul_add(t14, p.ur5_mount_z, mul_add(p.ur5_mount_y, t3, t13 * p.ur5_mount_x));
-    let t300 = (x + t298) + t19;
-    let t301 = (y + t299) + t20;
-    let t302 = t300 + t216;
-    let t303 = t301 + t289;
-    let t304 = mul_add(p.ur5_elbow_joint_origin_z, t206, p.ur5_elbow_joint_origin_y * t215);
-    let t305 = mul_add(p.ur5_elbow_joint_origin_z, t279, p.ur5_elbow_joint_origin_y * t288);
-    let t306 = t302 + t304;
-    let t307 = t303 + t305;
-    let t308 = t306 + t209;
-    let t309 = t307 + t282;
-    let t310 = t308 + t217;
-    let t311 = t309 + t290;
-    let t312 = t310 + t212;
-    let t313 = t311 + t285;
-    let t314 = mul_add(p.jaco_mount_y, -t2, mul_add(t12, p.jaco_mount_z, t11 * p.jaco_mount_x));
-    let t315 = mul_add(t14, p.jaco_mount_z, mul_add(p.jaco_mount_y, t3, t13 * p.jaco_mount_x));
-    let t316 = (x + t314) + t56;
-    let t317 = (y + t315) + t57;
-    let t318 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t178,
-        p.jaco_j2s6s200_joint_2_origin_y * t181,
+    jacobian[1][4][17] = t276;
+    let t277 = jaco_j2s6s200_joint_6_dot * t276;
+    let t278 = t268 + t260;
+    let t279 = t269 + t265;
+    let t280 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
+    let t281 = mul_add(t14, p.xarm_mount_z, t13 * p.xarm_mount_x);
+    let t282 = mul_add(s_xarm_joint1, -t2, t11 * c_xarm_joint1);
+    let t283 = mul_add(c_xarm_joint1, -t2, -t11 * s_xarm_joint1);
+    let t284 = mul_add(s_xarm_joint1, t3, t13 * c_xarm_joint1);
+    let t285 = mul_add(t13, -s_xarm_joint1, c_xarm_joint1 * t3);
+    let t286 = (x + t280) + t116;
+    let t287 = (y + t281) + t117;
+    let t288 = mul_add(
+        0.9999999999932537 * t12,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t283, c_xarm_joint2 * t282),
     );
-    let t319 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t251,
-        p.jaco_j2s6s200_joint_2_origin_y * t254,
+    let t289 = mul_add(
+        0.9999999999932537 * t12,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t283, -s_xarm_joint2 * t282),
     );
-    let t320 = t316 + t318;
-    let t321 = t317 + t319;
-    let t322 = t320 + t188;
-    let t323 = t321 + t261;
+    let t290 = p.xarm_joint3_origin_y * t289;
+    let t291 = mul_add(0.9999999999932537, t283, -0.000003673205103346574 * t12);
+    jacobian[2][3][19] = t291;
+    let t292 = xarm_joint2_dot * t291;
+    let t293 = mul_add(
+        0.9999999999932537 * t14,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t285, c_xarm_joint2 * t284),
+    );
+    let t294 = mul_add(
+        0.9999999999932537 * t14,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t285, -s_xarm_joint2 * t284),
+    );
+    let t295 = p.xarm_joint3_origin_y * t294;
+    let t296 = mul_add(0.9999999999932537, t285, -0.000003673205103346574 * t14);
+    jacobian[2][4][19] = t296;
+    let t297 = xarm_joint2_dot * t296;
+    let t298 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t291,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t289, c_xarm_joint3 * t288),
+    );
+    let t299 = p.xarm_joint4_origin_x * t298;
+    let t300 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t291,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t289, -s_xarm_joint3 * t288),
+    );
+    let t301 = mul_add(0.000003673205103346574, -t291, -0.9999999999932537 * t289);
+    jacobian[2][3][20] = t301;
+    let t302 = xarm_joint3_dot * t301;
+    let t303 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t296,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t294, c_xarm_joint3 * t293),
+    );
+    let t304 = p.xarm_joint4_origin_x * t303;
+    let t305 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t296,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t294, -s_xarm_joint3 * t293),
+    );
+    let t306 = mul_add(0.000003673205103346574, -t296, -0.9999999999932537 * t294);
+    jacobian[2][4][20] = t306;
+    let t307 = xarm_joint3_dot * t306;
+    let t308 = t286 + t290;
+    let t309 = t287 + t295;
+    let t310 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t301,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t300, c_xarm_joint4 * t298),
+    );
+    let t311 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t301,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t300, -s_xarm_joint4 * t298),
+    );
+    let t312 = mul_add(0.000003673205103346574, -t301, -0.9999999999932537 * t300);
+    jacobian[2][3][21] = t312;
+    let t313 = xarm_joint4_dot * t312;
+    let t314 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t306,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t305, c_xarm_joint4 * t303),
+    );
+    let t315 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t306,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t305, -s_xarm_joint4 * t303),
+    );
+    let t316 = mul_add(0.000003673205103346574, -t306, -0.9999999999932537 * t305);
+    jacobian[2][4][21] = t316;
+    let t317 = xarm_joint4_dot * t316;
+    let t318 = t308 + t299;
+    let t319 = t309 + t304;
+    let t320 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t312,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t311, c_xarm_joint5 * t310),
+    );
+    let t321 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t312,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t311, -s_xarm_joint5 * t310),
+    );
+    let t322 = mul_add(0.000003673205103346574, -t312, -0.9999999999932537 * t311);
+    jacobian[2][3][22] = t322;
+    let t323 = xarm_joint5_dot * t322;
     let t324 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t185,
-        p.jaco_j2s6s200_joint_4_origin_y * t190,
+        0.9999999999932537 * s_xarm_joint5,
+        t316,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t315, c_xarm_joint5 * t314),
     );
     let t325 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t258,
-        p.jaco_j2s6s200_joint_4_origin_y * t263,
+        0.9999999999932537 * c_xarm_joint5,
+        t316,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t315, -s_xarm_joint5 * t314),
     );
-    let t326 = t322 + t324;
-    let t327 = t323 + t325;
-    let t328 = t326 + t192;
-    let t329 = t327 + t265;
-    let t330 = t328 + t199;
-    let t331 = t329 + t272;
-    let t332 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
-    let t333 = mul_add(t14, p.xarm_mount_z, t13 * p.xarm_mount_x);
-    let t334 = (x + t332) + t116;
-    let t335 = (y + t333) + t117;
-    let t336 = t334 + t157;
-    let t337 = t335 + t230;
-    let t338 = t336 + t165;
-    let t339 = t337 + t238;
-    let t340 = mul_add(p.xarm_joint5_origin_y, t166, p.xarm_joint5_origin_x * t169);
-    let t341 = mul_add(p.xarm_joint5_origin_y, t239, p.xarm_joint5_origin_x * t242);
-    let t342 = t338 + t340;
-    let t343 = t339 + t341;
-    let t344 = mul_add(p.xarm_joint7_origin_y, t174, p.xarm_joint7_origin_x * t177);
-    let t345 = mul_add(p.xarm_joint7_origin_y, t247, p.xarm_joint7_origin_x * t250);
-    let t346 = t342 + t344;
+    let t326 = mul_add(0.000003673205103346574, -t316, -0.9999999999932537 * t315);
+    jacobian[2][4][22] = t326;
+    let t327 = xarm_joint5_dot * t326;
+    let t328 = mul_add(p.xarm_joint5_origin_y, t311, p.xarm_joint5_origin_x * t310);
+    let t329 = mul_add(p.xarm_joint5_origin_y, t315, p.xarm_joint5_origin_x * t314);
+    let t330 = t318 + t328;
+    let t331 = t319 + t329;
+    let t332 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t322,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t321, c_xarm_joint6 * t320),
+    );
+    let t333 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t322,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t321, -s_xarm_joint6 * t320),
+    );
+    let t334 = mul_add(0.000003673205103346574, -t322, -0.9999999999932537 * t321);
+    rotation[2][0][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t334,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t333, c_xarm_joint7 * t332),
+    );
+    rotation[2][0][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t334,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t333, -s_xarm_joint7 * t332),
+    );
+    jacobian[2][3][23] = t334;
+    let t335 = xarm_joint6_dot * t334;
+    let t336 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t326,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t325, c_xarm_joint6 * t324),
+    );
+    let t337 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t326,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t325, -s_xarm_joint6 * t324),
+    );
+    let t338 = mul_add(0.000003673205103346574, -t326, -0.9999999999932537 * t325);
+    rotation[2][1][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t338,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t337, c_xarm_joint7 * t336),
+    );
+    rotation[2][1][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t338,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t337, -s_xarm_joint7 * t336),
+    );
+    jacobian[2][4][23] = t338;
+    let t339 = xarm_joint6_dot * t338;
+    let t340 = mul_add(0.000003673205103346574, -t334, 0.9999999999932537 * t333);
+    rotation[2][0][2] = t340;
+    jacobian[2][3][24] = t340;
+    let t341 = xarm_joint7_dot * t340;
+    let t342 = mul_add(0.000003673205103346574, -t338, 0.9999999999932537 * t337);
+    rotation[2][1][2] = t342;
+    jacobian[2][4][24] = t342;
+    let t343 = xarm_joint7_dot * t342;
+    let t344 = mul_add(p.xarm_joint7_origin_y, t333, p.xarm_joint7_origin_x * t332);
+    let t345 = mul_add(p.xarm_joint7_origin_y, t337, p.xarm_joint7_origin_x * t336);
+    let t346 = t330 + t344;
     position[2][0] = t346;
-    let t347 = t343 + t345;
+    let t347 = t331 + t345;
     position[2][1] = t347;
     let t348 = pitch_dot * t3;
     let t349 = pitch_dot * t2;
@@ -4983,9 +5007,9 @@ pub fn frame_kinematics(
     let t353 = yaw_dot + t8;
     let t354 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t348, t1 * t8));
     let t355 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t349, -t0 * t8));
-    let t356 = mul_add(t299, -t353, t16 * t352);
-    let t357 = mul_add(t16, -t351, t298 * t353);
-    let t358 = mul_add(t298, -t352, t299 * t351);
+    let t356 = mul_add(t153, -t353, t16 * t352);
+    let t357 = mul_add(t16, -t351, t152 * t353);
+    let t358 = mul_add(t152, -t352, t153 * t351);
     let t359 = mul_add(t353, -t20, t23 * t352);
     let t360 = mul_add(t23, -t351, t353 * t19);
     let t361 = mul_add(t352, -t19, t351 * t20);
@@ -4996,117 +5020,117 @@ pub fn frame_kinematics(
     let t366 = t354 + mul_add(t353, -t18, t352 * t362);
     let t367 = t355 + mul_add(t351, -t362, t353 * t17);
     let t368 = t350 + mul_add(t352, -t17, t351 * t18);
-    let t369 = mul_add(t365, -t289, t364 * t26);
-    let t370 = mul_add(t363, -t26, t365 * t216);
-    let t371 = mul_add(t364, -t216, t363 * t289);
-    let t372 = t363 + t218;
-    let t373 = t364 + t291;
+    let t369 = mul_add(t365, -t163, t364 * t26);
+    let t370 = mul_add(t363, -t26, t365 * t156);
+    let t371 = mul_add(t364, -t156, t363 * t163);
+    let t372 = t363 + t158;
+    let t373 = t364 + t165;
     let t374 = t365 + t25;
-    let t375 = t366 + mul_add(t365, -t291, t364 * t25);
-    let t376 = t367 + mul_add(t363, -t25, t365 * t218);
-    let t377 = t368 + mul_add(t364, -t218, t363 * t291);
-    let t378 = mul_add(t305, -t374, t36 * t373);
-    let t379 = mul_add(t36, -t372, t304 * t374);
-    let t380 = mul_add(t304, -t373, t305 * t372);
-    let t381 = t372 + t219;
-    let t382 = t373 + t292;
+    let t375 = t366 + mul_add(t365, -t165, t364 * t25);
+    let t376 = t367 + mul_add(t363, -t25, t365 * t158);
+    let t377 = t368 + mul_add(t364, -t158, t363 * t165);
+    let t378 = mul_add(t183, -t374, t36 * t373);
+    let t379 = mul_add(t36, -t372, t182 * t374);
+    let t380 = mul_add(t182, -t373, t183 * t372);
+    let t381 = t372 + t159;
+    let t382 = t373 + t166;
     let t383 = t374 + t33;
-    let t384 = t375 + mul_add(t374, -t292, t373 * t33);
-    let t385 = t376 + mul_add(t372, -t33, t374 * t219);
-    let t386 = t377 + mul_add(t373, -t219, t372 * t292);
-    let t387 = mul_add(t383, -t282, t382 * t39);
-    let t388 = mul_add(t381, -t39, t383 * t209);
-    let t389 = mul_add(t382, -t209, t381 * t282);
-    let t390 = t381 + t220;
-    let t391 = t382 + t293;
+    let t384 = t375 + mul_add(t374, -t166, t373 * t33);
+    let t385 = t376 + mul_add(t372, -t33, t374 * t159);
+    let t386 = t377 + mul_add(t373, -t159, t372 * t166);
+    let t387 = mul_add(t383, -t181, t382 * t39);
+    let t388 = mul_add(t381, -t39, t383 * t178);
+    let t389 = mul_add(t382, -t178, t381 * t181);
+    let t390 = t381 + t160;
+    let t391 = t382 + t167;
     let t392 = t383 + t38;
-    let t393 = t384 + mul_add(t383, -t293, t382 * t38);
-    let t394 = t385 + mul_add(t381, -t38, t383 * t220);
-    let t395 = t386 + mul_add(t382, -t220, t381 * t293);
-    let t396 = mul_add(t392, -t290, t391 * t47);
-    let t397 = mul_add(t390, -t47, t392 * t217);
-    let t398 = mul_add(t391, -t217, t390 * t290);
-    let t399 = t390 + t213;
-    let t400 = t391 + t286;
+    let t393 = t384 + mul_add(t383, -t167, t382 * t38);
+    let t394 = t385 + mul_add(t381, -t38, t383 * t160);
+    let t395 = t386 + mul_add(t382, -t160, t381 * t167);
+    let t396 = mul_add(t392, -t164, t391 * t47);
+    let t397 = mul_add(t390, -t47, t392 * t157);
+    let t398 = mul_add(t391, -t157, t390 * t164);
+    let t399 = t390 + t189;
+    let t400 = t391 + t193;
     let t401 = t392 + t46;
-    let t402 = t393 + mul_add(t392, -t286, t391 * t46);
-    let t403 = t394 + mul_add(t390, -t46, t392 * t213);
-    let t404 = t395 + mul_add(t391, -t213, t390 * t286);
-    let t405 = mul_add(t401, -t285, t400 * t52);
-    let t406 = mul_add(t399, -t52, t401 * t212);
-    let t407 = mul_add(t400, -t212, t399 * t285);
-    let t408 = t399 + t224;
-    let t409 = t400 + t297;
+    let t402 = t393 + mul_add(t392, -t193, t391 * t46);
+    let t403 = t394 + mul_add(t390, -t46, t392 * t189);
+    let t404 = t395 + mul_add(t391, -t189, t390 * t193);
+    let t405 = mul_add(t401, -t192, t400 * t52);
+    let t406 = mul_add(t399, -t52, t401 * t188);
+    let t407 = mul_add(t400, -t188, t399 * t192);
+    let t408 = t399 + t198;
+    let t409 = t400 + t201;
     let t410 = t401 + t51;
-    let t411 = t402 + mul_add(t401, -t297, t400 * t51);
+    let t411 = t402 + mul_add(t401, -t201, t400 * t51);
     bias[0][3] = t411;
-    let t412 = t403 + mul_add(t399, -t51, t401 * t224);
+    let t412 = t403 + mul_add(t399, -t51, t401 * t198);
     bias[0][4] = t412;
-    let t413 = t404 + mul_add(t400, -t224, t399 * t297);
+    let t413 = t404 + mul_add(t400, -t198, t399 * t201);
     bias[0][5] = t413;
-    let t414 = mul_add(t315, -t353, t55 * t352);
-    let t415 = mul_add(t55, -t351, t314 * t353);
-    let t416 = mul_add(t314, -t352, t315 * t351);
+    let t414 = mul_add(t209, -t353, t55 * t352);
+    let t415 = mul_add(t55, -t351, t208 * t353);
+    let t416 = mul_add(t208, -t352, t209 * t351);
     let t417 = mul_add(t353, -t57, t65 * t352);
     let t418 = mul_add(t65, -t351, t353 * t56);
     let t419 = mul_add(t352, -t56, t351 * t57);
-    let t420 = t351 + t179;
-    let t421 = t352 + t252;
+    let t420 = t351 + t213;
+    let t421 = t352 + t217;
     let t422 = t353 + t64;
-    let t423 = t354 + mul_add(t353, -t252, t352 * t64);
-    let t424 = t355 + mul_add(t351, -t64, t353 * t179);
-    let t425 = t350 + mul_add(t352, -t179, t351 * t252);
-    let t426 = mul_add(t319, -t422, t75 * t421);
-    let t427 = mul_add(t75, -t420, t318 * t422);
-    let t428 = mul_add(t318, -t421, t319 * t420);
-    let t429 = t420 + t183;
-    let t430 = t421 + t256;
+    let t423 = t354 + mul_add(t353, -t217, t352 * t64);
+    let t424 = t355 + mul_add(t351, -t64, t353 * t213);
+    let t425 = t350 + mul_add(t352, -t213, t351 * t217);
+    let t426 = mul_add(t231, -t422, t75 * t421);
+    let t427 = mul_add(t75, -t420, t230 * t422);
+    let t428 = mul_add(t230, -t421, t231 * t420);
+    let t429 = t420 + t224;
+    let t430 = t421 + t229;
     let t431 = t422 + t74;
-    let t432 = t423 + mul_add(t422, -t256, t421 * t74);
-    let t433 = t424 + mul_add(t420, -t74, t422 * t183);
-    let t434 = t425 + mul_add(t421, -t183, t420 * t256);
-    let t435 = mul_add(t431, -t261, t430 * t77);
-    let t436 = mul_add(t429, -t77, t431 * t188);
-    let t437 = mul_add(t430, -t188, t429 * t261);
-    let t438 = t429 + t186;
-    let t439 = t430 + t259;
+    let t432 = t423 + mul_add(t422, -t229, t421 * t74);
+    let t433 = t424 + mul_add(t420, -t74, t422 * t224);
+    let t434 = t425 + mul_add(t421, -t224, t420 * t229);
+    let t435 = mul_add(t431, -t227, t430 * t77);
+    let t436 = mul_add(t429, -t77, t431 * t222);
+    let t437 = mul_add(t430, -t222, t429 * t227);
+    let t438 = t429 + t237;
+    let t439 = t430 + t241;
     let t440 = t431 + t81;
-    let t441 = t432 + mul_add(t431, -t259, t430 * t81);
-    let t442 = t433 + mul_add(t429, -t81, t431 * t186);
-    let t443 = t434 + mul_add(t430, -t186, t429 * t259);
-    let t444 = mul_add(t325, -t440, t91 * t439);
-    let t445 = mul_add(t91, -t438, t324 * t440);
-    let t446 = mul_add(t324, -t439, t325 * t438);
-    let t447 = t438 + t193;
-    let t448 = t439 + t266;
+    let t441 = t432 + mul_add(t431, -t241, t430 * t81);
+    let t442 = t433 + mul_add(t429, -t81, t431 * t237);
+    let t443 = t434 + mul_add(t430, -t237, t429 * t241);
+    let t444 = mul_add(t255, -t440, t91 * t439);
+    let t445 = mul_add(t91, -t438, t254 * t440);
+    let t446 = mul_add(t254, -t439, t255 * t438);
+    let t447 = t438 + t248;
+    let t448 = t439 + t253;
     let t449 = t440 + t90;
-    let t450 = t441 + mul_add(t440, -t266, t439 * t90);
-    let t451 = t442 + mul_add(t438, -t90, t440 * t193);
-    let t452 = t443 + mul_add(t439, -t193, t438 * t266);
-    let t453 = mul_add(t449, -t265, t448 * t93);
-    let t454 = mul_add(t447, -t93, t449 * t192);
-    let t455 = mul_add(t448, -t192, t447 * t265);
-    let t456 = t447 + t197;
-    let t457 = t448 + t270;
+    let t450 = t441 + mul_add(t440, -t253, t439 * t90);
+    let t451 = t442 + mul_add(t438, -t90, t440 * t248);
+    let t452 = t443 + mul_add(t439, -t248, t438 * t253);
+    let t453 = mul_add(t449, -t252, t448 * t93);
+    let t454 = mul_add(t447, -t93, t449 * t247);
+    let t455 = mul_add(t448, -t247, t447 * t252);
+    let t456 = t447 + t262;
+    let t457 = t448 + t267;
     let t458 = t449 + t101;
-    let t459 = t450 + mul_add(t449, -t270, t448 * t101);
-    let t460 = t451 + mul_add(t447, -t101, t449 * t197);
-    let t461 = t452 + mul_add(t448, -t197, t447 * t270);
-    let t462 = mul_add(t458, -t272, t457 * t103);
-    let t463 = mul_add(t456, -t103, t458 * t199);
-    let t464 = mul_add(t457, -t199, t456 * t272);
-    let t465 = t456 + t202;
-    let t466 = t457 + t275;
+    let t459 = t450 + mul_add(t449, -t267, t448 * t101);
+    let t460 = t451 + mul_add(t447, -t101, t449 * t262);
+    let t461 = t452 + mul_add(t448, -t262, t447 * t267);
+    let t462 = mul_add(t458, -t265, t457 * t103);
+    let t463 = mul_add(t456, -t103, t458 * t260);
+    let t464 = mul_add(t457, -t260, t456 * t265);
+    let t465 = t456 + t273;
+    let t466 = t457 + t277;
     let t467 = t458 + t111;
-    let t468 = t459 + mul_add(t458, -t275, t457 * t111);
+    let t468 = t459 + mul_add(t458, -t277, t457 * t111);
     bias[1][3] = t468;
-    let t469 = t460 + mul_add(t456, -t111, t458 * t202);
+    let t469 = t460 + mul_add(t456, -t111, t458 * t273);
     bias[1][4] = t469;
-    let t470 = t461 + mul_add(t457, -t202, t456 * t275);
+    let t470 = t461 + mul_add(t457, -t273, t456 * t277);
     bias[1][5] = t470;
-    let t471 = mul_add(t333, -t353, t113 * t352);
-    let t472 = mul_add(t113, -t351, t332 * t353);
-    let t473 = mul_add(t332, -t352, t333 * t351);
+    let t471 = mul_add(t281, -t353, t113 * t352);
+    let t472 = mul_add(t113, -t351, t280 * t353);
+    let t473 = mul_add(t280, -t352, t281 * t351);
     let t474 = mul_add(t353, -t117, t120 * t352);
     let t475 = mul_add(t120, -t351, t353 * t116);
     let t476 = mul_add(t352, -t116, t351 * t117);
@@ -5114,138 +5138,138 @@ pub fn frame_kinematics(
     let t478 = t351 + t114;
     let t479 = t352 + t115;
     let t480 = t353 + t477;
-    let t481 = t478 + t154;
-    let t482 = t479 + t227;
+    let t481 = t478 + t292;
+    let t482 = t479 + t297;
     let t483 = t480 + t125;
-    let t484 = (t354 + mul_add(t353, -t115, t352 * t477)) + mul_add(t480, -t227, t479 * t125);
-    let t485 = (t355 + mul_add(t351, -t477, t353 * t114)) + mul_add(t478, -t125, t480 * t154);
-    let t486 = (t350 + mul_add(t352, -t114, t351 * t115)) + mul_add(t479, -t154, t478 * t227);
-    let t487 = mul_add(t483, -t230, t482 * t126);
-    let t488 = mul_add(t481, -t126, t483 * t157);
-    let t489 = mul_add(t482, -t157, t481 * t230);
-    let t490 = t481 + t159;
-    let t491 = t482 + t232;
+    let t484 = (t354 + mul_add(t353, -t115, t352 * t477)) + mul_add(t480, -t297, t479 * t125);
+    let t485 = (t355 + mul_add(t351, -t477, t353 * t114)) + mul_add(t478, -t125, t480 * t292);
+    let t486 = (t350 + mul_add(t352, -t114, t351 * t115)) + mul_add(t479, -t292, t478 * t297);
+    let t487 = mul_add(t483, -t295, t482 * t126);
+    let t488 = mul_add(t481, -t126, t483 * t290);
+    let t489 = mul_add(t482, -t290, t481 * t295);
+    let t490 = t481 + t302;
+    let t491 = t482 + t307;
     let t492 = t483 + t130;
-    let t493 = t484 + mul_add(t483, -t232, t482 * t130);
-    let t494 = t485 + mul_add(t481, -t130, t483 * t159);
-    let t495 = t486 + mul_add(t482, -t159, t481 * t232);
-    let t496 = mul_add(t492, -t238, t491 * t132);
-    let t497 = mul_add(t490, -t132, t492 * t165);
-    let t498 = mul_add(t491, -t165, t490 * t238);
-    let t499 = t490 + t163;
-    let t500 = t491 + t236;
+    let t493 = t484 + mul_add(t483, -t307, t482 * t130);
+    let t494 = t485 + mul_add(t481, -t130, t483 * t302);
+    let t495 = t486 + mul_add(t482, -t302, t481 * t307);
+    let t496 = mul_add(t492, -t304, t491 * t132);
+    let t497 = mul_add(t490, -t132, t492 * t299);
+    let t498 = mul_add(t491, -t299, t490 * t304);
+    let t499 = t490 + t313;
+    let t500 = t491 + t317;
     let t501 = t492 + t136;
-    let t502 = t493 + mul_add(t492, -t236, t491 * t136);
-    let t503 = t494 + mul_add(t490, -t136, t492 * t163);
-    let t504 = t495 + mul_add(t491, -t163, t490 * t236);
-    let t505 = mul_add(t341, -t501, t142 * t500);
-    let t506 = mul_add(t142, -t499, t340 * t501);
-    let t507 = mul_add(t340, -t500, t341 * t499);
-    let t508 = t499 + t168;
-    let t509 = t500 + t241;
+    let t502 = t493 + mul_add(t492, -t317, t491 * t136);
+    let t503 = t494 + mul_add(t490, -t136, t492 * t313);
+    let t504 = t495 + mul_add(t491, -t313, t490 * t317);
+    let t505 = mul_add(t329, -t501, t142 * t500);
+    let t506 = mul_add(t142, -t499, t328 * t501);
+    let t507 = mul_add(t328, -t500, t329 * t499);
+    let t508 = t499 + t323;
+    let t509 = t500 + t327;
     let t510 = t501 + t141;
-    let t511 = t508 + t172;
-    let t512 = t509 + t245;
+    let t511 = t508 + t335;
+    let t512 = t509 + t339;
     let t513 = t510 + t147;
-    let t514 = (t502 + mul_add(t501, -t241, t500 * t141)) + mul_add(t510, -t245, t509 * t147);
-    bias[2][3] = t514 + mul_add(t513, -t249, t512 * t149);
-    let t515 = (t503 + mul_add(t499, -t141, t501 * t168)) + mul_add(t508, -t147, t510 * t172);
-    bias[2][4] = t515 + mul_add(t511, -t149, t513 * t176);
-    let t516 = (t504 + mul_add(t500, -t168, t499 * t241)) + mul_add(t509, -t172, t508 * t245);
-    bias[2][5] = t516 + mul_add(t512, -t176, t511 * t249);
+    let t514 = (t502 + mul_add(t501, -t327, t500 * t141)) + mul_add(t510, -t339, t509 * t147);
+    bias[2][3] = t514 + mul_add(t513, -t343, t512 * t149);
+    let t515 = (t503 + mul_add(t499, -t141, t501 * t323)) + mul_add(t508, -t147, t510 * t335);
+    bias[2][4] = t515 + mul_add(t511, -t149, t513 * t341);
+    let t516 = (t504 + mul_add(t500, -t323, t499 * t327)) + mul_add(t509, -t335, t508 * t339);
+    bias[2][5] = t516 + mul_add(t512, -t341, t511 * t343);
     let t517 = mul_add(t345, -t513, t150 * t512);
     let t518 = mul_add(t150, -t511, t344 * t513);
-    bias[2][2] = (((((mul_add(t332, -t355, t333 * t354) + mul_add(t352, -t471, t351 * t472))
+    bias[2][2] = (((((mul_add(t280, -t355, t281 * t354) + mul_add(t352, -t471, t351 * t472))
                         + (mul_add(t355, -t116, t354 * t117) + mul_add(t352, -t474, t351 * t475)))
-                    + (mul_add(t485, -t157, t484 * t230) + mul_add(t482, -t487, t481 * t488)))
-                + (mul_add(t494, -t165, t493 * t238) + mul_add(t491, -t496, t490 * t497)))
-            + (mul_add(t340, -t503, t341 * t502) + mul_add(t500, -t505, t499 * t506)))
+                    + (mul_add(t485, -t290, t484 * t295) + mul_add(t482, -t487, t481 * t488)))
+                + (mul_add(t494, -t299, t493 * t304) + mul_add(t491, -t496, t490 * t497)))
+            + (mul_add(t328, -t503, t329 * t502) + mul_add(t500, -t505, t499 * t506)))
         + (mul_add(t344, -t515, t345 * t514) + mul_add(t512, -t517, t511 * t518));
     let t519 = mul_add(t344, -t512, t345 * t511);
-    bias[2][0] = (((((mul_add(t333, -t350, t113 * t355) + mul_add(t353, -t472, t352 * t473))
+    bias[2][0] = (((((mul_add(t281, -t350, t113 * t355) + mul_add(t353, -t472, t352 * t473))
                         + (mul_add(t350, -t117, t120 * t355) + mul_add(t353, -t475, t352 * t476)))
-                    + (mul_add(t486, -t230, t485 * t126) + mul_add(t483, -t488, t482 * t489)))
-                + (mul_add(t495, -t238, t494 * t132) + mul_add(t492, -t497, t491 * t498)))
-            + (mul_add(t341, -t504, t142 * t503) + mul_add(t501, -t506, t500 * t507)))
+                    + (mul_add(t486, -t295, t485 * t126) + mul_add(t483, -t488, t482 * t489)))
+                + (mul_add(t495, -t304, t494 * t132) + mul_add(t492, -t497, t491 * t498)))
+            + (mul_add(t329, -t504, t142 * t503) + mul_add(t501, -t506, t500 * t507)))
         + (mul_add(t345, -t516, t150 * t515) + mul_add(t513, -t518, t512 * t519));
-    bias[2][1] = (((((mul_add(t113, -t354, t332 * t350) + mul_add(t351, -t473, t353 * t471))
+    bias[2][1] = (((((mul_add(t113, -t354, t280 * t350) + mul_add(t351, -t473, t353 * t471))
                         + (mul_add(t120, -t354, t350 * t116) + mul_add(t351, -t476, t353 * t474)))
-                    + (mul_add(t484, -t126, t486 * t157) + mul_add(t481, -t489, t483 * t487)))
-                + (mul_add(t493, -t132, t495 * t165) + mul_add(t490, -t498, t492 * t496)))
-            + (mul_add(t142, -t502, t340 * t504) + mul_add(t499, -t507, t501 * t505)))
+                    + (mul_add(t484, -t126, t486 * t290) + mul_add(t481, -t489, t483 * t487)))
+                + (mul_add(t493, -t132, t495 * t299) + mul_add(t490, -t498, t492 * t496)))
+            + (mul_add(t142, -t502, t328 * t504) + mul_add(t499, -t507, t501 * t505)))
         + (mul_add(t150, -t514, t344 * t516) + mul_add(t511, -t519, t513 * t517));
     let t520 = t49 * p.ur5_tool_position_y;
-    let t521 = t223 * p.ur5_tool_position_y;
-    let t522 = t296 * p.ur5_tool_position_y;
-    let t523 = t312 + t521;
+    let t521 = t197 * p.ur5_tool_position_y;
+    let t522 = t200 * p.ur5_tool_position_y;
+    let t523 = t206 + t521;
     position[0][0] = t523;
-    let t524 = t313 + t522;
+    let t524 = t207 + t522;
     position[0][1] = t524;
     let t525 = t54 + t520;
     position[0][2] = t525;
     let t526 = mul_add(t410, -t522, t409 * t520);
     let t527 = mul_add(t408, -t520, t410 * t521);
-    bias[0][2] = (((((((mul_add(t298, -t355, t299 * t354) + mul_add(t352, -t356, t351 * t357))
+    bias[0][2] = (((((((mul_add(t152, -t355, t153 * t354) + mul_add(t352, -t356, t351 * t357))
                                 + (mul_add(t355, -t19, t354 * t20)
                                         + mul_add(t352, -t359, t351 * t360)))
-                            + (mul_add(t367, -t216, t366 * t289)
+                            + (mul_add(t367, -t156, t366 * t163)
                                     + mul_add(t364, -t369, t363 * t370)))
-                        + (mul_add(t304, -t376, t305 * t375) + mul_add(t373, -t378, t372 * t379)))
-                    + (mul_add(t385, -t209, t384 * t282) + mul_add(t382, -t387, t381 * t388)))
-                + (mul_add(t394, -t217, t393 * t290) + mul_add(t391, -t396, t390 * t397)))
-            + (mul_add(t403, -t212, t402 * t285) + mul_add(t400, -t405, t399 * t406)))
+                        + (mul_add(t182, -t376, t183 * t375) + mul_add(t373, -t378, t372 * t379)))
+                    + (mul_add(t385, -t178, t384 * t181) + mul_add(t382, -t387, t381 * t388)))
+                + (mul_add(t394, -t157, t393 * t164) + mul_add(t391, -t396, t390 * t397)))
+            + (mul_add(t403, -t188, t402 * t192) + mul_add(t400, -t405, t399 * t406)))
         + (mul_add(t412, -t521, t411 * t522) + mul_add(t409, -t526, t408 * t527));
     let t528 = mul_add(t409, -t521, t408 * t522);
-    bias[0][0] = (((((((mul_add(t299, -t350, t16 * t355) + mul_add(t353, -t357, t352 * t358))
+    bias[0][0] = (((((((mul_add(t153, -t350, t16 * t355) + mul_add(t353, -t357, t352 * t358))
                                 + (mul_add(t350, -t20, t23 * t355)
                                         + mul_add(t353, -t360, t352 * t361)))
-                            + (mul_add(t368, -t289, t367 * t26) + mul_add(t365, -t370, t364 * t371)))
-                        + (mul_add(t305, -t377, t36 * t376) + mul_add(t374, -t379, t373 * t380)))
-                    + (mul_add(t386, -t282, t385 * t39) + mul_add(t383, -t388, t382 * t389)))
-                + (mul_add(t395, -t290, t394 * t47) + mul_add(t392, -t397, t391 * t398)))
-            + (mul_add(t404, -t285, t403 * t52) + mul_add(t401, -t406, t400 * t407)))
+                            + (mul_add(t368, -t163, t367 * t26) + mul_add(t365, -t370, t364 * t371)))
+                        + (mul_add(t183, -t377, t36 * t376) + mul_add(t374, -t379, t373 * t380)))
+                    + (mul_add(t386, -t181, t385 * t39) + mul_add(t383, -t388, t382 * t389)))
+                + (mul_add(t395, -t164, t394 * t47) + mul_add(t392, -t397, t391 * t398)))
+            + (mul_add(t404, -t192, t403 * t52) + mul_add(t401, -t406, t400 * t407)))
         + (mul_add(t413, -t522, t412 * t520) + mul_add(t410, -t527, t409 * t528));
-    bias[0][1] = (((((((mul_add(t16, -t354, t298 * t350) + mul_add(t351, -t358, t353 * t356))
+    bias[0][1] = (((((((mul_add(t16, -t354, t152 * t350) + mul_add(t351, -t358, t353 * t356))
                                 + (mul_add(t23, -t354, t350 * t19)
                                         + mul_add(t351, -t361, t353 * t359)))
-                            + (mul_add(t366, -t26, t368 * t216) + mul_add(t363, -t371, t365 * t369)))
-                        + (mul_add(t36, -t375, t304 * t377) + mul_add(t372, -t380, t374 * t378)))
-                    + (mul_add(t384, -t39, t386 * t209) + mul_add(t381, -t389, t383 * t387)))
-                + (mul_add(t393, -t47, t395 * t217) + mul_add(t390, -t398, t392 * t396)))
-            + (mul_add(t402, -t52, t404 * t212) + mul_add(t399, -t407, t401 * t405)))
+                            + (mul_add(t366, -t26, t368 * t156) + mul_add(t363, -t371, t365 * t369)))
+                        + (mul_add(t36, -t375, t182 * t377) + mul_add(t372, -t380, t374 * t378)))
+                    + (mul_add(t384, -t39, t386 * t178) + mul_add(t381, -t389, t383 * t387)))
+                + (mul_add(t393, -t47, t395 * t157) + mul_add(t390, -t398, t392 * t396)))
+            + (mul_add(t402, -t52, t404 * t188) + mul_add(t399, -t407, t401 * t405)))
         + (mul_add(t411, -t520, t413 * t521) + mul_add(t408, -t528, t410 * t526));
-    let t529 = -t312 + t523;
-    let t530 = -t313 + t524;
-    jacobian[0][2][11] = mul_add(t296, -t529, t223 * t530);
+    let t529 = -t206 + t523;
+    let t530 = -t207 + t524;
+    jacobian[0][2][11] = mul_add(t200, -t529, t197 * t530);
     let t531 = -t54 + t525;
-    jacobian[0][0][11] = mul_add(t49, -t530, t296 * t531);
-    jacobian[0][1][11] = mul_add(t223, -t531, t49 * t529);
-    let t532 = -t310 + t523;
-    let t533 = -t311 + t524;
-    jacobian[0][2][10] = mul_add(t284, -t532, t211 * t533);
+    jacobian[0][0][11] = mul_add(t49, -t530, t200 * t531);
+    jacobian[0][1][11] = mul_add(t197, -t531, t49 * t529);
+    let t532 = -t202 + t523;
+    let t533 = -t203 + t524;
+    jacobian[0][2][10] = mul_add(t191, -t532, t187 * t533);
     let t534 = -t50 + t525;
-    jacobian[0][0][10] = mul_add(t44, -t533, t284 * t534);
-    jacobian[0][1][10] = mul_add(t211, -t534, t44 * t532);
-    let t535 = -t308 + t523;
-    let t536 = -t309 + t524;
-    jacobian[0][2][9] = mul_add(t288, -t535, t215 * t536);
+    jacobian[0][0][10] = mul_add(t44, -t533, t191 * t534);
+    jacobian[0][1][10] = mul_add(t187, -t534, t44 * t532);
+    let t535 = -t194 + t523;
+    let t536 = -t195 + t524;
+    jacobian[0][2][9] = mul_add(t162, -t535, t155 * t536);
     let t537 = -t45 + t525;
-    jacobian[0][0][9] = mul_add(t22, -t536, t288 * t537);
-    jacobian[0][1][9] = mul_add(t215, -t537, t22 * t535);
-    let t538 = -t306 + t523;
-    let t539 = -t307 + t524;
-    jacobian[0][2][8] = mul_add(t288, -t538, t215 * t539);
+    jacobian[0][0][9] = mul_add(t22, -t536, t162 * t537);
+    jacobian[0][1][9] = mul_add(t155, -t537, t22 * t535);
+    let t538 = -t184 + t523;
+    let t539 = -t185 + t524;
+    jacobian[0][2][8] = mul_add(t162, -t538, t155 * t539);
     let t540 = -t37 + t525;
-    jacobian[0][0][8] = mul_add(t22, -t539, t288 * t540);
-    jacobian[0][1][8] = mul_add(t215, -t540, t22 * t538);
-    let t541 = -t302 + t523;
-    let t542 = -t303 + t524;
-    jacobian[0][2][7] = mul_add(t288, -t541, t215 * t542);
+    jacobian[0][0][8] = mul_add(t22, -t539, t162 * t540);
+    jacobian[0][1][8] = mul_add(t155, -t540, t22 * t538);
+    let t541 = -t174 + t523;
+    let t542 = -t175 + t524;
+    jacobian[0][2][7] = mul_add(t162, -t541, t155 * t542);
     let t543 = -t32 + t525;
-    jacobian[0][0][7] = mul_add(t22, -t542, t288 * t543);
-    jacobian[0][1][7] = mul_add(t215, -t543, t22 * t541);
-    let t544 = -t300 + t523;
-    let t545 = -t301 + t524;
+    jacobian[0][0][7] = mul_add(t22, -t542, t162 * t543);
+    jacobian[0][1][7] = mul_add(t155, -t543, t22 * t541);
+    let t544 = -t168 + t523;
+    let t545 = -t169 + t524;
     jacobian[0][2][6] = mul_add(t14, -t544, t12 * t545);
     let t546 = -t24 + t525;
     jacobian[0][0][6] = mul_add(t545, -t9, t14 * t546);
@@ -5262,81 +5286,81 @@ pub fn frame_kinematics(
     jacobian[0][1][4] = -c_yaw * t549;
     jacobian[0][1][5] = mul_add(t549, t2, s_roll * t547);
     let t550 = t110 * p.jaco_tool_position_z;
-    let t551 = t201 * p.jaco_tool_position_z;
-    let t552 = t274 * p.jaco_tool_position_z;
-    let t553 = t330 + t551;
+    let t551 = t272 * p.jaco_tool_position_z;
+    let t552 = t276 * p.jaco_tool_position_z;
+    let t553 = t278 + t551;
     position[1][0] = t553;
-    let t554 = t331 + t552;
+    let t554 = t279 + t552;
     position[1][1] = t554;
     let t555 = t112 + t550;
     position[1][2] = t555;
     let t556 = mul_add(t467, -t552, t466 * t550);
     let t557 = mul_add(t465, -t550, t467 * t551);
-    bias[1][2] = (((((((mul_add(t314, -t355, t315 * t354) + mul_add(t352, -t414, t351 * t415))
+    bias[1][2] = (((((((mul_add(t208, -t355, t209 * t354) + mul_add(t352, -t414, t351 * t415))
                                 + (mul_add(t355, -t56, t354 * t57)
                                         + mul_add(t352, -t417, t351 * t418)))
-                            + (mul_add(t318, -t424, t319 * t423)
+                            + (mul_add(t230, -t424, t231 * t423)
                                     + mul_add(t421, -t426, t420 * t427)))
-                        + (mul_add(t433, -t188, t432 * t261) + mul_add(t430, -t435, t429 * t436)))
-                    + (mul_add(t324, -t442, t325 * t441) + mul_add(t439, -t444, t438 * t445)))
-                + (mul_add(t451, -t192, t450 * t265) + mul_add(t448, -t453, t447 * t454)))
-            + (mul_add(t460, -t199, t459 * t272) + mul_add(t457, -t462, t456 * t463)))
+                        + (mul_add(t433, -t222, t432 * t227) + mul_add(t430, -t435, t429 * t436)))
+                    + (mul_add(t254, -t442, t255 * t441) + mul_add(t439, -t444, t438 * t445)))
+                + (mul_add(t451, -t247, t450 * t252) + mul_add(t448, -t453, t447 * t454)))
+            + (mul_add(t460, -t260, t459 * t265) + mul_add(t457, -t462, t456 * t463)))
         + (mul_add(t469, -t551, t468 * t552) + mul_add(t466, -t556, t465 * t557));
     let t558 = mul_add(t466, -t551, t465 * t552);
-    bias[1][0] = (((((((mul_add(t315, -t350, t55 * t355) + mul_add(t353, -t415, t352 * t416))
+    bias[1][0] = (((((((mul_add(t209, -t350, t55 * t355) + mul_add(t353, -t415, t352 * t416))
                                 + (mul_add(t350, -t57, t65 * t355)
                                         + mul_add(t353, -t418, t352 * t419)))
-                            + (mul_add(t319, -t425, t75 * t424) + mul_add(t422, -t427, t421 * t428)))
-                        + (mul_add(t434, -t261, t433 * t77) + mul_add(t431, -t436, t430 * t437)))
-                    + (mul_add(t325, -t443, t91 * t442) + mul_add(t440, -t445, t439 * t446)))
-                + (mul_add(t452, -t265, t451 * t93) + mul_add(t449, -t454, t448 * t455)))
-            + (mul_add(t461, -t272, t460 * t103) + mul_add(t458, -t463, t457 * t464)))
+                            + (mul_add(t231, -t425, t75 * t424) + mul_add(t422, -t427, t421 * t428)))
+                        + (mul_add(t434, -t227, t433 * t77) + mul_add(t431, -t436, t430 * t437)))
+                    + (mul_add(t255, -t443, t91 * t442) + mul_add(t440, -t445, t439 * t446)))
+                + (mul_add(t452, -t252, t451 * t93) + mul_add(t449, -t454, t448 * t455)))
+            + (mul_add(t461, -t265, t460 * t103) + mul_add(t458, -t463, t457 * t464)))
         + (mul_add(t470, -t552, t469 * t550) + mul_add(t467, -t557, t466 * t558));
-    bias[1][1] = (((((((mul_add(t55, -t354, t314 * t350) + mul_add(t351, -t416, t353 * t414))
+    bias[1][1] = (((((((mul_add(t55, -t354, t208 * t350) + mul_add(t351, -t416, t353 * t414))
                                 + (mul_add(t65, -t354, t350 * t56)
                                         + mul_add(t351, -t419, t353 * t417)))
-                            + (mul_add(t75, -t423, t318 * t425) + mul_add(t420, -t428, t422 * t426)))
-                        + (mul_add(t432, -t77, t434 * t188) + mul_add(t429, -t437, t431 * t435)))
-                    + (mul_add(t91, -t441, t324 * t443) + mul_add(t438, -t446, t440 * t444)))
-                + (mul_add(t450, -t93, t452 * t192) + mul_add(t447, -t455, t449 * t453)))
-            + (mul_add(t459, -t103, t461 * t199) + mul_add(t456, -t464, t458 * t462)))
+                            + (mul_add(t75, -t423, t230 * t425) + mul_add(t420, -t428, t422 * t426)))
+                        + (mul_add(t432, -t77, t434 * t222) + mul_add(t429, -t437, t431 * t435)))
+                    + (mul_add(t91, -t441, t254 * t443) + mul_add(t438, -t446, t440 * t444)))
+                + (mul_add(t450, -t93, t452 * t247) + mul_add(t447, -t455, t449 * t453)))
+            + (mul_add(t459, -t103, t461 * t260) + mul_add(t456, -t464, t458 * t462)))
         + (mul_add(t468, -t550, t470 * t551) + mul_add(t465, -t558, t467 * t556));
-    let t559 = -t330 + t553;
-    let t560 = -t331 + t554;
-    jacobian[1][2][17] = mul_add(t274, -t559, t201 * t560);
+    let t559 = -t278 + t553;
+    let t560 = -t279 + t554;
+    jacobian[1][2][17] = mul_add(t276, -t559, t272 * t560);
     let t561 = -t112 + t555;
-    jacobian[1][0][17] = mul_add(t110, -t560, t274 * t561);
-    jacobian[1][1][17] = mul_add(t201, -t561, t110 * t559);
-    let t562 = -t328 + t553;
-    let t563 = -t329 + t554;
-    jacobian[1][2][16] = mul_add(t269, -t562, t196 * t563);
+    jacobian[1][0][17] = mul_add(t110, -t560, t276 * t561);
+    jacobian[1][1][17] = mul_add(t272, -t561, t110 * t559);
+    let t562 = -t268 + t553;
+    let t563 = -t269 + t554;
+    jacobian[1][2][16] = mul_add(t266, -t562, t261 * t563);
     let t564 = -t102 + t555;
-    jacobian[1][0][16] = mul_add(t100, -t563, t269 * t564);
-    jacobian[1][1][16] = mul_add(t196, -t564, t100 * t562);
-    let t565 = -t326 + t553;
-    let t566 = -t327 + t554;
-    jacobian[1][2][15] = mul_add(t264, -t565, t191 * t566);
+    jacobian[1][0][16] = mul_add(t100, -t563, t266 * t564);
+    jacobian[1][1][16] = mul_add(t261, -t564, t100 * t562);
+    let t565 = -t256 + t553;
+    let t566 = -t257 + t554;
+    jacobian[1][2][15] = mul_add(t251, -t565, t246 * t566);
     let t567 = -t92 + t555;
-    jacobian[1][0][15] = mul_add(t89, -t566, t264 * t567);
-    jacobian[1][1][15] = mul_add(t191, -t567, t89 * t565);
-    let t568 = -t322 + t553;
-    let t569 = -t323 + t554;
-    jacobian[1][2][14] = mul_add(t258, -t568, t185 * t569);
+    jacobian[1][0][15] = mul_add(t89, -t566, t251 * t567);
+    jacobian[1][1][15] = mul_add(t246, -t567, t89 * t565);
+    let t568 = -t242 + t553;
+    let t569 = -t243 + t554;
+    jacobian[1][2][14] = mul_add(t240, -t568, t236 * t569);
     let t570 = -t82 + t555;
-    jacobian[1][0][14] = mul_add(t80, -t569, t258 * t570);
-    jacobian[1][1][14] = mul_add(t185, -t570, t80 * t568);
-    let t571 = -t320 + t553;
-    let t572 = -t321 + t554;
-    jacobian[1][2][13] = mul_add(t255, -t571, t182 * t572);
+    jacobian[1][0][14] = mul_add(t80, -t569, t240 * t570);
+    jacobian[1][1][14] = mul_add(t236, -t570, t80 * t568);
+    let t571 = -t232 + t553;
+    let t572 = -t233 + t554;
+    jacobian[1][2][13] = mul_add(t228, -t571, t223 * t572);
     let t573 = -t76 + t555;
-    jacobian[1][0][13] = mul_add(t73, -t572, t255 * t573);
-    jacobian[1][1][13] = mul_add(t182, -t573, t73 * t571);
-    let t574 = -t316 + t553;
-    let t575 = -t317 + t554;
-    jacobian[1][2][12] = mul_add(t251, -t574, t178 * t575);
+    jacobian[1][0][13] = mul_add(t73, -t572, t228 * t573);
+    jacobian[1][1][13] = mul_add(t223, -t573, t73 * t571);
+    let t574 = -t218 + t553;
+    let t575 = -t219 + t554;
+    jacobian[1][2][12] = mul_add(t216, -t574, t212 * t575);
     let t576 = -t66 + t555;
-    jacobian[1][0][12] = mul_add(t63, -t575, t251 * t576);
-    jacobian[1][1][12] = mul_add(t178, -t576, t63 * t574);
+    jacobian[1][0][12] = mul_add(t63, -t575, t216 * t576);
+    jacobian[1][1][12] = mul_add(t212, -t576, t63 * t574);
     let t577 = -x + t553;
     jacobian[1][1][3] = t577;
     let t578 = -y + t554;
@@ -5348,36 +5372,36 @@ pub fn frame_kinematics(
     jacobian[1][0][5] = mul_add(s_roll, -t578, t579 * t3);
     jacobian[1][1][4] = -c_yaw * t579;
     jacobian[1][1][5] = mul_add(t579, t2, s_roll * t577);
-    let t580 = -t342 + t346;
-    let t581 = -t343 + t347;
-    jacobian[2][2][22] = mul_add(t240, -t580, t167 * t581);
-    jacobian[2][2][23] = mul_add(t244, -t580, t171 * t581);
+    let t580 = -t330 + t346;
+    let t581 = -t331 + t347;
+    jacobian[2][2][22] = mul_add(t326, -t580, t322 * t581);
+    jacobian[2][2][23] = mul_add(t338, -t580, t334 * t581);
     let t582 = -t143 + t151;
-    jacobian[2][0][22] = mul_add(t140, -t581, t240 * t582);
-    jacobian[2][0][23] = mul_add(t146, -t581, t244 * t582);
-    jacobian[2][1][22] = mul_add(t167, -t582, t140 * t580);
-    jacobian[2][1][23] = mul_add(t171, -t582, t146 * t580);
-    let t583 = -t338 + t346;
-    let t584 = -t339 + t347;
-    jacobian[2][2][21] = mul_add(t235, -t583, t162 * t584);
+    jacobian[2][0][22] = mul_add(t140, -t581, t326 * t582);
+    jacobian[2][0][23] = mul_add(t146, -t581, t338 * t582);
+    jacobian[2][1][22] = mul_add(t322, -t582, t140 * t580);
+    jacobian[2][1][23] = mul_add(t334, -t582, t146 * t580);
+    let t583 = -t318 + t346;
+    let t584 = -t319 + t347;
+    jacobian[2][2][21] = mul_add(t316, -t583, t312 * t584);
     let t585 = -t137 + t151;
-    jacobian[2][0][21] = mul_add(t135, -t584, t235 * t585);
-    jacobian[2][1][21] = mul_add(t162, -t585, t135 * t583);
-    let t586 = -t336 + t346;
-    let t587 = -t337 + t347;
-    jacobian[2][2][20] = mul_add(t231, -t586, t158 * t587);
+    jacobian[2][0][21] = mul_add(t135, -t584, t316 * t585);
+    jacobian[2][1][21] = mul_add(t312, -t585, t135 * t583);
+    let t586 = -t308 + t346;
+    let t587 = -t309 + t347;
+    jacobian[2][2][20] = mul_add(t306, -t586, t301 * t587);
     let t588 = -t131 + t151;
-    jacobian[2][0][20] = mul_add(t129, -t587, t231 * t588);
-    jacobian[2][1][20] = mul_add(t158, -t588, t129 * t586);
-    let t589 = -t334 + t346;
-    let t590 = -t335 + t347;
+    jacobian[2][0][20] = mul_add(t129, -t587, t306 * t588);
+    jacobian[2][1][20] = mul_add(t301, -t588, t129 * t586);
+    let t589 = -t286 + t346;
+    let t590 = -t287 + t347;
     jacobian[2][2][18] = mul_add(t14, -t589, t12 * t590);
-    jacobian[2][2][19] = mul_add(t226, -t589, t153 * t590);
+    jacobian[2][2][19] = mul_add(t296, -t589, t291 * t590);
     let t591 = -t121 + t151;
     jacobian[2][0][18] = mul_add(t590, -t9, t14 * t591);
-    jacobian[2][0][19] = mul_add(t124, -t590, t226 * t591);
+    jacobian[2][0][19] = mul_add(t124, -t590, t296 * t591);
     jacobian[2][1][18] = mul_add(t12, -t591, t589 * t9);
-    jacobian[2][1][19] = mul_add(t153, -t591, t124 * t589);
+    jacobian[2][1][19] = mul_add(t291, -t591, t124 * t589);
     let t592 = -x + t346;
     jacobian[2][1][3] = t592;
     let t593 = -y + t347;
@@ -5793,367 +5817,367 @@ pub fn center_of_mass(
     let t148 = mul_add(t143, p.xarm_joint7_origin_y, t142 * p.xarm_joint7_origin_x);
     let t149 = t140 + t148;
     let t150 = p.xarm_joint6_mass + p.xarm_joint7_mass;
-    let t151 = mul_add(t9, -s_xarm_joint1, -c_xarm_joint1 * t3);
-    let t152 = mul_add(0.9999999999932537, t151, -0.000003673205103346574 * t10);
-    let t153 = xarm_joint2_dot * t152;
-    let t154 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
-    let t155 = mul_add(
-        0.9999999999932537 * t10,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t151, -s_xarm_joint2 * t154),
+    let t151 = t150;
+    let t152 = t108;
+    let t153 = t49;
+    let t154 = mul_add(p.ur5_mount_y, -t3, mul_add(t10, p.ur5_mount_z, t9 * p.ur5_mount_x));
+    let t155 = mul_add(t12, p.ur5_mount_z, mul_add(p.ur5_mount_y, t2, t11 * p.ur5_mount_x));
+    let t156 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
+    let t157 = mul_add(c_ur5_shoulder_pan_joint, -t3, -t9 * s_ur5_shoulder_pan_joint);
+    let t158 = p.ur5_shoulder_lift_joint_origin_y * t157;
+    let t159 = p.ur5_wrist_2_joint_origin_y * t157;
+    let t160 = ur5_shoulder_lift_joint_dot * t157;
+    let t161 = ur5_elbow_joint_dot * t157;
+    let t162 = ur5_wrist_1_joint_dot * t157;
+    let t163 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
+    let t164 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
+    let t165 = p.ur5_shoulder_lift_joint_origin_y * t164;
+    let t166 = p.ur5_wrist_2_joint_origin_y * t164;
+    let t167 = ur5_shoulder_lift_joint_dot * t164;
+    let t168 = ur5_elbow_joint_dot * t164;
+    let t169 = ur5_wrist_1_joint_dot * t164;
+    let t170 = (x + t154) + t17;
+    let t171 = (y + t155) + t18;
+    let t172 = mul_add(t10, t27, t25 * t156);
+    let t173 = mul_add(t10, t25, t26 * t156);
+    let t174 = p.ur5_shoulder_lift_joint_com_z * t173;
+    let t175 = mul_add(t12, t27, t25 * t163);
+    let t176 = mul_add(t12, t25, t26 * t163);
+    let t177 = p.ur5_shoulder_lift_joint_com_z * t176;
+    let t178 = t170 + t158;
+    let t179 = t171 + t165;
+    let t180 = mul_add(c_ur5_elbow_joint, t173, s_ur5_elbow_joint * t172);
+    let t181 = p.ur5_elbow_joint_com_z * t180;
+    let t182 = p.ur5_wrist_1_joint_origin_z * t180;
+    let t183 = mul_add(c_ur5_elbow_joint, t176, s_ur5_elbow_joint * t175);
+    let t184 = p.ur5_elbow_joint_com_z * t183;
+    let t185 = p.ur5_wrist_1_joint_origin_z * t183;
+    let t186 = mul_add(p.ur5_elbow_joint_origin_z, t173, p.ur5_elbow_joint_origin_y * t157);
+    let t187 = mul_add(p.ur5_elbow_joint_origin_z, t176, p.ur5_elbow_joint_origin_y * t164);
+    let t188 = t178 + t186;
+    let t189 = t179 + t187;
+    let t190 = mul_add(
+        t40,
+        t180,
+        t41 * mul_add(s_ur5_elbow_joint, -t173, c_ur5_elbow_joint * t172),
     );
-    let t156 = p.xarm_joint3_origin_y * t155;
-    let t157 = mul_add(0.9999999999932537, -t155, -0.000003673205103346574 * t152);
-    let t158 = xarm_joint3_dot * t157;
-    let t159 = mul_add(
-        0.9999999999932537 * t10,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t151, c_xarm_joint2 * t154),
+    let t191 = p.ur5_wrist_3_joint_origin_z * t190;
+    let t192 = ur5_wrist_2_joint_dot * t190;
+    let t193 = mul_add(
+        t40,
+        t183,
+        t41 * mul_add(s_ur5_elbow_joint, -t176, c_ur5_elbow_joint * t175),
     );
-    let t160 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t152,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t155, -s_xarm_joint3 * t159),
-    );
-    let t161 = mul_add(0.9999999999932537, -t160, -0.000003673205103346574 * t157);
-    let t162 = xarm_joint4_dot * t161;
-    let t163 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t152,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t155, c_xarm_joint3 * t159),
-    );
-    let t164 = p.xarm_joint4_origin_x * t163;
-    let t165 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t157,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t160, -s_xarm_joint4 * t163),
-    );
-    let t166 = mul_add(0.9999999999932537, -t165, -0.000003673205103346574 * t161);
-    let t167 = xarm_joint5_dot * t166;
-    let t168 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t157,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t160, c_xarm_joint4 * t163),
-    );
-    let t169 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t161,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t165, -s_xarm_joint5 * t168),
-    );
-    let t170 = mul_add(0.9999999999932537, -t169, -0.000003673205103346574 * t166);
-    let t171 = xarm_joint6_dot * t170;
-    let t172 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t161,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t165, c_xarm_joint5 * t168),
-    );
-    let t173 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t166,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t169, -s_xarm_joint6 * t172),
-    );
-    let t174 = mul_add(0.9999999999932537, t173, -0.000003673205103346574 * t170);
-    let t175 = xarm_joint7_dot * t174;
-    let t176 = mul_add(
-        0.9999999999932537 * s_xarm_joint6,
-        t166,
-        mul_add(0.000003673205103346574 * s_xarm_joint6, -t169, c_xarm_joint6 * t172),
-    );
-    let t177 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t9,
-        mul_add(0.00000000000020682310711021444, t3, -t10),
-    );
-    let t178 = jaco_j2s6s200_joint_1_dot * t177;
-    let t179 = mul_add(
+    let t194 = p.ur5_wrist_3_joint_origin_z * t193;
+    let t195 = ur5_wrist_2_joint_dot * t193;
+    let t196 = t188 + t182;
+    let t197 = t189 + t185;
+    let t198 = t196 + t159;
+    let t199 = t197 + t166;
+    let t200 = mul_add(p.jaco_mount_y, -t3, mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x));
+    let t201 = mul_add(t12, p.jaco_mount_z, mul_add(p.jaco_mount_y, t2, t11 * p.jaco_mount_x));
+    let t202 = mul_add(
         0.00000000000020682310711021444 * t10,
         c_jaco_j2s6s200_joint_1,
         mul_add(t54, -t3, t9 * t53),
     );
-    let t180 = mul_add(
+    let t203 = mul_add(
         0.00000000000020682310711021444 * t10,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t55, -t3, t9 * t54),
     );
-    let t181 = mul_add(
-        0.00000000000020682310711021444,
-        t179,
-        mul_add(0.0000000000048965888601467475, t177, -t180),
-    );
-    let t182 = jaco_j2s6s200_joint_2_dot * t181;
-    let t183 = mul_add(s_jaco_j2s6s200_joint_2, -t177, mul_add(t64, t180, t62 * t179));
-    let t184 = mul_add(0.00000000000020682310711021444, -t183, -t181);
-    let t185 = jaco_j2s6s200_joint_3_dot * t184;
-    let t186 = mul_add(c_jaco_j2s6s200_joint_2, -t177, mul_add(t65, t180, t63 * t179));
-    let t187 = p.jaco_j2s6s200_joint_3_origin_y * t186;
-    let t188 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t181,
-        mul_add(c_jaco_j2s6s200_joint_3, -t183, s_jaco_j2s6s200_joint_3 * t186),
-    );
-    let t189 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t181,
-        mul_add(c_jaco_j2s6s200_joint_3, t186, s_jaco_j2s6s200_joint_3 * t183),
-    );
-    let t190 = mul_add(
-        0.00000000000020682310711021444,
-        t188,
-        mul_add(0.0000000000048965888601467475, t184, -t189),
-    );
-    let t191 = p.jaco_j2s6s200_joint_5_origin_z * t190;
-    let t192 = jaco_j2s6s200_joint_4_dot * t190;
-    let t193 = mul_add(s_jaco_j2s6s200_joint_4, -t184, mul_add(t81, t189, t79 * t188));
-    let t194 = mul_add(c_jaco_j2s6s200_joint_4, -t184, mul_add(t82, t189, t80 * t188));
-    let t195 = mul_add(
-        0.00000000000020682310711021444,
-        -t193,
-        mul_add(0.0000000000048965888601467475, t190, t194),
-    );
-    let t196 = jaco_j2s6s200_joint_5_dot * t195;
-    let t197 = mul_add(c_jaco_j2s6s200_joint_5, t190, mul_add(t94, t194, t92 * t193));
-    let t198 = p.jaco_j2s6s200_joint_6_origin_y * t197;
-    let t199 = mul_add(s_jaco_j2s6s200_joint_5, t190, mul_add(t93, t194, t91 * t193));
-    let t200 = mul_add(
-        0.00000000000020682310711021444,
-        t199,
-        mul_add(0.0000000000048965888601467475, t195, -t197),
-    );
-    let t201 = jaco_j2s6s200_joint_6_dot * t200;
-    let t202 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
-    let t203 = mul_add(t10, t25, t26 * t202);
-    let t204 = p.ur5_shoulder_lift_joint_com_z * t203;
-    let t205 = mul_add(t10, t27, t25 * t202);
-    let t206 = mul_add(c_ur5_elbow_joint, t203, s_ur5_elbow_joint * t205);
-    let t207 = p.ur5_elbow_joint_com_z * t206;
-    let t208 = p.ur5_wrist_1_joint_origin_z * t206;
-    let t209 = mul_add(
-        t40,
-        t206,
-        t41 * mul_add(s_ur5_elbow_joint, -t203, c_ur5_elbow_joint * t205),
-    );
-    let t210 = p.ur5_wrist_3_joint_origin_z * t209;
-    let t211 = ur5_wrist_2_joint_dot * t209;
-    let t212 = mul_add(t9, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t3);
-    let t213 = p.ur5_shoulder_lift_joint_origin_y * t212;
-    let t214 = p.ur5_wrist_2_joint_origin_y * t212;
-    let t215 = ur5_shoulder_lift_joint_dot * t212;
-    let t216 = ur5_elbow_joint_dot * t212;
-    let t217 = ur5_wrist_1_joint_dot * t212;
-    let t218 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
-    let t219 = mul_add(0.9999999999932537, t218, -0.000003673205103346574 * t12);
-    let t220 = xarm_joint2_dot * t219;
-    let t221 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
-    let t222 = mul_add(
-        0.9999999999932537 * t12,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t218, -s_xarm_joint2 * t221),
-    );
-    let t223 = p.xarm_joint3_origin_y * t222;
-    let t224 = mul_add(0.9999999999932537, -t222, -0.000003673205103346574 * t219);
-    let t225 = xarm_joint3_dot * t224;
-    let t226 = mul_add(
-        0.9999999999932537 * t12,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t218, c_xarm_joint2 * t221),
-    );
-    let t227 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t219,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t222, -s_xarm_joint3 * t226),
-    );
-    let t228 = mul_add(0.9999999999932537, -t227, -0.000003673205103346574 * t224);
-    let t229 = xarm_joint4_dot * t228;
-    let t230 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t219,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t222, c_xarm_joint3 * t226),
-    );
-    let t231 = p.xarm_joint4_origin_x * t230;
-    let t232 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t224,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t227, -s_xarm_joint4 * t230),
-    );
-    let t233 = mul_add(0.9999999999932537, -t232, -0.000003673205103346574 * t228);
-    let t234 = xarm_joint5_dot * t233;
-    let t235 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t224,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t227, c_xarm_joint4 * t230),
-    );
-    let t236 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t228,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t232, -s_xarm_joint5 * t235),
-    );
-    let t237 = mul_add(0.9999999999932537, -t236, -0.000003673205103346574 * t233);
-    let t238 = xarm_joint6_dot * t237;
-    let t239 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t228,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t232, c_xarm_joint5 * t235),
-    );
-    let t240 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t233,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t236, -s_xarm_joint6 * t239),
-    );
-    let t241 = mul_add(0.9999999999932537, t240, -0.000003673205103346574 * t237);
-    let t242 = xarm_joint7_dot * t241;
-    let t243 = mul_add(
-        0.9999999999932537 * s_xarm_joint6,
-        t233,
-        mul_add(0.000003673205103346574 * s_xarm_joint6, -t236, c_xarm_joint6 * t239),
-    );
-    let t244 = mul_add(
+    let t204 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t11,
-        mul_add(-0.00000000000020682310711021444, t2, -t12),
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
     );
-    let t245 = jaco_j2s6s200_joint_1_dot * t244;
-    let t246 = mul_add(
+    let t205 = jaco_j2s6s200_joint_1_dot * t204;
+    let t206 = mul_add(
         0.00000000000020682310711021444 * t12,
         c_jaco_j2s6s200_joint_1,
         mul_add(t54, t2, t11 * t53),
     );
-    let t247 = mul_add(
+    let t207 = mul_add(
         0.00000000000020682310711021444 * t12,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t55, t2, t11 * t54),
     );
-    let t248 = mul_add(
-        0.00000000000020682310711021444,
-        t246,
-        mul_add(0.0000000000048965888601467475, t244, -t247),
+    let t208 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
     );
-    let t249 = jaco_j2s6s200_joint_2_dot * t248;
-    let t250 = mul_add(s_jaco_j2s6s200_joint_2, -t244, mul_add(t64, t247, t62 * t246));
-    let t251 = mul_add(0.00000000000020682310711021444, -t250, -t248);
-    let t252 = jaco_j2s6s200_joint_3_dot * t251;
-    let t253 = mul_add(c_jaco_j2s6s200_joint_2, -t244, mul_add(t65, t247, t63 * t246));
-    let t254 = p.jaco_j2s6s200_joint_3_origin_y * t253;
-    let t255 = mul_add(
+    let t209 = jaco_j2s6s200_joint_1_dot * t208;
+    let t210 = (x + t200) + t51;
+    let t211 = (y + t201) + t52;
+    let t212 = mul_add(s_jaco_j2s6s200_joint_2, -t204, mul_add(t64, t203, t62 * t202));
+    let t213 = mul_add(c_jaco_j2s6s200_joint_2, -t204, mul_add(t65, t203, t63 * t202));
+    let t214 = p.jaco_j2s6s200_joint_3_origin_y * t213;
+    let t215 = mul_add(
+        0.0000000000048965888601467475,
+        t204,
+        mul_add(0.00000000000020682310711021444, t202, -t203),
+    );
+    let t216 = jaco_j2s6s200_joint_2_dot * t215;
+    let t217 = mul_add(s_jaco_j2s6s200_joint_2, -t208, mul_add(t64, t207, t62 * t206));
+    let t218 = mul_add(c_jaco_j2s6s200_joint_2, -t208, mul_add(t65, t207, t63 * t206));
+    let t219 = p.jaco_j2s6s200_joint_3_origin_y * t218;
+    let t220 = mul_add(
+        0.0000000000048965888601467475,
+        t208,
+        mul_add(0.00000000000020682310711021444, t206, -t207),
+    );
+    let t221 = jaco_j2s6s200_joint_2_dot * t220;
+    let t222 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t204,
+        p.jaco_j2s6s200_joint_2_origin_y * t203,
+    );
+    let t223 = mul_add(
+        p.jaco_j2s6s200_joint_2_origin_z,
+        t208,
+        p.jaco_j2s6s200_joint_2_origin_y * t207,
+    );
+    let t224 = t210 + t222;
+    let t225 = t211 + t223;
+    let t226 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t248,
-        mul_add(c_jaco_j2s6s200_joint_3, -t250, s_jaco_j2s6s200_joint_3 * t253),
+        t215,
+        mul_add(c_jaco_j2s6s200_joint_3, -t212, s_jaco_j2s6s200_joint_3 * t213),
     );
-    let t256 = mul_add(
+    let t227 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t248,
-        mul_add(c_jaco_j2s6s200_joint_3, t253, s_jaco_j2s6s200_joint_3 * t250),
+        -t215,
+        mul_add(c_jaco_j2s6s200_joint_3, t213, s_jaco_j2s6s200_joint_3 * t212),
     );
-    let t257 = mul_add(
-        0.00000000000020682310711021444,
-        t255,
-        mul_add(0.0000000000048965888601467475, t251, -t256),
+    let t228 = mul_add(-0.00000000000020682310711021444, t212, -t215);
+    let t229 = jaco_j2s6s200_joint_3_dot * t228;
+    let t230 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t220,
+        mul_add(c_jaco_j2s6s200_joint_3, -t217, s_jaco_j2s6s200_joint_3 * t218),
     );
-    let t258 = p.jaco_j2s6s200_joint_5_origin_z * t257;
-    let t259 = jaco_j2s6s200_joint_4_dot * t257;
-    let t260 = mul_add(s_jaco_j2s6s200_joint_4, -t251, mul_add(t81, t256, t79 * t255));
-    let t261 = mul_add(c_jaco_j2s6s200_joint_4, -t251, mul_add(t82, t256, t80 * t255));
-    let t262 = mul_add(
-        0.00000000000020682310711021444,
-        -t260,
-        mul_add(0.0000000000048965888601467475, t257, t261),
+    let t231 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t220,
+        mul_add(c_jaco_j2s6s200_joint_3, t218, s_jaco_j2s6s200_joint_3 * t217),
     );
-    let t263 = jaco_j2s6s200_joint_5_dot * t262;
-    let t264 = mul_add(c_jaco_j2s6s200_joint_5, t257, mul_add(t94, t261, t92 * t260));
-    let t265 = p.jaco_j2s6s200_joint_6_origin_y * t264;
-    let t266 = mul_add(s_jaco_j2s6s200_joint_5, t257, mul_add(t93, t261, t91 * t260));
-    let t267 = mul_add(
-        0.00000000000020682310711021444,
-        t266,
-        mul_add(0.0000000000048965888601467475, t262, -t264),
+    let t232 = mul_add(-0.00000000000020682310711021444, t217, -t220);
+    let t233 = jaco_j2s6s200_joint_3_dot * t232;
+    let t234 = t224 + t214;
+    let t235 = t225 + t219;
+    let t236 = mul_add(s_jaco_j2s6s200_joint_4, -t228, mul_add(t81, t227, t79 * t226));
+    let t237 = mul_add(c_jaco_j2s6s200_joint_4, -t228, mul_add(t82, t227, t80 * t226));
+    let t238 = mul_add(
+        0.0000000000048965888601467475,
+        t228,
+        mul_add(0.00000000000020682310711021444, t226, -t227),
     );
-    let t268 = jaco_j2s6s200_joint_6_dot * t267;
-    let t269 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
-    let t270 = mul_add(t12, t25, t26 * t269);
-    let t271 = p.ur5_shoulder_lift_joint_com_z * t270;
-    let t272 = mul_add(t12, t27, t25 * t269);
-    let t273 = mul_add(c_ur5_elbow_joint, t270, s_ur5_elbow_joint * t272);
-    let t274 = p.ur5_elbow_joint_com_z * t273;
-    let t275 = p.ur5_wrist_1_joint_origin_z * t273;
-    let t276 = mul_add(
-        t40,
-        t273,
-        t41 * mul_add(s_ur5_elbow_joint, -t270, c_ur5_elbow_joint * t272),
+    let t239 = p.jaco_j2s6s200_joint_5_origin_z * t238;
+    let t240 = jaco_j2s6s200_joint_4_dot * t238;
+    let t241 = mul_add(s_jaco_j2s6s200_joint_4, -t232, mul_add(t81, t231, t79 * t230));
+    let t242 = mul_add(c_jaco_j2s6s200_joint_4, -t232, mul_add(t82, t231, t80 * t230));
+    let t243 = mul_add(
+        0.0000000000048965888601467475,
+        t232,
+        mul_add(0.00000000000020682310711021444, t230, -t231),
     );
-    let t277 = p.ur5_wrist_3_joint_origin_z * t276;
-    let t278 = ur5_wrist_2_joint_dot * t276;
-    let t279 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
-    let t280 = p.ur5_shoulder_lift_joint_origin_y * t279;
-    let t281 = p.ur5_wrist_2_joint_origin_y * t279;
-    let t282 = ur5_shoulder_lift_joint_dot * t279;
-    let t283 = ur5_elbow_joint_dot * t279;
-    let t284 = ur5_wrist_1_joint_dot * t279;
-    let t285 = t150;
-    let t286 = t108;
-    let t287 = t49;
-    let t288 = mul_add(p.ur5_mount_y, -t3, mul_add(t10, p.ur5_mount_z, t9 * p.ur5_mount_x));
-    let t289 = mul_add(t12, p.ur5_mount_z, mul_add(p.ur5_mount_y, t2, t11 * p.ur5_mount_x));
-    let t290 = (x + t288) + t17;
-    let t291 = (y + t289) + t18;
-    let t292 = t290 + t213;
-    let t293 = t291 + t280;
-    let t294 = mul_add(p.ur5_elbow_joint_origin_z, t203, p.ur5_elbow_joint_origin_y * t212);
-    let t295 = mul_add(p.ur5_elbow_joint_origin_z, t270, p.ur5_elbow_joint_origin_y * t279);
-    let t296 = t292 + t294;
-    let t297 = t293 + t295;
-    let t298 = t296 + t208;
-    let t299 = t297 + t275;
-    let t300 = t298 + t214;
-    let t301 = t299 + t281;
-    let t302 = mul_add(p.jaco_mount_y, -t3, mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x));
-    let t303 = mul_add(t12, p.jaco_mount_z, mul_add(p.jaco_mount_y, t2, t11 * p.jaco_mount_x));
-    let t304 = (x + t302) + t51;
-    let t305 = (y + t303) + t52;
-    let t306 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t177,
-        p.jaco_j2s6s200_joint_2_origin_y * t180,
-    );
-    let t307 = mul_add(
-        p.jaco_j2s6s200_joint_2_origin_z,
-        t244,
-        p.jaco_j2s6s200_joint_2_origin_y * t247,
-    );
-    let t308 = t304 + t306;
-    let t309 = t305 + t307;
-    let t310 = t308 + t187;
-    let t311 = t309 + t254;
-    let t312 = mul_add(
+    let t244 = p.jaco_j2s6s200_joint_5_origin_z * t243;
+    let t245 = jaco_j2s6s200_joint_4_dot * t243;
+    let t246 = mul_add(
         p.jaco_j2s6s200_joint_4_origin_z,
-        t184,
-        p.jaco_j2s6s200_joint_4_origin_y * t189,
+        t228,
+        p.jaco_j2s6s200_joint_4_origin_y * t227,
+    );
+    let t247 = mul_add(
+        p.jaco_j2s6s200_joint_4_origin_z,
+        t232,
+        p.jaco_j2s6s200_joint_4_origin_y * t231,
+    );
+    let t248 = t234 + t246;
+    let t249 = t235 + t247;
+    let t250 = mul_add(s_jaco_j2s6s200_joint_5, t238, mul_add(t93, t237, t91 * t236));
+    let t251 = mul_add(c_jaco_j2s6s200_joint_5, t238, mul_add(t94, t237, t92 * t236));
+    let t252 = p.jaco_j2s6s200_joint_6_origin_y * t251;
+    let t253 = mul_add(
+        0.0000000000048965888601467475,
+        t238,
+        mul_add(-0.00000000000020682310711021444, t236, t237),
+    );
+    let t254 = jaco_j2s6s200_joint_5_dot * t253;
+    let t255 = mul_add(s_jaco_j2s6s200_joint_5, t243, mul_add(t93, t242, t91 * t241));
+    let t256 = mul_add(c_jaco_j2s6s200_joint_5, t243, mul_add(t94, t242, t92 * t241));
+    let t257 = p.jaco_j2s6s200_joint_6_origin_y * t256;
+    let t258 = mul_add(
+        0.0000000000048965888601467475,
+        t243,
+        mul_add(-0.00000000000020682310711021444, t241, t242),
+    );
+    let t259 = jaco_j2s6s200_joint_5_dot * t258;
+    let t260 = t248 + t239;
+    let t261 = t249 + t244;
+    let t262 = mul_add(
+        0.0000000000048965888601467475,
+        t253,
+        mul_add(0.00000000000020682310711021444, t250, -t251),
+    );
+    let t263 = jaco_j2s6s200_joint_6_dot * t262;
+    let t264 = mul_add(
+        0.0000000000048965888601467475,
+        t258,
+        mul_add(0.00000000000020682310711021444, t255, -t256),
+    );
+    let t265 = jaco_j2s6s200_joint_6_dot * t264;
+    let t266 = t260 + t252;
+    let t267 = t261 + t257;
+    let t268 = mul_add(t10, p.xarm_mount_z, t9 * p.xarm_mount_x);
+    let t269 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
+    let t270 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
+    let t271 = mul_add(c_xarm_joint1, -t3, -t9 * s_xarm_joint1);
+    let t272 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
+    let t273 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
+    let t274 = (x + t268) + t112;
+    let t275 = (y + t269) + t113;
+    let t276 = mul_add(
+        0.9999999999932537 * t10,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t271, c_xarm_joint2 * t270),
+    );
+    let t277 = mul_add(
+        0.9999999999932537 * t10,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t271, -s_xarm_joint2 * t270),
+    );
+    let t278 = p.xarm_joint3_origin_y * t277;
+    let t279 = mul_add(0.9999999999932537, t271, -0.000003673205103346574 * t10);
+    let t280 = xarm_joint2_dot * t279;
+    let t281 = mul_add(
+        0.9999999999932537 * t12,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t273, c_xarm_joint2 * t272),
+    );
+    let t282 = mul_add(
+        0.9999999999932537 * t12,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t273, -s_xarm_joint2 * t272),
+    );
+    let t283 = p.xarm_joint3_origin_y * t282;
+    let t284 = mul_add(0.9999999999932537, t273, -0.000003673205103346574 * t12);
+    let t285 = xarm_joint2_dot * t284;
+    let t286 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t279,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t277, c_xarm_joint3 * t276),
+    );
+    let t287 = p.xarm_joint4_origin_x * t286;
+    let t288 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t279,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t277, -s_xarm_joint3 * t276),
+    );
+    let t289 = mul_add(0.000003673205103346574, -t279, -0.9999999999932537 * t277);
+    let t290 = xarm_joint3_dot * t289;
+    let t291 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t284,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t282, c_xarm_joint3 * t281),
+    );
+    let t292 = p.xarm_joint4_origin_x * t291;
+    let t293 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t284,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t282, -s_xarm_joint3 * t281),
+    );
+    let t294 = mul_add(0.000003673205103346574, -t284, -0.9999999999932537 * t282);
+    let t295 = xarm_joint3_dot * t294;
+    let t296 = t274 + t278;
+    let t297 = t275 + t283;
+    let t298 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t289,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t288, c_xarm_joint4 * t286),
+    );
+    let t299 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t289,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t288, -s_xarm_joint4 * t286),
+    );
+    let t300 = mul_add(0.000003673205103346574, -t289, -0.9999999999932537 * t288);
+    let t301 = xarm_joint4_dot * t300;
+    let t302 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t294,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t293, c_xarm_joint4 * t291),
+    );
+    let t303 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t294,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t293, -s_xarm_joint4 * t291),
+    );
+    let t304 = mul_add(0.000003673205103346574, -t294, -0.9999999999932537 * t293);
+    let t305 = xarm_joint4_dot * t304;
+    let t306 = t296 + t287;
+    let t307 = t297 + t292;
+    let t308 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t300,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t299, c_xarm_joint5 * t298),
+    );
+    let t309 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t300,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t299, -s_xarm_joint5 * t298),
+    );
+    let t310 = mul_add(0.000003673205103346574, -t300, -0.9999999999932537 * t299);
+    let t311 = xarm_joint5_dot * t310;
+    let t312 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t304,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t303, c_xarm_joint5 * t302),
     );
     let t313 = mul_add(
-        p.jaco_j2s6s200_joint_4_origin_z,
-        t251,
-        p.jaco_j2s6s200_joint_4_origin_y * t256,
+        0.9999999999932537 * c_xarm_joint5,
+        t304,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t303, -s_xarm_joint5 * t302),
     );
-    let t314 = t310 + t312;
-    let t315 = t311 + t313;
-    let t316 = t314 + t191;
-    let t317 = t315 + t258;
-    let t318 = t316 + t198;
-    let t319 = t317 + t265;
-    let t320 = mul_add(t10, p.xarm_mount_z, t9 * p.xarm_mount_x);
-    let t321 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
-    let t322 = (x + t320) + t112;
-    let t323 = (y + t321) + t113;
-    let t324 = t322 + t156;
-    let t325 = t323 + t223;
-    let t326 = t324 + t164;
-    let t327 = t325 + t231;
-    let t328 = mul_add(p.xarm_joint5_origin_y, t165, p.xarm_joint5_origin_x * t168);
-    let t329 = mul_add(p.xarm_joint5_origin_y, t232, p.xarm_joint5_origin_x * t235);
-    let t330 = t326 + t328;
-    let t331 = t327 + t329;
-    let t332 = mul_add(p.xarm_joint7_origin_y, t173, p.xarm_joint7_origin_x * t176);
-    let t333 = mul_add(p.xarm_joint7_origin_y, t240, p.xarm_joint7_origin_x * t243);
-    let t334 = t330 + t332;
-    let t335 = t331 + t333;
+    let t314 = mul_add(0.000003673205103346574, -t304, -0.9999999999932537 * t303);
+    let t315 = xarm_joint5_dot * t314;
+    let t316 = mul_add(p.xarm_joint5_origin_y, t299, p.xarm_joint5_origin_x * t298);
+    let t317 = mul_add(p.xarm_joint5_origin_y, t303, p.xarm_joint5_origin_x * t302);
+    let t318 = t306 + t316;
+    let t319 = t307 + t317;
+    let t320 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t310,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t309, c_xarm_joint6 * t308),
+    );
+    let t321 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t310,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t309, -s_xarm_joint6 * t308),
+    );
+    let t322 = mul_add(0.000003673205103346574, -t310, -0.9999999999932537 * t309);
+    let t323 = xarm_joint6_dot * t322;
+    let t324 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t314,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t313, c_xarm_joint6 * t312),
+    );
+    let t325 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t314,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t313, -s_xarm_joint6 * t312),
+    );
+    let t326 = mul_add(0.000003673205103346574, -t314, -0.9999999999932537 * t313);
+    let t327 = xarm_joint6_dot * t326;
+    let t328 = mul_add(0.000003673205103346574, -t322, 0.9999999999932537 * t321);
+    let t329 = xarm_joint7_dot * t328;
+    let t330 = mul_add(0.000003673205103346574, -t326, 0.9999999999932537 * t325);
+    let t331 = xarm_joint7_dot * t330;
+    let t332 = mul_add(p.xarm_joint7_origin_y, t321, p.xarm_joint7_origin_x * t320);
+    let t333 = mul_add(p.xarm_joint7_origin_y, t325, p.xarm_joint7_origin_x * t324);
+    let t334 = t318 + t332;
+    let t335 = t319 + t333;
     let t336 = pitch_dot * t2;
     let t337 = pitch_dot * t3;
     let t338 = mul_add(t337, t1, t336 * t0);
@@ -6162,17 +6186,17 @@ pub fn center_of_mass(
     let t341 = yaw_dot + t6;
     let t342 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t336, t1 * t6));
     let t343 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t337, -t0 * t6));
-    let t344 = mul_add(t289, -t341, t14 * t340);
-    let t345 = mul_add(t14, -t339, t288 * t341);
-    let t346 = mul_add(t288, -t340, t289 * t339);
+    let t344 = mul_add(t155, -t341, t14 * t340);
+    let t345 = mul_add(t14, -t339, t154 * t341);
+    let t346 = mul_add(t154, -t340, t155 * t339);
     let t347 = mul_add(t341, -t18, t21 * t340);
     let t348 = mul_add(t21, -t339, t341 * t17);
     let t349 = mul_add(t340, -t17, t339 * t18);
-    let t350 = (mul_add(t289, -t338, t14 * t343) + mul_add(t341, -t345, t340 * t346))
+    let t350 = (mul_add(t155, -t338, t14 * t343) + mul_add(t341, -t345, t340 * t346))
         + (mul_add(t338, -t18, t21 * t343) + mul_add(t341, -t348, t340 * t349));
-    let t351 = (mul_add(t14, -t342, t288 * t338) + mul_add(t339, -t346, t341 * t344))
+    let t351 = (mul_add(t14, -t342, t154 * t338) + mul_add(t339, -t346, t341 * t344))
         + (mul_add(t21, -t342, t338 * t17) + mul_add(t339, -t349, t341 * t347));
-    let t352 = (mul_add(t288, -t343, t289 * t342) + mul_add(t340, -t344, t339 * t345))
+    let t352 = (mul_add(t154, -t343, t155 * t342) + mul_add(t340, -t344, t339 * t345))
         + (mul_add(t343, -t17, t342 * t18) + mul_add(t340, -t347, t339 * t348));
     let t353 = ur5_shoulder_pan_joint_dot * t7;
     let t354 = t339 + t15;
@@ -6181,143 +6205,143 @@ pub fn center_of_mass(
     let t357 = t342 + mul_add(t341, -t16, t340 * t353);
     let t358 = t343 + mul_add(t339, -t353, t341 * t15);
     let t359 = t338 + mul_add(t340, -t15, t339 * t16);
-    let t360 = mul_add(t356, -t280, t355 * t24);
-    let t361 = mul_add(t354, -t24, t356 * t213);
-    let t362 = mul_add(t355, -t213, t354 * t280);
-    let t363 = t350 + (mul_add(t359, -t280, t358 * t24) + mul_add(t356, -t361, t355 * t362));
-    let t364 = t351 + (mul_add(t357, -t24, t359 * t213) + mul_add(t354, -t362, t356 * t360));
-    let t365 = t352 + (mul_add(t358, -t213, t357 * t280) + mul_add(t355, -t360, t354 * t361));
-    let t366 = t354 + t215;
-    let t367 = t355 + t282;
+    let t360 = mul_add(t356, -t165, t355 * t24);
+    let t361 = mul_add(t354, -t24, t356 * t158);
+    let t362 = mul_add(t355, -t158, t354 * t165);
+    let t363 = t350 + (mul_add(t359, -t165, t358 * t24) + mul_add(t356, -t361, t355 * t362));
+    let t364 = t351 + (mul_add(t357, -t24, t359 * t158) + mul_add(t354, -t362, t356 * t360));
+    let t365 = t352 + (mul_add(t358, -t158, t357 * t165) + mul_add(t355, -t360, t354 * t361));
+    let t366 = t354 + t160;
+    let t367 = t355 + t167;
     let t368 = t356 + t23;
-    let t369 = t357 + mul_add(t356, -t282, t355 * t23);
-    let t370 = t358 + mul_add(t354, -t23, t356 * t215);
-    let t371 = t359 + mul_add(t355, -t215, t354 * t282);
-    let t372 = mul_add(t295, -t368, t35 * t367);
-    let t373 = mul_add(t35, -t366, t294 * t368);
-    let t374 = mul_add(t294, -t367, t295 * t366);
-    let t375 = t363 + (mul_add(t295, -t371, t35 * t370) + mul_add(t368, -t373, t367 * t374));
-    let t376 = t364 + (mul_add(t35, -t369, t294 * t371) + mul_add(t366, -t374, t368 * t372));
-    let t377 = t365 + (mul_add(t294, -t370, t295 * t369) + mul_add(t367, -t372, t366 * t373));
-    let t378 = t366 + t216;
-    let t379 = t367 + t283;
+    let t369 = t357 + mul_add(t356, -t167, t355 * t23);
+    let t370 = t358 + mul_add(t354, -t23, t356 * t160);
+    let t371 = t359 + mul_add(t355, -t160, t354 * t167);
+    let t372 = mul_add(t187, -t368, t35 * t367);
+    let t373 = mul_add(t35, -t366, t186 * t368);
+    let t374 = mul_add(t186, -t367, t187 * t366);
+    let t375 = t363 + (mul_add(t187, -t371, t35 * t370) + mul_add(t368, -t373, t367 * t374));
+    let t376 = t364 + (mul_add(t35, -t369, t186 * t371) + mul_add(t366, -t374, t368 * t372));
+    let t377 = t365 + (mul_add(t186, -t370, t187 * t369) + mul_add(t367, -t372, t366 * t373));
+    let t378 = t366 + t161;
+    let t379 = t367 + t168;
     let t380 = t368 + t33;
-    let t381 = t369 + mul_add(t368, -t283, t367 * t33);
-    let t382 = t370 + mul_add(t366, -t33, t368 * t216);
-    let t383 = t371 + mul_add(t367, -t216, t366 * t283);
-    let t384 = mul_add(t380, -t275, t379 * t39);
-    let t385 = mul_add(t378, -t39, t380 * t208);
-    let t386 = mul_add(t379, -t208, t378 * t275);
-    let t387 = t375 + (mul_add(t383, -t275, t382 * t39) + mul_add(t380, -t385, t379 * t386));
-    let t388 = t376 + (mul_add(t381, -t39, t383 * t208) + mul_add(t378, -t386, t380 * t384));
-    let t389 = t377 + (mul_add(t382, -t208, t381 * t275) + mul_add(t379, -t384, t378 * t385));
-    let t390 = t378 + t217;
-    let t391 = t379 + t284;
+    let t381 = t369 + mul_add(t368, -t168, t367 * t33);
+    let t382 = t370 + mul_add(t366, -t33, t368 * t161);
+    let t383 = t371 + mul_add(t367, -t161, t366 * t168);
+    let t384 = mul_add(t380, -t185, t379 * t39);
+    let t385 = mul_add(t378, -t39, t380 * t182);
+    let t386 = mul_add(t379, -t182, t378 * t185);
+    let t387 = t375 + (mul_add(t383, -t185, t382 * t39) + mul_add(t380, -t385, t379 * t386));
+    let t388 = t376 + (mul_add(t381, -t39, t383 * t182) + mul_add(t378, -t386, t380 * t384));
+    let t389 = t377 + (mul_add(t382, -t182, t381 * t185) + mul_add(t379, -t384, t378 * t385));
+    let t390 = t378 + t162;
+    let t391 = t379 + t169;
     let t392 = t380 + t38;
-    let t393 = t381 + mul_add(t380, -t284, t379 * t38);
-    let t394 = t382 + mul_add(t378, -t38, t380 * t217);
-    let t395 = t383 + mul_add(t379, -t217, t378 * t284);
-    let t396 = mul_add(t392, -t281, t391 * t46);
-    let t397 = mul_add(t390, -t46, t392 * t214);
-    let t398 = mul_add(t391, -t214, t390 * t281);
-    let t399 = t387 + (mul_add(t395, -t281, t394 * t46) + mul_add(t392, -t397, t391 * t398));
-    let t400 = t388 + (mul_add(t393, -t46, t395 * t214) + mul_add(t390, -t398, t392 * t396));
-    let t401 = t389 + (mul_add(t394, -t214, t393 * t281) + mul_add(t391, -t396, t390 * t397));
-    let t402 = t390 + t211;
-    let t403 = t391 + t278;
+    let t393 = t381 + mul_add(t380, -t169, t379 * t38);
+    let t394 = t382 + mul_add(t378, -t38, t380 * t162);
+    let t395 = t383 + mul_add(t379, -t162, t378 * t169);
+    let t396 = mul_add(t392, -t166, t391 * t46);
+    let t397 = mul_add(t390, -t46, t392 * t159);
+    let t398 = mul_add(t391, -t159, t390 * t166);
+    let t399 = t387 + (mul_add(t395, -t166, t394 * t46) + mul_add(t392, -t397, t391 * t398));
+    let t400 = t388 + (mul_add(t393, -t46, t395 * t159) + mul_add(t390, -t398, t392 * t396));
+    let t401 = t389 + (mul_add(t394, -t159, t393 * t166) + mul_add(t391, -t396, t390 * t397));
+    let t402 = t390 + t192;
+    let t403 = t391 + t195;
     let t404 = t392 + t45;
-    let t405 = t393 + mul_add(t392, -t278, t391 * t45);
-    let t406 = t394 + mul_add(t390, -t45, t392 * t211);
-    let t407 = t395 + mul_add(t391, -t211, t390 * t278);
-    let t408 = mul_add(t404, -t277, t403 * t48);
-    let t409 = mul_add(t402, -t48, t404 * t210);
-    let t410 = mul_add(t403, -t210, t402 * t277);
-    let t411 = mul_add(t303, -t341, t50 * t340);
-    let t412 = mul_add(t50, -t339, t302 * t341);
-    let t413 = mul_add(t302, -t340, t303 * t339);
+    let t405 = t393 + mul_add(t392, -t195, t391 * t45);
+    let t406 = t394 + mul_add(t390, -t45, t392 * t192);
+    let t407 = t395 + mul_add(t391, -t192, t390 * t195);
+    let t408 = mul_add(t404, -t194, t403 * t48);
+    let t409 = mul_add(t402, -t48, t404 * t191);
+    let t410 = mul_add(t403, -t191, t402 * t194);
+    let t411 = mul_add(t201, -t341, t50 * t340);
+    let t412 = mul_add(t50, -t339, t200 * t341);
+    let t413 = mul_add(t200, -t340, t201 * t339);
     let t414 = mul_add(t341, -t52, t60 * t340);
     let t415 = mul_add(t60, -t339, t341 * t51);
     let t416 = mul_add(t340, -t51, t339 * t52);
-    let t417 = (mul_add(t303, -t338, t50 * t343) + mul_add(t341, -t412, t340 * t413))
+    let t417 = (mul_add(t201, -t338, t50 * t343) + mul_add(t341, -t412, t340 * t413))
         + (mul_add(t338, -t52, t60 * t343) + mul_add(t341, -t415, t340 * t416));
-    let t418 = (mul_add(t50, -t342, t302 * t338) + mul_add(t339, -t413, t341 * t411))
+    let t418 = (mul_add(t50, -t342, t200 * t338) + mul_add(t339, -t413, t341 * t411))
         + (mul_add(t60, -t342, t338 * t51) + mul_add(t339, -t416, t341 * t414));
-    let t419 = (mul_add(t302, -t343, t303 * t342) + mul_add(t340, -t411, t339 * t412))
+    let t419 = (mul_add(t200, -t343, t201 * t342) + mul_add(t340, -t411, t339 * t412))
         + (mul_add(t343, -t51, t342 * t52) + mul_add(t340, -t414, t339 * t415));
-    let t420 = t339 + t178;
-    let t421 = t340 + t245;
+    let t420 = t339 + t205;
+    let t421 = t340 + t209;
     let t422 = t341 + t59;
-    let t423 = t342 + mul_add(t341, -t245, t340 * t59);
-    let t424 = t343 + mul_add(t339, -t59, t341 * t178);
-    let t425 = t338 + mul_add(t340, -t178, t339 * t245);
-    let t426 = mul_add(t307, -t422, t70 * t421);
-    let t427 = mul_add(t70, -t420, t306 * t422);
-    let t428 = mul_add(t306, -t421, t307 * t420);
-    let t429 = t417 + (mul_add(t307, -t425, t70 * t424) + mul_add(t422, -t427, t421 * t428));
-    let t430 = t418 + (mul_add(t70, -t423, t306 * t425) + mul_add(t420, -t428, t422 * t426));
-    let t431 = t419 + (mul_add(t306, -t424, t307 * t423) + mul_add(t421, -t426, t420 * t427));
-    let t432 = t420 + t182;
-    let t433 = t421 + t249;
+    let t423 = t342 + mul_add(t341, -t209, t340 * t59);
+    let t424 = t343 + mul_add(t339, -t59, t341 * t205);
+    let t425 = t338 + mul_add(t340, -t205, t339 * t209);
+    let t426 = mul_add(t223, -t422, t70 * t421);
+    let t427 = mul_add(t70, -t420, t222 * t422);
+    let t428 = mul_add(t222, -t421, t223 * t420);
+    let t429 = t417 + (mul_add(t223, -t425, t70 * t424) + mul_add(t422, -t427, t421 * t428));
+    let t430 = t418 + (mul_add(t70, -t423, t222 * t425) + mul_add(t420, -t428, t422 * t426));
+    let t431 = t419 + (mul_add(t222, -t424, t223 * t423) + mul_add(t421, -t426, t420 * t427));
+    let t432 = t420 + t216;
+    let t433 = t421 + t221;
     let t434 = t422 + t69;
-    let t435 = t423 + mul_add(t422, -t249, t421 * t69);
-    let t436 = t424 + mul_add(t420, -t69, t422 * t182);
-    let t437 = t425 + mul_add(t421, -t182, t420 * t249);
-    let t438 = mul_add(t434, -t254, t433 * t73);
-    let t439 = mul_add(t432, -t73, t434 * t187);
-    let t440 = mul_add(t433, -t187, t432 * t254);
-    let t441 = t429 + (mul_add(t437, -t254, t436 * t73) + mul_add(t434, -t439, t433 * t440));
-    let t442 = t430 + (mul_add(t435, -t73, t437 * t187) + mul_add(t432, -t440, t434 * t438));
-    let t443 = t431 + (mul_add(t436, -t187, t435 * t254) + mul_add(t433, -t438, t432 * t439));
-    let t444 = t432 + t185;
-    let t445 = t433 + t252;
+    let t435 = t423 + mul_add(t422, -t221, t421 * t69);
+    let t436 = t424 + mul_add(t420, -t69, t422 * t216);
+    let t437 = t425 + mul_add(t421, -t216, t420 * t221);
+    let t438 = mul_add(t434, -t219, t433 * t73);
+    let t439 = mul_add(t432, -t73, t434 * t214);
+    let t440 = mul_add(t433, -t214, t432 * t219);
+    let t441 = t429 + (mul_add(t437, -t219, t436 * t73) + mul_add(t434, -t439, t433 * t440));
+    let t442 = t430 + (mul_add(t435, -t73, t437 * t214) + mul_add(t432, -t440, t434 * t438));
+    let t443 = t431 + (mul_add(t436, -t214, t435 * t219) + mul_add(t433, -t438, t432 * t439));
+    let t444 = t432 + t229;
+    let t445 = t433 + t233;
     let t446 = t434 + t77;
-    let t447 = t435 + mul_add(t434, -t252, t433 * t77);
-    let t448 = t436 + mul_add(t432, -t77, t434 * t185);
-    let t449 = t437 + mul_add(t433, -t185, t432 * t252);
-    let t450 = mul_add(t313, -t446, t87 * t445);
-    let t451 = mul_add(t87, -t444, t312 * t446);
-    let t452 = mul_add(t312, -t445, t313 * t444);
-    let t453 = t441 + (mul_add(t313, -t449, t87 * t448) + mul_add(t446, -t451, t445 * t452));
-    let t454 = t442 + (mul_add(t87, -t447, t312 * t449) + mul_add(t444, -t452, t446 * t450));
-    let t455 = t443 + (mul_add(t312, -t448, t313 * t447) + mul_add(t445, -t450, t444 * t451));
-    let t456 = t444 + t192;
-    let t457 = t445 + t259;
+    let t447 = t435 + mul_add(t434, -t233, t433 * t77);
+    let t448 = t436 + mul_add(t432, -t77, t434 * t229);
+    let t449 = t437 + mul_add(t433, -t229, t432 * t233);
+    let t450 = mul_add(t247, -t446, t87 * t445);
+    let t451 = mul_add(t87, -t444, t246 * t446);
+    let t452 = mul_add(t246, -t445, t247 * t444);
+    let t453 = t441 + (mul_add(t247, -t449, t87 * t448) + mul_add(t446, -t451, t445 * t452));
+    let t454 = t442 + (mul_add(t87, -t447, t246 * t449) + mul_add(t444, -t452, t446 * t450));
+    let t455 = t443 + (mul_add(t246, -t448, t247 * t447) + mul_add(t445, -t450, t444 * t451));
+    let t456 = t444 + t240;
+    let t457 = t445 + t245;
     let t458 = t446 + t86;
-    let t459 = t447 + mul_add(t446, -t259, t445 * t86);
-    let t460 = t448 + mul_add(t444, -t86, t446 * t192);
-    let t461 = t449 + mul_add(t445, -t192, t444 * t259);
-    let t462 = mul_add(t458, -t258, t457 * t90);
-    let t463 = mul_add(t456, -t90, t458 * t191);
-    let t464 = mul_add(t457, -t191, t456 * t258);
-    let t465 = t453 + (mul_add(t461, -t258, t460 * t90) + mul_add(t458, -t463, t457 * t464));
-    let t466 = t454 + (mul_add(t459, -t90, t461 * t191) + mul_add(t456, -t464, t458 * t462));
-    let t467 = t455 + (mul_add(t460, -t191, t459 * t258) + mul_add(t457, -t462, t456 * t463));
-    let t468 = t456 + t196;
-    let t469 = t457 + t263;
+    let t459 = t447 + mul_add(t446, -t245, t445 * t86);
+    let t460 = t448 + mul_add(t444, -t86, t446 * t240);
+    let t461 = t449 + mul_add(t445, -t240, t444 * t245);
+    let t462 = mul_add(t458, -t244, t457 * t90);
+    let t463 = mul_add(t456, -t90, t458 * t239);
+    let t464 = mul_add(t457, -t239, t456 * t244);
+    let t465 = t453 + (mul_add(t461, -t244, t460 * t90) + mul_add(t458, -t463, t457 * t464));
+    let t466 = t454 + (mul_add(t459, -t90, t461 * t239) + mul_add(t456, -t464, t458 * t462));
+    let t467 = t455 + (mul_add(t460, -t239, t459 * t244) + mul_add(t457, -t462, t456 * t463));
+    let t468 = t456 + t254;
+    let t469 = t457 + t259;
     let t470 = t458 + t98;
-    let t471 = t459 + mul_add(t458, -t263, t457 * t98);
-    let t472 = t460 + mul_add(t456, -t98, t458 * t196);
-    let t473 = t461 + mul_add(t457, -t196, t456 * t263);
-    let t474 = mul_add(t470, -t265, t469 * t100);
-    let t475 = mul_add(t468, -t100, t470 * t198);
-    let t476 = mul_add(t469, -t198, t468 * t265);
-    let t477 = t468 + t201;
-    let t478 = t469 + t268;
+    let t471 = t459 + mul_add(t458, -t259, t457 * t98);
+    let t472 = t460 + mul_add(t456, -t98, t458 * t254);
+    let t473 = t461 + mul_add(t457, -t254, t456 * t259);
+    let t474 = mul_add(t470, -t257, t469 * t100);
+    let t475 = mul_add(t468, -t100, t470 * t252);
+    let t476 = mul_add(t469, -t252, t468 * t257);
+    let t477 = t468 + t263;
+    let t478 = t469 + t265;
     let t479 = t470 + t106;
-    let t480 = t471 + mul_add(t470, -t268, t469 * t106);
-    let t481 = t472 + mul_add(t468, -t106, t470 * t201);
-    let t482 = t473 + mul_add(t469, -t201, t468 * t268);
-    let t483 = mul_add(t321, -t341, t109 * t340);
-    let t484 = mul_add(t109, -t339, t320 * t341);
-    let t485 = mul_add(t320, -t340, t321 * t339);
+    let t480 = t471 + mul_add(t470, -t265, t469 * t106);
+    let t481 = t472 + mul_add(t468, -t106, t470 * t263);
+    let t482 = t473 + mul_add(t469, -t263, t468 * t265);
+    let t483 = mul_add(t269, -t341, t109 * t340);
+    let t484 = mul_add(t109, -t339, t268 * t341);
+    let t485 = mul_add(t268, -t340, t269 * t339);
     let t486 = mul_add(t341, -t113, t116 * t340);
     let t487 = mul_add(t116, -t339, t341 * t112);
     let t488 = mul_add(t340, -t112, t339 * t113);
-    let t489 = (mul_add(t321, -t338, t109 * t343) + mul_add(t341, -t484, t340 * t485))
+    let t489 = (mul_add(t269, -t338, t109 * t343) + mul_add(t341, -t484, t340 * t485))
         + (mul_add(t338, -t113, t116 * t343) + mul_add(t341, -t487, t340 * t488));
-    let t490 = (mul_add(t109, -t342, t320 * t338) + mul_add(t339, -t485, t341 * t483))
+    let t490 = (mul_add(t109, -t342, t268 * t338) + mul_add(t339, -t485, t341 * t483))
         + (mul_add(t116, -t342, t338 * t112) + mul_add(t339, -t488, t341 * t486));
-    let t491 = (mul_add(t320, -t343, t321 * t342) + mul_add(t340, -t483, t339 * t484))
+    let t491 = (mul_add(t268, -t343, t269 * t342) + mul_add(t340, -t483, t339 * t484))
         + (mul_add(t343, -t112, t342 * t113) + mul_add(t340, -t486, t339 * t487));
     let t492 = xarm_joint1_dot * t7;
     let t493 = t339 + t110;
@@ -6326,149 +6350,149 @@ pub fn center_of_mass(
     let t496 = t342 + mul_add(t341, -t111, t340 * t492);
     let t497 = t343 + mul_add(t339, -t492, t341 * t110);
     let t498 = t338 + mul_add(t340, -t110, t339 * t111);
-    let t499 = t493 + t153;
-    let t500 = t494 + t220;
+    let t499 = t493 + t280;
+    let t500 = t494 + t285;
     let t501 = t495 + t121;
-    let t502 = t496 + mul_add(t495, -t220, t494 * t121);
-    let t503 = t497 + mul_add(t493, -t121, t495 * t153);
-    let t504 = t498 + mul_add(t494, -t153, t493 * t220);
-    let t505 = mul_add(t501, -t223, t500 * t122);
-    let t506 = mul_add(t499, -t122, t501 * t156);
-    let t507 = mul_add(t500, -t156, t499 * t223);
-    let t508 = t489 + (mul_add(t504, -t223, t503 * t122) + mul_add(t501, -t506, t500 * t507));
-    let t509 = t490 + (mul_add(t502, -t122, t504 * t156) + mul_add(t499, -t507, t501 * t505));
-    let t510 = t491 + (mul_add(t503, -t156, t502 * t223) + mul_add(t500, -t505, t499 * t506));
-    let t511 = t499 + t158;
-    let t512 = t500 + t225;
+    let t502 = t496 + mul_add(t495, -t285, t494 * t121);
+    let t503 = t497 + mul_add(t493, -t121, t495 * t280);
+    let t504 = t498 + mul_add(t494, -t280, t493 * t285);
+    let t505 = mul_add(t501, -t283, t500 * t122);
+    let t506 = mul_add(t499, -t122, t501 * t278);
+    let t507 = mul_add(t500, -t278, t499 * t283);
+    let t508 = t489 + (mul_add(t504, -t283, t503 * t122) + mul_add(t501, -t506, t500 * t507));
+    let t509 = t490 + (mul_add(t502, -t122, t504 * t278) + mul_add(t499, -t507, t501 * t505));
+    let t510 = t491 + (mul_add(t503, -t278, t502 * t283) + mul_add(t500, -t505, t499 * t506));
+    let t511 = t499 + t290;
+    let t512 = t500 + t295;
     let t513 = t501 + t126;
-    let t514 = t502 + mul_add(t501, -t225, t500 * t126);
-    let t515 = t503 + mul_add(t499, -t126, t501 * t158);
-    let t516 = t504 + mul_add(t500, -t158, t499 * t225);
-    let t517 = mul_add(t513, -t231, t512 * t129);
-    let t518 = mul_add(t511, -t129, t513 * t164);
-    let t519 = mul_add(t512, -t164, t511 * t231);
-    let t520 = t508 + (mul_add(t516, -t231, t515 * t129) + mul_add(t513, -t518, t512 * t519));
-    let t521 = t509 + (mul_add(t514, -t129, t516 * t164) + mul_add(t511, -t519, t513 * t517));
-    let t522 = t510 + (mul_add(t515, -t164, t514 * t231) + mul_add(t512, -t517, t511 * t518));
-    let t523 = t511 + t162;
-    let t524 = t512 + t229;
+    let t514 = t502 + mul_add(t501, -t295, t500 * t126);
+    let t515 = t503 + mul_add(t499, -t126, t501 * t290);
+    let t516 = t504 + mul_add(t500, -t290, t499 * t295);
+    let t517 = mul_add(t513, -t292, t512 * t129);
+    let t518 = mul_add(t511, -t129, t513 * t287);
+    let t519 = mul_add(t512, -t287, t511 * t292);
+    let t520 = t508 + (mul_add(t516, -t292, t515 * t129) + mul_add(t513, -t518, t512 * t519));
+    let t521 = t509 + (mul_add(t514, -t129, t516 * t287) + mul_add(t511, -t519, t513 * t517));
+    let t522 = t510 + (mul_add(t515, -t287, t514 * t292) + mul_add(t512, -t517, t511 * t518));
+    let t523 = t511 + t301;
+    let t524 = t512 + t305;
     let t525 = t513 + t133;
-    let t526 = t514 + mul_add(t513, -t229, t512 * t133);
-    let t527 = t515 + mul_add(t511, -t133, t513 * t162);
-    let t528 = t516 + mul_add(t512, -t162, t511 * t229);
-    let t529 = mul_add(t329, -t525, t139 * t524);
-    let t530 = mul_add(t139, -t523, t328 * t525);
-    let t531 = mul_add(t328, -t524, t329 * t523);
-    let t532 = t520 + (mul_add(t329, -t528, t139 * t527) + mul_add(t525, -t530, t524 * t531));
-    let t533 = t521 + (mul_add(t139, -t526, t328 * t528) + mul_add(t523, -t531, t525 * t529));
-    let t534 = t522 + (mul_add(t328, -t527, t329 * t526) + mul_add(t524, -t529, t523 * t530));
-    let t535 = t523 + t167;
-    let t536 = t524 + t234;
+    let t526 = t514 + mul_add(t513, -t305, t512 * t133);
+    let t527 = t515 + mul_add(t511, -t133, t513 * t301);
+    let t528 = t516 + mul_add(t512, -t301, t511 * t305);
+    let t529 = mul_add(t317, -t525, t139 * t524);
+    let t530 = mul_add(t139, -t523, t316 * t525);
+    let t531 = mul_add(t316, -t524, t317 * t523);
+    let t532 = t520 + (mul_add(t317, -t528, t139 * t527) + mul_add(t525, -t530, t524 * t531));
+    let t533 = t521 + (mul_add(t139, -t526, t316 * t528) + mul_add(t523, -t531, t525 * t529));
+    let t534 = t522 + (mul_add(t316, -t527, t317 * t526) + mul_add(t524, -t529, t523 * t530));
+    let t535 = t523 + t311;
+    let t536 = t524 + t315;
     let t537 = t525 + t138;
-    let t538 = t526 + mul_add(t525, -t234, t524 * t138);
-    let t539 = t527 + mul_add(t523, -t138, t525 * t167);
-    let t540 = t528 + mul_add(t524, -t167, t523 * t234);
-    let t541 = t535 + t171;
-    let t542 = t536 + t238;
+    let t538 = t526 + mul_add(t525, -t315, t524 * t138);
+    let t539 = t527 + mul_add(t523, -t138, t525 * t311);
+    let t540 = t528 + mul_add(t524, -t311, t523 * t315);
+    let t541 = t535 + t323;
+    let t542 = t536 + t327;
     let t543 = t537 + t145;
-    let t544 = t538 + mul_add(t537, -t238, t536 * t145);
-    let t545 = t539 + mul_add(t535, -t145, t537 * t171);
-    let t546 = t540 + mul_add(t536, -t171, t535 * t238);
+    let t544 = t538 + mul_add(t537, -t327, t536 * t145);
+    let t545 = t539 + mul_add(t535, -t145, t537 * t323);
+    let t546 = t540 + mul_add(t536, -t323, t535 * t327);
     let t547 = mul_add(t333, -t543, t148 * t542);
     let t548 = mul_add(t148, -t541, t332 * t543);
     let t549 = mul_add(t332, -t542, t333 * t541);
-    let t550 = t541 + t175;
-    let t551 = t542 + t242;
+    let t550 = t541 + t329;
+    let t551 = t542 + t331;
     let t552 = t543 + t147;
-    let t553 = t544 + mul_add(t543, -t242, t542 * t147);
-    let t554 = t545 + mul_add(t541, -t147, t543 * t175);
-    let t555 = t546 + mul_add(t542, -t175, t541 * t242);
-    let t556 = p.ur5_shoulder_lift_joint_mass * (t292 + t204);
-    let t557 = mul_add(p.ur5_shoulder_pan_joint_mass, t290, t556);
-    let t558 = p.ur5_shoulder_lift_joint_mass * (t293 + t271);
-    let t559 = mul_add(p.ur5_shoulder_pan_joint_mass, t291, t558);
+    let t553 = t544 + mul_add(t543, -t331, t542 * t147);
+    let t554 = t545 + mul_add(t541, -t147, t543 * t329);
+    let t555 = t546 + mul_add(t542, -t329, t541 * t331);
+    let t556 = p.ur5_shoulder_lift_joint_mass * (t178 + t174);
+    let t557 = mul_add(p.ur5_shoulder_pan_joint_mass, t170, t556);
+    let t558 = p.ur5_shoulder_lift_joint_mass * (t179 + t177);
+    let t559 = mul_add(p.ur5_shoulder_pan_joint_mass, t171, t558);
     let t560 = p.ur5_shoulder_lift_joint_mass * (t30 + t32);
     let t561 = mul_add(t22, p.ur5_shoulder_pan_joint_mass, t560);
-    let t562 = mul_add(t368, -t271, t367 * t32);
-    let t563 = mul_add(t366, -t32, t368 * t204);
-    let t564 = mul_add(t367, -t204, t366 * t271);
-    let t565 = mul_add(t380, -t274, t379 * t37);
-    let t566 = mul_add(t378, -t37, t380 * t207);
-    let t567 = mul_add(t379, -t207, t378 * t274);
-    let t568 = p.ur5_wrist_1_joint_mass * t298;
-    let t569 = mul_add(p.ur5_elbow_joint_mass, t296 + t207, t568);
-    let t570 = p.ur5_wrist_1_joint_mass * t299;
-    let t571 = mul_add(p.ur5_elbow_joint_mass, t297 + t274, t570);
+    let t562 = mul_add(t368, -t177, t367 * t32);
+    let t563 = mul_add(t366, -t32, t368 * t174);
+    let t564 = mul_add(t367, -t174, t366 * t177);
+    let t565 = mul_add(t380, -t184, t379 * t37);
+    let t566 = mul_add(t378, -t37, t380 * t181);
+    let t567 = mul_add(t379, -t181, t378 * t184);
+    let t568 = p.ur5_wrist_1_joint_mass * t196;
+    let t569 = mul_add(p.ur5_elbow_joint_mass, t188 + t181, t568);
+    let t570 = p.ur5_wrist_1_joint_mass * t197;
+    let t571 = mul_add(p.ur5_elbow_joint_mass, t189 + t184, t570);
     let t572 = t43 * p.ur5_wrist_1_joint_mass;
     let t573 = mul_add(p.ur5_elbow_joint_mass, t36 + t37, t572);
-    let t574 = mul_add(p.ur5_wrist_3_joint_mass, t300 + t210, p.ur5_wrist_2_joint_mass * t300);
-    let t575 = mul_add(p.ur5_wrist_3_joint_mass, t301 + t277, p.ur5_wrist_2_joint_mass * t301);
+    let t574 = mul_add(p.ur5_wrist_3_joint_mass, t198 + t191, p.ur5_wrist_2_joint_mass * t198);
+    let t575 = mul_add(p.ur5_wrist_3_joint_mass, t199 + t194, p.ur5_wrist_2_joint_mass * t199);
     let t576 = mul_add(t47 + t48, p.ur5_wrist_3_joint_mass, t47 * p.ur5_wrist_2_joint_mass);
-    let t577 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t177, p.jaco_j2s6s200_joint_1_com_y * t180);
-    let t578 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t244, p.jaco_j2s6s200_joint_1_com_y * t247);
+    let t577 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t204, p.jaco_j2s6s200_joint_1_com_y * t203);
+    let t578 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t208, p.jaco_j2s6s200_joint_1_com_y * t207);
     let t579 = mul_add(t58, p.jaco_j2s6s200_joint_1_com_z, t57 * p.jaco_j2s6s200_joint_1_com_y);
     let t580 = mul_add(t422, -t578, t421 * t579);
     let t581 = mul_add(t420, -t579, t422 * t577);
     let t582 = mul_add(t421, -t577, t420 * t578);
-    let t583 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t181, p.jaco_j2s6s200_joint_2_com_y * t186);
-    let t584 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t248, p.jaco_j2s6s200_joint_2_com_y * t253);
+    let t583 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t215, p.jaco_j2s6s200_joint_2_com_y * t213);
+    let t584 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t220, p.jaco_j2s6s200_joint_2_com_y * t218);
     let t585 = mul_add(t68, p.jaco_j2s6s200_joint_2_com_z, t67 * p.jaco_j2s6s200_joint_2_com_y);
-    let t586 = p.jaco_j2s6s200_joint_2_mass * (t308 + t583);
-    let t587 = mul_add(p.jaco_j2s6s200_joint_1_mass, t304 + t577, t586);
-    let t588 = p.jaco_j2s6s200_joint_2_mass * (t309 + t584);
-    let t589 = mul_add(p.jaco_j2s6s200_joint_1_mass, t305 + t578, t588);
+    let t586 = p.jaco_j2s6s200_joint_2_mass * (t224 + t583);
+    let t587 = mul_add(p.jaco_j2s6s200_joint_1_mass, t210 + t577, t586);
+    let t588 = p.jaco_j2s6s200_joint_2_mass * (t225 + t584);
+    let t589 = mul_add(p.jaco_j2s6s200_joint_1_mass, t211 + t578, t588);
     let t590 = p.jaco_j2s6s200_joint_2_mass * (t71 + t585);
     let t591 = mul_add(p.jaco_j2s6s200_joint_1_mass, t61 + t579, t590);
     let t592 = mul_add(t434, -t584, t433 * t585);
     let t593 = mul_add(t432, -t585, t434 * t583);
     let t594 = mul_add(t433, -t583, t432 * t584);
-    let t595 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t184, p.jaco_j2s6s200_joint_3_com_y * t189);
-    let t596 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t251, p.jaco_j2s6s200_joint_3_com_y * t256);
+    let t595 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t228, p.jaco_j2s6s200_joint_3_com_y * t227);
+    let t596 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t232, p.jaco_j2s6s200_joint_3_com_y * t231);
     let t597 = mul_add(t76, p.jaco_j2s6s200_joint_3_com_z, t75 * p.jaco_j2s6s200_joint_3_com_y);
     let t598 = mul_add(t446, -t596, t445 * t597);
     let t599 = mul_add(t444, -t597, t446 * t595);
     let t600 = mul_add(t445, -t595, t444 * t596);
-    let t601 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t190, p.jaco_j2s6s200_joint_4_com_y * t194);
-    let t602 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t257, p.jaco_j2s6s200_joint_4_com_y * t261);
+    let t601 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t238, p.jaco_j2s6s200_joint_4_com_y * t237);
+    let t602 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t243, p.jaco_j2s6s200_joint_4_com_y * t242);
     let t603 = mul_add(t85, p.jaco_j2s6s200_joint_4_com_z, t84 * p.jaco_j2s6s200_joint_4_com_y);
-    let t604 = p.jaco_j2s6s200_joint_4_mass * (t314 + t601);
-    let t605 = mul_add(p.jaco_j2s6s200_joint_3_mass, t310 + t595, t604);
-    let t606 = p.jaco_j2s6s200_joint_4_mass * (t315 + t602);
-    let t607 = mul_add(p.jaco_j2s6s200_joint_3_mass, t311 + t596, t606);
+    let t604 = p.jaco_j2s6s200_joint_4_mass * (t248 + t601);
+    let t605 = mul_add(p.jaco_j2s6s200_joint_3_mass, t234 + t595, t604);
+    let t606 = p.jaco_j2s6s200_joint_4_mass * (t249 + t602);
+    let t607 = mul_add(p.jaco_j2s6s200_joint_3_mass, t235 + t596, t606);
     let t608 = p.jaco_j2s6s200_joint_4_mass * (t88 + t603);
     let t609 = mul_add(p.jaco_j2s6s200_joint_3_mass, t78 + t597, t608);
     let t610 = mul_add(t458, -t602, t457 * t603);
     let t611 = mul_add(t456, -t603, t458 * t601);
     let t612 = mul_add(t457, -t601, t456 * t602);
-    let t613 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t195, p.jaco_j2s6s200_joint_5_com_y * t197);
-    let t614 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t262, p.jaco_j2s6s200_joint_5_com_y * t264);
+    let t613 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t253, p.jaco_j2s6s200_joint_5_com_y * t251);
+    let t614 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t258, p.jaco_j2s6s200_joint_5_com_y * t256);
     let t615 = mul_add(t97, p.jaco_j2s6s200_joint_5_com_z, t96 * p.jaco_j2s6s200_joint_5_com_y);
     let t616 = mul_add(t470, -t614, t469 * t615);
     let t617 = mul_add(t468, -t615, t470 * t613);
     let t618 = mul_add(t469, -t613, t468 * t614);
     let t619 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
-        t200,
+        t262,
         mul_add(
             p.jaco_j2s6s200_joint_6_com_y,
-            mul_add(c_jaco_j2s6s200_joint_6, -t195, mul_add(t104, t197, t102 * t199)),
+            mul_add(c_jaco_j2s6s200_joint_6, -t253, mul_add(t104, t251, t102 * t250)),
             p.jaco_j2s6s200_joint_6_com_x * mul_add(
                 s_jaco_j2s6s200_joint_6,
-                -t195,
-                mul_add(t103, t197, t101 * t199),
+                -t253,
+                mul_add(t103, t251, t101 * t250),
             ),
         ),
     );
     let t620 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
-        t267,
+        t264,
         mul_add(
             p.jaco_j2s6s200_joint_6_com_y,
-            mul_add(c_jaco_j2s6s200_joint_6, -t262, mul_add(t104, t264, t102 * t266)),
+            mul_add(c_jaco_j2s6s200_joint_6, -t258, mul_add(t104, t256, t102 * t255)),
             p.jaco_j2s6s200_joint_6_com_x * mul_add(
                 s_jaco_j2s6s200_joint_6,
-                -t262,
-                mul_add(t103, t264, t101 * t266),
+                -t258,
+                mul_add(t103, t256, t101 * t255),
             ),
         ),
     );
@@ -6485,10 +6509,10 @@ pub fn center_of_mass(
             ) * p.jaco_j2s6s200_joint_6_com_x,
         ),
     );
-    let t622 = p.jaco_j2s6s200_joint_6_mass * (t318 + t619);
-    let t623 = mul_add(p.jaco_j2s6s200_joint_5_mass, t316 + t613, t622);
-    let t624 = p.jaco_j2s6s200_joint_6_mass * (t319 + t620);
-    let t625 = mul_add(p.jaco_j2s6s200_joint_5_mass, t317 + t614, t624);
+    let t622 = p.jaco_j2s6s200_joint_6_mass * (t266 + t619);
+    let t623 = mul_add(p.jaco_j2s6s200_joint_5_mass, t260 + t613, t622);
+    let t624 = p.jaco_j2s6s200_joint_6_mass * (t267 + t620);
+    let t625 = mul_add(p.jaco_j2s6s200_joint_5_mass, t261 + t614, t624);
     let t626 = p.jaco_j2s6s200_joint_6_mass * (t107 + t621);
     let t627 = mul_add(p.jaco_j2s6s200_joint_5_mass, t99 + t615, t626);
     let t628 = mul_add(t479, -t620, t478 * t621);
@@ -6497,33 +6521,33 @@ pub fn center_of_mass(
     let t631 = mul_add(
         t10,
         p.xarm_joint1_com_z,
-        mul_add(p.xarm_joint1_com_y, t151, p.xarm_joint1_com_x * t154),
+        mul_add(p.xarm_joint1_com_y, t271, p.xarm_joint1_com_x * t270),
     );
     let t632 = mul_add(
         t12,
         p.xarm_joint1_com_z,
-        mul_add(p.xarm_joint1_com_y, t218, p.xarm_joint1_com_x * t221),
+        mul_add(p.xarm_joint1_com_y, t273, p.xarm_joint1_com_x * t272),
     );
     let t633 = mul_add(
         p.xarm_joint1_com_z,
         t7,
         mul_add(t115, p.xarm_joint1_com_y, t114 * p.xarm_joint1_com_x),
     );
-    let t634 = p.xarm_joint1_mass * (t322 + t631);
-    let t635 = p.xarm_joint1_mass * (t323 + t632);
+    let t634 = p.xarm_joint1_mass * (t274 + t631);
+    let t635 = p.xarm_joint1_mass * (t275 + t632);
     let t636 = p.xarm_joint1_mass * (t117 + t633);
     let t637 = mul_add(t495, -t632, t494 * t633);
     let t638 = mul_add(t493, -t633, t495 * t631);
     let t639 = mul_add(t494, -t631, t493 * t632);
     let t640 = mul_add(
         p.xarm_joint2_com_z,
-        t152,
-        mul_add(p.xarm_joint2_com_y, t155, p.xarm_joint2_com_x * t159),
+        t279,
+        mul_add(p.xarm_joint2_com_y, t277, p.xarm_joint2_com_x * t276),
     );
     let t641 = mul_add(
         p.xarm_joint2_com_z,
-        t219,
-        mul_add(p.xarm_joint2_com_y, t222, p.xarm_joint2_com_x * t226),
+        t284,
+        mul_add(p.xarm_joint2_com_y, t282, p.xarm_joint2_com_x * t281),
     );
     let t642 = mul_add(
         t120,
@@ -6535,23 +6559,23 @@ pub fn center_of_mass(
     let t645 = mul_add(t500, -t640, t499 * t641);
     let t646 = mul_add(
         p.xarm_joint3_com_z,
-        t157,
-        mul_add(p.xarm_joint3_com_y, t160, p.xarm_joint3_com_x * t163),
+        t289,
+        mul_add(p.xarm_joint3_com_y, t288, p.xarm_joint3_com_x * t286),
     );
     let t647 = mul_add(
         p.xarm_joint3_com_z,
-        t224,
-        mul_add(p.xarm_joint3_com_y, t227, p.xarm_joint3_com_x * t230),
+        t294,
+        mul_add(p.xarm_joint3_com_y, t293, p.xarm_joint3_com_x * t291),
     );
     let t648 = mul_add(
         t125,
         p.xarm_joint3_com_z,
         mul_add(t124, p.xarm_joint3_com_y, t123 * p.xarm_joint3_com_x),
     );
-    let t649 = p.xarm_joint3_mass * (t324 + t646);
-    let t650 = mul_add(p.xarm_joint2_mass, t322 + t640, t649);
-    let t651 = p.xarm_joint3_mass * (t325 + t647);
-    let t652 = mul_add(p.xarm_joint2_mass, t323 + t641, t651);
+    let t649 = p.xarm_joint3_mass * (t296 + t646);
+    let t650 = mul_add(p.xarm_joint2_mass, t274 + t640, t649);
+    let t651 = p.xarm_joint3_mass * (t297 + t647);
+    let t652 = mul_add(p.xarm_joint2_mass, t275 + t641, t651);
     let t653 = p.xarm_joint3_mass * (t127 + t648);
     let t654 = mul_add(p.xarm_joint2_mass, t117 + t642, t653);
     let t655 = mul_add(t513, -t647, t512 * t648);
@@ -6559,13 +6583,13 @@ pub fn center_of_mass(
     let t657 = mul_add(t512, -t646, t511 * t647);
     let t658 = mul_add(
         p.xarm_joint4_com_z,
-        t161,
-        mul_add(p.xarm_joint4_com_y, t165, p.xarm_joint4_com_x * t168),
+        t300,
+        mul_add(p.xarm_joint4_com_y, t299, p.xarm_joint4_com_x * t298),
     );
     let t659 = mul_add(
         p.xarm_joint4_com_z,
-        t228,
-        mul_add(p.xarm_joint4_com_y, t232, p.xarm_joint4_com_x * t235),
+        t304,
+        mul_add(p.xarm_joint4_com_y, t303, p.xarm_joint4_com_x * t302),
     );
     let t660 = mul_add(
         t132,
@@ -6577,23 +6601,23 @@ pub fn center_of_mass(
     let t663 = mul_add(t524, -t658, t523 * t659);
     let t664 = mul_add(
         p.xarm_joint5_com_z,
-        t166,
-        mul_add(p.xarm_joint5_com_y, t169, p.xarm_joint5_com_x * t172),
+        t310,
+        mul_add(p.xarm_joint5_com_y, t309, p.xarm_joint5_com_x * t308),
     );
     let t665 = mul_add(
         p.xarm_joint5_com_z,
-        t233,
-        mul_add(p.xarm_joint5_com_y, t236, p.xarm_joint5_com_x * t239),
+        t314,
+        mul_add(p.xarm_joint5_com_y, t313, p.xarm_joint5_com_x * t312),
     );
     let t666 = mul_add(
         t137,
         p.xarm_joint5_com_z,
         mul_add(t136, p.xarm_joint5_com_y, t135 * p.xarm_joint5_com_x),
     );
-    let t667 = p.xarm_joint5_mass * (t330 + t664);
-    let t668 = mul_add(p.xarm_joint4_mass, t326 + t658, t667);
-    let t669 = p.xarm_joint5_mass * (t331 + t665);
-    let t670 = mul_add(p.xarm_joint4_mass, t327 + t659, t669);
+    let t667 = p.xarm_joint5_mass * (t318 + t664);
+    let t668 = mul_add(p.xarm_joint4_mass, t306 + t658, t667);
+    let t669 = p.xarm_joint5_mass * (t319 + t665);
+    let t670 = mul_add(p.xarm_joint4_mass, t307 + t659, t669);
     let t671 = p.xarm_joint5_mass * (t140 + t666);
     let t672 = mul_add(p.xarm_joint4_mass, t134 + t660, t671);
     let t673 = mul_add(t537, -t665, t536 * t666);
@@ -6601,13 +6625,13 @@ pub fn center_of_mass(
     let t675 = mul_add(t536, -t664, t535 * t665);
     let t676 = mul_add(
         p.xarm_joint6_com_z,
-        t170,
-        mul_add(p.xarm_joint6_com_y, t173, p.xarm_joint6_com_x * t176),
+        t322,
+        mul_add(p.xarm_joint6_com_y, t321, p.xarm_joint6_com_x * t320),
     );
     let t677 = mul_add(
         p.xarm_joint6_com_z,
-        t237,
-        mul_add(p.xarm_joint6_com_y, t240, p.xarm_joint6_com_x * t243),
+        t326,
+        mul_add(p.xarm_joint6_com_y, t325, p.xarm_joint6_com_x * t324),
     );
     let t678 = mul_add(
         t144,
@@ -6619,20 +6643,20 @@ pub fn center_of_mass(
     let t681 = mul_add(t542, -t676, t541 * t677);
     let t682 = mul_add(
         p.xarm_joint7_com_z,
-        t174,
+        t328,
         p.xarm_joint7_com_y * mul_add(
             0.9999999999932537 * c_xarm_joint7,
-            -t170,
-            mul_add(0.000003673205103346574 * c_xarm_joint7, -t173, -s_xarm_joint7 * t176),
+            -t322,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t321, -s_xarm_joint7 * t320),
         ),
     );
     let t683 = mul_add(
         p.xarm_joint7_com_z,
-        t241,
+        t330,
         p.xarm_joint7_com_y * mul_add(
             0.9999999999932537 * c_xarm_joint7,
-            -t237,
-            mul_add(0.000003673205103346574 * c_xarm_joint7, -t240, -s_xarm_joint7 * t243),
+            -t326,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t325, -s_xarm_joint7 * t324),
         ),
     );
     let t684 = mul_add(
@@ -6645,9 +6669,9 @@ pub fn center_of_mass(
         ) * p.xarm_joint7_com_y,
     );
     let t685 = p.xarm_joint7_mass * (t334 + t682);
-    let t686 = mul_add(p.xarm_joint6_mass, t330 + t676, t685);
+    let t686 = mul_add(p.xarm_joint6_mass, t318 + t676, t685);
     let t687 = p.xarm_joint7_mass * (t335 + t683);
-    let t688 = mul_add(p.xarm_joint6_mass, t331 + t677, t687);
+    let t688 = mul_add(p.xarm_joint6_mass, t319 + t677, t687);
     let t689 = p.xarm_joint7_mass * (t149 + t684);
     let t690 = mul_add(p.xarm_joint6_mass, t140 + t678, t689);
     let t691 = mul_add(t552, -t683, t551 * t684);
@@ -6660,10 +6684,10 @@ pub fn center_of_mass(
             t387,
             mul_add(
                 p.ur5_elbow_joint_mass,
-                t375 + (mul_add(t383, -t274, t382 * t37) + mul_add(t380, -t566, t379 * t567)),
+                t375 + (mul_add(t383, -t184, t382 * t37) + mul_add(t380, -t566, t379 * t567)),
                 mul_add(
                     p.ur5_shoulder_lift_joint_mass,
-                    t363 + (mul_add(t371, -t271, t370 * t32) + mul_add(t368, -t563, t367 * t564)),
+                    t363 + (mul_add(t371, -t177, t370 * t32) + mul_add(t368, -t563, t367 * t564)),
                     p.ur5_shoulder_pan_joint_mass * t350,
                 ),
             ),
@@ -6677,14 +6701,14 @@ pub fn center_of_mass(
                     mul_add(
                         p.ur5_wrist_3_joint_mass,
                         t399
-                            + (mul_add(t407, -t277, t406 * t48) + mul_add(t404, -t409, t403 * t410)),
+                            + (mul_add(t407, -t194, t406 * t48) + mul_add(t404, -t409, t403 * t410)),
                         p.ur5_wrist_2_joint_mass * t399,
                     ),
                 ),
             )
             + mul_add(
                 p.jaco_j2s6s200_joint_6_mass,
-                (t465 + (mul_add(t473, -t265, t472 * t100) + mul_add(t470, -t475, t469 * t476)))
+                (t465 + (mul_add(t473, -t257, t472 * t100) + mul_add(t470, -t475, t469 * t476)))
                     + (mul_add(t482, -t620, t481 * t621) + mul_add(t479, -t629, t478 * t630)),
                 mul_add(
                     p.jaco_j2s6s200_joint_5_mass,
@@ -6734,10 +6758,10 @@ pub fn center_of_mass(
             t388,
             mul_add(
                 p.ur5_elbow_joint_mass,
-                t376 + (mul_add(t381, -t37, t383 * t207) + mul_add(t378, -t567, t380 * t565)),
+                t376 + (mul_add(t381, -t37, t383 * t181) + mul_add(t378, -t567, t380 * t565)),
                 mul_add(
                     p.ur5_shoulder_lift_joint_mass,
-                    t364 + (mul_add(t369, -t32, t371 * t204) + mul_add(t366, -t564, t368 * t562)),
+                    t364 + (mul_add(t369, -t32, t371 * t174) + mul_add(t366, -t564, t368 * t562)),
                     p.ur5_shoulder_pan_joint_mass * t351,
                 ),
             ),
@@ -6751,14 +6775,14 @@ pub fn center_of_mass(
                     mul_add(
                         p.ur5_wrist_3_joint_mass,
                         t400
-                            + (mul_add(t405, -t48, t407 * t210) + mul_add(t402, -t410, t404 * t408)),
+                            + (mul_add(t405, -t48, t407 * t191) + mul_add(t402, -t410, t404 * t408)),
                         p.ur5_wrist_2_joint_mass * t400,
                     ),
                 ),
             )
             + mul_add(
                 p.jaco_j2s6s200_joint_6_mass,
-                (t466 + (mul_add(t471, -t100, t473 * t198) + mul_add(t468, -t476, t470 * t474)))
+                (t466 + (mul_add(t471, -t100, t473 * t252) + mul_add(t468, -t476, t470 * t474)))
                     + (mul_add(t480, -t621, t482 * t619) + mul_add(t477, -t630, t479 * t628)),
                 mul_add(
                     p.jaco_j2s6s200_joint_5_mass,
@@ -6808,10 +6832,10 @@ pub fn center_of_mass(
             t389,
             mul_add(
                 p.ur5_elbow_joint_mass,
-                t377 + (mul_add(t382, -t207, t381 * t274) + mul_add(t379, -t565, t378 * t566)),
+                t377 + (mul_add(t382, -t181, t381 * t184) + mul_add(t379, -t565, t378 * t566)),
                 mul_add(
                     p.ur5_shoulder_lift_joint_mass,
-                    t365 + (mul_add(t370, -t204, t369 * t271) + mul_add(t367, -t562, t366 * t563)),
+                    t365 + (mul_add(t370, -t174, t369 * t177) + mul_add(t367, -t562, t366 * t563)),
                     p.ur5_shoulder_pan_joint_mass * t352,
                 ),
             ),
@@ -6825,7 +6849,7 @@ pub fn center_of_mass(
                     mul_add(
                         p.ur5_wrist_3_joint_mass,
                         t401
-                            + (mul_add(t406, -t210, t405 * t277)
+                            + (mul_add(t406, -t191, t405 * t194)
                                     + mul_add(t403, -t408, t402 * t409)),
                         p.ur5_wrist_2_joint_mass * t401,
                     ),
@@ -6833,7 +6857,7 @@ pub fn center_of_mass(
             )
             + mul_add(
                 p.jaco_j2s6s200_joint_6_mass,
-                (t467 + (mul_add(t472, -t198, t471 * t265) + mul_add(t469, -t474, t468 * t475)))
+                (t467 + (mul_add(t472, -t252, t471 * t257) + mul_add(t469, -t474, t468 * t475)))
                     + (mul_add(t481, -t619, t480 * t620) + mul_add(t478, -t628, t477 * t629)),
                 mul_add(
                     p.jaco_j2s6s200_joint_5_mass,
@@ -6899,126 +6923,126 @@ pub fn center_of_mass(
     com_jacobian[1][4] = -c_yaw * t700 / t694;
     com_jacobian[1][5] = mul_add(t700, t3, s_roll * t698) / t694;
     let t701 = t49 + t44 + t31;
-    let t702 = mul_add(t290, -t701, t574 + t569 + t557);
-    let t703 = mul_add(t291, -t701, t575 + t571 + t559);
+    let t702 = mul_add(t170, -t701, t574 + t569 + t557);
+    let t703 = mul_add(t171, -t701, t575 + t571 + t559);
     com_jacobian[2][6] = mul_add(t12, -t702, t10 * t703) / t694;
     let t704 = mul_add(t22, -t701, t576 + t573 + t561);
     com_jacobian[0][6] = mul_add(t703, -t7, t12 * t704) / t694;
     com_jacobian[1][6] = mul_add(t10, -t704, t702 * t7) / t694;
     let t705 = p.ur5_shoulder_lift_joint_mass + t49 + t44;
-    let t706 = mul_add(t292, -t705, t556 + t574 + t569);
-    let t707 = mul_add(t293, -t705, t558 + t575 + t571);
-    com_jacobian[2][7] = mul_add(t279, -t706, t212 * t707) / t694;
+    let t706 = mul_add(t178, -t705, t556 + t574 + t569);
+    let t707 = mul_add(t179, -t705, t558 + t575 + t571);
+    com_jacobian[2][7] = mul_add(t164, -t706, t157 * t707) / t694;
     let t708 = mul_add(t30, -t705, t560 + t576 + t573);
-    com_jacobian[0][7] = mul_add(t20, -t707, t279 * t708) / t694;
-    com_jacobian[1][7] = mul_add(t212, -t708, t20 * t706) / t694;
+    com_jacobian[0][7] = mul_add(t20, -t707, t164 * t708) / t694;
+    com_jacobian[1][7] = mul_add(t157, -t708, t20 * t706) / t694;
     let t709 = t49 + t44;
-    let t710 = mul_add(t296, -t709, t574 + t569);
-    let t711 = mul_add(t297, -t709, t575 + t571);
-    com_jacobian[2][8] = mul_add(t279, -t710, t212 * t711) / t694;
+    let t710 = mul_add(t188, -t709, t574 + t569);
+    let t711 = mul_add(t189, -t709, t575 + t571);
+    com_jacobian[2][8] = mul_add(t164, -t710, t157 * t711) / t694;
     let t712 = mul_add(t36, -t709, t576 + t573);
-    com_jacobian[0][8] = mul_add(t20, -t711, t279 * t712) / t694;
-    com_jacobian[1][8] = mul_add(t212, -t712, t20 * t710) / t694;
+    com_jacobian[0][8] = mul_add(t20, -t711, t164 * t712) / t694;
+    com_jacobian[1][8] = mul_add(t157, -t712, t20 * t710) / t694;
     let t713 = p.ur5_wrist_1_joint_mass + t49;
-    let t714 = mul_add(t298, -t713, t568 + t574);
-    let t715 = mul_add(t299, -t713, t570 + t575);
-    com_jacobian[2][9] = mul_add(t279, -t714, t212 * t715) / t694;
+    let t714 = mul_add(t196, -t713, t568 + t574);
+    let t715 = mul_add(t197, -t713, t570 + t575);
+    com_jacobian[2][9] = mul_add(t164, -t714, t157 * t715) / t694;
     let t716 = mul_add(t43, -t713, t572 + t576);
-    com_jacobian[0][9] = mul_add(t20, -t715, t279 * t716) / t694;
-    com_jacobian[1][9] = mul_add(t212, -t716, t20 * t714) / t694;
-    let t717 = mul_add(t287, -t300, t574);
-    let t718 = mul_add(t287, -t301, t575);
-    com_jacobian[2][10] = mul_add(t276, -t717, t209 * t718) / t694;
-    let t719 = mul_add(t47, -t287, t576);
-    com_jacobian[0][10] = mul_add(t42, -t718, t276 * t719) / t694;
-    com_jacobian[1][10] = mul_add(t209, -t719, t42 * t717) / t694;
+    com_jacobian[0][9] = mul_add(t20, -t715, t164 * t716) / t694;
+    com_jacobian[1][9] = mul_add(t157, -t716, t20 * t714) / t694;
+    let t717 = mul_add(t153, -t198, t574);
+    let t718 = mul_add(t153, -t199, t575);
+    com_jacobian[2][10] = mul_add(t193, -t717, t190 * t718) / t694;
+    let t719 = mul_add(t47, -t153, t576);
+    com_jacobian[0][10] = mul_add(t42, -t718, t193 * t719) / t694;
+    com_jacobian[1][10] = mul_add(t190, -t719, t42 * t717) / t694;
     let t720 = t108 + t89 + t72;
-    let t721 = mul_add(t304, -t720, t623 + t605 + t587);
-    let t722 = mul_add(t305, -t720, t625 + t607 + t589);
-    com_jacobian[2][12] = mul_add(t244, -t721, t177 * t722) / t694;
+    let t721 = mul_add(t210, -t720, t623 + t605 + t587);
+    let t722 = mul_add(t211, -t720, t625 + t607 + t589);
+    com_jacobian[2][12] = mul_add(t208, -t721, t204 * t722) / t694;
     let t723 = mul_add(t61, -t720, t627 + t609 + t591);
-    com_jacobian[0][12] = mul_add(t58, -t722, t244 * t723) / t694;
-    com_jacobian[1][12] = mul_add(t177, -t723, t58 * t721) / t694;
+    com_jacobian[0][12] = mul_add(t58, -t722, t208 * t723) / t694;
+    com_jacobian[1][12] = mul_add(t204, -t723, t58 * t721) / t694;
     let t724 = p.jaco_j2s6s200_joint_2_mass + t108 + t89;
-    let t725 = mul_add(t308, -t724, t586 + t623 + t605);
-    let t726 = mul_add(t309, -t724, t588 + t625 + t607);
-    com_jacobian[2][13] = mul_add(t248, -t725, t181 * t726) / t694;
+    let t725 = mul_add(t224, -t724, t586 + t623 + t605);
+    let t726 = mul_add(t225, -t724, t588 + t625 + t607);
+    com_jacobian[2][13] = mul_add(t220, -t725, t215 * t726) / t694;
     let t727 = mul_add(t71, -t724, t590 + t627 + t609);
-    com_jacobian[0][13] = mul_add(t68, -t726, t248 * t727) / t694;
-    com_jacobian[1][13] = mul_add(t181, -t727, t68 * t725) / t694;
+    com_jacobian[0][13] = mul_add(t68, -t726, t220 * t727) / t694;
+    com_jacobian[1][13] = mul_add(t215, -t727, t68 * t725) / t694;
     let t728 = t108 + t89;
-    let t729 = mul_add(t310, -t728, t623 + t605);
-    let t730 = mul_add(t311, -t728, t625 + t607);
-    com_jacobian[2][14] = mul_add(t251, -t729, t184 * t730) / t694;
+    let t729 = mul_add(t234, -t728, t623 + t605);
+    let t730 = mul_add(t235, -t728, t625 + t607);
+    com_jacobian[2][14] = mul_add(t232, -t729, t228 * t730) / t694;
     let t731 = mul_add(t78, -t728, t627 + t609);
-    com_jacobian[0][14] = mul_add(t76, -t730, t251 * t731) / t694;
-    com_jacobian[1][14] = mul_add(t184, -t731, t76 * t729) / t694;
+    com_jacobian[0][14] = mul_add(t76, -t730, t232 * t731) / t694;
+    com_jacobian[1][14] = mul_add(t228, -t731, t76 * t729) / t694;
     let t732 = p.jaco_j2s6s200_joint_4_mass + t108;
-    let t733 = mul_add(t314, -t732, t604 + t623);
-    let t734 = mul_add(t315, -t732, t606 + t625);
-    com_jacobian[2][15] = mul_add(t257, -t733, t190 * t734) / t694;
+    let t733 = mul_add(t248, -t732, t604 + t623);
+    let t734 = mul_add(t249, -t732, t606 + t625);
+    com_jacobian[2][15] = mul_add(t243, -t733, t238 * t734) / t694;
     let t735 = mul_add(t88, -t732, t608 + t627);
-    com_jacobian[0][15] = mul_add(t85, -t734, t257 * t735) / t694;
-    com_jacobian[1][15] = mul_add(t190, -t735, t85 * t733) / t694;
-    let t736 = mul_add(t286, -t316, t623);
-    let t737 = mul_add(t286, -t317, t625);
-    com_jacobian[2][16] = mul_add(t262, -t736, t195 * t737) / t694;
-    let t738 = mul_add(t99, -t286, t627);
-    com_jacobian[0][16] = mul_add(t97, -t737, t262 * t738) / t694;
-    com_jacobian[1][16] = mul_add(t195, -t738, t97 * t736) / t694;
-    let t739 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t318, t622);
-    let t740 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t319, t624);
-    com_jacobian[2][17] = mul_add(t267, -t739, t200 * t740) / t694;
+    com_jacobian[0][15] = mul_add(t85, -t734, t243 * t735) / t694;
+    com_jacobian[1][15] = mul_add(t238, -t735, t85 * t733) / t694;
+    let t736 = mul_add(t152, -t260, t623);
+    let t737 = mul_add(t152, -t261, t625);
+    com_jacobian[2][16] = mul_add(t258, -t736, t253 * t737) / t694;
+    let t738 = mul_add(t99, -t152, t627);
+    com_jacobian[0][16] = mul_add(t97, -t737, t258 * t738) / t694;
+    com_jacobian[1][16] = mul_add(t253, -t738, t97 * t736) / t694;
+    let t739 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t266, t622);
+    let t740 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t267, t624);
+    com_jacobian[2][17] = mul_add(t264, -t739, t262 * t740) / t694;
     let t741 = mul_add(t107, -p.jaco_j2s6s200_joint_6_mass, t626);
-    com_jacobian[0][17] = mul_add(t105, -t740, t267 * t741) / t694;
-    com_jacobian[1][17] = mul_add(t200, -t741, t105 * t739) / t694;
+    com_jacobian[0][17] = mul_add(t105, -t740, t264 * t741) / t694;
+    com_jacobian[1][17] = mul_add(t262, -t741, t105 * t739) / t694;
     let t742 = p.xarm_joint1_mass + t150 + t141 + t128;
-    let t743 = mul_add(t322, -t742, t634 + t686 + t668 + t650);
-    let t744 = mul_add(t323, -t742, t635 + t688 + t670 + t652);
+    let t743 = mul_add(t274, -t742, t634 + t686 + t668 + t650);
+    let t744 = mul_add(t275, -t742, t635 + t688 + t670 + t652);
     com_jacobian[2][18] = mul_add(t12, -t743, t10 * t744) / t694;
     let t745 = mul_add(t117, -t742, t636 + t690 + t672 + t654);
     com_jacobian[0][18] = mul_add(t744, -t7, t12 * t745) / t694;
     com_jacobian[1][18] = mul_add(t10, -t745, t743 * t7) / t694;
     let t746 = t150 + t141 + t128;
-    let t747 = mul_add(t322, -t746, t686 + t668 + t650);
-    let t748 = mul_add(t323, -t746, t688 + t670 + t652);
-    com_jacobian[2][19] = mul_add(t219, -t747, t152 * t748) / t694;
+    let t747 = mul_add(t274, -t746, t686 + t668 + t650);
+    let t748 = mul_add(t275, -t746, t688 + t670 + t652);
+    com_jacobian[2][19] = mul_add(t284, -t747, t279 * t748) / t694;
     let t749 = mul_add(t117, -t746, t690 + t672 + t654);
-    com_jacobian[0][19] = mul_add(t120, -t748, t219 * t749) / t694;
-    com_jacobian[1][19] = mul_add(t152, -t749, t120 * t747) / t694;
+    com_jacobian[0][19] = mul_add(t120, -t748, t284 * t749) / t694;
+    com_jacobian[1][19] = mul_add(t279, -t749, t120 * t747) / t694;
     let t750 = p.xarm_joint3_mass + t150 + t141;
-    let t751 = mul_add(t324, -t750, t649 + t686 + t668);
-    let t752 = mul_add(t325, -t750, t651 + t688 + t670);
-    com_jacobian[2][20] = mul_add(t224, -t751, t157 * t752) / t694;
+    let t751 = mul_add(t296, -t750, t649 + t686 + t668);
+    let t752 = mul_add(t297, -t750, t651 + t688 + t670);
+    com_jacobian[2][20] = mul_add(t294, -t751, t289 * t752) / t694;
     let t753 = mul_add(t127, -t750, t653 + t690 + t672);
-    com_jacobian[0][20] = mul_add(t125, -t752, t224 * t753) / t694;
-    com_jacobian[1][20] = mul_add(t157, -t753, t125 * t751) / t694;
+    com_jacobian[0][20] = mul_add(t125, -t752, t294 * t753) / t694;
+    com_jacobian[1][20] = mul_add(t289, -t753, t125 * t751) / t694;
     let t754 = t150 + t141;
-    let t755 = mul_add(t326, -t754, t686 + t668);
-    let t756 = mul_add(t327, -t754, t688 + t670);
-    com_jacobian[2][21] = mul_add(t228, -t755, t161 * t756) / t694;
+    let t755 = mul_add(t306, -t754, t686 + t668);
+    let t756 = mul_add(t307, -t754, t688 + t670);
+    com_jacobian[2][21] = mul_add(t304, -t755, t300 * t756) / t694;
     let t757 = mul_add(t134, -t754, t690 + t672);
-    com_jacobian[0][21] = mul_add(t132, -t756, t228 * t757) / t694;
-    com_jacobian[1][21] = mul_add(t161, -t757, t132 * t755) / t694;
+    com_jacobian[0][21] = mul_add(t132, -t756, t304 * t757) / t694;
+    com_jacobian[1][21] = mul_add(t300, -t757, t132 * t755) / t694;
     let t758 = p.xarm_joint5_mass + t150;
-    let t759 = mul_add(t330, -t758, t667 + t686);
-    let t760 = mul_add(t331, -t758, t669 + t688);
-    com_jacobian[2][22] = mul_add(t233, -t759, t166 * t760) / t694;
+    let t759 = mul_add(t318, -t758, t667 + t686);
+    let t760 = mul_add(t319, -t758, t669 + t688);
+    com_jacobian[2][22] = mul_add(t314, -t759, t310 * t760) / t694;
     let t761 = mul_add(t140, -t758, t671 + t690);
-    com_jacobian[0][22] = mul_add(t137, -t760, t233 * t761) / t694;
-    com_jacobian[1][22] = mul_add(t166, -t761, t137 * t759) / t694;
-    let t762 = mul_add(t285, -t330, t686);
-    let t763 = mul_add(t285, -t331, t688);
-    com_jacobian[2][23] = mul_add(t237, -t762, t170 * t763) / t694;
-    let t764 = mul_add(t140, -t285, t690);
-    com_jacobian[0][23] = mul_add(t144, -t763, t237 * t764) / t694;
-    com_jacobian[1][23] = mul_add(t170, -t764, t144 * t762) / t694;
+    com_jacobian[0][22] = mul_add(t137, -t760, t314 * t761) / t694;
+    com_jacobian[1][22] = mul_add(t310, -t761, t137 * t759) / t694;
+    let t762 = mul_add(t151, -t318, t686);
+    let t763 = mul_add(t151, -t319, t688);
+    com_jacobian[2][23] = mul_add(t326, -t762, t322 * t763) / t694;
+    let t764 = mul_add(t140, -t151, t690);
+    com_jacobian[0][23] = mul_add(t144, -t763, t326 * t764) / t694;
+    com_jacobian[1][23] = mul_add(t322, -t764, t144 * t762) / t694;
     let t765 = mul_add(p.xarm_joint7_mass, -t334, t685);
     let t766 = mul_add(p.xarm_joint7_mass, -t335, t687);
-    com_jacobian[2][24] = mul_add(t241, -t765, t174 * t766) / t694;
+    com_jacobian[2][24] = mul_add(t330, -t765, t328 * t766) / t694;
     let t767 = mul_add(t149, -p.xarm_joint7_mass, t689);
-    com_jacobian[0][24] = mul_add(t146, -t766, t241 * t767) / t694;
-    com_jacobian[1][24] = mul_add(t174, -t767, t146 * t765) / t694;
+    com_jacobian[0][24] = mul_add(t146, -t766, t330 * t767) / t694;
+    com_jacobian[1][24] = mul_add(t328, -t767, t146 * t765) / t694;
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -7039,25 +7063,25 @@ pub fn centroidal_angular_momentum(
         t139, t141, t142, t143, t144, t146, t147, t148, t149, t150, t151, t152, t153, t154, t158,
         t159, t160, t161, t165, t166, t167, t168, t169, t170, t174, t175, t176, t177, t178, t179,
         t184, t185, t186, t187, t188, t189, t193, t194, t195, t196, t202, t203, t204, t205, t206,
-        t207, t209, t210, t211, t212, t213, t214, t215, t216, t217, t218, t219, t220, t221, t222,
-        t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233, t234, t235, t236, t237,
-        t238, t239, t240, t241, t242, t243, t244, t245, t246, t247, t248, t249, t250, t251, t252,
-        t253, t254, t255, t256, t257, t258, t259, t260, t261, t262, t263, t264, t265, t266, t267,
-        t268, t269, t270, t271, t272, t274, t275, t276, t277, t278, t279, t281, t284, t285, t286,
-        t287, t288, t289, t290, t291, t292, t293, t294, t295, t296, t297, t298, t299, t300, t301,
-        t302, t303, t304, t305, t306, t307, t308, t309, t310, t311, t312, t313, t314, t315, t316,
-        t317, t318, t319, t320, t321, t322, t323, t324, t325, t326, t327, t328, t329, t330, t331,
-        t332, t333, t334, t335, t336, t337, t338, t339, t340, t341, t342, t343, t344, t345, t346,
-        t347, t348, t349, t350, t351, t353, t354, t355, t356, t357, t358, t360, t363, t364, t365,
-        t366, t367, t368, t369, t373, t376, t377, t381, t393, t405, t417, t421, t423, t424, t426,
-        t428, t442, t446, t448, t451, t453, t455, t475, t479, t481, t484, t486, t488, t506, t510,
-        t512, t515, t517, t519, t537, t541, t543, t544, t546, t548, t561, t563, t564, t568, t569,
-        t570, t582, t591, t596, t597, t600, t601, t602, t613, t616, t617, t620, t621, t622, t635,
-        t638, t639, t642, t643, t646, t662, t667, t668, t671, t672, t673, t686, t689, t690, t695,
-        t696, t716, t718, t719, t721, t723, t727, t730, t734, t736, t740, t741, t750, t752, t753,
-        t755, t759, t760, t761, t765, t768, t769, t772, t790, t792, t793, t795, t796, t797, t799,
-        t802, t806, t807, t808, t810, t812, t813, t814, t815, t816, t817, t818, t819, t820, t821,
-        t822, t825, t826, t827, t828, t831, t832, t833, t834, t835, t836, t837, t838, t839, t840,
+        t207, t209, t210, t211, t223, t225, t226, t238, t241, t256, t260, t262, t263, t265, t267,
+        t281, t285, t287, t290, t292, t294, t314, t318, t320, t323, t325, t327, t345, t349, t351,
+        t354, t356, t358, t376, t380, t382, t383, t385, t387, t400, t402, t403, t407, t408, t409,
+        t421, t430, t435, t436, t439, t440, t441, t452, t455, t456, t459, t460, t461, t474, t477,
+        t478, t481, t482, t485, t501, t506, t507, t510, t511, t512, t525, t528, t529, t534, t535,
+        t552, t557, t559, t560, t562, t564, t568, t571, t576, t578, t582, t583, t592, t594, t595,
+        t597, t601, t602, t603, t607, t610, t611, t614, t632, t634, t635, t637, t638, t639, t641,
+        t644, t648, t649, t650, t652, t654, t655, t656, t657, t658, t659, t660, t661, t662, t663,
+        t664, t667, t668, t670, t673, t674, t675, t677, t680, t681, t682, t683, t684, t685, t686,
+        t687, t688, t689, t690, t691, t692, t693, t695, t696, t697, t701, t702, t703, t704, t705,
+        t706, t707, t708, t709, t710, t711, t712, t713, t714, t715, t716, t717, t718, t719, t720,
+        t721, t722, t723, t724, t725, t726, t727, t728, t729, t730, t731, t732, t733, t734, t735,
+        t736, t737, t738, t739, t740, t741, t742, t743, t744, t745, t746, t747, t748, t749, t750,
+        t751, t752, t753, t754, t755, t756, t757, t758, t759, t760, t761, t762, t763, t764, t765,
+        t766, t767, t768, t769, t770, t771, t772, t773, t774, t775, t776, t777, t778, t779, t780,
+        t781, t782, t783, t784, t785, t786, t787, t788, t789, t790, t791, t792, t793, t794, t795,
+        t796, t797, t798, t799, t800, t801, t802, t803, t804, t805, t806, t807, t808, t809, t810,
+        t811, t812, t813, t814, t815, t816, t817, t818, t819, t820, t821, t822, t823, t824, t825,
+        t826, t827, t828, t829, t830, t831, t832, t833, t834, t835, t836, t837, t838, t839, t840,
         t841, t842, t843, t844, t845, t846, t847, t848, t849, t850, t851, t852, t853, t854, t855,
         t856, t857, t858, t859, t860, t861, t862, t863, t864, t865, t866, t867, t868, t869, t870,
         t871, t872, t875, t876, t877, t878, t879, t880, t887, t888, t889, t891, t892, t893, t894,
@@ -7539,386 +7563,35 @@ pub fn centroidal_angular_momentum(
         let t209 = p.xarm_joint6_mass + p.xarm_joint7_mass;
         let t210 = p.xarm_joint7_mass * p.xarm_joint7_com_y;
         let t211 = p.xarm_joint7_mass * p.xarm_joint7_com_z;
-        let t212 = mul_add(t9, -s_xarm_joint1, -c_xarm_joint1 * t3);
-        let t213 = mul_add(0.9999999999932537, t212, -0.000003673205103346574 * t10);
-        let t214 = xarm_joint2_dot * t213;
-        let t215 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
-        let t216 = mul_add(
-            0.9999999999932537 * t10,
-            -c_xarm_joint2,
-            mul_add(0.000003673205103346574 * c_xarm_joint2, -t212, -s_xarm_joint2 * t215),
-        );
-        let t217 = p.xarm_joint3_origin_y * t216;
-        let t218 = mul_add(0.9999999999932537, -t216, -0.000003673205103346574 * t213);
-        let t219 = xarm_joint3_dot * t218;
-        let t220 = mul_add(
-            0.9999999999932537 * t10,
-            -s_xarm_joint2,
-            mul_add(0.000003673205103346574 * s_xarm_joint2, -t212, c_xarm_joint2 * t215),
-        );
-        let t221 = mul_add(
-            0.9999999999932537 * c_xarm_joint3,
-            t213,
-            mul_add(0.000003673205103346574 * c_xarm_joint3, -t216, -s_xarm_joint3 * t220),
-        );
-        let t222 = mul_add(0.9999999999932537, -t221, -0.000003673205103346574 * t218);
-        let t223 = xarm_joint4_dot * t222;
-        let t224 = mul_add(
-            0.9999999999932537 * s_xarm_joint3,
-            t213,
-            mul_add(0.000003673205103346574 * s_xarm_joint3, -t216, c_xarm_joint3 * t220),
-        );
-        let t225 = p.xarm_joint4_origin_x * t224;
-        let t226 = mul_add(
-            0.9999999999932537 * c_xarm_joint4,
-            t218,
-            mul_add(0.000003673205103346574 * c_xarm_joint4, -t221, -s_xarm_joint4 * t224),
-        );
-        let t227 = mul_add(0.9999999999932537, -t226, -0.000003673205103346574 * t222);
-        let t228 = xarm_joint5_dot * t227;
-        let t229 = mul_add(
-            0.9999999999932537 * s_xarm_joint4,
-            t218,
-            mul_add(0.000003673205103346574 * s_xarm_joint4, -t221, c_xarm_joint4 * t224),
-        );
-        let t230 = mul_add(
-            0.9999999999932537 * c_xarm_joint5,
-            t222,
-            mul_add(0.000003673205103346574 * c_xarm_joint5, -t226, -s_xarm_joint5 * t229),
-        );
-        let t231 = mul_add(0.9999999999932537, -t230, -0.000003673205103346574 * t227);
-        let t232 = xarm_joint6_dot * t231;
-        let t233 = mul_add(
-            0.9999999999932537 * s_xarm_joint5,
-            t222,
-            mul_add(0.000003673205103346574 * s_xarm_joint5, -t226, c_xarm_joint5 * t229),
-        );
-        let t234 = mul_add(
-            0.9999999999932537 * c_xarm_joint6,
-            t227,
-            mul_add(0.000003673205103346574 * c_xarm_joint6, -t230, -s_xarm_joint6 * t233),
-        );
-        let t235 = mul_add(0.9999999999932537, t234, -0.000003673205103346574 * t231);
-        let t236 = xarm_joint7_dot * t235;
-        let t237 = mul_add(
-            0.9999999999932537 * s_xarm_joint6,
-            t227,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t230, c_xarm_joint6 * t233),
-        );
-        let t238 = mul_add(
-            0.9999999999932537 * c_xarm_joint7,
-            -t231,
-            mul_add(0.000003673205103346574 * c_xarm_joint7, -t234, -s_xarm_joint7 * t237),
-        );
-        let t239 = mul_add(
-            0.9999999999932537 * s_xarm_joint7,
-            -t231,
-            mul_add(0.000003673205103346574 * s_xarm_joint7, -t234, c_xarm_joint7 * t237),
-        );
-        let t240 = mul_add(
-            0.0000000000000000000000010127277222968137,
-            -t9,
-            mul_add(0.00000000000020682310711021444, t3, -t10),
-        );
-        let t241 = jaco_j2s6s200_joint_1_dot * t240;
-        let t242 = mul_add(
-            0.00000000000020682310711021444 * t10,
-            c_jaco_j2s6s200_joint_1,
-            mul_add(t74, -t3, t9 * t73),
-        );
-        let t243 = mul_add(
-            0.00000000000020682310711021444 * t10,
-            -s_jaco_j2s6s200_joint_1,
-            mul_add(t75, -t3, t9 * t74),
-        );
-        let t244 = mul_add(
-            0.00000000000020682310711021444,
-            t242,
-            mul_add(0.0000000000048965888601467475, t240, -t243),
-        );
-        let t245 = jaco_j2s6s200_joint_2_dot * t244;
-        let t246 = mul_add(s_jaco_j2s6s200_joint_2, -t240, mul_add(t87, t243, t85 * t242));
-        let t247 = mul_add(0.00000000000020682310711021444, -t246, -t244);
-        let t248 = jaco_j2s6s200_joint_3_dot * t247;
-        let t249 = mul_add(c_jaco_j2s6s200_joint_2, -t240, mul_add(t88, t243, t86 * t242));
-        let t250 = p.jaco_j2s6s200_joint_3_origin_y * t249;
-        let t251 = mul_add(
-            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-            t244,
-            mul_add(c_jaco_j2s6s200_joint_3, -t246, s_jaco_j2s6s200_joint_3 * t249),
-        );
-        let t252 = mul_add(
-            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-            -t244,
-            mul_add(c_jaco_j2s6s200_joint_3, t249, s_jaco_j2s6s200_joint_3 * t246),
-        );
-        let t253 = mul_add(
-            0.00000000000020682310711021444,
-            t251,
-            mul_add(0.0000000000048965888601467475, t247, -t252),
-        );
-        let t254 = p.jaco_j2s6s200_joint_5_origin_z * t253;
-        let t255 = jaco_j2s6s200_joint_4_dot * t253;
-        let t256 = mul_add(s_jaco_j2s6s200_joint_4, -t247, mul_add(t108, t252, t106 * t251));
-        let t257 = mul_add(c_jaco_j2s6s200_joint_4, -t247, mul_add(t109, t252, t107 * t251));
-        let t258 = mul_add(
-            0.00000000000020682310711021444,
-            -t256,
-            mul_add(0.0000000000048965888601467475, t253, t257),
-        );
-        let t259 = jaco_j2s6s200_joint_5_dot * t258;
-        let t260 = mul_add(c_jaco_j2s6s200_joint_5, t253, mul_add(t122, t257, t120 * t256));
-        let t261 = p.jaco_j2s6s200_joint_6_origin_y * t260;
-        let t262 = mul_add(s_jaco_j2s6s200_joint_5, t253, mul_add(t121, t257, t119 * t256));
-        let t263 = mul_add(
-            0.00000000000020682310711021444,
-            t262,
-            mul_add(0.0000000000048965888601467475, t258, -t260),
-        );
-        let t264 = jaco_j2s6s200_joint_6_dot * t263;
-        let t265 = mul_add(c_jaco_j2s6s200_joint_6, -t258, mul_add(t134, t260, t132 * t262));
-        let t266 = mul_add(s_jaco_j2s6s200_joint_6, -t258, mul_add(t133, t260, t131 * t262));
-        let t267 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
-        let t268 = mul_add(t10, t26, t27 * t267);
-        let t269 = p.ur5_shoulder_lift_joint_com_z * t268;
-        let t270 = mul_add(t10, t28, t26 * t267);
-        let t271 = mul_add(c_ur5_elbow_joint, t268, s_ur5_elbow_joint * t270);
-        let t272 = p.ur5_elbow_joint_com_z * t271;
-        let t273 = p.ur5_wrist_1_joint_origin_z * t271;
-        let t274 = mul_add(s_ur5_elbow_joint, -t268, c_ur5_elbow_joint * t270);
-        let t275 = mul_add(t44, t271, t45 * t274);
-        let t276 = p.ur5_wrist_3_joint_origin_z * t275;
-        let t277 = ur5_wrist_2_joint_dot * t275;
-        let t278 = mul_add(t46, t271, t44 * t274);
-        let t279 = mul_add(t9, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t3);
-        let t280 = p.ur5_shoulder_lift_joint_origin_y * t279;
-        let t281 = p.ur5_wrist_2_joint_origin_y * t279;
-        let t282 = ur5_shoulder_lift_joint_dot * t279;
-        let t283 = ur5_elbow_joint_dot * t279;
-        let t284 = ur5_wrist_1_joint_dot * t279;
-        let t285 = mul_add(s_ur5_wrist_2_joint, t279, c_ur5_wrist_2_joint * t278);
-        let t286 = mul_add(c_ur5_wrist_3_joint, t275, s_ur5_wrist_3_joint * t285);
-        let t287 = mul_add(s_ur5_wrist_3_joint, -t275, c_ur5_wrist_3_joint * t285);
-        let t288 = mul_add(s_ur5_wrist_2_joint, -t278, c_ur5_wrist_2_joint * t279);
-        let t289 = ur5_wrist_3_joint_dot * t288;
-        let t290 = p.ur5_wrist_3_joint_inertia_yy * t288;
-        momentum_jacobian[0][11] = t290;
-        let t291 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
-        let t292 = mul_add(0.9999999999932537, t291, -0.000003673205103346574 * t12);
-        let t293 = xarm_joint2_dot * t292;
-        let t294 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
-        let t295 = mul_add(
-            0.9999999999932537 * t12,
-            -c_xarm_joint2,
-            mul_add(0.000003673205103346574 * c_xarm_joint2, -t291, -s_xarm_joint2 * t294),
-        );
-        let t296 = p.xarm_joint3_origin_y * t295;
-        let t297 = mul_add(0.9999999999932537, -t295, -0.000003673205103346574 * t292);
-        let t298 = xarm_joint3_dot * t297;
-        let t299 = mul_add(
-            0.9999999999932537 * t12,
-            -s_xarm_joint2,
-            mul_add(0.000003673205103346574 * s_xarm_joint2, -t291, c_xarm_joint2 * t294),
-        );
-        let t300 = mul_add(
-            0.9999999999932537 * c_xarm_joint3,
-            t292,
-            mul_add(0.000003673205103346574 * c_xarm_joint3, -t295, -s_xarm_joint3 * t299),
-        );
-        let t301 = mul_add(0.9999999999932537, -t300, -0.000003673205103346574 * t297);
-        let t302 = xarm_joint4_dot * t301;
-        let t303 = mul_add(
-            0.9999999999932537 * s_xarm_joint3,
-            t292,
-            mul_add(0.000003673205103346574 * s_xarm_joint3, -t295, c_xarm_joint3 * t299),
-        );
-        let t304 = p.xarm_joint4_origin_x * t303;
-        let t305 = mul_add(
-            0.9999999999932537 * c_xarm_joint4,
-            t297,
-            mul_add(0.000003673205103346574 * c_xarm_joint4, -t300, -s_xarm_joint4 * t303),
-        );
-        let t306 = mul_add(0.9999999999932537, -t305, -0.000003673205103346574 * t301);
-        let t307 = xarm_joint5_dot * t306;
-        let t308 = mul_add(
-            0.9999999999932537 * s_xarm_joint4,
-            t297,
-            mul_add(0.000003673205103346574 * s_xarm_joint4, -t300, c_xarm_joint4 * t303),
-        );
-        let t309 = mul_add(
-            0.9999999999932537 * c_xarm_joint5,
-            t301,
-            mul_add(0.000003673205103346574 * c_xarm_joint5, -t305, -s_xarm_joint5 * t308),
-        );
-        let t310 = mul_add(0.9999999999932537, -t309, -0.000003673205103346574 * t306);
-        let t311 = xarm_joint6_dot * t310;
-        let t312 = mul_add(
-            0.9999999999932537 * s_xarm_joint5,
-            t301,
-            mul_add(0.000003673205103346574 * s_xarm_joint5, -t305, c_xarm_joint5 * t308),
-        );
-        let t313 = mul_add(
-            0.9999999999932537 * c_xarm_joint6,
-            t306,
-            mul_add(0.000003673205103346574 * c_xarm_joint6, -t309, -s_xarm_joint6 * t312),
-        );
-        let t314 = mul_add(0.9999999999932537, t313, -0.000003673205103346574 * t310);
-        let t315 = xarm_joint7_dot * t314;
-        let t316 = mul_add(
-            0.9999999999932537 * s_xarm_joint6,
-            t306,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t309, c_xarm_joint6 * t312),
-        );
-        let t317 = mul_add(
-            0.9999999999932537 * c_xarm_joint7,
-            -t310,
-            mul_add(0.000003673205103346574 * c_xarm_joint7, -t313, -s_xarm_joint7 * t316),
-        );
-        let t318 = mul_add(
-            0.9999999999932537 * s_xarm_joint7,
-            -t310,
-            mul_add(0.000003673205103346574 * s_xarm_joint7, -t313, c_xarm_joint7 * t316),
-        );
-        let t319 = mul_add(
-            0.0000000000000000000000010127277222968137,
-            -t11,
-            mul_add(-0.00000000000020682310711021444, t2, -t12),
-        );
-        let t320 = jaco_j2s6s200_joint_1_dot * t319;
-        let t321 = mul_add(
-            0.00000000000020682310711021444 * t12,
-            c_jaco_j2s6s200_joint_1,
-            mul_add(t74, t2, t11 * t73),
-        );
-        let t322 = mul_add(
-            0.00000000000020682310711021444 * t12,
-            -s_jaco_j2s6s200_joint_1,
-            mul_add(t75, t2, t11 * t74),
-        );
-        let t323 = mul_add(
-            0.00000000000020682310711021444,
-            t321,
-            mul_add(0.0000000000048965888601467475, t319, -t322),
-        );
-        let t324 = jaco_j2s6s200_joint_2_dot * t323;
-        let t325 = mul_add(s_jaco_j2s6s200_joint_2, -t319, mul_add(t87, t322, t85 * t321));
-        let t326 = mul_add(0.00000000000020682310711021444, -t325, -t323);
-        let t327 = jaco_j2s6s200_joint_3_dot * t326;
-        let t328 = mul_add(c_jaco_j2s6s200_joint_2, -t319, mul_add(t88, t322, t86 * t321));
-        let t329 = p.jaco_j2s6s200_joint_3_origin_y * t328;
-        let t330 = mul_add(
-            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-            t323,
-            mul_add(c_jaco_j2s6s200_joint_3, -t325, s_jaco_j2s6s200_joint_3 * t328),
-        );
-        let t331 = mul_add(
-            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-            -t323,
-            mul_add(c_jaco_j2s6s200_joint_3, t328, s_jaco_j2s6s200_joint_3 * t325),
-        );
-        let t332 = mul_add(
-            0.00000000000020682310711021444,
-            t330,
-            mul_add(0.0000000000048965888601467475, t326, -t331),
-        );
-        let t333 = p.jaco_j2s6s200_joint_5_origin_z * t332;
-        let t334 = jaco_j2s6s200_joint_4_dot * t332;
-        let t335 = mul_add(s_jaco_j2s6s200_joint_4, -t326, mul_add(t108, t331, t106 * t330));
-        let t336 = mul_add(c_jaco_j2s6s200_joint_4, -t326, mul_add(t109, t331, t107 * t330));
-        let t337 = mul_add(
-            0.00000000000020682310711021444,
-            -t335,
-            mul_add(0.0000000000048965888601467475, t332, t336),
-        );
-        let t338 = jaco_j2s6s200_joint_5_dot * t337;
-        let t339 = mul_add(c_jaco_j2s6s200_joint_5, t332, mul_add(t122, t336, t120 * t335));
-        let t340 = p.jaco_j2s6s200_joint_6_origin_y * t339;
-        let t341 = mul_add(s_jaco_j2s6s200_joint_5, t332, mul_add(t121, t336, t119 * t335));
-        let t342 = mul_add(
-            0.00000000000020682310711021444,
-            t341,
-            mul_add(0.0000000000048965888601467475, t337, -t339),
-        );
-        let t343 = jaco_j2s6s200_joint_6_dot * t342;
-        let t344 = mul_add(c_jaco_j2s6s200_joint_6, -t337, mul_add(t134, t339, t132 * t341));
-        let t345 = mul_add(s_jaco_j2s6s200_joint_6, -t337, mul_add(t133, t339, t131 * t341));
-        let t346 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
-        let t347 = mul_add(t12, t26, t27 * t346);
-        let t348 = p.ur5_shoulder_lift_joint_com_z * t347;
-        let t349 = mul_add(t12, t28, t26 * t346);
-        let t350 = mul_add(c_ur5_elbow_joint, t347, s_ur5_elbow_joint * t349);
-        let t351 = p.ur5_elbow_joint_com_z * t350;
-        let t352 = p.ur5_wrist_1_joint_origin_z * t350;
-        let t353 = mul_add(s_ur5_elbow_joint, -t347, c_ur5_elbow_joint * t349);
-        let t354 = mul_add(t44, t350, t45 * t353);
-        let t355 = p.ur5_wrist_3_joint_origin_z * t354;
-        let t356 = ur5_wrist_2_joint_dot * t354;
-        let t357 = mul_add(t46, t350, t44 * t353);
-        let t358 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
-        let t359 = p.ur5_shoulder_lift_joint_origin_y * t358;
-        let t360 = p.ur5_wrist_2_joint_origin_y * t358;
-        let t361 = ur5_shoulder_lift_joint_dot * t358;
-        let t362 = ur5_elbow_joint_dot * t358;
-        let t363 = ur5_wrist_1_joint_dot * t358;
-        let t364 = mul_add(s_ur5_wrist_2_joint, t358, c_ur5_wrist_2_joint * t357);
-        let t365 = mul_add(c_ur5_wrist_3_joint, t354, s_ur5_wrist_3_joint * t364);
-        let t366 = mul_add(s_ur5_wrist_3_joint, -t354, c_ur5_wrist_3_joint * t364);
-        let t367 = mul_add(s_ur5_wrist_2_joint, -t357, c_ur5_wrist_2_joint * t358);
-        let t368 = ur5_wrist_3_joint_dot * t367;
-        let t369 = p.ur5_wrist_3_joint_inertia_yy * t367;
-        momentum_jacobian[1][11] = t369;
-        let t370 = t144;
-        let t371 = p.ur5_shoulder_lift_joint_com_z * t33;
-        let t372 = p.ur5_elbow_joint_com_z * t41;
-        let t373 = mul_add(
-            p.ur5_wrist_3_joint_inertia_xx,
-            -t61,
-            p.ur5_wrist_3_joint_inertia_zz * t61,
-        );
-        let t374 = c_ur5_wrist_2_joint * t373;
-        let t375 = t44 * t374;
-        let t376 = mul_add(
-            p.jaco_j2s6s200_joint_6_com_z,
-            -t143,
-            p.jaco_j2s6s200_joint_6_inertia_yz,
-        );
-        let t377 = mul_add(
-            p.jaco_j2s6s200_joint_6_com_z,
-            -t142,
-            p.jaco_j2s6s200_joint_6_inertia_xz,
-        );
-        let t378 = s_xarm_joint7 * t210;
-        let t379 = c_xarm_joint7 * t210;
-        let t380 = p.xarm_joint7_origin_x * t378;
-        let t381 = mul_add(p.xarm_joint7_com_z, -t210, p.xarm_joint7_inertia_yz);
-        let t382 = c_xarm_joint7 * t381;
-        let t383 = s_xarm_joint7 * t381;
-        let t384 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+        let t212 = p.ur5_shoulder_lift_joint_com_z * t33;
+        let t213 = p.ur5_elbow_joint_com_z * t41;
+        let t214 = p.jaco_j2s6s200_joint_1_mass * mul_add(
             p.jaco_j2s6s200_joint_1_com_z,
             p.jaco_j2s6s200_joint_1_com_z,
             p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
         );
-        let t385 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+        let t215 = p.jaco_j2s6s200_joint_2_mass * mul_add(
             p.jaco_j2s6s200_joint_2_com_z,
             p.jaco_j2s6s200_joint_2_com_z,
             p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
         );
-        let t386 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+        let t216 = p.jaco_j2s6s200_joint_3_mass * mul_add(
             p.jaco_j2s6s200_joint_3_com_z,
             p.jaco_j2s6s200_joint_3_com_z,
             p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
         );
-        let t387 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+        let t217 = p.jaco_j2s6s200_joint_4_mass * mul_add(
             p.jaco_j2s6s200_joint_4_com_z,
             p.jaco_j2s6s200_joint_4_com_z,
             p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
         );
-        let t388 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+        let t218 = p.jaco_j2s6s200_joint_5_mass * mul_add(
             p.jaco_j2s6s200_joint_5_com_z,
             p.jaco_j2s6s200_joint_5_com_z,
             p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
         );
-        let t389 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+        let t219 = t144;
+        let t220 = p.jaco_j2s6s200_joint_6_mass * mul_add(
             p.jaco_j2s6s200_joint_6_com_z,
             p.jaco_j2s6s200_joint_6_com_z,
             mul_add(
@@ -7927,21 +7600,34 @@ pub fn centroidal_angular_momentum(
                 p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
             ),
         );
-        let t390 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t142, p.jaco_j2s6s200_joint_6_inertia_xx)
-            + t389;
-        let t391 = mul_add(
+        let t221 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t142, p.jaco_j2s6s200_joint_6_inertia_xx)
+            + t220;
+        let t222 = mul_add(
             p.jaco_j2s6s200_joint_6_com_y,
             -t142,
             p.jaco_j2s6s200_joint_6_inertia_xy,
         );
-        let t392 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t143, p.jaco_j2s6s200_joint_6_inertia_yy)
-            + t389;
-        let t393 = mul_add(
+        let t223 = mul_add(
+            p.jaco_j2s6s200_joint_6_com_z,
+            -t142,
+            p.jaco_j2s6s200_joint_6_inertia_xz,
+        );
+        let t224 = mul_add(
+            p.jaco_j2s6s200_joint_6_com_y,
+            -t143,
+            p.jaco_j2s6s200_joint_6_inertia_yy + t220,
+        );
+        let t225 = mul_add(
+            p.jaco_j2s6s200_joint_6_com_z,
+            -t143,
+            p.jaco_j2s6s200_joint_6_inertia_yz,
+        );
+        let t226 = mul_add(
             p.jaco_j2s6s200_joint_6_com_z,
             -t144,
-            p.jaco_j2s6s200_joint_6_inertia_zz + t389,
+            p.jaco_j2s6s200_joint_6_inertia_zz + t220,
         );
-        let t394 = p.xarm_joint1_mass * mul_add(
+        let t227 = p.xarm_joint1_mass * mul_add(
             p.xarm_joint1_com_z,
             p.xarm_joint1_com_z,
             mul_add(
@@ -7950,7 +7636,7 @@ pub fn centroidal_angular_momentum(
                 p.xarm_joint1_com_x * p.xarm_joint1_com_x,
             ),
         );
-        let t395 = p.xarm_joint2_mass * mul_add(
+        let t228 = p.xarm_joint2_mass * mul_add(
             p.xarm_joint2_com_z,
             p.xarm_joint2_com_z,
             mul_add(
@@ -7959,7 +7645,7 @@ pub fn centroidal_angular_momentum(
                 p.xarm_joint2_com_x * p.xarm_joint2_com_x,
             ),
         );
-        let t396 = p.xarm_joint3_mass * mul_add(
+        let t229 = p.xarm_joint3_mass * mul_add(
             p.xarm_joint3_com_z,
             p.xarm_joint3_com_z,
             mul_add(
@@ -7968,7 +7654,7 @@ pub fn centroidal_angular_momentum(
                 p.xarm_joint3_com_x * p.xarm_joint3_com_x,
             ),
         );
-        let t397 = p.xarm_joint4_mass * mul_add(
+        let t230 = p.xarm_joint4_mass * mul_add(
             p.xarm_joint4_com_z,
             p.xarm_joint4_com_z,
             mul_add(
@@ -7977,7 +7663,7 @@ pub fn centroidal_angular_momentum(
                 p.xarm_joint4_com_x * p.xarm_joint4_com_x,
             ),
         );
-        let t398 = p.xarm_joint5_mass * mul_add(
+        let t231 = p.xarm_joint5_mass * mul_add(
             p.xarm_joint5_com_z,
             p.xarm_joint5_com_z,
             mul_add(
@@ -7986,7 +7672,7 @@ pub fn centroidal_angular_momentum(
                 p.xarm_joint5_com_x * p.xarm_joint5_com_x,
             ),
         );
-        let t399 = p.xarm_joint6_mass * mul_add(
+        let t232 = p.xarm_joint6_mass * mul_add(
             p.xarm_joint6_com_z,
             p.xarm_joint6_com_z,
             mul_add(
@@ -7995,1334 +7681,1350 @@ pub fn centroidal_angular_momentum(
                 p.xarm_joint6_com_x * p.xarm_joint6_com_x,
             ),
         );
-        let t400 = p.xarm_joint7_mass * mul_add(
+        let t233 = p.xarm_joint7_mass * mul_add(
             p.xarm_joint7_com_z,
             p.xarm_joint7_com_z,
             p.xarm_joint7_com_y * p.xarm_joint7_com_y,
         );
-        let t401 = p.xarm_joint7_inertia_xx + t400;
-        let t402 = c_xarm_joint7 * t401;
-        let t403 = mul_add(p.xarm_joint7_com_y, -t210, p.xarm_joint7_inertia_yy) + t400;
-        let t404 = c_xarm_joint7 * t403;
-        let t405 = mul_add(p.xarm_joint7_com_z, -t211, p.xarm_joint7_inertia_zz + t400);
-        let t406 = mul_add(0.000003673205103346574, -t379, 0.9999999999932537 * t211);
-        let t407 = mul_add(0.9999999999932537, -t379, -0.000003673205103346574 * t211);
-        let t408 = c_xarm_joint7 * mul_add(
+        let t234 = p.xarm_joint7_inertia_xx + t233;
+        let t235 = c_xarm_joint7 * t234;
+        let t236 = mul_add(p.xarm_joint7_com_y, -t210, p.xarm_joint7_inertia_yy + t233);
+        let t237 = c_xarm_joint7 * t236;
+        let t238 = mul_add(p.xarm_joint7_com_z, -t210, p.xarm_joint7_inertia_yz);
+        let t239 = c_xarm_joint7 * t238;
+        let t240 = s_xarm_joint7 * t238;
+        let t241 = mul_add(p.xarm_joint7_com_z, -t211, p.xarm_joint7_inertia_zz + t233);
+        let t242 = s_xarm_joint7 * t210;
+        let t243 = c_xarm_joint7 * t210;
+        let t244 = mul_add(0.000003673205103346574, -t243, 0.9999999999932537 * t211);
+        let t245 = mul_add(0.9999999999932537, -t243, -0.000003673205103346574 * t211);
+        let t246 = c_xarm_joint7 * mul_add(
             0.000003673205103346574,
-            -t404,
-            0.9999999999932537 * t381,
+            -t237,
+            0.9999999999932537 * t238,
         );
-        let t409 = mul_add(0.9999999999932537, t405, -0.000003673205103346574 * t382);
-        let t410 = s_xarm_joint7 * t402;
-        let t411 = s_xarm_joint7 * t404;
-        let t412 = p.xarm_joint7_origin_y * t406;
-        let t413 = mul_add(
+        let t247 = mul_add(0.000003673205103346574, -t239, 0.9999999999932537 * t241);
+        let t248 = s_xarm_joint7 * t235;
+        let t249 = s_xarm_joint7 * t237;
+        let t250 = p.xarm_joint7_origin_y * t244;
+        let t251 = p.xarm_joint7_origin_x * t242;
+        let t252 = mul_add(
             2.0,
-            -t380 + t412,
+            t250 - t251,
             p.xarm_joint7_mass * mul_add(p.xarm_joint7_origin_x, p.xarm_joint7_origin_x, t200),
         );
-        let t414 = (mul_add(p.xarm_joint6_com_x, -t197, p.xarm_joint6_inertia_xx) + t399)
+        let t253 = (mul_add(p.xarm_joint6_com_x, -t197, p.xarm_joint6_inertia_xx) + t232)
             + (mul_add(
                     2.0,
-                    t380,
+                    t251,
                     mul_add(
                         p.xarm_joint7_origin_x,
                         -t208,
-                        mul_add(t403, t201, c_xarm_joint7 * t402),
+                        mul_add(t236, t201, c_xarm_joint7 * t235),
                     ),
                 )
-                    + t413);
-        let t415 = s_xarm_joint6 * t414;
-        let t416 = mul_add(p.xarm_joint6_com_y, -t197, p.xarm_joint6_inertia_xy)
+                    + t252);
+        let t254 = s_xarm_joint6 * t253;
+        let t255 = mul_add(p.xarm_joint6_com_y, -t197, p.xarm_joint6_inertia_xy)
             + mul_add(
-                p.xarm_joint7_origin_x,
-                -t406,
+                p.xarm_joint7_origin_y,
+                t242,
                 mul_add(
-                    p.xarm_joint7_origin_y,
-                    -t208,
+                    p.xarm_joint7_origin_x,
+                    -t244,
                     mul_add(
                         p.xarm_joint7_origin_y,
-                        t378,
+                        -t208,
                         mul_add(
                             0.000003673205103346574,
-                            -(t410 - t411),
-                            -0.9999999999932537 * t383,
+                            -(t248 - t249),
+                            -0.9999999999932537 * t240,
                         ),
                     ),
                 ),
             );
-        let t417 = mul_add(p.xarm_joint6_com_z, -t197, p.xarm_joint6_inertia_xz)
+        let t256 = mul_add(p.xarm_joint6_com_z, -t197, p.xarm_joint6_inertia_xz)
             + mul_add(
                 p.xarm_joint7_origin_x,
-                -t407,
-                mul_add(0.9999999999932537, -(t410 - t411), 0.000003673205103346574 * t383),
+                -t245,
+                mul_add(0.9999999999932537, -(t248 - t249), 0.000003673205103346574 * t240),
             );
-        let t418 = s_xarm_joint6 * t417;
-        let t419 = (mul_add(p.xarm_joint6_com_y, -t198, p.xarm_joint6_inertia_yy) + t399)
+        let t257 = s_xarm_joint6 * t256;
+        let t258 = mul_add(p.xarm_joint6_com_y, -t198, p.xarm_joint6_inertia_yy + t232)
             + (mul_add(
                     2.0,
-                    -t412,
+                    -t250,
                     mul_add(
                         p.xarm_joint7_mass,
                         -t200,
                         mul_add(
                             0.000003673205103346574,
-                            -t408,
+                            -t246,
                             mul_add(
-                                0.000000000013492435731251315 * t401,
+                                0.000000000013492435731251315 * t234,
                                 t201,
-                                0.9999999999932537 * t409,
+                                0.9999999999932537 * t247,
                             ),
                         ),
                     ),
                 )
-                    + t413);
-        let t420 = c_xarm_joint6 * t419;
-        let t421 = mul_add(p.xarm_joint6_com_z, -t198, p.xarm_joint6_inertia_yz)
+                    + t252);
+        let t259 = c_xarm_joint6 * t258;
+        let t260 = mul_add(p.xarm_joint6_com_z, -t198, p.xarm_joint6_inertia_yz)
             + mul_add(
                 p.xarm_joint7_origin_y,
-                -t407,
+                -t245,
                 mul_add(
                     0.9999999999932537,
-                    -t408,
-                    mul_add(0.0000036732051033217936 * t401, t201, -0.000003673205103346574 * t409),
+                    -t246,
+                    mul_add(0.0000036732051033217936 * t234, t201, -0.000003673205103346574 * t247),
                 ),
             );
-        let t422 = c_xarm_joint6 * t421;
-        let t423 = mul_add(p.xarm_joint6_com_z, -t199, p.xarm_joint6_inertia_zz + t399)
+        let t261 = c_xarm_joint6 * t260;
+        let t262 = mul_add(p.xarm_joint6_com_z, -t199, p.xarm_joint6_inertia_zz + t232)
             + (mul_add(
                     0.9999999999932537 * c_xarm_joint7,
-                    -mul_add(0.9999999999932537, -t404, -0.000003673205103346574 * t381),
+                    -mul_add(0.9999999999932537, -t237, -0.000003673205103346574 * t238),
                     mul_add(
-                        0.9999999999865075 * t401,
+                        0.9999999999865075 * t234,
                         t201,
                         -0.000003673205103346574 * mul_add(
-                            0.000003673205103346574,
-                            -t405,
-                            -0.9999999999932537 * t382,
+                            0.9999999999932537,
+                            -t239,
+                            -0.000003673205103346574 * t241,
                         ),
                     ),
                 )
-                    + t413);
-        let t424 = t197 + (-t378 + t208);
-        let t425 = s_xarm_joint6 * t424;
-        let t426 = t198 + mul_add(p.xarm_joint7_origin_y, p.xarm_joint7_mass, t406);
-        let t427 = c_xarm_joint6 * t426;
-        let t428 = t199 + t407;
-        let t429 = s_xarm_joint6 * t416;
-        let t430 = mul_add(c_xarm_joint6, t414, -t429);
-        let t431 = s_xarm_joint6 * t430;
-        let t432 = c_xarm_joint6 * t416;
-        let t433 = mul_add(s_xarm_joint6, -t419, t432);
-        let t434 = c_xarm_joint6 * t433;
-        let t435 = mul_add(s_xarm_joint6, -t421, c_xarm_joint6 * t417);
-        let t436 = s_xarm_joint6 * mul_add(
+                    + t252);
+        let t263 = t197 + (-t242 + t208);
+        let t264 = s_xarm_joint6 * t263;
+        let t265 = t198 + mul_add(p.xarm_joint7_origin_y, p.xarm_joint7_mass, t244);
+        let t266 = c_xarm_joint6 * t265;
+        let t267 = t199 + t245;
+        let t268 = s_xarm_joint6 * t255;
+        let t269 = mul_add(c_xarm_joint6, t253, -t268);
+        let t270 = s_xarm_joint6 * t269;
+        let t271 = c_xarm_joint6 * t255;
+        let t272 = mul_add(s_xarm_joint6, -t258, t271);
+        let t273 = c_xarm_joint6 * t272;
+        let t274 = mul_add(s_xarm_joint6, -t260, c_xarm_joint6 * t256);
+        let t275 = s_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t432 + t415),
-            -0.9999999999932537 * t417,
+            -(t271 + t254),
+            -0.9999999999932537 * t256,
         );
-        let t437 = c_xarm_joint6 * mul_add(
+        let t276 = c_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t429 + t420),
-            -0.9999999999932537 * t421,
+            -(t268 + t259),
+            -0.9999999999932537 * t260,
         );
-        let t438 = mul_add(0.000003673205103346574, -(t418 + t422), -0.9999999999932537 * t423);
-        let t439 = (mul_add(p.xarm_joint5_com_x, -t190, p.xarm_joint5_inertia_xx) + t398)
-            + mul_add(s_xarm_joint6, -t433, c_xarm_joint6 * t430);
-        let t440 = s_xarm_joint5 * t439;
-        let t441 = mul_add(p.xarm_joint5_com_y, -t190, p.xarm_joint5_inertia_xy)
-            + mul_add(0.000003673205103346574, -(t431 + t434), -0.9999999999932537 * t435);
-        let t442 = mul_add(p.xarm_joint5_com_z, -t190, p.xarm_joint5_inertia_xz)
-            + mul_add(0.9999999999932537, t431 + t434, -0.000003673205103346574 * t435);
-        let t443 = s_xarm_joint5 * t442;
-        let t444 = (mul_add(p.xarm_joint5_com_y, -t191, p.xarm_joint5_inertia_yy) + t398)
-            + mul_add(0.000003673205103346574, -(t436 + t437), -0.9999999999932537 * t438);
-        let t445 = c_xarm_joint5 * t444;
-        let t446 = mul_add(p.xarm_joint5_com_z, -t191, p.xarm_joint5_inertia_yz)
-            + mul_add(0.9999999999932537, t436 + t437, -0.000003673205103346574 * t438);
-        let t447 = c_xarm_joint5 * t446;
-        let t448 = mul_add(p.xarm_joint5_com_z, -t192, p.xarm_joint5_inertia_zz + t398)
+        let t277 = mul_add(0.000003673205103346574, -(t257 + t261), -0.9999999999932537 * t262);
+        let t278 = (mul_add(p.xarm_joint5_com_x, -t190, p.xarm_joint5_inertia_xx) + t231)
+            + mul_add(s_xarm_joint6, -t272, c_xarm_joint6 * t269);
+        let t279 = s_xarm_joint5 * t278;
+        let t280 = mul_add(p.xarm_joint5_com_y, -t190, p.xarm_joint5_inertia_xy)
+            + mul_add(0.000003673205103346574, -(t270 + t273), -0.9999999999932537 * t274);
+        let t281 = mul_add(p.xarm_joint5_com_z, -t190, p.xarm_joint5_inertia_xz)
+            + mul_add(0.9999999999932537, t270 + t273, -0.000003673205103346574 * t274);
+        let t282 = s_xarm_joint5 * t281;
+        let t283 = mul_add(p.xarm_joint5_com_y, -t191, p.xarm_joint5_inertia_yy + t231)
+            + mul_add(0.000003673205103346574, -(t275 + t276), -0.9999999999932537 * t277);
+        let t284 = c_xarm_joint5 * t283;
+        let t285 = mul_add(p.xarm_joint5_com_z, -t191, p.xarm_joint5_inertia_yz)
+            + mul_add(0.9999999999932537, t275 + t276, -0.000003673205103346574 * t277);
+        let t286 = c_xarm_joint5 * t285;
+        let t287 = mul_add(p.xarm_joint5_com_z, -t192, p.xarm_joint5_inertia_zz + t231)
             + mul_add(
                 0.9999999999932537,
                 mul_add(
                     c_xarm_joint6,
-                    mul_add(0.9999999999932537, t429 + t420, -0.000003673205103346574 * t421),
+                    mul_add(0.9999999999932537, t268 + t259, -0.000003673205103346574 * t260),
                     s_xarm_joint6 * mul_add(
                         0.9999999999932537,
-                        t432 + t415,
-                        -0.000003673205103346574 * t417,
+                        t271 + t254,
+                        -0.000003673205103346574 * t256,
                     ),
                 ),
                 -0.000003673205103346574 * mul_add(
                     0.9999999999932537,
-                    t418 + t422,
-                    -0.000003673205103346574 * t423,
+                    t257 + t261,
+                    -0.000003673205103346574 * t262,
                 ),
             );
-        let t449 = p.xarm_joint5_mass + (t209);
-        let t450 = p.xarm_joint5_origin_x * t449;
-        let t451 = t190 + mul_add(s_xarm_joint6, -t426, c_xarm_joint6 * t424);
-        let t452 = s_xarm_joint5 * t451;
-        let t453 = t191
-            + mul_add(0.000003673205103346574, -(t425 + t427), -0.9999999999932537 * t428);
-        let t454 = c_xarm_joint5 * t453;
-        let t455 = t192 + mul_add(0.9999999999932537, t425 + t427, -0.000003673205103346574 * t428);
-        let t456 = mul_add(s_xarm_joint5, -t453, c_xarm_joint5 * t451);
-        let t457 = mul_add(0.000003673205103346574, -(t452 + t454), -0.9999999999932537 * t455);
-        let t458 = mul_add(0.9999999999932537, t452 + t454, -0.000003673205103346574 * t455);
-        let t459 = s_xarm_joint5 * t441;
-        let t460 = mul_add(c_xarm_joint5, t439, -t459);
-        let t461 = s_xarm_joint5 * t460;
-        let t462 = c_xarm_joint5 * t441;
-        let t463 = mul_add(s_xarm_joint5, -t444, t462);
-        let t464 = c_xarm_joint5 * t463;
-        let t465 = mul_add(s_xarm_joint5, -t446, c_xarm_joint5 * t442);
-        let t466 = s_xarm_joint5 * mul_add(
+        let t288 = p.xarm_joint5_mass + (t209);
+        let t289 = p.xarm_joint5_origin_x * t288;
+        let t290 = t190 + mul_add(s_xarm_joint6, -t265, c_xarm_joint6 * t263);
+        let t291 = s_xarm_joint5 * t290;
+        let t292 = t191
+            + mul_add(0.000003673205103346574, -(t264 + t266), -0.9999999999932537 * t267);
+        let t293 = c_xarm_joint5 * t292;
+        let t294 = t192 + mul_add(0.9999999999932537, t264 + t266, -0.000003673205103346574 * t267);
+        let t295 = mul_add(s_xarm_joint5, -t292, c_xarm_joint5 * t290);
+        let t296 = mul_add(0.000003673205103346574, -(t291 + t293), -0.9999999999932537 * t294);
+        let t297 = mul_add(0.9999999999932537, t291 + t293, -0.000003673205103346574 * t294);
+        let t298 = s_xarm_joint5 * t280;
+        let t299 = mul_add(c_xarm_joint5, t278, -t298);
+        let t300 = s_xarm_joint5 * t299;
+        let t301 = c_xarm_joint5 * t280;
+        let t302 = mul_add(s_xarm_joint5, -t283, t301);
+        let t303 = c_xarm_joint5 * t302;
+        let t304 = mul_add(s_xarm_joint5, -t285, c_xarm_joint5 * t281);
+        let t305 = s_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t462 + t440),
-            -0.9999999999932537 * t442,
+            -(t301 + t279),
+            -0.9999999999932537 * t281,
         );
-        let t467 = c_xarm_joint5 * mul_add(
+        let t306 = c_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t459 + t445),
-            -0.9999999999932537 * t446,
+            -(t298 + t284),
+            -0.9999999999932537 * t285,
         );
-        let t468 = mul_add(0.000003673205103346574, -(t443 + t447), -0.9999999999932537 * t448);
-        let t469 = p.xarm_joint5_origin_x * t456;
-        let t470 = p.xarm_joint5_origin_y * t457;
-        let t471 = mul_add(
+        let t307 = mul_add(0.000003673205103346574, -(t282 + t286), -0.9999999999932537 * t287);
+        let t308 = p.xarm_joint5_origin_x * t295;
+        let t309 = p.xarm_joint5_origin_y * t296;
+        let t310 = mul_add(
             2.0,
-            t469 + t470,
-            t449 * mul_add(p.xarm_joint5_origin_x, p.xarm_joint5_origin_x, t183),
+            t308 + t309,
+            t288 * mul_add(p.xarm_joint5_origin_x, p.xarm_joint5_origin_x, t183),
         );
-        let t472 = (mul_add(p.xarm_joint4_com_x, -t180, p.xarm_joint4_inertia_xx) + t397)
+        let t311 = (mul_add(p.xarm_joint4_com_x, -t180, p.xarm_joint4_inertia_xx) + t230)
             + (mul_add(
                     2.0,
-                    -t469,
+                    -t308,
                     mul_add(
                         p.xarm_joint5_origin_x,
-                        -t450,
-                        mul_add(s_xarm_joint5, -t463, c_xarm_joint5 * t460),
+                        -t289,
+                        mul_add(s_xarm_joint5, -t302, c_xarm_joint5 * t299),
                     ),
                 )
-                    + t471);
-        let t473 = s_xarm_joint4 * t472;
-        let t474 = mul_add(p.xarm_joint4_com_y, -t180, p.xarm_joint4_inertia_xy)
+                    + t310);
+        let t312 = s_xarm_joint4 * t311;
+        let t313 = mul_add(p.xarm_joint4_com_y, -t180, p.xarm_joint4_inertia_xy)
             + mul_add(
                 p.xarm_joint5_origin_y,
-                -t456,
+                -t295,
                 mul_add(
                     p.xarm_joint5_origin_x,
-                    -t457,
+                    -t296,
                     mul_add(
                         p.xarm_joint5_origin_y,
-                        -t450,
+                        -t289,
                         mul_add(
                             0.000003673205103346574,
-                            -(t461 + t464),
-                            -0.9999999999932537 * t465,
+                            -(t300 + t303),
+                            -0.9999999999932537 * t304,
                         ),
                     ),
                 ),
             );
-        let t475 = mul_add(p.xarm_joint4_com_z, -t180, p.xarm_joint4_inertia_xz)
+        let t314 = mul_add(p.xarm_joint4_com_z, -t180, p.xarm_joint4_inertia_xz)
             + mul_add(
                 p.xarm_joint5_origin_x,
-                -t458,
-                mul_add(0.9999999999932537, t461 + t464, -0.000003673205103346574 * t465),
+                -t297,
+                mul_add(0.9999999999932537, t300 + t303, -0.000003673205103346574 * t304),
             );
-        let t476 = s_xarm_joint4 * t475;
-        let t477 = (mul_add(p.xarm_joint4_com_y, -t181, p.xarm_joint4_inertia_yy) + t397)
+        let t315 = s_xarm_joint4 * t314;
+        let t316 = mul_add(p.xarm_joint4_com_y, -t181, p.xarm_joint4_inertia_yy + t230)
             + (mul_add(
                     2.0,
-                    -t470,
+                    -t309,
                     mul_add(
-                        t449,
+                        t288,
                         -t183,
                         mul_add(
                             0.000003673205103346574,
-                            -(t466 + t467),
-                            -0.9999999999932537 * t468,
+                            -(t305 + t306),
+                            -0.9999999999932537 * t307,
                         ),
                     ),
                 )
-                    + t471);
-        let t478 = c_xarm_joint4 * t477;
-        let t479 = mul_add(p.xarm_joint4_com_z, -t181, p.xarm_joint4_inertia_yz)
+                    + t310);
+        let t317 = c_xarm_joint4 * t316;
+        let t318 = mul_add(p.xarm_joint4_com_z, -t181, p.xarm_joint4_inertia_yz)
             + mul_add(
                 p.xarm_joint5_origin_y,
-                -t458,
-                mul_add(0.9999999999932537, t466 + t467, -0.000003673205103346574 * t468),
+                -t297,
+                mul_add(0.9999999999932537, t305 + t306, -0.000003673205103346574 * t307),
             );
-        let t480 = c_xarm_joint4 * t479;
-        let t481 = mul_add(p.xarm_joint4_com_z, -t182, p.xarm_joint4_inertia_zz + t397)
+        let t319 = c_xarm_joint4 * t318;
+        let t320 = mul_add(p.xarm_joint4_com_z, -t182, p.xarm_joint4_inertia_zz + t230)
             + (mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint5,
-                        mul_add(0.9999999999932537, t459 + t445, -0.000003673205103346574 * t446),
+                        mul_add(0.9999999999932537, t298 + t284, -0.000003673205103346574 * t285),
                         s_xarm_joint5 * mul_add(
                             0.9999999999932537,
-                            t462 + t440,
-                            -0.000003673205103346574 * t442,
+                            t301 + t279,
+                            -0.000003673205103346574 * t281,
                         ),
                     ),
                     -0.000003673205103346574 * mul_add(
                         0.9999999999932537,
-                        t443 + t447,
-                        -0.000003673205103346574 * t448,
+                        t282 + t286,
+                        -0.000003673205103346574 * t287,
                     ),
                 )
-                    + t471);
-        let t482 = p.xarm_joint4_mass + t449;
-        let t483 = p.xarm_joint4_origin_x * t482;
-        let t484 = t180 + (t456 + t450);
-        let t485 = s_xarm_joint4 * t484;
-        let t486 = t181 + mul_add(p.xarm_joint5_origin_y, t449, t457);
-        let t487 = c_xarm_joint4 * t486;
-        let t488 = t182 + t458;
-        let t489 = mul_add(s_xarm_joint4, -t486, c_xarm_joint4 * t484);
-        let t490 = mul_add(0.000003673205103346574, -(t485 + t487), -0.9999999999932537 * t488);
-        let t491 = mul_add(0.9999999999932537, t485 + t487, -0.000003673205103346574 * t488);
-        let t492 = s_xarm_joint4 * t474;
-        let t493 = mul_add(c_xarm_joint4, t472, -t492);
-        let t494 = s_xarm_joint4 * t493;
-        let t495 = c_xarm_joint4 * t474;
-        let t496 = mul_add(s_xarm_joint4, -t477, t495);
-        let t497 = c_xarm_joint4 * t496;
-        let t498 = mul_add(s_xarm_joint4, -t479, c_xarm_joint4 * t475);
-        let t499 = s_xarm_joint4 * mul_add(
+                    + t310);
+        let t321 = p.xarm_joint4_mass + t288;
+        let t322 = p.xarm_joint4_origin_x * t321;
+        let t323 = t180 + (t295 + t289);
+        let t324 = s_xarm_joint4 * t323;
+        let t325 = t181 + mul_add(p.xarm_joint5_origin_y, t288, t296);
+        let t326 = c_xarm_joint4 * t325;
+        let t327 = t182 + t297;
+        let t328 = mul_add(s_xarm_joint4, -t325, c_xarm_joint4 * t323);
+        let t329 = mul_add(0.000003673205103346574, -(t324 + t326), -0.9999999999932537 * t327);
+        let t330 = mul_add(0.9999999999932537, t324 + t326, -0.000003673205103346574 * t327);
+        let t331 = s_xarm_joint4 * t313;
+        let t332 = mul_add(c_xarm_joint4, t311, -t331);
+        let t333 = s_xarm_joint4 * t332;
+        let t334 = c_xarm_joint4 * t313;
+        let t335 = mul_add(s_xarm_joint4, -t316, t334);
+        let t336 = c_xarm_joint4 * t335;
+        let t337 = mul_add(s_xarm_joint4, -t318, c_xarm_joint4 * t314);
+        let t338 = s_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t495 + t473),
-            -0.9999999999932537 * t475,
+            -(t334 + t312),
+            -0.9999999999932537 * t314,
         );
-        let t500 = c_xarm_joint4 * mul_add(
+        let t339 = c_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t492 + t478),
-            -0.9999999999932537 * t479,
+            -(t331 + t317),
+            -0.9999999999932537 * t318,
         );
-        let t501 = mul_add(0.000003673205103346574, -(t476 + t480), -0.9999999999932537 * t481);
-        let t502 = mul_add(2.0 * p.xarm_joint4_origin_x, t489, p.xarm_joint4_origin_x * t483);
-        let t503 = (mul_add(p.xarm_joint3_com_x, -t171, p.xarm_joint3_inertia_xx) + t396)
-            + mul_add(s_xarm_joint4, -t496, c_xarm_joint4 * t493);
-        let t504 = s_xarm_joint3 * t503;
-        let t505 = mul_add(p.xarm_joint3_com_y, -t171, p.xarm_joint3_inertia_xy)
+        let t340 = mul_add(0.000003673205103346574, -(t315 + t319), -0.9999999999932537 * t320);
+        let t341 = mul_add(2.0 * p.xarm_joint4_origin_x, t328, p.xarm_joint4_origin_x * t322);
+        let t342 = (mul_add(p.xarm_joint3_com_x, -t171, p.xarm_joint3_inertia_xx) + t229)
+            + mul_add(s_xarm_joint4, -t335, c_xarm_joint4 * t332);
+        let t343 = s_xarm_joint3 * t342;
+        let t344 = mul_add(p.xarm_joint3_com_y, -t171, p.xarm_joint3_inertia_xy)
             + mul_add(
                 p.xarm_joint4_origin_x,
-                -t490,
-                mul_add(0.000003673205103346574, -(t494 + t497), -0.9999999999932537 * t498),
+                -t329,
+                mul_add(0.000003673205103346574, -(t333 + t336), -0.9999999999932537 * t337),
             );
-        let t506 = mul_add(p.xarm_joint3_com_z, -t171, p.xarm_joint3_inertia_xz)
+        let t345 = mul_add(p.xarm_joint3_com_z, -t171, p.xarm_joint3_inertia_xz)
             + mul_add(
                 p.xarm_joint4_origin_x,
-                -t491,
-                mul_add(0.9999999999932537, t494 + t497, -0.000003673205103346574 * t498),
+                -t330,
+                mul_add(0.9999999999932537, t333 + t336, -0.000003673205103346574 * t337),
             );
-        let t507 = s_xarm_joint3 * t506;
-        let t508 = (mul_add(p.xarm_joint3_com_y, -t172, p.xarm_joint3_inertia_yy) + t396)
-            + (mul_add(0.000003673205103346574, -(t499 + t500), -0.9999999999932537 * t501) + t502);
-        let t509 = c_xarm_joint3 * t508;
-        let t510 = mul_add(p.xarm_joint3_com_z, -t172, p.xarm_joint3_inertia_yz)
-            + mul_add(0.9999999999932537, t499 + t500, -0.000003673205103346574 * t501);
-        let t511 = c_xarm_joint3 * t510;
-        let t512 = mul_add(p.xarm_joint3_com_z, -t173, p.xarm_joint3_inertia_zz + t396)
+        let t346 = s_xarm_joint3 * t345;
+        let t347 = mul_add(p.xarm_joint3_com_y, -t172, p.xarm_joint3_inertia_yy + t229)
+            + (mul_add(0.000003673205103346574, -(t338 + t339), -0.9999999999932537 * t340) + t341);
+        let t348 = c_xarm_joint3 * t347;
+        let t349 = mul_add(p.xarm_joint3_com_z, -t172, p.xarm_joint3_inertia_yz)
+            + mul_add(0.9999999999932537, t338 + t339, -0.000003673205103346574 * t340);
+        let t350 = c_xarm_joint3 * t349;
+        let t351 = mul_add(p.xarm_joint3_com_z, -t173, p.xarm_joint3_inertia_zz + t229)
             + (mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint4,
-                        mul_add(0.9999999999932537, t492 + t478, -0.000003673205103346574 * t479),
+                        mul_add(0.9999999999932537, t331 + t317, -0.000003673205103346574 * t318),
                         s_xarm_joint4 * mul_add(
                             0.9999999999932537,
-                            t495 + t473,
-                            -0.000003673205103346574 * t475,
+                            t334 + t312,
+                            -0.000003673205103346574 * t314,
                         ),
                     ),
                     -0.000003673205103346574 * mul_add(
                         0.9999999999932537,
-                        t476 + t480,
-                        -0.000003673205103346574 * t481,
+                        t315 + t319,
+                        -0.000003673205103346574 * t320,
                     ),
                 )
-                    + t502);
-        let t513 = p.xarm_joint3_mass + t482;
-        let t514 = p.xarm_joint3_origin_y * t513;
-        let t515 = t171 + (t489 + t483);
-        let t516 = s_xarm_joint3 * t515;
-        let t517 = t172 + t490;
-        let t518 = c_xarm_joint3 * t517;
-        let t519 = t173 + t491;
-        let t520 = mul_add(s_xarm_joint3, -t517, c_xarm_joint3 * t515);
-        let t521 = mul_add(0.000003673205103346574, -(t516 + t518), -0.9999999999932537 * t519);
-        let t522 = mul_add(0.9999999999932537, t516 + t518, -0.000003673205103346574 * t519);
-        let t523 = s_xarm_joint3 * t505;
-        let t524 = mul_add(c_xarm_joint3, t503, -t523);
-        let t525 = s_xarm_joint3 * t524;
-        let t526 = c_xarm_joint3 * t505;
-        let t527 = mul_add(s_xarm_joint3, -t508, t526);
-        let t528 = c_xarm_joint3 * t527;
-        let t529 = mul_add(s_xarm_joint3, -t510, c_xarm_joint3 * t506);
-        let t530 = s_xarm_joint3 * mul_add(
+                    + t341);
+        let t352 = p.xarm_joint3_mass + t321;
+        let t353 = p.xarm_joint3_origin_y * t352;
+        let t354 = t171 + (t328 + t322);
+        let t355 = s_xarm_joint3 * t354;
+        let t356 = t172 + t329;
+        let t357 = c_xarm_joint3 * t356;
+        let t358 = t173 + t330;
+        let t359 = mul_add(s_xarm_joint3, -t356, c_xarm_joint3 * t354);
+        let t360 = mul_add(0.000003673205103346574, -(t355 + t357), -0.9999999999932537 * t358);
+        let t361 = mul_add(0.9999999999932537, t355 + t357, -0.000003673205103346574 * t358);
+        let t362 = s_xarm_joint3 * t344;
+        let t363 = mul_add(c_xarm_joint3, t342, -t362);
+        let t364 = s_xarm_joint3 * t363;
+        let t365 = c_xarm_joint3 * t344;
+        let t366 = mul_add(s_xarm_joint3, -t347, t365);
+        let t367 = c_xarm_joint3 * t366;
+        let t368 = mul_add(s_xarm_joint3, -t349, c_xarm_joint3 * t345);
+        let t369 = s_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t526 + t504),
-            -0.9999999999932537 * t506,
+            -(t365 + t343),
+            -0.9999999999932537 * t345,
         );
-        let t531 = c_xarm_joint3 * mul_add(
+        let t370 = c_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t523 + t509),
-            -0.9999999999932537 * t510,
+            -(t362 + t348),
+            -0.9999999999932537 * t349,
         );
-        let t532 = mul_add(0.000003673205103346574, -(t507 + t511), -0.9999999999932537 * t512);
-        let t533 = mul_add(2.0 * p.xarm_joint3_origin_y, t521, p.xarm_joint3_origin_y * t514);
-        let t534 = (mul_add(p.xarm_joint2_com_x, -t162, p.xarm_joint2_inertia_xx) + t395)
-            + (mul_add(s_xarm_joint3, -t527, c_xarm_joint3 * t524) + t533);
-        let t535 = s_xarm_joint2 * t534;
-        let t536 = mul_add(p.xarm_joint2_com_y, -t162, p.xarm_joint2_inertia_xy)
+        let t371 = mul_add(0.000003673205103346574, -(t346 + t350), -0.9999999999932537 * t351);
+        let t372 = mul_add(2.0 * p.xarm_joint3_origin_y, t360, p.xarm_joint3_origin_y * t353);
+        let t373 = (mul_add(p.xarm_joint2_com_x, -t162, p.xarm_joint2_inertia_xx) + t228)
+            + (mul_add(s_xarm_joint3, -t366, c_xarm_joint3 * t363) + t372);
+        let t374 = s_xarm_joint2 * t373;
+        let t375 = mul_add(p.xarm_joint2_com_y, -t162, p.xarm_joint2_inertia_xy)
             + mul_add(
                 p.xarm_joint3_origin_y,
-                -t520,
-                mul_add(0.000003673205103346574, -(t525 + t528), -0.9999999999932537 * t529),
+                -t359,
+                mul_add(0.000003673205103346574, -(t364 + t367), -0.9999999999932537 * t368),
             );
-        let t537 = mul_add(p.xarm_joint2_com_z, -t162, p.xarm_joint2_inertia_xz)
-            + mul_add(0.9999999999932537, t525 + t528, -0.000003673205103346574 * t529);
-        let t538 = s_xarm_joint2 * t537;
-        let t539 = (mul_add(p.xarm_joint2_com_y, -t163, p.xarm_joint2_inertia_yy) + t395)
-            + mul_add(0.000003673205103346574, -(t530 + t531), -0.9999999999932537 * t532);
-        let t540 = c_xarm_joint2 * t539;
-        let t541 = mul_add(p.xarm_joint2_com_z, -t163, p.xarm_joint2_inertia_yz)
+        let t376 = mul_add(p.xarm_joint2_com_z, -t162, p.xarm_joint2_inertia_xz)
+            + mul_add(0.9999999999932537, t364 + t367, -0.000003673205103346574 * t368);
+        let t377 = s_xarm_joint2 * t376;
+        let t378 = mul_add(p.xarm_joint2_com_y, -t163, p.xarm_joint2_inertia_yy + t228)
+            + mul_add(0.000003673205103346574, -(t369 + t370), -0.9999999999932537 * t371);
+        let t379 = c_xarm_joint2 * t378;
+        let t380 = mul_add(p.xarm_joint2_com_z, -t163, p.xarm_joint2_inertia_yz)
             + mul_add(
                 p.xarm_joint3_origin_y,
-                -t522,
-                mul_add(0.9999999999932537, t530 + t531, -0.000003673205103346574 * t532),
+                -t361,
+                mul_add(0.9999999999932537, t369 + t370, -0.000003673205103346574 * t371),
             );
-        let t542 = c_xarm_joint2 * t541;
-        let t543 = mul_add(p.xarm_joint2_com_z, -t164, p.xarm_joint2_inertia_zz + t395)
+        let t381 = c_xarm_joint2 * t380;
+        let t382 = mul_add(p.xarm_joint2_com_z, -t164, p.xarm_joint2_inertia_zz + t228)
             + (mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint3,
-                        mul_add(0.9999999999932537, t523 + t509, -0.000003673205103346574 * t510),
+                        mul_add(0.9999999999932537, t362 + t348, -0.000003673205103346574 * t349),
                         s_xarm_joint3 * mul_add(
                             0.9999999999932537,
-                            t526 + t504,
-                            -0.000003673205103346574 * t506,
+                            t365 + t343,
+                            -0.000003673205103346574 * t345,
                         ),
                     ),
                     -0.000003673205103346574 * mul_add(
                         0.9999999999932537,
-                        t507 + t511,
-                        -0.000003673205103346574 * t512,
+                        t346 + t350,
+                        -0.000003673205103346574 * t351,
                     ),
                 )
-                    + t533);
-        let t544 = t162 + t520;
-        let t545 = s_xarm_joint2 * t544;
-        let t546 = t163 + (t521 + t514);
-        let t547 = c_xarm_joint2 * t546;
-        let t548 = t164 + t522;
-        let t549 = s_xarm_joint2 * t536;
-        let t550 = mul_add(c_xarm_joint2, t534, -t549);
-        let t551 = s_xarm_joint2 * t550;
-        let t552 = c_xarm_joint2 * t536;
-        let t553 = mul_add(s_xarm_joint2, -t539, t552);
-        let t554 = c_xarm_joint2 * t553;
-        let t555 = mul_add(s_xarm_joint2, -t541, c_xarm_joint2 * t537);
-        let t556 = s_xarm_joint2 * mul_add(
+                    + t372);
+        let t383 = t162 + t359;
+        let t384 = s_xarm_joint2 * t383;
+        let t385 = t163 + (t360 + t353);
+        let t386 = c_xarm_joint2 * t385;
+        let t387 = t164 + t361;
+        let t388 = s_xarm_joint2 * t375;
+        let t389 = mul_add(c_xarm_joint2, t373, -t388);
+        let t390 = s_xarm_joint2 * t389;
+        let t391 = c_xarm_joint2 * t375;
+        let t392 = mul_add(s_xarm_joint2, -t378, t391);
+        let t393 = c_xarm_joint2 * t392;
+        let t394 = mul_add(s_xarm_joint2, -t380, c_xarm_joint2 * t376);
+        let t395 = s_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t552 + t535),
-            0.9999999999932537 * t537,
+            -(t391 + t374),
+            0.9999999999932537 * t376,
         );
-        let t557 = c_xarm_joint2 * mul_add(
+        let t396 = c_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t549 + t540),
-            0.9999999999932537 * t541,
+            -(t388 + t379),
+            0.9999999999932537 * t380,
         );
-        let t558 = mul_add(0.000003673205103346574, -(t538 + t542), 0.9999999999932537 * t543);
-        let t559 = (mul_add(p.xarm_joint1_com_x, -t155, p.xarm_joint1_inertia_xx) + t394)
-            + mul_add(s_xarm_joint2, -t553, c_xarm_joint2 * t550);
-        let t560 = mul_add(p.xarm_joint1_com_y, -t155, p.xarm_joint1_inertia_xy)
-            + mul_add(0.000003673205103346574, -(t551 + t554), 0.9999999999932537 * t555);
-        let t561 = mul_add(p.xarm_joint1_com_z, -t155, p.xarm_joint1_inertia_xz)
-            + mul_add(0.9999999999932537, -(t551 + t554), -0.000003673205103346574 * t555);
-        let t562 = (mul_add(p.xarm_joint1_com_y, -t156, p.xarm_joint1_inertia_yy) + t394)
-            + mul_add(0.000003673205103346574, -(t556 + t557), 0.9999999999932537 * t558);
-        let t563 = mul_add(p.xarm_joint1_com_z, -t156, p.xarm_joint1_inertia_yz)
-            + mul_add(0.9999999999932537, -(t556 + t557), -0.000003673205103346574 * t558);
-        let t564 = mul_add(p.xarm_joint1_com_z, -t157, p.xarm_joint1_inertia_zz + t394)
+        let t397 = mul_add(0.000003673205103346574, -(t377 + t381), 0.9999999999932537 * t382);
+        let t398 = (mul_add(p.xarm_joint1_com_x, -t155, p.xarm_joint1_inertia_xx) + t227)
+            + mul_add(s_xarm_joint2, -t392, c_xarm_joint2 * t389);
+        let t399 = mul_add(p.xarm_joint1_com_y, -t155, p.xarm_joint1_inertia_xy)
+            + mul_add(0.000003673205103346574, -(t390 + t393), 0.9999999999932537 * t394);
+        let t400 = mul_add(p.xarm_joint1_com_z, -t155, p.xarm_joint1_inertia_xz)
+            + mul_add(0.9999999999932537, -(t390 + t393), -0.000003673205103346574 * t394);
+        let t401 = mul_add(p.xarm_joint1_com_y, -t156, p.xarm_joint1_inertia_yy + t227)
+            + mul_add(0.000003673205103346574, -(t395 + t396), 0.9999999999932537 * t397);
+        let t402 = mul_add(p.xarm_joint1_com_z, -t156, p.xarm_joint1_inertia_yz)
+            + mul_add(0.9999999999932537, -(t395 + t396), -0.000003673205103346574 * t397);
+        let t403 = mul_add(p.xarm_joint1_com_z, -t157, p.xarm_joint1_inertia_zz + t227)
             + mul_add(
                 0.9999999999932537,
                 -mul_add(
                     c_xarm_joint2,
-                    mul_add(0.9999999999932537, -(t549 + t540), -0.000003673205103346574 * t541),
+                    mul_add(0.9999999999932537, -(t388 + t379), -0.000003673205103346574 * t380),
                     s_xarm_joint2 * mul_add(
                         0.9999999999932537,
-                        -(t552 + t535),
-                        -0.000003673205103346574 * t537,
+                        -(t391 + t374),
+                        -0.000003673205103346574 * t376,
                     ),
                 ),
                 -0.000003673205103346574 * mul_add(
                     0.9999999999932537,
-                    -(t538 + t542),
-                    -0.000003673205103346574 * t543,
+                    -(t377 + t381),
+                    -0.000003673205103346574 * t382,
                 ),
             );
-        let t565 = p.xarm_joint1_mass + (p.xarm_joint2_mass + t513);
-        let t566 = p.xarm_mount_x * t565;
-        let t567 = p.xarm_joint1_origin_z * t565;
-        let t568 = t155 + mul_add(s_xarm_joint2, -t546, c_xarm_joint2 * t544);
-        let t569 = t156
-            + mul_add(0.000003673205103346574, -(t545 + t547), 0.9999999999932537 * t548);
-        let t570 = t157
-            + mul_add(0.9999999999932537, -(t545 + t547), -0.000003673205103346574 * t548);
-        let t571 = mul_add(s_xarm_joint1, -t569, c_xarm_joint1 * t568);
-        let t572 = mul_add(c_xarm_joint1, t569, s_xarm_joint1 * t568);
-        let t573 = s_xarm_joint1 * t560;
-        let t574 = mul_add(c_xarm_joint1, t559, -t573);
-        let t575 = c_xarm_joint1 * t560;
-        let t576 = mul_add(s_xarm_joint1, -t562, t575);
-        let t577 = mul_add(2.0 * p.xarm_joint1_origin_z, t570, p.xarm_joint1_origin_z * t567);
-        let t578 = t570 + t567;
-        let t579 = p.xarm_mount_x * t571;
-        let t580 = p.xarm_mount_z * t578;
-        let t581 = mul_add(2.0, t579 + t580, t565 * mul_add(p.xarm_mount_x, p.xarm_mount_x, t145));
-        let t582 = mul_add(t132, t143, mul_add(t131, t142, 0.00000000000020682310711021444 * t370));
-        let t583 = mul_add(t134, t143, mul_add(t133, t142, -t370));
-        let t584 = mul_add(
+        let t404 = p.xarm_joint1_mass + (p.xarm_joint2_mass + t352);
+        let t405 = p.xarm_mount_x * t404;
+        let t406 = p.xarm_joint1_origin_z * t404;
+        let t407 = t155 + mul_add(s_xarm_joint2, -t385, c_xarm_joint2 * t383);
+        let t408 = t156
+            + mul_add(0.000003673205103346574, -(t384 + t386), 0.9999999999932537 * t387);
+        let t409 = t157
+            + mul_add(0.9999999999932537, -(t384 + t386), -0.000003673205103346574 * t387);
+        let t410 = mul_add(s_xarm_joint1, -t408, c_xarm_joint1 * t407);
+        let t411 = mul_add(c_xarm_joint1, t408, s_xarm_joint1 * t407);
+        let t412 = s_xarm_joint1 * t399;
+        let t413 = mul_add(c_xarm_joint1, t398, -t412);
+        let t414 = c_xarm_joint1 * t399;
+        let t415 = mul_add(s_xarm_joint1, -t401, t414);
+        let t416 = mul_add(2.0 * p.xarm_joint1_origin_z, t409, p.xarm_joint1_origin_z * t406);
+        let t417 = t409 + t406;
+        let t418 = p.xarm_mount_x * t410;
+        let t419 = p.xarm_mount_z * t417;
+        let t420 = mul_add(2.0, t418 + t419, t404 * mul_add(p.xarm_mount_x, p.xarm_mount_x, t145));
+        let t421 = mul_add(t132, t143, mul_add(t131, t142, 0.00000000000020682310711021444 * t219));
+        let t422 = mul_add(t134, t143, mul_add(t133, t142, -t219));
+        let t423 = mul_add(
             c_jaco_j2s6s200_joint_6,
             -t143,
-            mul_add(s_jaco_j2s6s200_joint_6, -t142, 0.0000000000048965888601467475 * t370),
+            mul_add(s_jaco_j2s6s200_joint_6, -t142, 0.0000000000048965888601467475 * t219),
         );
-        let t585 = mul_add(t132, t391, mul_add(t131, t390, 0.00000000000020682310711021444 * t377));
-        let t586 = mul_add(t132, t392, mul_add(t131, t391, 0.00000000000020682310711021444 * t376));
-        let t587 = mul_add(0.00000000000020682310711021444, t393, mul_add(t131, t377, t132 * t376));
-        let t588 = mul_add(t134, t391, mul_add(t133, t390, -t377));
-        let t589 = mul_add(t134, t392, mul_add(t133, t391, -t376));
-        let t590 = mul_add(t133, t377, mul_add(t134, t376, -t393));
-        let t591 = mul_add(
+        let t424 = mul_add(t132, t222, mul_add(t131, t221, 0.00000000000020682310711021444 * t223));
+        let t425 = mul_add(t132, t224, mul_add(t131, t222, 0.00000000000020682310711021444 * t225));
+        let t426 = mul_add(t132, t225, mul_add(t131, t223, 0.00000000000020682310711021444 * t226));
+        let t427 = mul_add(t134, t222, mul_add(t133, t221, -t223));
+        let t428 = mul_add(t134, t224, mul_add(t133, t222, -t225));
+        let t429 = mul_add(t134, t225, mul_add(t133, t223, -t226));
+        let t430 = mul_add(
             c_jaco_j2s6s200_joint_6,
-            -t586,
-            mul_add(s_jaco_j2s6s200_joint_6, -t585, 0.0000000000048965888601467475 * t587),
+            -t425,
+            mul_add(s_jaco_j2s6s200_joint_6, -t424, 0.0000000000048965888601467475 * t426),
         );
-        let t592 = mul_add(
+        let t431 = mul_add(
             2.0 * p.jaco_j2s6s200_joint_6_origin_y,
-            t583,
+            t422,
             p.jaco_j2s6s200_joint_6_origin_y * t140,
         );
-        let t593 = mul_add(
+        let t432 = mul_add(
             p.jaco_j2s6s200_joint_6_origin_y,
-            -t582,
-            mul_add(t134, t586, mul_add(t133, t585, -t587)),
+            -t421,
+            mul_add(t134, t425, mul_add(t133, t424, -t426)),
         );
-        let t594 = (p.jaco_j2s6s200_joint_5_inertia_xx + t388)
-            + (mul_add(t132, t586, mul_add(t131, t585, 0.00000000000020682310711021444 * t587))
-                    + t592);
-        let t595 = (mul_add(
-                p.jaco_j2s6s200_joint_5_com_y,
-                -t128,
-                p.jaco_j2s6s200_joint_5_inertia_yy,
-            )
-                + t388)
-            + mul_add(t134, t589, mul_add(t133, t588, -t590));
-        let t596 = mul_add(
+        let t433 = (p.jaco_j2s6s200_joint_5_inertia_xx + t218)
+            + (mul_add(t132, t425, mul_add(t131, t424, 0.00000000000020682310711021444 * t426))
+                    + t431);
+        let t434 = mul_add(
+            p.jaco_j2s6s200_joint_5_com_y,
+            -t128,
+            p.jaco_j2s6s200_joint_5_inertia_yy + t218,
+        )
+            + mul_add(t134, t428, mul_add(t133, t427, -t429));
+        let t435 = mul_add(
             -p.jaco_j2s6s200_joint_5_com_z,
             t128,
             mul_add(
                 p.jaco_j2s6s200_joint_6_origin_y,
-                -t584,
+                -t423,
                 mul_add(
                     c_jaco_j2s6s200_joint_6,
-                    -t589,
-                    mul_add(s_jaco_j2s6s200_joint_6, -t588, 0.0000000000048965888601467475 * t590),
+                    -t428,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t427, 0.0000000000048965888601467475 * t429),
                 ),
             ),
         );
-        let t597 = mul_add(
+        let t436 = mul_add(
             p.jaco_j2s6s200_joint_5_com_z,
             -t129,
-            p.jaco_j2s6s200_joint_5_inertia_zz + t388,
+            p.jaco_j2s6s200_joint_5_inertia_zz + t218,
         )
             + (mul_add(
                     c_jaco_j2s6s200_joint_6,
                     -mul_add(
                         c_jaco_j2s6s200_joint_6,
-                        -t392,
+                        -t224,
                         mul_add(
                             s_jaco_j2s6s200_joint_6,
-                            -t391,
-                            0.0000000000048965888601467475 * t376,
+                            -t222,
+                            0.0000000000048965888601467475 * t225,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_6,
                         -mul_add(
                             c_jaco_j2s6s200_joint_6,
-                            -t391,
+                            -t222,
                             mul_add(
                                 s_jaco_j2s6s200_joint_6,
-                                -t390,
-                                0.0000000000048965888601467475 * t377,
+                                -t221,
+                                0.0000000000048965888601467475 * t223,
                             ),
                         ),
                         0.0000000000048965888601467475 * mul_add(
-                            0.0000000000048965888601467475,
-                            t393,
+                            c_jaco_j2s6s200_joint_6,
+                            -t225,
                             mul_add(
                                 s_jaco_j2s6s200_joint_6,
-                                -t377,
-                                -c_jaco_j2s6s200_joint_6 * t376,
+                                -t223,
+                                0.0000000000048965888601467475 * t226,
                             ),
                         ),
                     ),
                 )
-                    + t592);
-        let t598 = t141;
-        let t599 = p.jaco_j2s6s200_joint_5_origin_z * t598;
-        let t600 = t128 + (t583 + t140);
-        let t601 = t129 + t584;
-        let t602 = mul_add(
+                    + t431);
+        let t437 = t141;
+        let t438 = p.jaco_j2s6s200_joint_5_origin_z * t437;
+        let t439 = t128 + (t422 + t140);
+        let t440 = t129 + t423;
+        let t441 = mul_add(
             t120,
-            t600,
-            mul_add(t119, t582, -0.00000000000020682310711021444 * t601),
+            t439,
+            mul_add(t119, t421, -0.00000000000020682310711021444 * t440),
         );
-        let t603 = mul_add(t122, t600, mul_add(t121, t582, t601));
-        let t604 = mul_add(
+        let t442 = mul_add(t122, t439, mul_add(t121, t421, t440));
+        let t443 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t600,
-            mul_add(s_jaco_j2s6s200_joint_5, t582, 0.0000000000048965888601467475 * t601),
+            t439,
+            mul_add(s_jaco_j2s6s200_joint_5, t421, 0.0000000000048965888601467475 * t440),
         );
-        let t605 = mul_add(
+        let t444 = mul_add(
             t120,
-            t593,
-            mul_add(t119, t594, -0.00000000000020682310711021444 * t591),
+            t432,
+            mul_add(t119, t433, -0.00000000000020682310711021444 * t430),
         );
-        let t606 = mul_add(
+        let t445 = mul_add(
             t120,
-            t595,
-            mul_add(t119, t593, -0.00000000000020682310711021444 * t596),
+            t434,
+            mul_add(t119, t432, -0.00000000000020682310711021444 * t435),
         );
-        let t607 = mul_add(
+        let t446 = mul_add(
             t120,
-            t596,
-            mul_add(t119, t591, -0.00000000000020682310711021444 * t597),
+            t435,
+            mul_add(t119, t430, -0.00000000000020682310711021444 * t436),
         );
-        let t608 = mul_add(t122, t593, mul_add(t121, t594, t591));
-        let t609 = mul_add(t122, t595, mul_add(t121, t593, t596));
-        let t610 = mul_add(t122, t596, mul_add(t121, t591, t597));
-        let t611 = mul_add(t122, t606, mul_add(t121, t605, t607));
-        let t612 = mul_add(
+        let t447 = mul_add(t122, t432, mul_add(t121, t433, t430));
+        let t448 = mul_add(t122, t434, mul_add(t121, t432, t435));
+        let t449 = mul_add(t122, t435, mul_add(t121, t430, t436));
+        let t450 = mul_add(t122, t445, mul_add(t121, t444, t446));
+        let t451 = mul_add(
             2.0 * p.jaco_j2s6s200_joint_5_origin_z,
-            t604,
-            p.jaco_j2s6s200_joint_5_origin_z * t599,
+            t443,
+            p.jaco_j2s6s200_joint_5_origin_z * t438,
         );
-        let t613 = mul_add(
+        let t452 = mul_add(
             p.jaco_j2s6s200_joint_5_origin_z,
-            -t602,
+            -t441,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t606,
-                mul_add(s_jaco_j2s6s200_joint_5, t605, 0.0000000000048965888601467475 * t607),
+                t445,
+                mul_add(s_jaco_j2s6s200_joint_5, t444, 0.0000000000048965888601467475 * t446),
             ),
         );
-        let t614 = (p.jaco_j2s6s200_joint_4_inertia_xx + t387)
-            + (mul_add(t120, t606, mul_add(t119, t605, -0.00000000000020682310711021444 * t607))
-                    + t612);
-        let t615 = (mul_add(
-                p.jaco_j2s6s200_joint_4_com_y,
-                -t116,
-                p.jaco_j2s6s200_joint_4_inertia_yy,
-            )
-                + t387)
-            + (mul_add(t122, t609, mul_add(t121, t608, t610)) + t612);
-        let t616 = mul_add(
+        let t453 = (p.jaco_j2s6s200_joint_4_inertia_xx + t217)
+            + (mul_add(t120, t445, mul_add(t119, t444, -0.00000000000020682310711021444 * t446))
+                    + t451);
+        let t454 = mul_add(
+            p.jaco_j2s6s200_joint_4_com_y,
+            -t116,
+            p.jaco_j2s6s200_joint_4_inertia_yy + t217,
+        )
+            + (mul_add(t122, t448, mul_add(t121, t447, t449)) + t451);
+        let t455 = mul_add(
             -p.jaco_j2s6s200_joint_4_com_z,
             t116,
             mul_add(
                 p.jaco_j2s6s200_joint_5_origin_z,
-                -t603,
+                -t442,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t609,
-                    mul_add(s_jaco_j2s6s200_joint_5, t608, 0.0000000000048965888601467475 * t610),
+                    t448,
+                    mul_add(s_jaco_j2s6s200_joint_5, t447, 0.0000000000048965888601467475 * t449),
                 ),
             ),
         );
-        let t617 = mul_add(
+        let t456 = mul_add(
             p.jaco_j2s6s200_joint_4_com_z,
             -t117,
-            p.jaco_j2s6s200_joint_4_inertia_zz + t387,
+            p.jaco_j2s6s200_joint_4_inertia_zz + t217,
         )
             + mul_add(
                 c_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t595,
-                    mul_add(s_jaco_j2s6s200_joint_5, t593, 0.0000000000048965888601467475 * t596),
+                    t434,
+                    mul_add(s_jaco_j2s6s200_joint_5, t432, 0.0000000000048965888601467475 * t435),
                 ),
                 mul_add(
                     s_jaco_j2s6s200_joint_5,
                     mul_add(
                         c_jaco_j2s6s200_joint_5,
-                        t593,
+                        t432,
                         mul_add(
                             s_jaco_j2s6s200_joint_5,
-                            t594,
-                            0.0000000000048965888601467475 * t591,
+                            t433,
+                            0.0000000000048965888601467475 * t430,
                         ),
                     ),
                     0.0000000000048965888601467475 * mul_add(
                         c_jaco_j2s6s200_joint_5,
-                        t596,
+                        t435,
                         mul_add(
                             s_jaco_j2s6s200_joint_5,
-                            t591,
-                            0.0000000000048965888601467475 * t597,
+                            t430,
+                            0.0000000000048965888601467475 * t436,
                         ),
                     ),
                 ),
             );
-        let t618 = p.jaco_j2s6s200_joint_4_mass + t598;
-        let t619 = p.jaco_j2s6s200_joint_4_origin_y * t618;
-        let t620 = t116 + t603;
-        let t621 = t117 + (t604 + t599);
-        let t622 = mul_add(t107, t620, mul_add(t106, t602, 0.00000000000020682310711021444 * t621));
-        let t623 = mul_add(t109, t620, mul_add(t108, t602, -t621));
-        let t624 = mul_add(
+        let t457 = p.jaco_j2s6s200_joint_4_mass + t437;
+        let t458 = p.jaco_j2s6s200_joint_4_origin_y * t457;
+        let t459 = t116 + t442;
+        let t460 = t117 + (t443 + t438);
+        let t461 = mul_add(t107, t459, mul_add(t106, t441, 0.00000000000020682310711021444 * t460));
+        let t462 = mul_add(t109, t459, mul_add(t108, t441, -t460));
+        let t463 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t620,
-            mul_add(s_jaco_j2s6s200_joint_4, -t602, 0.0000000000048965888601467475 * t621),
+            -t459,
+            mul_add(s_jaco_j2s6s200_joint_4, -t441, 0.0000000000048965888601467475 * t460),
         );
-        let t625 = mul_add(t107, t611, mul_add(t106, t614, 0.00000000000020682310711021444 * t613));
-        let t626 = mul_add(t107, t615, mul_add(t106, t611, 0.00000000000020682310711021444 * t616));
-        let t627 = mul_add(t107, t616, mul_add(t106, t613, 0.00000000000020682310711021444 * t617));
-        let t628 = mul_add(t109, t611, mul_add(t108, t614, -t613));
-        let t629 = mul_add(t109, t615, mul_add(t108, t611, -t616));
-        let t630 = mul_add(t109, t616, mul_add(t108, t613, -t617));
-        let t631 = p.jaco_j2s6s200_joint_4_origin_y * t623;
-        let t632 = p.jaco_j2s6s200_joint_4_origin_z * t624;
-        let t633 = mul_add(
+        let t464 = mul_add(t107, t450, mul_add(t106, t453, 0.00000000000020682310711021444 * t452));
+        let t465 = mul_add(t107, t454, mul_add(t106, t450, 0.00000000000020682310711021444 * t455));
+        let t466 = mul_add(t107, t455, mul_add(t106, t452, 0.00000000000020682310711021444 * t456));
+        let t467 = mul_add(t109, t450, mul_add(t108, t453, -t452));
+        let t468 = mul_add(t109, t454, mul_add(t108, t450, -t455));
+        let t469 = mul_add(t109, t455, mul_add(t108, t452, -t456));
+        let t470 = p.jaco_j2s6s200_joint_4_origin_y * t462;
+        let t471 = p.jaco_j2s6s200_joint_4_origin_z * t463;
+        let t472 = mul_add(
             2.0,
-            t631 + t632,
-            t618 * mul_add(
+            t470 + t471,
+            t457 * mul_add(
                 p.jaco_j2s6s200_joint_4_origin_y,
                 p.jaco_j2s6s200_joint_4_origin_y,
                 t105,
             ),
         );
-        let t634 = mul_add(
+        let t473 = mul_add(
             p.jaco_j2s6s200_joint_4_origin_y,
-            -t622,
-            mul_add(t109, t626, mul_add(t108, t625, -t627)),
+            -t461,
+            mul_add(t109, t465, mul_add(t108, t464, -t466)),
         );
-        let t635 = mul_add(
+        let t474 = mul_add(
             p.jaco_j2s6s200_joint_4_origin_z,
-            -t622,
+            -t461,
             mul_add(
                 c_jaco_j2s6s200_joint_4,
-                -t626,
-                mul_add(s_jaco_j2s6s200_joint_4, -t625, 0.0000000000048965888601467475 * t627),
+                -t465,
+                mul_add(s_jaco_j2s6s200_joint_4, -t464, 0.0000000000048965888601467475 * t466),
             ),
         );
-        let t636 = (p.jaco_j2s6s200_joint_3_inertia_xx + t386)
-            + (mul_add(t107, t626, mul_add(t106, t625, 0.00000000000020682310711021444 * t627))
-                    + t633);
-        let t637 = (mul_add(
-                p.jaco_j2s6s200_joint_3_com_y,
-                -t103,
-                p.jaco_j2s6s200_joint_3_inertia_yy,
-            )
-                + t386)
+        let t475 = (p.jaco_j2s6s200_joint_3_inertia_xx + t216)
+            + (mul_add(t107, t465, mul_add(t106, t464, 0.00000000000020682310711021444 * t466))
+                    + t472);
+        let t476 = mul_add(
+            p.jaco_j2s6s200_joint_3_com_y,
+            -t103,
+            p.jaco_j2s6s200_joint_3_inertia_yy + t216,
+        )
             + (mul_add(
                     2.0,
-                    -t631,
+                    -t470,
                     mul_add(
                         p.jaco_j2s6s200_joint_4_origin_y,
-                        -t619,
-                        mul_add(t109, t629, mul_add(t108, t628, -t630)),
+                        -t458,
+                        mul_add(t109, t468, mul_add(t108, t467, -t469)),
                     ),
                 )
-                    + t633);
-        let t638 = mul_add(
+                    + t472);
+        let t477 = mul_add(
             -p.jaco_j2s6s200_joint_3_com_z,
             t103,
             mul_add(
                 p.jaco_j2s6s200_joint_4_origin_z,
-                -t623,
+                -t462,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_y,
-                    -t624,
+                    -t463,
                     mul_add(
                         p.jaco_j2s6s200_joint_4_origin_z,
-                        -t619,
+                        -t458,
                         mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t629,
+                            -t468,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t628,
-                                0.0000000000048965888601467475 * t630,
+                                -t467,
+                                0.0000000000048965888601467475 * t469,
                             ),
                         ),
                     ),
                 ),
             ),
         );
-        let t639 = mul_add(
+        let t478 = mul_add(
             p.jaco_j2s6s200_joint_3_com_z,
             -t104,
-            p.jaco_j2s6s200_joint_3_inertia_zz + t386,
+            p.jaco_j2s6s200_joint_3_inertia_zz + t216,
         )
             + (mul_add(
                     2.0,
-                    -t632,
+                    -t471,
                     mul_add(
-                        t618,
+                        t457,
                         -t105,
                         mul_add(
                             c_jaco_j2s6s200_joint_4,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_4,
-                                -t615,
+                                -t454,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_4,
-                                    -t611,
-                                    0.0000000000048965888601467475 * t616,
+                                    -t450,
+                                    0.0000000000048965888601467475 * t455,
                                 ),
                             ),
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
                                 -mul_add(
                                     c_jaco_j2s6s200_joint_4,
-                                    -t611,
+                                    -t450,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_4,
-                                        -t614,
-                                        0.0000000000048965888601467475 * t613,
+                                        -t453,
+                                        0.0000000000048965888601467475 * t452,
                                     ),
                                 ),
                                 0.0000000000048965888601467475 * mul_add(
                                     c_jaco_j2s6s200_joint_4,
-                                    -t616,
+                                    -t455,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_4,
-                                        -t613,
-                                        0.0000000000048965888601467475 * t617,
+                                        -t452,
+                                        0.0000000000048965888601467475 * t456,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t633);
-        let t640 = p.jaco_j2s6s200_joint_3_mass + t618;
-        let t641 = p.jaco_j2s6s200_joint_3_origin_y * t640;
-        let t642 = t103 + (t623 + t619);
-        let t643 = t104 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t618, t624);
-        let t644 = s_jaco_j2s6s200_joint_3 * t642;
-        let t645 = c_jaco_j2s6s200_joint_3 * t622;
-        let t646 = mul_add(-0.00000000000020682310711021444, t643, t644) - t645;
-        let t647 = mul_add(c_jaco_j2s6s200_joint_3, t642, s_jaco_j2s6s200_joint_3 * t622);
-        let t648 = mul_add(0.00000000000020682310711021444, -(t644 - t645), -t643);
-        let t649 = s_jaco_j2s6s200_joint_3 * t634;
-        let t650 = c_jaco_j2s6s200_joint_3 * t636;
-        let t651 = mul_add(-0.00000000000020682310711021444, t635, t649) - t650;
-        let t652 = s_jaco_j2s6s200_joint_3 * t637;
-        let t653 = c_jaco_j2s6s200_joint_3 * t634;
-        let t654 = mul_add(-0.00000000000020682310711021444, t638, t652) - t653;
-        let t655 = s_jaco_j2s6s200_joint_3 * t638;
-        let t656 = c_jaco_j2s6s200_joint_3 * t635;
-        let t657 = mul_add(-0.00000000000020682310711021444, t639, t655) - t656;
-        let t658 = mul_add(s_jaco_j2s6s200_joint_3, t636, t653);
-        let t659 = mul_add(c_jaco_j2s6s200_joint_3, t637, t649);
-        let t660 = s_jaco_j2s6s200_joint_3 * t654;
-        let t661 = c_jaco_j2s6s200_joint_3 * t651;
-        let t662 = mul_add(0.00000000000020682310711021444, -(t660 - t661), -t657);
-        let t663 = mul_add(
+                    + t472);
+        let t479 = p.jaco_j2s6s200_joint_3_mass + t457;
+        let t480 = p.jaco_j2s6s200_joint_3_origin_y * t479;
+        let t481 = t103 + (t462 + t458);
+        let t482 = t104 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t457, t463);
+        let t483 = s_jaco_j2s6s200_joint_3 * t481;
+        let t484 = c_jaco_j2s6s200_joint_3 * t461;
+        let t485 = mul_add(-0.00000000000020682310711021444, t482, t483) - t484;
+        let t486 = mul_add(c_jaco_j2s6s200_joint_3, t481, s_jaco_j2s6s200_joint_3 * t461);
+        let t487 = mul_add(0.00000000000020682310711021444, -(t483 - t484), -t482);
+        let t488 = s_jaco_j2s6s200_joint_3 * t473;
+        let t489 = c_jaco_j2s6s200_joint_3 * t475;
+        let t490 = mul_add(-0.00000000000020682310711021444, t474, t488) - t489;
+        let t491 = s_jaco_j2s6s200_joint_3 * t476;
+        let t492 = c_jaco_j2s6s200_joint_3 * t473;
+        let t493 = mul_add(-0.00000000000020682310711021444, t477, t491) - t492;
+        let t494 = s_jaco_j2s6s200_joint_3 * t477;
+        let t495 = c_jaco_j2s6s200_joint_3 * t474;
+        let t496 = mul_add(-0.00000000000020682310711021444, t478, t494) - t495;
+        let t497 = mul_add(s_jaco_j2s6s200_joint_3, t475, t492);
+        let t498 = mul_add(c_jaco_j2s6s200_joint_3, t476, t488);
+        let t499 = s_jaco_j2s6s200_joint_3 * t493;
+        let t500 = c_jaco_j2s6s200_joint_3 * t490;
+        let t501 = mul_add(0.00000000000020682310711021444, -(t499 - t500), -t496);
+        let t502 = mul_add(
             2.0 * p.jaco_j2s6s200_joint_3_origin_y,
-            t647,
-            p.jaco_j2s6s200_joint_3_origin_y * t641,
+            t486,
+            p.jaco_j2s6s200_joint_3_origin_y * t480,
         );
-        let t664 = mul_add(
+        let t503 = mul_add(
             p.jaco_j2s6s200_joint_3_origin_y,
-            -t646,
-            mul_add(c_jaco_j2s6s200_joint_3, t654, s_jaco_j2s6s200_joint_3 * t651),
+            -t485,
+            mul_add(c_jaco_j2s6s200_joint_3, t493, s_jaco_j2s6s200_joint_3 * t490),
         );
-        let t665 = (p.jaco_j2s6s200_joint_2_inertia_xx + t385)
-            + ((mul_add(-0.00000000000020682310711021444, t657, t660) - t661) + t663);
-        let t666 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t95, p.jaco_j2s6s200_joint_2_inertia_yy)
-                + t385)
-            + mul_add(c_jaco_j2s6s200_joint_3, t659, s_jaco_j2s6s200_joint_3 * t658);
-        let t667 = mul_add(
+        let t504 = (p.jaco_j2s6s200_joint_2_inertia_xx + t215)
+            + ((mul_add(-0.00000000000020682310711021444, t496, t499) - t500) + t502);
+        let t505 = mul_add(
+            p.jaco_j2s6s200_joint_2_com_y,
+            -t95,
+            p.jaco_j2s6s200_joint_2_inertia_yy + t215,
+        )
+            + mul_add(c_jaco_j2s6s200_joint_3, t498, s_jaco_j2s6s200_joint_3 * t497);
+        let t506 = mul_add(
             -p.jaco_j2s6s200_joint_2_com_z,
             t95,
             mul_add(
                 p.jaco_j2s6s200_joint_3_origin_y,
-                -t648,
+                -t487,
                 mul_add(
                     0.00000000000020682310711021444,
-                    mul_add(s_jaco_j2s6s200_joint_3, -t659, c_jaco_j2s6s200_joint_3 * t658),
-                    -mul_add(c_jaco_j2s6s200_joint_3, t638, s_jaco_j2s6s200_joint_3 * t635),
+                    mul_add(s_jaco_j2s6s200_joint_3, -t498, c_jaco_j2s6s200_joint_3 * t497),
+                    -mul_add(c_jaco_j2s6s200_joint_3, t477, s_jaco_j2s6s200_joint_3 * t474),
                 ),
             ),
         );
-        let t668 = mul_add(
+        let t507 = mul_add(
             p.jaco_j2s6s200_joint_2_com_z,
             -t96,
-            p.jaco_j2s6s200_joint_2_inertia_zz + t385,
+            p.jaco_j2s6s200_joint_2_inertia_zz + t215,
         )
             + (mul_add(
                     0.00000000000020682310711021444,
                     mul_add(
                         s_jaco_j2s6s200_joint_3,
-                        -mul_add(0.00000000000020682310711021444, -(t652 - t653), -t638),
+                        -mul_add(0.00000000000020682310711021444, -(t491 - t492), -t477),
                         c_jaco_j2s6s200_joint_3 * mul_add(
                             0.00000000000020682310711021444,
-                            -(t649 - t650),
-                            -t635,
+                            -(t488 - t489),
+                            -t474,
                         ),
                     ),
-                    -mul_add(0.00000000000020682310711021444, -(t655 - t656), -t639),
+                    -mul_add(0.00000000000020682310711021444, -(t494 - t495), -t478),
                 )
-                    + t663);
-        let t669 = p.jaco_j2s6s200_joint_2_mass + t640;
-        let t670 = p.jaco_j2s6s200_joint_2_origin_y * t669;
-        let t671 = t95 + (t647 + t641);
-        let t672 = t96 + t648;
-        let t673 = mul_add(t86, t671, mul_add(t85, t646, 0.00000000000020682310711021444 * t672));
-        let t674 = mul_add(t88, t671, mul_add(t87, t646, -t672));
-        let t675 = mul_add(
+                    + t502);
+        let t508 = p.jaco_j2s6s200_joint_2_mass + t479;
+        let t509 = p.jaco_j2s6s200_joint_2_origin_y * t508;
+        let t510 = t95 + (t486 + t480);
+        let t511 = t96 + t487;
+        let t512 = mul_add(t86, t510, mul_add(t85, t485, 0.00000000000020682310711021444 * t511));
+        let t513 = mul_add(t88, t510, mul_add(t87, t485, -t511));
+        let t514 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t671,
-            mul_add(s_jaco_j2s6s200_joint_2, -t646, 0.0000000000048965888601467475 * t672),
+            -t510,
+            mul_add(s_jaco_j2s6s200_joint_2, -t485, 0.0000000000048965888601467475 * t511),
         );
-        let t676 = mul_add(t86, t664, mul_add(t85, t665, 0.00000000000020682310711021444 * t662));
-        let t677 = mul_add(t86, t666, mul_add(t85, t664, 0.00000000000020682310711021444 * t667));
-        let t678 = mul_add(t86, t667, mul_add(t85, t662, 0.00000000000020682310711021444 * t668));
-        let t679 = mul_add(t88, t664, mul_add(t87, t665, -t662));
-        let t680 = mul_add(t88, t666, mul_add(t87, t664, -t667));
-        let t681 = mul_add(t88, t667, mul_add(t87, t662, -t668));
-        let t682 = p.jaco_j2s6s200_joint_2_origin_y * t674;
-        let t683 = p.jaco_j2s6s200_joint_2_origin_z * t675;
-        let t684 = mul_add(
+        let t515 = mul_add(t86, t503, mul_add(t85, t504, 0.00000000000020682310711021444 * t501));
+        let t516 = mul_add(t86, t505, mul_add(t85, t503, 0.00000000000020682310711021444 * t506));
+        let t517 = mul_add(t86, t506, mul_add(t85, t501, 0.00000000000020682310711021444 * t507));
+        let t518 = mul_add(t88, t503, mul_add(t87, t504, -t501));
+        let t519 = mul_add(t88, t505, mul_add(t87, t503, -t506));
+        let t520 = mul_add(t88, t506, mul_add(t87, t501, -t507));
+        let t521 = p.jaco_j2s6s200_joint_2_origin_y * t513;
+        let t522 = p.jaco_j2s6s200_joint_2_origin_z * t514;
+        let t523 = mul_add(
             2.0,
-            t682 + t683,
-            t669 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t84),
+            t521 + t522,
+            t508 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t84),
         );
-        let t685 = mul_add(
+        let t524 = mul_add(
             p.jaco_j2s6s200_joint_2_origin_y,
-            -t673,
-            mul_add(t88, t677, mul_add(t87, t676, -t678)),
+            -t512,
+            mul_add(t88, t516, mul_add(t87, t515, -t517)),
         );
-        let t686 = mul_add(
+        let t525 = mul_add(
             p.jaco_j2s6s200_joint_2_origin_z,
-            -t673,
+            -t512,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t677,
-                mul_add(s_jaco_j2s6s200_joint_2, -t676, 0.0000000000048965888601467475 * t678),
+                -t516,
+                mul_add(s_jaco_j2s6s200_joint_2, -t515, 0.0000000000048965888601467475 * t517),
             ),
         );
-        let t687 = (p.jaco_j2s6s200_joint_1_inertia_xx + t384)
-            + (mul_add(t86, t677, mul_add(t85, t676, 0.00000000000020682310711021444 * t678))
-                    + t684);
-        let t688 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t82, p.jaco_j2s6s200_joint_1_inertia_yy)
-                + t384)
+        let t526 = (p.jaco_j2s6s200_joint_1_inertia_xx + t214)
+            + (mul_add(t86, t516, mul_add(t85, t515, 0.00000000000020682310711021444 * t517))
+                    + t523);
+        let t527 = mul_add(
+            p.jaco_j2s6s200_joint_1_com_y,
+            -t82,
+            p.jaco_j2s6s200_joint_1_inertia_yy + t214,
+        )
             + (mul_add(
                     2.0,
-                    -t682,
+                    -t521,
                     mul_add(
                         p.jaco_j2s6s200_joint_2_origin_y,
-                        -t670,
-                        mul_add(t88, t680, mul_add(t87, t679, -t681)),
+                        -t509,
+                        mul_add(t88, t519, mul_add(t87, t518, -t520)),
                     ),
                 )
-                    + t684);
-        let t689 = mul_add(
+                    + t523);
+        let t528 = mul_add(
             -p.jaco_j2s6s200_joint_1_com_z,
             t82,
             mul_add(
                 p.jaco_j2s6s200_joint_2_origin_z,
-                -t674,
+                -t513,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_y,
-                    -t675,
+                    -t514,
                     mul_add(
                         p.jaco_j2s6s200_joint_2_origin_z,
-                        -t670,
+                        -t509,
                         mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t680,
+                            -t519,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t679,
-                                0.0000000000048965888601467475 * t681,
+                                -t518,
+                                0.0000000000048965888601467475 * t520,
                             ),
                         ),
                     ),
                 ),
             ),
         );
-        let t690 = mul_add(
+        let t529 = mul_add(
             p.jaco_j2s6s200_joint_1_com_z,
             -t83,
-            p.jaco_j2s6s200_joint_1_inertia_zz + t384,
+            p.jaco_j2s6s200_joint_1_inertia_zz + t214,
         )
             + (mul_add(
                     2.0,
-                    -t683,
+                    -t522,
                     mul_add(
-                        t669,
+                        t508,
                         -t84,
                         mul_add(
                             c_jaco_j2s6s200_joint_2,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_2,
-                                -t666,
+                                -t505,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_2,
-                                    -t664,
-                                    0.0000000000048965888601467475 * t667,
+                                    -t503,
+                                    0.0000000000048965888601467475 * t506,
                                 ),
                             ),
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
                                 -mul_add(
                                     c_jaco_j2s6s200_joint_2,
-                                    -t664,
+                                    -t503,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_2,
-                                        -t665,
-                                        0.0000000000048965888601467475 * t662,
+                                        -t504,
+                                        0.0000000000048965888601467475 * t501,
                                     ),
                                 ),
                                 0.0000000000048965888601467475 * mul_add(
                                     c_jaco_j2s6s200_joint_2,
-                                    -t667,
+                                    -t506,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_2,
-                                        -t662,
-                                        0.0000000000048965888601467475 * t668,
+                                        -t501,
+                                        0.0000000000048965888601467475 * t507,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t684);
-        let t691 = p.jaco_j2s6s200_joint_1_mass + t669;
-        let t692 = p.jaco_mount_x * t691;
-        let t693 = p.jaco_mount_y * t691;
-        let t694 = p.jaco_j2s6s200_joint_1_origin_z * t691;
-        let t695 = t82 + (t674 + t670);
-        let t696 = t83 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t669, t675);
-        let t697 = mul_add(
+                    + t523);
+        let t530 = p.jaco_j2s6s200_joint_1_mass + t508;
+        let t531 = p.jaco_mount_x * t530;
+        let t532 = p.jaco_mount_y * t530;
+        let t533 = p.jaco_j2s6s200_joint_1_origin_z * t530;
+        let t534 = t82 + (t513 + t509);
+        let t535 = t83 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t508, t514);
+        let t536 = mul_add(
             t74,
-            t695,
-            mul_add(t73, t673, -0.0000000000000000000000010127277222968137 * t696),
+            t534,
+            mul_add(t73, t512, -0.0000000000000000000000010127277222968137 * t535),
         );
-        let t698 = mul_add(t75, t695, mul_add(t74, t673, -0.00000000000020682310711021444 * t696));
-        let t699 = mul_add(
+        let t537 = mul_add(t75, t534, mul_add(t74, t512, -0.00000000000020682310711021444 * t535));
+        let t538 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t695, c_jaco_j2s6s200_joint_1 * t673),
-            -t696,
+            mul_add(s_jaco_j2s6s200_joint_1, -t534, c_jaco_j2s6s200_joint_1 * t512),
+            -t535,
         );
-        let t700 = t74 * t685;
-        let t701 = mul_add(
+        let t539 = t74 * t524;
+        let t540 = mul_add(
             t73,
-            t687,
-            mul_add(-0.0000000000000000000000010127277222968137, t686, t700),
+            t526,
+            mul_add(-0.0000000000000000000000010127277222968137, t525, t539),
         );
-        let t702 = mul_add(
+        let t541 = mul_add(
             t74,
-            t688,
-            mul_add(t73, t685, -0.0000000000000000000000010127277222968137 * t689),
+            t527,
+            mul_add(t73, t524, -0.0000000000000000000000010127277222968137 * t528),
         );
-        let t703 = mul_add(
+        let t542 = mul_add(
             t74,
-            t689,
-            mul_add(t73, t686, -0.0000000000000000000000010127277222968137 * t690),
+            t528,
+            mul_add(t73, t525, -0.0000000000000000000000010127277222968137 * t529),
         );
-        let t704 = mul_add(t75, t685, mul_add(t74, t687, -0.00000000000020682310711021444 * t686));
-        let t705 = mul_add(t75, t688, mul_add(-0.00000000000020682310711021444, t689, t700));
-        let t706 = mul_add(t75, t689, mul_add(t74, t686, -0.00000000000020682310711021444 * t690));
-        let t707 = mul_add(
+        let t543 = mul_add(t75, t524, mul_add(t74, t526, -0.00000000000020682310711021444 * t525));
+        let t544 = mul_add(t75, t527, mul_add(-0.00000000000020682310711021444, t528, t539));
+        let t545 = mul_add(t75, t528, mul_add(t74, t525, -0.00000000000020682310711021444 * t529));
+        let t546 = mul_add(
             2.0 * p.jaco_j2s6s200_joint_1_origin_z,
-            t699,
-            p.jaco_j2s6s200_joint_1_origin_z * t694,
+            t538,
+            p.jaco_j2s6s200_joint_1_origin_z * t533,
         );
-        let t708 = t699 + t694;
-        let t709 = p.jaco_mount_x * t697;
-        let t710 = p.jaco_mount_y * t698;
-        let t711 = p.jaco_mount_z * t708;
-        let t712 = mul_add(
+        let t547 = t538 + t533;
+        let t548 = p.jaco_mount_x * t536;
+        let t549 = p.jaco_mount_y * t537;
+        let t550 = p.jaco_mount_z * t547;
+        let t551 = mul_add(
             2.0,
-            t709 + t710 + t711,
-            t691 * mul_add(
+            t548 + t549 + t550,
+            t530 * mul_add(
                 p.jaco_mount_y,
                 p.jaco_mount_y,
                 mul_add(p.jaco_mount_x, p.jaco_mount_x, t69),
             ),
         );
-        let t713 = p.ur5_wrist_3_joint_origin_z * t66;
-        let t714 = p.ur5_wrist_2_joint_inertia_xx
+        let t552 = mul_add(
+            p.ur5_wrist_3_joint_inertia_xx,
+            -t61,
+            p.ur5_wrist_3_joint_inertia_zz * t61,
+        );
+        let t553 = c_ur5_wrist_2_joint * t552;
+        let t554 = p.ur5_wrist_3_joint_origin_z * t66;
+        let t555 = p.ur5_wrist_2_joint_inertia_xx
             + (mul_add(p.ur5_wrist_3_joint_inertia_zz, t62, p.ur5_wrist_3_joint_inertia_xx * t60)
-                    + t713);
-        let t715 = p.ur5_wrist_2_joint_inertia_yy + (p.ur5_wrist_3_joint_inertia_yy + t713);
-        let t716 = p.ur5_wrist_2_joint_inertia_zz
-            + mul_add(p.ur5_wrist_3_joint_inertia_xx, t62, p.ur5_wrist_3_joint_inertia_zz * t60);
-        let t717 = t67;
-        let t718 = p.ur5_wrist_2_joint_origin_y * t717;
-        let t719 = mul_add(t715, -t53, t714 * t53);
-        let t720 = p.ur5_wrist_2_joint_origin_y * t718;
-        let t721 = mul_add(p.ur5_wrist_2_joint_origin_y, -t66, s_ur5_wrist_2_joint * t373);
-        let t722 = p.ur5_wrist_1_joint_inertia_xx + (mul_add(t715, t54, t714 * t52) + t720);
-        let t723 = p.ur5_wrist_1_joint_inertia_yy + mul_add(t715, t52, t714 * t54);
-        let t724 = p.ur5_wrist_1_joint_inertia_zz + (t716 + t720);
-        let t725 = p.ur5_wrist_1_joint_mass + t717;
-        let t726 = p.ur5_wrist_1_joint_origin_z * t725;
-        let t727 = t45 * t66;
-        let t728 = t44 * t66;
-        let t729 = mul_add(t45, t374, t44 * t722);
-        let t730 = mul_add(t45, t721, t44 * t719);
-        let t731 = mul_add(t45, t724, t375);
-        let t732 = mul_add(
+                    + t554);
+        let t556 = p.ur5_wrist_2_joint_inertia_yy + (p.ur5_wrist_3_joint_inertia_yy + t554);
+        let t557 = p.ur5_wrist_2_joint_inertia_zz
+            + mul_add(p.ur5_wrist_3_joint_inertia_zz, t60, p.ur5_wrist_3_joint_inertia_xx * t62);
+        let t558 = t67;
+        let t559 = p.ur5_wrist_2_joint_origin_y * t558;
+        let t560 = mul_add(t556, -t53, t555 * t53);
+        let t561 = p.ur5_wrist_2_joint_origin_y * t559;
+        let t562 = mul_add(p.ur5_wrist_2_joint_origin_y, -t66, s_ur5_wrist_2_joint * t552);
+        let t563 = p.ur5_wrist_1_joint_inertia_xx + (mul_add(t556, t54, t555 * t52) + t561);
+        let t564 = p.ur5_wrist_1_joint_inertia_yy + mul_add(t556, t52, t555 * t54);
+        let t565 = p.ur5_wrist_1_joint_inertia_zz + (t557 + t561);
+        let t566 = p.ur5_wrist_1_joint_mass + t558;
+        let t567 = p.ur5_wrist_1_joint_origin_z * t566;
+        let t568 = t45 * t66;
+        let t569 = t44 * t66;
+        let t570 = mul_add(t45, t553, t44 * t563);
+        let t571 = mul_add(t45, t562, t44 * t560);
+        let t572 = t44 * t553;
+        let t573 = mul_add(t45, t565, t572);
+        let t574 = mul_add(
             2.0 * p.ur5_wrist_1_joint_origin_z,
-            t728,
-            p.ur5_wrist_1_joint_origin_z * t726,
+            t569,
+            p.ur5_wrist_1_joint_origin_z * t567,
         );
-        let t733 = mul_add(p.ur5_wrist_1_joint_origin_z, -t727, mul_add(t44, t731, t46 * t729));
-        let t734 = mul_add(p.ur5_wrist_1_joint_origin_z, -t718, mul_add(t44, t721, t46 * t719));
-        let t735 = (p.ur5_elbow_joint_inertia_xx + t372) + (mul_add(t45, t731, t44 * t729) + t732);
-        let t736 = (p.ur5_elbow_joint_inertia_yy + t372) + (t723 + t732);
-        let t737 = p.ur5_elbow_joint_inertia_zz
-            + mul_add(t44, mul_add(t44, t724, t46 * t374), t46 * mul_add(t46, t722, t375));
-        let t738 = p.ur5_elbow_joint_mass + t725;
-        let t739 = p.ur5_elbow_joint_origin_y * t738;
-        let t740 = t41 + (t728 + t726);
-        let t741 = mul_add(s_ur5_elbow_joint, t740, c_ur5_elbow_joint * t727);
-        let t742 = mul_add(s_ur5_elbow_joint, -t727, c_ur5_elbow_joint * t740);
-        let t743 = s_ur5_elbow_joint * t733;
-        let t744 = mul_add(c_ur5_elbow_joint, t735, t743);
-        let t745 = c_ur5_elbow_joint * t733;
-        let t746 = mul_add(s_ur5_elbow_joint, t737, t745);
-        let t747 = p.ur5_elbow_joint_origin_y * t718;
-        let t748 = p.ur5_elbow_joint_origin_z * t742;
-        let t749 = mul_add(
+        let t575 = mul_add(p.ur5_wrist_1_joint_origin_z, -t568, mul_add(t44, t573, t46 * t570));
+        let t576 = mul_add(p.ur5_wrist_1_joint_origin_z, -t559, mul_add(t44, t562, t46 * t560));
+        let t577 = (p.ur5_elbow_joint_inertia_xx + t213) + (mul_add(t45, t573, t44 * t570) + t574);
+        let t578 = (p.ur5_elbow_joint_inertia_yy + t213) + (t564 + t574);
+        let t579 = p.ur5_elbow_joint_inertia_zz
+            + mul_add(t44, mul_add(t44, t565, t46 * t553), t46 * mul_add(t46, t563, t572));
+        let t580 = p.ur5_elbow_joint_mass + t566;
+        let t581 = p.ur5_elbow_joint_origin_y * t580;
+        let t582 = t41 + (t569 + t567);
+        let t583 = mul_add(s_ur5_elbow_joint, t582, c_ur5_elbow_joint * t568);
+        let t584 = mul_add(s_ur5_elbow_joint, -t568, c_ur5_elbow_joint * t582);
+        let t585 = s_ur5_elbow_joint * t575;
+        let t586 = mul_add(c_ur5_elbow_joint, t577, t585);
+        let t587 = c_ur5_elbow_joint * t575;
+        let t588 = mul_add(s_ur5_elbow_joint, t579, t587);
+        let t589 = p.ur5_elbow_joint_origin_y * t559;
+        let t590 = p.ur5_elbow_joint_origin_z * t584;
+        let t591 = mul_add(
             2.0,
-            t747 + t748,
-            t738 * mul_add(p.ur5_elbow_joint_origin_y, p.ur5_elbow_joint_origin_y, t35),
+            t589 + t590,
+            t580 * mul_add(p.ur5_elbow_joint_origin_y, p.ur5_elbow_joint_origin_y, t35),
         );
-        let t750 = mul_add(
+        let t592 = mul_add(
             p.ur5_elbow_joint_origin_y,
-            -t741,
-            mul_add(s_ur5_elbow_joint, t734, c_ur5_elbow_joint * t730),
+            -t583,
+            mul_add(s_ur5_elbow_joint, t576, c_ur5_elbow_joint * t571),
         );
-        let t751 = mul_add(
+        let t593 = mul_add(
             p.ur5_elbow_joint_origin_z,
-            -t741,
-            mul_add(s_ur5_elbow_joint, -t744, c_ur5_elbow_joint * t746),
+            -t583,
+            mul_add(s_ur5_elbow_joint, -t586, c_ur5_elbow_joint * t588),
         );
-        let t752 = mul_add(
+        let t594 = mul_add(
             p.ur5_elbow_joint_origin_z,
-            -t718,
+            -t559,
             mul_add(
                 p.ur5_elbow_joint_origin_y,
-                -t742,
+                -t584,
                 mul_add(
                     p.ur5_elbow_joint_origin_z,
-                    -t739,
-                    mul_add(s_ur5_elbow_joint, -t730, c_ur5_elbow_joint * t734),
+                    -t581,
+                    mul_add(s_ur5_elbow_joint, -t571, c_ur5_elbow_joint * t576),
                 ),
             ),
         );
-        let t753 = t718 + t739;
-        let t754 = (p.ur5_shoulder_lift_joint_inertia_xx + t371)
-            + (mul_add(s_ur5_elbow_joint, t746, c_ur5_elbow_joint * t744) + t749);
-        let t755 = (p.ur5_shoulder_lift_joint_inertia_yy + t371)
-            + (mul_add(2.0, -t747, mul_add(p.ur5_elbow_joint_origin_y, -t739, t736)) + t749);
-        let t756 = p.ur5_shoulder_lift_joint_inertia_zz
+        let t595 = t559 + t581;
+        let t596 = (p.ur5_shoulder_lift_joint_inertia_xx + t212)
+            + (mul_add(s_ur5_elbow_joint, t588, c_ur5_elbow_joint * t586) + t591);
+        let t597 = (p.ur5_shoulder_lift_joint_inertia_yy + t212)
+            + (mul_add(2.0, -t589, mul_add(p.ur5_elbow_joint_origin_y, -t581, t578)) + t591);
+        let t598 = p.ur5_shoulder_lift_joint_inertia_zz
             + (mul_add(
                     2.0,
-                    -t748,
+                    -t590,
                     mul_add(
-                        t738,
+                        t580,
                         -t35,
                         mul_add(
                             s_ur5_elbow_joint,
-                            -mul_add(s_ur5_elbow_joint, -t735, t745),
-                            c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t737, -t743),
+                            -mul_add(s_ur5_elbow_joint, -t577, t587),
+                            c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t579, -t585),
                         ),
                     ),
                 )
-                    + t749);
-        let t757 = p.ur5_shoulder_lift_joint_mass + t738;
-        let t758 = p.ur5_shoulder_lift_joint_origin_y * t757;
-        let t759 = t33 + mul_add(p.ur5_elbow_joint_origin_z, t738, t742);
-        let t760 = mul_add(t27, t759, t26 * t741);
-        let t761 = mul_add(t26, t759, t28 * t741);
-        let t762 = mul_add(t27, t751, t26 * t754);
-        let t763 = t26 * t751;
-        let t764 = mul_add(t27, t756, t763);
-        let t765 = mul_add(t26, t764, t28 * t762);
-        let t766 = mul_add(
+                    + t591);
+        let t599 = p.ur5_shoulder_lift_joint_mass + t580;
+        let t600 = p.ur5_shoulder_lift_joint_origin_y * t599;
+        let t601 = t33 + mul_add(p.ur5_elbow_joint_origin_z, t580, t584);
+        let t602 = mul_add(t27, t601, t26 * t583);
+        let t603 = mul_add(t26, t601, t28 * t583);
+        let t604 = mul_add(t27, t593, t26 * t596);
+        let t605 = t26 * t593;
+        let t606 = mul_add(t27, t598, t605);
+        let t607 = mul_add(t26, t606, t28 * t604);
+        let t608 = mul_add(
             2.0 * p.ur5_shoulder_lift_joint_origin_y,
-            t753,
-            p.ur5_shoulder_lift_joint_origin_y * t758,
+            t595,
+            p.ur5_shoulder_lift_joint_origin_y * t600,
         );
-        let t767 = mul_add(
+        let t609 = mul_add(
             p.ur5_shoulder_lift_joint_origin_y,
-            -t760,
-            mul_add(t27, t752, t26 * t750),
+            -t602,
+            mul_add(t27, t594, t26 * t592),
         );
-        let t768 = mul_add(
+        let t610 = mul_add(
             p.ur5_shoulder_lift_joint_origin_y,
-            -t761,
-            mul_add(t26, t752, t28 * t750),
+            -t603,
+            mul_add(t26, t594, t28 * t592),
         );
-        let t769 = t753 + t758;
-        let t770 = p.ur5_shoulder_pan_joint_inertia_xx + (mul_add(t27, t764, t26 * t762) + t766);
-        let t771 = p.ur5_shoulder_pan_joint_inertia_yy + t755;
-        let t772 = p.ur5_shoulder_pan_joint_inertia_zz
-            + (mul_add(t26, mul_add(t26, t756, t28 * t751), t28 * mul_add(t28, t754, t763)) + t766);
-        let t773 = p.ur5_shoulder_pan_joint_mass + t757;
-        let t774 = p.ur5_mount_x * t773;
-        let t775 = p.ur5_mount_y * t773;
-        let t776 = p.ur5_shoulder_pan_joint_origin_z * t773;
-        let t777 = mul_add(s_ur5_shoulder_pan_joint, -t769, c_ur5_shoulder_pan_joint * t760);
-        let t778 = mul_add(c_ur5_shoulder_pan_joint, t769, s_ur5_shoulder_pan_joint * t760);
-        let t779 = s_ur5_shoulder_pan_joint * t767;
-        let t780 = mul_add(c_ur5_shoulder_pan_joint, t770, -t779);
-        let t781 = c_ur5_shoulder_pan_joint * t767;
-        let t782 = mul_add(s_ur5_shoulder_pan_joint, -t771, t781);
-        let t783 = mul_add(
+        let t611 = t595 + t600;
+        let t612 = p.ur5_shoulder_pan_joint_inertia_xx + (mul_add(t27, t606, t26 * t604) + t608);
+        let t613 = p.ur5_shoulder_pan_joint_inertia_yy + t597;
+        let t614 = p.ur5_shoulder_pan_joint_inertia_zz
+            + (mul_add(t26, mul_add(t26, t598, t28 * t593), t28 * mul_add(t28, t596, t605)) + t608);
+        let t615 = p.ur5_shoulder_pan_joint_mass + t599;
+        let t616 = p.ur5_mount_x * t615;
+        let t617 = p.ur5_mount_y * t615;
+        let t618 = p.ur5_shoulder_pan_joint_origin_z * t615;
+        let t619 = mul_add(s_ur5_shoulder_pan_joint, -t611, c_ur5_shoulder_pan_joint * t602);
+        let t620 = mul_add(c_ur5_shoulder_pan_joint, t611, s_ur5_shoulder_pan_joint * t602);
+        let t621 = s_ur5_shoulder_pan_joint * t609;
+        let t622 = mul_add(c_ur5_shoulder_pan_joint, t612, -t621);
+        let t623 = c_ur5_shoulder_pan_joint * t609;
+        let t624 = mul_add(s_ur5_shoulder_pan_joint, -t613, t623);
+        let t625 = mul_add(
             2.0 * p.ur5_shoulder_pan_joint_origin_z,
-            t761,
-            p.ur5_shoulder_pan_joint_origin_z * t776,
+            t603,
+            p.ur5_shoulder_pan_joint_origin_z * t618,
         );
-        let t784 = t761 + t776;
-        let t785 = p.ur5_mount_x * t777;
-        let t786 = p.ur5_mount_y * t778;
-        let t787 = p.ur5_mount_z * t784;
-        let t788 = mul_add(
+        let t626 = t603 + t618;
+        let t627 = p.ur5_mount_x * t619;
+        let t628 = p.ur5_mount_y * t620;
+        let t629 = p.ur5_mount_z * t626;
+        let t630 = mul_add(
             2.0,
-            t785 + t786 + t787,
-            t773 * mul_add(
+            t627 + t628 + t629,
+            t615 * mul_add(
                 p.ur5_mount_y,
                 p.ur5_mount_y,
                 mul_add(p.ur5_mount_x, p.ur5_mount_x, t14),
             ),
         );
-        let t789 = ((p.platform_inertia_xx
+        let t631 = ((p.platform_inertia_xx
                     + (mul_add(
                             2.0,
-                            -t579,
+                            -t418,
                             mul_add(
                                 p.xarm_mount_x,
-                                -t566,
-                                mul_add(s_xarm_joint1, -t576, c_xarm_joint1 * t574) + t577,
+                                -t405,
+                                mul_add(s_xarm_joint1, -t415, c_xarm_joint1 * t413) + t416,
                             ),
                         )
-                            + t581))
+                            + t420))
                 + (mul_add(
                         2.0,
-                        -t709,
+                        -t548,
                         mul_add(
                             p.jaco_mount_x,
-                            -t692,
+                            -t531,
                             mul_add(
                                 t74,
-                                t702,
+                                t541,
                                 mul_add(
                                     t73,
-                                    t701,
-                                    -0.0000000000000000000000010127277222968137 * t703,
+                                    t540,
+                                    -0.0000000000000000000000010127277222968137 * t542,
                                 ),
                             )
-                                + t707,
+                                + t546,
                         ),
                     )
-                        + t712))
+                        + t551))
             + (mul_add(
                     2.0,
-                    -t785,
+                    -t627,
                     mul_add(
                         p.ur5_mount_x,
-                        -t774,
-                        mul_add(s_ur5_shoulder_pan_joint, -t782, c_ur5_shoulder_pan_joint * t780)
-                            + t783,
+                        -t616,
+                        mul_add(s_ur5_shoulder_pan_joint, -t624, c_ur5_shoulder_pan_joint * t622)
+                            + t625,
                     ),
                 )
-                    + t788);
-        let t790 = (mul_add(
+                    + t630);
+        let t632 = (mul_add(
                 p.xarm_mount_x,
-                -t572,
-                mul_add(c_xarm_joint1, t576, s_xarm_joint1 * t574),
+                -t411,
+                mul_add(c_xarm_joint1, t415, s_xarm_joint1 * t413),
             )
                 + mul_add(
                     p.jaco_mount_y,
-                    -t697,
+                    -t536,
                     mul_add(
                         p.jaco_mount_x,
-                        -t698,
+                        -t537,
                         mul_add(
                             p.jaco_mount_y,
-                            -t692,
+                            -t531,
                             mul_add(
                                 t75,
-                                t702,
-                                mul_add(t74, t701, -0.00000000000020682310711021444 * t703),
+                                t541,
+                                mul_add(t74, t540, -0.00000000000020682310711021444 * t542),
                             ),
                         ),
                     ),
                 ))
             + mul_add(
                 p.ur5_mount_y,
-                -t777,
+                -t619,
                 mul_add(
                     p.ur5_mount_x,
-                    -t778,
+                    -t620,
                     mul_add(
                         p.ur5_mount_y,
-                        -t774,
-                        mul_add(c_ur5_shoulder_pan_joint, t782, s_ur5_shoulder_pan_joint * t780),
+                        -t616,
+                        mul_add(c_ur5_shoulder_pan_joint, t624, s_ur5_shoulder_pan_joint * t622),
                     ),
                 ),
             );
-        let t791 = (mul_add(
+        let t633 = (mul_add(
                 p.xarm_mount_z,
-                -t571,
+                -t410,
                 mul_add(
                     p.xarm_mount_x,
-                    -t578,
+                    -t417,
                     mul_add(
                         p.xarm_mount_z,
-                        -t566,
+                        -t405,
                         mul_add(
                             p.xarm_joint1_origin_z,
-                            -t571,
-                            mul_add(s_xarm_joint1, -t563, c_xarm_joint1 * t561),
+                            -t410,
+                            mul_add(s_xarm_joint1, -t402, c_xarm_joint1 * t400),
                         ),
                     ),
                 ),
             )
                 + mul_add(
                     p.jaco_mount_z,
-                    -t697,
+                    -t536,
                     mul_add(
                         p.jaco_mount_x,
-                        -t708,
+                        -t547,
                         mul_add(
                             p.jaco_mount_z,
-                            -t692,
+                            -t531,
                             mul_add(
                                 p.jaco_j2s6s200_joint_1_origin_z,
-                                -t697,
+                                -t536,
                                 mul_add(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t702,
-                                        c_jaco_j2s6s200_joint_1 * t701,
+                                        -t541,
+                                        c_jaco_j2s6s200_joint_1 * t540,
                                     ),
-                                    -t703,
+                                    -t542,
                                 ),
                             ),
                         ),
@@ -9330,96 +9032,96 @@ pub fn centroidal_angular_momentum(
                 ))
             + mul_add(
                 p.ur5_mount_z,
-                -t777,
+                -t619,
                 mul_add(
                     p.ur5_mount_x,
-                    -t784,
+                    -t626,
                     mul_add(
                         p.ur5_mount_z,
-                        -t774,
+                        -t616,
                         mul_add(
                             p.ur5_shoulder_pan_joint_origin_z,
-                            -t777,
+                            -t619,
                             mul_add(
                                 s_ur5_shoulder_pan_joint,
-                                -t768,
-                                c_ur5_shoulder_pan_joint * t765,
+                                -t610,
+                                c_ur5_shoulder_pan_joint * t607,
                             ),
                         ),
                     ),
                 ),
             );
-        let t792 = ((p.platform_inertia_yy
+        let t634 = ((p.platform_inertia_yy
                     + ((mul_add(
                                 c_xarm_joint1,
-                                mul_add(c_xarm_joint1, t562, t573),
-                                s_xarm_joint1 * mul_add(s_xarm_joint1, t559, t575),
+                                mul_add(c_xarm_joint1, t401, t412),
+                                s_xarm_joint1 * mul_add(s_xarm_joint1, t398, t414),
                             )
-                                + t577)
-                            + t581))
+                                + t416)
+                            + t420))
                 + (mul_add(
                         2.0,
-                        -t710,
+                        -t549,
                         mul_add(
                             p.jaco_mount_y,
-                            -t693,
+                            -t532,
                             mul_add(
                                 t75,
-                                t705,
-                                mul_add(t74, t704, -0.00000000000020682310711021444 * t706),
+                                t544,
+                                mul_add(t74, t543, -0.00000000000020682310711021444 * t545),
                             )
-                                + t707,
+                                + t546,
                         ),
                     )
-                        + t712))
+                        + t551))
             + (mul_add(
                     2.0,
-                    -t786,
+                    -t628,
                     mul_add(
                         p.ur5_mount_y,
-                        -t775,
+                        -t617,
                         mul_add(
                             c_ur5_shoulder_pan_joint,
-                            mul_add(c_ur5_shoulder_pan_joint, t771, t779),
+                            mul_add(c_ur5_shoulder_pan_joint, t613, t621),
                             s_ur5_shoulder_pan_joint * mul_add(
                                 s_ur5_shoulder_pan_joint,
-                                t770,
-                                t781,
+                                t612,
+                                t623,
                             ),
                         )
-                            + t783,
+                            + t625,
                     ),
                 )
-                    + t788);
-        let t793 = (mul_add(
+                    + t630);
+        let t635 = (mul_add(
                 p.xarm_mount_z,
-                -t572,
+                -t411,
                 mul_add(
                     p.xarm_joint1_origin_z,
-                    -t572,
-                    mul_add(c_xarm_joint1, t563, s_xarm_joint1 * t561),
+                    -t411,
+                    mul_add(c_xarm_joint1, t402, s_xarm_joint1 * t400),
                 ),
             )
                 + mul_add(
                     p.jaco_mount_z,
-                    -t698,
+                    -t537,
                     mul_add(
                         p.jaco_mount_y,
-                        -t708,
+                        -t547,
                         mul_add(
                             p.jaco_mount_z,
-                            -t693,
+                            -t532,
                             mul_add(
                                 p.jaco_j2s6s200_joint_1_origin_z,
-                                -t698,
+                                -t537,
                                 mul_add(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t705,
-                                        c_jaco_j2s6s200_joint_1 * t704,
+                                        -t544,
+                                        c_jaco_j2s6s200_joint_1 * t543,
                                     ),
-                                    -t706,
+                                    -t545,
                                 ),
                             ),
                         ),
@@ -9427,32 +9129,32 @@ pub fn centroidal_angular_momentum(
                 ))
             + mul_add(
                 p.ur5_mount_z,
-                -t778,
+                -t620,
                 mul_add(
                     p.ur5_mount_y,
-                    -t784,
+                    -t626,
                     mul_add(
                         p.ur5_mount_z,
-                        -t775,
+                        -t617,
                         mul_add(
                             p.ur5_shoulder_pan_joint_origin_z,
-                            -t778,
+                            -t620,
                             mul_add(
                                 c_ur5_shoulder_pan_joint,
-                                t768,
-                                s_ur5_shoulder_pan_joint * t765,
+                                t610,
+                                s_ur5_shoulder_pan_joint * t607,
                             ),
                         ),
                     ),
                 ),
             );
-        let t794 = ((p.platform_inertia_zz
-                    + (mul_add(2.0, -t580, mul_add(t565, -t145, t564)) + t581))
+        let t636 = ((p.platform_inertia_zz
+                    + (mul_add(2.0, -t419, mul_add(t404, -t145, t403)) + t420))
                 + (mul_add(
                         2.0,
-                        -t711,
+                        -t550,
                         mul_add(
-                            t691,
+                            t530,
                             -t69,
                             mul_add(
                                 0.00000000000020682310711021444,
@@ -9462,138 +9164,466 @@ pub fn centroidal_angular_momentum(
                                         0.00000000000020682310711021444,
                                         mul_add(
                                             s_jaco_j2s6s200_joint_1,
-                                            -t688,
-                                            c_jaco_j2s6s200_joint_1 * t685,
+                                            -t527,
+                                            c_jaco_j2s6s200_joint_1 * t524,
                                         ),
-                                        -t689,
+                                        -t528,
                                     ),
                                     c_jaco_j2s6s200_joint_1 * mul_add(
                                         0.00000000000020682310711021444,
                                         mul_add(
                                             s_jaco_j2s6s200_joint_1,
-                                            -t685,
-                                            c_jaco_j2s6s200_joint_1 * t687,
+                                            -t524,
+                                            c_jaco_j2s6s200_joint_1 * t526,
                                         ),
-                                        -t686,
+                                        -t525,
                                     ),
                                 ),
                                 -mul_add(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t689,
-                                        c_jaco_j2s6s200_joint_1 * t686,
+                                        -t528,
+                                        c_jaco_j2s6s200_joint_1 * t525,
                                     ),
-                                    -t690,
+                                    -t529,
                                 ),
                             ),
                         ),
                     )
-                        + t712))
-            + (mul_add(2.0, -t787, mul_add(t773, -t14, t772)) + t788);
-        let t795 = ((t571 + t566) + (t697 + t692)) + (t777 + t774);
-        let t796 = (t572 + (t698 + t693)) + (t778 + t775);
-        let t797 = (mul_add(p.xarm_mount_z, t565, t578) + mul_add(p.jaco_mount_z, t691, t708))
-            + mul_add(p.ur5_mount_z, t773, t784);
-        let t798 = mul_add(s_pitch, t797, c_pitch * t795);
-        let t799 = mul_add(s_pitch, -t795, c_pitch * t797);
-        let t800 = s_pitch * t791;
-        let t801 = mul_add(c_pitch, t789, t800);
-        let t802 = mul_add(s_pitch, t793, c_pitch * t790);
-        let t803 = c_pitch * t791;
-        let t804 = mul_add(s_pitch, t794, t803);
-        let t805 = mul_add(s_pitch, -t790, c_pitch * t793);
-        let t806 = mul_add(s_pitch, t804, c_pitch * t801);
-        let t807 = mul_add(s_pitch, -t801, c_pitch * t804);
-        let t808 = mul_add(
+                        + t551))
+            + (mul_add(2.0, -t629, mul_add(t615, -t14, t614)) + t630);
+        let t637 = ((t410 + t405) + (t536 + t531)) + (t619 + t616);
+        let t638 = (t411 + (t537 + t532)) + (t620 + t617);
+        let t639 = (mul_add(p.xarm_mount_z, t404, t417) + mul_add(p.jaco_mount_z, t530, t547))
+            + mul_add(p.ur5_mount_z, t615, t626);
+        let t640 = mul_add(s_pitch, t639, c_pitch * t637);
+        let t641 = mul_add(s_pitch, -t637, c_pitch * t639);
+        let t642 = s_pitch * t633;
+        let t643 = mul_add(c_pitch, t631, t642);
+        let t644 = mul_add(s_pitch, t635, c_pitch * t632);
+        let t645 = c_pitch * t633;
+        let t646 = mul_add(s_pitch, t636, t645);
+        let t647 = mul_add(s_pitch, -t632, c_pitch * t635);
+        let t648 = mul_add(s_pitch, t646, c_pitch * t643);
+        let t649 = mul_add(s_pitch, -t643, c_pitch * t646);
+        let t650 = mul_add(
             s_pitch,
-            -mul_add(s_pitch, -t789, t803),
-            c_pitch * mul_add(c_pitch, t794, -t800),
+            -mul_add(s_pitch, -t631, t645),
+            c_pitch * mul_add(c_pitch, t636, -t642),
         );
-        let t809 = mul_add(s_roll, -t799, c_roll * t796);
-        let t810 = s_roll * t796;
-        let t811 = mul_add(c_roll, t799, t810);
-        let t812 = c_yaw * t811;
-        let t813 = s_yaw * t811;
-        let t814 = s_roll * t805;
-        let t815 = c_roll * t805;
-        let t816 = mul_add(c_roll, t807, s_roll * t802);
-        let t817 = s_roll * t792;
-        let t818 = mul_add(
+        let t651 = mul_add(s_roll, -t641, c_roll * t638);
+        let t652 = s_roll * t638;
+        let t653 = mul_add(c_roll, t641, t652);
+        let t654 = c_yaw * t653;
+        let t655 = s_yaw * t653;
+        let t656 = s_roll * t647;
+        let t657 = c_roll * t647;
+        let t658 = mul_add(c_roll, t649, s_roll * t644);
+        let t659 = s_roll * t634;
+        let t660 = mul_add(
             c_roll,
-            mul_add(s_roll, -t808, t815),
-            s_roll * mul_add(c_roll, t792, -t814),
+            mul_add(s_roll, -t650, t657),
+            s_roll * mul_add(c_roll, t634, -t656),
         );
-        let t819 = c_yaw * t798;
-        let t820 = mul_add(s_yaw, -t809, t819);
-        let t821 = s_yaw * t798;
-        let t822 = mul_add(c_yaw, t809, t821);
-        let t823 = mul_add(p.ur5_mount_y, -t3, mul_add(t10, p.ur5_mount_z, t9 * p.ur5_mount_x));
-        let t824 = mul_add(t12, p.ur5_mount_z, mul_add(p.ur5_mount_y, t2, t11 * p.ur5_mount_x));
-        let t825 = (x + t823) + t18;
-        let t826 = (y + t824) + t19;
-        let t827 = t825 + t280;
-        let t828 = t826 + t359;
-        let t829 = mul_add(p.ur5_elbow_joint_origin_z, t268, p.ur5_elbow_joint_origin_y * t279);
-        let t830 = mul_add(p.ur5_elbow_joint_origin_z, t347, p.ur5_elbow_joint_origin_y * t358);
-        let t831 = t827 + t829;
-        let t832 = t828 + t830;
-        let t833 = t831 + t273;
-        let t834 = t832 + t352;
-        let t835 = t833 + t281;
-        let t836 = t834 + t360;
-        let t837 = t835 + t276;
-        let t838 = t836 + t355;
-        let t839 = mul_add(p.jaco_mount_y, -t3, mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x));
-        let t840 = mul_add(t12, p.jaco_mount_z, mul_add(p.jaco_mount_y, t2, t11 * p.jaco_mount_x));
-        let t841 = (x + t839) + t71;
-        let t842 = (y + t840) + t72;
-        let t843 = mul_add(
+        let t661 = c_yaw * t640;
+        let t662 = mul_add(s_yaw, -t651, t661);
+        let t663 = s_yaw * t640;
+        let t664 = mul_add(c_yaw, t651, t663);
+        let t665 = mul_add(p.ur5_mount_y, -t3, mul_add(t10, p.ur5_mount_z, t9 * p.ur5_mount_x));
+        let t666 = mul_add(t12, p.ur5_mount_z, mul_add(p.ur5_mount_y, t2, t11 * p.ur5_mount_x));
+        let t667 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
+        let t668 = mul_add(c_ur5_shoulder_pan_joint, -t3, -t9 * s_ur5_shoulder_pan_joint);
+        let t669 = p.ur5_shoulder_lift_joint_origin_y * t668;
+        let t670 = p.ur5_wrist_2_joint_origin_y * t668;
+        let t671 = ur5_shoulder_lift_joint_dot * t668;
+        let t672 = ur5_elbow_joint_dot * t668;
+        let t673 = ur5_wrist_1_joint_dot * t668;
+        let t674 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
+        let t675 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
+        let t676 = p.ur5_shoulder_lift_joint_origin_y * t675;
+        let t677 = p.ur5_wrist_2_joint_origin_y * t675;
+        let t678 = ur5_shoulder_lift_joint_dot * t675;
+        let t679 = ur5_elbow_joint_dot * t675;
+        let t680 = ur5_wrist_1_joint_dot * t675;
+        let t681 = (x + t665) + t18;
+        let t682 = (y + t666) + t19;
+        let t683 = mul_add(t10, t28, t26 * t667);
+        let t684 = mul_add(t10, t26, t27 * t667);
+        let t685 = p.ur5_shoulder_lift_joint_com_z * t684;
+        let t686 = mul_add(t12, t28, t26 * t674);
+        let t687 = mul_add(t12, t26, t27 * t674);
+        let t688 = p.ur5_shoulder_lift_joint_com_z * t687;
+        let t689 = t681 + t669;
+        let t690 = t682 + t676;
+        let t691 = mul_add(s_ur5_elbow_joint, -t684, c_ur5_elbow_joint * t683);
+        let t692 = mul_add(c_ur5_elbow_joint, t684, s_ur5_elbow_joint * t683);
+        let t693 = p.ur5_elbow_joint_com_z * t692;
+        let t694 = p.ur5_wrist_1_joint_origin_z * t692;
+        let t695 = mul_add(s_ur5_elbow_joint, -t687, c_ur5_elbow_joint * t686);
+        let t696 = mul_add(c_ur5_elbow_joint, t687, s_ur5_elbow_joint * t686);
+        let t697 = p.ur5_elbow_joint_com_z * t696;
+        let t698 = p.ur5_wrist_1_joint_origin_z * t696;
+        let t699 = mul_add(p.ur5_elbow_joint_origin_z, t684, p.ur5_elbow_joint_origin_y * t668);
+        let t700 = mul_add(p.ur5_elbow_joint_origin_z, t687, p.ur5_elbow_joint_origin_y * t675);
+        let t701 = t689 + t699;
+        let t702 = t690 + t700;
+        let t703 = mul_add(t46, t692, t44 * t691);
+        let t704 = mul_add(t44, t692, t45 * t691);
+        let t705 = p.ur5_wrist_3_joint_origin_z * t704;
+        let t706 = ur5_wrist_2_joint_dot * t704;
+        let t707 = mul_add(t46, t696, t44 * t695);
+        let t708 = mul_add(t44, t696, t45 * t695);
+        let t709 = p.ur5_wrist_3_joint_origin_z * t708;
+        let t710 = ur5_wrist_2_joint_dot * t708;
+        let t711 = t701 + t694;
+        let t712 = t702 + t698;
+        let t713 = mul_add(s_ur5_wrist_2_joint, t668, c_ur5_wrist_2_joint * t703);
+        let t714 = mul_add(s_ur5_wrist_2_joint, -t703, c_ur5_wrist_2_joint * t668);
+        let t715 = ur5_wrist_3_joint_dot * t714;
+        let t716 = p.ur5_wrist_3_joint_inertia_yy * t714;
+        momentum_jacobian[0][11] = t716;
+        let t717 = mul_add(s_ur5_wrist_2_joint, t675, c_ur5_wrist_2_joint * t707);
+        let t718 = mul_add(s_ur5_wrist_2_joint, -t707, c_ur5_wrist_2_joint * t675);
+        let t719 = ur5_wrist_3_joint_dot * t718;
+        let t720 = p.ur5_wrist_3_joint_inertia_yy * t718;
+        momentum_jacobian[1][11] = t720;
+        let t721 = t711 + t670;
+        let t722 = t712 + t677;
+        let t723 = mul_add(s_ur5_wrist_3_joint, -t704, c_ur5_wrist_3_joint * t713);
+        let t724 = mul_add(c_ur5_wrist_3_joint, t704, s_ur5_wrist_3_joint * t713);
+        let t725 = mul_add(s_ur5_wrist_3_joint, -t708, c_ur5_wrist_3_joint * t717);
+        let t726 = mul_add(c_ur5_wrist_3_joint, t708, s_ur5_wrist_3_joint * t717);
+        let t727 = t721 + t705;
+        let t728 = t722 + t709;
+        let t729 = mul_add(p.jaco_mount_y, -t3, mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x));
+        let t730 = mul_add(t12, p.jaco_mount_z, mul_add(p.jaco_mount_y, t2, t11 * p.jaco_mount_x));
+        let t731 = mul_add(
+            0.00000000000020682310711021444 * t10,
+            c_jaco_j2s6s200_joint_1,
+            mul_add(t74, -t3, t9 * t73),
+        );
+        let t732 = mul_add(
+            0.00000000000020682310711021444 * t10,
+            -s_jaco_j2s6s200_joint_1,
+            mul_add(t75, -t3, t9 * t74),
+        );
+        let t733 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            -t9,
+            mul_add(0.00000000000020682310711021444, t3, -t10),
+        );
+        let t734 = jaco_j2s6s200_joint_1_dot * t733;
+        let t735 = mul_add(
+            0.00000000000020682310711021444 * t12,
+            c_jaco_j2s6s200_joint_1,
+            mul_add(t74, t2, t11 * t73),
+        );
+        let t736 = mul_add(
+            0.00000000000020682310711021444 * t12,
+            -s_jaco_j2s6s200_joint_1,
+            mul_add(t75, t2, t11 * t74),
+        );
+        let t737 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            -t11,
+            mul_add(-0.00000000000020682310711021444, t2, -t12),
+        );
+        let t738 = jaco_j2s6s200_joint_1_dot * t737;
+        let t739 = (x + t729) + t71;
+        let t740 = (y + t730) + t72;
+        let t741 = mul_add(s_jaco_j2s6s200_joint_2, -t733, mul_add(t87, t732, t85 * t731));
+        let t742 = mul_add(c_jaco_j2s6s200_joint_2, -t733, mul_add(t88, t732, t86 * t731));
+        let t743 = p.jaco_j2s6s200_joint_3_origin_y * t742;
+        let t744 = mul_add(
+            0.0000000000048965888601467475,
+            t733,
+            mul_add(0.00000000000020682310711021444, t731, -t732),
+        );
+        let t745 = jaco_j2s6s200_joint_2_dot * t744;
+        let t746 = mul_add(s_jaco_j2s6s200_joint_2, -t737, mul_add(t87, t736, t85 * t735));
+        let t747 = mul_add(c_jaco_j2s6s200_joint_2, -t737, mul_add(t88, t736, t86 * t735));
+        let t748 = p.jaco_j2s6s200_joint_3_origin_y * t747;
+        let t749 = mul_add(
+            0.0000000000048965888601467475,
+            t737,
+            mul_add(0.00000000000020682310711021444, t735, -t736),
+        );
+        let t750 = jaco_j2s6s200_joint_2_dot * t749;
+        let t751 = mul_add(
             p.jaco_j2s6s200_joint_2_origin_z,
-            t240,
-            p.jaco_j2s6s200_joint_2_origin_y * t243,
+            t733,
+            p.jaco_j2s6s200_joint_2_origin_y * t732,
         );
-        let t844 = mul_add(
+        let t752 = mul_add(
             p.jaco_j2s6s200_joint_2_origin_z,
-            t319,
-            p.jaco_j2s6s200_joint_2_origin_y * t322,
+            t737,
+            p.jaco_j2s6s200_joint_2_origin_y * t736,
         );
-        let t845 = t841 + t843;
-        let t846 = t842 + t844;
-        let t847 = t845 + t250;
-        let t848 = t846 + t329;
-        let t849 = mul_add(
+        let t753 = t739 + t751;
+        let t754 = t740 + t752;
+        let t755 = mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t744,
+            mul_add(c_jaco_j2s6s200_joint_3, -t741, s_jaco_j2s6s200_joint_3 * t742),
+        );
+        let t756 = mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t744,
+            mul_add(c_jaco_j2s6s200_joint_3, t742, s_jaco_j2s6s200_joint_3 * t741),
+        );
+        let t757 = mul_add(-0.00000000000020682310711021444, t741, -t744);
+        let t758 = jaco_j2s6s200_joint_3_dot * t757;
+        let t759 = mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t749,
+            mul_add(c_jaco_j2s6s200_joint_3, -t746, s_jaco_j2s6s200_joint_3 * t747),
+        );
+        let t760 = mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t749,
+            mul_add(c_jaco_j2s6s200_joint_3, t747, s_jaco_j2s6s200_joint_3 * t746),
+        );
+        let t761 = mul_add(-0.00000000000020682310711021444, t746, -t749);
+        let t762 = jaco_j2s6s200_joint_3_dot * t761;
+        let t763 = t753 + t743;
+        let t764 = t754 + t748;
+        let t765 = mul_add(s_jaco_j2s6s200_joint_4, -t757, mul_add(t108, t756, t106 * t755));
+        let t766 = mul_add(c_jaco_j2s6s200_joint_4, -t757, mul_add(t109, t756, t107 * t755));
+        let t767 = mul_add(
+            0.0000000000048965888601467475,
+            t757,
+            mul_add(0.00000000000020682310711021444, t755, -t756),
+        );
+        let t768 = p.jaco_j2s6s200_joint_5_origin_z * t767;
+        let t769 = jaco_j2s6s200_joint_4_dot * t767;
+        let t770 = mul_add(s_jaco_j2s6s200_joint_4, -t761, mul_add(t108, t760, t106 * t759));
+        let t771 = mul_add(c_jaco_j2s6s200_joint_4, -t761, mul_add(t109, t760, t107 * t759));
+        let t772 = mul_add(
+            0.0000000000048965888601467475,
+            t761,
+            mul_add(0.00000000000020682310711021444, t759, -t760),
+        );
+        let t773 = p.jaco_j2s6s200_joint_5_origin_z * t772;
+        let t774 = jaco_j2s6s200_joint_4_dot * t772;
+        let t775 = mul_add(
             p.jaco_j2s6s200_joint_4_origin_z,
-            t247,
-            p.jaco_j2s6s200_joint_4_origin_y * t252,
+            t757,
+            p.jaco_j2s6s200_joint_4_origin_y * t756,
         );
-        let t850 = mul_add(
+        let t776 = mul_add(
             p.jaco_j2s6s200_joint_4_origin_z,
-            t326,
-            p.jaco_j2s6s200_joint_4_origin_y * t331,
+            t761,
+            p.jaco_j2s6s200_joint_4_origin_y * t760,
         );
-        let t851 = t847 + t849;
-        let t852 = t848 + t850;
-        let t853 = t851 + t254;
-        let t854 = t852 + t333;
-        let t855 = t853 + t261;
-        let t856 = t854 + t340;
-        let t857 = mul_add(t10, p.xarm_mount_z, t9 * p.xarm_mount_x);
-        let t858 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
-        let t859 = (x + t857) + t149;
-        let t860 = (y + t858) + t150;
-        let t861 = t859 + t217;
-        let t862 = t860 + t296;
-        let t863 = t861 + t225;
-        let t864 = t862 + t304;
-        let t865 = mul_add(p.xarm_joint5_origin_y, t226, p.xarm_joint5_origin_x * t229);
-        let t866 = mul_add(p.xarm_joint5_origin_y, t305, p.xarm_joint5_origin_x * t308);
-        let t867 = t863 + t865;
-        let t868 = t864 + t866;
-        let t869 = mul_add(p.xarm_joint7_origin_y, t234, p.xarm_joint7_origin_x * t237);
-        let t870 = mul_add(p.xarm_joint7_origin_y, t313, p.xarm_joint7_origin_x * t316);
-        let t871 = t867 + t869;
-        let t872 = t868 + t870;
+        let t777 = t763 + t775;
+        let t778 = t764 + t776;
+        let t779 = mul_add(s_jaco_j2s6s200_joint_5, t767, mul_add(t121, t766, t119 * t765));
+        let t780 = mul_add(c_jaco_j2s6s200_joint_5, t767, mul_add(t122, t766, t120 * t765));
+        let t781 = p.jaco_j2s6s200_joint_6_origin_y * t780;
+        let t782 = mul_add(
+            0.0000000000048965888601467475,
+            t767,
+            mul_add(-0.00000000000020682310711021444, t765, t766),
+        );
+        let t783 = jaco_j2s6s200_joint_5_dot * t782;
+        let t784 = mul_add(s_jaco_j2s6s200_joint_5, t772, mul_add(t121, t771, t119 * t770));
+        let t785 = mul_add(c_jaco_j2s6s200_joint_5, t772, mul_add(t122, t771, t120 * t770));
+        let t786 = p.jaco_j2s6s200_joint_6_origin_y * t785;
+        let t787 = mul_add(
+            0.0000000000048965888601467475,
+            t772,
+            mul_add(-0.00000000000020682310711021444, t770, t771),
+        );
+        let t788 = jaco_j2s6s200_joint_5_dot * t787;
+        let t789 = t777 + t768;
+        let t790 = t778 + t773;
+        let t791 = mul_add(s_jaco_j2s6s200_joint_6, -t782, mul_add(t133, t780, t131 * t779));
+        let t792 = mul_add(c_jaco_j2s6s200_joint_6, -t782, mul_add(t134, t780, t132 * t779));
+        let t793 = mul_add(
+            0.0000000000048965888601467475,
+            t782,
+            mul_add(0.00000000000020682310711021444, t779, -t780),
+        );
+        let t794 = jaco_j2s6s200_joint_6_dot * t793;
+        let t795 = mul_add(s_jaco_j2s6s200_joint_6, -t787, mul_add(t133, t785, t131 * t784));
+        let t796 = mul_add(c_jaco_j2s6s200_joint_6, -t787, mul_add(t134, t785, t132 * t784));
+        let t797 = mul_add(
+            0.0000000000048965888601467475,
+            t787,
+            mul_add(0.00000000000020682310711021444, t784, -t785),
+        );
+        let t798 = jaco_j2s6s200_joint_6_dot * t797;
+        let t799 = t789 + t781;
+        let t800 = t790 + t786;
+        let t801 = mul_add(t10, p.xarm_mount_z, t9 * p.xarm_mount_x);
+        let t802 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
+        let t803 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
+        let t804 = mul_add(c_xarm_joint1, -t3, -t9 * s_xarm_joint1);
+        let t805 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
+        let t806 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
+        let t807 = (x + t801) + t149;
+        let t808 = (y + t802) + t150;
+        let t809 = mul_add(
+            0.9999999999932537 * t10,
+            -s_xarm_joint2,
+            mul_add(0.000003673205103346574 * s_xarm_joint2, -t804, c_xarm_joint2 * t803),
+        );
+        let t810 = mul_add(
+            0.9999999999932537 * t10,
+            -c_xarm_joint2,
+            mul_add(0.000003673205103346574 * c_xarm_joint2, -t804, -s_xarm_joint2 * t803),
+        );
+        let t811 = p.xarm_joint3_origin_y * t810;
+        let t812 = mul_add(0.9999999999932537, t804, -0.000003673205103346574 * t10);
+        let t813 = xarm_joint2_dot * t812;
+        let t814 = mul_add(
+            0.9999999999932537 * t12,
+            -s_xarm_joint2,
+            mul_add(0.000003673205103346574 * s_xarm_joint2, -t806, c_xarm_joint2 * t805),
+        );
+        let t815 = mul_add(
+            0.9999999999932537 * t12,
+            -c_xarm_joint2,
+            mul_add(0.000003673205103346574 * c_xarm_joint2, -t806, -s_xarm_joint2 * t805),
+        );
+        let t816 = p.xarm_joint3_origin_y * t815;
+        let t817 = mul_add(0.9999999999932537, t806, -0.000003673205103346574 * t12);
+        let t818 = xarm_joint2_dot * t817;
+        let t819 = mul_add(
+            0.9999999999932537 * s_xarm_joint3,
+            t812,
+            mul_add(0.000003673205103346574 * s_xarm_joint3, -t810, c_xarm_joint3 * t809),
+        );
+        let t820 = p.xarm_joint4_origin_x * t819;
+        let t821 = mul_add(
+            0.9999999999932537 * c_xarm_joint3,
+            t812,
+            mul_add(0.000003673205103346574 * c_xarm_joint3, -t810, -s_xarm_joint3 * t809),
+        );
+        let t822 = mul_add(0.000003673205103346574, -t812, -0.9999999999932537 * t810);
+        let t823 = xarm_joint3_dot * t822;
+        let t824 = mul_add(
+            0.9999999999932537 * s_xarm_joint3,
+            t817,
+            mul_add(0.000003673205103346574 * s_xarm_joint3, -t815, c_xarm_joint3 * t814),
+        );
+        let t825 = p.xarm_joint4_origin_x * t824;
+        let t826 = mul_add(
+            0.9999999999932537 * c_xarm_joint3,
+            t817,
+            mul_add(0.000003673205103346574 * c_xarm_joint3, -t815, -s_xarm_joint3 * t814),
+        );
+        let t827 = mul_add(0.000003673205103346574, -t817, -0.9999999999932537 * t815);
+        let t828 = xarm_joint3_dot * t827;
+        let t829 = t807 + t811;
+        let t830 = t808 + t816;
+        let t831 = mul_add(
+            0.9999999999932537 * s_xarm_joint4,
+            t822,
+            mul_add(0.000003673205103346574 * s_xarm_joint4, -t821, c_xarm_joint4 * t819),
+        );
+        let t832 = mul_add(
+            0.9999999999932537 * c_xarm_joint4,
+            t822,
+            mul_add(0.000003673205103346574 * c_xarm_joint4, -t821, -s_xarm_joint4 * t819),
+        );
+        let t833 = mul_add(0.000003673205103346574, -t822, -0.9999999999932537 * t821);
+        let t834 = xarm_joint4_dot * t833;
+        let t835 = mul_add(
+            0.9999999999932537 * s_xarm_joint4,
+            t827,
+            mul_add(0.000003673205103346574 * s_xarm_joint4, -t826, c_xarm_joint4 * t824),
+        );
+        let t836 = mul_add(
+            0.9999999999932537 * c_xarm_joint4,
+            t827,
+            mul_add(0.000003673205103346574 * c_xarm_joint4, -t826, -s_xarm_joint4 * t824),
+        );
+        let t837 = mul_add(0.000003673205103346574, -t827, -0.9999999999932537 * t826);
+        let t838 = xarm_joint4_dot * t837;
+        let t839 = t829 + t820;
+        let t840 = t830 + t825;
+        let t841 = mul_add(
+            0.9999999999932537 * s_xarm_joint5,
+            t833,
+            mul_add(0.000003673205103346574 * s_xarm_joint5, -t832, c_xarm_joint5 * t831),
+        );
+        let t842 = mul_add(
+            0.9999999999932537 * c_xarm_joint5,
+            t833,
+            mul_add(0.000003673205103346574 * c_xarm_joint5, -t832, -s_xarm_joint5 * t831),
+        );
+        let t843 = mul_add(0.000003673205103346574, -t833, -0.9999999999932537 * t832);
+        let t844 = xarm_joint5_dot * t843;
+        let t845 = mul_add(
+            0.9999999999932537 * s_xarm_joint5,
+            t837,
+            mul_add(0.000003673205103346574 * s_xarm_joint5, -t836, c_xarm_joint5 * t835),
+        );
+        let t846 = mul_add(
+            0.9999999999932537 * c_xarm_joint5,
+            t837,
+            mul_add(0.000003673205103346574 * c_xarm_joint5, -t836, -s_xarm_joint5 * t835),
+        );
+        let t847 = mul_add(0.000003673205103346574, -t837, -0.9999999999932537 * t836);
+        let t848 = xarm_joint5_dot * t847;
+        let t849 = mul_add(p.xarm_joint5_origin_y, t832, p.xarm_joint5_origin_x * t831);
+        let t850 = mul_add(p.xarm_joint5_origin_y, t836, p.xarm_joint5_origin_x * t835);
+        let t851 = t839 + t849;
+        let t852 = t840 + t850;
+        let t853 = mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t843,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t842, c_xarm_joint6 * t841),
+        );
+        let t854 = mul_add(
+            0.9999999999932537 * c_xarm_joint6,
+            t843,
+            mul_add(0.000003673205103346574 * c_xarm_joint6, -t842, -s_xarm_joint6 * t841),
+        );
+        let t855 = mul_add(0.000003673205103346574, -t843, -0.9999999999932537 * t842);
+        let t856 = xarm_joint6_dot * t855;
+        let t857 = mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t847,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t846, c_xarm_joint6 * t845),
+        );
+        let t858 = mul_add(
+            0.9999999999932537 * c_xarm_joint6,
+            t847,
+            mul_add(0.000003673205103346574 * c_xarm_joint6, -t846, -s_xarm_joint6 * t845),
+        );
+        let t859 = mul_add(0.000003673205103346574, -t847, -0.9999999999932537 * t846);
+        let t860 = xarm_joint6_dot * t859;
+        let t861 = mul_add(
+            0.9999999999932537 * s_xarm_joint7,
+            -t855,
+            mul_add(0.000003673205103346574 * s_xarm_joint7, -t854, c_xarm_joint7 * t853),
+        );
+        let t862 = mul_add(
+            0.9999999999932537 * c_xarm_joint7,
+            -t855,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t854, -s_xarm_joint7 * t853),
+        );
+        let t863 = mul_add(0.000003673205103346574, -t855, 0.9999999999932537 * t854);
+        let t864 = xarm_joint7_dot * t863;
+        let t865 = mul_add(
+            0.9999999999932537 * s_xarm_joint7,
+            -t859,
+            mul_add(0.000003673205103346574 * s_xarm_joint7, -t858, c_xarm_joint7 * t857),
+        );
+        let t866 = mul_add(
+            0.9999999999932537 * c_xarm_joint7,
+            -t859,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t858, -s_xarm_joint7 * t857),
+        );
+        let t867 = mul_add(0.000003673205103346574, -t859, 0.9999999999932537 * t858);
+        let t868 = xarm_joint7_dot * t867;
+        let t869 = mul_add(p.xarm_joint7_origin_y, t854, p.xarm_joint7_origin_x * t853);
+        let t870 = mul_add(p.xarm_joint7_origin_y, t858, p.xarm_joint7_origin_x * t857);
+        let t871 = t851 + t869;
+        let t872 = t852 + t870;
         let t873 = pitch_dot * t2;
         let t874 = pitch_dot * t3;
         let t875 = mul_add(t874, t1, t873 * t0);
@@ -9602,17 +9632,17 @@ pub fn centroidal_angular_momentum(
         let t878 = mul_add(s_roll, pitch_dot, yaw_dot);
         let t879 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t873, t5 * t6));
         let t880 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t874, -t4 * t6));
-        let t881 = mul_add(t824, -t878, t15 * t877);
-        let t882 = mul_add(t15, -t876, t823 * t878);
-        let t883 = mul_add(t823, -t877, t824 * t876);
+        let t881 = mul_add(t666, -t878, t15 * t877);
+        let t882 = mul_add(t15, -t876, t665 * t878);
+        let t883 = mul_add(t665, -t877, t666 * t876);
         let t884 = mul_add(t878, -t19, t22 * t877);
         let t885 = mul_add(t22, -t876, t878 * t18);
         let t886 = mul_add(t877, -t18, t876 * t19);
-        let t887 = (mul_add(t824, -t875, t15 * t880) + mul_add(t878, -t882, t877 * t883))
+        let t887 = (mul_add(t666, -t875, t15 * t880) + mul_add(t878, -t882, t877 * t883))
             + (mul_add(t875, -t19, t22 * t880) + mul_add(t878, -t885, t877 * t886));
-        let t888 = (mul_add(t15, -t879, t823 * t875) + mul_add(t876, -t883, t878 * t881))
+        let t888 = (mul_add(t15, -t879, t665 * t875) + mul_add(t876, -t883, t878 * t881))
             + (mul_add(t22, -t879, t875 * t18) + mul_add(t876, -t886, t878 * t884));
-        let t889 = (mul_add(t823, -t880, t824 * t879) + mul_add(t877, -t881, t876 * t882))
+        let t889 = (mul_add(t665, -t880, t666 * t879) + mul_add(t877, -t881, t876 * t882))
             + (mul_add(t880, -t18, t879 * t19) + mul_add(t877, -t884, t876 * t885));
         let t890 = ur5_shoulder_pan_joint_dot * t7;
         let t891 = t876 + t16;
@@ -9621,40 +9651,40 @@ pub fn centroidal_angular_momentum(
         let t894 = t879 + mul_add(t878, -t17, t877 * t890);
         let t895 = t880 + mul_add(t876, -t890, t878 * t16);
         let t896 = t875 + mul_add(t877, -t16, t876 * t17);
-        let t897 = mul_add(t893, -t359, t892 * t25);
-        let t898 = mul_add(t891, -t25, t893 * t280);
-        let t899 = mul_add(t892, -t280, t891 * t359);
-        let t900 = t887 + (mul_add(t896, -t359, t895 * t25) + mul_add(t893, -t898, t892 * t899));
-        let t901 = t888 + (mul_add(t894, -t25, t896 * t280) + mul_add(t891, -t899, t893 * t897));
-        let t902 = t889 + (mul_add(t895, -t280, t894 * t359) + mul_add(t892, -t897, t891 * t898));
-        let t903 = t891 + t282;
-        let t904 = t892 + t361;
+        let t897 = mul_add(t893, -t676, t892 * t25);
+        let t898 = mul_add(t891, -t25, t893 * t669);
+        let t899 = mul_add(t892, -t669, t891 * t676);
+        let t900 = t887 + (mul_add(t896, -t676, t895 * t25) + mul_add(t893, -t898, t892 * t899));
+        let t901 = t888 + (mul_add(t894, -t25, t896 * t669) + mul_add(t891, -t899, t893 * t897));
+        let t902 = t889 + (mul_add(t895, -t669, t894 * t676) + mul_add(t892, -t897, t891 * t898));
+        let t903 = t891 + t671;
+        let t904 = t892 + t678;
         let t905 = t893 + t24;
-        let t906 = t894 + mul_add(t893, -t361, t892 * t24);
-        let t907 = t895 + mul_add(t891, -t24, t893 * t282);
-        let t908 = t896 + mul_add(t892, -t282, t891 * t361);
-        let t909 = mul_add(t830, -t905, t38 * t904);
-        let t910 = mul_add(t38, -t903, t829 * t905);
-        let t911 = mul_add(t829, -t904, t830 * t903);
-        let t912 = t900 + (mul_add(t830, -t908, t38 * t907) + mul_add(t905, -t910, t904 * t911));
-        let t913 = t901 + (mul_add(t38, -t906, t829 * t908) + mul_add(t903, -t911, t905 * t909));
-        let t914 = t902 + (mul_add(t829, -t907, t830 * t906) + mul_add(t904, -t909, t903 * t910));
-        let t915 = t903 + t283;
-        let t916 = t904 + t362;
+        let t906 = t894 + mul_add(t893, -t678, t892 * t24);
+        let t907 = t895 + mul_add(t891, -t24, t893 * t671);
+        let t908 = t896 + mul_add(t892, -t671, t891 * t678);
+        let t909 = mul_add(t700, -t905, t38 * t904);
+        let t910 = mul_add(t38, -t903, t699 * t905);
+        let t911 = mul_add(t699, -t904, t700 * t903);
+        let t912 = t900 + (mul_add(t700, -t908, t38 * t907) + mul_add(t905, -t910, t904 * t911));
+        let t913 = t901 + (mul_add(t38, -t906, t699 * t908) + mul_add(t903, -t911, t905 * t909));
+        let t914 = t902 + (mul_add(t699, -t907, t700 * t906) + mul_add(t904, -t909, t903 * t910));
+        let t915 = t903 + t672;
+        let t916 = t904 + t679;
         let t917 = t905 + t34;
-        let t918 = t906 + mul_add(t905, -t362, t904 * t34);
-        let t919 = t907 + mul_add(t903, -t34, t905 * t283);
-        let t920 = t908 + mul_add(t904, -t283, t903 * t362);
-        let t921 = mul_add(t917, -t352, t916 * t43);
-        let t922 = mul_add(t915, -t43, t917 * t273);
-        let t923 = mul_add(t916, -t273, t915 * t352);
-        let t924 = t912 + (mul_add(t920, -t352, t919 * t43) + mul_add(t917, -t922, t916 * t923));
-        let t925 = t913 + (mul_add(t918, -t43, t920 * t273) + mul_add(t915, -t923, t917 * t921));
-        let t926 = t914 + (mul_add(t919, -t273, t918 * t352) + mul_add(t916, -t921, t915 * t922));
-        let t927 = t915 + t284;
-        let t928 = t916 + t363;
+        let t918 = t906 + mul_add(t905, -t679, t904 * t34);
+        let t919 = t907 + mul_add(t903, -t34, t905 * t672);
+        let t920 = t908 + mul_add(t904, -t672, t903 * t679);
+        let t921 = mul_add(t917, -t698, t916 * t43);
+        let t922 = mul_add(t915, -t43, t917 * t694);
+        let t923 = mul_add(t916, -t694, t915 * t698);
+        let t924 = t912 + (mul_add(t920, -t698, t919 * t43) + mul_add(t917, -t922, t916 * t923));
+        let t925 = t913 + (mul_add(t918, -t43, t920 * t694) + mul_add(t915, -t923, t917 * t921));
+        let t926 = t914 + (mul_add(t919, -t694, t918 * t698) + mul_add(t916, -t921, t915 * t922));
+        let t927 = t915 + t673;
+        let t928 = t916 + t680;
         let t929 = t917 + t42;
-        let t930 = t918 + mul_add(t917, -t363, t916 * t42);
+        let t930 = t918 + mul_add(t917, -t680, t916 * t42);
         (
             x, y, z, xarm_joint1_dot, s_yaw, c_yaw, s_roll, c_roll, t2, t3, t4, t5, t7, t8, t9, t10,
             t11, t12, t20, t21, t23, t29, t30, t31, t32, t36, t37, t39, t40, t42, t47, t48, t49,
@@ -9664,27 +9694,27 @@ pub fn centroidal_angular_momentum(
             t136, t137, t138, t139, t141, t142, t143, t144, t146, t147, t148, t149, t150, t151,
             t152, t153, t154, t158, t159, t160, t161, t165, t166, t167, t168, t169, t170, t174,
             t175, t176, t177, t178, t179, t184, t185, t186, t187, t188, t189, t193, t194, t195,
-            t196, t202, t203, t204, t205, t206, t207, t209, t210, t211, t212, t213, t214, t215,
-            t216, t217, t218, t219, t220, t221, t222, t223, t224, t225, t226, t227, t228, t229,
-            t230, t231, t232, t233, t234, t235, t236, t237, t238, t239, t240, t241, t242, t243,
-            t244, t245, t246, t247, t248, t249, t250, t251, t252, t253, t254, t255, t256, t257,
-            t258, t259, t260, t261, t262, t263, t264, t265, t266, t267, t268, t269, t270, t271,
-            t272, t274, t275, t276, t277, t278, t279, t281, t284, t285, t286, t287, t288, t289,
-            t290, t291, t292, t293, t294, t295, t296, t297, t298, t299, t300, t301, t302, t303,
-            t304, t305, t306, t307, t308, t309, t310, t311, t312, t313, t314, t315, t316, t317,
-            t318, t319, t320, t321, t322, t323, t324, t325, t326, t327, t328, t329, t330, t331,
-            t332, t333, t334, t335, t336, t337, t338, t339, t340, t341, t342, t343, t344, t345,
-            t346, t347, t348, t349, t350, t351, t353, t354, t355, t356, t357, t358, t360, t363,
-            t364, t365, t366, t367, t368, t369, t373, t376, t377, t381, t393, t405, t417, t421,
-            t423, t424, t426, t428, t442, t446, t448, t451, t453, t455, t475, t479, t481, t484,
-            t486, t488, t506, t510, t512, t515, t517, t519, t537, t541, t543, t544, t546, t548,
-            t561, t563, t564, t568, t569, t570, t582, t591, t596, t597, t600, t601, t602, t613,
-            t616, t617, t620, t621, t622, t635, t638, t639, t642, t643, t646, t662, t667, t668,
-            t671, t672, t673, t686, t689, t690, t695, t696, t716, t718, t719, t721, t723, t727,
-            t730, t734, t736, t740, t741, t750, t752, t753, t755, t759, t760, t761, t765, t768,
-            t769, t772, t790, t792, t793, t795, t796, t797, t799, t802, t806, t807, t808, t810,
-            t812, t813, t814, t815, t816, t817, t818, t819, t820, t821, t822, t825, t826, t827,
-            t828, t831, t832, t833, t834, t835, t836, t837, t838, t839, t840, t841, t842, t843,
+            t196, t202, t203, t204, t205, t206, t207, t209, t210, t211, t223, t225, t226, t238,
+            t241, t256, t260, t262, t263, t265, t267, t281, t285, t287, t290, t292, t294, t314,
+            t318, t320, t323, t325, t327, t345, t349, t351, t354, t356, t358, t376, t380, t382,
+            t383, t385, t387, t400, t402, t403, t407, t408, t409, t421, t430, t435, t436, t439,
+            t440, t441, t452, t455, t456, t459, t460, t461, t474, t477, t478, t481, t482, t485,
+            t501, t506, t507, t510, t511, t512, t525, t528, t529, t534, t535, t552, t557, t559,
+            t560, t562, t564, t568, t571, t576, t578, t582, t583, t592, t594, t595, t597, t601,
+            t602, t603, t607, t610, t611, t614, t632, t634, t635, t637, t638, t639, t641, t644,
+            t648, t649, t650, t652, t654, t655, t656, t657, t658, t659, t660, t661, t662, t663,
+            t664, t667, t668, t670, t673, t674, t675, t677, t680, t681, t682, t683, t684, t685,
+            t686, t687, t688, t689, t690, t691, t692, t693, t695, t696, t697, t701, t702, t703,
+            t704, t705, t706, t707, t708, t709, t710, t711, t712, t713, t714, t715, t716, t717,
+            t718, t719, t720, t721, t722, t723, t724, t725, t726, t727, t728, t729, t730, t731,
+            t732, t733, t734, t735, t736, t737, t738, t739, t740, t741, t742, t743, t744, t745,
+            t746, t747, t748, t749, t750, t751, t752, t753, t754, t755, t756, t757, t758, t759,
+            t760, t761, t762, t763, t764, t765, t766, t767, t768, t769, t770, t771, t772, t773,
+            t774, t775, t776, t777, t778, t779, t780, t781, t782, t783, t784, t785, t786, t787,
+            t788, t789, t790, t791, t792, t793, t794, t795, t796, t797, t798, t799, t800, t801,
+            t802, t803, t804, t805, t806, t807, t808, t809, t810, t811, t812, t813, t814, t815,
+            t816, t817, t818, t819, t820, t821, t822, t823, t824, t825, t826, t827, t828, t829,
+            t830, t831, t832, t833, t834, t835, t836, t837, t838, t839, t840, t841, t842, t843,
             t844, t845, t846, t847, t848, t849, t850, t851, t852, t853, t854, t855, t856, t857,
             t858, t859, t860, t861, t862, t863, t864, t865, t866, t867, t868, t869, t870, t871,
             t872, t875, t876, t877, t878, t879, t880, t887, t888, t889, t891, t892, t893, t894,
@@ -9692,121 +9722,121 @@ pub fn centroidal_angular_momentum(
             t915, t916, t917, t918, t919, t920, t924, t925, t926, t927, t928, t929, t930,
         )
     };
-    let t931 = t919 + mul_add(t915, -t42, t917 * t284);
-    let t932 = t920 + mul_add(t916, -t284, t915 * t363);
-    let t933 = mul_add(t929, -t360, t928 * t51);
-    let t934 = mul_add(t927, -t51, t929 * t281);
-    let t935 = mul_add(t928, -t281, t927 * t360);
-    let t936 = t924 + (mul_add(t932, -t360, t931 * t51) + mul_add(t929, -t934, t928 * t935));
-    let t937 = t925 + (mul_add(t930, -t51, t932 * t281) + mul_add(t927, -t935, t929 * t933));
-    let t938 = t926 + (mul_add(t931, -t281, t930 * t360) + mul_add(t928, -t933, t927 * t934));
-    let t939 = t927 + t277;
-    let t940 = t928 + t356;
+    let t931 = t919 + mul_add(t915, -t42, t917 * t673);
+    let t932 = t920 + mul_add(t916, -t673, t915 * t680);
+    let t933 = mul_add(t929, -t677, t928 * t51);
+    let t934 = mul_add(t927, -t51, t929 * t670);
+    let t935 = mul_add(t928, -t670, t927 * t677);
+    let t936 = t924 + (mul_add(t932, -t677, t931 * t51) + mul_add(t929, -t934, t928 * t935));
+    let t937 = t925 + (mul_add(t930, -t51, t932 * t670) + mul_add(t927, -t935, t929 * t933));
+    let t938 = t926 + (mul_add(t931, -t670, t930 * t677) + mul_add(t928, -t933, t927 * t934));
+    let t939 = t927 + t706;
+    let t940 = t928 + t710;
     let t941 = t929 + t50;
-    let t942 = t930 + mul_add(t929, -t356, t928 * t50);
-    let t943 = t931 + mul_add(t927, -t50, t929 * t277);
-    let t944 = t932 + mul_add(t928, -t277, t927 * t356);
-    let t945 = mul_add(t941, -t355, t940 * t59);
-    let t946 = mul_add(t939, -t59, t941 * t276);
-    let t947 = mul_add(t940, -t276, t939 * t355);
-    let t948 = t936 + (mul_add(t944, -t355, t943 * t59) + mul_add(t941, -t946, t940 * t947));
-    let t949 = t937 + (mul_add(t942, -t59, t944 * t276) + mul_add(t939, -t947, t941 * t945));
-    let t950 = t938 + (mul_add(t943, -t276, t942 * t355) + mul_add(t940, -t945, t939 * t946));
-    let t951 = t939 + t289;
-    let t952 = t940 + t368;
+    let t942 = t930 + mul_add(t929, -t710, t928 * t50);
+    let t943 = t931 + mul_add(t927, -t50, t929 * t706);
+    let t944 = t932 + mul_add(t928, -t706, t927 * t710);
+    let t945 = mul_add(t941, -t709, t940 * t59);
+    let t946 = mul_add(t939, -t59, t941 * t705);
+    let t947 = mul_add(t940, -t705, t939 * t709);
+    let t948 = t936 + (mul_add(t944, -t709, t943 * t59) + mul_add(t941, -t946, t940 * t947));
+    let t949 = t937 + (mul_add(t942, -t59, t944 * t705) + mul_add(t939, -t947, t941 * t945));
+    let t950 = t938 + (mul_add(t943, -t705, t942 * t709) + mul_add(t940, -t945, t939 * t946));
+    let t951 = t939 + t715;
+    let t952 = t940 + t719;
     let t953 = t941 + t58;
-    let t954 = t942 + mul_add(t941, -t368, t940 * t58);
-    let t955 = t943 + mul_add(t939, -t58, t941 * t289);
-    let t956 = t944 + mul_add(t940, -t289, t939 * t368);
-    let t957 = mul_add(t840, -t878, t70 * t877);
-    let t958 = mul_add(t70, -t876, t839 * t878);
-    let t959 = mul_add(t839, -t877, t840 * t876);
+    let t954 = t942 + mul_add(t941, -t719, t940 * t58);
+    let t955 = t943 + mul_add(t939, -t58, t941 * t715);
+    let t956 = t944 + mul_add(t940, -t715, t939 * t719);
+    let t957 = mul_add(t730, -t878, t70 * t877);
+    let t958 = mul_add(t70, -t876, t729 * t878);
+    let t959 = mul_add(t729, -t877, t730 * t876);
     let t960 = mul_add(t878, -t72, t80 * t877);
     let t961 = mul_add(t80, -t876, t878 * t71);
     let t962 = mul_add(t877, -t71, t876 * t72);
-    let t963 = (mul_add(t840, -t875, t70 * t880) + mul_add(t878, -t958, t877 * t959))
+    let t963 = (mul_add(t730, -t875, t70 * t880) + mul_add(t878, -t958, t877 * t959))
         + (mul_add(t875, -t72, t80 * t880) + mul_add(t878, -t961, t877 * t962));
-    let t964 = (mul_add(t70, -t879, t839 * t875) + mul_add(t876, -t959, t878 * t957))
+    let t964 = (mul_add(t70, -t879, t729 * t875) + mul_add(t876, -t959, t878 * t957))
         + (mul_add(t80, -t879, t875 * t71) + mul_add(t876, -t962, t878 * t960));
-    let t965 = (mul_add(t839, -t880, t840 * t879) + mul_add(t877, -t957, t876 * t958))
+    let t965 = (mul_add(t729, -t880, t730 * t879) + mul_add(t877, -t957, t876 * t958))
         + (mul_add(t880, -t71, t879 * t72) + mul_add(t877, -t960, t876 * t961));
-    let t966 = t876 + t241;
-    let t967 = t877 + t320;
+    let t966 = t876 + t734;
+    let t967 = t877 + t738;
     let t968 = t878 + t79;
-    let t969 = t879 + mul_add(t878, -t320, t877 * t79);
-    let t970 = t880 + mul_add(t876, -t79, t878 * t241);
-    let t971 = t875 + mul_add(t877, -t241, t876 * t320);
-    let t972 = mul_add(t844, -t968, t93 * t967);
-    let t973 = mul_add(t93, -t966, t843 * t968);
-    let t974 = mul_add(t843, -t967, t844 * t966);
-    let t975 = t963 + (mul_add(t844, -t971, t93 * t970) + mul_add(t968, -t973, t967 * t974));
-    let t976 = t964 + (mul_add(t93, -t969, t843 * t971) + mul_add(t966, -t974, t968 * t972));
-    let t977 = t965 + (mul_add(t843, -t970, t844 * t969) + mul_add(t967, -t972, t966 * t973));
-    let t978 = t966 + t245;
-    let t979 = t967 + t324;
+    let t969 = t879 + mul_add(t878, -t738, t877 * t79);
+    let t970 = t880 + mul_add(t876, -t79, t878 * t734);
+    let t971 = t875 + mul_add(t877, -t734, t876 * t738);
+    let t972 = mul_add(t752, -t968, t93 * t967);
+    let t973 = mul_add(t93, -t966, t751 * t968);
+    let t974 = mul_add(t751, -t967, t752 * t966);
+    let t975 = t963 + (mul_add(t752, -t971, t93 * t970) + mul_add(t968, -t973, t967 * t974));
+    let t976 = t964 + (mul_add(t93, -t969, t751 * t971) + mul_add(t966, -t974, t968 * t972));
+    let t977 = t965 + (mul_add(t751, -t970, t752 * t969) + mul_add(t967, -t972, t966 * t973));
+    let t978 = t966 + t745;
+    let t979 = t967 + t750;
     let t980 = t968 + t92;
-    let t981 = t969 + mul_add(t968, -t324, t967 * t92);
-    let t982 = t970 + mul_add(t966, -t92, t968 * t245);
-    let t983 = t971 + mul_add(t967, -t245, t966 * t324);
-    let t984 = mul_add(t980, -t329, t979 * t97);
-    let t985 = mul_add(t978, -t97, t980 * t250);
-    let t986 = mul_add(t979, -t250, t978 * t329);
-    let t987 = t975 + (mul_add(t983, -t329, t982 * t97) + mul_add(t980, -t985, t979 * t986));
-    let t988 = t976 + (mul_add(t981, -t97, t983 * t250) + mul_add(t978, -t986, t980 * t984));
-    let t989 = t977 + (mul_add(t982, -t250, t981 * t329) + mul_add(t979, -t984, t978 * t985));
-    let t990 = t978 + t248;
-    let t991 = t979 + t327;
+    let t981 = t969 + mul_add(t968, -t750, t967 * t92);
+    let t982 = t970 + mul_add(t966, -t92, t968 * t745);
+    let t983 = t971 + mul_add(t967, -t745, t966 * t750);
+    let t984 = mul_add(t980, -t748, t979 * t97);
+    let t985 = mul_add(t978, -t97, t980 * t743);
+    let t986 = mul_add(t979, -t743, t978 * t748);
+    let t987 = t975 + (mul_add(t983, -t748, t982 * t97) + mul_add(t980, -t985, t979 * t986));
+    let t988 = t976 + (mul_add(t981, -t97, t983 * t743) + mul_add(t978, -t986, t980 * t984));
+    let t989 = t977 + (mul_add(t982, -t743, t981 * t748) + mul_add(t979, -t984, t978 * t985));
+    let t990 = t978 + t758;
+    let t991 = t979 + t762;
     let t992 = t980 + t101;
-    let t993 = t981 + mul_add(t980, -t327, t979 * t101);
-    let t994 = t982 + mul_add(t978, -t101, t980 * t248);
-    let t995 = t983 + mul_add(t979, -t248, t978 * t327);
-    let t996 = mul_add(t850, -t992, t114 * t991);
-    let t997 = mul_add(t114, -t990, t849 * t992);
-    let t998 = mul_add(t849, -t991, t850 * t990);
-    let t999 = t987 + (mul_add(t850, -t995, t114 * t994) + mul_add(t992, -t997, t991 * t998));
-    let t1000 = t988 + (mul_add(t114, -t993, t849 * t995) + mul_add(t990, -t998, t992 * t996));
-    let t1001 = t989 + (mul_add(t849, -t994, t850 * t993) + mul_add(t991, -t996, t990 * t997));
-    let t1002 = t990 + t255;
-    let t1003 = t991 + t334;
+    let t993 = t981 + mul_add(t980, -t762, t979 * t101);
+    let t994 = t982 + mul_add(t978, -t101, t980 * t758);
+    let t995 = t983 + mul_add(t979, -t758, t978 * t762);
+    let t996 = mul_add(t776, -t992, t114 * t991);
+    let t997 = mul_add(t114, -t990, t775 * t992);
+    let t998 = mul_add(t775, -t991, t776 * t990);
+    let t999 = t987 + (mul_add(t776, -t995, t114 * t994) + mul_add(t992, -t997, t991 * t998));
+    let t1000 = t988 + (mul_add(t114, -t993, t775 * t995) + mul_add(t990, -t998, t992 * t996));
+    let t1001 = t989 + (mul_add(t775, -t994, t776 * t993) + mul_add(t991, -t996, t990 * t997));
+    let t1002 = t990 + t769;
+    let t1003 = t991 + t774;
     let t1004 = t992 + t113;
-    let t1005 = t993 + mul_add(t992, -t334, t991 * t113);
-    let t1006 = t994 + mul_add(t990, -t113, t992 * t255);
-    let t1007 = t995 + mul_add(t991, -t255, t990 * t334);
-    let t1008 = mul_add(t1004, -t333, t1003 * t118);
-    let t1009 = mul_add(t1002, -t118, t1004 * t254);
-    let t1010 = mul_add(t1003, -t254, t1002 * t333);
+    let t1005 = t993 + mul_add(t992, -t774, t991 * t113);
+    let t1006 = t994 + mul_add(t990, -t113, t992 * t769);
+    let t1007 = t995 + mul_add(t991, -t769, t990 * t774);
+    let t1008 = mul_add(t1004, -t773, t1003 * t118);
+    let t1009 = mul_add(t1002, -t118, t1004 * t768);
+    let t1010 = mul_add(t1003, -t768, t1002 * t773);
     let t1011 = t999
-        + (mul_add(t1007, -t333, t1006 * t118) + mul_add(t1004, -t1009, t1003 * t1010));
+        + (mul_add(t1007, -t773, t1006 * t118) + mul_add(t1004, -t1009, t1003 * t1010));
     let t1012 = t1000
-        + (mul_add(t1005, -t118, t1007 * t254) + mul_add(t1002, -t1010, t1004 * t1008));
+        + (mul_add(t1005, -t118, t1007 * t768) + mul_add(t1002, -t1010, t1004 * t1008));
     let t1013 = t1001
-        + (mul_add(t1006, -t254, t1005 * t333) + mul_add(t1003, -t1008, t1002 * t1009));
-    let t1014 = t1002 + t259;
-    let t1015 = t1003 + t338;
+        + (mul_add(t1006, -t768, t1005 * t773) + mul_add(t1003, -t1008, t1002 * t1009));
+    let t1014 = t1002 + t783;
+    let t1015 = t1003 + t788;
     let t1016 = t1004 + t126;
-    let t1017 = t1005 + mul_add(t1004, -t338, t1003 * t126);
-    let t1018 = t1006 + mul_add(t1002, -t126, t1004 * t259);
-    let t1019 = t1007 + mul_add(t1003, -t259, t1002 * t338);
-    let t1020 = mul_add(t1016, -t340, t1015 * t130);
-    let t1021 = mul_add(t1014, -t130, t1016 * t261);
-    let t1022 = mul_add(t1015, -t261, t1014 * t340);
-    let t1023 = t1014 + t264;
-    let t1024 = t1015 + t343;
+    let t1017 = t1005 + mul_add(t1004, -t788, t1003 * t126);
+    let t1018 = t1006 + mul_add(t1002, -t126, t1004 * t783);
+    let t1019 = t1007 + mul_add(t1003, -t783, t1002 * t788);
+    let t1020 = mul_add(t1016, -t786, t1015 * t130);
+    let t1021 = mul_add(t1014, -t130, t1016 * t781);
+    let t1022 = mul_add(t1015, -t781, t1014 * t786);
+    let t1023 = t1014 + t794;
+    let t1024 = t1015 + t798;
     let t1025 = t1016 + t138;
-    let t1026 = t1017 + mul_add(t1016, -t343, t1015 * t138);
-    let t1027 = t1018 + mul_add(t1014, -t138, t1016 * t264);
-    let t1028 = t1019 + mul_add(t1015, -t264, t1014 * t343);
-    let t1029 = mul_add(t858, -t878, t146 * t877);
-    let t1030 = mul_add(t146, -t876, t857 * t878);
-    let t1031 = mul_add(t857, -t877, t858 * t876);
+    let t1026 = t1017 + mul_add(t1016, -t798, t1015 * t138);
+    let t1027 = t1018 + mul_add(t1014, -t138, t1016 * t794);
+    let t1028 = t1019 + mul_add(t1015, -t794, t1014 * t798);
+    let t1029 = mul_add(t802, -t878, t146 * t877);
+    let t1030 = mul_add(t146, -t876, t801 * t878);
+    let t1031 = mul_add(t801, -t877, t802 * t876);
     let t1032 = mul_add(t878, -t150, t153 * t877);
     let t1033 = mul_add(t153, -t876, t878 * t149);
     let t1034 = mul_add(t877, -t149, t876 * t150);
-    let t1035 = (mul_add(t858, -t875, t146 * t880) + mul_add(t878, -t1030, t877 * t1031))
+    let t1035 = (mul_add(t802, -t875, t146 * t880) + mul_add(t878, -t1030, t877 * t1031))
         + (mul_add(t875, -t150, t153 * t880) + mul_add(t878, -t1033, t877 * t1034));
-    let t1036 = (mul_add(t146, -t879, t857 * t875) + mul_add(t876, -t1031, t878 * t1029))
+    let t1036 = (mul_add(t146, -t879, t801 * t875) + mul_add(t876, -t1031, t878 * t1029))
         + (mul_add(t153, -t879, t875 * t149) + mul_add(t876, -t1034, t878 * t1032));
-    let t1037 = (mul_add(t857, -t880, t858 * t879) + mul_add(t877, -t1029, t876 * t1030))
+    let t1037 = (mul_add(t801, -t880, t802 * t879) + mul_add(t877, -t1029, t876 * t1030))
         + (mul_add(t880, -t149, t879 * t150) + mul_add(t877, -t1032, t876 * t1033));
     let t1038 = xarm_joint1_dot * t7;
     let t1039 = t876 + t147;
@@ -9815,95 +9845,95 @@ pub fn centroidal_angular_momentum(
     let t1042 = t879 + mul_add(t878, -t148, t877 * t1038);
     let t1043 = t880 + mul_add(t876, -t1038, t878 * t147);
     let t1044 = t875 + mul_add(t877, -t147, t876 * t148);
-    let t1045 = t1039 + t214;
-    let t1046 = t1040 + t293;
+    let t1045 = t1039 + t813;
+    let t1046 = t1040 + t818;
     let t1047 = t1041 + t161;
-    let t1048 = t1042 + mul_add(t1041, -t293, t1040 * t161);
-    let t1049 = t1043 + mul_add(t1039, -t161, t1041 * t214);
-    let t1050 = t1044 + mul_add(t1040, -t214, t1039 * t293);
-    let t1051 = mul_add(t1047, -t296, t1046 * t165);
-    let t1052 = mul_add(t1045, -t165, t1047 * t217);
-    let t1053 = mul_add(t1046, -t217, t1045 * t296);
+    let t1048 = t1042 + mul_add(t1041, -t818, t1040 * t161);
+    let t1049 = t1043 + mul_add(t1039, -t161, t1041 * t813);
+    let t1050 = t1044 + mul_add(t1040, -t813, t1039 * t818);
+    let t1051 = mul_add(t1047, -t816, t1046 * t165);
+    let t1052 = mul_add(t1045, -t165, t1047 * t811);
+    let t1053 = mul_add(t1046, -t811, t1045 * t816);
     let t1054 = t1035
-        + (mul_add(t1050, -t296, t1049 * t165) + mul_add(t1047, -t1052, t1046 * t1053));
+        + (mul_add(t1050, -t816, t1049 * t165) + mul_add(t1047, -t1052, t1046 * t1053));
     let t1055 = t1036
-        + (mul_add(t1048, -t165, t1050 * t217) + mul_add(t1045, -t1053, t1047 * t1051));
+        + (mul_add(t1048, -t165, t1050 * t811) + mul_add(t1045, -t1053, t1047 * t1051));
     let t1056 = t1037
-        + (mul_add(t1049, -t217, t1048 * t296) + mul_add(t1046, -t1051, t1045 * t1052));
-    let t1057 = t1045 + t219;
-    let t1058 = t1046 + t298;
+        + (mul_add(t1049, -t811, t1048 * t816) + mul_add(t1046, -t1051, t1045 * t1052));
+    let t1057 = t1045 + t823;
+    let t1058 = t1046 + t828;
     let t1059 = t1047 + t169;
-    let t1060 = t1048 + mul_add(t1047, -t298, t1046 * t169);
-    let t1061 = t1049 + mul_add(t1045, -t169, t1047 * t219);
-    let t1062 = t1050 + mul_add(t1046, -t219, t1045 * t298);
-    let t1063 = mul_add(t1059, -t304, t1058 * t174);
-    let t1064 = mul_add(t1057, -t174, t1059 * t225);
-    let t1065 = mul_add(t1058, -t225, t1057 * t304);
+    let t1060 = t1048 + mul_add(t1047, -t828, t1046 * t169);
+    let t1061 = t1049 + mul_add(t1045, -t169, t1047 * t823);
+    let t1062 = t1050 + mul_add(t1046, -t823, t1045 * t828);
+    let t1063 = mul_add(t1059, -t825, t1058 * t174);
+    let t1064 = mul_add(t1057, -t174, t1059 * t820);
+    let t1065 = mul_add(t1058, -t820, t1057 * t825);
     let t1066 = t1054
-        + (mul_add(t1062, -t304, t1061 * t174) + mul_add(t1059, -t1064, t1058 * t1065));
+        + (mul_add(t1062, -t825, t1061 * t174) + mul_add(t1059, -t1064, t1058 * t1065));
     let t1067 = t1055
-        + (mul_add(t1060, -t174, t1062 * t225) + mul_add(t1057, -t1065, t1059 * t1063));
+        + (mul_add(t1060, -t174, t1062 * t820) + mul_add(t1057, -t1065, t1059 * t1063));
     let t1068 = t1056
-        + (mul_add(t1061, -t225, t1060 * t304) + mul_add(t1058, -t1063, t1057 * t1064));
-    let t1069 = t1057 + t223;
-    let t1070 = t1058 + t302;
+        + (mul_add(t1061, -t820, t1060 * t825) + mul_add(t1058, -t1063, t1057 * t1064));
+    let t1069 = t1057 + t834;
+    let t1070 = t1058 + t838;
     let t1071 = t1059 + t178;
-    let t1072 = t1060 + mul_add(t1059, -t302, t1058 * t178);
-    let t1073 = t1061 + mul_add(t1057, -t178, t1059 * t223);
-    let t1074 = t1062 + mul_add(t1058, -t223, t1057 * t302);
-    let t1075 = mul_add(t866, -t1071, t188 * t1070);
-    let t1076 = mul_add(t188, -t1069, t865 * t1071);
-    let t1077 = mul_add(t865, -t1070, t866 * t1069);
+    let t1072 = t1060 + mul_add(t1059, -t838, t1058 * t178);
+    let t1073 = t1061 + mul_add(t1057, -t178, t1059 * t834);
+    let t1074 = t1062 + mul_add(t1058, -t834, t1057 * t838);
+    let t1075 = mul_add(t850, -t1071, t188 * t1070);
+    let t1076 = mul_add(t188, -t1069, t849 * t1071);
+    let t1077 = mul_add(t849, -t1070, t850 * t1069);
     let t1078 = t1066
-        + (mul_add(t866, -t1074, t188 * t1073) + mul_add(t1071, -t1076, t1070 * t1077));
+        + (mul_add(t850, -t1074, t188 * t1073) + mul_add(t1071, -t1076, t1070 * t1077));
     let t1079 = t1067
-        + (mul_add(t188, -t1072, t865 * t1074) + mul_add(t1069, -t1077, t1071 * t1075));
+        + (mul_add(t188, -t1072, t849 * t1074) + mul_add(t1069, -t1077, t1071 * t1075));
     let t1080 = t1068
-        + (mul_add(t865, -t1073, t866 * t1072) + mul_add(t1070, -t1075, t1069 * t1076));
-    let t1081 = t1069 + t228;
-    let t1082 = t1070 + t307;
+        + (mul_add(t849, -t1073, t850 * t1072) + mul_add(t1070, -t1075, t1069 * t1076));
+    let t1081 = t1069 + t844;
+    let t1082 = t1070 + t848;
     let t1083 = t1071 + t187;
-    let t1084 = t1072 + mul_add(t1071, -t307, t1070 * t187);
-    let t1085 = t1073 + mul_add(t1069, -t187, t1071 * t228);
-    let t1086 = t1074 + mul_add(t1070, -t228, t1069 * t307);
-    let t1087 = t1081 + t232;
-    let t1088 = t1082 + t311;
+    let t1084 = t1072 + mul_add(t1071, -t848, t1070 * t187);
+    let t1085 = t1073 + mul_add(t1069, -t187, t1071 * t844);
+    let t1086 = t1074 + mul_add(t1070, -t844, t1069 * t848);
+    let t1087 = t1081 + t856;
+    let t1088 = t1082 + t860;
     let t1089 = t1083 + t196;
-    let t1090 = t1084 + mul_add(t1083, -t311, t1082 * t196);
-    let t1091 = t1085 + mul_add(t1081, -t196, t1083 * t232);
-    let t1092 = t1086 + mul_add(t1082, -t232, t1081 * t311);
+    let t1090 = t1084 + mul_add(t1083, -t860, t1082 * t196);
+    let t1091 = t1085 + mul_add(t1081, -t196, t1083 * t856);
+    let t1092 = t1086 + mul_add(t1082, -t856, t1081 * t860);
     let t1093 = mul_add(t870, -t1089, t206 * t1088);
     let t1094 = mul_add(t206, -t1087, t869 * t1089);
     let t1095 = mul_add(t869, -t1088, t870 * t1087);
-    let t1096 = t1087 + t236;
-    let t1097 = t1088 + t315;
+    let t1096 = t1087 + t864;
+    let t1097 = t1088 + t868;
     let t1098 = t1089 + t205;
-    let t1099 = t1090 + mul_add(t1089, -t315, t1088 * t205);
-    let t1100 = t1091 + mul_add(t1087, -t205, t1089 * t236);
-    let t1101 = t1092 + mul_add(t1088, -t236, t1087 * t315);
-    let t1102 = t827 + t269;
-    let t1103 = t828 + t348;
+    let t1099 = t1090 + mul_add(t1089, -t868, t1088 * t205);
+    let t1100 = t1091 + mul_add(t1087, -t205, t1089 * t864);
+    let t1101 = t1092 + mul_add(t1088, -t864, t1087 * t868);
+    let t1102 = t689 + t685;
+    let t1103 = t690 + t688;
     let t1104 = t31 + t32;
-    let t1105 = mul_add(t905, -t348, t904 * t32);
-    let t1106 = mul_add(t903, -t32, t905 * t269);
-    let t1107 = mul_add(t904, -t269, t903 * t348);
-    let t1108 = t900 + (mul_add(t908, -t348, t907 * t32) + mul_add(t905, -t1106, t904 * t1107));
-    let t1109 = t901 + (mul_add(t906, -t32, t908 * t269) + mul_add(t903, -t1107, t905 * t1105));
-    let t1110 = t902 + (mul_add(t907, -t269, t906 * t348) + mul_add(t904, -t1105, t903 * t1106));
-    let t1111 = t831 + t272;
-    let t1112 = t832 + t351;
+    let t1105 = mul_add(t905, -t688, t904 * t32);
+    let t1106 = mul_add(t903, -t32, t905 * t685);
+    let t1107 = mul_add(t904, -t685, t903 * t688);
+    let t1108 = t900 + (mul_add(t908, -t688, t907 * t32) + mul_add(t905, -t1106, t904 * t1107));
+    let t1109 = t901 + (mul_add(t906, -t32, t908 * t685) + mul_add(t903, -t1107, t905 * t1105));
+    let t1110 = t902 + (mul_add(t907, -t685, t906 * t688) + mul_add(t904, -t1105, t903 * t1106));
+    let t1111 = t701 + t693;
+    let t1112 = t702 + t697;
     let t1113 = t39 + t40;
-    let t1114 = mul_add(t917, -t351, t916 * t40);
-    let t1115 = mul_add(t915, -t40, t917 * t272);
-    let t1116 = mul_add(t916, -t272, t915 * t351);
-    let t1117 = t912 + (mul_add(t920, -t351, t919 * t40) + mul_add(t917, -t1115, t916 * t1116));
-    let t1118 = t913 + (mul_add(t918, -t40, t920 * t272) + mul_add(t915, -t1116, t917 * t1114));
-    let t1119 = t914 + (mul_add(t919, -t272, t918 * t351) + mul_add(t916, -t1114, t915 * t1115));
-    let t1120 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t240, p.jaco_j2s6s200_joint_1_com_y * t243);
-    let t1121 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t319, p.jaco_j2s6s200_joint_1_com_y * t322);
+    let t1114 = mul_add(t917, -t697, t916 * t40);
+    let t1115 = mul_add(t915, -t40, t917 * t693);
+    let t1116 = mul_add(t916, -t693, t915 * t697);
+    let t1117 = t912 + (mul_add(t920, -t697, t919 * t40) + mul_add(t917, -t1115, t916 * t1116));
+    let t1118 = t913 + (mul_add(t918, -t40, t920 * t693) + mul_add(t915, -t1116, t917 * t1114));
+    let t1119 = t914 + (mul_add(t919, -t693, t918 * t697) + mul_add(t916, -t1114, t915 * t1115));
+    let t1120 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t733, p.jaco_j2s6s200_joint_1_com_y * t732);
+    let t1121 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t737, p.jaco_j2s6s200_joint_1_com_y * t736);
     let t1122 = mul_add(t78, p.jaco_j2s6s200_joint_1_com_z, t77 * p.jaco_j2s6s200_joint_1_com_y);
-    let t1123 = t841 + t1120;
-    let t1124 = t842 + t1121;
+    let t1123 = t739 + t1120;
+    let t1124 = t740 + t1121;
     let t1125 = t81 + t1122;
     let t1126 = mul_add(t968, -t1121, t967 * t1122);
     let t1127 = mul_add(t966, -t1122, t968 * t1120);
@@ -9911,11 +9941,11 @@ pub fn centroidal_angular_momentum(
     let t1129 = t963 + (mul_add(t971, -t1121, t970 * t1122) + mul_add(t968, -t1127, t967 * t1128));
     let t1130 = t964 + (mul_add(t969, -t1122, t971 * t1120) + mul_add(t966, -t1128, t968 * t1126));
     let t1131 = t965 + (mul_add(t970, -t1120, t969 * t1121) + mul_add(t967, -t1126, t966 * t1127));
-    let t1132 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t244, p.jaco_j2s6s200_joint_2_com_y * t249);
-    let t1133 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t323, p.jaco_j2s6s200_joint_2_com_y * t328);
+    let t1132 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t744, p.jaco_j2s6s200_joint_2_com_y * t742);
+    let t1133 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t749, p.jaco_j2s6s200_joint_2_com_y * t747);
     let t1134 = mul_add(t91, p.jaco_j2s6s200_joint_2_com_z, t90 * p.jaco_j2s6s200_joint_2_com_y);
-    let t1135 = t845 + t1132;
-    let t1136 = t846 + t1133;
+    let t1135 = t753 + t1132;
+    let t1136 = t754 + t1133;
     let t1137 = t94 + t1134;
     let t1138 = mul_add(t980, -t1133, t979 * t1134);
     let t1139 = mul_add(t978, -t1134, t980 * t1132);
@@ -9923,11 +9953,11 @@ pub fn centroidal_angular_momentum(
     let t1141 = t975 + (mul_add(t983, -t1133, t982 * t1134) + mul_add(t980, -t1139, t979 * t1140));
     let t1142 = t976 + (mul_add(t981, -t1134, t983 * t1132) + mul_add(t978, -t1140, t980 * t1138));
     let t1143 = t977 + (mul_add(t982, -t1132, t981 * t1133) + mul_add(t979, -t1138, t978 * t1139));
-    let t1144 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t247, p.jaco_j2s6s200_joint_3_com_y * t252);
-    let t1145 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t326, p.jaco_j2s6s200_joint_3_com_y * t331);
+    let t1144 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t757, p.jaco_j2s6s200_joint_3_com_y * t756);
+    let t1145 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t761, p.jaco_j2s6s200_joint_3_com_y * t760);
     let t1146 = mul_add(t100, p.jaco_j2s6s200_joint_3_com_z, t99 * p.jaco_j2s6s200_joint_3_com_y);
-    let t1147 = t847 + t1144;
-    let t1148 = t848 + t1145;
+    let t1147 = t763 + t1144;
+    let t1148 = t764 + t1145;
     let t1149 = t102 + t1146;
     let t1150 = mul_add(t992, -t1145, t991 * t1146);
     let t1151 = mul_add(t990, -t1146, t992 * t1144);
@@ -9935,11 +9965,11 @@ pub fn centroidal_angular_momentum(
     let t1153 = t987 + (mul_add(t995, -t1145, t994 * t1146) + mul_add(t992, -t1151, t991 * t1152));
     let t1154 = t988 + (mul_add(t993, -t1146, t995 * t1144) + mul_add(t990, -t1152, t992 * t1150));
     let t1155 = t989 + (mul_add(t994, -t1144, t993 * t1145) + mul_add(t991, -t1150, t990 * t1151));
-    let t1156 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t253, p.jaco_j2s6s200_joint_4_com_y * t257);
-    let t1157 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t332, p.jaco_j2s6s200_joint_4_com_y * t336);
+    let t1156 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t767, p.jaco_j2s6s200_joint_4_com_y * t766);
+    let t1157 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t772, p.jaco_j2s6s200_joint_4_com_y * t771);
     let t1158 = mul_add(t112, p.jaco_j2s6s200_joint_4_com_z, t111 * p.jaco_j2s6s200_joint_4_com_y);
-    let t1159 = t851 + t1156;
-    let t1160 = t852 + t1157;
+    let t1159 = t777 + t1156;
+    let t1160 = t778 + t1157;
     let t1161 = t115 + t1158;
     let t1162 = mul_add(t1004, -t1157, t1003 * t1158);
     let t1163 = mul_add(t1002, -t1158, t1004 * t1156);
@@ -9950,11 +9980,11 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1005, -t1158, t1007 * t1156) + mul_add(t1002, -t1164, t1004 * t1162));
     let t1167 = t1001
         + (mul_add(t1006, -t1156, t1005 * t1157) + mul_add(t1003, -t1162, t1002 * t1163));
-    let t1168 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t258, p.jaco_j2s6s200_joint_5_com_y * t260);
-    let t1169 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t337, p.jaco_j2s6s200_joint_5_com_y * t339);
+    let t1168 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t782, p.jaco_j2s6s200_joint_5_com_y * t780);
+    let t1169 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t787, p.jaco_j2s6s200_joint_5_com_y * t785);
     let t1170 = mul_add(t125, p.jaco_j2s6s200_joint_5_com_z, t124 * p.jaco_j2s6s200_joint_5_com_y);
-    let t1171 = t853 + t1168;
-    let t1172 = t854 + t1169;
+    let t1171 = t789 + t1168;
+    let t1172 = t790 + t1169;
     let t1173 = t127 + t1170;
     let t1174 = mul_add(t1016, -t1169, t1015 * t1170);
     let t1175 = mul_add(t1014, -t1170, t1016 * t1168);
@@ -9967,51 +9997,51 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1018, -t1168, t1017 * t1169) + mul_add(t1015, -t1174, t1014 * t1175));
     let t1180 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
-        t263,
-        mul_add(p.jaco_j2s6s200_joint_6_com_y, t265, p.jaco_j2s6s200_joint_6_com_x * t266),
+        t793,
+        mul_add(p.jaco_j2s6s200_joint_6_com_y, t792, p.jaco_j2s6s200_joint_6_com_x * t791),
     );
     let t1181 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
-        t342,
-        mul_add(p.jaco_j2s6s200_joint_6_com_y, t344, p.jaco_j2s6s200_joint_6_com_x * t345),
+        t797,
+        mul_add(p.jaco_j2s6s200_joint_6_com_y, t796, p.jaco_j2s6s200_joint_6_com_x * t795),
     );
     let t1182 = mul_add(
         t137,
         p.jaco_j2s6s200_joint_6_com_z,
         mul_add(t136, p.jaco_j2s6s200_joint_6_com_y, t135 * p.jaco_j2s6s200_joint_6_com_x),
     );
-    let t1183 = t855 + t1180;
-    let t1184 = t856 + t1181;
+    let t1183 = t799 + t1180;
+    let t1184 = t800 + t1181;
     let t1185 = t139 + t1182;
     let t1186 = mul_add(t1025, -t1181, t1024 * t1182);
     let t1187 = mul_add(t1023, -t1182, t1025 * t1180);
     let t1188 = mul_add(t1024, -t1180, t1023 * t1181);
     let t1189 = (t1011
-            + (mul_add(t1019, -t340, t1018 * t130) + mul_add(t1016, -t1021, t1015 * t1022)))
+            + (mul_add(t1019, -t786, t1018 * t130) + mul_add(t1016, -t1021, t1015 * t1022)))
         + (mul_add(t1028, -t1181, t1027 * t1182) + mul_add(t1025, -t1187, t1024 * t1188));
     let t1190 = (t1012
-            + (mul_add(t1017, -t130, t1019 * t261) + mul_add(t1014, -t1022, t1016 * t1020)))
+            + (mul_add(t1017, -t130, t1019 * t781) + mul_add(t1014, -t1022, t1016 * t1020)))
         + (mul_add(t1026, -t1182, t1028 * t1180) + mul_add(t1023, -t1188, t1025 * t1186));
     let t1191 = (t1013
-            + (mul_add(t1018, -t261, t1017 * t340) + mul_add(t1015, -t1020, t1014 * t1021)))
+            + (mul_add(t1018, -t781, t1017 * t786) + mul_add(t1015, -t1020, t1014 * t1021)))
         + (mul_add(t1027, -t1180, t1026 * t1181) + mul_add(t1024, -t1186, t1023 * t1187));
     let t1192 = mul_add(
         t10,
         p.xarm_joint1_com_z,
-        mul_add(p.xarm_joint1_com_y, t212, p.xarm_joint1_com_x * t215),
+        mul_add(p.xarm_joint1_com_y, t804, p.xarm_joint1_com_x * t803),
     );
     let t1193 = mul_add(
         t12,
         p.xarm_joint1_com_z,
-        mul_add(p.xarm_joint1_com_y, t291, p.xarm_joint1_com_x * t294),
+        mul_add(p.xarm_joint1_com_y, t806, p.xarm_joint1_com_x * t805),
     );
     let t1194 = mul_add(
         p.xarm_joint1_com_z,
         t7,
         mul_add(t152, p.xarm_joint1_com_y, t151 * p.xarm_joint1_com_x),
     );
-    let t1195 = t859 + t1192;
-    let t1196 = t860 + t1193;
+    let t1195 = t807 + t1192;
+    let t1196 = t808 + t1193;
     let t1197 = t154 + t1194;
     let t1198 = mul_add(t1041, -t1193, t1040 * t1194);
     let t1199 = mul_add(t1039, -t1194, t1041 * t1192);
@@ -10024,21 +10054,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1043, -t1192, t1042 * t1193) + mul_add(t1040, -t1198, t1039 * t1199));
     let t1204 = mul_add(
         p.xarm_joint2_com_z,
-        t213,
-        mul_add(p.xarm_joint2_com_y, t216, p.xarm_joint2_com_x * t220),
+        t812,
+        mul_add(p.xarm_joint2_com_y, t810, p.xarm_joint2_com_x * t809),
     );
     let t1205 = mul_add(
         p.xarm_joint2_com_z,
-        t292,
-        mul_add(p.xarm_joint2_com_y, t295, p.xarm_joint2_com_x * t299),
+        t817,
+        mul_add(p.xarm_joint2_com_y, t815, p.xarm_joint2_com_x * t814),
     );
     let t1206 = mul_add(
         t160,
         p.xarm_joint2_com_z,
         mul_add(t159, p.xarm_joint2_com_y, t158 * p.xarm_joint2_com_x),
     );
-    let t1207 = t859 + t1204;
-    let t1208 = t860 + t1205;
+    let t1207 = t807 + t1204;
+    let t1208 = t808 + t1205;
     let t1209 = t154 + t1206;
     let t1210 = mul_add(t1047, -t1205, t1046 * t1206);
     let t1211 = mul_add(t1045, -t1206, t1047 * t1204);
@@ -10051,21 +10081,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1049, -t1204, t1048 * t1205) + mul_add(t1046, -t1210, t1045 * t1211));
     let t1216 = mul_add(
         p.xarm_joint3_com_z,
-        t218,
-        mul_add(p.xarm_joint3_com_y, t221, p.xarm_joint3_com_x * t224),
+        t822,
+        mul_add(p.xarm_joint3_com_y, t821, p.xarm_joint3_com_x * t819),
     );
     let t1217 = mul_add(
         p.xarm_joint3_com_z,
-        t297,
-        mul_add(p.xarm_joint3_com_y, t300, p.xarm_joint3_com_x * t303),
+        t827,
+        mul_add(p.xarm_joint3_com_y, t826, p.xarm_joint3_com_x * t824),
     );
     let t1218 = mul_add(
         t168,
         p.xarm_joint3_com_z,
         mul_add(t167, p.xarm_joint3_com_y, t166 * p.xarm_joint3_com_x),
     );
-    let t1219 = t861 + t1216;
-    let t1220 = t862 + t1217;
+    let t1219 = t829 + t1216;
+    let t1220 = t830 + t1217;
     let t1221 = t170 + t1218;
     let t1222 = mul_add(t1059, -t1217, t1058 * t1218);
     let t1223 = mul_add(t1057, -t1218, t1059 * t1216);
@@ -10078,21 +10108,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1061, -t1216, t1060 * t1217) + mul_add(t1058, -t1222, t1057 * t1223));
     let t1228 = mul_add(
         p.xarm_joint4_com_z,
-        t222,
-        mul_add(p.xarm_joint4_com_y, t226, p.xarm_joint4_com_x * t229),
+        t833,
+        mul_add(p.xarm_joint4_com_y, t832, p.xarm_joint4_com_x * t831),
     );
     let t1229 = mul_add(
         p.xarm_joint4_com_z,
-        t301,
-        mul_add(p.xarm_joint4_com_y, t305, p.xarm_joint4_com_x * t308),
+        t837,
+        mul_add(p.xarm_joint4_com_y, t836, p.xarm_joint4_com_x * t835),
     );
     let t1230 = mul_add(
         t177,
         p.xarm_joint4_com_z,
         mul_add(t176, p.xarm_joint4_com_y, t175 * p.xarm_joint4_com_x),
     );
-    let t1231 = t863 + t1228;
-    let t1232 = t864 + t1229;
+    let t1231 = t839 + t1228;
+    let t1232 = t840 + t1229;
     let t1233 = t179 + t1230;
     let t1234 = mul_add(t1071, -t1229, t1070 * t1230);
     let t1235 = mul_add(t1069, -t1230, t1071 * t1228);
@@ -10105,21 +10135,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1073, -t1228, t1072 * t1229) + mul_add(t1070, -t1234, t1069 * t1235));
     let t1240 = mul_add(
         p.xarm_joint5_com_z,
-        t227,
-        mul_add(p.xarm_joint5_com_y, t230, p.xarm_joint5_com_x * t233),
+        t843,
+        mul_add(p.xarm_joint5_com_y, t842, p.xarm_joint5_com_x * t841),
     );
     let t1241 = mul_add(
         p.xarm_joint5_com_z,
-        t306,
-        mul_add(p.xarm_joint5_com_y, t309, p.xarm_joint5_com_x * t312),
+        t847,
+        mul_add(p.xarm_joint5_com_y, t846, p.xarm_joint5_com_x * t845),
     );
     let t1242 = mul_add(
         t186,
         p.xarm_joint5_com_z,
         mul_add(t185, p.xarm_joint5_com_y, t184 * p.xarm_joint5_com_x),
     );
-    let t1243 = t867 + t1240;
-    let t1244 = t868 + t1241;
+    let t1243 = t851 + t1240;
+    let t1244 = t852 + t1241;
     let t1245 = t189 + t1242;
     let t1246 = mul_add(t1083, -t1241, t1082 * t1242);
     let t1247 = mul_add(t1081, -t1242, t1083 * t1240);
@@ -10132,21 +10162,21 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1085, -t1240, t1084 * t1241) + mul_add(t1082, -t1246, t1081 * t1247));
     let t1252 = mul_add(
         p.xarm_joint6_com_z,
-        t231,
-        mul_add(p.xarm_joint6_com_y, t234, p.xarm_joint6_com_x * t237),
+        t855,
+        mul_add(p.xarm_joint6_com_y, t854, p.xarm_joint6_com_x * t853),
     );
     let t1253 = mul_add(
         p.xarm_joint6_com_z,
-        t310,
-        mul_add(p.xarm_joint6_com_y, t313, p.xarm_joint6_com_x * t316),
+        t859,
+        mul_add(p.xarm_joint6_com_y, t858, p.xarm_joint6_com_x * t857),
     );
     let t1254 = mul_add(
         t195,
         p.xarm_joint6_com_z,
         mul_add(t194, p.xarm_joint6_com_y, t193 * p.xarm_joint6_com_x),
     );
-    let t1255 = t867 + t1252;
-    let t1256 = t868 + t1253;
+    let t1255 = t851 + t1252;
+    let t1256 = t852 + t1253;
     let t1257 = t189 + t1254;
     let t1258 = mul_add(t1089, -t1253, t1088 * t1254);
     let t1259 = mul_add(t1087, -t1254, t1089 * t1252);
@@ -10157,8 +10187,8 @@ pub fn centroidal_angular_momentum(
         + (mul_add(t1090, -t1254, t1092 * t1252) + mul_add(t1087, -t1260, t1089 * t1258));
     let t1263 = t1080
         + (mul_add(t1091, -t1252, t1090 * t1253) + mul_add(t1088, -t1258, t1087 * t1259));
-    let t1264 = mul_add(p.xarm_joint7_com_z, t235, p.xarm_joint7_com_y * t238);
-    let t1265 = mul_add(p.xarm_joint7_com_z, t314, p.xarm_joint7_com_y * t317);
+    let t1264 = mul_add(p.xarm_joint7_com_z, t863, p.xarm_joint7_com_y * t862);
+    let t1265 = mul_add(p.xarm_joint7_com_z, t867, p.xarm_joint7_com_y * t866);
     let t1266 = mul_add(t204, p.xarm_joint7_com_z, t203 * p.xarm_joint7_com_y);
     let t1267 = t871 + t1264;
     let t1268 = t872 + t1265;
@@ -10186,7 +10216,7 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.ur5_shoulder_lift_joint_mass,
                 t1102,
-                mul_add(p.ur5_shoulder_pan_joint_mass, t825, x * p.platform_mass),
+                mul_add(p.ur5_shoulder_pan_joint_mass, t681, x * p.platform_mass),
             ),
         )
             + mul_add(
@@ -10194,8 +10224,8 @@ pub fn centroidal_angular_momentum(
                 t1123,
                 mul_add(
                     p.ur5_wrist_3_joint_mass,
-                    t837,
-                    mul_add(p.ur5_wrist_2_joint_mass, t835, p.ur5_wrist_1_joint_mass * t833),
+                    t727,
+                    mul_add(p.ur5_wrist_2_joint_mass, t721, p.ur5_wrist_1_joint_mass * t711),
                 ),
             )
             + mul_add(
@@ -10235,7 +10265,7 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.ur5_shoulder_lift_joint_mass,
                 t1103,
-                mul_add(p.ur5_shoulder_pan_joint_mass, t826, y * p.platform_mass),
+                mul_add(p.ur5_shoulder_pan_joint_mass, t682, y * p.platform_mass),
             ),
         )
             + mul_add(
@@ -10243,8 +10273,8 @@ pub fn centroidal_angular_momentum(
                 t1124,
                 mul_add(
                     p.ur5_wrist_3_joint_mass,
-                    t838,
-                    mul_add(p.ur5_wrist_2_joint_mass, t836, p.ur5_wrist_1_joint_mass * t834),
+                    t728,
+                    mul_add(p.ur5_wrist_2_joint_mass, t722, p.ur5_wrist_1_joint_mass * t712),
                 ),
             )
             + mul_add(
@@ -10338,228 +10368,228 @@ pub fn centroidal_angular_momentum(
     let t1288 = p.platform_inertia_zz * mul_add(t875, t7, mul_add(t12, t880, t10 * t879));
     let t1289 = x - t1277;
     let t1290 = y - t1278;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t808, t814), s_roll * (t815 + t817))
-        + mul_add(t822, t1290, t820 * t1289);
-    momentum_jacobian[2][4] = t816 + mul_add(t1289, -t812, -t1290 * t813);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t650, t656), s_roll * (t657 + t659))
+        + mul_add(t664, t1290, t662 * t1289);
+    momentum_jacobian[2][4] = t658 + mul_add(t1289, -t654, -t1290 * t655);
     let t1291 = z - t1279;
-    momentum_jacobian[0][3] = mul_add(t820, -t1291, mul_add(s_yaw, -t818, c_yaw * t816));
-    momentum_jacobian[1][3] = mul_add(t822, -t1291, mul_add(c_yaw, t818, s_yaw * t816));
+    momentum_jacobian[0][3] = mul_add(t662, -t1291, mul_add(s_yaw, -t660, c_yaw * t658));
+    momentum_jacobian[1][3] = mul_add(t664, -t1291, mul_add(c_yaw, t660, s_yaw * t658));
     let t1292 = p.ur5_shoulder_pan_joint_inertia_xx * mul_add(
         t20,
         t893,
-        mul_add(t346, t892, t267 * t891),
+        mul_add(t674, t892, t667 * t891),
     );
     let t1293 = p.ur5_shoulder_pan_joint_inertia_yy * mul_add(
         t21,
         t893,
-        mul_add(t358, t892, t279 * t891),
+        mul_add(t675, t892, t668 * t891),
     );
     let t1294 = p.ur5_shoulder_pan_joint_inertia_zz * mul_add(
         t893,
         t7,
         mul_add(t12, t892, t10 * t891),
     );
-    let t1295 = mul_add(t10, t1294, mul_add(t279, t1293, t267 * t1292));
-    let t1296 = mul_add(t12, t1294, mul_add(t358, t1293, t346 * t1292));
+    let t1295 = mul_add(t10, t1294, mul_add(t668, t1293, t667 * t1292));
+    let t1296 = mul_add(t12, t1294, mul_add(t675, t1293, t674 * t1292));
     let t1297 = mul_add(t7, t1294, mul_add(t21, t1293, t20 * t1292));
     let t1298 = p.ur5_shoulder_pan_joint_inertia_xx * mul_add(
         t20,
         t896,
-        mul_add(t346, t895, t267 * t894),
+        mul_add(t674, t895, t667 * t894),
     );
     let t1299 = p.ur5_shoulder_pan_joint_inertia_yy * mul_add(
         t21,
         t896,
-        mul_add(t358, t895, t279 * t894),
+        mul_add(t675, t895, t668 * t894),
     );
     let t1300 = p.ur5_shoulder_pan_joint_inertia_zz * mul_add(
         t896,
         t7,
         mul_add(t12, t895, t10 * t894),
     );
-    let t1301 = t825 - t1277;
-    let t1302 = t826 - t1278;
+    let t1301 = t681 - t1277;
+    let t1302 = t682 - t1278;
     let t1303 = t23 - t1279;
     let t1304 = p.ur5_shoulder_lift_joint_inertia_xx * mul_add(
         t29,
         t905,
-        mul_add(t349, t904, t270 * t903),
+        mul_add(t686, t904, t683 * t903),
     );
     let t1305 = p.ur5_shoulder_lift_joint_inertia_yy * mul_add(
         t21,
         t905,
-        mul_add(t358, t904, t279 * t903),
+        mul_add(t675, t904, t668 * t903),
     );
     let t1306 = p.ur5_shoulder_lift_joint_inertia_zz * mul_add(
         t30,
         t905,
-        mul_add(t347, t904, t268 * t903),
+        mul_add(t687, t904, t684 * t903),
     );
-    let t1307 = mul_add(t268, t1306, mul_add(t279, t1305, t270 * t1304));
-    let t1308 = mul_add(t347, t1306, mul_add(t358, t1305, t349 * t1304));
+    let t1307 = mul_add(t684, t1306, mul_add(t668, t1305, t683 * t1304));
+    let t1308 = mul_add(t687, t1306, mul_add(t675, t1305, t686 * t1304));
     let t1309 = mul_add(t30, t1306, mul_add(t21, t1305, t29 * t1304));
     let t1310 = p.ur5_shoulder_lift_joint_inertia_xx * mul_add(
         t29,
         t908,
-        mul_add(t349, t907, t270 * t906),
+        mul_add(t686, t907, t683 * t906),
     );
     let t1311 = p.ur5_shoulder_lift_joint_inertia_yy * mul_add(
         t21,
         t908,
-        mul_add(t358, t907, t279 * t906),
+        mul_add(t675, t907, t668 * t906),
     );
     let t1312 = p.ur5_shoulder_lift_joint_inertia_zz * mul_add(
         t30,
         t908,
-        mul_add(t347, t907, t268 * t906),
+        mul_add(t687, t907, t684 * t906),
     );
     let t1313 = t1102 - t1277;
     let t1314 = t1103 - t1278;
     let t1315 = t1104 - t1279;
-    let t1316 = p.ur5_elbow_joint_inertia_xx * mul_add(t36, t917, mul_add(t353, t916, t274 * t915));
-    let t1317 = p.ur5_elbow_joint_inertia_yy * mul_add(t21, t917, mul_add(t358, t916, t279 * t915));
-    let t1318 = p.ur5_elbow_joint_inertia_zz * mul_add(t37, t917, mul_add(t350, t916, t271 * t915));
-    let t1319 = mul_add(t271, t1318, mul_add(t279, t1317, t274 * t1316));
-    let t1320 = mul_add(t350, t1318, mul_add(t358, t1317, t353 * t1316));
+    let t1316 = p.ur5_elbow_joint_inertia_xx * mul_add(t36, t917, mul_add(t695, t916, t691 * t915));
+    let t1317 = p.ur5_elbow_joint_inertia_yy * mul_add(t21, t917, mul_add(t675, t916, t668 * t915));
+    let t1318 = p.ur5_elbow_joint_inertia_zz * mul_add(t37, t917, mul_add(t696, t916, t692 * t915));
+    let t1319 = mul_add(t692, t1318, mul_add(t668, t1317, t691 * t1316));
+    let t1320 = mul_add(t696, t1318, mul_add(t675, t1317, t695 * t1316));
     let t1321 = mul_add(t37, t1318, mul_add(t21, t1317, t36 * t1316));
-    let t1322 = p.ur5_elbow_joint_inertia_xx * mul_add(t36, t920, mul_add(t353, t919, t274 * t918));
-    let t1323 = p.ur5_elbow_joint_inertia_yy * mul_add(t21, t920, mul_add(t358, t919, t279 * t918));
-    let t1324 = p.ur5_elbow_joint_inertia_zz * mul_add(t37, t920, mul_add(t350, t919, t271 * t918));
+    let t1322 = p.ur5_elbow_joint_inertia_xx * mul_add(t36, t920, mul_add(t695, t919, t691 * t918));
+    let t1323 = p.ur5_elbow_joint_inertia_yy * mul_add(t21, t920, mul_add(t675, t919, t668 * t918));
+    let t1324 = p.ur5_elbow_joint_inertia_zz * mul_add(t37, t920, mul_add(t696, t919, t692 * t918));
     let t1325 = t1111 - t1277;
     let t1326 = t1112 - t1278;
     let t1327 = t1113 - t1279;
     let t1328 = p.ur5_wrist_1_joint_inertia_xx * mul_add(
         t47,
         t929,
-        mul_add(t357, t928, t278 * t927),
+        mul_add(t707, t928, t703 * t927),
     );
     let t1329 = p.ur5_wrist_1_joint_inertia_yy * mul_add(
         t21,
         t929,
-        mul_add(t358, t928, t279 * t927),
+        mul_add(t675, t928, t668 * t927),
     );
     let t1330 = p.ur5_wrist_1_joint_inertia_zz * mul_add(
         t48,
         t929,
-        mul_add(t354, t928, t275 * t927),
+        mul_add(t708, t928, t704 * t927),
     );
-    let t1331 = mul_add(t275, t1330, mul_add(t279, t1329, t278 * t1328));
-    let t1332 = mul_add(t354, t1330, mul_add(t358, t1329, t357 * t1328));
+    let t1331 = mul_add(t704, t1330, mul_add(t668, t1329, t703 * t1328));
+    let t1332 = mul_add(t708, t1330, mul_add(t675, t1329, t707 * t1328));
     let t1333 = mul_add(t48, t1330, mul_add(t21, t1329, t47 * t1328));
     let t1334 = p.ur5_wrist_1_joint_inertia_xx * mul_add(
         t47,
         t932,
-        mul_add(t357, t931, t278 * t930),
+        mul_add(t707, t931, t703 * t930),
     );
     let t1335 = p.ur5_wrist_1_joint_inertia_yy * mul_add(
         t21,
         t932,
-        mul_add(t358, t931, t279 * t930),
+        mul_add(t675, t931, t668 * t930),
     );
     let t1336 = p.ur5_wrist_1_joint_inertia_zz * mul_add(
         t48,
         t932,
-        mul_add(t354, t931, t275 * t930),
+        mul_add(t708, t931, t704 * t930),
     );
-    let t1337 = t833 - t1277;
-    let t1338 = t834 - t1278;
+    let t1337 = t711 - t1277;
+    let t1338 = t712 - t1278;
     let t1339 = t49 - t1279;
     let t1340 = p.ur5_wrist_2_joint_inertia_xx * mul_add(
         t55,
         t941,
-        mul_add(t364, t940, t285 * t939),
+        mul_add(t717, t940, t713 * t939),
     );
     let t1341 = p.ur5_wrist_2_joint_inertia_yy * mul_add(
         t56,
         t941,
-        mul_add(t367, t940, t288 * t939),
+        mul_add(t718, t940, t714 * t939),
     );
     let t1342 = p.ur5_wrist_2_joint_inertia_zz * mul_add(
         t48,
         t941,
-        mul_add(t354, t940, t275 * t939),
+        mul_add(t708, t940, t704 * t939),
     );
-    let t1343 = mul_add(t275, t1342, mul_add(t288, t1341, t285 * t1340));
-    let t1344 = mul_add(t354, t1342, mul_add(t367, t1341, t364 * t1340));
+    let t1343 = mul_add(t704, t1342, mul_add(t714, t1341, t713 * t1340));
+    let t1344 = mul_add(t708, t1342, mul_add(t718, t1341, t717 * t1340));
     let t1345 = mul_add(t48, t1342, mul_add(t56, t1341, t55 * t1340));
     let t1346 = p.ur5_wrist_2_joint_inertia_xx * mul_add(
         t55,
         t944,
-        mul_add(t364, t943, t285 * t942),
+        mul_add(t717, t943, t713 * t942),
     );
     let t1347 = p.ur5_wrist_2_joint_inertia_yy * mul_add(
         t56,
         t944,
-        mul_add(t367, t943, t288 * t942),
+        mul_add(t718, t943, t714 * t942),
     );
     let t1348 = p.ur5_wrist_2_joint_inertia_zz * mul_add(
         t48,
         t944,
-        mul_add(t354, t943, t275 * t942),
+        mul_add(t708, t943, t704 * t942),
     );
-    let t1349 = t835 - t1277;
-    let t1350 = t836 - t1278;
+    let t1349 = t721 - t1277;
+    let t1350 = t722 - t1278;
     let t1351 = t57 - t1279;
     let t1352 = p.ur5_wrist_3_joint_inertia_xx * mul_add(
         t63,
         t953,
-        mul_add(t366, t952, t287 * t951),
+        mul_add(t725, t952, t723 * t951),
     );
-    let t1353 = mul_add(t56, t953, mul_add(t367, t952, t288 * t951));
+    let t1353 = mul_add(t56, t953, mul_add(t718, t952, t714 * t951));
     let t1354 = p.ur5_wrist_3_joint_inertia_zz * mul_add(
         t64,
         t953,
-        mul_add(t365, t952, t286 * t951),
+        mul_add(t726, t952, t724 * t951),
     );
-    let t1355 = mul_add(t286, t1354, mul_add(t1353, t290, t287 * t1352));
-    let t1356 = mul_add(t365, t1354, mul_add(t1353, t369, t366 * t1352));
+    let t1355 = mul_add(t724, t1354, mul_add(t1353, t716, t723 * t1352));
+    let t1356 = mul_add(t726, t1354, mul_add(t1353, t720, t725 * t1352));
     let t1357 = mul_add(t64, t1354, mul_add(t1353, t68, t63 * t1352));
     let t1358 = p.ur5_wrist_3_joint_inertia_xx * mul_add(
         t63,
         t956,
-        mul_add(t366, t955, t287 * t954),
+        mul_add(t725, t955, t723 * t954),
     );
-    let t1359 = mul_add(t56, t956, mul_add(t367, t955, t288 * t954));
+    let t1359 = mul_add(t56, t956, mul_add(t718, t955, t714 * t954));
     let t1360 = p.ur5_wrist_3_joint_inertia_zz * mul_add(
         t64,
         t956,
-        mul_add(t365, t955, t286 * t954),
+        mul_add(t726, t955, t724 * t954),
     );
-    let t1361 = t837 - t1277;
-    let t1362 = t838 - t1278;
+    let t1361 = t727 - t1277;
+    let t1362 = t728 - t1278;
     let t1363 = t65 - t1279;
     let t1364 = p.jaco_j2s6s200_joint_1_inertia_xx * mul_add(
         t76,
         t968,
-        mul_add(t321, t967, t242 * t966),
+        mul_add(t735, t967, t731 * t966),
     );
     let t1365 = p.jaco_j2s6s200_joint_1_inertia_yy * mul_add(
         t77,
         t968,
-        mul_add(t322, t967, t243 * t966),
+        mul_add(t736, t967, t732 * t966),
     );
     let t1366 = p.jaco_j2s6s200_joint_1_inertia_zz * mul_add(
         t78,
         t968,
-        mul_add(t319, t967, t240 * t966),
+        mul_add(t737, t967, t733 * t966),
     );
-    let t1367 = mul_add(t240, t1366, mul_add(t243, t1365, t242 * t1364));
-    let t1368 = mul_add(t319, t1366, mul_add(t322, t1365, t321 * t1364));
+    let t1367 = mul_add(t733, t1366, mul_add(t732, t1365, t731 * t1364));
+    let t1368 = mul_add(t737, t1366, mul_add(t736, t1365, t735 * t1364));
     let t1369 = mul_add(t78, t1366, mul_add(t77, t1365, t76 * t1364));
     let t1370 = p.jaco_j2s6s200_joint_1_inertia_xx * mul_add(
         t76,
         t971,
-        mul_add(t321, t970, t242 * t969),
+        mul_add(t735, t970, t731 * t969),
     );
     let t1371 = p.jaco_j2s6s200_joint_1_inertia_yy * mul_add(
         t77,
         t971,
-        mul_add(t322, t970, t243 * t969),
+        mul_add(t736, t970, t732 * t969),
     );
     let t1372 = p.jaco_j2s6s200_joint_1_inertia_zz * mul_add(
         t78,
         t971,
-        mul_add(t319, t970, t240 * t969),
+        mul_add(t737, t970, t733 * t969),
     );
     let t1373 = t1123 - t1277;
     let t1374 = t1124 - t1278;
@@ -10567,35 +10597,35 @@ pub fn centroidal_angular_momentum(
     let t1376 = p.jaco_j2s6s200_joint_2_inertia_xx * mul_add(
         t89,
         t980,
-        mul_add(t325, t979, t246 * t978),
+        mul_add(t746, t979, t741 * t978),
     );
     let t1377 = p.jaco_j2s6s200_joint_2_inertia_yy * mul_add(
         t90,
         t980,
-        mul_add(t328, t979, t249 * t978),
+        mul_add(t747, t979, t742 * t978),
     );
     let t1378 = p.jaco_j2s6s200_joint_2_inertia_zz * mul_add(
         t91,
         t980,
-        mul_add(t323, t979, t244 * t978),
+        mul_add(t749, t979, t744 * t978),
     );
-    let t1379 = mul_add(t244, t1378, mul_add(t249, t1377, t246 * t1376));
-    let t1380 = mul_add(t323, t1378, mul_add(t328, t1377, t325 * t1376));
+    let t1379 = mul_add(t744, t1378, mul_add(t742, t1377, t741 * t1376));
+    let t1380 = mul_add(t749, t1378, mul_add(t747, t1377, t746 * t1376));
     let t1381 = mul_add(t91, t1378, mul_add(t90, t1377, t89 * t1376));
     let t1382 = p.jaco_j2s6s200_joint_2_inertia_xx * mul_add(
         t89,
         t983,
-        mul_add(t325, t982, t246 * t981),
+        mul_add(t746, t982, t741 * t981),
     );
     let t1383 = p.jaco_j2s6s200_joint_2_inertia_yy * mul_add(
         t90,
         t983,
-        mul_add(t328, t982, t249 * t981),
+        mul_add(t747, t982, t742 * t981),
     );
     let t1384 = p.jaco_j2s6s200_joint_2_inertia_zz * mul_add(
         t91,
         t983,
-        mul_add(t323, t982, t244 * t981),
+        mul_add(t749, t982, t744 * t981),
     );
     let t1385 = t1135 - t1277;
     let t1386 = t1136 - t1278;
@@ -10603,35 +10633,35 @@ pub fn centroidal_angular_momentum(
     let t1388 = p.jaco_j2s6s200_joint_3_inertia_xx * mul_add(
         t98,
         t992,
-        mul_add(t330, t991, t251 * t990),
+        mul_add(t759, t991, t755 * t990),
     );
     let t1389 = p.jaco_j2s6s200_joint_3_inertia_yy * mul_add(
         t99,
         t992,
-        mul_add(t331, t991, t252 * t990),
+        mul_add(t760, t991, t756 * t990),
     );
     let t1390 = p.jaco_j2s6s200_joint_3_inertia_zz * mul_add(
         t100,
         t992,
-        mul_add(t326, t991, t247 * t990),
+        mul_add(t761, t991, t757 * t990),
     );
-    let t1391 = mul_add(t247, t1390, mul_add(t252, t1389, t251 * t1388));
-    let t1392 = mul_add(t326, t1390, mul_add(t331, t1389, t330 * t1388));
+    let t1391 = mul_add(t757, t1390, mul_add(t756, t1389, t755 * t1388));
+    let t1392 = mul_add(t761, t1390, mul_add(t760, t1389, t759 * t1388));
     let t1393 = mul_add(t100, t1390, mul_add(t99, t1389, t98 * t1388));
     let t1394 = p.jaco_j2s6s200_joint_3_inertia_xx * mul_add(
         t98,
         t995,
-        mul_add(t330, t994, t251 * t993),
+        mul_add(t759, t994, t755 * t993),
     );
     let t1395 = p.jaco_j2s6s200_joint_3_inertia_yy * mul_add(
         t99,
         t995,
-        mul_add(t331, t994, t252 * t993),
+        mul_add(t760, t994, t756 * t993),
     );
     let t1396 = p.jaco_j2s6s200_joint_3_inertia_zz * mul_add(
         t100,
         t995,
-        mul_add(t326, t994, t247 * t993),
+        mul_add(t761, t994, t757 * t993),
     );
     let t1397 = t1147 - t1277;
     let t1398 = t1148 - t1278;
@@ -10639,35 +10669,35 @@ pub fn centroidal_angular_momentum(
     let t1400 = p.jaco_j2s6s200_joint_4_inertia_xx * mul_add(
         t110,
         t1004,
-        mul_add(t335, t1003, t256 * t1002),
+        mul_add(t770, t1003, t765 * t1002),
     );
     let t1401 = p.jaco_j2s6s200_joint_4_inertia_yy * mul_add(
         t111,
         t1004,
-        mul_add(t336, t1003, t257 * t1002),
+        mul_add(t771, t1003, t766 * t1002),
     );
     let t1402 = p.jaco_j2s6s200_joint_4_inertia_zz * mul_add(
         t112,
         t1004,
-        mul_add(t332, t1003, t253 * t1002),
+        mul_add(t772, t1003, t767 * t1002),
     );
-    let t1403 = mul_add(t253, t1402, mul_add(t257, t1401, t256 * t1400));
-    let t1404 = mul_add(t332, t1402, mul_add(t336, t1401, t335 * t1400));
+    let t1403 = mul_add(t767, t1402, mul_add(t766, t1401, t765 * t1400));
+    let t1404 = mul_add(t772, t1402, mul_add(t771, t1401, t770 * t1400));
     let t1405 = mul_add(t112, t1402, mul_add(t111, t1401, t110 * t1400));
     let t1406 = p.jaco_j2s6s200_joint_4_inertia_xx * mul_add(
         t110,
         t1007,
-        mul_add(t335, t1006, t256 * t1005),
+        mul_add(t770, t1006, t765 * t1005),
     );
     let t1407 = p.jaco_j2s6s200_joint_4_inertia_yy * mul_add(
         t111,
         t1007,
-        mul_add(t336, t1006, t257 * t1005),
+        mul_add(t771, t1006, t766 * t1005),
     );
     let t1408 = p.jaco_j2s6s200_joint_4_inertia_zz * mul_add(
         t112,
         t1007,
-        mul_add(t332, t1006, t253 * t1005),
+        mul_add(t772, t1006, t767 * t1005),
     );
     let t1409 = t1159 - t1277;
     let t1410 = t1160 - t1278;
@@ -10675,42 +10705,42 @@ pub fn centroidal_angular_momentum(
     let t1412 = p.jaco_j2s6s200_joint_5_inertia_xx * mul_add(
         t123,
         t1016,
-        mul_add(t341, t1015, t262 * t1014),
+        mul_add(t784, t1015, t779 * t1014),
     );
     let t1413 = p.jaco_j2s6s200_joint_5_inertia_yy * mul_add(
         t124,
         t1016,
-        mul_add(t339, t1015, t260 * t1014),
+        mul_add(t785, t1015, t780 * t1014),
     );
     let t1414 = p.jaco_j2s6s200_joint_5_inertia_zz * mul_add(
         t125,
         t1016,
-        mul_add(t337, t1015, t258 * t1014),
+        mul_add(t787, t1015, t782 * t1014),
     );
-    let t1415 = mul_add(t258, t1414, mul_add(t260, t1413, t262 * t1412));
-    let t1416 = mul_add(t337, t1414, mul_add(t339, t1413, t341 * t1412));
+    let t1415 = mul_add(t782, t1414, mul_add(t780, t1413, t779 * t1412));
+    let t1416 = mul_add(t787, t1414, mul_add(t785, t1413, t784 * t1412));
     let t1417 = mul_add(t125, t1414, mul_add(t124, t1413, t123 * t1412));
     let t1418 = p.jaco_j2s6s200_joint_5_inertia_xx * mul_add(
         t123,
         t1019,
-        mul_add(t341, t1018, t262 * t1017),
+        mul_add(t784, t1018, t779 * t1017),
     );
     let t1419 = p.jaco_j2s6s200_joint_5_inertia_yy * mul_add(
         t124,
         t1019,
-        mul_add(t339, t1018, t260 * t1017),
+        mul_add(t785, t1018, t780 * t1017),
     );
     let t1420 = p.jaco_j2s6s200_joint_5_inertia_zz * mul_add(
         t125,
         t1019,
-        mul_add(t337, t1018, t258 * t1017),
+        mul_add(t787, t1018, t782 * t1017),
     );
     let t1421 = t1171 - t1277;
     let t1422 = t1172 - t1278;
     let t1423 = t1173 - t1279;
-    let t1424 = mul_add(t135, t1025, mul_add(t345, t1024, t266 * t1023));
-    let t1425 = mul_add(t136, t1025, mul_add(t344, t1024, t265 * t1023));
-    let t1426 = mul_add(t137, t1025, mul_add(t342, t1024, t263 * t1023));
+    let t1424 = mul_add(t135, t1025, mul_add(t795, t1024, t791 * t1023));
+    let t1425 = mul_add(t136, t1025, mul_add(t796, t1024, t792 * t1023));
+    let t1426 = mul_add(t137, t1025, mul_add(t797, t1024, t793 * t1023));
     let t1427 = mul_add(
         p.jaco_j2s6s200_joint_6_inertia_xz,
         t1426,
@@ -10738,12 +10768,12 @@ pub fn centroidal_angular_momentum(
             p.jaco_j2s6s200_joint_6_inertia_xz * t1424,
         ),
     );
-    let t1430 = mul_add(t263, t1429, mul_add(t265, t1428, t266 * t1427));
-    let t1431 = mul_add(t342, t1429, mul_add(t344, t1428, t345 * t1427));
+    let t1430 = mul_add(t793, t1429, mul_add(t792, t1428, t791 * t1427));
+    let t1431 = mul_add(t797, t1429, mul_add(t796, t1428, t795 * t1427));
     let t1432 = mul_add(t137, t1429, mul_add(t136, t1428, t135 * t1427));
-    let t1433 = mul_add(t135, t1028, mul_add(t345, t1027, t266 * t1026));
-    let t1434 = mul_add(t136, t1028, mul_add(t344, t1027, t265 * t1026));
-    let t1435 = mul_add(t137, t1028, mul_add(t342, t1027, t263 * t1026));
+    let t1433 = mul_add(t135, t1028, mul_add(t795, t1027, t791 * t1026));
+    let t1434 = mul_add(t136, t1028, mul_add(t796, t1027, t792 * t1026));
+    let t1435 = mul_add(t137, t1028, mul_add(t797, t1027, t793 * t1026));
     let t1436 = mul_add(
         p.jaco_j2s6s200_joint_6_inertia_xz,
         t1435,
@@ -10774,8 +10804,8 @@ pub fn centroidal_angular_momentum(
     let t1439 = t1183 - t1277;
     let t1440 = t1184 - t1278;
     let t1441 = t1185 - t1279;
-    let t1442 = mul_add(t151, t1041, mul_add(t294, t1040, t215 * t1039));
-    let t1443 = mul_add(t152, t1041, mul_add(t291, t1040, t212 * t1039));
+    let t1442 = mul_add(t151, t1041, mul_add(t805, t1040, t803 * t1039));
+    let t1443 = mul_add(t152, t1041, mul_add(t806, t1040, t804 * t1039));
     let t1444 = mul_add(t1041, t7, mul_add(t12, t1040, t10 * t1039));
     let t1445 = mul_add(
         p.xarm_joint1_inertia_xz,
@@ -10792,11 +10822,11 @@ pub fn centroidal_angular_momentum(
         t1444,
         mul_add(p.xarm_joint1_inertia_yz, t1443, p.xarm_joint1_inertia_xz * t1442),
     );
-    let t1448 = mul_add(t10, t1447, mul_add(t212, t1446, t215 * t1445));
-    let t1449 = mul_add(t12, t1447, mul_add(t291, t1446, t294 * t1445));
+    let t1448 = mul_add(t10, t1447, mul_add(t804, t1446, t803 * t1445));
+    let t1449 = mul_add(t12, t1447, mul_add(t806, t1446, t805 * t1445));
     let t1450 = mul_add(t1447, t7, mul_add(t152, t1446, t151 * t1445));
-    let t1451 = mul_add(t151, t1044, mul_add(t294, t1043, t215 * t1042));
-    let t1452 = mul_add(t152, t1044, mul_add(t291, t1043, t212 * t1042));
+    let t1451 = mul_add(t151, t1044, mul_add(t805, t1043, t803 * t1042));
+    let t1452 = mul_add(t152, t1044, mul_add(t806, t1043, t804 * t1042));
     let t1453 = mul_add(t1044, t7, mul_add(t12, t1043, t10 * t1042));
     let t1454 = mul_add(
         p.xarm_joint1_inertia_xz,
@@ -10816,9 +10846,9 @@ pub fn centroidal_angular_momentum(
     let t1457 = t1195 - t1277;
     let t1458 = t1196 - t1278;
     let t1459 = t1197 - t1279;
-    let t1460 = mul_add(t158, t1047, mul_add(t299, t1046, t220 * t1045));
-    let t1461 = mul_add(t159, t1047, mul_add(t295, t1046, t216 * t1045));
-    let t1462 = mul_add(t160, t1047, mul_add(t292, t1046, t213 * t1045));
+    let t1460 = mul_add(t158, t1047, mul_add(t814, t1046, t809 * t1045));
+    let t1461 = mul_add(t159, t1047, mul_add(t815, t1046, t810 * t1045));
+    let t1462 = mul_add(t160, t1047, mul_add(t817, t1046, t812 * t1045));
     let t1463 = mul_add(
         p.xarm_joint2_inertia_xz,
         t1462,
@@ -10834,12 +10864,12 @@ pub fn centroidal_angular_momentum(
         t1462,
         mul_add(p.xarm_joint2_inertia_yz, t1461, p.xarm_joint2_inertia_xz * t1460),
     );
-    let t1466 = mul_add(t213, t1465, mul_add(t216, t1464, t220 * t1463));
-    let t1467 = mul_add(t292, t1465, mul_add(t295, t1464, t299 * t1463));
+    let t1466 = mul_add(t812, t1465, mul_add(t810, t1464, t809 * t1463));
+    let t1467 = mul_add(t817, t1465, mul_add(t815, t1464, t814 * t1463));
     let t1468 = mul_add(t160, t1465, mul_add(t159, t1464, t158 * t1463));
-    let t1469 = mul_add(t158, t1050, mul_add(t299, t1049, t220 * t1048));
-    let t1470 = mul_add(t159, t1050, mul_add(t295, t1049, t216 * t1048));
-    let t1471 = mul_add(t160, t1050, mul_add(t292, t1049, t213 * t1048));
+    let t1469 = mul_add(t158, t1050, mul_add(t814, t1049, t809 * t1048));
+    let t1470 = mul_add(t159, t1050, mul_add(t815, t1049, t810 * t1048));
+    let t1471 = mul_add(t160, t1050, mul_add(t817, t1049, t812 * t1048));
     let t1472 = mul_add(
         p.xarm_joint2_inertia_xz,
         t1471,
@@ -10858,9 +10888,9 @@ pub fn centroidal_angular_momentum(
     let t1475 = t1207 - t1277;
     let t1476 = t1208 - t1278;
     let t1477 = t1209 - t1279;
-    let t1478 = mul_add(t166, t1059, mul_add(t303, t1058, t224 * t1057));
-    let t1479 = mul_add(t167, t1059, mul_add(t300, t1058, t221 * t1057));
-    let t1480 = mul_add(t168, t1059, mul_add(t297, t1058, t218 * t1057));
+    let t1478 = mul_add(t166, t1059, mul_add(t824, t1058, t819 * t1057));
+    let t1479 = mul_add(t167, t1059, mul_add(t826, t1058, t821 * t1057));
+    let t1480 = mul_add(t168, t1059, mul_add(t827, t1058, t822 * t1057));
     let t1481 = mul_add(
         p.xarm_joint3_inertia_xz,
         t1480,
@@ -10876,12 +10906,12 @@ pub fn centroidal_angular_momentum(
         t1480,
         mul_add(p.xarm_joint3_inertia_yz, t1479, p.xarm_joint3_inertia_xz * t1478),
     );
-    let t1484 = mul_add(t218, t1483, mul_add(t221, t1482, t224 * t1481));
-    let t1485 = mul_add(t297, t1483, mul_add(t300, t1482, t303 * t1481));
+    let t1484 = mul_add(t822, t1483, mul_add(t821, t1482, t819 * t1481));
+    let t1485 = mul_add(t827, t1483, mul_add(t826, t1482, t824 * t1481));
     let t1486 = mul_add(t168, t1483, mul_add(t167, t1482, t166 * t1481));
-    let t1487 = mul_add(t166, t1062, mul_add(t303, t1061, t224 * t1060));
-    let t1488 = mul_add(t167, t1062, mul_add(t300, t1061, t221 * t1060));
-    let t1489 = mul_add(t168, t1062, mul_add(t297, t1061, t218 * t1060));
+    let t1487 = mul_add(t166, t1062, mul_add(t824, t1061, t819 * t1060));
+    let t1488 = mul_add(t167, t1062, mul_add(t826, t1061, t821 * t1060));
+    let t1489 = mul_add(t168, t1062, mul_add(t827, t1061, t822 * t1060));
     let t1490 = mul_add(
         p.xarm_joint3_inertia_xz,
         t1489,
@@ -10900,9 +10930,9 @@ pub fn centroidal_angular_momentum(
     let t1493 = t1219 - t1277;
     let t1494 = t1220 - t1278;
     let t1495 = t1221 - t1279;
-    let t1496 = mul_add(t175, t1071, mul_add(t308, t1070, t229 * t1069));
-    let t1497 = mul_add(t176, t1071, mul_add(t305, t1070, t226 * t1069));
-    let t1498 = mul_add(t177, t1071, mul_add(t301, t1070, t222 * t1069));
+    let t1496 = mul_add(t175, t1071, mul_add(t835, t1070, t831 * t1069));
+    let t1497 = mul_add(t176, t1071, mul_add(t836, t1070, t832 * t1069));
+    let t1498 = mul_add(t177, t1071, mul_add(t837, t1070, t833 * t1069));
     let t1499 = mul_add(
         p.xarm_joint4_inertia_xz,
         t1498,
@@ -10918,12 +10948,12 @@ pub fn centroidal_angular_momentum(
         t1498,
         mul_add(p.xarm_joint4_inertia_yz, t1497, p.xarm_joint4_inertia_xz * t1496),
     );
-    let t1502 = mul_add(t222, t1501, mul_add(t226, t1500, t229 * t1499));
-    let t1503 = mul_add(t301, t1501, mul_add(t305, t1500, t308 * t1499));
+    let t1502 = mul_add(t833, t1501, mul_add(t832, t1500, t831 * t1499));
+    let t1503 = mul_add(t837, t1501, mul_add(t836, t1500, t835 * t1499));
     let t1504 = mul_add(t177, t1501, mul_add(t176, t1500, t175 * t1499));
-    let t1505 = mul_add(t175, t1074, mul_add(t308, t1073, t229 * t1072));
-    let t1506 = mul_add(t176, t1074, mul_add(t305, t1073, t226 * t1072));
-    let t1507 = mul_add(t177, t1074, mul_add(t301, t1073, t222 * t1072));
+    let t1505 = mul_add(t175, t1074, mul_add(t835, t1073, t831 * t1072));
+    let t1506 = mul_add(t176, t1074, mul_add(t836, t1073, t832 * t1072));
+    let t1507 = mul_add(t177, t1074, mul_add(t837, t1073, t833 * t1072));
     let t1508 = mul_add(
         p.xarm_joint4_inertia_xz,
         t1507,
@@ -10942,9 +10972,9 @@ pub fn centroidal_angular_momentum(
     let t1511 = t1231 - t1277;
     let t1512 = t1232 - t1278;
     let t1513 = t1233 - t1279;
-    let t1514 = mul_add(t184, t1083, mul_add(t312, t1082, t233 * t1081));
-    let t1515 = mul_add(t185, t1083, mul_add(t309, t1082, t230 * t1081));
-    let t1516 = mul_add(t186, t1083, mul_add(t306, t1082, t227 * t1081));
+    let t1514 = mul_add(t184, t1083, mul_add(t845, t1082, t841 * t1081));
+    let t1515 = mul_add(t185, t1083, mul_add(t846, t1082, t842 * t1081));
+    let t1516 = mul_add(t186, t1083, mul_add(t847, t1082, t843 * t1081));
     let t1517 = mul_add(
         p.xarm_joint5_inertia_xz,
         t1516,
@@ -10960,12 +10990,12 @@ pub fn centroidal_angular_momentum(
         t1516,
         mul_add(p.xarm_joint5_inertia_yz, t1515, p.xarm_joint5_inertia_xz * t1514),
     );
-    let t1520 = mul_add(t227, t1519, mul_add(t230, t1518, t233 * t1517));
-    let t1521 = mul_add(t306, t1519, mul_add(t309, t1518, t312 * t1517));
+    let t1520 = mul_add(t843, t1519, mul_add(t842, t1518, t841 * t1517));
+    let t1521 = mul_add(t847, t1519, mul_add(t846, t1518, t845 * t1517));
     let t1522 = mul_add(t186, t1519, mul_add(t185, t1518, t184 * t1517));
-    let t1523 = mul_add(t184, t1086, mul_add(t312, t1085, t233 * t1084));
-    let t1524 = mul_add(t185, t1086, mul_add(t309, t1085, t230 * t1084));
-    let t1525 = mul_add(t186, t1086, mul_add(t306, t1085, t227 * t1084));
+    let t1523 = mul_add(t184, t1086, mul_add(t845, t1085, t841 * t1084));
+    let t1524 = mul_add(t185, t1086, mul_add(t846, t1085, t842 * t1084));
+    let t1525 = mul_add(t186, t1086, mul_add(t847, t1085, t843 * t1084));
     let t1526 = mul_add(
         p.xarm_joint5_inertia_xz,
         t1525,
@@ -10984,9 +11014,9 @@ pub fn centroidal_angular_momentum(
     let t1529 = t1243 - t1277;
     let t1530 = t1244 - t1278;
     let t1531 = t1245 - t1279;
-    let t1532 = mul_add(t193, t1089, mul_add(t316, t1088, t237 * t1087));
-    let t1533 = mul_add(t194, t1089, mul_add(t313, t1088, t234 * t1087));
-    let t1534 = mul_add(t195, t1089, mul_add(t310, t1088, t231 * t1087));
+    let t1532 = mul_add(t193, t1089, mul_add(t857, t1088, t853 * t1087));
+    let t1533 = mul_add(t194, t1089, mul_add(t858, t1088, t854 * t1087));
+    let t1534 = mul_add(t195, t1089, mul_add(t859, t1088, t855 * t1087));
     let t1535 = mul_add(
         p.xarm_joint6_inertia_xz,
         t1534,
@@ -11002,12 +11032,12 @@ pub fn centroidal_angular_momentum(
         t1534,
         mul_add(p.xarm_joint6_inertia_yz, t1533, p.xarm_joint6_inertia_xz * t1532),
     );
-    let t1538 = mul_add(t231, t1537, mul_add(t234, t1536, t237 * t1535));
-    let t1539 = mul_add(t310, t1537, mul_add(t313, t1536, t316 * t1535));
+    let t1538 = mul_add(t855, t1537, mul_add(t854, t1536, t853 * t1535));
+    let t1539 = mul_add(t859, t1537, mul_add(t858, t1536, t857 * t1535));
     let t1540 = mul_add(t195, t1537, mul_add(t194, t1536, t193 * t1535));
-    let t1541 = mul_add(t193, t1092, mul_add(t316, t1091, t237 * t1090));
-    let t1542 = mul_add(t194, t1092, mul_add(t313, t1091, t234 * t1090));
-    let t1543 = mul_add(t195, t1092, mul_add(t310, t1091, t231 * t1090));
+    let t1541 = mul_add(t193, t1092, mul_add(t857, t1091, t853 * t1090));
+    let t1542 = mul_add(t194, t1092, mul_add(t858, t1091, t854 * t1090));
+    let t1543 = mul_add(t195, t1092, mul_add(t859, t1091, t855 * t1090));
     let t1544 = mul_add(
         p.xarm_joint6_inertia_xz,
         t1543,
@@ -11026,17 +11056,17 @@ pub fn centroidal_angular_momentum(
     let t1547 = t1255 - t1277;
     let t1548 = t1256 - t1278;
     let t1549 = t1257 - t1279;
-    let t1550 = p.xarm_joint7_inertia_xx * mul_add(t202, t1098, mul_add(t318, t1097, t239 * t1096));
-    let t1551 = mul_add(t203, t1098, mul_add(t317, t1097, t238 * t1096));
-    let t1552 = mul_add(t204, t1098, mul_add(t314, t1097, t235 * t1096));
+    let t1550 = p.xarm_joint7_inertia_xx * mul_add(t202, t1098, mul_add(t865, t1097, t861 * t1096));
+    let t1551 = mul_add(t203, t1098, mul_add(t866, t1097, t862 * t1096));
+    let t1552 = mul_add(t204, t1098, mul_add(t867, t1097, t863 * t1096));
     let t1553 = mul_add(p.xarm_joint7_inertia_yz, t1552, p.xarm_joint7_inertia_yy * t1551);
     let t1554 = mul_add(p.xarm_joint7_inertia_zz, t1552, p.xarm_joint7_inertia_yz * t1551);
-    let t1555 = mul_add(t235, t1554, mul_add(t238, t1553, t239 * t1550));
-    let t1556 = mul_add(t314, t1554, mul_add(t317, t1553, t318 * t1550));
+    let t1555 = mul_add(t863, t1554, mul_add(t862, t1553, t861 * t1550));
+    let t1556 = mul_add(t867, t1554, mul_add(t866, t1553, t865 * t1550));
     let t1557 = mul_add(t204, t1554, mul_add(t203, t1553, t202 * t1550));
-    let t1558 = p.xarm_joint7_inertia_xx * mul_add(t202, t1101, mul_add(t318, t1100, t239 * t1099));
-    let t1559 = mul_add(t203, t1101, mul_add(t317, t1100, t238 * t1099));
-    let t1560 = mul_add(t204, t1101, mul_add(t314, t1100, t235 * t1099));
+    let t1558 = p.xarm_joint7_inertia_xx * mul_add(t202, t1101, mul_add(t865, t1100, t861 * t1099));
+    let t1559 = mul_add(t203, t1101, mul_add(t866, t1100, t862 * t1099));
+    let t1560 = mul_add(t204, t1101, mul_add(t867, t1100, t863 * t1099));
     let t1561 = mul_add(p.xarm_joint7_inertia_yz, t1560, p.xarm_joint7_inertia_yy * t1559);
     let t1562 = mul_add(p.xarm_joint7_inertia_zz, t1560, p.xarm_joint7_inertia_yz * t1559);
     let t1563 = t1267 - t1277;
@@ -11159,7 +11189,7 @@ pub fn centroidal_angular_momentum(
     let t1565 = t1269 - t1279;
     momentum_bias[0] = mul_add(t3, -t1287, mul_add(t10, t1288, t9 * t1286))
         + mul_add(t878, -t1284, t877 * t1285)
-        + mul_add(t10, t1300, mul_add(t279, t1299, t267 * t1298))
+        + mul_add(t10, t1300, mul_add(t668, t1299, t667 * t1298))
         + mul_add(t893, -t1296, t892 * t1297)
         + mul_add(
             p.ur5_shoulder_lift_joint_mass,
@@ -11167,23 +11197,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.ur5_shoulder_pan_joint_mass,
                 mul_add(t888, -t1303, t889 * t1302),
-                mul_add(t268, t1312, mul_add(t279, t1311, t270 * t1310)),
+                mul_add(t684, t1312, mul_add(t668, t1311, t683 * t1310)),
             )
                 + mul_add(t905, -t1308, t904 * t1309),
         )
         + (mul_add(
                 p.ur5_elbow_joint_mass,
                 mul_add(t1118, -t1327, t1119 * t1326),
-                mul_add(t271, t1324, mul_add(t279, t1323, t274 * t1322))
+                mul_add(t692, t1324, mul_add(t668, t1323, t691 * t1322))
                     + mul_add(t917, -t1320, t916 * t1321),
             )
-                + mul_add(t275, t1336, mul_add(t279, t1335, t278 * t1334)))
+                + mul_add(t704, t1336, mul_add(t668, t1335, t703 * t1334)))
         + (mul_add(
                 p.ur5_wrist_1_joint_mass,
                 mul_add(t925, -t1339, t926 * t1338),
                 mul_add(t929, -t1332, t928 * t1333),
             )
-                + mul_add(t275, t1348, mul_add(t288, t1347, t285 * t1346))
+                + mul_add(t704, t1348, mul_add(t714, t1347, t713 * t1346))
                 + mul_add(t941, -t1344, t940 * t1345))
         + mul_add(
             p.ur5_wrist_3_joint_mass,
@@ -11191,23 +11221,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.ur5_wrist_2_joint_mass,
                 mul_add(t937, -t1351, t938 * t1350),
-                mul_add(t286, t1360, mul_add(t1359, t290, t287 * t1358)),
+                mul_add(t724, t1360, mul_add(t1359, t716, t723 * t1358)),
             )
                 + mul_add(t953, -t1356, t952 * t1357),
         )
         + (mul_add(
                 p.jaco_j2s6s200_joint_1_mass,
                 mul_add(t1130, -t1375, t1131 * t1374),
-                mul_add(t240, t1372, mul_add(t243, t1371, t242 * t1370))
+                mul_add(t733, t1372, mul_add(t732, t1371, t731 * t1370))
                     + mul_add(t968, -t1368, t967 * t1369),
             )
-                + mul_add(t244, t1384, mul_add(t249, t1383, t246 * t1382)))
+                + mul_add(t744, t1384, mul_add(t742, t1383, t741 * t1382)))
         + (mul_add(
                 p.jaco_j2s6s200_joint_2_mass,
                 mul_add(t1142, -t1387, t1143 * t1386),
                 mul_add(t980, -t1380, t979 * t1381),
             )
-                + mul_add(t247, t1396, mul_add(t252, t1395, t251 * t1394))
+                + mul_add(t757, t1396, mul_add(t756, t1395, t755 * t1394))
                 + mul_add(t992, -t1392, t991 * t1393))
         + mul_add(
             p.jaco_j2s6s200_joint_4_mass,
@@ -11215,23 +11245,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.jaco_j2s6s200_joint_3_mass,
                 mul_add(t1154, -t1399, t1155 * t1398),
-                mul_add(t253, t1408, mul_add(t257, t1407, t256 * t1406)),
+                mul_add(t767, t1408, mul_add(t766, t1407, t765 * t1406)),
             )
                 + mul_add(t1004, -t1404, t1003 * t1405),
         )
         + (mul_add(
                 p.jaco_j2s6s200_joint_5_mass,
                 mul_add(t1178, -t1423, t1179 * t1422),
-                mul_add(t258, t1420, mul_add(t260, t1419, t262 * t1418))
+                mul_add(t782, t1420, mul_add(t780, t1419, t779 * t1418))
                     + mul_add(t1016, -t1416, t1015 * t1417),
             )
-                + mul_add(t263, t1438, mul_add(t265, t1437, t266 * t1436)))
+                + mul_add(t793, t1438, mul_add(t792, t1437, t791 * t1436)))
         + (mul_add(
                 p.jaco_j2s6s200_joint_6_mass,
                 mul_add(t1190, -t1441, t1191 * t1440),
                 mul_add(t1025, -t1431, t1024 * t1432),
             )
-                + mul_add(t10, t1456, mul_add(t212, t1455, t215 * t1454))
+                + mul_add(t10, t1456, mul_add(t804, t1455, t803 * t1454))
                 + mul_add(t1041, -t1449, t1040 * t1450))
         + mul_add(
             p.xarm_joint2_mass,
@@ -11239,23 +11269,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.xarm_joint1_mass,
                 mul_add(t1202, -t1459, t1203 * t1458),
-                mul_add(t213, t1474, mul_add(t216, t1473, t220 * t1472)),
+                mul_add(t812, t1474, mul_add(t810, t1473, t809 * t1472)),
             )
                 + mul_add(t1047, -t1467, t1046 * t1468),
         )
         + (mul_add(
                 p.xarm_joint3_mass,
                 mul_add(t1226, -t1495, t1227 * t1494),
-                mul_add(t218, t1492, mul_add(t221, t1491, t224 * t1490))
+                mul_add(t822, t1492, mul_add(t821, t1491, t819 * t1490))
                     + mul_add(t1059, -t1485, t1058 * t1486),
             )
-                + mul_add(t222, t1510, mul_add(t226, t1509, t229 * t1508)))
+                + mul_add(t833, t1510, mul_add(t832, t1509, t831 * t1508)))
         + (mul_add(
                 p.xarm_joint4_mass,
                 mul_add(t1238, -t1513, t1239 * t1512),
                 mul_add(t1071, -t1503, t1070 * t1504),
             )
-                + mul_add(t227, t1528, mul_add(t230, t1527, t233 * t1526))
+                + mul_add(t843, t1528, mul_add(t842, t1527, t841 * t1526))
                 + mul_add(t1083, -t1521, t1082 * t1522))
         + mul_add(
             p.xarm_joint6_mass,
@@ -11263,19 +11293,19 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.xarm_joint5_mass,
                 mul_add(t1250, -t1531, t1251 * t1530),
-                mul_add(t231, t1546, mul_add(t234, t1545, t237 * t1544)),
+                mul_add(t855, t1546, mul_add(t854, t1545, t853 * t1544)),
             )
                 + mul_add(t1089, -t1539, t1088 * t1540),
         )
         + mul_add(
             p.xarm_joint7_mass,
             mul_add(t1274, -t1565, t1275 * t1564),
-            mul_add(t235, t1562, mul_add(t238, t1561, t239 * t1558))
+            mul_add(t863, t1562, mul_add(t862, t1561, t861 * t1558))
                 + mul_add(t1098, -t1556, t1097 * t1557),
         );
     momentum_bias[1] = mul_add(t12, t1288, mul_add(t2, t1287, t11 * t1286))
         + mul_add(t876, -t1285, t878 * t1283)
-        + mul_add(t12, t1300, mul_add(t358, t1299, t346 * t1298))
+        + mul_add(t12, t1300, mul_add(t675, t1299, t674 * t1298))
         + mul_add(t891, -t1297, t893 * t1295)
         + mul_add(
             p.ur5_shoulder_lift_joint_mass,
@@ -11283,23 +11313,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.ur5_shoulder_pan_joint_mass,
                 mul_add(t889, -t1301, t887 * t1303),
-                mul_add(t347, t1312, mul_add(t358, t1311, t349 * t1310)),
+                mul_add(t687, t1312, mul_add(t675, t1311, t686 * t1310)),
             )
                 + mul_add(t903, -t1309, t905 * t1307),
         )
         + (mul_add(
                 p.ur5_elbow_joint_mass,
                 mul_add(t1119, -t1325, t1117 * t1327),
-                mul_add(t350, t1324, mul_add(t358, t1323, t353 * t1322))
+                mul_add(t696, t1324, mul_add(t675, t1323, t695 * t1322))
                     + mul_add(t915, -t1321, t917 * t1319),
             )
-                + mul_add(t354, t1336, mul_add(t358, t1335, t357 * t1334)))
+                + mul_add(t708, t1336, mul_add(t675, t1335, t707 * t1334)))
         + (mul_add(
                 p.ur5_wrist_1_joint_mass,
                 mul_add(t926, -t1337, t924 * t1339),
                 mul_add(t927, -t1333, t929 * t1331),
             )
-                + mul_add(t354, t1348, mul_add(t367, t1347, t364 * t1346))
+                + mul_add(t708, t1348, mul_add(t718, t1347, t717 * t1346))
                 + mul_add(t939, -t1345, t941 * t1343))
         + mul_add(
             p.ur5_wrist_3_joint_mass,
@@ -11307,23 +11337,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.ur5_wrist_2_joint_mass,
                 mul_add(t938, -t1349, t936 * t1351),
-                mul_add(t365, t1360, mul_add(t1359, t369, t366 * t1358)),
+                mul_add(t726, t1360, mul_add(t1359, t720, t725 * t1358)),
             )
                 + mul_add(t951, -t1357, t953 * t1355),
         )
         + (mul_add(
                 p.jaco_j2s6s200_joint_1_mass,
                 mul_add(t1131, -t1373, t1129 * t1375),
-                mul_add(t319, t1372, mul_add(t322, t1371, t321 * t1370))
+                mul_add(t737, t1372, mul_add(t736, t1371, t735 * t1370))
                     + mul_add(t966, -t1369, t968 * t1367),
             )
-                + mul_add(t323, t1384, mul_add(t328, t1383, t325 * t1382)))
+                + mul_add(t749, t1384, mul_add(t747, t1383, t746 * t1382)))
         + (mul_add(
                 p.jaco_j2s6s200_joint_2_mass,
                 mul_add(t1143, -t1385, t1141 * t1387),
                 mul_add(t978, -t1381, t980 * t1379),
             )
-                + mul_add(t326, t1396, mul_add(t331, t1395, t330 * t1394))
+                + mul_add(t761, t1396, mul_add(t760, t1395, t759 * t1394))
                 + mul_add(t990, -t1393, t992 * t1391))
         + mul_add(
             p.jaco_j2s6s200_joint_4_mass,
@@ -11331,23 +11361,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.jaco_j2s6s200_joint_3_mass,
                 mul_add(t1155, -t1397, t1153 * t1399),
-                mul_add(t332, t1408, mul_add(t336, t1407, t335 * t1406)),
+                mul_add(t772, t1408, mul_add(t771, t1407, t770 * t1406)),
             )
                 + mul_add(t1002, -t1405, t1004 * t1403),
         )
         + (mul_add(
                 p.jaco_j2s6s200_joint_5_mass,
                 mul_add(t1179, -t1421, t1177 * t1423),
-                mul_add(t337, t1420, mul_add(t339, t1419, t341 * t1418))
+                mul_add(t787, t1420, mul_add(t785, t1419, t784 * t1418))
                     + mul_add(t1014, -t1417, t1016 * t1415),
             )
-                + mul_add(t342, t1438, mul_add(t344, t1437, t345 * t1436)))
+                + mul_add(t797, t1438, mul_add(t796, t1437, t795 * t1436)))
         + (mul_add(
                 p.jaco_j2s6s200_joint_6_mass,
                 mul_add(t1191, -t1439, t1189 * t1441),
                 mul_add(t1023, -t1432, t1025 * t1430),
             )
-                + mul_add(t12, t1456, mul_add(t291, t1455, t294 * t1454))
+                + mul_add(t12, t1456, mul_add(t806, t1455, t805 * t1454))
                 + mul_add(t1039, -t1450, t1041 * t1448))
         + mul_add(
             p.xarm_joint2_mass,
@@ -11355,23 +11385,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.xarm_joint1_mass,
                 mul_add(t1203, -t1457, t1201 * t1459),
-                mul_add(t292, t1474, mul_add(t295, t1473, t299 * t1472)),
+                mul_add(t817, t1474, mul_add(t815, t1473, t814 * t1472)),
             )
                 + mul_add(t1045, -t1468, t1047 * t1466),
         )
         + (mul_add(
                 p.xarm_joint3_mass,
                 mul_add(t1227, -t1493, t1225 * t1495),
-                mul_add(t297, t1492, mul_add(t300, t1491, t303 * t1490))
+                mul_add(t827, t1492, mul_add(t826, t1491, t824 * t1490))
                     + mul_add(t1057, -t1486, t1059 * t1484),
             )
-                + mul_add(t301, t1510, mul_add(t305, t1509, t308 * t1508)))
+                + mul_add(t837, t1510, mul_add(t836, t1509, t835 * t1508)))
         + (mul_add(
                 p.xarm_joint4_mass,
                 mul_add(t1239, -t1511, t1237 * t1513),
                 mul_add(t1069, -t1504, t1071 * t1502),
             )
-                + mul_add(t306, t1528, mul_add(t309, t1527, t312 * t1526))
+                + mul_add(t847, t1528, mul_add(t846, t1527, t845 * t1526))
                 + mul_add(t1081, -t1522, t1083 * t1520))
         + mul_add(
             p.xarm_joint6_mass,
@@ -11379,296 +11409,296 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.xarm_joint5_mass,
                 mul_add(t1251, -t1529, t1249 * t1531),
-                mul_add(t310, t1546, mul_add(t313, t1545, t316 * t1544)),
+                mul_add(t859, t1546, mul_add(t858, t1545, t857 * t1544)),
             )
                 + mul_add(t1087, -t1540, t1089 * t1538),
         )
         + mul_add(
             p.xarm_joint7_mass,
             mul_add(t1275, -t1563, t1273 * t1565),
-            mul_add(t314, t1562, mul_add(t317, t1561, t318 * t1558))
+            mul_add(t867, t1562, mul_add(t866, t1561, t865 * t1558))
                 + mul_add(t1096, -t1557, t1098 * t1555),
         );
-    let t1566 = t796 * t3;
-    let t1567 = t796 * t2;
+    let t1566 = t638 * t3;
+    let t1567 = t638 * t2;
     let t1568 = mul_add(
         s_yaw,
-        -(mul_add(t799, t5, t819) - t1566),
-        c_yaw * mul_add(t799, -t4, t821 + t1567),
+        -(mul_add(t641, t5, t661) - t1566),
+        c_yaw * mul_add(t641, -t4, t663 + t1567),
     );
-    momentum_jacobian[0][4] = mul_add(t802, -t3, mul_add(t807, t5, c_yaw * t806))
-        + mul_add(t1291, t812, t1290 * t1568);
-    momentum_jacobian[1][4] = mul_add(t807, -t4, mul_add(t802, t2, s_yaw * t806))
-        + mul_add(t1289, -t1568, t1291 * t813);
-    let t1569 = mul_add(t10, t797, mul_add(t9, t795, -t1566));
-    let t1570 = mul_add(t12, t797, mul_add(t11, t795, t1567));
-    let t1571 = mul_add(t795, -t8, mul_add(t797, t7, t810));
+    momentum_jacobian[0][4] = mul_add(t644, -t3, mul_add(t649, t5, c_yaw * t648))
+        + mul_add(t1291, t654, t1290 * t1568);
+    momentum_jacobian[1][4] = mul_add(t649, -t4, mul_add(t644, t2, s_yaw * t648))
+        + mul_add(t1289, -t1568, t1291 * t655);
+    let t1569 = mul_add(t10, t639, mul_add(t9, t637, -t1566));
+    let t1570 = mul_add(t12, t639, mul_add(t11, t637, t1567));
+    let t1571 = mul_add(t637, -t8, mul_add(t639, t7, t652));
     let t1572 = mul_add(s_roll, -t1570, t1571 * t2);
     let t1573 = mul_add(t1571, t3, s_roll * t1569);
-    momentum_jacobian[2][5] = mul_add(t790, -t8, mul_add(t793, t7, t817))
+    momentum_jacobian[2][5] = mul_add(t632, -t8, mul_add(t635, t7, t659))
         + mul_add(t1290, -t1572, t1289 * t1573);
     let t1574 = mul_add(t1570, -t3, -t1569 * t2);
-    momentum_jacobian[0][5] = mul_add(t792, -t3, mul_add(t10, t793, t9 * t790))
+    momentum_jacobian[0][5] = mul_add(t634, -t3, mul_add(t10, t635, t9 * t632))
         + mul_add(t1291, -t1573, t1290 * t1574);
-    momentum_jacobian[1][5] = mul_add(t12, t793, mul_add(t792, t2, t11 * t790))
+    momentum_jacobian[1][5] = mul_add(t12, t635, mul_add(t634, t2, t11 * t632))
         + mul_add(t1289, -t1574, t1291 * t1572);
-    let t1575 = mul_add(t10, t761, mul_add(t279, t769, t267 * t760));
-    let t1576 = mul_add(t12, t761, mul_add(t358, t769, t346 * t760));
-    let t1577 = mul_add(t761, t7, mul_add(t21, t769, t20 * t760));
+    let t1575 = mul_add(t10, t603, mul_add(t611, t668, t602 * t667));
+    let t1576 = mul_add(t12, t603, mul_add(t611, t675, t602 * t674));
+    let t1577 = mul_add(t603, t7, mul_add(t21, t611, t20 * t602));
     let t1578 = mul_add(t1576, -t7, t12 * t1577);
     let t1579 = mul_add(t10, -t1577, t1575 * t7);
-    momentum_jacobian[2][6] = mul_add(t772, t7, mul_add(t21, t768, t20 * t765))
+    momentum_jacobian[2][6] = mul_add(t614, t7, mul_add(t21, t610, t20 * t607))
         + mul_add(t1302, -t1578, t1301 * t1579);
     let t1580 = mul_add(t12, -t1575, t10 * t1576);
-    momentum_jacobian[0][6] = mul_add(t10, t772, mul_add(t279, t768, t267 * t765))
+    momentum_jacobian[0][6] = mul_add(t10, t614, mul_add(t610, t668, t607 * t667))
         + mul_add(t1303, -t1579, t1302 * t1580);
-    momentum_jacobian[1][6] = mul_add(t12, t772, mul_add(t358, t768, t346 * t765))
+    momentum_jacobian[1][6] = mul_add(t12, t614, mul_add(t610, t675, t607 * t674))
         + mul_add(t1301, -t1580, t1303 * t1578);
-    let t1581 = mul_add(t268, t759, mul_add(t279, t753, t270 * t741));
-    let t1582 = mul_add(t347, t759, mul_add(t358, t753, t349 * t741));
-    let t1583 = mul_add(t30, t759, mul_add(t21, t753, t29 * t741));
-    let t1584 = t827 - t1277;
-    let t1585 = t828 - t1278;
+    let t1581 = mul_add(t601, t684, mul_add(t595, t668, t583 * t683));
+    let t1582 = mul_add(t601, t687, mul_add(t595, t675, t583 * t686));
+    let t1583 = mul_add(t30, t601, mul_add(t21, t595, t29 * t583));
+    let t1584 = t689 - t1277;
+    let t1585 = t690 - t1278;
     let t1586 = t31 - t1279;
-    let t1587 = mul_add(t21, -t1582, t358 * t1583);
-    let t1588 = mul_add(t279, -t1583, t21 * t1581);
-    momentum_jacobian[2][7] = mul_add(t30, t752, mul_add(t21, t755, t29 * t750))
+    let t1587 = mul_add(t21, -t1582, t675 * t1583);
+    let t1588 = mul_add(t668, -t1583, t21 * t1581);
+    momentum_jacobian[2][7] = mul_add(t30, t594, mul_add(t21, t597, t29 * t592))
         + mul_add(t1585, -t1587, t1584 * t1588);
-    let t1589 = mul_add(t358, -t1581, t279 * t1582);
-    momentum_jacobian[0][7] = mul_add(t268, t752, mul_add(t279, t755, t270 * t750))
+    let t1589 = mul_add(t675, -t1581, t668 * t1582);
+    momentum_jacobian[0][7] = mul_add(t594, t684, mul_add(t597, t668, t592 * t683))
         + mul_add(t1586, -t1588, t1585 * t1589);
-    momentum_jacobian[1][7] = mul_add(t347, t752, mul_add(t358, t755, t349 * t750))
+    momentum_jacobian[1][7] = mul_add(t594, t687, mul_add(t597, t675, t592 * t686))
         + mul_add(t1584, -t1589, t1586 * t1587);
-    let t1590 = t279 * t718;
-    let t1591 = mul_add(t271, t740, mul_add(t274, t727, t1590));
-    let t1592 = t358 * t718;
-    let t1593 = mul_add(t350, t740, mul_add(t353, t727, t1592));
-    let t1594 = t21 * t718;
-    let t1595 = mul_add(t37, t740, mul_add(t36, t727, t1594));
-    let t1596 = t831 - t1277;
-    let t1597 = t832 - t1278;
+    let t1590 = t668 * t559;
+    let t1591 = mul_add(t582, t692, mul_add(t568, t691, t1590));
+    let t1592 = t675 * t559;
+    let t1593 = mul_add(t582, t696, mul_add(t568, t695, t1592));
+    let t1594 = t21 * t559;
+    let t1595 = mul_add(t37, t582, mul_add(t36, t568, t1594));
+    let t1596 = t701 - t1277;
+    let t1597 = t702 - t1278;
     let t1598 = t39 - t1279;
-    let t1599 = mul_add(t21, -t1593, t358 * t1595);
-    let t1600 = mul_add(t279, -t1595, t21 * t1591);
-    momentum_jacobian[2][8] = mul_add(t37, t734, mul_add(t21, t736, t36 * t730))
+    let t1599 = mul_add(t21, -t1593, t675 * t1595);
+    let t1600 = mul_add(t668, -t1595, t21 * t1591);
+    momentum_jacobian[2][8] = mul_add(t37, t576, mul_add(t21, t578, t36 * t571))
         + mul_add(t1597, -t1599, t1596 * t1600);
-    let t1601 = mul_add(t358, -t1591, t279 * t1593);
-    momentum_jacobian[0][8] = mul_add(t271, t734, mul_add(t279, t736, t274 * t730))
+    let t1601 = mul_add(t675, -t1591, t668 * t1593);
+    momentum_jacobian[0][8] = mul_add(t576, t692, mul_add(t578, t668, t571 * t691))
         + mul_add(t1598, -t1600, t1597 * t1601);
-    momentum_jacobian[1][8] = mul_add(t350, t734, mul_add(t358, t736, t353 * t730))
+    momentum_jacobian[1][8] = mul_add(t576, t696, mul_add(t578, t675, t571 * t695))
         + mul_add(t1596, -t1601, t1598 * t1599);
-    let t1602 = t275 * t66;
+    let t1602 = t704 * t66;
     let t1603 = t1590 + t1602;
-    let t1604 = t354 * t66;
+    let t1604 = t708 * t66;
     let t1605 = t1592 + t1604;
     let t1606 = t48 * t66;
     let t1607 = t1594 + t1606;
-    let t1608 = mul_add(t21, -t1605, t358 * t1607);
-    let t1609 = mul_add(t279, -t1607, t21 * t1603);
-    momentum_jacobian[2][9] = mul_add(t48, t721, mul_add(t21, t723, t47 * t719))
+    let t1608 = mul_add(t21, -t1605, t675 * t1607);
+    let t1609 = mul_add(t668, -t1607, t21 * t1603);
+    momentum_jacobian[2][9] = mul_add(t48, t562, mul_add(t21, t564, t47 * t560))
         + mul_add(t1338, -t1608, t1337 * t1609);
-    let t1610 = mul_add(t358, -t1603, t279 * t1605);
-    momentum_jacobian[0][9] = mul_add(t275, t721, mul_add(t279, t723, t278 * t719))
+    let t1610 = mul_add(t675, -t1603, t668 * t1605);
+    momentum_jacobian[0][9] = mul_add(t562, t704, mul_add(t564, t668, t560 * t703))
         + mul_add(t1339, -t1609, t1338 * t1610);
-    momentum_jacobian[1][9] = mul_add(t354, t721, mul_add(t358, t723, t357 * t719))
+    momentum_jacobian[1][9] = mul_add(t562, t708, mul_add(t564, t675, t560 * t707))
         + mul_add(t1337, -t1610, t1339 * t1608);
-    let t1611 = mul_add(t48, -t1604, t354 * t1606);
-    let t1612 = mul_add(t275, -t1606, t48 * t1602);
-    momentum_jacobian[2][10] = mul_add(t48, t716, t55 * t373)
+    let t1611 = mul_add(t48, -t1604, t708 * t1606);
+    let t1612 = mul_add(t704, -t1606, t48 * t1602);
+    momentum_jacobian[2][10] = mul_add(t48, t557, t55 * t552)
         + mul_add(t1350, -t1611, t1349 * t1612);
-    let t1613 = mul_add(t354, -t1602, t275 * t1604);
-    momentum_jacobian[0][10] = mul_add(t275, t716, t285 * t373)
+    let t1613 = mul_add(t708, -t1602, t704 * t1604);
+    momentum_jacobian[0][10] = mul_add(t557, t704, t552 * t713)
         + mul_add(t1351, -t1612, t1350 * t1613);
-    momentum_jacobian[1][10] = mul_add(t354, t716, t364 * t373)
+    momentum_jacobian[1][10] = mul_add(t557, t708, t552 * t717)
         + mul_add(t1349, -t1613, t1351 * t1611);
-    let t1614 = mul_add(t240, t696, mul_add(t243, t695, t242 * t673));
-    let t1615 = mul_add(t319, t696, mul_add(t322, t695, t321 * t673));
-    let t1616 = mul_add(t78, t696, mul_add(t77, t695, t76 * t673));
-    let t1617 = t841 - t1277;
-    let t1618 = t842 - t1278;
+    let t1614 = mul_add(t535, t733, mul_add(t534, t732, t512 * t731));
+    let t1615 = mul_add(t535, t737, mul_add(t534, t736, t512 * t735));
+    let t1616 = mul_add(t78, t535, mul_add(t77, t534, t76 * t512));
+    let t1617 = t739 - t1277;
+    let t1618 = t740 - t1278;
     let t1619 = t81 - t1279;
-    let t1620 = mul_add(t78, -t1615, t319 * t1616);
-    let t1621 = mul_add(t240, -t1616, t78 * t1614);
-    momentum_jacobian[2][12] = mul_add(t78, t690, mul_add(t77, t689, t76 * t686))
+    let t1620 = mul_add(t78, -t1615, t737 * t1616);
+    let t1621 = mul_add(t733, -t1616, t78 * t1614);
+    momentum_jacobian[2][12] = mul_add(t78, t529, mul_add(t77, t528, t76 * t525))
         + mul_add(t1618, -t1620, t1617 * t1621);
-    let t1622 = mul_add(t319, -t1614, t240 * t1615);
-    momentum_jacobian[0][12] = mul_add(t240, t690, mul_add(t243, t689, t242 * t686))
+    let t1622 = mul_add(t737, -t1614, t733 * t1615);
+    momentum_jacobian[0][12] = mul_add(t529, t733, mul_add(t528, t732, t525 * t731))
         + mul_add(t1619, -t1621, t1618 * t1622);
-    momentum_jacobian[1][12] = mul_add(t319, t690, mul_add(t322, t689, t321 * t686))
+    momentum_jacobian[1][12] = mul_add(t529, t737, mul_add(t528, t736, t525 * t735))
         + mul_add(t1617, -t1622, t1619 * t1620);
-    let t1623 = mul_add(t244, t672, mul_add(t249, t671, t246 * t646));
-    let t1624 = mul_add(t323, t672, mul_add(t328, t671, t325 * t646));
-    let t1625 = mul_add(t91, t672, mul_add(t90, t671, t89 * t646));
-    let t1626 = t845 - t1277;
-    let t1627 = t846 - t1278;
+    let t1623 = mul_add(t511, t744, mul_add(t510, t742, t485 * t741));
+    let t1624 = mul_add(t511, t749, mul_add(t510, t747, t485 * t746));
+    let t1625 = mul_add(t91, t511, mul_add(t90, t510, t89 * t485));
+    let t1626 = t753 - t1277;
+    let t1627 = t754 - t1278;
     let t1628 = t94 - t1279;
-    let t1629 = mul_add(t91, -t1624, t323 * t1625);
-    let t1630 = mul_add(t244, -t1625, t91 * t1623);
-    momentum_jacobian[2][13] = mul_add(t91, t668, mul_add(t90, t667, t89 * t662))
+    let t1629 = mul_add(t91, -t1624, t749 * t1625);
+    let t1630 = mul_add(t744, -t1625, t91 * t1623);
+    momentum_jacobian[2][13] = mul_add(t91, t507, mul_add(t90, t506, t89 * t501))
         + mul_add(t1627, -t1629, t1626 * t1630);
-    let t1631 = mul_add(t323, -t1623, t244 * t1624);
-    momentum_jacobian[0][13] = mul_add(t244, t668, mul_add(t249, t667, t246 * t662))
+    let t1631 = mul_add(t749, -t1623, t744 * t1624);
+    momentum_jacobian[0][13] = mul_add(t507, t744, mul_add(t506, t742, t501 * t741))
         + mul_add(t1628, -t1630, t1627 * t1631);
-    momentum_jacobian[1][13] = mul_add(t323, t668, mul_add(t328, t667, t325 * t662))
+    momentum_jacobian[1][13] = mul_add(t507, t749, mul_add(t506, t747, t501 * t746))
         + mul_add(t1626, -t1631, t1628 * t1629);
-    let t1632 = mul_add(t247, t643, mul_add(t252, t642, t251 * t622));
-    let t1633 = mul_add(t326, t643, mul_add(t331, t642, t330 * t622));
-    let t1634 = mul_add(t100, t643, mul_add(t99, t642, t98 * t622));
-    let t1635 = t847 - t1277;
-    let t1636 = t848 - t1278;
+    let t1632 = mul_add(t482, t757, mul_add(t481, t756, t461 * t755));
+    let t1633 = mul_add(t482, t761, mul_add(t481, t760, t461 * t759));
+    let t1634 = mul_add(t100, t482, mul_add(t99, t481, t98 * t461));
+    let t1635 = t763 - t1277;
+    let t1636 = t764 - t1278;
     let t1637 = t102 - t1279;
-    let t1638 = mul_add(t100, -t1633, t326 * t1634);
-    let t1639 = mul_add(t247, -t1634, t100 * t1632);
-    momentum_jacobian[2][14] = mul_add(t100, t639, mul_add(t99, t638, t98 * t635))
+    let t1638 = mul_add(t100, -t1633, t761 * t1634);
+    let t1639 = mul_add(t757, -t1634, t100 * t1632);
+    momentum_jacobian[2][14] = mul_add(t100, t478, mul_add(t99, t477, t98 * t474))
         + mul_add(t1636, -t1638, t1635 * t1639);
-    let t1640 = mul_add(t326, -t1632, t247 * t1633);
-    momentum_jacobian[0][14] = mul_add(t247, t639, mul_add(t252, t638, t251 * t635))
+    let t1640 = mul_add(t761, -t1632, t757 * t1633);
+    momentum_jacobian[0][14] = mul_add(t478, t757, mul_add(t477, t756, t474 * t755))
         + mul_add(t1637, -t1639, t1636 * t1640);
-    momentum_jacobian[1][14] = mul_add(t326, t639, mul_add(t331, t638, t330 * t635))
+    momentum_jacobian[1][14] = mul_add(t478, t761, mul_add(t477, t760, t474 * t759))
         + mul_add(t1635, -t1640, t1637 * t1638);
-    let t1641 = mul_add(t253, t621, mul_add(t257, t620, t256 * t602));
-    let t1642 = mul_add(t332, t621, mul_add(t336, t620, t335 * t602));
-    let t1643 = mul_add(t112, t621, mul_add(t111, t620, t110 * t602));
-    let t1644 = t851 - t1277;
-    let t1645 = t852 - t1278;
+    let t1641 = mul_add(t460, t767, mul_add(t459, t766, t441 * t765));
+    let t1642 = mul_add(t460, t772, mul_add(t459, t771, t441 * t770));
+    let t1643 = mul_add(t112, t460, mul_add(t111, t459, t110 * t441));
+    let t1644 = t777 - t1277;
+    let t1645 = t778 - t1278;
     let t1646 = t115 - t1279;
-    let t1647 = mul_add(t112, -t1642, t332 * t1643);
-    let t1648 = mul_add(t253, -t1643, t112 * t1641);
-    momentum_jacobian[2][15] = mul_add(t112, t617, mul_add(t111, t616, t110 * t613))
+    let t1647 = mul_add(t112, -t1642, t772 * t1643);
+    let t1648 = mul_add(t767, -t1643, t112 * t1641);
+    momentum_jacobian[2][15] = mul_add(t112, t456, mul_add(t111, t455, t110 * t452))
         + mul_add(t1645, -t1647, t1644 * t1648);
-    let t1649 = mul_add(t332, -t1641, t253 * t1642);
-    momentum_jacobian[0][15] = mul_add(t253, t617, mul_add(t257, t616, t256 * t613))
+    let t1649 = mul_add(t772, -t1641, t767 * t1642);
+    momentum_jacobian[0][15] = mul_add(t456, t767, mul_add(t455, t766, t452 * t765))
         + mul_add(t1646, -t1648, t1645 * t1649);
-    momentum_jacobian[1][15] = mul_add(t332, t617, mul_add(t336, t616, t335 * t613))
+    momentum_jacobian[1][15] = mul_add(t456, t772, mul_add(t455, t771, t452 * t770))
         + mul_add(t1644, -t1649, t1646 * t1647);
-    let t1650 = mul_add(t258, t601, mul_add(t260, t600, t262 * t582));
-    let t1651 = mul_add(t337, t601, mul_add(t339, t600, t341 * t582));
-    let t1652 = mul_add(t125, t601, mul_add(t124, t600, t123 * t582));
-    let t1653 = t853 - t1277;
-    let t1654 = t854 - t1278;
+    let t1650 = mul_add(t440, t782, mul_add(t439, t780, t421 * t779));
+    let t1651 = mul_add(t440, t787, mul_add(t439, t785, t421 * t784));
+    let t1652 = mul_add(t125, t440, mul_add(t124, t439, t123 * t421));
+    let t1653 = t789 - t1277;
+    let t1654 = t790 - t1278;
     let t1655 = t127 - t1279;
-    let t1656 = mul_add(t125, -t1651, t337 * t1652);
-    let t1657 = mul_add(t258, -t1652, t125 * t1650);
-    momentum_jacobian[2][16] = mul_add(t125, t597, mul_add(t124, t596, t123 * t591))
+    let t1656 = mul_add(t125, -t1651, t787 * t1652);
+    let t1657 = mul_add(t782, -t1652, t125 * t1650);
+    momentum_jacobian[2][16] = mul_add(t125, t436, mul_add(t124, t435, t123 * t430))
         + mul_add(t1654, -t1656, t1653 * t1657);
-    let t1658 = mul_add(t337, -t1650, t258 * t1651);
-    momentum_jacobian[0][16] = mul_add(t258, t597, mul_add(t260, t596, t262 * t591))
+    let t1658 = mul_add(t787, -t1650, t782 * t1651);
+    momentum_jacobian[0][16] = mul_add(t436, t782, mul_add(t435, t780, t430 * t779))
         + mul_add(t1655, -t1657, t1654 * t1658);
-    momentum_jacobian[1][16] = mul_add(t337, t597, mul_add(t339, t596, t341 * t591))
+    momentum_jacobian[1][16] = mul_add(t436, t787, mul_add(t435, t785, t430 * t784))
         + mul_add(t1653, -t1658, t1655 * t1656);
-    let t1659 = mul_add(t263, t144, mul_add(t265, t143, t266 * t142));
-    let t1660 = mul_add(t342, t144, mul_add(t344, t143, t345 * t142));
+    let t1659 = mul_add(t793, t144, mul_add(t792, t143, t791 * t142));
+    let t1660 = mul_add(t797, t144, mul_add(t796, t143, t795 * t142));
     let t1661 = mul_add(t137, t144, mul_add(t136, t143, t135 * t142));
-    let t1662 = t855 - t1277;
-    let t1663 = t856 - t1278;
+    let t1662 = t799 - t1277;
+    let t1663 = t800 - t1278;
     let t1664 = t139 - t1279;
-    let t1665 = mul_add(t137, -t1660, t342 * t1661);
-    let t1666 = mul_add(t263, -t1661, t137 * t1659);
-    momentum_jacobian[2][17] = mul_add(t137, t393, mul_add(t136, t376, t135 * t377))
+    let t1665 = mul_add(t137, -t1660, t797 * t1661);
+    let t1666 = mul_add(t793, -t1661, t137 * t1659);
+    momentum_jacobian[2][17] = mul_add(t137, t226, mul_add(t136, t225, t135 * t223))
         + mul_add(t1663, -t1665, t1662 * t1666);
-    let t1667 = mul_add(t342, -t1659, t263 * t1660);
-    momentum_jacobian[0][17] = mul_add(t263, t393, mul_add(t265, t376, t266 * t377))
+    let t1667 = mul_add(t797, -t1659, t793 * t1660);
+    momentum_jacobian[0][17] = mul_add(t226, t793, mul_add(t225, t792, t223 * t791))
         + mul_add(t1664, -t1666, t1663 * t1667);
-    momentum_jacobian[1][17] = mul_add(t342, t393, mul_add(t344, t376, t345 * t377))
+    momentum_jacobian[1][17] = mul_add(t226, t797, mul_add(t225, t796, t223 * t795))
         + mul_add(t1662, -t1667, t1664 * t1665);
-    let t1668 = mul_add(t10, t570, mul_add(t212, t569, t215 * t568));
-    let t1669 = mul_add(t12, t570, mul_add(t291, t569, t294 * t568));
-    let t1670 = mul_add(t570, t7, mul_add(t152, t569, t151 * t568));
-    let t1671 = t859 - t1277;
-    let t1672 = t860 - t1278;
+    let t1668 = mul_add(t10, t409, mul_add(t408, t804, t407 * t803));
+    let t1669 = mul_add(t12, t409, mul_add(t408, t806, t407 * t805));
+    let t1670 = mul_add(t409, t7, mul_add(t152, t408, t151 * t407));
+    let t1671 = t807 - t1277;
+    let t1672 = t808 - t1278;
     let t1673 = t154 - t1279;
     let t1674 = mul_add(t1669, -t7, t12 * t1670);
     let t1675 = mul_add(t10, -t1670, t1668 * t7);
-    momentum_jacobian[2][18] = mul_add(t564, t7, mul_add(t152, t563, t151 * t561))
+    momentum_jacobian[2][18] = mul_add(t403, t7, mul_add(t152, t402, t151 * t400))
         + mul_add(t1672, -t1674, t1671 * t1675);
     let t1676 = mul_add(t12, -t1668, t10 * t1669);
-    momentum_jacobian[0][18] = mul_add(t10, t564, mul_add(t212, t563, t215 * t561))
+    momentum_jacobian[0][18] = mul_add(t10, t403, mul_add(t402, t804, t400 * t803))
         + mul_add(t1673, -t1675, t1672 * t1676);
-    momentum_jacobian[1][18] = mul_add(t12, t564, mul_add(t291, t563, t294 * t561))
+    momentum_jacobian[1][18] = mul_add(t12, t403, mul_add(t402, t806, t400 * t805))
         + mul_add(t1671, -t1676, t1673 * t1674);
-    let t1677 = mul_add(t213, t548, mul_add(t216, t546, t220 * t544));
-    let t1678 = mul_add(t292, t548, mul_add(t295, t546, t299 * t544));
-    let t1679 = mul_add(t160, t548, mul_add(t159, t546, t158 * t544));
-    let t1680 = mul_add(t160, -t1678, t292 * t1679);
-    let t1681 = mul_add(t213, -t1679, t160 * t1677);
-    momentum_jacobian[2][19] = mul_add(t160, t543, mul_add(t159, t541, t158 * t537))
+    let t1677 = mul_add(t387, t812, mul_add(t385, t810, t383 * t809));
+    let t1678 = mul_add(t387, t817, mul_add(t385, t815, t383 * t814));
+    let t1679 = mul_add(t160, t387, mul_add(t159, t385, t158 * t383));
+    let t1680 = mul_add(t160, -t1678, t817 * t1679);
+    let t1681 = mul_add(t812, -t1679, t160 * t1677);
+    momentum_jacobian[2][19] = mul_add(t160, t382, mul_add(t159, t380, t158 * t376))
         + mul_add(t1672, -t1680, t1671 * t1681);
-    let t1682 = mul_add(t292, -t1677, t213 * t1678);
-    momentum_jacobian[0][19] = mul_add(t213, t543, mul_add(t216, t541, t220 * t537))
+    let t1682 = mul_add(t817, -t1677, t812 * t1678);
+    momentum_jacobian[0][19] = mul_add(t382, t812, mul_add(t380, t810, t376 * t809))
         + mul_add(t1673, -t1681, t1672 * t1682);
-    momentum_jacobian[1][19] = mul_add(t292, t543, mul_add(t295, t541, t299 * t537))
+    momentum_jacobian[1][19] = mul_add(t382, t817, mul_add(t380, t815, t376 * t814))
         + mul_add(t1671, -t1682, t1673 * t1680);
-    let t1683 = mul_add(t218, t519, mul_add(t221, t517, t224 * t515));
-    let t1684 = mul_add(t297, t519, mul_add(t300, t517, t303 * t515));
-    let t1685 = mul_add(t168, t519, mul_add(t167, t517, t166 * t515));
-    let t1686 = t861 - t1277;
-    let t1687 = t862 - t1278;
+    let t1683 = mul_add(t358, t822, mul_add(t356, t821, t354 * t819));
+    let t1684 = mul_add(t358, t827, mul_add(t356, t826, t354 * t824));
+    let t1685 = mul_add(t168, t358, mul_add(t167, t356, t166 * t354));
+    let t1686 = t829 - t1277;
+    let t1687 = t830 - t1278;
     let t1688 = t170 - t1279;
-    let t1689 = mul_add(t168, -t1684, t297 * t1685);
-    let t1690 = mul_add(t218, -t1685, t168 * t1683);
-    momentum_jacobian[2][20] = mul_add(t168, t512, mul_add(t167, t510, t166 * t506))
+    let t1689 = mul_add(t168, -t1684, t827 * t1685);
+    let t1690 = mul_add(t822, -t1685, t168 * t1683);
+    momentum_jacobian[2][20] = mul_add(t168, t351, mul_add(t167, t349, t166 * t345))
         + mul_add(t1687, -t1689, t1686 * t1690);
-    let t1691 = mul_add(t297, -t1683, t218 * t1684);
-    momentum_jacobian[0][20] = mul_add(t218, t512, mul_add(t221, t510, t224 * t506))
+    let t1691 = mul_add(t827, -t1683, t822 * t1684);
+    momentum_jacobian[0][20] = mul_add(t351, t822, mul_add(t349, t821, t345 * t819))
         + mul_add(t1688, -t1690, t1687 * t1691);
-    momentum_jacobian[1][20] = mul_add(t297, t512, mul_add(t300, t510, t303 * t506))
+    momentum_jacobian[1][20] = mul_add(t351, t827, mul_add(t349, t826, t345 * t824))
         + mul_add(t1686, -t1691, t1688 * t1689);
-    let t1692 = mul_add(t222, t488, mul_add(t226, t486, t229 * t484));
-    let t1693 = mul_add(t301, t488, mul_add(t305, t486, t308 * t484));
-    let t1694 = mul_add(t177, t488, mul_add(t176, t486, t175 * t484));
-    let t1695 = t863 - t1277;
-    let t1696 = t864 - t1278;
+    let t1692 = mul_add(t327, t833, mul_add(t325, t832, t323 * t831));
+    let t1693 = mul_add(t327, t837, mul_add(t325, t836, t323 * t835));
+    let t1694 = mul_add(t177, t327, mul_add(t176, t325, t175 * t323));
+    let t1695 = t839 - t1277;
+    let t1696 = t840 - t1278;
     let t1697 = t179 - t1279;
-    let t1698 = mul_add(t177, -t1693, t301 * t1694);
-    let t1699 = mul_add(t222, -t1694, t177 * t1692);
-    momentum_jacobian[2][21] = mul_add(t177, t481, mul_add(t176, t479, t175 * t475))
+    let t1698 = mul_add(t177, -t1693, t837 * t1694);
+    let t1699 = mul_add(t833, -t1694, t177 * t1692);
+    momentum_jacobian[2][21] = mul_add(t177, t320, mul_add(t176, t318, t175 * t314))
         + mul_add(t1696, -t1698, t1695 * t1699);
-    let t1700 = mul_add(t301, -t1692, t222 * t1693);
-    momentum_jacobian[0][21] = mul_add(t222, t481, mul_add(t226, t479, t229 * t475))
+    let t1700 = mul_add(t837, -t1692, t833 * t1693);
+    momentum_jacobian[0][21] = mul_add(t320, t833, mul_add(t318, t832, t314 * t831))
         + mul_add(t1697, -t1699, t1696 * t1700);
-    momentum_jacobian[1][21] = mul_add(t301, t481, mul_add(t305, t479, t308 * t475))
+    momentum_jacobian[1][21] = mul_add(t320, t837, mul_add(t318, t836, t314 * t835))
         + mul_add(t1695, -t1700, t1697 * t1698);
-    let t1701 = mul_add(t227, t455, mul_add(t230, t453, t233 * t451));
-    let t1702 = mul_add(t306, t455, mul_add(t309, t453, t312 * t451));
-    let t1703 = mul_add(t186, t455, mul_add(t185, t453, t184 * t451));
-    let t1704 = t867 - t1277;
-    let t1705 = t868 - t1278;
+    let t1701 = mul_add(t294, t843, mul_add(t292, t842, t290 * t841));
+    let t1702 = mul_add(t294, t847, mul_add(t292, t846, t290 * t845));
+    let t1703 = mul_add(t186, t294, mul_add(t185, t292, t184 * t290));
+    let t1704 = t851 - t1277;
+    let t1705 = t852 - t1278;
     let t1706 = t189 - t1279;
-    let t1707 = mul_add(t186, -t1702, t306 * t1703);
-    let t1708 = mul_add(t227, -t1703, t186 * t1701);
-    momentum_jacobian[2][22] = mul_add(t186, t448, mul_add(t185, t446, t184 * t442))
+    let t1707 = mul_add(t186, -t1702, t847 * t1703);
+    let t1708 = mul_add(t843, -t1703, t186 * t1701);
+    momentum_jacobian[2][22] = mul_add(t186, t287, mul_add(t185, t285, t184 * t281))
         + mul_add(t1705, -t1707, t1704 * t1708);
-    let t1709 = mul_add(t306, -t1701, t227 * t1702);
-    momentum_jacobian[0][22] = mul_add(t227, t448, mul_add(t230, t446, t233 * t442))
+    let t1709 = mul_add(t847, -t1701, t843 * t1702);
+    momentum_jacobian[0][22] = mul_add(t287, t843, mul_add(t285, t842, t281 * t841))
         + mul_add(t1706, -t1708, t1705 * t1709);
-    momentum_jacobian[1][22] = mul_add(t306, t448, mul_add(t309, t446, t312 * t442))
+    momentum_jacobian[1][22] = mul_add(t287, t847, mul_add(t285, t846, t281 * t845))
         + mul_add(t1704, -t1709, t1706 * t1707);
-    let t1710 = mul_add(t231, t428, mul_add(t234, t426, t237 * t424));
-    let t1711 = mul_add(t310, t428, mul_add(t313, t426, t316 * t424));
-    let t1712 = mul_add(t195, t428, mul_add(t194, t426, t193 * t424));
-    let t1713 = mul_add(t195, -t1711, t310 * t1712);
-    let t1714 = mul_add(t231, -t1712, t195 * t1710);
-    momentum_jacobian[2][23] = mul_add(t195, t423, mul_add(t194, t421, t193 * t417))
+    let t1710 = mul_add(t267, t855, mul_add(t265, t854, t263 * t853));
+    let t1711 = mul_add(t267, t859, mul_add(t265, t858, t263 * t857));
+    let t1712 = mul_add(t195, t267, mul_add(t194, t265, t193 * t263));
+    let t1713 = mul_add(t195, -t1711, t859 * t1712);
+    let t1714 = mul_add(t855, -t1712, t195 * t1710);
+    momentum_jacobian[2][23] = mul_add(t195, t262, mul_add(t194, t260, t193 * t256))
         + mul_add(t1705, -t1713, t1704 * t1714);
-    let t1715 = mul_add(t310, -t1710, t231 * t1711);
-    momentum_jacobian[0][23] = mul_add(t231, t423, mul_add(t234, t421, t237 * t417))
+    let t1715 = mul_add(t859, -t1710, t855 * t1711);
+    momentum_jacobian[0][23] = mul_add(t262, t855, mul_add(t260, t854, t256 * t853))
         + mul_add(t1706, -t1714, t1705 * t1715);
-    momentum_jacobian[1][23] = mul_add(t310, t423, mul_add(t313, t421, t316 * t417))
+    momentum_jacobian[1][23] = mul_add(t262, t859, mul_add(t260, t858, t256 * t857))
         + mul_add(t1704, -t1715, t1706 * t1713);
-    let t1716 = mul_add(t235, t211, t238 * t210);
-    let t1717 = mul_add(t314, t211, t317 * t210);
+    let t1716 = mul_add(t863, t211, t862 * t210);
+    let t1717 = mul_add(t867, t211, t866 * t210);
     let t1718 = mul_add(t204, t211, t203 * t210);
     let t1719 = t871 - t1277;
     let t1720 = t872 - t1278;
     let t1721 = t207 - t1279;
-    let t1722 = mul_add(t204, -t1717, t314 * t1718);
-    let t1723 = mul_add(t235, -t1718, t204 * t1716);
-    momentum_jacobian[2][24] = mul_add(t204, t405, t203 * t381)
+    let t1722 = mul_add(t204, -t1717, t867 * t1718);
+    let t1723 = mul_add(t863, -t1718, t204 * t1716);
+    momentum_jacobian[2][24] = mul_add(t204, t241, t203 * t238)
         + mul_add(t1720, -t1722, t1719 * t1723);
-    let t1724 = mul_add(t314, -t1716, t235 * t1717);
-    momentum_jacobian[0][24] = mul_add(t235, t405, t238 * t381)
+    let t1724 = mul_add(t867, -t1716, t863 * t1717);
+    momentum_jacobian[0][24] = mul_add(t241, t863, t238 * t862)
         + mul_add(t1721, -t1723, t1720 * t1724);
-    momentum_jacobian[1][24] = mul_add(t314, t405, t317 * t381)
+    momentum_jacobian[1][24] = mul_add(t241, t867, t238 * t866)
         + mul_add(t1719, -t1724, t1721 * t1722);
 }
 
@@ -11792,26 +11822,26 @@ pub fn balance_terms(
         t134, t139, t140, t141, t142, t143, t145, t146, t147, t148, t150, t151, t152, t153, t154,
         t155, t156, t157, t158, t162, t163, t164, t165, t169, t170, t171, t172, t173, t174, t175,
         t179, t180, t181, t182, t183, t184, t189, t190, t191, t192, t193, t194, t195, t199, t200,
-        t201, t202, t208, t209, t210, t211, t212, t213, t215, t216, t217, t218, t219, t220, t221,
-        t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233, t234, t235, t236,
-        t237, t238, t239, t240, t241, t242, t243, t244, t245, t246, t247, t248, t249, t250, t251,
-        t252, t253, t254, t255, t256, t257, t258, t259, t260, t261, t262, t263, t264, t265, t266,
-        t267, t268, t269, t270, t271, t272, t273, t274, t275, t276, t277, t278, t279, t280, t281,
-        t282, t283, t284, t285, t287, t290, t291, t292, t293, t294, t295, t296, t297, t298, t299,
-        t300, t301, t302, t303, t304, t305, t306, t307, t308, t309, t310, t311, t312, t313, t314,
-        t315, t316, t317, t318, t319, t320, t321, t322, t323, t324, t325, t326, t327, t328, t329,
-        t330, t331, t332, t333, t334, t335, t336, t337, t338, t339, t340, t341, t342, t343, t344,
-        t345, t346, t347, t348, t349, t350, t351, t352, t353, t354, t355, t356, t357, t358, t359,
-        t360, t361, t362, t363, t364, t366, t369, t370, t371, t372, t373, t374, t375, t379, t382,
-        t383, t387, t399, t411, t423, t427, t429, t430, t431, t433, t435, t449, t453, t455, t458,
-        t460, t462, t482, t486, t488, t491, t493, t495, t513, t517, t519, t522, t524, t526, t544,
-        t548, t550, t551, t553, t555, t568, t570, t571, t575, t576, t577, t589, t598, t603, t604,
-        t605, t607, t608, t609, t620, t623, t624, t627, t628, t629, t642, t645, t646, t649, t650,
-        t653, t669, t674, t675, t678, t679, t680, t693, t696, t697, t702, t703, t723, t724, t725,
-        t726, t728, t730, t734, t737, t741, t743, t747, t748, t757, t759, t760, t762, t766, t767,
-        t768, t772, t775, t776, t779, t797, t799, t800, t802, t803, t804, t806, t809, t813, t814,
-        t815, t817, t819, t820, t821, t822, t823, t824, t825, t826, t827, t828, t829, t832, t833,
-        t834, t835, t838, t839, t840, t841, t842, t843, t844, t845, t846, t847, t848, t849, t850,
+        t201, t202, t208, t209, t210, t211, t212, t213, t215, t216, t217, t229, t231, t232, t244,
+        t247, t262, t266, t268, t269, t270, t272, t274, t288, t292, t294, t297, t299, t301, t321,
+        t325, t327, t330, t332, t334, t352, t356, t358, t361, t363, t365, t383, t387, t389, t390,
+        t392, t394, t407, t409, t410, t414, t415, t416, t428, t437, t442, t443, t444, t446, t447,
+        t448, t459, t462, t463, t466, t467, t468, t481, t484, t485, t488, t489, t492, t508, t513,
+        t514, t517, t518, t519, t532, t535, t536, t541, t542, t559, t564, t565, t566, t567, t569,
+        t571, t575, t578, t583, t585, t589, t590, t599, t601, t602, t604, t608, t609, t610, t614,
+        t617, t618, t621, t639, t641, t642, t644, t645, t646, t648, t651, t655, t656, t657, t659,
+        t661, t662, t663, t664, t665, t666, t667, t668, t669, t670, t671, t674, t675, t677, t680,
+        t681, t682, t684, t687, t688, t689, t690, t691, t692, t693, t694, t695, t696, t697, t698,
+        t699, t700, t701, t702, t703, t704, t705, t708, t709, t710, t711, t712, t713, t714, t715,
+        t716, t717, t718, t719, t720, t721, t722, t723, t724, t725, t726, t727, t728, t729, t730,
+        t731, t732, t733, t734, t735, t736, t737, t738, t739, t740, t741, t742, t743, t744, t745,
+        t746, t747, t748, t749, t750, t751, t752, t753, t754, t755, t756, t757, t758, t759, t760,
+        t761, t762, t763, t764, t765, t766, t767, t768, t769, t770, t771, t772, t773, t774, t775,
+        t776, t777, t778, t779, t780, t781, t782, t783, t784, t785, t786, t787, t788, t789, t790,
+        t791, t792, t793, t794, t795, t796, t797, t798, t799, t800, t801, t802, t803, t804, t805,
+        t806, t807, t808, t809, t810, t811, t812, t813, t814, t815, t816, t817, t818, t819, t820,
+        t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t831, t832, t833, t834, t835,
+        t836, t837, t838, t839, t840, t841, t842, t843, t844, t845, t846, t847, t848, t849, t850,
         t851, t852, t853, t854, t855, t856, t857, t858, t859, t860, t861, t862, t863, t864, t865,
         t866, t867, t868, t869, t870, t871, t872, t873, t874, t875, t876, t877, t878, t879, t882,
         t883, t884, t885, t886, t887, t894, t895, t896, t898, t899, t900, t901, t902, t903, t907,
@@ -12387,386 +12417,35 @@ pub fn balance_terms(
         let t215 = p.xarm_joint6_mass + p.xarm_joint7_mass;
         let t216 = p.xarm_joint7_mass * p.xarm_joint7_com_y;
         let t217 = p.xarm_joint7_mass * p.xarm_joint7_com_z;
-        let t218 = mul_add(t9, -s_xarm_joint1, -c_xarm_joint1 * t3);
-        let t219 = mul_add(0.9999999999932537, t218, -0.000003673205103346574 * t10);
-        let t220 = xarm_joint2_dot * t219;
-        let t221 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
-        let t222 = mul_add(
-            0.9999999999932537 * t10,
-            -c_xarm_joint2,
-            mul_add(0.000003673205103346574 * c_xarm_joint2, -t218, -s_xarm_joint2 * t221),
-        );
-        let t223 = p.xarm_joint3_origin_y * t222;
-        let t224 = mul_add(0.9999999999932537, -t222, -0.000003673205103346574 * t219);
-        let t225 = xarm_joint3_dot * t224;
-        let t226 = mul_add(
-            0.9999999999932537 * t10,
-            -s_xarm_joint2,
-            mul_add(0.000003673205103346574 * s_xarm_joint2, -t218, c_xarm_joint2 * t221),
-        );
-        let t227 = mul_add(
-            0.9999999999932537 * c_xarm_joint3,
-            t219,
-            mul_add(0.000003673205103346574 * c_xarm_joint3, -t222, -s_xarm_joint3 * t226),
-        );
-        let t228 = mul_add(0.9999999999932537, -t227, -0.000003673205103346574 * t224);
-        let t229 = xarm_joint4_dot * t228;
-        let t230 = mul_add(
-            0.9999999999932537 * s_xarm_joint3,
-            t219,
-            mul_add(0.000003673205103346574 * s_xarm_joint3, -t222, c_xarm_joint3 * t226),
-        );
-        let t231 = p.xarm_joint4_origin_x * t230;
-        let t232 = mul_add(
-            0.9999999999932537 * c_xarm_joint4,
-            t224,
-            mul_add(0.000003673205103346574 * c_xarm_joint4, -t227, -s_xarm_joint4 * t230),
-        );
-        let t233 = mul_add(0.9999999999932537, -t232, -0.000003673205103346574 * t228);
-        let t234 = xarm_joint5_dot * t233;
-        let t235 = mul_add(
-            0.9999999999932537 * s_xarm_joint4,
-            t224,
-            mul_add(0.000003673205103346574 * s_xarm_joint4, -t227, c_xarm_joint4 * t230),
-        );
-        let t236 = mul_add(
-            0.9999999999932537 * c_xarm_joint5,
-            t228,
-            mul_add(0.000003673205103346574 * c_xarm_joint5, -t232, -s_xarm_joint5 * t235),
-        );
-        let t237 = mul_add(0.9999999999932537, -t236, -0.000003673205103346574 * t233);
-        let t238 = xarm_joint6_dot * t237;
-        let t239 = mul_add(
-            0.9999999999932537 * s_xarm_joint5,
-            t228,
-            mul_add(0.000003673205103346574 * s_xarm_joint5, -t232, c_xarm_joint5 * t235),
-        );
-        let t240 = mul_add(
-            0.9999999999932537 * c_xarm_joint6,
-            t233,
-            mul_add(0.000003673205103346574 * c_xarm_joint6, -t236, -s_xarm_joint6 * t239),
-        );
-        let t241 = mul_add(0.9999999999932537, t240, -0.000003673205103346574 * t237);
-        let t242 = xarm_joint7_dot * t241;
-        let t243 = mul_add(
-            0.9999999999932537 * s_xarm_joint6,
-            t233,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t236, c_xarm_joint6 * t239),
-        );
-        let t244 = mul_add(
-            0.9999999999932537 * c_xarm_joint7,
-            -t237,
-            mul_add(0.000003673205103346574 * c_xarm_joint7, -t240, -s_xarm_joint7 * t243),
-        );
-        let t245 = mul_add(
-            0.9999999999932537 * s_xarm_joint7,
-            -t237,
-            mul_add(0.000003673205103346574 * s_xarm_joint7, -t240, c_xarm_joint7 * t243),
-        );
-        let t246 = mul_add(
-            0.0000000000000000000000010127277222968137,
-            -t9,
-            mul_add(0.00000000000020682310711021444, t3, -t10),
-        );
-        let t247 = jaco_j2s6s200_joint_1_dot * t246;
-        let t248 = mul_add(
-            0.00000000000020682310711021444 * t10,
-            c_jaco_j2s6s200_joint_1,
-            mul_add(t76, -t3, t9 * t75),
-        );
-        let t249 = mul_add(
-            0.00000000000020682310711021444 * t10,
-            -s_jaco_j2s6s200_joint_1,
-            mul_add(t77, -t3, t9 * t76),
-        );
-        let t250 = mul_add(
-            0.00000000000020682310711021444,
-            t248,
-            mul_add(0.0000000000048965888601467475, t246, -t249),
-        );
-        let t251 = jaco_j2s6s200_joint_2_dot * t250;
-        let t252 = mul_add(s_jaco_j2s6s200_joint_2, -t246, mul_add(t89, t249, t87 * t248));
-        let t253 = mul_add(0.00000000000020682310711021444, -t252, -t250);
-        let t254 = jaco_j2s6s200_joint_3_dot * t253;
-        let t255 = mul_add(c_jaco_j2s6s200_joint_2, -t246, mul_add(t90, t249, t88 * t248));
-        let t256 = p.jaco_j2s6s200_joint_3_origin_y * t255;
-        let t257 = mul_add(
-            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-            t250,
-            mul_add(c_jaco_j2s6s200_joint_3, -t252, s_jaco_j2s6s200_joint_3 * t255),
-        );
-        let t258 = mul_add(
-            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-            -t250,
-            mul_add(c_jaco_j2s6s200_joint_3, t255, s_jaco_j2s6s200_joint_3 * t252),
-        );
-        let t259 = mul_add(
-            0.00000000000020682310711021444,
-            t257,
-            mul_add(0.0000000000048965888601467475, t253, -t258),
-        );
-        let t260 = p.jaco_j2s6s200_joint_5_origin_z * t259;
-        let t261 = jaco_j2s6s200_joint_4_dot * t259;
-        let t262 = mul_add(s_jaco_j2s6s200_joint_4, -t253, mul_add(t111, t258, t109 * t257));
-        let t263 = mul_add(c_jaco_j2s6s200_joint_4, -t253, mul_add(t112, t258, t110 * t257));
-        let t264 = mul_add(
-            0.00000000000020682310711021444,
-            -t262,
-            mul_add(0.0000000000048965888601467475, t259, t263),
-        );
-        let t265 = jaco_j2s6s200_joint_5_dot * t264;
-        let t266 = mul_add(c_jaco_j2s6s200_joint_5, t259, mul_add(t126, t263, t124 * t262));
-        let t267 = p.jaco_j2s6s200_joint_6_origin_y * t266;
-        let t268 = mul_add(s_jaco_j2s6s200_joint_5, t259, mul_add(t125, t263, t123 * t262));
-        let t269 = mul_add(
-            0.00000000000020682310711021444,
-            t268,
-            mul_add(0.0000000000048965888601467475, t264, -t266),
-        );
-        let t270 = jaco_j2s6s200_joint_6_dot * t269;
-        let t271 = mul_add(c_jaco_j2s6s200_joint_6, -t264, mul_add(t138, t266, t136 * t268));
-        let t272 = mul_add(s_jaco_j2s6s200_joint_6, -t264, mul_add(t137, t266, t135 * t268));
-        let t273 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
-        let t274 = mul_add(t10, t26, t27 * t273);
-        let t275 = p.ur5_shoulder_lift_joint_com_z * t274;
-        let t276 = mul_add(t10, t28, t26 * t273);
-        let t277 = mul_add(c_ur5_elbow_joint, t274, s_ur5_elbow_joint * t276);
-        let t278 = p.ur5_elbow_joint_com_z * t277;
-        let t279 = p.ur5_wrist_1_joint_origin_z * t277;
-        let t280 = mul_add(s_ur5_elbow_joint, -t274, c_ur5_elbow_joint * t276);
-        let t281 = mul_add(t45, t277, t46 * t280);
-        let t282 = p.ur5_wrist_3_joint_origin_z * t281;
-        let t283 = ur5_wrist_2_joint_dot * t281;
-        let t284 = mul_add(t47, t277, t45 * t280);
-        let t285 = mul_add(t9, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t3);
-        let t286 = p.ur5_shoulder_lift_joint_origin_y * t285;
-        let t287 = p.ur5_wrist_2_joint_origin_y * t285;
-        let t288 = ur5_shoulder_lift_joint_dot * t285;
-        let t289 = ur5_elbow_joint_dot * t285;
-        let t290 = ur5_wrist_1_joint_dot * t285;
-        let t291 = mul_add(s_ur5_wrist_2_joint, t285, c_ur5_wrist_2_joint * t284);
-        let t292 = mul_add(c_ur5_wrist_3_joint, t281, s_ur5_wrist_3_joint * t291);
-        let t293 = mul_add(s_ur5_wrist_3_joint, -t281, c_ur5_wrist_3_joint * t291);
-        let t294 = mul_add(s_ur5_wrist_2_joint, -t284, c_ur5_wrist_2_joint * t285);
-        let t295 = ur5_wrist_3_joint_dot * t294;
-        let t296 = p.ur5_wrist_3_joint_inertia_yy * t294;
-        momentum_jacobian[0][11] = t296;
-        let t297 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
-        let t298 = mul_add(0.9999999999932537, t297, -0.000003673205103346574 * t12);
-        let t299 = xarm_joint2_dot * t298;
-        let t300 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
-        let t301 = mul_add(
-            0.9999999999932537 * t12,
-            -c_xarm_joint2,
-            mul_add(0.000003673205103346574 * c_xarm_joint2, -t297, -s_xarm_joint2 * t300),
-        );
-        let t302 = p.xarm_joint3_origin_y * t301;
-        let t303 = mul_add(0.9999999999932537, -t301, -0.000003673205103346574 * t298);
-        let t304 = xarm_joint3_dot * t303;
-        let t305 = mul_add(
-            0.9999999999932537 * t12,
-            -s_xarm_joint2,
-            mul_add(0.000003673205103346574 * s_xarm_joint2, -t297, c_xarm_joint2 * t300),
-        );
-        let t306 = mul_add(
-            0.9999999999932537 * c_xarm_joint3,
-            t298,
-            mul_add(0.000003673205103346574 * c_xarm_joint3, -t301, -s_xarm_joint3 * t305),
-        );
-        let t307 = mul_add(0.9999999999932537, -t306, -0.000003673205103346574 * t303);
-        let t308 = xarm_joint4_dot * t307;
-        let t309 = mul_add(
-            0.9999999999932537 * s_xarm_joint3,
-            t298,
-            mul_add(0.000003673205103346574 * s_xarm_joint3, -t301, c_xarm_joint3 * t305),
-        );
-        let t310 = p.xarm_joint4_origin_x * t309;
-        let t311 = mul_add(
-            0.9999999999932537 * c_xarm_joint4,
-            t303,
-            mul_add(0.000003673205103346574 * c_xarm_joint4, -t306, -s_xarm_joint4 * t309),
-        );
-        let t312 = mul_add(0.9999999999932537, -t311, -0.000003673205103346574 * t307);
-        let t313 = xarm_joint5_dot * t312;
-        let t314 = mul_add(
-            0.9999999999932537 * s_xarm_joint4,
-            t303,
-            mul_add(0.000003673205103346574 * s_xarm_joint4, -t306, c_xarm_joint4 * t309),
-        );
-        let t315 = mul_add(
-            0.9999999999932537 * c_xarm_joint5,
-            t307,
-            mul_add(0.000003673205103346574 * c_xarm_joint5, -t311, -s_xarm_joint5 * t314),
-        );
-        let t316 = mul_add(0.9999999999932537, -t315, -0.000003673205103346574 * t312);
-        let t317 = xarm_joint6_dot * t316;
-        let t318 = mul_add(
-            0.9999999999932537 * s_xarm_joint5,
-            t307,
-            mul_add(0.000003673205103346574 * s_xarm_joint5, -t311, c_xarm_joint5 * t314),
-        );
-        let t319 = mul_add(
-            0.9999999999932537 * c_xarm_joint6,
-            t312,
-            mul_add(0.000003673205103346574 * c_xarm_joint6, -t315, -s_xarm_joint6 * t318),
-        );
-        let t320 = mul_add(0.9999999999932537, t319, -0.000003673205103346574 * t316);
-        let t321 = xarm_joint7_dot * t320;
-        let t322 = mul_add(
-            0.9999999999932537 * s_xarm_joint6,
-            t312,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t315, c_xarm_joint6 * t318),
-        );
-        let t323 = mul_add(
-            0.9999999999932537 * c_xarm_joint7,
-            -t316,
-            mul_add(0.000003673205103346574 * c_xarm_joint7, -t319, -s_xarm_joint7 * t322),
-        );
-        let t324 = mul_add(
-            0.9999999999932537 * s_xarm_joint7,
-            -t316,
-            mul_add(0.000003673205103346574 * s_xarm_joint7, -t319, c_xarm_joint7 * t322),
-        );
-        let t325 = mul_add(
-            0.0000000000000000000000010127277222968137,
-            -t11,
-            mul_add(-0.00000000000020682310711021444, t2, -t12),
-        );
-        let t326 = jaco_j2s6s200_joint_1_dot * t325;
-        let t327 = mul_add(
-            0.00000000000020682310711021444 * t12,
-            c_jaco_j2s6s200_joint_1,
-            mul_add(t76, t2, t11 * t75),
-        );
-        let t328 = mul_add(
-            0.00000000000020682310711021444 * t12,
-            -s_jaco_j2s6s200_joint_1,
-            mul_add(t77, t2, t11 * t76),
-        );
-        let t329 = mul_add(
-            0.00000000000020682310711021444,
-            t327,
-            mul_add(0.0000000000048965888601467475, t325, -t328),
-        );
-        let t330 = jaco_j2s6s200_joint_2_dot * t329;
-        let t331 = mul_add(s_jaco_j2s6s200_joint_2, -t325, mul_add(t89, t328, t87 * t327));
-        let t332 = mul_add(0.00000000000020682310711021444, -t331, -t329);
-        let t333 = jaco_j2s6s200_joint_3_dot * t332;
-        let t334 = mul_add(c_jaco_j2s6s200_joint_2, -t325, mul_add(t90, t328, t88 * t327));
-        let t335 = p.jaco_j2s6s200_joint_3_origin_y * t334;
-        let t336 = mul_add(
-            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-            t329,
-            mul_add(c_jaco_j2s6s200_joint_3, -t331, s_jaco_j2s6s200_joint_3 * t334),
-        );
-        let t337 = mul_add(
-            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-            -t329,
-            mul_add(c_jaco_j2s6s200_joint_3, t334, s_jaco_j2s6s200_joint_3 * t331),
-        );
-        let t338 = mul_add(
-            0.00000000000020682310711021444,
-            t336,
-            mul_add(0.0000000000048965888601467475, t332, -t337),
-        );
-        let t339 = p.jaco_j2s6s200_joint_5_origin_z * t338;
-        let t340 = jaco_j2s6s200_joint_4_dot * t338;
-        let t341 = mul_add(s_jaco_j2s6s200_joint_4, -t332, mul_add(t111, t337, t109 * t336));
-        let t342 = mul_add(c_jaco_j2s6s200_joint_4, -t332, mul_add(t112, t337, t110 * t336));
-        let t343 = mul_add(
-            0.00000000000020682310711021444,
-            -t341,
-            mul_add(0.0000000000048965888601467475, t338, t342),
-        );
-        let t344 = jaco_j2s6s200_joint_5_dot * t343;
-        let t345 = mul_add(c_jaco_j2s6s200_joint_5, t338, mul_add(t126, t342, t124 * t341));
-        let t346 = p.jaco_j2s6s200_joint_6_origin_y * t345;
-        let t347 = mul_add(s_jaco_j2s6s200_joint_5, t338, mul_add(t125, t342, t123 * t341));
-        let t348 = mul_add(
-            0.00000000000020682310711021444,
-            t347,
-            mul_add(0.0000000000048965888601467475, t343, -t345),
-        );
-        let t349 = jaco_j2s6s200_joint_6_dot * t348;
-        let t350 = mul_add(c_jaco_j2s6s200_joint_6, -t343, mul_add(t138, t345, t136 * t347));
-        let t351 = mul_add(s_jaco_j2s6s200_joint_6, -t343, mul_add(t137, t345, t135 * t347));
-        let t352 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
-        let t353 = mul_add(t12, t26, t27 * t352);
-        let t354 = p.ur5_shoulder_lift_joint_com_z * t353;
-        let t355 = mul_add(t12, t28, t26 * t352);
-        let t356 = mul_add(c_ur5_elbow_joint, t353, s_ur5_elbow_joint * t355);
-        let t357 = p.ur5_elbow_joint_com_z * t356;
-        let t358 = p.ur5_wrist_1_joint_origin_z * t356;
-        let t359 = mul_add(s_ur5_elbow_joint, -t353, c_ur5_elbow_joint * t355);
-        let t360 = mul_add(t45, t356, t46 * t359);
-        let t361 = p.ur5_wrist_3_joint_origin_z * t360;
-        let t362 = ur5_wrist_2_joint_dot * t360;
-        let t363 = mul_add(t47, t356, t45 * t359);
-        let t364 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
-        let t365 = p.ur5_shoulder_lift_joint_origin_y * t364;
-        let t366 = p.ur5_wrist_2_joint_origin_y * t364;
-        let t367 = ur5_shoulder_lift_joint_dot * t364;
-        let t368 = ur5_elbow_joint_dot * t364;
-        let t369 = ur5_wrist_1_joint_dot * t364;
-        let t370 = mul_add(s_ur5_wrist_2_joint, t364, c_ur5_wrist_2_joint * t363);
-        let t371 = mul_add(c_ur5_wrist_3_joint, t360, s_ur5_wrist_3_joint * t370);
-        let t372 = mul_add(s_ur5_wrist_3_joint, -t360, c_ur5_wrist_3_joint * t370);
-        let t373 = mul_add(s_ur5_wrist_2_joint, -t363, c_ur5_wrist_2_joint * t364);
-        let t374 = ur5_wrist_3_joint_dot * t373;
-        let t375 = p.ur5_wrist_3_joint_inertia_yy * t373;
-        momentum_jacobian[1][11] = t375;
-        let t376 = t148;
-        let t377 = p.ur5_shoulder_lift_joint_com_z * t34;
-        let t378 = p.ur5_elbow_joint_com_z * t42;
-        let t379 = mul_add(
-            p.ur5_wrist_3_joint_inertia_xx,
-            -t63,
-            p.ur5_wrist_3_joint_inertia_zz * t63,
-        );
-        let t380 = c_ur5_wrist_2_joint * t379;
-        let t381 = t45 * t380;
-        let t382 = mul_add(
-            p.jaco_j2s6s200_joint_6_com_z,
-            -t147,
-            p.jaco_j2s6s200_joint_6_inertia_yz,
-        );
-        let t383 = mul_add(
-            p.jaco_j2s6s200_joint_6_com_z,
-            -t146,
-            p.jaco_j2s6s200_joint_6_inertia_xz,
-        );
-        let t384 = s_xarm_joint7 * t216;
-        let t385 = c_xarm_joint7 * t216;
-        let t386 = p.xarm_joint7_origin_x * t384;
-        let t387 = mul_add(p.xarm_joint7_com_z, -t216, p.xarm_joint7_inertia_yz);
-        let t388 = c_xarm_joint7 * t387;
-        let t389 = s_xarm_joint7 * t387;
-        let t390 = p.jaco_j2s6s200_joint_1_mass * mul_add(
+        let t218 = p.ur5_shoulder_lift_joint_com_z * t34;
+        let t219 = p.ur5_elbow_joint_com_z * t42;
+        let t220 = p.jaco_j2s6s200_joint_1_mass * mul_add(
             p.jaco_j2s6s200_joint_1_com_z,
             p.jaco_j2s6s200_joint_1_com_z,
             p.jaco_j2s6s200_joint_1_com_y * p.jaco_j2s6s200_joint_1_com_y,
         );
-        let t391 = p.jaco_j2s6s200_joint_2_mass * mul_add(
+        let t221 = p.jaco_j2s6s200_joint_2_mass * mul_add(
             p.jaco_j2s6s200_joint_2_com_z,
             p.jaco_j2s6s200_joint_2_com_z,
             p.jaco_j2s6s200_joint_2_com_y * p.jaco_j2s6s200_joint_2_com_y,
         );
-        let t392 = p.jaco_j2s6s200_joint_3_mass * mul_add(
+        let t222 = p.jaco_j2s6s200_joint_3_mass * mul_add(
             p.jaco_j2s6s200_joint_3_com_z,
             p.jaco_j2s6s200_joint_3_com_z,
             p.jaco_j2s6s200_joint_3_com_y * p.jaco_j2s6s200_joint_3_com_y,
         );
-        let t393 = p.jaco_j2s6s200_joint_4_mass * mul_add(
+        let t223 = p.jaco_j2s6s200_joint_4_mass * mul_add(
             p.jaco_j2s6s200_joint_4_com_z,
             p.jaco_j2s6s200_joint_4_com_z,
             p.jaco_j2s6s200_joint_4_com_y * p.jaco_j2s6s200_joint_4_com_y,
         );
-        let t394 = p.jaco_j2s6s200_joint_5_mass * mul_add(
+        let t224 = p.jaco_j2s6s200_joint_5_mass * mul_add(
             p.jaco_j2s6s200_joint_5_com_z,
             p.jaco_j2s6s200_joint_5_com_z,
             p.jaco_j2s6s200_joint_5_com_y * p.jaco_j2s6s200_joint_5_com_y,
         );
-        let t395 = p.jaco_j2s6s200_joint_6_mass * mul_add(
+        let t225 = t148;
+        let t226 = p.jaco_j2s6s200_joint_6_mass * mul_add(
             p.jaco_j2s6s200_joint_6_com_z,
             p.jaco_j2s6s200_joint_6_com_z,
             mul_add(
@@ -12775,21 +12454,34 @@ pub fn balance_terms(
                 p.jaco_j2s6s200_joint_6_com_x * p.jaco_j2s6s200_joint_6_com_x,
             ),
         );
-        let t396 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t146, p.jaco_j2s6s200_joint_6_inertia_xx)
-            + t395;
-        let t397 = mul_add(
+        let t227 = mul_add(p.jaco_j2s6s200_joint_6_com_x, -t146, p.jaco_j2s6s200_joint_6_inertia_xx)
+            + t226;
+        let t228 = mul_add(
             p.jaco_j2s6s200_joint_6_com_y,
             -t146,
             p.jaco_j2s6s200_joint_6_inertia_xy,
         );
-        let t398 = mul_add(p.jaco_j2s6s200_joint_6_com_y, -t147, p.jaco_j2s6s200_joint_6_inertia_yy)
-            + t395;
-        let t399 = mul_add(
+        let t229 = mul_add(
+            p.jaco_j2s6s200_joint_6_com_z,
+            -t146,
+            p.jaco_j2s6s200_joint_6_inertia_xz,
+        );
+        let t230 = mul_add(
+            p.jaco_j2s6s200_joint_6_com_y,
+            -t147,
+            p.jaco_j2s6s200_joint_6_inertia_yy + t226,
+        );
+        let t231 = mul_add(
+            p.jaco_j2s6s200_joint_6_com_z,
+            -t147,
+            p.jaco_j2s6s200_joint_6_inertia_yz,
+        );
+        let t232 = mul_add(
             p.jaco_j2s6s200_joint_6_com_z,
             -t148,
-            p.jaco_j2s6s200_joint_6_inertia_zz + t395,
+            p.jaco_j2s6s200_joint_6_inertia_zz + t226,
         );
-        let t400 = p.xarm_joint1_mass * mul_add(
+        let t233 = p.xarm_joint1_mass * mul_add(
             p.xarm_joint1_com_z,
             p.xarm_joint1_com_z,
             mul_add(
@@ -12798,7 +12490,7 @@ pub fn balance_terms(
                 p.xarm_joint1_com_x * p.xarm_joint1_com_x,
             ),
         );
-        let t401 = p.xarm_joint2_mass * mul_add(
+        let t234 = p.xarm_joint2_mass * mul_add(
             p.xarm_joint2_com_z,
             p.xarm_joint2_com_z,
             mul_add(
@@ -12807,7 +12499,7 @@ pub fn balance_terms(
                 p.xarm_joint2_com_x * p.xarm_joint2_com_x,
             ),
         );
-        let t402 = p.xarm_joint3_mass * mul_add(
+        let t235 = p.xarm_joint3_mass * mul_add(
             p.xarm_joint3_com_z,
             p.xarm_joint3_com_z,
             mul_add(
@@ -12816,7 +12508,7 @@ pub fn balance_terms(
                 p.xarm_joint3_com_x * p.xarm_joint3_com_x,
             ),
         );
-        let t403 = p.xarm_joint4_mass * mul_add(
+        let t236 = p.xarm_joint4_mass * mul_add(
             p.xarm_joint4_com_z,
             p.xarm_joint4_com_z,
             mul_add(
@@ -12825,7 +12517,7 @@ pub fn balance_terms(
                 p.xarm_joint4_com_x * p.xarm_joint4_com_x,
             ),
         );
-        let t404 = p.xarm_joint5_mass * mul_add(
+        let t237 = p.xarm_joint5_mass * mul_add(
             p.xarm_joint5_com_z,
             p.xarm_joint5_com_z,
             mul_add(
@@ -12834,7 +12526,7 @@ pub fn balance_terms(
                 p.xarm_joint5_com_x * p.xarm_joint5_com_x,
             ),
         );
-        let t405 = p.xarm_joint6_mass * mul_add(
+        let t238 = p.xarm_joint6_mass * mul_add(
             p.xarm_joint6_com_z,
             p.xarm_joint6_com_z,
             mul_add(
@@ -12843,1335 +12535,1351 @@ pub fn balance_terms(
                 p.xarm_joint6_com_x * p.xarm_joint6_com_x,
             ),
         );
-        let t406 = p.xarm_joint7_mass * mul_add(
+        let t239 = p.xarm_joint7_mass * mul_add(
             p.xarm_joint7_com_z,
             p.xarm_joint7_com_z,
             p.xarm_joint7_com_y * p.xarm_joint7_com_y,
         );
-        let t407 = p.xarm_joint7_inertia_xx + t406;
-        let t408 = c_xarm_joint7 * t407;
-        let t409 = mul_add(p.xarm_joint7_com_y, -t216, p.xarm_joint7_inertia_yy) + t406;
-        let t410 = c_xarm_joint7 * t409;
-        let t411 = mul_add(p.xarm_joint7_com_z, -t217, p.xarm_joint7_inertia_zz + t406);
-        let t412 = mul_add(0.000003673205103346574, -t385, 0.9999999999932537 * t217);
-        let t413 = mul_add(0.9999999999932537, -t385, -0.000003673205103346574 * t217);
-        let t414 = c_xarm_joint7 * mul_add(
+        let t240 = p.xarm_joint7_inertia_xx + t239;
+        let t241 = c_xarm_joint7 * t240;
+        let t242 = mul_add(p.xarm_joint7_com_y, -t216, p.xarm_joint7_inertia_yy + t239);
+        let t243 = c_xarm_joint7 * t242;
+        let t244 = mul_add(p.xarm_joint7_com_z, -t216, p.xarm_joint7_inertia_yz);
+        let t245 = c_xarm_joint7 * t244;
+        let t246 = s_xarm_joint7 * t244;
+        let t247 = mul_add(p.xarm_joint7_com_z, -t217, p.xarm_joint7_inertia_zz + t239);
+        let t248 = s_xarm_joint7 * t216;
+        let t249 = c_xarm_joint7 * t216;
+        let t250 = mul_add(0.000003673205103346574, -t249, 0.9999999999932537 * t217);
+        let t251 = mul_add(0.9999999999932537, -t249, -0.000003673205103346574 * t217);
+        let t252 = c_xarm_joint7 * mul_add(
             0.000003673205103346574,
-            -t410,
-            0.9999999999932537 * t387,
+            -t243,
+            0.9999999999932537 * t244,
         );
-        let t415 = mul_add(0.9999999999932537, t411, -0.000003673205103346574 * t388);
-        let t416 = s_xarm_joint7 * t408;
-        let t417 = s_xarm_joint7 * t410;
-        let t418 = p.xarm_joint7_origin_y * t412;
-        let t419 = mul_add(
+        let t253 = mul_add(0.000003673205103346574, -t245, 0.9999999999932537 * t247);
+        let t254 = s_xarm_joint7 * t241;
+        let t255 = s_xarm_joint7 * t243;
+        let t256 = p.xarm_joint7_origin_y * t250;
+        let t257 = p.xarm_joint7_origin_x * t248;
+        let t258 = mul_add(
             2.0,
-            -t386 + t418,
+            t256 - t257,
             p.xarm_joint7_mass * mul_add(p.xarm_joint7_origin_x, p.xarm_joint7_origin_x, t206),
         );
-        let t420 = (mul_add(p.xarm_joint6_com_x, -t203, p.xarm_joint6_inertia_xx) + t405)
+        let t259 = (mul_add(p.xarm_joint6_com_x, -t203, p.xarm_joint6_inertia_xx) + t238)
             + (mul_add(
                     2.0,
-                    t386,
+                    t257,
                     mul_add(
                         p.xarm_joint7_origin_x,
                         -t214,
-                        mul_add(t409, t207, c_xarm_joint7 * t408),
+                        mul_add(t242, t207, c_xarm_joint7 * t241),
                     ),
                 )
-                    + t419);
-        let t421 = s_xarm_joint6 * t420;
-        let t422 = mul_add(p.xarm_joint6_com_y, -t203, p.xarm_joint6_inertia_xy)
+                    + t258);
+        let t260 = s_xarm_joint6 * t259;
+        let t261 = mul_add(p.xarm_joint6_com_y, -t203, p.xarm_joint6_inertia_xy)
             + mul_add(
-                p.xarm_joint7_origin_x,
-                -t412,
+                p.xarm_joint7_origin_y,
+                t248,
                 mul_add(
-                    p.xarm_joint7_origin_y,
-                    -t214,
+                    p.xarm_joint7_origin_x,
+                    -t250,
                     mul_add(
                         p.xarm_joint7_origin_y,
-                        t384,
+                        -t214,
                         mul_add(
                             0.000003673205103346574,
-                            -(t416 - t417),
-                            -0.9999999999932537 * t389,
+                            -(t254 - t255),
+                            -0.9999999999932537 * t246,
                         ),
                     ),
                 ),
             );
-        let t423 = mul_add(p.xarm_joint6_com_z, -t203, p.xarm_joint6_inertia_xz)
+        let t262 = mul_add(p.xarm_joint6_com_z, -t203, p.xarm_joint6_inertia_xz)
             + mul_add(
                 p.xarm_joint7_origin_x,
-                -t413,
-                mul_add(0.9999999999932537, -(t416 - t417), 0.000003673205103346574 * t389),
+                -t251,
+                mul_add(0.9999999999932537, -(t254 - t255), 0.000003673205103346574 * t246),
             );
-        let t424 = s_xarm_joint6 * t423;
-        let t425 = (mul_add(p.xarm_joint6_com_y, -t204, p.xarm_joint6_inertia_yy) + t405)
+        let t263 = s_xarm_joint6 * t262;
+        let t264 = mul_add(p.xarm_joint6_com_y, -t204, p.xarm_joint6_inertia_yy + t238)
             + (mul_add(
                     2.0,
-                    -t418,
+                    -t256,
                     mul_add(
                         p.xarm_joint7_mass,
                         -t206,
                         mul_add(
                             0.000003673205103346574,
-                            -t414,
+                            -t252,
                             mul_add(
-                                0.000000000013492435731251315 * t407,
+                                0.000000000013492435731251315 * t240,
                                 t207,
-                                0.9999999999932537 * t415,
+                                0.9999999999932537 * t253,
                             ),
                         ),
                     ),
                 )
-                    + t419);
-        let t426 = c_xarm_joint6 * t425;
-        let t427 = mul_add(p.xarm_joint6_com_z, -t204, p.xarm_joint6_inertia_yz)
+                    + t258);
+        let t265 = c_xarm_joint6 * t264;
+        let t266 = mul_add(p.xarm_joint6_com_z, -t204, p.xarm_joint6_inertia_yz)
             + mul_add(
                 p.xarm_joint7_origin_y,
-                -t413,
+                -t251,
                 mul_add(
                     0.9999999999932537,
-                    -t414,
-                    mul_add(0.0000036732051033217936 * t407, t207, -0.000003673205103346574 * t415),
+                    -t252,
+                    mul_add(0.0000036732051033217936 * t240, t207, -0.000003673205103346574 * t253),
                 ),
             );
-        let t428 = c_xarm_joint6 * t427;
-        let t429 = mul_add(p.xarm_joint6_com_z, -t205, p.xarm_joint6_inertia_zz + t405)
+        let t267 = c_xarm_joint6 * t266;
+        let t268 = mul_add(p.xarm_joint6_com_z, -t205, p.xarm_joint6_inertia_zz + t238)
             + (mul_add(
                     0.9999999999932537 * c_xarm_joint7,
-                    -mul_add(0.9999999999932537, -t410, -0.000003673205103346574 * t387),
+                    -mul_add(0.9999999999932537, -t243, -0.000003673205103346574 * t244),
                     mul_add(
-                        0.9999999999865075 * t407,
+                        0.9999999999865075 * t240,
                         t207,
                         -0.000003673205103346574 * mul_add(
-                            0.000003673205103346574,
-                            -t411,
-                            -0.9999999999932537 * t388,
+                            0.9999999999932537,
+                            -t245,
+                            -0.000003673205103346574 * t247,
                         ),
                     ),
                 )
-                    + t419);
-        let t430 = t215;
-        let t431 = t203 + (-t384 + t214);
-        let t432 = s_xarm_joint6 * t431;
-        let t433 = t204 + mul_add(p.xarm_joint7_origin_y, p.xarm_joint7_mass, t412);
-        let t434 = c_xarm_joint6 * t433;
-        let t435 = t205 + t413;
-        let t436 = s_xarm_joint6 * t422;
-        let t437 = mul_add(c_xarm_joint6, t420, -t436);
-        let t438 = s_xarm_joint6 * t437;
-        let t439 = c_xarm_joint6 * t422;
-        let t440 = mul_add(s_xarm_joint6, -t425, t439);
-        let t441 = c_xarm_joint6 * t440;
-        let t442 = mul_add(s_xarm_joint6, -t427, c_xarm_joint6 * t423);
-        let t443 = s_xarm_joint6 * mul_add(
+                    + t258);
+        let t269 = t215;
+        let t270 = t203 + (-t248 + t214);
+        let t271 = s_xarm_joint6 * t270;
+        let t272 = t204 + mul_add(p.xarm_joint7_origin_y, p.xarm_joint7_mass, t250);
+        let t273 = c_xarm_joint6 * t272;
+        let t274 = t205 + t251;
+        let t275 = s_xarm_joint6 * t261;
+        let t276 = mul_add(c_xarm_joint6, t259, -t275);
+        let t277 = s_xarm_joint6 * t276;
+        let t278 = c_xarm_joint6 * t261;
+        let t279 = mul_add(s_xarm_joint6, -t264, t278);
+        let t280 = c_xarm_joint6 * t279;
+        let t281 = mul_add(s_xarm_joint6, -t266, c_xarm_joint6 * t262);
+        let t282 = s_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t439 + t421),
-            -0.9999999999932537 * t423,
+            -(t278 + t260),
+            -0.9999999999932537 * t262,
         );
-        let t444 = c_xarm_joint6 * mul_add(
+        let t283 = c_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t436 + t426),
-            -0.9999999999932537 * t427,
+            -(t275 + t265),
+            -0.9999999999932537 * t266,
         );
-        let t445 = mul_add(0.000003673205103346574, -(t424 + t428), -0.9999999999932537 * t429);
-        let t446 = (mul_add(p.xarm_joint5_com_x, -t196, p.xarm_joint5_inertia_xx) + t404)
-            + mul_add(s_xarm_joint6, -t440, c_xarm_joint6 * t437);
-        let t447 = s_xarm_joint5 * t446;
-        let t448 = mul_add(p.xarm_joint5_com_y, -t196, p.xarm_joint5_inertia_xy)
-            + mul_add(0.000003673205103346574, -(t438 + t441), -0.9999999999932537 * t442);
-        let t449 = mul_add(p.xarm_joint5_com_z, -t196, p.xarm_joint5_inertia_xz)
-            + mul_add(0.9999999999932537, t438 + t441, -0.000003673205103346574 * t442);
-        let t450 = s_xarm_joint5 * t449;
-        let t451 = (mul_add(p.xarm_joint5_com_y, -t197, p.xarm_joint5_inertia_yy) + t404)
-            + mul_add(0.000003673205103346574, -(t443 + t444), -0.9999999999932537 * t445);
-        let t452 = c_xarm_joint5 * t451;
-        let t453 = mul_add(p.xarm_joint5_com_z, -t197, p.xarm_joint5_inertia_yz)
-            + mul_add(0.9999999999932537, t443 + t444, -0.000003673205103346574 * t445);
-        let t454 = c_xarm_joint5 * t453;
-        let t455 = mul_add(p.xarm_joint5_com_z, -t198, p.xarm_joint5_inertia_zz + t404)
+        let t284 = mul_add(0.000003673205103346574, -(t263 + t267), -0.9999999999932537 * t268);
+        let t285 = (mul_add(p.xarm_joint5_com_x, -t196, p.xarm_joint5_inertia_xx) + t237)
+            + mul_add(s_xarm_joint6, -t279, c_xarm_joint6 * t276);
+        let t286 = s_xarm_joint5 * t285;
+        let t287 = mul_add(p.xarm_joint5_com_y, -t196, p.xarm_joint5_inertia_xy)
+            + mul_add(0.000003673205103346574, -(t277 + t280), -0.9999999999932537 * t281);
+        let t288 = mul_add(p.xarm_joint5_com_z, -t196, p.xarm_joint5_inertia_xz)
+            + mul_add(0.9999999999932537, t277 + t280, -0.000003673205103346574 * t281);
+        let t289 = s_xarm_joint5 * t288;
+        let t290 = mul_add(p.xarm_joint5_com_y, -t197, p.xarm_joint5_inertia_yy + t237)
+            + mul_add(0.000003673205103346574, -(t282 + t283), -0.9999999999932537 * t284);
+        let t291 = c_xarm_joint5 * t290;
+        let t292 = mul_add(p.xarm_joint5_com_z, -t197, p.xarm_joint5_inertia_yz)
+            + mul_add(0.9999999999932537, t282 + t283, -0.000003673205103346574 * t284);
+        let t293 = c_xarm_joint5 * t292;
+        let t294 = mul_add(p.xarm_joint5_com_z, -t198, p.xarm_joint5_inertia_zz + t237)
             + mul_add(
                 0.9999999999932537,
                 mul_add(
                     c_xarm_joint6,
-                    mul_add(0.9999999999932537, t436 + t426, -0.000003673205103346574 * t427),
+                    mul_add(0.9999999999932537, t275 + t265, -0.000003673205103346574 * t266),
                     s_xarm_joint6 * mul_add(
                         0.9999999999932537,
-                        t439 + t421,
-                        -0.000003673205103346574 * t423,
+                        t278 + t260,
+                        -0.000003673205103346574 * t262,
                     ),
                 ),
                 -0.000003673205103346574 * mul_add(
                     0.9999999999932537,
-                    t424 + t428,
-                    -0.000003673205103346574 * t429,
+                    t263 + t267,
+                    -0.000003673205103346574 * t268,
                 ),
             );
-        let t456 = p.xarm_joint5_mass + t430;
-        let t457 = p.xarm_joint5_origin_x * t456;
-        let t458 = t196 + mul_add(s_xarm_joint6, -t433, c_xarm_joint6 * t431);
-        let t459 = s_xarm_joint5 * t458;
-        let t460 = t197
-            + mul_add(0.000003673205103346574, -(t432 + t434), -0.9999999999932537 * t435);
-        let t461 = c_xarm_joint5 * t460;
-        let t462 = t198 + mul_add(0.9999999999932537, t432 + t434, -0.000003673205103346574 * t435);
-        let t463 = mul_add(s_xarm_joint5, -t460, c_xarm_joint5 * t458);
-        let t464 = mul_add(0.000003673205103346574, -(t459 + t461), -0.9999999999932537 * t462);
-        let t465 = mul_add(0.9999999999932537, t459 + t461, -0.000003673205103346574 * t462);
-        let t466 = s_xarm_joint5 * t448;
-        let t467 = mul_add(c_xarm_joint5, t446, -t466);
-        let t468 = s_xarm_joint5 * t467;
-        let t469 = c_xarm_joint5 * t448;
-        let t470 = mul_add(s_xarm_joint5, -t451, t469);
-        let t471 = c_xarm_joint5 * t470;
-        let t472 = mul_add(s_xarm_joint5, -t453, c_xarm_joint5 * t449);
-        let t473 = s_xarm_joint5 * mul_add(
+        let t295 = p.xarm_joint5_mass + t269;
+        let t296 = p.xarm_joint5_origin_x * t295;
+        let t297 = t196 + mul_add(s_xarm_joint6, -t272, c_xarm_joint6 * t270);
+        let t298 = s_xarm_joint5 * t297;
+        let t299 = t197
+            + mul_add(0.000003673205103346574, -(t271 + t273), -0.9999999999932537 * t274);
+        let t300 = c_xarm_joint5 * t299;
+        let t301 = t198 + mul_add(0.9999999999932537, t271 + t273, -0.000003673205103346574 * t274);
+        let t302 = mul_add(s_xarm_joint5, -t299, c_xarm_joint5 * t297);
+        let t303 = mul_add(0.000003673205103346574, -(t298 + t300), -0.9999999999932537 * t301);
+        let t304 = mul_add(0.9999999999932537, t298 + t300, -0.000003673205103346574 * t301);
+        let t305 = s_xarm_joint5 * t287;
+        let t306 = mul_add(c_xarm_joint5, t285, -t305);
+        let t307 = s_xarm_joint5 * t306;
+        let t308 = c_xarm_joint5 * t287;
+        let t309 = mul_add(s_xarm_joint5, -t290, t308);
+        let t310 = c_xarm_joint5 * t309;
+        let t311 = mul_add(s_xarm_joint5, -t292, c_xarm_joint5 * t288);
+        let t312 = s_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t469 + t447),
-            -0.9999999999932537 * t449,
+            -(t308 + t286),
+            -0.9999999999932537 * t288,
         );
-        let t474 = c_xarm_joint5 * mul_add(
+        let t313 = c_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t466 + t452),
-            -0.9999999999932537 * t453,
+            -(t305 + t291),
+            -0.9999999999932537 * t292,
         );
-        let t475 = mul_add(0.000003673205103346574, -(t450 + t454), -0.9999999999932537 * t455);
-        let t476 = p.xarm_joint5_origin_x * t463;
-        let t477 = p.xarm_joint5_origin_y * t464;
-        let t478 = mul_add(
+        let t314 = mul_add(0.000003673205103346574, -(t289 + t293), -0.9999999999932537 * t294);
+        let t315 = p.xarm_joint5_origin_x * t302;
+        let t316 = p.xarm_joint5_origin_y * t303;
+        let t317 = mul_add(
             2.0,
-            t476 + t477,
-            t456 * mul_add(p.xarm_joint5_origin_x, p.xarm_joint5_origin_x, t188),
+            t315 + t316,
+            t295 * mul_add(p.xarm_joint5_origin_x, p.xarm_joint5_origin_x, t188),
         );
-        let t479 = (mul_add(p.xarm_joint4_com_x, -t185, p.xarm_joint4_inertia_xx) + t403)
+        let t318 = (mul_add(p.xarm_joint4_com_x, -t185, p.xarm_joint4_inertia_xx) + t236)
             + (mul_add(
                     2.0,
-                    -t476,
+                    -t315,
                     mul_add(
                         p.xarm_joint5_origin_x,
-                        -t457,
-                        mul_add(s_xarm_joint5, -t470, c_xarm_joint5 * t467),
+                        -t296,
+                        mul_add(s_xarm_joint5, -t309, c_xarm_joint5 * t306),
                     ),
                 )
-                    + t478);
-        let t480 = s_xarm_joint4 * t479;
-        let t481 = mul_add(p.xarm_joint4_com_y, -t185, p.xarm_joint4_inertia_xy)
+                    + t317);
+        let t319 = s_xarm_joint4 * t318;
+        let t320 = mul_add(p.xarm_joint4_com_y, -t185, p.xarm_joint4_inertia_xy)
             + mul_add(
                 p.xarm_joint5_origin_y,
-                -t463,
+                -t302,
                 mul_add(
                     p.xarm_joint5_origin_x,
-                    -t464,
+                    -t303,
                     mul_add(
                         p.xarm_joint5_origin_y,
-                        -t457,
+                        -t296,
                         mul_add(
                             0.000003673205103346574,
-                            -(t468 + t471),
-                            -0.9999999999932537 * t472,
+                            -(t307 + t310),
+                            -0.9999999999932537 * t311,
                         ),
                     ),
                 ),
             );
-        let t482 = mul_add(p.xarm_joint4_com_z, -t185, p.xarm_joint4_inertia_xz)
+        let t321 = mul_add(p.xarm_joint4_com_z, -t185, p.xarm_joint4_inertia_xz)
             + mul_add(
                 p.xarm_joint5_origin_x,
-                -t465,
-                mul_add(0.9999999999932537, t468 + t471, -0.000003673205103346574 * t472),
+                -t304,
+                mul_add(0.9999999999932537, t307 + t310, -0.000003673205103346574 * t311),
             );
-        let t483 = s_xarm_joint4 * t482;
-        let t484 = (mul_add(p.xarm_joint4_com_y, -t186, p.xarm_joint4_inertia_yy) + t403)
+        let t322 = s_xarm_joint4 * t321;
+        let t323 = mul_add(p.xarm_joint4_com_y, -t186, p.xarm_joint4_inertia_yy + t236)
             + (mul_add(
                     2.0,
-                    -t477,
+                    -t316,
                     mul_add(
-                        t456,
+                        t295,
                         -t188,
                         mul_add(
                             0.000003673205103346574,
-                            -(t473 + t474),
-                            -0.9999999999932537 * t475,
+                            -(t312 + t313),
+                            -0.9999999999932537 * t314,
                         ),
                     ),
                 )
-                    + t478);
-        let t485 = c_xarm_joint4 * t484;
-        let t486 = mul_add(p.xarm_joint4_com_z, -t186, p.xarm_joint4_inertia_yz)
+                    + t317);
+        let t324 = c_xarm_joint4 * t323;
+        let t325 = mul_add(p.xarm_joint4_com_z, -t186, p.xarm_joint4_inertia_yz)
             + mul_add(
                 p.xarm_joint5_origin_y,
-                -t465,
-                mul_add(0.9999999999932537, t473 + t474, -0.000003673205103346574 * t475),
+                -t304,
+                mul_add(0.9999999999932537, t312 + t313, -0.000003673205103346574 * t314),
             );
-        let t487 = c_xarm_joint4 * t486;
-        let t488 = mul_add(p.xarm_joint4_com_z, -t187, p.xarm_joint4_inertia_zz + t403)
+        let t326 = c_xarm_joint4 * t325;
+        let t327 = mul_add(p.xarm_joint4_com_z, -t187, p.xarm_joint4_inertia_zz + t236)
             + (mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint5,
-                        mul_add(0.9999999999932537, t466 + t452, -0.000003673205103346574 * t453),
+                        mul_add(0.9999999999932537, t305 + t291, -0.000003673205103346574 * t292),
                         s_xarm_joint5 * mul_add(
                             0.9999999999932537,
-                            t469 + t447,
-                            -0.000003673205103346574 * t449,
+                            t308 + t286,
+                            -0.000003673205103346574 * t288,
                         ),
                     ),
                     -0.000003673205103346574 * mul_add(
                         0.9999999999932537,
-                        t450 + t454,
-                        -0.000003673205103346574 * t455,
+                        t289 + t293,
+                        -0.000003673205103346574 * t294,
                     ),
                 )
-                    + t478);
-        let t489 = p.xarm_joint4_mass + t456;
-        let t490 = p.xarm_joint4_origin_x * t489;
-        let t491 = t185 + (t463 + t457);
-        let t492 = s_xarm_joint4 * t491;
-        let t493 = t186 + mul_add(p.xarm_joint5_origin_y, t456, t464);
-        let t494 = c_xarm_joint4 * t493;
-        let t495 = t187 + t465;
-        let t496 = mul_add(s_xarm_joint4, -t493, c_xarm_joint4 * t491);
-        let t497 = mul_add(0.000003673205103346574, -(t492 + t494), -0.9999999999932537 * t495);
-        let t498 = mul_add(0.9999999999932537, t492 + t494, -0.000003673205103346574 * t495);
-        let t499 = s_xarm_joint4 * t481;
-        let t500 = mul_add(c_xarm_joint4, t479, -t499);
-        let t501 = s_xarm_joint4 * t500;
-        let t502 = c_xarm_joint4 * t481;
-        let t503 = mul_add(s_xarm_joint4, -t484, t502);
-        let t504 = c_xarm_joint4 * t503;
-        let t505 = mul_add(s_xarm_joint4, -t486, c_xarm_joint4 * t482);
-        let t506 = s_xarm_joint4 * mul_add(
+                    + t317);
+        let t328 = p.xarm_joint4_mass + t295;
+        let t329 = p.xarm_joint4_origin_x * t328;
+        let t330 = t185 + (t302 + t296);
+        let t331 = s_xarm_joint4 * t330;
+        let t332 = t186 + mul_add(p.xarm_joint5_origin_y, t295, t303);
+        let t333 = c_xarm_joint4 * t332;
+        let t334 = t187 + t304;
+        let t335 = mul_add(s_xarm_joint4, -t332, c_xarm_joint4 * t330);
+        let t336 = mul_add(0.000003673205103346574, -(t331 + t333), -0.9999999999932537 * t334);
+        let t337 = mul_add(0.9999999999932537, t331 + t333, -0.000003673205103346574 * t334);
+        let t338 = s_xarm_joint4 * t320;
+        let t339 = mul_add(c_xarm_joint4, t318, -t338);
+        let t340 = s_xarm_joint4 * t339;
+        let t341 = c_xarm_joint4 * t320;
+        let t342 = mul_add(s_xarm_joint4, -t323, t341);
+        let t343 = c_xarm_joint4 * t342;
+        let t344 = mul_add(s_xarm_joint4, -t325, c_xarm_joint4 * t321);
+        let t345 = s_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t502 + t480),
-            -0.9999999999932537 * t482,
+            -(t341 + t319),
+            -0.9999999999932537 * t321,
         );
-        let t507 = c_xarm_joint4 * mul_add(
+        let t346 = c_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t499 + t485),
-            -0.9999999999932537 * t486,
+            -(t338 + t324),
+            -0.9999999999932537 * t325,
         );
-        let t508 = mul_add(0.000003673205103346574, -(t483 + t487), -0.9999999999932537 * t488);
-        let t509 = mul_add(2.0 * p.xarm_joint4_origin_x, t496, p.xarm_joint4_origin_x * t490);
-        let t510 = (mul_add(p.xarm_joint3_com_x, -t176, p.xarm_joint3_inertia_xx) + t402)
-            + mul_add(s_xarm_joint4, -t503, c_xarm_joint4 * t500);
-        let t511 = s_xarm_joint3 * t510;
-        let t512 = mul_add(p.xarm_joint3_com_y, -t176, p.xarm_joint3_inertia_xy)
+        let t347 = mul_add(0.000003673205103346574, -(t322 + t326), -0.9999999999932537 * t327);
+        let t348 = mul_add(2.0 * p.xarm_joint4_origin_x, t335, p.xarm_joint4_origin_x * t329);
+        let t349 = (mul_add(p.xarm_joint3_com_x, -t176, p.xarm_joint3_inertia_xx) + t235)
+            + mul_add(s_xarm_joint4, -t342, c_xarm_joint4 * t339);
+        let t350 = s_xarm_joint3 * t349;
+        let t351 = mul_add(p.xarm_joint3_com_y, -t176, p.xarm_joint3_inertia_xy)
             + mul_add(
                 p.xarm_joint4_origin_x,
-                -t497,
-                mul_add(0.000003673205103346574, -(t501 + t504), -0.9999999999932537 * t505),
+                -t336,
+                mul_add(0.000003673205103346574, -(t340 + t343), -0.9999999999932537 * t344),
             );
-        let t513 = mul_add(p.xarm_joint3_com_z, -t176, p.xarm_joint3_inertia_xz)
+        let t352 = mul_add(p.xarm_joint3_com_z, -t176, p.xarm_joint3_inertia_xz)
             + mul_add(
                 p.xarm_joint4_origin_x,
-                -t498,
-                mul_add(0.9999999999932537, t501 + t504, -0.000003673205103346574 * t505),
+                -t337,
+                mul_add(0.9999999999932537, t340 + t343, -0.000003673205103346574 * t344),
             );
-        let t514 = s_xarm_joint3 * t513;
-        let t515 = (mul_add(p.xarm_joint3_com_y, -t177, p.xarm_joint3_inertia_yy) + t402)
-            + (mul_add(0.000003673205103346574, -(t506 + t507), -0.9999999999932537 * t508) + t509);
-        let t516 = c_xarm_joint3 * t515;
-        let t517 = mul_add(p.xarm_joint3_com_z, -t177, p.xarm_joint3_inertia_yz)
-            + mul_add(0.9999999999932537, t506 + t507, -0.000003673205103346574 * t508);
-        let t518 = c_xarm_joint3 * t517;
-        let t519 = mul_add(p.xarm_joint3_com_z, -t178, p.xarm_joint3_inertia_zz + t402)
+        let t353 = s_xarm_joint3 * t352;
+        let t354 = mul_add(p.xarm_joint3_com_y, -t177, p.xarm_joint3_inertia_yy + t235)
+            + (mul_add(0.000003673205103346574, -(t345 + t346), -0.9999999999932537 * t347) + t348);
+        let t355 = c_xarm_joint3 * t354;
+        let t356 = mul_add(p.xarm_joint3_com_z, -t177, p.xarm_joint3_inertia_yz)
+            + mul_add(0.9999999999932537, t345 + t346, -0.000003673205103346574 * t347);
+        let t357 = c_xarm_joint3 * t356;
+        let t358 = mul_add(p.xarm_joint3_com_z, -t178, p.xarm_joint3_inertia_zz + t235)
             + (mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint4,
-                        mul_add(0.9999999999932537, t499 + t485, -0.000003673205103346574 * t486),
+                        mul_add(0.9999999999932537, t338 + t324, -0.000003673205103346574 * t325),
                         s_xarm_joint4 * mul_add(
                             0.9999999999932537,
-                            t502 + t480,
-                            -0.000003673205103346574 * t482,
+                            t341 + t319,
+                            -0.000003673205103346574 * t321,
                         ),
                     ),
                     -0.000003673205103346574 * mul_add(
                         0.9999999999932537,
-                        t483 + t487,
-                        -0.000003673205103346574 * t488,
+                        t322 + t326,
+                        -0.000003673205103346574 * t327,
                     ),
                 )
-                    + t509);
-        let t520 = p.xarm_joint3_mass + t489;
-        let t521 = p.xarm_joint3_origin_y * t520;
-        let t522 = t176 + (t496 + t490);
-        let t523 = s_xarm_joint3 * t522;
-        let t524 = t177 + t497;
-        let t525 = c_xarm_joint3 * t524;
-        let t526 = t178 + t498;
-        let t527 = mul_add(s_xarm_joint3, -t524, c_xarm_joint3 * t522);
-        let t528 = mul_add(0.000003673205103346574, -(t523 + t525), -0.9999999999932537 * t526);
-        let t529 = mul_add(0.9999999999932537, t523 + t525, -0.000003673205103346574 * t526);
-        let t530 = s_xarm_joint3 * t512;
-        let t531 = mul_add(c_xarm_joint3, t510, -t530);
-        let t532 = s_xarm_joint3 * t531;
-        let t533 = c_xarm_joint3 * t512;
-        let t534 = mul_add(s_xarm_joint3, -t515, t533);
-        let t535 = c_xarm_joint3 * t534;
-        let t536 = mul_add(s_xarm_joint3, -t517, c_xarm_joint3 * t513);
-        let t537 = s_xarm_joint3 * mul_add(
+                    + t348);
+        let t359 = p.xarm_joint3_mass + t328;
+        let t360 = p.xarm_joint3_origin_y * t359;
+        let t361 = t176 + (t335 + t329);
+        let t362 = s_xarm_joint3 * t361;
+        let t363 = t177 + t336;
+        let t364 = c_xarm_joint3 * t363;
+        let t365 = t178 + t337;
+        let t366 = mul_add(s_xarm_joint3, -t363, c_xarm_joint3 * t361);
+        let t367 = mul_add(0.000003673205103346574, -(t362 + t364), -0.9999999999932537 * t365);
+        let t368 = mul_add(0.9999999999932537, t362 + t364, -0.000003673205103346574 * t365);
+        let t369 = s_xarm_joint3 * t351;
+        let t370 = mul_add(c_xarm_joint3, t349, -t369);
+        let t371 = s_xarm_joint3 * t370;
+        let t372 = c_xarm_joint3 * t351;
+        let t373 = mul_add(s_xarm_joint3, -t354, t372);
+        let t374 = c_xarm_joint3 * t373;
+        let t375 = mul_add(s_xarm_joint3, -t356, c_xarm_joint3 * t352);
+        let t376 = s_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t533 + t511),
-            -0.9999999999932537 * t513,
+            -(t372 + t350),
+            -0.9999999999932537 * t352,
         );
-        let t538 = c_xarm_joint3 * mul_add(
+        let t377 = c_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t530 + t516),
-            -0.9999999999932537 * t517,
+            -(t369 + t355),
+            -0.9999999999932537 * t356,
         );
-        let t539 = mul_add(0.000003673205103346574, -(t514 + t518), -0.9999999999932537 * t519);
-        let t540 = mul_add(2.0 * p.xarm_joint3_origin_y, t528, p.xarm_joint3_origin_y * t521);
-        let t541 = (mul_add(p.xarm_joint2_com_x, -t166, p.xarm_joint2_inertia_xx) + t401)
-            + (mul_add(s_xarm_joint3, -t534, c_xarm_joint3 * t531) + t540);
-        let t542 = s_xarm_joint2 * t541;
-        let t543 = mul_add(p.xarm_joint2_com_y, -t166, p.xarm_joint2_inertia_xy)
+        let t378 = mul_add(0.000003673205103346574, -(t353 + t357), -0.9999999999932537 * t358);
+        let t379 = mul_add(2.0 * p.xarm_joint3_origin_y, t367, p.xarm_joint3_origin_y * t360);
+        let t380 = (mul_add(p.xarm_joint2_com_x, -t166, p.xarm_joint2_inertia_xx) + t234)
+            + (mul_add(s_xarm_joint3, -t373, c_xarm_joint3 * t370) + t379);
+        let t381 = s_xarm_joint2 * t380;
+        let t382 = mul_add(p.xarm_joint2_com_y, -t166, p.xarm_joint2_inertia_xy)
             + mul_add(
                 p.xarm_joint3_origin_y,
-                -t527,
-                mul_add(0.000003673205103346574, -(t532 + t535), -0.9999999999932537 * t536),
+                -t366,
+                mul_add(0.000003673205103346574, -(t371 + t374), -0.9999999999932537 * t375),
             );
-        let t544 = mul_add(p.xarm_joint2_com_z, -t166, p.xarm_joint2_inertia_xz)
-            + mul_add(0.9999999999932537, t532 + t535, -0.000003673205103346574 * t536);
-        let t545 = s_xarm_joint2 * t544;
-        let t546 = (mul_add(p.xarm_joint2_com_y, -t167, p.xarm_joint2_inertia_yy) + t401)
-            + mul_add(0.000003673205103346574, -(t537 + t538), -0.9999999999932537 * t539);
-        let t547 = c_xarm_joint2 * t546;
-        let t548 = mul_add(p.xarm_joint2_com_z, -t167, p.xarm_joint2_inertia_yz)
+        let t383 = mul_add(p.xarm_joint2_com_z, -t166, p.xarm_joint2_inertia_xz)
+            + mul_add(0.9999999999932537, t371 + t374, -0.000003673205103346574 * t375);
+        let t384 = s_xarm_joint2 * t383;
+        let t385 = mul_add(p.xarm_joint2_com_y, -t167, p.xarm_joint2_inertia_yy + t234)
+            + mul_add(0.000003673205103346574, -(t376 + t377), -0.9999999999932537 * t378);
+        let t386 = c_xarm_joint2 * t385;
+        let t387 = mul_add(p.xarm_joint2_com_z, -t167, p.xarm_joint2_inertia_yz)
             + mul_add(
                 p.xarm_joint3_origin_y,
-                -t529,
-                mul_add(0.9999999999932537, t537 + t538, -0.000003673205103346574 * t539),
+                -t368,
+                mul_add(0.9999999999932537, t376 + t377, -0.000003673205103346574 * t378),
             );
-        let t549 = c_xarm_joint2 * t548;
-        let t550 = mul_add(p.xarm_joint2_com_z, -t168, p.xarm_joint2_inertia_zz + t401)
+        let t388 = c_xarm_joint2 * t387;
+        let t389 = mul_add(p.xarm_joint2_com_z, -t168, p.xarm_joint2_inertia_zz + t234)
             + (mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint3,
-                        mul_add(0.9999999999932537, t530 + t516, -0.000003673205103346574 * t517),
+                        mul_add(0.9999999999932537, t369 + t355, -0.000003673205103346574 * t356),
                         s_xarm_joint3 * mul_add(
                             0.9999999999932537,
-                            t533 + t511,
-                            -0.000003673205103346574 * t513,
+                            t372 + t350,
+                            -0.000003673205103346574 * t352,
                         ),
                     ),
                     -0.000003673205103346574 * mul_add(
                         0.9999999999932537,
-                        t514 + t518,
-                        -0.000003673205103346574 * t519,
+                        t353 + t357,
+                        -0.000003673205103346574 * t358,
                     ),
                 )
-                    + t540);
-        let t551 = t166 + t527;
-        let t552 = s_xarm_joint2 * t551;
-        let t553 = t167 + (t528 + t521);
-        let t554 = c_xarm_joint2 * t553;
-        let t555 = t168 + t529;
-        let t556 = s_xarm_joint2 * t543;
-        let t557 = mul_add(c_xarm_joint2, t541, -t556);
-        let t558 = s_xarm_joint2 * t557;
-        let t559 = c_xarm_joint2 * t543;
-        let t560 = mul_add(s_xarm_joint2, -t546, t559);
-        let t561 = c_xarm_joint2 * t560;
-        let t562 = mul_add(s_xarm_joint2, -t548, c_xarm_joint2 * t544);
-        let t563 = s_xarm_joint2 * mul_add(
+                    + t379);
+        let t390 = t166 + t366;
+        let t391 = s_xarm_joint2 * t390;
+        let t392 = t167 + (t367 + t360);
+        let t393 = c_xarm_joint2 * t392;
+        let t394 = t168 + t368;
+        let t395 = s_xarm_joint2 * t382;
+        let t396 = mul_add(c_xarm_joint2, t380, -t395);
+        let t397 = s_xarm_joint2 * t396;
+        let t398 = c_xarm_joint2 * t382;
+        let t399 = mul_add(s_xarm_joint2, -t385, t398);
+        let t400 = c_xarm_joint2 * t399;
+        let t401 = mul_add(s_xarm_joint2, -t387, c_xarm_joint2 * t383);
+        let t402 = s_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t559 + t542),
-            0.9999999999932537 * t544,
+            -(t398 + t381),
+            0.9999999999932537 * t383,
         );
-        let t564 = c_xarm_joint2 * mul_add(
+        let t403 = c_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t556 + t547),
-            0.9999999999932537 * t548,
+            -(t395 + t386),
+            0.9999999999932537 * t387,
         );
-        let t565 = mul_add(0.000003673205103346574, -(t545 + t549), 0.9999999999932537 * t550);
-        let t566 = (mul_add(p.xarm_joint1_com_x, -t159, p.xarm_joint1_inertia_xx) + t400)
-            + mul_add(s_xarm_joint2, -t560, c_xarm_joint2 * t557);
-        let t567 = mul_add(p.xarm_joint1_com_y, -t159, p.xarm_joint1_inertia_xy)
-            + mul_add(0.000003673205103346574, -(t558 + t561), 0.9999999999932537 * t562);
-        let t568 = mul_add(p.xarm_joint1_com_z, -t159, p.xarm_joint1_inertia_xz)
-            + mul_add(0.9999999999932537, -(t558 + t561), -0.000003673205103346574 * t562);
-        let t569 = (mul_add(p.xarm_joint1_com_y, -t160, p.xarm_joint1_inertia_yy) + t400)
-            + mul_add(0.000003673205103346574, -(t563 + t564), 0.9999999999932537 * t565);
-        let t570 = mul_add(p.xarm_joint1_com_z, -t160, p.xarm_joint1_inertia_yz)
-            + mul_add(0.9999999999932537, -(t563 + t564), -0.000003673205103346574 * t565);
-        let t571 = mul_add(p.xarm_joint1_com_z, -t161, p.xarm_joint1_inertia_zz + t400)
+        let t404 = mul_add(0.000003673205103346574, -(t384 + t388), 0.9999999999932537 * t389);
+        let t405 = (mul_add(p.xarm_joint1_com_x, -t159, p.xarm_joint1_inertia_xx) + t233)
+            + mul_add(s_xarm_joint2, -t399, c_xarm_joint2 * t396);
+        let t406 = mul_add(p.xarm_joint1_com_y, -t159, p.xarm_joint1_inertia_xy)
+            + mul_add(0.000003673205103346574, -(t397 + t400), 0.9999999999932537 * t401);
+        let t407 = mul_add(p.xarm_joint1_com_z, -t159, p.xarm_joint1_inertia_xz)
+            + mul_add(0.9999999999932537, -(t397 + t400), -0.000003673205103346574 * t401);
+        let t408 = mul_add(p.xarm_joint1_com_y, -t160, p.xarm_joint1_inertia_yy + t233)
+            + mul_add(0.000003673205103346574, -(t402 + t403), 0.9999999999932537 * t404);
+        let t409 = mul_add(p.xarm_joint1_com_z, -t160, p.xarm_joint1_inertia_yz)
+            + mul_add(0.9999999999932537, -(t402 + t403), -0.000003673205103346574 * t404);
+        let t410 = mul_add(p.xarm_joint1_com_z, -t161, p.xarm_joint1_inertia_zz + t233)
             + mul_add(
                 0.9999999999932537,
                 -mul_add(
                     c_xarm_joint2,
-                    mul_add(0.9999999999932537, -(t556 + t547), -0.000003673205103346574 * t548),
+                    mul_add(0.9999999999932537, -(t395 + t386), -0.000003673205103346574 * t387),
                     s_xarm_joint2 * mul_add(
                         0.9999999999932537,
-                        -(t559 + t542),
-                        -0.000003673205103346574 * t544,
+                        -(t398 + t381),
+                        -0.000003673205103346574 * t383,
                     ),
                 ),
                 -0.000003673205103346574 * mul_add(
                     0.9999999999932537,
-                    -(t545 + t549),
-                    -0.000003673205103346574 * t550,
+                    -(t384 + t388),
+                    -0.000003673205103346574 * t389,
                 ),
             );
-        let t572 = p.xarm_joint1_mass + (p.xarm_joint2_mass + t520);
-        let t573 = p.xarm_mount_x * t572;
-        let t574 = p.xarm_joint1_origin_z * t572;
-        let t575 = t159 + mul_add(s_xarm_joint2, -t553, c_xarm_joint2 * t551);
-        let t576 = t160
-            + mul_add(0.000003673205103346574, -(t552 + t554), 0.9999999999932537 * t555);
-        let t577 = t161
-            + mul_add(0.9999999999932537, -(t552 + t554), -0.000003673205103346574 * t555);
-        let t578 = mul_add(s_xarm_joint1, -t576, c_xarm_joint1 * t575);
-        let t579 = mul_add(c_xarm_joint1, t576, s_xarm_joint1 * t575);
-        let t580 = s_xarm_joint1 * t567;
-        let t581 = mul_add(c_xarm_joint1, t566, -t580);
-        let t582 = c_xarm_joint1 * t567;
-        let t583 = mul_add(s_xarm_joint1, -t569, t582);
-        let t584 = mul_add(2.0 * p.xarm_joint1_origin_z, t577, p.xarm_joint1_origin_z * t574);
-        let t585 = t577 + t574;
-        let t586 = p.xarm_mount_x * t578;
-        let t587 = p.xarm_mount_z * t585;
-        let t588 = mul_add(2.0, t586 + t587, t572 * mul_add(p.xarm_mount_x, p.xarm_mount_x, t149));
-        let t589 = mul_add(t136, t147, mul_add(t135, t146, 0.00000000000020682310711021444 * t376));
-        let t590 = mul_add(t138, t147, mul_add(t137, t146, -t376));
-        let t591 = mul_add(
+        let t411 = p.xarm_joint1_mass + (p.xarm_joint2_mass + t359);
+        let t412 = p.xarm_mount_x * t411;
+        let t413 = p.xarm_joint1_origin_z * t411;
+        let t414 = t159 + mul_add(s_xarm_joint2, -t392, c_xarm_joint2 * t390);
+        let t415 = t160
+            + mul_add(0.000003673205103346574, -(t391 + t393), 0.9999999999932537 * t394);
+        let t416 = t161
+            + mul_add(0.9999999999932537, -(t391 + t393), -0.000003673205103346574 * t394);
+        let t417 = mul_add(s_xarm_joint1, -t415, c_xarm_joint1 * t414);
+        let t418 = mul_add(c_xarm_joint1, t415, s_xarm_joint1 * t414);
+        let t419 = s_xarm_joint1 * t406;
+        let t420 = mul_add(c_xarm_joint1, t405, -t419);
+        let t421 = c_xarm_joint1 * t406;
+        let t422 = mul_add(s_xarm_joint1, -t408, t421);
+        let t423 = mul_add(2.0 * p.xarm_joint1_origin_z, t416, p.xarm_joint1_origin_z * t413);
+        let t424 = t416 + t413;
+        let t425 = p.xarm_mount_x * t417;
+        let t426 = p.xarm_mount_z * t424;
+        let t427 = mul_add(2.0, t425 + t426, t411 * mul_add(p.xarm_mount_x, p.xarm_mount_x, t149));
+        let t428 = mul_add(t136, t147, mul_add(t135, t146, 0.00000000000020682310711021444 * t225));
+        let t429 = mul_add(t138, t147, mul_add(t137, t146, -t225));
+        let t430 = mul_add(
             c_jaco_j2s6s200_joint_6,
             -t147,
-            mul_add(s_jaco_j2s6s200_joint_6, -t146, 0.0000000000048965888601467475 * t376),
+            mul_add(s_jaco_j2s6s200_joint_6, -t146, 0.0000000000048965888601467475 * t225),
         );
-        let t592 = mul_add(t136, t397, mul_add(t135, t396, 0.00000000000020682310711021444 * t383));
-        let t593 = mul_add(t136, t398, mul_add(t135, t397, 0.00000000000020682310711021444 * t382));
-        let t594 = mul_add(0.00000000000020682310711021444, t399, mul_add(t135, t383, t136 * t382));
-        let t595 = mul_add(t138, t397, mul_add(t137, t396, -t383));
-        let t596 = mul_add(t138, t398, mul_add(t137, t397, -t382));
-        let t597 = mul_add(t137, t383, mul_add(t138, t382, -t399));
-        let t598 = mul_add(
+        let t431 = mul_add(t136, t228, mul_add(t135, t227, 0.00000000000020682310711021444 * t229));
+        let t432 = mul_add(t136, t230, mul_add(t135, t228, 0.00000000000020682310711021444 * t231));
+        let t433 = mul_add(t136, t231, mul_add(t135, t229, 0.00000000000020682310711021444 * t232));
+        let t434 = mul_add(t138, t228, mul_add(t137, t227, -t229));
+        let t435 = mul_add(t138, t230, mul_add(t137, t228, -t231));
+        let t436 = mul_add(t138, t231, mul_add(t137, t229, -t232));
+        let t437 = mul_add(
             c_jaco_j2s6s200_joint_6,
-            -t593,
-            mul_add(s_jaco_j2s6s200_joint_6, -t592, 0.0000000000048965888601467475 * t594),
+            -t432,
+            mul_add(s_jaco_j2s6s200_joint_6, -t431, 0.0000000000048965888601467475 * t433),
         );
-        let t599 = mul_add(
+        let t438 = mul_add(
             2.0 * p.jaco_j2s6s200_joint_6_origin_y,
-            t590,
+            t429,
             p.jaco_j2s6s200_joint_6_origin_y * t144,
         );
-        let t600 = mul_add(
+        let t439 = mul_add(
             p.jaco_j2s6s200_joint_6_origin_y,
-            -t589,
-            mul_add(t138, t593, mul_add(t137, t592, -t594)),
+            -t428,
+            mul_add(t138, t432, mul_add(t137, t431, -t433)),
         );
-        let t601 = (p.jaco_j2s6s200_joint_5_inertia_xx + t394)
-            + (mul_add(t136, t593, mul_add(t135, t592, 0.00000000000020682310711021444 * t594))
-                    + t599);
-        let t602 = (mul_add(
-                p.jaco_j2s6s200_joint_5_com_y,
-                -t132,
-                p.jaco_j2s6s200_joint_5_inertia_yy,
-            )
-                + t394)
-            + mul_add(t138, t596, mul_add(t137, t595, -t597));
-        let t603 = mul_add(
+        let t440 = (p.jaco_j2s6s200_joint_5_inertia_xx + t224)
+            + (mul_add(t136, t432, mul_add(t135, t431, 0.00000000000020682310711021444 * t433))
+                    + t438);
+        let t441 = mul_add(
+            p.jaco_j2s6s200_joint_5_com_y,
+            -t132,
+            p.jaco_j2s6s200_joint_5_inertia_yy + t224,
+        )
+            + mul_add(t138, t435, mul_add(t137, t434, -t436));
+        let t442 = mul_add(
             -p.jaco_j2s6s200_joint_5_com_z,
             t132,
             mul_add(
                 p.jaco_j2s6s200_joint_6_origin_y,
-                -t591,
+                -t430,
                 mul_add(
                     c_jaco_j2s6s200_joint_6,
-                    -t596,
-                    mul_add(s_jaco_j2s6s200_joint_6, -t595, 0.0000000000048965888601467475 * t597),
+                    -t435,
+                    mul_add(s_jaco_j2s6s200_joint_6, -t434, 0.0000000000048965888601467475 * t436),
                 ),
             ),
         );
-        let t604 = mul_add(
+        let t443 = mul_add(
             p.jaco_j2s6s200_joint_5_com_z,
             -t133,
-            p.jaco_j2s6s200_joint_5_inertia_zz + t394,
+            p.jaco_j2s6s200_joint_5_inertia_zz + t224,
         )
             + (mul_add(
                     c_jaco_j2s6s200_joint_6,
                     -mul_add(
                         c_jaco_j2s6s200_joint_6,
-                        -t398,
+                        -t230,
                         mul_add(
                             s_jaco_j2s6s200_joint_6,
-                            -t397,
-                            0.0000000000048965888601467475 * t382,
+                            -t228,
+                            0.0000000000048965888601467475 * t231,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_6,
                         -mul_add(
                             c_jaco_j2s6s200_joint_6,
-                            -t397,
+                            -t228,
                             mul_add(
                                 s_jaco_j2s6s200_joint_6,
-                                -t396,
-                                0.0000000000048965888601467475 * t383,
+                                -t227,
+                                0.0000000000048965888601467475 * t229,
                             ),
                         ),
                         0.0000000000048965888601467475 * mul_add(
-                            0.0000000000048965888601467475,
-                            t399,
+                            c_jaco_j2s6s200_joint_6,
+                            -t231,
                             mul_add(
                                 s_jaco_j2s6s200_joint_6,
-                                -t383,
-                                -c_jaco_j2s6s200_joint_6 * t382,
+                                -t229,
+                                0.0000000000048965888601467475 * t232,
                             ),
                         ),
                     ),
                 )
-                    + t599);
-        let t605 = t145;
-        let t606 = p.jaco_j2s6s200_joint_5_origin_z * t605;
-        let t607 = t132 + (t590 + t144);
-        let t608 = t133 + t591;
-        let t609 = mul_add(
+                    + t438);
+        let t444 = t145;
+        let t445 = p.jaco_j2s6s200_joint_5_origin_z * t444;
+        let t446 = t132 + (t429 + t144);
+        let t447 = t133 + t430;
+        let t448 = mul_add(
             t124,
-            t607,
-            mul_add(t123, t589, -0.00000000000020682310711021444 * t608),
+            t446,
+            mul_add(t123, t428, -0.00000000000020682310711021444 * t447),
         );
-        let t610 = mul_add(t126, t607, mul_add(t125, t589, t608));
-        let t611 = mul_add(
+        let t449 = mul_add(t126, t446, mul_add(t125, t428, t447));
+        let t450 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t607,
-            mul_add(s_jaco_j2s6s200_joint_5, t589, 0.0000000000048965888601467475 * t608),
+            t446,
+            mul_add(s_jaco_j2s6s200_joint_5, t428, 0.0000000000048965888601467475 * t447),
         );
-        let t612 = mul_add(
+        let t451 = mul_add(
             t124,
-            t600,
-            mul_add(t123, t601, -0.00000000000020682310711021444 * t598),
+            t439,
+            mul_add(t123, t440, -0.00000000000020682310711021444 * t437),
         );
-        let t613 = mul_add(
+        let t452 = mul_add(
             t124,
-            t602,
-            mul_add(t123, t600, -0.00000000000020682310711021444 * t603),
+            t441,
+            mul_add(t123, t439, -0.00000000000020682310711021444 * t442),
         );
-        let t614 = mul_add(
+        let t453 = mul_add(
             t124,
-            t603,
-            mul_add(t123, t598, -0.00000000000020682310711021444 * t604),
+            t442,
+            mul_add(t123, t437, -0.00000000000020682310711021444 * t443),
         );
-        let t615 = mul_add(t126, t600, mul_add(t125, t601, t598));
-        let t616 = mul_add(t126, t602, mul_add(t125, t600, t603));
-        let t617 = mul_add(t126, t603, mul_add(t125, t598, t604));
-        let t618 = mul_add(t126, t613, mul_add(t125, t612, t614));
-        let t619 = mul_add(
+        let t454 = mul_add(t126, t439, mul_add(t125, t440, t437));
+        let t455 = mul_add(t126, t441, mul_add(t125, t439, t442));
+        let t456 = mul_add(t126, t442, mul_add(t125, t437, t443));
+        let t457 = mul_add(t126, t452, mul_add(t125, t451, t453));
+        let t458 = mul_add(
             2.0 * p.jaco_j2s6s200_joint_5_origin_z,
-            t611,
-            p.jaco_j2s6s200_joint_5_origin_z * t606,
+            t450,
+            p.jaco_j2s6s200_joint_5_origin_z * t445,
         );
-        let t620 = mul_add(
+        let t459 = mul_add(
             p.jaco_j2s6s200_joint_5_origin_z,
-            -t609,
+            -t448,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t613,
-                mul_add(s_jaco_j2s6s200_joint_5, t612, 0.0000000000048965888601467475 * t614),
+                t452,
+                mul_add(s_jaco_j2s6s200_joint_5, t451, 0.0000000000048965888601467475 * t453),
             ),
         );
-        let t621 = (p.jaco_j2s6s200_joint_4_inertia_xx + t393)
-            + (mul_add(t124, t613, mul_add(t123, t612, -0.00000000000020682310711021444 * t614))
-                    + t619);
-        let t622 = (mul_add(
-                p.jaco_j2s6s200_joint_4_com_y,
-                -t120,
-                p.jaco_j2s6s200_joint_4_inertia_yy,
-            )
-                + t393)
-            + (mul_add(t126, t616, mul_add(t125, t615, t617)) + t619);
-        let t623 = mul_add(
+        let t460 = (p.jaco_j2s6s200_joint_4_inertia_xx + t223)
+            + (mul_add(t124, t452, mul_add(t123, t451, -0.00000000000020682310711021444 * t453))
+                    + t458);
+        let t461 = mul_add(
+            p.jaco_j2s6s200_joint_4_com_y,
+            -t120,
+            p.jaco_j2s6s200_joint_4_inertia_yy + t223,
+        )
+            + (mul_add(t126, t455, mul_add(t125, t454, t456)) + t458);
+        let t462 = mul_add(
             -p.jaco_j2s6s200_joint_4_com_z,
             t120,
             mul_add(
                 p.jaco_j2s6s200_joint_5_origin_z,
-                -t610,
+                -t449,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t616,
-                    mul_add(s_jaco_j2s6s200_joint_5, t615, 0.0000000000048965888601467475 * t617),
+                    t455,
+                    mul_add(s_jaco_j2s6s200_joint_5, t454, 0.0000000000048965888601467475 * t456),
                 ),
             ),
         );
-        let t624 = mul_add(
+        let t463 = mul_add(
             p.jaco_j2s6s200_joint_4_com_z,
             -t121,
-            p.jaco_j2s6s200_joint_4_inertia_zz + t393,
+            p.jaco_j2s6s200_joint_4_inertia_zz + t223,
         )
             + mul_add(
                 c_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t602,
-                    mul_add(s_jaco_j2s6s200_joint_5, t600, 0.0000000000048965888601467475 * t603),
+                    t441,
+                    mul_add(s_jaco_j2s6s200_joint_5, t439, 0.0000000000048965888601467475 * t442),
                 ),
                 mul_add(
                     s_jaco_j2s6s200_joint_5,
                     mul_add(
                         c_jaco_j2s6s200_joint_5,
-                        t600,
+                        t439,
                         mul_add(
                             s_jaco_j2s6s200_joint_5,
-                            t601,
-                            0.0000000000048965888601467475 * t598,
+                            t440,
+                            0.0000000000048965888601467475 * t437,
                         ),
                     ),
                     0.0000000000048965888601467475 * mul_add(
                         c_jaco_j2s6s200_joint_5,
-                        t603,
+                        t442,
                         mul_add(
                             s_jaco_j2s6s200_joint_5,
-                            t598,
-                            0.0000000000048965888601467475 * t604,
+                            t437,
+                            0.0000000000048965888601467475 * t443,
                         ),
                     ),
                 ),
             );
-        let t625 = p.jaco_j2s6s200_joint_4_mass + t605;
-        let t626 = p.jaco_j2s6s200_joint_4_origin_y * t625;
-        let t627 = t120 + t610;
-        let t628 = t121 + (t611 + t606);
-        let t629 = mul_add(t110, t627, mul_add(t109, t609, 0.00000000000020682310711021444 * t628));
-        let t630 = mul_add(t112, t627, mul_add(t111, t609, -t628));
-        let t631 = mul_add(
+        let t464 = p.jaco_j2s6s200_joint_4_mass + t444;
+        let t465 = p.jaco_j2s6s200_joint_4_origin_y * t464;
+        let t466 = t120 + t449;
+        let t467 = t121 + (t450 + t445);
+        let t468 = mul_add(t110, t466, mul_add(t109, t448, 0.00000000000020682310711021444 * t467));
+        let t469 = mul_add(t112, t466, mul_add(t111, t448, -t467));
+        let t470 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t627,
-            mul_add(s_jaco_j2s6s200_joint_4, -t609, 0.0000000000048965888601467475 * t628),
+            -t466,
+            mul_add(s_jaco_j2s6s200_joint_4, -t448, 0.0000000000048965888601467475 * t467),
         );
-        let t632 = mul_add(t110, t618, mul_add(t109, t621, 0.00000000000020682310711021444 * t620));
-        let t633 = mul_add(t110, t622, mul_add(t109, t618, 0.00000000000020682310711021444 * t623));
-        let t634 = mul_add(t110, t623, mul_add(t109, t620, 0.00000000000020682310711021444 * t624));
-        let t635 = mul_add(t112, t618, mul_add(t111, t621, -t620));
-        let t636 = mul_add(t112, t622, mul_add(t111, t618, -t623));
-        let t637 = mul_add(t112, t623, mul_add(t111, t620, -t624));
-        let t638 = p.jaco_j2s6s200_joint_4_origin_y * t630;
-        let t639 = p.jaco_j2s6s200_joint_4_origin_z * t631;
-        let t640 = mul_add(
+        let t471 = mul_add(t110, t457, mul_add(t109, t460, 0.00000000000020682310711021444 * t459));
+        let t472 = mul_add(t110, t461, mul_add(t109, t457, 0.00000000000020682310711021444 * t462));
+        let t473 = mul_add(t110, t462, mul_add(t109, t459, 0.00000000000020682310711021444 * t463));
+        let t474 = mul_add(t112, t457, mul_add(t111, t460, -t459));
+        let t475 = mul_add(t112, t461, mul_add(t111, t457, -t462));
+        let t476 = mul_add(t112, t462, mul_add(t111, t459, -t463));
+        let t477 = p.jaco_j2s6s200_joint_4_origin_y * t469;
+        let t478 = p.jaco_j2s6s200_joint_4_origin_z * t470;
+        let t479 = mul_add(
             2.0,
-            t638 + t639,
-            t625 * mul_add(
+            t477 + t478,
+            t464 * mul_add(
                 p.jaco_j2s6s200_joint_4_origin_y,
                 p.jaco_j2s6s200_joint_4_origin_y,
                 t108,
             ),
         );
-        let t641 = mul_add(
+        let t480 = mul_add(
             p.jaco_j2s6s200_joint_4_origin_y,
-            -t629,
-            mul_add(t112, t633, mul_add(t111, t632, -t634)),
+            -t468,
+            mul_add(t112, t472, mul_add(t111, t471, -t473)),
         );
-        let t642 = mul_add(
+        let t481 = mul_add(
             p.jaco_j2s6s200_joint_4_origin_z,
-            -t629,
+            -t468,
             mul_add(
                 c_jaco_j2s6s200_joint_4,
-                -t633,
-                mul_add(s_jaco_j2s6s200_joint_4, -t632, 0.0000000000048965888601467475 * t634),
+                -t472,
+                mul_add(s_jaco_j2s6s200_joint_4, -t471, 0.0000000000048965888601467475 * t473),
             ),
         );
-        let t643 = (p.jaco_j2s6s200_joint_3_inertia_xx + t392)
-            + (mul_add(t110, t633, mul_add(t109, t632, 0.00000000000020682310711021444 * t634))
-                    + t640);
-        let t644 = (mul_add(
-                p.jaco_j2s6s200_joint_3_com_y,
-                -t106,
-                p.jaco_j2s6s200_joint_3_inertia_yy,
-            )
-                + t392)
+        let t482 = (p.jaco_j2s6s200_joint_3_inertia_xx + t222)
+            + (mul_add(t110, t472, mul_add(t109, t471, 0.00000000000020682310711021444 * t473))
+                    + t479);
+        let t483 = mul_add(
+            p.jaco_j2s6s200_joint_3_com_y,
+            -t106,
+            p.jaco_j2s6s200_joint_3_inertia_yy + t222,
+        )
             + (mul_add(
                     2.0,
-                    -t638,
+                    -t477,
                     mul_add(
                         p.jaco_j2s6s200_joint_4_origin_y,
-                        -t626,
-                        mul_add(t112, t636, mul_add(t111, t635, -t637)),
+                        -t465,
+                        mul_add(t112, t475, mul_add(t111, t474, -t476)),
                     ),
                 )
-                    + t640);
-        let t645 = mul_add(
+                    + t479);
+        let t484 = mul_add(
             -p.jaco_j2s6s200_joint_3_com_z,
             t106,
             mul_add(
                 p.jaco_j2s6s200_joint_4_origin_z,
-                -t630,
+                -t469,
                 mul_add(
                     p.jaco_j2s6s200_joint_4_origin_y,
-                    -t631,
+                    -t470,
                     mul_add(
                         p.jaco_j2s6s200_joint_4_origin_z,
-                        -t626,
+                        -t465,
                         mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t636,
+                            -t475,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t635,
-                                0.0000000000048965888601467475 * t637,
+                                -t474,
+                                0.0000000000048965888601467475 * t476,
                             ),
                         ),
                     ),
                 ),
             ),
         );
-        let t646 = mul_add(
+        let t485 = mul_add(
             p.jaco_j2s6s200_joint_3_com_z,
             -t107,
-            p.jaco_j2s6s200_joint_3_inertia_zz + t392,
+            p.jaco_j2s6s200_joint_3_inertia_zz + t222,
         )
             + (mul_add(
                     2.0,
-                    -t639,
+                    -t478,
                     mul_add(
-                        t625,
+                        t464,
                         -t108,
                         mul_add(
                             c_jaco_j2s6s200_joint_4,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_4,
-                                -t622,
+                                -t461,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_4,
-                                    -t618,
-                                    0.0000000000048965888601467475 * t623,
+                                    -t457,
+                                    0.0000000000048965888601467475 * t462,
                                 ),
                             ),
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
                                 -mul_add(
                                     c_jaco_j2s6s200_joint_4,
-                                    -t618,
+                                    -t457,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_4,
-                                        -t621,
-                                        0.0000000000048965888601467475 * t620,
+                                        -t460,
+                                        0.0000000000048965888601467475 * t459,
                                     ),
                                 ),
                                 0.0000000000048965888601467475 * mul_add(
                                     c_jaco_j2s6s200_joint_4,
-                                    -t623,
+                                    -t462,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_4,
-                                        -t620,
-                                        0.0000000000048965888601467475 * t624,
+                                        -t459,
+                                        0.0000000000048965888601467475 * t463,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t640);
-        let t647 = p.jaco_j2s6s200_joint_3_mass + t625;
-        let t648 = p.jaco_j2s6s200_joint_3_origin_y * t647;
-        let t649 = t106 + (t630 + t626);
-        let t650 = t107 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t625, t631);
-        let t651 = s_jaco_j2s6s200_joint_3 * t649;
-        let t652 = c_jaco_j2s6s200_joint_3 * t629;
-        let t653 = mul_add(-0.00000000000020682310711021444, t650, t651) - t652;
-        let t654 = mul_add(c_jaco_j2s6s200_joint_3, t649, s_jaco_j2s6s200_joint_3 * t629);
-        let t655 = mul_add(0.00000000000020682310711021444, -(t651 - t652), -t650);
-        let t656 = s_jaco_j2s6s200_joint_3 * t641;
-        let t657 = c_jaco_j2s6s200_joint_3 * t643;
-        let t658 = mul_add(-0.00000000000020682310711021444, t642, t656) - t657;
-        let t659 = s_jaco_j2s6s200_joint_3 * t644;
-        let t660 = c_jaco_j2s6s200_joint_3 * t641;
-        let t661 = mul_add(-0.00000000000020682310711021444, t645, t659) - t660;
-        let t662 = s_jaco_j2s6s200_joint_3 * t645;
-        let t663 = c_jaco_j2s6s200_joint_3 * t642;
-        let t664 = mul_add(-0.00000000000020682310711021444, t646, t662) - t663;
-        let t665 = mul_add(s_jaco_j2s6s200_joint_3, t643, t660);
-        let t666 = mul_add(c_jaco_j2s6s200_joint_3, t644, t656);
-        let t667 = s_jaco_j2s6s200_joint_3 * t661;
-        let t668 = c_jaco_j2s6s200_joint_3 * t658;
-        let t669 = mul_add(0.00000000000020682310711021444, -(t667 - t668), -t664);
-        let t670 = mul_add(
+                    + t479);
+        let t486 = p.jaco_j2s6s200_joint_3_mass + t464;
+        let t487 = p.jaco_j2s6s200_joint_3_origin_y * t486;
+        let t488 = t106 + (t469 + t465);
+        let t489 = t107 + mul_add(p.jaco_j2s6s200_joint_4_origin_z, t464, t470);
+        let t490 = s_jaco_j2s6s200_joint_3 * t488;
+        let t491 = c_jaco_j2s6s200_joint_3 * t468;
+        let t492 = mul_add(-0.00000000000020682310711021444, t489, t490) - t491;
+        let t493 = mul_add(c_jaco_j2s6s200_joint_3, t488, s_jaco_j2s6s200_joint_3 * t468);
+        let t494 = mul_add(0.00000000000020682310711021444, -(t490 - t491), -t489);
+        let t495 = s_jaco_j2s6s200_joint_3 * t480;
+        let t496 = c_jaco_j2s6s200_joint_3 * t482;
+        let t497 = mul_add(-0.00000000000020682310711021444, t481, t495) - t496;
+        let t498 = s_jaco_j2s6s200_joint_3 * t483;
+        let t499 = c_jaco_j2s6s200_joint_3 * t480;
+        let t500 = mul_add(-0.00000000000020682310711021444, t484, t498) - t499;
+        let t501 = s_jaco_j2s6s200_joint_3 * t484;
+        let t502 = c_jaco_j2s6s200_joint_3 * t481;
+        let t503 = mul_add(-0.00000000000020682310711021444, t485, t501) - t502;
+        let t504 = mul_add(s_jaco_j2s6s200_joint_3, t482, t499);
+        let t505 = mul_add(c_jaco_j2s6s200_joint_3, t483, t495);
+        let t506 = s_jaco_j2s6s200_joint_3 * t500;
+        let t507 = c_jaco_j2s6s200_joint_3 * t497;
+        let t508 = mul_add(0.00000000000020682310711021444, -(t506 - t507), -t503);
+        let t509 = mul_add(
             2.0 * p.jaco_j2s6s200_joint_3_origin_y,
-            t654,
-            p.jaco_j2s6s200_joint_3_origin_y * t648,
+            t493,
+            p.jaco_j2s6s200_joint_3_origin_y * t487,
         );
-        let t671 = mul_add(
+        let t510 = mul_add(
             p.jaco_j2s6s200_joint_3_origin_y,
-            -t653,
-            mul_add(c_jaco_j2s6s200_joint_3, t661, s_jaco_j2s6s200_joint_3 * t658),
+            -t492,
+            mul_add(c_jaco_j2s6s200_joint_3, t500, s_jaco_j2s6s200_joint_3 * t497),
         );
-        let t672 = (p.jaco_j2s6s200_joint_2_inertia_xx + t391)
-            + ((mul_add(-0.00000000000020682310711021444, t664, t667) - t668) + t670);
-        let t673 = (mul_add(p.jaco_j2s6s200_joint_2_com_y, -t98, p.jaco_j2s6s200_joint_2_inertia_yy)
-                + t391)
-            + mul_add(c_jaco_j2s6s200_joint_3, t666, s_jaco_j2s6s200_joint_3 * t665);
-        let t674 = mul_add(
+        let t511 = (p.jaco_j2s6s200_joint_2_inertia_xx + t221)
+            + ((mul_add(-0.00000000000020682310711021444, t503, t506) - t507) + t509);
+        let t512 = mul_add(
+            p.jaco_j2s6s200_joint_2_com_y,
+            -t98,
+            p.jaco_j2s6s200_joint_2_inertia_yy + t221,
+        )
+            + mul_add(c_jaco_j2s6s200_joint_3, t505, s_jaco_j2s6s200_joint_3 * t504);
+        let t513 = mul_add(
             -p.jaco_j2s6s200_joint_2_com_z,
             t98,
             mul_add(
                 p.jaco_j2s6s200_joint_3_origin_y,
-                -t655,
+                -t494,
                 mul_add(
                     0.00000000000020682310711021444,
-                    mul_add(s_jaco_j2s6s200_joint_3, -t666, c_jaco_j2s6s200_joint_3 * t665),
-                    -mul_add(c_jaco_j2s6s200_joint_3, t645, s_jaco_j2s6s200_joint_3 * t642),
+                    mul_add(s_jaco_j2s6s200_joint_3, -t505, c_jaco_j2s6s200_joint_3 * t504),
+                    -mul_add(c_jaco_j2s6s200_joint_3, t484, s_jaco_j2s6s200_joint_3 * t481),
                 ),
             ),
         );
-        let t675 = mul_add(
+        let t514 = mul_add(
             p.jaco_j2s6s200_joint_2_com_z,
             -t99,
-            p.jaco_j2s6s200_joint_2_inertia_zz + t391,
+            p.jaco_j2s6s200_joint_2_inertia_zz + t221,
         )
             + (mul_add(
                     0.00000000000020682310711021444,
                     mul_add(
                         s_jaco_j2s6s200_joint_3,
-                        -mul_add(0.00000000000020682310711021444, -(t659 - t660), -t645),
+                        -mul_add(0.00000000000020682310711021444, -(t498 - t499), -t484),
                         c_jaco_j2s6s200_joint_3 * mul_add(
                             0.00000000000020682310711021444,
-                            -(t656 - t657),
-                            -t642,
+                            -(t495 - t496),
+                            -t481,
                         ),
                     ),
-                    -mul_add(0.00000000000020682310711021444, -(t662 - t663), -t646),
+                    -mul_add(0.00000000000020682310711021444, -(t501 - t502), -t485),
                 )
-                    + t670);
-        let t676 = p.jaco_j2s6s200_joint_2_mass + t647;
-        let t677 = p.jaco_j2s6s200_joint_2_origin_y * t676;
-        let t678 = t98 + (t654 + t648);
-        let t679 = t99 + t655;
-        let t680 = mul_add(t88, t678, mul_add(t87, t653, 0.00000000000020682310711021444 * t679));
-        let t681 = mul_add(t90, t678, mul_add(t89, t653, -t679));
-        let t682 = mul_add(
+                    + t509);
+        let t515 = p.jaco_j2s6s200_joint_2_mass + t486;
+        let t516 = p.jaco_j2s6s200_joint_2_origin_y * t515;
+        let t517 = t98 + (t493 + t487);
+        let t518 = t99 + t494;
+        let t519 = mul_add(t88, t517, mul_add(t87, t492, 0.00000000000020682310711021444 * t518));
+        let t520 = mul_add(t90, t517, mul_add(t89, t492, -t518));
+        let t521 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t678,
-            mul_add(s_jaco_j2s6s200_joint_2, -t653, 0.0000000000048965888601467475 * t679),
+            -t517,
+            mul_add(s_jaco_j2s6s200_joint_2, -t492, 0.0000000000048965888601467475 * t518),
         );
-        let t683 = mul_add(t88, t671, mul_add(t87, t672, 0.00000000000020682310711021444 * t669));
-        let t684 = mul_add(t88, t673, mul_add(t87, t671, 0.00000000000020682310711021444 * t674));
-        let t685 = mul_add(t88, t674, mul_add(t87, t669, 0.00000000000020682310711021444 * t675));
-        let t686 = mul_add(t90, t671, mul_add(t89, t672, -t669));
-        let t687 = mul_add(t90, t673, mul_add(t89, t671, -t674));
-        let t688 = mul_add(t90, t674, mul_add(t89, t669, -t675));
-        let t689 = p.jaco_j2s6s200_joint_2_origin_y * t681;
-        let t690 = p.jaco_j2s6s200_joint_2_origin_z * t682;
-        let t691 = mul_add(
+        let t522 = mul_add(t88, t510, mul_add(t87, t511, 0.00000000000020682310711021444 * t508));
+        let t523 = mul_add(t88, t512, mul_add(t87, t510, 0.00000000000020682310711021444 * t513));
+        let t524 = mul_add(t88, t513, mul_add(t87, t508, 0.00000000000020682310711021444 * t514));
+        let t525 = mul_add(t90, t510, mul_add(t89, t511, -t508));
+        let t526 = mul_add(t90, t512, mul_add(t89, t510, -t513));
+        let t527 = mul_add(t90, t513, mul_add(t89, t508, -t514));
+        let t528 = p.jaco_j2s6s200_joint_2_origin_y * t520;
+        let t529 = p.jaco_j2s6s200_joint_2_origin_z * t521;
+        let t530 = mul_add(
             2.0,
-            t689 + t690,
-            t676 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t86),
+            t528 + t529,
+            t515 * mul_add(p.jaco_j2s6s200_joint_2_origin_y, p.jaco_j2s6s200_joint_2_origin_y, t86),
         );
-        let t692 = mul_add(
+        let t531 = mul_add(
             p.jaco_j2s6s200_joint_2_origin_y,
-            -t680,
-            mul_add(t90, t684, mul_add(t89, t683, -t685)),
+            -t519,
+            mul_add(t90, t523, mul_add(t89, t522, -t524)),
         );
-        let t693 = mul_add(
+        let t532 = mul_add(
             p.jaco_j2s6s200_joint_2_origin_z,
-            -t680,
+            -t519,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t684,
-                mul_add(s_jaco_j2s6s200_joint_2, -t683, 0.0000000000048965888601467475 * t685),
+                -t523,
+                mul_add(s_jaco_j2s6s200_joint_2, -t522, 0.0000000000048965888601467475 * t524),
             ),
         );
-        let t694 = (p.jaco_j2s6s200_joint_1_inertia_xx + t390)
-            + (mul_add(t88, t684, mul_add(t87, t683, 0.00000000000020682310711021444 * t685))
-                    + t691);
-        let t695 = (mul_add(p.jaco_j2s6s200_joint_1_com_y, -t84, p.jaco_j2s6s200_joint_1_inertia_yy)
-                + t390)
+        let t533 = (p.jaco_j2s6s200_joint_1_inertia_xx + t220)
+            + (mul_add(t88, t523, mul_add(t87, t522, 0.00000000000020682310711021444 * t524))
+                    + t530);
+        let t534 = mul_add(
+            p.jaco_j2s6s200_joint_1_com_y,
+            -t84,
+            p.jaco_j2s6s200_joint_1_inertia_yy + t220,
+        )
             + (mul_add(
                     2.0,
-                    -t689,
+                    -t528,
                     mul_add(
                         p.jaco_j2s6s200_joint_2_origin_y,
-                        -t677,
-                        mul_add(t90, t687, mul_add(t89, t686, -t688)),
+                        -t516,
+                        mul_add(t90, t526, mul_add(t89, t525, -t527)),
                     ),
                 )
-                    + t691);
-        let t696 = mul_add(
+                    + t530);
+        let t535 = mul_add(
             -p.jaco_j2s6s200_joint_1_com_z,
             t84,
             mul_add(
                 p.jaco_j2s6s200_joint_2_origin_z,
-                -t681,
+                -t520,
                 mul_add(
                     p.jaco_j2s6s200_joint_2_origin_y,
-                    -t682,
+                    -t521,
                     mul_add(
                         p.jaco_j2s6s200_joint_2_origin_z,
-                        -t677,
+                        -t516,
                         mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t687,
+                            -t526,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t686,
-                                0.0000000000048965888601467475 * t688,
+                                -t525,
+                                0.0000000000048965888601467475 * t527,
                             ),
                         ),
                     ),
                 ),
             ),
         );
-        let t697 = mul_add(
+        let t536 = mul_add(
             p.jaco_j2s6s200_joint_1_com_z,
             -t85,
-            p.jaco_j2s6s200_joint_1_inertia_zz + t390,
+            p.jaco_j2s6s200_joint_1_inertia_zz + t220,
         )
             + (mul_add(
                     2.0,
-                    -t690,
+                    -t529,
                     mul_add(
-                        t676,
+                        t515,
                         -t86,
                         mul_add(
                             c_jaco_j2s6s200_joint_2,
                             -mul_add(
                                 c_jaco_j2s6s200_joint_2,
-                                -t673,
+                                -t512,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_2,
-                                    -t671,
-                                    0.0000000000048965888601467475 * t674,
+                                    -t510,
+                                    0.0000000000048965888601467475 * t513,
                                 ),
                             ),
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
                                 -mul_add(
                                     c_jaco_j2s6s200_joint_2,
-                                    -t671,
+                                    -t510,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_2,
-                                        -t672,
-                                        0.0000000000048965888601467475 * t669,
+                                        -t511,
+                                        0.0000000000048965888601467475 * t508,
                                     ),
                                 ),
                                 0.0000000000048965888601467475 * mul_add(
                                     c_jaco_j2s6s200_joint_2,
-                                    -t674,
+                                    -t513,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_2,
-                                        -t669,
-                                        0.0000000000048965888601467475 * t675,
+                                        -t508,
+                                        0.0000000000048965888601467475 * t514,
                                     ),
                                 ),
                             ),
                         ),
                     ),
                 )
-                    + t691);
-        let t698 = p.jaco_j2s6s200_joint_1_mass + t676;
-        let t699 = p.jaco_mount_x * t698;
-        let t700 = p.jaco_mount_y * t698;
-        let t701 = p.jaco_j2s6s200_joint_1_origin_z * t698;
-        let t702 = t84 + (t681 + t677);
-        let t703 = t85 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t676, t682);
-        let t704 = mul_add(
+                    + t530);
+        let t537 = p.jaco_j2s6s200_joint_1_mass + t515;
+        let t538 = p.jaco_mount_x * t537;
+        let t539 = p.jaco_mount_y * t537;
+        let t540 = p.jaco_j2s6s200_joint_1_origin_z * t537;
+        let t541 = t84 + (t520 + t516);
+        let t542 = t85 + mul_add(p.jaco_j2s6s200_joint_2_origin_z, t515, t521);
+        let t543 = mul_add(
             t76,
-            t702,
-            mul_add(t75, t680, -0.0000000000000000000000010127277222968137 * t703),
+            t541,
+            mul_add(t75, t519, -0.0000000000000000000000010127277222968137 * t542),
         );
-        let t705 = mul_add(t77, t702, mul_add(t76, t680, -0.00000000000020682310711021444 * t703));
-        let t706 = mul_add(
+        let t544 = mul_add(t77, t541, mul_add(t76, t519, -0.00000000000020682310711021444 * t542));
+        let t545 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t702, c_jaco_j2s6s200_joint_1 * t680),
-            -t703,
+            mul_add(s_jaco_j2s6s200_joint_1, -t541, c_jaco_j2s6s200_joint_1 * t519),
+            -t542,
         );
-        let t707 = t76 * t692;
-        let t708 = mul_add(
+        let t546 = t76 * t531;
+        let t547 = mul_add(
             t75,
-            t694,
-            mul_add(-0.0000000000000000000000010127277222968137, t693, t707),
+            t533,
+            mul_add(-0.0000000000000000000000010127277222968137, t532, t546),
         );
-        let t709 = mul_add(
+        let t548 = mul_add(
             t76,
-            t695,
-            mul_add(t75, t692, -0.0000000000000000000000010127277222968137 * t696),
+            t534,
+            mul_add(t75, t531, -0.0000000000000000000000010127277222968137 * t535),
         );
-        let t710 = mul_add(
+        let t549 = mul_add(
             t76,
-            t696,
-            mul_add(t75, t693, -0.0000000000000000000000010127277222968137 * t697),
+            t535,
+            mul_add(t75, t532, -0.0000000000000000000000010127277222968137 * t536),
         );
-        let t711 = mul_add(t77, t692, mul_add(t76, t694, -0.00000000000020682310711021444 * t693));
-        let t712 = mul_add(t77, t695, mul_add(-0.00000000000020682310711021444, t696, t707));
-        let t713 = mul_add(t77, t696, mul_add(t76, t693, -0.00000000000020682310711021444 * t697));
-        let t714 = mul_add(
+        let t550 = mul_add(t77, t531, mul_add(t76, t533, -0.00000000000020682310711021444 * t532));
+        let t551 = mul_add(t77, t534, mul_add(-0.00000000000020682310711021444, t535, t546));
+        let t552 = mul_add(t77, t535, mul_add(t76, t532, -0.00000000000020682310711021444 * t536));
+        let t553 = mul_add(
             2.0 * p.jaco_j2s6s200_joint_1_origin_z,
-            t706,
-            p.jaco_j2s6s200_joint_1_origin_z * t701,
+            t545,
+            p.jaco_j2s6s200_joint_1_origin_z * t540,
         );
-        let t715 = t706 + t701;
-        let t716 = p.jaco_mount_x * t704;
-        let t717 = p.jaco_mount_y * t705;
-        let t718 = p.jaco_mount_z * t715;
-        let t719 = mul_add(
+        let t554 = t545 + t540;
+        let t555 = p.jaco_mount_x * t543;
+        let t556 = p.jaco_mount_y * t544;
+        let t557 = p.jaco_mount_z * t554;
+        let t558 = mul_add(
             2.0,
-            t716 + t717 + t718,
-            t698 * mul_add(
+            t555 + t556 + t557,
+            t537 * mul_add(
                 p.jaco_mount_y,
                 p.jaco_mount_y,
                 mul_add(p.jaco_mount_x, p.jaco_mount_x, t71),
             ),
         );
-        let t720 = p.ur5_wrist_3_joint_origin_z * t68;
-        let t721 = p.ur5_wrist_2_joint_inertia_xx
+        let t559 = mul_add(
+            p.ur5_wrist_3_joint_inertia_xx,
+            -t63,
+            p.ur5_wrist_3_joint_inertia_zz * t63,
+        );
+        let t560 = c_ur5_wrist_2_joint * t559;
+        let t561 = p.ur5_wrist_3_joint_origin_z * t68;
+        let t562 = p.ur5_wrist_2_joint_inertia_xx
             + (mul_add(p.ur5_wrist_3_joint_inertia_zz, t64, p.ur5_wrist_3_joint_inertia_xx * t62)
-                    + t720);
-        let t722 = p.ur5_wrist_2_joint_inertia_yy + (p.ur5_wrist_3_joint_inertia_yy + t720);
-        let t723 = p.ur5_wrist_2_joint_inertia_zz
-            + mul_add(p.ur5_wrist_3_joint_inertia_xx, t64, p.ur5_wrist_3_joint_inertia_zz * t62);
-        let t724 = t69;
-        let t725 = p.ur5_wrist_2_joint_origin_y * t724;
-        let t726 = mul_add(t722, -t55, t721 * t55);
-        let t727 = p.ur5_wrist_2_joint_origin_y * t725;
-        let t728 = mul_add(p.ur5_wrist_2_joint_origin_y, -t68, s_ur5_wrist_2_joint * t379);
-        let t729 = p.ur5_wrist_1_joint_inertia_xx + (mul_add(t722, t56, t721 * t54) + t727);
-        let t730 = p.ur5_wrist_1_joint_inertia_yy + mul_add(t722, t54, t721 * t56);
-        let t731 = p.ur5_wrist_1_joint_inertia_zz + (t723 + t727);
-        let t732 = p.ur5_wrist_1_joint_mass + t724;
-        let t733 = p.ur5_wrist_1_joint_origin_z * t732;
-        let t734 = t46 * t68;
-        let t735 = t45 * t68;
-        let t736 = mul_add(t46, t380, t45 * t729);
-        let t737 = mul_add(t46, t728, t45 * t726);
-        let t738 = mul_add(t46, t731, t381);
-        let t739 = mul_add(
+                    + t561);
+        let t563 = p.ur5_wrist_2_joint_inertia_yy + (p.ur5_wrist_3_joint_inertia_yy + t561);
+        let t564 = p.ur5_wrist_2_joint_inertia_zz
+            + mul_add(p.ur5_wrist_3_joint_inertia_zz, t62, p.ur5_wrist_3_joint_inertia_xx * t64);
+        let t565 = t69;
+        let t566 = p.ur5_wrist_2_joint_origin_y * t565;
+        let t567 = mul_add(t563, -t55, t562 * t55);
+        let t568 = p.ur5_wrist_2_joint_origin_y * t566;
+        let t569 = mul_add(p.ur5_wrist_2_joint_origin_y, -t68, s_ur5_wrist_2_joint * t559);
+        let t570 = p.ur5_wrist_1_joint_inertia_xx + (mul_add(t563, t56, t562 * t54) + t568);
+        let t571 = p.ur5_wrist_1_joint_inertia_yy + mul_add(t563, t54, t562 * t56);
+        let t572 = p.ur5_wrist_1_joint_inertia_zz + (t564 + t568);
+        let t573 = p.ur5_wrist_1_joint_mass + t565;
+        let t574 = p.ur5_wrist_1_joint_origin_z * t573;
+        let t575 = t46 * t68;
+        let t576 = t45 * t68;
+        let t577 = mul_add(t46, t560, t45 * t570);
+        let t578 = mul_add(t46, t569, t45 * t567);
+        let t579 = t45 * t560;
+        let t580 = mul_add(t46, t572, t579);
+        let t581 = mul_add(
             2.0 * p.ur5_wrist_1_joint_origin_z,
-            t735,
-            p.ur5_wrist_1_joint_origin_z * t733,
+            t576,
+            p.ur5_wrist_1_joint_origin_z * t574,
         );
-        let t740 = mul_add(p.ur5_wrist_1_joint_origin_z, -t734, mul_add(t45, t738, t47 * t736));
-        let t741 = mul_add(p.ur5_wrist_1_joint_origin_z, -t725, mul_add(t45, t728, t47 * t726));
-        let t742 = (p.ur5_elbow_joint_inertia_xx + t378) + (mul_add(t46, t738, t45 * t736) + t739);
-        let t743 = (p.ur5_elbow_joint_inertia_yy + t378) + (t730 + t739);
-        let t744 = p.ur5_elbow_joint_inertia_zz
-            + mul_add(t45, mul_add(t45, t731, t47 * t380), t47 * mul_add(t47, t729, t381));
-        let t745 = p.ur5_elbow_joint_mass + t732;
-        let t746 = p.ur5_elbow_joint_origin_y * t745;
-        let t747 = t42 + (t735 + t733);
-        let t748 = mul_add(s_ur5_elbow_joint, t747, c_ur5_elbow_joint * t734);
-        let t749 = mul_add(s_ur5_elbow_joint, -t734, c_ur5_elbow_joint * t747);
-        let t750 = s_ur5_elbow_joint * t740;
-        let t751 = mul_add(c_ur5_elbow_joint, t742, t750);
-        let t752 = c_ur5_elbow_joint * t740;
-        let t753 = mul_add(s_ur5_elbow_joint, t744, t752);
-        let t754 = p.ur5_elbow_joint_origin_y * t725;
-        let t755 = p.ur5_elbow_joint_origin_z * t749;
-        let t756 = mul_add(
+        let t582 = mul_add(p.ur5_wrist_1_joint_origin_z, -t575, mul_add(t45, t580, t47 * t577));
+        let t583 = mul_add(p.ur5_wrist_1_joint_origin_z, -t566, mul_add(t45, t569, t47 * t567));
+        let t584 = (p.ur5_elbow_joint_inertia_xx + t219) + (mul_add(t46, t580, t45 * t577) + t581);
+        let t585 = (p.ur5_elbow_joint_inertia_yy + t219) + (t571 + t581);
+        let t586 = p.ur5_elbow_joint_inertia_zz
+            + mul_add(t45, mul_add(t45, t572, t47 * t560), t47 * mul_add(t47, t570, t579));
+        let t587 = p.ur5_elbow_joint_mass + t573;
+        let t588 = p.ur5_elbow_joint_origin_y * t587;
+        let t589 = t42 + (t576 + t574);
+        let t590 = mul_add(s_ur5_elbow_joint, t589, c_ur5_elbow_joint * t575);
+        let t591 = mul_add(s_ur5_elbow_joint, -t575, c_ur5_elbow_joint * t589);
+        let t592 = s_ur5_elbow_joint * t582;
+        let t593 = mul_add(c_ur5_elbow_joint, t584, t592);
+        let t594 = c_ur5_elbow_joint * t582;
+        let t595 = mul_add(s_ur5_elbow_joint, t586, t594);
+        let t596 = p.ur5_elbow_joint_origin_y * t566;
+        let t597 = p.ur5_elbow_joint_origin_z * t591;
+        let t598 = mul_add(
             2.0,
-            t754 + t755,
-            t745 * mul_add(p.ur5_elbow_joint_origin_y, p.ur5_elbow_joint_origin_y, t36),
+            t596 + t597,
+            t587 * mul_add(p.ur5_elbow_joint_origin_y, p.ur5_elbow_joint_origin_y, t36),
         );
-        let t757 = mul_add(
+        let t599 = mul_add(
             p.ur5_elbow_joint_origin_y,
-            -t748,
-            mul_add(s_ur5_elbow_joint, t741, c_ur5_elbow_joint * t737),
+            -t590,
+            mul_add(s_ur5_elbow_joint, t583, c_ur5_elbow_joint * t578),
         );
-        let t758 = mul_add(
+        let t600 = mul_add(
             p.ur5_elbow_joint_origin_z,
-            -t748,
-            mul_add(s_ur5_elbow_joint, -t751, c_ur5_elbow_joint * t753),
+            -t590,
+            mul_add(s_ur5_elbow_joint, -t593, c_ur5_elbow_joint * t595),
         );
-        let t759 = mul_add(
+        let t601 = mul_add(
             p.ur5_elbow_joint_origin_z,
-            -t725,
+            -t566,
             mul_add(
                 p.ur5_elbow_joint_origin_y,
-                -t749,
+                -t591,
                 mul_add(
                     p.ur5_elbow_joint_origin_z,
-                    -t746,
-                    mul_add(s_ur5_elbow_joint, -t737, c_ur5_elbow_joint * t741),
+                    -t588,
+                    mul_add(s_ur5_elbow_joint, -t578, c_ur5_elbow_joint * t583),
                 ),
             ),
         );
-        let t760 = t725 + t746;
-        let t761 = (p.ur5_shoulder_lift_joint_inertia_xx + t377)
-            + (mul_add(s_ur5_elbow_joint, t753, c_ur5_elbow_joint * t751) + t756);
-        let t762 = (p.ur5_shoulder_lift_joint_inertia_yy + t377)
-            + (mul_add(2.0, -t754, mul_add(p.ur5_elbow_joint_origin_y, -t746, t743)) + t756);
-        let t763 = p.ur5_shoulder_lift_joint_inertia_zz
+        let t602 = t566 + t588;
+        let t603 = (p.ur5_shoulder_lift_joint_inertia_xx + t218)
+            + (mul_add(s_ur5_elbow_joint, t595, c_ur5_elbow_joint * t593) + t598);
+        let t604 = (p.ur5_shoulder_lift_joint_inertia_yy + t218)
+            + (mul_add(2.0, -t596, mul_add(p.ur5_elbow_joint_origin_y, -t588, t585)) + t598);
+        let t605 = p.ur5_shoulder_lift_joint_inertia_zz
             + (mul_add(
                     2.0,
-                    -t755,
+                    -t597,
                     mul_add(
-                        t745,
+                        t587,
                         -t36,
                         mul_add(
                             s_ur5_elbow_joint,
-                            -mul_add(s_ur5_elbow_joint, -t742, t752),
-                            c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t744, -t750),
+                            -mul_add(s_ur5_elbow_joint, -t584, t594),
+                            c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t586, -t592),
                         ),
                     ),
                 )
-                    + t756);
-        let t764 = p.ur5_shoulder_lift_joint_mass + t745;
-        let t765 = p.ur5_shoulder_lift_joint_origin_y * t764;
-        let t766 = t34 + mul_add(p.ur5_elbow_joint_origin_z, t745, t749);
-        let t767 = mul_add(t27, t766, t26 * t748);
-        let t768 = mul_add(t26, t766, t28 * t748);
-        let t769 = mul_add(t27, t758, t26 * t761);
-        let t770 = t26 * t758;
-        let t771 = mul_add(t27, t763, t770);
-        let t772 = mul_add(t26, t771, t28 * t769);
-        let t773 = mul_add(
+                    + t598);
+        let t606 = p.ur5_shoulder_lift_joint_mass + t587;
+        let t607 = p.ur5_shoulder_lift_joint_origin_y * t606;
+        let t608 = t34 + mul_add(p.ur5_elbow_joint_origin_z, t587, t591);
+        let t609 = mul_add(t27, t608, t26 * t590);
+        let t610 = mul_add(t26, t608, t28 * t590);
+        let t611 = mul_add(t27, t600, t26 * t603);
+        let t612 = t26 * t600;
+        let t613 = mul_add(t27, t605, t612);
+        let t614 = mul_add(t26, t613, t28 * t611);
+        let t615 = mul_add(
             2.0 * p.ur5_shoulder_lift_joint_origin_y,
-            t760,
-            p.ur5_shoulder_lift_joint_origin_y * t765,
+            t602,
+            p.ur5_shoulder_lift_joint_origin_y * t607,
         );
-        let t774 = mul_add(
+        let t616 = mul_add(
             p.ur5_shoulder_lift_joint_origin_y,
-            -t767,
-            mul_add(t27, t759, t26 * t757),
+            -t609,
+            mul_add(t27, t601, t26 * t599),
         );
-        let t775 = mul_add(
+        let t617 = mul_add(
             p.ur5_shoulder_lift_joint_origin_y,
-            -t768,
-            mul_add(t26, t759, t28 * t757),
+            -t610,
+            mul_add(t26, t601, t28 * t599),
         );
-        let t776 = t760 + t765;
-        let t777 = p.ur5_shoulder_pan_joint_inertia_xx + (mul_add(t27, t771, t26 * t769) + t773);
-        let t778 = p.ur5_shoulder_pan_joint_inertia_yy + t762;
-        let t779 = p.ur5_shoulder_pan_joint_inertia_zz
-            + (mul_add(t26, mul_add(t26, t763, t28 * t758), t28 * mul_add(t28, t761, t770)) + t773);
-        let t780 = p.ur5_shoulder_pan_joint_mass + t764;
-        let t781 = p.ur5_mount_x * t780;
-        let t782 = p.ur5_mount_y * t780;
-        let t783 = p.ur5_shoulder_pan_joint_origin_z * t780;
-        let t784 = mul_add(s_ur5_shoulder_pan_joint, -t776, c_ur5_shoulder_pan_joint * t767);
-        let t785 = mul_add(c_ur5_shoulder_pan_joint, t776, s_ur5_shoulder_pan_joint * t767);
-        let t786 = s_ur5_shoulder_pan_joint * t774;
-        let t787 = mul_add(c_ur5_shoulder_pan_joint, t777, -t786);
-        let t788 = c_ur5_shoulder_pan_joint * t774;
-        let t789 = mul_add(s_ur5_shoulder_pan_joint, -t778, t788);
-        let t790 = mul_add(
+        let t618 = t602 + t607;
+        let t619 = p.ur5_shoulder_pan_joint_inertia_xx + (mul_add(t27, t613, t26 * t611) + t615);
+        let t620 = p.ur5_shoulder_pan_joint_inertia_yy + t604;
+        let t621 = p.ur5_shoulder_pan_joint_inertia_zz
+            + (mul_add(t26, mul_add(t26, t605, t28 * t600), t28 * mul_add(t28, t603, t612)) + t615);
+        let t622 = p.ur5_shoulder_pan_joint_mass + t606;
+        let t623 = p.ur5_mount_x * t622;
+        let t624 = p.ur5_mount_y * t622;
+        let t625 = p.ur5_shoulder_pan_joint_origin_z * t622;
+        let t626 = mul_add(s_ur5_shoulder_pan_joint, -t618, c_ur5_shoulder_pan_joint * t609);
+        let t627 = mul_add(c_ur5_shoulder_pan_joint, t618, s_ur5_shoulder_pan_joint * t609);
+        let t628 = s_ur5_shoulder_pan_joint * t616;
+        let t629 = mul_add(c_ur5_shoulder_pan_joint, t619, -t628);
+        let t630 = c_ur5_shoulder_pan_joint * t616;
+        let t631 = mul_add(s_ur5_shoulder_pan_joint, -t620, t630);
+        let t632 = mul_add(
             2.0 * p.ur5_shoulder_pan_joint_origin_z,
-            t768,
-            p.ur5_shoulder_pan_joint_origin_z * t783,
+            t610,
+            p.ur5_shoulder_pan_joint_origin_z * t625,
         );
-        let t791 = t768 + t783;
-        let t792 = p.ur5_mount_x * t784;
-        let t793 = p.ur5_mount_y * t785;
-        let t794 = p.ur5_mount_z * t791;
-        let t795 = mul_add(
+        let t633 = t610 + t625;
+        let t634 = p.ur5_mount_x * t626;
+        let t635 = p.ur5_mount_y * t627;
+        let t636 = p.ur5_mount_z * t633;
+        let t637 = mul_add(
             2.0,
-            t792 + t793 + t794,
-            t780 * mul_add(
+            t634 + t635 + t636,
+            t622 * mul_add(
                 p.ur5_mount_y,
                 p.ur5_mount_y,
                 mul_add(p.ur5_mount_x, p.ur5_mount_x, t14),
             ),
         );
-        let t796 = ((p.platform_inertia_xx
+        let t638 = ((p.platform_inertia_xx
                     + (mul_add(
                             2.0,
-                            -t586,
+                            -t425,
                             mul_add(
                                 p.xarm_mount_x,
-                                -t573,
-                                mul_add(s_xarm_joint1, -t583, c_xarm_joint1 * t581) + t584,
+                                -t412,
+                                mul_add(s_xarm_joint1, -t422, c_xarm_joint1 * t420) + t423,
                             ),
                         )
-                            + t588))
+                            + t427))
                 + (mul_add(
                         2.0,
-                        -t716,
+                        -t555,
                         mul_add(
                             p.jaco_mount_x,
-                            -t699,
+                            -t538,
                             mul_add(
                                 t76,
-                                t709,
+                                t548,
                                 mul_add(
                                     t75,
-                                    t708,
-                                    -0.0000000000000000000000010127277222968137 * t710,
+                                    t547,
+                                    -0.0000000000000000000000010127277222968137 * t549,
                                 ),
                             )
-                                + t714,
+                                + t553,
                         ),
                     )
-                        + t719))
+                        + t558))
             + (mul_add(
                     2.0,
-                    -t792,
+                    -t634,
                     mul_add(
                         p.ur5_mount_x,
-                        -t781,
-                        mul_add(s_ur5_shoulder_pan_joint, -t789, c_ur5_shoulder_pan_joint * t787)
-                            + t790,
+                        -t623,
+                        mul_add(s_ur5_shoulder_pan_joint, -t631, c_ur5_shoulder_pan_joint * t629)
+                            + t632,
                     ),
                 )
-                    + t795);
-        let t797 = (mul_add(
+                    + t637);
+        let t639 = (mul_add(
                 p.xarm_mount_x,
-                -t579,
-                mul_add(c_xarm_joint1, t583, s_xarm_joint1 * t581),
+                -t418,
+                mul_add(c_xarm_joint1, t422, s_xarm_joint1 * t420),
             )
                 + mul_add(
                     p.jaco_mount_y,
-                    -t704,
+                    -t543,
                     mul_add(
                         p.jaco_mount_x,
-                        -t705,
+                        -t544,
                         mul_add(
                             p.jaco_mount_y,
-                            -t699,
+                            -t538,
                             mul_add(
                                 t77,
-                                t709,
-                                mul_add(t76, t708, -0.00000000000020682310711021444 * t710),
+                                t548,
+                                mul_add(t76, t547, -0.00000000000020682310711021444 * t549),
                             ),
                         ),
                     ),
                 ))
             + mul_add(
                 p.ur5_mount_y,
-                -t784,
+                -t626,
                 mul_add(
                     p.ur5_mount_x,
-                    -t785,
+                    -t627,
                     mul_add(
                         p.ur5_mount_y,
-                        -t781,
-                        mul_add(c_ur5_shoulder_pan_joint, t789, s_ur5_shoulder_pan_joint * t787),
+                        -t623,
+                        mul_add(c_ur5_shoulder_pan_joint, t631, s_ur5_shoulder_pan_joint * t629),
                     ),
                 ),
             );
-        let t798 = (mul_add(
+        let t640 = (mul_add(
                 p.xarm_mount_z,
-                -t578,
+                -t417,
                 mul_add(
                     p.xarm_mount_x,
-                    -t585,
+                    -t424,
                     mul_add(
                         p.xarm_mount_z,
-                        -t573,
+                        -t412,
                         mul_add(
                             p.xarm_joint1_origin_z,
-                            -t578,
-                            mul_add(s_xarm_joint1, -t570, c_xarm_joint1 * t568),
+                            -t417,
+                            mul_add(s_xarm_joint1, -t409, c_xarm_joint1 * t407),
                         ),
                     ),
                 ),
             )
                 + mul_add(
                     p.jaco_mount_z,
-                    -t704,
+                    -t543,
                     mul_add(
                         p.jaco_mount_x,
-                        -t715,
+                        -t554,
                         mul_add(
                             p.jaco_mount_z,
-                            -t699,
+                            -t538,
                             mul_add(
                                 p.jaco_j2s6s200_joint_1_origin_z,
-                                -t704,
+                                -t543,
                                 mul_add(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t709,
-                                        c_jaco_j2s6s200_joint_1 * t708,
+                                        -t548,
+                                        c_jaco_j2s6s200_joint_1 * t547,
                                     ),
-                                    -t710,
+                                    -t549,
                                 ),
                             ),
                         ),
@@ -14179,96 +13887,96 @@ pub fn balance_terms(
                 ))
             + mul_add(
                 p.ur5_mount_z,
-                -t784,
+                -t626,
                 mul_add(
                     p.ur5_mount_x,
-                    -t791,
+                    -t633,
                     mul_add(
                         p.ur5_mount_z,
-                        -t781,
+                        -t623,
                         mul_add(
                             p.ur5_shoulder_pan_joint_origin_z,
-                            -t784,
+                            -t626,
                             mul_add(
                                 s_ur5_shoulder_pan_joint,
-                                -t775,
-                                c_ur5_shoulder_pan_joint * t772,
+                                -t617,
+                                c_ur5_shoulder_pan_joint * t614,
                             ),
                         ),
                     ),
                 ),
             );
-        let t799 = ((p.platform_inertia_yy
+        let t641 = ((p.platform_inertia_yy
                     + ((mul_add(
                                 c_xarm_joint1,
-                                mul_add(c_xarm_joint1, t569, t580),
-                                s_xarm_joint1 * mul_add(s_xarm_joint1, t566, t582),
+                                mul_add(c_xarm_joint1, t408, t419),
+                                s_xarm_joint1 * mul_add(s_xarm_joint1, t405, t421),
                             )
-                                + t584)
-                            + t588))
+                                + t423)
+                            + t427))
                 + (mul_add(
                         2.0,
-                        -t717,
+                        -t556,
                         mul_add(
                             p.jaco_mount_y,
-                            -t700,
+                            -t539,
                             mul_add(
                                 t77,
-                                t712,
-                                mul_add(t76, t711, -0.00000000000020682310711021444 * t713),
+                                t551,
+                                mul_add(t76, t550, -0.00000000000020682310711021444 * t552),
                             )
-                                + t714,
+                                + t553,
                         ),
                     )
-                        + t719))
+                        + t558))
             + (mul_add(
                     2.0,
-                    -t793,
+                    -t635,
                     mul_add(
                         p.ur5_mount_y,
-                        -t782,
+                        -t624,
                         mul_add(
                             c_ur5_shoulder_pan_joint,
-                            mul_add(c_ur5_shoulder_pan_joint, t778, t786),
+                            mul_add(c_ur5_shoulder_pan_joint, t620, t628),
                             s_ur5_shoulder_pan_joint * mul_add(
                                 s_ur5_shoulder_pan_joint,
-                                t777,
-                                t788,
+                                t619,
+                                t630,
                             ),
                         )
-                            + t790,
+                            + t632,
                     ),
                 )
-                    + t795);
-        let t800 = (mul_add(
+                    + t637);
+        let t642 = (mul_add(
                 p.xarm_mount_z,
-                -t579,
+                -t418,
                 mul_add(
                     p.xarm_joint1_origin_z,
-                    -t579,
-                    mul_add(c_xarm_joint1, t570, s_xarm_joint1 * t568),
+                    -t418,
+                    mul_add(c_xarm_joint1, t409, s_xarm_joint1 * t407),
                 ),
             )
                 + mul_add(
                     p.jaco_mount_z,
-                    -t705,
+                    -t544,
                     mul_add(
                         p.jaco_mount_y,
-                        -t715,
+                        -t554,
                         mul_add(
                             p.jaco_mount_z,
-                            -t700,
+                            -t539,
                             mul_add(
                                 p.jaco_j2s6s200_joint_1_origin_z,
-                                -t705,
+                                -t544,
                                 mul_add(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t712,
-                                        c_jaco_j2s6s200_joint_1 * t711,
+                                        -t551,
+                                        c_jaco_j2s6s200_joint_1 * t550,
                                     ),
-                                    -t713,
+                                    -t552,
                                 ),
                             ),
                         ),
@@ -14276,32 +13984,32 @@ pub fn balance_terms(
                 ))
             + mul_add(
                 p.ur5_mount_z,
-                -t785,
+                -t627,
                 mul_add(
                     p.ur5_mount_y,
-                    -t791,
+                    -t633,
                     mul_add(
                         p.ur5_mount_z,
-                        -t782,
+                        -t624,
                         mul_add(
                             p.ur5_shoulder_pan_joint_origin_z,
-                            -t785,
+                            -t627,
                             mul_add(
                                 c_ur5_shoulder_pan_joint,
-                                t775,
-                                s_ur5_shoulder_pan_joint * t772,
+                                t617,
+                                s_ur5_shoulder_pan_joint * t614,
                             ),
                         ),
                     ),
                 ),
             );
-        let t801 = ((p.platform_inertia_zz
-                    + (mul_add(2.0, -t587, mul_add(t572, -t149, t571)) + t588))
+        let t643 = ((p.platform_inertia_zz
+                    + (mul_add(2.0, -t426, mul_add(t411, -t149, t410)) + t427))
                 + (mul_add(
                         2.0,
-                        -t718,
+                        -t557,
                         mul_add(
-                            t698,
+                            t537,
                             -t71,
                             mul_add(
                                 0.00000000000020682310711021444,
@@ -14311,138 +14019,466 @@ pub fn balance_terms(
                                         0.00000000000020682310711021444,
                                         mul_add(
                                             s_jaco_j2s6s200_joint_1,
-                                            -t695,
-                                            c_jaco_j2s6s200_joint_1 * t692,
+                                            -t534,
+                                            c_jaco_j2s6s200_joint_1 * t531,
                                         ),
-                                        -t696,
+                                        -t535,
                                     ),
                                     c_jaco_j2s6s200_joint_1 * mul_add(
                                         0.00000000000020682310711021444,
                                         mul_add(
                                             s_jaco_j2s6s200_joint_1,
-                                            -t692,
-                                            c_jaco_j2s6s200_joint_1 * t694,
+                                            -t531,
+                                            c_jaco_j2s6s200_joint_1 * t533,
                                         ),
-                                        -t693,
+                                        -t532,
                                     ),
                                 ),
                                 -mul_add(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t696,
-                                        c_jaco_j2s6s200_joint_1 * t693,
+                                        -t535,
+                                        c_jaco_j2s6s200_joint_1 * t532,
                                     ),
-                                    -t697,
+                                    -t536,
                                 ),
                             ),
                         ),
                     )
-                        + t719))
-            + (mul_add(2.0, -t794, mul_add(t780, -t14, t779)) + t795);
-        let t802 = ((t578 + t573) + (t704 + t699)) + (t784 + t781);
-        let t803 = (t579 + (t705 + t700)) + (t785 + t782);
-        let t804 = (mul_add(p.xarm_mount_z, t572, t585) + mul_add(p.jaco_mount_z, t698, t715))
-            + mul_add(p.ur5_mount_z, t780, t791);
-        let t805 = mul_add(s_pitch, t804, c_pitch * t802);
-        let t806 = mul_add(s_pitch, -t802, c_pitch * t804);
-        let t807 = s_pitch * t798;
-        let t808 = mul_add(c_pitch, t796, t807);
-        let t809 = mul_add(s_pitch, t800, c_pitch * t797);
-        let t810 = c_pitch * t798;
-        let t811 = mul_add(s_pitch, t801, t810);
-        let t812 = mul_add(s_pitch, -t797, c_pitch * t800);
-        let t813 = mul_add(s_pitch, t811, c_pitch * t808);
-        let t814 = mul_add(s_pitch, -t808, c_pitch * t811);
-        let t815 = mul_add(
+                        + t558))
+            + (mul_add(2.0, -t636, mul_add(t622, -t14, t621)) + t637);
+        let t644 = ((t417 + t412) + (t543 + t538)) + (t626 + t623);
+        let t645 = (t418 + (t544 + t539)) + (t627 + t624);
+        let t646 = (mul_add(p.xarm_mount_z, t411, t424) + mul_add(p.jaco_mount_z, t537, t554))
+            + mul_add(p.ur5_mount_z, t622, t633);
+        let t647 = mul_add(s_pitch, t646, c_pitch * t644);
+        let t648 = mul_add(s_pitch, -t644, c_pitch * t646);
+        let t649 = s_pitch * t640;
+        let t650 = mul_add(c_pitch, t638, t649);
+        let t651 = mul_add(s_pitch, t642, c_pitch * t639);
+        let t652 = c_pitch * t640;
+        let t653 = mul_add(s_pitch, t643, t652);
+        let t654 = mul_add(s_pitch, -t639, c_pitch * t642);
+        let t655 = mul_add(s_pitch, t653, c_pitch * t650);
+        let t656 = mul_add(s_pitch, -t650, c_pitch * t653);
+        let t657 = mul_add(
             s_pitch,
-            -mul_add(s_pitch, -t796, t810),
-            c_pitch * mul_add(c_pitch, t801, -t807),
+            -mul_add(s_pitch, -t638, t652),
+            c_pitch * mul_add(c_pitch, t643, -t649),
         );
-        let t816 = mul_add(s_roll, -t806, c_roll * t803);
-        let t817 = s_roll * t803;
-        let t818 = mul_add(c_roll, t806, t817);
-        let t819 = c_yaw * t818;
-        let t820 = s_yaw * t818;
-        let t821 = s_roll * t812;
-        let t822 = c_roll * t812;
-        let t823 = mul_add(c_roll, t814, s_roll * t809);
-        let t824 = s_roll * t799;
-        let t825 = mul_add(
+        let t658 = mul_add(s_roll, -t648, c_roll * t645);
+        let t659 = s_roll * t645;
+        let t660 = mul_add(c_roll, t648, t659);
+        let t661 = c_yaw * t660;
+        let t662 = s_yaw * t660;
+        let t663 = s_roll * t654;
+        let t664 = c_roll * t654;
+        let t665 = mul_add(c_roll, t656, s_roll * t651);
+        let t666 = s_roll * t641;
+        let t667 = mul_add(
             c_roll,
-            mul_add(s_roll, -t815, t822),
-            s_roll * mul_add(c_roll, t799, -t821),
+            mul_add(s_roll, -t657, t664),
+            s_roll * mul_add(c_roll, t641, -t663),
         );
-        let t826 = c_yaw * t805;
-        let t827 = mul_add(s_yaw, -t816, t826);
-        let t828 = s_yaw * t805;
-        let t829 = mul_add(c_yaw, t816, t828);
-        let t830 = mul_add(p.ur5_mount_y, -t3, mul_add(t10, p.ur5_mount_z, t9 * p.ur5_mount_x));
-        let t831 = mul_add(t12, p.ur5_mount_z, mul_add(p.ur5_mount_y, t2, t11 * p.ur5_mount_x));
-        let t832 = (x + t830) + t18;
-        let t833 = (y + t831) + t19;
-        let t834 = t832 + t286;
-        let t835 = t833 + t365;
-        let t836 = mul_add(p.ur5_elbow_joint_origin_z, t274, p.ur5_elbow_joint_origin_y * t285);
-        let t837 = mul_add(p.ur5_elbow_joint_origin_z, t353, p.ur5_elbow_joint_origin_y * t364);
-        let t838 = t834 + t836;
-        let t839 = t835 + t837;
-        let t840 = t838 + t279;
-        let t841 = t839 + t358;
-        let t842 = t840 + t287;
-        let t843 = t841 + t366;
-        let t844 = t842 + t282;
-        let t845 = t843 + t361;
-        let t846 = mul_add(p.jaco_mount_y, -t3, mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x));
-        let t847 = mul_add(t12, p.jaco_mount_z, mul_add(p.jaco_mount_y, t2, t11 * p.jaco_mount_x));
-        let t848 = (x + t846) + t73;
-        let t849 = (y + t847) + t74;
-        let t850 = mul_add(
+        let t668 = c_yaw * t647;
+        let t669 = mul_add(s_yaw, -t658, t668);
+        let t670 = s_yaw * t647;
+        let t671 = mul_add(c_yaw, t658, t670);
+        let t672 = mul_add(p.ur5_mount_y, -t3, mul_add(t10, p.ur5_mount_z, t9 * p.ur5_mount_x));
+        let t673 = mul_add(t12, p.ur5_mount_z, mul_add(p.ur5_mount_y, t2, t11 * p.ur5_mount_x));
+        let t674 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
+        let t675 = mul_add(c_ur5_shoulder_pan_joint, -t3, -t9 * s_ur5_shoulder_pan_joint);
+        let t676 = p.ur5_shoulder_lift_joint_origin_y * t675;
+        let t677 = p.ur5_wrist_2_joint_origin_y * t675;
+        let t678 = ur5_shoulder_lift_joint_dot * t675;
+        let t679 = ur5_elbow_joint_dot * t675;
+        let t680 = ur5_wrist_1_joint_dot * t675;
+        let t681 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
+        let t682 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
+        let t683 = p.ur5_shoulder_lift_joint_origin_y * t682;
+        let t684 = p.ur5_wrist_2_joint_origin_y * t682;
+        let t685 = ur5_shoulder_lift_joint_dot * t682;
+        let t686 = ur5_elbow_joint_dot * t682;
+        let t687 = ur5_wrist_1_joint_dot * t682;
+        let t688 = (x + t672) + t18;
+        let t689 = (y + t673) + t19;
+        let t690 = mul_add(t10, t28, t26 * t674);
+        let t691 = mul_add(t10, t26, t27 * t674);
+        let t692 = p.ur5_shoulder_lift_joint_com_z * t691;
+        let t693 = mul_add(t12, t28, t26 * t681);
+        let t694 = mul_add(t12, t26, t27 * t681);
+        let t695 = p.ur5_shoulder_lift_joint_com_z * t694;
+        let t696 = t688 + t676;
+        let t697 = t689 + t683;
+        let t698 = mul_add(s_ur5_elbow_joint, -t691, c_ur5_elbow_joint * t690);
+        let t699 = mul_add(c_ur5_elbow_joint, t691, s_ur5_elbow_joint * t690);
+        let t700 = p.ur5_elbow_joint_com_z * t699;
+        let t701 = p.ur5_wrist_1_joint_origin_z * t699;
+        let t702 = mul_add(s_ur5_elbow_joint, -t694, c_ur5_elbow_joint * t693);
+        let t703 = mul_add(c_ur5_elbow_joint, t694, s_ur5_elbow_joint * t693);
+        let t704 = p.ur5_elbow_joint_com_z * t703;
+        let t705 = p.ur5_wrist_1_joint_origin_z * t703;
+        let t706 = mul_add(p.ur5_elbow_joint_origin_z, t691, p.ur5_elbow_joint_origin_y * t675);
+        let t707 = mul_add(p.ur5_elbow_joint_origin_z, t694, p.ur5_elbow_joint_origin_y * t682);
+        let t708 = t696 + t706;
+        let t709 = t697 + t707;
+        let t710 = mul_add(t47, t699, t45 * t698);
+        let t711 = mul_add(t45, t699, t46 * t698);
+        let t712 = p.ur5_wrist_3_joint_origin_z * t711;
+        let t713 = ur5_wrist_2_joint_dot * t711;
+        let t714 = mul_add(t47, t703, t45 * t702);
+        let t715 = mul_add(t45, t703, t46 * t702);
+        let t716 = p.ur5_wrist_3_joint_origin_z * t715;
+        let t717 = ur5_wrist_2_joint_dot * t715;
+        let t718 = t708 + t701;
+        let t719 = t709 + t705;
+        let t720 = mul_add(s_ur5_wrist_2_joint, t675, c_ur5_wrist_2_joint * t710);
+        let t721 = mul_add(s_ur5_wrist_2_joint, -t710, c_ur5_wrist_2_joint * t675);
+        let t722 = ur5_wrist_3_joint_dot * t721;
+        let t723 = p.ur5_wrist_3_joint_inertia_yy * t721;
+        momentum_jacobian[0][11] = t723;
+        let t724 = mul_add(s_ur5_wrist_2_joint, t682, c_ur5_wrist_2_joint * t714);
+        let t725 = mul_add(s_ur5_wrist_2_joint, -t714, c_ur5_wrist_2_joint * t682);
+        let t726 = ur5_wrist_3_joint_dot * t725;
+        let t727 = p.ur5_wrist_3_joint_inertia_yy * t725;
+        momentum_jacobian[1][11] = t727;
+        let t728 = t718 + t677;
+        let t729 = t719 + t684;
+        let t730 = mul_add(s_ur5_wrist_3_joint, -t711, c_ur5_wrist_3_joint * t720);
+        let t731 = mul_add(c_ur5_wrist_3_joint, t711, s_ur5_wrist_3_joint * t720);
+        let t732 = mul_add(s_ur5_wrist_3_joint, -t715, c_ur5_wrist_3_joint * t724);
+        let t733 = mul_add(c_ur5_wrist_3_joint, t715, s_ur5_wrist_3_joint * t724);
+        let t734 = t728 + t712;
+        let t735 = t729 + t716;
+        let t736 = mul_add(p.jaco_mount_y, -t3, mul_add(t10, p.jaco_mount_z, t9 * p.jaco_mount_x));
+        let t737 = mul_add(t12, p.jaco_mount_z, mul_add(p.jaco_mount_y, t2, t11 * p.jaco_mount_x));
+        let t738 = mul_add(
+            0.00000000000020682310711021444 * t10,
+            c_jaco_j2s6s200_joint_1,
+            mul_add(t76, -t3, t9 * t75),
+        );
+        let t739 = mul_add(
+            0.00000000000020682310711021444 * t10,
+            -s_jaco_j2s6s200_joint_1,
+            mul_add(t77, -t3, t9 * t76),
+        );
+        let t740 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            -t9,
+            mul_add(0.00000000000020682310711021444, t3, -t10),
+        );
+        let t741 = jaco_j2s6s200_joint_1_dot * t740;
+        let t742 = mul_add(
+            0.00000000000020682310711021444 * t12,
+            c_jaco_j2s6s200_joint_1,
+            mul_add(t76, t2, t11 * t75),
+        );
+        let t743 = mul_add(
+            0.00000000000020682310711021444 * t12,
+            -s_jaco_j2s6s200_joint_1,
+            mul_add(t77, t2, t11 * t76),
+        );
+        let t744 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            -t11,
+            mul_add(-0.00000000000020682310711021444, t2, -t12),
+        );
+        let t745 = jaco_j2s6s200_joint_1_dot * t744;
+        let t746 = (x + t736) + t73;
+        let t747 = (y + t737) + t74;
+        let t748 = mul_add(s_jaco_j2s6s200_joint_2, -t740, mul_add(t89, t739, t87 * t738));
+        let t749 = mul_add(c_jaco_j2s6s200_joint_2, -t740, mul_add(t90, t739, t88 * t738));
+        let t750 = p.jaco_j2s6s200_joint_3_origin_y * t749;
+        let t751 = mul_add(
+            0.0000000000048965888601467475,
+            t740,
+            mul_add(0.00000000000020682310711021444, t738, -t739),
+        );
+        let t752 = jaco_j2s6s200_joint_2_dot * t751;
+        let t753 = mul_add(s_jaco_j2s6s200_joint_2, -t744, mul_add(t89, t743, t87 * t742));
+        let t754 = mul_add(c_jaco_j2s6s200_joint_2, -t744, mul_add(t90, t743, t88 * t742));
+        let t755 = p.jaco_j2s6s200_joint_3_origin_y * t754;
+        let t756 = mul_add(
+            0.0000000000048965888601467475,
+            t744,
+            mul_add(0.00000000000020682310711021444, t742, -t743),
+        );
+        let t757 = jaco_j2s6s200_joint_2_dot * t756;
+        let t758 = mul_add(
             p.jaco_j2s6s200_joint_2_origin_z,
-            t246,
-            p.jaco_j2s6s200_joint_2_origin_y * t249,
+            t740,
+            p.jaco_j2s6s200_joint_2_origin_y * t739,
         );
-        let t851 = mul_add(
+        let t759 = mul_add(
             p.jaco_j2s6s200_joint_2_origin_z,
-            t325,
-            p.jaco_j2s6s200_joint_2_origin_y * t328,
+            t744,
+            p.jaco_j2s6s200_joint_2_origin_y * t743,
         );
-        let t852 = t848 + t850;
-        let t853 = t849 + t851;
-        let t854 = t852 + t256;
-        let t855 = t853 + t335;
-        let t856 = mul_add(
+        let t760 = t746 + t758;
+        let t761 = t747 + t759;
+        let t762 = mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t751,
+            mul_add(c_jaco_j2s6s200_joint_3, -t748, s_jaco_j2s6s200_joint_3 * t749),
+        );
+        let t763 = mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t751,
+            mul_add(c_jaco_j2s6s200_joint_3, t749, s_jaco_j2s6s200_joint_3 * t748),
+        );
+        let t764 = mul_add(-0.00000000000020682310711021444, t748, -t751);
+        let t765 = jaco_j2s6s200_joint_3_dot * t764;
+        let t766 = mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t756,
+            mul_add(c_jaco_j2s6s200_joint_3, -t753, s_jaco_j2s6s200_joint_3 * t754),
+        );
+        let t767 = mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t756,
+            mul_add(c_jaco_j2s6s200_joint_3, t754, s_jaco_j2s6s200_joint_3 * t753),
+        );
+        let t768 = mul_add(-0.00000000000020682310711021444, t753, -t756);
+        let t769 = jaco_j2s6s200_joint_3_dot * t768;
+        let t770 = t760 + t750;
+        let t771 = t761 + t755;
+        let t772 = mul_add(s_jaco_j2s6s200_joint_4, -t764, mul_add(t111, t763, t109 * t762));
+        let t773 = mul_add(c_jaco_j2s6s200_joint_4, -t764, mul_add(t112, t763, t110 * t762));
+        let t774 = mul_add(
+            0.0000000000048965888601467475,
+            t764,
+            mul_add(0.00000000000020682310711021444, t762, -t763),
+        );
+        let t775 = p.jaco_j2s6s200_joint_5_origin_z * t774;
+        let t776 = jaco_j2s6s200_joint_4_dot * t774;
+        let t777 = mul_add(s_jaco_j2s6s200_joint_4, -t768, mul_add(t111, t767, t109 * t766));
+        let t778 = mul_add(c_jaco_j2s6s200_joint_4, -t768, mul_add(t112, t767, t110 * t766));
+        let t779 = mul_add(
+            0.0000000000048965888601467475,
+            t768,
+            mul_add(0.00000000000020682310711021444, t766, -t767),
+        );
+        let t780 = p.jaco_j2s6s200_joint_5_origin_z * t779;
+        let t781 = jaco_j2s6s200_joint_4_dot * t779;
+        let t782 = mul_add(
             p.jaco_j2s6s200_joint_4_origin_z,
-            t253,
-            p.jaco_j2s6s200_joint_4_origin_y * t258,
+            t764,
+            p.jaco_j2s6s200_joint_4_origin_y * t763,
         );
-        let t857 = mul_add(
+        let t783 = mul_add(
             p.jaco_j2s6s200_joint_4_origin_z,
-            t332,
-            p.jaco_j2s6s200_joint_4_origin_y * t337,
+            t768,
+            p.jaco_j2s6s200_joint_4_origin_y * t767,
         );
-        let t858 = t854 + t856;
-        let t859 = t855 + t857;
-        let t860 = t858 + t260;
-        let t861 = t859 + t339;
-        let t862 = t860 + t267;
-        let t863 = t861 + t346;
-        let t864 = mul_add(t10, p.xarm_mount_z, t9 * p.xarm_mount_x);
-        let t865 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
-        let t866 = (x + t864) + t153;
-        let t867 = (y + t865) + t154;
-        let t868 = t866 + t223;
-        let t869 = t867 + t302;
-        let t870 = t868 + t231;
-        let t871 = t869 + t310;
-        let t872 = mul_add(p.xarm_joint5_origin_y, t232, p.xarm_joint5_origin_x * t235);
-        let t873 = mul_add(p.xarm_joint5_origin_y, t311, p.xarm_joint5_origin_x * t314);
-        let t874 = t870 + t872;
-        let t875 = t871 + t873;
-        let t876 = mul_add(p.xarm_joint7_origin_y, t240, p.xarm_joint7_origin_x * t243);
-        let t877 = mul_add(p.xarm_joint7_origin_y, t319, p.xarm_joint7_origin_x * t322);
-        let t878 = t874 + t876;
-        let t879 = t875 + t877;
+        let t784 = t770 + t782;
+        let t785 = t771 + t783;
+        let t786 = mul_add(s_jaco_j2s6s200_joint_5, t774, mul_add(t125, t773, t123 * t772));
+        let t787 = mul_add(c_jaco_j2s6s200_joint_5, t774, mul_add(t126, t773, t124 * t772));
+        let t788 = p.jaco_j2s6s200_joint_6_origin_y * t787;
+        let t789 = mul_add(
+            0.0000000000048965888601467475,
+            t774,
+            mul_add(-0.00000000000020682310711021444, t772, t773),
+        );
+        let t790 = jaco_j2s6s200_joint_5_dot * t789;
+        let t791 = mul_add(s_jaco_j2s6s200_joint_5, t779, mul_add(t125, t778, t123 * t777));
+        let t792 = mul_add(c_jaco_j2s6s200_joint_5, t779, mul_add(t126, t778, t124 * t777));
+        let t793 = p.jaco_j2s6s200_joint_6_origin_y * t792;
+        let t794 = mul_add(
+            0.0000000000048965888601467475,
+            t779,
+            mul_add(-0.00000000000020682310711021444, t777, t778),
+        );
+        let t795 = jaco_j2s6s200_joint_5_dot * t794;
+        let t796 = t784 + t775;
+        let t797 = t785 + t780;
+        let t798 = mul_add(s_jaco_j2s6s200_joint_6, -t789, mul_add(t137, t787, t135 * t786));
+        let t799 = mul_add(c_jaco_j2s6s200_joint_6, -t789, mul_add(t138, t787, t136 * t786));
+        let t800 = mul_add(
+            0.0000000000048965888601467475,
+            t789,
+            mul_add(0.00000000000020682310711021444, t786, -t787),
+        );
+        let t801 = jaco_j2s6s200_joint_6_dot * t800;
+        let t802 = mul_add(s_jaco_j2s6s200_joint_6, -t794, mul_add(t137, t792, t135 * t791));
+        let t803 = mul_add(c_jaco_j2s6s200_joint_6, -t794, mul_add(t138, t792, t136 * t791));
+        let t804 = mul_add(
+            0.0000000000048965888601467475,
+            t794,
+            mul_add(0.00000000000020682310711021444, t791, -t792),
+        );
+        let t805 = jaco_j2s6s200_joint_6_dot * t804;
+        let t806 = t796 + t788;
+        let t807 = t797 + t793;
+        let t808 = mul_add(t10, p.xarm_mount_z, t9 * p.xarm_mount_x);
+        let t809 = mul_add(t12, p.xarm_mount_z, t11 * p.xarm_mount_x);
+        let t810 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
+        let t811 = mul_add(c_xarm_joint1, -t3, -t9 * s_xarm_joint1);
+        let t812 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
+        let t813 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
+        let t814 = (x + t808) + t153;
+        let t815 = (y + t809) + t154;
+        let t816 = mul_add(
+            0.9999999999932537 * t10,
+            -s_xarm_joint2,
+            mul_add(0.000003673205103346574 * s_xarm_joint2, -t811, c_xarm_joint2 * t810),
+        );
+        let t817 = mul_add(
+            0.9999999999932537 * t10,
+            -c_xarm_joint2,
+            mul_add(0.000003673205103346574 * c_xarm_joint2, -t811, -s_xarm_joint2 * t810),
+        );
+        let t818 = p.xarm_joint3_origin_y * t817;
+        let t819 = mul_add(0.9999999999932537, t811, -0.000003673205103346574 * t10);
+        let t820 = xarm_joint2_dot * t819;
+        let t821 = mul_add(
+            0.9999999999932537 * t12,
+            -s_xarm_joint2,
+            mul_add(0.000003673205103346574 * s_xarm_joint2, -t813, c_xarm_joint2 * t812),
+        );
+        let t822 = mul_add(
+            0.9999999999932537 * t12,
+            -c_xarm_joint2,
+            mul_add(0.000003673205103346574 * c_xarm_joint2, -t813, -s_xarm_joint2 * t812),
+        );
+        let t823 = p.xarm_joint3_origin_y * t822;
+        let t824 = mul_add(0.9999999999932537, t813, -0.000003673205103346574 * t12);
+        let t825 = xarm_joint2_dot * t824;
+        let t826 = mul_add(
+            0.9999999999932537 * s_xarm_joint3,
+            t819,
+            mul_add(0.000003673205103346574 * s_xarm_joint3, -t817, c_xarm_joint3 * t816),
+        );
+        let t827 = p.xarm_joint4_origin_x * t826;
+        let t828 = mul_add(
+            0.9999999999932537 * c_xarm_joint3,
+            t819,
+            mul_add(0.000003673205103346574 * c_xarm_joint3, -t817, -s_xarm_joint3 * t816),
+        );
+        let t829 = mul_add(0.000003673205103346574, -t819, -0.9999999999932537 * t817);
+        let t830 = xarm_joint3_dot * t829;
+        let t831 = mul_add(
+            0.9999999999932537 * s_xarm_joint3,
+            t824,
+            mul_add(0.000003673205103346574 * s_xarm_joint3, -t822, c_xarm_joint3 * t821),
+        );
+        let t832 = p.xarm_joint4_origin_x * t831;
+        let t833 = mul_add(
+            0.9999999999932537 * c_xarm_joint3,
+            t824,
+            mul_add(0.000003673205103346574 * c_xarm_joint3, -t822, -s_xarm_joint3 * t821),
+        );
+        let t834 = mul_add(0.000003673205103346574, -t824, -0.9999999999932537 * t822);
+        let t835 = xarm_joint3_dot * t834;
+        let t836 = t814 + t818;
+        let t837 = t815 + t823;
+        let t838 = mul_add(
+            0.9999999999932537 * s_xarm_joint4,
+            t829,
+            mul_add(0.000003673205103346574 * s_xarm_joint4, -t828, c_xarm_joint4 * t826),
+        );
+        let t839 = mul_add(
+            0.9999999999932537 * c_xarm_joint4,
+            t829,
+            mul_add(0.000003673205103346574 * c_xarm_joint4, -t828, -s_xarm_joint4 * t826),
+        );
+        let t840 = mul_add(0.000003673205103346574, -t829, -0.9999999999932537 * t828);
+        let t841 = xarm_joint4_dot * t840;
+        let t842 = mul_add(
+            0.9999999999932537 * s_xarm_joint4,
+            t834,
+            mul_add(0.000003673205103346574 * s_xarm_joint4, -t833, c_xarm_joint4 * t831),
+        );
+        let t843 = mul_add(
+            0.9999999999932537 * c_xarm_joint4,
+            t834,
+            mul_add(0.000003673205103346574 * c_xarm_joint4, -t833, -s_xarm_joint4 * t831),
+        );
+        let t844 = mul_add(0.000003673205103346574, -t834, -0.9999999999932537 * t833);
+        let t845 = xarm_joint4_dot * t844;
+        let t846 = t836 + t827;
+        let t847 = t837 + t832;
+        let t848 = mul_add(
+            0.9999999999932537 * s_xarm_joint5,
+            t840,
+            mul_add(0.000003673205103346574 * s_xarm_joint5, -t839, c_xarm_joint5 * t838),
+        );
+        let t849 = mul_add(
+            0.9999999999932537 * c_xarm_joint5,
+            t840,
+            mul_add(0.000003673205103346574 * c_xarm_joint5, -t839, -s_xarm_joint5 * t838),
+        );
+        let t850 = mul_add(0.000003673205103346574, -t840, -0.9999999999932537 * t839);
+        let t851 = xarm_joint5_dot * t850;
+        let t852 = mul_add(
+            0.9999999999932537 * s_xarm_joint5,
+            t844,
+            mul_add(0.000003673205103346574 * s_xarm_joint5, -t843, c_xarm_joint5 * t842),
+        );
+        let t853 = mul_add(
+            0.9999999999932537 * c_xarm_joint5,
+            t844,
+            mul_add(0.000003673205103346574 * c_xarm_joint5, -t843, -s_xarm_joint5 * t842),
+        );
+        let t854 = mul_add(0.000003673205103346574, -t844, -0.9999999999932537 * t843);
+        let t855 = xarm_joint5_dot * t854;
+        let t856 = mul_add(p.xarm_joint5_origin_y, t839, p.xarm_joint5_origin_x * t838);
+        let t857 = mul_add(p.xarm_joint5_origin_y, t843, p.xarm_joint5_origin_x * t842);
+        let t858 = t846 + t856;
+        let t859 = t847 + t857;
+        let t860 = mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t850,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t849, c_xarm_joint6 * t848),
+        );
+        let t861 = mul_add(
+            0.9999999999932537 * c_xarm_joint6,
+            t850,
+            mul_add(0.000003673205103346574 * c_xarm_joint6, -t849, -s_xarm_joint6 * t848),
+        );
+        let t862 = mul_add(0.000003673205103346574, -t850, -0.9999999999932537 * t849);
+        let t863 = xarm_joint6_dot * t862;
+        let t864 = mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t854,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t853, c_xarm_joint6 * t852),
+        );
+        let t865 = mul_add(
+            0.9999999999932537 * c_xarm_joint6,
+            t854,
+            mul_add(0.000003673205103346574 * c_xarm_joint6, -t853, -s_xarm_joint6 * t852),
+        );
+        let t866 = mul_add(0.000003673205103346574, -t854, -0.9999999999932537 * t853);
+        let t867 = xarm_joint6_dot * t866;
+        let t868 = mul_add(
+            0.9999999999932537 * s_xarm_joint7,
+            -t862,
+            mul_add(0.000003673205103346574 * s_xarm_joint7, -t861, c_xarm_joint7 * t860),
+        );
+        let t869 = mul_add(
+            0.9999999999932537 * c_xarm_joint7,
+            -t862,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t861, -s_xarm_joint7 * t860),
+        );
+        let t870 = mul_add(0.000003673205103346574, -t862, 0.9999999999932537 * t861);
+        let t871 = xarm_joint7_dot * t870;
+        let t872 = mul_add(
+            0.9999999999932537 * s_xarm_joint7,
+            -t866,
+            mul_add(0.000003673205103346574 * s_xarm_joint7, -t865, c_xarm_joint7 * t864),
+        );
+        let t873 = mul_add(
+            0.9999999999932537 * c_xarm_joint7,
+            -t866,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t865, -s_xarm_joint7 * t864),
+        );
+        let t874 = mul_add(0.000003673205103346574, -t866, 0.9999999999932537 * t865);
+        let t875 = xarm_joint7_dot * t874;
+        let t876 = mul_add(p.xarm_joint7_origin_y, t861, p.xarm_joint7_origin_x * t860);
+        let t877 = mul_add(p.xarm_joint7_origin_y, t865, p.xarm_joint7_origin_x * t864);
+        let t878 = t858 + t876;
+        let t879 = t859 + t877;
         let t880 = pitch_dot * t2;
         let t881 = pitch_dot * t3;
         let t882 = mul_add(t881, t1, t880 * t0);
@@ -14451,17 +14487,17 @@ pub fn balance_terms(
         let t885 = mul_add(s_roll, pitch_dot, yaw_dot);
         let t886 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t880, t5 * t6));
         let t887 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t881, -t4 * t6));
-        let t888 = mul_add(t831, -t885, t15 * t884);
-        let t889 = mul_add(t15, -t883, t830 * t885);
-        let t890 = mul_add(t830, -t884, t831 * t883);
+        let t888 = mul_add(t673, -t885, t15 * t884);
+        let t889 = mul_add(t15, -t883, t672 * t885);
+        let t890 = mul_add(t672, -t884, t673 * t883);
         let t891 = mul_add(t885, -t19, t22 * t884);
         let t892 = mul_add(t22, -t883, t885 * t18);
         let t893 = mul_add(t884, -t18, t883 * t19);
-        let t894 = (mul_add(t831, -t882, t15 * t887) + mul_add(t885, -t889, t884 * t890))
+        let t894 = (mul_add(t673, -t882, t15 * t887) + mul_add(t885, -t889, t884 * t890))
             + (mul_add(t882, -t19, t22 * t887) + mul_add(t885, -t892, t884 * t893));
-        let t895 = (mul_add(t15, -t886, t830 * t882) + mul_add(t883, -t890, t885 * t888))
+        let t895 = (mul_add(t15, -t886, t672 * t882) + mul_add(t883, -t890, t885 * t888))
             + (mul_add(t22, -t886, t882 * t18) + mul_add(t883, -t893, t885 * t891));
-        let t896 = (mul_add(t830, -t887, t831 * t886) + mul_add(t884, -t888, t883 * t889))
+        let t896 = (mul_add(t672, -t887, t673 * t886) + mul_add(t884, -t888, t883 * t889))
             + (mul_add(t887, -t18, t886 * t19) + mul_add(t884, -t891, t883 * t892));
         let t897 = ur5_shoulder_pan_joint_dot * t7;
         let t898 = t883 + t16;
@@ -14470,33 +14506,33 @@ pub fn balance_terms(
         let t901 = t886 + mul_add(t885, -t17, t884 * t897);
         let t902 = t887 + mul_add(t883, -t897, t885 * t16);
         let t903 = t882 + mul_add(t884, -t16, t883 * t17);
-        let t904 = mul_add(t900, -t365, t899 * t25);
-        let t905 = mul_add(t898, -t25, t900 * t286);
-        let t906 = mul_add(t899, -t286, t898 * t365);
-        let t907 = t894 + (mul_add(t903, -t365, t902 * t25) + mul_add(t900, -t905, t899 * t906));
-        let t908 = t895 + (mul_add(t901, -t25, t903 * t286) + mul_add(t898, -t906, t900 * t904));
-        let t909 = t896 + (mul_add(t902, -t286, t901 * t365) + mul_add(t899, -t904, t898 * t905));
-        let t910 = t898 + t288;
-        let t911 = t899 + t367;
+        let t904 = mul_add(t900, -t683, t899 * t25);
+        let t905 = mul_add(t898, -t25, t900 * t676);
+        let t906 = mul_add(t899, -t676, t898 * t683);
+        let t907 = t894 + (mul_add(t903, -t683, t902 * t25) + mul_add(t900, -t905, t899 * t906));
+        let t908 = t895 + (mul_add(t901, -t25, t903 * t676) + mul_add(t898, -t906, t900 * t904));
+        let t909 = t896 + (mul_add(t902, -t676, t901 * t683) + mul_add(t899, -t904, t898 * t905));
+        let t910 = t898 + t678;
+        let t911 = t899 + t685;
         let t912 = t900 + t24;
-        let t913 = t901 + mul_add(t900, -t367, t899 * t24);
-        let t914 = t902 + mul_add(t898, -t24, t900 * t288);
-        let t915 = t903 + mul_add(t899, -t288, t898 * t367);
-        let t916 = mul_add(t837, -t912, t39 * t911);
-        let t917 = mul_add(t39, -t910, t836 * t912);
-        let t918 = mul_add(t836, -t911, t837 * t910);
-        let t919 = t907 + (mul_add(t837, -t915, t39 * t914) + mul_add(t912, -t917, t911 * t918));
-        let t920 = t908 + (mul_add(t39, -t913, t836 * t915) + mul_add(t910, -t918, t912 * t916));
-        let t921 = t909 + (mul_add(t836, -t914, t837 * t913) + mul_add(t911, -t916, t910 * t917));
-        let t922 = t910 + t289;
-        let t923 = t911 + t368;
+        let t913 = t901 + mul_add(t900, -t685, t899 * t24);
+        let t914 = t902 + mul_add(t898, -t24, t900 * t678);
+        let t915 = t903 + mul_add(t899, -t678, t898 * t685);
+        let t916 = mul_add(t707, -t912, t39 * t911);
+        let t917 = mul_add(t39, -t910, t706 * t912);
+        let t918 = mul_add(t706, -t911, t707 * t910);
+        let t919 = t907 + (mul_add(t707, -t915, t39 * t914) + mul_add(t912, -t917, t911 * t918));
+        let t920 = t908 + (mul_add(t39, -t913, t706 * t915) + mul_add(t910, -t918, t912 * t916));
+        let t921 = t909 + (mul_add(t706, -t914, t707 * t913) + mul_add(t911, -t916, t910 * t917));
+        let t922 = t910 + t679;
+        let t923 = t911 + t686;
         let t924 = t912 + t35;
-        let t925 = t913 + mul_add(t912, -t368, t911 * t35);
-        let t926 = t914 + mul_add(t910, -t35, t912 * t289);
-        let t927 = t915 + mul_add(t911, -t289, t910 * t368);
-        let t928 = mul_add(t924, -t358, t923 * t44);
-        let t929 = mul_add(t922, -t44, t924 * t279);
-        let t930 = mul_add(t923, -t279, t922 * t358);
+        let t925 = t913 + mul_add(t912, -t686, t911 * t35);
+        let t926 = t914 + mul_add(t910, -t35, t912 * t679);
+        let t927 = t915 + mul_add(t911, -t679, t910 * t686);
+        let t928 = mul_add(t924, -t705, t923 * t44);
+        let t929 = mul_add(t922, -t44, t924 * t701);
+        let t930 = mul_add(t923, -t701, t922 * t705);
         (
             x, y, z, xarm_joint1_dot, s_yaw, c_yaw, s_roll, c_roll, t2, t3, t4, t5, t7, t8, t9, t10,
             t11, t12, t20, t21, t23, t29, t30, t31, t32, t33, t37, t38, t40, t41, t43, t44, t48,
@@ -14507,26 +14543,26 @@ pub fn balance_terms(
             t151, t152, t153, t154, t155, t156, t157, t158, t162, t163, t164, t165, t169, t170,
             t171, t172, t173, t174, t175, t179, t180, t181, t182, t183, t184, t189, t190, t191,
             t192, t193, t194, t195, t199, t200, t201, t202, t208, t209, t210, t211, t212, t213,
-            t215, t216, t217, t218, t219, t220, t221, t222, t223, t224, t225, t226, t227, t228,
-            t229, t230, t231, t232, t233, t234, t235, t236, t237, t238, t239, t240, t241, t242,
-            t243, t244, t245, t246, t247, t248, t249, t250, t251, t252, t253, t254, t255, t256,
-            t257, t258, t259, t260, t261, t262, t263, t264, t265, t266, t267, t268, t269, t270,
-            t271, t272, t273, t274, t275, t276, t277, t278, t279, t280, t281, t282, t283, t284,
-            t285, t287, t290, t291, t292, t293, t294, t295, t296, t297, t298, t299, t300, t301,
-            t302, t303, t304, t305, t306, t307, t308, t309, t310, t311, t312, t313, t314, t315,
-            t316, t317, t318, t319, t320, t321, t322, t323, t324, t325, t326, t327, t328, t329,
-            t330, t331, t332, t333, t334, t335, t336, t337, t338, t339, t340, t341, t342, t343,
-            t344, t345, t346, t347, t348, t349, t350, t351, t352, t353, t354, t355, t356, t357,
-            t358, t359, t360, t361, t362, t363, t364, t366, t369, t370, t371, t372, t373, t374,
-            t375, t379, t382, t383, t387, t399, t411, t423, t427, t429, t430, t431, t433, t435,
-            t449, t453, t455, t458, t460, t462, t482, t486, t488, t491, t493, t495, t513, t517,
-            t519, t522, t524, t526, t544, t548, t550, t551, t553, t555, t568, t570, t571, t575,
-            t576, t577, t589, t598, t603, t604, t605, t607, t608, t609, t620, t623, t624, t627,
-            t628, t629, t642, t645, t646, t649, t650, t653, t669, t674, t675, t678, t679, t680,
-            t693, t696, t697, t702, t703, t723, t724, t725, t726, t728, t730, t734, t737, t741,
-            t743, t747, t748, t757, t759, t760, t762, t766, t767, t768, t772, t775, t776, t779,
-            t797, t799, t800, t802, t803, t804, t806, t809, t813, t814, t815, t817, t819, t820,
-            t821, t822, t823, t824, t825, t826, t827, t828, t829, t832, t833, t834, t835, t838,
+            t215, t216, t217, t229, t231, t232, t244, t247, t262, t266, t268, t269, t270, t272,
+            t274, t288, t292, t294, t297, t299, t301, t321, t325, t327, t330, t332, t334, t352,
+            t356, t358, t361, t363, t365, t383, t387, t389, t390, t392, t394, t407, t409, t410,
+            t414, t415, t416, t428, t437, t442, t443, t444, t446, t447, t448, t459, t462, t463,
+            t466, t467, t468, t481, t484, t485, t488, t489, t492, t508, t513, t514, t517, t518,
+            t519, t532, t535, t536, t541, t542, t559, t564, t565, t566, t567, t569, t571, t575,
+            t578, t583, t585, t589, t590, t599, t601, t602, t604, t608, t609, t610, t614, t617,
+            t618, t621, t639, t641, t642, t644, t645, t646, t648, t651, t655, t656, t657, t659,
+            t661, t662, t663, t664, t665, t666, t667, t668, t669, t670, t671, t674, t675, t677,
+            t680, t681, t682, t684, t687, t688, t689, t690, t691, t692, t693, t694, t695, t696,
+            t697, t698, t699, t700, t701, t702, t703, t704, t705, t708, t709, t710, t711, t712,
+            t713, t714, t715, t716, t717, t718, t719, t720, t721, t722, t723, t724, t725, t726,
+            t727, t728, t729, t730, t731, t732, t733, t734, t735, t736, t737, t738, t739, t740,
+            t741, t742, t743, t744, t745, t746, t747, t748, t749, t750, t751, t752, t753, t754,
+            t755, t756, t757, t758, t759, t760, t761, t762, t763, t764, t765, t766, t767, t768,
+            t769, t770, t771, t772, t773, t774, t775, t776, t777, t778, t779, t780, t781, t782,
+            t783, t784, t785, t786, t787, t788, t789, t790, t791, t792, t793, t794, t795, t796,
+            t797, t798, t799, t800, t801, t802, t803, t804, t805, t806, t807, t808, t809, t810,
+            t811, t812, t813, t814, t815, t816, t817, t818, t819, t820, t821, t822, t823, t824,
+            t825, t826, t827, t828, t829, t830, t831, t832, t833, t834, t835, t836, t837, t838,
             t839, t840, t841, t842, t843, t844, t845, t846, t847, t848, t849, t850, t851, t852,
             t853, t854, t855, t856, t857, t858, t859, t860, t861, t862, t863, t864, t865, t866,
             t867, t868, t869, t870, t871, t872, t873, t874, t875, t876, t877, t878, t879, t882,
@@ -14535,128 +14571,128 @@ pub fn balance_terms(
             t924, t925, t926, t927, t928, t929, t930,
         )
     };
-    let t931 = t919 + (mul_add(t927, -t358, t926 * t44) + mul_add(t924, -t929, t923 * t930));
-    let t932 = t920 + (mul_add(t925, -t44, t927 * t279) + mul_add(t922, -t930, t924 * t928));
-    let t933 = t921 + (mul_add(t926, -t279, t925 * t358) + mul_add(t923, -t928, t922 * t929));
-    let t934 = t922 + t290;
-    let t935 = t923 + t369;
+    let t931 = t919 + (mul_add(t927, -t705, t926 * t44) + mul_add(t924, -t929, t923 * t930));
+    let t932 = t920 + (mul_add(t925, -t44, t927 * t701) + mul_add(t922, -t930, t924 * t928));
+    let t933 = t921 + (mul_add(t926, -t701, t925 * t705) + mul_add(t923, -t928, t922 * t929));
+    let t934 = t922 + t680;
+    let t935 = t923 + t687;
     let t936 = t924 + t43;
-    let t937 = t925 + mul_add(t924, -t369, t923 * t43);
-    let t938 = t926 + mul_add(t922, -t43, t924 * t290);
-    let t939 = t927 + mul_add(t923, -t290, t922 * t369);
-    let t940 = mul_add(t936, -t366, t935 * t53);
-    let t941 = mul_add(t934, -t53, t936 * t287);
-    let t942 = mul_add(t935, -t287, t934 * t366);
-    let t943 = t931 + (mul_add(t939, -t366, t938 * t53) + mul_add(t936, -t941, t935 * t942));
-    let t944 = t932 + (mul_add(t937, -t53, t939 * t287) + mul_add(t934, -t942, t936 * t940));
-    let t945 = t933 + (mul_add(t938, -t287, t937 * t366) + mul_add(t935, -t940, t934 * t941));
-    let t946 = t934 + t283;
-    let t947 = t935 + t362;
+    let t937 = t925 + mul_add(t924, -t687, t923 * t43);
+    let t938 = t926 + mul_add(t922, -t43, t924 * t680);
+    let t939 = t927 + mul_add(t923, -t680, t922 * t687);
+    let t940 = mul_add(t936, -t684, t935 * t53);
+    let t941 = mul_add(t934, -t53, t936 * t677);
+    let t942 = mul_add(t935, -t677, t934 * t684);
+    let t943 = t931 + (mul_add(t939, -t684, t938 * t53) + mul_add(t936, -t941, t935 * t942));
+    let t944 = t932 + (mul_add(t937, -t53, t939 * t677) + mul_add(t934, -t942, t936 * t940));
+    let t945 = t933 + (mul_add(t938, -t677, t937 * t684) + mul_add(t935, -t940, t934 * t941));
+    let t946 = t934 + t713;
+    let t947 = t935 + t717;
     let t948 = t936 + t52;
-    let t949 = t937 + mul_add(t936, -t362, t935 * t52);
-    let t950 = t938 + mul_add(t934, -t52, t936 * t283);
-    let t951 = t939 + mul_add(t935, -t283, t934 * t362);
-    let t952 = mul_add(t948, -t361, t947 * t61);
-    let t953 = mul_add(t946, -t61, t948 * t282);
-    let t954 = mul_add(t947, -t282, t946 * t361);
-    let t955 = t943 + (mul_add(t951, -t361, t950 * t61) + mul_add(t948, -t953, t947 * t954));
-    let t956 = t944 + (mul_add(t949, -t61, t951 * t282) + mul_add(t946, -t954, t948 * t952));
-    let t957 = t945 + (mul_add(t950, -t282, t949 * t361) + mul_add(t947, -t952, t946 * t953));
-    let t958 = t946 + t295;
-    let t959 = t947 + t374;
+    let t949 = t937 + mul_add(t936, -t717, t935 * t52);
+    let t950 = t938 + mul_add(t934, -t52, t936 * t713);
+    let t951 = t939 + mul_add(t935, -t713, t934 * t717);
+    let t952 = mul_add(t948, -t716, t947 * t61);
+    let t953 = mul_add(t946, -t61, t948 * t712);
+    let t954 = mul_add(t947, -t712, t946 * t716);
+    let t955 = t943 + (mul_add(t951, -t716, t950 * t61) + mul_add(t948, -t953, t947 * t954));
+    let t956 = t944 + (mul_add(t949, -t61, t951 * t712) + mul_add(t946, -t954, t948 * t952));
+    let t957 = t945 + (mul_add(t950, -t712, t949 * t716) + mul_add(t947, -t952, t946 * t953));
+    let t958 = t946 + t722;
+    let t959 = t947 + t726;
     let t960 = t948 + t60;
-    let t961 = t949 + mul_add(t948, -t374, t947 * t60);
-    let t962 = t950 + mul_add(t946, -t60, t948 * t295);
-    let t963 = t951 + mul_add(t947, -t295, t946 * t374);
-    let t964 = mul_add(t847, -t885, t72 * t884);
-    let t965 = mul_add(t72, -t883, t846 * t885);
-    let t966 = mul_add(t846, -t884, t847 * t883);
+    let t961 = t949 + mul_add(t948, -t726, t947 * t60);
+    let t962 = t950 + mul_add(t946, -t60, t948 * t722);
+    let t963 = t951 + mul_add(t947, -t722, t946 * t726);
+    let t964 = mul_add(t737, -t885, t72 * t884);
+    let t965 = mul_add(t72, -t883, t736 * t885);
+    let t966 = mul_add(t736, -t884, t737 * t883);
     let t967 = mul_add(t885, -t74, t82 * t884);
     let t968 = mul_add(t82, -t883, t885 * t73);
     let t969 = mul_add(t884, -t73, t883 * t74);
-    let t970 = (mul_add(t847, -t882, t72 * t887) + mul_add(t885, -t965, t884 * t966))
+    let t970 = (mul_add(t737, -t882, t72 * t887) + mul_add(t885, -t965, t884 * t966))
         + (mul_add(t882, -t74, t82 * t887) + mul_add(t885, -t968, t884 * t969));
-    let t971 = (mul_add(t72, -t886, t846 * t882) + mul_add(t883, -t966, t885 * t964))
+    let t971 = (mul_add(t72, -t886, t736 * t882) + mul_add(t883, -t966, t885 * t964))
         + (mul_add(t82, -t886, t882 * t73) + mul_add(t883, -t969, t885 * t967));
-    let t972 = (mul_add(t846, -t887, t847 * t886) + mul_add(t884, -t964, t883 * t965))
+    let t972 = (mul_add(t736, -t887, t737 * t886) + mul_add(t884, -t964, t883 * t965))
         + (mul_add(t887, -t73, t886 * t74) + mul_add(t884, -t967, t883 * t968));
-    let t973 = t883 + t247;
-    let t974 = t884 + t326;
+    let t973 = t883 + t741;
+    let t974 = t884 + t745;
     let t975 = t885 + t81;
-    let t976 = t886 + mul_add(t885, -t326, t884 * t81);
-    let t977 = t887 + mul_add(t883, -t81, t885 * t247);
-    let t978 = t882 + mul_add(t884, -t247, t883 * t326);
-    let t979 = mul_add(t851, -t975, t95 * t974);
-    let t980 = mul_add(t95, -t973, t850 * t975);
-    let t981 = mul_add(t850, -t974, t851 * t973);
-    let t982 = t970 + (mul_add(t851, -t978, t95 * t977) + mul_add(t975, -t980, t974 * t981));
-    let t983 = t971 + (mul_add(t95, -t976, t850 * t978) + mul_add(t973, -t981, t975 * t979));
-    let t984 = t972 + (mul_add(t850, -t977, t851 * t976) + mul_add(t974, -t979, t973 * t980));
-    let t985 = t973 + t251;
-    let t986 = t974 + t330;
+    let t976 = t886 + mul_add(t885, -t745, t884 * t81);
+    let t977 = t887 + mul_add(t883, -t81, t885 * t741);
+    let t978 = t882 + mul_add(t884, -t741, t883 * t745);
+    let t979 = mul_add(t759, -t975, t95 * t974);
+    let t980 = mul_add(t95, -t973, t758 * t975);
+    let t981 = mul_add(t758, -t974, t759 * t973);
+    let t982 = t970 + (mul_add(t759, -t978, t95 * t977) + mul_add(t975, -t980, t974 * t981));
+    let t983 = t971 + (mul_add(t95, -t976, t758 * t978) + mul_add(t973, -t981, t975 * t979));
+    let t984 = t972 + (mul_add(t758, -t977, t759 * t976) + mul_add(t974, -t979, t973 * t980));
+    let t985 = t973 + t752;
+    let t986 = t974 + t757;
     let t987 = t975 + t94;
-    let t988 = t976 + mul_add(t975, -t330, t974 * t94);
-    let t989 = t977 + mul_add(t973, -t94, t975 * t251);
-    let t990 = t978 + mul_add(t974, -t251, t973 * t330);
-    let t991 = mul_add(t987, -t335, t986 * t100);
-    let t992 = mul_add(t985, -t100, t987 * t256);
-    let t993 = mul_add(t986, -t256, t985 * t335);
-    let t994 = t982 + (mul_add(t990, -t335, t989 * t100) + mul_add(t987, -t992, t986 * t993));
-    let t995 = t983 + (mul_add(t988, -t100, t990 * t256) + mul_add(t985, -t993, t987 * t991));
-    let t996 = t984 + (mul_add(t989, -t256, t988 * t335) + mul_add(t986, -t991, t985 * t992));
-    let t997 = t985 + t254;
-    let t998 = t986 + t333;
+    let t988 = t976 + mul_add(t975, -t757, t974 * t94);
+    let t989 = t977 + mul_add(t973, -t94, t975 * t752);
+    let t990 = t978 + mul_add(t974, -t752, t973 * t757);
+    let t991 = mul_add(t987, -t755, t986 * t100);
+    let t992 = mul_add(t985, -t100, t987 * t750);
+    let t993 = mul_add(t986, -t750, t985 * t755);
+    let t994 = t982 + (mul_add(t990, -t755, t989 * t100) + mul_add(t987, -t992, t986 * t993));
+    let t995 = t983 + (mul_add(t988, -t100, t990 * t750) + mul_add(t985, -t993, t987 * t991));
+    let t996 = t984 + (mul_add(t989, -t750, t988 * t755) + mul_add(t986, -t991, t985 * t992));
+    let t997 = t985 + t765;
+    let t998 = t986 + t769;
     let t999 = t987 + t104;
-    let t1000 = t988 + mul_add(t987, -t333, t986 * t104);
-    let t1001 = t989 + mul_add(t985, -t104, t987 * t254);
-    let t1002 = t990 + mul_add(t986, -t254, t985 * t333);
-    let t1003 = mul_add(t857, -t999, t117 * t998);
-    let t1004 = mul_add(t117, -t997, t856 * t999);
-    let t1005 = mul_add(t856, -t998, t857 * t997);
-    let t1006 = t994 + (mul_add(t857, -t1002, t117 * t1001) + mul_add(t999, -t1004, t998 * t1005));
-    let t1007 = t995 + (mul_add(t117, -t1000, t856 * t1002) + mul_add(t997, -t1005, t999 * t1003));
-    let t1008 = t996 + (mul_add(t856, -t1001, t857 * t1000) + mul_add(t998, -t1003, t997 * t1004));
-    let t1009 = t997 + t261;
-    let t1010 = t998 + t340;
+    let t1000 = t988 + mul_add(t987, -t769, t986 * t104);
+    let t1001 = t989 + mul_add(t985, -t104, t987 * t765);
+    let t1002 = t990 + mul_add(t986, -t765, t985 * t769);
+    let t1003 = mul_add(t783, -t999, t117 * t998);
+    let t1004 = mul_add(t117, -t997, t782 * t999);
+    let t1005 = mul_add(t782, -t998, t783 * t997);
+    let t1006 = t994 + (mul_add(t783, -t1002, t117 * t1001) + mul_add(t999, -t1004, t998 * t1005));
+    let t1007 = t995 + (mul_add(t117, -t1000, t782 * t1002) + mul_add(t997, -t1005, t999 * t1003));
+    let t1008 = t996 + (mul_add(t782, -t1001, t783 * t1000) + mul_add(t998, -t1003, t997 * t1004));
+    let t1009 = t997 + t776;
+    let t1010 = t998 + t781;
     let t1011 = t999 + t116;
-    let t1012 = t1000 + mul_add(t999, -t340, t998 * t116);
-    let t1013 = t1001 + mul_add(t997, -t116, t999 * t261);
-    let t1014 = t1002 + mul_add(t998, -t261, t997 * t340);
-    let t1015 = mul_add(t1011, -t339, t1010 * t122);
-    let t1016 = mul_add(t1009, -t122, t1011 * t260);
-    let t1017 = mul_add(t1010, -t260, t1009 * t339);
+    let t1012 = t1000 + mul_add(t999, -t781, t998 * t116);
+    let t1013 = t1001 + mul_add(t997, -t116, t999 * t776);
+    let t1014 = t1002 + mul_add(t998, -t776, t997 * t781);
+    let t1015 = mul_add(t1011, -t780, t1010 * t122);
+    let t1016 = mul_add(t1009, -t122, t1011 * t775);
+    let t1017 = mul_add(t1010, -t775, t1009 * t780);
     let t1018 = t1006
-        + (mul_add(t1014, -t339, t1013 * t122) + mul_add(t1011, -t1016, t1010 * t1017));
+        + (mul_add(t1014, -t780, t1013 * t122) + mul_add(t1011, -t1016, t1010 * t1017));
     let t1019 = t1007
-        + (mul_add(t1012, -t122, t1014 * t260) + mul_add(t1009, -t1017, t1011 * t1015));
+        + (mul_add(t1012, -t122, t1014 * t775) + mul_add(t1009, -t1017, t1011 * t1015));
     let t1020 = t1008
-        + (mul_add(t1013, -t260, t1012 * t339) + mul_add(t1010, -t1015, t1009 * t1016));
-    let t1021 = t1009 + t265;
-    let t1022 = t1010 + t344;
+        + (mul_add(t1013, -t775, t1012 * t780) + mul_add(t1010, -t1015, t1009 * t1016));
+    let t1021 = t1009 + t790;
+    let t1022 = t1010 + t795;
     let t1023 = t1011 + t130;
-    let t1024 = t1012 + mul_add(t1011, -t344, t1010 * t130);
-    let t1025 = t1013 + mul_add(t1009, -t130, t1011 * t265);
-    let t1026 = t1014 + mul_add(t1010, -t265, t1009 * t344);
-    let t1027 = mul_add(t1023, -t346, t1022 * t134);
-    let t1028 = mul_add(t1021, -t134, t1023 * t267);
-    let t1029 = mul_add(t1022, -t267, t1021 * t346);
-    let t1030 = t1021 + t270;
-    let t1031 = t1022 + t349;
+    let t1024 = t1012 + mul_add(t1011, -t795, t1010 * t130);
+    let t1025 = t1013 + mul_add(t1009, -t130, t1011 * t790);
+    let t1026 = t1014 + mul_add(t1010, -t790, t1009 * t795);
+    let t1027 = mul_add(t1023, -t793, t1022 * t134);
+    let t1028 = mul_add(t1021, -t134, t1023 * t788);
+    let t1029 = mul_add(t1022, -t788, t1021 * t793);
+    let t1030 = t1021 + t801;
+    let t1031 = t1022 + t805;
     let t1032 = t1023 + t142;
-    let t1033 = t1024 + mul_add(t1023, -t349, t1022 * t142);
-    let t1034 = t1025 + mul_add(t1021, -t142, t1023 * t270);
-    let t1035 = t1026 + mul_add(t1022, -t270, t1021 * t349);
-    let t1036 = mul_add(t865, -t885, t150 * t884);
-    let t1037 = mul_add(t150, -t883, t864 * t885);
-    let t1038 = mul_add(t864, -t884, t865 * t883);
+    let t1033 = t1024 + mul_add(t1023, -t805, t1022 * t142);
+    let t1034 = t1025 + mul_add(t1021, -t142, t1023 * t801);
+    let t1035 = t1026 + mul_add(t1022, -t801, t1021 * t805);
+    let t1036 = mul_add(t809, -t885, t150 * t884);
+    let t1037 = mul_add(t150, -t883, t808 * t885);
+    let t1038 = mul_add(t808, -t884, t809 * t883);
     let t1039 = mul_add(t885, -t154, t157 * t884);
     let t1040 = mul_add(t157, -t883, t885 * t153);
     let t1041 = mul_add(t884, -t153, t883 * t154);
-    let t1042 = (mul_add(t865, -t882, t150 * t887) + mul_add(t885, -t1037, t884 * t1038))
+    let t1042 = (mul_add(t809, -t882, t150 * t887) + mul_add(t885, -t1037, t884 * t1038))
         + (mul_add(t882, -t154, t157 * t887) + mul_add(t885, -t1040, t884 * t1041));
-    let t1043 = (mul_add(t150, -t886, t864 * t882) + mul_add(t883, -t1038, t885 * t1036))
+    let t1043 = (mul_add(t150, -t886, t808 * t882) + mul_add(t883, -t1038, t885 * t1036))
         + (mul_add(t157, -t886, t882 * t153) + mul_add(t883, -t1041, t885 * t1039));
-    let t1044 = (mul_add(t864, -t887, t865 * t886) + mul_add(t884, -t1036, t883 * t1037))
+    let t1044 = (mul_add(t808, -t887, t809 * t886) + mul_add(t884, -t1036, t883 * t1037))
         + (mul_add(t887, -t153, t886 * t154) + mul_add(t884, -t1039, t883 * t1040));
     let t1045 = xarm_joint1_dot * t7;
     let t1046 = t883 + t151;
@@ -14665,110 +14701,110 @@ pub fn balance_terms(
     let t1049 = t886 + mul_add(t885, -t152, t884 * t1045);
     let t1050 = t887 + mul_add(t883, -t1045, t885 * t151);
     let t1051 = t882 + mul_add(t884, -t151, t883 * t152);
-    let t1052 = t1046 + t220;
-    let t1053 = t1047 + t299;
+    let t1052 = t1046 + t820;
+    let t1053 = t1047 + t825;
     let t1054 = t1048 + t165;
-    let t1055 = t1049 + mul_add(t1048, -t299, t1047 * t165);
-    let t1056 = t1050 + mul_add(t1046, -t165, t1048 * t220);
-    let t1057 = t1051 + mul_add(t1047, -t220, t1046 * t299);
-    let t1058 = mul_add(t1054, -t302, t1053 * t169);
-    let t1059 = mul_add(t1052, -t169, t1054 * t223);
-    let t1060 = mul_add(t1053, -t223, t1052 * t302);
+    let t1055 = t1049 + mul_add(t1048, -t825, t1047 * t165);
+    let t1056 = t1050 + mul_add(t1046, -t165, t1048 * t820);
+    let t1057 = t1051 + mul_add(t1047, -t820, t1046 * t825);
+    let t1058 = mul_add(t1054, -t823, t1053 * t169);
+    let t1059 = mul_add(t1052, -t169, t1054 * t818);
+    let t1060 = mul_add(t1053, -t818, t1052 * t823);
     let t1061 = t1042
-        + (mul_add(t1057, -t302, t1056 * t169) + mul_add(t1054, -t1059, t1053 * t1060));
+        + (mul_add(t1057, -t823, t1056 * t169) + mul_add(t1054, -t1059, t1053 * t1060));
     let t1062 = t1043
-        + (mul_add(t1055, -t169, t1057 * t223) + mul_add(t1052, -t1060, t1054 * t1058));
+        + (mul_add(t1055, -t169, t1057 * t818) + mul_add(t1052, -t1060, t1054 * t1058));
     let t1063 = t1044
-        + (mul_add(t1056, -t223, t1055 * t302) + mul_add(t1053, -t1058, t1052 * t1059));
-    let t1064 = t1052 + t225;
-    let t1065 = t1053 + t304;
+        + (mul_add(t1056, -t818, t1055 * t823) + mul_add(t1053, -t1058, t1052 * t1059));
+    let t1064 = t1052 + t830;
+    let t1065 = t1053 + t835;
     let t1066 = t1054 + t173;
-    let t1067 = t1055 + mul_add(t1054, -t304, t1053 * t173);
-    let t1068 = t1056 + mul_add(t1052, -t173, t1054 * t225);
-    let t1069 = t1057 + mul_add(t1053, -t225, t1052 * t304);
-    let t1070 = mul_add(t1066, -t310, t1065 * t179);
-    let t1071 = mul_add(t1064, -t179, t1066 * t231);
-    let t1072 = mul_add(t1065, -t231, t1064 * t310);
+    let t1067 = t1055 + mul_add(t1054, -t835, t1053 * t173);
+    let t1068 = t1056 + mul_add(t1052, -t173, t1054 * t830);
+    let t1069 = t1057 + mul_add(t1053, -t830, t1052 * t835);
+    let t1070 = mul_add(t1066, -t832, t1065 * t179);
+    let t1071 = mul_add(t1064, -t179, t1066 * t827);
+    let t1072 = mul_add(t1065, -t827, t1064 * t832);
     let t1073 = t1061
-        + (mul_add(t1069, -t310, t1068 * t179) + mul_add(t1066, -t1071, t1065 * t1072));
+        + (mul_add(t1069, -t832, t1068 * t179) + mul_add(t1066, -t1071, t1065 * t1072));
     let t1074 = t1062
-        + (mul_add(t1067, -t179, t1069 * t231) + mul_add(t1064, -t1072, t1066 * t1070));
+        + (mul_add(t1067, -t179, t1069 * t827) + mul_add(t1064, -t1072, t1066 * t1070));
     let t1075 = t1063
-        + (mul_add(t1068, -t231, t1067 * t310) + mul_add(t1065, -t1070, t1064 * t1071));
-    let t1076 = t1064 + t229;
-    let t1077 = t1065 + t308;
+        + (mul_add(t1068, -t827, t1067 * t832) + mul_add(t1065, -t1070, t1064 * t1071));
+    let t1076 = t1064 + t841;
+    let t1077 = t1065 + t845;
     let t1078 = t1066 + t183;
-    let t1079 = t1067 + mul_add(t1066, -t308, t1065 * t183);
-    let t1080 = t1068 + mul_add(t1064, -t183, t1066 * t229);
-    let t1081 = t1069 + mul_add(t1065, -t229, t1064 * t308);
-    let t1082 = mul_add(t873, -t1078, t193 * t1077);
-    let t1083 = mul_add(t193, -t1076, t872 * t1078);
-    let t1084 = mul_add(t872, -t1077, t873 * t1076);
+    let t1079 = t1067 + mul_add(t1066, -t845, t1065 * t183);
+    let t1080 = t1068 + mul_add(t1064, -t183, t1066 * t841);
+    let t1081 = t1069 + mul_add(t1065, -t841, t1064 * t845);
+    let t1082 = mul_add(t857, -t1078, t193 * t1077);
+    let t1083 = mul_add(t193, -t1076, t856 * t1078);
+    let t1084 = mul_add(t856, -t1077, t857 * t1076);
     let t1085 = t1073
-        + (mul_add(t873, -t1081, t193 * t1080) + mul_add(t1078, -t1083, t1077 * t1084));
+        + (mul_add(t857, -t1081, t193 * t1080) + mul_add(t1078, -t1083, t1077 * t1084));
     let t1086 = t1074
-        + (mul_add(t193, -t1079, t872 * t1081) + mul_add(t1076, -t1084, t1078 * t1082));
+        + (mul_add(t193, -t1079, t856 * t1081) + mul_add(t1076, -t1084, t1078 * t1082));
     let t1087 = t1075
-        + (mul_add(t872, -t1080, t873 * t1079) + mul_add(t1077, -t1082, t1076 * t1083));
-    let t1088 = t1076 + t234;
-    let t1089 = t1077 + t313;
+        + (mul_add(t856, -t1080, t857 * t1079) + mul_add(t1077, -t1082, t1076 * t1083));
+    let t1088 = t1076 + t851;
+    let t1089 = t1077 + t855;
     let t1090 = t1078 + t192;
-    let t1091 = t1079 + mul_add(t1078, -t313, t1077 * t192);
-    let t1092 = t1080 + mul_add(t1076, -t192, t1078 * t234);
-    let t1093 = t1081 + mul_add(t1077, -t234, t1076 * t313);
-    let t1094 = t1088 + t238;
-    let t1095 = t1089 + t317;
+    let t1091 = t1079 + mul_add(t1078, -t855, t1077 * t192);
+    let t1092 = t1080 + mul_add(t1076, -t192, t1078 * t851);
+    let t1093 = t1081 + mul_add(t1077, -t851, t1076 * t855);
+    let t1094 = t1088 + t863;
+    let t1095 = t1089 + t867;
     let t1096 = t1090 + t202;
-    let t1097 = t1091 + mul_add(t1090, -t317, t1089 * t202);
-    let t1098 = t1092 + mul_add(t1088, -t202, t1090 * t238);
-    let t1099 = t1093 + mul_add(t1089, -t238, t1088 * t317);
+    let t1097 = t1091 + mul_add(t1090, -t867, t1089 * t202);
+    let t1098 = t1092 + mul_add(t1088, -t202, t1090 * t863);
+    let t1099 = t1093 + mul_add(t1089, -t863, t1088 * t867);
     let t1100 = mul_add(t877, -t1096, t212 * t1095);
     let t1101 = mul_add(t212, -t1094, t876 * t1096);
     let t1102 = mul_add(t876, -t1095, t877 * t1094);
-    let t1103 = t1094 + t242;
-    let t1104 = t1095 + t321;
+    let t1103 = t1094 + t871;
+    let t1104 = t1095 + t875;
     let t1105 = t1096 + t211;
-    let t1106 = t1097 + mul_add(t1096, -t321, t1095 * t211);
-    let t1107 = t1098 + mul_add(t1094, -t211, t1096 * t242);
-    let t1108 = t1099 + mul_add(t1095, -t242, t1094 * t321);
-    let t1109 = t834 + t275;
-    let t1110 = t835 + t354;
+    let t1106 = t1097 + mul_add(t1096, -t875, t1095 * t211);
+    let t1107 = t1098 + mul_add(t1094, -t211, t1096 * t871);
+    let t1108 = t1099 + mul_add(t1095, -t871, t1094 * t875);
+    let t1109 = t696 + t692;
+    let t1110 = t697 + t695;
     let t1111 = t31 + t33;
     let t1112 = p.ur5_shoulder_lift_joint_mass * t1109;
-    let t1113 = mul_add(p.ur5_shoulder_pan_joint_mass, t832, t1112);
+    let t1113 = mul_add(p.ur5_shoulder_pan_joint_mass, t688, t1112);
     let t1114 = p.ur5_shoulder_lift_joint_mass * t1110;
-    let t1115 = mul_add(p.ur5_shoulder_pan_joint_mass, t833, t1114);
+    let t1115 = mul_add(p.ur5_shoulder_pan_joint_mass, t689, t1114);
     let t1116 = p.ur5_shoulder_lift_joint_mass * t1111;
     let t1117 = mul_add(t23, p.ur5_shoulder_pan_joint_mass, t1116);
-    let t1118 = mul_add(t912, -t354, t911 * t33);
-    let t1119 = mul_add(t910, -t33, t912 * t275);
-    let t1120 = mul_add(t911, -t275, t910 * t354);
-    let t1121 = t907 + (mul_add(t915, -t354, t914 * t33) + mul_add(t912, -t1119, t911 * t1120));
-    let t1122 = t908 + (mul_add(t913, -t33, t915 * t275) + mul_add(t910, -t1120, t912 * t1118));
-    let t1123 = t909 + (mul_add(t914, -t275, t913 * t354) + mul_add(t911, -t1118, t910 * t1119));
-    let t1124 = t838 + t278;
-    let t1125 = t839 + t357;
+    let t1118 = mul_add(t912, -t695, t911 * t33);
+    let t1119 = mul_add(t910, -t33, t912 * t692);
+    let t1120 = mul_add(t911, -t692, t910 * t695);
+    let t1121 = t907 + (mul_add(t915, -t695, t914 * t33) + mul_add(t912, -t1119, t911 * t1120));
+    let t1122 = t908 + (mul_add(t913, -t33, t915 * t692) + mul_add(t910, -t1120, t912 * t1118));
+    let t1123 = t909 + (mul_add(t914, -t692, t913 * t695) + mul_add(t911, -t1118, t910 * t1119));
+    let t1124 = t708 + t700;
+    let t1125 = t709 + t704;
     let t1126 = t40 + t41;
-    let t1127 = mul_add(t924, -t357, t923 * t41);
-    let t1128 = mul_add(t922, -t41, t924 * t278);
-    let t1129 = mul_add(t923, -t278, t922 * t357);
-    let t1130 = t919 + (mul_add(t927, -t357, t926 * t41) + mul_add(t924, -t1128, t923 * t1129));
-    let t1131 = t920 + (mul_add(t925, -t41, t927 * t278) + mul_add(t922, -t1129, t924 * t1127));
-    let t1132 = t921 + (mul_add(t926, -t278, t925 * t357) + mul_add(t923, -t1127, t922 * t1128));
-    let t1133 = p.ur5_wrist_1_joint_mass * t840;
+    let t1127 = mul_add(t924, -t704, t923 * t41);
+    let t1128 = mul_add(t922, -t41, t924 * t700);
+    let t1129 = mul_add(t923, -t700, t922 * t704);
+    let t1130 = t919 + (mul_add(t927, -t704, t926 * t41) + mul_add(t924, -t1128, t923 * t1129));
+    let t1131 = t920 + (mul_add(t925, -t41, t927 * t700) + mul_add(t922, -t1129, t924 * t1127));
+    let t1132 = t921 + (mul_add(t926, -t700, t925 * t704) + mul_add(t923, -t1127, t922 * t1128));
+    let t1133 = p.ur5_wrist_1_joint_mass * t718;
     let t1134 = mul_add(p.ur5_elbow_joint_mass, t1124, t1133);
-    let t1135 = p.ur5_wrist_1_joint_mass * t841;
+    let t1135 = p.ur5_wrist_1_joint_mass * t719;
     let t1136 = mul_add(p.ur5_elbow_joint_mass, t1125, t1135);
     let t1137 = t50 * p.ur5_wrist_1_joint_mass;
     let t1138 = mul_add(p.ur5_elbow_joint_mass, t1126, t1137);
-    let t1139 = mul_add(p.ur5_wrist_3_joint_mass, t844, p.ur5_wrist_2_joint_mass * t842);
-    let t1140 = mul_add(p.ur5_wrist_3_joint_mass, t845, p.ur5_wrist_2_joint_mass * t843);
+    let t1139 = mul_add(p.ur5_wrist_3_joint_mass, t734, p.ur5_wrist_2_joint_mass * t728);
+    let t1140 = mul_add(p.ur5_wrist_3_joint_mass, t735, p.ur5_wrist_2_joint_mass * t729);
     let t1141 = mul_add(t67, p.ur5_wrist_3_joint_mass, t59 * p.ur5_wrist_2_joint_mass);
-    let t1142 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t246, p.jaco_j2s6s200_joint_1_com_y * t249);
-    let t1143 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t325, p.jaco_j2s6s200_joint_1_com_y * t328);
+    let t1142 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t740, p.jaco_j2s6s200_joint_1_com_y * t739);
+    let t1143 = mul_add(p.jaco_j2s6s200_joint_1_com_z, t744, p.jaco_j2s6s200_joint_1_com_y * t743);
     let t1144 = mul_add(t80, p.jaco_j2s6s200_joint_1_com_z, t79 * p.jaco_j2s6s200_joint_1_com_y);
-    let t1145 = t848 + t1142;
-    let t1146 = t849 + t1143;
+    let t1145 = t746 + t1142;
+    let t1146 = t747 + t1143;
     let t1147 = t83 + t1144;
     let t1148 = mul_add(t975, -t1143, t974 * t1144);
     let t1149 = mul_add(t973, -t1144, t975 * t1142);
@@ -14776,11 +14812,11 @@ pub fn balance_terms(
     let t1151 = t970 + (mul_add(t978, -t1143, t977 * t1144) + mul_add(t975, -t1149, t974 * t1150));
     let t1152 = t971 + (mul_add(t976, -t1144, t978 * t1142) + mul_add(t973, -t1150, t975 * t1148));
     let t1153 = t972 + (mul_add(t977, -t1142, t976 * t1143) + mul_add(t974, -t1148, t973 * t1149));
-    let t1154 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t250, p.jaco_j2s6s200_joint_2_com_y * t255);
-    let t1155 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t329, p.jaco_j2s6s200_joint_2_com_y * t334);
+    let t1154 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t751, p.jaco_j2s6s200_joint_2_com_y * t749);
+    let t1155 = mul_add(p.jaco_j2s6s200_joint_2_com_z, t756, p.jaco_j2s6s200_joint_2_com_y * t754);
     let t1156 = mul_add(t93, p.jaco_j2s6s200_joint_2_com_z, t92 * p.jaco_j2s6s200_joint_2_com_y);
-    let t1157 = t852 + t1154;
-    let t1158 = t853 + t1155;
+    let t1157 = t760 + t1154;
+    let t1158 = t761 + t1155;
     let t1159 = t96 + t1156;
     let t1160 = p.jaco_j2s6s200_joint_2_mass * t1157;
     let t1161 = mul_add(p.jaco_j2s6s200_joint_1_mass, t1145, t1160);
@@ -14794,11 +14830,11 @@ pub fn balance_terms(
     let t1169 = t982 + (mul_add(t990, -t1155, t989 * t1156) + mul_add(t987, -t1167, t986 * t1168));
     let t1170 = t983 + (mul_add(t988, -t1156, t990 * t1154) + mul_add(t985, -t1168, t987 * t1166));
     let t1171 = t984 + (mul_add(t989, -t1154, t988 * t1155) + mul_add(t986, -t1166, t985 * t1167));
-    let t1172 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t253, p.jaco_j2s6s200_joint_3_com_y * t258);
-    let t1173 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t332, p.jaco_j2s6s200_joint_3_com_y * t337);
+    let t1172 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t764, p.jaco_j2s6s200_joint_3_com_y * t763);
+    let t1173 = mul_add(p.jaco_j2s6s200_joint_3_com_z, t768, p.jaco_j2s6s200_joint_3_com_y * t767);
     let t1174 = mul_add(t103, p.jaco_j2s6s200_joint_3_com_z, t102 * p.jaco_j2s6s200_joint_3_com_y);
-    let t1175 = t854 + t1172;
-    let t1176 = t855 + t1173;
+    let t1175 = t770 + t1172;
+    let t1176 = t771 + t1173;
     let t1177 = t105 + t1174;
     let t1178 = mul_add(t999, -t1173, t998 * t1174);
     let t1179 = mul_add(t997, -t1174, t999 * t1172);
@@ -14809,11 +14845,11 @@ pub fn balance_terms(
         + (mul_add(t1000, -t1174, t1002 * t1172) + mul_add(t997, -t1180, t999 * t1178));
     let t1183 = t996
         + (mul_add(t1001, -t1172, t1000 * t1173) + mul_add(t998, -t1178, t997 * t1179));
-    let t1184 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t259, p.jaco_j2s6s200_joint_4_com_y * t263);
-    let t1185 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t338, p.jaco_j2s6s200_joint_4_com_y * t342);
+    let t1184 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t774, p.jaco_j2s6s200_joint_4_com_y * t773);
+    let t1185 = mul_add(p.jaco_j2s6s200_joint_4_com_z, t779, p.jaco_j2s6s200_joint_4_com_y * t778);
     let t1186 = mul_add(t115, p.jaco_j2s6s200_joint_4_com_z, t114 * p.jaco_j2s6s200_joint_4_com_y);
-    let t1187 = t858 + t1184;
-    let t1188 = t859 + t1185;
+    let t1187 = t784 + t1184;
+    let t1188 = t785 + t1185;
     let t1189 = t118 + t1186;
     let t1190 = p.jaco_j2s6s200_joint_4_mass * t1187;
     let t1191 = mul_add(p.jaco_j2s6s200_joint_3_mass, t1175, t1190);
@@ -14830,11 +14866,11 @@ pub fn balance_terms(
         + (mul_add(t1012, -t1186, t1014 * t1184) + mul_add(t1009, -t1198, t1011 * t1196));
     let t1201 = t1008
         + (mul_add(t1013, -t1184, t1012 * t1185) + mul_add(t1010, -t1196, t1009 * t1197));
-    let t1202 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t264, p.jaco_j2s6s200_joint_5_com_y * t266);
-    let t1203 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t343, p.jaco_j2s6s200_joint_5_com_y * t345);
+    let t1202 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t789, p.jaco_j2s6s200_joint_5_com_y * t787);
+    let t1203 = mul_add(p.jaco_j2s6s200_joint_5_com_z, t794, p.jaco_j2s6s200_joint_5_com_y * t792);
     let t1204 = mul_add(t129, p.jaco_j2s6s200_joint_5_com_z, t128 * p.jaco_j2s6s200_joint_5_com_y);
-    let t1205 = t860 + t1202;
-    let t1206 = t861 + t1203;
+    let t1205 = t796 + t1202;
+    let t1206 = t797 + t1203;
     let t1207 = t131 + t1204;
     let t1208 = mul_add(t1023, -t1203, t1022 * t1204);
     let t1209 = mul_add(t1021, -t1204, t1023 * t1202);
@@ -14847,21 +14883,21 @@ pub fn balance_terms(
         + (mul_add(t1025, -t1202, t1024 * t1203) + mul_add(t1022, -t1208, t1021 * t1209));
     let t1214 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
-        t269,
-        mul_add(p.jaco_j2s6s200_joint_6_com_y, t271, p.jaco_j2s6s200_joint_6_com_x * t272),
+        t800,
+        mul_add(p.jaco_j2s6s200_joint_6_com_y, t799, p.jaco_j2s6s200_joint_6_com_x * t798),
     );
     let t1215 = mul_add(
         p.jaco_j2s6s200_joint_6_com_z,
-        t348,
-        mul_add(p.jaco_j2s6s200_joint_6_com_y, t350, p.jaco_j2s6s200_joint_6_com_x * t351),
+        t804,
+        mul_add(p.jaco_j2s6s200_joint_6_com_y, t803, p.jaco_j2s6s200_joint_6_com_x * t802),
     );
     let t1216 = mul_add(
         t141,
         p.jaco_j2s6s200_joint_6_com_z,
         mul_add(t140, p.jaco_j2s6s200_joint_6_com_y, t139 * p.jaco_j2s6s200_joint_6_com_x),
     );
-    let t1217 = t862 + t1214;
-    let t1218 = t863 + t1215;
+    let t1217 = t806 + t1214;
+    let t1218 = t807 + t1215;
     let t1219 = t143 + t1216;
     let t1220 = p.jaco_j2s6s200_joint_6_mass * t1217;
     let t1221 = mul_add(p.jaco_j2s6s200_joint_5_mass, t1205, t1220);
@@ -14873,31 +14909,31 @@ pub fn balance_terms(
     let t1227 = mul_add(t1030, -t1216, t1032 * t1214);
     let t1228 = mul_add(t1031, -t1214, t1030 * t1215);
     let t1229 = (t1018
-            + (mul_add(t1026, -t346, t1025 * t134) + mul_add(t1023, -t1028, t1022 * t1029)))
+            + (mul_add(t1026, -t793, t1025 * t134) + mul_add(t1023, -t1028, t1022 * t1029)))
         + (mul_add(t1035, -t1215, t1034 * t1216) + mul_add(t1032, -t1227, t1031 * t1228));
     let t1230 = (t1019
-            + (mul_add(t1024, -t134, t1026 * t267) + mul_add(t1021, -t1029, t1023 * t1027)))
+            + (mul_add(t1024, -t134, t1026 * t788) + mul_add(t1021, -t1029, t1023 * t1027)))
         + (mul_add(t1033, -t1216, t1035 * t1214) + mul_add(t1030, -t1228, t1032 * t1226));
     let t1231 = (t1020
-            + (mul_add(t1025, -t267, t1024 * t346) + mul_add(t1022, -t1027, t1021 * t1028)))
+            + (mul_add(t1025, -t788, t1024 * t793) + mul_add(t1022, -t1027, t1021 * t1028)))
         + (mul_add(t1034, -t1214, t1033 * t1215) + mul_add(t1031, -t1226, t1030 * t1227));
     let t1232 = mul_add(
         t10,
         p.xarm_joint1_com_z,
-        mul_add(p.xarm_joint1_com_y, t218, p.xarm_joint1_com_x * t221),
+        mul_add(p.xarm_joint1_com_y, t811, p.xarm_joint1_com_x * t810),
     );
     let t1233 = mul_add(
         t12,
         p.xarm_joint1_com_z,
-        mul_add(p.xarm_joint1_com_y, t297, p.xarm_joint1_com_x * t300),
+        mul_add(p.xarm_joint1_com_y, t813, p.xarm_joint1_com_x * t812),
     );
     let t1234 = mul_add(
         p.xarm_joint1_com_z,
         t7,
         mul_add(t156, p.xarm_joint1_com_y, t155 * p.xarm_joint1_com_x),
     );
-    let t1235 = t866 + t1232;
-    let t1236 = t867 + t1233;
+    let t1235 = t814 + t1232;
+    let t1236 = t815 + t1233;
     let t1237 = t158 + t1234;
     let t1238 = p.xarm_joint1_mass * t1235;
     let t1239 = p.xarm_joint1_mass * t1236;
@@ -14913,21 +14949,21 @@ pub fn balance_terms(
         + (mul_add(t1050, -t1232, t1049 * t1233) + mul_add(t1047, -t1241, t1046 * t1242));
     let t1247 = mul_add(
         p.xarm_joint2_com_z,
-        t219,
-        mul_add(p.xarm_joint2_com_y, t222, p.xarm_joint2_com_x * t226),
+        t819,
+        mul_add(p.xarm_joint2_com_y, t817, p.xarm_joint2_com_x * t816),
     );
     let t1248 = mul_add(
         p.xarm_joint2_com_z,
-        t298,
-        mul_add(p.xarm_joint2_com_y, t301, p.xarm_joint2_com_x * t305),
+        t824,
+        mul_add(p.xarm_joint2_com_y, t822, p.xarm_joint2_com_x * t821),
     );
     let t1249 = mul_add(
         t164,
         p.xarm_joint2_com_z,
         mul_add(t163, p.xarm_joint2_com_y, t162 * p.xarm_joint2_com_x),
     );
-    let t1250 = t866 + t1247;
-    let t1251 = t867 + t1248;
+    let t1250 = t814 + t1247;
+    let t1251 = t815 + t1248;
     let t1252 = t158 + t1249;
     let t1253 = mul_add(t1054, -t1248, t1053 * t1249);
     let t1254 = mul_add(t1052, -t1249, t1054 * t1247);
@@ -14940,21 +14976,21 @@ pub fn balance_terms(
         + (mul_add(t1056, -t1247, t1055 * t1248) + mul_add(t1053, -t1253, t1052 * t1254));
     let t1259 = mul_add(
         p.xarm_joint3_com_z,
-        t224,
-        mul_add(p.xarm_joint3_com_y, t227, p.xarm_joint3_com_x * t230),
+        t829,
+        mul_add(p.xarm_joint3_com_y, t828, p.xarm_joint3_com_x * t826),
     );
     let t1260 = mul_add(
         p.xarm_joint3_com_z,
-        t303,
-        mul_add(p.xarm_joint3_com_y, t306, p.xarm_joint3_com_x * t309),
+        t834,
+        mul_add(p.xarm_joint3_com_y, t833, p.xarm_joint3_com_x * t831),
     );
     let t1261 = mul_add(
         t172,
         p.xarm_joint3_com_z,
         mul_add(t171, p.xarm_joint3_com_y, t170 * p.xarm_joint3_com_x),
     );
-    let t1262 = t868 + t1259;
-    let t1263 = t869 + t1260;
+    let t1262 = t836 + t1259;
+    let t1263 = t837 + t1260;
     let t1264 = t174 + t1261;
     let t1265 = p.xarm_joint3_mass * t1262;
     let t1266 = mul_add(p.xarm_joint2_mass, t1250, t1265);
@@ -14973,21 +15009,21 @@ pub fn balance_terms(
         + (mul_add(t1068, -t1259, t1067 * t1260) + mul_add(t1065, -t1271, t1064 * t1272));
     let t1277 = mul_add(
         p.xarm_joint4_com_z,
-        t228,
-        mul_add(p.xarm_joint4_com_y, t232, p.xarm_joint4_com_x * t235),
+        t840,
+        mul_add(p.xarm_joint4_com_y, t839, p.xarm_joint4_com_x * t838),
     );
     let t1278 = mul_add(
         p.xarm_joint4_com_z,
-        t307,
-        mul_add(p.xarm_joint4_com_y, t311, p.xarm_joint4_com_x * t314),
+        t844,
+        mul_add(p.xarm_joint4_com_y, t843, p.xarm_joint4_com_x * t842),
     );
     let t1279 = mul_add(
         t182,
         p.xarm_joint4_com_z,
         mul_add(t181, p.xarm_joint4_com_y, t180 * p.xarm_joint4_com_x),
     );
-    let t1280 = t870 + t1277;
-    let t1281 = t871 + t1278;
+    let t1280 = t846 + t1277;
+    let t1281 = t847 + t1278;
     let t1282 = t184 + t1279;
     let t1283 = mul_add(t1078, -t1278, t1077 * t1279);
     let t1284 = mul_add(t1076, -t1279, t1078 * t1277);
@@ -15000,21 +15036,21 @@ pub fn balance_terms(
         + (mul_add(t1080, -t1277, t1079 * t1278) + mul_add(t1077, -t1283, t1076 * t1284));
     let t1289 = mul_add(
         p.xarm_joint5_com_z,
-        t233,
-        mul_add(p.xarm_joint5_com_y, t236, p.xarm_joint5_com_x * t239),
+        t850,
+        mul_add(p.xarm_joint5_com_y, t849, p.xarm_joint5_com_x * t848),
     );
     let t1290 = mul_add(
         p.xarm_joint5_com_z,
-        t312,
-        mul_add(p.xarm_joint5_com_y, t315, p.xarm_joint5_com_x * t318),
+        t854,
+        mul_add(p.xarm_joint5_com_y, t853, p.xarm_joint5_com_x * t852),
     );
     let t1291 = mul_add(
         t191,
         p.xarm_joint5_com_z,
         mul_add(t190, p.xarm_joint5_com_y, t189 * p.xarm_joint5_com_x),
     );
-    let t1292 = t874 + t1289;
-    let t1293 = t875 + t1290;
+    let t1292 = t858 + t1289;
+    let t1293 = t859 + t1290;
     let t1294 = t194 + t1291;
     let t1295 = p.xarm_joint5_mass * t1292;
     let t1296 = mul_add(p.xarm_joint4_mass, t1280, t1295);
@@ -15033,21 +15069,21 @@ pub fn balance_terms(
         + (mul_add(t1092, -t1289, t1091 * t1290) + mul_add(t1089, -t1301, t1088 * t1302));
     let t1307 = mul_add(
         p.xarm_joint6_com_z,
-        t237,
-        mul_add(p.xarm_joint6_com_y, t240, p.xarm_joint6_com_x * t243),
+        t862,
+        mul_add(p.xarm_joint6_com_y, t861, p.xarm_joint6_com_x * t860),
     );
     let t1308 = mul_add(
         p.xarm_joint6_com_z,
-        t316,
-        mul_add(p.xarm_joint6_com_y, t319, p.xarm_joint6_com_x * t322),
+        t866,
+        mul_add(p.xarm_joint6_com_y, t865, p.xarm_joint6_com_x * t864),
     );
     let t1309 = mul_add(
         t201,
         p.xarm_joint6_com_z,
         mul_add(t200, p.xarm_joint6_com_y, t199 * p.xarm_joint6_com_x),
     );
-    let t1310 = t874 + t1307;
-    let t1311 = t875 + t1308;
+    let t1310 = t858 + t1307;
+    let t1311 = t859 + t1308;
     let t1312 = t194 + t1309;
     let t1313 = mul_add(t1096, -t1308, t1095 * t1309);
     let t1314 = mul_add(t1094, -t1309, t1096 * t1307);
@@ -15058,8 +15094,8 @@ pub fn balance_terms(
         + (mul_add(t1097, -t1309, t1099 * t1307) + mul_add(t1094, -t1315, t1096 * t1313));
     let t1318 = t1087
         + (mul_add(t1098, -t1307, t1097 * t1308) + mul_add(t1095, -t1313, t1094 * t1314));
-    let t1319 = mul_add(p.xarm_joint7_com_z, t241, p.xarm_joint7_com_y * t244);
-    let t1320 = mul_add(p.xarm_joint7_com_z, t320, p.xarm_joint7_com_y * t323);
+    let t1319 = mul_add(p.xarm_joint7_com_z, t870, p.xarm_joint7_com_y * t869);
+    let t1320 = mul_add(p.xarm_joint7_com_z, t874, p.xarm_joint7_com_y * t873);
     let t1321 = mul_add(t210, p.xarm_joint7_com_z, t209 * p.xarm_joint7_com_y);
     let t1322 = t878 + t1319;
     let t1323 = t879 + t1320;
@@ -15255,126 +15291,126 @@ pub fn balance_terms(
     com_jacobian[1][4] = -c_yaw * t1346 / t1337;
     com_jacobian[1][5] = mul_add(t1346, t3, s_roll * t1344) / t1337;
     let t1347 = t69 + t51 + t32;
-    let t1348 = mul_add(t832, -t1347, t1139 + t1134 + t1113);
-    let t1349 = mul_add(t833, -t1347, t1140 + t1136 + t1115);
+    let t1348 = mul_add(t688, -t1347, t1139 + t1134 + t1113);
+    let t1349 = mul_add(t689, -t1347, t1140 + t1136 + t1115);
     com_jacobian[2][6] = mul_add(t12, -t1348, t10 * t1349) / t1337;
     let t1350 = mul_add(t23, -t1347, t1141 + t1138 + t1117);
     com_jacobian[0][6] = mul_add(t1349, -t7, t12 * t1350) / t1337;
     com_jacobian[1][6] = mul_add(t10, -t1350, t1348 * t7) / t1337;
     let t1351 = p.ur5_shoulder_lift_joint_mass + t69 + t51;
-    let t1352 = mul_add(t834, -t1351, t1112 + t1139 + t1134);
-    let t1353 = mul_add(t835, -t1351, t1114 + t1140 + t1136);
-    com_jacobian[2][7] = mul_add(t364, -t1352, t285 * t1353) / t1337;
+    let t1352 = mul_add(t696, -t1351, t1112 + t1139 + t1134);
+    let t1353 = mul_add(t697, -t1351, t1114 + t1140 + t1136);
+    com_jacobian[2][7] = mul_add(t682, -t1352, t675 * t1353) / t1337;
     let t1354 = mul_add(t31, -t1351, t1116 + t1141 + t1138);
-    com_jacobian[0][7] = mul_add(t21, -t1353, t364 * t1354) / t1337;
-    com_jacobian[1][7] = mul_add(t285, -t1354, t21 * t1352) / t1337;
+    com_jacobian[0][7] = mul_add(t21, -t1353, t682 * t1354) / t1337;
+    com_jacobian[1][7] = mul_add(t675, -t1354, t21 * t1352) / t1337;
     let t1355 = t69 + t51;
-    let t1356 = mul_add(t838, -t1355, t1139 + t1134);
-    let t1357 = mul_add(t839, -t1355, t1140 + t1136);
-    com_jacobian[2][8] = mul_add(t364, -t1356, t285 * t1357) / t1337;
+    let t1356 = mul_add(t708, -t1355, t1139 + t1134);
+    let t1357 = mul_add(t709, -t1355, t1140 + t1136);
+    com_jacobian[2][8] = mul_add(t682, -t1356, t675 * t1357) / t1337;
     let t1358 = mul_add(t40, -t1355, t1141 + t1138);
-    com_jacobian[0][8] = mul_add(t21, -t1357, t364 * t1358) / t1337;
-    com_jacobian[1][8] = mul_add(t285, -t1358, t21 * t1356) / t1337;
+    com_jacobian[0][8] = mul_add(t21, -t1357, t682 * t1358) / t1337;
+    com_jacobian[1][8] = mul_add(t675, -t1358, t21 * t1356) / t1337;
     let t1359 = p.ur5_wrist_1_joint_mass + t69;
-    let t1360 = mul_add(t840, -t1359, t1133 + t1139);
-    let t1361 = mul_add(t841, -t1359, t1135 + t1140);
-    com_jacobian[2][9] = mul_add(t364, -t1360, t285 * t1361) / t1337;
+    let t1360 = mul_add(t718, -t1359, t1133 + t1139);
+    let t1361 = mul_add(t719, -t1359, t1135 + t1140);
+    com_jacobian[2][9] = mul_add(t682, -t1360, t675 * t1361) / t1337;
     let t1362 = mul_add(t50, -t1359, t1137 + t1141);
-    com_jacobian[0][9] = mul_add(t21, -t1361, t364 * t1362) / t1337;
-    com_jacobian[1][9] = mul_add(t285, -t1362, t21 * t1360) / t1337;
-    let t1363 = mul_add(t724, -t842, t1139);
-    let t1364 = mul_add(t724, -t843, t1140);
-    com_jacobian[2][10] = mul_add(t360, -t1363, t281 * t1364) / t1337;
-    let t1365 = mul_add(t59, -t724, t1141);
-    com_jacobian[0][10] = mul_add(t49, -t1364, t360 * t1365) / t1337;
-    com_jacobian[1][10] = mul_add(t281, -t1365, t49 * t1363) / t1337;
+    com_jacobian[0][9] = mul_add(t21, -t1361, t682 * t1362) / t1337;
+    com_jacobian[1][9] = mul_add(t675, -t1362, t21 * t1360) / t1337;
+    let t1363 = mul_add(t565, -t728, t1139);
+    let t1364 = mul_add(t565, -t729, t1140);
+    com_jacobian[2][10] = mul_add(t715, -t1363, t711 * t1364) / t1337;
+    let t1365 = mul_add(t59, -t565, t1141);
+    com_jacobian[0][10] = mul_add(t49, -t1364, t715 * t1365) / t1337;
+    com_jacobian[1][10] = mul_add(t711, -t1365, t49 * t1363) / t1337;
     let t1366 = t145 + t119 + t97;
-    let t1367 = mul_add(t848, -t1366, t1221 + t1191 + t1161);
-    let t1368 = mul_add(t849, -t1366, t1223 + t1193 + t1163);
-    com_jacobian[2][12] = mul_add(t325, -t1367, t246 * t1368) / t1337;
+    let t1367 = mul_add(t746, -t1366, t1221 + t1191 + t1161);
+    let t1368 = mul_add(t747, -t1366, t1223 + t1193 + t1163);
+    com_jacobian[2][12] = mul_add(t744, -t1367, t740 * t1368) / t1337;
     let t1369 = mul_add(t83, -t1366, t1225 + t1195 + t1165);
-    com_jacobian[0][12] = mul_add(t80, -t1368, t325 * t1369) / t1337;
-    com_jacobian[1][12] = mul_add(t246, -t1369, t80 * t1367) / t1337;
+    com_jacobian[0][12] = mul_add(t80, -t1368, t744 * t1369) / t1337;
+    com_jacobian[1][12] = mul_add(t740, -t1369, t80 * t1367) / t1337;
     let t1370 = p.jaco_j2s6s200_joint_2_mass + t145 + t119;
-    let t1371 = mul_add(t852, -t1370, t1160 + t1221 + t1191);
-    let t1372 = mul_add(t853, -t1370, t1162 + t1223 + t1193);
-    com_jacobian[2][13] = mul_add(t329, -t1371, t250 * t1372) / t1337;
+    let t1371 = mul_add(t760, -t1370, t1160 + t1221 + t1191);
+    let t1372 = mul_add(t761, -t1370, t1162 + t1223 + t1193);
+    com_jacobian[2][13] = mul_add(t756, -t1371, t751 * t1372) / t1337;
     let t1373 = mul_add(t96, -t1370, t1164 + t1225 + t1195);
-    com_jacobian[0][13] = mul_add(t93, -t1372, t329 * t1373) / t1337;
-    com_jacobian[1][13] = mul_add(t250, -t1373, t93 * t1371) / t1337;
+    com_jacobian[0][13] = mul_add(t93, -t1372, t756 * t1373) / t1337;
+    com_jacobian[1][13] = mul_add(t751, -t1373, t93 * t1371) / t1337;
     let t1374 = t145 + t119;
-    let t1375 = mul_add(t854, -t1374, t1221 + t1191);
-    let t1376 = mul_add(t855, -t1374, t1223 + t1193);
-    com_jacobian[2][14] = mul_add(t332, -t1375, t253 * t1376) / t1337;
+    let t1375 = mul_add(t770, -t1374, t1221 + t1191);
+    let t1376 = mul_add(t771, -t1374, t1223 + t1193);
+    com_jacobian[2][14] = mul_add(t768, -t1375, t764 * t1376) / t1337;
     let t1377 = mul_add(t105, -t1374, t1225 + t1195);
-    com_jacobian[0][14] = mul_add(t103, -t1376, t332 * t1377) / t1337;
-    com_jacobian[1][14] = mul_add(t253, -t1377, t103 * t1375) / t1337;
+    com_jacobian[0][14] = mul_add(t103, -t1376, t768 * t1377) / t1337;
+    com_jacobian[1][14] = mul_add(t764, -t1377, t103 * t1375) / t1337;
     let t1378 = p.jaco_j2s6s200_joint_4_mass + t145;
-    let t1379 = mul_add(t858, -t1378, t1190 + t1221);
-    let t1380 = mul_add(t859, -t1378, t1192 + t1223);
-    com_jacobian[2][15] = mul_add(t338, -t1379, t259 * t1380) / t1337;
+    let t1379 = mul_add(t784, -t1378, t1190 + t1221);
+    let t1380 = mul_add(t785, -t1378, t1192 + t1223);
+    com_jacobian[2][15] = mul_add(t779, -t1379, t774 * t1380) / t1337;
     let t1381 = mul_add(t118, -t1378, t1194 + t1225);
-    com_jacobian[0][15] = mul_add(t115, -t1380, t338 * t1381) / t1337;
-    com_jacobian[1][15] = mul_add(t259, -t1381, t115 * t1379) / t1337;
-    let t1382 = mul_add(t605, -t860, t1221);
-    let t1383 = mul_add(t605, -t861, t1223);
-    com_jacobian[2][16] = mul_add(t343, -t1382, t264 * t1383) / t1337;
-    let t1384 = mul_add(t131, -t605, t1225);
-    com_jacobian[0][16] = mul_add(t129, -t1383, t343 * t1384) / t1337;
-    com_jacobian[1][16] = mul_add(t264, -t1384, t129 * t1382) / t1337;
-    let t1385 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t862, t1220);
-    let t1386 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t863, t1222);
-    com_jacobian[2][17] = mul_add(t348, -t1385, t269 * t1386) / t1337;
+    com_jacobian[0][15] = mul_add(t115, -t1380, t779 * t1381) / t1337;
+    com_jacobian[1][15] = mul_add(t774, -t1381, t115 * t1379) / t1337;
+    let t1382 = mul_add(t444, -t796, t1221);
+    let t1383 = mul_add(t444, -t797, t1223);
+    com_jacobian[2][16] = mul_add(t794, -t1382, t789 * t1383) / t1337;
+    let t1384 = mul_add(t131, -t444, t1225);
+    com_jacobian[0][16] = mul_add(t129, -t1383, t794 * t1384) / t1337;
+    com_jacobian[1][16] = mul_add(t789, -t1384, t129 * t1382) / t1337;
+    let t1385 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t806, t1220);
+    let t1386 = mul_add(p.jaco_j2s6s200_joint_6_mass, -t807, t1222);
+    com_jacobian[2][17] = mul_add(t804, -t1385, t800 * t1386) / t1337;
     let t1387 = mul_add(t143, -p.jaco_j2s6s200_joint_6_mass, t1224);
-    com_jacobian[0][17] = mul_add(t141, -t1386, t348 * t1387) / t1337;
-    com_jacobian[1][17] = mul_add(t269, -t1387, t141 * t1385) / t1337;
+    com_jacobian[0][17] = mul_add(t141, -t1386, t804 * t1387) / t1337;
+    com_jacobian[1][17] = mul_add(t800, -t1387, t141 * t1385) / t1337;
     let t1388 = p.xarm_joint1_mass + t215 + t195 + t175;
-    let t1389 = mul_add(t866, -t1388, t1238 + t1326 + t1296 + t1266);
-    let t1390 = mul_add(t867, -t1388, t1239 + t1328 + t1298 + t1268);
+    let t1389 = mul_add(t814, -t1388, t1238 + t1326 + t1296 + t1266);
+    let t1390 = mul_add(t815, -t1388, t1239 + t1328 + t1298 + t1268);
     com_jacobian[2][18] = mul_add(t12, -t1389, t10 * t1390) / t1337;
     let t1391 = mul_add(t158, -t1388, t1240 + t1330 + t1300 + t1270);
     com_jacobian[0][18] = mul_add(t1390, -t7, t12 * t1391) / t1337;
     com_jacobian[1][18] = mul_add(t10, -t1391, t1389 * t7) / t1337;
     let t1392 = t215 + t195 + t175;
-    let t1393 = mul_add(t866, -t1392, t1326 + t1296 + t1266);
-    let t1394 = mul_add(t867, -t1392, t1328 + t1298 + t1268);
-    com_jacobian[2][19] = mul_add(t298, -t1393, t219 * t1394) / t1337;
+    let t1393 = mul_add(t814, -t1392, t1326 + t1296 + t1266);
+    let t1394 = mul_add(t815, -t1392, t1328 + t1298 + t1268);
+    com_jacobian[2][19] = mul_add(t824, -t1393, t819 * t1394) / t1337;
     let t1395 = mul_add(t158, -t1392, t1330 + t1300 + t1270);
-    com_jacobian[0][19] = mul_add(t164, -t1394, t298 * t1395) / t1337;
-    com_jacobian[1][19] = mul_add(t219, -t1395, t164 * t1393) / t1337;
+    com_jacobian[0][19] = mul_add(t164, -t1394, t824 * t1395) / t1337;
+    com_jacobian[1][19] = mul_add(t819, -t1395, t164 * t1393) / t1337;
     let t1396 = p.xarm_joint3_mass + t215 + t195;
-    let t1397 = mul_add(t868, -t1396, t1265 + t1326 + t1296);
-    let t1398 = mul_add(t869, -t1396, t1267 + t1328 + t1298);
-    com_jacobian[2][20] = mul_add(t303, -t1397, t224 * t1398) / t1337;
+    let t1397 = mul_add(t836, -t1396, t1265 + t1326 + t1296);
+    let t1398 = mul_add(t837, -t1396, t1267 + t1328 + t1298);
+    com_jacobian[2][20] = mul_add(t834, -t1397, t829 * t1398) / t1337;
     let t1399 = mul_add(t174, -t1396, t1269 + t1330 + t1300);
-    com_jacobian[0][20] = mul_add(t172, -t1398, t303 * t1399) / t1337;
-    com_jacobian[1][20] = mul_add(t224, -t1399, t172 * t1397) / t1337;
+    com_jacobian[0][20] = mul_add(t172, -t1398, t834 * t1399) / t1337;
+    com_jacobian[1][20] = mul_add(t829, -t1399, t172 * t1397) / t1337;
     let t1400 = t215 + t195;
-    let t1401 = mul_add(t870, -t1400, t1326 + t1296);
-    let t1402 = mul_add(t871, -t1400, t1328 + t1298);
-    com_jacobian[2][21] = mul_add(t307, -t1401, t228 * t1402) / t1337;
+    let t1401 = mul_add(t846, -t1400, t1326 + t1296);
+    let t1402 = mul_add(t847, -t1400, t1328 + t1298);
+    com_jacobian[2][21] = mul_add(t844, -t1401, t840 * t1402) / t1337;
     let t1403 = mul_add(t184, -t1400, t1330 + t1300);
-    com_jacobian[0][21] = mul_add(t182, -t1402, t307 * t1403) / t1337;
-    com_jacobian[1][21] = mul_add(t228, -t1403, t182 * t1401) / t1337;
+    com_jacobian[0][21] = mul_add(t182, -t1402, t844 * t1403) / t1337;
+    com_jacobian[1][21] = mul_add(t840, -t1403, t182 * t1401) / t1337;
     let t1404 = p.xarm_joint5_mass + t215;
-    let t1405 = mul_add(t874, -t1404, t1295 + t1326);
-    let t1406 = mul_add(t875, -t1404, t1297 + t1328);
-    com_jacobian[2][22] = mul_add(t312, -t1405, t233 * t1406) / t1337;
+    let t1405 = mul_add(t858, -t1404, t1295 + t1326);
+    let t1406 = mul_add(t859, -t1404, t1297 + t1328);
+    com_jacobian[2][22] = mul_add(t854, -t1405, t850 * t1406) / t1337;
     let t1407 = mul_add(t194, -t1404, t1299 + t1330);
-    com_jacobian[0][22] = mul_add(t191, -t1406, t312 * t1407) / t1337;
-    com_jacobian[1][22] = mul_add(t233, -t1407, t191 * t1405) / t1337;
-    let t1408 = mul_add(t430, -t874, t1326);
-    let t1409 = mul_add(t430, -t875, t1328);
-    com_jacobian[2][23] = mul_add(t316, -t1408, t237 * t1409) / t1337;
-    let t1410 = mul_add(t194, -t430, t1330);
-    com_jacobian[0][23] = mul_add(t201, -t1409, t316 * t1410) / t1337;
-    com_jacobian[1][23] = mul_add(t237, -t1410, t201 * t1408) / t1337;
+    com_jacobian[0][22] = mul_add(t191, -t1406, t854 * t1407) / t1337;
+    com_jacobian[1][22] = mul_add(t850, -t1407, t191 * t1405) / t1337;
+    let t1408 = mul_add(t269, -t858, t1326);
+    let t1409 = mul_add(t269, -t859, t1328);
+    com_jacobian[2][23] = mul_add(t866, -t1408, t862 * t1409) / t1337;
+    let t1410 = mul_add(t194, -t269, t1330);
+    com_jacobian[0][23] = mul_add(t201, -t1409, t866 * t1410) / t1337;
+    com_jacobian[1][23] = mul_add(t862, -t1410, t201 * t1408) / t1337;
     let t1411 = mul_add(p.xarm_joint7_mass, -t878, t1325);
     let t1412 = mul_add(p.xarm_joint7_mass, -t879, t1327);
-    com_jacobian[2][24] = mul_add(t320, -t1411, t241 * t1412) / t1337;
+    com_jacobian[2][24] = mul_add(t874, -t1411, t870 * t1412) / t1337;
     let t1413 = mul_add(t213, -p.xarm_joint7_mass, t1329);
-    com_jacobian[0][24] = mul_add(t210, -t1412, t320 * t1413) / t1337;
-    com_jacobian[1][24] = mul_add(t241, -t1413, t210 * t1411) / t1337;
+    com_jacobian[0][24] = mul_add(t210, -t1412, t874 * t1413) / t1337;
+    com_jacobian[1][24] = mul_add(t870, -t1413, t210 * t1411) / t1337;
     let t1414 = p.platform_inertia_xx * mul_add(t885, -t8, mul_add(t11, t884, t9 * t883));
     let t1415 = p.platform_inertia_yy * mul_add(t883, -t3, mul_add(s_roll, t885, t884 * t2));
     let t1416 = p.platform_inertia_zz * mul_add(t885, t7, mul_add(t12, t884, t10 * t883));
@@ -15386,228 +15422,228 @@ pub fn balance_terms(
     let t1422 = p.platform_inertia_zz * mul_add(t882, t7, mul_add(t12, t887, t10 * t886));
     let t1423 = x - t1341;
     let t1424 = y - t1342;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t815, t821), s_roll * (t822 + t824))
-        + mul_add(t829, t1424, t827 * t1423);
-    momentum_jacobian[2][4] = t823 + mul_add(t1423, -t819, -t1424 * t820);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t657, t663), s_roll * (t664 + t666))
+        + mul_add(t671, t1424, t669 * t1423);
+    momentum_jacobian[2][4] = t665 + mul_add(t1423, -t661, -t1424 * t662);
     let t1425 = z - t1343;
-    momentum_jacobian[0][3] = mul_add(t827, -t1425, mul_add(s_yaw, -t825, c_yaw * t823));
-    momentum_jacobian[1][3] = mul_add(t829, -t1425, mul_add(c_yaw, t825, s_yaw * t823));
+    momentum_jacobian[0][3] = mul_add(t669, -t1425, mul_add(s_yaw, -t667, c_yaw * t665));
+    momentum_jacobian[1][3] = mul_add(t671, -t1425, mul_add(c_yaw, t667, s_yaw * t665));
     let t1426 = p.ur5_shoulder_pan_joint_inertia_xx * mul_add(
         t20,
         t900,
-        mul_add(t352, t899, t273 * t898),
+        mul_add(t681, t899, t674 * t898),
     );
     let t1427 = p.ur5_shoulder_pan_joint_inertia_yy * mul_add(
         t21,
         t900,
-        mul_add(t364, t899, t285 * t898),
+        mul_add(t682, t899, t675 * t898),
     );
     let t1428 = p.ur5_shoulder_pan_joint_inertia_zz * mul_add(
         t900,
         t7,
         mul_add(t12, t899, t10 * t898),
     );
-    let t1429 = mul_add(t10, t1428, mul_add(t285, t1427, t273 * t1426));
-    let t1430 = mul_add(t12, t1428, mul_add(t364, t1427, t352 * t1426));
+    let t1429 = mul_add(t10, t1428, mul_add(t675, t1427, t674 * t1426));
+    let t1430 = mul_add(t12, t1428, mul_add(t682, t1427, t681 * t1426));
     let t1431 = mul_add(t7, t1428, mul_add(t21, t1427, t20 * t1426));
     let t1432 = p.ur5_shoulder_pan_joint_inertia_xx * mul_add(
         t20,
         t903,
-        mul_add(t352, t902, t273 * t901),
+        mul_add(t681, t902, t674 * t901),
     );
     let t1433 = p.ur5_shoulder_pan_joint_inertia_yy * mul_add(
         t21,
         t903,
-        mul_add(t364, t902, t285 * t901),
+        mul_add(t682, t902, t675 * t901),
     );
     let t1434 = p.ur5_shoulder_pan_joint_inertia_zz * mul_add(
         t903,
         t7,
         mul_add(t12, t902, t10 * t901),
     );
-    let t1435 = t832 - t1341;
-    let t1436 = t833 - t1342;
+    let t1435 = t688 - t1341;
+    let t1436 = t689 - t1342;
     let t1437 = t23 - t1343;
     let t1438 = p.ur5_shoulder_lift_joint_inertia_xx * mul_add(
         t29,
         t912,
-        mul_add(t355, t911, t276 * t910),
+        mul_add(t693, t911, t690 * t910),
     );
     let t1439 = p.ur5_shoulder_lift_joint_inertia_yy * mul_add(
         t21,
         t912,
-        mul_add(t364, t911, t285 * t910),
+        mul_add(t682, t911, t675 * t910),
     );
     let t1440 = p.ur5_shoulder_lift_joint_inertia_zz * mul_add(
         t30,
         t912,
-        mul_add(t353, t911, t274 * t910),
+        mul_add(t694, t911, t691 * t910),
     );
-    let t1441 = mul_add(t274, t1440, mul_add(t285, t1439, t276 * t1438));
-    let t1442 = mul_add(t353, t1440, mul_add(t364, t1439, t355 * t1438));
+    let t1441 = mul_add(t691, t1440, mul_add(t675, t1439, t690 * t1438));
+    let t1442 = mul_add(t694, t1440, mul_add(t682, t1439, t693 * t1438));
     let t1443 = mul_add(t30, t1440, mul_add(t21, t1439, t29 * t1438));
     let t1444 = p.ur5_shoulder_lift_joint_inertia_xx * mul_add(
         t29,
         t915,
-        mul_add(t355, t914, t276 * t913),
+        mul_add(t693, t914, t690 * t913),
     );
     let t1445 = p.ur5_shoulder_lift_joint_inertia_yy * mul_add(
         t21,
         t915,
-        mul_add(t364, t914, t285 * t913),
+        mul_add(t682, t914, t675 * t913),
     );
     let t1446 = p.ur5_shoulder_lift_joint_inertia_zz * mul_add(
         t30,
         t915,
-        mul_add(t353, t914, t274 * t913),
+        mul_add(t694, t914, t691 * t913),
     );
     let t1447 = t1109 - t1341;
     let t1448 = t1110 - t1342;
     let t1449 = t1111 - t1343;
-    let t1450 = p.ur5_elbow_joint_inertia_xx * mul_add(t37, t924, mul_add(t359, t923, t280 * t922));
-    let t1451 = p.ur5_elbow_joint_inertia_yy * mul_add(t21, t924, mul_add(t364, t923, t285 * t922));
-    let t1452 = p.ur5_elbow_joint_inertia_zz * mul_add(t38, t924, mul_add(t356, t923, t277 * t922));
-    let t1453 = mul_add(t277, t1452, mul_add(t285, t1451, t280 * t1450));
-    let t1454 = mul_add(t356, t1452, mul_add(t364, t1451, t359 * t1450));
+    let t1450 = p.ur5_elbow_joint_inertia_xx * mul_add(t37, t924, mul_add(t702, t923, t698 * t922));
+    let t1451 = p.ur5_elbow_joint_inertia_yy * mul_add(t21, t924, mul_add(t682, t923, t675 * t922));
+    let t1452 = p.ur5_elbow_joint_inertia_zz * mul_add(t38, t924, mul_add(t703, t923, t699 * t922));
+    let t1453 = mul_add(t699, t1452, mul_add(t675, t1451, t698 * t1450));
+    let t1454 = mul_add(t703, t1452, mul_add(t682, t1451, t702 * t1450));
     let t1455 = mul_add(t38, t1452, mul_add(t21, t1451, t37 * t1450));
-    let t1456 = p.ur5_elbow_joint_inertia_xx * mul_add(t37, t927, mul_add(t359, t926, t280 * t925));
-    let t1457 = p.ur5_elbow_joint_inertia_yy * mul_add(t21, t927, mul_add(t364, t926, t285 * t925));
-    let t1458 = p.ur5_elbow_joint_inertia_zz * mul_add(t38, t927, mul_add(t356, t926, t277 * t925));
+    let t1456 = p.ur5_elbow_joint_inertia_xx * mul_add(t37, t927, mul_add(t702, t926, t698 * t925));
+    let t1457 = p.ur5_elbow_joint_inertia_yy * mul_add(t21, t927, mul_add(t682, t926, t675 * t925));
+    let t1458 = p.ur5_elbow_joint_inertia_zz * mul_add(t38, t927, mul_add(t703, t926, t699 * t925));
     let t1459 = t1124 - t1341;
     let t1460 = t1125 - t1342;
     let t1461 = t1126 - t1343;
     let t1462 = p.ur5_wrist_1_joint_inertia_xx * mul_add(
         t48,
         t936,
-        mul_add(t363, t935, t284 * t934),
+        mul_add(t714, t935, t710 * t934),
     );
     let t1463 = p.ur5_wrist_1_joint_inertia_yy * mul_add(
         t21,
         t936,
-        mul_add(t364, t935, t285 * t934),
+        mul_add(t682, t935, t675 * t934),
     );
     let t1464 = p.ur5_wrist_1_joint_inertia_zz * mul_add(
         t49,
         t936,
-        mul_add(t360, t935, t281 * t934),
+        mul_add(t715, t935, t711 * t934),
     );
-    let t1465 = mul_add(t281, t1464, mul_add(t285, t1463, t284 * t1462));
-    let t1466 = mul_add(t360, t1464, mul_add(t364, t1463, t363 * t1462));
+    let t1465 = mul_add(t711, t1464, mul_add(t675, t1463, t710 * t1462));
+    let t1466 = mul_add(t715, t1464, mul_add(t682, t1463, t714 * t1462));
     let t1467 = mul_add(t49, t1464, mul_add(t21, t1463, t48 * t1462));
     let t1468 = p.ur5_wrist_1_joint_inertia_xx * mul_add(
         t48,
         t939,
-        mul_add(t363, t938, t284 * t937),
+        mul_add(t714, t938, t710 * t937),
     );
     let t1469 = p.ur5_wrist_1_joint_inertia_yy * mul_add(
         t21,
         t939,
-        mul_add(t364, t938, t285 * t937),
+        mul_add(t682, t938, t675 * t937),
     );
     let t1470 = p.ur5_wrist_1_joint_inertia_zz * mul_add(
         t49,
         t939,
-        mul_add(t360, t938, t281 * t937),
+        mul_add(t715, t938, t711 * t937),
     );
-    let t1471 = t840 - t1341;
-    let t1472 = t841 - t1342;
+    let t1471 = t718 - t1341;
+    let t1472 = t719 - t1342;
     let t1473 = t50 - t1343;
     let t1474 = p.ur5_wrist_2_joint_inertia_xx * mul_add(
         t57,
         t948,
-        mul_add(t370, t947, t291 * t946),
+        mul_add(t724, t947, t720 * t946),
     );
     let t1475 = p.ur5_wrist_2_joint_inertia_yy * mul_add(
         t58,
         t948,
-        mul_add(t373, t947, t294 * t946),
+        mul_add(t725, t947, t721 * t946),
     );
     let t1476 = p.ur5_wrist_2_joint_inertia_zz * mul_add(
         t49,
         t948,
-        mul_add(t360, t947, t281 * t946),
+        mul_add(t715, t947, t711 * t946),
     );
-    let t1477 = mul_add(t281, t1476, mul_add(t294, t1475, t291 * t1474));
-    let t1478 = mul_add(t360, t1476, mul_add(t373, t1475, t370 * t1474));
+    let t1477 = mul_add(t711, t1476, mul_add(t721, t1475, t720 * t1474));
+    let t1478 = mul_add(t715, t1476, mul_add(t725, t1475, t724 * t1474));
     let t1479 = mul_add(t49, t1476, mul_add(t58, t1475, t57 * t1474));
     let t1480 = p.ur5_wrist_2_joint_inertia_xx * mul_add(
         t57,
         t951,
-        mul_add(t370, t950, t291 * t949),
+        mul_add(t724, t950, t720 * t949),
     );
     let t1481 = p.ur5_wrist_2_joint_inertia_yy * mul_add(
         t58,
         t951,
-        mul_add(t373, t950, t294 * t949),
+        mul_add(t725, t950, t721 * t949),
     );
     let t1482 = p.ur5_wrist_2_joint_inertia_zz * mul_add(
         t49,
         t951,
-        mul_add(t360, t950, t281 * t949),
+        mul_add(t715, t950, t711 * t949),
     );
-    let t1483 = t842 - t1341;
-    let t1484 = t843 - t1342;
+    let t1483 = t728 - t1341;
+    let t1484 = t729 - t1342;
     let t1485 = t59 - t1343;
     let t1486 = p.ur5_wrist_3_joint_inertia_xx * mul_add(
         t65,
         t960,
-        mul_add(t372, t959, t293 * t958),
+        mul_add(t732, t959, t730 * t958),
     );
-    let t1487 = mul_add(t58, t960, mul_add(t373, t959, t294 * t958));
+    let t1487 = mul_add(t58, t960, mul_add(t725, t959, t721 * t958));
     let t1488 = p.ur5_wrist_3_joint_inertia_zz * mul_add(
         t66,
         t960,
-        mul_add(t371, t959, t292 * t958),
+        mul_add(t733, t959, t731 * t958),
     );
-    let t1489 = mul_add(t292, t1488, mul_add(t1487, t296, t293 * t1486));
-    let t1490 = mul_add(t371, t1488, mul_add(t1487, t375, t372 * t1486));
+    let t1489 = mul_add(t731, t1488, mul_add(t1487, t723, t730 * t1486));
+    let t1490 = mul_add(t733, t1488, mul_add(t1487, t727, t732 * t1486));
     let t1491 = mul_add(t66, t1488, mul_add(t1487, t70, t65 * t1486));
     let t1492 = p.ur5_wrist_3_joint_inertia_xx * mul_add(
         t65,
         t963,
-        mul_add(t372, t962, t293 * t961),
+        mul_add(t732, t962, t730 * t961),
     );
-    let t1493 = mul_add(t58, t963, mul_add(t373, t962, t294 * t961));
+    let t1493 = mul_add(t58, t963, mul_add(t725, t962, t721 * t961));
     let t1494 = p.ur5_wrist_3_joint_inertia_zz * mul_add(
         t66,
         t963,
-        mul_add(t371, t962, t292 * t961),
+        mul_add(t733, t962, t731 * t961),
     );
-    let t1495 = t844 - t1341;
-    let t1496 = t845 - t1342;
+    let t1495 = t734 - t1341;
+    let t1496 = t735 - t1342;
     let t1497 = t67 - t1343;
     let t1498 = p.jaco_j2s6s200_joint_1_inertia_xx * mul_add(
         t78,
         t975,
-        mul_add(t327, t974, t248 * t973),
+        mul_add(t742, t974, t738 * t973),
     );
     let t1499 = p.jaco_j2s6s200_joint_1_inertia_yy * mul_add(
         t79,
         t975,
-        mul_add(t328, t974, t249 * t973),
+        mul_add(t743, t974, t739 * t973),
     );
     let t1500 = p.jaco_j2s6s200_joint_1_inertia_zz * mul_add(
         t80,
         t975,
-        mul_add(t325, t974, t246 * t973),
+        mul_add(t744, t974, t740 * t973),
     );
-    let t1501 = mul_add(t246, t1500, mul_add(t249, t1499, t248 * t1498));
-    let t1502 = mul_add(t325, t1500, mul_add(t328, t1499, t327 * t1498));
+    let t1501 = mul_add(t740, t1500, mul_add(t739, t1499, t738 * t1498));
+    let t1502 = mul_add(t744, t1500, mul_add(t743, t1499, t742 * t1498));
     let t1503 = mul_add(t80, t1500, mul_add(t79, t1499, t78 * t1498));
     let t1504 = p.jaco_j2s6s200_joint_1_inertia_xx * mul_add(
         t78,
         t978,
-        mul_add(t327, t977, t248 * t976),
+        mul_add(t742, t977, t738 * t976),
     );
     let t1505 = p.jaco_j2s6s200_joint_1_inertia_yy * mul_add(
         t79,
         t978,
-        mul_add(t328, t977, t249 * t976),
+        mul_add(t743, t977, t739 * t976),
     );
     let t1506 = p.jaco_j2s6s200_joint_1_inertia_zz * mul_add(
         t80,
         t978,
-        mul_add(t325, t977, t246 * t976),
+        mul_add(t744, t977, t740 * t976),
     );
     let t1507 = t1145 - t1341;
     let t1508 = t1146 - t1342;
@@ -15615,35 +15651,35 @@ pub fn balance_terms(
     let t1510 = p.jaco_j2s6s200_joint_2_inertia_xx * mul_add(
         t91,
         t987,
-        mul_add(t331, t986, t252 * t985),
+        mul_add(t753, t986, t748 * t985),
     );
     let t1511 = p.jaco_j2s6s200_joint_2_inertia_yy * mul_add(
         t92,
         t987,
-        mul_add(t334, t986, t255 * t985),
+        mul_add(t754, t986, t749 * t985),
     );
     let t1512 = p.jaco_j2s6s200_joint_2_inertia_zz * mul_add(
         t93,
         t987,
-        mul_add(t329, t986, t250 * t985),
+        mul_add(t756, t986, t751 * t985),
     );
-    let t1513 = mul_add(t250, t1512, mul_add(t255, t1511, t252 * t1510));
-    let t1514 = mul_add(t329, t1512, mul_add(t334, t1511, t331 * t1510));
+    let t1513 = mul_add(t751, t1512, mul_add(t749, t1511, t748 * t1510));
+    let t1514 = mul_add(t756, t1512, mul_add(t754, t1511, t753 * t1510));
     let t1515 = mul_add(t93, t1512, mul_add(t92, t1511, t91 * t1510));
     let t1516 = p.jaco_j2s6s200_joint_2_inertia_xx * mul_add(
         t91,
         t990,
-        mul_add(t331, t989, t252 * t988),
+        mul_add(t753, t989, t748 * t988),
     );
     let t1517 = p.jaco_j2s6s200_joint_2_inertia_yy * mul_add(
         t92,
         t990,
-        mul_add(t334, t989, t255 * t988),
+        mul_add(t754, t989, t749 * t988),
     );
     let t1518 = p.jaco_j2s6s200_joint_2_inertia_zz * mul_add(
         t93,
         t990,
-        mul_add(t329, t989, t250 * t988),
+        mul_add(t756, t989, t751 * t988),
     );
     let t1519 = t1157 - t1341;
     let t1520 = t1158 - t1342;
@@ -15651,35 +15687,35 @@ pub fn balance_terms(
     let t1522 = p.jaco_j2s6s200_joint_3_inertia_xx * mul_add(
         t101,
         t999,
-        mul_add(t336, t998, t257 * t997),
+        mul_add(t766, t998, t762 * t997),
     );
     let t1523 = p.jaco_j2s6s200_joint_3_inertia_yy * mul_add(
         t102,
         t999,
-        mul_add(t337, t998, t258 * t997),
+        mul_add(t767, t998, t763 * t997),
     );
     let t1524 = p.jaco_j2s6s200_joint_3_inertia_zz * mul_add(
         t103,
         t999,
-        mul_add(t332, t998, t253 * t997),
+        mul_add(t768, t998, t764 * t997),
     );
-    let t1525 = mul_add(t253, t1524, mul_add(t258, t1523, t257 * t1522));
-    let t1526 = mul_add(t332, t1524, mul_add(t337, t1523, t336 * t1522));
+    let t1525 = mul_add(t764, t1524, mul_add(t763, t1523, t762 * t1522));
+    let t1526 = mul_add(t768, t1524, mul_add(t767, t1523, t766 * t1522));
     let t1527 = mul_add(t103, t1524, mul_add(t102, t1523, t101 * t1522));
     let t1528 = p.jaco_j2s6s200_joint_3_inertia_xx * mul_add(
         t101,
         t1002,
-        mul_add(t336, t1001, t257 * t1000),
+        mul_add(t766, t1001, t762 * t1000),
     );
     let t1529 = p.jaco_j2s6s200_joint_3_inertia_yy * mul_add(
         t102,
         t1002,
-        mul_add(t337, t1001, t258 * t1000),
+        mul_add(t767, t1001, t763 * t1000),
     );
     let t1530 = p.jaco_j2s6s200_joint_3_inertia_zz * mul_add(
         t103,
         t1002,
-        mul_add(t332, t1001, t253 * t1000),
+        mul_add(t768, t1001, t764 * t1000),
     );
     let t1531 = t1175 - t1341;
     let t1532 = t1176 - t1342;
@@ -15687,35 +15723,35 @@ pub fn balance_terms(
     let t1534 = p.jaco_j2s6s200_joint_4_inertia_xx * mul_add(
         t113,
         t1011,
-        mul_add(t341, t1010, t262 * t1009),
+        mul_add(t777, t1010, t772 * t1009),
     );
     let t1535 = p.jaco_j2s6s200_joint_4_inertia_yy * mul_add(
         t114,
         t1011,
-        mul_add(t342, t1010, t263 * t1009),
+        mul_add(t778, t1010, t773 * t1009),
     );
     let t1536 = p.jaco_j2s6s200_joint_4_inertia_zz * mul_add(
         t115,
         t1011,
-        mul_add(t338, t1010, t259 * t1009),
+        mul_add(t779, t1010, t774 * t1009),
     );
-    let t1537 = mul_add(t259, t1536, mul_add(t263, t1535, t262 * t1534));
-    let t1538 = mul_add(t338, t1536, mul_add(t342, t1535, t341 * t1534));
+    let t1537 = mul_add(t774, t1536, mul_add(t773, t1535, t772 * t1534));
+    let t1538 = mul_add(t779, t1536, mul_add(t778, t1535, t777 * t1534));
     let t1539 = mul_add(t115, t1536, mul_add(t114, t1535, t113 * t1534));
     let t1540 = p.jaco_j2s6s200_joint_4_inertia_xx * mul_add(
         t113,
         t1014,
-        mul_add(t341, t1013, t262 * t1012),
+        mul_add(t777, t1013, t772 * t1012),
     );
     let t1541 = p.jaco_j2s6s200_joint_4_inertia_yy * mul_add(
         t114,
         t1014,
-        mul_add(t342, t1013, t263 * t1012),
+        mul_add(t778, t1013, t773 * t1012),
     );
     let t1542 = p.jaco_j2s6s200_joint_4_inertia_zz * mul_add(
         t115,
         t1014,
-        mul_add(t338, t1013, t259 * t1012),
+        mul_add(t779, t1013, t774 * t1012),
     );
     let t1543 = t1187 - t1341;
     let t1544 = t1188 - t1342;
@@ -15723,42 +15759,42 @@ pub fn balance_terms(
     let t1546 = p.jaco_j2s6s200_joint_5_inertia_xx * mul_add(
         t127,
         t1023,
-        mul_add(t347, t1022, t268 * t1021),
+        mul_add(t791, t1022, t786 * t1021),
     );
     let t1547 = p.jaco_j2s6s200_joint_5_inertia_yy * mul_add(
         t128,
         t1023,
-        mul_add(t345, t1022, t266 * t1021),
+        mul_add(t792, t1022, t787 * t1021),
     );
     let t1548 = p.jaco_j2s6s200_joint_5_inertia_zz * mul_add(
         t129,
         t1023,
-        mul_add(t343, t1022, t264 * t1021),
+        mul_add(t794, t1022, t789 * t1021),
     );
-    let t1549 = mul_add(t264, t1548, mul_add(t266, t1547, t268 * t1546));
-    let t1550 = mul_add(t343, t1548, mul_add(t345, t1547, t347 * t1546));
+    let t1549 = mul_add(t789, t1548, mul_add(t787, t1547, t786 * t1546));
+    let t1550 = mul_add(t794, t1548, mul_add(t792, t1547, t791 * t1546));
     let t1551 = mul_add(t129, t1548, mul_add(t128, t1547, t127 * t1546));
     let t1552 = p.jaco_j2s6s200_joint_5_inertia_xx * mul_add(
         t127,
         t1026,
-        mul_add(t347, t1025, t268 * t1024),
+        mul_add(t791, t1025, t786 * t1024),
     );
     let t1553 = p.jaco_j2s6s200_joint_5_inertia_yy * mul_add(
         t128,
         t1026,
-        mul_add(t345, t1025, t266 * t1024),
+        mul_add(t792, t1025, t787 * t1024),
     );
     let t1554 = p.jaco_j2s6s200_joint_5_inertia_zz * mul_add(
         t129,
         t1026,
-        mul_add(t343, t1025, t264 * t1024),
+        mul_add(t794, t1025, t789 * t1024),
     );
     let t1555 = t1205 - t1341;
     let t1556 = t1206 - t1342;
     let t1557 = t1207 - t1343;
-    let t1558 = mul_add(t139, t1032, mul_add(t351, t1031, t272 * t1030));
-    let t1559 = mul_add(t140, t1032, mul_add(t350, t1031, t271 * t1030));
-    let t1560 = mul_add(t141, t1032, mul_add(t348, t1031, t269 * t1030));
+    let t1558 = mul_add(t139, t1032, mul_add(t802, t1031, t798 * t1030));
+    let t1559 = mul_add(t140, t1032, mul_add(t803, t1031, t799 * t1030));
+    let t1560 = mul_add(t141, t1032, mul_add(t804, t1031, t800 * t1030));
     let t1561 = mul_add(
         p.jaco_j2s6s200_joint_6_inertia_xz,
         t1560,
@@ -15786,12 +15822,12 @@ pub fn balance_terms(
             p.jaco_j2s6s200_joint_6_inertia_xz * t1558,
         ),
     );
-    let t1564 = mul_add(t269, t1563, mul_add(t271, t1562, t272 * t1561));
-    let t1565 = mul_add(t348, t1563, mul_add(t350, t1562, t351 * t1561));
+    let t1564 = mul_add(t800, t1563, mul_add(t799, t1562, t798 * t1561));
+    let t1565 = mul_add(t804, t1563, mul_add(t803, t1562, t802 * t1561));
     let t1566 = mul_add(t141, t1563, mul_add(t140, t1562, t139 * t1561));
-    let t1567 = mul_add(t139, t1035, mul_add(t351, t1034, t272 * t1033));
-    let t1568 = mul_add(t140, t1035, mul_add(t350, t1034, t271 * t1033));
-    let t1569 = mul_add(t141, t1035, mul_add(t348, t1034, t269 * t1033));
+    let t1567 = mul_add(t139, t1035, mul_add(t802, t1034, t798 * t1033));
+    let t1568 = mul_add(t140, t1035, mul_add(t803, t1034, t799 * t1033));
+    let t1569 = mul_add(t141, t1035, mul_add(t804, t1034, t800 * t1033));
     let t1570 = mul_add(
         p.jaco_j2s6s200_joint_6_inertia_xz,
         t1569,
@@ -15822,8 +15858,8 @@ pub fn balance_terms(
     let t1573 = t1217 - t1341;
     let t1574 = t1218 - t1342;
     let t1575 = t1219 - t1343;
-    let t1576 = mul_add(t155, t1048, mul_add(t300, t1047, t221 * t1046));
-    let t1577 = mul_add(t156, t1048, mul_add(t297, t1047, t218 * t1046));
+    let t1576 = mul_add(t155, t1048, mul_add(t812, t1047, t810 * t1046));
+    let t1577 = mul_add(t156, t1048, mul_add(t813, t1047, t811 * t1046));
     let t1578 = mul_add(t1048, t7, mul_add(t12, t1047, t10 * t1046));
     let t1579 = mul_add(
         p.xarm_joint1_inertia_xz,
@@ -15840,11 +15876,11 @@ pub fn balance_terms(
         t1578,
         mul_add(p.xarm_joint1_inertia_yz, t1577, p.xarm_joint1_inertia_xz * t1576),
     );
-    let t1582 = mul_add(t10, t1581, mul_add(t218, t1580, t221 * t1579));
-    let t1583 = mul_add(t12, t1581, mul_add(t297, t1580, t300 * t1579));
+    let t1582 = mul_add(t10, t1581, mul_add(t811, t1580, t810 * t1579));
+    let t1583 = mul_add(t12, t1581, mul_add(t813, t1580, t812 * t1579));
     let t1584 = mul_add(t1581, t7, mul_add(t156, t1580, t155 * t1579));
-    let t1585 = mul_add(t155, t1051, mul_add(t300, t1050, t221 * t1049));
-    let t1586 = mul_add(t156, t1051, mul_add(t297, t1050, t218 * t1049));
+    let t1585 = mul_add(t155, t1051, mul_add(t812, t1050, t810 * t1049));
+    let t1586 = mul_add(t156, t1051, mul_add(t813, t1050, t811 * t1049));
     let t1587 = mul_add(t1051, t7, mul_add(t12, t1050, t10 * t1049));
     let t1588 = mul_add(
         p.xarm_joint1_inertia_xz,
@@ -15864,9 +15900,9 @@ pub fn balance_terms(
     let t1591 = t1235 - t1341;
     let t1592 = t1236 - t1342;
     let t1593 = t1237 - t1343;
-    let t1594 = mul_add(t162, t1054, mul_add(t305, t1053, t226 * t1052));
-    let t1595 = mul_add(t163, t1054, mul_add(t301, t1053, t222 * t1052));
-    let t1596 = mul_add(t164, t1054, mul_add(t298, t1053, t219 * t1052));
+    let t1594 = mul_add(t162, t1054, mul_add(t821, t1053, t816 * t1052));
+    let t1595 = mul_add(t163, t1054, mul_add(t822, t1053, t817 * t1052));
+    let t1596 = mul_add(t164, t1054, mul_add(t824, t1053, t819 * t1052));
     let t1597 = mul_add(
         p.xarm_joint2_inertia_xz,
         t1596,
@@ -15882,12 +15918,12 @@ pub fn balance_terms(
         t1596,
         mul_add(p.xarm_joint2_inertia_yz, t1595, p.xarm_joint2_inertia_xz * t1594),
     );
-    let t1600 = mul_add(t219, t1599, mul_add(t222, t1598, t226 * t1597));
-    let t1601 = mul_add(t298, t1599, mul_add(t301, t1598, t305 * t1597));
+    let t1600 = mul_add(t819, t1599, mul_add(t817, t1598, t816 * t1597));
+    let t1601 = mul_add(t824, t1599, mul_add(t822, t1598, t821 * t1597));
     let t1602 = mul_add(t164, t1599, mul_add(t163, t1598, t162 * t1597));
-    let t1603 = mul_add(t162, t1057, mul_add(t305, t1056, t226 * t1055));
-    let t1604 = mul_add(t163, t1057, mul_add(t301, t1056, t222 * t1055));
-    let t1605 = mul_add(t164, t1057, mul_add(t298, t1056, t219 * t1055));
+    let t1603 = mul_add(t162, t1057, mul_add(t821, t1056, t816 * t1055));
+    let t1604 = mul_add(t163, t1057, mul_add(t822, t1056, t817 * t1055));
+    let t1605 = mul_add(t164, t1057, mul_add(t824, t1056, t819 * t1055));
     let t1606 = mul_add(
         p.xarm_joint2_inertia_xz,
         t1605,
@@ -15906,9 +15942,9 @@ pub fn balance_terms(
     let t1609 = t1250 - t1341;
     let t1610 = t1251 - t1342;
     let t1611 = t1252 - t1343;
-    let t1612 = mul_add(t170, t1066, mul_add(t309, t1065, t230 * t1064));
-    let t1613 = mul_add(t171, t1066, mul_add(t306, t1065, t227 * t1064));
-    let t1614 = mul_add(t172, t1066, mul_add(t303, t1065, t224 * t1064));
+    let t1612 = mul_add(t170, t1066, mul_add(t831, t1065, t826 * t1064));
+    let t1613 = mul_add(t171, t1066, mul_add(t833, t1065, t828 * t1064));
+    let t1614 = mul_add(t172, t1066, mul_add(t834, t1065, t829 * t1064));
     let t1615 = mul_add(
         p.xarm_joint3_inertia_xz,
         t1614,
@@ -15924,12 +15960,12 @@ pub fn balance_terms(
         t1614,
         mul_add(p.xarm_joint3_inertia_yz, t1613, p.xarm_joint3_inertia_xz * t1612),
     );
-    let t1618 = mul_add(t224, t1617, mul_add(t227, t1616, t230 * t1615));
-    let t1619 = mul_add(t303, t1617, mul_add(t306, t1616, t309 * t1615));
+    let t1618 = mul_add(t829, t1617, mul_add(t828, t1616, t826 * t1615));
+    let t1619 = mul_add(t834, t1617, mul_add(t833, t1616, t831 * t1615));
     let t1620 = mul_add(t172, t1617, mul_add(t171, t1616, t170 * t1615));
-    let t1621 = mul_add(t170, t1069, mul_add(t309, t1068, t230 * t1067));
-    let t1622 = mul_add(t171, t1069, mul_add(t306, t1068, t227 * t1067));
-    let t1623 = mul_add(t172, t1069, mul_add(t303, t1068, t224 * t1067));
+    let t1621 = mul_add(t170, t1069, mul_add(t831, t1068, t826 * t1067));
+    let t1622 = mul_add(t171, t1069, mul_add(t833, t1068, t828 * t1067));
+    let t1623 = mul_add(t172, t1069, mul_add(t834, t1068, t829 * t1067));
     let t1624 = mul_add(
         p.xarm_joint3_inertia_xz,
         t1623,
@@ -15948,9 +15984,9 @@ pub fn balance_terms(
     let t1627 = t1262 - t1341;
     let t1628 = t1263 - t1342;
     let t1629 = t1264 - t1343;
-    let t1630 = mul_add(t180, t1078, mul_add(t314, t1077, t235 * t1076));
-    let t1631 = mul_add(t181, t1078, mul_add(t311, t1077, t232 * t1076));
-    let t1632 = mul_add(t182, t1078, mul_add(t307, t1077, t228 * t1076));
+    let t1630 = mul_add(t180, t1078, mul_add(t842, t1077, t838 * t1076));
+    let t1631 = mul_add(t181, t1078, mul_add(t843, t1077, t839 * t1076));
+    let t1632 = mul_add(t182, t1078, mul_add(t844, t1077, t840 * t1076));
     let t1633 = mul_add(
         p.xarm_joint4_inertia_xz,
         t1632,
@@ -15966,12 +16002,12 @@ pub fn balance_terms(
         t1632,
         mul_add(p.xarm_joint4_inertia_yz, t1631, p.xarm_joint4_inertia_xz * t1630),
     );
-    let t1636 = mul_add(t228, t1635, mul_add(t232, t1634, t235 * t1633));
-    let t1637 = mul_add(t307, t1635, mul_add(t311, t1634, t314 * t1633));
+    let t1636 = mul_add(t840, t1635, mul_add(t839, t1634, t838 * t1633));
+    let t1637 = mul_add(t844, t1635, mul_add(t843, t1634, t842 * t1633));
     let t1638 = mul_add(t182, t1635, mul_add(t181, t1634, t180 * t1633));
-    let t1639 = mul_add(t180, t1081, mul_add(t314, t1080, t235 * t1079));
-    let t1640 = mul_add(t181, t1081, mul_add(t311, t1080, t232 * t1079));
-    let t1641 = mul_add(t182, t1081, mul_add(t307, t1080, t228 * t1079));
+    let t1639 = mul_add(t180, t1081, mul_add(t842, t1080, t838 * t1079));
+    let t1640 = mul_add(t181, t1081, mul_add(t843, t1080, t839 * t1079));
+    let t1641 = mul_add(t182, t1081, mul_add(t844, t1080, t840 * t1079));
     let t1642 = mul_add(
         p.xarm_joint4_inertia_xz,
         t1641,
@@ -15990,9 +16026,9 @@ pub fn balance_terms(
     let t1645 = t1280 - t1341;
     let t1646 = t1281 - t1342;
     let t1647 = t1282 - t1343;
-    let t1648 = mul_add(t189, t1090, mul_add(t318, t1089, t239 * t1088));
-    let t1649 = mul_add(t190, t1090, mul_add(t315, t1089, t236 * t1088));
-    let t1650 = mul_add(t191, t1090, mul_add(t312, t1089, t233 * t1088));
+    let t1648 = mul_add(t189, t1090, mul_add(t852, t1089, t848 * t1088));
+    let t1649 = mul_add(t190, t1090, mul_add(t853, t1089, t849 * t1088));
+    let t1650 = mul_add(t191, t1090, mul_add(t854, t1089, t850 * t1088));
     let t1651 = mul_add(
         p.xarm_joint5_inertia_xz,
         t1650,
@@ -16008,12 +16044,12 @@ pub fn balance_terms(
         t1650,
         mul_add(p.xarm_joint5_inertia_yz, t1649, p.xarm_joint5_inertia_xz * t1648),
     );
-    let t1654 = mul_add(t233, t1653, mul_add(t236, t1652, t239 * t1651));
-    let t1655 = mul_add(t312, t1653, mul_add(t315, t1652, t318 * t1651));
+    let t1654 = mul_add(t850, t1653, mul_add(t849, t1652, t848 * t1651));
+    let t1655 = mul_add(t854, t1653, mul_add(t853, t1652, t852 * t1651));
     let t1656 = mul_add(t191, t1653, mul_add(t190, t1652, t189 * t1651));
-    let t1657 = mul_add(t189, t1093, mul_add(t318, t1092, t239 * t1091));
-    let t1658 = mul_add(t190, t1093, mul_add(t315, t1092, t236 * t1091));
-    let t1659 = mul_add(t191, t1093, mul_add(t312, t1092, t233 * t1091));
+    let t1657 = mul_add(t189, t1093, mul_add(t852, t1092, t848 * t1091));
+    let t1658 = mul_add(t190, t1093, mul_add(t853, t1092, t849 * t1091));
+    let t1659 = mul_add(t191, t1093, mul_add(t854, t1092, t850 * t1091));
     let t1660 = mul_add(
         p.xarm_joint5_inertia_xz,
         t1659,
@@ -16032,9 +16068,9 @@ pub fn balance_terms(
     let t1663 = t1292 - t1341;
     let t1664 = t1293 - t1342;
     let t1665 = t1294 - t1343;
-    let t1666 = mul_add(t199, t1096, mul_add(t322, t1095, t243 * t1094));
-    let t1667 = mul_add(t200, t1096, mul_add(t319, t1095, t240 * t1094));
-    let t1668 = mul_add(t201, t1096, mul_add(t316, t1095, t237 * t1094));
+    let t1666 = mul_add(t199, t1096, mul_add(t864, t1095, t860 * t1094));
+    let t1667 = mul_add(t200, t1096, mul_add(t865, t1095, t861 * t1094));
+    let t1668 = mul_add(t201, t1096, mul_add(t866, t1095, t862 * t1094));
     let t1669 = mul_add(
         p.xarm_joint6_inertia_xz,
         t1668,
@@ -16050,12 +16086,12 @@ pub fn balance_terms(
         t1668,
         mul_add(p.xarm_joint6_inertia_yz, t1667, p.xarm_joint6_inertia_xz * t1666),
     );
-    let t1672 = mul_add(t237, t1671, mul_add(t240, t1670, t243 * t1669));
-    let t1673 = mul_add(t316, t1671, mul_add(t319, t1670, t322 * t1669));
+    let t1672 = mul_add(t862, t1671, mul_add(t861, t1670, t860 * t1669));
+    let t1673 = mul_add(t866, t1671, mul_add(t865, t1670, t864 * t1669));
     let t1674 = mul_add(t201, t1671, mul_add(t200, t1670, t199 * t1669));
-    let t1675 = mul_add(t199, t1099, mul_add(t322, t1098, t243 * t1097));
-    let t1676 = mul_add(t200, t1099, mul_add(t319, t1098, t240 * t1097));
-    let t1677 = mul_add(t201, t1099, mul_add(t316, t1098, t237 * t1097));
+    let t1675 = mul_add(t199, t1099, mul_add(t864, t1098, t860 * t1097));
+    let t1676 = mul_add(t200, t1099, mul_add(t865, t1098, t861 * t1097));
+    let t1677 = mul_add(t201, t1099, mul_add(t866, t1098, t862 * t1097));
     let t1678 = mul_add(
         p.xarm_joint6_inertia_xz,
         t1677,
@@ -16074,17 +16110,17 @@ pub fn balance_terms(
     let t1681 = t1310 - t1341;
     let t1682 = t1311 - t1342;
     let t1683 = t1312 - t1343;
-    let t1684 = p.xarm_joint7_inertia_xx * mul_add(t208, t1105, mul_add(t324, t1104, t245 * t1103));
-    let t1685 = mul_add(t209, t1105, mul_add(t323, t1104, t244 * t1103));
-    let t1686 = mul_add(t210, t1105, mul_add(t320, t1104, t241 * t1103));
+    let t1684 = p.xarm_joint7_inertia_xx * mul_add(t208, t1105, mul_add(t872, t1104, t868 * t1103));
+    let t1685 = mul_add(t209, t1105, mul_add(t873, t1104, t869 * t1103));
+    let t1686 = mul_add(t210, t1105, mul_add(t874, t1104, t870 * t1103));
     let t1687 = mul_add(p.xarm_joint7_inertia_yz, t1686, p.xarm_joint7_inertia_yy * t1685);
     let t1688 = mul_add(p.xarm_joint7_inertia_zz, t1686, p.xarm_joint7_inertia_yz * t1685);
-    let t1689 = mul_add(t241, t1688, mul_add(t244, t1687, t245 * t1684));
-    let t1690 = mul_add(t320, t1688, mul_add(t323, t1687, t324 * t1684));
+    let t1689 = mul_add(t870, t1688, mul_add(t869, t1687, t868 * t1684));
+    let t1690 = mul_add(t874, t1688, mul_add(t873, t1687, t872 * t1684));
     let t1691 = mul_add(t210, t1688, mul_add(t209, t1687, t208 * t1684));
-    let t1692 = p.xarm_joint7_inertia_xx * mul_add(t208, t1108, mul_add(t324, t1107, t245 * t1106));
-    let t1693 = mul_add(t209, t1108, mul_add(t323, t1107, t244 * t1106));
-    let t1694 = mul_add(t210, t1108, mul_add(t320, t1107, t241 * t1106));
+    let t1692 = p.xarm_joint7_inertia_xx * mul_add(t208, t1108, mul_add(t872, t1107, t868 * t1106));
+    let t1693 = mul_add(t209, t1108, mul_add(t873, t1107, t869 * t1106));
+    let t1694 = mul_add(t210, t1108, mul_add(t874, t1107, t870 * t1106));
     let t1695 = mul_add(p.xarm_joint7_inertia_yz, t1694, p.xarm_joint7_inertia_yy * t1693);
     let t1696 = mul_add(p.xarm_joint7_inertia_zz, t1694, p.xarm_joint7_inertia_yz * t1693);
     let t1697 = t1322 - t1341;
@@ -16207,7 +16243,7 @@ pub fn balance_terms(
     let t1699 = t1324 - t1343;
     momentum_bias[0] = mul_add(t3, -t1421, mul_add(t10, t1422, t9 * t1420))
         + mul_add(t885, -t1418, t884 * t1419)
-        + mul_add(t10, t1434, mul_add(t285, t1433, t273 * t1432))
+        + mul_add(t10, t1434, mul_add(t675, t1433, t674 * t1432))
         + mul_add(t900, -t1430, t899 * t1431)
         + mul_add(
             p.ur5_shoulder_lift_joint_mass,
@@ -16215,23 +16251,23 @@ pub fn balance_terms(
             mul_add(
                 p.ur5_shoulder_pan_joint_mass,
                 mul_add(t895, -t1437, t896 * t1436),
-                mul_add(t274, t1446, mul_add(t285, t1445, t276 * t1444)),
+                mul_add(t691, t1446, mul_add(t675, t1445, t690 * t1444)),
             )
                 + mul_add(t912, -t1442, t911 * t1443),
         )
         + (mul_add(
                 p.ur5_elbow_joint_mass,
                 mul_add(t1131, -t1461, t1132 * t1460),
-                mul_add(t277, t1458, mul_add(t285, t1457, t280 * t1456))
+                mul_add(t699, t1458, mul_add(t675, t1457, t698 * t1456))
                     + mul_add(t924, -t1454, t923 * t1455),
             )
-                + mul_add(t281, t1470, mul_add(t285, t1469, t284 * t1468)))
+                + mul_add(t711, t1470, mul_add(t675, t1469, t710 * t1468)))
         + (mul_add(
                 p.ur5_wrist_1_joint_mass,
                 mul_add(t932, -t1473, t933 * t1472),
                 mul_add(t936, -t1466, t935 * t1467),
             )
-                + mul_add(t281, t1482, mul_add(t294, t1481, t291 * t1480))
+                + mul_add(t711, t1482, mul_add(t721, t1481, t720 * t1480))
                 + mul_add(t948, -t1478, t947 * t1479))
         + mul_add(
             p.ur5_wrist_3_joint_mass,
@@ -16239,23 +16275,23 @@ pub fn balance_terms(
             mul_add(
                 p.ur5_wrist_2_joint_mass,
                 mul_add(t944, -t1485, t945 * t1484),
-                mul_add(t292, t1494, mul_add(t1493, t296, t293 * t1492)),
+                mul_add(t731, t1494, mul_add(t1493, t723, t730 * t1492)),
             )
                 + mul_add(t960, -t1490, t959 * t1491),
         )
         + (mul_add(
                 p.jaco_j2s6s200_joint_1_mass,
                 mul_add(t1152, -t1509, t1153 * t1508),
-                mul_add(t246, t1506, mul_add(t249, t1505, t248 * t1504))
+                mul_add(t740, t1506, mul_add(t739, t1505, t738 * t1504))
                     + mul_add(t975, -t1502, t974 * t1503),
             )
-                + mul_add(t250, t1518, mul_add(t255, t1517, t252 * t1516)))
+                + mul_add(t751, t1518, mul_add(t749, t1517, t748 * t1516)))
         + (mul_add(
                 p.jaco_j2s6s200_joint_2_mass,
                 mul_add(t1170, -t1521, t1171 * t1520),
                 mul_add(t987, -t1514, t986 * t1515),
             )
-                + mul_add(t253, t1530, mul_add(t258, t1529, t257 * t1528))
+                + mul_add(t764, t1530, mul_add(t763, t1529, t762 * t1528))
                 + mul_add(t999, -t1526, t998 * t1527))
         + mul_add(
             p.jaco_j2s6s200_joint_4_mass,
@@ -16263,23 +16299,23 @@ pub fn balance_terms(
             mul_add(
                 p.jaco_j2s6s200_joint_3_mass,
                 mul_add(t1182, -t1533, t1183 * t1532),
-                mul_add(t259, t1542, mul_add(t263, t1541, t262 * t1540)),
+                mul_add(t774, t1542, mul_add(t773, t1541, t772 * t1540)),
             )
                 + mul_add(t1011, -t1538, t1010 * t1539),
         )
         + (mul_add(
                 p.jaco_j2s6s200_joint_5_mass,
                 mul_add(t1212, -t1557, t1213 * t1556),
-                mul_add(t264, t1554, mul_add(t266, t1553, t268 * t1552))
+                mul_add(t789, t1554, mul_add(t787, t1553, t786 * t1552))
                     + mul_add(t1023, -t1550, t1022 * t1551),
             )
-                + mul_add(t269, t1572, mul_add(t271, t1571, t272 * t1570)))
+                + mul_add(t800, t1572, mul_add(t799, t1571, t798 * t1570)))
         + (mul_add(
                 p.jaco_j2s6s200_joint_6_mass,
                 mul_add(t1230, -t1575, t1231 * t1574),
                 mul_add(t1032, -t1565, t1031 * t1566),
             )
-                + mul_add(t10, t1590, mul_add(t218, t1589, t221 * t1588))
+                + mul_add(t10, t1590, mul_add(t811, t1589, t810 * t1588))
                 + mul_add(t1048, -t1583, t1047 * t1584))
         + mul_add(
             p.xarm_joint2_mass,
@@ -16287,23 +16323,23 @@ pub fn balance_terms(
             mul_add(
                 p.xarm_joint1_mass,
                 mul_add(t1245, -t1593, t1246 * t1592),
-                mul_add(t219, t1608, mul_add(t222, t1607, t226 * t1606)),
+                mul_add(t819, t1608, mul_add(t817, t1607, t816 * t1606)),
             )
                 + mul_add(t1054, -t1601, t1053 * t1602),
         )
         + (mul_add(
                 p.xarm_joint3_mass,
                 mul_add(t1275, -t1629, t1276 * t1628),
-                mul_add(t224, t1626, mul_add(t227, t1625, t230 * t1624))
+                mul_add(t829, t1626, mul_add(t828, t1625, t826 * t1624))
                     + mul_add(t1066, -t1619, t1065 * t1620),
             )
-                + mul_add(t228, t1644, mul_add(t232, t1643, t235 * t1642)))
+                + mul_add(t840, t1644, mul_add(t839, t1643, t838 * t1642)))
         + (mul_add(
                 p.xarm_joint4_mass,
                 mul_add(t1287, -t1647, t1288 * t1646),
                 mul_add(t1078, -t1637, t1077 * t1638),
             )
-                + mul_add(t233, t1662, mul_add(t236, t1661, t239 * t1660))
+                + mul_add(t850, t1662, mul_add(t849, t1661, t848 * t1660))
                 + mul_add(t1090, -t1655, t1089 * t1656))
         + mul_add(
             p.xarm_joint6_mass,
@@ -16311,19 +16347,19 @@ pub fn balance_terms(
             mul_add(
                 p.xarm_joint5_mass,
                 mul_add(t1305, -t1665, t1306 * t1664),
-                mul_add(t237, t1680, mul_add(t240, t1679, t243 * t1678)),
+                mul_add(t862, t1680, mul_add(t861, t1679, t860 * t1678)),
             )
                 + mul_add(t1096, -t1673, t1095 * t1674),
         )
         + mul_add(
             p.xarm_joint7_mass,
             mul_add(t1335, -t1699, t1336 * t1698),
-            mul_add(t241, t1696, mul_add(t244, t1695, t245 * t1692))
+            mul_add(t870, t1696, mul_add(t869, t1695, t868 * t1692))
                 + mul_add(t1105, -t1690, t1104 * t1691),
         );
     momentum_bias[1] = mul_add(t12, t1422, mul_add(t2, t1421, t11 * t1420))
         + mul_add(t883, -t1419, t885 * t1417)
-        + mul_add(t12, t1434, mul_add(t364, t1433, t352 * t1432))
+        + mul_add(t12, t1434, mul_add(t682, t1433, t681 * t1432))
         + mul_add(t898, -t1431, t900 * t1429)
         + mul_add(
             p.ur5_shoulder_lift_joint_mass,
@@ -16331,23 +16367,23 @@ pub fn balance_terms(
             mul_add(
                 p.ur5_shoulder_pan_joint_mass,
                 mul_add(t896, -t1435, t894 * t1437),
-                mul_add(t353, t1446, mul_add(t364, t1445, t355 * t1444)),
+                mul_add(t694, t1446, mul_add(t682, t1445, t693 * t1444)),
             )
                 + mul_add(t910, -t1443, t912 * t1441),
         )
         + (mul_add(
                 p.ur5_elbow_joint_mass,
                 mul_add(t1132, -t1459, t1130 * t1461),
-                mul_add(t356, t1458, mul_add(t364, t1457, t359 * t1456))
+                mul_add(t703, t1458, mul_add(t682, t1457, t702 * t1456))
                     + mul_add(t922, -t1455, t924 * t1453),
             )
-                + mul_add(t360, t1470, mul_add(t364, t1469, t363 * t1468)))
+                + mul_add(t715, t1470, mul_add(t682, t1469, t714 * t1468)))
         + (mul_add(
                 p.ur5_wrist_1_joint_mass,
                 mul_add(t933, -t1471, t931 * t1473),
                 mul_add(t934, -t1467, t936 * t1465),
             )
-                + mul_add(t360, t1482, mul_add(t373, t1481, t370 * t1480))
+                + mul_add(t715, t1482, mul_add(t725, t1481, t724 * t1480))
                 + mul_add(t946, -t1479, t948 * t1477))
         + mul_add(
             p.ur5_wrist_3_joint_mass,
@@ -16355,23 +16391,23 @@ pub fn balance_terms(
             mul_add(
                 p.ur5_wrist_2_joint_mass,
                 mul_add(t945, -t1483, t943 * t1485),
-                mul_add(t371, t1494, mul_add(t1493, t375, t372 * t1492)),
+                mul_add(t733, t1494, mul_add(t1493, t727, t732 * t1492)),
             )
                 + mul_add(t958, -t1491, t960 * t1489),
         )
         + (mul_add(
                 p.jaco_j2s6s200_joint_1_mass,
                 mul_add(t1153, -t1507, t1151 * t1509),
-                mul_add(t325, t1506, mul_add(t328, t1505, t327 * t1504))
+                mul_add(t744, t1506, mul_add(t743, t1505, t742 * t1504))
                     + mul_add(t973, -t1503, t975 * t1501),
             )
-                + mul_add(t329, t1518, mul_add(t334, t1517, t331 * t1516)))
+                + mul_add(t756, t1518, mul_add(t754, t1517, t753 * t1516)))
         + (mul_add(
                 p.jaco_j2s6s200_joint_2_mass,
                 mul_add(t1171, -t1519, t1169 * t1521),
                 mul_add(t985, -t1515, t987 * t1513),
             )
-                + mul_add(t332, t1530, mul_add(t337, t1529, t336 * t1528))
+                + mul_add(t768, t1530, mul_add(t767, t1529, t766 * t1528))
                 + mul_add(t997, -t1527, t999 * t1525))
         + mul_add(
             p.jaco_j2s6s200_joint_4_mass,
@@ -16379,23 +16415,23 @@ pub fn balance_terms(
             mul_add(
                 p.jaco_j2s6s200_joint_3_mass,
                 mul_add(t1183, -t1531, t1181 * t1533),
-                mul_add(t338, t1542, mul_add(t342, t1541, t341 * t1540)),
+                mul_add(t779, t1542, mul_add(t778, t1541, t777 * t1540)),
             )
                 + mul_add(t1009, -t1539, t1011 * t1537),
         )
         + (mul_add(
                 p.jaco_j2s6s200_joint_5_mass,
                 mul_add(t1213, -t1555, t1211 * t1557),
-                mul_add(t343, t1554, mul_add(t345, t1553, t347 * t1552))
+                mul_add(t794, t1554, mul_add(t792, t1553, t791 * t1552))
                     + mul_add(t1021, -t1551, t1023 * t1549),
             )
-                + mul_add(t348, t1572, mul_add(t350, t1571, t351 * t1570)))
+                + mul_add(t804, t1572, mul_add(t803, t1571, t802 * t1570)))
         + (mul_add(
                 p.jaco_j2s6s200_joint_6_mass,
                 mul_add(t1231, -t1573, t1229 * t1575),
                 mul_add(t1030, -t1566, t1032 * t1564),
             )
-                + mul_add(t12, t1590, mul_add(t297, t1589, t300 * t1588))
+                + mul_add(t12, t1590, mul_add(t813, t1589, t812 * t1588))
                 + mul_add(t1046, -t1584, t1048 * t1582))
         + mul_add(
             p.xarm_joint2_mass,
@@ -16403,23 +16439,23 @@ pub fn balance_terms(
             mul_add(
                 p.xarm_joint1_mass,
                 mul_add(t1246, -t1591, t1244 * t1593),
-                mul_add(t298, t1608, mul_add(t301, t1607, t305 * t1606)),
+                mul_add(t824, t1608, mul_add(t822, t1607, t821 * t1606)),
             )
                 + mul_add(t1052, -t1602, t1054 * t1600),
         )
         + (mul_add(
                 p.xarm_joint3_mass,
                 mul_add(t1276, -t1627, t1274 * t1629),
-                mul_add(t303, t1626, mul_add(t306, t1625, t309 * t1624))
+                mul_add(t834, t1626, mul_add(t833, t1625, t831 * t1624))
                     + mul_add(t1064, -t1620, t1066 * t1618),
             )
-                + mul_add(t307, t1644, mul_add(t311, t1643, t314 * t1642)))
+                + mul_add(t844, t1644, mul_add(t843, t1643, t842 * t1642)))
         + (mul_add(
                 p.xarm_joint4_mass,
                 mul_add(t1288, -t1645, t1286 * t1647),
                 mul_add(t1076, -t1638, t1078 * t1636),
             )
-                + mul_add(t312, t1662, mul_add(t315, t1661, t318 * t1660))
+                + mul_add(t854, t1662, mul_add(t853, t1661, t852 * t1660))
                 + mul_add(t1088, -t1656, t1090 * t1654))
         + mul_add(
             p.xarm_joint6_mass,
@@ -16427,296 +16463,296 @@ pub fn balance_terms(
             mul_add(
                 p.xarm_joint5_mass,
                 mul_add(t1306, -t1663, t1304 * t1665),
-                mul_add(t316, t1680, mul_add(t319, t1679, t322 * t1678)),
+                mul_add(t866, t1680, mul_add(t865, t1679, t864 * t1678)),
             )
                 + mul_add(t1094, -t1674, t1096 * t1672),
         )
         + mul_add(
             p.xarm_joint7_mass,
             mul_add(t1336, -t1697, t1334 * t1699),
-            mul_add(t320, t1696, mul_add(t323, t1695, t324 * t1692))
+            mul_add(t874, t1696, mul_add(t873, t1695, t872 * t1692))
                 + mul_add(t1103, -t1691, t1105 * t1689),
         );
-    let t1700 = t803 * t3;
-    let t1701 = t803 * t2;
+    let t1700 = t645 * t3;
+    let t1701 = t645 * t2;
     let t1702 = mul_add(
         s_yaw,
-        -(mul_add(t806, t5, t826) - t1700),
-        c_yaw * mul_add(t806, -t4, t828 + t1701),
+        -(mul_add(t648, t5, t668) - t1700),
+        c_yaw * mul_add(t648, -t4, t670 + t1701),
     );
-    momentum_jacobian[0][4] = mul_add(t809, -t3, mul_add(t814, t5, c_yaw * t813))
-        + mul_add(t1425, t819, t1424 * t1702);
-    momentum_jacobian[1][4] = mul_add(t814, -t4, mul_add(t809, t2, s_yaw * t813))
-        + mul_add(t1423, -t1702, t1425 * t820);
-    let t1703 = mul_add(t10, t804, mul_add(t9, t802, -t1700));
-    let t1704 = mul_add(t12, t804, mul_add(t11, t802, t1701));
-    let t1705 = mul_add(t802, -t8, mul_add(t804, t7, t817));
+    momentum_jacobian[0][4] = mul_add(t651, -t3, mul_add(t656, t5, c_yaw * t655))
+        + mul_add(t1425, t661, t1424 * t1702);
+    momentum_jacobian[1][4] = mul_add(t656, -t4, mul_add(t651, t2, s_yaw * t655))
+        + mul_add(t1423, -t1702, t1425 * t662);
+    let t1703 = mul_add(t10, t646, mul_add(t9, t644, -t1700));
+    let t1704 = mul_add(t12, t646, mul_add(t11, t644, t1701));
+    let t1705 = mul_add(t644, -t8, mul_add(t646, t7, t659));
     let t1706 = mul_add(s_roll, -t1704, t1705 * t2);
     let t1707 = mul_add(t1705, t3, s_roll * t1703);
-    momentum_jacobian[2][5] = mul_add(t797, -t8, mul_add(t800, t7, t824))
+    momentum_jacobian[2][5] = mul_add(t639, -t8, mul_add(t642, t7, t666))
         + mul_add(t1424, -t1706, t1423 * t1707);
     let t1708 = mul_add(t1704, -t3, -t1703 * t2);
-    momentum_jacobian[0][5] = mul_add(t799, -t3, mul_add(t10, t800, t9 * t797))
+    momentum_jacobian[0][5] = mul_add(t641, -t3, mul_add(t10, t642, t9 * t639))
         + mul_add(t1425, -t1707, t1424 * t1708);
-    momentum_jacobian[1][5] = mul_add(t12, t800, mul_add(t799, t2, t11 * t797))
+    momentum_jacobian[1][5] = mul_add(t12, t642, mul_add(t641, t2, t11 * t639))
         + mul_add(t1423, -t1708, t1425 * t1706);
-    let t1709 = mul_add(t10, t768, mul_add(t285, t776, t273 * t767));
-    let t1710 = mul_add(t12, t768, mul_add(t364, t776, t352 * t767));
-    let t1711 = mul_add(t768, t7, mul_add(t21, t776, t20 * t767));
+    let t1709 = mul_add(t10, t610, mul_add(t618, t675, t609 * t674));
+    let t1710 = mul_add(t12, t610, mul_add(t618, t682, t609 * t681));
+    let t1711 = mul_add(t610, t7, mul_add(t21, t618, t20 * t609));
     let t1712 = mul_add(t1710, -t7, t12 * t1711);
     let t1713 = mul_add(t10, -t1711, t1709 * t7);
-    momentum_jacobian[2][6] = mul_add(t779, t7, mul_add(t21, t775, t20 * t772))
+    momentum_jacobian[2][6] = mul_add(t621, t7, mul_add(t21, t617, t20 * t614))
         + mul_add(t1436, -t1712, t1435 * t1713);
     let t1714 = mul_add(t12, -t1709, t10 * t1710);
-    momentum_jacobian[0][6] = mul_add(t10, t779, mul_add(t285, t775, t273 * t772))
+    momentum_jacobian[0][6] = mul_add(t10, t621, mul_add(t617, t675, t614 * t674))
         + mul_add(t1437, -t1713, t1436 * t1714);
-    momentum_jacobian[1][6] = mul_add(t12, t779, mul_add(t364, t775, t352 * t772))
+    momentum_jacobian[1][6] = mul_add(t12, t621, mul_add(t617, t682, t614 * t681))
         + mul_add(t1435, -t1714, t1437 * t1712);
-    let t1715 = mul_add(t274, t766, mul_add(t285, t760, t276 * t748));
-    let t1716 = mul_add(t353, t766, mul_add(t364, t760, t355 * t748));
-    let t1717 = mul_add(t30, t766, mul_add(t21, t760, t29 * t748));
-    let t1718 = t834 - t1341;
-    let t1719 = t835 - t1342;
+    let t1715 = mul_add(t608, t691, mul_add(t602, t675, t590 * t690));
+    let t1716 = mul_add(t608, t694, mul_add(t602, t682, t590 * t693));
+    let t1717 = mul_add(t30, t608, mul_add(t21, t602, t29 * t590));
+    let t1718 = t696 - t1341;
+    let t1719 = t697 - t1342;
     let t1720 = t31 - t1343;
-    let t1721 = mul_add(t21, -t1716, t364 * t1717);
-    let t1722 = mul_add(t285, -t1717, t21 * t1715);
-    momentum_jacobian[2][7] = mul_add(t30, t759, mul_add(t21, t762, t29 * t757))
+    let t1721 = mul_add(t21, -t1716, t682 * t1717);
+    let t1722 = mul_add(t675, -t1717, t21 * t1715);
+    momentum_jacobian[2][7] = mul_add(t30, t601, mul_add(t21, t604, t29 * t599))
         + mul_add(t1719, -t1721, t1718 * t1722);
-    let t1723 = mul_add(t364, -t1715, t285 * t1716);
-    momentum_jacobian[0][7] = mul_add(t274, t759, mul_add(t285, t762, t276 * t757))
+    let t1723 = mul_add(t682, -t1715, t675 * t1716);
+    momentum_jacobian[0][7] = mul_add(t601, t691, mul_add(t604, t675, t599 * t690))
         + mul_add(t1720, -t1722, t1719 * t1723);
-    momentum_jacobian[1][7] = mul_add(t353, t759, mul_add(t364, t762, t355 * t757))
+    momentum_jacobian[1][7] = mul_add(t601, t694, mul_add(t604, t682, t599 * t693))
         + mul_add(t1718, -t1723, t1720 * t1721);
-    let t1724 = t285 * t725;
-    let t1725 = mul_add(t277, t747, mul_add(t280, t734, t1724));
-    let t1726 = t364 * t725;
-    let t1727 = mul_add(t356, t747, mul_add(t359, t734, t1726));
-    let t1728 = t21 * t725;
-    let t1729 = mul_add(t38, t747, mul_add(t37, t734, t1728));
-    let t1730 = t838 - t1341;
-    let t1731 = t839 - t1342;
+    let t1724 = t675 * t566;
+    let t1725 = mul_add(t589, t699, mul_add(t575, t698, t1724));
+    let t1726 = t682 * t566;
+    let t1727 = mul_add(t589, t703, mul_add(t575, t702, t1726));
+    let t1728 = t21 * t566;
+    let t1729 = mul_add(t38, t589, mul_add(t37, t575, t1728));
+    let t1730 = t708 - t1341;
+    let t1731 = t709 - t1342;
     let t1732 = t40 - t1343;
-    let t1733 = mul_add(t21, -t1727, t364 * t1729);
-    let t1734 = mul_add(t285, -t1729, t21 * t1725);
-    momentum_jacobian[2][8] = mul_add(t38, t741, mul_add(t21, t743, t37 * t737))
+    let t1733 = mul_add(t21, -t1727, t682 * t1729);
+    let t1734 = mul_add(t675, -t1729, t21 * t1725);
+    momentum_jacobian[2][8] = mul_add(t38, t583, mul_add(t21, t585, t37 * t578))
         + mul_add(t1731, -t1733, t1730 * t1734);
-    let t1735 = mul_add(t364, -t1725, t285 * t1727);
-    momentum_jacobian[0][8] = mul_add(t277, t741, mul_add(t285, t743, t280 * t737))
+    let t1735 = mul_add(t682, -t1725, t675 * t1727);
+    momentum_jacobian[0][8] = mul_add(t583, t699, mul_add(t585, t675, t578 * t698))
         + mul_add(t1732, -t1734, t1731 * t1735);
-    momentum_jacobian[1][8] = mul_add(t356, t741, mul_add(t364, t743, t359 * t737))
+    momentum_jacobian[1][8] = mul_add(t583, t703, mul_add(t585, t682, t578 * t702))
         + mul_add(t1730, -t1735, t1732 * t1733);
-    let t1736 = t281 * t68;
+    let t1736 = t711 * t68;
     let t1737 = t1724 + t1736;
-    let t1738 = t360 * t68;
+    let t1738 = t715 * t68;
     let t1739 = t1726 + t1738;
     let t1740 = t49 * t68;
     let t1741 = t1728 + t1740;
-    let t1742 = mul_add(t21, -t1739, t364 * t1741);
-    let t1743 = mul_add(t285, -t1741, t21 * t1737);
-    momentum_jacobian[2][9] = mul_add(t49, t728, mul_add(t21, t730, t48 * t726))
+    let t1742 = mul_add(t21, -t1739, t682 * t1741);
+    let t1743 = mul_add(t675, -t1741, t21 * t1737);
+    momentum_jacobian[2][9] = mul_add(t49, t569, mul_add(t21, t571, t48 * t567))
         + mul_add(t1472, -t1742, t1471 * t1743);
-    let t1744 = mul_add(t364, -t1737, t285 * t1739);
-    momentum_jacobian[0][9] = mul_add(t281, t728, mul_add(t285, t730, t284 * t726))
+    let t1744 = mul_add(t682, -t1737, t675 * t1739);
+    momentum_jacobian[0][9] = mul_add(t569, t711, mul_add(t571, t675, t567 * t710))
         + mul_add(t1473, -t1743, t1472 * t1744);
-    momentum_jacobian[1][9] = mul_add(t360, t728, mul_add(t364, t730, t363 * t726))
+    momentum_jacobian[1][9] = mul_add(t569, t715, mul_add(t571, t682, t567 * t714))
         + mul_add(t1471, -t1744, t1473 * t1742);
-    let t1745 = mul_add(t49, -t1738, t360 * t1740);
-    let t1746 = mul_add(t281, -t1740, t49 * t1736);
-    momentum_jacobian[2][10] = mul_add(t49, t723, t57 * t379)
+    let t1745 = mul_add(t49, -t1738, t715 * t1740);
+    let t1746 = mul_add(t711, -t1740, t49 * t1736);
+    momentum_jacobian[2][10] = mul_add(t49, t564, t57 * t559)
         + mul_add(t1484, -t1745, t1483 * t1746);
-    let t1747 = mul_add(t360, -t1736, t281 * t1738);
-    momentum_jacobian[0][10] = mul_add(t281, t723, t291 * t379)
+    let t1747 = mul_add(t715, -t1736, t711 * t1738);
+    momentum_jacobian[0][10] = mul_add(t564, t711, t559 * t720)
         + mul_add(t1485, -t1746, t1484 * t1747);
-    momentum_jacobian[1][10] = mul_add(t360, t723, t370 * t379)
+    momentum_jacobian[1][10] = mul_add(t564, t715, t559 * t724)
         + mul_add(t1483, -t1747, t1485 * t1745);
-    let t1748 = mul_add(t246, t703, mul_add(t249, t702, t248 * t680));
-    let t1749 = mul_add(t325, t703, mul_add(t328, t702, t327 * t680));
-    let t1750 = mul_add(t80, t703, mul_add(t79, t702, t78 * t680));
-    let t1751 = t848 - t1341;
-    let t1752 = t849 - t1342;
+    let t1748 = mul_add(t542, t740, mul_add(t541, t739, t519 * t738));
+    let t1749 = mul_add(t542, t744, mul_add(t541, t743, t519 * t742));
+    let t1750 = mul_add(t80, t542, mul_add(t79, t541, t78 * t519));
+    let t1751 = t746 - t1341;
+    let t1752 = t747 - t1342;
     let t1753 = t83 - t1343;
-    let t1754 = mul_add(t80, -t1749, t325 * t1750);
-    let t1755 = mul_add(t246, -t1750, t80 * t1748);
-    momentum_jacobian[2][12] = mul_add(t80, t697, mul_add(t79, t696, t78 * t693))
+    let t1754 = mul_add(t80, -t1749, t744 * t1750);
+    let t1755 = mul_add(t740, -t1750, t80 * t1748);
+    momentum_jacobian[2][12] = mul_add(t80, t536, mul_add(t79, t535, t78 * t532))
         + mul_add(t1752, -t1754, t1751 * t1755);
-    let t1756 = mul_add(t325, -t1748, t246 * t1749);
-    momentum_jacobian[0][12] = mul_add(t246, t697, mul_add(t249, t696, t248 * t693))
+    let t1756 = mul_add(t744, -t1748, t740 * t1749);
+    momentum_jacobian[0][12] = mul_add(t536, t740, mul_add(t535, t739, t532 * t738))
         + mul_add(t1753, -t1755, t1752 * t1756);
-    momentum_jacobian[1][12] = mul_add(t325, t697, mul_add(t328, t696, t327 * t693))
+    momentum_jacobian[1][12] = mul_add(t536, t744, mul_add(t535, t743, t532 * t742))
         + mul_add(t1751, -t1756, t1753 * t1754);
-    let t1757 = mul_add(t250, t679, mul_add(t255, t678, t252 * t653));
-    let t1758 = mul_add(t329, t679, mul_add(t334, t678, t331 * t653));
-    let t1759 = mul_add(t93, t679, mul_add(t92, t678, t91 * t653));
-    let t1760 = t852 - t1341;
-    let t1761 = t853 - t1342;
+    let t1757 = mul_add(t518, t751, mul_add(t517, t749, t492 * t748));
+    let t1758 = mul_add(t518, t756, mul_add(t517, t754, t492 * t753));
+    let t1759 = mul_add(t93, t518, mul_add(t92, t517, t91 * t492));
+    let t1760 = t760 - t1341;
+    let t1761 = t761 - t1342;
     let t1762 = t96 - t1343;
-    let t1763 = mul_add(t93, -t1758, t329 * t1759);
-    let t1764 = mul_add(t250, -t1759, t93 * t1757);
-    momentum_jacobian[2][13] = mul_add(t93, t675, mul_add(t92, t674, t91 * t669))
+    let t1763 = mul_add(t93, -t1758, t756 * t1759);
+    let t1764 = mul_add(t751, -t1759, t93 * t1757);
+    momentum_jacobian[2][13] = mul_add(t93, t514, mul_add(t92, t513, t91 * t508))
         + mul_add(t1761, -t1763, t1760 * t1764);
-    let t1765 = mul_add(t329, -t1757, t250 * t1758);
-    momentum_jacobian[0][13] = mul_add(t250, t675, mul_add(t255, t674, t252 * t669))
+    let t1765 = mul_add(t756, -t1757, t751 * t1758);
+    momentum_jacobian[0][13] = mul_add(t514, t751, mul_add(t513, t749, t508 * t748))
         + mul_add(t1762, -t1764, t1761 * t1765);
-    momentum_jacobian[1][13] = mul_add(t329, t675, mul_add(t334, t674, t331 * t669))
+    momentum_jacobian[1][13] = mul_add(t514, t756, mul_add(t513, t754, t508 * t753))
         + mul_add(t1760, -t1765, t1762 * t1763);
-    let t1766 = mul_add(t253, t650, mul_add(t258, t649, t257 * t629));
-    let t1767 = mul_add(t332, t650, mul_add(t337, t649, t336 * t629));
-    let t1768 = mul_add(t103, t650, mul_add(t102, t649, t101 * t629));
-    let t1769 = t854 - t1341;
-    let t1770 = t855 - t1342;
+    let t1766 = mul_add(t489, t764, mul_add(t488, t763, t468 * t762));
+    let t1767 = mul_add(t489, t768, mul_add(t488, t767, t468 * t766));
+    let t1768 = mul_add(t103, t489, mul_add(t102, t488, t101 * t468));
+    let t1769 = t770 - t1341;
+    let t1770 = t771 - t1342;
     let t1771 = t105 - t1343;
-    let t1772 = mul_add(t103, -t1767, t332 * t1768);
-    let t1773 = mul_add(t253, -t1768, t103 * t1766);
-    momentum_jacobian[2][14] = mul_add(t103, t646, mul_add(t102, t645, t101 * t642))
+    let t1772 = mul_add(t103, -t1767, t768 * t1768);
+    let t1773 = mul_add(t764, -t1768, t103 * t1766);
+    momentum_jacobian[2][14] = mul_add(t103, t485, mul_add(t102, t484, t101 * t481))
         + mul_add(t1770, -t1772, t1769 * t1773);
-    let t1774 = mul_add(t332, -t1766, t253 * t1767);
-    momentum_jacobian[0][14] = mul_add(t253, t646, mul_add(t258, t645, t257 * t642))
+    let t1774 = mul_add(t768, -t1766, t764 * t1767);
+    momentum_jacobian[0][14] = mul_add(t485, t764, mul_add(t484, t763, t481 * t762))
         + mul_add(t1771, -t1773, t1770 * t1774);
-    momentum_jacobian[1][14] = mul_add(t332, t646, mul_add(t337, t645, t336 * t642))
+    momentum_jacobian[1][14] = mul_add(t485, t768, mul_add(t484, t767, t481 * t766))
         + mul_add(t1769, -t1774, t1771 * t1772);
-    let t1775 = mul_add(t259, t628, mul_add(t263, t627, t262 * t609));
-    let t1776 = mul_add(t338, t628, mul_add(t342, t627, t341 * t609));
-    let t1777 = mul_add(t115, t628, mul_add(t114, t627, t113 * t609));
-    let t1778 = t858 - t1341;
-    let t1779 = t859 - t1342;
+    let t1775 = mul_add(t467, t774, mul_add(t466, t773, t448 * t772));
+    let t1776 = mul_add(t467, t779, mul_add(t466, t778, t448 * t777));
+    let t1777 = mul_add(t115, t467, mul_add(t114, t466, t113 * t448));
+    let t1778 = t784 - t1341;
+    let t1779 = t785 - t1342;
     let t1780 = t118 - t1343;
-    let t1781 = mul_add(t115, -t1776, t338 * t1777);
-    let t1782 = mul_add(t259, -t1777, t115 * t1775);
-    momentum_jacobian[2][15] = mul_add(t115, t624, mul_add(t114, t623, t113 * t620))
+    let t1781 = mul_add(t115, -t1776, t779 * t1777);
+    let t1782 = mul_add(t774, -t1777, t115 * t1775);
+    momentum_jacobian[2][15] = mul_add(t115, t463, mul_add(t114, t462, t113 * t459))
         + mul_add(t1779, -t1781, t1778 * t1782);
-    let t1783 = mul_add(t338, -t1775, t259 * t1776);
-    momentum_jacobian[0][15] = mul_add(t259, t624, mul_add(t263, t623, t262 * t620))
+    let t1783 = mul_add(t779, -t1775, t774 * t1776);
+    momentum_jacobian[0][15] = mul_add(t463, t774, mul_add(t462, t773, t459 * t772))
         + mul_add(t1780, -t1782, t1779 * t1783);
-    momentum_jacobian[1][15] = mul_add(t338, t624, mul_add(t342, t623, t341 * t620))
+    momentum_jacobian[1][15] = mul_add(t463, t779, mul_add(t462, t778, t459 * t777))
         + mul_add(t1778, -t1783, t1780 * t1781);
-    let t1784 = mul_add(t264, t608, mul_add(t266, t607, t268 * t589));
-    let t1785 = mul_add(t343, t608, mul_add(t345, t607, t347 * t589));
-    let t1786 = mul_add(t129, t608, mul_add(t128, t607, t127 * t589));
-    let t1787 = t860 - t1341;
-    let t1788 = t861 - t1342;
+    let t1784 = mul_add(t447, t789, mul_add(t446, t787, t428 * t786));
+    let t1785 = mul_add(t447, t794, mul_add(t446, t792, t428 * t791));
+    let t1786 = mul_add(t129, t447, mul_add(t128, t446, t127 * t428));
+    let t1787 = t796 - t1341;
+    let t1788 = t797 - t1342;
     let t1789 = t131 - t1343;
-    let t1790 = mul_add(t129, -t1785, t343 * t1786);
-    let t1791 = mul_add(t264, -t1786, t129 * t1784);
-    momentum_jacobian[2][16] = mul_add(t129, t604, mul_add(t128, t603, t127 * t598))
+    let t1790 = mul_add(t129, -t1785, t794 * t1786);
+    let t1791 = mul_add(t789, -t1786, t129 * t1784);
+    momentum_jacobian[2][16] = mul_add(t129, t443, mul_add(t128, t442, t127 * t437))
         + mul_add(t1788, -t1790, t1787 * t1791);
-    let t1792 = mul_add(t343, -t1784, t264 * t1785);
-    momentum_jacobian[0][16] = mul_add(t264, t604, mul_add(t266, t603, t268 * t598))
+    let t1792 = mul_add(t794, -t1784, t789 * t1785);
+    momentum_jacobian[0][16] = mul_add(t443, t789, mul_add(t442, t787, t437 * t786))
         + mul_add(t1789, -t1791, t1788 * t1792);
-    momentum_jacobian[1][16] = mul_add(t343, t604, mul_add(t345, t603, t347 * t598))
+    momentum_jacobian[1][16] = mul_add(t443, t794, mul_add(t442, t792, t437 * t791))
         + mul_add(t1787, -t1792, t1789 * t1790);
-    let t1793 = mul_add(t269, t148, mul_add(t271, t147, t272 * t146));
-    let t1794 = mul_add(t348, t148, mul_add(t350, t147, t351 * t146));
+    let t1793 = mul_add(t800, t148, mul_add(t799, t147, t798 * t146));
+    let t1794 = mul_add(t804, t148, mul_add(t803, t147, t802 * t146));
     let t1795 = mul_add(t141, t148, mul_add(t140, t147, t139 * t146));
-    let t1796 = t862 - t1341;
-    let t1797 = t863 - t1342;
+    let t1796 = t806 - t1341;
+    let t1797 = t807 - t1342;
     let t1798 = t143 - t1343;
-    let t1799 = mul_add(t141, -t1794, t348 * t1795);
-    let t1800 = mul_add(t269, -t1795, t141 * t1793);
-    momentum_jacobian[2][17] = mul_add(t141, t399, mul_add(t140, t382, t139 * t383))
+    let t1799 = mul_add(t141, -t1794, t804 * t1795);
+    let t1800 = mul_add(t800, -t1795, t141 * t1793);
+    momentum_jacobian[2][17] = mul_add(t141, t232, mul_add(t140, t231, t139 * t229))
         + mul_add(t1797, -t1799, t1796 * t1800);
-    let t1801 = mul_add(t348, -t1793, t269 * t1794);
-    momentum_jacobian[0][17] = mul_add(t269, t399, mul_add(t271, t382, t272 * t383))
+    let t1801 = mul_add(t804, -t1793, t800 * t1794);
+    momentum_jacobian[0][17] = mul_add(t232, t800, mul_add(t231, t799, t229 * t798))
         + mul_add(t1798, -t1800, t1797 * t1801);
-    momentum_jacobian[1][17] = mul_add(t348, t399, mul_add(t350, t382, t351 * t383))
+    momentum_jacobian[1][17] = mul_add(t232, t804, mul_add(t231, t803, t229 * t802))
         + mul_add(t1796, -t1801, t1798 * t1799);
-    let t1802 = mul_add(t10, t577, mul_add(t218, t576, t221 * t575));
-    let t1803 = mul_add(t12, t577, mul_add(t297, t576, t300 * t575));
-    let t1804 = mul_add(t577, t7, mul_add(t156, t576, t155 * t575));
-    let t1805 = t866 - t1341;
-    let t1806 = t867 - t1342;
+    let t1802 = mul_add(t10, t416, mul_add(t415, t811, t414 * t810));
+    let t1803 = mul_add(t12, t416, mul_add(t415, t813, t414 * t812));
+    let t1804 = mul_add(t416, t7, mul_add(t156, t415, t155 * t414));
+    let t1805 = t814 - t1341;
+    let t1806 = t815 - t1342;
     let t1807 = t158 - t1343;
     let t1808 = mul_add(t1803, -t7, t12 * t1804);
     let t1809 = mul_add(t10, -t1804, t1802 * t7);
-    momentum_jacobian[2][18] = mul_add(t571, t7, mul_add(t156, t570, t155 * t568))
+    momentum_jacobian[2][18] = mul_add(t410, t7, mul_add(t156, t409, t155 * t407))
         + mul_add(t1806, -t1808, t1805 * t1809);
     let t1810 = mul_add(t12, -t1802, t10 * t1803);
-    momentum_jacobian[0][18] = mul_add(t10, t571, mul_add(t218, t570, t221 * t568))
+    momentum_jacobian[0][18] = mul_add(t10, t410, mul_add(t409, t811, t407 * t810))
         + mul_add(t1807, -t1809, t1806 * t1810);
-    momentum_jacobian[1][18] = mul_add(t12, t571, mul_add(t297, t570, t300 * t568))
+    momentum_jacobian[1][18] = mul_add(t12, t410, mul_add(t409, t813, t407 * t812))
         + mul_add(t1805, -t1810, t1807 * t1808);
-    let t1811 = mul_add(t219, t555, mul_add(t222, t553, t226 * t551));
-    let t1812 = mul_add(t298, t555, mul_add(t301, t553, t305 * t551));
-    let t1813 = mul_add(t164, t555, mul_add(t163, t553, t162 * t551));
-    let t1814 = mul_add(t164, -t1812, t298 * t1813);
-    let t1815 = mul_add(t219, -t1813, t164 * t1811);
-    momentum_jacobian[2][19] = mul_add(t164, t550, mul_add(t163, t548, t162 * t544))
+    let t1811 = mul_add(t394, t819, mul_add(t392, t817, t390 * t816));
+    let t1812 = mul_add(t394, t824, mul_add(t392, t822, t390 * t821));
+    let t1813 = mul_add(t164, t394, mul_add(t163, t392, t162 * t390));
+    let t1814 = mul_add(t164, -t1812, t824 * t1813);
+    let t1815 = mul_add(t819, -t1813, t164 * t1811);
+    momentum_jacobian[2][19] = mul_add(t164, t389, mul_add(t163, t387, t162 * t383))
         + mul_add(t1806, -t1814, t1805 * t1815);
-    let t1816 = mul_add(t298, -t1811, t219 * t1812);
-    momentum_jacobian[0][19] = mul_add(t219, t550, mul_add(t222, t548, t226 * t544))
+    let t1816 = mul_add(t824, -t1811, t819 * t1812);
+    momentum_jacobian[0][19] = mul_add(t389, t819, mul_add(t387, t817, t383 * t816))
         + mul_add(t1807, -t1815, t1806 * t1816);
-    momentum_jacobian[1][19] = mul_add(t298, t550, mul_add(t301, t548, t305 * t544))
+    momentum_jacobian[1][19] = mul_add(t389, t824, mul_add(t387, t822, t383 * t821))
         + mul_add(t1805, -t1816, t1807 * t1814);
-    let t1817 = mul_add(t224, t526, mul_add(t227, t524, t230 * t522));
-    let t1818 = mul_add(t303, t526, mul_add(t306, t524, t309 * t522));
-    let t1819 = mul_add(t172, t526, mul_add(t171, t524, t170 * t522));
-    let t1820 = t868 - t1341;
-    let t1821 = t869 - t1342;
+    let t1817 = mul_add(t365, t829, mul_add(t363, t828, t361 * t826));
+    let t1818 = mul_add(t365, t834, mul_add(t363, t833, t361 * t831));
+    let t1819 = mul_add(t172, t365, mul_add(t171, t363, t170 * t361));
+    let t1820 = t836 - t1341;
+    let t1821 = t837 - t1342;
     let t1822 = t174 - t1343;
-    let t1823 = mul_add(t172, -t1818, t303 * t1819);
-    let t1824 = mul_add(t224, -t1819, t172 * t1817);
-    momentum_jacobian[2][20] = mul_add(t172, t519, mul_add(t171, t517, t170 * t513))
+    let t1823 = mul_add(t172, -t1818, t834 * t1819);
+    let t1824 = mul_add(t829, -t1819, t172 * t1817);
+    momentum_jacobian[2][20] = mul_add(t172, t358, mul_add(t171, t356, t170 * t352))
         + mul_add(t1821, -t1823, t1820 * t1824);
-    let t1825 = mul_add(t303, -t1817, t224 * t1818);
-    momentum_jacobian[0][20] = mul_add(t224, t519, mul_add(t227, t517, t230 * t513))
+    let t1825 = mul_add(t834, -t1817, t829 * t1818);
+    momentum_jacobian[0][20] = mul_add(t358, t829, mul_add(t356, t828, t352 * t826))
         + mul_add(t1822, -t1824, t1821 * t1825);
-    momentum_jacobian[1][20] = mul_add(t303, t519, mul_add(t306, t517, t309 * t513))
+    momentum_jacobian[1][20] = mul_add(t358, t834, mul_add(t356, t833, t352 * t831))
         + mul_add(t1820, -t1825, t1822 * t1823);
-    let t1826 = mul_add(t228, t495, mul_add(t232, t493, t235 * t491));
-    let t1827 = mul_add(t307, t495, mul_add(t311, t493, t314 * t491));
-    let t1828 = mul_add(t182, t495, mul_add(t181, t493, t180 * t491));
-    let t1829 = t870 - t1341;
-    let t1830 = t871 - t1342;
+    let t1826 = mul_add(t334, t840, mul_add(t332, t839, t330 * t838));
+    let t1827 = mul_add(t334, t844, mul_add(t332, t843, t330 * t842));
+    let t1828 = mul_add(t182, t334, mul_add(t181, t332, t180 * t330));
+    let t1829 = t846 - t1341;
+    let t1830 = t847 - t1342;
     let t1831 = t184 - t1343;
-    let t1832 = mul_add(t182, -t1827, t307 * t1828);
-    let t1833 = mul_add(t228, -t1828, t182 * t1826);
-    momentum_jacobian[2][21] = mul_add(t182, t488, mul_add(t181, t486, t180 * t482))
+    let t1832 = mul_add(t182, -t1827, t844 * t1828);
+    let t1833 = mul_add(t840, -t1828, t182 * t1826);
+    momentum_jacobian[2][21] = mul_add(t182, t327, mul_add(t181, t325, t180 * t321))
         + mul_add(t1830, -t1832, t1829 * t1833);
-    let t1834 = mul_add(t307, -t1826, t228 * t1827);
-    momentum_jacobian[0][21] = mul_add(t228, t488, mul_add(t232, t486, t235 * t482))
+    let t1834 = mul_add(t844, -t1826, t840 * t1827);
+    momentum_jacobian[0][21] = mul_add(t327, t840, mul_add(t325, t839, t321 * t838))
         + mul_add(t1831, -t1833, t1830 * t1834);
-    momentum_jacobian[1][21] = mul_add(t307, t488, mul_add(t311, t486, t314 * t482))
+    momentum_jacobian[1][21] = mul_add(t327, t844, mul_add(t325, t843, t321 * t842))
         + mul_add(t1829, -t1834, t1831 * t1832);
-    let t1835 = mul_add(t233, t462, mul_add(t236, t460, t239 * t458));
-    let t1836 = mul_add(t312, t462, mul_add(t315, t460, t318 * t458));
-    let t1837 = mul_add(t191, t462, mul_add(t190, t460, t189 * t458));
-    let t1838 = t874 - t1341;
-    let t1839 = t875 - t1342;
+    let t1835 = mul_add(t301, t850, mul_add(t299, t849, t297 * t848));
+    let t1836 = mul_add(t301, t854, mul_add(t299, t853, t297 * t852));
+    let t1837 = mul_add(t191, t301, mul_add(t190, t299, t189 * t297));
+    let t1838 = t858 - t1341;
+    let t1839 = t859 - t1342;
     let t1840 = t194 - t1343;
-    let t1841 = mul_add(t191, -t1836, t312 * t1837);
-    let t1842 = mul_add(t233, -t1837, t191 * t1835);
-    momentum_jacobian[2][22] = mul_add(t191, t455, mul_add(t190, t453, t189 * t449))
+    let t1841 = mul_add(t191, -t1836, t854 * t1837);
+    let t1842 = mul_add(t850, -t1837, t191 * t1835);
+    momentum_jacobian[2][22] = mul_add(t191, t294, mul_add(t190, t292, t189 * t288))
         + mul_add(t1839, -t1841, t1838 * t1842);
-    let t1843 = mul_add(t312, -t1835, t233 * t1836);
-    momentum_jacobian[0][22] = mul_add(t233, t455, mul_add(t236, t453, t239 * t449))
+    let t1843 = mul_add(t854, -t1835, t850 * t1836);
+    momentum_jacobian[0][22] = mul_add(t294, t850, mul_add(t292, t849, t288 * t848))
         + mul_add(t1840, -t1842, t1839 * t1843);
-    momentum_jacobian[1][22] = mul_add(t312, t455, mul_add(t315, t453, t318 * t449))
+    momentum_jacobian[1][22] = mul_add(t294, t854, mul_add(t292, t853, t288 * t852))
         + mul_add(t1838, -t1843, t1840 * t1841);
-    let t1844 = mul_add(t237, t435, mul_add(t240, t433, t243 * t431));
-    let t1845 = mul_add(t316, t435, mul_add(t319, t433, t322 * t431));
-    let t1846 = mul_add(t201, t435, mul_add(t200, t433, t199 * t431));
-    let t1847 = mul_add(t201, -t1845, t316 * t1846);
-    let t1848 = mul_add(t237, -t1846, t201 * t1844);
-    momentum_jacobian[2][23] = mul_add(t201, t429, mul_add(t200, t427, t199 * t423))
+    let t1844 = mul_add(t274, t862, mul_add(t272, t861, t270 * t860));
+    let t1845 = mul_add(t274, t866, mul_add(t272, t865, t270 * t864));
+    let t1846 = mul_add(t201, t274, mul_add(t200, t272, t199 * t270));
+    let t1847 = mul_add(t201, -t1845, t866 * t1846);
+    let t1848 = mul_add(t862, -t1846, t201 * t1844);
+    momentum_jacobian[2][23] = mul_add(t201, t268, mul_add(t200, t266, t199 * t262))
         + mul_add(t1839, -t1847, t1838 * t1848);
-    let t1849 = mul_add(t316, -t1844, t237 * t1845);
-    momentum_jacobian[0][23] = mul_add(t237, t429, mul_add(t240, t427, t243 * t423))
+    let t1849 = mul_add(t866, -t1844, t862 * t1845);
+    momentum_jacobian[0][23] = mul_add(t268, t862, mul_add(t266, t861, t262 * t860))
         + mul_add(t1840, -t1848, t1839 * t1849);
-    momentum_jacobian[1][23] = mul_add(t316, t429, mul_add(t319, t427, t322 * t423))
+    momentum_jacobian[1][23] = mul_add(t268, t866, mul_add(t266, t865, t262 * t864))
         + mul_add(t1838, -t1849, t1840 * t1847);
-    let t1850 = mul_add(t241, t217, t244 * t216);
-    let t1851 = mul_add(t320, t217, t323 * t216);
+    let t1850 = mul_add(t870, t217, t869 * t216);
+    let t1851 = mul_add(t874, t217, t873 * t216);
     let t1852 = mul_add(t210, t217, t209 * t216);
     let t1853 = t878 - t1341;
     let t1854 = t879 - t1342;
     let t1855 = t213 - t1343;
-    let t1856 = mul_add(t210, -t1851, t320 * t1852);
-    let t1857 = mul_add(t241, -t1852, t210 * t1850);
-    momentum_jacobian[2][24] = mul_add(t210, t411, t209 * t387)
+    let t1856 = mul_add(t210, -t1851, t874 * t1852);
+    let t1857 = mul_add(t870, -t1852, t210 * t1850);
+    momentum_jacobian[2][24] = mul_add(t210, t247, t209 * t244)
         + mul_add(t1854, -t1856, t1853 * t1857);
-    let t1858 = mul_add(t320, -t1850, t241 * t1851);
-    momentum_jacobian[0][24] = mul_add(t241, t411, t244 * t387)
+    let t1858 = mul_add(t874, -t1850, t870 * t1851);
+    momentum_jacobian[0][24] = mul_add(t247, t870, t244 * t869)
         + mul_add(t1855, -t1857, t1854 * t1858);
-    momentum_jacobian[1][24] = mul_add(t320, t411, t323 * t387)
+    momentum_jacobian[1][24] = mul_add(t247, t874, t244 * t873)
         + mul_add(t1853, -t1858, t1855 * t1856);
 }
 

@@ -17,7 +17,7 @@
 //   forward_dynamics             4091 add  5226 mul  25 div  51 sin/cos
 //   forward_dynamics_and_factor  4091 add  5226 mul  25 div  51 sin/cos
 //   suspension                     46 add    29 mul   0 div   4 sin/cos
-// Content sha256: aad5fc049f2b8a25957bea708df4252a846debf5247dab9ec179402aef017956
+// Content sha256: 094f4597e9686ab13809ff71c5c6efd2d4c0a9ee5b5f7b8d2a508e57ab5eae89
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -472,126 +472,20 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t41 = c_xarm_joint6 * s_xarm_joint7;
         let t42 = s_xarm_joint6 * s_xarm_joint7;
         let t43 = c_xarm_joint7 * s_xarm_joint7;
-        let t44 = s_ur5_wrist_2_joint * t18;
-        let t45 = 0.016685526854599998 * t44;
-        h[7][10] = t45;
-        h[10][7] = t45;
-        h[8][10] = t45;
-        h[10][8] = t45;
-        h[9][10] = t45;
-        h[10][9] = t45;
-        let t46 = 0.0171364731454 * c_ur5_wrist_2_joint;
-        h[7][11] = t46;
-        h[11][7] = t46;
-        h[8][11] = t46;
-        h[11][8] = t46;
-        h[9][11] = t46;
-        h[11][9] = t46;
-        let t47 = c_ur5_wrist_2_joint * t18;
-        let t48 = 0.016685526854599998 * t11 * t47;
-        let t49 = 0.016685526854599998 * t7 * t47;
-        let t50 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, -t9, s_ur5_wrist_2_joint * t12);
-        let t51 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, t8, s_ur5_wrist_2_joint * t13);
-        let t52 = mul_add(t6, t51, t4 * t50);
-        h[6][11] = t52;
-        h[11][6] = t52;
-        let t53 = mul_add(t4, t51, t5 * t50);
-        let t54 = mul_add(
-            s_ur5_shoulder_pan_joint,
-            t53,
-            0.0171364731454 * c_ur5_shoulder_pan_joint * c_ur5_wrist_2_joint,
-        );
-        h[5][11] = t54;
-        h[11][5] = t54;
-        let t55 = mul_add(
-            0.0171364731454 * s_ur5_shoulder_pan_joint,
-            -c_ur5_wrist_2_joint,
-            c_ur5_shoulder_pan_joint * t53,
-        );
-        let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t55, c_pitch * t52), s_roll * t54);
-        h[3][11] = h_3_11;
-        h[11][3] = h_3_11;
-        let h_4_11 = mul_add(c_pitch, t55, s_pitch * t52);
-        h[4][11] = h_4_11;
-        h[11][4] = h_4_11;
-        let t56 = mul_add(
-            0.00000000000000000010842021724855044,
-            -s_jaco_j2s6s200_joint_6,
-            0.00010000000000000503 * c_jaco_j2s6s200_joint_6,
-        );
-        let t57 = mul_add(
-            0.00010000000000000503,
-            -t38,
-            0.00000000000000000010842021724855044 * t37,
-        );
-        let t58 = mul_add(
-            0.00010000000000000503,
-            -t36,
-            0.00000000000000000010842021724855044 * t35,
-        );
-        let t59 = mul_add(
-            s_jaco_j2s6s200_joint_5,
-            t58,
-            mul_add(c_jaco_j2s6s200_joint_5, t57, 0.0000000000048965888601467475 * t56),
-        );
-        let t60 = mul_add(t33, t58, mul_add(t34, t57, t56));
-        let t61 = mul_add(t31, t58, mul_add(t32, t57, -0.00000000000020682310711021444 * t56));
-        let t62 = mul_add(
-            s_jaco_j2s6s200_joint_4,
-            -t61,
-            mul_add(c_jaco_j2s6s200_joint_4, -t60, 0.0000000000048965888601467475 * t59),
-        );
-        let t63 = mul_add(t29, t61, mul_add(t30, t60, -t59));
-        let t64 = s_jaco_j2s6s200_joint_3 * t63;
-        let t65 = mul_add(t27, t61, mul_add(t28, t60, 0.00000000000020682310711021444 * t59));
-        let t66 = c_jaco_j2s6s200_joint_3 * t65;
-        let t67 = mul_add(0.00000000000020682310711021444, -(t64 - t66), -t62);
-        let t68 = mul_add(s_jaco_j2s6s200_joint_3, t65, c_jaco_j2s6s200_joint_3 * t63);
-        let t69 = mul_add(-0.00000000000020682310711021444, t62, t64) - t66;
-        let t70 = mul_add(
-            s_jaco_j2s6s200_joint_2,
-            -t69,
-            mul_add(c_jaco_j2s6s200_joint_2, -t68, 0.0000000000048965888601467475 * t67),
-        );
-        let t71 = mul_add(t25, t69, mul_add(t26, t68, -t67));
-        let t72 = mul_add(t23, t69, mul_add(t24, t68, 0.00000000000020682310711021444 * t67));
-        let t73 = mul_add(
-            0.00000000000020682310711021444,
-            -mul_add(c_jaco_j2s6s200_joint_1, -t72, s_jaco_j2s6s200_joint_1 * t71),
-            -t70,
-        );
-        let t74 = mul_add(
-            t20,
-            t72,
-            mul_add(t21, t71, -0.0000000000000000000000010127277222968137 * t70),
-        );
-        let t75 = mul_add(c_pitch, t74, s_pitch * t73);
-        let t76 = mul_add(t21, t72, mul_add(t22, t71, -0.00000000000020682310711021444 * t70));
-        let t77 = mul_add(s_pitch, -t74, c_pitch * t73);
-        let h_2_17 = mul_add(s_roll, t76, c_roll * t77);
-        h[2][17] = h_2_17;
-        h[17][2] = h_2_17;
-        let t78 = mul_add(s_roll, -t77, c_roll * t76);
-        let h_0_17 = mul_add(s_yaw, -t78, c_yaw * t75);
-        h[0][17] = h_0_17;
-        h[17][0] = h_0_17;
-        let h_1_17 = mul_add(s_yaw, t75, c_yaw * t78);
-        h[1][17] = h_1_17;
-        h[17][1] = h_1_17;
-        let t79 = 0.00000000005964139782483614 * c_xarm_joint7;
-        let t80 = 0.000000004227491753441572 * c_xarm_joint7;
-        let t81 = t80 - 0.0018665999999874076;
-        let t82 = 0.0011508999999922359 * c_xarm_joint7;
-        let t83 = t82 + 0.000000006856404645906715;
-        let t84 = c_xarm_joint7 * mul_add(
+        let t44 = 0.000000004227491753441572 * c_xarm_joint7;
+        let t45 = t44 - 0.0018665999999874076;
+        let t46 = 0.0011508999999922359 * c_xarm_joint7;
+        let t47 = t46 + 0.000000006856404645906715;
+        let t48 = c_xarm_joint7 * mul_add(
             -0.0000000002909004625784996,
             c_xarm_joint7,
             -0.000016236881999890463,
         );
-        let t85 = t79 + 0.00013979159299905695;
-        let t86 = 0.000016236881999890463 * c_xarm_joint7;
-        let t87 = 2.0 * mul_add(0.097, t81, 0.0000874684 * s_xarm_joint7);
-        let t88 = (mul_add(
+        let t49 = 0.00000000005964139782483614 * c_xarm_joint7;
+        let t50 = t49 + 0.00013979159299905695;
+        let t51 = 0.000016236881999890463 * c_xarm_joint7;
+        let t52 = 2.0 * mul_add(0.097, t45, 0.0000874684 * s_xarm_joint7);
+        let t53 = (mul_add(
                 -0.0001749368,
                 s_xarm_joint7,
                 mul_add(
@@ -600,12 +494,12 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                     0.00012128686099999999 * c_xarm_joint7 * c_xarm_joint7,
                 ),
             )
-                + t87)
+                + t52)
             + 0.0051051443625;
-        let t89 = s_xarm_joint6 * t88;
-        let t90 = mul_add(
+        let t54 = s_xarm_joint6 * t53;
+        let t55 = mul_add(
             0.076,
-            -t81,
+            -t45,
             mul_add(
                 -0.00011163730000000001,
                 s_xarm_joint7,
@@ -617,402 +511,401 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
             ),
         )
             - 0.004550953114999999;
-        let t91 = mul_add(
+        let t56 = mul_add(
             -0.076,
-            t83,
+            t47,
             mul_add(0.00004209159299971604, -t43, -0.00000000005964139782483614 * s_xarm_joint7),
         )
             - 0.0015398420924999997;
-        let t92 = s_xarm_joint6 * t91;
-        let t93 = (mul_add(
+        let t57 = s_xarm_joint6 * t56;
+        let t58 = (mul_add(
                 -0.194,
-                t81,
+                t45,
                 mul_add(
                     0.000003673205103346574,
-                    -t84,
-                    mul_add(0.0000000000000016364551770877116, t40, 0.9999999999932537 * t85),
+                    -t48,
+                    mul_add(0.0000000000000016364551770877116, t40, 0.9999999999932537 * t50),
                 ),
             )
-                + t87)
+                + t52)
             + 0.009037839065;
-        let t94 = c_xarm_joint6 * t93;
-        let t95 = mul_add(
+        let t59 = c_xarm_joint6 * t58;
+        let t60 = mul_add(
             -0.097,
-            t83,
+            t47,
             mul_add(
                 0.9999999999932537,
-                -t84,
-                mul_add(0.00000000044551151679108097, t40, -0.000003673205103346574 * t85),
+                -t48,
+                mul_add(0.00000000044551151679108097, t40, -0.000003673205103346574 * t50),
             ),
         )
             - 0.0007824212349999998;
-        let t96 = c_xarm_joint6 * t95;
-        let t97 = (mul_add(
+        let t61 = c_xarm_joint6 * t60;
+        let t62 = (mul_add(
                 0.9999999999932537 * c_xarm_joint7,
                 -mul_add(-0.00007919526799946572, c_xarm_joint7, 0.00000000005964139782483614),
                 mul_add(
                     0.00012128686099836352,
                     t40,
-                    -0.000003673205103346574 * (t86 - 0.0000000005134831928125473),
+                    -0.000003673205103346574 * (t51 - 0.0000000005134831928125473),
                 ),
             )
-                + t87)
+                + t52)
             + 0.0119152549625;
-        h[23][23] = t97;
-        let t98 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
-        let t99 = t80 + 0.05805690000001259;
-        let t100 = c_xarm_joint6 * t99;
-        let t101 = t82 + 0.028368256856404643;
-        let t102 = c_xarm_joint6 * t98;
-        let t103 = s_xarm_joint6 * t98;
-        let t104 = s_xarm_joint6 * t90;
-        let t105 = mul_add(c_xarm_joint6, t88, -t104);
-        let t106 = s_xarm_joint6 * t105;
-        let t107 = c_xarm_joint6 * t90;
-        let t108 = mul_add(s_xarm_joint6, -t93, t107);
-        let t109 = c_xarm_joint6 * t108;
-        let t110 = mul_add(s_xarm_joint6, -t95, c_xarm_joint6 * t91);
-        let t111 = s_xarm_joint5 * t110;
-        let t112 = s_xarm_joint6 * mul_add(
+        h[23][23] = t62;
+        let t63 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
+        let t64 = t44 + 0.05805690000001259;
+        let t65 = c_xarm_joint6 * t64;
+        let t66 = t46 + 0.028368256856404643;
+        let t67 = c_xarm_joint6 * t63;
+        let t68 = s_xarm_joint6 * t63;
+        let t69 = s_xarm_joint6 * t55;
+        let t70 = mul_add(c_xarm_joint6, t53, -t69);
+        let t71 = s_xarm_joint6 * t70;
+        let t72 = c_xarm_joint6 * t55;
+        let t73 = mul_add(s_xarm_joint6, -t58, t72);
+        let t74 = c_xarm_joint6 * t73;
+        let t75 = mul_add(s_xarm_joint6, -t60, c_xarm_joint6 * t56);
+        let t76 = s_xarm_joint5 * t75;
+        let t77 = s_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t107 + t89),
-            -0.9999999999932537 * t91,
+            -(t72 + t54),
+            -0.9999999999932537 * t56,
         );
-        let t113 = c_xarm_joint6 * mul_add(
+        let t78 = c_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t104 + t94),
-            -0.9999999999932537 * t95,
+            -(t69 + t59),
+            -0.9999999999932537 * t60,
         );
-        let t114 = mul_add(0.000003673205103346574, -(t92 + t96), -0.9999999999932537 * t97);
-        let t115 = c_xarm_joint5 * t114;
-        let t116 = mul_add(0.9999999999932537, t92 + t96, -0.000003673205103346574 * t97);
-        h[22][23] = t116;
-        h[23][22] = t116;
-        let t117 = 0.000003673205103346574 * t116;
-        let t118 = mul_add(s_xarm_joint6, -t108, c_xarm_joint6 * t105) + 0.0065788616964800005;
-        let t119 = s_xarm_joint5 * t118;
-        let t120 = mul_add(0.000003673205103346574, -(t106 + t109), -0.9999999999932537 * t110)
+        let t79 = mul_add(0.000003673205103346574, -(t57 + t61), -0.9999999999932537 * t62);
+        let t80 = c_xarm_joint5 * t79;
+        let t81 = mul_add(0.9999999999932537, t57 + t61, -0.000003673205103346574 * t62);
+        h[22][23] = t81;
+        h[23][22] = t81;
+        let t82 = 0.000003673205103346574 * t81;
+        let t83 = mul_add(s_xarm_joint6, -t73, c_xarm_joint6 * t70) + 0.0065788616964800005;
+        let t84 = s_xarm_joint5 * t83;
+        let t85 = mul_add(0.000003673205103346574, -(t71 + t74), -0.9999999999932537 * t75)
             + 0.000021893835839999998;
-        let t121 = mul_add(0.9999999999932537, t106 + t109, -0.000003673205103346574 * t110)
+        let t86 = mul_add(0.9999999999932537, t71 + t74, -0.000003673205103346574 * t75)
             - 0.000011353895999999999;
-        let t122 = s_xarm_joint5 * t121;
-        let t123 = mul_add(0.000003673205103346574, -(t112 + t113), -0.9999999999932537 * t114)
+        let t87 = s_xarm_joint5 * t86;
+        let t88 = mul_add(0.000003673205103346574, -(t77 + t78), -0.9999999999932537 * t79)
             + 0.005870557998720001;
-        let t124 = c_xarm_joint5 * t123;
-        let t125 = mul_add(0.9999999999932537, t112 + t113, -0.000003673205103346574 * t114)
+        let t89 = c_xarm_joint5 * t88;
+        let t90 = mul_add(0.9999999999932537, t77 + t78, -0.000003673205103346574 * t79)
             + 0.0003292979119999999;
-        let t126 = c_xarm_joint5 * t125;
-        let t127 = mul_add(
+        let t91 = c_xarm_joint5 * t90;
+        let t92 = mul_add(
             0.9999999999932537,
             mul_add(
                 c_xarm_joint6,
-                mul_add(0.9999999999932537, t104 + t94, -0.000003673205103346574 * t95),
+                mul_add(0.9999999999932537, t69 + t59, -0.000003673205103346574 * t60),
                 s_xarm_joint6 * mul_add(
                     0.9999999999932537,
-                    t107 + t89,
-                    -0.000003673205103346574 * t91,
+                    t72 + t54,
+                    -0.000003673205103346574 * t56,
                 ),
             ),
-            -t117,
+            -t82,
         )
             + 0.0017022240952000002;
-        h[22][22] = t127;
-        let t128 = mul_add(s_xarm_joint6, -t99, t102) - 0.00042249600000000007;
-        let t129 = mul_add(0.000003673205103346574, -(t103 + t100), -0.9999999999932537 * t101)
+        h[22][22] = t92;
+        let t93 = mul_add(s_xarm_joint6, -t64, t67) - 0.00042249600000000007;
+        let t94 = mul_add(0.000003673205103346574, -(t68 + t65), -0.9999999999932537 * t66)
             + 0.021177612;
-        let t130 = c_xarm_joint5 * t129;
-        let t131 = mul_add(0.9999999999932537, t103 + t100, -0.000003673205103346574 * t101)
+        let t95 = c_xarm_joint5 * t94;
+        let t96 = mul_add(0.9999999999932537, t68 + t65, -0.000003673205103346574 * t66)
             - 0.0343278;
-        let t132 = c_xarm_joint5 * t128;
-        let t133 = mul_add(s_xarm_joint5, -t129, t132);
-        let t134 = s_xarm_joint5 * t128;
-        let t135 = mul_add(0.000003673205103346574, -(t134 + t130), -0.9999999999932537 * t131);
-        let t136 = mul_add(0.9999999999932537, t134 + t130, -0.000003673205103346574 * t131);
-        let t137 = s_xarm_joint5 * t120;
-        let t138 = mul_add(c_xarm_joint5, t118, -t137);
-        let t139 = s_xarm_joint5 * t138;
-        let t140 = c_xarm_joint5 * t120;
-        let t141 = mul_add(s_xarm_joint5, -t123, t140);
-        let t142 = c_xarm_joint5 * t141;
-        let t143 = mul_add(s_xarm_joint5, -t125, c_xarm_joint5 * t121);
-        let t144 = s_xarm_joint5 * mul_add(
+        let t97 = c_xarm_joint5 * t93;
+        let t98 = mul_add(s_xarm_joint5, -t94, t97);
+        let t99 = s_xarm_joint5 * t93;
+        let t100 = mul_add(0.000003673205103346574, -(t99 + t95), -0.9999999999932537 * t96);
+        let t101 = mul_add(0.9999999999932537, t99 + t95, -0.000003673205103346574 * t96);
+        let t102 = s_xarm_joint5 * t85;
+        let t103 = mul_add(c_xarm_joint5, t83, -t102);
+        let t104 = s_xarm_joint5 * t103;
+        let t105 = c_xarm_joint5 * t85;
+        let t106 = mul_add(s_xarm_joint5, -t88, t105);
+        let t107 = c_xarm_joint5 * t106;
+        let t108 = mul_add(s_xarm_joint5, -t90, c_xarm_joint5 * t86);
+        let t109 = s_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t140 + t119),
-            -0.9999999999932537 * t121,
+            -(t105 + t84),
+            -0.9999999999932537 * t86,
         );
-        let t145 = c_xarm_joint5 * mul_add(
+        let t110 = c_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t137 + t124),
-            -0.9999999999932537 * t125,
+            -(t102 + t89),
+            -0.9999999999932537 * t90,
         );
-        let t146 = mul_add(0.000003673205103346574, -(t122 + t126), -0.9999999999932537 * t127);
-        let t147 = mul_add(0.9999999999932537, t122 + t126, -0.000003673205103346574 * t127);
-        let t148 = 2.0 * mul_add(0.3425, -t135, 0.0775 * t133);
-        let t149 = (mul_add(-0.155, t133, mul_add(s_xarm_joint5, -t141, c_xarm_joint5 * t138))
-                + t148)
+        let t111 = mul_add(0.000003673205103346574, -(t87 + t91), -0.9999999999932537 * t92);
+        let t112 = mul_add(0.9999999999932537, t87 + t91, -0.000003673205103346574 * t92);
+        let t113 = 2.0 * mul_add(0.3425, -t100, 0.0775 * t98);
+        let t114 = (mul_add(-0.155, t98, mul_add(s_xarm_joint5, -t106, c_xarm_joint5 * t103)) + t113)
             + 0.35952707335625;
-        let t150 = s_xarm_joint4 * t149;
-        let t151 = mul_add(
+        let t115 = s_xarm_joint4 * t114;
+        let t116 = mul_add(
             0.0775,
-            -t135,
+            -t100,
             mul_add(
                 0.3425,
-                t133,
-                mul_add(0.000003673205103346574, -(t139 + t142), -0.9999999999932537 * t143),
+                t98,
+                mul_add(0.000003673205103346574, -(t104 + t107), -0.9999999999932537 * t108),
             ),
         )
             + 0.09018589430225;
-        let t152 = mul_add(
+        let t117 = mul_add(
             -0.0775,
-            t136,
-            mul_add(0.9999999999932537, t139 + t142, -0.000003673205103346574 * t143),
+            t101,
+            mul_add(0.9999999999932537, t104 + t107, -0.000003673205103346574 * t108),
         )
             - 0.0005789057160000001;
-        let t153 = s_xarm_joint4 * t152;
-        let t154 = (mul_add(
+        let t118 = s_xarm_joint4 * t117;
+        let t119 = (mul_add(
                 0.685,
-                t135,
-                mul_add(0.000003673205103346574, -(t144 + t145), -0.9999999999932537 * t146),
+                t100,
+                mul_add(0.000003673205103346574, -(t109 + t110), -0.9999999999932537 * t111),
             )
-                + t148)
+                + t113)
             + 0.02933092071720999;
-        let t155 = c_xarm_joint4 * t154;
-        let t156 = mul_add(
+        let t120 = c_xarm_joint4 * t119;
+        let t121 = mul_add(
             0.3425,
-            t136,
-            mul_add(0.9999999999932537, t144 + t145, -0.000003673205103346574 * t146),
+            t101,
+            mul_add(0.9999999999932537, t109 + t110, -0.000003673205103346574 * t111),
         )
             + 0.0006365091;
-        let t157 = c_xarm_joint4 * t156;
-        let t158 = (mul_add(
+        let t122 = c_xarm_joint4 * t121;
+        let t123 = (mul_add(
                 0.9999999999932537,
                 mul_add(
                     c_xarm_joint5,
-                    mul_add(0.9999999999932537, t137 + t124, -0.000003673205103346574 * t125),
+                    mul_add(0.9999999999932537, t102 + t89, -0.000003673205103346574 * t90),
                     s_xarm_joint5 * mul_add(
                         0.9999999999932537,
-                        t140 + t119,
-                        -0.000003673205103346574 * t121,
+                        t105 + t84,
+                        -0.000003673205103346574 * t86,
                     ),
                 ),
-                -0.000003673205103346574 * t147,
+                -0.000003673205103346574 * t112,
             )
-                + t148)
+                + t113)
             + 0.38430705687346;
-        h[21][21] = t158;
-        let t159 = t133 + 0.339880393;
-        let t160 = t135 - 1.164128925;
-        let t161 = c_xarm_joint4 * t160;
-        let t162 = t136 + 0.020722800000000003;
-        let t163 = c_xarm_joint4 * t159;
-        let t164 = mul_add(s_xarm_joint4, -t160, t163);
-        let t165 = s_xarm_joint4 * t159;
-        let t166 = mul_add(0.000003673205103346574, -(t165 + t161), -0.9999999999932537 * t162);
-        let t167 = mul_add(0.9999999999932537, t165 + t161, -0.000003673205103346574 * t162);
-        let t168 = s_xarm_joint4 * t151;
-        let t169 = mul_add(c_xarm_joint4, t149, -t168);
-        let t170 = s_xarm_joint4 * t169;
-        let t171 = c_xarm_joint4 * t151;
-        let t172 = mul_add(s_xarm_joint4, -t154, t171);
-        let t173 = c_xarm_joint4 * t172;
-        let t174 = mul_add(s_xarm_joint4, -t156, c_xarm_joint4 * t152);
-        let t175 = s_xarm_joint3 * t174;
-        let t176 = s_xarm_joint4 * mul_add(
+        h[21][21] = t123;
+        let t124 = t98 + 0.339880393;
+        let t125 = t100 - 1.164128925;
+        let t126 = c_xarm_joint4 * t125;
+        let t127 = t101 + 0.020722800000000003;
+        let t128 = c_xarm_joint4 * t124;
+        let t129 = mul_add(s_xarm_joint4, -t125, t128);
+        let t130 = s_xarm_joint4 * t124;
+        let t131 = mul_add(0.000003673205103346574, -(t130 + t126), -0.9999999999932537 * t127);
+        let t132 = mul_add(0.9999999999932537, t130 + t126, -0.000003673205103346574 * t127);
+        let t133 = s_xarm_joint4 * t116;
+        let t134 = mul_add(c_xarm_joint4, t114, -t133);
+        let t135 = s_xarm_joint4 * t134;
+        let t136 = c_xarm_joint4 * t116;
+        let t137 = mul_add(s_xarm_joint4, -t119, t136);
+        let t138 = c_xarm_joint4 * t137;
+        let t139 = mul_add(s_xarm_joint4, -t121, c_xarm_joint4 * t117);
+        let t140 = s_xarm_joint3 * t139;
+        let t141 = s_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t171 + t150),
-            -0.9999999999932537 * t152,
+            -(t136 + t115),
+            -0.9999999999932537 * t117,
         );
-        let t177 = c_xarm_joint4 * mul_add(
+        let t142 = c_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t168 + t155),
-            -0.9999999999932537 * t156,
+            -(t133 + t120),
+            -0.9999999999932537 * t121,
         );
-        let t178 = mul_add(0.000003673205103346574, -(t153 + t157), -0.9999999999932537 * t158);
-        let t179 = mul_add(0.9999999999932537, t153 + t157, -0.000003673205103346574 * t158);
-        let t180 = 0.105 * t164;
-        let t181 = mul_add(s_xarm_joint4, -t172, c_xarm_joint4 * t169) + 0.004200034099190001;
-        let t182 = s_xarm_joint3 * t181;
-        let t183 = mul_add(
+        let t143 = mul_add(0.000003673205103346574, -(t118 + t122), -0.9999999999932537 * t123);
+        let t144 = mul_add(0.9999999999932537, t118 + t122, -0.000003673205103346574 * t123);
+        let t145 = 0.105 * t129;
+        let t146 = mul_add(s_xarm_joint4, -t137, c_xarm_joint4 * t134) + 0.004200034099190001;
+        let t147 = s_xarm_joint3 * t146;
+        let t148 = mul_add(
             -0.0525,
-            t166,
-            mul_add(0.000003673205103346574, -(t170 + t173), -0.9999999999932537 * t174),
+            t131,
+            mul_add(0.000003673205103346574, -(t135 + t138), -0.9999999999932537 * t139),
         )
             + 0.0021887419314000002;
-        let t184 = mul_add(
+        let t149 = mul_add(
             -0.0525,
-            t167,
-            mul_add(0.9999999999932537, t170 + t173, -0.000003673205103346574 * t174),
+            t132,
+            mul_add(0.9999999999932537, t135 + t138, -0.000003673205103346574 * t139),
         )
             + 0.0000017979104000001751;
-        let t185 = s_xarm_joint3 * t184;
-        let t186 = (t180
-                + mul_add(0.000003673205103346574, -(t176 + t177), -0.9999999999932537 * t178))
+        let t150 = s_xarm_joint3 * t149;
+        let t151 = (t145
+                + mul_add(0.000003673205103346574, -(t141 + t142), -0.9999999999932537 * t143))
             + 0.01881856636392;
-        let t187 = c_xarm_joint3 * t186;
-        let t188 = mul_add(0.9999999999932537, t176 + t177, -0.000003673205103346574 * t178)
+        let t152 = c_xarm_joint3 * t151;
+        let t153 = mul_add(0.9999999999932537, t141 + t142, -0.000003673205103346574 * t143)
             + 0.00002899479327999997;
-        let t189 = c_xarm_joint3 * t188;
-        let t190 = (t180
+        let t154 = c_xarm_joint3 * t153;
+        let t155 = (t145
                 + mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint4,
-                        mul_add(0.9999999999932537, t168 + t155, -0.000003673205103346574 * t156),
+                        mul_add(0.9999999999932537, t133 + t120, -0.000003673205103346574 * t121),
                         s_xarm_joint4 * mul_add(
                             0.9999999999932537,
-                            t171 + t150,
-                            -0.000003673205103346574 * t152,
+                            t136 + t115,
+                            -0.000003673205103346574 * t117,
                         ),
                     ),
-                    -0.000003673205103346574 * t179,
+                    -0.000003673205103346574 * t144,
                 ))
             + 0.01973335873127;
-        h[20][20] = t190;
-        let t191 = t164 + 0.31481028;
-        let t192 = t166 - 0.040351329;
-        let t193 = c_xarm_joint3 * t192;
-        let t194 = t167 - 0.012582144000000002;
-        let t195 = c_xarm_joint3 * t191;
-        let t196 = mul_add(s_xarm_joint3, -t192, t195);
-        let t197 = s_xarm_joint3 * t191;
-        let t198 = mul_add(0.000003673205103346574, -(t197 + t193), -0.9999999999932537 * t194);
-        let t199 = mul_add(0.9999999999932537, t197 + t193, -0.000003673205103346574 * t194);
-        let t200 = s_xarm_joint3 * t183;
-        let t201 = mul_add(c_xarm_joint3, t181, -t200);
-        let t202 = s_xarm_joint3 * t201;
-        let t203 = c_xarm_joint3 * t183;
-        let t204 = mul_add(s_xarm_joint3, -t186, t203);
-        let t205 = c_xarm_joint3 * t204;
-        let t206 = mul_add(s_xarm_joint3, -t188, c_xarm_joint3 * t184);
-        let t207 = s_xarm_joint3 * mul_add(
+        h[20][20] = t155;
+        let t156 = t129 + 0.31481028;
+        let t157 = t131 - 0.040351329;
+        let t158 = c_xarm_joint3 * t157;
+        let t159 = t132 - 0.012582144000000002;
+        let t160 = c_xarm_joint3 * t156;
+        let t161 = mul_add(s_xarm_joint3, -t157, t160);
+        let t162 = s_xarm_joint3 * t156;
+        let t163 = mul_add(0.000003673205103346574, -(t162 + t158), -0.9999999999932537 * t159);
+        let t164 = mul_add(0.9999999999932537, t162 + t158, -0.000003673205103346574 * t159);
+        let t165 = s_xarm_joint3 * t148;
+        let t166 = mul_add(c_xarm_joint3, t146, -t165);
+        let t167 = s_xarm_joint3 * t166;
+        let t168 = c_xarm_joint3 * t148;
+        let t169 = mul_add(s_xarm_joint3, -t151, t168);
+        let t170 = c_xarm_joint3 * t169;
+        let t171 = mul_add(s_xarm_joint3, -t153, c_xarm_joint3 * t149);
+        let t172 = s_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t203 + t182),
-            -0.9999999999932537 * t184,
+            -(t168 + t147),
+            -0.9999999999932537 * t149,
         );
-        let t208 = c_xarm_joint3 * mul_add(
+        let t173 = c_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t200 + t187),
-            -0.9999999999932537 * t188,
+            -(t165 + t152),
+            -0.9999999999932537 * t153,
         );
-        let t209 = mul_add(0.000003673205103346574, -(t185 + t189), -0.9999999999932537 * t190);
-        let t210 = c_xarm_joint2 * t209;
-        let t211 = mul_add(0.9999999999932537, t185 + t189, -0.000003673205103346574 * t190);
-        let t212 = 0.586 * t198;
-        let t213 = (-t212 + mul_add(s_xarm_joint3, -t204, c_xarm_joint3 * t201)) + 0.5716414775109;
-        let t214 = s_xarm_joint2 * t213;
-        let t215 = mul_add(
+        let t174 = mul_add(0.000003673205103346574, -(t150 + t154), -0.9999999999932537 * t155);
+        let t175 = c_xarm_joint2 * t174;
+        let t176 = mul_add(0.9999999999932537, t150 + t154, -0.000003673205103346574 * t155);
+        let t177 = 0.586 * t163;
+        let t178 = (-t177 + mul_add(s_xarm_joint3, -t169, c_xarm_joint3 * t166)) + 0.5716414775109;
+        let t179 = s_xarm_joint2 * t178;
+        let t180 = mul_add(
             0.293,
-            t196,
-            mul_add(0.000003673205103346574, -(t202 + t205), -0.9999999999932537 * t206),
+            t161,
+            mul_add(0.000003673205103346574, -(t167 + t170), -0.9999999999932537 * t171),
         )
             + 0.000054402300800000005;
-        let t216 = mul_add(0.9999999999932537, t202 + t205, -0.000003673205103346574 * t206)
+        let t181 = mul_add(0.9999999999932537, t167 + t170, -0.000003673205103346574 * t171)
             - 0.000001573973;
-        let t217 = s_xarm_joint2 * t216;
-        let t218 = mul_add(0.000003673205103346574, -(t207 + t208), -0.9999999999932537 * t209)
+        let t182 = s_xarm_joint2 * t181;
+        let t183 = mul_add(0.000003673205103346574, -(t172 + t173), -0.9999999999932537 * t174)
             + 0.004387421512100007;
-        let t219 = c_xarm_joint2 * t218;
-        let t220 = mul_add(
+        let t184 = c_xarm_joint2 * t183;
+        let t185 = mul_add(
             0.293,
-            t199,
-            mul_add(0.9999999999932537, t207 + t208, -0.000003673205103346574 * t209),
+            t164,
+            mul_add(0.9999999999932537, t172 + t173, -0.000003673205103346574 * t174),
         )
             + 0.000997274404;
-        let t221 = c_xarm_joint2 * t220;
-        let t222 = (-t212
+        let t186 = c_xarm_joint2 * t185;
+        let t187 = (-t177
                 + mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint3,
-                        mul_add(0.9999999999932537, t200 + t187, -0.000003673205103346574 * t188),
+                        mul_add(0.9999999999932537, t165 + t152, -0.000003673205103346574 * t153),
                         s_xarm_joint3 * mul_add(
                             0.9999999999932537,
-                            t203 + t182,
-                            -0.000003673205103346574 * t184,
+                            t168 + t147,
+                            -0.000003673205103346574 * t149,
                         ),
                     ),
-                    -0.000003673205103346574 * t211,
+                    -0.000003673205103346574 * t176,
                 ))
             + 0.569045725918;
-        h[19][19] = t222;
-        let t223 = t196 + 0.00041118000000000003;
-        let t224 = t198 - 2.0511651399999997;
-        let t225 = c_xarm_joint2 * t224;
-        let t226 = t199 + 0.03242715;
-        let t227 = c_xarm_joint2 * t223;
-        let t228 = s_xarm_joint2 * t223;
-        let t229 = mul_add(0.9999999999932537, -(t228 + t225), -0.000003673205103346574 * t226);
-        let t230 = s_xarm_joint2 * t215;
-        let t231 = mul_add(c_xarm_joint2, t213, -t230);
-        let t232 = s_xarm_joint2 * t231;
-        let t233 = c_xarm_joint2 * t215;
-        let t234 = mul_add(s_xarm_joint2, -t218, t233);
-        let t235 = c_xarm_joint2 * t234;
-        let t236 = mul_add(s_xarm_joint2, -t220, c_xarm_joint2 * t216);
-        let t237 = s_xarm_joint2 * mul_add(
+        h[19][19] = t187;
+        let t188 = t161 + 0.00041118000000000003;
+        let t189 = t163 - 2.0511651399999997;
+        let t190 = c_xarm_joint2 * t189;
+        let t191 = t164 + 0.03242715;
+        let t192 = c_xarm_joint2 * t188;
+        let t193 = s_xarm_joint2 * t188;
+        let t194 = mul_add(0.9999999999932537, -(t193 + t190), -0.000003673205103346574 * t191);
+        let t195 = s_xarm_joint2 * t180;
+        let t196 = mul_add(c_xarm_joint2, t178, -t195);
+        let t197 = s_xarm_joint2 * t196;
+        let t198 = c_xarm_joint2 * t180;
+        let t199 = mul_add(s_xarm_joint2, -t183, t198);
+        let t200 = c_xarm_joint2 * t199;
+        let t201 = mul_add(s_xarm_joint2, -t185, c_xarm_joint2 * t181);
+        let t202 = s_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t233 + t214),
-            0.9999999999932537 * t216,
+            -(t198 + t179),
+            0.9999999999932537 * t181,
         );
-        let t238 = c_xarm_joint2 * mul_add(
+        let t203 = c_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t230 + t219),
-            0.9999999999932537 * t220,
+            -(t195 + t184),
+            0.9999999999932537 * t185,
         );
-        let t239 = mul_add(0.000003673205103346574, -(t217 + t221), 0.9999999999932537 * t222);
-        let t240 = mul_add(0.9999999999932537, -(t217 + t221), -0.000003673205103346574 * t222);
-        h[18][19] = t240;
-        h[19][18] = t240;
-        let t241 = mul_add(
+        let t204 = mul_add(0.000003673205103346574, -(t182 + t186), 0.9999999999932537 * t187);
+        let t205 = mul_add(0.9999999999932537, -(t182 + t186), -0.000003673205103346574 * t187);
+        h[18][19] = t205;
+        h[19][18] = t205;
+        let t206 = mul_add(
             0.9999999999932537,
             -mul_add(
                 c_xarm_joint2,
-                mul_add(0.9999999999932537, -(t230 + t219), -0.000003673205103346574 * t220),
+                mul_add(0.9999999999932537, -(t195 + t184), -0.000003673205103346574 * t185),
                 s_xarm_joint2 * mul_add(
                     0.9999999999932537,
-                    -(t233 + t214),
-                    -0.000003673205103346574 * t216,
+                    -(t198 + t179),
+                    -0.000003673205103346574 * t181,
                 ),
             ),
-            -0.000003673205103346574 * t240,
+            -0.000003673205103346574 * t205,
         );
-        h[18][18] = t241 + 0.005326925035;
-        let t242 = mul_add(s_xarm_joint2, -t234, c_xarm_joint2 * t231) + 0.0080628085948;
-        let t243 = mul_add(0.000003673205103346574, -(t232 + t235), 0.9999999999932537 * t236)
+        h[18][18] = t206 + 0.005326925035;
+        let t207 = mul_add(s_xarm_joint2, -t199, c_xarm_joint2 * t196) + 0.0080628085948;
+        let t208 = mul_add(0.000003673205103346574, -(t197 + t200), 0.9999999999932537 * t201)
             - 0.000001950579999999998;
-        let t244 = mul_add(0.9999999999932537, -(t232 + t235), -0.000003673205103346574 * t236)
+        let t209 = mul_add(0.9999999999932537, -(t197 + t200), -0.000003673205103346574 * t201)
             - 0.0000007490120000000003;
-        let t245 = mul_add(0.000003673205103346574, -(t237 + t238), 0.9999999999932537 * t239)
+        let t210 = mul_add(0.000003673205103346574, -(t202 + t203), 0.9999999999932537 * t204)
             + 0.005318828119800001;
-        let t246 = mul_add(0.9999999999932537, -(t237 + t238), -0.000003673205103346574 * t239)
+        let t211 = mul_add(0.9999999999932537, -(t202 + t203), -0.000003673205103346574 * t204)
             - 0.000020177756999999815;
-        let t247 = mul_add(s_xarm_joint2, -t224, t227) - 0.00047640000000000003;
-        let t248 = mul_add(0.000003673205103346574, -(t228 + t225), 0.9999999999932537 * t226)
+        let t212 = mul_add(s_xarm_joint2, -t189, t192) - 0.00047640000000000003;
+        let t213 = mul_add(0.000003673205103346574, -(t193 + t190), 0.9999999999932537 * t191)
             + 0.0691971;
-        let t249 = c_xarm_joint1 * t247;
-        let t250 = mul_add(s_xarm_joint1, -t248, t249);
-        let t251 = s_xarm_joint1 * t247;
-        let t252 = mul_add(c_xarm_joint1, t248, t251);
-        let t253 = s_xarm_joint1 * t243;
-        let t254 = mul_add(c_xarm_joint1, t242, -t253);
-        let t255 = c_xarm_joint1 * t243;
-        let t256 = mul_add(s_xarm_joint1, -t245, t255);
-        let t257 = mul_add(s_xarm_joint1, -t246, c_xarm_joint1 * t244);
-        let t258 = mul_add(c_xarm_joint1, t246, s_xarm_joint1 * t244);
-        let t259 = 0.534 * (t229 - 0.029370060000000003);
-        let t260 = t229 + 2.75584044;
-        let t261 = 2.0 * mul_add(0.12, t260, -0.3 * t250);
-        let t262 = mul_add(
+        let t214 = c_xarm_joint1 * t212;
+        let t215 = mul_add(s_xarm_joint1, -t213, t214);
+        let t216 = s_xarm_joint1 * t212;
+        let t217 = mul_add(c_xarm_joint1, t213, t216);
+        let t218 = s_xarm_joint1 * t208;
+        let t219 = mul_add(c_xarm_joint1, t207, -t218);
+        let t220 = c_xarm_joint1 * t208;
+        let t221 = mul_add(s_xarm_joint1, -t210, t220);
+        let t222 = mul_add(s_xarm_joint1, -t211, c_xarm_joint1 * t209);
+        let t223 = mul_add(c_xarm_joint1, t211, s_xarm_joint1 * t209);
+        let t224 = 0.534 * (t194 - 0.029370060000000003);
+        let t225 = t194 + 2.75584044;
+        let t226 = 2.0 * mul_add(0.12, t225, -0.3 * t215);
+        let t227 = mul_add(
             0.00000000000000000010842021724855044,
             -t36,
             mul_add(-0.00010000000000000503, t35, -0.000000000000013445384599891899),
         );
-        let t263 = mul_add(
+        let t228 = mul_add(
             0.00000000000000000010842021724855044,
             -t38,
             mul_add(-0.00010000000000000503, t37, 0.0650091026469637),
         );
-        let t264 = mul_add(
+        let t229 = mul_add(
             0.00010000000000000503,
             s_jaco_j2s6s200_joint_6,
             mul_add(
@@ -1021,12 +914,12 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 -0.0000000000003183228478292589,
             ),
         );
-        let t265 = mul_add(
+        let t230 = mul_add(
             0.0000000000000006979733492196747,
             t36,
             mul_add(0.004894691391055498, t35, -0.0000000000000000029002300938630583),
         );
-        let t266 = mul_add(
+        let t231 = mul_add(
             0.004705147001603182,
             t36,
             mul_add(
@@ -1035,17 +928,17 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 0.0000000000000000000000000000000013876830384189569,
             ),
         );
-        let t267 = mul_add(
+        let t232 = mul_add(
             0.000000000000000000006709516445275485,
             t36,
             mul_add(-0.000014022756617410007, t35, 0.00000000000000016083482362486555),
         );
-        let t268 = mul_add(
+        let t233 = mul_add(
             0.0000000000000006979733492196747,
             t38,
             mul_add(0.004894691391055498, t37, 0.000014022756617410007),
         );
-        let t269 = mul_add(
+        let t234 = mul_add(
             0.004705147001603182,
             t38,
             mul_add(
@@ -1054,12 +947,12 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 -0.000000000000000000006709516445275485,
             ),
         );
-        let t270 = mul_add(
+        let t235 = mul_add(
             0.000000000000000000006709516445275485,
             t38,
             mul_add(-0.000014022756617410007, t37, -0.0007776443641723161),
         );
-        let t271 = mul_add(
+        let t236 = mul_add(
             0.000014022756617410007,
             s_jaco_j2s6s200_joint_6,
             mul_add(
@@ -1068,23 +961,23 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                 0.000000000000003807804730762063,
             ),
         );
-        let t272 = mul_add(
+        let t237 = mul_add(
             c_jaco_j2s6s200_joint_6,
-            -t266,
-            mul_add(s_jaco_j2s6s200_joint_6, -t265, 0.0000000000048965888601467475 * t267),
+            -t231,
+            mul_add(s_jaco_j2s6s200_joint_6, -t230, 0.0000000000048965888601467475 * t232),
         );
-        let t273 = 0.2075 * t263;
-        let t274 = mul_add(-0.10375, t262, mul_add(t38, t266, mul_add(t37, t265, -t267)));
-        let t275 = mul_add(
+        let t238 = 0.2075 * t228;
+        let t239 = mul_add(-0.10375, t227, mul_add(t38, t231, mul_add(t37, t230, -t232)));
+        let t240 = mul_add(
             -0.10375,
-            t264,
+            t229,
             mul_add(
                 c_jaco_j2s6s200_joint_6,
-                -t269,
-                mul_add(s_jaco_j2s6s200_joint_6, -t268, 0.0000000000048965888601467475 * t270),
+                -t234,
+                mul_add(s_jaco_j2s6s200_joint_6, -t233, 0.0000000000048965888601467475 * t235),
             ),
         );
-        let t276 = t273
+        let t241 = t238
             + mul_add(
                 c_jaco_j2s6s200_joint_6,
                 -mul_add(
@@ -1107,585 +1000,596 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                             -0.00000000000000006866367384135893,
                         ),
                     ),
-                    0.0000000000048965888601467475 * t271,
+                    0.0000000000048965888601467475 * t236,
                 ),
             )
             + 0.011086984375;
-        let t277 = (t273
-                + mul_add(t36, t266, mul_add(t35, t265, 0.00000000000020682310711021444 * t267)))
+        let t242 = (t238
+                + mul_add(t36, t231, mul_add(t35, t230, 0.00000000000020682310711021444 * t232)))
             + 0.012667506348471384;
-        let t278 = mul_add(t38, t269, mul_add(t37, t268, -t270)) + 0.00009637730005078145;
-        let t279 = t275 + 0.00006575368432434527;
-        let t280 = t276 + 0.001576744673420603;
-        h[16][16] = t280;
-        let t281 = t263 + 0.1298832699865;
-        let t282 = t264 - 0.0013224560195000002;
-        let t283 = mul_add(t32, t281, mul_add(t31, t262, -0.00000000000020682310711021444 * t282));
-        let t284 = mul_add(t34, t281, mul_add(t33, t262, t264)) - 0.0013224560195000002;
-        let t285 = mul_add(
+        let t243 = mul_add(t38, t234, mul_add(t37, t233, -t235)) + 0.00009637730005078145;
+        let t244 = t240 + 0.00006575368432434527;
+        let t245 = t241 + 0.001576744673420603;
+        h[16][16] = t245;
+        let t246 = t228 + 0.1298832699865;
+        let t247 = t229 - 0.0013224560195000002;
+        let t248 = mul_add(t32, t246, mul_add(t31, t227, -0.00000000000020682310711021444 * t247));
+        let t249 = mul_add(t34, t246, mul_add(t33, t227, t229)) - 0.0013224560195000002;
+        let t250 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t281,
-            mul_add(s_jaco_j2s6s200_joint_5, t262, 0.0000000000048965888601467475 * t282),
+            t246,
+            mul_add(s_jaco_j2s6s200_joint_5, t227, 0.0000000000048965888601467475 * t247),
         );
-        let t286 = mul_add(t32, t274, mul_add(t31, t277, -0.00000000000020682310711021444 * t272));
-        let t287 = mul_add(t32, t278, mul_add(t31, t274, -0.00000000000020682310711021444 * t279));
-        let t288 = mul_add(t32, t279, mul_add(t31, t272, -0.00000000000020682310711021444 * t280));
-        let t289 = mul_add(t34, t274, mul_add(t33, t277, t272));
-        let t290 = mul_add(t34, t278, mul_add(t33, t274, t275)) + 0.00006575368432434527;
-        let t291 = mul_add(t34, t279, mul_add(t33, t272, t276)) + 0.001576744673420603;
-        let t292 = mul_add(
+        let t251 = mul_add(t32, t239, mul_add(t31, t242, -0.00000000000020682310711021444 * t237));
+        let t252 = mul_add(t32, t243, mul_add(t31, t239, -0.00000000000020682310711021444 * t244));
+        let t253 = mul_add(t32, t244, mul_add(t31, t237, -0.00000000000020682310711021444 * t245));
+        let t254 = mul_add(t34, t239, mul_add(t33, t242, t237));
+        let t255 = mul_add(t34, t243, mul_add(t33, t239, t240)) + 0.00006575368432434527;
+        let t256 = mul_add(t34, t244, mul_add(t33, t237, t241)) + 0.001576744673420603;
+        let t257 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t279,
-            mul_add(s_jaco_j2s6s200_joint_5, t272, 0.0000000000048965888601467475 * t280),
+            t244,
+            mul_add(s_jaco_j2s6s200_joint_5, t237, 0.0000000000048965888601467475 * t245),
         );
-        h[15][16] = t292;
-        h[16][15] = t292;
-        let t293 = mul_add(t34, t287, mul_add(t33, t286, t288));
-        let t294 = 0.0000000000048965888601467475 * t292;
-        let t295 = 0.2075 * t285;
-        let t296 = mul_add(
+        h[15][16] = t257;
+        h[16][15] = t257;
+        let t258 = mul_add(t34, t252, mul_add(t33, t251, t253));
+        let t259 = 0.0000000000048965888601467475 * t257;
+        let t260 = 0.2075 * t250;
+        let t261 = mul_add(
             0.10375,
-            t283,
+            t248,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t287,
-                mul_add(s_jaco_j2s6s200_joint_5, t286, 0.0000000000048965888601467475 * t288),
+                t252,
+                mul_add(s_jaco_j2s6s200_joint_5, t251, 0.0000000000048965888601467475 * t253),
             ),
         );
-        let t297 = (-t295
-                + mul_add(t32, t287, mul_add(t31, t286, -0.00000000000020682310711021444 * t288)))
+        let t262 = (-t260
+                + mul_add(t32, t252, mul_add(t31, t251, -0.00000000000020682310711021444 * t253)))
             + 0.017866519418897248;
-        let t298 = (-t295 + mul_add(t34, t290, mul_add(t33, t289, t291))) + 0.017862666048362823;
-        let t299 = mul_add(
+        let t263 = (-t260 + mul_add(t34, t255, mul_add(t33, t254, t256))) + 0.017862666048362823;
+        let t264 = mul_add(
             0.10375,
-            t284,
+            t249,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t290,
-                mul_add(s_jaco_j2s6s200_joint_5, t289, 0.0000000000048965888601467475 * t291),
+                t255,
+                mul_add(s_jaco_j2s6s200_joint_5, t254, 0.0000000000048965888601467475 * t256),
             ),
         )
             + 0.00007238626506919941;
-        let t300 = mul_add(
+        let t265 = mul_add(
             c_jaco_j2s6s200_joint_5,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t278,
-                mul_add(s_jaco_j2s6s200_joint_5, t274, 0.0000000000048965888601467475 * t279),
+                t243,
+                mul_add(s_jaco_j2s6s200_joint_5, t239, 0.0000000000048965888601467475 * t244),
             ),
             mul_add(
                 s_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t274,
-                    mul_add(s_jaco_j2s6s200_joint_5, t277, 0.0000000000048965888601467475 * t272),
+                    t239,
+                    mul_add(s_jaco_j2s6s200_joint_5, t242, 0.0000000000048965888601467475 * t237),
                 ),
-                t294,
+                t259,
             ),
         )
             + 0.00009645337053442457;
-        h[15][15] = t300;
-        let t301 = t284 + 0.0013357060146000001;
-        let t302 = t285 - 0.1799902299819;
-        let t303 = mul_add(t28, t301, mul_add(t27, t283, 0.00000000000020682310711021444 * t302));
-        let t304 = mul_add(t30, t301, mul_add(t29, t283, -t302));
-        let t305 = mul_add(
+        h[15][15] = t265;
+        let t266 = t249 + 0.0013357060146000001;
+        let t267 = t250 - 0.1799902299819;
+        let t268 = mul_add(t28, t266, mul_add(t27, t248, 0.00000000000020682310711021444 * t267));
+        let t269 = mul_add(t30, t266, mul_add(t29, t248, -t267));
+        let t270 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t301,
-            mul_add(s_jaco_j2s6s200_joint_4, -t283, 0.0000000000048965888601467475 * t302),
+            -t266,
+            mul_add(s_jaco_j2s6s200_joint_4, -t248, 0.0000000000048965888601467475 * t267),
         );
-        let t306 = mul_add(t28, t293, mul_add(t27, t297, 0.00000000000020682310711021444 * t296));
-        let t307 = mul_add(t28, t298, mul_add(t27, t293, 0.00000000000020682310711021444 * t299));
-        let t308 = mul_add(t28, t299, mul_add(t27, t296, 0.00000000000020682310711021444 * t300));
-        let t309 = mul_add(t30, t293, mul_add(t29, t297, -t296));
-        let t310 = mul_add(t30, t298, mul_add(t29, t293, -t299));
-        let t311 = mul_add(t30, t299, mul_add(t29, t296, -t300));
-        let t312 = mul_add(
+        let t271 = mul_add(t28, t258, mul_add(t27, t262, 0.00000000000020682310711021444 * t261));
+        let t272 = mul_add(t28, t263, mul_add(t27, t258, 0.00000000000020682310711021444 * t264));
+        let t273 = mul_add(t28, t264, mul_add(t27, t261, 0.00000000000020682310711021444 * t265));
+        let t274 = mul_add(t30, t258, mul_add(t29, t262, -t261));
+        let t275 = mul_add(t30, t263, mul_add(t29, t258, -t264));
+        let t276 = mul_add(t30, t264, mul_add(t29, t261, -t265));
+        let t277 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t299,
-            mul_add(s_jaco_j2s6s200_joint_4, -t296, 0.0000000000048965888601467475 * t300),
+            -t264,
+            mul_add(s_jaco_j2s6s200_joint_4, -t261, 0.0000000000048965888601467475 * t265),
         );
-        let t313 = 2.0 * mul_add(0.0114, -t305, 0.2073 * t304);
-        let t314 = mul_add(-0.2073, t303, mul_add(t30, t307, mul_add(t29, t306, -t308)));
-        let t315 = mul_add(
+        let t278 = 2.0 * mul_add(0.0114, -t270, 0.2073 * t269);
+        let t279 = mul_add(-0.2073, t268, mul_add(t30, t272, mul_add(t29, t271, -t273)));
+        let t280 = mul_add(
             0.0114,
-            t303,
+            t268,
             mul_add(
                 c_jaco_j2s6s200_joint_4,
-                -t307,
-                mul_add(s_jaco_j2s6s200_joint_4, -t306, 0.0000000000048965888601467475 * t308),
+                -t272,
+                mul_add(s_jaco_j2s6s200_joint_4, -t271, 0.0000000000048965888601467475 * t273),
             ),
         );
-        let t316 = (mul_add(t28, t307, mul_add(t27, t306, 0.00000000000020682310711021444 * t308))
-                + t313)
+        let t281 = (mul_add(t28, t272, mul_add(t27, t271, 0.00000000000020682310711021444 * t273))
+                + t278)
             + 0.09021740476708001;
-        let t317 = (mul_add(-0.4146, t304, mul_add(t30, t310, mul_add(t29, t309, -t311))) + t313)
+        let t282 = (mul_add(-0.4146, t269, mul_add(t30, t275, mul_add(t29, t274, -t276))) + t278)
             + 0.0006085559080000035;
-        let t318 = mul_add(
+        let t283 = mul_add(
             0.2073,
-            -t305,
+            -t270,
             mul_add(
                 0.0114,
-                t304,
+                t269,
                 mul_add(
                     c_jaco_j2s6s200_joint_4,
-                    -t310,
-                    mul_add(s_jaco_j2s6s200_joint_4, -t309, 0.0000000000048965888601467475 * t311),
+                    -t275,
+                    mul_add(s_jaco_j2s6s200_joint_4, -t274, 0.0000000000048965888601467475 * t276),
                 ),
             ),
         )
             + 0.0050935689000000004;
-        let t319 = (mul_add(
+        let t284 = (mul_add(
                 0.0228,
-                t305,
+                t270,
                 mul_add(
                     c_jaco_j2s6s200_joint_4,
                     -mul_add(
                         c_jaco_j2s6s200_joint_4,
-                        -t298,
+                        -t263,
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
-                            -t293,
-                            0.0000000000048965888601467475 * t299,
+                            -t258,
+                            0.0000000000048965888601467475 * t264,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_4,
                         -mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t293,
+                            -t258,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t297,
-                                0.0000000000048965888601467475 * t296,
+                                -t262,
+                                0.0000000000048965888601467475 * t261,
                             ),
                         ),
-                        0.0000000000048965888601467475 * t312,
+                        0.0000000000048965888601467475 * t277,
                     ),
                 ),
             )
-                + t313)
+                + t278)
             + 0.08991318385908001;
-        h[14][14] = t319;
-        let t320 = t304 + 0.4602591000000001;
-        let t321 = t305 - 0.028114580000000004;
-        let t322 = s_jaco_j2s6s200_joint_3 * t320;
-        let t323 = c_jaco_j2s6s200_joint_3 * t303;
-        let t324 = mul_add(-0.00000000000020682310711021444, t321, t322) - t323;
-        let t325 = s_jaco_j2s6s200_joint_3 * t303;
-        let t326 = mul_add(c_jaco_j2s6s200_joint_3, t320, t325);
-        let t327 = mul_add(0.00000000000020682310711021444, -(t322 - t323), -t321);
-        let t328 = s_jaco_j2s6s200_joint_3 * t314;
-        let t329 = c_jaco_j2s6s200_joint_3 * t316;
-        let t330 = mul_add(-0.00000000000020682310711021444, t315, t328) - t329;
-        let t331 = s_jaco_j2s6s200_joint_3 * t317;
-        let t332 = c_jaco_j2s6s200_joint_3 * t314;
-        let t333 = mul_add(-0.00000000000020682310711021444, t318, t331) - t332;
-        let t334 = s_jaco_j2s6s200_joint_3 * t318;
-        let t335 = c_jaco_j2s6s200_joint_3 * t315;
-        let t336 = mul_add(-0.00000000000020682310711021444, t319, t334) - t335;
-        let t337 = mul_add(s_jaco_j2s6s200_joint_3, t316, t332);
-        let t338 = mul_add(c_jaco_j2s6s200_joint_3, t317, t328);
-        let t339 = mul_add(c_jaco_j2s6s200_joint_3, t318, s_jaco_j2s6s200_joint_3 * t315);
-        let t340 = mul_add(0.00000000000020682310711021444, -(t334 - t335), -t319);
-        let t341 = s_jaco_j2s6s200_joint_3 * t333;
-        let t342 = c_jaco_j2s6s200_joint_3 * t330;
-        let t343 = mul_add(0.00000000000020682310711021444, -(t341 - t342), -t336);
-        let t344 = 0.82 * t326;
-        let t345 = mul_add(
+        h[14][14] = t284;
+        let t285 = t269 + 0.4602591000000001;
+        let t286 = t270 - 0.028114580000000004;
+        let t287 = s_jaco_j2s6s200_joint_3 * t285;
+        let t288 = c_jaco_j2s6s200_joint_3 * t268;
+        let t289 = mul_add(-0.00000000000020682310711021444, t286, t287) - t288;
+        let t290 = s_jaco_j2s6s200_joint_3 * t268;
+        let t291 = mul_add(c_jaco_j2s6s200_joint_3, t285, t290);
+        let t292 = mul_add(0.00000000000020682310711021444, -(t287 - t288), -t286);
+        let t293 = s_jaco_j2s6s200_joint_3 * t279;
+        let t294 = c_jaco_j2s6s200_joint_3 * t281;
+        let t295 = mul_add(-0.00000000000020682310711021444, t280, t293) - t294;
+        let t296 = s_jaco_j2s6s200_joint_3 * t282;
+        let t297 = c_jaco_j2s6s200_joint_3 * t279;
+        let t298 = mul_add(-0.00000000000020682310711021444, t283, t296) - t297;
+        let t299 = s_jaco_j2s6s200_joint_3 * t283;
+        let t300 = c_jaco_j2s6s200_joint_3 * t280;
+        let t301 = mul_add(-0.00000000000020682310711021444, t284, t299) - t300;
+        let t302 = mul_add(s_jaco_j2s6s200_joint_3, t281, t297);
+        let t303 = mul_add(c_jaco_j2s6s200_joint_3, t282, t293);
+        let t304 = mul_add(c_jaco_j2s6s200_joint_3, t283, s_jaco_j2s6s200_joint_3 * t280);
+        let t305 = mul_add(0.00000000000020682310711021444, -(t299 - t300), -t284);
+        let t306 = s_jaco_j2s6s200_joint_3 * t298;
+        let t307 = c_jaco_j2s6s200_joint_3 * t295;
+        let t308 = mul_add(0.00000000000020682310711021444, -(t306 - t307), -t301);
+        let t309 = 0.82 * t291;
+        let t310 = mul_add(
             0.41,
-            t324,
-            mul_add(c_jaco_j2s6s200_joint_3, t333, s_jaco_j2s6s200_joint_3 * t330),
+            t289,
+            mul_add(c_jaco_j2s6s200_joint_3, t298, s_jaco_j2s6s200_joint_3 * t295),
         );
-        let t346 = (-t344 + (mul_add(-0.00000000000020682310711021444, t336, t341) - t342))
+        let t311 = (-t309 + (mul_add(-0.00000000000020682310711021444, t301, t306) - t307))
             + 0.49530666549099994;
-        let t347 = mul_add(c_jaco_j2s6s200_joint_3, t338, s_jaco_j2s6s200_joint_3 * t337)
+        let t312 = mul_add(c_jaco_j2s6s200_joint_3, t303, s_jaco_j2s6s200_joint_3 * t302)
             + 0.0008910000000000029;
-        let t348 = mul_add(
+        let t313 = mul_add(
             0.41,
-            t327,
+            t292,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_3, -t338, c_jaco_j2s6s200_joint_3 * t337),
-                -t339,
+                mul_add(s_jaco_j2s6s200_joint_3, -t303, c_jaco_j2s6s200_joint_3 * t302),
+                -t304,
             ),
         )
             - 0.00204435;
-        let t349 = (-t344
+        let t314 = (-t309
                 + mul_add(
                     0.00000000000020682310711021444,
                     mul_add(
                         s_jaco_j2s6s200_joint_3,
-                        -mul_add(0.00000000000020682310711021444, -(t331 - t332), -t318),
+                        -mul_add(0.00000000000020682310711021444, -(t296 - t297), -t283),
                         c_jaco_j2s6s200_joint_3 * mul_add(
                             0.00000000000020682310711021444,
-                            -(t328 - t329),
-                            -t315,
+                            -(t293 - t294),
+                            -t280,
                         ),
                     ),
-                    -t340,
+                    -t305,
                 ))
             + 0.495207665491;
-        h[13][13] = t349;
-        let t350 = t326 - 1.2836779999999999;
-        let t351 = t327 - 0.0099;
-        let t352 = mul_add(t24, t350, mul_add(t23, t324, 0.00000000000020682310711021444 * t351));
-        let t353 = mul_add(t26, t350, mul_add(t25, t324, -t351));
-        let t354 = mul_add(
+        h[13][13] = t314;
+        let t315 = t291 - 1.2836779999999999;
+        let t316 = t292 - 0.0099;
+        let t317 = mul_add(t24, t315, mul_add(t23, t289, 0.00000000000020682310711021444 * t316));
+        let t318 = mul_add(t26, t315, mul_add(t25, t289, -t316));
+        let t319 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t350,
-            mul_add(s_jaco_j2s6s200_joint_2, -t324, 0.0000000000048965888601467475 * t351),
+            -t315,
+            mul_add(s_jaco_j2s6s200_joint_2, -t289, 0.0000000000048965888601467475 * t316),
         );
-        let t355 = mul_add(t24, t345, mul_add(t23, t346, 0.00000000000020682310711021444 * t343));
-        let t356 = mul_add(t24, t347, mul_add(t23, t345, 0.00000000000020682310711021444 * t348));
-        let t357 = mul_add(t24, t348, mul_add(t23, t343, 0.00000000000020682310711021444 * t349));
-        let t358 = mul_add(t26, t345, mul_add(t25, t346, -t343));
-        let t359 = mul_add(t26, t347, mul_add(t25, t345, -t348));
-        let t360 = mul_add(t26, t348, mul_add(t25, t343, -t349));
-        let t361 = mul_add(
+        let t320 = mul_add(t24, t310, mul_add(t23, t311, 0.00000000000020682310711021444 * t308));
+        let t321 = mul_add(t24, t312, mul_add(t23, t310, 0.00000000000020682310711021444 * t313));
+        let t322 = mul_add(t24, t313, mul_add(t23, t308, 0.00000000000020682310711021444 * t314));
+        let t323 = mul_add(t26, t310, mul_add(t25, t311, -t308));
+        let t324 = mul_add(t26, t312, mul_add(t25, t310, -t313));
+        let t325 = mul_add(t26, t313, mul_add(t25, t308, -t314));
+        let t326 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t348,
-            mul_add(s_jaco_j2s6s200_joint_2, -t343, 0.0000000000048965888601467475 * t349),
+            -t313,
+            mul_add(s_jaco_j2s6s200_joint_2, -t308, 0.0000000000048965888601467475 * t314),
         );
-        let t362 = 2.0 * mul_add(0.11875, -t354, 0.0016 * t353);
-        let t363 = mul_add(-0.0016, t352, mul_add(t26, t356, mul_add(t25, t355, -t357)));
-        let t364 = mul_add(
+        let t327 = 2.0 * mul_add(0.11875, -t319, 0.0016 * t318);
+        let t328 = mul_add(-0.0016, t317, mul_add(t26, t321, mul_add(t25, t320, -t322)));
+        let t329 = mul_add(
             0.11875,
-            t352,
+            t317,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t356,
-                mul_add(s_jaco_j2s6s200_joint_2, -t355, 0.0000000000048965888601467475 * t357),
+                -t321,
+                mul_add(s_jaco_j2s6s200_joint_2, -t320, 0.0000000000048965888601467475 * t322),
             ),
         );
-        let t365 = (mul_add(t24, t356, mul_add(t23, t355, 0.00000000000020682310711021444 * t357))
-                + t362)
+        let t330 = (mul_add(t24, t321, mul_add(t23, t320, 0.00000000000020682310711021444 * t322))
+                + t327)
             + 0.05534943990879;
-        let t366 = (mul_add(-0.0032, t353, mul_add(t26, t359, mul_add(t25, t358, -t360))) + t362)
+        let t331 = (mul_add(-0.0032, t318, mul_add(t26, t324, mul_add(t25, t323, -t325))) + t327)
             + 0.055337176020790003;
-        let t367 = mul_add(
+        let t332 = mul_add(
             0.0016,
-            -t354,
+            -t319,
             mul_add(
                 0.11875,
-                t353,
+                t318,
                 mul_add(
                     c_jaco_j2s6s200_joint_2,
-                    -t359,
-                    mul_add(s_jaco_j2s6s200_joint_2, -t358, 0.0000000000048965888601467475 * t360),
+                    -t324,
+                    mul_add(s_jaco_j2s6s200_joint_2, -t323, 0.0000000000048965888601467475 * t325),
                 ),
             ),
         )
             + 0.0005977653000000001;
-        let t368 = (mul_add(
+        let t333 = (mul_add(
                 0.2375,
-                t354,
+                t319,
                 mul_add(
                     c_jaco_j2s6s200_joint_2,
                     -mul_add(
                         c_jaco_j2s6s200_joint_2,
-                        -t347,
+                        -t312,
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
-                            -t345,
-                            0.0000000000048965888601467475 * t348,
+                            -t310,
+                            0.0000000000048965888601467475 * t313,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_2,
                         -mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t345,
+                            -t310,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t346,
-                                0.0000000000048965888601467475 * t343,
+                                -t311,
+                                0.0000000000048965888601467475 * t308,
                             ),
                         ),
-                        0.0000000000048965888601467475 * t361,
+                        0.0000000000048965888601467475 * t326,
                     ),
                 ),
             )
-                + t362)
+                + t327)
             + 0.0006104238880000005;
-        h[12][12] = t368;
-        let t369 = t353 + 0.00430028;
-        let t370 = t354 - 0.475383975;
-        let t371 = mul_add(
+        h[12][12] = t333;
+        let t334 = t318 + 0.00430028;
+        let t335 = t319 - 0.475383975;
+        let t336 = mul_add(
             t21,
-            t369,
-            mul_add(t20, t352, -0.0000000000000000000000010127277222968137 * t370),
+            t334,
+            mul_add(t20, t317, -0.0000000000000000000000010127277222968137 * t335),
         );
-        let t372 = t21 * t352;
-        let t373 = mul_add(t22, t369, mul_add(-0.00000000000020682310711021444, t370, t372));
-        let t374 = mul_add(
+        let t337 = t21 * t317;
+        let t338 = mul_add(t22, t334, mul_add(-0.00000000000020682310711021444, t335, t337));
+        let t339 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t369, c_jaco_j2s6s200_joint_1 * t352),
-            -t370,
+            mul_add(s_jaco_j2s6s200_joint_1, -t334, c_jaco_j2s6s200_joint_1 * t317),
+            -t335,
         );
-        let t375 = t21 * t363;
-        let t376 = mul_add(
+        let t340 = t21 * t328;
+        let t341 = mul_add(
             t20,
-            t365,
-            mul_add(-0.0000000000000000000000010127277222968137, t364, t375),
+            t330,
+            mul_add(-0.0000000000000000000000010127277222968137, t329, t340),
         );
-        let t377 = mul_add(
+        let t342 = mul_add(
             t21,
-            t366,
-            mul_add(t20, t363, -0.0000000000000000000000010127277222968137 * t367),
+            t331,
+            mul_add(t20, t328, -0.0000000000000000000000010127277222968137 * t332),
         );
-        let t378 = mul_add(
+        let t343 = mul_add(
             t21,
-            t367,
-            mul_add(t20, t364, -0.0000000000000000000000010127277222968137 * t368),
+            t332,
+            mul_add(t20, t329, -0.0000000000000000000000010127277222968137 * t333),
         );
-        let t379 = mul_add(t22, t363, mul_add(t21, t365, -0.00000000000020682310711021444 * t364));
-        let t380 = mul_add(t22, t366, mul_add(-0.00000000000020682310711021444, t367, t375));
-        let t381 = mul_add(t22, t367, mul_add(t21, t364, -0.00000000000020682310711021444 * t368));
-        let t382 = mul_add(
+        let t344 = mul_add(t22, t328, mul_add(t21, t330, -0.00000000000020682310711021444 * t329));
+        let t345 = mul_add(t22, t331, mul_add(-0.00000000000020682310711021444, t332, t340));
+        let t346 = mul_add(t22, t332, mul_add(t21, t329, -0.00000000000020682310711021444 * t333));
+        let t347 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t367, c_jaco_j2s6s200_joint_1 * t364),
-            -t368,
+            mul_add(s_jaco_j2s6s200_joint_1, -t332, c_jaco_j2s6s200_joint_1 * t329),
+            -t333,
         );
-        let t383 = 0.3135 * t374;
-        let t384 = t374 + 0.6849975;
-        let t385 = 2.0 * mul_add(0.12, t384, mul_add(0.25, -t373, 0.35 * t371));
-        let t386 = mul_add(0.0171364731454, t19, 0.033822 * t17);
-        let t387 = mul_add(0.033822, t19, 0.0171364731454 * t17) + 0.11285608069875;
-        let t388 = t386 + 0.21942;
-        h[10][10] = t388;
-        let t389 = mul_add(t387, t15, -0.12999255384415 * t15);
-        let t390 = mul_add(0.12999255384415, t14, t387 * t16);
-        h[9][9] = t390 + 0.111172755531;
-        let t391 = t45 - 0.0016539803549999999;
-        let t392 = mul_add(t387, t14, 0.12999255384415 * t16) + 0.123341033631;
-        let t393 = t386 + 0.4510082781;
-        let t394 = mul_add(0.016685526854599998 * t10, t47, t7 * t392);
-        let t395 = mul_add(t10, t391, t7 * t389);
-        let t396 = mul_add(t10, t393, t49);
-        let t397 = mul_add(t7, t391, t11 * t389);
-        let t398 = 0.0139521246075 * t7;
-        let t399 = mul_add(-0.00697606230375, t10, mul_add(t7, t396, t11 * t394));
-        let t400 = t398 + t390 + 0.51519389364975;
-        h[8][8] = t400 + 0.19163081355599998;
-        let t401 = t397 - 0.051322656825;
-        let t402 = (t398 + mul_add(t10, t396, t7 * t394)) + 0.5956519516747499;
-        let t403 = mul_add(t7, mul_add(t7, t393, t48), t11 * mul_add(t11, t392, t49))
+        let t348 = 0.3135 * t339;
+        let t349 = t339 + 0.6849975;
+        let t350 = 2.0 * mul_add(0.12, t349, mul_add(0.25, -t338, 0.35 * t336));
+        let t351 = mul_add(0.0171364731454, t19, 0.033822 * t17);
+        let t352 = mul_add(0.033822, t19, 0.0171364731454 * t17) + 0.11285608069875;
+        let t353 = t351 + 0.21942;
+        h[10][10] = t353;
+        let t354 = c_ur5_wrist_2_joint * t18;
+        let t355 = s_ur5_wrist_2_joint * t18;
+        let t356 = 0.016685526854599998 * t355;
+        h[7][10] = t356;
+        h[10][7] = t356;
+        h[8][10] = t356;
+        h[10][8] = t356;
+        h[9][10] = t356;
+        h[10][9] = t356;
+        let t357 = mul_add(0.12999255384415, -t15, t352 * t15);
+        let t358 = mul_add(0.12999255384415, t14, t352 * t16);
+        h[9][9] = t358 + 0.111172755531;
+        let t359 = t356 - 0.0016539803549999999;
+        let t360 = mul_add(0.12999255384415, t16, t352 * t14) + 0.123341033631;
+        let t361 = t351 + 0.4510082781;
+        let t362 = mul_add(0.016685526854599998 * t10, t354, t7 * t360);
+        let t363 = mul_add(t10, t359, t7 * t357);
+        let t364 = 0.016685526854599998 * t7 * t354;
+        let t365 = mul_add(t10, t361, t364);
+        let t366 = mul_add(t7, t359, t11 * t357);
+        let t367 = 0.016685526854599998 * t11 * t354;
+        let t368 = 0.0139521246075 * t7;
+        let t369 = mul_add(-0.00697606230375, t10, mul_add(t7, t365, t11 * t362));
+        let t370 = t368 + t358 + 0.51519389364975;
+        h[8][8] = t370 + 0.19163081355599998;
+        let t371 = t366 - 0.051322656825;
+        let t372 = (t368 + mul_add(t10, t365, t7 * t362)) + 0.5956519516747499;
+        let t373 = mul_add(t7, mul_add(t7, t361, t367), t11 * mul_add(t11, t360, t364))
             + 0.0040949999999999875;
-        let t404 = mul_add(0.017784735, t7, 1.598759275);
-        let t405 = mul_add(0.017784735 * c_ur5_elbow_joint, t10, s_ur5_elbow_joint * t404);
-        let t406 = mul_add(0.017784735 * s_ur5_elbow_joint, -t10, c_ur5_elbow_joint * t404);
-        let t407 = s_ur5_elbow_joint * t399;
-        let t408 = mul_add(c_ur5_elbow_joint, t402, t407);
-        let t409 = c_ur5_elbow_joint * t395;
-        let t410 = mul_add(s_ur5_elbow_joint, t401, t409);
-        let t411 = c_ur5_elbow_joint * t399;
-        let t412 = mul_add(s_ur5_elbow_joint, t403, t411);
-        let t413 = s_ur5_elbow_joint * t395;
-        let t414 = 0.85 * t406;
-        let t415 = mul_add(0.1197, t405, t410);
-        let t416 = mul_add(
+        let t374 = mul_add(0.017784735, t7, 1.598759275);
+        let t375 = mul_add(0.017784735 * c_ur5_elbow_joint, t10, s_ur5_elbow_joint * t374);
+        let t376 = mul_add(0.017784735 * s_ur5_elbow_joint, -t10, c_ur5_elbow_joint * t374);
+        let t377 = s_ur5_elbow_joint * t369;
+        let t378 = mul_add(c_ur5_elbow_joint, t372, t377);
+        let t379 = c_ur5_elbow_joint * t363;
+        let t380 = mul_add(s_ur5_elbow_joint, t371, t379);
+        let t381 = c_ur5_elbow_joint * t369;
+        let t382 = mul_add(s_ur5_elbow_joint, t373, t381);
+        let t383 = s_ur5_elbow_joint * t363;
+        let t384 = 0.85 * t376;
+        let t385 = mul_add(0.1197, t375, t380);
+        let t386 = mul_add(
             -0.425,
-            t405,
-            mul_add(s_ur5_elbow_joint, -t408, c_ur5_elbow_joint * t412),
+            t375,
+            mul_add(s_ur5_elbow_joint, -t378, c_ur5_elbow_joint * t382),
         );
-        let t417 = t400 + t414 + 1.0768558760559996;
-        let t418 = mul_add(0.1197, t406, mul_add(c_ur5_elbow_joint, t401, -t413));
-        let t419 = t418 + 0.19371331275000003;
-        let t420 = (mul_add(s_ur5_elbow_joint, t412, c_ur5_elbow_joint * t408) + t414)
+        let t387 = t370 + t384 + 1.0768558760559996;
+        let t388 = mul_add(0.1197, t376, mul_add(c_ur5_elbow_joint, t371, -t383));
+        let t389 = t388 + 0.19371331275000003;
+        let t390 = (mul_add(s_ur5_elbow_joint, t382, c_ur5_elbow_joint * t378) + t384)
             + 1.809023971711;
-        let t421 = t417 + 0.8849018759100001;
-        h[7][7] = t421;
-        let t422 = (-t414
+        let t391 = t387 + 0.8849018759100001;
+        h[7][7] = t391;
+        let t392 = (-t384
                 + mul_add(
                     s_ur5_elbow_joint,
-                    -mul_add(s_ur5_elbow_joint, -t402, t411),
-                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t403, -t407),
+                    -mul_add(s_ur5_elbow_joint, -t372, t381),
+                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t373, -t377),
                 )
-                + t414)
+                + t384)
             + 0.05400443330099999;
-        let t423 = t406 + 4.4329225;
-        let t424 = t4 * t405;
-        let t425 = mul_add(t5, t423, t424);
-        let t426 = t4 * t423;
-        let t427 = mul_add(t6, t405, t426);
-        let t428 = mul_add(t5, t416, t4 * t420);
-        let t429 = mul_add(t5, t419, t4 * t415);
-        let t430 = t4 * t416;
-        let t431 = mul_add(t5, t422, t430);
-        let t432 = mul_add(t4, t419, t6 * t415);
-        let t433 = mul_add(t4, t431, t6 * t428);
-        let t434 = mul_add(t4, mul_add(t4, t422, t6 * t416), t6 * mul_add(t6, t420, t430));
-        h[6][6] = t434 + 0.12816210104175002;
-        let t435 = mul_add(-0.13585, t425, t429);
-        let t436 = mul_add(-0.13585, t427, t432);
-        let t437 = mul_add(t5, t431, t4 * t428) + 0.13176959693475002;
-        let t438 = t417 + 0.895169371803;
-        let t439 = mul_add(
+        let t393 = t376 + 4.4329225;
+        let t394 = t4 * t375;
+        let t395 = mul_add(t5, t393, t394);
+        let t396 = t4 * t393;
+        let t397 = mul_add(t6, t375, t396);
+        let t398 = mul_add(t5, t386, t4 * t390);
+        let t399 = mul_add(t5, t389, t4 * t385);
+        let t400 = t4 * t386;
+        let t401 = mul_add(t5, t392, t400);
+        let t402 = mul_add(t4, t389, t6 * t385);
+        let t403 = mul_add(t4, t401, t6 * t398);
+        let t404 = mul_add(t4, mul_add(t4, t392, t6 * t386), t6 * mul_add(t6, t390, t400));
+        h[6][6] = t404 + 0.12816210104175002;
+        let t405 = mul_add(-0.13585, t395, t399);
+        let t406 = mul_add(-0.13585, t397, t402);
+        let t407 = mul_add(t5, t401, t4 * t398) + 0.13176959693475002;
+        let t408 = t387 + 0.895169371803;
+        let t409 = mul_add(
             c_ur5_shoulder_pan_joint,
-            t425,
+            t395,
             -1.3501802850000002 * s_ur5_shoulder_pan_joint,
         );
-        let t440 = mul_add(
+        let t410 = mul_add(
             s_ur5_shoulder_pan_joint,
-            t425,
+            t395,
             1.3501802850000002 * c_ur5_shoulder_pan_joint,
         );
-        let t441 = s_ur5_shoulder_pan_joint * t435;
-        let t442 = mul_add(c_ur5_shoulder_pan_joint, t437, -t441);
-        let t443 = c_ur5_shoulder_pan_joint * t435;
-        let t444 = mul_add(s_ur5_shoulder_pan_joint, -t438, t443);
-        let t445 = mul_add(c_ur5_shoulder_pan_joint, t436, s_ur5_shoulder_pan_joint * t433);
-        let t446 = 0.178318 * t427;
-        let t447 = t427 + 1.5151591301;
-        let t448 = 0.35 * t439;
-        let t449 = 2.0 * mul_add(0.12, t447, mul_add(0.25, t440, t448));
-        let t450 = mul_add(
+        let t411 = s_ur5_shoulder_pan_joint * t405;
+        let t412 = mul_add(c_ur5_shoulder_pan_joint, t407, -t411);
+        let t413 = c_ur5_shoulder_pan_joint * t405;
+        let t414 = mul_add(s_ur5_shoulder_pan_joint, -t408, t413);
+        let t415 = mul_add(c_ur5_shoulder_pan_joint, t406, s_ur5_shoulder_pan_joint * t403);
+        let t416 = 0.178318 * t397;
+        let t417 = t397 + 1.5151591301;
+        let t418 = 0.35 * t409;
+        let t419 = 2.0 * mul_add(0.12, t417, mul_add(0.25, t410, t418));
+        let t420 = mul_add(
             0.12,
-            -t439,
+            -t409,
             mul_add(
                 -0.089159,
-                t439,
-                mul_add(s_ur5_shoulder_pan_joint, -t436, c_ur5_shoulder_pan_joint * t433),
+                t409,
+                mul_add(s_ur5_shoulder_pan_joint, -t406, c_ur5_shoulder_pan_joint * t403),
             ),
         );
-        let t451 = ((mul_add(0.6, t250, t259 + mul_add(s_xarm_joint1, -t256, c_xarm_joint1 * t254))
-                    + t261)
+        let t421 = ((mul_add(0.6, t215, t224 + mul_add(s_xarm_joint1, -t221, c_xarm_joint1 * t219))
+                    + t226)
                 + (mul_add(
                         -0.7,
-                        t371,
-                        t383
+                        t336,
+                        t348
                             + mul_add(
                                 t21,
-                                t377,
+                                t342,
                                 mul_add(
                                     t20,
-                                    t376,
-                                    -0.0000000000000000000000010127277222968137 * t378,
+                                    t341,
+                                    -0.0000000000000000000000010127277222968137 * t343,
                                 ),
                             ),
                     )
-                        + t385))
+                        + t350))
             + (mul_add(
                     -0.7,
-                    t439,
-                    t446
-                        + mul_add(s_ur5_shoulder_pan_joint, -t444, c_ur5_shoulder_pan_joint * t442),
+                    t409,
+                    t416
+                        + mul_add(s_ur5_shoulder_pan_joint, -t414, c_ur5_shoulder_pan_joint * t412),
                 )
-                    + t449)
+                    + t419)
             + 42.77921214450559;
-        let t452 = (mul_add(0.3, t252, mul_add(c_xarm_joint1, t256, s_xarm_joint1 * t254))
+        let t422 = (mul_add(0.3, t217, mul_add(c_xarm_joint1, t221, s_xarm_joint1 * t219))
                 + mul_add(
                     0.35,
-                    -t373,
+                    -t338,
                     mul_add(
                         0.25,
-                        t371,
+                        t336,
                         mul_add(
                             t22,
-                            t377,
-                            mul_add(t21, t376, -0.00000000000020682310711021444 * t378),
+                            t342,
+                            mul_add(t21, t341, -0.00000000000020682310711021444 * t343),
                         ),
                     ),
                 )
                 + 0.38237499999999996)
             + mul_add(
                 0.35,
-                -t440,
+                -t410,
                 mul_add(
                     -0.25,
-                    t439,
-                    mul_add(c_ur5_shoulder_pan_joint, t444, s_ur5_shoulder_pan_joint * t442),
+                    t409,
+                    mul_add(c_ur5_shoulder_pan_joint, t414, s_ur5_shoulder_pan_joint * t412),
                 ),
             )
             - 1.4869662499999998;
-        let t453 = (mul_add(0.3, t260, mul_add(-0.12, t250, mul_add(-0.267, t250, t257)))
+        let t423 = (mul_add(0.3, t225, mul_add(-0.12, t215, mul_add(-0.267, t215, t222)))
                 + mul_add(
                     0.35,
-                    -t384,
+                    -t349,
                     mul_add(
                         -0.12,
-                        t371,
+                        t336,
                         mul_add(
                             -0.15675,
-                            t371,
+                            t336,
                             mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t377,
-                                    c_jaco_j2s6s200_joint_1 * t376,
+                                    -t342,
+                                    c_jaco_j2s6s200_joint_1 * t341,
                                 ),
-                                -t378,
+                                -t343,
                             ),
                         ),
                     ),
                 )
                 + 0.191994)
-            + mul_add(-0.35, t447, t450) - 0.7137437999999999;
-        let t454 = (((t259
+            + mul_add(-0.35, t417, t420) - 0.7137437999999999;
+        let t424 = (((t224
                         + mul_add(
                             c_xarm_joint1,
-                            mul_add(c_xarm_joint1, t245, t253),
-                            s_xarm_joint1 * mul_add(s_xarm_joint1, t242, t255),
+                            mul_add(c_xarm_joint1, t210, t218),
+                            s_xarm_joint1 * mul_add(s_xarm_joint1, t207, t220),
                         ))
-                    + t261)
+                    + t226)
                 + (mul_add(
                         0.5,
-                        t373,
-                        t383
+                        t338,
+                        t348
                             + mul_add(
                                 t22,
-                                t380,
-                                mul_add(t21, t379, -0.00000000000020682310711021444 * t381),
+                                t345,
+                                mul_add(t21, t344, -0.00000000000020682310711021444 * t346),
                             ),
                     )
-                        + t385))
+                        + t350))
             + (mul_add(
                     -0.5,
-                    t440,
-                    t446
+                    t410,
+                    t416
                         + mul_add(
                             c_ur5_shoulder_pan_joint,
-                            mul_add(c_ur5_shoulder_pan_joint, t438, t441),
+                            mul_add(c_ur5_shoulder_pan_joint, t408, t411),
                             s_ur5_shoulder_pan_joint * mul_add(
                                 s_ur5_shoulder_pan_joint,
-                                t437,
-                                t443,
+                                t407,
+                                t413,
                             ),
                         ),
                 )
-                    + t449)
+                    + t419)
             + 74.99988114450558;
-        h[5][5] = t454;
-        let t455 = (mul_add(-0.12, t252, mul_add(-0.267, t252, t258))
+        h[5][5] = t424;
+        let t425 = (mul_add(-0.12, t217, mul_add(-0.267, t217, t223))
                 + mul_add(
                     0.25,
-                    t384,
+                    t349,
                     mul_add(
                         -0.12,
-                        t373,
+                        t338,
                         mul_add(
                             -0.15675,
-                            t373,
+                            t338,
                             mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t380,
-                                    c_jaco_j2s6s200_joint_1 * t379,
+                                    -t345,
+                                    c_jaco_j2s6s200_joint_1 * t344,
                                 ),
-                                -t381,
+                                -t346,
                             ),
                         ),
                     ),
                 )
                 + 0.1311)
-            + mul_add(0.25, -t447, mul_add(-0.12, t440, mul_add(-0.089159, t440, t445))) - 0.509817;
-        let t456 = ((mul_add(0.24, -t260, t241) + t261)
+            + mul_add(0.25, -t417, mul_add(-0.12, t410, mul_add(-0.089159, t410, t415))) - 0.509817;
+        let t426 = ((mul_add(0.24, -t225, t206) + t226)
                 + (mul_add(
                         0.24,
-                        -t384,
+                        -t349,
                         mul_add(
                             0.00000000000020682310711021444,
                             mul_add(
@@ -1694,770 +1598,865 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t366,
-                                        c_jaco_j2s6s200_joint_1 * t363,
+                                        -t331,
+                                        c_jaco_j2s6s200_joint_1 * t328,
                                     ),
-                                    -t367,
+                                    -t332,
                                 ),
                                 c_jaco_j2s6s200_joint_1 * mul_add(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t363,
-                                        c_jaco_j2s6s200_joint_1 * t365,
+                                        -t328,
+                                        c_jaco_j2s6s200_joint_1 * t330,
                                     ),
-                                    -t364,
+                                    -t329,
                                 ),
                             ),
-                            -t382,
+                            -t347,
                         ),
                     )
-                        + t385))
-            + (mul_add(0.24, -t447, t434) + t449) + 95.02464552607675;
-        let t457 = (t250 + t371) + t439 + 4.3479149999999995;
-        let t458 = (t252 + t373) + t440 + 3.1559749999999998;
-        let t459 = (t229 + t374) + t427 + 8.7714450701;
-        let t460 = mul_add(s_pitch, t459, c_pitch * t457);
-        let t461 = mul_add(s_pitch, -t457, c_pitch * t459);
-        let t462 = s_pitch * t453;
-        let t463 = mul_add(c_pitch, t451, t462);
-        let t464 = mul_add(s_pitch, t455, c_pitch * t452);
-        h[4][5] = t464;
-        h[5][4] = t464;
-        let t465 = c_pitch * t453;
-        let t466 = mul_add(s_pitch, t456, t465);
-        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t463, c_pitch * t466), s_roll * t464);
+                        + t350))
+            + (mul_add(0.24, -t417, t404) + t419) + 95.02464552607675;
+        let t427 = (t215 + t336) + t409 + 4.3479149999999995;
+        let t428 = (t217 + t338) + t410 + 3.1559749999999998;
+        let t429 = (t194 + t339) + t397 + 8.7714450701;
+        let t430 = mul_add(s_pitch, t429, c_pitch * t427);
+        let t431 = mul_add(s_pitch, -t427, c_pitch * t429);
+        let t432 = s_pitch * t423;
+        let t433 = mul_add(c_pitch, t421, t432);
+        let t434 = mul_add(s_pitch, t425, c_pitch * t422);
+        h[4][5] = t434;
+        h[5][4] = t434;
+        let t435 = c_pitch * t423;
+        let t436 = mul_add(s_pitch, t426, t435);
+        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t433, c_pitch * t436), s_roll * t434);
         h[3][4] = h_3_4;
         h[4][3] = h_3_4;
-        h[4][4] = mul_add(s_pitch, t466, c_pitch * t463);
-        let t467 = mul_add(s_pitch, -t452, c_pitch * t455);
-        let t468 = mul_add(s_roll, -t461, c_roll * t458);
-        let h_0_3 = mul_add(c_yaw, -t468, -s_yaw * t460);
+        h[4][4] = mul_add(s_pitch, t436, c_pitch * t433);
+        let t437 = mul_add(s_pitch, -t422, c_pitch * t425);
+        let t438 = mul_add(s_roll, -t431, c_roll * t428);
+        let h_0_3 = mul_add(c_yaw, -t438, -s_yaw * t430);
         h[0][3] = h_0_3;
         h[3][0] = h_0_3;
-        let h_1_3 = mul_add(s_yaw, -t468, c_yaw * t460);
+        let h_1_3 = mul_add(s_yaw, -t438, c_yaw * t430);
         h[1][3] = h_1_3;
         h[3][1] = h_1_3;
-        h[2][4] = t468;
-        h[4][2] = t468;
-        let t469 = mul_add(s_roll, t454, c_roll * t467);
+        h[2][4] = t438;
+        h[4][2] = t438;
+        let t439 = mul_add(s_roll, t424, c_roll * t437);
         h[3][3] = mul_add(
             c_roll,
             mul_add(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t451, t465),
-                    c_pitch * mul_add(c_pitch, t456, -t462),
+                    -mul_add(s_pitch, -t421, t435),
+                    c_pitch * mul_add(c_pitch, t426, -t432),
                 ),
-                s_roll * t467,
+                s_roll * t437,
             ),
-            s_roll * t469,
+            s_roll * t439,
         );
-        h[3][5] = t469;
-        h[5][3] = t469;
-        let t470 = mul_add(c_roll, -t461, -s_roll * t458);
-        let h_0_4 = -s_yaw * t470;
+        h[3][5] = t439;
+        h[5][3] = t439;
+        let t440 = mul_add(c_roll, -t431, -s_roll * t428);
+        let h_0_4 = -s_yaw * t440;
         h[0][4] = h_0_4;
         h[4][0] = h_0_4;
-        let h_1_4 = c_yaw * t470;
+        let h_1_4 = c_yaw * t440;
         h[1][4] = h_1_4;
         h[4][1] = h_1_4;
-        let t471 = -t460;
-        let h_2_5 = c_roll * t471;
+        let t441 = -t430;
+        let h_2_5 = c_roll * t441;
         h[2][5] = h_2_5;
         h[5][2] = h_2_5;
-        let t472 = s_roll * t471;
-        let h_0_5 = mul_add(s_yaw, t472, c_yaw * t461);
+        let t442 = s_roll * t441;
+        let h_0_5 = mul_add(s_yaw, t442, c_yaw * t431);
         h[0][5] = h_0_5;
         h[5][0] = h_0_5;
-        let h_1_5 = mul_add(c_yaw, -t472, s_yaw * t461);
+        let h_1_5 = mul_add(c_yaw, -t442, s_yaw * t431);
         h[1][5] = h_1_5;
         h[5][1] = h_1_5;
-        let t473 = -t440;
-        let h_2_6 = mul_add(t473, -t2, s_roll * t439);
+        let t443 = -t410;
+        let h_2_6 = mul_add(t443, -t2, s_roll * t409);
         h[2][6] = h_2_6;
         h[6][2] = h_2_6;
-        let t474 = t450;
-        let t475 = mul_add(0.12, t473, mul_add(0.089159, t473, t445));
-        h[5][6] = t475;
-        h[6][5] = t475;
-        let t476 = t434 + mul_add(0.25, -t473, t448) + 0.12816210104175002;
-        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t474, c_pitch * t476), s_roll * t475);
+        let t444 = t420;
+        let t445 = mul_add(0.12, t443, mul_add(0.089159, t443, t415));
+        h[5][6] = t445;
+        h[6][5] = t445;
+        let t446 = t404 + mul_add(0.25, -t443, t418) + 0.12816210104175002;
+        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t444, c_pitch * t446), s_roll * t445);
         h[3][6] = h_3_6;
         h[6][3] = h_3_6;
-        let h_4_6 = mul_add(s_pitch, t476, c_pitch * t474);
+        let h_4_6 = mul_add(s_pitch, t446, c_pitch * t444);
         h[4][6] = h_4_6;
         h[6][4] = h_4_6;
-        let t477 = mul_add(t473, t3, c_roll * t439);
-        let h_0_6 = mul_add(s_yaw, -t477, t473 * t0);
+        let t447 = mul_add(t443, t3, c_roll * t409);
+        let h_0_6 = mul_add(s_yaw, -t447, t443 * t0);
         h[0][6] = h_0_6;
         h[6][0] = h_0_6;
-        let h_1_6 = mul_add(c_yaw, t477, t473 * t1);
+        let h_1_6 = mul_add(c_yaw, t447, t443 * t1);
         h[1][6] = h_1_6;
         h[6][1] = h_1_6;
-        let t478 = mul_add(t5, -t405, t426);
-        let t479 = c_ur5_shoulder_pan_joint * t478;
-        let t480 = s_ur5_shoulder_pan_joint * t478;
-        let t481 = mul_add(t6, t423, -t424);
-        let t482 = mul_add(0.13585, t481, t429);
-        let t483 = mul_add(0.13585, -t478, t432);
-        h[6][7] = t483;
-        h[7][6] = t483;
-        let t484 = mul_add(
+        let t448 = mul_add(t5, -t375, t396);
+        let t449 = c_ur5_shoulder_pan_joint * t448;
+        let t450 = s_ur5_shoulder_pan_joint * t448;
+        let t451 = mul_add(t6, t393, -t394);
+        let t452 = mul_add(0.13585, t451, t399);
+        let t453 = mul_add(0.13585, -t448, t402);
+        h[6][7] = t453;
+        h[7][6] = t453;
+        let t454 = mul_add(
             -0.089159,
-            t480,
-            mul_add(s_ur5_shoulder_pan_joint, -t421, c_ur5_shoulder_pan_joint * t482),
+            t450,
+            mul_add(s_ur5_shoulder_pan_joint, -t391, c_ur5_shoulder_pan_joint * t452),
         )
-            + mul_add(0.12, -t480, 0.25 * t481);
-        let t485 = mul_add(
+            + mul_add(0.12, -t450, 0.25 * t451);
+        let t455 = mul_add(
             0.089159,
-            t479,
-            mul_add(c_ur5_shoulder_pan_joint, t421, s_ur5_shoulder_pan_joint * t482),
+            t449,
+            mul_add(c_ur5_shoulder_pan_joint, t391, s_ur5_shoulder_pan_joint * t452),
         )
-            + mul_add(0.12, t479, -0.35 * t481);
-        h[5][7] = t485;
-        h[7][5] = t485;
-        let t486 = t483 + mul_add(0.35, t480, -0.25 * t479);
-        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t484, c_pitch * t486), s_roll * t485);
+            + mul_add(0.12, t449, -0.35 * t451);
+        h[5][7] = t455;
+        h[7][5] = t455;
+        let t456 = t453 + mul_add(0.35, t450, -0.25 * t449);
+        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t454, c_pitch * t456), s_roll * t455);
         h[3][7] = h_3_7;
         h[7][3] = h_3_7;
-        let h_4_7 = mul_add(s_pitch, t486, c_pitch * t484);
+        let h_4_7 = mul_add(s_pitch, t456, c_pitch * t454);
         h[4][7] = h_4_7;
         h[7][4] = h_4_7;
-        let t487 = mul_add(s_pitch, t481, c_pitch * t479);
-        let t488 = mul_add(s_pitch, -t479, c_pitch * t481);
-        let h_2_7 = mul_add(c_roll, t488, s_roll * t480);
+        let t457 = mul_add(s_pitch, t451, c_pitch * t449);
+        let t458 = mul_add(s_pitch, -t449, c_pitch * t451);
+        let h_2_7 = mul_add(c_roll, t458, s_roll * t450);
         h[2][7] = h_2_7;
         h[7][2] = h_2_7;
-        let t489 = mul_add(s_roll, -t488, c_roll * t480);
-        let h_0_7 = mul_add(s_yaw, -t489, c_yaw * t487);
+        let t459 = mul_add(s_roll, -t458, c_roll * t450);
+        let h_0_7 = mul_add(s_yaw, -t459, c_yaw * t457);
         h[0][7] = h_0_7;
         h[7][0] = h_0_7;
-        let h_1_7 = mul_add(c_yaw, t489, s_yaw * t487);
+        let h_1_7 = mul_add(c_yaw, t459, s_yaw * t457);
         h[1][7] = h_1_7;
         h[7][1] = h_1_7;
-        let t490 = -t405;
-        let t491 = mul_add(0.1197, -t490, t410);
-        let t492 = mul_add(0.425, t406, t400) + 0.19163081355599998;
-        h[7][8] = t492;
-        h[8][7] = t492;
-        let t493 = t418;
-        let t494 = mul_add(t5, t490, t4 * t406);
-        let t495 = c_ur5_shoulder_pan_joint * t494;
-        let t496 = s_ur5_shoulder_pan_joint * t494;
-        let t497 = mul_add(t4, t490, t6 * t406);
-        let t498 = mul_add(0.13585, t497, mul_add(t5, t493, t4 * t491));
-        let t499 = mul_add(-0.13585, t494, mul_add(t4, t493, t6 * t491));
-        h[6][8] = t499;
-        h[8][6] = t499;
-        let t500 = mul_add(
+        let t460 = -t375;
+        let t461 = mul_add(0.1197, -t460, t380);
+        let t462 = mul_add(0.425, t376, t370) + 0.19163081355599998;
+        h[7][8] = t462;
+        h[8][7] = t462;
+        let t463 = t388;
+        let t464 = mul_add(t5, t460, t4 * t376);
+        let t465 = c_ur5_shoulder_pan_joint * t464;
+        let t466 = s_ur5_shoulder_pan_joint * t464;
+        let t467 = mul_add(t4, t460, t6 * t376);
+        let t468 = mul_add(0.13585, t467, mul_add(t5, t463, t4 * t461));
+        let t469 = mul_add(-0.13585, t464, mul_add(t4, t463, t6 * t461));
+        h[6][8] = t469;
+        h[8][6] = t469;
+        let t470 = mul_add(
             -0.089159,
-            t496,
-            mul_add(s_ur5_shoulder_pan_joint, -t492, c_ur5_shoulder_pan_joint * t498),
+            t466,
+            mul_add(s_ur5_shoulder_pan_joint, -t462, c_ur5_shoulder_pan_joint * t468),
         )
-            + mul_add(0.12, -t496, 0.25 * t497);
-        let t501 = mul_add(
+            + mul_add(0.12, -t466, 0.25 * t467);
+        let t471 = mul_add(
             0.089159,
-            t495,
-            mul_add(c_ur5_shoulder_pan_joint, t492, s_ur5_shoulder_pan_joint * t498),
+            t465,
+            mul_add(c_ur5_shoulder_pan_joint, t462, s_ur5_shoulder_pan_joint * t468),
         )
-            + mul_add(0.12, t495, -0.35 * t497);
-        h[5][8] = t501;
-        h[8][5] = t501;
-        let t502 = t499 + mul_add(0.35, t496, -0.25 * t495);
-        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t500, c_pitch * t502), s_roll * t501);
+            + mul_add(0.12, t465, -0.35 * t467);
+        h[5][8] = t471;
+        h[8][5] = t471;
+        let t472 = t469 + mul_add(0.35, t466, -0.25 * t465);
+        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t470, c_pitch * t472), s_roll * t471);
         h[3][8] = h_3_8;
         h[8][3] = h_3_8;
-        let h_4_8 = mul_add(s_pitch, t502, c_pitch * t500);
+        let h_4_8 = mul_add(s_pitch, t472, c_pitch * t470);
         h[4][8] = h_4_8;
         h[8][4] = h_4_8;
-        let t503 = mul_add(s_pitch, t497, c_pitch * t495);
-        let t504 = mul_add(s_pitch, -t495, c_pitch * t497);
-        let h_2_8 = mul_add(c_roll, t504, s_roll * t496);
+        let t473 = mul_add(s_pitch, t467, c_pitch * t465);
+        let t474 = mul_add(s_pitch, -t465, c_pitch * t467);
+        let h_2_8 = mul_add(c_roll, t474, s_roll * t466);
         h[2][8] = h_2_8;
         h[8][2] = h_2_8;
-        let t505 = mul_add(s_roll, -t504, c_roll * t496);
-        let h_0_8 = mul_add(s_yaw, -t505, c_yaw * t503);
+        let t475 = mul_add(s_roll, -t474, c_roll * t466);
+        let h_0_8 = mul_add(s_yaw, -t475, c_yaw * t473);
         h[0][8] = h_0_8;
         h[8][0] = h_0_8;
-        let h_1_8 = mul_add(c_yaw, t505, s_yaw * t503);
+        let h_1_8 = mul_add(c_yaw, t475, s_yaw * t473);
         h[1][8] = h_1_8;
         h[8][1] = h_1_8;
-        let t506 = mul_add(0.00697606230375, t7, t390) + 0.111172755531;
-        h[8][9] = t506;
-        h[9][8] = t506;
-        let t507 = 0.017784735 * (t13 + t8);
-        let t508 = -0.017784735 * (t9 - t12);
-        let t509 = mul_add(-0.1197, t508, mul_add(s_ur5_elbow_joint, t397, t409));
-        let t510 = mul_add(0.425, t507, t506);
-        h[7][9] = t510;
-        h[9][7] = t510;
-        let t511 = mul_add(0.1197, t507, mul_add(c_ur5_elbow_joint, t397, -t413));
-        let t512 = mul_add(t5, t508, t4 * t507);
-        let t513 = c_ur5_shoulder_pan_joint * t512;
-        let t514 = s_ur5_shoulder_pan_joint * t512;
-        let t515 = mul_add(t4, t508, t6 * t507);
-        let t516 = mul_add(0.13585, t515, mul_add(t5, t511, t4 * t509));
-        let t517 = mul_add(-0.13585, t512, mul_add(t4, t511, t6 * t509));
-        h[6][9] = t517;
-        h[9][6] = t517;
-        let t518 = mul_add(
+        let t476 = mul_add(0.00697606230375, t7, t358) + 0.111172755531;
+        h[8][9] = t476;
+        h[9][8] = t476;
+        let t477 = 0.017784735 * (t8 + t13);
+        let t478 = -0.017784735 * (t9 - t12);
+        let t479 = mul_add(-0.1197, t478, mul_add(s_ur5_elbow_joint, t366, t379));
+        let t480 = mul_add(0.425, t477, t476);
+        h[7][9] = t480;
+        h[9][7] = t480;
+        let t481 = mul_add(0.1197, t477, mul_add(c_ur5_elbow_joint, t366, -t383));
+        let t482 = mul_add(t5, t478, t4 * t477);
+        let t483 = c_ur5_shoulder_pan_joint * t482;
+        let t484 = s_ur5_shoulder_pan_joint * t482;
+        let t485 = mul_add(t4, t478, t6 * t477);
+        let t486 = mul_add(0.13585, t485, mul_add(t5, t481, t4 * t479));
+        let t487 = mul_add(-0.13585, t482, mul_add(t4, t481, t6 * t479));
+        h[6][9] = t487;
+        h[9][6] = t487;
+        let t488 = mul_add(
             -0.089159,
-            t514,
-            mul_add(s_ur5_shoulder_pan_joint, -t510, c_ur5_shoulder_pan_joint * t516),
+            t484,
+            mul_add(s_ur5_shoulder_pan_joint, -t480, c_ur5_shoulder_pan_joint * t486),
         )
-            + mul_add(0.12, -t514, 0.25 * t515);
-        let t519 = mul_add(
+            + mul_add(0.12, -t484, 0.25 * t485);
+        let t489 = mul_add(
             0.089159,
-            t513,
-            mul_add(c_ur5_shoulder_pan_joint, t510, s_ur5_shoulder_pan_joint * t516),
+            t483,
+            mul_add(c_ur5_shoulder_pan_joint, t480, s_ur5_shoulder_pan_joint * t486),
         )
-            + mul_add(0.12, t513, -0.35 * t515);
-        h[5][9] = t519;
-        h[9][5] = t519;
-        let t520 = t517 + mul_add(0.35, t514, -0.25 * t513);
-        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t518, c_pitch * t520), s_roll * t519);
+            + mul_add(0.12, t483, -0.35 * t485);
+        h[5][9] = t489;
+        h[9][5] = t489;
+        let t490 = t487 + mul_add(0.35, t484, -0.25 * t483);
+        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t488, c_pitch * t490), s_roll * t489);
         h[3][9] = h_3_9;
         h[9][3] = h_3_9;
-        let h_4_9 = mul_add(s_pitch, t520, c_pitch * t518);
+        let h_4_9 = mul_add(s_pitch, t490, c_pitch * t488);
         h[4][9] = h_4_9;
         h[9][4] = h_4_9;
-        let t521 = mul_add(s_pitch, t515, c_pitch * t513);
-        let t522 = mul_add(s_pitch, -t513, c_pitch * t515);
-        let h_2_9 = mul_add(c_roll, t522, s_roll * t514);
+        let t491 = mul_add(s_pitch, t485, c_pitch * t483);
+        let t492 = mul_add(s_pitch, -t483, c_pitch * t485);
+        let h_2_9 = mul_add(c_roll, t492, s_roll * t484);
         h[2][9] = h_2_9;
         h[9][2] = h_2_9;
-        let t523 = mul_add(s_roll, -t522, c_roll * t514);
-        let h_0_9 = mul_add(s_yaw, -t523, c_yaw * t521);
+        let t493 = mul_add(s_roll, -t492, c_roll * t484);
+        let h_0_9 = mul_add(s_yaw, -t493, c_yaw * t491);
         h[0][9] = h_0_9;
         h[9][0] = h_0_9;
-        let h_1_9 = mul_add(c_yaw, t523, s_yaw * t521);
+        let h_1_9 = mul_add(c_yaw, t493, s_yaw * t491);
         h[1][9] = h_1_9;
         h[9][1] = h_1_9;
-        let t524 = mul_add(t10, t388, t49);
-        let t525 = mul_add(t7, t388, t48);
-        let t526 = mul_add(s_ur5_elbow_joint, t525, c_ur5_elbow_joint * t524);
-        let t527 = mul_add(s_ur5_elbow_joint, -t524, c_ur5_elbow_joint * t525);
-        let t528 = mul_add(t5, t527, t4 * t526);
-        let t529 = mul_add(t4, t527, t6 * t526);
-        h[6][10] = t529;
-        h[10][6] = t529;
-        let t530 = mul_add(
-            c_ur5_shoulder_pan_joint,
-            t528,
-            -0.016685526854599998 * s_ur5_shoulder_pan_joint * t44,
+        let t494 = mul_add(t10, t353, t364);
+        let t495 = mul_add(t7, t353, t367);
+        let t496 = mul_add(s_ur5_elbow_joint, t495, c_ur5_elbow_joint * t494);
+        let t497 = mul_add(s_ur5_elbow_joint, -t494, c_ur5_elbow_joint * t495);
+        let t498 = mul_add(t5, t497, t4 * t496);
+        let t499 = mul_add(t4, t497, t6 * t496);
+        h[6][10] = t499;
+        h[10][6] = t499;
+        let t500 = mul_add(
+            0.016685526854599998 * s_ur5_shoulder_pan_joint,
+            -t355,
+            c_ur5_shoulder_pan_joint * t498,
         );
-        let h_4_10 = mul_add(s_pitch, t529, c_pitch * t530);
+        let h_4_10 = mul_add(s_pitch, t499, c_pitch * t500);
         h[4][10] = h_4_10;
         h[10][4] = h_4_10;
-        let t531 = mul_add(
-            s_ur5_shoulder_pan_joint,
-            t528,
-            0.016685526854599998 * c_ur5_shoulder_pan_joint * t44,
+        let t501 = mul_add(
+            0.016685526854599998 * c_ur5_shoulder_pan_joint,
+            t355,
+            s_ur5_shoulder_pan_joint * t498,
         );
-        let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t530, c_pitch * t529), s_roll * t531);
+        let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t500, c_pitch * t499), s_roll * t501);
         h[3][10] = h_3_10;
         h[10][3] = h_3_10;
-        h[5][10] = t531;
-        h[10][5] = t531;
-        let t532 = -t369;
-        let t533 = mul_add(t20, t532, t372);
-        let t534 = mul_add(t22, t352, t21 * t532);
-        let t535 = 0.00000000000020682310711021444 * mul_add(
-            s_jaco_j2s6s200_joint_1,
-            -t352,
-            c_jaco_j2s6s200_joint_1 * t532,
+        h[5][10] = t501;
+        h[10][5] = t501;
+        let t502 = 0.0171364731454 * c_ur5_wrist_2_joint;
+        h[7][11] = t502;
+        h[11][7] = t502;
+        h[8][11] = t502;
+        h[11][8] = t502;
+        h[9][11] = t502;
+        h[11][9] = t502;
+        let t503 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, t13, s_ur5_wrist_2_joint * t8);
+        let t504 = 0.0171364731454 * mul_add(s_ur5_wrist_2_joint, -t12, s_ur5_wrist_2_joint * t9);
+        let t505 = mul_add(t5, t504, t4 * t503);
+        let t506 = mul_add(t4, t504, t6 * t503);
+        h[6][11] = t506;
+        h[11][6] = t506;
+        let t507 = mul_add(
+            0.0171364731454 * s_ur5_shoulder_pan_joint,
+            -c_ur5_wrist_2_joint,
+            c_ur5_shoulder_pan_joint * t505,
         );
-        let t536 = mul_add(0.15675, -t534, t378) + mul_add(0.25, -t535, -0.12 * t534);
-        let t537 = mul_add(0.15675, t533, t381) + mul_add(0.35, -t535, 0.12 * t533);
-        h[5][12] = t537;
-        h[12][5] = t537;
-        let t538 = t382 + mul_add(0.35, t534, 0.25 * t533);
-        let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t536, c_pitch * t538), s_roll * t537);
+        let h_4_11 = mul_add(s_pitch, t506, c_pitch * t507);
+        h[4][11] = h_4_11;
+        h[11][4] = h_4_11;
+        let t508 = mul_add(
+            0.0171364731454 * c_ur5_shoulder_pan_joint,
+            c_ur5_wrist_2_joint,
+            s_ur5_shoulder_pan_joint * t505,
+        );
+        let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t507, c_pitch * t506), s_roll * t508);
+        h[3][11] = h_3_11;
+        h[11][3] = h_3_11;
+        h[5][11] = t508;
+        h[11][5] = t508;
+        let t509 = -t334;
+        let t510 = mul_add(t20, t509, t337);
+        let t511 = mul_add(t22, t317, t21 * t509);
+        let t512 = 0.00000000000020682310711021444 * mul_add(
+            s_jaco_j2s6s200_joint_1,
+            -t317,
+            c_jaco_j2s6s200_joint_1 * t509,
+        );
+        let t513 = mul_add(0.15675, -t511, t343) + mul_add(0.25, -t512, -0.12 * t511);
+        let t514 = mul_add(0.15675, t510, t346) + mul_add(0.35, -t512, 0.12 * t510);
+        h[5][12] = t514;
+        h[12][5] = t514;
+        let t515 = t347 + mul_add(0.35, t511, 0.25 * t510);
+        let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t513, c_pitch * t515), s_roll * t514);
         h[3][12] = h_3_12;
         h[12][3] = h_3_12;
-        let h_4_12 = mul_add(s_pitch, t538, c_pitch * t536);
+        let h_4_12 = mul_add(s_pitch, t515, c_pitch * t513);
         h[4][12] = h_4_12;
         h[12][4] = h_4_12;
-        let t539 = mul_add(s_pitch, t535, c_pitch * t533);
-        let t540 = mul_add(s_pitch, -t533, c_pitch * t535);
-        let h_2_12 = mul_add(c_roll, t540, s_roll * t534);
+        let t516 = mul_add(s_pitch, t512, c_pitch * t510);
+        let t517 = mul_add(s_pitch, -t510, c_pitch * t512);
+        let h_2_12 = mul_add(c_roll, t517, s_roll * t511);
         h[2][12] = h_2_12;
         h[12][2] = h_2_12;
-        let t541 = mul_add(s_roll, -t540, c_roll * t534);
-        let h_0_12 = mul_add(s_yaw, -t541, c_yaw * t539);
+        let t518 = mul_add(s_roll, -t517, c_roll * t511);
+        let h_0_12 = mul_add(s_yaw, -t518, c_yaw * t516);
         h[0][12] = h_0_12;
         h[12][0] = h_0_12;
-        let h_1_12 = mul_add(c_yaw, t541, s_yaw * t539);
+        let h_1_12 = mul_add(c_yaw, t518, s_yaw * t516);
         h[1][12] = h_1_12;
         h[12][1] = h_1_12;
-        let t542 = -t350;
-        let t543 = mul_add(t24, t324, t23 * t542);
-        let t544 = mul_add(t26, t324, t25 * t542);
-        let t545 = mul_add(c_jaco_j2s6s200_joint_2, -t324, -s_jaco_j2s6s200_joint_2 * t542);
-        let t546 = t357 + mul_add(0.0016, t545, 0.11875 * t544);
-        let t547 = mul_add(0.11875, -t543, t360);
-        let t548 = mul_add(0.0016, -t543, t361);
-        h[12][13] = t548;
-        h[13][12] = t548;
-        let t549 = mul_add(
+        let t519 = -t315;
+        let t520 = mul_add(t24, t289, t23 * t519);
+        let t521 = mul_add(t26, t289, t25 * t519);
+        let t522 = mul_add(c_jaco_j2s6s200_joint_2, -t289, -s_jaco_j2s6s200_joint_2 * t519);
+        let t523 = t322 + mul_add(0.0016, t522, 0.11875 * t521);
+        let t524 = mul_add(0.11875, -t520, t325);
+        let t525 = mul_add(0.0016, -t520, t326);
+        h[12][13] = t525;
+        h[13][12] = t525;
+        let t526 = mul_add(
             t21,
-            t544,
-            mul_add(t20, t543, -0.0000000000000000000000010127277222968137 * t545),
+            t521,
+            mul_add(t20, t520, -0.0000000000000000000000010127277222968137 * t522),
         );
-        let t550 = mul_add(t22, t544, mul_add(t21, t543, -0.00000000000020682310711021444 * t545));
-        let t551 = mul_add(
+        let t527 = mul_add(t22, t521, mul_add(t21, t520, -0.00000000000020682310711021444 * t522));
+        let t528 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t544, c_jaco_j2s6s200_joint_1 * t543),
-            -t545,
+            mul_add(s_jaco_j2s6s200_joint_1, -t521, c_jaco_j2s6s200_joint_1 * t520),
+            -t522,
         );
-        let t552 = mul_add(
+        let t529 = mul_add(
             -0.15675,
-            t550,
+            t527,
             mul_add(
                 t21,
-                t547,
-                mul_add(t20, t546, -0.0000000000000000000000010127277222968137 * t548),
+                t524,
+                mul_add(t20, t523, -0.0000000000000000000000010127277222968137 * t525),
             ),
         )
-            + mul_add(0.25, -t551, -0.12 * t550);
-        let t553 = mul_add(
+            + mul_add(0.25, -t528, -0.12 * t527);
+        let t530 = mul_add(
             0.15675,
-            t549,
-            mul_add(t22, t547, mul_add(t21, t546, -0.00000000000020682310711021444 * t548)),
+            t526,
+            mul_add(t22, t524, mul_add(t21, t523, -0.00000000000020682310711021444 * t525)),
         )
-            + mul_add(0.35, -t551, 0.12 * t549);
-        h[5][13] = t553;
-        h[13][5] = t553;
-        let t554 = mul_add(
+            + mul_add(0.35, -t528, 0.12 * t526);
+        h[5][13] = t530;
+        h[13][5] = t530;
+        let t531 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t547, c_jaco_j2s6s200_joint_1 * t546),
-            -t548,
+            mul_add(s_jaco_j2s6s200_joint_1, -t524, c_jaco_j2s6s200_joint_1 * t523),
+            -t525,
         )
-            + mul_add(0.35, t550, 0.25 * t549);
-        let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t552, c_pitch * t554), s_roll * t553);
+            + mul_add(0.35, t527, 0.25 * t526);
+        let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t529, c_pitch * t531), s_roll * t530);
         h[3][13] = h_3_13;
         h[13][3] = h_3_13;
-        let h_4_13 = mul_add(s_pitch, t554, c_pitch * t552);
+        let h_4_13 = mul_add(s_pitch, t531, c_pitch * t529);
         h[4][13] = h_4_13;
         h[13][4] = h_4_13;
-        let t555 = mul_add(s_pitch, t551, c_pitch * t549);
-        let t556 = mul_add(s_pitch, -t549, c_pitch * t551);
-        let h_2_13 = mul_add(c_roll, t556, s_roll * t550);
+        let t532 = mul_add(s_pitch, t528, c_pitch * t526);
+        let t533 = mul_add(s_pitch, -t526, c_pitch * t528);
+        let h_2_13 = mul_add(c_roll, t533, s_roll * t527);
         h[2][13] = h_2_13;
         h[13][2] = h_2_13;
-        let t557 = mul_add(s_roll, -t556, c_roll * t550);
-        let h_0_13 = mul_add(s_yaw, -t557, c_yaw * t555);
+        let t534 = mul_add(s_roll, -t533, c_roll * t527);
+        let h_0_13 = mul_add(s_yaw, -t534, c_yaw * t532);
         h[0][13] = h_0_13;
         h[13][0] = h_0_13;
-        let h_1_13 = mul_add(c_yaw, t557, s_yaw * t555);
+        let h_1_13 = mul_add(c_yaw, t534, s_yaw * t532);
         h[1][13] = h_1_13;
         h[13][1] = h_1_13;
-        let t558 = -t320;
-        let t559 = c_jaco_j2s6s200_joint_3 * t558;
-        let t560 = t325 - t559;
-        let t561 = mul_add(s_jaco_j2s6s200_joint_3, t558, t323);
-        let t562 = -0.00000000000020682310711021444 * (t325 - t559);
-        let t563 = mul_add(0.41, -t562, t336);
-        let t564 = mul_add(0.41, t560, t340);
-        h[13][14] = t564;
-        h[14][13] = t564;
-        let t565 = mul_add(t24, t561, mul_add(t23, t560, 0.00000000000020682310711021444 * t562));
-        let t566 = mul_add(t26, t561, mul_add(t25, t560, -t562));
-        let t567 = mul_add(
+        let t535 = -t285;
+        let t536 = c_jaco_j2s6s200_joint_3 * t535;
+        let t537 = t290 - t536;
+        let t538 = mul_add(s_jaco_j2s6s200_joint_3, t535, t288);
+        let t539 = -0.00000000000020682310711021444 * (t290 - t536);
+        let t540 = mul_add(0.41, -t539, t301);
+        let t541 = mul_add(0.41, t537, t305);
+        h[13][14] = t541;
+        h[14][13] = t541;
+        let t542 = mul_add(t24, t538, mul_add(t23, t537, 0.00000000000020682310711021444 * t539));
+        let t543 = mul_add(t26, t538, mul_add(t25, t537, -t539));
+        let t544 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t561,
-            mul_add(s_jaco_j2s6s200_joint_2, -t560, 0.0000000000048965888601467475 * t562),
+            -t538,
+            mul_add(s_jaco_j2s6s200_joint_2, -t537, 0.0000000000048965888601467475 * t539),
         );
-        let t568 = mul_add(t24, t339, mul_add(t23, t563, 0.00000000000020682310711021444 * t564))
-            + mul_add(0.0016, t567, 0.11875 * t566);
-        let t569 = mul_add(-0.11875, t565, mul_add(t26, t339, mul_add(t25, t563, -t564)));
-        let t570 = mul_add(
+        let t545 = mul_add(t24, t304, mul_add(t23, t540, 0.00000000000020682310711021444 * t541))
+            + mul_add(0.0016, t544, 0.11875 * t543);
+        let t546 = mul_add(-0.11875, t542, mul_add(t26, t304, mul_add(t25, t540, -t541)));
+        let t547 = mul_add(
             -0.0016,
-            t565,
+            t542,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t339,
-                mul_add(s_jaco_j2s6s200_joint_2, -t563, 0.0000000000048965888601467475 * t564),
+                -t304,
+                mul_add(s_jaco_j2s6s200_joint_2, -t540, 0.0000000000048965888601467475 * t541),
             ),
         );
-        h[12][14] = t570;
-        h[14][12] = t570;
-        let t571 = mul_add(
+        h[12][14] = t547;
+        h[14][12] = t547;
+        let t548 = mul_add(
             t21,
-            t566,
-            mul_add(t20, t565, -0.0000000000000000000000010127277222968137 * t567),
+            t543,
+            mul_add(t20, t542, -0.0000000000000000000000010127277222968137 * t544),
         );
-        let t572 = mul_add(t22, t566, mul_add(t21, t565, -0.00000000000020682310711021444 * t567));
-        let t573 = mul_add(
+        let t549 = mul_add(t22, t543, mul_add(t21, t542, -0.00000000000020682310711021444 * t544));
+        let t550 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t566, c_jaco_j2s6s200_joint_1 * t565),
-            -t567,
+            mul_add(s_jaco_j2s6s200_joint_1, -t543, c_jaco_j2s6s200_joint_1 * t542),
+            -t544,
         );
-        let t574 = mul_add(
+        let t551 = mul_add(
             -0.15675,
-            t572,
+            t549,
             mul_add(
                 t21,
-                t569,
-                mul_add(t20, t568, -0.0000000000000000000000010127277222968137 * t570),
+                t546,
+                mul_add(t20, t545, -0.0000000000000000000000010127277222968137 * t547),
             ),
         )
-            + mul_add(0.25, -t573, -0.12 * t572);
-        let t575 = mul_add(
+            + mul_add(0.25, -t550, -0.12 * t549);
+        let t552 = mul_add(
             0.15675,
-            t571,
-            mul_add(t22, t569, mul_add(t21, t568, -0.00000000000020682310711021444 * t570)),
+            t548,
+            mul_add(t22, t546, mul_add(t21, t545, -0.00000000000020682310711021444 * t547)),
         )
-            + mul_add(0.35, -t573, 0.12 * t571);
-        h[5][14] = t575;
-        h[14][5] = t575;
-        let t576 = mul_add(
+            + mul_add(0.35, -t550, 0.12 * t548);
+        h[5][14] = t552;
+        h[14][5] = t552;
+        let t553 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t569, c_jaco_j2s6s200_joint_1 * t568),
-            -t570,
+            mul_add(s_jaco_j2s6s200_joint_1, -t546, c_jaco_j2s6s200_joint_1 * t545),
+            -t547,
         )
-            + mul_add(0.35, t572, 0.25 * t571);
-        let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t574, c_pitch * t576), s_roll * t575);
+            + mul_add(0.35, t549, 0.25 * t548);
+        let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t551, c_pitch * t553), s_roll * t552);
         h[3][14] = h_3_14;
         h[14][3] = h_3_14;
-        let h_4_14 = mul_add(s_pitch, t576, c_pitch * t574);
+        let h_4_14 = mul_add(s_pitch, t553, c_pitch * t551);
         h[4][14] = h_4_14;
         h[14][4] = h_4_14;
-        let t577 = mul_add(s_pitch, t573, c_pitch * t571);
-        let t578 = mul_add(s_pitch, -t571, c_pitch * t573);
-        let h_2_14 = mul_add(c_roll, t578, s_roll * t572);
+        let t554 = mul_add(s_pitch, t550, c_pitch * t548);
+        let t555 = mul_add(s_pitch, -t548, c_pitch * t550);
+        let h_2_14 = mul_add(c_roll, t555, s_roll * t549);
         h[2][14] = h_2_14;
         h[14][2] = h_2_14;
-        let t579 = mul_add(s_roll, -t578, c_roll * t572);
-        let h_0_14 = mul_add(s_yaw, -t579, c_yaw * t577);
+        let t556 = mul_add(s_roll, -t555, c_roll * t549);
+        let h_0_14 = mul_add(s_yaw, -t556, c_yaw * t554);
         h[0][14] = h_0_14;
         h[14][0] = h_0_14;
-        let h_1_14 = mul_add(c_yaw, t579, s_yaw * t577);
+        let h_1_14 = mul_add(c_yaw, t556, s_yaw * t554);
         h[1][14] = h_1_14;
         h[14][1] = h_1_14;
-        let t580 = -t301;
-        let t581 = mul_add(t28, t283, t27 * t580);
-        let t582 = mul_add(t30, t283, t29 * t580);
-        let t583 = mul_add(c_jaco_j2s6s200_joint_4, -t283, -s_jaco_j2s6s200_joint_4 * t580);
-        let t584 = t308 + mul_add(0.2073, t583, 0.0114 * t582);
-        let t585 = mul_add(0.0114, -t581, t311);
-        let t586 = mul_add(0.2073, -t581, t312);
-        h[14][15] = t586;
-        h[15][14] = t586;
-        let t587 = s_jaco_j2s6s200_joint_3 * t582;
-        let t588 = c_jaco_j2s6s200_joint_3 * t581;
-        let t589 = mul_add(-0.00000000000020682310711021444, t583, t587) - t588;
-        let t590 = mul_add(c_jaco_j2s6s200_joint_3, t582, s_jaco_j2s6s200_joint_3 * t581);
-        let t591 = mul_add(0.00000000000020682310711021444, -(t587 - t588), -t583);
-        let t592 = s_jaco_j2s6s200_joint_3 * t585;
-        let t593 = c_jaco_j2s6s200_joint_3 * t584;
-        let t594 = mul_add(c_jaco_j2s6s200_joint_3, t585, s_jaco_j2s6s200_joint_3 * t584);
-        let t595 = mul_add(
+        let t557 = -t266;
+        let t558 = mul_add(t28, t248, t27 * t557);
+        let t559 = mul_add(t30, t248, t29 * t557);
+        let t560 = mul_add(c_jaco_j2s6s200_joint_4, -t248, -s_jaco_j2s6s200_joint_4 * t557);
+        let t561 = t273 + mul_add(0.2073, t560, 0.0114 * t559);
+        let t562 = mul_add(0.0114, -t558, t276);
+        let t563 = mul_add(0.2073, -t558, t277);
+        h[14][15] = t563;
+        h[15][14] = t563;
+        let t564 = s_jaco_j2s6s200_joint_3 * t559;
+        let t565 = c_jaco_j2s6s200_joint_3 * t558;
+        let t566 = mul_add(-0.00000000000020682310711021444, t560, t564) - t565;
+        let t567 = mul_add(c_jaco_j2s6s200_joint_3, t559, s_jaco_j2s6s200_joint_3 * t558);
+        let t568 = mul_add(0.00000000000020682310711021444, -(t564 - t565), -t560);
+        let t569 = s_jaco_j2s6s200_joint_3 * t562;
+        let t570 = c_jaco_j2s6s200_joint_3 * t561;
+        let t571 = mul_add(c_jaco_j2s6s200_joint_3, t562, s_jaco_j2s6s200_joint_3 * t561);
+        let t572 = mul_add(
             -0.41,
-            t591,
-            mul_add(-0.00000000000020682310711021444, t586, t592) - t593,
+            t568,
+            mul_add(-0.00000000000020682310711021444, t563, t569) - t570,
         );
-        let t596 = mul_add(
+        let t573 = mul_add(
             0.41,
-            t589,
-            mul_add(0.00000000000020682310711021444, -(t592 - t593), -t586),
+            t566,
+            mul_add(0.00000000000020682310711021444, -(t569 - t570), -t563),
         );
-        h[13][15] = t596;
-        h[15][13] = t596;
-        let t597 = mul_add(t24, t590, mul_add(t23, t589, 0.00000000000020682310711021444 * t591));
-        let t598 = mul_add(t26, t590, mul_add(t25, t589, -t591));
-        let t599 = mul_add(
+        h[13][15] = t573;
+        h[15][13] = t573;
+        let t574 = mul_add(t24, t567, mul_add(t23, t566, 0.00000000000020682310711021444 * t568));
+        let t575 = mul_add(t26, t567, mul_add(t25, t566, -t568));
+        let t576 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t590,
-            mul_add(s_jaco_j2s6s200_joint_2, -t589, 0.0000000000048965888601467475 * t591),
+            -t567,
+            mul_add(s_jaco_j2s6s200_joint_2, -t566, 0.0000000000048965888601467475 * t568),
         );
-        let t600 = mul_add(t24, t594, mul_add(t23, t595, 0.00000000000020682310711021444 * t596))
-            + mul_add(0.0016, t599, 0.11875 * t598);
-        let t601 = mul_add(-0.11875, t597, mul_add(t26, t594, mul_add(t25, t595, -t596)));
-        let t602 = mul_add(
+        let t577 = mul_add(t24, t571, mul_add(t23, t572, 0.00000000000020682310711021444 * t573))
+            + mul_add(0.0016, t576, 0.11875 * t575);
+        let t578 = mul_add(-0.11875, t574, mul_add(t26, t571, mul_add(t25, t572, -t573)));
+        let t579 = mul_add(
             -0.0016,
-            t597,
+            t574,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t594,
-                mul_add(s_jaco_j2s6s200_joint_2, -t595, 0.0000000000048965888601467475 * t596),
+                -t571,
+                mul_add(s_jaco_j2s6s200_joint_2, -t572, 0.0000000000048965888601467475 * t573),
             ),
         );
-        h[12][15] = t602;
-        h[15][12] = t602;
-        let t603 = mul_add(
+        h[12][15] = t579;
+        h[15][12] = t579;
+        let t580 = mul_add(
             t21,
-            t598,
-            mul_add(t20, t597, -0.0000000000000000000000010127277222968137 * t599),
+            t575,
+            mul_add(t20, t574, -0.0000000000000000000000010127277222968137 * t576),
         );
-        let t604 = mul_add(t22, t598, mul_add(t21, t597, -0.00000000000020682310711021444 * t599));
-        let t605 = mul_add(
+        let t581 = mul_add(t22, t575, mul_add(t21, t574, -0.00000000000020682310711021444 * t576));
+        let t582 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t598, c_jaco_j2s6s200_joint_1 * t597),
-            -t599,
+            mul_add(s_jaco_j2s6s200_joint_1, -t575, c_jaco_j2s6s200_joint_1 * t574),
+            -t576,
         );
-        let t606 = mul_add(
+        let t583 = mul_add(
             -0.15675,
-            t604,
+            t581,
             mul_add(
                 t21,
-                t601,
-                mul_add(t20, t600, -0.0000000000000000000000010127277222968137 * t602),
+                t578,
+                mul_add(t20, t577, -0.0000000000000000000000010127277222968137 * t579),
             ),
         )
-            + mul_add(0.25, -t605, -0.12 * t604);
-        let t607 = mul_add(
+            + mul_add(0.25, -t582, -0.12 * t581);
+        let t584 = mul_add(
             0.15675,
-            t603,
-            mul_add(t22, t601, mul_add(t21, t600, -0.00000000000020682310711021444 * t602)),
+            t580,
+            mul_add(t22, t578, mul_add(t21, t577, -0.00000000000020682310711021444 * t579)),
         )
-            + mul_add(0.35, -t605, 0.12 * t603);
-        h[5][15] = t607;
-        h[15][5] = t607;
-        let t608 = mul_add(
+            + mul_add(0.35, -t582, 0.12 * t580);
+        h[5][15] = t584;
+        h[15][5] = t584;
+        let t585 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t601, c_jaco_j2s6s200_joint_1 * t600),
-            -t602,
+            mul_add(s_jaco_j2s6s200_joint_1, -t578, c_jaco_j2s6s200_joint_1 * t577),
+            -t579,
         )
-            + mul_add(0.35, t604, 0.25 * t603);
-        let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t606, c_pitch * t608), s_roll * t607);
+            + mul_add(0.35, t581, 0.25 * t580);
+        let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t583, c_pitch * t585), s_roll * t584);
         h[3][15] = h_3_15;
         h[15][3] = h_3_15;
-        let h_4_15 = mul_add(s_pitch, t608, c_pitch * t606);
+        let h_4_15 = mul_add(s_pitch, t585, c_pitch * t583);
         h[4][15] = h_4_15;
         h[15][4] = h_4_15;
-        let t609 = mul_add(s_pitch, t605, c_pitch * t603);
-        let t610 = mul_add(s_pitch, -t603, c_pitch * t605);
-        let h_2_15 = mul_add(c_roll, t610, s_roll * t604);
+        let t586 = mul_add(s_pitch, t582, c_pitch * t580);
+        let t587 = mul_add(s_pitch, -t580, c_pitch * t582);
+        let h_2_15 = mul_add(c_roll, t587, s_roll * t581);
         h[2][15] = h_2_15;
         h[15][2] = h_2_15;
-        let t611 = mul_add(s_roll, -t610, c_roll * t604);
-        let h_0_15 = mul_add(s_yaw, -t611, c_yaw * t609);
+        let t588 = mul_add(s_roll, -t587, c_roll * t581);
+        let h_0_15 = mul_add(s_yaw, -t588, c_yaw * t586);
         h[0][15] = h_0_15;
         h[15][0] = h_0_15;
-        let h_1_15 = mul_add(c_yaw, t611, s_yaw * t609);
+        let h_1_15 = mul_add(c_yaw, t588, s_yaw * t586);
         h[1][15] = h_1_15;
         h[15][1] = h_1_15;
-        let t612 = -t281;
-        let t613 = mul_add(t32, t262, t31 * t612);
-        let t614 = mul_add(t34, t262, t33 * t612);
-        let t615 = mul_add(c_jaco_j2s6s200_joint_5, t262, s_jaco_j2s6s200_joint_5 * t612);
-        let t616 = mul_add(0.10375, t614, t288);
-        let t617 = mul_add(0.10375, -t613, t291);
-        let t618 = mul_add(t28, t614, mul_add(t27, t613, 0.00000000000020682310711021444 * t615));
-        let t619 = mul_add(t30, t614, mul_add(t29, t613, -t615));
-        let t620 = mul_add(
+        let t589 = -t246;
+        let t590 = mul_add(t32, t227, t31 * t589);
+        let t591 = mul_add(t34, t227, t33 * t589);
+        let t592 = mul_add(c_jaco_j2s6s200_joint_5, t227, s_jaco_j2s6s200_joint_5 * t589);
+        let t593 = mul_add(0.10375, t591, t253);
+        let t594 = mul_add(0.10375, -t590, t256);
+        let t595 = mul_add(t28, t591, mul_add(t27, t590, 0.00000000000020682310711021444 * t592));
+        let t596 = mul_add(t30, t591, mul_add(t29, t590, -t592));
+        let t597 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t614,
-            mul_add(s_jaco_j2s6s200_joint_4, -t613, 0.0000000000048965888601467475 * t615),
+            -t591,
+            mul_add(s_jaco_j2s6s200_joint_4, -t590, 0.0000000000048965888601467475 * t592),
         );
-        let t621 = mul_add(t28, t617, mul_add(t27, t616, 0.00000000000020682310711021444 * t292))
-            + mul_add(0.2073, t620, 0.0114 * t619);
-        let t622 = mul_add(-0.0114, t618, mul_add(t30, t617, mul_add(t29, t616, -t292)));
-        let t623 = mul_add(
+        let t598 = mul_add(t28, t594, mul_add(t27, t593, 0.00000000000020682310711021444 * t257))
+            + mul_add(0.2073, t597, 0.0114 * t596);
+        let t599 = mul_add(-0.0114, t595, mul_add(t30, t594, mul_add(t29, t593, -t257)));
+        let t600 = mul_add(
             -0.2073,
-            t618,
-            mul_add(c_jaco_j2s6s200_joint_4, -t617, mul_add(s_jaco_j2s6s200_joint_4, -t616, t294)),
+            t595,
+            mul_add(c_jaco_j2s6s200_joint_4, -t594, mul_add(s_jaco_j2s6s200_joint_4, -t593, t259)),
         );
-        h[14][16] = t623;
-        h[16][14] = t623;
-        let t624 = s_jaco_j2s6s200_joint_3 * t619;
-        let t625 = c_jaco_j2s6s200_joint_3 * t618;
-        let t626 = mul_add(-0.00000000000020682310711021444, t620, t624) - t625;
-        let t627 = mul_add(c_jaco_j2s6s200_joint_3, t619, s_jaco_j2s6s200_joint_3 * t618);
-        let t628 = mul_add(0.00000000000020682310711021444, -(t624 - t625), -t620);
-        let t629 = s_jaco_j2s6s200_joint_3 * t622;
-        let t630 = c_jaco_j2s6s200_joint_3 * t621;
-        let t631 = mul_add(c_jaco_j2s6s200_joint_3, t622, s_jaco_j2s6s200_joint_3 * t621);
-        let t632 = mul_add(
+        h[14][16] = t600;
+        h[16][14] = t600;
+        let t601 = s_jaco_j2s6s200_joint_3 * t596;
+        let t602 = c_jaco_j2s6s200_joint_3 * t595;
+        let t603 = mul_add(-0.00000000000020682310711021444, t597, t601) - t602;
+        let t604 = mul_add(c_jaco_j2s6s200_joint_3, t596, s_jaco_j2s6s200_joint_3 * t595);
+        let t605 = mul_add(0.00000000000020682310711021444, -(t601 - t602), -t597);
+        let t606 = s_jaco_j2s6s200_joint_3 * t599;
+        let t607 = c_jaco_j2s6s200_joint_3 * t598;
+        let t608 = mul_add(c_jaco_j2s6s200_joint_3, t599, s_jaco_j2s6s200_joint_3 * t598);
+        let t609 = mul_add(
             -0.41,
-            t628,
-            mul_add(-0.00000000000020682310711021444, t623, t629) - t630,
+            t605,
+            mul_add(-0.00000000000020682310711021444, t600, t606) - t607,
         );
-        let t633 = mul_add(
+        let t610 = mul_add(
             0.41,
-            t626,
-            mul_add(0.00000000000020682310711021444, -(t629 - t630), -t623),
+            t603,
+            mul_add(0.00000000000020682310711021444, -(t606 - t607), -t600),
         );
-        h[13][16] = t633;
-        h[16][13] = t633;
-        let t634 = mul_add(t24, t627, mul_add(t23, t626, 0.00000000000020682310711021444 * t628));
-        let t635 = mul_add(t26, t627, mul_add(t25, t626, -t628));
-        let t636 = mul_add(
+        h[13][16] = t610;
+        h[16][13] = t610;
+        let t611 = mul_add(t24, t604, mul_add(t23, t603, 0.00000000000020682310711021444 * t605));
+        let t612 = mul_add(t26, t604, mul_add(t25, t603, -t605));
+        let t613 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t627,
-            mul_add(s_jaco_j2s6s200_joint_2, -t626, 0.0000000000048965888601467475 * t628),
+            -t604,
+            mul_add(s_jaco_j2s6s200_joint_2, -t603, 0.0000000000048965888601467475 * t605),
         );
-        let t637 = mul_add(t24, t631, mul_add(t23, t632, 0.00000000000020682310711021444 * t633))
-            + mul_add(0.0016, t636, 0.11875 * t635);
-        let t638 = mul_add(-0.11875, t634, mul_add(t26, t631, mul_add(t25, t632, -t633)));
-        let t639 = mul_add(
+        let t614 = mul_add(t24, t608, mul_add(t23, t609, 0.00000000000020682310711021444 * t610))
+            + mul_add(0.0016, t613, 0.11875 * t612);
+        let t615 = mul_add(-0.11875, t611, mul_add(t26, t608, mul_add(t25, t609, -t610)));
+        let t616 = mul_add(
             -0.0016,
-            t634,
+            t611,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t631,
-                mul_add(s_jaco_j2s6s200_joint_2, -t632, 0.0000000000048965888601467475 * t633),
+                -t608,
+                mul_add(s_jaco_j2s6s200_joint_2, -t609, 0.0000000000048965888601467475 * t610),
             ),
         );
-        h[12][16] = t639;
-        h[16][12] = t639;
-        let t640 = mul_add(
+        h[12][16] = t616;
+        h[16][12] = t616;
+        let t617 = mul_add(
             t21,
-            t635,
-            mul_add(t20, t634, -0.0000000000000000000000010127277222968137 * t636),
+            t612,
+            mul_add(t20, t611, -0.0000000000000000000000010127277222968137 * t613),
         );
-        let t641 = mul_add(t22, t635, mul_add(t21, t634, -0.00000000000020682310711021444 * t636));
-        let t642 = mul_add(
+        let t618 = mul_add(t22, t612, mul_add(t21, t611, -0.00000000000020682310711021444 * t613));
+        let t619 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t635, c_jaco_j2s6s200_joint_1 * t634),
-            -t636,
+            mul_add(s_jaco_j2s6s200_joint_1, -t612, c_jaco_j2s6s200_joint_1 * t611),
+            -t613,
         );
-        let t643 = mul_add(
+        let t620 = mul_add(
             -0.15675,
-            t641,
+            t618,
             mul_add(
                 t21,
-                t638,
-                mul_add(t20, t637, -0.0000000000000000000000010127277222968137 * t639),
+                t615,
+                mul_add(t20, t614, -0.0000000000000000000000010127277222968137 * t616),
             ),
         )
-            + mul_add(0.25, -t642, -0.12 * t641);
-        let t644 = mul_add(
+            + mul_add(0.25, -t619, -0.12 * t618);
+        let t621 = mul_add(
             0.15675,
-            t640,
-            mul_add(t22, t638, mul_add(t21, t637, -0.00000000000020682310711021444 * t639)),
+            t617,
+            mul_add(t22, t615, mul_add(t21, t614, -0.00000000000020682310711021444 * t616)),
         )
-            + mul_add(0.35, -t642, 0.12 * t640);
-        h[5][16] = t644;
-        h[16][5] = t644;
-        let t645 = mul_add(
+            + mul_add(0.35, -t619, 0.12 * t617);
+        h[5][16] = t621;
+        h[16][5] = t621;
+        let t622 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t638, c_jaco_j2s6s200_joint_1 * t637),
-            -t639,
+            mul_add(s_jaco_j2s6s200_joint_1, -t615, c_jaco_j2s6s200_joint_1 * t614),
+            -t616,
         )
-            + mul_add(0.35, t641, 0.25 * t640);
-        let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t643, c_pitch * t645), s_roll * t644);
+            + mul_add(0.35, t618, 0.25 * t617);
+        let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t620, c_pitch * t622), s_roll * t621);
         h[3][16] = h_3_16;
         h[16][3] = h_3_16;
-        let h_4_16 = mul_add(s_pitch, t645, c_pitch * t643);
+        let h_4_16 = mul_add(s_pitch, t622, c_pitch * t620);
         h[4][16] = h_4_16;
         h[16][4] = h_4_16;
-        let t646 = mul_add(s_pitch, t642, c_pitch * t640);
-        let t647 = mul_add(s_pitch, -t640, c_pitch * t642);
-        let h_2_16 = mul_add(c_roll, t647, s_roll * t641);
+        let t623 = mul_add(s_pitch, t619, c_pitch * t617);
+        let t624 = mul_add(s_pitch, -t617, c_pitch * t619);
+        let h_2_16 = mul_add(c_roll, t624, s_roll * t618);
         h[2][16] = h_2_16;
         h[16][2] = h_2_16;
-        let t648 = mul_add(s_roll, -t647, c_roll * t641);
-        let h_0_16 = mul_add(s_yaw, -t648, c_yaw * t646);
+        let t625 = mul_add(s_roll, -t624, c_roll * t618);
+        let h_0_16 = mul_add(s_yaw, -t625, c_yaw * t623);
         h[0][16] = h_0_16;
         h[16][0] = h_0_16;
-        let h_1_16 = mul_add(c_yaw, t648, s_yaw * t646);
+        let h_1_16 = mul_add(c_yaw, t625, s_yaw * t623);
         h[1][16] = h_1_16;
         h[16][1] = h_1_16;
-        let t649 = mul_add(0.10375, t56, t267);
-        let t650 = mul_add(-0.10375, t58, t271);
-        h[16][17] = t650;
-        h[17][16] = t650;
-        let t651 = mul_add(
+        let t626 = mul_add(
+            0.00010000000000000503,
+            -t36,
+            0.00000000000000000010842021724855044 * t35,
+        );
+        let t627 = mul_add(
+            0.00010000000000000503,
+            -t38,
+            0.00000000000000000010842021724855044 * t37,
+        );
+        let t628 = mul_add(
+            0.00000000000000000010842021724855044,
+            -s_jaco_j2s6s200_joint_6,
+            0.00010000000000000503 * c_jaco_j2s6s200_joint_6,
+        );
+        let t629 = mul_add(0.10375, t628, t232);
+        let t630 = mul_add(0.10375, -t626, t236);
+        h[16][17] = t630;
+        h[17][16] = t630;
+        let t631 = mul_add(t32, t627, mul_add(t31, t626, -0.00000000000020682310711021444 * t628));
+        let t632 = mul_add(t34, t627, mul_add(t33, t626, t628));
+        let t633 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t270,
-            mul_add(s_jaco_j2s6s200_joint_5, t649, 0.0000000000048965888601467475 * t650),
+            t627,
+            mul_add(s_jaco_j2s6s200_joint_5, t626, 0.0000000000048965888601467475 * t628),
         );
-        h[15][17] = t651;
-        h[17][15] = t651;
-        let t652 = mul_add(
+        let t634 = mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t235,
+            mul_add(s_jaco_j2s6s200_joint_5, t629, 0.0000000000048965888601467475 * t630),
+        );
+        h[15][17] = t634;
+        h[17][15] = t634;
+        let t635 = mul_add(
             0.10375,
-            t60,
-            mul_add(t32, t270, mul_add(t31, t649, -0.00000000000020682310711021444 * t650)),
+            t632,
+            mul_add(t32, t235, mul_add(t31, t629, -0.00000000000020682310711021444 * t630)),
         );
-        let t653 = mul_add(-0.10375, t61, mul_add(t34, t270, mul_add(t33, t649, t650)));
-        let t654 = mul_add(t28, t653, mul_add(t27, t652, 0.00000000000020682310711021444 * t651))
-            + mul_add(0.0114, t63, 0.2073 * t62);
-        let t655 = mul_add(-0.0114, t65, mul_add(t30, t653, mul_add(t29, t652, -t651)));
-        let t656 = mul_add(
+        let t636 = mul_add(-0.10375, t631, mul_add(t34, t235, mul_add(t33, t629, t630)));
+        let t637 = mul_add(t28, t632, mul_add(t27, t631, 0.00000000000020682310711021444 * t633));
+        let t638 = mul_add(t30, t632, mul_add(t29, t631, -t633));
+        let t639 = mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t632,
+            mul_add(s_jaco_j2s6s200_joint_4, -t631, 0.0000000000048965888601467475 * t633),
+        );
+        let t640 = mul_add(t28, t636, mul_add(t27, t635, 0.00000000000020682310711021444 * t634))
+            + mul_add(0.2073, t639, 0.0114 * t638);
+        let t641 = mul_add(-0.0114, t637, mul_add(t30, t636, mul_add(t29, t635, -t634)));
+        let t642 = mul_add(
             -0.2073,
-            t65,
+            t637,
             mul_add(
                 c_jaco_j2s6s200_joint_4,
-                -t653,
-                mul_add(s_jaco_j2s6s200_joint_4, -t652, 0.0000000000048965888601467475 * t651),
+                -t636,
+                mul_add(s_jaco_j2s6s200_joint_4, -t635, 0.0000000000048965888601467475 * t634),
             ),
         );
-        h[14][17] = t656;
-        h[17][14] = t656;
-        let t657 = s_jaco_j2s6s200_joint_3 * t655;
-        let t658 = c_jaco_j2s6s200_joint_3 * t654;
-        let t659 = mul_add(c_jaco_j2s6s200_joint_3, t655, s_jaco_j2s6s200_joint_3 * t654);
-        let t660 = mul_add(
+        h[14][17] = t642;
+        h[17][14] = t642;
+        let t643 = s_jaco_j2s6s200_joint_3 * t638;
+        let t644 = c_jaco_j2s6s200_joint_3 * t637;
+        let t645 = mul_add(-0.00000000000020682310711021444, t639, t643) - t644;
+        let t646 = mul_add(c_jaco_j2s6s200_joint_3, t638, s_jaco_j2s6s200_joint_3 * t637);
+        let t647 = mul_add(0.00000000000020682310711021444, -(t643 - t644), -t639);
+        let t648 = s_jaco_j2s6s200_joint_3 * t641;
+        let t649 = c_jaco_j2s6s200_joint_3 * t640;
+        let t650 = mul_add(c_jaco_j2s6s200_joint_3, t641, s_jaco_j2s6s200_joint_3 * t640);
+        let t651 = mul_add(
             -0.41,
-            t67,
-            mul_add(-0.00000000000020682310711021444, t656, t657) - t658,
+            t647,
+            mul_add(-0.00000000000020682310711021444, t642, t648) - t649,
         );
-        let t661 = mul_add(
+        let t652 = mul_add(
             0.41,
-            t69,
-            mul_add(0.00000000000020682310711021444, -(t657 - t658), -t656),
+            t645,
+            mul_add(0.00000000000020682310711021444, -(t648 - t649), -t642),
         );
-        h[13][17] = t661;
-        h[17][13] = t661;
-        let t662 = mul_add(t24, t659, mul_add(t23, t660, 0.00000000000020682310711021444 * t661))
-            + mul_add(0.11875, t71, 0.0016 * t70);
-        let t663 = mul_add(-0.11875, t72, mul_add(t26, t659, mul_add(t25, t660, -t661)));
-        let t664 = mul_add(
+        h[13][17] = t652;
+        h[17][13] = t652;
+        let t653 = mul_add(t24, t646, mul_add(t23, t645, 0.00000000000020682310711021444 * t647));
+        let t654 = mul_add(t26, t646, mul_add(t25, t645, -t647));
+        let t655 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t646,
+            mul_add(s_jaco_j2s6s200_joint_2, -t645, 0.0000000000048965888601467475 * t647),
+        );
+        let t656 = mul_add(t24, t650, mul_add(t23, t651, 0.00000000000020682310711021444 * t652))
+            + mul_add(0.0016, t655, 0.11875 * t654);
+        let t657 = mul_add(-0.11875, t653, mul_add(t26, t650, mul_add(t25, t651, -t652)));
+        let t658 = mul_add(
             -0.0016,
-            t72,
+            t653,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t659,
-                mul_add(s_jaco_j2s6s200_joint_2, -t660, 0.0000000000048965888601467475 * t661),
+                -t650,
+                mul_add(s_jaco_j2s6s200_joint_2, -t651, 0.0000000000048965888601467475 * t652),
             ),
         );
-        h[12][17] = t664;
-        h[17][12] = t664;
-        let t665 = mul_add(
+        h[12][17] = t658;
+        h[17][12] = t658;
+        let t659 = mul_add(
+            t21,
+            t654,
+            mul_add(t20, t653, -0.0000000000000000000000010127277222968137 * t655),
+        );
+        let t660 = mul_add(t22, t654, mul_add(t21, t653, -0.00000000000020682310711021444 * t655));
+        let t661 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t654, c_jaco_j2s6s200_joint_1 * t653),
+            -t655,
+        );
+        let t662 = mul_add(
             -0.15675,
-            t76,
+            t660,
             mul_add(
                 t21,
-                t663,
-                mul_add(t20, t662, -0.0000000000000000000000010127277222968137 * t664),
+                t657,
+                mul_add(t20, t656, -0.0000000000000000000000010127277222968137 * t658),
             ),
         )
-            + mul_add(0.12, -t76, -0.25 * t73);
-        let t666 = mul_add(
+            + mul_add(0.25, -t661, -0.12 * t660);
+        let t663 = mul_add(
             0.15675,
-            t74,
-            mul_add(t22, t663, mul_add(t21, t662, -0.00000000000020682310711021444 * t664)),
+            t659,
+            mul_add(t22, t657, mul_add(t21, t656, -0.00000000000020682310711021444 * t658)),
         )
-            + mul_add(0.12, t74, -0.35 * t73);
-        h[5][17] = t666;
-        h[17][5] = t666;
-        let t667 = mul_add(
+            + mul_add(0.35, -t661, 0.12 * t659);
+        h[5][17] = t663;
+        h[17][5] = t663;
+        let t664 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t663, c_jaco_j2s6s200_joint_1 * t662),
-            -t664,
+            mul_add(s_jaco_j2s6s200_joint_1, -t657, c_jaco_j2s6s200_joint_1 * t656),
+            -t658,
         )
-            + mul_add(0.35, t76, 0.25 * t74);
-        let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t665, c_pitch * t667), s_roll * t666);
+            + mul_add(0.35, t660, 0.25 * t659);
+        let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t662, c_pitch * t664), s_roll * t663);
         h[3][17] = h_3_17;
         h[17][3] = h_3_17;
-        let h_4_17 = mul_add(s_pitch, t667, c_pitch * t665);
+        let h_4_17 = mul_add(s_pitch, t664, c_pitch * t662);
         h[4][17] = h_4_17;
         h[17][4] = h_4_17;
-        let t668 = -t248;
-        let t669 = mul_add(c_xarm_joint1, t668, -t251);
-        let t670 = mul_add(s_xarm_joint1, t668, t249);
+        let t665 = mul_add(s_pitch, t661, c_pitch * t659);
+        let t666 = mul_add(s_pitch, -t659, c_pitch * t661);
+        let h_2_17 = mul_add(c_roll, t666, s_roll * t660);
+        h[2][17] = h_2_17;
+        h[17][2] = h_2_17;
+        let t667 = mul_add(s_roll, -t666, c_roll * t660);
+        let h_0_17 = mul_add(s_yaw, -t667, c_yaw * t665);
+        h[0][17] = h_0_17;
+        h[17][0] = h_0_17;
+        let h_1_17 = mul_add(c_yaw, t667, s_yaw * t665);
+        h[1][17] = h_1_17;
+        h[17][1] = h_1_17;
+        let t668 = -t213;
+        let t669 = mul_add(c_xarm_joint1, t668, -t216);
+        let t670 = mul_add(s_xarm_joint1, t668, t214);
         let h_2_18 = mul_add(t669, -t2, s_roll * t670);
         h[2][18] = h_2_18;
         h[18][2] = h_2_18;
-        let t671 = mul_add(-0.12, t670, mul_add(0.267, -t670, t257));
-        let t672 = mul_add(0.12, t669, mul_add(0.267, t669, t258));
+        let t671 = mul_add(-0.12, t670, mul_add(0.267, -t670, t222));
+        let t672 = mul_add(0.12, t669, mul_add(0.267, t669, t223));
         h[5][18] = t672;
         h[18][5] = t672;
-        let t673 = mul_add(0.3, -t670, t241) + 0.005326925035;
+        let t673 = mul_add(0.3, -t670, t206) + 0.005326925035;
         let h_3_18 = mul_add(c_roll, mul_add(s_pitch, -t671, c_pitch * t673), s_roll * t672);
         h[3][18] = h_3_18;
         h[18][3] = h_3_18;
@@ -2471,23 +2470,23 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let h_1_18 = mul_add(c_yaw, t674, t669 * t1);
         h[1][18] = h_1_18;
         h[18][1] = h_1_18;
-        let t675 = -t224;
+        let t675 = -t189;
         let t676 = s_xarm_joint2 * t675;
-        let t677 = mul_add(c_xarm_joint2, t675, -t228);
-        let t678 = -0.000003673205103346574 * (t227 + t676);
-        let t679 = -0.9999999999932537 * (t227 + t676);
+        let t677 = mul_add(c_xarm_joint2, t675, -t193);
+        let t678 = -0.000003673205103346574 * (t192 + t676);
+        let t679 = -0.9999999999932537 * (t192 + t676);
         let t680 = mul_add(s_xarm_joint1, -t678, c_xarm_joint1 * t677);
         let t681 = mul_add(c_xarm_joint1, t678, s_xarm_joint1 * t677);
         let t682 = mul_add(
             -0.12,
             t681,
-            mul_add(-0.267, t681, mul_add(s_xarm_joint1, -t239, c_xarm_joint1 * t236)),
+            mul_add(-0.267, t681, mul_add(s_xarm_joint1, -t204, c_xarm_joint1 * t201)),
         );
-        let t683 = mul_add(0.267, t680, mul_add(c_xarm_joint1, t239, s_xarm_joint1 * t236))
+        let t683 = mul_add(0.267, t680, mul_add(c_xarm_joint1, t204, s_xarm_joint1 * t201))
             + mul_add(0.12, t680, 0.3 * t679);
         h[5][19] = t683;
         h[19][5] = t683;
-        let t684 = mul_add(0.3, -t681, t240);
+        let t684 = mul_add(0.3, -t681, t205);
         let h_3_19 = mul_add(c_roll, mul_add(s_pitch, -t682, c_pitch * t684), s_roll * t683);
         h[3][19] = h_3_19;
         h[19][3] = h_3_19;
@@ -2506,24 +2505,24 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let h_1_19 = mul_add(c_yaw, t687, s_yaw * t685);
         h[1][19] = h_1_19;
         h[19][1] = h_1_19;
-        let t688 = -t192;
+        let t688 = -t157;
         let t689 = s_xarm_joint3 * t688;
-        let t690 = mul_add(c_xarm_joint3, t688, -t197);
+        let t690 = mul_add(c_xarm_joint3, t688, -t162);
         let t691 = s_xarm_joint2 * t690;
-        let t692 = -0.000003673205103346574 * (t195 + t689);
+        let t692 = -0.000003673205103346574 * (t160 + t689);
         let t693 = c_xarm_joint2 * t692;
-        let t694 = 0.9999999999932537 * (t195 + t689);
-        let t695 = mul_add(0.293, -t694, t206);
+        let t694 = 0.9999999999932537 * (t160 + t689);
+        let t695 = mul_add(0.293, -t694, t171);
         let t696 = s_xarm_joint2 * t695;
-        let t697 = mul_add(0.293, t690, t211);
+        let t697 = mul_add(0.293, t690, t176);
         h[19][20] = t697;
         h[20][19] = t697;
         let t698 = mul_add(s_xarm_joint2, -t692, c_xarm_joint2 * t690);
         let t699 = mul_add(0.000003673205103346574, -(t691 + t693), 0.9999999999932537 * t694);
         let t700 = mul_add(0.9999999999932537, -(t691 + t693), -0.000003673205103346574 * t694);
-        let t701 = mul_add(s_xarm_joint2, -t209, c_xarm_joint2 * t695);
-        let t702 = mul_add(0.000003673205103346574, -(t696 + t210), 0.9999999999932537 * t697);
-        let t703 = mul_add(0.9999999999932537, -(t696 + t210), -0.000003673205103346574 * t697);
+        let t701 = mul_add(s_xarm_joint2, -t174, c_xarm_joint2 * t695);
+        let t702 = mul_add(0.000003673205103346574, -(t696 + t175), 0.9999999999932537 * t697);
+        let t703 = mul_add(0.9999999999932537, -(t696 + t175), -0.000003673205103346574 * t697);
         h[18][20] = t703;
         h[20][18] = t703;
         let t704 = mul_add(s_xarm_joint1, -t699, c_xarm_joint1 * t698);
@@ -2556,16 +2555,16 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let h_1_20 = mul_add(c_yaw, t711, s_yaw * t709);
         h[1][20] = h_1_20;
         h[20][1] = h_1_20;
-        let t712 = -t160;
+        let t712 = -t125;
         let t713 = s_xarm_joint4 * t712;
-        let t714 = mul_add(c_xarm_joint4, t712, -t165);
+        let t714 = mul_add(c_xarm_joint4, t712, -t130);
         let t715 = s_xarm_joint3 * t714;
-        let t716 = -0.000003673205103346574 * (t163 + t713);
+        let t716 = -0.000003673205103346574 * (t128 + t713);
         let t717 = c_xarm_joint3 * t716;
-        let t718 = 0.9999999999932537 * (t163 + t713);
-        let t719 = mul_add(0.0525, -t718, t178);
+        let t718 = 0.9999999999932537 * (t128 + t713);
+        let t719 = mul_add(0.0525, -t718, t143);
         let t720 = c_xarm_joint3 * t719;
-        let t721 = mul_add(0.0525, t716, t179);
+        let t721 = mul_add(0.0525, t716, t144);
         h[20][21] = t721;
         h[21][20] = t721;
         let t722 = mul_add(s_xarm_joint3, -t716, c_xarm_joint3 * t714);
@@ -2573,14 +2572,14 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t724 = mul_add(0.000003673205103346574, -(t715 + t717), -0.9999999999932537 * t718);
         let t725 = c_xarm_joint2 * t724;
         let t726 = mul_add(0.9999999999932537, t715 + t717, -0.000003673205103346574 * t718);
-        let t727 = mul_add(0.000003673205103346574, -(t175 + t720), -0.9999999999932537 * t721);
+        let t727 = mul_add(0.000003673205103346574, -(t140 + t720), -0.9999999999932537 * t721);
         let t728 = c_xarm_joint2 * t727;
-        let t729 = mul_add(-0.293, t726, mul_add(s_xarm_joint3, -t719, c_xarm_joint3 * t174));
+        let t729 = mul_add(-0.293, t726, mul_add(s_xarm_joint3, -t719, c_xarm_joint3 * t139));
         let t730 = s_xarm_joint2 * t729;
         let t731 = mul_add(
             0.293,
             t722,
-            mul_add(0.9999999999932537, t175 + t720, -0.000003673205103346574 * t721),
+            mul_add(0.9999999999932537, t140 + t720, -0.000003673205103346574 * t721),
         );
         h[19][21] = t731;
         h[21][19] = t731;
@@ -2622,18 +2621,18 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let h_1_21 = mul_add(c_yaw, t745, s_yaw * t743);
         h[1][21] = h_1_21;
         h[21][1] = h_1_21;
-        let t746 = -t129;
+        let t746 = -t94;
         let t747 = s_xarm_joint5 * t746;
-        let t748 = mul_add(c_xarm_joint5, t746, -t134);
+        let t748 = mul_add(c_xarm_joint5, t746, -t99);
         let t749 = s_xarm_joint4 * t748;
-        let t750 = -0.000003673205103346574 * (t132 + t747);
+        let t750 = -0.000003673205103346574 * (t97 + t747);
         let t751 = c_xarm_joint4 * t750;
-        let t752 = 0.9999999999932537 * (t132 + t747);
-        let t753 = mul_add(0.3425, -t752, t143);
+        let t752 = 0.9999999999932537 * (t97 + t747);
+        let t753 = mul_add(0.3425, -t752, t108);
         let t754 = s_xarm_joint4 * t753;
-        let t755 = mul_add(0.0775, -t752, t146);
+        let t755 = mul_add(0.0775, -t752, t111);
         let t756 = c_xarm_joint4 * t755;
-        let t757 = t147 + mul_add(0.0775, t750, 0.3425 * t748);
+        let t757 = t112 + mul_add(0.0775, t750, 0.3425 * t748);
         h[21][22] = t757;
         h[22][21] = t757;
         let t758 = mul_add(s_xarm_joint4, -t750, c_xarm_joint4 * t748);
@@ -2710,27 +2709,27 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let h_1_22 = mul_add(c_yaw, t791, s_yaw * t789);
         h[1][22] = h_1_22;
         h[22][1] = h_1_22;
-        let t792 = -t99;
+        let t792 = -t64;
         let t793 = s_xarm_joint6 * t792;
-        let t794 = mul_add(c_xarm_joint6, t792, -t103);
+        let t794 = mul_add(c_xarm_joint6, t792, -t68);
         let t795 = s_xarm_joint5 * t794;
-        let t796 = -0.000003673205103346574 * (t102 + t793);
+        let t796 = -0.000003673205103346574 * (t67 + t793);
         let t797 = c_xarm_joint5 * t796;
-        let t798 = 0.9999999999932537 * (t102 + t793);
+        let t798 = 0.9999999999932537 * (t67 + t793);
         let t799 = mul_add(s_xarm_joint5, -t796, c_xarm_joint5 * t794);
         let t800 = s_xarm_joint4 * t799;
         let t801 = mul_add(0.000003673205103346574, -(t795 + t797), -0.9999999999932537 * t798);
         let t802 = c_xarm_joint4 * t801;
         let t803 = mul_add(0.9999999999932537, t795 + t797, -0.000003673205103346574 * t798);
-        let t804 = mul_add(-0.3425, t803, mul_add(s_xarm_joint5, -t114, c_xarm_joint5 * t110));
+        let t804 = mul_add(-0.3425, t803, mul_add(s_xarm_joint5, -t79, c_xarm_joint5 * t75));
         let t805 = s_xarm_joint4 * t804;
         let t806 = mul_add(
             -0.0775,
             t803,
-            mul_add(0.000003673205103346574, -(t111 + t115), -0.9999999999932537 * t116),
+            mul_add(0.000003673205103346574, -(t76 + t80), -0.9999999999932537 * t81),
         );
         let t807 = c_xarm_joint4 * t806;
-        let t808 = mul_add(0.9999999999932537, t111 + t115, -t117)
+        let t808 = mul_add(0.9999999999932537, t76 + t80, -t82)
             + mul_add(0.0775, t801, 0.3425 * t799);
         h[21][23] = t808;
         h[23][21] = t808;
@@ -2808,9 +2807,9 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let h_1_23 = mul_add(c_yaw, t842, s_yaw * t840);
         h[1][23] = h_1_23;
         h[23][1] = h_1_23;
-        let t843 = mul_add(0.00008746839999940992, s_xarm_joint7, t79) + 0.00013979159299905695;
+        let t843 = mul_add(0.00008746839999940992, s_xarm_joint7, t49) + 0.00013979159299905695;
         let t844 = c_xarm_joint6 * t843;
-        let t845 = t86
+        let t845 = t51
             + mul_add(
                 0.0000000003212893732615594,
                 -s_xarm_joint7,
@@ -2820,9 +2819,9 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         h[23][24] = t845;
         h[24][23] = t845;
         let t846 = mul_add(
-            0.0011509 * c_xarm_joint6,
-            c_xarm_joint7,
-            0.000000004227491753441572 * t42,
+            0.000000004227491753441572,
+            t42,
+            0.0011509 * c_xarm_joint6 * c_xarm_joint7,
         );
         let t847 = s_xarm_joint5 * t846;
         let t848 = mul_add(
@@ -2841,13 +2840,13 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
         let t853 = mul_add(
             0.000003673205103346574,
             -t844,
-            mul_add(0.9999999999932537, -t845, 0.00000000035042530225623 * t42),
+            mul_add(0.00000000035042530225623, t42, -0.9999999999932537 * t845),
         );
         let t854 = c_xarm_joint5 * t853;
         let t855 = mul_add(
             0.9999999999932537,
             t844,
-            mul_add(0.000003673205103346574, -t845, -0.00009540041799860329 * t42),
+            mul_add(0.00009540041799860329, -t42, -0.000003673205103346574 * t845),
         );
         h[22][24] = t855;
         h[24][22] = t855;
@@ -3561,44 +3560,44 @@ pub fn velocity_terms(
     let t125 = t121 + t124;
     let t126 = -t121 + t124;
     let t127 = roll_dot * t0;
-    let t128 = 0.12 * t127;
-    let t129 = 0.35 * t127;
-    let t130 = yaw_dot * t1;
-    let t131 = mul_add(pitch_dot, -w_platform_z, s_pitch * t130);
-    let t132 = mul_add(pitch_dot, w_platform_x, -c_pitch * t130);
-    let t133 = 0.25 * t132;
-    let t134 = 0.12 * t131;
-    let t135 = mul_add(0.35, t132, -t134);
-    let t136 = 0.25 * t131;
+    let t128 = yaw_dot * t1;
+    let t129 = mul_add(pitch_dot, -w_platform_z, s_pitch * t128);
+    let t130 = mul_add(pitch_dot, w_platform_x, -c_pitch * t128);
+    let t131 = 0.12 * t127;
+    let t132 = 0.25 * t130;
+    let t133 = 0.12 * t129;
+    let t134 = mul_add(0.35, t130, -t133);
+    let t135 = 0.25 * t129;
+    let t136 = 0.35 * t127;
     let t137 = w_platform_z * t12;
     let t138 = w_platform_x * t12;
     let t139 = mul_add(
         0.089159,
         t4,
-        mul_add(0.089159, t127, (t128 - t133) + mul_add(w_platform_y, t15, -t137)),
+        mul_add(0.089159, t127, (t131 - t132) + mul_add(w_platform_y, t15, -t137)),
     );
     let t140 = mul_add(
         0.089159,
         t5,
-        mul_add(-0.089159, t131, t135 + mul_add(w_platform_x, -t15, w_platform_z * t10)),
+        mul_add(-0.089159, t129, t134 + mul_add(w_platform_x, -t15, w_platform_z * t10)),
     );
-    let t141 = ((-t129 + t136) + mul_add(w_platform_y, -t10, t138)) + (-0.089159 * (t3 + t6));
+    let t141 = ((-t136 + t135) + mul_add(w_platform_y, -t10, t138)) + (-0.089159 * (t3 + t6));
     let t142 = mul_add(
         ur5_shoulder_pan_joint_dot,
         w_ur5_shoulder_pan_joint_y,
-        mul_add(c_ur5_shoulder_pan_joint, t131, s_ur5_shoulder_pan_joint * t127),
+        mul_add(s_ur5_shoulder_pan_joint, t127, c_ur5_shoulder_pan_joint * t129),
     );
     let t143 = mul_add(
         ur5_shoulder_pan_joint_dot,
         -w_ur5_shoulder_pan_joint_x,
-        mul_add(s_ur5_shoulder_pan_joint, -t131, c_ur5_shoulder_pan_joint * t127),
+        mul_add(s_ur5_shoulder_pan_joint, -t129, c_ur5_shoulder_pan_joint * t127),
     );
     let t144 = mul_add(s_ur5_shoulder_pan_joint, t140, c_ur5_shoulder_pan_joint * t139);
     let t145 = mul_add(s_ur5_shoulder_pan_joint, -t139, c_ur5_shoulder_pan_joint * t140);
     let t146 = mul_add(
         0.13585 * w_ur5_shoulder_pan_joint_x,
         w_ur5_shoulder_pan_joint_y,
-        mul_add(-0.13585, t132, t144),
+        mul_add(-0.13585, t130, t144),
     );
     let t147 = t145
         + (-0.13585 * mul_add(
@@ -3610,12 +3609,12 @@ pub fn velocity_terms(
     let t149 = mul_add(
         ur5_shoulder_lift_joint_dot,
         -w_ur5_shoulder_lift_joint_z,
-        mul_add(t19, t132, t17 * t142),
+        mul_add(t19, t130, t17 * t142),
     );
     let t150 = mul_add(
         ur5_shoulder_lift_joint_dot,
         w_ur5_shoulder_lift_joint_x,
-        mul_add(t17, t132, t18 * t142),
+        mul_add(t17, t130, t18 * t142),
     );
     let t151 = mul_add(t19, t148, t17 * t146);
     let t152 = mul_add(t17, t148, t18 * t146);
@@ -3698,26 +3697,26 @@ pub fn velocity_terms(
     let t180 = mul_add(
         0.15675,
         t4,
-        mul_add(0.15675, t127, (t128 + t133) + mul_add(w_platform_y, t35, -t137)),
+        mul_add(0.15675, t127, (t131 + t132) + mul_add(w_platform_y, t35, -t137)),
     );
     let t181 = mul_add(
         0.15675,
         t5,
-        mul_add(-0.15675, t131, t135 + mul_add(w_platform_x, -t35, w_platform_z * t34)),
+        mul_add(-0.15675, t129, t134 + mul_add(w_platform_x, -t35, w_platform_z * t34)),
     );
-    let t182 = ((-t129 - t136) + mul_add(w_platform_y, -t34, t138)) + (-0.15675 * (t3 + t6));
+    let t182 = ((-t136 - t135) + mul_add(w_platform_y, -t34, t138)) + (-0.15675 * (t3 + t6));
     let t183 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t131,
-        mul_add(-0.00000000000020682310711021444, t127, -t132),
+        -t129,
+        mul_add(-0.00000000000020682310711021444, t127, -t130),
     );
     let t184 = mul_add(
         jaco_j2s6s200_joint_1_dot,
         w_jaco_j2s6s200_joint_1_y,
         mul_add(
             0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
-            t132,
-            mul_add(t36, t131, t37 * t127),
+            t130,
+            mul_add(t37, t127, t36 * t129),
         ),
     );
     let t185 = mul_add(
@@ -3725,8 +3724,8 @@ pub fn velocity_terms(
         -w_jaco_j2s6s200_joint_1_x,
         mul_add(
             0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
-            -t132,
-            mul_add(t37, t131, t38 * t127),
+            -t130,
+            mul_add(t38, t127, t37 * t129),
         ),
     );
     let t186 = mul_add(
@@ -3879,33 +3878,33 @@ pub fn velocity_terms(
     let t231 = mul_add(
         0.267,
         t4,
-        mul_add(0.267, t127, t128 + mul_add(w_platform_z, -t72, 0.3 * t6)),
+        mul_add(0.267, t127, t131 + mul_add(w_platform_z, -t72, 0.3 * t6)),
     );
     let t232 = mul_add(
         0.267,
         t5,
-        mul_add(-0.267, t131, mul_add(0.3, -t132, -t134) + mul_add(0.3, -t7, 0.12 * t5)),
+        mul_add(-0.267, t129, mul_add(0.3, -t130, -t133) + mul_add(0.3, -t7, 0.12 * t5)),
     );
     let t233 = mul_add(0.3, t127, mul_add(w_platform_x, t72, -0.12 * t6)) + (-0.267 * (t3 + t6));
     let t234 = mul_add(
         xarm_joint1_dot,
         w_xarm_joint1_y,
-        mul_add(c_xarm_joint1, t131, s_xarm_joint1 * t127),
+        mul_add(s_xarm_joint1, t127, c_xarm_joint1 * t129),
     );
     let t235 = mul_add(
         xarm_joint1_dot,
         -w_xarm_joint1_x,
-        mul_add(s_xarm_joint1, -t131, c_xarm_joint1 * t127),
+        mul_add(s_xarm_joint1, -t129, c_xarm_joint1 * t127),
     );
     let t236 = mul_add(s_xarm_joint1, t232, c_xarm_joint1 * t231);
     let t237 = mul_add(s_xarm_joint1, -t231, c_xarm_joint1 * t232);
-    let t238 = mul_add(0.9999999999932537, t235, -0.000003673205103346574 * t132);
+    let t238 = mul_add(0.9999999999932537, t235, -0.000003673205103346574 * t130);
     let t239 = mul_add(
         xarm_joint2_dot,
         w_xarm_joint2_y,
         mul_add(
             0.9999999999932537 * s_xarm_joint2,
-            -t132,
+            -t130,
             mul_add(0.000003673205103346574 * s_xarm_joint2, -t235, c_xarm_joint2 * t234),
         ),
     );
@@ -3914,7 +3913,7 @@ pub fn velocity_terms(
         -w_xarm_joint2_x,
         mul_add(
             0.9999999999932537 * c_xarm_joint2,
-            -t132,
+            -t130,
             mul_add(0.000003673205103346574 * c_xarm_joint2, -t235, -s_xarm_joint2 * t234),
         ),
     );
@@ -4213,9 +4212,9 @@ pub fn velocity_terms(
                 + mul_add(w_jaco_j2s6s200_joint_6_y, -t308, w_jaco_j2s6s200_joint_6_x * t309));
     c[17] = t313;
     let t314 = mul_add(w_xarm_joint1_z, -t89, w_xarm_joint1_y * t90)
-        + (t236 + mul_add(0.01233, -t235, -0.02905 * t132));
+        + (t236 + mul_add(0.01233, -t235, -0.02905 * t130));
     let t315 = mul_add(w_xarm_joint1_x, -t90, w_xarm_joint1_z * t88)
-        + (t237 + mul_add(0.01233, t234, -0.0002 * t132));
+        + (t237 + mul_add(0.01233, t234, -0.0002 * t130));
     let t316 = mul_add(w_xarm_joint1_y, -t88, w_xarm_joint1_x * t89)
         + (t233 + mul_add(0.0002, t235, 0.02905 * t234));
     let t317 = mul_add(
@@ -4538,15 +4537,15 @@ pub fn velocity_terms(
         mul_add(0.9999999999932537, -(t413 + t415), -0.000003673205103346574 * t416),
     );
     let t425 = (mul_add(0.0691971, t316, 0.029370060000000003 * t315)
-            + (mul_add(0.00001579, -t235, mul_add(0.0056905, t234, 0.000005125 * t132))
+            + (mul_add(0.00001579, -t235, mul_add(0.0056905, t234, 0.000005125 * t130))
                     + mul_add(w_xarm_joint1_z, -t318, w_xarm_joint1_y * t319)))
         + mul_add(s_xarm_joint2, -t419, c_xarm_joint2 * t417);
     let t426 = (mul_add(0.00047640000000000003, t316, -0.029370060000000003 * t314)
-            + (mul_add(0.0049566, t235, mul_add(0.00001579, -t234, -0.000873378 * t132))
+            + (mul_add(0.0049566, t235, mul_add(0.00001579, -t234, -0.000873378 * t130))
                     + mul_add(w_xarm_joint1_x, -t319, w_xarm_joint1_z * t317)))
         + mul_add(0.000003673205103346574, -(t418 + t420), 0.9999999999932537 * t421);
     let t427 = (mul_add(0.00047640000000000003, -t315, -0.0691971 * t314)
-            + (mul_add(0.000873378, -t235, mul_add(0.000005125, t234, 0.003316654 * t132))
+            + (mul_add(0.000873378, -t235, mul_add(0.000005125, t234, 0.003316654 * t130))
                     + mul_add(w_xarm_joint1_y, -t317, w_xarm_joint1_x * t318)))
         + mul_add(0.9999999999932537, -(t418 + t420), -0.000003673205103346574 * t421);
     c[18] = mul_add(10.0, xarm_joint1_dot, t112) + t427;
@@ -4801,14 +4800,14 @@ pub fn velocity_terms(
         0.010267495893 * t143,
     )
         + t505;
-    let t514 = mul_add(0.00666, t132, mul_add(-0.13585, t507, mul_add(t17, t506, t19 * t504)));
+    let t514 = mul_add(0.00666, t130, mul_add(-0.13585, t507, mul_add(t17, t506, t19 * t504)));
     c[6] = t514;
     let t515 = mul_add(s_ur5_shoulder_pan_joint, -t510, c_ur5_shoulder_pan_joint * t509);
     let t516 = mul_add(c_ur5_shoulder_pan_joint, t510, s_ur5_shoulder_pan_joint * t509);
     let t517 = (t428 + t476) + t515;
     let t518 = (t429 + t477) + t516;
     let t519 = (t424 + t478) + t511;
-    let t520 = ((mul_add(20.0, t5, 40.0 * t131)
+    let t520 = ((mul_add(20.0, t5, 40.0 * t129)
                 + mul_add(
                     -0.12,
                     t429,
@@ -4846,7 +4845,7 @@ pub fn velocity_terms(
             )
                 + mul_add(0.12, t515, -0.35 * t511));
     c[5] = mul_add(0.6 * c_roll * c_pitch, t126, -0.1 * c_roll * s_pitch * t125) + t521;
-    let t522 = ((mul_add(30.0, t7, 90.0 * t132) + mul_add(0.3, -t429, t427))
+    let t522 = ((mul_add(30.0, t7, 90.0 * t130) + mul_add(0.3, -t429, t427))
             + (mul_add(
                     0.00000000000020682310711021444,
                     mul_add(s_jaco_j2s6s200_joint_1, -t474, c_jaco_j2s6s200_joint_1 * t473),
@@ -7222,11 +7221,11 @@ pub fn dynamics_terms(
         s_xarm_joint7, c_xarm_joint7, t131, t133, t134, w_xarm_joint7_x, t136, w_xarm_joint7_y,
         t137, w_xarm_joint7_z, t138, t139, t140, t141, t142, t143, t144, t145, t146, t147, t148,
         t149, t150, t151, t152, t153, t154, t155, t156, t157, t158, t159, t160, t161, t162, t163,
-        t164, t165, t166, t169, t170, t171, t172, t173, t174, t175, t176, t177, t178, t214, t221,
-        t234, t237, t238, t245, t246, t249, t250, t251, t252, t264, t267, t269, t278, t281, t282,
-        t295, t298, t300, t309, t310, t313, t314, t327, t330, t332, t341, t344, t345, t346, t359,
-        t362, t363, t371, t374, t375, t376, t383, t384, t386, t392, t393, t592, t594, t603, t604,
-        t802, t803, t804,
+        t164, t165, t166, t169, t170, t171, t172, t173, t174, t175, t176, t177, t178, t184, t186,
+        t199, t202, t203, t210, t211, t214, t215, t216, t217, t229, t232, t234, t243, t246, t247,
+        t260, t263, t265, t274, t275, t278, t279, t292, t295, t297, t306, t309, t310, t311, t324,
+        t327, t328, t336, t339, t340, t341, t348, t349, t351, t357, t358, t562, t564, t573, t574,
+        t802, t804,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         h[0][0] = 431.79540000000003;
@@ -8286,126 +8285,20 @@ pub fn dynamics_terms(
         let t176 = tanh(100.0 * xarm_joint5_dot);
         let t177 = tanh(100.0 * xarm_joint6_dot);
         let t178 = tanh(100.0 * xarm_joint7_dot);
-        let t179 = s_ur5_wrist_2_joint * t56;
-        let t180 = 0.016685526854599998 * t179;
-        h[7][10] = t180;
-        h[10][7] = t180;
-        h[8][10] = t180;
-        h[10][8] = t180;
-        h[9][10] = t180;
-        h[10][9] = t180;
-        let t181 = 0.0171364731454 * c_ur5_wrist_2_joint;
-        h[7][11] = t181;
-        h[11][7] = t181;
-        h[8][11] = t181;
-        h[11][8] = t181;
-        h[9][11] = t181;
-        h[11][9] = t181;
-        let t182 = c_ur5_wrist_2_joint * t56;
-        let t183 = 0.016685526854599998 * t46 * t182;
-        let t184 = 0.016685526854599998 * t42 * t182;
-        let t185 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, -t44, s_ur5_wrist_2_joint * t47);
-        let t186 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, t43, s_ur5_wrist_2_joint * t48);
-        let t187 = mul_add(t29, t186, t27 * t185);
-        h[6][11] = t187;
-        h[11][6] = t187;
-        let t188 = mul_add(t27, t186, t28 * t185);
-        let t189 = mul_add(
-            s_ur5_shoulder_pan_joint,
-            t188,
-            0.0171364731454 * c_ur5_shoulder_pan_joint * c_ur5_wrist_2_joint,
-        );
-        h[5][11] = t189;
-        h[11][5] = t189;
-        let t190 = mul_add(
-            0.0171364731454 * s_ur5_shoulder_pan_joint,
-            -c_ur5_wrist_2_joint,
-            c_ur5_shoulder_pan_joint * t188,
-        );
-        let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t190, c_pitch * t187), s_roll * t189);
-        h[3][11] = h_3_11;
-        h[11][3] = h_3_11;
-        let h_4_11 = mul_add(c_pitch, t190, s_pitch * t187);
-        h[4][11] = h_4_11;
-        h[11][4] = h_4_11;
-        let t191 = mul_add(
-            0.00000000000000000010842021724855044,
-            -s_jaco_j2s6s200_joint_6,
-            0.00010000000000000503 * c_jaco_j2s6s200_joint_6,
-        );
-        let t192 = mul_add(
-            0.00010000000000000503,
-            -t110,
-            0.00000000000000000010842021724855044 * t109,
-        );
-        let t193 = mul_add(
-            0.00010000000000000503,
-            -t108,
-            0.00000000000000000010842021724855044 * t107,
-        );
-        let t194 = mul_add(
-            s_jaco_j2s6s200_joint_5,
-            t193,
-            mul_add(c_jaco_j2s6s200_joint_5, t192, 0.0000000000048965888601467475 * t191),
-        );
-        let t195 = mul_add(t99, t193, mul_add(t100, t192, t191));
-        let t196 = mul_add(t97, t193, mul_add(t98, t192, -0.00000000000020682310711021444 * t191));
-        let t197 = mul_add(
-            s_jaco_j2s6s200_joint_4,
-            -t196,
-            mul_add(c_jaco_j2s6s200_joint_4, -t195, 0.0000000000048965888601467475 * t194),
-        );
-        let t198 = mul_add(t88, t196, mul_add(t89, t195, -t194));
-        let t199 = s_jaco_j2s6s200_joint_3 * t198;
-        let t200 = mul_add(t86, t196, mul_add(t87, t195, 0.00000000000020682310711021444 * t194));
-        let t201 = c_jaco_j2s6s200_joint_3 * t200;
-        let t202 = mul_add(0.00000000000020682310711021444, -(t199 - t201), -t197);
-        let t203 = mul_add(s_jaco_j2s6s200_joint_3, t200, c_jaco_j2s6s200_joint_3 * t198);
-        let t204 = mul_add(-0.00000000000020682310711021444, t197, t199) - t201;
-        let t205 = mul_add(
-            s_jaco_j2s6s200_joint_2,
-            -t204,
-            mul_add(c_jaco_j2s6s200_joint_2, -t203, 0.0000000000048965888601467475 * t202),
-        );
-        let t206 = mul_add(t71, t204, mul_add(t72, t203, -t202));
-        let t207 = mul_add(t69, t204, mul_add(t70, t203, 0.00000000000020682310711021444 * t202));
-        let t208 = mul_add(
-            0.00000000000020682310711021444,
-            -mul_add(c_jaco_j2s6s200_joint_1, -t207, s_jaco_j2s6s200_joint_1 * t206),
-            -t205,
-        );
-        let t209 = mul_add(
-            t60,
-            t207,
-            mul_add(t61, t206, -0.0000000000000000000000010127277222968137 * t205),
-        );
-        let t210 = mul_add(c_pitch, t209, s_pitch * t208);
-        let t211 = mul_add(t61, t207, mul_add(t62, t206, -0.00000000000020682310711021444 * t205));
-        let t212 = mul_add(s_pitch, -t209, c_pitch * t208);
-        let h_2_17 = mul_add(s_roll, t211, c_roll * t212);
-        h[2][17] = h_2_17;
-        h[17][2] = h_2_17;
-        let t213 = mul_add(s_roll, -t212, c_roll * t211);
-        let h_0_17 = mul_add(s_yaw, -t213, c_yaw * t210);
-        h[0][17] = h_0_17;
-        h[17][0] = h_0_17;
-        let h_1_17 = mul_add(s_yaw, t210, c_yaw * t213);
-        h[1][17] = h_1_17;
-        h[17][1] = h_1_17;
-        let t214 = 0.00000000005964139782483614 * c_xarm_joint7;
-        let t215 = 0.000000004227491753441572 * c_xarm_joint7;
-        let t216 = t215 - 0.0018665999999874076;
-        let t217 = 0.0011508999999922359 * c_xarm_joint7;
-        let t218 = t217 + 0.000000006856404645906715;
-        let t219 = c_xarm_joint7 * mul_add(
+        let t179 = 0.000000004227491753441572 * c_xarm_joint7;
+        let t180 = t179 - 0.0018665999999874076;
+        let t181 = 0.0011508999999922359 * c_xarm_joint7;
+        let t182 = t181 + 0.000000006856404645906715;
+        let t183 = c_xarm_joint7 * mul_add(
             -0.0000000002909004625784996,
             c_xarm_joint7,
             -0.000016236881999890463,
         );
-        let t220 = t214 + 0.00013979159299905695;
-        let t221 = 0.000016236881999890463 * c_xarm_joint7;
-        let t222 = 2.0 * mul_add(0.097, t216, 0.0000874684 * s_xarm_joint7);
-        let t223 = (mul_add(
+        let t184 = 0.00000000005964139782483614 * c_xarm_joint7;
+        let t185 = t184 + 0.00013979159299905695;
+        let t186 = 0.000016236881999890463 * c_xarm_joint7;
+        let t187 = 2.0 * mul_add(0.097, t180, 0.0000874684 * s_xarm_joint7);
+        let t188 = (mul_add(
                 -0.0001749368,
                 s_xarm_joint7,
                 mul_add(
@@ -8414,12 +8307,12 @@ pub fn dynamics_terms(
                     0.00012128686099999999 * c_xarm_joint7 * c_xarm_joint7,
                 ),
             )
-                + t222)
+                + t187)
             + 0.0051051443625;
-        let t224 = s_xarm_joint6 * t223;
-        let t225 = mul_add(
+        let t189 = s_xarm_joint6 * t188;
+        let t190 = mul_add(
             0.076,
-            -t216,
+            -t180,
             mul_add(
                 -0.00011163730000000001,
                 s_xarm_joint7,
@@ -8431,408 +8324,408 @@ pub fn dynamics_terms(
             ),
         )
             - 0.004550953114999999;
-        let t226 = mul_add(
+        let t191 = mul_add(
             -0.076,
-            t218,
+            t182,
             mul_add(0.00004209159299971604, -t135, -0.00000000005964139782483614 * s_xarm_joint7),
         )
             - 0.0015398420924999997;
-        let t227 = s_xarm_joint6 * t226;
-        let t228 = (mul_add(
+        let t192 = s_xarm_joint6 * t191;
+        let t193 = (mul_add(
                 -0.194,
-                t216,
+                t180,
                 mul_add(
                     0.000003673205103346574,
-                    -t219,
-                    mul_add(0.0000000000000016364551770877116, t132, 0.9999999999932537 * t220),
+                    -t183,
+                    mul_add(0.0000000000000016364551770877116, t132, 0.9999999999932537 * t185),
                 ),
             )
-                + t222)
+                + t187)
             + 0.009037839065;
-        let t229 = c_xarm_joint6 * t228;
-        let t230 = mul_add(
+        let t194 = c_xarm_joint6 * t193;
+        let t195 = mul_add(
             -0.097,
-            t218,
+            t182,
             mul_add(
                 0.9999999999932537,
-                -t219,
-                mul_add(0.00000000044551151679108097, t132, -0.000003673205103346574 * t220),
+                -t183,
+                mul_add(0.00000000044551151679108097, t132, -0.000003673205103346574 * t185),
             ),
         )
             - 0.0007824212349999998;
-        let t231 = c_xarm_joint6 * t230;
-        let t232 = (mul_add(
+        let t196 = c_xarm_joint6 * t195;
+        let t197 = (mul_add(
                 0.9999999999932537 * c_xarm_joint7,
                 -mul_add(-0.00007919526799946572, c_xarm_joint7, 0.00000000005964139782483614),
                 mul_add(
                     0.00012128686099836352,
                     t132,
-                    -0.000003673205103346574 * (t221 - 0.0000000005134831928125473),
+                    -0.000003673205103346574 * (t186 - 0.0000000005134831928125473),
                 ),
             )
-                + t222)
+                + t187)
             + 0.0119152549625;
-        h[23][23] = t232;
-        let t233 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
-        let t234 = t215 + 0.05805690000001259;
-        g[23] = -mul_add(t129, -t234, t130 * t233);
-        let t235 = c_xarm_joint6 * t234;
-        let t236 = t217 + 0.028368256856404643;
-        let t237 = c_xarm_joint6 * t233;
-        let t238 = s_xarm_joint6 * t233;
-        let t239 = s_xarm_joint6 * t225;
-        let t240 = mul_add(c_xarm_joint6, t223, -t239);
-        let t241 = s_xarm_joint6 * t240;
-        let t242 = c_xarm_joint6 * t225;
-        let t243 = mul_add(s_xarm_joint6, -t228, t242);
-        let t244 = c_xarm_joint6 * t243;
-        let t245 = mul_add(s_xarm_joint6, -t230, c_xarm_joint6 * t226);
-        let t246 = s_xarm_joint5 * t245;
-        let t247 = s_xarm_joint6 * mul_add(
+        h[23][23] = t197;
+        let t198 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
+        let t199 = t179 + 0.05805690000001259;
+        g[23] = -mul_add(t129, -t199, t130 * t198);
+        let t200 = c_xarm_joint6 * t199;
+        let t201 = t181 + 0.028368256856404643;
+        let t202 = c_xarm_joint6 * t198;
+        let t203 = s_xarm_joint6 * t198;
+        let t204 = s_xarm_joint6 * t190;
+        let t205 = mul_add(c_xarm_joint6, t188, -t204);
+        let t206 = s_xarm_joint6 * t205;
+        let t207 = c_xarm_joint6 * t190;
+        let t208 = mul_add(s_xarm_joint6, -t193, t207);
+        let t209 = c_xarm_joint6 * t208;
+        let t210 = mul_add(s_xarm_joint6, -t195, c_xarm_joint6 * t191);
+        let t211 = s_xarm_joint5 * t210;
+        let t212 = s_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t242 + t224),
-            -0.9999999999932537 * t226,
+            -(t207 + t189),
+            -0.9999999999932537 * t191,
         );
-        let t248 = c_xarm_joint6 * mul_add(
+        let t213 = c_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t239 + t229),
-            -0.9999999999932537 * t230,
+            -(t204 + t194),
+            -0.9999999999932537 * t195,
         );
-        let t249 = mul_add(0.000003673205103346574, -(t227 + t231), -0.9999999999932537 * t232);
-        let t250 = c_xarm_joint5 * t249;
-        let t251 = mul_add(0.9999999999932537, t227 + t231, -0.000003673205103346574 * t232);
-        h[22][23] = t251;
-        h[23][22] = t251;
-        let t252 = 0.000003673205103346574 * t251;
-        let t253 = mul_add(s_xarm_joint6, -t243, c_xarm_joint6 * t240) + 0.0065788616964800005;
-        let t254 = s_xarm_joint5 * t253;
-        let t255 = mul_add(0.000003673205103346574, -(t241 + t244), -0.9999999999932537 * t245)
+        let t214 = mul_add(0.000003673205103346574, -(t192 + t196), -0.9999999999932537 * t197);
+        let t215 = c_xarm_joint5 * t214;
+        let t216 = mul_add(0.9999999999932537, t192 + t196, -0.000003673205103346574 * t197);
+        h[22][23] = t216;
+        h[23][22] = t216;
+        let t217 = 0.000003673205103346574 * t216;
+        let t218 = mul_add(s_xarm_joint6, -t208, c_xarm_joint6 * t205) + 0.0065788616964800005;
+        let t219 = s_xarm_joint5 * t218;
+        let t220 = mul_add(0.000003673205103346574, -(t206 + t209), -0.9999999999932537 * t210)
             + 0.000021893835839999998;
-        let t256 = mul_add(0.9999999999932537, t241 + t244, -0.000003673205103346574 * t245)
+        let t221 = mul_add(0.9999999999932537, t206 + t209, -0.000003673205103346574 * t210)
             - 0.000011353895999999999;
-        let t257 = s_xarm_joint5 * t256;
-        let t258 = mul_add(0.000003673205103346574, -(t247 + t248), -0.9999999999932537 * t249)
+        let t222 = s_xarm_joint5 * t221;
+        let t223 = mul_add(0.000003673205103346574, -(t212 + t213), -0.9999999999932537 * t214)
             + 0.005870557998720001;
-        let t259 = c_xarm_joint5 * t258;
-        let t260 = mul_add(0.9999999999932537, t247 + t248, -0.000003673205103346574 * t249)
+        let t224 = c_xarm_joint5 * t223;
+        let t225 = mul_add(0.9999999999932537, t212 + t213, -0.000003673205103346574 * t214)
             + 0.0003292979119999999;
-        let t261 = c_xarm_joint5 * t260;
-        let t262 = mul_add(
+        let t226 = c_xarm_joint5 * t225;
+        let t227 = mul_add(
             0.9999999999932537,
             mul_add(
                 c_xarm_joint6,
-                mul_add(0.9999999999932537, t239 + t229, -0.000003673205103346574 * t230),
+                mul_add(0.9999999999932537, t204 + t194, -0.000003673205103346574 * t195),
                 s_xarm_joint6 * mul_add(
                     0.9999999999932537,
-                    t242 + t224,
-                    -0.000003673205103346574 * t226,
+                    t207 + t189,
+                    -0.000003673205103346574 * t191,
                 ),
             ),
-            -t252,
+            -t217,
         )
             + 0.0017022240952000002;
-        h[22][22] = t262;
-        let t263 = mul_add(s_xarm_joint6, -t234, t237) - 0.00042249600000000007;
-        let t264 = mul_add(0.000003673205103346574, -(t238 + t235), -0.9999999999932537 * t236)
+        h[22][22] = t227;
+        let t228 = mul_add(s_xarm_joint6, -t199, t202) - 0.00042249600000000007;
+        let t229 = mul_add(0.000003673205103346574, -(t203 + t200), -0.9999999999932537 * t201)
             + 0.021177612;
-        g[22] = -mul_add(t125, -t264, t126 * t263);
-        let t265 = c_xarm_joint5 * t264;
-        let t266 = mul_add(0.9999999999932537, t238 + t235, -0.000003673205103346574 * t236)
+        g[22] = -mul_add(t125, -t229, t126 * t228);
+        let t230 = c_xarm_joint5 * t229;
+        let t231 = mul_add(0.9999999999932537, t203 + t200, -0.000003673205103346574 * t201)
             - 0.0343278;
-        let t267 = c_xarm_joint5 * t263;
-        let t268 = mul_add(s_xarm_joint5, -t264, t267);
-        let t269 = s_xarm_joint5 * t263;
-        let t270 = mul_add(0.000003673205103346574, -(t269 + t265), -0.9999999999932537 * t266);
-        let t271 = mul_add(0.9999999999932537, t269 + t265, -0.000003673205103346574 * t266);
-        let t272 = s_xarm_joint5 * t255;
-        let t273 = mul_add(c_xarm_joint5, t253, -t272);
-        let t274 = s_xarm_joint5 * t273;
-        let t275 = c_xarm_joint5 * t255;
-        let t276 = mul_add(s_xarm_joint5, -t258, t275);
-        let t277 = c_xarm_joint5 * t276;
-        let t278 = mul_add(s_xarm_joint5, -t260, c_xarm_joint5 * t256);
-        let t279 = s_xarm_joint5 * mul_add(
+        let t232 = c_xarm_joint5 * t228;
+        let t233 = mul_add(s_xarm_joint5, -t229, t232);
+        let t234 = s_xarm_joint5 * t228;
+        let t235 = mul_add(0.000003673205103346574, -(t234 + t230), -0.9999999999932537 * t231);
+        let t236 = mul_add(0.9999999999932537, t234 + t230, -0.000003673205103346574 * t231);
+        let t237 = s_xarm_joint5 * t220;
+        let t238 = mul_add(c_xarm_joint5, t218, -t237);
+        let t239 = s_xarm_joint5 * t238;
+        let t240 = c_xarm_joint5 * t220;
+        let t241 = mul_add(s_xarm_joint5, -t223, t240);
+        let t242 = c_xarm_joint5 * t241;
+        let t243 = mul_add(s_xarm_joint5, -t225, c_xarm_joint5 * t221);
+        let t244 = s_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t275 + t254),
-            -0.9999999999932537 * t256,
+            -(t240 + t219),
+            -0.9999999999932537 * t221,
         );
-        let t280 = c_xarm_joint5 * mul_add(
+        let t245 = c_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t272 + t259),
-            -0.9999999999932537 * t260,
+            -(t237 + t224),
+            -0.9999999999932537 * t225,
         );
-        let t281 = mul_add(0.000003673205103346574, -(t257 + t261), -0.9999999999932537 * t262);
-        let t282 = mul_add(0.9999999999932537, t257 + t261, -0.000003673205103346574 * t262);
-        let t283 = 2.0 * mul_add(0.3425, -t270, 0.0775 * t268);
-        let t284 = (mul_add(-0.155, t268, mul_add(s_xarm_joint5, -t276, c_xarm_joint5 * t273))
-                + t283)
+        let t246 = mul_add(0.000003673205103346574, -(t222 + t226), -0.9999999999932537 * t227);
+        let t247 = mul_add(0.9999999999932537, t222 + t226, -0.000003673205103346574 * t227);
+        let t248 = 2.0 * mul_add(0.3425, -t235, 0.0775 * t233);
+        let t249 = (mul_add(-0.155, t233, mul_add(s_xarm_joint5, -t241, c_xarm_joint5 * t238))
+                + t248)
             + 0.35952707335625;
-        let t285 = s_xarm_joint4 * t284;
-        let t286 = mul_add(
+        let t250 = s_xarm_joint4 * t249;
+        let t251 = mul_add(
             0.0775,
-            -t270,
+            -t235,
             mul_add(
                 0.3425,
-                t268,
-                mul_add(0.000003673205103346574, -(t274 + t277), -0.9999999999932537 * t278),
+                t233,
+                mul_add(0.000003673205103346574, -(t239 + t242), -0.9999999999932537 * t243),
             ),
         )
             + 0.09018589430225;
-        let t287 = mul_add(
+        let t252 = mul_add(
             -0.0775,
-            t271,
-            mul_add(0.9999999999932537, t274 + t277, -0.000003673205103346574 * t278),
+            t236,
+            mul_add(0.9999999999932537, t239 + t242, -0.000003673205103346574 * t243),
         )
             - 0.0005789057160000001;
-        let t288 = s_xarm_joint4 * t287;
-        let t289 = (mul_add(
+        let t253 = s_xarm_joint4 * t252;
+        let t254 = (mul_add(
                 0.685,
-                t270,
-                mul_add(0.000003673205103346574, -(t279 + t280), -0.9999999999932537 * t281),
+                t235,
+                mul_add(0.000003673205103346574, -(t244 + t245), -0.9999999999932537 * t246),
             )
-                + t283)
+                + t248)
             + 0.02933092071720999;
-        let t290 = c_xarm_joint4 * t289;
-        let t291 = mul_add(
+        let t255 = c_xarm_joint4 * t254;
+        let t256 = mul_add(
             0.3425,
-            t271,
-            mul_add(0.9999999999932537, t279 + t280, -0.000003673205103346574 * t281),
+            t236,
+            mul_add(0.9999999999932537, t244 + t245, -0.000003673205103346574 * t246),
         )
             + 0.0006365091;
-        let t292 = c_xarm_joint4 * t291;
-        let t293 = (mul_add(
+        let t257 = c_xarm_joint4 * t256;
+        let t258 = (mul_add(
                 0.9999999999932537,
                 mul_add(
                     c_xarm_joint5,
-                    mul_add(0.9999999999932537, t272 + t259, -0.000003673205103346574 * t260),
+                    mul_add(0.9999999999932537, t237 + t224, -0.000003673205103346574 * t225),
                     s_xarm_joint5 * mul_add(
                         0.9999999999932537,
-                        t275 + t254,
-                        -0.000003673205103346574 * t256,
+                        t240 + t219,
+                        -0.000003673205103346574 * t221,
                     ),
                 ),
-                -0.000003673205103346574 * t282,
+                -0.000003673205103346574 * t247,
             )
-                + t283)
+                + t248)
             + 0.38430705687346;
-        h[21][21] = t293;
-        let t294 = t268 + 0.339880393;
-        let t295 = t270 - 1.164128925;
-        g[21] = -mul_add(t121, -t295, t122 * t294);
-        let t296 = c_xarm_joint4 * t295;
-        let t297 = t271 + 0.020722800000000003;
-        let t298 = c_xarm_joint4 * t294;
-        let t299 = mul_add(s_xarm_joint4, -t295, t298);
-        let t300 = s_xarm_joint4 * t294;
-        let t301 = mul_add(0.000003673205103346574, -(t300 + t296), -0.9999999999932537 * t297);
-        let t302 = mul_add(0.9999999999932537, t300 + t296, -0.000003673205103346574 * t297);
-        let t303 = s_xarm_joint4 * t286;
-        let t304 = mul_add(c_xarm_joint4, t284, -t303);
-        let t305 = s_xarm_joint4 * t304;
-        let t306 = c_xarm_joint4 * t286;
-        let t307 = mul_add(s_xarm_joint4, -t289, t306);
-        let t308 = c_xarm_joint4 * t307;
-        let t309 = mul_add(s_xarm_joint4, -t291, c_xarm_joint4 * t287);
-        let t310 = s_xarm_joint3 * t309;
-        let t311 = s_xarm_joint4 * mul_add(
+        h[21][21] = t258;
+        let t259 = t233 + 0.339880393;
+        let t260 = t235 - 1.164128925;
+        g[21] = -mul_add(t121, -t260, t122 * t259);
+        let t261 = c_xarm_joint4 * t260;
+        let t262 = t236 + 0.020722800000000003;
+        let t263 = c_xarm_joint4 * t259;
+        let t264 = mul_add(s_xarm_joint4, -t260, t263);
+        let t265 = s_xarm_joint4 * t259;
+        let t266 = mul_add(0.000003673205103346574, -(t265 + t261), -0.9999999999932537 * t262);
+        let t267 = mul_add(0.9999999999932537, t265 + t261, -0.000003673205103346574 * t262);
+        let t268 = s_xarm_joint4 * t251;
+        let t269 = mul_add(c_xarm_joint4, t249, -t268);
+        let t270 = s_xarm_joint4 * t269;
+        let t271 = c_xarm_joint4 * t251;
+        let t272 = mul_add(s_xarm_joint4, -t254, t271);
+        let t273 = c_xarm_joint4 * t272;
+        let t274 = mul_add(s_xarm_joint4, -t256, c_xarm_joint4 * t252);
+        let t275 = s_xarm_joint3 * t274;
+        let t276 = s_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t306 + t285),
-            -0.9999999999932537 * t287,
+            -(t271 + t250),
+            -0.9999999999932537 * t252,
         );
-        let t312 = c_xarm_joint4 * mul_add(
+        let t277 = c_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t303 + t290),
-            -0.9999999999932537 * t291,
+            -(t268 + t255),
+            -0.9999999999932537 * t256,
         );
-        let t313 = mul_add(0.000003673205103346574, -(t288 + t292), -0.9999999999932537 * t293);
-        let t314 = mul_add(0.9999999999932537, t288 + t292, -0.000003673205103346574 * t293);
-        let t315 = 0.105 * t299;
-        let t316 = mul_add(s_xarm_joint4, -t307, c_xarm_joint4 * t304) + 0.004200034099190001;
-        let t317 = s_xarm_joint3 * t316;
-        let t318 = mul_add(
+        let t278 = mul_add(0.000003673205103346574, -(t253 + t257), -0.9999999999932537 * t258);
+        let t279 = mul_add(0.9999999999932537, t253 + t257, -0.000003673205103346574 * t258);
+        let t280 = 0.105 * t264;
+        let t281 = mul_add(s_xarm_joint4, -t272, c_xarm_joint4 * t269) + 0.004200034099190001;
+        let t282 = s_xarm_joint3 * t281;
+        let t283 = mul_add(
             -0.0525,
-            t301,
-            mul_add(0.000003673205103346574, -(t305 + t308), -0.9999999999932537 * t309),
+            t266,
+            mul_add(0.000003673205103346574, -(t270 + t273), -0.9999999999932537 * t274),
         )
             + 0.0021887419314000002;
-        let t319 = mul_add(
+        let t284 = mul_add(
             -0.0525,
-            t302,
-            mul_add(0.9999999999932537, t305 + t308, -0.000003673205103346574 * t309),
+            t267,
+            mul_add(0.9999999999932537, t270 + t273, -0.000003673205103346574 * t274),
         )
             + 0.0000017979104000001751;
-        let t320 = s_xarm_joint3 * t319;
-        let t321 = (t315
-                + mul_add(0.000003673205103346574, -(t311 + t312), -0.9999999999932537 * t313))
+        let t285 = s_xarm_joint3 * t284;
+        let t286 = (t280
+                + mul_add(0.000003673205103346574, -(t276 + t277), -0.9999999999932537 * t278))
             + 0.01881856636392;
-        let t322 = c_xarm_joint3 * t321;
-        let t323 = mul_add(0.9999999999932537, t311 + t312, -0.000003673205103346574 * t313)
+        let t287 = c_xarm_joint3 * t286;
+        let t288 = mul_add(0.9999999999932537, t276 + t277, -0.000003673205103346574 * t278)
             + 0.00002899479327999997;
-        let t324 = c_xarm_joint3 * t323;
-        let t325 = (t315
+        let t289 = c_xarm_joint3 * t288;
+        let t290 = (t280
                 + mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint4,
-                        mul_add(0.9999999999932537, t303 + t290, -0.000003673205103346574 * t291),
+                        mul_add(0.9999999999932537, t268 + t255, -0.000003673205103346574 * t256),
                         s_xarm_joint4 * mul_add(
                             0.9999999999932537,
-                            t306 + t285,
-                            -0.000003673205103346574 * t287,
+                            t271 + t250,
+                            -0.000003673205103346574 * t252,
                         ),
                     ),
-                    -0.000003673205103346574 * t314,
+                    -0.000003673205103346574 * t279,
                 ))
             + 0.01973335873127;
-        h[20][20] = t325;
-        let t326 = t299 + 0.31481028;
-        let t327 = t301 - 0.040351329;
-        g[20] = -mul_add(t117, -t327, t118 * t326);
-        let t328 = c_xarm_joint3 * t327;
-        let t329 = t302 - 0.012582144000000002;
-        let t330 = c_xarm_joint3 * t326;
-        let t331 = mul_add(s_xarm_joint3, -t327, t330);
-        let t332 = s_xarm_joint3 * t326;
-        let t333 = mul_add(0.000003673205103346574, -(t332 + t328), -0.9999999999932537 * t329);
-        let t334 = mul_add(0.9999999999932537, t332 + t328, -0.000003673205103346574 * t329);
-        let t335 = s_xarm_joint3 * t318;
-        let t336 = mul_add(c_xarm_joint3, t316, -t335);
-        let t337 = s_xarm_joint3 * t336;
-        let t338 = c_xarm_joint3 * t318;
-        let t339 = mul_add(s_xarm_joint3, -t321, t338);
-        let t340 = c_xarm_joint3 * t339;
-        let t341 = mul_add(s_xarm_joint3, -t323, c_xarm_joint3 * t319);
-        let t342 = s_xarm_joint3 * mul_add(
+        h[20][20] = t290;
+        let t291 = t264 + 0.31481028;
+        let t292 = t266 - 0.040351329;
+        g[20] = -mul_add(t117, -t292, t118 * t291);
+        let t293 = c_xarm_joint3 * t292;
+        let t294 = t267 - 0.012582144000000002;
+        let t295 = c_xarm_joint3 * t291;
+        let t296 = mul_add(s_xarm_joint3, -t292, t295);
+        let t297 = s_xarm_joint3 * t291;
+        let t298 = mul_add(0.000003673205103346574, -(t297 + t293), -0.9999999999932537 * t294);
+        let t299 = mul_add(0.9999999999932537, t297 + t293, -0.000003673205103346574 * t294);
+        let t300 = s_xarm_joint3 * t283;
+        let t301 = mul_add(c_xarm_joint3, t281, -t300);
+        let t302 = s_xarm_joint3 * t301;
+        let t303 = c_xarm_joint3 * t283;
+        let t304 = mul_add(s_xarm_joint3, -t286, t303);
+        let t305 = c_xarm_joint3 * t304;
+        let t306 = mul_add(s_xarm_joint3, -t288, c_xarm_joint3 * t284);
+        let t307 = s_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t338 + t317),
-            -0.9999999999932537 * t319,
+            -(t303 + t282),
+            -0.9999999999932537 * t284,
         );
-        let t343 = c_xarm_joint3 * mul_add(
+        let t308 = c_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t335 + t322),
-            -0.9999999999932537 * t323,
+            -(t300 + t287),
+            -0.9999999999932537 * t288,
         );
-        let t344 = mul_add(0.000003673205103346574, -(t320 + t324), -0.9999999999932537 * t325);
-        let t345 = c_xarm_joint2 * t344;
-        let t346 = mul_add(0.9999999999932537, t320 + t324, -0.000003673205103346574 * t325);
-        let t347 = 0.586 * t333;
-        let t348 = (-t347 + mul_add(s_xarm_joint3, -t339, c_xarm_joint3 * t336)) + 0.5716414775109;
-        let t349 = s_xarm_joint2 * t348;
-        let t350 = mul_add(
+        let t309 = mul_add(0.000003673205103346574, -(t285 + t289), -0.9999999999932537 * t290);
+        let t310 = c_xarm_joint2 * t309;
+        let t311 = mul_add(0.9999999999932537, t285 + t289, -0.000003673205103346574 * t290);
+        let t312 = 0.586 * t298;
+        let t313 = (-t312 + mul_add(s_xarm_joint3, -t304, c_xarm_joint3 * t301)) + 0.5716414775109;
+        let t314 = s_xarm_joint2 * t313;
+        let t315 = mul_add(
             0.293,
-            t331,
-            mul_add(0.000003673205103346574, -(t337 + t340), -0.9999999999932537 * t341),
+            t296,
+            mul_add(0.000003673205103346574, -(t302 + t305), -0.9999999999932537 * t306),
         )
             + 0.000054402300800000005;
-        let t351 = mul_add(0.9999999999932537, t337 + t340, -0.000003673205103346574 * t341)
+        let t316 = mul_add(0.9999999999932537, t302 + t305, -0.000003673205103346574 * t306)
             - 0.000001573973;
-        let t352 = s_xarm_joint2 * t351;
-        let t353 = mul_add(0.000003673205103346574, -(t342 + t343), -0.9999999999932537 * t344)
+        let t317 = s_xarm_joint2 * t316;
+        let t318 = mul_add(0.000003673205103346574, -(t307 + t308), -0.9999999999932537 * t309)
             + 0.004387421512100007;
-        let t354 = c_xarm_joint2 * t353;
-        let t355 = mul_add(
+        let t319 = c_xarm_joint2 * t318;
+        let t320 = mul_add(
             0.293,
-            t334,
-            mul_add(0.9999999999932537, t342 + t343, -0.000003673205103346574 * t344),
+            t299,
+            mul_add(0.9999999999932537, t307 + t308, -0.000003673205103346574 * t309),
         )
             + 0.000997274404;
-        let t356 = c_xarm_joint2 * t355;
-        let t357 = (-t347
+        let t321 = c_xarm_joint2 * t320;
+        let t322 = (-t312
                 + mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint3,
-                        mul_add(0.9999999999932537, t335 + t322, -0.000003673205103346574 * t323),
+                        mul_add(0.9999999999932537, t300 + t287, -0.000003673205103346574 * t288),
                         s_xarm_joint3 * mul_add(
                             0.9999999999932537,
-                            t338 + t317,
-                            -0.000003673205103346574 * t319,
+                            t303 + t282,
+                            -0.000003673205103346574 * t284,
                         ),
                     ),
-                    -0.000003673205103346574 * t346,
+                    -0.000003673205103346574 * t311,
                 ))
             + 0.569045725918;
-        h[19][19] = t357;
-        let t358 = t331 + 0.00041118000000000003;
-        let t359 = t333 - 2.0511651399999997;
-        g[19] = -mul_add(t114, -t359, t115 * t358);
-        let t360 = c_xarm_joint2 * t359;
-        let t361 = t334 + 0.03242715;
-        let t362 = c_xarm_joint2 * t358;
-        let t363 = s_xarm_joint2 * t358;
-        let t364 = mul_add(0.9999999999932537, -(t363 + t360), -0.000003673205103346574 * t361);
-        let t365 = s_xarm_joint2 * t350;
-        let t366 = mul_add(c_xarm_joint2, t348, -t365);
-        let t367 = s_xarm_joint2 * t366;
-        let t368 = c_xarm_joint2 * t350;
-        let t369 = mul_add(s_xarm_joint2, -t353, t368);
-        let t370 = c_xarm_joint2 * t369;
-        let t371 = mul_add(s_xarm_joint2, -t355, c_xarm_joint2 * t351);
-        let t372 = s_xarm_joint2 * mul_add(
+        h[19][19] = t322;
+        let t323 = t296 + 0.00041118000000000003;
+        let t324 = t298 - 2.0511651399999997;
+        g[19] = -mul_add(t114, -t324, t115 * t323);
+        let t325 = c_xarm_joint2 * t324;
+        let t326 = t299 + 0.03242715;
+        let t327 = c_xarm_joint2 * t323;
+        let t328 = s_xarm_joint2 * t323;
+        let t329 = mul_add(0.9999999999932537, -(t328 + t325), -0.000003673205103346574 * t326);
+        let t330 = s_xarm_joint2 * t315;
+        let t331 = mul_add(c_xarm_joint2, t313, -t330);
+        let t332 = s_xarm_joint2 * t331;
+        let t333 = c_xarm_joint2 * t315;
+        let t334 = mul_add(s_xarm_joint2, -t318, t333);
+        let t335 = c_xarm_joint2 * t334;
+        let t336 = mul_add(s_xarm_joint2, -t320, c_xarm_joint2 * t316);
+        let t337 = s_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t368 + t349),
-            0.9999999999932537 * t351,
+            -(t333 + t314),
+            0.9999999999932537 * t316,
         );
-        let t373 = c_xarm_joint2 * mul_add(
+        let t338 = c_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t365 + t354),
-            0.9999999999932537 * t355,
+            -(t330 + t319),
+            0.9999999999932537 * t320,
         );
-        let t374 = mul_add(0.000003673205103346574, -(t352 + t356), 0.9999999999932537 * t357);
-        let t375 = mul_add(0.9999999999932537, -(t352 + t356), -0.000003673205103346574 * t357);
-        h[18][19] = t375;
-        h[19][18] = t375;
-        let t376 = mul_add(
+        let t339 = mul_add(0.000003673205103346574, -(t317 + t321), 0.9999999999932537 * t322);
+        let t340 = mul_add(0.9999999999932537, -(t317 + t321), -0.000003673205103346574 * t322);
+        h[18][19] = t340;
+        h[19][18] = t340;
+        let t341 = mul_add(
             0.9999999999932537,
             -mul_add(
                 c_xarm_joint2,
-                mul_add(0.9999999999932537, -(t365 + t354), -0.000003673205103346574 * t355),
+                mul_add(0.9999999999932537, -(t330 + t319), -0.000003673205103346574 * t320),
                 s_xarm_joint2 * mul_add(
                     0.9999999999932537,
-                    -(t368 + t349),
-                    -0.000003673205103346574 * t351,
+                    -(t333 + t314),
+                    -0.000003673205103346574 * t316,
                 ),
             ),
-            -0.000003673205103346574 * t375,
+            -0.000003673205103346574 * t340,
         );
-        h[18][18] = t376 + 0.005326925035;
-        let t377 = mul_add(s_xarm_joint2, -t369, c_xarm_joint2 * t366) + 0.0080628085948;
-        let t378 = mul_add(0.000003673205103346574, -(t367 + t370), 0.9999999999932537 * t371)
+        h[18][18] = t341 + 0.005326925035;
+        let t342 = mul_add(s_xarm_joint2, -t334, c_xarm_joint2 * t331) + 0.0080628085948;
+        let t343 = mul_add(0.000003673205103346574, -(t332 + t335), 0.9999999999932537 * t336)
             - 0.000001950579999999998;
-        let t379 = mul_add(0.9999999999932537, -(t367 + t370), -0.000003673205103346574 * t371)
+        let t344 = mul_add(0.9999999999932537, -(t332 + t335), -0.000003673205103346574 * t336)
             - 0.0000007490120000000003;
-        let t380 = mul_add(0.000003673205103346574, -(t372 + t373), 0.9999999999932537 * t374)
+        let t345 = mul_add(0.000003673205103346574, -(t337 + t338), 0.9999999999932537 * t339)
             + 0.005318828119800001;
-        let t381 = mul_add(0.9999999999932537, -(t372 + t373), -0.000003673205103346574 * t374)
+        let t346 = mul_add(0.9999999999932537, -(t337 + t338), -0.000003673205103346574 * t339)
             - 0.000020177756999999815;
-        let t382 = mul_add(s_xarm_joint2, -t359, t362) - 0.00047640000000000003;
-        let t383 = mul_add(0.000003673205103346574, -(t363 + t360), 0.9999999999932537 * t361)
+        let t347 = mul_add(s_xarm_joint2, -t324, t327) - 0.00047640000000000003;
+        let t348 = mul_add(0.000003673205103346574, -(t328 + t325), 0.9999999999932537 * t326)
             + 0.0691971;
-        g[18] = -mul_add(t112, -t383, t113 * t382);
-        let t384 = c_xarm_joint1 * t382;
-        let t385 = mul_add(s_xarm_joint1, -t383, t384);
-        let t386 = s_xarm_joint1 * t382;
-        let t387 = mul_add(c_xarm_joint1, t383, t386);
-        let t388 = s_xarm_joint1 * t378;
-        let t389 = mul_add(c_xarm_joint1, t377, -t388);
-        let t390 = c_xarm_joint1 * t378;
-        let t391 = mul_add(s_xarm_joint1, -t380, t390);
-        let t392 = mul_add(s_xarm_joint1, -t381, c_xarm_joint1 * t379);
-        let t393 = mul_add(c_xarm_joint1, t381, s_xarm_joint1 * t379);
-        let t394 = 0.534 * (t364 - 0.029370060000000003);
-        let t395 = t364 + 2.75584044;
-        let t396 = 2.0 * mul_add(0.12, t395, -0.3 * t385);
-        let t397 = mul_add(
+        g[18] = -mul_add(t112, -t348, t113 * t347);
+        let t349 = c_xarm_joint1 * t347;
+        let t350 = mul_add(s_xarm_joint1, -t348, t349);
+        let t351 = s_xarm_joint1 * t347;
+        let t352 = mul_add(c_xarm_joint1, t348, t351);
+        let t353 = s_xarm_joint1 * t343;
+        let t354 = mul_add(c_xarm_joint1, t342, -t353);
+        let t355 = c_xarm_joint1 * t343;
+        let t356 = mul_add(s_xarm_joint1, -t345, t355);
+        let t357 = mul_add(s_xarm_joint1, -t346, c_xarm_joint1 * t344);
+        let t358 = mul_add(c_xarm_joint1, t346, s_xarm_joint1 * t344);
+        let t359 = 0.534 * (t329 - 0.029370060000000003);
+        let t360 = t329 + 2.75584044;
+        let t361 = 2.0 * mul_add(0.12, t360, -0.3 * t350);
+        let t362 = mul_add(
             0.00000000000000000010842021724855044,
             -t108,
             mul_add(-0.00010000000000000503, t107, -0.000000000000013445384599891899),
         );
-        let t398 = mul_add(
+        let t363 = mul_add(
             0.00000000000000000010842021724855044,
             -t110,
             mul_add(-0.00010000000000000503, t109, 0.0650091026469637),
         );
-        let t399 = mul_add(
+        let t364 = mul_add(
             0.00010000000000000503,
             s_jaco_j2s6s200_joint_6,
             mul_add(
@@ -8841,12 +8734,12 @@ pub fn dynamics_terms(
                 -0.0000000000003183228478292589,
             ),
         );
-        let t400 = mul_add(
+        let t365 = mul_add(
             0.0000000000000006979733492196747,
             t108,
             mul_add(0.004894691391055498, t107, -0.0000000000000000029002300938630583),
         );
-        let t401 = mul_add(
+        let t366 = mul_add(
             0.004705147001603182,
             t108,
             mul_add(
@@ -8855,17 +8748,17 @@ pub fn dynamics_terms(
                 0.0000000000000000000000000000000013876830384189569,
             ),
         );
-        let t402 = mul_add(
+        let t367 = mul_add(
             0.000000000000000000006709516445275485,
             t108,
             mul_add(-0.000014022756617410007, t107, 0.00000000000000016083482362486555),
         );
-        let t403 = mul_add(
+        let t368 = mul_add(
             0.0000000000000006979733492196747,
             t110,
             mul_add(0.004894691391055498, t109, 0.000014022756617410007),
         );
-        let t404 = mul_add(
+        let t369 = mul_add(
             0.004705147001603182,
             t110,
             mul_add(
@@ -8874,12 +8767,12 @@ pub fn dynamics_terms(
                 -0.000000000000000000006709516445275485,
             ),
         );
-        let t405 = mul_add(
+        let t370 = mul_add(
             0.000000000000000000006709516445275485,
             t110,
             mul_add(-0.000014022756617410007, t109, -0.0007776443641723161),
         );
-        let t406 = mul_add(
+        let t371 = mul_add(
             0.000014022756617410007,
             s_jaco_j2s6s200_joint_6,
             mul_add(
@@ -8888,23 +8781,23 @@ pub fn dynamics_terms(
                 0.000000000000003807804730762063,
             ),
         );
-        let t407 = mul_add(
+        let t372 = mul_add(
             c_jaco_j2s6s200_joint_6,
-            -t401,
-            mul_add(s_jaco_j2s6s200_joint_6, -t400, 0.0000000000048965888601467475 * t402),
+            -t366,
+            mul_add(s_jaco_j2s6s200_joint_6, -t365, 0.0000000000048965888601467475 * t367),
         );
-        let t408 = 0.2075 * t398;
-        let t409 = mul_add(-0.10375, t397, mul_add(t110, t401, mul_add(t109, t400, -t402)));
-        let t410 = mul_add(
+        let t373 = 0.2075 * t363;
+        let t374 = mul_add(-0.10375, t362, mul_add(t110, t366, mul_add(t109, t365, -t367)));
+        let t375 = mul_add(
             -0.10375,
-            t399,
+            t364,
             mul_add(
                 c_jaco_j2s6s200_joint_6,
-                -t404,
-                mul_add(s_jaco_j2s6s200_joint_6, -t403, 0.0000000000048965888601467475 * t405),
+                -t369,
+                mul_add(s_jaco_j2s6s200_joint_6, -t368, 0.0000000000048965888601467475 * t370),
             ),
         );
-        let t411 = t408
+        let t376 = t373
             + mul_add(
                 c_jaco_j2s6s200_joint_6,
                 -mul_add(
@@ -8927,597 +8820,608 @@ pub fn dynamics_terms(
                             -0.00000000000000006866367384135893,
                         ),
                     ),
-                    0.0000000000048965888601467475 * t406,
+                    0.0000000000048965888601467475 * t371,
                 ),
             )
             + 0.011086984375;
-        let t412 = (t408
-                + mul_add(t108, t401, mul_add(t107, t400, 0.00000000000020682310711021444 * t402)))
+        let t377 = (t373
+                + mul_add(t108, t366, mul_add(t107, t365, 0.00000000000020682310711021444 * t367)))
             + 0.012667506348471384;
-        let t413 = mul_add(t110, t404, mul_add(t109, t403, -t405)) + 0.00009637730005078145;
-        let t414 = t410 + 0.00006575368432434527;
-        let t415 = t411 + 0.001576744673420603;
-        h[16][16] = t415;
-        let t416 = t398 + 0.1298832699865;
-        g[16] = -mul_add(t104, -t416, t105 * t397);
-        let t417 = t399 - 0.0013224560195000002;
-        let t418 = mul_add(t98, t416, mul_add(t97, t397, -0.00000000000020682310711021444 * t417));
-        let t419 = mul_add(t100, t416, mul_add(t99, t397, t399)) - 0.0013224560195000002;
-        let t420 = mul_add(
+        let t378 = mul_add(t110, t369, mul_add(t109, t368, -t370)) + 0.00009637730005078145;
+        let t379 = t375 + 0.00006575368432434527;
+        let t380 = t376 + 0.001576744673420603;
+        h[16][16] = t380;
+        let t381 = t363 + 0.1298832699865;
+        g[16] = -mul_add(t104, -t381, t105 * t362);
+        let t382 = t364 - 0.0013224560195000002;
+        let t383 = mul_add(t98, t381, mul_add(t97, t362, -0.00000000000020682310711021444 * t382));
+        let t384 = mul_add(t100, t381, mul_add(t99, t362, t364)) - 0.0013224560195000002;
+        let t385 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t416,
-            mul_add(s_jaco_j2s6s200_joint_5, t397, 0.0000000000048965888601467475 * t417),
+            t381,
+            mul_add(s_jaco_j2s6s200_joint_5, t362, 0.0000000000048965888601467475 * t382),
         );
-        let t421 = mul_add(t98, t409, mul_add(t97, t412, -0.00000000000020682310711021444 * t407));
-        let t422 = mul_add(t98, t413, mul_add(t97, t409, -0.00000000000020682310711021444 * t414));
-        let t423 = mul_add(t98, t414, mul_add(t97, t407, -0.00000000000020682310711021444 * t415));
-        let t424 = mul_add(t100, t409, mul_add(t99, t412, t407));
-        let t425 = mul_add(t100, t413, mul_add(t99, t409, t410)) + 0.00006575368432434527;
-        let t426 = mul_add(t100, t414, mul_add(t99, t407, t411)) + 0.001576744673420603;
-        let t427 = mul_add(
+        let t386 = mul_add(t98, t374, mul_add(t97, t377, -0.00000000000020682310711021444 * t372));
+        let t387 = mul_add(t98, t378, mul_add(t97, t374, -0.00000000000020682310711021444 * t379));
+        let t388 = mul_add(t98, t379, mul_add(t97, t372, -0.00000000000020682310711021444 * t380));
+        let t389 = mul_add(t100, t374, mul_add(t99, t377, t372));
+        let t390 = mul_add(t100, t378, mul_add(t99, t374, t375)) + 0.00006575368432434527;
+        let t391 = mul_add(t100, t379, mul_add(t99, t372, t376)) + 0.001576744673420603;
+        let t392 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t414,
-            mul_add(s_jaco_j2s6s200_joint_5, t407, 0.0000000000048965888601467475 * t415),
+            t379,
+            mul_add(s_jaco_j2s6s200_joint_5, t372, 0.0000000000048965888601467475 * t380),
         );
-        h[15][16] = t427;
-        h[16][15] = t427;
-        let t428 = mul_add(t100, t422, mul_add(t99, t421, t423));
-        let t429 = 0.0000000000048965888601467475 * t427;
-        let t430 = 0.2075 * t420;
-        let t431 = mul_add(
+        h[15][16] = t392;
+        h[16][15] = t392;
+        let t393 = mul_add(t100, t387, mul_add(t99, t386, t388));
+        let t394 = 0.0000000000048965888601467475 * t392;
+        let t395 = 0.2075 * t385;
+        let t396 = mul_add(
             0.10375,
-            t418,
+            t383,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t422,
-                mul_add(s_jaco_j2s6s200_joint_5, t421, 0.0000000000048965888601467475 * t423),
+                t387,
+                mul_add(s_jaco_j2s6s200_joint_5, t386, 0.0000000000048965888601467475 * t388),
             ),
         );
-        let t432 = (-t430
-                + mul_add(t98, t422, mul_add(t97, t421, -0.00000000000020682310711021444 * t423)))
+        let t397 = (-t395
+                + mul_add(t98, t387, mul_add(t97, t386, -0.00000000000020682310711021444 * t388)))
             + 0.017866519418897248;
-        let t433 = (-t430 + mul_add(t100, t425, mul_add(t99, t424, t426))) + 0.017862666048362823;
-        let t434 = mul_add(
+        let t398 = (-t395 + mul_add(t100, t390, mul_add(t99, t389, t391))) + 0.017862666048362823;
+        let t399 = mul_add(
             0.10375,
-            t419,
+            t384,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t425,
-                mul_add(s_jaco_j2s6s200_joint_5, t424, 0.0000000000048965888601467475 * t426),
+                t390,
+                mul_add(s_jaco_j2s6s200_joint_5, t389, 0.0000000000048965888601467475 * t391),
             ),
         )
             + 0.00007238626506919941;
-        let t435 = mul_add(
+        let t400 = mul_add(
             c_jaco_j2s6s200_joint_5,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t413,
-                mul_add(s_jaco_j2s6s200_joint_5, t409, 0.0000000000048965888601467475 * t414),
+                t378,
+                mul_add(s_jaco_j2s6s200_joint_5, t374, 0.0000000000048965888601467475 * t379),
             ),
             mul_add(
                 s_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t409,
-                    mul_add(s_jaco_j2s6s200_joint_5, t412, 0.0000000000048965888601467475 * t407),
+                    t374,
+                    mul_add(s_jaco_j2s6s200_joint_5, t377, 0.0000000000048965888601467475 * t372),
                 ),
-                t429,
+                t394,
             ),
         )
             + 0.00009645337053442457;
-        h[15][15] = t435;
-        let t436 = t419 + 0.0013357060146000001;
-        g[15] = -mul_add(t94, -t436, t95 * t418);
-        let t437 = t420 - 0.1799902299819;
-        let t438 = mul_add(t87, t436, mul_add(t86, t418, 0.00000000000020682310711021444 * t437));
-        let t439 = mul_add(t89, t436, mul_add(t88, t418, -t437));
-        let t440 = mul_add(
+        h[15][15] = t400;
+        let t401 = t384 + 0.0013357060146000001;
+        g[15] = -mul_add(t94, -t401, t95 * t383);
+        let t402 = t385 - 0.1799902299819;
+        let t403 = mul_add(t87, t401, mul_add(t86, t383, 0.00000000000020682310711021444 * t402));
+        let t404 = mul_add(t89, t401, mul_add(t88, t383, -t402));
+        let t405 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t436,
-            mul_add(s_jaco_j2s6s200_joint_4, -t418, 0.0000000000048965888601467475 * t437),
+            -t401,
+            mul_add(s_jaco_j2s6s200_joint_4, -t383, 0.0000000000048965888601467475 * t402),
         );
-        let t441 = mul_add(t87, t428, mul_add(t86, t432, 0.00000000000020682310711021444 * t431));
-        let t442 = mul_add(t87, t433, mul_add(t86, t428, 0.00000000000020682310711021444 * t434));
-        let t443 = mul_add(t87, t434, mul_add(t86, t431, 0.00000000000020682310711021444 * t435));
-        let t444 = mul_add(t89, t428, mul_add(t88, t432, -t431));
-        let t445 = mul_add(t89, t433, mul_add(t88, t428, -t434));
-        let t446 = mul_add(t89, t434, mul_add(t88, t431, -t435));
-        let t447 = mul_add(
+        let t406 = mul_add(t87, t393, mul_add(t86, t397, 0.00000000000020682310711021444 * t396));
+        let t407 = mul_add(t87, t398, mul_add(t86, t393, 0.00000000000020682310711021444 * t399));
+        let t408 = mul_add(t87, t399, mul_add(t86, t396, 0.00000000000020682310711021444 * t400));
+        let t409 = mul_add(t89, t393, mul_add(t88, t397, -t396));
+        let t410 = mul_add(t89, t398, mul_add(t88, t393, -t399));
+        let t411 = mul_add(t89, t399, mul_add(t88, t396, -t400));
+        let t412 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t434,
-            mul_add(s_jaco_j2s6s200_joint_4, -t431, 0.0000000000048965888601467475 * t435),
+            -t399,
+            mul_add(s_jaco_j2s6s200_joint_4, -t396, 0.0000000000048965888601467475 * t400),
         );
-        let t448 = 2.0 * mul_add(0.0114, -t440, 0.2073 * t439);
-        let t449 = mul_add(-0.2073, t438, mul_add(t89, t442, mul_add(t88, t441, -t443)));
-        let t450 = mul_add(
+        let t413 = 2.0 * mul_add(0.0114, -t405, 0.2073 * t404);
+        let t414 = mul_add(-0.2073, t403, mul_add(t89, t407, mul_add(t88, t406, -t408)));
+        let t415 = mul_add(
             0.0114,
-            t438,
+            t403,
             mul_add(
                 c_jaco_j2s6s200_joint_4,
-                -t442,
-                mul_add(s_jaco_j2s6s200_joint_4, -t441, 0.0000000000048965888601467475 * t443),
+                -t407,
+                mul_add(s_jaco_j2s6s200_joint_4, -t406, 0.0000000000048965888601467475 * t408),
             ),
         );
-        let t451 = (mul_add(t87, t442, mul_add(t86, t441, 0.00000000000020682310711021444 * t443))
-                + t448)
+        let t416 = (mul_add(t87, t407, mul_add(t86, t406, 0.00000000000020682310711021444 * t408))
+                + t413)
             + 0.09021740476708001;
-        let t452 = (mul_add(-0.4146, t439, mul_add(t89, t445, mul_add(t88, t444, -t446))) + t448)
+        let t417 = (mul_add(-0.4146, t404, mul_add(t89, t410, mul_add(t88, t409, -t411))) + t413)
             + 0.0006085559080000035;
-        let t453 = mul_add(
+        let t418 = mul_add(
             0.2073,
-            -t440,
+            -t405,
             mul_add(
                 0.0114,
-                t439,
+                t404,
                 mul_add(
                     c_jaco_j2s6s200_joint_4,
-                    -t445,
-                    mul_add(s_jaco_j2s6s200_joint_4, -t444, 0.0000000000048965888601467475 * t446),
+                    -t410,
+                    mul_add(s_jaco_j2s6s200_joint_4, -t409, 0.0000000000048965888601467475 * t411),
                 ),
             ),
         )
             + 0.0050935689000000004;
-        let t454 = (mul_add(
+        let t419 = (mul_add(
                 0.0228,
-                t440,
+                t405,
                 mul_add(
                     c_jaco_j2s6s200_joint_4,
                     -mul_add(
                         c_jaco_j2s6s200_joint_4,
-                        -t433,
+                        -t398,
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
-                            -t428,
-                            0.0000000000048965888601467475 * t434,
+                            -t393,
+                            0.0000000000048965888601467475 * t399,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_4,
                         -mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t428,
+                            -t393,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t432,
-                                0.0000000000048965888601467475 * t431,
+                                -t397,
+                                0.0000000000048965888601467475 * t396,
                             ),
                         ),
-                        0.0000000000048965888601467475 * t447,
+                        0.0000000000048965888601467475 * t412,
                     ),
                 ),
             )
-                + t448)
+                + t413)
             + 0.08991318385908001;
-        h[14][14] = t454;
-        let t455 = t439 + 0.4602591000000001;
-        g[14] = -mul_add(t83, -t455, t84 * t438);
-        let t456 = t440 - 0.028114580000000004;
-        let t457 = s_jaco_j2s6s200_joint_3 * t455;
-        let t458 = c_jaco_j2s6s200_joint_3 * t438;
-        let t459 = mul_add(-0.00000000000020682310711021444, t456, t457) - t458;
-        let t460 = s_jaco_j2s6s200_joint_3 * t438;
-        let t461 = mul_add(c_jaco_j2s6s200_joint_3, t455, t460);
-        let t462 = mul_add(0.00000000000020682310711021444, -(t457 - t458), -t456);
-        let t463 = s_jaco_j2s6s200_joint_3 * t449;
-        let t464 = c_jaco_j2s6s200_joint_3 * t451;
-        let t465 = mul_add(-0.00000000000020682310711021444, t450, t463) - t464;
-        let t466 = s_jaco_j2s6s200_joint_3 * t452;
-        let t467 = c_jaco_j2s6s200_joint_3 * t449;
-        let t468 = mul_add(-0.00000000000020682310711021444, t453, t466) - t467;
-        let t469 = s_jaco_j2s6s200_joint_3 * t453;
-        let t470 = c_jaco_j2s6s200_joint_3 * t450;
-        let t471 = mul_add(-0.00000000000020682310711021444, t454, t469) - t470;
-        let t472 = mul_add(s_jaco_j2s6s200_joint_3, t451, t467);
-        let t473 = mul_add(c_jaco_j2s6s200_joint_3, t452, t463);
-        let t474 = mul_add(c_jaco_j2s6s200_joint_3, t453, s_jaco_j2s6s200_joint_3 * t450);
-        let t475 = mul_add(0.00000000000020682310711021444, -(t469 - t470), -t454);
-        let t476 = s_jaco_j2s6s200_joint_3 * t468;
-        let t477 = c_jaco_j2s6s200_joint_3 * t465;
-        let t478 = mul_add(0.00000000000020682310711021444, -(t476 - t477), -t471);
-        let t479 = 0.82 * t461;
-        let t480 = mul_add(
+        h[14][14] = t419;
+        let t420 = t404 + 0.4602591000000001;
+        g[14] = -mul_add(t83, -t420, t84 * t403);
+        let t421 = t405 - 0.028114580000000004;
+        let t422 = s_jaco_j2s6s200_joint_3 * t420;
+        let t423 = c_jaco_j2s6s200_joint_3 * t403;
+        let t424 = mul_add(-0.00000000000020682310711021444, t421, t422) - t423;
+        let t425 = s_jaco_j2s6s200_joint_3 * t403;
+        let t426 = mul_add(c_jaco_j2s6s200_joint_3, t420, t425);
+        let t427 = mul_add(0.00000000000020682310711021444, -(t422 - t423), -t421);
+        let t428 = s_jaco_j2s6s200_joint_3 * t414;
+        let t429 = c_jaco_j2s6s200_joint_3 * t416;
+        let t430 = mul_add(-0.00000000000020682310711021444, t415, t428) - t429;
+        let t431 = s_jaco_j2s6s200_joint_3 * t417;
+        let t432 = c_jaco_j2s6s200_joint_3 * t414;
+        let t433 = mul_add(-0.00000000000020682310711021444, t418, t431) - t432;
+        let t434 = s_jaco_j2s6s200_joint_3 * t418;
+        let t435 = c_jaco_j2s6s200_joint_3 * t415;
+        let t436 = mul_add(-0.00000000000020682310711021444, t419, t434) - t435;
+        let t437 = mul_add(s_jaco_j2s6s200_joint_3, t416, t432);
+        let t438 = mul_add(c_jaco_j2s6s200_joint_3, t417, t428);
+        let t439 = mul_add(c_jaco_j2s6s200_joint_3, t418, s_jaco_j2s6s200_joint_3 * t415);
+        let t440 = mul_add(0.00000000000020682310711021444, -(t434 - t435), -t419);
+        let t441 = s_jaco_j2s6s200_joint_3 * t433;
+        let t442 = c_jaco_j2s6s200_joint_3 * t430;
+        let t443 = mul_add(0.00000000000020682310711021444, -(t441 - t442), -t436);
+        let t444 = 0.82 * t426;
+        let t445 = mul_add(
             0.41,
-            t459,
-            mul_add(c_jaco_j2s6s200_joint_3, t468, s_jaco_j2s6s200_joint_3 * t465),
+            t424,
+            mul_add(c_jaco_j2s6s200_joint_3, t433, s_jaco_j2s6s200_joint_3 * t430),
         );
-        let t481 = (-t479 + (mul_add(-0.00000000000020682310711021444, t471, t476) - t477))
+        let t446 = (-t444 + (mul_add(-0.00000000000020682310711021444, t436, t441) - t442))
             + 0.49530666549099994;
-        let t482 = mul_add(c_jaco_j2s6s200_joint_3, t473, s_jaco_j2s6s200_joint_3 * t472)
+        let t447 = mul_add(c_jaco_j2s6s200_joint_3, t438, s_jaco_j2s6s200_joint_3 * t437)
             + 0.0008910000000000029;
-        let t483 = mul_add(
+        let t448 = mul_add(
             0.41,
-            t462,
+            t427,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_3, -t473, c_jaco_j2s6s200_joint_3 * t472),
-                -t474,
+                mul_add(s_jaco_j2s6s200_joint_3, -t438, c_jaco_j2s6s200_joint_3 * t437),
+                -t439,
             ),
         )
             - 0.00204435;
-        let t484 = (-t479
+        let t449 = (-t444
                 + mul_add(
                     0.00000000000020682310711021444,
                     mul_add(
                         s_jaco_j2s6s200_joint_3,
-                        -mul_add(0.00000000000020682310711021444, -(t466 - t467), -t453),
+                        -mul_add(0.00000000000020682310711021444, -(t431 - t432), -t418),
                         c_jaco_j2s6s200_joint_3 * mul_add(
                             0.00000000000020682310711021444,
-                            -(t463 - t464),
-                            -t450,
+                            -(t428 - t429),
+                            -t415,
                         ),
                     ),
-                    -t475,
+                    -t440,
                 ))
             + 0.495207665491;
-        h[13][13] = t484;
-        let t485 = t461 - 1.2836779999999999;
-        g[13] = -mul_add(t77, -t485, t78 * t459);
-        let t486 = t462 - 0.0099;
-        let t487 = mul_add(t70, t485, mul_add(t69, t459, 0.00000000000020682310711021444 * t486));
-        let t488 = mul_add(t72, t485, mul_add(t71, t459, -t486));
-        let t489 = mul_add(
+        h[13][13] = t449;
+        let t450 = t426 - 1.2836779999999999;
+        g[13] = -mul_add(t77, -t450, t78 * t424);
+        let t451 = t427 - 0.0099;
+        let t452 = mul_add(t70, t450, mul_add(t69, t424, 0.00000000000020682310711021444 * t451));
+        let t453 = mul_add(t72, t450, mul_add(t71, t424, -t451));
+        let t454 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t485,
-            mul_add(s_jaco_j2s6s200_joint_2, -t459, 0.0000000000048965888601467475 * t486),
+            -t450,
+            mul_add(s_jaco_j2s6s200_joint_2, -t424, 0.0000000000048965888601467475 * t451),
         );
-        let t490 = mul_add(t70, t480, mul_add(t69, t481, 0.00000000000020682310711021444 * t478));
-        let t491 = mul_add(t70, t482, mul_add(t69, t480, 0.00000000000020682310711021444 * t483));
-        let t492 = mul_add(t70, t483, mul_add(t69, t478, 0.00000000000020682310711021444 * t484));
-        let t493 = mul_add(t72, t480, mul_add(t71, t481, -t478));
-        let t494 = mul_add(t72, t482, mul_add(t71, t480, -t483));
-        let t495 = mul_add(t72, t483, mul_add(t71, t478, -t484));
-        let t496 = mul_add(
+        let t455 = mul_add(t70, t445, mul_add(t69, t446, 0.00000000000020682310711021444 * t443));
+        let t456 = mul_add(t70, t447, mul_add(t69, t445, 0.00000000000020682310711021444 * t448));
+        let t457 = mul_add(t70, t448, mul_add(t69, t443, 0.00000000000020682310711021444 * t449));
+        let t458 = mul_add(t72, t445, mul_add(t71, t446, -t443));
+        let t459 = mul_add(t72, t447, mul_add(t71, t445, -t448));
+        let t460 = mul_add(t72, t448, mul_add(t71, t443, -t449));
+        let t461 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t483,
-            mul_add(s_jaco_j2s6s200_joint_2, -t478, 0.0000000000048965888601467475 * t484),
+            -t448,
+            mul_add(s_jaco_j2s6s200_joint_2, -t443, 0.0000000000048965888601467475 * t449),
         );
-        let t497 = 2.0 * mul_add(0.11875, -t489, 0.0016 * t488);
-        let t498 = mul_add(-0.0016, t487, mul_add(t72, t491, mul_add(t71, t490, -t492)));
-        let t499 = mul_add(
+        let t462 = 2.0 * mul_add(0.11875, -t454, 0.0016 * t453);
+        let t463 = mul_add(-0.0016, t452, mul_add(t72, t456, mul_add(t71, t455, -t457)));
+        let t464 = mul_add(
             0.11875,
-            t487,
+            t452,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t491,
-                mul_add(s_jaco_j2s6s200_joint_2, -t490, 0.0000000000048965888601467475 * t492),
+                -t456,
+                mul_add(s_jaco_j2s6s200_joint_2, -t455, 0.0000000000048965888601467475 * t457),
             ),
         );
-        let t500 = (mul_add(t70, t491, mul_add(t69, t490, 0.00000000000020682310711021444 * t492))
-                + t497)
+        let t465 = (mul_add(t70, t456, mul_add(t69, t455, 0.00000000000020682310711021444 * t457))
+                + t462)
             + 0.05534943990879;
-        let t501 = (mul_add(-0.0032, t488, mul_add(t72, t494, mul_add(t71, t493, -t495))) + t497)
+        let t466 = (mul_add(-0.0032, t453, mul_add(t72, t459, mul_add(t71, t458, -t460))) + t462)
             + 0.055337176020790003;
-        let t502 = mul_add(
+        let t467 = mul_add(
             0.0016,
-            -t489,
+            -t454,
             mul_add(
                 0.11875,
-                t488,
+                t453,
                 mul_add(
                     c_jaco_j2s6s200_joint_2,
-                    -t494,
-                    mul_add(s_jaco_j2s6s200_joint_2, -t493, 0.0000000000048965888601467475 * t495),
+                    -t459,
+                    mul_add(s_jaco_j2s6s200_joint_2, -t458, 0.0000000000048965888601467475 * t460),
                 ),
             ),
         )
             + 0.0005977653000000001;
-        let t503 = (mul_add(
+        let t468 = (mul_add(
                 0.2375,
-                t489,
+                t454,
                 mul_add(
                     c_jaco_j2s6s200_joint_2,
                     -mul_add(
                         c_jaco_j2s6s200_joint_2,
-                        -t482,
+                        -t447,
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
-                            -t480,
-                            0.0000000000048965888601467475 * t483,
+                            -t445,
+                            0.0000000000048965888601467475 * t448,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_2,
                         -mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t480,
+                            -t445,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t481,
-                                0.0000000000048965888601467475 * t478,
+                                -t446,
+                                0.0000000000048965888601467475 * t443,
                             ),
                         ),
-                        0.0000000000048965888601467475 * t496,
+                        0.0000000000048965888601467475 * t461,
                     ),
                 ),
             )
-                + t497)
+                + t462)
             + 0.0006104238880000005;
-        h[12][12] = t503;
-        let t504 = t488 + 0.00430028;
-        g[12] = -mul_add(t66, -t504, t67 * t487);
-        let t505 = t489 - 0.475383975;
-        let t506 = mul_add(
+        h[12][12] = t468;
+        let t469 = t453 + 0.00430028;
+        g[12] = -mul_add(t66, -t469, t67 * t452);
+        let t470 = t454 - 0.475383975;
+        let t471 = mul_add(
             t61,
-            t504,
-            mul_add(t60, t487, -0.0000000000000000000000010127277222968137 * t505),
+            t469,
+            mul_add(t60, t452, -0.0000000000000000000000010127277222968137 * t470),
         );
-        let t507 = t61 * t487;
-        let t508 = mul_add(t62, t504, mul_add(-0.00000000000020682310711021444, t505, t507));
-        let t509 = mul_add(
+        let t472 = t61 * t452;
+        let t473 = mul_add(t62, t469, mul_add(-0.00000000000020682310711021444, t470, t472));
+        let t474 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t504, c_jaco_j2s6s200_joint_1 * t487),
-            -t505,
+            mul_add(s_jaco_j2s6s200_joint_1, -t469, c_jaco_j2s6s200_joint_1 * t452),
+            -t470,
         );
-        let t510 = t61 * t498;
-        let t511 = mul_add(
+        let t475 = t61 * t463;
+        let t476 = mul_add(
             t60,
-            t500,
-            mul_add(-0.0000000000000000000000010127277222968137, t499, t510),
+            t465,
+            mul_add(-0.0000000000000000000000010127277222968137, t464, t475),
         );
-        let t512 = mul_add(
+        let t477 = mul_add(
             t61,
-            t501,
-            mul_add(t60, t498, -0.0000000000000000000000010127277222968137 * t502),
+            t466,
+            mul_add(t60, t463, -0.0000000000000000000000010127277222968137 * t467),
         );
-        let t513 = mul_add(
+        let t478 = mul_add(
             t61,
-            t502,
-            mul_add(t60, t499, -0.0000000000000000000000010127277222968137 * t503),
+            t467,
+            mul_add(t60, t464, -0.0000000000000000000000010127277222968137 * t468),
         );
-        let t514 = mul_add(t62, t498, mul_add(t61, t500, -0.00000000000020682310711021444 * t499));
-        let t515 = mul_add(t62, t501, mul_add(-0.00000000000020682310711021444, t502, t510));
-        let t516 = mul_add(t62, t502, mul_add(t61, t499, -0.00000000000020682310711021444 * t503));
-        let t517 = mul_add(
+        let t479 = mul_add(t62, t463, mul_add(t61, t465, -0.00000000000020682310711021444 * t464));
+        let t480 = mul_add(t62, t466, mul_add(-0.00000000000020682310711021444, t467, t475));
+        let t481 = mul_add(t62, t467, mul_add(t61, t464, -0.00000000000020682310711021444 * t468));
+        let t482 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t502, c_jaco_j2s6s200_joint_1 * t499),
-            -t503,
+            mul_add(s_jaco_j2s6s200_joint_1, -t467, c_jaco_j2s6s200_joint_1 * t464),
+            -t468,
         );
-        let t518 = 0.3135 * t509;
-        let t519 = t509 + 0.6849975;
-        let t520 = 2.0 * mul_add(0.12, t519, mul_add(0.25, -t508, 0.35 * t506));
-        let t521 = mul_add(0.0171364731454, t57, 0.033822 * t55);
-        let t522 = mul_add(0.033822, t57, 0.0171364731454 * t55) + 0.11285608069875;
-        let t523 = t521 + 0.21942;
-        h[10][10] = t523;
-        let t524 = mul_add(t522, t51, -0.12999255384415 * t51);
-        let t525 = mul_add(0.12999255384415, t50, t522 * t52);
-        h[9][9] = t525 + 0.111172755531;
-        let t526 = t180 - 0.0016539803549999999;
-        let t527 = mul_add(t522, t50, 0.12999255384415 * t52) + 0.123341033631;
-        let t528 = t521 + 0.4510082781;
-        let t529 = mul_add(0.016685526854599998 * t45, t182, t42 * t527);
-        let t530 = mul_add(t45, t526, t42 * t524);
-        let t531 = mul_add(t45, t528, t184);
-        let t532 = mul_add(t42, t526, t46 * t524);
-        let t533 = 0.0139521246075 * t42;
-        let t534 = mul_add(-0.00697606230375, t45, mul_add(t42, t531, t46 * t529));
-        let t535 = t533 + t525 + 0.51519389364975;
-        h[8][8] = t535 + 0.19163081355599998;
-        let t536 = t532 - 0.051322656825;
-        let t537 = (t533 + mul_add(t45, t531, t42 * t529)) + 0.5956519516747499;
-        let t538 = mul_add(t42, mul_add(t42, t528, t183), t46 * mul_add(t46, t527, t184))
+        let t483 = 0.3135 * t474;
+        let t484 = t474 + 0.6849975;
+        let t485 = 2.0 * mul_add(0.12, t484, mul_add(0.25, -t473, 0.35 * t471));
+        let t486 = mul_add(0.0171364731454, t57, 0.033822 * t55);
+        let t487 = mul_add(0.033822, t57, 0.0171364731454 * t55) + 0.11285608069875;
+        let t488 = t486 + 0.21942;
+        h[10][10] = t488;
+        let t489 = c_ur5_wrist_2_joint * t56;
+        let t490 = s_ur5_wrist_2_joint * t56;
+        let t491 = 0.016685526854599998 * t490;
+        h[7][10] = t491;
+        h[10][7] = t491;
+        h[8][10] = t491;
+        h[10][8] = t491;
+        h[9][10] = t491;
+        h[10][9] = t491;
+        let t492 = mul_add(0.12999255384415, -t51, t487 * t51);
+        let t493 = mul_add(0.12999255384415, t50, t487 * t52);
+        h[9][9] = t493 + 0.111172755531;
+        let t494 = t491 - 0.0016539803549999999;
+        let t495 = mul_add(0.12999255384415, t52, t487 * t50) + 0.123341033631;
+        let t496 = t486 + 0.4510082781;
+        let t497 = mul_add(0.016685526854599998 * t45, t489, t42 * t495);
+        let t498 = mul_add(t45, t494, t42 * t492);
+        let t499 = 0.016685526854599998 * t42 * t489;
+        let t500 = mul_add(t45, t496, t499);
+        let t501 = mul_add(t42, t494, t46 * t492);
+        let t502 = 0.016685526854599998 * t46 * t489;
+        let t503 = 0.0139521246075 * t42;
+        let t504 = mul_add(-0.00697606230375, t45, mul_add(t42, t500, t46 * t497));
+        let t505 = t503 + t493 + 0.51519389364975;
+        h[8][8] = t505 + 0.19163081355599998;
+        let t506 = t501 - 0.051322656825;
+        let t507 = (t503 + mul_add(t45, t500, t42 * t497)) + 0.5956519516747499;
+        let t508 = mul_add(t42, mul_add(t42, t496, t502), t46 * mul_add(t46, t495, t499))
             + 0.0040949999999999875;
-        let t539 = mul_add(0.017784735, t42, 1.598759275);
-        g[8] = -mul_add(0.017784735 * t41, -t45, t40 * t539);
-        let t540 = mul_add(0.017784735 * c_ur5_elbow_joint, t45, s_ur5_elbow_joint * t539);
-        let t541 = mul_add(0.017784735 * s_ur5_elbow_joint, -t45, c_ur5_elbow_joint * t539);
-        let t542 = s_ur5_elbow_joint * t534;
-        let t543 = mul_add(c_ur5_elbow_joint, t537, t542);
-        let t544 = c_ur5_elbow_joint * t530;
-        let t545 = mul_add(s_ur5_elbow_joint, t536, t544);
-        let t546 = c_ur5_elbow_joint * t534;
-        let t547 = mul_add(s_ur5_elbow_joint, t538, t546);
-        let t548 = s_ur5_elbow_joint * t530;
-        let t549 = 0.85 * t541;
-        let t550 = mul_add(0.1197, t540, t545);
-        let t551 = mul_add(
+        let t509 = mul_add(0.017784735, t42, 1.598759275);
+        g[8] = -mul_add(0.017784735 * t41, -t45, t40 * t509);
+        let t510 = mul_add(0.017784735 * c_ur5_elbow_joint, t45, s_ur5_elbow_joint * t509);
+        let t511 = mul_add(0.017784735 * s_ur5_elbow_joint, -t45, c_ur5_elbow_joint * t509);
+        let t512 = s_ur5_elbow_joint * t504;
+        let t513 = mul_add(c_ur5_elbow_joint, t507, t512);
+        let t514 = c_ur5_elbow_joint * t498;
+        let t515 = mul_add(s_ur5_elbow_joint, t506, t514);
+        let t516 = c_ur5_elbow_joint * t504;
+        let t517 = mul_add(s_ur5_elbow_joint, t508, t516);
+        let t518 = s_ur5_elbow_joint * t498;
+        let t519 = 0.85 * t511;
+        let t520 = mul_add(0.1197, t510, t515);
+        let t521 = mul_add(
             -0.425,
-            t540,
-            mul_add(s_ur5_elbow_joint, -t543, c_ur5_elbow_joint * t547),
+            t510,
+            mul_add(s_ur5_elbow_joint, -t513, c_ur5_elbow_joint * t517),
         );
-        let t552 = t535 + t549 + 1.0768558760559996;
-        let t553 = mul_add(0.1197, t541, mul_add(c_ur5_elbow_joint, t536, -t548));
-        let t554 = t553 + 0.19371331275000003;
-        let t555 = (mul_add(s_ur5_elbow_joint, t547, c_ur5_elbow_joint * t543) + t549)
+        let t522 = t505 + t519 + 1.0768558760559996;
+        let t523 = mul_add(0.1197, t511, mul_add(c_ur5_elbow_joint, t506, -t518));
+        let t524 = t523 + 0.19371331275000003;
+        let t525 = (mul_add(s_ur5_elbow_joint, t517, c_ur5_elbow_joint * t513) + t519)
             + 1.809023971711;
-        let t556 = t552 + 0.8849018759100001;
-        h[7][7] = t556;
-        let t557 = (-t549
+        let t526 = t522 + 0.8849018759100001;
+        h[7][7] = t526;
+        let t527 = (-t519
                 + mul_add(
                     s_ur5_elbow_joint,
-                    -mul_add(s_ur5_elbow_joint, -t537, t546),
-                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t538, -t542),
+                    -mul_add(s_ur5_elbow_joint, -t507, t516),
+                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t508, -t512),
                 )
-                + t549)
+                + t519)
             + 0.05400443330099999;
-        let t558 = t541 + 4.4329225;
-        g[7] = -mul_add(t34, -t540, t33 * t558);
-        let t559 = t27 * t540;
-        let t560 = mul_add(t28, t558, t559);
+        let t528 = t511 + 4.4329225;
+        g[7] = -mul_add(t34, -t510, t33 * t528);
+        let t529 = t27 * t510;
+        let t530 = mul_add(t28, t528, t529);
         g[6] = -mul_add(
             -9.81 * mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t5),
-            t560,
+            t530,
             -1.3501802850000002 * t26,
         );
-        let t561 = t27 * t558;
-        let t562 = mul_add(t29, t540, t561);
-        let t563 = mul_add(t28, t551, t27 * t555);
-        let t564 = mul_add(t28, t554, t27 * t550);
-        let t565 = t27 * t551;
-        let t566 = mul_add(t28, t557, t565);
-        let t567 = mul_add(t27, t554, t29 * t550);
-        let t568 = mul_add(t27, t566, t29 * t563);
-        let t569 = mul_add(t27, mul_add(t27, t557, t29 * t551), t29 * mul_add(t29, t555, t565));
-        h[6][6] = t569 + 0.12816210104175002;
-        let t570 = mul_add(-0.13585, t560, t564);
-        let t571 = mul_add(-0.13585, t562, t567);
-        let t572 = mul_add(t28, t566, t27 * t563) + 0.13176959693475002;
-        let t573 = t552 + 0.895169371803;
-        let t574 = mul_add(
+        let t531 = t27 * t528;
+        let t532 = mul_add(t29, t510, t531);
+        let t533 = mul_add(t28, t521, t27 * t525);
+        let t534 = mul_add(t28, t524, t27 * t520);
+        let t535 = t27 * t521;
+        let t536 = mul_add(t28, t527, t535);
+        let t537 = mul_add(t27, t524, t29 * t520);
+        let t538 = mul_add(t27, t536, t29 * t533);
+        let t539 = mul_add(t27, mul_add(t27, t527, t29 * t521), t29 * mul_add(t29, t525, t535));
+        h[6][6] = t539 + 0.12816210104175002;
+        let t540 = mul_add(-0.13585, t530, t534);
+        let t541 = mul_add(-0.13585, t532, t537);
+        let t542 = mul_add(t28, t536, t27 * t533) + 0.13176959693475002;
+        let t543 = t522 + 0.895169371803;
+        let t544 = mul_add(
             c_ur5_shoulder_pan_joint,
-            t560,
+            t530,
             -1.3501802850000002 * s_ur5_shoulder_pan_joint,
         );
-        let t575 = mul_add(
+        let t545 = mul_add(
             s_ur5_shoulder_pan_joint,
-            t560,
+            t530,
             1.3501802850000002 * c_ur5_shoulder_pan_joint,
         );
-        let t576 = s_ur5_shoulder_pan_joint * t570;
-        let t577 = mul_add(c_ur5_shoulder_pan_joint, t572, -t576);
-        let t578 = c_ur5_shoulder_pan_joint * t570;
-        let t579 = mul_add(s_ur5_shoulder_pan_joint, -t573, t578);
-        let t580 = mul_add(c_ur5_shoulder_pan_joint, t571, s_ur5_shoulder_pan_joint * t568);
-        let t581 = 0.178318 * t562;
-        let t582 = t562 + 1.5151591301;
-        let t583 = 0.35 * t574;
-        let t584 = 2.0 * mul_add(0.12, t582, mul_add(0.25, t575, t583));
-        let t585 = mul_add(
+        let t546 = s_ur5_shoulder_pan_joint * t540;
+        let t547 = mul_add(c_ur5_shoulder_pan_joint, t542, -t546);
+        let t548 = c_ur5_shoulder_pan_joint * t540;
+        let t549 = mul_add(s_ur5_shoulder_pan_joint, -t543, t548);
+        let t550 = mul_add(c_ur5_shoulder_pan_joint, t541, s_ur5_shoulder_pan_joint * t538);
+        let t551 = 0.178318 * t532;
+        let t552 = t532 + 1.5151591301;
+        let t553 = 0.35 * t544;
+        let t554 = 2.0 * mul_add(0.12, t552, mul_add(0.25, t545, t553));
+        let t555 = mul_add(
             0.12,
-            -t574,
+            -t544,
             mul_add(
                 -0.089159,
-                t574,
-                mul_add(s_ur5_shoulder_pan_joint, -t571, c_ur5_shoulder_pan_joint * t568),
+                t544,
+                mul_add(s_ur5_shoulder_pan_joint, -t541, c_ur5_shoulder_pan_joint * t538),
             ),
         );
-        let t586 = ((mul_add(0.6, t385, t394 + mul_add(s_xarm_joint1, -t391, c_xarm_joint1 * t389))
-                    + t396)
+        let t556 = ((mul_add(0.6, t350, t359 + mul_add(s_xarm_joint1, -t356, c_xarm_joint1 * t354))
+                    + t361)
                 + (mul_add(
                         -0.7,
-                        t506,
-                        t518
+                        t471,
+                        t483
                             + mul_add(
                                 t61,
-                                t512,
+                                t477,
                                 mul_add(
                                     t60,
-                                    t511,
-                                    -0.0000000000000000000000010127277222968137 * t513,
+                                    t476,
+                                    -0.0000000000000000000000010127277222968137 * t478,
                                 ),
                             ),
                     )
-                        + t520))
+                        + t485))
             + (mul_add(
                     -0.7,
-                    t574,
-                    t581
-                        + mul_add(s_ur5_shoulder_pan_joint, -t579, c_ur5_shoulder_pan_joint * t577),
+                    t544,
+                    t551
+                        + mul_add(s_ur5_shoulder_pan_joint, -t549, c_ur5_shoulder_pan_joint * t547),
                 )
-                    + t584)
+                    + t554)
             + 42.77921214450559;
-        let t587 = (mul_add(0.3, t387, mul_add(c_xarm_joint1, t391, s_xarm_joint1 * t389))
+        let t557 = (mul_add(0.3, t352, mul_add(c_xarm_joint1, t356, s_xarm_joint1 * t354))
                 + mul_add(
                     0.35,
-                    -t508,
+                    -t473,
                     mul_add(
                         0.25,
-                        t506,
+                        t471,
                         mul_add(
                             t62,
-                            t512,
-                            mul_add(t61, t511, -0.00000000000020682310711021444 * t513),
+                            t477,
+                            mul_add(t61, t476, -0.00000000000020682310711021444 * t478),
                         ),
                     ),
                 )
                 + 0.38237499999999996)
             + mul_add(
                 0.35,
-                -t575,
+                -t545,
                 mul_add(
                     -0.25,
-                    t574,
-                    mul_add(c_ur5_shoulder_pan_joint, t579, s_ur5_shoulder_pan_joint * t577),
+                    t544,
+                    mul_add(c_ur5_shoulder_pan_joint, t549, s_ur5_shoulder_pan_joint * t547),
                 ),
             )
             - 1.4869662499999998;
-        let t588 = (mul_add(0.3, t395, mul_add(-0.12, t385, mul_add(-0.267, t385, t392)))
+        let t558 = (mul_add(0.3, t360, mul_add(-0.12, t350, mul_add(-0.267, t350, t357)))
                 + mul_add(
                     0.35,
-                    -t519,
+                    -t484,
                     mul_add(
                         -0.12,
-                        t506,
+                        t471,
                         mul_add(
                             -0.15675,
-                            t506,
+                            t471,
                             mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t512,
-                                    c_jaco_j2s6s200_joint_1 * t511,
+                                    -t477,
+                                    c_jaco_j2s6s200_joint_1 * t476,
                                 ),
-                                -t513,
+                                -t478,
                             ),
                         ),
                     ),
                 )
                 + 0.191994)
-            + mul_add(-0.35, t582, t585) - 0.7137437999999999;
-        let t589 = (((t394
+            + mul_add(-0.35, t552, t555) - 0.7137437999999999;
+        let t559 = (((t359
                         + mul_add(
                             c_xarm_joint1,
-                            mul_add(c_xarm_joint1, t380, t388),
-                            s_xarm_joint1 * mul_add(s_xarm_joint1, t377, t390),
+                            mul_add(c_xarm_joint1, t345, t353),
+                            s_xarm_joint1 * mul_add(s_xarm_joint1, t342, t355),
                         ))
-                    + t396)
+                    + t361)
                 + (mul_add(
                         0.5,
-                        t508,
-                        t518
+                        t473,
+                        t483
                             + mul_add(
                                 t62,
-                                t515,
-                                mul_add(t61, t514, -0.00000000000020682310711021444 * t516),
+                                t480,
+                                mul_add(t61, t479, -0.00000000000020682310711021444 * t481),
                             ),
                     )
-                        + t520))
+                        + t485))
             + (mul_add(
                     -0.5,
-                    t575,
-                    t581
+                    t545,
+                    t551
                         + mul_add(
                             c_ur5_shoulder_pan_joint,
-                            mul_add(c_ur5_shoulder_pan_joint, t573, t576),
+                            mul_add(c_ur5_shoulder_pan_joint, t543, t546),
                             s_ur5_shoulder_pan_joint * mul_add(
                                 s_ur5_shoulder_pan_joint,
-                                t572,
-                                t578,
+                                t542,
+                                t548,
                             ),
                         ),
                 )
-                    + t584)
+                    + t554)
             + 74.99988114450558;
-        h[5][5] = t589;
-        let t590 = (mul_add(-0.12, t387, mul_add(-0.267, t387, t393))
+        h[5][5] = t559;
+        let t560 = (mul_add(-0.12, t352, mul_add(-0.267, t352, t358))
                 + mul_add(
                     0.25,
-                    t519,
+                    t484,
                     mul_add(
                         -0.12,
-                        t508,
+                        t473,
                         mul_add(
                             -0.15675,
-                            t508,
+                            t473,
                             mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t515,
-                                    c_jaco_j2s6s200_joint_1 * t514,
+                                    -t480,
+                                    c_jaco_j2s6s200_joint_1 * t479,
                                 ),
-                                -t516,
+                                -t481,
                             ),
                         ),
                     ),
                 )
                 + 0.1311)
-            + mul_add(0.25, -t582, mul_add(-0.12, t575, mul_add(-0.089159, t575, t580))) - 0.509817;
-        let t591 = ((mul_add(0.24, -t395, t376) + t396)
+            + mul_add(0.25, -t552, mul_add(-0.12, t545, mul_add(-0.089159, t545, t550))) - 0.509817;
+        let t561 = ((mul_add(0.24, -t360, t341) + t361)
                 + (mul_add(
                         0.24,
-                        -t519,
+                        -t484,
                         mul_add(
                             0.00000000000020682310711021444,
                             mul_add(
@@ -9526,755 +9430,850 @@ pub fn dynamics_terms(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t501,
-                                        c_jaco_j2s6s200_joint_1 * t498,
+                                        -t466,
+                                        c_jaco_j2s6s200_joint_1 * t463,
                                     ),
-                                    -t502,
+                                    -t467,
                                 ),
                                 c_jaco_j2s6s200_joint_1 * mul_add(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t498,
-                                        c_jaco_j2s6s200_joint_1 * t500,
+                                        -t463,
+                                        c_jaco_j2s6s200_joint_1 * t465,
                                     ),
-                                    -t499,
+                                    -t464,
                                 ),
                             ),
-                            -t517,
+                            -t482,
                         ),
                     )
-                        + t520))
-            + (mul_add(0.24, -t582, t569) + t584) + 95.02464552607675;
-        let t592 = (t385 + t506) + t574 + 4.3479149999999995;
-        let t593 = (t387 + t508) + t575 + 3.1559749999999998;
-        let t594 = (t364 + t509) + t562 + 8.7714450701;
-        let t595 = mul_add(s_pitch, t594, c_pitch * t592);
-        let t596 = mul_add(s_pitch, -t592, c_pitch * t594);
-        let t597 = s_pitch * t588;
-        let t598 = mul_add(c_pitch, t586, t597);
-        let t599 = mul_add(s_pitch, t590, c_pitch * t587);
-        h[4][5] = t599;
-        h[5][4] = t599;
-        let t600 = c_pitch * t588;
-        let t601 = mul_add(s_pitch, t591, t600);
-        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t598, c_pitch * t601), s_roll * t599);
+                        + t485))
+            + (mul_add(0.24, -t552, t539) + t554) + 95.02464552607675;
+        let t562 = (t350 + t471) + t544 + 4.3479149999999995;
+        let t563 = (t352 + t473) + t545 + 3.1559749999999998;
+        let t564 = (t329 + t474) + t532 + 8.7714450701;
+        let t565 = mul_add(s_pitch, t564, c_pitch * t562);
+        let t566 = mul_add(s_pitch, -t562, c_pitch * t564);
+        let t567 = s_pitch * t558;
+        let t568 = mul_add(c_pitch, t556, t567);
+        let t569 = mul_add(s_pitch, t560, c_pitch * t557);
+        h[4][5] = t569;
+        h[5][4] = t569;
+        let t570 = c_pitch * t558;
+        let t571 = mul_add(s_pitch, t561, t570);
+        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t568, c_pitch * t571), s_roll * t569);
         h[3][4] = h_3_4;
         h[4][3] = h_3_4;
-        h[4][4] = mul_add(s_pitch, t601, c_pitch * t598);
-        let t602 = mul_add(s_pitch, -t587, c_pitch * t590);
-        let t603 = c_roll * t593;
-        let t604 = s_roll * t596;
-        let t605 = t603 - t604;
-        let h_0_3 = mul_add(c_yaw, -t605, -s_yaw * t595);
+        h[4][4] = mul_add(s_pitch, t571, c_pitch * t568);
+        let t572 = mul_add(s_pitch, -t557, c_pitch * t560);
+        let t573 = c_roll * t563;
+        let t574 = s_roll * t566;
+        let t575 = t573 - t574;
+        let h_0_3 = mul_add(c_yaw, -t575, -s_yaw * t565);
         h[0][3] = h_0_3;
         h[3][0] = h_0_3;
-        let h_1_3 = mul_add(s_yaw, -t605, c_yaw * t595);
+        let h_1_3 = mul_add(s_yaw, -t575, c_yaw * t565);
         h[1][3] = h_1_3;
         h[3][1] = h_1_3;
-        h[2][4] = t605;
-        h[4][2] = t605;
-        let t606 = mul_add(s_roll, t589, c_roll * t602);
+        h[2][4] = t575;
+        h[4][2] = t575;
+        let t576 = mul_add(s_roll, t559, c_roll * t572);
         h[3][3] = mul_add(
             c_roll,
             mul_add(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t586, t600),
-                    c_pitch * mul_add(c_pitch, t591, -t597),
+                    -mul_add(s_pitch, -t556, t570),
+                    c_pitch * mul_add(c_pitch, t561, -t567),
                 ),
-                s_roll * t602,
+                s_roll * t572,
             ),
-            s_roll * t606,
+            s_roll * t576,
         );
-        h[3][5] = t606;
-        h[5][3] = t606;
-        let t607 = mul_add(c_roll, -t596, -s_roll * t593);
-        let h_0_4 = -s_yaw * t607;
+        h[3][5] = t576;
+        h[5][3] = t576;
+        let t577 = mul_add(c_roll, -t566, -s_roll * t563);
+        let h_0_4 = -s_yaw * t577;
         h[0][4] = h_0_4;
         h[4][0] = h_0_4;
-        let h_1_4 = c_yaw * t607;
+        let h_1_4 = c_yaw * t577;
         h[1][4] = h_1_4;
         h[4][1] = h_1_4;
-        let t608 = -t595;
-        let h_2_5 = c_roll * t608;
+        let t578 = -t565;
+        let h_2_5 = c_roll * t578;
         h[2][5] = h_2_5;
         h[5][2] = h_2_5;
-        let t609 = s_roll * t608;
-        let h_0_5 = mul_add(s_yaw, t609, c_yaw * t596);
+        let t579 = s_roll * t578;
+        let h_0_5 = mul_add(s_yaw, t579, c_yaw * t566);
         h[0][5] = h_0_5;
         h[5][0] = h_0_5;
-        let h_1_5 = mul_add(c_yaw, -t609, s_yaw * t596);
+        let h_1_5 = mul_add(c_yaw, -t579, s_yaw * t566);
         h[1][5] = h_1_5;
         h[5][1] = h_1_5;
-        let t610 = -t575;
-        let h_2_6 = mul_add(t610, -t5, s_roll * t574);
+        let t580 = -t545;
+        let h_2_6 = mul_add(t580, -t5, s_roll * t544);
         h[2][6] = h_2_6;
         h[6][2] = h_2_6;
-        let t611 = t585;
-        let t612 = mul_add(0.12, t610, mul_add(0.089159, t610, t580));
-        h[5][6] = t612;
-        h[6][5] = t612;
-        let t613 = t569 + mul_add(0.25, -t610, t583) + 0.12816210104175002;
-        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t611, c_pitch * t613), s_roll * t612);
+        let t581 = t555;
+        let t582 = mul_add(0.12, t580, mul_add(0.089159, t580, t550));
+        h[5][6] = t582;
+        h[6][5] = t582;
+        let t583 = t539 + mul_add(0.25, -t580, t553) + 0.12816210104175002;
+        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t581, c_pitch * t583), s_roll * t582);
         h[3][6] = h_3_6;
         h[6][3] = h_3_6;
-        let h_4_6 = mul_add(s_pitch, t613, c_pitch * t611);
+        let h_4_6 = mul_add(s_pitch, t583, c_pitch * t581);
         h[4][6] = h_4_6;
         h[6][4] = h_4_6;
-        let t614 = mul_add(t610, t6, c_roll * t574);
-        let h_0_6 = mul_add(s_yaw, -t614, t610 * t2);
+        let t584 = mul_add(t580, t6, c_roll * t544);
+        let h_0_6 = mul_add(s_yaw, -t584, t580 * t2);
         h[0][6] = h_0_6;
         h[6][0] = h_0_6;
-        let h_1_6 = mul_add(c_yaw, t614, t610 * t3);
+        let h_1_6 = mul_add(c_yaw, t584, t580 * t3);
         h[1][6] = h_1_6;
         h[6][1] = h_1_6;
-        let t615 = mul_add(t28, -t540, t561);
-        let t616 = c_ur5_shoulder_pan_joint * t615;
-        let t617 = s_ur5_shoulder_pan_joint * t615;
-        let t618 = mul_add(t29, t558, -t559);
-        let t619 = mul_add(0.13585, t618, t564);
-        let t620 = mul_add(0.13585, -t615, t567);
-        h[6][7] = t620;
-        h[7][6] = t620;
-        let t621 = mul_add(
+        let t585 = mul_add(t28, -t510, t531);
+        let t586 = c_ur5_shoulder_pan_joint * t585;
+        let t587 = s_ur5_shoulder_pan_joint * t585;
+        let t588 = mul_add(t29, t528, -t529);
+        let t589 = mul_add(0.13585, t588, t534);
+        let t590 = mul_add(0.13585, -t585, t537);
+        h[6][7] = t590;
+        h[7][6] = t590;
+        let t591 = mul_add(
             -0.089159,
-            t617,
-            mul_add(s_ur5_shoulder_pan_joint, -t556, c_ur5_shoulder_pan_joint * t619),
+            t587,
+            mul_add(s_ur5_shoulder_pan_joint, -t526, c_ur5_shoulder_pan_joint * t589),
         )
-            + mul_add(0.12, -t617, 0.25 * t618);
-        let t622 = mul_add(
+            + mul_add(0.12, -t587, 0.25 * t588);
+        let t592 = mul_add(
             0.089159,
-            t616,
-            mul_add(c_ur5_shoulder_pan_joint, t556, s_ur5_shoulder_pan_joint * t619),
+            t586,
+            mul_add(c_ur5_shoulder_pan_joint, t526, s_ur5_shoulder_pan_joint * t589),
         )
-            + mul_add(0.12, t616, -0.35 * t618);
-        h[5][7] = t622;
-        h[7][5] = t622;
-        let t623 = t620 + mul_add(0.35, t617, -0.25 * t616);
-        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t621, c_pitch * t623), s_roll * t622);
+            + mul_add(0.12, t586, -0.35 * t588);
+        h[5][7] = t592;
+        h[7][5] = t592;
+        let t593 = t590 + mul_add(0.35, t587, -0.25 * t586);
+        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t591, c_pitch * t593), s_roll * t592);
         h[3][7] = h_3_7;
         h[7][3] = h_3_7;
-        let h_4_7 = mul_add(s_pitch, t623, c_pitch * t621);
+        let h_4_7 = mul_add(s_pitch, t593, c_pitch * t591);
         h[4][7] = h_4_7;
         h[7][4] = h_4_7;
-        let t624 = mul_add(s_pitch, t618, c_pitch * t616);
-        let t625 = mul_add(s_pitch, -t616, c_pitch * t618);
-        let h_2_7 = mul_add(c_roll, t625, s_roll * t617);
+        let t594 = mul_add(s_pitch, t588, c_pitch * t586);
+        let t595 = mul_add(s_pitch, -t586, c_pitch * t588);
+        let h_2_7 = mul_add(c_roll, t595, s_roll * t587);
         h[2][7] = h_2_7;
         h[7][2] = h_2_7;
-        let t626 = mul_add(s_roll, -t625, c_roll * t617);
-        let h_0_7 = mul_add(s_yaw, -t626, c_yaw * t624);
+        let t596 = mul_add(s_roll, -t595, c_roll * t587);
+        let h_0_7 = mul_add(s_yaw, -t596, c_yaw * t594);
         h[0][7] = h_0_7;
         h[7][0] = h_0_7;
-        let h_1_7 = mul_add(c_yaw, t626, s_yaw * t624);
+        let h_1_7 = mul_add(c_yaw, t596, s_yaw * t594);
         h[1][7] = h_1_7;
         h[7][1] = h_1_7;
-        let t627 = -t540;
-        let t628 = mul_add(0.1197, -t627, t545);
-        let t629 = mul_add(0.425, t541, t535) + 0.19163081355599998;
-        h[7][8] = t629;
-        h[8][7] = t629;
-        let t630 = t553;
-        let t631 = mul_add(t28, t627, t27 * t541);
-        let t632 = c_ur5_shoulder_pan_joint * t631;
-        let t633 = s_ur5_shoulder_pan_joint * t631;
-        let t634 = mul_add(t27, t627, t29 * t541);
-        let t635 = mul_add(0.13585, t634, mul_add(t28, t630, t27 * t628));
-        let t636 = mul_add(-0.13585, t631, mul_add(t27, t630, t29 * t628));
-        h[6][8] = t636;
-        h[8][6] = t636;
-        let t637 = mul_add(
+        let t597 = -t510;
+        let t598 = mul_add(0.1197, -t597, t515);
+        let t599 = mul_add(0.425, t511, t505) + 0.19163081355599998;
+        h[7][8] = t599;
+        h[8][7] = t599;
+        let t600 = t523;
+        let t601 = mul_add(t28, t597, t27 * t511);
+        let t602 = c_ur5_shoulder_pan_joint * t601;
+        let t603 = s_ur5_shoulder_pan_joint * t601;
+        let t604 = mul_add(t27, t597, t29 * t511);
+        let t605 = mul_add(0.13585, t604, mul_add(t28, t600, t27 * t598));
+        let t606 = mul_add(-0.13585, t601, mul_add(t27, t600, t29 * t598));
+        h[6][8] = t606;
+        h[8][6] = t606;
+        let t607 = mul_add(
             -0.089159,
-            t633,
-            mul_add(s_ur5_shoulder_pan_joint, -t629, c_ur5_shoulder_pan_joint * t635),
+            t603,
+            mul_add(s_ur5_shoulder_pan_joint, -t599, c_ur5_shoulder_pan_joint * t605),
         )
-            + mul_add(0.12, -t633, 0.25 * t634);
-        let t638 = mul_add(
+            + mul_add(0.12, -t603, 0.25 * t604);
+        let t608 = mul_add(
             0.089159,
-            t632,
-            mul_add(c_ur5_shoulder_pan_joint, t629, s_ur5_shoulder_pan_joint * t635),
+            t602,
+            mul_add(c_ur5_shoulder_pan_joint, t599, s_ur5_shoulder_pan_joint * t605),
         )
-            + mul_add(0.12, t632, -0.35 * t634);
-        h[5][8] = t638;
-        h[8][5] = t638;
-        let t639 = t636 + mul_add(0.35, t633, -0.25 * t632);
-        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t637, c_pitch * t639), s_roll * t638);
+            + mul_add(0.12, t602, -0.35 * t604);
+        h[5][8] = t608;
+        h[8][5] = t608;
+        let t609 = t606 + mul_add(0.35, t603, -0.25 * t602);
+        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t607, c_pitch * t609), s_roll * t608);
         h[3][8] = h_3_8;
         h[8][3] = h_3_8;
-        let h_4_8 = mul_add(s_pitch, t639, c_pitch * t637);
+        let h_4_8 = mul_add(s_pitch, t609, c_pitch * t607);
         h[4][8] = h_4_8;
         h[8][4] = h_4_8;
-        let t640 = mul_add(s_pitch, t634, c_pitch * t632);
-        let t641 = mul_add(s_pitch, -t632, c_pitch * t634);
-        let h_2_8 = mul_add(c_roll, t641, s_roll * t633);
+        let t610 = mul_add(s_pitch, t604, c_pitch * t602);
+        let t611 = mul_add(s_pitch, -t602, c_pitch * t604);
+        let h_2_8 = mul_add(c_roll, t611, s_roll * t603);
         h[2][8] = h_2_8;
         h[8][2] = h_2_8;
-        let t642 = mul_add(s_roll, -t641, c_roll * t633);
-        let h_0_8 = mul_add(s_yaw, -t642, c_yaw * t640);
+        let t612 = mul_add(s_roll, -t611, c_roll * t603);
+        let h_0_8 = mul_add(s_yaw, -t612, c_yaw * t610);
         h[0][8] = h_0_8;
         h[8][0] = h_0_8;
-        let h_1_8 = mul_add(c_yaw, t642, s_yaw * t640);
+        let h_1_8 = mul_add(c_yaw, t612, s_yaw * t610);
         h[1][8] = h_1_8;
         h[8][1] = h_1_8;
-        let t643 = mul_add(0.00697606230375, t42, t525) + 0.111172755531;
-        h[8][9] = t643;
-        h[9][8] = t643;
-        let t644 = 0.017784735 * (t48 + t43);
-        let t645 = -0.017784735 * (t44 - t47);
-        let t646 = mul_add(-0.1197, t645, mul_add(s_ur5_elbow_joint, t532, t544));
-        let t647 = mul_add(0.425, t644, t643);
-        h[7][9] = t647;
-        h[9][7] = t647;
-        let t648 = mul_add(0.1197, t644, mul_add(c_ur5_elbow_joint, t532, -t548));
-        let t649 = mul_add(t28, t645, t27 * t644);
-        let t650 = c_ur5_shoulder_pan_joint * t649;
-        let t651 = s_ur5_shoulder_pan_joint * t649;
-        let t652 = mul_add(t27, t645, t29 * t644);
-        let t653 = mul_add(0.13585, t652, mul_add(t28, t648, t27 * t646));
-        let t654 = mul_add(-0.13585, t649, mul_add(t27, t648, t29 * t646));
-        h[6][9] = t654;
-        h[9][6] = t654;
-        let t655 = mul_add(
+        let t613 = mul_add(0.00697606230375, t42, t493) + 0.111172755531;
+        h[8][9] = t613;
+        h[9][8] = t613;
+        let t614 = 0.017784735 * (t43 + t48);
+        let t615 = -0.017784735 * (t44 - t47);
+        let t616 = mul_add(-0.1197, t615, mul_add(s_ur5_elbow_joint, t501, t514));
+        let t617 = mul_add(0.425, t614, t613);
+        h[7][9] = t617;
+        h[9][7] = t617;
+        let t618 = mul_add(0.1197, t614, mul_add(c_ur5_elbow_joint, t501, -t518));
+        let t619 = mul_add(t28, t615, t27 * t614);
+        let t620 = c_ur5_shoulder_pan_joint * t619;
+        let t621 = s_ur5_shoulder_pan_joint * t619;
+        let t622 = mul_add(t27, t615, t29 * t614);
+        let t623 = mul_add(0.13585, t622, mul_add(t28, t618, t27 * t616));
+        let t624 = mul_add(-0.13585, t619, mul_add(t27, t618, t29 * t616));
+        h[6][9] = t624;
+        h[9][6] = t624;
+        let t625 = mul_add(
             -0.089159,
-            t651,
-            mul_add(s_ur5_shoulder_pan_joint, -t647, c_ur5_shoulder_pan_joint * t653),
+            t621,
+            mul_add(s_ur5_shoulder_pan_joint, -t617, c_ur5_shoulder_pan_joint * t623),
         )
-            + mul_add(0.12, -t651, 0.25 * t652);
-        let t656 = mul_add(
+            + mul_add(0.12, -t621, 0.25 * t622);
+        let t626 = mul_add(
             0.089159,
-            t650,
-            mul_add(c_ur5_shoulder_pan_joint, t647, s_ur5_shoulder_pan_joint * t653),
+            t620,
+            mul_add(c_ur5_shoulder_pan_joint, t617, s_ur5_shoulder_pan_joint * t623),
         )
-            + mul_add(0.12, t650, -0.35 * t652);
-        h[5][9] = t656;
-        h[9][5] = t656;
-        let t657 = t654 + mul_add(0.35, t651, -0.25 * t650);
-        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t655, c_pitch * t657), s_roll * t656);
+            + mul_add(0.12, t620, -0.35 * t622);
+        h[5][9] = t626;
+        h[9][5] = t626;
+        let t627 = t624 + mul_add(0.35, t621, -0.25 * t620);
+        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t625, c_pitch * t627), s_roll * t626);
         h[3][9] = h_3_9;
         h[9][3] = h_3_9;
-        let h_4_9 = mul_add(s_pitch, t657, c_pitch * t655);
+        let h_4_9 = mul_add(s_pitch, t627, c_pitch * t625);
         h[4][9] = h_4_9;
         h[9][4] = h_4_9;
-        let t658 = mul_add(s_pitch, t652, c_pitch * t650);
-        let t659 = mul_add(s_pitch, -t650, c_pitch * t652);
-        let h_2_9 = mul_add(c_roll, t659, s_roll * t651);
+        let t628 = mul_add(s_pitch, t622, c_pitch * t620);
+        let t629 = mul_add(s_pitch, -t620, c_pitch * t622);
+        let h_2_9 = mul_add(c_roll, t629, s_roll * t621);
         h[2][9] = h_2_9;
         h[9][2] = h_2_9;
-        let t660 = mul_add(s_roll, -t659, c_roll * t651);
-        let h_0_9 = mul_add(s_yaw, -t660, c_yaw * t658);
+        let t630 = mul_add(s_roll, -t629, c_roll * t621);
+        let h_0_9 = mul_add(s_yaw, -t630, c_yaw * t628);
         h[0][9] = h_0_9;
         h[9][0] = h_0_9;
-        let h_1_9 = mul_add(c_yaw, t660, s_yaw * t658);
+        let h_1_9 = mul_add(c_yaw, t630, s_yaw * t628);
         h[1][9] = h_1_9;
         h[9][1] = h_1_9;
-        let t661 = mul_add(t45, t523, t184);
-        let t662 = mul_add(t42, t523, t183);
-        let t663 = mul_add(s_ur5_elbow_joint, t662, c_ur5_elbow_joint * t661);
-        let t664 = mul_add(s_ur5_elbow_joint, -t661, c_ur5_elbow_joint * t662);
-        let t665 = mul_add(t28, t664, t27 * t663);
-        let t666 = mul_add(t27, t664, t29 * t663);
-        h[6][10] = t666;
-        h[10][6] = t666;
-        let t667 = mul_add(
-            c_ur5_shoulder_pan_joint,
-            t665,
-            -0.016685526854599998 * s_ur5_shoulder_pan_joint * t179,
+        let t631 = mul_add(t45, t488, t499);
+        let t632 = mul_add(t42, t488, t502);
+        let t633 = mul_add(s_ur5_elbow_joint, t632, c_ur5_elbow_joint * t631);
+        let t634 = mul_add(s_ur5_elbow_joint, -t631, c_ur5_elbow_joint * t632);
+        let t635 = mul_add(t28, t634, t27 * t633);
+        let t636 = mul_add(t27, t634, t29 * t633);
+        h[6][10] = t636;
+        h[10][6] = t636;
+        let t637 = mul_add(
+            0.016685526854599998 * s_ur5_shoulder_pan_joint,
+            -t490,
+            c_ur5_shoulder_pan_joint * t635,
         );
-        let h_4_10 = mul_add(s_pitch, t666, c_pitch * t667);
+        let h_4_10 = mul_add(s_pitch, t636, c_pitch * t637);
         h[4][10] = h_4_10;
         h[10][4] = h_4_10;
-        let t668 = mul_add(
-            s_ur5_shoulder_pan_joint,
-            t665,
-            0.016685526854599998 * c_ur5_shoulder_pan_joint * t179,
+        let t638 = mul_add(
+            0.016685526854599998 * c_ur5_shoulder_pan_joint,
+            t490,
+            s_ur5_shoulder_pan_joint * t635,
         );
-        let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t667, c_pitch * t666), s_roll * t668);
+        let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t637, c_pitch * t636), s_roll * t638);
         h[3][10] = h_3_10;
         h[10][3] = h_3_10;
-        h[5][10] = t668;
-        h[10][5] = t668;
-        let t669 = -t504;
-        let t670 = mul_add(t60, t669, t507);
-        let t671 = mul_add(t62, t487, t61 * t669);
-        let t672 = 0.00000000000020682310711021444 * mul_add(
-            s_jaco_j2s6s200_joint_1,
-            -t487,
-            c_jaco_j2s6s200_joint_1 * t669,
+        h[5][10] = t638;
+        h[10][5] = t638;
+        let t639 = 0.0171364731454 * c_ur5_wrist_2_joint;
+        h[7][11] = t639;
+        h[11][7] = t639;
+        h[8][11] = t639;
+        h[11][8] = t639;
+        h[9][11] = t639;
+        h[11][9] = t639;
+        let t640 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, t48, s_ur5_wrist_2_joint * t43);
+        let t641 = 0.0171364731454 * mul_add(s_ur5_wrist_2_joint, -t47, s_ur5_wrist_2_joint * t44);
+        let t642 = mul_add(t28, t641, t27 * t640);
+        let t643 = mul_add(t27, t641, t29 * t640);
+        h[6][11] = t643;
+        h[11][6] = t643;
+        let t644 = mul_add(
+            0.0171364731454 * s_ur5_shoulder_pan_joint,
+            -c_ur5_wrist_2_joint,
+            c_ur5_shoulder_pan_joint * t642,
         );
-        let t673 = mul_add(0.15675, -t671, t513) + mul_add(0.25, -t672, -0.12 * t671);
-        let t674 = mul_add(0.15675, t670, t516) + mul_add(0.35, -t672, 0.12 * t670);
-        h[5][12] = t674;
-        h[12][5] = t674;
-        let t675 = t517 + mul_add(0.35, t671, 0.25 * t670);
-        let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t673, c_pitch * t675), s_roll * t674);
+        let h_4_11 = mul_add(s_pitch, t643, c_pitch * t644);
+        h[4][11] = h_4_11;
+        h[11][4] = h_4_11;
+        let t645 = mul_add(
+            0.0171364731454 * c_ur5_shoulder_pan_joint,
+            c_ur5_wrist_2_joint,
+            s_ur5_shoulder_pan_joint * t642,
+        );
+        let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t644, c_pitch * t643), s_roll * t645);
+        h[3][11] = h_3_11;
+        h[11][3] = h_3_11;
+        h[5][11] = t645;
+        h[11][5] = t645;
+        let t646 = -t469;
+        let t647 = mul_add(t60, t646, t472);
+        let t648 = mul_add(t62, t452, t61 * t646);
+        let t649 = 0.00000000000020682310711021444 * mul_add(
+            s_jaco_j2s6s200_joint_1,
+            -t452,
+            c_jaco_j2s6s200_joint_1 * t646,
+        );
+        let t650 = mul_add(0.15675, -t648, t478) + mul_add(0.25, -t649, -0.12 * t648);
+        let t651 = mul_add(0.15675, t647, t481) + mul_add(0.35, -t649, 0.12 * t647);
+        h[5][12] = t651;
+        h[12][5] = t651;
+        let t652 = t482 + mul_add(0.35, t648, 0.25 * t647);
+        let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t650, c_pitch * t652), s_roll * t651);
         h[3][12] = h_3_12;
         h[12][3] = h_3_12;
-        let h_4_12 = mul_add(s_pitch, t675, c_pitch * t673);
+        let h_4_12 = mul_add(s_pitch, t652, c_pitch * t650);
         h[4][12] = h_4_12;
         h[12][4] = h_4_12;
-        let t676 = mul_add(s_pitch, t672, c_pitch * t670);
-        let t677 = mul_add(s_pitch, -t670, c_pitch * t672);
-        let h_2_12 = mul_add(c_roll, t677, s_roll * t671);
+        let t653 = mul_add(s_pitch, t649, c_pitch * t647);
+        let t654 = mul_add(s_pitch, -t647, c_pitch * t649);
+        let h_2_12 = mul_add(c_roll, t654, s_roll * t648);
         h[2][12] = h_2_12;
         h[12][2] = h_2_12;
-        let t678 = mul_add(s_roll, -t677, c_roll * t671);
-        let h_0_12 = mul_add(s_yaw, -t678, c_yaw * t676);
+        let t655 = mul_add(s_roll, -t654, c_roll * t648);
+        let h_0_12 = mul_add(s_yaw, -t655, c_yaw * t653);
         h[0][12] = h_0_12;
         h[12][0] = h_0_12;
-        let h_1_12 = mul_add(c_yaw, t678, s_yaw * t676);
+        let h_1_12 = mul_add(c_yaw, t655, s_yaw * t653);
         h[1][12] = h_1_12;
         h[12][1] = h_1_12;
-        let t679 = -t485;
-        let t680 = mul_add(t70, t459, t69 * t679);
-        let t681 = mul_add(t72, t459, t71 * t679);
-        let t682 = mul_add(c_jaco_j2s6s200_joint_2, -t459, -s_jaco_j2s6s200_joint_2 * t679);
-        let t683 = t492 + mul_add(0.0016, t682, 0.11875 * t681);
-        let t684 = mul_add(0.11875, -t680, t495);
-        let t685 = mul_add(0.0016, -t680, t496);
-        h[12][13] = t685;
-        h[13][12] = t685;
-        let t686 = mul_add(
+        let t656 = -t450;
+        let t657 = mul_add(t70, t424, t69 * t656);
+        let t658 = mul_add(t72, t424, t71 * t656);
+        let t659 = mul_add(c_jaco_j2s6s200_joint_2, -t424, -s_jaco_j2s6s200_joint_2 * t656);
+        let t660 = t457 + mul_add(0.0016, t659, 0.11875 * t658);
+        let t661 = mul_add(0.11875, -t657, t460);
+        let t662 = mul_add(0.0016, -t657, t461);
+        h[12][13] = t662;
+        h[13][12] = t662;
+        let t663 = mul_add(
             t61,
-            t681,
-            mul_add(t60, t680, -0.0000000000000000000000010127277222968137 * t682),
+            t658,
+            mul_add(t60, t657, -0.0000000000000000000000010127277222968137 * t659),
         );
-        let t687 = mul_add(t62, t681, mul_add(t61, t680, -0.00000000000020682310711021444 * t682));
-        let t688 = mul_add(
+        let t664 = mul_add(t62, t658, mul_add(t61, t657, -0.00000000000020682310711021444 * t659));
+        let t665 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t681, c_jaco_j2s6s200_joint_1 * t680),
-            -t682,
+            mul_add(s_jaco_j2s6s200_joint_1, -t658, c_jaco_j2s6s200_joint_1 * t657),
+            -t659,
         );
-        let t689 = mul_add(
+        let t666 = mul_add(
             -0.15675,
-            t687,
+            t664,
             mul_add(
                 t61,
-                t684,
-                mul_add(t60, t683, -0.0000000000000000000000010127277222968137 * t685),
+                t661,
+                mul_add(t60, t660, -0.0000000000000000000000010127277222968137 * t662),
             ),
         )
-            + mul_add(0.25, -t688, -0.12 * t687);
-        let t690 = mul_add(
+            + mul_add(0.25, -t665, -0.12 * t664);
+        let t667 = mul_add(
             0.15675,
-            t686,
-            mul_add(t62, t684, mul_add(t61, t683, -0.00000000000020682310711021444 * t685)),
+            t663,
+            mul_add(t62, t661, mul_add(t61, t660, -0.00000000000020682310711021444 * t662)),
         )
-            + mul_add(0.35, -t688, 0.12 * t686);
-        h[5][13] = t690;
-        h[13][5] = t690;
-        let t691 = mul_add(
+            + mul_add(0.35, -t665, 0.12 * t663);
+        h[5][13] = t667;
+        h[13][5] = t667;
+        let t668 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t684, c_jaco_j2s6s200_joint_1 * t683),
-            -t685,
+            mul_add(s_jaco_j2s6s200_joint_1, -t661, c_jaco_j2s6s200_joint_1 * t660),
+            -t662,
         )
-            + mul_add(0.35, t687, 0.25 * t686);
-        let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t689, c_pitch * t691), s_roll * t690);
+            + mul_add(0.35, t664, 0.25 * t663);
+        let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t666, c_pitch * t668), s_roll * t667);
         h[3][13] = h_3_13;
         h[13][3] = h_3_13;
-        let h_4_13 = mul_add(s_pitch, t691, c_pitch * t689);
+        let h_4_13 = mul_add(s_pitch, t668, c_pitch * t666);
         h[4][13] = h_4_13;
         h[13][4] = h_4_13;
-        let t692 = mul_add(s_pitch, t688, c_pitch * t686);
-        let t693 = mul_add(s_pitch, -t686, c_pitch * t688);
-        let h_2_13 = mul_add(c_roll, t693, s_roll * t687);
+        let t669 = mul_add(s_pitch, t665, c_pitch * t663);
+        let t670 = mul_add(s_pitch, -t663, c_pitch * t665);
+        let h_2_13 = mul_add(c_roll, t670, s_roll * t664);
         h[2][13] = h_2_13;
         h[13][2] = h_2_13;
-        let t694 = mul_add(s_roll, -t693, c_roll * t687);
-        let h_0_13 = mul_add(s_yaw, -t694, c_yaw * t692);
+        let t671 = mul_add(s_roll, -t670, c_roll * t664);
+        let h_0_13 = mul_add(s_yaw, -t671, c_yaw * t669);
         h[0][13] = h_0_13;
         h[13][0] = h_0_13;
-        let h_1_13 = mul_add(c_yaw, t694, s_yaw * t692);
+        let h_1_13 = mul_add(c_yaw, t671, s_yaw * t669);
         h[1][13] = h_1_13;
         h[13][1] = h_1_13;
-        let t695 = -t455;
-        let t696 = c_jaco_j2s6s200_joint_3 * t695;
-        let t697 = t460 - t696;
-        let t698 = mul_add(s_jaco_j2s6s200_joint_3, t695, t458);
-        let t699 = -0.00000000000020682310711021444 * (t460 - t696);
-        let t700 = mul_add(0.41, -t699, t471);
-        let t701 = mul_add(0.41, t697, t475);
-        h[13][14] = t701;
-        h[14][13] = t701;
-        let t702 = mul_add(t70, t698, mul_add(t69, t697, 0.00000000000020682310711021444 * t699));
-        let t703 = mul_add(t72, t698, mul_add(t71, t697, -t699));
-        let t704 = mul_add(
+        let t672 = -t420;
+        let t673 = c_jaco_j2s6s200_joint_3 * t672;
+        let t674 = t425 - t673;
+        let t675 = mul_add(s_jaco_j2s6s200_joint_3, t672, t423);
+        let t676 = -0.00000000000020682310711021444 * (t425 - t673);
+        let t677 = mul_add(0.41, -t676, t436);
+        let t678 = mul_add(0.41, t674, t440);
+        h[13][14] = t678;
+        h[14][13] = t678;
+        let t679 = mul_add(t70, t675, mul_add(t69, t674, 0.00000000000020682310711021444 * t676));
+        let t680 = mul_add(t72, t675, mul_add(t71, t674, -t676));
+        let t681 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t698,
-            mul_add(s_jaco_j2s6s200_joint_2, -t697, 0.0000000000048965888601467475 * t699),
+            -t675,
+            mul_add(s_jaco_j2s6s200_joint_2, -t674, 0.0000000000048965888601467475 * t676),
         );
-        let t705 = mul_add(t70, t474, mul_add(t69, t700, 0.00000000000020682310711021444 * t701))
-            + mul_add(0.0016, t704, 0.11875 * t703);
-        let t706 = mul_add(-0.11875, t702, mul_add(t72, t474, mul_add(t71, t700, -t701)));
-        let t707 = mul_add(
+        let t682 = mul_add(t70, t439, mul_add(t69, t677, 0.00000000000020682310711021444 * t678))
+            + mul_add(0.0016, t681, 0.11875 * t680);
+        let t683 = mul_add(-0.11875, t679, mul_add(t72, t439, mul_add(t71, t677, -t678)));
+        let t684 = mul_add(
             -0.0016,
-            t702,
+            t679,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t474,
-                mul_add(s_jaco_j2s6s200_joint_2, -t700, 0.0000000000048965888601467475 * t701),
+                -t439,
+                mul_add(s_jaco_j2s6s200_joint_2, -t677, 0.0000000000048965888601467475 * t678),
             ),
         );
-        h[12][14] = t707;
-        h[14][12] = t707;
-        let t708 = mul_add(
+        h[12][14] = t684;
+        h[14][12] = t684;
+        let t685 = mul_add(
             t61,
-            t703,
-            mul_add(t60, t702, -0.0000000000000000000000010127277222968137 * t704),
+            t680,
+            mul_add(t60, t679, -0.0000000000000000000000010127277222968137 * t681),
         );
-        let t709 = mul_add(t62, t703, mul_add(t61, t702, -0.00000000000020682310711021444 * t704));
-        let t710 = mul_add(
+        let t686 = mul_add(t62, t680, mul_add(t61, t679, -0.00000000000020682310711021444 * t681));
+        let t687 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t703, c_jaco_j2s6s200_joint_1 * t702),
-            -t704,
+            mul_add(s_jaco_j2s6s200_joint_1, -t680, c_jaco_j2s6s200_joint_1 * t679),
+            -t681,
         );
-        let t711 = mul_add(
+        let t688 = mul_add(
             -0.15675,
-            t709,
+            t686,
             mul_add(
                 t61,
-                t706,
-                mul_add(t60, t705, -0.0000000000000000000000010127277222968137 * t707),
+                t683,
+                mul_add(t60, t682, -0.0000000000000000000000010127277222968137 * t684),
             ),
         )
-            + mul_add(0.25, -t710, -0.12 * t709);
-        let t712 = mul_add(
+            + mul_add(0.25, -t687, -0.12 * t686);
+        let t689 = mul_add(
             0.15675,
-            t708,
-            mul_add(t62, t706, mul_add(t61, t705, -0.00000000000020682310711021444 * t707)),
+            t685,
+            mul_add(t62, t683, mul_add(t61, t682, -0.00000000000020682310711021444 * t684)),
         )
-            + mul_add(0.35, -t710, 0.12 * t708);
-        h[5][14] = t712;
-        h[14][5] = t712;
-        let t713 = mul_add(
+            + mul_add(0.35, -t687, 0.12 * t685);
+        h[5][14] = t689;
+        h[14][5] = t689;
+        let t690 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t706, c_jaco_j2s6s200_joint_1 * t705),
-            -t707,
+            mul_add(s_jaco_j2s6s200_joint_1, -t683, c_jaco_j2s6s200_joint_1 * t682),
+            -t684,
         )
-            + mul_add(0.35, t709, 0.25 * t708);
-        let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t711, c_pitch * t713), s_roll * t712);
+            + mul_add(0.35, t686, 0.25 * t685);
+        let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t688, c_pitch * t690), s_roll * t689);
         h[3][14] = h_3_14;
         h[14][3] = h_3_14;
-        let h_4_14 = mul_add(s_pitch, t713, c_pitch * t711);
+        let h_4_14 = mul_add(s_pitch, t690, c_pitch * t688);
         h[4][14] = h_4_14;
         h[14][4] = h_4_14;
-        let t714 = mul_add(s_pitch, t710, c_pitch * t708);
-        let t715 = mul_add(s_pitch, -t708, c_pitch * t710);
-        let h_2_14 = mul_add(c_roll, t715, s_roll * t709);
+        let t691 = mul_add(s_pitch, t687, c_pitch * t685);
+        let t692 = mul_add(s_pitch, -t685, c_pitch * t687);
+        let h_2_14 = mul_add(c_roll, t692, s_roll * t686);
         h[2][14] = h_2_14;
         h[14][2] = h_2_14;
-        let t716 = mul_add(s_roll, -t715, c_roll * t709);
-        let h_0_14 = mul_add(s_yaw, -t716, c_yaw * t714);
+        let t693 = mul_add(s_roll, -t692, c_roll * t686);
+        let h_0_14 = mul_add(s_yaw, -t693, c_yaw * t691);
         h[0][14] = h_0_14;
         h[14][0] = h_0_14;
-        let h_1_14 = mul_add(c_yaw, t716, s_yaw * t714);
+        let h_1_14 = mul_add(c_yaw, t693, s_yaw * t691);
         h[1][14] = h_1_14;
         h[14][1] = h_1_14;
-        let t717 = -t436;
-        let t718 = mul_add(t87, t418, t86 * t717);
-        let t719 = mul_add(t89, t418, t88 * t717);
-        let t720 = mul_add(c_jaco_j2s6s200_joint_4, -t418, -s_jaco_j2s6s200_joint_4 * t717);
-        let t721 = t443 + mul_add(0.2073, t720, 0.0114 * t719);
-        let t722 = mul_add(0.0114, -t718, t446);
-        let t723 = mul_add(0.2073, -t718, t447);
-        h[14][15] = t723;
-        h[15][14] = t723;
-        let t724 = s_jaco_j2s6s200_joint_3 * t719;
-        let t725 = c_jaco_j2s6s200_joint_3 * t718;
-        let t726 = mul_add(-0.00000000000020682310711021444, t720, t724) - t725;
-        let t727 = mul_add(c_jaco_j2s6s200_joint_3, t719, s_jaco_j2s6s200_joint_3 * t718);
-        let t728 = mul_add(0.00000000000020682310711021444, -(t724 - t725), -t720);
-        let t729 = s_jaco_j2s6s200_joint_3 * t722;
-        let t730 = c_jaco_j2s6s200_joint_3 * t721;
-        let t731 = mul_add(c_jaco_j2s6s200_joint_3, t722, s_jaco_j2s6s200_joint_3 * t721);
-        let t732 = mul_add(
+        let t694 = -t401;
+        let t695 = mul_add(t87, t383, t86 * t694);
+        let t696 = mul_add(t89, t383, t88 * t694);
+        let t697 = mul_add(c_jaco_j2s6s200_joint_4, -t383, -s_jaco_j2s6s200_joint_4 * t694);
+        let t698 = t408 + mul_add(0.2073, t697, 0.0114 * t696);
+        let t699 = mul_add(0.0114, -t695, t411);
+        let t700 = mul_add(0.2073, -t695, t412);
+        h[14][15] = t700;
+        h[15][14] = t700;
+        let t701 = s_jaco_j2s6s200_joint_3 * t696;
+        let t702 = c_jaco_j2s6s200_joint_3 * t695;
+        let t703 = mul_add(-0.00000000000020682310711021444, t697, t701) - t702;
+        let t704 = mul_add(c_jaco_j2s6s200_joint_3, t696, s_jaco_j2s6s200_joint_3 * t695);
+        let t705 = mul_add(0.00000000000020682310711021444, -(t701 - t702), -t697);
+        let t706 = s_jaco_j2s6s200_joint_3 * t699;
+        let t707 = c_jaco_j2s6s200_joint_3 * t698;
+        let t708 = mul_add(c_jaco_j2s6s200_joint_3, t699, s_jaco_j2s6s200_joint_3 * t698);
+        let t709 = mul_add(
             -0.41,
-            t728,
-            mul_add(-0.00000000000020682310711021444, t723, t729) - t730,
+            t705,
+            mul_add(-0.00000000000020682310711021444, t700, t706) - t707,
         );
-        let t733 = mul_add(
+        let t710 = mul_add(
             0.41,
-            t726,
-            mul_add(0.00000000000020682310711021444, -(t729 - t730), -t723),
+            t703,
+            mul_add(0.00000000000020682310711021444, -(t706 - t707), -t700),
         );
-        h[13][15] = t733;
-        h[15][13] = t733;
-        let t734 = mul_add(t70, t727, mul_add(t69, t726, 0.00000000000020682310711021444 * t728));
-        let t735 = mul_add(t72, t727, mul_add(t71, t726, -t728));
-        let t736 = mul_add(
+        h[13][15] = t710;
+        h[15][13] = t710;
+        let t711 = mul_add(t70, t704, mul_add(t69, t703, 0.00000000000020682310711021444 * t705));
+        let t712 = mul_add(t72, t704, mul_add(t71, t703, -t705));
+        let t713 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t727,
-            mul_add(s_jaco_j2s6s200_joint_2, -t726, 0.0000000000048965888601467475 * t728),
+            -t704,
+            mul_add(s_jaco_j2s6s200_joint_2, -t703, 0.0000000000048965888601467475 * t705),
         );
-        let t737 = mul_add(t70, t731, mul_add(t69, t732, 0.00000000000020682310711021444 * t733))
-            + mul_add(0.0016, t736, 0.11875 * t735);
-        let t738 = mul_add(-0.11875, t734, mul_add(t72, t731, mul_add(t71, t732, -t733)));
-        let t739 = mul_add(
+        let t714 = mul_add(t70, t708, mul_add(t69, t709, 0.00000000000020682310711021444 * t710))
+            + mul_add(0.0016, t713, 0.11875 * t712);
+        let t715 = mul_add(-0.11875, t711, mul_add(t72, t708, mul_add(t71, t709, -t710)));
+        let t716 = mul_add(
             -0.0016,
-            t734,
+            t711,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t731,
-                mul_add(s_jaco_j2s6s200_joint_2, -t732, 0.0000000000048965888601467475 * t733),
+                -t708,
+                mul_add(s_jaco_j2s6s200_joint_2, -t709, 0.0000000000048965888601467475 * t710),
             ),
         );
-        h[12][15] = t739;
-        h[15][12] = t739;
-        let t740 = mul_add(
+        h[12][15] = t716;
+        h[15][12] = t716;
+        let t717 = mul_add(
             t61,
-            t735,
-            mul_add(t60, t734, -0.0000000000000000000000010127277222968137 * t736),
+            t712,
+            mul_add(t60, t711, -0.0000000000000000000000010127277222968137 * t713),
         );
-        let t741 = mul_add(t62, t735, mul_add(t61, t734, -0.00000000000020682310711021444 * t736));
-        let t742 = mul_add(
+        let t718 = mul_add(t62, t712, mul_add(t61, t711, -0.00000000000020682310711021444 * t713));
+        let t719 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t735, c_jaco_j2s6s200_joint_1 * t734),
-            -t736,
+            mul_add(s_jaco_j2s6s200_joint_1, -t712, c_jaco_j2s6s200_joint_1 * t711),
+            -t713,
         );
-        let t743 = mul_add(
+        let t720 = mul_add(
             -0.15675,
-            t741,
+            t718,
             mul_add(
                 t61,
-                t738,
-                mul_add(t60, t737, -0.0000000000000000000000010127277222968137 * t739),
+                t715,
+                mul_add(t60, t714, -0.0000000000000000000000010127277222968137 * t716),
             ),
         )
-            + mul_add(0.25, -t742, -0.12 * t741);
-        let t744 = mul_add(
+            + mul_add(0.25, -t719, -0.12 * t718);
+        let t721 = mul_add(
             0.15675,
-            t740,
-            mul_add(t62, t738, mul_add(t61, t737, -0.00000000000020682310711021444 * t739)),
+            t717,
+            mul_add(t62, t715, mul_add(t61, t714, -0.00000000000020682310711021444 * t716)),
         )
-            + mul_add(0.35, -t742, 0.12 * t740);
-        h[5][15] = t744;
-        h[15][5] = t744;
-        let t745 = mul_add(
+            + mul_add(0.35, -t719, 0.12 * t717);
+        h[5][15] = t721;
+        h[15][5] = t721;
+        let t722 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t738, c_jaco_j2s6s200_joint_1 * t737),
-            -t739,
+            mul_add(s_jaco_j2s6s200_joint_1, -t715, c_jaco_j2s6s200_joint_1 * t714),
+            -t716,
         )
-            + mul_add(0.35, t741, 0.25 * t740);
-        let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t743, c_pitch * t745), s_roll * t744);
+            + mul_add(0.35, t718, 0.25 * t717);
+        let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t720, c_pitch * t722), s_roll * t721);
         h[3][15] = h_3_15;
         h[15][3] = h_3_15;
-        let h_4_15 = mul_add(s_pitch, t745, c_pitch * t743);
+        let h_4_15 = mul_add(s_pitch, t722, c_pitch * t720);
         h[4][15] = h_4_15;
         h[15][4] = h_4_15;
-        let t746 = mul_add(s_pitch, t742, c_pitch * t740);
-        let t747 = mul_add(s_pitch, -t740, c_pitch * t742);
-        let h_2_15 = mul_add(c_roll, t747, s_roll * t741);
+        let t723 = mul_add(s_pitch, t719, c_pitch * t717);
+        let t724 = mul_add(s_pitch, -t717, c_pitch * t719);
+        let h_2_15 = mul_add(c_roll, t724, s_roll * t718);
         h[2][15] = h_2_15;
         h[15][2] = h_2_15;
-        let t748 = mul_add(s_roll, -t747, c_roll * t741);
-        let h_0_15 = mul_add(s_yaw, -t748, c_yaw * t746);
+        let t725 = mul_add(s_roll, -t724, c_roll * t718);
+        let h_0_15 = mul_add(s_yaw, -t725, c_yaw * t723);
         h[0][15] = h_0_15;
         h[15][0] = h_0_15;
-        let h_1_15 = mul_add(c_yaw, t748, s_yaw * t746);
+        let h_1_15 = mul_add(c_yaw, t725, s_yaw * t723);
         h[1][15] = h_1_15;
         h[15][1] = h_1_15;
-        let t749 = -t416;
-        let t750 = mul_add(t98, t397, t97 * t749);
-        let t751 = mul_add(t100, t397, t99 * t749);
-        let t752 = mul_add(c_jaco_j2s6s200_joint_5, t397, s_jaco_j2s6s200_joint_5 * t749);
-        let t753 = mul_add(0.10375, t751, t423);
-        let t754 = mul_add(0.10375, -t750, t426);
-        let t755 = mul_add(t87, t751, mul_add(t86, t750, 0.00000000000020682310711021444 * t752));
-        let t756 = mul_add(t89, t751, mul_add(t88, t750, -t752));
-        let t757 = mul_add(
+        let t726 = -t381;
+        let t727 = mul_add(t98, t362, t97 * t726);
+        let t728 = mul_add(t100, t362, t99 * t726);
+        let t729 = mul_add(c_jaco_j2s6s200_joint_5, t362, s_jaco_j2s6s200_joint_5 * t726);
+        let t730 = mul_add(0.10375, t728, t388);
+        let t731 = mul_add(0.10375, -t727, t391);
+        let t732 = mul_add(t87, t728, mul_add(t86, t727, 0.00000000000020682310711021444 * t729));
+        let t733 = mul_add(t89, t728, mul_add(t88, t727, -t729));
+        let t734 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t751,
-            mul_add(s_jaco_j2s6s200_joint_4, -t750, 0.0000000000048965888601467475 * t752),
+            -t728,
+            mul_add(s_jaco_j2s6s200_joint_4, -t727, 0.0000000000048965888601467475 * t729),
         );
-        let t758 = mul_add(t87, t754, mul_add(t86, t753, 0.00000000000020682310711021444 * t427))
-            + mul_add(0.2073, t757, 0.0114 * t756);
-        let t759 = mul_add(-0.0114, t755, mul_add(t89, t754, mul_add(t88, t753, -t427)));
-        let t760 = mul_add(
+        let t735 = mul_add(t87, t731, mul_add(t86, t730, 0.00000000000020682310711021444 * t392))
+            + mul_add(0.2073, t734, 0.0114 * t733);
+        let t736 = mul_add(-0.0114, t732, mul_add(t89, t731, mul_add(t88, t730, -t392)));
+        let t737 = mul_add(
             -0.2073,
-            t755,
-            mul_add(c_jaco_j2s6s200_joint_4, -t754, mul_add(s_jaco_j2s6s200_joint_4, -t753, t429)),
+            t732,
+            mul_add(c_jaco_j2s6s200_joint_4, -t731, mul_add(s_jaco_j2s6s200_joint_4, -t730, t394)),
         );
-        h[14][16] = t760;
-        h[16][14] = t760;
-        let t761 = s_jaco_j2s6s200_joint_3 * t756;
-        let t762 = c_jaco_j2s6s200_joint_3 * t755;
-        let t763 = mul_add(-0.00000000000020682310711021444, t757, t761) - t762;
-        let t764 = mul_add(c_jaco_j2s6s200_joint_3, t756, s_jaco_j2s6s200_joint_3 * t755);
-        let t765 = mul_add(0.00000000000020682310711021444, -(t761 - t762), -t757);
-        let t766 = s_jaco_j2s6s200_joint_3 * t759;
-        let t767 = c_jaco_j2s6s200_joint_3 * t758;
-        let t768 = mul_add(c_jaco_j2s6s200_joint_3, t759, s_jaco_j2s6s200_joint_3 * t758);
-        let t769 = mul_add(
+        h[14][16] = t737;
+        h[16][14] = t737;
+        let t738 = s_jaco_j2s6s200_joint_3 * t733;
+        let t739 = c_jaco_j2s6s200_joint_3 * t732;
+        let t740 = mul_add(-0.00000000000020682310711021444, t734, t738) - t739;
+        let t741 = mul_add(c_jaco_j2s6s200_joint_3, t733, s_jaco_j2s6s200_joint_3 * t732);
+        let t742 = mul_add(0.00000000000020682310711021444, -(t738 - t739), -t734);
+        let t743 = s_jaco_j2s6s200_joint_3 * t736;
+        let t744 = c_jaco_j2s6s200_joint_3 * t735;
+        let t745 = mul_add(c_jaco_j2s6s200_joint_3, t736, s_jaco_j2s6s200_joint_3 * t735);
+        let t746 = mul_add(
             -0.41,
-            t765,
-            mul_add(-0.00000000000020682310711021444, t760, t766) - t767,
+            t742,
+            mul_add(-0.00000000000020682310711021444, t737, t743) - t744,
         );
-        let t770 = mul_add(
+        let t747 = mul_add(
             0.41,
-            t763,
-            mul_add(0.00000000000020682310711021444, -(t766 - t767), -t760),
+            t740,
+            mul_add(0.00000000000020682310711021444, -(t743 - t744), -t737),
         );
-        h[13][16] = t770;
-        h[16][13] = t770;
-        let t771 = mul_add(t70, t764, mul_add(t69, t763, 0.00000000000020682310711021444 * t765));
-        let t772 = mul_add(t72, t764, mul_add(t71, t763, -t765));
-        let t773 = mul_add(
+        h[13][16] = t747;
+        h[16][13] = t747;
+        let t748 = mul_add(t70, t741, mul_add(t69, t740, 0.00000000000020682310711021444 * t742));
+        let t749 = mul_add(t72, t741, mul_add(t71, t740, -t742));
+        let t750 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t764,
-            mul_add(s_jaco_j2s6s200_joint_2, -t763, 0.0000000000048965888601467475 * t765),
+            -t741,
+            mul_add(s_jaco_j2s6s200_joint_2, -t740, 0.0000000000048965888601467475 * t742),
         );
-        let t774 = mul_add(t70, t768, mul_add(t69, t769, 0.00000000000020682310711021444 * t770))
-            + mul_add(0.0016, t773, 0.11875 * t772);
-        let t775 = mul_add(-0.11875, t771, mul_add(t72, t768, mul_add(t71, t769, -t770)));
-        let t776 = mul_add(
+        let t751 = mul_add(t70, t745, mul_add(t69, t746, 0.00000000000020682310711021444 * t747))
+            + mul_add(0.0016, t750, 0.11875 * t749);
+        let t752 = mul_add(-0.11875, t748, mul_add(t72, t745, mul_add(t71, t746, -t747)));
+        let t753 = mul_add(
             -0.0016,
-            t771,
+            t748,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t768,
-                mul_add(s_jaco_j2s6s200_joint_2, -t769, 0.0000000000048965888601467475 * t770),
+                -t745,
+                mul_add(s_jaco_j2s6s200_joint_2, -t746, 0.0000000000048965888601467475 * t747),
             ),
         );
-        h[12][16] = t776;
-        h[16][12] = t776;
-        let t777 = mul_add(
+        h[12][16] = t753;
+        h[16][12] = t753;
+        let t754 = mul_add(
             t61,
-            t772,
-            mul_add(t60, t771, -0.0000000000000000000000010127277222968137 * t773),
+            t749,
+            mul_add(t60, t748, -0.0000000000000000000000010127277222968137 * t750),
         );
-        let t778 = mul_add(t62, t772, mul_add(t61, t771, -0.00000000000020682310711021444 * t773));
-        let t779 = mul_add(
+        let t755 = mul_add(t62, t749, mul_add(t61, t748, -0.00000000000020682310711021444 * t750));
+        let t756 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t772, c_jaco_j2s6s200_joint_1 * t771),
-            -t773,
+            mul_add(s_jaco_j2s6s200_joint_1, -t749, c_jaco_j2s6s200_joint_1 * t748),
+            -t750,
         );
-        let t780 = mul_add(
+        let t757 = mul_add(
             -0.15675,
-            t778,
+            t755,
             mul_add(
                 t61,
-                t775,
-                mul_add(t60, t774, -0.0000000000000000000000010127277222968137 * t776),
+                t752,
+                mul_add(t60, t751, -0.0000000000000000000000010127277222968137 * t753),
             ),
         )
-            + mul_add(0.25, -t779, -0.12 * t778);
-        let t781 = mul_add(
+            + mul_add(0.25, -t756, -0.12 * t755);
+        let t758 = mul_add(
             0.15675,
-            t777,
-            mul_add(t62, t775, mul_add(t61, t774, -0.00000000000020682310711021444 * t776)),
+            t754,
+            mul_add(t62, t752, mul_add(t61, t751, -0.00000000000020682310711021444 * t753)),
         )
-            + mul_add(0.35, -t779, 0.12 * t777);
-        h[5][16] = t781;
-        h[16][5] = t781;
-        let t782 = mul_add(
+            + mul_add(0.35, -t756, 0.12 * t754);
+        h[5][16] = t758;
+        h[16][5] = t758;
+        let t759 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t775, c_jaco_j2s6s200_joint_1 * t774),
-            -t776,
+            mul_add(s_jaco_j2s6s200_joint_1, -t752, c_jaco_j2s6s200_joint_1 * t751),
+            -t753,
         )
-            + mul_add(0.35, t778, 0.25 * t777);
-        let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t780, c_pitch * t782), s_roll * t781);
+            + mul_add(0.35, t755, 0.25 * t754);
+        let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t757, c_pitch * t759), s_roll * t758);
         h[3][16] = h_3_16;
         h[16][3] = h_3_16;
-        let h_4_16 = mul_add(s_pitch, t782, c_pitch * t780);
+        let h_4_16 = mul_add(s_pitch, t759, c_pitch * t757);
         h[4][16] = h_4_16;
         h[16][4] = h_4_16;
-        let t783 = mul_add(s_pitch, t779, c_pitch * t777);
-        let t784 = mul_add(s_pitch, -t777, c_pitch * t779);
-        let h_2_16 = mul_add(c_roll, t784, s_roll * t778);
+        let t760 = mul_add(s_pitch, t756, c_pitch * t754);
+        let t761 = mul_add(s_pitch, -t754, c_pitch * t756);
+        let h_2_16 = mul_add(c_roll, t761, s_roll * t755);
         h[2][16] = h_2_16;
         h[16][2] = h_2_16;
-        let t785 = mul_add(s_roll, -t784, c_roll * t778);
-        let h_0_16 = mul_add(s_yaw, -t785, c_yaw * t783);
+        let t762 = mul_add(s_roll, -t761, c_roll * t755);
+        let h_0_16 = mul_add(s_yaw, -t762, c_yaw * t760);
         h[0][16] = h_0_16;
         h[16][0] = h_0_16;
-        let h_1_16 = mul_add(c_yaw, t785, s_yaw * t783);
+        let h_1_16 = mul_add(c_yaw, t762, s_yaw * t760);
         h[1][16] = h_1_16;
         h[16][1] = h_1_16;
-        let t786 = mul_add(0.10375, t191, t402);
-        let t787 = mul_add(-0.10375, t193, t406);
-        h[16][17] = t787;
-        h[17][16] = t787;
-        let t788 = mul_add(
+        let t763 = mul_add(
+            0.00010000000000000503,
+            -t108,
+            0.00000000000000000010842021724855044 * t107,
+        );
+        let t764 = mul_add(
+            0.00010000000000000503,
+            -t110,
+            0.00000000000000000010842021724855044 * t109,
+        );
+        let t765 = mul_add(
+            0.00000000000000000010842021724855044,
+            -s_jaco_j2s6s200_joint_6,
+            0.00010000000000000503 * c_jaco_j2s6s200_joint_6,
+        );
+        let t766 = mul_add(0.10375, t765, t367);
+        let t767 = mul_add(0.10375, -t763, t371);
+        h[16][17] = t767;
+        h[17][16] = t767;
+        let t768 = mul_add(t98, t764, mul_add(t97, t763, -0.00000000000020682310711021444 * t765));
+        let t769 = mul_add(t100, t764, mul_add(t99, t763, t765));
+        let t770 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t405,
-            mul_add(s_jaco_j2s6s200_joint_5, t786, 0.0000000000048965888601467475 * t787),
+            t764,
+            mul_add(s_jaco_j2s6s200_joint_5, t763, 0.0000000000048965888601467475 * t765),
         );
-        h[15][17] = t788;
-        h[17][15] = t788;
-        let t789 = mul_add(
+        let t771 = mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t370,
+            mul_add(s_jaco_j2s6s200_joint_5, t766, 0.0000000000048965888601467475 * t767),
+        );
+        h[15][17] = t771;
+        h[17][15] = t771;
+        let t772 = mul_add(
             0.10375,
-            t195,
-            mul_add(t98, t405, mul_add(t97, t786, -0.00000000000020682310711021444 * t787)),
+            t769,
+            mul_add(t98, t370, mul_add(t97, t766, -0.00000000000020682310711021444 * t767)),
         );
-        let t790 = mul_add(-0.10375, t196, mul_add(t100, t405, mul_add(t99, t786, t787)));
-        let t791 = mul_add(t87, t790, mul_add(t86, t789, 0.00000000000020682310711021444 * t788))
-            + mul_add(0.0114, t198, 0.2073 * t197);
-        let t792 = mul_add(-0.0114, t200, mul_add(t89, t790, mul_add(t88, t789, -t788)));
-        let t793 = mul_add(
+        let t773 = mul_add(-0.10375, t768, mul_add(t100, t370, mul_add(t99, t766, t767)));
+        let t774 = mul_add(t87, t769, mul_add(t86, t768, 0.00000000000020682310711021444 * t770));
+        let t775 = mul_add(t89, t769, mul_add(t88, t768, -t770));
+        let t776 = mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t769,
+            mul_add(s_jaco_j2s6s200_joint_4, -t768, 0.0000000000048965888601467475 * t770),
+        );
+        let t777 = mul_add(t87, t773, mul_add(t86, t772, 0.00000000000020682310711021444 * t771))
+            + mul_add(0.2073, t776, 0.0114 * t775);
+        let t778 = mul_add(-0.0114, t774, mul_add(t89, t773, mul_add(t88, t772, -t771)));
+        let t779 = mul_add(
             -0.2073,
-            t200,
+            t774,
             mul_add(
                 c_jaco_j2s6s200_joint_4,
-                -t790,
-                mul_add(s_jaco_j2s6s200_joint_4, -t789, 0.0000000000048965888601467475 * t788),
+                -t773,
+                mul_add(s_jaco_j2s6s200_joint_4, -t772, 0.0000000000048965888601467475 * t771),
             ),
         );
-        h[14][17] = t793;
-        h[17][14] = t793;
-        let t794 = s_jaco_j2s6s200_joint_3 * t792;
-        let t795 = c_jaco_j2s6s200_joint_3 * t791;
-        let t796 = mul_add(c_jaco_j2s6s200_joint_3, t792, s_jaco_j2s6s200_joint_3 * t791);
-        let t797 = mul_add(
+        h[14][17] = t779;
+        h[17][14] = t779;
+        let t780 = s_jaco_j2s6s200_joint_3 * t775;
+        let t781 = c_jaco_j2s6s200_joint_3 * t774;
+        let t782 = mul_add(-0.00000000000020682310711021444, t776, t780) - t781;
+        let t783 = mul_add(c_jaco_j2s6s200_joint_3, t775, s_jaco_j2s6s200_joint_3 * t774);
+        let t784 = mul_add(0.00000000000020682310711021444, -(t780 - t781), -t776);
+        let t785 = s_jaco_j2s6s200_joint_3 * t778;
+        let t786 = c_jaco_j2s6s200_joint_3 * t777;
+        let t787 = mul_add(c_jaco_j2s6s200_joint_3, t778, s_jaco_j2s6s200_joint_3 * t777);
+        let t788 = mul_add(
             -0.41,
-            t202,
-            mul_add(-0.00000000000020682310711021444, t793, t794) - t795,
+            t784,
+            mul_add(-0.00000000000020682310711021444, t779, t785) - t786,
         );
-        let t798 = mul_add(
+        let t789 = mul_add(
             0.41,
-            t204,
-            mul_add(0.00000000000020682310711021444, -(t794 - t795), -t793),
+            t782,
+            mul_add(0.00000000000020682310711021444, -(t785 - t786), -t779),
         );
-        h[13][17] = t798;
-        h[17][13] = t798;
-        let t799 = mul_add(t70, t796, mul_add(t69, t797, 0.00000000000020682310711021444 * t798))
-            + mul_add(0.11875, t206, 0.0016 * t205);
-        let t800 = mul_add(-0.11875, t207, mul_add(t72, t796, mul_add(t71, t797, -t798)));
-        let t801 = mul_add(
+        h[13][17] = t789;
+        h[17][13] = t789;
+        let t790 = mul_add(t70, t783, mul_add(t69, t782, 0.00000000000020682310711021444 * t784));
+        let t791 = mul_add(t72, t783, mul_add(t71, t782, -t784));
+        let t792 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t783,
+            mul_add(s_jaco_j2s6s200_joint_2, -t782, 0.0000000000048965888601467475 * t784),
+        );
+        let t793 = mul_add(t70, t787, mul_add(t69, t788, 0.00000000000020682310711021444 * t789))
+            + mul_add(0.0016, t792, 0.11875 * t791);
+        let t794 = mul_add(-0.11875, t790, mul_add(t72, t787, mul_add(t71, t788, -t789)));
+        let t795 = mul_add(
             -0.0016,
-            t207,
+            t790,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t796,
-                mul_add(s_jaco_j2s6s200_joint_2, -t797, 0.0000000000048965888601467475 * t798),
+                -t787,
+                mul_add(s_jaco_j2s6s200_joint_2, -t788, 0.0000000000048965888601467475 * t789),
             ),
         );
-        h[12][17] = t801;
-        h[17][12] = t801;
-        let t802 = mul_add(
+        h[12][17] = t795;
+        h[17][12] = t795;
+        let t796 = mul_add(
+            t61,
+            t791,
+            mul_add(t60, t790, -0.0000000000000000000000010127277222968137 * t792),
+        );
+        let t797 = mul_add(t62, t791, mul_add(t61, t790, -0.00000000000020682310711021444 * t792));
+        let t798 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t791, c_jaco_j2s6s200_joint_1 * t790),
+            -t792,
+        );
+        let t799 = mul_add(
             -0.15675,
-            t211,
+            t797,
             mul_add(
                 t61,
-                t800,
-                mul_add(t60, t799, -0.0000000000000000000000010127277222968137 * t801),
+                t794,
+                mul_add(t60, t793, -0.0000000000000000000000010127277222968137 * t795),
             ),
         )
-            + mul_add(0.12, -t211, -0.25 * t208);
-        let t803 = mul_add(
+            + mul_add(0.25, -t798, -0.12 * t797);
+        let t800 = mul_add(
             0.15675,
-            t209,
-            mul_add(t62, t800, mul_add(t61, t799, -0.00000000000020682310711021444 * t801)),
+            t796,
+            mul_add(t62, t794, mul_add(t61, t793, -0.00000000000020682310711021444 * t795)),
         )
-            + mul_add(0.12, t209, -0.35 * t208);
-        h[5][17] = t803;
-        h[17][5] = t803;
-        let t804 = mul_add(
+            + mul_add(0.35, -t798, 0.12 * t796);
+        h[5][17] = t800;
+        h[17][5] = t800;
+        let t801 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t800, c_jaco_j2s6s200_joint_1 * t799),
-            -t801,
+            mul_add(s_jaco_j2s6s200_joint_1, -t794, c_jaco_j2s6s200_joint_1 * t793),
+            -t795,
         )
-            + mul_add(0.35, t211, 0.25 * t209);
+            + mul_add(0.35, t797, 0.25 * t796);
+        let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t799, c_pitch * t801), s_roll * t800);
+        h[3][17] = h_3_17;
+        h[17][3] = h_3_17;
+        let h_4_17 = mul_add(s_pitch, t801, c_pitch * t799);
+        h[4][17] = h_4_17;
+        h[17][4] = h_4_17;
+        let t802 = mul_add(s_pitch, t798, c_pitch * t796);
+        let t803 = mul_add(s_pitch, -t796, c_pitch * t798);
+        let h_2_17 = mul_add(c_roll, t803, s_roll * t797);
+        h[2][17] = h_2_17;
+        h[17][2] = h_2_17;
+        let t804 = mul_add(s_roll, -t803, c_roll * t797);
         (
             z, z_dot, pitch_dot, ur5_shoulder_pan_joint_dot, ur5_shoulder_lift_joint_dot,
             ur5_elbow_joint_dot, ur5_wrist_1_joint_dot, ur5_wrist_2_joint_dot,
@@ -10316,29 +10315,29 @@ pub fn dynamics_terms(
             t137, w_xarm_joint7_z, t138, t139, t140, t141, t142, t143, t144, t145, t146, t147, t148,
             t149, t150, t151, t152, t153, t154, t155, t156, t157, t158, t159, t160, t161, t162,
             t163, t164, t165, t166, t169, t170, t171, t172, t173, t174, t175, t176, t177, t178,
-            t214, t221, t234, t237, t238, t245, t246, t249, t250, t251, t252, t264, t267, t269,
-            t278, t281, t282, t295, t298, t300, t309, t310, t313, t314, t327, t330, t332, t341,
-            t344, t345, t346, t359, t362, t363, t371, t374, t375, t376, t383, t384, t386, t392,
-            t393, t592, t594, t603, t604, t802, t803, t804,
+            t184, t186, t199, t202, t203, t210, t211, t214, t215, t216, t217, t229, t232, t234,
+            t243, t246, t247, t260, t263, t265, t274, t275, t278, t279, t292, t295, t297, t306,
+            t309, t310, t311, t324, t327, t328, t336, t339, t340, t341, t348, t349, t351, t357,
+            t358, t562, t564, t573, t574, t802, t804,
         )
     };
-    let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t802, c_pitch * t804), s_roll * t803);
-    h[3][17] = h_3_17;
-    h[17][3] = h_3_17;
-    let h_4_17 = mul_add(s_pitch, t804, c_pitch * t802);
-    h[4][17] = h_4_17;
-    h[17][4] = h_4_17;
-    let t805 = -t383;
-    let t806 = mul_add(c_xarm_joint1, t805, -t386);
-    let t807 = mul_add(s_xarm_joint1, t805, t384);
+    let h_0_17 = mul_add(s_yaw, -t804, c_yaw * t802);
+    h[0][17] = h_0_17;
+    h[17][0] = h_0_17;
+    let h_1_17 = mul_add(c_yaw, t804, s_yaw * t802);
+    h[1][17] = h_1_17;
+    h[17][1] = h_1_17;
+    let t805 = -t348;
+    let t806 = mul_add(c_xarm_joint1, t805, -t351);
+    let t807 = mul_add(s_xarm_joint1, t805, t349);
     let h_2_18 = mul_add(t806, -t5, s_roll * t807);
     h[2][18] = h_2_18;
     h[18][2] = h_2_18;
-    let t808 = mul_add(-0.12, t807, mul_add(0.267, -t807, t392));
-    let t809 = mul_add(0.12, t806, mul_add(0.267, t806, t393));
+    let t808 = mul_add(-0.12, t807, mul_add(0.267, -t807, t357));
+    let t809 = mul_add(0.12, t806, mul_add(0.267, t806, t358));
     h[5][18] = t809;
     h[18][5] = t809;
-    let t810 = mul_add(0.3, -t807, t376) + 0.005326925035;
+    let t810 = mul_add(0.3, -t807, t341) + 0.005326925035;
     let h_3_18 = mul_add(c_roll, mul_add(s_pitch, -t808, c_pitch * t810), s_roll * t809);
     h[3][18] = h_3_18;
     h[18][3] = h_3_18;
@@ -10352,23 +10351,23 @@ pub fn dynamics_terms(
     let h_1_18 = mul_add(c_yaw, t811, t806 * t3);
     h[1][18] = h_1_18;
     h[18][1] = h_1_18;
-    let t812 = -t359;
+    let t812 = -t324;
     let t813 = s_xarm_joint2 * t812;
-    let t814 = mul_add(c_xarm_joint2, t812, -t363);
-    let t815 = -0.000003673205103346574 * (t362 + t813);
-    let t816 = -0.9999999999932537 * (t362 + t813);
+    let t814 = mul_add(c_xarm_joint2, t812, -t328);
+    let t815 = -0.000003673205103346574 * (t327 + t813);
+    let t816 = -0.9999999999932537 * (t327 + t813);
     let t817 = mul_add(s_xarm_joint1, -t815, c_xarm_joint1 * t814);
     let t818 = mul_add(c_xarm_joint1, t815, s_xarm_joint1 * t814);
     let t819 = mul_add(
         -0.12,
         t818,
-        mul_add(-0.267, t818, mul_add(s_xarm_joint1, -t374, c_xarm_joint1 * t371)),
+        mul_add(-0.267, t818, mul_add(s_xarm_joint1, -t339, c_xarm_joint1 * t336)),
     );
-    let t820 = mul_add(0.267, t817, mul_add(c_xarm_joint1, t374, s_xarm_joint1 * t371))
+    let t820 = mul_add(0.267, t817, mul_add(c_xarm_joint1, t339, s_xarm_joint1 * t336))
         + mul_add(0.12, t817, 0.3 * t816);
     h[5][19] = t820;
     h[19][5] = t820;
-    let t821 = mul_add(0.3, -t818, t375);
+    let t821 = mul_add(0.3, -t818, t340);
     let h_3_19 = mul_add(c_roll, mul_add(s_pitch, -t819, c_pitch * t821), s_roll * t820);
     h[3][19] = h_3_19;
     h[19][3] = h_3_19;
@@ -10387,24 +10386,24 @@ pub fn dynamics_terms(
     let h_1_19 = mul_add(c_yaw, t824, s_yaw * t822);
     h[1][19] = h_1_19;
     h[19][1] = h_1_19;
-    let t825 = -t327;
+    let t825 = -t292;
     let t826 = s_xarm_joint3 * t825;
-    let t827 = mul_add(c_xarm_joint3, t825, -t332);
+    let t827 = mul_add(c_xarm_joint3, t825, -t297);
     let t828 = s_xarm_joint2 * t827;
-    let t829 = -0.000003673205103346574 * (t330 + t826);
+    let t829 = -0.000003673205103346574 * (t295 + t826);
     let t830 = c_xarm_joint2 * t829;
-    let t831 = 0.9999999999932537 * (t330 + t826);
-    let t832 = mul_add(0.293, -t831, t341);
+    let t831 = 0.9999999999932537 * (t295 + t826);
+    let t832 = mul_add(0.293, -t831, t306);
     let t833 = s_xarm_joint2 * t832;
-    let t834 = mul_add(0.293, t827, t346);
+    let t834 = mul_add(0.293, t827, t311);
     h[19][20] = t834;
     h[20][19] = t834;
     let t835 = mul_add(s_xarm_joint2, -t829, c_xarm_joint2 * t827);
     let t836 = mul_add(0.000003673205103346574, -(t828 + t830), 0.9999999999932537 * t831);
     let t837 = mul_add(0.9999999999932537, -(t828 + t830), -0.000003673205103346574 * t831);
-    let t838 = mul_add(s_xarm_joint2, -t344, c_xarm_joint2 * t832);
-    let t839 = mul_add(0.000003673205103346574, -(t833 + t345), 0.9999999999932537 * t834);
-    let t840 = mul_add(0.9999999999932537, -(t833 + t345), -0.000003673205103346574 * t834);
+    let t838 = mul_add(s_xarm_joint2, -t309, c_xarm_joint2 * t832);
+    let t839 = mul_add(0.000003673205103346574, -(t833 + t310), 0.9999999999932537 * t834);
+    let t840 = mul_add(0.9999999999932537, -(t833 + t310), -0.000003673205103346574 * t834);
     h[18][20] = t840;
     h[20][18] = t840;
     let t841 = mul_add(s_xarm_joint1, -t836, c_xarm_joint1 * t835);
@@ -10437,16 +10436,16 @@ pub fn dynamics_terms(
     let h_1_20 = mul_add(c_yaw, t848, s_yaw * t846);
     h[1][20] = h_1_20;
     h[20][1] = h_1_20;
-    let t849 = -t295;
+    let t849 = -t260;
     let t850 = s_xarm_joint4 * t849;
-    let t851 = mul_add(c_xarm_joint4, t849, -t300);
+    let t851 = mul_add(c_xarm_joint4, t849, -t265);
     let t852 = s_xarm_joint3 * t851;
-    let t853 = -0.000003673205103346574 * (t298 + t850);
+    let t853 = -0.000003673205103346574 * (t263 + t850);
     let t854 = c_xarm_joint3 * t853;
-    let t855 = 0.9999999999932537 * (t298 + t850);
-    let t856 = mul_add(0.0525, -t855, t313);
+    let t855 = 0.9999999999932537 * (t263 + t850);
+    let t856 = mul_add(0.0525, -t855, t278);
     let t857 = c_xarm_joint3 * t856;
-    let t858 = mul_add(0.0525, t853, t314);
+    let t858 = mul_add(0.0525, t853, t279);
     h[20][21] = t858;
     h[21][20] = t858;
     let t859 = mul_add(s_xarm_joint3, -t853, c_xarm_joint3 * t851);
@@ -10454,14 +10453,14 @@ pub fn dynamics_terms(
     let t861 = mul_add(0.000003673205103346574, -(t852 + t854), -0.9999999999932537 * t855);
     let t862 = c_xarm_joint2 * t861;
     let t863 = mul_add(0.9999999999932537, t852 + t854, -0.000003673205103346574 * t855);
-    let t864 = mul_add(0.000003673205103346574, -(t310 + t857), -0.9999999999932537 * t858);
+    let t864 = mul_add(0.000003673205103346574, -(t275 + t857), -0.9999999999932537 * t858);
     let t865 = c_xarm_joint2 * t864;
-    let t866 = mul_add(-0.293, t863, mul_add(s_xarm_joint3, -t856, c_xarm_joint3 * t309));
+    let t866 = mul_add(-0.293, t863, mul_add(s_xarm_joint3, -t856, c_xarm_joint3 * t274));
     let t867 = s_xarm_joint2 * t866;
     let t868 = mul_add(
         0.293,
         t859,
-        mul_add(0.9999999999932537, t310 + t857, -0.000003673205103346574 * t858),
+        mul_add(0.9999999999932537, t275 + t857, -0.000003673205103346574 * t858),
     );
     h[19][21] = t868;
     h[21][19] = t868;
@@ -10503,18 +10502,18 @@ pub fn dynamics_terms(
     let h_1_21 = mul_add(c_yaw, t882, s_yaw * t880);
     h[1][21] = h_1_21;
     h[21][1] = h_1_21;
-    let t883 = -t264;
+    let t883 = -t229;
     let t884 = s_xarm_joint5 * t883;
-    let t885 = mul_add(c_xarm_joint5, t883, -t269);
+    let t885 = mul_add(c_xarm_joint5, t883, -t234);
     let t886 = s_xarm_joint4 * t885;
-    let t887 = -0.000003673205103346574 * (t267 + t884);
+    let t887 = -0.000003673205103346574 * (t232 + t884);
     let t888 = c_xarm_joint4 * t887;
-    let t889 = 0.9999999999932537 * (t267 + t884);
-    let t890 = mul_add(0.3425, -t889, t278);
+    let t889 = 0.9999999999932537 * (t232 + t884);
+    let t890 = mul_add(0.3425, -t889, t243);
     let t891 = s_xarm_joint4 * t890;
-    let t892 = mul_add(0.0775, -t889, t281);
+    let t892 = mul_add(0.0775, -t889, t246);
     let t893 = c_xarm_joint4 * t892;
-    let t894 = t282 + mul_add(0.0775, t887, 0.3425 * t885);
+    let t894 = t247 + mul_add(0.0775, t887, 0.3425 * t885);
     h[21][22] = t894;
     h[22][21] = t894;
     let t895 = mul_add(s_xarm_joint4, -t887, c_xarm_joint4 * t885);
@@ -10591,27 +10590,27 @@ pub fn dynamics_terms(
     let h_1_22 = mul_add(c_yaw, t928, s_yaw * t926);
     h[1][22] = h_1_22;
     h[22][1] = h_1_22;
-    let t929 = -t234;
+    let t929 = -t199;
     let t930 = s_xarm_joint6 * t929;
-    let t931 = mul_add(c_xarm_joint6, t929, -t238);
+    let t931 = mul_add(c_xarm_joint6, t929, -t203);
     let t932 = s_xarm_joint5 * t931;
-    let t933 = -0.000003673205103346574 * (t237 + t930);
+    let t933 = -0.000003673205103346574 * (t202 + t930);
     let t934 = c_xarm_joint5 * t933;
-    let t935 = 0.9999999999932537 * (t237 + t930);
+    let t935 = 0.9999999999932537 * (t202 + t930);
     let t936 = mul_add(s_xarm_joint5, -t933, c_xarm_joint5 * t931);
     let t937 = s_xarm_joint4 * t936;
     let t938 = mul_add(0.000003673205103346574, -(t932 + t934), -0.9999999999932537 * t935);
     let t939 = c_xarm_joint4 * t938;
     let t940 = mul_add(0.9999999999932537, t932 + t934, -0.000003673205103346574 * t935);
-    let t941 = mul_add(-0.3425, t940, mul_add(s_xarm_joint5, -t249, c_xarm_joint5 * t245));
+    let t941 = mul_add(-0.3425, t940, mul_add(s_xarm_joint5, -t214, c_xarm_joint5 * t210));
     let t942 = s_xarm_joint4 * t941;
     let t943 = mul_add(
         -0.0775,
         t940,
-        mul_add(0.000003673205103346574, -(t246 + t250), -0.9999999999932537 * t251),
+        mul_add(0.000003673205103346574, -(t211 + t215), -0.9999999999932537 * t216),
     );
     let t944 = c_xarm_joint4 * t943;
-    let t945 = mul_add(0.9999999999932537, t246 + t250, -t252)
+    let t945 = mul_add(0.9999999999932537, t211 + t215, -t217)
         + mul_add(0.0775, t938, 0.3425 * t936);
     h[21][23] = t945;
     h[23][21] = t945;
@@ -10689,9 +10688,9 @@ pub fn dynamics_terms(
     let h_1_23 = mul_add(c_yaw, t979, s_yaw * t977);
     h[1][23] = h_1_23;
     h[23][1] = h_1_23;
-    let t980 = mul_add(0.00008746839999940992, s_xarm_joint7, t214) + 0.00013979159299905695;
+    let t980 = mul_add(0.00008746839999940992, s_xarm_joint7, t184) + 0.00013979159299905695;
     let t981 = c_xarm_joint6 * t980;
-    let t982 = t221
+    let t982 = t186
         + mul_add(
             0.0000000003212893732615594,
             -s_xarm_joint7,
@@ -10700,7 +10699,7 @@ pub fn dynamics_terms(
         - 0.0000000005134831928125473;
     h[23][24] = t982;
     h[24][23] = t982;
-    let t983 = mul_add(0.0011509 * c_xarm_joint6, c_xarm_joint7, 0.000000004227491753441572 * t134);
+    let t983 = mul_add(0.000000004227491753441572, t134, 0.0011509 * c_xarm_joint6 * c_xarm_joint7);
     let t984 = s_xarm_joint5 * t983;
     let t985 = mul_add(
         0.000000000000015528444283097138,
@@ -10718,13 +10717,13 @@ pub fn dynamics_terms(
     let t990 = mul_add(
         0.000003673205103346574,
         -t981,
-        mul_add(0.9999999999932537, -t982, 0.00000000035042530225623 * t134),
+        mul_add(0.00000000035042530225623, t134, -0.9999999999932537 * t982),
     );
     let t991 = c_xarm_joint5 * t990;
     let t992 = mul_add(
         0.9999999999932537,
         t981,
-        mul_add(0.000003673205103346574, -t982, -0.00009540041799860329 * t134),
+        mul_add(0.00009540041799860329, -t134, -0.000003673205103346574 * t982),
     );
     h[22][24] = t992;
     h[24][22] = t992;
@@ -10828,44 +10827,44 @@ pub fn dynamics_terms(
     let t1043 = t1039 + t1042;
     let t1044 = -t1039 + t1042;
     let t1045 = c_roll * t0;
-    let t1046 = 0.12 * t1045;
-    let t1047 = 0.35 * t1045;
-    let t1048 = s_roll * t0;
-    let t1049 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1048);
-    let t1050 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1048);
-    let t1051 = 0.25 * t1050;
-    let t1052 = 0.12 * t1049;
-    let t1053 = mul_add(0.35, t1050, -t1052);
-    let t1054 = 0.25 * t1049;
+    let t1046 = s_roll * t0;
+    let t1047 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1046);
+    let t1048 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1046);
+    let t1049 = 0.12 * t1045;
+    let t1050 = 0.25 * t1048;
+    let t1051 = 0.12 * t1047;
+    let t1052 = mul_add(0.35, t1048, -t1051);
+    let t1053 = 0.25 * t1047;
+    let t1054 = 0.35 * t1045;
     let t1055 = w_platform_z * t21;
     let t1056 = w_platform_x * t21;
     let t1057 = mul_add(
         0.089159,
         t8,
-        mul_add(0.089159, t1045, (t1046 - t1051) + mul_add(w_platform_y, t24, -t1055)),
+        mul_add(0.089159, t1045, (t1049 - t1050) + mul_add(w_platform_y, t24, -t1055)),
     );
     let t1058 = mul_add(
         0.089159,
         t9,
-        mul_add(-0.089159, t1049, t1053 + mul_add(w_platform_x, -t24, w_platform_z * t19)),
+        mul_add(-0.089159, t1047, t1052 + mul_add(w_platform_x, -t24, w_platform_z * t19)),
     );
-    let t1059 = ((-t1047 + t1054) + mul_add(w_platform_y, -t19, t1056)) + (-0.089159 * (t7 + t10));
+    let t1059 = ((-t1054 + t1053) + mul_add(w_platform_y, -t19, t1056)) + (-0.089159 * (t7 + t10));
     let t1060 = mul_add(
         ur5_shoulder_pan_joint_dot,
         w_ur5_shoulder_pan_joint_y,
-        mul_add(c_ur5_shoulder_pan_joint, t1049, s_ur5_shoulder_pan_joint * t1045),
+        mul_add(s_ur5_shoulder_pan_joint, t1045, c_ur5_shoulder_pan_joint * t1047),
     );
     let t1061 = mul_add(
         ur5_shoulder_pan_joint_dot,
         -w_ur5_shoulder_pan_joint_x,
-        mul_add(s_ur5_shoulder_pan_joint, -t1049, c_ur5_shoulder_pan_joint * t1045),
+        mul_add(s_ur5_shoulder_pan_joint, -t1047, c_ur5_shoulder_pan_joint * t1045),
     );
     let t1062 = mul_add(s_ur5_shoulder_pan_joint, t1058, c_ur5_shoulder_pan_joint * t1057);
     let t1063 = mul_add(s_ur5_shoulder_pan_joint, -t1057, c_ur5_shoulder_pan_joint * t1058);
     let t1064 = mul_add(
         0.13585 * w_ur5_shoulder_pan_joint_x,
         w_ur5_shoulder_pan_joint_y,
-        mul_add(-0.13585, t1050, t1062),
+        mul_add(-0.13585, t1048, t1062),
     );
     let t1065 = t1063
         + (-0.13585 * mul_add(
@@ -10877,12 +10876,12 @@ pub fn dynamics_terms(
     let t1067 = mul_add(
         ur5_shoulder_lift_joint_dot,
         -w_ur5_shoulder_lift_joint_z,
-        mul_add(t29, t1050, t27 * t1060),
+        mul_add(t29, t1048, t27 * t1060),
     );
     let t1068 = mul_add(
         ur5_shoulder_lift_joint_dot,
         w_ur5_shoulder_lift_joint_x,
-        mul_add(t27, t1050, t28 * t1060),
+        mul_add(t27, t1048, t28 * t1060),
     );
     let t1069 = mul_add(t29, t1066, t27 * t1064);
     let t1070 = mul_add(t27, t1066, t28 * t1064);
@@ -10965,26 +10964,26 @@ pub fn dynamics_terms(
     let t1098 = mul_add(
         0.15675,
         t8,
-        mul_add(0.15675, t1045, (t1046 + t1051) + mul_add(w_platform_y, t59, -t1055)),
+        mul_add(0.15675, t1045, (t1049 + t1050) + mul_add(w_platform_y, t59, -t1055)),
     );
     let t1099 = mul_add(
         0.15675,
         t9,
-        mul_add(-0.15675, t1049, t1053 + mul_add(w_platform_x, -t59, w_platform_z * t58)),
+        mul_add(-0.15675, t1047, t1052 + mul_add(w_platform_x, -t59, w_platform_z * t58)),
     );
-    let t1100 = ((-t1047 - t1054) + mul_add(w_platform_y, -t58, t1056)) + (-0.15675 * (t7 + t10));
+    let t1100 = ((-t1054 - t1053) + mul_add(w_platform_y, -t58, t1056)) + (-0.15675 * (t7 + t10));
     let t1101 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t1049,
-        mul_add(-0.00000000000020682310711021444, t1045, -t1050),
+        -t1047,
+        mul_add(-0.00000000000020682310711021444, t1045, -t1048),
     );
     let t1102 = mul_add(
         jaco_j2s6s200_joint_1_dot,
         w_jaco_j2s6s200_joint_1_y,
         mul_add(
             0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
-            t1050,
-            mul_add(t60, t1049, t61 * t1045),
+            t1048,
+            mul_add(t61, t1045, t60 * t1047),
         ),
     );
     let t1103 = mul_add(
@@ -10992,8 +10991,8 @@ pub fn dynamics_terms(
         -w_jaco_j2s6s200_joint_1_x,
         mul_add(
             0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
-            -t1050,
-            mul_add(t61, t1049, t62 * t1045),
+            -t1048,
+            mul_add(t62, t1045, t61 * t1047),
         ),
     );
     let t1104 = mul_add(
@@ -11148,34 +11147,34 @@ pub fn dynamics_terms(
     let t1149 = mul_add(
         0.267,
         t8,
-        mul_add(0.267, t1045, t1046 + mul_add(w_platform_z, -t111, 0.3 * t10)),
+        mul_add(0.267, t1045, t1049 + mul_add(w_platform_z, -t111, 0.3 * t10)),
     );
     let t1150 = mul_add(
         0.267,
         t9,
-        mul_add(-0.267, t1049, mul_add(0.3, -t1050, -t1052) + mul_add(0.3, -t11, 0.12 * t9)),
+        mul_add(-0.267, t1047, mul_add(0.3, -t1048, -t1051) + mul_add(0.3, -t11, 0.12 * t9)),
     );
     let t1151 = mul_add(0.3, t1045, mul_add(w_platform_x, t111, -0.12 * t10))
         + (-0.267 * (t7 + t10));
     let t1152 = mul_add(
         xarm_joint1_dot,
         w_xarm_joint1_y,
-        mul_add(c_xarm_joint1, t1049, s_xarm_joint1 * t1045),
+        mul_add(s_xarm_joint1, t1045, c_xarm_joint1 * t1047),
     );
     let t1153 = mul_add(
         xarm_joint1_dot,
         -w_xarm_joint1_x,
-        mul_add(s_xarm_joint1, -t1049, c_xarm_joint1 * t1045),
+        mul_add(s_xarm_joint1, -t1047, c_xarm_joint1 * t1045),
     );
     let t1154 = mul_add(s_xarm_joint1, t1150, c_xarm_joint1 * t1149);
     let t1155 = mul_add(s_xarm_joint1, -t1149, c_xarm_joint1 * t1150);
-    let t1156 = mul_add(0.9999999999932537, t1153, -0.000003673205103346574 * t1050);
+    let t1156 = mul_add(0.9999999999932537, t1153, -0.000003673205103346574 * t1048);
     let t1157 = mul_add(
         xarm_joint2_dot,
         w_xarm_joint2_y,
         mul_add(
             0.9999999999932537 * s_xarm_joint2,
-            -t1050,
+            -t1048,
             mul_add(0.000003673205103346574 * s_xarm_joint2, -t1153, c_xarm_joint2 * t1152),
         ),
     );
@@ -11184,7 +11183,7 @@ pub fn dynamics_terms(
         -w_xarm_joint2_x,
         mul_add(
             0.9999999999932537 * c_xarm_joint2,
-            -t1050,
+            -t1048,
             mul_add(0.000003673205103346574 * c_xarm_joint2, -t1153, -s_xarm_joint2 * t1152),
         ),
     );
@@ -11499,9 +11498,9 @@ pub fn dynamics_terms(
                 + mul_add(w_jaco_j2s6s200_joint_6_y, -t1226, w_jaco_j2s6s200_joint_6_x * t1227));
     c[17] = t1231;
     let t1232 = mul_add(w_xarm_joint1_z, -t149, w_xarm_joint1_y * t150)
-        + (t1154 + mul_add(0.01233, -t1153, -0.02905 * t1050));
+        + (t1154 + mul_add(0.01233, -t1153, -0.02905 * t1048));
     let t1233 = mul_add(w_xarm_joint1_x, -t150, w_xarm_joint1_z * t148)
-        + (t1155 + mul_add(0.01233, t1152, -0.0002 * t1050));
+        + (t1155 + mul_add(0.01233, t1152, -0.0002 * t1048));
     let t1234 = mul_add(w_xarm_joint1_y, -t148, w_xarm_joint1_x * t149)
         + (t1151 + mul_add(0.0002, t1153, 0.02905 * t1152));
     let t1235 = mul_add(
@@ -11824,15 +11823,15 @@ pub fn dynamics_terms(
         mul_add(0.9999999999932537, -(t1331 + t1333), -0.000003673205103346574 * t1334),
     );
     let t1343 = (mul_add(0.0691971, t1234, 0.029370060000000003 * t1233)
-            + (mul_add(0.00001579, -t1153, mul_add(0.0056905, t1152, 0.000005125 * t1050))
+            + (mul_add(0.00001579, -t1153, mul_add(0.0056905, t1152, 0.000005125 * t1048))
                     + mul_add(w_xarm_joint1_z, -t1236, w_xarm_joint1_y * t1237)))
         + mul_add(s_xarm_joint2, -t1337, c_xarm_joint2 * t1335);
     let t1344 = (mul_add(0.00047640000000000003, t1234, -0.029370060000000003 * t1232)
-            + (mul_add(0.0049566, t1153, mul_add(0.00001579, -t1152, -0.000873378 * t1050))
+            + (mul_add(0.0049566, t1153, mul_add(0.00001579, -t1152, -0.000873378 * t1048))
                     + mul_add(w_xarm_joint1_x, -t1237, w_xarm_joint1_z * t1235)))
         + mul_add(0.000003673205103346574, -(t1336 + t1338), 0.9999999999932537 * t1339);
     let t1345 = (mul_add(0.00047640000000000003, -t1233, -0.0691971 * t1232)
-            + (mul_add(0.000873378, -t1153, mul_add(0.000005125, t1152, 0.003316654 * t1050))
+            + (mul_add(0.000873378, -t1153, mul_add(0.000005125, t1152, 0.003316654 * t1048))
                     + mul_add(w_xarm_joint1_y, -t1235, w_xarm_joint1_x * t1236)))
         + mul_add(0.9999999999932537, -(t1336 + t1338), -0.000003673205103346574 * t1339);
     c[18] = mul_add(10.0, xarm_joint1_dot, t172) + t1345;
@@ -12101,14 +12100,14 @@ pub fn dynamics_terms(
         0.010267495893 * t1061,
     )
         + t1423;
-    let t1432 = mul_add(0.00666, t1050, mul_add(-0.13585, t1425, mul_add(t27, t1424, t29 * t1422)));
+    let t1432 = mul_add(0.00666, t1048, mul_add(-0.13585, t1425, mul_add(t27, t1424, t29 * t1422)));
     c[6] = t1432;
     let t1433 = mul_add(s_ur5_shoulder_pan_joint, -t1428, c_ur5_shoulder_pan_joint * t1427);
     let t1434 = mul_add(c_ur5_shoulder_pan_joint, t1428, s_ur5_shoulder_pan_joint * t1427);
     let t1435 = (t1346 + t1394) + t1433;
     let t1436 = (t1347 + t1395) + t1434;
     let t1437 = (t1342 + t1396) + t1429;
-    let t1438 = ((mul_add(20.0, t9, 40.0 * t1049)
+    let t1438 = ((mul_add(20.0, t9, 40.0 * t1047)
                 + mul_add(
                     -0.12,
                     t1347,
@@ -12150,7 +12149,7 @@ pub fn dynamics_terms(
             )
                 + mul_add(0.12, t1433, -0.35 * t1429));
     c[5] = mul_add(0.6 * t1044, t1, -0.1 * t1043 * t5) + t1439;
-    let t1440 = ((mul_add(30.0, t11, 90.0 * t1050) + mul_add(0.3, -t1347, t1345))
+    let t1440 = ((mul_add(30.0, t11, 90.0 * t1048) + mul_add(0.3, -t1347, t1345))
             + (mul_add(
                     0.00000000000020682310711021444,
                     mul_add(s_jaco_j2s6s200_joint_1, -t1392, c_jaco_j2s6s200_joint_1 * t1391),
@@ -12180,13 +12179,13 @@ pub fn dynamics_terms(
     let t1450 = t1446 + t1449;
     g[2] = -t1450 + 4235.912874000001;
     let t1451 = -t1446 + t1449;
-    g[4] = -(-9.81 * (t603 - t604))
+    g[4] = -(-9.81 * (t573 - t574))
         + mul_add(
             s_roll,
             -mul_add(0.6 * s_pitch, t1451, 0.1 * c_pitch * t1450),
             0.4 * c_roll * (-t1448 + t1447 - t1445 + t1444),
         );
-    g[5] = -(9.81 * mul_add(t592, t1, t594 * t5)) + mul_add(0.1 * t1450, -t5, 0.6 * t1451 * t1);
+    g[5] = -(9.81 * mul_add(t562, t1, t564 * t5)) + mul_add(0.1 * t1450, -t5, 0.6 * t1451 * t1);
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -14251,19 +14250,19 @@ pub fn forward_dynamics(
         w_xarm_joint7_x, t136, w_xarm_joint7_y, t137, w_xarm_joint7_z, t138, t139, t140, t141, t142,
         t143, t144, t145, t146, t147, t148, t149, t150, t151, t152, t153, t154, t155, t156, t157,
         t158, t159, t160, t161, t162, t163, t164, t165, t166, t169, t170, t171, t172, t173, t174,
-        t175, t176, t177, t178, t180, t181, t187, t189, t190, t210, t211, t212, t213, t214, t221,
-        t232, t233, t234, t237, t238, t245, t246, t249, t250, t251, t252, t262, t263, t264, t267,
-        t269, t278, t281, t282, t293, t294, t295, t298, t300, t309, t310, t313, t314, t325, t326,
-        t327, t345, t357, t358, t359, t375, t376, t382, t383, t397, t415, t416, t418, t427, t435,
-        t436, t438, t454, t455, t459, t484, t485, t487, t503, t504, t523, t525, t535, t539, t540,
-        t556, t558, t560, t569, t574, t586, t589, t591, t592, t594, t595, t596, t597, t598, t599,
-        t600, t601, t602, t603, t604, t605, t606, t607, t608, t609, t610, t611, t612, t613, t614,
-        t617, t620, t621, t622, t623, t624, t625, t626, t629, t633, t636, t637, t638, t639, t640,
-        t641, t642, t643, t647, t651, t654, t655, t656, t657, t658, t659, t660, t666, t667, t668,
-        t671, t673, t674, t675, t676, t677, t678, t685, t687, t689, t690, t691, t692, t693, t694,
-        t701, t707, t709, t711, t712, t713, t714, t715, t716, t723, t733, t739, t741, t743, t744,
-        t745, t746, t747, t748, t760, t770, t776, t778, t780, t781, t782, t783, t784, t785, t787,
-        t788, t793, t798, t801, t802, t803, t804, t806, t807, t808, t809, t810, t811, t818, t819,
+        t175, t176, t177, t178, t184, t186, t197, t198, t199, t202, t203, t210, t211, t214, t215,
+        t216, t217, t227, t228, t229, t232, t234, t243, t246, t247, t258, t259, t260, t263, t265,
+        t274, t275, t278, t279, t290, t291, t292, t310, t322, t323, t324, t340, t341, t347, t348,
+        t362, t380, t381, t383, t392, t400, t401, t403, t419, t420, t424, t449, t450, t452, t468,
+        t469, t488, t491, t493, t505, t509, t510, t526, t528, t530, t539, t544, t556, t559, t561,
+        t562, t564, t565, t566, t567, t568, t569, t570, t571, t572, t573, t574, t575, t576, t577,
+        t578, t579, t580, t581, t582, t583, t584, t587, t590, t591, t592, t593, t594, t595, t596,
+        t599, t603, t606, t607, t608, t609, t610, t611, t612, t613, t617, t621, t624, t625, t626,
+        t627, t628, t629, t630, t636, t637, t638, t639, t643, t644, t645, t648, t650, t651, t652,
+        t653, t654, t655, t662, t664, t666, t667, t668, t669, t670, t671, t678, t684, t686, t688,
+        t689, t690, t691, t692, t693, t700, t710, t716, t718, t720, t721, t722, t723, t724, t725,
+        t737, t747, t753, t755, t757, t758, t759, t760, t761, t762, t767, t771, t779, t789, t795,
+        t797, t799, t800, t801, t802, t803, t804, t806, t807, t808, t809, t810, t811, t818, t819,
         t820, t821, t822, t823, t824, t833, t834, t835, t836, t837, t838, t839,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
@@ -15057,95 +15056,20 @@ pub fn forward_dynamics(
         let t176 = tanh(100.0 * xarm_joint5_dot);
         let t177 = tanh(100.0 * xarm_joint6_dot);
         let t178 = tanh(100.0 * xarm_joint7_dot);
-        let t179 = s_ur5_wrist_2_joint * t56;
-        let t180 = 0.016685526854599998 * t179;
-        let t181 = 0.0171364731454 * c_ur5_wrist_2_joint;
-        let t182 = c_ur5_wrist_2_joint * t56;
-        let t183 = 0.016685526854599998 * t46 * t182;
-        let t184 = 0.016685526854599998 * t42 * t182;
-        let t185 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, -t44, s_ur5_wrist_2_joint * t47);
-        let t186 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, t43, s_ur5_wrist_2_joint * t48);
-        let t187 = mul_add(t29, t186, t27 * t185);
-        let t188 = mul_add(t27, t186, t28 * t185);
-        let t189 = mul_add(
-            s_ur5_shoulder_pan_joint,
-            t188,
-            0.0171364731454 * c_ur5_shoulder_pan_joint * c_ur5_wrist_2_joint,
-        );
-        let t190 = mul_add(
-            0.0171364731454 * s_ur5_shoulder_pan_joint,
-            -c_ur5_wrist_2_joint,
-            c_ur5_shoulder_pan_joint * t188,
-        );
-        let t191 = mul_add(
-            0.00000000000000000010842021724855044,
-            -s_jaco_j2s6s200_joint_6,
-            0.00010000000000000503 * c_jaco_j2s6s200_joint_6,
-        );
-        let t192 = mul_add(
-            0.00010000000000000503,
-            -t110,
-            0.00000000000000000010842021724855044 * t109,
-        );
-        let t193 = mul_add(
-            0.00010000000000000503,
-            -t108,
-            0.00000000000000000010842021724855044 * t107,
-        );
-        let t194 = mul_add(
-            s_jaco_j2s6s200_joint_5,
-            t193,
-            mul_add(c_jaco_j2s6s200_joint_5, t192, 0.0000000000048965888601467475 * t191),
-        );
-        let t195 = mul_add(t99, t193, mul_add(t100, t192, t191));
-        let t196 = mul_add(t97, t193, mul_add(t98, t192, -0.00000000000020682310711021444 * t191));
-        let t197 = mul_add(
-            s_jaco_j2s6s200_joint_4,
-            -t196,
-            mul_add(c_jaco_j2s6s200_joint_4, -t195, 0.0000000000048965888601467475 * t194),
-        );
-        let t198 = mul_add(t88, t196, mul_add(t89, t195, -t194));
-        let t199 = s_jaco_j2s6s200_joint_3 * t198;
-        let t200 = mul_add(t86, t196, mul_add(t87, t195, 0.00000000000020682310711021444 * t194));
-        let t201 = c_jaco_j2s6s200_joint_3 * t200;
-        let t202 = mul_add(0.00000000000020682310711021444, -(t199 - t201), -t197);
-        let t203 = mul_add(s_jaco_j2s6s200_joint_3, t200, c_jaco_j2s6s200_joint_3 * t198);
-        let t204 = mul_add(-0.00000000000020682310711021444, t197, t199) - t201;
-        let t205 = mul_add(
-            s_jaco_j2s6s200_joint_2,
-            -t204,
-            mul_add(c_jaco_j2s6s200_joint_2, -t203, 0.0000000000048965888601467475 * t202),
-        );
-        let t206 = mul_add(t71, t204, mul_add(t72, t203, -t202));
-        let t207 = mul_add(t69, t204, mul_add(t70, t203, 0.00000000000020682310711021444 * t202));
-        let t208 = mul_add(
-            0.00000000000020682310711021444,
-            -mul_add(c_jaco_j2s6s200_joint_1, -t207, s_jaco_j2s6s200_joint_1 * t206),
-            -t205,
-        );
-        let t209 = mul_add(
-            t60,
-            t207,
-            mul_add(t61, t206, -0.0000000000000000000000010127277222968137 * t205),
-        );
-        let t210 = mul_add(c_pitch, t209, s_pitch * t208);
-        let t211 = mul_add(t61, t207, mul_add(t62, t206, -0.00000000000020682310711021444 * t205));
-        let t212 = mul_add(s_pitch, -t209, c_pitch * t208);
-        let t213 = mul_add(s_roll, -t212, c_roll * t211);
-        let t214 = 0.00000000005964139782483614 * c_xarm_joint7;
-        let t215 = 0.000000004227491753441572 * c_xarm_joint7;
-        let t216 = t215 - 0.0018665999999874076;
-        let t217 = 0.0011508999999922359 * c_xarm_joint7;
-        let t218 = t217 + 0.000000006856404645906715;
-        let t219 = c_xarm_joint7 * mul_add(
+        let t179 = 0.000000004227491753441572 * c_xarm_joint7;
+        let t180 = t179 - 0.0018665999999874076;
+        let t181 = 0.0011508999999922359 * c_xarm_joint7;
+        let t182 = t181 + 0.000000006856404645906715;
+        let t183 = c_xarm_joint7 * mul_add(
             -0.0000000002909004625784996,
             c_xarm_joint7,
             -0.000016236881999890463,
         );
-        let t220 = t214 + 0.00013979159299905695;
-        let t221 = 0.000016236881999890463 * c_xarm_joint7;
-        let t222 = 2.0 * mul_add(0.097, t216, 0.0000874684 * s_xarm_joint7);
-        let t223 = (mul_add(
+        let t184 = 0.00000000005964139782483614 * c_xarm_joint7;
+        let t185 = t184 + 0.00013979159299905695;
+        let t186 = 0.000016236881999890463 * c_xarm_joint7;
+        let t187 = 2.0 * mul_add(0.097, t180, 0.0000874684 * s_xarm_joint7);
+        let t188 = (mul_add(
                 -0.0001749368,
                 s_xarm_joint7,
                 mul_add(
@@ -15154,12 +15078,12 @@ pub fn forward_dynamics(
                     0.00012128686099999999 * c_xarm_joint7 * c_xarm_joint7,
                 ),
             )
-                + t222)
+                + t187)
             + 0.0051051443625;
-        let t224 = s_xarm_joint6 * t223;
-        let t225 = mul_add(
+        let t189 = s_xarm_joint6 * t188;
+        let t190 = mul_add(
             0.076,
-            -t216,
+            -t180,
             mul_add(
                 -0.00011163730000000001,
                 s_xarm_joint7,
@@ -15171,392 +15095,392 @@ pub fn forward_dynamics(
             ),
         )
             - 0.004550953114999999;
-        let t226 = mul_add(
+        let t191 = mul_add(
             -0.076,
-            t218,
+            t182,
             mul_add(0.00004209159299971604, -t135, -0.00000000005964139782483614 * s_xarm_joint7),
         )
             - 0.0015398420924999997;
-        let t227 = s_xarm_joint6 * t226;
-        let t228 = (mul_add(
+        let t192 = s_xarm_joint6 * t191;
+        let t193 = (mul_add(
                 -0.194,
-                t216,
+                t180,
                 mul_add(
                     0.000003673205103346574,
-                    -t219,
-                    mul_add(0.0000000000000016364551770877116, t132, 0.9999999999932537 * t220),
+                    -t183,
+                    mul_add(0.0000000000000016364551770877116, t132, 0.9999999999932537 * t185),
                 ),
             )
-                + t222)
+                + t187)
             + 0.009037839065;
-        let t229 = c_xarm_joint6 * t228;
-        let t230 = mul_add(
+        let t194 = c_xarm_joint6 * t193;
+        let t195 = mul_add(
             -0.097,
-            t218,
+            t182,
             mul_add(
                 0.9999999999932537,
-                -t219,
-                mul_add(0.00000000044551151679108097, t132, -0.000003673205103346574 * t220),
+                -t183,
+                mul_add(0.00000000044551151679108097, t132, -0.000003673205103346574 * t185),
             ),
         )
             - 0.0007824212349999998;
-        let t231 = c_xarm_joint6 * t230;
-        let t232 = (mul_add(
+        let t196 = c_xarm_joint6 * t195;
+        let t197 = (mul_add(
                 0.9999999999932537 * c_xarm_joint7,
                 -mul_add(-0.00007919526799946572, c_xarm_joint7, 0.00000000005964139782483614),
                 mul_add(
                     0.00012128686099836352,
                     t132,
-                    -0.000003673205103346574 * (t221 - 0.0000000005134831928125473),
+                    -0.000003673205103346574 * (t186 - 0.0000000005134831928125473),
                 ),
             )
-                + t222)
+                + t187)
             + 0.0119152549625;
-        let t233 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
-        let t234 = t215 + 0.05805690000001259;
-        let t235 = c_xarm_joint6 * t234;
-        let t236 = t217 + 0.028368256856404643;
-        let t237 = c_xarm_joint6 * t233;
-        let t238 = s_xarm_joint6 * t233;
-        let t239 = s_xarm_joint6 * t225;
-        let t240 = mul_add(c_xarm_joint6, t223, -t239);
-        let t241 = s_xarm_joint6 * t240;
-        let t242 = c_xarm_joint6 * t225;
-        let t243 = mul_add(s_xarm_joint6, -t228, t242);
-        let t244 = c_xarm_joint6 * t243;
-        let t245 = mul_add(s_xarm_joint6, -t230, c_xarm_joint6 * t226);
-        let t246 = s_xarm_joint5 * t245;
-        let t247 = s_xarm_joint6 * mul_add(
+        let t198 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
+        let t199 = t179 + 0.05805690000001259;
+        let t200 = c_xarm_joint6 * t199;
+        let t201 = t181 + 0.028368256856404643;
+        let t202 = c_xarm_joint6 * t198;
+        let t203 = s_xarm_joint6 * t198;
+        let t204 = s_xarm_joint6 * t190;
+        let t205 = mul_add(c_xarm_joint6, t188, -t204);
+        let t206 = s_xarm_joint6 * t205;
+        let t207 = c_xarm_joint6 * t190;
+        let t208 = mul_add(s_xarm_joint6, -t193, t207);
+        let t209 = c_xarm_joint6 * t208;
+        let t210 = mul_add(s_xarm_joint6, -t195, c_xarm_joint6 * t191);
+        let t211 = s_xarm_joint5 * t210;
+        let t212 = s_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t242 + t224),
-            -0.9999999999932537 * t226,
+            -(t207 + t189),
+            -0.9999999999932537 * t191,
         );
-        let t248 = c_xarm_joint6 * mul_add(
+        let t213 = c_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t239 + t229),
-            -0.9999999999932537 * t230,
+            -(t204 + t194),
+            -0.9999999999932537 * t195,
         );
-        let t249 = mul_add(0.000003673205103346574, -(t227 + t231), -0.9999999999932537 * t232);
-        let t250 = c_xarm_joint5 * t249;
-        let t251 = mul_add(0.9999999999932537, t227 + t231, -0.000003673205103346574 * t232);
-        let t252 = 0.000003673205103346574 * t251;
-        let t253 = mul_add(s_xarm_joint6, -t243, c_xarm_joint6 * t240) + 0.0065788616964800005;
-        let t254 = s_xarm_joint5 * t253;
-        let t255 = mul_add(0.000003673205103346574, -(t241 + t244), -0.9999999999932537 * t245)
+        let t214 = mul_add(0.000003673205103346574, -(t192 + t196), -0.9999999999932537 * t197);
+        let t215 = c_xarm_joint5 * t214;
+        let t216 = mul_add(0.9999999999932537, t192 + t196, -0.000003673205103346574 * t197);
+        let t217 = 0.000003673205103346574 * t216;
+        let t218 = mul_add(s_xarm_joint6, -t208, c_xarm_joint6 * t205) + 0.0065788616964800005;
+        let t219 = s_xarm_joint5 * t218;
+        let t220 = mul_add(0.000003673205103346574, -(t206 + t209), -0.9999999999932537 * t210)
             + 0.000021893835839999998;
-        let t256 = mul_add(0.9999999999932537, t241 + t244, -0.000003673205103346574 * t245)
+        let t221 = mul_add(0.9999999999932537, t206 + t209, -0.000003673205103346574 * t210)
             - 0.000011353895999999999;
-        let t257 = s_xarm_joint5 * t256;
-        let t258 = mul_add(0.000003673205103346574, -(t247 + t248), -0.9999999999932537 * t249)
+        let t222 = s_xarm_joint5 * t221;
+        let t223 = mul_add(0.000003673205103346574, -(t212 + t213), -0.9999999999932537 * t214)
             + 0.005870557998720001;
-        let t259 = c_xarm_joint5 * t258;
-        let t260 = mul_add(0.9999999999932537, t247 + t248, -0.000003673205103346574 * t249)
+        let t224 = c_xarm_joint5 * t223;
+        let t225 = mul_add(0.9999999999932537, t212 + t213, -0.000003673205103346574 * t214)
             + 0.0003292979119999999;
-        let t261 = c_xarm_joint5 * t260;
-        let t262 = mul_add(
+        let t226 = c_xarm_joint5 * t225;
+        let t227 = mul_add(
             0.9999999999932537,
             mul_add(
                 c_xarm_joint6,
-                mul_add(0.9999999999932537, t239 + t229, -0.000003673205103346574 * t230),
+                mul_add(0.9999999999932537, t204 + t194, -0.000003673205103346574 * t195),
                 s_xarm_joint6 * mul_add(
                     0.9999999999932537,
-                    t242 + t224,
-                    -0.000003673205103346574 * t226,
+                    t207 + t189,
+                    -0.000003673205103346574 * t191,
                 ),
             ),
-            -t252,
+            -t217,
         )
             + 0.0017022240952000002;
-        let t263 = mul_add(s_xarm_joint6, -t234, t237) - 0.00042249600000000007;
-        let t264 = mul_add(0.000003673205103346574, -(t238 + t235), -0.9999999999932537 * t236)
+        let t228 = mul_add(s_xarm_joint6, -t199, t202) - 0.00042249600000000007;
+        let t229 = mul_add(0.000003673205103346574, -(t203 + t200), -0.9999999999932537 * t201)
             + 0.021177612;
-        let t265 = c_xarm_joint5 * t264;
-        let t266 = mul_add(0.9999999999932537, t238 + t235, -0.000003673205103346574 * t236)
+        let t230 = c_xarm_joint5 * t229;
+        let t231 = mul_add(0.9999999999932537, t203 + t200, -0.000003673205103346574 * t201)
             - 0.0343278;
-        let t267 = c_xarm_joint5 * t263;
-        let t268 = mul_add(s_xarm_joint5, -t264, t267);
-        let t269 = s_xarm_joint5 * t263;
-        let t270 = mul_add(0.000003673205103346574, -(t269 + t265), -0.9999999999932537 * t266);
-        let t271 = mul_add(0.9999999999932537, t269 + t265, -0.000003673205103346574 * t266);
-        let t272 = s_xarm_joint5 * t255;
-        let t273 = mul_add(c_xarm_joint5, t253, -t272);
-        let t274 = s_xarm_joint5 * t273;
-        let t275 = c_xarm_joint5 * t255;
-        let t276 = mul_add(s_xarm_joint5, -t258, t275);
-        let t277 = c_xarm_joint5 * t276;
-        let t278 = mul_add(s_xarm_joint5, -t260, c_xarm_joint5 * t256);
-        let t279 = s_xarm_joint5 * mul_add(
+        let t232 = c_xarm_joint5 * t228;
+        let t233 = mul_add(s_xarm_joint5, -t229, t232);
+        let t234 = s_xarm_joint5 * t228;
+        let t235 = mul_add(0.000003673205103346574, -(t234 + t230), -0.9999999999932537 * t231);
+        let t236 = mul_add(0.9999999999932537, t234 + t230, -0.000003673205103346574 * t231);
+        let t237 = s_xarm_joint5 * t220;
+        let t238 = mul_add(c_xarm_joint5, t218, -t237);
+        let t239 = s_xarm_joint5 * t238;
+        let t240 = c_xarm_joint5 * t220;
+        let t241 = mul_add(s_xarm_joint5, -t223, t240);
+        let t242 = c_xarm_joint5 * t241;
+        let t243 = mul_add(s_xarm_joint5, -t225, c_xarm_joint5 * t221);
+        let t244 = s_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t275 + t254),
-            -0.9999999999932537 * t256,
+            -(t240 + t219),
+            -0.9999999999932537 * t221,
         );
-        let t280 = c_xarm_joint5 * mul_add(
+        let t245 = c_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t272 + t259),
-            -0.9999999999932537 * t260,
+            -(t237 + t224),
+            -0.9999999999932537 * t225,
         );
-        let t281 = mul_add(0.000003673205103346574, -(t257 + t261), -0.9999999999932537 * t262);
-        let t282 = mul_add(0.9999999999932537, t257 + t261, -0.000003673205103346574 * t262);
-        let t283 = 2.0 * mul_add(0.3425, -t270, 0.0775 * t268);
-        let t284 = (mul_add(-0.155, t268, mul_add(s_xarm_joint5, -t276, c_xarm_joint5 * t273))
-                + t283)
+        let t246 = mul_add(0.000003673205103346574, -(t222 + t226), -0.9999999999932537 * t227);
+        let t247 = mul_add(0.9999999999932537, t222 + t226, -0.000003673205103346574 * t227);
+        let t248 = 2.0 * mul_add(0.3425, -t235, 0.0775 * t233);
+        let t249 = (mul_add(-0.155, t233, mul_add(s_xarm_joint5, -t241, c_xarm_joint5 * t238))
+                + t248)
             + 0.35952707335625;
-        let t285 = s_xarm_joint4 * t284;
-        let t286 = mul_add(
+        let t250 = s_xarm_joint4 * t249;
+        let t251 = mul_add(
             0.0775,
-            -t270,
+            -t235,
             mul_add(
                 0.3425,
-                t268,
-                mul_add(0.000003673205103346574, -(t274 + t277), -0.9999999999932537 * t278),
+                t233,
+                mul_add(0.000003673205103346574, -(t239 + t242), -0.9999999999932537 * t243),
             ),
         )
             + 0.09018589430225;
-        let t287 = mul_add(
+        let t252 = mul_add(
             -0.0775,
-            t271,
-            mul_add(0.9999999999932537, t274 + t277, -0.000003673205103346574 * t278),
+            t236,
+            mul_add(0.9999999999932537, t239 + t242, -0.000003673205103346574 * t243),
         )
             - 0.0005789057160000001;
-        let t288 = s_xarm_joint4 * t287;
-        let t289 = (mul_add(
+        let t253 = s_xarm_joint4 * t252;
+        let t254 = (mul_add(
                 0.685,
-                t270,
-                mul_add(0.000003673205103346574, -(t279 + t280), -0.9999999999932537 * t281),
+                t235,
+                mul_add(0.000003673205103346574, -(t244 + t245), -0.9999999999932537 * t246),
             )
-                + t283)
+                + t248)
             + 0.02933092071720999;
-        let t290 = c_xarm_joint4 * t289;
-        let t291 = mul_add(
+        let t255 = c_xarm_joint4 * t254;
+        let t256 = mul_add(
             0.3425,
-            t271,
-            mul_add(0.9999999999932537, t279 + t280, -0.000003673205103346574 * t281),
+            t236,
+            mul_add(0.9999999999932537, t244 + t245, -0.000003673205103346574 * t246),
         )
             + 0.0006365091;
-        let t292 = c_xarm_joint4 * t291;
-        let t293 = (mul_add(
+        let t257 = c_xarm_joint4 * t256;
+        let t258 = (mul_add(
                 0.9999999999932537,
                 mul_add(
                     c_xarm_joint5,
-                    mul_add(0.9999999999932537, t272 + t259, -0.000003673205103346574 * t260),
+                    mul_add(0.9999999999932537, t237 + t224, -0.000003673205103346574 * t225),
                     s_xarm_joint5 * mul_add(
                         0.9999999999932537,
-                        t275 + t254,
-                        -0.000003673205103346574 * t256,
+                        t240 + t219,
+                        -0.000003673205103346574 * t221,
                     ),
                 ),
-                -0.000003673205103346574 * t282,
+                -0.000003673205103346574 * t247,
             )
-                + t283)
+                + t248)
             + 0.38430705687346;
-        let t294 = t268 + 0.339880393;
-        let t295 = t270 - 1.164128925;
-        let t296 = c_xarm_joint4 * t295;
-        let t297 = t271 + 0.020722800000000003;
-        let t298 = c_xarm_joint4 * t294;
-        let t299 = mul_add(s_xarm_joint4, -t295, t298);
-        let t300 = s_xarm_joint4 * t294;
-        let t301 = mul_add(0.000003673205103346574, -(t300 + t296), -0.9999999999932537 * t297);
-        let t302 = mul_add(0.9999999999932537, t300 + t296, -0.000003673205103346574 * t297);
-        let t303 = s_xarm_joint4 * t286;
-        let t304 = mul_add(c_xarm_joint4, t284, -t303);
-        let t305 = s_xarm_joint4 * t304;
-        let t306 = c_xarm_joint4 * t286;
-        let t307 = mul_add(s_xarm_joint4, -t289, t306);
-        let t308 = c_xarm_joint4 * t307;
-        let t309 = mul_add(s_xarm_joint4, -t291, c_xarm_joint4 * t287);
-        let t310 = s_xarm_joint3 * t309;
-        let t311 = s_xarm_joint4 * mul_add(
+        let t259 = t233 + 0.339880393;
+        let t260 = t235 - 1.164128925;
+        let t261 = c_xarm_joint4 * t260;
+        let t262 = t236 + 0.020722800000000003;
+        let t263 = c_xarm_joint4 * t259;
+        let t264 = mul_add(s_xarm_joint4, -t260, t263);
+        let t265 = s_xarm_joint4 * t259;
+        let t266 = mul_add(0.000003673205103346574, -(t265 + t261), -0.9999999999932537 * t262);
+        let t267 = mul_add(0.9999999999932537, t265 + t261, -0.000003673205103346574 * t262);
+        let t268 = s_xarm_joint4 * t251;
+        let t269 = mul_add(c_xarm_joint4, t249, -t268);
+        let t270 = s_xarm_joint4 * t269;
+        let t271 = c_xarm_joint4 * t251;
+        let t272 = mul_add(s_xarm_joint4, -t254, t271);
+        let t273 = c_xarm_joint4 * t272;
+        let t274 = mul_add(s_xarm_joint4, -t256, c_xarm_joint4 * t252);
+        let t275 = s_xarm_joint3 * t274;
+        let t276 = s_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t306 + t285),
-            -0.9999999999932537 * t287,
+            -(t271 + t250),
+            -0.9999999999932537 * t252,
         );
-        let t312 = c_xarm_joint4 * mul_add(
+        let t277 = c_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t303 + t290),
-            -0.9999999999932537 * t291,
+            -(t268 + t255),
+            -0.9999999999932537 * t256,
         );
-        let t313 = mul_add(0.000003673205103346574, -(t288 + t292), -0.9999999999932537 * t293);
-        let t314 = mul_add(0.9999999999932537, t288 + t292, -0.000003673205103346574 * t293);
-        let t315 = 0.105 * t299;
-        let t316 = mul_add(s_xarm_joint4, -t307, c_xarm_joint4 * t304) + 0.004200034099190001;
-        let t317 = s_xarm_joint3 * t316;
-        let t318 = mul_add(
+        let t278 = mul_add(0.000003673205103346574, -(t253 + t257), -0.9999999999932537 * t258);
+        let t279 = mul_add(0.9999999999932537, t253 + t257, -0.000003673205103346574 * t258);
+        let t280 = 0.105 * t264;
+        let t281 = mul_add(s_xarm_joint4, -t272, c_xarm_joint4 * t269) + 0.004200034099190001;
+        let t282 = s_xarm_joint3 * t281;
+        let t283 = mul_add(
             -0.0525,
-            t301,
-            mul_add(0.000003673205103346574, -(t305 + t308), -0.9999999999932537 * t309),
+            t266,
+            mul_add(0.000003673205103346574, -(t270 + t273), -0.9999999999932537 * t274),
         )
             + 0.0021887419314000002;
-        let t319 = mul_add(
+        let t284 = mul_add(
             -0.0525,
-            t302,
-            mul_add(0.9999999999932537, t305 + t308, -0.000003673205103346574 * t309),
+            t267,
+            mul_add(0.9999999999932537, t270 + t273, -0.000003673205103346574 * t274),
         )
             + 0.0000017979104000001751;
-        let t320 = s_xarm_joint3 * t319;
-        let t321 = (t315
-                + mul_add(0.000003673205103346574, -(t311 + t312), -0.9999999999932537 * t313))
+        let t285 = s_xarm_joint3 * t284;
+        let t286 = (t280
+                + mul_add(0.000003673205103346574, -(t276 + t277), -0.9999999999932537 * t278))
             + 0.01881856636392;
-        let t322 = c_xarm_joint3 * t321;
-        let t323 = mul_add(0.9999999999932537, t311 + t312, -0.000003673205103346574 * t313)
+        let t287 = c_xarm_joint3 * t286;
+        let t288 = mul_add(0.9999999999932537, t276 + t277, -0.000003673205103346574 * t278)
             + 0.00002899479327999997;
-        let t324 = c_xarm_joint3 * t323;
-        let t325 = (t315
+        let t289 = c_xarm_joint3 * t288;
+        let t290 = (t280
                 + mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint4,
-                        mul_add(0.9999999999932537, t303 + t290, -0.000003673205103346574 * t291),
+                        mul_add(0.9999999999932537, t268 + t255, -0.000003673205103346574 * t256),
                         s_xarm_joint4 * mul_add(
                             0.9999999999932537,
-                            t306 + t285,
-                            -0.000003673205103346574 * t287,
+                            t271 + t250,
+                            -0.000003673205103346574 * t252,
                         ),
                     ),
-                    -0.000003673205103346574 * t314,
+                    -0.000003673205103346574 * t279,
                 ))
             + 0.01973335873127;
-        let t326 = t299 + 0.31481028;
-        let t327 = t301 - 0.040351329;
-        let t328 = c_xarm_joint3 * t327;
-        let t329 = t302 - 0.012582144000000002;
-        let t330 = c_xarm_joint3 * t326;
-        let t331 = mul_add(s_xarm_joint3, -t327, t330);
-        let t332 = s_xarm_joint3 * t326;
-        let t333 = mul_add(0.000003673205103346574, -(t332 + t328), -0.9999999999932537 * t329);
-        let t334 = mul_add(0.9999999999932537, t332 + t328, -0.000003673205103346574 * t329);
-        let t335 = s_xarm_joint3 * t318;
-        let t336 = mul_add(c_xarm_joint3, t316, -t335);
-        let t337 = s_xarm_joint3 * t336;
-        let t338 = c_xarm_joint3 * t318;
-        let t339 = mul_add(s_xarm_joint3, -t321, t338);
-        let t340 = c_xarm_joint3 * t339;
-        let t341 = mul_add(s_xarm_joint3, -t323, c_xarm_joint3 * t319);
-        let t342 = s_xarm_joint3 * mul_add(
+        let t291 = t264 + 0.31481028;
+        let t292 = t266 - 0.040351329;
+        let t293 = c_xarm_joint3 * t292;
+        let t294 = t267 - 0.012582144000000002;
+        let t295 = c_xarm_joint3 * t291;
+        let t296 = mul_add(s_xarm_joint3, -t292, t295);
+        let t297 = s_xarm_joint3 * t291;
+        let t298 = mul_add(0.000003673205103346574, -(t297 + t293), -0.9999999999932537 * t294);
+        let t299 = mul_add(0.9999999999932537, t297 + t293, -0.000003673205103346574 * t294);
+        let t300 = s_xarm_joint3 * t283;
+        let t301 = mul_add(c_xarm_joint3, t281, -t300);
+        let t302 = s_xarm_joint3 * t301;
+        let t303 = c_xarm_joint3 * t283;
+        let t304 = mul_add(s_xarm_joint3, -t286, t303);
+        let t305 = c_xarm_joint3 * t304;
+        let t306 = mul_add(s_xarm_joint3, -t288, c_xarm_joint3 * t284);
+        let t307 = s_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t338 + t317),
-            -0.9999999999932537 * t319,
+            -(t303 + t282),
+            -0.9999999999932537 * t284,
         );
-        let t343 = c_xarm_joint3 * mul_add(
+        let t308 = c_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t335 + t322),
-            -0.9999999999932537 * t323,
+            -(t300 + t287),
+            -0.9999999999932537 * t288,
         );
-        let t344 = mul_add(0.000003673205103346574, -(t320 + t324), -0.9999999999932537 * t325);
-        let t345 = c_xarm_joint2 * t344;
-        let t346 = mul_add(0.9999999999932537, t320 + t324, -0.000003673205103346574 * t325);
-        let t347 = 0.586 * t333;
-        let t348 = (-t347 + mul_add(s_xarm_joint3, -t339, c_xarm_joint3 * t336)) + 0.5716414775109;
-        let t349 = s_xarm_joint2 * t348;
-        let t350 = mul_add(
+        let t309 = mul_add(0.000003673205103346574, -(t285 + t289), -0.9999999999932537 * t290);
+        let t310 = c_xarm_joint2 * t309;
+        let t311 = mul_add(0.9999999999932537, t285 + t289, -0.000003673205103346574 * t290);
+        let t312 = 0.586 * t298;
+        let t313 = (-t312 + mul_add(s_xarm_joint3, -t304, c_xarm_joint3 * t301)) + 0.5716414775109;
+        let t314 = s_xarm_joint2 * t313;
+        let t315 = mul_add(
             0.293,
-            t331,
-            mul_add(0.000003673205103346574, -(t337 + t340), -0.9999999999932537 * t341),
+            t296,
+            mul_add(0.000003673205103346574, -(t302 + t305), -0.9999999999932537 * t306),
         )
             + 0.000054402300800000005;
-        let t351 = mul_add(0.9999999999932537, t337 + t340, -0.000003673205103346574 * t341)
+        let t316 = mul_add(0.9999999999932537, t302 + t305, -0.000003673205103346574 * t306)
             - 0.000001573973;
-        let t352 = s_xarm_joint2 * t351;
-        let t353 = mul_add(0.000003673205103346574, -(t342 + t343), -0.9999999999932537 * t344)
+        let t317 = s_xarm_joint2 * t316;
+        let t318 = mul_add(0.000003673205103346574, -(t307 + t308), -0.9999999999932537 * t309)
             + 0.004387421512100007;
-        let t354 = c_xarm_joint2 * t353;
-        let t355 = mul_add(
+        let t319 = c_xarm_joint2 * t318;
+        let t320 = mul_add(
             0.293,
-            t334,
-            mul_add(0.9999999999932537, t342 + t343, -0.000003673205103346574 * t344),
+            t299,
+            mul_add(0.9999999999932537, t307 + t308, -0.000003673205103346574 * t309),
         )
             + 0.000997274404;
-        let t356 = c_xarm_joint2 * t355;
-        let t357 = (-t347
+        let t321 = c_xarm_joint2 * t320;
+        let t322 = (-t312
                 + mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint3,
-                        mul_add(0.9999999999932537, t335 + t322, -0.000003673205103346574 * t323),
+                        mul_add(0.9999999999932537, t300 + t287, -0.000003673205103346574 * t288),
                         s_xarm_joint3 * mul_add(
                             0.9999999999932537,
-                            t338 + t317,
-                            -0.000003673205103346574 * t319,
+                            t303 + t282,
+                            -0.000003673205103346574 * t284,
                         ),
                     ),
-                    -0.000003673205103346574 * t346,
+                    -0.000003673205103346574 * t311,
                 ))
             + 0.569045725918;
-        let t358 = t331 + 0.00041118000000000003;
-        let t359 = t333 - 2.0511651399999997;
-        let t360 = c_xarm_joint2 * t359;
-        let t361 = t334 + 0.03242715;
-        let t362 = c_xarm_joint2 * t358;
-        let t363 = s_xarm_joint2 * t358;
-        let t364 = mul_add(0.9999999999932537, -(t363 + t360), -0.000003673205103346574 * t361);
-        let t365 = s_xarm_joint2 * t350;
-        let t366 = mul_add(c_xarm_joint2, t348, -t365);
-        let t367 = s_xarm_joint2 * t366;
-        let t368 = c_xarm_joint2 * t350;
-        let t369 = mul_add(s_xarm_joint2, -t353, t368);
-        let t370 = c_xarm_joint2 * t369;
-        let t371 = mul_add(s_xarm_joint2, -t355, c_xarm_joint2 * t351);
-        let t372 = s_xarm_joint2 * mul_add(
+        let t323 = t296 + 0.00041118000000000003;
+        let t324 = t298 - 2.0511651399999997;
+        let t325 = c_xarm_joint2 * t324;
+        let t326 = t299 + 0.03242715;
+        let t327 = c_xarm_joint2 * t323;
+        let t328 = s_xarm_joint2 * t323;
+        let t329 = mul_add(0.9999999999932537, -(t328 + t325), -0.000003673205103346574 * t326);
+        let t330 = s_xarm_joint2 * t315;
+        let t331 = mul_add(c_xarm_joint2, t313, -t330);
+        let t332 = s_xarm_joint2 * t331;
+        let t333 = c_xarm_joint2 * t315;
+        let t334 = mul_add(s_xarm_joint2, -t318, t333);
+        let t335 = c_xarm_joint2 * t334;
+        let t336 = mul_add(s_xarm_joint2, -t320, c_xarm_joint2 * t316);
+        let t337 = s_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t368 + t349),
-            0.9999999999932537 * t351,
+            -(t333 + t314),
+            0.9999999999932537 * t316,
         );
-        let t373 = c_xarm_joint2 * mul_add(
+        let t338 = c_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t365 + t354),
-            0.9999999999932537 * t355,
+            -(t330 + t319),
+            0.9999999999932537 * t320,
         );
-        let t374 = mul_add(0.000003673205103346574, -(t352 + t356), 0.9999999999932537 * t357);
-        let t375 = mul_add(0.9999999999932537, -(t352 + t356), -0.000003673205103346574 * t357);
-        let t376 = mul_add(
+        let t339 = mul_add(0.000003673205103346574, -(t317 + t321), 0.9999999999932537 * t322);
+        let t340 = mul_add(0.9999999999932537, -(t317 + t321), -0.000003673205103346574 * t322);
+        let t341 = mul_add(
             0.9999999999932537,
             -mul_add(
                 c_xarm_joint2,
-                mul_add(0.9999999999932537, -(t365 + t354), -0.000003673205103346574 * t355),
+                mul_add(0.9999999999932537, -(t330 + t319), -0.000003673205103346574 * t320),
                 s_xarm_joint2 * mul_add(
                     0.9999999999932537,
-                    -(t368 + t349),
-                    -0.000003673205103346574 * t351,
+                    -(t333 + t314),
+                    -0.000003673205103346574 * t316,
                 ),
             ),
-            -0.000003673205103346574 * t375,
+            -0.000003673205103346574 * t340,
         );
-        let t377 = mul_add(s_xarm_joint2, -t369, c_xarm_joint2 * t366) + 0.0080628085948;
-        let t378 = mul_add(0.000003673205103346574, -(t367 + t370), 0.9999999999932537 * t371)
+        let t342 = mul_add(s_xarm_joint2, -t334, c_xarm_joint2 * t331) + 0.0080628085948;
+        let t343 = mul_add(0.000003673205103346574, -(t332 + t335), 0.9999999999932537 * t336)
             - 0.000001950579999999998;
-        let t379 = mul_add(0.9999999999932537, -(t367 + t370), -0.000003673205103346574 * t371)
+        let t344 = mul_add(0.9999999999932537, -(t332 + t335), -0.000003673205103346574 * t336)
             - 0.0000007490120000000003;
-        let t380 = mul_add(0.000003673205103346574, -(t372 + t373), 0.9999999999932537 * t374)
+        let t345 = mul_add(0.000003673205103346574, -(t337 + t338), 0.9999999999932537 * t339)
             + 0.005318828119800001;
-        let t381 = mul_add(0.9999999999932537, -(t372 + t373), -0.000003673205103346574 * t374)
+        let t346 = mul_add(0.9999999999932537, -(t337 + t338), -0.000003673205103346574 * t339)
             - 0.000020177756999999815;
-        let t382 = mul_add(s_xarm_joint2, -t359, t362) - 0.00047640000000000003;
-        let t383 = mul_add(0.000003673205103346574, -(t363 + t360), 0.9999999999932537 * t361)
+        let t347 = mul_add(s_xarm_joint2, -t324, t327) - 0.00047640000000000003;
+        let t348 = mul_add(0.000003673205103346574, -(t328 + t325), 0.9999999999932537 * t326)
             + 0.0691971;
-        let t384 = c_xarm_joint1 * t382;
-        let t385 = mul_add(s_xarm_joint1, -t383, t384);
-        let t386 = s_xarm_joint1 * t382;
-        let t387 = mul_add(c_xarm_joint1, t383, t386);
-        let t388 = s_xarm_joint1 * t378;
-        let t389 = mul_add(c_xarm_joint1, t377, -t388);
-        let t390 = c_xarm_joint1 * t378;
-        let t391 = mul_add(s_xarm_joint1, -t380, t390);
-        let t392 = mul_add(s_xarm_joint1, -t381, c_xarm_joint1 * t379);
-        let t393 = mul_add(c_xarm_joint1, t381, s_xarm_joint1 * t379);
-        let t394 = 0.534 * (t364 - 0.029370060000000003);
-        let t395 = t364 + 2.75584044;
-        let t396 = 2.0 * mul_add(0.12, t395, -0.3 * t385);
-        let t397 = mul_add(
+        let t349 = c_xarm_joint1 * t347;
+        let t350 = mul_add(s_xarm_joint1, -t348, t349);
+        let t351 = s_xarm_joint1 * t347;
+        let t352 = mul_add(c_xarm_joint1, t348, t351);
+        let t353 = s_xarm_joint1 * t343;
+        let t354 = mul_add(c_xarm_joint1, t342, -t353);
+        let t355 = c_xarm_joint1 * t343;
+        let t356 = mul_add(s_xarm_joint1, -t345, t355);
+        let t357 = mul_add(s_xarm_joint1, -t346, c_xarm_joint1 * t344);
+        let t358 = mul_add(c_xarm_joint1, t346, s_xarm_joint1 * t344);
+        let t359 = 0.534 * (t329 - 0.029370060000000003);
+        let t360 = t329 + 2.75584044;
+        let t361 = 2.0 * mul_add(0.12, t360, -0.3 * t350);
+        let t362 = mul_add(
             0.00000000000000000010842021724855044,
             -t108,
             mul_add(-0.00010000000000000503, t107, -0.000000000000013445384599891899),
         );
-        let t398 = mul_add(
+        let t363 = mul_add(
             0.00000000000000000010842021724855044,
             -t110,
             mul_add(-0.00010000000000000503, t109, 0.0650091026469637),
         );
-        let t399 = mul_add(
+        let t364 = mul_add(
             0.00010000000000000503,
             s_jaco_j2s6s200_joint_6,
             mul_add(
@@ -15565,12 +15489,12 @@ pub fn forward_dynamics(
                 -0.0000000000003183228478292589,
             ),
         );
-        let t400 = mul_add(
+        let t365 = mul_add(
             0.0000000000000006979733492196747,
             t108,
             mul_add(0.004894691391055498, t107, -0.0000000000000000029002300938630583),
         );
-        let t401 = mul_add(
+        let t366 = mul_add(
             0.004705147001603182,
             t108,
             mul_add(
@@ -15579,17 +15503,17 @@ pub fn forward_dynamics(
                 0.0000000000000000000000000000000013876830384189569,
             ),
         );
-        let t402 = mul_add(
+        let t367 = mul_add(
             0.000000000000000000006709516445275485,
             t108,
             mul_add(-0.000014022756617410007, t107, 0.00000000000000016083482362486555),
         );
-        let t403 = mul_add(
+        let t368 = mul_add(
             0.0000000000000006979733492196747,
             t110,
             mul_add(0.004894691391055498, t109, 0.000014022756617410007),
         );
-        let t404 = mul_add(
+        let t369 = mul_add(
             0.004705147001603182,
             t110,
             mul_add(
@@ -15598,12 +15522,12 @@ pub fn forward_dynamics(
                 -0.000000000000000000006709516445275485,
             ),
         );
-        let t405 = mul_add(
+        let t370 = mul_add(
             0.000000000000000000006709516445275485,
             t110,
             mul_add(-0.000014022756617410007, t109, -0.0007776443641723161),
         );
-        let t406 = mul_add(
+        let t371 = mul_add(
             0.000014022756617410007,
             s_jaco_j2s6s200_joint_6,
             mul_add(
@@ -15612,23 +15536,23 @@ pub fn forward_dynamics(
                 0.000000000000003807804730762063,
             ),
         );
-        let t407 = mul_add(
+        let t372 = mul_add(
             c_jaco_j2s6s200_joint_6,
-            -t401,
-            mul_add(s_jaco_j2s6s200_joint_6, -t400, 0.0000000000048965888601467475 * t402),
+            -t366,
+            mul_add(s_jaco_j2s6s200_joint_6, -t365, 0.0000000000048965888601467475 * t367),
         );
-        let t408 = 0.2075 * t398;
-        let t409 = mul_add(-0.10375, t397, mul_add(t110, t401, mul_add(t109, t400, -t402)));
-        let t410 = mul_add(
+        let t373 = 0.2075 * t363;
+        let t374 = mul_add(-0.10375, t362, mul_add(t110, t366, mul_add(t109, t365, -t367)));
+        let t375 = mul_add(
             -0.10375,
-            t399,
+            t364,
             mul_add(
                 c_jaco_j2s6s200_joint_6,
-                -t404,
-                mul_add(s_jaco_j2s6s200_joint_6, -t403, 0.0000000000048965888601467475 * t405),
+                -t369,
+                mul_add(s_jaco_j2s6s200_joint_6, -t368, 0.0000000000048965888601467475 * t370),
             ),
         );
-        let t411 = t408
+        let t376 = t373
             + mul_add(
                 c_jaco_j2s6s200_joint_6,
                 -mul_add(
@@ -15651,572 +15575,577 @@ pub fn forward_dynamics(
                             -0.00000000000000006866367384135893,
                         ),
                     ),
-                    0.0000000000048965888601467475 * t406,
+                    0.0000000000048965888601467475 * t371,
                 ),
             )
             + 0.011086984375;
-        let t412 = (t408
-                + mul_add(t108, t401, mul_add(t107, t400, 0.00000000000020682310711021444 * t402)))
+        let t377 = (t373
+                + mul_add(t108, t366, mul_add(t107, t365, 0.00000000000020682310711021444 * t367)))
             + 0.012667506348471384;
-        let t413 = mul_add(t110, t404, mul_add(t109, t403, -t405)) + 0.00009637730005078145;
-        let t414 = t410 + 0.00006575368432434527;
-        let t415 = t411 + 0.001576744673420603;
-        let t416 = t398 + 0.1298832699865;
-        let t417 = t399 - 0.0013224560195000002;
-        let t418 = mul_add(t98, t416, mul_add(t97, t397, -0.00000000000020682310711021444 * t417));
-        let t419 = mul_add(t100, t416, mul_add(t99, t397, t399)) - 0.0013224560195000002;
-        let t420 = mul_add(
+        let t378 = mul_add(t110, t369, mul_add(t109, t368, -t370)) + 0.00009637730005078145;
+        let t379 = t375 + 0.00006575368432434527;
+        let t380 = t376 + 0.001576744673420603;
+        let t381 = t363 + 0.1298832699865;
+        let t382 = t364 - 0.0013224560195000002;
+        let t383 = mul_add(t98, t381, mul_add(t97, t362, -0.00000000000020682310711021444 * t382));
+        let t384 = mul_add(t100, t381, mul_add(t99, t362, t364)) - 0.0013224560195000002;
+        let t385 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t416,
-            mul_add(s_jaco_j2s6s200_joint_5, t397, 0.0000000000048965888601467475 * t417),
+            t381,
+            mul_add(s_jaco_j2s6s200_joint_5, t362, 0.0000000000048965888601467475 * t382),
         );
-        let t421 = mul_add(t98, t409, mul_add(t97, t412, -0.00000000000020682310711021444 * t407));
-        let t422 = mul_add(t98, t413, mul_add(t97, t409, -0.00000000000020682310711021444 * t414));
-        let t423 = mul_add(t98, t414, mul_add(t97, t407, -0.00000000000020682310711021444 * t415));
-        let t424 = mul_add(t100, t409, mul_add(t99, t412, t407));
-        let t425 = mul_add(t100, t413, mul_add(t99, t409, t410)) + 0.00006575368432434527;
-        let t426 = mul_add(t100, t414, mul_add(t99, t407, t411)) + 0.001576744673420603;
-        let t427 = mul_add(
+        let t386 = mul_add(t98, t374, mul_add(t97, t377, -0.00000000000020682310711021444 * t372));
+        let t387 = mul_add(t98, t378, mul_add(t97, t374, -0.00000000000020682310711021444 * t379));
+        let t388 = mul_add(t98, t379, mul_add(t97, t372, -0.00000000000020682310711021444 * t380));
+        let t389 = mul_add(t100, t374, mul_add(t99, t377, t372));
+        let t390 = mul_add(t100, t378, mul_add(t99, t374, t375)) + 0.00006575368432434527;
+        let t391 = mul_add(t100, t379, mul_add(t99, t372, t376)) + 0.001576744673420603;
+        let t392 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t414,
-            mul_add(s_jaco_j2s6s200_joint_5, t407, 0.0000000000048965888601467475 * t415),
+            t379,
+            mul_add(s_jaco_j2s6s200_joint_5, t372, 0.0000000000048965888601467475 * t380),
         );
-        let t428 = mul_add(t100, t422, mul_add(t99, t421, t423));
-        let t429 = 0.0000000000048965888601467475 * t427;
-        let t430 = 0.2075 * t420;
-        let t431 = mul_add(
+        let t393 = mul_add(t100, t387, mul_add(t99, t386, t388));
+        let t394 = 0.0000000000048965888601467475 * t392;
+        let t395 = 0.2075 * t385;
+        let t396 = mul_add(
             0.10375,
-            t418,
+            t383,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t422,
-                mul_add(s_jaco_j2s6s200_joint_5, t421, 0.0000000000048965888601467475 * t423),
+                t387,
+                mul_add(s_jaco_j2s6s200_joint_5, t386, 0.0000000000048965888601467475 * t388),
             ),
         );
-        let t432 = (-t430
-                + mul_add(t98, t422, mul_add(t97, t421, -0.00000000000020682310711021444 * t423)))
+        let t397 = (-t395
+                + mul_add(t98, t387, mul_add(t97, t386, -0.00000000000020682310711021444 * t388)))
             + 0.017866519418897248;
-        let t433 = (-t430 + mul_add(t100, t425, mul_add(t99, t424, t426))) + 0.017862666048362823;
-        let t434 = mul_add(
+        let t398 = (-t395 + mul_add(t100, t390, mul_add(t99, t389, t391))) + 0.017862666048362823;
+        let t399 = mul_add(
             0.10375,
-            t419,
+            t384,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t425,
-                mul_add(s_jaco_j2s6s200_joint_5, t424, 0.0000000000048965888601467475 * t426),
+                t390,
+                mul_add(s_jaco_j2s6s200_joint_5, t389, 0.0000000000048965888601467475 * t391),
             ),
         )
             + 0.00007238626506919941;
-        let t435 = mul_add(
+        let t400 = mul_add(
             c_jaco_j2s6s200_joint_5,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t413,
-                mul_add(s_jaco_j2s6s200_joint_5, t409, 0.0000000000048965888601467475 * t414),
+                t378,
+                mul_add(s_jaco_j2s6s200_joint_5, t374, 0.0000000000048965888601467475 * t379),
             ),
             mul_add(
                 s_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t409,
-                    mul_add(s_jaco_j2s6s200_joint_5, t412, 0.0000000000048965888601467475 * t407),
+                    t374,
+                    mul_add(s_jaco_j2s6s200_joint_5, t377, 0.0000000000048965888601467475 * t372),
                 ),
-                t429,
+                t394,
             ),
         )
             + 0.00009645337053442457;
-        let t436 = t419 + 0.0013357060146000001;
-        let t437 = t420 - 0.1799902299819;
-        let t438 = mul_add(t87, t436, mul_add(t86, t418, 0.00000000000020682310711021444 * t437));
-        let t439 = mul_add(t89, t436, mul_add(t88, t418, -t437));
-        let t440 = mul_add(
+        let t401 = t384 + 0.0013357060146000001;
+        let t402 = t385 - 0.1799902299819;
+        let t403 = mul_add(t87, t401, mul_add(t86, t383, 0.00000000000020682310711021444 * t402));
+        let t404 = mul_add(t89, t401, mul_add(t88, t383, -t402));
+        let t405 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t436,
-            mul_add(s_jaco_j2s6s200_joint_4, -t418, 0.0000000000048965888601467475 * t437),
+            -t401,
+            mul_add(s_jaco_j2s6s200_joint_4, -t383, 0.0000000000048965888601467475 * t402),
         );
-        let t441 = mul_add(t87, t428, mul_add(t86, t432, 0.00000000000020682310711021444 * t431));
-        let t442 = mul_add(t87, t433, mul_add(t86, t428, 0.00000000000020682310711021444 * t434));
-        let t443 = mul_add(t87, t434, mul_add(t86, t431, 0.00000000000020682310711021444 * t435));
-        let t444 = mul_add(t89, t428, mul_add(t88, t432, -t431));
-        let t445 = mul_add(t89, t433, mul_add(t88, t428, -t434));
-        let t446 = mul_add(t89, t434, mul_add(t88, t431, -t435));
-        let t447 = mul_add(
+        let t406 = mul_add(t87, t393, mul_add(t86, t397, 0.00000000000020682310711021444 * t396));
+        let t407 = mul_add(t87, t398, mul_add(t86, t393, 0.00000000000020682310711021444 * t399));
+        let t408 = mul_add(t87, t399, mul_add(t86, t396, 0.00000000000020682310711021444 * t400));
+        let t409 = mul_add(t89, t393, mul_add(t88, t397, -t396));
+        let t410 = mul_add(t89, t398, mul_add(t88, t393, -t399));
+        let t411 = mul_add(t89, t399, mul_add(t88, t396, -t400));
+        let t412 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t434,
-            mul_add(s_jaco_j2s6s200_joint_4, -t431, 0.0000000000048965888601467475 * t435),
+            -t399,
+            mul_add(s_jaco_j2s6s200_joint_4, -t396, 0.0000000000048965888601467475 * t400),
         );
-        let t448 = 2.0 * mul_add(0.0114, -t440, 0.2073 * t439);
-        let t449 = mul_add(-0.2073, t438, mul_add(t89, t442, mul_add(t88, t441, -t443)));
-        let t450 = mul_add(
+        let t413 = 2.0 * mul_add(0.0114, -t405, 0.2073 * t404);
+        let t414 = mul_add(-0.2073, t403, mul_add(t89, t407, mul_add(t88, t406, -t408)));
+        let t415 = mul_add(
             0.0114,
-            t438,
+            t403,
             mul_add(
                 c_jaco_j2s6s200_joint_4,
-                -t442,
-                mul_add(s_jaco_j2s6s200_joint_4, -t441, 0.0000000000048965888601467475 * t443),
+                -t407,
+                mul_add(s_jaco_j2s6s200_joint_4, -t406, 0.0000000000048965888601467475 * t408),
             ),
         );
-        let t451 = (mul_add(t87, t442, mul_add(t86, t441, 0.00000000000020682310711021444 * t443))
-                + t448)
+        let t416 = (mul_add(t87, t407, mul_add(t86, t406, 0.00000000000020682310711021444 * t408))
+                + t413)
             + 0.09021740476708001;
-        let t452 = (mul_add(-0.4146, t439, mul_add(t89, t445, mul_add(t88, t444, -t446))) + t448)
+        let t417 = (mul_add(-0.4146, t404, mul_add(t89, t410, mul_add(t88, t409, -t411))) + t413)
             + 0.0006085559080000035;
-        let t453 = mul_add(
+        let t418 = mul_add(
             0.2073,
-            -t440,
+            -t405,
             mul_add(
                 0.0114,
-                t439,
+                t404,
                 mul_add(
                     c_jaco_j2s6s200_joint_4,
-                    -t445,
-                    mul_add(s_jaco_j2s6s200_joint_4, -t444, 0.0000000000048965888601467475 * t446),
+                    -t410,
+                    mul_add(s_jaco_j2s6s200_joint_4, -t409, 0.0000000000048965888601467475 * t411),
                 ),
             ),
         )
             + 0.0050935689000000004;
-        let t454 = (mul_add(
+        let t419 = (mul_add(
                 0.0228,
-                t440,
+                t405,
                 mul_add(
                     c_jaco_j2s6s200_joint_4,
                     -mul_add(
                         c_jaco_j2s6s200_joint_4,
-                        -t433,
+                        -t398,
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
-                            -t428,
-                            0.0000000000048965888601467475 * t434,
+                            -t393,
+                            0.0000000000048965888601467475 * t399,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_4,
                         -mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t428,
+                            -t393,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t432,
-                                0.0000000000048965888601467475 * t431,
+                                -t397,
+                                0.0000000000048965888601467475 * t396,
                             ),
                         ),
-                        0.0000000000048965888601467475 * t447,
+                        0.0000000000048965888601467475 * t412,
                     ),
                 ),
             )
-                + t448)
+                + t413)
             + 0.08991318385908001;
-        let t455 = t439 + 0.4602591000000001;
-        let t456 = t440 - 0.028114580000000004;
-        let t457 = s_jaco_j2s6s200_joint_3 * t455;
-        let t458 = c_jaco_j2s6s200_joint_3 * t438;
-        let t459 = mul_add(-0.00000000000020682310711021444, t456, t457) - t458;
-        let t460 = s_jaco_j2s6s200_joint_3 * t438;
-        let t461 = mul_add(c_jaco_j2s6s200_joint_3, t455, t460);
-        let t462 = mul_add(0.00000000000020682310711021444, -(t457 - t458), -t456);
-        let t463 = s_jaco_j2s6s200_joint_3 * t449;
-        let t464 = c_jaco_j2s6s200_joint_3 * t451;
-        let t465 = mul_add(-0.00000000000020682310711021444, t450, t463) - t464;
-        let t466 = s_jaco_j2s6s200_joint_3 * t452;
-        let t467 = c_jaco_j2s6s200_joint_3 * t449;
-        let t468 = mul_add(-0.00000000000020682310711021444, t453, t466) - t467;
-        let t469 = s_jaco_j2s6s200_joint_3 * t453;
-        let t470 = c_jaco_j2s6s200_joint_3 * t450;
-        let t471 = mul_add(-0.00000000000020682310711021444, t454, t469) - t470;
-        let t472 = mul_add(s_jaco_j2s6s200_joint_3, t451, t467);
-        let t473 = mul_add(c_jaco_j2s6s200_joint_3, t452, t463);
-        let t474 = mul_add(c_jaco_j2s6s200_joint_3, t453, s_jaco_j2s6s200_joint_3 * t450);
-        let t475 = mul_add(0.00000000000020682310711021444, -(t469 - t470), -t454);
-        let t476 = s_jaco_j2s6s200_joint_3 * t468;
-        let t477 = c_jaco_j2s6s200_joint_3 * t465;
-        let t478 = mul_add(0.00000000000020682310711021444, -(t476 - t477), -t471);
-        let t479 = 0.82 * t461;
-        let t480 = mul_add(
+        let t420 = t404 + 0.4602591000000001;
+        let t421 = t405 - 0.028114580000000004;
+        let t422 = s_jaco_j2s6s200_joint_3 * t420;
+        let t423 = c_jaco_j2s6s200_joint_3 * t403;
+        let t424 = mul_add(-0.00000000000020682310711021444, t421, t422) - t423;
+        let t425 = s_jaco_j2s6s200_joint_3 * t403;
+        let t426 = mul_add(c_jaco_j2s6s200_joint_3, t420, t425);
+        let t427 = mul_add(0.00000000000020682310711021444, -(t422 - t423), -t421);
+        let t428 = s_jaco_j2s6s200_joint_3 * t414;
+        let t429 = c_jaco_j2s6s200_joint_3 * t416;
+        let t430 = mul_add(-0.00000000000020682310711021444, t415, t428) - t429;
+        let t431 = s_jaco_j2s6s200_joint_3 * t417;
+        let t432 = c_jaco_j2s6s200_joint_3 * t414;
+        let t433 = mul_add(-0.00000000000020682310711021444, t418, t431) - t432;
+        let t434 = s_jaco_j2s6s200_joint_3 * t418;
+        let t435 = c_jaco_j2s6s200_joint_3 * t415;
+        let t436 = mul_add(-0.00000000000020682310711021444, t419, t434) - t435;
+        let t437 = mul_add(s_jaco_j2s6s200_joint_3, t416, t432);
+        let t438 = mul_add(c_jaco_j2s6s200_joint_3, t417, t428);
+        let t439 = mul_add(c_jaco_j2s6s200_joint_3, t418, s_jaco_j2s6s200_joint_3 * t415);
+        let t440 = mul_add(0.00000000000020682310711021444, -(t434 - t435), -t419);
+        let t441 = s_jaco_j2s6s200_joint_3 * t433;
+        let t442 = c_jaco_j2s6s200_joint_3 * t430;
+        let t443 = mul_add(0.00000000000020682310711021444, -(t441 - t442), -t436);
+        let t444 = 0.82 * t426;
+        let t445 = mul_add(
             0.41,
-            t459,
-            mul_add(c_jaco_j2s6s200_joint_3, t468, s_jaco_j2s6s200_joint_3 * t465),
+            t424,
+            mul_add(c_jaco_j2s6s200_joint_3, t433, s_jaco_j2s6s200_joint_3 * t430),
         );
-        let t481 = (-t479 + (mul_add(-0.00000000000020682310711021444, t471, t476) - t477))
+        let t446 = (-t444 + (mul_add(-0.00000000000020682310711021444, t436, t441) - t442))
             + 0.49530666549099994;
-        let t482 = mul_add(c_jaco_j2s6s200_joint_3, t473, s_jaco_j2s6s200_joint_3 * t472)
+        let t447 = mul_add(c_jaco_j2s6s200_joint_3, t438, s_jaco_j2s6s200_joint_3 * t437)
             + 0.0008910000000000029;
-        let t483 = mul_add(
+        let t448 = mul_add(
             0.41,
-            t462,
+            t427,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_3, -t473, c_jaco_j2s6s200_joint_3 * t472),
-                -t474,
+                mul_add(s_jaco_j2s6s200_joint_3, -t438, c_jaco_j2s6s200_joint_3 * t437),
+                -t439,
             ),
         )
             - 0.00204435;
-        let t484 = (-t479
+        let t449 = (-t444
                 + mul_add(
                     0.00000000000020682310711021444,
                     mul_add(
                         s_jaco_j2s6s200_joint_3,
-                        -mul_add(0.00000000000020682310711021444, -(t466 - t467), -t453),
+                        -mul_add(0.00000000000020682310711021444, -(t431 - t432), -t418),
                         c_jaco_j2s6s200_joint_3 * mul_add(
                             0.00000000000020682310711021444,
-                            -(t463 - t464),
-                            -t450,
+                            -(t428 - t429),
+                            -t415,
                         ),
                     ),
-                    -t475,
+                    -t440,
                 ))
             + 0.495207665491;
-        let t485 = t461 - 1.2836779999999999;
-        let t486 = t462 - 0.0099;
-        let t487 = mul_add(t70, t485, mul_add(t69, t459, 0.00000000000020682310711021444 * t486));
-        let t488 = mul_add(t72, t485, mul_add(t71, t459, -t486));
-        let t489 = mul_add(
+        let t450 = t426 - 1.2836779999999999;
+        let t451 = t427 - 0.0099;
+        let t452 = mul_add(t70, t450, mul_add(t69, t424, 0.00000000000020682310711021444 * t451));
+        let t453 = mul_add(t72, t450, mul_add(t71, t424, -t451));
+        let t454 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t485,
-            mul_add(s_jaco_j2s6s200_joint_2, -t459, 0.0000000000048965888601467475 * t486),
+            -t450,
+            mul_add(s_jaco_j2s6s200_joint_2, -t424, 0.0000000000048965888601467475 * t451),
         );
-        let t490 = mul_add(t70, t480, mul_add(t69, t481, 0.00000000000020682310711021444 * t478));
-        let t491 = mul_add(t70, t482, mul_add(t69, t480, 0.00000000000020682310711021444 * t483));
-        let t492 = mul_add(t70, t483, mul_add(t69, t478, 0.00000000000020682310711021444 * t484));
-        let t493 = mul_add(t72, t480, mul_add(t71, t481, -t478));
-        let t494 = mul_add(t72, t482, mul_add(t71, t480, -t483));
-        let t495 = mul_add(t72, t483, mul_add(t71, t478, -t484));
-        let t496 = mul_add(
+        let t455 = mul_add(t70, t445, mul_add(t69, t446, 0.00000000000020682310711021444 * t443));
+        let t456 = mul_add(t70, t447, mul_add(t69, t445, 0.00000000000020682310711021444 * t448));
+        let t457 = mul_add(t70, t448, mul_add(t69, t443, 0.00000000000020682310711021444 * t449));
+        let t458 = mul_add(t72, t445, mul_add(t71, t446, -t443));
+        let t459 = mul_add(t72, t447, mul_add(t71, t445, -t448));
+        let t460 = mul_add(t72, t448, mul_add(t71, t443, -t449));
+        let t461 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t483,
-            mul_add(s_jaco_j2s6s200_joint_2, -t478, 0.0000000000048965888601467475 * t484),
+            -t448,
+            mul_add(s_jaco_j2s6s200_joint_2, -t443, 0.0000000000048965888601467475 * t449),
         );
-        let t497 = 2.0 * mul_add(0.11875, -t489, 0.0016 * t488);
-        let t498 = mul_add(-0.0016, t487, mul_add(t72, t491, mul_add(t71, t490, -t492)));
-        let t499 = mul_add(
+        let t462 = 2.0 * mul_add(0.11875, -t454, 0.0016 * t453);
+        let t463 = mul_add(-0.0016, t452, mul_add(t72, t456, mul_add(t71, t455, -t457)));
+        let t464 = mul_add(
             0.11875,
-            t487,
+            t452,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t491,
-                mul_add(s_jaco_j2s6s200_joint_2, -t490, 0.0000000000048965888601467475 * t492),
+                -t456,
+                mul_add(s_jaco_j2s6s200_joint_2, -t455, 0.0000000000048965888601467475 * t457),
             ),
         );
-        let t500 = (mul_add(t70, t491, mul_add(t69, t490, 0.00000000000020682310711021444 * t492))
-                + t497)
+        let t465 = (mul_add(t70, t456, mul_add(t69, t455, 0.00000000000020682310711021444 * t457))
+                + t462)
             + 0.05534943990879;
-        let t501 = (mul_add(-0.0032, t488, mul_add(t72, t494, mul_add(t71, t493, -t495))) + t497)
+        let t466 = (mul_add(-0.0032, t453, mul_add(t72, t459, mul_add(t71, t458, -t460))) + t462)
             + 0.055337176020790003;
-        let t502 = mul_add(
+        let t467 = mul_add(
             0.0016,
-            -t489,
+            -t454,
             mul_add(
                 0.11875,
-                t488,
+                t453,
                 mul_add(
                     c_jaco_j2s6s200_joint_2,
-                    -t494,
-                    mul_add(s_jaco_j2s6s200_joint_2, -t493, 0.0000000000048965888601467475 * t495),
+                    -t459,
+                    mul_add(s_jaco_j2s6s200_joint_2, -t458, 0.0000000000048965888601467475 * t460),
                 ),
             ),
         )
             + 0.0005977653000000001;
-        let t503 = (mul_add(
+        let t468 = (mul_add(
                 0.2375,
-                t489,
+                t454,
                 mul_add(
                     c_jaco_j2s6s200_joint_2,
                     -mul_add(
                         c_jaco_j2s6s200_joint_2,
-                        -t482,
+                        -t447,
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
-                            -t480,
-                            0.0000000000048965888601467475 * t483,
+                            -t445,
+                            0.0000000000048965888601467475 * t448,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_2,
                         -mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t480,
+                            -t445,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t481,
-                                0.0000000000048965888601467475 * t478,
+                                -t446,
+                                0.0000000000048965888601467475 * t443,
                             ),
                         ),
-                        0.0000000000048965888601467475 * t496,
+                        0.0000000000048965888601467475 * t461,
                     ),
                 ),
             )
-                + t497)
+                + t462)
             + 0.0006104238880000005;
-        let t504 = t488 + 0.00430028;
-        let t505 = t489 - 0.475383975;
-        let t506 = mul_add(
+        let t469 = t453 + 0.00430028;
+        let t470 = t454 - 0.475383975;
+        let t471 = mul_add(
             t61,
-            t504,
-            mul_add(t60, t487, -0.0000000000000000000000010127277222968137 * t505),
+            t469,
+            mul_add(t60, t452, -0.0000000000000000000000010127277222968137 * t470),
         );
-        let t507 = t61 * t487;
-        let t508 = mul_add(t62, t504, mul_add(-0.00000000000020682310711021444, t505, t507));
-        let t509 = mul_add(
+        let t472 = t61 * t452;
+        let t473 = mul_add(t62, t469, mul_add(-0.00000000000020682310711021444, t470, t472));
+        let t474 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t504, c_jaco_j2s6s200_joint_1 * t487),
-            -t505,
+            mul_add(s_jaco_j2s6s200_joint_1, -t469, c_jaco_j2s6s200_joint_1 * t452),
+            -t470,
         );
-        let t510 = t61 * t498;
-        let t511 = mul_add(
+        let t475 = t61 * t463;
+        let t476 = mul_add(
             t60,
-            t500,
-            mul_add(-0.0000000000000000000000010127277222968137, t499, t510),
+            t465,
+            mul_add(-0.0000000000000000000000010127277222968137, t464, t475),
         );
-        let t512 = mul_add(
+        let t477 = mul_add(
             t61,
-            t501,
-            mul_add(t60, t498, -0.0000000000000000000000010127277222968137 * t502),
+            t466,
+            mul_add(t60, t463, -0.0000000000000000000000010127277222968137 * t467),
         );
-        let t513 = mul_add(
+        let t478 = mul_add(
             t61,
-            t502,
-            mul_add(t60, t499, -0.0000000000000000000000010127277222968137 * t503),
+            t467,
+            mul_add(t60, t464, -0.0000000000000000000000010127277222968137 * t468),
         );
-        let t514 = mul_add(t62, t498, mul_add(t61, t500, -0.00000000000020682310711021444 * t499));
-        let t515 = mul_add(t62, t501, mul_add(-0.00000000000020682310711021444, t502, t510));
-        let t516 = mul_add(t62, t502, mul_add(t61, t499, -0.00000000000020682310711021444 * t503));
-        let t517 = mul_add(
+        let t479 = mul_add(t62, t463, mul_add(t61, t465, -0.00000000000020682310711021444 * t464));
+        let t480 = mul_add(t62, t466, mul_add(-0.00000000000020682310711021444, t467, t475));
+        let t481 = mul_add(t62, t467, mul_add(t61, t464, -0.00000000000020682310711021444 * t468));
+        let t482 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t502, c_jaco_j2s6s200_joint_1 * t499),
-            -t503,
+            mul_add(s_jaco_j2s6s200_joint_1, -t467, c_jaco_j2s6s200_joint_1 * t464),
+            -t468,
         );
-        let t518 = 0.3135 * t509;
-        let t519 = t509 + 0.6849975;
-        let t520 = 2.0 * mul_add(0.12, t519, mul_add(0.25, -t508, 0.35 * t506));
-        let t521 = mul_add(0.0171364731454, t57, 0.033822 * t55);
-        let t522 = mul_add(0.033822, t57, 0.0171364731454 * t55) + 0.11285608069875;
-        let t523 = t521 + 0.21942;
-        let t524 = mul_add(t522, t51, -0.12999255384415 * t51);
-        let t525 = mul_add(0.12999255384415, t50, t522 * t52);
-        let t526 = t180 - 0.0016539803549999999;
-        let t527 = mul_add(t522, t50, 0.12999255384415 * t52) + 0.123341033631;
-        let t528 = t521 + 0.4510082781;
-        let t529 = mul_add(0.016685526854599998 * t45, t182, t42 * t527);
-        let t530 = mul_add(t45, t526, t42 * t524);
-        let t531 = mul_add(t45, t528, t184);
-        let t532 = mul_add(t42, t526, t46 * t524);
-        let t533 = 0.0139521246075 * t42;
-        let t534 = mul_add(-0.00697606230375, t45, mul_add(t42, t531, t46 * t529));
-        let t535 = t533 + t525 + 0.51519389364975;
-        let t536 = t532 - 0.051322656825;
-        let t537 = (t533 + mul_add(t45, t531, t42 * t529)) + 0.5956519516747499;
-        let t538 = mul_add(t42, mul_add(t42, t528, t183), t46 * mul_add(t46, t527, t184))
+        let t483 = 0.3135 * t474;
+        let t484 = t474 + 0.6849975;
+        let t485 = 2.0 * mul_add(0.12, t484, mul_add(0.25, -t473, 0.35 * t471));
+        let t486 = mul_add(0.0171364731454, t57, 0.033822 * t55);
+        let t487 = mul_add(0.033822, t57, 0.0171364731454 * t55) + 0.11285608069875;
+        let t488 = t486 + 0.21942;
+        let t489 = c_ur5_wrist_2_joint * t56;
+        let t490 = s_ur5_wrist_2_joint * t56;
+        let t491 = 0.016685526854599998 * t490;
+        let t492 = mul_add(0.12999255384415, -t51, t487 * t51);
+        let t493 = mul_add(0.12999255384415, t50, t487 * t52);
+        let t494 = t491 - 0.0016539803549999999;
+        let t495 = mul_add(0.12999255384415, t52, t487 * t50) + 0.123341033631;
+        let t496 = t486 + 0.4510082781;
+        let t497 = mul_add(0.016685526854599998 * t45, t489, t42 * t495);
+        let t498 = mul_add(t45, t494, t42 * t492);
+        let t499 = 0.016685526854599998 * t42 * t489;
+        let t500 = mul_add(t45, t496, t499);
+        let t501 = mul_add(t42, t494, t46 * t492);
+        let t502 = 0.016685526854599998 * t46 * t489;
+        let t503 = 0.0139521246075 * t42;
+        let t504 = mul_add(-0.00697606230375, t45, mul_add(t42, t500, t46 * t497));
+        let t505 = t503 + t493 + 0.51519389364975;
+        let t506 = t501 - 0.051322656825;
+        let t507 = (t503 + mul_add(t45, t500, t42 * t497)) + 0.5956519516747499;
+        let t508 = mul_add(t42, mul_add(t42, t496, t502), t46 * mul_add(t46, t495, t499))
             + 0.0040949999999999875;
-        let t539 = mul_add(0.017784735, t42, 1.598759275);
-        let t540 = mul_add(0.017784735 * c_ur5_elbow_joint, t45, s_ur5_elbow_joint * t539);
-        let t541 = mul_add(0.017784735 * s_ur5_elbow_joint, -t45, c_ur5_elbow_joint * t539);
-        let t542 = s_ur5_elbow_joint * t534;
-        let t543 = mul_add(c_ur5_elbow_joint, t537, t542);
-        let t544 = c_ur5_elbow_joint * t530;
-        let t545 = mul_add(s_ur5_elbow_joint, t536, t544);
-        let t546 = c_ur5_elbow_joint * t534;
-        let t547 = mul_add(s_ur5_elbow_joint, t538, t546);
-        let t548 = s_ur5_elbow_joint * t530;
-        let t549 = 0.85 * t541;
-        let t550 = mul_add(0.1197, t540, t545);
-        let t551 = mul_add(
+        let t509 = mul_add(0.017784735, t42, 1.598759275);
+        let t510 = mul_add(0.017784735 * c_ur5_elbow_joint, t45, s_ur5_elbow_joint * t509);
+        let t511 = mul_add(0.017784735 * s_ur5_elbow_joint, -t45, c_ur5_elbow_joint * t509);
+        let t512 = s_ur5_elbow_joint * t504;
+        let t513 = mul_add(c_ur5_elbow_joint, t507, t512);
+        let t514 = c_ur5_elbow_joint * t498;
+        let t515 = mul_add(s_ur5_elbow_joint, t506, t514);
+        let t516 = c_ur5_elbow_joint * t504;
+        let t517 = mul_add(s_ur5_elbow_joint, t508, t516);
+        let t518 = s_ur5_elbow_joint * t498;
+        let t519 = 0.85 * t511;
+        let t520 = mul_add(0.1197, t510, t515);
+        let t521 = mul_add(
             -0.425,
-            t540,
-            mul_add(s_ur5_elbow_joint, -t543, c_ur5_elbow_joint * t547),
+            t510,
+            mul_add(s_ur5_elbow_joint, -t513, c_ur5_elbow_joint * t517),
         );
-        let t552 = t535 + t549 + 1.0768558760559996;
-        let t553 = mul_add(0.1197, t541, mul_add(c_ur5_elbow_joint, t536, -t548));
-        let t554 = t553 + 0.19371331275000003;
-        let t555 = (mul_add(s_ur5_elbow_joint, t547, c_ur5_elbow_joint * t543) + t549)
+        let t522 = t505 + t519 + 1.0768558760559996;
+        let t523 = mul_add(0.1197, t511, mul_add(c_ur5_elbow_joint, t506, -t518));
+        let t524 = t523 + 0.19371331275000003;
+        let t525 = (mul_add(s_ur5_elbow_joint, t517, c_ur5_elbow_joint * t513) + t519)
             + 1.809023971711;
-        let t556 = t552 + 0.8849018759100001;
-        let t557 = (-t549
+        let t526 = t522 + 0.8849018759100001;
+        let t527 = (-t519
                 + mul_add(
                     s_ur5_elbow_joint,
-                    -mul_add(s_ur5_elbow_joint, -t537, t546),
-                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t538, -t542),
+                    -mul_add(s_ur5_elbow_joint, -t507, t516),
+                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t508, -t512),
                 )
-                + t549)
+                + t519)
             + 0.05400443330099999;
-        let t558 = t541 + 4.4329225;
-        let t559 = t27 * t540;
-        let t560 = mul_add(t28, t558, t559);
-        let t561 = t27 * t558;
-        let t562 = mul_add(t29, t540, t561);
-        let t563 = mul_add(t28, t551, t27 * t555);
-        let t564 = mul_add(t28, t554, t27 * t550);
-        let t565 = t27 * t551;
-        let t566 = mul_add(t28, t557, t565);
-        let t567 = mul_add(t27, t554, t29 * t550);
-        let t568 = mul_add(t27, t566, t29 * t563);
-        let t569 = mul_add(t27, mul_add(t27, t557, t29 * t551), t29 * mul_add(t29, t555, t565));
-        let t570 = mul_add(-0.13585, t560, t564);
-        let t571 = mul_add(-0.13585, t562, t567);
-        let t572 = mul_add(t28, t566, t27 * t563) + 0.13176959693475002;
-        let t573 = t552 + 0.895169371803;
-        let t574 = mul_add(
+        let t528 = t511 + 4.4329225;
+        let t529 = t27 * t510;
+        let t530 = mul_add(t28, t528, t529);
+        let t531 = t27 * t528;
+        let t532 = mul_add(t29, t510, t531);
+        let t533 = mul_add(t28, t521, t27 * t525);
+        let t534 = mul_add(t28, t524, t27 * t520);
+        let t535 = t27 * t521;
+        let t536 = mul_add(t28, t527, t535);
+        let t537 = mul_add(t27, t524, t29 * t520);
+        let t538 = mul_add(t27, t536, t29 * t533);
+        let t539 = mul_add(t27, mul_add(t27, t527, t29 * t521), t29 * mul_add(t29, t525, t535));
+        let t540 = mul_add(-0.13585, t530, t534);
+        let t541 = mul_add(-0.13585, t532, t537);
+        let t542 = mul_add(t28, t536, t27 * t533) + 0.13176959693475002;
+        let t543 = t522 + 0.895169371803;
+        let t544 = mul_add(
             c_ur5_shoulder_pan_joint,
-            t560,
+            t530,
             -1.3501802850000002 * s_ur5_shoulder_pan_joint,
         );
-        let t575 = mul_add(
+        let t545 = mul_add(
             s_ur5_shoulder_pan_joint,
-            t560,
+            t530,
             1.3501802850000002 * c_ur5_shoulder_pan_joint,
         );
-        let t576 = s_ur5_shoulder_pan_joint * t570;
-        let t577 = mul_add(c_ur5_shoulder_pan_joint, t572, -t576);
-        let t578 = c_ur5_shoulder_pan_joint * t570;
-        let t579 = mul_add(s_ur5_shoulder_pan_joint, -t573, t578);
-        let t580 = mul_add(c_ur5_shoulder_pan_joint, t571, s_ur5_shoulder_pan_joint * t568);
-        let t581 = 0.178318 * t562;
-        let t582 = t562 + 1.5151591301;
-        let t583 = 0.35 * t574;
-        let t584 = 2.0 * mul_add(0.12, t582, mul_add(0.25, t575, t583));
-        let t585 = mul_add(
+        let t546 = s_ur5_shoulder_pan_joint * t540;
+        let t547 = mul_add(c_ur5_shoulder_pan_joint, t542, -t546);
+        let t548 = c_ur5_shoulder_pan_joint * t540;
+        let t549 = mul_add(s_ur5_shoulder_pan_joint, -t543, t548);
+        let t550 = mul_add(c_ur5_shoulder_pan_joint, t541, s_ur5_shoulder_pan_joint * t538);
+        let t551 = 0.178318 * t532;
+        let t552 = t532 + 1.5151591301;
+        let t553 = 0.35 * t544;
+        let t554 = 2.0 * mul_add(0.12, t552, mul_add(0.25, t545, t553));
+        let t555 = mul_add(
             0.12,
-            -t574,
+            -t544,
             mul_add(
                 -0.089159,
-                t574,
-                mul_add(s_ur5_shoulder_pan_joint, -t571, c_ur5_shoulder_pan_joint * t568),
+                t544,
+                mul_add(s_ur5_shoulder_pan_joint, -t541, c_ur5_shoulder_pan_joint * t538),
             ),
         );
-        let t586 = ((mul_add(0.6, t385, t394 + mul_add(s_xarm_joint1, -t391, c_xarm_joint1 * t389))
-                    + t396)
+        let t556 = ((mul_add(0.6, t350, t359 + mul_add(s_xarm_joint1, -t356, c_xarm_joint1 * t354))
+                    + t361)
                 + (mul_add(
                         -0.7,
-                        t506,
-                        t518
+                        t471,
+                        t483
                             + mul_add(
                                 t61,
-                                t512,
+                                t477,
                                 mul_add(
                                     t60,
-                                    t511,
-                                    -0.0000000000000000000000010127277222968137 * t513,
+                                    t476,
+                                    -0.0000000000000000000000010127277222968137 * t478,
                                 ),
                             ),
                     )
-                        + t520))
+                        + t485))
             + (mul_add(
                     -0.7,
-                    t574,
-                    t581
-                        + mul_add(s_ur5_shoulder_pan_joint, -t579, c_ur5_shoulder_pan_joint * t577),
+                    t544,
+                    t551
+                        + mul_add(s_ur5_shoulder_pan_joint, -t549, c_ur5_shoulder_pan_joint * t547),
                 )
-                    + t584)
+                    + t554)
             + 42.77921214450559;
-        let t587 = (mul_add(0.3, t387, mul_add(c_xarm_joint1, t391, s_xarm_joint1 * t389))
+        let t557 = (mul_add(0.3, t352, mul_add(c_xarm_joint1, t356, s_xarm_joint1 * t354))
                 + mul_add(
                     0.35,
-                    -t508,
+                    -t473,
                     mul_add(
                         0.25,
-                        t506,
+                        t471,
                         mul_add(
                             t62,
-                            t512,
-                            mul_add(t61, t511, -0.00000000000020682310711021444 * t513),
+                            t477,
+                            mul_add(t61, t476, -0.00000000000020682310711021444 * t478),
                         ),
                     ),
                 )
                 + 0.38237499999999996)
             + mul_add(
                 0.35,
-                -t575,
+                -t545,
                 mul_add(
                     -0.25,
-                    t574,
-                    mul_add(c_ur5_shoulder_pan_joint, t579, s_ur5_shoulder_pan_joint * t577),
+                    t544,
+                    mul_add(c_ur5_shoulder_pan_joint, t549, s_ur5_shoulder_pan_joint * t547),
                 ),
             )
             - 1.4869662499999998;
-        let t588 = (mul_add(0.3, t395, mul_add(-0.12, t385, mul_add(-0.267, t385, t392)))
+        let t558 = (mul_add(0.3, t360, mul_add(-0.12, t350, mul_add(-0.267, t350, t357)))
                 + mul_add(
                     0.35,
-                    -t519,
+                    -t484,
                     mul_add(
                         -0.12,
-                        t506,
+                        t471,
                         mul_add(
                             -0.15675,
-                            t506,
+                            t471,
                             mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t512,
-                                    c_jaco_j2s6s200_joint_1 * t511,
+                                    -t477,
+                                    c_jaco_j2s6s200_joint_1 * t476,
                                 ),
-                                -t513,
+                                -t478,
                             ),
                         ),
                     ),
                 )
                 + 0.191994)
-            + mul_add(-0.35, t582, t585) - 0.7137437999999999;
-        let t589 = (((t394
+            + mul_add(-0.35, t552, t555) - 0.7137437999999999;
+        let t559 = (((t359
                         + mul_add(
                             c_xarm_joint1,
-                            mul_add(c_xarm_joint1, t380, t388),
-                            s_xarm_joint1 * mul_add(s_xarm_joint1, t377, t390),
+                            mul_add(c_xarm_joint1, t345, t353),
+                            s_xarm_joint1 * mul_add(s_xarm_joint1, t342, t355),
                         ))
-                    + t396)
+                    + t361)
                 + (mul_add(
                         0.5,
-                        t508,
-                        t518
+                        t473,
+                        t483
                             + mul_add(
                                 t62,
-                                t515,
-                                mul_add(t61, t514, -0.00000000000020682310711021444 * t516),
+                                t480,
+                                mul_add(t61, t479, -0.00000000000020682310711021444 * t481),
                             ),
                     )
-                        + t520))
+                        + t485))
             + (mul_add(
                     -0.5,
-                    t575,
-                    t581
+                    t545,
+                    t551
                         + mul_add(
                             c_ur5_shoulder_pan_joint,
-                            mul_add(c_ur5_shoulder_pan_joint, t573, t576),
+                            mul_add(c_ur5_shoulder_pan_joint, t543, t546),
                             s_ur5_shoulder_pan_joint * mul_add(
                                 s_ur5_shoulder_pan_joint,
-                                t572,
-                                t578,
+                                t542,
+                                t548,
                             ),
                         ),
                 )
-                    + t584)
+                    + t554)
             + 74.99988114450558;
-        let t590 = (mul_add(-0.12, t387, mul_add(-0.267, t387, t393))
+        let t560 = (mul_add(-0.12, t352, mul_add(-0.267, t352, t358))
                 + mul_add(
                     0.25,
-                    t519,
+                    t484,
                     mul_add(
                         -0.12,
-                        t508,
+                        t473,
                         mul_add(
                             -0.15675,
-                            t508,
+                            t473,
                             mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t515,
-                                    c_jaco_j2s6s200_joint_1 * t514,
+                                    -t480,
+                                    c_jaco_j2s6s200_joint_1 * t479,
                                 ),
-                                -t516,
+                                -t481,
                             ),
                         ),
                     ),
                 )
                 + 0.1311)
-            + mul_add(0.25, -t582, mul_add(-0.12, t575, mul_add(-0.089159, t575, t580))) - 0.509817;
-        let t591 = ((mul_add(0.24, -t395, t376) + t396)
+            + mul_add(0.25, -t552, mul_add(-0.12, t545, mul_add(-0.089159, t545, t550))) - 0.509817;
+        let t561 = ((mul_add(0.24, -t360, t341) + t361)
                 + (mul_add(
                         0.24,
-                        -t519,
+                        -t484,
                         mul_add(
                             0.00000000000020682310711021444,
                             mul_add(
@@ -16225,546 +16154,616 @@ pub fn forward_dynamics(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t501,
-                                        c_jaco_j2s6s200_joint_1 * t498,
+                                        -t466,
+                                        c_jaco_j2s6s200_joint_1 * t463,
                                     ),
-                                    -t502,
+                                    -t467,
                                 ),
                                 c_jaco_j2s6s200_joint_1 * mul_add(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t498,
-                                        c_jaco_j2s6s200_joint_1 * t500,
+                                        -t463,
+                                        c_jaco_j2s6s200_joint_1 * t465,
                                     ),
-                                    -t499,
+                                    -t464,
                                 ),
                             ),
-                            -t517,
+                            -t482,
                         ),
                     )
-                        + t520))
-            + (mul_add(0.24, -t582, t569) + t584) + 95.02464552607675;
-        let t592 = (t385 + t506) + t574 + 4.3479149999999995;
-        let t593 = (t387 + t508) + t575 + 3.1559749999999998;
-        let t594 = (t364 + t509) + t562 + 8.7714450701;
-        let t595 = mul_add(s_pitch, t594, c_pitch * t592);
-        let t596 = mul_add(s_pitch, -t592, c_pitch * t594);
-        let t597 = s_pitch * t588;
-        let t598 = mul_add(c_pitch, t586, t597);
-        let t599 = mul_add(s_pitch, t590, c_pitch * t587);
-        let t600 = c_pitch * t588;
-        let t601 = mul_add(s_pitch, t591, t600);
-        let t602 = mul_add(s_pitch, -t587, c_pitch * t590);
-        let t603 = c_roll * t593;
-        let t604 = s_roll * t596;
-        let t605 = t603 - t604;
-        let t606 = mul_add(s_roll, t589, c_roll * t602);
-        let t607 = mul_add(c_roll, -t596, -s_roll * t593);
-        let t608 = -t595;
-        let t609 = s_roll * t608;
-        let t610 = -t575;
-        let t611 = t585;
-        let t612 = mul_add(0.12, t610, mul_add(0.089159, t610, t580));
-        let t613 = t569 + mul_add(0.25, -t610, t583) + 0.12816210104175002;
-        let t614 = mul_add(t610, t6, c_roll * t574);
-        let t615 = mul_add(t28, -t540, t561);
-        let t616 = c_ur5_shoulder_pan_joint * t615;
-        let t617 = s_ur5_shoulder_pan_joint * t615;
-        let t618 = mul_add(t29, t558, -t559);
-        let t619 = mul_add(0.13585, t618, t564);
-        let t620 = mul_add(0.13585, -t615, t567);
-        let t621 = mul_add(
+                        + t485))
+            + (mul_add(0.24, -t552, t539) + t554) + 95.02464552607675;
+        let t562 = (t350 + t471) + t544 + 4.3479149999999995;
+        let t563 = (t352 + t473) + t545 + 3.1559749999999998;
+        let t564 = (t329 + t474) + t532 + 8.7714450701;
+        let t565 = mul_add(s_pitch, t564, c_pitch * t562);
+        let t566 = mul_add(s_pitch, -t562, c_pitch * t564);
+        let t567 = s_pitch * t558;
+        let t568 = mul_add(c_pitch, t556, t567);
+        let t569 = mul_add(s_pitch, t560, c_pitch * t557);
+        let t570 = c_pitch * t558;
+        let t571 = mul_add(s_pitch, t561, t570);
+        let t572 = mul_add(s_pitch, -t557, c_pitch * t560);
+        let t573 = c_roll * t563;
+        let t574 = s_roll * t566;
+        let t575 = t573 - t574;
+        let t576 = mul_add(s_roll, t559, c_roll * t572);
+        let t577 = mul_add(c_roll, -t566, -s_roll * t563);
+        let t578 = -t565;
+        let t579 = s_roll * t578;
+        let t580 = -t545;
+        let t581 = t555;
+        let t582 = mul_add(0.12, t580, mul_add(0.089159, t580, t550));
+        let t583 = t539 + mul_add(0.25, -t580, t553) + 0.12816210104175002;
+        let t584 = mul_add(t580, t6, c_roll * t544);
+        let t585 = mul_add(t28, -t510, t531);
+        let t586 = c_ur5_shoulder_pan_joint * t585;
+        let t587 = s_ur5_shoulder_pan_joint * t585;
+        let t588 = mul_add(t29, t528, -t529);
+        let t589 = mul_add(0.13585, t588, t534);
+        let t590 = mul_add(0.13585, -t585, t537);
+        let t591 = mul_add(
             -0.089159,
-            t617,
-            mul_add(s_ur5_shoulder_pan_joint, -t556, c_ur5_shoulder_pan_joint * t619),
+            t587,
+            mul_add(s_ur5_shoulder_pan_joint, -t526, c_ur5_shoulder_pan_joint * t589),
         )
-            + mul_add(0.12, -t617, 0.25 * t618);
-        let t622 = mul_add(
+            + mul_add(0.12, -t587, 0.25 * t588);
+        let t592 = mul_add(
             0.089159,
-            t616,
-            mul_add(c_ur5_shoulder_pan_joint, t556, s_ur5_shoulder_pan_joint * t619),
+            t586,
+            mul_add(c_ur5_shoulder_pan_joint, t526, s_ur5_shoulder_pan_joint * t589),
         )
-            + mul_add(0.12, t616, -0.35 * t618);
-        let t623 = t620 + mul_add(0.35, t617, -0.25 * t616);
-        let t624 = mul_add(s_pitch, t618, c_pitch * t616);
-        let t625 = mul_add(s_pitch, -t616, c_pitch * t618);
-        let t626 = mul_add(s_roll, -t625, c_roll * t617);
-        let t627 = -t540;
-        let t628 = mul_add(0.1197, -t627, t545);
-        let t629 = mul_add(0.425, t541, t535) + 0.19163081355599998;
-        let t630 = t553;
-        let t631 = mul_add(t28, t627, t27 * t541);
-        let t632 = c_ur5_shoulder_pan_joint * t631;
-        let t633 = s_ur5_shoulder_pan_joint * t631;
-        let t634 = mul_add(t27, t627, t29 * t541);
-        let t635 = mul_add(0.13585, t634, mul_add(t28, t630, t27 * t628));
-        let t636 = mul_add(-0.13585, t631, mul_add(t27, t630, t29 * t628));
+            + mul_add(0.12, t586, -0.35 * t588);
+        let t593 = t590 + mul_add(0.35, t587, -0.25 * t586);
+        let t594 = mul_add(s_pitch, t588, c_pitch * t586);
+        let t595 = mul_add(s_pitch, -t586, c_pitch * t588);
+        let t596 = mul_add(s_roll, -t595, c_roll * t587);
+        let t597 = -t510;
+        let t598 = mul_add(0.1197, -t597, t515);
+        let t599 = mul_add(0.425, t511, t505) + 0.19163081355599998;
+        let t600 = t523;
+        let t601 = mul_add(t28, t597, t27 * t511);
+        let t602 = c_ur5_shoulder_pan_joint * t601;
+        let t603 = s_ur5_shoulder_pan_joint * t601;
+        let t604 = mul_add(t27, t597, t29 * t511);
+        let t605 = mul_add(0.13585, t604, mul_add(t28, t600, t27 * t598));
+        let t606 = mul_add(-0.13585, t601, mul_add(t27, t600, t29 * t598));
+        let t607 = mul_add(
+            -0.089159,
+            t603,
+            mul_add(s_ur5_shoulder_pan_joint, -t599, c_ur5_shoulder_pan_joint * t605),
+        )
+            + mul_add(0.12, -t603, 0.25 * t604);
+        let t608 = mul_add(
+            0.089159,
+            t602,
+            mul_add(c_ur5_shoulder_pan_joint, t599, s_ur5_shoulder_pan_joint * t605),
+        )
+            + mul_add(0.12, t602, -0.35 * t604);
+        let t609 = t606 + mul_add(0.35, t603, -0.25 * t602);
+        let t610 = mul_add(s_pitch, t604, c_pitch * t602);
+        let t611 = mul_add(s_pitch, -t602, c_pitch * t604);
+        let t612 = mul_add(s_roll, -t611, c_roll * t603);
+        let t613 = mul_add(0.00697606230375, t42, t493) + 0.111172755531;
+        let t614 = 0.017784735 * (t43 + t48);
+        let t615 = -0.017784735 * (t44 - t47);
+        let t616 = mul_add(-0.1197, t615, mul_add(s_ur5_elbow_joint, t501, t514));
+        let t617 = mul_add(0.425, t614, t613);
+        let t618 = mul_add(0.1197, t614, mul_add(c_ur5_elbow_joint, t501, -t518));
+        let t619 = mul_add(t28, t615, t27 * t614);
+        let t620 = c_ur5_shoulder_pan_joint * t619;
+        let t621 = s_ur5_shoulder_pan_joint * t619;
+        let t622 = mul_add(t27, t615, t29 * t614);
+        let t623 = mul_add(0.13585, t622, mul_add(t28, t618, t27 * t616));
+        let t624 = mul_add(-0.13585, t619, mul_add(t27, t618, t29 * t616));
+        let t625 = mul_add(
+            -0.089159,
+            t621,
+            mul_add(s_ur5_shoulder_pan_joint, -t617, c_ur5_shoulder_pan_joint * t623),
+        )
+            + mul_add(0.12, -t621, 0.25 * t622);
+        let t626 = mul_add(
+            0.089159,
+            t620,
+            mul_add(c_ur5_shoulder_pan_joint, t617, s_ur5_shoulder_pan_joint * t623),
+        )
+            + mul_add(0.12, t620, -0.35 * t622);
+        let t627 = t624 + mul_add(0.35, t621, -0.25 * t620);
+        let t628 = mul_add(s_pitch, t622, c_pitch * t620);
+        let t629 = mul_add(s_pitch, -t620, c_pitch * t622);
+        let t630 = mul_add(s_roll, -t629, c_roll * t621);
+        let t631 = mul_add(t45, t488, t499);
+        let t632 = mul_add(t42, t488, t502);
+        let t633 = mul_add(s_ur5_elbow_joint, t632, c_ur5_elbow_joint * t631);
+        let t634 = mul_add(s_ur5_elbow_joint, -t631, c_ur5_elbow_joint * t632);
+        let t635 = mul_add(t28, t634, t27 * t633);
+        let t636 = mul_add(t27, t634, t29 * t633);
         let t637 = mul_add(
-            -0.089159,
-            t633,
-            mul_add(s_ur5_shoulder_pan_joint, -t629, c_ur5_shoulder_pan_joint * t635),
-        )
-            + mul_add(0.12, -t633, 0.25 * t634);
+            0.016685526854599998 * s_ur5_shoulder_pan_joint,
+            -t490,
+            c_ur5_shoulder_pan_joint * t635,
+        );
         let t638 = mul_add(
-            0.089159,
-            t632,
-            mul_add(c_ur5_shoulder_pan_joint, t629, s_ur5_shoulder_pan_joint * t635),
-        )
-            + mul_add(0.12, t632, -0.35 * t634);
-        let t639 = t636 + mul_add(0.35, t633, -0.25 * t632);
-        let t640 = mul_add(s_pitch, t634, c_pitch * t632);
-        let t641 = mul_add(s_pitch, -t632, c_pitch * t634);
-        let t642 = mul_add(s_roll, -t641, c_roll * t633);
-        let t643 = mul_add(0.00697606230375, t42, t525) + 0.111172755531;
-        let t644 = 0.017784735 * (t48 + t43);
-        let t645 = -0.017784735 * (t44 - t47);
-        let t646 = mul_add(-0.1197, t645, mul_add(s_ur5_elbow_joint, t532, t544));
-        let t647 = mul_add(0.425, t644, t643);
-        let t648 = mul_add(0.1197, t644, mul_add(c_ur5_elbow_joint, t532, -t548));
-        let t649 = mul_add(t28, t645, t27 * t644);
-        let t650 = c_ur5_shoulder_pan_joint * t649;
-        let t651 = s_ur5_shoulder_pan_joint * t649;
-        let t652 = mul_add(t27, t645, t29 * t644);
-        let t653 = mul_add(0.13585, t652, mul_add(t28, t648, t27 * t646));
-        let t654 = mul_add(-0.13585, t649, mul_add(t27, t648, t29 * t646));
-        let t655 = mul_add(
-            -0.089159,
-            t651,
-            mul_add(s_ur5_shoulder_pan_joint, -t647, c_ur5_shoulder_pan_joint * t653),
-        )
-            + mul_add(0.12, -t651, 0.25 * t652);
-        let t656 = mul_add(
-            0.089159,
-            t650,
-            mul_add(c_ur5_shoulder_pan_joint, t647, s_ur5_shoulder_pan_joint * t653),
-        )
-            + mul_add(0.12, t650, -0.35 * t652);
-        let t657 = t654 + mul_add(0.35, t651, -0.25 * t650);
-        let t658 = mul_add(s_pitch, t652, c_pitch * t650);
-        let t659 = mul_add(s_pitch, -t650, c_pitch * t652);
-        let t660 = mul_add(s_roll, -t659, c_roll * t651);
-        let t661 = mul_add(t45, t523, t184);
-        let t662 = mul_add(t42, t523, t183);
-        let t663 = mul_add(s_ur5_elbow_joint, t662, c_ur5_elbow_joint * t661);
-        let t664 = mul_add(s_ur5_elbow_joint, -t661, c_ur5_elbow_joint * t662);
-        let t665 = mul_add(t28, t664, t27 * t663);
-        let t666 = mul_add(t27, t664, t29 * t663);
-        let t667 = mul_add(
-            c_ur5_shoulder_pan_joint,
-            t665,
-            -0.016685526854599998 * s_ur5_shoulder_pan_joint * t179,
+            0.016685526854599998 * c_ur5_shoulder_pan_joint,
+            t490,
+            s_ur5_shoulder_pan_joint * t635,
         );
-        let t668 = mul_add(
-            s_ur5_shoulder_pan_joint,
-            t665,
-            0.016685526854599998 * c_ur5_shoulder_pan_joint * t179,
+        let t639 = 0.0171364731454 * c_ur5_wrist_2_joint;
+        let t640 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, t48, s_ur5_wrist_2_joint * t43);
+        let t641 = 0.0171364731454 * mul_add(s_ur5_wrist_2_joint, -t47, s_ur5_wrist_2_joint * t44);
+        let t642 = mul_add(t28, t641, t27 * t640);
+        let t643 = mul_add(t27, t641, t29 * t640);
+        let t644 = mul_add(
+            0.0171364731454 * s_ur5_shoulder_pan_joint,
+            -c_ur5_wrist_2_joint,
+            c_ur5_shoulder_pan_joint * t642,
         );
-        let t669 = -t504;
-        let t670 = mul_add(t60, t669, t507);
-        let t671 = mul_add(t62, t487, t61 * t669);
-        let t672 = 0.00000000000020682310711021444 * mul_add(
+        let t645 = mul_add(
+            0.0171364731454 * c_ur5_shoulder_pan_joint,
+            c_ur5_wrist_2_joint,
+            s_ur5_shoulder_pan_joint * t642,
+        );
+        let t646 = -t469;
+        let t647 = mul_add(t60, t646, t472);
+        let t648 = mul_add(t62, t452, t61 * t646);
+        let t649 = 0.00000000000020682310711021444 * mul_add(
             s_jaco_j2s6s200_joint_1,
-            -t487,
-            c_jaco_j2s6s200_joint_1 * t669,
+            -t452,
+            c_jaco_j2s6s200_joint_1 * t646,
         );
-        let t673 = mul_add(0.15675, -t671, t513) + mul_add(0.25, -t672, -0.12 * t671);
-        let t674 = mul_add(0.15675, t670, t516) + mul_add(0.35, -t672, 0.12 * t670);
-        let t675 = t517 + mul_add(0.35, t671, 0.25 * t670);
-        let t676 = mul_add(s_pitch, t672, c_pitch * t670);
-        let t677 = mul_add(s_pitch, -t670, c_pitch * t672);
-        let t678 = mul_add(s_roll, -t677, c_roll * t671);
-        let t679 = -t485;
-        let t680 = mul_add(t70, t459, t69 * t679);
-        let t681 = mul_add(t72, t459, t71 * t679);
-        let t682 = mul_add(c_jaco_j2s6s200_joint_2, -t459, -s_jaco_j2s6s200_joint_2 * t679);
-        let t683 = t492 + mul_add(0.0016, t682, 0.11875 * t681);
-        let t684 = mul_add(0.11875, -t680, t495);
-        let t685 = mul_add(0.0016, -t680, t496);
-        let t686 = mul_add(
+        let t650 = mul_add(0.15675, -t648, t478) + mul_add(0.25, -t649, -0.12 * t648);
+        let t651 = mul_add(0.15675, t647, t481) + mul_add(0.35, -t649, 0.12 * t647);
+        let t652 = t482 + mul_add(0.35, t648, 0.25 * t647);
+        let t653 = mul_add(s_pitch, t649, c_pitch * t647);
+        let t654 = mul_add(s_pitch, -t647, c_pitch * t649);
+        let t655 = mul_add(s_roll, -t654, c_roll * t648);
+        let t656 = -t450;
+        let t657 = mul_add(t70, t424, t69 * t656);
+        let t658 = mul_add(t72, t424, t71 * t656);
+        let t659 = mul_add(c_jaco_j2s6s200_joint_2, -t424, -s_jaco_j2s6s200_joint_2 * t656);
+        let t660 = t457 + mul_add(0.0016, t659, 0.11875 * t658);
+        let t661 = mul_add(0.11875, -t657, t460);
+        let t662 = mul_add(0.0016, -t657, t461);
+        let t663 = mul_add(
             t61,
-            t681,
-            mul_add(t60, t680, -0.0000000000000000000000010127277222968137 * t682),
+            t658,
+            mul_add(t60, t657, -0.0000000000000000000000010127277222968137 * t659),
         );
-        let t687 = mul_add(t62, t681, mul_add(t61, t680, -0.00000000000020682310711021444 * t682));
+        let t664 = mul_add(t62, t658, mul_add(t61, t657, -0.00000000000020682310711021444 * t659));
+        let t665 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t658, c_jaco_j2s6s200_joint_1 * t657),
+            -t659,
+        );
+        let t666 = mul_add(
+            -0.15675,
+            t664,
+            mul_add(
+                t61,
+                t661,
+                mul_add(t60, t660, -0.0000000000000000000000010127277222968137 * t662),
+            ),
+        )
+            + mul_add(0.25, -t665, -0.12 * t664);
+        let t667 = mul_add(
+            0.15675,
+            t663,
+            mul_add(t62, t661, mul_add(t61, t660, -0.00000000000020682310711021444 * t662)),
+        )
+            + mul_add(0.35, -t665, 0.12 * t663);
+        let t668 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t661, c_jaco_j2s6s200_joint_1 * t660),
+            -t662,
+        )
+            + mul_add(0.35, t664, 0.25 * t663);
+        let t669 = mul_add(s_pitch, t665, c_pitch * t663);
+        let t670 = mul_add(s_pitch, -t663, c_pitch * t665);
+        let t671 = mul_add(s_roll, -t670, c_roll * t664);
+        let t672 = -t420;
+        let t673 = c_jaco_j2s6s200_joint_3 * t672;
+        let t674 = t425 - t673;
+        let t675 = mul_add(s_jaco_j2s6s200_joint_3, t672, t423);
+        let t676 = -0.00000000000020682310711021444 * (t425 - t673);
+        let t677 = mul_add(0.41, -t676, t436);
+        let t678 = mul_add(0.41, t674, t440);
+        let t679 = mul_add(t70, t675, mul_add(t69, t674, 0.00000000000020682310711021444 * t676));
+        let t680 = mul_add(t72, t675, mul_add(t71, t674, -t676));
+        let t681 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t675,
+            mul_add(s_jaco_j2s6s200_joint_2, -t674, 0.0000000000048965888601467475 * t676),
+        );
+        let t682 = mul_add(t70, t439, mul_add(t69, t677, 0.00000000000020682310711021444 * t678))
+            + mul_add(0.0016, t681, 0.11875 * t680);
+        let t683 = mul_add(-0.11875, t679, mul_add(t72, t439, mul_add(t71, t677, -t678)));
+        let t684 = mul_add(
+            -0.0016,
+            t679,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t439,
+                mul_add(s_jaco_j2s6s200_joint_2, -t677, 0.0000000000048965888601467475 * t678),
+            ),
+        );
+        let t685 = mul_add(
+            t61,
+            t680,
+            mul_add(t60, t679, -0.0000000000000000000000010127277222968137 * t681),
+        );
+        let t686 = mul_add(t62, t680, mul_add(t61, t679, -0.00000000000020682310711021444 * t681));
+        let t687 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t680, c_jaco_j2s6s200_joint_1 * t679),
+            -t681,
+        );
         let t688 = mul_add(
-            0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t681, c_jaco_j2s6s200_joint_1 * t680),
-            -t682,
-        );
-        let t689 = mul_add(
             -0.15675,
-            t687,
-            mul_add(
-                t61,
-                t684,
-                mul_add(t60, t683, -0.0000000000000000000000010127277222968137 * t685),
-            ),
-        )
-            + mul_add(0.25, -t688, -0.12 * t687);
-        let t690 = mul_add(
-            0.15675,
             t686,
-            mul_add(t62, t684, mul_add(t61, t683, -0.00000000000020682310711021444 * t685)),
-        )
-            + mul_add(0.35, -t688, 0.12 * t686);
-        let t691 = mul_add(
-            0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t684, c_jaco_j2s6s200_joint_1 * t683),
-            -t685,
-        )
-            + mul_add(0.35, t687, 0.25 * t686);
-        let t692 = mul_add(s_pitch, t688, c_pitch * t686);
-        let t693 = mul_add(s_pitch, -t686, c_pitch * t688);
-        let t694 = mul_add(s_roll, -t693, c_roll * t687);
-        let t695 = -t455;
-        let t696 = c_jaco_j2s6s200_joint_3 * t695;
-        let t697 = t460 - t696;
-        let t698 = mul_add(s_jaco_j2s6s200_joint_3, t695, t458);
-        let t699 = -0.00000000000020682310711021444 * (t460 - t696);
-        let t700 = mul_add(0.41, -t699, t471);
-        let t701 = mul_add(0.41, t697, t475);
-        let t702 = mul_add(t70, t698, mul_add(t69, t697, 0.00000000000020682310711021444 * t699));
-        let t703 = mul_add(t72, t698, mul_add(t71, t697, -t699));
-        let t704 = mul_add(
-            c_jaco_j2s6s200_joint_2,
-            -t698,
-            mul_add(s_jaco_j2s6s200_joint_2, -t697, 0.0000000000048965888601467475 * t699),
-        );
-        let t705 = mul_add(t70, t474, mul_add(t69, t700, 0.00000000000020682310711021444 * t701))
-            + mul_add(0.0016, t704, 0.11875 * t703);
-        let t706 = mul_add(-0.11875, t702, mul_add(t72, t474, mul_add(t71, t700, -t701)));
-        let t707 = mul_add(
-            -0.0016,
-            t702,
             mul_add(
-                c_jaco_j2s6s200_joint_2,
-                -t474,
-                mul_add(s_jaco_j2s6s200_joint_2, -t700, 0.0000000000048965888601467475 * t701),
+                t61,
+                t683,
+                mul_add(t60, t682, -0.0000000000000000000000010127277222968137 * t684),
             ),
+        )
+            + mul_add(0.25, -t687, -0.12 * t686);
+        let t689 = mul_add(
+            0.15675,
+            t685,
+            mul_add(t62, t683, mul_add(t61, t682, -0.00000000000020682310711021444 * t684)),
+        )
+            + mul_add(0.35, -t687, 0.12 * t685);
+        let t690 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t683, c_jaco_j2s6s200_joint_1 * t682),
+            -t684,
+        )
+            + mul_add(0.35, t686, 0.25 * t685);
+        let t691 = mul_add(s_pitch, t687, c_pitch * t685);
+        let t692 = mul_add(s_pitch, -t685, c_pitch * t687);
+        let t693 = mul_add(s_roll, -t692, c_roll * t686);
+        let t694 = -t401;
+        let t695 = mul_add(t87, t383, t86 * t694);
+        let t696 = mul_add(t89, t383, t88 * t694);
+        let t697 = mul_add(c_jaco_j2s6s200_joint_4, -t383, -s_jaco_j2s6s200_joint_4 * t694);
+        let t698 = t408 + mul_add(0.2073, t697, 0.0114 * t696);
+        let t699 = mul_add(0.0114, -t695, t411);
+        let t700 = mul_add(0.2073, -t695, t412);
+        let t701 = s_jaco_j2s6s200_joint_3 * t696;
+        let t702 = c_jaco_j2s6s200_joint_3 * t695;
+        let t703 = mul_add(-0.00000000000020682310711021444, t697, t701) - t702;
+        let t704 = mul_add(c_jaco_j2s6s200_joint_3, t696, s_jaco_j2s6s200_joint_3 * t695);
+        let t705 = mul_add(0.00000000000020682310711021444, -(t701 - t702), -t697);
+        let t706 = s_jaco_j2s6s200_joint_3 * t699;
+        let t707 = c_jaco_j2s6s200_joint_3 * t698;
+        let t708 = mul_add(c_jaco_j2s6s200_joint_3, t699, s_jaco_j2s6s200_joint_3 * t698);
+        let t709 = mul_add(
+            -0.41,
+            t705,
+            mul_add(-0.00000000000020682310711021444, t700, t706) - t707,
         );
-        let t708 = mul_add(
-            t61,
-            t703,
-            mul_add(t60, t702, -0.0000000000000000000000010127277222968137 * t704),
-        );
-        let t709 = mul_add(t62, t703, mul_add(t61, t702, -0.00000000000020682310711021444 * t704));
         let t710 = mul_add(
-            0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t703, c_jaco_j2s6s200_joint_1 * t702),
-            -t704,
+            0.41,
+            t703,
+            mul_add(0.00000000000020682310711021444, -(t706 - t707), -t700),
         );
-        let t711 = mul_add(
-            -0.15675,
-            t709,
-            mul_add(
-                t61,
-                t706,
-                mul_add(t60, t705, -0.0000000000000000000000010127277222968137 * t707),
-            ),
-        )
-            + mul_add(0.25, -t710, -0.12 * t709);
-        let t712 = mul_add(
-            0.15675,
-            t708,
-            mul_add(t62, t706, mul_add(t61, t705, -0.00000000000020682310711021444 * t707)),
-        )
-            + mul_add(0.35, -t710, 0.12 * t708);
+        let t711 = mul_add(t70, t704, mul_add(t69, t703, 0.00000000000020682310711021444 * t705));
+        let t712 = mul_add(t72, t704, mul_add(t71, t703, -t705));
         let t713 = mul_add(
-            0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t706, c_jaco_j2s6s200_joint_1 * t705),
-            -t707,
-        )
-            + mul_add(0.35, t709, 0.25 * t708);
-        let t714 = mul_add(s_pitch, t710, c_pitch * t708);
-        let t715 = mul_add(s_pitch, -t708, c_pitch * t710);
-        let t716 = mul_add(s_roll, -t715, c_roll * t709);
-        let t717 = -t436;
-        let t718 = mul_add(t87, t418, t86 * t717);
-        let t719 = mul_add(t89, t418, t88 * t717);
-        let t720 = mul_add(c_jaco_j2s6s200_joint_4, -t418, -s_jaco_j2s6s200_joint_4 * t717);
-        let t721 = t443 + mul_add(0.2073, t720, 0.0114 * t719);
-        let t722 = mul_add(0.0114, -t718, t446);
-        let t723 = mul_add(0.2073, -t718, t447);
-        let t724 = s_jaco_j2s6s200_joint_3 * t719;
-        let t725 = c_jaco_j2s6s200_joint_3 * t718;
-        let t726 = mul_add(-0.00000000000020682310711021444, t720, t724) - t725;
-        let t727 = mul_add(c_jaco_j2s6s200_joint_3, t719, s_jaco_j2s6s200_joint_3 * t718);
-        let t728 = mul_add(0.00000000000020682310711021444, -(t724 - t725), -t720);
-        let t729 = s_jaco_j2s6s200_joint_3 * t722;
-        let t730 = c_jaco_j2s6s200_joint_3 * t721;
-        let t731 = mul_add(c_jaco_j2s6s200_joint_3, t722, s_jaco_j2s6s200_joint_3 * t721);
-        let t732 = mul_add(
-            -0.41,
-            t728,
-            mul_add(-0.00000000000020682310711021444, t723, t729) - t730,
-        );
-        let t733 = mul_add(
-            0.41,
-            t726,
-            mul_add(0.00000000000020682310711021444, -(t729 - t730), -t723),
-        );
-        let t734 = mul_add(t70, t727, mul_add(t69, t726, 0.00000000000020682310711021444 * t728));
-        let t735 = mul_add(t72, t727, mul_add(t71, t726, -t728));
-        let t736 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t727,
-            mul_add(s_jaco_j2s6s200_joint_2, -t726, 0.0000000000048965888601467475 * t728),
+            -t704,
+            mul_add(s_jaco_j2s6s200_joint_2, -t703, 0.0000000000048965888601467475 * t705),
         );
-        let t737 = mul_add(t70, t731, mul_add(t69, t732, 0.00000000000020682310711021444 * t733))
-            + mul_add(0.0016, t736, 0.11875 * t735);
-        let t738 = mul_add(-0.11875, t734, mul_add(t72, t731, mul_add(t71, t732, -t733)));
-        let t739 = mul_add(
+        let t714 = mul_add(t70, t708, mul_add(t69, t709, 0.00000000000020682310711021444 * t710))
+            + mul_add(0.0016, t713, 0.11875 * t712);
+        let t715 = mul_add(-0.11875, t711, mul_add(t72, t708, mul_add(t71, t709, -t710)));
+        let t716 = mul_add(
             -0.0016,
-            t734,
+            t711,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t731,
-                mul_add(s_jaco_j2s6s200_joint_2, -t732, 0.0000000000048965888601467475 * t733),
+                -t708,
+                mul_add(s_jaco_j2s6s200_joint_2, -t709, 0.0000000000048965888601467475 * t710),
             ),
         );
-        let t740 = mul_add(
+        let t717 = mul_add(
             t61,
-            t735,
-            mul_add(t60, t734, -0.0000000000000000000000010127277222968137 * t736),
+            t712,
+            mul_add(t60, t711, -0.0000000000000000000000010127277222968137 * t713),
         );
-        let t741 = mul_add(t62, t735, mul_add(t61, t734, -0.00000000000020682310711021444 * t736));
-        let t742 = mul_add(
+        let t718 = mul_add(t62, t712, mul_add(t61, t711, -0.00000000000020682310711021444 * t713));
+        let t719 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t735, c_jaco_j2s6s200_joint_1 * t734),
-            -t736,
+            mul_add(s_jaco_j2s6s200_joint_1, -t712, c_jaco_j2s6s200_joint_1 * t711),
+            -t713,
         );
-        let t743 = mul_add(
+        let t720 = mul_add(
             -0.15675,
-            t741,
+            t718,
             mul_add(
                 t61,
-                t738,
-                mul_add(t60, t737, -0.0000000000000000000000010127277222968137 * t739),
+                t715,
+                mul_add(t60, t714, -0.0000000000000000000000010127277222968137 * t716),
             ),
         )
-            + mul_add(0.25, -t742, -0.12 * t741);
-        let t744 = mul_add(
+            + mul_add(0.25, -t719, -0.12 * t718);
+        let t721 = mul_add(
             0.15675,
-            t740,
-            mul_add(t62, t738, mul_add(t61, t737, -0.00000000000020682310711021444 * t739)),
+            t717,
+            mul_add(t62, t715, mul_add(t61, t714, -0.00000000000020682310711021444 * t716)),
         )
-            + mul_add(0.35, -t742, 0.12 * t740);
-        let t745 = mul_add(
+            + mul_add(0.35, -t719, 0.12 * t717);
+        let t722 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t738, c_jaco_j2s6s200_joint_1 * t737),
-            -t739,
+            mul_add(s_jaco_j2s6s200_joint_1, -t715, c_jaco_j2s6s200_joint_1 * t714),
+            -t716,
         )
-            + mul_add(0.35, t741, 0.25 * t740);
-        let t746 = mul_add(s_pitch, t742, c_pitch * t740);
-        let t747 = mul_add(s_pitch, -t740, c_pitch * t742);
-        let t748 = mul_add(s_roll, -t747, c_roll * t741);
-        let t749 = -t416;
-        let t750 = mul_add(t98, t397, t97 * t749);
-        let t751 = mul_add(t100, t397, t99 * t749);
-        let t752 = mul_add(c_jaco_j2s6s200_joint_5, t397, s_jaco_j2s6s200_joint_5 * t749);
-        let t753 = mul_add(0.10375, t751, t423);
-        let t754 = mul_add(0.10375, -t750, t426);
-        let t755 = mul_add(t87, t751, mul_add(t86, t750, 0.00000000000020682310711021444 * t752));
-        let t756 = mul_add(t89, t751, mul_add(t88, t750, -t752));
-        let t757 = mul_add(
+            + mul_add(0.35, t718, 0.25 * t717);
+        let t723 = mul_add(s_pitch, t719, c_pitch * t717);
+        let t724 = mul_add(s_pitch, -t717, c_pitch * t719);
+        let t725 = mul_add(s_roll, -t724, c_roll * t718);
+        let t726 = -t381;
+        let t727 = mul_add(t98, t362, t97 * t726);
+        let t728 = mul_add(t100, t362, t99 * t726);
+        let t729 = mul_add(c_jaco_j2s6s200_joint_5, t362, s_jaco_j2s6s200_joint_5 * t726);
+        let t730 = mul_add(0.10375, t728, t388);
+        let t731 = mul_add(0.10375, -t727, t391);
+        let t732 = mul_add(t87, t728, mul_add(t86, t727, 0.00000000000020682310711021444 * t729));
+        let t733 = mul_add(t89, t728, mul_add(t88, t727, -t729));
+        let t734 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t751,
-            mul_add(s_jaco_j2s6s200_joint_4, -t750, 0.0000000000048965888601467475 * t752),
+            -t728,
+            mul_add(s_jaco_j2s6s200_joint_4, -t727, 0.0000000000048965888601467475 * t729),
         );
-        let t758 = mul_add(t87, t754, mul_add(t86, t753, 0.00000000000020682310711021444 * t427))
-            + mul_add(0.2073, t757, 0.0114 * t756);
-        let t759 = mul_add(-0.0114, t755, mul_add(t89, t754, mul_add(t88, t753, -t427)));
-        let t760 = mul_add(
+        let t735 = mul_add(t87, t731, mul_add(t86, t730, 0.00000000000020682310711021444 * t392))
+            + mul_add(0.2073, t734, 0.0114 * t733);
+        let t736 = mul_add(-0.0114, t732, mul_add(t89, t731, mul_add(t88, t730, -t392)));
+        let t737 = mul_add(
             -0.2073,
-            t755,
-            mul_add(c_jaco_j2s6s200_joint_4, -t754, mul_add(s_jaco_j2s6s200_joint_4, -t753, t429)),
+            t732,
+            mul_add(c_jaco_j2s6s200_joint_4, -t731, mul_add(s_jaco_j2s6s200_joint_4, -t730, t394)),
         );
-        let t761 = s_jaco_j2s6s200_joint_3 * t756;
-        let t762 = c_jaco_j2s6s200_joint_3 * t755;
-        let t763 = mul_add(-0.00000000000020682310711021444, t757, t761) - t762;
-        let t764 = mul_add(c_jaco_j2s6s200_joint_3, t756, s_jaco_j2s6s200_joint_3 * t755);
-        let t765 = mul_add(0.00000000000020682310711021444, -(t761 - t762), -t757);
-        let t766 = s_jaco_j2s6s200_joint_3 * t759;
-        let t767 = c_jaco_j2s6s200_joint_3 * t758;
-        let t768 = mul_add(c_jaco_j2s6s200_joint_3, t759, s_jaco_j2s6s200_joint_3 * t758);
-        let t769 = mul_add(
+        let t738 = s_jaco_j2s6s200_joint_3 * t733;
+        let t739 = c_jaco_j2s6s200_joint_3 * t732;
+        let t740 = mul_add(-0.00000000000020682310711021444, t734, t738) - t739;
+        let t741 = mul_add(c_jaco_j2s6s200_joint_3, t733, s_jaco_j2s6s200_joint_3 * t732);
+        let t742 = mul_add(0.00000000000020682310711021444, -(t738 - t739), -t734);
+        let t743 = s_jaco_j2s6s200_joint_3 * t736;
+        let t744 = c_jaco_j2s6s200_joint_3 * t735;
+        let t745 = mul_add(c_jaco_j2s6s200_joint_3, t736, s_jaco_j2s6s200_joint_3 * t735);
+        let t746 = mul_add(
             -0.41,
-            t765,
-            mul_add(-0.00000000000020682310711021444, t760, t766) - t767,
+            t742,
+            mul_add(-0.00000000000020682310711021444, t737, t743) - t744,
         );
-        let t770 = mul_add(
+        let t747 = mul_add(
             0.41,
-            t763,
-            mul_add(0.00000000000020682310711021444, -(t766 - t767), -t760),
+            t740,
+            mul_add(0.00000000000020682310711021444, -(t743 - t744), -t737),
         );
-        let t771 = mul_add(t70, t764, mul_add(t69, t763, 0.00000000000020682310711021444 * t765));
-        let t772 = mul_add(t72, t764, mul_add(t71, t763, -t765));
-        let t773 = mul_add(
+        let t748 = mul_add(t70, t741, mul_add(t69, t740, 0.00000000000020682310711021444 * t742));
+        let t749 = mul_add(t72, t741, mul_add(t71, t740, -t742));
+        let t750 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t764,
-            mul_add(s_jaco_j2s6s200_joint_2, -t763, 0.0000000000048965888601467475 * t765),
+            -t741,
+            mul_add(s_jaco_j2s6s200_joint_2, -t740, 0.0000000000048965888601467475 * t742),
         );
-        let t774 = mul_add(t70, t768, mul_add(t69, t769, 0.00000000000020682310711021444 * t770))
-            + mul_add(0.0016, t773, 0.11875 * t772);
-        let t775 = mul_add(-0.11875, t771, mul_add(t72, t768, mul_add(t71, t769, -t770)));
-        let t776 = mul_add(
+        let t751 = mul_add(t70, t745, mul_add(t69, t746, 0.00000000000020682310711021444 * t747))
+            + mul_add(0.0016, t750, 0.11875 * t749);
+        let t752 = mul_add(-0.11875, t748, mul_add(t72, t745, mul_add(t71, t746, -t747)));
+        let t753 = mul_add(
             -0.0016,
-            t771,
+            t748,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t768,
-                mul_add(s_jaco_j2s6s200_joint_2, -t769, 0.0000000000048965888601467475 * t770),
+                -t745,
+                mul_add(s_jaco_j2s6s200_joint_2, -t746, 0.0000000000048965888601467475 * t747),
             ),
         );
-        let t777 = mul_add(
+        let t754 = mul_add(
             t61,
-            t772,
-            mul_add(t60, t771, -0.0000000000000000000000010127277222968137 * t773),
+            t749,
+            mul_add(t60, t748, -0.0000000000000000000000010127277222968137 * t750),
         );
-        let t778 = mul_add(t62, t772, mul_add(t61, t771, -0.00000000000020682310711021444 * t773));
-        let t779 = mul_add(
+        let t755 = mul_add(t62, t749, mul_add(t61, t748, -0.00000000000020682310711021444 * t750));
+        let t756 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t772, c_jaco_j2s6s200_joint_1 * t771),
-            -t773,
+            mul_add(s_jaco_j2s6s200_joint_1, -t749, c_jaco_j2s6s200_joint_1 * t748),
+            -t750,
         );
-        let t780 = mul_add(
+        let t757 = mul_add(
             -0.15675,
-            t778,
+            t755,
             mul_add(
                 t61,
-                t775,
-                mul_add(t60, t774, -0.0000000000000000000000010127277222968137 * t776),
+                t752,
+                mul_add(t60, t751, -0.0000000000000000000000010127277222968137 * t753),
             ),
         )
-            + mul_add(0.25, -t779, -0.12 * t778);
-        let t781 = mul_add(
+            + mul_add(0.25, -t756, -0.12 * t755);
+        let t758 = mul_add(
             0.15675,
-            t777,
-            mul_add(t62, t775, mul_add(t61, t774, -0.00000000000020682310711021444 * t776)),
+            t754,
+            mul_add(t62, t752, mul_add(t61, t751, -0.00000000000020682310711021444 * t753)),
         )
-            + mul_add(0.35, -t779, 0.12 * t777);
-        let t782 = mul_add(
+            + mul_add(0.35, -t756, 0.12 * t754);
+        let t759 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t775, c_jaco_j2s6s200_joint_1 * t774),
-            -t776,
+            mul_add(s_jaco_j2s6s200_joint_1, -t752, c_jaco_j2s6s200_joint_1 * t751),
+            -t753,
         )
-            + mul_add(0.35, t778, 0.25 * t777);
-        let t783 = mul_add(s_pitch, t779, c_pitch * t777);
-        let t784 = mul_add(s_pitch, -t777, c_pitch * t779);
-        let t785 = mul_add(s_roll, -t784, c_roll * t778);
-        let t786 = mul_add(0.10375, t191, t402);
-        let t787 = mul_add(-0.10375, t193, t406);
-        let t788 = mul_add(
+            + mul_add(0.35, t755, 0.25 * t754);
+        let t760 = mul_add(s_pitch, t756, c_pitch * t754);
+        let t761 = mul_add(s_pitch, -t754, c_pitch * t756);
+        let t762 = mul_add(s_roll, -t761, c_roll * t755);
+        let t763 = mul_add(
+            0.00010000000000000503,
+            -t108,
+            0.00000000000000000010842021724855044 * t107,
+        );
+        let t764 = mul_add(
+            0.00010000000000000503,
+            -t110,
+            0.00000000000000000010842021724855044 * t109,
+        );
+        let t765 = mul_add(
+            0.00000000000000000010842021724855044,
+            -s_jaco_j2s6s200_joint_6,
+            0.00010000000000000503 * c_jaco_j2s6s200_joint_6,
+        );
+        let t766 = mul_add(0.10375, t765, t367);
+        let t767 = mul_add(0.10375, -t763, t371);
+        let t768 = mul_add(t98, t764, mul_add(t97, t763, -0.00000000000020682310711021444 * t765));
+        let t769 = mul_add(t100, t764, mul_add(t99, t763, t765));
+        let t770 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t405,
-            mul_add(s_jaco_j2s6s200_joint_5, t786, 0.0000000000048965888601467475 * t787),
+            t764,
+            mul_add(s_jaco_j2s6s200_joint_5, t763, 0.0000000000048965888601467475 * t765),
         );
-        let t789 = mul_add(
+        let t771 = mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t370,
+            mul_add(s_jaco_j2s6s200_joint_5, t766, 0.0000000000048965888601467475 * t767),
+        );
+        let t772 = mul_add(
             0.10375,
-            t195,
-            mul_add(t98, t405, mul_add(t97, t786, -0.00000000000020682310711021444 * t787)),
+            t769,
+            mul_add(t98, t370, mul_add(t97, t766, -0.00000000000020682310711021444 * t767)),
         );
-        let t790 = mul_add(-0.10375, t196, mul_add(t100, t405, mul_add(t99, t786, t787)));
-        let t791 = mul_add(t87, t790, mul_add(t86, t789, 0.00000000000020682310711021444 * t788))
-            + mul_add(0.0114, t198, 0.2073 * t197);
-        let t792 = mul_add(-0.0114, t200, mul_add(t89, t790, mul_add(t88, t789, -t788)));
-        let t793 = mul_add(
+        let t773 = mul_add(-0.10375, t768, mul_add(t100, t370, mul_add(t99, t766, t767)));
+        let t774 = mul_add(t87, t769, mul_add(t86, t768, 0.00000000000020682310711021444 * t770));
+        let t775 = mul_add(t89, t769, mul_add(t88, t768, -t770));
+        let t776 = mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t769,
+            mul_add(s_jaco_j2s6s200_joint_4, -t768, 0.0000000000048965888601467475 * t770),
+        );
+        let t777 = mul_add(t87, t773, mul_add(t86, t772, 0.00000000000020682310711021444 * t771))
+            + mul_add(0.2073, t776, 0.0114 * t775);
+        let t778 = mul_add(-0.0114, t774, mul_add(t89, t773, mul_add(t88, t772, -t771)));
+        let t779 = mul_add(
             -0.2073,
-            t200,
+            t774,
             mul_add(
                 c_jaco_j2s6s200_joint_4,
-                -t790,
-                mul_add(s_jaco_j2s6s200_joint_4, -t789, 0.0000000000048965888601467475 * t788),
+                -t773,
+                mul_add(s_jaco_j2s6s200_joint_4, -t772, 0.0000000000048965888601467475 * t771),
             ),
         );
-        let t794 = s_jaco_j2s6s200_joint_3 * t792;
-        let t795 = c_jaco_j2s6s200_joint_3 * t791;
-        let t796 = mul_add(c_jaco_j2s6s200_joint_3, t792, s_jaco_j2s6s200_joint_3 * t791);
-        let t797 = mul_add(
+        let t780 = s_jaco_j2s6s200_joint_3 * t775;
+        let t781 = c_jaco_j2s6s200_joint_3 * t774;
+        let t782 = mul_add(-0.00000000000020682310711021444, t776, t780) - t781;
+        let t783 = mul_add(c_jaco_j2s6s200_joint_3, t775, s_jaco_j2s6s200_joint_3 * t774);
+        let t784 = mul_add(0.00000000000020682310711021444, -(t780 - t781), -t776);
+        let t785 = s_jaco_j2s6s200_joint_3 * t778;
+        let t786 = c_jaco_j2s6s200_joint_3 * t777;
+        let t787 = mul_add(c_jaco_j2s6s200_joint_3, t778, s_jaco_j2s6s200_joint_3 * t777);
+        let t788 = mul_add(
             -0.41,
-            t202,
-            mul_add(-0.00000000000020682310711021444, t793, t794) - t795,
+            t784,
+            mul_add(-0.00000000000020682310711021444, t779, t785) - t786,
         );
-        let t798 = mul_add(
+        let t789 = mul_add(
             0.41,
-            t204,
-            mul_add(0.00000000000020682310711021444, -(t794 - t795), -t793),
+            t782,
+            mul_add(0.00000000000020682310711021444, -(t785 - t786), -t779),
         );
-        let t799 = mul_add(t70, t796, mul_add(t69, t797, 0.00000000000020682310711021444 * t798))
-            + mul_add(0.11875, t206, 0.0016 * t205);
-        let t800 = mul_add(-0.11875, t207, mul_add(t72, t796, mul_add(t71, t797, -t798)));
-        let t801 = mul_add(
+        let t790 = mul_add(t70, t783, mul_add(t69, t782, 0.00000000000020682310711021444 * t784));
+        let t791 = mul_add(t72, t783, mul_add(t71, t782, -t784));
+        let t792 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t783,
+            mul_add(s_jaco_j2s6s200_joint_2, -t782, 0.0000000000048965888601467475 * t784),
+        );
+        let t793 = mul_add(t70, t787, mul_add(t69, t788, 0.00000000000020682310711021444 * t789))
+            + mul_add(0.0016, t792, 0.11875 * t791);
+        let t794 = mul_add(-0.11875, t790, mul_add(t72, t787, mul_add(t71, t788, -t789)));
+        let t795 = mul_add(
             -0.0016,
-            t207,
+            t790,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t796,
-                mul_add(s_jaco_j2s6s200_joint_2, -t797, 0.0000000000048965888601467475 * t798),
+                -t787,
+                mul_add(s_jaco_j2s6s200_joint_2, -t788, 0.0000000000048965888601467475 * t789),
             ),
         );
-        let t802 = mul_add(
+        let t796 = mul_add(
+            t61,
+            t791,
+            mul_add(t60, t790, -0.0000000000000000000000010127277222968137 * t792),
+        );
+        let t797 = mul_add(t62, t791, mul_add(t61, t790, -0.00000000000020682310711021444 * t792));
+        let t798 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t791, c_jaco_j2s6s200_joint_1 * t790),
+            -t792,
+        );
+        let t799 = mul_add(
             -0.15675,
-            t211,
+            t797,
             mul_add(
                 t61,
-                t800,
-                mul_add(t60, t799, -0.0000000000000000000000010127277222968137 * t801),
+                t794,
+                mul_add(t60, t793, -0.0000000000000000000000010127277222968137 * t795),
             ),
         )
-            + mul_add(0.12, -t211, -0.25 * t208);
-        let t803 = mul_add(
+            + mul_add(0.25, -t798, -0.12 * t797);
+        let t800 = mul_add(
             0.15675,
-            t209,
-            mul_add(t62, t800, mul_add(t61, t799, -0.00000000000020682310711021444 * t801)),
+            t796,
+            mul_add(t62, t794, mul_add(t61, t793, -0.00000000000020682310711021444 * t795)),
         )
-            + mul_add(0.12, t209, -0.35 * t208);
-        let t804 = mul_add(
+            + mul_add(0.35, -t798, 0.12 * t796);
+        let t801 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t800, c_jaco_j2s6s200_joint_1 * t799),
-            -t801,
+            mul_add(s_jaco_j2s6s200_joint_1, -t794, c_jaco_j2s6s200_joint_1 * t793),
+            -t795,
         )
-            + mul_add(0.35, t211, 0.25 * t209);
-        let t805 = -t383;
-        let t806 = mul_add(c_xarm_joint1, t805, -t386);
-        let t807 = mul_add(s_xarm_joint1, t805, t384);
-        let t808 = mul_add(-0.12, t807, mul_add(0.267, -t807, t392));
-        let t809 = mul_add(0.12, t806, mul_add(0.267, t806, t393));
-        let t810 = mul_add(0.3, -t807, t376) + 0.005326925035;
+            + mul_add(0.35, t797, 0.25 * t796);
+        let t802 = mul_add(s_pitch, t798, c_pitch * t796);
+        let t803 = mul_add(s_pitch, -t796, c_pitch * t798);
+        let t804 = mul_add(s_roll, -t803, c_roll * t797);
+        let t805 = -t348;
+        let t806 = mul_add(c_xarm_joint1, t805, -t351);
+        let t807 = mul_add(s_xarm_joint1, t805, t349);
+        let t808 = mul_add(-0.12, t807, mul_add(0.267, -t807, t357));
+        let t809 = mul_add(0.12, t806, mul_add(0.267, t806, t358));
+        let t810 = mul_add(0.3, -t807, t341) + 0.005326925035;
         let t811 = mul_add(t806, t6, c_roll * t807);
-        let t812 = -t359;
+        let t812 = -t324;
         let t813 = s_xarm_joint2 * t812;
-        let t814 = mul_add(c_xarm_joint2, t812, -t363);
-        let t815 = -0.000003673205103346574 * (t362 + t813);
-        let t816 = -0.9999999999932537 * (t362 + t813);
+        let t814 = mul_add(c_xarm_joint2, t812, -t328);
+        let t815 = -0.000003673205103346574 * (t327 + t813);
+        let t816 = -0.9999999999932537 * (t327 + t813);
         let t817 = mul_add(s_xarm_joint1, -t815, c_xarm_joint1 * t814);
         let t818 = mul_add(c_xarm_joint1, t815, s_xarm_joint1 * t814);
         let t819 = mul_add(
             -0.12,
             t818,
-            mul_add(-0.267, t818, mul_add(s_xarm_joint1, -t374, c_xarm_joint1 * t371)),
+            mul_add(-0.267, t818, mul_add(s_xarm_joint1, -t339, c_xarm_joint1 * t336)),
         );
-        let t820 = mul_add(0.267, t817, mul_add(c_xarm_joint1, t374, s_xarm_joint1 * t371))
+        let t820 = mul_add(0.267, t817, mul_add(c_xarm_joint1, t339, s_xarm_joint1 * t336))
             + mul_add(0.12, t817, 0.3 * t816);
-        let t821 = mul_add(0.3, -t818, t375);
+        let t821 = mul_add(0.3, -t818, t340);
         let t822 = mul_add(s_pitch, t816, c_pitch * t817);
         let t823 = mul_add(s_pitch, -t817, c_pitch * t816);
         let t824 = mul_add(s_roll, -t823, c_roll * t818);
-        let t825 = -t327;
+        let t825 = -t292;
         let t826 = s_xarm_joint3 * t825;
-        let t827 = mul_add(c_xarm_joint3, t825, -t332);
+        let t827 = mul_add(c_xarm_joint3, t825, -t297);
         let t828 = s_xarm_joint2 * t827;
-        let t829 = -0.000003673205103346574 * (t330 + t826);
+        let t829 = -0.000003673205103346574 * (t295 + t826);
         let t830 = c_xarm_joint2 * t829;
-        let t831 = 0.9999999999932537 * (t330 + t826);
-        let t832 = mul_add(0.293, -t831, t341);
+        let t831 = 0.9999999999932537 * (t295 + t826);
+        let t832 = mul_add(0.293, -t831, t306);
         let t833 = s_xarm_joint2 * t832;
-        let t834 = mul_add(0.293, t827, t346);
+        let t834 = mul_add(0.293, t827, t311);
         let t835 = mul_add(s_xarm_joint2, -t829, c_xarm_joint2 * t827);
         let t836 = mul_add(0.000003673205103346574, -(t828 + t830), 0.9999999999932537 * t831);
         let t837 = mul_add(0.9999999999932537, -(t828 + t830), -0.000003673205103346574 * t831);
-        let t838 = mul_add(s_xarm_joint2, -t344, c_xarm_joint2 * t832);
-        let t839 = mul_add(0.000003673205103346574, -(t833 + t345), 0.9999999999932537 * t834);
+        let t838 = mul_add(s_xarm_joint2, -t309, c_xarm_joint2 * t832);
+        let t839 = mul_add(0.000003673205103346574, -(t833 + t310), 0.9999999999932537 * t834);
         (
             z, z_dot, pitch_dot, ur5_shoulder_pan_joint_dot, ur5_shoulder_lift_joint_dot,
             ur5_elbow_joint_dot, ur5_wrist_1_joint_dot, ur5_wrist_2_joint_dot,
@@ -16813,20 +16812,20 @@ pub fn forward_dynamics(
             c_xarm_joint7, t131, t133, t134, w_xarm_joint7_x, t136, w_xarm_joint7_y, t137,
             w_xarm_joint7_z, t138, t139, t140, t141, t142, t143, t144, t145, t146, t147, t148, t149,
             t150, t151, t152, t153, t154, t155, t156, t157, t158, t159, t160, t161, t162, t163,
-            t164, t165, t166, t169, t170, t171, t172, t173, t174, t175, t176, t177, t178, t180,
-            t181, t187, t189, t190, t210, t211, t212, t213, t214, t221, t232, t233, t234, t237,
-            t238, t245, t246, t249, t250, t251, t252, t262, t263, t264, t267, t269, t278, t281,
-            t282, t293, t294, t295, t298, t300, t309, t310, t313, t314, t325, t326, t327, t345,
-            t357, t358, t359, t375, t376, t382, t383, t397, t415, t416, t418, t427, t435, t436,
-            t438, t454, t455, t459, t484, t485, t487, t503, t504, t523, t525, t535, t539, t540,
-            t556, t558, t560, t569, t574, t586, t589, t591, t592, t594, t595, t596, t597, t598,
-            t599, t600, t601, t602, t603, t604, t605, t606, t607, t608, t609, t610, t611, t612,
-            t613, t614, t617, t620, t621, t622, t623, t624, t625, t626, t629, t633, t636, t637,
-            t638, t639, t640, t641, t642, t643, t647, t651, t654, t655, t656, t657, t658, t659,
-            t660, t666, t667, t668, t671, t673, t674, t675, t676, t677, t678, t685, t687, t689,
-            t690, t691, t692, t693, t694, t701, t707, t709, t711, t712, t713, t714, t715, t716,
-            t723, t733, t739, t741, t743, t744, t745, t746, t747, t748, t760, t770, t776, t778,
-            t780, t781, t782, t783, t784, t785, t787, t788, t793, t798, t801, t802, t803, t804,
+            t164, t165, t166, t169, t170, t171, t172, t173, t174, t175, t176, t177, t178, t184,
+            t186, t197, t198, t199, t202, t203, t210, t211, t214, t215, t216, t217, t227, t228,
+            t229, t232, t234, t243, t246, t247, t258, t259, t260, t263, t265, t274, t275, t278,
+            t279, t290, t291, t292, t310, t322, t323, t324, t340, t341, t347, t348, t362, t380,
+            t381, t383, t392, t400, t401, t403, t419, t420, t424, t449, t450, t452, t468, t469,
+            t488, t491, t493, t505, t509, t510, t526, t528, t530, t539, t544, t556, t559, t561,
+            t562, t564, t565, t566, t567, t568, t569, t570, t571, t572, t573, t574, t575, t576,
+            t577, t578, t579, t580, t581, t582, t583, t584, t587, t590, t591, t592, t593, t594,
+            t595, t596, t599, t603, t606, t607, t608, t609, t610, t611, t612, t613, t617, t621,
+            t624, t625, t626, t627, t628, t629, t630, t636, t637, t638, t639, t643, t644, t645,
+            t648, t650, t651, t652, t653, t654, t655, t662, t664, t666, t667, t668, t669, t670,
+            t671, t678, t684, t686, t688, t689, t690, t691, t692, t693, t700, t710, t716, t718,
+            t720, t721, t722, t723, t724, t725, t737, t747, t753, t755, t757, t758, t759, t760,
+            t761, t762, t767, t771, t779, t789, t795, t797, t799, t800, t801, t802, t803, t804,
             t806, t807, t808, t809, t810, t811, t818, t819, t820, t821, t822, t823, t824, t833,
             t834, t835, t836, t837, t838, t839,
         )
@@ -16856,7 +16855,7 @@ pub fn forward_dynamics(
         inv_d_4, l_4_3, l_4_2, l_4_1, l_4_0, inv_d_3, l_3_2,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
-        let t840 = mul_add(0.9999999999932537, -(t833 + t345), -0.000003673205103346574 * t834);
+        let t840 = mul_add(0.9999999999932537, -(t833 + t310), -0.000003673205103346574 * t834);
         let t841 = mul_add(s_xarm_joint1, -t836, c_xarm_joint1 * t835);
         let t842 = mul_add(c_xarm_joint1, t836, s_xarm_joint1 * t835);
         let t843 = mul_add(
@@ -16870,29 +16869,29 @@ pub fn forward_dynamics(
         let t846 = mul_add(s_pitch, t837, c_pitch * t841);
         let t847 = mul_add(s_pitch, -t841, c_pitch * t837);
         let t848 = mul_add(s_roll, -t847, c_roll * t842);
-        let t849 = -t295;
+        let t849 = -t260;
         let t850 = s_xarm_joint4 * t849;
-        let t851 = mul_add(c_xarm_joint4, t849, -t300);
+        let t851 = mul_add(c_xarm_joint4, t849, -t265);
         let t852 = s_xarm_joint3 * t851;
-        let t853 = -0.000003673205103346574 * (t298 + t850);
+        let t853 = -0.000003673205103346574 * (t263 + t850);
         let t854 = c_xarm_joint3 * t853;
-        let t855 = 0.9999999999932537 * (t298 + t850);
-        let t856 = mul_add(0.0525, -t855, t313);
+        let t855 = 0.9999999999932537 * (t263 + t850);
+        let t856 = mul_add(0.0525, -t855, t278);
         let t857 = c_xarm_joint3 * t856;
-        let t858 = mul_add(0.0525, t853, t314);
+        let t858 = mul_add(0.0525, t853, t279);
         let t859 = mul_add(s_xarm_joint3, -t853, c_xarm_joint3 * t851);
         let t860 = s_xarm_joint2 * t859;
         let t861 = mul_add(0.000003673205103346574, -(t852 + t854), -0.9999999999932537 * t855);
         let t862 = c_xarm_joint2 * t861;
         let t863 = mul_add(0.9999999999932537, t852 + t854, -0.000003673205103346574 * t855);
-        let t864 = mul_add(0.000003673205103346574, -(t310 + t857), -0.9999999999932537 * t858);
+        let t864 = mul_add(0.000003673205103346574, -(t275 + t857), -0.9999999999932537 * t858);
         let t865 = c_xarm_joint2 * t864;
-        let t866 = mul_add(-0.293, t863, mul_add(s_xarm_joint3, -t856, c_xarm_joint3 * t309));
+        let t866 = mul_add(-0.293, t863, mul_add(s_xarm_joint3, -t856, c_xarm_joint3 * t274));
         let t867 = s_xarm_joint2 * t866;
         let t868 = mul_add(
             0.293,
             t859,
-            mul_add(0.9999999999932537, t310 + t857, -0.000003673205103346574 * t858),
+            mul_add(0.9999999999932537, t275 + t857, -0.000003673205103346574 * t858),
         );
         let t869 = mul_add(s_xarm_joint2, -t861, c_xarm_joint2 * t859);
         let t870 = mul_add(0.000003673205103346574, -(t860 + t862), 0.9999999999932537 * t863);
@@ -16913,18 +16912,18 @@ pub fn forward_dynamics(
         let t880 = mul_add(s_pitch, t871, c_pitch * t875);
         let t881 = mul_add(s_pitch, -t875, c_pitch * t871);
         let t882 = mul_add(s_roll, -t881, c_roll * t876);
-        let t883 = -t264;
+        let t883 = -t229;
         let t884 = s_xarm_joint5 * t883;
-        let t885 = mul_add(c_xarm_joint5, t883, -t269);
+        let t885 = mul_add(c_xarm_joint5, t883, -t234);
         let t886 = s_xarm_joint4 * t885;
-        let t887 = -0.000003673205103346574 * (t267 + t884);
+        let t887 = -0.000003673205103346574 * (t232 + t884);
         let t888 = c_xarm_joint4 * t887;
-        let t889 = 0.9999999999932537 * (t267 + t884);
-        let t890 = mul_add(0.3425, -t889, t278);
+        let t889 = 0.9999999999932537 * (t232 + t884);
+        let t890 = mul_add(0.3425, -t889, t243);
         let t891 = s_xarm_joint4 * t890;
-        let t892 = mul_add(0.0775, -t889, t281);
+        let t892 = mul_add(0.0775, -t889, t246);
         let t893 = c_xarm_joint4 * t892;
-        let t894 = t282 + mul_add(0.0775, t887, 0.3425 * t885);
+        let t894 = t247 + mul_add(0.0775, t887, 0.3425 * t885);
         let t895 = mul_add(s_xarm_joint4, -t887, c_xarm_joint4 * t885);
         let t896 = s_xarm_joint3 * t895;
         let t897 = mul_add(0.000003673205103346574, -(t886 + t888), -0.9999999999932537 * t889);
@@ -16976,27 +16975,27 @@ pub fn forward_dynamics(
         let t926 = mul_add(s_pitch, t917, c_pitch * t921);
         let t927 = mul_add(s_pitch, -t921, c_pitch * t917);
         let t928 = mul_add(s_roll, -t927, c_roll * t922);
-        let t929 = -t234;
+        let t929 = -t199;
         let t930 = s_xarm_joint6 * t929;
-        let t931 = mul_add(c_xarm_joint6, t929, -t238);
+        let t931 = mul_add(c_xarm_joint6, t929, -t203);
         let t932 = s_xarm_joint5 * t931;
-        let t933 = -0.000003673205103346574 * (t237 + t930);
+        let t933 = -0.000003673205103346574 * (t202 + t930);
         let t934 = c_xarm_joint5 * t933;
-        let t935 = 0.9999999999932537 * (t237 + t930);
+        let t935 = 0.9999999999932537 * (t202 + t930);
         let t936 = mul_add(s_xarm_joint5, -t933, c_xarm_joint5 * t931);
         let t937 = s_xarm_joint4 * t936;
         let t938 = mul_add(0.000003673205103346574, -(t932 + t934), -0.9999999999932537 * t935);
         let t939 = c_xarm_joint4 * t938;
         let t940 = mul_add(0.9999999999932537, t932 + t934, -0.000003673205103346574 * t935);
-        let t941 = mul_add(-0.3425, t940, mul_add(s_xarm_joint5, -t249, c_xarm_joint5 * t245));
+        let t941 = mul_add(-0.3425, t940, mul_add(s_xarm_joint5, -t214, c_xarm_joint5 * t210));
         let t942 = s_xarm_joint4 * t941;
         let t943 = mul_add(
             -0.0775,
             t940,
-            mul_add(0.000003673205103346574, -(t246 + t250), -0.9999999999932537 * t251),
+            mul_add(0.000003673205103346574, -(t211 + t215), -0.9999999999932537 * t216),
         );
         let t944 = c_xarm_joint4 * t943;
-        let t945 = mul_add(0.9999999999932537, t246 + t250, -t252)
+        let t945 = mul_add(0.9999999999932537, t211 + t215, -t217)
             + mul_add(0.0775, t938, 0.3425 * t936);
         let t946 = mul_add(s_xarm_joint4, -t938, c_xarm_joint4 * t936);
         let t947 = s_xarm_joint3 * t946;
@@ -17049,9 +17048,9 @@ pub fn forward_dynamics(
         let t977 = mul_add(s_pitch, t968, c_pitch * t972);
         let t978 = mul_add(s_pitch, -t972, c_pitch * t968);
         let t979 = mul_add(s_roll, -t978, c_roll * t973);
-        let t980 = mul_add(0.00008746839999940992, s_xarm_joint7, t214) + 0.00013979159299905695;
+        let t980 = mul_add(0.00008746839999940992, s_xarm_joint7, t184) + 0.00013979159299905695;
         let t981 = c_xarm_joint6 * t980;
-        let t982 = t221
+        let t982 = t186
             + mul_add(
                 0.0000000003212893732615594,
                 -s_xarm_joint7,
@@ -17059,9 +17058,9 @@ pub fn forward_dynamics(
             )
             - 0.0000000005134831928125473;
         let t983 = mul_add(
-            0.0011509 * c_xarm_joint6,
-            c_xarm_joint7,
-            0.000000004227491753441572 * t134,
+            0.000000004227491753441572,
+            t134,
+            0.0011509 * c_xarm_joint6 * c_xarm_joint7,
         );
         let t984 = s_xarm_joint5 * t983;
         let t985 = mul_add(
@@ -17080,13 +17079,13 @@ pub fn forward_dynamics(
         let t990 = mul_add(
             0.000003673205103346574,
             -t981,
-            mul_add(0.9999999999932537, -t982, 0.00000000035042530225623 * t134),
+            mul_add(0.00000000035042530225623, t134, -0.9999999999932537 * t982),
         );
         let t991 = c_xarm_joint5 * t990;
         let t992 = mul_add(
             0.9999999999932537,
             t981,
-            mul_add(0.000003673205103346574, -t982, -0.00009540041799860329 * t134),
+            mul_add(0.00009540041799860329, -t134, -0.000003673205103346574 * t982),
         );
         let t993 = mul_add(s_xarm_joint5, -t985, c_xarm_joint5 * t983);
         let t994 = s_xarm_joint4 * t993;
@@ -17163,45 +17162,45 @@ pub fn forward_dynamics(
         let t1043 = t1039 + t1042;
         let t1044 = -t1039 + t1042;
         let t1045 = c_roll * t0;
-        let t1046 = 0.12 * t1045;
-        let t1047 = 0.35 * t1045;
-        let t1048 = s_roll * t0;
-        let t1049 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1048);
-        let t1050 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1048);
-        let t1051 = 0.25 * t1050;
-        let t1052 = 0.12 * t1049;
-        let t1053 = mul_add(0.35, t1050, -t1052);
-        let t1054 = 0.25 * t1049;
+        let t1046 = s_roll * t0;
+        let t1047 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1046);
+        let t1048 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1046);
+        let t1049 = 0.12 * t1045;
+        let t1050 = 0.25 * t1048;
+        let t1051 = 0.12 * t1047;
+        let t1052 = mul_add(0.35, t1048, -t1051);
+        let t1053 = 0.25 * t1047;
+        let t1054 = 0.35 * t1045;
         let t1055 = w_platform_z * t21;
         let t1056 = w_platform_x * t21;
         let t1057 = mul_add(
             0.089159,
             t8,
-            mul_add(0.089159, t1045, (t1046 - t1051) + mul_add(w_platform_y, t24, -t1055)),
+            mul_add(0.089159, t1045, (t1049 - t1050) + mul_add(w_platform_y, t24, -t1055)),
         );
         let t1058 = mul_add(
             0.089159,
             t9,
-            mul_add(-0.089159, t1049, t1053 + mul_add(w_platform_x, -t24, w_platform_z * t19)),
+            mul_add(-0.089159, t1047, t1052 + mul_add(w_platform_x, -t24, w_platform_z * t19)),
         );
-        let t1059 = ((-t1047 + t1054) + mul_add(w_platform_y, -t19, t1056))
+        let t1059 = ((-t1054 + t1053) + mul_add(w_platform_y, -t19, t1056))
             + (-0.089159 * (t7 + t10));
         let t1060 = mul_add(
             ur5_shoulder_pan_joint_dot,
             w_ur5_shoulder_pan_joint_y,
-            mul_add(c_ur5_shoulder_pan_joint, t1049, s_ur5_shoulder_pan_joint * t1045),
+            mul_add(s_ur5_shoulder_pan_joint, t1045, c_ur5_shoulder_pan_joint * t1047),
         );
         let t1061 = mul_add(
             ur5_shoulder_pan_joint_dot,
             -w_ur5_shoulder_pan_joint_x,
-            mul_add(s_ur5_shoulder_pan_joint, -t1049, c_ur5_shoulder_pan_joint * t1045),
+            mul_add(s_ur5_shoulder_pan_joint, -t1047, c_ur5_shoulder_pan_joint * t1045),
         );
         let t1062 = mul_add(s_ur5_shoulder_pan_joint, t1058, c_ur5_shoulder_pan_joint * t1057);
         let t1063 = mul_add(s_ur5_shoulder_pan_joint, -t1057, c_ur5_shoulder_pan_joint * t1058);
         let t1064 = mul_add(
             0.13585 * w_ur5_shoulder_pan_joint_x,
             w_ur5_shoulder_pan_joint_y,
-            mul_add(-0.13585, t1050, t1062),
+            mul_add(-0.13585, t1048, t1062),
         );
         let t1065 = t1063
             + (-0.13585 * mul_add(
@@ -17213,12 +17212,12 @@ pub fn forward_dynamics(
         let t1067 = mul_add(
             ur5_shoulder_lift_joint_dot,
             -w_ur5_shoulder_lift_joint_z,
-            mul_add(t29, t1050, t27 * t1060),
+            mul_add(t29, t1048, t27 * t1060),
         );
         let t1068 = mul_add(
             ur5_shoulder_lift_joint_dot,
             w_ur5_shoulder_lift_joint_x,
-            mul_add(t27, t1050, t28 * t1060),
+            mul_add(t27, t1048, t28 * t1060),
         );
         let t1069 = mul_add(t29, t1066, t27 * t1064);
         let t1070 = mul_add(t27, t1066, t28 * t1064);
@@ -17301,27 +17300,27 @@ pub fn forward_dynamics(
         let t1098 = mul_add(
             0.15675,
             t8,
-            mul_add(0.15675, t1045, (t1046 + t1051) + mul_add(w_platform_y, t59, -t1055)),
+            mul_add(0.15675, t1045, (t1049 + t1050) + mul_add(w_platform_y, t59, -t1055)),
         );
         let t1099 = mul_add(
             0.15675,
             t9,
-            mul_add(-0.15675, t1049, t1053 + mul_add(w_platform_x, -t59, w_platform_z * t58)),
+            mul_add(-0.15675, t1047, t1052 + mul_add(w_platform_x, -t59, w_platform_z * t58)),
         );
-        let t1100 = ((-t1047 - t1054) + mul_add(w_platform_y, -t58, t1056))
+        let t1100 = ((-t1054 - t1053) + mul_add(w_platform_y, -t58, t1056))
             + (-0.15675 * (t7 + t10));
         let t1101 = mul_add(
             0.0000000000000000000000010127277222968137,
-            -t1049,
-            mul_add(-0.00000000000020682310711021444, t1045, -t1050),
+            -t1047,
+            mul_add(-0.00000000000020682310711021444, t1045, -t1048),
         );
         let t1102 = mul_add(
             jaco_j2s6s200_joint_1_dot,
             w_jaco_j2s6s200_joint_1_y,
             mul_add(
                 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
-                t1050,
-                mul_add(t60, t1049, t61 * t1045),
+                t1048,
+                mul_add(t61, t1045, t60 * t1047),
             ),
         );
         let t1103 = mul_add(
@@ -17329,8 +17328,8 @@ pub fn forward_dynamics(
             -w_jaco_j2s6s200_joint_1_x,
             mul_add(
                 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
-                -t1050,
-                mul_add(t61, t1049, t62 * t1045),
+                -t1048,
+                mul_add(t62, t1045, t61 * t1047),
             ),
         );
         let t1104 = mul_add(
@@ -17486,34 +17485,34 @@ pub fn forward_dynamics(
         let t1149 = mul_add(
             0.267,
             t8,
-            mul_add(0.267, t1045, t1046 + mul_add(w_platform_z, -t111, 0.3 * t10)),
+            mul_add(0.267, t1045, t1049 + mul_add(w_platform_z, -t111, 0.3 * t10)),
         );
         let t1150 = mul_add(
             0.267,
             t9,
-            mul_add(-0.267, t1049, mul_add(0.3, -t1050, -t1052) + mul_add(0.3, -t11, 0.12 * t9)),
+            mul_add(-0.267, t1047, mul_add(0.3, -t1048, -t1051) + mul_add(0.3, -t11, 0.12 * t9)),
         );
         let t1151 = mul_add(0.3, t1045, mul_add(w_platform_x, t111, -0.12 * t10))
             + (-0.267 * (t7 + t10));
         let t1152 = mul_add(
             xarm_joint1_dot,
             w_xarm_joint1_y,
-            mul_add(c_xarm_joint1, t1049, s_xarm_joint1 * t1045),
+            mul_add(s_xarm_joint1, t1045, c_xarm_joint1 * t1047),
         );
         let t1153 = mul_add(
             xarm_joint1_dot,
             -w_xarm_joint1_x,
-            mul_add(s_xarm_joint1, -t1049, c_xarm_joint1 * t1045),
+            mul_add(s_xarm_joint1, -t1047, c_xarm_joint1 * t1045),
         );
         let t1154 = mul_add(s_xarm_joint1, t1150, c_xarm_joint1 * t1149);
         let t1155 = mul_add(s_xarm_joint1, -t1149, c_xarm_joint1 * t1150);
-        let t1156 = mul_add(0.9999999999932537, t1153, -0.000003673205103346574 * t1050);
+        let t1156 = mul_add(0.9999999999932537, t1153, -0.000003673205103346574 * t1048);
         let t1157 = mul_add(
             xarm_joint2_dot,
             w_xarm_joint2_y,
             mul_add(
                 0.9999999999932537 * s_xarm_joint2,
-                -t1050,
+                -t1048,
                 mul_add(0.000003673205103346574 * s_xarm_joint2, -t1153, c_xarm_joint2 * t1152),
             ),
         );
@@ -17522,7 +17521,7 @@ pub fn forward_dynamics(
             -w_xarm_joint2_x,
             mul_add(
                 0.9999999999932537 * c_xarm_joint2,
-                -t1050,
+                -t1048,
                 mul_add(0.000003673205103346574 * c_xarm_joint2, -t1153, -s_xarm_joint2 * t1152),
             ),
         );
@@ -17863,9 +17862,9 @@ pub fn forward_dynamics(
                 )
                     + mul_add(w_jaco_j2s6s200_joint_6_y, -t1226, w_jaco_j2s6s200_joint_6_x * t1227));
         let t1232 = mul_add(w_xarm_joint1_z, -t149, w_xarm_joint1_y * t150)
-            + (t1154 + mul_add(0.01233, -t1153, -0.02905 * t1050));
+            + (t1154 + mul_add(0.01233, -t1153, -0.02905 * t1048));
         let t1233 = mul_add(w_xarm_joint1_x, -t150, w_xarm_joint1_z * t148)
-            + (t1155 + mul_add(0.01233, t1152, -0.0002 * t1050));
+            + (t1155 + mul_add(0.01233, t1152, -0.0002 * t1048));
         let t1234 = mul_add(w_xarm_joint1_y, -t148, w_xarm_joint1_x * t149)
             + (t1151 + mul_add(0.0002, t1153, 0.02905 * t1152));
         let t1235 = mul_add(
@@ -18194,15 +18193,15 @@ pub fn forward_dynamics(
             mul_add(0.9999999999932537, -(t1331 + t1333), -0.000003673205103346574 * t1334),
         );
         let t1343 = (mul_add(0.0691971, t1234, 0.029370060000000003 * t1233)
-                + (mul_add(0.00001579, -t1153, mul_add(0.0056905, t1152, 0.000005125 * t1050))
+                + (mul_add(0.00001579, -t1153, mul_add(0.0056905, t1152, 0.000005125 * t1048))
                         + mul_add(w_xarm_joint1_z, -t1236, w_xarm_joint1_y * t1237)))
             + mul_add(s_xarm_joint2, -t1337, c_xarm_joint2 * t1335);
         let t1344 = (mul_add(0.00047640000000000003, t1234, -0.029370060000000003 * t1232)
-                + (mul_add(0.0049566, t1153, mul_add(0.00001579, -t1152, -0.000873378 * t1050))
+                + (mul_add(0.0049566, t1153, mul_add(0.00001579, -t1152, -0.000873378 * t1048))
                         + mul_add(w_xarm_joint1_x, -t1237, w_xarm_joint1_z * t1235)))
             + mul_add(0.000003673205103346574, -(t1336 + t1338), 0.9999999999932537 * t1339);
         let t1345 = (mul_add(0.00047640000000000003, -t1233, -0.0691971 * t1232)
-                + (mul_add(0.000873378, -t1153, mul_add(0.000005125, t1152, 0.003316654 * t1050))
+                + (mul_add(0.000873378, -t1153, mul_add(0.000005125, t1152, 0.003316654 * t1048))
                         + mul_add(w_xarm_joint1_y, -t1235, w_xarm_joint1_x * t1236)))
             + mul_add(0.9999999999932537, -(t1336 + t1338), -0.000003673205103346574 * t1339);
         let t1346 = mul_add(s_xarm_joint1, -t1341, c_xarm_joint1 * t1340);
@@ -18508,7 +18507,7 @@ pub fn forward_dynamics(
             + t1423;
         let t1432 = mul_add(
             0.00666,
-            t1050,
+            t1048,
             mul_add(-0.13585, t1425, mul_add(t27, t1424, t29 * t1422)),
         );
         let t1433 = mul_add(s_ur5_shoulder_pan_joint, -t1428, c_ur5_shoulder_pan_joint * t1427);
@@ -18516,7 +18515,7 @@ pub fn forward_dynamics(
         let t1435 = (t1346 + t1394) + t1433;
         let t1436 = (t1347 + t1395) + t1434;
         let t1437 = (t1342 + t1396) + t1429;
-        let t1438 = ((mul_add(20.0, t9, 40.0 * t1049)
+        let t1438 = ((mul_add(20.0, t9, 40.0 * t1047)
                     + mul_add(
                         -0.12,
                         t1347,
@@ -18565,7 +18564,7 @@ pub fn forward_dynamics(
                     mul_add(c_ur5_shoulder_pan_joint, t1431, s_ur5_shoulder_pan_joint * t1430),
                 )
                     + mul_add(0.12, t1433, -0.35 * t1429));
-        let t1440 = ((mul_add(30.0, t11, 90.0 * t1050) + mul_add(0.3, -t1347, t1345))
+        let t1440 = ((mul_add(30.0, t11, 90.0 * t1048) + mul_add(0.3, -t1347, t1345))
                 + (mul_add(
                         0.00000000000020682310711021444,
                         mul_add(s_jaco_j2s6s200_joint_1, -t1392, c_jaco_j2s6s200_joint_1 * t1391),
@@ -18590,8 +18589,8 @@ pub fn forward_dynamics(
         let mut h_2_0 = 0.0;
         let mut h_2_1 = 0.0;
         let mut h_2_2 = 431.79540000000003;
-        let mut h_3_0 = mul_add(c_yaw, -t605, -s_yaw * t595);
-        let mut h_3_1 = mul_add(s_yaw, -t605, c_yaw * t595);
+        let mut h_3_0 = mul_add(c_yaw, -t575, -s_yaw * t565);
+        let mut h_3_1 = mul_add(s_yaw, -t575, c_yaw * t565);
         let mut h_3_2 = 0.0;
         let mut h_3_3 = mul_add(
             c_roll,
@@ -18599,130 +18598,130 @@ pub fn forward_dynamics(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t586, t600),
-                    c_pitch * mul_add(c_pitch, t591, -t597),
+                    -mul_add(s_pitch, -t556, t570),
+                    c_pitch * mul_add(c_pitch, t561, -t567),
                 ),
-                s_roll * t602,
+                s_roll * t572,
             ),
-            s_roll * t606,
+            s_roll * t576,
         );
-        let mut h_4_0 = -s_yaw * t607;
-        let mut h_4_1 = c_yaw * t607;
-        let mut h_4_2 = t605;
-        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t598, c_pitch * t601), s_roll * t599);
-        let mut h_4_4 = mul_add(s_pitch, t601, c_pitch * t598);
-        let mut h_5_0 = mul_add(s_yaw, t609, c_yaw * t596);
-        let mut h_5_1 = mul_add(c_yaw, -t609, s_yaw * t596);
-        let mut h_5_2 = c_roll * t608;
-        let mut h_5_3 = t606;
-        let mut h_5_4 = t599;
-        let mut h_5_5 = t589;
-        let mut h_6_0 = mul_add(s_yaw, -t614, t610 * t2);
-        let mut h_6_1 = mul_add(c_yaw, t614, t610 * t3);
-        let mut h_6_2 = mul_add(t610, -t5, s_roll * t574);
-        let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t611, c_pitch * t613), s_roll * t612);
-        let mut h_6_4 = mul_add(s_pitch, t613, c_pitch * t611);
-        let mut h_6_5 = t612;
-        let mut h_6_6 = t569 + 0.12816210104175002;
-        let mut h_7_0 = mul_add(s_yaw, -t626, c_yaw * t624);
-        let mut h_7_1 = mul_add(c_yaw, t626, s_yaw * t624);
-        let mut h_7_2 = mul_add(c_roll, t625, s_roll * t617);
-        let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t621, c_pitch * t623), s_roll * t622);
-        let mut h_7_4 = mul_add(s_pitch, t623, c_pitch * t621);
-        let mut h_7_5 = t622;
-        let mut h_7_6 = t620;
-        let mut h_7_7 = t556;
-        let mut h_8_0 = mul_add(s_yaw, -t642, c_yaw * t640);
-        let mut h_8_1 = mul_add(c_yaw, t642, s_yaw * t640);
-        let mut h_8_2 = mul_add(c_roll, t641, s_roll * t633);
-        let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t637, c_pitch * t639), s_roll * t638);
-        let mut h_8_4 = mul_add(s_pitch, t639, c_pitch * t637);
-        let mut h_8_5 = t638;
-        let mut h_8_6 = t636;
-        let mut h_8_7 = t629;
-        let mut h_8_8 = t535 + 0.19163081355599998;
-        let h_9_0 = mul_add(s_yaw, -t660, c_yaw * t658);
-        let h_9_1 = mul_add(c_yaw, t660, s_yaw * t658);
-        let h_9_2 = mul_add(c_roll, t659, s_roll * t651);
-        let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t655, c_pitch * t657), s_roll * t656);
-        let mut h_9_4 = mul_add(s_pitch, t657, c_pitch * t655);
-        let mut h_9_5 = t656;
-        let mut h_9_6 = t654;
-        let mut h_9_7 = t647;
-        let mut h_9_8 = t643;
-        let mut h_9_9 = t525 + 0.111172755531;
-        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t667, c_pitch * t666), s_roll * t668);
-        let h_10_4 = mul_add(s_pitch, t666, c_pitch * t667);
-        let h_10_5 = t668;
-        let h_10_6 = t666;
-        let h_10_7 = t180;
-        let h_10_8 = t180;
-        let h_10_9 = t180;
-        let h_10_10 = t523;
-        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t190, c_pitch * t187), s_roll * t189);
-        let h_11_4 = mul_add(c_pitch, t190, s_pitch * t187);
-        let h_11_5 = t189;
-        let h_11_6 = t187;
-        let h_11_7 = t181;
-        let h_11_8 = t181;
-        let h_11_9 = t181;
+        let mut h_4_0 = -s_yaw * t577;
+        let mut h_4_1 = c_yaw * t577;
+        let mut h_4_2 = t575;
+        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t568, c_pitch * t571), s_roll * t569);
+        let mut h_4_4 = mul_add(s_pitch, t571, c_pitch * t568);
+        let mut h_5_0 = mul_add(s_yaw, t579, c_yaw * t566);
+        let mut h_5_1 = mul_add(c_yaw, -t579, s_yaw * t566);
+        let mut h_5_2 = c_roll * t578;
+        let mut h_5_3 = t576;
+        let mut h_5_4 = t569;
+        let mut h_5_5 = t559;
+        let mut h_6_0 = mul_add(s_yaw, -t584, t580 * t2);
+        let mut h_6_1 = mul_add(c_yaw, t584, t580 * t3);
+        let mut h_6_2 = mul_add(t580, -t5, s_roll * t544);
+        let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t581, c_pitch * t583), s_roll * t582);
+        let mut h_6_4 = mul_add(s_pitch, t583, c_pitch * t581);
+        let mut h_6_5 = t582;
+        let mut h_6_6 = t539 + 0.12816210104175002;
+        let mut h_7_0 = mul_add(s_yaw, -t596, c_yaw * t594);
+        let mut h_7_1 = mul_add(c_yaw, t596, s_yaw * t594);
+        let mut h_7_2 = mul_add(c_roll, t595, s_roll * t587);
+        let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t591, c_pitch * t593), s_roll * t592);
+        let mut h_7_4 = mul_add(s_pitch, t593, c_pitch * t591);
+        let mut h_7_5 = t592;
+        let mut h_7_6 = t590;
+        let mut h_7_7 = t526;
+        let mut h_8_0 = mul_add(s_yaw, -t612, c_yaw * t610);
+        let mut h_8_1 = mul_add(c_yaw, t612, s_yaw * t610);
+        let mut h_8_2 = mul_add(c_roll, t611, s_roll * t603);
+        let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t607, c_pitch * t609), s_roll * t608);
+        let mut h_8_4 = mul_add(s_pitch, t609, c_pitch * t607);
+        let mut h_8_5 = t608;
+        let mut h_8_6 = t606;
+        let mut h_8_7 = t599;
+        let mut h_8_8 = t505 + 0.19163081355599998;
+        let h_9_0 = mul_add(s_yaw, -t630, c_yaw * t628);
+        let h_9_1 = mul_add(c_yaw, t630, s_yaw * t628);
+        let h_9_2 = mul_add(c_roll, t629, s_roll * t621);
+        let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t625, c_pitch * t627), s_roll * t626);
+        let mut h_9_4 = mul_add(s_pitch, t627, c_pitch * t625);
+        let mut h_9_5 = t626;
+        let mut h_9_6 = t624;
+        let mut h_9_7 = t617;
+        let mut h_9_8 = t613;
+        let mut h_9_9 = t493 + 0.111172755531;
+        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t637, c_pitch * t636), s_roll * t638);
+        let h_10_4 = mul_add(s_pitch, t636, c_pitch * t637);
+        let h_10_5 = t638;
+        let h_10_6 = t636;
+        let h_10_7 = t491;
+        let h_10_8 = t491;
+        let h_10_9 = t491;
+        let h_10_10 = t488;
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t644, c_pitch * t643), s_roll * t645);
+        let h_11_4 = mul_add(s_pitch, t643, c_pitch * t644);
+        let h_11_5 = t645;
+        let h_11_6 = t643;
+        let h_11_7 = t639;
+        let h_11_8 = t639;
+        let h_11_9 = t639;
         let h_11_11 = 0.0171364731454;
-        let mut h_12_0 = mul_add(s_yaw, -t678, c_yaw * t676);
-        let mut h_12_1 = mul_add(c_yaw, t678, s_yaw * t676);
-        let mut h_12_2 = mul_add(c_roll, t677, s_roll * t671);
-        let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t673, c_pitch * t675), s_roll * t674);
-        let mut h_12_4 = mul_add(s_pitch, t675, c_pitch * t673);
-        let mut h_12_5 = t674;
-        let mut h_12_12 = t503;
-        let mut h_13_0 = mul_add(s_yaw, -t694, c_yaw * t692);
-        let mut h_13_1 = mul_add(c_yaw, t694, s_yaw * t692);
-        let mut h_13_2 = mul_add(c_roll, t693, s_roll * t687);
-        let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t689, c_pitch * t691), s_roll * t690);
-        let mut h_13_4 = mul_add(s_pitch, t691, c_pitch * t689);
-        let mut h_13_5 = t690;
-        let mut h_13_12 = t685;
-        let mut h_13_13 = t484;
-        let mut h_14_0 = mul_add(s_yaw, -t716, c_yaw * t714);
-        let mut h_14_1 = mul_add(c_yaw, t716, s_yaw * t714);
-        let mut h_14_2 = mul_add(c_roll, t715, s_roll * t709);
-        let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t711, c_pitch * t713), s_roll * t712);
-        let mut h_14_4 = mul_add(s_pitch, t713, c_pitch * t711);
-        let mut h_14_5 = t712;
-        let mut h_14_12 = t707;
-        let mut h_14_13 = t701;
-        let mut h_14_14 = t454;
-        let mut h_15_0 = mul_add(s_yaw, -t748, c_yaw * t746);
-        let mut h_15_1 = mul_add(c_yaw, t748, s_yaw * t746);
-        let mut h_15_2 = mul_add(c_roll, t747, s_roll * t741);
-        let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t743, c_pitch * t745), s_roll * t744);
-        let mut h_15_4 = mul_add(s_pitch, t745, c_pitch * t743);
-        let mut h_15_5 = t744;
-        let mut h_15_12 = t739;
-        let mut h_15_13 = t733;
-        let mut h_15_14 = t723;
-        let mut h_15_15 = t435;
-        let mut h_16_0 = mul_add(s_yaw, -t785, c_yaw * t783);
-        let mut h_16_1 = mul_add(c_yaw, t785, s_yaw * t783);
-        let mut h_16_2 = mul_add(c_roll, t784, s_roll * t778);
-        let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t780, c_pitch * t782), s_roll * t781);
-        let mut h_16_4 = mul_add(s_pitch, t782, c_pitch * t780);
-        let mut h_16_5 = t781;
-        let mut h_16_12 = t776;
-        let mut h_16_13 = t770;
-        let mut h_16_14 = t760;
-        let mut h_16_15 = t427;
-        let mut h_16_16 = t415;
-        let h_17_0 = mul_add(s_yaw, -t213, c_yaw * t210);
-        let h_17_1 = mul_add(s_yaw, t210, c_yaw * t213);
-        let h_17_2 = mul_add(s_roll, t211, c_roll * t212);
-        let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t802, c_pitch * t804), s_roll * t803);
-        let h_17_4 = mul_add(s_pitch, t804, c_pitch * t802);
-        let h_17_5 = t803;
-        let h_17_12 = t801;
-        let h_17_13 = t798;
-        let h_17_14 = t793;
-        let h_17_15 = t788;
-        let h_17_16 = t787;
+        let mut h_12_0 = mul_add(s_yaw, -t655, c_yaw * t653);
+        let mut h_12_1 = mul_add(c_yaw, t655, s_yaw * t653);
+        let mut h_12_2 = mul_add(c_roll, t654, s_roll * t648);
+        let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t650, c_pitch * t652), s_roll * t651);
+        let mut h_12_4 = mul_add(s_pitch, t652, c_pitch * t650);
+        let mut h_12_5 = t651;
+        let mut h_12_12 = t468;
+        let mut h_13_0 = mul_add(s_yaw, -t671, c_yaw * t669);
+        let mut h_13_1 = mul_add(c_yaw, t671, s_yaw * t669);
+        let mut h_13_2 = mul_add(c_roll, t670, s_roll * t664);
+        let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t666, c_pitch * t668), s_roll * t667);
+        let mut h_13_4 = mul_add(s_pitch, t668, c_pitch * t666);
+        let mut h_13_5 = t667;
+        let mut h_13_12 = t662;
+        let mut h_13_13 = t449;
+        let mut h_14_0 = mul_add(s_yaw, -t693, c_yaw * t691);
+        let mut h_14_1 = mul_add(c_yaw, t693, s_yaw * t691);
+        let mut h_14_2 = mul_add(c_roll, t692, s_roll * t686);
+        let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t688, c_pitch * t690), s_roll * t689);
+        let mut h_14_4 = mul_add(s_pitch, t690, c_pitch * t688);
+        let mut h_14_5 = t689;
+        let mut h_14_12 = t684;
+        let mut h_14_13 = t678;
+        let mut h_14_14 = t419;
+        let mut h_15_0 = mul_add(s_yaw, -t725, c_yaw * t723);
+        let mut h_15_1 = mul_add(c_yaw, t725, s_yaw * t723);
+        let mut h_15_2 = mul_add(c_roll, t724, s_roll * t718);
+        let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t720, c_pitch * t722), s_roll * t721);
+        let mut h_15_4 = mul_add(s_pitch, t722, c_pitch * t720);
+        let mut h_15_5 = t721;
+        let mut h_15_12 = t716;
+        let mut h_15_13 = t710;
+        let mut h_15_14 = t700;
+        let mut h_15_15 = t400;
+        let mut h_16_0 = mul_add(s_yaw, -t762, c_yaw * t760);
+        let mut h_16_1 = mul_add(c_yaw, t762, s_yaw * t760);
+        let mut h_16_2 = mul_add(c_roll, t761, s_roll * t755);
+        let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t757, c_pitch * t759), s_roll * t758);
+        let mut h_16_4 = mul_add(s_pitch, t759, c_pitch * t757);
+        let mut h_16_5 = t758;
+        let mut h_16_12 = t753;
+        let mut h_16_13 = t747;
+        let mut h_16_14 = t737;
+        let mut h_16_15 = t392;
+        let mut h_16_16 = t380;
+        let h_17_0 = mul_add(s_yaw, -t804, c_yaw * t802);
+        let h_17_1 = mul_add(c_yaw, t804, s_yaw * t802);
+        let h_17_2 = mul_add(c_roll, t803, s_roll * t797);
+        let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t799, c_pitch * t801), s_roll * t800);
+        let h_17_4 = mul_add(s_pitch, t801, c_pitch * t799);
+        let h_17_5 = t800;
+        let h_17_12 = t795;
+        let h_17_13 = t789;
+        let h_17_14 = t779;
+        let h_17_15 = t771;
+        let h_17_16 = t767;
         let h_17_17 = 0.0007776443641723161;
         let mut h_18_0 = mul_add(s_yaw, -t811, t806 * t2);
         let mut h_18_1 = mul_add(c_yaw, t811, t806 * t3);
@@ -18730,15 +18729,15 @@ pub fn forward_dynamics(
         let mut h_18_3 = mul_add(c_roll, mul_add(s_pitch, -t808, c_pitch * t810), s_roll * t809);
         let mut h_18_4 = mul_add(s_pitch, t810, c_pitch * t808);
         let mut h_18_5 = t809;
-        let mut h_18_18 = t376 + 0.005326925035;
+        let mut h_18_18 = t341 + 0.005326925035;
         let mut h_19_0 = mul_add(s_yaw, -t824, c_yaw * t822);
         let mut h_19_1 = mul_add(c_yaw, t824, s_yaw * t822);
         let mut h_19_2 = mul_add(c_roll, t823, s_roll * t818);
         let mut h_19_3 = mul_add(c_roll, mul_add(s_pitch, -t819, c_pitch * t821), s_roll * t820);
         let mut h_19_4 = mul_add(s_pitch, t821, c_pitch * t819);
         let mut h_19_5 = t820;
-        let mut h_19_18 = t375;
-        let mut h_19_19 = t357;
+        let mut h_19_18 = t340;
+        let mut h_19_19 = t322;
         let mut h_20_0 = mul_add(s_yaw, -t848, c_yaw * t846);
         let mut h_20_1 = mul_add(c_yaw, t848, s_yaw * t846);
         let mut h_20_2 = mul_add(c_roll, t847, s_roll * t842);
@@ -18747,7 +18746,7 @@ pub fn forward_dynamics(
         let mut h_20_5 = t844;
         let mut h_20_18 = t840;
         let mut h_20_19 = t834;
-        let mut h_20_20 = t325;
+        let mut h_20_20 = t290;
         let mut h_21_0 = mul_add(s_yaw, -t882, c_yaw * t880);
         let mut h_21_1 = mul_add(c_yaw, t882, s_yaw * t880);
         let mut h_21_2 = mul_add(c_roll, t881, s_roll * t876);
@@ -18757,7 +18756,7 @@ pub fn forward_dynamics(
         let mut h_21_18 = t874;
         let mut h_21_19 = t868;
         let mut h_21_20 = t858;
-        let mut h_21_21 = t293;
+        let mut h_21_21 = t258;
         let mut h_22_0 = mul_add(s_yaw, -t928, c_yaw * t926);
         let mut h_22_1 = mul_add(c_yaw, t928, s_yaw * t926);
         let mut h_22_2 = mul_add(c_roll, t927, s_roll * t922);
@@ -18768,7 +18767,7 @@ pub fn forward_dynamics(
         let mut h_22_19 = t914;
         let mut h_22_20 = t904;
         let mut h_22_21 = t894;
-        let mut h_22_22 = t262;
+        let mut h_22_22 = t227;
         let mut h_23_0 = mul_add(s_yaw, -t979, c_yaw * t977);
         let mut h_23_1 = mul_add(c_yaw, t979, s_yaw * t977);
         let mut h_23_2 = mul_add(c_roll, t978, s_roll * t973);
@@ -18779,8 +18778,8 @@ pub fn forward_dynamics(
         let mut h_23_19 = t965;
         let mut h_23_20 = t955;
         let mut h_23_21 = t945;
-        let mut h_23_22 = t251;
-        let mut h_23_23 = t232;
+        let mut h_23_22 = t216;
+        let mut h_23_23 = t197;
         let h_24_0 = mul_add(s_yaw, -t1036, c_yaw * t1034);
         let h_24_1 = mul_add(c_yaw, t1036, s_yaw * t1034);
         let h_24_2 = mul_add(c_roll, t1035, s_roll * t1030);
@@ -19831,7 +19830,7 @@ pub fn forward_dynamics(
             mul_add(0.6 * t1044, -t6, -0.1 * s_roll * c_pitch * t1043),
         )
             + mul_add(s_pitch, t1440, c_pitch * t1438))
-        - (-(-9.81 * (t603 - t604))
+        - (-(-9.81 * (t573 - t574))
                 + mul_add(
                     s_roll,
                     -mul_add(0.6 * s_pitch, t1451, 0.1 * c_pitch * t1450),
@@ -19839,26 +19838,26 @@ pub fn forward_dynamics(
                 ))
         + tau_roll;
     let mut x_5 = -(mul_add(0.6 * t1044, t1, -0.1 * t1043 * t5) + t1439)
-        - (-(9.81 * mul_add(t592, t1, t594 * t5)) + mul_add(0.1 * t1450, -t5, 0.6 * t1451 * t1))
+        - (-(9.81 * mul_add(t562, t1, t564 * t5)) + mul_add(0.1 * t1450, -t5, 0.6 * t1451 * t1))
         + tau_pitch;
     let mut x_6 = -t1432
         + mul_add(
             -9.81 * mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t5),
-            t560,
+            t530,
             -1.3501802850000002 * t26,
         )
         + tau_ur5_shoulder_pan_joint;
-    let mut x_7 = -t1423 + mul_add(t34, -t540, t33 * t558) + tau_ur5_shoulder_lift_joint;
-    let mut x_8 = -t1416 + mul_add(0.017784735 * t41, -t45, t40 * t539) + tau_ur5_elbow_joint;
+    let mut x_7 = -t1423 + mul_add(t34, -t510, t33 * t528) + tau_ur5_shoulder_lift_joint;
+    let mut x_8 = -t1416 + mul_add(0.017784735 * t41, -t45, t40 * t509) + tau_ur5_elbow_joint;
     let mut x_9 = mul_add(0.017784735, mul_add(t41, t46, t40 * t42), -t1409)
         + tau_ur5_wrist_1_joint;
     let mut x_10 = -t1403 + tau_ur5_wrist_2_joint;
     let mut x_11 = -t1207 + tau_ur5_wrist_3_joint;
-    let mut x_12 = -t1393 + mul_add(t66, -t504, t67 * t487) + tau_jaco_j2s6s200_joint_1;
-    let mut x_13 = -t1384 + mul_add(t77, -t485, t78 * t459) + tau_jaco_j2s6s200_joint_2;
-    let mut x_14 = -t1372 + mul_add(t83, -t455, t84 * t438) + tau_jaco_j2s6s200_joint_3;
-    let mut x_15 = -t1363 + mul_add(t94, -t436, t95 * t418) + tau_jaco_j2s6s200_joint_4;
-    let mut x_16 = -t1355 + mul_add(t104, -t416, t105 * t397) + tau_jaco_j2s6s200_joint_5;
+    let mut x_12 = -t1393 + mul_add(t66, -t469, t67 * t452) + tau_jaco_j2s6s200_joint_1;
+    let mut x_13 = -t1384 + mul_add(t77, -t450, t78 * t424) + tau_jaco_j2s6s200_joint_2;
+    let mut x_14 = -t1372 + mul_add(t83, -t420, t84 * t403) + tau_jaco_j2s6s200_joint_3;
+    let mut x_15 = -t1363 + mul_add(t94, -t401, t95 * t383) + tau_jaco_j2s6s200_joint_4;
+    let mut x_16 = -t1355 + mul_add(t104, -t381, t105 * t362) + tau_jaco_j2s6s200_joint_5;
     let mut x_17 = -t1231
         + mul_add(
             0.00010000000000000503,
@@ -19871,17 +19870,17 @@ pub fn forward_dynamics(
         )
         + tau_jaco_j2s6s200_joint_6;
     let mut x_18 = -(mul_add(10.0, xarm_joint1_dot, t172) + t1345)
-        + mul_add(t112, -t383, t113 * t382) + tau_xarm_joint1;
+        + mul_add(t112, -t348, t113 * t347) + tau_xarm_joint1;
     let mut x_19 = -(mul_add(10.0, xarm_joint2_dot, t173) + t1339)
-        + mul_add(t114, -t359, t115 * t358) + tau_xarm_joint2;
+        + mul_add(t114, -t324, t115 * t323) + tau_xarm_joint2;
     let mut x_20 = -(mul_add(5.0, xarm_joint3_dot, t174) + t1327)
-        + mul_add(t117, -t327, t118 * t326) + tau_xarm_joint3;
+        + mul_add(t117, -t292, t118 * t291) + tau_xarm_joint3;
     let mut x_21 = -(mul_add(5.0, xarm_joint4_dot, t175) + t1315)
-        + mul_add(t121, -t295, t122 * t294) + tau_xarm_joint4;
+        + mul_add(t121, -t260, t122 * t259) + tau_xarm_joint4;
     let mut x_22 = -(mul_add(5.0, xarm_joint5_dot, t176) + t1302)
-        + mul_add(t125, -t264, t126 * t263) + tau_xarm_joint5;
+        + mul_add(t125, -t229, t126 * t228) + tau_xarm_joint5;
     let mut x_23 = -(mul_add(2.0, xarm_joint6_dot, t177) + t1292)
-        + mul_add(t129, -t234, t130 * t233) + tau_xarm_joint6;
+        + mul_add(t129, -t199, t130 * t198) + tau_xarm_joint6;
     let mut x_24 = mul_add(
         0.0011509,
         mul_add(
@@ -20352,19 +20351,19 @@ pub fn forward_dynamics_and_factor(
         w_xarm_joint7_x, t136, w_xarm_joint7_y, t137, w_xarm_joint7_z, t138, t139, t140, t141, t142,
         t143, t144, t145, t146, t147, t148, t149, t150, t151, t152, t153, t154, t155, t156, t157,
         t158, t159, t160, t161, t162, t163, t164, t165, t166, t169, t170, t171, t172, t173, t174,
-        t175, t176, t177, t178, t180, t181, t187, t189, t190, t210, t211, t212, t213, t214, t221,
-        t232, t233, t234, t237, t238, t245, t246, t249, t250, t251, t252, t262, t263, t264, t267,
-        t269, t278, t281, t282, t293, t294, t295, t298, t300, t309, t310, t313, t314, t325, t326,
-        t327, t345, t357, t358, t359, t375, t376, t382, t383, t397, t415, t416, t418, t427, t435,
-        t436, t438, t454, t455, t459, t484, t485, t487, t503, t504, t523, t525, t535, t539, t540,
-        t556, t558, t560, t569, t574, t586, t589, t591, t592, t594, t595, t596, t597, t598, t599,
-        t600, t601, t602, t603, t604, t605, t606, t607, t608, t609, t610, t611, t612, t613, t614,
-        t617, t620, t621, t622, t623, t624, t625, t626, t629, t633, t636, t637, t638, t639, t640,
-        t641, t642, t643, t647, t651, t654, t655, t656, t657, t658, t659, t660, t666, t667, t668,
-        t671, t673, t674, t675, t676, t677, t678, t685, t687, t689, t690, t691, t692, t693, t694,
-        t701, t707, t709, t711, t712, t713, t714, t715, t716, t723, t733, t739, t741, t743, t744,
-        t745, t746, t747, t748, t760, t770, t776, t778, t780, t781, t782, t783, t784, t785, t787,
-        t788, t793, t798, t801, t802, t803, t804, t806, t807, t808, t809, t810, t811, t818, t819,
+        t175, t176, t177, t178, t184, t186, t197, t198, t199, t202, t203, t210, t211, t214, t215,
+        t216, t217, t227, t228, t229, t232, t234, t243, t246, t247, t258, t259, t260, t263, t265,
+        t274, t275, t278, t279, t290, t291, t292, t310, t322, t323, t324, t340, t341, t347, t348,
+        t362, t380, t381, t383, t392, t400, t401, t403, t419, t420, t424, t449, t450, t452, t468,
+        t469, t488, t491, t493, t505, t509, t510, t526, t528, t530, t539, t544, t556, t559, t561,
+        t562, t564, t565, t566, t567, t568, t569, t570, t571, t572, t573, t574, t575, t576, t577,
+        t578, t579, t580, t581, t582, t583, t584, t587, t590, t591, t592, t593, t594, t595, t596,
+        t599, t603, t606, t607, t608, t609, t610, t611, t612, t613, t617, t621, t624, t625, t626,
+        t627, t628, t629, t630, t636, t637, t638, t639, t643, t644, t645, t648, t650, t651, t652,
+        t653, t654, t655, t662, t664, t666, t667, t668, t669, t670, t671, t678, t684, t686, t688,
+        t689, t690, t691, t692, t693, t700, t710, t716, t718, t720, t721, t722, t723, t724, t725,
+        t737, t747, t753, t755, t757, t758, t759, t760, t761, t762, t767, t771, t779, t789, t795,
+        t797, t799, t800, t801, t802, t803, t804, t806, t807, t808, t809, t810, t811, t818, t819,
         t820, t821, t822, t823, t824, t833, t834, t835, t836, t837, t838, t839,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
@@ -21158,95 +21157,20 @@ pub fn forward_dynamics_and_factor(
         let t176 = tanh(100.0 * xarm_joint5_dot);
         let t177 = tanh(100.0 * xarm_joint6_dot);
         let t178 = tanh(100.0 * xarm_joint7_dot);
-        let t179 = s_ur5_wrist_2_joint * t56;
-        let t180 = 0.016685526854599998 * t179;
-        let t181 = 0.0171364731454 * c_ur5_wrist_2_joint;
-        let t182 = c_ur5_wrist_2_joint * t56;
-        let t183 = 0.016685526854599998 * t46 * t182;
-        let t184 = 0.016685526854599998 * t42 * t182;
-        let t185 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, -t44, s_ur5_wrist_2_joint * t47);
-        let t186 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, t43, s_ur5_wrist_2_joint * t48);
-        let t187 = mul_add(t29, t186, t27 * t185);
-        let t188 = mul_add(t27, t186, t28 * t185);
-        let t189 = mul_add(
-            s_ur5_shoulder_pan_joint,
-            t188,
-            0.0171364731454 * c_ur5_shoulder_pan_joint * c_ur5_wrist_2_joint,
-        );
-        let t190 = mul_add(
-            0.0171364731454 * s_ur5_shoulder_pan_joint,
-            -c_ur5_wrist_2_joint,
-            c_ur5_shoulder_pan_joint * t188,
-        );
-        let t191 = mul_add(
-            0.00000000000000000010842021724855044,
-            -s_jaco_j2s6s200_joint_6,
-            0.00010000000000000503 * c_jaco_j2s6s200_joint_6,
-        );
-        let t192 = mul_add(
-            0.00010000000000000503,
-            -t110,
-            0.00000000000000000010842021724855044 * t109,
-        );
-        let t193 = mul_add(
-            0.00010000000000000503,
-            -t108,
-            0.00000000000000000010842021724855044 * t107,
-        );
-        let t194 = mul_add(
-            s_jaco_j2s6s200_joint_5,
-            t193,
-            mul_add(c_jaco_j2s6s200_joint_5, t192, 0.0000000000048965888601467475 * t191),
-        );
-        let t195 = mul_add(t99, t193, mul_add(t100, t192, t191));
-        let t196 = mul_add(t97, t193, mul_add(t98, t192, -0.00000000000020682310711021444 * t191));
-        let t197 = mul_add(
-            s_jaco_j2s6s200_joint_4,
-            -t196,
-            mul_add(c_jaco_j2s6s200_joint_4, -t195, 0.0000000000048965888601467475 * t194),
-        );
-        let t198 = mul_add(t88, t196, mul_add(t89, t195, -t194));
-        let t199 = s_jaco_j2s6s200_joint_3 * t198;
-        let t200 = mul_add(t86, t196, mul_add(t87, t195, 0.00000000000020682310711021444 * t194));
-        let t201 = c_jaco_j2s6s200_joint_3 * t200;
-        let t202 = mul_add(0.00000000000020682310711021444, -(t199 - t201), -t197);
-        let t203 = mul_add(s_jaco_j2s6s200_joint_3, t200, c_jaco_j2s6s200_joint_3 * t198);
-        let t204 = mul_add(-0.00000000000020682310711021444, t197, t199) - t201;
-        let t205 = mul_add(
-            s_jaco_j2s6s200_joint_2,
-            -t204,
-            mul_add(c_jaco_j2s6s200_joint_2, -t203, 0.0000000000048965888601467475 * t202),
-        );
-        let t206 = mul_add(t71, t204, mul_add(t72, t203, -t202));
-        let t207 = mul_add(t69, t204, mul_add(t70, t203, 0.00000000000020682310711021444 * t202));
-        let t208 = mul_add(
-            0.00000000000020682310711021444,
-            -mul_add(c_jaco_j2s6s200_joint_1, -t207, s_jaco_j2s6s200_joint_1 * t206),
-            -t205,
-        );
-        let t209 = mul_add(
-            t60,
-            t207,
-            mul_add(t61, t206, -0.0000000000000000000000010127277222968137 * t205),
-        );
-        let t210 = mul_add(c_pitch, t209, s_pitch * t208);
-        let t211 = mul_add(t61, t207, mul_add(t62, t206, -0.00000000000020682310711021444 * t205));
-        let t212 = mul_add(s_pitch, -t209, c_pitch * t208);
-        let t213 = mul_add(s_roll, -t212, c_roll * t211);
-        let t214 = 0.00000000005964139782483614 * c_xarm_joint7;
-        let t215 = 0.000000004227491753441572 * c_xarm_joint7;
-        let t216 = t215 - 0.0018665999999874076;
-        let t217 = 0.0011508999999922359 * c_xarm_joint7;
-        let t218 = t217 + 0.000000006856404645906715;
-        let t219 = c_xarm_joint7 * mul_add(
+        let t179 = 0.000000004227491753441572 * c_xarm_joint7;
+        let t180 = t179 - 0.0018665999999874076;
+        let t181 = 0.0011508999999922359 * c_xarm_joint7;
+        let t182 = t181 + 0.000000006856404645906715;
+        let t183 = c_xarm_joint7 * mul_add(
             -0.0000000002909004625784996,
             c_xarm_joint7,
             -0.000016236881999890463,
         );
-        let t220 = t214 + 0.00013979159299905695;
-        let t221 = 0.000016236881999890463 * c_xarm_joint7;
-        let t222 = 2.0 * mul_add(0.097, t216, 0.0000874684 * s_xarm_joint7);
-        let t223 = (mul_add(
+        let t184 = 0.00000000005964139782483614 * c_xarm_joint7;
+        let t185 = t184 + 0.00013979159299905695;
+        let t186 = 0.000016236881999890463 * c_xarm_joint7;
+        let t187 = 2.0 * mul_add(0.097, t180, 0.0000874684 * s_xarm_joint7);
+        let t188 = (mul_add(
                 -0.0001749368,
                 s_xarm_joint7,
                 mul_add(
@@ -21255,12 +21179,12 @@ pub fn forward_dynamics_and_factor(
                     0.00012128686099999999 * c_xarm_joint7 * c_xarm_joint7,
                 ),
             )
-                + t222)
+                + t187)
             + 0.0051051443625;
-        let t224 = s_xarm_joint6 * t223;
-        let t225 = mul_add(
+        let t189 = s_xarm_joint6 * t188;
+        let t190 = mul_add(
             0.076,
-            -t216,
+            -t180,
             mul_add(
                 -0.00011163730000000001,
                 s_xarm_joint7,
@@ -21272,392 +21196,392 @@ pub fn forward_dynamics_and_factor(
             ),
         )
             - 0.004550953114999999;
-        let t226 = mul_add(
+        let t191 = mul_add(
             -0.076,
-            t218,
+            t182,
             mul_add(0.00004209159299971604, -t135, -0.00000000005964139782483614 * s_xarm_joint7),
         )
             - 0.0015398420924999997;
-        let t227 = s_xarm_joint6 * t226;
-        let t228 = (mul_add(
+        let t192 = s_xarm_joint6 * t191;
+        let t193 = (mul_add(
                 -0.194,
-                t216,
+                t180,
                 mul_add(
                     0.000003673205103346574,
-                    -t219,
-                    mul_add(0.0000000000000016364551770877116, t132, 0.9999999999932537 * t220),
+                    -t183,
+                    mul_add(0.0000000000000016364551770877116, t132, 0.9999999999932537 * t185),
                 ),
             )
-                + t222)
+                + t187)
             + 0.009037839065;
-        let t229 = c_xarm_joint6 * t228;
-        let t230 = mul_add(
+        let t194 = c_xarm_joint6 * t193;
+        let t195 = mul_add(
             -0.097,
-            t218,
+            t182,
             mul_add(
                 0.9999999999932537,
-                -t219,
-                mul_add(0.00000000044551151679108097, t132, -0.000003673205103346574 * t220),
+                -t183,
+                mul_add(0.00000000044551151679108097, t132, -0.000003673205103346574 * t185),
             ),
         )
             - 0.0007824212349999998;
-        let t231 = c_xarm_joint6 * t230;
-        let t232 = (mul_add(
+        let t196 = c_xarm_joint6 * t195;
+        let t197 = (mul_add(
                 0.9999999999932537 * c_xarm_joint7,
                 -mul_add(-0.00007919526799946572, c_xarm_joint7, 0.00000000005964139782483614),
                 mul_add(
                     0.00012128686099836352,
                     t132,
-                    -0.000003673205103346574 * (t221 - 0.0000000005134831928125473),
+                    -0.000003673205103346574 * (t186 - 0.0000000005134831928125473),
                 ),
             )
-                + t222)
+                + t187)
             + 0.0119152549625;
-        let t233 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
-        let t234 = t215 + 0.05805690000001259;
-        let t235 = c_xarm_joint6 * t234;
-        let t236 = t217 + 0.028368256856404643;
-        let t237 = c_xarm_joint6 * t233;
-        let t238 = s_xarm_joint6 * t233;
-        let t239 = s_xarm_joint6 * t225;
-        let t240 = mul_add(c_xarm_joint6, t223, -t239);
-        let t241 = s_xarm_joint6 * t240;
-        let t242 = c_xarm_joint6 * t225;
-        let t243 = mul_add(s_xarm_joint6, -t228, t242);
-        let t244 = c_xarm_joint6 * t243;
-        let t245 = mul_add(s_xarm_joint6, -t230, c_xarm_joint6 * t226);
-        let t246 = s_xarm_joint5 * t245;
-        let t247 = s_xarm_joint6 * mul_add(
+        let t198 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
+        let t199 = t179 + 0.05805690000001259;
+        let t200 = c_xarm_joint6 * t199;
+        let t201 = t181 + 0.028368256856404643;
+        let t202 = c_xarm_joint6 * t198;
+        let t203 = s_xarm_joint6 * t198;
+        let t204 = s_xarm_joint6 * t190;
+        let t205 = mul_add(c_xarm_joint6, t188, -t204);
+        let t206 = s_xarm_joint6 * t205;
+        let t207 = c_xarm_joint6 * t190;
+        let t208 = mul_add(s_xarm_joint6, -t193, t207);
+        let t209 = c_xarm_joint6 * t208;
+        let t210 = mul_add(s_xarm_joint6, -t195, c_xarm_joint6 * t191);
+        let t211 = s_xarm_joint5 * t210;
+        let t212 = s_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t242 + t224),
-            -0.9999999999932537 * t226,
+            -(t207 + t189),
+            -0.9999999999932537 * t191,
         );
-        let t248 = c_xarm_joint6 * mul_add(
+        let t213 = c_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t239 + t229),
-            -0.9999999999932537 * t230,
+            -(t204 + t194),
+            -0.9999999999932537 * t195,
         );
-        let t249 = mul_add(0.000003673205103346574, -(t227 + t231), -0.9999999999932537 * t232);
-        let t250 = c_xarm_joint5 * t249;
-        let t251 = mul_add(0.9999999999932537, t227 + t231, -0.000003673205103346574 * t232);
-        let t252 = 0.000003673205103346574 * t251;
-        let t253 = mul_add(s_xarm_joint6, -t243, c_xarm_joint6 * t240) + 0.0065788616964800005;
-        let t254 = s_xarm_joint5 * t253;
-        let t255 = mul_add(0.000003673205103346574, -(t241 + t244), -0.9999999999932537 * t245)
+        let t214 = mul_add(0.000003673205103346574, -(t192 + t196), -0.9999999999932537 * t197);
+        let t215 = c_xarm_joint5 * t214;
+        let t216 = mul_add(0.9999999999932537, t192 + t196, -0.000003673205103346574 * t197);
+        let t217 = 0.000003673205103346574 * t216;
+        let t218 = mul_add(s_xarm_joint6, -t208, c_xarm_joint6 * t205) + 0.0065788616964800005;
+        let t219 = s_xarm_joint5 * t218;
+        let t220 = mul_add(0.000003673205103346574, -(t206 + t209), -0.9999999999932537 * t210)
             + 0.000021893835839999998;
-        let t256 = mul_add(0.9999999999932537, t241 + t244, -0.000003673205103346574 * t245)
+        let t221 = mul_add(0.9999999999932537, t206 + t209, -0.000003673205103346574 * t210)
             - 0.000011353895999999999;
-        let t257 = s_xarm_joint5 * t256;
-        let t258 = mul_add(0.000003673205103346574, -(t247 + t248), -0.9999999999932537 * t249)
+        let t222 = s_xarm_joint5 * t221;
+        let t223 = mul_add(0.000003673205103346574, -(t212 + t213), -0.9999999999932537 * t214)
             + 0.005870557998720001;
-        let t259 = c_xarm_joint5 * t258;
-        let t260 = mul_add(0.9999999999932537, t247 + t248, -0.000003673205103346574 * t249)
+        let t224 = c_xarm_joint5 * t223;
+        let t225 = mul_add(0.9999999999932537, t212 + t213, -0.000003673205103346574 * t214)
             + 0.0003292979119999999;
-        let t261 = c_xarm_joint5 * t260;
-        let t262 = mul_add(
+        let t226 = c_xarm_joint5 * t225;
+        let t227 = mul_add(
             0.9999999999932537,
             mul_add(
                 c_xarm_joint6,
-                mul_add(0.9999999999932537, t239 + t229, -0.000003673205103346574 * t230),
+                mul_add(0.9999999999932537, t204 + t194, -0.000003673205103346574 * t195),
                 s_xarm_joint6 * mul_add(
                     0.9999999999932537,
-                    t242 + t224,
-                    -0.000003673205103346574 * t226,
+                    t207 + t189,
+                    -0.000003673205103346574 * t191,
                 ),
             ),
-            -t252,
+            -t217,
         )
             + 0.0017022240952000002;
-        let t263 = mul_add(s_xarm_joint6, -t234, t237) - 0.00042249600000000007;
-        let t264 = mul_add(0.000003673205103346574, -(t238 + t235), -0.9999999999932537 * t236)
+        let t228 = mul_add(s_xarm_joint6, -t199, t202) - 0.00042249600000000007;
+        let t229 = mul_add(0.000003673205103346574, -(t203 + t200), -0.9999999999932537 * t201)
             + 0.021177612;
-        let t265 = c_xarm_joint5 * t264;
-        let t266 = mul_add(0.9999999999932537, t238 + t235, -0.000003673205103346574 * t236)
+        let t230 = c_xarm_joint5 * t229;
+        let t231 = mul_add(0.9999999999932537, t203 + t200, -0.000003673205103346574 * t201)
             - 0.0343278;
-        let t267 = c_xarm_joint5 * t263;
-        let t268 = mul_add(s_xarm_joint5, -t264, t267);
-        let t269 = s_xarm_joint5 * t263;
-        let t270 = mul_add(0.000003673205103346574, -(t269 + t265), -0.9999999999932537 * t266);
-        let t271 = mul_add(0.9999999999932537, t269 + t265, -0.000003673205103346574 * t266);
-        let t272 = s_xarm_joint5 * t255;
-        let t273 = mul_add(c_xarm_joint5, t253, -t272);
-        let t274 = s_xarm_joint5 * t273;
-        let t275 = c_xarm_joint5 * t255;
-        let t276 = mul_add(s_xarm_joint5, -t258, t275);
-        let t277 = c_xarm_joint5 * t276;
-        let t278 = mul_add(s_xarm_joint5, -t260, c_xarm_joint5 * t256);
-        let t279 = s_xarm_joint5 * mul_add(
+        let t232 = c_xarm_joint5 * t228;
+        let t233 = mul_add(s_xarm_joint5, -t229, t232);
+        let t234 = s_xarm_joint5 * t228;
+        let t235 = mul_add(0.000003673205103346574, -(t234 + t230), -0.9999999999932537 * t231);
+        let t236 = mul_add(0.9999999999932537, t234 + t230, -0.000003673205103346574 * t231);
+        let t237 = s_xarm_joint5 * t220;
+        let t238 = mul_add(c_xarm_joint5, t218, -t237);
+        let t239 = s_xarm_joint5 * t238;
+        let t240 = c_xarm_joint5 * t220;
+        let t241 = mul_add(s_xarm_joint5, -t223, t240);
+        let t242 = c_xarm_joint5 * t241;
+        let t243 = mul_add(s_xarm_joint5, -t225, c_xarm_joint5 * t221);
+        let t244 = s_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t275 + t254),
-            -0.9999999999932537 * t256,
+            -(t240 + t219),
+            -0.9999999999932537 * t221,
         );
-        let t280 = c_xarm_joint5 * mul_add(
+        let t245 = c_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t272 + t259),
-            -0.9999999999932537 * t260,
+            -(t237 + t224),
+            -0.9999999999932537 * t225,
         );
-        let t281 = mul_add(0.000003673205103346574, -(t257 + t261), -0.9999999999932537 * t262);
-        let t282 = mul_add(0.9999999999932537, t257 + t261, -0.000003673205103346574 * t262);
-        let t283 = 2.0 * mul_add(0.3425, -t270, 0.0775 * t268);
-        let t284 = (mul_add(-0.155, t268, mul_add(s_xarm_joint5, -t276, c_xarm_joint5 * t273))
-                + t283)
+        let t246 = mul_add(0.000003673205103346574, -(t222 + t226), -0.9999999999932537 * t227);
+        let t247 = mul_add(0.9999999999932537, t222 + t226, -0.000003673205103346574 * t227);
+        let t248 = 2.0 * mul_add(0.3425, -t235, 0.0775 * t233);
+        let t249 = (mul_add(-0.155, t233, mul_add(s_xarm_joint5, -t241, c_xarm_joint5 * t238))
+                + t248)
             + 0.35952707335625;
-        let t285 = s_xarm_joint4 * t284;
-        let t286 = mul_add(
+        let t250 = s_xarm_joint4 * t249;
+        let t251 = mul_add(
             0.0775,
-            -t270,
+            -t235,
             mul_add(
                 0.3425,
-                t268,
-                mul_add(0.000003673205103346574, -(t274 + t277), -0.9999999999932537 * t278),
+                t233,
+                mul_add(0.000003673205103346574, -(t239 + t242), -0.9999999999932537 * t243),
             ),
         )
             + 0.09018589430225;
-        let t287 = mul_add(
+        let t252 = mul_add(
             -0.0775,
-            t271,
-            mul_add(0.9999999999932537, t274 + t277, -0.000003673205103346574 * t278),
+            t236,
+            mul_add(0.9999999999932537, t239 + t242, -0.000003673205103346574 * t243),
         )
             - 0.0005789057160000001;
-        let t288 = s_xarm_joint4 * t287;
-        let t289 = (mul_add(
+        let t253 = s_xarm_joint4 * t252;
+        let t254 = (mul_add(
                 0.685,
-                t270,
-                mul_add(0.000003673205103346574, -(t279 + t280), -0.9999999999932537 * t281),
+                t235,
+                mul_add(0.000003673205103346574, -(t244 + t245), -0.9999999999932537 * t246),
             )
-                + t283)
+                + t248)
             + 0.02933092071720999;
-        let t290 = c_xarm_joint4 * t289;
-        let t291 = mul_add(
+        let t255 = c_xarm_joint4 * t254;
+        let t256 = mul_add(
             0.3425,
-            t271,
-            mul_add(0.9999999999932537, t279 + t280, -0.000003673205103346574 * t281),
+            t236,
+            mul_add(0.9999999999932537, t244 + t245, -0.000003673205103346574 * t246),
         )
             + 0.0006365091;
-        let t292 = c_xarm_joint4 * t291;
-        let t293 = (mul_add(
+        let t257 = c_xarm_joint4 * t256;
+        let t258 = (mul_add(
                 0.9999999999932537,
                 mul_add(
                     c_xarm_joint5,
-                    mul_add(0.9999999999932537, t272 + t259, -0.000003673205103346574 * t260),
+                    mul_add(0.9999999999932537, t237 + t224, -0.000003673205103346574 * t225),
                     s_xarm_joint5 * mul_add(
                         0.9999999999932537,
-                        t275 + t254,
-                        -0.000003673205103346574 * t256,
+                        t240 + t219,
+                        -0.000003673205103346574 * t221,
                     ),
                 ),
-                -0.000003673205103346574 * t282,
+                -0.000003673205103346574 * t247,
             )
-                + t283)
+                + t248)
             + 0.38430705687346;
-        let t294 = t268 + 0.339880393;
-        let t295 = t270 - 1.164128925;
-        let t296 = c_xarm_joint4 * t295;
-        let t297 = t271 + 0.020722800000000003;
-        let t298 = c_xarm_joint4 * t294;
-        let t299 = mul_add(s_xarm_joint4, -t295, t298);
-        let t300 = s_xarm_joint4 * t294;
-        let t301 = mul_add(0.000003673205103346574, -(t300 + t296), -0.9999999999932537 * t297);
-        let t302 = mul_add(0.9999999999932537, t300 + t296, -0.000003673205103346574 * t297);
-        let t303 = s_xarm_joint4 * t286;
-        let t304 = mul_add(c_xarm_joint4, t284, -t303);
-        let t305 = s_xarm_joint4 * t304;
-        let t306 = c_xarm_joint4 * t286;
-        let t307 = mul_add(s_xarm_joint4, -t289, t306);
-        let t308 = c_xarm_joint4 * t307;
-        let t309 = mul_add(s_xarm_joint4, -t291, c_xarm_joint4 * t287);
-        let t310 = s_xarm_joint3 * t309;
-        let t311 = s_xarm_joint4 * mul_add(
+        let t259 = t233 + 0.339880393;
+        let t260 = t235 - 1.164128925;
+        let t261 = c_xarm_joint4 * t260;
+        let t262 = t236 + 0.020722800000000003;
+        let t263 = c_xarm_joint4 * t259;
+        let t264 = mul_add(s_xarm_joint4, -t260, t263);
+        let t265 = s_xarm_joint4 * t259;
+        let t266 = mul_add(0.000003673205103346574, -(t265 + t261), -0.9999999999932537 * t262);
+        let t267 = mul_add(0.9999999999932537, t265 + t261, -0.000003673205103346574 * t262);
+        let t268 = s_xarm_joint4 * t251;
+        let t269 = mul_add(c_xarm_joint4, t249, -t268);
+        let t270 = s_xarm_joint4 * t269;
+        let t271 = c_xarm_joint4 * t251;
+        let t272 = mul_add(s_xarm_joint4, -t254, t271);
+        let t273 = c_xarm_joint4 * t272;
+        let t274 = mul_add(s_xarm_joint4, -t256, c_xarm_joint4 * t252);
+        let t275 = s_xarm_joint3 * t274;
+        let t276 = s_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t306 + t285),
-            -0.9999999999932537 * t287,
+            -(t271 + t250),
+            -0.9999999999932537 * t252,
         );
-        let t312 = c_xarm_joint4 * mul_add(
+        let t277 = c_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t303 + t290),
-            -0.9999999999932537 * t291,
+            -(t268 + t255),
+            -0.9999999999932537 * t256,
         );
-        let t313 = mul_add(0.000003673205103346574, -(t288 + t292), -0.9999999999932537 * t293);
-        let t314 = mul_add(0.9999999999932537, t288 + t292, -0.000003673205103346574 * t293);
-        let t315 = 0.105 * t299;
-        let t316 = mul_add(s_xarm_joint4, -t307, c_xarm_joint4 * t304) + 0.004200034099190001;
-        let t317 = s_xarm_joint3 * t316;
-        let t318 = mul_add(
+        let t278 = mul_add(0.000003673205103346574, -(t253 + t257), -0.9999999999932537 * t258);
+        let t279 = mul_add(0.9999999999932537, t253 + t257, -0.000003673205103346574 * t258);
+        let t280 = 0.105 * t264;
+        let t281 = mul_add(s_xarm_joint4, -t272, c_xarm_joint4 * t269) + 0.004200034099190001;
+        let t282 = s_xarm_joint3 * t281;
+        let t283 = mul_add(
             -0.0525,
-            t301,
-            mul_add(0.000003673205103346574, -(t305 + t308), -0.9999999999932537 * t309),
+            t266,
+            mul_add(0.000003673205103346574, -(t270 + t273), -0.9999999999932537 * t274),
         )
             + 0.0021887419314000002;
-        let t319 = mul_add(
+        let t284 = mul_add(
             -0.0525,
-            t302,
-            mul_add(0.9999999999932537, t305 + t308, -0.000003673205103346574 * t309),
+            t267,
+            mul_add(0.9999999999932537, t270 + t273, -0.000003673205103346574 * t274),
         )
             + 0.0000017979104000001751;
-        let t320 = s_xarm_joint3 * t319;
-        let t321 = (t315
-                + mul_add(0.000003673205103346574, -(t311 + t312), -0.9999999999932537 * t313))
+        let t285 = s_xarm_joint3 * t284;
+        let t286 = (t280
+                + mul_add(0.000003673205103346574, -(t276 + t277), -0.9999999999932537 * t278))
             + 0.01881856636392;
-        let t322 = c_xarm_joint3 * t321;
-        let t323 = mul_add(0.9999999999932537, t311 + t312, -0.000003673205103346574 * t313)
+        let t287 = c_xarm_joint3 * t286;
+        let t288 = mul_add(0.9999999999932537, t276 + t277, -0.000003673205103346574 * t278)
             + 0.00002899479327999997;
-        let t324 = c_xarm_joint3 * t323;
-        let t325 = (t315
+        let t289 = c_xarm_joint3 * t288;
+        let t290 = (t280
                 + mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint4,
-                        mul_add(0.9999999999932537, t303 + t290, -0.000003673205103346574 * t291),
+                        mul_add(0.9999999999932537, t268 + t255, -0.000003673205103346574 * t256),
                         s_xarm_joint4 * mul_add(
                             0.9999999999932537,
-                            t306 + t285,
-                            -0.000003673205103346574 * t287,
+                            t271 + t250,
+                            -0.000003673205103346574 * t252,
                         ),
                     ),
-                    -0.000003673205103346574 * t314,
+                    -0.000003673205103346574 * t279,
                 ))
             + 0.01973335873127;
-        let t326 = t299 + 0.31481028;
-        let t327 = t301 - 0.040351329;
-        let t328 = c_xarm_joint3 * t327;
-        let t329 = t302 - 0.012582144000000002;
-        let t330 = c_xarm_joint3 * t326;
-        let t331 = mul_add(s_xarm_joint3, -t327, t330);
-        let t332 = s_xarm_joint3 * t326;
-        let t333 = mul_add(0.000003673205103346574, -(t332 + t328), -0.9999999999932537 * t329);
-        let t334 = mul_add(0.9999999999932537, t332 + t328, -0.000003673205103346574 * t329);
-        let t335 = s_xarm_joint3 * t318;
-        let t336 = mul_add(c_xarm_joint3, t316, -t335);
-        let t337 = s_xarm_joint3 * t336;
-        let t338 = c_xarm_joint3 * t318;
-        let t339 = mul_add(s_xarm_joint3, -t321, t338);
-        let t340 = c_xarm_joint3 * t339;
-        let t341 = mul_add(s_xarm_joint3, -t323, c_xarm_joint3 * t319);
-        let t342 = s_xarm_joint3 * mul_add(
+        let t291 = t264 + 0.31481028;
+        let t292 = t266 - 0.040351329;
+        let t293 = c_xarm_joint3 * t292;
+        let t294 = t267 - 0.012582144000000002;
+        let t295 = c_xarm_joint3 * t291;
+        let t296 = mul_add(s_xarm_joint3, -t292, t295);
+        let t297 = s_xarm_joint3 * t291;
+        let t298 = mul_add(0.000003673205103346574, -(t297 + t293), -0.9999999999932537 * t294);
+        let t299 = mul_add(0.9999999999932537, t297 + t293, -0.000003673205103346574 * t294);
+        let t300 = s_xarm_joint3 * t283;
+        let t301 = mul_add(c_xarm_joint3, t281, -t300);
+        let t302 = s_xarm_joint3 * t301;
+        let t303 = c_xarm_joint3 * t283;
+        let t304 = mul_add(s_xarm_joint3, -t286, t303);
+        let t305 = c_xarm_joint3 * t304;
+        let t306 = mul_add(s_xarm_joint3, -t288, c_xarm_joint3 * t284);
+        let t307 = s_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t338 + t317),
-            -0.9999999999932537 * t319,
+            -(t303 + t282),
+            -0.9999999999932537 * t284,
         );
-        let t343 = c_xarm_joint3 * mul_add(
+        let t308 = c_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t335 + t322),
-            -0.9999999999932537 * t323,
+            -(t300 + t287),
+            -0.9999999999932537 * t288,
         );
-        let t344 = mul_add(0.000003673205103346574, -(t320 + t324), -0.9999999999932537 * t325);
-        let t345 = c_xarm_joint2 * t344;
-        let t346 = mul_add(0.9999999999932537, t320 + t324, -0.000003673205103346574 * t325);
-        let t347 = 0.586 * t333;
-        let t348 = (-t347 + mul_add(s_xarm_joint3, -t339, c_xarm_joint3 * t336)) + 0.5716414775109;
-        let t349 = s_xarm_joint2 * t348;
-        let t350 = mul_add(
+        let t309 = mul_add(0.000003673205103346574, -(t285 + t289), -0.9999999999932537 * t290);
+        let t310 = c_xarm_joint2 * t309;
+        let t311 = mul_add(0.9999999999932537, t285 + t289, -0.000003673205103346574 * t290);
+        let t312 = 0.586 * t298;
+        let t313 = (-t312 + mul_add(s_xarm_joint3, -t304, c_xarm_joint3 * t301)) + 0.5716414775109;
+        let t314 = s_xarm_joint2 * t313;
+        let t315 = mul_add(
             0.293,
-            t331,
-            mul_add(0.000003673205103346574, -(t337 + t340), -0.9999999999932537 * t341),
+            t296,
+            mul_add(0.000003673205103346574, -(t302 + t305), -0.9999999999932537 * t306),
         )
             + 0.000054402300800000005;
-        let t351 = mul_add(0.9999999999932537, t337 + t340, -0.000003673205103346574 * t341)
+        let t316 = mul_add(0.9999999999932537, t302 + t305, -0.000003673205103346574 * t306)
             - 0.000001573973;
-        let t352 = s_xarm_joint2 * t351;
-        let t353 = mul_add(0.000003673205103346574, -(t342 + t343), -0.9999999999932537 * t344)
+        let t317 = s_xarm_joint2 * t316;
+        let t318 = mul_add(0.000003673205103346574, -(t307 + t308), -0.9999999999932537 * t309)
             + 0.004387421512100007;
-        let t354 = c_xarm_joint2 * t353;
-        let t355 = mul_add(
+        let t319 = c_xarm_joint2 * t318;
+        let t320 = mul_add(
             0.293,
-            t334,
-            mul_add(0.9999999999932537, t342 + t343, -0.000003673205103346574 * t344),
+            t299,
+            mul_add(0.9999999999932537, t307 + t308, -0.000003673205103346574 * t309),
         )
             + 0.000997274404;
-        let t356 = c_xarm_joint2 * t355;
-        let t357 = (-t347
+        let t321 = c_xarm_joint2 * t320;
+        let t322 = (-t312
                 + mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint3,
-                        mul_add(0.9999999999932537, t335 + t322, -0.000003673205103346574 * t323),
+                        mul_add(0.9999999999932537, t300 + t287, -0.000003673205103346574 * t288),
                         s_xarm_joint3 * mul_add(
                             0.9999999999932537,
-                            t338 + t317,
-                            -0.000003673205103346574 * t319,
+                            t303 + t282,
+                            -0.000003673205103346574 * t284,
                         ),
                     ),
-                    -0.000003673205103346574 * t346,
+                    -0.000003673205103346574 * t311,
                 ))
             + 0.569045725918;
-        let t358 = t331 + 0.00041118000000000003;
-        let t359 = t333 - 2.0511651399999997;
-        let t360 = c_xarm_joint2 * t359;
-        let t361 = t334 + 0.03242715;
-        let t362 = c_xarm_joint2 * t358;
-        let t363 = s_xarm_joint2 * t358;
-        let t364 = mul_add(0.9999999999932537, -(t363 + t360), -0.000003673205103346574 * t361);
-        let t365 = s_xarm_joint2 * t350;
-        let t366 = mul_add(c_xarm_joint2, t348, -t365);
-        let t367 = s_xarm_joint2 * t366;
-        let t368 = c_xarm_joint2 * t350;
-        let t369 = mul_add(s_xarm_joint2, -t353, t368);
-        let t370 = c_xarm_joint2 * t369;
-        let t371 = mul_add(s_xarm_joint2, -t355, c_xarm_joint2 * t351);
-        let t372 = s_xarm_joint2 * mul_add(
+        let t323 = t296 + 0.00041118000000000003;
+        let t324 = t298 - 2.0511651399999997;
+        let t325 = c_xarm_joint2 * t324;
+        let t326 = t299 + 0.03242715;
+        let t327 = c_xarm_joint2 * t323;
+        let t328 = s_xarm_joint2 * t323;
+        let t329 = mul_add(0.9999999999932537, -(t328 + t325), -0.000003673205103346574 * t326);
+        let t330 = s_xarm_joint2 * t315;
+        let t331 = mul_add(c_xarm_joint2, t313, -t330);
+        let t332 = s_xarm_joint2 * t331;
+        let t333 = c_xarm_joint2 * t315;
+        let t334 = mul_add(s_xarm_joint2, -t318, t333);
+        let t335 = c_xarm_joint2 * t334;
+        let t336 = mul_add(s_xarm_joint2, -t320, c_xarm_joint2 * t316);
+        let t337 = s_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t368 + t349),
-            0.9999999999932537 * t351,
+            -(t333 + t314),
+            0.9999999999932537 * t316,
         );
-        let t373 = c_xarm_joint2 * mul_add(
+        let t338 = c_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t365 + t354),
-            0.9999999999932537 * t355,
+            -(t330 + t319),
+            0.9999999999932537 * t320,
         );
-        let t374 = mul_add(0.000003673205103346574, -(t352 + t356), 0.9999999999932537 * t357);
-        let t375 = mul_add(0.9999999999932537, -(t352 + t356), -0.000003673205103346574 * t357);
-        let t376 = mul_add(
+        let t339 = mul_add(0.000003673205103346574, -(t317 + t321), 0.9999999999932537 * t322);
+        let t340 = mul_add(0.9999999999932537, -(t317 + t321), -0.000003673205103346574 * t322);
+        let t341 = mul_add(
             0.9999999999932537,
             -mul_add(
                 c_xarm_joint2,
-                mul_add(0.9999999999932537, -(t365 + t354), -0.000003673205103346574 * t355),
+                mul_add(0.9999999999932537, -(t330 + t319), -0.000003673205103346574 * t320),
                 s_xarm_joint2 * mul_add(
                     0.9999999999932537,
-                    -(t368 + t349),
-                    -0.000003673205103346574 * t351,
+                    -(t333 + t314),
+                    -0.000003673205103346574 * t316,
                 ),
             ),
-            -0.000003673205103346574 * t375,
+            -0.000003673205103346574 * t340,
         );
-        let t377 = mul_add(s_xarm_joint2, -t369, c_xarm_joint2 * t366) + 0.0080628085948;
-        let t378 = mul_add(0.000003673205103346574, -(t367 + t370), 0.9999999999932537 * t371)
+        let t342 = mul_add(s_xarm_joint2, -t334, c_xarm_joint2 * t331) + 0.0080628085948;
+        let t343 = mul_add(0.000003673205103346574, -(t332 + t335), 0.9999999999932537 * t336)
             - 0.000001950579999999998;
-        let t379 = mul_add(0.9999999999932537, -(t367 + t370), -0.000003673205103346574 * t371)
+        let t344 = mul_add(0.9999999999932537, -(t332 + t335), -0.000003673205103346574 * t336)
             - 0.0000007490120000000003;
-        let t380 = mul_add(0.000003673205103346574, -(t372 + t373), 0.9999999999932537 * t374)
+        let t345 = mul_add(0.000003673205103346574, -(t337 + t338), 0.9999999999932537 * t339)
             + 0.005318828119800001;
-        let t381 = mul_add(0.9999999999932537, -(t372 + t373), -0.000003673205103346574 * t374)
+        let t346 = mul_add(0.9999999999932537, -(t337 + t338), -0.000003673205103346574 * t339)
             - 0.000020177756999999815;
-        let t382 = mul_add(s_xarm_joint2, -t359, t362) - 0.00047640000000000003;
-        let t383 = mul_add(0.000003673205103346574, -(t363 + t360), 0.9999999999932537 * t361)
+        let t347 = mul_add(s_xarm_joint2, -t324, t327) - 0.00047640000000000003;
+        let t348 = mul_add(0.000003673205103346574, -(t328 + t325), 0.9999999999932537 * t326)
             + 0.0691971;
-        let t384 = c_xarm_joint1 * t382;
-        let t385 = mul_add(s_xarm_joint1, -t383, t384);
-        let t386 = s_xarm_joint1 * t382;
-        let t387 = mul_add(c_xarm_joint1, t383, t386);
-        let t388 = s_xarm_joint1 * t378;
-        let t389 = mul_add(c_xarm_joint1, t377, -t388);
-        let t390 = c_xarm_joint1 * t378;
-        let t391 = mul_add(s_xarm_joint1, -t380, t390);
-        let t392 = mul_add(s_xarm_joint1, -t381, c_xarm_joint1 * t379);
-        let t393 = mul_add(c_xarm_joint1, t381, s_xarm_joint1 * t379);
-        let t394 = 0.534 * (t364 - 0.029370060000000003);
-        let t395 = t364 + 2.75584044;
-        let t396 = 2.0 * mul_add(0.12, t395, -0.3 * t385);
-        let t397 = mul_add(
+        let t349 = c_xarm_joint1 * t347;
+        let t350 = mul_add(s_xarm_joint1, -t348, t349);
+        let t351 = s_xarm_joint1 * t347;
+        let t352 = mul_add(c_xarm_joint1, t348, t351);
+        let t353 = s_xarm_joint1 * t343;
+        let t354 = mul_add(c_xarm_joint1, t342, -t353);
+        let t355 = c_xarm_joint1 * t343;
+        let t356 = mul_add(s_xarm_joint1, -t345, t355);
+        let t357 = mul_add(s_xarm_joint1, -t346, c_xarm_joint1 * t344);
+        let t358 = mul_add(c_xarm_joint1, t346, s_xarm_joint1 * t344);
+        let t359 = 0.534 * (t329 - 0.029370060000000003);
+        let t360 = t329 + 2.75584044;
+        let t361 = 2.0 * mul_add(0.12, t360, -0.3 * t350);
+        let t362 = mul_add(
             0.00000000000000000010842021724855044,
             -t108,
             mul_add(-0.00010000000000000503, t107, -0.000000000000013445384599891899),
         );
-        let t398 = mul_add(
+        let t363 = mul_add(
             0.00000000000000000010842021724855044,
             -t110,
             mul_add(-0.00010000000000000503, t109, 0.0650091026469637),
         );
-        let t399 = mul_add(
+        let t364 = mul_add(
             0.00010000000000000503,
             s_jaco_j2s6s200_joint_6,
             mul_add(
@@ -21666,12 +21590,12 @@ pub fn forward_dynamics_and_factor(
                 -0.0000000000003183228478292589,
             ),
         );
-        let t400 = mul_add(
+        let t365 = mul_add(
             0.0000000000000006979733492196747,
             t108,
             mul_add(0.004894691391055498, t107, -0.0000000000000000029002300938630583),
         );
-        let t401 = mul_add(
+        let t366 = mul_add(
             0.004705147001603182,
             t108,
             mul_add(
@@ -21680,17 +21604,17 @@ pub fn forward_dynamics_and_factor(
                 0.0000000000000000000000000000000013876830384189569,
             ),
         );
-        let t402 = mul_add(
+        let t367 = mul_add(
             0.000000000000000000006709516445275485,
             t108,
             mul_add(-0.000014022756617410007, t107, 0.00000000000000016083482362486555),
         );
-        let t403 = mul_add(
+        let t368 = mul_add(
             0.0000000000000006979733492196747,
             t110,
             mul_add(0.004894691391055498, t109, 0.000014022756617410007),
         );
-        let t404 = mul_add(
+        let t369 = mul_add(
             0.004705147001603182,
             t110,
             mul_add(
@@ -21699,12 +21623,12 @@ pub fn forward_dynamics_and_factor(
                 -0.000000000000000000006709516445275485,
             ),
         );
-        let t405 = mul_add(
+        let t370 = mul_add(
             0.000000000000000000006709516445275485,
             t110,
             mul_add(-0.000014022756617410007, t109, -0.0007776443641723161),
         );
-        let t406 = mul_add(
+        let t371 = mul_add(
             0.000014022756617410007,
             s_jaco_j2s6s200_joint_6,
             mul_add(
@@ -21713,23 +21637,23 @@ pub fn forward_dynamics_and_factor(
                 0.000000000000003807804730762063,
             ),
         );
-        let t407 = mul_add(
+        let t372 = mul_add(
             c_jaco_j2s6s200_joint_6,
-            -t401,
-            mul_add(s_jaco_j2s6s200_joint_6, -t400, 0.0000000000048965888601467475 * t402),
+            -t366,
+            mul_add(s_jaco_j2s6s200_joint_6, -t365, 0.0000000000048965888601467475 * t367),
         );
-        let t408 = 0.2075 * t398;
-        let t409 = mul_add(-0.10375, t397, mul_add(t110, t401, mul_add(t109, t400, -t402)));
-        let t410 = mul_add(
+        let t373 = 0.2075 * t363;
+        let t374 = mul_add(-0.10375, t362, mul_add(t110, t366, mul_add(t109, t365, -t367)));
+        let t375 = mul_add(
             -0.10375,
-            t399,
+            t364,
             mul_add(
                 c_jaco_j2s6s200_joint_6,
-                -t404,
-                mul_add(s_jaco_j2s6s200_joint_6, -t403, 0.0000000000048965888601467475 * t405),
+                -t369,
+                mul_add(s_jaco_j2s6s200_joint_6, -t368, 0.0000000000048965888601467475 * t370),
             ),
         );
-        let t411 = t408
+        let t376 = t373
             + mul_add(
                 c_jaco_j2s6s200_joint_6,
                 -mul_add(
@@ -21752,572 +21676,577 @@ pub fn forward_dynamics_and_factor(
                             -0.00000000000000006866367384135893,
                         ),
                     ),
-                    0.0000000000048965888601467475 * t406,
+                    0.0000000000048965888601467475 * t371,
                 ),
             )
             + 0.011086984375;
-        let t412 = (t408
-                + mul_add(t108, t401, mul_add(t107, t400, 0.00000000000020682310711021444 * t402)))
+        let t377 = (t373
+                + mul_add(t108, t366, mul_add(t107, t365, 0.00000000000020682310711021444 * t367)))
             + 0.012667506348471384;
-        let t413 = mul_add(t110, t404, mul_add(t109, t403, -t405)) + 0.00009637730005078145;
-        let t414 = t410 + 0.00006575368432434527;
-        let t415 = t411 + 0.001576744673420603;
-        let t416 = t398 + 0.1298832699865;
-        let t417 = t399 - 0.0013224560195000002;
-        let t418 = mul_add(t98, t416, mul_add(t97, t397, -0.00000000000020682310711021444 * t417));
-        let t419 = mul_add(t100, t416, mul_add(t99, t397, t399)) - 0.0013224560195000002;
-        let t420 = mul_add(
+        let t378 = mul_add(t110, t369, mul_add(t109, t368, -t370)) + 0.00009637730005078145;
+        let t379 = t375 + 0.00006575368432434527;
+        let t380 = t376 + 0.001576744673420603;
+        let t381 = t363 + 0.1298832699865;
+        let t382 = t364 - 0.0013224560195000002;
+        let t383 = mul_add(t98, t381, mul_add(t97, t362, -0.00000000000020682310711021444 * t382));
+        let t384 = mul_add(t100, t381, mul_add(t99, t362, t364)) - 0.0013224560195000002;
+        let t385 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t416,
-            mul_add(s_jaco_j2s6s200_joint_5, t397, 0.0000000000048965888601467475 * t417),
+            t381,
+            mul_add(s_jaco_j2s6s200_joint_5, t362, 0.0000000000048965888601467475 * t382),
         );
-        let t421 = mul_add(t98, t409, mul_add(t97, t412, -0.00000000000020682310711021444 * t407));
-        let t422 = mul_add(t98, t413, mul_add(t97, t409, -0.00000000000020682310711021444 * t414));
-        let t423 = mul_add(t98, t414, mul_add(t97, t407, -0.00000000000020682310711021444 * t415));
-        let t424 = mul_add(t100, t409, mul_add(t99, t412, t407));
-        let t425 = mul_add(t100, t413, mul_add(t99, t409, t410)) + 0.00006575368432434527;
-        let t426 = mul_add(t100, t414, mul_add(t99, t407, t411)) + 0.001576744673420603;
-        let t427 = mul_add(
+        let t386 = mul_add(t98, t374, mul_add(t97, t377, -0.00000000000020682310711021444 * t372));
+        let t387 = mul_add(t98, t378, mul_add(t97, t374, -0.00000000000020682310711021444 * t379));
+        let t388 = mul_add(t98, t379, mul_add(t97, t372, -0.00000000000020682310711021444 * t380));
+        let t389 = mul_add(t100, t374, mul_add(t99, t377, t372));
+        let t390 = mul_add(t100, t378, mul_add(t99, t374, t375)) + 0.00006575368432434527;
+        let t391 = mul_add(t100, t379, mul_add(t99, t372, t376)) + 0.001576744673420603;
+        let t392 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t414,
-            mul_add(s_jaco_j2s6s200_joint_5, t407, 0.0000000000048965888601467475 * t415),
+            t379,
+            mul_add(s_jaco_j2s6s200_joint_5, t372, 0.0000000000048965888601467475 * t380),
         );
-        let t428 = mul_add(t100, t422, mul_add(t99, t421, t423));
-        let t429 = 0.0000000000048965888601467475 * t427;
-        let t430 = 0.2075 * t420;
-        let t431 = mul_add(
+        let t393 = mul_add(t100, t387, mul_add(t99, t386, t388));
+        let t394 = 0.0000000000048965888601467475 * t392;
+        let t395 = 0.2075 * t385;
+        let t396 = mul_add(
             0.10375,
-            t418,
+            t383,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t422,
-                mul_add(s_jaco_j2s6s200_joint_5, t421, 0.0000000000048965888601467475 * t423),
+                t387,
+                mul_add(s_jaco_j2s6s200_joint_5, t386, 0.0000000000048965888601467475 * t388),
             ),
         );
-        let t432 = (-t430
-                + mul_add(t98, t422, mul_add(t97, t421, -0.00000000000020682310711021444 * t423)))
+        let t397 = (-t395
+                + mul_add(t98, t387, mul_add(t97, t386, -0.00000000000020682310711021444 * t388)))
             + 0.017866519418897248;
-        let t433 = (-t430 + mul_add(t100, t425, mul_add(t99, t424, t426))) + 0.017862666048362823;
-        let t434 = mul_add(
+        let t398 = (-t395 + mul_add(t100, t390, mul_add(t99, t389, t391))) + 0.017862666048362823;
+        let t399 = mul_add(
             0.10375,
-            t419,
+            t384,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t425,
-                mul_add(s_jaco_j2s6s200_joint_5, t424, 0.0000000000048965888601467475 * t426),
+                t390,
+                mul_add(s_jaco_j2s6s200_joint_5, t389, 0.0000000000048965888601467475 * t391),
             ),
         )
             + 0.00007238626506919941;
-        let t435 = mul_add(
+        let t400 = mul_add(
             c_jaco_j2s6s200_joint_5,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t413,
-                mul_add(s_jaco_j2s6s200_joint_5, t409, 0.0000000000048965888601467475 * t414),
+                t378,
+                mul_add(s_jaco_j2s6s200_joint_5, t374, 0.0000000000048965888601467475 * t379),
             ),
             mul_add(
                 s_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t409,
-                    mul_add(s_jaco_j2s6s200_joint_5, t412, 0.0000000000048965888601467475 * t407),
+                    t374,
+                    mul_add(s_jaco_j2s6s200_joint_5, t377, 0.0000000000048965888601467475 * t372),
                 ),
-                t429,
+                t394,
             ),
         )
             + 0.00009645337053442457;
-        let t436 = t419 + 0.0013357060146000001;
-        let t437 = t420 - 0.1799902299819;
-        let t438 = mul_add(t87, t436, mul_add(t86, t418, 0.00000000000020682310711021444 * t437));
-        let t439 = mul_add(t89, t436, mul_add(t88, t418, -t437));
-        let t440 = mul_add(
+        let t401 = t384 + 0.0013357060146000001;
+        let t402 = t385 - 0.1799902299819;
+        let t403 = mul_add(t87, t401, mul_add(t86, t383, 0.00000000000020682310711021444 * t402));
+        let t404 = mul_add(t89, t401, mul_add(t88, t383, -t402));
+        let t405 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t436,
-            mul_add(s_jaco_j2s6s200_joint_4, -t418, 0.0000000000048965888601467475 * t437),
+            -t401,
+            mul_add(s_jaco_j2s6s200_joint_4, -t383, 0.0000000000048965888601467475 * t402),
         );
-        let t441 = mul_add(t87, t428, mul_add(t86, t432, 0.00000000000020682310711021444 * t431));
-        let t442 = mul_add(t87, t433, mul_add(t86, t428, 0.00000000000020682310711021444 * t434));
-        let t443 = mul_add(t87, t434, mul_add(t86, t431, 0.00000000000020682310711021444 * t435));
-        let t444 = mul_add(t89, t428, mul_add(t88, t432, -t431));
-        let t445 = mul_add(t89, t433, mul_add(t88, t428, -t434));
-        let t446 = mul_add(t89, t434, mul_add(t88, t431, -t435));
-        let t447 = mul_add(
+        let t406 = mul_add(t87, t393, mul_add(t86, t397, 0.00000000000020682310711021444 * t396));
+        let t407 = mul_add(t87, t398, mul_add(t86, t393, 0.00000000000020682310711021444 * t399));
+        let t408 = mul_add(t87, t399, mul_add(t86, t396, 0.00000000000020682310711021444 * t400));
+        let t409 = mul_add(t89, t393, mul_add(t88, t397, -t396));
+        let t410 = mul_add(t89, t398, mul_add(t88, t393, -t399));
+        let t411 = mul_add(t89, t399, mul_add(t88, t396, -t400));
+        let t412 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t434,
-            mul_add(s_jaco_j2s6s200_joint_4, -t431, 0.0000000000048965888601467475 * t435),
+            -t399,
+            mul_add(s_jaco_j2s6s200_joint_4, -t396, 0.0000000000048965888601467475 * t400),
         );
-        let t448 = 2.0 * mul_add(0.0114, -t440, 0.2073 * t439);
-        let t449 = mul_add(-0.2073, t438, mul_add(t89, t442, mul_add(t88, t441, -t443)));
-        let t450 = mul_add(
+        let t413 = 2.0 * mul_add(0.0114, -t405, 0.2073 * t404);
+        let t414 = mul_add(-0.2073, t403, mul_add(t89, t407, mul_add(t88, t406, -t408)));
+        let t415 = mul_add(
             0.0114,
-            t438,
+            t403,
             mul_add(
                 c_jaco_j2s6s200_joint_4,
-                -t442,
-                mul_add(s_jaco_j2s6s200_joint_4, -t441, 0.0000000000048965888601467475 * t443),
+                -t407,
+                mul_add(s_jaco_j2s6s200_joint_4, -t406, 0.0000000000048965888601467475 * t408),
             ),
         );
-        let t451 = (mul_add(t87, t442, mul_add(t86, t441, 0.00000000000020682310711021444 * t443))
-                + t448)
+        let t416 = (mul_add(t87, t407, mul_add(t86, t406, 0.00000000000020682310711021444 * t408))
+                + t413)
             + 0.09021740476708001;
-        let t452 = (mul_add(-0.4146, t439, mul_add(t89, t445, mul_add(t88, t444, -t446))) + t448)
+        let t417 = (mul_add(-0.4146, t404, mul_add(t89, t410, mul_add(t88, t409, -t411))) + t413)
             + 0.0006085559080000035;
-        let t453 = mul_add(
+        let t418 = mul_add(
             0.2073,
-            -t440,
+            -t405,
             mul_add(
                 0.0114,
-                t439,
+                t404,
                 mul_add(
                     c_jaco_j2s6s200_joint_4,
-                    -t445,
-                    mul_add(s_jaco_j2s6s200_joint_4, -t444, 0.0000000000048965888601467475 * t446),
+                    -t410,
+                    mul_add(s_jaco_j2s6s200_joint_4, -t409, 0.0000000000048965888601467475 * t411),
                 ),
             ),
         )
             + 0.0050935689000000004;
-        let t454 = (mul_add(
+        let t419 = (mul_add(
                 0.0228,
-                t440,
+                t405,
                 mul_add(
                     c_jaco_j2s6s200_joint_4,
                     -mul_add(
                         c_jaco_j2s6s200_joint_4,
-                        -t433,
+                        -t398,
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
-                            -t428,
-                            0.0000000000048965888601467475 * t434,
+                            -t393,
+                            0.0000000000048965888601467475 * t399,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_4,
                         -mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t428,
+                            -t393,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t432,
-                                0.0000000000048965888601467475 * t431,
+                                -t397,
+                                0.0000000000048965888601467475 * t396,
                             ),
                         ),
-                        0.0000000000048965888601467475 * t447,
+                        0.0000000000048965888601467475 * t412,
                     ),
                 ),
             )
-                + t448)
+                + t413)
             + 0.08991318385908001;
-        let t455 = t439 + 0.4602591000000001;
-        let t456 = t440 - 0.028114580000000004;
-        let t457 = s_jaco_j2s6s200_joint_3 * t455;
-        let t458 = c_jaco_j2s6s200_joint_3 * t438;
-        let t459 = mul_add(-0.00000000000020682310711021444, t456, t457) - t458;
-        let t460 = s_jaco_j2s6s200_joint_3 * t438;
-        let t461 = mul_add(c_jaco_j2s6s200_joint_3, t455, t460);
-        let t462 = mul_add(0.00000000000020682310711021444, -(t457 - t458), -t456);
-        let t463 = s_jaco_j2s6s200_joint_3 * t449;
-        let t464 = c_jaco_j2s6s200_joint_3 * t451;
-        let t465 = mul_add(-0.00000000000020682310711021444, t450, t463) - t464;
-        let t466 = s_jaco_j2s6s200_joint_3 * t452;
-        let t467 = c_jaco_j2s6s200_joint_3 * t449;
-        let t468 = mul_add(-0.00000000000020682310711021444, t453, t466) - t467;
-        let t469 = s_jaco_j2s6s200_joint_3 * t453;
-        let t470 = c_jaco_j2s6s200_joint_3 * t450;
-        let t471 = mul_add(-0.00000000000020682310711021444, t454, t469) - t470;
-        let t472 = mul_add(s_jaco_j2s6s200_joint_3, t451, t467);
-        let t473 = mul_add(c_jaco_j2s6s200_joint_3, t452, t463);
-        let t474 = mul_add(c_jaco_j2s6s200_joint_3, t453, s_jaco_j2s6s200_joint_3 * t450);
-        let t475 = mul_add(0.00000000000020682310711021444, -(t469 - t470), -t454);
-        let t476 = s_jaco_j2s6s200_joint_3 * t468;
-        let t477 = c_jaco_j2s6s200_joint_3 * t465;
-        let t478 = mul_add(0.00000000000020682310711021444, -(t476 - t477), -t471);
-        let t479 = 0.82 * t461;
-        let t480 = mul_add(
+        let t420 = t404 + 0.4602591000000001;
+        let t421 = t405 - 0.028114580000000004;
+        let t422 = s_jaco_j2s6s200_joint_3 * t420;
+        let t423 = c_jaco_j2s6s200_joint_3 * t403;
+        let t424 = mul_add(-0.00000000000020682310711021444, t421, t422) - t423;
+        let t425 = s_jaco_j2s6s200_joint_3 * t403;
+        let t426 = mul_add(c_jaco_j2s6s200_joint_3, t420, t425);
+        let t427 = mul_add(0.00000000000020682310711021444, -(t422 - t423), -t421);
+        let t428 = s_jaco_j2s6s200_joint_3 * t414;
+        let t429 = c_jaco_j2s6s200_joint_3 * t416;
+        let t430 = mul_add(-0.00000000000020682310711021444, t415, t428) - t429;
+        let t431 = s_jaco_j2s6s200_joint_3 * t417;
+        let t432 = c_jaco_j2s6s200_joint_3 * t414;
+        let t433 = mul_add(-0.00000000000020682310711021444, t418, t431) - t432;
+        let t434 = s_jaco_j2s6s200_joint_3 * t418;
+        let t435 = c_jaco_j2s6s200_joint_3 * t415;
+        let t436 = mul_add(-0.00000000000020682310711021444, t419, t434) - t435;
+        let t437 = mul_add(s_jaco_j2s6s200_joint_3, t416, t432);
+        let t438 = mul_add(c_jaco_j2s6s200_joint_3, t417, t428);
+        let t439 = mul_add(c_jaco_j2s6s200_joint_3, t418, s_jaco_j2s6s200_joint_3 * t415);
+        let t440 = mul_add(0.00000000000020682310711021444, -(t434 - t435), -t419);
+        let t441 = s_jaco_j2s6s200_joint_3 * t433;
+        let t442 = c_jaco_j2s6s200_joint_3 * t430;
+        let t443 = mul_add(0.00000000000020682310711021444, -(t441 - t442), -t436);
+        let t444 = 0.82 * t426;
+        let t445 = mul_add(
             0.41,
-            t459,
-            mul_add(c_jaco_j2s6s200_joint_3, t468, s_jaco_j2s6s200_joint_3 * t465),
+            t424,
+            mul_add(c_jaco_j2s6s200_joint_3, t433, s_jaco_j2s6s200_joint_3 * t430),
         );
-        let t481 = (-t479 + (mul_add(-0.00000000000020682310711021444, t471, t476) - t477))
+        let t446 = (-t444 + (mul_add(-0.00000000000020682310711021444, t436, t441) - t442))
             + 0.49530666549099994;
-        let t482 = mul_add(c_jaco_j2s6s200_joint_3, t473, s_jaco_j2s6s200_joint_3 * t472)
+        let t447 = mul_add(c_jaco_j2s6s200_joint_3, t438, s_jaco_j2s6s200_joint_3 * t437)
             + 0.0008910000000000029;
-        let t483 = mul_add(
+        let t448 = mul_add(
             0.41,
-            t462,
+            t427,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_3, -t473, c_jaco_j2s6s200_joint_3 * t472),
-                -t474,
+                mul_add(s_jaco_j2s6s200_joint_3, -t438, c_jaco_j2s6s200_joint_3 * t437),
+                -t439,
             ),
         )
             - 0.00204435;
-        let t484 = (-t479
+        let t449 = (-t444
                 + mul_add(
                     0.00000000000020682310711021444,
                     mul_add(
                         s_jaco_j2s6s200_joint_3,
-                        -mul_add(0.00000000000020682310711021444, -(t466 - t467), -t453),
+                        -mul_add(0.00000000000020682310711021444, -(t431 - t432), -t418),
                         c_jaco_j2s6s200_joint_3 * mul_add(
                             0.00000000000020682310711021444,
-                            -(t463 - t464),
-                            -t450,
+                            -(t428 - t429),
+                            -t415,
                         ),
                     ),
-                    -t475,
+                    -t440,
                 ))
             + 0.495207665491;
-        let t485 = t461 - 1.2836779999999999;
-        let t486 = t462 - 0.0099;
-        let t487 = mul_add(t70, t485, mul_add(t69, t459, 0.00000000000020682310711021444 * t486));
-        let t488 = mul_add(t72, t485, mul_add(t71, t459, -t486));
-        let t489 = mul_add(
+        let t450 = t426 - 1.2836779999999999;
+        let t451 = t427 - 0.0099;
+        let t452 = mul_add(t70, t450, mul_add(t69, t424, 0.00000000000020682310711021444 * t451));
+        let t453 = mul_add(t72, t450, mul_add(t71, t424, -t451));
+        let t454 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t485,
-            mul_add(s_jaco_j2s6s200_joint_2, -t459, 0.0000000000048965888601467475 * t486),
+            -t450,
+            mul_add(s_jaco_j2s6s200_joint_2, -t424, 0.0000000000048965888601467475 * t451),
         );
-        let t490 = mul_add(t70, t480, mul_add(t69, t481, 0.00000000000020682310711021444 * t478));
-        let t491 = mul_add(t70, t482, mul_add(t69, t480, 0.00000000000020682310711021444 * t483));
-        let t492 = mul_add(t70, t483, mul_add(t69, t478, 0.00000000000020682310711021444 * t484));
-        let t493 = mul_add(t72, t480, mul_add(t71, t481, -t478));
-        let t494 = mul_add(t72, t482, mul_add(t71, t480, -t483));
-        let t495 = mul_add(t72, t483, mul_add(t71, t478, -t484));
-        let t496 = mul_add(
+        let t455 = mul_add(t70, t445, mul_add(t69, t446, 0.00000000000020682310711021444 * t443));
+        let t456 = mul_add(t70, t447, mul_add(t69, t445, 0.00000000000020682310711021444 * t448));
+        let t457 = mul_add(t70, t448, mul_add(t69, t443, 0.00000000000020682310711021444 * t449));
+        let t458 = mul_add(t72, t445, mul_add(t71, t446, -t443));
+        let t459 = mul_add(t72, t447, mul_add(t71, t445, -t448));
+        let t460 = mul_add(t72, t448, mul_add(t71, t443, -t449));
+        let t461 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t483,
-            mul_add(s_jaco_j2s6s200_joint_2, -t478, 0.0000000000048965888601467475 * t484),
+            -t448,
+            mul_add(s_jaco_j2s6s200_joint_2, -t443, 0.0000000000048965888601467475 * t449),
         );
-        let t497 = 2.0 * mul_add(0.11875, -t489, 0.0016 * t488);
-        let t498 = mul_add(-0.0016, t487, mul_add(t72, t491, mul_add(t71, t490, -t492)));
-        let t499 = mul_add(
+        let t462 = 2.0 * mul_add(0.11875, -t454, 0.0016 * t453);
+        let t463 = mul_add(-0.0016, t452, mul_add(t72, t456, mul_add(t71, t455, -t457)));
+        let t464 = mul_add(
             0.11875,
-            t487,
+            t452,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t491,
-                mul_add(s_jaco_j2s6s200_joint_2, -t490, 0.0000000000048965888601467475 * t492),
+                -t456,
+                mul_add(s_jaco_j2s6s200_joint_2, -t455, 0.0000000000048965888601467475 * t457),
             ),
         );
-        let t500 = (mul_add(t70, t491, mul_add(t69, t490, 0.00000000000020682310711021444 * t492))
-                + t497)
+        let t465 = (mul_add(t70, t456, mul_add(t69, t455, 0.00000000000020682310711021444 * t457))
+                + t462)
             + 0.05534943990879;
-        let t501 = (mul_add(-0.0032, t488, mul_add(t72, t494, mul_add(t71, t493, -t495))) + t497)
+        let t466 = (mul_add(-0.0032, t453, mul_add(t72, t459, mul_add(t71, t458, -t460))) + t462)
             + 0.055337176020790003;
-        let t502 = mul_add(
+        let t467 = mul_add(
             0.0016,
-            -t489,
+            -t454,
             mul_add(
                 0.11875,
-                t488,
+                t453,
                 mul_add(
                     c_jaco_j2s6s200_joint_2,
-                    -t494,
-                    mul_add(s_jaco_j2s6s200_joint_2, -t493, 0.0000000000048965888601467475 * t495),
+                    -t459,
+                    mul_add(s_jaco_j2s6s200_joint_2, -t458, 0.0000000000048965888601467475 * t460),
                 ),
             ),
         )
             + 0.0005977653000000001;
-        let t503 = (mul_add(
+        let t468 = (mul_add(
                 0.2375,
-                t489,
+                t454,
                 mul_add(
                     c_jaco_j2s6s200_joint_2,
                     -mul_add(
                         c_jaco_j2s6s200_joint_2,
-                        -t482,
+                        -t447,
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
-                            -t480,
-                            0.0000000000048965888601467475 * t483,
+                            -t445,
+                            0.0000000000048965888601467475 * t448,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_2,
                         -mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t480,
+                            -t445,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t481,
-                                0.0000000000048965888601467475 * t478,
+                                -t446,
+                                0.0000000000048965888601467475 * t443,
                             ),
                         ),
-                        0.0000000000048965888601467475 * t496,
+                        0.0000000000048965888601467475 * t461,
                     ),
                 ),
             )
-                + t497)
+                + t462)
             + 0.0006104238880000005;
-        let t504 = t488 + 0.00430028;
-        let t505 = t489 - 0.475383975;
-        let t506 = mul_add(
+        let t469 = t453 + 0.00430028;
+        let t470 = t454 - 0.475383975;
+        let t471 = mul_add(
             t61,
-            t504,
-            mul_add(t60, t487, -0.0000000000000000000000010127277222968137 * t505),
+            t469,
+            mul_add(t60, t452, -0.0000000000000000000000010127277222968137 * t470),
         );
-        let t507 = t61 * t487;
-        let t508 = mul_add(t62, t504, mul_add(-0.00000000000020682310711021444, t505, t507));
-        let t509 = mul_add(
+        let t472 = t61 * t452;
+        let t473 = mul_add(t62, t469, mul_add(-0.00000000000020682310711021444, t470, t472));
+        let t474 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t504, c_jaco_j2s6s200_joint_1 * t487),
-            -t505,
+            mul_add(s_jaco_j2s6s200_joint_1, -t469, c_jaco_j2s6s200_joint_1 * t452),
+            -t470,
         );
-        let t510 = t61 * t498;
-        let t511 = mul_add(
+        let t475 = t61 * t463;
+        let t476 = mul_add(
             t60,
-            t500,
-            mul_add(-0.0000000000000000000000010127277222968137, t499, t510),
+            t465,
+            mul_add(-0.0000000000000000000000010127277222968137, t464, t475),
         );
-        let t512 = mul_add(
+        let t477 = mul_add(
             t61,
-            t501,
-            mul_add(t60, t498, -0.0000000000000000000000010127277222968137 * t502),
+            t466,
+            mul_add(t60, t463, -0.0000000000000000000000010127277222968137 * t467),
         );
-        let t513 = mul_add(
+        let t478 = mul_add(
             t61,
-            t502,
-            mul_add(t60, t499, -0.0000000000000000000000010127277222968137 * t503),
+            t467,
+            mul_add(t60, t464, -0.0000000000000000000000010127277222968137 * t468),
         );
-        let t514 = mul_add(t62, t498, mul_add(t61, t500, -0.00000000000020682310711021444 * t499));
-        let t515 = mul_add(t62, t501, mul_add(-0.00000000000020682310711021444, t502, t510));
-        let t516 = mul_add(t62, t502, mul_add(t61, t499, -0.00000000000020682310711021444 * t503));
-        let t517 = mul_add(
+        let t479 = mul_add(t62, t463, mul_add(t61, t465, -0.00000000000020682310711021444 * t464));
+        let t480 = mul_add(t62, t466, mul_add(-0.00000000000020682310711021444, t467, t475));
+        let t481 = mul_add(t62, t467, mul_add(t61, t464, -0.00000000000020682310711021444 * t468));
+        let t482 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t502, c_jaco_j2s6s200_joint_1 * t499),
-            -t503,
+            mul_add(s_jaco_j2s6s200_joint_1, -t467, c_jaco_j2s6s200_joint_1 * t464),
+            -t468,
         );
-        let t518 = 0.3135 * t509;
-        let t519 = t509 + 0.6849975;
-        let t520 = 2.0 * mul_add(0.12, t519, mul_add(0.25, -t508, 0.35 * t506));
-        let t521 = mul_add(0.0171364731454, t57, 0.033822 * t55);
-        let t522 = mul_add(0.033822, t57, 0.0171364731454 * t55) + 0.11285608069875;
-        let t523 = t521 + 0.21942;
-        let t524 = mul_add(t522, t51, -0.12999255384415 * t51);
-        let t525 = mul_add(0.12999255384415, t50, t522 * t52);
-        let t526 = t180 - 0.0016539803549999999;
-        let t527 = mul_add(t522, t50, 0.12999255384415 * t52) + 0.123341033631;
-        let t528 = t521 + 0.4510082781;
-        let t529 = mul_add(0.016685526854599998 * t45, t182, t42 * t527);
-        let t530 = mul_add(t45, t526, t42 * t524);
-        let t531 = mul_add(t45, t528, t184);
-        let t532 = mul_add(t42, t526, t46 * t524);
-        let t533 = 0.0139521246075 * t42;
-        let t534 = mul_add(-0.00697606230375, t45, mul_add(t42, t531, t46 * t529));
-        let t535 = t533 + t525 + 0.51519389364975;
-        let t536 = t532 - 0.051322656825;
-        let t537 = (t533 + mul_add(t45, t531, t42 * t529)) + 0.5956519516747499;
-        let t538 = mul_add(t42, mul_add(t42, t528, t183), t46 * mul_add(t46, t527, t184))
+        let t483 = 0.3135 * t474;
+        let t484 = t474 + 0.6849975;
+        let t485 = 2.0 * mul_add(0.12, t484, mul_add(0.25, -t473, 0.35 * t471));
+        let t486 = mul_add(0.0171364731454, t57, 0.033822 * t55);
+        let t487 = mul_add(0.033822, t57, 0.0171364731454 * t55) + 0.11285608069875;
+        let t488 = t486 + 0.21942;
+        let t489 = c_ur5_wrist_2_joint * t56;
+        let t490 = s_ur5_wrist_2_joint * t56;
+        let t491 = 0.016685526854599998 * t490;
+        let t492 = mul_add(0.12999255384415, -t51, t487 * t51);
+        let t493 = mul_add(0.12999255384415, t50, t487 * t52);
+        let t494 = t491 - 0.0016539803549999999;
+        let t495 = mul_add(0.12999255384415, t52, t487 * t50) + 0.123341033631;
+        let t496 = t486 + 0.4510082781;
+        let t497 = mul_add(0.016685526854599998 * t45, t489, t42 * t495);
+        let t498 = mul_add(t45, t494, t42 * t492);
+        let t499 = 0.016685526854599998 * t42 * t489;
+        let t500 = mul_add(t45, t496, t499);
+        let t501 = mul_add(t42, t494, t46 * t492);
+        let t502 = 0.016685526854599998 * t46 * t489;
+        let t503 = 0.0139521246075 * t42;
+        let t504 = mul_add(-0.00697606230375, t45, mul_add(t42, t500, t46 * t497));
+        let t505 = t503 + t493 + 0.51519389364975;
+        let t506 = t501 - 0.051322656825;
+        let t507 = (t503 + mul_add(t45, t500, t42 * t497)) + 0.5956519516747499;
+        let t508 = mul_add(t42, mul_add(t42, t496, t502), t46 * mul_add(t46, t495, t499))
             + 0.0040949999999999875;
-        let t539 = mul_add(0.017784735, t42, 1.598759275);
-        let t540 = mul_add(0.017784735 * c_ur5_elbow_joint, t45, s_ur5_elbow_joint * t539);
-        let t541 = mul_add(0.017784735 * s_ur5_elbow_joint, -t45, c_ur5_elbow_joint * t539);
-        let t542 = s_ur5_elbow_joint * t534;
-        let t543 = mul_add(c_ur5_elbow_joint, t537, t542);
-        let t544 = c_ur5_elbow_joint * t530;
-        let t545 = mul_add(s_ur5_elbow_joint, t536, t544);
-        let t546 = c_ur5_elbow_joint * t534;
-        let t547 = mul_add(s_ur5_elbow_joint, t538, t546);
-        let t548 = s_ur5_elbow_joint * t530;
-        let t549 = 0.85 * t541;
-        let t550 = mul_add(0.1197, t540, t545);
-        let t551 = mul_add(
+        let t509 = mul_add(0.017784735, t42, 1.598759275);
+        let t510 = mul_add(0.017784735 * c_ur5_elbow_joint, t45, s_ur5_elbow_joint * t509);
+        let t511 = mul_add(0.017784735 * s_ur5_elbow_joint, -t45, c_ur5_elbow_joint * t509);
+        let t512 = s_ur5_elbow_joint * t504;
+        let t513 = mul_add(c_ur5_elbow_joint, t507, t512);
+        let t514 = c_ur5_elbow_joint * t498;
+        let t515 = mul_add(s_ur5_elbow_joint, t506, t514);
+        let t516 = c_ur5_elbow_joint * t504;
+        let t517 = mul_add(s_ur5_elbow_joint, t508, t516);
+        let t518 = s_ur5_elbow_joint * t498;
+        let t519 = 0.85 * t511;
+        let t520 = mul_add(0.1197, t510, t515);
+        let t521 = mul_add(
             -0.425,
-            t540,
-            mul_add(s_ur5_elbow_joint, -t543, c_ur5_elbow_joint * t547),
+            t510,
+            mul_add(s_ur5_elbow_joint, -t513, c_ur5_elbow_joint * t517),
         );
-        let t552 = t535 + t549 + 1.0768558760559996;
-        let t553 = mul_add(0.1197, t541, mul_add(c_ur5_elbow_joint, t536, -t548));
-        let t554 = t553 + 0.19371331275000003;
-        let t555 = (mul_add(s_ur5_elbow_joint, t547, c_ur5_elbow_joint * t543) + t549)
+        let t522 = t505 + t519 + 1.0768558760559996;
+        let t523 = mul_add(0.1197, t511, mul_add(c_ur5_elbow_joint, t506, -t518));
+        let t524 = t523 + 0.19371331275000003;
+        let t525 = (mul_add(s_ur5_elbow_joint, t517, c_ur5_elbow_joint * t513) + t519)
             + 1.809023971711;
-        let t556 = t552 + 0.8849018759100001;
-        let t557 = (-t549
+        let t526 = t522 + 0.8849018759100001;
+        let t527 = (-t519
                 + mul_add(
                     s_ur5_elbow_joint,
-                    -mul_add(s_ur5_elbow_joint, -t537, t546),
-                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t538, -t542),
+                    -mul_add(s_ur5_elbow_joint, -t507, t516),
+                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t508, -t512),
                 )
-                + t549)
+                + t519)
             + 0.05400443330099999;
-        let t558 = t541 + 4.4329225;
-        let t559 = t27 * t540;
-        let t560 = mul_add(t28, t558, t559);
-        let t561 = t27 * t558;
-        let t562 = mul_add(t29, t540, t561);
-        let t563 = mul_add(t28, t551, t27 * t555);
-        let t564 = mul_add(t28, t554, t27 * t550);
-        let t565 = t27 * t551;
-        let t566 = mul_add(t28, t557, t565);
-        let t567 = mul_add(t27, t554, t29 * t550);
-        let t568 = mul_add(t27, t566, t29 * t563);
-        let t569 = mul_add(t27, mul_add(t27, t557, t29 * t551), t29 * mul_add(t29, t555, t565));
-        let t570 = mul_add(-0.13585, t560, t564);
-        let t571 = mul_add(-0.13585, t562, t567);
-        let t572 = mul_add(t28, t566, t27 * t563) + 0.13176959693475002;
-        let t573 = t552 + 0.895169371803;
-        let t574 = mul_add(
+        let t528 = t511 + 4.4329225;
+        let t529 = t27 * t510;
+        let t530 = mul_add(t28, t528, t529);
+        let t531 = t27 * t528;
+        let t532 = mul_add(t29, t510, t531);
+        let t533 = mul_add(t28, t521, t27 * t525);
+        let t534 = mul_add(t28, t524, t27 * t520);
+        let t535 = t27 * t521;
+        let t536 = mul_add(t28, t527, t535);
+        let t537 = mul_add(t27, t524, t29 * t520);
+        let t538 = mul_add(t27, t536, t29 * t533);
+        let t539 = mul_add(t27, mul_add(t27, t527, t29 * t521), t29 * mul_add(t29, t525, t535));
+        let t540 = mul_add(-0.13585, t530, t534);
+        let t541 = mul_add(-0.13585, t532, t537);
+        let t542 = mul_add(t28, t536, t27 * t533) + 0.13176959693475002;
+        let t543 = t522 + 0.895169371803;
+        let t544 = mul_add(
             c_ur5_shoulder_pan_joint,
-            t560,
+            t530,
             -1.3501802850000002 * s_ur5_shoulder_pan_joint,
         );
-        let t575 = mul_add(
+        let t545 = mul_add(
             s_ur5_shoulder_pan_joint,
-            t560,
+            t530,
             1.3501802850000002 * c_ur5_shoulder_pan_joint,
         );
-        let t576 = s_ur5_shoulder_pan_joint * t570;
-        let t577 = mul_add(c_ur5_shoulder_pan_joint, t572, -t576);
-        let t578 = c_ur5_shoulder_pan_joint * t570;
-        let t579 = mul_add(s_ur5_shoulder_pan_joint, -t573, t578);
-        let t580 = mul_add(c_ur5_shoulder_pan_joint, t571, s_ur5_shoulder_pan_joint * t568);
-        let t581 = 0.178318 * t562;
-        let t582 = t562 + 1.5151591301;
-        let t583 = 0.35 * t574;
-        let t584 = 2.0 * mul_add(0.12, t582, mul_add(0.25, t575, t583));
-        let t585 = mul_add(
+        let t546 = s_ur5_shoulder_pan_joint * t540;
+        let t547 = mul_add(c_ur5_shoulder_pan_joint, t542, -t546);
+        let t548 = c_ur5_shoulder_pan_joint * t540;
+        let t549 = mul_add(s_ur5_shoulder_pan_joint, -t543, t548);
+        let t550 = mul_add(c_ur5_shoulder_pan_joint, t541, s_ur5_shoulder_pan_joint * t538);
+        let t551 = 0.178318 * t532;
+        let t552 = t532 + 1.5151591301;
+        let t553 = 0.35 * t544;
+        let t554 = 2.0 * mul_add(0.12, t552, mul_add(0.25, t545, t553));
+        let t555 = mul_add(
             0.12,
-            -t574,
+            -t544,
             mul_add(
                 -0.089159,
-                t574,
-                mul_add(s_ur5_shoulder_pan_joint, -t571, c_ur5_shoulder_pan_joint * t568),
+                t544,
+                mul_add(s_ur5_shoulder_pan_joint, -t541, c_ur5_shoulder_pan_joint * t538),
             ),
         );
-        let t586 = ((mul_add(0.6, t385, t394 + mul_add(s_xarm_joint1, -t391, c_xarm_joint1 * t389))
-                    + t396)
+        let t556 = ((mul_add(0.6, t350, t359 + mul_add(s_xarm_joint1, -t356, c_xarm_joint1 * t354))
+                    + t361)
                 + (mul_add(
                         -0.7,
-                        t506,
-                        t518
+                        t471,
+                        t483
                             + mul_add(
                                 t61,
-                                t512,
+                                t477,
                                 mul_add(
                                     t60,
-                                    t511,
-                                    -0.0000000000000000000000010127277222968137 * t513,
+                                    t476,
+                                    -0.0000000000000000000000010127277222968137 * t478,
                                 ),
                             ),
                     )
-                        + t520))
+                        + t485))
             + (mul_add(
                     -0.7,
-                    t574,
-                    t581
-                        + mul_add(s_ur5_shoulder_pan_joint, -t579, c_ur5_shoulder_pan_joint * t577),
+                    t544,
+                    t551
+                        + mul_add(s_ur5_shoulder_pan_joint, -t549, c_ur5_shoulder_pan_joint * t547),
                 )
-                    + t584)
+                    + t554)
             + 42.77921214450559;
-        let t587 = (mul_add(0.3, t387, mul_add(c_xarm_joint1, t391, s_xarm_joint1 * t389))
+        let t557 = (mul_add(0.3, t352, mul_add(c_xarm_joint1, t356, s_xarm_joint1 * t354))
                 + mul_add(
                     0.35,
-                    -t508,
+                    -t473,
                     mul_add(
                         0.25,
-                        t506,
+                        t471,
                         mul_add(
                             t62,
-                            t512,
-                            mul_add(t61, t511, -0.00000000000020682310711021444 * t513),
+                            t477,
+                            mul_add(t61, t476, -0.00000000000020682310711021444 * t478),
                         ),
                     ),
                 )
                 + 0.38237499999999996)
             + mul_add(
                 0.35,
-                -t575,
+                -t545,
                 mul_add(
                     -0.25,
-                    t574,
-                    mul_add(c_ur5_shoulder_pan_joint, t579, s_ur5_shoulder_pan_joint * t577),
+                    t544,
+                    mul_add(c_ur5_shoulder_pan_joint, t549, s_ur5_shoulder_pan_joint * t547),
                 ),
             )
             - 1.4869662499999998;
-        let t588 = (mul_add(0.3, t395, mul_add(-0.12, t385, mul_add(-0.267, t385, t392)))
+        let t558 = (mul_add(0.3, t360, mul_add(-0.12, t350, mul_add(-0.267, t350, t357)))
                 + mul_add(
                     0.35,
-                    -t519,
+                    -t484,
                     mul_add(
                         -0.12,
-                        t506,
+                        t471,
                         mul_add(
                             -0.15675,
-                            t506,
+                            t471,
                             mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t512,
-                                    c_jaco_j2s6s200_joint_1 * t511,
+                                    -t477,
+                                    c_jaco_j2s6s200_joint_1 * t476,
                                 ),
-                                -t513,
+                                -t478,
                             ),
                         ),
                     ),
                 )
                 + 0.191994)
-            + mul_add(-0.35, t582, t585) - 0.7137437999999999;
-        let t589 = (((t394
+            + mul_add(-0.35, t552, t555) - 0.7137437999999999;
+        let t559 = (((t359
                         + mul_add(
                             c_xarm_joint1,
-                            mul_add(c_xarm_joint1, t380, t388),
-                            s_xarm_joint1 * mul_add(s_xarm_joint1, t377, t390),
+                            mul_add(c_xarm_joint1, t345, t353),
+                            s_xarm_joint1 * mul_add(s_xarm_joint1, t342, t355),
                         ))
-                    + t396)
+                    + t361)
                 + (mul_add(
                         0.5,
-                        t508,
-                        t518
+                        t473,
+                        t483
                             + mul_add(
                                 t62,
-                                t515,
-                                mul_add(t61, t514, -0.00000000000020682310711021444 * t516),
+                                t480,
+                                mul_add(t61, t479, -0.00000000000020682310711021444 * t481),
                             ),
                     )
-                        + t520))
+                        + t485))
             + (mul_add(
                     -0.5,
-                    t575,
-                    t581
+                    t545,
+                    t551
                         + mul_add(
                             c_ur5_shoulder_pan_joint,
-                            mul_add(c_ur5_shoulder_pan_joint, t573, t576),
+                            mul_add(c_ur5_shoulder_pan_joint, t543, t546),
                             s_ur5_shoulder_pan_joint * mul_add(
                                 s_ur5_shoulder_pan_joint,
-                                t572,
-                                t578,
+                                t542,
+                                t548,
                             ),
                         ),
                 )
-                    + t584)
+                    + t554)
             + 74.99988114450558;
-        let t590 = (mul_add(-0.12, t387, mul_add(-0.267, t387, t393))
+        let t560 = (mul_add(-0.12, t352, mul_add(-0.267, t352, t358))
                 + mul_add(
                     0.25,
-                    t519,
+                    t484,
                     mul_add(
                         -0.12,
-                        t508,
+                        t473,
                         mul_add(
                             -0.15675,
-                            t508,
+                            t473,
                             mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t515,
-                                    c_jaco_j2s6s200_joint_1 * t514,
+                                    -t480,
+                                    c_jaco_j2s6s200_joint_1 * t479,
                                 ),
-                                -t516,
+                                -t481,
                             ),
                         ),
                     ),
                 )
                 + 0.1311)
-            + mul_add(0.25, -t582, mul_add(-0.12, t575, mul_add(-0.089159, t575, t580))) - 0.509817;
-        let t591 = ((mul_add(0.24, -t395, t376) + t396)
+            + mul_add(0.25, -t552, mul_add(-0.12, t545, mul_add(-0.089159, t545, t550))) - 0.509817;
+        let t561 = ((mul_add(0.24, -t360, t341) + t361)
                 + (mul_add(
                         0.24,
-                        -t519,
+                        -t484,
                         mul_add(
                             0.00000000000020682310711021444,
                             mul_add(
@@ -22326,546 +22255,616 @@ pub fn forward_dynamics_and_factor(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t501,
-                                        c_jaco_j2s6s200_joint_1 * t498,
+                                        -t466,
+                                        c_jaco_j2s6s200_joint_1 * t463,
                                     ),
-                                    -t502,
+                                    -t467,
                                 ),
                                 c_jaco_j2s6s200_joint_1 * mul_add(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t498,
-                                        c_jaco_j2s6s200_joint_1 * t500,
+                                        -t463,
+                                        c_jaco_j2s6s200_joint_1 * t465,
                                     ),
-                                    -t499,
+                                    -t464,
                                 ),
                             ),
-                            -t517,
+                            -t482,
                         ),
                     )
-                        + t520))
-            + (mul_add(0.24, -t582, t569) + t584) + 95.02464552607675;
-        let t592 = (t385 + t506) + t574 + 4.3479149999999995;
-        let t593 = (t387 + t508) + t575 + 3.1559749999999998;
-        let t594 = (t364 + t509) + t562 + 8.7714450701;
-        let t595 = mul_add(s_pitch, t594, c_pitch * t592);
-        let t596 = mul_add(s_pitch, -t592, c_pitch * t594);
-        let t597 = s_pitch * t588;
-        let t598 = mul_add(c_pitch, t586, t597);
-        let t599 = mul_add(s_pitch, t590, c_pitch * t587);
-        let t600 = c_pitch * t588;
-        let t601 = mul_add(s_pitch, t591, t600);
-        let t602 = mul_add(s_pitch, -t587, c_pitch * t590);
-        let t603 = c_roll * t593;
-        let t604 = s_roll * t596;
-        let t605 = t603 - t604;
-        let t606 = mul_add(s_roll, t589, c_roll * t602);
-        let t607 = mul_add(c_roll, -t596, -s_roll * t593);
-        let t608 = -t595;
-        let t609 = s_roll * t608;
-        let t610 = -t575;
-        let t611 = t585;
-        let t612 = mul_add(0.12, t610, mul_add(0.089159, t610, t580));
-        let t613 = t569 + mul_add(0.25, -t610, t583) + 0.12816210104175002;
-        let t614 = mul_add(t610, t6, c_roll * t574);
-        let t615 = mul_add(t28, -t540, t561);
-        let t616 = c_ur5_shoulder_pan_joint * t615;
-        let t617 = s_ur5_shoulder_pan_joint * t615;
-        let t618 = mul_add(t29, t558, -t559);
-        let t619 = mul_add(0.13585, t618, t564);
-        let t620 = mul_add(0.13585, -t615, t567);
-        let t621 = mul_add(
+                        + t485))
+            + (mul_add(0.24, -t552, t539) + t554) + 95.02464552607675;
+        let t562 = (t350 + t471) + t544 + 4.3479149999999995;
+        let t563 = (t352 + t473) + t545 + 3.1559749999999998;
+        let t564 = (t329 + t474) + t532 + 8.7714450701;
+        let t565 = mul_add(s_pitch, t564, c_pitch * t562);
+        let t566 = mul_add(s_pitch, -t562, c_pitch * t564);
+        let t567 = s_pitch * t558;
+        let t568 = mul_add(c_pitch, t556, t567);
+        let t569 = mul_add(s_pitch, t560, c_pitch * t557);
+        let t570 = c_pitch * t558;
+        let t571 = mul_add(s_pitch, t561, t570);
+        let t572 = mul_add(s_pitch, -t557, c_pitch * t560);
+        let t573 = c_roll * t563;
+        let t574 = s_roll * t566;
+        let t575 = t573 - t574;
+        let t576 = mul_add(s_roll, t559, c_roll * t572);
+        let t577 = mul_add(c_roll, -t566, -s_roll * t563);
+        let t578 = -t565;
+        let t579 = s_roll * t578;
+        let t580 = -t545;
+        let t581 = t555;
+        let t582 = mul_add(0.12, t580, mul_add(0.089159, t580, t550));
+        let t583 = t539 + mul_add(0.25, -t580, t553) + 0.12816210104175002;
+        let t584 = mul_add(t580, t6, c_roll * t544);
+        let t585 = mul_add(t28, -t510, t531);
+        let t586 = c_ur5_shoulder_pan_joint * t585;
+        let t587 = s_ur5_shoulder_pan_joint * t585;
+        let t588 = mul_add(t29, t528, -t529);
+        let t589 = mul_add(0.13585, t588, t534);
+        let t590 = mul_add(0.13585, -t585, t537);
+        let t591 = mul_add(
             -0.089159,
-            t617,
-            mul_add(s_ur5_shoulder_pan_joint, -t556, c_ur5_shoulder_pan_joint * t619),
+            t587,
+            mul_add(s_ur5_shoulder_pan_joint, -t526, c_ur5_shoulder_pan_joint * t589),
         )
-            + mul_add(0.12, -t617, 0.25 * t618);
-        let t622 = mul_add(
+            + mul_add(0.12, -t587, 0.25 * t588);
+        let t592 = mul_add(
             0.089159,
-            t616,
-            mul_add(c_ur5_shoulder_pan_joint, t556, s_ur5_shoulder_pan_joint * t619),
+            t586,
+            mul_add(c_ur5_shoulder_pan_joint, t526, s_ur5_shoulder_pan_joint * t589),
         )
-            + mul_add(0.12, t616, -0.35 * t618);
-        let t623 = t620 + mul_add(0.35, t617, -0.25 * t616);
-        let t624 = mul_add(s_pitch, t618, c_pitch * t616);
-        let t625 = mul_add(s_pitch, -t616, c_pitch * t618);
-        let t626 = mul_add(s_roll, -t625, c_roll * t617);
-        let t627 = -t540;
-        let t628 = mul_add(0.1197, -t627, t545);
-        let t629 = mul_add(0.425, t541, t535) + 0.19163081355599998;
-        let t630 = t553;
-        let t631 = mul_add(t28, t627, t27 * t541);
-        let t632 = c_ur5_shoulder_pan_joint * t631;
-        let t633 = s_ur5_shoulder_pan_joint * t631;
-        let t634 = mul_add(t27, t627, t29 * t541);
-        let t635 = mul_add(0.13585, t634, mul_add(t28, t630, t27 * t628));
-        let t636 = mul_add(-0.13585, t631, mul_add(t27, t630, t29 * t628));
+            + mul_add(0.12, t586, -0.35 * t588);
+        let t593 = t590 + mul_add(0.35, t587, -0.25 * t586);
+        let t594 = mul_add(s_pitch, t588, c_pitch * t586);
+        let t595 = mul_add(s_pitch, -t586, c_pitch * t588);
+        let t596 = mul_add(s_roll, -t595, c_roll * t587);
+        let t597 = -t510;
+        let t598 = mul_add(0.1197, -t597, t515);
+        let t599 = mul_add(0.425, t511, t505) + 0.19163081355599998;
+        let t600 = t523;
+        let t601 = mul_add(t28, t597, t27 * t511);
+        let t602 = c_ur5_shoulder_pan_joint * t601;
+        let t603 = s_ur5_shoulder_pan_joint * t601;
+        let t604 = mul_add(t27, t597, t29 * t511);
+        let t605 = mul_add(0.13585, t604, mul_add(t28, t600, t27 * t598));
+        let t606 = mul_add(-0.13585, t601, mul_add(t27, t600, t29 * t598));
+        let t607 = mul_add(
+            -0.089159,
+            t603,
+            mul_add(s_ur5_shoulder_pan_joint, -t599, c_ur5_shoulder_pan_joint * t605),
+        )
+            + mul_add(0.12, -t603, 0.25 * t604);
+        let t608 = mul_add(
+            0.089159,
+            t602,
+            mul_add(c_ur5_shoulder_pan_joint, t599, s_ur5_shoulder_pan_joint * t605),
+        )
+            + mul_add(0.12, t602, -0.35 * t604);
+        let t609 = t606 + mul_add(0.35, t603, -0.25 * t602);
+        let t610 = mul_add(s_pitch, t604, c_pitch * t602);
+        let t611 = mul_add(s_pitch, -t602, c_pitch * t604);
+        let t612 = mul_add(s_roll, -t611, c_roll * t603);
+        let t613 = mul_add(0.00697606230375, t42, t493) + 0.111172755531;
+        let t614 = 0.017784735 * (t43 + t48);
+        let t615 = -0.017784735 * (t44 - t47);
+        let t616 = mul_add(-0.1197, t615, mul_add(s_ur5_elbow_joint, t501, t514));
+        let t617 = mul_add(0.425, t614, t613);
+        let t618 = mul_add(0.1197, t614, mul_add(c_ur5_elbow_joint, t501, -t518));
+        let t619 = mul_add(t28, t615, t27 * t614);
+        let t620 = c_ur5_shoulder_pan_joint * t619;
+        let t621 = s_ur5_shoulder_pan_joint * t619;
+        let t622 = mul_add(t27, t615, t29 * t614);
+        let t623 = mul_add(0.13585, t622, mul_add(t28, t618, t27 * t616));
+        let t624 = mul_add(-0.13585, t619, mul_add(t27, t618, t29 * t616));
+        let t625 = mul_add(
+            -0.089159,
+            t621,
+            mul_add(s_ur5_shoulder_pan_joint, -t617, c_ur5_shoulder_pan_joint * t623),
+        )
+            + mul_add(0.12, -t621, 0.25 * t622);
+        let t626 = mul_add(
+            0.089159,
+            t620,
+            mul_add(c_ur5_shoulder_pan_joint, t617, s_ur5_shoulder_pan_joint * t623),
+        )
+            + mul_add(0.12, t620, -0.35 * t622);
+        let t627 = t624 + mul_add(0.35, t621, -0.25 * t620);
+        let t628 = mul_add(s_pitch, t622, c_pitch * t620);
+        let t629 = mul_add(s_pitch, -t620, c_pitch * t622);
+        let t630 = mul_add(s_roll, -t629, c_roll * t621);
+        let t631 = mul_add(t45, t488, t499);
+        let t632 = mul_add(t42, t488, t502);
+        let t633 = mul_add(s_ur5_elbow_joint, t632, c_ur5_elbow_joint * t631);
+        let t634 = mul_add(s_ur5_elbow_joint, -t631, c_ur5_elbow_joint * t632);
+        let t635 = mul_add(t28, t634, t27 * t633);
+        let t636 = mul_add(t27, t634, t29 * t633);
         let t637 = mul_add(
-            -0.089159,
-            t633,
-            mul_add(s_ur5_shoulder_pan_joint, -t629, c_ur5_shoulder_pan_joint * t635),
-        )
-            + mul_add(0.12, -t633, 0.25 * t634);
+            0.016685526854599998 * s_ur5_shoulder_pan_joint,
+            -t490,
+            c_ur5_shoulder_pan_joint * t635,
+        );
         let t638 = mul_add(
-            0.089159,
-            t632,
-            mul_add(c_ur5_shoulder_pan_joint, t629, s_ur5_shoulder_pan_joint * t635),
-        )
-            + mul_add(0.12, t632, -0.35 * t634);
-        let t639 = t636 + mul_add(0.35, t633, -0.25 * t632);
-        let t640 = mul_add(s_pitch, t634, c_pitch * t632);
-        let t641 = mul_add(s_pitch, -t632, c_pitch * t634);
-        let t642 = mul_add(s_roll, -t641, c_roll * t633);
-        let t643 = mul_add(0.00697606230375, t42, t525) + 0.111172755531;
-        let t644 = 0.017784735 * (t48 + t43);
-        let t645 = -0.017784735 * (t44 - t47);
-        let t646 = mul_add(-0.1197, t645, mul_add(s_ur5_elbow_joint, t532, t544));
-        let t647 = mul_add(0.425, t644, t643);
-        let t648 = mul_add(0.1197, t644, mul_add(c_ur5_elbow_joint, t532, -t548));
-        let t649 = mul_add(t28, t645, t27 * t644);
-        let t650 = c_ur5_shoulder_pan_joint * t649;
-        let t651 = s_ur5_shoulder_pan_joint * t649;
-        let t652 = mul_add(t27, t645, t29 * t644);
-        let t653 = mul_add(0.13585, t652, mul_add(t28, t648, t27 * t646));
-        let t654 = mul_add(-0.13585, t649, mul_add(t27, t648, t29 * t646));
-        let t655 = mul_add(
-            -0.089159,
-            t651,
-            mul_add(s_ur5_shoulder_pan_joint, -t647, c_ur5_shoulder_pan_joint * t653),
-        )
-            + mul_add(0.12, -t651, 0.25 * t652);
-        let t656 = mul_add(
-            0.089159,
-            t650,
-            mul_add(c_ur5_shoulder_pan_joint, t647, s_ur5_shoulder_pan_joint * t653),
-        )
-            + mul_add(0.12, t650, -0.35 * t652);
-        let t657 = t654 + mul_add(0.35, t651, -0.25 * t650);
-        let t658 = mul_add(s_pitch, t652, c_pitch * t650);
-        let t659 = mul_add(s_pitch, -t650, c_pitch * t652);
-        let t660 = mul_add(s_roll, -t659, c_roll * t651);
-        let t661 = mul_add(t45, t523, t184);
-        let t662 = mul_add(t42, t523, t183);
-        let t663 = mul_add(s_ur5_elbow_joint, t662, c_ur5_elbow_joint * t661);
-        let t664 = mul_add(s_ur5_elbow_joint, -t661, c_ur5_elbow_joint * t662);
-        let t665 = mul_add(t28, t664, t27 * t663);
-        let t666 = mul_add(t27, t664, t29 * t663);
-        let t667 = mul_add(
-            c_ur5_shoulder_pan_joint,
-            t665,
-            -0.016685526854599998 * s_ur5_shoulder_pan_joint * t179,
+            0.016685526854599998 * c_ur5_shoulder_pan_joint,
+            t490,
+            s_ur5_shoulder_pan_joint * t635,
         );
-        let t668 = mul_add(
-            s_ur5_shoulder_pan_joint,
-            t665,
-            0.016685526854599998 * c_ur5_shoulder_pan_joint * t179,
+        let t639 = 0.0171364731454 * c_ur5_wrist_2_joint;
+        let t640 = -0.0171364731454 * mul_add(s_ur5_wrist_2_joint, t48, s_ur5_wrist_2_joint * t43);
+        let t641 = 0.0171364731454 * mul_add(s_ur5_wrist_2_joint, -t47, s_ur5_wrist_2_joint * t44);
+        let t642 = mul_add(t28, t641, t27 * t640);
+        let t643 = mul_add(t27, t641, t29 * t640);
+        let t644 = mul_add(
+            0.0171364731454 * s_ur5_shoulder_pan_joint,
+            -c_ur5_wrist_2_joint,
+            c_ur5_shoulder_pan_joint * t642,
         );
-        let t669 = -t504;
-        let t670 = mul_add(t60, t669, t507);
-        let t671 = mul_add(t62, t487, t61 * t669);
-        let t672 = 0.00000000000020682310711021444 * mul_add(
+        let t645 = mul_add(
+            0.0171364731454 * c_ur5_shoulder_pan_joint,
+            c_ur5_wrist_2_joint,
+            s_ur5_shoulder_pan_joint * t642,
+        );
+        let t646 = -t469;
+        let t647 = mul_add(t60, t646, t472);
+        let t648 = mul_add(t62, t452, t61 * t646);
+        let t649 = 0.00000000000020682310711021444 * mul_add(
             s_jaco_j2s6s200_joint_1,
-            -t487,
-            c_jaco_j2s6s200_joint_1 * t669,
+            -t452,
+            c_jaco_j2s6s200_joint_1 * t646,
         );
-        let t673 = mul_add(0.15675, -t671, t513) + mul_add(0.25, -t672, -0.12 * t671);
-        let t674 = mul_add(0.15675, t670, t516) + mul_add(0.35, -t672, 0.12 * t670);
-        let t675 = t517 + mul_add(0.35, t671, 0.25 * t670);
-        let t676 = mul_add(s_pitch, t672, c_pitch * t670);
-        let t677 = mul_add(s_pitch, -t670, c_pitch * t672);
-        let t678 = mul_add(s_roll, -t677, c_roll * t671);
-        let t679 = -t485;
-        let t680 = mul_add(t70, t459, t69 * t679);
-        let t681 = mul_add(t72, t459, t71 * t679);
-        let t682 = mul_add(c_jaco_j2s6s200_joint_2, -t459, -s_jaco_j2s6s200_joint_2 * t679);
-        let t683 = t492 + mul_add(0.0016, t682, 0.11875 * t681);
-        let t684 = mul_add(0.11875, -t680, t495);
-        let t685 = mul_add(0.0016, -t680, t496);
-        let t686 = mul_add(
+        let t650 = mul_add(0.15675, -t648, t478) + mul_add(0.25, -t649, -0.12 * t648);
+        let t651 = mul_add(0.15675, t647, t481) + mul_add(0.35, -t649, 0.12 * t647);
+        let t652 = t482 + mul_add(0.35, t648, 0.25 * t647);
+        let t653 = mul_add(s_pitch, t649, c_pitch * t647);
+        let t654 = mul_add(s_pitch, -t647, c_pitch * t649);
+        let t655 = mul_add(s_roll, -t654, c_roll * t648);
+        let t656 = -t450;
+        let t657 = mul_add(t70, t424, t69 * t656);
+        let t658 = mul_add(t72, t424, t71 * t656);
+        let t659 = mul_add(c_jaco_j2s6s200_joint_2, -t424, -s_jaco_j2s6s200_joint_2 * t656);
+        let t660 = t457 + mul_add(0.0016, t659, 0.11875 * t658);
+        let t661 = mul_add(0.11875, -t657, t460);
+        let t662 = mul_add(0.0016, -t657, t461);
+        let t663 = mul_add(
             t61,
-            t681,
-            mul_add(t60, t680, -0.0000000000000000000000010127277222968137 * t682),
+            t658,
+            mul_add(t60, t657, -0.0000000000000000000000010127277222968137 * t659),
         );
-        let t687 = mul_add(t62, t681, mul_add(t61, t680, -0.00000000000020682310711021444 * t682));
+        let t664 = mul_add(t62, t658, mul_add(t61, t657, -0.00000000000020682310711021444 * t659));
+        let t665 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t658, c_jaco_j2s6s200_joint_1 * t657),
+            -t659,
+        );
+        let t666 = mul_add(
+            -0.15675,
+            t664,
+            mul_add(
+                t61,
+                t661,
+                mul_add(t60, t660, -0.0000000000000000000000010127277222968137 * t662),
+            ),
+        )
+            + mul_add(0.25, -t665, -0.12 * t664);
+        let t667 = mul_add(
+            0.15675,
+            t663,
+            mul_add(t62, t661, mul_add(t61, t660, -0.00000000000020682310711021444 * t662)),
+        )
+            + mul_add(0.35, -t665, 0.12 * t663);
+        let t668 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t661, c_jaco_j2s6s200_joint_1 * t660),
+            -t662,
+        )
+            + mul_add(0.35, t664, 0.25 * t663);
+        let t669 = mul_add(s_pitch, t665, c_pitch * t663);
+        let t670 = mul_add(s_pitch, -t663, c_pitch * t665);
+        let t671 = mul_add(s_roll, -t670, c_roll * t664);
+        let t672 = -t420;
+        let t673 = c_jaco_j2s6s200_joint_3 * t672;
+        let t674 = t425 - t673;
+        let t675 = mul_add(s_jaco_j2s6s200_joint_3, t672, t423);
+        let t676 = -0.00000000000020682310711021444 * (t425 - t673);
+        let t677 = mul_add(0.41, -t676, t436);
+        let t678 = mul_add(0.41, t674, t440);
+        let t679 = mul_add(t70, t675, mul_add(t69, t674, 0.00000000000020682310711021444 * t676));
+        let t680 = mul_add(t72, t675, mul_add(t71, t674, -t676));
+        let t681 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t675,
+            mul_add(s_jaco_j2s6s200_joint_2, -t674, 0.0000000000048965888601467475 * t676),
+        );
+        let t682 = mul_add(t70, t439, mul_add(t69, t677, 0.00000000000020682310711021444 * t678))
+            + mul_add(0.0016, t681, 0.11875 * t680);
+        let t683 = mul_add(-0.11875, t679, mul_add(t72, t439, mul_add(t71, t677, -t678)));
+        let t684 = mul_add(
+            -0.0016,
+            t679,
+            mul_add(
+                c_jaco_j2s6s200_joint_2,
+                -t439,
+                mul_add(s_jaco_j2s6s200_joint_2, -t677, 0.0000000000048965888601467475 * t678),
+            ),
+        );
+        let t685 = mul_add(
+            t61,
+            t680,
+            mul_add(t60, t679, -0.0000000000000000000000010127277222968137 * t681),
+        );
+        let t686 = mul_add(t62, t680, mul_add(t61, t679, -0.00000000000020682310711021444 * t681));
+        let t687 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t680, c_jaco_j2s6s200_joint_1 * t679),
+            -t681,
+        );
         let t688 = mul_add(
-            0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t681, c_jaco_j2s6s200_joint_1 * t680),
-            -t682,
-        );
-        let t689 = mul_add(
             -0.15675,
-            t687,
-            mul_add(
-                t61,
-                t684,
-                mul_add(t60, t683, -0.0000000000000000000000010127277222968137 * t685),
-            ),
-        )
-            + mul_add(0.25, -t688, -0.12 * t687);
-        let t690 = mul_add(
-            0.15675,
             t686,
-            mul_add(t62, t684, mul_add(t61, t683, -0.00000000000020682310711021444 * t685)),
-        )
-            + mul_add(0.35, -t688, 0.12 * t686);
-        let t691 = mul_add(
-            0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t684, c_jaco_j2s6s200_joint_1 * t683),
-            -t685,
-        )
-            + mul_add(0.35, t687, 0.25 * t686);
-        let t692 = mul_add(s_pitch, t688, c_pitch * t686);
-        let t693 = mul_add(s_pitch, -t686, c_pitch * t688);
-        let t694 = mul_add(s_roll, -t693, c_roll * t687);
-        let t695 = -t455;
-        let t696 = c_jaco_j2s6s200_joint_3 * t695;
-        let t697 = t460 - t696;
-        let t698 = mul_add(s_jaco_j2s6s200_joint_3, t695, t458);
-        let t699 = -0.00000000000020682310711021444 * (t460 - t696);
-        let t700 = mul_add(0.41, -t699, t471);
-        let t701 = mul_add(0.41, t697, t475);
-        let t702 = mul_add(t70, t698, mul_add(t69, t697, 0.00000000000020682310711021444 * t699));
-        let t703 = mul_add(t72, t698, mul_add(t71, t697, -t699));
-        let t704 = mul_add(
-            c_jaco_j2s6s200_joint_2,
-            -t698,
-            mul_add(s_jaco_j2s6s200_joint_2, -t697, 0.0000000000048965888601467475 * t699),
-        );
-        let t705 = mul_add(t70, t474, mul_add(t69, t700, 0.00000000000020682310711021444 * t701))
-            + mul_add(0.0016, t704, 0.11875 * t703);
-        let t706 = mul_add(-0.11875, t702, mul_add(t72, t474, mul_add(t71, t700, -t701)));
-        let t707 = mul_add(
-            -0.0016,
-            t702,
             mul_add(
-                c_jaco_j2s6s200_joint_2,
-                -t474,
-                mul_add(s_jaco_j2s6s200_joint_2, -t700, 0.0000000000048965888601467475 * t701),
+                t61,
+                t683,
+                mul_add(t60, t682, -0.0000000000000000000000010127277222968137 * t684),
             ),
+        )
+            + mul_add(0.25, -t687, -0.12 * t686);
+        let t689 = mul_add(
+            0.15675,
+            t685,
+            mul_add(t62, t683, mul_add(t61, t682, -0.00000000000020682310711021444 * t684)),
+        )
+            + mul_add(0.35, -t687, 0.12 * t685);
+        let t690 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t683, c_jaco_j2s6s200_joint_1 * t682),
+            -t684,
+        )
+            + mul_add(0.35, t686, 0.25 * t685);
+        let t691 = mul_add(s_pitch, t687, c_pitch * t685);
+        let t692 = mul_add(s_pitch, -t685, c_pitch * t687);
+        let t693 = mul_add(s_roll, -t692, c_roll * t686);
+        let t694 = -t401;
+        let t695 = mul_add(t87, t383, t86 * t694);
+        let t696 = mul_add(t89, t383, t88 * t694);
+        let t697 = mul_add(c_jaco_j2s6s200_joint_4, -t383, -s_jaco_j2s6s200_joint_4 * t694);
+        let t698 = t408 + mul_add(0.2073, t697, 0.0114 * t696);
+        let t699 = mul_add(0.0114, -t695, t411);
+        let t700 = mul_add(0.2073, -t695, t412);
+        let t701 = s_jaco_j2s6s200_joint_3 * t696;
+        let t702 = c_jaco_j2s6s200_joint_3 * t695;
+        let t703 = mul_add(-0.00000000000020682310711021444, t697, t701) - t702;
+        let t704 = mul_add(c_jaco_j2s6s200_joint_3, t696, s_jaco_j2s6s200_joint_3 * t695);
+        let t705 = mul_add(0.00000000000020682310711021444, -(t701 - t702), -t697);
+        let t706 = s_jaco_j2s6s200_joint_3 * t699;
+        let t707 = c_jaco_j2s6s200_joint_3 * t698;
+        let t708 = mul_add(c_jaco_j2s6s200_joint_3, t699, s_jaco_j2s6s200_joint_3 * t698);
+        let t709 = mul_add(
+            -0.41,
+            t705,
+            mul_add(-0.00000000000020682310711021444, t700, t706) - t707,
         );
-        let t708 = mul_add(
-            t61,
-            t703,
-            mul_add(t60, t702, -0.0000000000000000000000010127277222968137 * t704),
-        );
-        let t709 = mul_add(t62, t703, mul_add(t61, t702, -0.00000000000020682310711021444 * t704));
         let t710 = mul_add(
-            0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t703, c_jaco_j2s6s200_joint_1 * t702),
-            -t704,
+            0.41,
+            t703,
+            mul_add(0.00000000000020682310711021444, -(t706 - t707), -t700),
         );
-        let t711 = mul_add(
-            -0.15675,
-            t709,
-            mul_add(
-                t61,
-                t706,
-                mul_add(t60, t705, -0.0000000000000000000000010127277222968137 * t707),
-            ),
-        )
-            + mul_add(0.25, -t710, -0.12 * t709);
-        let t712 = mul_add(
-            0.15675,
-            t708,
-            mul_add(t62, t706, mul_add(t61, t705, -0.00000000000020682310711021444 * t707)),
-        )
-            + mul_add(0.35, -t710, 0.12 * t708);
+        let t711 = mul_add(t70, t704, mul_add(t69, t703, 0.00000000000020682310711021444 * t705));
+        let t712 = mul_add(t72, t704, mul_add(t71, t703, -t705));
         let t713 = mul_add(
-            0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t706, c_jaco_j2s6s200_joint_1 * t705),
-            -t707,
-        )
-            + mul_add(0.35, t709, 0.25 * t708);
-        let t714 = mul_add(s_pitch, t710, c_pitch * t708);
-        let t715 = mul_add(s_pitch, -t708, c_pitch * t710);
-        let t716 = mul_add(s_roll, -t715, c_roll * t709);
-        let t717 = -t436;
-        let t718 = mul_add(t87, t418, t86 * t717);
-        let t719 = mul_add(t89, t418, t88 * t717);
-        let t720 = mul_add(c_jaco_j2s6s200_joint_4, -t418, -s_jaco_j2s6s200_joint_4 * t717);
-        let t721 = t443 + mul_add(0.2073, t720, 0.0114 * t719);
-        let t722 = mul_add(0.0114, -t718, t446);
-        let t723 = mul_add(0.2073, -t718, t447);
-        let t724 = s_jaco_j2s6s200_joint_3 * t719;
-        let t725 = c_jaco_j2s6s200_joint_3 * t718;
-        let t726 = mul_add(-0.00000000000020682310711021444, t720, t724) - t725;
-        let t727 = mul_add(c_jaco_j2s6s200_joint_3, t719, s_jaco_j2s6s200_joint_3 * t718);
-        let t728 = mul_add(0.00000000000020682310711021444, -(t724 - t725), -t720);
-        let t729 = s_jaco_j2s6s200_joint_3 * t722;
-        let t730 = c_jaco_j2s6s200_joint_3 * t721;
-        let t731 = mul_add(c_jaco_j2s6s200_joint_3, t722, s_jaco_j2s6s200_joint_3 * t721);
-        let t732 = mul_add(
-            -0.41,
-            t728,
-            mul_add(-0.00000000000020682310711021444, t723, t729) - t730,
-        );
-        let t733 = mul_add(
-            0.41,
-            t726,
-            mul_add(0.00000000000020682310711021444, -(t729 - t730), -t723),
-        );
-        let t734 = mul_add(t70, t727, mul_add(t69, t726, 0.00000000000020682310711021444 * t728));
-        let t735 = mul_add(t72, t727, mul_add(t71, t726, -t728));
-        let t736 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t727,
-            mul_add(s_jaco_j2s6s200_joint_2, -t726, 0.0000000000048965888601467475 * t728),
+            -t704,
+            mul_add(s_jaco_j2s6s200_joint_2, -t703, 0.0000000000048965888601467475 * t705),
         );
-        let t737 = mul_add(t70, t731, mul_add(t69, t732, 0.00000000000020682310711021444 * t733))
-            + mul_add(0.0016, t736, 0.11875 * t735);
-        let t738 = mul_add(-0.11875, t734, mul_add(t72, t731, mul_add(t71, t732, -t733)));
-        let t739 = mul_add(
+        let t714 = mul_add(t70, t708, mul_add(t69, t709, 0.00000000000020682310711021444 * t710))
+            + mul_add(0.0016, t713, 0.11875 * t712);
+        let t715 = mul_add(-0.11875, t711, mul_add(t72, t708, mul_add(t71, t709, -t710)));
+        let t716 = mul_add(
             -0.0016,
-            t734,
+            t711,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t731,
-                mul_add(s_jaco_j2s6s200_joint_2, -t732, 0.0000000000048965888601467475 * t733),
+                -t708,
+                mul_add(s_jaco_j2s6s200_joint_2, -t709, 0.0000000000048965888601467475 * t710),
             ),
         );
-        let t740 = mul_add(
+        let t717 = mul_add(
             t61,
-            t735,
-            mul_add(t60, t734, -0.0000000000000000000000010127277222968137 * t736),
+            t712,
+            mul_add(t60, t711, -0.0000000000000000000000010127277222968137 * t713),
         );
-        let t741 = mul_add(t62, t735, mul_add(t61, t734, -0.00000000000020682310711021444 * t736));
-        let t742 = mul_add(
+        let t718 = mul_add(t62, t712, mul_add(t61, t711, -0.00000000000020682310711021444 * t713));
+        let t719 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t735, c_jaco_j2s6s200_joint_1 * t734),
-            -t736,
+            mul_add(s_jaco_j2s6s200_joint_1, -t712, c_jaco_j2s6s200_joint_1 * t711),
+            -t713,
         );
-        let t743 = mul_add(
+        let t720 = mul_add(
             -0.15675,
-            t741,
+            t718,
             mul_add(
                 t61,
-                t738,
-                mul_add(t60, t737, -0.0000000000000000000000010127277222968137 * t739),
+                t715,
+                mul_add(t60, t714, -0.0000000000000000000000010127277222968137 * t716),
             ),
         )
-            + mul_add(0.25, -t742, -0.12 * t741);
-        let t744 = mul_add(
+            + mul_add(0.25, -t719, -0.12 * t718);
+        let t721 = mul_add(
             0.15675,
-            t740,
-            mul_add(t62, t738, mul_add(t61, t737, -0.00000000000020682310711021444 * t739)),
+            t717,
+            mul_add(t62, t715, mul_add(t61, t714, -0.00000000000020682310711021444 * t716)),
         )
-            + mul_add(0.35, -t742, 0.12 * t740);
-        let t745 = mul_add(
+            + mul_add(0.35, -t719, 0.12 * t717);
+        let t722 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t738, c_jaco_j2s6s200_joint_1 * t737),
-            -t739,
+            mul_add(s_jaco_j2s6s200_joint_1, -t715, c_jaco_j2s6s200_joint_1 * t714),
+            -t716,
         )
-            + mul_add(0.35, t741, 0.25 * t740);
-        let t746 = mul_add(s_pitch, t742, c_pitch * t740);
-        let t747 = mul_add(s_pitch, -t740, c_pitch * t742);
-        let t748 = mul_add(s_roll, -t747, c_roll * t741);
-        let t749 = -t416;
-        let t750 = mul_add(t98, t397, t97 * t749);
-        let t751 = mul_add(t100, t397, t99 * t749);
-        let t752 = mul_add(c_jaco_j2s6s200_joint_5, t397, s_jaco_j2s6s200_joint_5 * t749);
-        let t753 = mul_add(0.10375, t751, t423);
-        let t754 = mul_add(0.10375, -t750, t426);
-        let t755 = mul_add(t87, t751, mul_add(t86, t750, 0.00000000000020682310711021444 * t752));
-        let t756 = mul_add(t89, t751, mul_add(t88, t750, -t752));
-        let t757 = mul_add(
+            + mul_add(0.35, t718, 0.25 * t717);
+        let t723 = mul_add(s_pitch, t719, c_pitch * t717);
+        let t724 = mul_add(s_pitch, -t717, c_pitch * t719);
+        let t725 = mul_add(s_roll, -t724, c_roll * t718);
+        let t726 = -t381;
+        let t727 = mul_add(t98, t362, t97 * t726);
+        let t728 = mul_add(t100, t362, t99 * t726);
+        let t729 = mul_add(c_jaco_j2s6s200_joint_5, t362, s_jaco_j2s6s200_joint_5 * t726);
+        let t730 = mul_add(0.10375, t728, t388);
+        let t731 = mul_add(0.10375, -t727, t391);
+        let t732 = mul_add(t87, t728, mul_add(t86, t727, 0.00000000000020682310711021444 * t729));
+        let t733 = mul_add(t89, t728, mul_add(t88, t727, -t729));
+        let t734 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t751,
-            mul_add(s_jaco_j2s6s200_joint_4, -t750, 0.0000000000048965888601467475 * t752),
+            -t728,
+            mul_add(s_jaco_j2s6s200_joint_4, -t727, 0.0000000000048965888601467475 * t729),
         );
-        let t758 = mul_add(t87, t754, mul_add(t86, t753, 0.00000000000020682310711021444 * t427))
-            + mul_add(0.2073, t757, 0.0114 * t756);
-        let t759 = mul_add(-0.0114, t755, mul_add(t89, t754, mul_add(t88, t753, -t427)));
-        let t760 = mul_add(
+        let t735 = mul_add(t87, t731, mul_add(t86, t730, 0.00000000000020682310711021444 * t392))
+            + mul_add(0.2073, t734, 0.0114 * t733);
+        let t736 = mul_add(-0.0114, t732, mul_add(t89, t731, mul_add(t88, t730, -t392)));
+        let t737 = mul_add(
             -0.2073,
-            t755,
-            mul_add(c_jaco_j2s6s200_joint_4, -t754, mul_add(s_jaco_j2s6s200_joint_4, -t753, t429)),
+            t732,
+            mul_add(c_jaco_j2s6s200_joint_4, -t731, mul_add(s_jaco_j2s6s200_joint_4, -t730, t394)),
         );
-        let t761 = s_jaco_j2s6s200_joint_3 * t756;
-        let t762 = c_jaco_j2s6s200_joint_3 * t755;
-        let t763 = mul_add(-0.00000000000020682310711021444, t757, t761) - t762;
-        let t764 = mul_add(c_jaco_j2s6s200_joint_3, t756, s_jaco_j2s6s200_joint_3 * t755);
-        let t765 = mul_add(0.00000000000020682310711021444, -(t761 - t762), -t757);
-        let t766 = s_jaco_j2s6s200_joint_3 * t759;
-        let t767 = c_jaco_j2s6s200_joint_3 * t758;
-        let t768 = mul_add(c_jaco_j2s6s200_joint_3, t759, s_jaco_j2s6s200_joint_3 * t758);
-        let t769 = mul_add(
+        let t738 = s_jaco_j2s6s200_joint_3 * t733;
+        let t739 = c_jaco_j2s6s200_joint_3 * t732;
+        let t740 = mul_add(-0.00000000000020682310711021444, t734, t738) - t739;
+        let t741 = mul_add(c_jaco_j2s6s200_joint_3, t733, s_jaco_j2s6s200_joint_3 * t732);
+        let t742 = mul_add(0.00000000000020682310711021444, -(t738 - t739), -t734);
+        let t743 = s_jaco_j2s6s200_joint_3 * t736;
+        let t744 = c_jaco_j2s6s200_joint_3 * t735;
+        let t745 = mul_add(c_jaco_j2s6s200_joint_3, t736, s_jaco_j2s6s200_joint_3 * t735);
+        let t746 = mul_add(
             -0.41,
-            t765,
-            mul_add(-0.00000000000020682310711021444, t760, t766) - t767,
+            t742,
+            mul_add(-0.00000000000020682310711021444, t737, t743) - t744,
         );
-        let t770 = mul_add(
+        let t747 = mul_add(
             0.41,
-            t763,
-            mul_add(0.00000000000020682310711021444, -(t766 - t767), -t760),
+            t740,
+            mul_add(0.00000000000020682310711021444, -(t743 - t744), -t737),
         );
-        let t771 = mul_add(t70, t764, mul_add(t69, t763, 0.00000000000020682310711021444 * t765));
-        let t772 = mul_add(t72, t764, mul_add(t71, t763, -t765));
-        let t773 = mul_add(
+        let t748 = mul_add(t70, t741, mul_add(t69, t740, 0.00000000000020682310711021444 * t742));
+        let t749 = mul_add(t72, t741, mul_add(t71, t740, -t742));
+        let t750 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t764,
-            mul_add(s_jaco_j2s6s200_joint_2, -t763, 0.0000000000048965888601467475 * t765),
+            -t741,
+            mul_add(s_jaco_j2s6s200_joint_2, -t740, 0.0000000000048965888601467475 * t742),
         );
-        let t774 = mul_add(t70, t768, mul_add(t69, t769, 0.00000000000020682310711021444 * t770))
-            + mul_add(0.0016, t773, 0.11875 * t772);
-        let t775 = mul_add(-0.11875, t771, mul_add(t72, t768, mul_add(t71, t769, -t770)));
-        let t776 = mul_add(
+        let t751 = mul_add(t70, t745, mul_add(t69, t746, 0.00000000000020682310711021444 * t747))
+            + mul_add(0.0016, t750, 0.11875 * t749);
+        let t752 = mul_add(-0.11875, t748, mul_add(t72, t745, mul_add(t71, t746, -t747)));
+        let t753 = mul_add(
             -0.0016,
-            t771,
+            t748,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t768,
-                mul_add(s_jaco_j2s6s200_joint_2, -t769, 0.0000000000048965888601467475 * t770),
+                -t745,
+                mul_add(s_jaco_j2s6s200_joint_2, -t746, 0.0000000000048965888601467475 * t747),
             ),
         );
-        let t777 = mul_add(
+        let t754 = mul_add(
             t61,
-            t772,
-            mul_add(t60, t771, -0.0000000000000000000000010127277222968137 * t773),
+            t749,
+            mul_add(t60, t748, -0.0000000000000000000000010127277222968137 * t750),
         );
-        let t778 = mul_add(t62, t772, mul_add(t61, t771, -0.00000000000020682310711021444 * t773));
-        let t779 = mul_add(
+        let t755 = mul_add(t62, t749, mul_add(t61, t748, -0.00000000000020682310711021444 * t750));
+        let t756 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t772, c_jaco_j2s6s200_joint_1 * t771),
-            -t773,
+            mul_add(s_jaco_j2s6s200_joint_1, -t749, c_jaco_j2s6s200_joint_1 * t748),
+            -t750,
         );
-        let t780 = mul_add(
+        let t757 = mul_add(
             -0.15675,
-            t778,
+            t755,
             mul_add(
                 t61,
-                t775,
-                mul_add(t60, t774, -0.0000000000000000000000010127277222968137 * t776),
+                t752,
+                mul_add(t60, t751, -0.0000000000000000000000010127277222968137 * t753),
             ),
         )
-            + mul_add(0.25, -t779, -0.12 * t778);
-        let t781 = mul_add(
+            + mul_add(0.25, -t756, -0.12 * t755);
+        let t758 = mul_add(
             0.15675,
-            t777,
-            mul_add(t62, t775, mul_add(t61, t774, -0.00000000000020682310711021444 * t776)),
+            t754,
+            mul_add(t62, t752, mul_add(t61, t751, -0.00000000000020682310711021444 * t753)),
         )
-            + mul_add(0.35, -t779, 0.12 * t777);
-        let t782 = mul_add(
+            + mul_add(0.35, -t756, 0.12 * t754);
+        let t759 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t775, c_jaco_j2s6s200_joint_1 * t774),
-            -t776,
+            mul_add(s_jaco_j2s6s200_joint_1, -t752, c_jaco_j2s6s200_joint_1 * t751),
+            -t753,
         )
-            + mul_add(0.35, t778, 0.25 * t777);
-        let t783 = mul_add(s_pitch, t779, c_pitch * t777);
-        let t784 = mul_add(s_pitch, -t777, c_pitch * t779);
-        let t785 = mul_add(s_roll, -t784, c_roll * t778);
-        let t786 = mul_add(0.10375, t191, t402);
-        let t787 = mul_add(-0.10375, t193, t406);
-        let t788 = mul_add(
+            + mul_add(0.35, t755, 0.25 * t754);
+        let t760 = mul_add(s_pitch, t756, c_pitch * t754);
+        let t761 = mul_add(s_pitch, -t754, c_pitch * t756);
+        let t762 = mul_add(s_roll, -t761, c_roll * t755);
+        let t763 = mul_add(
+            0.00010000000000000503,
+            -t108,
+            0.00000000000000000010842021724855044 * t107,
+        );
+        let t764 = mul_add(
+            0.00010000000000000503,
+            -t110,
+            0.00000000000000000010842021724855044 * t109,
+        );
+        let t765 = mul_add(
+            0.00000000000000000010842021724855044,
+            -s_jaco_j2s6s200_joint_6,
+            0.00010000000000000503 * c_jaco_j2s6s200_joint_6,
+        );
+        let t766 = mul_add(0.10375, t765, t367);
+        let t767 = mul_add(0.10375, -t763, t371);
+        let t768 = mul_add(t98, t764, mul_add(t97, t763, -0.00000000000020682310711021444 * t765));
+        let t769 = mul_add(t100, t764, mul_add(t99, t763, t765));
+        let t770 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t405,
-            mul_add(s_jaco_j2s6s200_joint_5, t786, 0.0000000000048965888601467475 * t787),
+            t764,
+            mul_add(s_jaco_j2s6s200_joint_5, t763, 0.0000000000048965888601467475 * t765),
         );
-        let t789 = mul_add(
+        let t771 = mul_add(
+            c_jaco_j2s6s200_joint_5,
+            t370,
+            mul_add(s_jaco_j2s6s200_joint_5, t766, 0.0000000000048965888601467475 * t767),
+        );
+        let t772 = mul_add(
             0.10375,
-            t195,
-            mul_add(t98, t405, mul_add(t97, t786, -0.00000000000020682310711021444 * t787)),
+            t769,
+            mul_add(t98, t370, mul_add(t97, t766, -0.00000000000020682310711021444 * t767)),
         );
-        let t790 = mul_add(-0.10375, t196, mul_add(t100, t405, mul_add(t99, t786, t787)));
-        let t791 = mul_add(t87, t790, mul_add(t86, t789, 0.00000000000020682310711021444 * t788))
-            + mul_add(0.0114, t198, 0.2073 * t197);
-        let t792 = mul_add(-0.0114, t200, mul_add(t89, t790, mul_add(t88, t789, -t788)));
-        let t793 = mul_add(
+        let t773 = mul_add(-0.10375, t768, mul_add(t100, t370, mul_add(t99, t766, t767)));
+        let t774 = mul_add(t87, t769, mul_add(t86, t768, 0.00000000000020682310711021444 * t770));
+        let t775 = mul_add(t89, t769, mul_add(t88, t768, -t770));
+        let t776 = mul_add(
+            c_jaco_j2s6s200_joint_4,
+            -t769,
+            mul_add(s_jaco_j2s6s200_joint_4, -t768, 0.0000000000048965888601467475 * t770),
+        );
+        let t777 = mul_add(t87, t773, mul_add(t86, t772, 0.00000000000020682310711021444 * t771))
+            + mul_add(0.2073, t776, 0.0114 * t775);
+        let t778 = mul_add(-0.0114, t774, mul_add(t89, t773, mul_add(t88, t772, -t771)));
+        let t779 = mul_add(
             -0.2073,
-            t200,
+            t774,
             mul_add(
                 c_jaco_j2s6s200_joint_4,
-                -t790,
-                mul_add(s_jaco_j2s6s200_joint_4, -t789, 0.0000000000048965888601467475 * t788),
+                -t773,
+                mul_add(s_jaco_j2s6s200_joint_4, -t772, 0.0000000000048965888601467475 * t771),
             ),
         );
-        let t794 = s_jaco_j2s6s200_joint_3 * t792;
-        let t795 = c_jaco_j2s6s200_joint_3 * t791;
-        let t796 = mul_add(c_jaco_j2s6s200_joint_3, t792, s_jaco_j2s6s200_joint_3 * t791);
-        let t797 = mul_add(
+        let t780 = s_jaco_j2s6s200_joint_3 * t775;
+        let t781 = c_jaco_j2s6s200_joint_3 * t774;
+        let t782 = mul_add(-0.00000000000020682310711021444, t776, t780) - t781;
+        let t783 = mul_add(c_jaco_j2s6s200_joint_3, t775, s_jaco_j2s6s200_joint_3 * t774);
+        let t784 = mul_add(0.00000000000020682310711021444, -(t780 - t781), -t776);
+        let t785 = s_jaco_j2s6s200_joint_3 * t778;
+        let t786 = c_jaco_j2s6s200_joint_3 * t777;
+        let t787 = mul_add(c_jaco_j2s6s200_joint_3, t778, s_jaco_j2s6s200_joint_3 * t777);
+        let t788 = mul_add(
             -0.41,
-            t202,
-            mul_add(-0.00000000000020682310711021444, t793, t794) - t795,
+            t784,
+            mul_add(-0.00000000000020682310711021444, t779, t785) - t786,
         );
-        let t798 = mul_add(
+        let t789 = mul_add(
             0.41,
-            t204,
-            mul_add(0.00000000000020682310711021444, -(t794 - t795), -t793),
+            t782,
+            mul_add(0.00000000000020682310711021444, -(t785 - t786), -t779),
         );
-        let t799 = mul_add(t70, t796, mul_add(t69, t797, 0.00000000000020682310711021444 * t798))
-            + mul_add(0.11875, t206, 0.0016 * t205);
-        let t800 = mul_add(-0.11875, t207, mul_add(t72, t796, mul_add(t71, t797, -t798)));
-        let t801 = mul_add(
+        let t790 = mul_add(t70, t783, mul_add(t69, t782, 0.00000000000020682310711021444 * t784));
+        let t791 = mul_add(t72, t783, mul_add(t71, t782, -t784));
+        let t792 = mul_add(
+            c_jaco_j2s6s200_joint_2,
+            -t783,
+            mul_add(s_jaco_j2s6s200_joint_2, -t782, 0.0000000000048965888601467475 * t784),
+        );
+        let t793 = mul_add(t70, t787, mul_add(t69, t788, 0.00000000000020682310711021444 * t789))
+            + mul_add(0.0016, t792, 0.11875 * t791);
+        let t794 = mul_add(-0.11875, t790, mul_add(t72, t787, mul_add(t71, t788, -t789)));
+        let t795 = mul_add(
             -0.0016,
-            t207,
+            t790,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t796,
-                mul_add(s_jaco_j2s6s200_joint_2, -t797, 0.0000000000048965888601467475 * t798),
+                -t787,
+                mul_add(s_jaco_j2s6s200_joint_2, -t788, 0.0000000000048965888601467475 * t789),
             ),
         );
-        let t802 = mul_add(
+        let t796 = mul_add(
+            t61,
+            t791,
+            mul_add(t60, t790, -0.0000000000000000000000010127277222968137 * t792),
+        );
+        let t797 = mul_add(t62, t791, mul_add(t61, t790, -0.00000000000020682310711021444 * t792));
+        let t798 = mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_1, -t791, c_jaco_j2s6s200_joint_1 * t790),
+            -t792,
+        );
+        let t799 = mul_add(
             -0.15675,
-            t211,
+            t797,
             mul_add(
                 t61,
-                t800,
-                mul_add(t60, t799, -0.0000000000000000000000010127277222968137 * t801),
+                t794,
+                mul_add(t60, t793, -0.0000000000000000000000010127277222968137 * t795),
             ),
         )
-            + mul_add(0.12, -t211, -0.25 * t208);
-        let t803 = mul_add(
+            + mul_add(0.25, -t798, -0.12 * t797);
+        let t800 = mul_add(
             0.15675,
-            t209,
-            mul_add(t62, t800, mul_add(t61, t799, -0.00000000000020682310711021444 * t801)),
+            t796,
+            mul_add(t62, t794, mul_add(t61, t793, -0.00000000000020682310711021444 * t795)),
         )
-            + mul_add(0.12, t209, -0.35 * t208);
-        let t804 = mul_add(
+            + mul_add(0.35, -t798, 0.12 * t796);
+        let t801 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t800, c_jaco_j2s6s200_joint_1 * t799),
-            -t801,
+            mul_add(s_jaco_j2s6s200_joint_1, -t794, c_jaco_j2s6s200_joint_1 * t793),
+            -t795,
         )
-            + mul_add(0.35, t211, 0.25 * t209);
-        let t805 = -t383;
-        let t806 = mul_add(c_xarm_joint1, t805, -t386);
-        let t807 = mul_add(s_xarm_joint1, t805, t384);
-        let t808 = mul_add(-0.12, t807, mul_add(0.267, -t807, t392));
-        let t809 = mul_add(0.12, t806, mul_add(0.267, t806, t393));
-        let t810 = mul_add(0.3, -t807, t376) + 0.005326925035;
+            + mul_add(0.35, t797, 0.25 * t796);
+        let t802 = mul_add(s_pitch, t798, c_pitch * t796);
+        let t803 = mul_add(s_pitch, -t796, c_pitch * t798);
+        let t804 = mul_add(s_roll, -t803, c_roll * t797);
+        let t805 = -t348;
+        let t806 = mul_add(c_xarm_joint1, t805, -t351);
+        let t807 = mul_add(s_xarm_joint1, t805, t349);
+        let t808 = mul_add(-0.12, t807, mul_add(0.267, -t807, t357));
+        let t809 = mul_add(0.12, t806, mul_add(0.267, t806, t358));
+        let t810 = mul_add(0.3, -t807, t341) + 0.005326925035;
         let t811 = mul_add(t806, t6, c_roll * t807);
-        let t812 = -t359;
+        let t812 = -t324;
         let t813 = s_xarm_joint2 * t812;
-        let t814 = mul_add(c_xarm_joint2, t812, -t363);
-        let t815 = -0.000003673205103346574 * (t362 + t813);
-        let t816 = -0.9999999999932537 * (t362 + t813);
+        let t814 = mul_add(c_xarm_joint2, t812, -t328);
+        let t815 = -0.000003673205103346574 * (t327 + t813);
+        let t816 = -0.9999999999932537 * (t327 + t813);
         let t817 = mul_add(s_xarm_joint1, -t815, c_xarm_joint1 * t814);
         let t818 = mul_add(c_xarm_joint1, t815, s_xarm_joint1 * t814);
         let t819 = mul_add(
             -0.12,
             t818,
-            mul_add(-0.267, t818, mul_add(s_xarm_joint1, -t374, c_xarm_joint1 * t371)),
+            mul_add(-0.267, t818, mul_add(s_xarm_joint1, -t339, c_xarm_joint1 * t336)),
         );
-        let t820 = mul_add(0.267, t817, mul_add(c_xarm_joint1, t374, s_xarm_joint1 * t371))
+        let t820 = mul_add(0.267, t817, mul_add(c_xarm_joint1, t339, s_xarm_joint1 * t336))
             + mul_add(0.12, t817, 0.3 * t816);
-        let t821 = mul_add(0.3, -t818, t375);
+        let t821 = mul_add(0.3, -t818, t340);
         let t822 = mul_add(s_pitch, t816, c_pitch * t817);
         let t823 = mul_add(s_pitch, -t817, c_pitch * t816);
         let t824 = mul_add(s_roll, -t823, c_roll * t818);
-        let t825 = -t327;
+        let t825 = -t292;
         let t826 = s_xarm_joint3 * t825;
-        let t827 = mul_add(c_xarm_joint3, t825, -t332);
+        let t827 = mul_add(c_xarm_joint3, t825, -t297);
         let t828 = s_xarm_joint2 * t827;
-        let t829 = -0.000003673205103346574 * (t330 + t826);
+        let t829 = -0.000003673205103346574 * (t295 + t826);
         let t830 = c_xarm_joint2 * t829;
-        let t831 = 0.9999999999932537 * (t330 + t826);
-        let t832 = mul_add(0.293, -t831, t341);
+        let t831 = 0.9999999999932537 * (t295 + t826);
+        let t832 = mul_add(0.293, -t831, t306);
         let t833 = s_xarm_joint2 * t832;
-        let t834 = mul_add(0.293, t827, t346);
+        let t834 = mul_add(0.293, t827, t311);
         let t835 = mul_add(s_xarm_joint2, -t829, c_xarm_joint2 * t827);
         let t836 = mul_add(0.000003673205103346574, -(t828 + t830), 0.9999999999932537 * t831);
         let t837 = mul_add(0.9999999999932537, -(t828 + t830), -0.000003673205103346574 * t831);
-        let t838 = mul_add(s_xarm_joint2, -t344, c_xarm_joint2 * t832);
-        let t839 = mul_add(0.000003673205103346574, -(t833 + t345), 0.9999999999932537 * t834);
+        let t838 = mul_add(s_xarm_joint2, -t309, c_xarm_joint2 * t832);
+        let t839 = mul_add(0.000003673205103346574, -(t833 + t310), 0.9999999999932537 * t834);
         (
             z, z_dot, pitch_dot, ur5_shoulder_pan_joint_dot, ur5_shoulder_lift_joint_dot,
             ur5_elbow_joint_dot, ur5_wrist_1_joint_dot, ur5_wrist_2_joint_dot,
@@ -22914,20 +22913,20 @@ pub fn forward_dynamics_and_factor(
             c_xarm_joint7, t131, t133, t134, w_xarm_joint7_x, t136, w_xarm_joint7_y, t137,
             w_xarm_joint7_z, t138, t139, t140, t141, t142, t143, t144, t145, t146, t147, t148, t149,
             t150, t151, t152, t153, t154, t155, t156, t157, t158, t159, t160, t161, t162, t163,
-            t164, t165, t166, t169, t170, t171, t172, t173, t174, t175, t176, t177, t178, t180,
-            t181, t187, t189, t190, t210, t211, t212, t213, t214, t221, t232, t233, t234, t237,
-            t238, t245, t246, t249, t250, t251, t252, t262, t263, t264, t267, t269, t278, t281,
-            t282, t293, t294, t295, t298, t300, t309, t310, t313, t314, t325, t326, t327, t345,
-            t357, t358, t359, t375, t376, t382, t383, t397, t415, t416, t418, t427, t435, t436,
-            t438, t454, t455, t459, t484, t485, t487, t503, t504, t523, t525, t535, t539, t540,
-            t556, t558, t560, t569, t574, t586, t589, t591, t592, t594, t595, t596, t597, t598,
-            t599, t600, t601, t602, t603, t604, t605, t606, t607, t608, t609, t610, t611, t612,
-            t613, t614, t617, t620, t621, t622, t623, t624, t625, t626, t629, t633, t636, t637,
-            t638, t639, t640, t641, t642, t643, t647, t651, t654, t655, t656, t657, t658, t659,
-            t660, t666, t667, t668, t671, t673, t674, t675, t676, t677, t678, t685, t687, t689,
-            t690, t691, t692, t693, t694, t701, t707, t709, t711, t712, t713, t714, t715, t716,
-            t723, t733, t739, t741, t743, t744, t745, t746, t747, t748, t760, t770, t776, t778,
-            t780, t781, t782, t783, t784, t785, t787, t788, t793, t798, t801, t802, t803, t804,
+            t164, t165, t166, t169, t170, t171, t172, t173, t174, t175, t176, t177, t178, t184,
+            t186, t197, t198, t199, t202, t203, t210, t211, t214, t215, t216, t217, t227, t228,
+            t229, t232, t234, t243, t246, t247, t258, t259, t260, t263, t265, t274, t275, t278,
+            t279, t290, t291, t292, t310, t322, t323, t324, t340, t341, t347, t348, t362, t380,
+            t381, t383, t392, t400, t401, t403, t419, t420, t424, t449, t450, t452, t468, t469,
+            t488, t491, t493, t505, t509, t510, t526, t528, t530, t539, t544, t556, t559, t561,
+            t562, t564, t565, t566, t567, t568, t569, t570, t571, t572, t573, t574, t575, t576,
+            t577, t578, t579, t580, t581, t582, t583, t584, t587, t590, t591, t592, t593, t594,
+            t595, t596, t599, t603, t606, t607, t608, t609, t610, t611, t612, t613, t617, t621,
+            t624, t625, t626, t627, t628, t629, t630, t636, t637, t638, t639, t643, t644, t645,
+            t648, t650, t651, t652, t653, t654, t655, t662, t664, t666, t667, t668, t669, t670,
+            t671, t678, t684, t686, t688, t689, t690, t691, t692, t693, t700, t710, t716, t718,
+            t720, t721, t722, t723, t724, t725, t737, t747, t753, t755, t757, t758, t759, t760,
+            t761, t762, t767, t771, t779, t789, t795, t797, t799, t800, t801, t802, t803, t804,
             t806, t807, t808, t809, t810, t811, t818, t819, t820, t821, t822, t823, t824, t833,
             t834, t835, t836, t837, t838, t839,
         )
@@ -22957,7 +22956,7 @@ pub fn forward_dynamics_and_factor(
         inv_d_4, l_4_3, l_4_2, l_4_1, l_4_0, inv_d_3, l_3_2,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
-        let t840 = mul_add(0.9999999999932537, -(t833 + t345), -0.000003673205103346574 * t834);
+        let t840 = mul_add(0.9999999999932537, -(t833 + t310), -0.000003673205103346574 * t834);
         let t841 = mul_add(s_xarm_joint1, -t836, c_xarm_joint1 * t835);
         let t842 = mul_add(c_xarm_joint1, t836, s_xarm_joint1 * t835);
         let t843 = mul_add(
@@ -22971,29 +22970,29 @@ pub fn forward_dynamics_and_factor(
         let t846 = mul_add(s_pitch, t837, c_pitch * t841);
         let t847 = mul_add(s_pitch, -t841, c_pitch * t837);
         let t848 = mul_add(s_roll, -t847, c_roll * t842);
-        let t849 = -t295;
+        let t849 = -t260;
         let t850 = s_xarm_joint4 * t849;
-        let t851 = mul_add(c_xarm_joint4, t849, -t300);
+        let t851 = mul_add(c_xarm_joint4, t849, -t265);
         let t852 = s_xarm_joint3 * t851;
-        let t853 = -0.000003673205103346574 * (t298 + t850);
+        let t853 = -0.000003673205103346574 * (t263 + t850);
         let t854 = c_xarm_joint3 * t853;
-        let t855 = 0.9999999999932537 * (t298 + t850);
-        let t856 = mul_add(0.0525, -t855, t313);
+        let t855 = 0.9999999999932537 * (t263 + t850);
+        let t856 = mul_add(0.0525, -t855, t278);
         let t857 = c_xarm_joint3 * t856;
-        let t858 = mul_add(0.0525, t853, t314);
+        let t858 = mul_add(0.0525, t853, t279);
         let t859 = mul_add(s_xarm_joint3, -t853, c_xarm_joint3 * t851);
         let t860 = s_xarm_joint2 * t859;
         let t861 = mul_add(0.000003673205103346574, -(t852 + t854), -0.9999999999932537 * t855);
         let t862 = c_xarm_joint2 * t861;
         let t863 = mul_add(0.9999999999932537, t852 + t854, -0.000003673205103346574 * t855);
-        let t864 = mul_add(0.000003673205103346574, -(t310 + t857), -0.9999999999932537 * t858);
+        let t864 = mul_add(0.000003673205103346574, -(t275 + t857), -0.9999999999932537 * t858);
         let t865 = c_xarm_joint2 * t864;
-        let t866 = mul_add(-0.293, t863, mul_add(s_xarm_joint3, -t856, c_xarm_joint3 * t309));
+        let t866 = mul_add(-0.293, t863, mul_add(s_xarm_joint3, -t856, c_xarm_joint3 * t274));
         let t867 = s_xarm_joint2 * t866;
         let t868 = mul_add(
             0.293,
             t859,
-            mul_add(0.9999999999932537, t310 + t857, -0.000003673205103346574 * t858),
+            mul_add(0.9999999999932537, t275 + t857, -0.000003673205103346574 * t858),
         );
         let t869 = mul_add(s_xarm_joint2, -t861, c_xarm_joint2 * t859);
         let t870 = mul_add(0.000003673205103346574, -(t860 + t862), 0.9999999999932537 * t863);
@@ -23014,18 +23013,18 @@ pub fn forward_dynamics_and_factor(
         let t880 = mul_add(s_pitch, t871, c_pitch * t875);
         let t881 = mul_add(s_pitch, -t875, c_pitch * t871);
         let t882 = mul_add(s_roll, -t881, c_roll * t876);
-        let t883 = -t264;
+        let t883 = -t229;
         let t884 = s_xarm_joint5 * t883;
-        let t885 = mul_add(c_xarm_joint5, t883, -t269);
+        let t885 = mul_add(c_xarm_joint5, t883, -t234);
         let t886 = s_xarm_joint4 * t885;
-        let t887 = -0.000003673205103346574 * (t267 + t884);
+        let t887 = -0.000003673205103346574 * (t232 + t884);
         let t888 = c_xarm_joint4 * t887;
-        let t889 = 0.9999999999932537 * (t267 + t884);
-        let t890 = mul_add(0.3425, -t889, t278);
+        let t889 = 0.9999999999932537 * (t232 + t884);
+        let t890 = mul_add(0.3425, -t889, t243);
         let t891 = s_xarm_joint4 * t890;
-        let t892 = mul_add(0.0775, -t889, t281);
+        let t892 = mul_add(0.0775, -t889, t246);
         let t893 = c_xarm_joint4 * t892;
-        let t894 = t282 + mul_add(0.0775, t887, 0.3425 * t885);
+        let t894 = t247 + mul_add(0.0775, t887, 0.3425 * t885);
         let t895 = mul_add(s_xarm_joint4, -t887, c_xarm_joint4 * t885);
         let t896 = s_xarm_joint3 * t895;
         let t897 = mul_add(0.000003673205103346574, -(t886 + t888), -0.9999999999932537 * t889);
@@ -23077,27 +23076,27 @@ pub fn forward_dynamics_and_factor(
         let t926 = mul_add(s_pitch, t917, c_pitch * t921);
         let t927 = mul_add(s_pitch, -t921, c_pitch * t917);
         let t928 = mul_add(s_roll, -t927, c_roll * t922);
-        let t929 = -t234;
+        let t929 = -t199;
         let t930 = s_xarm_joint6 * t929;
-        let t931 = mul_add(c_xarm_joint6, t929, -t238);
+        let t931 = mul_add(c_xarm_joint6, t929, -t203);
         let t932 = s_xarm_joint5 * t931;
-        let t933 = -0.000003673205103346574 * (t237 + t930);
+        let t933 = -0.000003673205103346574 * (t202 + t930);
         let t934 = c_xarm_joint5 * t933;
-        let t935 = 0.9999999999932537 * (t237 + t930);
+        let t935 = 0.9999999999932537 * (t202 + t930);
         let t936 = mul_add(s_xarm_joint5, -t933, c_xarm_joint5 * t931);
         let t937 = s_xarm_joint4 * t936;
         let t938 = mul_add(0.000003673205103346574, -(t932 + t934), -0.9999999999932537 * t935);
         let t939 = c_xarm_joint4 * t938;
         let t940 = mul_add(0.9999999999932537, t932 + t934, -0.000003673205103346574 * t935);
-        let t941 = mul_add(-0.3425, t940, mul_add(s_xarm_joint5, -t249, c_xarm_joint5 * t245));
+        let t941 = mul_add(-0.3425, t940, mul_add(s_xarm_joint5, -t214, c_xarm_joint5 * t210));
         let t942 = s_xarm_joint4 * t941;
         let t943 = mul_add(
             -0.0775,
             t940,
-            mul_add(0.000003673205103346574, -(t246 + t250), -0.9999999999932537 * t251),
+            mul_add(0.000003673205103346574, -(t211 + t215), -0.9999999999932537 * t216),
         );
         let t944 = c_xarm_joint4 * t943;
-        let t945 = mul_add(0.9999999999932537, t246 + t250, -t252)
+        let t945 = mul_add(0.9999999999932537, t211 + t215, -t217)
             + mul_add(0.0775, t938, 0.3425 * t936);
         let t946 = mul_add(s_xarm_joint4, -t938, c_xarm_joint4 * t936);
         let t947 = s_xarm_joint3 * t946;
@@ -23150,9 +23149,9 @@ pub fn forward_dynamics_and_factor(
         let t977 = mul_add(s_pitch, t968, c_pitch * t972);
         let t978 = mul_add(s_pitch, -t972, c_pitch * t968);
         let t979 = mul_add(s_roll, -t978, c_roll * t973);
-        let t980 = mul_add(0.00008746839999940992, s_xarm_joint7, t214) + 0.00013979159299905695;
+        let t980 = mul_add(0.00008746839999940992, s_xarm_joint7, t184) + 0.00013979159299905695;
         let t981 = c_xarm_joint6 * t980;
-        let t982 = t221
+        let t982 = t186
             + mul_add(
                 0.0000000003212893732615594,
                 -s_xarm_joint7,
@@ -23160,9 +23159,9 @@ pub fn forward_dynamics_and_factor(
             )
             - 0.0000000005134831928125473;
         let t983 = mul_add(
-            0.0011509 * c_xarm_joint6,
-            c_xarm_joint7,
-            0.000000004227491753441572 * t134,
+            0.000000004227491753441572,
+            t134,
+            0.0011509 * c_xarm_joint6 * c_xarm_joint7,
         );
         let t984 = s_xarm_joint5 * t983;
         let t985 = mul_add(
@@ -23181,13 +23180,13 @@ pub fn forward_dynamics_and_factor(
         let t990 = mul_add(
             0.000003673205103346574,
             -t981,
-            mul_add(0.9999999999932537, -t982, 0.00000000035042530225623 * t134),
+            mul_add(0.00000000035042530225623, t134, -0.9999999999932537 * t982),
         );
         let t991 = c_xarm_joint5 * t990;
         let t992 = mul_add(
             0.9999999999932537,
             t981,
-            mul_add(0.000003673205103346574, -t982, -0.00009540041799860329 * t134),
+            mul_add(0.00009540041799860329, -t134, -0.000003673205103346574 * t982),
         );
         let t993 = mul_add(s_xarm_joint5, -t985, c_xarm_joint5 * t983);
         let t994 = s_xarm_joint4 * t993;
@@ -23264,45 +23263,45 @@ pub fn forward_dynamics_and_factor(
         let t1043 = t1039 + t1042;
         let t1044 = -t1039 + t1042;
         let t1045 = c_roll * t0;
-        let t1046 = 0.12 * t1045;
-        let t1047 = 0.35 * t1045;
-        let t1048 = s_roll * t0;
-        let t1049 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1048);
-        let t1050 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1048);
-        let t1051 = 0.25 * t1050;
-        let t1052 = 0.12 * t1049;
-        let t1053 = mul_add(0.35, t1050, -t1052);
-        let t1054 = 0.25 * t1049;
+        let t1046 = s_roll * t0;
+        let t1047 = mul_add(pitch_dot, -w_platform_z, s_pitch * t1046);
+        let t1048 = mul_add(pitch_dot, w_platform_x, -c_pitch * t1046);
+        let t1049 = 0.12 * t1045;
+        let t1050 = 0.25 * t1048;
+        let t1051 = 0.12 * t1047;
+        let t1052 = mul_add(0.35, t1048, -t1051);
+        let t1053 = 0.25 * t1047;
+        let t1054 = 0.35 * t1045;
         let t1055 = w_platform_z * t21;
         let t1056 = w_platform_x * t21;
         let t1057 = mul_add(
             0.089159,
             t8,
-            mul_add(0.089159, t1045, (t1046 - t1051) + mul_add(w_platform_y, t24, -t1055)),
+            mul_add(0.089159, t1045, (t1049 - t1050) + mul_add(w_platform_y, t24, -t1055)),
         );
         let t1058 = mul_add(
             0.089159,
             t9,
-            mul_add(-0.089159, t1049, t1053 + mul_add(w_platform_x, -t24, w_platform_z * t19)),
+            mul_add(-0.089159, t1047, t1052 + mul_add(w_platform_x, -t24, w_platform_z * t19)),
         );
-        let t1059 = ((-t1047 + t1054) + mul_add(w_platform_y, -t19, t1056))
+        let t1059 = ((-t1054 + t1053) + mul_add(w_platform_y, -t19, t1056))
             + (-0.089159 * (t7 + t10));
         let t1060 = mul_add(
             ur5_shoulder_pan_joint_dot,
             w_ur5_shoulder_pan_joint_y,
-            mul_add(c_ur5_shoulder_pan_joint, t1049, s_ur5_shoulder_pan_joint * t1045),
+            mul_add(s_ur5_shoulder_pan_joint, t1045, c_ur5_shoulder_pan_joint * t1047),
         );
         let t1061 = mul_add(
             ur5_shoulder_pan_joint_dot,
             -w_ur5_shoulder_pan_joint_x,
-            mul_add(s_ur5_shoulder_pan_joint, -t1049, c_ur5_shoulder_pan_joint * t1045),
+            mul_add(s_ur5_shoulder_pan_joint, -t1047, c_ur5_shoulder_pan_joint * t1045),
         );
         let t1062 = mul_add(s_ur5_shoulder_pan_joint, t1058, c_ur5_shoulder_pan_joint * t1057);
         let t1063 = mul_add(s_ur5_shoulder_pan_joint, -t1057, c_ur5_shoulder_pan_joint * t1058);
         let t1064 = mul_add(
             0.13585 * w_ur5_shoulder_pan_joint_x,
             w_ur5_shoulder_pan_joint_y,
-            mul_add(-0.13585, t1050, t1062),
+            mul_add(-0.13585, t1048, t1062),
         );
         let t1065 = t1063
             + (-0.13585 * mul_add(
@@ -23314,12 +23313,12 @@ pub fn forward_dynamics_and_factor(
         let t1067 = mul_add(
             ur5_shoulder_lift_joint_dot,
             -w_ur5_shoulder_lift_joint_z,
-            mul_add(t29, t1050, t27 * t1060),
+            mul_add(t29, t1048, t27 * t1060),
         );
         let t1068 = mul_add(
             ur5_shoulder_lift_joint_dot,
             w_ur5_shoulder_lift_joint_x,
-            mul_add(t27, t1050, t28 * t1060),
+            mul_add(t27, t1048, t28 * t1060),
         );
         let t1069 = mul_add(t29, t1066, t27 * t1064);
         let t1070 = mul_add(t27, t1066, t28 * t1064);
@@ -23402,27 +23401,27 @@ pub fn forward_dynamics_and_factor(
         let t1098 = mul_add(
             0.15675,
             t8,
-            mul_add(0.15675, t1045, (t1046 + t1051) + mul_add(w_platform_y, t59, -t1055)),
+            mul_add(0.15675, t1045, (t1049 + t1050) + mul_add(w_platform_y, t59, -t1055)),
         );
         let t1099 = mul_add(
             0.15675,
             t9,
-            mul_add(-0.15675, t1049, t1053 + mul_add(w_platform_x, -t59, w_platform_z * t58)),
+            mul_add(-0.15675, t1047, t1052 + mul_add(w_platform_x, -t59, w_platform_z * t58)),
         );
-        let t1100 = ((-t1047 - t1054) + mul_add(w_platform_y, -t58, t1056))
+        let t1100 = ((-t1054 - t1053) + mul_add(w_platform_y, -t58, t1056))
             + (-0.15675 * (t7 + t10));
         let t1101 = mul_add(
             0.0000000000000000000000010127277222968137,
-            -t1049,
-            mul_add(-0.00000000000020682310711021444, t1045, -t1050),
+            -t1047,
+            mul_add(-0.00000000000020682310711021444, t1045, -t1048),
         );
         let t1102 = mul_add(
             jaco_j2s6s200_joint_1_dot,
             w_jaco_j2s6s200_joint_1_y,
             mul_add(
                 0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_1,
-                t1050,
-                mul_add(t60, t1049, t61 * t1045),
+                t1048,
+                mul_add(t61, t1045, t60 * t1047),
             ),
         );
         let t1103 = mul_add(
@@ -23430,8 +23429,8 @@ pub fn forward_dynamics_and_factor(
             -w_jaco_j2s6s200_joint_1_x,
             mul_add(
                 0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_1,
-                -t1050,
-                mul_add(t61, t1049, t62 * t1045),
+                -t1048,
+                mul_add(t62, t1045, t61 * t1047),
             ),
         );
         let t1104 = mul_add(
@@ -23587,34 +23586,34 @@ pub fn forward_dynamics_and_factor(
         let t1149 = mul_add(
             0.267,
             t8,
-            mul_add(0.267, t1045, t1046 + mul_add(w_platform_z, -t111, 0.3 * t10)),
+            mul_add(0.267, t1045, t1049 + mul_add(w_platform_z, -t111, 0.3 * t10)),
         );
         let t1150 = mul_add(
             0.267,
             t9,
-            mul_add(-0.267, t1049, mul_add(0.3, -t1050, -t1052) + mul_add(0.3, -t11, 0.12 * t9)),
+            mul_add(-0.267, t1047, mul_add(0.3, -t1048, -t1051) + mul_add(0.3, -t11, 0.12 * t9)),
         );
         let t1151 = mul_add(0.3, t1045, mul_add(w_platform_x, t111, -0.12 * t10))
             + (-0.267 * (t7 + t10));
         let t1152 = mul_add(
             xarm_joint1_dot,
             w_xarm_joint1_y,
-            mul_add(c_xarm_joint1, t1049, s_xarm_joint1 * t1045),
+            mul_add(s_xarm_joint1, t1045, c_xarm_joint1 * t1047),
         );
         let t1153 = mul_add(
             xarm_joint1_dot,
             -w_xarm_joint1_x,
-            mul_add(s_xarm_joint1, -t1049, c_xarm_joint1 * t1045),
+            mul_add(s_xarm_joint1, -t1047, c_xarm_joint1 * t1045),
         );
         let t1154 = mul_add(s_xarm_joint1, t1150, c_xarm_joint1 * t1149);
         let t1155 = mul_add(s_xarm_joint1, -t1149, c_xarm_joint1 * t1150);
-        let t1156 = mul_add(0.9999999999932537, t1153, -0.000003673205103346574 * t1050);
+        let t1156 = mul_add(0.9999999999932537, t1153, -0.000003673205103346574 * t1048);
         let t1157 = mul_add(
             xarm_joint2_dot,
             w_xarm_joint2_y,
             mul_add(
                 0.9999999999932537 * s_xarm_joint2,
-                -t1050,
+                -t1048,
                 mul_add(0.000003673205103346574 * s_xarm_joint2, -t1153, c_xarm_joint2 * t1152),
             ),
         );
@@ -23623,7 +23622,7 @@ pub fn forward_dynamics_and_factor(
             -w_xarm_joint2_x,
             mul_add(
                 0.9999999999932537 * c_xarm_joint2,
-                -t1050,
+                -t1048,
                 mul_add(0.000003673205103346574 * c_xarm_joint2, -t1153, -s_xarm_joint2 * t1152),
             ),
         );
@@ -23964,9 +23963,9 @@ pub fn forward_dynamics_and_factor(
                 )
                     + mul_add(w_jaco_j2s6s200_joint_6_y, -t1226, w_jaco_j2s6s200_joint_6_x * t1227));
         let t1232 = mul_add(w_xarm_joint1_z, -t149, w_xarm_joint1_y * t150)
-            + (t1154 + mul_add(0.01233, -t1153, -0.02905 * t1050));
+            + (t1154 + mul_add(0.01233, -t1153, -0.02905 * t1048));
         let t1233 = mul_add(w_xarm_joint1_x, -t150, w_xarm_joint1_z * t148)
-            + (t1155 + mul_add(0.01233, t1152, -0.0002 * t1050));
+            + (t1155 + mul_add(0.01233, t1152, -0.0002 * t1048));
         let t1234 = mul_add(w_xarm_joint1_y, -t148, w_xarm_joint1_x * t149)
             + (t1151 + mul_add(0.0002, t1153, 0.02905 * t1152));
         let t1235 = mul_add(
@@ -24295,15 +24294,15 @@ pub fn forward_dynamics_and_factor(
             mul_add(0.9999999999932537, -(t1331 + t1333), -0.000003673205103346574 * t1334),
         );
         let t1343 = (mul_add(0.0691971, t1234, 0.029370060000000003 * t1233)
-                + (mul_add(0.00001579, -t1153, mul_add(0.0056905, t1152, 0.000005125 * t1050))
+                + (mul_add(0.00001579, -t1153, mul_add(0.0056905, t1152, 0.000005125 * t1048))
                         + mul_add(w_xarm_joint1_z, -t1236, w_xarm_joint1_y * t1237)))
             + mul_add(s_xarm_joint2, -t1337, c_xarm_joint2 * t1335);
         let t1344 = (mul_add(0.00047640000000000003, t1234, -0.029370060000000003 * t1232)
-                + (mul_add(0.0049566, t1153, mul_add(0.00001579, -t1152, -0.000873378 * t1050))
+                + (mul_add(0.0049566, t1153, mul_add(0.00001579, -t1152, -0.000873378 * t1048))
                         + mul_add(w_xarm_joint1_x, -t1237, w_xarm_joint1_z * t1235)))
             + mul_add(0.000003673205103346574, -(t1336 + t1338), 0.9999999999932537 * t1339);
         let t1345 = (mul_add(0.00047640000000000003, -t1233, -0.0691971 * t1232)
-                + (mul_add(0.000873378, -t1153, mul_add(0.000005125, t1152, 0.003316654 * t1050))
+                + (mul_add(0.000873378, -t1153, mul_add(0.000005125, t1152, 0.003316654 * t1048))
                         + mul_add(w_xarm_joint1_y, -t1235, w_xarm_joint1_x * t1236)))
             + mul_add(0.9999999999932537, -(t1336 + t1338), -0.000003673205103346574 * t1339);
         let t1346 = mul_add(s_xarm_joint1, -t1341, c_xarm_joint1 * t1340);
@@ -24609,7 +24608,7 @@ pub fn forward_dynamics_and_factor(
             + t1423;
         let t1432 = mul_add(
             0.00666,
-            t1050,
+            t1048,
             mul_add(-0.13585, t1425, mul_add(t27, t1424, t29 * t1422)),
         );
         let t1433 = mul_add(s_ur5_shoulder_pan_joint, -t1428, c_ur5_shoulder_pan_joint * t1427);
@@ -24617,7 +24616,7 @@ pub fn forward_dynamics_and_factor(
         let t1435 = (t1346 + t1394) + t1433;
         let t1436 = (t1347 + t1395) + t1434;
         let t1437 = (t1342 + t1396) + t1429;
-        let t1438 = ((mul_add(20.0, t9, 40.0 * t1049)
+        let t1438 = ((mul_add(20.0, t9, 40.0 * t1047)
                     + mul_add(
                         -0.12,
                         t1347,
@@ -24666,7 +24665,7 @@ pub fn forward_dynamics_and_factor(
                     mul_add(c_ur5_shoulder_pan_joint, t1431, s_ur5_shoulder_pan_joint * t1430),
                 )
                     + mul_add(0.12, t1433, -0.35 * t1429));
-        let t1440 = ((mul_add(30.0, t11, 90.0 * t1050) + mul_add(0.3, -t1347, t1345))
+        let t1440 = ((mul_add(30.0, t11, 90.0 * t1048) + mul_add(0.3, -t1347, t1345))
                 + (mul_add(
                         0.00000000000020682310711021444,
                         mul_add(s_jaco_j2s6s200_joint_1, -t1392, c_jaco_j2s6s200_joint_1 * t1391),
@@ -24691,8 +24690,8 @@ pub fn forward_dynamics_and_factor(
         let mut h_2_0 = 0.0;
         let mut h_2_1 = 0.0;
         let mut h_2_2 = 431.79540000000003;
-        let mut h_3_0 = mul_add(c_yaw, -t605, -s_yaw * t595);
-        let mut h_3_1 = mul_add(s_yaw, -t605, c_yaw * t595);
+        let mut h_3_0 = mul_add(c_yaw, -t575, -s_yaw * t565);
+        let mut h_3_1 = mul_add(s_yaw, -t575, c_yaw * t565);
         let mut h_3_2 = 0.0;
         let mut h_3_3 = mul_add(
             c_roll,
@@ -24700,130 +24699,130 @@ pub fn forward_dynamics_and_factor(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t586, t600),
-                    c_pitch * mul_add(c_pitch, t591, -t597),
+                    -mul_add(s_pitch, -t556, t570),
+                    c_pitch * mul_add(c_pitch, t561, -t567),
                 ),
-                s_roll * t602,
+                s_roll * t572,
             ),
-            s_roll * t606,
+            s_roll * t576,
         );
-        let mut h_4_0 = -s_yaw * t607;
-        let mut h_4_1 = c_yaw * t607;
-        let mut h_4_2 = t605;
-        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t598, c_pitch * t601), s_roll * t599);
-        let mut h_4_4 = mul_add(s_pitch, t601, c_pitch * t598);
-        let mut h_5_0 = mul_add(s_yaw, t609, c_yaw * t596);
-        let mut h_5_1 = mul_add(c_yaw, -t609, s_yaw * t596);
-        let mut h_5_2 = c_roll * t608;
-        let mut h_5_3 = t606;
-        let mut h_5_4 = t599;
-        let mut h_5_5 = t589;
-        let mut h_6_0 = mul_add(s_yaw, -t614, t610 * t2);
-        let mut h_6_1 = mul_add(c_yaw, t614, t610 * t3);
-        let mut h_6_2 = mul_add(t610, -t5, s_roll * t574);
-        let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t611, c_pitch * t613), s_roll * t612);
-        let mut h_6_4 = mul_add(s_pitch, t613, c_pitch * t611);
-        let mut h_6_5 = t612;
-        let mut h_6_6 = t569 + 0.12816210104175002;
-        let mut h_7_0 = mul_add(s_yaw, -t626, c_yaw * t624);
-        let mut h_7_1 = mul_add(c_yaw, t626, s_yaw * t624);
-        let mut h_7_2 = mul_add(c_roll, t625, s_roll * t617);
-        let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t621, c_pitch * t623), s_roll * t622);
-        let mut h_7_4 = mul_add(s_pitch, t623, c_pitch * t621);
-        let mut h_7_5 = t622;
-        let mut h_7_6 = t620;
-        let mut h_7_7 = t556;
-        let mut h_8_0 = mul_add(s_yaw, -t642, c_yaw * t640);
-        let mut h_8_1 = mul_add(c_yaw, t642, s_yaw * t640);
-        let mut h_8_2 = mul_add(c_roll, t641, s_roll * t633);
-        let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t637, c_pitch * t639), s_roll * t638);
-        let mut h_8_4 = mul_add(s_pitch, t639, c_pitch * t637);
-        let mut h_8_5 = t638;
-        let mut h_8_6 = t636;
-        let mut h_8_7 = t629;
-        let mut h_8_8 = t535 + 0.19163081355599998;
-        let h_9_0 = mul_add(s_yaw, -t660, c_yaw * t658);
-        let h_9_1 = mul_add(c_yaw, t660, s_yaw * t658);
-        let h_9_2 = mul_add(c_roll, t659, s_roll * t651);
-        let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t655, c_pitch * t657), s_roll * t656);
-        let mut h_9_4 = mul_add(s_pitch, t657, c_pitch * t655);
-        let mut h_9_5 = t656;
-        let mut h_9_6 = t654;
-        let mut h_9_7 = t647;
-        let mut h_9_8 = t643;
-        let mut h_9_9 = t525 + 0.111172755531;
-        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t667, c_pitch * t666), s_roll * t668);
-        let h_10_4 = mul_add(s_pitch, t666, c_pitch * t667);
-        let h_10_5 = t668;
-        let h_10_6 = t666;
-        let h_10_7 = t180;
-        let h_10_8 = t180;
-        let h_10_9 = t180;
-        let h_10_10 = t523;
-        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t190, c_pitch * t187), s_roll * t189);
-        let h_11_4 = mul_add(c_pitch, t190, s_pitch * t187);
-        let h_11_5 = t189;
-        let h_11_6 = t187;
-        let h_11_7 = t181;
-        let h_11_8 = t181;
-        let h_11_9 = t181;
+        let mut h_4_0 = -s_yaw * t577;
+        let mut h_4_1 = c_yaw * t577;
+        let mut h_4_2 = t575;
+        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t568, c_pitch * t571), s_roll * t569);
+        let mut h_4_4 = mul_add(s_pitch, t571, c_pitch * t568);
+        let mut h_5_0 = mul_add(s_yaw, t579, c_yaw * t566);
+        let mut h_5_1 = mul_add(c_yaw, -t579, s_yaw * t566);
+        let mut h_5_2 = c_roll * t578;
+        let mut h_5_3 = t576;
+        let mut h_5_4 = t569;
+        let mut h_5_5 = t559;
+        let mut h_6_0 = mul_add(s_yaw, -t584, t580 * t2);
+        let mut h_6_1 = mul_add(c_yaw, t584, t580 * t3);
+        let mut h_6_2 = mul_add(t580, -t5, s_roll * t544);
+        let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t581, c_pitch * t583), s_roll * t582);
+        let mut h_6_4 = mul_add(s_pitch, t583, c_pitch * t581);
+        let mut h_6_5 = t582;
+        let mut h_6_6 = t539 + 0.12816210104175002;
+        let mut h_7_0 = mul_add(s_yaw, -t596, c_yaw * t594);
+        let mut h_7_1 = mul_add(c_yaw, t596, s_yaw * t594);
+        let mut h_7_2 = mul_add(c_roll, t595, s_roll * t587);
+        let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t591, c_pitch * t593), s_roll * t592);
+        let mut h_7_4 = mul_add(s_pitch, t593, c_pitch * t591);
+        let mut h_7_5 = t592;
+        let mut h_7_6 = t590;
+        let mut h_7_7 = t526;
+        let mut h_8_0 = mul_add(s_yaw, -t612, c_yaw * t610);
+        let mut h_8_1 = mul_add(c_yaw, t612, s_yaw * t610);
+        let mut h_8_2 = mul_add(c_roll, t611, s_roll * t603);
+        let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t607, c_pitch * t609), s_roll * t608);
+        let mut h_8_4 = mul_add(s_pitch, t609, c_pitch * t607);
+        let mut h_8_5 = t608;
+        let mut h_8_6 = t606;
+        let mut h_8_7 = t599;
+        let mut h_8_8 = t505 + 0.19163081355599998;
+        let h_9_0 = mul_add(s_yaw, -t630, c_yaw * t628);
+        let h_9_1 = mul_add(c_yaw, t630, s_yaw * t628);
+        let h_9_2 = mul_add(c_roll, t629, s_roll * t621);
+        let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t625, c_pitch * t627), s_roll * t626);
+        let mut h_9_4 = mul_add(s_pitch, t627, c_pitch * t625);
+        let mut h_9_5 = t626;
+        let mut h_9_6 = t624;
+        let mut h_9_7 = t617;
+        let mut h_9_8 = t613;
+        let mut h_9_9 = t493 + 0.111172755531;
+        let h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t637, c_pitch * t636), s_roll * t638);
+        let h_10_4 = mul_add(s_pitch, t636, c_pitch * t637);
+        let h_10_5 = t638;
+        let h_10_6 = t636;
+        let h_10_7 = t491;
+        let h_10_8 = t491;
+        let h_10_9 = t491;
+        let h_10_10 = t488;
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t644, c_pitch * t643), s_roll * t645);
+        let h_11_4 = mul_add(s_pitch, t643, c_pitch * t644);
+        let h_11_5 = t645;
+        let h_11_6 = t643;
+        let h_11_7 = t639;
+        let h_11_8 = t639;
+        let h_11_9 = t639;
         let h_11_11 = 0.0171364731454;
-        let mut h_12_0 = mul_add(s_yaw, -t678, c_yaw * t676);
-        let mut h_12_1 = mul_add(c_yaw, t678, s_yaw * t676);
-        let mut h_12_2 = mul_add(c_roll, t677, s_roll * t671);
-        let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t673, c_pitch * t675), s_roll * t674);
-        let mut h_12_4 = mul_add(s_pitch, t675, c_pitch * t673);
-        let mut h_12_5 = t674;
-        let mut h_12_12 = t503;
-        let mut h_13_0 = mul_add(s_yaw, -t694, c_yaw * t692);
-        let mut h_13_1 = mul_add(c_yaw, t694, s_yaw * t692);
-        let mut h_13_2 = mul_add(c_roll, t693, s_roll * t687);
-        let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t689, c_pitch * t691), s_roll * t690);
-        let mut h_13_4 = mul_add(s_pitch, t691, c_pitch * t689);
-        let mut h_13_5 = t690;
-        let mut h_13_12 = t685;
-        let mut h_13_13 = t484;
-        let mut h_14_0 = mul_add(s_yaw, -t716, c_yaw * t714);
-        let mut h_14_1 = mul_add(c_yaw, t716, s_yaw * t714);
-        let mut h_14_2 = mul_add(c_roll, t715, s_roll * t709);
-        let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t711, c_pitch * t713), s_roll * t712);
-        let mut h_14_4 = mul_add(s_pitch, t713, c_pitch * t711);
-        let mut h_14_5 = t712;
-        let mut h_14_12 = t707;
-        let mut h_14_13 = t701;
-        let mut h_14_14 = t454;
-        let mut h_15_0 = mul_add(s_yaw, -t748, c_yaw * t746);
-        let mut h_15_1 = mul_add(c_yaw, t748, s_yaw * t746);
-        let mut h_15_2 = mul_add(c_roll, t747, s_roll * t741);
-        let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t743, c_pitch * t745), s_roll * t744);
-        let mut h_15_4 = mul_add(s_pitch, t745, c_pitch * t743);
-        let mut h_15_5 = t744;
-        let mut h_15_12 = t739;
-        let mut h_15_13 = t733;
-        let mut h_15_14 = t723;
-        let mut h_15_15 = t435;
-        let mut h_16_0 = mul_add(s_yaw, -t785, c_yaw * t783);
-        let mut h_16_1 = mul_add(c_yaw, t785, s_yaw * t783);
-        let mut h_16_2 = mul_add(c_roll, t784, s_roll * t778);
-        let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t780, c_pitch * t782), s_roll * t781);
-        let mut h_16_4 = mul_add(s_pitch, t782, c_pitch * t780);
-        let mut h_16_5 = t781;
-        let mut h_16_12 = t776;
-        let mut h_16_13 = t770;
-        let mut h_16_14 = t760;
-        let mut h_16_15 = t427;
-        let mut h_16_16 = t415;
-        let h_17_0 = mul_add(s_yaw, -t213, c_yaw * t210);
-        let h_17_1 = mul_add(s_yaw, t210, c_yaw * t213);
-        let h_17_2 = mul_add(s_roll, t211, c_roll * t212);
-        let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t802, c_pitch * t804), s_roll * t803);
-        let h_17_4 = mul_add(s_pitch, t804, c_pitch * t802);
-        let h_17_5 = t803;
-        let h_17_12 = t801;
-        let h_17_13 = t798;
-        let h_17_14 = t793;
-        let h_17_15 = t788;
-        let h_17_16 = t787;
+        let mut h_12_0 = mul_add(s_yaw, -t655, c_yaw * t653);
+        let mut h_12_1 = mul_add(c_yaw, t655, s_yaw * t653);
+        let mut h_12_2 = mul_add(c_roll, t654, s_roll * t648);
+        let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t650, c_pitch * t652), s_roll * t651);
+        let mut h_12_4 = mul_add(s_pitch, t652, c_pitch * t650);
+        let mut h_12_5 = t651;
+        let mut h_12_12 = t468;
+        let mut h_13_0 = mul_add(s_yaw, -t671, c_yaw * t669);
+        let mut h_13_1 = mul_add(c_yaw, t671, s_yaw * t669);
+        let mut h_13_2 = mul_add(c_roll, t670, s_roll * t664);
+        let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t666, c_pitch * t668), s_roll * t667);
+        let mut h_13_4 = mul_add(s_pitch, t668, c_pitch * t666);
+        let mut h_13_5 = t667;
+        let mut h_13_12 = t662;
+        let mut h_13_13 = t449;
+        let mut h_14_0 = mul_add(s_yaw, -t693, c_yaw * t691);
+        let mut h_14_1 = mul_add(c_yaw, t693, s_yaw * t691);
+        let mut h_14_2 = mul_add(c_roll, t692, s_roll * t686);
+        let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t688, c_pitch * t690), s_roll * t689);
+        let mut h_14_4 = mul_add(s_pitch, t690, c_pitch * t688);
+        let mut h_14_5 = t689;
+        let mut h_14_12 = t684;
+        let mut h_14_13 = t678;
+        let mut h_14_14 = t419;
+        let mut h_15_0 = mul_add(s_yaw, -t725, c_yaw * t723);
+        let mut h_15_1 = mul_add(c_yaw, t725, s_yaw * t723);
+        let mut h_15_2 = mul_add(c_roll, t724, s_roll * t718);
+        let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t720, c_pitch * t722), s_roll * t721);
+        let mut h_15_4 = mul_add(s_pitch, t722, c_pitch * t720);
+        let mut h_15_5 = t721;
+        let mut h_15_12 = t716;
+        let mut h_15_13 = t710;
+        let mut h_15_14 = t700;
+        let mut h_15_15 = t400;
+        let mut h_16_0 = mul_add(s_yaw, -t762, c_yaw * t760);
+        let mut h_16_1 = mul_add(c_yaw, t762, s_yaw * t760);
+        let mut h_16_2 = mul_add(c_roll, t761, s_roll * t755);
+        let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t757, c_pitch * t759), s_roll * t758);
+        let mut h_16_4 = mul_add(s_pitch, t759, c_pitch * t757);
+        let mut h_16_5 = t758;
+        let mut h_16_12 = t753;
+        let mut h_16_13 = t747;
+        let mut h_16_14 = t737;
+        let mut h_16_15 = t392;
+        let mut h_16_16 = t380;
+        let h_17_0 = mul_add(s_yaw, -t804, c_yaw * t802);
+        let h_17_1 = mul_add(c_yaw, t804, s_yaw * t802);
+        let h_17_2 = mul_add(c_roll, t803, s_roll * t797);
+        let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t799, c_pitch * t801), s_roll * t800);
+        let h_17_4 = mul_add(s_pitch, t801, c_pitch * t799);
+        let h_17_5 = t800;
+        let h_17_12 = t795;
+        let h_17_13 = t789;
+        let h_17_14 = t779;
+        let h_17_15 = t771;
+        let h_17_16 = t767;
         let h_17_17 = 0.0007776443641723161;
         let mut h_18_0 = mul_add(s_yaw, -t811, t806 * t2);
         let mut h_18_1 = mul_add(c_yaw, t811, t806 * t3);
@@ -24831,15 +24830,15 @@ pub fn forward_dynamics_and_factor(
         let mut h_18_3 = mul_add(c_roll, mul_add(s_pitch, -t808, c_pitch * t810), s_roll * t809);
         let mut h_18_4 = mul_add(s_pitch, t810, c_pitch * t808);
         let mut h_18_5 = t809;
-        let mut h_18_18 = t376 + 0.005326925035;
+        let mut h_18_18 = t341 + 0.005326925035;
         let mut h_19_0 = mul_add(s_yaw, -t824, c_yaw * t822);
         let mut h_19_1 = mul_add(c_yaw, t824, s_yaw * t822);
         let mut h_19_2 = mul_add(c_roll, t823, s_roll * t818);
         let mut h_19_3 = mul_add(c_roll, mul_add(s_pitch, -t819, c_pitch * t821), s_roll * t820);
         let mut h_19_4 = mul_add(s_pitch, t821, c_pitch * t819);
         let mut h_19_5 = t820;
-        let mut h_19_18 = t375;
-        let mut h_19_19 = t357;
+        let mut h_19_18 = t340;
+        let mut h_19_19 = t322;
         let mut h_20_0 = mul_add(s_yaw, -t848, c_yaw * t846);
         let mut h_20_1 = mul_add(c_yaw, t848, s_yaw * t846);
         let mut h_20_2 = mul_add(c_roll, t847, s_roll * t842);
@@ -24848,7 +24847,7 @@ pub fn forward_dynamics_and_factor(
         let mut h_20_5 = t844;
         let mut h_20_18 = t840;
         let mut h_20_19 = t834;
-        let mut h_20_20 = t325;
+        let mut h_20_20 = t290;
         let mut h_21_0 = mul_add(s_yaw, -t882, c_yaw * t880);
         let mut h_21_1 = mul_add(c_yaw, t882, s_yaw * t880);
         let mut h_21_2 = mul_add(c_roll, t881, s_roll * t876);
@@ -24858,7 +24857,7 @@ pub fn forward_dynamics_and_factor(
         let mut h_21_18 = t874;
         let mut h_21_19 = t868;
         let mut h_21_20 = t858;
-        let mut h_21_21 = t293;
+        let mut h_21_21 = t258;
         let mut h_22_0 = mul_add(s_yaw, -t928, c_yaw * t926);
         let mut h_22_1 = mul_add(c_yaw, t928, s_yaw * t926);
         let mut h_22_2 = mul_add(c_roll, t927, s_roll * t922);
@@ -24869,7 +24868,7 @@ pub fn forward_dynamics_and_factor(
         let mut h_22_19 = t914;
         let mut h_22_20 = t904;
         let mut h_22_21 = t894;
-        let mut h_22_22 = t262;
+        let mut h_22_22 = t227;
         let mut h_23_0 = mul_add(s_yaw, -t979, c_yaw * t977);
         let mut h_23_1 = mul_add(c_yaw, t979, s_yaw * t977);
         let mut h_23_2 = mul_add(c_roll, t978, s_roll * t973);
@@ -24880,8 +24879,8 @@ pub fn forward_dynamics_and_factor(
         let mut h_23_19 = t965;
         let mut h_23_20 = t955;
         let mut h_23_21 = t945;
-        let mut h_23_22 = t251;
-        let mut h_23_23 = t232;
+        let mut h_23_22 = t216;
+        let mut h_23_23 = t197;
         let h_24_0 = mul_add(s_yaw, -t1036, c_yaw * t1034);
         let h_24_1 = mul_add(c_yaw, t1036, s_yaw * t1034);
         let h_24_2 = mul_add(c_roll, t1035, s_roll * t1030);
@@ -25932,7 +25931,7 @@ pub fn forward_dynamics_and_factor(
             mul_add(0.6 * t1044, -t6, -0.1 * s_roll * c_pitch * t1043),
         )
             + mul_add(s_pitch, t1440, c_pitch * t1438))
-        - (-(-9.81 * (t603 - t604))
+        - (-(-9.81 * (t573 - t574))
                 + mul_add(
                     s_roll,
                     -mul_add(0.6 * s_pitch, t1451, 0.1 * c_pitch * t1450),
@@ -25940,26 +25939,26 @@ pub fn forward_dynamics_and_factor(
                 ))
         + tau_roll;
     let mut x_5 = -(mul_add(0.6 * t1044, t1, -0.1 * t1043 * t5) + t1439)
-        - (-(9.81 * mul_add(t592, t1, t594 * t5)) + mul_add(0.1 * t1450, -t5, 0.6 * t1451 * t1))
+        - (-(9.81 * mul_add(t562, t1, t564 * t5)) + mul_add(0.1 * t1450, -t5, 0.6 * t1451 * t1))
         + tau_pitch;
     let mut x_6 = -t1432
         + mul_add(
             -9.81 * mul_add(s_roll, c_ur5_shoulder_pan_joint, s_ur5_shoulder_pan_joint * t5),
-            t560,
+            t530,
             -1.3501802850000002 * t26,
         )
         + tau_ur5_shoulder_pan_joint;
-    let mut x_7 = -t1423 + mul_add(t34, -t540, t33 * t558) + tau_ur5_shoulder_lift_joint;
-    let mut x_8 = -t1416 + mul_add(0.017784735 * t41, -t45, t40 * t539) + tau_ur5_elbow_joint;
+    let mut x_7 = -t1423 + mul_add(t34, -t510, t33 * t528) + tau_ur5_shoulder_lift_joint;
+    let mut x_8 = -t1416 + mul_add(0.017784735 * t41, -t45, t40 * t509) + tau_ur5_elbow_joint;
     let mut x_9 = mul_add(0.017784735, mul_add(t41, t46, t40 * t42), -t1409)
         + tau_ur5_wrist_1_joint;
     let mut x_10 = -t1403 + tau_ur5_wrist_2_joint;
     let mut x_11 = -t1207 + tau_ur5_wrist_3_joint;
-    let mut x_12 = -t1393 + mul_add(t66, -t504, t67 * t487) + tau_jaco_j2s6s200_joint_1;
-    let mut x_13 = -t1384 + mul_add(t77, -t485, t78 * t459) + tau_jaco_j2s6s200_joint_2;
-    let mut x_14 = -t1372 + mul_add(t83, -t455, t84 * t438) + tau_jaco_j2s6s200_joint_3;
-    let mut x_15 = -t1363 + mul_add(t94, -t436, t95 * t418) + tau_jaco_j2s6s200_joint_4;
-    let mut x_16 = -t1355 + mul_add(t104, -t416, t105 * t397) + tau_jaco_j2s6s200_joint_5;
+    let mut x_12 = -t1393 + mul_add(t66, -t469, t67 * t452) + tau_jaco_j2s6s200_joint_1;
+    let mut x_13 = -t1384 + mul_add(t77, -t450, t78 * t424) + tau_jaco_j2s6s200_joint_2;
+    let mut x_14 = -t1372 + mul_add(t83, -t420, t84 * t403) + tau_jaco_j2s6s200_joint_3;
+    let mut x_15 = -t1363 + mul_add(t94, -t401, t95 * t383) + tau_jaco_j2s6s200_joint_4;
+    let mut x_16 = -t1355 + mul_add(t104, -t381, t105 * t362) + tau_jaco_j2s6s200_joint_5;
     let mut x_17 = -t1231
         + mul_add(
             0.00010000000000000503,
@@ -25972,17 +25971,17 @@ pub fn forward_dynamics_and_factor(
         )
         + tau_jaco_j2s6s200_joint_6;
     let mut x_18 = -(mul_add(10.0, xarm_joint1_dot, t172) + t1345)
-        + mul_add(t112, -t383, t113 * t382) + tau_xarm_joint1;
+        + mul_add(t112, -t348, t113 * t347) + tau_xarm_joint1;
     let mut x_19 = -(mul_add(10.0, xarm_joint2_dot, t173) + t1339)
-        + mul_add(t114, -t359, t115 * t358) + tau_xarm_joint2;
+        + mul_add(t114, -t324, t115 * t323) + tau_xarm_joint2;
     let mut x_20 = -(mul_add(5.0, xarm_joint3_dot, t174) + t1327)
-        + mul_add(t117, -t327, t118 * t326) + tau_xarm_joint3;
+        + mul_add(t117, -t292, t118 * t291) + tau_xarm_joint3;
     let mut x_21 = -(mul_add(5.0, xarm_joint4_dot, t175) + t1315)
-        + mul_add(t121, -t295, t122 * t294) + tau_xarm_joint4;
+        + mul_add(t121, -t260, t122 * t259) + tau_xarm_joint4;
     let mut x_22 = -(mul_add(5.0, xarm_joint5_dot, t176) + t1302)
-        + mul_add(t125, -t264, t126 * t263) + tau_xarm_joint5;
+        + mul_add(t125, -t229, t126 * t228) + tau_xarm_joint5;
     let mut x_23 = -(mul_add(2.0, xarm_joint6_dot, t177) + t1292)
-        + mul_add(t129, -t234, t130 * t233) + tau_xarm_joint6;
+        + mul_add(t129, -t199, t130 * t198) + tau_xarm_joint6;
     let mut x_24 = mul_add(
         0.0011509,
         mul_add(

@@ -16,7 +16,7 @@
 //   balance_terms                3544 add  4571 mul   0 div  44 sin/cos
 //   total_mass                      0 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    38 add    23 mul   0 div   4 sin/cos
-// Content sha256: 5765cb1478e2b5c275260baa4392b0770803b62f4cb5ba71b0a3de1d3ad8cad3
+// Content sha256: 37fe15eb0f2a67b227e415a484eb39a0ddbedae53176782b0f098b3dd0810d01
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -387,394 +387,392 @@ pub fn frame_poses(
         -c_xarm_joint7,
         mul_add(0.000003673205103346574 * t83, -c_xarm_joint7, -t82 * s_xarm_joint7),
     );
-    let t85 = mul_add(t6, -s_xarm_joint1, -c_xarm_joint1 * t1);
-    let t86 = mul_add(0.9999999999932537, t85, -0.000003673205103346574 * t7);
-    let t87 = mul_add(s_xarm_joint1, -t1, t6 * c_xarm_joint1);
-    let t88 = mul_add(
-        0.9999999999932537 * t7,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t85, -s_xarm_joint2 * t87),
+    let t85 = 0.12 * t7;
+    let t86 = mul_add(0.35, t6, t85);
+    let t87 = 0.25 * t1;
+    let t88 = 0.25 * t0;
+    let t89 = 0.12 * t9;
+    let t90 = mul_add(0.35, t8, t89);
+    let t91 = mul_add(s_ur5_shoulder_pan_joint, -t1, t6 * c_ur5_shoulder_pan_joint);
+    let t92 = mul_add(c_ur5_shoulder_pan_joint, -t1, -t6 * s_ur5_shoulder_pan_joint);
+    let t93 = mul_add(s_ur5_shoulder_pan_joint, t0, t8 * c_ur5_shoulder_pan_joint);
+    let t94 = mul_add(t8, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t0);
+    let t95 = mul_add(t7, t18, t16 * t91);
+    let t96 = mul_add(t7, t16, t17 * t91);
+    let t97 = mul_add(t9, t18, t16 * t93);
+    let t98 = mul_add(t9, t16, t17 * t93);
+    let t99 = mul_add(s_ur5_elbow_joint, -t96, c_ur5_elbow_joint * t95);
+    let t100 = mul_add(c_ur5_elbow_joint, t96, s_ur5_elbow_joint * t95);
+    let t101 = mul_add(s_ur5_elbow_joint, -t98, c_ur5_elbow_joint * t97);
+    let t102 = mul_add(c_ur5_elbow_joint, t98, s_ur5_elbow_joint * t97);
+    let t103 = mul_add(t25, t100, t23 * t99);
+    let t104 = mul_add(t23, t100, t24 * t99);
+    let t105 = mul_add(t25, t102, t23 * t101);
+    let t106 = mul_add(t23, t102, t24 * t101);
+    let t107 = mul_add(s_ur5_wrist_2_joint, t92, c_ur5_wrist_2_joint * t103);
+    rotation[0][0][0] = mul_add(s_ur5_wrist_3_joint, -t104, c_ur5_wrist_3_joint * t107);
+    let t108 = mul_add(s_ur5_wrist_2_joint, -t103, c_ur5_wrist_2_joint * t92);
+    position[0][0] = mul_add(
+        0.0823,
+        t108,
+        mul_add(
+            0.09465,
+            t104,
+            mul_add(
+                0.093,
+                t92,
+                mul_add(
+                    0.39225,
+                    t100,
+                    mul_add(0.13585, t92, mul_add(0.089159, t7, x + (-t87 + t86)))
+                        + mul_add(0.425, t96, -0.1197 * t92),
+                ),
+            ),
+        ),
     );
-    let t89 = mul_add(0.9999999999932537, -t88, -0.000003673205103346574 * t86);
-    let t90 = mul_add(
-        0.9999999999932537 * t7,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t85, c_xarm_joint2 * t87),
+    let t109 = mul_add(s_ur5_wrist_2_joint, t94, c_ur5_wrist_2_joint * t105);
+    rotation[0][1][0] = mul_add(s_ur5_wrist_3_joint, -t106, c_ur5_wrist_3_joint * t109);
+    let t110 = mul_add(s_ur5_wrist_2_joint, -t105, c_ur5_wrist_2_joint * t94);
+    position[0][1] = mul_add(
+        0.0823,
+        t110,
+        mul_add(
+            0.09465,
+            t106,
+            mul_add(
+                0.093,
+                t94,
+                mul_add(
+                    0.39225,
+                    t102,
+                    mul_add(0.13585, t94, mul_add(0.089159, t9, y + (t88 + t90)))
+                        + mul_add(0.425, t98, -0.1197 * t94),
+                ),
+            ),
+        ),
     );
-    let t91 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t86,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t88, -s_xarm_joint3 * t90),
-    );
-    let t92 = mul_add(0.9999999999932537, -t91, -0.000003673205103346574 * t89);
-    let t93 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t86,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t88, c_xarm_joint3 * t90),
-    );
-    let t94 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t89,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t91, -s_xarm_joint4 * t93),
-    );
-    let t95 = mul_add(0.9999999999932537, -t94, -0.000003673205103346574 * t92);
-    let t96 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t89,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t91, c_xarm_joint4 * t93),
-    );
-    let t97 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t92,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t94, -s_xarm_joint5 * t96),
-    );
-    let t98 = mul_add(0.9999999999932537, -t97, -0.000003673205103346574 * t95);
-    let t99 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t92,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t94, c_xarm_joint5 * t96),
-    );
-    let t100 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t95,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t97, -s_xarm_joint6 * t99),
-    );
-    rotation[2][0][2] = mul_add(0.9999999999932537, t100, -0.000003673205103346574 * t98);
-    let t101 = mul_add(
-        0.9999999999932537 * s_xarm_joint6,
-        t95,
-        mul_add(0.000003673205103346574 * s_xarm_joint6, -t97, c_xarm_joint6 * t99),
-    );
-    rotation[2][0][0] = mul_add(
-        0.9999999999932537 * s_xarm_joint7,
-        -t98,
-        mul_add(0.000003673205103346574 * s_xarm_joint7, -t100, c_xarm_joint7 * t101),
-    );
-    rotation[2][0][1] = mul_add(
-        0.9999999999932537 * c_xarm_joint7,
-        -t98,
-        mul_add(0.000003673205103346574 * c_xarm_joint7, -t100, -s_xarm_joint7 * t101),
-    );
-    let t102 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t6,
-        mul_add(0.00000000000020682310711021444, t1, -t7),
-    );
-    let t103 = mul_add(
+    let t111 = mul_add(c_ur5_wrist_3_joint, t104, s_ur5_wrist_3_joint * t107);
+    rotation[0][0][1] = mul_add(0.0000000000048965888601467475, t108, -t111);
+    rotation[0][0][2] = mul_add(0.0000000000048965888601467475, t111, t108);
+    let t112 = mul_add(c_ur5_wrist_3_joint, t106, s_ur5_wrist_3_joint * t109);
+    rotation[0][1][1] = mul_add(0.0000000000048965888601467475, t110, -t112);
+    rotation[0][1][2] = mul_add(0.0000000000048965888601467475, t112, t110);
+    let t113 = mul_add(
         0.00000000000020682310711021444 * t7,
         c_jaco_j2s6s200_joint_1,
         mul_add(t32, -t1, t6 * t31),
     );
-    let t104 = mul_add(
+    let t114 = mul_add(
         0.00000000000020682310711021444 * t7,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t33, -t1, t6 * t32),
     );
-    let t105 = mul_add(
-        0.00000000000020682310711021444,
-        t103,
-        mul_add(0.0000000000048965888601467475, t102, -t104),
-    );
-    let t106 = mul_add(s_jaco_j2s6s200_joint_2, -t102, mul_add(t39, t104, t37 * t103));
-    let t107 = mul_add(0.00000000000020682310711021444, -t106, -t105);
-    let t108 = mul_add(c_jaco_j2s6s200_joint_2, -t102, mul_add(t40, t104, t38 * t103));
-    let t109 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t105,
-        mul_add(c_jaco_j2s6s200_joint_3, -t106, s_jaco_j2s6s200_joint_3 * t108),
-    );
-    let t110 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t105,
-        mul_add(c_jaco_j2s6s200_joint_3, t108, s_jaco_j2s6s200_joint_3 * t106),
-    );
-    let t111 = mul_add(
-        0.00000000000020682310711021444,
-        t109,
-        mul_add(0.0000000000048965888601467475, t107, -t110),
-    );
-    let t112 = mul_add(s_jaco_j2s6s200_joint_4, -t107, mul_add(t49, t110, t47 * t109));
-    let t113 = mul_add(c_jaco_j2s6s200_joint_4, -t107, mul_add(t50, t110, t48 * t109));
-    let t114 = mul_add(
-        0.00000000000020682310711021444,
-        -t112,
-        mul_add(0.0000000000048965888601467475, t111, t113),
-    );
-    let t115 = mul_add(c_jaco_j2s6s200_joint_5, t111, mul_add(t57, t113, t55 * t112));
-    let t116 = mul_add(s_jaco_j2s6s200_joint_5, t111, mul_add(t56, t113, t54 * t112));
-    let t117 = mul_add(
-        0.00000000000020682310711021444,
-        t116,
-        mul_add(0.0000000000048965888601467475, t114, -t115),
-    );
-    let t118 = mul_add(c_jaco_j2s6s200_joint_6, -t114, mul_add(t64, t115, t62 * t116));
-    let t119 = mul_add(s_jaco_j2s6s200_joint_6, -t114, mul_add(t63, t115, t61 * t116));
-    rotation[1][0][0] = mul_add(0.0000000000048965888601467475, t119, -t117);
-    rotation[1][0][1] = mul_add(
-        0.00000000000020682310711021444,
-        -t119,
-        mul_add(-0.0000000000000000000000010127277222968137, t117, -t118),
-    );
-    rotation[1][0][2] = mul_add(
-        0.00000000000020682310711021444,
-        t118,
-        mul_add(-0.0000000000048965888601467475, t117, -t119),
-    );
-    let t120 = mul_add(s_ur5_shoulder_pan_joint, -t1, t6 * c_ur5_shoulder_pan_joint);
-    let t121 = mul_add(t7, t16, t17 * t120);
-    let t122 = mul_add(t7, t18, t16 * t120);
-    let t123 = mul_add(c_ur5_elbow_joint, t121, s_ur5_elbow_joint * t122);
-    let t124 = mul_add(s_ur5_elbow_joint, -t121, c_ur5_elbow_joint * t122);
-    let t125 = mul_add(t23, t123, t24 * t124);
-    let t126 = mul_add(t25, t123, t23 * t124);
-    let t127 = mul_add(t6, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t1);
-    let t128 = mul_add(s_ur5_wrist_2_joint, t127, c_ur5_wrist_2_joint * t126);
-    rotation[0][0][0] = mul_add(s_ur5_wrist_3_joint, -t125, c_ur5_wrist_3_joint * t128);
-    let t129 = mul_add(c_ur5_wrist_3_joint, t125, s_ur5_wrist_3_joint * t128);
-    let t130 = mul_add(s_ur5_wrist_2_joint, -t126, c_ur5_wrist_2_joint * t127);
-    rotation[0][0][1] = mul_add(0.0000000000048965888601467475, t130, -t129);
-    rotation[0][0][2] = mul_add(0.0000000000048965888601467475, t129, t130);
-    let t131 = mul_add(t8, -s_xarm_joint1, c_xarm_joint1 * t0);
-    let t132 = mul_add(0.9999999999932537, t131, -0.000003673205103346574 * t9);
-    let t133 = mul_add(s_xarm_joint1, t0, t8 * c_xarm_joint1);
-    let t134 = mul_add(
-        0.9999999999932537 * t9,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t131, -s_xarm_joint2 * t133),
-    );
-    let t135 = mul_add(0.9999999999932537, -t134, -0.000003673205103346574 * t132);
-    let t136 = mul_add(
-        0.9999999999932537 * t9,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t131, c_xarm_joint2 * t133),
-    );
-    let t137 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t132,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t134, -s_xarm_joint3 * t136),
-    );
-    let t138 = mul_add(0.9999999999932537, -t137, -0.000003673205103346574 * t135);
-    let t139 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t132,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t134, c_xarm_joint3 * t136),
-    );
-    let t140 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t135,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t137, -s_xarm_joint4 * t139),
-    );
-    let t141 = mul_add(0.9999999999932537, -t140, -0.000003673205103346574 * t138);
-    let t142 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t135,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t137, c_xarm_joint4 * t139),
-    );
-    let t143 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t138,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t140, -s_xarm_joint5 * t142),
-    );
-    let t144 = mul_add(0.9999999999932537, -t143, -0.000003673205103346574 * t141);
-    let t145 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t138,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t140, c_xarm_joint5 * t142),
-    );
-    let t146 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t141,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t143, -s_xarm_joint6 * t145),
-    );
-    rotation[2][1][2] = mul_add(0.9999999999932537, t146, -0.000003673205103346574 * t144);
-    let t147 = mul_add(
-        0.9999999999932537 * s_xarm_joint6,
-        t141,
-        mul_add(0.000003673205103346574 * s_xarm_joint6, -t143, c_xarm_joint6 * t145),
-    );
-    rotation[2][1][0] = mul_add(
-        0.9999999999932537 * s_xarm_joint7,
-        -t144,
-        mul_add(0.000003673205103346574 * s_xarm_joint7, -t146, c_xarm_joint7 * t147),
-    );
-    rotation[2][1][1] = mul_add(
-        0.9999999999932537 * c_xarm_joint7,
-        -t144,
-        mul_add(0.000003673205103346574 * c_xarm_joint7, -t146, -s_xarm_joint7 * t147),
-    );
-    let t148 = mul_add(
+    let t115 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t8,
-        mul_add(-0.00000000000020682310711021444, t0, -t9),
+        -t6,
+        mul_add(0.00000000000020682310711021444, t1, -t7),
     );
-    let t149 = mul_add(
+    let t116 = mul_add(
         0.00000000000020682310711021444 * t9,
         c_jaco_j2s6s200_joint_1,
         mul_add(t32, t0, t8 * t31),
     );
-    let t150 = mul_add(
+    let t117 = mul_add(
         0.00000000000020682310711021444 * t9,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t33, t0, t8 * t32),
     );
-    let t151 = mul_add(
-        0.00000000000020682310711021444,
-        t149,
-        mul_add(0.0000000000048965888601467475, t148, -t150),
+    let t118 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(-0.00000000000020682310711021444, t0, -t9),
     );
-    let t152 = mul_add(s_jaco_j2s6s200_joint_2, -t148, mul_add(t39, t150, t37 * t149));
-    let t153 = mul_add(0.00000000000020682310711021444, -t152, -t151);
-    let t154 = mul_add(c_jaco_j2s6s200_joint_2, -t148, mul_add(t40, t150, t38 * t149));
-    let t155 = mul_add(
+    let t119 = mul_add(s_jaco_j2s6s200_joint_2, -t115, mul_add(t39, t114, t37 * t113));
+    let t120 = mul_add(c_jaco_j2s6s200_joint_2, -t115, mul_add(t40, t114, t38 * t113));
+    let t121 = mul_add(
+        0.0000000000048965888601467475,
+        t115,
+        mul_add(0.00000000000020682310711021444, t113, -t114),
+    );
+    let t122 = mul_add(s_jaco_j2s6s200_joint_2, -t118, mul_add(t39, t117, t37 * t116));
+    let t123 = mul_add(c_jaco_j2s6s200_joint_2, -t118, mul_add(t40, t117, t38 * t116));
+    let t124 = mul_add(
+        0.0000000000048965888601467475,
+        t118,
+        mul_add(0.00000000000020682310711021444, t116, -t117),
+    );
+    let t125 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t151,
-        mul_add(c_jaco_j2s6s200_joint_3, -t152, s_jaco_j2s6s200_joint_3 * t154),
+        t121,
+        mul_add(c_jaco_j2s6s200_joint_3, -t119, s_jaco_j2s6s200_joint_3 * t120),
     );
-    let t156 = mul_add(
+    let t126 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t151,
-        mul_add(c_jaco_j2s6s200_joint_3, t154, s_jaco_j2s6s200_joint_3 * t152),
+        -t121,
+        mul_add(c_jaco_j2s6s200_joint_3, t120, s_jaco_j2s6s200_joint_3 * t119),
     );
-    let t157 = mul_add(
-        0.00000000000020682310711021444,
-        t155,
-        mul_add(0.0000000000048965888601467475, t153, -t156),
+    let t127 = mul_add(-0.00000000000020682310711021444, t119, -t121);
+    let t128 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t124,
+        mul_add(c_jaco_j2s6s200_joint_3, -t122, s_jaco_j2s6s200_joint_3 * t123),
     );
-    let t158 = mul_add(s_jaco_j2s6s200_joint_4, -t153, mul_add(t49, t156, t47 * t155));
-    let t159 = mul_add(c_jaco_j2s6s200_joint_4, -t153, mul_add(t50, t156, t48 * t155));
-    let t160 = mul_add(
-        0.00000000000020682310711021444,
-        -t158,
-        mul_add(0.0000000000048965888601467475, t157, t159),
+    let t129 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t124,
+        mul_add(c_jaco_j2s6s200_joint_3, t123, s_jaco_j2s6s200_joint_3 * t122),
     );
-    let t161 = mul_add(c_jaco_j2s6s200_joint_5, t157, mul_add(t57, t159, t55 * t158));
-    let t162 = mul_add(s_jaco_j2s6s200_joint_5, t157, mul_add(t56, t159, t54 * t158));
-    let t163 = mul_add(
-        0.00000000000020682310711021444,
-        t162,
-        mul_add(0.0000000000048965888601467475, t160, -t161),
+    let t130 = mul_add(-0.00000000000020682310711021444, t122, -t124);
+    let t131 = mul_add(s_jaco_j2s6s200_joint_4, -t127, mul_add(t49, t126, t47 * t125));
+    let t132 = mul_add(c_jaco_j2s6s200_joint_4, -t127, mul_add(t50, t126, t48 * t125));
+    let t133 = mul_add(
+        0.0000000000048965888601467475,
+        t127,
+        mul_add(0.00000000000020682310711021444, t125, -t126),
     );
-    let t164 = mul_add(c_jaco_j2s6s200_joint_6, -t160, mul_add(t64, t161, t62 * t162));
-    let t165 = mul_add(s_jaco_j2s6s200_joint_6, -t160, mul_add(t63, t161, t61 * t162));
-    rotation[1][1][0] = mul_add(0.0000000000048965888601467475, t165, -t163);
-    rotation[1][1][1] = mul_add(
-        0.00000000000020682310711021444,
-        -t165,
-        mul_add(-0.0000000000000000000000010127277222968137, t163, -t164),
-    );
-    rotation[1][1][2] = mul_add(
-        0.00000000000020682310711021444,
-        t164,
-        mul_add(-0.0000000000048965888601467475, t163, -t165),
-    );
-    let t166 = mul_add(s_ur5_shoulder_pan_joint, t0, t8 * c_ur5_shoulder_pan_joint);
-    let t167 = mul_add(t9, t16, t17 * t166);
-    let t168 = mul_add(t9, t18, t16 * t166);
-    let t169 = mul_add(c_ur5_elbow_joint, t167, s_ur5_elbow_joint * t168);
-    let t170 = mul_add(s_ur5_elbow_joint, -t167, c_ur5_elbow_joint * t168);
-    let t171 = mul_add(t23, t169, t24 * t170);
-    let t172 = mul_add(t25, t169, t23 * t170);
-    let t173 = mul_add(t8, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t0);
-    let t174 = mul_add(s_ur5_wrist_2_joint, t173, c_ur5_wrist_2_joint * t172);
-    rotation[0][1][0] = mul_add(s_ur5_wrist_3_joint, -t171, c_ur5_wrist_3_joint * t174);
-    let t175 = mul_add(c_ur5_wrist_3_joint, t171, s_ur5_wrist_3_joint * t174);
-    let t176 = mul_add(s_ur5_wrist_2_joint, -t172, c_ur5_wrist_2_joint * t173);
-    rotation[0][1][1] = mul_add(0.0000000000048965888601467475, t176, -t175);
-    rotation[0][1][2] = mul_add(0.0000000000048965888601467475, t175, t176);
-    let t177 = 0.12 * t7;
-    position[2][0] = (mul_add(
-            0.0525,
-            t93,
-            mul_add(-0.293, t88, mul_add(0.267, t7, x + mul_add(-0.3, t6, t177))),
-        )
-            + mul_add(0.0775, t96, -0.3425 * t94))
-        + mul_add(0.076, t101, 0.097 * t100);
-    let t178 = mul_add(0.35, t6, t177);
-    let t179 = 0.25 * t1;
-    position[0][0] = mul_add(
-        0.0823,
+    let t134 = mul_add(s_jaco_j2s6s200_joint_4, -t130, mul_add(t49, t129, t47 * t128));
+    let t135 = mul_add(c_jaco_j2s6s200_joint_4, -t130, mul_add(t50, t129, t48 * t128));
+    let t136 = mul_add(
+        0.0000000000048965888601467475,
         t130,
-        mul_add(
-            0.09465,
-            t125,
-            mul_add(
-                0.093,
-                t127,
-                mul_add(
-                    0.39225,
-                    t123,
-                    mul_add(0.13585, t127, mul_add(0.089159, t7, x + (-t179 + t178)))
-                        + mul_add(0.1197, -t127, 0.425 * t121),
-                ),
-            ),
-        ),
+        mul_add(0.00000000000020682310711021444, t128, -t129),
+    );
+    let t137 = mul_add(s_jaco_j2s6s200_joint_5, t133, mul_add(t56, t132, t54 * t131));
+    let t138 = mul_add(c_jaco_j2s6s200_joint_5, t133, mul_add(t57, t132, t55 * t131));
+    let t139 = mul_add(
+        0.0000000000048965888601467475,
+        t133,
+        mul_add(-0.00000000000020682310711021444, t131, t132),
+    );
+    let t140 = mul_add(s_jaco_j2s6s200_joint_5, t136, mul_add(t56, t135, t54 * t134));
+    let t141 = mul_add(c_jaco_j2s6s200_joint_5, t136, mul_add(t57, t135, t55 * t134));
+    let t142 = mul_add(
+        0.0000000000048965888601467475,
+        t136,
+        mul_add(-0.00000000000020682310711021444, t134, t135),
+    );
+    let t143 = mul_add(s_jaco_j2s6s200_joint_6, -t139, mul_add(t63, t138, t61 * t137));
+    let t144 = mul_add(c_jaco_j2s6s200_joint_6, -t139, mul_add(t64, t138, t62 * t137));
+    let t145 = mul_add(
+        0.0000000000048965888601467475,
+        t139,
+        mul_add(0.00000000000020682310711021444, t137, -t138),
     );
     position[1][0] = mul_add(
         -0.16,
-        t117,
+        t145,
         mul_add(
             0.10375,
-            t115,
+            t138,
             mul_add(
                 -0.10375,
-                t111,
+                t133,
                 mul_add(
                     -0.41,
-                    t108,
-                    mul_add(0.15675, t7, x + (t179 + t178))
-                        + mul_add(0.0016, t104, -0.11875 * t102),
+                    t120,
+                    mul_add(0.15675, t7, x + (t87 + t86)) + mul_add(0.11875, -t115, 0.0016 * t114),
                 )
-                    + mul_add(0.2073, t110, -0.0114 * t107),
+                    + mul_add(0.0114, -t127, 0.2073 * t126),
             ),
         ),
     );
-    let t180 = 0.25 * t0;
-    let t181 = 0.12 * t9;
-    position[2][1] = (mul_add(
-            0.0525,
-            t139,
-            mul_add(-0.293, t134, mul_add(0.267, t9, y + mul_add(-0.3, t8, t181))),
-        )
-            + mul_add(0.0775, t142, -0.3425 * t140))
-        + mul_add(0.076, t147, 0.097 * t146);
-    let t182 = mul_add(0.35, t8, t181);
-    position[0][1] = mul_add(
-        0.0823,
-        t176,
-        mul_add(
-            0.09465,
-            t171,
-            mul_add(
-                0.093,
-                t173,
-                mul_add(
-                    0.39225,
-                    t169,
-                    mul_add(0.13585, t173, mul_add(0.089159, t9, y + (t180 + t182)))
-                        + mul_add(0.1197, -t173, 0.425 * t167),
-                ),
-            ),
-        ),
+    rotation[1][0][0] = mul_add(0.0000000000048965888601467475, t143, -t145);
+    rotation[1][0][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t145,
+        mul_add(-0.00000000000020682310711021444, t143, -t144),
+    );
+    rotation[1][0][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t145,
+        mul_add(0.00000000000020682310711021444, t144, -t143),
+    );
+    let t146 = mul_add(s_jaco_j2s6s200_joint_6, -t142, mul_add(t63, t141, t61 * t140));
+    let t147 = mul_add(c_jaco_j2s6s200_joint_6, -t142, mul_add(t64, t141, t62 * t140));
+    let t148 = mul_add(
+        0.0000000000048965888601467475,
+        t142,
+        mul_add(0.00000000000020682310711021444, t140, -t141),
     );
     position[1][1] = mul_add(
         -0.16,
-        t163,
+        t148,
         mul_add(
             0.10375,
-            t161,
+            t141,
             mul_add(
                 -0.10375,
-                t157,
+                t136,
                 mul_add(
                     -0.41,
-                    t154,
-                    mul_add(0.15675, t9, y + (-t180 + t182))
-                        + mul_add(0.0016, t150, -0.11875 * t148),
+                    t123,
+                    mul_add(0.15675, t9, y + (-t88 + t90)) + mul_add(0.11875, -t118, 0.0016 * t117),
                 )
-                    + mul_add(0.2073, t156, -0.0114 * t153),
+                    + mul_add(0.0114, -t130, 0.2073 * t129),
             ),
         ),
     );
+    rotation[1][1][0] = mul_add(0.0000000000048965888601467475, t146, -t148);
+    rotation[1][1][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t148,
+        mul_add(-0.00000000000020682310711021444, t146, -t147),
+    );
+    rotation[1][1][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t148,
+        mul_add(0.00000000000020682310711021444, t147, -t146),
+    );
+    let t149 = mul_add(s_xarm_joint1, -t1, t6 * c_xarm_joint1);
+    let t150 = mul_add(c_xarm_joint1, -t1, -t6 * s_xarm_joint1);
+    let t151 = mul_add(s_xarm_joint1, t0, t8 * c_xarm_joint1);
+    let t152 = mul_add(t8, -s_xarm_joint1, c_xarm_joint1 * t0);
+    let t153 = mul_add(
+        0.9999999999932537 * t7,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t150, c_xarm_joint2 * t149),
+    );
+    let t154 = mul_add(
+        0.9999999999932537 * t7,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t150, -s_xarm_joint2 * t149),
+    );
+    let t155 = mul_add(0.9999999999932537, t150, -0.000003673205103346574 * t7);
+    let t156 = mul_add(
+        0.9999999999932537 * t9,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t152, c_xarm_joint2 * t151),
+    );
+    let t157 = mul_add(
+        0.9999999999932537 * t9,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t152, -s_xarm_joint2 * t151),
+    );
+    let t158 = mul_add(0.9999999999932537, t152, -0.000003673205103346574 * t9);
+    let t159 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t155,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t154, c_xarm_joint3 * t153),
+    );
+    let t160 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t155,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t154, -s_xarm_joint3 * t153),
+    );
+    let t161 = mul_add(0.000003673205103346574, -t155, -0.9999999999932537 * t154);
+    let t162 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t158,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t157, c_xarm_joint3 * t156),
+    );
+    let t163 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t158,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t157, -s_xarm_joint3 * t156),
+    );
+    let t164 = mul_add(0.000003673205103346574, -t158, -0.9999999999932537 * t157);
+    let t165 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t161,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t160, c_xarm_joint4 * t159),
+    );
+    let t166 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t161,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t160, -s_xarm_joint4 * t159),
+    );
+    let t167 = mul_add(0.000003673205103346574, -t161, -0.9999999999932537 * t160);
+    let t168 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t164,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t163, c_xarm_joint4 * t162),
+    );
+    let t169 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t164,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t163, -s_xarm_joint4 * t162),
+    );
+    let t170 = mul_add(0.000003673205103346574, -t164, -0.9999999999932537 * t163);
+    let t171 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t167,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t166, c_xarm_joint5 * t165),
+    );
+    let t172 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t167,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t166, -s_xarm_joint5 * t165),
+    );
+    let t173 = mul_add(0.000003673205103346574, -t167, -0.9999999999932537 * t166);
+    let t174 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t170,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t169, c_xarm_joint5 * t168),
+    );
+    let t175 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t170,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t169, -s_xarm_joint5 * t168),
+    );
+    let t176 = mul_add(0.000003673205103346574, -t170, -0.9999999999932537 * t169);
+    let t177 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t173,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t172, c_xarm_joint6 * t171),
+    );
+    let t178 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t173,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t172, -s_xarm_joint6 * t171),
+    );
+    position[2][0] = (mul_add(
+            0.0525,
+            t159,
+            mul_add(0.293, -t154, mul_add(0.267, t7, x + mul_add(-0.3, t6, t85))),
+        )
+            + mul_add(0.3425, -t166, 0.0775 * t165))
+        + mul_add(0.097, t178, 0.076 * t177);
+    let t179 = mul_add(0.000003673205103346574, -t173, -0.9999999999932537 * t172);
+    rotation[2][0][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t179,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t178, c_xarm_joint7 * t177),
+    );
+    rotation[2][0][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t179,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t178, -s_xarm_joint7 * t177),
+    );
+    rotation[2][0][2] = mul_add(0.000003673205103346574, -t179, 0.9999999999932537 * t178);
+    let t180 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t176,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t175, c_xarm_joint6 * t174),
+    );
+    let t181 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t176,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t175, -s_xarm_joint6 * t174),
+    );
+    position[2][1] = (mul_add(
+            0.0525,
+            t162,
+            mul_add(0.293, -t157, mul_add(0.267, t9, y + mul_add(-0.3, t8, t89))),
+        )
+            + mul_add(0.3425, -t169, 0.0775 * t168))
+        + mul_add(0.097, t181, 0.076 * t180);
+    let t182 = mul_add(0.000003673205103346574, -t176, -0.9999999999932537 * t175);
+    rotation[2][1][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t182,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t181, c_xarm_joint7 * t180),
+    );
+    rotation[2][1][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t182,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t181, -s_xarm_joint7 * t180),
+    );
+    rotation[2][1][2] = mul_add(0.000003673205103346574, -t182, 0.9999999999932537 * t181);
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -1405,363 +1403,371 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
                 mul_add(0.000003673205103346574 * t87, -s_xarm_joint6, t86 * c_xarm_joint6),
             ),
         );
-    let t93 = mul_add(t8, -s_xarm_joint1, -c_xarm_joint1 * t0);
-    let t94 = mul_add(0.9999999999932537, t93, -0.000003673205103346574 * t9);
-    jacobian[2][3][19] = t94;
-    let t95 = mul_add(s_xarm_joint1, -t0, t8 * c_xarm_joint1);
-    let t96 = mul_add(
-        0.9999999999932537 * t9,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t93, -s_xarm_joint2 * t95),
+    let t93 = 0.12 * t9;
+    let t94 = mul_add(0.35, t8, t93);
+    let t95 = 0.25 * t0;
+    let t96 = 0.25 * t5;
+    let t97 = 0.12 * t11;
+    let t98 = mul_add(0.35, t10, t97);
+    let t99 = mul_add(s_ur5_shoulder_pan_joint, -t0, t8 * c_ur5_shoulder_pan_joint);
+    let t100 = mul_add(c_ur5_shoulder_pan_joint, -t0, -t8 * s_ur5_shoulder_pan_joint);
+    jacobian[0][3][7] = t100;
+    jacobian[0][3][8] = t100;
+    jacobian[0][3][9] = t100;
+    let t101 = mul_add(s_ur5_shoulder_pan_joint, t1, t10 * c_ur5_shoulder_pan_joint);
+    let t102 = mul_add(t10, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t1);
+    jacobian[0][4][7] = t102;
+    jacobian[0][4][8] = t102;
+    jacobian[0][4][9] = t102;
+    let t103 = mul_add(0.089159, t9, x + (-t95 + t94));
+    let t104 = mul_add(0.089159, t11, y + (t96 + t98));
+    let t105 = mul_add(t9, t21, t19 * t99);
+    let t106 = mul_add(t9, t19, t20 * t99);
+    let t107 = mul_add(t11, t21, t19 * t101);
+    let t108 = mul_add(t11, t19, t20 * t101);
+    let t109 = mul_add(0.13585, t100, t103);
+    let t110 = mul_add(0.13585, t102, t104);
+    let t111 = mul_add(s_ur5_elbow_joint, -t106, c_ur5_elbow_joint * t105);
+    let t112 = mul_add(c_ur5_elbow_joint, t106, s_ur5_elbow_joint * t105);
+    let t113 = mul_add(s_ur5_elbow_joint, -t108, c_ur5_elbow_joint * t107);
+    let t114 = mul_add(c_ur5_elbow_joint, t108, s_ur5_elbow_joint * t107);
+    let t115 = t109 + mul_add(0.425, t106, -0.1197 * t100);
+    let t116 = t110 + mul_add(0.425, t108, -0.1197 * t102);
+    let t117 = mul_add(t28, t112, t29 * t111);
+    jacobian[0][3][10] = t117;
+    let t118 = mul_add(t28, t114, t29 * t113);
+    jacobian[0][4][10] = t118;
+    let t119 = mul_add(0.39225, t112, t115);
+    let t120 = mul_add(0.39225, t114, t116);
+    let t121 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t30, t112, t28 * t111),
+        c_ur5_wrist_2_joint * t100,
     );
-    let t97 = mul_add(0.9999999999932537, -t96, -0.000003673205103346574 * t94);
-    jacobian[2][3][20] = t97;
-    let t98 = mul_add(
-        0.9999999999932537 * t9,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t93, c_xarm_joint2 * t95),
+    jacobian[0][3][11] = t121;
+    let t122 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t30, t114, t28 * t113),
+        c_ur5_wrist_2_joint * t102,
     );
-    let t99 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t94,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t96, -s_xarm_joint3 * t98),
-    );
-    let t100 = mul_add(0.9999999999932537, -t99, -0.000003673205103346574 * t97);
-    jacobian[2][3][21] = t100;
-    let t101 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t94,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t96, c_xarm_joint3 * t98),
-    );
-    let t102 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t97,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t99, -s_xarm_joint4 * t101),
-    );
-    let t103 = mul_add(0.9999999999932537, -t102, -0.000003673205103346574 * t100);
-    jacobian[2][3][22] = t103;
-    let t104 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t97,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t99, c_xarm_joint4 * t101),
-    );
-    let t105 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t100,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t102, -s_xarm_joint5 * t104),
-    );
-    let t106 = mul_add(0.9999999999932537, -t105, -0.000003673205103346574 * t103);
-    jacobian[2][3][23] = t106;
-    let t107 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t100,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t102, c_xarm_joint5 * t104),
-    );
-    let t108 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t103,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t105, -s_xarm_joint6 * t107),
-    );
-    jacobian[2][3][24] = mul_add(0.9999999999932537, t108, -0.000003673205103346574 * t106);
-    let t109 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t8,
-        mul_add(0.00000000000020682310711021444, t0, -t9),
-    );
-    jacobian[1][3][12] = t109;
-    let t110 = mul_add(
+    jacobian[0][4][11] = t122;
+    let t123 = mul_add(0.093, t100, t119);
+    let t124 = mul_add(0.093, t102, t120);
+    let t125 = mul_add(0.09465, t117, t123);
+    let t126 = mul_add(0.09465, t118, t124);
+    let t127 = mul_add(
         0.00000000000020682310711021444 * t9,
         c_jaco_j2s6s200_joint_1,
         mul_add(t37, -t0, t8 * t36),
     );
-    let t111 = mul_add(
+    let t128 = mul_add(
         0.00000000000020682310711021444 * t9,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t38, -t0, t8 * t37),
     );
-    let t112 = mul_add(
-        0.00000000000020682310711021444,
-        t110,
-        mul_add(0.0000000000048965888601467475, t109, -t111),
-    );
-    jacobian[1][3][13] = t112;
-    let t113 = mul_add(s_jaco_j2s6s200_joint_2, -t109, mul_add(t45, t111, t43 * t110));
-    let t114 = mul_add(0.00000000000020682310711021444, -t113, -t112);
-    jacobian[1][3][14] = t114;
-    let t115 = mul_add(c_jaco_j2s6s200_joint_2, -t109, mul_add(t46, t111, t44 * t110));
-    let t116 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t112,
-        mul_add(c_jaco_j2s6s200_joint_3, -t113, s_jaco_j2s6s200_joint_3 * t115),
-    );
-    let t117 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t112,
-        mul_add(c_jaco_j2s6s200_joint_3, t115, s_jaco_j2s6s200_joint_3 * t113),
-    );
-    let t118 = mul_add(
-        0.00000000000020682310711021444,
-        t116,
-        mul_add(0.0000000000048965888601467475, t114, -t117),
-    );
-    jacobian[1][3][15] = t118;
-    let t119 = mul_add(s_jaco_j2s6s200_joint_4, -t114, mul_add(t57, t117, t55 * t116));
-    let t120 = mul_add(c_jaco_j2s6s200_joint_4, -t114, mul_add(t58, t117, t56 * t116));
-    let t121 = mul_add(
-        0.00000000000020682310711021444,
-        -t119,
-        mul_add(0.0000000000048965888601467475, t118, t120),
-    );
-    jacobian[1][3][16] = t121;
-    let t122 = mul_add(c_jaco_j2s6s200_joint_5, t118, mul_add(t66, t120, t64 * t119));
-    let t123 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t118, mul_add(t65, t120, t63 * t119)),
-        mul_add(0.0000000000048965888601467475, t121, -t122),
-    );
-    jacobian[1][3][17] = t123;
-    let t124 = mul_add(s_ur5_shoulder_pan_joint, -t0, t8 * c_ur5_shoulder_pan_joint);
-    let t125 = mul_add(t9, t19, t20 * t124);
-    let t126 = mul_add(t9, t21, t19 * t124);
-    let t127 = mul_add(c_ur5_elbow_joint, t125, s_ur5_elbow_joint * t126);
-    let t128 = mul_add(s_ur5_elbow_joint, -t125, c_ur5_elbow_joint * t126);
-    let t129 = mul_add(t28, t127, t29 * t128);
-    jacobian[0][3][10] = t129;
-    let t130 = mul_add(t8, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t0);
-    jacobian[0][3][7] = t130;
-    jacobian[0][3][8] = t130;
-    jacobian[0][3][9] = t130;
-    let t131 = mul_add(
-        s_ur5_wrist_2_joint,
-        -mul_add(t30, t127, t28 * t128),
-        c_ur5_wrist_2_joint * t130,
-    );
-    jacobian[0][3][11] = t131;
-    let t132 = mul_add(t10, -s_xarm_joint1, c_xarm_joint1 * t1);
-    let t133 = mul_add(0.9999999999932537, t132, -0.000003673205103346574 * t11);
-    jacobian[2][4][19] = t133;
-    let t134 = mul_add(s_xarm_joint1, t1, t10 * c_xarm_joint1);
-    let t135 = mul_add(
-        0.9999999999932537 * t11,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t132, -s_xarm_joint2 * t134),
-    );
-    let t136 = mul_add(0.9999999999932537, -t135, -0.000003673205103346574 * t133);
-    jacobian[2][4][20] = t136;
-    let t137 = mul_add(
-        0.9999999999932537 * t11,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t132, c_xarm_joint2 * t134),
-    );
-    let t138 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t133,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t135, -s_xarm_joint3 * t137),
-    );
-    let t139 = mul_add(0.9999999999932537, -t138, -0.000003673205103346574 * t136);
-    jacobian[2][4][21] = t139;
-    let t140 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t133,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t135, c_xarm_joint3 * t137),
-    );
-    let t141 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t136,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t138, -s_xarm_joint4 * t140),
-    );
-    let t142 = mul_add(0.9999999999932537, -t141, -0.000003673205103346574 * t139);
-    jacobian[2][4][22] = t142;
-    let t143 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t136,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t138, c_xarm_joint4 * t140),
-    );
-    let t144 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t139,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t141, -s_xarm_joint5 * t143),
-    );
-    let t145 = mul_add(0.9999999999932537, -t144, -0.000003673205103346574 * t142);
-    jacobian[2][4][23] = t145;
-    let t146 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t139,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t141, c_xarm_joint5 * t143),
-    );
-    let t147 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t142,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t144, -s_xarm_joint6 * t146),
-    );
-    jacobian[2][4][24] = mul_add(0.9999999999932537, t147, -0.000003673205103346574 * t145);
-    let t148 = mul_add(
+    let t129 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t10,
-        mul_add(-0.00000000000020682310711021444, t5, -t11),
+        -t8,
+        mul_add(0.00000000000020682310711021444, t0, -t9),
     );
-    jacobian[1][4][12] = t148;
-    let t149 = mul_add(
+    jacobian[1][3][12] = t129;
+    let t130 = mul_add(
         0.00000000000020682310711021444 * t11,
         c_jaco_j2s6s200_joint_1,
         mul_add(t37, t1, t10 * t36),
     );
-    let t150 = mul_add(
+    let t131 = mul_add(
         0.00000000000020682310711021444 * t11,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t38, t1, t10 * t37),
     );
-    let t151 = mul_add(
-        0.00000000000020682310711021444,
-        t149,
-        mul_add(0.0000000000048965888601467475, t148, -t150),
+    let t132 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t10,
+        mul_add(-0.00000000000020682310711021444, t5, -t11),
     );
-    jacobian[1][4][13] = t151;
-    let t152 = mul_add(s_jaco_j2s6s200_joint_2, -t148, mul_add(t45, t150, t43 * t149));
-    let t153 = mul_add(0.00000000000020682310711021444, -t152, -t151);
-    jacobian[1][4][14] = t153;
-    let t154 = mul_add(c_jaco_j2s6s200_joint_2, -t148, mul_add(t46, t150, t44 * t149));
-    let t155 = mul_add(
+    jacobian[1][4][12] = t132;
+    let t133 = mul_add(0.15675, t9, x + (t95 + t94));
+    let t134 = mul_add(0.15675, t11, y + (-t96 + t98));
+    let t135 = mul_add(s_jaco_j2s6s200_joint_2, -t129, mul_add(t45, t128, t43 * t127));
+    let t136 = mul_add(c_jaco_j2s6s200_joint_2, -t129, mul_add(t46, t128, t44 * t127));
+    let t137 = mul_add(
+        0.0000000000048965888601467475,
+        t129,
+        mul_add(0.00000000000020682310711021444, t127, -t128),
+    );
+    jacobian[1][3][13] = t137;
+    let t138 = mul_add(s_jaco_j2s6s200_joint_2, -t132, mul_add(t45, t131, t43 * t130));
+    let t139 = mul_add(c_jaco_j2s6s200_joint_2, -t132, mul_add(t46, t131, t44 * t130));
+    let t140 = mul_add(
+        0.0000000000048965888601467475,
+        t132,
+        mul_add(0.00000000000020682310711021444, t130, -t131),
+    );
+    jacobian[1][4][13] = t140;
+    let t141 = t133 + mul_add(0.11875, -t129, 0.0016 * t128);
+    let t142 = t134 + mul_add(0.11875, -t132, 0.0016 * t131);
+    let t143 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t151,
-        mul_add(c_jaco_j2s6s200_joint_3, -t152, s_jaco_j2s6s200_joint_3 * t154),
+        t137,
+        mul_add(c_jaco_j2s6s200_joint_3, -t135, s_jaco_j2s6s200_joint_3 * t136),
     );
-    let t156 = mul_add(
+    let t144 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t151,
-        mul_add(c_jaco_j2s6s200_joint_3, t154, s_jaco_j2s6s200_joint_3 * t152),
+        -t137,
+        mul_add(c_jaco_j2s6s200_joint_3, t136, s_jaco_j2s6s200_joint_3 * t135),
     );
-    let t157 = mul_add(
-        0.00000000000020682310711021444,
-        t155,
-        mul_add(0.0000000000048965888601467475, t153, -t156),
+    let t145 = mul_add(-0.00000000000020682310711021444, t135, -t137);
+    jacobian[1][3][14] = t145;
+    let t146 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t140,
+        mul_add(c_jaco_j2s6s200_joint_3, -t138, s_jaco_j2s6s200_joint_3 * t139),
     );
-    jacobian[1][4][15] = t157;
-    let t158 = mul_add(s_jaco_j2s6s200_joint_4, -t153, mul_add(t57, t156, t55 * t155));
-    let t159 = mul_add(c_jaco_j2s6s200_joint_4, -t153, mul_add(t58, t156, t56 * t155));
+    let t147 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t140,
+        mul_add(c_jaco_j2s6s200_joint_3, t139, s_jaco_j2s6s200_joint_3 * t138),
+    );
+    let t148 = mul_add(-0.00000000000020682310711021444, t138, -t140);
+    jacobian[1][4][14] = t148;
+    let t149 = mul_add(-0.41, t136, t141);
+    let t150 = mul_add(-0.41, t139, t142);
+    let t151 = mul_add(s_jaco_j2s6s200_joint_4, -t145, mul_add(t57, t144, t55 * t143));
+    let t152 = mul_add(c_jaco_j2s6s200_joint_4, -t145, mul_add(t58, t144, t56 * t143));
+    let t153 = mul_add(
+        0.0000000000048965888601467475,
+        t145,
+        mul_add(0.00000000000020682310711021444, t143, -t144),
+    );
+    jacobian[1][3][15] = t153;
+    let t154 = mul_add(s_jaco_j2s6s200_joint_4, -t148, mul_add(t57, t147, t55 * t146));
+    let t155 = mul_add(c_jaco_j2s6s200_joint_4, -t148, mul_add(t58, t147, t56 * t146));
+    let t156 = mul_add(
+        0.0000000000048965888601467475,
+        t148,
+        mul_add(0.00000000000020682310711021444, t146, -t147),
+    );
+    jacobian[1][4][15] = t156;
+    let t157 = t149 + mul_add(0.0114, -t145, 0.2073 * t144);
+    let t158 = t150 + mul_add(0.0114, -t148, 0.2073 * t147);
+    let t159 = mul_add(c_jaco_j2s6s200_joint_5, t153, mul_add(t66, t152, t64 * t151));
     let t160 = mul_add(
-        0.00000000000020682310711021444,
-        -t158,
-        mul_add(0.0000000000048965888601467475, t157, t159),
+        0.0000000000048965888601467475,
+        t153,
+        mul_add(-0.00000000000020682310711021444, t151, t152),
     );
-    jacobian[1][4][16] = t160;
-    let t161 = mul_add(c_jaco_j2s6s200_joint_5, t157, mul_add(t66, t159, t64 * t158));
+    jacobian[1][3][16] = t160;
+    let t161 = mul_add(c_jaco_j2s6s200_joint_5, t156, mul_add(t66, t155, t64 * t154));
     let t162 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t157, mul_add(t65, t159, t63 * t158)),
-        mul_add(0.0000000000048965888601467475, t160, -t161),
+        0.0000000000048965888601467475,
+        t156,
+        mul_add(-0.00000000000020682310711021444, t154, t155),
     );
-    jacobian[1][4][17] = t162;
-    let t163 = mul_add(s_ur5_shoulder_pan_joint, t1, t10 * c_ur5_shoulder_pan_joint);
-    let t164 = mul_add(t11, t19, t20 * t163);
-    let t165 = mul_add(t11, t21, t19 * t163);
-    let t166 = mul_add(c_ur5_elbow_joint, t164, s_ur5_elbow_joint * t165);
-    let t167 = mul_add(s_ur5_elbow_joint, -t164, c_ur5_elbow_joint * t165);
-    let t168 = mul_add(t28, t166, t29 * t167);
-    jacobian[0][4][10] = t168;
-    let t169 = mul_add(t10, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t1);
-    jacobian[0][4][7] = t169;
-    jacobian[0][4][8] = t169;
-    jacobian[0][4][9] = t169;
-    let t170 = mul_add(
-        s_ur5_wrist_2_joint,
-        -mul_add(t30, t166, t28 * t167),
-        c_ur5_wrist_2_joint * t169,
+    jacobian[1][4][16] = t162;
+    let t163 = mul_add(-0.10375, t153, t157);
+    let t164 = mul_add(-0.10375, t156, t158);
+    let t165 = mul_add(
+        0.0000000000048965888601467475,
+        t160,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t153, mul_add(t65, t152, t63 * t151)),
+            -t159,
+        ),
     );
-    jacobian[0][4][11] = t170;
-    let t171 = 0.12 * t9;
-    let t172 = mul_add(0.35, t8, t171);
-    let t173 = 0.25 * t0;
-    let t174 = 0.25 * t5;
-    let t175 = 0.12 * t11;
-    let t176 = mul_add(0.35, t10, t175);
-    let t177 = mul_add(0.089159, t9, x + (-t173 + t172));
-    let t178 = mul_add(0.089159, t11, y + (t174 + t176));
-    let t179 = mul_add(0.13585, t130, t177);
-    let t180 = mul_add(0.13585, t169, t178);
-    let t181 = t179 + mul_add(0.1197, -t130, 0.425 * t125);
-    let t182 = t180 + mul_add(0.1197, -t169, 0.425 * t164);
-    let t183 = mul_add(0.39225, t127, t181);
-    let t184 = mul_add(0.39225, t166, t182);
-    let t185 = mul_add(0.093, t130, t183);
-    let t186 = mul_add(0.093, t169, t184);
-    let t187 = mul_add(0.09465, t129, t185);
-    let t188 = mul_add(0.09465, t168, t186);
-    let t189 = mul_add(0.15675, t9, x + (t173 + t172));
-    let t190 = mul_add(0.15675, t11, y + (-t174 + t176));
-    let t191 = t189 + mul_add(0.0016, t111, -0.11875 * t109);
-    let t192 = t190 + mul_add(0.0016, t150, -0.11875 * t148);
-    let t193 = mul_add(-0.41, t115, t191);
-    let t194 = mul_add(-0.41, t154, t192);
-    let t195 = t193 + mul_add(0.2073, t117, -0.0114 * t114);
-    let t196 = t194 + mul_add(0.2073, t156, -0.0114 * t153);
-    let t197 = mul_add(-0.10375, t118, t195);
-    let t198 = mul_add(-0.10375, t157, t196);
-    let t199 = mul_add(0.10375, t122, t197);
-    let t200 = mul_add(0.10375, t161, t198);
-    let t201 = mul_add(0.267, t9, x + mul_add(-0.3, t8, t171));
-    let t202 = mul_add(0.267, t11, y + mul_add(-0.3, t10, t175));
-    let t203 = mul_add(-0.293, t96, t201);
-    let t204 = mul_add(-0.293, t135, t202);
-    let t205 = mul_add(0.0525, t101, t203);
-    let t206 = mul_add(0.0525, t140, t204);
-    let t207 = t205 + mul_add(0.0775, t104, -0.3425 * t102);
-    let t208 = t206 + mul_add(0.0775, t143, -0.3425 * t141);
-    let t209 = t207
+    jacobian[1][3][17] = t165;
+    let t166 = mul_add(
+        0.0000000000048965888601467475,
+        t162,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t156, mul_add(t65, t155, t63 * t154)),
+            -t161,
+        ),
+    );
+    jacobian[1][4][17] = t166;
+    let t167 = mul_add(0.10375, t159, t163);
+    let t168 = mul_add(0.10375, t161, t164);
+    let t169 = mul_add(s_xarm_joint1, -t0, t8 * c_xarm_joint1);
+    let t170 = mul_add(c_xarm_joint1, -t0, -t8 * s_xarm_joint1);
+    let t171 = mul_add(s_xarm_joint1, t1, t10 * c_xarm_joint1);
+    let t172 = mul_add(t10, -s_xarm_joint1, c_xarm_joint1 * t1);
+    let t173 = mul_add(0.267, t9, x + mul_add(-0.3, t8, t93));
+    let t174 = mul_add(0.267, t11, y + mul_add(-0.3, t10, t97));
+    let t175 = mul_add(
+        0.9999999999932537 * t9,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t170, c_xarm_joint2 * t169),
+    );
+    let t176 = mul_add(
+        0.9999999999932537 * t9,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t170, -s_xarm_joint2 * t169),
+    );
+    let t177 = mul_add(0.9999999999932537, t170, -0.000003673205103346574 * t9);
+    jacobian[2][3][19] = t177;
+    let t178 = mul_add(
+        0.9999999999932537 * t11,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t172, c_xarm_joint2 * t171),
+    );
+    let t179 = mul_add(
+        0.9999999999932537 * t11,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t172, -s_xarm_joint2 * t171),
+    );
+    let t180 = mul_add(0.9999999999932537, t172, -0.000003673205103346574 * t11);
+    jacobian[2][4][19] = t180;
+    let t181 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t177,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t176, c_xarm_joint3 * t175),
+    );
+    let t182 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t177,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t176, -s_xarm_joint3 * t175),
+    );
+    let t183 = mul_add(0.000003673205103346574, -t177, -0.9999999999932537 * t176);
+    jacobian[2][3][20] = t183;
+    let t184 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t180,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t179, c_xarm_joint3 * t178),
+    );
+    let t185 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t180,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t179, -s_xarm_joint3 * t178),
+    );
+    let t186 = mul_add(0.000003673205103346574, -t180, -0.9999999999932537 * t179);
+    jacobian[2][4][20] = t186;
+    let t187 = mul_add(0.293, -t176, t173);
+    let t188 = mul_add(0.293, -t179, t174);
+    let t189 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t183,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t182, c_xarm_joint4 * t181),
+    );
+    let t190 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t183,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t182, -s_xarm_joint4 * t181),
+    );
+    let t191 = mul_add(0.000003673205103346574, -t183, -0.9999999999932537 * t182);
+    jacobian[2][3][21] = t191;
+    let t192 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t186,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t185, c_xarm_joint4 * t184),
+    );
+    let t193 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t186,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t185, -s_xarm_joint4 * t184),
+    );
+    let t194 = mul_add(0.000003673205103346574, -t186, -0.9999999999932537 * t185);
+    jacobian[2][4][21] = t194;
+    let t195 = mul_add(0.0525, t181, t187);
+    let t196 = mul_add(0.0525, t184, t188);
+    let t197 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t191,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t190, c_xarm_joint5 * t189),
+    );
+    let t198 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t191,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t190, -s_xarm_joint5 * t189),
+    );
+    let t199 = mul_add(0.000003673205103346574, -t191, -0.9999999999932537 * t190);
+    jacobian[2][3][22] = t199;
+    let t200 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t194,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t193, c_xarm_joint5 * t192),
+    );
+    let t201 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t194,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t193, -s_xarm_joint5 * t192),
+    );
+    let t202 = mul_add(0.000003673205103346574, -t194, -0.9999999999932537 * t193);
+    jacobian[2][4][22] = t202;
+    let t203 = t195 + mul_add(0.3425, -t190, 0.0775 * t189);
+    let t204 = t196 + mul_add(0.3425, -t193, 0.0775 * t192);
+    let t205 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t199,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t198, -s_xarm_joint6 * t197),
+    );
+    let t206 = mul_add(0.000003673205103346574, -t199, -0.9999999999932537 * t198);
+    jacobian[2][3][23] = t206;
+    jacobian[2][3][24] = mul_add(0.000003673205103346574, -t206, 0.9999999999932537 * t205);
+    let t207 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t202,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t201, -s_xarm_joint6 * t200),
+    );
+    let t208 = mul_add(0.000003673205103346574, -t202, -0.9999999999932537 * t201);
+    jacobian[2][4][23] = t208;
+    jacobian[2][4][24] = mul_add(0.000003673205103346574, -t208, 0.9999999999932537 * t207);
+    let t209 = t203
         + mul_add(
-            0.076,
-            mul_add(
+            0.097,
+            t205,
+            0.076 * mul_add(
                 0.9999999999932537 * s_xarm_joint6,
-                t103,
-                mul_add(0.000003673205103346574 * s_xarm_joint6, -t105, c_xarm_joint6 * t107),
+                t199,
+                mul_add(0.000003673205103346574 * s_xarm_joint6, -t198, c_xarm_joint6 * t197),
             ),
-            0.097 * t108,
         );
-    let t210 = t208
+    let t210 = t204
         + mul_add(
-            0.076,
-            mul_add(
+            0.097,
+            t207,
+            0.076 * mul_add(
                 0.9999999999932537 * s_xarm_joint6,
-                t142,
-                mul_add(0.000003673205103346574 * s_xarm_joint6, -t144, c_xarm_joint6 * t146),
+                t202,
+                mul_add(0.000003673205103346574 * s_xarm_joint6, -t201, c_xarm_joint6 * t200),
             ),
-            0.097 * t147,
         );
-    let t211 = mul_add(0.0823, t131, t187);
-    let t212 = mul_add(0.0823, t170, t188);
+    let t211 = mul_add(0.0823, t121, t125);
+    let t212 = mul_add(0.0823, t122, t126);
     let t213 = mul_add(0.0823, t33, t35);
-    let t214 = -t187 + t211;
-    let t215 = -t188 + t212;
-    jacobian[0][2][11] = mul_add(t170, -t214, t131 * t215);
+    let t214 = -t125 + t211;
+    let t215 = -t126 + t212;
+    jacobian[0][2][11] = mul_add(t122, -t214, t121 * t215);
     let t216 = -t35 + t213;
-    jacobian[0][0][11] = mul_add(t33, -t215, t170 * t216);
-    jacobian[0][1][11] = mul_add(t131, -t216, t33 * t214);
-    let t217 = -t185 + t211;
-    let t218 = -t186 + t212;
-    jacobian[0][2][10] = mul_add(t168, -t217, t129 * t218);
+    jacobian[0][0][11] = mul_add(t33, -t215, t122 * t216);
+    jacobian[0][1][11] = mul_add(t121, -t216, t33 * t214);
+    let t217 = -t123 + t211;
+    let t218 = -t124 + t212;
+    jacobian[0][2][10] = mul_add(t118, -t217, t117 * t218);
     let t219 = -t34 + t213;
-    jacobian[0][0][10] = mul_add(t31, -t218, t168 * t219);
-    jacobian[0][1][10] = mul_add(t129, -t219, t31 * t217);
-    let t220 = -t183 + t211;
-    let t221 = -t184 + t212;
-    jacobian[0][2][9] = mul_add(t169, -t220, t130 * t221);
+    jacobian[0][0][10] = mul_add(t31, -t218, t118 * t219);
+    jacobian[0][1][10] = mul_add(t117, -t219, t31 * t217);
+    let t220 = -t119 + t211;
+    let t221 = -t120 + t212;
+    jacobian[0][2][9] = mul_add(t102, -t220, t100 * t221);
     let t222 = -t32 + t213;
-    jacobian[0][0][9] = mul_add(t17, -t221, t169 * t222);
-    jacobian[0][1][9] = mul_add(t130, -t222, t17 * t220);
-    let t223 = -t181 + t211;
-    let t224 = -t182 + t212;
-    jacobian[0][2][8] = mul_add(t169, -t223, t130 * t224);
+    jacobian[0][0][9] = mul_add(t17, -t221, t102 * t222);
+    jacobian[0][1][9] = mul_add(t100, -t222, t17 * t220);
+    let t223 = -t115 + t211;
+    let t224 = -t116 + t212;
+    jacobian[0][2][8] = mul_add(t102, -t223, t100 * t224);
     let t225 = -t27 + t213;
-    jacobian[0][0][8] = mul_add(t17, -t224, t169 * t225);
-    jacobian[0][1][8] = mul_add(t130, -t225, t17 * t223);
-    let t226 = -t179 + t211;
-    let t227 = -t180 + t212;
-    jacobian[0][2][7] = mul_add(t169, -t226, t130 * t227);
+    jacobian[0][0][8] = mul_add(t17, -t224, t102 * t225);
+    jacobian[0][1][8] = mul_add(t100, -t225, t17 * t223);
+    let t226 = -t109 + t211;
+    let t227 = -t110 + t212;
+    jacobian[0][2][7] = mul_add(t102, -t226, t100 * t227);
     let t228 = -t24 + t213;
-    jacobian[0][0][7] = mul_add(t17, -t227, t169 * t228);
-    jacobian[0][1][7] = mul_add(t130, -t228, t17 * t226);
-    let t229 = -t177 + t211;
-    let t230 = -t178 + t212;
+    jacobian[0][0][7] = mul_add(t17, -t227, t102 * t228);
+    jacobian[0][1][7] = mul_add(t100, -t228, t17 * t226);
+    let t229 = -t103 + t211;
+    let t230 = -t104 + t212;
     jacobian[0][2][6] = mul_add(t11, -t229, t9 * t230);
     let t231 = -t18 + t213;
     jacobian[0][0][6] = mul_add(t230, -t6, t11 * t231);
@@ -1777,45 +1783,45 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     jacobian[0][0][5] = mul_add(s_roll, -t233, t234 * t1);
     jacobian[0][1][4] = -c_yaw * t234;
     jacobian[0][1][5] = mul_add(t234, t0, s_roll * t232);
-    let t235 = mul_add(-0.16, t123, t199);
-    let t236 = mul_add(-0.16, t162, t200);
+    let t235 = mul_add(-0.16, t165, t167);
+    let t236 = mul_add(-0.16, t166, t168);
     let t237 = mul_add(-0.16, t70, t71);
-    let t238 = -t199 + t235;
-    let t239 = -t200 + t236;
-    jacobian[1][2][17] = mul_add(t162, -t238, t123 * t239);
+    let t238 = -t167 + t235;
+    let t239 = -t168 + t236;
+    jacobian[1][2][17] = mul_add(t166, -t238, t165 * t239);
     let t240 = -t71 + t237;
-    jacobian[1][0][17] = mul_add(t70, -t239, t162 * t240);
-    jacobian[1][1][17] = mul_add(t123, -t240, t70 * t238);
-    let t241 = -t197 + t235;
-    let t242 = -t198 + t236;
-    jacobian[1][2][16] = mul_add(t160, -t241, t121 * t242);
+    jacobian[1][0][17] = mul_add(t70, -t239, t166 * t240);
+    jacobian[1][1][17] = mul_add(t165, -t240, t70 * t238);
+    let t241 = -t163 + t235;
+    let t242 = -t164 + t236;
+    jacobian[1][2][16] = mul_add(t162, -t241, t160 * t242);
     let t243 = -t69 + t237;
-    jacobian[1][0][16] = mul_add(t68, -t242, t160 * t243);
-    jacobian[1][1][16] = mul_add(t121, -t243, t68 * t241);
-    let t244 = -t195 + t235;
-    let t245 = -t196 + t236;
-    jacobian[1][2][15] = mul_add(t157, -t244, t118 * t245);
+    jacobian[1][0][16] = mul_add(t68, -t242, t162 * t243);
+    jacobian[1][1][16] = mul_add(t160, -t243, t68 * t241);
+    let t244 = -t157 + t235;
+    let t245 = -t158 + t236;
+    jacobian[1][2][15] = mul_add(t156, -t244, t153 * t245);
     let t246 = -t62 + t237;
-    jacobian[1][0][15] = mul_add(t61, -t245, t157 * t246);
-    jacobian[1][1][15] = mul_add(t118, -t246, t61 * t244);
-    let t247 = -t193 + t235;
-    let t248 = -t194 + t236;
-    jacobian[1][2][14] = mul_add(t153, -t247, t114 * t248);
+    jacobian[1][0][15] = mul_add(t61, -t245, t156 * t246);
+    jacobian[1][1][15] = mul_add(t153, -t246, t61 * t244);
+    let t247 = -t149 + t235;
+    let t248 = -t150 + t236;
+    jacobian[1][2][14] = mul_add(t148, -t247, t145 * t248);
     let t249 = -t54 + t237;
-    jacobian[1][0][14] = mul_add(t53, -t248, t153 * t249);
-    jacobian[1][1][14] = mul_add(t114, -t249, t53 * t247);
-    let t250 = -t191 + t235;
-    let t251 = -t192 + t236;
-    jacobian[1][2][13] = mul_add(t151, -t250, t112 * t251);
+    jacobian[1][0][14] = mul_add(t53, -t248, t148 * t249);
+    jacobian[1][1][14] = mul_add(t145, -t249, t53 * t247);
+    let t250 = -t141 + t235;
+    let t251 = -t142 + t236;
+    jacobian[1][2][13] = mul_add(t140, -t250, t137 * t251);
     let t252 = -t50 + t237;
-    jacobian[1][0][13] = mul_add(t49, -t251, t151 * t252);
-    jacobian[1][1][13] = mul_add(t112, -t252, t49 * t250);
-    let t253 = -t189 + t235;
-    let t254 = -t190 + t236;
-    jacobian[1][2][12] = mul_add(t148, -t253, t109 * t254);
+    jacobian[1][0][13] = mul_add(t49, -t251, t140 * t252);
+    jacobian[1][1][13] = mul_add(t137, -t252, t49 * t250);
+    let t253 = -t133 + t235;
+    let t254 = -t134 + t236;
+    jacobian[1][2][12] = mul_add(t132, -t253, t129 * t254);
     let t255 = -t42 + t237;
-    jacobian[1][0][12] = mul_add(t41, -t254, t148 * t255);
-    jacobian[1][1][12] = mul_add(t109, -t255, t41 * t253);
+    jacobian[1][0][12] = mul_add(t41, -t254, t132 * t255);
+    jacobian[1][1][12] = mul_add(t129, -t255, t41 * t253);
     let t256 = -x + t235;
     jacobian[1][1][3] = t256;
     let t257 = -y + t236;
@@ -1827,36 +1833,36 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     jacobian[1][0][5] = mul_add(s_roll, -t257, t258 * t1);
     jacobian[1][1][4] = -c_yaw * t258;
     jacobian[1][1][5] = mul_add(t258, t0, s_roll * t256);
-    let t259 = -t207 + t209;
-    let t260 = -t208 + t210;
-    jacobian[2][2][22] = mul_add(t142, -t259, t103 * t260);
-    jacobian[2][2][23] = mul_add(t145, -t259, t106 * t260);
+    let t259 = -t203 + t209;
+    let t260 = -t204 + t210;
+    jacobian[2][2][22] = mul_add(t202, -t259, t199 * t260);
+    jacobian[2][2][23] = mul_add(t208, -t259, t206 * t260);
     let t261 = -t89 + t92;
-    jacobian[2][0][22] = mul_add(t88, -t260, t142 * t261);
-    jacobian[2][0][23] = mul_add(t91, -t260, t145 * t261);
-    jacobian[2][1][22] = mul_add(t103, -t261, t88 * t259);
-    jacobian[2][1][23] = mul_add(t106, -t261, t91 * t259);
-    let t262 = -t205 + t209;
-    let t263 = -t206 + t210;
-    jacobian[2][2][21] = mul_add(t139, -t262, t100 * t263);
+    jacobian[2][0][22] = mul_add(t88, -t260, t202 * t261);
+    jacobian[2][0][23] = mul_add(t91, -t260, t208 * t261);
+    jacobian[2][1][22] = mul_add(t199, -t261, t88 * t259);
+    jacobian[2][1][23] = mul_add(t206, -t261, t91 * t259);
+    let t262 = -t195 + t209;
+    let t263 = -t196 + t210;
+    jacobian[2][2][21] = mul_add(t194, -t262, t191 * t263);
     let t264 = -t85 + t92;
-    jacobian[2][0][21] = mul_add(t84, -t263, t139 * t264);
-    jacobian[2][1][21] = mul_add(t100, -t264, t84 * t262);
-    let t265 = -t203 + t209;
-    let t266 = -t204 + t210;
-    jacobian[2][2][20] = mul_add(t136, -t265, t97 * t266);
+    jacobian[2][0][21] = mul_add(t84, -t263, t194 * t264);
+    jacobian[2][1][21] = mul_add(t191, -t264, t84 * t262);
+    let t265 = -t187 + t209;
+    let t266 = -t188 + t210;
+    jacobian[2][2][20] = mul_add(t186, -t265, t183 * t266);
     let t267 = -t81 + t92;
-    jacobian[2][0][20] = mul_add(t80, -t266, t136 * t267);
-    jacobian[2][1][20] = mul_add(t97, -t267, t80 * t265);
-    let t268 = -t201 + t209;
-    let t269 = -t202 + t210;
+    jacobian[2][0][20] = mul_add(t80, -t266, t186 * t267);
+    jacobian[2][1][20] = mul_add(t183, -t267, t80 * t265);
+    let t268 = -t173 + t209;
+    let t269 = -t174 + t210;
     jacobian[2][2][18] = mul_add(t11, -t268, t9 * t269);
-    jacobian[2][2][19] = mul_add(t133, -t268, t94 * t269);
+    jacobian[2][2][19] = mul_add(t180, -t268, t177 * t269);
     let t270 = -t74 + t92;
     jacobian[2][0][18] = mul_add(t269, -t6, t11 * t270);
-    jacobian[2][0][19] = mul_add(t77, -t269, t133 * t270);
+    jacobian[2][0][19] = mul_add(t77, -t269, t180 * t270);
     jacobian[2][1][18] = mul_add(t9, -t270, t268 * t6);
-    jacobian[2][1][19] = mul_add(t94, -t270, t77 * t268);
+    jacobian[2][1][19] = mul_add(t177, -t270, t77 * t268);
     let t271 = -x + t209;
     jacobian[2][1][3] = t271;
     let t272 = -y + t210;
@@ -2175,273 +2181,281 @@ pub fn frame_velocities(
             mul_add(0.000003673205103346574 * t76, -s_xarm_joint6, t75 * c_xarm_joint6),
         ),
     );
-    let t82 = mul_add(t6, -s_xarm_joint1, -c_xarm_joint1 * t1);
-    let t83 = mul_add(0.9999999999932537, t82, -0.000003673205103346574 * t7);
-    let t84 = mul_add(s_xarm_joint1, -t1, t6 * c_xarm_joint1);
-    let t85 = mul_add(
-        0.9999999999932537 * t7,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t82, -s_xarm_joint2 * t84),
+    let t82 = 0.12 * t7;
+    let t83 = mul_add(0.35, t6, t82);
+    let t84 = 0.25 * t1;
+    let t85 = -t84 + t83;
+    let t86 = 0.25 * t0;
+    let t87 = 0.12 * t9;
+    let t88 = mul_add(0.35, t8, t87);
+    let t89 = t86 + t88;
+    let t90 = mul_add(s_ur5_shoulder_pan_joint, -t1, t6 * c_ur5_shoulder_pan_joint);
+    let t91 = mul_add(c_ur5_shoulder_pan_joint, -t1, -t6 * s_ur5_shoulder_pan_joint);
+    let t92 = mul_add(s_ur5_shoulder_pan_joint, t0, t8 * c_ur5_shoulder_pan_joint);
+    let t93 = mul_add(t8, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t0);
+    let t94 = mul_add(t7, t19, t17 * t90);
+    let t95 = mul_add(t7, t17, t18 * t90);
+    let t96 = mul_add(t9, t19, t17 * t92);
+    let t97 = mul_add(t9, t17, t18 * t92);
+    let t98 = mul_add(s_ur5_elbow_joint, -t95, c_ur5_elbow_joint * t94);
+    let t99 = mul_add(c_ur5_elbow_joint, t95, s_ur5_elbow_joint * t94);
+    let t100 = mul_add(s_ur5_elbow_joint, -t97, c_ur5_elbow_joint * t96);
+    let t101 = mul_add(c_ur5_elbow_joint, t97, s_ur5_elbow_joint * t96);
+    let t102 = mul_add(0.425, t95, -0.1197 * t91);
+    let t103 = mul_add(0.425, t97, -0.1197 * t93);
+    let t104 = mul_add(t25, t99, t26 * t98);
+    let t105 = mul_add(t25, t101, t26 * t100);
+    let t106 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t27, t99, t25 * t98),
+        c_ur5_wrist_2_joint * t91,
     );
-    let t86 = mul_add(0.9999999999932537, -t85, -0.000003673205103346574 * t83);
-    let t87 = mul_add(
-        0.9999999999932537 * t7,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t82, c_xarm_joint2 * t84),
+    let t107 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t27, t101, t25 * t100),
+        c_ur5_wrist_2_joint * t93,
     );
-    let t88 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t83,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t85, -s_xarm_joint3 * t87),
-    );
-    let t89 = mul_add(0.9999999999932537, -t88, -0.000003673205103346574 * t86);
-    let t90 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t83,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t85, c_xarm_joint3 * t87),
-    );
-    let t91 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t86,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t88, -s_xarm_joint4 * t90),
-    );
-    let t92 = mul_add(0.9999999999932537, -t91, -0.000003673205103346574 * t89);
-    let t93 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t86,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t88, c_xarm_joint4 * t90),
-    );
-    let t94 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t89,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t91, -s_xarm_joint5 * t93),
-    );
-    let t95 = mul_add(0.9999999999932537, -t94, -0.000003673205103346574 * t92);
-    let t96 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t89,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t91, c_xarm_joint5 * t93),
-    );
-    let t97 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t92,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t94, -s_xarm_joint6 * t96),
-    );
-    let t98 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t6,
-        mul_add(0.00000000000020682310711021444, t1, -t7),
-    );
-    let t99 = mul_add(
+    let t108 = t84 + t83;
+    let t109 = -t86 + t88;
+    let t110 = mul_add(
         0.00000000000020682310711021444 * t7,
         c_jaco_j2s6s200_joint_1,
         mul_add(t32, -t1, t6 * t31),
     );
-    let t100 = mul_add(
+    let t111 = mul_add(
         0.00000000000020682310711021444 * t7,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t33, -t1, t6 * t32),
     );
-    let t101 = mul_add(
-        0.00000000000020682310711021444,
-        t99,
-        mul_add(0.0000000000048965888601467475, t98, -t100),
-    );
-    let t102 = mul_add(s_jaco_j2s6s200_joint_2, -t98, mul_add(t39, t100, t37 * t99));
-    let t103 = mul_add(0.00000000000020682310711021444, -t102, -t101);
-    let t104 = mul_add(c_jaco_j2s6s200_joint_2, -t98, mul_add(t40, t100, t38 * t99));
-    let t105 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t101,
-        mul_add(c_jaco_j2s6s200_joint_3, -t102, s_jaco_j2s6s200_joint_3 * t104),
-    );
-    let t106 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t101,
-        mul_add(c_jaco_j2s6s200_joint_3, t104, s_jaco_j2s6s200_joint_3 * t102),
-    );
-    let t107 = mul_add(
-        0.00000000000020682310711021444,
-        t105,
-        mul_add(0.0000000000048965888601467475, t103, -t106),
-    );
-    let t108 = mul_add(s_jaco_j2s6s200_joint_4, -t103, mul_add(t50, t106, t48 * t105));
-    let t109 = mul_add(c_jaco_j2s6s200_joint_4, -t103, mul_add(t51, t106, t49 * t105));
-    let t110 = mul_add(
-        0.00000000000020682310711021444,
-        -t108,
-        mul_add(0.0000000000048965888601467475, t107, t109),
-    );
-    let t111 = mul_add(c_jaco_j2s6s200_joint_5, t107, mul_add(t59, t109, t57 * t108));
     let t112 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t107, mul_add(t58, t109, t56 * t108)),
-        mul_add(0.0000000000048965888601467475, t110, -t111),
-    );
-    let t113 = mul_add(s_ur5_shoulder_pan_joint, -t1, t6 * c_ur5_shoulder_pan_joint);
-    let t114 = mul_add(t7, t17, t18 * t113);
-    let t115 = mul_add(t7, t19, t17 * t113);
-    let t116 = mul_add(c_ur5_elbow_joint, t114, s_ur5_elbow_joint * t115);
-    let t117 = mul_add(s_ur5_elbow_joint, -t114, c_ur5_elbow_joint * t115);
-    let t118 = mul_add(t25, t116, t26 * t117);
-    let t119 = mul_add(t6, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t1);
-    let t120 = mul_add(
-        s_ur5_wrist_2_joint,
-        -mul_add(t27, t116, t25 * t117),
-        c_ur5_wrist_2_joint * t119,
-    );
-    let t121 = mul_add(t8, -s_xarm_joint1, c_xarm_joint1 * t0);
-    let t122 = mul_add(0.9999999999932537, t121, -0.000003673205103346574 * t9);
-    let t123 = mul_add(s_xarm_joint1, t0, t8 * c_xarm_joint1);
-    let t124 = mul_add(
-        0.9999999999932537 * t9,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t121, -s_xarm_joint2 * t123),
-    );
-    let t125 = mul_add(0.9999999999932537, -t124, -0.000003673205103346574 * t122);
-    let t126 = mul_add(
-        0.9999999999932537 * t9,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t121, c_xarm_joint2 * t123),
-    );
-    let t127 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t122,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t124, -s_xarm_joint3 * t126),
-    );
-    let t128 = mul_add(0.9999999999932537, -t127, -0.000003673205103346574 * t125);
-    let t129 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t122,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t124, c_xarm_joint3 * t126),
-    );
-    let t130 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t125,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t127, -s_xarm_joint4 * t129),
-    );
-    let t131 = mul_add(0.9999999999932537, -t130, -0.000003673205103346574 * t128);
-    let t132 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t125,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t127, c_xarm_joint4 * t129),
-    );
-    let t133 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t128,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t130, -s_xarm_joint5 * t132),
-    );
-    let t134 = mul_add(0.9999999999932537, -t133, -0.000003673205103346574 * t131);
-    let t135 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t128,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t130, c_xarm_joint5 * t132),
-    );
-    let t136 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t131,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t133, -s_xarm_joint6 * t135),
-    );
-    let t137 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t8,
-        mul_add(-0.00000000000020682310711021444, t0, -t9),
+        -t6,
+        mul_add(0.00000000000020682310711021444, t1, -t7),
     );
-    let t138 = mul_add(
+    let t113 = mul_add(
         0.00000000000020682310711021444 * t9,
         c_jaco_j2s6s200_joint_1,
         mul_add(t32, t0, t8 * t31),
     );
-    let t139 = mul_add(
+    let t114 = mul_add(
         0.00000000000020682310711021444 * t9,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t33, t0, t8 * t32),
     );
-    let t140 = mul_add(
-        0.00000000000020682310711021444,
-        t138,
-        mul_add(0.0000000000048965888601467475, t137, -t139),
+    let t115 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t8,
+        mul_add(-0.00000000000020682310711021444, t0, -t9),
     );
-    let t141 = mul_add(s_jaco_j2s6s200_joint_2, -t137, mul_add(t39, t139, t37 * t138));
-    let t142 = mul_add(0.00000000000020682310711021444, -t141, -t140);
-    let t143 = mul_add(c_jaco_j2s6s200_joint_2, -t137, mul_add(t40, t139, t38 * t138));
-    let t144 = mul_add(
+    let t116 = mul_add(s_jaco_j2s6s200_joint_2, -t112, mul_add(t39, t111, t37 * t110));
+    let t117 = mul_add(c_jaco_j2s6s200_joint_2, -t112, mul_add(t40, t111, t38 * t110));
+    let t118 = mul_add(
+        0.0000000000048965888601467475,
+        t112,
+        mul_add(0.00000000000020682310711021444, t110, -t111),
+    );
+    let t119 = mul_add(s_jaco_j2s6s200_joint_2, -t115, mul_add(t39, t114, t37 * t113));
+    let t120 = mul_add(c_jaco_j2s6s200_joint_2, -t115, mul_add(t40, t114, t38 * t113));
+    let t121 = mul_add(
+        0.0000000000048965888601467475,
+        t115,
+        mul_add(0.00000000000020682310711021444, t113, -t114),
+    );
+    let t122 = mul_add(0.11875, -t112, 0.0016 * t111);
+    let t123 = mul_add(0.11875, -t115, 0.0016 * t114);
+    let t124 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t140,
-        mul_add(c_jaco_j2s6s200_joint_3, -t141, s_jaco_j2s6s200_joint_3 * t143),
+        t118,
+        mul_add(c_jaco_j2s6s200_joint_3, -t116, s_jaco_j2s6s200_joint_3 * t117),
     );
-    let t145 = mul_add(
+    let t125 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t140,
-        mul_add(c_jaco_j2s6s200_joint_3, t143, s_jaco_j2s6s200_joint_3 * t141),
+        -t118,
+        mul_add(c_jaco_j2s6s200_joint_3, t117, s_jaco_j2s6s200_joint_3 * t116),
     );
-    let t146 = mul_add(
-        0.00000000000020682310711021444,
-        t144,
-        mul_add(0.0000000000048965888601467475, t142, -t145),
+    let t126 = mul_add(-0.00000000000020682310711021444, t116, -t118);
+    let t127 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t121,
+        mul_add(c_jaco_j2s6s200_joint_3, -t119, s_jaco_j2s6s200_joint_3 * t120),
     );
-    let t147 = mul_add(s_jaco_j2s6s200_joint_4, -t142, mul_add(t50, t145, t48 * t144));
-    let t148 = mul_add(c_jaco_j2s6s200_joint_4, -t142, mul_add(t51, t145, t49 * t144));
-    let t149 = mul_add(
-        0.00000000000020682310711021444,
-        -t147,
-        mul_add(0.0000000000048965888601467475, t146, t148),
+    let t128 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t121,
+        mul_add(c_jaco_j2s6s200_joint_3, t120, s_jaco_j2s6s200_joint_3 * t119),
     );
-    let t150 = mul_add(c_jaco_j2s6s200_joint_5, t146, mul_add(t59, t148, t57 * t147));
-    let t151 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t146, mul_add(t58, t148, t56 * t147)),
-        mul_add(0.0000000000048965888601467475, t149, -t150),
+    let t129 = mul_add(-0.00000000000020682310711021444, t119, -t121);
+    let t130 = mul_add(s_jaco_j2s6s200_joint_4, -t126, mul_add(t50, t125, t48 * t124));
+    let t131 = mul_add(c_jaco_j2s6s200_joint_4, -t126, mul_add(t51, t125, t49 * t124));
+    let t132 = mul_add(
+        0.0000000000048965888601467475,
+        t126,
+        mul_add(0.00000000000020682310711021444, t124, -t125),
     );
-    let t152 = mul_add(s_ur5_shoulder_pan_joint, t0, t8 * c_ur5_shoulder_pan_joint);
-    let t153 = mul_add(t9, t17, t18 * t152);
-    let t154 = mul_add(t9, t19, t17 * t152);
-    let t155 = mul_add(c_ur5_elbow_joint, t153, s_ur5_elbow_joint * t154);
-    let t156 = mul_add(s_ur5_elbow_joint, -t153, c_ur5_elbow_joint * t154);
-    let t157 = mul_add(t25, t155, t26 * t156);
-    let t158 = mul_add(t8, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t0);
-    let t159 = mul_add(
-        s_ur5_wrist_2_joint,
-        -mul_add(t27, t155, t25 * t156),
-        c_ur5_wrist_2_joint * t158,
+    let t133 = mul_add(s_jaco_j2s6s200_joint_4, -t129, mul_add(t50, t128, t48 * t127));
+    let t134 = mul_add(c_jaco_j2s6s200_joint_4, -t129, mul_add(t51, t128, t49 * t127));
+    let t135 = mul_add(
+        0.0000000000048965888601467475,
+        t129,
+        mul_add(0.00000000000020682310711021444, t127, -t128),
     );
-    let t160 = 0.12 * t7;
-    let t161 = mul_add(0.35, t6, t160);
-    let t162 = 0.25 * t1;
-    let t163 = -t162 + t161;
-    let t164 = 0.25 * t0;
-    let t165 = 0.12 * t9;
-    let t166 = mul_add(0.35, t8, t165);
-    let t167 = t164 + t166;
-    let t168 = mul_add(0.1197, -t119, 0.425 * t114);
-    let t169 = mul_add(0.1197, -t158, 0.425 * t153);
-    let t170 = t162 + t161;
-    let t171 = -t164 + t166;
-    let t172 = mul_add(0.0016, t100, -0.11875 * t98);
-    let t173 = mul_add(0.0016, t139, -0.11875 * t137);
-    let t174 = mul_add(0.2073, t106, -0.0114 * t103);
-    let t175 = mul_add(0.2073, t145, -0.0114 * t142);
-    let t176 = mul_add(-0.3, t6, t160);
-    let t177 = mul_add(-0.3, t8, t165);
-    let t178 = mul_add(0.0775, t93, -0.3425 * t91);
-    let t179 = mul_add(0.0775, t132, -0.3425 * t130);
-    let t180 = mul_add(
-        0.076,
+    let t136 = mul_add(0.0114, -t126, 0.2073 * t125);
+    let t137 = mul_add(0.0114, -t129, 0.2073 * t128);
+    let t138 = mul_add(c_jaco_j2s6s200_joint_5, t132, mul_add(t59, t131, t57 * t130));
+    let t139 = mul_add(
+        0.0000000000048965888601467475,
+        t132,
+        mul_add(-0.00000000000020682310711021444, t130, t131),
+    );
+    let t140 = mul_add(c_jaco_j2s6s200_joint_5, t135, mul_add(t59, t134, t57 * t133));
+    let t141 = mul_add(
+        0.0000000000048965888601467475,
+        t135,
+        mul_add(-0.00000000000020682310711021444, t133, t134),
+    );
+    let t142 = mul_add(
+        0.0000000000048965888601467475,
+        t139,
         mul_add(
-            0.9999999999932537 * s_xarm_joint6,
-            t92,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t94, c_xarm_joint6 * t96),
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t132, mul_add(t58, t131, t56 * t130)),
+            -t138,
         ),
-        0.097 * t97,
+    );
+    let t143 = mul_add(
+        0.0000000000048965888601467475,
+        t141,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t135, mul_add(t58, t134, t56 * t133)),
+            -t140,
+        ),
+    );
+    let t144 = mul_add(-0.3, t6, t82);
+    let t145 = mul_add(-0.3, t8, t87);
+    let t146 = mul_add(s_xarm_joint1, -t1, t6 * c_xarm_joint1);
+    let t147 = mul_add(c_xarm_joint1, -t1, -t6 * s_xarm_joint1);
+    let t148 = mul_add(s_xarm_joint1, t0, t8 * c_xarm_joint1);
+    let t149 = mul_add(t8, -s_xarm_joint1, c_xarm_joint1 * t0);
+    let t150 = mul_add(
+        0.9999999999932537 * t7,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t147, c_xarm_joint2 * t146),
+    );
+    let t151 = mul_add(
+        0.9999999999932537 * t7,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t147, -s_xarm_joint2 * t146),
+    );
+    let t152 = mul_add(0.9999999999932537, t147, -0.000003673205103346574 * t7);
+    let t153 = mul_add(
+        0.9999999999932537 * t9,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t149, c_xarm_joint2 * t148),
+    );
+    let t154 = mul_add(
+        0.9999999999932537 * t9,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t149, -s_xarm_joint2 * t148),
+    );
+    let t155 = mul_add(0.9999999999932537, t149, -0.000003673205103346574 * t9);
+    let t156 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t152,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t151, c_xarm_joint3 * t150),
+    );
+    let t157 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t152,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t151, -s_xarm_joint3 * t150),
+    );
+    let t158 = mul_add(0.000003673205103346574, -t152, -0.9999999999932537 * t151);
+    let t159 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t155,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t154, c_xarm_joint3 * t153),
+    );
+    let t160 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t155,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t154, -s_xarm_joint3 * t153),
+    );
+    let t161 = mul_add(0.000003673205103346574, -t155, -0.9999999999932537 * t154);
+    let t162 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t158,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t157, c_xarm_joint4 * t156),
+    );
+    let t163 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t158,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t157, -s_xarm_joint4 * t156),
+    );
+    let t164 = mul_add(0.000003673205103346574, -t158, -0.9999999999932537 * t157);
+    let t165 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t161,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t160, c_xarm_joint4 * t159),
+    );
+    let t166 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t161,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t160, -s_xarm_joint4 * t159),
+    );
+    let t167 = mul_add(0.000003673205103346574, -t161, -0.9999999999932537 * t160);
+    let t168 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t164,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t163, c_xarm_joint5 * t162),
+    );
+    let t169 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t164,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t163, -s_xarm_joint5 * t162),
+    );
+    let t170 = mul_add(0.000003673205103346574, -t164, -0.9999999999932537 * t163);
+    let t171 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t167,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t166, c_xarm_joint5 * t165),
+    );
+    let t172 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t167,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t166, -s_xarm_joint5 * t165),
+    );
+    let t173 = mul_add(0.000003673205103346574, -t167, -0.9999999999932537 * t166);
+    let t174 = mul_add(0.3425, -t163, 0.0775 * t162);
+    let t175 = mul_add(0.3425, -t166, 0.0775 * t165);
+    let t176 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t170,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t169, -s_xarm_joint6 * t168),
+    );
+    let t177 = mul_add(0.000003673205103346574, -t170, -0.9999999999932537 * t169);
+    let t178 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t173,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t172, -s_xarm_joint6 * t171),
+    );
+    let t179 = mul_add(0.000003673205103346574, -t173, -0.9999999999932537 * t172);
+    let t180 = mul_add(
+        0.097,
+        t176,
+        0.076 * mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t170,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t169, c_xarm_joint6 * t168),
+        ),
     );
     let t181 = mul_add(
-        0.076,
-        mul_add(
+        0.097,
+        t178,
+        0.076 * mul_add(
             0.9999999999932537 * s_xarm_joint6,
-            t131,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t133, c_xarm_joint6 * t135),
+            t173,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t172, c_xarm_joint6 * t171),
         ),
-        0.097 * t136,
     );
     let t182 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     let t183 = t9 * t182;
@@ -2455,123 +2469,123 @@ pub fn frame_velocities(
     let t191 = mul_add(t7, ur5_shoulder_pan_joint_dot, t182);
     let t192 = mul_add(t9, ur5_shoulder_pan_joint_dot, t184);
     let t193 = mul_add(ur5_shoulder_pan_joint_dot, t4, t186);
-    let t194 = mul_add(ur5_shoulder_lift_joint_dot, t119, t191);
-    let t195 = mul_add(ur5_shoulder_lift_joint_dot, t158, t192);
+    let t194 = mul_add(ur5_shoulder_lift_joint_dot, t91, t191);
+    let t195 = mul_add(ur5_shoulder_lift_joint_dot, t93, t192);
     let t196 = mul_add(t16, ur5_shoulder_lift_joint_dot, t193);
-    let t197 = mul_add(ur5_elbow_joint_dot, t119, t194);
-    let t198 = mul_add(ur5_elbow_joint_dot, t158, t195);
+    let t197 = mul_add(ur5_elbow_joint_dot, t91, t194);
+    let t198 = mul_add(ur5_elbow_joint_dot, t93, t195);
     let t199 = mul_add(t16, ur5_elbow_joint_dot, t196);
-    let t200 = mul_add(ur5_wrist_1_joint_dot, t119, t197);
-    let t201 = mul_add(ur5_wrist_1_joint_dot, t158, t198);
+    let t200 = mul_add(ur5_wrist_1_joint_dot, t91, t197);
+    let t201 = mul_add(ur5_wrist_1_joint_dot, t93, t198);
     let t202 = mul_add(t16, ur5_wrist_1_joint_dot, t199);
-    let t203 = mul_add(ur5_wrist_2_joint_dot, t118, t200);
-    let t204 = mul_add(ur5_wrist_2_joint_dot, t157, t201);
+    let t203 = mul_add(ur5_wrist_2_joint_dot, t104, t200);
+    let t204 = mul_add(ur5_wrist_2_joint_dot, t105, t201);
     let t205 = mul_add(t28, ur5_wrist_2_joint_dot, t202);
-    let t206 = mul_add(ur5_wrist_3_joint_dot, t120, t203);
+    let t206 = mul_add(ur5_wrist_3_joint_dot, t106, t203);
     velocity[0][3] = t206;
-    let t207 = mul_add(ur5_wrist_3_joint_dot, t159, t204);
-    velocity[0][2] = (((((((z_dot + mul_add(t163, -t184, t167 * t182)) + (0.089159 * (t183 - t185)))
-                            + (0.13585 * mul_add(t119, -t192, t158 * t191)))
-                        + mul_add(t168, -t195, t169 * t194))
-                    + (0.39225 * mul_add(t116, -t198, t155 * t197)))
-                + (0.093 * mul_add(t119, -t201, t158 * t200)))
-            + (0.09465 * mul_add(t118, -t204, t157 * t203)))
-        + (0.0823 * mul_add(t120, -t207, t159 * t206));
+    let t207 = mul_add(ur5_wrist_3_joint_dot, t107, t204);
+    velocity[0][2] = (((((((z_dot + mul_add(t85, -t184, t89 * t182)) + (0.089159 * (t183 - t185)))
+                            + (0.13585 * mul_add(t91, -t192, t93 * t191)))
+                        + mul_add(t102, -t195, t103 * t194))
+                    + (0.39225 * mul_add(t99, -t198, t101 * t197)))
+                + (0.093 * mul_add(t91, -t201, t93 * t200)))
+            + (0.09465 * mul_add(t104, -t204, t105 * t203)))
+        + (0.0823 * mul_add(t106, -t207, t107 * t206));
     velocity[0][4] = t207;
     let t208 = mul_add(t29, ur5_wrist_3_joint_dot, t205);
-    velocity[0][0] = (((((((x_dot + mul_add(t167, -t186, t14 * t184)) + (0.089159 * (t189 - t188)))
-                            + (0.13585 * mul_add(t158, -t193, t16 * t192)))
-                        + mul_add(t169, -t196, t24 * t195))
-                    + (0.39225 * mul_add(t155, -t199, t23 * t198)))
-                + (0.093 * mul_add(t158, -t202, t16 * t201)))
-            + (0.09465 * mul_add(t157, -t205, t28 * t204)))
-        + (0.0823 * mul_add(t159, -t208, t29 * t207));
-    velocity[0][1] = (((((((y_dot + mul_add(t14, -t182, t163 * t186)) + (0.089159 * (t187 - t190)))
-                            + (0.13585 * mul_add(t16, -t191, t119 * t193)))
-                        + mul_add(t24, -t194, t168 * t196))
-                    + (0.39225 * mul_add(t23, -t197, t116 * t199)))
-                + (0.093 * mul_add(t16, -t200, t119 * t202)))
-            + (0.09465 * mul_add(t28, -t203, t118 * t205)))
-        + (0.0823 * mul_add(t29, -t206, t120 * t208));
+    velocity[0][0] = (((((((x_dot + mul_add(t89, -t186, t14 * t184)) + (0.089159 * (t189 - t188)))
+                            + (0.13585 * mul_add(t93, -t193, t16 * t192)))
+                        + mul_add(t103, -t196, t24 * t195))
+                    + (0.39225 * mul_add(t101, -t199, t23 * t198)))
+                + (0.093 * mul_add(t93, -t202, t16 * t201)))
+            + (0.09465 * mul_add(t105, -t205, t28 * t204)))
+        + (0.0823 * mul_add(t107, -t208, t29 * t207));
+    velocity[0][1] = (((((((y_dot + mul_add(t14, -t182, t85 * t186)) + (0.089159 * (t187 - t190)))
+                            + (0.13585 * mul_add(t16, -t191, t91 * t193)))
+                        + mul_add(t24, -t194, t102 * t196))
+                    + (0.39225 * mul_add(t23, -t197, t99 * t199)))
+                + (0.093 * mul_add(t16, -t200, t91 * t202)))
+            + (0.09465 * mul_add(t28, -t203, t104 * t205)))
+        + (0.0823 * mul_add(t29, -t206, t106 * t208));
     velocity[0][5] = t208;
-    let t209 = mul_add(jaco_j2s6s200_joint_1_dot, t98, t182);
-    let t210 = mul_add(jaco_j2s6s200_joint_1_dot, t137, t184);
+    let t209 = mul_add(jaco_j2s6s200_joint_1_dot, t112, t182);
+    let t210 = mul_add(jaco_j2s6s200_joint_1_dot, t115, t184);
     let t211 = mul_add(jaco_j2s6s200_joint_1_dot, t36, t186);
-    let t212 = mul_add(jaco_j2s6s200_joint_2_dot, t101, t209);
-    let t213 = mul_add(jaco_j2s6s200_joint_2_dot, t140, t210);
+    let t212 = mul_add(jaco_j2s6s200_joint_2_dot, t118, t209);
+    let t213 = mul_add(jaco_j2s6s200_joint_2_dot, t121, t210);
     let t214 = mul_add(jaco_j2s6s200_joint_2_dot, t43, t211);
-    let t215 = mul_add(jaco_j2s6s200_joint_3_dot, t103, t212);
-    let t216 = mul_add(jaco_j2s6s200_joint_3_dot, t142, t213);
+    let t215 = mul_add(jaco_j2s6s200_joint_3_dot, t126, t212);
+    let t216 = mul_add(jaco_j2s6s200_joint_3_dot, t129, t213);
     let t217 = mul_add(jaco_j2s6s200_joint_3_dot, t47, t214);
-    let t218 = mul_add(jaco_j2s6s200_joint_4_dot, t107, t215);
-    let t219 = mul_add(jaco_j2s6s200_joint_4_dot, t146, t216);
+    let t218 = mul_add(jaco_j2s6s200_joint_4_dot, t132, t215);
+    let t219 = mul_add(jaco_j2s6s200_joint_4_dot, t135, t216);
     let t220 = mul_add(jaco_j2s6s200_joint_4_dot, t54, t217);
-    let t221 = mul_add(jaco_j2s6s200_joint_5_dot, t110, t218);
-    let t222 = mul_add(jaco_j2s6s200_joint_5_dot, t149, t219);
+    let t221 = mul_add(jaco_j2s6s200_joint_5_dot, t139, t218);
+    let t222 = mul_add(jaco_j2s6s200_joint_5_dot, t141, t219);
     let t223 = mul_add(jaco_j2s6s200_joint_5_dot, t61, t220);
-    let t224 = mul_add(jaco_j2s6s200_joint_6_dot, t112, t221);
+    let t224 = mul_add(jaco_j2s6s200_joint_6_dot, t142, t221);
     velocity[1][3] = t224;
-    let t225 = mul_add(jaco_j2s6s200_joint_6_dot, t151, t222);
-    velocity[1][2] = (((((((z_dot + mul_add(t170, -t184, t171 * t182)) + (0.15675 * (t183 - t185)))
-                            + mul_add(t172, -t210, t173 * t209))
-                        + (-0.41 * mul_add(t104, -t213, t143 * t212)))
-                    + mul_add(t174, -t216, t175 * t215))
-                + (-0.10375 * mul_add(t107, -t219, t146 * t218)))
-            + (0.10375 * mul_add(t111, -t222, t150 * t221)))
-        + (-0.16 * mul_add(t112, -t225, t151 * t224));
+    let t225 = mul_add(jaco_j2s6s200_joint_6_dot, t143, t222);
+    velocity[1][2] = (((((((z_dot + mul_add(t108, -t184, t109 * t182)) + (0.15675 * (t183 - t185)))
+                            + mul_add(t122, -t210, t123 * t209))
+                        + (-0.41 * mul_add(t117, -t213, t120 * t212)))
+                    + mul_add(t136, -t216, t137 * t215))
+                + (-0.10375 * mul_add(t132, -t219, t135 * t218)))
+            + (0.10375 * mul_add(t138, -t222, t140 * t221)))
+        + (-0.16 * mul_add(t142, -t225, t143 * t224));
     velocity[1][4] = t225;
     let t226 = mul_add(jaco_j2s6s200_joint_6_dot, t62, t223);
-    velocity[1][0] = (((((((x_dot + mul_add(t171, -t186, t30 * t184)) + (0.15675 * (t189 - t188)))
-                            + mul_add(t173, -t211, t44 * t210))
-                        + (-0.41 * mul_add(t143, -t214, t42 * t213)))
-                    + mul_add(t175, -t217, t55 * t216))
-                + (-0.10375 * mul_add(t146, -t220, t54 * t219)))
-            + (0.10375 * mul_add(t150, -t223, t60 * t222)))
-        + (-0.16 * mul_add(t151, -t226, t62 * t225));
-    velocity[1][1] = (((((((y_dot + mul_add(t30, -t182, t170 * t186)) + (0.15675 * (t187 - t190)))
-                            + mul_add(t44, -t209, t172 * t211))
-                        + (-0.41 * mul_add(t42, -t212, t104 * t214)))
-                    + mul_add(t55, -t215, t174 * t217))
-                + (-0.10375 * mul_add(t54, -t218, t107 * t220)))
-            + (0.10375 * mul_add(t60, -t221, t111 * t223)))
-        + (-0.16 * mul_add(t62, -t224, t112 * t226));
+    velocity[1][0] = (((((((x_dot + mul_add(t109, -t186, t30 * t184)) + (0.15675 * (t189 - t188)))
+                            + mul_add(t123, -t211, t44 * t210))
+                        + (-0.41 * mul_add(t120, -t214, t42 * t213)))
+                    + mul_add(t137, -t217, t55 * t216))
+                + (-0.10375 * mul_add(t135, -t220, t54 * t219)))
+            + (0.10375 * mul_add(t140, -t223, t60 * t222)))
+        + (-0.16 * mul_add(t143, -t226, t62 * t225));
+    velocity[1][1] = (((((((y_dot + mul_add(t30, -t182, t108 * t186)) + (0.15675 * (t187 - t190)))
+                            + mul_add(t44, -t209, t122 * t211))
+                        + (-0.41 * mul_add(t42, -t212, t117 * t214)))
+                    + mul_add(t55, -t215, t136 * t217))
+                + (-0.10375 * mul_add(t54, -t218, t132 * t220)))
+            + (0.10375 * mul_add(t60, -t221, t138 * t223)))
+        + (-0.16 * mul_add(t62, -t224, t142 * t226));
     velocity[1][5] = t226;
-    let t227 = mul_add(xarm_joint2_dot, t83, mul_add(t7, xarm_joint1_dot, t182));
-    let t228 = mul_add(xarm_joint2_dot, t122, mul_add(t9, xarm_joint1_dot, t184));
+    let t227 = mul_add(xarm_joint2_dot, t152, mul_add(t7, xarm_joint1_dot, t182));
+    let t228 = mul_add(xarm_joint2_dot, t155, mul_add(t9, xarm_joint1_dot, t184));
     let t229 = mul_add(xarm_joint2_dot, t68, mul_add(xarm_joint1_dot, t4, t186));
-    let t230 = mul_add(xarm_joint3_dot, t86, t227);
-    let t231 = mul_add(xarm_joint3_dot, t125, t228);
+    let t230 = mul_add(xarm_joint3_dot, t158, t227);
+    let t231 = mul_add(xarm_joint3_dot, t161, t228);
     let t232 = mul_add(xarm_joint3_dot, t71, t229);
-    let t233 = mul_add(xarm_joint4_dot, t89, t230);
-    let t234 = mul_add(xarm_joint4_dot, t128, t231);
+    let t233 = mul_add(xarm_joint4_dot, t164, t230);
+    let t234 = mul_add(xarm_joint4_dot, t167, t231);
     let t235 = mul_add(xarm_joint4_dot, t74, t232);
-    let t236 = mul_add(xarm_joint6_dot, t95, mul_add(xarm_joint5_dot, t92, t233));
+    let t236 = mul_add(xarm_joint6_dot, t177, mul_add(xarm_joint5_dot, t170, t233));
     velocity[2][3] = mul_add(
         xarm_joint7_dot,
-        mul_add(0.9999999999932537, t97, -0.000003673205103346574 * t95),
+        mul_add(0.000003673205103346574, -t177, 0.9999999999932537 * t176),
         t236,
     );
-    let t237 = mul_add(xarm_joint6_dot, t134, mul_add(xarm_joint5_dot, t131, t234));
-    velocity[2][2] = (((((z_dot + mul_add(t176, -t184, t177 * t182)) + (0.267 * (t183 - t185)))
-                    + (-0.293 * mul_add(t85, -t228, t124 * t227)))
-                + (0.0525 * mul_add(t90, -t231, t129 * t230)))
-            + mul_add(t178, -t234, t179 * t233))
+    let t237 = mul_add(xarm_joint6_dot, t179, mul_add(xarm_joint5_dot, t173, t234));
+    velocity[2][2] = (((((z_dot + mul_add(t144, -t184, t145 * t182)) + (0.267 * (t183 - t185)))
+                    + (-0.293 * mul_add(t151, -t228, t154 * t227)))
+                + (0.0525 * mul_add(t156, -t231, t159 * t230)))
+            + mul_add(t174, -t234, t175 * t233))
         + mul_add(t180, -t237, t181 * t236);
     velocity[2][4] = mul_add(
         xarm_joint7_dot,
-        mul_add(0.9999999999932537, t136, -0.000003673205103346574 * t134),
+        mul_add(0.000003673205103346574, -t179, 0.9999999999932537 * t178),
         t237,
     );
     let t238 = mul_add(xarm_joint6_dot, t80, mul_add(xarm_joint5_dot, t77, t235));
-    velocity[2][0] = (((((x_dot + mul_add(t177, -t186, t63 * t184)) + (0.267 * (t189 - t188)))
-                    + (-0.293 * mul_add(t124, -t229, t67 * t228)))
-                + (0.0525 * mul_add(t129, -t232, t69 * t231)))
-            + mul_add(t179, -t235, t78 * t234))
+    velocity[2][0] = (((((x_dot + mul_add(t145, -t186, t63 * t184)) + (0.267 * (t189 - t188)))
+                    + (-0.293 * mul_add(t154, -t229, t67 * t228)))
+                + (0.0525 * mul_add(t159, -t232, t69 * t231)))
+            + mul_add(t175, -t235, t78 * t234))
         + mul_add(t181, -t238, t81 * t237);
-    velocity[2][1] = (((((y_dot + mul_add(t63, -t182, t176 * t186)) + (0.267 * (t187 - t190)))
-                    + (-0.293 * mul_add(t67, -t227, t85 * t229)))
-                + (0.0525 * mul_add(t69, -t230, t90 * t232)))
-            + mul_add(t78, -t233, t178 * t235))
+    velocity[2][1] = (((((y_dot + mul_add(t63, -t182, t144 * t186)) + (0.267 * (t187 - t190)))
+                    + (-0.293 * mul_add(t67, -t227, t151 * t229)))
+                + (0.0525 * mul_add(t69, -t230, t156 * t232)))
+            + mul_add(t78, -t233, t174 * t235))
         + mul_add(t81, -t236, t180 * t238);
     velocity[2][5] = mul_add(
         xarm_joint7_dot,
@@ -2902,307 +2916,315 @@ pub fn frame_bias_accelerations(
             mul_add(0.000003673205103346574 * t93, -s_xarm_joint6, t92 * c_xarm_joint6),
         ),
     );
-    let t102 = mul_add(t9, -s_xarm_joint1, -c_xarm_joint1 * t3);
-    let t103 = mul_add(0.9999999999932537, t102, -0.000003673205103346574 * t10);
-    let t104 = xarm_joint2_dot * t103;
-    let t105 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
-    let t106 = mul_add(
-        0.9999999999932537 * t10,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t102, -s_xarm_joint2 * t105),
+    let t102 = 0.12 * t10;
+    let t103 = mul_add(0.35, t9, t102);
+    let t104 = 0.25 * t3;
+    let t105 = -t104 + t103;
+    let t106 = 0.25 * t2;
+    let t107 = 0.12 * t12;
+    let t108 = mul_add(0.35, t11, t107);
+    let t109 = t106 + t108;
+    let t110 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
+    let t111 = mul_add(c_ur5_shoulder_pan_joint, -t3, -t9 * s_ur5_shoulder_pan_joint);
+    let t112 = ur5_shoulder_lift_joint_dot * t111;
+    let t113 = ur5_elbow_joint_dot * t111;
+    let t114 = ur5_wrist_1_joint_dot * t111;
+    let t115 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
+    let t116 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
+    let t117 = ur5_shoulder_lift_joint_dot * t116;
+    let t118 = ur5_elbow_joint_dot * t116;
+    let t119 = ur5_wrist_1_joint_dot * t116;
+    let t120 = mul_add(t10, t23, t21 * t110);
+    let t121 = mul_add(t10, t21, t22 * t110);
+    let t122 = mul_add(t12, t23, t21 * t115);
+    let t123 = mul_add(t12, t21, t22 * t115);
+    let t124 = mul_add(s_ur5_elbow_joint, -t121, c_ur5_elbow_joint * t120);
+    let t125 = mul_add(c_ur5_elbow_joint, t121, s_ur5_elbow_joint * t120);
+    let t126 = mul_add(s_ur5_elbow_joint, -t123, c_ur5_elbow_joint * t122);
+    let t127 = mul_add(c_ur5_elbow_joint, t123, s_ur5_elbow_joint * t122);
+    let t128 = mul_add(0.425, t121, -0.1197 * t111);
+    let t129 = mul_add(0.425, t123, -0.1197 * t116);
+    let t130 = mul_add(t31, t125, t32 * t124);
+    let t131 = ur5_wrist_2_joint_dot * t130;
+    let t132 = mul_add(t31, t127, t32 * t126);
+    let t133 = ur5_wrist_2_joint_dot * t132;
+    let t134 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t33, t125, t31 * t124),
+        c_ur5_wrist_2_joint * t111,
     );
-    let t107 = mul_add(0.9999999999932537, -t106, -0.000003673205103346574 * t103);
-    let t108 = xarm_joint3_dot * t107;
-    let t109 = mul_add(
-        0.9999999999932537 * t10,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t102, c_xarm_joint2 * t105),
+    let t135 = ur5_wrist_3_joint_dot * t134;
+    let t136 = mul_add(
+        s_ur5_wrist_2_joint,
+        -mul_add(t33, t127, t31 * t126),
+        c_ur5_wrist_2_joint * t116,
     );
-    let t110 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t103,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t106, -s_xarm_joint3 * t109),
-    );
-    let t111 = mul_add(0.9999999999932537, -t110, -0.000003673205103346574 * t107);
-    let t112 = xarm_joint4_dot * t111;
-    let t113 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t103,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t106, c_xarm_joint3 * t109),
-    );
-    let t114 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t107,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t110, -s_xarm_joint4 * t113),
-    );
-    let t115 = mul_add(0.9999999999932537, -t114, -0.000003673205103346574 * t111);
-    let t116 = xarm_joint5_dot * t115;
-    let t117 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t107,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t110, c_xarm_joint4 * t113),
-    );
-    let t118 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t111,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t114, -s_xarm_joint5 * t117),
-    );
-    let t119 = mul_add(0.9999999999932537, -t118, -0.000003673205103346574 * t115);
-    let t120 = xarm_joint6_dot * t119;
-    let t121 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t111,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t114, c_xarm_joint5 * t117),
-    );
-    let t122 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t115,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t118, -s_xarm_joint6 * t121),
-    );
-    let t123 = xarm_joint7_dot * mul_add(0.9999999999932537, t122, -0.000003673205103346574 * t119);
-    let t124 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t9,
-        mul_add(0.00000000000020682310711021444, t3, -t10),
-    );
-    let t125 = jaco_j2s6s200_joint_1_dot * t124;
-    let t126 = mul_add(
+    let t137 = ur5_wrist_3_joint_dot * t136;
+    let t138 = t104 + t103;
+    let t139 = -t106 + t108;
+    let t140 = mul_add(
         0.00000000000020682310711021444 * t10,
         c_jaco_j2s6s200_joint_1,
         mul_add(t40, -t3, t9 * t39),
     );
-    let t127 = mul_add(
+    let t141 = mul_add(
         0.00000000000020682310711021444 * t10,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t41, -t3, t9 * t40),
     );
-    let t128 = mul_add(
-        0.00000000000020682310711021444,
-        t126,
-        mul_add(0.0000000000048965888601467475, t124, -t127),
-    );
-    let t129 = jaco_j2s6s200_joint_2_dot * t128;
-    let t130 = mul_add(s_jaco_j2s6s200_joint_2, -t124, mul_add(t48, t127, t46 * t126));
-    let t131 = mul_add(0.00000000000020682310711021444, -t130, -t128);
-    let t132 = jaco_j2s6s200_joint_3_dot * t131;
-    let t133 = mul_add(c_jaco_j2s6s200_joint_2, -t124, mul_add(t49, t127, t47 * t126));
-    let t134 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t128,
-        mul_add(c_jaco_j2s6s200_joint_3, -t130, s_jaco_j2s6s200_joint_3 * t133),
-    );
-    let t135 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t128,
-        mul_add(c_jaco_j2s6s200_joint_3, t133, s_jaco_j2s6s200_joint_3 * t130),
-    );
-    let t136 = mul_add(
-        0.00000000000020682310711021444,
-        t134,
-        mul_add(0.0000000000048965888601467475, t131, -t135),
-    );
-    let t137 = jaco_j2s6s200_joint_4_dot * t136;
-    let t138 = mul_add(s_jaco_j2s6s200_joint_4, -t131, mul_add(t61, t135, t59 * t134));
-    let t139 = mul_add(c_jaco_j2s6s200_joint_4, -t131, mul_add(t62, t135, t60 * t134));
-    let t140 = mul_add(
-        0.00000000000020682310711021444,
-        -t138,
-        mul_add(0.0000000000048965888601467475, t136, t139),
-    );
-    let t141 = jaco_j2s6s200_joint_5_dot * t140;
-    let t142 = mul_add(c_jaco_j2s6s200_joint_5, t136, mul_add(t71, t139, t69 * t138));
-    let t143 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t136, mul_add(t70, t139, t68 * t138)),
-        mul_add(0.0000000000048965888601467475, t140, -t142),
-    );
-    let t144 = jaco_j2s6s200_joint_6_dot * t143;
-    let t145 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
-    let t146 = mul_add(t10, t21, t22 * t145);
-    let t147 = mul_add(t10, t23, t21 * t145);
-    let t148 = mul_add(c_ur5_elbow_joint, t146, s_ur5_elbow_joint * t147);
-    let t149 = mul_add(s_ur5_elbow_joint, -t146, c_ur5_elbow_joint * t147);
-    let t150 = mul_add(t31, t148, t32 * t149);
-    let t151 = ur5_wrist_2_joint_dot * t150;
-    let t152 = mul_add(t9, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t3);
-    let t153 = ur5_shoulder_lift_joint_dot * t152;
-    let t154 = ur5_elbow_joint_dot * t152;
-    let t155 = ur5_wrist_1_joint_dot * t152;
-    let t156 = mul_add(
-        s_ur5_wrist_2_joint,
-        -mul_add(t33, t148, t31 * t149),
-        c_ur5_wrist_2_joint * t152,
-    );
-    let t157 = ur5_wrist_3_joint_dot * t156;
-    let t158 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
-    let t159 = mul_add(0.9999999999932537, t158, -0.000003673205103346574 * t12);
-    let t160 = xarm_joint2_dot * t159;
-    let t161 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
-    let t162 = mul_add(
-        0.9999999999932537 * t12,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t158, -s_xarm_joint2 * t161),
-    );
-    let t163 = mul_add(0.9999999999932537, -t162, -0.000003673205103346574 * t159);
-    let t164 = xarm_joint3_dot * t163;
-    let t165 = mul_add(
-        0.9999999999932537 * t12,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t158, c_xarm_joint2 * t161),
-    );
-    let t166 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t159,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t162, -s_xarm_joint3 * t165),
-    );
-    let t167 = mul_add(0.9999999999932537, -t166, -0.000003673205103346574 * t163);
-    let t168 = xarm_joint4_dot * t167;
-    let t169 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t159,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t162, c_xarm_joint3 * t165),
-    );
-    let t170 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t163,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t166, -s_xarm_joint4 * t169),
-    );
-    let t171 = mul_add(0.9999999999932537, -t170, -0.000003673205103346574 * t167);
-    let t172 = xarm_joint5_dot * t171;
-    let t173 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t163,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t166, c_xarm_joint4 * t169),
-    );
-    let t174 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t167,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t170, -s_xarm_joint5 * t173),
-    );
-    let t175 = mul_add(0.9999999999932537, -t174, -0.000003673205103346574 * t171);
-    let t176 = xarm_joint6_dot * t175;
-    let t177 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t167,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t170, c_xarm_joint5 * t173),
-    );
-    let t178 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t171,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t174, -s_xarm_joint6 * t177),
-    );
-    let t179 = xarm_joint7_dot * mul_add(0.9999999999932537, t178, -0.000003673205103346574 * t175);
-    let t180 = mul_add(
+    let t142 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t11,
-        mul_add(-0.00000000000020682310711021444, t2, -t12),
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
     );
-    let t181 = jaco_j2s6s200_joint_1_dot * t180;
-    let t182 = mul_add(
+    let t143 = jaco_j2s6s200_joint_1_dot * t142;
+    let t144 = mul_add(
         0.00000000000020682310711021444 * t12,
         c_jaco_j2s6s200_joint_1,
         mul_add(t40, t2, t11 * t39),
     );
-    let t183 = mul_add(
+    let t145 = mul_add(
         0.00000000000020682310711021444 * t12,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t41, t2, t11 * t40),
     );
-    let t184 = mul_add(
-        0.00000000000020682310711021444,
-        t182,
-        mul_add(0.0000000000048965888601467475, t180, -t183),
+    let t146 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
     );
-    let t185 = jaco_j2s6s200_joint_2_dot * t184;
-    let t186 = mul_add(s_jaco_j2s6s200_joint_2, -t180, mul_add(t48, t183, t46 * t182));
-    let t187 = mul_add(0.00000000000020682310711021444, -t186, -t184);
-    let t188 = jaco_j2s6s200_joint_3_dot * t187;
-    let t189 = mul_add(c_jaco_j2s6s200_joint_2, -t180, mul_add(t49, t183, t47 * t182));
-    let t190 = mul_add(
+    let t147 = jaco_j2s6s200_joint_1_dot * t146;
+    let t148 = mul_add(s_jaco_j2s6s200_joint_2, -t142, mul_add(t48, t141, t46 * t140));
+    let t149 = mul_add(c_jaco_j2s6s200_joint_2, -t142, mul_add(t49, t141, t47 * t140));
+    let t150 = mul_add(
+        0.0000000000048965888601467475,
+        t142,
+        mul_add(0.00000000000020682310711021444, t140, -t141),
+    );
+    let t151 = jaco_j2s6s200_joint_2_dot * t150;
+    let t152 = mul_add(s_jaco_j2s6s200_joint_2, -t146, mul_add(t48, t145, t46 * t144));
+    let t153 = mul_add(c_jaco_j2s6s200_joint_2, -t146, mul_add(t49, t145, t47 * t144));
+    let t154 = mul_add(
+        0.0000000000048965888601467475,
+        t146,
+        mul_add(0.00000000000020682310711021444, t144, -t145),
+    );
+    let t155 = jaco_j2s6s200_joint_2_dot * t154;
+    let t156 = mul_add(0.11875, -t142, 0.0016 * t141);
+    let t157 = mul_add(0.11875, -t146, 0.0016 * t145);
+    let t158 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t184,
-        mul_add(c_jaco_j2s6s200_joint_3, -t186, s_jaco_j2s6s200_joint_3 * t189),
+        t150,
+        mul_add(c_jaco_j2s6s200_joint_3, -t148, s_jaco_j2s6s200_joint_3 * t149),
     );
-    let t191 = mul_add(
+    let t159 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t184,
-        mul_add(c_jaco_j2s6s200_joint_3, t189, s_jaco_j2s6s200_joint_3 * t186),
+        -t150,
+        mul_add(c_jaco_j2s6s200_joint_3, t149, s_jaco_j2s6s200_joint_3 * t148),
     );
-    let t192 = mul_add(
-        0.00000000000020682310711021444,
-        t190,
-        mul_add(0.0000000000048965888601467475, t187, -t191),
+    let t160 = mul_add(-0.00000000000020682310711021444, t148, -t150);
+    let t161 = jaco_j2s6s200_joint_3_dot * t160;
+    let t162 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t154,
+        mul_add(c_jaco_j2s6s200_joint_3, -t152, s_jaco_j2s6s200_joint_3 * t153),
     );
-    let t193 = jaco_j2s6s200_joint_4_dot * t192;
-    let t194 = mul_add(s_jaco_j2s6s200_joint_4, -t187, mul_add(t61, t191, t59 * t190));
-    let t195 = mul_add(c_jaco_j2s6s200_joint_4, -t187, mul_add(t62, t191, t60 * t190));
-    let t196 = mul_add(
-        0.00000000000020682310711021444,
-        -t194,
-        mul_add(0.0000000000048965888601467475, t192, t195),
+    let t163 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t154,
+        mul_add(c_jaco_j2s6s200_joint_3, t153, s_jaco_j2s6s200_joint_3 * t152),
     );
-    let t197 = jaco_j2s6s200_joint_5_dot * t196;
-    let t198 = mul_add(c_jaco_j2s6s200_joint_5, t192, mul_add(t71, t195, t69 * t194));
-    let t199 = mul_add(
-        0.00000000000020682310711021444,
-        mul_add(s_jaco_j2s6s200_joint_5, t192, mul_add(t70, t195, t68 * t194)),
-        mul_add(0.0000000000048965888601467475, t196, -t198),
+    let t164 = mul_add(-0.00000000000020682310711021444, t152, -t154);
+    let t165 = jaco_j2s6s200_joint_3_dot * t164;
+    let t166 = mul_add(s_jaco_j2s6s200_joint_4, -t160, mul_add(t61, t159, t59 * t158));
+    let t167 = mul_add(c_jaco_j2s6s200_joint_4, -t160, mul_add(t62, t159, t60 * t158));
+    let t168 = mul_add(
+        0.0000000000048965888601467475,
+        t160,
+        mul_add(0.00000000000020682310711021444, t158, -t159),
     );
-    let t200 = jaco_j2s6s200_joint_6_dot * t199;
-    let t201 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
-    let t202 = mul_add(t12, t21, t22 * t201);
-    let t203 = mul_add(t12, t23, t21 * t201);
-    let t204 = mul_add(c_ur5_elbow_joint, t202, s_ur5_elbow_joint * t203);
-    let t205 = mul_add(s_ur5_elbow_joint, -t202, c_ur5_elbow_joint * t203);
-    let t206 = mul_add(t31, t204, t32 * t205);
-    let t207 = ur5_wrist_2_joint_dot * t206;
-    let t208 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
-    let t209 = ur5_shoulder_lift_joint_dot * t208;
-    let t210 = ur5_elbow_joint_dot * t208;
-    let t211 = ur5_wrist_1_joint_dot * t208;
-    let t212 = mul_add(
-        s_ur5_wrist_2_joint,
-        -mul_add(t33, t204, t31 * t205),
-        c_ur5_wrist_2_joint * t208,
+    let t169 = jaco_j2s6s200_joint_4_dot * t168;
+    let t170 = mul_add(s_jaco_j2s6s200_joint_4, -t164, mul_add(t61, t163, t59 * t162));
+    let t171 = mul_add(c_jaco_j2s6s200_joint_4, -t164, mul_add(t62, t163, t60 * t162));
+    let t172 = mul_add(
+        0.0000000000048965888601467475,
+        t164,
+        mul_add(0.00000000000020682310711021444, t162, -t163),
     );
-    let t213 = ur5_wrist_3_joint_dot * t212;
-    let t214 = 0.12 * t10;
-    let t215 = mul_add(0.35, t9, t214);
-    let t216 = 0.25 * t3;
-    let t217 = -t216 + t215;
-    let t218 = 0.25 * t2;
-    let t219 = 0.12 * t12;
-    let t220 = mul_add(0.35, t11, t219);
-    let t221 = t218 + t220;
-    let t222 = mul_add(0.1197, -t152, 0.425 * t146);
-    let t223 = mul_add(0.1197, -t208, 0.425 * t202);
-    let t224 = t216 + t215;
-    let t225 = -t218 + t220;
-    let t226 = mul_add(0.0016, t127, -0.11875 * t124);
-    let t227 = mul_add(0.0016, t183, -0.11875 * t180);
-    let t228 = mul_add(0.2073, t135, -0.0114 * t131);
-    let t229 = mul_add(0.2073, t191, -0.0114 * t187);
-    let t230 = mul_add(-0.3, t9, t214);
-    let t231 = mul_add(-0.3, t11, t219);
-    let t232 = mul_add(0.0775, t117, -0.3425 * t114);
-    let t233 = mul_add(0.0775, t173, -0.3425 * t170);
-    let t234 = mul_add(
-        0.076,
+    let t173 = jaco_j2s6s200_joint_4_dot * t172;
+    let t174 = mul_add(0.0114, -t160, 0.2073 * t159);
+    let t175 = mul_add(0.0114, -t164, 0.2073 * t163);
+    let t176 = mul_add(c_jaco_j2s6s200_joint_5, t168, mul_add(t71, t167, t69 * t166));
+    let t177 = mul_add(
+        0.0000000000048965888601467475,
+        t168,
+        mul_add(-0.00000000000020682310711021444, t166, t167),
+    );
+    let t178 = jaco_j2s6s200_joint_5_dot * t177;
+    let t179 = mul_add(c_jaco_j2s6s200_joint_5, t172, mul_add(t71, t171, t69 * t170));
+    let t180 = mul_add(
+        0.0000000000048965888601467475,
+        t172,
+        mul_add(-0.00000000000020682310711021444, t170, t171),
+    );
+    let t181 = jaco_j2s6s200_joint_5_dot * t180;
+    let t182 = mul_add(
+        0.0000000000048965888601467475,
+        t177,
         mul_add(
-            0.9999999999932537 * s_xarm_joint6,
-            t115,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t118, c_xarm_joint6 * t121),
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t168, mul_add(t70, t167, t68 * t166)),
+            -t176,
         ),
-        0.097 * t122,
+    );
+    let t183 = jaco_j2s6s200_joint_6_dot * t182;
+    let t184 = mul_add(
+        0.0000000000048965888601467475,
+        t180,
+        mul_add(
+            0.00000000000020682310711021444,
+            mul_add(s_jaco_j2s6s200_joint_5, t172, mul_add(t70, t171, t68 * t170)),
+            -t179,
+        ),
+    );
+    let t185 = jaco_j2s6s200_joint_6_dot * t184;
+    let t186 = mul_add(-0.3, t9, t102);
+    let t187 = mul_add(-0.3, t11, t107);
+    let t188 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
+    let t189 = mul_add(c_xarm_joint1, -t3, -t9 * s_xarm_joint1);
+    let t190 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
+    let t191 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
+    let t192 = mul_add(
+        0.9999999999932537 * t10,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t189, c_xarm_joint2 * t188),
+    );
+    let t193 = mul_add(
+        0.9999999999932537 * t10,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t189, -s_xarm_joint2 * t188),
+    );
+    let t194 = mul_add(0.9999999999932537, t189, -0.000003673205103346574 * t10);
+    let t195 = xarm_joint2_dot * t194;
+    let t196 = mul_add(
+        0.9999999999932537 * t12,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t191, c_xarm_joint2 * t190),
+    );
+    let t197 = mul_add(
+        0.9999999999932537 * t12,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t191, -s_xarm_joint2 * t190),
+    );
+    let t198 = mul_add(0.9999999999932537, t191, -0.000003673205103346574 * t12);
+    let t199 = xarm_joint2_dot * t198;
+    let t200 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t194,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t193, c_xarm_joint3 * t192),
+    );
+    let t201 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t194,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t193, -s_xarm_joint3 * t192),
+    );
+    let t202 = mul_add(0.000003673205103346574, -t194, -0.9999999999932537 * t193);
+    let t203 = xarm_joint3_dot * t202;
+    let t204 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t198,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t197, c_xarm_joint3 * t196),
+    );
+    let t205 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t198,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t197, -s_xarm_joint3 * t196),
+    );
+    let t206 = mul_add(0.000003673205103346574, -t198, -0.9999999999932537 * t197);
+    let t207 = xarm_joint3_dot * t206;
+    let t208 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t202,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t201, c_xarm_joint4 * t200),
+    );
+    let t209 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t202,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t201, -s_xarm_joint4 * t200),
+    );
+    let t210 = mul_add(0.000003673205103346574, -t202, -0.9999999999932537 * t201);
+    let t211 = xarm_joint4_dot * t210;
+    let t212 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t206,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t205, c_xarm_joint4 * t204),
+    );
+    let t213 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t206,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t205, -s_xarm_joint4 * t204),
+    );
+    let t214 = mul_add(0.000003673205103346574, -t206, -0.9999999999932537 * t205);
+    let t215 = xarm_joint4_dot * t214;
+    let t216 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t210,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t209, c_xarm_joint5 * t208),
+    );
+    let t217 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t210,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t209, -s_xarm_joint5 * t208),
+    );
+    let t218 = mul_add(0.000003673205103346574, -t210, -0.9999999999932537 * t209);
+    let t219 = xarm_joint5_dot * t218;
+    let t220 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t214,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t213, c_xarm_joint5 * t212),
+    );
+    let t221 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t214,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t213, -s_xarm_joint5 * t212),
+    );
+    let t222 = mul_add(0.000003673205103346574, -t214, -0.9999999999932537 * t213);
+    let t223 = xarm_joint5_dot * t222;
+    let t224 = mul_add(0.3425, -t209, 0.0775 * t208);
+    let t225 = mul_add(0.3425, -t213, 0.0775 * t212);
+    let t226 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t218,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t217, -s_xarm_joint6 * t216),
+    );
+    let t227 = mul_add(0.000003673205103346574, -t218, -0.9999999999932537 * t217);
+    let t228 = xarm_joint6_dot * t227;
+    let t229 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t222,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t221, -s_xarm_joint6 * t220),
+    );
+    let t230 = mul_add(0.000003673205103346574, -t222, -0.9999999999932537 * t221);
+    let t231 = xarm_joint6_dot * t230;
+    let t232 = xarm_joint7_dot * mul_add(0.000003673205103346574, -t227, 0.9999999999932537 * t226);
+    let t233 = xarm_joint7_dot * mul_add(0.000003673205103346574, -t230, 0.9999999999932537 * t229);
+    let t234 = mul_add(
+        0.097,
+        t226,
+        0.076 * mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t218,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t217, c_xarm_joint6 * t216),
+        ),
     );
     let t235 = mul_add(
-        0.076,
-        mul_add(
+        0.097,
+        t229,
+        0.076 * mul_add(
             0.9999999999932537 * s_xarm_joint6,
-            t171,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t174, c_xarm_joint6 * t177),
+            t222,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t221, c_xarm_joint6 * t220),
         ),
-        0.097 * t178,
     );
     let t236 = pitch_dot * t2;
     let t237 = pitch_dot * t3;
@@ -3220,9 +3242,9 @@ pub fn frame_bias_accelerations(
     let t249 = t12 * t248;
     let t250 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t237, -t0 * t6));
     let t251 = t10 * t250;
-    let t252 = mul_add(t221, -t245, t17 * t243);
-    let t253 = mul_add(t17, -t241, t217 * t245);
-    let t254 = mul_add(t217, -t243, t221 * t241);
+    let t252 = mul_add(t109, -t245, t17 * t243);
+    let t253 = mul_add(t17, -t241, t105 * t245);
+    let t254 = mul_add(t105, -t243, t109 * t241);
     let t255 = t243 * t7;
     let t256 = 0.089159 * (t255 - t247);
     let t257 = t241 * t7;
@@ -3237,117 +3259,117 @@ pub fn frame_bias_accelerations(
     let t266 = t248 + mul_add(ur5_shoulder_pan_joint_dot, -t247, t243 * t262);
     let t267 = t250 + mul_add(t241, -t262, ur5_shoulder_pan_joint_dot * t246);
     let t268 = t238 + mul_add(ur5_shoulder_pan_joint_dot, -t244, ur5_shoulder_pan_joint_dot * t242);
-    let t269 = 0.13585 * mul_add(t208, -t265, t19 * t264);
-    let t270 = 0.13585 * mul_add(t19, -t263, t152 * t265);
-    let t271 = 0.13585 * mul_add(t152, -t264, t208 * t263);
-    let t272 = t263 + t153;
-    let t273 = t264 + t209;
+    let t269 = 0.13585 * mul_add(t116, -t265, t19 * t264);
+    let t270 = 0.13585 * mul_add(t19, -t263, t111 * t265);
+    let t271 = 0.13585 * mul_add(t111, -t264, t116 * t263);
+    let t272 = t263 + t112;
+    let t273 = t264 + t117;
     let t274 = t265 + t20;
-    let t275 = t266 + mul_add(t265, -t209, t264 * t20);
-    let t276 = t267 + mul_add(t263, -t20, t265 * t153);
-    let t277 = t268 + mul_add(t264, -t153, t263 * t209);
-    let t278 = mul_add(t223, -t274, t29 * t273);
-    let t279 = mul_add(t29, -t272, t222 * t274);
-    let t280 = mul_add(t222, -t273, t223 * t272);
-    let t281 = t272 + t154;
-    let t282 = t273 + t210;
+    let t275 = t266 + mul_add(t265, -t117, t264 * t20);
+    let t276 = t267 + mul_add(t263, -t20, t265 * t112);
+    let t277 = t268 + mul_add(t264, -t112, t263 * t117);
+    let t278 = mul_add(t129, -t274, t29 * t273);
+    let t279 = mul_add(t29, -t272, t128 * t274);
+    let t280 = mul_add(t128, -t273, t129 * t272);
+    let t281 = t272 + t113;
+    let t282 = t273 + t118;
     let t283 = t274 + t26;
-    let t284 = t275 + mul_add(t274, -t210, t273 * t26);
-    let t285 = t276 + mul_add(t272, -t26, t274 * t154);
-    let t286 = t277 + mul_add(t273, -t154, t272 * t210);
-    let t287 = 0.39225 * mul_add(t204, -t283, t28 * t282);
-    let t288 = 0.39225 * mul_add(t28, -t281, t148 * t283);
-    let t289 = 0.39225 * mul_add(t148, -t282, t204 * t281);
-    let t290 = t281 + t155;
-    let t291 = t282 + t211;
+    let t284 = t275 + mul_add(t274, -t118, t273 * t26);
+    let t285 = t276 + mul_add(t272, -t26, t274 * t113);
+    let t286 = t277 + mul_add(t273, -t113, t272 * t118);
+    let t287 = 0.39225 * mul_add(t127, -t283, t28 * t282);
+    let t288 = 0.39225 * mul_add(t28, -t281, t125 * t283);
+    let t289 = 0.39225 * mul_add(t125, -t282, t127 * t281);
+    let t290 = t281 + t114;
+    let t291 = t282 + t119;
     let t292 = t283 + t30;
-    let t293 = t284 + mul_add(t283, -t211, t282 * t30);
-    let t294 = t285 + mul_add(t281, -t30, t283 * t155);
-    let t295 = t286 + mul_add(t282, -t155, t281 * t211);
-    let t296 = 0.093 * mul_add(t208, -t292, t19 * t291);
-    let t297 = 0.093 * mul_add(t19, -t290, t152 * t292);
-    let t298 = 0.093 * mul_add(t152, -t291, t208 * t290);
-    let t299 = t290 + t151;
-    let t300 = t291 + t207;
+    let t293 = t284 + mul_add(t283, -t119, t282 * t30);
+    let t294 = t285 + mul_add(t281, -t30, t283 * t114);
+    let t295 = t286 + mul_add(t282, -t114, t281 * t119);
+    let t296 = 0.093 * mul_add(t116, -t292, t19 * t291);
+    let t297 = 0.093 * mul_add(t19, -t290, t111 * t292);
+    let t298 = 0.093 * mul_add(t111, -t291, t116 * t290);
+    let t299 = t290 + t131;
+    let t300 = t291 + t133;
     let t301 = t292 + t35;
-    let t302 = t293 + mul_add(t292, -t207, t291 * t35);
-    let t303 = t294 + mul_add(t290, -t35, t292 * t151);
-    let t304 = t295 + mul_add(t291, -t151, t290 * t207);
-    let t305 = 0.09465 * mul_add(t206, -t301, t34 * t300);
-    let t306 = 0.09465 * mul_add(t34, -t299, t150 * t301);
-    let t307 = 0.09465 * mul_add(t150, -t300, t206 * t299);
-    let t308 = t299 + t157;
-    let t309 = t300 + t213;
+    let t302 = t293 + mul_add(t292, -t133, t291 * t35);
+    let t303 = t294 + mul_add(t290, -t35, t292 * t131);
+    let t304 = t295 + mul_add(t291, -t131, t290 * t133);
+    let t305 = 0.09465 * mul_add(t132, -t301, t34 * t300);
+    let t306 = 0.09465 * mul_add(t34, -t299, t130 * t301);
+    let t307 = 0.09465 * mul_add(t130, -t300, t132 * t299);
+    let t308 = t299 + t135;
+    let t309 = t300 + t137;
     let t310 = t301 + t37;
-    let t311 = t302 + mul_add(t301, -t213, t300 * t37);
+    let t311 = t302 + mul_add(t301, -t137, t300 * t37);
     bias[0][3] = t311;
-    let t312 = t303 + mul_add(t299, -t37, t301 * t157);
+    let t312 = t303 + mul_add(t299, -t37, t301 * t135);
     bias[0][4] = t312;
-    let t313 = t304 + mul_add(t300, -t157, t299 * t213);
+    let t313 = t304 + mul_add(t300, -t135, t299 * t137);
     bias[0][5] = t313;
-    let t314 = mul_add(t225, -t245, t38 * t243);
-    let t315 = mul_add(t38, -t241, t224 * t245);
-    let t316 = mul_add(t224, -t243, t225 * t241);
+    let t314 = mul_add(t139, -t245, t38 * t243);
+    let t315 = mul_add(t38, -t241, t138 * t245);
+    let t316 = mul_add(t138, -t243, t139 * t241);
     let t317 = 0.15675 * (t255 - t247);
     let t318 = 0.15675 * (t246 - t257);
     let t319 = 0.15675 * (t242 - t244);
-    let t320 = t241 + t125;
-    let t321 = t243 + t181;
+    let t320 = t241 + t143;
+    let t321 = t243 + t147;
     let t322 = t245 + t45;
-    let t323 = t248 + mul_add(t245, -t181, t243 * t45);
-    let t324 = t250 + mul_add(t241, -t45, t245 * t125);
-    let t325 = t238 + mul_add(t243, -t125, t241 * t181);
-    let t326 = mul_add(t227, -t322, t54 * t321);
-    let t327 = mul_add(t54, -t320, t226 * t322);
-    let t328 = mul_add(t226, -t321, t227 * t320);
-    let t329 = t320 + t129;
-    let t330 = t321 + t185;
+    let t323 = t248 + mul_add(t245, -t147, t243 * t45);
+    let t324 = t250 + mul_add(t241, -t45, t245 * t143);
+    let t325 = t238 + mul_add(t243, -t143, t241 * t147);
+    let t326 = mul_add(t157, -t322, t54 * t321);
+    let t327 = mul_add(t54, -t320, t156 * t322);
+    let t328 = mul_add(t156, -t321, t157 * t320);
+    let t329 = t320 + t151;
+    let t330 = t321 + t155;
     let t331 = t322 + t53;
-    let t332 = t323 + mul_add(t322, -t185, t321 * t53);
-    let t333 = t324 + mul_add(t320, -t53, t322 * t129);
-    let t334 = t325 + mul_add(t321, -t129, t320 * t185);
-    let t335 = -0.41 * mul_add(t189, -t331, t51 * t330);
-    let t336 = -0.41 * mul_add(t51, -t329, t133 * t331);
-    let t337 = -0.41 * mul_add(t133, -t330, t189 * t329);
-    let t338 = t329 + t132;
-    let t339 = t330 + t188;
+    let t332 = t323 + mul_add(t322, -t155, t321 * t53);
+    let t333 = t324 + mul_add(t320, -t53, t322 * t151);
+    let t334 = t325 + mul_add(t321, -t151, t320 * t155);
+    let t335 = -0.41 * mul_add(t153, -t331, t51 * t330);
+    let t336 = -0.41 * mul_add(t51, -t329, t149 * t331);
+    let t337 = -0.41 * mul_add(t149, -t330, t153 * t329);
+    let t338 = t329 + t161;
+    let t339 = t330 + t165;
     let t340 = t331 + t58;
-    let t341 = t332 + mul_add(t331, -t188, t330 * t58);
-    let t342 = t333 + mul_add(t329, -t58, t331 * t132);
-    let t343 = t334 + mul_add(t330, -t132, t329 * t188);
-    let t344 = mul_add(t229, -t340, t67 * t339);
-    let t345 = mul_add(t67, -t338, t228 * t340);
-    let t346 = mul_add(t228, -t339, t229 * t338);
-    let t347 = t338 + t137;
-    let t348 = t339 + t193;
+    let t341 = t332 + mul_add(t331, -t165, t330 * t58);
+    let t342 = t333 + mul_add(t329, -t58, t331 * t161);
+    let t343 = t334 + mul_add(t330, -t161, t329 * t165);
+    let t344 = mul_add(t175, -t340, t67 * t339);
+    let t345 = mul_add(t67, -t338, t174 * t340);
+    let t346 = mul_add(t174, -t339, t175 * t338);
+    let t347 = t338 + t169;
+    let t348 = t339 + t173;
     let t349 = t340 + t66;
-    let t350 = t341 + mul_add(t340, -t193, t339 * t66);
-    let t351 = t342 + mul_add(t338, -t66, t340 * t137);
-    let t352 = t343 + mul_add(t339, -t137, t338 * t193);
-    let t353 = -0.10375 * mul_add(t192, -t349, t65 * t348);
-    let t354 = -0.10375 * mul_add(t65, -t347, t136 * t349);
-    let t355 = -0.10375 * mul_add(t136, -t348, t192 * t347);
-    let t356 = t347 + t141;
-    let t357 = t348 + t197;
+    let t350 = t341 + mul_add(t340, -t173, t339 * t66);
+    let t351 = t342 + mul_add(t338, -t66, t340 * t169);
+    let t352 = t343 + mul_add(t339, -t169, t338 * t173);
+    let t353 = -0.10375 * mul_add(t172, -t349, t65 * t348);
+    let t354 = -0.10375 * mul_add(t65, -t347, t168 * t349);
+    let t355 = -0.10375 * mul_add(t168, -t348, t172 * t347);
+    let t356 = t347 + t178;
+    let t357 = t348 + t181;
     let t358 = t349 + t74;
-    let t359 = t350 + mul_add(t349, -t197, t348 * t74);
-    let t360 = t351 + mul_add(t347, -t74, t349 * t141);
-    let t361 = t352 + mul_add(t348, -t141, t347 * t197);
-    let t362 = 0.10375 * mul_add(t198, -t358, t72 * t357);
-    let t363 = 0.10375 * mul_add(t72, -t356, t142 * t358);
-    let t364 = 0.10375 * mul_add(t142, -t357, t198 * t356);
-    let t365 = t356 + t144;
-    let t366 = t357 + t200;
+    let t359 = t350 + mul_add(t349, -t181, t348 * t74);
+    let t360 = t351 + mul_add(t347, -t74, t349 * t178);
+    let t361 = t352 + mul_add(t348, -t178, t347 * t181);
+    let t362 = 0.10375 * mul_add(t179, -t358, t72 * t357);
+    let t363 = 0.10375 * mul_add(t72, -t356, t176 * t358);
+    let t364 = 0.10375 * mul_add(t176, -t357, t179 * t356);
+    let t365 = t356 + t183;
+    let t366 = t357 + t185;
     let t367 = t358 + t76;
-    let t368 = t359 + mul_add(t358, -t200, t357 * t76);
+    let t368 = t359 + mul_add(t358, -t185, t357 * t76);
     bias[1][3] = t368;
-    let t369 = t360 + mul_add(t356, -t76, t358 * t144);
+    let t369 = t360 + mul_add(t356, -t76, t358 * t183);
     bias[1][4] = t369;
-    let t370 = t361 + mul_add(t357, -t144, t356 * t200);
+    let t370 = t361 + mul_add(t357, -t183, t356 * t185);
     bias[1][5] = t370;
-    let t371 = mul_add(t231, -t245, t77 * t243);
-    let t372 = mul_add(t77, -t241, t230 * t245);
-    let t373 = mul_add(t230, -t243, t231 * t241);
+    let t371 = mul_add(t187, -t245, t77 * t243);
+    let t372 = mul_add(t77, -t241, t186 * t245);
+    let t373 = mul_add(t186, -t243, t187 * t241);
     let t374 = 0.267 * (t255 - t247);
     let t375 = 0.267 * (t246 - t257);
     let t376 = 0.267 * (t242 - t244);
@@ -3355,139 +3377,139 @@ pub fn frame_bias_accelerations(
     let t378 = mul_add(t10, xarm_joint1_dot, t241);
     let t379 = mul_add(t12, xarm_joint1_dot, t243);
     let t380 = t245 + t377;
-    let t381 = t378 + t104;
-    let t382 = t379 + t160;
+    let t381 = t378 + t195;
+    let t382 = t379 + t199;
     let t383 = t380 + t83;
     let t384 = (t248 + mul_add(xarm_joint1_dot, -t247, t243 * t377))
-        + mul_add(t380, -t160, t379 * t83);
+        + mul_add(t380, -t199, t379 * t83);
     let t385 = (t250 + mul_add(t241, -t377, xarm_joint1_dot * t246))
-        + mul_add(t378, -t83, t380 * t104);
+        + mul_add(t378, -t83, t380 * t195);
     let t386 = (t238 + mul_add(xarm_joint1_dot, -t244, xarm_joint1_dot * t242))
-        + mul_add(t379, -t104, t378 * t160);
-    let t387 = -0.293 * mul_add(t162, -t383, t81 * t382);
-    let t388 = -0.293 * mul_add(t81, -t381, t106 * t383);
-    let t389 = -0.293 * mul_add(t106, -t382, t162 * t381);
-    let t390 = t381 + t108;
-    let t391 = t382 + t164;
+        + mul_add(t379, -t195, t378 * t199);
+    let t387 = -0.293 * mul_add(t197, -t383, t81 * t382);
+    let t388 = -0.293 * mul_add(t81, -t381, t193 * t383);
+    let t389 = -0.293 * mul_add(t193, -t382, t197 * t381);
+    let t390 = t381 + t203;
+    let t391 = t382 + t207;
     let t392 = t383 + t87;
-    let t393 = t384 + mul_add(t383, -t164, t382 * t87);
-    let t394 = t385 + mul_add(t381, -t87, t383 * t108);
-    let t395 = t386 + mul_add(t382, -t108, t381 * t164);
-    let t396 = 0.0525 * mul_add(t169, -t392, t84 * t391);
-    let t397 = 0.0525 * mul_add(t84, -t390, t113 * t392);
-    let t398 = 0.0525 * mul_add(t113, -t391, t169 * t390);
-    let t399 = t390 + t112;
-    let t400 = t391 + t168;
+    let t393 = t384 + mul_add(t383, -t207, t382 * t87);
+    let t394 = t385 + mul_add(t381, -t87, t383 * t203);
+    let t395 = t386 + mul_add(t382, -t203, t381 * t207);
+    let t396 = 0.0525 * mul_add(t204, -t392, t84 * t391);
+    let t397 = 0.0525 * mul_add(t84, -t390, t200 * t392);
+    let t398 = 0.0525 * mul_add(t200, -t391, t204 * t390);
+    let t399 = t390 + t211;
+    let t400 = t391 + t215;
     let t401 = t392 + t91;
-    let t402 = t393 + mul_add(t392, -t168, t391 * t91);
-    let t403 = t394 + mul_add(t390, -t91, t392 * t112);
-    let t404 = t395 + mul_add(t391, -t112, t390 * t168);
-    let t405 = mul_add(t233, -t401, t96 * t400);
-    let t406 = mul_add(t96, -t399, t232 * t401);
-    let t407 = mul_add(t232, -t400, t233 * t399);
-    let t408 = t399 + t116;
-    let t409 = t400 + t172;
+    let t402 = t393 + mul_add(t392, -t215, t391 * t91);
+    let t403 = t394 + mul_add(t390, -t91, t392 * t211);
+    let t404 = t395 + mul_add(t391, -t211, t390 * t215);
+    let t405 = mul_add(t225, -t401, t96 * t400);
+    let t406 = mul_add(t96, -t399, t224 * t401);
+    let t407 = mul_add(t224, -t400, t225 * t399);
+    let t408 = t399 + t219;
+    let t409 = t400 + t223;
     let t410 = t401 + t95;
-    let t411 = t408 + t120;
-    let t412 = t409 + t176;
+    let t411 = t408 + t228;
+    let t412 = t409 + t231;
     let t413 = t410 + t99;
-    let t414 = (t402 + mul_add(t401, -t172, t400 * t95)) + mul_add(t410, -t176, t409 * t99);
-    bias[2][3] = t414 + mul_add(t413, -t179, t412 * t100);
-    let t415 = (t403 + mul_add(t399, -t95, t401 * t116)) + mul_add(t408, -t99, t410 * t120);
-    bias[2][4] = t415 + mul_add(t411, -t100, t413 * t123);
-    let t416 = (t404 + mul_add(t400, -t116, t399 * t172)) + mul_add(t409, -t120, t408 * t176);
-    bias[2][5] = t416 + mul_add(t412, -t123, t411 * t179);
+    let t414 = (t402 + mul_add(t401, -t223, t400 * t95)) + mul_add(t410, -t231, t409 * t99);
+    bias[2][3] = t414 + mul_add(t413, -t233, t412 * t100);
+    let t415 = (t403 + mul_add(t399, -t95, t401 * t219)) + mul_add(t408, -t99, t410 * t228);
+    bias[2][4] = t415 + mul_add(t411, -t100, t413 * t232);
+    let t416 = (t404 + mul_add(t400, -t219, t399 * t223)) + mul_add(t409, -t228, t408 * t231);
+    bias[2][5] = t416 + mul_add(t412, -t232, t411 * t233);
     let t417 = mul_add(t235, -t413, t101 * t412);
     let t418 = mul_add(t101, -t411, t234 * t413);
-    bias[2][2] = (((((mul_add(t230, -t250, t231 * t248) + mul_add(t243, -t371, t241 * t372))
+    bias[2][2] = (((((mul_add(t186, -t250, t187 * t248) + mul_add(t243, -t371, t241 * t372))
                         + ((0.267 * (t249 - t251)) + mul_add(t243, -t374, t241 * t375)))
-                    + ((-0.293 * mul_add(t106, -t385, t162 * t384))
+                    + ((-0.293 * mul_add(t193, -t385, t197 * t384))
                             + mul_add(t382, -t387, t381 * t388)))
-                + ((0.0525 * mul_add(t113, -t394, t169 * t393)) + mul_add(t391, -t396, t390 * t397)))
-            + (mul_add(t232, -t403, t233 * t402) + mul_add(t400, -t405, t399 * t406)))
+                + ((0.0525 * mul_add(t200, -t394, t204 * t393)) + mul_add(t391, -t396, t390 * t397)))
+            + (mul_add(t224, -t403, t225 * t402) + mul_add(t400, -t405, t399 * t406)))
         + (mul_add(t234, -t415, t235 * t414) + mul_add(t412, -t417, t411 * t418));
     let t419 = mul_add(t234, -t412, t235 * t411);
-    bias[2][0] = (((((mul_add(t231, -t238, t77 * t250) + mul_add(t245, -t372, t243 * t373))
+    bias[2][0] = (((((mul_add(t187, -t238, t77 * t250) + mul_add(t245, -t372, t243 * t373))
                         + ((0.267 * (t260 - t240)) + mul_add(t245, -t375, t243 * t376)))
-                    + ((-0.293 * mul_add(t162, -t386, t81 * t385))
+                    + ((-0.293 * mul_add(t197, -t386, t81 * t385))
                             + mul_add(t383, -t388, t382 * t389)))
-                + ((0.0525 * mul_add(t169, -t395, t84 * t394)) + mul_add(t392, -t397, t391 * t398)))
-            + (mul_add(t233, -t404, t96 * t403) + mul_add(t401, -t406, t400 * t407)))
+                + ((0.0525 * mul_add(t204, -t395, t84 * t394)) + mul_add(t392, -t397, t391 * t398)))
+            + (mul_add(t225, -t404, t96 * t403) + mul_add(t401, -t406, t400 * t407)))
         + (mul_add(t235, -t416, t101 * t415) + mul_add(t413, -t418, t412 * t419));
-    bias[2][1] = (((((mul_add(t77, -t248, t230 * t238) + mul_add(t241, -t373, t245 * t371))
+    bias[2][1] = (((((mul_add(t77, -t248, t186 * t238) + mul_add(t241, -t373, t245 * t371))
                         + ((0.267 * (t239 - t261)) + mul_add(t241, -t376, t245 * t374)))
-                    + ((-0.293 * mul_add(t81, -t384, t106 * t386))
+                    + ((-0.293 * mul_add(t81, -t384, t193 * t386))
                             + mul_add(t381, -t389, t383 * t387)))
-                + ((0.0525 * mul_add(t84, -t393, t113 * t395)) + mul_add(t390, -t398, t392 * t396)))
-            + (mul_add(t96, -t402, t232 * t404) + mul_add(t399, -t407, t401 * t405)))
+                + ((0.0525 * mul_add(t84, -t393, t200 * t395)) + mul_add(t390, -t398, t392 * t396)))
+            + (mul_add(t96, -t402, t224 * t404) + mul_add(t399, -t407, t401 * t405)))
         + (mul_add(t101, -t414, t234 * t416) + mul_add(t411, -t419, t413 * t417));
-    let t420 = 0.0823 * mul_add(t212, -t310, t36 * t309);
-    let t421 = 0.0823 * mul_add(t36, -t308, t156 * t310);
-    bias[0][2] = (((((((mul_add(t217, -t250, t221 * t248) + mul_add(t243, -t252, t241 * t253))
+    let t420 = 0.0823 * mul_add(t136, -t310, t36 * t309);
+    let t421 = 0.0823 * mul_add(t36, -t308, t134 * t310);
+    bias[0][2] = (((((((mul_add(t105, -t250, t109 * t248) + mul_add(t243, -t252, t241 * t253))
                                 + ((0.089159 * (t249 - t251)) + mul_add(t243, -t256, t241 * t258)))
-                            + ((0.13585 * mul_add(t152, -t267, t208 * t266))
+                            + ((0.13585 * mul_add(t111, -t267, t116 * t266))
                                     + mul_add(t264, -t269, t263 * t270)))
-                        + (mul_add(t222, -t276, t223 * t275) + mul_add(t273, -t278, t272 * t279)))
-                    + ((0.39225 * mul_add(t148, -t285, t204 * t284))
+                        + (mul_add(t128, -t276, t129 * t275) + mul_add(t273, -t278, t272 * t279)))
+                    + ((0.39225 * mul_add(t125, -t285, t127 * t284))
                             + mul_add(t282, -t287, t281 * t288)))
-                + ((0.093 * mul_add(t152, -t294, t208 * t293)) + mul_add(t291, -t296, t290 * t297)))
-            + ((0.09465 * mul_add(t150, -t303, t206 * t302)) + mul_add(t300, -t305, t299 * t306)))
-        + ((0.0823 * mul_add(t156, -t312, t212 * t311)) + mul_add(t309, -t420, t308 * t421));
-    let t422 = 0.0823 * mul_add(t156, -t309, t212 * t308);
-    bias[0][0] = (((((((mul_add(t221, -t238, t17 * t250) + mul_add(t245, -t253, t243 * t254))
+                + ((0.093 * mul_add(t111, -t294, t116 * t293)) + mul_add(t291, -t296, t290 * t297)))
+            + ((0.09465 * mul_add(t130, -t303, t132 * t302)) + mul_add(t300, -t305, t299 * t306)))
+        + ((0.0823 * mul_add(t134, -t312, t136 * t311)) + mul_add(t309, -t420, t308 * t421));
+    let t422 = 0.0823 * mul_add(t134, -t309, t136 * t308);
+    bias[0][0] = (((((((mul_add(t109, -t238, t17 * t250) + mul_add(t245, -t253, t243 * t254))
                                 + ((0.089159 * (t260 - t240)) + mul_add(t245, -t258, t243 * t259)))
-                            + ((0.13585 * mul_add(t208, -t268, t19 * t267))
+                            + ((0.13585 * mul_add(t116, -t268, t19 * t267))
                                     + mul_add(t265, -t270, t264 * t271)))
-                        + (mul_add(t223, -t277, t29 * t276) + mul_add(t274, -t279, t273 * t280)))
-                    + ((0.39225 * mul_add(t204, -t286, t28 * t285))
+                        + (mul_add(t129, -t277, t29 * t276) + mul_add(t274, -t279, t273 * t280)))
+                    + ((0.39225 * mul_add(t127, -t286, t28 * t285))
                             + mul_add(t283, -t288, t282 * t289)))
-                + ((0.093 * mul_add(t208, -t295, t19 * t294)) + mul_add(t292, -t297, t291 * t298)))
-            + ((0.09465 * mul_add(t206, -t304, t34 * t303)) + mul_add(t301, -t306, t300 * t307)))
-        + ((0.0823 * mul_add(t212, -t313, t36 * t312)) + mul_add(t310, -t421, t309 * t422));
-    bias[0][1] = (((((((mul_add(t17, -t248, t217 * t238) + mul_add(t241, -t254, t245 * t252))
+                + ((0.093 * mul_add(t116, -t295, t19 * t294)) + mul_add(t292, -t297, t291 * t298)))
+            + ((0.09465 * mul_add(t132, -t304, t34 * t303)) + mul_add(t301, -t306, t300 * t307)))
+        + ((0.0823 * mul_add(t136, -t313, t36 * t312)) + mul_add(t310, -t421, t309 * t422));
+    bias[0][1] = (((((((mul_add(t17, -t248, t105 * t238) + mul_add(t241, -t254, t245 * t252))
                                 + ((0.089159 * (t239 - t261)) + mul_add(t241, -t259, t245 * t256)))
-                            + ((0.13585 * mul_add(t19, -t266, t152 * t268))
+                            + ((0.13585 * mul_add(t19, -t266, t111 * t268))
                                     + mul_add(t263, -t271, t265 * t269)))
-                        + (mul_add(t29, -t275, t222 * t277) + mul_add(t272, -t280, t274 * t278)))
-                    + ((0.39225 * mul_add(t28, -t284, t148 * t286))
+                        + (mul_add(t29, -t275, t128 * t277) + mul_add(t272, -t280, t274 * t278)))
+                    + ((0.39225 * mul_add(t28, -t284, t125 * t286))
                             + mul_add(t281, -t289, t283 * t287)))
-                + ((0.093 * mul_add(t19, -t293, t152 * t295)) + mul_add(t290, -t298, t292 * t296)))
-            + ((0.09465 * mul_add(t34, -t302, t150 * t304)) + mul_add(t299, -t307, t301 * t305)))
-        + ((0.0823 * mul_add(t36, -t311, t156 * t313)) + mul_add(t308, -t422, t310 * t420));
-    let t423 = -0.16 * mul_add(t199, -t367, t75 * t366);
-    let t424 = -0.16 * mul_add(t75, -t365, t143 * t367);
-    bias[1][2] = (((((((mul_add(t224, -t250, t225 * t248) + mul_add(t243, -t314, t241 * t315))
+                + ((0.093 * mul_add(t19, -t293, t111 * t295)) + mul_add(t290, -t298, t292 * t296)))
+            + ((0.09465 * mul_add(t34, -t302, t130 * t304)) + mul_add(t299, -t307, t301 * t305)))
+        + ((0.0823 * mul_add(t36, -t311, t134 * t313)) + mul_add(t308, -t422, t310 * t420));
+    let t423 = -0.16 * mul_add(t184, -t367, t75 * t366);
+    let t424 = -0.16 * mul_add(t75, -t365, t182 * t367);
+    bias[1][2] = (((((((mul_add(t138, -t250, t139 * t248) + mul_add(t243, -t314, t241 * t315))
                                 + ((0.15675 * (t249 - t251)) + mul_add(t243, -t317, t241 * t318)))
-                            + (mul_add(t226, -t324, t227 * t323)
+                            + (mul_add(t156, -t324, t157 * t323)
                                     + mul_add(t321, -t326, t320 * t327)))
-                        + ((-0.41 * mul_add(t133, -t333, t189 * t332))
+                        + ((-0.41 * mul_add(t149, -t333, t153 * t332))
                                 + mul_add(t330, -t335, t329 * t336)))
-                    + (mul_add(t228, -t342, t229 * t341) + mul_add(t339, -t344, t338 * t345)))
-                + ((-0.10375 * mul_add(t136, -t351, t192 * t350))
+                    + (mul_add(t174, -t342, t175 * t341) + mul_add(t339, -t344, t338 * t345)))
+                + ((-0.10375 * mul_add(t168, -t351, t172 * t350))
                         + mul_add(t348, -t353, t347 * t354)))
-            + ((0.10375 * mul_add(t142, -t360, t198 * t359)) + mul_add(t357, -t362, t356 * t363)))
-        + ((-0.16 * mul_add(t143, -t369, t199 * t368)) + mul_add(t366, -t423, t365 * t424));
-    let t425 = -0.16 * mul_add(t143, -t366, t199 * t365);
-    bias[1][0] = (((((((mul_add(t225, -t238, t38 * t250) + mul_add(t245, -t315, t243 * t316))
+            + ((0.10375 * mul_add(t176, -t360, t179 * t359)) + mul_add(t357, -t362, t356 * t363)))
+        + ((-0.16 * mul_add(t182, -t369, t184 * t368)) + mul_add(t366, -t423, t365 * t424));
+    let t425 = -0.16 * mul_add(t182, -t366, t184 * t365);
+    bias[1][0] = (((((((mul_add(t139, -t238, t38 * t250) + mul_add(t245, -t315, t243 * t316))
                                 + ((0.15675 * (t260 - t240)) + mul_add(t245, -t318, t243 * t319)))
-                            + (mul_add(t227, -t325, t54 * t324) + mul_add(t322, -t327, t321 * t328)))
-                        + ((-0.41 * mul_add(t189, -t334, t51 * t333))
+                            + (mul_add(t157, -t325, t54 * t324) + mul_add(t322, -t327, t321 * t328)))
+                        + ((-0.41 * mul_add(t153, -t334, t51 * t333))
                                 + mul_add(t331, -t336, t330 * t337)))
-                    + (mul_add(t229, -t343, t67 * t342) + mul_add(t340, -t345, t339 * t346)))
-                + ((-0.10375 * mul_add(t192, -t352, t65 * t351))
+                    + (mul_add(t175, -t343, t67 * t342) + mul_add(t340, -t345, t339 * t346)))
+                + ((-0.10375 * mul_add(t172, -t352, t65 * t351))
                         + mul_add(t349, -t354, t348 * t355)))
-            + ((0.10375 * mul_add(t198, -t361, t72 * t360)) + mul_add(t358, -t363, t357 * t364)))
-        + ((-0.16 * mul_add(t199, -t370, t75 * t369)) + mul_add(t367, -t424, t366 * t425));
-    bias[1][1] = (((((((mul_add(t38, -t248, t224 * t238) + mul_add(t241, -t316, t245 * t314))
+            + ((0.10375 * mul_add(t179, -t361, t72 * t360)) + mul_add(t358, -t363, t357 * t364)))
+        + ((-0.16 * mul_add(t184, -t370, t75 * t369)) + mul_add(t367, -t424, t366 * t425));
+    bias[1][1] = (((((((mul_add(t38, -t248, t138 * t238) + mul_add(t241, -t316, t245 * t314))
                                 + ((0.15675 * (t239 - t261)) + mul_add(t241, -t319, t245 * t317)))
-                            + (mul_add(t54, -t323, t226 * t325) + mul_add(t320, -t328, t322 * t326)))
-                        + ((-0.41 * mul_add(t51, -t332, t133 * t334))
+                            + (mul_add(t54, -t323, t156 * t325) + mul_add(t320, -t328, t322 * t326)))
+                        + ((-0.41 * mul_add(t51, -t332, t149 * t334))
                                 + mul_add(t329, -t337, t331 * t335)))
-                    + (mul_add(t67, -t341, t228 * t343) + mul_add(t338, -t346, t340 * t344)))
-                + ((-0.10375 * mul_add(t65, -t350, t136 * t352))
+                    + (mul_add(t67, -t341, t174 * t343) + mul_add(t338, -t346, t340 * t344)))
+                + ((-0.10375 * mul_add(t65, -t350, t168 * t352))
                         + mul_add(t347, -t355, t349 * t353)))
-            + ((0.10375 * mul_add(t72, -t359, t142 * t361)) + mul_add(t356, -t364, t358 * t362)))
-        + ((-0.16 * mul_add(t75, -t368, t143 * t370)) + mul_add(t365, -t425, t367 * t423));
+            + ((0.10375 * mul_add(t72, -t359, t176 * t361)) + mul_add(t356, -t364, t358 * t362)))
+        + ((-0.16 * mul_add(t75, -t368, t182 * t370)) + mul_add(t365, -t425, t367 * t423));
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -4223,427 +4245,427 @@ pub fn frame_kinematics(
     let t131 = mul_add(0.097, t126, 0.076 * t125);
     let t132 = t124 + t131;
     position[2][2] = t132;
-    let t133 = mul_add(t11, -s_xarm_joint1, -c_xarm_joint1 * t2);
-    let t134 = mul_add(0.9999999999932537, t133, -0.000003673205103346574 * t12);
-    jacobian[2][3][19] = t134;
-    let t135 = xarm_joint2_dot * t134;
-    let t136 = mul_add(s_xarm_joint1, -t2, t11 * c_xarm_joint1);
-    let t137 = mul_add(
-        0.9999999999932537 * t12,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t133, -s_xarm_joint2 * t136),
-    );
-    let t138 = mul_add(0.9999999999932537, -t137, -0.000003673205103346574 * t134);
-    jacobian[2][3][20] = t138;
-    let t139 = xarm_joint3_dot * t138;
-    let t140 = mul_add(
-        0.9999999999932537 * t12,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t133, c_xarm_joint2 * t136),
-    );
-    let t141 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t134,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t137, -s_xarm_joint3 * t140),
-    );
-    let t142 = mul_add(0.9999999999932537, -t141, -0.000003673205103346574 * t138);
-    jacobian[2][3][21] = t142;
-    let t143 = xarm_joint4_dot * t142;
-    let t144 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t134,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t137, c_xarm_joint3 * t140),
-    );
-    let t145 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t138,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t141, -s_xarm_joint4 * t144),
-    );
-    let t146 = mul_add(0.9999999999932537, -t145, -0.000003673205103346574 * t142);
-    jacobian[2][3][22] = t146;
-    let t147 = xarm_joint5_dot * t146;
-    let t148 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t138,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t141, c_xarm_joint4 * t144),
-    );
-    let t149 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t142,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t145, -s_xarm_joint5 * t148),
-    );
-    let t150 = mul_add(0.9999999999932537, -t149, -0.000003673205103346574 * t146);
-    jacobian[2][3][23] = t150;
-    let t151 = xarm_joint6_dot * t150;
-    let t152 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t142,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t145, c_xarm_joint5 * t148),
-    );
-    let t153 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t146,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t149, -s_xarm_joint6 * t152),
-    );
-    let t154 = mul_add(0.9999999999932537, t153, -0.000003673205103346574 * t150);
-    rotation[2][0][2] = t154;
-    jacobian[2][3][24] = t154;
-    let t155 = xarm_joint7_dot * t154;
-    let t156 = mul_add(
-        0.9999999999932537 * s_xarm_joint6,
-        t146,
-        mul_add(0.000003673205103346574 * s_xarm_joint6, -t149, c_xarm_joint6 * t152),
-    );
-    rotation[2][0][0] = mul_add(
-        0.9999999999932537 * s_xarm_joint7,
-        -t150,
-        mul_add(0.000003673205103346574 * s_xarm_joint7, -t153, c_xarm_joint7 * t156),
-    );
-    rotation[2][0][1] = mul_add(
-        0.9999999999932537 * c_xarm_joint7,
-        -t150,
-        mul_add(0.000003673205103346574 * c_xarm_joint7, -t153, -s_xarm_joint7 * t156),
-    );
-    let t157 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t11,
-        mul_add(0.00000000000020682310711021444, t2, -t12),
-    );
-    jacobian[1][3][12] = t157;
-    let t158 = jaco_j2s6s200_joint_1_dot * t157;
-    let t159 = mul_add(
+    let t133 = 0.12 * t12;
+    let t134 = mul_add(0.35, t11, t133);
+    let t135 = 0.25 * t2;
+    let t136 = -t135 + t134;
+    let t137 = 0.25 * t7;
+    let t138 = 0.12 * t14;
+    let t139 = mul_add(0.35, t13, t138);
+    let t140 = t137 + t139;
+    let t141 = mul_add(s_ur5_shoulder_pan_joint, -t2, t11 * c_ur5_shoulder_pan_joint);
+    let t142 = mul_add(c_ur5_shoulder_pan_joint, -t2, -t11 * s_ur5_shoulder_pan_joint);
+    jacobian[0][3][7] = t142;
+    jacobian[0][3][8] = t142;
+    jacobian[0][3][9] = t142;
+    let t143 = ur5_shoulder_lift_joint_dot * t142;
+    let t144 = ur5_elbow_joint_dot * t142;
+    let t145 = ur5_wrist_1_joint_dot * t142;
+    let t146 = mul_add(s_ur5_shoulder_pan_joint, t3, t13 * c_ur5_shoulder_pan_joint);
+    let t147 = mul_add(t13, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t3);
+    jacobian[0][4][7] = t147;
+    jacobian[0][4][8] = t147;
+    jacobian[0][4][9] = t147;
+    let t148 = ur5_shoulder_lift_joint_dot * t147;
+    let t149 = ur5_elbow_joint_dot * t147;
+    let t150 = ur5_wrist_1_joint_dot * t147;
+    let t151 = mul_add(0.089159, t12, x + t136);
+    let t152 = mul_add(0.089159, t14, y + t140);
+    let t153 = mul_add(t12, t26, t24 * t141);
+    let t154 = mul_add(t12, t24, t25 * t141);
+    let t155 = mul_add(t14, t26, t24 * t146);
+    let t156 = mul_add(t14, t24, t25 * t146);
+    let t157 = mul_add(0.13585, t142, t151);
+    let t158 = mul_add(0.13585, t147, t152);
+    let t159 = mul_add(s_ur5_elbow_joint, -t154, c_ur5_elbow_joint * t153);
+    let t160 = mul_add(c_ur5_elbow_joint, t154, s_ur5_elbow_joint * t153);
+    let t161 = mul_add(s_ur5_elbow_joint, -t156, c_ur5_elbow_joint * t155);
+    let t162 = mul_add(c_ur5_elbow_joint, t156, s_ur5_elbow_joint * t155);
+    let t163 = mul_add(0.425, t154, -0.1197 * t142);
+    let t164 = mul_add(0.425, t156, -0.1197 * t147);
+    let t165 = t157 + t163;
+    let t166 = t158 + t164;
+    let t167 = mul_add(t38, t160, t36 * t159);
+    let t168 = mul_add(t36, t160, t37 * t159);
+    jacobian[0][3][10] = t168;
+    let t169 = ur5_wrist_2_joint_dot * t168;
+    let t170 = mul_add(t38, t162, t36 * t161);
+    let t171 = mul_add(t36, t162, t37 * t161);
+    jacobian[0][4][10] = t171;
+    let t172 = ur5_wrist_2_joint_dot * t171;
+    let t173 = mul_add(0.39225, t160, t165);
+    let t174 = mul_add(0.39225, t162, t166);
+    let t175 = mul_add(s_ur5_wrist_2_joint, t142, c_ur5_wrist_2_joint * t167);
+    rotation[0][0][0] = mul_add(s_ur5_wrist_3_joint, -t168, c_ur5_wrist_3_joint * t175);
+    let t176 = mul_add(s_ur5_wrist_2_joint, -t167, c_ur5_wrist_2_joint * t142);
+    jacobian[0][3][11] = t176;
+    let t177 = ur5_wrist_3_joint_dot * t176;
+    let t178 = mul_add(s_ur5_wrist_2_joint, t147, c_ur5_wrist_2_joint * t170);
+    rotation[0][1][0] = mul_add(s_ur5_wrist_3_joint, -t171, c_ur5_wrist_3_joint * t178);
+    let t179 = mul_add(s_ur5_wrist_2_joint, -t170, c_ur5_wrist_2_joint * t147);
+    jacobian[0][4][11] = t179;
+    let t180 = ur5_wrist_3_joint_dot * t179;
+    let t181 = mul_add(0.093, t142, t173);
+    let t182 = mul_add(0.093, t147, t174);
+    let t183 = mul_add(c_ur5_wrist_3_joint, t168, s_ur5_wrist_3_joint * t175);
+    rotation[0][0][1] = mul_add(0.0000000000048965888601467475, t176, -t183);
+    rotation[0][0][2] = mul_add(0.0000000000048965888601467475, t183, t176);
+    let t184 = mul_add(c_ur5_wrist_3_joint, t171, s_ur5_wrist_3_joint * t178);
+    rotation[0][1][1] = mul_add(0.0000000000048965888601467475, t179, -t184);
+    rotation[0][1][2] = mul_add(0.0000000000048965888601467475, t184, t179);
+    let t185 = mul_add(0.09465, t168, t181);
+    let t186 = mul_add(0.09465, t171, t182);
+    let t187 = t135 + t134;
+    let t188 = -t137 + t139;
+    let t189 = mul_add(
         0.00000000000020682310711021444 * t12,
         c_jaco_j2s6s200_joint_1,
         mul_add(t51, -t2, t11 * t50),
     );
-    let t160 = mul_add(
+    let t190 = mul_add(
         0.00000000000020682310711021444 * t12,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t52, -t2, t11 * t51),
     );
-    let t161 = mul_add(
-        0.00000000000020682310711021444,
-        t159,
-        mul_add(0.0000000000048965888601467475, t157, -t160),
-    );
-    jacobian[1][3][13] = t161;
-    let t162 = jaco_j2s6s200_joint_2_dot * t161;
-    let t163 = mul_add(s_jaco_j2s6s200_joint_2, -t157, mul_add(t60, t160, t58 * t159));
-    let t164 = mul_add(0.00000000000020682310711021444, -t163, -t161);
-    jacobian[1][3][14] = t164;
-    let t165 = jaco_j2s6s200_joint_3_dot * t164;
-    let t166 = mul_add(c_jaco_j2s6s200_joint_2, -t157, mul_add(t61, t160, t59 * t159));
-    let t167 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t161,
-        mul_add(c_jaco_j2s6s200_joint_3, -t163, s_jaco_j2s6s200_joint_3 * t166),
-    );
-    let t168 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t161,
-        mul_add(c_jaco_j2s6s200_joint_3, t166, s_jaco_j2s6s200_joint_3 * t163),
-    );
-    let t169 = mul_add(
-        0.00000000000020682310711021444,
-        t167,
-        mul_add(0.0000000000048965888601467475, t164, -t168),
-    );
-    jacobian[1][3][15] = t169;
-    let t170 = jaco_j2s6s200_joint_4_dot * t169;
-    let t171 = mul_add(s_jaco_j2s6s200_joint_4, -t164, mul_add(t75, t168, t73 * t167));
-    let t172 = mul_add(c_jaco_j2s6s200_joint_4, -t164, mul_add(t76, t168, t74 * t167));
-    let t173 = mul_add(
-        0.00000000000020682310711021444,
-        -t171,
-        mul_add(0.0000000000048965888601467475, t169, t172),
-    );
-    jacobian[1][3][16] = t173;
-    let t174 = jaco_j2s6s200_joint_5_dot * t173;
-    let t175 = mul_add(c_jaco_j2s6s200_joint_5, t169, mul_add(t86, t172, t84 * t171));
-    let t176 = mul_add(s_jaco_j2s6s200_joint_5, t169, mul_add(t85, t172, t83 * t171));
-    let t177 = mul_add(
-        0.00000000000020682310711021444,
-        t176,
-        mul_add(0.0000000000048965888601467475, t173, -t175),
-    );
-    jacobian[1][3][17] = t177;
-    let t178 = jaco_j2s6s200_joint_6_dot * t177;
-    let t179 = mul_add(c_jaco_j2s6s200_joint_6, -t173, mul_add(t95, t175, t93 * t176));
-    let t180 = mul_add(s_jaco_j2s6s200_joint_6, -t173, mul_add(t94, t175, t92 * t176));
-    rotation[1][0][0] = mul_add(0.0000000000048965888601467475, t180, -t177);
-    rotation[1][0][1] = mul_add(
-        0.00000000000020682310711021444,
-        -t180,
-        mul_add(-0.0000000000000000000000010127277222968137, t177, -t179),
-    );
-    rotation[1][0][2] = mul_add(
-        0.00000000000020682310711021444,
-        t179,
-        mul_add(-0.0000000000048965888601467475, t177, -t180),
-    );
-    let t181 = mul_add(s_ur5_shoulder_pan_joint, -t2, t11 * c_ur5_shoulder_pan_joint);
-    let t182 = mul_add(t12, t24, t25 * t181);
-    let t183 = mul_add(t12, t26, t24 * t181);
-    let t184 = mul_add(c_ur5_elbow_joint, t182, s_ur5_elbow_joint * t183);
-    let t185 = mul_add(s_ur5_elbow_joint, -t182, c_ur5_elbow_joint * t183);
-    let t186 = mul_add(t36, t184, t37 * t185);
-    jacobian[0][3][10] = t186;
-    let t187 = ur5_wrist_2_joint_dot * t186;
-    let t188 = mul_add(t38, t184, t36 * t185);
-    let t189 = mul_add(t11, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t2);
-    jacobian[0][3][7] = t189;
-    jacobian[0][3][8] = t189;
-    jacobian[0][3][9] = t189;
-    let t190 = ur5_shoulder_lift_joint_dot * t189;
-    let t191 = ur5_elbow_joint_dot * t189;
-    let t192 = ur5_wrist_1_joint_dot * t189;
-    let t193 = mul_add(s_ur5_wrist_2_joint, t189, c_ur5_wrist_2_joint * t188);
-    rotation[0][0][0] = mul_add(s_ur5_wrist_3_joint, -t186, c_ur5_wrist_3_joint * t193);
-    let t194 = mul_add(c_ur5_wrist_3_joint, t186, s_ur5_wrist_3_joint * t193);
-    let t195 = mul_add(s_ur5_wrist_2_joint, -t188, c_ur5_wrist_2_joint * t189);
-    rotation[0][0][1] = mul_add(0.0000000000048965888601467475, t195, -t194);
-    rotation[0][0][2] = mul_add(0.0000000000048965888601467475, t194, t195);
-    jacobian[0][3][11] = t195;
-    let t196 = ur5_wrist_3_joint_dot * t195;
-    let t197 = mul_add(t13, -s_xarm_joint1, c_xarm_joint1 * t3);
-    let t198 = mul_add(0.9999999999932537, t197, -0.000003673205103346574 * t14);
-    jacobian[2][4][19] = t198;
-    let t199 = xarm_joint2_dot * t198;
-    let t200 = mul_add(s_xarm_joint1, t3, t13 * c_xarm_joint1);
-    let t201 = mul_add(
-        0.9999999999932537 * t14,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t197, -s_xarm_joint2 * t200),
-    );
-    let t202 = mul_add(0.9999999999932537, -t201, -0.000003673205103346574 * t198);
-    jacobian[2][4][20] = t202;
-    let t203 = xarm_joint3_dot * t202;
-    let t204 = mul_add(
-        0.9999999999932537 * t14,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t197, c_xarm_joint2 * t200),
-    );
-    let t205 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t198,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t201, -s_xarm_joint3 * t204),
-    );
-    let t206 = mul_add(0.9999999999932537, -t205, -0.000003673205103346574 * t202);
-    jacobian[2][4][21] = t206;
-    let t207 = xarm_joint4_dot * t206;
-    let t208 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t198,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t201, c_xarm_joint3 * t204),
-    );
-    let t209 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t202,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t205, -s_xarm_joint4 * t208),
-    );
-    let t210 = mul_add(0.9999999999932537, -t209, -0.000003673205103346574 * t206);
-    jacobian[2][4][22] = t210;
-    let t211 = xarm_joint5_dot * t210;
-    let t212 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t202,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t205, c_xarm_joint4 * t208),
-    );
-    let t213 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t206,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t209, -s_xarm_joint5 * t212),
-    );
-    let t214 = mul_add(0.9999999999932537, -t213, -0.000003673205103346574 * t210);
-    jacobian[2][4][23] = t214;
-    let t215 = xarm_joint6_dot * t214;
-    let t216 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t206,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t209, c_xarm_joint5 * t212),
-    );
-    let t217 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t210,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t213, -s_xarm_joint6 * t216),
-    );
-    let t218 = mul_add(0.9999999999932537, t217, -0.000003673205103346574 * t214);
-    rotation[2][1][2] = t218;
-    jacobian[2][4][24] = t218;
-    let t219 = xarm_joint7_dot * t218;
-    let t220 = mul_add(
-        0.9999999999932537 * s_xarm_joint6,
-        t210,
-        mul_add(0.000003673205103346574 * s_xarm_joint6, -t213, c_xarm_joint6 * t216),
-    );
-    rotation[2][1][0] = mul_add(
-        0.9999999999932537 * s_xarm_joint7,
-        -t214,
-        mul_add(0.000003673205103346574 * s_xarm_joint7, -t217, c_xarm_joint7 * t220),
-    );
-    rotation[2][1][1] = mul_add(
-        0.9999999999932537 * c_xarm_joint7,
-        -t214,
-        mul_add(0.000003673205103346574 * c_xarm_joint7, -t217, -s_xarm_joint7 * t220),
-    );
-    let t221 = mul_add(
+    let t191 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t13,
-        mul_add(-0.00000000000020682310711021444, t7, -t14),
+        -t11,
+        mul_add(0.00000000000020682310711021444, t2, -t12),
     );
-    jacobian[1][4][12] = t221;
-    let t222 = jaco_j2s6s200_joint_1_dot * t221;
-    let t223 = mul_add(
+    jacobian[1][3][12] = t191;
+    let t192 = jaco_j2s6s200_joint_1_dot * t191;
+    let t193 = mul_add(
         0.00000000000020682310711021444 * t14,
         c_jaco_j2s6s200_joint_1,
         mul_add(t51, t3, t13 * t50),
     );
-    let t224 = mul_add(
+    let t194 = mul_add(
         0.00000000000020682310711021444 * t14,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t52, t3, t13 * t51),
     );
-    let t225 = mul_add(
-        0.00000000000020682310711021444,
-        t223,
-        mul_add(0.0000000000048965888601467475, t221, -t224),
+    let t195 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t13,
+        mul_add(-0.00000000000020682310711021444, t7, -t14),
     );
-    jacobian[1][4][13] = t225;
-    let t226 = jaco_j2s6s200_joint_2_dot * t225;
-    let t227 = mul_add(s_jaco_j2s6s200_joint_2, -t221, mul_add(t60, t224, t58 * t223));
-    let t228 = mul_add(0.00000000000020682310711021444, -t227, -t225);
-    jacobian[1][4][14] = t228;
-    let t229 = jaco_j2s6s200_joint_3_dot * t228;
-    let t230 = mul_add(c_jaco_j2s6s200_joint_2, -t221, mul_add(t61, t224, t59 * t223));
-    let t231 = mul_add(
+    jacobian[1][4][12] = t195;
+    let t196 = jaco_j2s6s200_joint_1_dot * t195;
+    let t197 = mul_add(0.15675, t12, x + t187);
+    let t198 = mul_add(0.15675, t14, y + t188);
+    let t199 = mul_add(s_jaco_j2s6s200_joint_2, -t191, mul_add(t60, t190, t58 * t189));
+    let t200 = mul_add(c_jaco_j2s6s200_joint_2, -t191, mul_add(t61, t190, t59 * t189));
+    let t201 = mul_add(
+        0.0000000000048965888601467475,
+        t191,
+        mul_add(0.00000000000020682310711021444, t189, -t190),
+    );
+    jacobian[1][3][13] = t201;
+    let t202 = jaco_j2s6s200_joint_2_dot * t201;
+    let t203 = mul_add(s_jaco_j2s6s200_joint_2, -t195, mul_add(t60, t194, t58 * t193));
+    let t204 = mul_add(c_jaco_j2s6s200_joint_2, -t195, mul_add(t61, t194, t59 * t193));
+    let t205 = mul_add(
+        0.0000000000048965888601467475,
+        t195,
+        mul_add(0.00000000000020682310711021444, t193, -t194),
+    );
+    jacobian[1][4][13] = t205;
+    let t206 = jaco_j2s6s200_joint_2_dot * t205;
+    let t207 = mul_add(0.11875, -t191, 0.0016 * t190);
+    let t208 = mul_add(0.11875, -t195, 0.0016 * t194);
+    let t209 = t197 + t207;
+    let t210 = t198 + t208;
+    let t211 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t225,
-        mul_add(c_jaco_j2s6s200_joint_3, -t227, s_jaco_j2s6s200_joint_3 * t230),
+        t201,
+        mul_add(c_jaco_j2s6s200_joint_3, -t199, s_jaco_j2s6s200_joint_3 * t200),
     );
-    let t232 = mul_add(
+    let t212 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t225,
-        mul_add(c_jaco_j2s6s200_joint_3, t230, s_jaco_j2s6s200_joint_3 * t227),
+        -t201,
+        mul_add(c_jaco_j2s6s200_joint_3, t200, s_jaco_j2s6s200_joint_3 * t199),
     );
-    let t233 = mul_add(
-        0.00000000000020682310711021444,
-        t231,
-        mul_add(0.0000000000048965888601467475, t228, -t232),
+    let t213 = mul_add(-0.00000000000020682310711021444, t199, -t201);
+    jacobian[1][3][14] = t213;
+    let t214 = jaco_j2s6s200_joint_3_dot * t213;
+    let t215 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t205,
+        mul_add(c_jaco_j2s6s200_joint_3, -t203, s_jaco_j2s6s200_joint_3 * t204),
     );
-    jacobian[1][4][15] = t233;
-    let t234 = jaco_j2s6s200_joint_4_dot * t233;
-    let t235 = mul_add(s_jaco_j2s6s200_joint_4, -t228, mul_add(t75, t232, t73 * t231));
-    let t236 = mul_add(c_jaco_j2s6s200_joint_4, -t228, mul_add(t76, t232, t74 * t231));
-    let t237 = mul_add(
-        0.00000000000020682310711021444,
-        -t235,
-        mul_add(0.0000000000048965888601467475, t233, t236),
+    let t216 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t205,
+        mul_add(c_jaco_j2s6s200_joint_3, t204, s_jaco_j2s6s200_joint_3 * t203),
     );
-    jacobian[1][4][16] = t237;
-    let t238 = jaco_j2s6s200_joint_5_dot * t237;
-    let t239 = mul_add(c_jaco_j2s6s200_joint_5, t233, mul_add(t86, t236, t84 * t235));
-    let t240 = mul_add(s_jaco_j2s6s200_joint_5, t233, mul_add(t85, t236, t83 * t235));
-    let t241 = mul_add(
-        0.00000000000020682310711021444,
-        t240,
-        mul_add(0.0000000000048965888601467475, t237, -t239),
+    let t217 = mul_add(-0.00000000000020682310711021444, t203, -t205);
+    jacobian[1][4][14] = t217;
+    let t218 = jaco_j2s6s200_joint_3_dot * t217;
+    let t219 = mul_add(-0.41, t200, t209);
+    let t220 = mul_add(-0.41, t204, t210);
+    let t221 = mul_add(s_jaco_j2s6s200_joint_4, -t213, mul_add(t75, t212, t73 * t211));
+    let t222 = mul_add(c_jaco_j2s6s200_joint_4, -t213, mul_add(t76, t212, t74 * t211));
+    let t223 = mul_add(
+        0.0000000000048965888601467475,
+        t213,
+        mul_add(0.00000000000020682310711021444, t211, -t212),
     );
-    jacobian[1][4][17] = t241;
-    let t242 = jaco_j2s6s200_joint_6_dot * t241;
-    let t243 = mul_add(c_jaco_j2s6s200_joint_6, -t237, mul_add(t95, t239, t93 * t240));
-    let t244 = mul_add(s_jaco_j2s6s200_joint_6, -t237, mul_add(t94, t239, t92 * t240));
-    rotation[1][1][0] = mul_add(0.0000000000048965888601467475, t244, -t241);
+    jacobian[1][3][15] = t223;
+    let t224 = jaco_j2s6s200_joint_4_dot * t223;
+    let t225 = mul_add(s_jaco_j2s6s200_joint_4, -t217, mul_add(t75, t216, t73 * t215));
+    let t226 = mul_add(c_jaco_j2s6s200_joint_4, -t217, mul_add(t76, t216, t74 * t215));
+    let t227 = mul_add(
+        0.0000000000048965888601467475,
+        t217,
+        mul_add(0.00000000000020682310711021444, t215, -t216),
+    );
+    jacobian[1][4][15] = t227;
+    let t228 = jaco_j2s6s200_joint_4_dot * t227;
+    let t229 = mul_add(0.0114, -t213, 0.2073 * t212);
+    let t230 = mul_add(0.0114, -t217, 0.2073 * t216);
+    let t231 = t219 + t229;
+    let t232 = t220 + t230;
+    let t233 = mul_add(s_jaco_j2s6s200_joint_5, t223, mul_add(t85, t222, t83 * t221));
+    let t234 = mul_add(c_jaco_j2s6s200_joint_5, t223, mul_add(t86, t222, t84 * t221));
+    let t235 = mul_add(
+        0.0000000000048965888601467475,
+        t223,
+        mul_add(-0.00000000000020682310711021444, t221, t222),
+    );
+    jacobian[1][3][16] = t235;
+    let t236 = jaco_j2s6s200_joint_5_dot * t235;
+    let t237 = mul_add(s_jaco_j2s6s200_joint_5, t227, mul_add(t85, t226, t83 * t225));
+    let t238 = mul_add(c_jaco_j2s6s200_joint_5, t227, mul_add(t86, t226, t84 * t225));
+    let t239 = mul_add(
+        0.0000000000048965888601467475,
+        t227,
+        mul_add(-0.00000000000020682310711021444, t225, t226),
+    );
+    jacobian[1][4][16] = t239;
+    let t240 = jaco_j2s6s200_joint_5_dot * t239;
+    let t241 = mul_add(-0.10375, t223, t231);
+    let t242 = mul_add(-0.10375, t227, t232);
+    let t243 = mul_add(s_jaco_j2s6s200_joint_6, -t235, mul_add(t94, t234, t92 * t233));
+    let t244 = mul_add(c_jaco_j2s6s200_joint_6, -t235, mul_add(t95, t234, t93 * t233));
+    let t245 = mul_add(
+        0.0000000000048965888601467475,
+        t235,
+        mul_add(0.00000000000020682310711021444, t233, -t234),
+    );
+    rotation[1][0][0] = mul_add(0.0000000000048965888601467475, t243, -t245);
+    rotation[1][0][1] = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t245,
+        mul_add(-0.00000000000020682310711021444, t243, -t244),
+    );
+    rotation[1][0][2] = mul_add(
+        0.0000000000048965888601467475,
+        -t245,
+        mul_add(0.00000000000020682310711021444, t244, -t243),
+    );
+    jacobian[1][3][17] = t245;
+    let t246 = jaco_j2s6s200_joint_6_dot * t245;
+    let t247 = mul_add(s_jaco_j2s6s200_joint_6, -t239, mul_add(t94, t238, t92 * t237));
+    let t248 = mul_add(c_jaco_j2s6s200_joint_6, -t239, mul_add(t95, t238, t93 * t237));
+    let t249 = mul_add(
+        0.0000000000048965888601467475,
+        t239,
+        mul_add(0.00000000000020682310711021444, t237, -t238),
+    );
+    rotation[1][1][0] = mul_add(0.0000000000048965888601467475, t247, -t249);
     rotation[1][1][1] = mul_add(
-        0.00000000000020682310711021444,
-        -t244,
-        mul_add(-0.0000000000000000000000010127277222968137, t241, -t243),
+        0.0000000000000000000000010127277222968137,
+        -t249,
+        mul_add(-0.00000000000020682310711021444, t247, -t248),
     );
     rotation[1][1][2] = mul_add(
-        0.00000000000020682310711021444,
-        t243,
-        mul_add(-0.0000000000048965888601467475, t241, -t244),
+        0.0000000000048965888601467475,
+        -t249,
+        mul_add(0.00000000000020682310711021444, t248, -t247),
     );
-    let t245 = mul_add(s_ur5_shoulder_pan_joint, t3, t13 * c_ur5_shoulder_pan_joint);
-    let t246 = mul_add(t14, t24, t25 * t245);
-    let t247 = mul_add(t14, t26, t24 * t245);
-    let t248 = mul_add(c_ur5_elbow_joint, t246, s_ur5_elbow_joint * t247);
-    let t249 = mul_add(s_ur5_elbow_joint, -t246, c_ur5_elbow_joint * t247);
-    let t250 = mul_add(t36, t248, t37 * t249);
-    jacobian[0][4][10] = t250;
-    let t251 = ur5_wrist_2_joint_dot * t250;
-    let t252 = mul_add(t38, t248, t36 * t249);
-    let t253 = mul_add(t13, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t3);
-    jacobian[0][4][7] = t253;
-    jacobian[0][4][8] = t253;
-    jacobian[0][4][9] = t253;
-    let t254 = ur5_shoulder_lift_joint_dot * t253;
-    let t255 = ur5_elbow_joint_dot * t253;
-    let t256 = ur5_wrist_1_joint_dot * t253;
-    let t257 = mul_add(s_ur5_wrist_2_joint, t253, c_ur5_wrist_2_joint * t252);
-    rotation[0][1][0] = mul_add(s_ur5_wrist_3_joint, -t250, c_ur5_wrist_3_joint * t257);
-    let t258 = mul_add(c_ur5_wrist_3_joint, t250, s_ur5_wrist_3_joint * t257);
-    let t259 = mul_add(s_ur5_wrist_2_joint, -t252, c_ur5_wrist_2_joint * t253);
-    rotation[0][1][1] = mul_add(0.0000000000048965888601467475, t259, -t258);
-    rotation[0][1][2] = mul_add(0.0000000000048965888601467475, t258, t259);
-    jacobian[0][4][11] = t259;
-    let t260 = ur5_wrist_3_joint_dot * t259;
-    let t261 = 0.12 * t12;
-    let t262 = mul_add(0.35, t11, t261);
-    let t263 = 0.25 * t2;
-    let t264 = -t263 + t262;
-    let t265 = 0.25 * t7;
-    let t266 = 0.12 * t14;
-    let t267 = mul_add(0.35, t13, t266);
-    let t268 = t265 + t267;
-    let t269 = mul_add(0.089159, t12, x + t264);
-    let t270 = mul_add(0.089159, t14, y + t268);
-    let t271 = mul_add(0.13585, t189, t269);
-    let t272 = mul_add(0.13585, t253, t270);
-    let t273 = mul_add(0.1197, -t189, 0.425 * t182);
-    let t274 = mul_add(0.1197, -t253, 0.425 * t246);
-    let t275 = t271 + t273;
-    let t276 = t272 + t274;
-    let t277 = mul_add(0.39225, t184, t275);
-    let t278 = mul_add(0.39225, t248, t276);
-    let t279 = mul_add(0.093, t189, t277);
-    let t280 = mul_add(0.093, t253, t278);
-    let t281 = mul_add(0.09465, t186, t279);
-    let t282 = mul_add(0.09465, t250, t280);
-    let t283 = t263 + t262;
-    let t284 = -t265 + t267;
-    let t285 = mul_add(0.15675, t12, x + t283);
-    let t286 = mul_add(0.15675, t14, y + t284);
-    let t287 = mul_add(0.0016, t160, -0.11875 * t157);
-    let t288 = mul_add(0.0016, t224, -0.11875 * t221);
-    let t289 = t285 + t287;
-    let t290 = t286 + t288;
-    let t291 = mul_add(-0.41, t166, t289);
-    let t292 = mul_add(-0.41, t230, t290);
-    let t293 = mul_add(0.2073, t168, -0.0114 * t164);
-    let t294 = mul_add(0.2073, t232, -0.0114 * t228);
-    let t295 = t291 + t293;
-    let t296 = t292 + t294;
-    let t297 = mul_add(-0.10375, t169, t295);
-    let t298 = mul_add(-0.10375, t233, t296);
-    let t299 = mul_add(0.10375, t175, t297);
-    let t300 = mul_add(0.10375, t239, t298);
-    let t301 = mul_add(-0.3, t11, t261);
-    let t302 = mul_add(-0.3, t13, t266);
-    let t303 = mul_add(0.267, t12, x + t301);
-    let t304 = mul_add(0.267, t14, y + t302);
-    let t305 = mul_add(-0.293, t137, t303);
-    let t306 = mul_add(-0.293, t201, t304);
-    let t307 = mul_add(0.0525, t144, t305);
-    let t308 = mul_add(0.0525, t208, t306);
-    let t309 = mul_add(0.0775, t148, -0.3425 * t145);
-    let t310 = mul_add(0.0775, t212, -0.3425 * t209);
-    let t311 = t307 + t309;
-    let t312 = t308 + t310;
-    let t313 = mul_add(0.076, t156, 0.097 * t153);
-    let t314 = mul_add(0.076, t220, 0.097 * t217);
-    let t315 = t311 + t313;
+    jacobian[1][4][17] = t249;
+    let t250 = jaco_j2s6s200_joint_6_dot * t249;
+    let t251 = mul_add(0.10375, t234, t241);
+    let t252 = mul_add(0.10375, t238, t242);
+    let t253 = mul_add(-0.3, t11, t133);
+    let t254 = mul_add(-0.3, t13, t138);
+    let t255 = mul_add(s_xarm_joint1, -t2, t11 * c_xarm_joint1);
+    let t256 = mul_add(c_xarm_joint1, -t2, -t11 * s_xarm_joint1);
+    let t257 = mul_add(s_xarm_joint1, t3, t13 * c_xarm_joint1);
+    let t258 = mul_add(t13, -s_xarm_joint1, c_xarm_joint1 * t3);
+    let t259 = mul_add(0.267, t12, x + t253);
+    let t260 = mul_add(0.267, t14, y + t254);
+    let t261 = mul_add(
+        0.9999999999932537 * t12,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t256, c_xarm_joint2 * t255),
+    );
+    let t262 = mul_add(
+        0.9999999999932537 * t12,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t256, -s_xarm_joint2 * t255),
+    );
+    let t263 = mul_add(0.9999999999932537, t256, -0.000003673205103346574 * t12);
+    jacobian[2][3][19] = t263;
+    let t264 = xarm_joint2_dot * t263;
+    let t265 = mul_add(
+        0.9999999999932537 * t14,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t258, c_xarm_joint2 * t257),
+    );
+    let t266 = mul_add(
+        0.9999999999932537 * t14,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t258, -s_xarm_joint2 * t257),
+    );
+    let t267 = mul_add(0.9999999999932537, t258, -0.000003673205103346574 * t14);
+    jacobian[2][4][19] = t267;
+    let t268 = xarm_joint2_dot * t267;
+    let t269 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t263,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t262, c_xarm_joint3 * t261),
+    );
+    let t270 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t263,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t262, -s_xarm_joint3 * t261),
+    );
+    let t271 = mul_add(0.000003673205103346574, -t263, -0.9999999999932537 * t262);
+    jacobian[2][3][20] = t271;
+    let t272 = xarm_joint3_dot * t271;
+    let t273 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t267,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t266, c_xarm_joint3 * t265),
+    );
+    let t274 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t267,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t266, -s_xarm_joint3 * t265),
+    );
+    let t275 = mul_add(0.000003673205103346574, -t267, -0.9999999999932537 * t266);
+    jacobian[2][4][20] = t275;
+    let t276 = xarm_joint3_dot * t275;
+    let t277 = mul_add(0.293, -t262, t259);
+    let t278 = mul_add(0.293, -t266, t260);
+    let t279 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t271,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t270, c_xarm_joint4 * t269),
+    );
+    let t280 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t271,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t270, -s_xarm_joint4 * t269),
+    );
+    let t281 = mul_add(0.000003673205103346574, -t271, -0.9999999999932537 * t270);
+    jacobian[2][3][21] = t281;
+    let t282 = xarm_joint4_dot * t281;
+    let t283 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t275,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t274, c_xarm_joint4 * t273),
+    );
+    let t284 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t275,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t274, -s_xarm_joint4 * t273),
+    );
+    let t285 = mul_add(0.000003673205103346574, -t275, -0.9999999999932537 * t274);
+    jacobian[2][4][21] = t285;
+    let t286 = xarm_joint4_dot * t285;
+    let t287 = mul_add(0.0525, t269, t277);
+    let t288 = mul_add(0.0525, t273, t278);
+    let t289 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t281,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t280, c_xarm_joint5 * t279),
+    );
+    let t290 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t281,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t280, -s_xarm_joint5 * t279),
+    );
+    let t291 = mul_add(0.000003673205103346574, -t281, -0.9999999999932537 * t280);
+    jacobian[2][3][22] = t291;
+    let t292 = xarm_joint5_dot * t291;
+    let t293 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t285,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t284, c_xarm_joint5 * t283),
+    );
+    let t294 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t285,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t284, -s_xarm_joint5 * t283),
+    );
+    let t295 = mul_add(0.000003673205103346574, -t285, -0.9999999999932537 * t284);
+    jacobian[2][4][22] = t295;
+    let t296 = xarm_joint5_dot * t295;
+    let t297 = mul_add(0.3425, -t280, 0.0775 * t279);
+    let t298 = mul_add(0.3425, -t284, 0.0775 * t283);
+    let t299 = t287 + t297;
+    let t300 = t288 + t298;
+    let t301 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t291,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t290, c_xarm_joint6 * t289),
+    );
+    let t302 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t291,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t290, -s_xarm_joint6 * t289),
+    );
+    let t303 = mul_add(0.000003673205103346574, -t291, -0.9999999999932537 * t290);
+    rotation[2][0][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t303,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t302, c_xarm_joint7 * t301),
+    );
+    rotation[2][0][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t303,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t302, -s_xarm_joint7 * t301),
+    );
+    jacobian[2][3][23] = t303;
+    let t304 = xarm_joint6_dot * t303;
+    let t305 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t295,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t294, c_xarm_joint6 * t293),
+    );
+    let t306 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t295,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t294, -s_xarm_joint6 * t293),
+    );
+    let t307 = mul_add(0.000003673205103346574, -t295, -0.9999999999932537 * t294);
+    rotation[2][1][0] = mul_add(
+        0.9999999999932537 * s_xarm_joint7,
+        -t307,
+        mul_add(0.000003673205103346574 * s_xarm_joint7, -t306, c_xarm_joint7 * t305),
+    );
+    rotation[2][1][1] = mul_add(
+        0.9999999999932537 * c_xarm_joint7,
+        -t307,
+        mul_add(0.000003673205103346574 * c_xarm_joint7, -t306, -s_xarm_joint7 * t305),
+    );
+    jacobian[2][4][23] = t307;
+    let t308 = xarm_joint6_dot * t307;
+    let t309 = mul_add(0.000003673205103346574, -t303, 0.9999999999932537 * t302);
+    rotation[2][0][2] = t309;
+    jacobian[2][3][24] = t309;
+    let t310 = xarm_joint7_dot * t309;
+    let t311 = mul_add(0.000003673205103346574, -t307, 0.9999999999932537 * t306);
+    rotation[2][1][2] = t311;
+    jacobian[2][4][24] = t311;
+    let t312 = xarm_joint7_dot * t311;
+    let t313 = mul_add(0.097, t302, 0.076 * t301);
+    let t314 = mul_add(0.097, t306, 0.076 * t305);
+    let t315 = t299 + t313;
     position[2][0] = t315;
-    let t316 = t312 + t314;
+    let t316 = t300 + t314;
     position[2][1] = t316;
     let t317 = pitch_dot * t3;
     let t318 = pitch_dot * t2;
@@ -4661,9 +4683,9 @@ pub fn frame_kinematics(
     let t330 = t14 * t329;
     let t331 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t318, -t0 * t8));
     let t332 = t12 * t331;
-    let t333 = mul_add(t268, -t326, t19 * t324);
-    let t334 = mul_add(t19, -t322, t264 * t326);
-    let t335 = mul_add(t264, -t324, t268 * t322);
+    let t333 = mul_add(t140, -t326, t19 * t324);
+    let t334 = mul_add(t19, -t322, t136 * t326);
+    let t335 = mul_add(t136, -t324, t140 * t322);
     let t336 = t324 * t9;
     let t337 = 0.089159 * (t336 - t328);
     let t338 = t322 * t9;
@@ -4678,117 +4700,117 @@ pub fn frame_kinematics(
     let t347 = t329 + mul_add(ur5_shoulder_pan_joint_dot, -t328, t324 * t343);
     let t348 = t331 + mul_add(t322, -t343, ur5_shoulder_pan_joint_dot * t327);
     let t349 = t319 + mul_add(ur5_shoulder_pan_joint_dot, -t325, ur5_shoulder_pan_joint_dot * t323);
-    let t350 = 0.13585 * mul_add(t253, -t346, t21 * t345);
-    let t351 = 0.13585 * mul_add(t21, -t344, t189 * t346);
-    let t352 = 0.13585 * mul_add(t189, -t345, t253 * t344);
-    let t353 = t344 + t190;
-    let t354 = t345 + t254;
+    let t350 = 0.13585 * mul_add(t147, -t346, t21 * t345);
+    let t351 = 0.13585 * mul_add(t21, -t344, t142 * t346);
+    let t352 = 0.13585 * mul_add(t142, -t345, t147 * t344);
+    let t353 = t344 + t143;
+    let t354 = t345 + t148;
     let t355 = t346 + t23;
-    let t356 = t347 + mul_add(t346, -t254, t345 * t23);
-    let t357 = t348 + mul_add(t344, -t23, t346 * t190);
-    let t358 = t349 + mul_add(t345, -t190, t344 * t254);
-    let t359 = mul_add(t274, -t355, t33 * t354);
-    let t360 = mul_add(t33, -t353, t273 * t355);
-    let t361 = mul_add(t273, -t354, t274 * t353);
-    let t362 = t353 + t191;
-    let t363 = t354 + t255;
+    let t356 = t347 + mul_add(t346, -t148, t345 * t23);
+    let t357 = t348 + mul_add(t344, -t23, t346 * t143);
+    let t358 = t349 + mul_add(t345, -t143, t344 * t148);
+    let t359 = mul_add(t164, -t355, t33 * t354);
+    let t360 = mul_add(t33, -t353, t163 * t355);
+    let t361 = mul_add(t163, -t354, t164 * t353);
+    let t362 = t353 + t144;
+    let t363 = t354 + t149;
     let t364 = t355 + t30;
-    let t365 = t356 + mul_add(t355, -t255, t354 * t30);
-    let t366 = t357 + mul_add(t353, -t30, t355 * t191);
-    let t367 = t358 + mul_add(t354, -t191, t353 * t255);
-    let t368 = 0.39225 * mul_add(t248, -t364, t32 * t363);
-    let t369 = 0.39225 * mul_add(t32, -t362, t184 * t364);
-    let t370 = 0.39225 * mul_add(t184, -t363, t248 * t362);
-    let t371 = t362 + t192;
-    let t372 = t363 + t256;
+    let t365 = t356 + mul_add(t355, -t149, t354 * t30);
+    let t366 = t357 + mul_add(t353, -t30, t355 * t144);
+    let t367 = t358 + mul_add(t354, -t144, t353 * t149);
+    let t368 = 0.39225 * mul_add(t162, -t364, t32 * t363);
+    let t369 = 0.39225 * mul_add(t32, -t362, t160 * t364);
+    let t370 = 0.39225 * mul_add(t160, -t363, t162 * t362);
+    let t371 = t362 + t145;
+    let t372 = t363 + t150;
     let t373 = t364 + t35;
-    let t374 = t365 + mul_add(t364, -t256, t363 * t35);
-    let t375 = t366 + mul_add(t362, -t35, t364 * t192);
-    let t376 = t367 + mul_add(t363, -t192, t362 * t256);
-    let t377 = 0.093 * mul_add(t253, -t373, t21 * t372);
-    let t378 = 0.093 * mul_add(t21, -t371, t189 * t373);
-    let t379 = 0.093 * mul_add(t189, -t372, t253 * t371);
-    let t380 = t371 + t187;
-    let t381 = t372 + t251;
+    let t374 = t365 + mul_add(t364, -t150, t363 * t35);
+    let t375 = t366 + mul_add(t362, -t35, t364 * t145);
+    let t376 = t367 + mul_add(t363, -t145, t362 * t150);
+    let t377 = 0.093 * mul_add(t147, -t373, t21 * t372);
+    let t378 = 0.093 * mul_add(t21, -t371, t142 * t373);
+    let t379 = 0.093 * mul_add(t142, -t372, t147 * t371);
+    let t380 = t371 + t169;
+    let t381 = t372 + t172;
     let t382 = t373 + t42;
-    let t383 = t374 + mul_add(t373, -t251, t372 * t42);
-    let t384 = t375 + mul_add(t371, -t42, t373 * t187);
-    let t385 = t376 + mul_add(t372, -t187, t371 * t251);
-    let t386 = 0.09465 * mul_add(t250, -t382, t40 * t381);
-    let t387 = 0.09465 * mul_add(t40, -t380, t186 * t382);
-    let t388 = 0.09465 * mul_add(t186, -t381, t250 * t380);
-    let t389 = t380 + t196;
-    let t390 = t381 + t260;
+    let t383 = t374 + mul_add(t373, -t172, t372 * t42);
+    let t384 = t375 + mul_add(t371, -t42, t373 * t169);
+    let t385 = t376 + mul_add(t372, -t169, t371 * t172);
+    let t386 = 0.09465 * mul_add(t171, -t382, t40 * t381);
+    let t387 = 0.09465 * mul_add(t40, -t380, t168 * t382);
+    let t388 = 0.09465 * mul_add(t168, -t381, t171 * t380);
+    let t389 = t380 + t177;
+    let t390 = t381 + t180;
     let t391 = t382 + t46;
-    let t392 = t383 + mul_add(t382, -t260, t381 * t46);
+    let t392 = t383 + mul_add(t382, -t180, t381 * t46);
     bias[0][3] = t392;
-    let t393 = t384 + mul_add(t380, -t46, t382 * t196);
+    let t393 = t384 + mul_add(t380, -t46, t382 * t177);
     bias[0][4] = t393;
-    let t394 = t385 + mul_add(t381, -t196, t380 * t260);
+    let t394 = t385 + mul_add(t381, -t177, t380 * t180);
     bias[0][5] = t394;
-    let t395 = mul_add(t284, -t326, t49 * t324);
-    let t396 = mul_add(t49, -t322, t283 * t326);
-    let t397 = mul_add(t283, -t324, t284 * t322);
+    let t395 = mul_add(t188, -t326, t49 * t324);
+    let t396 = mul_add(t49, -t322, t187 * t326);
+    let t397 = mul_add(t187, -t324, t188 * t322);
     let t398 = 0.15675 * (t336 - t328);
     let t399 = 0.15675 * (t327 - t338);
     let t400 = 0.15675 * (t323 - t325);
-    let t401 = t322 + t158;
-    let t402 = t324 + t222;
+    let t401 = t322 + t192;
+    let t402 = t324 + t196;
     let t403 = t326 + t56;
-    let t404 = t329 + mul_add(t326, -t222, t324 * t56);
-    let t405 = t331 + mul_add(t322, -t56, t326 * t158);
-    let t406 = t319 + mul_add(t324, -t158, t322 * t222);
-    let t407 = mul_add(t288, -t403, t66 * t402);
-    let t408 = mul_add(t66, -t401, t287 * t403);
-    let t409 = mul_add(t287, -t402, t288 * t401);
-    let t410 = t401 + t162;
-    let t411 = t402 + t226;
+    let t404 = t329 + mul_add(t326, -t196, t324 * t56);
+    let t405 = t331 + mul_add(t322, -t56, t326 * t192);
+    let t406 = t319 + mul_add(t324, -t192, t322 * t196);
+    let t407 = mul_add(t208, -t403, t66 * t402);
+    let t408 = mul_add(t66, -t401, t207 * t403);
+    let t409 = mul_add(t207, -t402, t208 * t401);
+    let t410 = t401 + t202;
+    let t411 = t402 + t206;
     let t412 = t403 + t65;
-    let t413 = t404 + mul_add(t403, -t226, t402 * t65);
-    let t414 = t405 + mul_add(t401, -t65, t403 * t162);
-    let t415 = t406 + mul_add(t402, -t162, t401 * t226);
-    let t416 = -0.41 * mul_add(t230, -t412, t63 * t411);
-    let t417 = -0.41 * mul_add(t63, -t410, t166 * t412);
-    let t418 = -0.41 * mul_add(t166, -t411, t230 * t410);
-    let t419 = t410 + t165;
-    let t420 = t411 + t229;
+    let t413 = t404 + mul_add(t403, -t206, t402 * t65);
+    let t414 = t405 + mul_add(t401, -t65, t403 * t202);
+    let t415 = t406 + mul_add(t402, -t202, t401 * t206);
+    let t416 = -0.41 * mul_add(t204, -t412, t63 * t411);
+    let t417 = -0.41 * mul_add(t63, -t410, t200 * t412);
+    let t418 = -0.41 * mul_add(t200, -t411, t204 * t410);
+    let t419 = t410 + t214;
+    let t420 = t411 + t218;
     let t421 = t412 + t71;
-    let t422 = t413 + mul_add(t412, -t229, t411 * t71);
-    let t423 = t414 + mul_add(t410, -t71, t412 * t165);
-    let t424 = t415 + mul_add(t411, -t165, t410 * t229);
-    let t425 = mul_add(t294, -t421, t81 * t420);
-    let t426 = mul_add(t81, -t419, t293 * t421);
-    let t427 = mul_add(t293, -t420, t294 * t419);
-    let t428 = t419 + t170;
-    let t429 = t420 + t234;
+    let t422 = t413 + mul_add(t412, -t218, t411 * t71);
+    let t423 = t414 + mul_add(t410, -t71, t412 * t214);
+    let t424 = t415 + mul_add(t411, -t214, t410 * t218);
+    let t425 = mul_add(t230, -t421, t81 * t420);
+    let t426 = mul_add(t81, -t419, t229 * t421);
+    let t427 = mul_add(t229, -t420, t230 * t419);
+    let t428 = t419 + t224;
+    let t429 = t420 + t228;
     let t430 = t421 + t80;
-    let t431 = t422 + mul_add(t421, -t234, t420 * t80);
-    let t432 = t423 + mul_add(t419, -t80, t421 * t170);
-    let t433 = t424 + mul_add(t420, -t170, t419 * t234);
-    let t434 = -0.10375 * mul_add(t233, -t430, t79 * t429);
-    let t435 = -0.10375 * mul_add(t79, -t428, t169 * t430);
-    let t436 = -0.10375 * mul_add(t169, -t429, t233 * t428);
-    let t437 = t428 + t174;
-    let t438 = t429 + t238;
+    let t431 = t422 + mul_add(t421, -t228, t420 * t80);
+    let t432 = t423 + mul_add(t419, -t80, t421 * t224);
+    let t433 = t424 + mul_add(t420, -t224, t419 * t228);
+    let t434 = -0.10375 * mul_add(t227, -t430, t79 * t429);
+    let t435 = -0.10375 * mul_add(t79, -t428, t223 * t430);
+    let t436 = -0.10375 * mul_add(t223, -t429, t227 * t428);
+    let t437 = t428 + t236;
+    let t438 = t429 + t240;
     let t439 = t430 + t90;
-    let t440 = t431 + mul_add(t430, -t238, t429 * t90);
-    let t441 = t432 + mul_add(t428, -t90, t430 * t174);
-    let t442 = t433 + mul_add(t429, -t174, t428 * t238);
-    let t443 = 0.10375 * mul_add(t239, -t439, t88 * t438);
-    let t444 = 0.10375 * mul_add(t88, -t437, t175 * t439);
-    let t445 = 0.10375 * mul_add(t175, -t438, t239 * t437);
-    let t446 = t437 + t178;
-    let t447 = t438 + t242;
+    let t440 = t431 + mul_add(t430, -t240, t429 * t90);
+    let t441 = t432 + mul_add(t428, -t90, t430 * t236);
+    let t442 = t433 + mul_add(t429, -t236, t428 * t240);
+    let t443 = 0.10375 * mul_add(t238, -t439, t88 * t438);
+    let t444 = 0.10375 * mul_add(t88, -t437, t234 * t439);
+    let t445 = 0.10375 * mul_add(t234, -t438, t238 * t437);
+    let t446 = t437 + t246;
+    let t447 = t438 + t250;
     let t448 = t439 + t99;
-    let t449 = t440 + mul_add(t439, -t242, t438 * t99);
+    let t449 = t440 + mul_add(t439, -t250, t438 * t99);
     bias[1][3] = t449;
-    let t450 = t441 + mul_add(t437, -t99, t439 * t178);
+    let t450 = t441 + mul_add(t437, -t99, t439 * t246);
     bias[1][4] = t450;
-    let t451 = t442 + mul_add(t438, -t178, t437 * t242);
+    let t451 = t442 + mul_add(t438, -t246, t437 * t250);
     bias[1][5] = t451;
-    let t452 = mul_add(t302, -t326, t101 * t324);
-    let t453 = mul_add(t101, -t322, t301 * t326);
-    let t454 = mul_add(t301, -t324, t302 * t322);
+    let t452 = mul_add(t254, -t326, t101 * t324);
+    let t453 = mul_add(t101, -t322, t253 * t326);
+    let t454 = mul_add(t253, -t324, t254 * t322);
     let t455 = 0.267 * (t336 - t328);
     let t456 = 0.267 * (t327 - t338);
     let t457 = 0.267 * (t323 - t325);
@@ -4796,143 +4818,143 @@ pub fn frame_kinematics(
     let t459 = mul_add(t12, xarm_joint1_dot, t322);
     let t460 = mul_add(t14, xarm_joint1_dot, t324);
     let t461 = t326 + t458;
-    let t462 = t459 + t135;
-    let t463 = t460 + t199;
+    let t462 = t459 + t264;
+    let t463 = t460 + t268;
     let t464 = t461 + t108;
     let t465 = (t329 + mul_add(xarm_joint1_dot, -t328, t324 * t458))
-        + mul_add(t461, -t199, t460 * t108);
+        + mul_add(t461, -t268, t460 * t108);
     let t466 = (t331 + mul_add(t322, -t458, xarm_joint1_dot * t327))
-        + mul_add(t459, -t108, t461 * t135);
+        + mul_add(t459, -t108, t461 * t264);
     let t467 = (t319 + mul_add(xarm_joint1_dot, -t325, xarm_joint1_dot * t323))
-        + mul_add(t460, -t135, t459 * t199);
-    let t468 = -0.293 * mul_add(t201, -t464, t106 * t463);
-    let t469 = -0.293 * mul_add(t106, -t462, t137 * t464);
-    let t470 = -0.293 * mul_add(t137, -t463, t201 * t462);
-    let t471 = t462 + t139;
-    let t472 = t463 + t203;
+        + mul_add(t460, -t264, t459 * t268);
+    let t468 = -0.293 * mul_add(t266, -t464, t106 * t463);
+    let t469 = -0.293 * mul_add(t106, -t462, t262 * t464);
+    let t470 = -0.293 * mul_add(t262, -t463, t266 * t462);
+    let t471 = t462 + t272;
+    let t472 = t463 + t276;
     let t473 = t464 + t112;
-    let t474 = t465 + mul_add(t464, -t203, t463 * t112);
-    let t475 = t466 + mul_add(t462, -t112, t464 * t139);
-    let t476 = t467 + mul_add(t463, -t139, t462 * t203);
-    let t477 = 0.0525 * mul_add(t208, -t473, t109 * t472);
-    let t478 = 0.0525 * mul_add(t109, -t471, t144 * t473);
-    let t479 = 0.0525 * mul_add(t144, -t472, t208 * t471);
-    let t480 = t471 + t143;
-    let t481 = t472 + t207;
+    let t474 = t465 + mul_add(t464, -t276, t463 * t112);
+    let t475 = t466 + mul_add(t462, -t112, t464 * t272);
+    let t476 = t467 + mul_add(t463, -t272, t462 * t276);
+    let t477 = 0.0525 * mul_add(t273, -t473, t109 * t472);
+    let t478 = 0.0525 * mul_add(t109, -t471, t269 * t473);
+    let t479 = 0.0525 * mul_add(t269, -t472, t273 * t471);
+    let t480 = t471 + t282;
+    let t481 = t472 + t286;
     let t482 = t473 + t117;
-    let t483 = t474 + mul_add(t473, -t207, t472 * t117);
-    let t484 = t475 + mul_add(t471, -t117, t473 * t143);
-    let t485 = t476 + mul_add(t472, -t143, t471 * t207);
-    let t486 = mul_add(t310, -t482, t123 * t481);
-    let t487 = mul_add(t123, -t480, t309 * t482);
-    let t488 = mul_add(t309, -t481, t310 * t480);
-    let t489 = t480 + t147;
-    let t490 = t481 + t211;
+    let t483 = t474 + mul_add(t473, -t286, t472 * t117);
+    let t484 = t475 + mul_add(t471, -t117, t473 * t282);
+    let t485 = t476 + mul_add(t472, -t282, t471 * t286);
+    let t486 = mul_add(t298, -t482, t123 * t481);
+    let t487 = mul_add(t123, -t480, t297 * t482);
+    let t488 = mul_add(t297, -t481, t298 * t480);
+    let t489 = t480 + t292;
+    let t490 = t481 + t296;
     let t491 = t482 + t122;
-    let t492 = t489 + t151;
-    let t493 = t490 + t215;
+    let t492 = t489 + t304;
+    let t493 = t490 + t308;
     let t494 = t491 + t128;
-    let t495 = (t483 + mul_add(t482, -t211, t481 * t122)) + mul_add(t491, -t215, t490 * t128);
-    bias[2][3] = t495 + mul_add(t494, -t219, t493 * t130);
-    let t496 = (t484 + mul_add(t480, -t122, t482 * t147)) + mul_add(t489, -t128, t491 * t151);
-    bias[2][4] = t496 + mul_add(t492, -t130, t494 * t155);
-    let t497 = (t485 + mul_add(t481, -t147, t480 * t211)) + mul_add(t490, -t151, t489 * t215);
-    bias[2][5] = t497 + mul_add(t493, -t155, t492 * t219);
+    let t495 = (t483 + mul_add(t482, -t296, t481 * t122)) + mul_add(t491, -t308, t490 * t128);
+    bias[2][3] = t495 + mul_add(t494, -t312, t493 * t130);
+    let t496 = (t484 + mul_add(t480, -t122, t482 * t292)) + mul_add(t489, -t128, t491 * t304);
+    bias[2][4] = t496 + mul_add(t492, -t130, t494 * t310);
+    let t497 = (t485 + mul_add(t481, -t292, t480 * t296)) + mul_add(t490, -t304, t489 * t308);
+    bias[2][5] = t497 + mul_add(t493, -t310, t492 * t312);
     let t498 = mul_add(t314, -t494, t131 * t493);
     let t499 = mul_add(t131, -t492, t313 * t494);
-    bias[2][2] = (((((mul_add(t301, -t331, t302 * t329) + mul_add(t324, -t452, t322 * t453))
+    bias[2][2] = (((((mul_add(t253, -t331, t254 * t329) + mul_add(t324, -t452, t322 * t453))
                         + ((0.267 * (t330 - t332)) + mul_add(t324, -t455, t322 * t456)))
-                    + ((-0.293 * mul_add(t137, -t466, t201 * t465))
+                    + ((-0.293 * mul_add(t262, -t466, t266 * t465))
                             + mul_add(t463, -t468, t462 * t469)))
-                + ((0.0525 * mul_add(t144, -t475, t208 * t474)) + mul_add(t472, -t477, t471 * t478)))
-            + (mul_add(t309, -t484, t310 * t483) + mul_add(t481, -t486, t480 * t487)))
+                + ((0.0525 * mul_add(t269, -t475, t273 * t474)) + mul_add(t472, -t477, t471 * t478)))
+            + (mul_add(t297, -t484, t298 * t483) + mul_add(t481, -t486, t480 * t487)))
         + (mul_add(t313, -t496, t314 * t495) + mul_add(t493, -t498, t492 * t499));
     let t500 = mul_add(t313, -t493, t314 * t492);
-    bias[2][0] = (((((mul_add(t302, -t319, t101 * t331) + mul_add(t326, -t453, t324 * t454))
+    bias[2][0] = (((((mul_add(t254, -t319, t101 * t331) + mul_add(t326, -t453, t324 * t454))
                         + ((0.267 * (t341 - t321)) + mul_add(t326, -t456, t324 * t457)))
-                    + ((-0.293 * mul_add(t201, -t467, t106 * t466))
+                    + ((-0.293 * mul_add(t266, -t467, t106 * t466))
                             + mul_add(t464, -t469, t463 * t470)))
-                + ((0.0525 * mul_add(t208, -t476, t109 * t475)) + mul_add(t473, -t478, t472 * t479)))
-            + (mul_add(t310, -t485, t123 * t484) + mul_add(t482, -t487, t481 * t488)))
+                + ((0.0525 * mul_add(t273, -t476, t109 * t475)) + mul_add(t473, -t478, t472 * t479)))
+            + (mul_add(t298, -t485, t123 * t484) + mul_add(t482, -t487, t481 * t488)))
         + (mul_add(t314, -t497, t131 * t496) + mul_add(t494, -t499, t493 * t500));
-    bias[2][1] = (((((mul_add(t101, -t329, t301 * t319) + mul_add(t322, -t454, t326 * t452))
+    bias[2][1] = (((((mul_add(t101, -t329, t253 * t319) + mul_add(t322, -t454, t326 * t452))
                         + ((0.267 * (t320 - t342)) + mul_add(t322, -t457, t326 * t455)))
-                    + ((-0.293 * mul_add(t106, -t465, t137 * t467))
+                    + ((-0.293 * mul_add(t106, -t465, t262 * t467))
                             + mul_add(t462, -t470, t464 * t468)))
-                + ((0.0525 * mul_add(t109, -t474, t144 * t476)) + mul_add(t471, -t479, t473 * t477)))
-            + (mul_add(t123, -t483, t309 * t485) + mul_add(t480, -t488, t482 * t486)))
+                + ((0.0525 * mul_add(t109, -t474, t269 * t476)) + mul_add(t471, -t479, t473 * t477)))
+            + (mul_add(t123, -t483, t297 * t485) + mul_add(t480, -t488, t482 * t486)))
         + (mul_add(t131, -t495, t313 * t497) + mul_add(t492, -t500, t494 * t498));
-    let t501 = mul_add(0.0823, t195, t281);
+    let t501 = mul_add(0.0823, t176, t185);
     position[0][0] = t501;
-    let t502 = mul_add(0.0823, t259, t282);
+    let t502 = mul_add(0.0823, t179, t186);
     position[0][1] = t502;
     let t503 = mul_add(0.0823, t44, t48);
     position[0][2] = t503;
-    let t504 = 0.0823 * mul_add(t259, -t391, t44 * t390);
-    let t505 = 0.0823 * mul_add(t44, -t389, t195 * t391);
-    bias[0][2] = (((((((mul_add(t264, -t331, t268 * t329) + mul_add(t324, -t333, t322 * t334))
+    let t504 = 0.0823 * mul_add(t179, -t391, t44 * t390);
+    let t505 = 0.0823 * mul_add(t44, -t389, t176 * t391);
+    bias[0][2] = (((((((mul_add(t136, -t331, t140 * t329) + mul_add(t324, -t333, t322 * t334))
                                 + ((0.089159 * (t330 - t332)) + mul_add(t324, -t337, t322 * t339)))
-                            + ((0.13585 * mul_add(t189, -t348, t253 * t347))
+                            + ((0.13585 * mul_add(t142, -t348, t147 * t347))
                                     + mul_add(t345, -t350, t344 * t351)))
-                        + (mul_add(t273, -t357, t274 * t356) + mul_add(t354, -t359, t353 * t360)))
-                    + ((0.39225 * mul_add(t184, -t366, t248 * t365))
+                        + (mul_add(t163, -t357, t164 * t356) + mul_add(t354, -t359, t353 * t360)))
+                    + ((0.39225 * mul_add(t160, -t366, t162 * t365))
                             + mul_add(t363, -t368, t362 * t369)))
-                + ((0.093 * mul_add(t189, -t375, t253 * t374)) + mul_add(t372, -t377, t371 * t378)))
-            + ((0.09465 * mul_add(t186, -t384, t250 * t383)) + mul_add(t381, -t386, t380 * t387)))
-        + ((0.0823 * mul_add(t195, -t393, t259 * t392)) + mul_add(t390, -t504, t389 * t505));
-    let t506 = 0.0823 * mul_add(t195, -t390, t259 * t389);
-    bias[0][0] = (((((((mul_add(t268, -t319, t19 * t331) + mul_add(t326, -t334, t324 * t335))
+                + ((0.093 * mul_add(t142, -t375, t147 * t374)) + mul_add(t372, -t377, t371 * t378)))
+            + ((0.09465 * mul_add(t168, -t384, t171 * t383)) + mul_add(t381, -t386, t380 * t387)))
+        + ((0.0823 * mul_add(t176, -t393, t179 * t392)) + mul_add(t390, -t504, t389 * t505));
+    let t506 = 0.0823 * mul_add(t176, -t390, t179 * t389);
+    bias[0][0] = (((((((mul_add(t140, -t319, t19 * t331) + mul_add(t326, -t334, t324 * t335))
                                 + ((0.089159 * (t341 - t321)) + mul_add(t326, -t339, t324 * t340)))
-                            + ((0.13585 * mul_add(t253, -t349, t21 * t348))
+                            + ((0.13585 * mul_add(t147, -t349, t21 * t348))
                                     + mul_add(t346, -t351, t345 * t352)))
-                        + (mul_add(t274, -t358, t33 * t357) + mul_add(t355, -t360, t354 * t361)))
-                    + ((0.39225 * mul_add(t248, -t367, t32 * t366))
+                        + (mul_add(t164, -t358, t33 * t357) + mul_add(t355, -t360, t354 * t361)))
+                    + ((0.39225 * mul_add(t162, -t367, t32 * t366))
                             + mul_add(t364, -t369, t363 * t370)))
-                + ((0.093 * mul_add(t253, -t376, t21 * t375)) + mul_add(t373, -t378, t372 * t379)))
-            + ((0.09465 * mul_add(t250, -t385, t40 * t384)) + mul_add(t382, -t387, t381 * t388)))
-        + ((0.0823 * mul_add(t259, -t394, t44 * t393)) + mul_add(t391, -t505, t390 * t506));
-    bias[0][1] = (((((((mul_add(t19, -t329, t264 * t319) + mul_add(t322, -t335, t326 * t333))
+                + ((0.093 * mul_add(t147, -t376, t21 * t375)) + mul_add(t373, -t378, t372 * t379)))
+            + ((0.09465 * mul_add(t171, -t385, t40 * t384)) + mul_add(t382, -t387, t381 * t388)))
+        + ((0.0823 * mul_add(t179, -t394, t44 * t393)) + mul_add(t391, -t505, t390 * t506));
+    bias[0][1] = (((((((mul_add(t19, -t329, t136 * t319) + mul_add(t322, -t335, t326 * t333))
                                 + ((0.089159 * (t320 - t342)) + mul_add(t322, -t340, t326 * t337)))
-                            + ((0.13585 * mul_add(t21, -t347, t189 * t349))
+                            + ((0.13585 * mul_add(t21, -t347, t142 * t349))
                                     + mul_add(t344, -t352, t346 * t350)))
-                        + (mul_add(t33, -t356, t273 * t358) + mul_add(t353, -t361, t355 * t359)))
-                    + ((0.39225 * mul_add(t32, -t365, t184 * t367))
+                        + (mul_add(t33, -t356, t163 * t358) + mul_add(t353, -t361, t355 * t359)))
+                    + ((0.39225 * mul_add(t32, -t365, t160 * t367))
                             + mul_add(t362, -t370, t364 * t368)))
-                + ((0.093 * mul_add(t21, -t374, t189 * t376)) + mul_add(t371, -t379, t373 * t377)))
-            + ((0.09465 * mul_add(t40, -t383, t186 * t385)) + mul_add(t380, -t388, t382 * t386)))
-        + ((0.0823 * mul_add(t44, -t392, t195 * t394)) + mul_add(t389, -t506, t391 * t504));
-    let t507 = -t281 + t501;
-    let t508 = -t282 + t502;
-    jacobian[0][2][11] = mul_add(t259, -t507, t195 * t508);
+                + ((0.093 * mul_add(t21, -t374, t142 * t376)) + mul_add(t371, -t379, t373 * t377)))
+            + ((0.09465 * mul_add(t40, -t383, t168 * t385)) + mul_add(t380, -t388, t382 * t386)))
+        + ((0.0823 * mul_add(t44, -t392, t176 * t394)) + mul_add(t389, -t506, t391 * t504));
+    let t507 = -t185 + t501;
+    let t508 = -t186 + t502;
+    jacobian[0][2][11] = mul_add(t179, -t507, t176 * t508);
     let t509 = -t48 + t503;
-    jacobian[0][0][11] = mul_add(t44, -t508, t259 * t509);
-    jacobian[0][1][11] = mul_add(t195, -t509, t44 * t507);
-    let t510 = -t279 + t501;
-    let t511 = -t280 + t502;
-    jacobian[0][2][10] = mul_add(t250, -t510, t186 * t511);
+    jacobian[0][0][11] = mul_add(t44, -t508, t179 * t509);
+    jacobian[0][1][11] = mul_add(t176, -t509, t44 * t507);
+    let t510 = -t181 + t501;
+    let t511 = -t182 + t502;
+    jacobian[0][2][10] = mul_add(t171, -t510, t168 * t511);
     let t512 = -t45 + t503;
-    jacobian[0][0][10] = mul_add(t40, -t511, t250 * t512);
-    jacobian[0][1][10] = mul_add(t186, -t512, t40 * t510);
-    let t513 = -t277 + t501;
-    let t514 = -t278 + t502;
-    jacobian[0][2][9] = mul_add(t253, -t513, t189 * t514);
+    jacobian[0][0][10] = mul_add(t40, -t511, t171 * t512);
+    jacobian[0][1][10] = mul_add(t168, -t512, t40 * t510);
+    let t513 = -t173 + t501;
+    let t514 = -t174 + t502;
+    jacobian[0][2][9] = mul_add(t147, -t513, t142 * t514);
     let t515 = -t41 + t503;
-    jacobian[0][0][9] = mul_add(t21, -t514, t253 * t515);
-    jacobian[0][1][9] = mul_add(t189, -t515, t21 * t513);
-    let t516 = -t275 + t501;
-    let t517 = -t276 + t502;
-    jacobian[0][2][8] = mul_add(t253, -t516, t189 * t517);
+    jacobian[0][0][9] = mul_add(t21, -t514, t147 * t515);
+    jacobian[0][1][9] = mul_add(t142, -t515, t21 * t513);
+    let t516 = -t165 + t501;
+    let t517 = -t166 + t502;
+    jacobian[0][2][8] = mul_add(t147, -t516, t142 * t517);
     let t518 = -t34 + t503;
-    jacobian[0][0][8] = mul_add(t21, -t517, t253 * t518);
-    jacobian[0][1][8] = mul_add(t189, -t518, t21 * t516);
-    let t519 = -t271 + t501;
-    let t520 = -t272 + t502;
-    jacobian[0][2][7] = mul_add(t253, -t519, t189 * t520);
+    jacobian[0][0][8] = mul_add(t21, -t517, t147 * t518);
+    jacobian[0][1][8] = mul_add(t142, -t518, t21 * t516);
+    let t519 = -t157 + t501;
+    let t520 = -t158 + t502;
+    jacobian[0][2][7] = mul_add(t147, -t519, t142 * t520);
     let t521 = -t29 + t503;
-    jacobian[0][0][7] = mul_add(t21, -t520, t253 * t521);
-    jacobian[0][1][7] = mul_add(t189, -t521, t21 * t519);
-    let t522 = -t269 + t501;
-    let t523 = -t270 + t502;
+    jacobian[0][0][7] = mul_add(t21, -t520, t147 * t521);
+    jacobian[0][1][7] = mul_add(t142, -t521, t21 * t519);
+    let t522 = -t151 + t501;
+    let t523 = -t152 + t502;
     jacobian[0][2][6] = mul_add(t14, -t522, t12 * t523);
     let t524 = -t22 + t503;
     jacobian[0][0][6] = mul_add(t523, -t9, t14 * t524);
@@ -4948,82 +4970,82 @@ pub fn frame_kinematics(
     jacobian[0][0][5] = mul_add(s_roll, -t526, t527 * t3);
     jacobian[0][1][4] = -c_yaw * t527;
     jacobian[0][1][5] = mul_add(t527, t2, s_roll * t525);
-    let t528 = mul_add(-0.16, t177, t299);
+    let t528 = mul_add(-0.16, t245, t251);
     position[1][0] = t528;
-    let t529 = mul_add(-0.16, t241, t300);
+    let t529 = mul_add(-0.16, t249, t252);
     position[1][1] = t529;
     let t530 = mul_add(-0.16, t98, t100);
     position[1][2] = t530;
-    let t531 = -0.16 * mul_add(t241, -t448, t98 * t447);
-    let t532 = -0.16 * mul_add(t98, -t446, t177 * t448);
-    bias[1][2] = (((((((mul_add(t283, -t331, t284 * t329) + mul_add(t324, -t395, t322 * t396))
+    let t531 = -0.16 * mul_add(t249, -t448, t98 * t447);
+    let t532 = -0.16 * mul_add(t98, -t446, t245 * t448);
+    bias[1][2] = (((((((mul_add(t187, -t331, t188 * t329) + mul_add(t324, -t395, t322 * t396))
                                 + ((0.15675 * (t330 - t332)) + mul_add(t324, -t398, t322 * t399)))
-                            + (mul_add(t287, -t405, t288 * t404)
+                            + (mul_add(t207, -t405, t208 * t404)
                                     + mul_add(t402, -t407, t401 * t408)))
-                        + ((-0.41 * mul_add(t166, -t414, t230 * t413))
+                        + ((-0.41 * mul_add(t200, -t414, t204 * t413))
                                 + mul_add(t411, -t416, t410 * t417)))
-                    + (mul_add(t293, -t423, t294 * t422) + mul_add(t420, -t425, t419 * t426)))
-                + ((-0.10375 * mul_add(t169, -t432, t233 * t431))
+                    + (mul_add(t229, -t423, t230 * t422) + mul_add(t420, -t425, t419 * t426)))
+                + ((-0.10375 * mul_add(t223, -t432, t227 * t431))
                         + mul_add(t429, -t434, t428 * t435)))
-            + ((0.10375 * mul_add(t175, -t441, t239 * t440)) + mul_add(t438, -t443, t437 * t444)))
-        + ((-0.16 * mul_add(t177, -t450, t241 * t449)) + mul_add(t447, -t531, t446 * t532));
-    let t533 = -0.16 * mul_add(t177, -t447, t241 * t446);
-    bias[1][0] = (((((((mul_add(t284, -t319, t49 * t331) + mul_add(t326, -t396, t324 * t397))
+            + ((0.10375 * mul_add(t234, -t441, t238 * t440)) + mul_add(t438, -t443, t437 * t444)))
+        + ((-0.16 * mul_add(t245, -t450, t249 * t449)) + mul_add(t447, -t531, t446 * t532));
+    let t533 = -0.16 * mul_add(t245, -t447, t249 * t446);
+    bias[1][0] = (((((((mul_add(t188, -t319, t49 * t331) + mul_add(t326, -t396, t324 * t397))
                                 + ((0.15675 * (t341 - t321)) + mul_add(t326, -t399, t324 * t400)))
-                            + (mul_add(t288, -t406, t66 * t405) + mul_add(t403, -t408, t402 * t409)))
-                        + ((-0.41 * mul_add(t230, -t415, t63 * t414))
+                            + (mul_add(t208, -t406, t66 * t405) + mul_add(t403, -t408, t402 * t409)))
+                        + ((-0.41 * mul_add(t204, -t415, t63 * t414))
                                 + mul_add(t412, -t417, t411 * t418)))
-                    + (mul_add(t294, -t424, t81 * t423) + mul_add(t421, -t426, t420 * t427)))
-                + ((-0.10375 * mul_add(t233, -t433, t79 * t432))
+                    + (mul_add(t230, -t424, t81 * t423) + mul_add(t421, -t426, t420 * t427)))
+                + ((-0.10375 * mul_add(t227, -t433, t79 * t432))
                         + mul_add(t430, -t435, t429 * t436)))
-            + ((0.10375 * mul_add(t239, -t442, t88 * t441)) + mul_add(t439, -t444, t438 * t445)))
-        + ((-0.16 * mul_add(t241, -t451, t98 * t450)) + mul_add(t448, -t532, t447 * t533));
-    bias[1][1] = (((((((mul_add(t49, -t329, t283 * t319) + mul_add(t322, -t397, t326 * t395))
+            + ((0.10375 * mul_add(t238, -t442, t88 * t441)) + mul_add(t439, -t444, t438 * t445)))
+        + ((-0.16 * mul_add(t249, -t451, t98 * t450)) + mul_add(t448, -t532, t447 * t533));
+    bias[1][1] = (((((((mul_add(t49, -t329, t187 * t319) + mul_add(t322, -t397, t326 * t395))
                                 + ((0.15675 * (t320 - t342)) + mul_add(t322, -t400, t326 * t398)))
-                            + (mul_add(t66, -t404, t287 * t406) + mul_add(t401, -t409, t403 * t407)))
-                        + ((-0.41 * mul_add(t63, -t413, t166 * t415))
+                            + (mul_add(t66, -t404, t207 * t406) + mul_add(t401, -t409, t403 * t407)))
+                        + ((-0.41 * mul_add(t63, -t413, t200 * t415))
                                 + mul_add(t410, -t418, t412 * t416)))
-                    + (mul_add(t81, -t422, t293 * t424) + mul_add(t419, -t427, t421 * t425)))
-                + ((-0.10375 * mul_add(t79, -t431, t169 * t433))
+                    + (mul_add(t81, -t422, t229 * t424) + mul_add(t419, -t427, t421 * t425)))
+                + ((-0.10375 * mul_add(t79, -t431, t223 * t433))
                         + mul_add(t428, -t436, t430 * t434)))
-            + ((0.10375 * mul_add(t88, -t440, t175 * t442)) + mul_add(t437, -t445, t439 * t443)))
-        + ((-0.16 * mul_add(t98, -t449, t177 * t451)) + mul_add(t446, -t533, t448 * t531));
-    let t534 = -t299 + t528;
-    let t535 = -t300 + t529;
-    jacobian[1][2][17] = mul_add(t241, -t534, t177 * t535);
+            + ((0.10375 * mul_add(t88, -t440, t234 * t442)) + mul_add(t437, -t445, t439 * t443)))
+        + ((-0.16 * mul_add(t98, -t449, t245 * t451)) + mul_add(t446, -t533, t448 * t531));
+    let t534 = -t251 + t528;
+    let t535 = -t252 + t529;
+    jacobian[1][2][17] = mul_add(t249, -t534, t245 * t535);
     let t536 = -t100 + t530;
-    jacobian[1][0][17] = mul_add(t98, -t535, t241 * t536);
-    jacobian[1][1][17] = mul_add(t177, -t536, t98 * t534);
-    let t537 = -t297 + t528;
-    let t538 = -t298 + t529;
-    jacobian[1][2][16] = mul_add(t237, -t537, t173 * t538);
+    jacobian[1][0][17] = mul_add(t98, -t535, t249 * t536);
+    jacobian[1][1][17] = mul_add(t245, -t536, t98 * t534);
+    let t537 = -t241 + t528;
+    let t538 = -t242 + t529;
+    jacobian[1][2][16] = mul_add(t239, -t537, t235 * t538);
     let t539 = -t91 + t530;
-    jacobian[1][0][16] = mul_add(t89, -t538, t237 * t539);
-    jacobian[1][1][16] = mul_add(t173, -t539, t89 * t537);
-    let t540 = -t295 + t528;
-    let t541 = -t296 + t529;
-    jacobian[1][2][15] = mul_add(t233, -t540, t169 * t541);
+    jacobian[1][0][16] = mul_add(t89, -t538, t239 * t539);
+    jacobian[1][1][16] = mul_add(t235, -t539, t89 * t537);
+    let t540 = -t231 + t528;
+    let t541 = -t232 + t529;
+    jacobian[1][2][15] = mul_add(t227, -t540, t223 * t541);
     let t542 = -t82 + t530;
-    jacobian[1][0][15] = mul_add(t79, -t541, t233 * t542);
-    jacobian[1][1][15] = mul_add(t169, -t542, t79 * t540);
-    let t543 = -t291 + t528;
-    let t544 = -t292 + t529;
-    jacobian[1][2][14] = mul_add(t228, -t543, t164 * t544);
+    jacobian[1][0][15] = mul_add(t79, -t541, t227 * t542);
+    jacobian[1][1][15] = mul_add(t223, -t542, t79 * t540);
+    let t543 = -t219 + t528;
+    let t544 = -t220 + t529;
+    jacobian[1][2][14] = mul_add(t217, -t543, t213 * t544);
     let t545 = -t72 + t530;
-    jacobian[1][0][14] = mul_add(t70, -t544, t228 * t545);
-    jacobian[1][1][14] = mul_add(t164, -t545, t70 * t543);
-    let t546 = -t289 + t528;
-    let t547 = -t290 + t529;
-    jacobian[1][2][13] = mul_add(t225, -t546, t161 * t547);
+    jacobian[1][0][14] = mul_add(t70, -t544, t217 * t545);
+    jacobian[1][1][14] = mul_add(t213, -t545, t70 * t543);
+    let t546 = -t209 + t528;
+    let t547 = -t210 + t529;
+    jacobian[1][2][13] = mul_add(t205, -t546, t201 * t547);
     let t548 = -t67 + t530;
-    jacobian[1][0][13] = mul_add(t64, -t547, t225 * t548);
-    jacobian[1][1][13] = mul_add(t161, -t548, t64 * t546);
-    let t549 = -t285 + t528;
-    let t550 = -t286 + t529;
-    jacobian[1][2][12] = mul_add(t221, -t549, t157 * t550);
+    jacobian[1][0][13] = mul_add(t64, -t547, t205 * t548);
+    jacobian[1][1][13] = mul_add(t201, -t548, t64 * t546);
+    let t549 = -t197 + t528;
+    let t550 = -t198 + t529;
+    jacobian[1][2][12] = mul_add(t195, -t549, t191 * t550);
     let t551 = -t57 + t530;
-    jacobian[1][0][12] = mul_add(t55, -t550, t221 * t551);
-    jacobian[1][1][12] = mul_add(t157, -t551, t55 * t549);
+    jacobian[1][0][12] = mul_add(t55, -t550, t195 * t551);
+    jacobian[1][1][12] = mul_add(t191, -t551, t55 * t549);
     let t552 = -x + t528;
     jacobian[1][1][3] = t552;
     let t553 = -y + t529;
@@ -5035,36 +5057,36 @@ pub fn frame_kinematics(
     jacobian[1][0][5] = mul_add(s_roll, -t553, t554 * t3);
     jacobian[1][1][4] = -c_yaw * t554;
     jacobian[1][1][5] = mul_add(t554, t2, s_roll * t552);
-    let t555 = -t311 + t315;
-    let t556 = -t312 + t316;
-    jacobian[2][2][22] = mul_add(t210, -t555, t146 * t556);
-    jacobian[2][2][23] = mul_add(t214, -t555, t150 * t556);
+    let t555 = -t299 + t315;
+    let t556 = -t300 + t316;
+    jacobian[2][2][22] = mul_add(t295, -t555, t291 * t556);
+    jacobian[2][2][23] = mul_add(t307, -t555, t303 * t556);
     let t557 = -t124 + t132;
-    jacobian[2][0][22] = mul_add(t121, -t556, t210 * t557);
-    jacobian[2][0][23] = mul_add(t127, -t556, t214 * t557);
-    jacobian[2][1][22] = mul_add(t146, -t557, t121 * t555);
-    jacobian[2][1][23] = mul_add(t150, -t557, t127 * t555);
-    let t558 = -t307 + t315;
-    let t559 = -t308 + t316;
-    jacobian[2][2][21] = mul_add(t206, -t558, t142 * t559);
+    jacobian[2][0][22] = mul_add(t121, -t556, t295 * t557);
+    jacobian[2][0][23] = mul_add(t127, -t556, t307 * t557);
+    jacobian[2][1][22] = mul_add(t291, -t557, t121 * t555);
+    jacobian[2][1][23] = mul_add(t303, -t557, t127 * t555);
+    let t558 = -t287 + t315;
+    let t559 = -t288 + t316;
+    jacobian[2][2][21] = mul_add(t285, -t558, t281 * t559);
     let t560 = -t118 + t132;
-    jacobian[2][0][21] = mul_add(t116, -t559, t206 * t560);
-    jacobian[2][1][21] = mul_add(t142, -t560, t116 * t558);
-    let t561 = -t305 + t315;
-    let t562 = -t306 + t316;
-    jacobian[2][2][20] = mul_add(t202, -t561, t138 * t562);
+    jacobian[2][0][21] = mul_add(t116, -t559, t285 * t560);
+    jacobian[2][1][21] = mul_add(t281, -t560, t116 * t558);
+    let t561 = -t277 + t315;
+    let t562 = -t278 + t316;
+    jacobian[2][2][20] = mul_add(t275, -t561, t271 * t562);
     let t563 = -t113 + t132;
-    jacobian[2][0][20] = mul_add(t111, -t562, t202 * t563);
-    jacobian[2][1][20] = mul_add(t138, -t563, t111 * t561);
-    let t564 = -t303 + t315;
-    let t565 = -t304 + t316;
+    jacobian[2][0][20] = mul_add(t111, -t562, t275 * t563);
+    jacobian[2][1][20] = mul_add(t271, -t563, t111 * t561);
+    let t564 = -t259 + t315;
+    let t565 = -t260 + t316;
     jacobian[2][2][18] = mul_add(t14, -t564, t12 * t565);
-    jacobian[2][2][19] = mul_add(t198, -t564, t134 * t565);
+    jacobian[2][2][19] = mul_add(t267, -t564, t263 * t565);
     let t566 = -t104 + t132;
     jacobian[2][0][18] = mul_add(t565, -t9, t14 * t566);
-    jacobian[2][0][19] = mul_add(t107, -t565, t198 * t566);
+    jacobian[2][0][19] = mul_add(t107, -t565, t267 * t566);
     jacobian[2][1][18] = mul_add(t12, -t566, t564 * t9);
-    jacobian[2][1][19] = mul_add(t134, -t566, t107 * t564);
+    jacobian[2][1][19] = mul_add(t263, -t566, t107 * t564);
     let t567 = -x + t315;
     jacobian[2][1][3] = t567;
     let t568 = -y + t316;
@@ -5442,332 +5464,332 @@ pub fn center_of_mass(
     let t118 = xarm_joint7_dot * t117;
     let t119 = mul_add(0.097, t114, 0.076 * t113);
     let t120 = t112 + t119;
-    let t121 = mul_add(t9, -s_xarm_joint1, -c_xarm_joint1 * t3);
-    let t122 = mul_add(0.9999999999932537, t121, -0.000003673205103346574 * t10);
-    let t123 = xarm_joint2_dot * t122;
-    let t124 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
-    let t125 = mul_add(
-        0.9999999999932537 * t10,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t121, -s_xarm_joint2 * t124),
+    let t121 = 0.12 * t10;
+    let t122 = mul_add(0.35, t9, t121);
+    let t123 = 0.25 * t3;
+    let t124 = -t123 + t122;
+    let t125 = 0.25 * t2;
+    let t126 = 0.12 * t12;
+    let t127 = mul_add(0.35, t11, t126);
+    let t128 = t125 + t127;
+    let t129 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
+    let t130 = mul_add(c_ur5_shoulder_pan_joint, -t3, -t9 * s_ur5_shoulder_pan_joint);
+    let t131 = ur5_shoulder_lift_joint_dot * t130;
+    let t132 = ur5_elbow_joint_dot * t130;
+    let t133 = ur5_wrist_1_joint_dot * t130;
+    let t134 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
+    let t135 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
+    let t136 = ur5_shoulder_lift_joint_dot * t135;
+    let t137 = ur5_elbow_joint_dot * t135;
+    let t138 = ur5_wrist_1_joint_dot * t135;
+    let t139 = mul_add(0.089159, t10, x + t124);
+    let t140 = mul_add(0.089159, t12, y + t128);
+    let t141 = mul_add(t10, t24, t22 * t129);
+    let t142 = mul_add(t10, t22, t23 * t129);
+    let t143 = mul_add(t12, t24, t22 * t134);
+    let t144 = mul_add(t12, t22, t23 * t134);
+    let t145 = mul_add(0.13585, t130, t139);
+    let t146 = mul_add(0.13585, t135, t140);
+    let t147 = mul_add(c_ur5_elbow_joint, t142, s_ur5_elbow_joint * t141);
+    let t148 = mul_add(c_ur5_elbow_joint, t144, s_ur5_elbow_joint * t143);
+    let t149 = mul_add(0.425, t142, -0.1197 * t130);
+    let t150 = mul_add(0.425, t144, -0.1197 * t135);
+    let t151 = t145 + t149;
+    let t152 = t146 + t150;
+    let t153 = mul_add(
+        t33,
+        t147,
+        t34 * mul_add(s_ur5_elbow_joint, -t142, c_ur5_elbow_joint * t141),
     );
-    let t126 = mul_add(0.9999999999932537, -t125, -0.000003673205103346574 * t122);
-    let t127 = xarm_joint3_dot * t126;
-    let t128 = mul_add(
-        0.9999999999932537 * t10,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t121, c_xarm_joint2 * t124),
+    let t154 = ur5_wrist_2_joint_dot * t153;
+    let t155 = mul_add(
+        t33,
+        t148,
+        t34 * mul_add(s_ur5_elbow_joint, -t144, c_ur5_elbow_joint * t143),
     );
-    let t129 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t122,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t125, -s_xarm_joint3 * t128),
-    );
-    let t130 = mul_add(0.9999999999932537, -t129, -0.000003673205103346574 * t126);
-    let t131 = xarm_joint4_dot * t130;
-    let t132 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t122,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t125, c_xarm_joint3 * t128),
-    );
-    let t133 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t126,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t129, -s_xarm_joint4 * t132),
-    );
-    let t134 = mul_add(0.9999999999932537, -t133, -0.000003673205103346574 * t130);
-    let t135 = xarm_joint5_dot * t134;
-    let t136 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t126,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t129, c_xarm_joint4 * t132),
-    );
-    let t137 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t130,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t133, -s_xarm_joint5 * t136),
-    );
-    let t138 = mul_add(0.9999999999932537, -t137, -0.000003673205103346574 * t134);
-    let t139 = xarm_joint6_dot * t138;
-    let t140 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t130,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t133, c_xarm_joint5 * t136),
-    );
-    let t141 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t134,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t137, -s_xarm_joint6 * t140),
-    );
-    let t142 = mul_add(0.9999999999932537, t141, -0.000003673205103346574 * t138);
-    let t143 = xarm_joint7_dot * t142;
-    let t144 = mul_add(
-        0.9999999999932537 * s_xarm_joint6,
-        t134,
-        mul_add(0.000003673205103346574 * s_xarm_joint6, -t137, c_xarm_joint6 * t140),
-    );
-    let t145 = mul_add(
-        0.0000000000000000000000010127277222968137,
-        -t9,
-        mul_add(0.00000000000020682310711021444, t3, -t10),
-    );
-    let t146 = jaco_j2s6s200_joint_1_dot * t145;
-    let t147 = mul_add(
+    let t156 = ur5_wrist_2_joint_dot * t155;
+    let t157 = mul_add(0.39225, t147, t151);
+    let t158 = mul_add(0.39225, t148, t152);
+    let t159 = mul_add(0.093, t130, t157);
+    let t160 = mul_add(0.093, t135, t158);
+    let t161 = t123 + t122;
+    let t162 = -t125 + t127;
+    let t163 = mul_add(
         0.00000000000020682310711021444 * t10,
         c_jaco_j2s6s200_joint_1,
         mul_add(t41, -t3, t9 * t40),
     );
-    let t148 = mul_add(
+    let t164 = mul_add(
         0.00000000000020682310711021444 * t10,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t42, -t3, t9 * t41),
     );
-    let t149 = mul_add(
-        0.00000000000020682310711021444,
-        t147,
-        mul_add(0.0000000000048965888601467475, t145, -t148),
-    );
-    let t150 = jaco_j2s6s200_joint_2_dot * t149;
-    let t151 = mul_add(s_jaco_j2s6s200_joint_2, -t145, mul_add(t50, t148, t48 * t147));
-    let t152 = mul_add(0.00000000000020682310711021444, -t151, -t149);
-    let t153 = jaco_j2s6s200_joint_3_dot * t152;
-    let t154 = mul_add(c_jaco_j2s6s200_joint_2, -t145, mul_add(t51, t148, t49 * t147));
-    let t155 = mul_add(
-        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t149,
-        mul_add(c_jaco_j2s6s200_joint_3, -t151, s_jaco_j2s6s200_joint_3 * t154),
-    );
-    let t156 = mul_add(
-        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t149,
-        mul_add(c_jaco_j2s6s200_joint_3, t154, s_jaco_j2s6s200_joint_3 * t151),
-    );
-    let t157 = mul_add(
-        0.00000000000020682310711021444,
-        t155,
-        mul_add(0.0000000000048965888601467475, t152, -t156),
-    );
-    let t158 = jaco_j2s6s200_joint_4_dot * t157;
-    let t159 = mul_add(s_jaco_j2s6s200_joint_4, -t152, mul_add(t65, t156, t63 * t155));
-    let t160 = mul_add(c_jaco_j2s6s200_joint_4, -t152, mul_add(t66, t156, t64 * t155));
-    let t161 = mul_add(
-        0.00000000000020682310711021444,
-        -t159,
-        mul_add(0.0000000000048965888601467475, t157, t160),
-    );
-    let t162 = jaco_j2s6s200_joint_5_dot * t161;
-    let t163 = mul_add(c_jaco_j2s6s200_joint_5, t157, mul_add(t76, t160, t74 * t159));
-    let t164 = mul_add(s_jaco_j2s6s200_joint_5, t157, mul_add(t75, t160, t73 * t159));
     let t165 = mul_add(
-        0.00000000000020682310711021444,
-        t164,
-        mul_add(0.0000000000048965888601467475, t161, -t163),
-    );
-    let t166 = jaco_j2s6s200_joint_6_dot * t165;
-    let t167 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
-    let t168 = mul_add(t10, t22, t23 * t167);
-    let t169 = mul_add(t10, t24, t22 * t167);
-    let t170 = mul_add(c_ur5_elbow_joint, t168, s_ur5_elbow_joint * t169);
-    let t171 = mul_add(
-        t33,
-        t170,
-        t34 * mul_add(s_ur5_elbow_joint, -t168, c_ur5_elbow_joint * t169),
-    );
-    let t172 = ur5_wrist_2_joint_dot * t171;
-    let t173 = mul_add(t9, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t3);
-    let t174 = ur5_shoulder_lift_joint_dot * t173;
-    let t175 = ur5_elbow_joint_dot * t173;
-    let t176 = ur5_wrist_1_joint_dot * t173;
-    let t177 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
-    let t178 = mul_add(0.9999999999932537, t177, -0.000003673205103346574 * t12);
-    let t179 = xarm_joint2_dot * t178;
-    let t180 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
-    let t181 = mul_add(
-        0.9999999999932537 * t12,
-        -c_xarm_joint2,
-        mul_add(0.000003673205103346574 * c_xarm_joint2, -t177, -s_xarm_joint2 * t180),
-    );
-    let t182 = mul_add(0.9999999999932537, -t181, -0.000003673205103346574 * t178);
-    let t183 = xarm_joint3_dot * t182;
-    let t184 = mul_add(
-        0.9999999999932537 * t12,
-        -s_xarm_joint2,
-        mul_add(0.000003673205103346574 * s_xarm_joint2, -t177, c_xarm_joint2 * t180),
-    );
-    let t185 = mul_add(
-        0.9999999999932537 * c_xarm_joint3,
-        t178,
-        mul_add(0.000003673205103346574 * c_xarm_joint3, -t181, -s_xarm_joint3 * t184),
-    );
-    let t186 = mul_add(0.9999999999932537, -t185, -0.000003673205103346574 * t182);
-    let t187 = xarm_joint4_dot * t186;
-    let t188 = mul_add(
-        0.9999999999932537 * s_xarm_joint3,
-        t178,
-        mul_add(0.000003673205103346574 * s_xarm_joint3, -t181, c_xarm_joint3 * t184),
-    );
-    let t189 = mul_add(
-        0.9999999999932537 * c_xarm_joint4,
-        t182,
-        mul_add(0.000003673205103346574 * c_xarm_joint4, -t185, -s_xarm_joint4 * t188),
-    );
-    let t190 = mul_add(0.9999999999932537, -t189, -0.000003673205103346574 * t186);
-    let t191 = xarm_joint5_dot * t190;
-    let t192 = mul_add(
-        0.9999999999932537 * s_xarm_joint4,
-        t182,
-        mul_add(0.000003673205103346574 * s_xarm_joint4, -t185, c_xarm_joint4 * t188),
-    );
-    let t193 = mul_add(
-        0.9999999999932537 * c_xarm_joint5,
-        t186,
-        mul_add(0.000003673205103346574 * c_xarm_joint5, -t189, -s_xarm_joint5 * t192),
-    );
-    let t194 = mul_add(0.9999999999932537, -t193, -0.000003673205103346574 * t190);
-    let t195 = xarm_joint6_dot * t194;
-    let t196 = mul_add(
-        0.9999999999932537 * s_xarm_joint5,
-        t186,
-        mul_add(0.000003673205103346574 * s_xarm_joint5, -t189, c_xarm_joint5 * t192),
-    );
-    let t197 = mul_add(
-        0.9999999999932537 * c_xarm_joint6,
-        t190,
-        mul_add(0.000003673205103346574 * c_xarm_joint6, -t193, -s_xarm_joint6 * t196),
-    );
-    let t198 = mul_add(0.9999999999932537, t197, -0.000003673205103346574 * t194);
-    let t199 = xarm_joint7_dot * t198;
-    let t200 = mul_add(
-        0.9999999999932537 * s_xarm_joint6,
-        t190,
-        mul_add(0.000003673205103346574 * s_xarm_joint6, -t193, c_xarm_joint6 * t196),
-    );
-    let t201 = mul_add(
         0.0000000000000000000000010127277222968137,
-        -t11,
-        mul_add(-0.00000000000020682310711021444, t2, -t12),
+        -t9,
+        mul_add(0.00000000000020682310711021444, t3, -t10),
     );
-    let t202 = jaco_j2s6s200_joint_1_dot * t201;
-    let t203 = mul_add(
+    let t166 = jaco_j2s6s200_joint_1_dot * t165;
+    let t167 = mul_add(
         0.00000000000020682310711021444 * t12,
         c_jaco_j2s6s200_joint_1,
         mul_add(t41, t2, t11 * t40),
     );
-    let t204 = mul_add(
+    let t168 = mul_add(
         0.00000000000020682310711021444 * t12,
         -s_jaco_j2s6s200_joint_1,
         mul_add(t42, t2, t11 * t41),
     );
-    let t205 = mul_add(
-        0.00000000000020682310711021444,
-        t203,
-        mul_add(0.0000000000048965888601467475, t201, -t204),
+    let t169 = mul_add(
+        0.0000000000000000000000010127277222968137,
+        -t11,
+        mul_add(-0.00000000000020682310711021444, t2, -t12),
     );
-    let t206 = jaco_j2s6s200_joint_2_dot * t205;
-    let t207 = mul_add(s_jaco_j2s6s200_joint_2, -t201, mul_add(t50, t204, t48 * t203));
-    let t208 = mul_add(0.00000000000020682310711021444, -t207, -t205);
-    let t209 = jaco_j2s6s200_joint_3_dot * t208;
-    let t210 = mul_add(c_jaco_j2s6s200_joint_2, -t201, mul_add(t51, t204, t49 * t203));
-    let t211 = mul_add(
+    let t170 = jaco_j2s6s200_joint_1_dot * t169;
+    let t171 = mul_add(0.15675, t10, x + t161);
+    let t172 = mul_add(0.15675, t12, y + t162);
+    let t173 = mul_add(s_jaco_j2s6s200_joint_2, -t165, mul_add(t50, t164, t48 * t163));
+    let t174 = mul_add(c_jaco_j2s6s200_joint_2, -t165, mul_add(t51, t164, t49 * t163));
+    let t175 = mul_add(
+        0.0000000000048965888601467475,
+        t165,
+        mul_add(0.00000000000020682310711021444, t163, -t164),
+    );
+    let t176 = jaco_j2s6s200_joint_2_dot * t175;
+    let t177 = mul_add(s_jaco_j2s6s200_joint_2, -t169, mul_add(t50, t168, t48 * t167));
+    let t178 = mul_add(c_jaco_j2s6s200_joint_2, -t169, mul_add(t51, t168, t49 * t167));
+    let t179 = mul_add(
+        0.0000000000048965888601467475,
+        t169,
+        mul_add(0.00000000000020682310711021444, t167, -t168),
+    );
+    let t180 = jaco_j2s6s200_joint_2_dot * t179;
+    let t181 = mul_add(0.11875, -t165, 0.0016 * t164);
+    let t182 = mul_add(0.11875, -t169, 0.0016 * t168);
+    let t183 = t171 + t181;
+    let t184 = t172 + t182;
+    let t185 = mul_add(
         0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-        t205,
-        mul_add(c_jaco_j2s6s200_joint_3, -t207, s_jaco_j2s6s200_joint_3 * t210),
+        t175,
+        mul_add(c_jaco_j2s6s200_joint_3, -t173, s_jaco_j2s6s200_joint_3 * t174),
     );
-    let t212 = mul_add(
+    let t186 = mul_add(
         0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-        -t205,
-        mul_add(c_jaco_j2s6s200_joint_3, t210, s_jaco_j2s6s200_joint_3 * t207),
+        -t175,
+        mul_add(c_jaco_j2s6s200_joint_3, t174, s_jaco_j2s6s200_joint_3 * t173),
     );
+    let t187 = mul_add(-0.00000000000020682310711021444, t173, -t175);
+    let t188 = jaco_j2s6s200_joint_3_dot * t187;
+    let t189 = mul_add(
+        0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+        t179,
+        mul_add(c_jaco_j2s6s200_joint_3, -t177, s_jaco_j2s6s200_joint_3 * t178),
+    );
+    let t190 = mul_add(
+        0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+        -t179,
+        mul_add(c_jaco_j2s6s200_joint_3, t178, s_jaco_j2s6s200_joint_3 * t177),
+    );
+    let t191 = mul_add(-0.00000000000020682310711021444, t177, -t179);
+    let t192 = jaco_j2s6s200_joint_3_dot * t191;
+    let t193 = mul_add(-0.41, t174, t183);
+    let t194 = mul_add(-0.41, t178, t184);
+    let t195 = mul_add(s_jaco_j2s6s200_joint_4, -t187, mul_add(t65, t186, t63 * t185));
+    let t196 = mul_add(c_jaco_j2s6s200_joint_4, -t187, mul_add(t66, t186, t64 * t185));
+    let t197 = mul_add(
+        0.0000000000048965888601467475,
+        t187,
+        mul_add(0.00000000000020682310711021444, t185, -t186),
+    );
+    let t198 = jaco_j2s6s200_joint_4_dot * t197;
+    let t199 = mul_add(s_jaco_j2s6s200_joint_4, -t191, mul_add(t65, t190, t63 * t189));
+    let t200 = mul_add(c_jaco_j2s6s200_joint_4, -t191, mul_add(t66, t190, t64 * t189));
+    let t201 = mul_add(
+        0.0000000000048965888601467475,
+        t191,
+        mul_add(0.00000000000020682310711021444, t189, -t190),
+    );
+    let t202 = jaco_j2s6s200_joint_4_dot * t201;
+    let t203 = mul_add(0.0114, -t187, 0.2073 * t186);
+    let t204 = mul_add(0.0114, -t191, 0.2073 * t190);
+    let t205 = t193 + t203;
+    let t206 = t194 + t204;
+    let t207 = mul_add(s_jaco_j2s6s200_joint_5, t197, mul_add(t75, t196, t73 * t195));
+    let t208 = mul_add(c_jaco_j2s6s200_joint_5, t197, mul_add(t76, t196, t74 * t195));
+    let t209 = mul_add(
+        0.0000000000048965888601467475,
+        t197,
+        mul_add(-0.00000000000020682310711021444, t195, t196),
+    );
+    let t210 = jaco_j2s6s200_joint_5_dot * t209;
+    let t211 = mul_add(s_jaco_j2s6s200_joint_5, t201, mul_add(t75, t200, t73 * t199));
+    let t212 = mul_add(c_jaco_j2s6s200_joint_5, t201, mul_add(t76, t200, t74 * t199));
     let t213 = mul_add(
-        0.00000000000020682310711021444,
-        t211,
-        mul_add(0.0000000000048965888601467475, t208, -t212),
+        0.0000000000048965888601467475,
+        t201,
+        mul_add(-0.00000000000020682310711021444, t199, t200),
     );
-    let t214 = jaco_j2s6s200_joint_4_dot * t213;
-    let t215 = mul_add(s_jaco_j2s6s200_joint_4, -t208, mul_add(t65, t212, t63 * t211));
-    let t216 = mul_add(c_jaco_j2s6s200_joint_4, -t208, mul_add(t66, t212, t64 * t211));
+    let t214 = jaco_j2s6s200_joint_5_dot * t213;
+    let t215 = mul_add(-0.10375, t197, t205);
+    let t216 = mul_add(-0.10375, t201, t206);
     let t217 = mul_add(
-        0.00000000000020682310711021444,
-        -t215,
-        mul_add(0.0000000000048965888601467475, t213, t216),
+        0.0000000000048965888601467475,
+        t209,
+        mul_add(0.00000000000020682310711021444, t207, -t208),
     );
-    let t218 = jaco_j2s6s200_joint_5_dot * t217;
-    let t219 = mul_add(c_jaco_j2s6s200_joint_5, t213, mul_add(t76, t216, t74 * t215));
-    let t220 = mul_add(s_jaco_j2s6s200_joint_5, t213, mul_add(t75, t216, t73 * t215));
-    let t221 = mul_add(
-        0.00000000000020682310711021444,
-        t220,
-        mul_add(0.0000000000048965888601467475, t217, -t219),
+    let t218 = jaco_j2s6s200_joint_6_dot * t217;
+    let t219 = mul_add(
+        0.0000000000048965888601467475,
+        t213,
+        mul_add(0.00000000000020682310711021444, t211, -t212),
     );
-    let t222 = jaco_j2s6s200_joint_6_dot * t221;
-    let t223 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
-    let t224 = mul_add(t12, t22, t23 * t223);
-    let t225 = mul_add(t12, t24, t22 * t223);
-    let t226 = mul_add(c_ur5_elbow_joint, t224, s_ur5_elbow_joint * t225);
-    let t227 = mul_add(
-        t33,
-        t226,
-        t34 * mul_add(s_ur5_elbow_joint, -t224, c_ur5_elbow_joint * t225),
+    let t220 = jaco_j2s6s200_joint_6_dot * t219;
+    let t221 = mul_add(0.10375, t208, t215);
+    let t222 = mul_add(0.10375, t212, t216);
+    let t223 = mul_add(-0.3, t9, t121);
+    let t224 = mul_add(-0.3, t11, t126);
+    let t225 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
+    let t226 = mul_add(c_xarm_joint1, -t3, -t9 * s_xarm_joint1);
+    let t227 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
+    let t228 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
+    let t229 = mul_add(0.267, t10, x + t223);
+    let t230 = mul_add(0.267, t12, y + t224);
+    let t231 = mul_add(
+        0.9999999999932537 * t10,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t226, c_xarm_joint2 * t225),
     );
-    let t228 = ur5_wrist_2_joint_dot * t227;
-    let t229 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
-    let t230 = ur5_shoulder_lift_joint_dot * t229;
-    let t231 = ur5_elbow_joint_dot * t229;
-    let t232 = ur5_wrist_1_joint_dot * t229;
-    let t233 = 0.12 * t10;
-    let t234 = mul_add(0.35, t9, t233);
-    let t235 = 0.25 * t3;
-    let t236 = -t235 + t234;
-    let t237 = 0.25 * t2;
-    let t238 = 0.12 * t12;
-    let t239 = mul_add(0.35, t11, t238);
-    let t240 = t237 + t239;
-    let t241 = mul_add(0.089159, t10, x + t236);
-    let t242 = mul_add(0.089159, t12, y + t240);
-    let t243 = mul_add(0.13585, t173, t241);
-    let t244 = mul_add(0.13585, t229, t242);
-    let t245 = mul_add(0.1197, -t173, 0.425 * t168);
-    let t246 = mul_add(0.1197, -t229, 0.425 * t224);
-    let t247 = t243 + t245;
-    let t248 = t244 + t246;
-    let t249 = mul_add(0.39225, t170, t247);
-    let t250 = mul_add(0.39225, t226, t248);
-    let t251 = mul_add(0.093, t173, t249);
-    let t252 = mul_add(0.093, t229, t250);
-    let t253 = t235 + t234;
-    let t254 = -t237 + t239;
-    let t255 = mul_add(0.15675, t10, x + t253);
-    let t256 = mul_add(0.15675, t12, y + t254);
-    let t257 = mul_add(0.0016, t148, -0.11875 * t145);
-    let t258 = mul_add(0.0016, t204, -0.11875 * t201);
-    let t259 = t255 + t257;
-    let t260 = t256 + t258;
-    let t261 = mul_add(-0.41, t154, t259);
-    let t262 = mul_add(-0.41, t210, t260);
-    let t263 = mul_add(0.2073, t156, -0.0114 * t152);
-    let t264 = mul_add(0.2073, t212, -0.0114 * t208);
-    let t265 = t261 + t263;
-    let t266 = t262 + t264;
-    let t267 = mul_add(-0.10375, t157, t265);
-    let t268 = mul_add(-0.10375, t213, t266);
-    let t269 = mul_add(0.10375, t163, t267);
-    let t270 = mul_add(0.10375, t219, t268);
-    let t271 = mul_add(-0.3, t9, t233);
-    let t272 = mul_add(-0.3, t11, t238);
-    let t273 = mul_add(0.267, t10, x + t271);
-    let t274 = mul_add(0.267, t12, y + t272);
-    let t275 = mul_add(-0.293, t125, t273);
-    let t276 = mul_add(-0.293, t181, t274);
-    let t277 = mul_add(0.0525, t132, t275);
-    let t278 = mul_add(0.0525, t188, t276);
-    let t279 = mul_add(0.0775, t136, -0.3425 * t133);
-    let t280 = mul_add(0.0775, t192, -0.3425 * t189);
-    let t281 = t277 + t279;
-    let t282 = t278 + t280;
-    let t283 = mul_add(0.076, t144, 0.097 * t141);
-    let t284 = mul_add(0.076, t200, 0.097 * t197);
-    let t285 = t281 + t283;
-    let t286 = t282 + t284;
+    let t232 = mul_add(
+        0.9999999999932537 * t10,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t226, -s_xarm_joint2 * t225),
+    );
+    let t233 = mul_add(0.9999999999932537, t226, -0.000003673205103346574 * t10);
+    let t234 = xarm_joint2_dot * t233;
+    let t235 = mul_add(
+        0.9999999999932537 * t12,
+        -s_xarm_joint2,
+        mul_add(0.000003673205103346574 * s_xarm_joint2, -t228, c_xarm_joint2 * t227),
+    );
+    let t236 = mul_add(
+        0.9999999999932537 * t12,
+        -c_xarm_joint2,
+        mul_add(0.000003673205103346574 * c_xarm_joint2, -t228, -s_xarm_joint2 * t227),
+    );
+    let t237 = mul_add(0.9999999999932537, t228, -0.000003673205103346574 * t12);
+    let t238 = xarm_joint2_dot * t237;
+    let t239 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t233,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t232, c_xarm_joint3 * t231),
+    );
+    let t240 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t233,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t232, -s_xarm_joint3 * t231),
+    );
+    let t241 = mul_add(0.000003673205103346574, -t233, -0.9999999999932537 * t232);
+    let t242 = xarm_joint3_dot * t241;
+    let t243 = mul_add(
+        0.9999999999932537 * s_xarm_joint3,
+        t237,
+        mul_add(0.000003673205103346574 * s_xarm_joint3, -t236, c_xarm_joint3 * t235),
+    );
+    let t244 = mul_add(
+        0.9999999999932537 * c_xarm_joint3,
+        t237,
+        mul_add(0.000003673205103346574 * c_xarm_joint3, -t236, -s_xarm_joint3 * t235),
+    );
+    let t245 = mul_add(0.000003673205103346574, -t237, -0.9999999999932537 * t236);
+    let t246 = xarm_joint3_dot * t245;
+    let t247 = mul_add(0.293, -t232, t229);
+    let t248 = mul_add(0.293, -t236, t230);
+    let t249 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t241,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t240, c_xarm_joint4 * t239),
+    );
+    let t250 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t241,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t240, -s_xarm_joint4 * t239),
+    );
+    let t251 = mul_add(0.000003673205103346574, -t241, -0.9999999999932537 * t240);
+    let t252 = xarm_joint4_dot * t251;
+    let t253 = mul_add(
+        0.9999999999932537 * s_xarm_joint4,
+        t245,
+        mul_add(0.000003673205103346574 * s_xarm_joint4, -t244, c_xarm_joint4 * t243),
+    );
+    let t254 = mul_add(
+        0.9999999999932537 * c_xarm_joint4,
+        t245,
+        mul_add(0.000003673205103346574 * c_xarm_joint4, -t244, -s_xarm_joint4 * t243),
+    );
+    let t255 = mul_add(0.000003673205103346574, -t245, -0.9999999999932537 * t244);
+    let t256 = xarm_joint4_dot * t255;
+    let t257 = mul_add(0.0525, t239, t247);
+    let t258 = mul_add(0.0525, t243, t248);
+    let t259 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t251,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t250, c_xarm_joint5 * t249),
+    );
+    let t260 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t251,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t250, -s_xarm_joint5 * t249),
+    );
+    let t261 = mul_add(0.000003673205103346574, -t251, -0.9999999999932537 * t250);
+    let t262 = xarm_joint5_dot * t261;
+    let t263 = mul_add(
+        0.9999999999932537 * s_xarm_joint5,
+        t255,
+        mul_add(0.000003673205103346574 * s_xarm_joint5, -t254, c_xarm_joint5 * t253),
+    );
+    let t264 = mul_add(
+        0.9999999999932537 * c_xarm_joint5,
+        t255,
+        mul_add(0.000003673205103346574 * c_xarm_joint5, -t254, -s_xarm_joint5 * t253),
+    );
+    let t265 = mul_add(0.000003673205103346574, -t255, -0.9999999999932537 * t254);
+    let t266 = xarm_joint5_dot * t265;
+    let t267 = mul_add(0.3425, -t250, 0.0775 * t249);
+    let t268 = mul_add(0.3425, -t254, 0.0775 * t253);
+    let t269 = t257 + t267;
+    let t270 = t258 + t268;
+    let t271 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t261,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t260, c_xarm_joint6 * t259),
+    );
+    let t272 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t261,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t260, -s_xarm_joint6 * t259),
+    );
+    let t273 = mul_add(0.000003673205103346574, -t261, -0.9999999999932537 * t260);
+    let t274 = xarm_joint6_dot * t273;
+    let t275 = mul_add(
+        0.9999999999932537 * s_xarm_joint6,
+        t265,
+        mul_add(0.000003673205103346574 * s_xarm_joint6, -t264, c_xarm_joint6 * t263),
+    );
+    let t276 = mul_add(
+        0.9999999999932537 * c_xarm_joint6,
+        t265,
+        mul_add(0.000003673205103346574 * c_xarm_joint6, -t264, -s_xarm_joint6 * t263),
+    );
+    let t277 = mul_add(0.000003673205103346574, -t265, -0.9999999999932537 * t264);
+    let t278 = xarm_joint6_dot * t277;
+    let t279 = mul_add(0.000003673205103346574, -t273, 0.9999999999932537 * t272);
+    let t280 = xarm_joint7_dot * t279;
+    let t281 = mul_add(0.000003673205103346574, -t277, 0.9999999999932537 * t276);
+    let t282 = xarm_joint7_dot * t281;
+    let t283 = mul_add(0.097, t272, 0.076 * t271);
+    let t284 = mul_add(0.097, t276, 0.076 * t275);
+    let t285 = t269 + t283;
+    let t286 = t270 + t284;
     let t287 = pitch_dot * t2;
     let t288 = pitch_dot * t3;
     let t289 = mul_add(t288, t1, t287 * t0);
@@ -5784,9 +5806,9 @@ pub fn center_of_mass(
     let t300 = t12 * t299;
     let t301 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t288, -t0 * t6));
     let t302 = t10 * t301;
-    let t303 = mul_add(t240, -t296, t17 * t294);
-    let t304 = mul_add(t17, -t292, t236 * t296);
-    let t305 = mul_add(t236, -t294, t240 * t292);
+    let t303 = mul_add(t128, -t296, t17 * t294);
+    let t304 = mul_add(t17, -t292, t124 * t296);
+    let t305 = mul_add(t124, -t294, t128 * t292);
     let t306 = t294 * t7;
     let t307 = 0.089159 * (t306 - t298);
     let t308 = t292 * t7;
@@ -5794,11 +5816,11 @@ pub fn center_of_mass(
     let t310 = 0.089159 * (t293 - t295);
     let t311 = t301 * t7;
     let t312 = t299 * t7;
-    let t313 = (mul_add(t240, -t289, t17 * t301) + mul_add(t296, -t304, t294 * t305))
+    let t313 = (mul_add(t128, -t289, t17 * t301) + mul_add(t296, -t304, t294 * t305))
         + ((0.089159 * (t311 - t291)) + mul_add(t296, -t309, t294 * t310));
-    let t314 = (mul_add(t17, -t299, t236 * t289) + mul_add(t292, -t305, t296 * t303))
+    let t314 = (mul_add(t17, -t299, t124 * t289) + mul_add(t292, -t305, t296 * t303))
         + ((0.089159 * (t290 - t312)) + mul_add(t292, -t310, t296 * t307));
-    let t315 = (mul_add(t236, -t301, t240 * t299) + mul_add(t294, -t303, t292 * t304))
+    let t315 = (mul_add(t124, -t301, t128 * t299) + mul_add(t294, -t303, t292 * t304))
         + ((0.089159 * (t300 - t302)) + mul_add(t294, -t307, t292 * t309));
     let t316 = ur5_shoulder_pan_joint_dot * t7;
     let t317 = mul_add(t10, ur5_shoulder_pan_joint_dot, t292);
@@ -5807,167 +5829,167 @@ pub fn center_of_mass(
     let t320 = t299 + mul_add(ur5_shoulder_pan_joint_dot, -t298, t294 * t316);
     let t321 = t301 + mul_add(t292, -t316, ur5_shoulder_pan_joint_dot * t297);
     let t322 = t289 + mul_add(ur5_shoulder_pan_joint_dot, -t295, ur5_shoulder_pan_joint_dot * t293);
-    let t323 = 0.13585 * mul_add(t229, -t319, t19 * t318);
-    let t324 = 0.13585 * mul_add(t19, -t317, t173 * t319);
-    let t325 = 0.13585 * mul_add(t173, -t318, t229 * t317);
+    let t323 = 0.13585 * mul_add(t135, -t319, t19 * t318);
+    let t324 = 0.13585 * mul_add(t19, -t317, t130 * t319);
+    let t325 = 0.13585 * mul_add(t130, -t318, t135 * t317);
     let t326 = t313
-        + ((0.13585 * mul_add(t229, -t322, t19 * t321)) + mul_add(t319, -t324, t318 * t325));
+        + ((0.13585 * mul_add(t135, -t322, t19 * t321)) + mul_add(t319, -t324, t318 * t325));
     let t327 = t314
-        + ((0.13585 * mul_add(t19, -t320, t173 * t322)) + mul_add(t317, -t325, t319 * t323));
+        + ((0.13585 * mul_add(t19, -t320, t130 * t322)) + mul_add(t317, -t325, t319 * t323));
     let t328 = t315
-        + ((0.13585 * mul_add(t173, -t321, t229 * t320)) + mul_add(t318, -t323, t317 * t324));
-    let t329 = t317 + t174;
-    let t330 = t318 + t230;
+        + ((0.13585 * mul_add(t130, -t321, t135 * t320)) + mul_add(t318, -t323, t317 * t324));
+    let t329 = t317 + t131;
+    let t330 = t318 + t136;
     let t331 = t319 + t21;
-    let t332 = t320 + mul_add(t319, -t230, t318 * t21);
-    let t333 = t321 + mul_add(t317, -t21, t319 * t174);
-    let t334 = t322 + mul_add(t318, -t174, t317 * t230);
-    let t335 = mul_add(t246, -t331, t30 * t330);
-    let t336 = mul_add(t30, -t329, t245 * t331);
-    let t337 = mul_add(t245, -t330, t246 * t329);
-    let t338 = t326 + (mul_add(t246, -t334, t30 * t333) + mul_add(t331, -t336, t330 * t337));
-    let t339 = t327 + (mul_add(t30, -t332, t245 * t334) + mul_add(t329, -t337, t331 * t335));
-    let t340 = t328 + (mul_add(t245, -t333, t246 * t332) + mul_add(t330, -t335, t329 * t336));
-    let t341 = t329 + t175;
+    let t332 = t320 + mul_add(t319, -t136, t318 * t21);
+    let t333 = t321 + mul_add(t317, -t21, t319 * t131);
+    let t334 = t322 + mul_add(t318, -t131, t317 * t136);
+    let t335 = mul_add(t150, -t331, t30 * t330);
+    let t336 = mul_add(t30, -t329, t149 * t331);
+    let t337 = mul_add(t149, -t330, t150 * t329);
+    let t338 = t326 + (mul_add(t150, -t334, t30 * t333) + mul_add(t331, -t336, t330 * t337));
+    let t339 = t327 + (mul_add(t30, -t332, t149 * t334) + mul_add(t329, -t337, t331 * t335));
+    let t340 = t328 + (mul_add(t149, -t333, t150 * t332) + mul_add(t330, -t335, t329 * t336));
+    let t341 = t329 + t132;
     let t342 = t29 * t341;
-    let t343 = t226 * t341;
-    let t344 = t330 + t231;
+    let t343 = t148 * t341;
+    let t344 = t330 + t137;
     let t345 = t29 * t344;
-    let t346 = t170 * t344;
+    let t346 = t147 * t344;
     let t347 = t331 + t28;
-    let t348 = t170 * t347;
-    let t349 = t226 * t347;
-    let t350 = t332 + mul_add(t331, -t231, t330 * t28);
+    let t348 = t147 * t347;
+    let t349 = t148 * t347;
+    let t350 = t332 + mul_add(t331, -t137, t330 * t28);
     let t351 = t29 * t350;
-    let t352 = t226 * t350;
-    let t353 = t333 + mul_add(t329, -t28, t331 * t175);
+    let t352 = t148 * t350;
+    let t353 = t333 + mul_add(t329, -t28, t331 * t132);
     let t354 = t29 * t353;
-    let t355 = t170 * t353;
-    let t356 = t334 + mul_add(t330, -t175, t329 * t231);
-    let t357 = t170 * t356;
-    let t358 = t226 * t356;
+    let t355 = t147 * t353;
+    let t356 = t334 + mul_add(t330, -t132, t329 * t137);
+    let t357 = t147 * t356;
+    let t358 = t148 * t356;
     let t359 = 0.39225 * (t345 - t349);
     let t360 = 0.39225 * (t348 - t342);
     let t361 = 0.39225 * (t343 - t346);
     let t362 = t338 + ((0.39225 * (t354 - t358)) + mul_add(t347, -t360, t344 * t361));
     let t363 = t339 + ((0.39225 * (t357 - t351)) + mul_add(t341, -t361, t347 * t359));
     let t364 = t340 + ((0.39225 * (t352 - t355)) + mul_add(t344, -t359, t341 * t360));
-    let t365 = t341 + t176;
-    let t366 = t344 + t232;
+    let t365 = t341 + t133;
+    let t366 = t344 + t138;
     let t367 = t347 + t32;
-    let t368 = t350 + mul_add(t347, -t232, t344 * t32);
-    let t369 = t353 + mul_add(t341, -t32, t347 * t176);
-    let t370 = t356 + mul_add(t344, -t176, t341 * t232);
-    let t371 = 0.093 * mul_add(t229, -t367, t19 * t366);
-    let t372 = 0.093 * mul_add(t19, -t365, t173 * t367);
-    let t373 = 0.093 * mul_add(t173, -t366, t229 * t365);
+    let t368 = t350 + mul_add(t347, -t138, t344 * t32);
+    let t369 = t353 + mul_add(t341, -t32, t347 * t133);
+    let t370 = t356 + mul_add(t344, -t133, t341 * t138);
+    let t371 = 0.093 * mul_add(t135, -t367, t19 * t366);
+    let t372 = 0.093 * mul_add(t19, -t365, t130 * t367);
+    let t373 = 0.093 * mul_add(t130, -t366, t135 * t365);
     let t374 = t362
-        + ((0.093 * mul_add(t229, -t370, t19 * t369)) + mul_add(t367, -t372, t366 * t373));
+        + ((0.093 * mul_add(t135, -t370, t19 * t369)) + mul_add(t367, -t372, t366 * t373));
     let t375 = t363
-        + ((0.093 * mul_add(t19, -t368, t173 * t370)) + mul_add(t365, -t373, t367 * t371));
+        + ((0.093 * mul_add(t19, -t368, t130 * t370)) + mul_add(t365, -t373, t367 * t371));
     let t376 = t364
-        + ((0.093 * mul_add(t173, -t369, t229 * t368)) + mul_add(t366, -t371, t365 * t372));
-    let t377 = t365 + t172;
-    let t378 = t366 + t228;
+        + ((0.093 * mul_add(t130, -t369, t135 * t368)) + mul_add(t366, -t371, t365 * t372));
+    let t377 = t365 + t154;
+    let t378 = t366 + t156;
     let t379 = t367 + t37;
-    let t380 = t368 + mul_add(t367, -t228, t366 * t37);
-    let t381 = t369 + mul_add(t365, -t37, t367 * t172);
-    let t382 = t370 + mul_add(t366, -t172, t365 * t228);
-    let t383 = 0.09465 * mul_add(t227, -t379, t35 * t378);
-    let t384 = 0.09465 * mul_add(t35, -t377, t171 * t379);
-    let t385 = 0.09465 * mul_add(t171, -t378, t227 * t377);
-    let t386 = mul_add(t254, -t296, t39 * t294);
-    let t387 = mul_add(t39, -t292, t253 * t296);
-    let t388 = mul_add(t253, -t294, t254 * t292);
+    let t380 = t368 + mul_add(t367, -t156, t366 * t37);
+    let t381 = t369 + mul_add(t365, -t37, t367 * t154);
+    let t382 = t370 + mul_add(t366, -t154, t365 * t156);
+    let t383 = 0.09465 * mul_add(t155, -t379, t35 * t378);
+    let t384 = 0.09465 * mul_add(t35, -t377, t153 * t379);
+    let t385 = 0.09465 * mul_add(t153, -t378, t155 * t377);
+    let t386 = mul_add(t162, -t296, t39 * t294);
+    let t387 = mul_add(t39, -t292, t161 * t296);
+    let t388 = mul_add(t161, -t294, t162 * t292);
     let t389 = 0.15675 * (t306 - t298);
     let t390 = 0.15675 * (t297 - t308);
     let t391 = 0.15675 * (t293 - t295);
-    let t392 = (mul_add(t254, -t289, t39 * t301) + mul_add(t296, -t387, t294 * t388))
+    let t392 = (mul_add(t162, -t289, t39 * t301) + mul_add(t296, -t387, t294 * t388))
         + ((0.15675 * (t311 - t291)) + mul_add(t296, -t390, t294 * t391));
-    let t393 = (mul_add(t39, -t299, t253 * t289) + mul_add(t292, -t388, t296 * t386))
+    let t393 = (mul_add(t39, -t299, t161 * t289) + mul_add(t292, -t388, t296 * t386))
         + ((0.15675 * (t290 - t312)) + mul_add(t292, -t391, t296 * t389));
-    let t394 = (mul_add(t253, -t301, t254 * t299) + mul_add(t294, -t386, t292 * t387))
+    let t394 = (mul_add(t161, -t301, t162 * t299) + mul_add(t294, -t386, t292 * t387))
         + ((0.15675 * (t300 - t302)) + mul_add(t294, -t389, t292 * t390));
-    let t395 = t292 + t146;
-    let t396 = t294 + t202;
+    let t395 = t292 + t166;
+    let t396 = t294 + t170;
     let t397 = t296 + t46;
-    let t398 = t299 + mul_add(t296, -t202, t294 * t46);
-    let t399 = t301 + mul_add(t292, -t46, t296 * t146);
-    let t400 = t289 + mul_add(t294, -t146, t292 * t202);
-    let t401 = mul_add(t258, -t397, t56 * t396);
-    let t402 = mul_add(t56, -t395, t257 * t397);
-    let t403 = mul_add(t257, -t396, t258 * t395);
-    let t404 = t392 + (mul_add(t258, -t400, t56 * t399) + mul_add(t397, -t402, t396 * t403));
-    let t405 = t393 + (mul_add(t56, -t398, t257 * t400) + mul_add(t395, -t403, t397 * t401));
-    let t406 = t394 + (mul_add(t257, -t399, t258 * t398) + mul_add(t396, -t401, t395 * t402));
-    let t407 = t395 + t150;
-    let t408 = t396 + t206;
+    let t398 = t299 + mul_add(t296, -t170, t294 * t46);
+    let t399 = t301 + mul_add(t292, -t46, t296 * t166);
+    let t400 = t289 + mul_add(t294, -t166, t292 * t170);
+    let t401 = mul_add(t182, -t397, t56 * t396);
+    let t402 = mul_add(t56, -t395, t181 * t397);
+    let t403 = mul_add(t181, -t396, t182 * t395);
+    let t404 = t392 + (mul_add(t182, -t400, t56 * t399) + mul_add(t397, -t402, t396 * t403));
+    let t405 = t393 + (mul_add(t56, -t398, t181 * t400) + mul_add(t395, -t403, t397 * t401));
+    let t406 = t394 + (mul_add(t181, -t399, t182 * t398) + mul_add(t396, -t401, t395 * t402));
+    let t407 = t395 + t176;
+    let t408 = t396 + t180;
     let t409 = t397 + t55;
-    let t410 = t398 + mul_add(t397, -t206, t396 * t55);
-    let t411 = t399 + mul_add(t395, -t55, t397 * t150);
-    let t412 = t400 + mul_add(t396, -t150, t395 * t206);
-    let t413 = -0.41 * mul_add(t210, -t409, t53 * t408);
-    let t414 = -0.41 * mul_add(t53, -t407, t154 * t409);
-    let t415 = -0.41 * mul_add(t154, -t408, t210 * t407);
+    let t410 = t398 + mul_add(t397, -t180, t396 * t55);
+    let t411 = t399 + mul_add(t395, -t55, t397 * t176);
+    let t412 = t400 + mul_add(t396, -t176, t395 * t180);
+    let t413 = -0.41 * mul_add(t178, -t409, t53 * t408);
+    let t414 = -0.41 * mul_add(t53, -t407, t174 * t409);
+    let t415 = -0.41 * mul_add(t174, -t408, t178 * t407);
     let t416 = t404
-        + ((-0.41 * mul_add(t210, -t412, t53 * t411)) + mul_add(t409, -t414, t408 * t415));
+        + ((-0.41 * mul_add(t178, -t412, t53 * t411)) + mul_add(t409, -t414, t408 * t415));
     let t417 = t405
-        + ((-0.41 * mul_add(t53, -t410, t154 * t412)) + mul_add(t407, -t415, t409 * t413));
+        + ((-0.41 * mul_add(t53, -t410, t174 * t412)) + mul_add(t407, -t415, t409 * t413));
     let t418 = t406
-        + ((-0.41 * mul_add(t154, -t411, t210 * t410)) + mul_add(t408, -t413, t407 * t414));
-    let t419 = t407 + t153;
-    let t420 = t408 + t209;
+        + ((-0.41 * mul_add(t174, -t411, t178 * t410)) + mul_add(t408, -t413, t407 * t414));
+    let t419 = t407 + t188;
+    let t420 = t408 + t192;
     let t421 = t409 + t61;
-    let t422 = t410 + mul_add(t409, -t209, t408 * t61);
-    let t423 = t411 + mul_add(t407, -t61, t409 * t153);
-    let t424 = t412 + mul_add(t408, -t153, t407 * t209);
-    let t425 = mul_add(t264, -t421, t71 * t420);
-    let t426 = mul_add(t71, -t419, t263 * t421);
-    let t427 = mul_add(t263, -t420, t264 * t419);
-    let t428 = t416 + (mul_add(t264, -t424, t71 * t423) + mul_add(t421, -t426, t420 * t427));
-    let t429 = t417 + (mul_add(t71, -t422, t263 * t424) + mul_add(t419, -t427, t421 * t425));
-    let t430 = t418 + (mul_add(t263, -t423, t264 * t422) + mul_add(t420, -t425, t419 * t426));
-    let t431 = t419 + t158;
-    let t432 = t420 + t214;
+    let t422 = t410 + mul_add(t409, -t192, t408 * t61);
+    let t423 = t411 + mul_add(t407, -t61, t409 * t188);
+    let t424 = t412 + mul_add(t408, -t188, t407 * t192);
+    let t425 = mul_add(t204, -t421, t71 * t420);
+    let t426 = mul_add(t71, -t419, t203 * t421);
+    let t427 = mul_add(t203, -t420, t204 * t419);
+    let t428 = t416 + (mul_add(t204, -t424, t71 * t423) + mul_add(t421, -t426, t420 * t427));
+    let t429 = t417 + (mul_add(t71, -t422, t203 * t424) + mul_add(t419, -t427, t421 * t425));
+    let t430 = t418 + (mul_add(t203, -t423, t204 * t422) + mul_add(t420, -t425, t419 * t426));
+    let t431 = t419 + t198;
+    let t432 = t420 + t202;
     let t433 = t421 + t70;
-    let t434 = t422 + mul_add(t421, -t214, t420 * t70);
-    let t435 = t423 + mul_add(t419, -t70, t421 * t158);
-    let t436 = t424 + mul_add(t420, -t158, t419 * t214);
-    let t437 = -0.10375 * mul_add(t213, -t433, t69 * t432);
-    let t438 = -0.10375 * mul_add(t69, -t431, t157 * t433);
-    let t439 = -0.10375 * mul_add(t157, -t432, t213 * t431);
+    let t434 = t422 + mul_add(t421, -t202, t420 * t70);
+    let t435 = t423 + mul_add(t419, -t70, t421 * t198);
+    let t436 = t424 + mul_add(t420, -t198, t419 * t202);
+    let t437 = -0.10375 * mul_add(t201, -t433, t69 * t432);
+    let t438 = -0.10375 * mul_add(t69, -t431, t197 * t433);
+    let t439 = -0.10375 * mul_add(t197, -t432, t201 * t431);
     let t440 = t428
-        + ((-0.10375 * mul_add(t213, -t436, t69 * t435)) + mul_add(t433, -t438, t432 * t439));
+        + ((-0.10375 * mul_add(t201, -t436, t69 * t435)) + mul_add(t433, -t438, t432 * t439));
     let t441 = t429
-        + ((-0.10375 * mul_add(t69, -t434, t157 * t436)) + mul_add(t431, -t439, t433 * t437));
+        + ((-0.10375 * mul_add(t69, -t434, t197 * t436)) + mul_add(t431, -t439, t433 * t437));
     let t442 = t430
-        + ((-0.10375 * mul_add(t157, -t435, t213 * t434)) + mul_add(t432, -t437, t431 * t438));
-    let t443 = t431 + t162;
-    let t444 = t432 + t218;
+        + ((-0.10375 * mul_add(t197, -t435, t201 * t434)) + mul_add(t432, -t437, t431 * t438));
+    let t443 = t431 + t210;
+    let t444 = t432 + t214;
     let t445 = t433 + t80;
-    let t446 = t434 + mul_add(t433, -t218, t432 * t80);
-    let t447 = t435 + mul_add(t431, -t80, t433 * t162);
-    let t448 = t436 + mul_add(t432, -t162, t431 * t218);
-    let t449 = 0.10375 * mul_add(t219, -t445, t78 * t444);
-    let t450 = 0.10375 * mul_add(t78, -t443, t163 * t445);
-    let t451 = 0.10375 * mul_add(t163, -t444, t219 * t443);
-    let t452 = t443 + t166;
-    let t453 = t444 + t222;
+    let t446 = t434 + mul_add(t433, -t214, t432 * t80);
+    let t447 = t435 + mul_add(t431, -t80, t433 * t210);
+    let t448 = t436 + mul_add(t432, -t210, t431 * t214);
+    let t449 = 0.10375 * mul_add(t212, -t445, t78 * t444);
+    let t450 = 0.10375 * mul_add(t78, -t443, t208 * t445);
+    let t451 = 0.10375 * mul_add(t208, -t444, t212 * t443);
+    let t452 = t443 + t218;
+    let t453 = t444 + t220;
     let t454 = t445 + t87;
-    let t455 = t446 + mul_add(t445, -t222, t444 * t87);
-    let t456 = t447 + mul_add(t443, -t87, t445 * t166);
-    let t457 = t448 + mul_add(t444, -t166, t443 * t222);
-    let t458 = mul_add(t272, -t296, t89 * t294);
-    let t459 = mul_add(t89, -t292, t271 * t296);
-    let t460 = mul_add(t271, -t294, t272 * t292);
+    let t455 = t446 + mul_add(t445, -t220, t444 * t87);
+    let t456 = t447 + mul_add(t443, -t87, t445 * t218);
+    let t457 = t448 + mul_add(t444, -t218, t443 * t220);
+    let t458 = mul_add(t224, -t296, t89 * t294);
+    let t459 = mul_add(t89, -t292, t223 * t296);
+    let t460 = mul_add(t223, -t294, t224 * t292);
     let t461 = 0.267 * (t306 - t298);
     let t462 = 0.267 * (t297 - t308);
     let t463 = 0.267 * (t293 - t295);
-    let t464 = (mul_add(t272, -t289, t89 * t301) + mul_add(t296, -t459, t294 * t460))
+    let t464 = (mul_add(t224, -t289, t89 * t301) + mul_add(t296, -t459, t294 * t460))
         + ((0.267 * (t311 - t291)) + mul_add(t296, -t462, t294 * t463));
-    let t465 = (mul_add(t89, -t299, t271 * t289) + mul_add(t292, -t460, t296 * t458))
+    let t465 = (mul_add(t89, -t299, t223 * t289) + mul_add(t292, -t460, t296 * t458))
         + ((0.267 * (t290 - t312)) + mul_add(t292, -t463, t296 * t461));
-    let t466 = (mul_add(t271, -t301, t272 * t299) + mul_add(t294, -t458, t292 * t459))
+    let t466 = (mul_add(t223, -t301, t224 * t299) + mul_add(t294, -t458, t292 * t459))
         + ((0.267 * (t300 - t302)) + mul_add(t294, -t461, t292 * t462));
     let t467 = xarm_joint1_dot * t7;
     let t468 = mul_add(t10, xarm_joint1_dot, t292);
@@ -5976,148 +5998,156 @@ pub fn center_of_mass(
     let t471 = t299 + mul_add(xarm_joint1_dot, -t298, t294 * t467);
     let t472 = t301 + mul_add(t292, -t467, xarm_joint1_dot * t297);
     let t473 = t289 + mul_add(xarm_joint1_dot, -t295, xarm_joint1_dot * t293);
-    let t474 = t468 + t123;
-    let t475 = t469 + t179;
+    let t474 = t468 + t234;
+    let t475 = t469 + t238;
     let t476 = t470 + t96;
-    let t477 = t471 + mul_add(t470, -t179, t469 * t96);
-    let t478 = t472 + mul_add(t468, -t96, t470 * t123);
-    let t479 = t473 + mul_add(t469, -t123, t468 * t179);
-    let t480 = -0.293 * mul_add(t181, -t476, t94 * t475);
-    let t481 = -0.293 * mul_add(t94, -t474, t125 * t476);
-    let t482 = -0.293 * mul_add(t125, -t475, t181 * t474);
+    let t477 = t471 + mul_add(t470, -t238, t469 * t96);
+    let t478 = t472 + mul_add(t468, -t96, t470 * t234);
+    let t479 = t473 + mul_add(t469, -t234, t468 * t238);
+    let t480 = -0.293 * mul_add(t236, -t476, t94 * t475);
+    let t481 = -0.293 * mul_add(t94, -t474, t232 * t476);
+    let t482 = -0.293 * mul_add(t232, -t475, t236 * t474);
     let t483 = t464
-        + ((-0.293 * mul_add(t181, -t479, t94 * t478)) + mul_add(t476, -t481, t475 * t482));
+        + ((-0.293 * mul_add(t236, -t479, t94 * t478)) + mul_add(t476, -t481, t475 * t482));
     let t484 = t465
-        + ((-0.293 * mul_add(t94, -t477, t125 * t479)) + mul_add(t474, -t482, t476 * t480));
+        + ((-0.293 * mul_add(t94, -t477, t232 * t479)) + mul_add(t474, -t482, t476 * t480));
     let t485 = t466
-        + ((-0.293 * mul_add(t125, -t478, t181 * t477)) + mul_add(t475, -t480, t474 * t481));
-    let t486 = t474 + t127;
-    let t487 = t475 + t183;
+        + ((-0.293 * mul_add(t232, -t478, t236 * t477)) + mul_add(t475, -t480, t474 * t481));
+    let t486 = t474 + t242;
+    let t487 = t475 + t246;
     let t488 = t476 + t100;
-    let t489 = t477 + mul_add(t476, -t183, t475 * t100);
-    let t490 = t478 + mul_add(t474, -t100, t476 * t127);
-    let t491 = t479 + mul_add(t475, -t127, t474 * t183);
-    let t492 = 0.0525 * mul_add(t188, -t488, t97 * t487);
-    let t493 = 0.0525 * mul_add(t97, -t486, t132 * t488);
-    let t494 = 0.0525 * mul_add(t132, -t487, t188 * t486);
+    let t489 = t477 + mul_add(t476, -t246, t475 * t100);
+    let t490 = t478 + mul_add(t474, -t100, t476 * t242);
+    let t491 = t479 + mul_add(t475, -t242, t474 * t246);
+    let t492 = 0.0525 * mul_add(t243, -t488, t97 * t487);
+    let t493 = 0.0525 * mul_add(t97, -t486, t239 * t488);
+    let t494 = 0.0525 * mul_add(t239, -t487, t243 * t486);
     let t495 = t483
-        + ((0.0525 * mul_add(t188, -t491, t97 * t490)) + mul_add(t488, -t493, t487 * t494));
+        + ((0.0525 * mul_add(t243, -t491, t97 * t490)) + mul_add(t488, -t493, t487 * t494));
     let t496 = t484
-        + ((0.0525 * mul_add(t97, -t489, t132 * t491)) + mul_add(t486, -t494, t488 * t492));
+        + ((0.0525 * mul_add(t97, -t489, t239 * t491)) + mul_add(t486, -t494, t488 * t492));
     let t497 = t485
-        + ((0.0525 * mul_add(t132, -t490, t188 * t489)) + mul_add(t487, -t492, t486 * t493));
-    let t498 = t486 + t131;
-    let t499 = t487 + t187;
+        + ((0.0525 * mul_add(t239, -t490, t243 * t489)) + mul_add(t487, -t492, t486 * t493));
+    let t498 = t486 + t252;
+    let t499 = t487 + t256;
     let t500 = t488 + t105;
-    let t501 = t489 + mul_add(t488, -t187, t487 * t105);
-    let t502 = t490 + mul_add(t486, -t105, t488 * t131);
-    let t503 = t491 + mul_add(t487, -t131, t486 * t187);
-    let t504 = mul_add(t280, -t500, t111 * t499);
-    let t505 = mul_add(t111, -t498, t279 * t500);
-    let t506 = mul_add(t279, -t499, t280 * t498);
-    let t507 = t495 + (mul_add(t280, -t503, t111 * t502) + mul_add(t500, -t505, t499 * t506));
-    let t508 = t496 + (mul_add(t111, -t501, t279 * t503) + mul_add(t498, -t506, t500 * t504));
-    let t509 = t497 + (mul_add(t279, -t502, t280 * t501) + mul_add(t499, -t504, t498 * t505));
-    let t510 = t498 + t135;
-    let t511 = t499 + t191;
+    let t501 = t489 + mul_add(t488, -t256, t487 * t105);
+    let t502 = t490 + mul_add(t486, -t105, t488 * t252);
+    let t503 = t491 + mul_add(t487, -t252, t486 * t256);
+    let t504 = mul_add(t268, -t500, t111 * t499);
+    let t505 = mul_add(t111, -t498, t267 * t500);
+    let t506 = mul_add(t267, -t499, t268 * t498);
+    let t507 = t495 + (mul_add(t268, -t503, t111 * t502) + mul_add(t500, -t505, t499 * t506));
+    let t508 = t496 + (mul_add(t111, -t501, t267 * t503) + mul_add(t498, -t506, t500 * t504));
+    let t509 = t497 + (mul_add(t267, -t502, t268 * t501) + mul_add(t499, -t504, t498 * t505));
+    let t510 = t498 + t262;
+    let t511 = t499 + t266;
     let t512 = t500 + t110;
-    let t513 = t501 + mul_add(t500, -t191, t499 * t110);
-    let t514 = t502 + mul_add(t498, -t110, t500 * t135);
-    let t515 = t503 + mul_add(t499, -t135, t498 * t191);
-    let t516 = t510 + t139;
-    let t517 = t511 + t195;
+    let t513 = t501 + mul_add(t500, -t266, t499 * t110);
+    let t514 = t502 + mul_add(t498, -t110, t500 * t262);
+    let t515 = t503 + mul_add(t499, -t262, t498 * t266);
+    let t516 = t510 + t274;
+    let t517 = t511 + t278;
     let t518 = t512 + t116;
-    let t519 = t513 + mul_add(t512, -t195, t511 * t116);
-    let t520 = t514 + mul_add(t510, -t116, t512 * t139);
-    let t521 = t515 + mul_add(t511, -t139, t510 * t195);
+    let t519 = t513 + mul_add(t512, -t278, t511 * t116);
+    let t520 = t514 + mul_add(t510, -t116, t512 * t274);
+    let t521 = t515 + mul_add(t511, -t274, t510 * t278);
     let t522 = mul_add(t284, -t518, t119 * t517);
     let t523 = mul_add(t119, -t516, t283 * t518);
     let t524 = mul_add(t283, -t517, t284 * t516);
-    let t525 = t516 + t143;
-    let t526 = t517 + t199;
+    let t525 = t516 + t280;
+    let t526 = t517 + t282;
     let t527 = t518 + t118;
-    let t528 = t519 + mul_add(t518, -t199, t517 * t118);
-    let t529 = t520 + mul_add(t516, -t118, t518 * t143);
-    let t530 = t521 + mul_add(t517, -t143, t516 * t199);
-    let t531 = 8.393 * mul_add(0.28, t168, t243);
-    let t532 = mul_add(3.7, t241, t531);
-    let t533 = 8.393 * mul_add(0.28, t224, t244);
-    let t534 = mul_add(3.7, t242, t533);
+    let t528 = t519 + mul_add(t518, -t282, t517 * t118);
+    let t529 = t520 + mul_add(t516, -t118, t518 * t280);
+    let t530 = t521 + mul_add(t517, -t280, t516 * t282);
+    let t531 = 8.393 * mul_add(0.28, t142, t145);
+    let t532 = mul_add(3.7, t139, t531);
+    let t533 = 8.393 * mul_add(0.28, t144, t146);
+    let t534 = mul_add(3.7, t140, t533);
     let t535 = 8.393 * mul_add(0.28, t26, t27);
     let t536 = mul_add(3.7, t20, t535);
-    let t537 = 0.28 * mul_add(t224, -t331, t26 * t330);
-    let t538 = 0.28 * mul_add(t26, -t329, t168 * t331);
-    let t539 = 0.28 * mul_add(t168, -t330, t224 * t329);
+    let t537 = 0.28 * mul_add(t144, -t331, t26 * t330);
+    let t538 = 0.28 * mul_add(t26, -t329, t142 * t331);
+    let t539 = 0.28 * mul_add(t142, -t330, t144 * t329);
     let t540 = 0.25 * (t345 - t349);
     let t541 = 0.25 * (t348 - t342);
     let t542 = 0.25 * (t343 - t346);
-    let t543 = 1.219 * t249;
-    let t544 = mul_add(2.275, mul_add(0.25, t170, t247), t543);
-    let t545 = 1.219 * t250;
-    let t546 = mul_add(2.275, mul_add(0.25, t226, t248), t545);
+    let t543 = 1.219 * t157;
+    let t544 = mul_add(2.275, mul_add(0.25, t147, t151), t543);
+    let t545 = 1.219 * t158;
+    let t546 = mul_add(2.275, mul_add(0.25, t148, t152), t545);
     let t547 = 1.219 * t36;
     let t548 = mul_add(2.275, mul_add(0.25, t29, t31), t547);
-    let t549 = mul_add(0.1879, mul_add(0.09465, t171, t251), 1.219 * t251);
-    let t550 = mul_add(0.1879, mul_add(0.09465, t227, t252), 1.219 * t252);
+    let t549 = mul_add(0.1879, mul_add(0.09465, t153, t159), 1.219 * t159);
+    let t550 = mul_add(0.1879, mul_add(0.09465, t155, t160), 1.219 * t160);
     let t551 = mul_add(0.1879, mul_add(0.09465, t35, t38), 1.219 * t38);
-    let t552 = mul_add(0.002, -t148, -0.0605 * t145);
-    let t553 = mul_add(0.002, -t204, -0.0605 * t201);
+    let t552 = mul_add(0.0605, -t165, -0.002 * t164);
+    let t553 = mul_add(0.0605, -t169, -0.002 * t168);
     let t554 = mul_add(0.0605, -t45, -0.002 * t44);
     let t555 = mul_add(t397, -t553, t396 * t554);
     let t556 = mul_add(t395, -t554, t397 * t552);
     let t557 = mul_add(t396, -t552, t395 * t553);
-    let t558 = mul_add(0.2065, -t154, -0.01 * t149);
-    let t559 = mul_add(0.2065, -t210, -0.01 * t205);
+    let t558 = mul_add(0.01, -t175, -0.2065 * t174);
+    let t559 = mul_add(0.01, -t179, -0.2065 * t178);
     let t560 = mul_add(0.01, -t54, -0.2065 * t53);
-    let t561 = 0.99 * (t259 + t558);
-    let t562 = mul_add(0.7477, t255 + t552, t561);
-    let t563 = 0.99 * (t260 + t559);
-    let t564 = mul_add(0.7477, t256 + t553, t563);
+    let t561 = 0.99 * (t183 + t558);
+    let t562 = mul_add(0.7477, t171 + t552, t561);
+    let t563 = 0.99 * (t184 + t559);
+    let t564 = mul_add(0.7477, t172 + t553, t563);
     let t565 = 0.99 * (t57 + t560);
     let t566 = mul_add(0.7477, t47 + t554, t565);
     let t567 = mul_add(t409, -t559, t408 * t560);
     let t568 = mul_add(t407, -t560, t409 * t558);
     let t569 = mul_add(t408, -t558, t407 * t559);
-    let t570 = mul_add(0.081, t156, -0.0086 * t152);
-    let t571 = mul_add(0.081, t212, -0.0086 * t208);
+    let t570 = mul_add(0.0086, -t187, 0.081 * t186);
+    let t571 = mul_add(0.0086, -t191, 0.081 * t190);
     let t572 = mul_add(0.0086, -t60, 0.081 * t59);
     let t573 = mul_add(t421, -t571, t420 * t572);
     let t574 = mul_add(t419, -t572, t421 * t570);
     let t575 = mul_add(t420, -t570, t419 * t571);
-    let t576 = mul_add(0.0028848942, t160, -0.0541932613 * t157);
-    let t577 = mul_add(0.0028848942, t216, -0.0541932613 * t213);
+    let t576 = mul_add(0.0541932613, -t197, 0.0028848942 * t196);
+    let t577 = mul_add(0.0541932613, -t201, 0.0028848942 * t200);
     let t578 = mul_add(0.0541932613, -t69, 0.0028848942 * t68);
-    let t579 = 0.463 * (t265 + t576);
-    let t580 = mul_add(0.6763, t261 + t570, t579);
-    let t581 = 0.463 * (t266 + t577);
-    let t582 = mul_add(0.6763, t262 + t571, t581);
+    let t579 = 0.463 * (t205 + t576);
+    let t580 = mul_add(0.6763, t193 + t570, t579);
+    let t581 = 0.463 * (t206 + t577);
+    let t582 = mul_add(0.6763, t194 + t571, t581);
     let t583 = 0.463 * (t72 + t578);
     let t584 = mul_add(0.6763, t62 + t572, t583);
     let t585 = mul_add(t433, -t577, t432 * t578);
     let t586 = mul_add(t431, -t578, t433 * t576);
     let t587 = mul_add(t432, -t576, t431 * t577);
-    let t588 = mul_add(0.0497208855, t163, -0.0028562765 * t161);
-    let t589 = mul_add(0.0497208855, t219, -0.0028562765 * t217);
+    let t588 = mul_add(0.0028562765, -t209, 0.0497208855 * t208);
+    let t589 = mul_add(0.0028562765, -t213, 0.0497208855 * t212);
     let t590 = mul_add(0.0028562765, -t79, 0.0497208855 * t78);
     let t591 = mul_add(t445, -t589, t444 * t590);
     let t592 = mul_add(t443, -t590, t445 * t588);
     let t593 = mul_add(t444, -t588, t443 * t589);
     let t594 = mul_add(
-        0.00009708737864078158,
-        -mul_add(s_jaco_j2s6s200_joint_6, -t161, mul_add(t84, t163, t82 * t164)),
+        0.06311563363782884,
+        -t217,
         mul_add(
             0.00000000000000000010526234684325286,
-            -mul_add(c_jaco_j2s6s200_joint_6, -t161, mul_add(t85, t163, t83 * t164)),
-            -0.06311563363782884 * t165,
+            -mul_add(c_jaco_j2s6s200_joint_6, -t209, mul_add(t85, t208, t83 * t207)),
+            -0.00009708737864078158 * mul_add(
+                s_jaco_j2s6s200_joint_6,
+                -t209,
+                mul_add(t84, t208, t82 * t207),
+            ),
         ),
     );
     let t595 = mul_add(
-        0.00009708737864078158,
-        -mul_add(s_jaco_j2s6s200_joint_6, -t217, mul_add(t84, t219, t82 * t220)),
+        0.06311563363782884,
+        -t219,
         mul_add(
             0.00000000000000000010526234684325286,
-            -mul_add(c_jaco_j2s6s200_joint_6, -t217, mul_add(t85, t219, t83 * t220)),
-            -0.06311563363782884 * t221,
+            -mul_add(c_jaco_j2s6s200_joint_6, -t213, mul_add(t85, t212, t83 * t211)),
+            -0.00009708737864078158 * mul_add(
+                s_jaco_j2s6s200_joint_6,
+                -t213,
+                mul_add(t84, t212, t82 * t211),
+            ),
         ),
     );
     let t596 = mul_add(
@@ -6133,83 +6163,83 @@ pub fn center_of_mass(
             ),
         ),
     );
-    let t597 = 1.03 * (t269 + t594);
-    let t598 = mul_add(0.463, t267 + t588, t597);
-    let t599 = 1.03 * (t270 + t595);
-    let t600 = mul_add(0.463, t268 + t589, t599);
+    let t597 = 1.03 * (t221 + t594);
+    let t598 = mul_add(0.463, t215 + t588, t597);
+    let t599 = 1.03 * (t222 + t595);
+    let t600 = mul_add(0.463, t216 + t589, t599);
     let t601 = 1.03 * (t88 + t596);
     let t602 = mul_add(0.463, t81 + t590, t601);
     let t603 = mul_add(t454, -t595, t453 * t596);
     let t604 = mul_add(t452, -t596, t454 * t594);
     let t605 = mul_add(t453, -t594, t452 * t595);
-    let t606 = mul_add(0.0002, -t124, mul_add(0.02905, t121, -0.01233 * t10));
-    let t607 = mul_add(0.0002, -t180, mul_add(0.02905, t177, -0.01233 * t12));
+    let t606 = mul_add(0.02905, t226, mul_add(0.0002, -t225, -0.01233 * t10));
+    let t607 = mul_add(0.02905, t228, mul_add(0.0002, -t227, -0.01233 * t12));
     let t608 = mul_add(0.02905, t91, mul_add(0.0002, -t90, -0.01233 * t13));
-    let t609 = 2.382 * (t273 + t606);
-    let t610 = 2.382 * (t274 + t607);
+    let t609 = 2.382 * (t229 + t606);
+    let t610 = 2.382 * (t230 + t607);
     let t611 = 2.382 * (t92 + t608);
     let t612 = mul_add(t470, -t607, t469 * t608);
     let t613 = mul_add(t468, -t608, t470 * t606);
     let t614 = mul_add(t469, -t606, t468 * t607);
-    let t615 = mul_add(0.00022, t128, mul_add(0.12856, -t125, 0.01735 * t122));
-    let t616 = mul_add(0.00022, t184, mul_add(0.12856, -t181, 0.01735 * t178));
+    let t615 = mul_add(0.01735, t233, mul_add(0.12856, -t232, 0.00022 * t231));
+    let t616 = mul_add(0.01735, t237, mul_add(0.12856, -t236, 0.00022 * t235));
     let t617 = mul_add(0.01735, t95, mul_add(0.12856, -t94, 0.00022 * t93));
     let t618 = mul_add(t476, -t616, t475 * t617);
     let t619 = mul_add(t474, -t617, t476 * t615);
     let t620 = mul_add(t475, -t615, t474 * t616);
-    let t621 = mul_add(0.0466, t132, mul_add(0.02463, -t129, -0.00768 * t126));
-    let t622 = mul_add(0.0466, t188, mul_add(0.02463, -t185, -0.00768 * t182));
+    let t621 = mul_add(0.00768, -t241, mul_add(0.02463, -t240, 0.0466 * t239));
+    let t622 = mul_add(0.00768, -t245, mul_add(0.02463, -t244, 0.0466 * t243));
     let t623 = mul_add(0.00768, -t99, mul_add(0.02463, -t98, 0.0466 * t97));
-    let t624 = 1.6383 * (t275 + t621);
-    let t625 = mul_add(1.869, t273 + t615, t624);
-    let t626 = 1.6383 * (t276 + t622);
-    let t627 = mul_add(1.869, t274 + t616, t626);
+    let t624 = 1.6383 * (t247 + t621);
+    let t625 = mul_add(1.869, t229 + t615, t624);
+    let t626 = 1.6383 * (t248 + t622);
+    let t627 = mul_add(1.869, t230 + t616, t626);
     let t628 = 1.6383 * (t101 + t623);
     let t629 = mul_add(1.869, t92 + t617, t628);
     let t630 = mul_add(t488, -t622, t487 * t623);
     let t631 = mul_add(t486, -t623, t488 * t621);
     let t632 = mul_add(t487, -t621, t486 * t622);
-    let t633 = mul_add(0.07047, t136, mul_add(0.11575, -t133, 0.012 * t130));
-    let t634 = mul_add(0.07047, t192, mul_add(0.11575, -t189, 0.012 * t186));
+    let t633 = mul_add(0.012, t251, mul_add(0.11575, -t250, 0.07047 * t249));
+    let t634 = mul_add(0.012, t255, mul_add(0.11575, -t254, 0.07047 * t253));
     let t635 = mul_add(0.012, t104, mul_add(0.11575, -t103, 0.07047 * t102));
     let t636 = mul_add(t500, -t634, t499 * t635);
     let t637 = mul_add(t498, -t635, t500 * t633);
     let t638 = mul_add(t499, -t633, t498 * t634);
-    let t639 = mul_add(0.00032, -t140, mul_add(0.01604, t137, -0.026 * t134));
-    let t640 = mul_add(0.00032, -t196, mul_add(0.01604, t193, -0.026 * t190));
+    let t639 = mul_add(0.026, -t261, mul_add(0.01604, t260, -0.00032 * t259));
+    let t640 = mul_add(0.026, -t265, mul_add(0.01604, t264, -0.00032 * t263));
     let t641 = mul_add(0.026, -t109, mul_add(0.01604, t108, -0.00032 * t107));
-    let t642 = 1.3203 * (t281 + t639);
-    let t643 = mul_add(1.7269, t277 + t633, t642);
-    let t644 = 1.3203 * (t282 + t640);
-    let t645 = mul_add(1.7269, t278 + t634, t644);
+    let t642 = 1.3203 * (t269 + t639);
+    let t643 = mul_add(1.7269, t257 + t633, t642);
+    let t644 = 1.3203 * (t270 + t640);
+    let t645 = mul_add(1.7269, t258 + t634, t644);
     let t646 = 1.3203 * (t112 + t641);
     let t647 = mul_add(1.7269, t106 + t635, t646);
     let t648 = mul_add(t512, -t640, t511 * t641);
     let t649 = mul_add(t510, -t641, t512 * t639);
     let t650 = mul_add(t511, -t639, t510 * t640);
-    let t651 = mul_add(0.06469, t144, mul_add(0.03278, t141, 0.02141 * t138));
-    let t652 = mul_add(0.06469, t200, mul_add(0.03278, t197, 0.02141 * t194));
+    let t651 = mul_add(0.02141, t273, mul_add(0.03278, t272, 0.06469 * t271));
+    let t652 = mul_add(0.02141, t277, mul_add(0.03278, t276, 0.06469 * t275));
     let t653 = mul_add(0.02141, t115, mul_add(0.03278, t114, 0.06469 * t113));
     let t654 = mul_add(t518, -t652, t517 * t653);
     let t655 = mul_add(t516, -t653, t518 * t651);
     let t656 = mul_add(t517, -t651, t516 * t652);
     let t657 = mul_add(
-        0.00677,
-        -mul_add(
+        0.01098,
+        -t279,
+        -0.00677 * mul_add(
             0.9999999999932537 * c_xarm_joint7,
-            -t138,
-            mul_add(0.000003673205103346574 * c_xarm_joint7, -t141, -s_xarm_joint7 * t144),
+            -t273,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t272, -s_xarm_joint7 * t271),
         ),
-        -0.01098 * t142,
     );
     let t658 = mul_add(
-        0.00677,
-        -mul_add(
+        0.01098,
+        -t281,
+        -0.00677 * mul_add(
             0.9999999999932537 * c_xarm_joint7,
-            -t194,
-            mul_add(0.000003673205103346574 * c_xarm_joint7, -t197, -s_xarm_joint7 * t200),
+            -t277,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t276, -s_xarm_joint7 * t275),
         ),
-        -0.01098 * t198,
     );
     let t659 = mul_add(
         0.01098,
@@ -6221,9 +6251,9 @@ pub fn center_of_mass(
         ),
     );
     let t660 = 0.17 * (t285 + t657);
-    let t661 = mul_add(1.325, t281 + t651, t660);
+    let t661 = mul_add(1.325, t269 + t651, t660);
     let t662 = 0.17 * (t286 + t658);
-    let t663 = mul_add(1.325, t282 + t652, t662);
+    let t663 = mul_add(1.325, t270 + t652, t662);
     let t664 = 0.17 * (t120 + t659);
     let t665 = mul_add(1.325, t112 + t653, t664);
     let t666 = mul_add(t527, -t658, t526 * t659);
@@ -6234,12 +6264,12 @@ pub fn center_of_mass(
             mul_add(
                 8.393,
                 t328
-                    + ((0.28 * mul_add(t168, -t333, t224 * t332))
+                    + ((0.28 * mul_add(t142, -t333, t144 * t332))
                             + mul_add(t330, -t537, t329 * t538)),
                 mul_add(
                     0.1879,
                     t376
-                        + ((0.09465 * mul_add(t171, -t381, t227 * t380))
+                        + ((0.09465 * mul_add(t153, -t381, t155 * t380))
                                 + mul_add(t378, -t383, t377 * t384)),
                     3.7 * t315,
                 ),
@@ -6248,7 +6278,7 @@ pub fn center_of_mass(
             + mul_add(
                 1.03,
                 (t442
-                        + ((0.10375 * mul_add(t163, -t447, t219 * t446))
+                        + ((0.10375 * mul_add(t208, -t447, t212 * t446))
                                 + mul_add(t444, -t449, t443 * t450)))
                     + (mul_add(t456, -t594, t455 * t595) + mul_add(t453, -t603, t452 * t604)),
                 mul_add(
@@ -6312,12 +6342,12 @@ pub fn center_of_mass(
             mul_add(
                 8.393,
                 t326
-                    + ((0.28 * mul_add(t224, -t334, t26 * t333))
+                    + ((0.28 * mul_add(t144, -t334, t26 * t333))
                             + mul_add(t331, -t538, t330 * t539)),
                 mul_add(
                     0.1879,
                     t374
-                        + ((0.09465 * mul_add(t227, -t382, t35 * t381))
+                        + ((0.09465 * mul_add(t155, -t382, t35 * t381))
                                 + mul_add(t379, -t384, t378 * t385)),
                     3.7 * t313,
                 ),
@@ -6326,7 +6356,7 @@ pub fn center_of_mass(
             + mul_add(
                 1.03,
                 (t440
-                        + ((0.10375 * mul_add(t219, -t448, t78 * t447))
+                        + ((0.10375 * mul_add(t212, -t448, t78 * t447))
                                 + mul_add(t445, -t450, t444 * t451)))
                     + (mul_add(t457, -t595, t456 * t596) + mul_add(t454, -t604, t453 * t605)),
                 mul_add(
@@ -6389,12 +6419,12 @@ pub fn center_of_mass(
             mul_add(
                 8.393,
                 t327
-                    + ((0.28 * mul_add(t26, -t332, t168 * t334))
+                    + ((0.28 * mul_add(t26, -t332, t142 * t334))
                             + mul_add(t329, -t539, t331 * t537)),
                 mul_add(
                     0.1879,
                     t375
-                        + ((0.09465 * mul_add(t35, -t380, t171 * t382))
+                        + ((0.09465 * mul_add(t35, -t380, t153 * t382))
                                 + mul_add(t377, -t385, t379 * t383)),
                     3.7 * t314,
                 ),
@@ -6403,7 +6433,7 @@ pub fn center_of_mass(
             + mul_add(
                 1.03,
                 (t441
-                        + ((0.10375 * mul_add(t78, -t446, t163 * t448))
+                        + ((0.10375 * mul_add(t78, -t446, t208 * t448))
                                 + mul_add(t443, -t451, t445 * t449)))
                     + (mul_add(t455, -t596, t457 * t594) + mul_add(t452, -t605, t454 * t603)),
                 mul_add(
@@ -6480,114 +6510,114 @@ pub fn center_of_mass(
     com_jacobian[0][5] = 0.0023159116563075937 * mul_add(s_roll, -t673, t674 * t2);
     com_jacobian[1][4] = -0.0023159116563075937 * c_yaw * t674;
     com_jacobian[1][5] = 0.0023159116563075937 * mul_add(t674, t3, s_roll * t672);
-    let t675 = mul_add(-16.9939, t241, t549 + t544 + t532);
-    let t676 = mul_add(-16.9939, t242, t550 + t546 + t534);
+    let t675 = mul_add(-16.9939, t139, t549 + t544 + t532);
+    let t676 = mul_add(-16.9939, t140, t550 + t546 + t534);
     com_jacobian[2][6] = 0.0023159116563075937 * mul_add(t12, -t675, t10 * t676);
     let t677 = mul_add(-16.9939, t20, t551 + t548 + t536);
     com_jacobian[0][6] = 0.0023159116563075937 * mul_add(t676, -t7, t12 * t677);
     com_jacobian[1][6] = 0.0023159116563075937 * mul_add(t10, -t677, t675 * t7);
-    let t678 = mul_add(-13.2939, t243, t531 + t549 + t544);
-    let t679 = mul_add(-13.2939, t244, t533 + t550 + t546);
-    com_jacobian[2][7] = 0.0023159116563075937 * mul_add(t229, -t678, t173 * t679);
+    let t678 = mul_add(-13.2939, t145, t531 + t549 + t544);
+    let t679 = mul_add(-13.2939, t146, t533 + t550 + t546);
+    com_jacobian[2][7] = 0.0023159116563075937 * mul_add(t135, -t678, t130 * t679);
     let t680 = mul_add(-13.2939, t27, t535 + t551 + t548);
-    com_jacobian[0][7] = 0.0023159116563075937 * mul_add(t19, -t679, t229 * t680);
-    com_jacobian[1][7] = 0.0023159116563075937 * mul_add(t173, -t680, t19 * t678);
-    let t681 = mul_add(-4.9009, t247, t549 + t544);
-    let t682 = mul_add(-4.9009, t248, t550 + t546);
-    com_jacobian[2][8] = 0.0023159116563075937 * mul_add(t229, -t681, t173 * t682);
+    com_jacobian[0][7] = 0.0023159116563075937 * mul_add(t19, -t679, t135 * t680);
+    com_jacobian[1][7] = 0.0023159116563075937 * mul_add(t130, -t680, t19 * t678);
+    let t681 = mul_add(-4.9009, t151, t549 + t544);
+    let t682 = mul_add(-4.9009, t152, t550 + t546);
+    com_jacobian[2][8] = 0.0023159116563075937 * mul_add(t135, -t681, t130 * t682);
     let t683 = mul_add(-4.9009, t31, t551 + t548);
-    com_jacobian[0][8] = 0.0023159116563075937 * mul_add(t19, -t682, t229 * t683);
-    com_jacobian[1][8] = 0.0023159116563075937 * mul_add(t173, -t683, t19 * t681);
-    let t684 = mul_add(-2.6259, t249, t543 + t549);
-    let t685 = mul_add(-2.6259, t250, t545 + t550);
-    com_jacobian[2][9] = 0.0023159116563075937 * mul_add(t229, -t684, t173 * t685);
+    com_jacobian[0][8] = 0.0023159116563075937 * mul_add(t19, -t682, t135 * t683);
+    com_jacobian[1][8] = 0.0023159116563075937 * mul_add(t130, -t683, t19 * t681);
+    let t684 = mul_add(-2.6259, t157, t543 + t549);
+    let t685 = mul_add(-2.6259, t158, t545 + t550);
+    com_jacobian[2][9] = 0.0023159116563075937 * mul_add(t135, -t684, t130 * t685);
     let t686 = mul_add(-2.6259, t36, t547 + t551);
-    com_jacobian[0][9] = 0.0023159116563075937 * mul_add(t19, -t685, t229 * t686);
-    com_jacobian[1][9] = 0.0023159116563075937 * mul_add(t173, -t686, t19 * t684);
-    let t687 = mul_add(-1.4069, t251, t549);
-    let t688 = mul_add(-1.4069, t252, t550);
-    com_jacobian[2][10] = 0.0023159116563075937 * mul_add(t227, -t687, t171 * t688);
+    com_jacobian[0][9] = 0.0023159116563075937 * mul_add(t19, -t685, t135 * t686);
+    com_jacobian[1][9] = 0.0023159116563075937 * mul_add(t130, -t686, t19 * t684);
+    let t687 = mul_add(-1.4069, t159, t549);
+    let t688 = mul_add(-1.4069, t160, t550);
+    com_jacobian[2][10] = 0.0023159116563075937 * mul_add(t155, -t687, t153 * t688);
     let t689 = mul_add(-1.4069, t38, t551);
-    com_jacobian[0][10] = 0.0023159116563075937 * mul_add(t35, -t688, t227 * t689);
-    com_jacobian[1][10] = 0.0023159116563075937 * mul_add(t171, -t689, t35 * t687);
-    let t690 = mul_add(-4.37, t255, t598 + t580 + t562);
-    let t691 = mul_add(-4.37, t256, t600 + t582 + t564);
-    com_jacobian[2][12] = 0.0023159116563075937 * mul_add(t201, -t690, t145 * t691);
+    com_jacobian[0][10] = 0.0023159116563075937 * mul_add(t35, -t688, t155 * t689);
+    com_jacobian[1][10] = 0.0023159116563075937 * mul_add(t153, -t689, t35 * t687);
+    let t690 = mul_add(-4.37, t171, t598 + t580 + t562);
+    let t691 = mul_add(-4.37, t172, t600 + t582 + t564);
+    com_jacobian[2][12] = 0.0023159116563075937 * mul_add(t169, -t690, t165 * t691);
     let t692 = mul_add(-4.37, t47, t602 + t584 + t566);
-    com_jacobian[0][12] = 0.0023159116563075937 * mul_add(t45, -t691, t201 * t692);
-    com_jacobian[1][12] = 0.0023159116563075937 * mul_add(t145, -t692, t45 * t690);
-    let t693 = mul_add(-3.6223, t259, t561 + t598 + t580);
-    let t694 = mul_add(-3.6223, t260, t563 + t600 + t582);
-    com_jacobian[2][13] = 0.0023159116563075937 * mul_add(t205, -t693, t149 * t694);
+    com_jacobian[0][12] = 0.0023159116563075937 * mul_add(t45, -t691, t169 * t692);
+    com_jacobian[1][12] = 0.0023159116563075937 * mul_add(t165, -t692, t45 * t690);
+    let t693 = mul_add(-3.6223, t183, t561 + t598 + t580);
+    let t694 = mul_add(-3.6223, t184, t563 + t600 + t582);
+    com_jacobian[2][13] = 0.0023159116563075937 * mul_add(t179, -t693, t175 * t694);
     let t695 = mul_add(-3.6223, t57, t565 + t602 + t584);
-    com_jacobian[0][13] = 0.0023159116563075937 * mul_add(t54, -t694, t205 * t695);
-    com_jacobian[1][13] = 0.0023159116563075937 * mul_add(t149, -t695, t54 * t693);
-    let t696 = mul_add(-2.6323, t261, t598 + t580);
-    let t697 = mul_add(-2.6323, t262, t600 + t582);
-    com_jacobian[2][14] = 0.0023159116563075937 * mul_add(t208, -t696, t152 * t697);
+    com_jacobian[0][13] = 0.0023159116563075937 * mul_add(t54, -t694, t179 * t695);
+    com_jacobian[1][13] = 0.0023159116563075937 * mul_add(t175, -t695, t54 * t693);
+    let t696 = mul_add(-2.6323, t193, t598 + t580);
+    let t697 = mul_add(-2.6323, t194, t600 + t582);
+    com_jacobian[2][14] = 0.0023159116563075937 * mul_add(t191, -t696, t187 * t697);
     let t698 = mul_add(-2.6323, t62, t602 + t584);
-    com_jacobian[0][14] = 0.0023159116563075937 * mul_add(t60, -t697, t208 * t698);
-    com_jacobian[1][14] = 0.0023159116563075937 * mul_add(t152, -t698, t60 * t696);
-    let t699 = mul_add(-1.956, t265, t579 + t598);
-    let t700 = mul_add(-1.956, t266, t581 + t600);
-    com_jacobian[2][15] = 0.0023159116563075937 * mul_add(t213, -t699, t157 * t700);
+    com_jacobian[0][14] = 0.0023159116563075937 * mul_add(t60, -t697, t191 * t698);
+    com_jacobian[1][14] = 0.0023159116563075937 * mul_add(t187, -t698, t60 * t696);
+    let t699 = mul_add(-1.956, t205, t579 + t598);
+    let t700 = mul_add(-1.956, t206, t581 + t600);
+    com_jacobian[2][15] = 0.0023159116563075937 * mul_add(t201, -t699, t197 * t700);
     let t701 = mul_add(-1.956, t72, t583 + t602);
-    com_jacobian[0][15] = 0.0023159116563075937 * mul_add(t69, -t700, t213 * t701);
-    com_jacobian[1][15] = 0.0023159116563075937 * mul_add(t157, -t701, t69 * t699);
-    let t702 = mul_add(-1.493, t267, t598);
-    let t703 = mul_add(-1.493, t268, t600);
-    com_jacobian[2][16] = 0.0023159116563075937 * mul_add(t217, -t702, t161 * t703);
+    com_jacobian[0][15] = 0.0023159116563075937 * mul_add(t69, -t700, t201 * t701);
+    com_jacobian[1][15] = 0.0023159116563075937 * mul_add(t197, -t701, t69 * t699);
+    let t702 = mul_add(-1.493, t215, t598);
+    let t703 = mul_add(-1.493, t216, t600);
+    com_jacobian[2][16] = 0.0023159116563075937 * mul_add(t213, -t702, t209 * t703);
     let t704 = mul_add(-1.493, t81, t602);
-    com_jacobian[0][16] = 0.0023159116563075937 * mul_add(t79, -t703, t217 * t704);
-    com_jacobian[1][16] = 0.0023159116563075937 * mul_add(t161, -t704, t79 * t702);
-    let t705 = mul_add(-1.03, t269, t597);
-    let t706 = mul_add(-1.03, t270, t599);
-    com_jacobian[2][17] = 0.0023159116563075937 * mul_add(t221, -t705, t165 * t706);
+    com_jacobian[0][16] = 0.0023159116563075937 * mul_add(t79, -t703, t213 * t704);
+    com_jacobian[1][16] = 0.0023159116563075937 * mul_add(t209, -t704, t79 * t702);
+    let t705 = mul_add(-1.03, t221, t597);
+    let t706 = mul_add(-1.03, t222, t599);
+    com_jacobian[2][17] = 0.0023159116563075937 * mul_add(t219, -t705, t217 * t706);
     let t707 = mul_add(-1.03, t88, t601);
-    com_jacobian[0][17] = 0.0023159116563075937 * mul_add(t86, -t706, t221 * t707);
-    com_jacobian[1][17] = 0.0023159116563075937 * mul_add(t165, -t707, t86 * t705);
-    let t708 = mul_add(-10.4315, t273, t609 + t661 + t643 + t625);
-    let t709 = mul_add(-10.4315, t274, t610 + t663 + t645 + t627);
+    com_jacobian[0][17] = 0.0023159116563075937 * mul_add(t86, -t706, t219 * t707);
+    com_jacobian[1][17] = 0.0023159116563075937 * mul_add(t217, -t707, t86 * t705);
+    let t708 = mul_add(-10.4315, t229, t609 + t661 + t643 + t625);
+    let t709 = mul_add(-10.4315, t230, t610 + t663 + t645 + t627);
     com_jacobian[2][18] = 0.0023159116563075937 * mul_add(t12, -t708, t10 * t709);
     let t710 = mul_add(-10.4315, t92, t611 + t665 + t647 + t629);
     com_jacobian[0][18] = 0.0023159116563075937 * mul_add(t709, -t7, t12 * t710);
     com_jacobian[1][18] = 0.0023159116563075937 * mul_add(t10, -t710, t708 * t7);
-    let t711 = mul_add(-8.0495, t273, t661 + t643 + t625);
-    let t712 = mul_add(-8.0495, t274, t663 + t645 + t627);
-    com_jacobian[2][19] = 0.0023159116563075937 * mul_add(t178, -t711, t122 * t712);
+    let t711 = mul_add(-8.0495, t229, t661 + t643 + t625);
+    let t712 = mul_add(-8.0495, t230, t663 + t645 + t627);
+    com_jacobian[2][19] = 0.0023159116563075937 * mul_add(t237, -t711, t233 * t712);
     let t713 = mul_add(-8.0495, t92, t665 + t647 + t629);
-    com_jacobian[0][19] = 0.0023159116563075937 * mul_add(t95, -t712, t178 * t713);
-    com_jacobian[1][19] = 0.0023159116563075937 * mul_add(t122, -t713, t95 * t711);
-    let t714 = mul_add(-6.1805, t275, t624 + t661 + t643);
-    let t715 = mul_add(-6.1805, t276, t626 + t663 + t645);
-    com_jacobian[2][20] = 0.0023159116563075937 * mul_add(t182, -t714, t126 * t715);
+    com_jacobian[0][19] = 0.0023159116563075937 * mul_add(t95, -t712, t237 * t713);
+    com_jacobian[1][19] = 0.0023159116563075937 * mul_add(t233, -t713, t95 * t711);
+    let t714 = mul_add(-6.1805, t247, t624 + t661 + t643);
+    let t715 = mul_add(-6.1805, t248, t626 + t663 + t645);
+    com_jacobian[2][20] = 0.0023159116563075937 * mul_add(t245, -t714, t241 * t715);
     let t716 = mul_add(-6.1805, t101, t628 + t665 + t647);
-    com_jacobian[0][20] = 0.0023159116563075937 * mul_add(t99, -t715, t182 * t716);
-    com_jacobian[1][20] = 0.0023159116563075937 * mul_add(t126, -t716, t99 * t714);
-    let t717 = mul_add(-4.5422, t277, t661 + t643);
-    let t718 = mul_add(-4.5422, t278, t663 + t645);
-    com_jacobian[2][21] = 0.0023159116563075937 * mul_add(t186, -t717, t130 * t718);
+    com_jacobian[0][20] = 0.0023159116563075937 * mul_add(t99, -t715, t245 * t716);
+    com_jacobian[1][20] = 0.0023159116563075937 * mul_add(t241, -t716, t99 * t714);
+    let t717 = mul_add(-4.5422, t257, t661 + t643);
+    let t718 = mul_add(-4.5422, t258, t663 + t645);
+    com_jacobian[2][21] = 0.0023159116563075937 * mul_add(t255, -t717, t251 * t718);
     let t719 = mul_add(-4.5422, t106, t665 + t647);
-    com_jacobian[0][21] = 0.0023159116563075937 * mul_add(t104, -t718, t186 * t719);
-    com_jacobian[1][21] = 0.0023159116563075937 * mul_add(t130, -t719, t104 * t717);
-    let t720 = mul_add(-2.8152999999999997, t281, t642 + t661);
-    let t721 = mul_add(-2.8152999999999997, t282, t644 + t663);
-    com_jacobian[2][22] = 0.0023159116563075937 * mul_add(t190, -t720, t134 * t721);
+    com_jacobian[0][21] = 0.0023159116563075937 * mul_add(t104, -t718, t255 * t719);
+    com_jacobian[1][21] = 0.0023159116563075937 * mul_add(t251, -t719, t104 * t717);
+    let t720 = mul_add(-2.8152999999999997, t269, t642 + t661);
+    let t721 = mul_add(-2.8152999999999997, t270, t644 + t663);
+    com_jacobian[2][22] = 0.0023159116563075937 * mul_add(t265, -t720, t261 * t721);
     let t722 = mul_add(-2.8152999999999997, t112, t646 + t665);
-    com_jacobian[0][22] = 0.0023159116563075937 * mul_add(t109, -t721, t190 * t722);
-    com_jacobian[1][22] = 0.0023159116563075937 * mul_add(t134, -t722, t109 * t720);
-    let t723 = mul_add(-1.4949999999999999, t281, t661);
-    let t724 = mul_add(-1.4949999999999999, t282, t663);
-    com_jacobian[2][23] = 0.0023159116563075937 * mul_add(t194, -t723, t138 * t724);
+    com_jacobian[0][22] = 0.0023159116563075937 * mul_add(t109, -t721, t265 * t722);
+    com_jacobian[1][22] = 0.0023159116563075937 * mul_add(t261, -t722, t109 * t720);
+    let t723 = mul_add(-1.4949999999999999, t269, t661);
+    let t724 = mul_add(-1.4949999999999999, t270, t663);
+    com_jacobian[2][23] = 0.0023159116563075937 * mul_add(t277, -t723, t273 * t724);
     let t725 = mul_add(-1.4949999999999999, t112, t665);
-    com_jacobian[0][23] = 0.0023159116563075937 * mul_add(t115, -t724, t194 * t725);
-    com_jacobian[1][23] = 0.0023159116563075937 * mul_add(t138, -t725, t115 * t723);
+    com_jacobian[0][23] = 0.0023159116563075937 * mul_add(t115, -t724, t277 * t725);
+    com_jacobian[1][23] = 0.0023159116563075937 * mul_add(t273, -t725, t115 * t723);
     let t726 = mul_add(-0.17, t285, t660);
     let t727 = mul_add(-0.17, t286, t662);
-    com_jacobian[2][24] = 0.0023159116563075937 * mul_add(t198, -t726, t142 * t727);
+    com_jacobian[2][24] = 0.0023159116563075937 * mul_add(t281, -t726, t279 * t727);
     let t728 = mul_add(-0.17, t120, t664);
-    com_jacobian[0][24] = 0.0023159116563075937 * mul_add(t117, -t727, t198 * t728);
-    com_jacobian[1][24] = 0.0023159116563075937 * mul_add(t142, -t728, t117 * t726);
+    com_jacobian[0][24] = 0.0023159116563075937 * mul_add(t117, -t727, t281 * t728);
+    com_jacobian[1][24] = 0.0023159116563075937 * mul_add(t279, -t728, t117 * t726);
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -6605,23 +6635,23 @@ pub fn centroidal_angular_momentum(
         t59, t60, t61, t63, t68, t69, t70, t73, t74, t75, t76, t78, t83, t84, t85, t88, t93, t94,
         t95, t97, t102, t103, t104, t106, t108, t109, t110, t111, t112, t113, t115, t116, t117,
         t119, t120, t121, t122, t124, t125, t126, t127, t128, t129, t130, t131, t132, t133, t134,
-        t137, t138, t139, t140, t141, t142, t143, t144, t146, t147, t148, t150, t151, t152, t154,
-        t155, t156, t157, t158, t159, t160, t161, t162, t163, t164, t165, t166, t167, t168, t169,
-        t171, t172, t173, t175, t176, t178, t179, t180, t181, t183, t184, t185, t187, t188, t189,
-        t191, t192, t193, t194, t195, t196, t197, t198, t199, t201, t202, t206, t207, t208, t209,
-        t211, t212, t214, t215, t216, t218, t219, t220, t222, t223, t224, t225, t226, t227, t228,
-        t229, t230, t231, t232, t233, t234, t235, t236, t237, t239, t240, t241, t243, t244, t246,
-        t247, t248, t249, t251, t252, t253, t255, t256, t257, t259, t260, t261, t262, t263, t264,
-        t265, t266, t267, t269, t270, t274, t275, t276, t277, t291, t295, t297, t298, t300, t302,
-        t316, t320, t322, t323, t325, t327, t345, t349, t351, t352, t354, t356, t374, t378, t380,
-        t381, t383, t385, t403, t407, t409, t410, t412, t414, t429, t431, t432, t433, t434, t435,
-        t445, t454, t461, t462, t463, t464, t465, t476, t479, t480, t481, t482, t483, t494, t497,
-        t498, t499, t500, t503, t519, t524, t525, t526, t527, t528, t539, t542, t543, t544, t545,
-        t562, t564, t566, t569, t574, t576, t578, t579, t586, t589, t591, t593, t594, t595, t599,
-        t602, t605, t616, t618, t619, t621, t622, t623, t625, t628, t632, t633, t634, t636, t638,
-        t639, t640, t641, t642, t643, t644, t645, t646, t647, t648, t657, t658, t659, t660, t663,
-        t664, t665, t666, t667, t668, t669, t670, t673, t674, t677, t678, t679, t680, t683, t684,
-        t685, t686, t687, t688, t691, t692, t693, t694, t695, t696, t697, t698, t699, t700, t701,
+        t137, t138, t139, t140, t141, t142, t153, t157, t159, t160, t162, t164, t178, t182, t184,
+        t185, t187, t189, t207, t211, t213, t214, t216, t218, t236, t240, t242, t243, t245, t247,
+        t265, t269, t271, t272, t274, t276, t291, t293, t294, t295, t296, t297, t307, t316, t323,
+        t324, t325, t326, t327, t338, t341, t342, t343, t344, t345, t356, t359, t360, t361, t362,
+        t365, t381, t386, t387, t388, t389, t390, t401, t404, t405, t406, t407, t425, t427, t429,
+        t432, t438, t440, t442, t443, t450, t453, t455, t457, t458, t459, t463, t466, t469, t480,
+        t482, t483, t485, t486, t487, t489, t492, t496, t497, t498, t500, t502, t503, t504, t505,
+        t506, t507, t508, t509, t510, t511, t512, t521, t522, t526, t527, t531, t532, t533, t534,
+        t535, t536, t537, t538, t539, t540, t541, t542, t545, t546, t547, t548, t549, t551, t552,
+        t553, t555, t556, t557, t558, t560, t561, t563, t564, t565, t566, t567, t568, t569, t570,
+        t573, t574, t575, t577, t578, t579, t581, t582, t583, t584, t585, t587, t588, t589, t593,
+        t594, t595, t596, t597, t599, t600, t601, t603, t604, t605, t606, t607, t609, t610, t611,
+        t615, t616, t617, t618, t619, t621, t622, t623, t625, t626, t627, t628, t629, t631, t632,
+        t633, t635, t636, t639, t640, t641, t642, t643, t644, t645, t646, t647, t649, t650, t651,
+        t653, t654, t655, t657, t658, t659, t661, t662, t663, t664, t665, t667, t668, t669, t671,
+        t672, t673, t674, t675, t676, t677, t678, t679, t680, t681, t682, t683, t684, t685, t686,
+        t687, t688, t689, t690, t691, t692, t693, t694, t695, t696, t697, t698, t699, t700, t701,
         t702, t703, t704, t707, t710, t712, t714, t717, t719, t731, t732, t733, t735, t736, t737,
         t738, t739, t740, t744, t745, t746, t747, t748, t749, t750, t751, t752, t756, t757, t758,
         t759, t760, t761, t762, t763, t764, t765, t766, t767, t768, t769, t770, t771, t772, t773,
@@ -7028,326 +7058,18 @@ pub fn centroidal_angular_momentum(
         let t140 = xarm_joint7_dot * t139;
         let t141 = mul_add(0.097, t132, 0.076 * t131);
         let t142 = t130 + t141;
-        let t143 = mul_add(t9, -s_xarm_joint1, -c_xarm_joint1 * t3);
-        let t144 = mul_add(0.9999999999932537, t143, -0.000003673205103346574 * t10);
-        let t145 = xarm_joint2_dot * t144;
-        let t146 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
-        let t147 = mul_add(
-            0.9999999999932537 * t10,
-            -c_xarm_joint2,
-            mul_add(0.000003673205103346574 * c_xarm_joint2, -t143, -s_xarm_joint2 * t146),
-        );
-        let t148 = mul_add(0.9999999999932537, -t147, -0.000003673205103346574 * t144);
-        let t149 = xarm_joint3_dot * t148;
-        let t150 = mul_add(
-            0.9999999999932537 * t10,
-            -s_xarm_joint2,
-            mul_add(0.000003673205103346574 * s_xarm_joint2, -t143, c_xarm_joint2 * t146),
-        );
-        let t151 = mul_add(
-            0.9999999999932537 * c_xarm_joint3,
-            t144,
-            mul_add(0.000003673205103346574 * c_xarm_joint3, -t147, -s_xarm_joint3 * t150),
-        );
-        let t152 = mul_add(0.9999999999932537, -t151, -0.000003673205103346574 * t148);
-        let t153 = xarm_joint4_dot * t152;
-        let t154 = mul_add(
-            0.9999999999932537 * s_xarm_joint3,
-            t144,
-            mul_add(0.000003673205103346574 * s_xarm_joint3, -t147, c_xarm_joint3 * t150),
-        );
-        let t155 = mul_add(
-            0.9999999999932537 * c_xarm_joint4,
-            t148,
-            mul_add(0.000003673205103346574 * c_xarm_joint4, -t151, -s_xarm_joint4 * t154),
-        );
-        let t156 = mul_add(0.9999999999932537, -t155, -0.000003673205103346574 * t152);
-        let t157 = xarm_joint5_dot * t156;
-        let t158 = mul_add(
-            0.9999999999932537 * s_xarm_joint4,
-            t148,
-            mul_add(0.000003673205103346574 * s_xarm_joint4, -t151, c_xarm_joint4 * t154),
-        );
-        let t159 = mul_add(
-            0.9999999999932537 * c_xarm_joint5,
-            t152,
-            mul_add(0.000003673205103346574 * c_xarm_joint5, -t155, -s_xarm_joint5 * t158),
-        );
-        let t160 = mul_add(0.9999999999932537, -t159, -0.000003673205103346574 * t156);
-        let t161 = xarm_joint6_dot * t160;
-        let t162 = mul_add(
-            0.9999999999932537 * s_xarm_joint5,
-            t152,
-            mul_add(0.000003673205103346574 * s_xarm_joint5, -t155, c_xarm_joint5 * t158),
-        );
-        let t163 = mul_add(
-            0.9999999999932537 * c_xarm_joint6,
-            t156,
-            mul_add(0.000003673205103346574 * c_xarm_joint6, -t159, -s_xarm_joint6 * t162),
-        );
-        let t164 = mul_add(0.9999999999932537, t163, -0.000003673205103346574 * t160);
-        let t165 = xarm_joint7_dot * t164;
-        let t166 = mul_add(
-            0.9999999999932537 * s_xarm_joint6,
-            t156,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t159, c_xarm_joint6 * t162),
-        );
-        let t167 = mul_add(
-            0.9999999999932537 * c_xarm_joint7,
-            -t160,
-            mul_add(0.000003673205103346574 * c_xarm_joint7, -t163, -s_xarm_joint7 * t166),
-        );
-        let t168 = mul_add(
-            0.9999999999932537 * s_xarm_joint7,
-            -t160,
-            mul_add(0.000003673205103346574 * s_xarm_joint7, -t163, c_xarm_joint7 * t166),
-        );
-        let t169 = mul_add(
-            0.0000000000000000000000010127277222968137,
-            -t9,
-            mul_add(0.00000000000020682310711021444, t3, -t10),
-        );
-        let t170 = jaco_j2s6s200_joint_1_dot * t169;
-        let t171 = mul_add(
-            0.00000000000020682310711021444 * t10,
-            c_jaco_j2s6s200_joint_1,
-            mul_add(t57, -t3, t9 * t56),
-        );
-        let t172 = mul_add(
-            0.00000000000020682310711021444 * t10,
-            -s_jaco_j2s6s200_joint_1,
-            mul_add(t58, -t3, t9 * t57),
-        );
-        let t173 = mul_add(
-            0.00000000000020682310711021444,
-            t171,
-            mul_add(0.0000000000048965888601467475, t169, -t172),
-        );
-        let t174 = jaco_j2s6s200_joint_2_dot * t173;
-        let t175 = mul_add(s_jaco_j2s6s200_joint_2, -t169, mul_add(t66, t172, t64 * t171));
-        let t176 = mul_add(0.00000000000020682310711021444, -t175, -t173);
-        let t177 = jaco_j2s6s200_joint_3_dot * t176;
-        let t178 = mul_add(c_jaco_j2s6s200_joint_2, -t169, mul_add(t67, t172, t65 * t171));
-        let t179 = mul_add(
-            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-            t173,
-            mul_add(c_jaco_j2s6s200_joint_3, -t175, s_jaco_j2s6s200_joint_3 * t178),
-        );
-        let t180 = mul_add(
-            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-            -t173,
-            mul_add(c_jaco_j2s6s200_joint_3, t178, s_jaco_j2s6s200_joint_3 * t175),
-        );
-        let t181 = mul_add(
-            0.00000000000020682310711021444,
-            t179,
-            mul_add(0.0000000000048965888601467475, t176, -t180),
-        );
-        let t182 = jaco_j2s6s200_joint_4_dot * t181;
-        let t183 = mul_add(s_jaco_j2s6s200_joint_4, -t176, mul_add(t81, t180, t79 * t179));
-        let t184 = mul_add(c_jaco_j2s6s200_joint_4, -t176, mul_add(t82, t180, t80 * t179));
-        let t185 = mul_add(
-            0.00000000000020682310711021444,
-            -t183,
-            mul_add(0.0000000000048965888601467475, t181, t184),
-        );
-        let t186 = jaco_j2s6s200_joint_5_dot * t185;
-        let t187 = mul_add(c_jaco_j2s6s200_joint_5, t181, mul_add(t92, t184, t90 * t183));
-        let t188 = mul_add(s_jaco_j2s6s200_joint_5, t181, mul_add(t91, t184, t89 * t183));
-        let t189 = mul_add(
-            0.00000000000020682310711021444,
-            t188,
-            mul_add(0.0000000000048965888601467475, t185, -t187),
-        );
-        let t190 = jaco_j2s6s200_joint_6_dot * t189;
-        let t191 = mul_add(c_jaco_j2s6s200_joint_6, -t185, mul_add(t101, t187, t99 * t188));
-        let t192 = mul_add(s_jaco_j2s6s200_joint_6, -t185, mul_add(t100, t187, t98 * t188));
-        let t193 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
-        let t194 = mul_add(t10, t22, t23 * t193);
-        let t195 = mul_add(t10, t24, t22 * t193);
-        let t196 = mul_add(c_ur5_elbow_joint, t194, s_ur5_elbow_joint * t195);
-        let t197 = mul_add(s_ur5_elbow_joint, -t194, c_ur5_elbow_joint * t195);
-        let t198 = t35 * t197;
-        let t199 = mul_add(t34, t196, t198);
-        let t200 = ur5_wrist_2_joint_dot * t199;
-        let t201 = mul_add(t36, t196, t34 * t197);
-        let t202 = mul_add(t9, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t3);
-        let t203 = ur5_shoulder_lift_joint_dot * t202;
-        let t204 = ur5_elbow_joint_dot * t202;
-        let t205 = ur5_wrist_1_joint_dot * t202;
-        let t206 = mul_add(s_ur5_wrist_2_joint, t202, c_ur5_wrist_2_joint * t201);
-        let t207 = mul_add(c_ur5_wrist_3_joint, t199, s_ur5_wrist_3_joint * t206);
-        let t208 = mul_add(s_ur5_wrist_3_joint, -t199, c_ur5_wrist_3_joint * t206);
-        let t209 = mul_add(s_ur5_wrist_2_joint, -t201, c_ur5_wrist_2_joint * t202);
-        momentum_jacobian[0][11] = 0.0171364731454 * t209;
-        let t210 = ur5_wrist_3_joint_dot * t209;
-        let t211 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
-        let t212 = mul_add(0.9999999999932537, t211, -0.000003673205103346574 * t12);
-        let t213 = xarm_joint2_dot * t212;
-        let t214 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
-        let t215 = mul_add(
-            0.9999999999932537 * t12,
-            -c_xarm_joint2,
-            mul_add(0.000003673205103346574 * c_xarm_joint2, -t211, -s_xarm_joint2 * t214),
-        );
-        let t216 = mul_add(0.9999999999932537, -t215, -0.000003673205103346574 * t212);
-        let t217 = xarm_joint3_dot * t216;
-        let t218 = mul_add(
-            0.9999999999932537 * t12,
-            -s_xarm_joint2,
-            mul_add(0.000003673205103346574 * s_xarm_joint2, -t211, c_xarm_joint2 * t214),
-        );
-        let t219 = mul_add(
-            0.9999999999932537 * c_xarm_joint3,
-            t212,
-            mul_add(0.000003673205103346574 * c_xarm_joint3, -t215, -s_xarm_joint3 * t218),
-        );
-        let t220 = mul_add(0.9999999999932537, -t219, -0.000003673205103346574 * t216);
-        let t221 = xarm_joint4_dot * t220;
-        let t222 = mul_add(
-            0.9999999999932537 * s_xarm_joint3,
-            t212,
-            mul_add(0.000003673205103346574 * s_xarm_joint3, -t215, c_xarm_joint3 * t218),
-        );
-        let t223 = mul_add(
-            0.9999999999932537 * c_xarm_joint4,
-            t216,
-            mul_add(0.000003673205103346574 * c_xarm_joint4, -t219, -s_xarm_joint4 * t222),
-        );
-        let t224 = mul_add(0.9999999999932537, -t223, -0.000003673205103346574 * t220);
-        let t225 = xarm_joint5_dot * t224;
-        let t226 = mul_add(
-            0.9999999999932537 * s_xarm_joint4,
-            t216,
-            mul_add(0.000003673205103346574 * s_xarm_joint4, -t219, c_xarm_joint4 * t222),
-        );
-        let t227 = mul_add(
-            0.9999999999932537 * c_xarm_joint5,
-            t220,
-            mul_add(0.000003673205103346574 * c_xarm_joint5, -t223, -s_xarm_joint5 * t226),
-        );
-        let t228 = mul_add(0.9999999999932537, -t227, -0.000003673205103346574 * t224);
-        let t229 = xarm_joint6_dot * t228;
-        let t230 = mul_add(
-            0.9999999999932537 * s_xarm_joint5,
-            t220,
-            mul_add(0.000003673205103346574 * s_xarm_joint5, -t223, c_xarm_joint5 * t226),
-        );
-        let t231 = mul_add(
-            0.9999999999932537 * c_xarm_joint6,
-            t224,
-            mul_add(0.000003673205103346574 * c_xarm_joint6, -t227, -s_xarm_joint6 * t230),
-        );
-        let t232 = mul_add(0.9999999999932537, t231, -0.000003673205103346574 * t228);
-        let t233 = xarm_joint7_dot * t232;
-        let t234 = mul_add(
-            0.9999999999932537 * s_xarm_joint6,
-            t224,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t227, c_xarm_joint6 * t230),
-        );
-        let t235 = mul_add(
-            0.9999999999932537 * c_xarm_joint7,
-            -t228,
-            mul_add(0.000003673205103346574 * c_xarm_joint7, -t231, -s_xarm_joint7 * t234),
-        );
-        let t236 = mul_add(
-            0.9999999999932537 * s_xarm_joint7,
-            -t228,
-            mul_add(0.000003673205103346574 * s_xarm_joint7, -t231, c_xarm_joint7 * t234),
-        );
-        let t237 = mul_add(
-            0.0000000000000000000000010127277222968137,
-            -t11,
-            mul_add(-0.00000000000020682310711021444, t2, -t12),
-        );
-        let t238 = jaco_j2s6s200_joint_1_dot * t237;
-        let t239 = mul_add(
-            0.00000000000020682310711021444 * t12,
-            c_jaco_j2s6s200_joint_1,
-            mul_add(t57, t2, t11 * t56),
-        );
-        let t240 = mul_add(
-            0.00000000000020682310711021444 * t12,
-            -s_jaco_j2s6s200_joint_1,
-            mul_add(t58, t2, t11 * t57),
-        );
-        let t241 = mul_add(
-            0.00000000000020682310711021444,
-            t239,
-            mul_add(0.0000000000048965888601467475, t237, -t240),
-        );
-        let t242 = jaco_j2s6s200_joint_2_dot * t241;
-        let t243 = mul_add(s_jaco_j2s6s200_joint_2, -t237, mul_add(t66, t240, t64 * t239));
-        let t244 = mul_add(0.00000000000020682310711021444, -t243, -t241);
-        let t245 = jaco_j2s6s200_joint_3_dot * t244;
-        let t246 = mul_add(c_jaco_j2s6s200_joint_2, -t237, mul_add(t67, t240, t65 * t239));
-        let t247 = mul_add(
-            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-            t241,
-            mul_add(c_jaco_j2s6s200_joint_3, -t243, s_jaco_j2s6s200_joint_3 * t246),
-        );
-        let t248 = mul_add(
-            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-            -t241,
-            mul_add(c_jaco_j2s6s200_joint_3, t246, s_jaco_j2s6s200_joint_3 * t243),
-        );
-        let t249 = mul_add(
-            0.00000000000020682310711021444,
-            t247,
-            mul_add(0.0000000000048965888601467475, t244, -t248),
-        );
-        let t250 = jaco_j2s6s200_joint_4_dot * t249;
-        let t251 = mul_add(s_jaco_j2s6s200_joint_4, -t244, mul_add(t81, t248, t79 * t247));
-        let t252 = mul_add(c_jaco_j2s6s200_joint_4, -t244, mul_add(t82, t248, t80 * t247));
-        let t253 = mul_add(
-            0.00000000000020682310711021444,
-            -t251,
-            mul_add(0.0000000000048965888601467475, t249, t252),
-        );
-        let t254 = jaco_j2s6s200_joint_5_dot * t253;
-        let t255 = mul_add(c_jaco_j2s6s200_joint_5, t249, mul_add(t92, t252, t90 * t251));
-        let t256 = mul_add(s_jaco_j2s6s200_joint_5, t249, mul_add(t91, t252, t89 * t251));
-        let t257 = mul_add(
-            0.00000000000020682310711021444,
-            t256,
-            mul_add(0.0000000000048965888601467475, t253, -t255),
-        );
-        let t258 = jaco_j2s6s200_joint_6_dot * t257;
-        let t259 = mul_add(c_jaco_j2s6s200_joint_6, -t253, mul_add(t101, t255, t99 * t256));
-        let t260 = mul_add(s_jaco_j2s6s200_joint_6, -t253, mul_add(t100, t255, t98 * t256));
-        let t261 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
-        let t262 = mul_add(t12, t22, t23 * t261);
-        let t263 = mul_add(t12, t24, t22 * t261);
-        let t264 = mul_add(c_ur5_elbow_joint, t262, s_ur5_elbow_joint * t263);
-        let t265 = mul_add(s_ur5_elbow_joint, -t262, c_ur5_elbow_joint * t263);
-        let t266 = t35 * t265;
-        let t267 = mul_add(t34, t264, t266);
-        let t268 = ur5_wrist_2_joint_dot * t267;
-        let t269 = mul_add(t36, t264, t34 * t265);
-        let t270 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
-        let t271 = ur5_shoulder_lift_joint_dot * t270;
-        let t272 = ur5_elbow_joint_dot * t270;
-        let t273 = ur5_wrist_1_joint_dot * t270;
-        let t274 = mul_add(s_ur5_wrist_2_joint, t270, c_ur5_wrist_2_joint * t269);
-        let t275 = mul_add(c_ur5_wrist_3_joint, t267, s_ur5_wrist_3_joint * t274);
-        let t276 = mul_add(s_ur5_wrist_3_joint, -t267, c_ur5_wrist_3_joint * t274);
-        let t277 = mul_add(s_ur5_wrist_2_joint, -t269, c_ur5_wrist_2_joint * t270);
-        momentum_jacobian[1][11] = 0.0171364731454 * t277;
-        let t278 = ur5_wrist_3_joint_dot * t277;
-        let t279 = c_ur5_wrist_2_joint * t50;
-        let t280 = 0.016685526854599998 * t34 * t279;
-        let t281 = 0.000000004227491753441572 * c_xarm_joint7;
-        let t282 = t281 - 0.0018665999999874076;
-        let t283 = 0.0011508999999922359 * c_xarm_joint7;
-        let t284 = t283 + 0.000000006856404645906715;
-        let t285 = c_xarm_joint7 * mul_add(
+        let t143 = 0.000000004227491753441572 * c_xarm_joint7;
+        let t144 = t143 - 0.0018665999999874076;
+        let t145 = 0.0011508999999922359 * c_xarm_joint7;
+        let t146 = t145 + 0.000000006856404645906715;
+        let t147 = c_xarm_joint7 * mul_add(
             -0.0000000002909004625784996,
             c_xarm_joint7,
             -0.000016236881999890463,
         );
-        let t286 = mul_add(0.00000000005964139782483614, c_xarm_joint7, 0.00013979159299905695);
-        let t287 = 2.0 * mul_add(0.097, t282, 0.0000874684 * s_xarm_joint7);
-        let t288 = (mul_add(
+        let t148 = mul_add(0.00000000005964139782483614, c_xarm_joint7, 0.00013979159299905695);
+        let t149 = 2.0 * mul_add(0.097, t144, 0.0000874684 * s_xarm_joint7);
+        let t150 = (mul_add(
                 -0.0001749368,
                 s_xarm_joint7,
                 mul_add(
@@ -7356,12 +7078,12 @@ pub fn centroidal_angular_momentum(
                     0.00012128686099999999 * c_xarm_joint7 * c_xarm_joint7,
                 ),
             )
-                + t287)
+                + t149)
             + 0.0051051443625;
-        let t289 = s_xarm_joint6 * t288;
-        let t290 = mul_add(
+        let t151 = s_xarm_joint6 * t150;
+        let t152 = mul_add(
             0.076,
-            -t282,
+            -t144,
             mul_add(
                 -0.00011163730000000001,
                 s_xarm_joint7,
@@ -7373,37 +7095,37 @@ pub fn centroidal_angular_momentum(
             ),
         )
             - 0.004550953114999999;
-        let t291 = mul_add(
+        let t153 = mul_add(
             -0.076,
-            t284,
+            t146,
             mul_add(0.00004209159299971604, -t136, -0.00000000005964139782483614 * s_xarm_joint7),
         )
             - 0.0015398420924999997;
-        let t292 = s_xarm_joint6 * t291;
-        let t293 = (mul_add(
+        let t154 = s_xarm_joint6 * t153;
+        let t155 = (mul_add(
                 -0.194,
-                t282,
+                t144,
                 mul_add(
                     0.000003673205103346574,
-                    -t285,
-                    mul_add(0.0000000000000016364551770877116, t135, 0.9999999999932537 * t286),
+                    -t147,
+                    mul_add(0.0000000000000016364551770877116, t135, 0.9999999999932537 * t148),
                 ),
             )
-                + t287)
+                + t149)
             + 0.009037839065;
-        let t294 = c_xarm_joint6 * t293;
-        let t295 = mul_add(
+        let t156 = c_xarm_joint6 * t155;
+        let t157 = mul_add(
             -0.097,
-            t284,
+            t146,
             mul_add(
                 0.9999999999932537,
-                -t285,
-                mul_add(0.00000000044551151679108097, t135, -0.000003673205103346574 * t286),
+                -t147,
+                mul_add(0.00000000044551151679108097, t135, -0.000003673205103346574 * t148),
             ),
         )
             - 0.0007824212349999998;
-        let t296 = c_xarm_joint6 * t295;
-        let t297 = (mul_add(
+        let t158 = c_xarm_joint6 * t157;
+        let t159 = (mul_add(
                 0.9999999999932537 * c_xarm_joint7,
                 -mul_add(-0.00007919526799946572, c_xarm_joint7, 0.00000000005964139782483614),
                 mul_add(
@@ -7416,356 +7138,356 @@ pub fn centroidal_angular_momentum(
                     ),
                 ),
             )
-                + t287)
+                + t149)
             + 0.0119152549625;
-        let t298 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
-        let t299 = s_xarm_joint6 * t298;
-        let t300 = t281 + 0.05805690000001259;
-        let t301 = c_xarm_joint6 * t300;
-        let t302 = t283 + 0.028368256856404643;
-        let t303 = s_xarm_joint6 * t290;
-        let t304 = mul_add(c_xarm_joint6, t288, -t303);
-        let t305 = s_xarm_joint6 * t304;
-        let t306 = c_xarm_joint6 * t290;
-        let t307 = mul_add(s_xarm_joint6, -t293, t306);
-        let t308 = c_xarm_joint6 * t307;
-        let t309 = mul_add(s_xarm_joint6, -t295, c_xarm_joint6 * t291);
-        let t310 = s_xarm_joint6 * mul_add(
+        let t160 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
+        let t161 = s_xarm_joint6 * t160;
+        let t162 = t143 + 0.05805690000001259;
+        let t163 = c_xarm_joint6 * t162;
+        let t164 = t145 + 0.028368256856404643;
+        let t165 = s_xarm_joint6 * t152;
+        let t166 = mul_add(c_xarm_joint6, t150, -t165);
+        let t167 = s_xarm_joint6 * t166;
+        let t168 = c_xarm_joint6 * t152;
+        let t169 = mul_add(s_xarm_joint6, -t155, t168);
+        let t170 = c_xarm_joint6 * t169;
+        let t171 = mul_add(s_xarm_joint6, -t157, c_xarm_joint6 * t153);
+        let t172 = s_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t306 + t289),
-            -0.9999999999932537 * t291,
+            -(t168 + t151),
+            -0.9999999999932537 * t153,
         );
-        let t311 = c_xarm_joint6 * mul_add(
+        let t173 = c_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t303 + t294),
-            -0.9999999999932537 * t295,
+            -(t165 + t156),
+            -0.9999999999932537 * t157,
         );
-        let t312 = mul_add(0.000003673205103346574, -(t292 + t296), -0.9999999999932537 * t297);
-        let t313 = mul_add(s_xarm_joint6, -t307, c_xarm_joint6 * t304) + 0.0065788616964800005;
-        let t314 = s_xarm_joint5 * t313;
-        let t315 = mul_add(0.000003673205103346574, -(t305 + t308), -0.9999999999932537 * t309)
+        let t174 = mul_add(0.000003673205103346574, -(t154 + t158), -0.9999999999932537 * t159);
+        let t175 = mul_add(s_xarm_joint6, -t169, c_xarm_joint6 * t166) + 0.0065788616964800005;
+        let t176 = s_xarm_joint5 * t175;
+        let t177 = mul_add(0.000003673205103346574, -(t167 + t170), -0.9999999999932537 * t171)
             + 0.000021893835839999998;
-        let t316 = mul_add(0.9999999999932537, t305 + t308, -0.000003673205103346574 * t309)
+        let t178 = mul_add(0.9999999999932537, t167 + t170, -0.000003673205103346574 * t171)
             - 0.000011353895999999999;
-        let t317 = s_xarm_joint5 * t316;
-        let t318 = mul_add(0.000003673205103346574, -(t310 + t311), -0.9999999999932537 * t312)
+        let t179 = s_xarm_joint5 * t178;
+        let t180 = mul_add(0.000003673205103346574, -(t172 + t173), -0.9999999999932537 * t174)
             + 0.005870557998720001;
-        let t319 = c_xarm_joint5 * t318;
-        let t320 = mul_add(0.9999999999932537, t310 + t311, -0.000003673205103346574 * t312)
+        let t181 = c_xarm_joint5 * t180;
+        let t182 = mul_add(0.9999999999932537, t172 + t173, -0.000003673205103346574 * t174)
             + 0.0003292979119999999;
-        let t321 = c_xarm_joint5 * t320;
-        let t322 = mul_add(
+        let t183 = c_xarm_joint5 * t182;
+        let t184 = mul_add(
             0.9999999999932537,
             mul_add(
                 c_xarm_joint6,
-                mul_add(0.9999999999932537, t303 + t294, -0.000003673205103346574 * t295),
+                mul_add(0.9999999999932537, t165 + t156, -0.000003673205103346574 * t157),
                 s_xarm_joint6 * mul_add(
                     0.9999999999932537,
-                    t306 + t289,
-                    -0.000003673205103346574 * t291,
+                    t168 + t151,
+                    -0.000003673205103346574 * t153,
                 ),
             ),
             -0.000003673205103346574 * mul_add(
                 0.9999999999932537,
-                t292 + t296,
-                -0.000003673205103346574 * t297,
+                t154 + t158,
+                -0.000003673205103346574 * t159,
             ),
         )
             + 0.0017022240952000002;
-        let t323 = mul_add(s_xarm_joint6, -t300, c_xarm_joint6 * t298) - 0.00042249600000000007;
-        let t324 = s_xarm_joint5 * t323;
-        let t325 = mul_add(0.000003673205103346574, -(t299 + t301), -0.9999999999932537 * t302)
+        let t185 = mul_add(s_xarm_joint6, -t162, c_xarm_joint6 * t160) - 0.00042249600000000007;
+        let t186 = s_xarm_joint5 * t185;
+        let t187 = mul_add(0.000003673205103346574, -(t161 + t163), -0.9999999999932537 * t164)
             + 0.021177612;
-        let t326 = c_xarm_joint5 * t325;
-        let t327 = mul_add(0.9999999999932537, t299 + t301, -0.000003673205103346574 * t302)
+        let t188 = c_xarm_joint5 * t187;
+        let t189 = mul_add(0.9999999999932537, t161 + t163, -0.000003673205103346574 * t164)
             - 0.0343278;
-        let t328 = mul_add(s_xarm_joint5, -t325, c_xarm_joint5 * t323);
-        let t329 = mul_add(0.000003673205103346574, -(t324 + t326), -0.9999999999932537 * t327);
-        let t330 = mul_add(0.9999999999932537, t324 + t326, -0.000003673205103346574 * t327);
-        let t331 = s_xarm_joint5 * t315;
-        let t332 = mul_add(c_xarm_joint5, t313, -t331);
-        let t333 = s_xarm_joint5 * t332;
-        let t334 = c_xarm_joint5 * t315;
-        let t335 = mul_add(s_xarm_joint5, -t318, t334);
-        let t336 = c_xarm_joint5 * t335;
-        let t337 = mul_add(s_xarm_joint5, -t320, c_xarm_joint5 * t316);
-        let t338 = s_xarm_joint5 * mul_add(
+        let t190 = mul_add(s_xarm_joint5, -t187, c_xarm_joint5 * t185);
+        let t191 = mul_add(0.000003673205103346574, -(t186 + t188), -0.9999999999932537 * t189);
+        let t192 = mul_add(0.9999999999932537, t186 + t188, -0.000003673205103346574 * t189);
+        let t193 = s_xarm_joint5 * t177;
+        let t194 = mul_add(c_xarm_joint5, t175, -t193);
+        let t195 = s_xarm_joint5 * t194;
+        let t196 = c_xarm_joint5 * t177;
+        let t197 = mul_add(s_xarm_joint5, -t180, t196);
+        let t198 = c_xarm_joint5 * t197;
+        let t199 = mul_add(s_xarm_joint5, -t182, c_xarm_joint5 * t178);
+        let t200 = s_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t334 + t314),
-            -0.9999999999932537 * t316,
+            -(t196 + t176),
+            -0.9999999999932537 * t178,
         );
-        let t339 = c_xarm_joint5 * mul_add(
+        let t201 = c_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t331 + t319),
-            -0.9999999999932537 * t320,
+            -(t193 + t181),
+            -0.9999999999932537 * t182,
         );
-        let t340 = mul_add(0.000003673205103346574, -(t317 + t321), -0.9999999999932537 * t322);
-        let t341 = 2.0 * mul_add(0.3425, -t329, 0.0775 * t328);
-        let t342 = (mul_add(-0.155, t328, mul_add(s_xarm_joint5, -t335, c_xarm_joint5 * t332))
-                + t341)
+        let t202 = mul_add(0.000003673205103346574, -(t179 + t183), -0.9999999999932537 * t184);
+        let t203 = 2.0 * mul_add(0.3425, -t191, 0.0775 * t190);
+        let t204 = (mul_add(-0.155, t190, mul_add(s_xarm_joint5, -t197, c_xarm_joint5 * t194))
+                + t203)
             + 0.35952707335625;
-        let t343 = s_xarm_joint4 * t342;
-        let t344 = mul_add(
+        let t205 = s_xarm_joint4 * t204;
+        let t206 = mul_add(
             0.0775,
-            -t329,
+            -t191,
             mul_add(
                 0.3425,
-                t328,
-                mul_add(0.000003673205103346574, -(t333 + t336), -0.9999999999932537 * t337),
+                t190,
+                mul_add(0.000003673205103346574, -(t195 + t198), -0.9999999999932537 * t199),
             ),
         )
             + 0.09018589430225;
-        let t345 = mul_add(
+        let t207 = mul_add(
             -0.0775,
-            t330,
-            mul_add(0.9999999999932537, t333 + t336, -0.000003673205103346574 * t337),
+            t192,
+            mul_add(0.9999999999932537, t195 + t198, -0.000003673205103346574 * t199),
         )
             - 0.0005789057160000001;
-        let t346 = s_xarm_joint4 * t345;
-        let t347 = (mul_add(
+        let t208 = s_xarm_joint4 * t207;
+        let t209 = (mul_add(
                 0.685,
-                t329,
-                mul_add(0.000003673205103346574, -(t338 + t339), -0.9999999999932537 * t340),
+                t191,
+                mul_add(0.000003673205103346574, -(t200 + t201), -0.9999999999932537 * t202),
             )
-                + t341)
+                + t203)
             + 0.02933092071720999;
-        let t348 = c_xarm_joint4 * t347;
-        let t349 = mul_add(
+        let t210 = c_xarm_joint4 * t209;
+        let t211 = mul_add(
             0.3425,
-            t330,
-            mul_add(0.9999999999932537, t338 + t339, -0.000003673205103346574 * t340),
+            t192,
+            mul_add(0.9999999999932537, t200 + t201, -0.000003673205103346574 * t202),
         )
             + 0.0006365091;
-        let t350 = c_xarm_joint4 * t349;
-        let t351 = (mul_add(
+        let t212 = c_xarm_joint4 * t211;
+        let t213 = (mul_add(
                 0.9999999999932537,
                 mul_add(
                     c_xarm_joint5,
-                    mul_add(0.9999999999932537, t331 + t319, -0.000003673205103346574 * t320),
+                    mul_add(0.9999999999932537, t193 + t181, -0.000003673205103346574 * t182),
                     s_xarm_joint5 * mul_add(
                         0.9999999999932537,
-                        t334 + t314,
-                        -0.000003673205103346574 * t316,
+                        t196 + t176,
+                        -0.000003673205103346574 * t178,
                     ),
                 ),
                 -0.000003673205103346574 * mul_add(
                     0.9999999999932537,
-                    t317 + t321,
-                    -0.000003673205103346574 * t322,
+                    t179 + t183,
+                    -0.000003673205103346574 * t184,
                 ),
             )
-                + t341)
+                + t203)
             + 0.38430705687346;
-        let t352 = t328 + 0.339880393;
-        let t353 = s_xarm_joint4 * t352;
-        let t354 = t329 - 1.164128925;
-        let t355 = c_xarm_joint4 * t354;
-        let t356 = t330 + 0.020722800000000003;
-        let t357 = mul_add(s_xarm_joint4, -t354, c_xarm_joint4 * t352);
-        let t358 = mul_add(0.000003673205103346574, -(t353 + t355), -0.9999999999932537 * t356);
-        let t359 = mul_add(0.9999999999932537, t353 + t355, -0.000003673205103346574 * t356);
-        let t360 = s_xarm_joint4 * t344;
-        let t361 = mul_add(c_xarm_joint4, t342, -t360);
-        let t362 = s_xarm_joint4 * t361;
-        let t363 = c_xarm_joint4 * t344;
-        let t364 = mul_add(s_xarm_joint4, -t347, t363);
-        let t365 = c_xarm_joint4 * t364;
-        let t366 = mul_add(s_xarm_joint4, -t349, c_xarm_joint4 * t345);
-        let t367 = s_xarm_joint4 * mul_add(
+        let t214 = t190 + 0.339880393;
+        let t215 = s_xarm_joint4 * t214;
+        let t216 = t191 - 1.164128925;
+        let t217 = c_xarm_joint4 * t216;
+        let t218 = t192 + 0.020722800000000003;
+        let t219 = mul_add(s_xarm_joint4, -t216, c_xarm_joint4 * t214);
+        let t220 = mul_add(0.000003673205103346574, -(t215 + t217), -0.9999999999932537 * t218);
+        let t221 = mul_add(0.9999999999932537, t215 + t217, -0.000003673205103346574 * t218);
+        let t222 = s_xarm_joint4 * t206;
+        let t223 = mul_add(c_xarm_joint4, t204, -t222);
+        let t224 = s_xarm_joint4 * t223;
+        let t225 = c_xarm_joint4 * t206;
+        let t226 = mul_add(s_xarm_joint4, -t209, t225);
+        let t227 = c_xarm_joint4 * t226;
+        let t228 = mul_add(s_xarm_joint4, -t211, c_xarm_joint4 * t207);
+        let t229 = s_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t363 + t343),
-            -0.9999999999932537 * t345,
+            -(t225 + t205),
+            -0.9999999999932537 * t207,
         );
-        let t368 = c_xarm_joint4 * mul_add(
+        let t230 = c_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t360 + t348),
-            -0.9999999999932537 * t349,
+            -(t222 + t210),
+            -0.9999999999932537 * t211,
         );
-        let t369 = mul_add(0.000003673205103346574, -(t346 + t350), -0.9999999999932537 * t351);
-        let t370 = 0.105 * t357;
-        let t371 = mul_add(s_xarm_joint4, -t364, c_xarm_joint4 * t361) + 0.004200034099190001;
-        let t372 = s_xarm_joint3 * t371;
-        let t373 = mul_add(
+        let t231 = mul_add(0.000003673205103346574, -(t208 + t212), -0.9999999999932537 * t213);
+        let t232 = 0.105 * t219;
+        let t233 = mul_add(s_xarm_joint4, -t226, c_xarm_joint4 * t223) + 0.004200034099190001;
+        let t234 = s_xarm_joint3 * t233;
+        let t235 = mul_add(
             -0.0525,
-            t358,
-            mul_add(0.000003673205103346574, -(t362 + t365), -0.9999999999932537 * t366),
+            t220,
+            mul_add(0.000003673205103346574, -(t224 + t227), -0.9999999999932537 * t228),
         )
             + 0.0021887419314000002;
-        let t374 = mul_add(
+        let t236 = mul_add(
             -0.0525,
-            t359,
-            mul_add(0.9999999999932537, t362 + t365, -0.000003673205103346574 * t366),
+            t221,
+            mul_add(0.9999999999932537, t224 + t227, -0.000003673205103346574 * t228),
         )
             + 0.0000017979104000001751;
-        let t375 = s_xarm_joint3 * t374;
-        let t376 = (t370
-                + mul_add(0.000003673205103346574, -(t367 + t368), -0.9999999999932537 * t369))
+        let t237 = s_xarm_joint3 * t236;
+        let t238 = (t232
+                + mul_add(0.000003673205103346574, -(t229 + t230), -0.9999999999932537 * t231))
             + 0.01881856636392;
-        let t377 = c_xarm_joint3 * t376;
-        let t378 = mul_add(0.9999999999932537, t367 + t368, -0.000003673205103346574 * t369)
+        let t239 = c_xarm_joint3 * t238;
+        let t240 = mul_add(0.9999999999932537, t229 + t230, -0.000003673205103346574 * t231)
             + 0.00002899479327999997;
-        let t379 = c_xarm_joint3 * t378;
-        let t380 = (t370
+        let t241 = c_xarm_joint3 * t240;
+        let t242 = (t232
                 + mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint4,
-                        mul_add(0.9999999999932537, t360 + t348, -0.000003673205103346574 * t349),
+                        mul_add(0.9999999999932537, t222 + t210, -0.000003673205103346574 * t211),
                         s_xarm_joint4 * mul_add(
                             0.9999999999932537,
-                            t363 + t343,
-                            -0.000003673205103346574 * t345,
+                            t225 + t205,
+                            -0.000003673205103346574 * t207,
                         ),
                     ),
                     -0.000003673205103346574 * mul_add(
                         0.9999999999932537,
-                        t346 + t350,
-                        -0.000003673205103346574 * t351,
+                        t208 + t212,
+                        -0.000003673205103346574 * t213,
                     ),
                 ))
             + 0.01973335873127;
-        let t381 = t357 + 0.31481028;
-        let t382 = s_xarm_joint3 * t381;
-        let t383 = t358 - 0.040351329;
-        let t384 = c_xarm_joint3 * t383;
-        let t385 = t359 - 0.012582144000000002;
-        let t386 = mul_add(s_xarm_joint3, -t383, c_xarm_joint3 * t381);
-        let t387 = mul_add(0.000003673205103346574, -(t382 + t384), -0.9999999999932537 * t385);
-        let t388 = mul_add(0.9999999999932537, t382 + t384, -0.000003673205103346574 * t385);
-        let t389 = s_xarm_joint3 * t373;
-        let t390 = mul_add(c_xarm_joint3, t371, -t389);
-        let t391 = s_xarm_joint3 * t390;
-        let t392 = c_xarm_joint3 * t373;
-        let t393 = mul_add(s_xarm_joint3, -t376, t392);
-        let t394 = c_xarm_joint3 * t393;
-        let t395 = mul_add(s_xarm_joint3, -t378, c_xarm_joint3 * t374);
-        let t396 = s_xarm_joint3 * mul_add(
+        let t243 = t219 + 0.31481028;
+        let t244 = s_xarm_joint3 * t243;
+        let t245 = t220 - 0.040351329;
+        let t246 = c_xarm_joint3 * t245;
+        let t247 = t221 - 0.012582144000000002;
+        let t248 = mul_add(s_xarm_joint3, -t245, c_xarm_joint3 * t243);
+        let t249 = mul_add(0.000003673205103346574, -(t244 + t246), -0.9999999999932537 * t247);
+        let t250 = mul_add(0.9999999999932537, t244 + t246, -0.000003673205103346574 * t247);
+        let t251 = s_xarm_joint3 * t235;
+        let t252 = mul_add(c_xarm_joint3, t233, -t251);
+        let t253 = s_xarm_joint3 * t252;
+        let t254 = c_xarm_joint3 * t235;
+        let t255 = mul_add(s_xarm_joint3, -t238, t254);
+        let t256 = c_xarm_joint3 * t255;
+        let t257 = mul_add(s_xarm_joint3, -t240, c_xarm_joint3 * t236);
+        let t258 = s_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t392 + t372),
-            -0.9999999999932537 * t374,
+            -(t254 + t234),
+            -0.9999999999932537 * t236,
         );
-        let t397 = c_xarm_joint3 * mul_add(
+        let t259 = c_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t389 + t377),
-            -0.9999999999932537 * t378,
+            -(t251 + t239),
+            -0.9999999999932537 * t240,
         );
-        let t398 = mul_add(0.000003673205103346574, -(t375 + t379), -0.9999999999932537 * t380);
-        let t399 = 0.586 * t387;
-        let t400 = (-t399 + mul_add(s_xarm_joint3, -t393, c_xarm_joint3 * t390)) + 0.5716414775109;
-        let t401 = s_xarm_joint2 * t400;
-        let t402 = mul_add(
+        let t260 = mul_add(0.000003673205103346574, -(t237 + t241), -0.9999999999932537 * t242);
+        let t261 = 0.586 * t249;
+        let t262 = (-t261 + mul_add(s_xarm_joint3, -t255, c_xarm_joint3 * t252)) + 0.5716414775109;
+        let t263 = s_xarm_joint2 * t262;
+        let t264 = mul_add(
             0.293,
-            t386,
-            mul_add(0.000003673205103346574, -(t391 + t394), -0.9999999999932537 * t395),
+            t248,
+            mul_add(0.000003673205103346574, -(t253 + t256), -0.9999999999932537 * t257),
         )
             + 0.000054402300800000005;
-        let t403 = mul_add(0.9999999999932537, t391 + t394, -0.000003673205103346574 * t395)
+        let t265 = mul_add(0.9999999999932537, t253 + t256, -0.000003673205103346574 * t257)
             - 0.000001573973;
-        let t404 = s_xarm_joint2 * t403;
-        let t405 = mul_add(0.000003673205103346574, -(t396 + t397), -0.9999999999932537 * t398)
+        let t266 = s_xarm_joint2 * t265;
+        let t267 = mul_add(0.000003673205103346574, -(t258 + t259), -0.9999999999932537 * t260)
             + 0.004387421512100007;
-        let t406 = c_xarm_joint2 * t405;
-        let t407 = mul_add(
+        let t268 = c_xarm_joint2 * t267;
+        let t269 = mul_add(
             0.293,
-            t388,
-            mul_add(0.9999999999932537, t396 + t397, -0.000003673205103346574 * t398),
+            t250,
+            mul_add(0.9999999999932537, t258 + t259, -0.000003673205103346574 * t260),
         )
             + 0.000997274404;
-        let t408 = c_xarm_joint2 * t407;
-        let t409 = (-t399
+        let t270 = c_xarm_joint2 * t269;
+        let t271 = (-t261
                 + mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint3,
-                        mul_add(0.9999999999932537, t389 + t377, -0.000003673205103346574 * t378),
+                        mul_add(0.9999999999932537, t251 + t239, -0.000003673205103346574 * t240),
                         s_xarm_joint3 * mul_add(
                             0.9999999999932537,
-                            t392 + t372,
-                            -0.000003673205103346574 * t374,
+                            t254 + t234,
+                            -0.000003673205103346574 * t236,
                         ),
                     ),
                     -0.000003673205103346574 * mul_add(
                         0.9999999999932537,
-                        t375 + t379,
-                        -0.000003673205103346574 * t380,
+                        t237 + t241,
+                        -0.000003673205103346574 * t242,
                     ),
                 ))
             + 0.569045725918;
-        let t410 = t386 + 0.00041118000000000003;
-        let t411 = s_xarm_joint2 * t410;
-        let t412 = t387 - 2.0511651399999997;
-        let t413 = c_xarm_joint2 * t412;
-        let t414 = t388 + 0.03242715;
-        let t415 = mul_add(0.9999999999932537, -(t411 + t413), -0.000003673205103346574 * t414);
-        let t416 = s_xarm_joint2 * t402;
-        let t417 = mul_add(c_xarm_joint2, t400, -t416);
-        let t418 = s_xarm_joint2 * t417;
-        let t419 = c_xarm_joint2 * t402;
-        let t420 = mul_add(s_xarm_joint2, -t405, t419);
-        let t421 = c_xarm_joint2 * t420;
-        let t422 = mul_add(s_xarm_joint2, -t407, c_xarm_joint2 * t403);
-        let t423 = s_xarm_joint2 * mul_add(
+        let t272 = t248 + 0.00041118000000000003;
+        let t273 = s_xarm_joint2 * t272;
+        let t274 = t249 - 2.0511651399999997;
+        let t275 = c_xarm_joint2 * t274;
+        let t276 = t250 + 0.03242715;
+        let t277 = mul_add(0.9999999999932537, -(t273 + t275), -0.000003673205103346574 * t276);
+        let t278 = s_xarm_joint2 * t264;
+        let t279 = mul_add(c_xarm_joint2, t262, -t278);
+        let t280 = s_xarm_joint2 * t279;
+        let t281 = c_xarm_joint2 * t264;
+        let t282 = mul_add(s_xarm_joint2, -t267, t281);
+        let t283 = c_xarm_joint2 * t282;
+        let t284 = mul_add(s_xarm_joint2, -t269, c_xarm_joint2 * t265);
+        let t285 = s_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t419 + t401),
-            0.9999999999932537 * t403,
+            -(t281 + t263),
+            0.9999999999932537 * t265,
         );
-        let t424 = c_xarm_joint2 * mul_add(
+        let t286 = c_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t416 + t406),
-            0.9999999999932537 * t407,
+            -(t278 + t268),
+            0.9999999999932537 * t269,
         );
-        let t425 = mul_add(0.000003673205103346574, -(t404 + t408), 0.9999999999932537 * t409);
-        let t426 = mul_add(
+        let t287 = mul_add(0.000003673205103346574, -(t266 + t270), 0.9999999999932537 * t271);
+        let t288 = mul_add(
             0.9999999999932537,
             -mul_add(
                 c_xarm_joint2,
-                mul_add(0.9999999999932537, -(t416 + t406), -0.000003673205103346574 * t407),
+                mul_add(0.9999999999932537, -(t278 + t268), -0.000003673205103346574 * t269),
                 s_xarm_joint2 * mul_add(
                     0.9999999999932537,
-                    -(t419 + t401),
-                    -0.000003673205103346574 * t403,
+                    -(t281 + t263),
+                    -0.000003673205103346574 * t265,
                 ),
             ),
             -0.000003673205103346574 * mul_add(
                 0.9999999999932537,
-                -(t404 + t408),
-                -0.000003673205103346574 * t409,
+                -(t266 + t270),
+                -0.000003673205103346574 * t271,
             ),
         );
-        let t427 = mul_add(s_xarm_joint2, -t420, c_xarm_joint2 * t417) + 0.0080628085948;
-        let t428 = mul_add(0.000003673205103346574, -(t418 + t421), 0.9999999999932537 * t422)
+        let t289 = mul_add(s_xarm_joint2, -t282, c_xarm_joint2 * t279) + 0.0080628085948;
+        let t290 = mul_add(0.000003673205103346574, -(t280 + t283), 0.9999999999932537 * t284)
             - 0.000001950579999999998;
-        let t429 = mul_add(0.9999999999932537, -(t418 + t421), -0.000003673205103346574 * t422)
+        let t291 = mul_add(0.9999999999932537, -(t280 + t283), -0.000003673205103346574 * t284)
             - 0.0000007490120000000003;
-        let t430 = mul_add(0.000003673205103346574, -(t423 + t424), 0.9999999999932537 * t425)
+        let t292 = mul_add(0.000003673205103346574, -(t285 + t286), 0.9999999999932537 * t287)
             + 0.005318828119800001;
-        let t431 = mul_add(0.9999999999932537, -(t423 + t424), -0.000003673205103346574 * t425)
+        let t293 = mul_add(0.9999999999932537, -(t285 + t286), -0.000003673205103346574 * t287)
             - 0.000020177756999999815;
-        let t432 = t426 + 0.005326925035;
-        let t433 = mul_add(s_xarm_joint2, -t412, c_xarm_joint2 * t410) - 0.00047640000000000003;
-        let t434 = mul_add(0.000003673205103346574, -(t411 + t413), 0.9999999999932537 * t414)
+        let t294 = t288 + 0.005326925035;
+        let t295 = mul_add(s_xarm_joint2, -t274, c_xarm_joint2 * t272) - 0.00047640000000000003;
+        let t296 = mul_add(0.000003673205103346574, -(t273 + t275), 0.9999999999932537 * t276)
             + 0.0691971;
-        let t435 = t415 - 0.029370060000000003;
-        let t436 = mul_add(s_xarm_joint1, -t434, c_xarm_joint1 * t433);
-        let t437 = mul_add(c_xarm_joint1, t434, s_xarm_joint1 * t433);
-        let t438 = s_xarm_joint1 * t428;
-        let t439 = mul_add(c_xarm_joint1, t427, -t438);
-        let t440 = c_xarm_joint1 * t428;
-        let t441 = mul_add(s_xarm_joint1, -t430, t440);
-        let t442 = 0.534 * t435;
-        let t443 = t415 + 2.75584044;
-        let t444 = 2.0 * mul_add(0.12, t443, -0.3 * t436);
-        let t445 = mul_add(
+        let t297 = t277 - 0.029370060000000003;
+        let t298 = mul_add(s_xarm_joint1, -t296, c_xarm_joint1 * t295);
+        let t299 = mul_add(c_xarm_joint1, t296, s_xarm_joint1 * t295);
+        let t300 = s_xarm_joint1 * t290;
+        let t301 = mul_add(c_xarm_joint1, t289, -t300);
+        let t302 = c_xarm_joint1 * t290;
+        let t303 = mul_add(s_xarm_joint1, -t292, t302);
+        let t304 = 0.534 * t297;
+        let t305 = t277 + 2.75584044;
+        let t306 = 2.0 * mul_add(0.12, t305, -0.3 * t298);
+        let t307 = mul_add(
             0.00000000000000000010842021724855044,
             -t99,
             mul_add(-0.00010000000000000503, t98, -0.000000000000013445384599891899),
         );
-        let t446 = mul_add(
+        let t308 = mul_add(
             0.00000000000000000010842021724855044,
             -t101,
             mul_add(-0.00010000000000000503, t100, 0.0650091026469637),
         );
-        let t447 = mul_add(
+        let t309 = mul_add(
             0.00010000000000000503,
             s_jaco_j2s6s200_joint_6,
             mul_add(
@@ -7774,12 +7496,12 @@ pub fn centroidal_angular_momentum(
                 -0.0000000000003183228478292589,
             ),
         );
-        let t448 = mul_add(
+        let t310 = mul_add(
             0.0000000000000006979733492196747,
             t99,
             mul_add(0.004894691391055498, t98, -0.0000000000000000029002300938630583),
         );
-        let t449 = mul_add(
+        let t311 = mul_add(
             0.004705147001603182,
             t99,
             mul_add(
@@ -7788,17 +7510,17 @@ pub fn centroidal_angular_momentum(
                 0.0000000000000000000000000000000013876830384189569,
             ),
         );
-        let t450 = mul_add(
+        let t312 = mul_add(
             0.000000000000000000006709516445275485,
             t99,
             mul_add(-0.000014022756617410007, t98, 0.00000000000000016083482362486555),
         );
-        let t451 = mul_add(
+        let t313 = mul_add(
             0.0000000000000006979733492196747,
             t101,
             mul_add(0.004894691391055498, t100, 0.000014022756617410007),
         );
-        let t452 = mul_add(
+        let t314 = mul_add(
             0.004705147001603182,
             t101,
             mul_add(
@@ -7807,28 +7529,28 @@ pub fn centroidal_angular_momentum(
                 -0.000000000000000000006709516445275485,
             ),
         );
-        let t453 = mul_add(
+        let t315 = mul_add(
             0.000000000000000000006709516445275485,
             t101,
             mul_add(-0.000014022756617410007, t100, -0.0007776443641723161),
         );
-        let t454 = mul_add(
+        let t316 = mul_add(
             c_jaco_j2s6s200_joint_6,
-            -t449,
-            mul_add(s_jaco_j2s6s200_joint_6, -t448, 0.0000000000048965888601467475 * t450),
+            -t311,
+            mul_add(s_jaco_j2s6s200_joint_6, -t310, 0.0000000000048965888601467475 * t312),
         );
-        let t455 = 0.2075 * t446;
-        let t456 = mul_add(-0.10375, t445, mul_add(t101, t449, mul_add(t100, t448, -t450)));
-        let t457 = mul_add(
+        let t317 = 0.2075 * t308;
+        let t318 = mul_add(-0.10375, t307, mul_add(t101, t311, mul_add(t100, t310, -t312)));
+        let t319 = mul_add(
             -0.10375,
-            t447,
+            t309,
             mul_add(
                 c_jaco_j2s6s200_joint_6,
-                -t452,
-                mul_add(s_jaco_j2s6s200_joint_6, -t451, 0.0000000000048965888601467475 * t453),
+                -t314,
+                mul_add(s_jaco_j2s6s200_joint_6, -t313, 0.0000000000048965888601467475 * t315),
             ),
         );
-        let t458 = t455
+        let t320 = t317
             + mul_add(
                 c_jaco_j2s6s200_joint_6,
                 -mul_add(
@@ -7863,502 +7585,502 @@ pub fn centroidal_angular_momentum(
                 ),
             )
             + 0.011086984375;
-        let t459 = (t455
-                + mul_add(t99, t449, mul_add(t98, t448, 0.00000000000020682310711021444 * t450)))
+        let t321 = (t317
+                + mul_add(t99, t311, mul_add(t98, t310, 0.00000000000020682310711021444 * t312)))
             + 0.012667506348471384;
-        let t460 = mul_add(t101, t452, mul_add(t100, t451, -t453)) + 0.00009637730005078145;
-        let t461 = t457 + 0.00006575368432434527;
-        let t462 = t458 + 0.001576744673420603;
-        let t463 = t446 + 0.1298832699865;
-        let t464 = t447 - 0.0013224560195000002;
-        let t465 = mul_add(t90, t463, mul_add(t89, t445, -0.00000000000020682310711021444 * t464));
-        let t466 = mul_add(t92, t463, mul_add(t91, t445, t447)) - 0.0013224560195000002;
-        let t467 = mul_add(
+        let t322 = mul_add(t101, t314, mul_add(t100, t313, -t315)) + 0.00009637730005078145;
+        let t323 = t319 + 0.00006575368432434527;
+        let t324 = t320 + 0.001576744673420603;
+        let t325 = t308 + 0.1298832699865;
+        let t326 = t309 - 0.0013224560195000002;
+        let t327 = mul_add(t90, t325, mul_add(t89, t307, -0.00000000000020682310711021444 * t326));
+        let t328 = mul_add(t92, t325, mul_add(t91, t307, t309)) - 0.0013224560195000002;
+        let t329 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t463,
-            mul_add(s_jaco_j2s6s200_joint_5, t445, 0.0000000000048965888601467475 * t464),
+            t325,
+            mul_add(s_jaco_j2s6s200_joint_5, t307, 0.0000000000048965888601467475 * t326),
         );
-        let t468 = mul_add(t90, t456, mul_add(t89, t459, -0.00000000000020682310711021444 * t454));
-        let t469 = mul_add(t90, t460, mul_add(t89, t456, -0.00000000000020682310711021444 * t461));
-        let t470 = mul_add(t90, t461, mul_add(t89, t454, -0.00000000000020682310711021444 * t462));
-        let t471 = mul_add(t92, t456, mul_add(t91, t459, t454));
-        let t472 = mul_add(t92, t460, mul_add(t91, t456, t457)) + 0.00006575368432434527;
-        let t473 = mul_add(t92, t461, mul_add(t91, t454, t458)) + 0.001576744673420603;
-        let t474 = mul_add(t92, t469, mul_add(t91, t468, t470));
-        let t475 = 0.2075 * t467;
-        let t476 = mul_add(
+        let t330 = mul_add(t90, t318, mul_add(t89, t321, -0.00000000000020682310711021444 * t316));
+        let t331 = mul_add(t90, t322, mul_add(t89, t318, -0.00000000000020682310711021444 * t323));
+        let t332 = mul_add(t90, t323, mul_add(t89, t316, -0.00000000000020682310711021444 * t324));
+        let t333 = mul_add(t92, t318, mul_add(t91, t321, t316));
+        let t334 = mul_add(t92, t322, mul_add(t91, t318, t319)) + 0.00006575368432434527;
+        let t335 = mul_add(t92, t323, mul_add(t91, t316, t320)) + 0.001576744673420603;
+        let t336 = mul_add(t92, t331, mul_add(t91, t330, t332));
+        let t337 = 0.2075 * t329;
+        let t338 = mul_add(
             0.10375,
-            t465,
+            t327,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t469,
-                mul_add(s_jaco_j2s6s200_joint_5, t468, 0.0000000000048965888601467475 * t470),
+                t331,
+                mul_add(s_jaco_j2s6s200_joint_5, t330, 0.0000000000048965888601467475 * t332),
             ),
         );
-        let t477 = (-t475
-                + mul_add(t90, t469, mul_add(t89, t468, -0.00000000000020682310711021444 * t470)))
+        let t339 = (-t337
+                + mul_add(t90, t331, mul_add(t89, t330, -0.00000000000020682310711021444 * t332)))
             + 0.017866519418897248;
-        let t478 = (-t475 + mul_add(t92, t472, mul_add(t91, t471, t473))) + 0.017862666048362823;
-        let t479 = mul_add(
+        let t340 = (-t337 + mul_add(t92, t334, mul_add(t91, t333, t335))) + 0.017862666048362823;
+        let t341 = mul_add(
             0.10375,
-            t466,
+            t328,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t472,
-                mul_add(s_jaco_j2s6s200_joint_5, t471, 0.0000000000048965888601467475 * t473),
+                t334,
+                mul_add(s_jaco_j2s6s200_joint_5, t333, 0.0000000000048965888601467475 * t335),
             ),
         )
             + 0.00007238626506919941;
-        let t480 = mul_add(
+        let t342 = mul_add(
             c_jaco_j2s6s200_joint_5,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t460,
-                mul_add(s_jaco_j2s6s200_joint_5, t456, 0.0000000000048965888601467475 * t461),
+                t322,
+                mul_add(s_jaco_j2s6s200_joint_5, t318, 0.0000000000048965888601467475 * t323),
             ),
             mul_add(
                 s_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t456,
-                    mul_add(s_jaco_j2s6s200_joint_5, t459, 0.0000000000048965888601467475 * t454),
+                    t318,
+                    mul_add(s_jaco_j2s6s200_joint_5, t321, 0.0000000000048965888601467475 * t316),
                 ),
                 0.0000000000048965888601467475 * mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t461,
-                    mul_add(s_jaco_j2s6s200_joint_5, t454, 0.0000000000048965888601467475 * t462),
+                    t323,
+                    mul_add(s_jaco_j2s6s200_joint_5, t316, 0.0000000000048965888601467475 * t324),
                 ),
             ),
         )
             + 0.00009645337053442457;
-        let t481 = t466 + 0.0013357060146000001;
-        let t482 = t467 - 0.1799902299819;
-        let t483 = mul_add(t80, t481, mul_add(t79, t465, 0.00000000000020682310711021444 * t482));
-        let t484 = mul_add(t82, t481, mul_add(t81, t465, -t482));
-        let t485 = mul_add(
+        let t343 = t328 + 0.0013357060146000001;
+        let t344 = t329 - 0.1799902299819;
+        let t345 = mul_add(t80, t343, mul_add(t79, t327, 0.00000000000020682310711021444 * t344));
+        let t346 = mul_add(t82, t343, mul_add(t81, t327, -t344));
+        let t347 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t481,
-            mul_add(s_jaco_j2s6s200_joint_4, -t465, 0.0000000000048965888601467475 * t482),
+            -t343,
+            mul_add(s_jaco_j2s6s200_joint_4, -t327, 0.0000000000048965888601467475 * t344),
         );
-        let t486 = mul_add(t80, t474, mul_add(t79, t477, 0.00000000000020682310711021444 * t476));
-        let t487 = mul_add(t80, t478, mul_add(t79, t474, 0.00000000000020682310711021444 * t479));
-        let t488 = mul_add(t80, t479, mul_add(t79, t476, 0.00000000000020682310711021444 * t480));
-        let t489 = mul_add(t82, t474, mul_add(t81, t477, -t476));
-        let t490 = mul_add(t82, t478, mul_add(t81, t474, -t479));
-        let t491 = mul_add(t82, t479, mul_add(t81, t476, -t480));
-        let t492 = 2.0 * mul_add(0.0114, -t485, 0.2073 * t484);
-        let t493 = mul_add(-0.2073, t483, mul_add(t82, t487, mul_add(t81, t486, -t488)));
-        let t494 = mul_add(
+        let t348 = mul_add(t80, t336, mul_add(t79, t339, 0.00000000000020682310711021444 * t338));
+        let t349 = mul_add(t80, t340, mul_add(t79, t336, 0.00000000000020682310711021444 * t341));
+        let t350 = mul_add(t80, t341, mul_add(t79, t338, 0.00000000000020682310711021444 * t342));
+        let t351 = mul_add(t82, t336, mul_add(t81, t339, -t338));
+        let t352 = mul_add(t82, t340, mul_add(t81, t336, -t341));
+        let t353 = mul_add(t82, t341, mul_add(t81, t338, -t342));
+        let t354 = 2.0 * mul_add(0.0114, -t347, 0.2073 * t346);
+        let t355 = mul_add(-0.2073, t345, mul_add(t82, t349, mul_add(t81, t348, -t350)));
+        let t356 = mul_add(
             0.0114,
-            t483,
+            t345,
             mul_add(
                 c_jaco_j2s6s200_joint_4,
-                -t487,
-                mul_add(s_jaco_j2s6s200_joint_4, -t486, 0.0000000000048965888601467475 * t488),
+                -t349,
+                mul_add(s_jaco_j2s6s200_joint_4, -t348, 0.0000000000048965888601467475 * t350),
             ),
         );
-        let t495 = (mul_add(t80, t487, mul_add(t79, t486, 0.00000000000020682310711021444 * t488))
-                + t492)
+        let t357 = (mul_add(t80, t349, mul_add(t79, t348, 0.00000000000020682310711021444 * t350))
+                + t354)
             + 0.09021740476708001;
-        let t496 = (mul_add(-0.4146, t484, mul_add(t82, t490, mul_add(t81, t489, -t491))) + t492)
+        let t358 = (mul_add(-0.4146, t346, mul_add(t82, t352, mul_add(t81, t351, -t353))) + t354)
             + 0.0006085559080000035;
-        let t497 = mul_add(
+        let t359 = mul_add(
             0.2073,
-            -t485,
+            -t347,
             mul_add(
                 0.0114,
-                t484,
+                t346,
                 mul_add(
                     c_jaco_j2s6s200_joint_4,
-                    -t490,
-                    mul_add(s_jaco_j2s6s200_joint_4, -t489, 0.0000000000048965888601467475 * t491),
+                    -t352,
+                    mul_add(s_jaco_j2s6s200_joint_4, -t351, 0.0000000000048965888601467475 * t353),
                 ),
             ),
         )
             + 0.0050935689000000004;
-        let t498 = (mul_add(
+        let t360 = (mul_add(
                 0.0228,
-                t485,
+                t347,
                 mul_add(
                     c_jaco_j2s6s200_joint_4,
                     -mul_add(
                         c_jaco_j2s6s200_joint_4,
-                        -t478,
+                        -t340,
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
-                            -t474,
-                            0.0000000000048965888601467475 * t479,
+                            -t336,
+                            0.0000000000048965888601467475 * t341,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_4,
                         -mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t474,
+                            -t336,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t477,
-                                0.0000000000048965888601467475 * t476,
+                                -t339,
+                                0.0000000000048965888601467475 * t338,
                             ),
                         ),
                         0.0000000000048965888601467475 * mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t479,
+                            -t341,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t476,
-                                0.0000000000048965888601467475 * t480,
+                                -t338,
+                                0.0000000000048965888601467475 * t342,
                             ),
                         ),
                     ),
                 ),
             )
-                + t492)
+                + t354)
             + 0.08991318385908001;
-        let t499 = t484 + 0.4602591000000001;
-        let t500 = t485 - 0.028114580000000004;
-        let t501 = s_jaco_j2s6s200_joint_3 * t499;
-        let t502 = c_jaco_j2s6s200_joint_3 * t483;
-        let t503 = mul_add(-0.00000000000020682310711021444, t500, t501) - t502;
-        let t504 = mul_add(c_jaco_j2s6s200_joint_3, t499, s_jaco_j2s6s200_joint_3 * t483);
-        let t505 = mul_add(0.00000000000020682310711021444, -(t501 - t502), -t500);
-        let t506 = s_jaco_j2s6s200_joint_3 * t493;
-        let t507 = c_jaco_j2s6s200_joint_3 * t495;
-        let t508 = mul_add(-0.00000000000020682310711021444, t494, t506) - t507;
-        let t509 = s_jaco_j2s6s200_joint_3 * t496;
-        let t510 = c_jaco_j2s6s200_joint_3 * t493;
-        let t511 = mul_add(-0.00000000000020682310711021444, t497, t509) - t510;
-        let t512 = s_jaco_j2s6s200_joint_3 * t497;
-        let t513 = c_jaco_j2s6s200_joint_3 * t494;
-        let t514 = mul_add(-0.00000000000020682310711021444, t498, t512) - t513;
-        let t515 = mul_add(s_jaco_j2s6s200_joint_3, t495, t510);
-        let t516 = mul_add(c_jaco_j2s6s200_joint_3, t496, t506);
-        let t517 = s_jaco_j2s6s200_joint_3 * t511;
-        let t518 = c_jaco_j2s6s200_joint_3 * t508;
-        let t519 = mul_add(0.00000000000020682310711021444, -(t517 - t518), -t514);
-        let t520 = 0.82 * t504;
-        let t521 = mul_add(
+        let t361 = t346 + 0.4602591000000001;
+        let t362 = t347 - 0.028114580000000004;
+        let t363 = s_jaco_j2s6s200_joint_3 * t361;
+        let t364 = c_jaco_j2s6s200_joint_3 * t345;
+        let t365 = mul_add(-0.00000000000020682310711021444, t362, t363) - t364;
+        let t366 = mul_add(c_jaco_j2s6s200_joint_3, t361, s_jaco_j2s6s200_joint_3 * t345);
+        let t367 = mul_add(0.00000000000020682310711021444, -(t363 - t364), -t362);
+        let t368 = s_jaco_j2s6s200_joint_3 * t355;
+        let t369 = c_jaco_j2s6s200_joint_3 * t357;
+        let t370 = mul_add(-0.00000000000020682310711021444, t356, t368) - t369;
+        let t371 = s_jaco_j2s6s200_joint_3 * t358;
+        let t372 = c_jaco_j2s6s200_joint_3 * t355;
+        let t373 = mul_add(-0.00000000000020682310711021444, t359, t371) - t372;
+        let t374 = s_jaco_j2s6s200_joint_3 * t359;
+        let t375 = c_jaco_j2s6s200_joint_3 * t356;
+        let t376 = mul_add(-0.00000000000020682310711021444, t360, t374) - t375;
+        let t377 = mul_add(s_jaco_j2s6s200_joint_3, t357, t372);
+        let t378 = mul_add(c_jaco_j2s6s200_joint_3, t358, t368);
+        let t379 = s_jaco_j2s6s200_joint_3 * t373;
+        let t380 = c_jaco_j2s6s200_joint_3 * t370;
+        let t381 = mul_add(0.00000000000020682310711021444, -(t379 - t380), -t376);
+        let t382 = 0.82 * t366;
+        let t383 = mul_add(
             0.41,
-            t503,
-            mul_add(c_jaco_j2s6s200_joint_3, t511, s_jaco_j2s6s200_joint_3 * t508),
+            t365,
+            mul_add(c_jaco_j2s6s200_joint_3, t373, s_jaco_j2s6s200_joint_3 * t370),
         );
-        let t522 = (-t520 + (mul_add(-0.00000000000020682310711021444, t514, t517) - t518))
+        let t384 = (-t382 + (mul_add(-0.00000000000020682310711021444, t376, t379) - t380))
             + 0.49530666549099994;
-        let t523 = mul_add(c_jaco_j2s6s200_joint_3, t516, s_jaco_j2s6s200_joint_3 * t515)
+        let t385 = mul_add(c_jaco_j2s6s200_joint_3, t378, s_jaco_j2s6s200_joint_3 * t377)
             + 0.0008910000000000029;
-        let t524 = mul_add(
+        let t386 = mul_add(
             0.41,
-            t505,
+            t367,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_3, -t516, c_jaco_j2s6s200_joint_3 * t515),
-                -mul_add(c_jaco_j2s6s200_joint_3, t497, s_jaco_j2s6s200_joint_3 * t494),
+                mul_add(s_jaco_j2s6s200_joint_3, -t378, c_jaco_j2s6s200_joint_3 * t377),
+                -mul_add(c_jaco_j2s6s200_joint_3, t359, s_jaco_j2s6s200_joint_3 * t356),
             ),
         )
             - 0.00204435;
-        let t525 = (-t520
+        let t387 = (-t382
                 + mul_add(
                     0.00000000000020682310711021444,
                     mul_add(
                         s_jaco_j2s6s200_joint_3,
-                        -mul_add(0.00000000000020682310711021444, -(t509 - t510), -t497),
+                        -mul_add(0.00000000000020682310711021444, -(t371 - t372), -t359),
                         c_jaco_j2s6s200_joint_3 * mul_add(
                             0.00000000000020682310711021444,
-                            -(t506 - t507),
-                            -t494,
+                            -(t368 - t369),
+                            -t356,
                         ),
                     ),
-                    -mul_add(0.00000000000020682310711021444, -(t512 - t513), -t498),
+                    -mul_add(0.00000000000020682310711021444, -(t374 - t375), -t360),
                 ))
             + 0.495207665491;
-        let t526 = t504 - 1.2836779999999999;
-        let t527 = t505 - 0.0099;
-        let t528 = mul_add(t65, t526, mul_add(t64, t503, 0.00000000000020682310711021444 * t527));
-        let t529 = mul_add(t67, t526, mul_add(t66, t503, -t527));
-        let t530 = mul_add(
+        let t388 = t366 - 1.2836779999999999;
+        let t389 = t367 - 0.0099;
+        let t390 = mul_add(t65, t388, mul_add(t64, t365, 0.00000000000020682310711021444 * t389));
+        let t391 = mul_add(t67, t388, mul_add(t66, t365, -t389));
+        let t392 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t526,
-            mul_add(s_jaco_j2s6s200_joint_2, -t503, 0.0000000000048965888601467475 * t527),
+            -t388,
+            mul_add(s_jaco_j2s6s200_joint_2, -t365, 0.0000000000048965888601467475 * t389),
         );
-        let t531 = mul_add(t65, t521, mul_add(t64, t522, 0.00000000000020682310711021444 * t519));
-        let t532 = mul_add(t65, t523, mul_add(t64, t521, 0.00000000000020682310711021444 * t524));
-        let t533 = mul_add(t65, t524, mul_add(t64, t519, 0.00000000000020682310711021444 * t525));
-        let t534 = mul_add(t67, t521, mul_add(t66, t522, -t519));
-        let t535 = mul_add(t67, t523, mul_add(t66, t521, -t524));
-        let t536 = mul_add(t67, t524, mul_add(t66, t519, -t525));
-        let t537 = 2.0 * mul_add(0.11875, -t530, 0.0016 * t529);
-        let t538 = mul_add(-0.0016, t528, mul_add(t67, t532, mul_add(t66, t531, -t533)));
-        let t539 = mul_add(
+        let t393 = mul_add(t65, t383, mul_add(t64, t384, 0.00000000000020682310711021444 * t381));
+        let t394 = mul_add(t65, t385, mul_add(t64, t383, 0.00000000000020682310711021444 * t386));
+        let t395 = mul_add(t65, t386, mul_add(t64, t381, 0.00000000000020682310711021444 * t387));
+        let t396 = mul_add(t67, t383, mul_add(t66, t384, -t381));
+        let t397 = mul_add(t67, t385, mul_add(t66, t383, -t386));
+        let t398 = mul_add(t67, t386, mul_add(t66, t381, -t387));
+        let t399 = 2.0 * mul_add(0.11875, -t392, 0.0016 * t391);
+        let t400 = mul_add(-0.0016, t390, mul_add(t67, t394, mul_add(t66, t393, -t395)));
+        let t401 = mul_add(
             0.11875,
-            t528,
+            t390,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t532,
-                mul_add(s_jaco_j2s6s200_joint_2, -t531, 0.0000000000048965888601467475 * t533),
+                -t394,
+                mul_add(s_jaco_j2s6s200_joint_2, -t393, 0.0000000000048965888601467475 * t395),
             ),
         );
-        let t540 = (mul_add(t65, t532, mul_add(t64, t531, 0.00000000000020682310711021444 * t533))
-                + t537)
+        let t402 = (mul_add(t65, t394, mul_add(t64, t393, 0.00000000000020682310711021444 * t395))
+                + t399)
             + 0.05534943990879;
-        let t541 = (mul_add(-0.0032, t529, mul_add(t67, t535, mul_add(t66, t534, -t536))) + t537)
+        let t403 = (mul_add(-0.0032, t391, mul_add(t67, t397, mul_add(t66, t396, -t398))) + t399)
             + 0.055337176020790003;
-        let t542 = mul_add(
+        let t404 = mul_add(
             0.0016,
-            -t530,
+            -t392,
             mul_add(
                 0.11875,
-                t529,
+                t391,
                 mul_add(
                     c_jaco_j2s6s200_joint_2,
-                    -t535,
-                    mul_add(s_jaco_j2s6s200_joint_2, -t534, 0.0000000000048965888601467475 * t536),
+                    -t397,
+                    mul_add(s_jaco_j2s6s200_joint_2, -t396, 0.0000000000048965888601467475 * t398),
                 ),
             ),
         )
             + 0.0005977653000000001;
-        let t543 = (mul_add(
+        let t405 = (mul_add(
                 0.2375,
-                t530,
+                t392,
                 mul_add(
                     c_jaco_j2s6s200_joint_2,
                     -mul_add(
                         c_jaco_j2s6s200_joint_2,
-                        -t523,
+                        -t385,
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
-                            -t521,
-                            0.0000000000048965888601467475 * t524,
+                            -t383,
+                            0.0000000000048965888601467475 * t386,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_2,
                         -mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t521,
+                            -t383,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t522,
-                                0.0000000000048965888601467475 * t519,
+                                -t384,
+                                0.0000000000048965888601467475 * t381,
                             ),
                         ),
                         0.0000000000048965888601467475 * mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t524,
+                            -t386,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t519,
-                                0.0000000000048965888601467475 * t525,
+                                -t381,
+                                0.0000000000048965888601467475 * t387,
                             ),
                         ),
                     ),
                 ),
             )
-                + t537)
+                + t399)
             + 0.0006104238880000005;
-        let t544 = t529 + 0.00430028;
-        let t545 = t530 - 0.475383975;
-        let t546 = mul_add(
+        let t406 = t391 + 0.00430028;
+        let t407 = t392 - 0.475383975;
+        let t408 = mul_add(
             t57,
-            t544,
-            mul_add(t56, t528, -0.0000000000000000000000010127277222968137 * t545),
+            t406,
+            mul_add(t56, t390, -0.0000000000000000000000010127277222968137 * t407),
         );
-        let t547 = mul_add(t58, t544, mul_add(t57, t528, -0.00000000000020682310711021444 * t545));
-        let t548 = mul_add(
+        let t409 = mul_add(t58, t406, mul_add(t57, t390, -0.00000000000020682310711021444 * t407));
+        let t410 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t544, c_jaco_j2s6s200_joint_1 * t528),
-            -t545,
+            mul_add(s_jaco_j2s6s200_joint_1, -t406, c_jaco_j2s6s200_joint_1 * t390),
+            -t407,
         );
-        let t549 = t57 * t538;
-        let t550 = mul_add(
+        let t411 = t57 * t400;
+        let t412 = mul_add(
             t56,
-            t540,
-            mul_add(-0.0000000000000000000000010127277222968137, t539, t549),
+            t402,
+            mul_add(-0.0000000000000000000000010127277222968137, t401, t411),
         );
-        let t551 = mul_add(
+        let t413 = mul_add(
             t57,
-            t541,
-            mul_add(t56, t538, -0.0000000000000000000000010127277222968137 * t542),
+            t403,
+            mul_add(t56, t400, -0.0000000000000000000000010127277222968137 * t404),
         );
-        let t552 = mul_add(
+        let t414 = mul_add(
             t57,
-            t542,
-            mul_add(t56, t539, -0.0000000000000000000000010127277222968137 * t543),
+            t404,
+            mul_add(t56, t401, -0.0000000000000000000000010127277222968137 * t405),
         );
-        let t553 = mul_add(t58, t538, mul_add(t57, t540, -0.00000000000020682310711021444 * t539));
-        let t554 = mul_add(t58, t541, mul_add(-0.00000000000020682310711021444, t542, t549));
-        let t555 = mul_add(t58, t542, mul_add(t57, t539, -0.00000000000020682310711021444 * t543));
-        let t556 = 0.3135 * t548;
-        let t557 = t548 + 0.6849975;
-        let t558 = 2.0 * mul_add(0.12, t557, mul_add(0.25, -t547, 0.35 * t546));
-        let t559 = mul_add(0.0171364731454, t51, 0.033822 * t49);
-        let t560 = mul_add(0.033822, t51, 0.0171364731454 * t49) + 0.11285608069875;
-        let t561 = t559 + 0.21942;
-        momentum_jacobian[0][10] = mul_add(0.016685526854599998 * t206, t50, t199 * t561);
-        momentum_jacobian[1][10] = mul_add(0.016685526854599998 * t274, t50, t267 * t561);
-        momentum_jacobian[2][10] = mul_add(0.016685526854599998 * t45, t50, t39 * t561);
-        let t562 = mul_add(t560, t43, -0.12999255384415 * t43);
-        let t563 = mul_add(0.12999255384415, t42, t560 * t44);
-        let t564 = mul_add(0.016685526854599998 * s_ur5_wrist_2_joint, t50, -0.0016539803549999999);
-        let t565 = mul_add(t560, t42, 0.12999255384415 * t44) + 0.123341033631;
-        let t566 = t563 + 0.111172755531;
-        let t567 = t559 + 0.4510082781;
-        let t568 = mul_add(0.016685526854599998 * t35, t279, t34 * t565);
-        let t569 = mul_add(t35, t564, t34 * t562);
-        let t570 = mul_add(t35, t567, t280);
-        let t571 = 0.0139521246075 * t34;
-        let t572 = mul_add(-0.00697606230375, t35, mul_add(t34, t570, t36 * t568));
-        let t573 = t571 + t563 + 0.51519389364975;
-        let t574 = mul_add(t34, t564, t36 * t562) - 0.051322656825;
-        let t575 = (t571 + mul_add(t35, t570, t34 * t568)) + 0.5956519516747499;
-        let t576 = t573 + 0.19163081355599998;
-        let t577 = mul_add(
+        let t415 = mul_add(t58, t400, mul_add(t57, t402, -0.00000000000020682310711021444 * t401));
+        let t416 = mul_add(t58, t403, mul_add(-0.00000000000020682310711021444, t404, t411));
+        let t417 = mul_add(t58, t404, mul_add(t57, t401, -0.00000000000020682310711021444 * t405));
+        let t418 = 0.3135 * t410;
+        let t419 = t410 + 0.6849975;
+        let t420 = 2.0 * mul_add(0.12, t419, mul_add(0.25, -t409, 0.35 * t408));
+        let t421 = mul_add(0.0171364731454, t51, 0.033822 * t49);
+        let t422 = mul_add(0.033822, t51, 0.0171364731454 * t49) + 0.11285608069875;
+        let t423 = t421 + 0.21942;
+        momentum_jacobian[2][10] = mul_add(0.016685526854599998 * t45, t50, t39 * t423);
+        let t424 = c_ur5_wrist_2_joint * t50;
+        let t425 = mul_add(0.12999255384415, -t43, t422 * t43);
+        let t426 = mul_add(0.12999255384415, t42, t422 * t44);
+        let t427 = mul_add(0.016685526854599998 * s_ur5_wrist_2_joint, t50, -0.0016539803549999999);
+        let t428 = mul_add(0.12999255384415, t44, t422 * t42) + 0.123341033631;
+        let t429 = t426 + 0.111172755531;
+        let t430 = t421 + 0.4510082781;
+        let t431 = mul_add(0.016685526854599998 * t35, t424, t34 * t428);
+        let t432 = mul_add(t35, t427, t34 * t425);
+        let t433 = 0.016685526854599998 * t34 * t424;
+        let t434 = mul_add(t35, t430, t433);
+        let t435 = 0.0139521246075 * t34;
+        let t436 = mul_add(-0.00697606230375, t35, mul_add(t34, t434, t36 * t431));
+        let t437 = t435 + t426 + 0.51519389364975;
+        let t438 = mul_add(t34, t427, t36 * t425) - 0.051322656825;
+        let t439 = (t435 + mul_add(t35, t434, t34 * t431)) + 0.5956519516747499;
+        let t440 = t437 + 0.19163081355599998;
+        let t441 = mul_add(
             t34,
-            mul_add(t34, t567, 0.016685526854599998 * t36 * t279),
-            t36 * mul_add(t36, t565, t280),
+            mul_add(0.016685526854599998 * t36, t424, t34 * t430),
+            t36 * mul_add(t36, t428, t433),
         )
             + 0.0040949999999999875;
-        let t578 = mul_add(0.017784735, t34, 1.598759275);
-        let t579 = mul_add(0.017784735 * c_ur5_elbow_joint, t35, s_ur5_elbow_joint * t578);
-        let t580 = mul_add(0.017784735 * s_ur5_elbow_joint, -t35, c_ur5_elbow_joint * t578);
-        let t581 = s_ur5_elbow_joint * t572;
-        let t582 = mul_add(c_ur5_elbow_joint, t575, t581);
-        let t583 = c_ur5_elbow_joint * t572;
-        let t584 = mul_add(s_ur5_elbow_joint, t577, t583);
-        let t585 = 0.85 * t580;
-        let t586 = mul_add(
+        let t442 = mul_add(0.017784735, t34, 1.598759275);
+        let t443 = mul_add(0.017784735 * c_ur5_elbow_joint, t35, s_ur5_elbow_joint * t442);
+        let t444 = mul_add(0.017784735 * s_ur5_elbow_joint, -t35, c_ur5_elbow_joint * t442);
+        let t445 = s_ur5_elbow_joint * t436;
+        let t446 = mul_add(c_ur5_elbow_joint, t439, t445);
+        let t447 = c_ur5_elbow_joint * t436;
+        let t448 = mul_add(s_ur5_elbow_joint, t441, t447);
+        let t449 = 0.85 * t444;
+        let t450 = mul_add(
             0.1197,
-            t579,
-            mul_add(s_ur5_elbow_joint, t574, c_ur5_elbow_joint * t569),
+            t443,
+            mul_add(s_ur5_elbow_joint, t438, c_ur5_elbow_joint * t432),
         );
-        let t587 = mul_add(
+        let t451 = mul_add(
             -0.425,
-            t579,
-            mul_add(s_ur5_elbow_joint, -t582, c_ur5_elbow_joint * t584),
+            t443,
+            mul_add(s_ur5_elbow_joint, -t446, c_ur5_elbow_joint * t448),
         );
-        let t588 = t573 + t585 + 1.0768558760559996;
-        let t589 = mul_add(
+        let t452 = t437 + t449 + 1.0768558760559996;
+        let t453 = mul_add(
             0.1197,
-            t580,
-            mul_add(s_ur5_elbow_joint, -t569, c_ur5_elbow_joint * t574),
+            t444,
+            mul_add(s_ur5_elbow_joint, -t432, c_ur5_elbow_joint * t438),
         )
             + 0.19371331275000003;
-        let t590 = (mul_add(s_ur5_elbow_joint, t584, c_ur5_elbow_joint * t582) + t585)
+        let t454 = (mul_add(s_ur5_elbow_joint, t448, c_ur5_elbow_joint * t446) + t449)
             + 1.809023971711;
-        let t591 = t588 + 0.8849018759100001;
-        let t592 = (-t585
+        let t455 = t452 + 0.8849018759100001;
+        let t456 = (-t449
                 + mul_add(
                     s_ur5_elbow_joint,
-                    -mul_add(s_ur5_elbow_joint, -t575, t583),
-                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t577, -t581),
+                    -mul_add(s_ur5_elbow_joint, -t439, t447),
+                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t441, -t445),
                 )
-                + t585)
+                + t449)
             + 0.05400443330099999;
-        let t593 = t580 + 4.4329225;
-        let t594 = mul_add(t23, t593, t22 * t579);
-        let t595 = mul_add(t22, t593, t24 * t579);
-        let t596 = mul_add(t23, t587, t22 * t590);
-        let t597 = t22 * t587;
-        let t598 = mul_add(t23, t592, t597);
-        let t599 = mul_add(t22, t598, t24 * t596);
-        let t600 = mul_add(t22, mul_add(t22, t592, t24 * t587), t24 * mul_add(t24, t590, t597));
-        let t601 = mul_add(-0.13585, t594, mul_add(t23, t589, t22 * t586));
-        let t602 = mul_add(-0.13585, t595, mul_add(t22, t589, t24 * t586));
-        let t603 = mul_add(t23, t598, t22 * t596) + 0.13176959693475002;
-        let t604 = t588 + 0.895169371803;
-        let t605 = t600 + 0.12816210104175002;
-        let t606 = mul_add(
+        let t457 = t444 + 4.4329225;
+        let t458 = mul_add(t23, t457, t22 * t443);
+        let t459 = mul_add(t22, t457, t24 * t443);
+        let t460 = mul_add(t23, t451, t22 * t454);
+        let t461 = t22 * t451;
+        let t462 = mul_add(t23, t456, t461);
+        let t463 = mul_add(t22, t462, t24 * t460);
+        let t464 = mul_add(t22, mul_add(t22, t456, t24 * t451), t24 * mul_add(t24, t454, t461));
+        let t465 = mul_add(-0.13585, t458, mul_add(t23, t453, t22 * t450));
+        let t466 = mul_add(-0.13585, t459, mul_add(t22, t453, t24 * t450));
+        let t467 = mul_add(t23, t462, t22 * t460) + 0.13176959693475002;
+        let t468 = t452 + 0.895169371803;
+        let t469 = t464 + 0.12816210104175002;
+        let t470 = mul_add(
             c_ur5_shoulder_pan_joint,
-            t594,
+            t458,
             -1.3501802850000002 * s_ur5_shoulder_pan_joint,
         );
-        let t607 = mul_add(
+        let t471 = mul_add(
             s_ur5_shoulder_pan_joint,
-            t594,
+            t458,
             1.3501802850000002 * c_ur5_shoulder_pan_joint,
         );
-        let t608 = s_ur5_shoulder_pan_joint * t601;
-        let t609 = mul_add(c_ur5_shoulder_pan_joint, t603, -t608);
-        let t610 = c_ur5_shoulder_pan_joint * t601;
-        let t611 = mul_add(s_ur5_shoulder_pan_joint, -t604, t610);
-        let t612 = 0.178318 * t595;
-        let t613 = t595 + 1.5151591301;
-        let t614 = 2.0 * mul_add(0.12, t613, mul_add(0.25, t607, 0.35 * t606));
-        let t615 = ((mul_add(0.6, t436, t442 + mul_add(s_xarm_joint1, -t441, c_xarm_joint1 * t439))
-                    + t444)
+        let t472 = s_ur5_shoulder_pan_joint * t465;
+        let t473 = mul_add(c_ur5_shoulder_pan_joint, t467, -t472);
+        let t474 = c_ur5_shoulder_pan_joint * t465;
+        let t475 = mul_add(s_ur5_shoulder_pan_joint, -t468, t474);
+        let t476 = 0.178318 * t459;
+        let t477 = t459 + 1.5151591301;
+        let t478 = 2.0 * mul_add(0.12, t477, mul_add(0.25, t471, 0.35 * t470));
+        let t479 = ((mul_add(0.6, t298, t304 + mul_add(s_xarm_joint1, -t303, c_xarm_joint1 * t301))
+                    + t306)
                 + (mul_add(
                         -0.7,
-                        t546,
-                        t556
+                        t408,
+                        t418
                             + mul_add(
                                 t57,
-                                t551,
+                                t413,
                                 mul_add(
                                     t56,
-                                    t550,
-                                    -0.0000000000000000000000010127277222968137 * t552,
+                                    t412,
+                                    -0.0000000000000000000000010127277222968137 * t414,
                                 ),
                             ),
                     )
-                        + t558))
+                        + t420))
             + (mul_add(
                     -0.7,
-                    t606,
-                    t612
-                        + mul_add(s_ur5_shoulder_pan_joint, -t611, c_ur5_shoulder_pan_joint * t609),
+                    t470,
+                    t476
+                        + mul_add(s_ur5_shoulder_pan_joint, -t475, c_ur5_shoulder_pan_joint * t473),
                 )
-                    + t614)
+                    + t478)
             + 42.77921214450559;
-        let t616 = (mul_add(0.3, t437, mul_add(c_xarm_joint1, t441, s_xarm_joint1 * t439))
+        let t480 = (mul_add(0.3, t299, mul_add(c_xarm_joint1, t303, s_xarm_joint1 * t301))
                 + mul_add(
                     0.35,
-                    -t547,
+                    -t409,
                     mul_add(
                         0.25,
-                        t546,
+                        t408,
                         mul_add(
                             t58,
-                            t551,
-                            mul_add(t57, t550, -0.00000000000020682310711021444 * t552),
+                            t413,
+                            mul_add(t57, t412, -0.00000000000020682310711021444 * t414),
                         ),
                     ),
                 )
                 + 0.38237499999999996)
             + mul_add(
                 0.35,
-                -t607,
+                -t471,
                 mul_add(
                     -0.25,
-                    t606,
-                    mul_add(c_ur5_shoulder_pan_joint, t611, s_ur5_shoulder_pan_joint * t609),
+                    t470,
+                    mul_add(c_ur5_shoulder_pan_joint, t475, s_ur5_shoulder_pan_joint * t473),
                 ),
             )
             - 1.4869662499999998;
-        let t617 = (mul_add(
+        let t481 = (mul_add(
                 0.3,
-                t443,
+                t305,
                 mul_add(
                     -0.12,
-                    t436,
-                    mul_add(-0.267, t436, mul_add(s_xarm_joint1, -t431, c_xarm_joint1 * t429)),
+                    t298,
+                    mul_add(-0.267, t298, mul_add(s_xarm_joint1, -t293, c_xarm_joint1 * t291)),
                 ),
             )
                 + mul_add(
                     0.35,
-                    -t557,
+                    -t419,
                     mul_add(
                         -0.12,
-                        t546,
+                        t408,
                         mul_add(
                             -0.15675,
-                            t546,
+                            t408,
                             mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t551,
-                                    c_jaco_j2s6s200_joint_1 * t550,
+                                    -t413,
+                                    c_jaco_j2s6s200_joint_1 * t412,
                                 ),
-                                -t552,
+                                -t414,
                             ),
                         ),
                     ),
@@ -8366,74 +8088,74 @@ pub fn centroidal_angular_momentum(
                 + 0.191994)
             + mul_add(
                 0.35,
-                -t613,
+                -t477,
                 mul_add(
                     -0.12,
-                    t606,
+                    t470,
                     mul_add(
                         -0.089159,
-                        t606,
-                        mul_add(s_ur5_shoulder_pan_joint, -t602, c_ur5_shoulder_pan_joint * t599),
+                        t470,
+                        mul_add(s_ur5_shoulder_pan_joint, -t466, c_ur5_shoulder_pan_joint * t463),
                     ),
                 ),
             )
             - 0.7137437999999999;
-        let t618 = (((t442
+        let t482 = (((t304
                         + mul_add(
                             c_xarm_joint1,
-                            mul_add(c_xarm_joint1, t430, t438),
-                            s_xarm_joint1 * mul_add(s_xarm_joint1, t427, t440),
+                            mul_add(c_xarm_joint1, t292, t300),
+                            s_xarm_joint1 * mul_add(s_xarm_joint1, t289, t302),
                         ))
-                    + t444)
+                    + t306)
                 + (mul_add(
                         0.5,
-                        t547,
-                        t556
+                        t409,
+                        t418
                             + mul_add(
                                 t58,
-                                t554,
-                                mul_add(t57, t553, -0.00000000000020682310711021444 * t555),
+                                t416,
+                                mul_add(t57, t415, -0.00000000000020682310711021444 * t417),
                             ),
                     )
-                        + t558))
+                        + t420))
             + (mul_add(
                     -0.5,
-                    t607,
-                    t612
+                    t471,
+                    t476
                         + mul_add(
                             c_ur5_shoulder_pan_joint,
-                            mul_add(c_ur5_shoulder_pan_joint, t604, t608),
+                            mul_add(c_ur5_shoulder_pan_joint, t468, t472),
                             s_ur5_shoulder_pan_joint * mul_add(
                                 s_ur5_shoulder_pan_joint,
-                                t603,
-                                t610,
+                                t467,
+                                t474,
                             ),
                         ),
                 )
-                    + t614)
+                    + t478)
             + 74.99988114450558;
-        let t619 = (mul_add(
+        let t483 = (mul_add(
                 -0.12,
-                t437,
-                mul_add(-0.267, t437, mul_add(c_xarm_joint1, t431, s_xarm_joint1 * t429)),
+                t299,
+                mul_add(-0.267, t299, mul_add(c_xarm_joint1, t293, s_xarm_joint1 * t291)),
             )
                 + mul_add(
                     0.25,
-                    t557,
+                    t419,
                     mul_add(
                         -0.12,
-                        t547,
+                        t409,
                         mul_add(
                             -0.15675,
-                            t547,
+                            t409,
                             mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t554,
-                                    c_jaco_j2s6s200_joint_1 * t553,
+                                    -t416,
+                                    c_jaco_j2s6s200_joint_1 * t415,
                                 ),
-                                -t555,
+                                -t417,
                             ),
                         ),
                     ),
@@ -8441,22 +8163,22 @@ pub fn centroidal_angular_momentum(
                 + 0.1311)
             + mul_add(
                 0.25,
-                -t613,
+                -t477,
                 mul_add(
                     -0.12,
-                    t607,
+                    t471,
                     mul_add(
                         -0.089159,
-                        t607,
-                        mul_add(c_ur5_shoulder_pan_joint, t602, s_ur5_shoulder_pan_joint * t599),
+                        t471,
+                        mul_add(c_ur5_shoulder_pan_joint, t466, s_ur5_shoulder_pan_joint * t463),
                     ),
                 ),
             )
             - 0.509817;
-        let t620 = ((mul_add(0.24, -t443, t426) + t444)
+        let t484 = ((mul_add(0.24, -t305, t288) + t306)
                 + (mul_add(
                         0.24,
-                        -t557,
+                        -t419,
                         mul_add(
                             0.00000000000020682310711021444,
                             mul_add(
@@ -8465,126 +8187,434 @@ pub fn centroidal_angular_momentum(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t541,
-                                        c_jaco_j2s6s200_joint_1 * t538,
+                                        -t403,
+                                        c_jaco_j2s6s200_joint_1 * t400,
                                     ),
-                                    -t542,
+                                    -t404,
                                 ),
                                 c_jaco_j2s6s200_joint_1 * mul_add(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t538,
-                                        c_jaco_j2s6s200_joint_1 * t540,
+                                        -t400,
+                                        c_jaco_j2s6s200_joint_1 * t402,
                                     ),
-                                    -t539,
+                                    -t401,
                                 ),
                             ),
                             -mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t542,
-                                    c_jaco_j2s6s200_joint_1 * t539,
+                                    -t404,
+                                    c_jaco_j2s6s200_joint_1 * t401,
                                 ),
-                                -t543,
+                                -t405,
                             ),
                         ),
                     )
-                        + t558))
-            + (mul_add(0.24, -t613, t600) + t614) + 95.02464552607675;
-        let t621 = (t436 + t546) + t606 + 4.3479149999999995;
-        let t622 = (t437 + t547) + t607 + 3.1559749999999998;
-        let t623 = (t415 + t548) + t595 + 8.7714450701;
-        let t624 = mul_add(s_pitch, t623, c_pitch * t621);
-        let t625 = mul_add(s_pitch, -t621, c_pitch * t623);
-        let t626 = s_pitch * t617;
-        let t627 = mul_add(c_pitch, t615, t626);
-        let t628 = mul_add(s_pitch, t619, c_pitch * t616);
-        let t629 = c_pitch * t617;
-        let t630 = mul_add(s_pitch, t620, t629);
-        let t631 = mul_add(s_pitch, -t616, c_pitch * t619);
-        let t632 = mul_add(s_pitch, t630, c_pitch * t627);
-        let t633 = mul_add(s_pitch, -t627, c_pitch * t630);
-        let t634 = mul_add(
+                        + t420))
+            + (mul_add(0.24, -t477, t464) + t478) + 95.02464552607675;
+        let t485 = (t298 + t408) + t470 + 4.3479149999999995;
+        let t486 = (t299 + t409) + t471 + 3.1559749999999998;
+        let t487 = (t277 + t410) + t459 + 8.7714450701;
+        let t488 = mul_add(s_pitch, t487, c_pitch * t485);
+        let t489 = mul_add(s_pitch, -t485, c_pitch * t487);
+        let t490 = s_pitch * t481;
+        let t491 = mul_add(c_pitch, t479, t490);
+        let t492 = mul_add(s_pitch, t483, c_pitch * t480);
+        let t493 = c_pitch * t481;
+        let t494 = mul_add(s_pitch, t484, t493);
+        let t495 = mul_add(s_pitch, -t480, c_pitch * t483);
+        let t496 = mul_add(s_pitch, t494, c_pitch * t491);
+        let t497 = mul_add(s_pitch, -t491, c_pitch * t494);
+        let t498 = mul_add(
             s_pitch,
-            -mul_add(s_pitch, -t615, t629),
-            c_pitch * mul_add(c_pitch, t620, -t626),
+            -mul_add(s_pitch, -t479, t493),
+            c_pitch * mul_add(c_pitch, t484, -t490),
         );
-        let t635 = mul_add(s_roll, -t625, c_roll * t622);
-        let t636 = s_roll * t622;
-        let t637 = mul_add(c_roll, t625, t636);
-        let t638 = c_yaw * t637;
-        let t639 = s_yaw * t637;
-        let t640 = s_roll * t631;
-        let t641 = c_roll * t631;
-        let t642 = mul_add(c_roll, t633, s_roll * t628);
-        let t643 = s_roll * t618;
-        let t644 = mul_add(
+        let t499 = mul_add(s_roll, -t489, c_roll * t486);
+        let t500 = s_roll * t486;
+        let t501 = mul_add(c_roll, t489, t500);
+        let t502 = c_yaw * t501;
+        let t503 = s_yaw * t501;
+        let t504 = s_roll * t495;
+        let t505 = c_roll * t495;
+        let t506 = mul_add(c_roll, t497, s_roll * t492);
+        let t507 = s_roll * t482;
+        let t508 = mul_add(
             c_roll,
-            mul_add(s_roll, -t634, t641),
-            s_roll * mul_add(c_roll, t618, -t640),
+            mul_add(s_roll, -t498, t505),
+            s_roll * mul_add(c_roll, t482, -t504),
         );
-        let t645 = c_yaw * t624;
-        let t646 = mul_add(s_yaw, -t635, t645);
-        let t647 = s_yaw * t624;
-        let t648 = mul_add(c_yaw, t635, t647);
-        let t649 = 0.12 * t10;
-        let t650 = mul_add(0.35, t9, t649);
-        let t651 = 0.25 * t3;
-        let t652 = -t651 + t650;
-        let t653 = 0.25 * t2;
-        let t654 = 0.12 * t12;
-        let t655 = mul_add(0.35, t11, t654);
-        let t656 = t653 + t655;
-        let t657 = mul_add(0.089159, t10, x + t652);
-        let t658 = mul_add(0.089159, t12, y + t656);
-        let t659 = mul_add(0.13585, t202, t657);
-        let t660 = mul_add(0.13585, t270, t658);
-        let t661 = mul_add(0.1197, -t202, 0.425 * t194);
-        let t662 = mul_add(0.1197, -t270, 0.425 * t262);
-        let t663 = t659 + t661;
-        let t664 = t660 + t662;
-        let t665 = mul_add(0.39225, t196, t663);
-        let t666 = mul_add(0.39225, t264, t664);
-        let t667 = mul_add(0.093, t202, t665);
-        let t668 = mul_add(0.093, t270, t666);
-        let t669 = mul_add(0.09465, t199, t667);
-        let t670 = mul_add(0.09465, t267, t668);
-        let t671 = t651 + t650;
-        let t672 = -t653 + t655;
-        let t673 = mul_add(0.15675, t10, x + t671);
-        let t674 = mul_add(0.15675, t12, y + t672);
-        let t675 = mul_add(0.0016, t172, -0.11875 * t169);
-        let t676 = mul_add(0.0016, t240, -0.11875 * t237);
-        let t677 = t673 + t675;
-        let t678 = t674 + t676;
-        let t679 = mul_add(-0.41, t178, t677);
-        let t680 = mul_add(-0.41, t246, t678);
-        let t681 = mul_add(0.2073, t180, -0.0114 * t176);
-        let t682 = mul_add(0.2073, t248, -0.0114 * t244);
-        let t683 = t679 + t681;
-        let t684 = t680 + t682;
-        let t685 = mul_add(-0.10375, t181, t683);
-        let t686 = mul_add(-0.10375, t249, t684);
-        let t687 = mul_add(0.10375, t187, t685);
-        let t688 = mul_add(0.10375, t255, t686);
-        let t689 = mul_add(-0.3, t9, t649);
-        let t690 = mul_add(-0.3, t11, t654);
-        let t691 = mul_add(0.267, t10, x + t689);
-        let t692 = mul_add(0.267, t12, y + t690);
-        let t693 = mul_add(-0.293, t147, t691);
-        let t694 = mul_add(-0.293, t215, t692);
-        let t695 = mul_add(0.0525, t154, t693);
-        let t696 = mul_add(0.0525, t222, t694);
-        let t697 = mul_add(0.0775, t158, -0.3425 * t155);
-        let t698 = mul_add(0.0775, t226, -0.3425 * t223);
-        let t699 = t695 + t697;
-        let t700 = t696 + t698;
-        let t701 = mul_add(0.076, t166, 0.097 * t163);
-        let t702 = mul_add(0.076, t234, 0.097 * t231);
-        let t703 = t699 + t701;
-        let t704 = t700 + t702;
+        let t509 = c_yaw * t488;
+        let t510 = mul_add(s_yaw, -t499, t509);
+        let t511 = s_yaw * t488;
+        let t512 = mul_add(c_yaw, t499, t511);
+        let t513 = 0.12 * t10;
+        let t514 = mul_add(0.35, t9, t513);
+        let t515 = 0.25 * t3;
+        let t516 = -t515 + t514;
+        let t517 = 0.25 * t2;
+        let t518 = 0.12 * t12;
+        let t519 = mul_add(0.35, t11, t518);
+        let t520 = t517 + t519;
+        let t521 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
+        let t522 = mul_add(c_ur5_shoulder_pan_joint, -t3, -t9 * s_ur5_shoulder_pan_joint);
+        let t523 = ur5_shoulder_lift_joint_dot * t522;
+        let t524 = ur5_elbow_joint_dot * t522;
+        let t525 = ur5_wrist_1_joint_dot * t522;
+        let t526 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
+        let t527 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
+        let t528 = ur5_shoulder_lift_joint_dot * t527;
+        let t529 = ur5_elbow_joint_dot * t527;
+        let t530 = ur5_wrist_1_joint_dot * t527;
+        let t531 = mul_add(0.089159, t10, x + t516);
+        let t532 = mul_add(0.089159, t12, y + t520);
+        let t533 = mul_add(t10, t24, t22 * t521);
+        let t534 = mul_add(t10, t22, t23 * t521);
+        let t535 = mul_add(t12, t24, t22 * t526);
+        let t536 = mul_add(t12, t22, t23 * t526);
+        let t537 = mul_add(0.13585, t522, t531);
+        let t538 = mul_add(0.13585, t527, t532);
+        let t539 = mul_add(s_ur5_elbow_joint, -t534, c_ur5_elbow_joint * t533);
+        let t540 = mul_add(c_ur5_elbow_joint, t534, s_ur5_elbow_joint * t533);
+        let t541 = mul_add(s_ur5_elbow_joint, -t536, c_ur5_elbow_joint * t535);
+        let t542 = mul_add(c_ur5_elbow_joint, t536, s_ur5_elbow_joint * t535);
+        let t543 = mul_add(0.425, t534, -0.1197 * t522);
+        let t544 = mul_add(0.425, t536, -0.1197 * t527);
+        let t545 = t537 + t543;
+        let t546 = t538 + t544;
+        let t547 = mul_add(t36, t540, t34 * t539);
+        let t548 = t35 * t539;
+        let t549 = mul_add(t34, t540, t548);
+        let t550 = ur5_wrist_2_joint_dot * t549;
+        let t551 = mul_add(t36, t542, t34 * t541);
+        let t552 = t35 * t541;
+        let t553 = mul_add(t34, t542, t552);
+        let t554 = ur5_wrist_2_joint_dot * t553;
+        let t555 = mul_add(0.39225, t540, t545);
+        let t556 = mul_add(0.39225, t542, t546);
+        let t557 = mul_add(s_ur5_wrist_2_joint, t522, c_ur5_wrist_2_joint * t547);
+        momentum_jacobian[0][10] = mul_add(0.016685526854599998 * t557, t50, t423 * t549);
+        let t558 = mul_add(s_ur5_wrist_2_joint, -t547, c_ur5_wrist_2_joint * t522);
+        momentum_jacobian[0][11] = 0.0171364731454 * t558;
+        let t559 = ur5_wrist_3_joint_dot * t558;
+        let t560 = mul_add(s_ur5_wrist_2_joint, t527, c_ur5_wrist_2_joint * t551);
+        momentum_jacobian[1][10] = mul_add(0.016685526854599998 * t560, t50, t423 * t553);
+        let t561 = mul_add(s_ur5_wrist_2_joint, -t551, c_ur5_wrist_2_joint * t527);
+        momentum_jacobian[1][11] = 0.0171364731454 * t561;
+        let t562 = ur5_wrist_3_joint_dot * t561;
+        let t563 = mul_add(0.093, t522, t555);
+        let t564 = mul_add(0.093, t527, t556);
+        let t565 = mul_add(s_ur5_wrist_3_joint, -t549, c_ur5_wrist_3_joint * t557);
+        let t566 = mul_add(c_ur5_wrist_3_joint, t549, s_ur5_wrist_3_joint * t557);
+        let t567 = mul_add(s_ur5_wrist_3_joint, -t553, c_ur5_wrist_3_joint * t560);
+        let t568 = mul_add(c_ur5_wrist_3_joint, t553, s_ur5_wrist_3_joint * t560);
+        let t569 = mul_add(0.09465, t549, t563);
+        let t570 = mul_add(0.09465, t553, t564);
+        let t571 = t515 + t514;
+        let t572 = -t517 + t519;
+        let t573 = mul_add(
+            0.00000000000020682310711021444 * t10,
+            c_jaco_j2s6s200_joint_1,
+            mul_add(t57, -t3, t9 * t56),
+        );
+        let t574 = mul_add(
+            0.00000000000020682310711021444 * t10,
+            -s_jaco_j2s6s200_joint_1,
+            mul_add(t58, -t3, t9 * t57),
+        );
+        let t575 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            -t9,
+            mul_add(0.00000000000020682310711021444, t3, -t10),
+        );
+        let t576 = jaco_j2s6s200_joint_1_dot * t575;
+        let t577 = mul_add(
+            0.00000000000020682310711021444 * t12,
+            c_jaco_j2s6s200_joint_1,
+            mul_add(t57, t2, t11 * t56),
+        );
+        let t578 = mul_add(
+            0.00000000000020682310711021444 * t12,
+            -s_jaco_j2s6s200_joint_1,
+            mul_add(t58, t2, t11 * t57),
+        );
+        let t579 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            -t11,
+            mul_add(-0.00000000000020682310711021444, t2, -t12),
+        );
+        let t580 = jaco_j2s6s200_joint_1_dot * t579;
+        let t581 = mul_add(0.15675, t10, x + t571);
+        let t582 = mul_add(0.15675, t12, y + t572);
+        let t583 = mul_add(s_jaco_j2s6s200_joint_2, -t575, mul_add(t66, t574, t64 * t573));
+        let t584 = mul_add(c_jaco_j2s6s200_joint_2, -t575, mul_add(t67, t574, t65 * t573));
+        let t585 = mul_add(
+            0.0000000000048965888601467475,
+            t575,
+            mul_add(0.00000000000020682310711021444, t573, -t574),
+        );
+        let t586 = jaco_j2s6s200_joint_2_dot * t585;
+        let t587 = mul_add(s_jaco_j2s6s200_joint_2, -t579, mul_add(t66, t578, t64 * t577));
+        let t588 = mul_add(c_jaco_j2s6s200_joint_2, -t579, mul_add(t67, t578, t65 * t577));
+        let t589 = mul_add(
+            0.0000000000048965888601467475,
+            t579,
+            mul_add(0.00000000000020682310711021444, t577, -t578),
+        );
+        let t590 = jaco_j2s6s200_joint_2_dot * t589;
+        let t591 = mul_add(0.11875, -t575, 0.0016 * t574);
+        let t592 = mul_add(0.11875, -t579, 0.0016 * t578);
+        let t593 = t581 + t591;
+        let t594 = t582 + t592;
+        let t595 = mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t585,
+            mul_add(c_jaco_j2s6s200_joint_3, -t583, s_jaco_j2s6s200_joint_3 * t584),
+        );
+        let t596 = mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t585,
+            mul_add(c_jaco_j2s6s200_joint_3, t584, s_jaco_j2s6s200_joint_3 * t583),
+        );
+        let t597 = mul_add(-0.00000000000020682310711021444, t583, -t585);
+        let t598 = jaco_j2s6s200_joint_3_dot * t597;
+        let t599 = mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t589,
+            mul_add(c_jaco_j2s6s200_joint_3, -t587, s_jaco_j2s6s200_joint_3 * t588),
+        );
+        let t600 = mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t589,
+            mul_add(c_jaco_j2s6s200_joint_3, t588, s_jaco_j2s6s200_joint_3 * t587),
+        );
+        let t601 = mul_add(-0.00000000000020682310711021444, t587, -t589);
+        let t602 = jaco_j2s6s200_joint_3_dot * t601;
+        let t603 = mul_add(-0.41, t584, t593);
+        let t604 = mul_add(-0.41, t588, t594);
+        let t605 = mul_add(s_jaco_j2s6s200_joint_4, -t597, mul_add(t81, t596, t79 * t595));
+        let t606 = mul_add(c_jaco_j2s6s200_joint_4, -t597, mul_add(t82, t596, t80 * t595));
+        let t607 = mul_add(
+            0.0000000000048965888601467475,
+            t597,
+            mul_add(0.00000000000020682310711021444, t595, -t596),
+        );
+        let t608 = jaco_j2s6s200_joint_4_dot * t607;
+        let t609 = mul_add(s_jaco_j2s6s200_joint_4, -t601, mul_add(t81, t600, t79 * t599));
+        let t610 = mul_add(c_jaco_j2s6s200_joint_4, -t601, mul_add(t82, t600, t80 * t599));
+        let t611 = mul_add(
+            0.0000000000048965888601467475,
+            t601,
+            mul_add(0.00000000000020682310711021444, t599, -t600),
+        );
+        let t612 = jaco_j2s6s200_joint_4_dot * t611;
+        let t613 = mul_add(0.0114, -t597, 0.2073 * t596);
+        let t614 = mul_add(0.0114, -t601, 0.2073 * t600);
+        let t615 = t603 + t613;
+        let t616 = t604 + t614;
+        let t617 = mul_add(s_jaco_j2s6s200_joint_5, t607, mul_add(t91, t606, t89 * t605));
+        let t618 = mul_add(c_jaco_j2s6s200_joint_5, t607, mul_add(t92, t606, t90 * t605));
+        let t619 = mul_add(
+            0.0000000000048965888601467475,
+            t607,
+            mul_add(-0.00000000000020682310711021444, t605, t606),
+        );
+        let t620 = jaco_j2s6s200_joint_5_dot * t619;
+        let t621 = mul_add(s_jaco_j2s6s200_joint_5, t611, mul_add(t91, t610, t89 * t609));
+        let t622 = mul_add(c_jaco_j2s6s200_joint_5, t611, mul_add(t92, t610, t90 * t609));
+        let t623 = mul_add(
+            0.0000000000048965888601467475,
+            t611,
+            mul_add(-0.00000000000020682310711021444, t609, t610),
+        );
+        let t624 = jaco_j2s6s200_joint_5_dot * t623;
+        let t625 = mul_add(-0.10375, t607, t615);
+        let t626 = mul_add(-0.10375, t611, t616);
+        let t627 = mul_add(s_jaco_j2s6s200_joint_6, -t619, mul_add(t100, t618, t98 * t617));
+        let t628 = mul_add(c_jaco_j2s6s200_joint_6, -t619, mul_add(t101, t618, t99 * t617));
+        let t629 = mul_add(
+            0.0000000000048965888601467475,
+            t619,
+            mul_add(0.00000000000020682310711021444, t617, -t618),
+        );
+        let t630 = jaco_j2s6s200_joint_6_dot * t629;
+        let t631 = mul_add(s_jaco_j2s6s200_joint_6, -t623, mul_add(t100, t622, t98 * t621));
+        let t632 = mul_add(c_jaco_j2s6s200_joint_6, -t623, mul_add(t101, t622, t99 * t621));
+        let t633 = mul_add(
+            0.0000000000048965888601467475,
+            t623,
+            mul_add(0.00000000000020682310711021444, t621, -t622),
+        );
+        let t634 = jaco_j2s6s200_joint_6_dot * t633;
+        let t635 = mul_add(0.10375, t618, t625);
+        let t636 = mul_add(0.10375, t622, t626);
+        let t637 = mul_add(-0.3, t9, t513);
+        let t638 = mul_add(-0.3, t11, t518);
+        let t639 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
+        let t640 = mul_add(c_xarm_joint1, -t3, -t9 * s_xarm_joint1);
+        let t641 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
+        let t642 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
+        let t643 = mul_add(0.267, t10, x + t637);
+        let t644 = mul_add(0.267, t12, y + t638);
+        let t645 = mul_add(
+            0.9999999999932537 * t10,
+            -s_xarm_joint2,
+            mul_add(0.000003673205103346574 * s_xarm_joint2, -t640, c_xarm_joint2 * t639),
+        );
+        let t646 = mul_add(
+            0.9999999999932537 * t10,
+            -c_xarm_joint2,
+            mul_add(0.000003673205103346574 * c_xarm_joint2, -t640, -s_xarm_joint2 * t639),
+        );
+        let t647 = mul_add(0.9999999999932537, t640, -0.000003673205103346574 * t10);
+        let t648 = xarm_joint2_dot * t647;
+        let t649 = mul_add(
+            0.9999999999932537 * t12,
+            -s_xarm_joint2,
+            mul_add(0.000003673205103346574 * s_xarm_joint2, -t642, c_xarm_joint2 * t641),
+        );
+        let t650 = mul_add(
+            0.9999999999932537 * t12,
+            -c_xarm_joint2,
+            mul_add(0.000003673205103346574 * c_xarm_joint2, -t642, -s_xarm_joint2 * t641),
+        );
+        let t651 = mul_add(0.9999999999932537, t642, -0.000003673205103346574 * t12);
+        let t652 = xarm_joint2_dot * t651;
+        let t653 = mul_add(
+            0.9999999999932537 * s_xarm_joint3,
+            t647,
+            mul_add(0.000003673205103346574 * s_xarm_joint3, -t646, c_xarm_joint3 * t645),
+        );
+        let t654 = mul_add(
+            0.9999999999932537 * c_xarm_joint3,
+            t647,
+            mul_add(0.000003673205103346574 * c_xarm_joint3, -t646, -s_xarm_joint3 * t645),
+        );
+        let t655 = mul_add(0.000003673205103346574, -t647, -0.9999999999932537 * t646);
+        let t656 = xarm_joint3_dot * t655;
+        let t657 = mul_add(
+            0.9999999999932537 * s_xarm_joint3,
+            t651,
+            mul_add(0.000003673205103346574 * s_xarm_joint3, -t650, c_xarm_joint3 * t649),
+        );
+        let t658 = mul_add(
+            0.9999999999932537 * c_xarm_joint3,
+            t651,
+            mul_add(0.000003673205103346574 * c_xarm_joint3, -t650, -s_xarm_joint3 * t649),
+        );
+        let t659 = mul_add(0.000003673205103346574, -t651, -0.9999999999932537 * t650);
+        let t660 = xarm_joint3_dot * t659;
+        let t661 = mul_add(0.293, -t646, t643);
+        let t662 = mul_add(0.293, -t650, t644);
+        let t663 = mul_add(
+            0.9999999999932537 * s_xarm_joint4,
+            t655,
+            mul_add(0.000003673205103346574 * s_xarm_joint4, -t654, c_xarm_joint4 * t653),
+        );
+        let t664 = mul_add(
+            0.9999999999932537 * c_xarm_joint4,
+            t655,
+            mul_add(0.000003673205103346574 * c_xarm_joint4, -t654, -s_xarm_joint4 * t653),
+        );
+        let t665 = mul_add(0.000003673205103346574, -t655, -0.9999999999932537 * t654);
+        let t666 = xarm_joint4_dot * t665;
+        let t667 = mul_add(
+            0.9999999999932537 * s_xarm_joint4,
+            t659,
+            mul_add(0.000003673205103346574 * s_xarm_joint4, -t658, c_xarm_joint4 * t657),
+        );
+        let t668 = mul_add(
+            0.9999999999932537 * c_xarm_joint4,
+            t659,
+            mul_add(0.000003673205103346574 * c_xarm_joint4, -t658, -s_xarm_joint4 * t657),
+        );
+        let t669 = mul_add(0.000003673205103346574, -t659, -0.9999999999932537 * t658);
+        let t670 = xarm_joint4_dot * t669;
+        let t671 = mul_add(0.0525, t653, t661);
+        let t672 = mul_add(0.0525, t657, t662);
+        let t673 = mul_add(
+            0.9999999999932537 * s_xarm_joint5,
+            t665,
+            mul_add(0.000003673205103346574 * s_xarm_joint5, -t664, c_xarm_joint5 * t663),
+        );
+        let t674 = mul_add(
+            0.9999999999932537 * c_xarm_joint5,
+            t665,
+            mul_add(0.000003673205103346574 * c_xarm_joint5, -t664, -s_xarm_joint5 * t663),
+        );
+        let t675 = mul_add(0.000003673205103346574, -t665, -0.9999999999932537 * t664);
+        let t676 = xarm_joint5_dot * t675;
+        let t677 = mul_add(
+            0.9999999999932537 * s_xarm_joint5,
+            t669,
+            mul_add(0.000003673205103346574 * s_xarm_joint5, -t668, c_xarm_joint5 * t667),
+        );
+        let t678 = mul_add(
+            0.9999999999932537 * c_xarm_joint5,
+            t669,
+            mul_add(0.000003673205103346574 * c_xarm_joint5, -t668, -s_xarm_joint5 * t667),
+        );
+        let t679 = mul_add(0.000003673205103346574, -t669, -0.9999999999932537 * t668);
+        let t680 = xarm_joint5_dot * t679;
+        let t681 = mul_add(0.3425, -t664, 0.0775 * t663);
+        let t682 = mul_add(0.3425, -t668, 0.0775 * t667);
+        let t683 = t671 + t681;
+        let t684 = t672 + t682;
+        let t685 = mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t675,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t674, c_xarm_joint6 * t673),
+        );
+        let t686 = mul_add(
+            0.9999999999932537 * c_xarm_joint6,
+            t675,
+            mul_add(0.000003673205103346574 * c_xarm_joint6, -t674, -s_xarm_joint6 * t673),
+        );
+        let t687 = mul_add(0.000003673205103346574, -t675, -0.9999999999932537 * t674);
+        let t688 = xarm_joint6_dot * t687;
+        let t689 = mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t679,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t678, c_xarm_joint6 * t677),
+        );
+        let t690 = mul_add(
+            0.9999999999932537 * c_xarm_joint6,
+            t679,
+            mul_add(0.000003673205103346574 * c_xarm_joint6, -t678, -s_xarm_joint6 * t677),
+        );
+        let t691 = mul_add(0.000003673205103346574, -t679, -0.9999999999932537 * t678);
+        let t692 = xarm_joint6_dot * t691;
+        let t693 = mul_add(
+            0.9999999999932537 * s_xarm_joint7,
+            -t687,
+            mul_add(0.000003673205103346574 * s_xarm_joint7, -t686, c_xarm_joint7 * t685),
+        );
+        let t694 = mul_add(
+            0.9999999999932537 * c_xarm_joint7,
+            -t687,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t686, -s_xarm_joint7 * t685),
+        );
+        let t695 = mul_add(0.000003673205103346574, -t687, 0.9999999999932537 * t686);
+        let t696 = xarm_joint7_dot * t695;
+        let t697 = mul_add(
+            0.9999999999932537 * s_xarm_joint7,
+            -t691,
+            mul_add(0.000003673205103346574 * s_xarm_joint7, -t690, c_xarm_joint7 * t689),
+        );
+        let t698 = mul_add(
+            0.9999999999932537 * c_xarm_joint7,
+            -t691,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t690, -s_xarm_joint7 * t689),
+        );
+        let t699 = mul_add(0.000003673205103346574, -t691, 0.9999999999932537 * t690);
+        let t700 = xarm_joint7_dot * t699;
+        let t701 = mul_add(0.097, t686, 0.076 * t685);
+        let t702 = mul_add(0.097, t690, 0.076 * t689);
+        let t703 = t683 + t701;
+        let t704 = t684 + t702;
         let t705 = pitch_dot * t2;
         let t706 = pitch_dot * t3;
         let t707 = mul_add(t706, t1, t705 * t0);
@@ -8601,9 +8631,9 @@ pub fn centroidal_angular_momentum(
         let t718 = t12 * t717;
         let t719 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t706, -t4 * t6));
         let t720 = t10 * t719;
-        let t721 = mul_add(t656, -t714, t17 * t712);
-        let t722 = mul_add(t17, -t710, t652 * t714);
-        let t723 = mul_add(t652, -t712, t656 * t710);
+        let t721 = mul_add(t520, -t714, t17 * t712);
+        let t722 = mul_add(t17, -t710, t516 * t714);
+        let t723 = mul_add(t516, -t712, t520 * t710);
         let t724 = t712 * t7;
         let t725 = 0.089159 * (t724 - t716);
         let t726 = t710 * t7;
@@ -8611,11 +8641,11 @@ pub fn centroidal_angular_momentum(
         let t728 = 0.089159 * (t711 - t713);
         let t729 = t719 * t7;
         let t730 = t717 * t7;
-        let t731 = (mul_add(t656, -t707, t17 * t719) + mul_add(t714, -t722, t712 * t723))
+        let t731 = (mul_add(t520, -t707, t17 * t719) + mul_add(t714, -t722, t712 * t723))
             + ((0.089159 * (t729 - t709)) + mul_add(t714, -t727, t712 * t728));
-        let t732 = (mul_add(t17, -t717, t652 * t707) + mul_add(t710, -t723, t714 * t721))
+        let t732 = (mul_add(t17, -t717, t516 * t707) + mul_add(t710, -t723, t714 * t721))
             + ((0.089159 * (t708 - t730)) + mul_add(t710, -t728, t714 * t725));
-        let t733 = (mul_add(t652, -t719, t656 * t717) + mul_add(t712, -t721, t710 * t722))
+        let t733 = (mul_add(t516, -t719, t520 * t717) + mul_add(t712, -t721, t710 * t722))
             + ((0.089159 * (t718 - t720)) + mul_add(t712, -t725, t710 * t727));
         let t734 = ur5_shoulder_pan_joint_dot * t7;
         let t735 = mul_add(t10, ur5_shoulder_pan_joint_dot, t710);
@@ -8625,179 +8655,179 @@ pub fn centroidal_angular_momentum(
         let t739 = t719 + mul_add(t710, -t734, ur5_shoulder_pan_joint_dot * t715);
         let t740 = t707
             + mul_add(ur5_shoulder_pan_joint_dot, -t713, ur5_shoulder_pan_joint_dot * t711);
-        let t741 = 0.13585 * mul_add(t270, -t737, t19 * t736);
-        let t742 = 0.13585 * mul_add(t19, -t735, t202 * t737);
-        let t743 = 0.13585 * mul_add(t202, -t736, t270 * t735);
+        let t741 = 0.13585 * mul_add(t527, -t737, t19 * t736);
+        let t742 = 0.13585 * mul_add(t19, -t735, t522 * t737);
+        let t743 = 0.13585 * mul_add(t522, -t736, t527 * t735);
         let t744 = t731
-            + ((0.13585 * mul_add(t270, -t740, t19 * t739)) + mul_add(t737, -t742, t736 * t743));
+            + ((0.13585 * mul_add(t527, -t740, t19 * t739)) + mul_add(t737, -t742, t736 * t743));
         let t745 = t732
-            + ((0.13585 * mul_add(t19, -t738, t202 * t740)) + mul_add(t735, -t743, t737 * t741));
+            + ((0.13585 * mul_add(t19, -t738, t522 * t740)) + mul_add(t735, -t743, t737 * t741));
         let t746 = t733
-            + ((0.13585 * mul_add(t202, -t739, t270 * t738)) + mul_add(t736, -t741, t735 * t742));
-        let t747 = t735 + t203;
-        let t748 = t736 + t271;
+            + ((0.13585 * mul_add(t522, -t739, t527 * t738)) + mul_add(t736, -t741, t735 * t742));
+        let t747 = t735 + t523;
+        let t748 = t736 + t528;
         let t749 = t737 + t21;
-        let t750 = t738 + mul_add(t737, -t271, t736 * t21);
-        let t751 = t739 + mul_add(t735, -t21, t737 * t203);
-        let t752 = t740 + mul_add(t736, -t203, t735 * t271);
-        let t753 = mul_add(t662, -t749, t31 * t748);
-        let t754 = mul_add(t31, -t747, t661 * t749);
-        let t755 = mul_add(t661, -t748, t662 * t747);
-        let t756 = t744 + (mul_add(t662, -t752, t31 * t751) + mul_add(t749, -t754, t748 * t755));
-        let t757 = t745 + (mul_add(t31, -t750, t661 * t752) + mul_add(t747, -t755, t749 * t753));
-        let t758 = t746 + (mul_add(t661, -t751, t662 * t750) + mul_add(t748, -t753, t747 * t754));
-        let t759 = t747 + t204;
+        let t750 = t738 + mul_add(t737, -t528, t736 * t21);
+        let t751 = t739 + mul_add(t735, -t21, t737 * t523);
+        let t752 = t740 + mul_add(t736, -t523, t735 * t528);
+        let t753 = mul_add(t544, -t749, t31 * t748);
+        let t754 = mul_add(t31, -t747, t543 * t749);
+        let t755 = mul_add(t543, -t748, t544 * t747);
+        let t756 = t744 + (mul_add(t544, -t752, t31 * t751) + mul_add(t749, -t754, t748 * t755));
+        let t757 = t745 + (mul_add(t31, -t750, t543 * t752) + mul_add(t747, -t755, t749 * t753));
+        let t758 = t746 + (mul_add(t543, -t751, t544 * t750) + mul_add(t748, -t753, t747 * t754));
+        let t759 = t747 + t524;
         let t760 = t30 * t759;
-        let t761 = t264 * t759;
-        let t762 = t748 + t272;
+        let t761 = t542 * t759;
+        let t762 = t748 + t529;
         let t763 = t30 * t762;
-        let t764 = t196 * t762;
+        let t764 = t540 * t762;
         let t765 = t749 + t28;
-        let t766 = t196 * t765;
-        let t767 = t264 * t765;
-        let t768 = t750 + mul_add(t749, -t272, t748 * t28);
+        let t766 = t540 * t765;
+        let t767 = t542 * t765;
+        let t768 = t750 + mul_add(t749, -t529, t748 * t28);
         let t769 = t30 * t768;
-        let t770 = t264 * t768;
-        let t771 = t751 + mul_add(t747, -t28, t749 * t204);
+        let t770 = t542 * t768;
+        let t771 = t751 + mul_add(t747, -t28, t749 * t524);
         let t772 = t30 * t771;
-        let t773 = t196 * t771;
-        let t774 = t752 + mul_add(t748, -t204, t747 * t272);
-        let t775 = t196 * t774;
-        let t776 = t264 * t774;
+        let t773 = t540 * t771;
+        let t774 = t752 + mul_add(t748, -t524, t747 * t529);
+        let t775 = t540 * t774;
+        let t776 = t542 * t774;
         let t777 = 0.39225 * (t763 - t767);
         let t778 = 0.39225 * (t766 - t760);
         let t779 = 0.39225 * (t761 - t764);
         let t780 = t756 + ((0.39225 * (t772 - t776)) + mul_add(t765, -t778, t762 * t779));
         let t781 = t757 + ((0.39225 * (t775 - t769)) + mul_add(t759, -t779, t765 * t777));
         let t782 = t758 + ((0.39225 * (t770 - t773)) + mul_add(t762, -t777, t759 * t778));
-        let t783 = t759 + t205;
-        let t784 = t762 + t273;
+        let t783 = t759 + t525;
+        let t784 = t762 + t530;
         let t785 = t765 + t33;
-        let t786 = t768 + mul_add(t765, -t273, t762 * t33);
-        let t787 = t771 + mul_add(t759, -t33, t765 * t205);
-        let t788 = t774 + mul_add(t762, -t205, t759 * t273);
-        let t789 = 0.093 * mul_add(t270, -t785, t19 * t784);
-        let t790 = 0.093 * mul_add(t19, -t783, t202 * t785);
-        let t791 = 0.093 * mul_add(t202, -t784, t270 * t783);
+        let t786 = t768 + mul_add(t765, -t530, t762 * t33);
+        let t787 = t771 + mul_add(t759, -t33, t765 * t525);
+        let t788 = t774 + mul_add(t762, -t525, t759 * t530);
+        let t789 = 0.093 * mul_add(t527, -t785, t19 * t784);
+        let t790 = 0.093 * mul_add(t19, -t783, t522 * t785);
+        let t791 = 0.093 * mul_add(t522, -t784, t527 * t783);
         let t792 = t780
-            + ((0.093 * mul_add(t270, -t788, t19 * t787)) + mul_add(t785, -t790, t784 * t791));
+            + ((0.093 * mul_add(t527, -t788, t19 * t787)) + mul_add(t785, -t790, t784 * t791));
         let t793 = t781
-            + ((0.093 * mul_add(t19, -t786, t202 * t788)) + mul_add(t783, -t791, t785 * t789));
+            + ((0.093 * mul_add(t19, -t786, t522 * t788)) + mul_add(t783, -t791, t785 * t789));
         let t794 = t782
-            + ((0.093 * mul_add(t202, -t787, t270 * t786)) + mul_add(t784, -t789, t783 * t790));
-        let t795 = t783 + t200;
-        let t796 = t784 + t268;
+            + ((0.093 * mul_add(t522, -t787, t527 * t786)) + mul_add(t784, -t789, t783 * t790));
+        let t795 = t783 + t550;
+        let t796 = t784 + t554;
         let t797 = t785 + t41;
-        let t798 = t786 + mul_add(t785, -t268, t784 * t41);
-        let t799 = t787 + mul_add(t783, -t41, t785 * t200);
-        let t800 = t788 + mul_add(t784, -t200, t783 * t268);
-        let t801 = 0.09465 * mul_add(t267, -t797, t39 * t796);
-        let t802 = 0.09465 * mul_add(t39, -t795, t199 * t797);
-        let t803 = 0.09465 * mul_add(t199, -t796, t267 * t795);
+        let t798 = t786 + mul_add(t785, -t554, t784 * t41);
+        let t799 = t787 + mul_add(t783, -t41, t785 * t550);
+        let t800 = t788 + mul_add(t784, -t550, t783 * t554);
+        let t801 = 0.09465 * mul_add(t553, -t797, t39 * t796);
+        let t802 = 0.09465 * mul_add(t39, -t795, t549 * t797);
+        let t803 = 0.09465 * mul_add(t549, -t796, t553 * t795);
         let t804 = t792
-            + ((0.09465 * mul_add(t267, -t800, t39 * t799)) + mul_add(t797, -t802, t796 * t803));
+            + ((0.09465 * mul_add(t553, -t800, t39 * t799)) + mul_add(t797, -t802, t796 * t803));
         let t805 = t793
-            + ((0.09465 * mul_add(t39, -t798, t199 * t800)) + mul_add(t795, -t803, t797 * t801));
+            + ((0.09465 * mul_add(t39, -t798, t549 * t800)) + mul_add(t795, -t803, t797 * t801));
         let t806 = t794
-            + ((0.09465 * mul_add(t199, -t799, t267 * t798)) + mul_add(t796, -t801, t795 * t802));
-        let t807 = t795 + t210;
-        let t808 = t796 + t278;
+            + ((0.09465 * mul_add(t549, -t799, t553 * t798)) + mul_add(t796, -t801, t795 * t802));
+        let t807 = t795 + t559;
+        let t808 = t796 + t562;
         let t809 = t797 + t48;
-        let t810 = t798 + mul_add(t797, -t278, t796 * t48);
-        let t811 = t799 + mul_add(t795, -t48, t797 * t210);
-        let t812 = t800 + mul_add(t796, -t210, t795 * t278);
-        let t813 = mul_add(t672, -t714, t55 * t712);
-        let t814 = mul_add(t55, -t710, t671 * t714);
-        let t815 = mul_add(t671, -t712, t672 * t710);
+        let t810 = t798 + mul_add(t797, -t562, t796 * t48);
+        let t811 = t799 + mul_add(t795, -t48, t797 * t559);
+        let t812 = t800 + mul_add(t796, -t559, t795 * t562);
+        let t813 = mul_add(t572, -t714, t55 * t712);
+        let t814 = mul_add(t55, -t710, t571 * t714);
+        let t815 = mul_add(t571, -t712, t572 * t710);
         let t816 = 0.15675 * (t724 - t716);
         let t817 = 0.15675 * (t715 - t726);
         let t818 = 0.15675 * (t711 - t713);
-        let t819 = (mul_add(t672, -t707, t55 * t719) + mul_add(t714, -t814, t712 * t815))
+        let t819 = (mul_add(t572, -t707, t55 * t719) + mul_add(t714, -t814, t712 * t815))
             + ((0.15675 * (t729 - t709)) + mul_add(t714, -t817, t712 * t818));
-        let t820 = (mul_add(t55, -t717, t671 * t707) + mul_add(t710, -t815, t714 * t813))
+        let t820 = (mul_add(t55, -t717, t571 * t707) + mul_add(t710, -t815, t714 * t813))
             + ((0.15675 * (t708 - t730)) + mul_add(t710, -t818, t714 * t816));
-        let t821 = (mul_add(t671, -t719, t672 * t717) + mul_add(t712, -t813, t710 * t814))
+        let t821 = (mul_add(t571, -t719, t572 * t717) + mul_add(t712, -t813, t710 * t814))
             + ((0.15675 * (t718 - t720)) + mul_add(t712, -t816, t710 * t817));
-        let t822 = t710 + t170;
-        let t823 = t712 + t238;
+        let t822 = t710 + t576;
+        let t823 = t712 + t580;
         let t824 = t714 + t62;
-        let t825 = t717 + mul_add(t714, -t238, t712 * t62);
-        let t826 = t719 + mul_add(t710, -t62, t714 * t170);
-        let t827 = t707 + mul_add(t712, -t170, t710 * t238);
-        let t828 = mul_add(t676, -t824, t72 * t823);
-        let t829 = mul_add(t72, -t822, t675 * t824);
-        let t830 = mul_add(t675, -t823, t676 * t822);
-        let t831 = t819 + (mul_add(t676, -t827, t72 * t826) + mul_add(t824, -t829, t823 * t830));
-        let t832 = t820 + (mul_add(t72, -t825, t675 * t827) + mul_add(t822, -t830, t824 * t828));
-        let t833 = t821 + (mul_add(t675, -t826, t676 * t825) + mul_add(t823, -t828, t822 * t829));
-        let t834 = t822 + t174;
-        let t835 = t823 + t242;
+        let t825 = t717 + mul_add(t714, -t580, t712 * t62);
+        let t826 = t719 + mul_add(t710, -t62, t714 * t576);
+        let t827 = t707 + mul_add(t712, -t576, t710 * t580);
+        let t828 = mul_add(t592, -t824, t72 * t823);
+        let t829 = mul_add(t72, -t822, t591 * t824);
+        let t830 = mul_add(t591, -t823, t592 * t822);
+        let t831 = t819 + (mul_add(t592, -t827, t72 * t826) + mul_add(t824, -t829, t823 * t830));
+        let t832 = t820 + (mul_add(t72, -t825, t591 * t827) + mul_add(t822, -t830, t824 * t828));
+        let t833 = t821 + (mul_add(t591, -t826, t592 * t825) + mul_add(t823, -t828, t822 * t829));
+        let t834 = t822 + t586;
+        let t835 = t823 + t590;
         let t836 = t824 + t71;
-        let t837 = t825 + mul_add(t824, -t242, t823 * t71);
-        let t838 = t826 + mul_add(t822, -t71, t824 * t174);
-        let t839 = t827 + mul_add(t823, -t174, t822 * t242);
-        let t840 = -0.41 * mul_add(t246, -t836, t69 * t835);
-        let t841 = -0.41 * mul_add(t69, -t834, t178 * t836);
-        let t842 = -0.41 * mul_add(t178, -t835, t246 * t834);
+        let t837 = t825 + mul_add(t824, -t590, t823 * t71);
+        let t838 = t826 + mul_add(t822, -t71, t824 * t586);
+        let t839 = t827 + mul_add(t823, -t586, t822 * t590);
+        let t840 = -0.41 * mul_add(t588, -t836, t69 * t835);
+        let t841 = -0.41 * mul_add(t69, -t834, t584 * t836);
+        let t842 = -0.41 * mul_add(t584, -t835, t588 * t834);
         let t843 = t831
-            + ((-0.41 * mul_add(t246, -t839, t69 * t838)) + mul_add(t836, -t841, t835 * t842));
+            + ((-0.41 * mul_add(t588, -t839, t69 * t838)) + mul_add(t836, -t841, t835 * t842));
         let t844 = t832
-            + ((-0.41 * mul_add(t69, -t837, t178 * t839)) + mul_add(t834, -t842, t836 * t840));
+            + ((-0.41 * mul_add(t69, -t837, t584 * t839)) + mul_add(t834, -t842, t836 * t840));
         let t845 = t833
-            + ((-0.41 * mul_add(t178, -t838, t246 * t837)) + mul_add(t835, -t840, t834 * t841));
-        let t846 = t834 + t177;
-        let t847 = t835 + t245;
+            + ((-0.41 * mul_add(t584, -t838, t588 * t837)) + mul_add(t835, -t840, t834 * t841));
+        let t846 = t834 + t598;
+        let t847 = t835 + t602;
         let t848 = t836 + t77;
-        let t849 = t837 + mul_add(t836, -t245, t835 * t77);
-        let t850 = t838 + mul_add(t834, -t77, t836 * t177);
-        let t851 = t839 + mul_add(t835, -t177, t834 * t245);
-        let t852 = mul_add(t682, -t848, t87 * t847);
-        let t853 = mul_add(t87, -t846, t681 * t848);
-        let t854 = mul_add(t681, -t847, t682 * t846);
-        let t855 = t843 + (mul_add(t682, -t851, t87 * t850) + mul_add(t848, -t853, t847 * t854));
-        let t856 = t844 + (mul_add(t87, -t849, t681 * t851) + mul_add(t846, -t854, t848 * t852));
-        let t857 = t845 + (mul_add(t681, -t850, t682 * t849) + mul_add(t847, -t852, t846 * t853));
-        let t858 = t846 + t182;
-        let t859 = t847 + t250;
+        let t849 = t837 + mul_add(t836, -t602, t835 * t77);
+        let t850 = t838 + mul_add(t834, -t77, t836 * t598);
+        let t851 = t839 + mul_add(t835, -t598, t834 * t602);
+        let t852 = mul_add(t614, -t848, t87 * t847);
+        let t853 = mul_add(t87, -t846, t613 * t848);
+        let t854 = mul_add(t613, -t847, t614 * t846);
+        let t855 = t843 + (mul_add(t614, -t851, t87 * t850) + mul_add(t848, -t853, t847 * t854));
+        let t856 = t844 + (mul_add(t87, -t849, t613 * t851) + mul_add(t846, -t854, t848 * t852));
+        let t857 = t845 + (mul_add(t613, -t850, t614 * t849) + mul_add(t847, -t852, t846 * t853));
+        let t858 = t846 + t608;
+        let t859 = t847 + t612;
         let t860 = t848 + t86;
-        let t861 = t849 + mul_add(t848, -t250, t847 * t86);
-        let t862 = t850 + mul_add(t846, -t86, t848 * t182);
-        let t863 = t851 + mul_add(t847, -t182, t846 * t250);
-        let t864 = -0.10375 * mul_add(t249, -t860, t85 * t859);
-        let t865 = -0.10375 * mul_add(t85, -t858, t181 * t860);
-        let t866 = -0.10375 * mul_add(t181, -t859, t249 * t858);
+        let t861 = t849 + mul_add(t848, -t612, t847 * t86);
+        let t862 = t850 + mul_add(t846, -t86, t848 * t608);
+        let t863 = t851 + mul_add(t847, -t608, t846 * t612);
+        let t864 = -0.10375 * mul_add(t611, -t860, t85 * t859);
+        let t865 = -0.10375 * mul_add(t85, -t858, t607 * t860);
+        let t866 = -0.10375 * mul_add(t607, -t859, t611 * t858);
         let t867 = t855
-            + ((-0.10375 * mul_add(t249, -t863, t85 * t862)) + mul_add(t860, -t865, t859 * t866));
+            + ((-0.10375 * mul_add(t611, -t863, t85 * t862)) + mul_add(t860, -t865, t859 * t866));
         let t868 = t856
-            + ((-0.10375 * mul_add(t85, -t861, t181 * t863)) + mul_add(t858, -t866, t860 * t864));
+            + ((-0.10375 * mul_add(t85, -t861, t607 * t863)) + mul_add(t858, -t866, t860 * t864));
         let t869 = t857
-            + ((-0.10375 * mul_add(t181, -t862, t249 * t861)) + mul_add(t859, -t864, t858 * t865));
-        let t870 = t858 + t186;
-        let t871 = t859 + t254;
+            + ((-0.10375 * mul_add(t607, -t862, t611 * t861)) + mul_add(t859, -t864, t858 * t865));
+        let t870 = t858 + t620;
+        let t871 = t859 + t624;
         let t872 = t860 + t96;
-        let t873 = t861 + mul_add(t860, -t254, t859 * t96);
-        let t874 = t862 + mul_add(t858, -t96, t860 * t186);
-        let t875 = t863 + mul_add(t859, -t186, t858 * t254);
-        let t876 = 0.10375 * mul_add(t255, -t872, t94 * t871);
-        let t877 = 0.10375 * mul_add(t94, -t870, t187 * t872);
-        let t878 = 0.10375 * mul_add(t187, -t871, t255 * t870);
-        let t879 = t870 + t190;
-        let t880 = t871 + t258;
+        let t873 = t861 + mul_add(t860, -t624, t859 * t96);
+        let t874 = t862 + mul_add(t858, -t96, t860 * t620);
+        let t875 = t863 + mul_add(t859, -t620, t858 * t624);
+        let t876 = 0.10375 * mul_add(t622, -t872, t94 * t871);
+        let t877 = 0.10375 * mul_add(t94, -t870, t618 * t872);
+        let t878 = 0.10375 * mul_add(t618, -t871, t622 * t870);
+        let t879 = t870 + t630;
+        let t880 = t871 + t634;
         let t881 = t872 + t105;
-        let t882 = t873 + mul_add(t872, -t258, t871 * t105);
-        let t883 = t874 + mul_add(t870, -t105, t872 * t190);
-        let t884 = t875 + mul_add(t871, -t190, t870 * t258);
-        let t885 = mul_add(t690, -t714, t107 * t712);
-        let t886 = mul_add(t107, -t710, t689 * t714);
-        let t887 = mul_add(t689, -t712, t690 * t710);
+        let t882 = t873 + mul_add(t872, -t634, t871 * t105);
+        let t883 = t874 + mul_add(t870, -t105, t872 * t630);
+        let t884 = t875 + mul_add(t871, -t630, t870 * t634);
+        let t885 = mul_add(t638, -t714, t107 * t712);
+        let t886 = mul_add(t107, -t710, t637 * t714);
+        let t887 = mul_add(t637, -t712, t638 * t710);
         let t888 = 0.267 * (t724 - t716);
         let t889 = 0.267 * (t715 - t726);
         let t890 = 0.267 * (t711 - t713);
-        let t891 = (mul_add(t690, -t707, t107 * t719) + mul_add(t714, -t886, t712 * t887))
+        let t891 = (mul_add(t638, -t707, t107 * t719) + mul_add(t714, -t886, t712 * t887))
             + ((0.267 * (t729 - t709)) + mul_add(t714, -t889, t712 * t890));
-        let t892 = (mul_add(t107, -t717, t689 * t707) + mul_add(t710, -t887, t714 * t885))
+        let t892 = (mul_add(t107, -t717, t637 * t707) + mul_add(t710, -t887, t714 * t885))
             + ((0.267 * (t708 - t730)) + mul_add(t710, -t890, t714 * t888));
-        let t893 = (mul_add(t689, -t719, t690 * t717) + mul_add(t712, -t885, t710 * t886))
+        let t893 = (mul_add(t637, -t719, t638 * t717) + mul_add(t712, -t885, t710 * t886))
             + ((0.267 * (t718 - t720)) + mul_add(t712, -t888, t710 * t889));
         let t894 = xarm_joint1_dot * t7;
         let t895 = mul_add(t10, xarm_joint1_dot, t710);
@@ -8806,66 +8836,66 @@ pub fn centroidal_angular_momentum(
         let t898 = t717 + mul_add(xarm_joint1_dot, -t716, t712 * t894);
         let t899 = t719 + mul_add(t710, -t894, xarm_joint1_dot * t715);
         let t900 = t707 + mul_add(xarm_joint1_dot, -t713, xarm_joint1_dot * t711);
-        let t901 = t895 + t145;
-        let t902 = t896 + t213;
+        let t901 = t895 + t648;
+        let t902 = t896 + t652;
         let t903 = t897 + t114;
-        let t904 = t898 + mul_add(t897, -t213, t896 * t114);
-        let t905 = t899 + mul_add(t895, -t114, t897 * t145);
-        let t906 = t900 + mul_add(t896, -t145, t895 * t213);
-        let t907 = -0.293 * mul_add(t215, -t903, t112 * t902);
-        let t908 = -0.293 * mul_add(t112, -t901, t147 * t903);
-        let t909 = -0.293 * mul_add(t147, -t902, t215 * t901);
+        let t904 = t898 + mul_add(t897, -t652, t896 * t114);
+        let t905 = t899 + mul_add(t895, -t114, t897 * t648);
+        let t906 = t900 + mul_add(t896, -t648, t895 * t652);
+        let t907 = -0.293 * mul_add(t650, -t903, t112 * t902);
+        let t908 = -0.293 * mul_add(t112, -t901, t646 * t903);
+        let t909 = -0.293 * mul_add(t646, -t902, t650 * t901);
         let t910 = t891
-            + ((-0.293 * mul_add(t215, -t906, t112 * t905)) + mul_add(t903, -t908, t902 * t909));
+            + ((-0.293 * mul_add(t650, -t906, t112 * t905)) + mul_add(t903, -t908, t902 * t909));
         let t911 = t892
-            + ((-0.293 * mul_add(t112, -t904, t147 * t906)) + mul_add(t901, -t909, t903 * t907));
+            + ((-0.293 * mul_add(t112, -t904, t646 * t906)) + mul_add(t901, -t909, t903 * t907));
         let t912 = t893
-            + ((-0.293 * mul_add(t147, -t905, t215 * t904)) + mul_add(t902, -t907, t901 * t908));
-        let t913 = t901 + t149;
-        let t914 = t902 + t217;
+            + ((-0.293 * mul_add(t646, -t905, t650 * t904)) + mul_add(t902, -t907, t901 * t908));
+        let t913 = t901 + t656;
+        let t914 = t902 + t660;
         let t915 = t903 + t118;
-        let t916 = t904 + mul_add(t903, -t217, t902 * t118);
-        let t917 = t905 + mul_add(t901, -t118, t903 * t149);
-        let t918 = t906 + mul_add(t902, -t149, t901 * t217);
-        let t919 = 0.0525 * mul_add(t222, -t915, t115 * t914);
-        let t920 = 0.0525 * mul_add(t115, -t913, t154 * t915);
-        let t921 = 0.0525 * mul_add(t154, -t914, t222 * t913);
+        let t916 = t904 + mul_add(t903, -t660, t902 * t118);
+        let t917 = t905 + mul_add(t901, -t118, t903 * t656);
+        let t918 = t906 + mul_add(t902, -t656, t901 * t660);
+        let t919 = 0.0525 * mul_add(t657, -t915, t115 * t914);
+        let t920 = 0.0525 * mul_add(t115, -t913, t653 * t915);
+        let t921 = 0.0525 * mul_add(t653, -t914, t657 * t913);
         let t922 = t910
-            + ((0.0525 * mul_add(t222, -t918, t115 * t917)) + mul_add(t915, -t920, t914 * t921));
+            + ((0.0525 * mul_add(t657, -t918, t115 * t917)) + mul_add(t915, -t920, t914 * t921));
         let t923 = t911
-            + ((0.0525 * mul_add(t115, -t916, t154 * t918)) + mul_add(t913, -t921, t915 * t919));
+            + ((0.0525 * mul_add(t115, -t916, t653 * t918)) + mul_add(t913, -t921, t915 * t919));
         let t924 = t912
-            + ((0.0525 * mul_add(t154, -t917, t222 * t916)) + mul_add(t914, -t919, t913 * t920));
-        let t925 = t913 + t153;
-        let t926 = t914 + t221;
+            + ((0.0525 * mul_add(t653, -t917, t657 * t916)) + mul_add(t914, -t919, t913 * t920));
+        let t925 = t913 + t666;
+        let t926 = t914 + t670;
         let t927 = t915 + t123;
-        let t928 = t916 + mul_add(t915, -t221, t914 * t123);
-        let t929 = t917 + mul_add(t913, -t123, t915 * t153);
-        let t930 = t918 + mul_add(t914, -t153, t913 * t221);
+        let t928 = t916 + mul_add(t915, -t670, t914 * t123);
+        let t929 = t917 + mul_add(t913, -t123, t915 * t666);
+        let t930 = t918 + mul_add(t914, -t666, t913 * t670);
         (
             x, y, z, s_yaw, c_yaw, s_roll, c_roll, t2, t3, t4, t5, t7, t8, t9, t10, t11, t12, t13,
             t18, t19, t20, t25, t26, t27, t29, t30, t32, t37, t38, t39, t40, t45, t46, t47, t52,
             t53, t54, t59, t60, t61, t63, t68, t69, t70, t73, t74, t75, t76, t78, t83, t84, t85,
             t88, t93, t94, t95, t97, t102, t103, t104, t106, t108, t109, t110, t111, t112, t113,
             t115, t116, t117, t119, t120, t121, t122, t124, t125, t126, t127, t128, t129, t130,
-            t131, t132, t133, t134, t137, t138, t139, t140, t141, t142, t143, t144, t146, t147,
-            t148, t150, t151, t152, t154, t155, t156, t157, t158, t159, t160, t161, t162, t163,
-            t164, t165, t166, t167, t168, t169, t171, t172, t173, t175, t176, t178, t179, t180,
-            t181, t183, t184, t185, t187, t188, t189, t191, t192, t193, t194, t195, t196, t197,
-            t198, t199, t201, t202, t206, t207, t208, t209, t211, t212, t214, t215, t216, t218,
-            t219, t220, t222, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233,
-            t234, t235, t236, t237, t239, t240, t241, t243, t244, t246, t247, t248, t249, t251,
-            t252, t253, t255, t256, t257, t259, t260, t261, t262, t263, t264, t265, t266, t267,
-            t269, t270, t274, t275, t276, t277, t291, t295, t297, t298, t300, t302, t316, t320,
-            t322, t323, t325, t327, t345, t349, t351, t352, t354, t356, t374, t378, t380, t381,
-            t383, t385, t403, t407, t409, t410, t412, t414, t429, t431, t432, t433, t434, t435,
-            t445, t454, t461, t462, t463, t464, t465, t476, t479, t480, t481, t482, t483, t494,
-            t497, t498, t499, t500, t503, t519, t524, t525, t526, t527, t528, t539, t542, t543,
-            t544, t545, t562, t564, t566, t569, t574, t576, t578, t579, t586, t589, t591, t593,
-            t594, t595, t599, t602, t605, t616, t618, t619, t621, t622, t623, t625, t628, t632,
-            t633, t634, t636, t638, t639, t640, t641, t642, t643, t644, t645, t646, t647, t648,
-            t657, t658, t659, t660, t663, t664, t665, t666, t667, t668, t669, t670, t673, t674,
-            t677, t678, t679, t680, t683, t684, t685, t686, t687, t688, t691, t692, t693, t694,
+            t131, t132, t133, t134, t137, t138, t139, t140, t141, t142, t153, t157, t159, t160,
+            t162, t164, t178, t182, t184, t185, t187, t189, t207, t211, t213, t214, t216, t218,
+            t236, t240, t242, t243, t245, t247, t265, t269, t271, t272, t274, t276, t291, t293,
+            t294, t295, t296, t297, t307, t316, t323, t324, t325, t326, t327, t338, t341, t342,
+            t343, t344, t345, t356, t359, t360, t361, t362, t365, t381, t386, t387, t388, t389,
+            t390, t401, t404, t405, t406, t407, t425, t427, t429, t432, t438, t440, t442, t443,
+            t450, t453, t455, t457, t458, t459, t463, t466, t469, t480, t482, t483, t485, t486,
+            t487, t489, t492, t496, t497, t498, t500, t502, t503, t504, t505, t506, t507, t508,
+            t509, t510, t511, t512, t521, t522, t526, t527, t531, t532, t533, t534, t535, t536,
+            t537, t538, t539, t540, t541, t542, t545, t546, t547, t548, t549, t551, t552, t553,
+            t555, t556, t557, t558, t560, t561, t563, t564, t565, t566, t567, t568, t569, t570,
+            t573, t574, t575, t577, t578, t579, t581, t582, t583, t584, t585, t587, t588, t589,
+            t593, t594, t595, t596, t597, t599, t600, t601, t603, t604, t605, t606, t607, t609,
+            t610, t611, t615, t616, t617, t618, t619, t621, t622, t623, t625, t626, t627, t628,
+            t629, t631, t632, t633, t635, t636, t639, t640, t641, t642, t643, t644, t645, t646,
+            t647, t649, t650, t651, t653, t654, t655, t657, t658, t659, t661, t662, t663, t664,
+            t665, t667, t668, t669, t671, t672, t673, t674, t675, t676, t677, t678, t679, t680,
+            t681, t682, t683, t684, t685, t686, t687, t688, t689, t690, t691, t692, t693, t694,
             t695, t696, t697, t698, t699, t700, t701, t702, t703, t704, t707, t710, t712, t714,
             t717, t719, t731, t732, t733, t735, t736, t737, t738, t739, t740, t744, t745, t746,
             t747, t748, t749, t750, t751, t752, t756, t757, t758, t759, t760, t761, t762, t763,
@@ -8881,47 +8911,47 @@ pub fn centroidal_angular_momentum(
             t930,
         )
     };
-    let t931 = mul_add(t698, -t927, t129 * t926);
-    let t932 = mul_add(t129, -t925, t697 * t927);
-    let t933 = mul_add(t697, -t926, t698 * t925);
-    let t934 = t922 + (mul_add(t698, -t930, t129 * t929) + mul_add(t927, -t932, t926 * t933));
-    let t935 = t923 + (mul_add(t129, -t928, t697 * t930) + mul_add(t925, -t933, t927 * t931));
-    let t936 = t924 + (mul_add(t697, -t929, t698 * t928) + mul_add(t926, -t931, t925 * t932));
-    let t937 = t925 + t157;
-    let t938 = t926 + t225;
+    let t931 = mul_add(t682, -t927, t129 * t926);
+    let t932 = mul_add(t129, -t925, t681 * t927);
+    let t933 = mul_add(t681, -t926, t682 * t925);
+    let t934 = t922 + (mul_add(t682, -t930, t129 * t929) + mul_add(t927, -t932, t926 * t933));
+    let t935 = t923 + (mul_add(t129, -t928, t681 * t930) + mul_add(t925, -t933, t927 * t931));
+    let t936 = t924 + (mul_add(t681, -t929, t682 * t928) + mul_add(t926, -t931, t925 * t932));
+    let t937 = t925 + t676;
+    let t938 = t926 + t680;
     let t939 = t927 + t128;
-    let t940 = t928 + mul_add(t927, -t225, t926 * t128);
-    let t941 = t929 + mul_add(t925, -t128, t927 * t157);
-    let t942 = t930 + mul_add(t926, -t157, t925 * t225);
-    let t943 = t937 + t161;
-    let t944 = t938 + t229;
+    let t940 = t928 + mul_add(t927, -t680, t926 * t128);
+    let t941 = t929 + mul_add(t925, -t128, t927 * t676);
+    let t942 = t930 + mul_add(t926, -t676, t925 * t680);
+    let t943 = t937 + t688;
+    let t944 = t938 + t692;
     let t945 = t939 + t134;
-    let t946 = t940 + mul_add(t939, -t229, t938 * t134);
-    let t947 = t941 + mul_add(t937, -t134, t939 * t161);
-    let t948 = t942 + mul_add(t938, -t161, t937 * t229);
+    let t946 = t940 + mul_add(t939, -t692, t938 * t134);
+    let t947 = t941 + mul_add(t937, -t134, t939 * t688);
+    let t948 = t942 + mul_add(t938, -t688, t937 * t692);
     let t949 = mul_add(t702, -t945, t141 * t944);
     let t950 = mul_add(t141, -t943, t701 * t945);
     let t951 = mul_add(t701, -t944, t702 * t943);
-    let t952 = t943 + t165;
-    let t953 = t944 + t233;
+    let t952 = t943 + t696;
+    let t953 = t944 + t700;
     let t954 = t945 + t140;
-    let t955 = t946 + mul_add(t945, -t233, t944 * t140);
-    let t956 = t947 + mul_add(t943, -t140, t945 * t165);
-    let t957 = t948 + mul_add(t944, -t165, t943 * t233);
-    let t958 = mul_add(0.28, t194, t659);
-    let t959 = mul_add(0.28, t262, t660);
+    let t955 = t946 + mul_add(t945, -t700, t944 * t140);
+    let t956 = t947 + mul_add(t943, -t140, t945 * t696);
+    let t957 = t948 + mul_add(t944, -t696, t943 * t700);
+    let t958 = mul_add(0.28, t534, t537);
+    let t959 = mul_add(0.28, t536, t538);
     let t960 = mul_add(0.28, t26, t27);
-    let t961 = 0.28 * mul_add(t262, -t749, t26 * t748);
-    let t962 = 0.28 * mul_add(t26, -t747, t194 * t749);
-    let t963 = 0.28 * mul_add(t194, -t748, t262 * t747);
+    let t961 = 0.28 * mul_add(t536, -t749, t26 * t748);
+    let t962 = 0.28 * mul_add(t26, -t747, t534 * t749);
+    let t963 = 0.28 * mul_add(t534, -t748, t536 * t747);
     let t964 = t744
-        + ((0.28 * mul_add(t262, -t752, t26 * t751)) + mul_add(t749, -t962, t748 * t963));
+        + ((0.28 * mul_add(t536, -t752, t26 * t751)) + mul_add(t749, -t962, t748 * t963));
     let t965 = t745
-        + ((0.28 * mul_add(t26, -t750, t194 * t752)) + mul_add(t747, -t963, t749 * t961));
+        + ((0.28 * mul_add(t26, -t750, t534 * t752)) + mul_add(t747, -t963, t749 * t961));
     let t966 = t746
-        + ((0.28 * mul_add(t194, -t751, t262 * t750)) + mul_add(t748, -t961, t747 * t962));
-    let t967 = mul_add(0.25, t196, t663);
-    let t968 = mul_add(0.25, t264, t664);
+        + ((0.28 * mul_add(t534, -t751, t536 * t750)) + mul_add(t748, -t961, t747 * t962));
+    let t967 = mul_add(0.25, t540, t545);
+    let t968 = mul_add(0.25, t542, t546);
     let t969 = mul_add(0.25, t30, t32);
     let t970 = 0.25 * (t763 - t767);
     let t971 = 0.25 * (t766 - t760);
@@ -8929,11 +8959,11 @@ pub fn centroidal_angular_momentum(
     let t973 = t756 + ((0.25 * (t772 - t776)) + mul_add(t765, -t971, t762 * t972));
     let t974 = t757 + ((0.25 * (t775 - t769)) + mul_add(t759, -t972, t765 * t970));
     let t975 = t758 + ((0.25 * (t770 - t773)) + mul_add(t762, -t970, t759 * t971));
-    let t976 = mul_add(0.002, -t172, -0.0605 * t169);
-    let t977 = mul_add(0.002, -t240, -0.0605 * t237);
+    let t976 = mul_add(0.0605, -t575, -0.002 * t574);
+    let t977 = mul_add(0.0605, -t579, -0.002 * t578);
     let t978 = mul_add(0.0605, -t61, -0.002 * t60);
-    let t979 = t673 + t976;
-    let t980 = t674 + t977;
+    let t979 = t581 + t976;
+    let t980 = t582 + t977;
     let t981 = t63 + t978;
     let t982 = mul_add(t824, -t977, t823 * t978);
     let t983 = mul_add(t822, -t978, t824 * t976);
@@ -8941,11 +8971,11 @@ pub fn centroidal_angular_momentum(
     let t985 = t819 + (mul_add(t827, -t977, t826 * t978) + mul_add(t824, -t983, t823 * t984));
     let t986 = t820 + (mul_add(t825, -t978, t827 * t976) + mul_add(t822, -t984, t824 * t982));
     let t987 = t821 + (mul_add(t826, -t976, t825 * t977) + mul_add(t823, -t982, t822 * t983));
-    let t988 = mul_add(0.2065, -t178, -0.01 * t173);
-    let t989 = mul_add(0.2065, -t246, -0.01 * t241);
+    let t988 = mul_add(0.01, -t585, -0.2065 * t584);
+    let t989 = mul_add(0.01, -t589, -0.2065 * t588);
     let t990 = mul_add(0.01, -t70, -0.2065 * t69);
-    let t991 = t677 + t988;
-    let t992 = t678 + t989;
+    let t991 = t593 + t988;
+    let t992 = t594 + t989;
     let t993 = t73 + t990;
     let t994 = mul_add(t836, -t989, t835 * t990);
     let t995 = mul_add(t834, -t990, t836 * t988);
@@ -8953,11 +8983,11 @@ pub fn centroidal_angular_momentum(
     let t997 = t831 + (mul_add(t839, -t989, t838 * t990) + mul_add(t836, -t995, t835 * t996));
     let t998 = t832 + (mul_add(t837, -t990, t839 * t988) + mul_add(t834, -t996, t836 * t994));
     let t999 = t833 + (mul_add(t838, -t988, t837 * t989) + mul_add(t835, -t994, t834 * t995));
-    let t1000 = mul_add(0.081, t180, -0.0086 * t176);
-    let t1001 = mul_add(0.081, t248, -0.0086 * t244);
+    let t1000 = mul_add(0.0086, -t597, 0.081 * t596);
+    let t1001 = mul_add(0.0086, -t601, 0.081 * t600);
     let t1002 = mul_add(0.0086, -t76, 0.081 * t75);
-    let t1003 = t679 + t1000;
-    let t1004 = t680 + t1001;
+    let t1003 = t603 + t1000;
+    let t1004 = t604 + t1001;
     let t1005 = t78 + t1002;
     let t1006 = mul_add(t848, -t1001, t847 * t1002);
     let t1007 = mul_add(t846, -t1002, t848 * t1000);
@@ -8965,11 +8995,11 @@ pub fn centroidal_angular_momentum(
     let t1009 = t843 + (mul_add(t851, -t1001, t850 * t1002) + mul_add(t848, -t1007, t847 * t1008));
     let t1010 = t844 + (mul_add(t849, -t1002, t851 * t1000) + mul_add(t846, -t1008, t848 * t1006));
     let t1011 = t845 + (mul_add(t850, -t1000, t849 * t1001) + mul_add(t847, -t1006, t846 * t1007));
-    let t1012 = mul_add(0.0028848942, t184, -0.0541932613 * t181);
-    let t1013 = mul_add(0.0028848942, t252, -0.0541932613 * t249);
+    let t1012 = mul_add(0.0541932613, -t607, 0.0028848942 * t606);
+    let t1013 = mul_add(0.0541932613, -t611, 0.0028848942 * t610);
     let t1014 = mul_add(0.0541932613, -t85, 0.0028848942 * t84);
-    let t1015 = t683 + t1012;
-    let t1016 = t684 + t1013;
+    let t1015 = t615 + t1012;
+    let t1016 = t616 + t1013;
     let t1017 = t88 + t1014;
     let t1018 = mul_add(t860, -t1013, t859 * t1014);
     let t1019 = mul_add(t858, -t1014, t860 * t1012);
@@ -8977,11 +9007,11 @@ pub fn centroidal_angular_momentum(
     let t1021 = t855 + (mul_add(t863, -t1013, t862 * t1014) + mul_add(t860, -t1019, t859 * t1020));
     let t1022 = t856 + (mul_add(t861, -t1014, t863 * t1012) + mul_add(t858, -t1020, t860 * t1018));
     let t1023 = t857 + (mul_add(t862, -t1012, t861 * t1013) + mul_add(t859, -t1018, t858 * t1019));
-    let t1024 = mul_add(0.0497208855, t187, -0.0028562765 * t185);
-    let t1025 = mul_add(0.0497208855, t255, -0.0028562765 * t253);
+    let t1024 = mul_add(0.0028562765, -t619, 0.0497208855 * t618);
+    let t1025 = mul_add(0.0028562765, -t623, 0.0497208855 * t622);
     let t1026 = mul_add(0.0028562765, -t95, 0.0497208855 * t94);
-    let t1027 = t685 + t1024;
-    let t1028 = t686 + t1025;
+    let t1027 = t625 + t1024;
+    let t1028 = t626 + t1025;
     let t1029 = t97 + t1026;
     let t1030 = mul_add(t872, -t1025, t871 * t1026);
     let t1031 = mul_add(t870, -t1026, t872 * t1024);
@@ -8990,40 +9020,40 @@ pub fn centroidal_angular_momentum(
     let t1034 = t868 + (mul_add(t873, -t1026, t875 * t1024) + mul_add(t870, -t1032, t872 * t1030));
     let t1035 = t869 + (mul_add(t874, -t1024, t873 * t1025) + mul_add(t871, -t1030, t870 * t1031));
     let t1036 = mul_add(
-        0.00009708737864078158,
-        -t192,
-        mul_add(0.00000000000000000010526234684325286, -t191, -0.06311563363782884 * t189),
+        0.06311563363782884,
+        -t629,
+        mul_add(0.00000000000000000010526234684325286, -t628, -0.00009708737864078158 * t627),
     );
     let t1037 = mul_add(
-        0.00009708737864078158,
-        -t260,
-        mul_add(0.00000000000000000010526234684325286, -t259, -0.06311563363782884 * t257),
+        0.06311563363782884,
+        -t633,
+        mul_add(0.00000000000000000010526234684325286, -t632, -0.00009708737864078158 * t631),
     );
     let t1038 = mul_add(
         0.06311563363782884,
         -t104,
         mul_add(0.00000000000000000010526234684325286, -t103, -0.00009708737864078158 * t102),
     );
-    let t1039 = t687 + t1036;
-    let t1040 = t688 + t1037;
+    let t1039 = t635 + t1036;
+    let t1040 = t636 + t1037;
     let t1041 = t106 + t1038;
     let t1042 = mul_add(t881, -t1037, t880 * t1038);
     let t1043 = mul_add(t879, -t1038, t881 * t1036);
     let t1044 = mul_add(t880, -t1036, t879 * t1037);
     let t1045 = (t867
-            + ((0.10375 * mul_add(t255, -t875, t94 * t874)) + mul_add(t872, -t877, t871 * t878)))
+            + ((0.10375 * mul_add(t622, -t875, t94 * t874)) + mul_add(t872, -t877, t871 * t878)))
         + (mul_add(t884, -t1037, t883 * t1038) + mul_add(t881, -t1043, t880 * t1044));
     let t1046 = (t868
-            + ((0.10375 * mul_add(t94, -t873, t187 * t875)) + mul_add(t870, -t878, t872 * t876)))
+            + ((0.10375 * mul_add(t94, -t873, t618 * t875)) + mul_add(t870, -t878, t872 * t876)))
         + (mul_add(t882, -t1038, t884 * t1036) + mul_add(t879, -t1044, t881 * t1042));
     let t1047 = (t869
-            + ((0.10375 * mul_add(t187, -t874, t255 * t873)) + mul_add(t871, -t876, t870 * t877)))
+            + ((0.10375 * mul_add(t618, -t874, t622 * t873)) + mul_add(t871, -t876, t870 * t877)))
         + (mul_add(t883, -t1036, t882 * t1037) + mul_add(t880, -t1042, t879 * t1043));
-    let t1048 = mul_add(0.0002, -t146, mul_add(0.02905, t143, -0.01233 * t10));
-    let t1049 = mul_add(0.0002, -t214, mul_add(0.02905, t211, -0.01233 * t12));
+    let t1048 = mul_add(0.02905, t640, mul_add(0.0002, -t639, -0.01233 * t10));
+    let t1049 = mul_add(0.02905, t642, mul_add(0.0002, -t641, -0.01233 * t12));
     let t1050 = mul_add(0.02905, t109, mul_add(0.0002, -t108, -0.01233 * t13));
-    let t1051 = t691 + t1048;
-    let t1052 = t692 + t1049;
+    let t1051 = t643 + t1048;
+    let t1052 = t644 + t1049;
     let t1053 = t110 + t1050;
     let t1054 = mul_add(t897, -t1049, t896 * t1050);
     let t1055 = mul_add(t895, -t1050, t897 * t1048);
@@ -9031,11 +9061,11 @@ pub fn centroidal_angular_momentum(
     let t1057 = t891 + (mul_add(t900, -t1049, t899 * t1050) + mul_add(t897, -t1055, t896 * t1056));
     let t1058 = t892 + (mul_add(t898, -t1050, t900 * t1048) + mul_add(t895, -t1056, t897 * t1054));
     let t1059 = t893 + (mul_add(t899, -t1048, t898 * t1049) + mul_add(t896, -t1054, t895 * t1055));
-    let t1060 = mul_add(0.00022, t150, mul_add(0.12856, -t147, 0.01735 * t144));
-    let t1061 = mul_add(0.00022, t218, mul_add(0.12856, -t215, 0.01735 * t212));
+    let t1060 = mul_add(0.01735, t647, mul_add(0.12856, -t646, 0.00022 * t645));
+    let t1061 = mul_add(0.01735, t651, mul_add(0.12856, -t650, 0.00022 * t649));
     let t1062 = mul_add(0.01735, t113, mul_add(0.12856, -t112, 0.00022 * t111));
-    let t1063 = t691 + t1060;
-    let t1064 = t692 + t1061;
+    let t1063 = t643 + t1060;
+    let t1064 = t644 + t1061;
     let t1065 = t110 + t1062;
     let t1066 = mul_add(t903, -t1061, t902 * t1062);
     let t1067 = mul_add(t901, -t1062, t903 * t1060);
@@ -9043,11 +9073,11 @@ pub fn centroidal_angular_momentum(
     let t1069 = t891 + (mul_add(t906, -t1061, t905 * t1062) + mul_add(t903, -t1067, t902 * t1068));
     let t1070 = t892 + (mul_add(t904, -t1062, t906 * t1060) + mul_add(t901, -t1068, t903 * t1066));
     let t1071 = t893 + (mul_add(t905, -t1060, t904 * t1061) + mul_add(t902, -t1066, t901 * t1067));
-    let t1072 = mul_add(0.0466, t154, mul_add(0.02463, -t151, -0.00768 * t148));
-    let t1073 = mul_add(0.0466, t222, mul_add(0.02463, -t219, -0.00768 * t216));
+    let t1072 = mul_add(0.00768, -t655, mul_add(0.02463, -t654, 0.0466 * t653));
+    let t1073 = mul_add(0.00768, -t659, mul_add(0.02463, -t658, 0.0466 * t657));
     let t1074 = mul_add(0.00768, -t117, mul_add(0.02463, -t116, 0.0466 * t115));
-    let t1075 = t693 + t1072;
-    let t1076 = t694 + t1073;
+    let t1075 = t661 + t1072;
+    let t1076 = t662 + t1073;
     let t1077 = t119 + t1074;
     let t1078 = mul_add(t915, -t1073, t914 * t1074);
     let t1079 = mul_add(t913, -t1074, t915 * t1072);
@@ -9055,11 +9085,11 @@ pub fn centroidal_angular_momentum(
     let t1081 = t910 + (mul_add(t918, -t1073, t917 * t1074) + mul_add(t915, -t1079, t914 * t1080));
     let t1082 = t911 + (mul_add(t916, -t1074, t918 * t1072) + mul_add(t913, -t1080, t915 * t1078));
     let t1083 = t912 + (mul_add(t917, -t1072, t916 * t1073) + mul_add(t914, -t1078, t913 * t1079));
-    let t1084 = mul_add(0.07047, t158, mul_add(0.11575, -t155, 0.012 * t152));
-    let t1085 = mul_add(0.07047, t226, mul_add(0.11575, -t223, 0.012 * t220));
+    let t1084 = mul_add(0.012, t665, mul_add(0.11575, -t664, 0.07047 * t663));
+    let t1085 = mul_add(0.012, t669, mul_add(0.11575, -t668, 0.07047 * t667));
     let t1086 = mul_add(0.012, t122, mul_add(0.11575, -t121, 0.07047 * t120));
-    let t1087 = t695 + t1084;
-    let t1088 = t696 + t1085;
+    let t1087 = t671 + t1084;
+    let t1088 = t672 + t1085;
     let t1089 = t124 + t1086;
     let t1090 = mul_add(t927, -t1085, t926 * t1086);
     let t1091 = mul_add(t925, -t1086, t927 * t1084);
@@ -9067,11 +9097,11 @@ pub fn centroidal_angular_momentum(
     let t1093 = t922 + (mul_add(t930, -t1085, t929 * t1086) + mul_add(t927, -t1091, t926 * t1092));
     let t1094 = t923 + (mul_add(t928, -t1086, t930 * t1084) + mul_add(t925, -t1092, t927 * t1090));
     let t1095 = t924 + (mul_add(t929, -t1084, t928 * t1085) + mul_add(t926, -t1090, t925 * t1091));
-    let t1096 = mul_add(0.00032, -t162, mul_add(0.01604, t159, -0.026 * t156));
-    let t1097 = mul_add(0.00032, -t230, mul_add(0.01604, t227, -0.026 * t224));
+    let t1096 = mul_add(0.026, -t675, mul_add(0.01604, t674, -0.00032 * t673));
+    let t1097 = mul_add(0.026, -t679, mul_add(0.01604, t678, -0.00032 * t677));
     let t1098 = mul_add(0.026, -t127, mul_add(0.01604, t126, -0.00032 * t125));
-    let t1099 = t699 + t1096;
-    let t1100 = t700 + t1097;
+    let t1099 = t683 + t1096;
+    let t1100 = t684 + t1097;
     let t1101 = t130 + t1098;
     let t1102 = mul_add(t939, -t1097, t938 * t1098);
     let t1103 = mul_add(t937, -t1098, t939 * t1096);
@@ -9079,11 +9109,11 @@ pub fn centroidal_angular_momentum(
     let t1105 = t934 + (mul_add(t942, -t1097, t941 * t1098) + mul_add(t939, -t1103, t938 * t1104));
     let t1106 = t935 + (mul_add(t940, -t1098, t942 * t1096) + mul_add(t937, -t1104, t939 * t1102));
     let t1107 = t936 + (mul_add(t941, -t1096, t940 * t1097) + mul_add(t938, -t1102, t937 * t1103));
-    let t1108 = mul_add(0.06469, t166, mul_add(0.03278, t163, 0.02141 * t160));
-    let t1109 = mul_add(0.06469, t234, mul_add(0.03278, t231, 0.02141 * t228));
+    let t1108 = mul_add(0.02141, t687, mul_add(0.03278, t686, 0.06469 * t685));
+    let t1109 = mul_add(0.02141, t691, mul_add(0.03278, t690, 0.06469 * t689));
     let t1110 = mul_add(0.02141, t133, mul_add(0.03278, t132, 0.06469 * t131));
-    let t1111 = t699 + t1108;
-    let t1112 = t700 + t1109;
+    let t1111 = t683 + t1108;
+    let t1112 = t684 + t1109;
     let t1113 = t130 + t1110;
     let t1114 = mul_add(t945, -t1109, t944 * t1110);
     let t1115 = mul_add(t943, -t1110, t945 * t1108);
@@ -9091,8 +9121,8 @@ pub fn centroidal_angular_momentum(
     let t1117 = t934 + (mul_add(t948, -t1109, t947 * t1110) + mul_add(t945, -t1115, t944 * t1116));
     let t1118 = t935 + (mul_add(t946, -t1110, t948 * t1108) + mul_add(t943, -t1116, t945 * t1114));
     let t1119 = t936 + (mul_add(t947, -t1108, t946 * t1109) + mul_add(t944, -t1114, t943 * t1115));
-    let t1120 = mul_add(0.00677, -t167, -0.01098 * t164);
-    let t1121 = mul_add(0.00677, -t235, -0.01098 * t232);
+    let t1120 = mul_add(0.01098, -t695, -0.00677 * t694);
+    let t1121 = mul_add(0.01098, -t699, -0.00677 * t698);
     let t1122 = mul_add(0.01098, -t139, -0.00677 * t138);
     let t1123 = t703 + t1120;
     let t1124 = t704 + t1121;
@@ -9109,21 +9139,21 @@ pub fn centroidal_angular_momentum(
     let t1132 = 0.0023159116563075937 * (mul_add(
             8.393,
             t958,
-            mul_add(0.1879, t669, mul_add(3.7, t657, 400.0 * x)),
+            mul_add(0.1879, t569, mul_add(3.7, t531, 400.0 * x)),
         )
             + mul_add(0.6763, t1003, mul_add(0.99, t991, mul_add(0.7477, t979, 2.275 * t967)))
             + mul_add(1.6383, t1075, mul_add(1.869, t1063, mul_add(2.382, t1051, 1.03 * t1039)))
             + mul_add(0.17, t1123, mul_add(1.325, t1111, mul_add(1.3203, t1099, 1.7269 * t1087)))
-            + mul_add(0.463, t1015 + t1027, 1.219 * (t665 + t667)));
+            + mul_add(0.463, t1015 + t1027, 1.219 * (t555 + t563)));
     let t1133 = 0.0023159116563075937 * (mul_add(
             8.393,
             t959,
-            mul_add(0.1879, t670, mul_add(3.7, t658, 400.0 * y)),
+            mul_add(0.1879, t570, mul_add(3.7, t532, 400.0 * y)),
         )
             + mul_add(0.6763, t1004, mul_add(0.99, t992, mul_add(0.7477, t980, 2.275 * t968)))
             + mul_add(1.6383, t1076, mul_add(1.869, t1064, mul_add(2.382, t1052, 1.03 * t1040)))
             + mul_add(0.17, t1124, mul_add(1.325, t1112, mul_add(1.3203, t1100, 1.7269 * t1088)))
-            + mul_add(0.463, t1016 + t1028, 1.219 * (t666 + t668)));
+            + mul_add(0.463, t1016 + t1028, 1.219 * (t556 + t564)));
     let t1134 = 0.0023159116563075937 * (mul_add(
             8.393,
             t960,
@@ -9144,219 +9174,219 @@ pub fn centroidal_angular_momentum(
     let t1143 = mul_add(t707, t7, mul_add(t12, t719, t10 * t717));
     let t1144 = x - t1132;
     let t1145 = y - t1133;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t634, t640), s_roll * (t641 + t643))
-        + mul_add(t648, t1145, t646 * t1144);
-    momentum_jacobian[2][4] = t642 + mul_add(t1144, -t638, -t1145 * t639);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t498, t504), s_roll * (t505 + t507))
+        + mul_add(t512, t1145, t510 * t1144);
+    momentum_jacobian[2][4] = t506 + mul_add(t1144, -t502, -t1145 * t503);
     let t1146 = z - t1134;
-    momentum_jacobian[0][3] = mul_add(t646, -t1146, mul_add(s_yaw, -t644, c_yaw * t642));
-    momentum_jacobian[1][3] = mul_add(t648, -t1146, mul_add(c_yaw, t644, s_yaw * t642));
-    let t1147 = mul_add(t18, t737, mul_add(t261, t736, t193 * t735));
-    let t1148 = mul_add(t19, t737, mul_add(t270, t736, t202 * t735));
+    momentum_jacobian[0][3] = mul_add(t510, -t1146, mul_add(s_yaw, -t508, c_yaw * t506));
+    momentum_jacobian[1][3] = mul_add(t512, -t1146, mul_add(c_yaw, t508, s_yaw * t506));
+    let t1147 = mul_add(t18, t737, mul_add(t526, t736, t521 * t735));
+    let t1148 = mul_add(t19, t737, mul_add(t527, t736, t522 * t735));
     let t1149 = mul_add(t737, t7, mul_add(t12, t736, t10 * t735));
-    let t1150 = mul_add(0.010267495893, mul_add(t202, t1148, t193 * t1147), 0.00666 * t10 * t1149);
-    let t1151 = mul_add(0.010267495893, mul_add(t270, t1148, t261 * t1147), 0.00666 * t12 * t1149);
+    let t1150 = mul_add(0.010267495893, mul_add(t522, t1148, t521 * t1147), 0.00666 * t10 * t1149);
+    let t1151 = mul_add(0.010267495893, mul_add(t527, t1148, t526 * t1147), 0.00666 * t12 * t1149);
     let t1152 = mul_add(0.010267495893, mul_add(t19, t1148, t18 * t1147), 0.00666 * t1149 * t7);
-    let t1153 = mul_add(t18, t740, mul_add(t261, t739, t193 * t738));
-    let t1154 = mul_add(t19, t740, mul_add(t270, t739, t202 * t738));
+    let t1153 = mul_add(t18, t740, mul_add(t526, t739, t521 * t738));
+    let t1154 = mul_add(t19, t740, mul_add(t527, t739, t522 * t738));
     let t1155 = mul_add(t740, t7, mul_add(t12, t739, t10 * t738));
-    let t1156 = t657 - t1132;
-    let t1157 = t658 - t1133;
+    let t1156 = t531 - t1132;
+    let t1157 = t532 - t1133;
     let t1158 = t20 - t1134;
-    let t1159 = mul_add(t25, t749, mul_add(t263, t748, t195 * t747));
-    let t1160 = mul_add(t19, t749, mul_add(t270, t748, t202 * t747));
-    let t1161 = mul_add(t26, t749, mul_add(t262, t748, t194 * t747));
+    let t1159 = mul_add(t25, t749, mul_add(t535, t748, t533 * t747));
+    let t1160 = mul_add(t19, t749, mul_add(t527, t748, t522 * t747));
+    let t1161 = mul_add(t26, t749, mul_add(t536, t748, t534 * t747));
     let t1162 = mul_add(
         0.22689067591,
-        mul_add(t202, t1160, t195 * t1159),
-        0.0151074 * t194 * t1161,
+        mul_add(t522, t1160, t533 * t1159),
+        0.0151074 * t534 * t1161,
     );
     let t1163 = mul_add(
         0.22689067591,
-        mul_add(t270, t1160, t263 * t1159),
-        0.0151074 * t262 * t1161,
+        mul_add(t527, t1160, t535 * t1159),
+        0.0151074 * t536 * t1161,
     );
     let t1164 = mul_add(0.22689067591, mul_add(t19, t1160, t25 * t1159), 0.0151074 * t26 * t1161);
-    let t1165 = mul_add(t25, t752, mul_add(t263, t751, t195 * t750));
-    let t1166 = mul_add(t19, t752, mul_add(t270, t751, t202 * t750));
-    let t1167 = mul_add(t26, t752, mul_add(t262, t751, t194 * t750));
+    let t1165 = mul_add(t25, t752, mul_add(t535, t751, t533 * t750));
+    let t1166 = mul_add(t19, t752, mul_add(t527, t751, t522 * t750));
+    let t1167 = mul_add(t26, t752, mul_add(t536, t751, t534 * t750));
     let t1168 = t958 - t1132;
     let t1169 = t959 - t1133;
     let t1170 = t960 - t1134;
-    let t1171 = mul_add(t29, t765, mul_add(t265, t762, t197 * t759));
-    let t1172 = mul_add(t19, t765, mul_add(t270, t762, t202 * t759));
-    let t1173 = mul_add(t30, t765, mul_add(t264, t762, t196 * t759));
+    let t1171 = mul_add(t29, t765, mul_add(t541, t762, t539 * t759));
+    let t1172 = mul_add(t19, t765, mul_add(t527, t762, t522 * t759));
+    let t1173 = mul_add(t30, t765, mul_add(t542, t762, t540 * t759));
     let t1174 = mul_add(
         0.049443313556,
-        mul_add(t202, t1172, t197 * t1171),
-        0.004095 * t196 * t1173,
+        mul_add(t522, t1172, t539 * t1171),
+        0.004095 * t540 * t1173,
     );
     let t1175 = mul_add(
         0.049443313556,
-        mul_add(t270, t1172, t265 * t1171),
-        0.004095 * t264 * t1173,
+        mul_add(t527, t1172, t541 * t1171),
+        0.004095 * t542 * t1173,
     );
     let t1176 = mul_add(0.049443313556, mul_add(t19, t1172, t29 * t1171), 0.004095 * t30 * t1173);
-    let t1177 = mul_add(t29, t774, mul_add(t265, t771, t197 * t768));
-    let t1178 = mul_add(t19, t774, mul_add(t270, t771, t202 * t768));
-    let t1179 = mul_add(t30, t774, mul_add(t264, t771, t196 * t768));
+    let t1177 = mul_add(t29, t774, mul_add(t541, t771, t539 * t768));
+    let t1178 = mul_add(t19, t774, mul_add(t527, t771, t522 * t768));
+    let t1179 = mul_add(t30, t774, mul_add(t542, t771, t540 * t768));
     let t1180 = t967 - t1132;
     let t1181 = t968 - t1133;
     let t1182 = t969 - t1134;
-    let t1183 = mul_add(t37, t785, mul_add(t269, t784, t201 * t783));
-    let t1184 = mul_add(t19, t785, mul_add(t270, t784, t202 * t783));
-    let t1185 = mul_add(t39, t785, mul_add(t267, t784, t199 * t783));
-    let t1186 = mul_add(0.111172755531, mul_add(t202, t1184, t201 * t1183), 0.21942 * t199 * t1185);
-    let t1187 = mul_add(0.111172755531, mul_add(t270, t1184, t269 * t1183), 0.21942 * t267 * t1185);
+    let t1183 = mul_add(t37, t785, mul_add(t551, t784, t547 * t783));
+    let t1184 = mul_add(t19, t785, mul_add(t527, t784, t522 * t783));
+    let t1185 = mul_add(t39, t785, mul_add(t553, t784, t549 * t783));
+    let t1186 = mul_add(0.111172755531, mul_add(t522, t1184, t547 * t1183), 0.21942 * t549 * t1185);
+    let t1187 = mul_add(0.111172755531, mul_add(t527, t1184, t551 * t1183), 0.21942 * t553 * t1185);
     let t1188 = mul_add(0.111172755531, mul_add(t19, t1184, t37 * t1183), 0.21942 * t39 * t1185);
-    let t1189 = mul_add(t37, t788, mul_add(t269, t787, t201 * t786));
-    let t1190 = mul_add(t19, t788, mul_add(t270, t787, t202 * t786));
-    let t1191 = mul_add(t39, t788, mul_add(t267, t787, t199 * t786));
-    let t1192 = t665 - t1132;
-    let t1193 = t666 - t1133;
+    let t1189 = mul_add(t37, t788, mul_add(t551, t787, t547 * t786));
+    let t1190 = mul_add(t19, t788, mul_add(t527, t787, t522 * t786));
+    let t1191 = mul_add(t39, t788, mul_add(t553, t787, t549 * t786));
+    let t1192 = t555 - t1132;
+    let t1193 = t556 - t1133;
     let t1194 = t40 - t1134;
-    let t1195 = mul_add(t45, t797, mul_add(t274, t796, t206 * t795));
-    let t1196 = mul_add(t46, t797, mul_add(t277, t796, t209 * t795));
-    let t1197 = mul_add(t39, t797, mul_add(t267, t796, t199 * t795));
-    let t1198 = mul_add(0.111172755531, mul_add(t209, t1196, t206 * t1195), 0.21942 * t199 * t1197);
-    let t1199 = mul_add(0.111172755531, mul_add(t277, t1196, t274 * t1195), 0.21942 * t267 * t1197);
+    let t1195 = mul_add(t45, t797, mul_add(t560, t796, t557 * t795));
+    let t1196 = mul_add(t46, t797, mul_add(t561, t796, t558 * t795));
+    let t1197 = mul_add(t39, t797, mul_add(t553, t796, t549 * t795));
+    let t1198 = mul_add(0.111172755531, mul_add(t558, t1196, t557 * t1195), 0.21942 * t549 * t1197);
+    let t1199 = mul_add(0.111172755531, mul_add(t561, t1196, t560 * t1195), 0.21942 * t553 * t1197);
     let t1200 = mul_add(0.111172755531, mul_add(t46, t1196, t45 * t1195), 0.21942 * t39 * t1197);
-    let t1201 = mul_add(t45, t800, mul_add(t274, t799, t206 * t798));
-    let t1202 = mul_add(t46, t800, mul_add(t277, t799, t209 * t798));
-    let t1203 = mul_add(t39, t800, mul_add(t267, t799, t199 * t798));
-    let t1204 = t667 - t1132;
-    let t1205 = t668 - t1133;
+    let t1201 = mul_add(t45, t800, mul_add(t560, t799, t557 * t798));
+    let t1202 = mul_add(t46, t800, mul_add(t561, t799, t558 * t798));
+    let t1203 = mul_add(t39, t800, mul_add(t553, t799, t549 * t798));
+    let t1204 = t563 - t1132;
+    let t1205 = t564 - t1133;
     let t1206 = t47 - t1134;
-    let t1207 = mul_add(t52, t809, mul_add(t276, t808, t208 * t807));
-    let t1208 = mul_add(t46, t809, mul_add(t277, t808, t209 * t807));
-    let t1209 = mul_add(t53, t809, mul_add(t275, t808, t207 * t807));
+    let t1207 = mul_add(t52, t809, mul_add(t567, t808, t565 * t807));
+    let t1208 = mul_add(t46, t809, mul_add(t561, t808, t558 * t807));
+    let t1209 = mul_add(t53, t809, mul_add(t568, t808, t566 * t807));
     let t1210 = mul_add(
         0.0171364731454,
-        mul_add(t209, t1208, t208 * t1207),
-        0.033822 * t207 * t1209,
+        mul_add(t558, t1208, t565 * t1207),
+        0.033822 * t566 * t1209,
     );
     let t1211 = mul_add(
         0.0171364731454,
-        mul_add(t277, t1208, t276 * t1207),
-        0.033822 * t275 * t1209,
+        mul_add(t561, t1208, t567 * t1207),
+        0.033822 * t568 * t1209,
     );
     let t1212 = mul_add(0.0171364731454, mul_add(t46, t1208, t52 * t1207), 0.033822 * t53 * t1209);
-    let t1213 = mul_add(t52, t812, mul_add(t276, t811, t208 * t810));
-    let t1214 = mul_add(t46, t812, mul_add(t277, t811, t209 * t810));
-    let t1215 = mul_add(t53, t812, mul_add(t275, t811, t207 * t810));
-    let t1216 = t669 - t1132;
-    let t1217 = t670 - t1133;
+    let t1213 = mul_add(t52, t812, mul_add(t567, t811, t565 * t810));
+    let t1214 = mul_add(t46, t812, mul_add(t561, t811, t558 * t810));
+    let t1215 = mul_add(t53, t812, mul_add(t568, t811, t566 * t810));
+    let t1216 = t569 - t1132;
+    let t1217 = t570 - t1133;
     let t1218 = t54 - t1134;
-    let t1219 = mul_add(t59, t824, mul_add(t239, t823, t171 * t822));
-    let t1220 = mul_add(t60, t824, mul_add(t240, t823, t172 * t822));
-    let t1221 = mul_add(t61, t824, mul_add(t237, t823, t169 * t822));
+    let t1219 = mul_add(t59, t824, mul_add(t577, t823, t573 * t822));
+    let t1220 = mul_add(t60, t824, mul_add(t578, t823, t574 * t822));
+    let t1221 = mul_add(t61, t824, mul_add(t579, t823, t575 * t822));
     let t1222 = mul_add(
         0.00152031725204,
-        mul_add(t172, t1220, t171 * t1219),
-        0.00059816 * t169 * t1221,
+        mul_add(t574, t1220, t573 * t1219),
+        0.00059816 * t575 * t1221,
     );
     let t1223 = mul_add(
         0.00152031725204,
-        mul_add(t240, t1220, t239 * t1219),
-        0.00059816 * t237 * t1221,
+        mul_add(t578, t1220, t577 * t1219),
+        0.00059816 * t579 * t1221,
     );
     let t1224 = mul_add(
         0.00152031725204,
         mul_add(t60, t1220, t59 * t1219),
         0.00059816 * t61 * t1221,
     );
-    let t1225 = mul_add(t59, t827, mul_add(t239, t826, t171 * t825));
-    let t1226 = mul_add(t60, t827, mul_add(t240, t826, t172 * t825));
-    let t1227 = mul_add(t61, t827, mul_add(t237, t826, t169 * t825));
+    let t1225 = mul_add(t59, t827, mul_add(t577, t826, t573 * t825));
+    let t1226 = mul_add(t60, t827, mul_add(t578, t826, t574 * t825));
+    let t1227 = mul_add(t61, t827, mul_add(t579, t826, t575 * t825));
     let t1228 = t979 - t1132;
     let t1229 = t980 - t1133;
     let t1230 = t981 - t1134;
-    let t1231 = mul_add(t68, t836, mul_add(t243, t835, t175 * t834));
-    let t1232 = mul_add(t69, t836, mul_add(t246, t835, t178 * t834));
-    let t1233 = mul_add(t70, t836, mul_add(t241, t835, t173 * t834));
+    let t1231 = mul_add(t68, t836, mul_add(t587, t835, t583 * t834));
+    let t1232 = mul_add(t69, t836, mul_add(t588, t835, t584 * t834));
+    let t1233 = mul_add(t70, t836, mul_add(t589, t835, t585 * t834));
     let t1234 = mul_add(
         0.010502207991,
-        mul_add(t173, t1233, t175 * t1231),
-        0.000792 * t178 * t1232,
+        mul_add(t585, t1233, t583 * t1231),
+        0.000792 * t584 * t1232,
     );
     let t1235 = mul_add(
         0.010502207991,
-        mul_add(t241, t1233, t243 * t1231),
-        0.000792 * t246 * t1232,
+        mul_add(t589, t1233, t587 * t1231),
+        0.000792 * t588 * t1232,
     );
     let t1236 = mul_add(0.010502207991, mul_add(t70, t1233, t68 * t1231), 0.000792 * t69 * t1232);
-    let t1237 = mul_add(t68, t839, mul_add(t243, t838, t175 * t837));
-    let t1238 = mul_add(t69, t839, mul_add(t246, t838, t178 * t837));
-    let t1239 = mul_add(t70, t839, mul_add(t241, t838, t173 * t837));
+    let t1237 = mul_add(t68, t839, mul_add(t587, t838, t583 * t837));
+    let t1238 = mul_add(t69, t839, mul_add(t588, t838, t584 * t837));
+    let t1239 = mul_add(t70, t839, mul_add(t589, t838, t585 * t837));
     let t1240 = t991 - t1132;
     let t1241 = t992 - t1133;
     let t1242 = t993 - t1134;
-    let t1243 = mul_add(t74, t848, mul_add(t247, t847, t179 * t846));
-    let t1244 = mul_add(t75, t848, mul_add(t248, t847, t180 * t846));
-    let t1245 = mul_add(t76, t848, mul_add(t244, t847, t176 * t846));
+    let t1243 = mul_add(t74, t848, mul_add(t599, t847, t595 * t846));
+    let t1244 = mul_add(t75, t848, mul_add(t600, t847, t596 * t846));
+    let t1245 = mul_add(t76, t848, mul_add(t601, t847, t597 * t846));
     let t1246 = mul_add(
         0.00142022431908,
-        mul_add(t176, t1245, t179 * t1243),
-        0.000304335 * t180 * t1244,
+        mul_add(t597, t1245, t595 * t1243),
+        0.000304335 * t596 * t1244,
     );
     let t1247 = mul_add(
         0.00142022431908,
-        mul_add(t244, t1245, t247 * t1243),
-        0.000304335 * t248 * t1244,
+        mul_add(t601, t1245, t599 * t1243),
+        0.000304335 * t600 * t1244,
     );
     let t1248 = mul_add(
         0.00142022431908,
         mul_add(t76, t1245, t74 * t1243),
         0.000304335 * t75 * t1244,
     );
-    let t1249 = mul_add(t74, t851, mul_add(t247, t850, t179 * t849));
-    let t1250 = mul_add(t75, t851, mul_add(t248, t850, t180 * t849));
-    let t1251 = mul_add(t76, t851, mul_add(t244, t850, t176 * t849));
+    let t1249 = mul_add(t74, t851, mul_add(t599, t850, t595 * t849));
+    let t1250 = mul_add(t75, t851, mul_add(t600, t850, t596 * t849));
+    let t1251 = mul_add(t76, t851, mul_add(t601, t850, t597 * t849));
     let t1252 = t1003 - t1132;
     let t1253 = t1004 - t1133;
     let t1254 = t1005 - t1134;
-    let t1255 = mul_add(t83, t860, mul_add(t251, t859, t183 * t858));
-    let t1256 = mul_add(t84, t860, mul_add(t252, t859, t184 * t858));
-    let t1257 = mul_add(t85, t860, mul_add(t249, t859, t181 * t858));
+    let t1255 = mul_add(t83, t860, mul_add(t609, t859, t605 * t858));
+    let t1256 = mul_add(t84, t860, mul_add(t610, t859, t606 * t858));
+    let t1257 = mul_add(t85, t860, mul_add(t611, t859, t607 * t858));
     let t1258 = mul_add(
         0.0004321316048,
-        mul_add(t184, t1256, t183 * t1255),
-        0.0000926 * t181 * t1257,
+        mul_add(t606, t1256, t605 * t1255),
+        0.0000926 * t607 * t1257,
     );
     let t1259 = mul_add(
         0.0004321316048,
-        mul_add(t252, t1256, t251 * t1255),
-        0.0000926 * t249 * t1257,
+        mul_add(t610, t1256, t609 * t1255),
+        0.0000926 * t611 * t1257,
     );
     let t1260 = mul_add(0.0004321316048, mul_add(t84, t1256, t83 * t1255), 0.0000926 * t85 * t1257);
-    let t1261 = mul_add(t83, t863, mul_add(t251, t862, t183 * t861));
-    let t1262 = mul_add(t84, t863, mul_add(t252, t862, t184 * t861));
-    let t1263 = mul_add(t85, t863, mul_add(t249, t862, t181 * t861));
+    let t1261 = mul_add(t83, t863, mul_add(t609, t862, t605 * t861));
+    let t1262 = mul_add(t84, t863, mul_add(t610, t862, t606 * t861));
+    let t1263 = mul_add(t85, t863, mul_add(t611, t862, t607 * t861));
     let t1264 = t1015 - t1132;
     let t1265 = t1016 - t1133;
     let t1266 = t1017 - t1134;
-    let t1267 = mul_add(t93, t872, mul_add(t256, t871, t188 * t870));
-    let t1268 = mul_add(t94, t872, mul_add(t255, t871, t187 * t870));
-    let t1269 = mul_add(t95, t872, mul_add(t253, t871, t185 * t870));
+    let t1267 = mul_add(t93, t872, mul_add(t621, t871, t617 * t870));
+    let t1268 = mul_add(t94, t872, mul_add(t622, t871, t618 * t870));
+    let t1269 = mul_add(t95, t872, mul_add(t623, t871, t619 * t870));
     let t1270 = mul_add(
         0.0004321316048,
-        mul_add(t185, t1269, t188 * t1267),
-        0.0000926 * t187 * t1268,
+        mul_add(t619, t1269, t617 * t1267),
+        0.0000926 * t618 * t1268,
     );
     let t1271 = mul_add(
         0.0004321316048,
-        mul_add(t253, t1269, t256 * t1267),
-        0.0000926 * t255 * t1268,
+        mul_add(t623, t1269, t621 * t1267),
+        0.0000926 * t622 * t1268,
     );
     let t1272 = mul_add(0.0004321316048, mul_add(t95, t1269, t93 * t1267), 0.0000926 * t94 * t1268);
-    let t1273 = mul_add(t93, t875, mul_add(t256, t874, t188 * t873));
-    let t1274 = mul_add(t94, t875, mul_add(t255, t874, t187 * t873));
-    let t1275 = mul_add(t95, t875, mul_add(t253, t874, t185 * t873));
+    let t1273 = mul_add(t93, t875, mul_add(t621, t874, t617 * t873));
+    let t1274 = mul_add(t94, t875, mul_add(t622, t874, t618 * t873));
+    let t1275 = mul_add(t95, t875, mul_add(t623, t874, t619 * t873));
     let t1276 = t1027 - t1132;
     let t1277 = t1028 - t1133;
     let t1278 = t1029 - t1134;
-    let t1279 = mul_add(t102, t881, mul_add(t260, t880, t192 * t879));
-    let t1280 = mul_add(t103, t881, mul_add(t259, t880, t191 * t879));
-    let t1281 = mul_add(t104, t881, mul_add(t257, t880, t189 * t879));
+    let t1279 = mul_add(t102, t881, mul_add(t631, t880, t627 * t879));
+    let t1280 = mul_add(t103, t881, mul_add(t632, t880, t628 * t879));
+    let t1281 = mul_add(t104, t881, mul_add(t633, t880, t629 * t879));
     let t1282 = mul_add(
         0.000007711193253626805,
         -t1281,
@@ -9372,12 +9402,12 @@ pub fn centroidal_angular_momentum(
         t1281,
         mul_add(0.000000000000000000013552527156068805, t1280, -0.000007711193253626805 * t1279),
     );
-    let t1285 = mul_add(t189, t1284, mul_add(t191, t1283, t192 * t1282));
-    let t1286 = mul_add(t257, t1284, mul_add(t259, t1283, t260 * t1282));
+    let t1285 = mul_add(t629, t1284, mul_add(t628, t1283, t627 * t1282));
+    let t1286 = mul_add(t633, t1284, mul_add(t632, t1283, t631 * t1282));
     let t1287 = mul_add(t104, t1284, mul_add(t103, t1283, t102 * t1282));
-    let t1288 = mul_add(t102, t884, mul_add(t260, t883, t192 * t882));
-    let t1289 = mul_add(t103, t884, mul_add(t259, t883, t191 * t882));
-    let t1290 = mul_add(t104, t884, mul_add(t257, t883, t189 * t882));
+    let t1288 = mul_add(t102, t884, mul_add(t631, t883, t627 * t882));
+    let t1289 = mul_add(t103, t884, mul_add(t632, t883, t628 * t882));
+    let t1290 = mul_add(t104, t884, mul_add(t633, t883, t629 * t882));
     let t1291 = mul_add(
         0.000007711193253626805,
         -t1290,
@@ -9396,17 +9426,17 @@ pub fn centroidal_angular_momentum(
     let t1294 = t1039 - t1132;
     let t1295 = t1040 - t1133;
     let t1296 = t1041 - t1134;
-    let t1297 = mul_add(t108, t897, mul_add(t214, t896, t146 * t895));
-    let t1298 = mul_add(t109, t897, mul_add(t211, t896, t143 * t895));
+    let t1297 = mul_add(t108, t897, mul_add(t641, t896, t639 * t895));
+    let t1298 = mul_add(t109, t897, mul_add(t642, t896, t640 * t895));
     let t1299 = mul_add(t897, t7, mul_add(t12, t896, t10 * t895));
     let t1300 = mul_add(0.000005125, t1299, mul_add(0.00001579, -t1298, 0.0056905 * t1297));
     let t1301 = mul_add(0.000873378, -t1299, mul_add(0.0049566, t1298, -0.00001579 * t1297));
     let t1302 = mul_add(0.003316654, t1299, mul_add(0.000873378, -t1298, 0.000005125 * t1297));
-    let t1303 = mul_add(t10, t1302, mul_add(t143, t1301, t146 * t1300));
-    let t1304 = mul_add(t12, t1302, mul_add(t211, t1301, t214 * t1300));
+    let t1303 = mul_add(t10, t1302, mul_add(t640, t1301, t639 * t1300));
+    let t1304 = mul_add(t12, t1302, mul_add(t642, t1301, t641 * t1300));
     let t1305 = mul_add(t1302, t7, mul_add(t109, t1301, t108 * t1300));
-    let t1306 = mul_add(t108, t900, mul_add(t214, t899, t146 * t898));
-    let t1307 = mul_add(t109, t900, mul_add(t211, t899, t143 * t898));
+    let t1306 = mul_add(t108, t900, mul_add(t641, t899, t639 * t898));
+    let t1307 = mul_add(t109, t900, mul_add(t642, t899, t640 * t898));
     let t1308 = mul_add(t900, t7, mul_add(t12, t899, t10 * t898));
     let t1309 = mul_add(0.000005125, t1308, mul_add(0.00001579, -t1307, 0.0056905 * t1306));
     let t1310 = mul_add(0.000873378, -t1308, mul_add(0.0049566, t1307, -0.00001579 * t1306));
@@ -9414,107 +9444,107 @@ pub fn centroidal_angular_momentum(
     let t1312 = t1051 - t1132;
     let t1313 = t1052 - t1133;
     let t1314 = t1053 - t1134;
-    let t1315 = mul_add(t111, t903, mul_add(t218, t902, t150 * t901));
-    let t1316 = mul_add(t112, t903, mul_add(t215, t902, t147 * t901));
-    let t1317 = mul_add(t113, t903, mul_add(t212, t902, t144 * t901));
+    let t1315 = mul_add(t111, t903, mul_add(t649, t902, t645 * t901));
+    let t1316 = mul_add(t112, t903, mul_add(t650, t902, t646 * t901));
+    let t1317 = mul_add(t113, t903, mul_add(t651, t902, t647 * t901));
     let t1318 = mul_add(0.00000556, t1317, mul_add(0.000001541, t1316, 0.0095989 * t1315));
     let t1319 = mul_add(0.00317156, -t1317, mul_add(0.00382472, t1316, 0.000001541 * t1315));
     let t1320 = mul_add(0.007565669, t1317, mul_add(0.00317156, -t1316, 0.00000556 * t1315));
-    let t1321 = mul_add(t144, t1320, mul_add(t147, t1319, t150 * t1318));
-    let t1322 = mul_add(t212, t1320, mul_add(t215, t1319, t218 * t1318));
+    let t1321 = mul_add(t647, t1320, mul_add(t646, t1319, t645 * t1318));
+    let t1322 = mul_add(t651, t1320, mul_add(t650, t1319, t649 * t1318));
     let t1323 = mul_add(t113, t1320, mul_add(t112, t1319, t111 * t1318));
-    let t1324 = mul_add(t111, t906, mul_add(t218, t905, t150 * t904));
-    let t1325 = mul_add(t112, t906, mul_add(t215, t905, t147 * t904));
-    let t1326 = mul_add(t113, t906, mul_add(t212, t905, t144 * t904));
+    let t1324 = mul_add(t111, t906, mul_add(t649, t905, t645 * t904));
+    let t1325 = mul_add(t112, t906, mul_add(t650, t905, t646 * t904));
+    let t1326 = mul_add(t113, t906, mul_add(t651, t905, t647 * t904));
     let t1327 = mul_add(0.00000556, t1326, mul_add(0.000001541, t1325, 0.0095989 * t1324));
     let t1328 = mul_add(0.00317156, -t1326, mul_add(0.00382472, t1325, 0.000001541 * t1324));
     let t1329 = mul_add(0.007565669, t1326, mul_add(0.00317156, -t1325, 0.00000556 * t1324));
     let t1330 = t1063 - t1132;
     let t1331 = t1064 - t1133;
     let t1332 = t1065 - t1134;
-    let t1333 = mul_add(t115, t915, mul_add(t222, t914, t154 * t913));
-    let t1334 = mul_add(t116, t915, mul_add(t219, t914, t151 * t913));
-    let t1335 = mul_add(t117, t915, mul_add(t216, t914, t148 * t913));
+    let t1333 = mul_add(t115, t915, mul_add(t657, t914, t653 * t913));
+    let t1334 = mul_add(t116, t915, mul_add(t658, t914, t654 * t913));
+    let t1335 = mul_add(t117, t915, mul_add(t659, t914, t655 * t913));
     let t1336 = mul_add(0.00058453, -t1335, mul_add(0.00030837, t1334, 0.00310955 * t1333));
     let t1337 = mul_add(0.000338893, t1335, mul_add(0.00264483, t1334, 0.00030837 * t1333));
     let t1338 = mul_add(0.0026624, t1335, mul_add(0.000338893, t1334, -0.00058453 * t1333));
-    let t1339 = mul_add(t148, t1338, mul_add(t151, t1337, t154 * t1336));
-    let t1340 = mul_add(t216, t1338, mul_add(t219, t1337, t222 * t1336));
+    let t1339 = mul_add(t655, t1338, mul_add(t654, t1337, t653 * t1336));
+    let t1340 = mul_add(t659, t1338, mul_add(t658, t1337, t657 * t1336));
     let t1341 = mul_add(t117, t1338, mul_add(t116, t1337, t115 * t1336));
-    let t1342 = mul_add(t115, t918, mul_add(t222, t917, t154 * t916));
-    let t1343 = mul_add(t116, t918, mul_add(t219, t917, t151 * t916));
-    let t1344 = mul_add(t117, t918, mul_add(t216, t917, t148 * t916));
+    let t1342 = mul_add(t115, t918, mul_add(t657, t917, t653 * t916));
+    let t1343 = mul_add(t116, t918, mul_add(t658, t917, t654 * t916));
+    let t1344 = mul_add(t117, t918, mul_add(t659, t917, t655 * t916));
     let t1345 = mul_add(0.00058453, -t1344, mul_add(0.00030837, t1343, 0.00310955 * t1342));
     let t1346 = mul_add(0.000338893, t1344, mul_add(0.00264483, t1343, 0.00030837 * t1342));
     let t1347 = mul_add(0.0026624, t1344, mul_add(0.000338893, t1343, -0.00058453 * t1342));
     let t1348 = t1075 - t1132;
     let t1349 = t1076 - t1133;
     let t1350 = t1077 - t1134;
-    let t1351 = mul_add(t120, t927, mul_add(t226, t926, t158 * t925));
-    let t1352 = mul_add(t121, t927, mul_add(t223, t926, t155 * t925));
-    let t1353 = mul_add(t122, t927, mul_add(t220, t926, t152 * t925));
+    let t1351 = mul_add(t120, t927, mul_add(t667, t926, t663 * t925));
+    let t1352 = mul_add(t121, t927, mul_add(t668, t926, t664 * t925));
+    let t1353 = mul_add(t122, t927, mul_add(t669, t926, t665 * t925));
     let t1354 = mul_add(0.00088143, t1353, mul_add(0.00137112, t1352, 0.005889 * t1351));
     let t1355 = mul_add(0.001762155, -t1353, mul_add(0.00359703, t1352, 0.00137112 * t1351));
     let t1356 = mul_add(0.00543244, t1353, mul_add(0.001762155, -t1352, 0.00088143 * t1351));
-    let t1357 = mul_add(t152, t1356, mul_add(t155, t1355, t158 * t1354));
-    let t1358 = mul_add(t220, t1356, mul_add(t223, t1355, t226 * t1354));
+    let t1357 = mul_add(t665, t1356, mul_add(t664, t1355, t663 * t1354));
+    let t1358 = mul_add(t669, t1356, mul_add(t668, t1355, t667 * t1354));
     let t1359 = mul_add(t122, t1356, mul_add(t121, t1355, t120 * t1354));
-    let t1360 = mul_add(t120, t930, mul_add(t226, t929, t158 * t928));
-    let t1361 = mul_add(t121, t930, mul_add(t223, t929, t155 * t928));
-    let t1362 = mul_add(t122, t930, mul_add(t220, t929, t152 * t928));
+    let t1360 = mul_add(t120, t930, mul_add(t667, t929, t663 * t928));
+    let t1361 = mul_add(t121, t930, mul_add(t668, t929, t664 * t928));
+    let t1362 = mul_add(t122, t930, mul_add(t669, t929, t665 * t928));
     let t1363 = mul_add(0.00088143, t1362, mul_add(0.00137112, t1361, 0.005889 * t1360));
     let t1364 = mul_add(0.001762155, -t1362, mul_add(0.00359703, t1361, 0.00137112 * t1360));
     let t1365 = mul_add(0.00543244, t1362, mul_add(0.001762155, -t1361, 0.00088143 * t1360));
     let t1366 = t1087 - t1132;
     let t1367 = t1088 - t1133;
     let t1368 = t1089 - t1134;
-    let t1369 = mul_add(t125, t939, mul_add(t230, t938, t162 * t937));
-    let t1370 = mul_add(t126, t939, mul_add(t227, t938, t159 * t937));
-    let t1371 = mul_add(t127, t939, mul_add(t224, t938, t156 * t937));
+    let t1369 = mul_add(t125, t939, mul_add(t677, t938, t673 * t937));
+    let t1370 = mul_add(t126, t939, mul_add(t678, t938, t674 * t937));
+    let t1371 = mul_add(t127, t939, mul_add(t679, t938, t675 * t937));
     let t1372 = mul_add(0.000000369, -t1371, mul_add(0.000015117, t1370, 0.00534665 * t1369));
     let t1373 = mul_add(0.00022132, -t1371, mul_add(0.0049779, t1370, 0.000015117 * t1369));
     let t1374 = mul_add(0.0013624, t1371, mul_add(0.00022132, -t1370, -0.000000369 * t1369));
-    let t1375 = mul_add(t156, t1374, mul_add(t159, t1373, t162 * t1372));
-    let t1376 = mul_add(t224, t1374, mul_add(t227, t1373, t230 * t1372));
+    let t1375 = mul_add(t675, t1374, mul_add(t674, t1373, t673 * t1372));
+    let t1376 = mul_add(t679, t1374, mul_add(t678, t1373, t677 * t1372));
     let t1377 = mul_add(t127, t1374, mul_add(t126, t1373, t125 * t1372));
-    let t1378 = mul_add(t125, t942, mul_add(t230, t941, t162 * t940));
-    let t1379 = mul_add(t126, t942, mul_add(t227, t941, t159 * t940));
-    let t1380 = mul_add(t127, t942, mul_add(t224, t941, t156 * t940));
+    let t1378 = mul_add(t125, t942, mul_add(t677, t941, t673 * t940));
+    let t1379 = mul_add(t126, t942, mul_add(t678, t941, t674 * t940));
+    let t1380 = mul_add(t127, t942, mul_add(t679, t941, t675 * t940));
     let t1381 = mul_add(0.000000369, -t1380, mul_add(0.000015117, t1379, 0.00534665 * t1378));
     let t1382 = mul_add(0.00022132, -t1380, mul_add(0.0049779, t1379, 0.000015117 * t1378));
     let t1383 = mul_add(0.0013624, t1380, mul_add(0.00022132, -t1379, -0.000000369 * t1378));
     let t1384 = t1099 - t1132;
     let t1385 = t1100 - t1133;
     let t1386 = t1101 - t1134;
-    let t1387 = mul_add(t131, t945, mul_add(t234, t944, t166 * t943));
-    let t1388 = mul_add(t132, t945, mul_add(t231, t944, t163 * t943));
-    let t1389 = mul_add(t133, t945, mul_add(t228, t944, t160 * t943));
+    let t1387 = mul_add(t131, t945, mul_add(t689, t944, t685 * t943));
+    let t1388 = mul_add(t132, t945, mul_add(t690, t944, t686 * t943));
+    let t1389 = mul_add(t133, t945, mul_add(t691, t944, t687 * t943));
     let t1390 = mul_add(0.0002953, t1389, mul_add(0.000488, -t1388, 0.0014745 * t1387));
     let t1391 = mul_add(0.00014749, t1389, mul_add(0.0019037, t1388, -0.000488 * t1387));
     let t1392 = mul_add(0.0023652, t1389, mul_add(0.00014749, t1388, 0.0002953 * t1387));
-    let t1393 = mul_add(t160, t1392, mul_add(t163, t1391, t166 * t1390));
-    let t1394 = mul_add(t228, t1392, mul_add(t231, t1391, t234 * t1390));
+    let t1393 = mul_add(t687, t1392, mul_add(t686, t1391, t685 * t1390));
+    let t1394 = mul_add(t691, t1392, mul_add(t690, t1391, t689 * t1390));
     let t1395 = mul_add(t133, t1392, mul_add(t132, t1391, t131 * t1390));
-    let t1396 = mul_add(t131, t948, mul_add(t234, t947, t166 * t946));
-    let t1397 = mul_add(t132, t948, mul_add(t231, t947, t163 * t946));
-    let t1398 = mul_add(t133, t948, mul_add(t228, t947, t160 * t946));
+    let t1396 = mul_add(t131, t948, mul_add(t689, t947, t685 * t946));
+    let t1397 = mul_add(t132, t948, mul_add(t690, t947, t686 * t946));
+    let t1398 = mul_add(t133, t948, mul_add(t691, t947, t687 * t946));
     let t1399 = mul_add(0.0002953, t1398, mul_add(0.000488, -t1397, 0.0014745 * t1396));
     let t1400 = mul_add(0.00014749, t1398, mul_add(0.0019037, t1397, -0.000488 * t1396));
     let t1401 = mul_add(0.0023652, t1398, mul_add(0.00014749, t1397, 0.0002953 * t1396));
     let t1402 = t1111 - t1132;
     let t1403 = t1112 - t1133;
     let t1404 = t1113 - t1134;
-    let t1405 = mul_add(t137, t954, mul_add(t236, t953, t168 * t952));
-    let t1406 = mul_add(t138, t954, mul_add(t235, t953, t167 * t952));
-    let t1407 = mul_add(t139, t954, mul_add(t232, t953, t164 * t952));
+    let t1405 = mul_add(t137, t954, mul_add(t697, t953, t693 * t952));
+    let t1406 = mul_add(t138, t954, mul_add(t698, t953, t694 * t952));
+    let t1407 = mul_add(t139, t954, mul_add(t699, t953, t695 * t952));
     let t1408 = mul_add(0.0000036, -t1407, 0.0000587 * t1406);
     let t1409 = mul_add(0.000132, t1407, -0.0000036 * t1406);
-    let t1410 = mul_add(0.000093 * t168, t1405, mul_add(t164, t1409, t167 * t1408));
-    let t1411 = mul_add(0.000093 * t236, t1405, mul_add(t232, t1409, t235 * t1408));
+    let t1410 = mul_add(0.000093 * t693, t1405, mul_add(t695, t1409, t694 * t1408));
+    let t1411 = mul_add(0.000093 * t697, t1405, mul_add(t699, t1409, t698 * t1408));
     let t1412 = mul_add(0.000093 * t137, t1405, mul_add(t139, t1409, t138 * t1408));
-    let t1413 = mul_add(t137, t957, mul_add(t236, t956, t168 * t955));
-    let t1414 = mul_add(t138, t957, mul_add(t235, t956, t167 * t955));
-    let t1415 = mul_add(t139, t957, mul_add(t232, t956, t164 * t955));
+    let t1413 = mul_add(t137, t957, mul_add(t697, t956, t693 * t955));
+    let t1414 = mul_add(t138, t957, mul_add(t698, t956, t694 * t955));
+    let t1415 = mul_add(t139, t957, mul_add(t699, t956, t695 * t955));
     let t1416 = mul_add(0.0000036, -t1415, 0.0000587 * t1414);
     let t1417 = mul_add(0.000132, t1415, -0.0000036 * t1414);
     let t1418 = t1123 - t1132;
@@ -9643,7 +9673,7 @@ pub fn centroidal_angular_momentum(
     let t1420 = t1125 - t1134;
     momentum_bias[0] = mul_add(90.0 * t10, t1143, mul_add(70.0 * t1142, -t3, 40.0 * t9 * t1141))
         + mul_add(t714, -t1139, t712 * t1140)
-        + mul_add(0.010267495893, mul_add(t202, t1154, t193 * t1153), 0.00666 * t10 * t1155)
+        + mul_add(0.010267495893, mul_add(t522, t1154, t521 * t1153), 0.00666 * t10 * t1155)
         + mul_add(t737, -t1151, t736 * t1152)
         + mul_add(
             8.393,
@@ -9653,8 +9683,8 @@ pub fn centroidal_angular_momentum(
                 mul_add(t732, -t1158, t733 * t1157),
                 mul_add(
                     0.22689067591,
-                    mul_add(t202, t1166, t195 * t1165),
-                    0.0151074 * t194 * t1167,
+                    mul_add(t522, t1166, t533 * t1165),
+                    0.0151074 * t534 * t1167,
                 ),
             )
                 + mul_add(t749, -t1163, t748 * t1164),
@@ -9662,25 +9692,25 @@ pub fn centroidal_angular_momentum(
         + (mul_add(
                 2.275,
                 mul_add(t974, -t1182, t975 * t1181),
-                mul_add(0.049443313556, mul_add(t202, t1178, t197 * t1177), 0.004095 * t196 * t1179)
+                mul_add(0.049443313556, mul_add(t522, t1178, t539 * t1177), 0.004095 * t540 * t1179)
                     + mul_add(t765, -t1175, t762 * t1176),
             )
                 + mul_add(
                     0.111172755531,
-                    mul_add(t202, t1190, t201 * t1189),
-                    0.21942 * t199 * t1191,
+                    mul_add(t522, t1190, t547 * t1189),
+                    0.21942 * t549 * t1191,
                 ))
         + (mul_add(t785, -t1187, t784 * t1188)
                 + mul_add(
                     0.111172755531,
-                    mul_add(t209, t1202, t206 * t1201),
-                    0.21942 * t199 * t1203,
+                    mul_add(t558, t1202, t557 * t1201),
+                    0.21942 * t549 * t1203,
                 )
                 + mul_add(t797, -t1199, t796 * t1200)
                 + mul_add(
                     0.0171364731454,
-                    mul_add(t209, t1214, t208 * t1213),
-                    0.033822 * t207 * t1215,
+                    mul_add(t558, t1214, t565 * t1213),
+                    0.033822 * t566 * t1215,
                 ))
         + (mul_add(
                 0.1879,
@@ -9689,8 +9719,8 @@ pub fn centroidal_angular_momentum(
             )
                 + mul_add(
                     0.00152031725204,
-                    mul_add(t172, t1226, t171 * t1225),
-                    0.00059816 * t169 * t1227,
+                    mul_add(t574, t1226, t573 * t1225),
+                    0.00059816 * t575 * t1227,
                 )
                 + mul_add(t824, -t1223, t823 * t1224))
         + mul_add(
@@ -9701,8 +9731,8 @@ pub fn centroidal_angular_momentum(
                 mul_add(t986, -t1230, t987 * t1229),
                 mul_add(
                     0.010502207991,
-                    mul_add(t173, t1239, t175 * t1237),
-                    0.000792 * t178 * t1238,
+                    mul_add(t585, t1239, t583 * t1237),
+                    0.000792 * t584 * t1238,
                 ),
             )
                 + mul_add(t836, -t1235, t835 * t1236),
@@ -9712,30 +9742,30 @@ pub fn centroidal_angular_momentum(
                 mul_add(t1010, -t1254, t1011 * t1253),
                 mul_add(
                     0.00142022431908,
-                    mul_add(t176, t1251, t179 * t1249),
-                    0.000304335 * t180 * t1250,
+                    mul_add(t597, t1251, t595 * t1249),
+                    0.000304335 * t596 * t1250,
                 )
                     + mul_add(t848, -t1247, t847 * t1248),
             )
                 + mul_add(
                     0.0004321316048,
-                    mul_add(t184, t1262, t183 * t1261),
-                    0.0000926 * t181 * t1263,
+                    mul_add(t606, t1262, t605 * t1261),
+                    0.0000926 * t607 * t1263,
                 ))
         + (mul_add(t860, -t1259, t859 * t1260)
                 + mul_add(
                     0.0004321316048,
-                    mul_add(t185, t1275, t188 * t1273),
-                    0.0000926 * t187 * t1274,
+                    mul_add(t619, t1275, t617 * t1273),
+                    0.0000926 * t618 * t1274,
                 )
                 + mul_add(t872, -t1271, t871 * t1272)
-                + mul_add(t189, t1293, mul_add(t191, t1292, t192 * t1291)))
+                + mul_add(t629, t1293, mul_add(t628, t1292, t627 * t1291)))
         + (mul_add(
                 1.03,
                 mul_add(t1046, -t1296, t1047 * t1295),
                 mul_add(t881, -t1286, t880 * t1287),
             )
-                + mul_add(t10, t1311, mul_add(t143, t1310, t146 * t1309))
+                + mul_add(t10, t1311, mul_add(t640, t1310, t639 * t1309))
                 + mul_add(t897, -t1304, t896 * t1305))
         + mul_add(
             1.869,
@@ -9743,23 +9773,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 2.382,
                 mul_add(t1058, -t1314, t1059 * t1313),
-                mul_add(t144, t1329, mul_add(t147, t1328, t150 * t1327)),
+                mul_add(t647, t1329, mul_add(t646, t1328, t645 * t1327)),
             )
                 + mul_add(t903, -t1322, t902 * t1323),
         )
         + (mul_add(
                 1.6383,
                 mul_add(t1082, -t1350, t1083 * t1349),
-                mul_add(t148, t1347, mul_add(t151, t1346, t154 * t1345))
+                mul_add(t655, t1347, mul_add(t654, t1346, t653 * t1345))
                     + mul_add(t915, -t1340, t914 * t1341),
             )
-                + mul_add(t152, t1365, mul_add(t155, t1364, t158 * t1363)))
+                + mul_add(t665, t1365, mul_add(t664, t1364, t663 * t1363)))
         + (mul_add(
                 1.7269,
                 mul_add(t1094, -t1368, t1095 * t1367),
                 mul_add(t927, -t1358, t926 * t1359),
             )
-                + mul_add(t156, t1383, mul_add(t159, t1382, t162 * t1381))
+                + mul_add(t675, t1383, mul_add(t674, t1382, t673 * t1381))
                 + mul_add(t939, -t1376, t938 * t1377))
         + mul_add(
             1.325,
@@ -9767,7 +9797,7 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 1.3203,
                 mul_add(t1106, -t1386, t1107 * t1385),
-                mul_add(t160, t1401, mul_add(t163, t1400, t166 * t1399)),
+                mul_add(t687, t1401, mul_add(t686, t1400, t685 * t1399)),
             )
                 + mul_add(t945, -t1394, t944 * t1395),
         )
@@ -9777,14 +9807,14 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 0.17,
                 mul_add(t1130, -t1420, t1131 * t1419),
-                mul_add(0.000093 * t168, t1413, mul_add(t164, t1417, t167 * t1416))
+                mul_add(0.000093 * t693, t1413, mul_add(t695, t1417, t694 * t1416))
                     + mul_add(t954, -t1411, t953 * t1412),
             ),
         )
         + 0.463 * (mul_add(t1022, -t1266, t1023 * t1265) + mul_add(t1034, -t1278, t1035 * t1277));
     momentum_bias[1] = mul_add(90.0 * t12, t1143, mul_add(70.0 * t1142, t2, 40.0 * t11 * t1141))
         + mul_add(t710, -t1140, t714 * t1138)
-        + mul_add(0.010267495893, mul_add(t270, t1154, t261 * t1153), 0.00666 * t12 * t1155)
+        + mul_add(0.010267495893, mul_add(t527, t1154, t526 * t1153), 0.00666 * t12 * t1155)
         + mul_add(t735, -t1152, t737 * t1150)
         + mul_add(
             8.393,
@@ -9794,8 +9824,8 @@ pub fn centroidal_angular_momentum(
                 mul_add(t733, -t1156, t731 * t1158),
                 mul_add(
                     0.22689067591,
-                    mul_add(t270, t1166, t263 * t1165),
-                    0.0151074 * t262 * t1167,
+                    mul_add(t527, t1166, t535 * t1165),
+                    0.0151074 * t536 * t1167,
                 ),
             )
                 + mul_add(t747, -t1164, t749 * t1162),
@@ -9803,25 +9833,25 @@ pub fn centroidal_angular_momentum(
         + (mul_add(
                 2.275,
                 mul_add(t975, -t1180, t973 * t1182),
-                mul_add(0.049443313556, mul_add(t270, t1178, t265 * t1177), 0.004095 * t264 * t1179)
+                mul_add(0.049443313556, mul_add(t527, t1178, t541 * t1177), 0.004095 * t542 * t1179)
                     + mul_add(t759, -t1176, t765 * t1174),
             )
                 + mul_add(
                     0.111172755531,
-                    mul_add(t270, t1190, t269 * t1189),
-                    0.21942 * t267 * t1191,
+                    mul_add(t527, t1190, t551 * t1189),
+                    0.21942 * t553 * t1191,
                 ))
         + (mul_add(t783, -t1188, t785 * t1186)
                 + mul_add(
                     0.111172755531,
-                    mul_add(t277, t1202, t274 * t1201),
-                    0.21942 * t267 * t1203,
+                    mul_add(t561, t1202, t560 * t1201),
+                    0.21942 * t553 * t1203,
                 )
                 + mul_add(t795, -t1200, t797 * t1198)
                 + mul_add(
                     0.0171364731454,
-                    mul_add(t277, t1214, t276 * t1213),
-                    0.033822 * t275 * t1215,
+                    mul_add(t561, t1214, t567 * t1213),
+                    0.033822 * t568 * t1215,
                 ))
         + (mul_add(
                 0.1879,
@@ -9830,8 +9860,8 @@ pub fn centroidal_angular_momentum(
             )
                 + mul_add(
                     0.00152031725204,
-                    mul_add(t240, t1226, t239 * t1225),
-                    0.00059816 * t237 * t1227,
+                    mul_add(t578, t1226, t577 * t1225),
+                    0.00059816 * t579 * t1227,
                 )
                 + mul_add(t822, -t1224, t824 * t1222))
         + mul_add(
@@ -9842,8 +9872,8 @@ pub fn centroidal_angular_momentum(
                 mul_add(t987, -t1228, t985 * t1230),
                 mul_add(
                     0.010502207991,
-                    mul_add(t241, t1239, t243 * t1237),
-                    0.000792 * t246 * t1238,
+                    mul_add(t589, t1239, t587 * t1237),
+                    0.000792 * t588 * t1238,
                 ),
             )
                 + mul_add(t834, -t1236, t836 * t1234),
@@ -9853,30 +9883,30 @@ pub fn centroidal_angular_momentum(
                 mul_add(t1011, -t1252, t1009 * t1254),
                 mul_add(
                     0.00142022431908,
-                    mul_add(t244, t1251, t247 * t1249),
-                    0.000304335 * t248 * t1250,
+                    mul_add(t601, t1251, t599 * t1249),
+                    0.000304335 * t600 * t1250,
                 )
                     + mul_add(t846, -t1248, t848 * t1246),
             )
                 + mul_add(
                     0.0004321316048,
-                    mul_add(t252, t1262, t251 * t1261),
-                    0.0000926 * t249 * t1263,
+                    mul_add(t610, t1262, t609 * t1261),
+                    0.0000926 * t611 * t1263,
                 ))
         + (mul_add(t858, -t1260, t860 * t1258)
                 + mul_add(
                     0.0004321316048,
-                    mul_add(t253, t1275, t256 * t1273),
-                    0.0000926 * t255 * t1274,
+                    mul_add(t623, t1275, t621 * t1273),
+                    0.0000926 * t622 * t1274,
                 )
                 + mul_add(t870, -t1272, t872 * t1270)
-                + mul_add(t257, t1293, mul_add(t259, t1292, t260 * t1291)))
+                + mul_add(t633, t1293, mul_add(t632, t1292, t631 * t1291)))
         + (mul_add(
                 1.03,
                 mul_add(t1047, -t1294, t1045 * t1296),
                 mul_add(t879, -t1287, t881 * t1285),
             )
-                + mul_add(t12, t1311, mul_add(t211, t1310, t214 * t1309))
+                + mul_add(t12, t1311, mul_add(t642, t1310, t641 * t1309))
                 + mul_add(t895, -t1305, t897 * t1303))
         + mul_add(
             1.869,
@@ -9884,23 +9914,23 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 2.382,
                 mul_add(t1059, -t1312, t1057 * t1314),
-                mul_add(t212, t1329, mul_add(t215, t1328, t218 * t1327)),
+                mul_add(t651, t1329, mul_add(t650, t1328, t649 * t1327)),
             )
                 + mul_add(t901, -t1323, t903 * t1321),
         )
         + (mul_add(
                 1.6383,
                 mul_add(t1083, -t1348, t1081 * t1350),
-                mul_add(t216, t1347, mul_add(t219, t1346, t222 * t1345))
+                mul_add(t659, t1347, mul_add(t658, t1346, t657 * t1345))
                     + mul_add(t913, -t1341, t915 * t1339),
             )
-                + mul_add(t220, t1365, mul_add(t223, t1364, t226 * t1363)))
+                + mul_add(t669, t1365, mul_add(t668, t1364, t667 * t1363)))
         + (mul_add(
                 1.7269,
                 mul_add(t1095, -t1366, t1093 * t1368),
                 mul_add(t925, -t1359, t927 * t1357),
             )
-                + mul_add(t224, t1383, mul_add(t227, t1382, t230 * t1381))
+                + mul_add(t679, t1383, mul_add(t678, t1382, t677 * t1381))
                 + mul_add(t937, -t1377, t939 * t1375))
         + mul_add(
             1.325,
@@ -9908,7 +9938,7 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 1.3203,
                 mul_add(t1107, -t1384, t1105 * t1386),
-                mul_add(t228, t1401, mul_add(t231, t1400, t234 * t1399)),
+                mul_add(t691, t1401, mul_add(t690, t1400, t689 * t1399)),
             )
                 + mul_add(t943, -t1395, t945 * t1393),
         )
@@ -9918,303 +9948,303 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 0.17,
                 mul_add(t1131, -t1418, t1129 * t1420),
-                mul_add(0.000093 * t236, t1413, mul_add(t232, t1417, t235 * t1416))
+                mul_add(0.000093 * t697, t1413, mul_add(t699, t1417, t698 * t1416))
                     + mul_add(t952, -t1412, t954 * t1410),
             ),
         )
         + 0.463 * (mul_add(t1023, -t1264, t1021 * t1266) + mul_add(t1035, -t1276, t1033 * t1278));
-    let t1421 = t622 * t3;
-    let t1422 = t622 * t2;
+    let t1421 = t486 * t3;
+    let t1422 = t486 * t2;
     let t1423 = mul_add(
         s_yaw,
-        -(mul_add(t625, t5, t645) - t1421),
-        c_yaw * mul_add(t625, -t4, t647 + t1422),
+        -(mul_add(t489, t5, t509) - t1421),
+        c_yaw * mul_add(t489, -t4, t511 + t1422),
     );
-    momentum_jacobian[0][4] = mul_add(t628, -t3, mul_add(t633, t5, c_yaw * t632))
-        + mul_add(t1146, t638, t1145 * t1423);
-    momentum_jacobian[1][4] = mul_add(t633, -t4, mul_add(t628, t2, s_yaw * t632))
-        + mul_add(t1144, -t1423, t1146 * t639);
-    let t1424 = mul_add(t10, t623, mul_add(t9, t621, -t1421));
-    let t1425 = mul_add(t12, t623, mul_add(t11, t621, t1422));
-    let t1426 = mul_add(t621, -t8, mul_add(t623, t7, t636));
+    momentum_jacobian[0][4] = mul_add(t492, -t3, mul_add(t497, t5, c_yaw * t496))
+        + mul_add(t1146, t502, t1145 * t1423);
+    momentum_jacobian[1][4] = mul_add(t497, -t4, mul_add(t492, t2, s_yaw * t496))
+        + mul_add(t1144, -t1423, t1146 * t503);
+    let t1424 = mul_add(t10, t487, mul_add(t9, t485, -t1421));
+    let t1425 = mul_add(t12, t487, mul_add(t11, t485, t1422));
+    let t1426 = mul_add(t485, -t8, mul_add(t487, t7, t500));
     let t1427 = mul_add(s_roll, -t1425, t1426 * t2);
     let t1428 = mul_add(t1426, t3, s_roll * t1424);
-    momentum_jacobian[2][5] = mul_add(t616, -t8, mul_add(t619, t7, t643))
+    momentum_jacobian[2][5] = mul_add(t480, -t8, mul_add(t483, t7, t507))
         + mul_add(t1145, -t1427, t1144 * t1428);
     let t1429 = mul_add(t1425, -t3, -t1424 * t2);
-    momentum_jacobian[0][5] = mul_add(t618, -t3, mul_add(t10, t619, t9 * t616))
+    momentum_jacobian[0][5] = mul_add(t482, -t3, mul_add(t10, t483, t9 * t480))
         + mul_add(t1146, -t1428, t1145 * t1429);
-    momentum_jacobian[1][5] = mul_add(t12, t619, mul_add(t618, t2, t11 * t616))
+    momentum_jacobian[1][5] = mul_add(t12, t483, mul_add(t482, t2, t11 * t480))
         + mul_add(t1144, -t1429, t1146 * t1427);
-    let t1430 = mul_add(t10, t595, mul_add(t193, t594, 1.3501802850000002 * t202));
-    let t1431 = mul_add(t12, t595, mul_add(t261, t594, 1.3501802850000002 * t270));
-    let t1432 = mul_add(t595, t7, mul_add(t18, t594, 1.3501802850000002 * t19));
+    let t1430 = mul_add(t10, t459, mul_add(t458, t521, 1.3501802850000002 * t522));
+    let t1431 = mul_add(t12, t459, mul_add(t458, t526, 1.3501802850000002 * t527));
+    let t1432 = mul_add(t459, t7, mul_add(t18, t458, 1.3501802850000002 * t19));
     let t1433 = mul_add(t1431, -t7, t12 * t1432);
     let t1434 = mul_add(t10, -t1432, t1430 * t7);
-    momentum_jacobian[2][6] = mul_add(t605, t7, mul_add(t19, t602, t18 * t599))
+    momentum_jacobian[2][6] = mul_add(t469, t7, mul_add(t19, t466, t18 * t463))
         + mul_add(t1157, -t1433, t1156 * t1434);
     let t1435 = mul_add(t12, -t1430, t10 * t1431);
-    momentum_jacobian[0][6] = mul_add(t10, t605, mul_add(t202, t602, t193 * t599))
+    momentum_jacobian[0][6] = mul_add(t10, t469, mul_add(t466, t522, t463 * t521))
         + mul_add(t1158, -t1434, t1157 * t1435);
-    momentum_jacobian[1][6] = mul_add(t12, t605, mul_add(t270, t602, t261 * t599))
+    momentum_jacobian[1][6] = mul_add(t12, t469, mul_add(t466, t527, t463 * t526))
         + mul_add(t1156, -t1435, t1158 * t1433);
-    let t1436 = mul_add(t194, t593, mul_add(t195, t579, -0.45579602999999996 * t202));
-    let t1437 = mul_add(t262, t593, mul_add(t263, t579, -0.45579602999999996 * t270));
-    let t1438 = mul_add(t26, t593, mul_add(t25, t579, -0.45579602999999996 * t19));
-    let t1439 = t659 - t1132;
-    let t1440 = t660 - t1133;
+    let t1436 = mul_add(t457, t534, mul_add(t443, t533, -0.45579602999999996 * t522));
+    let t1437 = mul_add(t457, t536, mul_add(t443, t535, -0.45579602999999996 * t527));
+    let t1438 = mul_add(t26, t457, mul_add(t25, t443, -0.45579602999999996 * t19));
+    let t1439 = t537 - t1132;
+    let t1440 = t538 - t1133;
     let t1441 = t27 - t1134;
-    let t1442 = mul_add(t19, -t1437, t270 * t1438);
-    let t1443 = mul_add(t202, -t1438, t19 * t1436);
-    momentum_jacobian[2][7] = mul_add(t26, t589, mul_add(t19, t591, t25 * t586))
+    let t1442 = mul_add(t19, -t1437, t527 * t1438);
+    let t1443 = mul_add(t522, -t1438, t19 * t1436);
+    momentum_jacobian[2][7] = mul_add(t26, t453, mul_add(t19, t455, t25 * t450))
         + mul_add(t1440, -t1442, t1439 * t1443);
-    let t1444 = mul_add(t270, -t1436, t202 * t1437);
-    momentum_jacobian[0][7] = mul_add(t194, t589, mul_add(t202, t591, t195 * t586))
+    let t1444 = mul_add(t527, -t1436, t522 * t1437);
+    momentum_jacobian[0][7] = mul_add(t453, t534, mul_add(t455, t522, t450 * t533))
         + mul_add(t1441, -t1443, t1440 * t1444);
-    momentum_jacobian[1][7] = mul_add(t262, t589, mul_add(t270, t591, t263 * t586))
+    momentum_jacobian[1][7] = mul_add(t453, t536, mul_add(t455, t527, t450 * t535))
         + mul_add(t1439, -t1444, t1441 * t1442);
-    let t1445 = 0.1308417 * t202;
-    let t1446 = mul_add(t196, t578, mul_add(0.017784735, t198, t1445));
-    let t1447 = 0.1308417 * t270;
-    let t1448 = mul_add(t264, t578, mul_add(0.017784735, t266, t1447));
+    let t1445 = 0.1308417 * t522;
+    let t1446 = mul_add(t442, t540, mul_add(0.017784735, t548, t1445));
+    let t1447 = 0.1308417 * t527;
+    let t1448 = mul_add(t442, t542, mul_add(0.017784735, t552, t1447));
     let t1449 = 0.1308417 * t19;
-    let t1450 = mul_add(t30, t578, mul_add(0.017784735, t38, t1449));
-    let t1451 = t663 - t1132;
-    let t1452 = t664 - t1133;
+    let t1450 = mul_add(t30, t442, mul_add(0.017784735, t38, t1449));
+    let t1451 = t545 - t1132;
+    let t1452 = t546 - t1133;
     let t1453 = t32 - t1134;
-    let t1454 = mul_add(t19, -t1448, t270 * t1450);
-    let t1455 = mul_add(t202, -t1450, t19 * t1446);
-    momentum_jacobian[2][8] = mul_add(t30, t574, mul_add(t19, t576, t29 * t569))
+    let t1454 = mul_add(t19, -t1448, t527 * t1450);
+    let t1455 = mul_add(t522, -t1450, t19 * t1446);
+    momentum_jacobian[2][8] = mul_add(t30, t438, mul_add(t19, t440, t29 * t432))
         + mul_add(t1452, -t1454, t1451 * t1455);
-    let t1456 = mul_add(t270, -t1446, t202 * t1448);
-    momentum_jacobian[0][8] = mul_add(t196, t574, mul_add(t202, t576, t197 * t569))
+    let t1456 = mul_add(t527, -t1446, t522 * t1448);
+    momentum_jacobian[0][8] = mul_add(t438, t540, mul_add(t440, t522, t432 * t539))
         + mul_add(t1453, -t1455, t1452 * t1456);
-    momentum_jacobian[1][8] = mul_add(t264, t574, mul_add(t270, t576, t265 * t569))
+    momentum_jacobian[1][8] = mul_add(t438, t542, mul_add(t440, t527, t432 * t541))
         + mul_add(t1451, -t1456, t1453 * t1454);
-    let t1457 = mul_add(0.017784735, t199, t1445);
-    let t1458 = mul_add(0.017784735, t267, t1447);
+    let t1457 = mul_add(0.017784735, t549, t1445);
+    let t1458 = mul_add(0.017784735, t553, t1447);
     let t1459 = mul_add(0.017784735, t39, t1449);
-    let t1460 = mul_add(t19, -t1458, t270 * t1459);
-    let t1461 = mul_add(t202, -t1459, t19 * t1457);
-    momentum_jacobian[2][9] = mul_add(t39, t564, mul_add(t19, t566, t37 * t562))
+    let t1460 = mul_add(t19, -t1458, t527 * t1459);
+    let t1461 = mul_add(t522, -t1459, t19 * t1457);
+    momentum_jacobian[2][9] = mul_add(t39, t427, mul_add(t19, t429, t37 * t425))
         + mul_add(t1193, -t1460, t1192 * t1461);
-    let t1462 = mul_add(t270, -t1457, t202 * t1458);
-    momentum_jacobian[0][9] = mul_add(t199, t564, mul_add(t202, t566, t201 * t562))
+    let t1462 = mul_add(t527, -t1457, t522 * t1458);
+    momentum_jacobian[0][9] = mul_add(t427, t549, mul_add(t429, t522, t425 * t547))
         + mul_add(t1194, -t1461, t1193 * t1462);
-    momentum_jacobian[1][9] = mul_add(t267, t564, mul_add(t270, t566, t269 * t562))
+    momentum_jacobian[1][9] = mul_add(t427, t553, mul_add(t429, t527, t425 * t551))
         + mul_add(t1192, -t1462, t1194 * t1460);
-    let t1463 = mul_add(t169, t545, mul_add(t172, t544, t171 * t528));
-    let t1464 = mul_add(t237, t545, mul_add(t240, t544, t239 * t528));
-    let t1465 = mul_add(t61, t545, mul_add(t60, t544, t59 * t528));
-    let t1466 = t673 - t1132;
-    let t1467 = t674 - t1133;
+    let t1463 = mul_add(t407, t575, mul_add(t406, t574, t390 * t573));
+    let t1464 = mul_add(t407, t579, mul_add(t406, t578, t390 * t577));
+    let t1465 = mul_add(t61, t407, mul_add(t60, t406, t59 * t390));
+    let t1466 = t581 - t1132;
+    let t1467 = t582 - t1133;
     let t1468 = t63 - t1134;
-    let t1469 = mul_add(t61, -t1464, t237 * t1465);
-    let t1470 = mul_add(t169, -t1465, t61 * t1463);
-    momentum_jacobian[2][12] = mul_add(t61, t543, mul_add(t60, t542, t59 * t539))
+    let t1469 = mul_add(t61, -t1464, t579 * t1465);
+    let t1470 = mul_add(t575, -t1465, t61 * t1463);
+    momentum_jacobian[2][12] = mul_add(t61, t405, mul_add(t60, t404, t59 * t401))
         + mul_add(t1467, -t1469, t1466 * t1470);
-    let t1471 = mul_add(t237, -t1463, t169 * t1464);
-    momentum_jacobian[0][12] = mul_add(t169, t543, mul_add(t172, t542, t171 * t539))
+    let t1471 = mul_add(t579, -t1463, t575 * t1464);
+    momentum_jacobian[0][12] = mul_add(t405, t575, mul_add(t404, t574, t401 * t573))
         + mul_add(t1468, -t1470, t1467 * t1471);
-    momentum_jacobian[1][12] = mul_add(t237, t543, mul_add(t240, t542, t239 * t539))
+    momentum_jacobian[1][12] = mul_add(t405, t579, mul_add(t404, t578, t401 * t577))
         + mul_add(t1466, -t1471, t1468 * t1469);
-    let t1472 = mul_add(t173, t527, mul_add(t178, t526, t175 * t503));
-    let t1473 = mul_add(t241, t527, mul_add(t246, t526, t243 * t503));
-    let t1474 = mul_add(t70, t527, mul_add(t69, t526, t68 * t503));
-    let t1475 = t677 - t1132;
-    let t1476 = t678 - t1133;
+    let t1472 = mul_add(t389, t585, mul_add(t388, t584, t365 * t583));
+    let t1473 = mul_add(t389, t589, mul_add(t388, t588, t365 * t587));
+    let t1474 = mul_add(t70, t389, mul_add(t69, t388, t68 * t365));
+    let t1475 = t593 - t1132;
+    let t1476 = t594 - t1133;
     let t1477 = t73 - t1134;
-    let t1478 = mul_add(t70, -t1473, t241 * t1474);
-    let t1479 = mul_add(t173, -t1474, t70 * t1472);
-    momentum_jacobian[2][13] = mul_add(t70, t525, mul_add(t69, t524, t68 * t519))
+    let t1478 = mul_add(t70, -t1473, t589 * t1474);
+    let t1479 = mul_add(t585, -t1474, t70 * t1472);
+    momentum_jacobian[2][13] = mul_add(t70, t387, mul_add(t69, t386, t68 * t381))
         + mul_add(t1476, -t1478, t1475 * t1479);
-    let t1480 = mul_add(t241, -t1472, t173 * t1473);
-    momentum_jacobian[0][13] = mul_add(t173, t525, mul_add(t178, t524, t175 * t519))
+    let t1480 = mul_add(t589, -t1472, t585 * t1473);
+    momentum_jacobian[0][13] = mul_add(t387, t585, mul_add(t386, t584, t381 * t583))
         + mul_add(t1477, -t1479, t1476 * t1480);
-    momentum_jacobian[1][13] = mul_add(t241, t525, mul_add(t246, t524, t243 * t519))
+    momentum_jacobian[1][13] = mul_add(t387, t589, mul_add(t386, t588, t381 * t587))
         + mul_add(t1475, -t1480, t1477 * t1478);
-    let t1481 = mul_add(t176, t500, mul_add(t180, t499, t179 * t483));
-    let t1482 = mul_add(t244, t500, mul_add(t248, t499, t247 * t483));
-    let t1483 = mul_add(t76, t500, mul_add(t75, t499, t74 * t483));
-    let t1484 = t679 - t1132;
-    let t1485 = t680 - t1133;
+    let t1481 = mul_add(t362, t597, mul_add(t361, t596, t345 * t595));
+    let t1482 = mul_add(t362, t601, mul_add(t361, t600, t345 * t599));
+    let t1483 = mul_add(t76, t362, mul_add(t75, t361, t74 * t345));
+    let t1484 = t603 - t1132;
+    let t1485 = t604 - t1133;
     let t1486 = t78 - t1134;
-    let t1487 = mul_add(t76, -t1482, t244 * t1483);
-    let t1488 = mul_add(t176, -t1483, t76 * t1481);
-    momentum_jacobian[2][14] = mul_add(t76, t498, mul_add(t75, t497, t74 * t494))
+    let t1487 = mul_add(t76, -t1482, t601 * t1483);
+    let t1488 = mul_add(t597, -t1483, t76 * t1481);
+    momentum_jacobian[2][14] = mul_add(t76, t360, mul_add(t75, t359, t74 * t356))
         + mul_add(t1485, -t1487, t1484 * t1488);
-    let t1489 = mul_add(t244, -t1481, t176 * t1482);
-    momentum_jacobian[0][14] = mul_add(t176, t498, mul_add(t180, t497, t179 * t494))
+    let t1489 = mul_add(t601, -t1481, t597 * t1482);
+    momentum_jacobian[0][14] = mul_add(t360, t597, mul_add(t359, t596, t356 * t595))
         + mul_add(t1486, -t1488, t1485 * t1489);
-    momentum_jacobian[1][14] = mul_add(t244, t498, mul_add(t248, t497, t247 * t494))
+    momentum_jacobian[1][14] = mul_add(t360, t601, mul_add(t359, t600, t356 * t599))
         + mul_add(t1484, -t1489, t1486 * t1487);
-    let t1490 = mul_add(t181, t482, mul_add(t184, t481, t183 * t465));
-    let t1491 = mul_add(t249, t482, mul_add(t252, t481, t251 * t465));
-    let t1492 = mul_add(t85, t482, mul_add(t84, t481, t83 * t465));
-    let t1493 = t683 - t1132;
-    let t1494 = t684 - t1133;
+    let t1490 = mul_add(t344, t607, mul_add(t343, t606, t327 * t605));
+    let t1491 = mul_add(t344, t611, mul_add(t343, t610, t327 * t609));
+    let t1492 = mul_add(t85, t344, mul_add(t84, t343, t83 * t327));
+    let t1493 = t615 - t1132;
+    let t1494 = t616 - t1133;
     let t1495 = t88 - t1134;
-    let t1496 = mul_add(t85, -t1491, t249 * t1492);
-    let t1497 = mul_add(t181, -t1492, t85 * t1490);
-    momentum_jacobian[2][15] = mul_add(t85, t480, mul_add(t84, t479, t83 * t476))
+    let t1496 = mul_add(t85, -t1491, t611 * t1492);
+    let t1497 = mul_add(t607, -t1492, t85 * t1490);
+    momentum_jacobian[2][15] = mul_add(t85, t342, mul_add(t84, t341, t83 * t338))
         + mul_add(t1494, -t1496, t1493 * t1497);
-    let t1498 = mul_add(t249, -t1490, t181 * t1491);
-    momentum_jacobian[0][15] = mul_add(t181, t480, mul_add(t184, t479, t183 * t476))
+    let t1498 = mul_add(t611, -t1490, t607 * t1491);
+    momentum_jacobian[0][15] = mul_add(t342, t607, mul_add(t341, t606, t338 * t605))
         + mul_add(t1495, -t1497, t1494 * t1498);
-    momentum_jacobian[1][15] = mul_add(t249, t480, mul_add(t252, t479, t251 * t476))
+    momentum_jacobian[1][15] = mul_add(t342, t611, mul_add(t341, t610, t338 * t609))
         + mul_add(t1493, -t1498, t1495 * t1496);
-    let t1499 = mul_add(t185, t464, mul_add(t187, t463, t188 * t445));
-    let t1500 = mul_add(t253, t464, mul_add(t255, t463, t256 * t445));
-    let t1501 = mul_add(t95, t464, mul_add(t94, t463, t93 * t445));
-    let t1502 = t685 - t1132;
-    let t1503 = t686 - t1133;
+    let t1499 = mul_add(t326, t619, mul_add(t325, t618, t307 * t617));
+    let t1500 = mul_add(t326, t623, mul_add(t325, t622, t307 * t621));
+    let t1501 = mul_add(t95, t326, mul_add(t94, t325, t93 * t307));
+    let t1502 = t625 - t1132;
+    let t1503 = t626 - t1133;
     let t1504 = t97 - t1134;
-    let t1505 = mul_add(t95, -t1500, t253 * t1501);
-    let t1506 = mul_add(t185, -t1501, t95 * t1499);
-    momentum_jacobian[2][16] = mul_add(t95, t462, mul_add(t94, t461, t93 * t454))
+    let t1505 = mul_add(t95, -t1500, t623 * t1501);
+    let t1506 = mul_add(t619, -t1501, t95 * t1499);
+    momentum_jacobian[2][16] = mul_add(t95, t324, mul_add(t94, t323, t93 * t316))
         + mul_add(t1503, -t1505, t1502 * t1506);
-    let t1507 = mul_add(t253, -t1499, t185 * t1500);
-    momentum_jacobian[0][16] = mul_add(t185, t462, mul_add(t187, t461, t188 * t454))
+    let t1507 = mul_add(t623, -t1499, t619 * t1500);
+    momentum_jacobian[0][16] = mul_add(t324, t619, mul_add(t323, t618, t316 * t617))
         + mul_add(t1504, -t1506, t1503 * t1507);
-    momentum_jacobian[1][16] = mul_add(t253, t462, mul_add(t255, t461, t256 * t454))
+    momentum_jacobian[1][16] = mul_add(t324, t623, mul_add(t323, t622, t316 * t621))
         + mul_add(t1502, -t1507, t1504 * t1505);
     let t1508 = mul_add(
-        0.00010000000000000503,
-        -t192,
-        mul_add(0.00000000000000000010842021724855044, -t191, -0.0650091026469637 * t189),
+        0.0650091026469637,
+        -t629,
+        mul_add(0.00000000000000000010842021724855044, -t628, -0.00010000000000000503 * t627),
     );
     let t1509 = mul_add(
-        0.00010000000000000503,
-        -t260,
-        mul_add(0.00000000000000000010842021724855044, -t259, -0.0650091026469637 * t257),
+        0.0650091026469637,
+        -t633,
+        mul_add(0.00000000000000000010842021724855044, -t632, -0.00010000000000000503 * t631),
     );
     let t1510 = mul_add(
         0.0650091026469637,
         -t104,
         mul_add(0.00000000000000000010842021724855044, -t103, -0.00010000000000000503 * t102),
     );
-    let t1511 = t687 - t1132;
-    let t1512 = t688 - t1133;
+    let t1511 = t635 - t1132;
+    let t1512 = t636 - t1133;
     let t1513 = t106 - t1134;
-    let t1514 = mul_add(t104, -t1509, t257 * t1510);
-    let t1515 = mul_add(t189, -t1510, t104 * t1508);
+    let t1514 = mul_add(t104, -t1509, t633 * t1510);
+    let t1515 = mul_add(t629, -t1510, t104 * t1508);
     momentum_jacobian[2][17] = mul_add(
         0.0007776443641723161,
         t104,
         mul_add(0.000000000000000000006709516445275485, t103, -0.000014022756617410007 * t102),
     )
         + mul_add(t1512, -t1514, t1511 * t1515);
-    let t1516 = mul_add(t257, -t1508, t189 * t1509);
+    let t1516 = mul_add(t633, -t1508, t629 * t1509);
     momentum_jacobian[0][17] = mul_add(
-        0.000014022756617410007,
-        -t192,
-        mul_add(0.000000000000000000006709516445275485, t191, 0.0007776443641723161 * t189),
+        0.0007776443641723161,
+        t629,
+        mul_add(0.000000000000000000006709516445275485, t628, -0.000014022756617410007 * t627),
     )
         + mul_add(t1513, -t1515, t1512 * t1516);
     momentum_jacobian[1][17] = mul_add(
-        0.000014022756617410007,
-        -t260,
-        mul_add(0.000000000000000000006709516445275485, t259, 0.0007776443641723161 * t257),
+        0.0007776443641723161,
+        t633,
+        mul_add(0.000000000000000000006709516445275485, t632, -0.000014022756617410007 * t631),
     )
         + mul_add(t1511, -t1516, t1513 * t1514);
-    let t1517 = mul_add(t10, t435, mul_add(t143, t434, t146 * t433));
-    let t1518 = mul_add(t12, t435, mul_add(t211, t434, t214 * t433));
-    let t1519 = mul_add(t435, t7, mul_add(t109, t434, t108 * t433));
-    let t1520 = t691 - t1132;
-    let t1521 = t692 - t1133;
+    let t1517 = mul_add(t10, t297, mul_add(t296, t640, t295 * t639));
+    let t1518 = mul_add(t12, t297, mul_add(t296, t642, t295 * t641));
+    let t1519 = mul_add(t297, t7, mul_add(t109, t296, t108 * t295));
+    let t1520 = t643 - t1132;
+    let t1521 = t644 - t1133;
     let t1522 = t110 - t1134;
     let t1523 = mul_add(t1518, -t7, t12 * t1519);
     let t1524 = mul_add(t10, -t1519, t1517 * t7);
-    momentum_jacobian[2][18] = mul_add(t432, t7, mul_add(t109, t431, t108 * t429))
+    momentum_jacobian[2][18] = mul_add(t294, t7, mul_add(t109, t293, t108 * t291))
         + mul_add(t1521, -t1523, t1520 * t1524);
     let t1525 = mul_add(t12, -t1517, t10 * t1518);
-    momentum_jacobian[0][18] = mul_add(t10, t432, mul_add(t143, t431, t146 * t429))
+    momentum_jacobian[0][18] = mul_add(t10, t294, mul_add(t293, t640, t291 * t639))
         + mul_add(t1522, -t1524, t1521 * t1525);
-    momentum_jacobian[1][18] = mul_add(t12, t432, mul_add(t211, t431, t214 * t429))
+    momentum_jacobian[1][18] = mul_add(t12, t294, mul_add(t293, t642, t291 * t641))
         + mul_add(t1520, -t1525, t1522 * t1523);
-    let t1526 = mul_add(t144, t414, mul_add(t147, t412, t150 * t410));
-    let t1527 = mul_add(t212, t414, mul_add(t215, t412, t218 * t410));
-    let t1528 = mul_add(t113, t414, mul_add(t112, t412, t111 * t410));
-    let t1529 = mul_add(t113, -t1527, t212 * t1528);
-    let t1530 = mul_add(t144, -t1528, t113 * t1526);
-    momentum_jacobian[2][19] = mul_add(t113, t409, mul_add(t112, t407, t111 * t403))
+    let t1526 = mul_add(t276, t647, mul_add(t274, t646, t272 * t645));
+    let t1527 = mul_add(t276, t651, mul_add(t274, t650, t272 * t649));
+    let t1528 = mul_add(t113, t276, mul_add(t112, t274, t111 * t272));
+    let t1529 = mul_add(t113, -t1527, t651 * t1528);
+    let t1530 = mul_add(t647, -t1528, t113 * t1526);
+    momentum_jacobian[2][19] = mul_add(t113, t271, mul_add(t112, t269, t111 * t265))
         + mul_add(t1521, -t1529, t1520 * t1530);
-    let t1531 = mul_add(t212, -t1526, t144 * t1527);
-    momentum_jacobian[0][19] = mul_add(t144, t409, mul_add(t147, t407, t150 * t403))
+    let t1531 = mul_add(t651, -t1526, t647 * t1527);
+    momentum_jacobian[0][19] = mul_add(t271, t647, mul_add(t269, t646, t265 * t645))
         + mul_add(t1522, -t1530, t1521 * t1531);
-    momentum_jacobian[1][19] = mul_add(t212, t409, mul_add(t215, t407, t218 * t403))
+    momentum_jacobian[1][19] = mul_add(t271, t651, mul_add(t269, t650, t265 * t649))
         + mul_add(t1520, -t1531, t1522 * t1529);
-    let t1532 = mul_add(t148, t385, mul_add(t151, t383, t154 * t381));
-    let t1533 = mul_add(t216, t385, mul_add(t219, t383, t222 * t381));
-    let t1534 = mul_add(t117, t385, mul_add(t116, t383, t115 * t381));
-    let t1535 = t693 - t1132;
-    let t1536 = t694 - t1133;
+    let t1532 = mul_add(t247, t655, mul_add(t245, t654, t243 * t653));
+    let t1533 = mul_add(t247, t659, mul_add(t245, t658, t243 * t657));
+    let t1534 = mul_add(t117, t247, mul_add(t116, t245, t115 * t243));
+    let t1535 = t661 - t1132;
+    let t1536 = t662 - t1133;
     let t1537 = t119 - t1134;
-    let t1538 = mul_add(t117, -t1533, t216 * t1534);
-    let t1539 = mul_add(t148, -t1534, t117 * t1532);
-    momentum_jacobian[2][20] = mul_add(t117, t380, mul_add(t116, t378, t115 * t374))
+    let t1538 = mul_add(t117, -t1533, t659 * t1534);
+    let t1539 = mul_add(t655, -t1534, t117 * t1532);
+    momentum_jacobian[2][20] = mul_add(t117, t242, mul_add(t116, t240, t115 * t236))
         + mul_add(t1536, -t1538, t1535 * t1539);
-    let t1540 = mul_add(t216, -t1532, t148 * t1533);
-    momentum_jacobian[0][20] = mul_add(t148, t380, mul_add(t151, t378, t154 * t374))
+    let t1540 = mul_add(t659, -t1532, t655 * t1533);
+    momentum_jacobian[0][20] = mul_add(t242, t655, mul_add(t240, t654, t236 * t653))
         + mul_add(t1537, -t1539, t1536 * t1540);
-    momentum_jacobian[1][20] = mul_add(t216, t380, mul_add(t219, t378, t222 * t374))
+    momentum_jacobian[1][20] = mul_add(t242, t659, mul_add(t240, t658, t236 * t657))
         + mul_add(t1535, -t1540, t1537 * t1538);
-    let t1541 = mul_add(t152, t356, mul_add(t155, t354, t158 * t352));
-    let t1542 = mul_add(t220, t356, mul_add(t223, t354, t226 * t352));
-    let t1543 = mul_add(t122, t356, mul_add(t121, t354, t120 * t352));
-    let t1544 = t695 - t1132;
-    let t1545 = t696 - t1133;
+    let t1541 = mul_add(t218, t665, mul_add(t216, t664, t214 * t663));
+    let t1542 = mul_add(t218, t669, mul_add(t216, t668, t214 * t667));
+    let t1543 = mul_add(t122, t218, mul_add(t121, t216, t120 * t214));
+    let t1544 = t671 - t1132;
+    let t1545 = t672 - t1133;
     let t1546 = t124 - t1134;
-    let t1547 = mul_add(t122, -t1542, t220 * t1543);
-    let t1548 = mul_add(t152, -t1543, t122 * t1541);
-    momentum_jacobian[2][21] = mul_add(t122, t351, mul_add(t121, t349, t120 * t345))
+    let t1547 = mul_add(t122, -t1542, t669 * t1543);
+    let t1548 = mul_add(t665, -t1543, t122 * t1541);
+    momentum_jacobian[2][21] = mul_add(t122, t213, mul_add(t121, t211, t120 * t207))
         + mul_add(t1545, -t1547, t1544 * t1548);
-    let t1549 = mul_add(t220, -t1541, t152 * t1542);
-    momentum_jacobian[0][21] = mul_add(t152, t351, mul_add(t155, t349, t158 * t345))
+    let t1549 = mul_add(t669, -t1541, t665 * t1542);
+    momentum_jacobian[0][21] = mul_add(t213, t665, mul_add(t211, t664, t207 * t663))
         + mul_add(t1546, -t1548, t1545 * t1549);
-    momentum_jacobian[1][21] = mul_add(t220, t351, mul_add(t223, t349, t226 * t345))
+    momentum_jacobian[1][21] = mul_add(t213, t669, mul_add(t211, t668, t207 * t667))
         + mul_add(t1544, -t1549, t1546 * t1547);
-    let t1550 = mul_add(t156, t327, mul_add(t159, t325, t162 * t323));
-    let t1551 = mul_add(t224, t327, mul_add(t227, t325, t230 * t323));
-    let t1552 = mul_add(t127, t327, mul_add(t126, t325, t125 * t323));
-    let t1553 = t699 - t1132;
-    let t1554 = t700 - t1133;
+    let t1550 = mul_add(t189, t675, mul_add(t187, t674, t185 * t673));
+    let t1551 = mul_add(t189, t679, mul_add(t187, t678, t185 * t677));
+    let t1552 = mul_add(t127, t189, mul_add(t126, t187, t125 * t185));
+    let t1553 = t683 - t1132;
+    let t1554 = t684 - t1133;
     let t1555 = t130 - t1134;
-    let t1556 = mul_add(t127, -t1551, t224 * t1552);
-    let t1557 = mul_add(t156, -t1552, t127 * t1550);
-    momentum_jacobian[2][22] = mul_add(t127, t322, mul_add(t126, t320, t125 * t316))
+    let t1556 = mul_add(t127, -t1551, t679 * t1552);
+    let t1557 = mul_add(t675, -t1552, t127 * t1550);
+    momentum_jacobian[2][22] = mul_add(t127, t184, mul_add(t126, t182, t125 * t178))
         + mul_add(t1554, -t1556, t1553 * t1557);
-    let t1558 = mul_add(t224, -t1550, t156 * t1551);
-    momentum_jacobian[0][22] = mul_add(t156, t322, mul_add(t159, t320, t162 * t316))
+    let t1558 = mul_add(t679, -t1550, t675 * t1551);
+    momentum_jacobian[0][22] = mul_add(t184, t675, mul_add(t182, t674, t178 * t673))
         + mul_add(t1555, -t1557, t1554 * t1558);
-    momentum_jacobian[1][22] = mul_add(t224, t322, mul_add(t227, t320, t230 * t316))
+    momentum_jacobian[1][22] = mul_add(t184, t679, mul_add(t182, t678, t178 * t677))
         + mul_add(t1553, -t1558, t1555 * t1556);
-    let t1559 = mul_add(t160, t302, mul_add(t163, t300, t166 * t298));
-    let t1560 = mul_add(t228, t302, mul_add(t231, t300, t234 * t298));
-    let t1561 = mul_add(t133, t302, mul_add(t132, t300, t131 * t298));
-    let t1562 = mul_add(t133, -t1560, t228 * t1561);
-    let t1563 = mul_add(t160, -t1561, t133 * t1559);
-    momentum_jacobian[2][23] = mul_add(t133, t297, mul_add(t132, t295, t131 * t291))
+    let t1559 = mul_add(t164, t687, mul_add(t162, t686, t160 * t685));
+    let t1560 = mul_add(t164, t691, mul_add(t162, t690, t160 * t689));
+    let t1561 = mul_add(t133, t164, mul_add(t132, t162, t131 * t160));
+    let t1562 = mul_add(t133, -t1560, t691 * t1561);
+    let t1563 = mul_add(t687, -t1561, t133 * t1559);
+    momentum_jacobian[2][23] = mul_add(t133, t159, mul_add(t132, t157, t131 * t153))
         + mul_add(t1554, -t1562, t1553 * t1563);
-    let t1564 = mul_add(t228, -t1559, t160 * t1560);
-    momentum_jacobian[0][23] = mul_add(t160, t297, mul_add(t163, t295, t166 * t291))
+    let t1564 = mul_add(t691, -t1559, t687 * t1560);
+    momentum_jacobian[0][23] = mul_add(t159, t687, mul_add(t157, t686, t153 * t685))
         + mul_add(t1555, -t1563, t1554 * t1564);
-    momentum_jacobian[1][23] = mul_add(t228, t297, mul_add(t231, t295, t234 * t291))
+    momentum_jacobian[1][23] = mul_add(t159, t691, mul_add(t157, t690, t153 * t689))
         + mul_add(t1553, -t1564, t1555 * t1562);
-    let t1565 = mul_add(0.0011509, -t167, -0.0018666000000000002 * t164);
-    let t1566 = mul_add(0.0011509, -t235, -0.0018666000000000002 * t232);
+    let t1565 = mul_add(0.0018666000000000002, -t695, -0.0011509 * t694);
+    let t1566 = mul_add(0.0018666000000000002, -t699, -0.0011509 * t698);
     let t1567 = mul_add(0.0018666000000000002, -t139, -0.0011509 * t138);
     let t1568 = t703 - t1132;
     let t1569 = t704 - t1133;
     let t1570 = t142 - t1134;
-    let t1571 = mul_add(t139, -t1566, t232 * t1567);
-    let t1572 = mul_add(t164, -t1567, t139 * t1565);
+    let t1571 = mul_add(t139, -t1566, t699 * t1567);
+    let t1572 = mul_add(t695, -t1567, t139 * t1565);
     momentum_jacobian[2][24] = mul_add(0.00013979159300000002, t139, -0.000016236882 * t138)
         + mul_add(t1569, -t1571, t1568 * t1572);
-    let t1573 = mul_add(t232, -t1565, t164 * t1566);
-    momentum_jacobian[0][24] = mul_add(0.000016236882, -t167, 0.00013979159300000002 * t164)
+    let t1573 = mul_add(t699, -t1565, t695 * t1566);
+    momentum_jacobian[0][24] = mul_add(0.00013979159300000002, t695, -0.000016236882 * t694)
         + mul_add(t1570, -t1572, t1569 * t1573);
-    momentum_jacobian[1][24] = mul_add(0.000016236882, -t235, 0.00013979159300000002 * t232)
+    momentum_jacobian[1][24] = mul_add(0.00013979159300000002, t699, -0.000016236882 * t698)
         + mul_add(t1568, -t1573, t1570 * t1571);
 }
 
@@ -10282,23 +10312,23 @@ pub fn balance_terms(
         t64, t65, t66, t68, t73, t74, t75, t78, t79, t80, t81, t83, t88, t89, t90, t93, t98, t99,
         t100, t102, t107, t108, t109, t111, t113, t114, t115, t116, t117, t118, t120, t121, t122,
         t124, t125, t126, t127, t128, t129, t130, t131, t132, t133, t134, t135, t136, t137, t138,
-        t139, t142, t143, t144, t145, t146, t147, t148, t149, t151, t152, t153, t155, t156, t157,
-        t158, t159, t160, t161, t162, t163, t164, t165, t166, t167, t168, t169, t170, t171, t172,
-        t173, t174, t176, t177, t178, t180, t181, t183, t184, t185, t186, t188, t189, t190, t192,
-        t193, t194, t196, t197, t198, t199, t200, t201, t202, t203, t204, t206, t207, t211, t212,
-        t213, t214, t216, t217, t219, t220, t221, t223, t224, t225, t226, t227, t228, t229, t230,
-        t231, t232, t233, t234, t235, t236, t237, t238, t239, t240, t241, t242, t244, t245, t246,
-        t248, t249, t251, t252, t253, t254, t256, t257, t258, t260, t261, t262, t264, t265, t266,
-        t267, t268, t269, t270, t271, t272, t274, t275, t279, t280, t281, t282, t296, t300, t302,
-        t303, t305, t307, t321, t325, t327, t328, t330, t332, t350, t354, t356, t357, t359, t361,
-        t379, t383, t385, t386, t388, t390, t408, t412, t414, t415, t417, t419, t434, t436, t437,
-        t438, t439, t440, t450, t459, t466, t467, t468, t469, t470, t481, t484, t485, t486, t487,
-        t488, t499, t502, t503, t504, t505, t508, t524, t529, t530, t531, t532, t533, t544, t547,
-        t548, t549, t550, t567, t569, t571, t574, t579, t581, t583, t584, t591, t594, t596, t598,
-        t599, t600, t604, t607, t610, t621, t623, t624, t626, t627, t628, t630, t633, t637, t638,
-        t639, t641, t643, t644, t645, t646, t647, t648, t649, t650, t651, t652, t653, t662, t663,
-        t664, t665, t668, t669, t670, t671, t672, t673, t674, t675, t678, t679, t682, t683, t684,
-        t685, t688, t689, t690, t691, t692, t693, t696, t697, t698, t699, t700, t701, t702, t703,
+        t139, t142, t143, t144, t145, t146, t147, t158, t162, t164, t165, t167, t169, t183, t187,
+        t189, t190, t192, t194, t212, t216, t218, t219, t221, t223, t241, t245, t247, t248, t250,
+        t252, t270, t274, t276, t277, t279, t281, t296, t298, t299, t300, t301, t302, t312, t321,
+        t328, t329, t330, t331, t332, t343, t346, t347, t348, t349, t350, t361, t364, t365, t366,
+        t367, t370, t386, t391, t392, t393, t394, t395, t406, t409, t410, t411, t412, t430, t432,
+        t434, t437, t443, t445, t447, t448, t455, t458, t460, t462, t463, t464, t468, t471, t474,
+        t485, t487, t488, t490, t491, t492, t494, t497, t501, t502, t503, t505, t507, t508, t509,
+        t510, t511, t512, t513, t514, t515, t516, t517, t526, t527, t531, t532, t536, t537, t538,
+        t539, t540, t541, t542, t543, t544, t545, t546, t547, t550, t551, t552, t553, t554, t556,
+        t557, t558, t560, t561, t562, t563, t565, t566, t568, t569, t570, t571, t572, t573, t574,
+        t575, t578, t579, t580, t582, t583, t584, t586, t587, t588, t589, t590, t592, t593, t594,
+        t598, t599, t600, t601, t602, t604, t605, t606, t608, t609, t610, t611, t612, t614, t615,
+        t616, t620, t621, t622, t623, t624, t626, t627, t628, t630, t631, t632, t633, t634, t636,
+        t637, t638, t640, t641, t644, t645, t646, t647, t648, t649, t650, t651, t652, t654, t655,
+        t656, t658, t659, t660, t662, t663, t664, t666, t667, t668, t669, t670, t671, t672, t673,
+        t674, t675, t676, t677, t678, t679, t680, t681, t682, t683, t684, t685, t686, t687, t688,
+        t689, t690, t691, t692, t693, t694, t695, t696, t697, t698, t699, t700, t701, t702, t703,
         t704, t705, t706, t707, t708, t709, t712, t715, t717, t719, t722, t724, t736, t737, t738,
         t740, t741, t742, t743, t744, t745, t749, t750, t751, t752, t753, t754, t755, t756, t757,
         t761, t762, t763, t764, t765, t766, t767, t768, t769, t770, t771, t772, t773, t774, t775,
@@ -10730,326 +10760,18 @@ pub fn balance_terms(
         let t145 = xarm_joint7_dot * t144;
         let t146 = mul_add(0.097, t137, 0.076 * t136);
         let t147 = t135 + t146;
-        let t148 = mul_add(t9, -s_xarm_joint1, -c_xarm_joint1 * t3);
-        let t149 = mul_add(0.9999999999932537, t148, -0.000003673205103346574 * t10);
-        let t150 = xarm_joint2_dot * t149;
-        let t151 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
-        let t152 = mul_add(
-            0.9999999999932537 * t10,
-            -c_xarm_joint2,
-            mul_add(0.000003673205103346574 * c_xarm_joint2, -t148, -s_xarm_joint2 * t151),
-        );
-        let t153 = mul_add(0.9999999999932537, -t152, -0.000003673205103346574 * t149);
-        let t154 = xarm_joint3_dot * t153;
-        let t155 = mul_add(
-            0.9999999999932537 * t10,
-            -s_xarm_joint2,
-            mul_add(0.000003673205103346574 * s_xarm_joint2, -t148, c_xarm_joint2 * t151),
-        );
-        let t156 = mul_add(
-            0.9999999999932537 * c_xarm_joint3,
-            t149,
-            mul_add(0.000003673205103346574 * c_xarm_joint3, -t152, -s_xarm_joint3 * t155),
-        );
-        let t157 = mul_add(0.9999999999932537, -t156, -0.000003673205103346574 * t153);
-        let t158 = xarm_joint4_dot * t157;
-        let t159 = mul_add(
-            0.9999999999932537 * s_xarm_joint3,
-            t149,
-            mul_add(0.000003673205103346574 * s_xarm_joint3, -t152, c_xarm_joint3 * t155),
-        );
-        let t160 = mul_add(
-            0.9999999999932537 * c_xarm_joint4,
-            t153,
-            mul_add(0.000003673205103346574 * c_xarm_joint4, -t156, -s_xarm_joint4 * t159),
-        );
-        let t161 = mul_add(0.9999999999932537, -t160, -0.000003673205103346574 * t157);
-        let t162 = xarm_joint5_dot * t161;
-        let t163 = mul_add(
-            0.9999999999932537 * s_xarm_joint4,
-            t153,
-            mul_add(0.000003673205103346574 * s_xarm_joint4, -t156, c_xarm_joint4 * t159),
-        );
-        let t164 = mul_add(
-            0.9999999999932537 * c_xarm_joint5,
-            t157,
-            mul_add(0.000003673205103346574 * c_xarm_joint5, -t160, -s_xarm_joint5 * t163),
-        );
-        let t165 = mul_add(0.9999999999932537, -t164, -0.000003673205103346574 * t161);
-        let t166 = xarm_joint6_dot * t165;
-        let t167 = mul_add(
-            0.9999999999932537 * s_xarm_joint5,
-            t157,
-            mul_add(0.000003673205103346574 * s_xarm_joint5, -t160, c_xarm_joint5 * t163),
-        );
-        let t168 = mul_add(
-            0.9999999999932537 * c_xarm_joint6,
-            t161,
-            mul_add(0.000003673205103346574 * c_xarm_joint6, -t164, -s_xarm_joint6 * t167),
-        );
-        let t169 = mul_add(0.9999999999932537, t168, -0.000003673205103346574 * t165);
-        let t170 = xarm_joint7_dot * t169;
-        let t171 = mul_add(
-            0.9999999999932537 * s_xarm_joint6,
-            t161,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t164, c_xarm_joint6 * t167),
-        );
-        let t172 = mul_add(
-            0.9999999999932537 * c_xarm_joint7,
-            -t165,
-            mul_add(0.000003673205103346574 * c_xarm_joint7, -t168, -s_xarm_joint7 * t171),
-        );
-        let t173 = mul_add(
-            0.9999999999932537 * s_xarm_joint7,
-            -t165,
-            mul_add(0.000003673205103346574 * s_xarm_joint7, -t168, c_xarm_joint7 * t171),
-        );
-        let t174 = mul_add(
-            0.0000000000000000000000010127277222968137,
-            -t9,
-            mul_add(0.00000000000020682310711021444, t3, -t10),
-        );
-        let t175 = jaco_j2s6s200_joint_1_dot * t174;
-        let t176 = mul_add(
-            0.00000000000020682310711021444 * t10,
-            c_jaco_j2s6s200_joint_1,
-            mul_add(t62, -t3, t9 * t61),
-        );
-        let t177 = mul_add(
-            0.00000000000020682310711021444 * t10,
-            -s_jaco_j2s6s200_joint_1,
-            mul_add(t63, -t3, t9 * t62),
-        );
-        let t178 = mul_add(
-            0.00000000000020682310711021444,
-            t176,
-            mul_add(0.0000000000048965888601467475, t174, -t177),
-        );
-        let t179 = jaco_j2s6s200_joint_2_dot * t178;
-        let t180 = mul_add(s_jaco_j2s6s200_joint_2, -t174, mul_add(t71, t177, t69 * t176));
-        let t181 = mul_add(0.00000000000020682310711021444, -t180, -t178);
-        let t182 = jaco_j2s6s200_joint_3_dot * t181;
-        let t183 = mul_add(c_jaco_j2s6s200_joint_2, -t174, mul_add(t72, t177, t70 * t176));
-        let t184 = mul_add(
-            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-            t178,
-            mul_add(c_jaco_j2s6s200_joint_3, -t180, s_jaco_j2s6s200_joint_3 * t183),
-        );
-        let t185 = mul_add(
-            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-            -t178,
-            mul_add(c_jaco_j2s6s200_joint_3, t183, s_jaco_j2s6s200_joint_3 * t180),
-        );
-        let t186 = mul_add(
-            0.00000000000020682310711021444,
-            t184,
-            mul_add(0.0000000000048965888601467475, t181, -t185),
-        );
-        let t187 = jaco_j2s6s200_joint_4_dot * t186;
-        let t188 = mul_add(s_jaco_j2s6s200_joint_4, -t181, mul_add(t86, t185, t84 * t184));
-        let t189 = mul_add(c_jaco_j2s6s200_joint_4, -t181, mul_add(t87, t185, t85 * t184));
-        let t190 = mul_add(
-            0.00000000000020682310711021444,
-            -t188,
-            mul_add(0.0000000000048965888601467475, t186, t189),
-        );
-        let t191 = jaco_j2s6s200_joint_5_dot * t190;
-        let t192 = mul_add(c_jaco_j2s6s200_joint_5, t186, mul_add(t97, t189, t95 * t188));
-        let t193 = mul_add(s_jaco_j2s6s200_joint_5, t186, mul_add(t96, t189, t94 * t188));
-        let t194 = mul_add(
-            0.00000000000020682310711021444,
-            t193,
-            mul_add(0.0000000000048965888601467475, t190, -t192),
-        );
-        let t195 = jaco_j2s6s200_joint_6_dot * t194;
-        let t196 = mul_add(c_jaco_j2s6s200_joint_6, -t190, mul_add(t106, t192, t104 * t193));
-        let t197 = mul_add(s_jaco_j2s6s200_joint_6, -t190, mul_add(t105, t192, t103 * t193));
-        let t198 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
-        let t199 = mul_add(t10, t27, t28 * t198);
-        let t200 = mul_add(t10, t29, t27 * t198);
-        let t201 = mul_add(c_ur5_elbow_joint, t199, s_ur5_elbow_joint * t200);
-        let t202 = mul_add(s_ur5_elbow_joint, -t199, c_ur5_elbow_joint * t200);
-        let t203 = t40 * t202;
-        let t204 = mul_add(t39, t201, t203);
-        let t205 = ur5_wrist_2_joint_dot * t204;
-        let t206 = mul_add(t41, t201, t39 * t202);
-        let t207 = mul_add(t9, -s_ur5_shoulder_pan_joint, -c_ur5_shoulder_pan_joint * t3);
-        let t208 = ur5_shoulder_lift_joint_dot * t207;
-        let t209 = ur5_elbow_joint_dot * t207;
-        let t210 = ur5_wrist_1_joint_dot * t207;
-        let t211 = mul_add(s_ur5_wrist_2_joint, t207, c_ur5_wrist_2_joint * t206);
-        let t212 = mul_add(c_ur5_wrist_3_joint, t204, s_ur5_wrist_3_joint * t211);
-        let t213 = mul_add(s_ur5_wrist_3_joint, -t204, c_ur5_wrist_3_joint * t211);
-        let t214 = mul_add(s_ur5_wrist_2_joint, -t206, c_ur5_wrist_2_joint * t207);
-        momentum_jacobian[0][11] = 0.0171364731454 * t214;
-        let t215 = ur5_wrist_3_joint_dot * t214;
-        let t216 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
-        let t217 = mul_add(0.9999999999932537, t216, -0.000003673205103346574 * t12);
-        let t218 = xarm_joint2_dot * t217;
-        let t219 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
-        let t220 = mul_add(
-            0.9999999999932537 * t12,
-            -c_xarm_joint2,
-            mul_add(0.000003673205103346574 * c_xarm_joint2, -t216, -s_xarm_joint2 * t219),
-        );
-        let t221 = mul_add(0.9999999999932537, -t220, -0.000003673205103346574 * t217);
-        let t222 = xarm_joint3_dot * t221;
-        let t223 = mul_add(
-            0.9999999999932537 * t12,
-            -s_xarm_joint2,
-            mul_add(0.000003673205103346574 * s_xarm_joint2, -t216, c_xarm_joint2 * t219),
-        );
-        let t224 = mul_add(
-            0.9999999999932537 * c_xarm_joint3,
-            t217,
-            mul_add(0.000003673205103346574 * c_xarm_joint3, -t220, -s_xarm_joint3 * t223),
-        );
-        let t225 = mul_add(0.9999999999932537, -t224, -0.000003673205103346574 * t221);
-        let t226 = xarm_joint4_dot * t225;
-        let t227 = mul_add(
-            0.9999999999932537 * s_xarm_joint3,
-            t217,
-            mul_add(0.000003673205103346574 * s_xarm_joint3, -t220, c_xarm_joint3 * t223),
-        );
-        let t228 = mul_add(
-            0.9999999999932537 * c_xarm_joint4,
-            t221,
-            mul_add(0.000003673205103346574 * c_xarm_joint4, -t224, -s_xarm_joint4 * t227),
-        );
-        let t229 = mul_add(0.9999999999932537, -t228, -0.000003673205103346574 * t225);
-        let t230 = xarm_joint5_dot * t229;
-        let t231 = mul_add(
-            0.9999999999932537 * s_xarm_joint4,
-            t221,
-            mul_add(0.000003673205103346574 * s_xarm_joint4, -t224, c_xarm_joint4 * t227),
-        );
-        let t232 = mul_add(
-            0.9999999999932537 * c_xarm_joint5,
-            t225,
-            mul_add(0.000003673205103346574 * c_xarm_joint5, -t228, -s_xarm_joint5 * t231),
-        );
-        let t233 = mul_add(0.9999999999932537, -t232, -0.000003673205103346574 * t229);
-        let t234 = xarm_joint6_dot * t233;
-        let t235 = mul_add(
-            0.9999999999932537 * s_xarm_joint5,
-            t225,
-            mul_add(0.000003673205103346574 * s_xarm_joint5, -t228, c_xarm_joint5 * t231),
-        );
-        let t236 = mul_add(
-            0.9999999999932537 * c_xarm_joint6,
-            t229,
-            mul_add(0.000003673205103346574 * c_xarm_joint6, -t232, -s_xarm_joint6 * t235),
-        );
-        let t237 = mul_add(0.9999999999932537, t236, -0.000003673205103346574 * t233);
-        let t238 = xarm_joint7_dot * t237;
-        let t239 = mul_add(
-            0.9999999999932537 * s_xarm_joint6,
-            t229,
-            mul_add(0.000003673205103346574 * s_xarm_joint6, -t232, c_xarm_joint6 * t235),
-        );
-        let t240 = mul_add(
-            0.9999999999932537 * c_xarm_joint7,
-            -t233,
-            mul_add(0.000003673205103346574 * c_xarm_joint7, -t236, -s_xarm_joint7 * t239),
-        );
-        let t241 = mul_add(
-            0.9999999999932537 * s_xarm_joint7,
-            -t233,
-            mul_add(0.000003673205103346574 * s_xarm_joint7, -t236, c_xarm_joint7 * t239),
-        );
-        let t242 = mul_add(
-            0.0000000000000000000000010127277222968137,
-            -t11,
-            mul_add(-0.00000000000020682310711021444, t2, -t12),
-        );
-        let t243 = jaco_j2s6s200_joint_1_dot * t242;
-        let t244 = mul_add(
-            0.00000000000020682310711021444 * t12,
-            c_jaco_j2s6s200_joint_1,
-            mul_add(t62, t2, t11 * t61),
-        );
-        let t245 = mul_add(
-            0.00000000000020682310711021444 * t12,
-            -s_jaco_j2s6s200_joint_1,
-            mul_add(t63, t2, t11 * t62),
-        );
-        let t246 = mul_add(
-            0.00000000000020682310711021444,
-            t244,
-            mul_add(0.0000000000048965888601467475, t242, -t245),
-        );
-        let t247 = jaco_j2s6s200_joint_2_dot * t246;
-        let t248 = mul_add(s_jaco_j2s6s200_joint_2, -t242, mul_add(t71, t245, t69 * t244));
-        let t249 = mul_add(0.00000000000020682310711021444, -t248, -t246);
-        let t250 = jaco_j2s6s200_joint_3_dot * t249;
-        let t251 = mul_add(c_jaco_j2s6s200_joint_2, -t242, mul_add(t72, t245, t70 * t244));
-        let t252 = mul_add(
-            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
-            t246,
-            mul_add(c_jaco_j2s6s200_joint_3, -t248, s_jaco_j2s6s200_joint_3 * t251),
-        );
-        let t253 = mul_add(
-            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
-            -t246,
-            mul_add(c_jaco_j2s6s200_joint_3, t251, s_jaco_j2s6s200_joint_3 * t248),
-        );
-        let t254 = mul_add(
-            0.00000000000020682310711021444,
-            t252,
-            mul_add(0.0000000000048965888601467475, t249, -t253),
-        );
-        let t255 = jaco_j2s6s200_joint_4_dot * t254;
-        let t256 = mul_add(s_jaco_j2s6s200_joint_4, -t249, mul_add(t86, t253, t84 * t252));
-        let t257 = mul_add(c_jaco_j2s6s200_joint_4, -t249, mul_add(t87, t253, t85 * t252));
-        let t258 = mul_add(
-            0.00000000000020682310711021444,
-            -t256,
-            mul_add(0.0000000000048965888601467475, t254, t257),
-        );
-        let t259 = jaco_j2s6s200_joint_5_dot * t258;
-        let t260 = mul_add(c_jaco_j2s6s200_joint_5, t254, mul_add(t97, t257, t95 * t256));
-        let t261 = mul_add(s_jaco_j2s6s200_joint_5, t254, mul_add(t96, t257, t94 * t256));
-        let t262 = mul_add(
-            0.00000000000020682310711021444,
-            t261,
-            mul_add(0.0000000000048965888601467475, t258, -t260),
-        );
-        let t263 = jaco_j2s6s200_joint_6_dot * t262;
-        let t264 = mul_add(c_jaco_j2s6s200_joint_6, -t258, mul_add(t106, t260, t104 * t261));
-        let t265 = mul_add(s_jaco_j2s6s200_joint_6, -t258, mul_add(t105, t260, t103 * t261));
-        let t266 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
-        let t267 = mul_add(t12, t27, t28 * t266);
-        let t268 = mul_add(t12, t29, t27 * t266);
-        let t269 = mul_add(c_ur5_elbow_joint, t267, s_ur5_elbow_joint * t268);
-        let t270 = mul_add(s_ur5_elbow_joint, -t267, c_ur5_elbow_joint * t268);
-        let t271 = t40 * t270;
-        let t272 = mul_add(t39, t269, t271);
-        let t273 = ur5_wrist_2_joint_dot * t272;
-        let t274 = mul_add(t41, t269, t39 * t270);
-        let t275 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
-        let t276 = ur5_shoulder_lift_joint_dot * t275;
-        let t277 = ur5_elbow_joint_dot * t275;
-        let t278 = ur5_wrist_1_joint_dot * t275;
-        let t279 = mul_add(s_ur5_wrist_2_joint, t275, c_ur5_wrist_2_joint * t274);
-        let t280 = mul_add(c_ur5_wrist_3_joint, t272, s_ur5_wrist_3_joint * t279);
-        let t281 = mul_add(s_ur5_wrist_3_joint, -t272, c_ur5_wrist_3_joint * t279);
-        let t282 = mul_add(s_ur5_wrist_2_joint, -t274, c_ur5_wrist_2_joint * t275);
-        momentum_jacobian[1][11] = 0.0171364731454 * t282;
-        let t283 = ur5_wrist_3_joint_dot * t282;
-        let t284 = c_ur5_wrist_2_joint * t55;
-        let t285 = 0.016685526854599998 * t39 * t284;
-        let t286 = 0.000000004227491753441572 * c_xarm_joint7;
-        let t287 = t286 - 0.0018665999999874076;
-        let t288 = 0.0011508999999922359 * c_xarm_joint7;
-        let t289 = t288 + 0.000000006856404645906715;
-        let t290 = c_xarm_joint7 * mul_add(
+        let t148 = 0.000000004227491753441572 * c_xarm_joint7;
+        let t149 = t148 - 0.0018665999999874076;
+        let t150 = 0.0011508999999922359 * c_xarm_joint7;
+        let t151 = t150 + 0.000000006856404645906715;
+        let t152 = c_xarm_joint7 * mul_add(
             -0.0000000002909004625784996,
             c_xarm_joint7,
             -0.000016236881999890463,
         );
-        let t291 = mul_add(0.00000000005964139782483614, c_xarm_joint7, 0.00013979159299905695);
-        let t292 = 2.0 * mul_add(0.097, t287, 0.0000874684 * s_xarm_joint7);
-        let t293 = (mul_add(
+        let t153 = mul_add(0.00000000005964139782483614, c_xarm_joint7, 0.00013979159299905695);
+        let t154 = 2.0 * mul_add(0.097, t149, 0.0000874684 * s_xarm_joint7);
+        let t155 = (mul_add(
                 -0.0001749368,
                 s_xarm_joint7,
                 mul_add(
@@ -11058,12 +10780,12 @@ pub fn balance_terms(
                     0.00012128686099999999 * c_xarm_joint7 * c_xarm_joint7,
                 ),
             )
-                + t292)
+                + t154)
             + 0.0051051443625;
-        let t294 = s_xarm_joint6 * t293;
-        let t295 = mul_add(
+        let t156 = s_xarm_joint6 * t155;
+        let t157 = mul_add(
             0.076,
-            -t287,
+            -t149,
             mul_add(
                 -0.00011163730000000001,
                 s_xarm_joint7,
@@ -11075,37 +10797,37 @@ pub fn balance_terms(
             ),
         )
             - 0.004550953114999999;
-        let t296 = mul_add(
+        let t158 = mul_add(
             -0.076,
-            t289,
+            t151,
             mul_add(0.00004209159299971604, -t141, -0.00000000005964139782483614 * s_xarm_joint7),
         )
             - 0.0015398420924999997;
-        let t297 = s_xarm_joint6 * t296;
-        let t298 = (mul_add(
+        let t159 = s_xarm_joint6 * t158;
+        let t160 = (mul_add(
                 -0.194,
-                t287,
+                t149,
                 mul_add(
                     0.000003673205103346574,
-                    -t290,
-                    mul_add(0.0000000000000016364551770877116, t140, 0.9999999999932537 * t291),
+                    -t152,
+                    mul_add(0.0000000000000016364551770877116, t140, 0.9999999999932537 * t153),
                 ),
             )
-                + t292)
+                + t154)
             + 0.009037839065;
-        let t299 = c_xarm_joint6 * t298;
-        let t300 = mul_add(
+        let t161 = c_xarm_joint6 * t160;
+        let t162 = mul_add(
             -0.097,
-            t289,
+            t151,
             mul_add(
                 0.9999999999932537,
-                -t290,
-                mul_add(0.00000000044551151679108097, t140, -0.000003673205103346574 * t291),
+                -t152,
+                mul_add(0.00000000044551151679108097, t140, -0.000003673205103346574 * t153),
             ),
         )
             - 0.0007824212349999998;
-        let t301 = c_xarm_joint6 * t300;
-        let t302 = (mul_add(
+        let t163 = c_xarm_joint6 * t162;
+        let t164 = (mul_add(
                 0.9999999999932537 * c_xarm_joint7,
                 -mul_add(-0.00007919526799946572, c_xarm_joint7, 0.00000000005964139782483614),
                 mul_add(
@@ -11118,356 +10840,356 @@ pub fn balance_terms(
                     ),
                 ),
             )
-                + t292)
+                + t154)
             + 0.0119152549625;
-        let t303 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
-        let t304 = s_xarm_joint6 * t303;
-        let t305 = t286 + 0.05805690000001259;
-        let t306 = c_xarm_joint6 * t305;
-        let t307 = t288 + 0.028368256856404643;
-        let t308 = s_xarm_joint6 * t295;
-        let t309 = mul_add(c_xarm_joint6, t293, -t308);
-        let t310 = s_xarm_joint6 * t309;
-        let t311 = c_xarm_joint6 * t295;
-        let t312 = mul_add(s_xarm_joint6, -t298, t311);
-        let t313 = c_xarm_joint6 * t312;
-        let t314 = mul_add(s_xarm_joint6, -t300, c_xarm_joint6 * t296);
-        let t315 = s_xarm_joint6 * mul_add(
+        let t165 = mul_add(0.0011509, s_xarm_joint7, 0.09863424999999999);
+        let t166 = s_xarm_joint6 * t165;
+        let t167 = t148 + 0.05805690000001259;
+        let t168 = c_xarm_joint6 * t167;
+        let t169 = t150 + 0.028368256856404643;
+        let t170 = s_xarm_joint6 * t157;
+        let t171 = mul_add(c_xarm_joint6, t155, -t170);
+        let t172 = s_xarm_joint6 * t171;
+        let t173 = c_xarm_joint6 * t157;
+        let t174 = mul_add(s_xarm_joint6, -t160, t173);
+        let t175 = c_xarm_joint6 * t174;
+        let t176 = mul_add(s_xarm_joint6, -t162, c_xarm_joint6 * t158);
+        let t177 = s_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t311 + t294),
-            -0.9999999999932537 * t296,
+            -(t173 + t156),
+            -0.9999999999932537 * t158,
         );
-        let t316 = c_xarm_joint6 * mul_add(
+        let t178 = c_xarm_joint6 * mul_add(
             0.000003673205103346574,
-            -(t308 + t299),
-            -0.9999999999932537 * t300,
+            -(t170 + t161),
+            -0.9999999999932537 * t162,
         );
-        let t317 = mul_add(0.000003673205103346574, -(t297 + t301), -0.9999999999932537 * t302);
-        let t318 = mul_add(s_xarm_joint6, -t312, c_xarm_joint6 * t309) + 0.0065788616964800005;
-        let t319 = s_xarm_joint5 * t318;
-        let t320 = mul_add(0.000003673205103346574, -(t310 + t313), -0.9999999999932537 * t314)
+        let t179 = mul_add(0.000003673205103346574, -(t159 + t163), -0.9999999999932537 * t164);
+        let t180 = mul_add(s_xarm_joint6, -t174, c_xarm_joint6 * t171) + 0.0065788616964800005;
+        let t181 = s_xarm_joint5 * t180;
+        let t182 = mul_add(0.000003673205103346574, -(t172 + t175), -0.9999999999932537 * t176)
             + 0.000021893835839999998;
-        let t321 = mul_add(0.9999999999932537, t310 + t313, -0.000003673205103346574 * t314)
+        let t183 = mul_add(0.9999999999932537, t172 + t175, -0.000003673205103346574 * t176)
             - 0.000011353895999999999;
-        let t322 = s_xarm_joint5 * t321;
-        let t323 = mul_add(0.000003673205103346574, -(t315 + t316), -0.9999999999932537 * t317)
+        let t184 = s_xarm_joint5 * t183;
+        let t185 = mul_add(0.000003673205103346574, -(t177 + t178), -0.9999999999932537 * t179)
             + 0.005870557998720001;
-        let t324 = c_xarm_joint5 * t323;
-        let t325 = mul_add(0.9999999999932537, t315 + t316, -0.000003673205103346574 * t317)
+        let t186 = c_xarm_joint5 * t185;
+        let t187 = mul_add(0.9999999999932537, t177 + t178, -0.000003673205103346574 * t179)
             + 0.0003292979119999999;
-        let t326 = c_xarm_joint5 * t325;
-        let t327 = mul_add(
+        let t188 = c_xarm_joint5 * t187;
+        let t189 = mul_add(
             0.9999999999932537,
             mul_add(
                 c_xarm_joint6,
-                mul_add(0.9999999999932537, t308 + t299, -0.000003673205103346574 * t300),
+                mul_add(0.9999999999932537, t170 + t161, -0.000003673205103346574 * t162),
                 s_xarm_joint6 * mul_add(
                     0.9999999999932537,
-                    t311 + t294,
-                    -0.000003673205103346574 * t296,
+                    t173 + t156,
+                    -0.000003673205103346574 * t158,
                 ),
             ),
             -0.000003673205103346574 * mul_add(
                 0.9999999999932537,
-                t297 + t301,
-                -0.000003673205103346574 * t302,
+                t159 + t163,
+                -0.000003673205103346574 * t164,
             ),
         )
             + 0.0017022240952000002;
-        let t328 = mul_add(s_xarm_joint6, -t305, c_xarm_joint6 * t303) - 0.00042249600000000007;
-        let t329 = s_xarm_joint5 * t328;
-        let t330 = mul_add(0.000003673205103346574, -(t304 + t306), -0.9999999999932537 * t307)
+        let t190 = mul_add(s_xarm_joint6, -t167, c_xarm_joint6 * t165) - 0.00042249600000000007;
+        let t191 = s_xarm_joint5 * t190;
+        let t192 = mul_add(0.000003673205103346574, -(t166 + t168), -0.9999999999932537 * t169)
             + 0.021177612;
-        let t331 = c_xarm_joint5 * t330;
-        let t332 = mul_add(0.9999999999932537, t304 + t306, -0.000003673205103346574 * t307)
+        let t193 = c_xarm_joint5 * t192;
+        let t194 = mul_add(0.9999999999932537, t166 + t168, -0.000003673205103346574 * t169)
             - 0.0343278;
-        let t333 = mul_add(s_xarm_joint5, -t330, c_xarm_joint5 * t328);
-        let t334 = mul_add(0.000003673205103346574, -(t329 + t331), -0.9999999999932537 * t332);
-        let t335 = mul_add(0.9999999999932537, t329 + t331, -0.000003673205103346574 * t332);
-        let t336 = s_xarm_joint5 * t320;
-        let t337 = mul_add(c_xarm_joint5, t318, -t336);
-        let t338 = s_xarm_joint5 * t337;
-        let t339 = c_xarm_joint5 * t320;
-        let t340 = mul_add(s_xarm_joint5, -t323, t339);
-        let t341 = c_xarm_joint5 * t340;
-        let t342 = mul_add(s_xarm_joint5, -t325, c_xarm_joint5 * t321);
-        let t343 = s_xarm_joint5 * mul_add(
+        let t195 = mul_add(s_xarm_joint5, -t192, c_xarm_joint5 * t190);
+        let t196 = mul_add(0.000003673205103346574, -(t191 + t193), -0.9999999999932537 * t194);
+        let t197 = mul_add(0.9999999999932537, t191 + t193, -0.000003673205103346574 * t194);
+        let t198 = s_xarm_joint5 * t182;
+        let t199 = mul_add(c_xarm_joint5, t180, -t198);
+        let t200 = s_xarm_joint5 * t199;
+        let t201 = c_xarm_joint5 * t182;
+        let t202 = mul_add(s_xarm_joint5, -t185, t201);
+        let t203 = c_xarm_joint5 * t202;
+        let t204 = mul_add(s_xarm_joint5, -t187, c_xarm_joint5 * t183);
+        let t205 = s_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t339 + t319),
-            -0.9999999999932537 * t321,
+            -(t201 + t181),
+            -0.9999999999932537 * t183,
         );
-        let t344 = c_xarm_joint5 * mul_add(
+        let t206 = c_xarm_joint5 * mul_add(
             0.000003673205103346574,
-            -(t336 + t324),
-            -0.9999999999932537 * t325,
+            -(t198 + t186),
+            -0.9999999999932537 * t187,
         );
-        let t345 = mul_add(0.000003673205103346574, -(t322 + t326), -0.9999999999932537 * t327);
-        let t346 = 2.0 * mul_add(0.3425, -t334, 0.0775 * t333);
-        let t347 = (mul_add(-0.155, t333, mul_add(s_xarm_joint5, -t340, c_xarm_joint5 * t337))
-                + t346)
+        let t207 = mul_add(0.000003673205103346574, -(t184 + t188), -0.9999999999932537 * t189);
+        let t208 = 2.0 * mul_add(0.3425, -t196, 0.0775 * t195);
+        let t209 = (mul_add(-0.155, t195, mul_add(s_xarm_joint5, -t202, c_xarm_joint5 * t199))
+                + t208)
             + 0.35952707335625;
-        let t348 = s_xarm_joint4 * t347;
-        let t349 = mul_add(
+        let t210 = s_xarm_joint4 * t209;
+        let t211 = mul_add(
             0.0775,
-            -t334,
+            -t196,
             mul_add(
                 0.3425,
-                t333,
-                mul_add(0.000003673205103346574, -(t338 + t341), -0.9999999999932537 * t342),
+                t195,
+                mul_add(0.000003673205103346574, -(t200 + t203), -0.9999999999932537 * t204),
             ),
         )
             + 0.09018589430225;
-        let t350 = mul_add(
+        let t212 = mul_add(
             -0.0775,
-            t335,
-            mul_add(0.9999999999932537, t338 + t341, -0.000003673205103346574 * t342),
+            t197,
+            mul_add(0.9999999999932537, t200 + t203, -0.000003673205103346574 * t204),
         )
             - 0.0005789057160000001;
-        let t351 = s_xarm_joint4 * t350;
-        let t352 = (mul_add(
+        let t213 = s_xarm_joint4 * t212;
+        let t214 = (mul_add(
                 0.685,
-                t334,
-                mul_add(0.000003673205103346574, -(t343 + t344), -0.9999999999932537 * t345),
+                t196,
+                mul_add(0.000003673205103346574, -(t205 + t206), -0.9999999999932537 * t207),
             )
-                + t346)
+                + t208)
             + 0.02933092071720999;
-        let t353 = c_xarm_joint4 * t352;
-        let t354 = mul_add(
+        let t215 = c_xarm_joint4 * t214;
+        let t216 = mul_add(
             0.3425,
-            t335,
-            mul_add(0.9999999999932537, t343 + t344, -0.000003673205103346574 * t345),
+            t197,
+            mul_add(0.9999999999932537, t205 + t206, -0.000003673205103346574 * t207),
         )
             + 0.0006365091;
-        let t355 = c_xarm_joint4 * t354;
-        let t356 = (mul_add(
+        let t217 = c_xarm_joint4 * t216;
+        let t218 = (mul_add(
                 0.9999999999932537,
                 mul_add(
                     c_xarm_joint5,
-                    mul_add(0.9999999999932537, t336 + t324, -0.000003673205103346574 * t325),
+                    mul_add(0.9999999999932537, t198 + t186, -0.000003673205103346574 * t187),
                     s_xarm_joint5 * mul_add(
                         0.9999999999932537,
-                        t339 + t319,
-                        -0.000003673205103346574 * t321,
+                        t201 + t181,
+                        -0.000003673205103346574 * t183,
                     ),
                 ),
                 -0.000003673205103346574 * mul_add(
                     0.9999999999932537,
-                    t322 + t326,
-                    -0.000003673205103346574 * t327,
+                    t184 + t188,
+                    -0.000003673205103346574 * t189,
                 ),
             )
-                + t346)
+                + t208)
             + 0.38430705687346;
-        let t357 = t333 + 0.339880393;
-        let t358 = s_xarm_joint4 * t357;
-        let t359 = t334 - 1.164128925;
-        let t360 = c_xarm_joint4 * t359;
-        let t361 = t335 + 0.020722800000000003;
-        let t362 = mul_add(s_xarm_joint4, -t359, c_xarm_joint4 * t357);
-        let t363 = mul_add(0.000003673205103346574, -(t358 + t360), -0.9999999999932537 * t361);
-        let t364 = mul_add(0.9999999999932537, t358 + t360, -0.000003673205103346574 * t361);
-        let t365 = s_xarm_joint4 * t349;
-        let t366 = mul_add(c_xarm_joint4, t347, -t365);
-        let t367 = s_xarm_joint4 * t366;
-        let t368 = c_xarm_joint4 * t349;
-        let t369 = mul_add(s_xarm_joint4, -t352, t368);
-        let t370 = c_xarm_joint4 * t369;
-        let t371 = mul_add(s_xarm_joint4, -t354, c_xarm_joint4 * t350);
-        let t372 = s_xarm_joint4 * mul_add(
+        let t219 = t195 + 0.339880393;
+        let t220 = s_xarm_joint4 * t219;
+        let t221 = t196 - 1.164128925;
+        let t222 = c_xarm_joint4 * t221;
+        let t223 = t197 + 0.020722800000000003;
+        let t224 = mul_add(s_xarm_joint4, -t221, c_xarm_joint4 * t219);
+        let t225 = mul_add(0.000003673205103346574, -(t220 + t222), -0.9999999999932537 * t223);
+        let t226 = mul_add(0.9999999999932537, t220 + t222, -0.000003673205103346574 * t223);
+        let t227 = s_xarm_joint4 * t211;
+        let t228 = mul_add(c_xarm_joint4, t209, -t227);
+        let t229 = s_xarm_joint4 * t228;
+        let t230 = c_xarm_joint4 * t211;
+        let t231 = mul_add(s_xarm_joint4, -t214, t230);
+        let t232 = c_xarm_joint4 * t231;
+        let t233 = mul_add(s_xarm_joint4, -t216, c_xarm_joint4 * t212);
+        let t234 = s_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t368 + t348),
-            -0.9999999999932537 * t350,
+            -(t230 + t210),
+            -0.9999999999932537 * t212,
         );
-        let t373 = c_xarm_joint4 * mul_add(
+        let t235 = c_xarm_joint4 * mul_add(
             0.000003673205103346574,
-            -(t365 + t353),
-            -0.9999999999932537 * t354,
+            -(t227 + t215),
+            -0.9999999999932537 * t216,
         );
-        let t374 = mul_add(0.000003673205103346574, -(t351 + t355), -0.9999999999932537 * t356);
-        let t375 = 0.105 * t362;
-        let t376 = mul_add(s_xarm_joint4, -t369, c_xarm_joint4 * t366) + 0.004200034099190001;
-        let t377 = s_xarm_joint3 * t376;
-        let t378 = mul_add(
+        let t236 = mul_add(0.000003673205103346574, -(t213 + t217), -0.9999999999932537 * t218);
+        let t237 = 0.105 * t224;
+        let t238 = mul_add(s_xarm_joint4, -t231, c_xarm_joint4 * t228) + 0.004200034099190001;
+        let t239 = s_xarm_joint3 * t238;
+        let t240 = mul_add(
             -0.0525,
-            t363,
-            mul_add(0.000003673205103346574, -(t367 + t370), -0.9999999999932537 * t371),
+            t225,
+            mul_add(0.000003673205103346574, -(t229 + t232), -0.9999999999932537 * t233),
         )
             + 0.0021887419314000002;
-        let t379 = mul_add(
+        let t241 = mul_add(
             -0.0525,
-            t364,
-            mul_add(0.9999999999932537, t367 + t370, -0.000003673205103346574 * t371),
+            t226,
+            mul_add(0.9999999999932537, t229 + t232, -0.000003673205103346574 * t233),
         )
             + 0.0000017979104000001751;
-        let t380 = s_xarm_joint3 * t379;
-        let t381 = (t375
-                + mul_add(0.000003673205103346574, -(t372 + t373), -0.9999999999932537 * t374))
+        let t242 = s_xarm_joint3 * t241;
+        let t243 = (t237
+                + mul_add(0.000003673205103346574, -(t234 + t235), -0.9999999999932537 * t236))
             + 0.01881856636392;
-        let t382 = c_xarm_joint3 * t381;
-        let t383 = mul_add(0.9999999999932537, t372 + t373, -0.000003673205103346574 * t374)
+        let t244 = c_xarm_joint3 * t243;
+        let t245 = mul_add(0.9999999999932537, t234 + t235, -0.000003673205103346574 * t236)
             + 0.00002899479327999997;
-        let t384 = c_xarm_joint3 * t383;
-        let t385 = (t375
+        let t246 = c_xarm_joint3 * t245;
+        let t247 = (t237
                 + mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint4,
-                        mul_add(0.9999999999932537, t365 + t353, -0.000003673205103346574 * t354),
+                        mul_add(0.9999999999932537, t227 + t215, -0.000003673205103346574 * t216),
                         s_xarm_joint4 * mul_add(
                             0.9999999999932537,
-                            t368 + t348,
-                            -0.000003673205103346574 * t350,
+                            t230 + t210,
+                            -0.000003673205103346574 * t212,
                         ),
                     ),
                     -0.000003673205103346574 * mul_add(
                         0.9999999999932537,
-                        t351 + t355,
-                        -0.000003673205103346574 * t356,
+                        t213 + t217,
+                        -0.000003673205103346574 * t218,
                     ),
                 ))
             + 0.01973335873127;
-        let t386 = t362 + 0.31481028;
-        let t387 = s_xarm_joint3 * t386;
-        let t388 = t363 - 0.040351329;
-        let t389 = c_xarm_joint3 * t388;
-        let t390 = t364 - 0.012582144000000002;
-        let t391 = mul_add(s_xarm_joint3, -t388, c_xarm_joint3 * t386);
-        let t392 = mul_add(0.000003673205103346574, -(t387 + t389), -0.9999999999932537 * t390);
-        let t393 = mul_add(0.9999999999932537, t387 + t389, -0.000003673205103346574 * t390);
-        let t394 = s_xarm_joint3 * t378;
-        let t395 = mul_add(c_xarm_joint3, t376, -t394);
-        let t396 = s_xarm_joint3 * t395;
-        let t397 = c_xarm_joint3 * t378;
-        let t398 = mul_add(s_xarm_joint3, -t381, t397);
-        let t399 = c_xarm_joint3 * t398;
-        let t400 = mul_add(s_xarm_joint3, -t383, c_xarm_joint3 * t379);
-        let t401 = s_xarm_joint3 * mul_add(
+        let t248 = t224 + 0.31481028;
+        let t249 = s_xarm_joint3 * t248;
+        let t250 = t225 - 0.040351329;
+        let t251 = c_xarm_joint3 * t250;
+        let t252 = t226 - 0.012582144000000002;
+        let t253 = mul_add(s_xarm_joint3, -t250, c_xarm_joint3 * t248);
+        let t254 = mul_add(0.000003673205103346574, -(t249 + t251), -0.9999999999932537 * t252);
+        let t255 = mul_add(0.9999999999932537, t249 + t251, -0.000003673205103346574 * t252);
+        let t256 = s_xarm_joint3 * t240;
+        let t257 = mul_add(c_xarm_joint3, t238, -t256);
+        let t258 = s_xarm_joint3 * t257;
+        let t259 = c_xarm_joint3 * t240;
+        let t260 = mul_add(s_xarm_joint3, -t243, t259);
+        let t261 = c_xarm_joint3 * t260;
+        let t262 = mul_add(s_xarm_joint3, -t245, c_xarm_joint3 * t241);
+        let t263 = s_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t397 + t377),
-            -0.9999999999932537 * t379,
+            -(t259 + t239),
+            -0.9999999999932537 * t241,
         );
-        let t402 = c_xarm_joint3 * mul_add(
+        let t264 = c_xarm_joint3 * mul_add(
             0.000003673205103346574,
-            -(t394 + t382),
-            -0.9999999999932537 * t383,
+            -(t256 + t244),
+            -0.9999999999932537 * t245,
         );
-        let t403 = mul_add(0.000003673205103346574, -(t380 + t384), -0.9999999999932537 * t385);
-        let t404 = 0.586 * t392;
-        let t405 = (-t404 + mul_add(s_xarm_joint3, -t398, c_xarm_joint3 * t395)) + 0.5716414775109;
-        let t406 = s_xarm_joint2 * t405;
-        let t407 = mul_add(
+        let t265 = mul_add(0.000003673205103346574, -(t242 + t246), -0.9999999999932537 * t247);
+        let t266 = 0.586 * t254;
+        let t267 = (-t266 + mul_add(s_xarm_joint3, -t260, c_xarm_joint3 * t257)) + 0.5716414775109;
+        let t268 = s_xarm_joint2 * t267;
+        let t269 = mul_add(
             0.293,
-            t391,
-            mul_add(0.000003673205103346574, -(t396 + t399), -0.9999999999932537 * t400),
+            t253,
+            mul_add(0.000003673205103346574, -(t258 + t261), -0.9999999999932537 * t262),
         )
             + 0.000054402300800000005;
-        let t408 = mul_add(0.9999999999932537, t396 + t399, -0.000003673205103346574 * t400)
+        let t270 = mul_add(0.9999999999932537, t258 + t261, -0.000003673205103346574 * t262)
             - 0.000001573973;
-        let t409 = s_xarm_joint2 * t408;
-        let t410 = mul_add(0.000003673205103346574, -(t401 + t402), -0.9999999999932537 * t403)
+        let t271 = s_xarm_joint2 * t270;
+        let t272 = mul_add(0.000003673205103346574, -(t263 + t264), -0.9999999999932537 * t265)
             + 0.004387421512100007;
-        let t411 = c_xarm_joint2 * t410;
-        let t412 = mul_add(
+        let t273 = c_xarm_joint2 * t272;
+        let t274 = mul_add(
             0.293,
-            t393,
-            mul_add(0.9999999999932537, t401 + t402, -0.000003673205103346574 * t403),
+            t255,
+            mul_add(0.9999999999932537, t263 + t264, -0.000003673205103346574 * t265),
         )
             + 0.000997274404;
-        let t413 = c_xarm_joint2 * t412;
-        let t414 = (-t404
+        let t275 = c_xarm_joint2 * t274;
+        let t276 = (-t266
                 + mul_add(
                     0.9999999999932537,
                     mul_add(
                         c_xarm_joint3,
-                        mul_add(0.9999999999932537, t394 + t382, -0.000003673205103346574 * t383),
+                        mul_add(0.9999999999932537, t256 + t244, -0.000003673205103346574 * t245),
                         s_xarm_joint3 * mul_add(
                             0.9999999999932537,
-                            t397 + t377,
-                            -0.000003673205103346574 * t379,
+                            t259 + t239,
+                            -0.000003673205103346574 * t241,
                         ),
                     ),
                     -0.000003673205103346574 * mul_add(
                         0.9999999999932537,
-                        t380 + t384,
-                        -0.000003673205103346574 * t385,
+                        t242 + t246,
+                        -0.000003673205103346574 * t247,
                     ),
                 ))
             + 0.569045725918;
-        let t415 = t391 + 0.00041118000000000003;
-        let t416 = s_xarm_joint2 * t415;
-        let t417 = t392 - 2.0511651399999997;
-        let t418 = c_xarm_joint2 * t417;
-        let t419 = t393 + 0.03242715;
-        let t420 = mul_add(0.9999999999932537, -(t416 + t418), -0.000003673205103346574 * t419);
-        let t421 = s_xarm_joint2 * t407;
-        let t422 = mul_add(c_xarm_joint2, t405, -t421);
-        let t423 = s_xarm_joint2 * t422;
-        let t424 = c_xarm_joint2 * t407;
-        let t425 = mul_add(s_xarm_joint2, -t410, t424);
-        let t426 = c_xarm_joint2 * t425;
-        let t427 = mul_add(s_xarm_joint2, -t412, c_xarm_joint2 * t408);
-        let t428 = s_xarm_joint2 * mul_add(
+        let t277 = t253 + 0.00041118000000000003;
+        let t278 = s_xarm_joint2 * t277;
+        let t279 = t254 - 2.0511651399999997;
+        let t280 = c_xarm_joint2 * t279;
+        let t281 = t255 + 0.03242715;
+        let t282 = mul_add(0.9999999999932537, -(t278 + t280), -0.000003673205103346574 * t281);
+        let t283 = s_xarm_joint2 * t269;
+        let t284 = mul_add(c_xarm_joint2, t267, -t283);
+        let t285 = s_xarm_joint2 * t284;
+        let t286 = c_xarm_joint2 * t269;
+        let t287 = mul_add(s_xarm_joint2, -t272, t286);
+        let t288 = c_xarm_joint2 * t287;
+        let t289 = mul_add(s_xarm_joint2, -t274, c_xarm_joint2 * t270);
+        let t290 = s_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t424 + t406),
-            0.9999999999932537 * t408,
+            -(t286 + t268),
+            0.9999999999932537 * t270,
         );
-        let t429 = c_xarm_joint2 * mul_add(
+        let t291 = c_xarm_joint2 * mul_add(
             0.000003673205103346574,
-            -(t421 + t411),
-            0.9999999999932537 * t412,
+            -(t283 + t273),
+            0.9999999999932537 * t274,
         );
-        let t430 = mul_add(0.000003673205103346574, -(t409 + t413), 0.9999999999932537 * t414);
-        let t431 = mul_add(
+        let t292 = mul_add(0.000003673205103346574, -(t271 + t275), 0.9999999999932537 * t276);
+        let t293 = mul_add(
             0.9999999999932537,
             -mul_add(
                 c_xarm_joint2,
-                mul_add(0.9999999999932537, -(t421 + t411), -0.000003673205103346574 * t412),
+                mul_add(0.9999999999932537, -(t283 + t273), -0.000003673205103346574 * t274),
                 s_xarm_joint2 * mul_add(
                     0.9999999999932537,
-                    -(t424 + t406),
-                    -0.000003673205103346574 * t408,
+                    -(t286 + t268),
+                    -0.000003673205103346574 * t270,
                 ),
             ),
             -0.000003673205103346574 * mul_add(
                 0.9999999999932537,
-                -(t409 + t413),
-                -0.000003673205103346574 * t414,
+                -(t271 + t275),
+                -0.000003673205103346574 * t276,
             ),
         );
-        let t432 = mul_add(s_xarm_joint2, -t425, c_xarm_joint2 * t422) + 0.0080628085948;
-        let t433 = mul_add(0.000003673205103346574, -(t423 + t426), 0.9999999999932537 * t427)
+        let t294 = mul_add(s_xarm_joint2, -t287, c_xarm_joint2 * t284) + 0.0080628085948;
+        let t295 = mul_add(0.000003673205103346574, -(t285 + t288), 0.9999999999932537 * t289)
             - 0.000001950579999999998;
-        let t434 = mul_add(0.9999999999932537, -(t423 + t426), -0.000003673205103346574 * t427)
+        let t296 = mul_add(0.9999999999932537, -(t285 + t288), -0.000003673205103346574 * t289)
             - 0.0000007490120000000003;
-        let t435 = mul_add(0.000003673205103346574, -(t428 + t429), 0.9999999999932537 * t430)
+        let t297 = mul_add(0.000003673205103346574, -(t290 + t291), 0.9999999999932537 * t292)
             + 0.005318828119800001;
-        let t436 = mul_add(0.9999999999932537, -(t428 + t429), -0.000003673205103346574 * t430)
+        let t298 = mul_add(0.9999999999932537, -(t290 + t291), -0.000003673205103346574 * t292)
             - 0.000020177756999999815;
-        let t437 = t431 + 0.005326925035;
-        let t438 = mul_add(s_xarm_joint2, -t417, c_xarm_joint2 * t415) - 0.00047640000000000003;
-        let t439 = mul_add(0.000003673205103346574, -(t416 + t418), 0.9999999999932537 * t419)
+        let t299 = t293 + 0.005326925035;
+        let t300 = mul_add(s_xarm_joint2, -t279, c_xarm_joint2 * t277) - 0.00047640000000000003;
+        let t301 = mul_add(0.000003673205103346574, -(t278 + t280), 0.9999999999932537 * t281)
             + 0.0691971;
-        let t440 = t420 - 0.029370060000000003;
-        let t441 = mul_add(s_xarm_joint1, -t439, c_xarm_joint1 * t438);
-        let t442 = mul_add(c_xarm_joint1, t439, s_xarm_joint1 * t438);
-        let t443 = s_xarm_joint1 * t433;
-        let t444 = mul_add(c_xarm_joint1, t432, -t443);
-        let t445 = c_xarm_joint1 * t433;
-        let t446 = mul_add(s_xarm_joint1, -t435, t445);
-        let t447 = 0.534 * t440;
-        let t448 = t420 + 2.75584044;
-        let t449 = 2.0 * mul_add(0.12, t448, -0.3 * t441);
-        let t450 = mul_add(
+        let t302 = t282 - 0.029370060000000003;
+        let t303 = mul_add(s_xarm_joint1, -t301, c_xarm_joint1 * t300);
+        let t304 = mul_add(c_xarm_joint1, t301, s_xarm_joint1 * t300);
+        let t305 = s_xarm_joint1 * t295;
+        let t306 = mul_add(c_xarm_joint1, t294, -t305);
+        let t307 = c_xarm_joint1 * t295;
+        let t308 = mul_add(s_xarm_joint1, -t297, t307);
+        let t309 = 0.534 * t302;
+        let t310 = t282 + 2.75584044;
+        let t311 = 2.0 * mul_add(0.12, t310, -0.3 * t303);
+        let t312 = mul_add(
             0.00000000000000000010842021724855044,
             -t104,
             mul_add(-0.00010000000000000503, t103, -0.000000000000013445384599891899),
         );
-        let t451 = mul_add(
+        let t313 = mul_add(
             0.00000000000000000010842021724855044,
             -t106,
             mul_add(-0.00010000000000000503, t105, 0.0650091026469637),
         );
-        let t452 = mul_add(
+        let t314 = mul_add(
             0.00010000000000000503,
             s_jaco_j2s6s200_joint_6,
             mul_add(
@@ -11476,12 +11198,12 @@ pub fn balance_terms(
                 -0.0000000000003183228478292589,
             ),
         );
-        let t453 = mul_add(
+        let t315 = mul_add(
             0.0000000000000006979733492196747,
             t104,
             mul_add(0.004894691391055498, t103, -0.0000000000000000029002300938630583),
         );
-        let t454 = mul_add(
+        let t316 = mul_add(
             0.004705147001603182,
             t104,
             mul_add(
@@ -11490,17 +11212,17 @@ pub fn balance_terms(
                 0.0000000000000000000000000000000013876830384189569,
             ),
         );
-        let t455 = mul_add(
+        let t317 = mul_add(
             0.000000000000000000006709516445275485,
             t104,
             mul_add(-0.000014022756617410007, t103, 0.00000000000000016083482362486555),
         );
-        let t456 = mul_add(
+        let t318 = mul_add(
             0.0000000000000006979733492196747,
             t106,
             mul_add(0.004894691391055498, t105, 0.000014022756617410007),
         );
-        let t457 = mul_add(
+        let t319 = mul_add(
             0.004705147001603182,
             t106,
             mul_add(
@@ -11509,28 +11231,28 @@ pub fn balance_terms(
                 -0.000000000000000000006709516445275485,
             ),
         );
-        let t458 = mul_add(
+        let t320 = mul_add(
             0.000000000000000000006709516445275485,
             t106,
             mul_add(-0.000014022756617410007, t105, -0.0007776443641723161),
         );
-        let t459 = mul_add(
+        let t321 = mul_add(
             c_jaco_j2s6s200_joint_6,
-            -t454,
-            mul_add(s_jaco_j2s6s200_joint_6, -t453, 0.0000000000048965888601467475 * t455),
+            -t316,
+            mul_add(s_jaco_j2s6s200_joint_6, -t315, 0.0000000000048965888601467475 * t317),
         );
-        let t460 = 0.2075 * t451;
-        let t461 = mul_add(-0.10375, t450, mul_add(t106, t454, mul_add(t105, t453, -t455)));
-        let t462 = mul_add(
+        let t322 = 0.2075 * t313;
+        let t323 = mul_add(-0.10375, t312, mul_add(t106, t316, mul_add(t105, t315, -t317)));
+        let t324 = mul_add(
             -0.10375,
-            t452,
+            t314,
             mul_add(
                 c_jaco_j2s6s200_joint_6,
-                -t457,
-                mul_add(s_jaco_j2s6s200_joint_6, -t456, 0.0000000000048965888601467475 * t458),
+                -t319,
+                mul_add(s_jaco_j2s6s200_joint_6, -t318, 0.0000000000048965888601467475 * t320),
             ),
         );
-        let t463 = t460
+        let t325 = t322
             + mul_add(
                 c_jaco_j2s6s200_joint_6,
                 -mul_add(
@@ -11565,502 +11287,502 @@ pub fn balance_terms(
                 ),
             )
             + 0.011086984375;
-        let t464 = (t460
-                + mul_add(t104, t454, mul_add(t103, t453, 0.00000000000020682310711021444 * t455)))
+        let t326 = (t322
+                + mul_add(t104, t316, mul_add(t103, t315, 0.00000000000020682310711021444 * t317)))
             + 0.012667506348471384;
-        let t465 = mul_add(t106, t457, mul_add(t105, t456, -t458)) + 0.00009637730005078145;
-        let t466 = t462 + 0.00006575368432434527;
-        let t467 = t463 + 0.001576744673420603;
-        let t468 = t451 + 0.1298832699865;
-        let t469 = t452 - 0.0013224560195000002;
-        let t470 = mul_add(t95, t468, mul_add(t94, t450, -0.00000000000020682310711021444 * t469));
-        let t471 = mul_add(t97, t468, mul_add(t96, t450, t452)) - 0.0013224560195000002;
-        let t472 = mul_add(
+        let t327 = mul_add(t106, t319, mul_add(t105, t318, -t320)) + 0.00009637730005078145;
+        let t328 = t324 + 0.00006575368432434527;
+        let t329 = t325 + 0.001576744673420603;
+        let t330 = t313 + 0.1298832699865;
+        let t331 = t314 - 0.0013224560195000002;
+        let t332 = mul_add(t95, t330, mul_add(t94, t312, -0.00000000000020682310711021444 * t331));
+        let t333 = mul_add(t97, t330, mul_add(t96, t312, t314)) - 0.0013224560195000002;
+        let t334 = mul_add(
             c_jaco_j2s6s200_joint_5,
-            t468,
-            mul_add(s_jaco_j2s6s200_joint_5, t450, 0.0000000000048965888601467475 * t469),
+            t330,
+            mul_add(s_jaco_j2s6s200_joint_5, t312, 0.0000000000048965888601467475 * t331),
         );
-        let t473 = mul_add(t95, t461, mul_add(t94, t464, -0.00000000000020682310711021444 * t459));
-        let t474 = mul_add(t95, t465, mul_add(t94, t461, -0.00000000000020682310711021444 * t466));
-        let t475 = mul_add(t95, t466, mul_add(t94, t459, -0.00000000000020682310711021444 * t467));
-        let t476 = mul_add(t97, t461, mul_add(t96, t464, t459));
-        let t477 = mul_add(t97, t465, mul_add(t96, t461, t462)) + 0.00006575368432434527;
-        let t478 = mul_add(t97, t466, mul_add(t96, t459, t463)) + 0.001576744673420603;
-        let t479 = mul_add(t97, t474, mul_add(t96, t473, t475));
-        let t480 = 0.2075 * t472;
-        let t481 = mul_add(
+        let t335 = mul_add(t95, t323, mul_add(t94, t326, -0.00000000000020682310711021444 * t321));
+        let t336 = mul_add(t95, t327, mul_add(t94, t323, -0.00000000000020682310711021444 * t328));
+        let t337 = mul_add(t95, t328, mul_add(t94, t321, -0.00000000000020682310711021444 * t329));
+        let t338 = mul_add(t97, t323, mul_add(t96, t326, t321));
+        let t339 = mul_add(t97, t327, mul_add(t96, t323, t324)) + 0.00006575368432434527;
+        let t340 = mul_add(t97, t328, mul_add(t96, t321, t325)) + 0.001576744673420603;
+        let t341 = mul_add(t97, t336, mul_add(t96, t335, t337));
+        let t342 = 0.2075 * t334;
+        let t343 = mul_add(
             0.10375,
-            t470,
+            t332,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t474,
-                mul_add(s_jaco_j2s6s200_joint_5, t473, 0.0000000000048965888601467475 * t475),
+                t336,
+                mul_add(s_jaco_j2s6s200_joint_5, t335, 0.0000000000048965888601467475 * t337),
             ),
         );
-        let t482 = (-t480
-                + mul_add(t95, t474, mul_add(t94, t473, -0.00000000000020682310711021444 * t475)))
+        let t344 = (-t342
+                + mul_add(t95, t336, mul_add(t94, t335, -0.00000000000020682310711021444 * t337)))
             + 0.017866519418897248;
-        let t483 = (-t480 + mul_add(t97, t477, mul_add(t96, t476, t478))) + 0.017862666048362823;
-        let t484 = mul_add(
+        let t345 = (-t342 + mul_add(t97, t339, mul_add(t96, t338, t340))) + 0.017862666048362823;
+        let t346 = mul_add(
             0.10375,
-            t471,
+            t333,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t477,
-                mul_add(s_jaco_j2s6s200_joint_5, t476, 0.0000000000048965888601467475 * t478),
+                t339,
+                mul_add(s_jaco_j2s6s200_joint_5, t338, 0.0000000000048965888601467475 * t340),
             ),
         )
             + 0.00007238626506919941;
-        let t485 = mul_add(
+        let t347 = mul_add(
             c_jaco_j2s6s200_joint_5,
             mul_add(
                 c_jaco_j2s6s200_joint_5,
-                t465,
-                mul_add(s_jaco_j2s6s200_joint_5, t461, 0.0000000000048965888601467475 * t466),
+                t327,
+                mul_add(s_jaco_j2s6s200_joint_5, t323, 0.0000000000048965888601467475 * t328),
             ),
             mul_add(
                 s_jaco_j2s6s200_joint_5,
                 mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t461,
-                    mul_add(s_jaco_j2s6s200_joint_5, t464, 0.0000000000048965888601467475 * t459),
+                    t323,
+                    mul_add(s_jaco_j2s6s200_joint_5, t326, 0.0000000000048965888601467475 * t321),
                 ),
                 0.0000000000048965888601467475 * mul_add(
                     c_jaco_j2s6s200_joint_5,
-                    t466,
-                    mul_add(s_jaco_j2s6s200_joint_5, t459, 0.0000000000048965888601467475 * t467),
+                    t328,
+                    mul_add(s_jaco_j2s6s200_joint_5, t321, 0.0000000000048965888601467475 * t329),
                 ),
             ),
         )
             + 0.00009645337053442457;
-        let t486 = t471 + 0.0013357060146000001;
-        let t487 = t472 - 0.1799902299819;
-        let t488 = mul_add(t85, t486, mul_add(t84, t470, 0.00000000000020682310711021444 * t487));
-        let t489 = mul_add(t87, t486, mul_add(t86, t470, -t487));
-        let t490 = mul_add(
+        let t348 = t333 + 0.0013357060146000001;
+        let t349 = t334 - 0.1799902299819;
+        let t350 = mul_add(t85, t348, mul_add(t84, t332, 0.00000000000020682310711021444 * t349));
+        let t351 = mul_add(t87, t348, mul_add(t86, t332, -t349));
+        let t352 = mul_add(
             c_jaco_j2s6s200_joint_4,
-            -t486,
-            mul_add(s_jaco_j2s6s200_joint_4, -t470, 0.0000000000048965888601467475 * t487),
+            -t348,
+            mul_add(s_jaco_j2s6s200_joint_4, -t332, 0.0000000000048965888601467475 * t349),
         );
-        let t491 = mul_add(t85, t479, mul_add(t84, t482, 0.00000000000020682310711021444 * t481));
-        let t492 = mul_add(t85, t483, mul_add(t84, t479, 0.00000000000020682310711021444 * t484));
-        let t493 = mul_add(t85, t484, mul_add(t84, t481, 0.00000000000020682310711021444 * t485));
-        let t494 = mul_add(t87, t479, mul_add(t86, t482, -t481));
-        let t495 = mul_add(t87, t483, mul_add(t86, t479, -t484));
-        let t496 = mul_add(t87, t484, mul_add(t86, t481, -t485));
-        let t497 = 2.0 * mul_add(0.0114, -t490, 0.2073 * t489);
-        let t498 = mul_add(-0.2073, t488, mul_add(t87, t492, mul_add(t86, t491, -t493)));
-        let t499 = mul_add(
+        let t353 = mul_add(t85, t341, mul_add(t84, t344, 0.00000000000020682310711021444 * t343));
+        let t354 = mul_add(t85, t345, mul_add(t84, t341, 0.00000000000020682310711021444 * t346));
+        let t355 = mul_add(t85, t346, mul_add(t84, t343, 0.00000000000020682310711021444 * t347));
+        let t356 = mul_add(t87, t341, mul_add(t86, t344, -t343));
+        let t357 = mul_add(t87, t345, mul_add(t86, t341, -t346));
+        let t358 = mul_add(t87, t346, mul_add(t86, t343, -t347));
+        let t359 = 2.0 * mul_add(0.0114, -t352, 0.2073 * t351);
+        let t360 = mul_add(-0.2073, t350, mul_add(t87, t354, mul_add(t86, t353, -t355)));
+        let t361 = mul_add(
             0.0114,
-            t488,
+            t350,
             mul_add(
                 c_jaco_j2s6s200_joint_4,
-                -t492,
-                mul_add(s_jaco_j2s6s200_joint_4, -t491, 0.0000000000048965888601467475 * t493),
+                -t354,
+                mul_add(s_jaco_j2s6s200_joint_4, -t353, 0.0000000000048965888601467475 * t355),
             ),
         );
-        let t500 = (mul_add(t85, t492, mul_add(t84, t491, 0.00000000000020682310711021444 * t493))
-                + t497)
+        let t362 = (mul_add(t85, t354, mul_add(t84, t353, 0.00000000000020682310711021444 * t355))
+                + t359)
             + 0.09021740476708001;
-        let t501 = (mul_add(-0.4146, t489, mul_add(t87, t495, mul_add(t86, t494, -t496))) + t497)
+        let t363 = (mul_add(-0.4146, t351, mul_add(t87, t357, mul_add(t86, t356, -t358))) + t359)
             + 0.0006085559080000035;
-        let t502 = mul_add(
+        let t364 = mul_add(
             0.2073,
-            -t490,
+            -t352,
             mul_add(
                 0.0114,
-                t489,
+                t351,
                 mul_add(
                     c_jaco_j2s6s200_joint_4,
-                    -t495,
-                    mul_add(s_jaco_j2s6s200_joint_4, -t494, 0.0000000000048965888601467475 * t496),
+                    -t357,
+                    mul_add(s_jaco_j2s6s200_joint_4, -t356, 0.0000000000048965888601467475 * t358),
                 ),
             ),
         )
             + 0.0050935689000000004;
-        let t503 = (mul_add(
+        let t365 = (mul_add(
                 0.0228,
-                t490,
+                t352,
                 mul_add(
                     c_jaco_j2s6s200_joint_4,
                     -mul_add(
                         c_jaco_j2s6s200_joint_4,
-                        -t483,
+                        -t345,
                         mul_add(
                             s_jaco_j2s6s200_joint_4,
-                            -t479,
-                            0.0000000000048965888601467475 * t484,
+                            -t341,
+                            0.0000000000048965888601467475 * t346,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_4,
                         -mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t479,
+                            -t341,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t482,
-                                0.0000000000048965888601467475 * t481,
+                                -t344,
+                                0.0000000000048965888601467475 * t343,
                             ),
                         ),
                         0.0000000000048965888601467475 * mul_add(
                             c_jaco_j2s6s200_joint_4,
-                            -t484,
+                            -t346,
                             mul_add(
                                 s_jaco_j2s6s200_joint_4,
-                                -t481,
-                                0.0000000000048965888601467475 * t485,
+                                -t343,
+                                0.0000000000048965888601467475 * t347,
                             ),
                         ),
                     ),
                 ),
             )
-                + t497)
+                + t359)
             + 0.08991318385908001;
-        let t504 = t489 + 0.4602591000000001;
-        let t505 = t490 - 0.028114580000000004;
-        let t506 = s_jaco_j2s6s200_joint_3 * t504;
-        let t507 = c_jaco_j2s6s200_joint_3 * t488;
-        let t508 = mul_add(-0.00000000000020682310711021444, t505, t506) - t507;
-        let t509 = mul_add(c_jaco_j2s6s200_joint_3, t504, s_jaco_j2s6s200_joint_3 * t488);
-        let t510 = mul_add(0.00000000000020682310711021444, -(t506 - t507), -t505);
-        let t511 = s_jaco_j2s6s200_joint_3 * t498;
-        let t512 = c_jaco_j2s6s200_joint_3 * t500;
-        let t513 = mul_add(-0.00000000000020682310711021444, t499, t511) - t512;
-        let t514 = s_jaco_j2s6s200_joint_3 * t501;
-        let t515 = c_jaco_j2s6s200_joint_3 * t498;
-        let t516 = mul_add(-0.00000000000020682310711021444, t502, t514) - t515;
-        let t517 = s_jaco_j2s6s200_joint_3 * t502;
-        let t518 = c_jaco_j2s6s200_joint_3 * t499;
-        let t519 = mul_add(-0.00000000000020682310711021444, t503, t517) - t518;
-        let t520 = mul_add(s_jaco_j2s6s200_joint_3, t500, t515);
-        let t521 = mul_add(c_jaco_j2s6s200_joint_3, t501, t511);
-        let t522 = s_jaco_j2s6s200_joint_3 * t516;
-        let t523 = c_jaco_j2s6s200_joint_3 * t513;
-        let t524 = mul_add(0.00000000000020682310711021444, -(t522 - t523), -t519);
-        let t525 = 0.82 * t509;
-        let t526 = mul_add(
+        let t366 = t351 + 0.4602591000000001;
+        let t367 = t352 - 0.028114580000000004;
+        let t368 = s_jaco_j2s6s200_joint_3 * t366;
+        let t369 = c_jaco_j2s6s200_joint_3 * t350;
+        let t370 = mul_add(-0.00000000000020682310711021444, t367, t368) - t369;
+        let t371 = mul_add(c_jaco_j2s6s200_joint_3, t366, s_jaco_j2s6s200_joint_3 * t350);
+        let t372 = mul_add(0.00000000000020682310711021444, -(t368 - t369), -t367);
+        let t373 = s_jaco_j2s6s200_joint_3 * t360;
+        let t374 = c_jaco_j2s6s200_joint_3 * t362;
+        let t375 = mul_add(-0.00000000000020682310711021444, t361, t373) - t374;
+        let t376 = s_jaco_j2s6s200_joint_3 * t363;
+        let t377 = c_jaco_j2s6s200_joint_3 * t360;
+        let t378 = mul_add(-0.00000000000020682310711021444, t364, t376) - t377;
+        let t379 = s_jaco_j2s6s200_joint_3 * t364;
+        let t380 = c_jaco_j2s6s200_joint_3 * t361;
+        let t381 = mul_add(-0.00000000000020682310711021444, t365, t379) - t380;
+        let t382 = mul_add(s_jaco_j2s6s200_joint_3, t362, t377);
+        let t383 = mul_add(c_jaco_j2s6s200_joint_3, t363, t373);
+        let t384 = s_jaco_j2s6s200_joint_3 * t378;
+        let t385 = c_jaco_j2s6s200_joint_3 * t375;
+        let t386 = mul_add(0.00000000000020682310711021444, -(t384 - t385), -t381);
+        let t387 = 0.82 * t371;
+        let t388 = mul_add(
             0.41,
-            t508,
-            mul_add(c_jaco_j2s6s200_joint_3, t516, s_jaco_j2s6s200_joint_3 * t513),
+            t370,
+            mul_add(c_jaco_j2s6s200_joint_3, t378, s_jaco_j2s6s200_joint_3 * t375),
         );
-        let t527 = (-t525 + (mul_add(-0.00000000000020682310711021444, t519, t522) - t523))
+        let t389 = (-t387 + (mul_add(-0.00000000000020682310711021444, t381, t384) - t385))
             + 0.49530666549099994;
-        let t528 = mul_add(c_jaco_j2s6s200_joint_3, t521, s_jaco_j2s6s200_joint_3 * t520)
+        let t390 = mul_add(c_jaco_j2s6s200_joint_3, t383, s_jaco_j2s6s200_joint_3 * t382)
             + 0.0008910000000000029;
-        let t529 = mul_add(
+        let t391 = mul_add(
             0.41,
-            t510,
+            t372,
             mul_add(
                 0.00000000000020682310711021444,
-                mul_add(s_jaco_j2s6s200_joint_3, -t521, c_jaco_j2s6s200_joint_3 * t520),
-                -mul_add(c_jaco_j2s6s200_joint_3, t502, s_jaco_j2s6s200_joint_3 * t499),
+                mul_add(s_jaco_j2s6s200_joint_3, -t383, c_jaco_j2s6s200_joint_3 * t382),
+                -mul_add(c_jaco_j2s6s200_joint_3, t364, s_jaco_j2s6s200_joint_3 * t361),
             ),
         )
             - 0.00204435;
-        let t530 = (-t525
+        let t392 = (-t387
                 + mul_add(
                     0.00000000000020682310711021444,
                     mul_add(
                         s_jaco_j2s6s200_joint_3,
-                        -mul_add(0.00000000000020682310711021444, -(t514 - t515), -t502),
+                        -mul_add(0.00000000000020682310711021444, -(t376 - t377), -t364),
                         c_jaco_j2s6s200_joint_3 * mul_add(
                             0.00000000000020682310711021444,
-                            -(t511 - t512),
-                            -t499,
+                            -(t373 - t374),
+                            -t361,
                         ),
                     ),
-                    -mul_add(0.00000000000020682310711021444, -(t517 - t518), -t503),
+                    -mul_add(0.00000000000020682310711021444, -(t379 - t380), -t365),
                 ))
             + 0.495207665491;
-        let t531 = t509 - 1.2836779999999999;
-        let t532 = t510 - 0.0099;
-        let t533 = mul_add(t70, t531, mul_add(t69, t508, 0.00000000000020682310711021444 * t532));
-        let t534 = mul_add(t72, t531, mul_add(t71, t508, -t532));
-        let t535 = mul_add(
+        let t393 = t371 - 1.2836779999999999;
+        let t394 = t372 - 0.0099;
+        let t395 = mul_add(t70, t393, mul_add(t69, t370, 0.00000000000020682310711021444 * t394));
+        let t396 = mul_add(t72, t393, mul_add(t71, t370, -t394));
+        let t397 = mul_add(
             c_jaco_j2s6s200_joint_2,
-            -t531,
-            mul_add(s_jaco_j2s6s200_joint_2, -t508, 0.0000000000048965888601467475 * t532),
+            -t393,
+            mul_add(s_jaco_j2s6s200_joint_2, -t370, 0.0000000000048965888601467475 * t394),
         );
-        let t536 = mul_add(t70, t526, mul_add(t69, t527, 0.00000000000020682310711021444 * t524));
-        let t537 = mul_add(t70, t528, mul_add(t69, t526, 0.00000000000020682310711021444 * t529));
-        let t538 = mul_add(t70, t529, mul_add(t69, t524, 0.00000000000020682310711021444 * t530));
-        let t539 = mul_add(t72, t526, mul_add(t71, t527, -t524));
-        let t540 = mul_add(t72, t528, mul_add(t71, t526, -t529));
-        let t541 = mul_add(t72, t529, mul_add(t71, t524, -t530));
-        let t542 = 2.0 * mul_add(0.11875, -t535, 0.0016 * t534);
-        let t543 = mul_add(-0.0016, t533, mul_add(t72, t537, mul_add(t71, t536, -t538)));
-        let t544 = mul_add(
+        let t398 = mul_add(t70, t388, mul_add(t69, t389, 0.00000000000020682310711021444 * t386));
+        let t399 = mul_add(t70, t390, mul_add(t69, t388, 0.00000000000020682310711021444 * t391));
+        let t400 = mul_add(t70, t391, mul_add(t69, t386, 0.00000000000020682310711021444 * t392));
+        let t401 = mul_add(t72, t388, mul_add(t71, t389, -t386));
+        let t402 = mul_add(t72, t390, mul_add(t71, t388, -t391));
+        let t403 = mul_add(t72, t391, mul_add(t71, t386, -t392));
+        let t404 = 2.0 * mul_add(0.11875, -t397, 0.0016 * t396);
+        let t405 = mul_add(-0.0016, t395, mul_add(t72, t399, mul_add(t71, t398, -t400)));
+        let t406 = mul_add(
             0.11875,
-            t533,
+            t395,
             mul_add(
                 c_jaco_j2s6s200_joint_2,
-                -t537,
-                mul_add(s_jaco_j2s6s200_joint_2, -t536, 0.0000000000048965888601467475 * t538),
+                -t399,
+                mul_add(s_jaco_j2s6s200_joint_2, -t398, 0.0000000000048965888601467475 * t400),
             ),
         );
-        let t545 = (mul_add(t70, t537, mul_add(t69, t536, 0.00000000000020682310711021444 * t538))
-                + t542)
+        let t407 = (mul_add(t70, t399, mul_add(t69, t398, 0.00000000000020682310711021444 * t400))
+                + t404)
             + 0.05534943990879;
-        let t546 = (mul_add(-0.0032, t534, mul_add(t72, t540, mul_add(t71, t539, -t541))) + t542)
+        let t408 = (mul_add(-0.0032, t396, mul_add(t72, t402, mul_add(t71, t401, -t403))) + t404)
             + 0.055337176020790003;
-        let t547 = mul_add(
+        let t409 = mul_add(
             0.0016,
-            -t535,
+            -t397,
             mul_add(
                 0.11875,
-                t534,
+                t396,
                 mul_add(
                     c_jaco_j2s6s200_joint_2,
-                    -t540,
-                    mul_add(s_jaco_j2s6s200_joint_2, -t539, 0.0000000000048965888601467475 * t541),
+                    -t402,
+                    mul_add(s_jaco_j2s6s200_joint_2, -t401, 0.0000000000048965888601467475 * t403),
                 ),
             ),
         )
             + 0.0005977653000000001;
-        let t548 = (mul_add(
+        let t410 = (mul_add(
                 0.2375,
-                t535,
+                t397,
                 mul_add(
                     c_jaco_j2s6s200_joint_2,
                     -mul_add(
                         c_jaco_j2s6s200_joint_2,
-                        -t528,
+                        -t390,
                         mul_add(
                             s_jaco_j2s6s200_joint_2,
-                            -t526,
-                            0.0000000000048965888601467475 * t529,
+                            -t388,
+                            0.0000000000048965888601467475 * t391,
                         ),
                     ),
                     mul_add(
                         s_jaco_j2s6s200_joint_2,
                         -mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t526,
+                            -t388,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t527,
-                                0.0000000000048965888601467475 * t524,
+                                -t389,
+                                0.0000000000048965888601467475 * t386,
                             ),
                         ),
                         0.0000000000048965888601467475 * mul_add(
                             c_jaco_j2s6s200_joint_2,
-                            -t529,
+                            -t391,
                             mul_add(
                                 s_jaco_j2s6s200_joint_2,
-                                -t524,
-                                0.0000000000048965888601467475 * t530,
+                                -t386,
+                                0.0000000000048965888601467475 * t392,
                             ),
                         ),
                     ),
                 ),
             )
-                + t542)
+                + t404)
             + 0.0006104238880000005;
-        let t549 = t534 + 0.00430028;
-        let t550 = t535 - 0.475383975;
-        let t551 = mul_add(
+        let t411 = t396 + 0.00430028;
+        let t412 = t397 - 0.475383975;
+        let t413 = mul_add(
             t62,
-            t549,
-            mul_add(t61, t533, -0.0000000000000000000000010127277222968137 * t550),
+            t411,
+            mul_add(t61, t395, -0.0000000000000000000000010127277222968137 * t412),
         );
-        let t552 = mul_add(t63, t549, mul_add(t62, t533, -0.00000000000020682310711021444 * t550));
-        let t553 = mul_add(
+        let t414 = mul_add(t63, t411, mul_add(t62, t395, -0.00000000000020682310711021444 * t412));
+        let t415 = mul_add(
             0.00000000000020682310711021444,
-            mul_add(s_jaco_j2s6s200_joint_1, -t549, c_jaco_j2s6s200_joint_1 * t533),
-            -t550,
+            mul_add(s_jaco_j2s6s200_joint_1, -t411, c_jaco_j2s6s200_joint_1 * t395),
+            -t412,
         );
-        let t554 = t62 * t543;
-        let t555 = mul_add(
+        let t416 = t62 * t405;
+        let t417 = mul_add(
             t61,
-            t545,
-            mul_add(-0.0000000000000000000000010127277222968137, t544, t554),
+            t407,
+            mul_add(-0.0000000000000000000000010127277222968137, t406, t416),
         );
-        let t556 = mul_add(
+        let t418 = mul_add(
             t62,
-            t546,
-            mul_add(t61, t543, -0.0000000000000000000000010127277222968137 * t547),
+            t408,
+            mul_add(t61, t405, -0.0000000000000000000000010127277222968137 * t409),
         );
-        let t557 = mul_add(
+        let t419 = mul_add(
             t62,
-            t547,
-            mul_add(t61, t544, -0.0000000000000000000000010127277222968137 * t548),
+            t409,
+            mul_add(t61, t406, -0.0000000000000000000000010127277222968137 * t410),
         );
-        let t558 = mul_add(t63, t543, mul_add(t62, t545, -0.00000000000020682310711021444 * t544));
-        let t559 = mul_add(t63, t546, mul_add(-0.00000000000020682310711021444, t547, t554));
-        let t560 = mul_add(t63, t547, mul_add(t62, t544, -0.00000000000020682310711021444 * t548));
-        let t561 = 0.3135 * t553;
-        let t562 = t553 + 0.6849975;
-        let t563 = 2.0 * mul_add(0.12, t562, mul_add(0.25, -t552, 0.35 * t551));
-        let t564 = mul_add(0.0171364731454, t56, 0.033822 * t54);
-        let t565 = mul_add(0.033822, t56, 0.0171364731454 * t54) + 0.11285608069875;
-        let t566 = t564 + 0.21942;
-        momentum_jacobian[0][10] = mul_add(0.016685526854599998 * t211, t55, t204 * t566);
-        momentum_jacobian[1][10] = mul_add(0.016685526854599998 * t279, t55, t272 * t566);
-        momentum_jacobian[2][10] = mul_add(0.016685526854599998 * t50, t55, t44 * t566);
-        let t567 = mul_add(t565, t48, -0.12999255384415 * t48);
-        let t568 = mul_add(0.12999255384415, t47, t565 * t49);
-        let t569 = mul_add(0.016685526854599998 * s_ur5_wrist_2_joint, t55, -0.0016539803549999999);
-        let t570 = mul_add(t565, t47, 0.12999255384415 * t49) + 0.123341033631;
-        let t571 = t568 + 0.111172755531;
-        let t572 = t564 + 0.4510082781;
-        let t573 = mul_add(0.016685526854599998 * t40, t284, t39 * t570);
-        let t574 = mul_add(t40, t569, t39 * t567);
-        let t575 = mul_add(t40, t572, t285);
-        let t576 = 0.0139521246075 * t39;
-        let t577 = mul_add(-0.00697606230375, t40, mul_add(t39, t575, t41 * t573));
-        let t578 = t576 + t568 + 0.51519389364975;
-        let t579 = mul_add(t39, t569, t41 * t567) - 0.051322656825;
-        let t580 = (t576 + mul_add(t40, t575, t39 * t573)) + 0.5956519516747499;
-        let t581 = t578 + 0.19163081355599998;
-        let t582 = mul_add(
+        let t420 = mul_add(t63, t405, mul_add(t62, t407, -0.00000000000020682310711021444 * t406));
+        let t421 = mul_add(t63, t408, mul_add(-0.00000000000020682310711021444, t409, t416));
+        let t422 = mul_add(t63, t409, mul_add(t62, t406, -0.00000000000020682310711021444 * t410));
+        let t423 = 0.3135 * t415;
+        let t424 = t415 + 0.6849975;
+        let t425 = 2.0 * mul_add(0.12, t424, mul_add(0.25, -t414, 0.35 * t413));
+        let t426 = mul_add(0.0171364731454, t56, 0.033822 * t54);
+        let t427 = mul_add(0.033822, t56, 0.0171364731454 * t54) + 0.11285608069875;
+        let t428 = t426 + 0.21942;
+        momentum_jacobian[2][10] = mul_add(0.016685526854599998 * t50, t55, t44 * t428);
+        let t429 = c_ur5_wrist_2_joint * t55;
+        let t430 = mul_add(0.12999255384415, -t48, t427 * t48);
+        let t431 = mul_add(0.12999255384415, t47, t427 * t49);
+        let t432 = mul_add(0.016685526854599998 * s_ur5_wrist_2_joint, t55, -0.0016539803549999999);
+        let t433 = mul_add(0.12999255384415, t49, t427 * t47) + 0.123341033631;
+        let t434 = t431 + 0.111172755531;
+        let t435 = t426 + 0.4510082781;
+        let t436 = mul_add(0.016685526854599998 * t40, t429, t39 * t433);
+        let t437 = mul_add(t40, t432, t39 * t430);
+        let t438 = 0.016685526854599998 * t39 * t429;
+        let t439 = mul_add(t40, t435, t438);
+        let t440 = 0.0139521246075 * t39;
+        let t441 = mul_add(-0.00697606230375, t40, mul_add(t39, t439, t41 * t436));
+        let t442 = t440 + t431 + 0.51519389364975;
+        let t443 = mul_add(t39, t432, t41 * t430) - 0.051322656825;
+        let t444 = (t440 + mul_add(t40, t439, t39 * t436)) + 0.5956519516747499;
+        let t445 = t442 + 0.19163081355599998;
+        let t446 = mul_add(
             t39,
-            mul_add(t39, t572, 0.016685526854599998 * t41 * t284),
-            t41 * mul_add(t41, t570, t285),
+            mul_add(0.016685526854599998 * t41, t429, t39 * t435),
+            t41 * mul_add(t41, t433, t438),
         )
             + 0.0040949999999999875;
-        let t583 = mul_add(0.017784735, t39, 1.598759275);
-        let t584 = mul_add(0.017784735 * c_ur5_elbow_joint, t40, s_ur5_elbow_joint * t583);
-        let t585 = mul_add(0.017784735 * s_ur5_elbow_joint, -t40, c_ur5_elbow_joint * t583);
-        let t586 = s_ur5_elbow_joint * t577;
-        let t587 = mul_add(c_ur5_elbow_joint, t580, t586);
-        let t588 = c_ur5_elbow_joint * t577;
-        let t589 = mul_add(s_ur5_elbow_joint, t582, t588);
-        let t590 = 0.85 * t585;
-        let t591 = mul_add(
+        let t447 = mul_add(0.017784735, t39, 1.598759275);
+        let t448 = mul_add(0.017784735 * c_ur5_elbow_joint, t40, s_ur5_elbow_joint * t447);
+        let t449 = mul_add(0.017784735 * s_ur5_elbow_joint, -t40, c_ur5_elbow_joint * t447);
+        let t450 = s_ur5_elbow_joint * t441;
+        let t451 = mul_add(c_ur5_elbow_joint, t444, t450);
+        let t452 = c_ur5_elbow_joint * t441;
+        let t453 = mul_add(s_ur5_elbow_joint, t446, t452);
+        let t454 = 0.85 * t449;
+        let t455 = mul_add(
             0.1197,
-            t584,
-            mul_add(s_ur5_elbow_joint, t579, c_ur5_elbow_joint * t574),
+            t448,
+            mul_add(s_ur5_elbow_joint, t443, c_ur5_elbow_joint * t437),
         );
-        let t592 = mul_add(
+        let t456 = mul_add(
             -0.425,
-            t584,
-            mul_add(s_ur5_elbow_joint, -t587, c_ur5_elbow_joint * t589),
+            t448,
+            mul_add(s_ur5_elbow_joint, -t451, c_ur5_elbow_joint * t453),
         );
-        let t593 = t578 + t590 + 1.0768558760559996;
-        let t594 = mul_add(
+        let t457 = t442 + t454 + 1.0768558760559996;
+        let t458 = mul_add(
             0.1197,
-            t585,
-            mul_add(s_ur5_elbow_joint, -t574, c_ur5_elbow_joint * t579),
+            t449,
+            mul_add(s_ur5_elbow_joint, -t437, c_ur5_elbow_joint * t443),
         )
             + 0.19371331275000003;
-        let t595 = (mul_add(s_ur5_elbow_joint, t589, c_ur5_elbow_joint * t587) + t590)
+        let t459 = (mul_add(s_ur5_elbow_joint, t453, c_ur5_elbow_joint * t451) + t454)
             + 1.809023971711;
-        let t596 = t593 + 0.8849018759100001;
-        let t597 = (-t590
+        let t460 = t457 + 0.8849018759100001;
+        let t461 = (-t454
                 + mul_add(
                     s_ur5_elbow_joint,
-                    -mul_add(s_ur5_elbow_joint, -t580, t588),
-                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t582, -t586),
+                    -mul_add(s_ur5_elbow_joint, -t444, t452),
+                    c_ur5_elbow_joint * mul_add(c_ur5_elbow_joint, t446, -t450),
                 )
-                + t590)
+                + t454)
             + 0.05400443330099999;
-        let t598 = t585 + 4.4329225;
-        let t599 = mul_add(t28, t598, t27 * t584);
-        let t600 = mul_add(t27, t598, t29 * t584);
-        let t601 = mul_add(t28, t592, t27 * t595);
-        let t602 = t27 * t592;
-        let t603 = mul_add(t28, t597, t602);
-        let t604 = mul_add(t27, t603, t29 * t601);
-        let t605 = mul_add(t27, mul_add(t27, t597, t29 * t592), t29 * mul_add(t29, t595, t602));
-        let t606 = mul_add(-0.13585, t599, mul_add(t28, t594, t27 * t591));
-        let t607 = mul_add(-0.13585, t600, mul_add(t27, t594, t29 * t591));
-        let t608 = mul_add(t28, t603, t27 * t601) + 0.13176959693475002;
-        let t609 = t593 + 0.895169371803;
-        let t610 = t605 + 0.12816210104175002;
-        let t611 = mul_add(
+        let t462 = t449 + 4.4329225;
+        let t463 = mul_add(t28, t462, t27 * t448);
+        let t464 = mul_add(t27, t462, t29 * t448);
+        let t465 = mul_add(t28, t456, t27 * t459);
+        let t466 = t27 * t456;
+        let t467 = mul_add(t28, t461, t466);
+        let t468 = mul_add(t27, t467, t29 * t465);
+        let t469 = mul_add(t27, mul_add(t27, t461, t29 * t456), t29 * mul_add(t29, t459, t466));
+        let t470 = mul_add(-0.13585, t463, mul_add(t28, t458, t27 * t455));
+        let t471 = mul_add(-0.13585, t464, mul_add(t27, t458, t29 * t455));
+        let t472 = mul_add(t28, t467, t27 * t465) + 0.13176959693475002;
+        let t473 = t457 + 0.895169371803;
+        let t474 = t469 + 0.12816210104175002;
+        let t475 = mul_add(
             c_ur5_shoulder_pan_joint,
-            t599,
+            t463,
             -1.3501802850000002 * s_ur5_shoulder_pan_joint,
         );
-        let t612 = mul_add(
+        let t476 = mul_add(
             s_ur5_shoulder_pan_joint,
-            t599,
+            t463,
             1.3501802850000002 * c_ur5_shoulder_pan_joint,
         );
-        let t613 = s_ur5_shoulder_pan_joint * t606;
-        let t614 = mul_add(c_ur5_shoulder_pan_joint, t608, -t613);
-        let t615 = c_ur5_shoulder_pan_joint * t606;
-        let t616 = mul_add(s_ur5_shoulder_pan_joint, -t609, t615);
-        let t617 = 0.178318 * t600;
-        let t618 = t600 + 1.5151591301;
-        let t619 = 2.0 * mul_add(0.12, t618, mul_add(0.25, t612, 0.35 * t611));
-        let t620 = ((mul_add(0.6, t441, t447 + mul_add(s_xarm_joint1, -t446, c_xarm_joint1 * t444))
-                    + t449)
+        let t477 = s_ur5_shoulder_pan_joint * t470;
+        let t478 = mul_add(c_ur5_shoulder_pan_joint, t472, -t477);
+        let t479 = c_ur5_shoulder_pan_joint * t470;
+        let t480 = mul_add(s_ur5_shoulder_pan_joint, -t473, t479);
+        let t481 = 0.178318 * t464;
+        let t482 = t464 + 1.5151591301;
+        let t483 = 2.0 * mul_add(0.12, t482, mul_add(0.25, t476, 0.35 * t475));
+        let t484 = ((mul_add(0.6, t303, t309 + mul_add(s_xarm_joint1, -t308, c_xarm_joint1 * t306))
+                    + t311)
                 + (mul_add(
                         -0.7,
-                        t551,
-                        t561
+                        t413,
+                        t423
                             + mul_add(
                                 t62,
-                                t556,
+                                t418,
                                 mul_add(
                                     t61,
-                                    t555,
-                                    -0.0000000000000000000000010127277222968137 * t557,
+                                    t417,
+                                    -0.0000000000000000000000010127277222968137 * t419,
                                 ),
                             ),
                     )
-                        + t563))
+                        + t425))
             + (mul_add(
                     -0.7,
-                    t611,
-                    t617
-                        + mul_add(s_ur5_shoulder_pan_joint, -t616, c_ur5_shoulder_pan_joint * t614),
+                    t475,
+                    t481
+                        + mul_add(s_ur5_shoulder_pan_joint, -t480, c_ur5_shoulder_pan_joint * t478),
                 )
-                    + t619)
+                    + t483)
             + 42.77921214450559;
-        let t621 = (mul_add(0.3, t442, mul_add(c_xarm_joint1, t446, s_xarm_joint1 * t444))
+        let t485 = (mul_add(0.3, t304, mul_add(c_xarm_joint1, t308, s_xarm_joint1 * t306))
                 + mul_add(
                     0.35,
-                    -t552,
+                    -t414,
                     mul_add(
                         0.25,
-                        t551,
+                        t413,
                         mul_add(
                             t63,
-                            t556,
-                            mul_add(t62, t555, -0.00000000000020682310711021444 * t557),
+                            t418,
+                            mul_add(t62, t417, -0.00000000000020682310711021444 * t419),
                         ),
                     ),
                 )
                 + 0.38237499999999996)
             + mul_add(
                 0.35,
-                -t612,
+                -t476,
                 mul_add(
                     -0.25,
-                    t611,
-                    mul_add(c_ur5_shoulder_pan_joint, t616, s_ur5_shoulder_pan_joint * t614),
+                    t475,
+                    mul_add(c_ur5_shoulder_pan_joint, t480, s_ur5_shoulder_pan_joint * t478),
                 ),
             )
             - 1.4869662499999998;
-        let t622 = (mul_add(
+        let t486 = (mul_add(
                 0.3,
-                t448,
+                t310,
                 mul_add(
                     -0.12,
-                    t441,
-                    mul_add(-0.267, t441, mul_add(s_xarm_joint1, -t436, c_xarm_joint1 * t434)),
+                    t303,
+                    mul_add(-0.267, t303, mul_add(s_xarm_joint1, -t298, c_xarm_joint1 * t296)),
                 ),
             )
                 + mul_add(
                     0.35,
-                    -t562,
+                    -t424,
                     mul_add(
                         -0.12,
-                        t551,
+                        t413,
                         mul_add(
                             -0.15675,
-                            t551,
+                            t413,
                             mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t556,
-                                    c_jaco_j2s6s200_joint_1 * t555,
+                                    -t418,
+                                    c_jaco_j2s6s200_joint_1 * t417,
                                 ),
-                                -t557,
+                                -t419,
                             ),
                         ),
                     ),
@@ -12068,74 +11790,74 @@ pub fn balance_terms(
                 + 0.191994)
             + mul_add(
                 0.35,
-                -t618,
+                -t482,
                 mul_add(
                     -0.12,
-                    t611,
+                    t475,
                     mul_add(
                         -0.089159,
-                        t611,
-                        mul_add(s_ur5_shoulder_pan_joint, -t607, c_ur5_shoulder_pan_joint * t604),
+                        t475,
+                        mul_add(s_ur5_shoulder_pan_joint, -t471, c_ur5_shoulder_pan_joint * t468),
                     ),
                 ),
             )
             - 0.7137437999999999;
-        let t623 = (((t447
+        let t487 = (((t309
                         + mul_add(
                             c_xarm_joint1,
-                            mul_add(c_xarm_joint1, t435, t443),
-                            s_xarm_joint1 * mul_add(s_xarm_joint1, t432, t445),
+                            mul_add(c_xarm_joint1, t297, t305),
+                            s_xarm_joint1 * mul_add(s_xarm_joint1, t294, t307),
                         ))
-                    + t449)
+                    + t311)
                 + (mul_add(
                         0.5,
-                        t552,
-                        t561
+                        t414,
+                        t423
                             + mul_add(
                                 t63,
-                                t559,
-                                mul_add(t62, t558, -0.00000000000020682310711021444 * t560),
+                                t421,
+                                mul_add(t62, t420, -0.00000000000020682310711021444 * t422),
                             ),
                     )
-                        + t563))
+                        + t425))
             + (mul_add(
                     -0.5,
-                    t612,
-                    t617
+                    t476,
+                    t481
                         + mul_add(
                             c_ur5_shoulder_pan_joint,
-                            mul_add(c_ur5_shoulder_pan_joint, t609, t613),
+                            mul_add(c_ur5_shoulder_pan_joint, t473, t477),
                             s_ur5_shoulder_pan_joint * mul_add(
                                 s_ur5_shoulder_pan_joint,
-                                t608,
-                                t615,
+                                t472,
+                                t479,
                             ),
                         ),
                 )
-                    + t619)
+                    + t483)
             + 74.99988114450558;
-        let t624 = (mul_add(
+        let t488 = (mul_add(
                 -0.12,
-                t442,
-                mul_add(-0.267, t442, mul_add(c_xarm_joint1, t436, s_xarm_joint1 * t434)),
+                t304,
+                mul_add(-0.267, t304, mul_add(c_xarm_joint1, t298, s_xarm_joint1 * t296)),
             )
                 + mul_add(
                     0.25,
-                    t562,
+                    t424,
                     mul_add(
                         -0.12,
-                        t552,
+                        t414,
                         mul_add(
                             -0.15675,
-                            t552,
+                            t414,
                             mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t559,
-                                    c_jaco_j2s6s200_joint_1 * t558,
+                                    -t421,
+                                    c_jaco_j2s6s200_joint_1 * t420,
                                 ),
-                                -t560,
+                                -t422,
                             ),
                         ),
                     ),
@@ -12143,22 +11865,22 @@ pub fn balance_terms(
                 + 0.1311)
             + mul_add(
                 0.25,
-                -t618,
+                -t482,
                 mul_add(
                     -0.12,
-                    t612,
+                    t476,
                     mul_add(
                         -0.089159,
-                        t612,
-                        mul_add(c_ur5_shoulder_pan_joint, t607, s_ur5_shoulder_pan_joint * t604),
+                        t476,
+                        mul_add(c_ur5_shoulder_pan_joint, t471, s_ur5_shoulder_pan_joint * t468),
                     ),
                 ),
             )
             - 0.509817;
-        let t625 = ((mul_add(0.24, -t448, t431) + t449)
+        let t489 = ((mul_add(0.24, -t310, t293) + t311)
                 + (mul_add(
                         0.24,
-                        -t562,
+                        -t424,
                         mul_add(
                             0.00000000000020682310711021444,
                             mul_add(
@@ -12167,126 +11889,434 @@ pub fn balance_terms(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t546,
-                                        c_jaco_j2s6s200_joint_1 * t543,
+                                        -t408,
+                                        c_jaco_j2s6s200_joint_1 * t405,
                                     ),
-                                    -t547,
+                                    -t409,
                                 ),
                                 c_jaco_j2s6s200_joint_1 * mul_add(
                                     0.00000000000020682310711021444,
                                     mul_add(
                                         s_jaco_j2s6s200_joint_1,
-                                        -t543,
-                                        c_jaco_j2s6s200_joint_1 * t545,
+                                        -t405,
+                                        c_jaco_j2s6s200_joint_1 * t407,
                                     ),
-                                    -t544,
+                                    -t406,
                                 ),
                             ),
                             -mul_add(
                                 0.00000000000020682310711021444,
                                 mul_add(
                                     s_jaco_j2s6s200_joint_1,
-                                    -t547,
-                                    c_jaco_j2s6s200_joint_1 * t544,
+                                    -t409,
+                                    c_jaco_j2s6s200_joint_1 * t406,
                                 ),
-                                -t548,
+                                -t410,
                             ),
                         ),
                     )
-                        + t563))
-            + (mul_add(0.24, -t618, t605) + t619) + 95.02464552607675;
-        let t626 = (t441 + t551) + t611 + 4.3479149999999995;
-        let t627 = (t442 + t552) + t612 + 3.1559749999999998;
-        let t628 = (t420 + t553) + t600 + 8.7714450701;
-        let t629 = mul_add(s_pitch, t628, c_pitch * t626);
-        let t630 = mul_add(s_pitch, -t626, c_pitch * t628);
-        let t631 = s_pitch * t622;
-        let t632 = mul_add(c_pitch, t620, t631);
-        let t633 = mul_add(s_pitch, t624, c_pitch * t621);
-        let t634 = c_pitch * t622;
-        let t635 = mul_add(s_pitch, t625, t634);
-        let t636 = mul_add(s_pitch, -t621, c_pitch * t624);
-        let t637 = mul_add(s_pitch, t635, c_pitch * t632);
-        let t638 = mul_add(s_pitch, -t632, c_pitch * t635);
-        let t639 = mul_add(
+                        + t425))
+            + (mul_add(0.24, -t482, t469) + t483) + 95.02464552607675;
+        let t490 = (t303 + t413) + t475 + 4.3479149999999995;
+        let t491 = (t304 + t414) + t476 + 3.1559749999999998;
+        let t492 = (t282 + t415) + t464 + 8.7714450701;
+        let t493 = mul_add(s_pitch, t492, c_pitch * t490);
+        let t494 = mul_add(s_pitch, -t490, c_pitch * t492);
+        let t495 = s_pitch * t486;
+        let t496 = mul_add(c_pitch, t484, t495);
+        let t497 = mul_add(s_pitch, t488, c_pitch * t485);
+        let t498 = c_pitch * t486;
+        let t499 = mul_add(s_pitch, t489, t498);
+        let t500 = mul_add(s_pitch, -t485, c_pitch * t488);
+        let t501 = mul_add(s_pitch, t499, c_pitch * t496);
+        let t502 = mul_add(s_pitch, -t496, c_pitch * t499);
+        let t503 = mul_add(
             s_pitch,
-            -mul_add(s_pitch, -t620, t634),
-            c_pitch * mul_add(c_pitch, t625, -t631),
+            -mul_add(s_pitch, -t484, t498),
+            c_pitch * mul_add(c_pitch, t489, -t495),
         );
-        let t640 = mul_add(s_roll, -t630, c_roll * t627);
-        let t641 = s_roll * t627;
-        let t642 = mul_add(c_roll, t630, t641);
-        let t643 = c_yaw * t642;
-        let t644 = s_yaw * t642;
-        let t645 = s_roll * t636;
-        let t646 = c_roll * t636;
-        let t647 = mul_add(c_roll, t638, s_roll * t633);
-        let t648 = s_roll * t623;
-        let t649 = mul_add(
+        let t504 = mul_add(s_roll, -t494, c_roll * t491);
+        let t505 = s_roll * t491;
+        let t506 = mul_add(c_roll, t494, t505);
+        let t507 = c_yaw * t506;
+        let t508 = s_yaw * t506;
+        let t509 = s_roll * t500;
+        let t510 = c_roll * t500;
+        let t511 = mul_add(c_roll, t502, s_roll * t497);
+        let t512 = s_roll * t487;
+        let t513 = mul_add(
             c_roll,
-            mul_add(s_roll, -t639, t646),
-            s_roll * mul_add(c_roll, t623, -t645),
+            mul_add(s_roll, -t503, t510),
+            s_roll * mul_add(c_roll, t487, -t509),
         );
-        let t650 = c_yaw * t629;
-        let t651 = mul_add(s_yaw, -t640, t650);
-        let t652 = s_yaw * t629;
-        let t653 = mul_add(c_yaw, t640, t652);
-        let t654 = 0.12 * t10;
-        let t655 = mul_add(0.35, t9, t654);
-        let t656 = 0.25 * t3;
-        let t657 = -t656 + t655;
-        let t658 = 0.25 * t2;
-        let t659 = 0.12 * t12;
-        let t660 = mul_add(0.35, t11, t659);
-        let t661 = t658 + t660;
-        let t662 = mul_add(0.089159, t10, x + t657);
-        let t663 = mul_add(0.089159, t12, y + t661);
-        let t664 = mul_add(0.13585, t207, t662);
-        let t665 = mul_add(0.13585, t275, t663);
-        let t666 = mul_add(0.1197, -t207, 0.425 * t199);
-        let t667 = mul_add(0.1197, -t275, 0.425 * t267);
-        let t668 = t664 + t666;
-        let t669 = t665 + t667;
-        let t670 = mul_add(0.39225, t201, t668);
-        let t671 = mul_add(0.39225, t269, t669);
-        let t672 = mul_add(0.093, t207, t670);
-        let t673 = mul_add(0.093, t275, t671);
-        let t674 = mul_add(0.09465, t204, t672);
-        let t675 = mul_add(0.09465, t272, t673);
-        let t676 = t656 + t655;
-        let t677 = -t658 + t660;
-        let t678 = mul_add(0.15675, t10, x + t676);
-        let t679 = mul_add(0.15675, t12, y + t677);
-        let t680 = mul_add(0.0016, t177, -0.11875 * t174);
-        let t681 = mul_add(0.0016, t245, -0.11875 * t242);
-        let t682 = t678 + t680;
-        let t683 = t679 + t681;
-        let t684 = mul_add(-0.41, t183, t682);
-        let t685 = mul_add(-0.41, t251, t683);
-        let t686 = mul_add(0.2073, t185, -0.0114 * t181);
-        let t687 = mul_add(0.2073, t253, -0.0114 * t249);
-        let t688 = t684 + t686;
-        let t689 = t685 + t687;
-        let t690 = mul_add(-0.10375, t186, t688);
-        let t691 = mul_add(-0.10375, t254, t689);
-        let t692 = mul_add(0.10375, t192, t690);
-        let t693 = mul_add(0.10375, t260, t691);
-        let t694 = mul_add(-0.3, t9, t654);
-        let t695 = mul_add(-0.3, t11, t659);
-        let t696 = mul_add(0.267, t10, x + t694);
-        let t697 = mul_add(0.267, t12, y + t695);
-        let t698 = mul_add(-0.293, t152, t696);
-        let t699 = mul_add(-0.293, t220, t697);
-        let t700 = mul_add(0.0525, t159, t698);
-        let t701 = mul_add(0.0525, t227, t699);
-        let t702 = mul_add(0.0775, t163, -0.3425 * t160);
-        let t703 = mul_add(0.0775, t231, -0.3425 * t228);
-        let t704 = t700 + t702;
-        let t705 = t701 + t703;
-        let t706 = mul_add(0.076, t171, 0.097 * t168);
-        let t707 = mul_add(0.076, t239, 0.097 * t236);
-        let t708 = t704 + t706;
-        let t709 = t705 + t707;
+        let t514 = c_yaw * t493;
+        let t515 = mul_add(s_yaw, -t504, t514);
+        let t516 = s_yaw * t493;
+        let t517 = mul_add(c_yaw, t504, t516);
+        let t518 = 0.12 * t10;
+        let t519 = mul_add(0.35, t9, t518);
+        let t520 = 0.25 * t3;
+        let t521 = -t520 + t519;
+        let t522 = 0.25 * t2;
+        let t523 = 0.12 * t12;
+        let t524 = mul_add(0.35, t11, t523);
+        let t525 = t522 + t524;
+        let t526 = mul_add(s_ur5_shoulder_pan_joint, -t3, t9 * c_ur5_shoulder_pan_joint);
+        let t527 = mul_add(c_ur5_shoulder_pan_joint, -t3, -t9 * s_ur5_shoulder_pan_joint);
+        let t528 = ur5_shoulder_lift_joint_dot * t527;
+        let t529 = ur5_elbow_joint_dot * t527;
+        let t530 = ur5_wrist_1_joint_dot * t527;
+        let t531 = mul_add(s_ur5_shoulder_pan_joint, t2, t11 * c_ur5_shoulder_pan_joint);
+        let t532 = mul_add(t11, -s_ur5_shoulder_pan_joint, c_ur5_shoulder_pan_joint * t2);
+        let t533 = ur5_shoulder_lift_joint_dot * t532;
+        let t534 = ur5_elbow_joint_dot * t532;
+        let t535 = ur5_wrist_1_joint_dot * t532;
+        let t536 = mul_add(0.089159, t10, x + t521);
+        let t537 = mul_add(0.089159, t12, y + t525);
+        let t538 = mul_add(t10, t29, t27 * t526);
+        let t539 = mul_add(t10, t27, t28 * t526);
+        let t540 = mul_add(t12, t29, t27 * t531);
+        let t541 = mul_add(t12, t27, t28 * t531);
+        let t542 = mul_add(0.13585, t527, t536);
+        let t543 = mul_add(0.13585, t532, t537);
+        let t544 = mul_add(s_ur5_elbow_joint, -t539, c_ur5_elbow_joint * t538);
+        let t545 = mul_add(c_ur5_elbow_joint, t539, s_ur5_elbow_joint * t538);
+        let t546 = mul_add(s_ur5_elbow_joint, -t541, c_ur5_elbow_joint * t540);
+        let t547 = mul_add(c_ur5_elbow_joint, t541, s_ur5_elbow_joint * t540);
+        let t548 = mul_add(0.425, t539, -0.1197 * t527);
+        let t549 = mul_add(0.425, t541, -0.1197 * t532);
+        let t550 = t542 + t548;
+        let t551 = t543 + t549;
+        let t552 = mul_add(t41, t545, t39 * t544);
+        let t553 = t40 * t544;
+        let t554 = mul_add(t39, t545, t553);
+        let t555 = ur5_wrist_2_joint_dot * t554;
+        let t556 = mul_add(t41, t547, t39 * t546);
+        let t557 = t40 * t546;
+        let t558 = mul_add(t39, t547, t557);
+        let t559 = ur5_wrist_2_joint_dot * t558;
+        let t560 = mul_add(0.39225, t545, t550);
+        let t561 = mul_add(0.39225, t547, t551);
+        let t562 = mul_add(s_ur5_wrist_2_joint, t527, c_ur5_wrist_2_joint * t552);
+        momentum_jacobian[0][10] = mul_add(0.016685526854599998 * t562, t55, t428 * t554);
+        let t563 = mul_add(s_ur5_wrist_2_joint, -t552, c_ur5_wrist_2_joint * t527);
+        momentum_jacobian[0][11] = 0.0171364731454 * t563;
+        let t564 = ur5_wrist_3_joint_dot * t563;
+        let t565 = mul_add(s_ur5_wrist_2_joint, t532, c_ur5_wrist_2_joint * t556);
+        momentum_jacobian[1][10] = mul_add(0.016685526854599998 * t565, t55, t428 * t558);
+        let t566 = mul_add(s_ur5_wrist_2_joint, -t556, c_ur5_wrist_2_joint * t532);
+        momentum_jacobian[1][11] = 0.0171364731454 * t566;
+        let t567 = ur5_wrist_3_joint_dot * t566;
+        let t568 = mul_add(0.093, t527, t560);
+        let t569 = mul_add(0.093, t532, t561);
+        let t570 = mul_add(s_ur5_wrist_3_joint, -t554, c_ur5_wrist_3_joint * t562);
+        let t571 = mul_add(c_ur5_wrist_3_joint, t554, s_ur5_wrist_3_joint * t562);
+        let t572 = mul_add(s_ur5_wrist_3_joint, -t558, c_ur5_wrist_3_joint * t565);
+        let t573 = mul_add(c_ur5_wrist_3_joint, t558, s_ur5_wrist_3_joint * t565);
+        let t574 = mul_add(0.09465, t554, t568);
+        let t575 = mul_add(0.09465, t558, t569);
+        let t576 = t520 + t519;
+        let t577 = -t522 + t524;
+        let t578 = mul_add(
+            0.00000000000020682310711021444 * t10,
+            c_jaco_j2s6s200_joint_1,
+            mul_add(t62, -t3, t9 * t61),
+        );
+        let t579 = mul_add(
+            0.00000000000020682310711021444 * t10,
+            -s_jaco_j2s6s200_joint_1,
+            mul_add(t63, -t3, t9 * t62),
+        );
+        let t580 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            -t9,
+            mul_add(0.00000000000020682310711021444, t3, -t10),
+        );
+        let t581 = jaco_j2s6s200_joint_1_dot * t580;
+        let t582 = mul_add(
+            0.00000000000020682310711021444 * t12,
+            c_jaco_j2s6s200_joint_1,
+            mul_add(t62, t2, t11 * t61),
+        );
+        let t583 = mul_add(
+            0.00000000000020682310711021444 * t12,
+            -s_jaco_j2s6s200_joint_1,
+            mul_add(t63, t2, t11 * t62),
+        );
+        let t584 = mul_add(
+            0.0000000000000000000000010127277222968137,
+            -t11,
+            mul_add(-0.00000000000020682310711021444, t2, -t12),
+        );
+        let t585 = jaco_j2s6s200_joint_1_dot * t584;
+        let t586 = mul_add(0.15675, t10, x + t576);
+        let t587 = mul_add(0.15675, t12, y + t577);
+        let t588 = mul_add(s_jaco_j2s6s200_joint_2, -t580, mul_add(t71, t579, t69 * t578));
+        let t589 = mul_add(c_jaco_j2s6s200_joint_2, -t580, mul_add(t72, t579, t70 * t578));
+        let t590 = mul_add(
+            0.0000000000048965888601467475,
+            t580,
+            mul_add(0.00000000000020682310711021444, t578, -t579),
+        );
+        let t591 = jaco_j2s6s200_joint_2_dot * t590;
+        let t592 = mul_add(s_jaco_j2s6s200_joint_2, -t584, mul_add(t71, t583, t69 * t582));
+        let t593 = mul_add(c_jaco_j2s6s200_joint_2, -t584, mul_add(t72, t583, t70 * t582));
+        let t594 = mul_add(
+            0.0000000000048965888601467475,
+            t584,
+            mul_add(0.00000000000020682310711021444, t582, -t583),
+        );
+        let t595 = jaco_j2s6s200_joint_2_dot * t594;
+        let t596 = mul_add(0.11875, -t580, 0.0016 * t579);
+        let t597 = mul_add(0.11875, -t584, 0.0016 * t583);
+        let t598 = t586 + t596;
+        let t599 = t587 + t597;
+        let t600 = mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t590,
+            mul_add(c_jaco_j2s6s200_joint_3, -t588, s_jaco_j2s6s200_joint_3 * t589),
+        );
+        let t601 = mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t590,
+            mul_add(c_jaco_j2s6s200_joint_3, t589, s_jaco_j2s6s200_joint_3 * t588),
+        );
+        let t602 = mul_add(-0.00000000000020682310711021444, t588, -t590);
+        let t603 = jaco_j2s6s200_joint_3_dot * t602;
+        let t604 = mul_add(
+            0.00000000000020682310711021444 * c_jaco_j2s6s200_joint_3,
+            t594,
+            mul_add(c_jaco_j2s6s200_joint_3, -t592, s_jaco_j2s6s200_joint_3 * t593),
+        );
+        let t605 = mul_add(
+            0.00000000000020682310711021444 * s_jaco_j2s6s200_joint_3,
+            -t594,
+            mul_add(c_jaco_j2s6s200_joint_3, t593, s_jaco_j2s6s200_joint_3 * t592),
+        );
+        let t606 = mul_add(-0.00000000000020682310711021444, t592, -t594);
+        let t607 = jaco_j2s6s200_joint_3_dot * t606;
+        let t608 = mul_add(-0.41, t589, t598);
+        let t609 = mul_add(-0.41, t593, t599);
+        let t610 = mul_add(s_jaco_j2s6s200_joint_4, -t602, mul_add(t86, t601, t84 * t600));
+        let t611 = mul_add(c_jaco_j2s6s200_joint_4, -t602, mul_add(t87, t601, t85 * t600));
+        let t612 = mul_add(
+            0.0000000000048965888601467475,
+            t602,
+            mul_add(0.00000000000020682310711021444, t600, -t601),
+        );
+        let t613 = jaco_j2s6s200_joint_4_dot * t612;
+        let t614 = mul_add(s_jaco_j2s6s200_joint_4, -t606, mul_add(t86, t605, t84 * t604));
+        let t615 = mul_add(c_jaco_j2s6s200_joint_4, -t606, mul_add(t87, t605, t85 * t604));
+        let t616 = mul_add(
+            0.0000000000048965888601467475,
+            t606,
+            mul_add(0.00000000000020682310711021444, t604, -t605),
+        );
+        let t617 = jaco_j2s6s200_joint_4_dot * t616;
+        let t618 = mul_add(0.0114, -t602, 0.2073 * t601);
+        let t619 = mul_add(0.0114, -t606, 0.2073 * t605);
+        let t620 = t608 + t618;
+        let t621 = t609 + t619;
+        let t622 = mul_add(s_jaco_j2s6s200_joint_5, t612, mul_add(t96, t611, t94 * t610));
+        let t623 = mul_add(c_jaco_j2s6s200_joint_5, t612, mul_add(t97, t611, t95 * t610));
+        let t624 = mul_add(
+            0.0000000000048965888601467475,
+            t612,
+            mul_add(-0.00000000000020682310711021444, t610, t611),
+        );
+        let t625 = jaco_j2s6s200_joint_5_dot * t624;
+        let t626 = mul_add(s_jaco_j2s6s200_joint_5, t616, mul_add(t96, t615, t94 * t614));
+        let t627 = mul_add(c_jaco_j2s6s200_joint_5, t616, mul_add(t97, t615, t95 * t614));
+        let t628 = mul_add(
+            0.0000000000048965888601467475,
+            t616,
+            mul_add(-0.00000000000020682310711021444, t614, t615),
+        );
+        let t629 = jaco_j2s6s200_joint_5_dot * t628;
+        let t630 = mul_add(-0.10375, t612, t620);
+        let t631 = mul_add(-0.10375, t616, t621);
+        let t632 = mul_add(s_jaco_j2s6s200_joint_6, -t624, mul_add(t105, t623, t103 * t622));
+        let t633 = mul_add(c_jaco_j2s6s200_joint_6, -t624, mul_add(t106, t623, t104 * t622));
+        let t634 = mul_add(
+            0.0000000000048965888601467475,
+            t624,
+            mul_add(0.00000000000020682310711021444, t622, -t623),
+        );
+        let t635 = jaco_j2s6s200_joint_6_dot * t634;
+        let t636 = mul_add(s_jaco_j2s6s200_joint_6, -t628, mul_add(t105, t627, t103 * t626));
+        let t637 = mul_add(c_jaco_j2s6s200_joint_6, -t628, mul_add(t106, t627, t104 * t626));
+        let t638 = mul_add(
+            0.0000000000048965888601467475,
+            t628,
+            mul_add(0.00000000000020682310711021444, t626, -t627),
+        );
+        let t639 = jaco_j2s6s200_joint_6_dot * t638;
+        let t640 = mul_add(0.10375, t623, t630);
+        let t641 = mul_add(0.10375, t627, t631);
+        let t642 = mul_add(-0.3, t9, t518);
+        let t643 = mul_add(-0.3, t11, t523);
+        let t644 = mul_add(s_xarm_joint1, -t3, t9 * c_xarm_joint1);
+        let t645 = mul_add(c_xarm_joint1, -t3, -t9 * s_xarm_joint1);
+        let t646 = mul_add(s_xarm_joint1, t2, t11 * c_xarm_joint1);
+        let t647 = mul_add(t11, -s_xarm_joint1, c_xarm_joint1 * t2);
+        let t648 = mul_add(0.267, t10, x + t642);
+        let t649 = mul_add(0.267, t12, y + t643);
+        let t650 = mul_add(
+            0.9999999999932537 * t10,
+            -s_xarm_joint2,
+            mul_add(0.000003673205103346574 * s_xarm_joint2, -t645, c_xarm_joint2 * t644),
+        );
+        let t651 = mul_add(
+            0.9999999999932537 * t10,
+            -c_xarm_joint2,
+            mul_add(0.000003673205103346574 * c_xarm_joint2, -t645, -s_xarm_joint2 * t644),
+        );
+        let t652 = mul_add(0.9999999999932537, t645, -0.000003673205103346574 * t10);
+        let t653 = xarm_joint2_dot * t652;
+        let t654 = mul_add(
+            0.9999999999932537 * t12,
+            -s_xarm_joint2,
+            mul_add(0.000003673205103346574 * s_xarm_joint2, -t647, c_xarm_joint2 * t646),
+        );
+        let t655 = mul_add(
+            0.9999999999932537 * t12,
+            -c_xarm_joint2,
+            mul_add(0.000003673205103346574 * c_xarm_joint2, -t647, -s_xarm_joint2 * t646),
+        );
+        let t656 = mul_add(0.9999999999932537, t647, -0.000003673205103346574 * t12);
+        let t657 = xarm_joint2_dot * t656;
+        let t658 = mul_add(
+            0.9999999999932537 * s_xarm_joint3,
+            t652,
+            mul_add(0.000003673205103346574 * s_xarm_joint3, -t651, c_xarm_joint3 * t650),
+        );
+        let t659 = mul_add(
+            0.9999999999932537 * c_xarm_joint3,
+            t652,
+            mul_add(0.000003673205103346574 * c_xarm_joint3, -t651, -s_xarm_joint3 * t650),
+        );
+        let t660 = mul_add(0.000003673205103346574, -t652, -0.9999999999932537 * t651);
+        let t661 = xarm_joint3_dot * t660;
+        let t662 = mul_add(
+            0.9999999999932537 * s_xarm_joint3,
+            t656,
+            mul_add(0.000003673205103346574 * s_xarm_joint3, -t655, c_xarm_joint3 * t654),
+        );
+        let t663 = mul_add(
+            0.9999999999932537 * c_xarm_joint3,
+            t656,
+            mul_add(0.000003673205103346574 * c_xarm_joint3, -t655, -s_xarm_joint3 * t654),
+        );
+        let t664 = mul_add(0.000003673205103346574, -t656, -0.9999999999932537 * t655);
+        let t665 = xarm_joint3_dot * t664;
+        let t666 = mul_add(0.293, -t651, t648);
+        let t667 = mul_add(0.293, -t655, t649);
+        let t668 = mul_add(
+            0.9999999999932537 * s_xarm_joint4,
+            t660,
+            mul_add(0.000003673205103346574 * s_xarm_joint4, -t659, c_xarm_joint4 * t658),
+        );
+        let t669 = mul_add(
+            0.9999999999932537 * c_xarm_joint4,
+            t660,
+            mul_add(0.000003673205103346574 * c_xarm_joint4, -t659, -s_xarm_joint4 * t658),
+        );
+        let t670 = mul_add(0.000003673205103346574, -t660, -0.9999999999932537 * t659);
+        let t671 = xarm_joint4_dot * t670;
+        let t672 = mul_add(
+            0.9999999999932537 * s_xarm_joint4,
+            t664,
+            mul_add(0.000003673205103346574 * s_xarm_joint4, -t663, c_xarm_joint4 * t662),
+        );
+        let t673 = mul_add(
+            0.9999999999932537 * c_xarm_joint4,
+            t664,
+            mul_add(0.000003673205103346574 * c_xarm_joint4, -t663, -s_xarm_joint4 * t662),
+        );
+        let t674 = mul_add(0.000003673205103346574, -t664, -0.9999999999932537 * t663);
+        let t675 = xarm_joint4_dot * t674;
+        let t676 = mul_add(0.0525, t658, t666);
+        let t677 = mul_add(0.0525, t662, t667);
+        let t678 = mul_add(
+            0.9999999999932537 * s_xarm_joint5,
+            t670,
+            mul_add(0.000003673205103346574 * s_xarm_joint5, -t669, c_xarm_joint5 * t668),
+        );
+        let t679 = mul_add(
+            0.9999999999932537 * c_xarm_joint5,
+            t670,
+            mul_add(0.000003673205103346574 * c_xarm_joint5, -t669, -s_xarm_joint5 * t668),
+        );
+        let t680 = mul_add(0.000003673205103346574, -t670, -0.9999999999932537 * t669);
+        let t681 = xarm_joint5_dot * t680;
+        let t682 = mul_add(
+            0.9999999999932537 * s_xarm_joint5,
+            t674,
+            mul_add(0.000003673205103346574 * s_xarm_joint5, -t673, c_xarm_joint5 * t672),
+        );
+        let t683 = mul_add(
+            0.9999999999932537 * c_xarm_joint5,
+            t674,
+            mul_add(0.000003673205103346574 * c_xarm_joint5, -t673, -s_xarm_joint5 * t672),
+        );
+        let t684 = mul_add(0.000003673205103346574, -t674, -0.9999999999932537 * t673);
+        let t685 = xarm_joint5_dot * t684;
+        let t686 = mul_add(0.3425, -t669, 0.0775 * t668);
+        let t687 = mul_add(0.3425, -t673, 0.0775 * t672);
+        let t688 = t676 + t686;
+        let t689 = t677 + t687;
+        let t690 = mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t680,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t679, c_xarm_joint6 * t678),
+        );
+        let t691 = mul_add(
+            0.9999999999932537 * c_xarm_joint6,
+            t680,
+            mul_add(0.000003673205103346574 * c_xarm_joint6, -t679, -s_xarm_joint6 * t678),
+        );
+        let t692 = mul_add(0.000003673205103346574, -t680, -0.9999999999932537 * t679);
+        let t693 = xarm_joint6_dot * t692;
+        let t694 = mul_add(
+            0.9999999999932537 * s_xarm_joint6,
+            t684,
+            mul_add(0.000003673205103346574 * s_xarm_joint6, -t683, c_xarm_joint6 * t682),
+        );
+        let t695 = mul_add(
+            0.9999999999932537 * c_xarm_joint6,
+            t684,
+            mul_add(0.000003673205103346574 * c_xarm_joint6, -t683, -s_xarm_joint6 * t682),
+        );
+        let t696 = mul_add(0.000003673205103346574, -t684, -0.9999999999932537 * t683);
+        let t697 = xarm_joint6_dot * t696;
+        let t698 = mul_add(
+            0.9999999999932537 * s_xarm_joint7,
+            -t692,
+            mul_add(0.000003673205103346574 * s_xarm_joint7, -t691, c_xarm_joint7 * t690),
+        );
+        let t699 = mul_add(
+            0.9999999999932537 * c_xarm_joint7,
+            -t692,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t691, -s_xarm_joint7 * t690),
+        );
+        let t700 = mul_add(0.000003673205103346574, -t692, 0.9999999999932537 * t691);
+        let t701 = xarm_joint7_dot * t700;
+        let t702 = mul_add(
+            0.9999999999932537 * s_xarm_joint7,
+            -t696,
+            mul_add(0.000003673205103346574 * s_xarm_joint7, -t695, c_xarm_joint7 * t694),
+        );
+        let t703 = mul_add(
+            0.9999999999932537 * c_xarm_joint7,
+            -t696,
+            mul_add(0.000003673205103346574 * c_xarm_joint7, -t695, -s_xarm_joint7 * t694),
+        );
+        let t704 = mul_add(0.000003673205103346574, -t696, 0.9999999999932537 * t695);
+        let t705 = xarm_joint7_dot * t704;
+        let t706 = mul_add(0.097, t691, 0.076 * t690);
+        let t707 = mul_add(0.097, t695, 0.076 * t694);
+        let t708 = t688 + t706;
+        let t709 = t689 + t707;
         let t710 = pitch_dot * t2;
         let t711 = pitch_dot * t3;
         let t712 = mul_add(t711, t1, t710 * t0);
@@ -12303,9 +12333,9 @@ pub fn balance_terms(
         let t723 = t12 * t722;
         let t724 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t711, -t4 * t6));
         let t725 = t10 * t724;
-        let t726 = mul_add(t661, -t719, t22 * t717);
-        let t727 = mul_add(t22, -t715, t657 * t719);
-        let t728 = mul_add(t657, -t717, t661 * t715);
+        let t726 = mul_add(t525, -t719, t22 * t717);
+        let t727 = mul_add(t22, -t715, t521 * t719);
+        let t728 = mul_add(t521, -t717, t525 * t715);
         let t729 = t717 * t7;
         let t730 = 0.089159 * (t729 - t721);
         let t731 = t715 * t7;
@@ -12313,11 +12343,11 @@ pub fn balance_terms(
         let t733 = 0.089159 * (t716 - t718);
         let t734 = t724 * t7;
         let t735 = t722 * t7;
-        let t736 = (mul_add(t661, -t712, t22 * t724) + mul_add(t719, -t727, t717 * t728))
+        let t736 = (mul_add(t525, -t712, t22 * t724) + mul_add(t719, -t727, t717 * t728))
             + ((0.089159 * (t734 - t714)) + mul_add(t719, -t732, t717 * t733));
-        let t737 = (mul_add(t22, -t722, t657 * t712) + mul_add(t715, -t728, t719 * t726))
+        let t737 = (mul_add(t22, -t722, t521 * t712) + mul_add(t715, -t728, t719 * t726))
             + ((0.089159 * (t713 - t735)) + mul_add(t715, -t733, t719 * t730));
-        let t738 = (mul_add(t657, -t724, t661 * t722) + mul_add(t717, -t726, t715 * t727))
+        let t738 = (mul_add(t521, -t724, t525 * t722) + mul_add(t717, -t726, t715 * t727))
             + ((0.089159 * (t723 - t725)) + mul_add(t717, -t730, t715 * t732));
         let t739 = ur5_shoulder_pan_joint_dot * t7;
         let t740 = mul_add(t10, ur5_shoulder_pan_joint_dot, t715);
@@ -12327,179 +12357,179 @@ pub fn balance_terms(
         let t744 = t724 + mul_add(t715, -t739, ur5_shoulder_pan_joint_dot * t720);
         let t745 = t712
             + mul_add(ur5_shoulder_pan_joint_dot, -t718, ur5_shoulder_pan_joint_dot * t716);
-        let t746 = 0.13585 * mul_add(t275, -t742, t24 * t741);
-        let t747 = 0.13585 * mul_add(t24, -t740, t207 * t742);
-        let t748 = 0.13585 * mul_add(t207, -t741, t275 * t740);
+        let t746 = 0.13585 * mul_add(t532, -t742, t24 * t741);
+        let t747 = 0.13585 * mul_add(t24, -t740, t527 * t742);
+        let t748 = 0.13585 * mul_add(t527, -t741, t532 * t740);
         let t749 = t736
-            + ((0.13585 * mul_add(t275, -t745, t24 * t744)) + mul_add(t742, -t747, t741 * t748));
+            + ((0.13585 * mul_add(t532, -t745, t24 * t744)) + mul_add(t742, -t747, t741 * t748));
         let t750 = t737
-            + ((0.13585 * mul_add(t24, -t743, t207 * t745)) + mul_add(t740, -t748, t742 * t746));
+            + ((0.13585 * mul_add(t24, -t743, t527 * t745)) + mul_add(t740, -t748, t742 * t746));
         let t751 = t738
-            + ((0.13585 * mul_add(t207, -t744, t275 * t743)) + mul_add(t741, -t746, t740 * t747));
-        let t752 = t740 + t208;
-        let t753 = t741 + t276;
+            + ((0.13585 * mul_add(t527, -t744, t532 * t743)) + mul_add(t741, -t746, t740 * t747));
+        let t752 = t740 + t528;
+        let t753 = t741 + t533;
         let t754 = t742 + t26;
-        let t755 = t743 + mul_add(t742, -t276, t741 * t26);
-        let t756 = t744 + mul_add(t740, -t26, t742 * t208);
-        let t757 = t745 + mul_add(t741, -t208, t740 * t276);
-        let t758 = mul_add(t667, -t754, t36 * t753);
-        let t759 = mul_add(t36, -t752, t666 * t754);
-        let t760 = mul_add(t666, -t753, t667 * t752);
-        let t761 = t749 + (mul_add(t667, -t757, t36 * t756) + mul_add(t754, -t759, t753 * t760));
-        let t762 = t750 + (mul_add(t36, -t755, t666 * t757) + mul_add(t752, -t760, t754 * t758));
-        let t763 = t751 + (mul_add(t666, -t756, t667 * t755) + mul_add(t753, -t758, t752 * t759));
-        let t764 = t752 + t209;
+        let t755 = t743 + mul_add(t742, -t533, t741 * t26);
+        let t756 = t744 + mul_add(t740, -t26, t742 * t528);
+        let t757 = t745 + mul_add(t741, -t528, t740 * t533);
+        let t758 = mul_add(t549, -t754, t36 * t753);
+        let t759 = mul_add(t36, -t752, t548 * t754);
+        let t760 = mul_add(t548, -t753, t549 * t752);
+        let t761 = t749 + (mul_add(t549, -t757, t36 * t756) + mul_add(t754, -t759, t753 * t760));
+        let t762 = t750 + (mul_add(t36, -t755, t548 * t757) + mul_add(t752, -t760, t754 * t758));
+        let t763 = t751 + (mul_add(t548, -t756, t549 * t755) + mul_add(t753, -t758, t752 * t759));
+        let t764 = t752 + t529;
         let t765 = t35 * t764;
-        let t766 = t269 * t764;
-        let t767 = t753 + t277;
+        let t766 = t547 * t764;
+        let t767 = t753 + t534;
         let t768 = t35 * t767;
-        let t769 = t201 * t767;
+        let t769 = t545 * t767;
         let t770 = t754 + t33;
-        let t771 = t201 * t770;
-        let t772 = t269 * t770;
-        let t773 = t755 + mul_add(t754, -t277, t753 * t33);
+        let t771 = t545 * t770;
+        let t772 = t547 * t770;
+        let t773 = t755 + mul_add(t754, -t534, t753 * t33);
         let t774 = t35 * t773;
-        let t775 = t269 * t773;
-        let t776 = t756 + mul_add(t752, -t33, t754 * t209);
+        let t775 = t547 * t773;
+        let t776 = t756 + mul_add(t752, -t33, t754 * t529);
         let t777 = t35 * t776;
-        let t778 = t201 * t776;
-        let t779 = t757 + mul_add(t753, -t209, t752 * t277);
-        let t780 = t201 * t779;
-        let t781 = t269 * t779;
+        let t778 = t545 * t776;
+        let t779 = t757 + mul_add(t753, -t529, t752 * t534);
+        let t780 = t545 * t779;
+        let t781 = t547 * t779;
         let t782 = 0.39225 * (t768 - t772);
         let t783 = 0.39225 * (t771 - t765);
         let t784 = 0.39225 * (t766 - t769);
         let t785 = t761 + ((0.39225 * (t777 - t781)) + mul_add(t770, -t783, t767 * t784));
         let t786 = t762 + ((0.39225 * (t780 - t774)) + mul_add(t764, -t784, t770 * t782));
         let t787 = t763 + ((0.39225 * (t775 - t778)) + mul_add(t767, -t782, t764 * t783));
-        let t788 = t764 + t210;
-        let t789 = t767 + t278;
+        let t788 = t764 + t530;
+        let t789 = t767 + t535;
         let t790 = t770 + t38;
-        let t791 = t773 + mul_add(t770, -t278, t767 * t38);
-        let t792 = t776 + mul_add(t764, -t38, t770 * t210);
-        let t793 = t779 + mul_add(t767, -t210, t764 * t278);
-        let t794 = 0.093 * mul_add(t275, -t790, t24 * t789);
-        let t795 = 0.093 * mul_add(t24, -t788, t207 * t790);
-        let t796 = 0.093 * mul_add(t207, -t789, t275 * t788);
+        let t791 = t773 + mul_add(t770, -t535, t767 * t38);
+        let t792 = t776 + mul_add(t764, -t38, t770 * t530);
+        let t793 = t779 + mul_add(t767, -t530, t764 * t535);
+        let t794 = 0.093 * mul_add(t532, -t790, t24 * t789);
+        let t795 = 0.093 * mul_add(t24, -t788, t527 * t790);
+        let t796 = 0.093 * mul_add(t527, -t789, t532 * t788);
         let t797 = t785
-            + ((0.093 * mul_add(t275, -t793, t24 * t792)) + mul_add(t790, -t795, t789 * t796));
+            + ((0.093 * mul_add(t532, -t793, t24 * t792)) + mul_add(t790, -t795, t789 * t796));
         let t798 = t786
-            + ((0.093 * mul_add(t24, -t791, t207 * t793)) + mul_add(t788, -t796, t790 * t794));
+            + ((0.093 * mul_add(t24, -t791, t527 * t793)) + mul_add(t788, -t796, t790 * t794));
         let t799 = t787
-            + ((0.093 * mul_add(t207, -t792, t275 * t791)) + mul_add(t789, -t794, t788 * t795));
-        let t800 = t788 + t205;
-        let t801 = t789 + t273;
+            + ((0.093 * mul_add(t527, -t792, t532 * t791)) + mul_add(t789, -t794, t788 * t795));
+        let t800 = t788 + t555;
+        let t801 = t789 + t559;
         let t802 = t790 + t46;
-        let t803 = t791 + mul_add(t790, -t273, t789 * t46);
-        let t804 = t792 + mul_add(t788, -t46, t790 * t205);
-        let t805 = t793 + mul_add(t789, -t205, t788 * t273);
-        let t806 = 0.09465 * mul_add(t272, -t802, t44 * t801);
-        let t807 = 0.09465 * mul_add(t44, -t800, t204 * t802);
-        let t808 = 0.09465 * mul_add(t204, -t801, t272 * t800);
+        let t803 = t791 + mul_add(t790, -t559, t789 * t46);
+        let t804 = t792 + mul_add(t788, -t46, t790 * t555);
+        let t805 = t793 + mul_add(t789, -t555, t788 * t559);
+        let t806 = 0.09465 * mul_add(t558, -t802, t44 * t801);
+        let t807 = 0.09465 * mul_add(t44, -t800, t554 * t802);
+        let t808 = 0.09465 * mul_add(t554, -t801, t558 * t800);
         let t809 = t797
-            + ((0.09465 * mul_add(t272, -t805, t44 * t804)) + mul_add(t802, -t807, t801 * t808));
+            + ((0.09465 * mul_add(t558, -t805, t44 * t804)) + mul_add(t802, -t807, t801 * t808));
         let t810 = t798
-            + ((0.09465 * mul_add(t44, -t803, t204 * t805)) + mul_add(t800, -t808, t802 * t806));
+            + ((0.09465 * mul_add(t44, -t803, t554 * t805)) + mul_add(t800, -t808, t802 * t806));
         let t811 = t799
-            + ((0.09465 * mul_add(t204, -t804, t272 * t803)) + mul_add(t801, -t806, t800 * t807));
-        let t812 = t800 + t215;
-        let t813 = t801 + t283;
+            + ((0.09465 * mul_add(t554, -t804, t558 * t803)) + mul_add(t801, -t806, t800 * t807));
+        let t812 = t800 + t564;
+        let t813 = t801 + t567;
         let t814 = t802 + t53;
-        let t815 = t803 + mul_add(t802, -t283, t801 * t53);
-        let t816 = t804 + mul_add(t800, -t53, t802 * t215);
-        let t817 = t805 + mul_add(t801, -t215, t800 * t283);
-        let t818 = mul_add(t677, -t719, t60 * t717);
-        let t819 = mul_add(t60, -t715, t676 * t719);
-        let t820 = mul_add(t676, -t717, t677 * t715);
+        let t815 = t803 + mul_add(t802, -t567, t801 * t53);
+        let t816 = t804 + mul_add(t800, -t53, t802 * t564);
+        let t817 = t805 + mul_add(t801, -t564, t800 * t567);
+        let t818 = mul_add(t577, -t719, t60 * t717);
+        let t819 = mul_add(t60, -t715, t576 * t719);
+        let t820 = mul_add(t576, -t717, t577 * t715);
         let t821 = 0.15675 * (t729 - t721);
         let t822 = 0.15675 * (t720 - t731);
         let t823 = 0.15675 * (t716 - t718);
-        let t824 = (mul_add(t677, -t712, t60 * t724) + mul_add(t719, -t819, t717 * t820))
+        let t824 = (mul_add(t577, -t712, t60 * t724) + mul_add(t719, -t819, t717 * t820))
             + ((0.15675 * (t734 - t714)) + mul_add(t719, -t822, t717 * t823));
-        let t825 = (mul_add(t60, -t722, t676 * t712) + mul_add(t715, -t820, t719 * t818))
+        let t825 = (mul_add(t60, -t722, t576 * t712) + mul_add(t715, -t820, t719 * t818))
             + ((0.15675 * (t713 - t735)) + mul_add(t715, -t823, t719 * t821));
-        let t826 = (mul_add(t676, -t724, t677 * t722) + mul_add(t717, -t818, t715 * t819))
+        let t826 = (mul_add(t576, -t724, t577 * t722) + mul_add(t717, -t818, t715 * t819))
             + ((0.15675 * (t723 - t725)) + mul_add(t717, -t821, t715 * t822));
-        let t827 = t715 + t175;
-        let t828 = t717 + t243;
+        let t827 = t715 + t581;
+        let t828 = t717 + t585;
         let t829 = t719 + t67;
-        let t830 = t722 + mul_add(t719, -t243, t717 * t67);
-        let t831 = t724 + mul_add(t715, -t67, t719 * t175);
-        let t832 = t712 + mul_add(t717, -t175, t715 * t243);
-        let t833 = mul_add(t681, -t829, t77 * t828);
-        let t834 = mul_add(t77, -t827, t680 * t829);
-        let t835 = mul_add(t680, -t828, t681 * t827);
-        let t836 = t824 + (mul_add(t681, -t832, t77 * t831) + mul_add(t829, -t834, t828 * t835));
-        let t837 = t825 + (mul_add(t77, -t830, t680 * t832) + mul_add(t827, -t835, t829 * t833));
-        let t838 = t826 + (mul_add(t680, -t831, t681 * t830) + mul_add(t828, -t833, t827 * t834));
-        let t839 = t827 + t179;
-        let t840 = t828 + t247;
+        let t830 = t722 + mul_add(t719, -t585, t717 * t67);
+        let t831 = t724 + mul_add(t715, -t67, t719 * t581);
+        let t832 = t712 + mul_add(t717, -t581, t715 * t585);
+        let t833 = mul_add(t597, -t829, t77 * t828);
+        let t834 = mul_add(t77, -t827, t596 * t829);
+        let t835 = mul_add(t596, -t828, t597 * t827);
+        let t836 = t824 + (mul_add(t597, -t832, t77 * t831) + mul_add(t829, -t834, t828 * t835));
+        let t837 = t825 + (mul_add(t77, -t830, t596 * t832) + mul_add(t827, -t835, t829 * t833));
+        let t838 = t826 + (mul_add(t596, -t831, t597 * t830) + mul_add(t828, -t833, t827 * t834));
+        let t839 = t827 + t591;
+        let t840 = t828 + t595;
         let t841 = t829 + t76;
-        let t842 = t830 + mul_add(t829, -t247, t828 * t76);
-        let t843 = t831 + mul_add(t827, -t76, t829 * t179);
-        let t844 = t832 + mul_add(t828, -t179, t827 * t247);
-        let t845 = -0.41 * mul_add(t251, -t841, t74 * t840);
-        let t846 = -0.41 * mul_add(t74, -t839, t183 * t841);
-        let t847 = -0.41 * mul_add(t183, -t840, t251 * t839);
+        let t842 = t830 + mul_add(t829, -t595, t828 * t76);
+        let t843 = t831 + mul_add(t827, -t76, t829 * t591);
+        let t844 = t832 + mul_add(t828, -t591, t827 * t595);
+        let t845 = -0.41 * mul_add(t593, -t841, t74 * t840);
+        let t846 = -0.41 * mul_add(t74, -t839, t589 * t841);
+        let t847 = -0.41 * mul_add(t589, -t840, t593 * t839);
         let t848 = t836
-            + ((-0.41 * mul_add(t251, -t844, t74 * t843)) + mul_add(t841, -t846, t840 * t847));
+            + ((-0.41 * mul_add(t593, -t844, t74 * t843)) + mul_add(t841, -t846, t840 * t847));
         let t849 = t837
-            + ((-0.41 * mul_add(t74, -t842, t183 * t844)) + mul_add(t839, -t847, t841 * t845));
+            + ((-0.41 * mul_add(t74, -t842, t589 * t844)) + mul_add(t839, -t847, t841 * t845));
         let t850 = t838
-            + ((-0.41 * mul_add(t183, -t843, t251 * t842)) + mul_add(t840, -t845, t839 * t846));
-        let t851 = t839 + t182;
-        let t852 = t840 + t250;
+            + ((-0.41 * mul_add(t589, -t843, t593 * t842)) + mul_add(t840, -t845, t839 * t846));
+        let t851 = t839 + t603;
+        let t852 = t840 + t607;
         let t853 = t841 + t82;
-        let t854 = t842 + mul_add(t841, -t250, t840 * t82);
-        let t855 = t843 + mul_add(t839, -t82, t841 * t182);
-        let t856 = t844 + mul_add(t840, -t182, t839 * t250);
-        let t857 = mul_add(t687, -t853, t92 * t852);
-        let t858 = mul_add(t92, -t851, t686 * t853);
-        let t859 = mul_add(t686, -t852, t687 * t851);
-        let t860 = t848 + (mul_add(t687, -t856, t92 * t855) + mul_add(t853, -t858, t852 * t859));
-        let t861 = t849 + (mul_add(t92, -t854, t686 * t856) + mul_add(t851, -t859, t853 * t857));
-        let t862 = t850 + (mul_add(t686, -t855, t687 * t854) + mul_add(t852, -t857, t851 * t858));
-        let t863 = t851 + t187;
-        let t864 = t852 + t255;
+        let t854 = t842 + mul_add(t841, -t607, t840 * t82);
+        let t855 = t843 + mul_add(t839, -t82, t841 * t603);
+        let t856 = t844 + mul_add(t840, -t603, t839 * t607);
+        let t857 = mul_add(t619, -t853, t92 * t852);
+        let t858 = mul_add(t92, -t851, t618 * t853);
+        let t859 = mul_add(t618, -t852, t619 * t851);
+        let t860 = t848 + (mul_add(t619, -t856, t92 * t855) + mul_add(t853, -t858, t852 * t859));
+        let t861 = t849 + (mul_add(t92, -t854, t618 * t856) + mul_add(t851, -t859, t853 * t857));
+        let t862 = t850 + (mul_add(t618, -t855, t619 * t854) + mul_add(t852, -t857, t851 * t858));
+        let t863 = t851 + t613;
+        let t864 = t852 + t617;
         let t865 = t853 + t91;
-        let t866 = t854 + mul_add(t853, -t255, t852 * t91);
-        let t867 = t855 + mul_add(t851, -t91, t853 * t187);
-        let t868 = t856 + mul_add(t852, -t187, t851 * t255);
-        let t869 = -0.10375 * mul_add(t254, -t865, t90 * t864);
-        let t870 = -0.10375 * mul_add(t90, -t863, t186 * t865);
-        let t871 = -0.10375 * mul_add(t186, -t864, t254 * t863);
+        let t866 = t854 + mul_add(t853, -t617, t852 * t91);
+        let t867 = t855 + mul_add(t851, -t91, t853 * t613);
+        let t868 = t856 + mul_add(t852, -t613, t851 * t617);
+        let t869 = -0.10375 * mul_add(t616, -t865, t90 * t864);
+        let t870 = -0.10375 * mul_add(t90, -t863, t612 * t865);
+        let t871 = -0.10375 * mul_add(t612, -t864, t616 * t863);
         let t872 = t860
-            + ((-0.10375 * mul_add(t254, -t868, t90 * t867)) + mul_add(t865, -t870, t864 * t871));
+            + ((-0.10375 * mul_add(t616, -t868, t90 * t867)) + mul_add(t865, -t870, t864 * t871));
         let t873 = t861
-            + ((-0.10375 * mul_add(t90, -t866, t186 * t868)) + mul_add(t863, -t871, t865 * t869));
+            + ((-0.10375 * mul_add(t90, -t866, t612 * t868)) + mul_add(t863, -t871, t865 * t869));
         let t874 = t862
-            + ((-0.10375 * mul_add(t186, -t867, t254 * t866)) + mul_add(t864, -t869, t863 * t870));
-        let t875 = t863 + t191;
-        let t876 = t864 + t259;
+            + ((-0.10375 * mul_add(t612, -t867, t616 * t866)) + mul_add(t864, -t869, t863 * t870));
+        let t875 = t863 + t625;
+        let t876 = t864 + t629;
         let t877 = t865 + t101;
-        let t878 = t866 + mul_add(t865, -t259, t864 * t101);
-        let t879 = t867 + mul_add(t863, -t101, t865 * t191);
-        let t880 = t868 + mul_add(t864, -t191, t863 * t259);
-        let t881 = 0.10375 * mul_add(t260, -t877, t99 * t876);
-        let t882 = 0.10375 * mul_add(t99, -t875, t192 * t877);
-        let t883 = 0.10375 * mul_add(t192, -t876, t260 * t875);
-        let t884 = t875 + t195;
-        let t885 = t876 + t263;
+        let t878 = t866 + mul_add(t865, -t629, t864 * t101);
+        let t879 = t867 + mul_add(t863, -t101, t865 * t625);
+        let t880 = t868 + mul_add(t864, -t625, t863 * t629);
+        let t881 = 0.10375 * mul_add(t627, -t877, t99 * t876);
+        let t882 = 0.10375 * mul_add(t99, -t875, t623 * t877);
+        let t883 = 0.10375 * mul_add(t623, -t876, t627 * t875);
+        let t884 = t875 + t635;
+        let t885 = t876 + t639;
         let t886 = t877 + t110;
-        let t887 = t878 + mul_add(t877, -t263, t876 * t110);
-        let t888 = t879 + mul_add(t875, -t110, t877 * t195);
-        let t889 = t880 + mul_add(t876, -t195, t875 * t263);
-        let t890 = mul_add(t695, -t719, t112 * t717);
-        let t891 = mul_add(t112, -t715, t694 * t719);
-        let t892 = mul_add(t694, -t717, t695 * t715);
+        let t887 = t878 + mul_add(t877, -t639, t876 * t110);
+        let t888 = t879 + mul_add(t875, -t110, t877 * t635);
+        let t889 = t880 + mul_add(t876, -t635, t875 * t639);
+        let t890 = mul_add(t643, -t719, t112 * t717);
+        let t891 = mul_add(t112, -t715, t642 * t719);
+        let t892 = mul_add(t642, -t717, t643 * t715);
         let t893 = 0.267 * (t729 - t721);
         let t894 = 0.267 * (t720 - t731);
         let t895 = 0.267 * (t716 - t718);
-        let t896 = (mul_add(t695, -t712, t112 * t724) + mul_add(t719, -t891, t717 * t892))
+        let t896 = (mul_add(t643, -t712, t112 * t724) + mul_add(t719, -t891, t717 * t892))
             + ((0.267 * (t734 - t714)) + mul_add(t719, -t894, t717 * t895));
-        let t897 = (mul_add(t112, -t722, t694 * t712) + mul_add(t715, -t892, t719 * t890))
+        let t897 = (mul_add(t112, -t722, t642 * t712) + mul_add(t715, -t892, t719 * t890))
             + ((0.267 * (t713 - t735)) + mul_add(t715, -t895, t719 * t893));
-        let t898 = (mul_add(t694, -t724, t695 * t722) + mul_add(t717, -t890, t715 * t891))
+        let t898 = (mul_add(t642, -t724, t643 * t722) + mul_add(t717, -t890, t715 * t891))
             + ((0.267 * (t723 - t725)) + mul_add(t717, -t893, t715 * t894));
         let t899 = xarm_joint1_dot * t7;
         let t900 = mul_add(t10, xarm_joint1_dot, t715);
@@ -12508,61 +12538,61 @@ pub fn balance_terms(
         let t903 = t722 + mul_add(xarm_joint1_dot, -t721, t717 * t899);
         let t904 = t724 + mul_add(t715, -t899, xarm_joint1_dot * t720);
         let t905 = t712 + mul_add(xarm_joint1_dot, -t718, xarm_joint1_dot * t716);
-        let t906 = t900 + t150;
-        let t907 = t901 + t218;
+        let t906 = t900 + t653;
+        let t907 = t901 + t657;
         let t908 = t902 + t119;
-        let t909 = t903 + mul_add(t902, -t218, t901 * t119);
-        let t910 = t904 + mul_add(t900, -t119, t902 * t150);
-        let t911 = t905 + mul_add(t901, -t150, t900 * t218);
-        let t912 = -0.293 * mul_add(t220, -t908, t117 * t907);
-        let t913 = -0.293 * mul_add(t117, -t906, t152 * t908);
-        let t914 = -0.293 * mul_add(t152, -t907, t220 * t906);
+        let t909 = t903 + mul_add(t902, -t657, t901 * t119);
+        let t910 = t904 + mul_add(t900, -t119, t902 * t653);
+        let t911 = t905 + mul_add(t901, -t653, t900 * t657);
+        let t912 = -0.293 * mul_add(t655, -t908, t117 * t907);
+        let t913 = -0.293 * mul_add(t117, -t906, t651 * t908);
+        let t914 = -0.293 * mul_add(t651, -t907, t655 * t906);
         let t915 = t896
-            + ((-0.293 * mul_add(t220, -t911, t117 * t910)) + mul_add(t908, -t913, t907 * t914));
+            + ((-0.293 * mul_add(t655, -t911, t117 * t910)) + mul_add(t908, -t913, t907 * t914));
         let t916 = t897
-            + ((-0.293 * mul_add(t117, -t909, t152 * t911)) + mul_add(t906, -t914, t908 * t912));
+            + ((-0.293 * mul_add(t117, -t909, t651 * t911)) + mul_add(t906, -t914, t908 * t912));
         let t917 = t898
-            + ((-0.293 * mul_add(t152, -t910, t220 * t909)) + mul_add(t907, -t912, t906 * t913));
-        let t918 = t906 + t154;
-        let t919 = t907 + t222;
+            + ((-0.293 * mul_add(t651, -t910, t655 * t909)) + mul_add(t907, -t912, t906 * t913));
+        let t918 = t906 + t661;
+        let t919 = t907 + t665;
         let t920 = t908 + t123;
-        let t921 = t909 + mul_add(t908, -t222, t907 * t123);
-        let t922 = t910 + mul_add(t906, -t123, t908 * t154);
-        let t923 = t911 + mul_add(t907, -t154, t906 * t222);
-        let t924 = 0.0525 * mul_add(t227, -t920, t120 * t919);
-        let t925 = 0.0525 * mul_add(t120, -t918, t159 * t920);
-        let t926 = 0.0525 * mul_add(t159, -t919, t227 * t918);
+        let t921 = t909 + mul_add(t908, -t665, t907 * t123);
+        let t922 = t910 + mul_add(t906, -t123, t908 * t661);
+        let t923 = t911 + mul_add(t907, -t661, t906 * t665);
+        let t924 = 0.0525 * mul_add(t662, -t920, t120 * t919);
+        let t925 = 0.0525 * mul_add(t120, -t918, t658 * t920);
+        let t926 = 0.0525 * mul_add(t658, -t919, t662 * t918);
         let t927 = t915
-            + ((0.0525 * mul_add(t227, -t923, t120 * t922)) + mul_add(t920, -t925, t919 * t926));
+            + ((0.0525 * mul_add(t662, -t923, t120 * t922)) + mul_add(t920, -t925, t919 * t926));
         let t928 = t916
-            + ((0.0525 * mul_add(t120, -t921, t159 * t923)) + mul_add(t918, -t926, t920 * t924));
+            + ((0.0525 * mul_add(t120, -t921, t658 * t923)) + mul_add(t918, -t926, t920 * t924));
         let t929 = t917
-            + ((0.0525 * mul_add(t159, -t922, t227 * t921)) + mul_add(t919, -t924, t918 * t925));
-        let t930 = t918 + t158;
+            + ((0.0525 * mul_add(t658, -t922, t662 * t921)) + mul_add(t919, -t924, t918 * t925));
+        let t930 = t918 + t671;
         (
             x, y, z, s_yaw, c_yaw, s_roll, c_roll, t2, t3, t4, t5, t7, t8, t9, t10, t11, t12, t13,
             t23, t24, t25, t30, t31, t32, t34, t35, t37, t42, t43, t44, t45, t50, t51, t52, t57,
             t58, t59, t64, t65, t66, t68, t73, t74, t75, t78, t79, t80, t81, t83, t88, t89, t90,
             t93, t98, t99, t100, t102, t107, t108, t109, t111, t113, t114, t115, t116, t117, t118,
             t120, t121, t122, t124, t125, t126, t127, t128, t129, t130, t131, t132, t133, t134,
-            t135, t136, t137, t138, t139, t142, t143, t144, t145, t146, t147, t148, t149, t151,
-            t152, t153, t155, t156, t157, t158, t159, t160, t161, t162, t163, t164, t165, t166,
-            t167, t168, t169, t170, t171, t172, t173, t174, t176, t177, t178, t180, t181, t183,
-            t184, t185, t186, t188, t189, t190, t192, t193, t194, t196, t197, t198, t199, t200,
-            t201, t202, t203, t204, t206, t207, t211, t212, t213, t214, t216, t217, t219, t220,
-            t221, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233, t234, t235,
-            t236, t237, t238, t239, t240, t241, t242, t244, t245, t246, t248, t249, t251, t252,
-            t253, t254, t256, t257, t258, t260, t261, t262, t264, t265, t266, t267, t268, t269,
-            t270, t271, t272, t274, t275, t279, t280, t281, t282, t296, t300, t302, t303, t305,
-            t307, t321, t325, t327, t328, t330, t332, t350, t354, t356, t357, t359, t361, t379,
-            t383, t385, t386, t388, t390, t408, t412, t414, t415, t417, t419, t434, t436, t437,
-            t438, t439, t440, t450, t459, t466, t467, t468, t469, t470, t481, t484, t485, t486,
-            t487, t488, t499, t502, t503, t504, t505, t508, t524, t529, t530, t531, t532, t533,
-            t544, t547, t548, t549, t550, t567, t569, t571, t574, t579, t581, t583, t584, t591,
-            t594, t596, t598, t599, t600, t604, t607, t610, t621, t623, t624, t626, t627, t628,
-            t630, t633, t637, t638, t639, t641, t643, t644, t645, t646, t647, t648, t649, t650,
-            t651, t652, t653, t662, t663, t664, t665, t668, t669, t670, t671, t672, t673, t674,
-            t675, t678, t679, t682, t683, t684, t685, t688, t689, t690, t691, t692, t693, t696,
+            t135, t136, t137, t138, t139, t142, t143, t144, t145, t146, t147, t158, t162, t164,
+            t165, t167, t169, t183, t187, t189, t190, t192, t194, t212, t216, t218, t219, t221,
+            t223, t241, t245, t247, t248, t250, t252, t270, t274, t276, t277, t279, t281, t296,
+            t298, t299, t300, t301, t302, t312, t321, t328, t329, t330, t331, t332, t343, t346,
+            t347, t348, t349, t350, t361, t364, t365, t366, t367, t370, t386, t391, t392, t393,
+            t394, t395, t406, t409, t410, t411, t412, t430, t432, t434, t437, t443, t445, t447,
+            t448, t455, t458, t460, t462, t463, t464, t468, t471, t474, t485, t487, t488, t490,
+            t491, t492, t494, t497, t501, t502, t503, t505, t507, t508, t509, t510, t511, t512,
+            t513, t514, t515, t516, t517, t526, t527, t531, t532, t536, t537, t538, t539, t540,
+            t541, t542, t543, t544, t545, t546, t547, t550, t551, t552, t553, t554, t556, t557,
+            t558, t560, t561, t562, t563, t565, t566, t568, t569, t570, t571, t572, t573, t574,
+            t575, t578, t579, t580, t582, t583, t584, t586, t587, t588, t589, t590, t592, t593,
+            t594, t598, t599, t600, t601, t602, t604, t605, t606, t608, t609, t610, t611, t612,
+            t614, t615, t616, t620, t621, t622, t623, t624, t626, t627, t628, t630, t631, t632,
+            t633, t634, t636, t637, t638, t640, t641, t644, t645, t646, t647, t648, t649, t650,
+            t651, t652, t654, t655, t656, t658, t659, t660, t662, t663, t664, t666, t667, t668,
+            t669, t670, t671, t672, t673, t674, t675, t676, t677, t678, t679, t680, t681, t682,
+            t683, t684, t685, t686, t687, t688, t689, t690, t691, t692, t693, t694, t695, t696,
             t697, t698, t699, t700, t701, t702, t703, t704, t705, t706, t707, t708, t709, t712,
             t715, t717, t719, t722, t724, t736, t737, t738, t740, t741, t742, t743, t744, t745,
             t749, t750, t751, t752, t753, t754, t755, t756, t757, t761, t762, t763, t764, t765,
@@ -12577,58 +12607,58 @@ pub fn balance_terms(
             t915, t916, t917, t918, t919, t920, t921, t922, t923, t927, t928, t929, t930,
         )
     };
-    let t931 = t919 + t226;
+    let t931 = t919 + t675;
     let t932 = t920 + t128;
-    let t933 = t921 + mul_add(t920, -t226, t919 * t128);
-    let t934 = t922 + mul_add(t918, -t128, t920 * t158);
-    let t935 = t923 + mul_add(t919, -t158, t918 * t226);
-    let t936 = mul_add(t703, -t932, t134 * t931);
-    let t937 = mul_add(t134, -t930, t702 * t932);
-    let t938 = mul_add(t702, -t931, t703 * t930);
-    let t939 = t927 + (mul_add(t703, -t935, t134 * t934) + mul_add(t932, -t937, t931 * t938));
-    let t940 = t928 + (mul_add(t134, -t933, t702 * t935) + mul_add(t930, -t938, t932 * t936));
-    let t941 = t929 + (mul_add(t702, -t934, t703 * t933) + mul_add(t931, -t936, t930 * t937));
-    let t942 = t930 + t162;
-    let t943 = t931 + t230;
+    let t933 = t921 + mul_add(t920, -t675, t919 * t128);
+    let t934 = t922 + mul_add(t918, -t128, t920 * t671);
+    let t935 = t923 + mul_add(t919, -t671, t918 * t675);
+    let t936 = mul_add(t687, -t932, t134 * t931);
+    let t937 = mul_add(t134, -t930, t686 * t932);
+    let t938 = mul_add(t686, -t931, t687 * t930);
+    let t939 = t927 + (mul_add(t687, -t935, t134 * t934) + mul_add(t932, -t937, t931 * t938));
+    let t940 = t928 + (mul_add(t134, -t933, t686 * t935) + mul_add(t930, -t938, t932 * t936));
+    let t941 = t929 + (mul_add(t686, -t934, t687 * t933) + mul_add(t931, -t936, t930 * t937));
+    let t942 = t930 + t681;
+    let t943 = t931 + t685;
     let t944 = t932 + t133;
-    let t945 = t933 + mul_add(t932, -t230, t931 * t133);
-    let t946 = t934 + mul_add(t930, -t133, t932 * t162);
-    let t947 = t935 + mul_add(t931, -t162, t930 * t230);
-    let t948 = t942 + t166;
-    let t949 = t943 + t234;
+    let t945 = t933 + mul_add(t932, -t685, t931 * t133);
+    let t946 = t934 + mul_add(t930, -t133, t932 * t681);
+    let t947 = t935 + mul_add(t931, -t681, t930 * t685);
+    let t948 = t942 + t693;
+    let t949 = t943 + t697;
     let t950 = t944 + t139;
-    let t951 = t945 + mul_add(t944, -t234, t943 * t139);
-    let t952 = t946 + mul_add(t942, -t139, t944 * t166);
-    let t953 = t947 + mul_add(t943, -t166, t942 * t234);
+    let t951 = t945 + mul_add(t944, -t697, t943 * t139);
+    let t952 = t946 + mul_add(t942, -t139, t944 * t693);
+    let t953 = t947 + mul_add(t943, -t693, t942 * t697);
     let t954 = mul_add(t707, -t950, t146 * t949);
     let t955 = mul_add(t146, -t948, t706 * t950);
     let t956 = mul_add(t706, -t949, t707 * t948);
-    let t957 = t948 + t170;
-    let t958 = t949 + t238;
+    let t957 = t948 + t701;
+    let t958 = t949 + t705;
     let t959 = t950 + t145;
-    let t960 = t951 + mul_add(t950, -t238, t949 * t145);
-    let t961 = t952 + mul_add(t948, -t145, t950 * t170);
-    let t962 = t953 + mul_add(t949, -t170, t948 * t238);
-    let t963 = mul_add(0.28, t199, t664);
-    let t964 = mul_add(0.28, t267, t665);
+    let t960 = t951 + mul_add(t950, -t705, t949 * t145);
+    let t961 = t952 + mul_add(t948, -t145, t950 * t701);
+    let t962 = t953 + mul_add(t949, -t701, t948 * t705);
+    let t963 = mul_add(0.28, t539, t542);
+    let t964 = mul_add(0.28, t541, t543);
     let t965 = mul_add(0.28, t31, t32);
     let t966 = 8.393 * t963;
-    let t967 = mul_add(3.7, t662, t966);
+    let t967 = mul_add(3.7, t536, t966);
     let t968 = 8.393 * t964;
-    let t969 = mul_add(3.7, t663, t968);
+    let t969 = mul_add(3.7, t537, t968);
     let t970 = 8.393 * t965;
     let t971 = mul_add(3.7, t25, t970);
-    let t972 = 0.28 * mul_add(t267, -t754, t31 * t753);
-    let t973 = 0.28 * mul_add(t31, -t752, t199 * t754);
-    let t974 = 0.28 * mul_add(t199, -t753, t267 * t752);
+    let t972 = 0.28 * mul_add(t541, -t754, t31 * t753);
+    let t973 = 0.28 * mul_add(t31, -t752, t539 * t754);
+    let t974 = 0.28 * mul_add(t539, -t753, t541 * t752);
     let t975 = t749
-        + ((0.28 * mul_add(t267, -t757, t31 * t756)) + mul_add(t754, -t973, t753 * t974));
+        + ((0.28 * mul_add(t541, -t757, t31 * t756)) + mul_add(t754, -t973, t753 * t974));
     let t976 = t750
-        + ((0.28 * mul_add(t31, -t755, t199 * t757)) + mul_add(t752, -t974, t754 * t972));
+        + ((0.28 * mul_add(t31, -t755, t539 * t757)) + mul_add(t752, -t974, t754 * t972));
     let t977 = t751
-        + ((0.28 * mul_add(t199, -t756, t267 * t755)) + mul_add(t753, -t972, t752 * t973));
-    let t978 = mul_add(0.25, t201, t668);
-    let t979 = mul_add(0.25, t269, t669);
+        + ((0.28 * mul_add(t539, -t756, t541 * t755)) + mul_add(t753, -t972, t752 * t973));
+    let t978 = mul_add(0.25, t545, t550);
+    let t979 = mul_add(0.25, t547, t551);
     let t980 = mul_add(0.25, t35, t37);
     let t981 = 0.25 * (t768 - t772);
     let t982 = 0.25 * (t771 - t765);
@@ -12636,20 +12666,20 @@ pub fn balance_terms(
     let t984 = t761 + ((0.25 * (t777 - t781)) + mul_add(t770, -t982, t767 * t983));
     let t985 = t762 + ((0.25 * (t780 - t774)) + mul_add(t764, -t983, t770 * t981));
     let t986 = t763 + ((0.25 * (t775 - t778)) + mul_add(t767, -t981, t764 * t982));
-    let t987 = 1.219 * t670;
+    let t987 = 1.219 * t560;
     let t988 = mul_add(2.275, t978, t987);
-    let t989 = 1.219 * t671;
+    let t989 = 1.219 * t561;
     let t990 = mul_add(2.275, t979, t989);
     let t991 = 1.219 * t45;
     let t992 = mul_add(2.275, t980, t991);
-    let t993 = mul_add(0.1879, t674, 1.219 * t672);
-    let t994 = mul_add(0.1879, t675, 1.219 * t673);
+    let t993 = mul_add(0.1879, t574, 1.219 * t568);
+    let t994 = mul_add(0.1879, t575, 1.219 * t569);
     let t995 = mul_add(0.1879, t59, 1.219 * t52);
-    let t996 = mul_add(0.002, -t177, -0.0605 * t174);
-    let t997 = mul_add(0.002, -t245, -0.0605 * t242);
+    let t996 = mul_add(0.0605, -t580, -0.002 * t579);
+    let t997 = mul_add(0.0605, -t584, -0.002 * t583);
     let t998 = mul_add(0.0605, -t66, -0.002 * t65);
-    let t999 = t678 + t996;
-    let t1000 = t679 + t997;
+    let t999 = t586 + t996;
+    let t1000 = t587 + t997;
     let t1001 = t68 + t998;
     let t1002 = mul_add(t829, -t997, t828 * t998);
     let t1003 = mul_add(t827, -t998, t829 * t996);
@@ -12657,11 +12687,11 @@ pub fn balance_terms(
     let t1005 = t824 + (mul_add(t832, -t997, t831 * t998) + mul_add(t829, -t1003, t828 * t1004));
     let t1006 = t825 + (mul_add(t830, -t998, t832 * t996) + mul_add(t827, -t1004, t829 * t1002));
     let t1007 = t826 + (mul_add(t831, -t996, t830 * t997) + mul_add(t828, -t1002, t827 * t1003));
-    let t1008 = mul_add(0.2065, -t183, -0.01 * t178);
-    let t1009 = mul_add(0.2065, -t251, -0.01 * t246);
+    let t1008 = mul_add(0.01, -t590, -0.2065 * t589);
+    let t1009 = mul_add(0.01, -t594, -0.2065 * t593);
     let t1010 = mul_add(0.01, -t75, -0.2065 * t74);
-    let t1011 = t682 + t1008;
-    let t1012 = t683 + t1009;
+    let t1011 = t598 + t1008;
+    let t1012 = t599 + t1009;
     let t1013 = t78 + t1010;
     let t1014 = 0.99 * t1011;
     let t1015 = mul_add(0.7477, t999, t1014);
@@ -12675,11 +12705,11 @@ pub fn balance_terms(
     let t1023 = t836 + (mul_add(t844, -t1009, t843 * t1010) + mul_add(t841, -t1021, t840 * t1022));
     let t1024 = t837 + (mul_add(t842, -t1010, t844 * t1008) + mul_add(t839, -t1022, t841 * t1020));
     let t1025 = t838 + (mul_add(t843, -t1008, t842 * t1009) + mul_add(t840, -t1020, t839 * t1021));
-    let t1026 = mul_add(0.081, t185, -0.0086 * t181);
-    let t1027 = mul_add(0.081, t253, -0.0086 * t249);
+    let t1026 = mul_add(0.0086, -t602, 0.081 * t601);
+    let t1027 = mul_add(0.0086, -t606, 0.081 * t605);
     let t1028 = mul_add(0.0086, -t81, 0.081 * t80);
-    let t1029 = t684 + t1026;
-    let t1030 = t685 + t1027;
+    let t1029 = t608 + t1026;
+    let t1030 = t609 + t1027;
     let t1031 = t83 + t1028;
     let t1032 = mul_add(t853, -t1027, t852 * t1028);
     let t1033 = mul_add(t851, -t1028, t853 * t1026);
@@ -12687,11 +12717,11 @@ pub fn balance_terms(
     let t1035 = t848 + (mul_add(t856, -t1027, t855 * t1028) + mul_add(t853, -t1033, t852 * t1034));
     let t1036 = t849 + (mul_add(t854, -t1028, t856 * t1026) + mul_add(t851, -t1034, t853 * t1032));
     let t1037 = t850 + (mul_add(t855, -t1026, t854 * t1027) + mul_add(t852, -t1032, t851 * t1033));
-    let t1038 = mul_add(0.0028848942, t189, -0.0541932613 * t186);
-    let t1039 = mul_add(0.0028848942, t257, -0.0541932613 * t254);
+    let t1038 = mul_add(0.0541932613, -t612, 0.0028848942 * t611);
+    let t1039 = mul_add(0.0541932613, -t616, 0.0028848942 * t615);
     let t1040 = mul_add(0.0541932613, -t90, 0.0028848942 * t89);
-    let t1041 = t688 + t1038;
-    let t1042 = t689 + t1039;
+    let t1041 = t620 + t1038;
+    let t1042 = t621 + t1039;
     let t1043 = t93 + t1040;
     let t1044 = 0.463 * t1041;
     let t1045 = mul_add(0.6763, t1029, t1044);
@@ -12705,11 +12735,11 @@ pub fn balance_terms(
     let t1053 = t860 + (mul_add(t868, -t1039, t867 * t1040) + mul_add(t865, -t1051, t864 * t1052));
     let t1054 = t861 + (mul_add(t866, -t1040, t868 * t1038) + mul_add(t863, -t1052, t865 * t1050));
     let t1055 = t862 + (mul_add(t867, -t1038, t866 * t1039) + mul_add(t864, -t1050, t863 * t1051));
-    let t1056 = mul_add(0.0497208855, t192, -0.0028562765 * t190);
-    let t1057 = mul_add(0.0497208855, t260, -0.0028562765 * t258);
+    let t1056 = mul_add(0.0028562765, -t624, 0.0497208855 * t623);
+    let t1057 = mul_add(0.0028562765, -t628, 0.0497208855 * t627);
     let t1058 = mul_add(0.0028562765, -t100, 0.0497208855 * t99);
-    let t1059 = t690 + t1056;
-    let t1060 = t691 + t1057;
+    let t1059 = t630 + t1056;
+    let t1060 = t631 + t1057;
     let t1061 = t102 + t1058;
     let t1062 = mul_add(t877, -t1057, t876 * t1058);
     let t1063 = mul_add(t875, -t1058, t877 * t1056);
@@ -12718,22 +12748,22 @@ pub fn balance_terms(
     let t1066 = t873 + (mul_add(t878, -t1058, t880 * t1056) + mul_add(t875, -t1064, t877 * t1062));
     let t1067 = t874 + (mul_add(t879, -t1056, t878 * t1057) + mul_add(t876, -t1062, t875 * t1063));
     let t1068 = mul_add(
-        0.00009708737864078158,
-        -t197,
-        mul_add(0.00000000000000000010526234684325286, -t196, -0.06311563363782884 * t194),
+        0.06311563363782884,
+        -t634,
+        mul_add(0.00000000000000000010526234684325286, -t633, -0.00009708737864078158 * t632),
     );
     let t1069 = mul_add(
-        0.00009708737864078158,
-        -t265,
-        mul_add(0.00000000000000000010526234684325286, -t264, -0.06311563363782884 * t262),
+        0.06311563363782884,
+        -t638,
+        mul_add(0.00000000000000000010526234684325286, -t637, -0.00009708737864078158 * t636),
     );
     let t1070 = mul_add(
         0.06311563363782884,
         -t109,
         mul_add(0.00000000000000000010526234684325286, -t108, -0.00009708737864078158 * t107),
     );
-    let t1071 = t692 + t1068;
-    let t1072 = t693 + t1069;
+    let t1071 = t640 + t1068;
+    let t1072 = t641 + t1069;
     let t1073 = t111 + t1070;
     let t1074 = 1.03 * t1071;
     let t1075 = mul_add(0.463, t1059, t1074);
@@ -12745,19 +12775,19 @@ pub fn balance_terms(
     let t1081 = mul_add(t884, -t1070, t886 * t1068);
     let t1082 = mul_add(t885, -t1068, t884 * t1069);
     let t1083 = (t872
-            + ((0.10375 * mul_add(t260, -t880, t99 * t879)) + mul_add(t877, -t882, t876 * t883)))
+            + ((0.10375 * mul_add(t627, -t880, t99 * t879)) + mul_add(t877, -t882, t876 * t883)))
         + (mul_add(t889, -t1069, t888 * t1070) + mul_add(t886, -t1081, t885 * t1082));
     let t1084 = (t873
-            + ((0.10375 * mul_add(t99, -t878, t192 * t880)) + mul_add(t875, -t883, t877 * t881)))
+            + ((0.10375 * mul_add(t99, -t878, t623 * t880)) + mul_add(t875, -t883, t877 * t881)))
         + (mul_add(t887, -t1070, t889 * t1068) + mul_add(t884, -t1082, t886 * t1080));
     let t1085 = (t874
-            + ((0.10375 * mul_add(t192, -t879, t260 * t878)) + mul_add(t876, -t881, t875 * t882)))
+            + ((0.10375 * mul_add(t623, -t879, t627 * t878)) + mul_add(t876, -t881, t875 * t882)))
         + (mul_add(t888, -t1068, t887 * t1069) + mul_add(t885, -t1080, t884 * t1081));
-    let t1086 = mul_add(0.0002, -t151, mul_add(0.02905, t148, -0.01233 * t10));
-    let t1087 = mul_add(0.0002, -t219, mul_add(0.02905, t216, -0.01233 * t12));
+    let t1086 = mul_add(0.02905, t645, mul_add(0.0002, -t644, -0.01233 * t10));
+    let t1087 = mul_add(0.02905, t647, mul_add(0.0002, -t646, -0.01233 * t12));
     let t1088 = mul_add(0.02905, t114, mul_add(0.0002, -t113, -0.01233 * t13));
-    let t1089 = t696 + t1086;
-    let t1090 = t697 + t1087;
+    let t1089 = t648 + t1086;
+    let t1090 = t649 + t1087;
     let t1091 = t115 + t1088;
     let t1092 = 2.382 * t1089;
     let t1093 = 2.382 * t1090;
@@ -12768,11 +12798,11 @@ pub fn balance_terms(
     let t1098 = t896 + (mul_add(t905, -t1087, t904 * t1088) + mul_add(t902, -t1096, t901 * t1097));
     let t1099 = t897 + (mul_add(t903, -t1088, t905 * t1086) + mul_add(t900, -t1097, t902 * t1095));
     let t1100 = t898 + (mul_add(t904, -t1086, t903 * t1087) + mul_add(t901, -t1095, t900 * t1096));
-    let t1101 = mul_add(0.00022, t155, mul_add(0.12856, -t152, 0.01735 * t149));
-    let t1102 = mul_add(0.00022, t223, mul_add(0.12856, -t220, 0.01735 * t217));
+    let t1101 = mul_add(0.01735, t652, mul_add(0.12856, -t651, 0.00022 * t650));
+    let t1102 = mul_add(0.01735, t656, mul_add(0.12856, -t655, 0.00022 * t654));
     let t1103 = mul_add(0.01735, t118, mul_add(0.12856, -t117, 0.00022 * t116));
-    let t1104 = t696 + t1101;
-    let t1105 = t697 + t1102;
+    let t1104 = t648 + t1101;
+    let t1105 = t649 + t1102;
     let t1106 = t115 + t1103;
     let t1107 = mul_add(t908, -t1102, t907 * t1103);
     let t1108 = mul_add(t906, -t1103, t908 * t1101);
@@ -12780,11 +12810,11 @@ pub fn balance_terms(
     let t1110 = t896 + (mul_add(t911, -t1102, t910 * t1103) + mul_add(t908, -t1108, t907 * t1109));
     let t1111 = t897 + (mul_add(t909, -t1103, t911 * t1101) + mul_add(t906, -t1109, t908 * t1107));
     let t1112 = t898 + (mul_add(t910, -t1101, t909 * t1102) + mul_add(t907, -t1107, t906 * t1108));
-    let t1113 = mul_add(0.0466, t159, mul_add(0.02463, -t156, -0.00768 * t153));
-    let t1114 = mul_add(0.0466, t227, mul_add(0.02463, -t224, -0.00768 * t221));
+    let t1113 = mul_add(0.00768, -t660, mul_add(0.02463, -t659, 0.0466 * t658));
+    let t1114 = mul_add(0.00768, -t664, mul_add(0.02463, -t663, 0.0466 * t662));
     let t1115 = mul_add(0.00768, -t122, mul_add(0.02463, -t121, 0.0466 * t120));
-    let t1116 = t698 + t1113;
-    let t1117 = t699 + t1114;
+    let t1116 = t666 + t1113;
+    let t1117 = t667 + t1114;
     let t1118 = t124 + t1115;
     let t1119 = 1.6383 * t1116;
     let t1120 = mul_add(1.869, t1104, t1119);
@@ -12798,11 +12828,11 @@ pub fn balance_terms(
     let t1128 = t915 + (mul_add(t923, -t1114, t922 * t1115) + mul_add(t920, -t1126, t919 * t1127));
     let t1129 = t916 + (mul_add(t921, -t1115, t923 * t1113) + mul_add(t918, -t1127, t920 * t1125));
     let t1130 = t917 + (mul_add(t922, -t1113, t921 * t1114) + mul_add(t919, -t1125, t918 * t1126));
-    let t1131 = mul_add(0.07047, t163, mul_add(0.11575, -t160, 0.012 * t157));
-    let t1132 = mul_add(0.07047, t231, mul_add(0.11575, -t228, 0.012 * t225));
+    let t1131 = mul_add(0.012, t670, mul_add(0.11575, -t669, 0.07047 * t668));
+    let t1132 = mul_add(0.012, t674, mul_add(0.11575, -t673, 0.07047 * t672));
     let t1133 = mul_add(0.012, t127, mul_add(0.11575, -t126, 0.07047 * t125));
-    let t1134 = t700 + t1131;
-    let t1135 = t701 + t1132;
+    let t1134 = t676 + t1131;
+    let t1135 = t677 + t1132;
     let t1136 = t129 + t1133;
     let t1137 = mul_add(t932, -t1132, t931 * t1133);
     let t1138 = mul_add(t930, -t1133, t932 * t1131);
@@ -12810,11 +12840,11 @@ pub fn balance_terms(
     let t1140 = t927 + (mul_add(t935, -t1132, t934 * t1133) + mul_add(t932, -t1138, t931 * t1139));
     let t1141 = t928 + (mul_add(t933, -t1133, t935 * t1131) + mul_add(t930, -t1139, t932 * t1137));
     let t1142 = t929 + (mul_add(t934, -t1131, t933 * t1132) + mul_add(t931, -t1137, t930 * t1138));
-    let t1143 = mul_add(0.00032, -t167, mul_add(0.01604, t164, -0.026 * t161));
-    let t1144 = mul_add(0.00032, -t235, mul_add(0.01604, t232, -0.026 * t229));
+    let t1143 = mul_add(0.026, -t680, mul_add(0.01604, t679, -0.00032 * t678));
+    let t1144 = mul_add(0.026, -t684, mul_add(0.01604, t683, -0.00032 * t682));
     let t1145 = mul_add(0.026, -t132, mul_add(0.01604, t131, -0.00032 * t130));
-    let t1146 = t704 + t1143;
-    let t1147 = t705 + t1144;
+    let t1146 = t688 + t1143;
+    let t1147 = t689 + t1144;
     let t1148 = t135 + t1145;
     let t1149 = 1.3203 * t1146;
     let t1150 = mul_add(1.7269, t1134, t1149);
@@ -12828,11 +12858,11 @@ pub fn balance_terms(
     let t1158 = t939 + (mul_add(t947, -t1144, t946 * t1145) + mul_add(t944, -t1156, t943 * t1157));
     let t1159 = t940 + (mul_add(t945, -t1145, t947 * t1143) + mul_add(t942, -t1157, t944 * t1155));
     let t1160 = t941 + (mul_add(t946, -t1143, t945 * t1144) + mul_add(t943, -t1155, t942 * t1156));
-    let t1161 = mul_add(0.06469, t171, mul_add(0.03278, t168, 0.02141 * t165));
-    let t1162 = mul_add(0.06469, t239, mul_add(0.03278, t236, 0.02141 * t233));
+    let t1161 = mul_add(0.02141, t692, mul_add(0.03278, t691, 0.06469 * t690));
+    let t1162 = mul_add(0.02141, t696, mul_add(0.03278, t695, 0.06469 * t694));
     let t1163 = mul_add(0.02141, t138, mul_add(0.03278, t137, 0.06469 * t136));
-    let t1164 = t704 + t1161;
-    let t1165 = t705 + t1162;
+    let t1164 = t688 + t1161;
+    let t1165 = t689 + t1162;
     let t1166 = t135 + t1163;
     let t1167 = mul_add(t950, -t1162, t949 * t1163);
     let t1168 = mul_add(t948, -t1163, t950 * t1161);
@@ -12840,8 +12870,8 @@ pub fn balance_terms(
     let t1170 = t939 + (mul_add(t953, -t1162, t952 * t1163) + mul_add(t950, -t1168, t949 * t1169));
     let t1171 = t940 + (mul_add(t951, -t1163, t953 * t1161) + mul_add(t948, -t1169, t950 * t1167));
     let t1172 = t941 + (mul_add(t952, -t1161, t951 * t1162) + mul_add(t949, -t1167, t948 * t1168));
-    let t1173 = mul_add(0.00677, -t172, -0.01098 * t169);
-    let t1174 = mul_add(0.00677, -t240, -0.01098 * t237);
+    let t1173 = mul_add(0.01098, -t700, -0.00677 * t699);
+    let t1174 = mul_add(0.01098, -t704, -0.00677 * t703);
     let t1175 = mul_add(0.01098, -t144, -0.00677 * t143);
     let t1176 = t708 + t1173;
     let t1177 = t709 + t1174;
@@ -12923,114 +12953,114 @@ pub fn balance_terms(
     com_jacobian[0][5] = 0.0023159116563075937 * mul_add(s_roll, -t1198, t1199 * t2);
     com_jacobian[1][4] = -0.0023159116563075937 * c_yaw * t1199;
     com_jacobian[1][5] = 0.0023159116563075937 * mul_add(t1199, t3, s_roll * t1197);
-    let t1200 = mul_add(-16.9939, t662, t993 + t988 + t967);
-    let t1201 = mul_add(-16.9939, t663, t994 + t990 + t969);
+    let t1200 = mul_add(-16.9939, t536, t993 + t988 + t967);
+    let t1201 = mul_add(-16.9939, t537, t994 + t990 + t969);
     com_jacobian[2][6] = 0.0023159116563075937 * mul_add(t12, -t1200, t10 * t1201);
     let t1202 = mul_add(-16.9939, t25, t995 + t992 + t971);
     com_jacobian[0][6] = 0.0023159116563075937 * mul_add(t1201, -t7, t12 * t1202);
     com_jacobian[1][6] = 0.0023159116563075937 * mul_add(t10, -t1202, t1200 * t7);
-    let t1203 = mul_add(-13.2939, t664, t966 + t993 + t988);
-    let t1204 = mul_add(-13.2939, t665, t968 + t994 + t990);
-    com_jacobian[2][7] = 0.0023159116563075937 * mul_add(t275, -t1203, t207 * t1204);
+    let t1203 = mul_add(-13.2939, t542, t966 + t993 + t988);
+    let t1204 = mul_add(-13.2939, t543, t968 + t994 + t990);
+    com_jacobian[2][7] = 0.0023159116563075937 * mul_add(t532, -t1203, t527 * t1204);
     let t1205 = mul_add(-13.2939, t32, t970 + t995 + t992);
-    com_jacobian[0][7] = 0.0023159116563075937 * mul_add(t24, -t1204, t275 * t1205);
-    com_jacobian[1][7] = 0.0023159116563075937 * mul_add(t207, -t1205, t24 * t1203);
-    let t1206 = mul_add(-4.9009, t668, t993 + t988);
-    let t1207 = mul_add(-4.9009, t669, t994 + t990);
-    com_jacobian[2][8] = 0.0023159116563075937 * mul_add(t275, -t1206, t207 * t1207);
+    com_jacobian[0][7] = 0.0023159116563075937 * mul_add(t24, -t1204, t532 * t1205);
+    com_jacobian[1][7] = 0.0023159116563075937 * mul_add(t527, -t1205, t24 * t1203);
+    let t1206 = mul_add(-4.9009, t550, t993 + t988);
+    let t1207 = mul_add(-4.9009, t551, t994 + t990);
+    com_jacobian[2][8] = 0.0023159116563075937 * mul_add(t532, -t1206, t527 * t1207);
     let t1208 = mul_add(-4.9009, t37, t995 + t992);
-    com_jacobian[0][8] = 0.0023159116563075937 * mul_add(t24, -t1207, t275 * t1208);
-    com_jacobian[1][8] = 0.0023159116563075937 * mul_add(t207, -t1208, t24 * t1206);
-    let t1209 = mul_add(-2.6259, t670, t987 + t993);
-    let t1210 = mul_add(-2.6259, t671, t989 + t994);
-    com_jacobian[2][9] = 0.0023159116563075937 * mul_add(t275, -t1209, t207 * t1210);
+    com_jacobian[0][8] = 0.0023159116563075937 * mul_add(t24, -t1207, t532 * t1208);
+    com_jacobian[1][8] = 0.0023159116563075937 * mul_add(t527, -t1208, t24 * t1206);
+    let t1209 = mul_add(-2.6259, t560, t987 + t993);
+    let t1210 = mul_add(-2.6259, t561, t989 + t994);
+    com_jacobian[2][9] = 0.0023159116563075937 * mul_add(t532, -t1209, t527 * t1210);
     let t1211 = mul_add(-2.6259, t45, t991 + t995);
-    com_jacobian[0][9] = 0.0023159116563075937 * mul_add(t24, -t1210, t275 * t1211);
-    com_jacobian[1][9] = 0.0023159116563075937 * mul_add(t207, -t1211, t24 * t1209);
-    let t1212 = mul_add(-1.4069, t672, t993);
-    let t1213 = mul_add(-1.4069, t673, t994);
-    com_jacobian[2][10] = 0.0023159116563075937 * mul_add(t272, -t1212, t204 * t1213);
+    com_jacobian[0][9] = 0.0023159116563075937 * mul_add(t24, -t1210, t532 * t1211);
+    com_jacobian[1][9] = 0.0023159116563075937 * mul_add(t527, -t1211, t24 * t1209);
+    let t1212 = mul_add(-1.4069, t568, t993);
+    let t1213 = mul_add(-1.4069, t569, t994);
+    com_jacobian[2][10] = 0.0023159116563075937 * mul_add(t558, -t1212, t554 * t1213);
     let t1214 = mul_add(-1.4069, t52, t995);
-    com_jacobian[0][10] = 0.0023159116563075937 * mul_add(t44, -t1213, t272 * t1214);
-    com_jacobian[1][10] = 0.0023159116563075937 * mul_add(t204, -t1214, t44 * t1212);
-    let t1215 = mul_add(-4.37, t678, t1075 + t1045 + t1015);
-    let t1216 = mul_add(-4.37, t679, t1077 + t1047 + t1017);
-    com_jacobian[2][12] = 0.0023159116563075937 * mul_add(t242, -t1215, t174 * t1216);
+    com_jacobian[0][10] = 0.0023159116563075937 * mul_add(t44, -t1213, t558 * t1214);
+    com_jacobian[1][10] = 0.0023159116563075937 * mul_add(t554, -t1214, t44 * t1212);
+    let t1215 = mul_add(-4.37, t586, t1075 + t1045 + t1015);
+    let t1216 = mul_add(-4.37, t587, t1077 + t1047 + t1017);
+    com_jacobian[2][12] = 0.0023159116563075937 * mul_add(t584, -t1215, t580 * t1216);
     let t1217 = mul_add(-4.37, t68, t1079 + t1049 + t1019);
-    com_jacobian[0][12] = 0.0023159116563075937 * mul_add(t66, -t1216, t242 * t1217);
-    com_jacobian[1][12] = 0.0023159116563075937 * mul_add(t174, -t1217, t66 * t1215);
-    let t1218 = mul_add(-3.6223, t682, t1014 + t1075 + t1045);
-    let t1219 = mul_add(-3.6223, t683, t1016 + t1077 + t1047);
-    com_jacobian[2][13] = 0.0023159116563075937 * mul_add(t246, -t1218, t178 * t1219);
+    com_jacobian[0][12] = 0.0023159116563075937 * mul_add(t66, -t1216, t584 * t1217);
+    com_jacobian[1][12] = 0.0023159116563075937 * mul_add(t580, -t1217, t66 * t1215);
+    let t1218 = mul_add(-3.6223, t598, t1014 + t1075 + t1045);
+    let t1219 = mul_add(-3.6223, t599, t1016 + t1077 + t1047);
+    com_jacobian[2][13] = 0.0023159116563075937 * mul_add(t594, -t1218, t590 * t1219);
     let t1220 = mul_add(-3.6223, t78, t1018 + t1079 + t1049);
-    com_jacobian[0][13] = 0.0023159116563075937 * mul_add(t75, -t1219, t246 * t1220);
-    com_jacobian[1][13] = 0.0023159116563075937 * mul_add(t178, -t1220, t75 * t1218);
-    let t1221 = mul_add(-2.6323, t684, t1075 + t1045);
-    let t1222 = mul_add(-2.6323, t685, t1077 + t1047);
-    com_jacobian[2][14] = 0.0023159116563075937 * mul_add(t249, -t1221, t181 * t1222);
+    com_jacobian[0][13] = 0.0023159116563075937 * mul_add(t75, -t1219, t594 * t1220);
+    com_jacobian[1][13] = 0.0023159116563075937 * mul_add(t590, -t1220, t75 * t1218);
+    let t1221 = mul_add(-2.6323, t608, t1075 + t1045);
+    let t1222 = mul_add(-2.6323, t609, t1077 + t1047);
+    com_jacobian[2][14] = 0.0023159116563075937 * mul_add(t606, -t1221, t602 * t1222);
     let t1223 = mul_add(-2.6323, t83, t1079 + t1049);
-    com_jacobian[0][14] = 0.0023159116563075937 * mul_add(t81, -t1222, t249 * t1223);
-    com_jacobian[1][14] = 0.0023159116563075937 * mul_add(t181, -t1223, t81 * t1221);
-    let t1224 = mul_add(-1.956, t688, t1044 + t1075);
-    let t1225 = mul_add(-1.956, t689, t1046 + t1077);
-    com_jacobian[2][15] = 0.0023159116563075937 * mul_add(t254, -t1224, t186 * t1225);
+    com_jacobian[0][14] = 0.0023159116563075937 * mul_add(t81, -t1222, t606 * t1223);
+    com_jacobian[1][14] = 0.0023159116563075937 * mul_add(t602, -t1223, t81 * t1221);
+    let t1224 = mul_add(-1.956, t620, t1044 + t1075);
+    let t1225 = mul_add(-1.956, t621, t1046 + t1077);
+    com_jacobian[2][15] = 0.0023159116563075937 * mul_add(t616, -t1224, t612 * t1225);
     let t1226 = mul_add(-1.956, t93, t1048 + t1079);
-    com_jacobian[0][15] = 0.0023159116563075937 * mul_add(t90, -t1225, t254 * t1226);
-    com_jacobian[1][15] = 0.0023159116563075937 * mul_add(t186, -t1226, t90 * t1224);
-    let t1227 = mul_add(-1.493, t690, t1075);
-    let t1228 = mul_add(-1.493, t691, t1077);
-    com_jacobian[2][16] = 0.0023159116563075937 * mul_add(t258, -t1227, t190 * t1228);
+    com_jacobian[0][15] = 0.0023159116563075937 * mul_add(t90, -t1225, t616 * t1226);
+    com_jacobian[1][15] = 0.0023159116563075937 * mul_add(t612, -t1226, t90 * t1224);
+    let t1227 = mul_add(-1.493, t630, t1075);
+    let t1228 = mul_add(-1.493, t631, t1077);
+    com_jacobian[2][16] = 0.0023159116563075937 * mul_add(t628, -t1227, t624 * t1228);
     let t1229 = mul_add(-1.493, t102, t1079);
-    com_jacobian[0][16] = 0.0023159116563075937 * mul_add(t100, -t1228, t258 * t1229);
-    com_jacobian[1][16] = 0.0023159116563075937 * mul_add(t190, -t1229, t100 * t1227);
-    let t1230 = mul_add(-1.03, t692, t1074);
-    let t1231 = mul_add(-1.03, t693, t1076);
-    com_jacobian[2][17] = 0.0023159116563075937 * mul_add(t262, -t1230, t194 * t1231);
+    com_jacobian[0][16] = 0.0023159116563075937 * mul_add(t100, -t1228, t628 * t1229);
+    com_jacobian[1][16] = 0.0023159116563075937 * mul_add(t624, -t1229, t100 * t1227);
+    let t1230 = mul_add(-1.03, t640, t1074);
+    let t1231 = mul_add(-1.03, t641, t1076);
+    com_jacobian[2][17] = 0.0023159116563075937 * mul_add(t638, -t1230, t634 * t1231);
     let t1232 = mul_add(-1.03, t111, t1078);
-    com_jacobian[0][17] = 0.0023159116563075937 * mul_add(t109, -t1231, t262 * t1232);
-    com_jacobian[1][17] = 0.0023159116563075937 * mul_add(t194, -t1232, t109 * t1230);
-    let t1233 = mul_add(-10.4315, t696, t1092 + t1180 + t1150 + t1120);
-    let t1234 = mul_add(-10.4315, t697, t1093 + t1182 + t1152 + t1122);
+    com_jacobian[0][17] = 0.0023159116563075937 * mul_add(t109, -t1231, t638 * t1232);
+    com_jacobian[1][17] = 0.0023159116563075937 * mul_add(t634, -t1232, t109 * t1230);
+    let t1233 = mul_add(-10.4315, t648, t1092 + t1180 + t1150 + t1120);
+    let t1234 = mul_add(-10.4315, t649, t1093 + t1182 + t1152 + t1122);
     com_jacobian[2][18] = 0.0023159116563075937 * mul_add(t12, -t1233, t10 * t1234);
     let t1235 = mul_add(-10.4315, t115, t1094 + t1184 + t1154 + t1124);
     com_jacobian[0][18] = 0.0023159116563075937 * mul_add(t1234, -t7, t12 * t1235);
     com_jacobian[1][18] = 0.0023159116563075937 * mul_add(t10, -t1235, t1233 * t7);
-    let t1236 = mul_add(-8.0495, t696, t1180 + t1150 + t1120);
-    let t1237 = mul_add(-8.0495, t697, t1182 + t1152 + t1122);
-    com_jacobian[2][19] = 0.0023159116563075937 * mul_add(t217, -t1236, t149 * t1237);
+    let t1236 = mul_add(-8.0495, t648, t1180 + t1150 + t1120);
+    let t1237 = mul_add(-8.0495, t649, t1182 + t1152 + t1122);
+    com_jacobian[2][19] = 0.0023159116563075937 * mul_add(t656, -t1236, t652 * t1237);
     let t1238 = mul_add(-8.0495, t115, t1184 + t1154 + t1124);
-    com_jacobian[0][19] = 0.0023159116563075937 * mul_add(t118, -t1237, t217 * t1238);
-    com_jacobian[1][19] = 0.0023159116563075937 * mul_add(t149, -t1238, t118 * t1236);
-    let t1239 = mul_add(-6.1805, t698, t1119 + t1180 + t1150);
-    let t1240 = mul_add(-6.1805, t699, t1121 + t1182 + t1152);
-    com_jacobian[2][20] = 0.0023159116563075937 * mul_add(t221, -t1239, t153 * t1240);
+    com_jacobian[0][19] = 0.0023159116563075937 * mul_add(t118, -t1237, t656 * t1238);
+    com_jacobian[1][19] = 0.0023159116563075937 * mul_add(t652, -t1238, t118 * t1236);
+    let t1239 = mul_add(-6.1805, t666, t1119 + t1180 + t1150);
+    let t1240 = mul_add(-6.1805, t667, t1121 + t1182 + t1152);
+    com_jacobian[2][20] = 0.0023159116563075937 * mul_add(t664, -t1239, t660 * t1240);
     let t1241 = mul_add(-6.1805, t124, t1123 + t1184 + t1154);
-    com_jacobian[0][20] = 0.0023159116563075937 * mul_add(t122, -t1240, t221 * t1241);
-    com_jacobian[1][20] = 0.0023159116563075937 * mul_add(t153, -t1241, t122 * t1239);
-    let t1242 = mul_add(-4.5422, t700, t1180 + t1150);
-    let t1243 = mul_add(-4.5422, t701, t1182 + t1152);
-    com_jacobian[2][21] = 0.0023159116563075937 * mul_add(t225, -t1242, t157 * t1243);
+    com_jacobian[0][20] = 0.0023159116563075937 * mul_add(t122, -t1240, t664 * t1241);
+    com_jacobian[1][20] = 0.0023159116563075937 * mul_add(t660, -t1241, t122 * t1239);
+    let t1242 = mul_add(-4.5422, t676, t1180 + t1150);
+    let t1243 = mul_add(-4.5422, t677, t1182 + t1152);
+    com_jacobian[2][21] = 0.0023159116563075937 * mul_add(t674, -t1242, t670 * t1243);
     let t1244 = mul_add(-4.5422, t129, t1184 + t1154);
-    com_jacobian[0][21] = 0.0023159116563075937 * mul_add(t127, -t1243, t225 * t1244);
-    com_jacobian[1][21] = 0.0023159116563075937 * mul_add(t157, -t1244, t127 * t1242);
-    let t1245 = mul_add(-2.8152999999999997, t704, t1149 + t1180);
-    let t1246 = mul_add(-2.8152999999999997, t705, t1151 + t1182);
-    com_jacobian[2][22] = 0.0023159116563075937 * mul_add(t229, -t1245, t161 * t1246);
+    com_jacobian[0][21] = 0.0023159116563075937 * mul_add(t127, -t1243, t674 * t1244);
+    com_jacobian[1][21] = 0.0023159116563075937 * mul_add(t670, -t1244, t127 * t1242);
+    let t1245 = mul_add(-2.8152999999999997, t688, t1149 + t1180);
+    let t1246 = mul_add(-2.8152999999999997, t689, t1151 + t1182);
+    com_jacobian[2][22] = 0.0023159116563075937 * mul_add(t684, -t1245, t680 * t1246);
     let t1247 = mul_add(-2.8152999999999997, t135, t1153 + t1184);
-    com_jacobian[0][22] = 0.0023159116563075937 * mul_add(t132, -t1246, t229 * t1247);
-    com_jacobian[1][22] = 0.0023159116563075937 * mul_add(t161, -t1247, t132 * t1245);
-    let t1248 = mul_add(-1.4949999999999999, t704, t1180);
-    let t1249 = mul_add(-1.4949999999999999, t705, t1182);
-    com_jacobian[2][23] = 0.0023159116563075937 * mul_add(t233, -t1248, t165 * t1249);
+    com_jacobian[0][22] = 0.0023159116563075937 * mul_add(t132, -t1246, t684 * t1247);
+    com_jacobian[1][22] = 0.0023159116563075937 * mul_add(t680, -t1247, t132 * t1245);
+    let t1248 = mul_add(-1.4949999999999999, t688, t1180);
+    let t1249 = mul_add(-1.4949999999999999, t689, t1182);
+    com_jacobian[2][23] = 0.0023159116563075937 * mul_add(t696, -t1248, t692 * t1249);
     let t1250 = mul_add(-1.4949999999999999, t135, t1184);
-    com_jacobian[0][23] = 0.0023159116563075937 * mul_add(t138, -t1249, t233 * t1250);
-    com_jacobian[1][23] = 0.0023159116563075937 * mul_add(t165, -t1250, t138 * t1248);
+    com_jacobian[0][23] = 0.0023159116563075937 * mul_add(t138, -t1249, t696 * t1250);
+    com_jacobian[1][23] = 0.0023159116563075937 * mul_add(t692, -t1250, t138 * t1248);
     let t1251 = mul_add(-0.17, t708, t1179);
     let t1252 = mul_add(-0.17, t709, t1181);
-    com_jacobian[2][24] = 0.0023159116563075937 * mul_add(t237, -t1251, t169 * t1252);
+    com_jacobian[2][24] = 0.0023159116563075937 * mul_add(t704, -t1251, t700 * t1252);
     let t1253 = mul_add(-0.17, t147, t1183);
-    com_jacobian[0][24] = 0.0023159116563075937 * mul_add(t144, -t1252, t237 * t1253);
-    com_jacobian[1][24] = 0.0023159116563075937 * mul_add(t169, -t1253, t144 * t1251);
+    com_jacobian[0][24] = 0.0023159116563075937 * mul_add(t144, -t1252, t704 * t1253);
+    com_jacobian[1][24] = 0.0023159116563075937 * mul_add(t700, -t1253, t144 * t1251);
     let t1254 = mul_add(t719, -t8, mul_add(t11, t717, t9 * t715));
     let t1255 = mul_add(t715, -t3, mul_add(s_roll, t719, t717 * t2));
     let t1256 = mul_add(t719, t7, mul_add(t12, t717, t10 * t715));
@@ -13042,223 +13072,223 @@ pub fn balance_terms(
     let t1262 = mul_add(t712, t7, mul_add(t12, t724, t10 * t722));
     let t1263 = x - t1194;
     let t1264 = y - t1195;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t639, t645), s_roll * (t646 + t648))
-        + mul_add(t653, t1264, t651 * t1263);
-    momentum_jacobian[2][4] = t647 + mul_add(t1263, -t643, -t1264 * t644);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t503, t509), s_roll * (t510 + t512))
+        + mul_add(t517, t1264, t515 * t1263);
+    momentum_jacobian[2][4] = t511 + mul_add(t1263, -t507, -t1264 * t508);
     let t1265 = z - t1196;
-    momentum_jacobian[0][3] = mul_add(t651, -t1265, mul_add(s_yaw, -t649, c_yaw * t647));
-    momentum_jacobian[1][3] = mul_add(t653, -t1265, mul_add(c_yaw, t649, s_yaw * t647));
-    let t1266 = mul_add(t23, t742, mul_add(t266, t741, t198 * t740));
-    let t1267 = mul_add(t24, t742, mul_add(t275, t741, t207 * t740));
+    momentum_jacobian[0][3] = mul_add(t515, -t1265, mul_add(s_yaw, -t513, c_yaw * t511));
+    momentum_jacobian[1][3] = mul_add(t517, -t1265, mul_add(c_yaw, t513, s_yaw * t511));
+    let t1266 = mul_add(t23, t742, mul_add(t531, t741, t526 * t740));
+    let t1267 = mul_add(t24, t742, mul_add(t532, t741, t527 * t740));
     let t1268 = mul_add(t742, t7, mul_add(t12, t741, t10 * t740));
-    let t1269 = mul_add(0.010267495893, mul_add(t207, t1267, t198 * t1266), 0.00666 * t10 * t1268);
-    let t1270 = mul_add(0.010267495893, mul_add(t275, t1267, t266 * t1266), 0.00666 * t12 * t1268);
+    let t1269 = mul_add(0.010267495893, mul_add(t527, t1267, t526 * t1266), 0.00666 * t10 * t1268);
+    let t1270 = mul_add(0.010267495893, mul_add(t532, t1267, t531 * t1266), 0.00666 * t12 * t1268);
     let t1271 = mul_add(0.010267495893, mul_add(t24, t1267, t23 * t1266), 0.00666 * t1268 * t7);
-    let t1272 = mul_add(t23, t745, mul_add(t266, t744, t198 * t743));
-    let t1273 = mul_add(t24, t745, mul_add(t275, t744, t207 * t743));
+    let t1272 = mul_add(t23, t745, mul_add(t531, t744, t526 * t743));
+    let t1273 = mul_add(t24, t745, mul_add(t532, t744, t527 * t743));
     let t1274 = mul_add(t745, t7, mul_add(t12, t744, t10 * t743));
-    let t1275 = t662 - t1194;
-    let t1276 = t663 - t1195;
+    let t1275 = t536 - t1194;
+    let t1276 = t537 - t1195;
     let t1277 = t25 - t1196;
-    let t1278 = mul_add(t30, t754, mul_add(t268, t753, t200 * t752));
-    let t1279 = mul_add(t24, t754, mul_add(t275, t753, t207 * t752));
-    let t1280 = mul_add(t31, t754, mul_add(t267, t753, t199 * t752));
+    let t1278 = mul_add(t30, t754, mul_add(t540, t753, t538 * t752));
+    let t1279 = mul_add(t24, t754, mul_add(t532, t753, t527 * t752));
+    let t1280 = mul_add(t31, t754, mul_add(t541, t753, t539 * t752));
     let t1281 = mul_add(
         0.22689067591,
-        mul_add(t207, t1279, t200 * t1278),
-        0.0151074 * t199 * t1280,
+        mul_add(t527, t1279, t538 * t1278),
+        0.0151074 * t539 * t1280,
     );
     let t1282 = mul_add(
         0.22689067591,
-        mul_add(t275, t1279, t268 * t1278),
-        0.0151074 * t267 * t1280,
+        mul_add(t532, t1279, t540 * t1278),
+        0.0151074 * t541 * t1280,
     );
     let t1283 = mul_add(0.22689067591, mul_add(t24, t1279, t30 * t1278), 0.0151074 * t31 * t1280);
-    let t1284 = mul_add(t30, t757, mul_add(t268, t756, t200 * t755));
-    let t1285 = mul_add(t24, t757, mul_add(t275, t756, t207 * t755));
-    let t1286 = mul_add(t31, t757, mul_add(t267, t756, t199 * t755));
+    let t1284 = mul_add(t30, t757, mul_add(t540, t756, t538 * t755));
+    let t1285 = mul_add(t24, t757, mul_add(t532, t756, t527 * t755));
+    let t1286 = mul_add(t31, t757, mul_add(t541, t756, t539 * t755));
     let t1287 = t963 - t1194;
     let t1288 = t964 - t1195;
     let t1289 = t965 - t1196;
-    let t1290 = mul_add(t34, t770, mul_add(t270, t767, t202 * t764));
-    let t1291 = mul_add(t24, t770, mul_add(t275, t767, t207 * t764));
-    let t1292 = mul_add(t35, t770, mul_add(t269, t767, t201 * t764));
+    let t1290 = mul_add(t34, t770, mul_add(t546, t767, t544 * t764));
+    let t1291 = mul_add(t24, t770, mul_add(t532, t767, t527 * t764));
+    let t1292 = mul_add(t35, t770, mul_add(t547, t767, t545 * t764));
     let t1293 = mul_add(
         0.049443313556,
-        mul_add(t207, t1291, t202 * t1290),
-        0.004095 * t201 * t1292,
+        mul_add(t527, t1291, t544 * t1290),
+        0.004095 * t545 * t1292,
     );
     let t1294 = mul_add(
         0.049443313556,
-        mul_add(t275, t1291, t270 * t1290),
-        0.004095 * t269 * t1292,
+        mul_add(t532, t1291, t546 * t1290),
+        0.004095 * t547 * t1292,
     );
     let t1295 = mul_add(0.049443313556, mul_add(t24, t1291, t34 * t1290), 0.004095 * t35 * t1292);
-    let t1296 = mul_add(t34, t779, mul_add(t270, t776, t202 * t773));
-    let t1297 = mul_add(t24, t779, mul_add(t275, t776, t207 * t773));
-    let t1298 = mul_add(t35, t779, mul_add(t269, t776, t201 * t773));
+    let t1296 = mul_add(t34, t779, mul_add(t546, t776, t544 * t773));
+    let t1297 = mul_add(t24, t779, mul_add(t532, t776, t527 * t773));
+    let t1298 = mul_add(t35, t779, mul_add(t547, t776, t545 * t773));
     let t1299 = t978 - t1194;
     let t1300 = t979 - t1195;
     let t1301 = t980 - t1196;
-    let t1302 = mul_add(t42, t790, mul_add(t274, t789, t206 * t788));
-    let t1303 = mul_add(t24, t790, mul_add(t275, t789, t207 * t788));
-    let t1304 = mul_add(t44, t790, mul_add(t272, t789, t204 * t788));
-    let t1305 = mul_add(0.111172755531, mul_add(t207, t1303, t206 * t1302), 0.21942 * t204 * t1304);
-    let t1306 = mul_add(0.111172755531, mul_add(t275, t1303, t274 * t1302), 0.21942 * t272 * t1304);
+    let t1302 = mul_add(t42, t790, mul_add(t556, t789, t552 * t788));
+    let t1303 = mul_add(t24, t790, mul_add(t532, t789, t527 * t788));
+    let t1304 = mul_add(t44, t790, mul_add(t558, t789, t554 * t788));
+    let t1305 = mul_add(0.111172755531, mul_add(t527, t1303, t552 * t1302), 0.21942 * t554 * t1304);
+    let t1306 = mul_add(0.111172755531, mul_add(t532, t1303, t556 * t1302), 0.21942 * t558 * t1304);
     let t1307 = mul_add(0.111172755531, mul_add(t24, t1303, t42 * t1302), 0.21942 * t44 * t1304);
-    let t1308 = mul_add(t42, t793, mul_add(t274, t792, t206 * t791));
-    let t1309 = mul_add(t24, t793, mul_add(t275, t792, t207 * t791));
-    let t1310 = mul_add(t44, t793, mul_add(t272, t792, t204 * t791));
-    let t1311 = t670 - t1194;
-    let t1312 = t671 - t1195;
+    let t1308 = mul_add(t42, t793, mul_add(t556, t792, t552 * t791));
+    let t1309 = mul_add(t24, t793, mul_add(t532, t792, t527 * t791));
+    let t1310 = mul_add(t44, t793, mul_add(t558, t792, t554 * t791));
+    let t1311 = t560 - t1194;
+    let t1312 = t561 - t1195;
     let t1313 = t45 - t1196;
-    let t1314 = mul_add(t50, t802, mul_add(t279, t801, t211 * t800));
-    let t1315 = mul_add(t51, t802, mul_add(t282, t801, t214 * t800));
-    let t1316 = mul_add(t44, t802, mul_add(t272, t801, t204 * t800));
-    let t1317 = mul_add(0.111172755531, mul_add(t214, t1315, t211 * t1314), 0.21942 * t204 * t1316);
-    let t1318 = mul_add(0.111172755531, mul_add(t282, t1315, t279 * t1314), 0.21942 * t272 * t1316);
+    let t1314 = mul_add(t50, t802, mul_add(t565, t801, t562 * t800));
+    let t1315 = mul_add(t51, t802, mul_add(t566, t801, t563 * t800));
+    let t1316 = mul_add(t44, t802, mul_add(t558, t801, t554 * t800));
+    let t1317 = mul_add(0.111172755531, mul_add(t563, t1315, t562 * t1314), 0.21942 * t554 * t1316);
+    let t1318 = mul_add(0.111172755531, mul_add(t566, t1315, t565 * t1314), 0.21942 * t558 * t1316);
     let t1319 = mul_add(0.111172755531, mul_add(t51, t1315, t50 * t1314), 0.21942 * t44 * t1316);
-    let t1320 = mul_add(t50, t805, mul_add(t279, t804, t211 * t803));
-    let t1321 = mul_add(t51, t805, mul_add(t282, t804, t214 * t803));
-    let t1322 = mul_add(t44, t805, mul_add(t272, t804, t204 * t803));
-    let t1323 = t672 - t1194;
-    let t1324 = t673 - t1195;
+    let t1320 = mul_add(t50, t805, mul_add(t565, t804, t562 * t803));
+    let t1321 = mul_add(t51, t805, mul_add(t566, t804, t563 * t803));
+    let t1322 = mul_add(t44, t805, mul_add(t558, t804, t554 * t803));
+    let t1323 = t568 - t1194;
+    let t1324 = t569 - t1195;
     let t1325 = t52 - t1196;
-    let t1326 = mul_add(t57, t814, mul_add(t281, t813, t213 * t812));
-    let t1327 = mul_add(t51, t814, mul_add(t282, t813, t214 * t812));
-    let t1328 = mul_add(t58, t814, mul_add(t280, t813, t212 * t812));
+    let t1326 = mul_add(t57, t814, mul_add(t572, t813, t570 * t812));
+    let t1327 = mul_add(t51, t814, mul_add(t566, t813, t563 * t812));
+    let t1328 = mul_add(t58, t814, mul_add(t573, t813, t571 * t812));
     let t1329 = mul_add(
         0.0171364731454,
-        mul_add(t214, t1327, t213 * t1326),
-        0.033822 * t212 * t1328,
+        mul_add(t563, t1327, t570 * t1326),
+        0.033822 * t571 * t1328,
     );
     let t1330 = mul_add(
         0.0171364731454,
-        mul_add(t282, t1327, t281 * t1326),
-        0.033822 * t280 * t1328,
+        mul_add(t566, t1327, t572 * t1326),
+        0.033822 * t573 * t1328,
     );
     let t1331 = mul_add(0.0171364731454, mul_add(t51, t1327, t57 * t1326), 0.033822 * t58 * t1328);
-    let t1332 = mul_add(t57, t817, mul_add(t281, t816, t213 * t815));
-    let t1333 = mul_add(t51, t817, mul_add(t282, t816, t214 * t815));
-    let t1334 = mul_add(t58, t817, mul_add(t280, t816, t212 * t815));
-    let t1335 = t674 - t1194;
-    let t1336 = t675 - t1195;
+    let t1332 = mul_add(t57, t817, mul_add(t572, t816, t570 * t815));
+    let t1333 = mul_add(t51, t817, mul_add(t566, t816, t563 * t815));
+    let t1334 = mul_add(t58, t817, mul_add(t573, t816, t571 * t815));
+    let t1335 = t574 - t1194;
+    let t1336 = t575 - t1195;
     let t1337 = t59 - t1196;
-    let t1338 = mul_add(t64, t829, mul_add(t244, t828, t176 * t827));
-    let t1339 = mul_add(t65, t829, mul_add(t245, t828, t177 * t827));
-    let t1340 = mul_add(t66, t829, mul_add(t242, t828, t174 * t827));
+    let t1338 = mul_add(t64, t829, mul_add(t582, t828, t578 * t827));
+    let t1339 = mul_add(t65, t829, mul_add(t583, t828, t579 * t827));
+    let t1340 = mul_add(t66, t829, mul_add(t584, t828, t580 * t827));
     let t1341 = mul_add(
         0.00152031725204,
-        mul_add(t177, t1339, t176 * t1338),
-        0.00059816 * t174 * t1340,
+        mul_add(t579, t1339, t578 * t1338),
+        0.00059816 * t580 * t1340,
     );
     let t1342 = mul_add(
         0.00152031725204,
-        mul_add(t245, t1339, t244 * t1338),
-        0.00059816 * t242 * t1340,
+        mul_add(t583, t1339, t582 * t1338),
+        0.00059816 * t584 * t1340,
     );
     let t1343 = mul_add(
         0.00152031725204,
         mul_add(t65, t1339, t64 * t1338),
         0.00059816 * t66 * t1340,
     );
-    let t1344 = mul_add(t64, t832, mul_add(t244, t831, t176 * t830));
-    let t1345 = mul_add(t65, t832, mul_add(t245, t831, t177 * t830));
-    let t1346 = mul_add(t66, t832, mul_add(t242, t831, t174 * t830));
+    let t1344 = mul_add(t64, t832, mul_add(t582, t831, t578 * t830));
+    let t1345 = mul_add(t65, t832, mul_add(t583, t831, t579 * t830));
+    let t1346 = mul_add(t66, t832, mul_add(t584, t831, t580 * t830));
     let t1347 = t999 - t1194;
     let t1348 = t1000 - t1195;
     let t1349 = t1001 - t1196;
-    let t1350 = mul_add(t73, t841, mul_add(t248, t840, t180 * t839));
-    let t1351 = mul_add(t74, t841, mul_add(t251, t840, t183 * t839));
-    let t1352 = mul_add(t75, t841, mul_add(t246, t840, t178 * t839));
+    let t1350 = mul_add(t73, t841, mul_add(t592, t840, t588 * t839));
+    let t1351 = mul_add(t74, t841, mul_add(t593, t840, t589 * t839));
+    let t1352 = mul_add(t75, t841, mul_add(t594, t840, t590 * t839));
     let t1353 = mul_add(
         0.010502207991,
-        mul_add(t178, t1352, t180 * t1350),
-        0.000792 * t183 * t1351,
+        mul_add(t590, t1352, t588 * t1350),
+        0.000792 * t589 * t1351,
     );
     let t1354 = mul_add(
         0.010502207991,
-        mul_add(t246, t1352, t248 * t1350),
-        0.000792 * t251 * t1351,
+        mul_add(t594, t1352, t592 * t1350),
+        0.000792 * t593 * t1351,
     );
     let t1355 = mul_add(0.010502207991, mul_add(t75, t1352, t73 * t1350), 0.000792 * t74 * t1351);
-    let t1356 = mul_add(t73, t844, mul_add(t248, t843, t180 * t842));
-    let t1357 = mul_add(t74, t844, mul_add(t251, t843, t183 * t842));
-    let t1358 = mul_add(t75, t844, mul_add(t246, t843, t178 * t842));
+    let t1356 = mul_add(t73, t844, mul_add(t592, t843, t588 * t842));
+    let t1357 = mul_add(t74, t844, mul_add(t593, t843, t589 * t842));
+    let t1358 = mul_add(t75, t844, mul_add(t594, t843, t590 * t842));
     let t1359 = t1011 - t1194;
     let t1360 = t1012 - t1195;
     let t1361 = t1013 - t1196;
-    let t1362 = mul_add(t79, t853, mul_add(t252, t852, t184 * t851));
-    let t1363 = mul_add(t80, t853, mul_add(t253, t852, t185 * t851));
-    let t1364 = mul_add(t81, t853, mul_add(t249, t852, t181 * t851));
+    let t1362 = mul_add(t79, t853, mul_add(t604, t852, t600 * t851));
+    let t1363 = mul_add(t80, t853, mul_add(t605, t852, t601 * t851));
+    let t1364 = mul_add(t81, t853, mul_add(t606, t852, t602 * t851));
     let t1365 = mul_add(
         0.00142022431908,
-        mul_add(t181, t1364, t184 * t1362),
-        0.000304335 * t185 * t1363,
+        mul_add(t602, t1364, t600 * t1362),
+        0.000304335 * t601 * t1363,
     );
     let t1366 = mul_add(
         0.00142022431908,
-        mul_add(t249, t1364, t252 * t1362),
-        0.000304335 * t253 * t1363,
+        mul_add(t606, t1364, t604 * t1362),
+        0.000304335 * t605 * t1363,
     );
     let t1367 = mul_add(
         0.00142022431908,
         mul_add(t81, t1364, t79 * t1362),
         0.000304335 * t80 * t1363,
     );
-    let t1368 = mul_add(t79, t856, mul_add(t252, t855, t184 * t854));
-    let t1369 = mul_add(t80, t856, mul_add(t253, t855, t185 * t854));
-    let t1370 = mul_add(t81, t856, mul_add(t249, t855, t181 * t854));
+    let t1368 = mul_add(t79, t856, mul_add(t604, t855, t600 * t854));
+    let t1369 = mul_add(t80, t856, mul_add(t605, t855, t601 * t854));
+    let t1370 = mul_add(t81, t856, mul_add(t606, t855, t602 * t854));
     let t1371 = t1029 - t1194;
     let t1372 = t1030 - t1195;
     let t1373 = t1031 - t1196;
-    let t1374 = mul_add(t88, t865, mul_add(t256, t864, t188 * t863));
-    let t1375 = mul_add(t89, t865, mul_add(t257, t864, t189 * t863));
-    let t1376 = mul_add(t90, t865, mul_add(t254, t864, t186 * t863));
+    let t1374 = mul_add(t88, t865, mul_add(t614, t864, t610 * t863));
+    let t1375 = mul_add(t89, t865, mul_add(t615, t864, t611 * t863));
+    let t1376 = mul_add(t90, t865, mul_add(t616, t864, t612 * t863));
     let t1377 = mul_add(
         0.0004321316048,
-        mul_add(t189, t1375, t188 * t1374),
-        0.0000926 * t186 * t1376,
+        mul_add(t611, t1375, t610 * t1374),
+        0.0000926 * t612 * t1376,
     );
     let t1378 = mul_add(
         0.0004321316048,
-        mul_add(t257, t1375, t256 * t1374),
-        0.0000926 * t254 * t1376,
+        mul_add(t615, t1375, t614 * t1374),
+        0.0000926 * t616 * t1376,
     );
     let t1379 = mul_add(0.0004321316048, mul_add(t89, t1375, t88 * t1374), 0.0000926 * t90 * t1376);
-    let t1380 = mul_add(t88, t868, mul_add(t256, t867, t188 * t866));
-    let t1381 = mul_add(t89, t868, mul_add(t257, t867, t189 * t866));
-    let t1382 = mul_add(t90, t868, mul_add(t254, t867, t186 * t866));
+    let t1380 = mul_add(t88, t868, mul_add(t614, t867, t610 * t866));
+    let t1381 = mul_add(t89, t868, mul_add(t615, t867, t611 * t866));
+    let t1382 = mul_add(t90, t868, mul_add(t616, t867, t612 * t866));
     let t1383 = t1041 - t1194;
     let t1384 = t1042 - t1195;
     let t1385 = t1043 - t1196;
-    let t1386 = mul_add(t98, t877, mul_add(t261, t876, t193 * t875));
-    let t1387 = mul_add(t99, t877, mul_add(t260, t876, t192 * t875));
-    let t1388 = mul_add(t100, t877, mul_add(t258, t876, t190 * t875));
+    let t1386 = mul_add(t98, t877, mul_add(t626, t876, t622 * t875));
+    let t1387 = mul_add(t99, t877, mul_add(t627, t876, t623 * t875));
+    let t1388 = mul_add(t100, t877, mul_add(t628, t876, t624 * t875));
     let t1389 = mul_add(
         0.0004321316048,
-        mul_add(t190, t1388, t193 * t1386),
-        0.0000926 * t192 * t1387,
+        mul_add(t624, t1388, t622 * t1386),
+        0.0000926 * t623 * t1387,
     );
     let t1390 = mul_add(
         0.0004321316048,
-        mul_add(t258, t1388, t261 * t1386),
-        0.0000926 * t260 * t1387,
+        mul_add(t628, t1388, t626 * t1386),
+        0.0000926 * t627 * t1387,
     );
     let t1391 = mul_add(
         0.0004321316048,
         mul_add(t100, t1388, t98 * t1386),
         0.0000926 * t99 * t1387,
     );
-    let t1392 = mul_add(t98, t880, mul_add(t261, t879, t193 * t878));
-    let t1393 = mul_add(t99, t880, mul_add(t260, t879, t192 * t878));
-    let t1394 = mul_add(t100, t880, mul_add(t258, t879, t190 * t878));
+    let t1392 = mul_add(t98, t880, mul_add(t626, t879, t622 * t878));
+    let t1393 = mul_add(t99, t880, mul_add(t627, t879, t623 * t878));
+    let t1394 = mul_add(t100, t880, mul_add(t628, t879, t624 * t878));
     let t1395 = t1059 - t1194;
     let t1396 = t1060 - t1195;
     let t1397 = t1061 - t1196;
-    let t1398 = mul_add(t107, t886, mul_add(t265, t885, t197 * t884));
-    let t1399 = mul_add(t108, t886, mul_add(t264, t885, t196 * t884));
-    let t1400 = mul_add(t109, t886, mul_add(t262, t885, t194 * t884));
+    let t1398 = mul_add(t107, t886, mul_add(t636, t885, t632 * t884));
+    let t1399 = mul_add(t108, t886, mul_add(t637, t885, t633 * t884));
+    let t1400 = mul_add(t109, t886, mul_add(t638, t885, t634 * t884));
     let t1401 = mul_add(
         0.000007711193253626805,
         -t1400,
@@ -13274,12 +13304,12 @@ pub fn balance_terms(
         t1400,
         mul_add(0.000000000000000000013552527156068805, t1399, -0.000007711193253626805 * t1398),
     );
-    let t1404 = mul_add(t194, t1403, mul_add(t196, t1402, t197 * t1401));
-    let t1405 = mul_add(t262, t1403, mul_add(t264, t1402, t265 * t1401));
+    let t1404 = mul_add(t634, t1403, mul_add(t633, t1402, t632 * t1401));
+    let t1405 = mul_add(t638, t1403, mul_add(t637, t1402, t636 * t1401));
     let t1406 = mul_add(t109, t1403, mul_add(t108, t1402, t107 * t1401));
-    let t1407 = mul_add(t107, t889, mul_add(t265, t888, t197 * t887));
-    let t1408 = mul_add(t108, t889, mul_add(t264, t888, t196 * t887));
-    let t1409 = mul_add(t109, t889, mul_add(t262, t888, t194 * t887));
+    let t1407 = mul_add(t107, t889, mul_add(t636, t888, t632 * t887));
+    let t1408 = mul_add(t108, t889, mul_add(t637, t888, t633 * t887));
+    let t1409 = mul_add(t109, t889, mul_add(t638, t888, t634 * t887));
     let t1410 = mul_add(
         0.000007711193253626805,
         -t1409,
@@ -13298,17 +13328,17 @@ pub fn balance_terms(
     let t1413 = t1071 - t1194;
     let t1414 = t1072 - t1195;
     let t1415 = t1073 - t1196;
-    let t1416 = mul_add(t113, t902, mul_add(t219, t901, t151 * t900));
-    let t1417 = mul_add(t114, t902, mul_add(t216, t901, t148 * t900));
+    let t1416 = mul_add(t113, t902, mul_add(t646, t901, t644 * t900));
+    let t1417 = mul_add(t114, t902, mul_add(t647, t901, t645 * t900));
     let t1418 = mul_add(t902, t7, mul_add(t12, t901, t10 * t900));
     let t1419 = mul_add(0.000005125, t1418, mul_add(0.00001579, -t1417, 0.0056905 * t1416));
     let t1420 = mul_add(0.000873378, -t1418, mul_add(0.0049566, t1417, -0.00001579 * t1416));
     let t1421 = mul_add(0.003316654, t1418, mul_add(0.000873378, -t1417, 0.000005125 * t1416));
-    let t1422 = mul_add(t10, t1421, mul_add(t148, t1420, t151 * t1419));
-    let t1423 = mul_add(t12, t1421, mul_add(t216, t1420, t219 * t1419));
+    let t1422 = mul_add(t10, t1421, mul_add(t645, t1420, t644 * t1419));
+    let t1423 = mul_add(t12, t1421, mul_add(t647, t1420, t646 * t1419));
     let t1424 = mul_add(t1421, t7, mul_add(t114, t1420, t113 * t1419));
-    let t1425 = mul_add(t113, t905, mul_add(t219, t904, t151 * t903));
-    let t1426 = mul_add(t114, t905, mul_add(t216, t904, t148 * t903));
+    let t1425 = mul_add(t113, t905, mul_add(t646, t904, t644 * t903));
+    let t1426 = mul_add(t114, t905, mul_add(t647, t904, t645 * t903));
     let t1427 = mul_add(t905, t7, mul_add(t12, t904, t10 * t903));
     let t1428 = mul_add(0.000005125, t1427, mul_add(0.00001579, -t1426, 0.0056905 * t1425));
     let t1429 = mul_add(0.000873378, -t1427, mul_add(0.0049566, t1426, -0.00001579 * t1425));
@@ -13316,107 +13346,107 @@ pub fn balance_terms(
     let t1431 = t1089 - t1194;
     let t1432 = t1090 - t1195;
     let t1433 = t1091 - t1196;
-    let t1434 = mul_add(t116, t908, mul_add(t223, t907, t155 * t906));
-    let t1435 = mul_add(t117, t908, mul_add(t220, t907, t152 * t906));
-    let t1436 = mul_add(t118, t908, mul_add(t217, t907, t149 * t906));
+    let t1434 = mul_add(t116, t908, mul_add(t654, t907, t650 * t906));
+    let t1435 = mul_add(t117, t908, mul_add(t655, t907, t651 * t906));
+    let t1436 = mul_add(t118, t908, mul_add(t656, t907, t652 * t906));
     let t1437 = mul_add(0.00000556, t1436, mul_add(0.000001541, t1435, 0.0095989 * t1434));
     let t1438 = mul_add(0.00317156, -t1436, mul_add(0.00382472, t1435, 0.000001541 * t1434));
     let t1439 = mul_add(0.007565669, t1436, mul_add(0.00317156, -t1435, 0.00000556 * t1434));
-    let t1440 = mul_add(t149, t1439, mul_add(t152, t1438, t155 * t1437));
-    let t1441 = mul_add(t217, t1439, mul_add(t220, t1438, t223 * t1437));
+    let t1440 = mul_add(t652, t1439, mul_add(t651, t1438, t650 * t1437));
+    let t1441 = mul_add(t656, t1439, mul_add(t655, t1438, t654 * t1437));
     let t1442 = mul_add(t118, t1439, mul_add(t117, t1438, t116 * t1437));
-    let t1443 = mul_add(t116, t911, mul_add(t223, t910, t155 * t909));
-    let t1444 = mul_add(t117, t911, mul_add(t220, t910, t152 * t909));
-    let t1445 = mul_add(t118, t911, mul_add(t217, t910, t149 * t909));
+    let t1443 = mul_add(t116, t911, mul_add(t654, t910, t650 * t909));
+    let t1444 = mul_add(t117, t911, mul_add(t655, t910, t651 * t909));
+    let t1445 = mul_add(t118, t911, mul_add(t656, t910, t652 * t909));
     let t1446 = mul_add(0.00000556, t1445, mul_add(0.000001541, t1444, 0.0095989 * t1443));
     let t1447 = mul_add(0.00317156, -t1445, mul_add(0.00382472, t1444, 0.000001541 * t1443));
     let t1448 = mul_add(0.007565669, t1445, mul_add(0.00317156, -t1444, 0.00000556 * t1443));
     let t1449 = t1104 - t1194;
     let t1450 = t1105 - t1195;
     let t1451 = t1106 - t1196;
-    let t1452 = mul_add(t120, t920, mul_add(t227, t919, t159 * t918));
-    let t1453 = mul_add(t121, t920, mul_add(t224, t919, t156 * t918));
-    let t1454 = mul_add(t122, t920, mul_add(t221, t919, t153 * t918));
+    let t1452 = mul_add(t120, t920, mul_add(t662, t919, t658 * t918));
+    let t1453 = mul_add(t121, t920, mul_add(t663, t919, t659 * t918));
+    let t1454 = mul_add(t122, t920, mul_add(t664, t919, t660 * t918));
     let t1455 = mul_add(0.00058453, -t1454, mul_add(0.00030837, t1453, 0.00310955 * t1452));
     let t1456 = mul_add(0.000338893, t1454, mul_add(0.00264483, t1453, 0.00030837 * t1452));
     let t1457 = mul_add(0.0026624, t1454, mul_add(0.000338893, t1453, -0.00058453 * t1452));
-    let t1458 = mul_add(t153, t1457, mul_add(t156, t1456, t159 * t1455));
-    let t1459 = mul_add(t221, t1457, mul_add(t224, t1456, t227 * t1455));
+    let t1458 = mul_add(t660, t1457, mul_add(t659, t1456, t658 * t1455));
+    let t1459 = mul_add(t664, t1457, mul_add(t663, t1456, t662 * t1455));
     let t1460 = mul_add(t122, t1457, mul_add(t121, t1456, t120 * t1455));
-    let t1461 = mul_add(t120, t923, mul_add(t227, t922, t159 * t921));
-    let t1462 = mul_add(t121, t923, mul_add(t224, t922, t156 * t921));
-    let t1463 = mul_add(t122, t923, mul_add(t221, t922, t153 * t921));
+    let t1461 = mul_add(t120, t923, mul_add(t662, t922, t658 * t921));
+    let t1462 = mul_add(t121, t923, mul_add(t663, t922, t659 * t921));
+    let t1463 = mul_add(t122, t923, mul_add(t664, t922, t660 * t921));
     let t1464 = mul_add(0.00058453, -t1463, mul_add(0.00030837, t1462, 0.00310955 * t1461));
     let t1465 = mul_add(0.000338893, t1463, mul_add(0.00264483, t1462, 0.00030837 * t1461));
     let t1466 = mul_add(0.0026624, t1463, mul_add(0.000338893, t1462, -0.00058453 * t1461));
     let t1467 = t1116 - t1194;
     let t1468 = t1117 - t1195;
     let t1469 = t1118 - t1196;
-    let t1470 = mul_add(t125, t932, mul_add(t231, t931, t163 * t930));
-    let t1471 = mul_add(t126, t932, mul_add(t228, t931, t160 * t930));
-    let t1472 = mul_add(t127, t932, mul_add(t225, t931, t157 * t930));
+    let t1470 = mul_add(t125, t932, mul_add(t672, t931, t668 * t930));
+    let t1471 = mul_add(t126, t932, mul_add(t673, t931, t669 * t930));
+    let t1472 = mul_add(t127, t932, mul_add(t674, t931, t670 * t930));
     let t1473 = mul_add(0.00088143, t1472, mul_add(0.00137112, t1471, 0.005889 * t1470));
     let t1474 = mul_add(0.001762155, -t1472, mul_add(0.00359703, t1471, 0.00137112 * t1470));
     let t1475 = mul_add(0.00543244, t1472, mul_add(0.001762155, -t1471, 0.00088143 * t1470));
-    let t1476 = mul_add(t157, t1475, mul_add(t160, t1474, t163 * t1473));
-    let t1477 = mul_add(t225, t1475, mul_add(t228, t1474, t231 * t1473));
+    let t1476 = mul_add(t670, t1475, mul_add(t669, t1474, t668 * t1473));
+    let t1477 = mul_add(t674, t1475, mul_add(t673, t1474, t672 * t1473));
     let t1478 = mul_add(t127, t1475, mul_add(t126, t1474, t125 * t1473));
-    let t1479 = mul_add(t125, t935, mul_add(t231, t934, t163 * t933));
-    let t1480 = mul_add(t126, t935, mul_add(t228, t934, t160 * t933));
-    let t1481 = mul_add(t127, t935, mul_add(t225, t934, t157 * t933));
+    let t1479 = mul_add(t125, t935, mul_add(t672, t934, t668 * t933));
+    let t1480 = mul_add(t126, t935, mul_add(t673, t934, t669 * t933));
+    let t1481 = mul_add(t127, t935, mul_add(t674, t934, t670 * t933));
     let t1482 = mul_add(0.00088143, t1481, mul_add(0.00137112, t1480, 0.005889 * t1479));
     let t1483 = mul_add(0.001762155, -t1481, mul_add(0.00359703, t1480, 0.00137112 * t1479));
     let t1484 = mul_add(0.00543244, t1481, mul_add(0.001762155, -t1480, 0.00088143 * t1479));
     let t1485 = t1134 - t1194;
     let t1486 = t1135 - t1195;
     let t1487 = t1136 - t1196;
-    let t1488 = mul_add(t130, t944, mul_add(t235, t943, t167 * t942));
-    let t1489 = mul_add(t131, t944, mul_add(t232, t943, t164 * t942));
-    let t1490 = mul_add(t132, t944, mul_add(t229, t943, t161 * t942));
+    let t1488 = mul_add(t130, t944, mul_add(t682, t943, t678 * t942));
+    let t1489 = mul_add(t131, t944, mul_add(t683, t943, t679 * t942));
+    let t1490 = mul_add(t132, t944, mul_add(t684, t943, t680 * t942));
     let t1491 = mul_add(0.000000369, -t1490, mul_add(0.000015117, t1489, 0.00534665 * t1488));
     let t1492 = mul_add(0.00022132, -t1490, mul_add(0.0049779, t1489, 0.000015117 * t1488));
     let t1493 = mul_add(0.0013624, t1490, mul_add(0.00022132, -t1489, -0.000000369 * t1488));
-    let t1494 = mul_add(t161, t1493, mul_add(t164, t1492, t167 * t1491));
-    let t1495 = mul_add(t229, t1493, mul_add(t232, t1492, t235 * t1491));
+    let t1494 = mul_add(t680, t1493, mul_add(t679, t1492, t678 * t1491));
+    let t1495 = mul_add(t684, t1493, mul_add(t683, t1492, t682 * t1491));
     let t1496 = mul_add(t132, t1493, mul_add(t131, t1492, t130 * t1491));
-    let t1497 = mul_add(t130, t947, mul_add(t235, t946, t167 * t945));
-    let t1498 = mul_add(t131, t947, mul_add(t232, t946, t164 * t945));
-    let t1499 = mul_add(t132, t947, mul_add(t229, t946, t161 * t945));
+    let t1497 = mul_add(t130, t947, mul_add(t682, t946, t678 * t945));
+    let t1498 = mul_add(t131, t947, mul_add(t683, t946, t679 * t945));
+    let t1499 = mul_add(t132, t947, mul_add(t684, t946, t680 * t945));
     let t1500 = mul_add(0.000000369, -t1499, mul_add(0.000015117, t1498, 0.00534665 * t1497));
     let t1501 = mul_add(0.00022132, -t1499, mul_add(0.0049779, t1498, 0.000015117 * t1497));
     let t1502 = mul_add(0.0013624, t1499, mul_add(0.00022132, -t1498, -0.000000369 * t1497));
     let t1503 = t1146 - t1194;
     let t1504 = t1147 - t1195;
     let t1505 = t1148 - t1196;
-    let t1506 = mul_add(t136, t950, mul_add(t239, t949, t171 * t948));
-    let t1507 = mul_add(t137, t950, mul_add(t236, t949, t168 * t948));
-    let t1508 = mul_add(t138, t950, mul_add(t233, t949, t165 * t948));
+    let t1506 = mul_add(t136, t950, mul_add(t694, t949, t690 * t948));
+    let t1507 = mul_add(t137, t950, mul_add(t695, t949, t691 * t948));
+    let t1508 = mul_add(t138, t950, mul_add(t696, t949, t692 * t948));
     let t1509 = mul_add(0.0002953, t1508, mul_add(0.000488, -t1507, 0.0014745 * t1506));
     let t1510 = mul_add(0.00014749, t1508, mul_add(0.0019037, t1507, -0.000488 * t1506));
     let t1511 = mul_add(0.0023652, t1508, mul_add(0.00014749, t1507, 0.0002953 * t1506));
-    let t1512 = mul_add(t165, t1511, mul_add(t168, t1510, t171 * t1509));
-    let t1513 = mul_add(t233, t1511, mul_add(t236, t1510, t239 * t1509));
+    let t1512 = mul_add(t692, t1511, mul_add(t691, t1510, t690 * t1509));
+    let t1513 = mul_add(t696, t1511, mul_add(t695, t1510, t694 * t1509));
     let t1514 = mul_add(t138, t1511, mul_add(t137, t1510, t136 * t1509));
-    let t1515 = mul_add(t136, t953, mul_add(t239, t952, t171 * t951));
-    let t1516 = mul_add(t137, t953, mul_add(t236, t952, t168 * t951));
-    let t1517 = mul_add(t138, t953, mul_add(t233, t952, t165 * t951));
+    let t1515 = mul_add(t136, t953, mul_add(t694, t952, t690 * t951));
+    let t1516 = mul_add(t137, t953, mul_add(t695, t952, t691 * t951));
+    let t1517 = mul_add(t138, t953, mul_add(t696, t952, t692 * t951));
     let t1518 = mul_add(0.0002953, t1517, mul_add(0.000488, -t1516, 0.0014745 * t1515));
     let t1519 = mul_add(0.00014749, t1517, mul_add(0.0019037, t1516, -0.000488 * t1515));
     let t1520 = mul_add(0.0023652, t1517, mul_add(0.00014749, t1516, 0.0002953 * t1515));
     let t1521 = t1164 - t1194;
     let t1522 = t1165 - t1195;
     let t1523 = t1166 - t1196;
-    let t1524 = mul_add(t142, t959, mul_add(t241, t958, t173 * t957));
-    let t1525 = mul_add(t143, t959, mul_add(t240, t958, t172 * t957));
-    let t1526 = mul_add(t144, t959, mul_add(t237, t958, t169 * t957));
+    let t1524 = mul_add(t142, t959, mul_add(t702, t958, t698 * t957));
+    let t1525 = mul_add(t143, t959, mul_add(t703, t958, t699 * t957));
+    let t1526 = mul_add(t144, t959, mul_add(t704, t958, t700 * t957));
     let t1527 = mul_add(0.0000036, -t1526, 0.0000587 * t1525);
     let t1528 = mul_add(0.000132, t1526, -0.0000036 * t1525);
-    let t1529 = mul_add(0.000093 * t173, t1524, mul_add(t169, t1528, t172 * t1527));
-    let t1530 = mul_add(0.000093 * t241, t1524, mul_add(t237, t1528, t240 * t1527));
+    let t1529 = mul_add(0.000093 * t698, t1524, mul_add(t700, t1528, t699 * t1527));
+    let t1530 = mul_add(0.000093 * t702, t1524, mul_add(t704, t1528, t703 * t1527));
     let t1531 = mul_add(0.000093 * t142, t1524, mul_add(t144, t1528, t143 * t1527));
-    let t1532 = mul_add(t142, t962, mul_add(t241, t961, t173 * t960));
-    let t1533 = mul_add(t143, t962, mul_add(t240, t961, t172 * t960));
-    let t1534 = mul_add(t144, t962, mul_add(t237, t961, t169 * t960));
+    let t1532 = mul_add(t142, t962, mul_add(t702, t961, t698 * t960));
+    let t1533 = mul_add(t143, t962, mul_add(t703, t961, t699 * t960));
+    let t1534 = mul_add(t144, t962, mul_add(t704, t961, t700 * t960));
     let t1535 = mul_add(0.0000036, -t1534, 0.0000587 * t1533);
     let t1536 = mul_add(0.000132, t1534, -0.0000036 * t1533);
     let t1537 = t1176 - t1194;
@@ -13545,7 +13575,7 @@ pub fn balance_terms(
     let t1539 = t1178 - t1196;
     momentum_bias[0] = mul_add(90.0 * t10, t1262, mul_add(70.0 * t1261, -t3, 40.0 * t9 * t1260))
         + mul_add(t719, -t1258, t717 * t1259)
-        + mul_add(0.010267495893, mul_add(t207, t1273, t198 * t1272), 0.00666 * t10 * t1274)
+        + mul_add(0.010267495893, mul_add(t527, t1273, t526 * t1272), 0.00666 * t10 * t1274)
         + mul_add(t742, -t1270, t741 * t1271)
         + mul_add(
             8.393,
@@ -13555,8 +13585,8 @@ pub fn balance_terms(
                 mul_add(t737, -t1277, t738 * t1276),
                 mul_add(
                     0.22689067591,
-                    mul_add(t207, t1285, t200 * t1284),
-                    0.0151074 * t199 * t1286,
+                    mul_add(t527, t1285, t538 * t1284),
+                    0.0151074 * t539 * t1286,
                 ),
             )
                 + mul_add(t754, -t1282, t753 * t1283),
@@ -13564,25 +13594,25 @@ pub fn balance_terms(
         + (mul_add(
                 2.275,
                 mul_add(t985, -t1301, t986 * t1300),
-                mul_add(0.049443313556, mul_add(t207, t1297, t202 * t1296), 0.004095 * t201 * t1298)
+                mul_add(0.049443313556, mul_add(t527, t1297, t544 * t1296), 0.004095 * t545 * t1298)
                     + mul_add(t770, -t1294, t767 * t1295),
             )
                 + mul_add(
                     0.111172755531,
-                    mul_add(t207, t1309, t206 * t1308),
-                    0.21942 * t204 * t1310,
+                    mul_add(t527, t1309, t552 * t1308),
+                    0.21942 * t554 * t1310,
                 ))
         + (mul_add(t790, -t1306, t789 * t1307)
                 + mul_add(
                     0.111172755531,
-                    mul_add(t214, t1321, t211 * t1320),
-                    0.21942 * t204 * t1322,
+                    mul_add(t563, t1321, t562 * t1320),
+                    0.21942 * t554 * t1322,
                 )
                 + mul_add(t802, -t1318, t801 * t1319)
                 + mul_add(
                     0.0171364731454,
-                    mul_add(t214, t1333, t213 * t1332),
-                    0.033822 * t212 * t1334,
+                    mul_add(t563, t1333, t570 * t1332),
+                    0.033822 * t571 * t1334,
                 ))
         + (mul_add(
                 0.1879,
@@ -13591,8 +13621,8 @@ pub fn balance_terms(
             )
                 + mul_add(
                     0.00152031725204,
-                    mul_add(t177, t1345, t176 * t1344),
-                    0.00059816 * t174 * t1346,
+                    mul_add(t579, t1345, t578 * t1344),
+                    0.00059816 * t580 * t1346,
                 )
                 + mul_add(t829, -t1342, t828 * t1343))
         + mul_add(
@@ -13603,8 +13633,8 @@ pub fn balance_terms(
                 mul_add(t1006, -t1349, t1007 * t1348),
                 mul_add(
                     0.010502207991,
-                    mul_add(t178, t1358, t180 * t1356),
-                    0.000792 * t183 * t1357,
+                    mul_add(t590, t1358, t588 * t1356),
+                    0.000792 * t589 * t1357,
                 ),
             )
                 + mul_add(t841, -t1354, t840 * t1355),
@@ -13614,30 +13644,30 @@ pub fn balance_terms(
                 mul_add(t1036, -t1373, t1037 * t1372),
                 mul_add(
                     0.00142022431908,
-                    mul_add(t181, t1370, t184 * t1368),
-                    0.000304335 * t185 * t1369,
+                    mul_add(t602, t1370, t600 * t1368),
+                    0.000304335 * t601 * t1369,
                 )
                     + mul_add(t853, -t1366, t852 * t1367),
             )
                 + mul_add(
                     0.0004321316048,
-                    mul_add(t189, t1381, t188 * t1380),
-                    0.0000926 * t186 * t1382,
+                    mul_add(t611, t1381, t610 * t1380),
+                    0.0000926 * t612 * t1382,
                 ))
         + (mul_add(t865, -t1378, t864 * t1379)
                 + mul_add(
                     0.0004321316048,
-                    mul_add(t190, t1394, t193 * t1392),
-                    0.0000926 * t192 * t1393,
+                    mul_add(t624, t1394, t622 * t1392),
+                    0.0000926 * t623 * t1393,
                 )
                 + mul_add(t877, -t1390, t876 * t1391)
-                + mul_add(t194, t1412, mul_add(t196, t1411, t197 * t1410)))
+                + mul_add(t634, t1412, mul_add(t633, t1411, t632 * t1410)))
         + (mul_add(
                 1.03,
                 mul_add(t1084, -t1415, t1085 * t1414),
                 mul_add(t886, -t1405, t885 * t1406),
             )
-                + mul_add(t10, t1430, mul_add(t148, t1429, t151 * t1428))
+                + mul_add(t10, t1430, mul_add(t645, t1429, t644 * t1428))
                 + mul_add(t902, -t1423, t901 * t1424))
         + mul_add(
             1.869,
@@ -13645,23 +13675,23 @@ pub fn balance_terms(
             mul_add(
                 2.382,
                 mul_add(t1099, -t1433, t1100 * t1432),
-                mul_add(t149, t1448, mul_add(t152, t1447, t155 * t1446)),
+                mul_add(t652, t1448, mul_add(t651, t1447, t650 * t1446)),
             )
                 + mul_add(t908, -t1441, t907 * t1442),
         )
         + (mul_add(
                 1.6383,
                 mul_add(t1129, -t1469, t1130 * t1468),
-                mul_add(t153, t1466, mul_add(t156, t1465, t159 * t1464))
+                mul_add(t660, t1466, mul_add(t659, t1465, t658 * t1464))
                     + mul_add(t920, -t1459, t919 * t1460),
             )
-                + mul_add(t157, t1484, mul_add(t160, t1483, t163 * t1482)))
+                + mul_add(t670, t1484, mul_add(t669, t1483, t668 * t1482)))
         + (mul_add(
                 1.7269,
                 mul_add(t1141, -t1487, t1142 * t1486),
                 mul_add(t932, -t1477, t931 * t1478),
             )
-                + mul_add(t161, t1502, mul_add(t164, t1501, t167 * t1500))
+                + mul_add(t680, t1502, mul_add(t679, t1501, t678 * t1500))
                 + mul_add(t944, -t1495, t943 * t1496))
         + mul_add(
             1.325,
@@ -13669,7 +13699,7 @@ pub fn balance_terms(
             mul_add(
                 1.3203,
                 mul_add(t1159, -t1505, t1160 * t1504),
-                mul_add(t165, t1520, mul_add(t168, t1519, t171 * t1518)),
+                mul_add(t692, t1520, mul_add(t691, t1519, t690 * t1518)),
             )
                 + mul_add(t950, -t1513, t949 * t1514),
         )
@@ -13679,14 +13709,14 @@ pub fn balance_terms(
             mul_add(
                 0.17,
                 mul_add(t1189, -t1539, t1190 * t1538),
-                mul_add(0.000093 * t173, t1532, mul_add(t169, t1536, t172 * t1535))
+                mul_add(0.000093 * t698, t1532, mul_add(t700, t1536, t699 * t1535))
                     + mul_add(t959, -t1530, t958 * t1531),
             ),
         )
         + 0.463 * (mul_add(t1054, -t1385, t1055 * t1384) + mul_add(t1066, -t1397, t1067 * t1396));
     momentum_bias[1] = mul_add(90.0 * t12, t1262, mul_add(70.0 * t1261, t2, 40.0 * t11 * t1260))
         + mul_add(t715, -t1259, t719 * t1257)
-        + mul_add(0.010267495893, mul_add(t275, t1273, t266 * t1272), 0.00666 * t12 * t1274)
+        + mul_add(0.010267495893, mul_add(t532, t1273, t531 * t1272), 0.00666 * t12 * t1274)
         + mul_add(t740, -t1271, t742 * t1269)
         + mul_add(
             8.393,
@@ -13696,8 +13726,8 @@ pub fn balance_terms(
                 mul_add(t738, -t1275, t736 * t1277),
                 mul_add(
                     0.22689067591,
-                    mul_add(t275, t1285, t268 * t1284),
-                    0.0151074 * t267 * t1286,
+                    mul_add(t532, t1285, t540 * t1284),
+                    0.0151074 * t541 * t1286,
                 ),
             )
                 + mul_add(t752, -t1283, t754 * t1281),
@@ -13705,25 +13735,25 @@ pub fn balance_terms(
         + (mul_add(
                 2.275,
                 mul_add(t986, -t1299, t984 * t1301),
-                mul_add(0.049443313556, mul_add(t275, t1297, t270 * t1296), 0.004095 * t269 * t1298)
+                mul_add(0.049443313556, mul_add(t532, t1297, t546 * t1296), 0.004095 * t547 * t1298)
                     + mul_add(t764, -t1295, t770 * t1293),
             )
                 + mul_add(
                     0.111172755531,
-                    mul_add(t275, t1309, t274 * t1308),
-                    0.21942 * t272 * t1310,
+                    mul_add(t532, t1309, t556 * t1308),
+                    0.21942 * t558 * t1310,
                 ))
         + (mul_add(t788, -t1307, t790 * t1305)
                 + mul_add(
                     0.111172755531,
-                    mul_add(t282, t1321, t279 * t1320),
-                    0.21942 * t272 * t1322,
+                    mul_add(t566, t1321, t565 * t1320),
+                    0.21942 * t558 * t1322,
                 )
                 + mul_add(t800, -t1319, t802 * t1317)
                 + mul_add(
                     0.0171364731454,
-                    mul_add(t282, t1333, t281 * t1332),
-                    0.033822 * t280 * t1334,
+                    mul_add(t566, t1333, t572 * t1332),
+                    0.033822 * t573 * t1334,
                 ))
         + (mul_add(
                 0.1879,
@@ -13732,8 +13762,8 @@ pub fn balance_terms(
             )
                 + mul_add(
                     0.00152031725204,
-                    mul_add(t245, t1345, t244 * t1344),
-                    0.00059816 * t242 * t1346,
+                    mul_add(t583, t1345, t582 * t1344),
+                    0.00059816 * t584 * t1346,
                 )
                 + mul_add(t827, -t1343, t829 * t1341))
         + mul_add(
@@ -13744,8 +13774,8 @@ pub fn balance_terms(
                 mul_add(t1007, -t1347, t1005 * t1349),
                 mul_add(
                     0.010502207991,
-                    mul_add(t246, t1358, t248 * t1356),
-                    0.000792 * t251 * t1357,
+                    mul_add(t594, t1358, t592 * t1356),
+                    0.000792 * t593 * t1357,
                 ),
             )
                 + mul_add(t839, -t1355, t841 * t1353),
@@ -13755,30 +13785,30 @@ pub fn balance_terms(
                 mul_add(t1037, -t1371, t1035 * t1373),
                 mul_add(
                     0.00142022431908,
-                    mul_add(t249, t1370, t252 * t1368),
-                    0.000304335 * t253 * t1369,
+                    mul_add(t606, t1370, t604 * t1368),
+                    0.000304335 * t605 * t1369,
                 )
                     + mul_add(t851, -t1367, t853 * t1365),
             )
                 + mul_add(
                     0.0004321316048,
-                    mul_add(t257, t1381, t256 * t1380),
-                    0.0000926 * t254 * t1382,
+                    mul_add(t615, t1381, t614 * t1380),
+                    0.0000926 * t616 * t1382,
                 ))
         + (mul_add(t863, -t1379, t865 * t1377)
                 + mul_add(
                     0.0004321316048,
-                    mul_add(t258, t1394, t261 * t1392),
-                    0.0000926 * t260 * t1393,
+                    mul_add(t628, t1394, t626 * t1392),
+                    0.0000926 * t627 * t1393,
                 )
                 + mul_add(t875, -t1391, t877 * t1389)
-                + mul_add(t262, t1412, mul_add(t264, t1411, t265 * t1410)))
+                + mul_add(t638, t1412, mul_add(t637, t1411, t636 * t1410)))
         + (mul_add(
                 1.03,
                 mul_add(t1085, -t1413, t1083 * t1415),
                 mul_add(t884, -t1406, t886 * t1404),
             )
-                + mul_add(t12, t1430, mul_add(t216, t1429, t219 * t1428))
+                + mul_add(t12, t1430, mul_add(t647, t1429, t646 * t1428))
                 + mul_add(t900, -t1424, t902 * t1422))
         + mul_add(
             1.869,
@@ -13786,23 +13816,23 @@ pub fn balance_terms(
             mul_add(
                 2.382,
                 mul_add(t1100, -t1431, t1098 * t1433),
-                mul_add(t217, t1448, mul_add(t220, t1447, t223 * t1446)),
+                mul_add(t656, t1448, mul_add(t655, t1447, t654 * t1446)),
             )
                 + mul_add(t906, -t1442, t908 * t1440),
         )
         + (mul_add(
                 1.6383,
                 mul_add(t1130, -t1467, t1128 * t1469),
-                mul_add(t221, t1466, mul_add(t224, t1465, t227 * t1464))
+                mul_add(t664, t1466, mul_add(t663, t1465, t662 * t1464))
                     + mul_add(t918, -t1460, t920 * t1458),
             )
-                + mul_add(t225, t1484, mul_add(t228, t1483, t231 * t1482)))
+                + mul_add(t674, t1484, mul_add(t673, t1483, t672 * t1482)))
         + (mul_add(
                 1.7269,
                 mul_add(t1142, -t1485, t1140 * t1487),
                 mul_add(t930, -t1478, t932 * t1476),
             )
-                + mul_add(t229, t1502, mul_add(t232, t1501, t235 * t1500))
+                + mul_add(t684, t1502, mul_add(t683, t1501, t682 * t1500))
                 + mul_add(t942, -t1496, t944 * t1494))
         + mul_add(
             1.325,
@@ -13810,7 +13840,7 @@ pub fn balance_terms(
             mul_add(
                 1.3203,
                 mul_add(t1160, -t1503, t1158 * t1505),
-                mul_add(t233, t1520, mul_add(t236, t1519, t239 * t1518)),
+                mul_add(t696, t1520, mul_add(t695, t1519, t694 * t1518)),
             )
                 + mul_add(t948, -t1514, t950 * t1512),
         )
@@ -13820,303 +13850,303 @@ pub fn balance_terms(
             mul_add(
                 0.17,
                 mul_add(t1190, -t1537, t1188 * t1539),
-                mul_add(0.000093 * t241, t1532, mul_add(t237, t1536, t240 * t1535))
+                mul_add(0.000093 * t702, t1532, mul_add(t704, t1536, t703 * t1535))
                     + mul_add(t957, -t1531, t959 * t1529),
             ),
         )
         + 0.463 * (mul_add(t1055, -t1383, t1053 * t1385) + mul_add(t1067, -t1395, t1065 * t1397));
-    let t1540 = t627 * t3;
-    let t1541 = t627 * t2;
+    let t1540 = t491 * t3;
+    let t1541 = t491 * t2;
     let t1542 = mul_add(
         s_yaw,
-        -(mul_add(t630, t5, t650) - t1540),
-        c_yaw * mul_add(t630, -t4, t652 + t1541),
+        -(mul_add(t494, t5, t514) - t1540),
+        c_yaw * mul_add(t494, -t4, t516 + t1541),
     );
-    momentum_jacobian[0][4] = mul_add(t633, -t3, mul_add(t638, t5, c_yaw * t637))
-        + mul_add(t1265, t643, t1264 * t1542);
-    momentum_jacobian[1][4] = mul_add(t638, -t4, mul_add(t633, t2, s_yaw * t637))
-        + mul_add(t1263, -t1542, t1265 * t644);
-    let t1543 = mul_add(t10, t628, mul_add(t9, t626, -t1540));
-    let t1544 = mul_add(t12, t628, mul_add(t11, t626, t1541));
-    let t1545 = mul_add(t626, -t8, mul_add(t628, t7, t641));
+    momentum_jacobian[0][4] = mul_add(t497, -t3, mul_add(t502, t5, c_yaw * t501))
+        + mul_add(t1265, t507, t1264 * t1542);
+    momentum_jacobian[1][4] = mul_add(t502, -t4, mul_add(t497, t2, s_yaw * t501))
+        + mul_add(t1263, -t1542, t1265 * t508);
+    let t1543 = mul_add(t10, t492, mul_add(t9, t490, -t1540));
+    let t1544 = mul_add(t12, t492, mul_add(t11, t490, t1541));
+    let t1545 = mul_add(t490, -t8, mul_add(t492, t7, t505));
     let t1546 = mul_add(s_roll, -t1544, t1545 * t2);
     let t1547 = mul_add(t1545, t3, s_roll * t1543);
-    momentum_jacobian[2][5] = mul_add(t621, -t8, mul_add(t624, t7, t648))
+    momentum_jacobian[2][5] = mul_add(t485, -t8, mul_add(t488, t7, t512))
         + mul_add(t1264, -t1546, t1263 * t1547);
     let t1548 = mul_add(t1544, -t3, -t1543 * t2);
-    momentum_jacobian[0][5] = mul_add(t623, -t3, mul_add(t10, t624, t9 * t621))
+    momentum_jacobian[0][5] = mul_add(t487, -t3, mul_add(t10, t488, t9 * t485))
         + mul_add(t1265, -t1547, t1264 * t1548);
-    momentum_jacobian[1][5] = mul_add(t12, t624, mul_add(t623, t2, t11 * t621))
+    momentum_jacobian[1][5] = mul_add(t12, t488, mul_add(t487, t2, t11 * t485))
         + mul_add(t1263, -t1548, t1265 * t1546);
-    let t1549 = mul_add(t10, t600, mul_add(t198, t599, 1.3501802850000002 * t207));
-    let t1550 = mul_add(t12, t600, mul_add(t266, t599, 1.3501802850000002 * t275));
-    let t1551 = mul_add(t600, t7, mul_add(t23, t599, 1.3501802850000002 * t24));
+    let t1549 = mul_add(t10, t464, mul_add(t463, t526, 1.3501802850000002 * t527));
+    let t1550 = mul_add(t12, t464, mul_add(t463, t531, 1.3501802850000002 * t532));
+    let t1551 = mul_add(t464, t7, mul_add(t23, t463, 1.3501802850000002 * t24));
     let t1552 = mul_add(t1550, -t7, t12 * t1551);
     let t1553 = mul_add(t10, -t1551, t1549 * t7);
-    momentum_jacobian[2][6] = mul_add(t610, t7, mul_add(t24, t607, t23 * t604))
+    momentum_jacobian[2][6] = mul_add(t474, t7, mul_add(t24, t471, t23 * t468))
         + mul_add(t1276, -t1552, t1275 * t1553);
     let t1554 = mul_add(t12, -t1549, t10 * t1550);
-    momentum_jacobian[0][6] = mul_add(t10, t610, mul_add(t207, t607, t198 * t604))
+    momentum_jacobian[0][6] = mul_add(t10, t474, mul_add(t471, t527, t468 * t526))
         + mul_add(t1277, -t1553, t1276 * t1554);
-    momentum_jacobian[1][6] = mul_add(t12, t610, mul_add(t275, t607, t266 * t604))
+    momentum_jacobian[1][6] = mul_add(t12, t474, mul_add(t471, t532, t468 * t531))
         + mul_add(t1275, -t1554, t1277 * t1552);
-    let t1555 = mul_add(t199, t598, mul_add(t200, t584, -0.45579602999999996 * t207));
-    let t1556 = mul_add(t267, t598, mul_add(t268, t584, -0.45579602999999996 * t275));
-    let t1557 = mul_add(t31, t598, mul_add(t30, t584, -0.45579602999999996 * t24));
-    let t1558 = t664 - t1194;
-    let t1559 = t665 - t1195;
+    let t1555 = mul_add(t462, t539, mul_add(t448, t538, -0.45579602999999996 * t527));
+    let t1556 = mul_add(t462, t541, mul_add(t448, t540, -0.45579602999999996 * t532));
+    let t1557 = mul_add(t31, t462, mul_add(t30, t448, -0.45579602999999996 * t24));
+    let t1558 = t542 - t1194;
+    let t1559 = t543 - t1195;
     let t1560 = t32 - t1196;
-    let t1561 = mul_add(t24, -t1556, t275 * t1557);
-    let t1562 = mul_add(t207, -t1557, t24 * t1555);
-    momentum_jacobian[2][7] = mul_add(t31, t594, mul_add(t24, t596, t30 * t591))
+    let t1561 = mul_add(t24, -t1556, t532 * t1557);
+    let t1562 = mul_add(t527, -t1557, t24 * t1555);
+    momentum_jacobian[2][7] = mul_add(t31, t458, mul_add(t24, t460, t30 * t455))
         + mul_add(t1559, -t1561, t1558 * t1562);
-    let t1563 = mul_add(t275, -t1555, t207 * t1556);
-    momentum_jacobian[0][7] = mul_add(t199, t594, mul_add(t207, t596, t200 * t591))
+    let t1563 = mul_add(t532, -t1555, t527 * t1556);
+    momentum_jacobian[0][7] = mul_add(t458, t539, mul_add(t460, t527, t455 * t538))
         + mul_add(t1560, -t1562, t1559 * t1563);
-    momentum_jacobian[1][7] = mul_add(t267, t594, mul_add(t275, t596, t268 * t591))
+    momentum_jacobian[1][7] = mul_add(t458, t541, mul_add(t460, t532, t455 * t540))
         + mul_add(t1558, -t1563, t1560 * t1561);
-    let t1564 = 0.1308417 * t207;
-    let t1565 = mul_add(t201, t583, mul_add(0.017784735, t203, t1564));
-    let t1566 = 0.1308417 * t275;
-    let t1567 = mul_add(t269, t583, mul_add(0.017784735, t271, t1566));
+    let t1564 = 0.1308417 * t527;
+    let t1565 = mul_add(t447, t545, mul_add(0.017784735, t553, t1564));
+    let t1566 = 0.1308417 * t532;
+    let t1567 = mul_add(t447, t547, mul_add(0.017784735, t557, t1566));
     let t1568 = 0.1308417 * t24;
-    let t1569 = mul_add(t35, t583, mul_add(0.017784735, t43, t1568));
-    let t1570 = t668 - t1194;
-    let t1571 = t669 - t1195;
+    let t1569 = mul_add(t35, t447, mul_add(0.017784735, t43, t1568));
+    let t1570 = t550 - t1194;
+    let t1571 = t551 - t1195;
     let t1572 = t37 - t1196;
-    let t1573 = mul_add(t24, -t1567, t275 * t1569);
-    let t1574 = mul_add(t207, -t1569, t24 * t1565);
-    momentum_jacobian[2][8] = mul_add(t35, t579, mul_add(t24, t581, t34 * t574))
+    let t1573 = mul_add(t24, -t1567, t532 * t1569);
+    let t1574 = mul_add(t527, -t1569, t24 * t1565);
+    momentum_jacobian[2][8] = mul_add(t35, t443, mul_add(t24, t445, t34 * t437))
         + mul_add(t1571, -t1573, t1570 * t1574);
-    let t1575 = mul_add(t275, -t1565, t207 * t1567);
-    momentum_jacobian[0][8] = mul_add(t201, t579, mul_add(t207, t581, t202 * t574))
+    let t1575 = mul_add(t532, -t1565, t527 * t1567);
+    momentum_jacobian[0][8] = mul_add(t443, t545, mul_add(t445, t527, t437 * t544))
         + mul_add(t1572, -t1574, t1571 * t1575);
-    momentum_jacobian[1][8] = mul_add(t269, t579, mul_add(t275, t581, t270 * t574))
+    momentum_jacobian[1][8] = mul_add(t443, t547, mul_add(t445, t532, t437 * t546))
         + mul_add(t1570, -t1575, t1572 * t1573);
-    let t1576 = mul_add(0.017784735, t204, t1564);
-    let t1577 = mul_add(0.017784735, t272, t1566);
+    let t1576 = mul_add(0.017784735, t554, t1564);
+    let t1577 = mul_add(0.017784735, t558, t1566);
     let t1578 = mul_add(0.017784735, t44, t1568);
-    let t1579 = mul_add(t24, -t1577, t275 * t1578);
-    let t1580 = mul_add(t207, -t1578, t24 * t1576);
-    momentum_jacobian[2][9] = mul_add(t44, t569, mul_add(t24, t571, t42 * t567))
+    let t1579 = mul_add(t24, -t1577, t532 * t1578);
+    let t1580 = mul_add(t527, -t1578, t24 * t1576);
+    momentum_jacobian[2][9] = mul_add(t44, t432, mul_add(t24, t434, t42 * t430))
         + mul_add(t1312, -t1579, t1311 * t1580);
-    let t1581 = mul_add(t275, -t1576, t207 * t1577);
-    momentum_jacobian[0][9] = mul_add(t204, t569, mul_add(t207, t571, t206 * t567))
+    let t1581 = mul_add(t532, -t1576, t527 * t1577);
+    momentum_jacobian[0][9] = mul_add(t432, t554, mul_add(t434, t527, t430 * t552))
         + mul_add(t1313, -t1580, t1312 * t1581);
-    momentum_jacobian[1][9] = mul_add(t272, t569, mul_add(t275, t571, t274 * t567))
+    momentum_jacobian[1][9] = mul_add(t432, t558, mul_add(t434, t532, t430 * t556))
         + mul_add(t1311, -t1581, t1313 * t1579);
-    let t1582 = mul_add(t174, t550, mul_add(t177, t549, t176 * t533));
-    let t1583 = mul_add(t242, t550, mul_add(t245, t549, t244 * t533));
-    let t1584 = mul_add(t66, t550, mul_add(t65, t549, t64 * t533));
-    let t1585 = t678 - t1194;
-    let t1586 = t679 - t1195;
+    let t1582 = mul_add(t412, t580, mul_add(t411, t579, t395 * t578));
+    let t1583 = mul_add(t412, t584, mul_add(t411, t583, t395 * t582));
+    let t1584 = mul_add(t66, t412, mul_add(t65, t411, t64 * t395));
+    let t1585 = t586 - t1194;
+    let t1586 = t587 - t1195;
     let t1587 = t68 - t1196;
-    let t1588 = mul_add(t66, -t1583, t242 * t1584);
-    let t1589 = mul_add(t174, -t1584, t66 * t1582);
-    momentum_jacobian[2][12] = mul_add(t66, t548, mul_add(t65, t547, t64 * t544))
+    let t1588 = mul_add(t66, -t1583, t584 * t1584);
+    let t1589 = mul_add(t580, -t1584, t66 * t1582);
+    momentum_jacobian[2][12] = mul_add(t66, t410, mul_add(t65, t409, t64 * t406))
         + mul_add(t1586, -t1588, t1585 * t1589);
-    let t1590 = mul_add(t242, -t1582, t174 * t1583);
-    momentum_jacobian[0][12] = mul_add(t174, t548, mul_add(t177, t547, t176 * t544))
+    let t1590 = mul_add(t584, -t1582, t580 * t1583);
+    momentum_jacobian[0][12] = mul_add(t410, t580, mul_add(t409, t579, t406 * t578))
         + mul_add(t1587, -t1589, t1586 * t1590);
-    momentum_jacobian[1][12] = mul_add(t242, t548, mul_add(t245, t547, t244 * t544))
+    momentum_jacobian[1][12] = mul_add(t410, t584, mul_add(t409, t583, t406 * t582))
         + mul_add(t1585, -t1590, t1587 * t1588);
-    let t1591 = mul_add(t178, t532, mul_add(t183, t531, t180 * t508));
-    let t1592 = mul_add(t246, t532, mul_add(t251, t531, t248 * t508));
-    let t1593 = mul_add(t75, t532, mul_add(t74, t531, t73 * t508));
-    let t1594 = t682 - t1194;
-    let t1595 = t683 - t1195;
+    let t1591 = mul_add(t394, t590, mul_add(t393, t589, t370 * t588));
+    let t1592 = mul_add(t394, t594, mul_add(t393, t593, t370 * t592));
+    let t1593 = mul_add(t75, t394, mul_add(t74, t393, t73 * t370));
+    let t1594 = t598 - t1194;
+    let t1595 = t599 - t1195;
     let t1596 = t78 - t1196;
-    let t1597 = mul_add(t75, -t1592, t246 * t1593);
-    let t1598 = mul_add(t178, -t1593, t75 * t1591);
-    momentum_jacobian[2][13] = mul_add(t75, t530, mul_add(t74, t529, t73 * t524))
+    let t1597 = mul_add(t75, -t1592, t594 * t1593);
+    let t1598 = mul_add(t590, -t1593, t75 * t1591);
+    momentum_jacobian[2][13] = mul_add(t75, t392, mul_add(t74, t391, t73 * t386))
         + mul_add(t1595, -t1597, t1594 * t1598);
-    let t1599 = mul_add(t246, -t1591, t178 * t1592);
-    momentum_jacobian[0][13] = mul_add(t178, t530, mul_add(t183, t529, t180 * t524))
+    let t1599 = mul_add(t594, -t1591, t590 * t1592);
+    momentum_jacobian[0][13] = mul_add(t392, t590, mul_add(t391, t589, t386 * t588))
         + mul_add(t1596, -t1598, t1595 * t1599);
-    momentum_jacobian[1][13] = mul_add(t246, t530, mul_add(t251, t529, t248 * t524))
+    momentum_jacobian[1][13] = mul_add(t392, t594, mul_add(t391, t593, t386 * t592))
         + mul_add(t1594, -t1599, t1596 * t1597);
-    let t1600 = mul_add(t181, t505, mul_add(t185, t504, t184 * t488));
-    let t1601 = mul_add(t249, t505, mul_add(t253, t504, t252 * t488));
-    let t1602 = mul_add(t81, t505, mul_add(t80, t504, t79 * t488));
-    let t1603 = t684 - t1194;
-    let t1604 = t685 - t1195;
+    let t1600 = mul_add(t367, t602, mul_add(t366, t601, t350 * t600));
+    let t1601 = mul_add(t367, t606, mul_add(t366, t605, t350 * t604));
+    let t1602 = mul_add(t81, t367, mul_add(t80, t366, t79 * t350));
+    let t1603 = t608 - t1194;
+    let t1604 = t609 - t1195;
     let t1605 = t83 - t1196;
-    let t1606 = mul_add(t81, -t1601, t249 * t1602);
-    let t1607 = mul_add(t181, -t1602, t81 * t1600);
-    momentum_jacobian[2][14] = mul_add(t81, t503, mul_add(t80, t502, t79 * t499))
+    let t1606 = mul_add(t81, -t1601, t606 * t1602);
+    let t1607 = mul_add(t602, -t1602, t81 * t1600);
+    momentum_jacobian[2][14] = mul_add(t81, t365, mul_add(t80, t364, t79 * t361))
         + mul_add(t1604, -t1606, t1603 * t1607);
-    let t1608 = mul_add(t249, -t1600, t181 * t1601);
-    momentum_jacobian[0][14] = mul_add(t181, t503, mul_add(t185, t502, t184 * t499))
+    let t1608 = mul_add(t606, -t1600, t602 * t1601);
+    momentum_jacobian[0][14] = mul_add(t365, t602, mul_add(t364, t601, t361 * t600))
         + mul_add(t1605, -t1607, t1604 * t1608);
-    momentum_jacobian[1][14] = mul_add(t249, t503, mul_add(t253, t502, t252 * t499))
+    momentum_jacobian[1][14] = mul_add(t365, t606, mul_add(t364, t605, t361 * t604))
         + mul_add(t1603, -t1608, t1605 * t1606);
-    let t1609 = mul_add(t186, t487, mul_add(t189, t486, t188 * t470));
-    let t1610 = mul_add(t254, t487, mul_add(t257, t486, t256 * t470));
-    let t1611 = mul_add(t90, t487, mul_add(t89, t486, t88 * t470));
-    let t1612 = t688 - t1194;
-    let t1613 = t689 - t1195;
+    let t1609 = mul_add(t349, t612, mul_add(t348, t611, t332 * t610));
+    let t1610 = mul_add(t349, t616, mul_add(t348, t615, t332 * t614));
+    let t1611 = mul_add(t90, t349, mul_add(t89, t348, t88 * t332));
+    let t1612 = t620 - t1194;
+    let t1613 = t621 - t1195;
     let t1614 = t93 - t1196;
-    let t1615 = mul_add(t90, -t1610, t254 * t1611);
-    let t1616 = mul_add(t186, -t1611, t90 * t1609);
-    momentum_jacobian[2][15] = mul_add(t90, t485, mul_add(t89, t484, t88 * t481))
+    let t1615 = mul_add(t90, -t1610, t616 * t1611);
+    let t1616 = mul_add(t612, -t1611, t90 * t1609);
+    momentum_jacobian[2][15] = mul_add(t90, t347, mul_add(t89, t346, t88 * t343))
         + mul_add(t1613, -t1615, t1612 * t1616);
-    let t1617 = mul_add(t254, -t1609, t186 * t1610);
-    momentum_jacobian[0][15] = mul_add(t186, t485, mul_add(t189, t484, t188 * t481))
+    let t1617 = mul_add(t616, -t1609, t612 * t1610);
+    momentum_jacobian[0][15] = mul_add(t347, t612, mul_add(t346, t611, t343 * t610))
         + mul_add(t1614, -t1616, t1613 * t1617);
-    momentum_jacobian[1][15] = mul_add(t254, t485, mul_add(t257, t484, t256 * t481))
+    momentum_jacobian[1][15] = mul_add(t347, t616, mul_add(t346, t615, t343 * t614))
         + mul_add(t1612, -t1617, t1614 * t1615);
-    let t1618 = mul_add(t190, t469, mul_add(t192, t468, t193 * t450));
-    let t1619 = mul_add(t258, t469, mul_add(t260, t468, t261 * t450));
-    let t1620 = mul_add(t100, t469, mul_add(t99, t468, t98 * t450));
-    let t1621 = t690 - t1194;
-    let t1622 = t691 - t1195;
+    let t1618 = mul_add(t331, t624, mul_add(t330, t623, t312 * t622));
+    let t1619 = mul_add(t331, t628, mul_add(t330, t627, t312 * t626));
+    let t1620 = mul_add(t100, t331, mul_add(t99, t330, t98 * t312));
+    let t1621 = t630 - t1194;
+    let t1622 = t631 - t1195;
     let t1623 = t102 - t1196;
-    let t1624 = mul_add(t100, -t1619, t258 * t1620);
-    let t1625 = mul_add(t190, -t1620, t100 * t1618);
-    momentum_jacobian[2][16] = mul_add(t100, t467, mul_add(t99, t466, t98 * t459))
+    let t1624 = mul_add(t100, -t1619, t628 * t1620);
+    let t1625 = mul_add(t624, -t1620, t100 * t1618);
+    momentum_jacobian[2][16] = mul_add(t100, t329, mul_add(t99, t328, t98 * t321))
         + mul_add(t1622, -t1624, t1621 * t1625);
-    let t1626 = mul_add(t258, -t1618, t190 * t1619);
-    momentum_jacobian[0][16] = mul_add(t190, t467, mul_add(t192, t466, t193 * t459))
+    let t1626 = mul_add(t628, -t1618, t624 * t1619);
+    momentum_jacobian[0][16] = mul_add(t329, t624, mul_add(t328, t623, t321 * t622))
         + mul_add(t1623, -t1625, t1622 * t1626);
-    momentum_jacobian[1][16] = mul_add(t258, t467, mul_add(t260, t466, t261 * t459))
+    momentum_jacobian[1][16] = mul_add(t329, t628, mul_add(t328, t627, t321 * t626))
         + mul_add(t1621, -t1626, t1623 * t1624);
     let t1627 = mul_add(
-        0.00010000000000000503,
-        -t197,
-        mul_add(0.00000000000000000010842021724855044, -t196, -0.0650091026469637 * t194),
+        0.0650091026469637,
+        -t634,
+        mul_add(0.00000000000000000010842021724855044, -t633, -0.00010000000000000503 * t632),
     );
     let t1628 = mul_add(
-        0.00010000000000000503,
-        -t265,
-        mul_add(0.00000000000000000010842021724855044, -t264, -0.0650091026469637 * t262),
+        0.0650091026469637,
+        -t638,
+        mul_add(0.00000000000000000010842021724855044, -t637, -0.00010000000000000503 * t636),
     );
     let t1629 = mul_add(
         0.0650091026469637,
         -t109,
         mul_add(0.00000000000000000010842021724855044, -t108, -0.00010000000000000503 * t107),
     );
-    let t1630 = t692 - t1194;
-    let t1631 = t693 - t1195;
+    let t1630 = t640 - t1194;
+    let t1631 = t641 - t1195;
     let t1632 = t111 - t1196;
-    let t1633 = mul_add(t109, -t1628, t262 * t1629);
-    let t1634 = mul_add(t194, -t1629, t109 * t1627);
+    let t1633 = mul_add(t109, -t1628, t638 * t1629);
+    let t1634 = mul_add(t634, -t1629, t109 * t1627);
     momentum_jacobian[2][17] = mul_add(
         0.0007776443641723161,
         t109,
         mul_add(0.000000000000000000006709516445275485, t108, -0.000014022756617410007 * t107),
     )
         + mul_add(t1631, -t1633, t1630 * t1634);
-    let t1635 = mul_add(t262, -t1627, t194 * t1628);
+    let t1635 = mul_add(t638, -t1627, t634 * t1628);
     momentum_jacobian[0][17] = mul_add(
-        0.000014022756617410007,
-        -t197,
-        mul_add(0.000000000000000000006709516445275485, t196, 0.0007776443641723161 * t194),
+        0.0007776443641723161,
+        t634,
+        mul_add(0.000000000000000000006709516445275485, t633, -0.000014022756617410007 * t632),
     )
         + mul_add(t1632, -t1634, t1631 * t1635);
     momentum_jacobian[1][17] = mul_add(
-        0.000014022756617410007,
-        -t265,
-        mul_add(0.000000000000000000006709516445275485, t264, 0.0007776443641723161 * t262),
+        0.0007776443641723161,
+        t638,
+        mul_add(0.000000000000000000006709516445275485, t637, -0.000014022756617410007 * t636),
     )
         + mul_add(t1630, -t1635, t1632 * t1633);
-    let t1636 = mul_add(t10, t440, mul_add(t148, t439, t151 * t438));
-    let t1637 = mul_add(t12, t440, mul_add(t216, t439, t219 * t438));
-    let t1638 = mul_add(t440, t7, mul_add(t114, t439, t113 * t438));
-    let t1639 = t696 - t1194;
-    let t1640 = t697 - t1195;
+    let t1636 = mul_add(t10, t302, mul_add(t301, t645, t300 * t644));
+    let t1637 = mul_add(t12, t302, mul_add(t301, t647, t300 * t646));
+    let t1638 = mul_add(t302, t7, mul_add(t114, t301, t113 * t300));
+    let t1639 = t648 - t1194;
+    let t1640 = t649 - t1195;
     let t1641 = t115 - t1196;
     let t1642 = mul_add(t1637, -t7, t12 * t1638);
     let t1643 = mul_add(t10, -t1638, t1636 * t7);
-    momentum_jacobian[2][18] = mul_add(t437, t7, mul_add(t114, t436, t113 * t434))
+    momentum_jacobian[2][18] = mul_add(t299, t7, mul_add(t114, t298, t113 * t296))
         + mul_add(t1640, -t1642, t1639 * t1643);
     let t1644 = mul_add(t12, -t1636, t10 * t1637);
-    momentum_jacobian[0][18] = mul_add(t10, t437, mul_add(t148, t436, t151 * t434))
+    momentum_jacobian[0][18] = mul_add(t10, t299, mul_add(t298, t645, t296 * t644))
         + mul_add(t1641, -t1643, t1640 * t1644);
-    momentum_jacobian[1][18] = mul_add(t12, t437, mul_add(t216, t436, t219 * t434))
+    momentum_jacobian[1][18] = mul_add(t12, t299, mul_add(t298, t647, t296 * t646))
         + mul_add(t1639, -t1644, t1641 * t1642);
-    let t1645 = mul_add(t149, t419, mul_add(t152, t417, t155 * t415));
-    let t1646 = mul_add(t217, t419, mul_add(t220, t417, t223 * t415));
-    let t1647 = mul_add(t118, t419, mul_add(t117, t417, t116 * t415));
-    let t1648 = mul_add(t118, -t1646, t217 * t1647);
-    let t1649 = mul_add(t149, -t1647, t118 * t1645);
-    momentum_jacobian[2][19] = mul_add(t118, t414, mul_add(t117, t412, t116 * t408))
+    let t1645 = mul_add(t281, t652, mul_add(t279, t651, t277 * t650));
+    let t1646 = mul_add(t281, t656, mul_add(t279, t655, t277 * t654));
+    let t1647 = mul_add(t118, t281, mul_add(t117, t279, t116 * t277));
+    let t1648 = mul_add(t118, -t1646, t656 * t1647);
+    let t1649 = mul_add(t652, -t1647, t118 * t1645);
+    momentum_jacobian[2][19] = mul_add(t118, t276, mul_add(t117, t274, t116 * t270))
         + mul_add(t1640, -t1648, t1639 * t1649);
-    let t1650 = mul_add(t217, -t1645, t149 * t1646);
-    momentum_jacobian[0][19] = mul_add(t149, t414, mul_add(t152, t412, t155 * t408))
+    let t1650 = mul_add(t656, -t1645, t652 * t1646);
+    momentum_jacobian[0][19] = mul_add(t276, t652, mul_add(t274, t651, t270 * t650))
         + mul_add(t1641, -t1649, t1640 * t1650);
-    momentum_jacobian[1][19] = mul_add(t217, t414, mul_add(t220, t412, t223 * t408))
+    momentum_jacobian[1][19] = mul_add(t276, t656, mul_add(t274, t655, t270 * t654))
         + mul_add(t1639, -t1650, t1641 * t1648);
-    let t1651 = mul_add(t153, t390, mul_add(t156, t388, t159 * t386));
-    let t1652 = mul_add(t221, t390, mul_add(t224, t388, t227 * t386));
-    let t1653 = mul_add(t122, t390, mul_add(t121, t388, t120 * t386));
-    let t1654 = t698 - t1194;
-    let t1655 = t699 - t1195;
+    let t1651 = mul_add(t252, t660, mul_add(t250, t659, t248 * t658));
+    let t1652 = mul_add(t252, t664, mul_add(t250, t663, t248 * t662));
+    let t1653 = mul_add(t122, t252, mul_add(t121, t250, t120 * t248));
+    let t1654 = t666 - t1194;
+    let t1655 = t667 - t1195;
     let t1656 = t124 - t1196;
-    let t1657 = mul_add(t122, -t1652, t221 * t1653);
-    let t1658 = mul_add(t153, -t1653, t122 * t1651);
-    momentum_jacobian[2][20] = mul_add(t122, t385, mul_add(t121, t383, t120 * t379))
+    let t1657 = mul_add(t122, -t1652, t664 * t1653);
+    let t1658 = mul_add(t660, -t1653, t122 * t1651);
+    momentum_jacobian[2][20] = mul_add(t122, t247, mul_add(t121, t245, t120 * t241))
         + mul_add(t1655, -t1657, t1654 * t1658);
-    let t1659 = mul_add(t221, -t1651, t153 * t1652);
-    momentum_jacobian[0][20] = mul_add(t153, t385, mul_add(t156, t383, t159 * t379))
+    let t1659 = mul_add(t664, -t1651, t660 * t1652);
+    momentum_jacobian[0][20] = mul_add(t247, t660, mul_add(t245, t659, t241 * t658))
         + mul_add(t1656, -t1658, t1655 * t1659);
-    momentum_jacobian[1][20] = mul_add(t221, t385, mul_add(t224, t383, t227 * t379))
+    momentum_jacobian[1][20] = mul_add(t247, t664, mul_add(t245, t663, t241 * t662))
         + mul_add(t1654, -t1659, t1656 * t1657);
-    let t1660 = mul_add(t157, t361, mul_add(t160, t359, t163 * t357));
-    let t1661 = mul_add(t225, t361, mul_add(t228, t359, t231 * t357));
-    let t1662 = mul_add(t127, t361, mul_add(t126, t359, t125 * t357));
-    let t1663 = t700 - t1194;
-    let t1664 = t701 - t1195;
+    let t1660 = mul_add(t223, t670, mul_add(t221, t669, t219 * t668));
+    let t1661 = mul_add(t223, t674, mul_add(t221, t673, t219 * t672));
+    let t1662 = mul_add(t127, t223, mul_add(t126, t221, t125 * t219));
+    let t1663 = t676 - t1194;
+    let t1664 = t677 - t1195;
     let t1665 = t129 - t1196;
-    let t1666 = mul_add(t127, -t1661, t225 * t1662);
-    let t1667 = mul_add(t157, -t1662, t127 * t1660);
-    momentum_jacobian[2][21] = mul_add(t127, t356, mul_add(t126, t354, t125 * t350))
+    let t1666 = mul_add(t127, -t1661, t674 * t1662);
+    let t1667 = mul_add(t670, -t1662, t127 * t1660);
+    momentum_jacobian[2][21] = mul_add(t127, t218, mul_add(t126, t216, t125 * t212))
         + mul_add(t1664, -t1666, t1663 * t1667);
-    let t1668 = mul_add(t225, -t1660, t157 * t1661);
-    momentum_jacobian[0][21] = mul_add(t157, t356, mul_add(t160, t354, t163 * t350))
+    let t1668 = mul_add(t674, -t1660, t670 * t1661);
+    momentum_jacobian[0][21] = mul_add(t218, t670, mul_add(t216, t669, t212 * t668))
         + mul_add(t1665, -t1667, t1664 * t1668);
-    momentum_jacobian[1][21] = mul_add(t225, t356, mul_add(t228, t354, t231 * t350))
+    momentum_jacobian[1][21] = mul_add(t218, t674, mul_add(t216, t673, t212 * t672))
         + mul_add(t1663, -t1668, t1665 * t1666);
-    let t1669 = mul_add(t161, t332, mul_add(t164, t330, t167 * t328));
-    let t1670 = mul_add(t229, t332, mul_add(t232, t330, t235 * t328));
-    let t1671 = mul_add(t132, t332, mul_add(t131, t330, t130 * t328));
-    let t1672 = t704 - t1194;
-    let t1673 = t705 - t1195;
+    let t1669 = mul_add(t194, t680, mul_add(t192, t679, t190 * t678));
+    let t1670 = mul_add(t194, t684, mul_add(t192, t683, t190 * t682));
+    let t1671 = mul_add(t132, t194, mul_add(t131, t192, t130 * t190));
+    let t1672 = t688 - t1194;
+    let t1673 = t689 - t1195;
     let t1674 = t135 - t1196;
-    let t1675 = mul_add(t132, -t1670, t229 * t1671);
-    let t1676 = mul_add(t161, -t1671, t132 * t1669);
-    momentum_jacobian[2][22] = mul_add(t132, t327, mul_add(t131, t325, t130 * t321))
+    let t1675 = mul_add(t132, -t1670, t684 * t1671);
+    let t1676 = mul_add(t680, -t1671, t132 * t1669);
+    momentum_jacobian[2][22] = mul_add(t132, t189, mul_add(t131, t187, t130 * t183))
         + mul_add(t1673, -t1675, t1672 * t1676);
-    let t1677 = mul_add(t229, -t1669, t161 * t1670);
-    momentum_jacobian[0][22] = mul_add(t161, t327, mul_add(t164, t325, t167 * t321))
+    let t1677 = mul_add(t684, -t1669, t680 * t1670);
+    momentum_jacobian[0][22] = mul_add(t189, t680, mul_add(t187, t679, t183 * t678))
         + mul_add(t1674, -t1676, t1673 * t1677);
-    momentum_jacobian[1][22] = mul_add(t229, t327, mul_add(t232, t325, t235 * t321))
+    momentum_jacobian[1][22] = mul_add(t189, t684, mul_add(t187, t683, t183 * t682))
         + mul_add(t1672, -t1677, t1674 * t1675);
-    let t1678 = mul_add(t165, t307, mul_add(t168, t305, t171 * t303));
-    let t1679 = mul_add(t233, t307, mul_add(t236, t305, t239 * t303));
-    let t1680 = mul_add(t138, t307, mul_add(t137, t305, t136 * t303));
-    let t1681 = mul_add(t138, -t1679, t233 * t1680);
-    let t1682 = mul_add(t165, -t1680, t138 * t1678);
-    momentum_jacobian[2][23] = mul_add(t138, t302, mul_add(t137, t300, t136 * t296))
+    let t1678 = mul_add(t169, t692, mul_add(t167, t691, t165 * t690));
+    let t1679 = mul_add(t169, t696, mul_add(t167, t695, t165 * t694));
+    let t1680 = mul_add(t138, t169, mul_add(t137, t167, t136 * t165));
+    let t1681 = mul_add(t138, -t1679, t696 * t1680);
+    let t1682 = mul_add(t692, -t1680, t138 * t1678);
+    momentum_jacobian[2][23] = mul_add(t138, t164, mul_add(t137, t162, t136 * t158))
         + mul_add(t1673, -t1681, t1672 * t1682);
-    let t1683 = mul_add(t233, -t1678, t165 * t1679);
-    momentum_jacobian[0][23] = mul_add(t165, t302, mul_add(t168, t300, t171 * t296))
+    let t1683 = mul_add(t696, -t1678, t692 * t1679);
+    momentum_jacobian[0][23] = mul_add(t164, t692, mul_add(t162, t691, t158 * t690))
         + mul_add(t1674, -t1682, t1673 * t1683);
-    momentum_jacobian[1][23] = mul_add(t233, t302, mul_add(t236, t300, t239 * t296))
+    momentum_jacobian[1][23] = mul_add(t164, t696, mul_add(t162, t695, t158 * t694))
         + mul_add(t1672, -t1683, t1674 * t1681);
-    let t1684 = mul_add(0.0011509, -t172, -0.0018666000000000002 * t169);
-    let t1685 = mul_add(0.0011509, -t240, -0.0018666000000000002 * t237);
+    let t1684 = mul_add(0.0018666000000000002, -t700, -0.0011509 * t699);
+    let t1685 = mul_add(0.0018666000000000002, -t704, -0.0011509 * t703);
     let t1686 = mul_add(0.0018666000000000002, -t144, -0.0011509 * t143);
     let t1687 = t708 - t1194;
     let t1688 = t709 - t1195;
     let t1689 = t147 - t1196;
-    let t1690 = mul_add(t144, -t1685, t237 * t1686);
-    let t1691 = mul_add(t169, -t1686, t144 * t1684);
+    let t1690 = mul_add(t144, -t1685, t704 * t1686);
+    let t1691 = mul_add(t700, -t1686, t144 * t1684);
     momentum_jacobian[2][24] = mul_add(0.00013979159300000002, t144, -0.000016236882 * t143)
         + mul_add(t1688, -t1690, t1687 * t1691);
-    let t1692 = mul_add(t237, -t1684, t169 * t1685);
-    momentum_jacobian[0][24] = mul_add(0.000016236882, -t172, 0.00013979159300000002 * t169)
+    let t1692 = mul_add(t704, -t1684, t700 * t1685);
+    momentum_jacobian[0][24] = mul_add(0.00013979159300000002, t700, -0.000016236882 * t699)
         + mul_add(t1689, -t1691, t1688 * t1692);
-    momentum_jacobian[1][24] = mul_add(0.000016236882, -t240, 0.00013979159300000002 * t237)
+    momentum_jacobian[1][24] = mul_add(0.00013979159300000002, t704, -0.000016236882 * t703)
         + mul_add(t1687, -t1692, t1689 * t1690);
     let t1693 = 0.6 * t9;
     let t1694 = 0.4 * t3;

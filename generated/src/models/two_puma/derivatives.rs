@@ -8,7 +8,7 @@
 //   inverse_dynamics_derivatives  3284 add  4393 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  7620 add  9222 mul  12 div  18 sin/cos
 //   suspension_derivatives         132 add   255 mul   0 div   4 sin/cos
-// Content sha256: c4a5f58c4dc69c32f8a56720f7d046444c3f442a76782fa6334b20010ef87f08
+// Content sha256: 3c0c8d868715807c5322119693c77ef693482b6f24d939109de257ec1c71f514
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -37,30 +37,29 @@ pub fn inverse_dynamics_derivatives(
         t54, t55, t56, t57, t58, t59, t60, s_a1_q1, c_a1_q1, t61, t63, w_a1_q1_x, w_a1_q1_y,
         w_a1_q1_z, t66, t67, t68, t69, t70, t71, t72, t73, t74, t75, t76, t77, t78, t79, t80,
         s_a1_q2, c_a1_q2, t81, t82, t83, t84, w_a1_q2_x, w_a1_q2_z, w_a1_q2_y, t85, t86, t87, t88,
-        t89, t90, t91, t92, t93, t94, t95, t96, t97, t98, t99, s_a1_q3, c_a1_q3, t100, t102,
+        t89, t90, t91, t92, t93, t94, t95, t96, t97, t98, t99, s_a1_q3, c_a1_q3, t100, t101, t102,
         w_a1_q3_x, t103, w_a1_q3_z, w_a1_q3_y, t104, t105, t106, t107, t108, t109, t110, t111, t112,
         t113, t114, t115, t116, t117, t118, t119, t121, t122, t123, t124, t125, t126, t127, s_a2_q1,
         c_a2_q1, t128, t130, w_a2_q1_x, w_a2_q1_y, w_a2_q1_z, t133, t134, t135, t136, t137, t138,
         t139, t140, t141, t142, t143, t144, t145, t146, t147, s_a2_q2, c_a2_q2, t148, t149, t150,
         t151, w_a2_q2_x, w_a2_q2_z, w_a2_q2_y, t152, t153, t154, t155, t156, t157, t158, t159, t160,
-        t161, t162, t163, t164, t165, t166, s_a2_q3, c_a2_q3, t167, t169, w_a2_q3_x, t170,
+        t161, t162, t163, t164, t165, t166, s_a2_q3, c_a2_q3, t167, t168, t169, w_a2_q3_x, t170,
         w_a2_q3_z, w_a2_q3_y, t171, t172, t173, t174, t175, t176, t177, t178, t179, t180, t181,
-        t182, t183, t184, t185, t186, t189, t192, t195, t198, t199, t200, t201, t202, t203, t204,
-        t205, t206, t207, t208, t209, t210, t211, t212, t213, t214, t233, t382, t383, t384, t385,
-        t386, t388, t390, t391, t392, t393, t394, t396, t398, t399, t400, t401, t402, t404, t406,
-        t407, t408, t409, t410, t412, t414, t415, t416, t417, t418, t420, t421, t422, t423, t424,
-        t425, t426, t427, t428, t430, t431, t432, t433, t434, t436, t437, t438, t439, t440, t441,
-        t442, t456, t462, t463, t466, t467, t472, t473, t474, t475, t476, t477, t482, t483, t488,
-        t489, t492, t493, t498, t499, t500, t501, t502, t503, t508, t509, t511, t530, t531, t532,
-        t533, t535, t536, t543, t544, t546, t547, t548, t549, t550, t551, t558, t559, t561, t562,
-        t564, t565, t566, t567, t568, t569, t570, t571, t573, t574, t581, t582, t584, t585, t586,
-        t587, t588, t589, t596, t597, t599, t600, t602, t603, t604, t605, t612, t613, t615, t616,
-        t618, t619, t620, t621, t632, t633, t634, t635, t636, t637, t638, t639, t640, t641, t642,
-        t643, t644, t645, t646, t647, t711, t712, t714, t715, t721, t729, t743, t762, t764, t768,
-        t775, t788, t821, t822, t823, t824, t846, t847, t848, t849, t850, t851, t852, t853, t854,
-        t855, t856, t857, t858, t859, t860, t861, t862, t863, t864, t865, t866, t867, t868, t869,
-        t870, t871, t872, t873, t874, t875, t876, t877, t878, t879, t880, t881, t882, t883, t884,
-        t885, t886, t887, t888, t889, t890, t891,
+        t182, t183, t184, t185, t186, t189, t192, t195, t364, t365, t366, t367, t368, t370, t372,
+        t373, t374, t375, t376, t378, t380, t381, t382, t383, t384, t386, t388, t389, t390, t391,
+        t392, t394, t396, t397, t398, t399, t400, t402, t403, t404, t405, t406, t407, t408, t409,
+        t410, t412, t413, t414, t415, t416, t418, t419, t420, t421, t422, t423, t424, t438, t444,
+        t445, t448, t449, t454, t455, t456, t457, t458, t459, t464, t465, t470, t471, t474, t475,
+        t480, t481, t482, t483, t484, t485, t490, t491, t493, t512, t513, t514, t515, t517, t518,
+        t525, t526, t528, t529, t530, t531, t532, t533, t540, t541, t543, t544, t546, t547, t548,
+        t549, t550, t551, t552, t553, t555, t556, t563, t564, t566, t567, t568, t569, t570, t571,
+        t578, t579, t581, t582, t584, t585, t586, t587, t594, t595, t597, t598, t600, t601, t602,
+        t603, t614, t615, t616, t617, t618, t619, t620, t621, t622, t623, t624, t625, t626, t627,
+        t628, t629, t693, t694, t696, t697, t703, t711, t725, t744, t746, t750, t757, t770, t803,
+        t804, t805, t806, t828, t829, t830, t831, t832, t833, t834, t835, t836, t837, t838, t839,
+        t840, t841, t842, t843, t844, t845, t846, t847, t848, t849, t850, t851, t852, t853, t854,
+        t855, t856, t857, t858, t859, t860, t861, t862, t863, t865, t866, t867, t868, t870, t871,
+        t872, t873, t875, t878, t879, t880, t885, t886, t887, t888, t889, t890, t891,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         dtau_dq[0][0] = 0.0;
@@ -508,473 +507,455 @@ pub fn inverse_dynamics_derivatives(
                                 mul_add(pitch_dot * p.rear_right_point_z, -t8, -t2 * t48),
                             )
                                 - mul_add(t2, -t45, pitch_dot * p.rear_right_point_x * t4))));
-        let t198 = mul_add(s_roll, -p.a2_mount_x, -p.a2_mount_y * t8);
-        let t199 = mul_add(p.a2_mount_y, -t4, s_roll * p.a2_mount_z);
-        let t200 = mul_add(p.a2_mount_z, t8, p.a2_mount_x * t4);
-        let t201 = mul_add(s_roll, -p.a1_mount_x, -p.a1_mount_y * t8);
-        let t202 = mul_add(p.a1_mount_y, -t4, s_roll * p.a1_mount_z);
-        let t203 = mul_add(p.a1_mount_z, t8, p.a1_mount_x * t4);
-        let t204 = mul_add(c_pitch, -p.a2_mount_z, s_pitch * p.a2_mount_x);
-        let t205 = mul_add(c_pitch, -p.a1_mount_z, s_pitch * p.a1_mount_x);
-        let t206 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t128);
-        let t207 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t128);
-        let t208 = mul_add(c_a2_q3, t206, s_a2_q3 * t207);
-        let t209 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t61);
-        let t210 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t61);
-        let t211 = mul_add(c_a1_q3, t209, s_a1_q3 * t210);
-        let t212 = mul_add(c_a2_q3, t151, s_a2_q3 * t149);
-        let t213 = mul_add(c_a1_q3, t84, s_a1_q3 * t82);
-        let t214 = mul_add(c_a1_q2, c_a1_q3, -t101);
-        let t215 = p.a1_q2_com_x * t87;
-        let t216 = c_a1_q3 * t109;
-        let t217 = s_a1_q3 * t109;
-        let t218 = s_a1_q2 * t217;
-        let t219 = mul_add(-c_a1_q2, t216, t218);
-        let t220 = c_a1_q2 * t217;
-        let t221 = mul_add(-s_a1_q2, t216, -t220);
-        let t222 = s_a1_q1 * t221;
-        let t223 = c_a1_q1 * t221;
-        let t224 = mul_add(t221, t61, s_pitch * t219);
-        let t225 = mul_add(s_pitch, -t223, c_pitch * t219);
-        let dtau_dqdd_2_8 = mul_add(s_roll, t222, c_roll * t225);
-        dtau_dqdd[2][8] = dtau_dqdd_2_8;
-        dtau_dqdd[8][2] = dtau_dqdd_2_8;
-        let t226 = mul_add(s_roll, -t225, c_roll * t222);
-        let dtau_dqdd_0_8 = mul_add(s_yaw, -t226, c_yaw * t224);
-        dtau_dqdd[0][8] = dtau_dqdd_0_8;
-        dtau_dqdd[8][0] = dtau_dqdd_0_8;
-        let dtau_dqdd_1_8 = mul_add(s_yaw, t224, c_yaw * t226);
-        dtau_dqdd[1][8] = dtau_dqdd_1_8;
-        dtau_dqdd[8][1] = dtau_dqdd_1_8;
-        let t227 = mul_add(p.a1_mount_y, -t223, p.a1_mount_x * t222);
-        let t228 = p.a1_q3_com_x * t109;
-        let t229 = p.a1_q3_inertia_yy + t228;
-        dtau_dqdd[8][8] = t229;
-        let t230 = p.a1_q3_origin_x * t216;
-        let t231 = t229 + t230;
-        dtau_dqdd[7][8] = t231;
-        dtau_dqdd[8][7] = t231;
-        let t232 = mul_add(p.a1_q2_origin_z, t221, t231);
-        let t233 = mul_add(c_a2_q2, c_a2_q3, -t168);
-        let t234 = p.a2_q2_com_x * t154;
-        let t235 = c_a2_q3 * t176;
-        let t236 = s_a2_q3 * t176;
-        let t237 = s_a2_q2 * t236;
-        let t238 = mul_add(-c_a2_q2, t235, t237);
-        let t239 = c_a2_q2 * t236;
-        let t240 = mul_add(-s_a2_q2, t235, -t239);
-        let t241 = s_a2_q1 * t240;
-        let t242 = c_a2_q1 * t240;
-        let t243 = mul_add(t240, t128, s_pitch * t238);
-        let t244 = mul_add(s_pitch, -t242, c_pitch * t238);
-        let dtau_dqdd_2_11 = mul_add(s_roll, t241, c_roll * t244);
-        dtau_dqdd[2][11] = dtau_dqdd_2_11;
-        dtau_dqdd[11][2] = dtau_dqdd_2_11;
-        let t245 = mul_add(s_roll, -t244, c_roll * t241);
-        let dtau_dqdd_0_11 = mul_add(s_yaw, -t245, c_yaw * t243);
-        dtau_dqdd[0][11] = dtau_dqdd_0_11;
-        dtau_dqdd[11][0] = dtau_dqdd_0_11;
-        let dtau_dqdd_1_11 = mul_add(s_yaw, t243, c_yaw * t245);
-        dtau_dqdd[1][11] = dtau_dqdd_1_11;
-        dtau_dqdd[11][1] = dtau_dqdd_1_11;
-        let t246 = mul_add(p.a2_mount_y, -t242, p.a2_mount_x * t241);
-        let t247 = p.a2_q3_com_x * t176;
-        let t248 = p.a2_q3_inertia_yy + t247;
-        dtau_dqdd[11][11] = t248;
-        let t249 = p.a2_q3_origin_x * t235;
-        let t250 = t248 + t249;
-        dtau_dqdd[10][11] = t250;
-        dtau_dqdd[11][10] = t250;
-        let t251 = mul_add(p.a2_q2_origin_z, t240, t250);
-        let t252 = p.a1_q1_com_z * t68;
-        let t253 = p.a1_q3_inertia_zz + t228;
-        let t254 = s_a1_q3 * t253;
-        let t255 = p.a2_q1_com_z * t135;
-        let t256 = p.a2_q3_inertia_zz + t247;
-        let t257 = s_a2_q3 * t256;
-        let t258 = mul_add(p.a2_q3_origin_x, t236, c_a2_q3 * t257);
-        let t259 = mul_add(2.0, t249, p.a2_q3_origin_x * t175);
-        let t260 = (p.a2_q2_inertia_yy + t234) + (t248 + t259);
-        dtau_dqdd[10][10] = t260;
-        let t261 = (p.a2_q2_inertia_zz + t234) + mul_add(c_a2_q3 * c_a2_q3, t256, t259);
-        let t262 = p.a2_q2_mass + p.a2_q3_mass;
-        let t263 = p.a2_q2_origin_z * t262;
-        let t264 = t154 + (t175 + t235);
-        let t265 = mul_add(c_a2_q2, t264, -t237);
-        let t266 = c_a2_q1 * t265;
-        let t267 = s_a2_q1 * t265;
-        let t268 = mul_add(s_a2_q2, -t264, -t239);
-        let t269 = s_a2_q1 * t268;
-        let t270 = c_a2_q1 * t268;
-        let t271 = s_a2_q2 * t258;
-        let t272 = mul_add(t167, t257, t271);
-        let t273 = c_a2_q2 * t258;
-        let t274 = mul_add(s_a2_q2, t261, t273);
-        let t275 = mul_add(
+        let t198 = p.a1_q1_com_z * t68;
+        let t199 = p.a1_q2_com_x * t87;
+        let t200 = p.a1_q3_com_x * t109;
+        let t201 = p.a1_q3_inertia_yy + t200;
+        dtau_dqdd[8][8] = t201;
+        let t202 = p.a1_q3_inertia_zz + t200;
+        let t203 = s_a1_q3 * t202;
+        let t204 = p.a2_q1_com_z * t135;
+        let t205 = p.a2_q2_com_x * t154;
+        let t206 = p.a2_q3_com_x * t176;
+        let t207 = p.a2_q3_inertia_yy + t206;
+        dtau_dqdd[11][11] = t207;
+        let t208 = p.a2_q3_inertia_zz + t206;
+        let t209 = s_a2_q3 * t208;
+        let t210 = c_a2_q3 * t176;
+        let t211 = s_a2_q3 * t176;
+        let t212 = p.a2_q3_origin_x * t210;
+        let t213 = mul_add(p.a2_q3_origin_x, t211, c_a2_q3 * t209);
+        let t214 = mul_add(2.0, t212, p.a2_q3_origin_x * t175);
+        let t215 = (p.a2_q2_inertia_yy + t205) + (t207 + t214);
+        dtau_dqdd[10][10] = t215;
+        let t216 = (p.a2_q2_inertia_zz + t205) + mul_add(c_a2_q3 * c_a2_q3, t208, t214);
+        let t217 = p.a2_q2_mass + p.a2_q3_mass;
+        let t218 = p.a2_q2_origin_z * t217;
+        let t219 = t154 + (t210 + t175);
+        let t220 = s_a2_q2 * t211;
+        let t221 = mul_add(c_a2_q2, t219, -t220);
+        let t222 = c_a2_q1 * t221;
+        let t223 = s_a2_q1 * t221;
+        let t224 = c_a2_q2 * t211;
+        let t225 = mul_add(-s_a2_q2, t219, -t224);
+        let t226 = s_a2_q1 * t225;
+        let t227 = c_a2_q1 * t225;
+        let t228 = s_a2_q2 * t213;
+        let t229 = mul_add(t167, t209, t228);
+        let t230 = c_a2_q2 * t213;
+        let t231 = mul_add(s_a2_q2, t216, t230);
+        let t232 = mul_add(
             s_a2_q2,
-            -mul_add(t168, -t257, t273),
-            c_a2_q2 * mul_add(c_a2_q2, t261, -t271),
+            -mul_add(t168, -t209, t230),
+            c_a2_q2 * mul_add(c_a2_q2, t216, -t228),
         );
-        dtau_dqdd[9][9] = t275;
-        let t276 = p.a2_q2_origin_z * t268;
-        let t277 = mul_add(2.0, t276, p.a2_q2_origin_z * t263);
-        let t278 = mul_add(p.a2_q2_origin_z, -t265, mul_add(s_a2_q2, -t272, c_a2_q2 * t274));
-        let t279 = (p.a2_q1_inertia_xx + t255) + (mul_add(s_a2_q2, t274, c_a2_q2 * t272) + t277);
-        let t280 = (p.a2_q1_inertia_yy + t255) + (t260 + t277);
-        let t281 = p.a2_q1_mass + t262;
-        let t282 = p.a2_mount_x * t281;
-        let t283 = p.a2_mount_y * t281;
-        let t284 = t135 + (t268 + t263);
-        let t285 = p.a2_mount_x * t266;
-        let t286 = p.a2_mount_y * t267;
-        let t287 = t285 + t286;
-        let t288 = p.a2_mount_z * t284;
-        let t289 = mul_add(
+        dtau_dqdd[9][9] = t232;
+        let t233 = p.a2_q2_origin_z * t225;
+        let t234 = mul_add(2.0, t233, p.a2_q2_origin_z * t218);
+        let t235 = mul_add(p.a2_q2_origin_z, -t221, mul_add(s_a2_q2, -t229, c_a2_q2 * t231));
+        let t236 = (p.a2_q1_inertia_xx + t204) + (mul_add(s_a2_q2, t231, c_a2_q2 * t229) + t234);
+        let t237 = (p.a2_q1_inertia_yy + t204) + (t215 + t234);
+        let t238 = p.a2_q1_mass + t217;
+        let t239 = p.a2_mount_x * t238;
+        let t240 = p.a2_mount_y * t238;
+        let t241 = t135 + (t225 + t218);
+        let t242 = p.a2_mount_x * t222;
+        let t243 = p.a2_mount_y * t223;
+        let t244 = t242 + t243;
+        let t245 = p.a2_mount_z * t241;
+        let t246 = mul_add(
             2.0,
-            t288 + t287,
-            t281 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t120)),
+            t245 + t244,
+            t238 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t120)),
         );
-        let t290 = mul_add(p.a2_mount_z, -t266, c_a2_q1 * t278);
-        let t291 = mul_add(p.a2_mount_z, -t267, s_a2_q1 * t278);
-        let t292 = mul_add(p.a1_q3_origin_x, t217, c_a1_q3 * t254);
-        let t293 = mul_add(2.0, t230, p.a1_q3_origin_x * t108);
-        let t294 = (p.a1_q2_inertia_yy + t215) + (t229 + t293);
-        dtau_dqdd[7][7] = t294;
-        let t295 = (p.a1_q2_inertia_zz + t215) + mul_add(c_a1_q3 * c_a1_q3, t253, t293);
-        let t296 = p.a1_q2_mass + p.a1_q3_mass;
-        let t297 = p.a1_q2_origin_z * t296;
-        let t298 = t87 + (t108 + t216);
-        let t299 = mul_add(c_a1_q2, t298, -t218);
-        let t300 = c_a1_q1 * t299;
-        let t301 = s_a1_q1 * t299;
-        let t302 = mul_add(s_a1_q2, -t298, -t220);
-        let t303 = s_a1_q1 * t302;
-        let t304 = c_a1_q1 * t302;
-        let t305 = s_a1_q2 * t292;
-        let t306 = mul_add(t100, t254, t305);
-        let t307 = c_a1_q2 * t292;
-        let t308 = mul_add(s_a1_q2, t295, t307);
-        let t309 = mul_add(
+        let t247 = mul_add(p.a2_mount_z, -t222, c_a2_q1 * t235);
+        let t248 = mul_add(p.a2_mount_z, -t223, s_a2_q1 * t235);
+        let t249 = c_a1_q3 * t109;
+        let t250 = s_a1_q3 * t109;
+        let t251 = p.a1_q3_origin_x * t249;
+        let t252 = mul_add(p.a1_q3_origin_x, t250, c_a1_q3 * t203);
+        let t253 = mul_add(2.0, t251, p.a1_q3_origin_x * t108);
+        let t254 = (p.a1_q2_inertia_yy + t199) + (t201 + t253);
+        dtau_dqdd[7][7] = t254;
+        let t255 = (p.a1_q2_inertia_zz + t199) + mul_add(c_a1_q3 * c_a1_q3, t202, t253);
+        let t256 = p.a1_q2_mass + p.a1_q3_mass;
+        let t257 = p.a1_q2_origin_z * t256;
+        let t258 = t87 + (t249 + t108);
+        let t259 = s_a1_q2 * t250;
+        let t260 = mul_add(c_a1_q2, t258, -t259);
+        let t261 = c_a1_q1 * t260;
+        let t262 = s_a1_q1 * t260;
+        let t263 = c_a1_q2 * t250;
+        let t264 = mul_add(-s_a1_q2, t258, -t263);
+        let t265 = s_a1_q1 * t264;
+        let t266 = c_a1_q1 * t264;
+        let t267 = s_a1_q2 * t252;
+        let t268 = mul_add(t100, t203, t267);
+        let t269 = c_a1_q2 * t252;
+        let t270 = mul_add(s_a1_q2, t255, t269);
+        let t271 = mul_add(
             s_a1_q2,
-            -mul_add(t101, -t254, t307),
-            c_a1_q2 * mul_add(c_a1_q2, t295, -t305),
+            -mul_add(t101, -t203, t269),
+            c_a1_q2 * mul_add(c_a1_q2, t255, -t267),
         );
-        dtau_dqdd[6][6] = t309;
-        let t310 = p.a1_q2_origin_z * t302;
-        let t311 = mul_add(2.0, t310, p.a1_q2_origin_z * t297);
-        let t312 = mul_add(p.a1_q2_origin_z, -t299, mul_add(s_a1_q2, -t306, c_a1_q2 * t308));
-        let t313 = (p.a1_q1_inertia_xx + t252) + (mul_add(s_a1_q2, t308, c_a1_q2 * t306) + t311);
-        let t314 = (p.a1_q1_inertia_yy + t252) + (t294 + t311);
-        let t315 = p.a1_q1_mass + t296;
-        let t316 = p.a1_mount_x * t315;
-        let t317 = p.a1_mount_y * t315;
-        let t318 = t68 + (t302 + t297);
-        let t319 = p.a1_mount_x * t300;
-        let t320 = p.a1_mount_y * t301;
-        let t321 = t319 + t320;
-        let t322 = p.a1_mount_z * t318;
-        let t323 = mul_add(
+        dtau_dqdd[6][6] = t271;
+        let t272 = p.a1_q2_origin_z * t264;
+        let t273 = mul_add(2.0, t272, p.a1_q2_origin_z * t257);
+        let t274 = mul_add(p.a1_q2_origin_z, -t260, mul_add(s_a1_q2, -t268, c_a1_q2 * t270));
+        let t275 = (p.a1_q1_inertia_xx + t198) + (mul_add(s_a1_q2, t270, c_a1_q2 * t268) + t273);
+        let t276 = (p.a1_q1_inertia_yy + t198) + (t254 + t273);
+        let t277 = p.a1_q1_mass + t256;
+        let t278 = p.a1_mount_x * t277;
+        let t279 = p.a1_mount_y * t277;
+        let t280 = t68 + (t264 + t257);
+        let t281 = p.a1_mount_x * t261;
+        let t282 = p.a1_mount_y * t262;
+        let t283 = t281 + t282;
+        let t284 = p.a1_mount_z * t280;
+        let t285 = mul_add(
             2.0,
-            t322 + t321,
-            t315 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t53)),
+            t284 + t283,
+            t277 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t53)),
         );
-        let t324 = mul_add(p.a1_mount_z, -t300, c_a1_q1 * t312);
-        let t325 = mul_add(p.a1_mount_z, -t301, s_a1_q1 * t312);
-        let t326 = (p.platform_inertia_xx
+        let t286 = mul_add(p.a1_mount_z, -t261, c_a1_q1 * t274);
+        let t287 = mul_add(p.a1_mount_z, -t262, s_a1_q1 * t274);
+        let t288 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t285,
-                        mul_add(p.a2_mount_x, -t282, mul_add(t280, t132, t279 * t129)),
+                        -t242,
+                        mul_add(p.a2_mount_x, -t239, mul_add(t237, t132, t236 * t129)),
                     )
-                        + t289))
-            + (mul_add(2.0, -t319, mul_add(p.a1_mount_x, -t316, mul_add(t314, t65, t313 * t62)))
-                    + t323);
-        let t327 = mul_add(
+                        + t246))
+            + (mul_add(2.0, -t281, mul_add(p.a1_mount_x, -t278, mul_add(t276, t65, t275 * t62)))
+                    + t285);
+        let t289 = mul_add(
             p.a2_mount_y,
-            -t266,
+            -t222,
             mul_add(
                 p.a2_mount_x,
-                -t267,
-                mul_add(p.a2_mount_y, -t282, mul_add(t280, -t131, t279 * t131)),
+                -t223,
+                mul_add(p.a2_mount_y, -t239, mul_add(t237, -t131, t236 * t131)),
             ),
         )
             + mul_add(
                 p.a1_mount_y,
-                -t300,
+                -t261,
                 mul_add(
                     p.a1_mount_x,
-                    -t301,
-                    mul_add(p.a1_mount_y, -t316, mul_add(t314, -t64, t313 * t64)),
+                    -t262,
+                    mul_add(p.a1_mount_y, -t278, mul_add(t276, -t64, t275 * t64)),
                 ),
             );
-        let t328 = mul_add(p.a2_mount_x, -t284, mul_add(-p.a2_mount_z, t282, t290))
-            + mul_add(p.a1_mount_x, -t318, mul_add(-p.a1_mount_z, t316, t324));
-        let t329 = (p.platform_inertia_yy
+        let t290 = mul_add(p.a2_mount_x, -t241, mul_add(-p.a2_mount_z, t239, t247))
+            + mul_add(p.a1_mount_x, -t280, mul_add(-p.a1_mount_z, t278, t286));
+        let t291 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t286,
-                        mul_add(p.a2_mount_y, -t283, mul_add(t280, t129, t279 * t132)),
+                        -t243,
+                        mul_add(p.a2_mount_y, -t240, mul_add(t237, t129, t236 * t132)),
                     )
-                        + t289))
-            + (mul_add(2.0, -t320, mul_add(p.a1_mount_y, -t317, mul_add(t314, t62, t313 * t65)))
-                    + t323);
-        dtau_dqdd[5][5] = t329;
-        let t330 = mul_add(p.a2_mount_y, -t284, mul_add(-p.a2_mount_z, t283, t291))
-            + mul_add(p.a1_mount_y, -t318, mul_add(-p.a1_mount_z, t317, t325));
-        let t331 = (p.platform_inertia_zz + (mul_add(2.0, -t288, mul_add(t281, -t120, t275)) + t289))
-            + (mul_add(2.0, -t322, mul_add(t315, -t53, t309)) + t323);
-        let t332 = (p.platform_mass + t281) + t315;
-        dtau_dqdd[0][0] = t332;
-        dtau_dqdd[1][1] = t332;
-        dtau_dqdd[2][2] = t332;
-        let t333 = (t266 + t282) + (t300 + t316);
-        let t334 = (t267 + t283) + (t301 + t317);
-        let t335 = mul_add(p.a2_mount_z, t281, t284) + mul_add(p.a1_mount_z, t315, t318);
-        let t336 = mul_add(s_pitch, t335, c_pitch * t333);
-        let t337 = mul_add(s_pitch, -t333, c_pitch * t335);
-        let t338 = s_pitch * t328;
-        let t339 = mul_add(c_pitch, t326, t338);
-        let t340 = mul_add(s_pitch, t330, c_pitch * t327);
-        dtau_dqdd[4][5] = t340;
-        dtau_dqdd[5][4] = t340;
-        let t341 = c_pitch * t328;
-        let t342 = mul_add(s_pitch, t331, t341);
-        let dtau_dqdd_3_4 = mul_add(c_roll, mul_add(s_pitch, -t339, c_pitch * t342), s_roll * t340);
+                        + t246))
+            + (mul_add(2.0, -t282, mul_add(p.a1_mount_y, -t279, mul_add(t276, t62, t275 * t65)))
+                    + t285);
+        dtau_dqdd[5][5] = t291;
+        let t292 = mul_add(p.a2_mount_y, -t241, mul_add(-p.a2_mount_z, t240, t248))
+            + mul_add(p.a1_mount_y, -t280, mul_add(-p.a1_mount_z, t279, t287));
+        let t293 = (p.platform_inertia_zz + (mul_add(2.0, -t245, mul_add(t238, -t120, t232)) + t246))
+            + (mul_add(2.0, -t284, mul_add(t277, -t53, t271)) + t285);
+        let t294 = (p.platform_mass + t238) + t277;
+        dtau_dqdd[0][0] = t294;
+        dtau_dqdd[1][1] = t294;
+        dtau_dqdd[2][2] = t294;
+        let t295 = (t222 + t239) + (t261 + t278);
+        let t296 = (t223 + t240) + (t262 + t279);
+        let t297 = mul_add(p.a2_mount_z, t238, t241) + mul_add(p.a1_mount_z, t277, t280);
+        let t298 = mul_add(s_pitch, t297, c_pitch * t295);
+        let t299 = mul_add(s_pitch, -t295, c_pitch * t297);
+        let t300 = s_pitch * t290;
+        let t301 = mul_add(c_pitch, t288, t300);
+        let t302 = mul_add(s_pitch, t292, c_pitch * t289);
+        dtau_dqdd[4][5] = t302;
+        dtau_dqdd[5][4] = t302;
+        let t303 = c_pitch * t290;
+        let t304 = mul_add(s_pitch, t293, t303);
+        let dtau_dqdd_3_4 = mul_add(c_roll, mul_add(s_pitch, -t301, c_pitch * t304), s_roll * t302);
         dtau_dqdd[3][4] = dtau_dqdd_3_4;
         dtau_dqdd[4][3] = dtau_dqdd_3_4;
-        dtau_dqdd[4][4] = mul_add(s_pitch, t342, c_pitch * t339);
-        let t343 = mul_add(s_pitch, -t327, c_pitch * t330);
-        let t344 = mul_add(s_roll, -t337, c_roll * t334);
-        let dtau_dqdd_0_3 = mul_add(c_yaw, -t344, -s_yaw * t336);
+        dtau_dqdd[4][4] = mul_add(s_pitch, t304, c_pitch * t301);
+        let t305 = mul_add(s_pitch, -t289, c_pitch * t292);
+        let t306 = mul_add(s_roll, -t299, c_roll * t296);
+        let dtau_dqdd_0_3 = mul_add(c_yaw, -t306, -s_yaw * t298);
         dtau_dqdd[0][3] = dtau_dqdd_0_3;
         dtau_dqdd[3][0] = dtau_dqdd_0_3;
-        let dtau_dqdd_1_3 = mul_add(s_yaw, -t344, c_yaw * t336);
+        let dtau_dqdd_1_3 = mul_add(s_yaw, -t306, c_yaw * t298);
         dtau_dqdd[1][3] = dtau_dqdd_1_3;
         dtau_dqdd[3][1] = dtau_dqdd_1_3;
-        dtau_dqdd[2][4] = t344;
-        dtau_dqdd[4][2] = t344;
-        let t345 = mul_add(s_roll, t329, c_roll * t343);
+        dtau_dqdd[2][4] = t306;
+        dtau_dqdd[4][2] = t306;
+        let t307 = mul_add(s_roll, t291, c_roll * t305);
         dtau_dqdd[3][3] = mul_add(
             c_roll,
             mul_add(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t326, t341),
-                    c_pitch * mul_add(c_pitch, t331, -t338),
+                    -mul_add(s_pitch, -t288, t303),
+                    c_pitch * mul_add(c_pitch, t293, -t300),
                 ),
-                s_roll * t343,
+                s_roll * t305,
             ),
-            s_roll * t345,
+            s_roll * t307,
         );
-        dtau_dqdd[3][5] = t345;
-        dtau_dqdd[5][3] = t345;
-        let t346 = mul_add(c_roll, -t337, -s_roll * t334);
-        let dtau_dqdd_0_4 = -s_yaw * t346;
+        dtau_dqdd[3][5] = t307;
+        dtau_dqdd[5][3] = t307;
+        let t308 = mul_add(c_roll, -t299, -s_roll * t296);
+        let dtau_dqdd_0_4 = -s_yaw * t308;
         dtau_dqdd[0][4] = dtau_dqdd_0_4;
         dtau_dqdd[4][0] = dtau_dqdd_0_4;
-        let dtau_dqdd_1_4 = c_yaw * t346;
+        let dtau_dqdd_1_4 = c_yaw * t308;
         dtau_dqdd[1][4] = dtau_dqdd_1_4;
         dtau_dqdd[4][1] = dtau_dqdd_1_4;
-        let t347 = -t336;
-        let dtau_dqdd_2_5 = c_roll * t347;
+        let t309 = -t298;
+        let dtau_dqdd_2_5 = c_roll * t309;
         dtau_dqdd[2][5] = dtau_dqdd_2_5;
         dtau_dqdd[5][2] = dtau_dqdd_2_5;
-        let t348 = s_roll * t347;
-        let dtau_dqdd_0_5 = mul_add(s_yaw, t348, c_yaw * t337);
+        let t310 = s_roll * t309;
+        let dtau_dqdd_0_5 = mul_add(s_yaw, t310, c_yaw * t299);
         dtau_dqdd[0][5] = dtau_dqdd_0_5;
         dtau_dqdd[5][0] = dtau_dqdd_0_5;
-        let dtau_dqdd_1_5 = mul_add(c_yaw, -t348, s_yaw * t337);
+        let dtau_dqdd_1_5 = mul_add(c_yaw, -t310, s_yaw * t299);
         dtau_dqdd[1][5] = dtau_dqdd_1_5;
         dtau_dqdd[5][1] = dtau_dqdd_1_5;
-        let t349 = t324;
-        let t350 = t325;
-        dtau_dqdd[5][6] = t350;
-        dtau_dqdd[6][5] = t350;
-        let t351 = t309 + (t321);
-        let dtau_dqdd_3_6 = mul_add(c_roll, mul_add(s_pitch, -t349, c_pitch * t351), s_roll * t350);
+        let t311 = t286;
+        let t312 = t287;
+        dtau_dqdd[5][6] = t312;
+        dtau_dqdd[6][5] = t312;
+        let t313 = t271 + (t283);
+        let dtau_dqdd_3_6 = mul_add(c_roll, mul_add(s_pitch, -t311, c_pitch * t313), s_roll * t312);
         dtau_dqdd[3][6] = dtau_dqdd_3_6;
         dtau_dqdd[6][3] = dtau_dqdd_3_6;
-        let dtau_dqdd_4_6 = mul_add(s_pitch, t351, c_pitch * t349);
+        let dtau_dqdd_4_6 = mul_add(s_pitch, t313, c_pitch * t311);
         dtau_dqdd[4][6] = dtau_dqdd_4_6;
         dtau_dqdd[6][4] = dtau_dqdd_4_6;
-        let t352 = t299 * t63;
-        let t353 = s_pitch * t301;
-        let dtau_dqdd_2_6 = mul_add(c_roll, t353, s_roll * t300);
+        let t314 = t260 * t63;
+        let t315 = s_pitch * t262;
+        let dtau_dqdd_2_6 = mul_add(c_roll, t315, s_roll * t261);
         dtau_dqdd[2][6] = dtau_dqdd_2_6;
         dtau_dqdd[6][2] = dtau_dqdd_2_6;
-        let t354 = mul_add(s_roll, -t353, c_roll * t300);
-        let dtau_dqdd_0_6 = mul_add(s_yaw, -t354, -c_yaw * t352);
+        let t316 = mul_add(s_roll, -t315, c_roll * t261);
+        let dtau_dqdd_0_6 = mul_add(s_yaw, -t316, -c_yaw * t314);
         dtau_dqdd[0][6] = dtau_dqdd_0_6;
         dtau_dqdd[6][0] = dtau_dqdd_0_6;
-        let dtau_dqdd_1_6 = mul_add(s_yaw, -t352, c_yaw * t354);
+        let dtau_dqdd_1_6 = mul_add(s_yaw, -t314, c_yaw * t316);
         dtau_dqdd[1][6] = dtau_dqdd_1_6;
         dtau_dqdd[6][1] = dtau_dqdd_1_6;
-        let t355 = -t299;
-        let t356 = t294 + t310;
-        let t357 = mul_add(p.a1_mount_y, -t304, p.a1_mount_x * t303);
-        let t358 = mul_add(-s_a1_q1, t356, mul_add(p.a1_mount_z, -t303, p.a1_mount_y * t355));
-        let dtau_dqdd_4_7 = mul_add(s_pitch, t357, c_pitch * t358);
+        let t317 = -t260;
+        let t318 = t254 + t272;
+        let t319 = mul_add(p.a1_mount_y, -t266, p.a1_mount_x * t265);
+        let t320 = mul_add(-s_a1_q1, t318, mul_add(p.a1_mount_z, -t265, p.a1_mount_y * t317));
+        let dtau_dqdd_4_7 = mul_add(s_pitch, t319, c_pitch * t320);
         dtau_dqdd[4][7] = dtau_dqdd_4_7;
         dtau_dqdd[7][4] = dtau_dqdd_4_7;
-        let t359 = mul_add(c_a1_q1, t356, mul_add(p.a1_mount_x, -t355, p.a1_mount_z * t304));
-        let dtau_dqdd_3_7 = mul_add(c_roll, mul_add(s_pitch, -t358, c_pitch * t357), s_roll * t359);
+        let t321 = mul_add(c_a1_q1, t318, mul_add(p.a1_mount_x, -t317, p.a1_mount_z * t266));
+        let dtau_dqdd_3_7 = mul_add(c_roll, mul_add(s_pitch, -t320, c_pitch * t319), s_roll * t321);
         dtau_dqdd[3][7] = dtau_dqdd_3_7;
         dtau_dqdd[7][3] = dtau_dqdd_3_7;
-        dtau_dqdd[5][7] = t359;
-        dtau_dqdd[7][5] = t359;
-        let t360 = mul_add(s_pitch, t355, t302 * t61);
-        let t361 = mul_add(s_pitch, -t304, c_pitch * t355);
-        let dtau_dqdd_2_7 = mul_add(c_roll, t361, s_roll * t303);
+        dtau_dqdd[5][7] = t321;
+        dtau_dqdd[7][5] = t321;
+        let t322 = mul_add(s_pitch, t317, t264 * t61);
+        let t323 = mul_add(s_pitch, -t266, c_pitch * t317);
+        let dtau_dqdd_2_7 = mul_add(c_roll, t323, s_roll * t265);
         dtau_dqdd[2][7] = dtau_dqdd_2_7;
         dtau_dqdd[7][2] = dtau_dqdd_2_7;
-        let t362 = mul_add(s_roll, -t361, c_roll * t303);
-        let dtau_dqdd_0_7 = mul_add(s_yaw, -t362, c_yaw * t360);
+        let t324 = mul_add(s_roll, -t323, c_roll * t265);
+        let dtau_dqdd_0_7 = mul_add(s_yaw, -t324, c_yaw * t322);
         dtau_dqdd[0][7] = dtau_dqdd_0_7;
         dtau_dqdd[7][0] = dtau_dqdd_0_7;
-        let dtau_dqdd_1_7 = mul_add(c_yaw, t362, s_yaw * t360);
+        let dtau_dqdd_1_7 = mul_add(c_yaw, t324, s_yaw * t322);
         dtau_dqdd[1][7] = dtau_dqdd_1_7;
         dtau_dqdd[7][1] = dtau_dqdd_1_7;
-        let t363 = mul_add(-s_a1_q1, t232, mul_add(p.a1_mount_z, -t222, p.a1_mount_y * t219));
-        let dtau_dqdd_4_8 = mul_add(c_pitch, t363, s_pitch * t227);
+        let t325 = t201 + t251;
+        dtau_dqdd[7][8] = t325;
+        dtau_dqdd[8][7] = t325;
+        let t326 = mul_add(s_a1_q2, -t249, -t263);
+        let t327 = s_a1_q1 * t326;
+        let t328 = c_a1_q1 * t326;
+        let t329 = mul_add(c_a1_q2, -t249, t259);
+        let t330 = mul_add(p.a1_q2_origin_z, t326, t325);
+        let t331 = mul_add(p.a1_mount_y, -t328, p.a1_mount_x * t327);
+        let t332 = mul_add(-s_a1_q1, t330, mul_add(p.a1_mount_z, -t327, p.a1_mount_y * t329));
+        let dtau_dqdd_4_8 = mul_add(s_pitch, t331, c_pitch * t332);
         dtau_dqdd[4][8] = dtau_dqdd_4_8;
         dtau_dqdd[8][4] = dtau_dqdd_4_8;
-        let t364 = mul_add(c_a1_q1, t232, mul_add(p.a1_mount_x, -t219, p.a1_mount_z * t223));
-        let dtau_dqdd_3_8 = mul_add(c_roll, mul_add(s_pitch, -t363, c_pitch * t227), s_roll * t364);
+        let t333 = mul_add(c_a1_q1, t330, mul_add(p.a1_mount_x, -t329, p.a1_mount_z * t328));
+        let dtau_dqdd_3_8 = mul_add(c_roll, mul_add(s_pitch, -t332, c_pitch * t331), s_roll * t333);
         dtau_dqdd[3][8] = dtau_dqdd_3_8;
         dtau_dqdd[8][3] = dtau_dqdd_3_8;
-        dtau_dqdd[5][8] = t364;
-        dtau_dqdd[8][5] = t364;
-        let t365 = t290;
-        let t366 = t291;
-        dtau_dqdd[5][9] = t366;
-        dtau_dqdd[9][5] = t366;
-        let t367 = t275 + (t287);
-        let dtau_dqdd_3_9 = mul_add(c_roll, mul_add(s_pitch, -t365, c_pitch * t367), s_roll * t366);
+        dtau_dqdd[5][8] = t333;
+        dtau_dqdd[8][5] = t333;
+        let t334 = mul_add(s_pitch, t329, t326 * t61);
+        let t335 = mul_add(s_pitch, -t328, c_pitch * t329);
+        let dtau_dqdd_2_8 = mul_add(c_roll, t335, s_roll * t327);
+        dtau_dqdd[2][8] = dtau_dqdd_2_8;
+        dtau_dqdd[8][2] = dtau_dqdd_2_8;
+        let t336 = mul_add(s_roll, -t335, c_roll * t327);
+        let dtau_dqdd_0_8 = mul_add(s_yaw, -t336, c_yaw * t334);
+        dtau_dqdd[0][8] = dtau_dqdd_0_8;
+        dtau_dqdd[8][0] = dtau_dqdd_0_8;
+        let dtau_dqdd_1_8 = mul_add(c_yaw, t336, s_yaw * t334);
+        dtau_dqdd[1][8] = dtau_dqdd_1_8;
+        dtau_dqdd[8][1] = dtau_dqdd_1_8;
+        let t337 = t247;
+        let t338 = t248;
+        dtau_dqdd[5][9] = t338;
+        dtau_dqdd[9][5] = t338;
+        let t339 = t232 + (t244);
+        let dtau_dqdd_3_9 = mul_add(c_roll, mul_add(s_pitch, -t337, c_pitch * t339), s_roll * t338);
         dtau_dqdd[3][9] = dtau_dqdd_3_9;
         dtau_dqdd[9][3] = dtau_dqdd_3_9;
-        let dtau_dqdd_4_9 = mul_add(s_pitch, t367, c_pitch * t365);
+        let dtau_dqdd_4_9 = mul_add(s_pitch, t339, c_pitch * t337);
         dtau_dqdd[4][9] = dtau_dqdd_4_9;
         dtau_dqdd[9][4] = dtau_dqdd_4_9;
-        let t368 = t265 * t130;
-        let t369 = s_pitch * t267;
-        let dtau_dqdd_2_9 = mul_add(c_roll, t369, s_roll * t266);
+        let t340 = t221 * t130;
+        let t341 = s_pitch * t223;
+        let dtau_dqdd_2_9 = mul_add(c_roll, t341, s_roll * t222);
         dtau_dqdd[2][9] = dtau_dqdd_2_9;
         dtau_dqdd[9][2] = dtau_dqdd_2_9;
-        let t370 = mul_add(s_roll, -t369, c_roll * t266);
-        let dtau_dqdd_0_9 = mul_add(s_yaw, -t370, -c_yaw * t368);
+        let t342 = mul_add(s_roll, -t341, c_roll * t222);
+        let dtau_dqdd_0_9 = mul_add(s_yaw, -t342, -c_yaw * t340);
         dtau_dqdd[0][9] = dtau_dqdd_0_9;
         dtau_dqdd[9][0] = dtau_dqdd_0_9;
-        let dtau_dqdd_1_9 = mul_add(s_yaw, -t368, c_yaw * t370);
+        let dtau_dqdd_1_9 = mul_add(s_yaw, -t340, c_yaw * t342);
         dtau_dqdd[1][9] = dtau_dqdd_1_9;
         dtau_dqdd[9][1] = dtau_dqdd_1_9;
-        let t371 = -t265;
-        let t372 = t260 + t276;
-        let t373 = mul_add(p.a2_mount_y, -t270, p.a2_mount_x * t269);
-        let t374 = mul_add(-s_a2_q1, t372, mul_add(p.a2_mount_z, -t269, p.a2_mount_y * t371));
-        let dtau_dqdd_4_10 = mul_add(s_pitch, t373, c_pitch * t374);
+        let t343 = -t221;
+        let t344 = t215 + t233;
+        let t345 = mul_add(p.a2_mount_y, -t227, p.a2_mount_x * t226);
+        let t346 = mul_add(-s_a2_q1, t344, mul_add(p.a2_mount_z, -t226, p.a2_mount_y * t343));
+        let dtau_dqdd_4_10 = mul_add(s_pitch, t345, c_pitch * t346);
         dtau_dqdd[4][10] = dtau_dqdd_4_10;
         dtau_dqdd[10][4] = dtau_dqdd_4_10;
-        let t375 = mul_add(c_a2_q1, t372, mul_add(p.a2_mount_x, -t371, p.a2_mount_z * t270));
+        let t347 = mul_add(c_a2_q1, t344, mul_add(p.a2_mount_x, -t343, p.a2_mount_z * t227));
         let dtau_dqdd_3_10 = mul_add(
             c_roll,
-            mul_add(s_pitch, -t374, c_pitch * t373),
-            s_roll * t375,
+            mul_add(s_pitch, -t346, c_pitch * t345),
+            s_roll * t347,
         );
         dtau_dqdd[3][10] = dtau_dqdd_3_10;
         dtau_dqdd[10][3] = dtau_dqdd_3_10;
-        dtau_dqdd[5][10] = t375;
-        dtau_dqdd[10][5] = t375;
-        let t376 = mul_add(s_pitch, t371, t268 * t128);
-        let t377 = mul_add(s_pitch, -t270, c_pitch * t371);
-        let dtau_dqdd_2_10 = mul_add(c_roll, t377, s_roll * t269);
+        dtau_dqdd[5][10] = t347;
+        dtau_dqdd[10][5] = t347;
+        let t348 = mul_add(s_pitch, t343, t225 * t128);
+        let t349 = mul_add(s_pitch, -t227, c_pitch * t343);
+        let dtau_dqdd_2_10 = mul_add(c_roll, t349, s_roll * t226);
         dtau_dqdd[2][10] = dtau_dqdd_2_10;
         dtau_dqdd[10][2] = dtau_dqdd_2_10;
-        let t378 = mul_add(s_roll, -t377, c_roll * t269);
-        let dtau_dqdd_0_10 = mul_add(s_yaw, -t378, c_yaw * t376);
+        let t350 = mul_add(s_roll, -t349, c_roll * t226);
+        let dtau_dqdd_0_10 = mul_add(s_yaw, -t350, c_yaw * t348);
         dtau_dqdd[0][10] = dtau_dqdd_0_10;
         dtau_dqdd[10][0] = dtau_dqdd_0_10;
-        let dtau_dqdd_1_10 = mul_add(c_yaw, t378, s_yaw * t376);
+        let dtau_dqdd_1_10 = mul_add(c_yaw, t350, s_yaw * t348);
         dtau_dqdd[1][10] = dtau_dqdd_1_10;
         dtau_dqdd[10][1] = dtau_dqdd_1_10;
-        let t379 = mul_add(-s_a2_q1, t251, mul_add(p.a2_mount_z, -t241, p.a2_mount_y * t238));
-        let dtau_dqdd_4_11 = mul_add(c_pitch, t379, s_pitch * t246);
+        let t351 = t207 + t212;
+        dtau_dqdd[10][11] = t351;
+        dtau_dqdd[11][10] = t351;
+        let t352 = mul_add(s_a2_q2, -t210, -t224);
+        let t353 = s_a2_q1 * t352;
+        let t354 = c_a2_q1 * t352;
+        let t355 = mul_add(c_a2_q2, -t210, t220);
+        let t356 = mul_add(p.a2_q2_origin_z, t352, t351);
+        let t357 = mul_add(p.a2_mount_y, -t354, p.a2_mount_x * t353);
+        let t358 = mul_add(-s_a2_q1, t356, mul_add(p.a2_mount_z, -t353, p.a2_mount_y * t355));
+        let dtau_dqdd_4_11 = mul_add(s_pitch, t357, c_pitch * t358);
         dtau_dqdd[4][11] = dtau_dqdd_4_11;
         dtau_dqdd[11][4] = dtau_dqdd_4_11;
-        let t380 = mul_add(c_a2_q1, t251, mul_add(p.a2_mount_x, -t238, p.a2_mount_z * t242));
+        let t359 = mul_add(c_a2_q1, t356, mul_add(p.a2_mount_x, -t355, p.a2_mount_z * t354));
         let dtau_dqdd_3_11 = mul_add(
             c_roll,
-            mul_add(s_pitch, -t379, c_pitch * t246),
-            s_roll * t380,
+            mul_add(s_pitch, -t358, c_pitch * t357),
+            s_roll * t359,
         );
         dtau_dqdd[3][11] = dtau_dqdd_3_11;
         dtau_dqdd[11][3] = dtau_dqdd_3_11;
-        dtau_dqdd[5][11] = t380;
-        dtau_dqdd[11][5] = t380;
-        let t381 = p.rear_right_point_x * t9;
-        let t382 = p.rear_right_damping * t381;
-        let t383 = p.rear_right_point_x * t4;
-        let t384 = p.rear_right_damping * t383;
-        let t385 = p.rear_right_point_z * t8;
-        let t386 = p.rear_right_damping * t385;
-        let t387 = p.rear_right_point_z * t5;
-        let t388 = p.rear_right_damping * t387;
-        let t389 = p.rear_left_point_x * t9;
-        let t390 = p.rear_left_damping * t389;
-        let t391 = p.rear_left_point_x * t4;
-        let t392 = p.rear_left_damping * t391;
-        let t393 = p.rear_left_point_z * t8;
-        let t394 = p.rear_left_damping * t393;
-        let t395 = p.rear_left_point_z * t5;
-        let t396 = p.rear_left_damping * t395;
-        let t397 = p.front_right_point_x * t9;
-        let t398 = p.front_right_damping * t397;
-        let t399 = p.front_right_point_x * t4;
-        let t400 = p.front_right_damping * t399;
-        let t401 = p.front_right_point_z * t8;
-        let t402 = p.front_right_damping * t401;
-        let t403 = p.front_right_point_z * t5;
-        let t404 = p.front_right_damping * t403;
-        let t405 = p.front_left_point_x * t9;
-        let t406 = p.front_left_damping * t405;
-        let t407 = p.front_left_point_x * t4;
-        let t408 = p.front_left_damping * t407;
-        let t409 = p.front_left_point_z * t8;
-        let t410 = p.front_left_damping * t409;
-        dtau_dqd[5][2] = -t384 - t386 - t392 - t394 - t400 - t402 - t408 - t410;
-        let t411 = p.front_left_point_z * t5;
-        let t412 = p.front_left_damping * t411;
-        let t413 = pitch_dot * w_platform_x;
-        let t414 = w_platform_x * t57;
-        let t415 = a1_q1_dot * w_a1_q1_y;
-        let t416 = w_a1_q1_z * t78;
-        let t417 = a1_q2_dot * w_a1_q2_x;
-        let t418 = w_a1_q2_x * t98;
-        let t419 = w_platform_x * t124;
-        let t420 = a2_q1_dot * w_a2_q1_y;
-        let t421 = w_a2_q1_z * t145;
-        let t422 = a2_q2_dot * w_a2_q2_x;
-        let t423 = w_a2_q2_x * t165;
-        let t424 = w_platform_x * t18;
-        let t425 = w_a1_q1_z * t69;
-        let t426 = w_a1_q2_z * t88;
-        let t427 = w_a1_q2_x * t91;
-        let t428 = w_a1_q3_z * t110;
-        let t429 = mul_add(w_a1_q3_z, -t113, w_a1_q3_y * t116);
-        let t430 = w_a1_q3_x * t113;
-        let t431 = w_a2_q1_z * t136;
-        let t432 = w_a2_q2_z * t155;
-        let t433 = w_a2_q2_x * t158;
-        let t434 = w_a2_q3_z * t177;
-        let t435 = mul_add(w_a2_q3_z, -t180, w_a2_q3_y * t183);
-        let t436 = w_a2_q3_x * t180;
-        let t437 = c_a2_q3 * t435;
-        let t438 = s_a2_q3 * t435;
-        let t439 = c_a1_q3 * t429;
-        let t440 = s_a1_q3 * t429;
-        let t441 = mul_add(t187, t25, mul_add(t190, t32, mul_add(t193, t39, t196 * t46)));
-        let t442 = mul_add(t187, -t28, mul_add(t190, -t35, mul_add(t193, -t42, -t196 * t49)));
-        let t443 = mul_add(
+        dtau_dqdd[5][11] = t359;
+        dtau_dqdd[11][5] = t359;
+        let t360 = mul_add(s_pitch, t355, t352 * t128);
+        let t361 = mul_add(s_pitch, -t354, c_pitch * t355);
+        let dtau_dqdd_2_11 = mul_add(c_roll, t361, s_roll * t353);
+        dtau_dqdd[2][11] = dtau_dqdd_2_11;
+        dtau_dqdd[11][2] = dtau_dqdd_2_11;
+        let t362 = mul_add(s_roll, -t361, c_roll * t353);
+        let dtau_dqdd_0_11 = mul_add(s_yaw, -t362, c_yaw * t360);
+        dtau_dqdd[0][11] = dtau_dqdd_0_11;
+        dtau_dqdd[11][0] = dtau_dqdd_0_11;
+        let dtau_dqdd_1_11 = mul_add(c_yaw, t362, s_yaw * t360);
+        dtau_dqdd[1][11] = dtau_dqdd_1_11;
+        dtau_dqdd[11][1] = dtau_dqdd_1_11;
+        let t363 = p.rear_right_point_x * t9;
+        let t364 = p.rear_right_damping * t363;
+        let t365 = p.rear_right_point_x * t4;
+        let t366 = p.rear_right_damping * t365;
+        let t367 = p.rear_right_point_z * t8;
+        let t368 = p.rear_right_damping * t367;
+        let t369 = p.rear_right_point_z * t5;
+        let t370 = p.rear_right_damping * t369;
+        let t371 = p.rear_left_point_x * t9;
+        let t372 = p.rear_left_damping * t371;
+        let t373 = p.rear_left_point_x * t4;
+        let t374 = p.rear_left_damping * t373;
+        let t375 = p.rear_left_point_z * t8;
+        let t376 = p.rear_left_damping * t375;
+        let t377 = p.rear_left_point_z * t5;
+        let t378 = p.rear_left_damping * t377;
+        let t379 = p.front_right_point_x * t9;
+        let t380 = p.front_right_damping * t379;
+        let t381 = p.front_right_point_x * t4;
+        let t382 = p.front_right_damping * t381;
+        let t383 = p.front_right_point_z * t8;
+        let t384 = p.front_right_damping * t383;
+        let t385 = p.front_right_point_z * t5;
+        let t386 = p.front_right_damping * t385;
+        let t387 = p.front_left_point_x * t9;
+        let t388 = p.front_left_damping * t387;
+        let t389 = p.front_left_point_x * t4;
+        let t390 = p.front_left_damping * t389;
+        let t391 = p.front_left_point_z * t8;
+        let t392 = p.front_left_damping * t391;
+        dtau_dqd[5][2] = -t366 - t368 - t374 - t376 - t382 - t384 - t390 - t392;
+        let t393 = p.front_left_point_z * t5;
+        let t394 = p.front_left_damping * t393;
+        let t395 = pitch_dot * w_platform_x;
+        let t396 = w_platform_x * t57;
+        let t397 = a1_q1_dot * w_a1_q1_y;
+        let t398 = w_a1_q1_z * t78;
+        let t399 = a1_q2_dot * w_a1_q2_x;
+        let t400 = w_a1_q2_x * t98;
+        let t401 = w_platform_x * t124;
+        let t402 = a2_q1_dot * w_a2_q1_y;
+        let t403 = w_a2_q1_z * t145;
+        let t404 = a2_q2_dot * w_a2_q2_x;
+        let t405 = w_a2_q2_x * t165;
+        let t406 = w_platform_x * t18;
+        let t407 = w_a1_q1_z * t69;
+        let t408 = w_a1_q2_z * t88;
+        let t409 = w_a1_q2_x * t91;
+        let t410 = w_a1_q3_z * t110;
+        let t411 = mul_add(w_a1_q3_z, -t113, w_a1_q3_y * t116);
+        let t412 = w_a1_q3_x * t113;
+        let t413 = w_a2_q1_z * t136;
+        let t414 = w_a2_q2_z * t155;
+        let t415 = w_a2_q2_x * t158;
+        let t416 = w_a2_q3_z * t177;
+        let t417 = mul_add(w_a2_q3_z, -t180, w_a2_q3_y * t183);
+        let t418 = w_a2_q3_x * t180;
+        let t419 = c_a2_q3 * t417;
+        let t420 = s_a2_q3 * t417;
+        let t421 = c_a1_q3 * t411;
+        let t422 = s_a1_q3 * t411;
+        let t423 = mul_add(t187, t25, mul_add(t190, t32, mul_add(t193, t39, t196 * t46)));
+        let t424 = mul_add(t187, -t28, mul_add(t190, -t35, mul_add(t193, -t42, -t196 * t49)));
+        let t425 = mul_add(
             p.front_left_point_y,
             -t187,
             mul_add(
@@ -983,810 +964,835 @@ pub fn inverse_dynamics_derivatives(
                 mul_add(p.rear_left_point_y, -t193, -p.rear_right_point_y * t196),
             ),
         );
-        let t444 = mul_add(t187, t24, mul_add(t190, t31, mul_add(t193, t38, t196 * t45)))
+        let t426 = mul_add(t187, t24, mul_add(t190, t31, mul_add(t193, t38, t196 * t45)))
             - mul_add(t187, t27, mul_add(t190, t34, mul_add(t193, t41, t196 * t48)));
-        let t445 = -p.gravity_z + z_ddot;
-        let t446 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-        let t447 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-        let t448 = mul_add(s_roll, yaw_ddot, roll_dot * t0);
-        let t449 = mul_add(c_roll, yaw_ddot, -yaw_dot * t2);
-        let t450 = mul_add(s_roll, t445, c_roll * t447);
-        let t451 = mul_add(s_roll, -t447, c_roll * t445);
-        let t452 = mul_add(s_pitch, -t449, c_pitch * roll_ddot);
-        let t453 = mul_add(c_pitch, t449, s_pitch * roll_ddot);
-        let t454 = mul_add(-pitch_dot, w_platform_z, t452);
-        let t455 = t413 + t453;
-        let t456 = mul_add(s_pitch, -t451, c_pitch * t446);
-        let t457 = mul_add(c_pitch, t451, s_pitch * t446);
-        let t458 = t448 + pitch_ddot;
-        let t459 = mul_add(w_platform_z, -t57, w_platform_y * t60)
-            + (t456 + mul_add(p.a1_mount_y, -t455, p.a1_mount_z * t458));
-        let t460 = mul_add(w_platform_x, -t60, w_platform_z * t56)
-            + (t450 + mul_add(p.a1_mount_z, -t454, p.a1_mount_x * t455));
-        let t461 = mul_add(w_platform_y, -t56, t414)
-            + (t457 + mul_add(p.a1_mount_x, -t458, p.a1_mount_y * t454));
-        let t462 = mul_add(s_a1_q1, t458, c_a1_q1 * t454);
-        let t463 = mul_add(s_a1_q1, -t454, c_a1_q1 * t458);
-        let t464 = t415 + t462;
-        let t465 = mul_add(-a1_q1_dot, w_a1_q1_x, t463);
-        let t466 = mul_add(s_a1_q1, t460, c_a1_q1 * t459);
-        let t467 = mul_add(s_a1_q1, -t459, c_a1_q1 * t460);
-        let t468 = t455 + a1_q1_ddot;
-        let t469 = mul_add(w_a1_q1_x, t79, mul_add(p.a1_q2_origin_z, t465, t466));
-        let t470 = t416 + mul_add(p.a1_q2_origin_z, -t464, t467);
-        let t471 = mul_add(w_a1_q1_x, -t80, -w_a1_q1_y * t78) + t461;
-        let t472 = mul_add(s_a1_q2, -t468, c_a1_q2 * t464);
-        let t473 = mul_add(c_a1_q2, t468, s_a1_q2 * t464);
-        let t474 = mul_add(-a1_q2_dot, w_a1_q2_z, t472);
-        let t475 = t417 + t473;
-        let t476 = mul_add(s_a1_q2, -t471, c_a1_q2 * t469);
-        let t477 = mul_add(c_a1_q2, t471, s_a1_q2 * t469);
-        let t478 = t465 + a1_q2_ddot;
-        let t479 = mul_add(w_a1_q2_y, -t97, -w_a1_q2_z * t98) + t476;
-        let t480 = t418 + mul_add(p.a1_q3_origin_x, -t478, t477);
-        let t481 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t475, s_a1_q3 * t474));
-        let t482 = mul_add(s_a1_q3, -t480, c_a1_q3 * t479);
-        let t483 = mul_add(c_a1_q3, t480, s_a1_q3 * t479);
-        let t484 = t478 + a1_q3_ddot;
-        let t485 = mul_add(w_platform_z, -t124, w_platform_y * t127)
-            + (t456 + mul_add(p.a2_mount_y, -t455, p.a2_mount_z * t458));
-        let t486 = mul_add(w_platform_x, -t127, w_platform_z * t123)
-            + (t450 + mul_add(p.a2_mount_z, -t454, p.a2_mount_x * t455));
-        let t487 = mul_add(w_platform_y, -t123, t419)
-            + (t457 + mul_add(p.a2_mount_x, -t458, p.a2_mount_y * t454));
-        let t488 = mul_add(s_a2_q1, t458, c_a2_q1 * t454);
-        let t489 = mul_add(s_a2_q1, -t454, c_a2_q1 * t458);
-        let t490 = t420 + t488;
-        let t491 = mul_add(-a2_q1_dot, w_a2_q1_x, t489);
-        let t492 = mul_add(s_a2_q1, t486, c_a2_q1 * t485);
-        let t493 = mul_add(s_a2_q1, -t485, c_a2_q1 * t486);
-        let t494 = t455 + a2_q1_ddot;
-        let t495 = mul_add(w_a2_q1_x, t146, mul_add(p.a2_q2_origin_z, t491, t492));
-        let t496 = t421 + mul_add(p.a2_q2_origin_z, -t490, t493);
-        let t497 = mul_add(w_a2_q1_x, -t147, -w_a2_q1_y * t145) + t487;
-        let t498 = mul_add(s_a2_q2, -t494, c_a2_q2 * t490);
-        let t499 = mul_add(c_a2_q2, t494, s_a2_q2 * t490);
-        let t500 = mul_add(-a2_q2_dot, w_a2_q2_z, t498);
-        let t501 = t422 + t499;
-        let t502 = mul_add(s_a2_q2, -t497, c_a2_q2 * t495);
-        let t503 = mul_add(c_a2_q2, t497, s_a2_q2 * t495);
-        let t504 = t491 + a2_q2_ddot;
-        let t505 = mul_add(w_a2_q2_y, -t164, -w_a2_q2_z * t165) + t502;
-        let t506 = t423 + mul_add(p.a2_q3_origin_x, -t504, t503);
-        let t507 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t501, s_a2_q3 * t500));
-        let t508 = mul_add(s_a2_q3, -t506, c_a2_q3 * t505);
-        let t509 = mul_add(c_a2_q3, t506, s_a2_q3 * t505);
-        let t510 = t504 + a2_q3_ddot;
-        let t511 = p.platform_mass * t456;
-        let t512 = mul_add(w_a1_q1_x, t70, mul_add(p.a1_q1_com_z, t465, t466));
-        let t513 = t425 + mul_add(p.a1_q1_com_z, -t464, t467);
-        let t514 = mul_add(w_a1_q2_y, t88, mul_add(p.a1_q2_com_x, t475, t470));
-        let t515 = t426 + mul_add(p.a1_q2_com_x, -t478, t477);
-        let t516 = mul_add(w_a1_q3_y, -t112, -w_a1_q3_z * t111) + t482;
-        let t517 = mul_add(
+        let t427 = -p.gravity_z + z_ddot;
+        let t428 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+        let t429 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+        let t430 = mul_add(s_roll, yaw_ddot, roll_dot * t0);
+        let t431 = mul_add(c_roll, yaw_ddot, -yaw_dot * t2);
+        let t432 = mul_add(s_roll, t427, c_roll * t429);
+        let t433 = mul_add(s_roll, -t429, c_roll * t427);
+        let t434 = mul_add(s_pitch, -t431, c_pitch * roll_ddot);
+        let t435 = mul_add(c_pitch, t431, s_pitch * roll_ddot);
+        let t436 = mul_add(-pitch_dot, w_platform_z, t434);
+        let t437 = t395 + t435;
+        let t438 = mul_add(s_pitch, -t433, c_pitch * t428);
+        let t439 = mul_add(c_pitch, t433, s_pitch * t428);
+        let t440 = t430 + pitch_ddot;
+        let t441 = mul_add(w_platform_z, -t57, w_platform_y * t60)
+            + (t438 + mul_add(p.a1_mount_y, -t437, p.a1_mount_z * t440));
+        let t442 = mul_add(w_platform_x, -t60, w_platform_z * t56)
+            + (t432 + mul_add(p.a1_mount_z, -t436, p.a1_mount_x * t437));
+        let t443 = mul_add(w_platform_y, -t56, t396)
+            + (t439 + mul_add(p.a1_mount_x, -t440, p.a1_mount_y * t436));
+        let t444 = mul_add(s_a1_q1, t440, c_a1_q1 * t436);
+        let t445 = mul_add(s_a1_q1, -t436, c_a1_q1 * t440);
+        let t446 = t397 + t444;
+        let t447 = mul_add(-a1_q1_dot, w_a1_q1_x, t445);
+        let t448 = mul_add(s_a1_q1, t442, c_a1_q1 * t441);
+        let t449 = mul_add(s_a1_q1, -t441, c_a1_q1 * t442);
+        let t450 = t437 + a1_q1_ddot;
+        let t451 = mul_add(w_a1_q1_x, t79, mul_add(p.a1_q2_origin_z, t447, t448));
+        let t452 = t398 + mul_add(p.a1_q2_origin_z, -t446, t449);
+        let t453 = mul_add(w_a1_q1_x, -t80, -w_a1_q1_y * t78) + t443;
+        let t454 = mul_add(s_a1_q2, -t450, c_a1_q2 * t446);
+        let t455 = mul_add(c_a1_q2, t450, s_a1_q2 * t446);
+        let t456 = mul_add(-a1_q2_dot, w_a1_q2_z, t454);
+        let t457 = t399 + t455;
+        let t458 = mul_add(s_a1_q2, -t453, c_a1_q2 * t451);
+        let t459 = mul_add(c_a1_q2, t453, s_a1_q2 * t451);
+        let t460 = t447 + a1_q2_ddot;
+        let t461 = mul_add(w_a1_q2_y, -t97, -w_a1_q2_z * t98) + t458;
+        let t462 = t400 + mul_add(p.a1_q3_origin_x, -t460, t459);
+        let t463 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t457, s_a1_q3 * t456));
+        let t464 = mul_add(s_a1_q3, -t462, c_a1_q3 * t461);
+        let t465 = mul_add(c_a1_q3, t462, s_a1_q3 * t461);
+        let t466 = t460 + a1_q3_ddot;
+        let t467 = mul_add(w_platform_z, -t124, w_platform_y * t127)
+            + (t438 + mul_add(p.a2_mount_y, -t437, p.a2_mount_z * t440));
+        let t468 = mul_add(w_platform_x, -t127, w_platform_z * t123)
+            + (t432 + mul_add(p.a2_mount_z, -t436, p.a2_mount_x * t437));
+        let t469 = mul_add(w_platform_y, -t123, t401)
+            + (t439 + mul_add(p.a2_mount_x, -t440, p.a2_mount_y * t436));
+        let t470 = mul_add(s_a2_q1, t440, c_a2_q1 * t436);
+        let t471 = mul_add(s_a2_q1, -t436, c_a2_q1 * t440);
+        let t472 = t402 + t470;
+        let t473 = mul_add(-a2_q1_dot, w_a2_q1_x, t471);
+        let t474 = mul_add(s_a2_q1, t468, c_a2_q1 * t467);
+        let t475 = mul_add(s_a2_q1, -t467, c_a2_q1 * t468);
+        let t476 = t437 + a2_q1_ddot;
+        let t477 = mul_add(w_a2_q1_x, t146, mul_add(p.a2_q2_origin_z, t473, t474));
+        let t478 = t403 + mul_add(p.a2_q2_origin_z, -t472, t475);
+        let t479 = mul_add(w_a2_q1_x, -t147, -w_a2_q1_y * t145) + t469;
+        let t480 = mul_add(s_a2_q2, -t476, c_a2_q2 * t472);
+        let t481 = mul_add(c_a2_q2, t476, s_a2_q2 * t472);
+        let t482 = mul_add(-a2_q2_dot, w_a2_q2_z, t480);
+        let t483 = t404 + t481;
+        let t484 = mul_add(s_a2_q2, -t479, c_a2_q2 * t477);
+        let t485 = mul_add(c_a2_q2, t479, s_a2_q2 * t477);
+        let t486 = t473 + a2_q2_ddot;
+        let t487 = mul_add(w_a2_q2_y, -t164, -w_a2_q2_z * t165) + t484;
+        let t488 = t405 + mul_add(p.a2_q3_origin_x, -t486, t485);
+        let t489 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t483, s_a2_q3 * t482));
+        let t490 = mul_add(s_a2_q3, -t488, c_a2_q3 * t487);
+        let t491 = mul_add(c_a2_q3, t488, s_a2_q3 * t487);
+        let t492 = t486 + a2_q3_ddot;
+        let t493 = p.platform_mass * t438;
+        let t494 = mul_add(w_a1_q1_x, t70, mul_add(p.a1_q1_com_z, t447, t448));
+        let t495 = t407 + mul_add(p.a1_q1_com_z, -t446, t449);
+        let t496 = mul_add(w_a1_q2_y, t88, mul_add(p.a1_q2_com_x, t457, t452));
+        let t497 = t408 + mul_add(p.a1_q2_com_x, -t460, t459);
+        let t498 = mul_add(w_a1_q3_y, -t112, -w_a1_q3_z * t111) + t464;
+        let t499 = mul_add(
             w_a1_q3_y,
             t110,
             mul_add(
                 p.a1_q3_com_x,
-                t481,
-                mul_add(w_a1_q2_x, t97, mul_add(p.a1_q3_origin_x, t475, t470)),
+                t463,
+                mul_add(w_a1_q2_x, t97, mul_add(p.a1_q3_origin_x, t457, t452)),
             ),
         );
-        let t518 = t428 + mul_add(p.a1_q3_com_x, -t484, t483);
-        let t519 = mul_add(-t518, t109, mul_add(p.a1_q3_inertia_yy, t484, -w_a1_q3_x * t116));
-        tau[8] = t519;
-        let t520 = mul_add(t517, t109, mul_add(p.a1_q3_inertia_zz, t481, t430));
-        let t521 = mul_add(w_a2_q1_x, t137, mul_add(p.a2_q1_com_z, t491, t492));
-        let t522 = t431 + mul_add(p.a2_q1_com_z, -t490, t493);
-        let t523 = mul_add(w_a2_q2_y, t155, mul_add(p.a2_q2_com_x, t501, t496));
-        let t524 = t432 + mul_add(p.a2_q2_com_x, -t504, t503);
-        let t525 = mul_add(w_a2_q3_y, -t179, -w_a2_q3_z * t178) + t508;
-        let t526 = mul_add(
+        let t500 = t410 + mul_add(p.a1_q3_com_x, -t466, t465);
+        let t501 = mul_add(-t500, t109, mul_add(p.a1_q3_inertia_yy, t466, -w_a1_q3_x * t116));
+        tau[8] = t501;
+        let t502 = mul_add(t499, t109, mul_add(p.a1_q3_inertia_zz, t463, t412));
+        let t503 = mul_add(w_a2_q1_x, t137, mul_add(p.a2_q1_com_z, t473, t474));
+        let t504 = t413 + mul_add(p.a2_q1_com_z, -t472, t475);
+        let t505 = mul_add(w_a2_q2_y, t155, mul_add(p.a2_q2_com_x, t483, t478));
+        let t506 = t414 + mul_add(p.a2_q2_com_x, -t486, t485);
+        let t507 = mul_add(w_a2_q3_y, -t179, -w_a2_q3_z * t178) + t490;
+        let t508 = mul_add(
             w_a2_q3_y,
             t177,
             mul_add(
                 p.a2_q3_com_x,
-                t507,
-                mul_add(w_a2_q2_x, t164, mul_add(p.a2_q3_origin_x, t501, t496)),
+                t489,
+                mul_add(w_a2_q2_x, t164, mul_add(p.a2_q3_origin_x, t483, t478)),
             ),
         );
-        let t527 = t434 + mul_add(p.a2_q3_com_x, -t510, t509);
-        let t528 = mul_add(-t527, t176, mul_add(p.a2_q3_inertia_yy, t510, -w_a2_q3_x * t183));
-        tau[11] = t528;
-        let t529 = mul_add(t526, t176, mul_add(p.a2_q3_inertia_zz, t507, t436));
-        let t530 = t525 * t173;
-        let t531 = t527 * t174;
-        let t532 = t527 * t173;
-        let t533 = t525 * t174;
-        let t534 = t532 - t533;
-        let t535 = s_a2_q3 * t529;
-        let t536 = c_a2_q3 * t529;
-        let t537 = mul_add(
+        let t509 = t416 + mul_add(p.a2_q3_com_x, -t492, t491);
+        let t510 = mul_add(-t509, t176, mul_add(p.a2_q3_inertia_yy, t492, -w_a2_q3_x * t183));
+        tau[11] = t510;
+        let t511 = mul_add(t508, t176, mul_add(p.a2_q3_inertia_zz, t489, t418));
+        let t512 = t507 * t173;
+        let t513 = t509 * t174;
+        let t514 = t509 * t173;
+        let t515 = t507 * t174;
+        let t516 = t514 - t515;
+        let t517 = s_a2_q3 * t511;
+        let t518 = c_a2_q3 * t511;
+        let t519 = mul_add(
             p.a2_q2_mass,
-            mul_add(w_a2_q2_y, -t157, -w_a2_q2_z * t156) + t502,
-            t530 + t531,
+            mul_add(w_a2_q2_y, -t157, -w_a2_q2_z * t156) + t484,
+            t512 + t513,
         );
-        let t538 = mul_add(p.a2_q3_mass, t526, p.a2_q2_mass * t523);
-        let t539 = mul_add(p.a2_q2_mass, t524, t534);
-        let t540 = mul_add(w_a2_q2_z, -t158, w_a2_q2_y * t161) + (t437 + t535);
-        let t541 = mul_add(-t524, t154, mul_add(p.a2_q2_inertia_yy, t504, -w_a2_q2_x * t161))
-            + mul_add(p.a2_q3_origin_x, -t534, t528);
-        tau[10] = t541;
-        let t542 = mul_add(t523, t154, mul_add(p.a2_q2_inertia_zz, t501, t433))
-            + mul_add(t526, t175, -t438 + t536);
-        let t543 = c_a2_q2 * t537;
-        let t544 = s_a2_q2 * t539;
-        let t545 = t543 + t544;
-        let t546 = c_a2_q2 * t539;
-        let t547 = s_a2_q2 * t537;
-        let t548 = c_a2_q2 * t540;
-        let t549 = s_a2_q2 * t542;
-        let t550 = c_a2_q2 * t542;
-        let t551 = s_a2_q2 * t540;
-        let t552 = mul_add(p.a2_q1_mass, t521, t545);
-        let t553 = mul_add(p.a2_q1_mass, t522, t538);
-        let t554 = mul_add(
+        let t520 = mul_add(p.a2_q3_mass, t508, p.a2_q2_mass * t505);
+        let t521 = mul_add(p.a2_q2_mass, t506, t516);
+        let t522 = mul_add(w_a2_q2_z, -t158, w_a2_q2_y * t161) + (t419 + t517);
+        let t523 = mul_add(-t506, t154, mul_add(p.a2_q2_inertia_yy, t486, -w_a2_q2_x * t161))
+            + mul_add(p.a2_q3_origin_x, -t516, t510);
+        tau[10] = t523;
+        let t524 = mul_add(t505, t154, mul_add(p.a2_q2_inertia_zz, t483, t415))
+            + mul_add(t508, t175, -t420 + t518);
+        let t525 = c_a2_q2 * t519;
+        let t526 = s_a2_q2 * t521;
+        let t527 = t525 + t526;
+        let t528 = c_a2_q2 * t521;
+        let t529 = s_a2_q2 * t519;
+        let t530 = c_a2_q2 * t522;
+        let t531 = s_a2_q2 * t524;
+        let t532 = c_a2_q2 * t524;
+        let t533 = s_a2_q2 * t522;
+        let t534 = mul_add(p.a2_q1_mass, t503, t527);
+        let t535 = mul_add(p.a2_q1_mass, t504, t520);
+        let t536 = mul_add(
             p.a2_q1_mass,
-            mul_add(w_a2_q1_x, -t138, -w_a2_q1_y * t136) + t487,
-            t546 - t547,
+            mul_add(w_a2_q1_x, -t138, -w_a2_q1_y * t136) + t469,
+            t528 - t529,
         );
-        let t555 = mul_add(-t522, t135, mul_add(p.a2_q1_inertia_xx, t490, -w_a2_q1_z * t142))
-            + mul_add(p.a2_q2_origin_z, -t538, t548 + t549);
-        let t556 = mul_add(t521, t135, mul_add(p.a2_q1_inertia_yy, t491, w_a2_q1_z * t139))
-            + mul_add(p.a2_q2_origin_z, t545, t541);
-        let t557 = mul_add(w_a2_q1_y, -t139, w_a2_q1_x * t142) + (t550 - t551);
-        tau[9] = t557;
-        let t558 = c_a2_q1 * t552;
-        let t559 = s_a2_q1 * t553;
-        let t560 = t558 - t559;
-        let t561 = s_a2_q1 * t552;
-        let t562 = c_a2_q1 * t553;
-        let t563 = t561 + t562;
-        let t564 = c_a2_q1 * t555;
-        let t565 = s_a2_q1 * t556;
-        let t566 = s_a2_q1 * t555;
-        let t567 = c_a2_q1 * t556;
-        let t568 = t516 * t106;
-        let t569 = t518 * t107;
-        let t570 = t518 * t106;
-        let t571 = t516 * t107;
-        let t572 = t570 - t571;
-        let t573 = s_a1_q3 * t520;
-        let t574 = c_a1_q3 * t520;
-        let t575 = mul_add(
+        let t537 = mul_add(-t504, t135, mul_add(p.a2_q1_inertia_xx, t472, -w_a2_q1_z * t142))
+            + mul_add(p.a2_q2_origin_z, -t520, t530 + t531);
+        let t538 = mul_add(t503, t135, mul_add(p.a2_q1_inertia_yy, t473, w_a2_q1_z * t139))
+            + mul_add(p.a2_q2_origin_z, t527, t523);
+        let t539 = mul_add(w_a2_q1_y, -t139, w_a2_q1_x * t142) + (t532 - t533);
+        tau[9] = t539;
+        let t540 = c_a2_q1 * t534;
+        let t541 = s_a2_q1 * t535;
+        let t542 = t540 - t541;
+        let t543 = s_a2_q1 * t534;
+        let t544 = c_a2_q1 * t535;
+        let t545 = t543 + t544;
+        let t546 = c_a2_q1 * t537;
+        let t547 = s_a2_q1 * t538;
+        let t548 = s_a2_q1 * t537;
+        let t549 = c_a2_q1 * t538;
+        let t550 = t498 * t106;
+        let t551 = t500 * t107;
+        let t552 = t500 * t106;
+        let t553 = t498 * t107;
+        let t554 = t552 - t553;
+        let t555 = s_a1_q3 * t502;
+        let t556 = c_a1_q3 * t502;
+        let t557 = mul_add(
             p.a1_q2_mass,
-            mul_add(w_a1_q2_y, -t90, -w_a1_q2_z * t89) + t476,
-            t568 + t569,
+            mul_add(w_a1_q2_y, -t90, -w_a1_q2_z * t89) + t458,
+            t550 + t551,
         );
-        let t576 = mul_add(p.a1_q3_mass, t517, p.a1_q2_mass * t514);
-        let t577 = mul_add(p.a1_q2_mass, t515, t572);
-        let t578 = mul_add(w_a1_q2_z, -t91, w_a1_q2_y * t94) + (t439 + t573);
-        let t579 = mul_add(-t515, t87, mul_add(p.a1_q2_inertia_yy, t478, -w_a1_q2_x * t94))
-            + mul_add(p.a1_q3_origin_x, -t572, t519);
-        tau[7] = t579;
-        let t580 = mul_add(t514, t87, mul_add(p.a1_q2_inertia_zz, t475, t427))
-            + mul_add(t517, t108, -t440 + t574);
-        let t581 = c_a1_q2 * t575;
-        let t582 = s_a1_q2 * t577;
-        let t583 = t581 + t582;
-        let t584 = c_a1_q2 * t577;
-        let t585 = s_a1_q2 * t575;
-        let t586 = c_a1_q2 * t578;
-        let t587 = s_a1_q2 * t580;
-        let t588 = c_a1_q2 * t580;
-        let t589 = s_a1_q2 * t578;
-        let t590 = mul_add(p.a1_q1_mass, t512, t583);
-        let t591 = mul_add(p.a1_q1_mass, t513, t576);
-        let t592 = mul_add(
+        let t558 = mul_add(p.a1_q3_mass, t499, p.a1_q2_mass * t496);
+        let t559 = mul_add(p.a1_q2_mass, t497, t554);
+        let t560 = mul_add(w_a1_q2_z, -t91, w_a1_q2_y * t94) + (t421 + t555);
+        let t561 = mul_add(-t497, t87, mul_add(p.a1_q2_inertia_yy, t460, -w_a1_q2_x * t94))
+            + mul_add(p.a1_q3_origin_x, -t554, t501);
+        tau[7] = t561;
+        let t562 = mul_add(t496, t87, mul_add(p.a1_q2_inertia_zz, t457, t409))
+            + mul_add(t499, t108, -t422 + t556);
+        let t563 = c_a1_q2 * t557;
+        let t564 = s_a1_q2 * t559;
+        let t565 = t563 + t564;
+        let t566 = c_a1_q2 * t559;
+        let t567 = s_a1_q2 * t557;
+        let t568 = c_a1_q2 * t560;
+        let t569 = s_a1_q2 * t562;
+        let t570 = c_a1_q2 * t562;
+        let t571 = s_a1_q2 * t560;
+        let t572 = mul_add(p.a1_q1_mass, t494, t565);
+        let t573 = mul_add(p.a1_q1_mass, t495, t558);
+        let t574 = mul_add(
             p.a1_q1_mass,
-            mul_add(w_a1_q1_x, -t71, -w_a1_q1_y * t69) + t461,
-            t584 - t585,
+            mul_add(w_a1_q1_x, -t71, -w_a1_q1_y * t69) + t443,
+            t566 - t567,
         );
-        let t593 = mul_add(-t513, t68, mul_add(p.a1_q1_inertia_xx, t464, -w_a1_q1_z * t75))
-            + mul_add(p.a1_q2_origin_z, -t576, t586 + t587);
-        let t594 = mul_add(t512, t68, mul_add(p.a1_q1_inertia_yy, t465, w_a1_q1_z * t72))
-            + mul_add(p.a1_q2_origin_z, t583, t579);
-        let t595 = mul_add(w_a1_q1_y, -t72, w_a1_q1_x * t75) + (t588 - t589);
-        tau[6] = t595;
-        let t596 = c_a1_q1 * t590;
-        let t597 = s_a1_q1 * t591;
-        let t598 = t596 - t597;
-        let t599 = s_a1_q1 * t590;
-        let t600 = c_a1_q1 * t591;
-        let t601 = t599 + t600;
-        let t602 = c_a1_q1 * t593;
-        let t603 = s_a1_q1 * t594;
-        let t604 = s_a1_q1 * t593;
-        let t605 = c_a1_q1 * t594;
-        let t606 = (t511 + t560) + t598;
-        let t607 = mul_add(p.platform_mass, t450, t563) + t601;
-        let t608 = mul_add(p.platform_mass, t457, t554) + t592;
-        let t609 = (mul_add(
+        let t575 = mul_add(-t495, t68, mul_add(p.a1_q1_inertia_xx, t446, -w_a1_q1_z * t75))
+            + mul_add(p.a1_q2_origin_z, -t558, t568 + t569);
+        let t576 = mul_add(t494, t68, mul_add(p.a1_q1_inertia_yy, t447, w_a1_q1_z * t72))
+            + mul_add(p.a1_q2_origin_z, t565, t561);
+        let t577 = mul_add(w_a1_q1_y, -t72, w_a1_q1_x * t75) + (t570 - t571);
+        tau[6] = t577;
+        let t578 = c_a1_q1 * t572;
+        let t579 = s_a1_q1 * t573;
+        let t580 = t578 - t579;
+        let t581 = s_a1_q1 * t572;
+        let t582 = c_a1_q1 * t573;
+        let t583 = t581 + t582;
+        let t584 = c_a1_q1 * t575;
+        let t585 = s_a1_q1 * t576;
+        let t586 = s_a1_q1 * t575;
+        let t587 = c_a1_q1 * t576;
+        let t588 = (t493 + t542) + t580;
+        let t589 = mul_add(p.platform_mass, t432, t545) + t583;
+        let t590 = mul_add(p.platform_mass, t439, t536) + t574;
+        let t591 = (mul_add(
                 p.platform_inertia_xx,
-                t454,
+                t436,
                 mul_add(w_platform_z, -t18, w_platform_y * t21),
             )
-                + ((t564 - t565) + mul_add(p.a2_mount_z, -t563, p.a2_mount_y * t554)))
-            + ((t602 - t603) + mul_add(p.a1_mount_z, -t601, p.a1_mount_y * t592));
-        let t610 = (mul_add(
+                + ((t546 - t547) + mul_add(p.a2_mount_z, -t545, p.a2_mount_y * t536)))
+            + ((t584 - t585) + mul_add(p.a1_mount_z, -t583, p.a1_mount_y * t574));
+        let t592 = (mul_add(
                 p.platform_inertia_yy,
-                t458,
+                t440,
                 mul_add(w_platform_x, -t21, w_platform_z * t15),
             )
-                + ((t566 + t567) + mul_add(p.a2_mount_x, -t554, p.a2_mount_z * t560)))
-            + ((t604 + t605) + mul_add(p.a1_mount_x, -t592, p.a1_mount_z * t598));
-        tau[5] = (mul_add(t393, t194, mul_add(t391, t194, mul_add(t385, t197, t383 * t197)))
-                + mul_add(t409, t188, mul_add(t407, t188, mul_add(t401, t191, t399 * t191))))
-            + mul_add(s_pitch, -t442, c_pitch * t441) + t610;
-        let t611 = (mul_add(p.platform_inertia_zz, t455, mul_add(w_platform_y, -t15, t424))
-                + (t557 + mul_add(p.a2_mount_y, -t560, p.a2_mount_x * t563)))
-            + (t595 + mul_add(p.a1_mount_y, -t598, p.a1_mount_x * t601));
-        let t612 = c_pitch * t606;
-        let t613 = s_pitch * t608;
-        let t614 = t612 + t613;
-        let t615 = c_pitch * t608;
-        let t616 = s_pitch * t606;
-        let t617 = t615 - t616;
-        let t618 = c_pitch * t609;
-        let t619 = s_pitch * t611;
-        tau[4] = (mul_add(t411, t188, mul_add(t403, t191, mul_add(t395, t194, t387 * t197)))
-                - mul_add(t194, t40, mul_add(t389, t194, mul_add(t197, t47, t381 * t197)))
-                - mul_add(t188, t26, mul_add(t405, t188, mul_add(t191, t33, t397 * t191))))
-            + mul_add(s_roll, -t444, c_roll * t443) + (t618 + t619);
-        let t620 = c_pitch * t611;
-        let t621 = s_pitch * t609;
-        let t622 = t620 - t621;
-        tau[3] = mul_add(c_roll, t622, s_roll * t610);
-        let t623 = c_roll * t607;
-        let t624 = s_roll * t617;
-        let t625 = t623 - t624;
-        let t626 = s_roll * t607;
-        let t627 = c_roll * t617;
-        tau[2] = (-t197 - t194 - t191 - t188) + (-t196 - t193 - t190 - t187) + (t626 + t627);
-        let t628 = c_yaw * t614;
-        let t629 = s_yaw * t625;
-        tau[0] = t628 - t629;
-        let t630 = s_yaw * t614;
-        let t631 = c_yaw * t625;
-        tau[1] = t630 + t631;
-        let t632 = p.rear_right_stiffness * t45;
-        let t633 = p.rear_left_stiffness * t38;
-        let t634 = p.front_right_stiffness * t31;
-        let t635 = p.front_left_stiffness * t24;
-        let t636 = p.rear_right_stiffness * t48;
-        let t637 = p.rear_left_stiffness * t41;
-        let t638 = p.front_right_stiffness * t34;
-        let t639 = p.front_left_stiffness * t27;
+                + ((t548 + t549) + mul_add(p.a2_mount_x, -t536, p.a2_mount_z * t542)))
+            + ((t586 + t587) + mul_add(p.a1_mount_x, -t574, p.a1_mount_z * t580));
+        tau[5] = (mul_add(t375, t194, mul_add(t373, t194, mul_add(t367, t197, t365 * t197)))
+                + mul_add(t391, t188, mul_add(t389, t188, mul_add(t383, t191, t381 * t191))))
+            + mul_add(s_pitch, -t424, c_pitch * t423) + t592;
+        let t593 = (mul_add(p.platform_inertia_zz, t437, mul_add(w_platform_y, -t15, t406))
+                + (t539 + mul_add(p.a2_mount_y, -t542, p.a2_mount_x * t545)))
+            + (t577 + mul_add(p.a1_mount_y, -t580, p.a1_mount_x * t583));
+        let t594 = c_pitch * t588;
+        let t595 = s_pitch * t590;
+        let t596 = t594 + t595;
+        let t597 = c_pitch * t590;
+        let t598 = s_pitch * t588;
+        let t599 = t597 - t598;
+        let t600 = c_pitch * t591;
+        let t601 = s_pitch * t593;
+        tau[4] = (mul_add(t393, t188, mul_add(t385, t191, mul_add(t377, t194, t369 * t197)))
+                - mul_add(t194, t40, mul_add(t371, t194, mul_add(t197, t47, t363 * t197)))
+                - mul_add(t188, t26, mul_add(t387, t188, mul_add(t191, t33, t379 * t191))))
+            + mul_add(s_roll, -t426, c_roll * t425) + (t600 + t601);
+        let t602 = c_pitch * t593;
+        let t603 = s_pitch * t591;
+        let t604 = t602 - t603;
+        tau[3] = mul_add(c_roll, t604, s_roll * t592);
+        let t605 = c_roll * t589;
+        let t606 = s_roll * t599;
+        let t607 = t605 - t606;
+        let t608 = s_roll * t589;
+        let t609 = c_roll * t599;
+        tau[2] = (-t197 - t194 - t191 - t188) + (-t196 - t193 - t190 - t187) + (t608 + t609);
+        let t610 = c_yaw * t596;
+        let t611 = s_yaw * t607;
+        tau[0] = t610 - t611;
+        let t612 = s_yaw * t596;
+        let t613 = c_yaw * t607;
+        tau[1] = t612 + t613;
+        let t614 = p.rear_right_stiffness * t45;
+        let t615 = p.rear_left_stiffness * t38;
+        let t616 = p.front_right_stiffness * t31;
+        let t617 = p.front_left_stiffness * t24;
+        let t618 = p.rear_right_stiffness * t48;
+        let t619 = p.rear_left_stiffness * t41;
+        let t620 = p.front_right_stiffness * t34;
+        let t621 = p.front_left_stiffness * t27;
         dtau_dq[4][2] = mul_add(
             s_roll,
-            -(-t632 - t633 - t634 - t635 + t636 + t637 + t638 + t639),
+            -(-t614 - t615 - t616 - t617 + t618 + t619 + t620 + t621),
             c_roll * (t195 + t192 + t189 + t186),
         );
-        let t640 = p.rear_right_stiffness * t46;
-        let t641 = p.rear_left_stiffness * t39;
-        let t642 = p.front_right_stiffness * t32;
-        let t643 = p.front_left_stiffness * t25;
-        let t644 = p.rear_right_stiffness * t49;
-        let t645 = p.rear_left_stiffness * t42;
-        let t646 = p.front_right_stiffness * t35;
-        let t647 = p.front_left_stiffness * t28;
+        let t622 = p.rear_right_stiffness * t46;
+        let t623 = p.rear_left_stiffness * t39;
+        let t624 = p.front_right_stiffness * t32;
+        let t625 = p.front_left_stiffness * t25;
+        let t626 = p.rear_right_stiffness * t49;
+        let t627 = p.rear_left_stiffness * t42;
+        let t628 = p.front_right_stiffness * t35;
+        let t629 = p.front_left_stiffness * t28;
         dtau_dq[5][2] = mul_add(
             s_pitch,
-            -(t644 + t645 + t646 + t647),
-            c_pitch * (-t640 - t641 - t642 - t643),
+            -(t626 + t627 + t628 + t629),
+            c_pitch * (-t622 - t623 - t624 - t625),
         );
-        let t648 = -t446;
-        let t649 = c_roll * t648;
-        let t650 = mul_add(t648, t9, c_pitch * t447);
-        let t651 = mul_add(s_a2_q1, t649, c_a2_q1 * t650);
-        let t652 = mul_add(t648, -t5, s_pitch * t447);
-        let t653 = mul_add(s_a2_q2, -t652, c_a2_q2 * t651);
-        let t654 = mul_add(c_a2_q2, t652, s_a2_q2 * t651);
-        let t655 = mul_add(s_a2_q3, -t654, c_a2_q3 * t653);
-        let t656 = mul_add(c_a2_q3, t654, s_a2_q3 * t653);
-        let t657 = mul_add(p.a2_q2_mass, t653, mul_add(t656, t174, t655 * t173));
-        let t658 = mul_add(t655, -t174, t656 * t173);
-        let t659 = mul_add(p.a2_q2_mass, t654, t658);
-        let t660 = mul_add(s_a2_q2, t659, c_a2_q2 * t657);
-        let t661 = mul_add(p.a2_q1_mass, t651, t660);
-        let t662 = mul_add(s_a2_q1, -t650, c_a2_q1 * t649);
-        let t663 = mul_add(p.a2_q3_mass, t662, p.a2_q2_mass * t662);
-        let t664 = mul_add(p.a2_q1_mass, t662, t663);
-        let t665 = mul_add(s_a2_q1, -t664, c_a2_q1 * t661);
-        let t666 = mul_add(s_a1_q1, t649, c_a1_q1 * t650);
-        let t667 = mul_add(s_a1_q2, -t652, c_a1_q2 * t666);
-        let t668 = mul_add(c_a1_q2, t652, s_a1_q2 * t666);
-        let t669 = mul_add(s_a1_q3, -t668, c_a1_q3 * t667);
-        let t670 = mul_add(c_a1_q3, t668, s_a1_q3 * t667);
-        let t671 = mul_add(p.a1_q2_mass, t667, mul_add(t670, t107, t669 * t106));
-        let t672 = mul_add(t669, -t107, t670 * t106);
-        let t673 = mul_add(p.a1_q2_mass, t668, t672);
-        let t674 = mul_add(s_a1_q2, t673, c_a1_q2 * t671);
-        let t675 = mul_add(p.a1_q1_mass, t666, t674);
-        let t676 = mul_add(s_a1_q1, -t650, c_a1_q1 * t649);
-        let t677 = mul_add(p.a1_q3_mass, t676, p.a1_q2_mass * t676);
-        let t678 = mul_add(p.a1_q1_mass, t676, t677);
-        let t679 = mul_add(s_a1_q1, -t678, c_a1_q1 * t675);
-        let t680 = mul_add(p.platform_mass, t650, t665) + t679;
-        let t681 = mul_add(p.a2_q1_mass, t652, mul_add(s_a2_q2, -t657, c_a2_q2 * t659));
-        let t682 = mul_add(p.a1_q1_mass, t652, mul_add(s_a1_q2, -t671, c_a1_q2 * t673));
-        let t683 = mul_add(p.platform_mass, t652, t681) + t682;
-        let t684 = mul_add(s_pitch, t683, c_pitch * t680);
-        let t685 = mul_add(c_a2_q1, t664, s_a2_q1 * t661);
-        let t686 = mul_add(c_a1_q1, t678, s_a1_q1 * t675);
-        let t687 = mul_add(p.platform_mass, t649, t685) + t686;
-        let t688 = mul_add(s_pitch, -t680, c_pitch * t683);
-        dtau_dq[2][3] = mul_add(c_roll, t688, s_roll * t687);
-        let t689 = mul_add(s_roll, -t688, c_roll * t687);
-        dtau_dq[0][3] = mul_add(c_yaw, t684, -t630) - mul_add(s_yaw, t689, t631);
-        dtau_dq[1][3] = mul_add(s_yaw, t684, t628) + mul_add(c_yaw, t689, -t629);
-        let t690 = t662 * t176;
-        let t691 = mul_add(t662, t154, mul_add(t662, t175, c_a2_q3 * t690));
-        let t692 = mul_add(
-            -t662,
+        let t630 = -t428;
+        let t631 = c_roll * t630;
+        let t632 = mul_add(t630, t9, c_pitch * t429);
+        let t633 = mul_add(s_a2_q1, t631, c_a2_q1 * t632);
+        let t634 = mul_add(t630, -t5, s_pitch * t429);
+        let t635 = mul_add(s_a2_q2, -t634, c_a2_q2 * t633);
+        let t636 = mul_add(c_a2_q2, t634, s_a2_q2 * t633);
+        let t637 = mul_add(s_a2_q3, -t636, c_a2_q3 * t635);
+        let t638 = mul_add(c_a2_q3, t636, s_a2_q3 * t635);
+        let t639 = mul_add(p.a2_q2_mass, t635, mul_add(t638, t174, t637 * t173));
+        let t640 = mul_add(t637, -t174, t638 * t173);
+        let t641 = mul_add(p.a2_q2_mass, t636, t640);
+        let t642 = mul_add(s_a2_q2, t641, c_a2_q2 * t639);
+        let t643 = mul_add(p.a2_q1_mass, t633, t642);
+        let t644 = mul_add(s_a2_q1, -t632, c_a2_q1 * t631);
+        let t645 = mul_add(p.a2_q3_mass, t644, p.a2_q2_mass * t644);
+        let t646 = mul_add(p.a2_q1_mass, t644, t645);
+        let t647 = mul_add(s_a2_q1, -t646, c_a2_q1 * t643);
+        let t648 = mul_add(s_a1_q1, t631, c_a1_q1 * t632);
+        let t649 = mul_add(s_a1_q2, -t634, c_a1_q2 * t648);
+        let t650 = mul_add(c_a1_q2, t634, s_a1_q2 * t648);
+        let t651 = mul_add(s_a1_q3, -t650, c_a1_q3 * t649);
+        let t652 = mul_add(c_a1_q3, t650, s_a1_q3 * t649);
+        let t653 = mul_add(p.a1_q2_mass, t649, mul_add(t652, t107, t651 * t106));
+        let t654 = mul_add(t651, -t107, t652 * t106);
+        let t655 = mul_add(p.a1_q2_mass, t650, t654);
+        let t656 = mul_add(s_a1_q2, t655, c_a1_q2 * t653);
+        let t657 = mul_add(p.a1_q1_mass, t648, t656);
+        let t658 = mul_add(s_a1_q1, -t632, c_a1_q1 * t631);
+        let t659 = mul_add(p.a1_q3_mass, t658, p.a1_q2_mass * t658);
+        let t660 = mul_add(p.a1_q1_mass, t658, t659);
+        let t661 = mul_add(s_a1_q1, -t660, c_a1_q1 * t657);
+        let t662 = mul_add(p.platform_mass, t632, t647) + t661;
+        let t663 = mul_add(p.a2_q1_mass, t634, mul_add(s_a2_q2, -t639, c_a2_q2 * t641));
+        let t664 = mul_add(p.a1_q1_mass, t634, mul_add(s_a1_q2, -t653, c_a1_q2 * t655));
+        let t665 = mul_add(p.platform_mass, t634, t663) + t664;
+        let t666 = mul_add(s_pitch, t665, c_pitch * t662);
+        let t667 = mul_add(c_a2_q1, t646, s_a2_q1 * t643);
+        let t668 = mul_add(c_a1_q1, t660, s_a1_q1 * t657);
+        let t669 = mul_add(p.platform_mass, t631, t667) + t668;
+        let t670 = mul_add(s_pitch, -t662, c_pitch * t665);
+        dtau_dq[2][3] = mul_add(c_roll, t670, s_roll * t669);
+        let t671 = mul_add(s_roll, -t670, c_roll * t669);
+        dtau_dq[0][3] = mul_add(c_yaw, t666, -t612) - mul_add(s_yaw, t671, t613);
+        dtau_dq[1][3] = mul_add(s_yaw, t666, t610) + mul_add(c_yaw, t671, -t611);
+        let t672 = t644 * t176;
+        let t673 = mul_add(t644, t154, mul_add(t644, t175, c_a2_q3 * t672));
+        let t674 = mul_add(
+            -t644,
             t135,
-            mul_add(p.a2_q2_origin_z, -t663, mul_add(s_a2_q2, t691, t690 * t167)),
+            mul_add(p.a2_q2_origin_z, -t645, mul_add(s_a2_q2, t673, t672 * t167)),
         );
-        let t693 = t656 * t176;
-        dtau_dq[11][3] = -t693;
-        let t694 = mul_add(-t654, t154, mul_add(p.a2_q3_origin_x, -t658, -t693));
-        dtau_dq[10][3] = t694;
-        let t695 = mul_add(t651, t135, mul_add(p.a2_q2_origin_z, t660, t694));
-        let t696 = t676 * t109;
-        let t697 = mul_add(t676, t87, mul_add(t676, t108, c_a1_q3 * t696));
-        let t698 = mul_add(
-            -t676,
+        let t675 = t638 * t176;
+        dtau_dq[11][3] = -t675;
+        let t676 = mul_add(-t636, t154, mul_add(p.a2_q3_origin_x, -t640, -t675));
+        dtau_dq[10][3] = t676;
+        let t677 = mul_add(t633, t135, mul_add(p.a2_q2_origin_z, t642, t676));
+        let t678 = t658 * t109;
+        let t679 = mul_add(t658, t87, mul_add(t658, t108, c_a1_q3 * t678));
+        let t680 = mul_add(
+            -t658,
             t68,
-            mul_add(p.a1_q2_origin_z, -t677, mul_add(s_a1_q2, t697, t696 * t100)),
+            mul_add(p.a1_q2_origin_z, -t659, mul_add(s_a1_q2, t679, t678 * t100)),
         );
-        let t699 = t670 * t109;
-        dtau_dq[8][3] = -t699;
-        let t700 = mul_add(-t668, t87, mul_add(p.a1_q3_origin_x, -t672, -t699));
-        dtau_dq[7][3] = t700;
-        let t701 = mul_add(t666, t68, mul_add(p.a1_q2_origin_z, t674, t700));
-        let t702 = (mul_add(c_a2_q1, t695, s_a2_q1 * t692)
-                + mul_add(p.a2_mount_x, -t681, p.a2_mount_z * t665))
-            + (mul_add(c_a1_q1, t701, s_a1_q1 * t698)
-                    + mul_add(p.a1_mount_x, -t682, p.a1_mount_z * t679));
-        dtau_dq[5][3] = t702;
-        let t703 = mul_add(t690, -t168, c_a2_q2 * t691);
-        dtau_dq[9][3] = t703;
-        let t704 = mul_add(t696, -t101, c_a1_q2 * t697);
-        dtau_dq[6][3] = t704;
-        let t705 = (t703 + mul_add(p.a2_mount_y, -t665, p.a2_mount_x * t685))
-            + (t704 + mul_add(p.a1_mount_y, -t679, p.a1_mount_x * t686));
-        let t706 = (mul_add(s_a2_q1, -t695, c_a2_q1 * t692)
-                + mul_add(p.a2_mount_z, -t685, p.a2_mount_y * t681))
-            + (mul_add(s_a1_q1, -t701, c_a1_q1 * t698)
-                    + mul_add(p.a1_mount_z, -t686, p.a1_mount_y * t682));
-        dtau_dq[3][3] = mul_add(c_roll, mul_add(s_pitch, -t706, c_pitch * t705), s_roll * t702);
-        dtau_dq[4][3] = mul_add(s_pitch, t705, c_pitch * t706);
-        let t707 = -t450;
-        let t708 = c_pitch * t707;
-        let t709 = s_pitch * t707;
-        let t710 = t709;
-        let t711 = yaw_dot * t9;
-        let t712 = s_a2_q1 * t0;
-        let t713 = mul_add(c_a2_q1, t711, t712);
-        let t714 = yaw_dot * t5;
-        let t715 = p.a2_mount_x * t0;
-        let t716 = mul_add(p.a2_mount_y, t711, -t715);
-        let t717 = mul_add(p.a2_mount_z, -t711, -p.a2_mount_x * t714);
-        let t718 = -t448;
-        let t719 = mul_add(c_pitch, t718, pitch_dot * t711);
-        let t720 = (mul_add(w_platform_y, t716, t127 * t0)
-                - mul_add(t124, -t714, w_platform_z * t717))
-            + (-t710 + mul_add(p.a2_mount_y, -t719, p.a2_mount_z * t449));
-        let t721 = p.a2_mount_z * t0;
-        let t722 = mul_add(p.a2_mount_y, t714, t721);
-        let t723 = mul_add(s_pitch, -t718, pitch_dot * t714);
-        let t724 = (mul_add(t123, -t714, w_platform_z * t722)
-                - mul_add(w_platform_x, t716, t127 * t711))
-            + (t451 + mul_add(p.a2_mount_z, -t723, p.a2_mount_x * t719));
-        let t725 = mul_add(s_a2_q1, t724, c_a2_q1 * t720);
-        let t726 = mul_add(-a2_q1_dot, t713, mul_add(s_a2_q1, -t723, c_a2_q1 * t449));
-        let t727 = mul_add(t714, -t138, t713 * t137) + mul_add(p.a2_q1_com_z, t726, t725);
-        let t728 = mul_add(c_a2_q2, -t714, s_a2_q2 * t713);
-        let t729 = c_a2_q1 * t0;
-        let t730 = mul_add(s_a2_q1, -t711, t729);
-        let t731 = mul_add(t714, -t147, t713 * t146) + mul_add(p.a2_q2_origin_z, t726, t725);
-        let t732 = t708;
-        let t733 = (mul_add(w_platform_x, t717, t124 * t711)
-                - mul_add(w_platform_y, t722, t123 * t0))
-            + (t732 + mul_add(p.a2_mount_x, -t449, p.a2_mount_y * t723));
-        let t734 = (-2.0 * mul_add(t713, t147, t730 * t145)) + t733;
-        let t735 = mul_add(s_a2_q2, -t734, c_a2_q2 * t731);
-        let t736 = mul_add(s_a2_q2, t714, c_a2_q2 * t713);
-        let t737 = mul_add(c_a2_q3, t728, s_a2_q3 * t736);
-        let t738 = t735 + (-2.0 * mul_add(t730, t164, t728 * t165));
-        let t739 = mul_add(c_a2_q2, t734, s_a2_q2 * t731);
-        let t740 = mul_add(t728, t166, t736 * t165) + mul_add(p.a2_q3_origin_x, -t726, t739);
-        let t741 = (-2.0 * mul_add(t730, t179, t737 * t178))
-            + mul_add(s_a2_q3, -t740, c_a2_q3 * t738);
-        let t742 = mul_add(s_a2_q3, -t728, c_a2_q3 * t736);
-        let t743 = t177;
-        let t744 = mul_add(t737, t177, t742 * t178)
-            + mul_add(p.a2_q3_com_x, -t726, mul_add(c_a2_q3, t740, s_a2_q3 * t738));
-        let t745 = mul_add(
+        let t681 = t652 * t109;
+        dtau_dq[8][3] = -t681;
+        let t682 = mul_add(-t650, t87, mul_add(p.a1_q3_origin_x, -t654, -t681));
+        dtau_dq[7][3] = t682;
+        let t683 = mul_add(t648, t68, mul_add(p.a1_q2_origin_z, t656, t682));
+        let t684 = (mul_add(c_a2_q1, t677, s_a2_q1 * t674)
+                + mul_add(p.a2_mount_x, -t663, p.a2_mount_z * t647))
+            + (mul_add(c_a1_q1, t683, s_a1_q1 * t680)
+                    + mul_add(p.a1_mount_x, -t664, p.a1_mount_z * t661));
+        dtau_dq[5][3] = t684;
+        let t685 = mul_add(t672, -t168, c_a2_q2 * t673);
+        dtau_dq[9][3] = t685;
+        let t686 = mul_add(t678, -t101, c_a1_q2 * t679);
+        dtau_dq[6][3] = t686;
+        let t687 = (t685 + mul_add(p.a2_mount_y, -t647, p.a2_mount_x * t667))
+            + (t686 + mul_add(p.a1_mount_y, -t661, p.a1_mount_x * t668));
+        let t688 = (mul_add(s_a2_q1, -t677, c_a2_q1 * t674)
+                + mul_add(p.a2_mount_z, -t667, p.a2_mount_y * t663))
+            + (mul_add(s_a1_q1, -t683, c_a1_q1 * t680)
+                    + mul_add(p.a1_mount_z, -t668, p.a1_mount_y * t664));
+        dtau_dq[3][3] = mul_add(c_roll, mul_add(s_pitch, -t688, c_pitch * t687), s_roll * t684);
+        dtau_dq[4][3] = mul_add(s_pitch, t687, c_pitch * t688);
+        let t689 = -t432;
+        let t690 = c_pitch * t689;
+        let t691 = s_pitch * t689;
+        let t692 = t691;
+        let t693 = yaw_dot * t9;
+        let t694 = s_a2_q1 * t0;
+        let t695 = mul_add(c_a2_q1, t693, t694);
+        let t696 = yaw_dot * t5;
+        let t697 = p.a2_mount_x * t0;
+        let t698 = mul_add(p.a2_mount_y, t693, -t697);
+        let t699 = mul_add(p.a2_mount_z, -t693, -p.a2_mount_x * t696);
+        let t700 = -t430;
+        let t701 = mul_add(c_pitch, t700, pitch_dot * t693);
+        let t702 = (mul_add(w_platform_y, t698, t127 * t0)
+                - mul_add(t124, -t696, w_platform_z * t699))
+            + (-t692 + mul_add(p.a2_mount_y, -t701, p.a2_mount_z * t431));
+        let t703 = p.a2_mount_z * t0;
+        let t704 = mul_add(p.a2_mount_y, t696, t703);
+        let t705 = mul_add(s_pitch, -t700, pitch_dot * t696);
+        let t706 = (mul_add(t123, -t696, w_platform_z * t704)
+                - mul_add(w_platform_x, t698, t127 * t693))
+            + (t433 + mul_add(p.a2_mount_z, -t705, p.a2_mount_x * t701));
+        let t707 = mul_add(s_a2_q1, t706, c_a2_q1 * t702);
+        let t708 = mul_add(-a2_q1_dot, t695, mul_add(s_a2_q1, -t705, c_a2_q1 * t431));
+        let t709 = mul_add(t696, -t138, t695 * t137) + mul_add(p.a2_q1_com_z, t708, t707);
+        let t710 = mul_add(c_a2_q2, -t696, s_a2_q2 * t695);
+        let t711 = c_a2_q1 * t0;
+        let t712 = mul_add(s_a2_q1, -t693, t711);
+        let t713 = mul_add(t696, -t147, t695 * t146) + mul_add(p.a2_q2_origin_z, t708, t707);
+        let t714 = t690;
+        let t715 = (mul_add(w_platform_x, t699, t124 * t693)
+                - mul_add(w_platform_y, t704, t123 * t0))
+            + (t714 + mul_add(p.a2_mount_x, -t431, p.a2_mount_y * t705));
+        let t716 = (-2.0 * mul_add(t695, t147, t712 * t145)) + t715;
+        let t717 = mul_add(s_a2_q2, -t716, c_a2_q2 * t713);
+        let t718 = mul_add(s_a2_q2, t696, c_a2_q2 * t695);
+        let t719 = mul_add(c_a2_q3, t710, s_a2_q3 * t718);
+        let t720 = t717 + (-2.0 * mul_add(t712, t164, t710 * t165));
+        let t721 = mul_add(c_a2_q2, t716, s_a2_q2 * t713);
+        let t722 = mul_add(t710, t166, t718 * t165) + mul_add(p.a2_q3_origin_x, -t708, t721);
+        let t723 = (-2.0 * mul_add(t712, t179, t719 * t178))
+            + mul_add(s_a2_q3, -t722, c_a2_q3 * t720);
+        let t724 = mul_add(s_a2_q3, -t710, c_a2_q3 * t718);
+        let t725 = t177;
+        let t726 = mul_add(t719, t177, t724 * t178)
+            + mul_add(p.a2_q3_com_x, -t708, mul_add(c_a2_q3, t722, s_a2_q3 * t720));
+        let t727 = mul_add(
             p.a2_q2_mass,
-            (-2.0 * mul_add(t730, t157, t728 * t156)) + t735,
-            mul_add(t744, t174, t741 * t173),
+            (-2.0 * mul_add(t712, t157, t710 * t156)) + t717,
+            mul_add(t726, t174, t723 * t173),
         );
-        let t746 = mul_add(t728, t155, t736 * t156) + mul_add(p.a2_q2_com_x, -t726, t739);
-        let t747 = mul_add(t741, -t174, t744 * t173);
-        let t748 = mul_add(p.a2_q2_mass, t746, t747);
-        let t749 = mul_add(s_a2_q2, t748, c_a2_q2 * t745);
-        let t750 = mul_add(p.a2_q1_mass, t727, t749);
-        let t751 = mul_add(s_a2_q1, -t720, c_a2_q1 * t724);
-        let t752 = mul_add(a2_q1_dot, t730, mul_add(s_a2_q1, t449, c_a2_q1 * t723));
-        let t753 = mul_add(t714, -t136, t730 * t137) + mul_add(p.a2_q1_com_z, -t752, t751);
-        let t754 = mul_add(t714, -t145, t730 * t146) + mul_add(p.a2_q2_origin_z, -t752, t751);
-        let t755 = mul_add(a2_q2_dot, t736, mul_add(c_a2_q2, t719, s_a2_q2 * t752));
-        let t756 = mul_add(t730, t155, t736 * t157) + mul_add(p.a2_q2_com_x, t755, t754);
-        let t757 = mul_add(
+        let t728 = mul_add(t710, t155, t718 * t156) + mul_add(p.a2_q2_com_x, -t708, t721);
+        let t729 = mul_add(t723, -t174, t726 * t173);
+        let t730 = mul_add(p.a2_q2_mass, t728, t729);
+        let t731 = mul_add(s_a2_q2, t730, c_a2_q2 * t727);
+        let t732 = mul_add(p.a2_q1_mass, t709, t731);
+        let t733 = mul_add(s_a2_q1, -t702, c_a2_q1 * t706);
+        let t734 = mul_add(a2_q1_dot, t712, mul_add(s_a2_q1, t431, c_a2_q1 * t705));
+        let t735 = mul_add(t696, -t136, t712 * t137) + mul_add(p.a2_q1_com_z, -t734, t733);
+        let t736 = mul_add(t696, -t145, t712 * t146) + mul_add(p.a2_q2_origin_z, -t734, t733);
+        let t737 = mul_add(a2_q2_dot, t718, mul_add(c_a2_q2, t701, s_a2_q2 * t734));
+        let t738 = mul_add(t712, t155, t718 * t157) + mul_add(p.a2_q2_com_x, t737, t736);
+        let t739 = mul_add(
             a2_q3_dot,
-            t742,
+            t724,
             mul_add(
                 c_a2_q3,
-                t755,
-                s_a2_q3 * mul_add(-a2_q2_dot, t728, mul_add(s_a2_q2, -t719, c_a2_q2 * t752)),
+                t737,
+                s_a2_q3 * mul_add(-a2_q2_dot, t710, mul_add(s_a2_q2, -t701, c_a2_q2 * t734)),
             ),
         );
-        let t758 = mul_add(t730, t177, t742 * t179)
+        let t740 = mul_add(t712, t177, t724 * t179)
             + mul_add(
                 p.a2_q3_com_x,
-                t757,
-                mul_add(t730, t166, t736 * t164) + mul_add(p.a2_q3_origin_x, t755, t754),
+                t739,
+                mul_add(t712, t166, t718 * t164) + mul_add(p.a2_q3_origin_x, t737, t736),
             );
-        let t759 = mul_add(p.a2_q3_mass, t758, p.a2_q2_mass * t756);
-        let t760 = mul_add(p.a2_q1_mass, t753, t759);
-        let t761 = mul_add(s_a2_q1, -t760, c_a2_q1 * t750);
-        let t762 = s_a1_q1 * t0;
-        let t763 = mul_add(c_a1_q1, t711, t762);
-        let t764 = p.a1_mount_x * t0;
-        let t765 = mul_add(p.a1_mount_y, t711, -t764);
-        let t766 = mul_add(p.a1_mount_z, -t711, -p.a1_mount_x * t714);
-        let t767 = (mul_add(w_platform_y, t765, t60 * t0) - mul_add(t57, -t714, w_platform_z * t766))
-            + (-t710 + mul_add(p.a1_mount_y, -t719, p.a1_mount_z * t449));
-        let t768 = p.a1_mount_z * t0;
-        let t769 = mul_add(p.a1_mount_y, t714, t768);
-        let t770 = (mul_add(t56, -t714, w_platform_z * t769)
-                - mul_add(w_platform_x, t765, t60 * t711))
-            + (t451 + mul_add(p.a1_mount_z, -t723, p.a1_mount_x * t719));
-        let t771 = mul_add(s_a1_q1, t770, c_a1_q1 * t767);
-        let t772 = mul_add(-a1_q1_dot, t763, mul_add(s_a1_q1, -t723, c_a1_q1 * t449));
-        let t773 = mul_add(t714, -t71, t763 * t70) + mul_add(p.a1_q1_com_z, t772, t771);
-        let t774 = mul_add(c_a1_q2, -t714, s_a1_q2 * t763);
-        let t775 = c_a1_q1 * t0;
-        let t776 = mul_add(s_a1_q1, -t711, t775);
-        let t777 = mul_add(t714, -t80, t763 * t79) + mul_add(p.a1_q2_origin_z, t772, t771);
-        let t778 = (mul_add(w_platform_x, t766, t57 * t711) - mul_add(w_platform_y, t769, t56 * t0))
-            + (t732 + mul_add(p.a1_mount_x, -t449, p.a1_mount_y * t723));
-        let t779 = (-2.0 * mul_add(t763, t80, t776 * t78)) + t778;
-        let t780 = mul_add(s_a1_q2, -t779, c_a1_q2 * t777);
-        let t781 = mul_add(s_a1_q2, t714, c_a1_q2 * t763);
-        let t782 = mul_add(c_a1_q3, t774, s_a1_q3 * t781);
-        let t783 = t780 + (-2.0 * mul_add(t776, t97, t774 * t98));
-        let t784 = mul_add(c_a1_q2, t779, s_a1_q2 * t777);
-        let t785 = mul_add(t774, t99, t781 * t98) + mul_add(p.a1_q3_origin_x, -t772, t784);
-        let t786 = (-2.0 * mul_add(t776, t112, t782 * t111))
-            + mul_add(s_a1_q3, -t785, c_a1_q3 * t783);
-        let t787 = mul_add(s_a1_q3, -t774, c_a1_q3 * t781);
-        let t788 = t110;
-        let t789 = mul_add(t782, t110, t787 * t111)
-            + mul_add(p.a1_q3_com_x, -t772, mul_add(c_a1_q3, t785, s_a1_q3 * t783));
-        let t790 = mul_add(
+        let t741 = mul_add(p.a2_q3_mass, t740, p.a2_q2_mass * t738);
+        let t742 = mul_add(p.a2_q1_mass, t735, t741);
+        let t743 = mul_add(s_a2_q1, -t742, c_a2_q1 * t732);
+        let t744 = s_a1_q1 * t0;
+        let t745 = mul_add(c_a1_q1, t693, t744);
+        let t746 = p.a1_mount_x * t0;
+        let t747 = mul_add(p.a1_mount_y, t693, -t746);
+        let t748 = mul_add(p.a1_mount_z, -t693, -p.a1_mount_x * t696);
+        let t749 = (mul_add(w_platform_y, t747, t60 * t0) - mul_add(t57, -t696, w_platform_z * t748))
+            + (-t692 + mul_add(p.a1_mount_y, -t701, p.a1_mount_z * t431));
+        let t750 = p.a1_mount_z * t0;
+        let t751 = mul_add(p.a1_mount_y, t696, t750);
+        let t752 = (mul_add(t56, -t696, w_platform_z * t751)
+                - mul_add(w_platform_x, t747, t60 * t693))
+            + (t433 + mul_add(p.a1_mount_z, -t705, p.a1_mount_x * t701));
+        let t753 = mul_add(s_a1_q1, t752, c_a1_q1 * t749);
+        let t754 = mul_add(-a1_q1_dot, t745, mul_add(s_a1_q1, -t705, c_a1_q1 * t431));
+        let t755 = mul_add(t696, -t71, t745 * t70) + mul_add(p.a1_q1_com_z, t754, t753);
+        let t756 = mul_add(c_a1_q2, -t696, s_a1_q2 * t745);
+        let t757 = c_a1_q1 * t0;
+        let t758 = mul_add(s_a1_q1, -t693, t757);
+        let t759 = mul_add(t696, -t80, t745 * t79) + mul_add(p.a1_q2_origin_z, t754, t753);
+        let t760 = (mul_add(w_platform_x, t748, t57 * t693) - mul_add(w_platform_y, t751, t56 * t0))
+            + (t714 + mul_add(p.a1_mount_x, -t431, p.a1_mount_y * t705));
+        let t761 = (-2.0 * mul_add(t745, t80, t758 * t78)) + t760;
+        let t762 = mul_add(s_a1_q2, -t761, c_a1_q2 * t759);
+        let t763 = mul_add(s_a1_q2, t696, c_a1_q2 * t745);
+        let t764 = mul_add(c_a1_q3, t756, s_a1_q3 * t763);
+        let t765 = t762 + (-2.0 * mul_add(t758, t97, t756 * t98));
+        let t766 = mul_add(c_a1_q2, t761, s_a1_q2 * t759);
+        let t767 = mul_add(t756, t99, t763 * t98) + mul_add(p.a1_q3_origin_x, -t754, t766);
+        let t768 = (-2.0 * mul_add(t758, t112, t764 * t111))
+            + mul_add(s_a1_q3, -t767, c_a1_q3 * t765);
+        let t769 = mul_add(s_a1_q3, -t756, c_a1_q3 * t763);
+        let t770 = t110;
+        let t771 = mul_add(t764, t110, t769 * t111)
+            + mul_add(p.a1_q3_com_x, -t754, mul_add(c_a1_q3, t767, s_a1_q3 * t765));
+        let t772 = mul_add(
             p.a1_q2_mass,
-            (-2.0 * mul_add(t776, t90, t774 * t89)) + t780,
-            mul_add(t789, t107, t786 * t106),
+            (-2.0 * mul_add(t758, t90, t756 * t89)) + t762,
+            mul_add(t771, t107, t768 * t106),
         );
-        let t791 = mul_add(t774, t88, t781 * t89) + mul_add(p.a1_q2_com_x, -t772, t784);
-        let t792 = mul_add(t786, -t107, t789 * t106);
-        let t793 = mul_add(p.a1_q2_mass, t791, t792);
-        let t794 = mul_add(s_a1_q2, t793, c_a1_q2 * t790);
-        let t795 = mul_add(p.a1_q1_mass, t773, t794);
-        let t796 = mul_add(s_a1_q1, -t767, c_a1_q1 * t770);
-        let t797 = mul_add(a1_q1_dot, t776, mul_add(s_a1_q1, t449, c_a1_q1 * t723));
-        let t798 = mul_add(t714, -t69, t776 * t70) + mul_add(p.a1_q1_com_z, -t797, t796);
-        let t799 = mul_add(t714, -t78, t776 * t79) + mul_add(p.a1_q2_origin_z, -t797, t796);
-        let t800 = mul_add(a1_q2_dot, t781, mul_add(c_a1_q2, t719, s_a1_q2 * t797));
-        let t801 = mul_add(t776, t88, t781 * t90) + mul_add(p.a1_q2_com_x, t800, t799);
-        let t802 = mul_add(
+        let t773 = mul_add(t756, t88, t763 * t89) + mul_add(p.a1_q2_com_x, -t754, t766);
+        let t774 = mul_add(t768, -t107, t771 * t106);
+        let t775 = mul_add(p.a1_q2_mass, t773, t774);
+        let t776 = mul_add(s_a1_q2, t775, c_a1_q2 * t772);
+        let t777 = mul_add(p.a1_q1_mass, t755, t776);
+        let t778 = mul_add(s_a1_q1, -t749, c_a1_q1 * t752);
+        let t779 = mul_add(a1_q1_dot, t758, mul_add(s_a1_q1, t431, c_a1_q1 * t705));
+        let t780 = mul_add(t696, -t69, t758 * t70) + mul_add(p.a1_q1_com_z, -t779, t778);
+        let t781 = mul_add(t696, -t78, t758 * t79) + mul_add(p.a1_q2_origin_z, -t779, t778);
+        let t782 = mul_add(a1_q2_dot, t763, mul_add(c_a1_q2, t701, s_a1_q2 * t779));
+        let t783 = mul_add(t758, t88, t763 * t90) + mul_add(p.a1_q2_com_x, t782, t781);
+        let t784 = mul_add(
             a1_q3_dot,
-            t787,
+            t769,
             mul_add(
                 c_a1_q3,
-                t800,
-                s_a1_q3 * mul_add(-a1_q2_dot, t774, mul_add(s_a1_q2, -t719, c_a1_q2 * t797)),
+                t782,
+                s_a1_q3 * mul_add(-a1_q2_dot, t756, mul_add(s_a1_q2, -t701, c_a1_q2 * t779)),
             ),
         );
-        let t803 = mul_add(t776, t110, t787 * t112)
+        let t785 = mul_add(t758, t110, t769 * t112)
             + mul_add(
                 p.a1_q3_com_x,
-                t802,
-                mul_add(t776, t99, t781 * t97) + mul_add(p.a1_q3_origin_x, t800, t799),
+                t784,
+                mul_add(t758, t99, t763 * t97) + mul_add(p.a1_q3_origin_x, t782, t781),
             );
-        let t804 = mul_add(p.a1_q3_mass, t803, p.a1_q2_mass * t801);
-        let t805 = mul_add(p.a1_q1_mass, t798, t804);
-        let t806 = mul_add(s_a1_q1, -t805, c_a1_q1 * t795);
-        let t807 = mul_add(-p.platform_mass, t709, t761) + t806;
-        let t808 = mul_add(
+        let t786 = mul_add(p.a1_q3_mass, t785, p.a1_q2_mass * t783);
+        let t787 = mul_add(p.a1_q1_mass, t780, t786);
+        let t788 = mul_add(s_a1_q1, -t787, c_a1_q1 * t777);
+        let t789 = mul_add(-p.platform_mass, t691, t743) + t788;
+        let t790 = mul_add(
             p.a2_q1_mass,
-            t733 + (-2.0 * mul_add(t713, t138, t730 * t136)),
-            mul_add(s_a2_q2, -t745, c_a2_q2 * t748),
+            t715 + (-2.0 * mul_add(t695, t138, t712 * t136)),
+            mul_add(s_a2_q2, -t727, c_a2_q2 * t730),
         );
-        let t809 = mul_add(
+        let t791 = mul_add(
             p.a1_q1_mass,
-            t778 + (-2.0 * mul_add(t763, t71, t776 * t69)),
-            mul_add(s_a1_q2, -t790, c_a1_q2 * t793),
+            t760 + (-2.0 * mul_add(t745, t71, t758 * t69)),
+            mul_add(s_a1_q2, -t772, c_a1_q2 * t775),
         );
-        let t810 = mul_add(p.platform_mass, t708, t808) + t809;
-        let t811 = mul_add(s_pitch, t810, c_pitch * t807);
-        let t812 = mul_add(c_a2_q1, t760, s_a2_q1 * t750);
-        let t813 = mul_add(c_a1_q1, t805, s_a1_q1 * t795);
-        let t814 = mul_add(p.platform_mass, t451, t812) + t813;
-        let t815 = mul_add(s_pitch, -t807, c_pitch * t810);
-        let t816 = mul_add(c_roll, t814, -t626) - mul_add(s_roll, t815, t627);
-        dtau_dq[0][4] = mul_add(s_yaw, -t816, c_yaw * t811);
-        dtau_dq[1][4] = mul_add(c_yaw, t816, s_yaw * t811);
-        let t817 = mul_add(
+        let t792 = mul_add(p.platform_mass, t690, t790) + t791;
+        let t793 = mul_add(s_pitch, t792, c_pitch * t789);
+        let t794 = mul_add(c_a2_q1, t742, s_a2_q1 * t732);
+        let t795 = mul_add(c_a1_q1, t787, s_a1_q1 * t777);
+        let t796 = mul_add(p.platform_mass, t433, t794) + t795;
+        let t797 = mul_add(s_pitch, -t789, c_pitch * t792);
+        let t798 = mul_add(c_roll, t796, -t608) - mul_add(s_roll, t797, t609);
+        dtau_dq[0][4] = mul_add(s_yaw, -t798, c_yaw * t793);
+        dtau_dq[1][4] = mul_add(c_yaw, t798, s_yaw * t793);
+        let t799 = mul_add(
             -p.rear_right_point_y,
             t2,
             mul_add(s_roll * p.rear_right_point_z, t11, -c_roll * p.rear_right_point_z * t6),
         )
             - mul_add(c_roll * p.rear_right_point_x, -t10, -s_roll * p.rear_right_point_x * t7);
-        let t818 = mul_add(
+        let t800 = mul_add(
             -p.rear_left_point_y,
             t2,
             mul_add(s_roll * p.rear_left_point_z, t11, -c_roll * p.rear_left_point_z * t6),
         )
             - mul_add(c_roll * p.rear_left_point_x, -t10, -s_roll * p.rear_left_point_x * t7);
-        let t819 = mul_add(
+        let t801 = mul_add(
             -p.front_right_point_y,
             t2,
             mul_add(s_roll * p.front_right_point_z, t11, -c_roll * p.front_right_point_z * t6),
         )
             - mul_add(c_roll * p.front_right_point_x, -t10, -s_roll * p.front_right_point_x * t7);
-        let t820 = mul_add(
+        let t802 = mul_add(
             -p.front_left_point_y,
             t2,
             mul_add(s_roll * p.front_left_point_z, t11, -c_roll * p.front_left_point_z * t6),
         )
             - mul_add(c_roll * p.front_left_point_x, -t10, -s_roll * p.front_left_point_x * t7);
-        let t821 = t381 - t387 + t47;
-        let t822 = t389 - t395 + t40;
-        let t823 = t397 - t403 + t33;
-        let t824 = t405 - t411 + t26;
+        let t803 = t363 - t369 + t47;
+        let t804 = t371 - t377 + t40;
+        let t805 = t379 - t385 + t33;
+        let t806 = t387 - t393 + t26;
         dtau_dq[2][4] = mul_add(
             p.front_left_damping,
-            t820,
+            t802,
             mul_add(
                 p.front_right_damping,
-                t819,
-                mul_add(p.rear_left_damping, t818, p.rear_right_damping * t817),
+                t801,
+                mul_add(p.rear_left_damping, t800, p.rear_right_damping * t799),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t824,
+                t806,
                 mul_add(
                     p.front_right_stiffness,
-                    t823,
-                    mul_add(p.rear_left_stiffness, t822, p.rear_right_stiffness * t821),
+                    t805,
+                    mul_add(p.rear_left_stiffness, t804, p.rear_right_stiffness * t803),
                 ),
             )
-            + (mul_add(s_roll, t814, t623) + mul_add(c_roll, t815, -t624));
-        let t825 = mul_add(t730, t183, t737 * t185) - mul_add(t730, t182, t737 * t180);
-        let t826 = mul_add(
-            t758,
+            + (mul_add(s_roll, t796, t605) + mul_add(c_roll, t797, -t606));
+        let t807 = mul_add(t712, t183, t719 * t185) - mul_add(t712, t182, t719 * t180);
+        let t808 = mul_add(
+            t740,
             t176,
-            mul_add(p.a2_q3_inertia_zz, t757, mul_add(t730, t181, t742 * t180)),
+            mul_add(p.a2_q3_inertia_zz, t739, mul_add(t712, t181, t724 * t180)),
         );
-        let t827 = (mul_add(t730, t161, t728 * t163) - mul_add(t730, t160, t728 * t158))
-            + mul_add(s_a2_q3, t826, c_a2_q3 * t825);
-        let t828 = mul_add(
-            t756,
+        let t809 = (mul_add(t712, t161, t710 * t163) - mul_add(t712, t160, t710 * t158))
+            + mul_add(s_a2_q3, t808, c_a2_q3 * t807);
+        let t810 = mul_add(
+            t738,
             t154,
-            mul_add(p.a2_q2_inertia_zz, t755, mul_add(t730, t159, t736 * t158)),
+            mul_add(p.a2_q2_inertia_zz, t737, mul_add(t712, t159, t718 * t158)),
         )
-            + mul_add(t758, t175, mul_add(c_a2_q3, t826, -s_a2_q3 * t825));
-        let t829 = mul_add(
-            -t753,
+            + mul_add(t740, t175, mul_add(c_a2_q3, t808, -s_a2_q3 * t807));
+        let t811 = mul_add(
+            -t735,
             t135,
-            mul_add(p.a2_q1_inertia_xx, t752, -mul_add(t714, -t142, t730 * t144)),
+            mul_add(p.a2_q1_inertia_xx, t734, -mul_add(t696, -t142, t712 * t144)),
         )
-            + mul_add(p.a2_q2_origin_z, -t759, mul_add(s_a2_q2, t828, c_a2_q2 * t827));
-        let t830 = mul_add(
-            -t744,
+            + mul_add(p.a2_q2_origin_z, -t741, mul_add(s_a2_q2, t810, c_a2_q2 * t809));
+        let t812 = mul_add(
+            -t726,
             t176,
-            mul_add(p.a2_q3_inertia_yy, t726, -mul_add(t737, t184, t742 * t183)),
+            mul_add(p.a2_q3_inertia_yy, t708, -mul_add(t719, t184, t724 * t183)),
         );
-        dtau_dq[11][4] = t830;
-        let t831 = mul_add(
-            -t746,
+        dtau_dq[11][4] = t812;
+        let t813 = mul_add(
+            -t728,
             t154,
-            mul_add(p.a2_q2_inertia_yy, t726, -mul_add(t728, t162, t736 * t161)),
+            mul_add(p.a2_q2_inertia_yy, t708, -mul_add(t710, t162, t718 * t161)),
         )
-            + mul_add(p.a2_q3_origin_x, -t747, t830);
-        dtau_dq[10][4] = t831;
-        let t832 = mul_add(
-            t727,
+            + mul_add(p.a2_q3_origin_x, -t729, t812);
+        dtau_dq[10][4] = t813;
+        let t814 = mul_add(
+            t709,
             t135,
-            mul_add(p.a2_q1_inertia_yy, t726, mul_add(t714, -t139, t713 * t141)),
+            mul_add(p.a2_q1_inertia_yy, t708, mul_add(t696, -t139, t695 * t141)),
         )
-            + mul_add(p.a2_q2_origin_z, t749, t831);
-        let t833 = mul_add(t776, t116, t782 * t118) - mul_add(t776, t115, t782 * t113);
-        let t834 = mul_add(
-            t803,
+            + mul_add(p.a2_q2_origin_z, t731, t813);
+        let t815 = mul_add(t758, t116, t764 * t118) - mul_add(t758, t115, t764 * t113);
+        let t816 = mul_add(
+            t785,
             t109,
-            mul_add(p.a1_q3_inertia_zz, t802, mul_add(t776, t114, t787 * t113)),
+            mul_add(p.a1_q3_inertia_zz, t784, mul_add(t758, t114, t769 * t113)),
         );
-        let t835 = (mul_add(t776, t94, t774 * t96) - mul_add(t776, t93, t774 * t91))
-            + mul_add(s_a1_q3, t834, c_a1_q3 * t833);
-        let t836 = mul_add(
-            t801,
+        let t817 = (mul_add(t758, t94, t756 * t96) - mul_add(t758, t93, t756 * t91))
+            + mul_add(s_a1_q3, t816, c_a1_q3 * t815);
+        let t818 = mul_add(
+            t783,
             t87,
-            mul_add(p.a1_q2_inertia_zz, t800, mul_add(t776, t92, t781 * t91)),
+            mul_add(p.a1_q2_inertia_zz, t782, mul_add(t758, t92, t763 * t91)),
         )
-            + mul_add(t803, t108, mul_add(c_a1_q3, t834, -s_a1_q3 * t833));
-        let t837 = mul_add(
-            -t798,
+            + mul_add(t785, t108, mul_add(c_a1_q3, t816, -s_a1_q3 * t815));
+        let t819 = mul_add(
+            -t780,
             t68,
-            mul_add(p.a1_q1_inertia_xx, t797, -mul_add(t714, -t75, t776 * t77)),
+            mul_add(p.a1_q1_inertia_xx, t779, -mul_add(t696, -t75, t758 * t77)),
         )
-            + mul_add(p.a1_q2_origin_z, -t804, mul_add(s_a1_q2, t836, c_a1_q2 * t835));
-        let t838 = mul_add(
-            -t789,
+            + mul_add(p.a1_q2_origin_z, -t786, mul_add(s_a1_q2, t818, c_a1_q2 * t817));
+        let t820 = mul_add(
+            -t771,
             t109,
-            mul_add(p.a1_q3_inertia_yy, t772, -mul_add(t782, t117, t787 * t116)),
+            mul_add(p.a1_q3_inertia_yy, t754, -mul_add(t764, t117, t769 * t116)),
         );
-        dtau_dq[8][4] = t838;
-        let t839 = mul_add(
-            -t791,
+        dtau_dq[8][4] = t820;
+        let t821 = mul_add(
+            -t773,
             t87,
-            mul_add(p.a1_q2_inertia_yy, t772, -mul_add(t774, t95, t781 * t94)),
+            mul_add(p.a1_q2_inertia_yy, t754, -mul_add(t756, t95, t763 * t94)),
         )
-            + mul_add(p.a1_q3_origin_x, -t792, t838);
-        dtau_dq[7][4] = t839;
-        let t840 = mul_add(
-            t773,
+            + mul_add(p.a1_q3_origin_x, -t774, t820);
+        dtau_dq[7][4] = t821;
+        let t822 = mul_add(
+            t755,
             t68,
-            mul_add(p.a1_q1_inertia_yy, t772, mul_add(t714, -t72, t763 * t74)),
+            mul_add(p.a1_q1_inertia_yy, t754, mul_add(t696, -t72, t745 * t74)),
         )
-            + mul_add(p.a1_q2_origin_z, t794, t839);
-        let t841 = (mul_add(
+            + mul_add(p.a1_q2_origin_z, t776, t821);
+        let t823 = (mul_add(
                 p.platform_inertia_yy,
-                t449,
-                mul_add(t714, -t15, t711 * t16) - mul_add(t714, -t22, t711 * t21),
+                t431,
+                mul_add(t696, -t15, t693 * t16) - mul_add(t696, -t22, t693 * t21),
             )
-                + (mul_add(c_a2_q1, t832, s_a2_q1 * t829)
-                        + mul_add(p.a2_mount_x, -t808, p.a2_mount_z * t761)))
-            + (mul_add(c_a1_q1, t840, s_a1_q1 * t837)
-                    + mul_add(p.a1_mount_x, -t809, p.a1_mount_z * t806));
-        let t842 = (mul_add(t730, t143, t713 * t142) - mul_add(t730, t139, t713 * t140))
-            + mul_add(s_a2_q2, -t827, c_a2_q2 * t828);
-        dtau_dq[9][4] = t842;
-        let t843 = (mul_add(t776, t76, t763 * t75) - mul_add(t776, t72, t763 * t73))
-            + mul_add(s_a1_q2, -t835, c_a1_q2 * t836);
-        dtau_dq[6][4] = t843;
-        let t844 = (mul_add(
+                + (mul_add(c_a2_q1, t814, s_a2_q1 * t811)
+                        + mul_add(p.a2_mount_x, -t790, p.a2_mount_z * t743)))
+            + (mul_add(c_a1_q1, t822, s_a1_q1 * t819)
+                    + mul_add(p.a1_mount_x, -t791, p.a1_mount_z * t788));
+        let t824 = (mul_add(t712, t143, t695 * t142) - mul_add(t712, t139, t695 * t140))
+            + mul_add(s_a2_q2, -t809, c_a2_q2 * t810);
+        dtau_dq[9][4] = t824;
+        let t825 = (mul_add(t758, t76, t745 * t75) - mul_add(t758, t72, t745 * t73))
+            + mul_add(s_a1_q2, -t817, c_a1_q2 * t818);
+        dtau_dq[6][4] = t825;
+        let t826 = (mul_add(
                 p.platform_inertia_zz,
-                t719,
-                mul_add(t0, t19, t711 * t18) - mul_add(t0, t15, t711 * t17),
+                t701,
+                mul_add(t0, t19, t693 * t18) - mul_add(t0, t15, t693 * t17),
             )
-                + (t842 + mul_add(p.a2_mount_y, -t761, p.a2_mount_x * t812)))
-            + (t843 + mul_add(p.a1_mount_y, -t806, p.a1_mount_x * t813));
-        let t845 = (mul_add(
+                + (t824 + mul_add(p.a2_mount_y, -t743, p.a2_mount_x * t794)))
+            + (t825 + mul_add(p.a1_mount_y, -t788, p.a1_mount_x * t795));
+        let t827 = (mul_add(
                 p.platform_inertia_xx,
-                t723,
-                mul_add(t714, -t23, t0 * t21) - mul_add(t714, -t18, t0 * t20),
+                t705,
+                mul_add(t696, -t23, t0 * t21) - mul_add(t696, -t18, t0 * t20),
             )
-                + (mul_add(s_a2_q1, -t832, c_a2_q1 * t829)
-                        + mul_add(p.a2_mount_z, -t812, p.a2_mount_y * t808)))
-            + (mul_add(s_a1_q1, -t840, c_a1_q1 * t837)
-                    + mul_add(p.a1_mount_z, -t813, p.a1_mount_y * t809));
-        dtau_dq[3][4] = mul_add(s_roll, t841, c_roll * t610)
-            + mul_add(c_roll, mul_add(s_pitch, -t845, c_pitch * t844), -s_roll * t622);
-        let t846 = t50 * t197;
-        let t847 = t43 * t194;
-        let t848 = t36 * t191;
-        let t849 = t29 * t188;
-        let t850 = t51 * t197;
-        let t851 = p.rear_right_damping * t47;
-        let t852 = t44 * t194;
-        let t853 = p.rear_left_damping * t40;
-        let t854 = t37 * t191;
-        let t855 = p.front_right_damping * t33;
-        let t856 = t30 * t188;
-        let t857 = p.front_left_damping * t26;
-        dtau_dq[4][4] = (mul_add(t817, -t388, t846) + mul_add(t818, -t396, t847)
-                + mul_add(t819, -t404, t848) + mul_add(t820, -t412, t849)
-                - mul_add(t817, -t382, t850)
-                - mul_add(t817, -t851, -s_roll * p.rear_right_point_y * t197)
-                - mul_add(t818, -t390, t852)
-                - mul_add(t818, -t853, -s_roll * p.rear_left_point_y * t194)
-                - mul_add(t819, -t398, t854)
-                - mul_add(t819, -t855, -s_roll * p.front_right_point_y * t191)
-                - mul_add(t820, -t406, t856)
-                - mul_add(t820, -t857, -s_roll * p.front_left_point_y * t188))
+                + (mul_add(s_a2_q1, -t814, c_a2_q1 * t811)
+                        + mul_add(p.a2_mount_z, -t794, p.a2_mount_y * t790)))
+            + (mul_add(s_a1_q1, -t822, c_a1_q1 * t819)
+                    + mul_add(p.a1_mount_z, -t795, p.a1_mount_y * t791));
+        dtau_dq[3][4] = mul_add(s_roll, t823, c_roll * t592)
+            + mul_add(c_roll, mul_add(s_pitch, -t827, c_pitch * t826), -s_roll * t604);
+        let t828 = t50 * t197;
+        let t829 = t43 * t194;
+        let t830 = t36 * t191;
+        let t831 = t29 * t188;
+        let t832 = t51 * t197;
+        let t833 = p.rear_right_damping * t47;
+        let t834 = t44 * t194;
+        let t835 = p.rear_left_damping * t40;
+        let t836 = t37 * t191;
+        let t837 = p.front_right_damping * t33;
+        let t838 = t30 * t188;
+        let t839 = p.front_left_damping * t26;
+        dtau_dq[4][4] = (mul_add(t799, -t370, t828) + mul_add(t800, -t378, t829)
+                + mul_add(t801, -t386, t830) + mul_add(t802, -t394, t831)
+                - mul_add(t799, -t364, t832)
+                - mul_add(t799, -t833, -s_roll * p.rear_right_point_y * t197)
+                - mul_add(t800, -t372, t834)
+                - mul_add(t800, -t835, -s_roll * p.rear_left_point_y * t194)
+                - mul_add(t801, -t380, t836)
+                - mul_add(t801, -t837, -s_roll * p.front_right_point_y * t191)
+                - mul_add(t802, -t388, t838)
+                - mul_add(t802, -t839, -s_roll * p.front_left_point_y * t188))
             + (mul_add(
                     s_roll,
-                    -t443,
+                    -t425,
                     c_roll * mul_add(
-                        t824,
+                        t806,
                         t186,
-                        mul_add(t823, t189, mul_add(t822, t192, t821 * t195)),
+                        mul_add(t805, t189, mul_add(t804, t192, t803 * t195)),
                     ),
                 )
                     - mul_add(
                         s_roll,
                         mul_add(
-                            t635,
-                            -t824,
-                            mul_add(t634, -t823, mul_add(t633, -t822, -t632 * t821)),
+                            t617,
+                            -t806,
+                            mul_add(t616, -t805, mul_add(t615, -t804, -t614 * t803)),
                         )
                             + mul_add(
-                                t639,
-                                t824,
-                                mul_add(t638, t823, mul_add(t637, t822, t636 * t821)),
+                                t621,
+                                t806,
+                                mul_add(t620, t805, mul_add(t619, t804, t618 * t803)),
                             ),
-                        c_roll * t444,
+                        c_roll * t426,
                     ))
-            + mul_add(s_pitch, t844, c_pitch * t845);
-        dtau_dqd[4][2] = -t388 - t396 - t404 - t412 + t382 + t851 + t390 + t853 + t398 + t855 + t406
-            + t857;
-        let t858 = p.rear_right_point_x * t5 * t197;
-        let t859 = p.rear_right_point_z * t9 * t197;
-        let t860 = p.rear_left_point_x * t5 * t194;
-        let t861 = p.rear_left_point_z * t9 * t194;
-        let t862 = p.front_right_point_x * t5 * t191;
-        let t863 = p.front_right_point_z * t9 * t191;
-        let t864 = p.front_left_point_x * t5 * t188;
-        let t865 = p.front_left_point_z * t9 * t188;
-        let t866 = p.rear_right_point_x * t196;
-        let t867 = p.rear_left_point_x * t193;
-        let t868 = p.front_right_point_x * t190;
-        let t869 = p.front_left_point_x * t187;
-        let t870 = p.rear_right_point_z * t196;
-        let t871 = p.rear_left_point_z * t193;
-        let t872 = p.front_right_point_z * t190;
-        let t873 = p.front_left_point_z * t187;
-        dtau_dq[5][4] = t841
-            + (mul_add(-t817, t384, -t858) + mul_add(-t817, t386, -t859)
-                    + mul_add(-t818, t392, -t860) + mul_add(-t818, t394, -t861)
-                    + mul_add(-t819, t400, -t862) + mul_add(-t819, t402, -t863)
-                    + mul_add(-t820, t408, -t864) + mul_add(-t820, t410, -t865))
+            + mul_add(s_pitch, t826, c_pitch * t827);
+        dtau_dqd[4][2] = -t370 - t378 - t386 - t394 + t364 + t833 + t372 + t835 + t380 + t837 + t388
+            + t839;
+        let t840 = p.rear_right_point_x * t5 * t197;
+        let t841 = p.rear_right_point_z * t9 * t197;
+        let t842 = p.rear_left_point_x * t5 * t194;
+        let t843 = p.rear_left_point_z * t9 * t194;
+        let t844 = p.front_right_point_x * t5 * t191;
+        let t845 = p.front_right_point_z * t9 * t191;
+        let t846 = p.front_left_point_x * t5 * t188;
+        let t847 = p.front_left_point_z * t9 * t188;
+        let t848 = p.rear_right_point_x * t196;
+        let t849 = p.rear_left_point_x * t193;
+        let t850 = p.front_right_point_x * t190;
+        let t851 = p.front_left_point_x * t187;
+        let t852 = p.rear_right_point_z * t196;
+        let t853 = p.rear_left_point_z * t193;
+        let t854 = p.front_right_point_z * t190;
+        let t855 = p.front_left_point_z * t187;
+        dtau_dq[5][4] = t823
+            + (mul_add(-t799, t366, -t840) + mul_add(-t799, t368, -t841)
+                    + mul_add(-t800, t374, -t842) + mul_add(-t800, t376, -t843)
+                    + mul_add(-t801, t382, -t844) + mul_add(-t801, t384, -t845)
+                    + mul_add(-t802, t390, -t846) + mul_add(-t802, t392, -t847))
             + mul_add(
                 s_pitch,
-                -(-mul_add(t644, -t821, -s_roll * t870) - mul_add(t645, -t822, -s_roll * t871)
-                        - mul_add(t646, -t823, -s_roll * t872)
-                        - mul_add(t647, -t824, -s_roll * t873)),
-                c_pitch * (mul_add(t640, -t821, -s_roll * t866)
-                        + mul_add(t641, -t822, -s_roll * t867)
-                        + mul_add(t642, -t823, -s_roll * t868)
-                        + mul_add(t643, -t824, -s_roll * t869)),
+                -(-mul_add(t626, -t803, -s_roll * t852) - mul_add(t627, -t804, -s_roll * t853)
+                        - mul_add(t628, -t805, -s_roll * t854)
+                        - mul_add(t629, -t806, -s_roll * t855)),
+                c_pitch * (mul_add(t622, -t803, -s_roll * t848)
+                        + mul_add(t623, -t804, -s_roll * t849)
+                        + mul_add(t624, -t805, -s_roll * t850)
+                        + mul_add(t625, -t806, -s_roll * t851)),
             );
-        let t874 = -t457;
-        let t875 = -w_platform_z;
-        let t876 = s_a1_q1 * t875;
-        let t877 = s_a2_q1 * t875;
-        let t878 = c_a1_q1 * t875;
-        let t879 = c_a2_q1 * t875;
-        let t880 = w_platform_y * t875;
-        let t881 = w_platform_x * p.a2_mount_x;
-        let t882 = mul_add(p.a2_mount_z, -t875, t881);
-        let t883 = mul_add(pitch_dot, t875, t452);
-        let t884 = mul_add(p.a2_mount_y, t880, -mul_add(w_platform_z, t882, t419))
-            + mul_add(p.a2_mount_y, -t883, t874);
-        let t885 = -t413 - t453;
-        let t886 = (mul_add(w_platform_z, -t119, w_platform_x * t123)
-                - mul_add(t875, t119, t127 * t875))
-            + mul_add(p.a2_mount_z, -t885, p.a2_mount_x * t883);
-        let t887 = mul_add(s_a2_q1, t886, c_a2_q1 * t884);
-        let t888 = mul_add(s_a2_q1, -t885, -a2_q1_dot * t879);
-        let t889 = mul_add(w_platform_x, t138, t137 * t879) + mul_add(p.a2_q1_com_z, t888, t887);
-        let t890 = w_platform_x * c_a2_q2;
-        let t891 = mul_add(s_a2_q2, t879, t890);
+        let t856 = -t439;
+        let t857 = -w_platform_z;
+        let t858 = s_a1_q1 * t857;
+        let t859 = s_a2_q1 * t857;
+        let t860 = c_a1_q1 * t857;
+        let t861 = c_a2_q1 * t857;
+        let t862 = w_platform_y * t857;
+        let t863 = w_platform_x * p.a2_mount_x;
+        let t864 = mul_add(p.a2_mount_z, -t857, t863);
+        let t865 = mul_add(pitch_dot, t857, t434);
+        let t866 = mul_add(p.a2_mount_y, t862, -mul_add(w_platform_z, t864, t401))
+            + mul_add(p.a2_mount_y, -t865, t856);
+        let t867 = -t395 - t435;
+        let t868 = (mul_add(w_platform_z, -t119, w_platform_x * t123)
+                - mul_add(t857, t119, t127 * t857))
+            + mul_add(p.a2_mount_z, -t867, p.a2_mount_x * t865);
+        let t869 = mul_add(s_a2_q1, t868, c_a2_q1 * t866);
+        let t870 = mul_add(s_a2_q1, -t867, -a2_q1_dot * t861);
+        let t871 = mul_add(w_platform_x, t138, t137 * t861) + mul_add(p.a2_q1_com_z, t870, t869);
+        let t872 = w_platform_x * c_a2_q2;
+        let t873 = mul_add(s_a2_q2, t861, t872);
+        let t874 = mul_add(w_platform_x, t147, t146 * t861) + mul_add(p.a2_q2_origin_z, t870, t869);
+        let t875 = mul_add(w_platform_y, t119, mul_add(w_platform_x, t864, t124 * t857))
+            + mul_add(p.a2_mount_y, t867, t438);
+        let t876 = (2.0 * mul_add(t861, -t147, t859 * t145)) + t875;
+        let t877 = mul_add(s_a2_q2, -t876, c_a2_q2 * t874);
+        let t878 = w_platform_x * s_a2_q2;
+        let t879 = mul_add(c_a2_q2, t861, -t878);
+        let t880 = mul_add(c_a2_q3, t873, s_a2_q3 * t879);
+        let t881 = t877 + (-2.0 * mul_add(t859, -t164, t873 * t165));
+        let t882 = mul_add(c_a2_q2, t876, s_a2_q2 * t874);
+        let t883 = mul_add(t873, t166, t879 * t165) + mul_add(p.a2_q3_origin_x, -t870, t882);
+        let t884 = (-2.0 * mul_add(t859, -t179, t880 * t178))
+            + mul_add(s_a2_q3, -t883, c_a2_q3 * t881);
+        let t885 = mul_add(s_a2_q3, -t873, c_a2_q3 * t879);
+        let t886 = mul_add(t880, t177, t885 * t178)
+            + mul_add(p.a2_q3_com_x, -t870, mul_add(c_a2_q3, t883, s_a2_q3 * t881));
+        let t887 = mul_add(
+            p.a2_q2_mass,
+            (-2.0 * mul_add(t859, -t157, t873 * t156)) + t877,
+            mul_add(t886, t174, t884 * t173),
+        );
+        let t888 = mul_add(t873, t155, t879 * t156) + mul_add(p.a2_q2_com_x, -t870, t882);
+        let t889 = mul_add(t884, -t174, t886 * t173);
+        let t890 = mul_add(p.a2_q2_mass, t888, t889);
+        let t891 = mul_add(s_a2_q2, t890, c_a2_q2 * t887);
         (
             pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, s_yaw,
             c_yaw, s_roll, c_roll, t0, t1, t2, t3, s_pitch, c_pitch, t4, t7, t8, t11, w_platform_x,
@@ -1795,1586 +1801,1580 @@ pub fn inverse_dynamics_derivatives(
             w_a1_q1_y, w_a1_q1_z, t66, t67, t68, t69, t70, t71, t72, t73, t74, t75, t76, t77, t78,
             t79, t80, s_a1_q2, c_a1_q2, t81, t82, t83, t84, w_a1_q2_x, w_a1_q2_z, w_a1_q2_y, t85,
             t86, t87, t88, t89, t90, t91, t92, t93, t94, t95, t96, t97, t98, t99, s_a1_q3, c_a1_q3,
-            t100, t102, w_a1_q3_x, t103, w_a1_q3_z, w_a1_q3_y, t104, t105, t106, t107, t108, t109,
-            t110, t111, t112, t113, t114, t115, t116, t117, t118, t119, t121, t122, t123, t124,
-            t125, t126, t127, s_a2_q1, c_a2_q1, t128, t130, w_a2_q1_x, w_a2_q1_y, w_a2_q1_z, t133,
-            t134, t135, t136, t137, t138, t139, t140, t141, t142, t143, t144, t145, t146, t147,
-            s_a2_q2, c_a2_q2, t148, t149, t150, t151, w_a2_q2_x, w_a2_q2_z, w_a2_q2_y, t152, t153,
-            t154, t155, t156, t157, t158, t159, t160, t161, t162, t163, t164, t165, t166, s_a2_q3,
-            c_a2_q3, t167, t169, w_a2_q3_x, t170, w_a2_q3_z, w_a2_q3_y, t171, t172, t173, t174,
-            t175, t176, t177, t178, t179, t180, t181, t182, t183, t184, t185, t186, t189, t192,
-            t195, t198, t199, t200, t201, t202, t203, t204, t205, t206, t207, t208, t209, t210,
-            t211, t212, t213, t214, t233, t382, t383, t384, t385, t386, t388, t390, t391, t392,
-            t393, t394, t396, t398, t399, t400, t401, t402, t404, t406, t407, t408, t409, t410,
-            t412, t414, t415, t416, t417, t418, t420, t421, t422, t423, t424, t425, t426, t427,
-            t428, t430, t431, t432, t433, t434, t436, t437, t438, t439, t440, t441, t442, t456,
-            t462, t463, t466, t467, t472, t473, t474, t475, t476, t477, t482, t483, t488, t489,
-            t492, t493, t498, t499, t500, t501, t502, t503, t508, t509, t511, t530, t531, t532,
-            t533, t535, t536, t543, t544, t546, t547, t548, t549, t550, t551, t558, t559, t561,
-            t562, t564, t565, t566, t567, t568, t569, t570, t571, t573, t574, t581, t582, t584,
-            t585, t586, t587, t588, t589, t596, t597, t599, t600, t602, t603, t604, t605, t612,
-            t613, t615, t616, t618, t619, t620, t621, t632, t633, t634, t635, t636, t637, t638,
-            t639, t640, t641, t642, t643, t644, t645, t646, t647, t711, t712, t714, t715, t721,
-            t729, t743, t762, t764, t768, t775, t788, t821, t822, t823, t824, t846, t847, t848,
-            t849, t850, t851, t852, t853, t854, t855, t856, t857, t858, t859, t860, t861, t862,
-            t863, t864, t865, t866, t867, t868, t869, t870, t871, t872, t873, t874, t875, t876,
-            t877, t878, t879, t880, t881, t882, t883, t884, t885, t886, t887, t888, t889, t890,
-            t891,
+            t100, t101, t102, w_a1_q3_x, t103, w_a1_q3_z, w_a1_q3_y, t104, t105, t106, t107, t108,
+            t109, t110, t111, t112, t113, t114, t115, t116, t117, t118, t119, t121, t122, t123,
+            t124, t125, t126, t127, s_a2_q1, c_a2_q1, t128, t130, w_a2_q1_x, w_a2_q1_y, w_a2_q1_z,
+            t133, t134, t135, t136, t137, t138, t139, t140, t141, t142, t143, t144, t145, t146,
+            t147, s_a2_q2, c_a2_q2, t148, t149, t150, t151, w_a2_q2_x, w_a2_q2_z, w_a2_q2_y, t152,
+            t153, t154, t155, t156, t157, t158, t159, t160, t161, t162, t163, t164, t165, t166,
+            s_a2_q3, c_a2_q3, t167, t168, t169, w_a2_q3_x, t170, w_a2_q3_z, w_a2_q3_y, t171, t172,
+            t173, t174, t175, t176, t177, t178, t179, t180, t181, t182, t183, t184, t185, t186,
+            t189, t192, t195, t364, t365, t366, t367, t368, t370, t372, t373, t374, t375, t376,
+            t378, t380, t381, t382, t383, t384, t386, t388, t389, t390, t391, t392, t394, t396,
+            t397, t398, t399, t400, t402, t403, t404, t405, t406, t407, t408, t409, t410, t412,
+            t413, t414, t415, t416, t418, t419, t420, t421, t422, t423, t424, t438, t444, t445,
+            t448, t449, t454, t455, t456, t457, t458, t459, t464, t465, t470, t471, t474, t475,
+            t480, t481, t482, t483, t484, t485, t490, t491, t493, t512, t513, t514, t515, t517,
+            t518, t525, t526, t528, t529, t530, t531, t532, t533, t540, t541, t543, t544, t546,
+            t547, t548, t549, t550, t551, t552, t553, t555, t556, t563, t564, t566, t567, t568,
+            t569, t570, t571, t578, t579, t581, t582, t584, t585, t586, t587, t594, t595, t597,
+            t598, t600, t601, t602, t603, t614, t615, t616, t617, t618, t619, t620, t621, t622,
+            t623, t624, t625, t626, t627, t628, t629, t693, t694, t696, t697, t703, t711, t725,
+            t744, t746, t750, t757, t770, t803, t804, t805, t806, t828, t829, t830, t831, t832,
+            t833, t834, t835, t836, t837, t838, t839, t840, t841, t842, t843, t844, t845, t846,
+            t847, t848, t849, t850, t851, t852, t853, t854, t855, t856, t857, t858, t859, t860,
+            t861, t862, t863, t865, t866, t867, t868, t870, t871, t872, t873, t875, t878, t879,
+            t880, t885, t886, t887, t888, t889, t890, t891,
         )
     };
-    let t892 = mul_add(w_platform_x, t147, t146 * t879) + mul_add(p.a2_q2_origin_z, t888, t887);
-    let t893 = mul_add(w_platform_y, t119, mul_add(w_platform_x, t882, t124 * t875))
-        + mul_add(p.a2_mount_y, t885, t456);
-    let t894 = (2.0 * mul_add(t879, -t147, t877 * t145)) + t893;
-    let t895 = mul_add(s_a2_q2, -t894, c_a2_q2 * t892);
-    let t896 = w_platform_x * s_a2_q2;
-    let t897 = mul_add(c_a2_q2, t879, -t896);
-    let t898 = mul_add(c_a2_q3, t891, s_a2_q3 * t897);
-    let t899 = t895 + (-2.0 * mul_add(t877, -t164, t891 * t165));
-    let t900 = mul_add(c_a2_q2, t894, s_a2_q2 * t892);
-    let t901 = mul_add(t891, t166, t897 * t165) + mul_add(p.a2_q3_origin_x, -t888, t900);
-    let t902 = (-2.0 * mul_add(t877, -t179, t898 * t178)) + mul_add(s_a2_q3, -t901, c_a2_q3 * t899);
-    let t903 = mul_add(s_a2_q3, -t891, c_a2_q3 * t897);
-    let t904 = mul_add(t898, t177, t903 * t178)
-        + mul_add(p.a2_q3_com_x, -t888, mul_add(c_a2_q3, t901, s_a2_q3 * t899));
-    let t905 = mul_add(
-        p.a2_q2_mass,
-        (-2.0 * mul_add(t877, -t157, t891 * t156)) + t895,
-        mul_add(t904, t174, t902 * t173),
-    );
-    let t906 = mul_add(t891, t155, t897 * t156) + mul_add(p.a2_q2_com_x, -t888, t900);
-    let t907 = mul_add(t902, -t174, t904 * t173);
-    let t908 = mul_add(p.a2_q2_mass, t906, t907);
-    let t909 = mul_add(s_a2_q2, t908, c_a2_q2 * t905);
-    let t910 = mul_add(p.a2_q1_mass, t889, t909);
-    let t911 = mul_add(s_a2_q1, -t884, c_a2_q1 * t886);
-    let t912 = mul_add(c_a2_q1, t885, -a2_q1_dot * t877);
-    let t913 = mul_add(t877, -t137, w_platform_x * t136) + mul_add(p.a2_q1_com_z, -t912, t911);
-    let t914 = mul_add(t877, -t146, w_platform_x * t145) + mul_add(p.a2_q2_origin_z, -t912, t911);
-    let t915 = mul_add(a2_q2_dot, t897, mul_add(c_a2_q2, t883, s_a2_q2 * t912));
-    let t916 = mul_add(t877, -t155, t897 * t157) + mul_add(p.a2_q2_com_x, t915, t914);
-    let t917 = mul_add(
+    let t892 = mul_add(p.a2_q1_mass, t871, t891);
+    let t893 = mul_add(s_a2_q1, -t866, c_a2_q1 * t868);
+    let t894 = mul_add(c_a2_q1, t867, -a2_q1_dot * t859);
+    let t895 = mul_add(t859, -t137, w_platform_x * t136) + mul_add(p.a2_q1_com_z, -t894, t893);
+    let t896 = mul_add(t859, -t146, w_platform_x * t145) + mul_add(p.a2_q2_origin_z, -t894, t893);
+    let t897 = mul_add(a2_q2_dot, t879, mul_add(c_a2_q2, t865, s_a2_q2 * t894));
+    let t898 = mul_add(t859, -t155, t879 * t157) + mul_add(p.a2_q2_com_x, t897, t896);
+    let t899 = mul_add(
         a2_q3_dot,
-        t903,
+        t885,
         mul_add(
             c_a2_q3,
-            t915,
-            s_a2_q3 * mul_add(-a2_q2_dot, t891, mul_add(s_a2_q2, -t883, c_a2_q2 * t912)),
+            t897,
+            s_a2_q3 * mul_add(-a2_q2_dot, t873, mul_add(s_a2_q2, -t865, c_a2_q2 * t894)),
         ),
     );
-    let t918 = mul_add(t877, -t177, t903 * t179)
+    let t900 = mul_add(t859, -t177, t885 * t179)
         + mul_add(
             p.a2_q3_com_x,
-            t917,
-            mul_add(t877, -t166, t897 * t164) + mul_add(p.a2_q3_origin_x, t915, t914),
+            t899,
+            mul_add(t859, -t166, t879 * t164) + mul_add(p.a2_q3_origin_x, t897, t896),
         );
-    let t919 = mul_add(p.a2_q3_mass, t918, p.a2_q2_mass * t916);
-    let t920 = mul_add(p.a2_q1_mass, t913, t919);
-    let t921 = mul_add(s_a2_q1, -t920, c_a2_q1 * t910);
-    let t922 = w_platform_x * p.a1_mount_x;
-    let t923 = mul_add(p.a1_mount_z, -t875, t922);
-    let t924 = mul_add(p.a1_mount_y, t880, -mul_add(w_platform_z, t923, t414))
-        + mul_add(p.a1_mount_y, -t883, t874);
-    let t925 = (mul_add(w_platform_z, -t52, w_platform_x * t56) - mul_add(t875, t52, t60 * t875))
-        + mul_add(p.a1_mount_z, -t885, p.a1_mount_x * t883);
-    let t926 = mul_add(s_a1_q1, t925, c_a1_q1 * t924);
-    let t927 = mul_add(s_a1_q1, -t885, -a1_q1_dot * t878);
-    let t928 = mul_add(w_platform_x, t71, t70 * t878) + mul_add(p.a1_q1_com_z, t927, t926);
-    let t929 = w_platform_x * c_a1_q2;
-    let t930 = mul_add(s_a1_q2, t878, t929);
-    let t931 = mul_add(w_platform_x, t80, t79 * t878) + mul_add(p.a1_q2_origin_z, t927, t926);
-    let t932 = mul_add(w_platform_y, t52, mul_add(w_platform_x, t923, t57 * t875))
-        + mul_add(p.a1_mount_y, t885, t456);
-    let t933 = (2.0 * mul_add(t878, -t80, t876 * t78)) + t932;
-    let t934 = mul_add(s_a1_q2, -t933, c_a1_q2 * t931);
-    let t935 = w_platform_x * s_a1_q2;
-    let t936 = mul_add(c_a1_q2, t878, -t935);
-    let t937 = mul_add(c_a1_q3, t930, s_a1_q3 * t936);
-    let t938 = t934 + (-2.0 * mul_add(t876, -t97, t930 * t98));
-    let t939 = mul_add(c_a1_q2, t933, s_a1_q2 * t931);
-    let t940 = mul_add(t930, t99, t936 * t98) + mul_add(p.a1_q3_origin_x, -t927, t939);
-    let t941 = (-2.0 * mul_add(t876, -t112, t937 * t111)) + mul_add(s_a1_q3, -t940, c_a1_q3 * t938);
-    let t942 = mul_add(s_a1_q3, -t930, c_a1_q3 * t936);
-    let t943 = mul_add(t937, t110, t942 * t111)
-        + mul_add(p.a1_q3_com_x, -t927, mul_add(c_a1_q3, t940, s_a1_q3 * t938));
-    let t944 = mul_add(
+    let t901 = mul_add(p.a2_q3_mass, t900, p.a2_q2_mass * t898);
+    let t902 = mul_add(p.a2_q1_mass, t895, t901);
+    let t903 = mul_add(s_a2_q1, -t902, c_a2_q1 * t892);
+    let t904 = w_platform_x * p.a1_mount_x;
+    let t905 = mul_add(p.a1_mount_z, -t857, t904);
+    let t906 = mul_add(p.a1_mount_y, t862, -mul_add(w_platform_z, t905, t396))
+        + mul_add(p.a1_mount_y, -t865, t856);
+    let t907 = (mul_add(w_platform_z, -t52, w_platform_x * t56) - mul_add(t857, t52, t60 * t857))
+        + mul_add(p.a1_mount_z, -t867, p.a1_mount_x * t865);
+    let t908 = mul_add(s_a1_q1, t907, c_a1_q1 * t906);
+    let t909 = mul_add(s_a1_q1, -t867, -a1_q1_dot * t860);
+    let t910 = mul_add(w_platform_x, t71, t70 * t860) + mul_add(p.a1_q1_com_z, t909, t908);
+    let t911 = w_platform_x * c_a1_q2;
+    let t912 = mul_add(s_a1_q2, t860, t911);
+    let t913 = mul_add(w_platform_x, t80, t79 * t860) + mul_add(p.a1_q2_origin_z, t909, t908);
+    let t914 = mul_add(w_platform_y, t52, mul_add(w_platform_x, t905, t57 * t857))
+        + mul_add(p.a1_mount_y, t867, t438);
+    let t915 = (2.0 * mul_add(t860, -t80, t858 * t78)) + t914;
+    let t916 = mul_add(s_a1_q2, -t915, c_a1_q2 * t913);
+    let t917 = w_platform_x * s_a1_q2;
+    let t918 = mul_add(c_a1_q2, t860, -t917);
+    let t919 = mul_add(c_a1_q3, t912, s_a1_q3 * t918);
+    let t920 = t916 + (-2.0 * mul_add(t858, -t97, t912 * t98));
+    let t921 = mul_add(c_a1_q2, t915, s_a1_q2 * t913);
+    let t922 = mul_add(t912, t99, t918 * t98) + mul_add(p.a1_q3_origin_x, -t909, t921);
+    let t923 = (-2.0 * mul_add(t858, -t112, t919 * t111)) + mul_add(s_a1_q3, -t922, c_a1_q3 * t920);
+    let t924 = mul_add(s_a1_q3, -t912, c_a1_q3 * t918);
+    let t925 = mul_add(t919, t110, t924 * t111)
+        + mul_add(p.a1_q3_com_x, -t909, mul_add(c_a1_q3, t922, s_a1_q3 * t920));
+    let t926 = mul_add(
         p.a1_q2_mass,
-        (-2.0 * mul_add(t876, -t90, t930 * t89)) + t934,
-        mul_add(t943, t107, t941 * t106),
+        (-2.0 * mul_add(t858, -t90, t912 * t89)) + t916,
+        mul_add(t925, t107, t923 * t106),
     );
-    let t945 = mul_add(t930, t88, t936 * t89) + mul_add(p.a1_q2_com_x, -t927, t939);
-    let t946 = mul_add(t941, -t107, t943 * t106);
-    let t947 = mul_add(p.a1_q2_mass, t945, t946);
-    let t948 = mul_add(s_a1_q2, t947, c_a1_q2 * t944);
-    let t949 = mul_add(p.a1_q1_mass, t928, t948);
-    let t950 = mul_add(s_a1_q1, -t924, c_a1_q1 * t925);
-    let t951 = mul_add(c_a1_q1, t885, -a1_q1_dot * t876);
-    let t952 = mul_add(t876, -t70, w_platform_x * t69) + mul_add(p.a1_q1_com_z, -t951, t950);
-    let t953 = mul_add(t876, -t79, w_platform_x * t78) + mul_add(p.a1_q2_origin_z, -t951, t950);
-    let t954 = mul_add(a1_q2_dot, t936, mul_add(c_a1_q2, t883, s_a1_q2 * t951));
-    let t955 = mul_add(t876, -t88, t936 * t90) + mul_add(p.a1_q2_com_x, t954, t953);
-    let t956 = mul_add(
+    let t927 = mul_add(t912, t88, t918 * t89) + mul_add(p.a1_q2_com_x, -t909, t921);
+    let t928 = mul_add(t923, -t107, t925 * t106);
+    let t929 = mul_add(p.a1_q2_mass, t927, t928);
+    let t930 = mul_add(s_a1_q2, t929, c_a1_q2 * t926);
+    let t931 = mul_add(p.a1_q1_mass, t910, t930);
+    let t932 = mul_add(s_a1_q1, -t906, c_a1_q1 * t907);
+    let t933 = mul_add(c_a1_q1, t867, -a1_q1_dot * t858);
+    let t934 = mul_add(t858, -t70, w_platform_x * t69) + mul_add(p.a1_q1_com_z, -t933, t932);
+    let t935 = mul_add(t858, -t79, w_platform_x * t78) + mul_add(p.a1_q2_origin_z, -t933, t932);
+    let t936 = mul_add(a1_q2_dot, t918, mul_add(c_a1_q2, t865, s_a1_q2 * t933));
+    let t937 = mul_add(t858, -t88, t918 * t90) + mul_add(p.a1_q2_com_x, t936, t935);
+    let t938 = mul_add(
         a1_q3_dot,
-        t942,
+        t924,
         mul_add(
             c_a1_q3,
-            t954,
-            s_a1_q3 * mul_add(-a1_q2_dot, t930, mul_add(s_a1_q2, -t883, c_a1_q2 * t951)),
+            t936,
+            s_a1_q3 * mul_add(-a1_q2_dot, t912, mul_add(s_a1_q2, -t865, c_a1_q2 * t933)),
         ),
     );
-    let t957 = mul_add(t876, -t110, t942 * t112)
+    let t939 = mul_add(t858, -t110, t924 * t112)
         + mul_add(
             p.a1_q3_com_x,
-            t956,
-            mul_add(t876, -t99, t936 * t97) + mul_add(p.a1_q3_origin_x, t954, t953),
+            t938,
+            mul_add(t858, -t99, t918 * t97) + mul_add(p.a1_q3_origin_x, t936, t935),
         );
-    let t958 = mul_add(p.a1_q3_mass, t957, p.a1_q2_mass * t955);
-    let t959 = mul_add(p.a1_q1_mass, t952, t958);
-    let t960 = mul_add(s_a1_q1, -t959, c_a1_q1 * t949);
-    let t961 = mul_add(p.platform_mass, t874, t921) + t960;
-    let t962 = mul_add(
+    let t940 = mul_add(p.a1_q3_mass, t939, p.a1_q2_mass * t937);
+    let t941 = mul_add(p.a1_q1_mass, t934, t940);
+    let t942 = mul_add(s_a1_q1, -t941, c_a1_q1 * t931);
+    let t943 = mul_add(p.platform_mass, t856, t903) + t942;
+    let t944 = mul_add(
         p.a2_q1_mass,
-        t893 + (2.0 * mul_add(t879, -t138, t877 * t136)),
-        mul_add(s_a2_q2, -t905, c_a2_q2 * t908),
+        t875 + (2.0 * mul_add(t861, -t138, t859 * t136)),
+        mul_add(s_a2_q2, -t887, c_a2_q2 * t890),
     );
-    let t963 = mul_add(
+    let t945 = mul_add(
         p.a1_q1_mass,
-        t932 + (2.0 * mul_add(t878, -t71, t876 * t69)),
-        mul_add(s_a1_q2, -t944, c_a1_q2 * t947),
+        t914 + (2.0 * mul_add(t860, -t71, t858 * t69)),
+        mul_add(s_a1_q2, -t926, c_a1_q2 * t929),
     );
-    let t964 = (t511 + t962) + t963;
-    let t965 = mul_add(c_pitch, t961, -t616) + mul_add(s_pitch, t964, t615);
-    let t966 = mul_add(c_a2_q1, t920, s_a2_q1 * t910);
-    let t967 = mul_add(c_a1_q1, t959, s_a1_q1 * t949);
-    let t968 = t966 + t967;
-    let t969 = mul_add(c_pitch, t964, -t613) - mul_add(s_pitch, t961, t612);
-    let t970 = mul_add(s_roll, -t969, c_roll * t968);
-    dtau_dq[0][5] = mul_add(s_yaw, -t970, c_yaw * t965);
-    dtau_dq[1][5] = mul_add(c_yaw, t970, s_yaw * t965);
-    let t971 = mul_add(c_pitch * p.rear_right_point_z, -t3, s_pitch * p.rear_right_point_z * t2)
+    let t946 = (t493 + t944) + t945;
+    let t947 = mul_add(c_pitch, t943, -t598) + mul_add(s_pitch, t946, t597);
+    let t948 = mul_add(c_a2_q1, t902, s_a2_q1 * t892);
+    let t949 = mul_add(c_a1_q1, t941, s_a1_q1 * t931);
+    let t950 = t948 + t949;
+    let t951 = mul_add(c_pitch, t946, -t595) - mul_add(s_pitch, t943, t594);
+    let t952 = mul_add(s_roll, -t951, c_roll * t950);
+    dtau_dq[0][5] = mul_add(s_yaw, -t952, c_yaw * t947);
+    dtau_dq[1][5] = mul_add(c_yaw, t952, s_yaw * t947);
+    let t953 = mul_add(c_pitch * p.rear_right_point_z, -t3, s_pitch * p.rear_right_point_z * t2)
         - mul_add(c_pitch * p.rear_right_point_x, -t2, -s_pitch * p.rear_right_point_x * t3);
-    let t972 = mul_add(c_pitch * p.rear_left_point_z, -t3, s_pitch * p.rear_left_point_z * t2)
+    let t954 = mul_add(c_pitch * p.rear_left_point_z, -t3, s_pitch * p.rear_left_point_z * t2)
         - mul_add(c_pitch * p.rear_left_point_x, -t2, -s_pitch * p.rear_left_point_x * t3);
-    let t973 = mul_add(c_pitch * p.front_right_point_z, -t3, s_pitch * p.front_right_point_z * t2)
+    let t955 = mul_add(c_pitch * p.front_right_point_z, -t3, s_pitch * p.front_right_point_z * t2)
         - mul_add(c_pitch * p.front_right_point_x, -t2, -s_pitch * p.front_right_point_x * t3);
-    let t974 = mul_add(c_pitch * p.front_left_point_z, -t3, s_pitch * p.front_left_point_z * t2)
+    let t956 = mul_add(c_pitch * p.front_left_point_z, -t3, s_pitch * p.front_left_point_z * t2)
         - mul_add(c_pitch * p.front_left_point_x, -t2, -s_pitch * p.front_left_point_x * t3);
-    let t975 = -t383 - t385;
-    let t976 = -t391 - t393;
-    let t977 = -t399 - t401;
-    let t978 = -t407 - t409;
+    let t957 = -t365 - t367;
+    let t958 = -t373 - t375;
+    let t959 = -t381 - t383;
+    let t960 = -t389 - t391;
     dtau_dq[2][5] = mul_add(
         p.front_left_damping,
-        t974,
+        t956,
         mul_add(
             p.front_right_damping,
-            t973,
-            mul_add(p.rear_left_damping, t972, p.rear_right_damping * t971),
+            t955,
+            mul_add(p.rear_left_damping, t954, p.rear_right_damping * t953),
         ),
     )
         + mul_add(
             p.front_left_stiffness,
-            t978,
+            t960,
             mul_add(
                 p.front_right_stiffness,
-                t977,
-                mul_add(p.rear_left_stiffness, t976, p.rear_right_stiffness * t975),
+                t959,
+                mul_add(p.rear_left_stiffness, t958, p.rear_right_stiffness * t957),
             ),
         )
-        + mul_add(c_roll, t969, s_roll * t968);
-    let t979 = mul_add(t877, -t183, t898 * t185) - mul_add(t877, -t182, t898 * t180);
-    let t980 = mul_add(
-        t918,
+        + mul_add(c_roll, t951, s_roll * t950);
+    let t961 = mul_add(t859, -t183, t880 * t185) - mul_add(t859, -t182, t880 * t180);
+    let t962 = mul_add(
+        t900,
         t176,
-        mul_add(p.a2_q3_inertia_zz, t917, mul_add(t877, -t181, t903 * t180)),
+        mul_add(p.a2_q3_inertia_zz, t899, mul_add(t859, -t181, t885 * t180)),
     );
-    let t981 = (mul_add(t877, -t161, t891 * t163) - mul_add(t877, -t160, t891 * t158))
-        + mul_add(s_a2_q3, t980, c_a2_q3 * t979);
-    let t982 = mul_add(
-        t916,
+    let t963 = (mul_add(t859, -t161, t873 * t163) - mul_add(t859, -t160, t873 * t158))
+        + mul_add(s_a2_q3, t962, c_a2_q3 * t961);
+    let t964 = mul_add(
+        t898,
         t154,
-        mul_add(p.a2_q2_inertia_zz, t915, mul_add(t877, -t159, t897 * t158)),
+        mul_add(p.a2_q2_inertia_zz, t897, mul_add(t859, -t159, t879 * t158)),
     )
-        + mul_add(t918, t175, mul_add(c_a2_q3, t980, -s_a2_q3 * t979));
-    let t983 = mul_add(
-        -t913,
+        + mul_add(t900, t175, mul_add(c_a2_q3, t962, -s_a2_q3 * t961));
+    let t965 = mul_add(
+        -t895,
         t135,
-        mul_add(p.a2_q1_inertia_xx, t912, -mul_add(t877, -t144, w_platform_x * t142)),
+        mul_add(p.a2_q1_inertia_xx, t894, -mul_add(t859, -t144, w_platform_x * t142)),
     )
-        + mul_add(p.a2_q2_origin_z, -t919, mul_add(s_a2_q2, t982, c_a2_q2 * t981));
-    let t984 = mul_add(
-        -t904,
+        + mul_add(p.a2_q2_origin_z, -t901, mul_add(s_a2_q2, t964, c_a2_q2 * t963));
+    let t966 = mul_add(
+        -t886,
         t176,
-        mul_add(p.a2_q3_inertia_yy, t888, -mul_add(t898, t184, t903 * t183)),
+        mul_add(p.a2_q3_inertia_yy, t870, -mul_add(t880, t184, t885 * t183)),
     );
-    dtau_dq[11][5] = t984;
-    let t985 = mul_add(
-        -t906,
+    dtau_dq[11][5] = t966;
+    let t967 = mul_add(
+        -t888,
         t154,
-        mul_add(p.a2_q2_inertia_yy, t888, -mul_add(t891, t162, t897 * t161)),
+        mul_add(p.a2_q2_inertia_yy, t870, -mul_add(t873, t162, t879 * t161)),
     )
-        + mul_add(p.a2_q3_origin_x, -t907, t984);
-    dtau_dq[10][5] = t985;
-    let t986 = mul_add(
-        t889,
+        + mul_add(p.a2_q3_origin_x, -t889, t966);
+    dtau_dq[10][5] = t967;
+    let t968 = mul_add(
+        t871,
         t135,
-        mul_add(p.a2_q1_inertia_yy, t888, mul_add(w_platform_x, t139, t879 * t141)),
+        mul_add(p.a2_q1_inertia_yy, t870, mul_add(w_platform_x, t139, t861 * t141)),
     )
-        + mul_add(p.a2_q2_origin_z, t909, t985);
-    let t987 = mul_add(t876, -t116, t937 * t118) - mul_add(t876, -t115, t937 * t113);
-    let t988 = mul_add(
-        t957,
+        + mul_add(p.a2_q2_origin_z, t891, t967);
+    let t969 = mul_add(t858, -t116, t919 * t118) - mul_add(t858, -t115, t919 * t113);
+    let t970 = mul_add(
+        t939,
         t109,
-        mul_add(p.a1_q3_inertia_zz, t956, mul_add(t876, -t114, t942 * t113)),
+        mul_add(p.a1_q3_inertia_zz, t938, mul_add(t858, -t114, t924 * t113)),
     );
-    let t989 = (mul_add(t876, -t94, t930 * t96) - mul_add(t876, -t93, t930 * t91))
-        + mul_add(s_a1_q3, t988, c_a1_q3 * t987);
-    let t990 = mul_add(
-        t955,
+    let t971 = (mul_add(t858, -t94, t912 * t96) - mul_add(t858, -t93, t912 * t91))
+        + mul_add(s_a1_q3, t970, c_a1_q3 * t969);
+    let t972 = mul_add(
+        t937,
         t87,
-        mul_add(p.a1_q2_inertia_zz, t954, mul_add(t876, -t92, t936 * t91)),
+        mul_add(p.a1_q2_inertia_zz, t936, mul_add(t858, -t92, t918 * t91)),
     )
-        + mul_add(t957, t108, mul_add(c_a1_q3, t988, -s_a1_q3 * t987));
-    let t991 = mul_add(
-        -t952,
+        + mul_add(t939, t108, mul_add(c_a1_q3, t970, -s_a1_q3 * t969));
+    let t973 = mul_add(
+        -t934,
         t68,
-        mul_add(p.a1_q1_inertia_xx, t951, -mul_add(t876, -t77, w_platform_x * t75)),
+        mul_add(p.a1_q1_inertia_xx, t933, -mul_add(t858, -t77, w_platform_x * t75)),
     )
-        + mul_add(p.a1_q2_origin_z, -t958, mul_add(s_a1_q2, t990, c_a1_q2 * t989));
-    let t992 = mul_add(
-        -t943,
+        + mul_add(p.a1_q2_origin_z, -t940, mul_add(s_a1_q2, t972, c_a1_q2 * t971));
+    let t974 = mul_add(
+        -t925,
         t109,
-        mul_add(p.a1_q3_inertia_yy, t927, -mul_add(t937, t117, t942 * t116)),
+        mul_add(p.a1_q3_inertia_yy, t909, -mul_add(t919, t117, t924 * t116)),
     );
-    dtau_dq[8][5] = t992;
-    let t993 = mul_add(
-        -t945,
+    dtau_dq[8][5] = t974;
+    let t975 = mul_add(
+        -t927,
         t87,
-        mul_add(p.a1_q2_inertia_yy, t927, -mul_add(t930, t95, t936 * t94)),
+        mul_add(p.a1_q2_inertia_yy, t909, -mul_add(t912, t95, t918 * t94)),
     )
-        + mul_add(p.a1_q3_origin_x, -t946, t992);
-    dtau_dq[7][5] = t993;
-    let t994 = mul_add(
-        t928,
+        + mul_add(p.a1_q3_origin_x, -t928, t974);
+    dtau_dq[7][5] = t975;
+    let t976 = mul_add(
+        t910,
         t68,
-        mul_add(p.a1_q1_inertia_yy, t927, mul_add(w_platform_x, t72, t878 * t74)),
+        mul_add(p.a1_q1_inertia_yy, t909, mul_add(w_platform_x, t72, t860 * t74)),
     )
-        + mul_add(p.a1_q2_origin_z, t948, t993);
-    let t995 = ((mul_add(t875, t16, w_platform_x * t15) - mul_add(w_platform_x, t22, t875 * t21))
-            + (mul_add(c_a2_q1, t986, s_a2_q1 * t983)
-                    + mul_add(p.a2_mount_x, -t962, p.a2_mount_z * t921)))
-        + (mul_add(c_a1_q1, t994, s_a1_q1 * t991)
-                + mul_add(p.a1_mount_x, -t963, p.a1_mount_z * t960));
-    dtau_dq[5][5] = t995
-        + (mul_add(t971, -t384, -t850) + mul_add(t971, -t386, t846) + mul_add(t972, -t392, -t852)
-                + mul_add(t972, -t394, t847) + mul_add(t973, -t400, -t854)
-                + mul_add(t973, -t402, t848) + mul_add(t974, -t408, -t856)
-                + mul_add(t974, -t410, t849))
+        + mul_add(p.a1_q2_origin_z, t930, t975);
+    let t977 = ((mul_add(t857, t16, w_platform_x * t15) - mul_add(w_platform_x, t22, t857 * t21))
+            + (mul_add(c_a2_q1, t968, s_a2_q1 * t965)
+                    + mul_add(p.a2_mount_x, -t944, p.a2_mount_z * t903)))
+        + (mul_add(c_a1_q1, t976, s_a1_q1 * t973)
+                + mul_add(p.a1_mount_x, -t945, p.a1_mount_z * t942));
+    dtau_dq[5][5] = t977
+        + (mul_add(t953, -t366, -t832) + mul_add(t953, -t368, t828) + mul_add(t954, -t374, -t834)
+                + mul_add(t954, -t376, t829) + mul_add(t955, -t382, -t836)
+                + mul_add(t955, -t384, t830) + mul_add(t956, -t390, -t838)
+                + mul_add(t956, -t392, t831))
         + (mul_add(
                 s_pitch,
-                -t441,
+                -t423,
                 c_pitch * mul_add(
-                    t643,
-                    -t978,
-                    mul_add(t642, -t977, mul_add(t641, -t976, -t640 * t975)),
+                    t625,
+                    -t960,
+                    mul_add(t624, -t959, mul_add(t623, -t958, -t622 * t957)),
                 ),
             )
                 - mul_add(
                     s_pitch,
-                    mul_add(t647, t978, mul_add(t646, t977, mul_add(t645, t976, t644 * t975))),
-                    c_pitch * t442,
+                    mul_add(t629, t960, mul_add(t628, t959, mul_add(t627, t958, t626 * t957))),
+                    c_pitch * t424,
                 ));
-    let t996 = (mul_add(t877, -t143, t142 * t879) - mul_add(t877, -t139, t879 * t140))
-        + mul_add(s_a2_q2, -t981, c_a2_q2 * t982);
-    dtau_dq[9][5] = t996;
-    let t997 = (mul_add(t876, -t76, t75 * t878) - mul_add(t876, -t72, t878 * t73))
-        + mul_add(s_a1_q2, -t989, c_a1_q2 * t990);
-    dtau_dq[6][5] = t997;
-    let t998 = (mul_add(p.platform_inertia_zz, t883, mul_add(t875, -t17, t875 * t18))
-            + (t996 + mul_add(p.a2_mount_y, -t921, p.a2_mount_x * t966)))
-        + (t997 + mul_add(p.a1_mount_y, -t960, p.a1_mount_x * t967));
-    let t999 = (mul_add(p.platform_inertia_xx, t885, mul_add(w_platform_y, t22, -t424))
-            + (mul_add(s_a2_q1, -t986, c_a2_q1 * t983)
-                    + mul_add(p.a2_mount_z, -t966, p.a2_mount_y * t962)))
-        + (mul_add(s_a1_q1, -t994, c_a1_q1 * t991)
-                + mul_add(p.a1_mount_z, -t967, p.a1_mount_y * t963));
+    let t978 = (mul_add(t859, -t143, t142 * t861) - mul_add(t859, -t139, t861 * t140))
+        + mul_add(s_a2_q2, -t963, c_a2_q2 * t964);
+    dtau_dq[9][5] = t978;
+    let t979 = (mul_add(t858, -t76, t75 * t860) - mul_add(t858, -t72, t860 * t73))
+        + mul_add(s_a1_q2, -t971, c_a1_q2 * t972);
+    dtau_dq[6][5] = t979;
+    let t980 = (mul_add(p.platform_inertia_zz, t865, mul_add(t857, -t17, t857 * t18))
+            + (t978 + mul_add(p.a2_mount_y, -t903, p.a2_mount_x * t948)))
+        + (t979 + mul_add(p.a1_mount_y, -t942, p.a1_mount_x * t949));
+    let t981 = (mul_add(p.platform_inertia_xx, t867, mul_add(w_platform_y, t22, -t406))
+            + (mul_add(s_a2_q1, -t968, c_a2_q1 * t965)
+                    + mul_add(p.a2_mount_z, -t948, p.a2_mount_y * t944)))
+        + (mul_add(s_a1_q1, -t976, c_a1_q1 * t973)
+                + mul_add(p.a1_mount_z, -t949, p.a1_mount_y * t945));
     dtau_dq[3][5] = mul_add(
         c_roll,
-        mul_add(c_pitch, t998, -t619) - mul_add(s_pitch, t999, t618),
-        s_roll * t995,
+        mul_add(c_pitch, t980, -t601) - mul_add(s_pitch, t981, t600),
+        s_roll * t977,
     );
-    dtau_dq[4][5] = (mul_add(t971, -t388, -t859) + mul_add(t972, -t396, -t861)
-            + mul_add(t973, -t404, -t863) + mul_add(t974, -t412, -t865)
+    dtau_dq[4][5] = (mul_add(t953, -t370, -t841) + mul_add(t954, -t378, -t843)
+            + mul_add(t955, -t386, -t845) + mul_add(t956, -t394, -t847)
             - mul_add(
-                t853,
-                -t972,
-                mul_add(t851, -t971, mul_add(t971, -t382, t858)) + mul_add(t972, -t390, t860),
+                t835,
+                -t954,
+                mul_add(t833, -t953, mul_add(t953, -t364, t840)) + mul_add(t954, -t372, t842),
             )
             - mul_add(
-                t857,
-                -t974,
-                mul_add(t855, -t973, mul_add(t973, -t398, t862)) + mul_add(t974, -t406, t864),
+                t839,
+                -t956,
+                mul_add(t837, -t955, mul_add(t955, -t380, t844)) + mul_add(t956, -t388, t846),
             ))
         + mul_add(
             s_roll,
-            -(mul_add(t632, -t975, c_pitch * t866) + mul_add(t633, -t976, c_pitch * t867)
-                    + mul_add(t634, -t977, c_pitch * t868) + mul_add(t635, -t978, c_pitch * t869)
-                    - mul_add(t636, -t975, -s_pitch * t870) - mul_add(t637, -t976, -s_pitch * t871)
-                    - mul_add(t638, -t977, -s_pitch * t872) - mul_add(t639, -t978, -s_pitch * t873)),
-            c_roll * mul_add(t978, t186, mul_add(t977, t189, mul_add(t976, t192, t975 * t195))),
+            -(mul_add(t614, -t957, c_pitch * t848) + mul_add(t615, -t958, c_pitch * t849)
+                    + mul_add(t616, -t959, c_pitch * t850) + mul_add(t617, -t960, c_pitch * t851)
+                    - mul_add(t618, -t957, -s_pitch * t852) - mul_add(t619, -t958, -s_pitch * t853)
+                    - mul_add(t620, -t959, -s_pitch * t854) - mul_add(t621, -t960, -s_pitch * t855)),
+            c_roll * mul_add(t960, t186, mul_add(t959, t189, mul_add(t958, t192, t957 * t195))),
         )
-        + (mul_add(c_pitch, t999, -t621) + mul_add(s_pitch, t998, t620));
-    let t1000 = -t415 - t462;
-    let t1001 = t425 + mul_add(p.a1_q1_com_z, t1000, t467);
-    let t1002 = -w_a1_q1_x;
-    let t1003 = t416 + mul_add(p.a1_q2_origin_z, t1000, t467);
-    let t1004 = -2.0 * mul_add(w_a1_q1_x, t78, t1002 * t78);
-    let t1005 = mul_add(s_a1_q2, -t1004, c_a1_q2 * t1003);
-    let t1006 = mul_add(c_a1_q3, t83, s_a1_q3 * t81);
-    let t1007 = t1005 + (-2.0 * mul_add(t1002, t97, t98 * t83));
-    let t1008 = mul_add(c_a1_q2, t1004, s_a1_q2 * t1003);
-    let t1009 = mul_add(t99, t83, t98 * t81) + mul_add(p.a1_q3_origin_x, -t1000, t1008);
-    let t1010 = (-2.0 * mul_add(t1002, t112, t1006 * t111))
-        + mul_add(s_a1_q3, -t1009, c_a1_q3 * t1007);
-    let t1011 = mul_add(s_a1_q3, -t83, c_a1_q3 * t81);
-    let t1012 = mul_add(t1006, t110, t1011 * t111)
-        + mul_add(p.a1_q3_com_x, -t1000, mul_add(c_a1_q3, t1009, s_a1_q3 * t1007));
-    let t1013 = mul_add(
+        + (mul_add(c_pitch, t981, -t603) + mul_add(s_pitch, t980, t602));
+    let t982 = -t397 - t444;
+    let t983 = t407 + mul_add(p.a1_q1_com_z, t982, t449);
+    let t984 = -w_a1_q1_x;
+    let t985 = t398 + mul_add(p.a1_q2_origin_z, t982, t449);
+    let t986 = -2.0 * mul_add(w_a1_q1_x, t78, t984 * t78);
+    let t987 = mul_add(s_a1_q2, -t986, c_a1_q2 * t985);
+    let t988 = mul_add(c_a1_q3, t83, s_a1_q3 * t81);
+    let t989 = t987 + (-2.0 * mul_add(t984, t97, t98 * t83));
+    let t990 = mul_add(c_a1_q2, t986, s_a1_q2 * t985);
+    let t991 = mul_add(t99, t83, t98 * t81) + mul_add(p.a1_q3_origin_x, -t982, t990);
+    let t992 = (-2.0 * mul_add(t984, t112, t988 * t111)) + mul_add(s_a1_q3, -t991, c_a1_q3 * t989);
+    let t993 = mul_add(s_a1_q3, -t83, c_a1_q3 * t81);
+    let t994 = mul_add(t988, t110, t993 * t111)
+        + mul_add(p.a1_q3_com_x, -t982, mul_add(c_a1_q3, t991, s_a1_q3 * t989));
+    let t995 = mul_add(
         p.a1_q2_mass,
-        (-2.0 * mul_add(t1002, t90, t89 * t83)) + t1005,
-        mul_add(t1012, t107, t1010 * t106),
+        (-2.0 * mul_add(t984, t90, t89 * t83)) + t987,
+        mul_add(t994, t107, t992 * t106),
     );
-    let t1014 = mul_add(t88, t83, t89 * t81) + mul_add(p.a1_q2_com_x, -t1000, t1008);
-    let t1015 = mul_add(t1010, -t107, t1012 * t106);
-    let t1016 = mul_add(p.a1_q2_mass, t1014, t1015);
-    let t1017 = mul_add(s_a1_q2, t1016, c_a1_q2 * t1013);
-    let t1018 = mul_add(p.a1_q1_mass, t1001, t1017);
-    let t1019 = -t466;
-    let t1020 = mul_add(a1_q1_dot, t1002, t463);
-    let t1021 = mul_add(t1002, t70, mul_add(p.a1_q1_com_z, -t1020, t1019));
-    let t1022 = mul_add(t1002, t79, mul_add(p.a1_q2_origin_z, -t1020, t1019));
-    let t1023 = mul_add(s_a1_q2, t1020, a1_q2_dot * t81);
-    let t1024 = mul_add(t1002, t88, t90 * t81) + mul_add(p.a1_q2_com_x, t1023, t1022);
-    let t1025 = mul_add(
+    let t996 = mul_add(t88, t83, t89 * t81) + mul_add(p.a1_q2_com_x, -t982, t990);
+    let t997 = mul_add(t992, -t107, t994 * t106);
+    let t998 = mul_add(p.a1_q2_mass, t996, t997);
+    let t999 = mul_add(s_a1_q2, t998, c_a1_q2 * t995);
+    let t1000 = mul_add(p.a1_q1_mass, t983, t999);
+    let t1001 = -t448;
+    let t1002 = mul_add(a1_q1_dot, t984, t445);
+    let t1003 = mul_add(t984, t70, mul_add(p.a1_q1_com_z, -t1002, t1001));
+    let t1004 = mul_add(t984, t79, mul_add(p.a1_q2_origin_z, -t1002, t1001));
+    let t1005 = mul_add(s_a1_q2, t1002, a1_q2_dot * t81);
+    let t1006 = mul_add(t984, t88, t90 * t81) + mul_add(p.a1_q2_com_x, t1005, t1004);
+    let t1007 = mul_add(
         a1_q3_dot,
-        t1011,
-        mul_add(c_a1_q3, t1023, s_a1_q3 * mul_add(c_a1_q2, t1020, -a1_q2_dot * t83)),
+        t993,
+        mul_add(c_a1_q3, t1005, s_a1_q3 * mul_add(c_a1_q2, t1002, -a1_q2_dot * t83)),
     );
-    let t1026 = mul_add(t1002, t110, t1011 * t112)
+    let t1008 = mul_add(t984, t110, t993 * t112)
         + mul_add(
             p.a1_q3_com_x,
-            t1025,
-            mul_add(t1002, t99, t97 * t81) + mul_add(p.a1_q3_origin_x, t1023, t1022),
+            t1007,
+            mul_add(t984, t99, t97 * t81) + mul_add(p.a1_q3_origin_x, t1005, t1004),
         );
-    let t1027 = mul_add(p.a1_q3_mass, t1026, p.a1_q2_mass * t1024);
-    let t1028 = mul_add(p.a1_q1_mass, t1021, t1027);
-    let t1029 = mul_add(c_a1_q1, t1018, -t599) - mul_add(s_a1_q1, t1028, t600);
-    let t1030 = mul_add(
+    let t1009 = mul_add(p.a1_q3_mass, t1008, p.a1_q2_mass * t1006);
+    let t1010 = mul_add(p.a1_q1_mass, t1003, t1009);
+    let t1011 = mul_add(c_a1_q1, t1000, -t581) - mul_add(s_a1_q1, t1010, t582);
+    let t1012 = mul_add(
         p.a1_q1_mass,
-        -2.0 * mul_add(w_a1_q1_x, t69, t1002 * t69),
-        mul_add(s_a1_q2, -t1013, c_a1_q2 * t1016),
+        -2.0 * mul_add(w_a1_q1_x, t69, t984 * t69),
+        mul_add(s_a1_q2, -t995, c_a1_q2 * t998),
     );
-    let t1031 = mul_add(s_pitch, t1030, c_pitch * t1029);
-    let t1032 = mul_add(s_a1_q1, t1018, t596) + mul_add(c_a1_q1, t1028, -t597);
-    let t1033 = mul_add(s_pitch, -t1029, c_pitch * t1030);
-    dtau_dq[2][6] = mul_add(c_roll, t1033, s_roll * t1032);
-    let t1034 = mul_add(s_roll, -t1033, c_roll * t1032);
-    dtau_dq[0][6] = mul_add(s_yaw, -t1034, c_yaw * t1031);
-    dtau_dq[1][6] = mul_add(c_yaw, t1034, s_yaw * t1031);
-    let t1035 = mul_add(t1002, t116, t1006 * t118) - mul_add(t1002, t115, t1006 * t113);
-    let t1036 = mul_add(
-        t1026,
+    let t1013 = mul_add(s_pitch, t1012, c_pitch * t1011);
+    let t1014 = mul_add(s_a1_q1, t1000, t578) + mul_add(c_a1_q1, t1010, -t579);
+    let t1015 = mul_add(s_pitch, -t1011, c_pitch * t1012);
+    dtau_dq[2][6] = mul_add(c_roll, t1015, s_roll * t1014);
+    let t1016 = mul_add(s_roll, -t1015, c_roll * t1014);
+    dtau_dq[0][6] = mul_add(s_yaw, -t1016, c_yaw * t1013);
+    dtau_dq[1][6] = mul_add(c_yaw, t1016, s_yaw * t1013);
+    let t1017 = mul_add(t984, t116, t988 * t118) - mul_add(t984, t115, t988 * t113);
+    let t1018 = mul_add(
+        t1008,
         t109,
-        mul_add(p.a1_q3_inertia_zz, t1025, mul_add(t1002, t114, t1011 * t113)),
+        mul_add(p.a1_q3_inertia_zz, t1007, mul_add(t984, t114, t993 * t113)),
     );
-    let t1037 = (mul_add(t1002, t94, t83 * t96) - mul_add(t1002, t93, t91 * t83))
-        + mul_add(s_a1_q3, t1036, c_a1_q3 * t1035);
-    let t1038 = mul_add(
-        t1024,
+    let t1019 = (mul_add(t984, t94, t83 * t96) - mul_add(t984, t93, t91 * t83))
+        + mul_add(s_a1_q3, t1018, c_a1_q3 * t1017);
+    let t1020 = mul_add(
+        t1006,
         t87,
-        mul_add(p.a1_q2_inertia_zz, t1023, mul_add(t1002, t92, t91 * t81)),
+        mul_add(p.a1_q2_inertia_zz, t1005, mul_add(t984, t92, t91 * t81)),
     )
-        + mul_add(t1026, t108, mul_add(c_a1_q3, t1036, -s_a1_q3 * t1035));
-    let t1039 = mul_add(-t1021, t68, mul_add(p.a1_q1_inertia_xx, t1020, -t1002 * t77))
-        + mul_add(p.a1_q2_origin_z, -t1027, mul_add(s_a1_q2, t1038, c_a1_q2 * t1037));
-    let t1040 = mul_add(
-        -t1012,
+        + mul_add(t1008, t108, mul_add(c_a1_q3, t1018, -s_a1_q3 * t1017));
+    let t1021 = mul_add(-t1003, t68, mul_add(p.a1_q1_inertia_xx, t1002, -t984 * t77))
+        + mul_add(p.a1_q2_origin_z, -t1009, mul_add(s_a1_q2, t1020, c_a1_q2 * t1019));
+    let t1022 = mul_add(
+        -t994,
         t109,
-        mul_add(p.a1_q3_inertia_yy, t1000, -mul_add(t1006, t117, t1011 * t116)),
+        mul_add(p.a1_q3_inertia_yy, t982, -mul_add(t988, t117, t993 * t116)),
     );
-    dtau_dq[8][6] = t1040;
-    let t1041 = mul_add(
-        -t1014,
+    dtau_dq[8][6] = t1022;
+    let t1023 = mul_add(
+        -t996,
         t87,
-        mul_add(p.a1_q2_inertia_yy, t1000, -mul_add(t83, t95, t94 * t81)),
+        mul_add(p.a1_q2_inertia_yy, t982, -mul_add(t83, t95, t94 * t81)),
     )
-        + mul_add(p.a1_q3_origin_x, -t1015, t1040);
-    dtau_dq[7][6] = t1041;
-    let t1042 = mul_add(t1001, t68, mul_add(p.a1_q1_inertia_yy, t1000, w_a1_q1_z * t73))
-        + mul_add(p.a1_q2_origin_z, t1017, t1041);
-    let t1043 = (mul_add(s_a1_q1, t1039, t602) + mul_add(c_a1_q1, t1042, -t603))
-        + mul_add(p.a1_mount_x, -t1030, p.a1_mount_z * t1029);
-    dtau_dq[5][6] = t1043;
-    let t1044 = (mul_add(t1002, t76, w_a1_q1_y * t75) - mul_add(t1002, t72, w_a1_q1_y * t73))
-        + mul_add(s_a1_q2, -t1037, c_a1_q2 * t1038);
-    dtau_dq[6][6] = t1044;
-    let t1045 = t1044 + mul_add(p.a1_mount_y, -t1029, p.a1_mount_x * t1032);
-    let t1046 = (mul_add(c_a1_q1, t1039, -t604) - mul_add(s_a1_q1, t1042, t605))
-        + mul_add(p.a1_mount_z, -t1032, p.a1_mount_y * t1030);
-    dtau_dq[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1046, c_pitch * t1045), s_roll * t1043);
-    dtau_dq[4][6] = mul_add(s_pitch, t1045, c_pitch * t1046);
-    let t1047 = -t477;
-    let t1048 = -w_a1_q2_z;
-    let t1049 = mul_add(s_a1_q3, t1048, t102);
-    let t1050 = mul_add(-2.0, t418, t1047);
-    let t1051 = t476 + mul_add(w_a1_q2_x, t99, t1048 * t98);
-    let t1052 = mul_add(-2.0 * t1049, t111, mul_add(s_a1_q3, -t1051, c_a1_q3 * t1050));
-    let t1053 = mul_add(c_a1_q3, t1048, -t103);
-    let t1054 = mul_add(t1049, t110, t1053 * t111) + mul_add(c_a1_q3, t1051, s_a1_q3 * t1050);
-    let t1055 = mul_add(
+        + mul_add(p.a1_q3_origin_x, -t997, t1022);
+    dtau_dq[7][6] = t1023;
+    let t1024 = mul_add(t983, t68, mul_add(p.a1_q1_inertia_yy, t982, w_a1_q1_z * t73))
+        + mul_add(p.a1_q2_origin_z, t999, t1023);
+    let t1025 = (mul_add(s_a1_q1, t1021, t584) + mul_add(c_a1_q1, t1024, -t585))
+        + mul_add(p.a1_mount_x, -t1012, p.a1_mount_z * t1011);
+    dtau_dq[5][6] = t1025;
+    let t1026 = (mul_add(t984, t76, w_a1_q1_y * t75) - mul_add(t984, t72, w_a1_q1_y * t73))
+        + mul_add(s_a1_q2, -t1019, c_a1_q2 * t1020);
+    dtau_dq[6][6] = t1026;
+    let t1027 = t1026 + mul_add(p.a1_mount_y, -t1011, p.a1_mount_x * t1014);
+    let t1028 = (mul_add(c_a1_q1, t1021, -t586) - mul_add(s_a1_q1, t1024, t587))
+        + mul_add(p.a1_mount_z, -t1014, p.a1_mount_y * t1012);
+    dtau_dq[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1028, c_pitch * t1027), s_roll * t1025);
+    dtau_dq[4][6] = mul_add(s_pitch, t1027, c_pitch * t1028);
+    let t1029 = -t459;
+    let t1030 = -w_a1_q2_z;
+    let t1031 = mul_add(s_a1_q3, t1030, t102);
+    let t1032 = mul_add(-2.0, t400, t1029);
+    let t1033 = t458 + mul_add(w_a1_q2_x, t99, t1030 * t98);
+    let t1034 = mul_add(-2.0 * t1031, t111, mul_add(s_a1_q3, -t1033, c_a1_q3 * t1032));
+    let t1035 = mul_add(c_a1_q3, t1030, -t103);
+    let t1036 = mul_add(t1031, t110, t1035 * t111) + mul_add(c_a1_q3, t1033, s_a1_q3 * t1032);
+    let t1037 = mul_add(
         p.a1_q2_mass,
-        mul_add(-2.0, t426, t1047),
-        mul_add(t1054, t107, t1052 * t106),
+        mul_add(-2.0, t408, t1029),
+        mul_add(t1036, t107, t1034 * t106),
     );
-    let t1056 = t476 + mul_add(w_a1_q2_x, t88, t1048 * t89);
-    let t1057 = mul_add(t1052, -t107, t1054 * t106);
-    let t1058 = mul_add(p.a1_q2_mass, t1056, t1057);
-    let t1059 = mul_add(c_a1_q2, t1055, -t585) + mul_add(s_a1_q2, t1058, t584);
-    let t1060 = mul_add(a1_q2_dot, t1048, t472);
-    let t1061 = mul_add(p.a1_q2_com_x, t1060, t1048 * t90);
-    let t1062 = mul_add(a1_q3_dot, t1053, mul_add(c_a1_q3, t1060, s_a1_q3 * (-t417 - t473)));
-    let t1063 = mul_add(
-        t1053,
+    let t1038 = t458 + mul_add(w_a1_q2_x, t88, t1030 * t89);
+    let t1039 = mul_add(t1034, -t107, t1036 * t106);
+    let t1040 = mul_add(p.a1_q2_mass, t1038, t1039);
+    let t1041 = mul_add(c_a1_q2, t1037, -t567) + mul_add(s_a1_q2, t1040, t566);
+    let t1042 = mul_add(a1_q2_dot, t1030, t454);
+    let t1043 = mul_add(p.a1_q2_com_x, t1042, t1030 * t90);
+    let t1044 = mul_add(a1_q3_dot, t1035, mul_add(c_a1_q3, t1042, s_a1_q3 * (-t399 - t455)));
+    let t1045 = mul_add(
+        t1035,
         t112,
-        mul_add(p.a1_q3_com_x, t1062, mul_add(p.a1_q3_origin_x, t1060, t1048 * t97)),
+        mul_add(p.a1_q3_com_x, t1044, mul_add(p.a1_q3_origin_x, t1042, t1030 * t97)),
     );
-    let t1064 = mul_add(p.a1_q3_mass, t1063, p.a1_q2_mass * t1061);
-    let t1065 = mul_add(s_a1_q1, -t1064, c_a1_q1 * t1059);
-    let t1066 = mul_add(c_a1_q2, t1058, -t582) - mul_add(s_a1_q2, t1055, t581);
-    let t1067 = mul_add(s_pitch, t1066, c_pitch * t1065);
-    let t1068 = mul_add(c_a1_q1, t1064, s_a1_q1 * t1059);
-    let t1069 = mul_add(s_pitch, -t1065, c_pitch * t1066);
-    dtau_dq[2][7] = mul_add(c_roll, t1069, s_roll * t1068);
-    let t1070 = mul_add(s_roll, -t1069, c_roll * t1068);
-    dtau_dq[0][7] = mul_add(s_yaw, -t1070, c_yaw * t1067);
-    dtau_dq[1][7] = mul_add(c_yaw, t1070, s_yaw * t1067);
-    let t1071 = mul_add(t1049, -t113, t1049 * t118);
-    let t1072 = mul_add(t1063, t109, mul_add(p.a1_q3_inertia_zz, t1062, t1053 * t113));
-    let t1073 = mul_add(w_a1_q2_y, t95, -t427) + mul_add(s_a1_q3, t1072, c_a1_q3 * t1071);
-    let t1074 = mul_add(t1061, t87, mul_add(p.a1_q2_inertia_zz, t1060, t1048 * t91))
-        + mul_add(t1063, t108, mul_add(c_a1_q3, t1072, -s_a1_q3 * t1071));
-    let t1075 = mul_add(
+    let t1046 = mul_add(p.a1_q3_mass, t1045, p.a1_q2_mass * t1043);
+    let t1047 = mul_add(s_a1_q1, -t1046, c_a1_q1 * t1041);
+    let t1048 = mul_add(c_a1_q2, t1040, -t564) - mul_add(s_a1_q2, t1037, t563);
+    let t1049 = mul_add(s_pitch, t1048, c_pitch * t1047);
+    let t1050 = mul_add(c_a1_q1, t1046, s_a1_q1 * t1041);
+    let t1051 = mul_add(s_pitch, -t1047, c_pitch * t1048);
+    dtau_dq[2][7] = mul_add(c_roll, t1051, s_roll * t1050);
+    let t1052 = mul_add(s_roll, -t1051, c_roll * t1050);
+    dtau_dq[0][7] = mul_add(s_yaw, -t1052, c_yaw * t1049);
+    dtau_dq[1][7] = mul_add(c_yaw, t1052, s_yaw * t1049);
+    let t1053 = mul_add(t1031, -t113, t1031 * t118);
+    let t1054 = mul_add(t1045, t109, mul_add(p.a1_q3_inertia_zz, t1044, t1035 * t113));
+    let t1055 = mul_add(w_a1_q2_y, t95, -t409) + mul_add(s_a1_q3, t1054, c_a1_q3 * t1053);
+    let t1056 = mul_add(t1043, t87, mul_add(p.a1_q2_inertia_zz, t1042, t1030 * t91))
+        + mul_add(t1045, t108, mul_add(c_a1_q3, t1054, -s_a1_q3 * t1053));
+    let t1057 = mul_add(
         p.a1_q2_origin_z,
-        -t1064,
-        mul_add(c_a1_q2, t1073, -t589) + mul_add(s_a1_q2, t1074, t588),
+        -t1046,
+        mul_add(c_a1_q2, t1055, -t571) + mul_add(s_a1_q2, t1056, t570),
     );
-    let t1076 = mul_add(-t1054, t109, -mul_add(t1049, t117, t1053 * t116));
-    dtau_dq[8][7] = t1076;
-    let t1077 = mul_add(-t1056, t87, -mul_add(w_a1_q2_x, t95, t1048 * t94))
-        + mul_add(p.a1_q3_origin_x, -t1057, t1076);
-    dtau_dq[7][7] = t1077;
-    let t1078 = mul_add(p.a1_q2_origin_z, t1059, t1077);
-    let t1079 = mul_add(c_a1_q1, t1078, s_a1_q1 * t1075)
-        + mul_add(p.a1_mount_x, -t1066, p.a1_mount_z * t1065);
-    dtau_dq[5][7] = t1079;
-    let t1080 = mul_add(c_a1_q2, t1074, -t587) - mul_add(s_a1_q2, t1073, t586);
-    dtau_dq[6][7] = t1080;
-    let t1081 = t1080 + mul_add(p.a1_mount_y, -t1065, p.a1_mount_x * t1068);
-    let t1082 = mul_add(s_a1_q1, -t1078, c_a1_q1 * t1075)
-        + mul_add(p.a1_mount_z, -t1068, p.a1_mount_y * t1066);
-    dtau_dq[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1082, c_pitch * t1081), s_roll * t1079);
-    dtau_dq[4][7] = mul_add(s_pitch, t1081, c_pitch * t1082);
-    let t1083 = mul_add(-2.0, t428, -t483);
-    let t1084 = -w_a1_q3_z;
-    let t1085 = t482 + mul_add(w_a1_q3_x, t110, t1084 * t111);
-    let t1086 = mul_add(t1083, t106, -t571) + mul_add(t1085, t107, t570);
-    let t1087 = mul_add(t1085, t106, -t569) - mul_add(t1083, t107, t568);
-    let t1088 = mul_add(s_a1_q2, t1087, c_a1_q2 * t1086);
-    let t1089 = mul_add(a1_q3_dot, t1084, mul_add(s_a1_q3, -t475, c_a1_q3 * t474));
-    let t1090 = mul_add(p.a1_q3_com_x, t1089, t1084 * t112);
-    let t1091 = p.a1_q3_mass * t1090;
-    let t1092 = mul_add(s_a1_q1, -t1091, c_a1_q1 * t1088);
-    let t1093 = mul_add(s_a1_q2, -t1086, c_a1_q2 * t1087);
-    let t1094 = mul_add(s_pitch, t1093, c_pitch * t1092);
-    let t1095 = mul_add(c_a1_q1, t1091, s_a1_q1 * t1088);
-    let t1096 = mul_add(s_pitch, -t1092, c_pitch * t1093);
-    dtau_dq[2][8] = mul_add(c_roll, t1096, s_roll * t1095);
-    let t1097 = mul_add(s_roll, -t1096, c_roll * t1095);
-    dtau_dq[0][8] = mul_add(s_yaw, -t1097, c_yaw * t1094);
-    dtau_dq[1][8] = mul_add(c_yaw, t1097, s_yaw * t1094);
-    let t1098 = mul_add(w_a1_q3_y, t117, -t430);
-    let t1099 = mul_add(t1090, t109, mul_add(p.a1_q3_inertia_zz, t1089, t1084 * t113));
-    let t1100 = mul_add(c_a1_q3, t1098, -t440) + mul_add(s_a1_q3, t1099, t574);
-    let t1101 = mul_add(
-        t1090,
+    let t1058 = mul_add(-t1036, t109, -mul_add(t1031, t117, t1035 * t116));
+    dtau_dq[8][7] = t1058;
+    let t1059 = mul_add(-t1038, t87, -mul_add(w_a1_q2_x, t95, t1030 * t94))
+        + mul_add(p.a1_q3_origin_x, -t1039, t1058);
+    dtau_dq[7][7] = t1059;
+    let t1060 = mul_add(p.a1_q2_origin_z, t1041, t1059);
+    let t1061 = mul_add(c_a1_q1, t1060, s_a1_q1 * t1057)
+        + mul_add(p.a1_mount_x, -t1048, p.a1_mount_z * t1047);
+    dtau_dq[5][7] = t1061;
+    let t1062 = mul_add(c_a1_q2, t1056, -t569) - mul_add(s_a1_q2, t1055, t568);
+    dtau_dq[6][7] = t1062;
+    let t1063 = t1062 + mul_add(p.a1_mount_y, -t1047, p.a1_mount_x * t1050);
+    let t1064 = mul_add(s_a1_q1, -t1060, c_a1_q1 * t1057)
+        + mul_add(p.a1_mount_z, -t1050, p.a1_mount_y * t1048);
+    dtau_dq[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1064, c_pitch * t1063), s_roll * t1061);
+    dtau_dq[4][7] = mul_add(s_pitch, t1063, c_pitch * t1064);
+    let t1065 = mul_add(-2.0, t410, -t465);
+    let t1066 = -w_a1_q3_z;
+    let t1067 = t464 + mul_add(w_a1_q3_x, t110, t1066 * t111);
+    let t1068 = mul_add(t1065, t106, -t553) + mul_add(t1067, t107, t552);
+    let t1069 = mul_add(t1067, t106, -t551) - mul_add(t1065, t107, t550);
+    let t1070 = mul_add(s_a1_q2, t1069, c_a1_q2 * t1068);
+    let t1071 = mul_add(a1_q3_dot, t1066, mul_add(s_a1_q3, -t457, c_a1_q3 * t456));
+    let t1072 = mul_add(p.a1_q3_com_x, t1071, t1066 * t112);
+    let t1073 = p.a1_q3_mass * t1072;
+    let t1074 = mul_add(s_a1_q1, -t1073, c_a1_q1 * t1070);
+    let t1075 = mul_add(s_a1_q2, -t1068, c_a1_q2 * t1069);
+    let t1076 = mul_add(s_pitch, t1075, c_pitch * t1074);
+    let t1077 = mul_add(c_a1_q1, t1073, s_a1_q1 * t1070);
+    let t1078 = mul_add(s_pitch, -t1074, c_pitch * t1075);
+    dtau_dq[2][8] = mul_add(c_roll, t1078, s_roll * t1077);
+    let t1079 = mul_add(s_roll, -t1078, c_roll * t1077);
+    dtau_dq[0][8] = mul_add(s_yaw, -t1079, c_yaw * t1076);
+    dtau_dq[1][8] = mul_add(c_yaw, t1079, s_yaw * t1076);
+    let t1080 = mul_add(w_a1_q3_y, t117, -t412);
+    let t1081 = mul_add(t1072, t109, mul_add(p.a1_q3_inertia_zz, t1071, t1066 * t113));
+    let t1082 = mul_add(c_a1_q3, t1080, -t422) + mul_add(s_a1_q3, t1081, t556);
+    let t1083 = mul_add(
+        t1072,
         t108,
-        -mul_add(s_a1_q3, t1098, t439) + mul_add(c_a1_q3, t1099, -t573),
+        -mul_add(s_a1_q3, t1080, t421) + mul_add(c_a1_q3, t1081, -t555),
     );
-    let t1102 = mul_add(p.a1_q2_origin_z, -t1091, mul_add(s_a1_q2, t1101, c_a1_q2 * t1100));
-    let t1103 = mul_add(-t1085, t109, -mul_add(w_a1_q3_x, t117, t1084 * t116));
-    dtau_dq[8][8] = t1103;
-    let t1104 = mul_add(p.a1_q3_origin_x, -t1087, t1103);
-    dtau_dq[7][8] = t1104;
-    let t1105 = mul_add(p.a1_q2_origin_z, t1088, t1104);
-    let t1106 = mul_add(c_a1_q1, t1105, s_a1_q1 * t1102)
-        + mul_add(p.a1_mount_x, -t1093, p.a1_mount_z * t1092);
-    dtau_dq[5][8] = t1106;
-    let t1107 = mul_add(s_a1_q2, -t1100, c_a1_q2 * t1101);
-    dtau_dq[6][8] = t1107;
-    let t1108 = t1107 + mul_add(p.a1_mount_y, -t1092, p.a1_mount_x * t1095);
-    let t1109 = mul_add(s_a1_q1, -t1105, c_a1_q1 * t1102)
-        + mul_add(p.a1_mount_z, -t1095, p.a1_mount_y * t1093);
-    dtau_dq[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1109, c_pitch * t1108), s_roll * t1106);
-    dtau_dq[4][8] = mul_add(s_pitch, t1108, c_pitch * t1109);
-    let t1110 = -t420 - t488;
-    let t1111 = t431 + mul_add(p.a2_q1_com_z, t1110, t493);
-    let t1112 = -w_a2_q1_x;
-    let t1113 = t421 + mul_add(p.a2_q2_origin_z, t1110, t493);
-    let t1114 = -2.0 * mul_add(w_a2_q1_x, t145, t1112 * t145);
-    let t1115 = mul_add(s_a2_q2, -t1114, c_a2_q2 * t1113);
-    let t1116 = mul_add(c_a2_q3, t150, s_a2_q3 * t148);
-    let t1117 = t1115 + (-2.0 * mul_add(t1112, t164, t165 * t150));
-    let t1118 = mul_add(c_a2_q2, t1114, s_a2_q2 * t1113);
-    let t1119 = mul_add(t166, t150, t165 * t148) + mul_add(p.a2_q3_origin_x, -t1110, t1118);
-    let t1120 = (-2.0 * mul_add(t1112, t179, t1116 * t178))
-        + mul_add(s_a2_q3, -t1119, c_a2_q3 * t1117);
-    let t1121 = mul_add(s_a2_q3, -t150, c_a2_q3 * t148);
-    let t1122 = mul_add(t1116, t177, t1121 * t178)
-        + mul_add(p.a2_q3_com_x, -t1110, mul_add(c_a2_q3, t1119, s_a2_q3 * t1117));
-    let t1123 = mul_add(
+    let t1084 = mul_add(p.a1_q2_origin_z, -t1073, mul_add(s_a1_q2, t1083, c_a1_q2 * t1082));
+    let t1085 = mul_add(-t1067, t109, -mul_add(w_a1_q3_x, t117, t1066 * t116));
+    dtau_dq[8][8] = t1085;
+    let t1086 = mul_add(p.a1_q3_origin_x, -t1069, t1085);
+    dtau_dq[7][8] = t1086;
+    let t1087 = mul_add(p.a1_q2_origin_z, t1070, t1086);
+    let t1088 = mul_add(c_a1_q1, t1087, s_a1_q1 * t1084)
+        + mul_add(p.a1_mount_x, -t1075, p.a1_mount_z * t1074);
+    dtau_dq[5][8] = t1088;
+    let t1089 = mul_add(s_a1_q2, -t1082, c_a1_q2 * t1083);
+    dtau_dq[6][8] = t1089;
+    let t1090 = t1089 + mul_add(p.a1_mount_y, -t1074, p.a1_mount_x * t1077);
+    let t1091 = mul_add(s_a1_q1, -t1087, c_a1_q1 * t1084)
+        + mul_add(p.a1_mount_z, -t1077, p.a1_mount_y * t1075);
+    dtau_dq[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1091, c_pitch * t1090), s_roll * t1088);
+    dtau_dq[4][8] = mul_add(s_pitch, t1090, c_pitch * t1091);
+    let t1092 = -t402 - t470;
+    let t1093 = t413 + mul_add(p.a2_q1_com_z, t1092, t475);
+    let t1094 = -w_a2_q1_x;
+    let t1095 = t403 + mul_add(p.a2_q2_origin_z, t1092, t475);
+    let t1096 = -2.0 * mul_add(w_a2_q1_x, t145, t1094 * t145);
+    let t1097 = mul_add(s_a2_q2, -t1096, c_a2_q2 * t1095);
+    let t1098 = mul_add(c_a2_q3, t150, s_a2_q3 * t148);
+    let t1099 = t1097 + (-2.0 * mul_add(t1094, t164, t165 * t150));
+    let t1100 = mul_add(c_a2_q2, t1096, s_a2_q2 * t1095);
+    let t1101 = mul_add(t166, t150, t165 * t148) + mul_add(p.a2_q3_origin_x, -t1092, t1100);
+    let t1102 = (-2.0 * mul_add(t1094, t179, t1098 * t178))
+        + mul_add(s_a2_q3, -t1101, c_a2_q3 * t1099);
+    let t1103 = mul_add(s_a2_q3, -t150, c_a2_q3 * t148);
+    let t1104 = mul_add(t1098, t177, t1103 * t178)
+        + mul_add(p.a2_q3_com_x, -t1092, mul_add(c_a2_q3, t1101, s_a2_q3 * t1099));
+    let t1105 = mul_add(
         p.a2_q2_mass,
-        (-2.0 * mul_add(t1112, t157, t156 * t150)) + t1115,
-        mul_add(t1122, t174, t1120 * t173),
+        (-2.0 * mul_add(t1094, t157, t156 * t150)) + t1097,
+        mul_add(t1104, t174, t1102 * t173),
     );
-    let t1124 = mul_add(t155, t150, t156 * t148) + mul_add(p.a2_q2_com_x, -t1110, t1118);
-    let t1125 = mul_add(t1120, -t174, t1122 * t173);
-    let t1126 = mul_add(p.a2_q2_mass, t1124, t1125);
-    let t1127 = mul_add(s_a2_q2, t1126, c_a2_q2 * t1123);
-    let t1128 = mul_add(p.a2_q1_mass, t1111, t1127);
-    let t1129 = -t492;
-    let t1130 = mul_add(a2_q1_dot, t1112, t489);
-    let t1131 = mul_add(t1112, t137, mul_add(p.a2_q1_com_z, -t1130, t1129));
-    let t1132 = mul_add(t1112, t146, mul_add(p.a2_q2_origin_z, -t1130, t1129));
-    let t1133 = mul_add(s_a2_q2, t1130, a2_q2_dot * t148);
-    let t1134 = mul_add(t1112, t155, t157 * t148) + mul_add(p.a2_q2_com_x, t1133, t1132);
-    let t1135 = mul_add(
+    let t1106 = mul_add(t155, t150, t156 * t148) + mul_add(p.a2_q2_com_x, -t1092, t1100);
+    let t1107 = mul_add(t1102, -t174, t1104 * t173);
+    let t1108 = mul_add(p.a2_q2_mass, t1106, t1107);
+    let t1109 = mul_add(s_a2_q2, t1108, c_a2_q2 * t1105);
+    let t1110 = mul_add(p.a2_q1_mass, t1093, t1109);
+    let t1111 = -t474;
+    let t1112 = mul_add(a2_q1_dot, t1094, t471);
+    let t1113 = mul_add(t1094, t137, mul_add(p.a2_q1_com_z, -t1112, t1111));
+    let t1114 = mul_add(t1094, t146, mul_add(p.a2_q2_origin_z, -t1112, t1111));
+    let t1115 = mul_add(s_a2_q2, t1112, a2_q2_dot * t148);
+    let t1116 = mul_add(t1094, t155, t157 * t148) + mul_add(p.a2_q2_com_x, t1115, t1114);
+    let t1117 = mul_add(
         a2_q3_dot,
-        t1121,
-        mul_add(c_a2_q3, t1133, s_a2_q3 * mul_add(c_a2_q2, t1130, -a2_q2_dot * t150)),
+        t1103,
+        mul_add(c_a2_q3, t1115, s_a2_q3 * mul_add(c_a2_q2, t1112, -a2_q2_dot * t150)),
     );
-    let t1136 = mul_add(t1112, t177, t1121 * t179)
+    let t1118 = mul_add(t1094, t177, t1103 * t179)
         + mul_add(
             p.a2_q3_com_x,
-            t1135,
-            mul_add(t1112, t166, t164 * t148) + mul_add(p.a2_q3_origin_x, t1133, t1132),
+            t1117,
+            mul_add(t1094, t166, t164 * t148) + mul_add(p.a2_q3_origin_x, t1115, t1114),
         );
-    let t1137 = mul_add(p.a2_q3_mass, t1136, p.a2_q2_mass * t1134);
-    let t1138 = mul_add(p.a2_q1_mass, t1131, t1137);
-    let t1139 = mul_add(c_a2_q1, t1128, -t561) - mul_add(s_a2_q1, t1138, t562);
-    let t1140 = mul_add(
+    let t1119 = mul_add(p.a2_q3_mass, t1118, p.a2_q2_mass * t1116);
+    let t1120 = mul_add(p.a2_q1_mass, t1113, t1119);
+    let t1121 = mul_add(c_a2_q1, t1110, -t543) - mul_add(s_a2_q1, t1120, t544);
+    let t1122 = mul_add(
         p.a2_q1_mass,
-        -2.0 * mul_add(w_a2_q1_x, t136, t1112 * t136),
-        mul_add(s_a2_q2, -t1123, c_a2_q2 * t1126),
+        -2.0 * mul_add(w_a2_q1_x, t136, t1094 * t136),
+        mul_add(s_a2_q2, -t1105, c_a2_q2 * t1108),
     );
-    let t1141 = mul_add(s_pitch, t1140, c_pitch * t1139);
-    let t1142 = mul_add(s_a2_q1, t1128, t558) + mul_add(c_a2_q1, t1138, -t559);
-    let t1143 = mul_add(s_pitch, -t1139, c_pitch * t1140);
-    dtau_dq[2][9] = mul_add(c_roll, t1143, s_roll * t1142);
-    let t1144 = mul_add(s_roll, -t1143, c_roll * t1142);
-    dtau_dq[0][9] = mul_add(s_yaw, -t1144, c_yaw * t1141);
-    dtau_dq[1][9] = mul_add(c_yaw, t1144, s_yaw * t1141);
-    let t1145 = mul_add(t1112, t183, t1116 * t185) - mul_add(t1112, t182, t1116 * t180);
-    let t1146 = mul_add(
-        t1136,
+    let t1123 = mul_add(s_pitch, t1122, c_pitch * t1121);
+    let t1124 = mul_add(s_a2_q1, t1110, t540) + mul_add(c_a2_q1, t1120, -t541);
+    let t1125 = mul_add(s_pitch, -t1121, c_pitch * t1122);
+    dtau_dq[2][9] = mul_add(c_roll, t1125, s_roll * t1124);
+    let t1126 = mul_add(s_roll, -t1125, c_roll * t1124);
+    dtau_dq[0][9] = mul_add(s_yaw, -t1126, c_yaw * t1123);
+    dtau_dq[1][9] = mul_add(c_yaw, t1126, s_yaw * t1123);
+    let t1127 = mul_add(t1094, t183, t1098 * t185) - mul_add(t1094, t182, t1098 * t180);
+    let t1128 = mul_add(
+        t1118,
         t176,
-        mul_add(p.a2_q3_inertia_zz, t1135, mul_add(t1112, t181, t1121 * t180)),
+        mul_add(p.a2_q3_inertia_zz, t1117, mul_add(t1094, t181, t1103 * t180)),
     );
-    let t1147 = (mul_add(t1112, t161, t150 * t163) - mul_add(t1112, t160, t158 * t150))
-        + mul_add(s_a2_q3, t1146, c_a2_q3 * t1145);
-    let t1148 = mul_add(
-        t1134,
+    let t1129 = (mul_add(t1094, t161, t150 * t163) - mul_add(t1094, t160, t158 * t150))
+        + mul_add(s_a2_q3, t1128, c_a2_q3 * t1127);
+    let t1130 = mul_add(
+        t1116,
         t154,
-        mul_add(p.a2_q2_inertia_zz, t1133, mul_add(t1112, t159, t158 * t148)),
+        mul_add(p.a2_q2_inertia_zz, t1115, mul_add(t1094, t159, t158 * t148)),
     )
-        + mul_add(t1136, t175, mul_add(c_a2_q3, t1146, -s_a2_q3 * t1145));
-    let t1149 = mul_add(-t1131, t135, mul_add(p.a2_q1_inertia_xx, t1130, -t1112 * t144))
-        + mul_add(p.a2_q2_origin_z, -t1137, mul_add(s_a2_q2, t1148, c_a2_q2 * t1147));
-    let t1150 = mul_add(
-        -t1122,
+        + mul_add(t1118, t175, mul_add(c_a2_q3, t1128, -s_a2_q3 * t1127));
+    let t1131 = mul_add(-t1113, t135, mul_add(p.a2_q1_inertia_xx, t1112, -t1094 * t144))
+        + mul_add(p.a2_q2_origin_z, -t1119, mul_add(s_a2_q2, t1130, c_a2_q2 * t1129));
+    let t1132 = mul_add(
+        -t1104,
         t176,
-        mul_add(p.a2_q3_inertia_yy, t1110, -mul_add(t1116, t184, t1121 * t183)),
+        mul_add(p.a2_q3_inertia_yy, t1092, -mul_add(t1098, t184, t1103 * t183)),
     );
-    dtau_dq[11][9] = t1150;
-    let t1151 = mul_add(
-        -t1124,
+    dtau_dq[11][9] = t1132;
+    let t1133 = mul_add(
+        -t1106,
         t154,
-        mul_add(p.a2_q2_inertia_yy, t1110, -mul_add(t150, t162, t161 * t148)),
+        mul_add(p.a2_q2_inertia_yy, t1092, -mul_add(t150, t162, t161 * t148)),
     )
-        + mul_add(p.a2_q3_origin_x, -t1125, t1150);
-    dtau_dq[10][9] = t1151;
-    let t1152 = mul_add(t1111, t135, mul_add(p.a2_q1_inertia_yy, t1110, w_a2_q1_z * t140))
-        + mul_add(p.a2_q2_origin_z, t1127, t1151);
-    let t1153 = (mul_add(s_a2_q1, t1149, t564) + mul_add(c_a2_q1, t1152, -t565))
-        + mul_add(p.a2_mount_x, -t1140, p.a2_mount_z * t1139);
-    dtau_dq[5][9] = t1153;
-    let t1154 = (mul_add(t1112, t143, w_a2_q1_y * t142) - mul_add(t1112, t139, w_a2_q1_y * t140))
-        + mul_add(s_a2_q2, -t1147, c_a2_q2 * t1148);
-    dtau_dq[9][9] = t1154;
-    let t1155 = t1154 + mul_add(p.a2_mount_y, -t1139, p.a2_mount_x * t1142);
-    let t1156 = (mul_add(c_a2_q1, t1149, -t566) - mul_add(s_a2_q1, t1152, t567))
-        + mul_add(p.a2_mount_z, -t1142, p.a2_mount_y * t1140);
-    dtau_dq[3][9] = mul_add(c_roll, mul_add(s_pitch, -t1156, c_pitch * t1155), s_roll * t1153);
-    dtau_dq[4][9] = mul_add(s_pitch, t1155, c_pitch * t1156);
-    let t1157 = -t503;
-    let t1158 = -w_a2_q2_z;
-    let t1159 = mul_add(s_a2_q3, t1158, t169);
-    let t1160 = mul_add(-2.0, t423, t1157);
-    let t1161 = t502 + mul_add(w_a2_q2_x, t166, t1158 * t165);
-    let t1162 = mul_add(-2.0 * t1159, t178, mul_add(s_a2_q3, -t1161, c_a2_q3 * t1160));
-    let t1163 = mul_add(c_a2_q3, t1158, -t170);
-    let t1164 = mul_add(t1159, t177, t1163 * t178) + mul_add(c_a2_q3, t1161, s_a2_q3 * t1160);
-    let t1165 = mul_add(
+        + mul_add(p.a2_q3_origin_x, -t1107, t1132);
+    dtau_dq[10][9] = t1133;
+    let t1134 = mul_add(t1093, t135, mul_add(p.a2_q1_inertia_yy, t1092, w_a2_q1_z * t140))
+        + mul_add(p.a2_q2_origin_z, t1109, t1133);
+    let t1135 = (mul_add(s_a2_q1, t1131, t546) + mul_add(c_a2_q1, t1134, -t547))
+        + mul_add(p.a2_mount_x, -t1122, p.a2_mount_z * t1121);
+    dtau_dq[5][9] = t1135;
+    let t1136 = (mul_add(t1094, t143, w_a2_q1_y * t142) - mul_add(t1094, t139, w_a2_q1_y * t140))
+        + mul_add(s_a2_q2, -t1129, c_a2_q2 * t1130);
+    dtau_dq[9][9] = t1136;
+    let t1137 = t1136 + mul_add(p.a2_mount_y, -t1121, p.a2_mount_x * t1124);
+    let t1138 = (mul_add(c_a2_q1, t1131, -t548) - mul_add(s_a2_q1, t1134, t549))
+        + mul_add(p.a2_mount_z, -t1124, p.a2_mount_y * t1122);
+    dtau_dq[3][9] = mul_add(c_roll, mul_add(s_pitch, -t1138, c_pitch * t1137), s_roll * t1135);
+    dtau_dq[4][9] = mul_add(s_pitch, t1137, c_pitch * t1138);
+    let t1139 = -t485;
+    let t1140 = -w_a2_q2_z;
+    let t1141 = mul_add(s_a2_q3, t1140, t169);
+    let t1142 = mul_add(-2.0, t405, t1139);
+    let t1143 = t484 + mul_add(w_a2_q2_x, t166, t1140 * t165);
+    let t1144 = mul_add(-2.0 * t1141, t178, mul_add(s_a2_q3, -t1143, c_a2_q3 * t1142));
+    let t1145 = mul_add(c_a2_q3, t1140, -t170);
+    let t1146 = mul_add(t1141, t177, t1145 * t178) + mul_add(c_a2_q3, t1143, s_a2_q3 * t1142);
+    let t1147 = mul_add(
         p.a2_q2_mass,
-        mul_add(-2.0, t432, t1157),
-        mul_add(t1164, t174, t1162 * t173),
+        mul_add(-2.0, t414, t1139),
+        mul_add(t1146, t174, t1144 * t173),
     );
-    let t1166 = t502 + mul_add(w_a2_q2_x, t155, t1158 * t156);
-    let t1167 = mul_add(t1162, -t174, t1164 * t173);
-    let t1168 = mul_add(p.a2_q2_mass, t1166, t1167);
-    let t1169 = mul_add(c_a2_q2, t1165, -t547) + mul_add(s_a2_q2, t1168, t546);
-    let t1170 = mul_add(a2_q2_dot, t1158, t498);
-    let t1171 = mul_add(p.a2_q2_com_x, t1170, t1158 * t157);
-    let t1172 = mul_add(a2_q3_dot, t1163, mul_add(c_a2_q3, t1170, s_a2_q3 * (-t422 - t499)));
-    let t1173 = mul_add(
-        t1163,
+    let t1148 = t484 + mul_add(w_a2_q2_x, t155, t1140 * t156);
+    let t1149 = mul_add(t1144, -t174, t1146 * t173);
+    let t1150 = mul_add(p.a2_q2_mass, t1148, t1149);
+    let t1151 = mul_add(c_a2_q2, t1147, -t529) + mul_add(s_a2_q2, t1150, t528);
+    let t1152 = mul_add(a2_q2_dot, t1140, t480);
+    let t1153 = mul_add(p.a2_q2_com_x, t1152, t1140 * t157);
+    let t1154 = mul_add(a2_q3_dot, t1145, mul_add(c_a2_q3, t1152, s_a2_q3 * (-t404 - t481)));
+    let t1155 = mul_add(
+        t1145,
         t179,
-        mul_add(p.a2_q3_com_x, t1172, mul_add(p.a2_q3_origin_x, t1170, t1158 * t164)),
+        mul_add(p.a2_q3_com_x, t1154, mul_add(p.a2_q3_origin_x, t1152, t1140 * t164)),
     );
-    let t1174 = mul_add(p.a2_q3_mass, t1173, p.a2_q2_mass * t1171);
-    let t1175 = mul_add(s_a2_q1, -t1174, c_a2_q1 * t1169);
-    let t1176 = mul_add(c_a2_q2, t1168, -t544) - mul_add(s_a2_q2, t1165, t543);
-    let t1177 = mul_add(s_pitch, t1176, c_pitch * t1175);
-    let t1178 = mul_add(c_a2_q1, t1174, s_a2_q1 * t1169);
-    let t1179 = mul_add(s_pitch, -t1175, c_pitch * t1176);
-    dtau_dq[2][10] = mul_add(c_roll, t1179, s_roll * t1178);
-    let t1180 = mul_add(s_roll, -t1179, c_roll * t1178);
-    dtau_dq[0][10] = mul_add(s_yaw, -t1180, c_yaw * t1177);
-    dtau_dq[1][10] = mul_add(c_yaw, t1180, s_yaw * t1177);
-    let t1181 = mul_add(t1159, -t180, t1159 * t185);
-    let t1182 = mul_add(t1173, t176, mul_add(p.a2_q3_inertia_zz, t1172, t1163 * t180));
-    let t1183 = mul_add(w_a2_q2_y, t162, -t433) + mul_add(s_a2_q3, t1182, c_a2_q3 * t1181);
-    let t1184 = mul_add(t1171, t154, mul_add(p.a2_q2_inertia_zz, t1170, t1158 * t158))
-        + mul_add(t1173, t175, mul_add(c_a2_q3, t1182, -s_a2_q3 * t1181));
-    let t1185 = mul_add(
+    let t1156 = mul_add(p.a2_q3_mass, t1155, p.a2_q2_mass * t1153);
+    let t1157 = mul_add(s_a2_q1, -t1156, c_a2_q1 * t1151);
+    let t1158 = mul_add(c_a2_q2, t1150, -t526) - mul_add(s_a2_q2, t1147, t525);
+    let t1159 = mul_add(s_pitch, t1158, c_pitch * t1157);
+    let t1160 = mul_add(c_a2_q1, t1156, s_a2_q1 * t1151);
+    let t1161 = mul_add(s_pitch, -t1157, c_pitch * t1158);
+    dtau_dq[2][10] = mul_add(c_roll, t1161, s_roll * t1160);
+    let t1162 = mul_add(s_roll, -t1161, c_roll * t1160);
+    dtau_dq[0][10] = mul_add(s_yaw, -t1162, c_yaw * t1159);
+    dtau_dq[1][10] = mul_add(c_yaw, t1162, s_yaw * t1159);
+    let t1163 = mul_add(t1141, -t180, t1141 * t185);
+    let t1164 = mul_add(t1155, t176, mul_add(p.a2_q3_inertia_zz, t1154, t1145 * t180));
+    let t1165 = mul_add(w_a2_q2_y, t162, -t415) + mul_add(s_a2_q3, t1164, c_a2_q3 * t1163);
+    let t1166 = mul_add(t1153, t154, mul_add(p.a2_q2_inertia_zz, t1152, t1140 * t158))
+        + mul_add(t1155, t175, mul_add(c_a2_q3, t1164, -s_a2_q3 * t1163));
+    let t1167 = mul_add(
         p.a2_q2_origin_z,
-        -t1174,
-        mul_add(c_a2_q2, t1183, -t551) + mul_add(s_a2_q2, t1184, t550),
+        -t1156,
+        mul_add(c_a2_q2, t1165, -t533) + mul_add(s_a2_q2, t1166, t532),
     );
-    let t1186 = mul_add(-t1164, t176, -mul_add(t1159, t184, t1163 * t183));
-    dtau_dq[11][10] = t1186;
-    let t1187 = mul_add(-t1166, t154, -mul_add(w_a2_q2_x, t162, t1158 * t161))
-        + mul_add(p.a2_q3_origin_x, -t1167, t1186);
-    dtau_dq[10][10] = t1187;
-    let t1188 = mul_add(p.a2_q2_origin_z, t1169, t1187);
-    let t1189 = mul_add(c_a2_q1, t1188, s_a2_q1 * t1185)
-        + mul_add(p.a2_mount_x, -t1176, p.a2_mount_z * t1175);
-    dtau_dq[5][10] = t1189;
-    let t1190 = mul_add(c_a2_q2, t1184, -t549) - mul_add(s_a2_q2, t1183, t548);
-    dtau_dq[9][10] = t1190;
-    let t1191 = t1190 + mul_add(p.a2_mount_y, -t1175, p.a2_mount_x * t1178);
-    let t1192 = mul_add(s_a2_q1, -t1188, c_a2_q1 * t1185)
-        + mul_add(p.a2_mount_z, -t1178, p.a2_mount_y * t1176);
-    dtau_dq[3][10] = mul_add(c_roll, mul_add(s_pitch, -t1192, c_pitch * t1191), s_roll * t1189);
-    dtau_dq[4][10] = mul_add(s_pitch, t1191, c_pitch * t1192);
-    let t1193 = mul_add(-2.0, t434, -t509);
-    let t1194 = -w_a2_q3_z;
-    let t1195 = t508 + mul_add(w_a2_q3_x, t177, t1194 * t178);
-    let t1196 = mul_add(t1193, t173, -t533) + mul_add(t1195, t174, t532);
-    let t1197 = mul_add(t1195, t173, -t531) - mul_add(t1193, t174, t530);
-    let t1198 = mul_add(s_a2_q2, t1197, c_a2_q2 * t1196);
-    let t1199 = mul_add(a2_q3_dot, t1194, mul_add(s_a2_q3, -t501, c_a2_q3 * t500));
-    let t1200 = mul_add(p.a2_q3_com_x, t1199, t1194 * t179);
-    let t1201 = p.a2_q3_mass * t1200;
-    let t1202 = mul_add(s_a2_q1, -t1201, c_a2_q1 * t1198);
-    let t1203 = mul_add(s_a2_q2, -t1196, c_a2_q2 * t1197);
-    let t1204 = mul_add(s_pitch, t1203, c_pitch * t1202);
-    let t1205 = mul_add(c_a2_q1, t1201, s_a2_q1 * t1198);
-    let t1206 = mul_add(s_pitch, -t1202, c_pitch * t1203);
-    dtau_dq[2][11] = mul_add(c_roll, t1206, s_roll * t1205);
-    let t1207 = mul_add(s_roll, -t1206, c_roll * t1205);
-    dtau_dq[0][11] = mul_add(s_yaw, -t1207, c_yaw * t1204);
-    dtau_dq[1][11] = mul_add(c_yaw, t1207, s_yaw * t1204);
-    let t1208 = mul_add(w_a2_q3_y, t184, -t436);
-    let t1209 = mul_add(t1200, t176, mul_add(p.a2_q3_inertia_zz, t1199, t1194 * t180));
-    let t1210 = mul_add(c_a2_q3, t1208, -t438) + mul_add(s_a2_q3, t1209, t536);
-    let t1211 = mul_add(
-        t1200,
+    let t1168 = mul_add(-t1146, t176, -mul_add(t1141, t184, t1145 * t183));
+    dtau_dq[11][10] = t1168;
+    let t1169 = mul_add(-t1148, t154, -mul_add(w_a2_q2_x, t162, t1140 * t161))
+        + mul_add(p.a2_q3_origin_x, -t1149, t1168);
+    dtau_dq[10][10] = t1169;
+    let t1170 = mul_add(p.a2_q2_origin_z, t1151, t1169);
+    let t1171 = mul_add(c_a2_q1, t1170, s_a2_q1 * t1167)
+        + mul_add(p.a2_mount_x, -t1158, p.a2_mount_z * t1157);
+    dtau_dq[5][10] = t1171;
+    let t1172 = mul_add(c_a2_q2, t1166, -t531) - mul_add(s_a2_q2, t1165, t530);
+    dtau_dq[9][10] = t1172;
+    let t1173 = t1172 + mul_add(p.a2_mount_y, -t1157, p.a2_mount_x * t1160);
+    let t1174 = mul_add(s_a2_q1, -t1170, c_a2_q1 * t1167)
+        + mul_add(p.a2_mount_z, -t1160, p.a2_mount_y * t1158);
+    dtau_dq[3][10] = mul_add(c_roll, mul_add(s_pitch, -t1174, c_pitch * t1173), s_roll * t1171);
+    dtau_dq[4][10] = mul_add(s_pitch, t1173, c_pitch * t1174);
+    let t1175 = mul_add(-2.0, t416, -t491);
+    let t1176 = -w_a2_q3_z;
+    let t1177 = t490 + mul_add(w_a2_q3_x, t177, t1176 * t178);
+    let t1178 = mul_add(t1175, t173, -t515) + mul_add(t1177, t174, t514);
+    let t1179 = mul_add(t1177, t173, -t513) - mul_add(t1175, t174, t512);
+    let t1180 = mul_add(s_a2_q2, t1179, c_a2_q2 * t1178);
+    let t1181 = mul_add(a2_q3_dot, t1176, mul_add(s_a2_q3, -t483, c_a2_q3 * t482));
+    let t1182 = mul_add(p.a2_q3_com_x, t1181, t1176 * t179);
+    let t1183 = p.a2_q3_mass * t1182;
+    let t1184 = mul_add(s_a2_q1, -t1183, c_a2_q1 * t1180);
+    let t1185 = mul_add(s_a2_q2, -t1178, c_a2_q2 * t1179);
+    let t1186 = mul_add(s_pitch, t1185, c_pitch * t1184);
+    let t1187 = mul_add(c_a2_q1, t1183, s_a2_q1 * t1180);
+    let t1188 = mul_add(s_pitch, -t1184, c_pitch * t1185);
+    dtau_dq[2][11] = mul_add(c_roll, t1188, s_roll * t1187);
+    let t1189 = mul_add(s_roll, -t1188, c_roll * t1187);
+    dtau_dq[0][11] = mul_add(s_yaw, -t1189, c_yaw * t1186);
+    dtau_dq[1][11] = mul_add(c_yaw, t1189, s_yaw * t1186);
+    let t1190 = mul_add(w_a2_q3_y, t184, -t418);
+    let t1191 = mul_add(t1182, t176, mul_add(p.a2_q3_inertia_zz, t1181, t1176 * t180));
+    let t1192 = mul_add(c_a2_q3, t1190, -t420) + mul_add(s_a2_q3, t1191, t518);
+    let t1193 = mul_add(
+        t1182,
         t175,
-        -mul_add(s_a2_q3, t1208, t437) + mul_add(c_a2_q3, t1209, -t535),
+        -mul_add(s_a2_q3, t1190, t419) + mul_add(c_a2_q3, t1191, -t517),
     );
-    let t1212 = mul_add(p.a2_q2_origin_z, -t1201, mul_add(s_a2_q2, t1211, c_a2_q2 * t1210));
-    let t1213 = mul_add(-t1195, t176, -mul_add(w_a2_q3_x, t184, t1194 * t183));
-    dtau_dq[11][11] = t1213;
-    let t1214 = mul_add(p.a2_q3_origin_x, -t1197, t1213);
-    dtau_dq[10][11] = t1214;
-    let t1215 = mul_add(p.a2_q2_origin_z, t1198, t1214);
-    let t1216 = mul_add(c_a2_q1, t1215, s_a2_q1 * t1212)
-        + mul_add(p.a2_mount_x, -t1203, p.a2_mount_z * t1202);
-    dtau_dq[5][11] = t1216;
-    let t1217 = mul_add(s_a2_q2, -t1210, c_a2_q2 * t1211);
-    dtau_dq[9][11] = t1217;
-    let t1218 = t1217 + mul_add(p.a2_mount_y, -t1202, p.a2_mount_x * t1205);
-    let t1219 = mul_add(s_a2_q1, -t1215, c_a2_q1 * t1212)
-        + mul_add(p.a2_mount_z, -t1205, p.a2_mount_y * t1203);
-    dtau_dq[3][11] = mul_add(c_roll, mul_add(s_pitch, -t1219, c_pitch * t1218), s_roll * t1216);
-    dtau_dq[4][11] = mul_add(s_pitch, t1218, c_pitch * t1219);
-    let t1220 = mul_add(c_pitch, -t2, -pitch_dot * t8);
-    let t1221 = (mul_add(w_platform_y, t198, s_roll * t127) - mul_add(w_platform_z, t200, t124 * t4))
-        + mul_add(p.a2_mount_y, -t1220, p.a2_mount_z * t1);
-    let t1222 = mul_add(pitch_dot, -t4, s_pitch * t2);
-    let t1223 = (mul_add(w_platform_z, t199, t123 * t4) - mul_add(t127, -t8, w_platform_x * t198))
-        + mul_add(p.a2_mount_z, -t1222, p.a2_mount_x * t1220);
-    let t1224 = mul_add(s_a2_q1, t1223, c_a2_q1 * t1221);
-    let t1225 = mul_add(-a2_q1_dot, t133, mul_add(s_a2_q1, -t1222, c_a2_q1 * t1));
-    let t1226 = mul_add(t4, t138, t133 * t137) + mul_add(p.a2_q1_com_z, t1225, t1224);
-    let t1227 = mul_add(t4, t147, t133 * t146) + mul_add(p.a2_q2_origin_z, t1225, t1224);
-    let t1228 = (mul_add(t124, -t8, w_platform_x * t200)
-            - mul_add(w_platform_y, t199, s_roll * t123))
-        + mul_add(p.a2_mount_x, -t1, p.a2_mount_y * t1222);
-    let t1229 = (-2.0 * mul_add(t133, t147, t134 * t145)) + t1228;
-    let t1230 = mul_add(s_a2_q2, -t1229, c_a2_q2 * t1227);
-    let t1231 = t1230 + (-2.0 * mul_add(t134, t164, t153 * t165));
-    let t1232 = mul_add(c_a2_q2, t1229, s_a2_q2 * t1227);
-    let t1233 = mul_add(t153, t166, t152 * t165) + mul_add(p.a2_q3_origin_x, -t1225, t1232);
-    let t1234 = (-2.0 * mul_add(t134, t179, t172 * t178))
-        + mul_add(s_a2_q3, -t1233, c_a2_q3 * t1231);
-    let t1235 = mul_add(t172, t177, t171 * t178)
-        + mul_add(p.a2_q3_com_x, -t1225, mul_add(c_a2_q3, t1233, s_a2_q3 * t1231));
-    let t1236 = mul_add(
+    let t1194 = mul_add(p.a2_q2_origin_z, -t1183, mul_add(s_a2_q2, t1193, c_a2_q2 * t1192));
+    let t1195 = mul_add(-t1177, t176, -mul_add(w_a2_q3_x, t184, t1176 * t183));
+    dtau_dq[11][11] = t1195;
+    let t1196 = mul_add(p.a2_q3_origin_x, -t1179, t1195);
+    dtau_dq[10][11] = t1196;
+    let t1197 = mul_add(p.a2_q2_origin_z, t1180, t1196);
+    let t1198 = mul_add(c_a2_q1, t1197, s_a2_q1 * t1194)
+        + mul_add(p.a2_mount_x, -t1185, p.a2_mount_z * t1184);
+    dtau_dq[5][11] = t1198;
+    let t1199 = mul_add(s_a2_q2, -t1192, c_a2_q2 * t1193);
+    dtau_dq[9][11] = t1199;
+    let t1200 = t1199 + mul_add(p.a2_mount_y, -t1184, p.a2_mount_x * t1187);
+    let t1201 = mul_add(s_a2_q1, -t1197, c_a2_q1 * t1194)
+        + mul_add(p.a2_mount_z, -t1187, p.a2_mount_y * t1185);
+    dtau_dq[3][11] = mul_add(c_roll, mul_add(s_pitch, -t1201, c_pitch * t1200), s_roll * t1198);
+    dtau_dq[4][11] = mul_add(s_pitch, t1200, c_pitch * t1201);
+    let t1202 = mul_add(s_roll, -p.a2_mount_x, -p.a2_mount_y * t8);
+    let t1203 = mul_add(p.a2_mount_z, t8, p.a2_mount_x * t4);
+    let t1204 = mul_add(c_pitch, -t2, -pitch_dot * t8);
+    let t1205 = (mul_add(w_platform_y, t1202, s_roll * t127)
+            - mul_add(w_platform_z, t1203, t124 * t4))
+        + mul_add(p.a2_mount_y, -t1204, p.a2_mount_z * t1);
+    let t1206 = mul_add(p.a2_mount_y, -t4, s_roll * p.a2_mount_z);
+    let t1207 = mul_add(pitch_dot, -t4, s_pitch * t2);
+    let t1208 = (mul_add(w_platform_z, t1206, t123 * t4) - mul_add(t127, -t8, w_platform_x * t1202))
+        + mul_add(p.a2_mount_z, -t1207, p.a2_mount_x * t1204);
+    let t1209 = mul_add(s_a2_q1, t1208, c_a2_q1 * t1205);
+    let t1210 = mul_add(-a2_q1_dot, t133, mul_add(s_a2_q1, -t1207, c_a2_q1 * t1));
+    let t1211 = mul_add(t4, t138, t133 * t137) + mul_add(p.a2_q1_com_z, t1210, t1209);
+    let t1212 = mul_add(t4, t147, t133 * t146) + mul_add(p.a2_q2_origin_z, t1210, t1209);
+    let t1213 = (mul_add(t124, -t8, w_platform_x * t1203)
+            - mul_add(w_platform_y, t1206, s_roll * t123))
+        + mul_add(p.a2_mount_x, -t1, p.a2_mount_y * t1207);
+    let t1214 = (-2.0 * mul_add(t133, t147, t134 * t145)) + t1213;
+    let t1215 = mul_add(s_a2_q2, -t1214, c_a2_q2 * t1212);
+    let t1216 = t1215 + (-2.0 * mul_add(t134, t164, t153 * t165));
+    let t1217 = mul_add(c_a2_q2, t1214, s_a2_q2 * t1212);
+    let t1218 = mul_add(t153, t166, t152 * t165) + mul_add(p.a2_q3_origin_x, -t1210, t1217);
+    let t1219 = (-2.0 * mul_add(t134, t179, t172 * t178))
+        + mul_add(s_a2_q3, -t1218, c_a2_q3 * t1216);
+    let t1220 = mul_add(t172, t177, t171 * t178)
+        + mul_add(p.a2_q3_com_x, -t1210, mul_add(c_a2_q3, t1218, s_a2_q3 * t1216));
+    let t1221 = mul_add(
         p.a2_q2_mass,
-        (-2.0 * mul_add(t134, t157, t153 * t156)) + t1230,
-        mul_add(t1235, t174, t1234 * t173),
+        (-2.0 * mul_add(t134, t157, t153 * t156)) + t1215,
+        mul_add(t1220, t174, t1219 * t173),
     );
-    let t1237 = mul_add(t153, t155, t152 * t156) + mul_add(p.a2_q2_com_x, -t1225, t1232);
-    let t1238 = mul_add(t1234, -t174, t1235 * t173);
-    let t1239 = mul_add(p.a2_q2_mass, t1237, t1238);
-    let t1240 = mul_add(s_a2_q2, t1239, c_a2_q2 * t1236);
-    let t1241 = mul_add(p.a2_q1_mass, t1226, t1240);
-    let t1242 = mul_add(s_a2_q1, -t1221, c_a2_q1 * t1223);
-    let t1243 = mul_add(a2_q1_dot, t134, mul_add(s_a2_q1, t1, c_a2_q1 * t1222));
-    let t1244 = mul_add(t4, t136, t134 * t137) + mul_add(p.a2_q1_com_z, -t1243, t1242);
-    let t1245 = mul_add(t4, t145, t134 * t146) + mul_add(p.a2_q2_origin_z, -t1243, t1242);
-    let t1246 = mul_add(a2_q2_dot, t152, mul_add(c_a2_q2, t1220, s_a2_q2 * t1243));
-    let t1247 = mul_add(t134, t155, t152 * t157) + mul_add(p.a2_q2_com_x, t1246, t1245);
-    let t1248 = mul_add(
+    let t1222 = mul_add(t153, t155, t152 * t156) + mul_add(p.a2_q2_com_x, -t1210, t1217);
+    let t1223 = mul_add(t1219, -t174, t1220 * t173);
+    let t1224 = mul_add(p.a2_q2_mass, t1222, t1223);
+    let t1225 = mul_add(s_a2_q2, t1224, c_a2_q2 * t1221);
+    let t1226 = mul_add(p.a2_q1_mass, t1211, t1225);
+    let t1227 = mul_add(s_a2_q1, -t1205, c_a2_q1 * t1208);
+    let t1228 = mul_add(a2_q1_dot, t134, mul_add(s_a2_q1, t1, c_a2_q1 * t1207));
+    let t1229 = mul_add(t4, t136, t134 * t137) + mul_add(p.a2_q1_com_z, -t1228, t1227);
+    let t1230 = mul_add(t4, t145, t134 * t146) + mul_add(p.a2_q2_origin_z, -t1228, t1227);
+    let t1231 = mul_add(a2_q2_dot, t152, mul_add(c_a2_q2, t1204, s_a2_q2 * t1228));
+    let t1232 = mul_add(t134, t155, t152 * t157) + mul_add(p.a2_q2_com_x, t1231, t1230);
+    let t1233 = mul_add(
         a2_q3_dot,
         t171,
         mul_add(
             c_a2_q3,
-            t1246,
-            s_a2_q3 * mul_add(-a2_q2_dot, t153, mul_add(s_a2_q2, -t1220, c_a2_q2 * t1243)),
+            t1231,
+            s_a2_q3 * mul_add(-a2_q2_dot, t153, mul_add(s_a2_q2, -t1204, c_a2_q2 * t1228)),
         ),
     );
-    let t1249 = mul_add(t134, t177, t171 * t179)
+    let t1234 = mul_add(t134, t177, t171 * t179)
         + mul_add(
             p.a2_q3_com_x,
-            t1248,
-            mul_add(t134, t166, t152 * t164) + mul_add(p.a2_q3_origin_x, t1246, t1245),
+            t1233,
+            mul_add(t134, t166, t152 * t164) + mul_add(p.a2_q3_origin_x, t1231, t1230),
         );
-    let t1250 = mul_add(p.a2_q3_mass, t1249, p.a2_q2_mass * t1247);
-    let t1251 = mul_add(p.a2_q1_mass, t1244, t1250);
-    let t1252 = mul_add(s_a2_q1, -t1251, c_a2_q1 * t1241);
-    let t1253 = (mul_add(w_platform_y, t201, s_roll * t60) - mul_add(w_platform_z, t203, t57 * t4))
-        + mul_add(p.a1_mount_y, -t1220, p.a1_mount_z * t1);
-    let t1254 = (mul_add(w_platform_z, t202, t56 * t4) - mul_add(t60, -t8, w_platform_x * t201))
-        + mul_add(p.a1_mount_z, -t1222, p.a1_mount_x * t1220);
-    let t1255 = mul_add(s_a1_q1, t1254, c_a1_q1 * t1253);
-    let t1256 = mul_add(-a1_q1_dot, t66, mul_add(s_a1_q1, -t1222, c_a1_q1 * t1));
-    let t1257 = mul_add(t4, t71, t66 * t70) + mul_add(p.a1_q1_com_z, t1256, t1255);
-    let t1258 = mul_add(t4, t80, t66 * t79) + mul_add(p.a1_q2_origin_z, t1256, t1255);
-    let t1259 = (mul_add(t57, -t8, w_platform_x * t203) - mul_add(w_platform_y, t202, s_roll * t56))
-        + mul_add(p.a1_mount_x, -t1, p.a1_mount_y * t1222);
-    let t1260 = (-2.0 * mul_add(t66, t80, t67 * t78)) + t1259;
-    let t1261 = mul_add(s_a1_q2, -t1260, c_a1_q2 * t1258);
-    let t1262 = t1261 + (-2.0 * mul_add(t67, t97, t86 * t98));
-    let t1263 = mul_add(c_a1_q2, t1260, s_a1_q2 * t1258);
-    let t1264 = mul_add(t86, t99, t85 * t98) + mul_add(p.a1_q3_origin_x, -t1256, t1263);
-    let t1265 = (-2.0 * mul_add(t67, t112, t105 * t111))
-        + mul_add(s_a1_q3, -t1264, c_a1_q3 * t1262);
-    let t1266 = mul_add(t105, t110, t104 * t111)
-        + mul_add(p.a1_q3_com_x, -t1256, mul_add(c_a1_q3, t1264, s_a1_q3 * t1262));
-    let t1267 = mul_add(
+    let t1235 = mul_add(p.a2_q3_mass, t1234, p.a2_q2_mass * t1232);
+    let t1236 = mul_add(p.a2_q1_mass, t1229, t1235);
+    let t1237 = mul_add(s_a2_q1, -t1236, c_a2_q1 * t1226);
+    let t1238 = mul_add(s_roll, -p.a1_mount_x, -p.a1_mount_y * t8);
+    let t1239 = mul_add(p.a1_mount_z, t8, p.a1_mount_x * t4);
+    let t1240 = (mul_add(w_platform_y, t1238, s_roll * t60) - mul_add(w_platform_z, t1239, t57 * t4))
+        + mul_add(p.a1_mount_y, -t1204, p.a1_mount_z * t1);
+    let t1241 = mul_add(p.a1_mount_y, -t4, s_roll * p.a1_mount_z);
+    let t1242 = (mul_add(w_platform_z, t1241, t56 * t4) - mul_add(t60, -t8, w_platform_x * t1238))
+        + mul_add(p.a1_mount_z, -t1207, p.a1_mount_x * t1204);
+    let t1243 = mul_add(s_a1_q1, t1242, c_a1_q1 * t1240);
+    let t1244 = mul_add(-a1_q1_dot, t66, mul_add(s_a1_q1, -t1207, c_a1_q1 * t1));
+    let t1245 = mul_add(t4, t71, t66 * t70) + mul_add(p.a1_q1_com_z, t1244, t1243);
+    let t1246 = mul_add(t4, t80, t66 * t79) + mul_add(p.a1_q2_origin_z, t1244, t1243);
+    let t1247 = (mul_add(t57, -t8, w_platform_x * t1239)
+            - mul_add(w_platform_y, t1241, s_roll * t56))
+        + mul_add(p.a1_mount_x, -t1, p.a1_mount_y * t1207);
+    let t1248 = (-2.0 * mul_add(t66, t80, t67 * t78)) + t1247;
+    let t1249 = mul_add(s_a1_q2, -t1248, c_a1_q2 * t1246);
+    let t1250 = t1249 + (-2.0 * mul_add(t67, t97, t86 * t98));
+    let t1251 = mul_add(c_a1_q2, t1248, s_a1_q2 * t1246);
+    let t1252 = mul_add(t86, t99, t85 * t98) + mul_add(p.a1_q3_origin_x, -t1244, t1251);
+    let t1253 = (-2.0 * mul_add(t67, t112, t105 * t111))
+        + mul_add(s_a1_q3, -t1252, c_a1_q3 * t1250);
+    let t1254 = mul_add(t105, t110, t104 * t111)
+        + mul_add(p.a1_q3_com_x, -t1244, mul_add(c_a1_q3, t1252, s_a1_q3 * t1250));
+    let t1255 = mul_add(
         p.a1_q2_mass,
-        (-2.0 * mul_add(t67, t90, t86 * t89)) + t1261,
-        mul_add(t1266, t107, t1265 * t106),
+        (-2.0 * mul_add(t67, t90, t86 * t89)) + t1249,
+        mul_add(t1254, t107, t1253 * t106),
     );
-    let t1268 = mul_add(t86, t88, t85 * t89) + mul_add(p.a1_q2_com_x, -t1256, t1263);
-    let t1269 = mul_add(t1265, -t107, t1266 * t106);
-    let t1270 = mul_add(p.a1_q2_mass, t1268, t1269);
-    let t1271 = mul_add(s_a1_q2, t1270, c_a1_q2 * t1267);
-    let t1272 = mul_add(p.a1_q1_mass, t1257, t1271);
-    let t1273 = mul_add(s_a1_q1, -t1253, c_a1_q1 * t1254);
-    let t1274 = mul_add(a1_q1_dot, t67, mul_add(s_a1_q1, t1, c_a1_q1 * t1222));
-    let t1275 = mul_add(t4, t69, t67 * t70) + mul_add(p.a1_q1_com_z, -t1274, t1273);
-    let t1276 = mul_add(t4, t78, t67 * t79) + mul_add(p.a1_q2_origin_z, -t1274, t1273);
-    let t1277 = mul_add(a1_q2_dot, t85, mul_add(c_a1_q2, t1220, s_a1_q2 * t1274));
-    let t1278 = mul_add(t67, t88, t85 * t90) + mul_add(p.a1_q2_com_x, t1277, t1276);
-    let t1279 = mul_add(
+    let t1256 = mul_add(t86, t88, t85 * t89) + mul_add(p.a1_q2_com_x, -t1244, t1251);
+    let t1257 = mul_add(t1253, -t107, t1254 * t106);
+    let t1258 = mul_add(p.a1_q2_mass, t1256, t1257);
+    let t1259 = mul_add(s_a1_q2, t1258, c_a1_q2 * t1255);
+    let t1260 = mul_add(p.a1_q1_mass, t1245, t1259);
+    let t1261 = mul_add(s_a1_q1, -t1240, c_a1_q1 * t1242);
+    let t1262 = mul_add(a1_q1_dot, t67, mul_add(s_a1_q1, t1, c_a1_q1 * t1207));
+    let t1263 = mul_add(t4, t69, t67 * t70) + mul_add(p.a1_q1_com_z, -t1262, t1261);
+    let t1264 = mul_add(t4, t78, t67 * t79) + mul_add(p.a1_q2_origin_z, -t1262, t1261);
+    let t1265 = mul_add(a1_q2_dot, t85, mul_add(c_a1_q2, t1204, s_a1_q2 * t1262));
+    let t1266 = mul_add(t67, t88, t85 * t90) + mul_add(p.a1_q2_com_x, t1265, t1264);
+    let t1267 = mul_add(
         a1_q3_dot,
         t104,
         mul_add(
             c_a1_q3,
-            t1277,
-            s_a1_q3 * mul_add(-a1_q2_dot, t86, mul_add(s_a1_q2, -t1220, c_a1_q2 * t1274)),
+            t1265,
+            s_a1_q3 * mul_add(-a1_q2_dot, t86, mul_add(s_a1_q2, -t1204, c_a1_q2 * t1262)),
         ),
     );
-    let t1280 = mul_add(t67, t110, t104 * t112)
+    let t1268 = mul_add(t67, t110, t104 * t112)
         + mul_add(
             p.a1_q3_com_x,
-            t1279,
-            mul_add(t67, t99, t85 * t97) + mul_add(p.a1_q3_origin_x, t1277, t1276),
+            t1267,
+            mul_add(t67, t99, t85 * t97) + mul_add(p.a1_q3_origin_x, t1265, t1264),
         );
-    let t1281 = mul_add(p.a1_q3_mass, t1280, p.a1_q2_mass * t1278);
-    let t1282 = mul_add(p.a1_q1_mass, t1275, t1281);
-    let t1283 = mul_add(s_a1_q1, -t1282, c_a1_q1 * t1272);
-    let t1284 = t1252 + t1283;
-    let t1285 = mul_add(
+    let t1269 = mul_add(p.a1_q3_mass, t1268, p.a1_q2_mass * t1266);
+    let t1270 = mul_add(p.a1_q1_mass, t1263, t1269);
+    let t1271 = mul_add(s_a1_q1, -t1270, c_a1_q1 * t1260);
+    let t1272 = t1237 + t1271;
+    let t1273 = mul_add(
         p.a2_q1_mass,
-        t1228 + (-2.0 * mul_add(t133, t138, t134 * t136)),
-        mul_add(s_a2_q2, -t1236, c_a2_q2 * t1239),
+        t1213 + (-2.0 * mul_add(t133, t138, t134 * t136)),
+        mul_add(s_a2_q2, -t1221, c_a2_q2 * t1224),
     );
-    let t1286 = mul_add(
+    let t1274 = mul_add(
         p.a1_q1_mass,
-        t1259 + (-2.0 * mul_add(t66, t71, t67 * t69)),
-        mul_add(s_a1_q2, -t1267, c_a1_q2 * t1270),
+        t1247 + (-2.0 * mul_add(t66, t71, t67 * t69)),
+        mul_add(s_a1_q2, -t1255, c_a1_q2 * t1258),
     );
-    let t1287 = t1285 + t1286;
-    let t1288 = mul_add(s_pitch, t1287, c_pitch * t1284);
-    let t1289 = mul_add(c_a2_q1, t1251, s_a2_q1 * t1241);
-    let t1290 = mul_add(c_a1_q1, t1282, s_a1_q1 * t1272);
-    let t1291 = t1289 + t1290;
-    let t1292 = mul_add(s_pitch, -t1284, c_pitch * t1287);
-    dtau_dqd[2][3] = mul_add(c_roll, t1292, s_roll * t1291);
-    let t1293 = mul_add(s_roll, -t1292, c_roll * t1291);
-    dtau_dqd[0][3] = mul_add(s_yaw, -t1293, c_yaw * t1288);
-    dtau_dqd[1][3] = mul_add(c_yaw, t1293, s_yaw * t1288);
-    let t1294 = mul_add(t134, t183, t172 * t185) - mul_add(t134, t182, t172 * t180);
-    let t1295 = mul_add(
-        t1249,
+    let t1275 = t1273 + t1274;
+    let t1276 = mul_add(s_pitch, t1275, c_pitch * t1272);
+    let t1277 = mul_add(c_a2_q1, t1236, s_a2_q1 * t1226);
+    let t1278 = mul_add(c_a1_q1, t1270, s_a1_q1 * t1260);
+    let t1279 = t1277 + t1278;
+    let t1280 = mul_add(s_pitch, -t1272, c_pitch * t1275);
+    dtau_dqd[2][3] = mul_add(c_roll, t1280, s_roll * t1279);
+    let t1281 = mul_add(s_roll, -t1280, c_roll * t1279);
+    dtau_dqd[0][3] = mul_add(s_yaw, -t1281, c_yaw * t1276);
+    dtau_dqd[1][3] = mul_add(c_yaw, t1281, s_yaw * t1276);
+    let t1282 = mul_add(t134, t183, t172 * t185) - mul_add(t134, t182, t172 * t180);
+    let t1283 = mul_add(
+        t1234,
         t176,
-        mul_add(p.a2_q3_inertia_zz, t1248, mul_add(t134, t181, t171 * t180)),
+        mul_add(p.a2_q3_inertia_zz, t1233, mul_add(t134, t181, t171 * t180)),
     );
-    let t1296 = (mul_add(t134, t161, t153 * t163) - mul_add(t134, t160, t153 * t158))
-        + mul_add(s_a2_q3, t1295, c_a2_q3 * t1294);
-    let t1297 = mul_add(
-        t1247,
+    let t1284 = (mul_add(t134, t161, t153 * t163) - mul_add(t134, t160, t153 * t158))
+        + mul_add(s_a2_q3, t1283, c_a2_q3 * t1282);
+    let t1285 = mul_add(
+        t1232,
         t154,
-        mul_add(p.a2_q2_inertia_zz, t1246, mul_add(t134, t159, t152 * t158)),
+        mul_add(p.a2_q2_inertia_zz, t1231, mul_add(t134, t159, t152 * t158)),
     )
-        + mul_add(t1249, t175, mul_add(c_a2_q3, t1295, -s_a2_q3 * t1294));
-    let t1298 = mul_add(
-        -t1244,
+        + mul_add(t1234, t175, mul_add(c_a2_q3, t1283, -s_a2_q3 * t1282));
+    let t1286 = mul_add(
+        -t1229,
         t135,
-        mul_add(p.a2_q1_inertia_xx, t1243, -mul_add(t4, t142, t134 * t144)),
+        mul_add(p.a2_q1_inertia_xx, t1228, -mul_add(t4, t142, t134 * t144)),
     )
-        + mul_add(p.a2_q2_origin_z, -t1250, mul_add(s_a2_q2, t1297, c_a2_q2 * t1296));
-    let t1299 = mul_add(
-        -t1235,
+        + mul_add(p.a2_q2_origin_z, -t1235, mul_add(s_a2_q2, t1285, c_a2_q2 * t1284));
+    let t1287 = mul_add(
+        -t1220,
         t176,
-        mul_add(p.a2_q3_inertia_yy, t1225, -mul_add(t172, t184, t171 * t183)),
+        mul_add(p.a2_q3_inertia_yy, t1210, -mul_add(t172, t184, t171 * t183)),
     );
-    dtau_dqd[11][3] = t1299;
-    let t1300 = mul_add(
-        -t1237,
+    dtau_dqd[11][3] = t1287;
+    let t1288 = mul_add(
+        -t1222,
         t154,
-        mul_add(p.a2_q2_inertia_yy, t1225, -mul_add(t153, t162, t152 * t161)),
+        mul_add(p.a2_q2_inertia_yy, t1210, -mul_add(t153, t162, t152 * t161)),
     )
-        + mul_add(p.a2_q3_origin_x, -t1238, t1299);
-    dtau_dqd[10][3] = t1300;
-    let t1301 = mul_add(
-        t1226,
+        + mul_add(p.a2_q3_origin_x, -t1223, t1287);
+    dtau_dqd[10][3] = t1288;
+    let t1289 = mul_add(
+        t1211,
         t135,
-        mul_add(p.a2_q1_inertia_yy, t1225, mul_add(t4, t139, t133 * t141)),
+        mul_add(p.a2_q1_inertia_yy, t1210, mul_add(t4, t139, t133 * t141)),
     )
-        + mul_add(p.a2_q2_origin_z, t1240, t1300);
-    let t1302 = mul_add(t67, t116, t105 * t118) - mul_add(t67, t115, t105 * t113);
-    let t1303 = mul_add(
-        t1280,
+        + mul_add(p.a2_q2_origin_z, t1225, t1288);
+    let t1290 = mul_add(t67, t116, t105 * t118) - mul_add(t67, t115, t105 * t113);
+    let t1291 = mul_add(
+        t1268,
         t109,
-        mul_add(p.a1_q3_inertia_zz, t1279, mul_add(t67, t114, t104 * t113)),
+        mul_add(p.a1_q3_inertia_zz, t1267, mul_add(t67, t114, t104 * t113)),
     );
-    let t1304 = (mul_add(t67, t94, t86 * t96) - mul_add(t67, t93, t86 * t91))
-        + mul_add(s_a1_q3, t1303, c_a1_q3 * t1302);
-    let t1305 = mul_add(
-        t1278,
+    let t1292 = (mul_add(t67, t94, t86 * t96) - mul_add(t67, t93, t86 * t91))
+        + mul_add(s_a1_q3, t1291, c_a1_q3 * t1290);
+    let t1293 = mul_add(
+        t1266,
         t87,
-        mul_add(p.a1_q2_inertia_zz, t1277, mul_add(t67, t92, t85 * t91)),
+        mul_add(p.a1_q2_inertia_zz, t1265, mul_add(t67, t92, t85 * t91)),
     )
-        + mul_add(t1280, t108, mul_add(c_a1_q3, t1303, -s_a1_q3 * t1302));
-    let t1306 = mul_add(
-        -t1275,
+        + mul_add(t1268, t108, mul_add(c_a1_q3, t1291, -s_a1_q3 * t1290));
+    let t1294 = mul_add(
+        -t1263,
         t68,
-        mul_add(p.a1_q1_inertia_xx, t1274, -mul_add(t4, t75, t67 * t77)),
+        mul_add(p.a1_q1_inertia_xx, t1262, -mul_add(t4, t75, t67 * t77)),
     )
-        + mul_add(p.a1_q2_origin_z, -t1281, mul_add(s_a1_q2, t1305, c_a1_q2 * t1304));
-    let t1307 = mul_add(
-        -t1266,
+        + mul_add(p.a1_q2_origin_z, -t1269, mul_add(s_a1_q2, t1293, c_a1_q2 * t1292));
+    let t1295 = mul_add(
+        -t1254,
         t109,
-        mul_add(p.a1_q3_inertia_yy, t1256, -mul_add(t105, t117, t104 * t116)),
+        mul_add(p.a1_q3_inertia_yy, t1244, -mul_add(t105, t117, t104 * t116)),
     );
-    dtau_dqd[8][3] = t1307;
-    let t1308 = mul_add(
-        -t1268,
+    dtau_dqd[8][3] = t1295;
+    let t1296 = mul_add(
+        -t1256,
         t87,
-        mul_add(p.a1_q2_inertia_yy, t1256, -mul_add(t86, t95, t85 * t94)),
+        mul_add(p.a1_q2_inertia_yy, t1244, -mul_add(t86, t95, t85 * t94)),
     )
-        + mul_add(p.a1_q3_origin_x, -t1269, t1307);
-    dtau_dqd[7][3] = t1308;
-    let t1309 = mul_add(t1257, t68, mul_add(p.a1_q1_inertia_yy, t1256, mul_add(t4, t72, t66 * t74)))
-        + mul_add(p.a1_q2_origin_z, t1271, t1308);
-    let t1310 = (mul_add(
+        + mul_add(p.a1_q3_origin_x, -t1257, t1295);
+    dtau_dqd[7][3] = t1296;
+    let t1297 = mul_add(t1245, t68, mul_add(p.a1_q1_inertia_yy, t1244, mul_add(t4, t72, t66 * t74)))
+        + mul_add(p.a1_q2_origin_z, t1259, t1296);
+    let t1298 = (mul_add(
             p.platform_inertia_yy,
             t1,
             mul_add(t8, -t16, t4 * t15) - mul_add(t8, -t21, t4 * t22),
         )
-            + (mul_add(c_a2_q1, t1301, s_a2_q1 * t1298)
-                    + mul_add(p.a2_mount_x, -t1285, p.a2_mount_z * t1252)))
-        + (mul_add(c_a1_q1, t1309, s_a1_q1 * t1306)
-                + mul_add(p.a1_mount_x, -t1286, p.a1_mount_z * t1283));
-    dtau_dqd[5][3] = t1310;
-    let t1311 = (mul_add(t134, t143, t133 * t142) - mul_add(t134, t139, t133 * t140))
-        + mul_add(s_a2_q2, -t1296, c_a2_q2 * t1297);
-    dtau_dqd[9][3] = t1311;
-    let t1312 = (mul_add(t67, t76, t66 * t75) - mul_add(t67, t72, t66 * t73))
-        + mul_add(s_a1_q2, -t1304, c_a1_q2 * t1305);
-    dtau_dqd[6][3] = t1312;
-    let t1313 = (mul_add(
+            + (mul_add(c_a2_q1, t1289, s_a2_q1 * t1286)
+                    + mul_add(p.a2_mount_x, -t1273, p.a2_mount_z * t1237)))
+        + (mul_add(c_a1_q1, t1297, s_a1_q1 * t1294)
+                + mul_add(p.a1_mount_x, -t1274, p.a1_mount_z * t1271));
+    dtau_dqd[5][3] = t1298;
+    let t1299 = (mul_add(t134, t143, t133 * t142) - mul_add(t134, t139, t133 * t140))
+        + mul_add(s_a2_q2, -t1284, c_a2_q2 * t1285);
+    dtau_dqd[9][3] = t1299;
+    let t1300 = (mul_add(t67, t76, t66 * t75) - mul_add(t67, t72, t66 * t73))
+        + mul_add(s_a1_q2, -t1292, c_a1_q2 * t1293);
+    dtau_dqd[6][3] = t1300;
+    let t1301 = (mul_add(
             p.platform_inertia_zz,
-            t1220,
+            t1204,
             mul_add(t8, -t18, s_roll * t19) - mul_add(t8, -t17, s_roll * t15),
         )
-            + (t1311 + mul_add(p.a2_mount_y, -t1252, p.a2_mount_x * t1289)))
-        + (t1312 + mul_add(p.a1_mount_y, -t1283, p.a1_mount_x * t1290));
-    let t1314 = (mul_add(
+            + (t1299 + mul_add(p.a2_mount_y, -t1237, p.a2_mount_x * t1277)))
+        + (t1300 + mul_add(p.a1_mount_y, -t1271, p.a1_mount_x * t1278));
+    let t1302 = (mul_add(
             p.platform_inertia_xx,
-            t1222,
+            t1207,
             mul_add(s_roll, t21, t4 * t23) - mul_add(s_roll, t20, t4 * t18),
         )
-            + (mul_add(s_a2_q1, -t1301, c_a2_q1 * t1298)
-                    + mul_add(p.a2_mount_z, -t1289, p.a2_mount_y * t1285)))
-        + (mul_add(s_a1_q1, -t1309, c_a1_q1 * t1306)
-                + mul_add(p.a1_mount_z, -t1290, p.a1_mount_y * t1286));
-    dtau_dqd[3][3] = mul_add(c_roll, mul_add(s_pitch, -t1314, c_pitch * t1313), s_roll * t1310);
-    dtau_dqd[4][3] = mul_add(s_pitch, t1313, c_pitch * t1314);
-    let t1315 = t7 - t714;
-    let t1316 = mul_add(p.a2_mount_y, t14, -mul_add(w_platform_z, t204, s_pitch * t124))
-        + mul_add(p.a2_mount_y, -t1315, t721);
-    let t1317 = t711 - t11;
-    let t1318 = (mul_add(p.a2_mount_y, -t12, s_pitch * t123)
+            + (mul_add(s_a2_q1, -t1289, c_a2_q1 * t1286)
+                    + mul_add(p.a2_mount_z, -t1277, p.a2_mount_y * t1273)))
+        + (mul_add(s_a1_q1, -t1297, c_a1_q1 * t1294)
+                + mul_add(p.a1_mount_z, -t1278, p.a1_mount_y * t1274));
+    dtau_dqd[3][3] = mul_add(c_roll, mul_add(s_pitch, -t1302, c_pitch * t1301), s_roll * t1298);
+    dtau_dqd[4][3] = mul_add(s_pitch, t1301, c_pitch * t1302);
+    let t1303 = mul_add(c_pitch, -p.a2_mount_z, s_pitch * p.a2_mount_x);
+    let t1304 = t7 - t696;
+    let t1305 = mul_add(p.a2_mount_y, t14, -mul_add(w_platform_z, t1303, s_pitch * t124))
+        + mul_add(p.a2_mount_y, -t1304, t703);
+    let t1306 = t693 - t11;
+    let t1307 = (mul_add(p.a2_mount_y, -t12, s_pitch * t123)
             - mul_add(c_pitch, t119, c_pitch * t127))
-        + mul_add(p.a2_mount_z, -t1317, p.a2_mount_x * t1315);
-    let t1319 = mul_add(s_a2_q1, t1318, c_a2_q1 * t1316);
-    let t1320 = mul_add(-a2_q1_dot, t128, mul_add(s_a2_q1, -t1317, t729));
-    let t1321 = mul_add(s_pitch, t138, t128 * t137) + mul_add(p.a2_q1_com_z, t1320, t1319);
-    let t1322 = mul_add(s_pitch, t147, t128 * t146) + mul_add(p.a2_q2_origin_z, t1320, t1319);
-    let t1323 = mul_add(p.a2_mount_y, t13, mul_add(w_platform_x, t204, c_pitch * t124))
-        + mul_add(p.a2_mount_y, t1317, -t715);
-    let t1324 = (2.0 * mul_add(t128, -t147, t130 * t145)) + t1323;
-    let t1325 = mul_add(s_a2_q2, -t1324, c_a2_q2 * t1322);
-    let t1326 = t1325 + (-2.0 * mul_add(t130, -t164, t206 * t165));
-    let t1327 = mul_add(c_a2_q2, t1324, s_a2_q2 * t1322);
-    let t1328 = mul_add(t206, t166, t207 * t165) + mul_add(p.a2_q3_origin_x, -t1320, t1327);
-    let t1329 = (-2.0 * mul_add(t130, -t179, t208 * t178))
-        + mul_add(s_a2_q3, -t1328, c_a2_q3 * t1326);
-    let t1330 = mul_add(s_a2_q3, -t206, c_a2_q3 * t207);
-    let t1331 = mul_add(t208, t177, t1330 * t178)
-        + mul_add(p.a2_q3_com_x, -t1320, mul_add(c_a2_q3, t1328, s_a2_q3 * t1326));
-    let t1332 = mul_add(
+        + mul_add(p.a2_mount_z, -t1306, p.a2_mount_x * t1304);
+    let t1308 = mul_add(s_a2_q1, t1307, c_a2_q1 * t1305);
+    let t1309 = mul_add(-a2_q1_dot, t128, mul_add(s_a2_q1, -t1306, t711));
+    let t1310 = mul_add(s_pitch, t138, t128 * t137) + mul_add(p.a2_q1_com_z, t1309, t1308);
+    let t1311 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t128);
+    let t1312 = mul_add(s_pitch, t147, t128 * t146) + mul_add(p.a2_q2_origin_z, t1309, t1308);
+    let t1313 = mul_add(p.a2_mount_y, t13, mul_add(w_platform_x, t1303, c_pitch * t124))
+        + mul_add(p.a2_mount_y, t1306, -t697);
+    let t1314 = (2.0 * mul_add(t128, -t147, t130 * t145)) + t1313;
+    let t1315 = mul_add(s_a2_q2, -t1314, c_a2_q2 * t1312);
+    let t1316 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t128);
+    let t1317 = mul_add(c_a2_q3, t1311, s_a2_q3 * t1316);
+    let t1318 = t1315 + (-2.0 * mul_add(t130, -t164, t1311 * t165));
+    let t1319 = mul_add(c_a2_q2, t1314, s_a2_q2 * t1312);
+    let t1320 = mul_add(t1311, t166, t1316 * t165) + mul_add(p.a2_q3_origin_x, -t1309, t1319);
+    let t1321 = (-2.0 * mul_add(t130, -t179, t1317 * t178))
+        + mul_add(s_a2_q3, -t1320, c_a2_q3 * t1318);
+    let t1322 = mul_add(s_a2_q3, -t1311, c_a2_q3 * t1316);
+    let t1323 = mul_add(t1317, t177, t1322 * t178)
+        + mul_add(p.a2_q3_com_x, -t1309, mul_add(c_a2_q3, t1320, s_a2_q3 * t1318));
+    let t1324 = mul_add(
         p.a2_q2_mass,
-        (-2.0 * mul_add(t130, -t157, t206 * t156)) + t1325,
-        mul_add(t1331, t174, t1329 * t173),
+        (-2.0 * mul_add(t130, -t157, t1311 * t156)) + t1315,
+        mul_add(t1323, t174, t1321 * t173),
     );
-    let t1333 = mul_add(t206, t155, t207 * t156) + mul_add(p.a2_q2_com_x, -t1320, t1327);
-    let t1334 = mul_add(t1329, -t174, t1331 * t173);
-    let t1335 = mul_add(p.a2_q2_mass, t1333, t1334);
-    let t1336 = mul_add(s_a2_q2, t1335, c_a2_q2 * t1332);
-    let t1337 = mul_add(p.a2_q1_mass, t1321, t1336);
-    let t1338 = mul_add(s_a2_q1, -t1316, c_a2_q1 * t1318);
-    let t1339 = mul_add(-a2_q1_dot, t130, mul_add(c_a2_q1, t1317, t712));
-    let t1340 = mul_add(t130, -t137, s_pitch * t136) + mul_add(p.a2_q1_com_z, -t1339, t1338);
-    let t1341 = mul_add(t130, -t146, s_pitch * t145) + mul_add(p.a2_q2_origin_z, -t1339, t1338);
-    let t1342 = mul_add(a2_q2_dot, t207, mul_add(c_a2_q2, t1315, s_a2_q2 * t1339));
-    let t1343 = mul_add(t130, -t155, t207 * t157) + mul_add(p.a2_q2_com_x, t1342, t1341);
-    let t1344 = mul_add(
+    let t1325 = mul_add(t1311, t155, t1316 * t156) + mul_add(p.a2_q2_com_x, -t1309, t1319);
+    let t1326 = mul_add(t1321, -t174, t1323 * t173);
+    let t1327 = mul_add(p.a2_q2_mass, t1325, t1326);
+    let t1328 = mul_add(s_a2_q2, t1327, c_a2_q2 * t1324);
+    let t1329 = mul_add(p.a2_q1_mass, t1310, t1328);
+    let t1330 = mul_add(s_a2_q1, -t1305, c_a2_q1 * t1307);
+    let t1331 = mul_add(-a2_q1_dot, t130, mul_add(c_a2_q1, t1306, t694));
+    let t1332 = mul_add(t130, -t137, s_pitch * t136) + mul_add(p.a2_q1_com_z, -t1331, t1330);
+    let t1333 = mul_add(t130, -t146, s_pitch * t145) + mul_add(p.a2_q2_origin_z, -t1331, t1330);
+    let t1334 = mul_add(a2_q2_dot, t1316, mul_add(c_a2_q2, t1304, s_a2_q2 * t1331));
+    let t1335 = mul_add(t130, -t155, t1316 * t157) + mul_add(p.a2_q2_com_x, t1334, t1333);
+    let t1336 = mul_add(
         a2_q3_dot,
-        t1330,
+        t1322,
         mul_add(
             c_a2_q3,
-            t1342,
-            s_a2_q3 * mul_add(-a2_q2_dot, t206, mul_add(s_a2_q2, -t1315, c_a2_q2 * t1339)),
+            t1334,
+            s_a2_q3 * mul_add(-a2_q2_dot, t1311, mul_add(s_a2_q2, -t1304, c_a2_q2 * t1331)),
         ),
     );
-    let t1345 = mul_add(t130, -t177, t1330 * t179)
+    let t1337 = mul_add(t130, -t177, t1322 * t179)
         + mul_add(
             p.a2_q3_com_x,
-            t1344,
-            mul_add(t130, -t166, t207 * t164) + mul_add(p.a2_q3_origin_x, t1342, t1341),
+            t1336,
+            mul_add(t130, -t166, t1316 * t164) + mul_add(p.a2_q3_origin_x, t1334, t1333),
         );
-    let t1346 = mul_add(p.a2_q3_mass, t1345, p.a2_q2_mass * t1343);
-    let t1347 = mul_add(p.a2_q1_mass, t1340, t1346);
-    let t1348 = mul_add(s_a2_q1, -t1347, c_a2_q1 * t1337);
-    let t1349 = mul_add(p.a1_mount_y, t14, -mul_add(w_platform_z, t205, s_pitch * t57))
-        + mul_add(p.a1_mount_y, -t1315, t768);
-    let t1350 = (mul_add(p.a1_mount_y, -t12, s_pitch * t56) - mul_add(c_pitch, t52, c_pitch * t60))
-        + mul_add(p.a1_mount_z, -t1317, p.a1_mount_x * t1315);
-    let t1351 = mul_add(s_a1_q1, t1350, c_a1_q1 * t1349);
-    let t1352 = mul_add(-a1_q1_dot, t61, mul_add(s_a1_q1, -t1317, t775));
-    let t1353 = mul_add(s_pitch, t71, t61 * t70) + mul_add(p.a1_q1_com_z, t1352, t1351);
-    let t1354 = mul_add(s_pitch, t80, t61 * t79) + mul_add(p.a1_q2_origin_z, t1352, t1351);
-    let t1355 = mul_add(p.a1_mount_y, t13, mul_add(w_platform_x, t205, c_pitch * t57))
-        + mul_add(p.a1_mount_y, t1317, -t764);
-    let t1356 = (2.0 * mul_add(t61, -t80, t63 * t78)) + t1355;
-    let t1357 = mul_add(s_a1_q2, -t1356, c_a1_q2 * t1354);
-    let t1358 = t1357 + (-2.0 * mul_add(t63, -t97, t209 * t98));
-    let t1359 = mul_add(c_a1_q2, t1356, s_a1_q2 * t1354);
-    let t1360 = mul_add(t209, t99, t210 * t98) + mul_add(p.a1_q3_origin_x, -t1352, t1359);
-    let t1361 = (-2.0 * mul_add(t63, -t112, t211 * t111))
-        + mul_add(s_a1_q3, -t1360, c_a1_q3 * t1358);
-    let t1362 = mul_add(s_a1_q3, -t209, c_a1_q3 * t210);
-    let t1363 = mul_add(t211, t110, t1362 * t111)
-        + mul_add(p.a1_q3_com_x, -t1352, mul_add(c_a1_q3, t1360, s_a1_q3 * t1358));
-    let t1364 = mul_add(
+    let t1338 = mul_add(p.a2_q3_mass, t1337, p.a2_q2_mass * t1335);
+    let t1339 = mul_add(p.a2_q1_mass, t1332, t1338);
+    let t1340 = mul_add(s_a2_q1, -t1339, c_a2_q1 * t1329);
+    let t1341 = mul_add(c_pitch, -p.a1_mount_z, s_pitch * p.a1_mount_x);
+    let t1342 = mul_add(p.a1_mount_y, t14, -mul_add(w_platform_z, t1341, s_pitch * t57))
+        + mul_add(p.a1_mount_y, -t1304, t750);
+    let t1343 = (mul_add(p.a1_mount_y, -t12, s_pitch * t56) - mul_add(c_pitch, t52, c_pitch * t60))
+        + mul_add(p.a1_mount_z, -t1306, p.a1_mount_x * t1304);
+    let t1344 = mul_add(s_a1_q1, t1343, c_a1_q1 * t1342);
+    let t1345 = mul_add(-a1_q1_dot, t61, mul_add(s_a1_q1, -t1306, t757));
+    let t1346 = mul_add(s_pitch, t71, t61 * t70) + mul_add(p.a1_q1_com_z, t1345, t1344);
+    let t1347 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t61);
+    let t1348 = mul_add(s_pitch, t80, t61 * t79) + mul_add(p.a1_q2_origin_z, t1345, t1344);
+    let t1349 = mul_add(p.a1_mount_y, t13, mul_add(w_platform_x, t1341, c_pitch * t57))
+        + mul_add(p.a1_mount_y, t1306, -t746);
+    let t1350 = (2.0 * mul_add(t61, -t80, t63 * t78)) + t1349;
+    let t1351 = mul_add(s_a1_q2, -t1350, c_a1_q2 * t1348);
+    let t1352 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t61);
+    let t1353 = mul_add(c_a1_q3, t1347, s_a1_q3 * t1352);
+    let t1354 = t1351 + (-2.0 * mul_add(t63, -t97, t1347 * t98));
+    let t1355 = mul_add(c_a1_q2, t1350, s_a1_q2 * t1348);
+    let t1356 = mul_add(t1347, t99, t1352 * t98) + mul_add(p.a1_q3_origin_x, -t1345, t1355);
+    let t1357 = (-2.0 * mul_add(t63, -t112, t1353 * t111))
+        + mul_add(s_a1_q3, -t1356, c_a1_q3 * t1354);
+    let t1358 = mul_add(s_a1_q3, -t1347, c_a1_q3 * t1352);
+    let t1359 = mul_add(t1353, t110, t1358 * t111)
+        + mul_add(p.a1_q3_com_x, -t1345, mul_add(c_a1_q3, t1356, s_a1_q3 * t1354));
+    let t1360 = mul_add(
         p.a1_q2_mass,
-        (-2.0 * mul_add(t63, -t90, t209 * t89)) + t1357,
-        mul_add(t1363, t107, t1361 * t106),
+        (-2.0 * mul_add(t63, -t90, t1347 * t89)) + t1351,
+        mul_add(t1359, t107, t1357 * t106),
     );
-    let t1365 = mul_add(t209, t88, t210 * t89) + mul_add(p.a1_q2_com_x, -t1352, t1359);
-    let t1366 = mul_add(t1361, -t107, t1363 * t106);
-    let t1367 = mul_add(p.a1_q2_mass, t1365, t1366);
-    let t1368 = mul_add(s_a1_q2, t1367, c_a1_q2 * t1364);
-    let t1369 = mul_add(p.a1_q1_mass, t1353, t1368);
-    let t1370 = mul_add(s_a1_q1, -t1349, c_a1_q1 * t1350);
-    let t1371 = mul_add(-a1_q1_dot, t63, mul_add(c_a1_q1, t1317, t762));
-    let t1372 = mul_add(t63, -t70, s_pitch * t69) + mul_add(p.a1_q1_com_z, -t1371, t1370);
-    let t1373 = mul_add(t63, -t79, s_pitch * t78) + mul_add(p.a1_q2_origin_z, -t1371, t1370);
-    let t1374 = mul_add(a1_q2_dot, t210, mul_add(c_a1_q2, t1315, s_a1_q2 * t1371));
-    let t1375 = mul_add(t63, -t88, t210 * t90) + mul_add(p.a1_q2_com_x, t1374, t1373);
-    let t1376 = mul_add(
+    let t1361 = mul_add(t1347, t88, t1352 * t89) + mul_add(p.a1_q2_com_x, -t1345, t1355);
+    let t1362 = mul_add(t1357, -t107, t1359 * t106);
+    let t1363 = mul_add(p.a1_q2_mass, t1361, t1362);
+    let t1364 = mul_add(s_a1_q2, t1363, c_a1_q2 * t1360);
+    let t1365 = mul_add(p.a1_q1_mass, t1346, t1364);
+    let t1366 = mul_add(s_a1_q1, -t1342, c_a1_q1 * t1343);
+    let t1367 = mul_add(-a1_q1_dot, t63, mul_add(c_a1_q1, t1306, t744));
+    let t1368 = mul_add(t63, -t70, s_pitch * t69) + mul_add(p.a1_q1_com_z, -t1367, t1366);
+    let t1369 = mul_add(t63, -t79, s_pitch * t78) + mul_add(p.a1_q2_origin_z, -t1367, t1366);
+    let t1370 = mul_add(a1_q2_dot, t1352, mul_add(c_a1_q2, t1304, s_a1_q2 * t1367));
+    let t1371 = mul_add(t63, -t88, t1352 * t90) + mul_add(p.a1_q2_com_x, t1370, t1369);
+    let t1372 = mul_add(
         a1_q3_dot,
-        t1362,
+        t1358,
         mul_add(
             c_a1_q3,
-            t1374,
-            s_a1_q3 * mul_add(-a1_q2_dot, t209, mul_add(s_a1_q2, -t1315, c_a1_q2 * t1371)),
+            t1370,
+            s_a1_q3 * mul_add(-a1_q2_dot, t1347, mul_add(s_a1_q2, -t1304, c_a1_q2 * t1367)),
         ),
     );
-    let t1377 = mul_add(t63, -t110, t1362 * t112)
+    let t1373 = mul_add(t63, -t110, t1358 * t112)
         + mul_add(
             p.a1_q3_com_x,
-            t1376,
-            mul_add(t63, -t99, t210 * t97) + mul_add(p.a1_q3_origin_x, t1374, t1373),
+            t1372,
+            mul_add(t63, -t99, t1352 * t97) + mul_add(p.a1_q3_origin_x, t1370, t1369),
         );
-    let t1378 = mul_add(p.a1_q3_mass, t1377, p.a1_q2_mass * t1375);
-    let t1379 = mul_add(p.a1_q1_mass, t1372, t1378);
-    let t1380 = mul_add(s_a1_q1, -t1379, c_a1_q1 * t1369);
-    let t1381 = t1348 + t1380;
-    let t1382 = mul_add(
+    let t1374 = mul_add(p.a1_q3_mass, t1373, p.a1_q2_mass * t1371);
+    let t1375 = mul_add(p.a1_q1_mass, t1368, t1374);
+    let t1376 = mul_add(s_a1_q1, -t1375, c_a1_q1 * t1365);
+    let t1377 = t1340 + t1376;
+    let t1378 = mul_add(
         p.a2_q1_mass,
-        t1323 + (2.0 * mul_add(t128, -t138, t130 * t136)),
-        mul_add(s_a2_q2, -t1332, c_a2_q2 * t1335),
+        t1313 + (2.0 * mul_add(t128, -t138, t130 * t136)),
+        mul_add(s_a2_q2, -t1324, c_a2_q2 * t1327),
     );
-    let t1383 = mul_add(
+    let t1379 = mul_add(
         p.a1_q1_mass,
-        t1355 + (2.0 * mul_add(t61, -t71, t63 * t69)),
-        mul_add(s_a1_q2, -t1364, c_a1_q2 * t1367),
+        t1349 + (2.0 * mul_add(t61, -t71, t63 * t69)),
+        mul_add(s_a1_q2, -t1360, c_a1_q2 * t1363),
     );
+    let t1380 = t1378 + t1379;
+    let t1381 = mul_add(s_pitch, t1380, c_pitch * t1377);
+    let t1382 = mul_add(c_a2_q1, t1339, s_a2_q1 * t1329);
+    let t1383 = mul_add(c_a1_q1, t1375, s_a1_q1 * t1365);
     let t1384 = t1382 + t1383;
-    let t1385 = mul_add(s_pitch, t1384, c_pitch * t1381);
-    let t1386 = mul_add(c_a2_q1, t1347, s_a2_q1 * t1337);
-    let t1387 = mul_add(c_a1_q1, t1379, s_a1_q1 * t1369);
-    let t1388 = t1386 + t1387;
-    let t1389 = mul_add(s_pitch, -t1381, c_pitch * t1384);
+    let t1385 = mul_add(s_pitch, -t1377, c_pitch * t1380);
     dtau_dqd[2][4] = mul_add(
         p.front_left_damping,
-        t824,
+        t806,
         mul_add(
             p.front_right_damping,
-            t823,
-            mul_add(p.rear_left_damping, t822, p.rear_right_damping * t821),
+            t805,
+            mul_add(p.rear_left_damping, t804, p.rear_right_damping * t803),
         ),
     )
-        + mul_add(c_roll, t1389, s_roll * t1388);
-    let t1390 = mul_add(s_roll, -t1389, c_roll * t1388);
-    dtau_dqd[0][4] = mul_add(s_yaw, -t1390, c_yaw * t1385);
-    dtau_dqd[1][4] = mul_add(c_yaw, t1390, s_yaw * t1385);
-    let t1391 = mul_add(t130, -t183, t208 * t185) - mul_add(t130, -t182, t208 * t180);
+        + mul_add(c_roll, t1385, s_roll * t1384);
+    let t1386 = mul_add(s_roll, -t1385, c_roll * t1384);
+    dtau_dqd[0][4] = mul_add(s_yaw, -t1386, c_yaw * t1381);
+    dtau_dqd[1][4] = mul_add(c_yaw, t1386, s_yaw * t1381);
+    let t1387 = mul_add(t130, -t183, t1317 * t185) - mul_add(t130, -t182, t1317 * t180);
+    let t1388 = mul_add(
+        t1337,
+        t176,
+        mul_add(p.a2_q3_inertia_zz, t1336, mul_add(t130, -t181, t1322 * t180)),
+    );
+    let t1389 = (mul_add(t130, -t161, t1311 * t163) - mul_add(t130, -t160, t1311 * t158))
+        + mul_add(s_a2_q3, t1388, c_a2_q3 * t1387);
+    let t1390 = mul_add(
+        t1335,
+        t154,
+        mul_add(p.a2_q2_inertia_zz, t1334, mul_add(t130, -t159, t1316 * t158)),
+    )
+        + mul_add(t1337, t175, mul_add(c_a2_q3, t1388, -s_a2_q3 * t1387));
+    let t1391 = mul_add(
+        -t1332,
+        t135,
+        mul_add(p.a2_q1_inertia_xx, t1331, -mul_add(t130, -t144, s_pitch * t142)),
+    )
+        + mul_add(p.a2_q2_origin_z, -t1338, mul_add(s_a2_q2, t1390, c_a2_q2 * t1389));
     let t1392 = mul_add(
-        t1345,
+        -t1323,
         t176,
-        mul_add(p.a2_q3_inertia_zz, t1344, mul_add(t130, -t181, t1330 * t180)),
+        mul_add(p.a2_q3_inertia_yy, t1309, -mul_add(t1317, t184, t1322 * t183)),
     );
-    let t1393 = (mul_add(t130, -t161, t206 * t163) - mul_add(t130, -t160, t206 * t158))
-        + mul_add(s_a2_q3, t1392, c_a2_q3 * t1391);
+    dtau_dqd[11][4] = t1392;
+    let t1393 = mul_add(
+        -t1325,
+        t154,
+        mul_add(p.a2_q2_inertia_yy, t1309, -mul_add(t1311, t162, t1316 * t161)),
+    )
+        + mul_add(p.a2_q3_origin_x, -t1326, t1392);
+    dtau_dqd[10][4] = t1393;
     let t1394 = mul_add(
-        t1343,
-        t154,
-        mul_add(p.a2_q2_inertia_zz, t1342, mul_add(t130, -t159, t207 * t158)),
-    )
-        + mul_add(t1345, t175, mul_add(c_a2_q3, t1392, -s_a2_q3 * t1391));
-    let t1395 = mul_add(
-        -t1340,
+        t1310,
         t135,
-        mul_add(p.a2_q1_inertia_xx, t1339, -mul_add(t130, -t144, s_pitch * t142)),
+        mul_add(p.a2_q1_inertia_yy, t1309, mul_add(s_pitch, t139, t128 * t141)),
     )
-        + mul_add(p.a2_q2_origin_z, -t1346, mul_add(s_a2_q2, t1394, c_a2_q2 * t1393));
+        + mul_add(p.a2_q2_origin_z, t1328, t1393);
+    let t1395 = mul_add(t63, -t116, t1353 * t118) - mul_add(t63, -t115, t1353 * t113);
     let t1396 = mul_add(
-        -t1331,
-        t176,
-        mul_add(p.a2_q3_inertia_yy, t1320, -mul_add(t208, t184, t1330 * t183)),
+        t1373,
+        t109,
+        mul_add(p.a1_q3_inertia_zz, t1372, mul_add(t63, -t114, t1358 * t113)),
     );
-    dtau_dqd[11][4] = t1396;
-    let t1397 = mul_add(
-        -t1333,
-        t154,
-        mul_add(p.a2_q2_inertia_yy, t1320, -mul_add(t206, t162, t207 * t161)),
-    )
-        + mul_add(p.a2_q3_origin_x, -t1334, t1396);
-    dtau_dqd[10][4] = t1397;
+    let t1397 = (mul_add(t63, -t94, t1347 * t96) - mul_add(t63, -t93, t1347 * t91))
+        + mul_add(s_a1_q3, t1396, c_a1_q3 * t1395);
     let t1398 = mul_add(
-        t1321,
-        t135,
-        mul_add(p.a2_q1_inertia_yy, t1320, mul_add(s_pitch, t139, t128 * t141)),
+        t1371,
+        t87,
+        mul_add(p.a1_q2_inertia_zz, t1370, mul_add(t63, -t92, t1352 * t91)),
     )
-        + mul_add(p.a2_q2_origin_z, t1336, t1397);
-    let t1399 = mul_add(t63, -t116, t211 * t118) - mul_add(t63, -t115, t211 * t113);
+        + mul_add(t1373, t108, mul_add(c_a1_q3, t1396, -s_a1_q3 * t1395));
+    let t1399 = mul_add(
+        -t1368,
+        t68,
+        mul_add(p.a1_q1_inertia_xx, t1367, -mul_add(t63, -t77, s_pitch * t75)),
+    )
+        + mul_add(p.a1_q2_origin_z, -t1374, mul_add(s_a1_q2, t1398, c_a1_q2 * t1397));
     let t1400 = mul_add(
-        t1377,
+        -t1359,
         t109,
-        mul_add(p.a1_q3_inertia_zz, t1376, mul_add(t63, -t114, t1362 * t113)),
+        mul_add(p.a1_q3_inertia_yy, t1345, -mul_add(t1353, t117, t1358 * t116)),
     );
-    let t1401 = (mul_add(t63, -t94, t209 * t96) - mul_add(t63, -t93, t209 * t91))
-        + mul_add(s_a1_q3, t1400, c_a1_q3 * t1399);
+    dtau_dqd[8][4] = t1400;
+    let t1401 = mul_add(
+        -t1361,
+        t87,
+        mul_add(p.a1_q2_inertia_yy, t1345, -mul_add(t1347, t95, t1352 * t94)),
+    )
+        + mul_add(p.a1_q3_origin_x, -t1362, t1400);
+    dtau_dqd[7][4] = t1401;
     let t1402 = mul_add(
-        t1375,
-        t87,
-        mul_add(p.a1_q2_inertia_zz, t1374, mul_add(t63, -t92, t210 * t91)),
-    )
-        + mul_add(t1377, t108, mul_add(c_a1_q3, t1400, -s_a1_q3 * t1399));
-    let t1403 = mul_add(
-        -t1372,
+        t1346,
         t68,
-        mul_add(p.a1_q1_inertia_xx, t1371, -mul_add(t63, -t77, s_pitch * t75)),
+        mul_add(p.a1_q1_inertia_yy, t1345, mul_add(s_pitch, t72, t61 * t74)),
     )
-        + mul_add(p.a1_q2_origin_z, -t1378, mul_add(s_a1_q2, t1402, c_a1_q2 * t1401));
-    let t1404 = mul_add(
-        -t1363,
-        t109,
-        mul_add(p.a1_q3_inertia_yy, t1352, -mul_add(t211, t117, t1362 * t116)),
-    );
-    dtau_dqd[8][4] = t1404;
-    let t1405 = mul_add(
-        -t1365,
-        t87,
-        mul_add(p.a1_q2_inertia_yy, t1352, -mul_add(t209, t95, t210 * t94)),
-    )
-        + mul_add(p.a1_q3_origin_x, -t1366, t1404);
-    dtau_dqd[7][4] = t1405;
-    let t1406 = mul_add(
-        t1353,
-        t68,
-        mul_add(p.a1_q1_inertia_yy, t1352, mul_add(s_pitch, t72, t61 * t74)),
-    )
-        + mul_add(p.a1_q2_origin_z, t1368, t1405);
-    let t1407 = (mul_add(
+        + mul_add(p.a1_q2_origin_z, t1364, t1401);
+    let t1403 = (mul_add(
             p.platform_inertia_yy,
             t0,
             mul_add(s_pitch, t15, c_pitch * t16) - mul_add(s_pitch, t22, c_pitch * t21),
         )
-            + (mul_add(c_a2_q1, t1398, s_a2_q1 * t1395)
-                    + mul_add(p.a2_mount_x, -t1382, p.a2_mount_z * t1348)))
-        + (mul_add(c_a1_q1, t1406, s_a1_q1 * t1403)
-                + mul_add(p.a1_mount_x, -t1383, p.a1_mount_z * t1380));
-    dtau_dqd[5][4] = t1407
-        + (mul_add(t822, -t394, mul_add(t822, -t392, mul_add(t821, -t386, -t821 * t384)))
-                - mul_add(t824, t410, mul_add(t824, t408, mul_add(t823, t402, t823 * t400))));
-    let t1408 = (mul_add(t130, -t143, t142 * t128) - mul_add(t130, -t139, t128 * t140))
-        + mul_add(s_a2_q2, -t1393, c_a2_q2 * t1394);
-    dtau_dqd[9][4] = t1408;
-    let t1409 = (mul_add(t63, -t76, t75 * t61) - mul_add(t63, -t72, t61 * t73))
-        + mul_add(s_a1_q2, -t1401, c_a1_q2 * t1402);
-    dtau_dqd[6][4] = t1409;
-    let t1410 = (mul_add(p.platform_inertia_zz, t1315, mul_add(c_pitch, -t17, c_pitch * t18))
-            + (t1408 + mul_add(p.a2_mount_y, -t1348, p.a2_mount_x * t1386)))
-        + (t1409 + mul_add(p.a1_mount_y, -t1380, p.a1_mount_x * t1387));
-    let t1411 = (mul_add(
+            + (mul_add(c_a2_q1, t1394, s_a2_q1 * t1391)
+                    + mul_add(p.a2_mount_x, -t1378, p.a2_mount_z * t1340)))
+        + (mul_add(c_a1_q1, t1402, s_a1_q1 * t1399)
+                + mul_add(p.a1_mount_x, -t1379, p.a1_mount_z * t1376));
+    dtau_dqd[5][4] = t1403
+        + (mul_add(t804, -t376, mul_add(t804, -t374, mul_add(t803, -t368, -t803 * t366)))
+                - mul_add(t806, t392, mul_add(t806, t390, mul_add(t805, t384, t805 * t382))));
+    let t1404 = (mul_add(t130, -t143, t142 * t128) - mul_add(t130, -t139, t128 * t140))
+        + mul_add(s_a2_q2, -t1389, c_a2_q2 * t1390);
+    dtau_dqd[9][4] = t1404;
+    let t1405 = (mul_add(t63, -t76, t75 * t61) - mul_add(t63, -t72, t61 * t73))
+        + mul_add(s_a1_q2, -t1397, c_a1_q2 * t1398);
+    dtau_dqd[6][4] = t1405;
+    let t1406 = (mul_add(p.platform_inertia_zz, t1304, mul_add(c_pitch, -t17, c_pitch * t18))
+            + (t1404 + mul_add(p.a2_mount_y, -t1340, p.a2_mount_x * t1382)))
+        + (t1405 + mul_add(p.a1_mount_y, -t1376, p.a1_mount_x * t1383));
+    let t1407 = (mul_add(
             p.platform_inertia_xx,
-            t1317,
+            t1306,
             mul_add(s_pitch, -t18, p.platform_inertia_zz * t13),
         )
-            + (mul_add(s_a2_q1, -t1398, c_a2_q1 * t1395)
-                    + mul_add(p.a2_mount_z, -t1386, p.a2_mount_y * t1382)))
-        + (mul_add(s_a1_q1, -t1406, c_a1_q1 * t1403)
-                + mul_add(p.a1_mount_z, -t1387, p.a1_mount_y * t1383));
-    dtau_dqd[3][4] = mul_add(c_roll, mul_add(s_pitch, -t1411, c_pitch * t1410), s_roll * t1407);
-    dtau_dqd[4][4] = (mul_add(t824, -t412, mul_add(t823, -t404, mul_add(t822, -t396, -t821 * t388)))
-            + mul_add(t822, t853, mul_add(t822, t390, mul_add(t821, t851, t821 * t382)))
-            + mul_add(t824, t857, mul_add(t824, t406, mul_add(t823, t855, t823 * t398))))
-        + mul_add(s_pitch, t1410, c_pitch * t1411);
-    let t1412 = -t125 + (-t126 + t127);
-    let t1413 = mul_add(w_platform_z, p.a2_mount_z, t881);
-    let t1414 = mul_add(2.0 * s_a2_q1, t1413, c_a2_q1 * t1412);
-    let t1415 = mul_add(w_platform_z, s_a2_q1, -a2_q1_dot * s_a2_q1);
-    let t1416 = mul_add(s_a2_q1, t137, mul_add(p.a2_q1_com_z, t1415, t1414));
-    let t1417 = mul_add(s_a2_q1, t146, mul_add(p.a2_q2_origin_z, t1415, t1414));
-    let t1418 = -t122 - (t121 + t123);
-    let t1419 = (-2.0 * mul_add(s_a2_q1, t147, c_a2_q1 * t145)) + t1418;
-    let t1420 = mul_add(s_a2_q2, -t1419, c_a2_q2 * t1417);
-    let t1421 = t1420 + (-2.0 * mul_add(c_a2_q1, t164, t165 * t151));
-    let t1422 = mul_add(c_a2_q2, t1419, s_a2_q2 * t1417);
-    let t1423 = mul_add(t166, t151, t165 * t149) + mul_add(p.a2_q3_origin_x, -t1415, t1422);
-    let t1424 = (-2.0 * mul_add(c_a2_q1, t179, t212 * t178))
-        + mul_add(s_a2_q3, -t1423, c_a2_q3 * t1421);
-    let t1425 = mul_add(s_a2_q3, -t151, c_a2_q3 * t149);
-    let t1426 = mul_add(t212, t177, t1425 * t178)
-        + mul_add(p.a2_q3_com_x, -t1415, mul_add(c_a2_q3, t1423, s_a2_q3 * t1421));
-    let t1427 = mul_add(
+            + (mul_add(s_a2_q1, -t1394, c_a2_q1 * t1391)
+                    + mul_add(p.a2_mount_z, -t1382, p.a2_mount_y * t1378)))
+        + (mul_add(s_a1_q1, -t1402, c_a1_q1 * t1399)
+                + mul_add(p.a1_mount_z, -t1383, p.a1_mount_y * t1379));
+    dtau_dqd[3][4] = mul_add(c_roll, mul_add(s_pitch, -t1407, c_pitch * t1406), s_roll * t1403);
+    dtau_dqd[4][4] = (mul_add(t806, -t394, mul_add(t805, -t386, mul_add(t804, -t378, -t803 * t370)))
+            + mul_add(t804, t835, mul_add(t804, t372, mul_add(t803, t833, t803 * t364)))
+            + mul_add(t806, t839, mul_add(t806, t388, mul_add(t805, t837, t805 * t380))))
+        + mul_add(s_pitch, t1406, c_pitch * t1407);
+    let t1408 = -t125 + (-t126 + t127);
+    let t1409 = mul_add(w_platform_z, p.a2_mount_z, t863);
+    let t1410 = mul_add(2.0 * s_a2_q1, t1409, c_a2_q1 * t1408);
+    let t1411 = mul_add(w_platform_z, s_a2_q1, -a2_q1_dot * s_a2_q1);
+    let t1412 = mul_add(s_a2_q1, t137, mul_add(p.a2_q1_com_z, t1411, t1410));
+    let t1413 = mul_add(s_a2_q1, t146, mul_add(p.a2_q2_origin_z, t1411, t1410));
+    let t1414 = -t122 - (t121 + t123);
+    let t1415 = (-2.0 * mul_add(s_a2_q1, t147, c_a2_q1 * t145)) + t1414;
+    let t1416 = mul_add(s_a2_q2, -t1415, c_a2_q2 * t1413);
+    let t1417 = mul_add(c_a2_q3, t151, s_a2_q3 * t149);
+    let t1418 = t1416 + (-2.0 * mul_add(c_a2_q1, t164, t165 * t151));
+    let t1419 = mul_add(c_a2_q2, t1415, s_a2_q2 * t1413);
+    let t1420 = mul_add(t166, t151, t165 * t149) + mul_add(p.a2_q3_origin_x, -t1411, t1419);
+    let t1421 = (-2.0 * mul_add(c_a2_q1, t179, t1417 * t178))
+        + mul_add(s_a2_q3, -t1420, c_a2_q3 * t1418);
+    let t1422 = mul_add(s_a2_q3, -t151, c_a2_q3 * t149);
+    let t1423 = mul_add(t1417, t177, t1422 * t178)
+        + mul_add(p.a2_q3_com_x, -t1411, mul_add(c_a2_q3, t1420, s_a2_q3 * t1418));
+    let t1424 = mul_add(
         p.a2_q2_mass,
-        (-2.0 * mul_add(c_a2_q1, t157, t156 * t151)) + t1420,
-        mul_add(t1426, t174, t1424 * t173),
+        (-2.0 * mul_add(c_a2_q1, t157, t156 * t151)) + t1416,
+        mul_add(t1423, t174, t1421 * t173),
     );
-    let t1428 = mul_add(t155, t151, t156 * t149) + mul_add(p.a2_q2_com_x, -t1415, t1422);
-    let t1429 = mul_add(t1424, -t174, t1426 * t173);
-    let t1430 = mul_add(p.a2_q2_mass, t1428, t1429);
-    let t1431 = mul_add(s_a2_q2, t1430, c_a2_q2 * t1427);
-    let t1432 = mul_add(p.a2_q1_mass, t1416, t1431);
-    let t1433 = mul_add(s_a2_q1, -t1412, 2.0 * c_a2_q1 * t1413);
-    let t1434 = mul_add(w_platform_z, -c_a2_q1, a2_q1_dot * c_a2_q1);
-    let t1435 = mul_add(c_a2_q1, t137, mul_add(p.a2_q1_com_z, -t1434, t1433));
-    let t1436 = mul_add(c_a2_q1, t146, mul_add(p.a2_q2_origin_z, -t1434, t1433));
-    let t1437 = mul_add(a2_q2_dot, t149, mul_add(s_a2_q2, t1434, t890));
-    let t1438 = mul_add(c_a2_q1, t155, t157 * t149) + mul_add(p.a2_q2_com_x, t1437, t1436);
-    let t1439 = mul_add(
+    let t1425 = mul_add(t155, t151, t156 * t149) + mul_add(p.a2_q2_com_x, -t1411, t1419);
+    let t1426 = mul_add(t1421, -t174, t1423 * t173);
+    let t1427 = mul_add(p.a2_q2_mass, t1425, t1426);
+    let t1428 = mul_add(s_a2_q2, t1427, c_a2_q2 * t1424);
+    let t1429 = mul_add(p.a2_q1_mass, t1412, t1428);
+    let t1430 = mul_add(s_a2_q1, -t1408, 2.0 * c_a2_q1 * t1409);
+    let t1431 = mul_add(w_platform_z, -c_a2_q1, a2_q1_dot * c_a2_q1);
+    let t1432 = mul_add(c_a2_q1, t137, mul_add(p.a2_q1_com_z, -t1431, t1430));
+    let t1433 = mul_add(c_a2_q1, t146, mul_add(p.a2_q2_origin_z, -t1431, t1430));
+    let t1434 = mul_add(a2_q2_dot, t149, mul_add(s_a2_q2, t1431, t872));
+    let t1435 = mul_add(c_a2_q1, t155, t157 * t149) + mul_add(p.a2_q2_com_x, t1434, t1433);
+    let t1436 = mul_add(
         a2_q3_dot,
-        t1425,
+        t1422,
         mul_add(
             c_a2_q3,
-            t1437,
-            s_a2_q3 * mul_add(-a2_q2_dot, t151, mul_add(c_a2_q2, t1434, -t896)),
+            t1434,
+            s_a2_q3 * mul_add(-a2_q2_dot, t151, mul_add(c_a2_q2, t1431, -t878)),
         ),
     );
-    let t1440 = mul_add(c_a2_q1, t177, t1425 * t179)
+    let t1437 = mul_add(c_a2_q1, t177, t1422 * t179)
         + mul_add(
             p.a2_q3_com_x,
-            t1439,
-            mul_add(c_a2_q1, t166, t164 * t149) + mul_add(p.a2_q3_origin_x, t1437, t1436),
+            t1436,
+            mul_add(c_a2_q1, t166, t164 * t149) + mul_add(p.a2_q3_origin_x, t1434, t1433),
         );
-    let t1441 = mul_add(p.a2_q3_mass, t1440, p.a2_q2_mass * t1438);
-    let t1442 = mul_add(p.a2_q1_mass, t1435, t1441);
-    let t1443 = mul_add(s_a2_q1, -t1442, c_a2_q1 * t1432);
-    let t1444 = -t58 + (-t59 + t60);
-    let t1445 = mul_add(w_platform_z, p.a1_mount_z, t922);
-    let t1446 = mul_add(2.0 * s_a1_q1, t1445, c_a1_q1 * t1444);
-    let t1447 = mul_add(w_platform_z, s_a1_q1, -a1_q1_dot * s_a1_q1);
-    let t1448 = mul_add(s_a1_q1, t70, mul_add(p.a1_q1_com_z, t1447, t1446));
-    let t1449 = mul_add(s_a1_q1, t79, mul_add(p.a1_q2_origin_z, t1447, t1446));
-    let t1450 = -t55 - (t54 + t56);
-    let t1451 = (-2.0 * mul_add(s_a1_q1, t80, c_a1_q1 * t78)) + t1450;
-    let t1452 = mul_add(s_a1_q2, -t1451, c_a1_q2 * t1449);
-    let t1453 = t1452 + (-2.0 * mul_add(c_a1_q1, t97, t98 * t84));
-    let t1454 = mul_add(c_a1_q2, t1451, s_a1_q2 * t1449);
-    let t1455 = mul_add(t99, t84, t98 * t82) + mul_add(p.a1_q3_origin_x, -t1447, t1454);
-    let t1456 = (-2.0 * mul_add(c_a1_q1, t112, t213 * t111))
-        + mul_add(s_a1_q3, -t1455, c_a1_q3 * t1453);
-    let t1457 = mul_add(s_a1_q3, -t84, c_a1_q3 * t82);
-    let t1458 = mul_add(t213, t110, t1457 * t111)
-        + mul_add(p.a1_q3_com_x, -t1447, mul_add(c_a1_q3, t1455, s_a1_q3 * t1453));
-    let t1459 = mul_add(
+    let t1438 = mul_add(p.a2_q3_mass, t1437, p.a2_q2_mass * t1435);
+    let t1439 = mul_add(p.a2_q1_mass, t1432, t1438);
+    let t1440 = mul_add(s_a2_q1, -t1439, c_a2_q1 * t1429);
+    let t1441 = -t58 + (-t59 + t60);
+    let t1442 = mul_add(w_platform_z, p.a1_mount_z, t904);
+    let t1443 = mul_add(2.0 * s_a1_q1, t1442, c_a1_q1 * t1441);
+    let t1444 = mul_add(w_platform_z, s_a1_q1, -a1_q1_dot * s_a1_q1);
+    let t1445 = mul_add(s_a1_q1, t70, mul_add(p.a1_q1_com_z, t1444, t1443));
+    let t1446 = mul_add(s_a1_q1, t79, mul_add(p.a1_q2_origin_z, t1444, t1443));
+    let t1447 = -t55 - (t54 + t56);
+    let t1448 = (-2.0 * mul_add(s_a1_q1, t80, c_a1_q1 * t78)) + t1447;
+    let t1449 = mul_add(s_a1_q2, -t1448, c_a1_q2 * t1446);
+    let t1450 = mul_add(c_a1_q3, t84, s_a1_q3 * t82);
+    let t1451 = t1449 + (-2.0 * mul_add(c_a1_q1, t97, t98 * t84));
+    let t1452 = mul_add(c_a1_q2, t1448, s_a1_q2 * t1446);
+    let t1453 = mul_add(t99, t84, t98 * t82) + mul_add(p.a1_q3_origin_x, -t1444, t1452);
+    let t1454 = (-2.0 * mul_add(c_a1_q1, t112, t1450 * t111))
+        + mul_add(s_a1_q3, -t1453, c_a1_q3 * t1451);
+    let t1455 = mul_add(s_a1_q3, -t84, c_a1_q3 * t82);
+    let t1456 = mul_add(t1450, t110, t1455 * t111)
+        + mul_add(p.a1_q3_com_x, -t1444, mul_add(c_a1_q3, t1453, s_a1_q3 * t1451));
+    let t1457 = mul_add(
         p.a1_q2_mass,
-        (-2.0 * mul_add(c_a1_q1, t90, t89 * t84)) + t1452,
-        mul_add(t1458, t107, t1456 * t106),
+        (-2.0 * mul_add(c_a1_q1, t90, t89 * t84)) + t1449,
+        mul_add(t1456, t107, t1454 * t106),
     );
-    let t1460 = mul_add(t88, t84, t89 * t82) + mul_add(p.a1_q2_com_x, -t1447, t1454);
-    let t1461 = mul_add(t1456, -t107, t1458 * t106);
-    let t1462 = mul_add(p.a1_q2_mass, t1460, t1461);
-    let t1463 = mul_add(s_a1_q2, t1462, c_a1_q2 * t1459);
-    let t1464 = mul_add(p.a1_q1_mass, t1448, t1463);
-    let t1465 = mul_add(s_a1_q1, -t1444, 2.0 * c_a1_q1 * t1445);
-    let t1466 = mul_add(w_platform_z, -c_a1_q1, a1_q1_dot * c_a1_q1);
-    let t1467 = mul_add(c_a1_q1, t70, mul_add(p.a1_q1_com_z, -t1466, t1465));
-    let t1468 = mul_add(c_a1_q1, t79, mul_add(p.a1_q2_origin_z, -t1466, t1465));
-    let t1469 = mul_add(a1_q2_dot, t82, mul_add(s_a1_q2, t1466, t929));
-    let t1470 = mul_add(c_a1_q1, t88, t90 * t82) + mul_add(p.a1_q2_com_x, t1469, t1468);
-    let t1471 = mul_add(
+    let t1458 = mul_add(t88, t84, t89 * t82) + mul_add(p.a1_q2_com_x, -t1444, t1452);
+    let t1459 = mul_add(t1454, -t107, t1456 * t106);
+    let t1460 = mul_add(p.a1_q2_mass, t1458, t1459);
+    let t1461 = mul_add(s_a1_q2, t1460, c_a1_q2 * t1457);
+    let t1462 = mul_add(p.a1_q1_mass, t1445, t1461);
+    let t1463 = mul_add(s_a1_q1, -t1441, 2.0 * c_a1_q1 * t1442);
+    let t1464 = mul_add(w_platform_z, -c_a1_q1, a1_q1_dot * c_a1_q1);
+    let t1465 = mul_add(c_a1_q1, t70, mul_add(p.a1_q1_com_z, -t1464, t1463));
+    let t1466 = mul_add(c_a1_q1, t79, mul_add(p.a1_q2_origin_z, -t1464, t1463));
+    let t1467 = mul_add(a1_q2_dot, t82, mul_add(s_a1_q2, t1464, t911));
+    let t1468 = mul_add(c_a1_q1, t88, t90 * t82) + mul_add(p.a1_q2_com_x, t1467, t1466);
+    let t1469 = mul_add(
         a1_q3_dot,
-        t1457,
-        mul_add(c_a1_q3, t1469, s_a1_q3 * mul_add(-a1_q2_dot, t84, mul_add(c_a1_q2, t1466, -t935))),
+        t1455,
+        mul_add(c_a1_q3, t1467, s_a1_q3 * mul_add(-a1_q2_dot, t84, mul_add(c_a1_q2, t1464, -t917))),
     );
-    let t1472 = mul_add(c_a1_q1, t110, t1457 * t112)
+    let t1470 = mul_add(c_a1_q1, t110, t1455 * t112)
         + mul_add(
             p.a1_q3_com_x,
-            t1471,
-            mul_add(c_a1_q1, t99, t97 * t82) + mul_add(p.a1_q3_origin_x, t1469, t1468),
+            t1469,
+            mul_add(c_a1_q1, t99, t97 * t82) + mul_add(p.a1_q3_origin_x, t1467, t1466),
         );
-    let t1473 = mul_add(p.a1_q3_mass, t1472, p.a1_q2_mass * t1470);
-    let t1474 = mul_add(p.a1_q1_mass, t1467, t1473);
-    let t1475 = mul_add(s_a1_q1, -t1474, c_a1_q1 * t1464);
-    let t1476 = t1443 + t1475;
-    let t1477 = mul_add(
+    let t1471 = mul_add(p.a1_q3_mass, t1470, p.a1_q2_mass * t1468);
+    let t1472 = mul_add(p.a1_q1_mass, t1465, t1471);
+    let t1473 = mul_add(s_a1_q1, -t1472, c_a1_q1 * t1462);
+    let t1474 = t1440 + t1473;
+    let t1475 = mul_add(
         p.a2_q1_mass,
-        t1418 + (-2.0 * mul_add(s_a2_q1, t138, c_a2_q1 * t136)),
-        mul_add(s_a2_q2, -t1427, c_a2_q2 * t1430),
+        t1414 + (-2.0 * mul_add(s_a2_q1, t138, c_a2_q1 * t136)),
+        mul_add(s_a2_q2, -t1424, c_a2_q2 * t1427),
     );
-    let t1478 = mul_add(
+    let t1476 = mul_add(
         p.a1_q1_mass,
-        t1450 + (-2.0 * mul_add(s_a1_q1, t71, c_a1_q1 * t69)),
-        mul_add(s_a1_q2, -t1459, c_a1_q2 * t1462),
+        t1447 + (-2.0 * mul_add(s_a1_q1, t71, c_a1_q1 * t69)),
+        mul_add(s_a1_q2, -t1457, c_a1_q2 * t1460),
     );
-    let t1479 = t1477 + t1478;
-    let t1480 = mul_add(s_pitch, t1479, c_pitch * t1476);
-    let t1481 = mul_add(c_a2_q1, t1442, s_a2_q1 * t1432);
-    let t1482 = mul_add(c_a1_q1, t1474, s_a1_q1 * t1464);
-    let t1483 = t1481 + t1482;
-    let t1484 = mul_add(s_pitch, -t1476, c_pitch * t1479);
+    let t1477 = t1475 + t1476;
+    let t1478 = mul_add(s_pitch, t1477, c_pitch * t1474);
+    let t1479 = mul_add(c_a2_q1, t1439, s_a2_q1 * t1429);
+    let t1480 = mul_add(c_a1_q1, t1472, s_a1_q1 * t1462);
+    let t1481 = t1479 + t1480;
+    let t1482 = mul_add(s_pitch, -t1474, c_pitch * t1477);
     dtau_dqd[2][5] = mul_add(
         p.front_left_damping,
-        t978,
+        t960,
         mul_add(
             p.front_right_damping,
-            t977,
-            mul_add(p.rear_left_damping, t976, p.rear_right_damping * t975),
+            t959,
+            mul_add(p.rear_left_damping, t958, p.rear_right_damping * t957),
         ),
     )
-        + mul_add(c_roll, t1484, s_roll * t1483);
-    let t1485 = mul_add(s_roll, -t1484, c_roll * t1483);
-    dtau_dqd[0][5] = mul_add(s_yaw, -t1485, c_yaw * t1480);
-    dtau_dqd[1][5] = mul_add(c_yaw, t1485, s_yaw * t1480);
-    let t1486 = mul_add(c_a2_q1, t183, t212 * t185) - mul_add(c_a2_q1, t182, t212 * t180);
+        + mul_add(c_roll, t1482, s_roll * t1481);
+    let t1483 = mul_add(s_roll, -t1482, c_roll * t1481);
+    dtau_dqd[0][5] = mul_add(s_yaw, -t1483, c_yaw * t1478);
+    dtau_dqd[1][5] = mul_add(c_yaw, t1483, s_yaw * t1478);
+    let t1484 = mul_add(c_a2_q1, t183, t1417 * t185) - mul_add(c_a2_q1, t182, t1417 * t180);
+    let t1485 = mul_add(
+        t1437,
+        t176,
+        mul_add(p.a2_q3_inertia_zz, t1436, mul_add(c_a2_q1, t181, t1422 * t180)),
+    );
+    let t1486 = (mul_add(c_a2_q1, t161, t151 * t163) - mul_add(c_a2_q1, t160, t158 * t151))
+        + mul_add(s_a2_q3, t1485, c_a2_q3 * t1484);
     let t1487 = mul_add(
-        t1440,
-        t176,
-        mul_add(p.a2_q3_inertia_zz, t1439, mul_add(c_a2_q1, t181, t1425 * t180)),
-    );
-    let t1488 = (mul_add(c_a2_q1, t161, t151 * t163) - mul_add(c_a2_q1, t160, t158 * t151))
-        + mul_add(s_a2_q3, t1487, c_a2_q3 * t1486);
+        t1435,
+        t154,
+        mul_add(p.a2_q2_inertia_zz, t1434, mul_add(c_a2_q1, t159, t158 * t149)),
+    )
+        + mul_add(t1437, t175, mul_add(c_a2_q3, t1485, -s_a2_q3 * t1484));
+    let t1488 = mul_add(-t1432, t135, mul_add(p.a2_q1_inertia_xx, t1431, -c_a2_q1 * t144))
+        + mul_add(p.a2_q2_origin_z, -t1438, mul_add(s_a2_q2, t1487, c_a2_q2 * t1486));
     let t1489 = mul_add(
-        t1438,
-        t154,
-        mul_add(p.a2_q2_inertia_zz, t1437, mul_add(c_a2_q1, t159, t158 * t149)),
-    )
-        + mul_add(t1440, t175, mul_add(c_a2_q3, t1487, -s_a2_q3 * t1486));
-    let t1490 = mul_add(-t1435, t135, mul_add(p.a2_q1_inertia_xx, t1434, -c_a2_q1 * t144))
-        + mul_add(p.a2_q2_origin_z, -t1441, mul_add(s_a2_q2, t1489, c_a2_q2 * t1488));
-    let t1491 = mul_add(
-        -t1426,
+        -t1423,
         t176,
-        mul_add(p.a2_q3_inertia_yy, t1415, -mul_add(t212, t184, t1425 * t183)),
+        mul_add(p.a2_q3_inertia_yy, t1411, -mul_add(t1417, t184, t1422 * t183)),
     );
-    dtau_dqd[11][5] = t1491;
-    let t1492 = mul_add(
-        -t1428,
+    dtau_dqd[11][5] = t1489;
+    let t1490 = mul_add(
+        -t1425,
         t154,
-        mul_add(p.a2_q2_inertia_yy, t1415, -mul_add(t151, t162, t161 * t149)),
+        mul_add(p.a2_q2_inertia_yy, t1411, -mul_add(t151, t162, t161 * t149)),
     )
-        + mul_add(p.a2_q3_origin_x, -t1429, t1491);
-    dtau_dqd[10][5] = t1492;
-    let t1493 = mul_add(t1416, t135, mul_add(p.a2_q1_inertia_yy, t1415, s_a2_q1 * t141))
-        + mul_add(p.a2_q2_origin_z, t1431, t1492);
-    let t1494 = mul_add(c_a1_q1, t116, t213 * t118) - mul_add(c_a1_q1, t115, t213 * t113);
-    let t1495 = mul_add(
-        t1472,
-        t109,
-        mul_add(p.a1_q3_inertia_zz, t1471, mul_add(c_a1_q1, t114, t1457 * t113)),
-    );
-    let t1496 = (mul_add(c_a1_q1, t94, t84 * t96) - mul_add(c_a1_q1, t93, t91 * t84))
-        + mul_add(s_a1_q3, t1495, c_a1_q3 * t1494);
-    let t1497 = mul_add(
+        + mul_add(p.a2_q3_origin_x, -t1426, t1489);
+    dtau_dqd[10][5] = t1490;
+    let t1491 = mul_add(t1412, t135, mul_add(p.a2_q1_inertia_yy, t1411, s_a2_q1 * t141))
+        + mul_add(p.a2_q2_origin_z, t1428, t1490);
+    let t1492 = mul_add(c_a1_q1, t116, t1450 * t118) - mul_add(c_a1_q1, t115, t1450 * t113);
+    let t1493 = mul_add(
         t1470,
+        t109,
+        mul_add(p.a1_q3_inertia_zz, t1469, mul_add(c_a1_q1, t114, t1455 * t113)),
+    );
+    let t1494 = (mul_add(c_a1_q1, t94, t84 * t96) - mul_add(c_a1_q1, t93, t91 * t84))
+        + mul_add(s_a1_q3, t1493, c_a1_q3 * t1492);
+    let t1495 = mul_add(
+        t1468,
         t87,
-        mul_add(p.a1_q2_inertia_zz, t1469, mul_add(c_a1_q1, t92, t91 * t82)),
+        mul_add(p.a1_q2_inertia_zz, t1467, mul_add(c_a1_q1, t92, t91 * t82)),
     )
-        + mul_add(t1472, t108, mul_add(c_a1_q3, t1495, -s_a1_q3 * t1494));
-    let t1498 = mul_add(-t1467, t68, mul_add(p.a1_q1_inertia_xx, t1466, -c_a1_q1 * t77))
-        + mul_add(p.a1_q2_origin_z, -t1473, mul_add(s_a1_q2, t1497, c_a1_q2 * t1496));
-    let t1499 = mul_add(
+        + mul_add(t1470, t108, mul_add(c_a1_q3, t1493, -s_a1_q3 * t1492));
+    let t1496 = mul_add(-t1465, t68, mul_add(p.a1_q1_inertia_xx, t1464, -c_a1_q1 * t77))
+        + mul_add(p.a1_q2_origin_z, -t1471, mul_add(s_a1_q2, t1495, c_a1_q2 * t1494));
+    let t1497 = mul_add(
+        -t1456,
+        t109,
+        mul_add(p.a1_q3_inertia_yy, t1444, -mul_add(t1450, t117, t1455 * t116)),
+    );
+    dtau_dqd[8][5] = t1497;
+    let t1498 = mul_add(
         -t1458,
-        t109,
-        mul_add(p.a1_q3_inertia_yy, t1447, -mul_add(t213, t117, t1457 * t116)),
-    );
-    dtau_dqd[8][5] = t1499;
-    let t1500 = mul_add(
-        -t1460,
         t87,
-        mul_add(p.a1_q2_inertia_yy, t1447, -mul_add(t84, t95, t94 * t82)),
+        mul_add(p.a1_q2_inertia_yy, t1444, -mul_add(t84, t95, t94 * t82)),
     )
-        + mul_add(p.a1_q3_origin_x, -t1461, t1499);
-    dtau_dqd[7][5] = t1500;
-    let t1501 = mul_add(t1448, t68, mul_add(p.a1_q1_inertia_yy, t1447, s_a1_q1 * t74))
-        + mul_add(p.a1_q2_origin_z, t1463, t1500);
-    let t1502 = (mul_add(c_a2_q1, t1493, s_a2_q1 * t1490)
-            + mul_add(p.a2_mount_x, -t1477, p.a2_mount_z * t1443))
-        + (mul_add(c_a1_q1, t1501, s_a1_q1 * t1498)
-                + mul_add(p.a1_mount_x, -t1478, p.a1_mount_z * t1475));
-    dtau_dqd[5][5] = t1502
-        + (mul_add(t976, -t394, mul_add(t976, -t392, mul_add(t975, -t386, -t975 * t384)))
-                - mul_add(t978, t410, mul_add(t978, t408, mul_add(t977, t402, t977 * t400))));
-    let t1503 = (mul_add(c_a2_q1, t143, s_a2_q1 * t142) - mul_add(c_a2_q1, t139, s_a2_q1 * t140))
-        + mul_add(s_a2_q2, -t1488, c_a2_q2 * t1489);
-    dtau_dqd[9][5] = t1503;
-    let t1504 = (mul_add(c_a1_q1, t76, s_a1_q1 * t75) - mul_add(c_a1_q1, t72, s_a1_q1 * t73))
-        + mul_add(s_a1_q2, -t1496, c_a1_q2 * t1497);
-    dtau_dqd[6][5] = t1504;
-    let t1505 = ((t22 + (-t15 + t19))
-            + (t1503 + mul_add(p.a2_mount_y, -t1443, p.a2_mount_x * t1481)))
-        + (t1504 + mul_add(p.a1_mount_y, -t1475, p.a1_mount_x * t1482));
-    let t1506 = ((-t16 + (t21 - t20))
-            + (mul_add(s_a2_q1, -t1493, c_a2_q1 * t1490)
-                    + mul_add(p.a2_mount_z, -t1481, p.a2_mount_y * t1477)))
-        + (mul_add(s_a1_q1, -t1501, c_a1_q1 * t1498)
-                + mul_add(p.a1_mount_z, -t1482, p.a1_mount_y * t1478));
-    dtau_dqd[3][5] = mul_add(c_roll, mul_add(s_pitch, -t1506, c_pitch * t1505), s_roll * t1502);
-    dtau_dqd[4][5] = (mul_add(t978, -t412, mul_add(t977, -t404, mul_add(t976, -t396, -t975 * t388)))
-            + mul_add(t853, t976, mul_add(t976, t390, mul_add(t851, t975, t975 * t382)))
-            + mul_add(t857, t978, mul_add(t978, t406, mul_add(t855, t977, t977 * t398))))
-        + mul_add(s_pitch, t1505, c_pitch * t1506);
-    let t1507 = c_a1_q2 * t98;
-    let t1508 = mul_add(w_a1_q1_x, p.a1_q3_origin_x, mul_add(s_a1_q2, -t98, c_a1_q2 * t99));
-    let t1509 = mul_add(-2.0 * t214, t111, mul_add(s_a1_q3, -t1508, -2.0 * c_a1_q3 * t1507));
-    let t1510 = mul_add(s_a1_q2, -c_a1_q3, -t100);
-    let t1511 = mul_add(t214, t110, t1510 * t111)
-        + mul_add(w_a1_q1_x, p.a1_q3_com_x, mul_add(c_a1_q3, t1508, -2.0 * s_a1_q3 * t1507));
-    let t1512 = mul_add(-2.0 * p.a1_q2_mass * c_a1_q2, t89, mul_add(t1511, t107, t1509 * t106));
-    let t1513 = mul_add(w_a1_q1_x, p.a1_q2_com_x, mul_add(s_a1_q2, -t89, c_a1_q2 * t88));
-    let t1514 = mul_add(t1509, -t107, t1511 * t106);
-    let t1515 = mul_add(p.a1_q2_mass, t1513, t1514);
-    let t1516 = mul_add(s_a1_q2, t1515, c_a1_q2 * t1512);
-    let t1517 = mul_add(a1_q2_dot, -s_a1_q2, t83);
-    let t1518 = mul_add(p.a1_q2_com_x, t1517, -s_a1_q2 * t90);
-    let t1519 = mul_add(
+        + mul_add(p.a1_q3_origin_x, -t1459, t1497);
+    dtau_dqd[7][5] = t1498;
+    let t1499 = mul_add(t1445, t68, mul_add(p.a1_q1_inertia_yy, t1444, s_a1_q1 * t74))
+        + mul_add(p.a1_q2_origin_z, t1461, t1498);
+    let t1500 = (mul_add(c_a2_q1, t1491, s_a2_q1 * t1488)
+            + mul_add(p.a2_mount_x, -t1475, p.a2_mount_z * t1440))
+        + (mul_add(c_a1_q1, t1499, s_a1_q1 * t1496)
+                + mul_add(p.a1_mount_x, -t1476, p.a1_mount_z * t1473));
+    dtau_dqd[5][5] = t1500
+        + (mul_add(t958, -t376, mul_add(t958, -t374, mul_add(t957, -t368, -t957 * t366)))
+                - mul_add(t960, t392, mul_add(t960, t390, mul_add(t959, t384, t959 * t382))));
+    let t1501 = (mul_add(c_a2_q1, t143, s_a2_q1 * t142) - mul_add(c_a2_q1, t139, s_a2_q1 * t140))
+        + mul_add(s_a2_q2, -t1486, c_a2_q2 * t1487);
+    dtau_dqd[9][5] = t1501;
+    let t1502 = (mul_add(c_a1_q1, t76, s_a1_q1 * t75) - mul_add(c_a1_q1, t72, s_a1_q1 * t73))
+        + mul_add(s_a1_q2, -t1494, c_a1_q2 * t1495);
+    dtau_dqd[6][5] = t1502;
+    let t1503 = ((t22 + (-t15 + t19))
+            + (t1501 + mul_add(p.a2_mount_y, -t1440, p.a2_mount_x * t1479)))
+        + (t1502 + mul_add(p.a1_mount_y, -t1473, p.a1_mount_x * t1480));
+    let t1504 = ((-t16 + (t21 - t20))
+            + (mul_add(s_a2_q1, -t1491, c_a2_q1 * t1488)
+                    + mul_add(p.a2_mount_z, -t1479, p.a2_mount_y * t1475)))
+        + (mul_add(s_a1_q1, -t1499, c_a1_q1 * t1496)
+                + mul_add(p.a1_mount_z, -t1480, p.a1_mount_y * t1476));
+    dtau_dqd[3][5] = mul_add(c_roll, mul_add(s_pitch, -t1504, c_pitch * t1503), s_roll * t1500);
+    dtau_dqd[4][5] = (mul_add(t960, -t394, mul_add(t959, -t386, mul_add(t958, -t378, -t957 * t370)))
+            + mul_add(t835, t958, mul_add(t958, t372, mul_add(t833, t957, t957 * t364)))
+            + mul_add(t839, t960, mul_add(t960, t388, mul_add(t837, t959, t959 * t380))))
+        + mul_add(s_pitch, t1503, c_pitch * t1504);
+    let t1505 = mul_add(c_a1_q2, c_a1_q3, -t101);
+    let t1506 = c_a1_q2 * t98;
+    let t1507 = mul_add(w_a1_q1_x, p.a1_q3_origin_x, mul_add(s_a1_q2, -t98, c_a1_q2 * t99));
+    let t1508 = mul_add(-2.0 * t1505, t111, mul_add(s_a1_q3, -t1507, -2.0 * c_a1_q3 * t1506));
+    let t1509 = mul_add(-s_a1_q2, c_a1_q3, -t100);
+    let t1510 = mul_add(t1505, t110, t1509 * t111)
+        + mul_add(w_a1_q1_x, p.a1_q3_com_x, mul_add(c_a1_q3, t1507, -2.0 * s_a1_q3 * t1506));
+    let t1511 = mul_add(-2.0 * p.a1_q2_mass * c_a1_q2, t89, mul_add(t1510, t107, t1508 * t106));
+    let t1512 = mul_add(w_a1_q1_x, p.a1_q2_com_x, mul_add(s_a1_q2, -t89, c_a1_q2 * t88));
+    let t1513 = mul_add(t1508, -t107, t1510 * t106);
+    let t1514 = mul_add(p.a1_q2_mass, t1512, t1513);
+    let t1515 = mul_add(s_a1_q2, t1514, c_a1_q2 * t1511);
+    let t1516 = mul_add(a1_q2_dot, -s_a1_q2, t83);
+    let t1517 = mul_add(p.a1_q2_com_x, t1516, -s_a1_q2 * t90);
+    let t1518 = mul_add(
         a1_q3_dot,
-        t1510,
-        mul_add(c_a1_q3, t1517, s_a1_q3 * mul_add(-a1_q2_dot, c_a1_q2, t81)),
+        t1509,
+        mul_add(c_a1_q3, t1516, s_a1_q3 * mul_add(a1_q2_dot, -c_a1_q2, t81)),
     );
-    let t1520 = mul_add(
-        t1510,
+    let t1519 = mul_add(
+        t1509,
         t112,
-        mul_add(p.a1_q3_com_x, t1519, mul_add(p.a1_q3_origin_x, t1517, -s_a1_q2 * t97)),
+        mul_add(p.a1_q3_com_x, t1518, mul_add(p.a1_q3_origin_x, t1516, -s_a1_q2 * t97)),
     );
-    let t1521 = mul_add(p.a1_q3_mass, t1520, p.a1_q2_mass * t1518);
-    let t1522 = mul_add(s_a1_q1, -t1521, c_a1_q1 * t1516);
-    let t1523 = mul_add(s_a1_q2, -t1512, c_a1_q2 * t1515);
-    let t1524 = mul_add(s_pitch, t1523, c_pitch * t1522);
-    let t1525 = mul_add(c_a1_q1, t1521, s_a1_q1 * t1516);
-    let t1526 = mul_add(s_pitch, -t1522, c_pitch * t1523);
-    dtau_dqd[2][6] = mul_add(c_roll, t1526, s_roll * t1525);
-    let t1527 = mul_add(s_roll, -t1526, c_roll * t1525);
-    dtau_dqd[0][6] = mul_add(s_yaw, -t1527, c_yaw * t1524);
-    dtau_dqd[1][6] = mul_add(c_yaw, t1527, s_yaw * t1524);
-    let t1528 = mul_add(t214, -t113, t214 * t118);
-    let t1529 = mul_add(t1520, t109, mul_add(p.a1_q3_inertia_zz, t1519, t1510 * t113));
-    let t1530 = mul_add(c_a1_q2, -t91, c_a1_q2 * t96) + mul_add(s_a1_q3, t1529, c_a1_q3 * t1528);
-    let t1531 = mul_add(t1518, t87, mul_add(p.a1_q2_inertia_zz, t1517, -s_a1_q2 * t91))
-        + mul_add(t1520, t108, mul_add(c_a1_q3, t1529, -s_a1_q3 * t1528));
-    let t1532 = (-t75 + t73)
-        + mul_add(p.a1_q2_origin_z, -t1521, mul_add(s_a1_q2, t1531, c_a1_q2 * t1530));
-    let t1533 = mul_add(
-        -t1511,
+    let t1520 = mul_add(p.a1_q3_mass, t1519, p.a1_q2_mass * t1517);
+    let t1521 = mul_add(s_a1_q1, -t1520, c_a1_q1 * t1515);
+    let t1522 = mul_add(s_a1_q2, -t1511, c_a1_q2 * t1514);
+    let t1523 = mul_add(s_pitch, t1522, c_pitch * t1521);
+    let t1524 = mul_add(c_a1_q1, t1520, s_a1_q1 * t1515);
+    let t1525 = mul_add(s_pitch, -t1521, c_pitch * t1522);
+    dtau_dqd[2][6] = mul_add(c_roll, t1525, s_roll * t1524);
+    let t1526 = mul_add(s_roll, -t1525, c_roll * t1524);
+    dtau_dqd[0][6] = mul_add(s_yaw, -t1526, c_yaw * t1523);
+    dtau_dqd[1][6] = mul_add(c_yaw, t1526, s_yaw * t1523);
+    let t1527 = mul_add(t1505, -t113, t1505 * t118);
+    let t1528 = mul_add(t1519, t109, mul_add(p.a1_q3_inertia_zz, t1518, t1509 * t113));
+    let t1529 = mul_add(c_a1_q2, -t91, c_a1_q2 * t96) + mul_add(s_a1_q3, t1528, c_a1_q3 * t1527);
+    let t1530 = mul_add(t1517, t87, mul_add(p.a1_q2_inertia_zz, t1516, -s_a1_q2 * t91))
+        + mul_add(t1519, t108, mul_add(c_a1_q3, t1528, -s_a1_q3 * t1527));
+    let t1531 = (-t75 + t73)
+        + mul_add(p.a1_q2_origin_z, -t1520, mul_add(s_a1_q2, t1530, c_a1_q2 * t1529));
+    let t1532 = mul_add(
+        -t1510,
         t109,
-        mul_add(w_a1_q1_x, -p.a1_q3_inertia_yy, -mul_add(t214, t117, t1510 * t116)),
+        mul_add(w_a1_q1_x, -p.a1_q3_inertia_yy, -mul_add(t1505, t117, t1509 * t116)),
     );
-    dtau_dqd[8][6] = t1533;
-    let t1534 = mul_add(
-        -t1513,
+    dtau_dqd[8][6] = t1532;
+    let t1533 = mul_add(
+        -t1512,
         t87,
         mul_add(w_a1_q1_x, -p.a1_q2_inertia_yy, -mul_add(s_a1_q2, -t94, c_a1_q2 * t95)),
     )
-        + mul_add(p.a1_q3_origin_x, -t1514, t1533);
-    dtau_dqd[7][6] = t1534;
-    let t1535 = (t72 - t76) + mul_add(p.a1_q2_origin_z, t1516, t1534);
-    let t1536 = mul_add(c_a1_q1, t1535, s_a1_q1 * t1532)
-        + mul_add(p.a1_mount_x, -t1523, p.a1_mount_z * t1522);
-    dtau_dqd[5][6] = t1536;
-    let t1537 = mul_add(s_a1_q2, -t1530, c_a1_q2 * t1531);
-    dtau_dqd[6][6] = t1537;
-    let t1538 = t1537 + mul_add(p.a1_mount_y, -t1522, p.a1_mount_x * t1525);
-    let t1539 = mul_add(s_a1_q1, -t1535, c_a1_q1 * t1532)
-        + mul_add(p.a1_mount_z, -t1525, p.a1_mount_y * t1523);
-    dtau_dqd[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1539, c_pitch * t1538), s_roll * t1536);
-    dtau_dqd[4][6] = mul_add(s_pitch, t1538, c_pitch * t1539);
-    let t1540 = -2.0 * mul_add(c_a1_q3, t97, t112);
-    let t1541 = s_a1_q3 * t97;
-    let t1542 = mul_add(-2.0 * w_a1_q2_y, t87, mul_add(2.0 * t1541, -t107, t1540 * t106));
-    let t1543 = mul_add(t1540, -t107, -2.0 * t1541 * t106);
-    let t1544 = mul_add(s_a1_q2, t1543, c_a1_q2 * t1542);
-    let t1545 = t788 + mul_add(2.0, t99, t788);
-    let t1546 = mul_add(p.a1_q3_mass, t1545, 2.0 * w_a1_q2_x * t87);
-    let t1547 = mul_add(s_a1_q1, -t1546, c_a1_q1 * t1544);
-    let t1548 = mul_add(s_a1_q2, -t1542, c_a1_q2 * t1543);
-    let t1549 = mul_add(s_pitch, t1548, c_pitch * t1547);
-    let t1550 = mul_add(c_a1_q1, t1546, s_a1_q1 * t1544);
-    let t1551 = mul_add(s_pitch, -t1547, c_pitch * t1548);
-    dtau_dqd[2][7] = mul_add(c_roll, t1551, s_roll * t1550);
-    let t1552 = mul_add(s_roll, -t1551, c_roll * t1550);
-    dtau_dqd[0][7] = mul_add(s_yaw, -t1552, c_yaw * t1549);
-    dtau_dqd[1][7] = mul_add(c_yaw, t1552, s_yaw * t1549);
-    let t1553 = t116 - t115;
-    let t1554 = c_a1_q3 * t1553;
-    let t1555 = t114 + t117;
-    let t1556 = mul_add(t1545, t109, t1555);
-    let t1557 = (t94 - t93) + mul_add(s_a1_q3, t1556, t1554);
-    let t1558 = s_a1_q3 * t1553;
-    let t1559 = mul_add(2.0 * t87, t88, t92 + t95)
-        + mul_add(t1545, t108, mul_add(c_a1_q3, t1556, -t1558));
-    let t1560 = mul_add(p.a1_q2_origin_z, -t1546, mul_add(s_a1_q2, t1559, c_a1_q2 * t1557));
-    let t1561 = 2.0 * t1541 * t109;
-    dtau_dqd[8][7] = t1561;
-    let t1562 = mul_add(p.a1_q3_origin_x, -t1543, t1561);
-    dtau_dqd[7][7] = t1562;
-    let t1563 = mul_add(p.a1_q2_origin_z, t1544, t1562);
-    let t1564 = mul_add(c_a1_q1, t1563, s_a1_q1 * t1560)
-        + mul_add(p.a1_mount_x, -t1548, p.a1_mount_z * t1547);
-    dtau_dqd[5][7] = t1564;
-    let t1565 = mul_add(s_a1_q2, -t1557, c_a1_q2 * t1559);
-    dtau_dqd[6][7] = t1565;
-    let t1566 = t1565 + mul_add(p.a1_mount_y, -t1547, p.a1_mount_x * t1550);
-    let t1567 = mul_add(s_a1_q1, -t1563, c_a1_q1 * t1560)
-        + mul_add(p.a1_mount_z, -t1550, p.a1_mount_y * t1548);
-    dtau_dqd[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1567, c_pitch * t1566), s_roll * t1564);
-    dtau_dqd[4][7] = mul_add(s_pitch, t1566, c_pitch * t1567);
-    let t1568 = c_a1_q3 * w_a1_q3_y * t109;
-    let t1569 = s_a1_q3 * w_a1_q3_y * t109;
-    let t1570 = p.a1_q3_origin_x * t1569;
-    dtau_dqd[7][8] = -2.0 * t1570;
-    let t1571 = -2.0 * mul_add(s_a1_q2, -t1569, c_a1_q2 * t1568);
-    let t1572 = w_a1_q3_x * t109;
-    let t1573 = mul_add(2.0 * s_a1_q1, -t1572, c_a1_q1 * t1571);
-    let t1574 = 2.0 * mul_add(s_a1_q2, t1568, c_a1_q2 * t1569);
-    let t1575 = mul_add(s_pitch, t1574, c_pitch * t1573);
-    let t1576 = mul_add(2.0 * c_a1_q1, t1572, s_a1_q1 * t1571);
-    let t1577 = mul_add(s_pitch, -t1573, c_pitch * t1574);
-    dtau_dqd[2][8] = mul_add(c_roll, t1577, s_roll * t1576);
-    let t1578 = mul_add(s_roll, -t1577, c_roll * t1576);
-    dtau_dqd[0][8] = mul_add(s_yaw, -t1578, c_yaw * t1575);
-    dtau_dqd[1][8] = mul_add(c_yaw, t1578, s_yaw * t1575);
-    let t1579 = mul_add(2.0 * t109, t110, t1555);
-    let t1580 = mul_add(s_a1_q3, t1579, t1554);
-    let t1581 = mul_add(2.0 * p.a1_q3_origin_x * w_a1_q3_x, t109, mul_add(c_a1_q3, t1579, -t1558));
-    let t1582 = mul_add(2.0 * p.a1_q2_origin_z, -t1572, mul_add(s_a1_q2, t1581, c_a1_q2 * t1580));
-    let t1583 = mul_add(p.a1_q2_origin_z, t1571, -2.0 * t1570);
-    let t1584 = mul_add(c_a1_q1, t1583, s_a1_q1 * t1582)
-        + mul_add(p.a1_mount_x, -t1574, p.a1_mount_z * t1573);
-    dtau_dqd[5][8] = t1584;
-    let t1585 = mul_add(s_a1_q2, -t1580, c_a1_q2 * t1581);
-    dtau_dqd[6][8] = t1585;
-    let t1586 = t1585 + mul_add(p.a1_mount_y, -t1573, p.a1_mount_x * t1576);
-    let t1587 = mul_add(s_a1_q1, -t1583, c_a1_q1 * t1582)
-        + mul_add(p.a1_mount_z, -t1576, p.a1_mount_y * t1574);
-    dtau_dqd[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1587, c_pitch * t1586), s_roll * t1584);
-    dtau_dqd[4][8] = mul_add(s_pitch, t1586, c_pitch * t1587);
+        + mul_add(p.a1_q3_origin_x, -t1513, t1532);
+    dtau_dqd[7][6] = t1533;
+    let t1534 = (t72 - t76) + mul_add(p.a1_q2_origin_z, t1515, t1533);
+    let t1535 = mul_add(c_a1_q1, t1534, s_a1_q1 * t1531)
+        + mul_add(p.a1_mount_x, -t1522, p.a1_mount_z * t1521);
+    dtau_dqd[5][6] = t1535;
+    let t1536 = mul_add(s_a1_q2, -t1529, c_a1_q2 * t1530);
+    dtau_dqd[6][6] = t1536;
+    let t1537 = t1536 + mul_add(p.a1_mount_y, -t1521, p.a1_mount_x * t1524);
+    let t1538 = mul_add(s_a1_q1, -t1534, c_a1_q1 * t1531)
+        + mul_add(p.a1_mount_z, -t1524, p.a1_mount_y * t1522);
+    dtau_dqd[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1538, c_pitch * t1537), s_roll * t1535);
+    dtau_dqd[4][6] = mul_add(s_pitch, t1537, c_pitch * t1538);
+    let t1539 = -2.0 * mul_add(c_a1_q3, t97, t112);
+    let t1540 = s_a1_q3 * t97;
+    let t1541 = mul_add(-2.0 * w_a1_q2_y, t87, mul_add(2.0 * t1540, -t107, t1539 * t106));
+    let t1542 = mul_add(t1539, -t107, -2.0 * t1540 * t106);
+    let t1543 = mul_add(s_a1_q2, t1542, c_a1_q2 * t1541);
+    let t1544 = t770 + mul_add(2.0, t99, t770);
+    let t1545 = mul_add(p.a1_q3_mass, t1544, 2.0 * w_a1_q2_x * t87);
+    let t1546 = mul_add(s_a1_q1, -t1545, c_a1_q1 * t1543);
+    let t1547 = mul_add(s_a1_q2, -t1541, c_a1_q2 * t1542);
+    let t1548 = mul_add(s_pitch, t1547, c_pitch * t1546);
+    let t1549 = mul_add(c_a1_q1, t1545, s_a1_q1 * t1543);
+    let t1550 = mul_add(s_pitch, -t1546, c_pitch * t1547);
+    dtau_dqd[2][7] = mul_add(c_roll, t1550, s_roll * t1549);
+    let t1551 = mul_add(s_roll, -t1550, c_roll * t1549);
+    dtau_dqd[0][7] = mul_add(s_yaw, -t1551, c_yaw * t1548);
+    dtau_dqd[1][7] = mul_add(c_yaw, t1551, s_yaw * t1548);
+    let t1552 = t116 - t115;
+    let t1553 = c_a1_q3 * t1552;
+    let t1554 = t114 + t117;
+    let t1555 = mul_add(t1544, t109, t1554);
+    let t1556 = (t94 - t93) + mul_add(s_a1_q3, t1555, t1553);
+    let t1557 = s_a1_q3 * t1552;
+    let t1558 = mul_add(2.0 * t87, t88, t92 + t95)
+        + mul_add(t1544, t108, mul_add(c_a1_q3, t1555, -t1557));
+    let t1559 = mul_add(p.a1_q2_origin_z, -t1545, mul_add(s_a1_q2, t1558, c_a1_q2 * t1556));
+    let t1560 = 2.0 * t1540 * t109;
+    dtau_dqd[8][7] = t1560;
+    let t1561 = mul_add(p.a1_q3_origin_x, -t1542, t1560);
+    dtau_dqd[7][7] = t1561;
+    let t1562 = mul_add(p.a1_q2_origin_z, t1543, t1561);
+    let t1563 = mul_add(c_a1_q1, t1562, s_a1_q1 * t1559)
+        + mul_add(p.a1_mount_x, -t1547, p.a1_mount_z * t1546);
+    dtau_dqd[5][7] = t1563;
+    let t1564 = mul_add(s_a1_q2, -t1556, c_a1_q2 * t1558);
+    dtau_dqd[6][7] = t1564;
+    let t1565 = t1564 + mul_add(p.a1_mount_y, -t1546, p.a1_mount_x * t1549);
+    let t1566 = mul_add(s_a1_q1, -t1562, c_a1_q1 * t1559)
+        + mul_add(p.a1_mount_z, -t1549, p.a1_mount_y * t1547);
+    dtau_dqd[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1566, c_pitch * t1565), s_roll * t1563);
+    dtau_dqd[4][7] = mul_add(s_pitch, t1565, c_pitch * t1566);
+    let t1567 = c_a1_q3 * w_a1_q3_y * t109;
+    let t1568 = s_a1_q3 * w_a1_q3_y * t109;
+    let t1569 = p.a1_q3_origin_x * t1568;
+    dtau_dqd[7][8] = -2.0 * t1569;
+    let t1570 = -2.0 * mul_add(s_a1_q2, -t1568, c_a1_q2 * t1567);
+    let t1571 = w_a1_q3_x * t109;
+    let t1572 = mul_add(2.0 * s_a1_q1, -t1571, c_a1_q1 * t1570);
+    let t1573 = 2.0 * mul_add(s_a1_q2, t1567, c_a1_q2 * t1568);
+    let t1574 = mul_add(s_pitch, t1573, c_pitch * t1572);
+    let t1575 = mul_add(2.0 * c_a1_q1, t1571, s_a1_q1 * t1570);
+    let t1576 = mul_add(s_pitch, -t1572, c_pitch * t1573);
+    dtau_dqd[2][8] = mul_add(c_roll, t1576, s_roll * t1575);
+    let t1577 = mul_add(s_roll, -t1576, c_roll * t1575);
+    dtau_dqd[0][8] = mul_add(s_yaw, -t1577, c_yaw * t1574);
+    dtau_dqd[1][8] = mul_add(c_yaw, t1577, s_yaw * t1574);
+    let t1578 = mul_add(2.0 * t109, t110, t1554);
+    let t1579 = mul_add(s_a1_q3, t1578, t1553);
+    let t1580 = mul_add(2.0 * p.a1_q3_origin_x * w_a1_q3_x, t109, mul_add(c_a1_q3, t1578, -t1557));
+    let t1581 = mul_add(2.0 * p.a1_q2_origin_z, -t1571, mul_add(s_a1_q2, t1580, c_a1_q2 * t1579));
+    let t1582 = mul_add(p.a1_q2_origin_z, t1570, -2.0 * t1569);
+    let t1583 = mul_add(c_a1_q1, t1582, s_a1_q1 * t1581)
+        + mul_add(p.a1_mount_x, -t1573, p.a1_mount_z * t1572);
+    dtau_dqd[5][8] = t1583;
+    let t1584 = mul_add(s_a1_q2, -t1579, c_a1_q2 * t1580);
+    dtau_dqd[6][8] = t1584;
+    let t1585 = t1584 + mul_add(p.a1_mount_y, -t1572, p.a1_mount_x * t1575);
+    let t1586 = mul_add(s_a1_q1, -t1582, c_a1_q1 * t1581)
+        + mul_add(p.a1_mount_z, -t1575, p.a1_mount_y * t1573);
+    dtau_dqd[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1586, c_pitch * t1585), s_roll * t1583);
+    dtau_dqd[4][8] = mul_add(s_pitch, t1585, c_pitch * t1586);
+    let t1587 = mul_add(c_a2_q2, c_a2_q3, -t168);
     let t1588 = c_a2_q2 * t165;
     let t1589 = mul_add(w_a2_q1_x, p.a2_q3_origin_x, mul_add(s_a2_q2, -t165, c_a2_q2 * t166));
-    let t1590 = mul_add(-2.0 * t233, t178, mul_add(s_a2_q3, -t1589, -2.0 * c_a2_q3 * t1588));
-    let t1591 = mul_add(s_a2_q2, -c_a2_q3, -t167);
-    let t1592 = mul_add(t233, t177, t1591 * t178)
+    let t1590 = mul_add(-2.0 * t1587, t178, mul_add(s_a2_q3, -t1589, -2.0 * c_a2_q3 * t1588));
+    let t1591 = mul_add(-s_a2_q2, c_a2_q3, -t167);
+    let t1592 = mul_add(t1587, t177, t1591 * t178)
         + mul_add(w_a2_q1_x, p.a2_q3_com_x, mul_add(c_a2_q3, t1589, -2.0 * s_a2_q3 * t1588));
     let t1593 = mul_add(-2.0 * p.a2_q2_mass * c_a2_q2, t156, mul_add(t1592, t174, t1590 * t173));
     let t1594 = mul_add(w_a2_q1_x, p.a2_q2_com_x, mul_add(s_a2_q2, -t156, c_a2_q2 * t155));
@@ -3386,7 +3386,7 @@ pub fn inverse_dynamics_derivatives(
     let t1600 = mul_add(
         a2_q3_dot,
         t1591,
-        mul_add(c_a2_q3, t1598, s_a2_q3 * mul_add(-a2_q2_dot, c_a2_q2, t148)),
+        mul_add(c_a2_q3, t1598, s_a2_q3 * mul_add(a2_q2_dot, -c_a2_q2, t148)),
     );
     let t1601 = mul_add(
         t1591,
@@ -3403,7 +3403,7 @@ pub fn inverse_dynamics_derivatives(
     let t1608 = mul_add(s_roll, -t1607, c_roll * t1606);
     dtau_dqd[0][9] = mul_add(s_yaw, -t1608, c_yaw * t1605);
     dtau_dqd[1][9] = mul_add(c_yaw, t1608, s_yaw * t1605);
-    let t1609 = mul_add(t233, -t180, t233 * t185);
+    let t1609 = mul_add(t1587, -t180, t1587 * t185);
     let t1610 = mul_add(t1601, t176, mul_add(p.a2_q3_inertia_zz, t1600, t1591 * t180));
     let t1611 = mul_add(c_a2_q2, -t158, c_a2_q2 * t163) + mul_add(s_a2_q3, t1610, c_a2_q3 * t1609);
     let t1612 = mul_add(t1599, t154, mul_add(p.a2_q2_inertia_zz, t1598, -s_a2_q2 * t158))
@@ -3413,7 +3413,7 @@ pub fn inverse_dynamics_derivatives(
     let t1614 = mul_add(
         -t1592,
         t176,
-        mul_add(w_a2_q1_x, -p.a2_q3_inertia_yy, -mul_add(t233, t184, t1591 * t183)),
+        mul_add(w_a2_q1_x, -p.a2_q3_inertia_yy, -mul_add(t1587, t184, t1591 * t183)),
     );
     dtau_dqd[11][9] = t1614;
     let t1615 = mul_add(
@@ -3439,7 +3439,7 @@ pub fn inverse_dynamics_derivatives(
     let t1623 = mul_add(-2.0 * w_a2_q2_y, t154, mul_add(2.0 * t1622, -t174, t1621 * t173));
     let t1624 = mul_add(t1621, -t174, -2.0 * t1622 * t173);
     let t1625 = mul_add(s_a2_q2, t1624, c_a2_q2 * t1623);
-    let t1626 = t743 + mul_add(2.0, t166, t743);
+    let t1626 = t725 + mul_add(2.0, t166, t725);
     let t1627 = mul_add(p.a2_q3_mass, t1626, 2.0 * w_a2_q2_x * t154);
     let t1628 = mul_add(s_a2_q1, -t1627, c_a2_q1 * t1625);
     let t1629 = mul_add(s_a2_q2, -t1623, c_a2_q2 * t1624);
@@ -3537,32 +3537,32 @@ pub fn forward_dynamics_derivatives(
         t157, t158, w_a2_q2_x, w_a2_q2_y, t159, t160, t163, t164, t165, t166, t167, t168, t169,
         t170, t171, t172, t173, t174, t175, s_a2_q3, c_a2_q3, t176, t177, w_a2_q3_x, w_a2_q3_y,
         t182, t183, t184, t185, t186, t187, t188, t189, t190, t191, t192, t193, t194, t195, t196,
-        t197, t198, t199, t200, t201, t202, t203, t204, t205, t206, t221, t222, t223, t226, t231,
-        t233, t234, t235, t236, t238, t240, t242, t245, t250, t252, t253, t254, t255, t257, t259,
-        t269, t273, t274, t275, t278, t284, t303, t307, t308, t309, t312, t318, t335, t338, t340,
-        t341, t342, t344, t345, t346, t347, t348, t349, t350, t351, t352, t353, t354, t355, t356,
-        t357, t358, t359, t360, t361, t362, t363, t364, t367, t368, t369, t370, t371, t372, t373,
-        t374, t375, t376, t377, t378, t379, t380, t383, t384, t385, t386, t387, t388, t389, t390,
-        t391, t392, t393, t394, t395, t396, t397, t398, t399, t400, t401, t402, t403, t404, t405,
-        t406, t407, t408, t409, t410, t411, t412, t413, t414, t415, t416, t417, t418, t419, t420,
-        t421, t422, t423, t424, t425, t426, t429, t430, t431, t432, t436, t437, t442, t443, t444,
-        t448, t449, t453, t454, t455, t458, t460, t461, t462, t463, t467, t468, t473, t474, t475,
-        t479, t480, t484, t485, t486, t489, t491, t492, t493, t494, t495, t496, t497, t500, t501,
-        t502, t503, t504, t505, t508, t509, t510, t511, t512, t513, t518, t519, t520, t522, t523,
-        t524, t527, t528, t529, t530, t531, t532, t535, t536, t537, t538, t539, t540, t545, t546,
-        t547, t550, t551, t556, t564, t568, t569, t574, t582, t586, t588, t589, t590, t591, t592,
-        t593, t594, t595, t596, t597, t769, t770, t771, t772, t773, t774, t775, t776, t777, t778,
-        t779, t780, t781, t782, t783, t784, t848, t850, t851, t853, t854, t859, t865, t867, t873,
-        t874, t879, t880, t900, t902, t903, t906, t911, t913, t918, t919, t924, t925, t954, t955,
-        t956, t957, t958, t959, t960, t961, t962, t970, t983, t984, t985, t986, t987, t988, t989,
-        t990, t991, t992, t993, t994, t995, t996, t997, t998, t999, t1000, t1001, t1002, t1003,
-        t1004, t1005, t1006, t1007, t1008, t1009, t1010, t1012, t1013, t1014, t1015, t1016, t1017,
-        t1019, t1027, t1028, t1033, t1034, t1035, t1040, t1059, t1060, t1066, t1067, t1072, t1073,
-        t1074, t1079, t1108, t1109, t1110, t1111, t1112, t1113, t1114, t1115, t1116, t1124, t1139,
-        t1141, t1143, t1148, t1172, t1185, t1186, t1190, t1208, t1221, t1235, t1249, t1251, t1253,
-        t1258, t1282, t1295, t1296, t1300, t1318, t1331, t1345, t1425, t1428, t1429, t1430, t1436,
-        t1437, t1444, t1445, t1447, t1448, t1449, t1450, t1451, t1522, t1525, t1526, t1527, t1533,
-        t1534, t1541, t1542, t1544, t1545, t1546, t1547, t1548, t1549, t1550,
+        t197, t198, t199, t200, t201, t202, t203, t204, t205, t206, t210, t216, t220, t224, t228,
+        t230, t231, t235, t241, t259, t263, t267, t269, t270, t274, t280, t297, t300, t302, t303,
+        t304, t306, t307, t308, t309, t310, t311, t312, t313, t314, t315, t316, t317, t318, t319,
+        t320, t321, t322, t323, t324, t325, t326, t329, t330, t331, t332, t333, t334, t335, t337,
+        t341, t342, t343, t344, t345, t346, t347, t348, t349, t350, t351, t352, t355, t356, t357,
+        t358, t359, t360, t361, t363, t367, t368, t369, t370, t371, t372, t373, t374, t375, t376,
+        t377, t378, t379, t380, t381, t382, t383, t384, t385, t386, t387, t388, t389, t390, t391,
+        t392, t393, t394, t395, t396, t397, t398, t399, t400, t401, t402, t403, t404, t405, t406,
+        t407, t408, t411, t412, t413, t414, t418, t419, t424, t425, t426, t430, t431, t435, t436,
+        t437, t440, t442, t443, t444, t445, t449, t450, t455, t456, t457, t461, t462, t466, t467,
+        t468, t471, t473, t474, t475, t476, t477, t478, t479, t482, t483, t484, t485, t486, t487,
+        t490, t491, t492, t493, t494, t495, t500, t501, t502, t504, t505, t506, t509, t510, t511,
+        t512, t513, t514, t517, t518, t519, t520, t521, t522, t527, t528, t529, t532, t533, t538,
+        t546, t550, t551, t556, t564, t568, t570, t571, t572, t573, t574, t575, t576, t577, t578,
+        t579, t751, t752, t753, t754, t755, t756, t757, t758, t759, t760, t761, t762, t763, t764,
+        t765, t766, t830, t832, t833, t835, t836, t841, t847, t849, t855, t856, t861, t862, t882,
+        t884, t885, t888, t893, t895, t900, t901, t906, t907, t936, t937, t938, t939, t940, t941,
+        t942, t943, t944, t952, t965, t966, t967, t968, t969, t970, t971, t972, t973, t974, t975,
+        t976, t977, t978, t979, t980, t981, t982, t983, t984, t985, t986, t987, t988, t989, t990,
+        t991, t992, t994, t995, t996, t997, t998, t999, t1001, t1009, t1010, t1015, t1016, t1017,
+        t1022, t1041, t1042, t1048, t1049, t1054, t1055, t1056, t1061, t1090, t1091, t1092, t1093,
+        t1094, t1095, t1096, t1097, t1098, t1106, t1121, t1123, t1125, t1130, t1154, t1167, t1168,
+        t1172, t1190, t1203, t1217, t1231, t1233, t1235, t1240, t1264, t1277, t1278, t1282, t1300,
+        t1313, t1327, t1413, t1416, t1417, t1418, t1424, t1425, t1432, t1433, t1435, t1436, t1437,
+        t1438, t1439, t1518, t1521, t1522, t1523, t1529, t1530, t1537, t1538, t1540, t1541, t1542,
+        t1543, t1544, t1545, t1546, t1548, t1549, t1550,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let z = q[2];
@@ -3877,478 +3877,460 @@ pub fn forward_dynamics_derivatives(
                                 mul_add(pitch_dot * p.rear_right_point_z, -t9, -t2 * t51),
                             )
                                 - mul_add(t2, -t48, pitch_dot * p.rear_right_point_x * t5))));
-        let t207 = mul_add(s_roll, -p.a2_mount_x, -p.a2_mount_y * t9);
-        let t208 = mul_add(p.a2_mount_y, -t5, s_roll * p.a2_mount_z);
-        let t209 = mul_add(p.a2_mount_z, t9, p.a2_mount_x * t5);
-        let t210 = mul_add(s_roll, -p.a1_mount_x, -p.a1_mount_y * t9);
-        let t211 = mul_add(p.a1_mount_y, -t5, s_roll * p.a1_mount_z);
-        let t212 = mul_add(p.a1_mount_z, t9, p.a1_mount_x * t5);
-        let t213 = mul_add(c_pitch, -p.a2_mount_z, s_pitch * p.a2_mount_x);
-        let t214 = mul_add(c_pitch, -p.a1_mount_z, s_pitch * p.a1_mount_x);
-        let t215 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t134);
-        let t216 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t134);
-        let t217 = mul_add(c_a2_q3, t215, s_a2_q3 * t216);
-        let t218 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t64);
-        let t219 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t64);
-        let t220 = mul_add(c_a1_q3, t218, s_a1_q3 * t219);
-        let t221 = mul_add(c_a2_q3, t158, s_a2_q3 * t156);
-        let t222 = mul_add(c_a1_q3, t88, s_a1_q3 * t86);
-        let t223 = mul_add(c_a1_q2, c_a1_q3, -t107);
-        let t224 = p.a1_q2_com_x * t93;
-        let t225 = c_a1_q3 * t115;
-        let t226 = s_a1_q3 * t115;
-        let t227 = s_a1_q2 * t226;
-        let t228 = mul_add(-c_a1_q2, t225, t227);
-        let t229 = c_a1_q2 * t226;
-        let t230 = mul_add(-s_a1_q2, t225, -t229);
-        let t231 = s_a1_q1 * t230;
-        let t232 = c_a1_q1 * t230;
-        let t233 = mul_add(t230, t64, s_pitch * t228);
-        let t234 = mul_add(s_pitch, -t232, c_pitch * t228);
-        let t235 = mul_add(s_roll, -t234, c_roll * t231);
-        let t236 = mul_add(p.a1_mount_y, -t232, p.a1_mount_x * t231);
-        let t237 = p.a1_q3_com_x * t115;
-        let t238 = p.a1_q3_inertia_yy + t237;
-        let t239 = p.a1_q3_origin_x * t225;
-        let t240 = t238 + t239;
-        let t241 = mul_add(p.a1_q2_origin_z, t230, t240);
-        let t242 = mul_add(c_a2_q2, c_a2_q3, -t177);
-        let t243 = p.a2_q2_com_x * t163;
-        let t244 = c_a2_q3 * t185;
-        let t245 = s_a2_q3 * t185;
-        let t246 = s_a2_q2 * t245;
-        let t247 = mul_add(-c_a2_q2, t244, t246);
-        let t248 = c_a2_q2 * t245;
-        let t249 = mul_add(-s_a2_q2, t244, -t248);
-        let t250 = s_a2_q1 * t249;
-        let t251 = c_a2_q1 * t249;
-        let t252 = mul_add(t249, t134, s_pitch * t247);
-        let t253 = mul_add(s_pitch, -t251, c_pitch * t247);
-        let t254 = mul_add(s_roll, -t253, c_roll * t250);
-        let t255 = mul_add(p.a2_mount_y, -t251, p.a2_mount_x * t250);
-        let t256 = p.a2_q3_com_x * t185;
-        let t257 = p.a2_q3_inertia_yy + t256;
-        let t258 = p.a2_q3_origin_x * t244;
-        let t259 = t257 + t258;
-        let t260 = mul_add(p.a2_q2_origin_z, t249, t259);
-        let t261 = p.a1_q1_com_z * t72;
-        let t262 = p.a1_q3_inertia_zz + t237;
-        let t263 = s_a1_q3 * t262;
-        let t264 = p.a2_q1_com_z * t142;
-        let t265 = p.a2_q3_inertia_zz + t256;
-        let t266 = s_a2_q3 * t265;
-        let t267 = mul_add(p.a2_q3_origin_x, t245, c_a2_q3 * t266);
-        let t268 = mul_add(2.0, t258, p.a2_q3_origin_x * t184);
-        let t269 = (p.a2_q2_inertia_yy + t243) + (t257 + t268);
-        let t270 = (p.a2_q2_inertia_zz + t243) + mul_add(c_a2_q3 * c_a2_q3, t265, t268);
-        let t271 = p.a2_q2_mass + p.a2_q3_mass;
-        let t272 = p.a2_q2_origin_z * t271;
-        let t273 = t163 + (t184 + t244);
-        let t274 = mul_add(c_a2_q2, t273, -t246);
-        let t275 = c_a2_q1 * t274;
-        let t276 = s_a2_q1 * t274;
-        let t277 = mul_add(s_a2_q2, -t273, -t248);
-        let t278 = s_a2_q1 * t277;
-        let t279 = c_a2_q1 * t277;
-        let t280 = s_a2_q2 * t267;
-        let t281 = mul_add(t176, t266, t280);
-        let t282 = c_a2_q2 * t267;
-        let t283 = mul_add(s_a2_q2, t270, t282);
-        let t284 = mul_add(
+        let t207 = p.a1_q1_com_z * t72;
+        let t208 = p.a1_q2_com_x * t93;
+        let t209 = p.a1_q3_com_x * t115;
+        let t210 = p.a1_q3_inertia_yy + t209;
+        let t211 = p.a1_q3_inertia_zz + t209;
+        let t212 = s_a1_q3 * t211;
+        let t213 = p.a2_q1_com_z * t142;
+        let t214 = p.a2_q2_com_x * t163;
+        let t215 = p.a2_q3_com_x * t185;
+        let t216 = p.a2_q3_inertia_yy + t215;
+        let t217 = p.a2_q3_inertia_zz + t215;
+        let t218 = s_a2_q3 * t217;
+        let t219 = c_a2_q3 * t185;
+        let t220 = s_a2_q3 * t185;
+        let t221 = p.a2_q3_origin_x * t219;
+        let t222 = mul_add(p.a2_q3_origin_x, t220, c_a2_q3 * t218);
+        let t223 = mul_add(2.0, t221, p.a2_q3_origin_x * t184);
+        let t224 = (p.a2_q2_inertia_yy + t214) + (t216 + t223);
+        let t225 = (p.a2_q2_inertia_zz + t214) + mul_add(c_a2_q3 * c_a2_q3, t217, t223);
+        let t226 = p.a2_q2_mass + p.a2_q3_mass;
+        let t227 = p.a2_q2_origin_z * t226;
+        let t228 = t163 + (t219 + t184);
+        let t229 = s_a2_q2 * t220;
+        let t230 = mul_add(c_a2_q2, t228, -t229);
+        let t231 = c_a2_q1 * t230;
+        let t232 = s_a2_q1 * t230;
+        let t233 = c_a2_q2 * t220;
+        let t234 = mul_add(-s_a2_q2, t228, -t233);
+        let t235 = s_a2_q1 * t234;
+        let t236 = c_a2_q1 * t234;
+        let t237 = s_a2_q2 * t222;
+        let t238 = mul_add(t176, t218, t237);
+        let t239 = c_a2_q2 * t222;
+        let t240 = mul_add(s_a2_q2, t225, t239);
+        let t241 = mul_add(
             s_a2_q2,
-            -mul_add(t177, -t266, t282),
-            c_a2_q2 * mul_add(c_a2_q2, t270, -t280),
+            -mul_add(t177, -t218, t239),
+            c_a2_q2 * mul_add(c_a2_q2, t225, -t237),
         );
-        let t285 = p.a2_q2_origin_z * t277;
-        let t286 = mul_add(2.0, t285, p.a2_q2_origin_z * t272);
-        let t287 = mul_add(p.a2_q2_origin_z, -t274, mul_add(s_a2_q2, -t281, c_a2_q2 * t283));
-        let t288 = (p.a2_q1_inertia_xx + t264) + (mul_add(s_a2_q2, t283, c_a2_q2 * t281) + t286);
-        let t289 = (p.a2_q1_inertia_yy + t264) + (t269 + t286);
-        let t290 = p.a2_q1_mass + t271;
-        let t291 = p.a2_mount_x * t290;
-        let t292 = p.a2_mount_y * t290;
-        let t293 = t142 + (t277 + t272);
-        let t294 = p.a2_mount_x * t275;
-        let t295 = p.a2_mount_y * t276;
-        let t296 = t294 + t295;
-        let t297 = p.a2_mount_z * t293;
-        let t298 = mul_add(
+        let t242 = p.a2_q2_origin_z * t234;
+        let t243 = mul_add(2.0, t242, p.a2_q2_origin_z * t227);
+        let t244 = mul_add(p.a2_q2_origin_z, -t230, mul_add(s_a2_q2, -t238, c_a2_q2 * t240));
+        let t245 = (p.a2_q1_inertia_xx + t213) + (mul_add(s_a2_q2, t240, c_a2_q2 * t238) + t243);
+        let t246 = (p.a2_q1_inertia_yy + t213) + (t224 + t243);
+        let t247 = p.a2_q1_mass + t226;
+        let t248 = p.a2_mount_x * t247;
+        let t249 = p.a2_mount_y * t247;
+        let t250 = t142 + (t234 + t227);
+        let t251 = p.a2_mount_x * t231;
+        let t252 = p.a2_mount_y * t232;
+        let t253 = t251 + t252;
+        let t254 = p.a2_mount_z * t250;
+        let t255 = mul_add(
             2.0,
-            t297 + t296,
-            t290 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t126)),
+            t254 + t253,
+            t247 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t126)),
         );
-        let t299 = mul_add(p.a2_mount_z, -t275, c_a2_q1 * t287);
-        let t300 = mul_add(p.a2_mount_z, -t276, s_a2_q1 * t287);
-        let t301 = mul_add(p.a1_q3_origin_x, t226, c_a1_q3 * t263);
-        let t302 = mul_add(2.0, t239, p.a1_q3_origin_x * t114);
-        let t303 = (p.a1_q2_inertia_yy + t224) + (t238 + t302);
-        let t304 = (p.a1_q2_inertia_zz + t224) + mul_add(c_a1_q3 * c_a1_q3, t262, t302);
-        let t305 = p.a1_q2_mass + p.a1_q3_mass;
-        let t306 = p.a1_q2_origin_z * t305;
-        let t307 = t93 + (t114 + t225);
-        let t308 = mul_add(c_a1_q2, t307, -t227);
-        let t309 = c_a1_q1 * t308;
-        let t310 = s_a1_q1 * t308;
-        let t311 = mul_add(s_a1_q2, -t307, -t229);
-        let t312 = s_a1_q1 * t311;
-        let t313 = c_a1_q1 * t311;
-        let t314 = s_a1_q2 * t301;
-        let t315 = mul_add(t106, t263, t314);
-        let t316 = c_a1_q2 * t301;
-        let t317 = mul_add(s_a1_q2, t304, t316);
-        let t318 = mul_add(
+        let t256 = mul_add(p.a2_mount_z, -t231, c_a2_q1 * t244);
+        let t257 = mul_add(p.a2_mount_z, -t232, s_a2_q1 * t244);
+        let t258 = c_a1_q3 * t115;
+        let t259 = s_a1_q3 * t115;
+        let t260 = p.a1_q3_origin_x * t258;
+        let t261 = mul_add(p.a1_q3_origin_x, t259, c_a1_q3 * t212);
+        let t262 = mul_add(2.0, t260, p.a1_q3_origin_x * t114);
+        let t263 = (p.a1_q2_inertia_yy + t208) + (t210 + t262);
+        let t264 = (p.a1_q2_inertia_zz + t208) + mul_add(c_a1_q3 * c_a1_q3, t211, t262);
+        let t265 = p.a1_q2_mass + p.a1_q3_mass;
+        let t266 = p.a1_q2_origin_z * t265;
+        let t267 = t93 + (t258 + t114);
+        let t268 = s_a1_q2 * t259;
+        let t269 = mul_add(c_a1_q2, t267, -t268);
+        let t270 = c_a1_q1 * t269;
+        let t271 = s_a1_q1 * t269;
+        let t272 = c_a1_q2 * t259;
+        let t273 = mul_add(-s_a1_q2, t267, -t272);
+        let t274 = s_a1_q1 * t273;
+        let t275 = c_a1_q1 * t273;
+        let t276 = s_a1_q2 * t261;
+        let t277 = mul_add(t106, t212, t276);
+        let t278 = c_a1_q2 * t261;
+        let t279 = mul_add(s_a1_q2, t264, t278);
+        let t280 = mul_add(
             s_a1_q2,
-            -mul_add(t107, -t263, t316),
-            c_a1_q2 * mul_add(c_a1_q2, t304, -t314),
+            -mul_add(t107, -t212, t278),
+            c_a1_q2 * mul_add(c_a1_q2, t264, -t276),
         );
-        let t319 = p.a1_q2_origin_z * t311;
-        let t320 = mul_add(2.0, t319, p.a1_q2_origin_z * t306);
-        let t321 = mul_add(p.a1_q2_origin_z, -t308, mul_add(s_a1_q2, -t315, c_a1_q2 * t317));
-        let t322 = (p.a1_q1_inertia_xx + t261) + (mul_add(s_a1_q2, t317, c_a1_q2 * t315) + t320);
-        let t323 = (p.a1_q1_inertia_yy + t261) + (t303 + t320);
-        let t324 = p.a1_q1_mass + t305;
-        let t325 = p.a1_mount_x * t324;
-        let t326 = p.a1_mount_y * t324;
-        let t327 = t72 + (t311 + t306);
-        let t328 = p.a1_mount_x * t309;
-        let t329 = p.a1_mount_y * t310;
-        let t330 = t328 + t329;
-        let t331 = p.a1_mount_z * t327;
-        let t332 = mul_add(
+        let t281 = p.a1_q2_origin_z * t273;
+        let t282 = mul_add(2.0, t281, p.a1_q2_origin_z * t266);
+        let t283 = mul_add(p.a1_q2_origin_z, -t269, mul_add(s_a1_q2, -t277, c_a1_q2 * t279));
+        let t284 = (p.a1_q1_inertia_xx + t207) + (mul_add(s_a1_q2, t279, c_a1_q2 * t277) + t282);
+        let t285 = (p.a1_q1_inertia_yy + t207) + (t263 + t282);
+        let t286 = p.a1_q1_mass + t265;
+        let t287 = p.a1_mount_x * t286;
+        let t288 = p.a1_mount_y * t286;
+        let t289 = t72 + (t273 + t266);
+        let t290 = p.a1_mount_x * t270;
+        let t291 = p.a1_mount_y * t271;
+        let t292 = t290 + t291;
+        let t293 = p.a1_mount_z * t289;
+        let t294 = mul_add(
             2.0,
-            t331 + t330,
-            t324 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t56)),
+            t293 + t292,
+            t286 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t56)),
         );
-        let t333 = mul_add(p.a1_mount_z, -t309, c_a1_q1 * t321);
-        let t334 = mul_add(p.a1_mount_z, -t310, s_a1_q1 * t321);
-        let t335 = (p.platform_inertia_xx
+        let t295 = mul_add(p.a1_mount_z, -t270, c_a1_q1 * t283);
+        let t296 = mul_add(p.a1_mount_z, -t271, s_a1_q1 * t283);
+        let t297 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t294,
-                        mul_add(p.a2_mount_x, -t291, mul_add(t289, t138, t288 * t135)),
+                        -t251,
+                        mul_add(p.a2_mount_x, -t248, mul_add(t246, t138, t245 * t135)),
                     )
-                        + t298))
-            + (mul_add(2.0, -t328, mul_add(p.a1_mount_x, -t325, mul_add(t323, t68, t322 * t65)))
-                    + t332);
-        let t336 = mul_add(
+                        + t255))
+            + (mul_add(2.0, -t290, mul_add(p.a1_mount_x, -t287, mul_add(t285, t68, t284 * t65)))
+                    + t294);
+        let t298 = mul_add(
             p.a2_mount_y,
-            -t275,
+            -t231,
             mul_add(
                 p.a2_mount_x,
-                -t276,
-                mul_add(p.a2_mount_y, -t291, mul_add(t289, -t137, t288 * t137)),
+                -t232,
+                mul_add(p.a2_mount_y, -t248, mul_add(t246, -t137, t245 * t137)),
             ),
         )
             + mul_add(
                 p.a1_mount_y,
-                -t309,
+                -t270,
                 mul_add(
                     p.a1_mount_x,
-                    -t310,
-                    mul_add(p.a1_mount_y, -t325, mul_add(t323, -t67, t322 * t67)),
+                    -t271,
+                    mul_add(p.a1_mount_y, -t287, mul_add(t285, -t67, t284 * t67)),
                 ),
             );
-        let t337 = mul_add(p.a2_mount_x, -t293, mul_add(-p.a2_mount_z, t291, t299))
-            + mul_add(p.a1_mount_x, -t327, mul_add(-p.a1_mount_z, t325, t333));
-        let t338 = (p.platform_inertia_yy
+        let t299 = mul_add(p.a2_mount_x, -t250, mul_add(-p.a2_mount_z, t248, t256))
+            + mul_add(p.a1_mount_x, -t289, mul_add(-p.a1_mount_z, t287, t295));
+        let t300 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t295,
-                        mul_add(p.a2_mount_y, -t292, mul_add(t289, t135, t288 * t138)),
+                        -t252,
+                        mul_add(p.a2_mount_y, -t249, mul_add(t246, t135, t245 * t138)),
                     )
-                        + t298))
-            + (mul_add(2.0, -t329, mul_add(p.a1_mount_y, -t326, mul_add(t323, t65, t322 * t68)))
-                    + t332);
-        let t339 = mul_add(p.a2_mount_y, -t293, mul_add(-p.a2_mount_z, t292, t300))
-            + mul_add(p.a1_mount_y, -t327, mul_add(-p.a1_mount_z, t326, t334));
-        let t340 = (p.platform_inertia_zz + (mul_add(2.0, -t297, mul_add(t290, -t126, t284)) + t298))
-            + (mul_add(2.0, -t331, mul_add(t324, -t56, t318)) + t332);
-        let t341 = (p.platform_mass + t290) + t324;
-        let t342 = (t275 + t291) + (t309 + t325);
-        let t343 = (t276 + t292) + (t310 + t326);
-        let t344 = c_roll * t343;
-        let t345 = mul_add(p.a2_mount_z, t290, t293) + mul_add(p.a1_mount_z, t324, t327);
-        let t346 = mul_add(s_pitch, t345, c_pitch * t342);
-        let t347 = mul_add(s_pitch, -t342, c_pitch * t345);
-        let t348 = s_pitch * t337;
-        let t349 = mul_add(c_pitch, t335, t348);
-        let t350 = mul_add(s_pitch, t339, c_pitch * t336);
-        let t351 = c_pitch * t337;
-        let t352 = mul_add(s_pitch, t340, t351);
-        let t353 = mul_add(s_pitch, -t336, c_pitch * t339);
-        let t354 = mul_add(s_roll, -t347, t344);
-        let t355 = mul_add(s_roll, t338, c_roll * t353);
-        let t356 = mul_add(c_roll, -t347, -s_roll * t343);
-        let t357 = -t346;
-        let t358 = s_roll * t357;
-        let t359 = t333;
-        let t360 = t334;
-        let t361 = t318 + (t330);
-        let t362 = t308 * t66;
-        let t363 = s_pitch * t310;
-        let t364 = mul_add(s_roll, -t363, c_roll * t309);
-        let t365 = -t308;
-        let t366 = t303 + t319;
-        let t367 = mul_add(p.a1_mount_y, -t313, p.a1_mount_x * t312);
-        let t368 = mul_add(-s_a1_q1, t366, mul_add(p.a1_mount_z, -t312, p.a1_mount_y * t365));
-        let t369 = mul_add(c_a1_q1, t366, mul_add(p.a1_mount_x, -t365, p.a1_mount_z * t313));
-        let t370 = mul_add(s_pitch, t365, t311 * t64);
-        let t371 = mul_add(s_pitch, -t313, c_pitch * t365);
-        let t372 = mul_add(s_roll, -t371, c_roll * t312);
-        let t373 = mul_add(-s_a1_q1, t241, mul_add(p.a1_mount_z, -t231, p.a1_mount_y * t228));
-        let t374 = mul_add(c_a1_q1, t241, mul_add(p.a1_mount_x, -t228, p.a1_mount_z * t232));
-        let t375 = t299;
-        let t376 = t300;
-        let t377 = t284 + (t296);
-        let t378 = t274 * t136;
-        let t379 = s_pitch * t276;
-        let t380 = mul_add(s_roll, -t379, c_roll * t275);
-        let t381 = -t274;
-        let t382 = t269 + t285;
-        let t383 = mul_add(p.a2_mount_y, -t279, p.a2_mount_x * t278);
-        let t384 = mul_add(-s_a2_q1, t382, mul_add(p.a2_mount_z, -t278, p.a2_mount_y * t381));
-        let t385 = mul_add(c_a2_q1, t382, mul_add(p.a2_mount_x, -t381, p.a2_mount_z * t279));
-        let t386 = mul_add(s_pitch, t381, t277 * t134);
-        let t387 = mul_add(s_pitch, -t279, c_pitch * t381);
-        let t388 = mul_add(s_roll, -t387, c_roll * t278);
-        let t389 = mul_add(-s_a2_q1, t260, mul_add(p.a2_mount_z, -t250, p.a2_mount_y * t247));
-        let t390 = mul_add(c_a2_q1, t260, mul_add(p.a2_mount_x, -t247, p.a2_mount_z * t251));
-        let t391 = p.rear_right_point_x * t10;
-        let t392 = p.rear_right_damping * t391;
-        let t393 = p.rear_right_point_x * t5;
-        let t394 = p.rear_right_damping * t393;
-        let t395 = p.rear_right_point_z * t9;
-        let t396 = p.rear_right_damping * t395;
-        let t397 = p.rear_right_point_z * t6;
-        let t398 = p.rear_right_damping * t397;
-        let t399 = p.rear_left_point_x * t10;
-        let t400 = p.rear_left_damping * t399;
-        let t401 = p.rear_left_point_x * t5;
-        let t402 = p.rear_left_damping * t401;
-        let t403 = p.rear_left_point_z * t9;
-        let t404 = p.rear_left_damping * t403;
-        let t405 = p.rear_left_point_z * t6;
-        let t406 = p.rear_left_damping * t405;
-        let t407 = p.front_right_point_x * t10;
-        let t408 = p.front_right_damping * t407;
-        let t409 = p.front_right_point_x * t5;
-        let t410 = p.front_right_damping * t409;
-        let t411 = p.front_right_point_z * t9;
-        let t412 = p.front_right_damping * t411;
-        let t413 = p.front_right_point_z * t6;
-        let t414 = p.front_right_damping * t413;
-        let t415 = p.front_left_point_x * t10;
-        let t416 = p.front_left_damping * t415;
-        let t417 = p.front_left_point_x * t5;
-        let t418 = p.front_left_damping * t417;
-        let t419 = p.front_left_point_z * t9;
-        let t420 = p.front_left_damping * t419;
-        let t421 = p.front_left_point_z * t6;
-        let t422 = p.front_left_damping * t421;
-        let t423 = roll_dot * t0;
-        let t424 = yaw_dot * t2;
-        let t425 = pitch_dot * w_platform_z;
-        let t426 = pitch_dot * w_platform_x;
-        let t427 = mul_add(s_pitch, t424, -t425);
-        let t428 = mul_add(-c_pitch, t424, t426);
-        let t429 = mul_add(w_platform_z, -t60, w_platform_y * t63);
-        let t430 = mul_add(w_platform_x, -t63, w_platform_z * t59);
-        let t431 = w_platform_x * t60;
-        let t432 = mul_add(w_platform_y, -t59, t431);
-        let t433 = mul_add(p.a1_mount_y, -t428, p.a1_mount_z * t423) + t429;
-        let t434 = mul_add(p.a1_mount_z, -t427, p.a1_mount_x * t428) + t430;
-        let t435 = mul_add(p.a1_mount_y, t427, -p.a1_mount_x * t423) + t432;
-        let t436 = a1_q1_dot * w_a1_q1_y;
-        let t437 = a1_q1_dot * w_a1_q1_x;
-        let t438 = mul_add(c_a1_q1, t427, s_a1_q1 * t423) + t436;
-        let t439 = mul_add(s_a1_q1, -t427, c_a1_q1 * t423) - t437;
-        let t440 = mul_add(s_a1_q1, t434, c_a1_q1 * t433);
-        let t441 = mul_add(s_a1_q1, -t433, c_a1_q1 * t434);
-        let t442 = w_a1_q1_x * t83;
-        let t443 = w_a1_q1_z * t82;
-        let t444 = mul_add(w_a1_q1_x, -t84, -w_a1_q1_y * t82);
-        let t445 = t442 + mul_add(p.a1_q2_origin_z, t439, t440);
-        let t446 = t443 + mul_add(p.a1_q2_origin_z, -t438, t441);
-        let t447 = t435 + t444;
-        let t448 = a1_q2_dot * w_a1_q2_z;
-        let t449 = a1_q2_dot * w_a1_q2_x;
-        let t450 = mul_add(c_a1_q2, t428, s_a1_q2 * t438) + t449;
-        let t451 = mul_add(s_a1_q2, -t447, c_a1_q2 * t445);
-        let t452 = mul_add(c_a1_q2, t447, s_a1_q2 * t445);
-        let t453 = mul_add(w_a1_q2_y, -t103, -w_a1_q2_z * t104);
-        let t454 = w_a1_q2_x * t103;
-        let t455 = w_a1_q2_x * t104;
-        let t456 = t451 + t453;
-        let t457 = t455 + mul_add(p.a1_q3_origin_x, -t439, t452);
-        let t458 = a1_q3_dot * w_a1_q3_x;
-        let t459 = mul_add(
+                        + t255))
+            + (mul_add(2.0, -t291, mul_add(p.a1_mount_y, -t288, mul_add(t285, t65, t284 * t68)))
+                    + t294);
+        let t301 = mul_add(p.a2_mount_y, -t250, mul_add(-p.a2_mount_z, t249, t257))
+            + mul_add(p.a1_mount_y, -t289, mul_add(-p.a1_mount_z, t288, t296));
+        let t302 = (p.platform_inertia_zz + (mul_add(2.0, -t254, mul_add(t247, -t126, t241)) + t255))
+            + (mul_add(2.0, -t293, mul_add(t286, -t56, t280)) + t294);
+        let t303 = (p.platform_mass + t247) + t286;
+        let t304 = (t231 + t248) + (t270 + t287);
+        let t305 = (t232 + t249) + (t271 + t288);
+        let t306 = c_roll * t305;
+        let t307 = mul_add(p.a2_mount_z, t247, t250) + mul_add(p.a1_mount_z, t286, t289);
+        let t308 = mul_add(s_pitch, t307, c_pitch * t304);
+        let t309 = mul_add(s_pitch, -t304, c_pitch * t307);
+        let t310 = s_pitch * t299;
+        let t311 = mul_add(c_pitch, t297, t310);
+        let t312 = mul_add(s_pitch, t301, c_pitch * t298);
+        let t313 = c_pitch * t299;
+        let t314 = mul_add(s_pitch, t302, t313);
+        let t315 = mul_add(s_pitch, -t298, c_pitch * t301);
+        let t316 = mul_add(s_roll, -t309, t306);
+        let t317 = mul_add(s_roll, t300, c_roll * t315);
+        let t318 = mul_add(c_roll, -t309, -s_roll * t305);
+        let t319 = -t308;
+        let t320 = s_roll * t319;
+        let t321 = t295;
+        let t322 = t296;
+        let t323 = t280 + (t292);
+        let t324 = t269 * t66;
+        let t325 = s_pitch * t271;
+        let t326 = mul_add(s_roll, -t325, c_roll * t270);
+        let t327 = -t269;
+        let t328 = t263 + t281;
+        let t329 = mul_add(p.a1_mount_y, -t275, p.a1_mount_x * t274);
+        let t330 = mul_add(-s_a1_q1, t328, mul_add(p.a1_mount_z, -t274, p.a1_mount_y * t327));
+        let t331 = mul_add(c_a1_q1, t328, mul_add(p.a1_mount_x, -t327, p.a1_mount_z * t275));
+        let t332 = mul_add(s_pitch, t327, t273 * t64);
+        let t333 = mul_add(s_pitch, -t275, c_pitch * t327);
+        let t334 = mul_add(s_roll, -t333, c_roll * t274);
+        let t335 = t210 + t260;
+        let t336 = mul_add(s_a1_q2, -t258, -t272);
+        let t337 = s_a1_q1 * t336;
+        let t338 = c_a1_q1 * t336;
+        let t339 = mul_add(c_a1_q2, -t258, t268);
+        let t340 = mul_add(p.a1_q2_origin_z, t336, t335);
+        let t341 = mul_add(p.a1_mount_y, -t338, p.a1_mount_x * t337);
+        let t342 = mul_add(-s_a1_q1, t340, mul_add(p.a1_mount_z, -t337, p.a1_mount_y * t339));
+        let t343 = mul_add(c_a1_q1, t340, mul_add(p.a1_mount_x, -t339, p.a1_mount_z * t338));
+        let t344 = mul_add(s_pitch, t339, t336 * t64);
+        let t345 = mul_add(s_pitch, -t338, c_pitch * t339);
+        let t346 = mul_add(s_roll, -t345, c_roll * t337);
+        let t347 = t256;
+        let t348 = t257;
+        let t349 = t241 + (t253);
+        let t350 = t230 * t136;
+        let t351 = s_pitch * t232;
+        let t352 = mul_add(s_roll, -t351, c_roll * t231);
+        let t353 = -t230;
+        let t354 = t224 + t242;
+        let t355 = mul_add(p.a2_mount_y, -t236, p.a2_mount_x * t235);
+        let t356 = mul_add(-s_a2_q1, t354, mul_add(p.a2_mount_z, -t235, p.a2_mount_y * t353));
+        let t357 = mul_add(c_a2_q1, t354, mul_add(p.a2_mount_x, -t353, p.a2_mount_z * t236));
+        let t358 = mul_add(s_pitch, t353, t234 * t134);
+        let t359 = mul_add(s_pitch, -t236, c_pitch * t353);
+        let t360 = mul_add(s_roll, -t359, c_roll * t235);
+        let t361 = t216 + t221;
+        let t362 = mul_add(s_a2_q2, -t219, -t233);
+        let t363 = s_a2_q1 * t362;
+        let t364 = c_a2_q1 * t362;
+        let t365 = mul_add(c_a2_q2, -t219, t229);
+        let t366 = mul_add(p.a2_q2_origin_z, t362, t361);
+        let t367 = mul_add(p.a2_mount_y, -t364, p.a2_mount_x * t363);
+        let t368 = mul_add(-s_a2_q1, t366, mul_add(p.a2_mount_z, -t363, p.a2_mount_y * t365));
+        let t369 = mul_add(c_a2_q1, t366, mul_add(p.a2_mount_x, -t365, p.a2_mount_z * t364));
+        let t370 = mul_add(s_pitch, t365, t362 * t134);
+        let t371 = mul_add(s_pitch, -t364, c_pitch * t365);
+        let t372 = mul_add(s_roll, -t371, c_roll * t363);
+        let t373 = p.rear_right_point_x * t10;
+        let t374 = p.rear_right_damping * t373;
+        let t375 = p.rear_right_point_x * t5;
+        let t376 = p.rear_right_damping * t375;
+        let t377 = p.rear_right_point_z * t9;
+        let t378 = p.rear_right_damping * t377;
+        let t379 = p.rear_right_point_z * t6;
+        let t380 = p.rear_right_damping * t379;
+        let t381 = p.rear_left_point_x * t10;
+        let t382 = p.rear_left_damping * t381;
+        let t383 = p.rear_left_point_x * t5;
+        let t384 = p.rear_left_damping * t383;
+        let t385 = p.rear_left_point_z * t9;
+        let t386 = p.rear_left_damping * t385;
+        let t387 = p.rear_left_point_z * t6;
+        let t388 = p.rear_left_damping * t387;
+        let t389 = p.front_right_point_x * t10;
+        let t390 = p.front_right_damping * t389;
+        let t391 = p.front_right_point_x * t5;
+        let t392 = p.front_right_damping * t391;
+        let t393 = p.front_right_point_z * t9;
+        let t394 = p.front_right_damping * t393;
+        let t395 = p.front_right_point_z * t6;
+        let t396 = p.front_right_damping * t395;
+        let t397 = p.front_left_point_x * t10;
+        let t398 = p.front_left_damping * t397;
+        let t399 = p.front_left_point_x * t5;
+        let t400 = p.front_left_damping * t399;
+        let t401 = p.front_left_point_z * t9;
+        let t402 = p.front_left_damping * t401;
+        let t403 = p.front_left_point_z * t6;
+        let t404 = p.front_left_damping * t403;
+        let t405 = roll_dot * t0;
+        let t406 = yaw_dot * t2;
+        let t407 = pitch_dot * w_platform_z;
+        let t408 = pitch_dot * w_platform_x;
+        let t409 = mul_add(s_pitch, t406, -t407);
+        let t410 = mul_add(-c_pitch, t406, t408);
+        let t411 = mul_add(w_platform_z, -t60, w_platform_y * t63);
+        let t412 = mul_add(w_platform_x, -t63, w_platform_z * t59);
+        let t413 = w_platform_x * t60;
+        let t414 = mul_add(w_platform_y, -t59, t413);
+        let t415 = mul_add(p.a1_mount_y, -t410, p.a1_mount_z * t405) + t411;
+        let t416 = mul_add(p.a1_mount_z, -t409, p.a1_mount_x * t410) + t412;
+        let t417 = mul_add(p.a1_mount_x, -t405, p.a1_mount_y * t409) + t414;
+        let t418 = a1_q1_dot * w_a1_q1_y;
+        let t419 = a1_q1_dot * w_a1_q1_x;
+        let t420 = mul_add(s_a1_q1, t405, c_a1_q1 * t409) + t418;
+        let t421 = mul_add(s_a1_q1, -t409, c_a1_q1 * t405) - t419;
+        let t422 = mul_add(s_a1_q1, t416, c_a1_q1 * t415);
+        let t423 = mul_add(s_a1_q1, -t415, c_a1_q1 * t416);
+        let t424 = w_a1_q1_x * t83;
+        let t425 = w_a1_q1_z * t82;
+        let t426 = mul_add(w_a1_q1_x, -t84, -w_a1_q1_y * t82);
+        let t427 = t424 + mul_add(p.a1_q2_origin_z, t421, t422);
+        let t428 = t425 + mul_add(p.a1_q2_origin_z, -t420, t423);
+        let t429 = t417 + t426;
+        let t430 = a1_q2_dot * w_a1_q2_z;
+        let t431 = a1_q2_dot * w_a1_q2_x;
+        let t432 = mul_add(c_a1_q2, t410, s_a1_q2 * t420) + t431;
+        let t433 = mul_add(s_a1_q2, -t429, c_a1_q2 * t427);
+        let t434 = mul_add(c_a1_q2, t429, s_a1_q2 * t427);
+        let t435 = mul_add(w_a1_q2_y, -t103, -w_a1_q2_z * t104);
+        let t436 = w_a1_q2_x * t103;
+        let t437 = w_a1_q2_x * t104;
+        let t438 = t433 + t435;
+        let t439 = t437 + mul_add(p.a1_q3_origin_x, -t421, t434);
+        let t440 = a1_q3_dot * w_a1_q3_x;
+        let t441 = mul_add(
             c_a1_q3,
-            t450,
-            s_a1_q3 * (mul_add(s_a1_q2, -t428, c_a1_q2 * t438) - t448),
+            t432,
+            s_a1_q3 * (mul_add(s_a1_q2, -t410, c_a1_q2 * t420) - t430),
         )
-            + t458;
-        let t460 = mul_add(w_platform_z, -t130, w_platform_y * t133);
-        let t461 = mul_add(w_platform_x, -t133, w_platform_z * t129);
-        let t462 = w_platform_x * t130;
-        let t463 = mul_add(w_platform_y, -t129, t462);
-        let t464 = mul_add(p.a2_mount_y, -t428, p.a2_mount_z * t423) + t460;
-        let t465 = mul_add(p.a2_mount_z, -t427, p.a2_mount_x * t428) + t461;
-        let t466 = mul_add(p.a2_mount_y, t427, -p.a2_mount_x * t423) + t463;
-        let t467 = a2_q1_dot * w_a2_q1_y;
-        let t468 = a2_q1_dot * w_a2_q1_x;
-        let t469 = mul_add(c_a2_q1, t427, s_a2_q1 * t423) + t467;
-        let t470 = mul_add(s_a2_q1, -t427, c_a2_q1 * t423) - t468;
-        let t471 = mul_add(s_a2_q1, t465, c_a2_q1 * t464);
-        let t472 = mul_add(s_a2_q1, -t464, c_a2_q1 * t465);
-        let t473 = w_a2_q1_x * t153;
-        let t474 = w_a2_q1_z * t152;
-        let t475 = mul_add(w_a2_q1_x, -t154, -w_a2_q1_y * t152);
-        let t476 = t473 + mul_add(p.a2_q2_origin_z, t470, t471);
-        let t477 = t474 + mul_add(p.a2_q2_origin_z, -t469, t472);
-        let t478 = t466 + t475;
-        let t479 = a2_q2_dot * w_a2_q2_z;
-        let t480 = a2_q2_dot * w_a2_q2_x;
-        let t481 = mul_add(c_a2_q2, t428, s_a2_q2 * t469) + t480;
-        let t482 = mul_add(s_a2_q2, -t478, c_a2_q2 * t476);
-        let t483 = mul_add(c_a2_q2, t478, s_a2_q2 * t476);
-        let t484 = mul_add(w_a2_q2_y, -t173, -w_a2_q2_z * t174);
-        let t485 = w_a2_q2_x * t173;
-        let t486 = w_a2_q2_x * t174;
-        let t487 = t482 + t484;
-        let t488 = t486 + mul_add(p.a2_q3_origin_x, -t470, t483);
-        let t489 = a2_q3_dot * w_a2_q3_x;
-        let t490 = mul_add(
+            + t440;
+        let t442 = mul_add(w_platform_z, -t130, w_platform_y * t133);
+        let t443 = mul_add(w_platform_x, -t133, w_platform_z * t129);
+        let t444 = w_platform_x * t130;
+        let t445 = mul_add(w_platform_y, -t129, t444);
+        let t446 = mul_add(p.a2_mount_y, -t410, p.a2_mount_z * t405) + t442;
+        let t447 = mul_add(p.a2_mount_z, -t409, p.a2_mount_x * t410) + t443;
+        let t448 = mul_add(p.a2_mount_x, -t405, p.a2_mount_y * t409) + t445;
+        let t449 = a2_q1_dot * w_a2_q1_y;
+        let t450 = a2_q1_dot * w_a2_q1_x;
+        let t451 = mul_add(s_a2_q1, t405, c_a2_q1 * t409) + t449;
+        let t452 = mul_add(s_a2_q1, -t409, c_a2_q1 * t405) - t450;
+        let t453 = mul_add(s_a2_q1, t447, c_a2_q1 * t446);
+        let t454 = mul_add(s_a2_q1, -t446, c_a2_q1 * t447);
+        let t455 = w_a2_q1_x * t153;
+        let t456 = w_a2_q1_z * t152;
+        let t457 = mul_add(w_a2_q1_x, -t154, -w_a2_q1_y * t152);
+        let t458 = t455 + mul_add(p.a2_q2_origin_z, t452, t453);
+        let t459 = t456 + mul_add(p.a2_q2_origin_z, -t451, t454);
+        let t460 = t448 + t457;
+        let t461 = a2_q2_dot * w_a2_q2_z;
+        let t462 = a2_q2_dot * w_a2_q2_x;
+        let t463 = mul_add(c_a2_q2, t410, s_a2_q2 * t451) + t462;
+        let t464 = mul_add(s_a2_q2, -t460, c_a2_q2 * t458);
+        let t465 = mul_add(c_a2_q2, t460, s_a2_q2 * t458);
+        let t466 = mul_add(w_a2_q2_y, -t173, -w_a2_q2_z * t174);
+        let t467 = w_a2_q2_x * t173;
+        let t468 = w_a2_q2_x * t174;
+        let t469 = t464 + t466;
+        let t470 = t468 + mul_add(p.a2_q3_origin_x, -t452, t465);
+        let t471 = a2_q3_dot * w_a2_q3_x;
+        let t472 = mul_add(
             c_a2_q3,
-            t481,
-            s_a2_q3 * (mul_add(s_a2_q2, -t428, c_a2_q2 * t469) - t479),
+            t463,
+            s_a2_q3 * (mul_add(s_a2_q2, -t410, c_a2_q2 * t451) - t461),
         )
-            + t489;
-        let t491 = mul_add(w_platform_z, -t21, w_platform_y * t24);
-        let t492 = mul_add(w_platform_x, -t24, w_platform_z * t18);
-        let t493 = w_platform_x * t21;
-        let t494 = mul_add(w_platform_y, -t18, t493);
-        let t495 = w_a1_q1_x * t74;
-        let t496 = w_a1_q1_z * t73;
-        let t497 = mul_add(w_a1_q1_x, -t75, -w_a1_q1_y * t73);
-        let t498 = t495 + mul_add(p.a1_q1_com_z, t439, t440);
-        let t499 = t496 + mul_add(p.a1_q1_com_z, -t438, t441);
-        let t500 = w_a1_q1_z * t79;
-        let t501 = w_a1_q1_z * t76;
-        let t502 = mul_add(w_a1_q1_y, -t76, w_a1_q1_x * t79);
-        let t503 = mul_add(w_a1_q2_y, -t96, -w_a1_q2_z * t95);
-        let t504 = w_a1_q2_y * t94;
-        let t505 = w_a1_q2_z * t94;
-        let t506 = t504 + mul_add(p.a1_q2_com_x, t450, t446);
-        let t507 = t505 + mul_add(p.a1_q2_com_x, -t439, t452);
-        let t508 = mul_add(w_a1_q2_z, -t97, w_a1_q2_y * t100);
-        let t509 = w_a1_q2_x * t100;
-        let t510 = w_a1_q2_x * t97;
-        let t511 = mul_add(w_a1_q3_y, -t118, -w_a1_q3_z * t117);
-        let t512 = w_a1_q3_y * t116;
-        let t513 = w_a1_q3_z * t116;
-        let t514 = mul_add(s_a1_q3, -t457, c_a1_q3 * t456) + t511;
-        let t515 = t512
-            + mul_add(p.a1_q3_com_x, t459, t454 + mul_add(p.a1_q3_origin_x, t450, t446));
-        let t516 = t513 + mul_add(p.a1_q3_com_x, -t439, mul_add(c_a1_q3, t457, s_a1_q3 * t456));
-        let t517 = mul_add(w_a1_q3_z, -t119, w_a1_q3_y * t122);
-        let t518 = w_a1_q3_x * t122;
-        let t519 = w_a1_q3_x * t119;
-        let t520 = mul_add(-t516, t115, mul_add(p.a1_q3_inertia_yy, t439, -t518));
-        let t521 = mul_add(t515, t115, mul_add(p.a1_q3_inertia_zz, t459, t519));
-        let t522 = w_a2_q1_x * t144;
-        let t523 = w_a2_q1_z * t143;
-        let t524 = mul_add(w_a2_q1_x, -t145, -w_a2_q1_y * t143);
-        let t525 = t522 + mul_add(p.a2_q1_com_z, t470, t471);
-        let t526 = t523 + mul_add(p.a2_q1_com_z, -t469, t472);
-        let t527 = w_a2_q1_z * t149;
-        let t528 = w_a2_q1_z * t146;
-        let t529 = mul_add(w_a2_q1_y, -t146, w_a2_q1_x * t149);
-        let t530 = mul_add(w_a2_q2_y, -t166, -w_a2_q2_z * t165);
-        let t531 = w_a2_q2_y * t164;
-        let t532 = w_a2_q2_z * t164;
-        let t533 = t531 + mul_add(p.a2_q2_com_x, t481, t477);
-        let t534 = t532 + mul_add(p.a2_q2_com_x, -t470, t483);
-        let t535 = mul_add(w_a2_q2_z, -t167, w_a2_q2_y * t170);
-        let t536 = w_a2_q2_x * t170;
-        let t537 = w_a2_q2_x * t167;
-        let t538 = mul_add(w_a2_q3_y, -t188, -w_a2_q3_z * t187);
-        let t539 = w_a2_q3_y * t186;
-        let t540 = w_a2_q3_z * t186;
-        let t541 = mul_add(s_a2_q3, -t488, c_a2_q3 * t487) + t538;
-        let t542 = t539
-            + mul_add(p.a2_q3_com_x, t490, t485 + mul_add(p.a2_q3_origin_x, t481, t477));
-        let t543 = t540 + mul_add(p.a2_q3_com_x, -t470, mul_add(c_a2_q3, t488, s_a2_q3 * t487));
-        let t544 = mul_add(w_a2_q3_z, -t189, w_a2_q3_y * t192);
-        let t545 = w_a2_q3_x * t192;
-        let t546 = w_a2_q3_x * t189;
-        let t547 = mul_add(-t543, t185, mul_add(p.a2_q3_inertia_yy, t470, -t545));
-        let t548 = mul_add(t542, t185, mul_add(p.a2_q3_inertia_zz, t490, t546));
-        let t549 = mul_add(t541, -t183, t543 * t182);
-        let t550 = c_a2_q3 * t544;
-        let t551 = s_a2_q3 * t544;
-        let t552 = mul_add(p.a2_q2_mass, t482 + t530, mul_add(t543, t183, t541 * t182));
-        let t553 = mul_add(p.a2_q3_mass, t542, p.a2_q2_mass * t533);
-        let t554 = mul_add(p.a2_q2_mass, t534, t549);
-        let t555 = t535 + mul_add(s_a2_q3, t548, t550);
-        let t556 = mul_add(-t534, t163, mul_add(p.a2_q2_inertia_yy, t470, -t536))
-            + mul_add(p.a2_q3_origin_x, -t549, t547);
-        let t557 = mul_add(t533, t163, mul_add(p.a2_q2_inertia_zz, t481, t537))
-            + mul_add(t542, t184, mul_add(c_a2_q3, t548, -t551));
-        let t558 = mul_add(s_a2_q2, t554, c_a2_q2 * t552);
-        let t559 = mul_add(p.a2_q1_mass, t525, t558);
-        let t560 = mul_add(p.a2_q1_mass, t526, t553);
-        let t561 = mul_add(p.a2_q1_mass, t466 + t524, mul_add(s_a2_q2, -t552, c_a2_q2 * t554));
-        let t562 = mul_add(-t526, t142, mul_add(p.a2_q1_inertia_xx, t469, -t527))
-            + mul_add(p.a2_q2_origin_z, -t553, mul_add(s_a2_q2, t557, c_a2_q2 * t555));
-        let t563 = mul_add(t525, t142, mul_add(p.a2_q1_inertia_yy, t470, t528))
-            + mul_add(p.a2_q2_origin_z, t558, t556);
-        let t564 = t529 + mul_add(s_a2_q2, -t555, c_a2_q2 * t557);
-        let t565 = mul_add(s_a2_q1, -t560, c_a2_q1 * t559);
-        let t566 = mul_add(c_a2_q1, t560, s_a2_q1 * t559);
-        let t567 = mul_add(t514, -t113, t516 * t112);
-        let t568 = c_a1_q3 * t517;
-        let t569 = s_a1_q3 * t517;
-        let t570 = mul_add(p.a1_q2_mass, t451 + t503, mul_add(t516, t113, t514 * t112));
-        let t571 = mul_add(p.a1_q3_mass, t515, p.a1_q2_mass * t506);
-        let t572 = mul_add(p.a1_q2_mass, t507, t567);
-        let t573 = t508 + mul_add(s_a1_q3, t521, t568);
-        let t574 = mul_add(-t507, t93, mul_add(p.a1_q2_inertia_yy, t439, -t509))
-            + mul_add(p.a1_q3_origin_x, -t567, t520);
-        let t575 = mul_add(t506, t93, mul_add(p.a1_q2_inertia_zz, t450, t510))
-            + mul_add(t515, t114, mul_add(c_a1_q3, t521, -t569));
-        let t576 = mul_add(s_a1_q2, t572, c_a1_q2 * t570);
-        let t577 = mul_add(p.a1_q1_mass, t498, t576);
-        let t578 = mul_add(p.a1_q1_mass, t499, t571);
-        let t579 = mul_add(p.a1_q1_mass, t435 + t497, mul_add(s_a1_q2, -t570, c_a1_q2 * t572));
-        let t580 = mul_add(-t499, t72, mul_add(p.a1_q1_inertia_xx, t438, -t500))
-            + mul_add(p.a1_q2_origin_z, -t571, mul_add(s_a1_q2, t575, c_a1_q2 * t573));
-        let t581 = mul_add(t498, t72, mul_add(p.a1_q1_inertia_yy, t439, t501))
-            + mul_add(p.a1_q2_origin_z, t576, t574);
-        let t582 = t502 + mul_add(s_a1_q2, -t573, c_a1_q2 * t575);
-        let t583 = mul_add(s_a1_q1, -t578, c_a1_q1 * t577);
-        let t584 = mul_add(c_a1_q1, t578, s_a1_q1 * t577);
-        let t585 = t565 + t583;
-        let t586 = t566 + t584;
-        let t587 = t561 + t579;
-        let t588 = (mul_add(p.platform_inertia_xx, t427, t491)
-                + (mul_add(s_a2_q1, -t563, c_a2_q1 * t562)
-                        + mul_add(p.a2_mount_z, -t566, p.a2_mount_y * t561)))
-            + (mul_add(s_a1_q1, -t581, c_a1_q1 * t580)
-                    + mul_add(p.a1_mount_z, -t584, p.a1_mount_y * t579));
-        let t589 = (mul_add(p.platform_inertia_yy, t423, t492)
-                + (mul_add(c_a2_q1, t563, s_a2_q1 * t562)
-                        + mul_add(p.a2_mount_x, -t561, p.a2_mount_z * t565)))
-            + (mul_add(c_a1_q1, t581, s_a1_q1 * t580)
-                    + mul_add(p.a1_mount_x, -t579, p.a1_mount_z * t583));
-        let t590 = (mul_add(p.platform_inertia_zz, t428, t494)
-                + (t564 + mul_add(p.a2_mount_y, -t565, p.a2_mount_x * t566)))
-            + (t582 + mul_add(p.a1_mount_y, -t583, p.a1_mount_x * t584));
-        let t591 = mul_add(s_pitch, t587, c_pitch * t585);
-        let t592 = mul_add(s_pitch, -t585, c_pitch * t587);
-        let t593 = mul_add(s_roll, -t592, c_roll * t586);
-        let t594 = mul_add(t196, t28, mul_add(t199, t35, mul_add(t202, t42, t205 * t49)));
-        let t595 = mul_add(t196, -t31, mul_add(t199, -t38, mul_add(t202, -t45, -t205 * t52)));
-        let t596 = mul_add(
+            + t471;
+        let t473 = mul_add(w_platform_z, -t21, w_platform_y * t24);
+        let t474 = mul_add(w_platform_x, -t24, w_platform_z * t18);
+        let t475 = w_platform_x * t21;
+        let t476 = mul_add(w_platform_y, -t18, t475);
+        let t477 = w_a1_q1_x * t74;
+        let t478 = w_a1_q1_z * t73;
+        let t479 = mul_add(w_a1_q1_x, -t75, -w_a1_q1_y * t73);
+        let t480 = t477 + mul_add(p.a1_q1_com_z, t421, t422);
+        let t481 = t478 + mul_add(p.a1_q1_com_z, -t420, t423);
+        let t482 = w_a1_q1_z * t79;
+        let t483 = w_a1_q1_z * t76;
+        let t484 = mul_add(w_a1_q1_y, -t76, w_a1_q1_x * t79);
+        let t485 = mul_add(w_a1_q2_y, -t96, -w_a1_q2_z * t95);
+        let t486 = w_a1_q2_y * t94;
+        let t487 = w_a1_q2_z * t94;
+        let t488 = t486 + mul_add(p.a1_q2_com_x, t432, t428);
+        let t489 = t487 + mul_add(p.a1_q2_com_x, -t421, t434);
+        let t490 = mul_add(w_a1_q2_z, -t97, w_a1_q2_y * t100);
+        let t491 = w_a1_q2_x * t100;
+        let t492 = w_a1_q2_x * t97;
+        let t493 = mul_add(w_a1_q3_y, -t118, -w_a1_q3_z * t117);
+        let t494 = w_a1_q3_y * t116;
+        let t495 = w_a1_q3_z * t116;
+        let t496 = mul_add(s_a1_q3, -t439, c_a1_q3 * t438) + t493;
+        let t497 = t494
+            + mul_add(p.a1_q3_com_x, t441, t436 + mul_add(p.a1_q3_origin_x, t432, t428));
+        let t498 = t495 + mul_add(p.a1_q3_com_x, -t421, mul_add(c_a1_q3, t439, s_a1_q3 * t438));
+        let t499 = mul_add(w_a1_q3_z, -t119, w_a1_q3_y * t122);
+        let t500 = w_a1_q3_x * t122;
+        let t501 = w_a1_q3_x * t119;
+        let t502 = mul_add(-t498, t115, mul_add(p.a1_q3_inertia_yy, t421, -t500));
+        let t503 = mul_add(t497, t115, mul_add(p.a1_q3_inertia_zz, t441, t501));
+        let t504 = w_a2_q1_x * t144;
+        let t505 = w_a2_q1_z * t143;
+        let t506 = mul_add(w_a2_q1_x, -t145, -w_a2_q1_y * t143);
+        let t507 = t504 + mul_add(p.a2_q1_com_z, t452, t453);
+        let t508 = t505 + mul_add(p.a2_q1_com_z, -t451, t454);
+        let t509 = w_a2_q1_z * t149;
+        let t510 = w_a2_q1_z * t146;
+        let t511 = mul_add(w_a2_q1_y, -t146, w_a2_q1_x * t149);
+        let t512 = mul_add(w_a2_q2_y, -t166, -w_a2_q2_z * t165);
+        let t513 = w_a2_q2_y * t164;
+        let t514 = w_a2_q2_z * t164;
+        let t515 = t513 + mul_add(p.a2_q2_com_x, t463, t459);
+        let t516 = t514 + mul_add(p.a2_q2_com_x, -t452, t465);
+        let t517 = mul_add(w_a2_q2_z, -t167, w_a2_q2_y * t170);
+        let t518 = w_a2_q2_x * t170;
+        let t519 = w_a2_q2_x * t167;
+        let t520 = mul_add(w_a2_q3_y, -t188, -w_a2_q3_z * t187);
+        let t521 = w_a2_q3_y * t186;
+        let t522 = w_a2_q3_z * t186;
+        let t523 = mul_add(s_a2_q3, -t470, c_a2_q3 * t469) + t520;
+        let t524 = t521
+            + mul_add(p.a2_q3_com_x, t472, t467 + mul_add(p.a2_q3_origin_x, t463, t459));
+        let t525 = t522 + mul_add(p.a2_q3_com_x, -t452, mul_add(c_a2_q3, t470, s_a2_q3 * t469));
+        let t526 = mul_add(w_a2_q3_z, -t189, w_a2_q3_y * t192);
+        let t527 = w_a2_q3_x * t192;
+        let t528 = w_a2_q3_x * t189;
+        let t529 = mul_add(-t525, t185, mul_add(p.a2_q3_inertia_yy, t452, -t527));
+        let t530 = mul_add(t524, t185, mul_add(p.a2_q3_inertia_zz, t472, t528));
+        let t531 = mul_add(t523, -t183, t525 * t182);
+        let t532 = c_a2_q3 * t526;
+        let t533 = s_a2_q3 * t526;
+        let t534 = mul_add(p.a2_q2_mass, t464 + t512, mul_add(t525, t183, t523 * t182));
+        let t535 = mul_add(p.a2_q3_mass, t524, p.a2_q2_mass * t515);
+        let t536 = mul_add(p.a2_q2_mass, t516, t531);
+        let t537 = t517 + mul_add(s_a2_q3, t530, t532);
+        let t538 = mul_add(-t516, t163, mul_add(p.a2_q2_inertia_yy, t452, -t518))
+            + mul_add(p.a2_q3_origin_x, -t531, t529);
+        let t539 = mul_add(t515, t163, mul_add(p.a2_q2_inertia_zz, t463, t519))
+            + mul_add(t524, t184, mul_add(c_a2_q3, t530, -t533));
+        let t540 = mul_add(s_a2_q2, t536, c_a2_q2 * t534);
+        let t541 = mul_add(p.a2_q1_mass, t507, t540);
+        let t542 = mul_add(p.a2_q1_mass, t508, t535);
+        let t543 = mul_add(p.a2_q1_mass, t448 + t506, mul_add(s_a2_q2, -t534, c_a2_q2 * t536));
+        let t544 = mul_add(-t508, t142, mul_add(p.a2_q1_inertia_xx, t451, -t509))
+            + mul_add(p.a2_q2_origin_z, -t535, mul_add(s_a2_q2, t539, c_a2_q2 * t537));
+        let t545 = mul_add(t507, t142, mul_add(p.a2_q1_inertia_yy, t452, t510))
+            + mul_add(p.a2_q2_origin_z, t540, t538);
+        let t546 = t511 + mul_add(s_a2_q2, -t537, c_a2_q2 * t539);
+        let t547 = mul_add(s_a2_q1, -t542, c_a2_q1 * t541);
+        let t548 = mul_add(c_a2_q1, t542, s_a2_q1 * t541);
+        let t549 = mul_add(t496, -t113, t498 * t112);
+        let t550 = c_a1_q3 * t499;
+        let t551 = s_a1_q3 * t499;
+        let t552 = mul_add(p.a1_q2_mass, t433 + t485, mul_add(t498, t113, t496 * t112));
+        let t553 = mul_add(p.a1_q3_mass, t497, p.a1_q2_mass * t488);
+        let t554 = mul_add(p.a1_q2_mass, t489, t549);
+        let t555 = t490 + mul_add(s_a1_q3, t503, t550);
+        let t556 = mul_add(-t489, t93, mul_add(p.a1_q2_inertia_yy, t421, -t491))
+            + mul_add(p.a1_q3_origin_x, -t549, t502);
+        let t557 = mul_add(t488, t93, mul_add(p.a1_q2_inertia_zz, t432, t492))
+            + mul_add(t497, t114, mul_add(c_a1_q3, t503, -t551));
+        let t558 = mul_add(s_a1_q2, t554, c_a1_q2 * t552);
+        let t559 = mul_add(p.a1_q1_mass, t480, t558);
+        let t560 = mul_add(p.a1_q1_mass, t481, t553);
+        let t561 = mul_add(p.a1_q1_mass, t417 + t479, mul_add(s_a1_q2, -t552, c_a1_q2 * t554));
+        let t562 = mul_add(-t481, t72, mul_add(p.a1_q1_inertia_xx, t420, -t482))
+            + mul_add(p.a1_q2_origin_z, -t553, mul_add(s_a1_q2, t557, c_a1_q2 * t555));
+        let t563 = mul_add(t480, t72, mul_add(p.a1_q1_inertia_yy, t421, t483))
+            + mul_add(p.a1_q2_origin_z, t558, t556);
+        let t564 = t484 + mul_add(s_a1_q2, -t555, c_a1_q2 * t557);
+        let t565 = mul_add(s_a1_q1, -t560, c_a1_q1 * t559);
+        let t566 = mul_add(c_a1_q1, t560, s_a1_q1 * t559);
+        let t567 = t547 + t565;
+        let t568 = t548 + t566;
+        let t569 = t543 + t561;
+        let t570 = (mul_add(p.platform_inertia_xx, t409, t473)
+                + (mul_add(s_a2_q1, -t545, c_a2_q1 * t544)
+                        + mul_add(p.a2_mount_z, -t548, p.a2_mount_y * t543)))
+            + (mul_add(s_a1_q1, -t563, c_a1_q1 * t562)
+                    + mul_add(p.a1_mount_z, -t566, p.a1_mount_y * t561));
+        let t571 = (mul_add(p.platform_inertia_yy, t405, t474)
+                + (mul_add(c_a2_q1, t545, s_a2_q1 * t544)
+                        + mul_add(p.a2_mount_x, -t543, p.a2_mount_z * t547)))
+            + (mul_add(c_a1_q1, t563, s_a1_q1 * t562)
+                    + mul_add(p.a1_mount_x, -t561, p.a1_mount_z * t565));
+        let t572 = (mul_add(p.platform_inertia_zz, t410, t476)
+                + (t546 + mul_add(p.a2_mount_y, -t547, p.a2_mount_x * t548)))
+            + (t564 + mul_add(p.a1_mount_y, -t565, p.a1_mount_x * t566));
+        let t573 = mul_add(s_pitch, t569, c_pitch * t567);
+        let t574 = mul_add(s_pitch, -t567, c_pitch * t569);
+        let t575 = mul_add(s_roll, -t574, c_roll * t568);
+        let t576 = mul_add(t196, t28, mul_add(t199, t35, mul_add(t202, t42, t205 * t49)));
+        let t577 = mul_add(t196, -t31, mul_add(t199, -t38, mul_add(t202, -t45, -t205 * t52)));
+        let t578 = mul_add(
             p.front_left_point_y,
             -t196,
             mul_add(
@@ -4357,647 +4339,666 @@ pub fn forward_dynamics_derivatives(
                 mul_add(p.rear_left_point_y, -t202, -p.rear_right_point_y * t205),
             ),
         );
-        let t597 = mul_add(t196, t27, mul_add(t199, t34, mul_add(t202, t41, t205 * t48)))
+        let t579 = mul_add(t196, t27, mul_add(t199, t34, mul_add(t202, t41, t205 * t48)))
             - mul_add(t196, t30, mul_add(t199, t37, mul_add(t202, t44, t205 * t51)));
-        let t769 = p.rear_right_stiffness * t48;
-        let t770 = p.rear_left_stiffness * t41;
-        let t771 = p.front_right_stiffness * t34;
-        let t772 = p.front_left_stiffness * t27;
-        let t773 = p.rear_right_stiffness * t51;
-        let t774 = p.rear_left_stiffness * t44;
-        let t775 = p.front_right_stiffness * t37;
-        let t776 = p.front_left_stiffness * t30;
-        let t777 = p.rear_right_stiffness * t49;
-        let t778 = p.rear_left_stiffness * t42;
-        let t779 = p.front_right_stiffness * t35;
-        let t780 = p.front_left_stiffness * t28;
-        let t781 = p.rear_right_stiffness * t52;
-        let t782 = p.rear_left_stiffness * t45;
-        let t783 = p.front_right_stiffness * t38;
-        let t784 = p.front_left_stiffness * t31;
-        let t848 = yaw_dot * t10;
-        let t849 = s_a2_q1 * t0;
-        let t850 = mul_add(c_a2_q1, t848, t849);
-        let t851 = yaw_dot * t6;
-        let t852 = p.a2_mount_x * t0;
-        let t853 = mul_add(p.a2_mount_y, t848, -t852);
-        let t854 = mul_add(p.a2_mount_z, -t848, -p.a2_mount_x * t851);
-        let t858 = p.a2_mount_z * t0;
-        let t859 = mul_add(p.a2_mount_y, t851, t858);
-        let t865 = mul_add(c_a2_q2, -t851, s_a2_q2 * t850);
-        let t866 = c_a2_q1 * t0;
-        let t867 = mul_add(s_a2_q1, -t848, t866);
-        let t873 = mul_add(s_a2_q2, t851, c_a2_q2 * t850);
-        let t874 = mul_add(c_a2_q3, t865, s_a2_q3 * t873);
-        let t879 = mul_add(s_a2_q3, -t865, c_a2_q3 * t873);
-        let t880 = t186;
-        let t899 = s_a1_q1 * t0;
-        let t900 = mul_add(c_a1_q1, t848, t899);
-        let t901 = p.a1_mount_x * t0;
-        let t902 = mul_add(p.a1_mount_y, t848, -t901);
-        let t903 = mul_add(p.a1_mount_z, -t848, -p.a1_mount_x * t851);
-        let t905 = p.a1_mount_z * t0;
-        let t906 = mul_add(p.a1_mount_y, t851, t905);
-        let t911 = mul_add(c_a1_q2, -t851, s_a1_q2 * t900);
-        let t912 = c_a1_q1 * t0;
-        let t913 = mul_add(s_a1_q1, -t848, t912);
-        let t918 = mul_add(s_a1_q2, t851, c_a1_q2 * t900);
-        let t919 = mul_add(c_a1_q3, t911, s_a1_q3 * t918);
-        let t924 = mul_add(s_a1_q3, -t911, c_a1_q3 * t918);
-        let t925 = t116;
-        let t954 = mul_add(
+        let t751 = p.rear_right_stiffness * t48;
+        let t752 = p.rear_left_stiffness * t41;
+        let t753 = p.front_right_stiffness * t34;
+        let t754 = p.front_left_stiffness * t27;
+        let t755 = p.rear_right_stiffness * t51;
+        let t756 = p.rear_left_stiffness * t44;
+        let t757 = p.front_right_stiffness * t37;
+        let t758 = p.front_left_stiffness * t30;
+        let t759 = p.rear_right_stiffness * t49;
+        let t760 = p.rear_left_stiffness * t42;
+        let t761 = p.front_right_stiffness * t35;
+        let t762 = p.front_left_stiffness * t28;
+        let t763 = p.rear_right_stiffness * t52;
+        let t764 = p.rear_left_stiffness * t45;
+        let t765 = p.front_right_stiffness * t38;
+        let t766 = p.front_left_stiffness * t31;
+        let t830 = yaw_dot * t10;
+        let t831 = s_a2_q1 * t0;
+        let t832 = mul_add(c_a2_q1, t830, t831);
+        let t833 = yaw_dot * t6;
+        let t834 = p.a2_mount_x * t0;
+        let t835 = mul_add(p.a2_mount_y, t830, -t834);
+        let t836 = mul_add(p.a2_mount_z, -t830, -p.a2_mount_x * t833);
+        let t840 = p.a2_mount_z * t0;
+        let t841 = mul_add(p.a2_mount_y, t833, t840);
+        let t847 = mul_add(c_a2_q2, -t833, s_a2_q2 * t832);
+        let t848 = c_a2_q1 * t0;
+        let t849 = mul_add(s_a2_q1, -t830, t848);
+        let t855 = mul_add(s_a2_q2, t833, c_a2_q2 * t832);
+        let t856 = mul_add(c_a2_q3, t847, s_a2_q3 * t855);
+        let t861 = mul_add(s_a2_q3, -t847, c_a2_q3 * t855);
+        let t862 = t186;
+        let t881 = s_a1_q1 * t0;
+        let t882 = mul_add(c_a1_q1, t830, t881);
+        let t883 = p.a1_mount_x * t0;
+        let t884 = mul_add(p.a1_mount_y, t830, -t883);
+        let t885 = mul_add(p.a1_mount_z, -t830, -p.a1_mount_x * t833);
+        let t887 = p.a1_mount_z * t0;
+        let t888 = mul_add(p.a1_mount_y, t833, t887);
+        let t893 = mul_add(c_a1_q2, -t833, s_a1_q2 * t882);
+        let t894 = c_a1_q1 * t0;
+        let t895 = mul_add(s_a1_q1, -t830, t894);
+        let t900 = mul_add(s_a1_q2, t833, c_a1_q2 * t882);
+        let t901 = mul_add(c_a1_q3, t893, s_a1_q3 * t900);
+        let t906 = mul_add(s_a1_q3, -t893, c_a1_q3 * t900);
+        let t907 = t116;
+        let t936 = mul_add(
             -p.rear_right_point_y,
             t2,
             mul_add(s_roll * p.rear_right_point_z, t12, -c_roll * p.rear_right_point_z * t7),
         )
             - mul_add(c_roll * p.rear_right_point_x, -t11, -s_roll * p.rear_right_point_x * t8);
-        let t955 = mul_add(
+        let t937 = mul_add(
             -p.rear_left_point_y,
             t2,
             mul_add(s_roll * p.rear_left_point_z, t12, -c_roll * p.rear_left_point_z * t7),
         )
             - mul_add(c_roll * p.rear_left_point_x, -t11, -s_roll * p.rear_left_point_x * t8);
-        let t956 = mul_add(
+        let t938 = mul_add(
             -p.front_right_point_y,
             t2,
             mul_add(s_roll * p.front_right_point_z, t12, -c_roll * p.front_right_point_z * t7),
         )
             - mul_add(c_roll * p.front_right_point_x, -t11, -s_roll * p.front_right_point_x * t8);
-        let t957 = mul_add(
+        let t939 = mul_add(
             -p.front_left_point_y,
             t2,
             mul_add(s_roll * p.front_left_point_z, t12, -c_roll * p.front_left_point_z * t7),
         )
             - mul_add(c_roll * p.front_left_point_x, -t11, -s_roll * p.front_left_point_x * t8);
-        let t958 = t391 - t397 + t50;
-        let t959 = t399 - t405 + t43;
-        let t960 = t407 - t413 + t36;
-        let t961 = t415 - t421 + t29;
-        let t962 = mul_add(t867, t192, t874 * t194) - mul_add(t867, t191, t874 * t189);
-        let t970 = mul_add(t913, t122, t919 * t124) - mul_add(t913, t121, t919 * t119);
-        let t983 = t53 * t206;
-        let t984 = t46 * t203;
-        let t985 = t39 * t200;
-        let t986 = t32 * t197;
-        let t987 = t54 * t206;
-        let t988 = p.rear_right_damping * t50;
-        let t989 = t47 * t203;
-        let t990 = p.rear_left_damping * t43;
-        let t991 = t40 * t200;
-        let t992 = p.front_right_damping * t36;
-        let t993 = t33 * t197;
-        let t994 = p.front_left_damping * t29;
-        let t995 = p.rear_right_point_x * t6 * t206;
-        let t996 = p.rear_right_point_z * t10 * t206;
-        let t997 = p.rear_left_point_x * t6 * t203;
-        let t998 = p.rear_left_point_z * t10 * t203;
-        let t999 = p.front_right_point_x * t6 * t200;
-        let t1000 = p.front_right_point_z * t10 * t200;
-        let t1001 = p.front_left_point_x * t6 * t197;
-        let t1002 = p.front_left_point_z * t10 * t197;
-        let t1003 = p.rear_right_point_x * t205;
-        let t1004 = p.rear_left_point_x * t202;
-        let t1005 = p.front_right_point_x * t199;
-        let t1006 = p.front_left_point_x * t196;
-        let t1007 = p.rear_right_point_z * t205;
-        let t1008 = p.rear_left_point_z * t202;
-        let t1009 = p.front_right_point_z * t199;
-        let t1010 = p.front_left_point_z * t196;
-        let t1012 = -w_platform_z;
-        let t1013 = s_a1_q1 * t1012;
-        let t1014 = s_a2_q1 * t1012;
-        let t1015 = c_a1_q1 * t1012;
-        let t1016 = c_a2_q1 * t1012;
-        let t1017 = w_platform_y * t1012;
-        let t1018 = w_platform_x * p.a2_mount_x;
-        let t1019 = mul_add(p.a2_mount_z, -t1012, t1018);
-        let t1027 = w_platform_x * c_a2_q2;
-        let t1028 = mul_add(s_a2_q2, t1016, t1027);
-        let t1033 = w_platform_x * s_a2_q2;
-        let t1034 = mul_add(c_a2_q2, t1016, -t1033);
-        let t1035 = mul_add(c_a2_q3, t1028, s_a2_q3 * t1034);
-        let t1040 = mul_add(s_a2_q3, -t1028, c_a2_q3 * t1034);
-        let t1059 = w_platform_x * p.a1_mount_x;
-        let t1060 = mul_add(p.a1_mount_z, -t1012, t1059);
-        let t1066 = w_platform_x * c_a1_q2;
-        let t1067 = mul_add(s_a1_q2, t1015, t1066);
-        let t1072 = w_platform_x * s_a1_q2;
-        let t1073 = mul_add(c_a1_q2, t1015, -t1072);
-        let t1074 = mul_add(c_a1_q3, t1067, s_a1_q3 * t1073);
-        let t1079 = mul_add(s_a1_q3, -t1067, c_a1_q3 * t1073);
-        let t1108 = mul_add(
+        let t940 = t373 - t379 + t50;
+        let t941 = t381 - t387 + t43;
+        let t942 = t389 - t395 + t36;
+        let t943 = t397 - t403 + t29;
+        let t944 = mul_add(t849, t192, t856 * t194) - mul_add(t849, t191, t856 * t189);
+        let t952 = mul_add(t895, t122, t901 * t124) - mul_add(t895, t121, t901 * t119);
+        let t965 = t53 * t206;
+        let t966 = t46 * t203;
+        let t967 = t39 * t200;
+        let t968 = t32 * t197;
+        let t969 = t54 * t206;
+        let t970 = p.rear_right_damping * t50;
+        let t971 = t47 * t203;
+        let t972 = p.rear_left_damping * t43;
+        let t973 = t40 * t200;
+        let t974 = p.front_right_damping * t36;
+        let t975 = t33 * t197;
+        let t976 = p.front_left_damping * t29;
+        let t977 = p.rear_right_point_x * t6 * t206;
+        let t978 = p.rear_right_point_z * t10 * t206;
+        let t979 = p.rear_left_point_x * t6 * t203;
+        let t980 = p.rear_left_point_z * t10 * t203;
+        let t981 = p.front_right_point_x * t6 * t200;
+        let t982 = p.front_right_point_z * t10 * t200;
+        let t983 = p.front_left_point_x * t6 * t197;
+        let t984 = p.front_left_point_z * t10 * t197;
+        let t985 = p.rear_right_point_x * t205;
+        let t986 = p.rear_left_point_x * t202;
+        let t987 = p.front_right_point_x * t199;
+        let t988 = p.front_left_point_x * t196;
+        let t989 = p.rear_right_point_z * t205;
+        let t990 = p.rear_left_point_z * t202;
+        let t991 = p.front_right_point_z * t199;
+        let t992 = p.front_left_point_z * t196;
+        let t994 = -w_platform_z;
+        let t995 = s_a1_q1 * t994;
+        let t996 = s_a2_q1 * t994;
+        let t997 = c_a1_q1 * t994;
+        let t998 = c_a2_q1 * t994;
+        let t999 = w_platform_y * t994;
+        let t1000 = w_platform_x * p.a2_mount_x;
+        let t1001 = mul_add(p.a2_mount_z, -t994, t1000);
+        let t1009 = w_platform_x * c_a2_q2;
+        let t1010 = mul_add(s_a2_q2, t998, t1009);
+        let t1015 = w_platform_x * s_a2_q2;
+        let t1016 = mul_add(c_a2_q2, t998, -t1015);
+        let t1017 = mul_add(c_a2_q3, t1010, s_a2_q3 * t1016);
+        let t1022 = mul_add(s_a2_q3, -t1010, c_a2_q3 * t1016);
+        let t1041 = w_platform_x * p.a1_mount_x;
+        let t1042 = mul_add(p.a1_mount_z, -t994, t1041);
+        let t1048 = w_platform_x * c_a1_q2;
+        let t1049 = mul_add(s_a1_q2, t997, t1048);
+        let t1054 = w_platform_x * s_a1_q2;
+        let t1055 = mul_add(c_a1_q2, t997, -t1054);
+        let t1056 = mul_add(c_a1_q3, t1049, s_a1_q3 * t1055);
+        let t1061 = mul_add(s_a1_q3, -t1049, c_a1_q3 * t1055);
+        let t1090 = mul_add(
             c_pitch * p.rear_right_point_z,
             -t4,
             s_pitch * p.rear_right_point_z * t2,
         )
             - mul_add(c_pitch * p.rear_right_point_x, -t2, -s_pitch * p.rear_right_point_x * t4);
-        let t1109 = mul_add(c_pitch * p.rear_left_point_z, -t4, s_pitch * p.rear_left_point_z * t2)
+        let t1091 = mul_add(c_pitch * p.rear_left_point_z, -t4, s_pitch * p.rear_left_point_z * t2)
             - mul_add(c_pitch * p.rear_left_point_x, -t2, -s_pitch * p.rear_left_point_x * t4);
-        let t1110 = mul_add(
+        let t1092 = mul_add(
             c_pitch * p.front_right_point_z,
             -t4,
             s_pitch * p.front_right_point_z * t2,
         )
             - mul_add(c_pitch * p.front_right_point_x, -t2, -s_pitch * p.front_right_point_x * t4);
-        let t1111 = mul_add(
+        let t1093 = mul_add(
             c_pitch * p.front_left_point_z,
             -t4,
             s_pitch * p.front_left_point_z * t2,
         )
             - mul_add(c_pitch * p.front_left_point_x, -t2, -s_pitch * p.front_left_point_x * t4);
-        let t1112 = -t393 - t395;
-        let t1113 = -t401 - t403;
-        let t1114 = -t409 - t411;
-        let t1115 = -t417 - t419;
-        let t1116 = mul_add(t1014, -t192, t1035 * t194) - mul_add(t1014, -t191, t1035 * t189);
-        let t1124 = mul_add(t1013, -t122, t1074 * t124) - mul_add(t1013, -t121, t1074 * t119);
-        let t1139 = -w_a1_q1_x;
-        let t1141 = -2.0 * mul_add(w_a1_q1_x, t82, t1139 * t82);
-        let t1143 = mul_add(c_a1_q3, t87, s_a1_q3 * t85);
-        let t1148 = mul_add(s_a1_q3, -t87, c_a1_q3 * t85);
-        let t1172 = mul_add(t1139, t122, t1143 * t124) - mul_add(t1139, t121, t1143 * t119);
-        let t1185 = -w_a1_q2_z;
-        let t1186 = mul_add(s_a1_q3, t1185, t108);
-        let t1190 = mul_add(c_a1_q3, t1185, -t109);
-        let t1208 = mul_add(t1186, -t119, t1186 * t124);
-        let t1221 = -w_a1_q3_z;
-        let t1235 = mul_add(w_a1_q3_y, t123, -t519);
-        let t1249 = -w_a2_q1_x;
-        let t1251 = -2.0 * mul_add(w_a2_q1_x, t152, t1249 * t152);
-        let t1253 = mul_add(c_a2_q3, t157, s_a2_q3 * t155);
-        let t1258 = mul_add(s_a2_q3, -t157, c_a2_q3 * t155);
-        let t1282 = mul_add(t1249, t192, t1253 * t194) - mul_add(t1249, t191, t1253 * t189);
-        let t1295 = -w_a2_q2_z;
-        let t1296 = mul_add(s_a2_q3, t1295, t178);
-        let t1300 = mul_add(c_a2_q3, t1295, -t179);
-        let t1318 = mul_add(t1296, -t189, t1296 * t194);
-        let t1331 = -w_a2_q3_z;
-        let t1345 = mul_add(w_a2_q3_y, t193, -t546);
-        let t1357 = mul_add(c_pitch, -t2, -pitch_dot * t9);
-        let t1358 = (mul_add(w_platform_y, t207, s_roll * t133)
-                - mul_add(w_platform_z, t209, t130 * t5))
-            + mul_add(p.a2_mount_y, -t1357, p.a2_mount_z * t1);
-        let t1359 = mul_add(pitch_dot, -t5, s_pitch * t2);
-        let t1360 = (mul_add(w_platform_z, t208, t129 * t5)
-                - mul_add(t133, -t9, w_platform_x * t207))
-            + mul_add(p.a2_mount_z, -t1359, p.a2_mount_x * t1357);
-        let t1361 = mul_add(s_a2_q1, t1360, c_a2_q1 * t1358);
-        let t1362 = mul_add(-a2_q1_dot, t140, mul_add(s_a2_q1, -t1359, c_a2_q1 * t1));
-        let t1363 = mul_add(t5, t145, t140 * t144) + mul_add(p.a2_q1_com_z, t1362, t1361);
-        let t1364 = mul_add(t5, t154, t140 * t153) + mul_add(p.a2_q2_origin_z, t1362, t1361);
-        let t1365 = (mul_add(t130, -t9, w_platform_x * t209)
-                - mul_add(w_platform_y, t208, s_roll * t129))
-            + mul_add(p.a2_mount_x, -t1, p.a2_mount_y * t1359);
-        let t1366 = (-2.0 * mul_add(t140, t154, t141 * t152)) + t1365;
-        let t1367 = mul_add(s_a2_q2, -t1366, c_a2_q2 * t1364);
-        let t1368 = t1367 + (-2.0 * mul_add(t141, t173, t162 * t174));
-        let t1369 = mul_add(c_a2_q2, t1366, s_a2_q2 * t1364);
-        let t1370 = mul_add(t162, t175, t161 * t174) + mul_add(p.a2_q3_origin_x, -t1362, t1369);
-        let t1371 = (-2.0 * mul_add(t141, t188, t181 * t187))
-            + mul_add(s_a2_q3, -t1370, c_a2_q3 * t1368);
-        let t1372 = mul_add(t181, t186, t180 * t187)
-            + mul_add(p.a2_q3_com_x, -t1362, mul_add(c_a2_q3, t1370, s_a2_q3 * t1368));
-        let t1373 = mul_add(
+        let t1094 = -t375 - t377;
+        let t1095 = -t383 - t385;
+        let t1096 = -t391 - t393;
+        let t1097 = -t399 - t401;
+        let t1098 = mul_add(t996, -t192, t1017 * t194) - mul_add(t996, -t191, t1017 * t189);
+        let t1106 = mul_add(t995, -t122, t1056 * t124) - mul_add(t995, -t121, t1056 * t119);
+        let t1121 = -w_a1_q1_x;
+        let t1123 = -2.0 * mul_add(w_a1_q1_x, t82, t1121 * t82);
+        let t1125 = mul_add(c_a1_q3, t87, s_a1_q3 * t85);
+        let t1130 = mul_add(s_a1_q3, -t87, c_a1_q3 * t85);
+        let t1154 = mul_add(t1121, t122, t1125 * t124) - mul_add(t1121, t121, t1125 * t119);
+        let t1167 = -w_a1_q2_z;
+        let t1168 = mul_add(s_a1_q3, t1167, t108);
+        let t1172 = mul_add(c_a1_q3, t1167, -t109);
+        let t1190 = mul_add(t1168, -t119, t1168 * t124);
+        let t1203 = -w_a1_q3_z;
+        let t1217 = mul_add(w_a1_q3_y, t123, -t501);
+        let t1231 = -w_a2_q1_x;
+        let t1233 = -2.0 * mul_add(w_a2_q1_x, t152, t1231 * t152);
+        let t1235 = mul_add(c_a2_q3, t157, s_a2_q3 * t155);
+        let t1240 = mul_add(s_a2_q3, -t157, c_a2_q3 * t155);
+        let t1264 = mul_add(t1231, t192, t1235 * t194) - mul_add(t1231, t191, t1235 * t189);
+        let t1277 = -w_a2_q2_z;
+        let t1278 = mul_add(s_a2_q3, t1277, t178);
+        let t1282 = mul_add(c_a2_q3, t1277, -t179);
+        let t1300 = mul_add(t1278, -t189, t1278 * t194);
+        let t1313 = -w_a2_q3_z;
+        let t1327 = mul_add(w_a2_q3_y, t193, -t528);
+        let t1339 = mul_add(s_roll, -p.a2_mount_x, -p.a2_mount_y * t9);
+        let t1340 = mul_add(p.a2_mount_z, t9, p.a2_mount_x * t5);
+        let t1341 = mul_add(c_pitch, -t2, -pitch_dot * t9);
+        let t1342 = (mul_add(w_platform_y, t1339, s_roll * t133)
+                - mul_add(w_platform_z, t1340, t130 * t5))
+            + mul_add(p.a2_mount_y, -t1341, p.a2_mount_z * t1);
+        let t1343 = mul_add(p.a2_mount_y, -t5, s_roll * p.a2_mount_z);
+        let t1344 = mul_add(pitch_dot, -t5, s_pitch * t2);
+        let t1345 = (mul_add(w_platform_z, t1343, t129 * t5)
+                - mul_add(t133, -t9, w_platform_x * t1339))
+            + mul_add(p.a2_mount_z, -t1344, p.a2_mount_x * t1341);
+        let t1346 = mul_add(s_a2_q1, t1345, c_a2_q1 * t1342);
+        let t1347 = mul_add(-a2_q1_dot, t140, mul_add(s_a2_q1, -t1344, c_a2_q1 * t1));
+        let t1348 = mul_add(t5, t145, t140 * t144) + mul_add(p.a2_q1_com_z, t1347, t1346);
+        let t1349 = mul_add(t5, t154, t140 * t153) + mul_add(p.a2_q2_origin_z, t1347, t1346);
+        let t1350 = (mul_add(t130, -t9, w_platform_x * t1340)
+                - mul_add(w_platform_y, t1343, s_roll * t129))
+            + mul_add(p.a2_mount_x, -t1, p.a2_mount_y * t1344);
+        let t1351 = (-2.0 * mul_add(t140, t154, t141 * t152)) + t1350;
+        let t1352 = mul_add(s_a2_q2, -t1351, c_a2_q2 * t1349);
+        let t1353 = t1352 + (-2.0 * mul_add(t141, t173, t162 * t174));
+        let t1354 = mul_add(c_a2_q2, t1351, s_a2_q2 * t1349);
+        let t1355 = mul_add(t162, t175, t161 * t174) + mul_add(p.a2_q3_origin_x, -t1347, t1354);
+        let t1356 = (-2.0 * mul_add(t141, t188, t181 * t187))
+            + mul_add(s_a2_q3, -t1355, c_a2_q3 * t1353);
+        let t1357 = mul_add(t181, t186, t180 * t187)
+            + mul_add(p.a2_q3_com_x, -t1347, mul_add(c_a2_q3, t1355, s_a2_q3 * t1353));
+        let t1358 = mul_add(
             p.a2_q2_mass,
-            (-2.0 * mul_add(t141, t166, t162 * t165)) + t1367,
-            mul_add(t1372, t183, t1371 * t182),
+            (-2.0 * mul_add(t141, t166, t162 * t165)) + t1352,
+            mul_add(t1357, t183, t1356 * t182),
         );
-        let t1374 = mul_add(t162, t164, t161 * t165) + mul_add(p.a2_q2_com_x, -t1362, t1369);
-        let t1375 = mul_add(t1371, -t183, t1372 * t182);
-        let t1376 = mul_add(p.a2_q2_mass, t1374, t1375);
-        let t1377 = mul_add(s_a2_q2, t1376, c_a2_q2 * t1373);
-        let t1378 = mul_add(p.a2_q1_mass, t1363, t1377);
-        let t1379 = mul_add(s_a2_q1, -t1358, c_a2_q1 * t1360);
-        let t1380 = mul_add(a2_q1_dot, t141, mul_add(s_a2_q1, t1, c_a2_q1 * t1359));
-        let t1381 = mul_add(t5, t143, t141 * t144) + mul_add(p.a2_q1_com_z, -t1380, t1379);
-        let t1382 = mul_add(t5, t152, t141 * t153) + mul_add(p.a2_q2_origin_z, -t1380, t1379);
-        let t1383 = mul_add(a2_q2_dot, t161, mul_add(c_a2_q2, t1357, s_a2_q2 * t1380));
-        let t1384 = mul_add(t141, t164, t161 * t166) + mul_add(p.a2_q2_com_x, t1383, t1382);
-        let t1385 = mul_add(
+        let t1359 = mul_add(t162, t164, t161 * t165) + mul_add(p.a2_q2_com_x, -t1347, t1354);
+        let t1360 = mul_add(t1356, -t183, t1357 * t182);
+        let t1361 = mul_add(p.a2_q2_mass, t1359, t1360);
+        let t1362 = mul_add(s_a2_q2, t1361, c_a2_q2 * t1358);
+        let t1363 = mul_add(p.a2_q1_mass, t1348, t1362);
+        let t1364 = mul_add(s_a2_q1, -t1342, c_a2_q1 * t1345);
+        let t1365 = mul_add(a2_q1_dot, t141, mul_add(s_a2_q1, t1, c_a2_q1 * t1344));
+        let t1366 = mul_add(t5, t143, t141 * t144) + mul_add(p.a2_q1_com_z, -t1365, t1364);
+        let t1367 = mul_add(t5, t152, t141 * t153) + mul_add(p.a2_q2_origin_z, -t1365, t1364);
+        let t1368 = mul_add(a2_q2_dot, t161, mul_add(c_a2_q2, t1341, s_a2_q2 * t1365));
+        let t1369 = mul_add(t141, t164, t161 * t166) + mul_add(p.a2_q2_com_x, t1368, t1367);
+        let t1370 = mul_add(
             a2_q3_dot,
             t180,
             mul_add(
                 c_a2_q3,
-                t1383,
-                s_a2_q3 * mul_add(-a2_q2_dot, t162, mul_add(s_a2_q2, -t1357, c_a2_q2 * t1380)),
+                t1368,
+                s_a2_q3 * mul_add(-a2_q2_dot, t162, mul_add(s_a2_q2, -t1341, c_a2_q2 * t1365)),
             ),
         );
-        let t1386 = mul_add(t141, t186, t180 * t188)
+        let t1371 = mul_add(t141, t186, t180 * t188)
             + mul_add(
                 p.a2_q3_com_x,
-                t1385,
-                mul_add(t141, t175, t161 * t173) + mul_add(p.a2_q3_origin_x, t1383, t1382),
+                t1370,
+                mul_add(t141, t175, t161 * t173) + mul_add(p.a2_q3_origin_x, t1368, t1367),
             );
-        let t1387 = mul_add(p.a2_q3_mass, t1386, p.a2_q2_mass * t1384);
-        let t1388 = mul_add(p.a2_q1_mass, t1381, t1387);
-        let t1389 = mul_add(s_a2_q1, -t1388, c_a2_q1 * t1378);
-        let t1390 = (mul_add(w_platform_y, t210, s_roll * t63)
-                - mul_add(w_platform_z, t212, t60 * t5))
-            + mul_add(p.a1_mount_y, -t1357, p.a1_mount_z * t1);
-        let t1391 = (mul_add(w_platform_z, t211, t59 * t5) - mul_add(t63, -t9, w_platform_x * t210))
-            + mul_add(p.a1_mount_z, -t1359, p.a1_mount_x * t1357);
-        let t1392 = mul_add(s_a1_q1, t1391, c_a1_q1 * t1390);
-        let t1393 = mul_add(-a1_q1_dot, t70, mul_add(s_a1_q1, -t1359, c_a1_q1 * t1));
-        let t1394 = mul_add(t5, t75, t70 * t74) + mul_add(p.a1_q1_com_z, t1393, t1392);
-        let t1395 = mul_add(t5, t84, t70 * t83) + mul_add(p.a1_q2_origin_z, t1393, t1392);
-        let t1396 = (mul_add(t60, -t9, w_platform_x * t212)
-                - mul_add(w_platform_y, t211, s_roll * t59))
-            + mul_add(p.a1_mount_x, -t1, p.a1_mount_y * t1359);
-        let t1397 = (-2.0 * mul_add(t70, t84, t71 * t82)) + t1396;
-        let t1398 = mul_add(s_a1_q2, -t1397, c_a1_q2 * t1395);
-        let t1399 = t1398 + (-2.0 * mul_add(t71, t103, t92 * t104));
-        let t1400 = mul_add(c_a1_q2, t1397, s_a1_q2 * t1395);
-        let t1401 = mul_add(t92, t105, t91 * t104) + mul_add(p.a1_q3_origin_x, -t1393, t1400);
-        let t1402 = (-2.0 * mul_add(t71, t118, t111 * t117))
-            + mul_add(s_a1_q3, -t1401, c_a1_q3 * t1399);
-        let t1403 = mul_add(t111, t116, t110 * t117)
-            + mul_add(p.a1_q3_com_x, -t1393, mul_add(c_a1_q3, t1401, s_a1_q3 * t1399));
-        let t1404 = mul_add(
+        let t1372 = mul_add(p.a2_q3_mass, t1371, p.a2_q2_mass * t1369);
+        let t1373 = mul_add(p.a2_q1_mass, t1366, t1372);
+        let t1374 = mul_add(s_a2_q1, -t1373, c_a2_q1 * t1363);
+        let t1375 = mul_add(s_roll, -p.a1_mount_x, -p.a1_mount_y * t9);
+        let t1376 = mul_add(p.a1_mount_z, t9, p.a1_mount_x * t5);
+        let t1377 = (mul_add(w_platform_y, t1375, s_roll * t63)
+                - mul_add(w_platform_z, t1376, t60 * t5))
+            + mul_add(p.a1_mount_y, -t1341, p.a1_mount_z * t1);
+        let t1378 = mul_add(p.a1_mount_y, -t5, s_roll * p.a1_mount_z);
+        let t1379 = (mul_add(w_platform_z, t1378, t59 * t5)
+                - mul_add(t63, -t9, w_platform_x * t1375))
+            + mul_add(p.a1_mount_z, -t1344, p.a1_mount_x * t1341);
+        let t1380 = mul_add(s_a1_q1, t1379, c_a1_q1 * t1377);
+        let t1381 = mul_add(-a1_q1_dot, t70, mul_add(s_a1_q1, -t1344, c_a1_q1 * t1));
+        let t1382 = mul_add(t5, t75, t70 * t74) + mul_add(p.a1_q1_com_z, t1381, t1380);
+        let t1383 = mul_add(t5, t84, t70 * t83) + mul_add(p.a1_q2_origin_z, t1381, t1380);
+        let t1384 = (mul_add(t60, -t9, w_platform_x * t1376)
+                - mul_add(w_platform_y, t1378, s_roll * t59))
+            + mul_add(p.a1_mount_x, -t1, p.a1_mount_y * t1344);
+        let t1385 = (-2.0 * mul_add(t70, t84, t71 * t82)) + t1384;
+        let t1386 = mul_add(s_a1_q2, -t1385, c_a1_q2 * t1383);
+        let t1387 = t1386 + (-2.0 * mul_add(t71, t103, t92 * t104));
+        let t1388 = mul_add(c_a1_q2, t1385, s_a1_q2 * t1383);
+        let t1389 = mul_add(t92, t105, t91 * t104) + mul_add(p.a1_q3_origin_x, -t1381, t1388);
+        let t1390 = (-2.0 * mul_add(t71, t118, t111 * t117))
+            + mul_add(s_a1_q3, -t1389, c_a1_q3 * t1387);
+        let t1391 = mul_add(t111, t116, t110 * t117)
+            + mul_add(p.a1_q3_com_x, -t1381, mul_add(c_a1_q3, t1389, s_a1_q3 * t1387));
+        let t1392 = mul_add(
             p.a1_q2_mass,
-            (-2.0 * mul_add(t71, t96, t92 * t95)) + t1398,
-            mul_add(t1403, t113, t1402 * t112),
+            (-2.0 * mul_add(t71, t96, t92 * t95)) + t1386,
+            mul_add(t1391, t113, t1390 * t112),
         );
-        let t1405 = mul_add(t92, t94, t91 * t95) + mul_add(p.a1_q2_com_x, -t1393, t1400);
-        let t1406 = mul_add(t1402, -t113, t1403 * t112);
-        let t1407 = mul_add(p.a1_q2_mass, t1405, t1406);
-        let t1408 = mul_add(s_a1_q2, t1407, c_a1_q2 * t1404);
-        let t1409 = mul_add(p.a1_q1_mass, t1394, t1408);
-        let t1410 = mul_add(s_a1_q1, -t1390, c_a1_q1 * t1391);
-        let t1411 = mul_add(a1_q1_dot, t71, mul_add(s_a1_q1, t1, c_a1_q1 * t1359));
-        let t1412 = mul_add(t5, t73, t71 * t74) + mul_add(p.a1_q1_com_z, -t1411, t1410);
-        let t1413 = mul_add(t5, t82, t71 * t83) + mul_add(p.a1_q2_origin_z, -t1411, t1410);
-        let t1414 = mul_add(a1_q2_dot, t91, mul_add(c_a1_q2, t1357, s_a1_q2 * t1411));
-        let t1415 = mul_add(t71, t94, t91 * t96) + mul_add(p.a1_q2_com_x, t1414, t1413);
-        let t1416 = mul_add(
+        let t1393 = mul_add(t92, t94, t91 * t95) + mul_add(p.a1_q2_com_x, -t1381, t1388);
+        let t1394 = mul_add(t1390, -t113, t1391 * t112);
+        let t1395 = mul_add(p.a1_q2_mass, t1393, t1394);
+        let t1396 = mul_add(s_a1_q2, t1395, c_a1_q2 * t1392);
+        let t1397 = mul_add(p.a1_q1_mass, t1382, t1396);
+        let t1398 = mul_add(s_a1_q1, -t1377, c_a1_q1 * t1379);
+        let t1399 = mul_add(a1_q1_dot, t71, mul_add(s_a1_q1, t1, c_a1_q1 * t1344));
+        let t1400 = mul_add(t5, t73, t71 * t74) + mul_add(p.a1_q1_com_z, -t1399, t1398);
+        let t1401 = mul_add(t5, t82, t71 * t83) + mul_add(p.a1_q2_origin_z, -t1399, t1398);
+        let t1402 = mul_add(a1_q2_dot, t91, mul_add(c_a1_q2, t1341, s_a1_q2 * t1399));
+        let t1403 = mul_add(t71, t94, t91 * t96) + mul_add(p.a1_q2_com_x, t1402, t1401);
+        let t1404 = mul_add(
             a1_q3_dot,
             t110,
             mul_add(
                 c_a1_q3,
-                t1414,
-                s_a1_q3 * mul_add(-a1_q2_dot, t92, mul_add(s_a1_q2, -t1357, c_a1_q2 * t1411)),
+                t1402,
+                s_a1_q3 * mul_add(-a1_q2_dot, t92, mul_add(s_a1_q2, -t1341, c_a1_q2 * t1399)),
             ),
         );
-        let t1417 = mul_add(t71, t116, t110 * t118)
+        let t1405 = mul_add(t71, t116, t110 * t118)
             + mul_add(
                 p.a1_q3_com_x,
-                t1416,
-                mul_add(t71, t105, t91 * t103) + mul_add(p.a1_q3_origin_x, t1414, t1413),
+                t1404,
+                mul_add(t71, t105, t91 * t103) + mul_add(p.a1_q3_origin_x, t1402, t1401),
             );
-        let t1418 = mul_add(p.a1_q3_mass, t1417, p.a1_q2_mass * t1415);
-        let t1419 = mul_add(p.a1_q1_mass, t1412, t1418);
-        let t1420 = mul_add(s_a1_q1, -t1419, c_a1_q1 * t1409);
-        let t1421 = t1389 + t1420;
-        let t1422 = mul_add(
+        let t1406 = mul_add(p.a1_q3_mass, t1405, p.a1_q2_mass * t1403);
+        let t1407 = mul_add(p.a1_q1_mass, t1400, t1406);
+        let t1408 = mul_add(s_a1_q1, -t1407, c_a1_q1 * t1397);
+        let t1409 = t1374 + t1408;
+        let t1410 = mul_add(
             p.a2_q1_mass,
-            t1365 + (-2.0 * mul_add(t140, t145, t141 * t143)),
-            mul_add(s_a2_q2, -t1373, c_a2_q2 * t1376),
+            t1350 + (-2.0 * mul_add(t140, t145, t141 * t143)),
+            mul_add(s_a2_q2, -t1358, c_a2_q2 * t1361),
         );
-        let t1423 = mul_add(
+        let t1411 = mul_add(
             p.a1_q1_mass,
-            t1396 + (-2.0 * mul_add(t70, t75, t71 * t73)),
-            mul_add(s_a1_q2, -t1404, c_a1_q2 * t1407),
+            t1384 + (-2.0 * mul_add(t70, t75, t71 * t73)),
+            mul_add(s_a1_q2, -t1392, c_a1_q2 * t1395),
         );
-        let t1424 = t1422 + t1423;
-        let t1425 = mul_add(s_pitch, t1424, c_pitch * t1421);
-        let t1426 = mul_add(c_a2_q1, t1388, s_a2_q1 * t1378);
-        let t1427 = mul_add(c_a1_q1, t1419, s_a1_q1 * t1409);
-        let t1428 = t1426 + t1427;
-        let t1429 = mul_add(s_pitch, -t1421, c_pitch * t1424);
-        let t1430 = mul_add(s_roll, -t1429, c_roll * t1428);
-        let t1431 = mul_add(t141, t192, t181 * t194) - mul_add(t141, t191, t181 * t189);
+        let t1412 = t1410 + t1411;
+        let t1413 = mul_add(s_pitch, t1412, c_pitch * t1409);
+        let t1414 = mul_add(c_a2_q1, t1373, s_a2_q1 * t1363);
+        let t1415 = mul_add(c_a1_q1, t1407, s_a1_q1 * t1397);
+        let t1416 = t1414 + t1415;
+        let t1417 = mul_add(s_pitch, -t1409, c_pitch * t1412);
+        let t1418 = mul_add(s_roll, -t1417, c_roll * t1416);
+        let t1419 = mul_add(t141, t192, t181 * t194) - mul_add(t141, t191, t181 * t189);
+        let t1420 = mul_add(
+            t1371,
+            t185,
+            mul_add(p.a2_q3_inertia_zz, t1370, mul_add(t141, t190, t180 * t189)),
+        );
+        let t1421 = (mul_add(t141, t170, t162 * t172) - mul_add(t141, t169, t162 * t167))
+            + mul_add(s_a2_q3, t1420, c_a2_q3 * t1419);
+        let t1422 = mul_add(
+            t1369,
+            t163,
+            mul_add(p.a2_q2_inertia_zz, t1368, mul_add(t141, t168, t161 * t167)),
+        )
+            + mul_add(t1371, t184, mul_add(c_a2_q3, t1420, -s_a2_q3 * t1419));
+        let t1423 = mul_add(
+            -t1366,
+            t142,
+            mul_add(p.a2_q1_inertia_xx, t1365, -mul_add(t5, t149, t141 * t151)),
+        )
+            + mul_add(p.a2_q2_origin_z, -t1372, mul_add(s_a2_q2, t1422, c_a2_q2 * t1421));
+        let t1424 = mul_add(
+            -t1357,
+            t185,
+            mul_add(p.a2_q3_inertia_yy, t1347, -mul_add(t181, t193, t180 * t192)),
+        );
+        let t1425 = mul_add(
+            -t1359,
+            t163,
+            mul_add(p.a2_q2_inertia_yy, t1347, -mul_add(t162, t171, t161 * t170)),
+        )
+            + mul_add(p.a2_q3_origin_x, -t1360, t1424);
+        let t1426 = mul_add(
+            t1348,
+            t142,
+            mul_add(p.a2_q1_inertia_yy, t1347, mul_add(t5, t146, t140 * t148)),
+        )
+            + mul_add(p.a2_q2_origin_z, t1362, t1425);
+        let t1427 = mul_add(t71, t122, t111 * t124) - mul_add(t71, t121, t111 * t119);
+        let t1428 = mul_add(
+            t1405,
+            t115,
+            mul_add(p.a1_q3_inertia_zz, t1404, mul_add(t71, t120, t110 * t119)),
+        );
+        let t1429 = (mul_add(t71, t100, t92 * t102) - mul_add(t71, t99, t92 * t97))
+            + mul_add(s_a1_q3, t1428, c_a1_q3 * t1427);
+        let t1430 = mul_add(
+            t1403,
+            t93,
+            mul_add(p.a1_q2_inertia_zz, t1402, mul_add(t71, t98, t91 * t97)),
+        )
+            + mul_add(t1405, t114, mul_add(c_a1_q3, t1428, -s_a1_q3 * t1427));
+        let t1431 = mul_add(
+            -t1400,
+            t72,
+            mul_add(p.a1_q1_inertia_xx, t1399, -mul_add(t5, t79, t71 * t81)),
+        )
+            + mul_add(p.a1_q2_origin_z, -t1406, mul_add(s_a1_q2, t1430, c_a1_q2 * t1429));
         let t1432 = mul_add(
-            t1386,
-            t185,
-            mul_add(p.a2_q3_inertia_zz, t1385, mul_add(t141, t190, t180 * t189)),
+            -t1391,
+            t115,
+            mul_add(p.a1_q3_inertia_yy, t1381, -mul_add(t111, t123, t110 * t122)),
         );
-        let t1433 = (mul_add(t141, t170, t162 * t172) - mul_add(t141, t169, t162 * t167))
-            + mul_add(s_a2_q3, t1432, c_a2_q3 * t1431);
+        let t1433 = mul_add(
+            -t1393,
+            t93,
+            mul_add(p.a1_q2_inertia_yy, t1381, -mul_add(t92, t101, t91 * t100)),
+        )
+            + mul_add(p.a1_q3_origin_x, -t1394, t1432);
         let t1434 = mul_add(
-            t1384,
-            t163,
-            mul_add(p.a2_q2_inertia_zz, t1383, mul_add(t141, t168, t161 * t167)),
-        )
-            + mul_add(t1386, t184, mul_add(c_a2_q3, t1432, -s_a2_q3 * t1431));
-        let t1435 = mul_add(
-            -t1381,
-            t142,
-            mul_add(p.a2_q1_inertia_xx, t1380, -mul_add(t5, t149, t141 * t151)),
-        )
-            + mul_add(p.a2_q2_origin_z, -t1387, mul_add(s_a2_q2, t1434, c_a2_q2 * t1433));
-        let t1436 = mul_add(
-            -t1372,
-            t185,
-            mul_add(p.a2_q3_inertia_yy, t1362, -mul_add(t181, t193, t180 * t192)),
-        );
-        let t1437 = mul_add(
-            -t1374,
-            t163,
-            mul_add(p.a2_q2_inertia_yy, t1362, -mul_add(t162, t171, t161 * t170)),
-        )
-            + mul_add(p.a2_q3_origin_x, -t1375, t1436);
-        let t1438 = mul_add(
-            t1363,
-            t142,
-            mul_add(p.a2_q1_inertia_yy, t1362, mul_add(t5, t146, t140 * t148)),
-        )
-            + mul_add(p.a2_q2_origin_z, t1377, t1437);
-        let t1439 = mul_add(t71, t122, t111 * t124) - mul_add(t71, t121, t111 * t119);
-        let t1440 = mul_add(
-            t1417,
-            t115,
-            mul_add(p.a1_q3_inertia_zz, t1416, mul_add(t71, t120, t110 * t119)),
-        );
-        let t1441 = (mul_add(t71, t100, t92 * t102) - mul_add(t71, t99, t92 * t97))
-            + mul_add(s_a1_q3, t1440, c_a1_q3 * t1439);
-        let t1442 = mul_add(
-            t1415,
-            t93,
-            mul_add(p.a1_q2_inertia_zz, t1414, mul_add(t71, t98, t91 * t97)),
-        )
-            + mul_add(t1417, t114, mul_add(c_a1_q3, t1440, -s_a1_q3 * t1439));
-        let t1443 = mul_add(
-            -t1412,
+            t1382,
             t72,
-            mul_add(p.a1_q1_inertia_xx, t1411, -mul_add(t5, t79, t71 * t81)),
+            mul_add(p.a1_q1_inertia_yy, t1381, mul_add(t5, t76, t70 * t78)),
         )
-            + mul_add(p.a1_q2_origin_z, -t1418, mul_add(s_a1_q2, t1442, c_a1_q2 * t1441));
-        let t1444 = mul_add(
-            -t1403,
-            t115,
-            mul_add(p.a1_q3_inertia_yy, t1393, -mul_add(t111, t123, t110 * t122)),
-        );
-        let t1445 = mul_add(
-            -t1405,
-            t93,
-            mul_add(p.a1_q2_inertia_yy, t1393, -mul_add(t92, t101, t91 * t100)),
-        )
-            + mul_add(p.a1_q3_origin_x, -t1406, t1444);
-        let t1446 = mul_add(
-            t1394,
-            t72,
-            mul_add(p.a1_q1_inertia_yy, t1393, mul_add(t5, t76, t70 * t78)),
-        )
-            + mul_add(p.a1_q2_origin_z, t1408, t1445);
-        let t1447 = (mul_add(
+            + mul_add(p.a1_q2_origin_z, t1396, t1433);
+        let t1435 = (mul_add(
                 p.platform_inertia_yy,
                 t1,
                 mul_add(t9, -t19, t5 * t18) - mul_add(t9, -t24, t5 * t25),
             )
-                + (mul_add(c_a2_q1, t1438, s_a2_q1 * t1435)
-                        + mul_add(p.a2_mount_x, -t1422, p.a2_mount_z * t1389)))
-            + (mul_add(c_a1_q1, t1446, s_a1_q1 * t1443)
-                    + mul_add(p.a1_mount_x, -t1423, p.a1_mount_z * t1420));
-        let t1448 = (mul_add(t141, t150, t140 * t149) - mul_add(t141, t146, t140 * t147))
-            + mul_add(s_a2_q2, -t1433, c_a2_q2 * t1434);
-        let t1449 = (mul_add(t71, t80, t70 * t79) - mul_add(t71, t76, t70 * t77))
-            + mul_add(s_a1_q2, -t1441, c_a1_q2 * t1442);
-        let t1450 = (mul_add(
+                + (mul_add(c_a2_q1, t1426, s_a2_q1 * t1423)
+                        + mul_add(p.a2_mount_x, -t1410, p.a2_mount_z * t1374)))
+            + (mul_add(c_a1_q1, t1434, s_a1_q1 * t1431)
+                    + mul_add(p.a1_mount_x, -t1411, p.a1_mount_z * t1408));
+        let t1436 = (mul_add(t141, t150, t140 * t149) - mul_add(t141, t146, t140 * t147))
+            + mul_add(s_a2_q2, -t1421, c_a2_q2 * t1422);
+        let t1437 = (mul_add(t71, t80, t70 * t79) - mul_add(t71, t76, t70 * t77))
+            + mul_add(s_a1_q2, -t1429, c_a1_q2 * t1430);
+        let t1438 = (mul_add(
                 p.platform_inertia_zz,
-                t1357,
+                t1341,
                 mul_add(t9, -t21, s_roll * t22) - mul_add(t9, -t20, s_roll * t18),
             )
-                + (t1448 + mul_add(p.a2_mount_y, -t1389, p.a2_mount_x * t1426)))
-            + (t1449 + mul_add(p.a1_mount_y, -t1420, p.a1_mount_x * t1427));
-        let t1451 = (mul_add(
+                + (t1436 + mul_add(p.a2_mount_y, -t1374, p.a2_mount_x * t1414)))
+            + (t1437 + mul_add(p.a1_mount_y, -t1408, p.a1_mount_x * t1415));
+        let t1439 = (mul_add(
                 p.platform_inertia_xx,
-                t1359,
+                t1344,
                 mul_add(s_roll, t24, t5 * t26) - mul_add(s_roll, t23, t5 * t21),
             )
-                + (mul_add(s_a2_q1, -t1438, c_a2_q1 * t1435)
-                        + mul_add(p.a2_mount_z, -t1426, p.a2_mount_y * t1422)))
-            + (mul_add(s_a1_q1, -t1446, c_a1_q1 * t1443)
-                    + mul_add(p.a1_mount_z, -t1427, p.a1_mount_y * t1423));
-        let t1452 = t8 - t851;
-        let t1453 = mul_add(p.a2_mount_y, t15, -mul_add(w_platform_z, t213, s_pitch * t130))
-            + mul_add(p.a2_mount_y, -t1452, t858);
-        let t1454 = t848 - t12;
-        let t1455 = (mul_add(p.a2_mount_y, -t13, s_pitch * t129)
+                + (mul_add(s_a2_q1, -t1426, c_a2_q1 * t1423)
+                        + mul_add(p.a2_mount_z, -t1414, p.a2_mount_y * t1410)))
+            + (mul_add(s_a1_q1, -t1434, c_a1_q1 * t1431)
+                    + mul_add(p.a1_mount_z, -t1415, p.a1_mount_y * t1411));
+        let t1440 = mul_add(c_pitch, -p.a2_mount_z, s_pitch * p.a2_mount_x);
+        let t1441 = t8 - t833;
+        let t1442 = mul_add(p.a2_mount_y, t15, -mul_add(w_platform_z, t1440, s_pitch * t130))
+            + mul_add(p.a2_mount_y, -t1441, t840);
+        let t1443 = t830 - t12;
+        let t1444 = (mul_add(p.a2_mount_y, -t13, s_pitch * t129)
                 - mul_add(c_pitch, t125, c_pitch * t133))
-            + mul_add(p.a2_mount_z, -t1454, p.a2_mount_x * t1452);
-        let t1456 = mul_add(s_a2_q1, t1455, c_a2_q1 * t1453);
-        let t1457 = mul_add(-a2_q1_dot, t134, mul_add(s_a2_q1, -t1454, t866));
-        let t1458 = mul_add(s_pitch, t145, t134 * t144) + mul_add(p.a2_q1_com_z, t1457, t1456);
-        let t1459 = mul_add(s_pitch, t154, t134 * t153) + mul_add(p.a2_q2_origin_z, t1457, t1456);
-        let t1460 = mul_add(p.a2_mount_y, t14, mul_add(w_platform_x, t213, c_pitch * t130))
-            + mul_add(p.a2_mount_y, t1454, -t852);
-        let t1461 = (2.0 * mul_add(t134, -t154, t136 * t152)) + t1460;
-        let t1462 = mul_add(s_a2_q2, -t1461, c_a2_q2 * t1459);
-        let t1463 = t1462 + (-2.0 * mul_add(t136, -t173, t215 * t174));
-        let t1464 = mul_add(c_a2_q2, t1461, s_a2_q2 * t1459);
-        let t1465 = mul_add(t215, t175, t216 * t174) + mul_add(p.a2_q3_origin_x, -t1457, t1464);
-        let t1466 = (-2.0 * mul_add(t136, -t188, t217 * t187))
-            + mul_add(s_a2_q3, -t1465, c_a2_q3 * t1463);
-        let t1467 = mul_add(s_a2_q3, -t215, c_a2_q3 * t216);
-        let t1468 = mul_add(t217, t186, t1467 * t187)
-            + mul_add(p.a2_q3_com_x, -t1457, mul_add(c_a2_q3, t1465, s_a2_q3 * t1463));
-        let t1469 = mul_add(
+            + mul_add(p.a2_mount_z, -t1443, p.a2_mount_x * t1441);
+        let t1445 = mul_add(s_a2_q1, t1444, c_a2_q1 * t1442);
+        let t1446 = mul_add(-a2_q1_dot, t134, mul_add(s_a2_q1, -t1443, t848));
+        let t1447 = mul_add(s_pitch, t145, t134 * t144) + mul_add(p.a2_q1_com_z, t1446, t1445);
+        let t1448 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t134);
+        let t1449 = mul_add(s_pitch, t154, t134 * t153) + mul_add(p.a2_q2_origin_z, t1446, t1445);
+        let t1450 = mul_add(p.a2_mount_y, t14, mul_add(w_platform_x, t1440, c_pitch * t130))
+            + mul_add(p.a2_mount_y, t1443, -t834);
+        let t1451 = (2.0 * mul_add(t134, -t154, t136 * t152)) + t1450;
+        let t1452 = mul_add(s_a2_q2, -t1451, c_a2_q2 * t1449);
+        let t1453 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t134);
+        let t1454 = mul_add(c_a2_q3, t1448, s_a2_q3 * t1453);
+        let t1455 = t1452 + (-2.0 * mul_add(t136, -t173, t1448 * t174));
+        let t1456 = mul_add(c_a2_q2, t1451, s_a2_q2 * t1449);
+        let t1457 = mul_add(t1448, t175, t1453 * t174) + mul_add(p.a2_q3_origin_x, -t1446, t1456);
+        let t1458 = (-2.0 * mul_add(t136, -t188, t1454 * t187))
+            + mul_add(s_a2_q3, -t1457, c_a2_q3 * t1455);
+        let t1459 = mul_add(s_a2_q3, -t1448, c_a2_q3 * t1453);
+        let t1460 = mul_add(t1454, t186, t1459 * t187)
+            + mul_add(p.a2_q3_com_x, -t1446, mul_add(c_a2_q3, t1457, s_a2_q3 * t1455));
+        let t1461 = mul_add(
             p.a2_q2_mass,
-            (-2.0 * mul_add(t136, -t166, t215 * t165)) + t1462,
-            mul_add(t1468, t183, t1466 * t182),
+            (-2.0 * mul_add(t136, -t166, t1448 * t165)) + t1452,
+            mul_add(t1460, t183, t1458 * t182),
         );
-        let t1470 = mul_add(t215, t164, t216 * t165) + mul_add(p.a2_q2_com_x, -t1457, t1464);
-        let t1471 = mul_add(t1466, -t183, t1468 * t182);
-        let t1472 = mul_add(p.a2_q2_mass, t1470, t1471);
-        let t1473 = mul_add(s_a2_q2, t1472, c_a2_q2 * t1469);
-        let t1474 = mul_add(p.a2_q1_mass, t1458, t1473);
-        let t1475 = mul_add(s_a2_q1, -t1453, c_a2_q1 * t1455);
-        let t1476 = mul_add(-a2_q1_dot, t136, mul_add(c_a2_q1, t1454, t849));
-        let t1477 = mul_add(t136, -t144, s_pitch * t143) + mul_add(p.a2_q1_com_z, -t1476, t1475);
-        let t1478 = mul_add(t136, -t153, s_pitch * t152) + mul_add(p.a2_q2_origin_z, -t1476, t1475);
-        let t1479 = mul_add(a2_q2_dot, t216, mul_add(c_a2_q2, t1452, s_a2_q2 * t1476));
-        let t1480 = mul_add(t136, -t164, t216 * t166) + mul_add(p.a2_q2_com_x, t1479, t1478);
-        let t1481 = mul_add(
+        let t1462 = mul_add(t1448, t164, t1453 * t165) + mul_add(p.a2_q2_com_x, -t1446, t1456);
+        let t1463 = mul_add(t1458, -t183, t1460 * t182);
+        let t1464 = mul_add(p.a2_q2_mass, t1462, t1463);
+        let t1465 = mul_add(s_a2_q2, t1464, c_a2_q2 * t1461);
+        let t1466 = mul_add(p.a2_q1_mass, t1447, t1465);
+        let t1467 = mul_add(s_a2_q1, -t1442, c_a2_q1 * t1444);
+        let t1468 = mul_add(-a2_q1_dot, t136, mul_add(c_a2_q1, t1443, t831));
+        let t1469 = mul_add(t136, -t144, s_pitch * t143) + mul_add(p.a2_q1_com_z, -t1468, t1467);
+        let t1470 = mul_add(t136, -t153, s_pitch * t152) + mul_add(p.a2_q2_origin_z, -t1468, t1467);
+        let t1471 = mul_add(a2_q2_dot, t1453, mul_add(c_a2_q2, t1441, s_a2_q2 * t1468));
+        let t1472 = mul_add(t136, -t164, t1453 * t166) + mul_add(p.a2_q2_com_x, t1471, t1470);
+        let t1473 = mul_add(
             a2_q3_dot,
-            t1467,
+            t1459,
             mul_add(
                 c_a2_q3,
-                t1479,
-                s_a2_q3 * mul_add(-a2_q2_dot, t215, mul_add(s_a2_q2, -t1452, c_a2_q2 * t1476)),
+                t1471,
+                s_a2_q3 * mul_add(-a2_q2_dot, t1448, mul_add(s_a2_q2, -t1441, c_a2_q2 * t1468)),
             ),
         );
-        let t1482 = mul_add(t136, -t186, t1467 * t188)
+        let t1474 = mul_add(t136, -t186, t1459 * t188)
             + mul_add(
                 p.a2_q3_com_x,
-                t1481,
-                mul_add(t136, -t175, t216 * t173) + mul_add(p.a2_q3_origin_x, t1479, t1478),
+                t1473,
+                mul_add(t136, -t175, t1453 * t173) + mul_add(p.a2_q3_origin_x, t1471, t1470),
             );
-        let t1483 = mul_add(p.a2_q3_mass, t1482, p.a2_q2_mass * t1480);
-        let t1484 = mul_add(p.a2_q1_mass, t1477, t1483);
-        let t1485 = mul_add(s_a2_q1, -t1484, c_a2_q1 * t1474);
-        let t1486 = mul_add(p.a1_mount_y, t15, -mul_add(w_platform_z, t214, s_pitch * t60))
-            + mul_add(p.a1_mount_y, -t1452, t905);
-        let t1487 = (mul_add(p.a1_mount_y, -t13, s_pitch * t59)
+        let t1475 = mul_add(p.a2_q3_mass, t1474, p.a2_q2_mass * t1472);
+        let t1476 = mul_add(p.a2_q1_mass, t1469, t1475);
+        let t1477 = mul_add(s_a2_q1, -t1476, c_a2_q1 * t1466);
+        let t1478 = mul_add(c_pitch, -p.a1_mount_z, s_pitch * p.a1_mount_x);
+        let t1479 = mul_add(p.a1_mount_y, t15, -mul_add(w_platform_z, t1478, s_pitch * t60))
+            + mul_add(p.a1_mount_y, -t1441, t887);
+        let t1480 = (mul_add(p.a1_mount_y, -t13, s_pitch * t59)
                 - mul_add(c_pitch, t55, c_pitch * t63))
-            + mul_add(p.a1_mount_z, -t1454, p.a1_mount_x * t1452);
-        let t1488 = mul_add(s_a1_q1, t1487, c_a1_q1 * t1486);
-        let t1489 = mul_add(-a1_q1_dot, t64, mul_add(s_a1_q1, -t1454, t912));
-        let t1490 = mul_add(s_pitch, t75, t64 * t74) + mul_add(p.a1_q1_com_z, t1489, t1488);
-        let t1491 = mul_add(s_pitch, t84, t64 * t83) + mul_add(p.a1_q2_origin_z, t1489, t1488);
-        let t1492 = mul_add(p.a1_mount_y, t14, mul_add(w_platform_x, t214, c_pitch * t60))
-            + mul_add(p.a1_mount_y, t1454, -t901);
-        let t1493 = (2.0 * mul_add(t64, -t84, t66 * t82)) + t1492;
-        let t1494 = mul_add(s_a1_q2, -t1493, c_a1_q2 * t1491);
-        let t1495 = t1494 + (-2.0 * mul_add(t66, -t103, t218 * t104));
-        let t1496 = mul_add(c_a1_q2, t1493, s_a1_q2 * t1491);
-        let t1497 = mul_add(t218, t105, t219 * t104) + mul_add(p.a1_q3_origin_x, -t1489, t1496);
-        let t1498 = (-2.0 * mul_add(t66, -t118, t220 * t117))
-            + mul_add(s_a1_q3, -t1497, c_a1_q3 * t1495);
-        let t1499 = mul_add(s_a1_q3, -t218, c_a1_q3 * t219);
-        let t1500 = mul_add(t220, t116, t1499 * t117)
-            + mul_add(p.a1_q3_com_x, -t1489, mul_add(c_a1_q3, t1497, s_a1_q3 * t1495));
-        let t1501 = mul_add(
+            + mul_add(p.a1_mount_z, -t1443, p.a1_mount_x * t1441);
+        let t1481 = mul_add(s_a1_q1, t1480, c_a1_q1 * t1479);
+        let t1482 = mul_add(-a1_q1_dot, t64, mul_add(s_a1_q1, -t1443, t894));
+        let t1483 = mul_add(s_pitch, t75, t64 * t74) + mul_add(p.a1_q1_com_z, t1482, t1481);
+        let t1484 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t64);
+        let t1485 = mul_add(s_pitch, t84, t64 * t83) + mul_add(p.a1_q2_origin_z, t1482, t1481);
+        let t1486 = mul_add(p.a1_mount_y, t14, mul_add(w_platform_x, t1478, c_pitch * t60))
+            + mul_add(p.a1_mount_y, t1443, -t883);
+        let t1487 = (2.0 * mul_add(t64, -t84, t66 * t82)) + t1486;
+        let t1488 = mul_add(s_a1_q2, -t1487, c_a1_q2 * t1485);
+        let t1489 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t64);
+        let t1490 = mul_add(c_a1_q3, t1484, s_a1_q3 * t1489);
+        let t1491 = t1488 + (-2.0 * mul_add(t66, -t103, t1484 * t104));
+        let t1492 = mul_add(c_a1_q2, t1487, s_a1_q2 * t1485);
+        let t1493 = mul_add(t1484, t105, t1489 * t104) + mul_add(p.a1_q3_origin_x, -t1482, t1492);
+        let t1494 = (-2.0 * mul_add(t66, -t118, t1490 * t117))
+            + mul_add(s_a1_q3, -t1493, c_a1_q3 * t1491);
+        let t1495 = mul_add(s_a1_q3, -t1484, c_a1_q3 * t1489);
+        let t1496 = mul_add(t1490, t116, t1495 * t117)
+            + mul_add(p.a1_q3_com_x, -t1482, mul_add(c_a1_q3, t1493, s_a1_q3 * t1491));
+        let t1497 = mul_add(
             p.a1_q2_mass,
-            (-2.0 * mul_add(t66, -t96, t218 * t95)) + t1494,
-            mul_add(t1500, t113, t1498 * t112),
+            (-2.0 * mul_add(t66, -t96, t1484 * t95)) + t1488,
+            mul_add(t1496, t113, t1494 * t112),
         );
-        let t1502 = mul_add(t218, t94, t219 * t95) + mul_add(p.a1_q2_com_x, -t1489, t1496);
-        let t1503 = mul_add(t1498, -t113, t1500 * t112);
-        let t1504 = mul_add(p.a1_q2_mass, t1502, t1503);
-        let t1505 = mul_add(s_a1_q2, t1504, c_a1_q2 * t1501);
-        let t1506 = mul_add(p.a1_q1_mass, t1490, t1505);
-        let t1507 = mul_add(s_a1_q1, -t1486, c_a1_q1 * t1487);
-        let t1508 = mul_add(-a1_q1_dot, t66, mul_add(c_a1_q1, t1454, t899));
-        let t1509 = mul_add(t66, -t74, s_pitch * t73) + mul_add(p.a1_q1_com_z, -t1508, t1507);
-        let t1510 = mul_add(t66, -t83, s_pitch * t82) + mul_add(p.a1_q2_origin_z, -t1508, t1507);
-        let t1511 = mul_add(a1_q2_dot, t219, mul_add(c_a1_q2, t1452, s_a1_q2 * t1508));
-        let t1512 = mul_add(t66, -t94, t219 * t96) + mul_add(p.a1_q2_com_x, t1511, t1510);
-        let t1513 = mul_add(
+        let t1498 = mul_add(t1484, t94, t1489 * t95) + mul_add(p.a1_q2_com_x, -t1482, t1492);
+        let t1499 = mul_add(t1494, -t113, t1496 * t112);
+        let t1500 = mul_add(p.a1_q2_mass, t1498, t1499);
+        let t1501 = mul_add(s_a1_q2, t1500, c_a1_q2 * t1497);
+        let t1502 = mul_add(p.a1_q1_mass, t1483, t1501);
+        let t1503 = mul_add(s_a1_q1, -t1479, c_a1_q1 * t1480);
+        let t1504 = mul_add(-a1_q1_dot, t66, mul_add(c_a1_q1, t1443, t881));
+        let t1505 = mul_add(t66, -t74, s_pitch * t73) + mul_add(p.a1_q1_com_z, -t1504, t1503);
+        let t1506 = mul_add(t66, -t83, s_pitch * t82) + mul_add(p.a1_q2_origin_z, -t1504, t1503);
+        let t1507 = mul_add(a1_q2_dot, t1489, mul_add(c_a1_q2, t1441, s_a1_q2 * t1504));
+        let t1508 = mul_add(t66, -t94, t1489 * t96) + mul_add(p.a1_q2_com_x, t1507, t1506);
+        let t1509 = mul_add(
             a1_q3_dot,
-            t1499,
+            t1495,
             mul_add(
                 c_a1_q3,
-                t1511,
-                s_a1_q3 * mul_add(-a1_q2_dot, t218, mul_add(s_a1_q2, -t1452, c_a1_q2 * t1508)),
+                t1507,
+                s_a1_q3 * mul_add(-a1_q2_dot, t1484, mul_add(s_a1_q2, -t1441, c_a1_q2 * t1504)),
             ),
         );
-        let t1514 = mul_add(t66, -t116, t1499 * t118)
+        let t1510 = mul_add(t66, -t116, t1495 * t118)
             + mul_add(
                 p.a1_q3_com_x,
-                t1513,
-                mul_add(t66, -t105, t219 * t103) + mul_add(p.a1_q3_origin_x, t1511, t1510),
+                t1509,
+                mul_add(t66, -t105, t1489 * t103) + mul_add(p.a1_q3_origin_x, t1507, t1506),
             );
-        let t1515 = mul_add(p.a1_q3_mass, t1514, p.a1_q2_mass * t1512);
-        let t1516 = mul_add(p.a1_q1_mass, t1509, t1515);
-        let t1517 = mul_add(s_a1_q1, -t1516, c_a1_q1 * t1506);
-        let t1518 = t1485 + t1517;
-        let t1519 = mul_add(
+        let t1511 = mul_add(p.a1_q3_mass, t1510, p.a1_q2_mass * t1508);
+        let t1512 = mul_add(p.a1_q1_mass, t1505, t1511);
+        let t1513 = mul_add(s_a1_q1, -t1512, c_a1_q1 * t1502);
+        let t1514 = t1477 + t1513;
+        let t1515 = mul_add(
             p.a2_q1_mass,
-            t1460 + (2.0 * mul_add(t134, -t145, t136 * t143)),
-            mul_add(s_a2_q2, -t1469, c_a2_q2 * t1472),
+            t1450 + (2.0 * mul_add(t134, -t145, t136 * t143)),
+            mul_add(s_a2_q2, -t1461, c_a2_q2 * t1464),
         );
-        let t1520 = mul_add(
+        let t1516 = mul_add(
             p.a1_q1_mass,
-            t1492 + (2.0 * mul_add(t64, -t75, t66 * t73)),
-            mul_add(s_a1_q2, -t1501, c_a1_q2 * t1504),
+            t1486 + (2.0 * mul_add(t64, -t75, t66 * t73)),
+            mul_add(s_a1_q2, -t1497, c_a1_q2 * t1500),
         );
+        let t1517 = t1515 + t1516;
+        let t1518 = mul_add(s_pitch, t1517, c_pitch * t1514);
+        let t1519 = mul_add(c_a2_q1, t1476, s_a2_q1 * t1466);
+        let t1520 = mul_add(c_a1_q1, t1512, s_a1_q1 * t1502);
         let t1521 = t1519 + t1520;
-        let t1522 = mul_add(s_pitch, t1521, c_pitch * t1518);
-        let t1523 = mul_add(c_a2_q1, t1484, s_a2_q1 * t1474);
-        let t1524 = mul_add(c_a1_q1, t1516, s_a1_q1 * t1506);
-        let t1525 = t1523 + t1524;
-        let t1526 = mul_add(s_pitch, -t1518, c_pitch * t1521);
-        let t1527 = mul_add(s_roll, -t1526, c_roll * t1525);
-        let t1528 = mul_add(t136, -t192, t217 * t194) - mul_add(t136, -t191, t217 * t189);
+        let t1522 = mul_add(s_pitch, -t1514, c_pitch * t1517);
+        let t1523 = mul_add(s_roll, -t1522, c_roll * t1521);
+        let t1524 = mul_add(t136, -t192, t1454 * t194) - mul_add(t136, -t191, t1454 * t189);
+        let t1525 = mul_add(
+            t1474,
+            t185,
+            mul_add(p.a2_q3_inertia_zz, t1473, mul_add(t136, -t190, t1459 * t189)),
+        );
+        let t1526 = (mul_add(t136, -t170, t1448 * t172) - mul_add(t136, -t169, t1448 * t167))
+            + mul_add(s_a2_q3, t1525, c_a2_q3 * t1524);
+        let t1527 = mul_add(
+            t1472,
+            t163,
+            mul_add(p.a2_q2_inertia_zz, t1471, mul_add(t136, -t168, t1453 * t167)),
+        )
+            + mul_add(t1474, t184, mul_add(c_a2_q3, t1525, -s_a2_q3 * t1524));
+        let t1528 = mul_add(
+            -t1469,
+            t142,
+            mul_add(p.a2_q1_inertia_xx, t1468, -mul_add(t136, -t151, s_pitch * t149)),
+        )
+            + mul_add(p.a2_q2_origin_z, -t1475, mul_add(s_a2_q2, t1527, c_a2_q2 * t1526));
         let t1529 = mul_add(
-            t1482,
+            -t1460,
             t185,
-            mul_add(p.a2_q3_inertia_zz, t1481, mul_add(t136, -t190, t1467 * t189)),
+            mul_add(p.a2_q3_inertia_yy, t1446, -mul_add(t1454, t193, t1459 * t192)),
         );
-        let t1530 = (mul_add(t136, -t170, t215 * t172) - mul_add(t136, -t169, t215 * t167))
-            + mul_add(s_a2_q3, t1529, c_a2_q3 * t1528);
+        let t1530 = mul_add(
+            -t1462,
+            t163,
+            mul_add(p.a2_q2_inertia_yy, t1446, -mul_add(t1448, t171, t1453 * t170)),
+        )
+            + mul_add(p.a2_q3_origin_x, -t1463, t1529);
         let t1531 = mul_add(
-            t1480,
-            t163,
-            mul_add(p.a2_q2_inertia_zz, t1479, mul_add(t136, -t168, t216 * t167)),
-        )
-            + mul_add(t1482, t184, mul_add(c_a2_q3, t1529, -s_a2_q3 * t1528));
-        let t1532 = mul_add(
-            -t1477,
+            t1447,
             t142,
-            mul_add(p.a2_q1_inertia_xx, t1476, -mul_add(t136, -t151, s_pitch * t149)),
+            mul_add(p.a2_q1_inertia_yy, t1446, mul_add(s_pitch, t146, t134 * t148)),
         )
-            + mul_add(p.a2_q2_origin_z, -t1483, mul_add(s_a2_q2, t1531, c_a2_q2 * t1530));
+            + mul_add(p.a2_q2_origin_z, t1465, t1530);
+        let t1532 = mul_add(t66, -t122, t1490 * t124) - mul_add(t66, -t121, t1490 * t119);
         let t1533 = mul_add(
-            -t1468,
-            t185,
-            mul_add(p.a2_q3_inertia_yy, t1457, -mul_add(t217, t193, t1467 * t192)),
+            t1510,
+            t115,
+            mul_add(p.a1_q3_inertia_zz, t1509, mul_add(t66, -t120, t1495 * t119)),
         );
-        let t1534 = mul_add(
-            -t1470,
-            t163,
-            mul_add(p.a2_q2_inertia_yy, t1457, -mul_add(t215, t171, t216 * t170)),
-        )
-            + mul_add(p.a2_q3_origin_x, -t1471, t1533);
+        let t1534 = (mul_add(t66, -t100, t1484 * t102) - mul_add(t66, -t99, t1484 * t97))
+            + mul_add(s_a1_q3, t1533, c_a1_q3 * t1532);
         let t1535 = mul_add(
-            t1458,
-            t142,
-            mul_add(p.a2_q1_inertia_yy, t1457, mul_add(s_pitch, t146, t134 * t148)),
+            t1508,
+            t93,
+            mul_add(p.a1_q2_inertia_zz, t1507, mul_add(t66, -t98, t1489 * t97)),
         )
-            + mul_add(p.a2_q2_origin_z, t1473, t1534);
-        let t1536 = mul_add(t66, -t122, t220 * t124) - mul_add(t66, -t121, t220 * t119);
+            + mul_add(t1510, t114, mul_add(c_a1_q3, t1533, -s_a1_q3 * t1532));
+        let t1536 = mul_add(
+            -t1505,
+            t72,
+            mul_add(p.a1_q1_inertia_xx, t1504, -mul_add(t66, -t81, s_pitch * t79)),
+        )
+            + mul_add(p.a1_q2_origin_z, -t1511, mul_add(s_a1_q2, t1535, c_a1_q2 * t1534));
         let t1537 = mul_add(
-            t1514,
+            -t1496,
             t115,
-            mul_add(p.a1_q3_inertia_zz, t1513, mul_add(t66, -t120, t1499 * t119)),
+            mul_add(p.a1_q3_inertia_yy, t1482, -mul_add(t1490, t123, t1495 * t122)),
         );
-        let t1538 = (mul_add(t66, -t100, t218 * t102) - mul_add(t66, -t99, t218 * t97))
-            + mul_add(s_a1_q3, t1537, c_a1_q3 * t1536);
+        let t1538 = mul_add(
+            -t1498,
+            t93,
+            mul_add(p.a1_q2_inertia_yy, t1482, -mul_add(t1484, t101, t1489 * t100)),
+        )
+            + mul_add(p.a1_q3_origin_x, -t1499, t1537);
         let t1539 = mul_add(
-            t1512,
-            t93,
-            mul_add(p.a1_q2_inertia_zz, t1511, mul_add(t66, -t98, t219 * t97)),
-        )
-            + mul_add(t1514, t114, mul_add(c_a1_q3, t1537, -s_a1_q3 * t1536));
-        let t1540 = mul_add(
-            -t1509,
+            t1483,
             t72,
-            mul_add(p.a1_q1_inertia_xx, t1508, -mul_add(t66, -t81, s_pitch * t79)),
+            mul_add(p.a1_q1_inertia_yy, t1482, mul_add(s_pitch, t76, t64 * t78)),
         )
-            + mul_add(p.a1_q2_origin_z, -t1515, mul_add(s_a1_q2, t1539, c_a1_q2 * t1538));
-        let t1541 = mul_add(
-            -t1500,
-            t115,
-            mul_add(p.a1_q3_inertia_yy, t1489, -mul_add(t220, t123, t1499 * t122)),
-        );
-        let t1542 = mul_add(
-            -t1502,
-            t93,
-            mul_add(p.a1_q2_inertia_yy, t1489, -mul_add(t218, t101, t219 * t100)),
-        )
-            + mul_add(p.a1_q3_origin_x, -t1503, t1541);
-        let t1543 = mul_add(
-            t1490,
-            t72,
-            mul_add(p.a1_q1_inertia_yy, t1489, mul_add(s_pitch, t76, t64 * t78)),
-        )
-            + mul_add(p.a1_q2_origin_z, t1505, t1542);
-        let t1544 = (mul_add(
+            + mul_add(p.a1_q2_origin_z, t1501, t1538);
+        let t1540 = (mul_add(
                 p.platform_inertia_yy,
                 t0,
                 mul_add(s_pitch, t18, c_pitch * t19) - mul_add(s_pitch, t25, c_pitch * t24),
             )
-                + (mul_add(c_a2_q1, t1535, s_a2_q1 * t1532)
-                        + mul_add(p.a2_mount_x, -t1519, p.a2_mount_z * t1485)))
-            + (mul_add(c_a1_q1, t1543, s_a1_q1 * t1540)
-                    + mul_add(p.a1_mount_x, -t1520, p.a1_mount_z * t1517));
-        let t1545 = (mul_add(t136, -t150, t149 * t134) - mul_add(t136, -t146, t134 * t147))
-            + mul_add(s_a2_q2, -t1530, c_a2_q2 * t1531);
-        let t1546 = (mul_add(t66, -t80, t79 * t64) - mul_add(t66, -t76, t64 * t77))
-            + mul_add(s_a1_q2, -t1538, c_a1_q2 * t1539);
-        let t1547 = (mul_add(p.platform_inertia_zz, t1452, mul_add(c_pitch, -t20, c_pitch * t21))
-                + (t1545 + mul_add(p.a2_mount_y, -t1485, p.a2_mount_x * t1523)))
-            + (t1546 + mul_add(p.a1_mount_y, -t1517, p.a1_mount_x * t1524));
-        let t1548 = (mul_add(
+                + (mul_add(c_a2_q1, t1531, s_a2_q1 * t1528)
+                        + mul_add(p.a2_mount_x, -t1515, p.a2_mount_z * t1477)))
+            + (mul_add(c_a1_q1, t1539, s_a1_q1 * t1536)
+                    + mul_add(p.a1_mount_x, -t1516, p.a1_mount_z * t1513));
+        let t1541 = (mul_add(t136, -t150, t149 * t134) - mul_add(t136, -t146, t134 * t147))
+            + mul_add(s_a2_q2, -t1526, c_a2_q2 * t1527);
+        let t1542 = (mul_add(t66, -t80, t79 * t64) - mul_add(t66, -t76, t64 * t77))
+            + mul_add(s_a1_q2, -t1534, c_a1_q2 * t1535);
+        let t1543 = (mul_add(p.platform_inertia_zz, t1441, mul_add(c_pitch, -t20, c_pitch * t21))
+                + (t1541 + mul_add(p.a2_mount_y, -t1477, p.a2_mount_x * t1519)))
+            + (t1542 + mul_add(p.a1_mount_y, -t1513, p.a1_mount_x * t1520));
+        let t1544 = (mul_add(
                 p.platform_inertia_xx,
-                t1454,
+                t1443,
                 mul_add(s_pitch, -t21, p.platform_inertia_zz * t14),
             )
-                + (mul_add(s_a2_q1, -t1535, c_a2_q1 * t1532)
-                        + mul_add(p.a2_mount_z, -t1523, p.a2_mount_y * t1519)))
-            + (mul_add(s_a1_q1, -t1543, c_a1_q1 * t1540)
-                    + mul_add(p.a1_mount_z, -t1524, p.a1_mount_y * t1520));
-        let t1549 = -t131 + (-t132 + t133);
-        let t1550 = mul_add(w_platform_z, p.a2_mount_z, t1018);
+                + (mul_add(s_a2_q1, -t1531, c_a2_q1 * t1528)
+                        + mul_add(p.a2_mount_z, -t1519, p.a2_mount_y * t1515)))
+            + (mul_add(s_a1_q1, -t1539, c_a1_q1 * t1536)
+                    + mul_add(p.a1_mount_z, -t1520, p.a1_mount_y * t1516));
+        let t1545 = -t131 + (-t132 + t133);
+        let t1546 = mul_add(w_platform_z, p.a2_mount_z, t1000);
+        let t1547 = mul_add(2.0 * s_a2_q1, t1546, c_a2_q1 * t1545);
+        let t1548 = mul_add(w_platform_z, s_a2_q1, -a2_q1_dot * s_a2_q1);
+        let t1549 = mul_add(s_a2_q1, t144, mul_add(p.a2_q1_com_z, t1548, t1547));
+        let t1550 = mul_add(s_a2_q1, t153, mul_add(p.a2_q2_origin_z, t1548, t1547));
         (
             pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, tau_x,
             tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3, tau_a2_q1,
@@ -5014,373 +5015,372 @@ pub fn forward_dynamics_derivatives(
             t163, t164, t165, t166, t167, t168, t169, t170, t171, t172, t173, t174, t175, s_a2_q3,
             c_a2_q3, t176, t177, w_a2_q3_x, w_a2_q3_y, t182, t183, t184, t185, t186, t187, t188,
             t189, t190, t191, t192, t193, t194, t195, t196, t197, t198, t199, t200, t201, t202,
-            t203, t204, t205, t206, t221, t222, t223, t226, t231, t233, t234, t235, t236, t238,
-            t240, t242, t245, t250, t252, t253, t254, t255, t257, t259, t269, t273, t274, t275,
-            t278, t284, t303, t307, t308, t309, t312, t318, t335, t338, t340, t341, t342, t344,
-            t345, t346, t347, t348, t349, t350, t351, t352, t353, t354, t355, t356, t357, t358,
-            t359, t360, t361, t362, t363, t364, t367, t368, t369, t370, t371, t372, t373, t374,
-            t375, t376, t377, t378, t379, t380, t383, t384, t385, t386, t387, t388, t389, t390,
+            t203, t204, t205, t206, t210, t216, t220, t224, t228, t230, t231, t235, t241, t259,
+            t263, t267, t269, t270, t274, t280, t297, t300, t302, t303, t304, t306, t307, t308,
+            t309, t310, t311, t312, t313, t314, t315, t316, t317, t318, t319, t320, t321, t322,
+            t323, t324, t325, t326, t329, t330, t331, t332, t333, t334, t335, t337, t341, t342,
+            t343, t344, t345, t346, t347, t348, t349, t350, t351, t352, t355, t356, t357, t358,
+            t359, t360, t361, t363, t367, t368, t369, t370, t371, t372, t373, t374, t375, t376,
+            t377, t378, t379, t380, t381, t382, t383, t384, t385, t386, t387, t388, t389, t390,
             t391, t392, t393, t394, t395, t396, t397, t398, t399, t400, t401, t402, t403, t404,
-            t405, t406, t407, t408, t409, t410, t411, t412, t413, t414, t415, t416, t417, t418,
-            t419, t420, t421, t422, t423, t424, t425, t426, t429, t430, t431, t432, t436, t437,
-            t442, t443, t444, t448, t449, t453, t454, t455, t458, t460, t461, t462, t463, t467,
-            t468, t473, t474, t475, t479, t480, t484, t485, t486, t489, t491, t492, t493, t494,
-            t495, t496, t497, t500, t501, t502, t503, t504, t505, t508, t509, t510, t511, t512,
-            t513, t518, t519, t520, t522, t523, t524, t527, t528, t529, t530, t531, t532, t535,
-            t536, t537, t538, t539, t540, t545, t546, t547, t550, t551, t556, t564, t568, t569,
-            t574, t582, t586, t588, t589, t590, t591, t592, t593, t594, t595, t596, t597, t769,
-            t770, t771, t772, t773, t774, t775, t776, t777, t778, t779, t780, t781, t782, t783,
-            t784, t848, t850, t851, t853, t854, t859, t865, t867, t873, t874, t879, t880, t900,
-            t902, t903, t906, t911, t913, t918, t919, t924, t925, t954, t955, t956, t957, t958,
-            t959, t960, t961, t962, t970, t983, t984, t985, t986, t987, t988, t989, t990, t991,
-            t992, t993, t994, t995, t996, t997, t998, t999, t1000, t1001, t1002, t1003, t1004,
-            t1005, t1006, t1007, t1008, t1009, t1010, t1012, t1013, t1014, t1015, t1016, t1017,
-            t1019, t1027, t1028, t1033, t1034, t1035, t1040, t1059, t1060, t1066, t1067, t1072,
-            t1073, t1074, t1079, t1108, t1109, t1110, t1111, t1112, t1113, t1114, t1115, t1116,
-            t1124, t1139, t1141, t1143, t1148, t1172, t1185, t1186, t1190, t1208, t1221, t1235,
-            t1249, t1251, t1253, t1258, t1282, t1295, t1296, t1300, t1318, t1331, t1345, t1425,
-            t1428, t1429, t1430, t1436, t1437, t1444, t1445, t1447, t1448, t1449, t1450, t1451,
-            t1522, t1525, t1526, t1527, t1533, t1534, t1541, t1542, t1544, t1545, t1546, t1547,
-            t1548, t1549, t1550,
+            t405, t406, t407, t408, t411, t412, t413, t414, t418, t419, t424, t425, t426, t430,
+            t431, t435, t436, t437, t440, t442, t443, t444, t445, t449, t450, t455, t456, t457,
+            t461, t462, t466, t467, t468, t471, t473, t474, t475, t476, t477, t478, t479, t482,
+            t483, t484, t485, t486, t487, t490, t491, t492, t493, t494, t495, t500, t501, t502,
+            t504, t505, t506, t509, t510, t511, t512, t513, t514, t517, t518, t519, t520, t521,
+            t522, t527, t528, t529, t532, t533, t538, t546, t550, t551, t556, t564, t568, t570,
+            t571, t572, t573, t574, t575, t576, t577, t578, t579, t751, t752, t753, t754, t755,
+            t756, t757, t758, t759, t760, t761, t762, t763, t764, t765, t766, t830, t832, t833,
+            t835, t836, t841, t847, t849, t855, t856, t861, t862, t882, t884, t885, t888, t893,
+            t895, t900, t901, t906, t907, t936, t937, t938, t939, t940, t941, t942, t943, t944,
+            t952, t965, t966, t967, t968, t969, t970, t971, t972, t973, t974, t975, t976, t977,
+            t978, t979, t980, t981, t982, t983, t984, t985, t986, t987, t988, t989, t990, t991,
+            t992, t994, t995, t996, t997, t998, t999, t1001, t1009, t1010, t1015, t1016, t1017,
+            t1022, t1041, t1042, t1048, t1049, t1054, t1055, t1056, t1061, t1090, t1091, t1092,
+            t1093, t1094, t1095, t1096, t1097, t1098, t1106, t1121, t1123, t1125, t1130, t1154,
+            t1167, t1168, t1172, t1190, t1203, t1217, t1231, t1233, t1235, t1240, t1264, t1277,
+            t1278, t1282, t1300, t1313, t1327, t1413, t1416, t1417, t1418, t1424, t1425, t1432,
+            t1433, t1435, t1436, t1437, t1438, t1439, t1518, t1521, t1522, t1523, t1529, t1530,
+            t1537, t1538, t1540, t1541, t1542, t1543, t1544, t1545, t1546, t1548, t1549, t1550,
         )
     };
     let (
-        t1617, t1620, t1621, t1622, t1628, t1629, t1636, t1637, t1639, t1640, t1641, t1642, t1643,
-        t1661, t1662, t1663, t1664, t1670, t1671, t1673, t1674, t1675, t1676, t1686, t1687, t1688,
-        t1689, t1698, t1699, t1701, t1702, t1703, t1704, t1707, t1712, t1713, t1714, t1715, t1721,
-        t1722, t1723, t1724, t1742, t1743, t1744, t1745, t1751, t1752, t1754, t1755, t1756, t1757,
+        t1615, t1618, t1619, t1620, t1626, t1627, t1634, t1635, t1637, t1638, t1639, t1640, t1641,
+        t1660, t1661, t1662, t1663, t1669, t1670, t1672, t1673, t1674, t1675, t1685, t1686, t1687,
+        t1688, t1697, t1698, t1700, t1701, t1702, t1703, t1706, t1711, t1712, t1713, t1714, t1720,
+        t1721, t1722, t1723, t1742, t1743, t1744, t1745, t1751, t1752, t1754, t1755, t1756, t1757,
         t1767, t1768, t1769, t1770, t1779, t1780, t1782, t1783, t1784, t1785, t1788, t1793, t1794,
         t1795, t1796, t1802, t1803, t1804, t1805, inv_d_11, l_11_10, l_11_5, l_11_4, l_11_3, l_11_2,
         l_11_1, l_11_0, inv_d_10, l_10_5, l_10_4, l_10_3, l_10_2, l_10_1, l_10_0, inv_d_9, l_9_5,
         l_9_4, l_9_3, l_9_2, l_9_1, l_9_0, inv_d_8, l_8_7, l_8_5, l_8_4, l_8_3, l_8_2, l_8_1, l_8_0,
         inv_d_7, l_7_5, l_7_4, l_7_3, l_7_2, l_7_1, l_7_0, inv_d_6, l_6_5, l_6_4, l_6_3, l_6_2,
         l_6_1, l_6_0, inv_d_5, l_5_4, l_5_3, l_5_2, l_5_1, l_5_0, inv_d_4, l_4_3, l_4_2, l_4_1,
-        l_4_0, inv_d_3, l_3_2, l_3_1, l_3_0, inv_d_2, l_2_1, l_2_0, inv_d_1, l_1_0, inv_d_0, t611,
-        t653, t654, t661, t662, t681, t682, t683, t684, t686, t687, t698, t699, t704, t709, t715,
-        t716, t740, t745, t751, t752, t756, t757, t760, t764, t765, t766, t767, t768, t821, t824,
-        t825, t826, t830, t831, t836, t837, t839, t840, t841, t842, t843, t948, t951, t952, t953,
-        t967, t968, t975, t976, t978, t979, t980, t981, t982, t1102, t1105, t1106, t1107, t1121,
-        t1122, t1129, t1130, t1132, t1133, t1134, t1135, t1136, t1168, t1169, t1170, t1171, t1177,
-        t1178, t1180, t1181, t1182, t1183, t1204, t1205, t1206, t1207, t1213, t1214, t1216, t1217,
-        t1218, t1219, t1231, t1232, t1233, t1234, t1240, t1241, t1243, t1244, t1245, t1246, t1278,
-        t1279, t1280, t1281, t1287, t1288, t1290, t1291, t1292, t1293, t1306, t1312, t1313, t1314,
-        t1315, t1316, t1317, t1320, t1321, t1322, t1323, t1324,
+        l_4_0, inv_d_3, l_3_2, l_3_1, l_3_0, inv_d_2, l_2_1, l_2_0, inv_d_1, l_1_0, inv_d_0, t593,
+        t635, t636, t643, t644, t663, t664, t665, t666, t668, t669, t680, t681, t686, t691, t697,
+        t698, t722, t727, t733, t734, t738, t739, t742, t746, t747, t748, t749, t750, t803, t806,
+        t807, t808, t812, t813, t818, t819, t821, t822, t823, t824, t825, t930, t933, t934, t935,
+        t949, t950, t957, t958, t960, t961, t962, t963, t964, t1084, t1087, t1088, t1089, t1103,
+        t1104, t1111, t1112, t1114, t1115, t1116, t1117, t1118, t1150, t1151, t1152, t1153, t1159,
+        t1160, t1162, t1163, t1164, t1165, t1186, t1187, t1188, t1189, t1195, t1196, t1198, t1199,
+        t1200, t1201, t1213, t1214, t1215, t1216, t1222, t1223, t1225, t1226, t1227, t1228, t1260,
+        t1261, t1262, t1263, t1269, t1270, t1272, t1273, t1274, t1275, t1288, t1294, t1295, t1296,
+        t1297, t1298, t1299, t1302, t1303, t1304, t1305, t1306,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
-        let t1551 = mul_add(2.0 * s_a2_q1, t1550, c_a2_q1 * t1549);
-        let t1552 = mul_add(w_platform_z, s_a2_q1, -a2_q1_dot * s_a2_q1);
-        let t1553 = mul_add(s_a2_q1, t144, mul_add(p.a2_q1_com_z, t1552, t1551));
-        let t1554 = mul_add(s_a2_q1, t153, mul_add(p.a2_q2_origin_z, t1552, t1551));
-        let t1555 = -t128 - (t127 + t129);
-        let t1556 = (-2.0 * mul_add(s_a2_q1, t154, c_a2_q1 * t152)) + t1555;
-        let t1557 = mul_add(s_a2_q2, -t1556, c_a2_q2 * t1554);
-        let t1558 = t1557 + (-2.0 * mul_add(c_a2_q1, t173, t174 * t158));
-        let t1559 = mul_add(c_a2_q2, t1556, s_a2_q2 * t1554);
-        let t1560 = mul_add(t175, t158, t174 * t156) + mul_add(p.a2_q3_origin_x, -t1552, t1559);
-        let t1561 = (-2.0 * mul_add(c_a2_q1, t188, t221 * t187))
-            + mul_add(s_a2_q3, -t1560, c_a2_q3 * t1558);
-        let t1562 = mul_add(s_a2_q3, -t158, c_a2_q3 * t156);
-        let t1563 = mul_add(t221, t186, t1562 * t187)
-            + mul_add(p.a2_q3_com_x, -t1552, mul_add(c_a2_q3, t1560, s_a2_q3 * t1558));
-        let t1564 = mul_add(
+        let t1551 = -t128 - (t127 + t129);
+        let t1552 = (-2.0 * mul_add(s_a2_q1, t154, c_a2_q1 * t152)) + t1551;
+        let t1553 = mul_add(s_a2_q2, -t1552, c_a2_q2 * t1550);
+        let t1554 = mul_add(c_a2_q3, t158, s_a2_q3 * t156);
+        let t1555 = t1553 + (-2.0 * mul_add(c_a2_q1, t173, t174 * t158));
+        let t1556 = mul_add(c_a2_q2, t1552, s_a2_q2 * t1550);
+        let t1557 = mul_add(t175, t158, t174 * t156) + mul_add(p.a2_q3_origin_x, -t1548, t1556);
+        let t1558 = (-2.0 * mul_add(c_a2_q1, t188, t1554 * t187))
+            + mul_add(s_a2_q3, -t1557, c_a2_q3 * t1555);
+        let t1559 = mul_add(s_a2_q3, -t158, c_a2_q3 * t156);
+        let t1560 = mul_add(t1554, t186, t1559 * t187)
+            + mul_add(p.a2_q3_com_x, -t1548, mul_add(c_a2_q3, t1557, s_a2_q3 * t1555));
+        let t1561 = mul_add(
             p.a2_q2_mass,
-            (-2.0 * mul_add(c_a2_q1, t166, t165 * t158)) + t1557,
-            mul_add(t1563, t183, t1561 * t182),
+            (-2.0 * mul_add(c_a2_q1, t166, t165 * t158)) + t1553,
+            mul_add(t1560, t183, t1558 * t182),
         );
-        let t1565 = mul_add(t164, t158, t165 * t156) + mul_add(p.a2_q2_com_x, -t1552, t1559);
-        let t1566 = mul_add(t1561, -t183, t1563 * t182);
-        let t1567 = mul_add(p.a2_q2_mass, t1565, t1566);
-        let t1568 = mul_add(s_a2_q2, t1567, c_a2_q2 * t1564);
-        let t1569 = mul_add(p.a2_q1_mass, t1553, t1568);
-        let t1570 = mul_add(s_a2_q1, -t1549, 2.0 * c_a2_q1 * t1550);
-        let t1571 = mul_add(w_platform_z, -c_a2_q1, a2_q1_dot * c_a2_q1);
-        let t1572 = mul_add(c_a2_q1, t144, mul_add(p.a2_q1_com_z, -t1571, t1570));
-        let t1573 = mul_add(c_a2_q1, t153, mul_add(p.a2_q2_origin_z, -t1571, t1570));
-        let t1574 = mul_add(a2_q2_dot, t156, mul_add(s_a2_q2, t1571, t1027));
-        let t1575 = mul_add(c_a2_q1, t164, t166 * t156) + mul_add(p.a2_q2_com_x, t1574, t1573);
-        let t1576 = mul_add(
+        let t1562 = mul_add(t164, t158, t165 * t156) + mul_add(p.a2_q2_com_x, -t1548, t1556);
+        let t1563 = mul_add(t1558, -t183, t1560 * t182);
+        let t1564 = mul_add(p.a2_q2_mass, t1562, t1563);
+        let t1565 = mul_add(s_a2_q2, t1564, c_a2_q2 * t1561);
+        let t1566 = mul_add(p.a2_q1_mass, t1549, t1565);
+        let t1567 = mul_add(s_a2_q1, -t1545, 2.0 * c_a2_q1 * t1546);
+        let t1568 = mul_add(w_platform_z, -c_a2_q1, a2_q1_dot * c_a2_q1);
+        let t1569 = mul_add(c_a2_q1, t144, mul_add(p.a2_q1_com_z, -t1568, t1567));
+        let t1570 = mul_add(c_a2_q1, t153, mul_add(p.a2_q2_origin_z, -t1568, t1567));
+        let t1571 = mul_add(a2_q2_dot, t156, mul_add(s_a2_q2, t1568, t1009));
+        let t1572 = mul_add(c_a2_q1, t164, t166 * t156) + mul_add(p.a2_q2_com_x, t1571, t1570);
+        let t1573 = mul_add(
             a2_q3_dot,
-            t1562,
+            t1559,
             mul_add(
                 c_a2_q3,
-                t1574,
-                s_a2_q3 * mul_add(-a2_q2_dot, t158, mul_add(c_a2_q2, t1571, -t1033)),
+                t1571,
+                s_a2_q3 * mul_add(-a2_q2_dot, t158, mul_add(c_a2_q2, t1568, -t1015)),
             ),
         );
-        let t1577 = mul_add(c_a2_q1, t186, t1562 * t188)
+        let t1574 = mul_add(c_a2_q1, t186, t1559 * t188)
             + mul_add(
                 p.a2_q3_com_x,
-                t1576,
-                mul_add(c_a2_q1, t175, t173 * t156) + mul_add(p.a2_q3_origin_x, t1574, t1573),
+                t1573,
+                mul_add(c_a2_q1, t175, t173 * t156) + mul_add(p.a2_q3_origin_x, t1571, t1570),
             );
-        let t1578 = mul_add(p.a2_q3_mass, t1577, p.a2_q2_mass * t1575);
-        let t1579 = mul_add(p.a2_q1_mass, t1572, t1578);
-        let t1580 = mul_add(s_a2_q1, -t1579, c_a2_q1 * t1569);
-        let t1581 = -t61 + (-t62 + t63);
-        let t1582 = mul_add(w_platform_z, p.a1_mount_z, t1059);
-        let t1583 = mul_add(2.0 * s_a1_q1, t1582, c_a1_q1 * t1581);
-        let t1584 = mul_add(w_platform_z, s_a1_q1, -a1_q1_dot * s_a1_q1);
-        let t1585 = mul_add(s_a1_q1, t74, mul_add(p.a1_q1_com_z, t1584, t1583));
-        let t1586 = mul_add(s_a1_q1, t83, mul_add(p.a1_q2_origin_z, t1584, t1583));
-        let t1587 = -t58 - (t57 + t59);
-        let t1588 = (-2.0 * mul_add(s_a1_q1, t84, c_a1_q1 * t82)) + t1587;
-        let t1589 = mul_add(s_a1_q2, -t1588, c_a1_q2 * t1586);
-        let t1590 = t1589 + (-2.0 * mul_add(c_a1_q1, t103, t104 * t88));
-        let t1591 = mul_add(c_a1_q2, t1588, s_a1_q2 * t1586);
-        let t1592 = mul_add(t105, t88, t104 * t86) + mul_add(p.a1_q3_origin_x, -t1584, t1591);
-        let t1593 = (-2.0 * mul_add(c_a1_q1, t118, t222 * t117))
-            + mul_add(s_a1_q3, -t1592, c_a1_q3 * t1590);
-        let t1594 = mul_add(s_a1_q3, -t88, c_a1_q3 * t86);
-        let t1595 = mul_add(t222, t116, t1594 * t117)
-            + mul_add(p.a1_q3_com_x, -t1584, mul_add(c_a1_q3, t1592, s_a1_q3 * t1590));
-        let t1596 = mul_add(
+        let t1575 = mul_add(p.a2_q3_mass, t1574, p.a2_q2_mass * t1572);
+        let t1576 = mul_add(p.a2_q1_mass, t1569, t1575);
+        let t1577 = mul_add(s_a2_q1, -t1576, c_a2_q1 * t1566);
+        let t1578 = -t61 + (-t62 + t63);
+        let t1579 = mul_add(w_platform_z, p.a1_mount_z, t1041);
+        let t1580 = mul_add(2.0 * s_a1_q1, t1579, c_a1_q1 * t1578);
+        let t1581 = mul_add(w_platform_z, s_a1_q1, -a1_q1_dot * s_a1_q1);
+        let t1582 = mul_add(s_a1_q1, t74, mul_add(p.a1_q1_com_z, t1581, t1580));
+        let t1583 = mul_add(s_a1_q1, t83, mul_add(p.a1_q2_origin_z, t1581, t1580));
+        let t1584 = -t58 - (t57 + t59);
+        let t1585 = (-2.0 * mul_add(s_a1_q1, t84, c_a1_q1 * t82)) + t1584;
+        let t1586 = mul_add(s_a1_q2, -t1585, c_a1_q2 * t1583);
+        let t1587 = mul_add(c_a1_q3, t88, s_a1_q3 * t86);
+        let t1588 = t1586 + (-2.0 * mul_add(c_a1_q1, t103, t104 * t88));
+        let t1589 = mul_add(c_a1_q2, t1585, s_a1_q2 * t1583);
+        let t1590 = mul_add(t105, t88, t104 * t86) + mul_add(p.a1_q3_origin_x, -t1581, t1589);
+        let t1591 = (-2.0 * mul_add(c_a1_q1, t118, t1587 * t117))
+            + mul_add(s_a1_q3, -t1590, c_a1_q3 * t1588);
+        let t1592 = mul_add(s_a1_q3, -t88, c_a1_q3 * t86);
+        let t1593 = mul_add(t1587, t116, t1592 * t117)
+            + mul_add(p.a1_q3_com_x, -t1581, mul_add(c_a1_q3, t1590, s_a1_q3 * t1588));
+        let t1594 = mul_add(
             p.a1_q2_mass,
-            (-2.0 * mul_add(c_a1_q1, t96, t95 * t88)) + t1589,
-            mul_add(t1595, t113, t1593 * t112),
+            (-2.0 * mul_add(c_a1_q1, t96, t95 * t88)) + t1586,
+            mul_add(t1593, t113, t1591 * t112),
         );
-        let t1597 = mul_add(t94, t88, t95 * t86) + mul_add(p.a1_q2_com_x, -t1584, t1591);
-        let t1598 = mul_add(t1593, -t113, t1595 * t112);
-        let t1599 = mul_add(p.a1_q2_mass, t1597, t1598);
-        let t1600 = mul_add(s_a1_q2, t1599, c_a1_q2 * t1596);
-        let t1601 = mul_add(p.a1_q1_mass, t1585, t1600);
-        let t1602 = mul_add(s_a1_q1, -t1581, 2.0 * c_a1_q1 * t1582);
-        let t1603 = mul_add(w_platform_z, -c_a1_q1, a1_q1_dot * c_a1_q1);
-        let t1604 = mul_add(c_a1_q1, t74, mul_add(p.a1_q1_com_z, -t1603, t1602));
-        let t1605 = mul_add(c_a1_q1, t83, mul_add(p.a1_q2_origin_z, -t1603, t1602));
-        let t1606 = mul_add(a1_q2_dot, t86, mul_add(s_a1_q2, t1603, t1066));
-        let t1607 = mul_add(c_a1_q1, t94, t96 * t86) + mul_add(p.a1_q2_com_x, t1606, t1605);
-        let t1608 = mul_add(
+        let t1595 = mul_add(t94, t88, t95 * t86) + mul_add(p.a1_q2_com_x, -t1581, t1589);
+        let t1596 = mul_add(t1591, -t113, t1593 * t112);
+        let t1597 = mul_add(p.a1_q2_mass, t1595, t1596);
+        let t1598 = mul_add(s_a1_q2, t1597, c_a1_q2 * t1594);
+        let t1599 = mul_add(p.a1_q1_mass, t1582, t1598);
+        let t1600 = mul_add(s_a1_q1, -t1578, 2.0 * c_a1_q1 * t1579);
+        let t1601 = mul_add(w_platform_z, -c_a1_q1, a1_q1_dot * c_a1_q1);
+        let t1602 = mul_add(c_a1_q1, t74, mul_add(p.a1_q1_com_z, -t1601, t1600));
+        let t1603 = mul_add(c_a1_q1, t83, mul_add(p.a1_q2_origin_z, -t1601, t1600));
+        let t1604 = mul_add(a1_q2_dot, t86, mul_add(s_a1_q2, t1601, t1048));
+        let t1605 = mul_add(c_a1_q1, t94, t96 * t86) + mul_add(p.a1_q2_com_x, t1604, t1603);
+        let t1606 = mul_add(
             a1_q3_dot,
-            t1594,
+            t1592,
             mul_add(
                 c_a1_q3,
-                t1606,
-                s_a1_q3 * mul_add(-a1_q2_dot, t88, mul_add(c_a1_q2, t1603, -t1072)),
+                t1604,
+                s_a1_q3 * mul_add(-a1_q2_dot, t88, mul_add(c_a1_q2, t1601, -t1054)),
             ),
         );
-        let t1609 = mul_add(c_a1_q1, t116, t1594 * t118)
+        let t1607 = mul_add(c_a1_q1, t116, t1592 * t118)
             + mul_add(
                 p.a1_q3_com_x,
-                t1608,
-                mul_add(c_a1_q1, t105, t103 * t86) + mul_add(p.a1_q3_origin_x, t1606, t1605),
+                t1606,
+                mul_add(c_a1_q1, t105, t103 * t86) + mul_add(p.a1_q3_origin_x, t1604, t1603),
             );
-        let t1610 = mul_add(p.a1_q3_mass, t1609, p.a1_q2_mass * t1607);
-        let t1611 = mul_add(p.a1_q1_mass, t1604, t1610);
-        let t1612 = mul_add(s_a1_q1, -t1611, c_a1_q1 * t1601);
-        let t1613 = t1580 + t1612;
-        let t1614 = mul_add(
+        let t1608 = mul_add(p.a1_q3_mass, t1607, p.a1_q2_mass * t1605);
+        let t1609 = mul_add(p.a1_q1_mass, t1602, t1608);
+        let t1610 = mul_add(s_a1_q1, -t1609, c_a1_q1 * t1599);
+        let t1611 = t1577 + t1610;
+        let t1612 = mul_add(
             p.a2_q1_mass,
-            t1555 + (-2.0 * mul_add(s_a2_q1, t145, c_a2_q1 * t143)),
-            mul_add(s_a2_q2, -t1564, c_a2_q2 * t1567),
+            t1551 + (-2.0 * mul_add(s_a2_q1, t145, c_a2_q1 * t143)),
+            mul_add(s_a2_q2, -t1561, c_a2_q2 * t1564),
         );
-        let t1615 = mul_add(
+        let t1613 = mul_add(
             p.a1_q1_mass,
-            t1587 + (-2.0 * mul_add(s_a1_q1, t75, c_a1_q1 * t73)),
-            mul_add(s_a1_q2, -t1596, c_a1_q2 * t1599),
+            t1584 + (-2.0 * mul_add(s_a1_q1, t75, c_a1_q1 * t73)),
+            mul_add(s_a1_q2, -t1594, c_a1_q2 * t1597),
         );
-        let t1616 = t1614 + t1615;
-        let t1617 = mul_add(s_pitch, t1616, c_pitch * t1613);
-        let t1618 = mul_add(c_a2_q1, t1579, s_a2_q1 * t1569);
-        let t1619 = mul_add(c_a1_q1, t1611, s_a1_q1 * t1601);
-        let t1620 = t1618 + t1619;
-        let t1621 = mul_add(s_pitch, -t1613, c_pitch * t1616);
-        let t1622 = mul_add(s_roll, -t1621, c_roll * t1620);
-        let t1623 = mul_add(c_a2_q1, t192, t221 * t194) - mul_add(c_a2_q1, t191, t221 * t189);
+        let t1614 = t1612 + t1613;
+        let t1615 = mul_add(s_pitch, t1614, c_pitch * t1611);
+        let t1616 = mul_add(c_a2_q1, t1576, s_a2_q1 * t1566);
+        let t1617 = mul_add(c_a1_q1, t1609, s_a1_q1 * t1599);
+        let t1618 = t1616 + t1617;
+        let t1619 = mul_add(s_pitch, -t1611, c_pitch * t1614);
+        let t1620 = mul_add(s_roll, -t1619, c_roll * t1618);
+        let t1621 = mul_add(c_a2_q1, t192, t1554 * t194) - mul_add(c_a2_q1, t191, t1554 * t189);
+        let t1622 = mul_add(
+            t1574,
+            t185,
+            mul_add(p.a2_q3_inertia_zz, t1573, mul_add(c_a2_q1, t190, t1559 * t189)),
+        );
+        let t1623 = (mul_add(c_a2_q1, t170, t158 * t172) - mul_add(c_a2_q1, t169, t167 * t158))
+            + mul_add(s_a2_q3, t1622, c_a2_q3 * t1621);
         let t1624 = mul_add(
-            t1577,
-            t185,
-            mul_add(p.a2_q3_inertia_zz, t1576, mul_add(c_a2_q1, t190, t1562 * t189)),
-        );
-        let t1625 = (mul_add(c_a2_q1, t170, t158 * t172) - mul_add(c_a2_q1, t169, t167 * t158))
-            + mul_add(s_a2_q3, t1624, c_a2_q3 * t1623);
+            t1572,
+            t163,
+            mul_add(p.a2_q2_inertia_zz, t1571, mul_add(c_a2_q1, t168, t167 * t156)),
+        )
+            + mul_add(t1574, t184, mul_add(c_a2_q3, t1622, -s_a2_q3 * t1621));
+        let t1625 = mul_add(-t1569, t142, mul_add(p.a2_q1_inertia_xx, t1568, -c_a2_q1 * t151))
+            + mul_add(p.a2_q2_origin_z, -t1575, mul_add(s_a2_q2, t1624, c_a2_q2 * t1623));
         let t1626 = mul_add(
-            t1575,
-            t163,
-            mul_add(p.a2_q2_inertia_zz, t1574, mul_add(c_a2_q1, t168, t167 * t156)),
-        )
-            + mul_add(t1577, t184, mul_add(c_a2_q3, t1624, -s_a2_q3 * t1623));
-        let t1627 = mul_add(-t1572, t142, mul_add(p.a2_q1_inertia_xx, t1571, -c_a2_q1 * t151))
-            + mul_add(p.a2_q2_origin_z, -t1578, mul_add(s_a2_q2, t1626, c_a2_q2 * t1625));
-        let t1628 = mul_add(
-            -t1563,
+            -t1560,
             t185,
-            mul_add(p.a2_q3_inertia_yy, t1552, -mul_add(t221, t193, t1562 * t192)),
+            mul_add(p.a2_q3_inertia_yy, t1548, -mul_add(t1554, t193, t1559 * t192)),
         );
-        let t1629 = mul_add(
-            -t1565,
+        let t1627 = mul_add(
+            -t1562,
             t163,
-            mul_add(p.a2_q2_inertia_yy, t1552, -mul_add(t158, t171, t170 * t156)),
+            mul_add(p.a2_q2_inertia_yy, t1548, -mul_add(t158, t171, t170 * t156)),
         )
-            + mul_add(p.a2_q3_origin_x, -t1566, t1628);
-        let t1630 = mul_add(t1553, t142, mul_add(p.a2_q1_inertia_yy, t1552, s_a2_q1 * t148))
-            + mul_add(p.a2_q2_origin_z, t1568, t1629);
-        let t1631 = mul_add(c_a1_q1, t122, t222 * t124) - mul_add(c_a1_q1, t121, t222 * t119);
-        let t1632 = mul_add(
-            t1609,
-            t115,
-            mul_add(p.a1_q3_inertia_zz, t1608, mul_add(c_a1_q1, t120, t1594 * t119)),
-        );
-        let t1633 = (mul_add(c_a1_q1, t100, t88 * t102) - mul_add(c_a1_q1, t99, t97 * t88))
-            + mul_add(s_a1_q3, t1632, c_a1_q3 * t1631);
-        let t1634 = mul_add(
+            + mul_add(p.a2_q3_origin_x, -t1563, t1626);
+        let t1628 = mul_add(t1549, t142, mul_add(p.a2_q1_inertia_yy, t1548, s_a2_q1 * t148))
+            + mul_add(p.a2_q2_origin_z, t1565, t1627);
+        let t1629 = mul_add(c_a1_q1, t122, t1587 * t124) - mul_add(c_a1_q1, t121, t1587 * t119);
+        let t1630 = mul_add(
             t1607,
+            t115,
+            mul_add(p.a1_q3_inertia_zz, t1606, mul_add(c_a1_q1, t120, t1592 * t119)),
+        );
+        let t1631 = (mul_add(c_a1_q1, t100, t88 * t102) - mul_add(c_a1_q1, t99, t97 * t88))
+            + mul_add(s_a1_q3, t1630, c_a1_q3 * t1629);
+        let t1632 = mul_add(
+            t1605,
             t93,
-            mul_add(p.a1_q2_inertia_zz, t1606, mul_add(c_a1_q1, t98, t97 * t86)),
+            mul_add(p.a1_q2_inertia_zz, t1604, mul_add(c_a1_q1, t98, t97 * t86)),
         )
-            + mul_add(t1609, t114, mul_add(c_a1_q3, t1632, -s_a1_q3 * t1631));
-        let t1635 = mul_add(-t1604, t72, mul_add(p.a1_q1_inertia_xx, t1603, -c_a1_q1 * t81))
-            + mul_add(p.a1_q2_origin_z, -t1610, mul_add(s_a1_q2, t1634, c_a1_q2 * t1633));
-        let t1636 = mul_add(
+            + mul_add(t1607, t114, mul_add(c_a1_q3, t1630, -s_a1_q3 * t1629));
+        let t1633 = mul_add(-t1602, t72, mul_add(p.a1_q1_inertia_xx, t1601, -c_a1_q1 * t81))
+            + mul_add(p.a1_q2_origin_z, -t1608, mul_add(s_a1_q2, t1632, c_a1_q2 * t1631));
+        let t1634 = mul_add(
+            -t1593,
+            t115,
+            mul_add(p.a1_q3_inertia_yy, t1581, -mul_add(t1587, t123, t1592 * t122)),
+        );
+        let t1635 = mul_add(
             -t1595,
-            t115,
-            mul_add(p.a1_q3_inertia_yy, t1584, -mul_add(t222, t123, t1594 * t122)),
-        );
-        let t1637 = mul_add(
-            -t1597,
             t93,
-            mul_add(p.a1_q2_inertia_yy, t1584, -mul_add(t88, t101, t100 * t86)),
+            mul_add(p.a1_q2_inertia_yy, t1581, -mul_add(t88, t101, t100 * t86)),
         )
-            + mul_add(p.a1_q3_origin_x, -t1598, t1636);
-        let t1638 = mul_add(t1585, t72, mul_add(p.a1_q1_inertia_yy, t1584, s_a1_q1 * t78))
-            + mul_add(p.a1_q2_origin_z, t1600, t1637);
-        let t1639 = (mul_add(c_a2_q1, t1630, s_a2_q1 * t1627)
-                + mul_add(p.a2_mount_x, -t1614, p.a2_mount_z * t1580))
-            + (mul_add(c_a1_q1, t1638, s_a1_q1 * t1635)
-                    + mul_add(p.a1_mount_x, -t1615, p.a1_mount_z * t1612));
-        let t1640 = (mul_add(c_a2_q1, t150, s_a2_q1 * t149) - mul_add(c_a2_q1, t146, s_a2_q1 * t147))
-            + mul_add(s_a2_q2, -t1625, c_a2_q2 * t1626);
-        let t1641 = (mul_add(c_a1_q1, t80, s_a1_q1 * t79) - mul_add(c_a1_q1, t76, s_a1_q1 * t77))
-            + mul_add(s_a1_q2, -t1633, c_a1_q2 * t1634);
-        let t1642 = ((t25 + (-t18 + t22))
-                + (t1640 + mul_add(p.a2_mount_y, -t1580, p.a2_mount_x * t1618)))
-            + (t1641 + mul_add(p.a1_mount_y, -t1612, p.a1_mount_x * t1619));
-        let t1643 = ((-t19 + (t24 - t23))
-                + (mul_add(s_a2_q1, -t1630, c_a2_q1 * t1627)
-                        + mul_add(p.a2_mount_z, -t1618, p.a2_mount_y * t1614)))
-            + (mul_add(s_a1_q1, -t1638, c_a1_q1 * t1635)
-                    + mul_add(p.a1_mount_z, -t1619, p.a1_mount_y * t1615));
-        let t1644 = c_a1_q2 * t104;
-        let t1645 = mul_add(w_a1_q1_x, p.a1_q3_origin_x, mul_add(s_a1_q2, -t104, c_a1_q2 * t105));
-        let t1646 = mul_add(-2.0 * t223, t117, mul_add(s_a1_q3, -t1645, -2.0 * c_a1_q3 * t1644));
-        let t1647 = mul_add(s_a1_q2, -c_a1_q3, -t106);
-        let t1648 = mul_add(t223, t116, t1647 * t117)
-            + mul_add(w_a1_q1_x, p.a1_q3_com_x, mul_add(c_a1_q3, t1645, -2.0 * s_a1_q3 * t1644));
-        let t1649 = mul_add(-2.0 * p.a1_q2_mass * c_a1_q2, t95, mul_add(t1648, t113, t1646 * t112));
-        let t1650 = mul_add(w_a1_q1_x, p.a1_q2_com_x, mul_add(s_a1_q2, -t95, c_a1_q2 * t94));
-        let t1651 = mul_add(t1646, -t113, t1648 * t112);
-        let t1652 = mul_add(p.a1_q2_mass, t1650, t1651);
-        let t1653 = mul_add(s_a1_q2, t1652, c_a1_q2 * t1649);
-        let t1654 = mul_add(a1_q2_dot, -s_a1_q2, t87);
-        let t1655 = mul_add(p.a1_q2_com_x, t1654, -s_a1_q2 * t96);
-        let t1656 = mul_add(
+            + mul_add(p.a1_q3_origin_x, -t1596, t1634);
+        let t1636 = mul_add(t1582, t72, mul_add(p.a1_q1_inertia_yy, t1581, s_a1_q1 * t78))
+            + mul_add(p.a1_q2_origin_z, t1598, t1635);
+        let t1637 = (mul_add(c_a2_q1, t1628, s_a2_q1 * t1625)
+                + mul_add(p.a2_mount_x, -t1612, p.a2_mount_z * t1577))
+            + (mul_add(c_a1_q1, t1636, s_a1_q1 * t1633)
+                    + mul_add(p.a1_mount_x, -t1613, p.a1_mount_z * t1610));
+        let t1638 = (mul_add(c_a2_q1, t150, s_a2_q1 * t149) - mul_add(c_a2_q1, t146, s_a2_q1 * t147))
+            + mul_add(s_a2_q2, -t1623, c_a2_q2 * t1624);
+        let t1639 = (mul_add(c_a1_q1, t80, s_a1_q1 * t79) - mul_add(c_a1_q1, t76, s_a1_q1 * t77))
+            + mul_add(s_a1_q2, -t1631, c_a1_q2 * t1632);
+        let t1640 = ((t25 + (-t18 + t22))
+                + (t1638 + mul_add(p.a2_mount_y, -t1577, p.a2_mount_x * t1616)))
+            + (t1639 + mul_add(p.a1_mount_y, -t1610, p.a1_mount_x * t1617));
+        let t1641 = ((-t19 + (t24 - t23))
+                + (mul_add(s_a2_q1, -t1628, c_a2_q1 * t1625)
+                        + mul_add(p.a2_mount_z, -t1616, p.a2_mount_y * t1612)))
+            + (mul_add(s_a1_q1, -t1636, c_a1_q1 * t1633)
+                    + mul_add(p.a1_mount_z, -t1617, p.a1_mount_y * t1613));
+        let t1642 = mul_add(c_a1_q2, c_a1_q3, -t107);
+        let t1643 = c_a1_q2 * t104;
+        let t1644 = mul_add(w_a1_q1_x, p.a1_q3_origin_x, mul_add(s_a1_q2, -t104, c_a1_q2 * t105));
+        let t1645 = mul_add(-2.0 * t1642, t117, mul_add(s_a1_q3, -t1644, -2.0 * c_a1_q3 * t1643));
+        let t1646 = mul_add(-s_a1_q2, c_a1_q3, -t106);
+        let t1647 = mul_add(t1642, t116, t1646 * t117)
+            + mul_add(w_a1_q1_x, p.a1_q3_com_x, mul_add(c_a1_q3, t1644, -2.0 * s_a1_q3 * t1643));
+        let t1648 = mul_add(-2.0 * p.a1_q2_mass * c_a1_q2, t95, mul_add(t1647, t113, t1645 * t112));
+        let t1649 = mul_add(w_a1_q1_x, p.a1_q2_com_x, mul_add(s_a1_q2, -t95, c_a1_q2 * t94));
+        let t1650 = mul_add(t1645, -t113, t1647 * t112);
+        let t1651 = mul_add(p.a1_q2_mass, t1649, t1650);
+        let t1652 = mul_add(s_a1_q2, t1651, c_a1_q2 * t1648);
+        let t1653 = mul_add(a1_q2_dot, -s_a1_q2, t87);
+        let t1654 = mul_add(p.a1_q2_com_x, t1653, -s_a1_q2 * t96);
+        let t1655 = mul_add(
             a1_q3_dot,
-            t1647,
-            mul_add(c_a1_q3, t1654, s_a1_q3 * mul_add(-a1_q2_dot, c_a1_q2, t85)),
+            t1646,
+            mul_add(c_a1_q3, t1653, s_a1_q3 * mul_add(a1_q2_dot, -c_a1_q2, t85)),
         );
-        let t1657 = mul_add(
-            t1647,
+        let t1656 = mul_add(
+            t1646,
             t118,
-            mul_add(p.a1_q3_com_x, t1656, mul_add(p.a1_q3_origin_x, t1654, -s_a1_q2 * t103)),
+            mul_add(p.a1_q3_com_x, t1655, mul_add(p.a1_q3_origin_x, t1653, -s_a1_q2 * t103)),
         );
-        let t1658 = mul_add(p.a1_q3_mass, t1657, p.a1_q2_mass * t1655);
-        let t1659 = mul_add(s_a1_q1, -t1658, c_a1_q1 * t1653);
-        let t1660 = mul_add(s_a1_q2, -t1649, c_a1_q2 * t1652);
-        let t1661 = mul_add(s_pitch, t1660, c_pitch * t1659);
-        let t1662 = mul_add(c_a1_q1, t1658, s_a1_q1 * t1653);
-        let t1663 = mul_add(s_pitch, -t1659, c_pitch * t1660);
-        let t1664 = mul_add(s_roll, -t1663, c_roll * t1662);
-        let t1665 = mul_add(t223, -t119, t223 * t124);
-        let t1666 = mul_add(t1657, t115, mul_add(p.a1_q3_inertia_zz, t1656, t1647 * t119));
-        let t1667 = mul_add(c_a1_q2, -t97, c_a1_q2 * t102)
-            + mul_add(s_a1_q3, t1666, c_a1_q3 * t1665);
-        let t1668 = mul_add(t1655, t93, mul_add(p.a1_q2_inertia_zz, t1654, -s_a1_q2 * t97))
-            + mul_add(t1657, t114, mul_add(c_a1_q3, t1666, -s_a1_q3 * t1665));
-        let t1669 = (-t79 + t77)
-            + mul_add(p.a1_q2_origin_z, -t1658, mul_add(s_a1_q2, t1668, c_a1_q2 * t1667));
-        let t1670 = mul_add(
-            -t1648,
+        let t1657 = mul_add(p.a1_q3_mass, t1656, p.a1_q2_mass * t1654);
+        let t1658 = mul_add(s_a1_q1, -t1657, c_a1_q1 * t1652);
+        let t1659 = mul_add(s_a1_q2, -t1648, c_a1_q2 * t1651);
+        let t1660 = mul_add(s_pitch, t1659, c_pitch * t1658);
+        let t1661 = mul_add(c_a1_q1, t1657, s_a1_q1 * t1652);
+        let t1662 = mul_add(s_pitch, -t1658, c_pitch * t1659);
+        let t1663 = mul_add(s_roll, -t1662, c_roll * t1661);
+        let t1664 = mul_add(t1642, -t119, t1642 * t124);
+        let t1665 = mul_add(t1656, t115, mul_add(p.a1_q3_inertia_zz, t1655, t1646 * t119));
+        let t1666 = mul_add(c_a1_q2, -t97, c_a1_q2 * t102)
+            + mul_add(s_a1_q3, t1665, c_a1_q3 * t1664);
+        let t1667 = mul_add(t1654, t93, mul_add(p.a1_q2_inertia_zz, t1653, -s_a1_q2 * t97))
+            + mul_add(t1656, t114, mul_add(c_a1_q3, t1665, -s_a1_q3 * t1664));
+        let t1668 = (-t79 + t77)
+            + mul_add(p.a1_q2_origin_z, -t1657, mul_add(s_a1_q2, t1667, c_a1_q2 * t1666));
+        let t1669 = mul_add(
+            -t1647,
             t115,
-            mul_add(w_a1_q1_x, -p.a1_q3_inertia_yy, -mul_add(t223, t123, t1647 * t122)),
+            mul_add(w_a1_q1_x, -p.a1_q3_inertia_yy, -mul_add(t1642, t123, t1646 * t122)),
         );
-        let t1671 = mul_add(
-            -t1650,
+        let t1670 = mul_add(
+            -t1649,
             t93,
             mul_add(w_a1_q1_x, -p.a1_q2_inertia_yy, -mul_add(s_a1_q2, -t100, c_a1_q2 * t101)),
         )
-            + mul_add(p.a1_q3_origin_x, -t1651, t1670);
-        let t1672 = (t76 - t80) + mul_add(p.a1_q2_origin_z, t1653, t1671);
-        let t1673 = mul_add(c_a1_q1, t1672, s_a1_q1 * t1669)
-            + mul_add(p.a1_mount_x, -t1660, p.a1_mount_z * t1659);
-        let t1674 = mul_add(s_a1_q2, -t1667, c_a1_q2 * t1668);
-        let t1675 = t1674 + mul_add(p.a1_mount_y, -t1659, p.a1_mount_x * t1662);
-        let t1676 = mul_add(s_a1_q1, -t1672, c_a1_q1 * t1669)
-            + mul_add(p.a1_mount_z, -t1662, p.a1_mount_y * t1660);
-        let t1677 = -2.0 * mul_add(c_a1_q3, t103, t118);
-        let t1678 = s_a1_q3 * t103;
-        let t1679 = mul_add(-2.0 * w_a1_q2_y, t93, mul_add(2.0 * t1678, -t113, t1677 * t112));
-        let t1680 = mul_add(t1677, -t113, -2.0 * t1678 * t112);
-        let t1681 = mul_add(s_a1_q2, t1680, c_a1_q2 * t1679);
-        let t1682 = t925 + mul_add(2.0, t105, t925);
-        let t1683 = mul_add(p.a1_q3_mass, t1682, 2.0 * w_a1_q2_x * t93);
-        let t1684 = mul_add(s_a1_q1, -t1683, c_a1_q1 * t1681);
-        let t1685 = mul_add(s_a1_q2, -t1679, c_a1_q2 * t1680);
-        let t1686 = mul_add(s_pitch, t1685, c_pitch * t1684);
-        let t1687 = mul_add(c_a1_q1, t1683, s_a1_q1 * t1681);
-        let t1688 = mul_add(s_pitch, -t1684, c_pitch * t1685);
-        let t1689 = mul_add(s_roll, -t1688, c_roll * t1687);
-        let t1690 = t122 - t121;
-        let t1691 = c_a1_q3 * t1690;
-        let t1692 = t120 + t123;
-        let t1693 = mul_add(t1682, t115, t1692);
-        let t1694 = (t100 - t99) + mul_add(s_a1_q3, t1693, t1691);
-        let t1695 = s_a1_q3 * t1690;
-        let t1696 = mul_add(2.0 * t93, t94, t98 + t101)
-            + mul_add(t1682, t114, mul_add(c_a1_q3, t1693, -t1695));
-        let t1697 = mul_add(p.a1_q2_origin_z, -t1683, mul_add(s_a1_q2, t1696, c_a1_q2 * t1694));
-        let t1698 = 2.0 * t1678 * t115;
-        let t1699 = mul_add(p.a1_q3_origin_x, -t1680, t1698);
-        let t1700 = mul_add(p.a1_q2_origin_z, t1681, t1699);
-        let t1701 = mul_add(c_a1_q1, t1700, s_a1_q1 * t1697)
-            + mul_add(p.a1_mount_x, -t1685, p.a1_mount_z * t1684);
-        let t1702 = mul_add(s_a1_q2, -t1694, c_a1_q2 * t1696);
-        let t1703 = t1702 + mul_add(p.a1_mount_y, -t1684, p.a1_mount_x * t1687);
-        let t1704 = mul_add(s_a1_q1, -t1700, c_a1_q1 * t1697)
-            + mul_add(p.a1_mount_z, -t1687, p.a1_mount_y * t1685);
-        let t1705 = c_a1_q3 * w_a1_q3_y * t115;
-        let t1706 = s_a1_q3 * w_a1_q3_y * t115;
-        let t1707 = p.a1_q3_origin_x * t1706;
-        let t1708 = -2.0 * mul_add(s_a1_q2, -t1706, c_a1_q2 * t1705);
-        let t1709 = w_a1_q3_x * t115;
-        let t1710 = mul_add(2.0 * s_a1_q1, -t1709, c_a1_q1 * t1708);
-        let t1711 = 2.0 * mul_add(s_a1_q2, t1705, c_a1_q2 * t1706);
-        let t1712 = mul_add(s_pitch, t1711, c_pitch * t1710);
-        let t1713 = mul_add(2.0 * c_a1_q1, t1709, s_a1_q1 * t1708);
-        let t1714 = mul_add(s_pitch, -t1710, c_pitch * t1711);
-        let t1715 = mul_add(s_roll, -t1714, c_roll * t1713);
-        let t1716 = mul_add(2.0 * t115, t116, t1692);
-        let t1717 = mul_add(s_a1_q3, t1716, t1691);
-        let t1718 = mul_add(
+            + mul_add(p.a1_q3_origin_x, -t1650, t1669);
+        let t1671 = (t76 - t80) + mul_add(p.a1_q2_origin_z, t1652, t1670);
+        let t1672 = mul_add(c_a1_q1, t1671, s_a1_q1 * t1668)
+            + mul_add(p.a1_mount_x, -t1659, p.a1_mount_z * t1658);
+        let t1673 = mul_add(s_a1_q2, -t1666, c_a1_q2 * t1667);
+        let t1674 = t1673 + mul_add(p.a1_mount_y, -t1658, p.a1_mount_x * t1661);
+        let t1675 = mul_add(s_a1_q1, -t1671, c_a1_q1 * t1668)
+            + mul_add(p.a1_mount_z, -t1661, p.a1_mount_y * t1659);
+        let t1676 = -2.0 * mul_add(c_a1_q3, t103, t118);
+        let t1677 = s_a1_q3 * t103;
+        let t1678 = mul_add(-2.0 * w_a1_q2_y, t93, mul_add(2.0 * t1677, -t113, t1676 * t112));
+        let t1679 = mul_add(t1676, -t113, -2.0 * t1677 * t112);
+        let t1680 = mul_add(s_a1_q2, t1679, c_a1_q2 * t1678);
+        let t1681 = t907 + mul_add(2.0, t105, t907);
+        let t1682 = mul_add(p.a1_q3_mass, t1681, 2.0 * w_a1_q2_x * t93);
+        let t1683 = mul_add(s_a1_q1, -t1682, c_a1_q1 * t1680);
+        let t1684 = mul_add(s_a1_q2, -t1678, c_a1_q2 * t1679);
+        let t1685 = mul_add(s_pitch, t1684, c_pitch * t1683);
+        let t1686 = mul_add(c_a1_q1, t1682, s_a1_q1 * t1680);
+        let t1687 = mul_add(s_pitch, -t1683, c_pitch * t1684);
+        let t1688 = mul_add(s_roll, -t1687, c_roll * t1686);
+        let t1689 = t122 - t121;
+        let t1690 = c_a1_q3 * t1689;
+        let t1691 = t120 + t123;
+        let t1692 = mul_add(t1681, t115, t1691);
+        let t1693 = (t100 - t99) + mul_add(s_a1_q3, t1692, t1690);
+        let t1694 = s_a1_q3 * t1689;
+        let t1695 = mul_add(2.0 * t93, t94, t98 + t101)
+            + mul_add(t1681, t114, mul_add(c_a1_q3, t1692, -t1694));
+        let t1696 = mul_add(p.a1_q2_origin_z, -t1682, mul_add(s_a1_q2, t1695, c_a1_q2 * t1693));
+        let t1697 = 2.0 * t1677 * t115;
+        let t1698 = mul_add(p.a1_q3_origin_x, -t1679, t1697);
+        let t1699 = mul_add(p.a1_q2_origin_z, t1680, t1698);
+        let t1700 = mul_add(c_a1_q1, t1699, s_a1_q1 * t1696)
+            + mul_add(p.a1_mount_x, -t1684, p.a1_mount_z * t1683);
+        let t1701 = mul_add(s_a1_q2, -t1693, c_a1_q2 * t1695);
+        let t1702 = t1701 + mul_add(p.a1_mount_y, -t1683, p.a1_mount_x * t1686);
+        let t1703 = mul_add(s_a1_q1, -t1699, c_a1_q1 * t1696)
+            + mul_add(p.a1_mount_z, -t1686, p.a1_mount_y * t1684);
+        let t1704 = c_a1_q3 * w_a1_q3_y * t115;
+        let t1705 = s_a1_q3 * w_a1_q3_y * t115;
+        let t1706 = p.a1_q3_origin_x * t1705;
+        let t1707 = -2.0 * mul_add(s_a1_q2, -t1705, c_a1_q2 * t1704);
+        let t1708 = w_a1_q3_x * t115;
+        let t1709 = mul_add(2.0 * s_a1_q1, -t1708, c_a1_q1 * t1707);
+        let t1710 = 2.0 * mul_add(s_a1_q2, t1704, c_a1_q2 * t1705);
+        let t1711 = mul_add(s_pitch, t1710, c_pitch * t1709);
+        let t1712 = mul_add(2.0 * c_a1_q1, t1708, s_a1_q1 * t1707);
+        let t1713 = mul_add(s_pitch, -t1709, c_pitch * t1710);
+        let t1714 = mul_add(s_roll, -t1713, c_roll * t1712);
+        let t1715 = mul_add(2.0 * t115, t116, t1691);
+        let t1716 = mul_add(s_a1_q3, t1715, t1690);
+        let t1717 = mul_add(
             2.0 * p.a1_q3_origin_x * w_a1_q3_x,
             t115,
-            mul_add(c_a1_q3, t1716, -t1695),
+            mul_add(c_a1_q3, t1715, -t1694),
         );
-        let t1719 = mul_add(
+        let t1718 = mul_add(
             2.0 * p.a1_q2_origin_z,
-            -t1709,
-            mul_add(s_a1_q2, t1718, c_a1_q2 * t1717),
+            -t1708,
+            mul_add(s_a1_q2, t1717, c_a1_q2 * t1716),
         );
-        let t1720 = mul_add(p.a1_q2_origin_z, t1708, -2.0 * t1707);
-        let t1721 = mul_add(c_a1_q1, t1720, s_a1_q1 * t1719)
-            + mul_add(p.a1_mount_x, -t1711, p.a1_mount_z * t1710);
-        let t1722 = mul_add(s_a1_q2, -t1717, c_a1_q2 * t1718);
-        let t1723 = t1722 + mul_add(p.a1_mount_y, -t1710, p.a1_mount_x * t1713);
-        let t1724 = mul_add(s_a1_q1, -t1720, c_a1_q1 * t1719)
-            + mul_add(p.a1_mount_z, -t1713, p.a1_mount_y * t1711);
+        let t1719 = mul_add(p.a1_q2_origin_z, t1707, -2.0 * t1706);
+        let t1720 = mul_add(c_a1_q1, t1719, s_a1_q1 * t1718)
+            + mul_add(p.a1_mount_x, -t1710, p.a1_mount_z * t1709);
+        let t1721 = mul_add(s_a1_q2, -t1716, c_a1_q2 * t1717);
+        let t1722 = t1721 + mul_add(p.a1_mount_y, -t1709, p.a1_mount_x * t1712);
+        let t1723 = mul_add(s_a1_q1, -t1719, c_a1_q1 * t1718)
+            + mul_add(p.a1_mount_z, -t1712, p.a1_mount_y * t1710);
+        let t1724 = mul_add(c_a2_q2, c_a2_q3, -t177);
         let t1725 = c_a2_q2 * t174;
         let t1726 = mul_add(w_a2_q1_x, p.a2_q3_origin_x, mul_add(s_a2_q2, -t174, c_a2_q2 * t175));
-        let t1727 = mul_add(-2.0 * t242, t187, mul_add(s_a2_q3, -t1726, -2.0 * c_a2_q3 * t1725));
-        let t1728 = mul_add(s_a2_q2, -c_a2_q3, -t176);
-        let t1729 = mul_add(t242, t186, t1728 * t187)
+        let t1727 = mul_add(-2.0 * t1724, t187, mul_add(s_a2_q3, -t1726, -2.0 * c_a2_q3 * t1725));
+        let t1728 = mul_add(-s_a2_q2, c_a2_q3, -t176);
+        let t1729 = mul_add(t1724, t186, t1728 * t187)
             + mul_add(w_a2_q1_x, p.a2_q3_com_x, mul_add(c_a2_q3, t1726, -2.0 * s_a2_q3 * t1725));
         let t1730 = mul_add(
             -2.0 * p.a2_q2_mass * c_a2_q2,
@@ -5396,7 +5396,7 @@ pub fn forward_dynamics_derivatives(
         let t1737 = mul_add(
             a2_q3_dot,
             t1728,
-            mul_add(c_a2_q3, t1735, s_a2_q3 * mul_add(-a2_q2_dot, c_a2_q2, t155)),
+            mul_add(c_a2_q3, t1735, s_a2_q3 * mul_add(a2_q2_dot, -c_a2_q2, t155)),
         );
         let t1738 = mul_add(
             t1728,
@@ -5410,7 +5410,7 @@ pub fn forward_dynamics_derivatives(
         let t1743 = mul_add(c_a2_q1, t1739, s_a2_q1 * t1734);
         let t1744 = mul_add(s_pitch, -t1740, c_pitch * t1741);
         let t1745 = mul_add(s_roll, -t1744, c_roll * t1743);
-        let t1746 = mul_add(t242, -t189, t242 * t194);
+        let t1746 = mul_add(t1724, -t189, t1724 * t194);
         let t1747 = mul_add(t1738, t185, mul_add(p.a2_q3_inertia_zz, t1737, t1728 * t189));
         let t1748 = mul_add(c_a2_q2, -t167, c_a2_q2 * t172)
             + mul_add(s_a2_q3, t1747, c_a2_q3 * t1746);
@@ -5421,7 +5421,7 @@ pub fn forward_dynamics_derivatives(
         let t1751 = mul_add(
             -t1729,
             t185,
-            mul_add(w_a2_q1_x, -p.a2_q3_inertia_yy, -mul_add(t242, t193, t1728 * t192)),
+            mul_add(w_a2_q1_x, -p.a2_q3_inertia_yy, -mul_add(t1724, t193, t1728 * t192)),
         );
         let t1752 = mul_add(
             -t1731,
@@ -5441,7 +5441,7 @@ pub fn forward_dynamics_derivatives(
         let t1760 = mul_add(-2.0 * w_a2_q2_y, t163, mul_add(2.0 * t1759, -t183, t1758 * t182));
         let t1761 = mul_add(t1758, -t183, -2.0 * t1759 * t182);
         let t1762 = mul_add(s_a2_q2, t1761, c_a2_q2 * t1760);
-        let t1763 = t880 + mul_add(2.0, t175, t880);
+        let t1763 = t862 + mul_add(2.0, t175, t862);
         let t1764 = mul_add(p.a2_q3_mass, t1763, 2.0 * w_a2_q2_x * t163);
         let t1765 = mul_add(s_a2_q1, -t1764, c_a2_q1 * t1762);
         let t1766 = mul_add(s_a2_q2, -t1760, c_a2_q2 * t1761);
@@ -5497,14 +5497,14 @@ pub fn forward_dynamics_derivatives(
         let t1804 = t1803 + mul_add(p.a2_mount_y, -t1791, p.a2_mount_x * t1794);
         let t1805 = mul_add(s_a2_q1, -t1801, c_a2_q1 * t1800)
             + mul_add(p.a2_mount_z, -t1794, p.a2_mount_y * t1792);
-        let mut h_0_0 = t341;
+        let mut h_0_0 = t303;
         let mut h_1_0 = 0.0;
-        let mut h_1_1 = t341;
+        let mut h_1_1 = t303;
         let mut h_2_0 = 0.0;
         let mut h_2_1 = 0.0;
-        let mut h_2_2 = t341;
-        let mut h_3_0 = mul_add(c_yaw, -t354, -s_yaw * t346);
-        let mut h_3_1 = mul_add(s_yaw, -t354, c_yaw * t346);
+        let mut h_2_2 = t303;
+        let mut h_3_0 = mul_add(c_yaw, -t316, -s_yaw * t308);
+        let mut h_3_1 = mul_add(s_yaw, -t316, c_yaw * t308);
         let mut h_3_2 = 0.0;
         let mut h_3_3 = mul_add(
             c_roll,
@@ -5512,68 +5512,68 @@ pub fn forward_dynamics_derivatives(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t335, t351),
-                    c_pitch * mul_add(c_pitch, t340, -t348),
+                    -mul_add(s_pitch, -t297, t313),
+                    c_pitch * mul_add(c_pitch, t302, -t310),
                 ),
-                s_roll * t353,
+                s_roll * t315,
             ),
-            s_roll * t355,
+            s_roll * t317,
         );
-        let mut h_4_0 = -s_yaw * t356;
-        let mut h_4_1 = c_yaw * t356;
-        let mut h_4_2 = t354;
-        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t349, c_pitch * t352), s_roll * t350);
-        let mut h_4_4 = mul_add(s_pitch, t352, c_pitch * t349);
-        let mut h_5_0 = mul_add(s_yaw, t358, c_yaw * t347);
-        let mut h_5_1 = mul_add(c_yaw, -t358, s_yaw * t347);
-        let mut h_5_2 = c_roll * t357;
-        let mut h_5_3 = t355;
-        let mut h_5_4 = t350;
-        let mut h_5_5 = t338;
-        let h_6_0 = mul_add(s_yaw, -t364, -c_yaw * t362);
-        let h_6_1 = mul_add(s_yaw, -t362, c_yaw * t364);
-        let h_6_2 = mul_add(c_roll, t363, s_roll * t309);
-        let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t359, c_pitch * t361), s_roll * t360);
-        let h_6_4 = mul_add(s_pitch, t361, c_pitch * t359);
-        let h_6_5 = t360;
-        let h_6_6 = t318;
-        let mut h_7_0 = mul_add(s_yaw, -t372, c_yaw * t370);
-        let mut h_7_1 = mul_add(c_yaw, t372, s_yaw * t370);
-        let mut h_7_2 = mul_add(c_roll, t371, s_roll * t312);
-        let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t368, c_pitch * t367), s_roll * t369);
-        let mut h_7_4 = mul_add(s_pitch, t367, c_pitch * t368);
-        let mut h_7_5 = t369;
-        let mut h_7_7 = t303;
-        let h_8_0 = mul_add(s_yaw, -t235, c_yaw * t233);
-        let h_8_1 = mul_add(s_yaw, t233, c_yaw * t235);
-        let h_8_2 = mul_add(s_roll, t231, c_roll * t234);
-        let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t373, c_pitch * t236), s_roll * t374);
-        let h_8_4 = mul_add(c_pitch, t373, s_pitch * t236);
-        let h_8_5 = t374;
-        let h_8_7 = t240;
-        let h_8_8 = t238;
-        let h_9_0 = mul_add(s_yaw, -t380, -c_yaw * t378);
-        let h_9_1 = mul_add(s_yaw, -t378, c_yaw * t380);
-        let h_9_2 = mul_add(c_roll, t379, s_roll * t275);
-        let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t375, c_pitch * t377), s_roll * t376);
-        let h_9_4 = mul_add(s_pitch, t377, c_pitch * t375);
-        let h_9_5 = t376;
-        let h_9_9 = t284;
-        let mut h_10_0 = mul_add(s_yaw, -t388, c_yaw * t386);
-        let mut h_10_1 = mul_add(c_yaw, t388, s_yaw * t386);
-        let mut h_10_2 = mul_add(c_roll, t387, s_roll * t278);
-        let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t384, c_pitch * t383), s_roll * t385);
-        let mut h_10_4 = mul_add(s_pitch, t383, c_pitch * t384);
-        let mut h_10_5 = t385;
-        let mut h_10_10 = t269;
-        let h_11_0 = mul_add(s_yaw, -t254, c_yaw * t252);
-        let h_11_1 = mul_add(s_yaw, t252, c_yaw * t254);
-        let h_11_2 = mul_add(s_roll, t250, c_roll * t253);
-        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t389, c_pitch * t255), s_roll * t390);
-        let h_11_4 = mul_add(c_pitch, t389, s_pitch * t255);
-        let h_11_5 = t390;
-        let h_11_10 = t259;
-        let h_11_11 = t257;
+        let mut h_4_0 = -s_yaw * t318;
+        let mut h_4_1 = c_yaw * t318;
+        let mut h_4_2 = t316;
+        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t311, c_pitch * t314), s_roll * t312);
+        let mut h_4_4 = mul_add(s_pitch, t314, c_pitch * t311);
+        let mut h_5_0 = mul_add(s_yaw, t320, c_yaw * t309);
+        let mut h_5_1 = mul_add(c_yaw, -t320, s_yaw * t309);
+        let mut h_5_2 = c_roll * t319;
+        let mut h_5_3 = t317;
+        let mut h_5_4 = t312;
+        let mut h_5_5 = t300;
+        let h_6_0 = mul_add(s_yaw, -t326, -c_yaw * t324);
+        let h_6_1 = mul_add(s_yaw, -t324, c_yaw * t326);
+        let h_6_2 = mul_add(c_roll, t325, s_roll * t270);
+        let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t321, c_pitch * t323), s_roll * t322);
+        let h_6_4 = mul_add(s_pitch, t323, c_pitch * t321);
+        let h_6_5 = t322;
+        let h_6_6 = t280;
+        let mut h_7_0 = mul_add(s_yaw, -t334, c_yaw * t332);
+        let mut h_7_1 = mul_add(c_yaw, t334, s_yaw * t332);
+        let mut h_7_2 = mul_add(c_roll, t333, s_roll * t274);
+        let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t330, c_pitch * t329), s_roll * t331);
+        let mut h_7_4 = mul_add(s_pitch, t329, c_pitch * t330);
+        let mut h_7_5 = t331;
+        let mut h_7_7 = t263;
+        let h_8_0 = mul_add(s_yaw, -t346, c_yaw * t344);
+        let h_8_1 = mul_add(c_yaw, t346, s_yaw * t344);
+        let h_8_2 = mul_add(c_roll, t345, s_roll * t337);
+        let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t342, c_pitch * t341), s_roll * t343);
+        let h_8_4 = mul_add(s_pitch, t341, c_pitch * t342);
+        let h_8_5 = t343;
+        let h_8_7 = t335;
+        let h_8_8 = t210;
+        let h_9_0 = mul_add(s_yaw, -t352, -c_yaw * t350);
+        let h_9_1 = mul_add(s_yaw, -t350, c_yaw * t352);
+        let h_9_2 = mul_add(c_roll, t351, s_roll * t231);
+        let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t347, c_pitch * t349), s_roll * t348);
+        let h_9_4 = mul_add(s_pitch, t349, c_pitch * t347);
+        let h_9_5 = t348;
+        let h_9_9 = t241;
+        let mut h_10_0 = mul_add(s_yaw, -t360, c_yaw * t358);
+        let mut h_10_1 = mul_add(c_yaw, t360, s_yaw * t358);
+        let mut h_10_2 = mul_add(c_roll, t359, s_roll * t235);
+        let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t356, c_pitch * t355), s_roll * t357);
+        let mut h_10_4 = mul_add(s_pitch, t355, c_pitch * t356);
+        let mut h_10_5 = t357;
+        let mut h_10_10 = t224;
+        let h_11_0 = mul_add(s_yaw, -t372, c_yaw * t370);
+        let h_11_1 = mul_add(c_yaw, t372, s_yaw * t370);
+        let h_11_2 = mul_add(c_roll, t371, s_roll * t363);
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t368, c_pitch * t367), s_roll * t369);
+        let h_11_4 = mul_add(s_pitch, t367, c_pitch * t368);
+        let h_11_5 = t369;
+        let h_11_10 = t361;
+        let h_11_11 = t216;
         let inv_d_11 = 1.0 / h_11_11;
         let l_11_10 = h_11_10 * inv_d_11;
         h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
@@ -5814,29 +5814,29 @@ pub fn forward_dynamics_derivatives(
         let l_1_0 = h_1_0 * inv_d_1;
         h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
         let inv_d_0 = 1.0 / h_0_0;
-        let mut x_0 = -mul_add(s_yaw, -t593, c_yaw * t591) + tau_x;
-        let mut x_1 = -mul_add(c_yaw, t593, s_yaw * t591) + tau_y;
-        let mut x_2 = -((-t206 - t203 - t200 - t197) + mul_add(c_roll, t592, s_roll * t586))
-            - mul_add(-p.gravity_z, t341, -t205 - t202 - t199 - t196) + tau_z;
-        let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t588, c_pitch * t590), s_roll * t589)
+        let mut x_0 = -mul_add(s_yaw, -t575, c_yaw * t573) + tau_x;
+        let mut x_1 = -mul_add(c_yaw, t575, s_yaw * t573) + tau_y;
+        let mut x_2 = -((-t206 - t203 - t200 - t197) + mul_add(c_roll, t574, s_roll * t568))
+            - mul_add(-p.gravity_z, t303, -t205 - t202 - t199 - t196) + tau_z;
+        let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t570, c_pitch * t572), s_roll * t571)
             + tau_yaw;
-        let mut x_4 = -((mul_add(t421, t197, mul_add(t413, t200, mul_add(t405, t203, t397 * t206)))
-                    - mul_add(t203, t43, mul_add(t399, t203, mul_add(t206, t50, t391 * t206)))
-                    - mul_add(t197, t29, mul_add(t415, t197, mul_add(t200, t36, t407 * t200))))
-                + mul_add(s_pitch, t590, c_pitch * t588))
-            - (-mul_add(t347, -t3, p.gravity_z * t344) + mul_add(s_roll, -t597, c_roll * t596))
+        let mut x_4 = -((mul_add(t403, t197, mul_add(t395, t200, mul_add(t387, t203, t379 * t206)))
+                    - mul_add(t203, t43, mul_add(t381, t203, mul_add(t206, t50, t373 * t206)))
+                    - mul_add(t197, t29, mul_add(t397, t197, mul_add(t200, t36, t389 * t200))))
+                + mul_add(s_pitch, t572, c_pitch * t570))
+            - (-mul_add(t309, -t3, p.gravity_z * t306) + mul_add(s_roll, -t579, c_roll * t578))
             + tau_roll;
-        let mut x_5 = -((mul_add(t403, t203, mul_add(t401, t203, mul_add(t395, t206, t393 * t206)))
-                    + mul_add(t419, t197, mul_add(t417, t197, mul_add(t411, t200, t409 * t200))))
-                + t589)
-            - (-mul_add(t16, -t345, -t17 * t342) + mul_add(s_pitch, -t595, c_pitch * t594))
+        let mut x_5 = -((mul_add(t385, t203, mul_add(t383, t203, mul_add(t377, t206, t375 * t206)))
+                    + mul_add(t401, t197, mul_add(t399, t197, mul_add(t393, t200, t391 * t200))))
+                + t571)
+            - (-mul_add(t16, -t307, -t17 * t304) + mul_add(s_pitch, -t577, c_pitch * t576))
             + tau_pitch;
-        let mut x_6 = mul_add(mul_add(c_a1_q1, t3, t16 * s_a1_q1), t308, -t582) + tau_a1_q1;
-        let mut x_7 = -t574 + mul_add(t89, -t226, -t90 * t307) + tau_a1_q2;
-        let mut x_8 = mul_add(mul_add(t90, c_a1_q3, t89 * s_a1_q3), -t115, -t520) + tau_a1_q3;
-        let mut x_9 = mul_add(mul_add(c_a2_q1, t3, t16 * s_a2_q1), t274, -t564) + tau_a2_q1;
-        let mut x_10 = -t556 + mul_add(t159, -t245, -t160 * t273) + tau_a2_q2;
-        let mut x_11 = mul_add(mul_add(t160, c_a2_q3, t159 * s_a2_q3), -t185, -t547) + tau_a2_q3;
+        let mut x_6 = mul_add(mul_add(c_a1_q1, t3, t16 * s_a1_q1), t269, -t564) + tau_a1_q1;
+        let mut x_7 = -t556 + mul_add(t89, -t259, -t90 * t267) + tau_a1_q2;
+        let mut x_8 = mul_add(mul_add(t90, c_a1_q3, t89 * s_a1_q3), -t115, -t502) + tau_a1_q3;
+        let mut x_9 = mul_add(mul_add(c_a2_q1, t3, t16 * s_a2_q1), t230, -t546) + tau_a2_q1;
+        let mut x_10 = -t538 + mul_add(t159, -t220, -t160 * t228) + tau_a2_q2;
+        let mut x_11 = mul_add(mul_add(t160, c_a2_q3, t159 * s_a2_q3), -t185, -t529) + tau_a2_q3;
         x_10 = mul_add(l_11_10, -x_11, x_10);
         x_5 = mul_add(l_11_5, -x_11, x_5);
         x_4 = mul_add(l_11_4, -x_11, x_4);
@@ -5979,1039 +5979,1037 @@ pub fn forward_dynamics_derivatives(
         let a2_q1_ddot = qdd[9];
         let a2_q2_ddot = qdd[10];
         let a2_q3_ddot = qdd[11];
-        let t598 = -p.gravity_z + z_ddot;
-        let t599 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-        let t600 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-        let t601 = mul_add(s_roll, yaw_ddot, t423);
-        let t602 = mul_add(c_roll, yaw_ddot, -t424);
-        let t603 = mul_add(s_roll, t598, c_roll * t600);
-        let t604 = mul_add(s_roll, -t600, c_roll * t598);
-        let t605 = mul_add(s_pitch, -t602, c_pitch * roll_ddot);
-        let t606 = mul_add(c_pitch, t602, s_pitch * roll_ddot);
-        let t607 = -t425 + t605;
-        let t608 = t426 + t606;
-        let t609 = mul_add(s_pitch, -t604, c_pitch * t599);
-        let t610 = mul_add(c_pitch, t604, s_pitch * t599);
-        let t611 = t601 + pitch_ddot;
-        let t612 = t429 + (t609 + mul_add(p.a1_mount_y, -t608, p.a1_mount_z * t611));
-        let t613 = t430 + (t603 + mul_add(p.a1_mount_z, -t607, p.a1_mount_x * t608));
-        let t614 = t432 + (t610 + mul_add(p.a1_mount_x, -t611, p.a1_mount_y * t607));
-        let t615 = mul_add(s_a1_q1, t611, c_a1_q1 * t607);
-        let t616 = mul_add(s_a1_q1, -t607, c_a1_q1 * t611);
-        let t617 = t436 + t615;
-        let t618 = -t437 + t616;
-        let t619 = mul_add(s_a1_q1, t613, c_a1_q1 * t612);
-        let t620 = mul_add(s_a1_q1, -t612, c_a1_q1 * t613);
-        let t621 = t608 + a1_q1_ddot;
-        let t622 = t442 + mul_add(p.a1_q2_origin_z, t618, t619);
-        let t623 = t443 + mul_add(p.a1_q2_origin_z, -t617, t620);
-        let t624 = t444 + t614;
-        let t625 = mul_add(s_a1_q2, -t621, c_a1_q2 * t617);
-        let t626 = mul_add(c_a1_q2, t621, s_a1_q2 * t617);
-        let t627 = -t448 + t625;
-        let t628 = t449 + t626;
-        let t629 = mul_add(s_a1_q2, -t624, c_a1_q2 * t622);
-        let t630 = mul_add(c_a1_q2, t624, s_a1_q2 * t622);
-        let t631 = t618 + a1_q2_ddot;
-        let t632 = t453 + t629;
-        let t633 = t455 + mul_add(p.a1_q3_origin_x, -t631, t630);
-        let t634 = t458 + mul_add(c_a1_q3, t628, s_a1_q3 * t627);
-        let t635 = mul_add(s_a1_q3, -t633, c_a1_q3 * t632);
-        let t636 = mul_add(c_a1_q3, t633, s_a1_q3 * t632);
-        let t637 = t631 + a1_q3_ddot;
-        let t638 = t460 + (t609 + mul_add(p.a2_mount_y, -t608, p.a2_mount_z * t611));
-        let t639 = t461 + (t603 + mul_add(p.a2_mount_z, -t607, p.a2_mount_x * t608));
-        let t640 = t463 + (t610 + mul_add(p.a2_mount_x, -t611, p.a2_mount_y * t607));
-        let t641 = mul_add(s_a2_q1, t611, c_a2_q1 * t607);
-        let t642 = mul_add(s_a2_q1, -t607, c_a2_q1 * t611);
-        let t643 = t467 + t641;
-        let t644 = -t468 + t642;
-        let t645 = mul_add(s_a2_q1, t639, c_a2_q1 * t638);
-        let t646 = mul_add(s_a2_q1, -t638, c_a2_q1 * t639);
-        let t647 = t608 + a2_q1_ddot;
-        let t648 = t473 + mul_add(p.a2_q2_origin_z, t644, t645);
-        let t649 = t474 + mul_add(p.a2_q2_origin_z, -t643, t646);
-        let t650 = t475 + t640;
-        let t651 = mul_add(s_a2_q2, -t647, c_a2_q2 * t643);
-        let t652 = mul_add(c_a2_q2, t647, s_a2_q2 * t643);
-        let t653 = -t479 + t651;
-        let t654 = t480 + t652;
-        let t655 = mul_add(s_a2_q2, -t650, c_a2_q2 * t648);
-        let t656 = mul_add(c_a2_q2, t650, s_a2_q2 * t648);
-        let t657 = t644 + a2_q2_ddot;
-        let t658 = t484 + t655;
-        let t659 = t486 + mul_add(p.a2_q3_origin_x, -t657, t656);
-        let t660 = t489 + mul_add(c_a2_q3, t654, s_a2_q3 * t653);
-        let t661 = mul_add(s_a2_q3, -t659, c_a2_q3 * t658);
-        let t662 = mul_add(c_a2_q3, t659, s_a2_q3 * t658);
-        let t663 = t657 + a2_q3_ddot;
-        let t664 = p.platform_mass * t609;
-        let t665 = t495 + mul_add(p.a1_q1_com_z, t618, t619);
-        let t666 = t496 + mul_add(p.a1_q1_com_z, -t617, t620);
-        let t667 = t504 + mul_add(p.a1_q2_com_x, t628, t623);
-        let t668 = t505 + mul_add(p.a1_q2_com_x, -t631, t630);
-        let t669 = t511 + t635;
-        let t670 = t512
-            + mul_add(p.a1_q3_com_x, t634, t454 + mul_add(p.a1_q3_origin_x, t628, t623));
-        let t671 = t513 + mul_add(p.a1_q3_com_x, -t637, t636);
-        let t672 = mul_add(t670, t115, mul_add(p.a1_q3_inertia_zz, t634, t519));
-        let t673 = t522 + mul_add(p.a2_q1_com_z, t644, t645);
-        let t674 = t523 + mul_add(p.a2_q1_com_z, -t643, t646);
-        let t675 = t531 + mul_add(p.a2_q2_com_x, t654, t649);
-        let t676 = t532 + mul_add(p.a2_q2_com_x, -t657, t656);
-        let t677 = t538 + t661;
-        let t678 = t539
-            + mul_add(p.a2_q3_com_x, t660, t485 + mul_add(p.a2_q3_origin_x, t654, t649));
-        let t679 = t540 + mul_add(p.a2_q3_com_x, -t663, t662);
-        let t680 = mul_add(t678, t185, mul_add(p.a2_q3_inertia_zz, t660, t546));
-        let t681 = t677 * t182;
-        let t682 = t679 * t183;
-        let t683 = t679 * t182;
-        let t684 = t677 * t183;
-        let t685 = t683 - t684;
-        let t686 = s_a2_q3 * t680;
-        let t687 = c_a2_q3 * t680;
-        let t688 = mul_add(p.a2_q2_mass, t530 + t655, t681 + t682);
-        let t689 = mul_add(p.a2_q3_mass, t678, p.a2_q2_mass * t675);
-        let t690 = mul_add(p.a2_q2_mass, t676, t685);
-        let t691 = t535 + (t550 + t686);
-        let t692 = mul_add(t675, t163, mul_add(p.a2_q2_inertia_zz, t654, t537))
-            + mul_add(t678, t184, -t551 + t687);
-        let t693 = c_a2_q2 * t688;
-        let t694 = s_a2_q2 * t690;
-        let t695 = t693 + t694;
-        let t696 = c_a2_q2 * t690;
-        let t697 = s_a2_q2 * t688;
-        let t698 = c_a2_q2 * t691;
-        let t699 = s_a2_q2 * t692;
-        let t700 = c_a2_q2 * t692;
-        let t701 = s_a2_q2 * t691;
-        let t702 = mul_add(p.a2_q1_mass, t673, t695);
-        let t703 = mul_add(p.a2_q1_mass, t674, t689);
-        let t704 = mul_add(p.a2_q1_mass, t524 + t640, t696 - t697);
-        let t705 = mul_add(-t674, t142, mul_add(p.a2_q1_inertia_xx, t643, -t527))
-            + mul_add(p.a2_q2_origin_z, -t689, t698 + t699);
-        let t706 = mul_add(t673, t142, mul_add(p.a2_q1_inertia_yy, t644, t528))
+        let t580 = -p.gravity_z + z_ddot;
+        let t581 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+        let t582 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+        let t583 = mul_add(s_roll, yaw_ddot, t405);
+        let t584 = mul_add(c_roll, yaw_ddot, -t406);
+        let t585 = mul_add(s_roll, t580, c_roll * t582);
+        let t586 = mul_add(s_roll, -t582, c_roll * t580);
+        let t587 = mul_add(s_pitch, -t584, c_pitch * roll_ddot);
+        let t588 = mul_add(c_pitch, t584, s_pitch * roll_ddot);
+        let t589 = -t407 + t587;
+        let t590 = t408 + t588;
+        let t591 = mul_add(s_pitch, -t586, c_pitch * t581);
+        let t592 = mul_add(c_pitch, t586, s_pitch * t581);
+        let t593 = t583 + pitch_ddot;
+        let t594 = t411 + (t591 + mul_add(p.a1_mount_y, -t590, p.a1_mount_z * t593));
+        let t595 = t412 + (t585 + mul_add(p.a1_mount_z, -t589, p.a1_mount_x * t590));
+        let t596 = t414 + (t592 + mul_add(p.a1_mount_x, -t593, p.a1_mount_y * t589));
+        let t597 = mul_add(s_a1_q1, t593, c_a1_q1 * t589);
+        let t598 = mul_add(s_a1_q1, -t589, c_a1_q1 * t593);
+        let t599 = t418 + t597;
+        let t600 = -t419 + t598;
+        let t601 = mul_add(s_a1_q1, t595, c_a1_q1 * t594);
+        let t602 = mul_add(s_a1_q1, -t594, c_a1_q1 * t595);
+        let t603 = t590 + a1_q1_ddot;
+        let t604 = t424 + mul_add(p.a1_q2_origin_z, t600, t601);
+        let t605 = t425 + mul_add(p.a1_q2_origin_z, -t599, t602);
+        let t606 = t426 + t596;
+        let t607 = mul_add(s_a1_q2, -t603, c_a1_q2 * t599);
+        let t608 = mul_add(c_a1_q2, t603, s_a1_q2 * t599);
+        let t609 = -t430 + t607;
+        let t610 = t431 + t608;
+        let t611 = mul_add(s_a1_q2, -t606, c_a1_q2 * t604);
+        let t612 = mul_add(c_a1_q2, t606, s_a1_q2 * t604);
+        let t613 = t600 + a1_q2_ddot;
+        let t614 = t435 + t611;
+        let t615 = t437 + mul_add(p.a1_q3_origin_x, -t613, t612);
+        let t616 = t440 + mul_add(c_a1_q3, t610, s_a1_q3 * t609);
+        let t617 = mul_add(s_a1_q3, -t615, c_a1_q3 * t614);
+        let t618 = mul_add(c_a1_q3, t615, s_a1_q3 * t614);
+        let t619 = t613 + a1_q3_ddot;
+        let t620 = t442 + (t591 + mul_add(p.a2_mount_y, -t590, p.a2_mount_z * t593));
+        let t621 = t443 + (t585 + mul_add(p.a2_mount_z, -t589, p.a2_mount_x * t590));
+        let t622 = t445 + (t592 + mul_add(p.a2_mount_x, -t593, p.a2_mount_y * t589));
+        let t623 = mul_add(s_a2_q1, t593, c_a2_q1 * t589);
+        let t624 = mul_add(s_a2_q1, -t589, c_a2_q1 * t593);
+        let t625 = t449 + t623;
+        let t626 = -t450 + t624;
+        let t627 = mul_add(s_a2_q1, t621, c_a2_q1 * t620);
+        let t628 = mul_add(s_a2_q1, -t620, c_a2_q1 * t621);
+        let t629 = t590 + a2_q1_ddot;
+        let t630 = t455 + mul_add(p.a2_q2_origin_z, t626, t627);
+        let t631 = t456 + mul_add(p.a2_q2_origin_z, -t625, t628);
+        let t632 = t457 + t622;
+        let t633 = mul_add(s_a2_q2, -t629, c_a2_q2 * t625);
+        let t634 = mul_add(c_a2_q2, t629, s_a2_q2 * t625);
+        let t635 = -t461 + t633;
+        let t636 = t462 + t634;
+        let t637 = mul_add(s_a2_q2, -t632, c_a2_q2 * t630);
+        let t638 = mul_add(c_a2_q2, t632, s_a2_q2 * t630);
+        let t639 = t626 + a2_q2_ddot;
+        let t640 = t466 + t637;
+        let t641 = t468 + mul_add(p.a2_q3_origin_x, -t639, t638);
+        let t642 = t471 + mul_add(c_a2_q3, t636, s_a2_q3 * t635);
+        let t643 = mul_add(s_a2_q3, -t641, c_a2_q3 * t640);
+        let t644 = mul_add(c_a2_q3, t641, s_a2_q3 * t640);
+        let t645 = t639 + a2_q3_ddot;
+        let t646 = p.platform_mass * t591;
+        let t647 = t477 + mul_add(p.a1_q1_com_z, t600, t601);
+        let t648 = t478 + mul_add(p.a1_q1_com_z, -t599, t602);
+        let t649 = t486 + mul_add(p.a1_q2_com_x, t610, t605);
+        let t650 = t487 + mul_add(p.a1_q2_com_x, -t613, t612);
+        let t651 = t493 + t617;
+        let t652 = t494
+            + mul_add(p.a1_q3_com_x, t616, t436 + mul_add(p.a1_q3_origin_x, t610, t605));
+        let t653 = t495 + mul_add(p.a1_q3_com_x, -t619, t618);
+        let t654 = mul_add(t652, t115, mul_add(p.a1_q3_inertia_zz, t616, t501));
+        let t655 = t504 + mul_add(p.a2_q1_com_z, t626, t627);
+        let t656 = t505 + mul_add(p.a2_q1_com_z, -t625, t628);
+        let t657 = t513 + mul_add(p.a2_q2_com_x, t636, t631);
+        let t658 = t514 + mul_add(p.a2_q2_com_x, -t639, t638);
+        let t659 = t520 + t643;
+        let t660 = t521
+            + mul_add(p.a2_q3_com_x, t642, t467 + mul_add(p.a2_q3_origin_x, t636, t631));
+        let t661 = t522 + mul_add(p.a2_q3_com_x, -t645, t644);
+        let t662 = mul_add(t660, t185, mul_add(p.a2_q3_inertia_zz, t642, t528));
+        let t663 = t659 * t182;
+        let t664 = t661 * t183;
+        let t665 = t661 * t182;
+        let t666 = t659 * t183;
+        let t667 = t665 - t666;
+        let t668 = s_a2_q3 * t662;
+        let t669 = c_a2_q3 * t662;
+        let t670 = mul_add(p.a2_q2_mass, t512 + t637, t663 + t664);
+        let t671 = mul_add(p.a2_q3_mass, t660, p.a2_q2_mass * t657);
+        let t672 = mul_add(p.a2_q2_mass, t658, t667);
+        let t673 = t517 + (t532 + t668);
+        let t674 = mul_add(t657, t163, mul_add(p.a2_q2_inertia_zz, t636, t519))
+            + mul_add(t660, t184, -t533 + t669);
+        let t675 = c_a2_q2 * t670;
+        let t676 = s_a2_q2 * t672;
+        let t677 = t675 + t676;
+        let t678 = c_a2_q2 * t672;
+        let t679 = s_a2_q2 * t670;
+        let t680 = c_a2_q2 * t673;
+        let t681 = s_a2_q2 * t674;
+        let t682 = c_a2_q2 * t674;
+        let t683 = s_a2_q2 * t673;
+        let t684 = mul_add(p.a2_q1_mass, t655, t677);
+        let t685 = mul_add(p.a2_q1_mass, t656, t671);
+        let t686 = mul_add(p.a2_q1_mass, t506 + t622, t678 - t679);
+        let t687 = mul_add(-t656, t142, mul_add(p.a2_q1_inertia_xx, t625, -t509))
+            + mul_add(p.a2_q2_origin_z, -t671, t680 + t681);
+        let t688 = mul_add(t655, t142, mul_add(p.a2_q1_inertia_yy, t626, t510))
             + mul_add(
                 p.a2_q2_origin_z,
-                t695,
-                mul_add(-t676, t163, mul_add(p.a2_q2_inertia_yy, t657, -t536))
+                t677,
+                mul_add(-t658, t163, mul_add(p.a2_q2_inertia_yy, t639, -t518))
                     + mul_add(
                         p.a2_q3_origin_x,
-                        -t685,
-                        mul_add(-t679, t185, mul_add(p.a2_q3_inertia_yy, t663, -t545)),
+                        -t667,
+                        mul_add(-t661, t185, mul_add(p.a2_q3_inertia_yy, t645, -t527)),
                     ),
             );
-        let t707 = c_a2_q1 * t702;
-        let t708 = s_a2_q1 * t703;
-        let t709 = t707 - t708;
-        let t710 = s_a2_q1 * t702;
-        let t711 = c_a2_q1 * t703;
-        let t712 = t710 + t711;
-        let t713 = c_a2_q1 * t705;
-        let t714 = s_a2_q1 * t706;
-        let t715 = s_a2_q1 * t705;
-        let t716 = c_a2_q1 * t706;
-        let t717 = t669 * t112;
-        let t718 = t671 * t113;
-        let t719 = t671 * t112;
-        let t720 = t669 * t113;
-        let t721 = t719 - t720;
-        let t722 = s_a1_q3 * t672;
-        let t723 = c_a1_q3 * t672;
-        let t724 = mul_add(p.a1_q2_mass, t503 + t629, t717 + t718);
-        let t725 = mul_add(p.a1_q3_mass, t670, p.a1_q2_mass * t667);
-        let t726 = mul_add(p.a1_q2_mass, t668, t721);
-        let t727 = t508 + (t568 + t722);
-        let t728 = mul_add(t667, t93, mul_add(p.a1_q2_inertia_zz, t628, t510))
-            + mul_add(t670, t114, -t569 + t723);
-        let t729 = c_a1_q2 * t724;
-        let t730 = s_a1_q2 * t726;
-        let t731 = t729 + t730;
-        let t732 = c_a1_q2 * t726;
-        let t733 = s_a1_q2 * t724;
-        let t734 = c_a1_q2 * t727;
-        let t735 = s_a1_q2 * t728;
-        let t736 = c_a1_q2 * t728;
-        let t737 = s_a1_q2 * t727;
-        let t738 = mul_add(p.a1_q1_mass, t665, t731);
-        let t739 = mul_add(p.a1_q1_mass, t666, t725);
-        let t740 = mul_add(p.a1_q1_mass, t497 + t614, t732 - t733);
-        let t741 = mul_add(-t666, t72, mul_add(p.a1_q1_inertia_xx, t617, -t500))
-            + mul_add(p.a1_q2_origin_z, -t725, t734 + t735);
-        let t742 = mul_add(t665, t72, mul_add(p.a1_q1_inertia_yy, t618, t501))
+        let t689 = c_a2_q1 * t684;
+        let t690 = s_a2_q1 * t685;
+        let t691 = t689 - t690;
+        let t692 = s_a2_q1 * t684;
+        let t693 = c_a2_q1 * t685;
+        let t694 = t692 + t693;
+        let t695 = c_a2_q1 * t687;
+        let t696 = s_a2_q1 * t688;
+        let t697 = s_a2_q1 * t687;
+        let t698 = c_a2_q1 * t688;
+        let t699 = t651 * t112;
+        let t700 = t653 * t113;
+        let t701 = t653 * t112;
+        let t702 = t651 * t113;
+        let t703 = t701 - t702;
+        let t704 = s_a1_q3 * t654;
+        let t705 = c_a1_q3 * t654;
+        let t706 = mul_add(p.a1_q2_mass, t485 + t611, t699 + t700);
+        let t707 = mul_add(p.a1_q3_mass, t652, p.a1_q2_mass * t649);
+        let t708 = mul_add(p.a1_q2_mass, t650, t703);
+        let t709 = t490 + (t550 + t704);
+        let t710 = mul_add(t649, t93, mul_add(p.a1_q2_inertia_zz, t610, t492))
+            + mul_add(t652, t114, -t551 + t705);
+        let t711 = c_a1_q2 * t706;
+        let t712 = s_a1_q2 * t708;
+        let t713 = t711 + t712;
+        let t714 = c_a1_q2 * t708;
+        let t715 = s_a1_q2 * t706;
+        let t716 = c_a1_q2 * t709;
+        let t717 = s_a1_q2 * t710;
+        let t718 = c_a1_q2 * t710;
+        let t719 = s_a1_q2 * t709;
+        let t720 = mul_add(p.a1_q1_mass, t647, t713);
+        let t721 = mul_add(p.a1_q1_mass, t648, t707);
+        let t722 = mul_add(p.a1_q1_mass, t479 + t596, t714 - t715);
+        let t723 = mul_add(-t648, t72, mul_add(p.a1_q1_inertia_xx, t599, -t482))
+            + mul_add(p.a1_q2_origin_z, -t707, t716 + t717);
+        let t724 = mul_add(t647, t72, mul_add(p.a1_q1_inertia_yy, t600, t483))
             + mul_add(
                 p.a1_q2_origin_z,
-                t731,
-                mul_add(-t668, t93, mul_add(p.a1_q2_inertia_yy, t631, -t509))
+                t713,
+                mul_add(-t650, t93, mul_add(p.a1_q2_inertia_yy, t613, -t491))
                     + mul_add(
                         p.a1_q3_origin_x,
-                        -t721,
-                        mul_add(-t671, t115, mul_add(p.a1_q3_inertia_yy, t637, -t518)),
+                        -t703,
+                        mul_add(-t653, t115, mul_add(p.a1_q3_inertia_yy, t619, -t500)),
                     ),
             );
-        let t743 = c_a1_q1 * t738;
-        let t744 = s_a1_q1 * t739;
+        let t725 = c_a1_q1 * t720;
+        let t726 = s_a1_q1 * t721;
+        let t727 = t725 - t726;
+        let t728 = s_a1_q1 * t720;
+        let t729 = c_a1_q1 * t721;
+        let t730 = t728 + t729;
+        let t731 = c_a1_q1 * t723;
+        let t732 = s_a1_q1 * t724;
+        let t733 = s_a1_q1 * t723;
+        let t734 = c_a1_q1 * t724;
+        let t735 = (t646 + t691) + t727;
+        let t736 = mul_add(p.platform_mass, t585, t694) + t730;
+        let t737 = mul_add(p.platform_mass, t592, t686) + t722;
+        let t738 = (mul_add(p.platform_inertia_xx, t589, t473)
+                + ((t695 - t696) + mul_add(p.a2_mount_z, -t694, p.a2_mount_y * t686)))
+            + ((t731 - t732) + mul_add(p.a1_mount_z, -t730, p.a1_mount_y * t722));
+        let t739 = (mul_add(p.platform_inertia_zz, t590, t476)
+                + ((t511 + (t682 - t683)) + mul_add(p.a2_mount_y, -t691, p.a2_mount_x * t694)))
+            + ((t484 + (t718 - t719)) + mul_add(p.a1_mount_y, -t727, p.a1_mount_x * t730));
+        let t740 = c_pitch * t735;
+        let t741 = s_pitch * t737;
+        let t742 = t740 + t741;
+        let t743 = c_pitch * t737;
+        let t744 = s_pitch * t735;
         let t745 = t743 - t744;
-        let t746 = s_a1_q1 * t738;
-        let t747 = c_a1_q1 * t739;
-        let t748 = t746 + t747;
-        let t749 = c_a1_q1 * t741;
-        let t750 = s_a1_q1 * t742;
-        let t751 = s_a1_q1 * t741;
-        let t752 = c_a1_q1 * t742;
-        let t753 = (t664 + t709) + t745;
-        let t754 = mul_add(p.platform_mass, t603, t712) + t748;
-        let t755 = mul_add(p.platform_mass, t610, t704) + t740;
-        let t756 = (mul_add(p.platform_inertia_xx, t607, t491)
-                + ((t713 - t714) + mul_add(p.a2_mount_z, -t712, p.a2_mount_y * t704)))
-            + ((t749 - t750) + mul_add(p.a1_mount_z, -t748, p.a1_mount_y * t740));
-        let t757 = (mul_add(p.platform_inertia_zz, t608, t494)
-                + ((t529 + (t700 - t701)) + mul_add(p.a2_mount_y, -t709, p.a2_mount_x * t712)))
-            + ((t502 + (t736 - t737)) + mul_add(p.a1_mount_y, -t745, p.a1_mount_x * t748));
-        let t758 = c_pitch * t753;
-        let t759 = s_pitch * t755;
-        let t760 = t758 + t759;
-        let t761 = c_pitch * t755;
-        let t762 = s_pitch * t753;
-        let t763 = t761 - t762;
-        let t764 = c_pitch * t757;
-        let t765 = s_pitch * t756;
-        let t766 = c_roll * t754;
-        let t767 = s_roll * t763;
-        let t768 = t766 - t767;
-        let t785 = -t599;
-        let t786 = c_roll * t785;
-        let t787 = mul_add(t785, t10, c_pitch * t600);
-        let t788 = mul_add(s_a2_q1, t786, c_a2_q1 * t787);
-        let t789 = mul_add(t785, -t6, s_pitch * t600);
-        let t790 = mul_add(s_a2_q2, -t789, c_a2_q2 * t788);
-        let t791 = mul_add(c_a2_q2, t789, s_a2_q2 * t788);
-        let t792 = mul_add(s_a2_q3, -t791, c_a2_q3 * t790);
-        let t793 = mul_add(c_a2_q3, t791, s_a2_q3 * t790);
-        let t794 = mul_add(p.a2_q2_mass, t790, mul_add(t793, t183, t792 * t182));
-        let t795 = mul_add(t792, -t183, t793 * t182);
-        let t796 = mul_add(p.a2_q2_mass, t791, t795);
-        let t797 = mul_add(s_a2_q2, t796, c_a2_q2 * t794);
-        let t798 = mul_add(p.a2_q1_mass, t788, t797);
-        let t799 = mul_add(s_a2_q1, -t787, c_a2_q1 * t786);
-        let t800 = mul_add(p.a2_q3_mass, t799, p.a2_q2_mass * t799);
-        let t801 = mul_add(p.a2_q1_mass, t799, t800);
-        let t802 = mul_add(s_a2_q1, -t801, c_a2_q1 * t798);
-        let t803 = mul_add(s_a1_q1, t786, c_a1_q1 * t787);
-        let t804 = mul_add(s_a1_q2, -t789, c_a1_q2 * t803);
-        let t805 = mul_add(c_a1_q2, t789, s_a1_q2 * t803);
-        let t806 = mul_add(s_a1_q3, -t805, c_a1_q3 * t804);
-        let t807 = mul_add(c_a1_q3, t805, s_a1_q3 * t804);
-        let t808 = mul_add(p.a1_q2_mass, t804, mul_add(t807, t113, t806 * t112));
-        let t809 = mul_add(t806, -t113, t807 * t112);
-        let t810 = mul_add(p.a1_q2_mass, t805, t809);
-        let t811 = mul_add(s_a1_q2, t810, c_a1_q2 * t808);
-        let t812 = mul_add(p.a1_q1_mass, t803, t811);
-        let t813 = mul_add(s_a1_q1, -t787, c_a1_q1 * t786);
-        let t814 = mul_add(p.a1_q3_mass, t813, p.a1_q2_mass * t813);
-        let t815 = mul_add(p.a1_q1_mass, t813, t814);
-        let t816 = mul_add(s_a1_q1, -t815, c_a1_q1 * t812);
-        let t817 = mul_add(p.platform_mass, t787, t802) + t816;
-        let t818 = mul_add(p.a2_q1_mass, t789, mul_add(s_a2_q2, -t794, c_a2_q2 * t796));
-        let t819 = mul_add(p.a1_q1_mass, t789, mul_add(s_a1_q2, -t808, c_a1_q2 * t810));
-        let t820 = mul_add(p.platform_mass, t789, t818) + t819;
-        let t821 = mul_add(s_pitch, t820, c_pitch * t817);
-        let t822 = mul_add(c_a2_q1, t801, s_a2_q1 * t798);
-        let t823 = mul_add(c_a1_q1, t815, s_a1_q1 * t812);
-        let t824 = mul_add(p.platform_mass, t786, t822) + t823;
-        let t825 = mul_add(s_pitch, -t817, c_pitch * t820);
-        let t826 = mul_add(s_roll, -t825, c_roll * t824);
-        let t827 = t799 * t185;
-        let t828 = mul_add(t799, t163, mul_add(t799, t184, c_a2_q3 * t827));
-        let t829 = mul_add(
-            -t799,
+        let t746 = c_pitch * t739;
+        let t747 = s_pitch * t738;
+        let t748 = c_roll * t736;
+        let t749 = s_roll * t745;
+        let t750 = t748 - t749;
+        let t767 = -t581;
+        let t768 = c_roll * t767;
+        let t769 = mul_add(t767, t10, c_pitch * t582);
+        let t770 = mul_add(s_a2_q1, t768, c_a2_q1 * t769);
+        let t771 = mul_add(t767, -t6, s_pitch * t582);
+        let t772 = mul_add(s_a2_q2, -t771, c_a2_q2 * t770);
+        let t773 = mul_add(c_a2_q2, t771, s_a2_q2 * t770);
+        let t774 = mul_add(s_a2_q3, -t773, c_a2_q3 * t772);
+        let t775 = mul_add(c_a2_q3, t773, s_a2_q3 * t772);
+        let t776 = mul_add(p.a2_q2_mass, t772, mul_add(t775, t183, t774 * t182));
+        let t777 = mul_add(t774, -t183, t775 * t182);
+        let t778 = mul_add(p.a2_q2_mass, t773, t777);
+        let t779 = mul_add(s_a2_q2, t778, c_a2_q2 * t776);
+        let t780 = mul_add(p.a2_q1_mass, t770, t779);
+        let t781 = mul_add(s_a2_q1, -t769, c_a2_q1 * t768);
+        let t782 = mul_add(p.a2_q3_mass, t781, p.a2_q2_mass * t781);
+        let t783 = mul_add(p.a2_q1_mass, t781, t782);
+        let t784 = mul_add(s_a2_q1, -t783, c_a2_q1 * t780);
+        let t785 = mul_add(s_a1_q1, t768, c_a1_q1 * t769);
+        let t786 = mul_add(s_a1_q2, -t771, c_a1_q2 * t785);
+        let t787 = mul_add(c_a1_q2, t771, s_a1_q2 * t785);
+        let t788 = mul_add(s_a1_q3, -t787, c_a1_q3 * t786);
+        let t789 = mul_add(c_a1_q3, t787, s_a1_q3 * t786);
+        let t790 = mul_add(p.a1_q2_mass, t786, mul_add(t789, t113, t788 * t112));
+        let t791 = mul_add(t788, -t113, t789 * t112);
+        let t792 = mul_add(p.a1_q2_mass, t787, t791);
+        let t793 = mul_add(s_a1_q2, t792, c_a1_q2 * t790);
+        let t794 = mul_add(p.a1_q1_mass, t785, t793);
+        let t795 = mul_add(s_a1_q1, -t769, c_a1_q1 * t768);
+        let t796 = mul_add(p.a1_q3_mass, t795, p.a1_q2_mass * t795);
+        let t797 = mul_add(p.a1_q1_mass, t795, t796);
+        let t798 = mul_add(s_a1_q1, -t797, c_a1_q1 * t794);
+        let t799 = mul_add(p.platform_mass, t769, t784) + t798;
+        let t800 = mul_add(p.a2_q1_mass, t771, mul_add(s_a2_q2, -t776, c_a2_q2 * t778));
+        let t801 = mul_add(p.a1_q1_mass, t771, mul_add(s_a1_q2, -t790, c_a1_q2 * t792));
+        let t802 = mul_add(p.platform_mass, t771, t800) + t801;
+        let t803 = mul_add(s_pitch, t802, c_pitch * t799);
+        let t804 = mul_add(c_a2_q1, t783, s_a2_q1 * t780);
+        let t805 = mul_add(c_a1_q1, t797, s_a1_q1 * t794);
+        let t806 = mul_add(p.platform_mass, t768, t804) + t805;
+        let t807 = mul_add(s_pitch, -t799, c_pitch * t802);
+        let t808 = mul_add(s_roll, -t807, c_roll * t806);
+        let t809 = t781 * t185;
+        let t810 = mul_add(t781, t163, mul_add(t781, t184, c_a2_q3 * t809));
+        let t811 = mul_add(
+            -t781,
             t142,
-            mul_add(p.a2_q2_origin_z, -t800, mul_add(s_a2_q2, t828, t827 * t176)),
+            mul_add(p.a2_q2_origin_z, -t782, mul_add(s_a2_q2, t810, t809 * t176)),
         );
-        let t830 = t793 * t185;
-        let t831 = mul_add(-t791, t163, mul_add(p.a2_q3_origin_x, -t795, -t830));
-        let t832 = mul_add(t788, t142, mul_add(p.a2_q2_origin_z, t797, t831));
-        let t833 = t813 * t115;
-        let t834 = mul_add(t813, t93, mul_add(t813, t114, c_a1_q3 * t833));
-        let t835 = mul_add(
-            -t813,
+        let t812 = t775 * t185;
+        let t813 = mul_add(-t773, t163, mul_add(p.a2_q3_origin_x, -t777, -t812));
+        let t814 = mul_add(t770, t142, mul_add(p.a2_q2_origin_z, t779, t813));
+        let t815 = t795 * t115;
+        let t816 = mul_add(t795, t93, mul_add(t795, t114, c_a1_q3 * t815));
+        let t817 = mul_add(
+            -t795,
             t72,
-            mul_add(p.a1_q2_origin_z, -t814, mul_add(s_a1_q2, t834, t833 * t106)),
+            mul_add(p.a1_q2_origin_z, -t796, mul_add(s_a1_q2, t816, t815 * t106)),
         );
-        let t836 = t807 * t115;
-        let t837 = mul_add(-t805, t93, mul_add(p.a1_q3_origin_x, -t809, -t836));
-        let t838 = mul_add(t803, t72, mul_add(p.a1_q2_origin_z, t811, t837));
-        let t839 = (mul_add(c_a2_q1, t832, s_a2_q1 * t829)
-                + mul_add(p.a2_mount_x, -t818, p.a2_mount_z * t802))
-            + (mul_add(c_a1_q1, t838, s_a1_q1 * t835)
-                    + mul_add(p.a1_mount_x, -t819, p.a1_mount_z * t816));
-        let t840 = mul_add(t827, -t177, c_a2_q2 * t828);
-        let t841 = mul_add(t833, -t107, c_a1_q2 * t834);
-        let t842 = (t840 + mul_add(p.a2_mount_y, -t802, p.a2_mount_x * t822))
-            + (t841 + mul_add(p.a1_mount_y, -t816, p.a1_mount_x * t823));
-        let t843 = (mul_add(s_a2_q1, -t832, c_a2_q1 * t829)
-                + mul_add(p.a2_mount_z, -t822, p.a2_mount_y * t818))
-            + (mul_add(s_a1_q1, -t838, c_a1_q1 * t835)
-                    + mul_add(p.a1_mount_z, -t823, p.a1_mount_y * t819));
-        let t844 = -t603;
-        let t845 = c_pitch * t844;
-        let t846 = s_pitch * t844;
-        let t847 = t846;
-        let t855 = -t601;
-        let t856 = mul_add(c_pitch, t855, pitch_dot * t848);
-        let t857 = (mul_add(w_platform_y, t853, t133 * t0)
-                - mul_add(t130, -t851, w_platform_z * t854))
-            + (-t847 + mul_add(p.a2_mount_y, -t856, p.a2_mount_z * t602));
-        let t860 = mul_add(s_pitch, -t855, pitch_dot * t851);
-        let t861 = (mul_add(t129, -t851, w_platform_z * t859)
-                - mul_add(w_platform_x, t853, t133 * t848))
-            + (t604 + mul_add(p.a2_mount_z, -t860, p.a2_mount_x * t856));
-        let t862 = mul_add(s_a2_q1, t861, c_a2_q1 * t857);
-        let t863 = mul_add(-a2_q1_dot, t850, mul_add(s_a2_q1, -t860, c_a2_q1 * t602));
-        let t864 = mul_add(t851, -t145, t850 * t144) + mul_add(p.a2_q1_com_z, t863, t862);
-        let t868 = mul_add(t851, -t154, t850 * t153) + mul_add(p.a2_q2_origin_z, t863, t862);
-        let t869 = t845;
-        let t870 = (mul_add(w_platform_x, t854, t130 * t848)
-                - mul_add(w_platform_y, t859, t129 * t0))
-            + (t869 + mul_add(p.a2_mount_x, -t602, p.a2_mount_y * t860));
-        let t871 = (-2.0 * mul_add(t850, t154, t867 * t152)) + t870;
-        let t872 = mul_add(s_a2_q2, -t871, c_a2_q2 * t868);
-        let t875 = t872 + (-2.0 * mul_add(t867, t173, t865 * t174));
-        let t876 = mul_add(c_a2_q2, t871, s_a2_q2 * t868);
-        let t877 = mul_add(t865, t175, t873 * t174) + mul_add(p.a2_q3_origin_x, -t863, t876);
-        let t878 = (-2.0 * mul_add(t867, t188, t874 * t187))
-            + mul_add(s_a2_q3, -t877, c_a2_q3 * t875);
-        let t881 = mul_add(t874, t186, t879 * t187)
-            + mul_add(p.a2_q3_com_x, -t863, mul_add(c_a2_q3, t877, s_a2_q3 * t875));
-        let t882 = mul_add(
+        let t818 = t789 * t115;
+        let t819 = mul_add(-t787, t93, mul_add(p.a1_q3_origin_x, -t791, -t818));
+        let t820 = mul_add(t785, t72, mul_add(p.a1_q2_origin_z, t793, t819));
+        let t821 = (mul_add(c_a2_q1, t814, s_a2_q1 * t811)
+                + mul_add(p.a2_mount_x, -t800, p.a2_mount_z * t784))
+            + (mul_add(c_a1_q1, t820, s_a1_q1 * t817)
+                    + mul_add(p.a1_mount_x, -t801, p.a1_mount_z * t798));
+        let t822 = mul_add(t809, -t177, c_a2_q2 * t810);
+        let t823 = mul_add(t815, -t107, c_a1_q2 * t816);
+        let t824 = (t822 + mul_add(p.a2_mount_y, -t784, p.a2_mount_x * t804))
+            + (t823 + mul_add(p.a1_mount_y, -t798, p.a1_mount_x * t805));
+        let t825 = (mul_add(s_a2_q1, -t814, c_a2_q1 * t811)
+                + mul_add(p.a2_mount_z, -t804, p.a2_mount_y * t800))
+            + (mul_add(s_a1_q1, -t820, c_a1_q1 * t817)
+                    + mul_add(p.a1_mount_z, -t805, p.a1_mount_y * t801));
+        let t826 = -t585;
+        let t827 = c_pitch * t826;
+        let t828 = s_pitch * t826;
+        let t829 = t828;
+        let t837 = -t583;
+        let t838 = mul_add(c_pitch, t837, pitch_dot * t830);
+        let t839 = (mul_add(w_platform_y, t835, t133 * t0)
+                - mul_add(t130, -t833, w_platform_z * t836))
+            + (-t829 + mul_add(p.a2_mount_y, -t838, p.a2_mount_z * t584));
+        let t842 = mul_add(s_pitch, -t837, pitch_dot * t833);
+        let t843 = (mul_add(t129, -t833, w_platform_z * t841)
+                - mul_add(w_platform_x, t835, t133 * t830))
+            + (t586 + mul_add(p.a2_mount_z, -t842, p.a2_mount_x * t838));
+        let t844 = mul_add(s_a2_q1, t843, c_a2_q1 * t839);
+        let t845 = mul_add(-a2_q1_dot, t832, mul_add(s_a2_q1, -t842, c_a2_q1 * t584));
+        let t846 = mul_add(t833, -t145, t832 * t144) + mul_add(p.a2_q1_com_z, t845, t844);
+        let t850 = mul_add(t833, -t154, t832 * t153) + mul_add(p.a2_q2_origin_z, t845, t844);
+        let t851 = t827;
+        let t852 = (mul_add(w_platform_x, t836, t130 * t830)
+                - mul_add(w_platform_y, t841, t129 * t0))
+            + (t851 + mul_add(p.a2_mount_x, -t584, p.a2_mount_y * t842));
+        let t853 = (-2.0 * mul_add(t832, t154, t849 * t152)) + t852;
+        let t854 = mul_add(s_a2_q2, -t853, c_a2_q2 * t850);
+        let t857 = t854 + (-2.0 * mul_add(t849, t173, t847 * t174));
+        let t858 = mul_add(c_a2_q2, t853, s_a2_q2 * t850);
+        let t859 = mul_add(t847, t175, t855 * t174) + mul_add(p.a2_q3_origin_x, -t845, t858);
+        let t860 = (-2.0 * mul_add(t849, t188, t856 * t187))
+            + mul_add(s_a2_q3, -t859, c_a2_q3 * t857);
+        let t863 = mul_add(t856, t186, t861 * t187)
+            + mul_add(p.a2_q3_com_x, -t845, mul_add(c_a2_q3, t859, s_a2_q3 * t857));
+        let t864 = mul_add(
             p.a2_q2_mass,
-            (-2.0 * mul_add(t867, t166, t865 * t165)) + t872,
-            mul_add(t881, t183, t878 * t182),
+            (-2.0 * mul_add(t849, t166, t847 * t165)) + t854,
+            mul_add(t863, t183, t860 * t182),
         );
-        let t883 = mul_add(t865, t164, t873 * t165) + mul_add(p.a2_q2_com_x, -t863, t876);
-        let t884 = mul_add(t878, -t183, t881 * t182);
-        let t885 = mul_add(p.a2_q2_mass, t883, t884);
-        let t886 = mul_add(s_a2_q2, t885, c_a2_q2 * t882);
-        let t887 = mul_add(p.a2_q1_mass, t864, t886);
-        let t888 = mul_add(s_a2_q1, -t857, c_a2_q1 * t861);
-        let t889 = mul_add(a2_q1_dot, t867, mul_add(s_a2_q1, t602, c_a2_q1 * t860));
-        let t890 = mul_add(t851, -t143, t867 * t144) + mul_add(p.a2_q1_com_z, -t889, t888);
-        let t891 = mul_add(t851, -t152, t867 * t153) + mul_add(p.a2_q2_origin_z, -t889, t888);
-        let t892 = mul_add(a2_q2_dot, t873, mul_add(c_a2_q2, t856, s_a2_q2 * t889));
-        let t893 = mul_add(t867, t164, t873 * t166) + mul_add(p.a2_q2_com_x, t892, t891);
-        let t894 = mul_add(
+        let t865 = mul_add(t847, t164, t855 * t165) + mul_add(p.a2_q2_com_x, -t845, t858);
+        let t866 = mul_add(t860, -t183, t863 * t182);
+        let t867 = mul_add(p.a2_q2_mass, t865, t866);
+        let t868 = mul_add(s_a2_q2, t867, c_a2_q2 * t864);
+        let t869 = mul_add(p.a2_q1_mass, t846, t868);
+        let t870 = mul_add(s_a2_q1, -t839, c_a2_q1 * t843);
+        let t871 = mul_add(a2_q1_dot, t849, mul_add(s_a2_q1, t584, c_a2_q1 * t842));
+        let t872 = mul_add(t833, -t143, t849 * t144) + mul_add(p.a2_q1_com_z, -t871, t870);
+        let t873 = mul_add(t833, -t152, t849 * t153) + mul_add(p.a2_q2_origin_z, -t871, t870);
+        let t874 = mul_add(a2_q2_dot, t855, mul_add(c_a2_q2, t838, s_a2_q2 * t871));
+        let t875 = mul_add(t849, t164, t855 * t166) + mul_add(p.a2_q2_com_x, t874, t873);
+        let t876 = mul_add(
             a2_q3_dot,
-            t879,
+            t861,
             mul_add(
                 c_a2_q3,
-                t892,
-                s_a2_q3 * mul_add(-a2_q2_dot, t865, mul_add(s_a2_q2, -t856, c_a2_q2 * t889)),
+                t874,
+                s_a2_q3 * mul_add(-a2_q2_dot, t847, mul_add(s_a2_q2, -t838, c_a2_q2 * t871)),
             ),
         );
-        let t895 = mul_add(t867, t186, t879 * t188)
+        let t877 = mul_add(t849, t186, t861 * t188)
             + mul_add(
                 p.a2_q3_com_x,
-                t894,
-                mul_add(t867, t175, t873 * t173) + mul_add(p.a2_q3_origin_x, t892, t891),
+                t876,
+                mul_add(t849, t175, t855 * t173) + mul_add(p.a2_q3_origin_x, t874, t873),
             );
-        let t896 = mul_add(p.a2_q3_mass, t895, p.a2_q2_mass * t893);
-        let t897 = mul_add(p.a2_q1_mass, t890, t896);
-        let t898 = mul_add(s_a2_q1, -t897, c_a2_q1 * t887);
-        let t904 = (mul_add(w_platform_y, t902, t63 * t0) - mul_add(t60, -t851, w_platform_z * t903))
-            + (-t847 + mul_add(p.a1_mount_y, -t856, p.a1_mount_z * t602));
-        let t907 = (mul_add(t59, -t851, w_platform_z * t906)
-                - mul_add(w_platform_x, t902, t63 * t848))
-            + (t604 + mul_add(p.a1_mount_z, -t860, p.a1_mount_x * t856));
-        let t908 = mul_add(s_a1_q1, t907, c_a1_q1 * t904);
-        let t909 = mul_add(-a1_q1_dot, t900, mul_add(s_a1_q1, -t860, c_a1_q1 * t602));
-        let t910 = mul_add(t851, -t75, t900 * t74) + mul_add(p.a1_q1_com_z, t909, t908);
-        let t914 = mul_add(t851, -t84, t900 * t83) + mul_add(p.a1_q2_origin_z, t909, t908);
-        let t915 = (mul_add(w_platform_x, t903, t60 * t848) - mul_add(w_platform_y, t906, t59 * t0))
-            + (t869 + mul_add(p.a1_mount_x, -t602, p.a1_mount_y * t860));
-        let t916 = (-2.0 * mul_add(t900, t84, t913 * t82)) + t915;
-        let t917 = mul_add(s_a1_q2, -t916, c_a1_q2 * t914);
-        let t920 = t917 + (-2.0 * mul_add(t913, t103, t911 * t104));
-        let t921 = mul_add(c_a1_q2, t916, s_a1_q2 * t914);
-        let t922 = mul_add(t911, t105, t918 * t104) + mul_add(p.a1_q3_origin_x, -t909, t921);
-        let t923 = (-2.0 * mul_add(t913, t118, t919 * t117))
-            + mul_add(s_a1_q3, -t922, c_a1_q3 * t920);
-        let t926 = mul_add(t919, t116, t924 * t117)
-            + mul_add(p.a1_q3_com_x, -t909, mul_add(c_a1_q3, t922, s_a1_q3 * t920));
+        let t878 = mul_add(p.a2_q3_mass, t877, p.a2_q2_mass * t875);
+        let t879 = mul_add(p.a2_q1_mass, t872, t878);
+        let t880 = mul_add(s_a2_q1, -t879, c_a2_q1 * t869);
+        let t886 = (mul_add(w_platform_y, t884, t63 * t0) - mul_add(t60, -t833, w_platform_z * t885))
+            + (-t829 + mul_add(p.a1_mount_y, -t838, p.a1_mount_z * t584));
+        let t889 = (mul_add(t59, -t833, w_platform_z * t888)
+                - mul_add(w_platform_x, t884, t63 * t830))
+            + (t586 + mul_add(p.a1_mount_z, -t842, p.a1_mount_x * t838));
+        let t890 = mul_add(s_a1_q1, t889, c_a1_q1 * t886);
+        let t891 = mul_add(-a1_q1_dot, t882, mul_add(s_a1_q1, -t842, c_a1_q1 * t584));
+        let t892 = mul_add(t833, -t75, t882 * t74) + mul_add(p.a1_q1_com_z, t891, t890);
+        let t896 = mul_add(t833, -t84, t882 * t83) + mul_add(p.a1_q2_origin_z, t891, t890);
+        let t897 = (mul_add(w_platform_x, t885, t60 * t830) - mul_add(w_platform_y, t888, t59 * t0))
+            + (t851 + mul_add(p.a1_mount_x, -t584, p.a1_mount_y * t842));
+        let t898 = (-2.0 * mul_add(t882, t84, t895 * t82)) + t897;
+        let t899 = mul_add(s_a1_q2, -t898, c_a1_q2 * t896);
+        let t902 = t899 + (-2.0 * mul_add(t895, t103, t893 * t104));
+        let t903 = mul_add(c_a1_q2, t898, s_a1_q2 * t896);
+        let t904 = mul_add(t893, t105, t900 * t104) + mul_add(p.a1_q3_origin_x, -t891, t903);
+        let t905 = (-2.0 * mul_add(t895, t118, t901 * t117))
+            + mul_add(s_a1_q3, -t904, c_a1_q3 * t902);
+        let t908 = mul_add(t901, t116, t906 * t117)
+            + mul_add(p.a1_q3_com_x, -t891, mul_add(c_a1_q3, t904, s_a1_q3 * t902));
+        let t909 = mul_add(
+            p.a1_q2_mass,
+            (-2.0 * mul_add(t895, t96, t893 * t95)) + t899,
+            mul_add(t908, t113, t905 * t112),
+        );
+        let t910 = mul_add(t893, t94, t900 * t95) + mul_add(p.a1_q2_com_x, -t891, t903);
+        let t911 = mul_add(t905, -t113, t908 * t112);
+        let t912 = mul_add(p.a1_q2_mass, t910, t911);
+        let t913 = mul_add(s_a1_q2, t912, c_a1_q2 * t909);
+        let t914 = mul_add(p.a1_q1_mass, t892, t913);
+        let t915 = mul_add(s_a1_q1, -t886, c_a1_q1 * t889);
+        let t916 = mul_add(a1_q1_dot, t895, mul_add(s_a1_q1, t584, c_a1_q1 * t842));
+        let t917 = mul_add(t833, -t73, t895 * t74) + mul_add(p.a1_q1_com_z, -t916, t915);
+        let t918 = mul_add(t833, -t82, t895 * t83) + mul_add(p.a1_q2_origin_z, -t916, t915);
+        let t919 = mul_add(a1_q2_dot, t900, mul_add(c_a1_q2, t838, s_a1_q2 * t916));
+        let t920 = mul_add(t895, t94, t900 * t96) + mul_add(p.a1_q2_com_x, t919, t918);
+        let t921 = mul_add(
+            a1_q3_dot,
+            t906,
+            mul_add(
+                c_a1_q3,
+                t919,
+                s_a1_q3 * mul_add(-a1_q2_dot, t893, mul_add(s_a1_q2, -t838, c_a1_q2 * t916)),
+            ),
+        );
+        let t922 = mul_add(t895, t116, t906 * t118)
+            + mul_add(
+                p.a1_q3_com_x,
+                t921,
+                mul_add(t895, t105, t900 * t103) + mul_add(p.a1_q3_origin_x, t919, t918),
+            );
+        let t923 = mul_add(p.a1_q3_mass, t922, p.a1_q2_mass * t920);
+        let t924 = mul_add(p.a1_q1_mass, t917, t923);
+        let t925 = mul_add(s_a1_q1, -t924, c_a1_q1 * t914);
+        let t926 = mul_add(-p.platform_mass, t828, t880) + t925;
         let t927 = mul_add(
-            p.a1_q2_mass,
-            (-2.0 * mul_add(t913, t96, t911 * t95)) + t917,
-            mul_add(t926, t113, t923 * t112),
-        );
-        let t928 = mul_add(t911, t94, t918 * t95) + mul_add(p.a1_q2_com_x, -t909, t921);
-        let t929 = mul_add(t923, -t113, t926 * t112);
-        let t930 = mul_add(p.a1_q2_mass, t928, t929);
-        let t931 = mul_add(s_a1_q2, t930, c_a1_q2 * t927);
-        let t932 = mul_add(p.a1_q1_mass, t910, t931);
-        let t933 = mul_add(s_a1_q1, -t904, c_a1_q1 * t907);
-        let t934 = mul_add(a1_q1_dot, t913, mul_add(s_a1_q1, t602, c_a1_q1 * t860));
-        let t935 = mul_add(t851, -t73, t913 * t74) + mul_add(p.a1_q1_com_z, -t934, t933);
-        let t936 = mul_add(t851, -t82, t913 * t83) + mul_add(p.a1_q2_origin_z, -t934, t933);
-        let t937 = mul_add(a1_q2_dot, t918, mul_add(c_a1_q2, t856, s_a1_q2 * t934));
-        let t938 = mul_add(t913, t94, t918 * t96) + mul_add(p.a1_q2_com_x, t937, t936);
-        let t939 = mul_add(
-            a1_q3_dot,
-            t924,
-            mul_add(
-                c_a1_q3,
-                t937,
-                s_a1_q3 * mul_add(-a1_q2_dot, t911, mul_add(s_a1_q2, -t856, c_a1_q2 * t934)),
-            ),
-        );
-        let t940 = mul_add(t913, t116, t924 * t118)
-            + mul_add(
-                p.a1_q3_com_x,
-                t939,
-                mul_add(t913, t105, t918 * t103) + mul_add(p.a1_q3_origin_x, t937, t936),
-            );
-        let t941 = mul_add(p.a1_q3_mass, t940, p.a1_q2_mass * t938);
-        let t942 = mul_add(p.a1_q1_mass, t935, t941);
-        let t943 = mul_add(s_a1_q1, -t942, c_a1_q1 * t932);
-        let t944 = mul_add(-p.platform_mass, t846, t898) + t943;
-        let t945 = mul_add(
             p.a2_q1_mass,
-            t870 + (-2.0 * mul_add(t850, t145, t867 * t143)),
-            mul_add(s_a2_q2, -t882, c_a2_q2 * t885),
+            t852 + (-2.0 * mul_add(t832, t145, t849 * t143)),
+            mul_add(s_a2_q2, -t864, c_a2_q2 * t867),
         );
-        let t946 = mul_add(
+        let t928 = mul_add(
             p.a1_q1_mass,
-            t915 + (-2.0 * mul_add(t900, t75, t913 * t73)),
-            mul_add(s_a1_q2, -t927, c_a1_q2 * t930),
+            t897 + (-2.0 * mul_add(t882, t75, t895 * t73)),
+            mul_add(s_a1_q2, -t909, c_a1_q2 * t912),
         );
-        let t947 = mul_add(p.platform_mass, t845, t945) + t946;
-        let t948 = mul_add(s_pitch, t947, c_pitch * t944);
-        let t949 = mul_add(c_a2_q1, t897, s_a2_q1 * t887);
-        let t950 = mul_add(c_a1_q1, t942, s_a1_q1 * t932);
-        let t951 = mul_add(p.platform_mass, t604, t949) + t950;
-        let t952 = mul_add(s_pitch, -t944, c_pitch * t947);
-        let t953 = mul_add(c_roll, t951, -s_roll * t754) - mul_add(s_roll, t952, c_roll * t763);
-        let t963 = mul_add(
-            t895,
+        let t929 = mul_add(p.platform_mass, t827, t927) + t928;
+        let t930 = mul_add(s_pitch, t929, c_pitch * t926);
+        let t931 = mul_add(c_a2_q1, t879, s_a2_q1 * t869);
+        let t932 = mul_add(c_a1_q1, t924, s_a1_q1 * t914);
+        let t933 = mul_add(p.platform_mass, t586, t931) + t932;
+        let t934 = mul_add(s_pitch, -t926, c_pitch * t929);
+        let t935 = mul_add(c_roll, t933, -s_roll * t736) - mul_add(s_roll, t934, c_roll * t745);
+        let t945 = mul_add(
+            t877,
             t185,
-            mul_add(p.a2_q3_inertia_zz, t894, mul_add(t867, t190, t879 * t189)),
+            mul_add(p.a2_q3_inertia_zz, t876, mul_add(t849, t190, t861 * t189)),
         );
-        let t964 = (mul_add(t867, t170, t865 * t172) - mul_add(t867, t169, t865 * t167))
-            + mul_add(s_a2_q3, t963, c_a2_q3 * t962);
-        let t965 = mul_add(
-            t893,
+        let t946 = (mul_add(t849, t170, t847 * t172) - mul_add(t849, t169, t847 * t167))
+            + mul_add(s_a2_q3, t945, c_a2_q3 * t944);
+        let t947 = mul_add(
+            t875,
             t163,
-            mul_add(p.a2_q2_inertia_zz, t892, mul_add(t867, t168, t873 * t167)),
+            mul_add(p.a2_q2_inertia_zz, t874, mul_add(t849, t168, t855 * t167)),
         )
-            + mul_add(t895, t184, mul_add(c_a2_q3, t963, -s_a2_q3 * t962));
-        let t966 = mul_add(
-            -t890,
+            + mul_add(t877, t184, mul_add(c_a2_q3, t945, -s_a2_q3 * t944));
+        let t948 = mul_add(
+            -t872,
             t142,
-            mul_add(p.a2_q1_inertia_xx, t889, -mul_add(t851, -t149, t867 * t151)),
+            mul_add(p.a2_q1_inertia_xx, t871, -mul_add(t833, -t149, t849 * t151)),
         )
-            + mul_add(p.a2_q2_origin_z, -t896, mul_add(s_a2_q2, t965, c_a2_q2 * t964));
-        let t967 = mul_add(
-            -t881,
+            + mul_add(p.a2_q2_origin_z, -t878, mul_add(s_a2_q2, t947, c_a2_q2 * t946));
+        let t949 = mul_add(
+            -t863,
             t185,
-            mul_add(p.a2_q3_inertia_yy, t863, -mul_add(t874, t193, t879 * t192)),
+            mul_add(p.a2_q3_inertia_yy, t845, -mul_add(t856, t193, t861 * t192)),
         );
-        let t968 = mul_add(
-            -t883,
+        let t950 = mul_add(
+            -t865,
             t163,
-            mul_add(p.a2_q2_inertia_yy, t863, -mul_add(t865, t171, t873 * t170)),
+            mul_add(p.a2_q2_inertia_yy, t845, -mul_add(t847, t171, t855 * t170)),
         )
-            + mul_add(p.a2_q3_origin_x, -t884, t967);
-        let t969 = mul_add(
-            t864,
+            + mul_add(p.a2_q3_origin_x, -t866, t949);
+        let t951 = mul_add(
+            t846,
             t142,
-            mul_add(p.a2_q1_inertia_yy, t863, mul_add(t851, -t146, t850 * t148)),
+            mul_add(p.a2_q1_inertia_yy, t845, mul_add(t833, -t146, t832 * t148)),
         )
-            + mul_add(p.a2_q2_origin_z, t886, t968);
-        let t971 = mul_add(
-            t940,
+            + mul_add(p.a2_q2_origin_z, t868, t950);
+        let t953 = mul_add(
+            t922,
             t115,
-            mul_add(p.a1_q3_inertia_zz, t939, mul_add(t913, t120, t924 * t119)),
+            mul_add(p.a1_q3_inertia_zz, t921, mul_add(t895, t120, t906 * t119)),
         );
-        let t972 = (mul_add(t913, t100, t911 * t102) - mul_add(t913, t99, t911 * t97))
-            + mul_add(s_a1_q3, t971, c_a1_q3 * t970);
-        let t973 = mul_add(
-            t938,
+        let t954 = (mul_add(t895, t100, t893 * t102) - mul_add(t895, t99, t893 * t97))
+            + mul_add(s_a1_q3, t953, c_a1_q3 * t952);
+        let t955 = mul_add(
+            t920,
             t93,
-            mul_add(p.a1_q2_inertia_zz, t937, mul_add(t913, t98, t918 * t97)),
+            mul_add(p.a1_q2_inertia_zz, t919, mul_add(t895, t98, t900 * t97)),
         )
-            + mul_add(t940, t114, mul_add(c_a1_q3, t971, -s_a1_q3 * t970));
-        let t974 = mul_add(
-            -t935,
+            + mul_add(t922, t114, mul_add(c_a1_q3, t953, -s_a1_q3 * t952));
+        let t956 = mul_add(
+            -t917,
             t72,
-            mul_add(p.a1_q1_inertia_xx, t934, -mul_add(t851, -t79, t913 * t81)),
+            mul_add(p.a1_q1_inertia_xx, t916, -mul_add(t833, -t79, t895 * t81)),
         )
-            + mul_add(p.a1_q2_origin_z, -t941, mul_add(s_a1_q2, t973, c_a1_q2 * t972));
-        let t975 = mul_add(
-            -t926,
+            + mul_add(p.a1_q2_origin_z, -t923, mul_add(s_a1_q2, t955, c_a1_q2 * t954));
+        let t957 = mul_add(
+            -t908,
             t115,
-            mul_add(p.a1_q3_inertia_yy, t909, -mul_add(t919, t123, t924 * t122)),
+            mul_add(p.a1_q3_inertia_yy, t891, -mul_add(t901, t123, t906 * t122)),
         );
-        let t976 = mul_add(
-            -t928,
+        let t958 = mul_add(
+            -t910,
             t93,
-            mul_add(p.a1_q2_inertia_yy, t909, -mul_add(t911, t101, t918 * t100)),
+            mul_add(p.a1_q2_inertia_yy, t891, -mul_add(t893, t101, t900 * t100)),
         )
-            + mul_add(p.a1_q3_origin_x, -t929, t975);
-        let t977 = mul_add(
-            t910,
+            + mul_add(p.a1_q3_origin_x, -t911, t957);
+        let t959 = mul_add(
+            t892,
             t72,
-            mul_add(p.a1_q1_inertia_yy, t909, mul_add(t851, -t76, t900 * t78)),
+            mul_add(p.a1_q1_inertia_yy, t891, mul_add(t833, -t76, t882 * t78)),
         )
-            + mul_add(p.a1_q2_origin_z, t931, t976);
-        let t978 = (mul_add(
+            + mul_add(p.a1_q2_origin_z, t913, t958);
+        let t960 = (mul_add(
                 p.platform_inertia_yy,
-                t602,
-                mul_add(t851, -t18, t848 * t19) - mul_add(t851, -t25, t848 * t24),
+                t584,
+                mul_add(t833, -t18, t830 * t19) - mul_add(t833, -t25, t830 * t24),
             )
-                + (mul_add(c_a2_q1, t969, s_a2_q1 * t966)
-                        + mul_add(p.a2_mount_x, -t945, p.a2_mount_z * t898)))
-            + (mul_add(c_a1_q1, t977, s_a1_q1 * t974)
-                    + mul_add(p.a1_mount_x, -t946, p.a1_mount_z * t943));
-        let t979 = (mul_add(t867, t150, t850 * t149) - mul_add(t867, t146, t850 * t147))
-            + mul_add(s_a2_q2, -t964, c_a2_q2 * t965);
-        let t980 = (mul_add(t913, t80, t900 * t79) - mul_add(t913, t76, t900 * t77))
-            + mul_add(s_a1_q2, -t972, c_a1_q2 * t973);
-        let t981 = (mul_add(
+                + (mul_add(c_a2_q1, t951, s_a2_q1 * t948)
+                        + mul_add(p.a2_mount_x, -t927, p.a2_mount_z * t880)))
+            + (mul_add(c_a1_q1, t959, s_a1_q1 * t956)
+                    + mul_add(p.a1_mount_x, -t928, p.a1_mount_z * t925));
+        let t961 = (mul_add(t849, t150, t832 * t149) - mul_add(t849, t146, t832 * t147))
+            + mul_add(s_a2_q2, -t946, c_a2_q2 * t947);
+        let t962 = (mul_add(t895, t80, t882 * t79) - mul_add(t895, t76, t882 * t77))
+            + mul_add(s_a1_q2, -t954, c_a1_q2 * t955);
+        let t963 = (mul_add(
                 p.platform_inertia_zz,
-                t856,
-                mul_add(t0, t22, t848 * t21) - mul_add(t0, t18, t848 * t20),
+                t838,
+                mul_add(t0, t22, t830 * t21) - mul_add(t0, t18, t830 * t20),
             )
-                + (t979 + mul_add(p.a2_mount_y, -t898, p.a2_mount_x * t949)))
-            + (t980 + mul_add(p.a1_mount_y, -t943, p.a1_mount_x * t950));
-        let t982 = (mul_add(
+                + (t961 + mul_add(p.a2_mount_y, -t880, p.a2_mount_x * t931)))
+            + (t962 + mul_add(p.a1_mount_y, -t925, p.a1_mount_x * t932));
+        let t964 = (mul_add(
                 p.platform_inertia_xx,
-                t860,
-                mul_add(t851, -t26, t0 * t24) - mul_add(t851, -t21, t0 * t23),
+                t842,
+                mul_add(t833, -t26, t0 * t24) - mul_add(t833, -t21, t0 * t23),
             )
-                + (mul_add(s_a2_q1, -t969, c_a2_q1 * t966)
-                        + mul_add(p.a2_mount_z, -t949, p.a2_mount_y * t945)))
-            + (mul_add(s_a1_q1, -t977, c_a1_q1 * t974)
-                    + mul_add(p.a1_mount_z, -t950, p.a1_mount_y * t946));
-        let t1011 = -t610;
-        let t1020 = mul_add(pitch_dot, t1012, t605);
-        let t1021 = mul_add(p.a2_mount_y, t1017, -mul_add(w_platform_z, t1019, t462))
-            + mul_add(p.a2_mount_y, -t1020, t1011);
-        let t1022 = -t426 - t606;
-        let t1023 = (mul_add(w_platform_z, -t125, w_platform_x * t129)
-                - mul_add(t1012, t125, t133 * t1012))
-            + mul_add(p.a2_mount_z, -t1022, p.a2_mount_x * t1020);
-        let t1024 = mul_add(s_a2_q1, t1023, c_a2_q1 * t1021);
-        let t1025 = mul_add(s_a2_q1, -t1022, -a2_q1_dot * t1016);
-        let t1026 = mul_add(w_platform_x, t145, t144 * t1016)
-            + mul_add(p.a2_q1_com_z, t1025, t1024);
-        let t1029 = mul_add(w_platform_x, t154, t153 * t1016)
-            + mul_add(p.a2_q2_origin_z, t1025, t1024);
-        let t1030 = mul_add(w_platform_y, t125, mul_add(w_platform_x, t1019, t130 * t1012))
-            + mul_add(p.a2_mount_y, t1022, t609);
-        let t1031 = (2.0 * mul_add(t1016, -t154, t1014 * t152)) + t1030;
-        let t1032 = mul_add(s_a2_q2, -t1031, c_a2_q2 * t1029);
-        let t1036 = t1032 + (-2.0 * mul_add(t1014, -t173, t1028 * t174));
-        let t1037 = mul_add(c_a2_q2, t1031, s_a2_q2 * t1029);
-        let t1038 = mul_add(t1028, t175, t1034 * t174) + mul_add(p.a2_q3_origin_x, -t1025, t1037);
-        let t1039 = (-2.0 * mul_add(t1014, -t188, t1035 * t187))
-            + mul_add(s_a2_q3, -t1038, c_a2_q3 * t1036);
-        let t1041 = mul_add(t1035, t186, t1040 * t187)
-            + mul_add(p.a2_q3_com_x, -t1025, mul_add(c_a2_q3, t1038, s_a2_q3 * t1036));
-        let t1042 = mul_add(
+                + (mul_add(s_a2_q1, -t951, c_a2_q1 * t948)
+                        + mul_add(p.a2_mount_z, -t931, p.a2_mount_y * t927)))
+            + (mul_add(s_a1_q1, -t959, c_a1_q1 * t956)
+                    + mul_add(p.a1_mount_z, -t932, p.a1_mount_y * t928));
+        let t993 = -t592;
+        let t1002 = mul_add(pitch_dot, t994, t587);
+        let t1003 = mul_add(p.a2_mount_y, t999, -mul_add(w_platform_z, t1001, t444))
+            + mul_add(p.a2_mount_y, -t1002, t993);
+        let t1004 = -t408 - t588;
+        let t1005 = (mul_add(w_platform_z, -t125, w_platform_x * t129)
+                - mul_add(t994, t125, t133 * t994))
+            + mul_add(p.a2_mount_z, -t1004, p.a2_mount_x * t1002);
+        let t1006 = mul_add(s_a2_q1, t1005, c_a2_q1 * t1003);
+        let t1007 = mul_add(s_a2_q1, -t1004, -a2_q1_dot * t998);
+        let t1008 = mul_add(w_platform_x, t145, t144 * t998) + mul_add(p.a2_q1_com_z, t1007, t1006);
+        let t1011 = mul_add(w_platform_x, t154, t153 * t998)
+            + mul_add(p.a2_q2_origin_z, t1007, t1006);
+        let t1012 = mul_add(w_platform_y, t125, mul_add(w_platform_x, t1001, t130 * t994))
+            + mul_add(p.a2_mount_y, t1004, t591);
+        let t1013 = (2.0 * mul_add(t998, -t154, t996 * t152)) + t1012;
+        let t1014 = mul_add(s_a2_q2, -t1013, c_a2_q2 * t1011);
+        let t1018 = t1014 + (-2.0 * mul_add(t996, -t173, t1010 * t174));
+        let t1019 = mul_add(c_a2_q2, t1013, s_a2_q2 * t1011);
+        let t1020 = mul_add(t1010, t175, t1016 * t174) + mul_add(p.a2_q3_origin_x, -t1007, t1019);
+        let t1021 = (-2.0 * mul_add(t996, -t188, t1017 * t187))
+            + mul_add(s_a2_q3, -t1020, c_a2_q3 * t1018);
+        let t1023 = mul_add(t1017, t186, t1022 * t187)
+            + mul_add(p.a2_q3_com_x, -t1007, mul_add(c_a2_q3, t1020, s_a2_q3 * t1018));
+        let t1024 = mul_add(
             p.a2_q2_mass,
-            (-2.0 * mul_add(t1014, -t166, t1028 * t165)) + t1032,
-            mul_add(t1041, t183, t1039 * t182),
+            (-2.0 * mul_add(t996, -t166, t1010 * t165)) + t1014,
+            mul_add(t1023, t183, t1021 * t182),
         );
-        let t1043 = mul_add(t1028, t164, t1034 * t165) + mul_add(p.a2_q2_com_x, -t1025, t1037);
-        let t1044 = mul_add(t1039, -t183, t1041 * t182);
-        let t1045 = mul_add(p.a2_q2_mass, t1043, t1044);
-        let t1046 = mul_add(s_a2_q2, t1045, c_a2_q2 * t1042);
-        let t1047 = mul_add(p.a2_q1_mass, t1026, t1046);
-        let t1048 = mul_add(s_a2_q1, -t1021, c_a2_q1 * t1023);
-        let t1049 = mul_add(c_a2_q1, t1022, -a2_q1_dot * t1014);
-        let t1050 = mul_add(t1014, -t144, w_platform_x * t143)
-            + mul_add(p.a2_q1_com_z, -t1049, t1048);
-        let t1051 = mul_add(t1014, -t153, w_platform_x * t152)
-            + mul_add(p.a2_q2_origin_z, -t1049, t1048);
-        let t1052 = mul_add(a2_q2_dot, t1034, mul_add(c_a2_q2, t1020, s_a2_q2 * t1049));
-        let t1053 = mul_add(t1014, -t164, t1034 * t166) + mul_add(p.a2_q2_com_x, t1052, t1051);
-        let t1054 = mul_add(
+        let t1025 = mul_add(t1010, t164, t1016 * t165) + mul_add(p.a2_q2_com_x, -t1007, t1019);
+        let t1026 = mul_add(t1021, -t183, t1023 * t182);
+        let t1027 = mul_add(p.a2_q2_mass, t1025, t1026);
+        let t1028 = mul_add(s_a2_q2, t1027, c_a2_q2 * t1024);
+        let t1029 = mul_add(p.a2_q1_mass, t1008, t1028);
+        let t1030 = mul_add(s_a2_q1, -t1003, c_a2_q1 * t1005);
+        let t1031 = mul_add(c_a2_q1, t1004, -a2_q1_dot * t996);
+        let t1032 = mul_add(t996, -t144, w_platform_x * t143)
+            + mul_add(p.a2_q1_com_z, -t1031, t1030);
+        let t1033 = mul_add(t996, -t153, w_platform_x * t152)
+            + mul_add(p.a2_q2_origin_z, -t1031, t1030);
+        let t1034 = mul_add(a2_q2_dot, t1016, mul_add(c_a2_q2, t1002, s_a2_q2 * t1031));
+        let t1035 = mul_add(t996, -t164, t1016 * t166) + mul_add(p.a2_q2_com_x, t1034, t1033);
+        let t1036 = mul_add(
             a2_q3_dot,
-            t1040,
+            t1022,
             mul_add(
                 c_a2_q3,
-                t1052,
-                s_a2_q3 * mul_add(-a2_q2_dot, t1028, mul_add(s_a2_q2, -t1020, c_a2_q2 * t1049)),
+                t1034,
+                s_a2_q3 * mul_add(-a2_q2_dot, t1010, mul_add(s_a2_q2, -t1002, c_a2_q2 * t1031)),
             ),
         );
-        let t1055 = mul_add(t1014, -t186, t1040 * t188)
+        let t1037 = mul_add(t996, -t186, t1022 * t188)
             + mul_add(
                 p.a2_q3_com_x,
-                t1054,
-                mul_add(t1014, -t175, t1034 * t173) + mul_add(p.a2_q3_origin_x, t1052, t1051),
+                t1036,
+                mul_add(t996, -t175, t1016 * t173) + mul_add(p.a2_q3_origin_x, t1034, t1033),
             );
-        let t1056 = mul_add(p.a2_q3_mass, t1055, p.a2_q2_mass * t1053);
-        let t1057 = mul_add(p.a2_q1_mass, t1050, t1056);
-        let t1058 = mul_add(s_a2_q1, -t1057, c_a2_q1 * t1047);
-        let t1061 = mul_add(p.a1_mount_y, t1017, -mul_add(w_platform_z, t1060, t431))
-            + mul_add(p.a1_mount_y, -t1020, t1011);
-        let t1062 = (mul_add(w_platform_z, -t55, w_platform_x * t59)
-                - mul_add(t1012, t55, t63 * t1012))
-            + mul_add(p.a1_mount_z, -t1022, p.a1_mount_x * t1020);
-        let t1063 = mul_add(s_a1_q1, t1062, c_a1_q1 * t1061);
-        let t1064 = mul_add(s_a1_q1, -t1022, -a1_q1_dot * t1015);
-        let t1065 = mul_add(w_platform_x, t75, t74 * t1015) + mul_add(p.a1_q1_com_z, t1064, t1063);
-        let t1068 = mul_add(w_platform_x, t84, t83 * t1015)
-            + mul_add(p.a1_q2_origin_z, t1064, t1063);
-        let t1069 = mul_add(w_platform_y, t55, mul_add(w_platform_x, t1060, t60 * t1012))
-            + mul_add(p.a1_mount_y, t1022, t609);
-        let t1070 = (2.0 * mul_add(t1015, -t84, t1013 * t82)) + t1069;
-        let t1071 = mul_add(s_a1_q2, -t1070, c_a1_q2 * t1068);
-        let t1075 = t1071 + (-2.0 * mul_add(t1013, -t103, t1067 * t104));
-        let t1076 = mul_add(c_a1_q2, t1070, s_a1_q2 * t1068);
-        let t1077 = mul_add(t1067, t105, t1073 * t104) + mul_add(p.a1_q3_origin_x, -t1064, t1076);
-        let t1078 = (-2.0 * mul_add(t1013, -t118, t1074 * t117))
-            + mul_add(s_a1_q3, -t1077, c_a1_q3 * t1075);
-        let t1080 = mul_add(t1074, t116, t1079 * t117)
-            + mul_add(p.a1_q3_com_x, -t1064, mul_add(c_a1_q3, t1077, s_a1_q3 * t1075));
-        let t1081 = mul_add(
+        let t1038 = mul_add(p.a2_q3_mass, t1037, p.a2_q2_mass * t1035);
+        let t1039 = mul_add(p.a2_q1_mass, t1032, t1038);
+        let t1040 = mul_add(s_a2_q1, -t1039, c_a2_q1 * t1029);
+        let t1043 = mul_add(p.a1_mount_y, t999, -mul_add(w_platform_z, t1042, t413))
+            + mul_add(p.a1_mount_y, -t1002, t993);
+        let t1044 = (mul_add(w_platform_z, -t55, w_platform_x * t59)
+                - mul_add(t994, t55, t63 * t994))
+            + mul_add(p.a1_mount_z, -t1004, p.a1_mount_x * t1002);
+        let t1045 = mul_add(s_a1_q1, t1044, c_a1_q1 * t1043);
+        let t1046 = mul_add(s_a1_q1, -t1004, -a1_q1_dot * t997);
+        let t1047 = mul_add(w_platform_x, t75, t74 * t997) + mul_add(p.a1_q1_com_z, t1046, t1045);
+        let t1050 = mul_add(w_platform_x, t84, t83 * t997)
+            + mul_add(p.a1_q2_origin_z, t1046, t1045);
+        let t1051 = mul_add(w_platform_y, t55, mul_add(w_platform_x, t1042, t60 * t994))
+            + mul_add(p.a1_mount_y, t1004, t591);
+        let t1052 = (2.0 * mul_add(t997, -t84, t995 * t82)) + t1051;
+        let t1053 = mul_add(s_a1_q2, -t1052, c_a1_q2 * t1050);
+        let t1057 = t1053 + (-2.0 * mul_add(t995, -t103, t1049 * t104));
+        let t1058 = mul_add(c_a1_q2, t1052, s_a1_q2 * t1050);
+        let t1059 = mul_add(t1049, t105, t1055 * t104) + mul_add(p.a1_q3_origin_x, -t1046, t1058);
+        let t1060 = (-2.0 * mul_add(t995, -t118, t1056 * t117))
+            + mul_add(s_a1_q3, -t1059, c_a1_q3 * t1057);
+        let t1062 = mul_add(t1056, t116, t1061 * t117)
+            + mul_add(p.a1_q3_com_x, -t1046, mul_add(c_a1_q3, t1059, s_a1_q3 * t1057));
+        let t1063 = mul_add(
             p.a1_q2_mass,
-            (-2.0 * mul_add(t1013, -t96, t1067 * t95)) + t1071,
-            mul_add(t1080, t113, t1078 * t112),
+            (-2.0 * mul_add(t995, -t96, t1049 * t95)) + t1053,
+            mul_add(t1062, t113, t1060 * t112),
         );
-        let t1082 = mul_add(t1067, t94, t1073 * t95) + mul_add(p.a1_q2_com_x, -t1064, t1076);
-        let t1083 = mul_add(t1078, -t113, t1080 * t112);
-        let t1084 = mul_add(p.a1_q2_mass, t1082, t1083);
-        let t1085 = mul_add(s_a1_q2, t1084, c_a1_q2 * t1081);
-        let t1086 = mul_add(p.a1_q1_mass, t1065, t1085);
-        let t1087 = mul_add(s_a1_q1, -t1061, c_a1_q1 * t1062);
-        let t1088 = mul_add(c_a1_q1, t1022, -a1_q1_dot * t1013);
-        let t1089 = mul_add(t1013, -t74, w_platform_x * t73)
-            + mul_add(p.a1_q1_com_z, -t1088, t1087);
-        let t1090 = mul_add(t1013, -t83, w_platform_x * t82)
-            + mul_add(p.a1_q2_origin_z, -t1088, t1087);
-        let t1091 = mul_add(a1_q2_dot, t1073, mul_add(c_a1_q2, t1020, s_a1_q2 * t1088));
-        let t1092 = mul_add(t1013, -t94, t1073 * t96) + mul_add(p.a1_q2_com_x, t1091, t1090);
-        let t1093 = mul_add(
+        let t1064 = mul_add(t1049, t94, t1055 * t95) + mul_add(p.a1_q2_com_x, -t1046, t1058);
+        let t1065 = mul_add(t1060, -t113, t1062 * t112);
+        let t1066 = mul_add(p.a1_q2_mass, t1064, t1065);
+        let t1067 = mul_add(s_a1_q2, t1066, c_a1_q2 * t1063);
+        let t1068 = mul_add(p.a1_q1_mass, t1047, t1067);
+        let t1069 = mul_add(s_a1_q1, -t1043, c_a1_q1 * t1044);
+        let t1070 = mul_add(c_a1_q1, t1004, -a1_q1_dot * t995);
+        let t1071 = mul_add(t995, -t74, w_platform_x * t73) + mul_add(p.a1_q1_com_z, -t1070, t1069);
+        let t1072 = mul_add(t995, -t83, w_platform_x * t82)
+            + mul_add(p.a1_q2_origin_z, -t1070, t1069);
+        let t1073 = mul_add(a1_q2_dot, t1055, mul_add(c_a1_q2, t1002, s_a1_q2 * t1070));
+        let t1074 = mul_add(t995, -t94, t1055 * t96) + mul_add(p.a1_q2_com_x, t1073, t1072);
+        let t1075 = mul_add(
             a1_q3_dot,
-            t1079,
+            t1061,
             mul_add(
                 c_a1_q3,
-                t1091,
-                s_a1_q3 * mul_add(-a1_q2_dot, t1067, mul_add(s_a1_q2, -t1020, c_a1_q2 * t1088)),
+                t1073,
+                s_a1_q3 * mul_add(-a1_q2_dot, t1049, mul_add(s_a1_q2, -t1002, c_a1_q2 * t1070)),
             ),
         );
-        let t1094 = mul_add(t1013, -t116, t1079 * t118)
+        let t1076 = mul_add(t995, -t116, t1061 * t118)
             + mul_add(
                 p.a1_q3_com_x,
-                t1093,
-                mul_add(t1013, -t105, t1073 * t103) + mul_add(p.a1_q3_origin_x, t1091, t1090),
+                t1075,
+                mul_add(t995, -t105, t1055 * t103) + mul_add(p.a1_q3_origin_x, t1073, t1072),
             );
-        let t1095 = mul_add(p.a1_q3_mass, t1094, p.a1_q2_mass * t1092);
-        let t1096 = mul_add(p.a1_q1_mass, t1089, t1095);
-        let t1097 = mul_add(s_a1_q1, -t1096, c_a1_q1 * t1086);
-        let t1098 = mul_add(p.platform_mass, t1011, t1058) + t1097;
-        let t1099 = mul_add(
+        let t1077 = mul_add(p.a1_q3_mass, t1076, p.a1_q2_mass * t1074);
+        let t1078 = mul_add(p.a1_q1_mass, t1071, t1077);
+        let t1079 = mul_add(s_a1_q1, -t1078, c_a1_q1 * t1068);
+        let t1080 = mul_add(p.platform_mass, t993, t1040) + t1079;
+        let t1081 = mul_add(
             p.a2_q1_mass,
-            t1030 + (2.0 * mul_add(t1016, -t145, t1014 * t143)),
-            mul_add(s_a2_q2, -t1042, c_a2_q2 * t1045),
+            t1012 + (2.0 * mul_add(t998, -t145, t996 * t143)),
+            mul_add(s_a2_q2, -t1024, c_a2_q2 * t1027),
         );
-        let t1100 = mul_add(
+        let t1082 = mul_add(
             p.a1_q1_mass,
-            t1069 + (2.0 * mul_add(t1015, -t75, t1013 * t73)),
-            mul_add(s_a1_q2, -t1081, c_a1_q2 * t1084),
+            t1051 + (2.0 * mul_add(t997, -t75, t995 * t73)),
+            mul_add(s_a1_q2, -t1063, c_a1_q2 * t1066),
         );
-        let t1101 = (t664 + t1099) + t1100;
-        let t1102 = mul_add(c_pitch, t1098, -t762) + mul_add(s_pitch, t1101, t761);
-        let t1103 = mul_add(c_a2_q1, t1057, s_a2_q1 * t1047);
-        let t1104 = mul_add(c_a1_q1, t1096, s_a1_q1 * t1086);
-        let t1105 = t1103 + t1104;
-        let t1106 = mul_add(c_pitch, t1101, -t759) - mul_add(s_pitch, t1098, t758);
-        let t1107 = mul_add(s_roll, -t1106, c_roll * t1105);
-        let t1117 = mul_add(
-            t1055,
+        let t1083 = (t646 + t1081) + t1082;
+        let t1084 = mul_add(c_pitch, t1080, -t744) + mul_add(s_pitch, t1083, t743);
+        let t1085 = mul_add(c_a2_q1, t1039, s_a2_q1 * t1029);
+        let t1086 = mul_add(c_a1_q1, t1078, s_a1_q1 * t1068);
+        let t1087 = t1085 + t1086;
+        let t1088 = mul_add(c_pitch, t1083, -t741) - mul_add(s_pitch, t1080, t740);
+        let t1089 = mul_add(s_roll, -t1088, c_roll * t1087);
+        let t1099 = mul_add(
+            t1037,
             t185,
-            mul_add(p.a2_q3_inertia_zz, t1054, mul_add(t1014, -t190, t1040 * t189)),
+            mul_add(p.a2_q3_inertia_zz, t1036, mul_add(t996, -t190, t1022 * t189)),
         );
-        let t1118 = (mul_add(t1014, -t170, t1028 * t172) - mul_add(t1014, -t169, t1028 * t167))
-            + mul_add(s_a2_q3, t1117, c_a2_q3 * t1116);
-        let t1119 = mul_add(
-            t1053,
+        let t1100 = (mul_add(t996, -t170, t1010 * t172) - mul_add(t996, -t169, t1010 * t167))
+            + mul_add(s_a2_q3, t1099, c_a2_q3 * t1098);
+        let t1101 = mul_add(
+            t1035,
             t163,
-            mul_add(p.a2_q2_inertia_zz, t1052, mul_add(t1014, -t168, t1034 * t167)),
+            mul_add(p.a2_q2_inertia_zz, t1034, mul_add(t996, -t168, t1016 * t167)),
         )
-            + mul_add(t1055, t184, mul_add(c_a2_q3, t1117, -s_a2_q3 * t1116));
-        let t1120 = mul_add(
-            -t1050,
+            + mul_add(t1037, t184, mul_add(c_a2_q3, t1099, -s_a2_q3 * t1098));
+        let t1102 = mul_add(
+            -t1032,
             t142,
-            mul_add(p.a2_q1_inertia_xx, t1049, -mul_add(t1014, -t151, w_platform_x * t149)),
+            mul_add(p.a2_q1_inertia_xx, t1031, -mul_add(t996, -t151, w_platform_x * t149)),
         )
-            + mul_add(p.a2_q2_origin_z, -t1056, mul_add(s_a2_q2, t1119, c_a2_q2 * t1118));
-        let t1121 = mul_add(
-            -t1041,
+            + mul_add(p.a2_q2_origin_z, -t1038, mul_add(s_a2_q2, t1101, c_a2_q2 * t1100));
+        let t1103 = mul_add(
+            -t1023,
             t185,
-            mul_add(p.a2_q3_inertia_yy, t1025, -mul_add(t1035, t193, t1040 * t192)),
+            mul_add(p.a2_q3_inertia_yy, t1007, -mul_add(t1017, t193, t1022 * t192)),
         );
-        let t1122 = mul_add(
-            -t1043,
+        let t1104 = mul_add(
+            -t1025,
             t163,
-            mul_add(p.a2_q2_inertia_yy, t1025, -mul_add(t1028, t171, t1034 * t170)),
+            mul_add(p.a2_q2_inertia_yy, t1007, -mul_add(t1010, t171, t1016 * t170)),
         )
-            + mul_add(p.a2_q3_origin_x, -t1044, t1121);
-        let t1123 = mul_add(
-            t1026,
+            + mul_add(p.a2_q3_origin_x, -t1026, t1103);
+        let t1105 = mul_add(
+            t1008,
             t142,
-            mul_add(p.a2_q1_inertia_yy, t1025, mul_add(w_platform_x, t146, t1016 * t148)),
+            mul_add(p.a2_q1_inertia_yy, t1007, mul_add(w_platform_x, t146, t998 * t148)),
         )
-            + mul_add(p.a2_q2_origin_z, t1046, t1122);
-        let t1125 = mul_add(
-            t1094,
+            + mul_add(p.a2_q2_origin_z, t1028, t1104);
+        let t1107 = mul_add(
+            t1076,
             t115,
-            mul_add(p.a1_q3_inertia_zz, t1093, mul_add(t1013, -t120, t1079 * t119)),
+            mul_add(p.a1_q3_inertia_zz, t1075, mul_add(t995, -t120, t1061 * t119)),
         );
-        let t1126 = (mul_add(t1013, -t100, t1067 * t102) - mul_add(t1013, -t99, t1067 * t97))
-            + mul_add(s_a1_q3, t1125, c_a1_q3 * t1124);
-        let t1127 = mul_add(
-            t1092,
+        let t1108 = (mul_add(t995, -t100, t1049 * t102) - mul_add(t995, -t99, t1049 * t97))
+            + mul_add(s_a1_q3, t1107, c_a1_q3 * t1106);
+        let t1109 = mul_add(
+            t1074,
             t93,
-            mul_add(p.a1_q2_inertia_zz, t1091, mul_add(t1013, -t98, t1073 * t97)),
+            mul_add(p.a1_q2_inertia_zz, t1073, mul_add(t995, -t98, t1055 * t97)),
         )
-            + mul_add(t1094, t114, mul_add(c_a1_q3, t1125, -s_a1_q3 * t1124));
-        let t1128 = mul_add(
-            -t1089,
+            + mul_add(t1076, t114, mul_add(c_a1_q3, t1107, -s_a1_q3 * t1106));
+        let t1110 = mul_add(
+            -t1071,
             t72,
-            mul_add(p.a1_q1_inertia_xx, t1088, -mul_add(t1013, -t81, w_platform_x * t79)),
+            mul_add(p.a1_q1_inertia_xx, t1070, -mul_add(t995, -t81, w_platform_x * t79)),
         )
-            + mul_add(p.a1_q2_origin_z, -t1095, mul_add(s_a1_q2, t1127, c_a1_q2 * t1126));
-        let t1129 = mul_add(
-            -t1080,
+            + mul_add(p.a1_q2_origin_z, -t1077, mul_add(s_a1_q2, t1109, c_a1_q2 * t1108));
+        let t1111 = mul_add(
+            -t1062,
             t115,
-            mul_add(p.a1_q3_inertia_yy, t1064, -mul_add(t1074, t123, t1079 * t122)),
+            mul_add(p.a1_q3_inertia_yy, t1046, -mul_add(t1056, t123, t1061 * t122)),
         );
-        let t1130 = mul_add(
-            -t1082,
+        let t1112 = mul_add(
+            -t1064,
             t93,
-            mul_add(p.a1_q2_inertia_yy, t1064, -mul_add(t1067, t101, t1073 * t100)),
+            mul_add(p.a1_q2_inertia_yy, t1046, -mul_add(t1049, t101, t1055 * t100)),
         )
-            + mul_add(p.a1_q3_origin_x, -t1083, t1129);
-        let t1131 = mul_add(
-            t1065,
+            + mul_add(p.a1_q3_origin_x, -t1065, t1111);
+        let t1113 = mul_add(
+            t1047,
             t72,
-            mul_add(p.a1_q1_inertia_yy, t1064, mul_add(w_platform_x, t76, t1015 * t78)),
+            mul_add(p.a1_q1_inertia_yy, t1046, mul_add(w_platform_x, t76, t997 * t78)),
         )
-            + mul_add(p.a1_q2_origin_z, t1085, t1130);
-        let t1132 = ((mul_add(t1012, t19, w_platform_x * t18)
-                    - mul_add(w_platform_x, t25, t1012 * t24))
-                + (mul_add(c_a2_q1, t1123, s_a2_q1 * t1120)
-                        + mul_add(p.a2_mount_x, -t1099, p.a2_mount_z * t1058)))
-            + (mul_add(c_a1_q1, t1131, s_a1_q1 * t1128)
-                    + mul_add(p.a1_mount_x, -t1100, p.a1_mount_z * t1097));
-        let t1133 = (mul_add(t1014, -t150, t149 * t1016) - mul_add(t1014, -t146, t1016 * t147))
-            + mul_add(s_a2_q2, -t1118, c_a2_q2 * t1119);
-        let t1134 = (mul_add(t1013, -t80, t79 * t1015) - mul_add(t1013, -t76, t1015 * t77))
-            + mul_add(s_a1_q2, -t1126, c_a1_q2 * t1127);
-        let t1135 = (mul_add(p.platform_inertia_zz, t1020, mul_add(t1012, -t20, t1012 * t21))
-                + (t1133 + mul_add(p.a2_mount_y, -t1058, p.a2_mount_x * t1103)))
-            + (t1134 + mul_add(p.a1_mount_y, -t1097, p.a1_mount_x * t1104));
-        let t1136 = (mul_add(p.platform_inertia_xx, t1022, mul_add(w_platform_y, t25, -t493))
-                + (mul_add(s_a2_q1, -t1123, c_a2_q1 * t1120)
-                        + mul_add(p.a2_mount_z, -t1103, p.a2_mount_y * t1099)))
-            + (mul_add(s_a1_q1, -t1131, c_a1_q1 * t1128)
-                    + mul_add(p.a1_mount_z, -t1104, p.a1_mount_y * t1100));
-        let t1137 = -t436 - t615;
-        let t1138 = t496 + mul_add(p.a1_q1_com_z, t1137, t620);
-        let t1140 = t443 + mul_add(p.a1_q2_origin_z, t1137, t620);
-        let t1142 = mul_add(s_a1_q2, -t1141, c_a1_q2 * t1140);
-        let t1144 = t1142 + (-2.0 * mul_add(t1139, t103, t104 * t87));
-        let t1145 = mul_add(c_a1_q2, t1141, s_a1_q2 * t1140);
-        let t1146 = mul_add(t105, t87, t104 * t85) + mul_add(p.a1_q3_origin_x, -t1137, t1145);
-        let t1147 = (-2.0 * mul_add(t1139, t118, t1143 * t117))
-            + mul_add(s_a1_q3, -t1146, c_a1_q3 * t1144);
-        let t1149 = mul_add(t1143, t116, t1148 * t117)
-            + mul_add(p.a1_q3_com_x, -t1137, mul_add(c_a1_q3, t1146, s_a1_q3 * t1144));
-        let t1150 = mul_add(
+            + mul_add(p.a1_q2_origin_z, t1067, t1112);
+        let t1114 = ((mul_add(t994, t19, w_platform_x * t18)
+                    - mul_add(w_platform_x, t25, t994 * t24))
+                + (mul_add(c_a2_q1, t1105, s_a2_q1 * t1102)
+                        + mul_add(p.a2_mount_x, -t1081, p.a2_mount_z * t1040)))
+            + (mul_add(c_a1_q1, t1113, s_a1_q1 * t1110)
+                    + mul_add(p.a1_mount_x, -t1082, p.a1_mount_z * t1079));
+        let t1115 = (mul_add(t996, -t150, t149 * t998) - mul_add(t996, -t146, t998 * t147))
+            + mul_add(s_a2_q2, -t1100, c_a2_q2 * t1101);
+        let t1116 = (mul_add(t995, -t80, t79 * t997) - mul_add(t995, -t76, t997 * t77))
+            + mul_add(s_a1_q2, -t1108, c_a1_q2 * t1109);
+        let t1117 = (mul_add(p.platform_inertia_zz, t1002, mul_add(t994, -t20, t994 * t21))
+                + (t1115 + mul_add(p.a2_mount_y, -t1040, p.a2_mount_x * t1085)))
+            + (t1116 + mul_add(p.a1_mount_y, -t1079, p.a1_mount_x * t1086));
+        let t1118 = (mul_add(p.platform_inertia_xx, t1004, mul_add(w_platform_y, t25, -t475))
+                + (mul_add(s_a2_q1, -t1105, c_a2_q1 * t1102)
+                        + mul_add(p.a2_mount_z, -t1085, p.a2_mount_y * t1081)))
+            + (mul_add(s_a1_q1, -t1113, c_a1_q1 * t1110)
+                    + mul_add(p.a1_mount_z, -t1086, p.a1_mount_y * t1082));
+        let t1119 = -t418 - t597;
+        let t1120 = t478 + mul_add(p.a1_q1_com_z, t1119, t602);
+        let t1122 = t425 + mul_add(p.a1_q2_origin_z, t1119, t602);
+        let t1124 = mul_add(s_a1_q2, -t1123, c_a1_q2 * t1122);
+        let t1126 = t1124 + (-2.0 * mul_add(t1121, t103, t104 * t87));
+        let t1127 = mul_add(c_a1_q2, t1123, s_a1_q2 * t1122);
+        let t1128 = mul_add(t105, t87, t104 * t85) + mul_add(p.a1_q3_origin_x, -t1119, t1127);
+        let t1129 = (-2.0 * mul_add(t1121, t118, t1125 * t117))
+            + mul_add(s_a1_q3, -t1128, c_a1_q3 * t1126);
+        let t1131 = mul_add(t1125, t116, t1130 * t117)
+            + mul_add(p.a1_q3_com_x, -t1119, mul_add(c_a1_q3, t1128, s_a1_q3 * t1126));
+        let t1132 = mul_add(
             p.a1_q2_mass,
-            (-2.0 * mul_add(t1139, t96, t95 * t87)) + t1142,
-            mul_add(t1149, t113, t1147 * t112),
+            (-2.0 * mul_add(t1121, t96, t95 * t87)) + t1124,
+            mul_add(t1131, t113, t1129 * t112),
         );
-        let t1151 = mul_add(t94, t87, t95 * t85) + mul_add(p.a1_q2_com_x, -t1137, t1145);
-        let t1152 = mul_add(t1147, -t113, t1149 * t112);
-        let t1153 = mul_add(p.a1_q2_mass, t1151, t1152);
-        let t1154 = mul_add(s_a1_q2, t1153, c_a1_q2 * t1150);
-        let t1155 = mul_add(p.a1_q1_mass, t1138, t1154);
-        let t1156 = -t619;
-        let t1157 = mul_add(a1_q1_dot, t1139, t616);
-        let t1158 = mul_add(t1139, t74, mul_add(p.a1_q1_com_z, -t1157, t1156));
-        let t1159 = mul_add(t1139, t83, mul_add(p.a1_q2_origin_z, -t1157, t1156));
-        let t1160 = mul_add(s_a1_q2, t1157, a1_q2_dot * t85);
-        let t1161 = mul_add(t1139, t94, t96 * t85) + mul_add(p.a1_q2_com_x, t1160, t1159);
-        let t1162 = mul_add(
+        let t1133 = mul_add(t94, t87, t95 * t85) + mul_add(p.a1_q2_com_x, -t1119, t1127);
+        let t1134 = mul_add(t1129, -t113, t1131 * t112);
+        let t1135 = mul_add(p.a1_q2_mass, t1133, t1134);
+        let t1136 = mul_add(s_a1_q2, t1135, c_a1_q2 * t1132);
+        let t1137 = mul_add(p.a1_q1_mass, t1120, t1136);
+        let t1138 = -t601;
+        let t1139 = mul_add(a1_q1_dot, t1121, t598);
+        let t1140 = mul_add(t1121, t74, mul_add(p.a1_q1_com_z, -t1139, t1138));
+        let t1141 = mul_add(t1121, t83, mul_add(p.a1_q2_origin_z, -t1139, t1138));
+        let t1142 = mul_add(s_a1_q2, t1139, a1_q2_dot * t85);
+        let t1143 = mul_add(t1121, t94, t96 * t85) + mul_add(p.a1_q2_com_x, t1142, t1141);
+        let t1144 = mul_add(
             a1_q3_dot,
-            t1148,
-            mul_add(c_a1_q3, t1160, s_a1_q3 * mul_add(c_a1_q2, t1157, -a1_q2_dot * t87)),
+            t1130,
+            mul_add(c_a1_q3, t1142, s_a1_q3 * mul_add(c_a1_q2, t1139, -a1_q2_dot * t87)),
         );
-        let t1163 = mul_add(t1139, t116, t1148 * t118)
+        let t1145 = mul_add(t1121, t116, t1130 * t118)
             + mul_add(
                 p.a1_q3_com_x,
-                t1162,
-                mul_add(t1139, t105, t103 * t85) + mul_add(p.a1_q3_origin_x, t1160, t1159),
+                t1144,
+                mul_add(t1121, t105, t103 * t85) + mul_add(p.a1_q3_origin_x, t1142, t1141),
             );
-        let t1164 = mul_add(p.a1_q3_mass, t1163, p.a1_q2_mass * t1161);
-        let t1165 = mul_add(p.a1_q1_mass, t1158, t1164);
-        let t1166 = mul_add(c_a1_q1, t1155, -t746) - mul_add(s_a1_q1, t1165, t747);
-        let t1167 = mul_add(
+        let t1146 = mul_add(p.a1_q3_mass, t1145, p.a1_q2_mass * t1143);
+        let t1147 = mul_add(p.a1_q1_mass, t1140, t1146);
+        let t1148 = mul_add(c_a1_q1, t1137, -t728) - mul_add(s_a1_q1, t1147, t729);
+        let t1149 = mul_add(
             p.a1_q1_mass,
-            -2.0 * mul_add(w_a1_q1_x, t73, t1139 * t73),
-            mul_add(s_a1_q2, -t1150, c_a1_q2 * t1153),
+            -2.0 * mul_add(w_a1_q1_x, t73, t1121 * t73),
+            mul_add(s_a1_q2, -t1132, c_a1_q2 * t1135),
         );
-        let t1168 = mul_add(s_pitch, t1167, c_pitch * t1166);
-        let t1169 = mul_add(s_a1_q1, t1155, t743) + mul_add(c_a1_q1, t1165, -t744);
-        let t1170 = mul_add(s_pitch, -t1166, c_pitch * t1167);
-        let t1171 = mul_add(s_roll, -t1170, c_roll * t1169);
-        let t1173 = mul_add(
-            t1163,
+        let t1150 = mul_add(s_pitch, t1149, c_pitch * t1148);
+        let t1151 = mul_add(s_a1_q1, t1137, t725) + mul_add(c_a1_q1, t1147, -t726);
+        let t1152 = mul_add(s_pitch, -t1148, c_pitch * t1149);
+        let t1153 = mul_add(s_roll, -t1152, c_roll * t1151);
+        let t1155 = mul_add(
+            t1145,
             t115,
-            mul_add(p.a1_q3_inertia_zz, t1162, mul_add(t1139, t120, t1148 * t119)),
+            mul_add(p.a1_q3_inertia_zz, t1144, mul_add(t1121, t120, t1130 * t119)),
         );
-        let t1174 = (mul_add(t1139, t100, t87 * t102) - mul_add(t1139, t99, t97 * t87))
-            + mul_add(s_a1_q3, t1173, c_a1_q3 * t1172);
-        let t1175 = mul_add(
-            t1161,
+        let t1156 = (mul_add(t1121, t100, t87 * t102) - mul_add(t1121, t99, t97 * t87))
+            + mul_add(s_a1_q3, t1155, c_a1_q3 * t1154);
+        let t1157 = mul_add(
+            t1143,
             t93,
-            mul_add(p.a1_q2_inertia_zz, t1160, mul_add(t1139, t98, t97 * t85)),
+            mul_add(p.a1_q2_inertia_zz, t1142, mul_add(t1121, t98, t97 * t85)),
         )
-            + mul_add(t1163, t114, mul_add(c_a1_q3, t1173, -s_a1_q3 * t1172));
-        let t1176 = mul_add(-t1158, t72, mul_add(p.a1_q1_inertia_xx, t1157, -t1139 * t81))
-            + mul_add(p.a1_q2_origin_z, -t1164, mul_add(s_a1_q2, t1175, c_a1_q2 * t1174));
-        let t1177 = mul_add(
-            -t1149,
+            + mul_add(t1145, t114, mul_add(c_a1_q3, t1155, -s_a1_q3 * t1154));
+        let t1158 = mul_add(-t1140, t72, mul_add(p.a1_q1_inertia_xx, t1139, -t1121 * t81))
+            + mul_add(p.a1_q2_origin_z, -t1146, mul_add(s_a1_q2, t1157, c_a1_q2 * t1156));
+        let t1159 = mul_add(
+            -t1131,
             t115,
-            mul_add(p.a1_q3_inertia_yy, t1137, -mul_add(t1143, t123, t1148 * t122)),
+            mul_add(p.a1_q3_inertia_yy, t1119, -mul_add(t1125, t123, t1130 * t122)),
         );
-        let t1178 = mul_add(
-            -t1151,
+        let t1160 = mul_add(
+            -t1133,
             t93,
-            mul_add(p.a1_q2_inertia_yy, t1137, -mul_add(t87, t101, t100 * t85)),
+            mul_add(p.a1_q2_inertia_yy, t1119, -mul_add(t87, t101, t100 * t85)),
         )
-            + mul_add(p.a1_q3_origin_x, -t1152, t1177);
-        let t1179 = mul_add(t1138, t72, mul_add(p.a1_q1_inertia_yy, t1137, w_a1_q1_z * t77))
-            + mul_add(p.a1_q2_origin_z, t1154, t1178);
-        let t1180 = (mul_add(s_a1_q1, t1176, t749) + mul_add(c_a1_q1, t1179, -t750))
-            + mul_add(p.a1_mount_x, -t1167, p.a1_mount_z * t1166);
-        let t1181 = (mul_add(t1139, t80, w_a1_q1_y * t79) - mul_add(t1139, t76, w_a1_q1_y * t77))
-            + mul_add(s_a1_q2, -t1174, c_a1_q2 * t1175);
-        let t1182 = t1181 + mul_add(p.a1_mount_y, -t1166, p.a1_mount_x * t1169);
-        let t1183 = (mul_add(c_a1_q1, t1176, -t751) - mul_add(s_a1_q1, t1179, t752))
-            + mul_add(p.a1_mount_z, -t1169, p.a1_mount_y * t1167);
-        let t1184 = -t630;
-        let t1187 = mul_add(-2.0, t455, t1184);
-        let t1188 = t629 + mul_add(w_a1_q2_x, t105, t1185 * t104);
-        let t1189 = mul_add(-2.0 * t1186, t117, mul_add(s_a1_q3, -t1188, c_a1_q3 * t1187));
-        let t1191 = mul_add(t1186, t116, t1190 * t117) + mul_add(c_a1_q3, t1188, s_a1_q3 * t1187);
-        let t1192 = mul_add(
+            + mul_add(p.a1_q3_origin_x, -t1134, t1159);
+        let t1161 = mul_add(t1120, t72, mul_add(p.a1_q1_inertia_yy, t1119, w_a1_q1_z * t77))
+            + mul_add(p.a1_q2_origin_z, t1136, t1160);
+        let t1162 = (mul_add(s_a1_q1, t1158, t731) + mul_add(c_a1_q1, t1161, -t732))
+            + mul_add(p.a1_mount_x, -t1149, p.a1_mount_z * t1148);
+        let t1163 = (mul_add(t1121, t80, w_a1_q1_y * t79) - mul_add(t1121, t76, w_a1_q1_y * t77))
+            + mul_add(s_a1_q2, -t1156, c_a1_q2 * t1157);
+        let t1164 = t1163 + mul_add(p.a1_mount_y, -t1148, p.a1_mount_x * t1151);
+        let t1165 = (mul_add(c_a1_q1, t1158, -t733) - mul_add(s_a1_q1, t1161, t734))
+            + mul_add(p.a1_mount_z, -t1151, p.a1_mount_y * t1149);
+        let t1166 = -t612;
+        let t1169 = mul_add(-2.0, t437, t1166);
+        let t1170 = t611 + mul_add(w_a1_q2_x, t105, t1167 * t104);
+        let t1171 = mul_add(-2.0 * t1168, t117, mul_add(s_a1_q3, -t1170, c_a1_q3 * t1169));
+        let t1173 = mul_add(t1168, t116, t1172 * t117) + mul_add(c_a1_q3, t1170, s_a1_q3 * t1169);
+        let t1174 = mul_add(
             p.a1_q2_mass,
-            mul_add(-2.0, t505, t1184),
-            mul_add(t1191, t113, t1189 * t112),
+            mul_add(-2.0, t487, t1166),
+            mul_add(t1173, t113, t1171 * t112),
         );
-        let t1193 = t629 + mul_add(w_a1_q2_x, t94, t1185 * t95);
-        let t1194 = mul_add(t1189, -t113, t1191 * t112);
-        let t1195 = mul_add(p.a1_q2_mass, t1193, t1194);
-        let t1196 = mul_add(c_a1_q2, t1192, -t733) + mul_add(s_a1_q2, t1195, t732);
-        let t1197 = mul_add(a1_q2_dot, t1185, t625);
-        let t1198 = mul_add(p.a1_q2_com_x, t1197, t1185 * t96);
-        let t1199 = mul_add(a1_q3_dot, t1190, mul_add(c_a1_q3, t1197, s_a1_q3 * (-t449 - t626)));
-        let t1200 = mul_add(
-            t1190,
+        let t1175 = t611 + mul_add(w_a1_q2_x, t94, t1167 * t95);
+        let t1176 = mul_add(t1171, -t113, t1173 * t112);
+        let t1177 = mul_add(p.a1_q2_mass, t1175, t1176);
+        let t1178 = mul_add(c_a1_q2, t1174, -t715) + mul_add(s_a1_q2, t1177, t714);
+        let t1179 = mul_add(a1_q2_dot, t1167, t607);
+        let t1180 = mul_add(p.a1_q2_com_x, t1179, t1167 * t96);
+        let t1181 = mul_add(a1_q3_dot, t1172, mul_add(c_a1_q3, t1179, s_a1_q3 * (-t431 - t608)));
+        let t1182 = mul_add(
+            t1172,
             t118,
-            mul_add(p.a1_q3_com_x, t1199, mul_add(p.a1_q3_origin_x, t1197, t1185 * t103)),
+            mul_add(p.a1_q3_com_x, t1181, mul_add(p.a1_q3_origin_x, t1179, t1167 * t103)),
         );
-        let t1201 = mul_add(p.a1_q3_mass, t1200, p.a1_q2_mass * t1198);
-        let t1202 = mul_add(s_a1_q1, -t1201, c_a1_q1 * t1196);
-        let t1203 = mul_add(c_a1_q2, t1195, -t730) - mul_add(s_a1_q2, t1192, t729);
-        let t1204 = mul_add(s_pitch, t1203, c_pitch * t1202);
-        let t1205 = mul_add(c_a1_q1, t1201, s_a1_q1 * t1196);
-        let t1206 = mul_add(s_pitch, -t1202, c_pitch * t1203);
-        let t1207 = mul_add(s_roll, -t1206, c_roll * t1205);
-        let t1209 = mul_add(t1200, t115, mul_add(p.a1_q3_inertia_zz, t1199, t1190 * t119));
-        let t1210 = mul_add(w_a1_q2_y, t101, -t510) + mul_add(s_a1_q3, t1209, c_a1_q3 * t1208);
-        let t1211 = mul_add(t1198, t93, mul_add(p.a1_q2_inertia_zz, t1197, t1185 * t97))
-            + mul_add(t1200, t114, mul_add(c_a1_q3, t1209, -s_a1_q3 * t1208));
-        let t1212 = mul_add(
+        let t1183 = mul_add(p.a1_q3_mass, t1182, p.a1_q2_mass * t1180);
+        let t1184 = mul_add(s_a1_q1, -t1183, c_a1_q1 * t1178);
+        let t1185 = mul_add(c_a1_q2, t1177, -t712) - mul_add(s_a1_q2, t1174, t711);
+        let t1186 = mul_add(s_pitch, t1185, c_pitch * t1184);
+        let t1187 = mul_add(c_a1_q1, t1183, s_a1_q1 * t1178);
+        let t1188 = mul_add(s_pitch, -t1184, c_pitch * t1185);
+        let t1189 = mul_add(s_roll, -t1188, c_roll * t1187);
+        let t1191 = mul_add(t1182, t115, mul_add(p.a1_q3_inertia_zz, t1181, t1172 * t119));
+        let t1192 = mul_add(w_a1_q2_y, t101, -t492) + mul_add(s_a1_q3, t1191, c_a1_q3 * t1190);
+        let t1193 = mul_add(t1180, t93, mul_add(p.a1_q2_inertia_zz, t1179, t1167 * t97))
+            + mul_add(t1182, t114, mul_add(c_a1_q3, t1191, -s_a1_q3 * t1190));
+        let t1194 = mul_add(
             p.a1_q2_origin_z,
-            -t1201,
-            mul_add(c_a1_q2, t1210, -t737) + mul_add(s_a1_q2, t1211, t736),
+            -t1183,
+            mul_add(c_a1_q2, t1192, -t719) + mul_add(s_a1_q2, t1193, t718),
         );
-        let t1213 = mul_add(-t1191, t115, -mul_add(t1186, t123, t1190 * t122));
-        let t1214 = mul_add(-t1193, t93, -mul_add(w_a1_q2_x, t101, t1185 * t100))
-            + mul_add(p.a1_q3_origin_x, -t1194, t1213);
-        let t1215 = mul_add(p.a1_q2_origin_z, t1196, t1214);
-        let t1216 = mul_add(c_a1_q1, t1215, s_a1_q1 * t1212)
-            + mul_add(p.a1_mount_x, -t1203, p.a1_mount_z * t1202);
-        let t1217 = mul_add(c_a1_q2, t1211, -t735) - mul_add(s_a1_q2, t1210, t734);
-        let t1218 = t1217 + mul_add(p.a1_mount_y, -t1202, p.a1_mount_x * t1205);
-        let t1219 = mul_add(s_a1_q1, -t1215, c_a1_q1 * t1212)
-            + mul_add(p.a1_mount_z, -t1205, p.a1_mount_y * t1203);
-        let t1220 = mul_add(-2.0, t513, -t636);
-        let t1222 = t635 + mul_add(w_a1_q3_x, t116, t1221 * t117);
-        let t1223 = mul_add(t1220, t112, -t720) + mul_add(t1222, t113, t719);
-        let t1224 = mul_add(t1222, t112, -t718) - mul_add(t1220, t113, t717);
-        let t1225 = mul_add(s_a1_q2, t1224, c_a1_q2 * t1223);
-        let t1226 = mul_add(a1_q3_dot, t1221, mul_add(s_a1_q3, -t628, c_a1_q3 * t627));
-        let t1227 = mul_add(p.a1_q3_com_x, t1226, t1221 * t118);
-        let t1228 = p.a1_q3_mass * t1227;
-        let t1229 = mul_add(s_a1_q1, -t1228, c_a1_q1 * t1225);
-        let t1230 = mul_add(s_a1_q2, -t1223, c_a1_q2 * t1224);
-        let t1231 = mul_add(s_pitch, t1230, c_pitch * t1229);
-        let t1232 = mul_add(c_a1_q1, t1228, s_a1_q1 * t1225);
-        let t1233 = mul_add(s_pitch, -t1229, c_pitch * t1230);
-        let t1234 = mul_add(s_roll, -t1233, c_roll * t1232);
-        let t1236 = mul_add(t1227, t115, mul_add(p.a1_q3_inertia_zz, t1226, t1221 * t119));
-        let t1237 = mul_add(c_a1_q3, t1235, -t569) + mul_add(s_a1_q3, t1236, t723);
-        let t1238 = mul_add(
-            t1227,
+        let t1195 = mul_add(-t1173, t115, -mul_add(t1168, t123, t1172 * t122));
+        let t1196 = mul_add(-t1175, t93, -mul_add(w_a1_q2_x, t101, t1167 * t100))
+            + mul_add(p.a1_q3_origin_x, -t1176, t1195);
+        let t1197 = mul_add(p.a1_q2_origin_z, t1178, t1196);
+        let t1198 = mul_add(c_a1_q1, t1197, s_a1_q1 * t1194)
+            + mul_add(p.a1_mount_x, -t1185, p.a1_mount_z * t1184);
+        let t1199 = mul_add(c_a1_q2, t1193, -t717) - mul_add(s_a1_q2, t1192, t716);
+        let t1200 = t1199 + mul_add(p.a1_mount_y, -t1184, p.a1_mount_x * t1187);
+        let t1201 = mul_add(s_a1_q1, -t1197, c_a1_q1 * t1194)
+            + mul_add(p.a1_mount_z, -t1187, p.a1_mount_y * t1185);
+        let t1202 = mul_add(-2.0, t495, -t618);
+        let t1204 = t617 + mul_add(w_a1_q3_x, t116, t1203 * t117);
+        let t1205 = mul_add(t1202, t112, -t702) + mul_add(t1204, t113, t701);
+        let t1206 = mul_add(t1204, t112, -t700) - mul_add(t1202, t113, t699);
+        let t1207 = mul_add(s_a1_q2, t1206, c_a1_q2 * t1205);
+        let t1208 = mul_add(a1_q3_dot, t1203, mul_add(s_a1_q3, -t610, c_a1_q3 * t609));
+        let t1209 = mul_add(p.a1_q3_com_x, t1208, t1203 * t118);
+        let t1210 = p.a1_q3_mass * t1209;
+        let t1211 = mul_add(s_a1_q1, -t1210, c_a1_q1 * t1207);
+        let t1212 = mul_add(s_a1_q2, -t1205, c_a1_q2 * t1206);
+        let t1213 = mul_add(s_pitch, t1212, c_pitch * t1211);
+        let t1214 = mul_add(c_a1_q1, t1210, s_a1_q1 * t1207);
+        let t1215 = mul_add(s_pitch, -t1211, c_pitch * t1212);
+        let t1216 = mul_add(s_roll, -t1215, c_roll * t1214);
+        let t1218 = mul_add(t1209, t115, mul_add(p.a1_q3_inertia_zz, t1208, t1203 * t119));
+        let t1219 = mul_add(c_a1_q3, t1217, -t551) + mul_add(s_a1_q3, t1218, t705);
+        let t1220 = mul_add(
+            t1209,
             t114,
-            -mul_add(s_a1_q3, t1235, t568) + mul_add(c_a1_q3, t1236, -t722),
+            -mul_add(s_a1_q3, t1217, t550) + mul_add(c_a1_q3, t1218, -t704),
         );
-        let t1239 = mul_add(p.a1_q2_origin_z, -t1228, mul_add(s_a1_q2, t1238, c_a1_q2 * t1237));
-        let t1240 = mul_add(-t1222, t115, -mul_add(w_a1_q3_x, t123, t1221 * t122));
-        let t1241 = mul_add(p.a1_q3_origin_x, -t1224, t1240);
-        let t1242 = mul_add(p.a1_q2_origin_z, t1225, t1241);
-        let t1243 = mul_add(c_a1_q1, t1242, s_a1_q1 * t1239)
-            + mul_add(p.a1_mount_x, -t1230, p.a1_mount_z * t1229);
-        let t1244 = mul_add(s_a1_q2, -t1237, c_a1_q2 * t1238);
-        let t1245 = t1244 + mul_add(p.a1_mount_y, -t1229, p.a1_mount_x * t1232);
-        let t1246 = mul_add(s_a1_q1, -t1242, c_a1_q1 * t1239)
-            + mul_add(p.a1_mount_z, -t1232, p.a1_mount_y * t1230);
-        let t1247 = -t467 - t641;
-        let t1248 = t523 + mul_add(p.a2_q1_com_z, t1247, t646);
-        let t1250 = t474 + mul_add(p.a2_q2_origin_z, t1247, t646);
-        let t1252 = mul_add(s_a2_q2, -t1251, c_a2_q2 * t1250);
-        let t1254 = t1252 + (-2.0 * mul_add(t1249, t173, t174 * t157));
-        let t1255 = mul_add(c_a2_q2, t1251, s_a2_q2 * t1250);
-        let t1256 = mul_add(t175, t157, t174 * t155) + mul_add(p.a2_q3_origin_x, -t1247, t1255);
-        let t1257 = (-2.0 * mul_add(t1249, t188, t1253 * t187))
-            + mul_add(s_a2_q3, -t1256, c_a2_q3 * t1254);
-        let t1259 = mul_add(t1253, t186, t1258 * t187)
-            + mul_add(p.a2_q3_com_x, -t1247, mul_add(c_a2_q3, t1256, s_a2_q3 * t1254));
-        let t1260 = mul_add(
+        let t1221 = mul_add(p.a1_q2_origin_z, -t1210, mul_add(s_a1_q2, t1220, c_a1_q2 * t1219));
+        let t1222 = mul_add(-t1204, t115, -mul_add(w_a1_q3_x, t123, t1203 * t122));
+        let t1223 = mul_add(p.a1_q3_origin_x, -t1206, t1222);
+        let t1224 = mul_add(p.a1_q2_origin_z, t1207, t1223);
+        let t1225 = mul_add(c_a1_q1, t1224, s_a1_q1 * t1221)
+            + mul_add(p.a1_mount_x, -t1212, p.a1_mount_z * t1211);
+        let t1226 = mul_add(s_a1_q2, -t1219, c_a1_q2 * t1220);
+        let t1227 = t1226 + mul_add(p.a1_mount_y, -t1211, p.a1_mount_x * t1214);
+        let t1228 = mul_add(s_a1_q1, -t1224, c_a1_q1 * t1221)
+            + mul_add(p.a1_mount_z, -t1214, p.a1_mount_y * t1212);
+        let t1229 = -t449 - t623;
+        let t1230 = t505 + mul_add(p.a2_q1_com_z, t1229, t628);
+        let t1232 = t456 + mul_add(p.a2_q2_origin_z, t1229, t628);
+        let t1234 = mul_add(s_a2_q2, -t1233, c_a2_q2 * t1232);
+        let t1236 = t1234 + (-2.0 * mul_add(t1231, t173, t174 * t157));
+        let t1237 = mul_add(c_a2_q2, t1233, s_a2_q2 * t1232);
+        let t1238 = mul_add(t175, t157, t174 * t155) + mul_add(p.a2_q3_origin_x, -t1229, t1237);
+        let t1239 = (-2.0 * mul_add(t1231, t188, t1235 * t187))
+            + mul_add(s_a2_q3, -t1238, c_a2_q3 * t1236);
+        let t1241 = mul_add(t1235, t186, t1240 * t187)
+            + mul_add(p.a2_q3_com_x, -t1229, mul_add(c_a2_q3, t1238, s_a2_q3 * t1236));
+        let t1242 = mul_add(
             p.a2_q2_mass,
-            (-2.0 * mul_add(t1249, t166, t165 * t157)) + t1252,
-            mul_add(t1259, t183, t1257 * t182),
+            (-2.0 * mul_add(t1231, t166, t165 * t157)) + t1234,
+            mul_add(t1241, t183, t1239 * t182),
         );
-        let t1261 = mul_add(t164, t157, t165 * t155) + mul_add(p.a2_q2_com_x, -t1247, t1255);
-        let t1262 = mul_add(t1257, -t183, t1259 * t182);
-        let t1263 = mul_add(p.a2_q2_mass, t1261, t1262);
-        let t1264 = mul_add(s_a2_q2, t1263, c_a2_q2 * t1260);
-        let t1265 = mul_add(p.a2_q1_mass, t1248, t1264);
-        let t1266 = -t645;
-        let t1267 = mul_add(a2_q1_dot, t1249, t642);
-        let t1268 = mul_add(t1249, t144, mul_add(p.a2_q1_com_z, -t1267, t1266));
-        let t1269 = mul_add(t1249, t153, mul_add(p.a2_q2_origin_z, -t1267, t1266));
-        let t1270 = mul_add(s_a2_q2, t1267, a2_q2_dot * t155);
-        let t1271 = mul_add(t1249, t164, t166 * t155) + mul_add(p.a2_q2_com_x, t1270, t1269);
-        let t1272 = mul_add(
+        let t1243 = mul_add(t164, t157, t165 * t155) + mul_add(p.a2_q2_com_x, -t1229, t1237);
+        let t1244 = mul_add(t1239, -t183, t1241 * t182);
+        let t1245 = mul_add(p.a2_q2_mass, t1243, t1244);
+        let t1246 = mul_add(s_a2_q2, t1245, c_a2_q2 * t1242);
+        let t1247 = mul_add(p.a2_q1_mass, t1230, t1246);
+        let t1248 = -t627;
+        let t1249 = mul_add(a2_q1_dot, t1231, t624);
+        let t1250 = mul_add(t1231, t144, mul_add(p.a2_q1_com_z, -t1249, t1248));
+        let t1251 = mul_add(t1231, t153, mul_add(p.a2_q2_origin_z, -t1249, t1248));
+        let t1252 = mul_add(s_a2_q2, t1249, a2_q2_dot * t155);
+        let t1253 = mul_add(t1231, t164, t166 * t155) + mul_add(p.a2_q2_com_x, t1252, t1251);
+        let t1254 = mul_add(
             a2_q3_dot,
-            t1258,
-            mul_add(c_a2_q3, t1270, s_a2_q3 * mul_add(c_a2_q2, t1267, -a2_q2_dot * t157)),
+            t1240,
+            mul_add(c_a2_q3, t1252, s_a2_q3 * mul_add(c_a2_q2, t1249, -a2_q2_dot * t157)),
         );
-        let t1273 = mul_add(t1249, t186, t1258 * t188)
+        let t1255 = mul_add(t1231, t186, t1240 * t188)
             + mul_add(
                 p.a2_q3_com_x,
-                t1272,
-                mul_add(t1249, t175, t173 * t155) + mul_add(p.a2_q3_origin_x, t1270, t1269),
+                t1254,
+                mul_add(t1231, t175, t173 * t155) + mul_add(p.a2_q3_origin_x, t1252, t1251),
             );
-        let t1274 = mul_add(p.a2_q3_mass, t1273, p.a2_q2_mass * t1271);
-        let t1275 = mul_add(p.a2_q1_mass, t1268, t1274);
-        let t1276 = mul_add(c_a2_q1, t1265, -t710) - mul_add(s_a2_q1, t1275, t711);
-        let t1277 = mul_add(
+        let t1256 = mul_add(p.a2_q3_mass, t1255, p.a2_q2_mass * t1253);
+        let t1257 = mul_add(p.a2_q1_mass, t1250, t1256);
+        let t1258 = mul_add(c_a2_q1, t1247, -t692) - mul_add(s_a2_q1, t1257, t693);
+        let t1259 = mul_add(
             p.a2_q1_mass,
-            -2.0 * mul_add(w_a2_q1_x, t143, t1249 * t143),
-            mul_add(s_a2_q2, -t1260, c_a2_q2 * t1263),
+            -2.0 * mul_add(w_a2_q1_x, t143, t1231 * t143),
+            mul_add(s_a2_q2, -t1242, c_a2_q2 * t1245),
         );
-        let t1278 = mul_add(s_pitch, t1277, c_pitch * t1276);
-        let t1279 = mul_add(s_a2_q1, t1265, t707) + mul_add(c_a2_q1, t1275, -t708);
-        let t1280 = mul_add(s_pitch, -t1276, c_pitch * t1277);
-        let t1281 = mul_add(s_roll, -t1280, c_roll * t1279);
-        let t1283 = mul_add(
-            t1273,
+        let t1260 = mul_add(s_pitch, t1259, c_pitch * t1258);
+        let t1261 = mul_add(s_a2_q1, t1247, t689) + mul_add(c_a2_q1, t1257, -t690);
+        let t1262 = mul_add(s_pitch, -t1258, c_pitch * t1259);
+        let t1263 = mul_add(s_roll, -t1262, c_roll * t1261);
+        let t1265 = mul_add(
+            t1255,
             t185,
-            mul_add(p.a2_q3_inertia_zz, t1272, mul_add(t1249, t190, t1258 * t189)),
+            mul_add(p.a2_q3_inertia_zz, t1254, mul_add(t1231, t190, t1240 * t189)),
         );
-        let t1284 = (mul_add(t1249, t170, t157 * t172) - mul_add(t1249, t169, t167 * t157))
-            + mul_add(s_a2_q3, t1283, c_a2_q3 * t1282);
-        let t1285 = mul_add(
-            t1271,
+        let t1266 = (mul_add(t1231, t170, t157 * t172) - mul_add(t1231, t169, t167 * t157))
+            + mul_add(s_a2_q3, t1265, c_a2_q3 * t1264);
+        let t1267 = mul_add(
+            t1253,
             t163,
-            mul_add(p.a2_q2_inertia_zz, t1270, mul_add(t1249, t168, t167 * t155)),
+            mul_add(p.a2_q2_inertia_zz, t1252, mul_add(t1231, t168, t167 * t155)),
         )
-            + mul_add(t1273, t184, mul_add(c_a2_q3, t1283, -s_a2_q3 * t1282));
-        let t1286 = mul_add(-t1268, t142, mul_add(p.a2_q1_inertia_xx, t1267, -t1249 * t151))
-            + mul_add(p.a2_q2_origin_z, -t1274, mul_add(s_a2_q2, t1285, c_a2_q2 * t1284));
-        let t1287 = mul_add(
-            -t1259,
+            + mul_add(t1255, t184, mul_add(c_a2_q3, t1265, -s_a2_q3 * t1264));
+        let t1268 = mul_add(-t1250, t142, mul_add(p.a2_q1_inertia_xx, t1249, -t1231 * t151))
+            + mul_add(p.a2_q2_origin_z, -t1256, mul_add(s_a2_q2, t1267, c_a2_q2 * t1266));
+        let t1269 = mul_add(
+            -t1241,
             t185,
-            mul_add(p.a2_q3_inertia_yy, t1247, -mul_add(t1253, t193, t1258 * t192)),
+            mul_add(p.a2_q3_inertia_yy, t1229, -mul_add(t1235, t193, t1240 * t192)),
         );
-        let t1288 = mul_add(
-            -t1261,
+        let t1270 = mul_add(
+            -t1243,
             t163,
-            mul_add(p.a2_q2_inertia_yy, t1247, -mul_add(t157, t171, t170 * t155)),
+            mul_add(p.a2_q2_inertia_yy, t1229, -mul_add(t157, t171, t170 * t155)),
         )
-            + mul_add(p.a2_q3_origin_x, -t1262, t1287);
-        let t1289 = mul_add(t1248, t142, mul_add(p.a2_q1_inertia_yy, t1247, w_a2_q1_z * t147))
-            + mul_add(p.a2_q2_origin_z, t1264, t1288);
-        let t1290 = (mul_add(s_a2_q1, t1286, t713) + mul_add(c_a2_q1, t1289, -t714))
-            + mul_add(p.a2_mount_x, -t1277, p.a2_mount_z * t1276);
-        let t1291 = (mul_add(t1249, t150, w_a2_q1_y * t149) - mul_add(t1249, t146, w_a2_q1_y * t147))
-            + mul_add(s_a2_q2, -t1284, c_a2_q2 * t1285);
-        let t1292 = t1291 + mul_add(p.a2_mount_y, -t1276, p.a2_mount_x * t1279);
-        let t1293 = (mul_add(c_a2_q1, t1286, -t715) - mul_add(s_a2_q1, t1289, t716))
-            + mul_add(p.a2_mount_z, -t1279, p.a2_mount_y * t1277);
-        let t1294 = -t656;
-        let t1297 = mul_add(-2.0, t486, t1294);
-        let t1298 = t655 + mul_add(w_a2_q2_x, t175, t1295 * t174);
-        let t1299 = mul_add(-2.0 * t1296, t187, mul_add(s_a2_q3, -t1298, c_a2_q3 * t1297));
-        let t1301 = mul_add(t1296, t186, t1300 * t187) + mul_add(c_a2_q3, t1298, s_a2_q3 * t1297);
-        let t1302 = mul_add(
+            + mul_add(p.a2_q3_origin_x, -t1244, t1269);
+        let t1271 = mul_add(t1230, t142, mul_add(p.a2_q1_inertia_yy, t1229, w_a2_q1_z * t147))
+            + mul_add(p.a2_q2_origin_z, t1246, t1270);
+        let t1272 = (mul_add(s_a2_q1, t1268, t695) + mul_add(c_a2_q1, t1271, -t696))
+            + mul_add(p.a2_mount_x, -t1259, p.a2_mount_z * t1258);
+        let t1273 = (mul_add(t1231, t150, w_a2_q1_y * t149) - mul_add(t1231, t146, w_a2_q1_y * t147))
+            + mul_add(s_a2_q2, -t1266, c_a2_q2 * t1267);
+        let t1274 = t1273 + mul_add(p.a2_mount_y, -t1258, p.a2_mount_x * t1261);
+        let t1275 = (mul_add(c_a2_q1, t1268, -t697) - mul_add(s_a2_q1, t1271, t698))
+            + mul_add(p.a2_mount_z, -t1261, p.a2_mount_y * t1259);
+        let t1276 = -t638;
+        let t1279 = mul_add(-2.0, t468, t1276);
+        let t1280 = t637 + mul_add(w_a2_q2_x, t175, t1277 * t174);
+        let t1281 = mul_add(-2.0 * t1278, t187, mul_add(s_a2_q3, -t1280, c_a2_q3 * t1279));
+        let t1283 = mul_add(t1278, t186, t1282 * t187) + mul_add(c_a2_q3, t1280, s_a2_q3 * t1279);
+        let t1284 = mul_add(
             p.a2_q2_mass,
-            mul_add(-2.0, t532, t1294),
-            mul_add(t1301, t183, t1299 * t182),
+            mul_add(-2.0, t514, t1276),
+            mul_add(t1283, t183, t1281 * t182),
         );
-        let t1303 = t655 + mul_add(w_a2_q2_x, t164, t1295 * t165);
-        let t1304 = mul_add(t1299, -t183, t1301 * t182);
-        let t1305 = mul_add(p.a2_q2_mass, t1303, t1304);
-        let t1306 = mul_add(c_a2_q2, t1302, -t697) + mul_add(s_a2_q2, t1305, t696);
-        let t1307 = mul_add(a2_q2_dot, t1295, t651);
-        let t1308 = mul_add(p.a2_q2_com_x, t1307, t1295 * t166);
-        let t1309 = mul_add(a2_q3_dot, t1300, mul_add(c_a2_q3, t1307, s_a2_q3 * (-t480 - t652)));
-        let t1310 = mul_add(
-            t1300,
+        let t1285 = t637 + mul_add(w_a2_q2_x, t164, t1277 * t165);
+        let t1286 = mul_add(t1281, -t183, t1283 * t182);
+        let t1287 = mul_add(p.a2_q2_mass, t1285, t1286);
+        let t1288 = mul_add(c_a2_q2, t1284, -t679) + mul_add(s_a2_q2, t1287, t678);
+        let t1289 = mul_add(a2_q2_dot, t1277, t633);
+        let t1290 = mul_add(p.a2_q2_com_x, t1289, t1277 * t166);
+        let t1291 = mul_add(a2_q3_dot, t1282, mul_add(c_a2_q3, t1289, s_a2_q3 * (-t462 - t634)));
+        let t1292 = mul_add(
+            t1282,
             t188,
-            mul_add(p.a2_q3_com_x, t1309, mul_add(p.a2_q3_origin_x, t1307, t1295 * t173)),
+            mul_add(p.a2_q3_com_x, t1291, mul_add(p.a2_q3_origin_x, t1289, t1277 * t173)),
         );
-        let t1311 = mul_add(p.a2_q3_mass, t1310, p.a2_q2_mass * t1308);
-        let t1312 = mul_add(s_a2_q1, -t1311, c_a2_q1 * t1306);
-        let t1313 = mul_add(c_a2_q2, t1305, -t694) - mul_add(s_a2_q2, t1302, t693);
-        let t1314 = mul_add(s_pitch, t1313, c_pitch * t1312);
-        let t1315 = mul_add(c_a2_q1, t1311, s_a2_q1 * t1306);
-        let t1316 = mul_add(s_pitch, -t1312, c_pitch * t1313);
-        let t1317 = mul_add(s_roll, -t1316, c_roll * t1315);
-        let t1319 = mul_add(t1310, t185, mul_add(p.a2_q3_inertia_zz, t1309, t1300 * t189));
-        let t1320 = mul_add(w_a2_q2_y, t171, -t537) + mul_add(s_a2_q3, t1319, c_a2_q3 * t1318);
-        let t1321 = mul_add(t1308, t163, mul_add(p.a2_q2_inertia_zz, t1307, t1295 * t167))
-            + mul_add(t1310, t184, mul_add(c_a2_q3, t1319, -s_a2_q3 * t1318));
-        let t1322 = mul_add(
+        let t1293 = mul_add(p.a2_q3_mass, t1292, p.a2_q2_mass * t1290);
+        let t1294 = mul_add(s_a2_q1, -t1293, c_a2_q1 * t1288);
+        let t1295 = mul_add(c_a2_q2, t1287, -t676) - mul_add(s_a2_q2, t1284, t675);
+        let t1296 = mul_add(s_pitch, t1295, c_pitch * t1294);
+        let t1297 = mul_add(c_a2_q1, t1293, s_a2_q1 * t1288);
+        let t1298 = mul_add(s_pitch, -t1294, c_pitch * t1295);
+        let t1299 = mul_add(s_roll, -t1298, c_roll * t1297);
+        let t1301 = mul_add(t1292, t185, mul_add(p.a2_q3_inertia_zz, t1291, t1282 * t189));
+        let t1302 = mul_add(w_a2_q2_y, t171, -t519) + mul_add(s_a2_q3, t1301, c_a2_q3 * t1300);
+        let t1303 = mul_add(t1290, t163, mul_add(p.a2_q2_inertia_zz, t1289, t1277 * t167))
+            + mul_add(t1292, t184, mul_add(c_a2_q3, t1301, -s_a2_q3 * t1300));
+        let t1304 = mul_add(
             p.a2_q2_origin_z,
-            -t1311,
-            mul_add(c_a2_q2, t1320, -t701) + mul_add(s_a2_q2, t1321, t700),
+            -t1293,
+            mul_add(c_a2_q2, t1302, -t683) + mul_add(s_a2_q2, t1303, t682),
         );
-        let t1323 = mul_add(-t1301, t185, -mul_add(t1296, t193, t1300 * t192));
-        let t1324 = mul_add(-t1303, t163, -mul_add(w_a2_q2_x, t171, t1295 * t170))
-            + mul_add(p.a2_q3_origin_x, -t1304, t1323);
+        let t1305 = mul_add(-t1283, t185, -mul_add(t1278, t193, t1282 * t192));
+        let t1306 = mul_add(-t1285, t163, -mul_add(w_a2_q2_x, t171, t1277 * t170))
+            + mul_add(p.a2_q3_origin_x, -t1286, t1305);
         (
-            t1617, t1620, t1621, t1622, t1628, t1629, t1636, t1637, t1639, t1640, t1641, t1642,
-            t1643, t1661, t1662, t1663, t1664, t1670, t1671, t1673, t1674, t1675, t1676, t1686,
-            t1687, t1688, t1689, t1698, t1699, t1701, t1702, t1703, t1704, t1707, t1712, t1713,
-            t1714, t1715, t1721, t1722, t1723, t1724, t1742, t1743, t1744, t1745, t1751, t1752,
+            t1615, t1618, t1619, t1620, t1626, t1627, t1634, t1635, t1637, t1638, t1639, t1640,
+            t1641, t1660, t1661, t1662, t1663, t1669, t1670, t1672, t1673, t1674, t1675, t1685,
+            t1686, t1687, t1688, t1697, t1698, t1700, t1701, t1702, t1703, t1706, t1711, t1712,
+            t1713, t1714, t1720, t1721, t1722, t1723, t1742, t1743, t1744, t1745, t1751, t1752,
             t1754, t1755, t1756, t1757, t1767, t1768, t1769, t1770, t1779, t1780, t1782, t1783,
             t1784, t1785, t1788, t1793, t1794, t1795, t1796, t1802, t1803, t1804, t1805, inv_d_11,
             l_11_10, l_11_5, l_11_4, l_11_3, l_11_2, l_11_1, l_11_0, inv_d_10, l_10_5, l_10_4,
@@ -7019,354 +7017,354 @@ pub fn forward_dynamics_derivatives(
             inv_d_8, l_8_7, l_8_5, l_8_4, l_8_3, l_8_2, l_8_1, l_8_0, inv_d_7, l_7_5, l_7_4, l_7_3,
             l_7_2, l_7_1, l_7_0, inv_d_6, l_6_5, l_6_4, l_6_3, l_6_2, l_6_1, l_6_0, inv_d_5, l_5_4,
             l_5_3, l_5_2, l_5_1, l_5_0, inv_d_4, l_4_3, l_4_2, l_4_1, l_4_0, inv_d_3, l_3_2, l_3_1,
-            l_3_0, inv_d_2, l_2_1, l_2_0, inv_d_1, l_1_0, inv_d_0, t611, t653, t654, t661, t662,
-            t681, t682, t683, t684, t686, t687, t698, t699, t704, t709, t715, t716, t740, t745,
-            t751, t752, t756, t757, t760, t764, t765, t766, t767, t768, t821, t824, t825, t826,
-            t830, t831, t836, t837, t839, t840, t841, t842, t843, t948, t951, t952, t953, t967,
-            t968, t975, t976, t978, t979, t980, t981, t982, t1102, t1105, t1106, t1107, t1121,
-            t1122, t1129, t1130, t1132, t1133, t1134, t1135, t1136, t1168, t1169, t1170, t1171,
-            t1177, t1178, t1180, t1181, t1182, t1183, t1204, t1205, t1206, t1207, t1213, t1214,
-            t1216, t1217, t1218, t1219, t1231, t1232, t1233, t1234, t1240, t1241, t1243, t1244,
-            t1245, t1246, t1278, t1279, t1280, t1281, t1287, t1288, t1290, t1291, t1292, t1293,
-            t1306, t1312, t1313, t1314, t1315, t1316, t1317, t1320, t1321, t1322, t1323, t1324,
+            l_3_0, inv_d_2, l_2_1, l_2_0, inv_d_1, l_1_0, inv_d_0, t593, t635, t636, t643, t644,
+            t663, t664, t665, t666, t668, t669, t680, t681, t686, t691, t697, t698, t722, t727,
+            t733, t734, t738, t739, t742, t746, t747, t748, t749, t750, t803, t806, t807, t808,
+            t812, t813, t818, t819, t821, t822, t823, t824, t825, t930, t933, t934, t935, t949,
+            t950, t957, t958, t960, t961, t962, t963, t964, t1084, t1087, t1088, t1089, t1103,
+            t1104, t1111, t1112, t1114, t1115, t1116, t1117, t1118, t1150, t1151, t1152, t1153,
+            t1159, t1160, t1162, t1163, t1164, t1165, t1186, t1187, t1188, t1189, t1195, t1196,
+            t1198, t1199, t1200, t1201, t1213, t1214, t1215, t1216, t1222, t1223, t1225, t1226,
+            t1227, t1228, t1260, t1261, t1262, t1263, t1269, t1270, t1272, t1273, t1274, t1275,
+            t1288, t1294, t1295, t1296, t1297, t1298, t1299, t1302, t1303, t1304, t1305, t1306,
         )
     };
-    let t1325 = mul_add(p.a2_q2_origin_z, t1306, t1324);
-    let t1326 = mul_add(c_a2_q1, t1325, s_a2_q1 * t1322)
-        + mul_add(p.a2_mount_x, -t1313, p.a2_mount_z * t1312);
-    let t1327 = mul_add(c_a2_q2, t1321, -t699) - mul_add(s_a2_q2, t1320, t698);
-    let t1328 = t1327 + mul_add(p.a2_mount_y, -t1312, p.a2_mount_x * t1315);
-    let t1329 = mul_add(s_a2_q1, -t1325, c_a2_q1 * t1322)
-        + mul_add(p.a2_mount_z, -t1315, p.a2_mount_y * t1313);
-    let t1330 = mul_add(-2.0, t540, -t662);
-    let t1332 = t661 + mul_add(w_a2_q3_x, t186, t1331 * t187);
-    let t1333 = mul_add(t1330, t182, -t684) + mul_add(t1332, t183, t683);
-    let t1334 = mul_add(t1332, t182, -t682) - mul_add(t1330, t183, t681);
-    let t1335 = mul_add(s_a2_q2, t1334, c_a2_q2 * t1333);
-    let t1336 = mul_add(a2_q3_dot, t1331, mul_add(s_a2_q3, -t654, c_a2_q3 * t653));
-    let t1337 = mul_add(p.a2_q3_com_x, t1336, t1331 * t188);
-    let t1338 = p.a2_q3_mass * t1337;
-    let t1339 = mul_add(s_a2_q1, -t1338, c_a2_q1 * t1335);
-    let t1340 = mul_add(s_a2_q2, -t1333, c_a2_q2 * t1334);
-    let t1341 = mul_add(s_pitch, t1340, c_pitch * t1339);
-    let t1342 = mul_add(c_a2_q1, t1338, s_a2_q1 * t1335);
-    let t1343 = mul_add(s_pitch, -t1339, c_pitch * t1340);
-    let t1344 = mul_add(s_roll, -t1343, c_roll * t1342);
-    let t1346 = mul_add(t1337, t185, mul_add(p.a2_q3_inertia_zz, t1336, t1331 * t189));
-    let t1347 = mul_add(c_a2_q3, t1345, -t551) + mul_add(s_a2_q3, t1346, t687);
-    let t1348 = mul_add(
-        t1337,
+    let t1307 = mul_add(p.a2_q2_origin_z, t1288, t1306);
+    let t1308 = mul_add(c_a2_q1, t1307, s_a2_q1 * t1304)
+        + mul_add(p.a2_mount_x, -t1295, p.a2_mount_z * t1294);
+    let t1309 = mul_add(c_a2_q2, t1303, -t681) - mul_add(s_a2_q2, t1302, t680);
+    let t1310 = t1309 + mul_add(p.a2_mount_y, -t1294, p.a2_mount_x * t1297);
+    let t1311 = mul_add(s_a2_q1, -t1307, c_a2_q1 * t1304)
+        + mul_add(p.a2_mount_z, -t1297, p.a2_mount_y * t1295);
+    let t1312 = mul_add(-2.0, t522, -t644);
+    let t1314 = t643 + mul_add(w_a2_q3_x, t186, t1313 * t187);
+    let t1315 = mul_add(t1312, t182, -t666) + mul_add(t1314, t183, t665);
+    let t1316 = mul_add(t1314, t182, -t664) - mul_add(t1312, t183, t663);
+    let t1317 = mul_add(s_a2_q2, t1316, c_a2_q2 * t1315);
+    let t1318 = mul_add(a2_q3_dot, t1313, mul_add(s_a2_q3, -t636, c_a2_q3 * t635));
+    let t1319 = mul_add(p.a2_q3_com_x, t1318, t1313 * t188);
+    let t1320 = p.a2_q3_mass * t1319;
+    let t1321 = mul_add(s_a2_q1, -t1320, c_a2_q1 * t1317);
+    let t1322 = mul_add(s_a2_q2, -t1315, c_a2_q2 * t1316);
+    let t1323 = mul_add(s_pitch, t1322, c_pitch * t1321);
+    let t1324 = mul_add(c_a2_q1, t1320, s_a2_q1 * t1317);
+    let t1325 = mul_add(s_pitch, -t1321, c_pitch * t1322);
+    let t1326 = mul_add(s_roll, -t1325, c_roll * t1324);
+    let t1328 = mul_add(t1319, t185, mul_add(p.a2_q3_inertia_zz, t1318, t1313 * t189));
+    let t1329 = mul_add(c_a2_q3, t1327, -t533) + mul_add(s_a2_q3, t1328, t669);
+    let t1330 = mul_add(
+        t1319,
         t184,
-        -mul_add(s_a2_q3, t1345, t550) + mul_add(c_a2_q3, t1346, -t686),
+        -mul_add(s_a2_q3, t1327, t532) + mul_add(c_a2_q3, t1328, -t668),
     );
-    let t1349 = mul_add(p.a2_q2_origin_z, -t1338, mul_add(s_a2_q2, t1348, c_a2_q2 * t1347));
-    let t1350 = mul_add(-t1332, t185, -mul_add(w_a2_q3_x, t193, t1331 * t192));
-    let t1351 = mul_add(p.a2_q3_origin_x, -t1334, t1350);
-    let t1352 = mul_add(p.a2_q2_origin_z, t1335, t1351);
-    let t1353 = mul_add(c_a2_q1, t1352, s_a2_q1 * t1349)
-        + mul_add(p.a2_mount_x, -t1340, p.a2_mount_z * t1339);
-    let t1354 = mul_add(s_a2_q2, -t1347, c_a2_q2 * t1348);
-    let t1355 = t1354 + mul_add(p.a2_mount_y, -t1339, p.a2_mount_x * t1342);
-    let t1356 = mul_add(s_a2_q1, -t1352, c_a2_q1 * t1349)
-        + mul_add(p.a2_mount_z, -t1342, p.a2_mount_y * t1340);
+    let t1331 = mul_add(p.a2_q2_origin_z, -t1320, mul_add(s_a2_q2, t1330, c_a2_q2 * t1329));
+    let t1332 = mul_add(-t1314, t185, -mul_add(w_a2_q3_x, t193, t1313 * t192));
+    let t1333 = mul_add(p.a2_q3_origin_x, -t1316, t1332);
+    let t1334 = mul_add(p.a2_q2_origin_z, t1317, t1333);
+    let t1335 = mul_add(c_a2_q1, t1334, s_a2_q1 * t1331)
+        + mul_add(p.a2_mount_x, -t1322, p.a2_mount_z * t1321);
+    let t1336 = mul_add(s_a2_q2, -t1329, c_a2_q2 * t1330);
+    let t1337 = t1336 + mul_add(p.a2_mount_y, -t1321, p.a2_mount_x * t1324);
+    let t1338 = mul_add(s_a2_q1, -t1334, c_a2_q1 * t1331)
+        + mul_add(p.a2_mount_z, -t1324, p.a2_mount_y * t1322);
     dqdd_dq[0][0] = 0.0;
     dqdd_dq[0][1] = 0.0;
     dqdd_dq[0][2] = 0.0;
-    dqdd_dq[0][3] = -(mul_add(c_yaw, t821, -s_yaw * t760) - mul_add(s_yaw, t826, c_yaw * t768));
-    dqdd_dq[0][4] = -mul_add(s_yaw, -t953, c_yaw * t948);
-    dqdd_dq[0][5] = -mul_add(s_yaw, -t1107, c_yaw * t1102);
-    dqdd_dq[0][6] = -mul_add(s_yaw, -t1171, c_yaw * t1168);
-    dqdd_dq[0][7] = -mul_add(s_yaw, -t1207, c_yaw * t1204);
-    dqdd_dq[0][8] = -mul_add(s_yaw, -t1234, c_yaw * t1231);
-    dqdd_dq[0][9] = -mul_add(s_yaw, -t1281, c_yaw * t1278);
-    dqdd_dq[0][10] = -mul_add(s_yaw, -t1317, c_yaw * t1314);
-    dqdd_dq[0][11] = -mul_add(s_yaw, -t1344, c_yaw * t1341);
+    dqdd_dq[0][3] = -(mul_add(c_yaw, t803, -s_yaw * t742) - mul_add(s_yaw, t808, c_yaw * t750));
+    dqdd_dq[0][4] = -mul_add(s_yaw, -t935, c_yaw * t930);
+    dqdd_dq[0][5] = -mul_add(s_yaw, -t1089, c_yaw * t1084);
+    dqdd_dq[0][6] = -mul_add(s_yaw, -t1153, c_yaw * t1150);
+    dqdd_dq[0][7] = -mul_add(s_yaw, -t1189, c_yaw * t1186);
+    dqdd_dq[0][8] = -mul_add(s_yaw, -t1216, c_yaw * t1213);
+    dqdd_dq[0][9] = -mul_add(s_yaw, -t1263, c_yaw * t1260);
+    dqdd_dq[0][10] = -mul_add(s_yaw, -t1299, c_yaw * t1296);
+    dqdd_dq[0][11] = -mul_add(s_yaw, -t1326, c_yaw * t1323);
     dqdd_dq[1][0] = 0.0;
     dqdd_dq[1][1] = 0.0;
     dqdd_dq[1][2] = 0.0;
-    dqdd_dq[1][3] = -(mul_add(s_yaw, t821, c_yaw * t760) + mul_add(c_yaw, t826, -s_yaw * t768));
-    dqdd_dq[1][4] = -mul_add(c_yaw, t953, s_yaw * t948);
-    dqdd_dq[1][5] = -mul_add(c_yaw, t1107, s_yaw * t1102);
-    dqdd_dq[1][6] = -mul_add(c_yaw, t1171, s_yaw * t1168);
-    dqdd_dq[1][7] = -mul_add(c_yaw, t1207, s_yaw * t1204);
-    dqdd_dq[1][8] = -mul_add(c_yaw, t1234, s_yaw * t1231);
-    dqdd_dq[1][9] = -mul_add(c_yaw, t1281, s_yaw * t1278);
-    dqdd_dq[1][10] = -mul_add(c_yaw, t1317, s_yaw * t1314);
-    dqdd_dq[1][11] = -mul_add(c_yaw, t1344, s_yaw * t1341);
+    dqdd_dq[1][3] = -(mul_add(s_yaw, t803, c_yaw * t742) + mul_add(c_yaw, t808, -s_yaw * t750));
+    dqdd_dq[1][4] = -mul_add(c_yaw, t935, s_yaw * t930);
+    dqdd_dq[1][5] = -mul_add(c_yaw, t1089, s_yaw * t1084);
+    dqdd_dq[1][6] = -mul_add(c_yaw, t1153, s_yaw * t1150);
+    dqdd_dq[1][7] = -mul_add(c_yaw, t1189, s_yaw * t1186);
+    dqdd_dq[1][8] = -mul_add(c_yaw, t1216, s_yaw * t1213);
+    dqdd_dq[1][9] = -mul_add(c_yaw, t1263, s_yaw * t1260);
+    dqdd_dq[1][10] = -mul_add(c_yaw, t1299, s_yaw * t1296);
+    dqdd_dq[1][11] = -mul_add(c_yaw, t1326, s_yaw * t1323);
     dqdd_dq[2][0] = 0.0;
     dqdd_dq[2][1] = 0.0;
     dqdd_dq[2][2] = -(p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
             + p.rear_right_stiffness);
-    dqdd_dq[2][3] = -mul_add(c_roll, t825, s_roll * t824);
+    dqdd_dq[2][3] = -mul_add(c_roll, t807, s_roll * t806);
     dqdd_dq[2][4] = -(mul_add(
             p.front_left_damping,
-            t957,
+            t939,
             mul_add(
                 p.front_right_damping,
-                t956,
-                mul_add(p.rear_left_damping, t955, p.rear_right_damping * t954),
+                t938,
+                mul_add(p.rear_left_damping, t937, p.rear_right_damping * t936),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t961,
+                t943,
                 mul_add(
                     p.front_right_stiffness,
-                    t960,
-                    mul_add(p.rear_left_stiffness, t959, p.rear_right_stiffness * t958),
+                    t942,
+                    mul_add(p.rear_left_stiffness, t941, p.rear_right_stiffness * t940),
                 ),
             )
-            + (mul_add(s_roll, t951, t766) + mul_add(c_roll, t952, -t767)));
+            + (mul_add(s_roll, t933, t748) + mul_add(c_roll, t934, -t749)));
     dqdd_dq[2][5] = -(mul_add(
             p.front_left_damping,
-            t1111,
+            t1093,
             mul_add(
                 p.front_right_damping,
-                t1110,
-                mul_add(p.rear_left_damping, t1109, p.rear_right_damping * t1108),
+                t1092,
+                mul_add(p.rear_left_damping, t1091, p.rear_right_damping * t1090),
             ),
         )
             + mul_add(
                 p.front_left_stiffness,
-                t1115,
+                t1097,
                 mul_add(
                     p.front_right_stiffness,
-                    t1114,
-                    mul_add(p.rear_left_stiffness, t1113, p.rear_right_stiffness * t1112),
+                    t1096,
+                    mul_add(p.rear_left_stiffness, t1095, p.rear_right_stiffness * t1094),
                 ),
             )
-            + mul_add(c_roll, t1106, s_roll * t1105));
-    dqdd_dq[2][6] = -mul_add(c_roll, t1170, s_roll * t1169);
-    dqdd_dq[2][7] = -mul_add(c_roll, t1206, s_roll * t1205);
-    dqdd_dq[2][8] = -mul_add(c_roll, t1233, s_roll * t1232);
-    dqdd_dq[2][9] = -mul_add(c_roll, t1280, s_roll * t1279);
-    dqdd_dq[2][10] = -mul_add(c_roll, t1316, s_roll * t1315);
-    dqdd_dq[2][11] = -mul_add(c_roll, t1343, s_roll * t1342);
+            + mul_add(c_roll, t1088, s_roll * t1087));
+    dqdd_dq[2][6] = -mul_add(c_roll, t1152, s_roll * t1151);
+    dqdd_dq[2][7] = -mul_add(c_roll, t1188, s_roll * t1187);
+    dqdd_dq[2][8] = -mul_add(c_roll, t1215, s_roll * t1214);
+    dqdd_dq[2][9] = -mul_add(c_roll, t1262, s_roll * t1261);
+    dqdd_dq[2][10] = -mul_add(c_roll, t1298, s_roll * t1297);
+    dqdd_dq[2][11] = -mul_add(c_roll, t1325, s_roll * t1324);
     dqdd_dq[3][0] = 0.0;
     dqdd_dq[3][1] = 0.0;
     dqdd_dq[3][2] = 0.0;
-    dqdd_dq[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t843, c_pitch * t842), s_roll * t839);
+    dqdd_dq[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t825, c_pitch * t824), s_roll * t821);
     dqdd_dq[3][4] = -(mul_add(
             s_roll,
-            t978,
-            c_roll * ((mul_add(p.platform_inertia_yy, t611, t492)
-                        + ((t715 + t716) + mul_add(p.a2_mount_x, -t704, p.a2_mount_z * t709)))
-                    + ((t751 + t752) + mul_add(p.a1_mount_x, -t740, p.a1_mount_z * t745))),
+            t960,
+            c_roll * ((mul_add(p.platform_inertia_yy, t593, t474)
+                        + ((t697 + t698) + mul_add(p.a2_mount_x, -t686, p.a2_mount_z * t691)))
+                    + ((t733 + t734) + mul_add(p.a1_mount_x, -t722, p.a1_mount_z * t727))),
         )
-            + mul_add(c_roll, mul_add(s_pitch, -t982, c_pitch * t981), -s_roll * (t764 - t765)));
+            + mul_add(c_roll, mul_add(s_pitch, -t964, c_pitch * t963), -s_roll * (t746 - t747)));
     dqdd_dq[3][5] = -mul_add(
         c_roll,
-        mul_add(c_pitch, t1135, -s_pitch * t757) - mul_add(s_pitch, t1136, c_pitch * t756),
-        s_roll * t1132,
+        mul_add(c_pitch, t1117, -s_pitch * t739) - mul_add(s_pitch, t1118, c_pitch * t738),
+        s_roll * t1114,
     );
-    dqdd_dq[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1183, c_pitch * t1182), s_roll * t1180);
-    dqdd_dq[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1219, c_pitch * t1218), s_roll * t1216);
-    dqdd_dq[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1246, c_pitch * t1245), s_roll * t1243);
-    dqdd_dq[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1293, c_pitch * t1292), s_roll * t1290);
-    dqdd_dq[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1329, c_pitch * t1328), s_roll * t1326);
-    dqdd_dq[3][11] = -mul_add(c_roll, mul_add(s_pitch, -t1356, c_pitch * t1355), s_roll * t1353);
+    dqdd_dq[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1165, c_pitch * t1164), s_roll * t1162);
+    dqdd_dq[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1201, c_pitch * t1200), s_roll * t1198);
+    dqdd_dq[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1228, c_pitch * t1227), s_roll * t1225);
+    dqdd_dq[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1275, c_pitch * t1274), s_roll * t1272);
+    dqdd_dq[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1311, c_pitch * t1310), s_roll * t1308);
+    dqdd_dq[3][11] = -mul_add(c_roll, mul_add(s_pitch, -t1338, c_pitch * t1337), s_roll * t1335);
     dqdd_dq[4][0] = 0.0;
     dqdd_dq[4][1] = 0.0;
     dqdd_dq[4][2] = -mul_add(
         s_roll,
-        -(-t769 - t770 - t771 - t772 + t773 + t774 + t775 + t776),
+        -(-t751 - t752 - t753 - t754 + t755 + t756 + t757 + t758),
         c_roll * (t204 + t201 + t198 + t195),
     );
-    dqdd_dq[4][3] = -mul_add(s_pitch, t842, c_pitch * t843);
-    dqdd_dq[4][4] = -((mul_add(t954, -t398, t983) + mul_add(t955, -t406, t984)
-                + mul_add(t956, -t414, t985) + mul_add(t957, -t422, t986)
-                - mul_add(t954, -t392, t987)
-                - mul_add(t954, -t988, -s_roll * p.rear_right_point_y * t206)
-                - mul_add(t955, -t400, t989)
-                - mul_add(t955, -t990, -s_roll * p.rear_left_point_y * t203)
-                - mul_add(t956, -t408, t991)
-                - mul_add(t956, -t992, -s_roll * p.front_right_point_y * t200)
-                - mul_add(t957, -t416, t993)
-                - mul_add(t957, -t994, -s_roll * p.front_left_point_y * t197))
+    dqdd_dq[4][3] = -mul_add(s_pitch, t824, c_pitch * t825);
+    dqdd_dq[4][4] = -((mul_add(t936, -t380, t965) + mul_add(t937, -t388, t966)
+                + mul_add(t938, -t396, t967) + mul_add(t939, -t404, t968)
+                - mul_add(t936, -t374, t969)
+                - mul_add(t936, -t970, -s_roll * p.rear_right_point_y * t206)
+                - mul_add(t937, -t382, t971)
+                - mul_add(t937, -t972, -s_roll * p.rear_left_point_y * t203)
+                - mul_add(t938, -t390, t973)
+                - mul_add(t938, -t974, -s_roll * p.front_right_point_y * t200)
+                - mul_add(t939, -t398, t975)
+                - mul_add(t939, -t976, -s_roll * p.front_left_point_y * t197))
             + (mul_add(
                     s_roll,
-                    -t596,
+                    -t578,
                     c_roll * mul_add(
-                        t961,
+                        t943,
                         t195,
-                        mul_add(t960, t198, mul_add(t959, t201, t958 * t204)),
+                        mul_add(t942, t198, mul_add(t941, t201, t940 * t204)),
                     ),
                 )
                     - mul_add(
                         s_roll,
                         mul_add(
-                            t772,
-                            -t961,
-                            mul_add(t771, -t960, mul_add(t770, -t959, -t769 * t958)),
+                            t754,
+                            -t943,
+                            mul_add(t753, -t942, mul_add(t752, -t941, -t751 * t940)),
                         )
                             + mul_add(
-                                t776,
-                                t961,
-                                mul_add(t775, t960, mul_add(t774, t959, t773 * t958)),
+                                t758,
+                                t943,
+                                mul_add(t757, t942, mul_add(t756, t941, t755 * t940)),
                             ),
-                        c_roll * t597,
+                        c_roll * t579,
                     ))
-            + mul_add(s_pitch, t981, c_pitch * t982));
-    dqdd_dq[4][5] = -((mul_add(t1108, -t398, -t996) + mul_add(t1109, -t406, -t998)
-                + mul_add(t1110, -t414, -t1000) + mul_add(t1111, -t422, -t1002)
+            + mul_add(s_pitch, t963, c_pitch * t964));
+    dqdd_dq[4][5] = -((mul_add(t1090, -t380, -t978) + mul_add(t1091, -t388, -t980)
+                + mul_add(t1092, -t396, -t982) + mul_add(t1093, -t404, -t984)
                 - mul_add(
-                    t990,
-                    -t1109,
-                    mul_add(t988, -t1108, mul_add(t1108, -t392, t995))
-                        + mul_add(t1109, -t400, t997),
+                    t972,
+                    -t1091,
+                    mul_add(t970, -t1090, mul_add(t1090, -t374, t977))
+                        + mul_add(t1091, -t382, t979),
                 )
                 - mul_add(
-                    t994,
-                    -t1111,
-                    mul_add(t992, -t1110, mul_add(t1110, -t408, t999))
-                        + mul_add(t1111, -t416, t1001),
+                    t976,
+                    -t1093,
+                    mul_add(t974, -t1092, mul_add(t1092, -t390, t981))
+                        + mul_add(t1093, -t398, t983),
                 ))
             + mul_add(
                 s_roll,
-                -(mul_add(t769, -t1112, c_pitch * t1003) + mul_add(t770, -t1113, c_pitch * t1004)
-                        + mul_add(t771, -t1114, c_pitch * t1005)
-                        + mul_add(t772, -t1115, c_pitch * t1006)
-                        - mul_add(t773, -t1112, -s_pitch * t1007)
-                        - mul_add(t774, -t1113, -s_pitch * t1008)
-                        - mul_add(t775, -t1114, -s_pitch * t1009)
-                        - mul_add(t776, -t1115, -s_pitch * t1010)),
+                -(mul_add(t751, -t1094, c_pitch * t985) + mul_add(t752, -t1095, c_pitch * t986)
+                        + mul_add(t753, -t1096, c_pitch * t987)
+                        + mul_add(t754, -t1097, c_pitch * t988)
+                        - mul_add(t755, -t1094, -s_pitch * t989)
+                        - mul_add(t756, -t1095, -s_pitch * t990)
+                        - mul_add(t757, -t1096, -s_pitch * t991)
+                        - mul_add(t758, -t1097, -s_pitch * t992)),
                 c_roll * mul_add(
-                    t1115,
+                    t1097,
                     t195,
-                    mul_add(t1114, t198, mul_add(t1113, t201, t1112 * t204)),
+                    mul_add(t1096, t198, mul_add(t1095, t201, t1094 * t204)),
                 ),
             )
-            + (mul_add(c_pitch, t1136, -t765) + mul_add(s_pitch, t1135, t764)));
-    dqdd_dq[4][6] = -mul_add(s_pitch, t1182, c_pitch * t1183);
-    dqdd_dq[4][7] = -mul_add(s_pitch, t1218, c_pitch * t1219);
-    dqdd_dq[4][8] = -mul_add(s_pitch, t1245, c_pitch * t1246);
-    dqdd_dq[4][9] = -mul_add(s_pitch, t1292, c_pitch * t1293);
-    dqdd_dq[4][10] = -mul_add(s_pitch, t1328, c_pitch * t1329);
-    dqdd_dq[4][11] = -mul_add(s_pitch, t1355, c_pitch * t1356);
+            + (mul_add(c_pitch, t1118, -t747) + mul_add(s_pitch, t1117, t746)));
+    dqdd_dq[4][6] = -mul_add(s_pitch, t1164, c_pitch * t1165);
+    dqdd_dq[4][7] = -mul_add(s_pitch, t1200, c_pitch * t1201);
+    dqdd_dq[4][8] = -mul_add(s_pitch, t1227, c_pitch * t1228);
+    dqdd_dq[4][9] = -mul_add(s_pitch, t1274, c_pitch * t1275);
+    dqdd_dq[4][10] = -mul_add(s_pitch, t1310, c_pitch * t1311);
+    dqdd_dq[4][11] = -mul_add(s_pitch, t1337, c_pitch * t1338);
     dqdd_dq[5][0] = 0.0;
     dqdd_dq[5][1] = 0.0;
     dqdd_dq[5][2] = -mul_add(
         s_pitch,
-        -(t781 + t782 + t783 + t784),
-        c_pitch * (-t777 - t778 - t779 - t780),
+        -(t763 + t764 + t765 + t766),
+        c_pitch * (-t759 - t760 - t761 - t762),
     );
-    dqdd_dq[5][3] = -(t839);
-    dqdd_dq[5][4] = -(t978
-            + (mul_add(-t954, t394, -t995) + mul_add(-t954, t396, -t996)
-                    + mul_add(-t955, t402, -t997) + mul_add(-t955, t404, -t998)
-                    + mul_add(-t956, t410, -t999) + mul_add(-t956, t412, -t1000)
-                    + mul_add(-t957, t418, -t1001) + mul_add(-t957, t420, -t1002))
+    dqdd_dq[5][3] = -(t821);
+    dqdd_dq[5][4] = -(t960
+            + (mul_add(-t936, t376, -t977) + mul_add(-t936, t378, -t978)
+                    + mul_add(-t937, t384, -t979) + mul_add(-t937, t386, -t980)
+                    + mul_add(-t938, t392, -t981) + mul_add(-t938, t394, -t982)
+                    + mul_add(-t939, t400, -t983) + mul_add(-t939, t402, -t984))
             + mul_add(
                 s_pitch,
-                -(-mul_add(t781, -t958, -s_roll * t1007) - mul_add(t782, -t959, -s_roll * t1008)
-                        - mul_add(t783, -t960, -s_roll * t1009)
-                        - mul_add(t784, -t961, -s_roll * t1010)),
-                c_pitch * (mul_add(t777, -t958, -s_roll * t1003)
-                        + mul_add(t778, -t959, -s_roll * t1004)
-                        + mul_add(t779, -t960, -s_roll * t1005)
-                        + mul_add(t780, -t961, -s_roll * t1006)),
+                -(-mul_add(t763, -t940, -s_roll * t989) - mul_add(t764, -t941, -s_roll * t990)
+                        - mul_add(t765, -t942, -s_roll * t991)
+                        - mul_add(t766, -t943, -s_roll * t992)),
+                c_pitch * (mul_add(t759, -t940, -s_roll * t985)
+                        + mul_add(t760, -t941, -s_roll * t986)
+                        + mul_add(t761, -t942, -s_roll * t987)
+                        + mul_add(t762, -t943, -s_roll * t988)),
             ));
-    dqdd_dq[5][5] = -(t1132
-            + (mul_add(t1108, -t394, -t987) + mul_add(t1108, -t396, t983)
-                    + mul_add(t1109, -t402, -t989) + mul_add(t1109, -t404, t984)
-                    + mul_add(t1110, -t410, -t991) + mul_add(t1110, -t412, t985)
-                    + mul_add(t1111, -t418, -t993) + mul_add(t1111, -t420, t986))
+    dqdd_dq[5][5] = -(t1114
+            + (mul_add(t1090, -t376, -t969) + mul_add(t1090, -t378, t965)
+                    + mul_add(t1091, -t384, -t971) + mul_add(t1091, -t386, t966)
+                    + mul_add(t1092, -t392, -t973) + mul_add(t1092, -t394, t967)
+                    + mul_add(t1093, -t400, -t975) + mul_add(t1093, -t402, t968))
             + (mul_add(
                     s_pitch,
-                    -t594,
+                    -t576,
                     c_pitch * mul_add(
-                        t780,
-                        -t1115,
-                        mul_add(t779, -t1114, mul_add(t778, -t1113, -t777 * t1112)),
+                        t762,
+                        -t1097,
+                        mul_add(t761, -t1096, mul_add(t760, -t1095, -t759 * t1094)),
                     ),
                 )
                     - mul_add(
                         s_pitch,
                         mul_add(
-                            t784,
-                            t1115,
-                            mul_add(t783, t1114, mul_add(t782, t1113, t781 * t1112)),
+                            t766,
+                            t1097,
+                            mul_add(t765, t1096, mul_add(t764, t1095, t763 * t1094)),
                         ),
-                        c_pitch * t595,
+                        c_pitch * t577,
                     )));
-    dqdd_dq[5][6] = -(t1180);
-    dqdd_dq[5][7] = -(t1216);
-    dqdd_dq[5][8] = -(t1243);
-    dqdd_dq[5][9] = -(t1290);
-    dqdd_dq[5][10] = -(t1326);
-    dqdd_dq[5][11] = -(t1353);
+    dqdd_dq[5][6] = -(t1162);
+    dqdd_dq[5][7] = -(t1198);
+    dqdd_dq[5][8] = -(t1225);
+    dqdd_dq[5][9] = -(t1272);
+    dqdd_dq[5][10] = -(t1308);
+    dqdd_dq[5][11] = -(t1335);
     dqdd_dq[6][0] = 0.0;
     dqdd_dq[6][1] = 0.0;
     dqdd_dq[6][2] = 0.0;
-    dqdd_dq[6][3] = -(t841);
-    dqdd_dq[6][4] = -(t980);
-    dqdd_dq[6][5] = -(t1134);
-    dqdd_dq[6][6] = -(t1181);
-    dqdd_dq[6][7] = -(t1217);
-    dqdd_dq[6][8] = -(t1244);
+    dqdd_dq[6][3] = -(t823);
+    dqdd_dq[6][4] = -(t962);
+    dqdd_dq[6][5] = -(t1116);
+    dqdd_dq[6][6] = -(t1163);
+    dqdd_dq[6][7] = -(t1199);
+    dqdd_dq[6][8] = -(t1226);
     dqdd_dq[6][9] = 0.0;
     dqdd_dq[6][10] = 0.0;
     dqdd_dq[6][11] = 0.0;
     dqdd_dq[7][0] = 0.0;
     dqdd_dq[7][1] = 0.0;
     dqdd_dq[7][2] = 0.0;
-    dqdd_dq[7][3] = -(t837);
-    dqdd_dq[7][4] = -(t976);
-    dqdd_dq[7][5] = -(t1130);
-    dqdd_dq[7][6] = -(t1178);
-    dqdd_dq[7][7] = -(t1214);
-    dqdd_dq[7][8] = -(t1241);
+    dqdd_dq[7][3] = -(t819);
+    dqdd_dq[7][4] = -(t958);
+    dqdd_dq[7][5] = -(t1112);
+    dqdd_dq[7][6] = -(t1160);
+    dqdd_dq[7][7] = -(t1196);
+    dqdd_dq[7][8] = -(t1223);
     dqdd_dq[7][9] = 0.0;
     dqdd_dq[7][10] = 0.0;
     dqdd_dq[7][11] = 0.0;
     dqdd_dq[8][0] = 0.0;
     dqdd_dq[8][1] = 0.0;
     dqdd_dq[8][2] = 0.0;
-    dqdd_dq[8][3] = -(-t836);
-    dqdd_dq[8][4] = -(t975);
-    dqdd_dq[8][5] = -(t1129);
-    dqdd_dq[8][6] = -(t1177);
-    dqdd_dq[8][7] = -(t1213);
-    dqdd_dq[8][8] = -(t1240);
+    dqdd_dq[8][3] = -(-t818);
+    dqdd_dq[8][4] = -(t957);
+    dqdd_dq[8][5] = -(t1111);
+    dqdd_dq[8][6] = -(t1159);
+    dqdd_dq[8][7] = -(t1195);
+    dqdd_dq[8][8] = -(t1222);
     dqdd_dq[8][9] = 0.0;
     dqdd_dq[8][10] = 0.0;
     dqdd_dq[8][11] = 0.0;
     dqdd_dq[9][0] = 0.0;
     dqdd_dq[9][1] = 0.0;
     dqdd_dq[9][2] = 0.0;
-    dqdd_dq[9][3] = -(t840);
-    dqdd_dq[9][4] = -(t979);
-    dqdd_dq[9][5] = -(t1133);
+    dqdd_dq[9][3] = -(t822);
+    dqdd_dq[9][4] = -(t961);
+    dqdd_dq[9][5] = -(t1115);
     dqdd_dq[9][6] = 0.0;
     dqdd_dq[9][7] = 0.0;
     dqdd_dq[9][8] = 0.0;
-    dqdd_dq[9][9] = -(t1291);
-    dqdd_dq[9][10] = -(t1327);
-    dqdd_dq[9][11] = -(t1354);
+    dqdd_dq[9][9] = -(t1273);
+    dqdd_dq[9][10] = -(t1309);
+    dqdd_dq[9][11] = -(t1336);
     dqdd_dq[10][0] = 0.0;
     dqdd_dq[10][1] = 0.0;
     dqdd_dq[10][2] = 0.0;
-    dqdd_dq[10][3] = -(t831);
-    dqdd_dq[10][4] = -(t968);
-    dqdd_dq[10][5] = -(t1122);
+    dqdd_dq[10][3] = -(t813);
+    dqdd_dq[10][4] = -(t950);
+    dqdd_dq[10][5] = -(t1104);
     dqdd_dq[10][6] = 0.0;
     dqdd_dq[10][7] = 0.0;
     dqdd_dq[10][8] = 0.0;
-    dqdd_dq[10][9] = -(t1288);
-    dqdd_dq[10][10] = -(t1324);
-    dqdd_dq[10][11] = -(t1351);
+    dqdd_dq[10][9] = -(t1270);
+    dqdd_dq[10][10] = -(t1306);
+    dqdd_dq[10][11] = -(t1333);
     dqdd_dq[11][0] = 0.0;
     dqdd_dq[11][1] = 0.0;
     dqdd_dq[11][2] = 0.0;
-    dqdd_dq[11][3] = -(-t830);
-    dqdd_dq[11][4] = -(t967);
-    dqdd_dq[11][5] = -(t1121);
+    dqdd_dq[11][3] = -(-t812);
+    dqdd_dq[11][4] = -(t949);
+    dqdd_dq[11][5] = -(t1103);
     dqdd_dq[11][6] = 0.0;
     dqdd_dq[11][7] = 0.0;
     dqdd_dq[11][8] = 0.0;
-    dqdd_dq[11][9] = -(t1287);
-    dqdd_dq[11][10] = -(t1323);
-    dqdd_dq[11][11] = -(t1350);
+    dqdd_dq[11][9] = -(t1269);
+    dqdd_dq[11][10] = -(t1305);
+    dqdd_dq[11][11] = -(t1332);
     for j in 0..DOF {
         let mut x_0 = dqdd_dq[0][j];
         let mut x_1 = dqdd_dq[1][j];
@@ -7514,24 +7512,24 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[0][0] = 0.0;
     dqdd_dqd[0][1] = 0.0;
     dqdd_dqd[0][2] = 0.0;
-    dqdd_dqd[0][3] = -mul_add(s_yaw, -t1430, c_yaw * t1425);
-    dqdd_dqd[0][4] = -mul_add(s_yaw, -t1527, c_yaw * t1522);
-    dqdd_dqd[0][5] = -mul_add(s_yaw, -t1622, c_yaw * t1617);
-    dqdd_dqd[0][6] = -mul_add(s_yaw, -t1664, c_yaw * t1661);
-    dqdd_dqd[0][7] = -mul_add(s_yaw, -t1689, c_yaw * t1686);
-    dqdd_dqd[0][8] = -mul_add(s_yaw, -t1715, c_yaw * t1712);
+    dqdd_dqd[0][3] = -mul_add(s_yaw, -t1418, c_yaw * t1413);
+    dqdd_dqd[0][4] = -mul_add(s_yaw, -t1523, c_yaw * t1518);
+    dqdd_dqd[0][5] = -mul_add(s_yaw, -t1620, c_yaw * t1615);
+    dqdd_dqd[0][6] = -mul_add(s_yaw, -t1663, c_yaw * t1660);
+    dqdd_dqd[0][7] = -mul_add(s_yaw, -t1688, c_yaw * t1685);
+    dqdd_dqd[0][8] = -mul_add(s_yaw, -t1714, c_yaw * t1711);
     dqdd_dqd[0][9] = -mul_add(s_yaw, -t1745, c_yaw * t1742);
     dqdd_dqd[0][10] = -mul_add(s_yaw, -t1770, c_yaw * t1767);
     dqdd_dqd[0][11] = -mul_add(s_yaw, -t1796, c_yaw * t1793);
     dqdd_dqd[1][0] = 0.0;
     dqdd_dqd[1][1] = 0.0;
     dqdd_dqd[1][2] = 0.0;
-    dqdd_dqd[1][3] = -mul_add(c_yaw, t1430, s_yaw * t1425);
-    dqdd_dqd[1][4] = -mul_add(c_yaw, t1527, s_yaw * t1522);
-    dqdd_dqd[1][5] = -mul_add(c_yaw, t1622, s_yaw * t1617);
-    dqdd_dqd[1][6] = -mul_add(c_yaw, t1664, s_yaw * t1661);
-    dqdd_dqd[1][7] = -mul_add(c_yaw, t1689, s_yaw * t1686);
-    dqdd_dqd[1][8] = -mul_add(c_yaw, t1715, s_yaw * t1712);
+    dqdd_dqd[1][3] = -mul_add(c_yaw, t1418, s_yaw * t1413);
+    dqdd_dqd[1][4] = -mul_add(c_yaw, t1523, s_yaw * t1518);
+    dqdd_dqd[1][5] = -mul_add(c_yaw, t1620, s_yaw * t1615);
+    dqdd_dqd[1][6] = -mul_add(c_yaw, t1663, s_yaw * t1660);
+    dqdd_dqd[1][7] = -mul_add(c_yaw, t1688, s_yaw * t1685);
+    dqdd_dqd[1][8] = -mul_add(c_yaw, t1714, s_yaw * t1711);
     dqdd_dqd[1][9] = -mul_add(c_yaw, t1745, s_yaw * t1742);
     dqdd_dqd[1][10] = -mul_add(c_yaw, t1770, s_yaw * t1767);
     dqdd_dqd[1][11] = -mul_add(c_yaw, t1796, s_yaw * t1793);
@@ -7539,120 +7537,120 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[2][1] = 0.0;
     dqdd_dqd[2][2] = -(p.front_left_damping + p.front_right_damping + p.rear_left_damping
             + p.rear_right_damping);
-    dqdd_dqd[2][3] = -mul_add(c_roll, t1429, s_roll * t1428);
+    dqdd_dqd[2][3] = -mul_add(c_roll, t1417, s_roll * t1416);
     dqdd_dqd[2][4] = -(mul_add(
             p.front_left_damping,
-            t961,
+            t943,
             mul_add(
                 p.front_right_damping,
-                t960,
-                mul_add(p.rear_left_damping, t959, p.rear_right_damping * t958),
+                t942,
+                mul_add(p.rear_left_damping, t941, p.rear_right_damping * t940),
             ),
         )
-            + mul_add(c_roll, t1526, s_roll * t1525));
+            + mul_add(c_roll, t1522, s_roll * t1521));
     dqdd_dqd[2][5] = -(mul_add(
             p.front_left_damping,
-            t1115,
+            t1097,
             mul_add(
                 p.front_right_damping,
-                t1114,
-                mul_add(p.rear_left_damping, t1113, p.rear_right_damping * t1112),
+                t1096,
+                mul_add(p.rear_left_damping, t1095, p.rear_right_damping * t1094),
             ),
         )
-            + mul_add(c_roll, t1621, s_roll * t1620));
-    dqdd_dqd[2][6] = -mul_add(c_roll, t1663, s_roll * t1662);
-    dqdd_dqd[2][7] = -mul_add(c_roll, t1688, s_roll * t1687);
-    dqdd_dqd[2][8] = -mul_add(c_roll, t1714, s_roll * t1713);
+            + mul_add(c_roll, t1619, s_roll * t1618));
+    dqdd_dqd[2][6] = -mul_add(c_roll, t1662, s_roll * t1661);
+    dqdd_dqd[2][7] = -mul_add(c_roll, t1687, s_roll * t1686);
+    dqdd_dqd[2][8] = -mul_add(c_roll, t1713, s_roll * t1712);
     dqdd_dqd[2][9] = -mul_add(c_roll, t1744, s_roll * t1743);
     dqdd_dqd[2][10] = -mul_add(c_roll, t1769, s_roll * t1768);
     dqdd_dqd[2][11] = -mul_add(c_roll, t1795, s_roll * t1794);
     dqdd_dqd[3][0] = 0.0;
     dqdd_dqd[3][1] = 0.0;
     dqdd_dqd[3][2] = 0.0;
-    dqdd_dqd[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t1451, c_pitch * t1450), s_roll * t1447);
-    dqdd_dqd[3][4] = -mul_add(c_roll, mul_add(s_pitch, -t1548, c_pitch * t1547), s_roll * t1544);
-    dqdd_dqd[3][5] = -mul_add(c_roll, mul_add(s_pitch, -t1643, c_pitch * t1642), s_roll * t1639);
-    dqdd_dqd[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1676, c_pitch * t1675), s_roll * t1673);
-    dqdd_dqd[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1704, c_pitch * t1703), s_roll * t1701);
-    dqdd_dqd[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1724, c_pitch * t1723), s_roll * t1721);
+    dqdd_dqd[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t1439, c_pitch * t1438), s_roll * t1435);
+    dqdd_dqd[3][4] = -mul_add(c_roll, mul_add(s_pitch, -t1544, c_pitch * t1543), s_roll * t1540);
+    dqdd_dqd[3][5] = -mul_add(c_roll, mul_add(s_pitch, -t1641, c_pitch * t1640), s_roll * t1637);
+    dqdd_dqd[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1675, c_pitch * t1674), s_roll * t1672);
+    dqdd_dqd[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1703, c_pitch * t1702), s_roll * t1700);
+    dqdd_dqd[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1723, c_pitch * t1722), s_roll * t1720);
     dqdd_dqd[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1757, c_pitch * t1756), s_roll * t1754);
     dqdd_dqd[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1785, c_pitch * t1784), s_roll * t1782);
     dqdd_dqd[3][11] = -mul_add(c_roll, mul_add(s_pitch, -t1805, c_pitch * t1804), s_roll * t1802);
     dqdd_dqd[4][0] = 0.0;
     dqdd_dqd[4][1] = 0.0;
-    dqdd_dqd[4][2] = -(-t398 - t406 - t414 - t422 + t392 + t988 + t400 + t990 + t408 + t992 + t416
-            + t994);
-    dqdd_dqd[4][3] = -mul_add(s_pitch, t1450, c_pitch * t1451);
+    dqdd_dqd[4][2] = -(-t380 - t388 - t396 - t404 + t374 + t970 + t382 + t972 + t390 + t974 + t398
+            + t976);
+    dqdd_dqd[4][3] = -mul_add(s_pitch, t1438, c_pitch * t1439);
     dqdd_dqd[4][4] = -((mul_add(
-                t961,
-                -t422,
-                mul_add(t960, -t414, mul_add(t959, -t406, -t958 * t398)),
+                t943,
+                -t404,
+                mul_add(t942, -t396, mul_add(t941, -t388, -t940 * t380)),
             )
-                + mul_add(t959, t990, mul_add(t959, t400, mul_add(t958, t988, t958 * t392)))
-                + mul_add(t961, t994, mul_add(t961, t416, mul_add(t960, t992, t960 * t408))))
-            + mul_add(s_pitch, t1547, c_pitch * t1548));
+                + mul_add(t941, t972, mul_add(t941, t382, mul_add(t940, t970, t940 * t374)))
+                + mul_add(t943, t976, mul_add(t943, t398, mul_add(t942, t974, t942 * t390))))
+            + mul_add(s_pitch, t1543, c_pitch * t1544));
     dqdd_dqd[4][5] = -((mul_add(
-                t1115,
-                -t422,
-                mul_add(t1114, -t414, mul_add(t1113, -t406, -t1112 * t398)),
+                t1097,
+                -t404,
+                mul_add(t1096, -t396, mul_add(t1095, -t388, -t1094 * t380)),
             )
-                + mul_add(t990, t1113, mul_add(t1113, t400, mul_add(t988, t1112, t1112 * t392)))
-                + mul_add(t994, t1115, mul_add(t1115, t416, mul_add(t992, t1114, t1114 * t408))))
-            + mul_add(s_pitch, t1642, c_pitch * t1643));
-    dqdd_dqd[4][6] = -mul_add(s_pitch, t1675, c_pitch * t1676);
-    dqdd_dqd[4][7] = -mul_add(s_pitch, t1703, c_pitch * t1704);
-    dqdd_dqd[4][8] = -mul_add(s_pitch, t1723, c_pitch * t1724);
+                + mul_add(t972, t1095, mul_add(t1095, t382, mul_add(t970, t1094, t1094 * t374)))
+                + mul_add(t976, t1097, mul_add(t1097, t398, mul_add(t974, t1096, t1096 * t390))))
+            + mul_add(s_pitch, t1640, c_pitch * t1641));
+    dqdd_dqd[4][6] = -mul_add(s_pitch, t1674, c_pitch * t1675);
+    dqdd_dqd[4][7] = -mul_add(s_pitch, t1702, c_pitch * t1703);
+    dqdd_dqd[4][8] = -mul_add(s_pitch, t1722, c_pitch * t1723);
     dqdd_dqd[4][9] = -mul_add(s_pitch, t1756, c_pitch * t1757);
     dqdd_dqd[4][10] = -mul_add(s_pitch, t1784, c_pitch * t1785);
     dqdd_dqd[4][11] = -mul_add(s_pitch, t1804, c_pitch * t1805);
     dqdd_dqd[5][0] = 0.0;
     dqdd_dqd[5][1] = 0.0;
-    dqdd_dqd[5][2] = -(-t394 - t396 - t402 - t404 - t410 - t412 - t418 - t420);
-    dqdd_dqd[5][3] = -(t1447);
-    dqdd_dqd[5][4] = -(t1544
-            + (mul_add(t959, -t404, mul_add(t959, -t402, mul_add(t958, -t396, -t958 * t394)))
-                    - mul_add(t961, t420, mul_add(t961, t418, mul_add(t960, t412, t960 * t410)))));
-    dqdd_dqd[5][5] = -(t1639
-            + (mul_add(t1113, -t404, mul_add(t1113, -t402, mul_add(t1112, -t396, -t1112 * t394)))
-                    - mul_add(t1115, t420, mul_add(t1115, t418, mul_add(t1114, t412, t1114 * t410)))));
-    dqdd_dqd[5][6] = -(t1673);
-    dqdd_dqd[5][7] = -(t1701);
-    dqdd_dqd[5][8] = -(t1721);
+    dqdd_dqd[5][2] = -(-t376 - t378 - t384 - t386 - t392 - t394 - t400 - t402);
+    dqdd_dqd[5][3] = -(t1435);
+    dqdd_dqd[5][4] = -(t1540
+            + (mul_add(t941, -t386, mul_add(t941, -t384, mul_add(t940, -t378, -t940 * t376)))
+                    - mul_add(t943, t402, mul_add(t943, t400, mul_add(t942, t394, t942 * t392)))));
+    dqdd_dqd[5][5] = -(t1637
+            + (mul_add(t1095, -t386, mul_add(t1095, -t384, mul_add(t1094, -t378, -t1094 * t376)))
+                    - mul_add(t1097, t402, mul_add(t1097, t400, mul_add(t1096, t394, t1096 * t392)))));
+    dqdd_dqd[5][6] = -(t1672);
+    dqdd_dqd[5][7] = -(t1700);
+    dqdd_dqd[5][8] = -(t1720);
     dqdd_dqd[5][9] = -(t1754);
     dqdd_dqd[5][10] = -(t1782);
     dqdd_dqd[5][11] = -(t1802);
     dqdd_dqd[6][0] = 0.0;
     dqdd_dqd[6][1] = 0.0;
     dqdd_dqd[6][2] = 0.0;
-    dqdd_dqd[6][3] = -(t1449);
-    dqdd_dqd[6][4] = -(t1546);
-    dqdd_dqd[6][5] = -(t1641);
-    dqdd_dqd[6][6] = -(t1674);
-    dqdd_dqd[6][7] = -(t1702);
-    dqdd_dqd[6][8] = -(t1722);
+    dqdd_dqd[6][3] = -(t1437);
+    dqdd_dqd[6][4] = -(t1542);
+    dqdd_dqd[6][5] = -(t1639);
+    dqdd_dqd[6][6] = -(t1673);
+    dqdd_dqd[6][7] = -(t1701);
+    dqdd_dqd[6][8] = -(t1721);
     dqdd_dqd[6][9] = 0.0;
     dqdd_dqd[6][10] = 0.0;
     dqdd_dqd[6][11] = 0.0;
     dqdd_dqd[7][0] = 0.0;
     dqdd_dqd[7][1] = 0.0;
     dqdd_dqd[7][2] = 0.0;
-    dqdd_dqd[7][3] = -(t1445);
-    dqdd_dqd[7][4] = -(t1542);
-    dqdd_dqd[7][5] = -(t1637);
-    dqdd_dqd[7][6] = -(t1671);
-    dqdd_dqd[7][7] = -(t1699);
-    dqdd_dqd[7][8] = -(-2.0 * t1707);
+    dqdd_dqd[7][3] = -(t1433);
+    dqdd_dqd[7][4] = -(t1538);
+    dqdd_dqd[7][5] = -(t1635);
+    dqdd_dqd[7][6] = -(t1670);
+    dqdd_dqd[7][7] = -(t1698);
+    dqdd_dqd[7][8] = -(-2.0 * t1706);
     dqdd_dqd[7][9] = 0.0;
     dqdd_dqd[7][10] = 0.0;
     dqdd_dqd[7][11] = 0.0;
     dqdd_dqd[8][0] = 0.0;
     dqdd_dqd[8][1] = 0.0;
     dqdd_dqd[8][2] = 0.0;
-    dqdd_dqd[8][3] = -(t1444);
-    dqdd_dqd[8][4] = -(t1541);
-    dqdd_dqd[8][5] = -(t1636);
-    dqdd_dqd[8][6] = -(t1670);
-    dqdd_dqd[8][7] = -(t1698);
+    dqdd_dqd[8][3] = -(t1432);
+    dqdd_dqd[8][4] = -(t1537);
+    dqdd_dqd[8][5] = -(t1634);
+    dqdd_dqd[8][6] = -(t1669);
+    dqdd_dqd[8][7] = -(t1697);
     dqdd_dqd[8][8] = 0.0;
     dqdd_dqd[8][9] = 0.0;
     dqdd_dqd[8][10] = 0.0;
@@ -7660,9 +7658,9 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[9][0] = 0.0;
     dqdd_dqd[9][1] = 0.0;
     dqdd_dqd[9][2] = 0.0;
-    dqdd_dqd[9][3] = -(t1448);
-    dqdd_dqd[9][4] = -(t1545);
-    dqdd_dqd[9][5] = -(t1640);
+    dqdd_dqd[9][3] = -(t1436);
+    dqdd_dqd[9][4] = -(t1541);
+    dqdd_dqd[9][5] = -(t1638);
     dqdd_dqd[9][6] = 0.0;
     dqdd_dqd[9][7] = 0.0;
     dqdd_dqd[9][8] = 0.0;
@@ -7672,9 +7670,9 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[10][0] = 0.0;
     dqdd_dqd[10][1] = 0.0;
     dqdd_dqd[10][2] = 0.0;
-    dqdd_dqd[10][3] = -(t1437);
-    dqdd_dqd[10][4] = -(t1534);
-    dqdd_dqd[10][5] = -(t1629);
+    dqdd_dqd[10][3] = -(t1425);
+    dqdd_dqd[10][4] = -(t1530);
+    dqdd_dqd[10][5] = -(t1627);
     dqdd_dqd[10][6] = 0.0;
     dqdd_dqd[10][7] = 0.0;
     dqdd_dqd[10][8] = 0.0;
@@ -7684,9 +7682,9 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[11][0] = 0.0;
     dqdd_dqd[11][1] = 0.0;
     dqdd_dqd[11][2] = 0.0;
-    dqdd_dqd[11][3] = -(t1436);
-    dqdd_dqd[11][4] = -(t1533);
-    dqdd_dqd[11][5] = -(t1628);
+    dqdd_dqd[11][3] = -(t1424);
+    dqdd_dqd[11][4] = -(t1529);
+    dqdd_dqd[11][5] = -(t1626);
     dqdd_dqd[11][6] = 0.0;
     dqdd_dqd[11][7] = 0.0;
     dqdd_dqd[11][8] = 0.0;

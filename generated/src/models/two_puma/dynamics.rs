@@ -17,7 +17,7 @@
 //   forward_dynamics              910 add  1247 mul  12 div  18 sin/cos
 //   forward_dynamics_and_factor   910 add  1247 mul  12 div  18 sin/cos
 //   suspension                     60 add    76 mul   0 div   4 sin/cos
-// Content sha256: cf480c798734ea7db0ac905171b9fcb8134ccfe72b3d2bd1f01597ba1c970cb8
+// Content sha256: b7b68a71461b1a7721fe8db3354a2f9c46126b893e46290c52fa4bc153937df2
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -95,367 +95,363 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t14 = p.a2_q3_origin_x * p.a2_q3_mass;
     let t15 = p.a2_q3_mass * p.a2_q3_com_x;
-    let t16 = p.a1_q2_com_x * t5;
-    let t17 = c_a1_q3 * t7;
-    let t18 = s_a1_q3 * t7;
-    let t19 = s_a1_q2 * t18;
-    let t20 = mul_add(-c_a1_q2, t17, t19);
-    let t21 = c_a1_q2 * t18;
-    let t22 = mul_add(-s_a1_q2, t17, -t21);
-    let t23 = c_a1_q1 * t22;
-    let t24 = s_a1_q1 * t22;
-    let t25 = mul_add(c_pitch, t23, s_pitch * t20);
-    let t26 = mul_add(s_pitch, -t23, c_pitch * t20);
-    let h_2_8 = mul_add(s_roll, t24, c_roll * t26);
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let t27 = mul_add(s_roll, -t26, c_roll * t24);
-    let h_0_8 = mul_add(s_yaw, -t27, c_yaw * t25);
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_1_8 = mul_add(s_yaw, t25, c_yaw * t27);
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let t28 = mul_add(p.a1_mount_y, -t23, p.a1_mount_x * t24);
-    let t29 = p.a1_q3_com_x * t7;
-    let t30 = p.a1_q3_inertia_yy + t29;
-    h[8][8] = t30;
-    let t31 = p.a1_q3_origin_x * t17;
-    let t32 = t30 + t31;
-    h[7][8] = t32;
-    h[8][7] = t32;
-    let t33 = mul_add(p.a1_q2_origin_z, t22, t32);
-    let t34 = p.a2_q2_com_x * t13;
-    let t35 = c_a2_q3 * t15;
-    let t36 = s_a2_q3 * t15;
-    let t37 = s_a2_q2 * t36;
-    let t38 = mul_add(-c_a2_q2, t35, t37);
-    let t39 = c_a2_q2 * t36;
-    let t40 = mul_add(-s_a2_q2, t35, -t39);
-    let t41 = c_a2_q1 * t40;
-    let t42 = s_a2_q1 * t40;
-    let t43 = mul_add(c_pitch, t41, s_pitch * t38);
-    let t44 = mul_add(s_pitch, -t41, c_pitch * t38);
-    let h_2_11 = mul_add(s_roll, t42, c_roll * t44);
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let t45 = mul_add(s_roll, -t44, c_roll * t42);
-    let h_0_11 = mul_add(s_yaw, -t45, c_yaw * t43);
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_1_11 = mul_add(s_yaw, t43, c_yaw * t45);
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let t46 = mul_add(p.a2_mount_y, -t41, p.a2_mount_x * t42);
-    let t47 = p.a2_q3_com_x * t15;
-    let t48 = p.a2_q3_inertia_yy + t47;
-    h[11][11] = t48;
-    let t49 = p.a2_q3_origin_x * t35;
-    let t50 = t48 + t49;
-    h[10][11] = t50;
-    h[11][10] = t50;
-    let t51 = mul_add(p.a2_q2_origin_z, t40, t50);
-    let t52 = p.a1_q1_com_z * t4;
-    let t53 = p.a1_q3_inertia_zz + t29;
-    let t54 = s_a1_q3 * t53;
-    let t55 = p.a2_q1_com_z * t12;
-    let t56 = p.a2_q3_inertia_zz + t47;
-    let t57 = s_a2_q3 * t56;
-    let t58 = mul_add(p.a2_q3_origin_x, t36, c_a2_q3 * t57);
-    let t59 = mul_add(2.0, t49, p.a2_q3_origin_x * t14);
-    let t60 = (p.a2_q2_inertia_yy + t34) + (t48 + t59);
-    h[10][10] = t60;
-    let t61 = (p.a2_q2_inertia_zz + t34) + mul_add(c_a2_q3 * c_a2_q3, t56, t59);
-    let t62 = p.a2_q2_mass + p.a2_q3_mass;
-    let t63 = p.a2_q2_origin_z * t62;
-    let t64 = t13 + (t14 + t35);
-    let t65 = mul_add(c_a2_q2, t64, -t37);
-    let t66 = c_a2_q1 * t65;
-    let t67 = s_a2_q1 * t65;
-    let t68 = mul_add(s_a2_q2, -t64, -t39);
-    let t69 = c_a2_q1 * t68;
-    let t70 = s_a2_q1 * t68;
-    let t71 = s_a2_q2 * t58;
-    let t72 = mul_add(c_a2_q2 * s_a2_q3, t57, t71);
-    let t73 = c_a2_q2 * t58;
-    let t74 = mul_add(s_a2_q2, t61, t73);
-    let t75 = mul_add(
+    let t16 = p.a1_q1_com_z * t4;
+    let t17 = p.a1_q2_com_x * t5;
+    let t18 = p.a1_q3_com_x * t7;
+    let t19 = p.a1_q3_inertia_yy + t18;
+    h[8][8] = t19;
+    let t20 = p.a1_q3_inertia_zz + t18;
+    let t21 = s_a1_q3 * t20;
+    let t22 = p.a2_q1_com_z * t12;
+    let t23 = p.a2_q2_com_x * t13;
+    let t24 = p.a2_q3_com_x * t15;
+    let t25 = p.a2_q3_inertia_yy + t24;
+    h[11][11] = t25;
+    let t26 = p.a2_q3_inertia_zz + t24;
+    let t27 = s_a2_q3 * t26;
+    let t28 = c_a2_q3 * t15;
+    let t29 = s_a2_q3 * t15;
+    let t30 = p.a2_q3_origin_x * t28;
+    let t31 = mul_add(p.a2_q3_origin_x, t29, c_a2_q3 * t27);
+    let t32 = mul_add(2.0, t30, p.a2_q3_origin_x * t14);
+    let t33 = (p.a2_q2_inertia_yy + t23) + (t25 + t32);
+    h[10][10] = t33;
+    let t34 = (p.a2_q2_inertia_zz + t23) + mul_add(c_a2_q3 * c_a2_q3, t26, t32);
+    let t35 = p.a2_q2_mass + p.a2_q3_mass;
+    let t36 = p.a2_q2_origin_z * t35;
+    let t37 = t13 + (t28 + t14);
+    let t38 = s_a2_q2 * t29;
+    let t39 = mul_add(c_a2_q2, t37, -t38);
+    let t40 = c_a2_q1 * t39;
+    let t41 = s_a2_q1 * t39;
+    let t42 = c_a2_q2 * t29;
+    let t43 = mul_add(-s_a2_q2, t37, -t42);
+    let t44 = c_a2_q1 * t43;
+    let t45 = s_a2_q1 * t43;
+    let t46 = s_a2_q2 * t31;
+    let t47 = mul_add(c_a2_q2 * s_a2_q3, t27, t46);
+    let t48 = c_a2_q2 * t31;
+    let t49 = mul_add(s_a2_q2, t34, t48);
+    let t50 = mul_add(
         s_a2_q2,
-        -mul_add(s_a2_q2 * s_a2_q3, -t57, t73),
-        c_a2_q2 * mul_add(c_a2_q2, t61, -t71),
+        -mul_add(s_a2_q2 * s_a2_q3, -t27, t48),
+        c_a2_q2 * mul_add(c_a2_q2, t34, -t46),
     );
-    h[9][9] = t75;
-    let t76 = p.a2_q2_origin_z * t68;
-    let t77 = mul_add(2.0, t76, p.a2_q2_origin_z * t63);
-    let t78 = mul_add(p.a2_q2_origin_z, -t65, mul_add(s_a2_q2, -t72, c_a2_q2 * t74));
-    let t79 = (p.a2_q1_inertia_xx + t55) + (mul_add(s_a2_q2, t74, c_a2_q2 * t72) + t77);
-    let t80 = (p.a2_q1_inertia_yy + t55) + (t60 + t77);
-    let t81 = p.a2_q1_mass + t62;
-    let t82 = p.a2_mount_x * t81;
-    let t83 = p.a2_mount_y * t81;
-    let t84 = t12 + (t68 + t63);
-    let t85 = p.a2_mount_x * t66;
-    let t86 = p.a2_mount_y * t67;
-    let t87 = t85 + t86;
-    let t88 = p.a2_mount_z * t84;
+    h[9][9] = t50;
+    let t51 = p.a2_q2_origin_z * t43;
+    let t52 = mul_add(2.0, t51, p.a2_q2_origin_z * t36);
+    let t53 = mul_add(p.a2_q2_origin_z, -t39, mul_add(s_a2_q2, -t47, c_a2_q2 * t49));
+    let t54 = (p.a2_q1_inertia_xx + t22) + (mul_add(s_a2_q2, t49, c_a2_q2 * t47) + t52);
+    let t55 = (p.a2_q1_inertia_yy + t22) + (t33 + t52);
+    let t56 = p.a2_q1_mass + t35;
+    let t57 = p.a2_mount_x * t56;
+    let t58 = p.a2_mount_y * t56;
+    let t59 = t12 + (t43 + t36);
+    let t60 = p.a2_mount_x * t40;
+    let t61 = p.a2_mount_y * t41;
+    let t62 = t60 + t61;
+    let t63 = p.a2_mount_z * t59;
+    let t64 = mul_add(
+        2.0,
+        t63 + t62,
+        t56 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t8)),
+    );
+    let t65 = mul_add(p.a2_mount_z, -t40, c_a2_q1 * t53);
+    let t66 = mul_add(p.a2_mount_z, -t41, s_a2_q1 * t53);
+    let t67 = c_a1_q3 * t7;
+    let t68 = s_a1_q3 * t7;
+    let t69 = p.a1_q3_origin_x * t67;
+    let t70 = mul_add(p.a1_q3_origin_x, t68, c_a1_q3 * t21);
+    let t71 = mul_add(2.0, t69, p.a1_q3_origin_x * t6);
+    let t72 = (p.a1_q2_inertia_yy + t17) + (t19 + t71);
+    h[7][7] = t72;
+    let t73 = (p.a1_q2_inertia_zz + t17) + mul_add(c_a1_q3 * c_a1_q3, t20, t71);
+    let t74 = p.a1_q2_mass + p.a1_q3_mass;
+    let t75 = p.a1_q2_origin_z * t74;
+    let t76 = t5 + (t67 + t6);
+    let t77 = s_a1_q2 * t68;
+    let t78 = mul_add(c_a1_q2, t76, -t77);
+    let t79 = c_a1_q1 * t78;
+    let t80 = s_a1_q1 * t78;
+    let t81 = c_a1_q2 * t68;
+    let t82 = mul_add(-s_a1_q2, t76, -t81);
+    let t83 = c_a1_q1 * t82;
+    let t84 = s_a1_q1 * t82;
+    let t85 = s_a1_q2 * t70;
+    let t86 = mul_add(c_a1_q2 * s_a1_q3, t21, t85);
+    let t87 = c_a1_q2 * t70;
+    let t88 = mul_add(s_a1_q2, t73, t87);
     let t89 = mul_add(
-        2.0,
-        t88 + t87,
-        t81 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t8)),
-    );
-    let t90 = mul_add(p.a2_mount_z, -t66, c_a2_q1 * t78);
-    let t91 = mul_add(p.a2_mount_z, -t67, s_a2_q1 * t78);
-    let t92 = mul_add(p.a1_q3_origin_x, t18, c_a1_q3 * t54);
-    let t93 = mul_add(2.0, t31, p.a1_q3_origin_x * t6);
-    let t94 = (p.a1_q2_inertia_yy + t16) + (t30 + t93);
-    h[7][7] = t94;
-    let t95 = (p.a1_q2_inertia_zz + t16) + mul_add(c_a1_q3 * c_a1_q3, t53, t93);
-    let t96 = p.a1_q2_mass + p.a1_q3_mass;
-    let t97 = p.a1_q2_origin_z * t96;
-    let t98 = t5 + (t6 + t17);
-    let t99 = mul_add(c_a1_q2, t98, -t19);
-    let t100 = c_a1_q1 * t99;
-    let t101 = s_a1_q1 * t99;
-    let t102 = mul_add(s_a1_q2, -t98, -t21);
-    let t103 = c_a1_q1 * t102;
-    let t104 = s_a1_q1 * t102;
-    let t105 = s_a1_q2 * t92;
-    let t106 = mul_add(c_a1_q2 * s_a1_q3, t54, t105);
-    let t107 = c_a1_q2 * t92;
-    let t108 = mul_add(s_a1_q2, t95, t107);
-    let t109 = mul_add(
         s_a1_q2,
-        -mul_add(s_a1_q2 * s_a1_q3, -t54, t107),
-        c_a1_q2 * mul_add(c_a1_q2, t95, -t105),
+        -mul_add(s_a1_q2 * s_a1_q3, -t21, t87),
+        c_a1_q2 * mul_add(c_a1_q2, t73, -t85),
     );
-    h[6][6] = t109;
-    let t110 = p.a1_q2_origin_z * t102;
-    let t111 = mul_add(2.0, t110, p.a1_q2_origin_z * t97);
-    let t112 = mul_add(p.a1_q2_origin_z, -t99, mul_add(s_a1_q2, -t106, c_a1_q2 * t108));
-    let t113 = (p.a1_q1_inertia_xx + t52) + (mul_add(s_a1_q2, t108, c_a1_q2 * t106) + t111);
-    let t114 = (p.a1_q1_inertia_yy + t52) + (t94 + t111);
-    let t115 = p.a1_q1_mass + t96;
-    let t116 = p.a1_mount_x * t115;
-    let t117 = p.a1_mount_y * t115;
-    let t118 = t4 + (t102 + t97);
-    let t119 = p.a1_mount_x * t100;
-    let t120 = p.a1_mount_y * t101;
-    let t121 = t119 + t120;
-    let t122 = p.a1_mount_z * t118;
-    let t123 = mul_add(
+    h[6][6] = t89;
+    let t90 = p.a1_q2_origin_z * t82;
+    let t91 = mul_add(2.0, t90, p.a1_q2_origin_z * t75);
+    let t92 = mul_add(p.a1_q2_origin_z, -t78, mul_add(s_a1_q2, -t86, c_a1_q2 * t88));
+    let t93 = (p.a1_q1_inertia_xx + t16) + (mul_add(s_a1_q2, t88, c_a1_q2 * t86) + t91);
+    let t94 = (p.a1_q1_inertia_yy + t16) + (t72 + t91);
+    let t95 = p.a1_q1_mass + t74;
+    let t96 = p.a1_mount_x * t95;
+    let t97 = p.a1_mount_y * t95;
+    let t98 = t4 + (t82 + t75);
+    let t99 = p.a1_mount_x * t79;
+    let t100 = p.a1_mount_y * t80;
+    let t101 = t99 + t100;
+    let t102 = p.a1_mount_z * t98;
+    let t103 = mul_add(
         2.0,
-        t122 + t121,
-        t115 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t0)),
+        t102 + t101,
+        t95 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t0)),
     );
-    let t124 = mul_add(p.a1_mount_z, -t100, c_a1_q1 * t112);
-    let t125 = mul_add(p.a1_mount_z, -t101, s_a1_q1 * t112);
-    let t126 = (p.platform_inertia_xx
-            + (mul_add(2.0, -t85, mul_add(p.a2_mount_x, -t82, mul_add(t80, t11, t79 * t9))) + t89))
-        + (mul_add(2.0, -t119, mul_add(p.a1_mount_x, -t116, mul_add(t114, t3, t113 * t1))) + t123);
-    let t127 = mul_add(
+    let t104 = mul_add(p.a1_mount_z, -t79, c_a1_q1 * t92);
+    let t105 = mul_add(p.a1_mount_z, -t80, s_a1_q1 * t92);
+    let t106 = (p.platform_inertia_xx
+            + (mul_add(2.0, -t60, mul_add(p.a2_mount_x, -t57, mul_add(t55, t11, t54 * t9))) + t64))
+        + (mul_add(2.0, -t99, mul_add(p.a1_mount_x, -t96, mul_add(t94, t3, t93 * t1))) + t103);
+    let t107 = mul_add(
         p.a2_mount_y,
-        -t66,
-        mul_add(p.a2_mount_x, -t67, mul_add(p.a2_mount_y, -t82, mul_add(t80, -t10, t79 * t10))),
+        -t40,
+        mul_add(p.a2_mount_x, -t41, mul_add(p.a2_mount_y, -t57, mul_add(t55, -t10, t54 * t10))),
     )
         + mul_add(
             p.a1_mount_y,
-            -t100,
-            mul_add(
-                p.a1_mount_x,
-                -t101,
-                mul_add(p.a1_mount_y, -t116, mul_add(t114, -t2, t113 * t2)),
-            ),
+            -t79,
+            mul_add(p.a1_mount_x, -t80, mul_add(p.a1_mount_y, -t96, mul_add(t94, -t2, t93 * t2))),
         );
-    let t128 = mul_add(p.a2_mount_x, -t84, mul_add(-p.a2_mount_z, t82, t90))
-        + mul_add(p.a1_mount_x, -t118, mul_add(-p.a1_mount_z, t116, t124));
-    let t129 = (p.platform_inertia_yy
-            + (mul_add(2.0, -t86, mul_add(p.a2_mount_y, -t83, mul_add(t80, t9, t79 * t11))) + t89))
-        + (mul_add(2.0, -t120, mul_add(p.a1_mount_y, -t117, mul_add(t114, t1, t113 * t3))) + t123);
-    h[5][5] = t129;
-    let t130 = mul_add(p.a2_mount_y, -t84, mul_add(-p.a2_mount_z, t83, t91))
-        + mul_add(p.a1_mount_y, -t118, mul_add(-p.a1_mount_z, t117, t125));
-    let t131 = (p.platform_inertia_zz + (mul_add(2.0, -t88, mul_add(t81, -t8, t75)) + t89))
-        + (mul_add(2.0, -t122, mul_add(t115, -t0, t109)) + t123);
-    let t132 = (p.platform_mass + t81) + t115;
-    h[0][0] = t132;
-    h[1][1] = t132;
-    h[2][2] = t132;
-    let t133 = (t66 + t82) + (t100 + t116);
-    let t134 = (t67 + t83) + (t101 + t117);
-    let t135 = mul_add(p.a2_mount_z, t81, t84) + mul_add(p.a1_mount_z, t115, t118);
-    let t136 = mul_add(s_pitch, t135, c_pitch * t133);
-    let t137 = mul_add(s_pitch, -t133, c_pitch * t135);
-    let t138 = s_pitch * t128;
-    let t139 = mul_add(c_pitch, t126, t138);
-    let t140 = mul_add(s_pitch, t130, c_pitch * t127);
-    h[4][5] = t140;
-    h[5][4] = t140;
-    let t141 = c_pitch * t128;
-    let t142 = mul_add(s_pitch, t131, t141);
-    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t139, c_pitch * t142), s_roll * t140);
+    let t108 = mul_add(p.a2_mount_x, -t59, mul_add(-p.a2_mount_z, t57, t65))
+        + mul_add(p.a1_mount_x, -t98, mul_add(-p.a1_mount_z, t96, t104));
+    let t109 = (p.platform_inertia_yy
+            + (mul_add(2.0, -t61, mul_add(p.a2_mount_y, -t58, mul_add(t55, t9, t54 * t11))) + t64))
+        + (mul_add(2.0, -t100, mul_add(p.a1_mount_y, -t97, mul_add(t94, t1, t93 * t3))) + t103);
+    h[5][5] = t109;
+    let t110 = mul_add(p.a2_mount_y, -t59, mul_add(-p.a2_mount_z, t58, t66))
+        + mul_add(p.a1_mount_y, -t98, mul_add(-p.a1_mount_z, t97, t105));
+    let t111 = (p.platform_inertia_zz + (mul_add(2.0, -t63, mul_add(t56, -t8, t50)) + t64))
+        + (mul_add(2.0, -t102, mul_add(t95, -t0, t89)) + t103);
+    let t112 = (p.platform_mass + t56) + t95;
+    h[0][0] = t112;
+    h[1][1] = t112;
+    h[2][2] = t112;
+    let t113 = (t40 + t57) + (t79 + t96);
+    let t114 = (t41 + t58) + (t80 + t97);
+    let t115 = mul_add(p.a2_mount_z, t56, t59) + mul_add(p.a1_mount_z, t95, t98);
+    let t116 = mul_add(s_pitch, t115, c_pitch * t113);
+    let t117 = mul_add(s_pitch, -t113, c_pitch * t115);
+    let t118 = s_pitch * t108;
+    let t119 = mul_add(c_pitch, t106, t118);
+    let t120 = mul_add(s_pitch, t110, c_pitch * t107);
+    h[4][5] = t120;
+    h[5][4] = t120;
+    let t121 = c_pitch * t108;
+    let t122 = mul_add(s_pitch, t111, t121);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t119, c_pitch * t122), s_roll * t120);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_pitch, t142, c_pitch * t139);
-    let t143 = mul_add(s_pitch, -t127, c_pitch * t130);
-    let t144 = mul_add(s_roll, -t137, c_roll * t134);
-    let h_0_3 = mul_add(c_yaw, -t144, -s_yaw * t136);
+    h[4][4] = mul_add(s_pitch, t122, c_pitch * t119);
+    let t123 = mul_add(s_pitch, -t107, c_pitch * t110);
+    let t124 = mul_add(s_roll, -t117, c_roll * t114);
+    let h_0_3 = mul_add(c_yaw, -t124, -s_yaw * t116);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_yaw, -t144, c_yaw * t136);
+    let h_1_3 = mul_add(s_yaw, -t124, c_yaw * t116);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t144;
-    h[4][2] = t144;
-    let t145 = mul_add(s_roll, t129, c_roll * t143);
+    h[2][4] = t124;
+    h[4][2] = t124;
+    let t125 = mul_add(s_roll, t109, c_roll * t123);
     h[3][3] = mul_add(
         c_roll,
         mul_add(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t126, t141),
-                c_pitch * mul_add(c_pitch, t131, -t138),
+                -mul_add(s_pitch, -t106, t121),
+                c_pitch * mul_add(c_pitch, t111, -t118),
             ),
-            s_roll * t143,
+            s_roll * t123,
         ),
-        s_roll * t145,
+        s_roll * t125,
     );
-    h[3][5] = t145;
-    h[5][3] = t145;
-    let t146 = mul_add(c_roll, -t137, -s_roll * t134);
-    let h_0_4 = -s_yaw * t146;
+    h[3][5] = t125;
+    h[5][3] = t125;
+    let t126 = mul_add(c_roll, -t117, -s_roll * t114);
+    let h_0_4 = -s_yaw * t126;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_yaw * t146;
+    let h_1_4 = c_yaw * t126;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t147 = -t136;
-    let h_2_5 = c_roll * t147;
+    let t127 = -t116;
+    let h_2_5 = c_roll * t127;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
-    let t148 = s_roll * t147;
-    let h_0_5 = mul_add(s_yaw, t148, c_yaw * t137);
+    let t128 = s_roll * t127;
+    let h_0_5 = mul_add(s_yaw, t128, c_yaw * t117);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(c_yaw, -t148, s_yaw * t137);
+    let h_1_5 = mul_add(c_yaw, -t128, s_yaw * t117);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t149 = t124;
-    let t150 = t125;
-    h[5][6] = t150;
-    h[6][5] = t150;
-    let t151 = t109 + (t121);
-    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t149, c_pitch * t151), s_roll * t150);
+    let t129 = t104;
+    let t130 = t105;
+    h[5][6] = t130;
+    h[6][5] = t130;
+    let t131 = t89 + (t101);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t129, c_pitch * t131), s_roll * t130);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = mul_add(s_pitch, t151, c_pitch * t149);
+    let h_4_6 = mul_add(s_pitch, t131, c_pitch * t129);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t152 = c_pitch * t101;
-    let t153 = s_pitch * t101;
-    let h_2_6 = mul_add(c_roll, t153, s_roll * t100);
+    let t132 = c_pitch * t80;
+    let t133 = s_pitch * t80;
+    let h_2_6 = mul_add(c_roll, t133, s_roll * t79);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t154 = mul_add(s_roll, -t153, c_roll * t100);
-    let h_0_6 = mul_add(s_yaw, -t154, -c_yaw * t152);
+    let t134 = mul_add(s_roll, -t133, c_roll * t79);
+    let h_0_6 = mul_add(s_yaw, -t134, -c_yaw * t132);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = mul_add(s_yaw, -t152, c_yaw * t154);
+    let h_1_6 = mul_add(s_yaw, -t132, c_yaw * t134);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t155 = -t99;
-    let t156 = t94 + t110;
-    let t157 = mul_add(p.a1_mount_y, -t103, p.a1_mount_x * t104);
-    let t158 = mul_add(-s_a1_q1, t156, mul_add(p.a1_mount_z, -t104, p.a1_mount_y * t155));
-    let h_4_7 = mul_add(s_pitch, t157, c_pitch * t158);
+    let t135 = -t78;
+    let t136 = t72 + t90;
+    let t137 = mul_add(p.a1_mount_y, -t83, p.a1_mount_x * t84);
+    let t138 = mul_add(-s_a1_q1, t136, mul_add(p.a1_mount_z, -t84, p.a1_mount_y * t135));
+    let h_4_7 = mul_add(s_pitch, t137, c_pitch * t138);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t159 = mul_add(c_a1_q1, t156, mul_add(p.a1_mount_x, -t155, p.a1_mount_z * t103));
-    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t158, c_pitch * t157), s_roll * t159);
+    let t139 = mul_add(c_a1_q1, t136, mul_add(p.a1_mount_x, -t135, p.a1_mount_z * t83));
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t138, c_pitch * t137), s_roll * t139);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    h[5][7] = t159;
-    h[7][5] = t159;
-    let t160 = mul_add(s_pitch, t155, c_pitch * t103);
-    let t161 = mul_add(s_pitch, -t103, c_pitch * t155);
-    let h_2_7 = mul_add(c_roll, t161, s_roll * t104);
+    h[5][7] = t139;
+    h[7][5] = t139;
+    let t140 = mul_add(s_pitch, t135, c_pitch * t83);
+    let t141 = mul_add(s_pitch, -t83, c_pitch * t135);
+    let h_2_7 = mul_add(c_roll, t141, s_roll * t84);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t162 = mul_add(s_roll, -t161, c_roll * t104);
-    let h_0_7 = mul_add(s_yaw, -t162, c_yaw * t160);
+    let t142 = mul_add(s_roll, -t141, c_roll * t84);
+    let h_0_7 = mul_add(s_yaw, -t142, c_yaw * t140);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = mul_add(c_yaw, t162, s_yaw * t160);
+    let h_1_7 = mul_add(c_yaw, t142, s_yaw * t140);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t163 = mul_add(-s_a1_q1, t33, mul_add(p.a1_mount_z, -t24, p.a1_mount_y * t20));
-    let h_4_8 = mul_add(c_pitch, t163, s_pitch * t28);
+    let t143 = t19 + t69;
+    h[7][8] = t143;
+    h[8][7] = t143;
+    let t144 = mul_add(s_a1_q2, -t67, -t81);
+    let t145 = c_a1_q1 * t144;
+    let t146 = s_a1_q1 * t144;
+    let t147 = mul_add(c_a1_q2, -t67, t77);
+    let t148 = mul_add(p.a1_q2_origin_z, t144, t143);
+    let t149 = mul_add(p.a1_mount_y, -t145, p.a1_mount_x * t146);
+    let t150 = mul_add(-s_a1_q1, t148, mul_add(p.a1_mount_z, -t146, p.a1_mount_y * t147));
+    let h_4_8 = mul_add(s_pitch, t149, c_pitch * t150);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t164 = mul_add(c_a1_q1, t33, mul_add(p.a1_mount_x, -t20, p.a1_mount_z * t23));
-    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t163, c_pitch * t28), s_roll * t164);
+    let t151 = mul_add(c_a1_q1, t148, mul_add(p.a1_mount_x, -t147, p.a1_mount_z * t145));
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t150, c_pitch * t149), s_roll * t151);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    h[5][8] = t164;
-    h[8][5] = t164;
-    let t165 = t90;
-    let t166 = t91;
-    h[5][9] = t166;
-    h[9][5] = t166;
-    let t167 = t75 + (t87);
-    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t165, c_pitch * t167), s_roll * t166);
+    h[5][8] = t151;
+    h[8][5] = t151;
+    let t152 = mul_add(s_pitch, t147, c_pitch * t145);
+    let t153 = mul_add(s_pitch, -t145, c_pitch * t147);
+    let h_2_8 = mul_add(c_roll, t153, s_roll * t146);
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
+    let t154 = mul_add(s_roll, -t153, c_roll * t146);
+    let h_0_8 = mul_add(s_yaw, -t154, c_yaw * t152);
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = mul_add(c_yaw, t154, s_yaw * t152);
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
+    let t155 = t65;
+    let t156 = t66;
+    h[5][9] = t156;
+    h[9][5] = t156;
+    let t157 = t50 + (t62);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t155, c_pitch * t157), s_roll * t156);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_pitch, t167, c_pitch * t165);
+    let h_4_9 = mul_add(s_pitch, t157, c_pitch * t155);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t168 = c_pitch * t67;
-    let t169 = s_pitch * t67;
-    let h_2_9 = mul_add(c_roll, t169, s_roll * t66);
+    let t158 = c_pitch * t41;
+    let t159 = s_pitch * t41;
+    let h_2_9 = mul_add(c_roll, t159, s_roll * t40);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t170 = mul_add(s_roll, -t169, c_roll * t66);
-    let h_0_9 = mul_add(s_yaw, -t170, -c_yaw * t168);
+    let t160 = mul_add(s_roll, -t159, c_roll * t40);
+    let h_0_9 = mul_add(s_yaw, -t160, -c_yaw * t158);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = mul_add(s_yaw, -t168, c_yaw * t170);
+    let h_1_9 = mul_add(s_yaw, -t158, c_yaw * t160);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t171 = -t65;
-    let t172 = t60 + t76;
-    let t173 = mul_add(p.a2_mount_y, -t69, p.a2_mount_x * t70);
-    let t174 = mul_add(-s_a2_q1, t172, mul_add(p.a2_mount_z, -t70, p.a2_mount_y * t171));
-    let h_4_10 = mul_add(s_pitch, t173, c_pitch * t174);
+    let t161 = -t39;
+    let t162 = t33 + t51;
+    let t163 = mul_add(p.a2_mount_y, -t44, p.a2_mount_x * t45);
+    let t164 = mul_add(-s_a2_q1, t162, mul_add(p.a2_mount_z, -t45, p.a2_mount_y * t161));
+    let h_4_10 = mul_add(s_pitch, t163, c_pitch * t164);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t175 = mul_add(c_a2_q1, t172, mul_add(p.a2_mount_x, -t171, p.a2_mount_z * t69));
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t174, c_pitch * t173), s_roll * t175);
+    let t165 = mul_add(c_a2_q1, t162, mul_add(p.a2_mount_x, -t161, p.a2_mount_z * t44));
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t164, c_pitch * t163), s_roll * t165);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    h[5][10] = t175;
-    h[10][5] = t175;
-    let t176 = mul_add(s_pitch, t171, c_pitch * t69);
-    let t177 = mul_add(s_pitch, -t69, c_pitch * t171);
-    let h_2_10 = mul_add(c_roll, t177, s_roll * t70);
+    h[5][10] = t165;
+    h[10][5] = t165;
+    let t166 = mul_add(s_pitch, t161, c_pitch * t44);
+    let t167 = mul_add(s_pitch, -t44, c_pitch * t161);
+    let h_2_10 = mul_add(c_roll, t167, s_roll * t45);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t178 = mul_add(s_roll, -t177, c_roll * t70);
-    let h_0_10 = mul_add(s_yaw, -t178, c_yaw * t176);
+    let t168 = mul_add(s_roll, -t167, c_roll * t45);
+    let h_0_10 = mul_add(s_yaw, -t168, c_yaw * t166);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = mul_add(c_yaw, t178, s_yaw * t176);
+    let h_1_10 = mul_add(c_yaw, t168, s_yaw * t166);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t179 = mul_add(-s_a2_q1, t51, mul_add(p.a2_mount_z, -t42, p.a2_mount_y * t38));
-    let h_4_11 = mul_add(c_pitch, t179, s_pitch * t46);
+    let t169 = t25 + t30;
+    h[10][11] = t169;
+    h[11][10] = t169;
+    let t170 = mul_add(s_a2_q2, -t28, -t42);
+    let t171 = c_a2_q1 * t170;
+    let t172 = s_a2_q1 * t170;
+    let t173 = mul_add(c_a2_q2, -t28, t38);
+    let t174 = mul_add(p.a2_q2_origin_z, t170, t169);
+    let t175 = mul_add(p.a2_mount_y, -t171, p.a2_mount_x * t172);
+    let t176 = mul_add(-s_a2_q1, t174, mul_add(p.a2_mount_z, -t172, p.a2_mount_y * t173));
+    let h_4_11 = mul_add(s_pitch, t175, c_pitch * t176);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t180 = mul_add(c_a2_q1, t51, mul_add(p.a2_mount_x, -t38, p.a2_mount_z * t41));
-    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t179, c_pitch * t46), s_roll * t180);
+    let t177 = mul_add(c_a2_q1, t174, mul_add(p.a2_mount_x, -t173, p.a2_mount_z * t171));
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t176, c_pitch * t175), s_roll * t177);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    h[5][11] = t180;
-    h[11][5] = t180;
+    h[5][11] = t177;
+    h[11][5] = t177;
+    let t178 = mul_add(s_pitch, t173, c_pitch * t171);
+    let t179 = mul_add(s_pitch, -t171, c_pitch * t173);
+    let h_2_11 = mul_add(c_roll, t179, s_roll * t172);
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
+    let t180 = mul_add(s_roll, -t179, c_roll * t172);
+    let h_0_11 = mul_add(s_yaw, -t180, c_yaw * t178);
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = mul_add(c_yaw, t180, s_yaw * t178);
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -637,9 +633,9 @@ pub fn velocity_terms(
         + mul_add(w_platform_z, -t10, w_platform_y * t11);
     let t54 = mul_add(p.a1_mount_z, -t51, p.a1_mount_x * t52)
         + mul_add(w_platform_x, -t11, w_platform_z * t9);
-    let t55 = mul_add(p.a1_mount_y, t51, -p.a1_mount_x * t49)
+    let t55 = mul_add(p.a1_mount_x, -t49, p.a1_mount_y * t51)
         + mul_add(w_platform_y, -t9, w_platform_x * t10);
-    let t56 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t51, s_a1_q1 * t49));
+    let t56 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t49, c_a1_q1 * t51));
     let t57 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t51, c_a1_q1 * t49));
     let t58 = mul_add(s_a1_q1, t54, c_a1_q1 * t53);
     let t59 = mul_add(s_a1_q1, -t53, c_a1_q1 * t54);
@@ -664,9 +660,9 @@ pub fn velocity_terms(
         + mul_add(w_platform_z, -t28, w_platform_y * t29);
     let t70 = mul_add(p.a2_mount_z, -t51, p.a2_mount_x * t52)
         + mul_add(w_platform_x, -t29, w_platform_z * t27);
-    let t71 = mul_add(p.a2_mount_y, t51, -p.a2_mount_x * t49)
+    let t71 = mul_add(p.a2_mount_x, -t49, p.a2_mount_y * t51)
         + mul_add(w_platform_y, -t27, w_platform_x * t28);
-    let t72 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t51, s_a2_q1 * t49));
+    let t72 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t49, c_a2_q1 * t51));
     let t73 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t51, c_a2_q1 * t49));
     let t74 = mul_add(s_a2_q1, t70, c_a2_q1 * t69);
     let t75 = mul_add(s_a2_q1, -t69, c_a2_q1 * t70);
@@ -969,37 +965,37 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                     mul_add(p.rear_right_point_z, t1, s_roll * p.rear_right_point_y),
                 ))
             + p.rear_right_free_length + h_rear_right);
-    let t17 = s_a1_q3 * t8;
-    let t18 = s_a2_q3 * t12;
-    let t19 = p.a2_q2_mass + p.a2_q3_mass;
-    let t20 = mul_add(
+    let t17 = s_a2_q3 * t12;
+    let t18 = p.a2_q2_mass + p.a2_q3_mass;
+    let t19 = mul_add(
         p.a2_q2_mass,
         p.a2_q2_com_x,
-        mul_add(c_a2_q3, t12, p.a2_q3_origin_x * p.a2_q3_mass),
+        mul_add(p.a2_q3_origin_x, p.a2_q3_mass, c_a2_q3 * t12),
     );
-    g[10] = -mul_add(t10, -t18, -t11 * t20);
-    let t21 = mul_add(c_a2_q2, t20, -s_a2_q2 * t18);
-    g[9] = -mul_add(c_a2_q1, t0, t3 * s_a2_q1) * t21;
-    let t22 = p.a2_q1_mass + t19;
+    g[10] = -mul_add(t10, -t17, -t11 * t19);
+    let t20 = mul_add(s_a2_q2, -t17, c_a2_q2 * t19);
+    g[9] = -mul_add(c_a2_q1, t0, t3 * s_a2_q1) * t20;
+    let t21 = p.a2_q1_mass + t18;
+    let t22 = s_a1_q3 * t8;
     let t23 = p.a1_q2_mass + p.a1_q3_mass;
     let t24 = mul_add(
         p.a1_q2_mass,
         p.a1_q2_com_x,
-        mul_add(c_a1_q3, t8, p.a1_q3_origin_x * p.a1_q3_mass),
+        mul_add(p.a1_q3_origin_x, p.a1_q3_mass, c_a1_q3 * t8),
     );
-    g[7] = -mul_add(t6, -t17, -t7 * t24);
-    let t25 = mul_add(c_a1_q2, t24, -s_a1_q2 * t17);
+    g[7] = -mul_add(t6, -t22, -t7 * t24);
+    let t25 = mul_add(s_a1_q2, -t22, c_a1_q2 * t24);
     g[6] = -mul_add(c_a1_q1, t0, t3 * s_a1_q1) * t25;
     let t26 = p.a1_q1_mass + t23;
-    g[2] = mul_add(-p.gravity_z, (p.platform_mass + t22) + t26, -t16 - t15 - t14 - t13);
-    let t27 = mul_add(p.a2_mount_x, t22, c_a2_q1 * t21) + mul_add(p.a1_mount_x, t26, c_a1_q1 * t25);
+    g[2] = mul_add(-p.gravity_z, (p.platform_mass + t21) + t26, -t16 - t15 - t14 - t13);
+    let t27 = mul_add(p.a2_mount_x, t21, c_a2_q1 * t20) + mul_add(p.a1_mount_x, t26, c_a1_q1 * t25);
     let t28 = mul_add(
         p.a2_mount_z,
-        t22,
+        t21,
         mul_add(
             p.a2_q1_mass,
             p.a2_q1_com_z,
-            mul_add(p.a2_q2_origin_z, t19, mul_add(s_a2_q2, -t20, -c_a2_q2 * t18)),
+            mul_add(p.a2_q2_origin_z, t18, mul_add(c_a2_q2, -t17, -s_a2_q2 * t19)),
         ),
     )
         + mul_add(
@@ -1008,13 +1004,13 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
             mul_add(
                 p.a1_q1_mass,
                 p.a1_q1_com_z,
-                mul_add(p.a1_q2_origin_z, t23, mul_add(s_a1_q2, -t24, -c_a1_q2 * t17)),
+                mul_add(p.a1_q2_origin_z, t23, mul_add(c_a1_q2, -t22, -s_a1_q2 * t24)),
             ),
         );
     g[4] = -mul_add(
         mul_add(s_pitch, -t27, c_pitch * t28),
         -t0,
-        p.gravity_z * c_roll * (mul_add(p.a2_mount_y, t22, s_a2_q1 * t21)
+        p.gravity_z * c_roll * (mul_add(p.a2_mount_y, t21, s_a2_q1 * t20)
                 + mul_add(p.a1_mount_y, t26, s_a1_q1 * t25)),
     )
         + mul_add(
@@ -1784,203 +1780,161 @@ pub fn dynamics_terms(
                             mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t19),
                         )
                             - mul_add(t1, -t18, pitch_dot * p.rear_right_point_x * t3))));
-    let t86 = p.a1_q2_com_x * t41;
-    let t87 = c_a1_q3 * t48;
-    let t88 = s_a1_q3 * t48;
-    let t89 = s_a1_q2 * t88;
-    let t90 = mul_add(-c_a1_q2, t87, t89);
-    let t91 = c_a1_q2 * t88;
-    let t92 = mul_add(-s_a1_q2, t87, -t91);
-    let t93 = c_a1_q1 * t92;
-    let t94 = s_a1_q1 * t92;
-    let t95 = mul_add(c_pitch, t93, s_pitch * t90);
-    let t96 = mul_add(s_pitch, -t93, c_pitch * t90);
-    let h_2_8 = mul_add(s_roll, t94, c_roll * t96);
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let t97 = mul_add(s_roll, -t96, c_roll * t94);
-    let h_0_8 = mul_add(s_yaw, -t97, c_yaw * t95);
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_1_8 = mul_add(s_yaw, t95, c_yaw * t97);
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let t98 = mul_add(p.a1_mount_y, -t93, p.a1_mount_x * t94);
-    let t99 = p.a1_q3_com_x * t48;
-    let t100 = p.a1_q3_inertia_yy + t99;
-    h[8][8] = t100;
-    let t101 = p.a1_q3_origin_x * t87;
-    let t102 = t100 + t101;
-    h[7][8] = t102;
-    h[8][7] = t102;
-    let t103 = mul_add(p.a1_q2_origin_z, t92, t102);
-    let t104 = p.a2_q2_com_x * t70;
-    let t105 = c_a2_q3 * t77;
-    let t106 = s_a2_q3 * t77;
-    let t107 = s_a2_q2 * t106;
-    let t108 = mul_add(-c_a2_q2, t105, t107);
-    let t109 = c_a2_q2 * t106;
-    let t110 = mul_add(-s_a2_q2, t105, -t109);
-    let t111 = c_a2_q1 * t110;
-    let t112 = s_a2_q1 * t110;
-    let t113 = mul_add(c_pitch, t111, s_pitch * t108);
-    let t114 = mul_add(s_pitch, -t111, c_pitch * t108);
-    let h_2_11 = mul_add(s_roll, t112, c_roll * t114);
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let t115 = mul_add(s_roll, -t114, c_roll * t112);
-    let h_0_11 = mul_add(s_yaw, -t115, c_yaw * t113);
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_1_11 = mul_add(s_yaw, t113, c_yaw * t115);
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let t116 = mul_add(p.a2_mount_y, -t111, p.a2_mount_x * t112);
-    let t117 = p.a2_q3_com_x * t77;
-    let t118 = p.a2_q3_inertia_yy + t117;
-    h[11][11] = t118;
-    let t119 = p.a2_q3_origin_x * t105;
-    let t120 = t118 + t119;
-    h[10][11] = t120;
-    h[11][10] = t120;
-    let t121 = mul_add(p.a2_q2_origin_z, t110, t120);
-    let t122 = p.a1_q1_com_z * t33;
-    let t123 = p.a1_q3_inertia_zz + t99;
-    let t124 = s_a1_q3 * t123;
-    let t125 = p.a2_q1_com_z * t62;
-    let t126 = p.a2_q3_inertia_zz + t117;
-    let t127 = s_a2_q3 * t126;
-    let t128 = mul_add(p.a2_q3_origin_x, t106, c_a2_q3 * t127);
-    let t129 = mul_add(2.0, t119, p.a2_q3_origin_x * t74);
-    let t130 = (p.a2_q2_inertia_yy + t104) + (t118 + t129);
-    h[10][10] = t130;
-    let t131 = (p.a2_q2_inertia_zz + t104) + mul_add(c_a2_q3 * c_a2_q3, t126, t129);
-    let t132 = p.a2_q2_mass + p.a2_q3_mass;
-    let t133 = p.a2_q2_origin_z * t132;
-    let t134 = t70 + (t74 + t105);
-    g[10] = -mul_add(t68, -t106, -t69 * t134);
-    let t135 = mul_add(c_a2_q2, t134, -t107);
-    g[9] = -mul_add(c_a2_q1, t2, t10 * s_a2_q1) * t135;
-    let t136 = c_a2_q1 * t135;
-    let t137 = s_a2_q1 * t135;
-    let t138 = mul_add(s_a2_q2, -t134, -t109);
-    let t139 = c_a2_q1 * t138;
-    let t140 = s_a2_q1 * t138;
-    let t141 = s_a2_q2 * t128;
-    let t142 = mul_add(c_a2_q2 * s_a2_q3, t127, t141);
-    let t143 = c_a2_q2 * t128;
-    let t144 = mul_add(s_a2_q2, t131, t143);
-    let t145 = mul_add(
+    let t86 = p.a1_q1_com_z * t33;
+    let t87 = p.a1_q2_com_x * t41;
+    let t88 = p.a1_q3_com_x * t48;
+    let t89 = p.a1_q3_inertia_yy + t88;
+    h[8][8] = t89;
+    let t90 = p.a1_q3_inertia_zz + t88;
+    let t91 = s_a1_q3 * t90;
+    let t92 = p.a2_q1_com_z * t62;
+    let t93 = p.a2_q2_com_x * t70;
+    let t94 = p.a2_q3_com_x * t77;
+    let t95 = p.a2_q3_inertia_yy + t94;
+    h[11][11] = t95;
+    let t96 = p.a2_q3_inertia_zz + t94;
+    let t97 = s_a2_q3 * t96;
+    let t98 = c_a2_q3 * t77;
+    let t99 = s_a2_q3 * t77;
+    let t100 = p.a2_q3_origin_x * t98;
+    let t101 = mul_add(p.a2_q3_origin_x, t99, c_a2_q3 * t97);
+    let t102 = mul_add(2.0, t100, p.a2_q3_origin_x * t74);
+    let t103 = (p.a2_q2_inertia_yy + t93) + (t95 + t102);
+    h[10][10] = t103;
+    let t104 = (p.a2_q2_inertia_zz + t93) + mul_add(c_a2_q3 * c_a2_q3, t96, t102);
+    let t105 = p.a2_q2_mass + p.a2_q3_mass;
+    let t106 = p.a2_q2_origin_z * t105;
+    let t107 = t70 + (t98 + t74);
+    g[10] = -mul_add(t68, -t99, -t69 * t107);
+    let t108 = s_a2_q2 * t99;
+    let t109 = mul_add(c_a2_q2, t107, -t108);
+    g[9] = -mul_add(c_a2_q1, t2, t10 * s_a2_q1) * t109;
+    let t110 = c_a2_q1 * t109;
+    let t111 = s_a2_q1 * t109;
+    let t112 = c_a2_q2 * t99;
+    let t113 = mul_add(-s_a2_q2, t107, -t112);
+    let t114 = c_a2_q1 * t113;
+    let t115 = s_a2_q1 * t113;
+    let t116 = s_a2_q2 * t101;
+    let t117 = mul_add(c_a2_q2 * s_a2_q3, t97, t116);
+    let t118 = c_a2_q2 * t101;
+    let t119 = mul_add(s_a2_q2, t104, t118);
+    let t120 = mul_add(
         s_a2_q2,
-        -mul_add(s_a2_q2 * s_a2_q3, -t127, t143),
-        c_a2_q2 * mul_add(c_a2_q2, t131, -t141),
+        -mul_add(s_a2_q2 * s_a2_q3, -t97, t118),
+        c_a2_q2 * mul_add(c_a2_q2, t104, -t116),
     );
-    h[9][9] = t145;
-    let t146 = p.a2_q2_origin_z * t138;
-    let t147 = mul_add(2.0, t146, p.a2_q2_origin_z * t133);
-    let t148 = mul_add(p.a2_q2_origin_z, -t135, mul_add(s_a2_q2, -t142, c_a2_q2 * t144));
-    let t149 = (p.a2_q1_inertia_xx + t125) + (mul_add(s_a2_q2, t144, c_a2_q2 * t142) + t147);
-    let t150 = (p.a2_q1_inertia_yy + t125) + (t130 + t147);
-    let t151 = p.a2_q1_mass + t132;
-    let t152 = p.a2_mount_x * t151;
-    let t153 = p.a2_mount_y * t151;
-    let t154 = t62 + (t138 + t133);
-    let t155 = p.a2_mount_x * t136;
-    let t156 = p.a2_mount_y * t137;
-    let t157 = t155 + t156;
-    let t158 = p.a2_mount_z * t154;
+    h[9][9] = t120;
+    let t121 = p.a2_q2_origin_z * t113;
+    let t122 = mul_add(2.0, t121, p.a2_q2_origin_z * t106);
+    let t123 = mul_add(p.a2_q2_origin_z, -t109, mul_add(s_a2_q2, -t117, c_a2_q2 * t119));
+    let t124 = (p.a2_q1_inertia_xx + t92) + (mul_add(s_a2_q2, t119, c_a2_q2 * t117) + t122);
+    let t125 = (p.a2_q1_inertia_yy + t92) + (t103 + t122);
+    let t126 = p.a2_q1_mass + t105;
+    let t127 = p.a2_mount_x * t126;
+    let t128 = p.a2_mount_y * t126;
+    let t129 = t62 + (t113 + t106);
+    let t130 = p.a2_mount_x * t110;
+    let t131 = p.a2_mount_y * t111;
+    let t132 = t130 + t131;
+    let t133 = p.a2_mount_z * t129;
+    let t134 = mul_add(
+        2.0,
+        t133 + t132,
+        t126 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t49)),
+    );
+    let t135 = mul_add(p.a2_mount_z, -t110, c_a2_q1 * t123);
+    let t136 = mul_add(p.a2_mount_z, -t111, s_a2_q1 * t123);
+    let t137 = c_a1_q3 * t48;
+    let t138 = s_a1_q3 * t48;
+    let t139 = p.a1_q3_origin_x * t137;
+    let t140 = mul_add(p.a1_q3_origin_x, t138, c_a1_q3 * t91);
+    let t141 = mul_add(2.0, t139, p.a1_q3_origin_x * t45);
+    let t142 = (p.a1_q2_inertia_yy + t87) + (t89 + t141);
+    h[7][7] = t142;
+    let t143 = (p.a1_q2_inertia_zz + t87) + mul_add(c_a1_q3 * c_a1_q3, t90, t141);
+    let t144 = p.a1_q2_mass + p.a1_q3_mass;
+    let t145 = p.a1_q2_origin_z * t144;
+    let t146 = t41 + (t137 + t45);
+    g[7] = -mul_add(t39, -t138, -t40 * t146);
+    let t147 = s_a1_q2 * t138;
+    let t148 = mul_add(c_a1_q2, t146, -t147);
+    g[6] = -mul_add(c_a1_q1, t2, t10 * s_a1_q1) * t148;
+    let t149 = c_a1_q1 * t148;
+    let t150 = s_a1_q1 * t148;
+    let t151 = c_a1_q2 * t138;
+    let t152 = mul_add(-s_a1_q2, t146, -t151);
+    let t153 = c_a1_q1 * t152;
+    let t154 = s_a1_q1 * t152;
+    let t155 = s_a1_q2 * t140;
+    let t156 = mul_add(c_a1_q2 * s_a1_q3, t91, t155);
+    let t157 = c_a1_q2 * t140;
+    let t158 = mul_add(s_a1_q2, t143, t157);
     let t159 = mul_add(
-        2.0,
-        t158 + t157,
-        t151 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t49)),
-    );
-    let t160 = mul_add(p.a2_mount_z, -t136, c_a2_q1 * t148);
-    let t161 = mul_add(p.a2_mount_z, -t137, s_a2_q1 * t148);
-    let t162 = mul_add(p.a1_q3_origin_x, t88, c_a1_q3 * t124);
-    let t163 = mul_add(2.0, t101, p.a1_q3_origin_x * t45);
-    let t164 = (p.a1_q2_inertia_yy + t86) + (t100 + t163);
-    h[7][7] = t164;
-    let t165 = (p.a1_q2_inertia_zz + t86) + mul_add(c_a1_q3 * c_a1_q3, t123, t163);
-    let t166 = p.a1_q2_mass + p.a1_q3_mass;
-    let t167 = p.a1_q2_origin_z * t166;
-    let t168 = t41 + (t45 + t87);
-    g[7] = -mul_add(t39, -t88, -t40 * t168);
-    let t169 = mul_add(c_a1_q2, t168, -t89);
-    g[6] = -mul_add(c_a1_q1, t2, t10 * s_a1_q1) * t169;
-    let t170 = c_a1_q1 * t169;
-    let t171 = s_a1_q1 * t169;
-    let t172 = mul_add(s_a1_q2, -t168, -t91);
-    let t173 = c_a1_q1 * t172;
-    let t174 = s_a1_q1 * t172;
-    let t175 = s_a1_q2 * t162;
-    let t176 = mul_add(c_a1_q2 * s_a1_q3, t124, t175);
-    let t177 = c_a1_q2 * t162;
-    let t178 = mul_add(s_a1_q2, t165, t177);
-    let t179 = mul_add(
         s_a1_q2,
-        -mul_add(s_a1_q2 * s_a1_q3, -t124, t177),
-        c_a1_q2 * mul_add(c_a1_q2, t165, -t175),
+        -mul_add(s_a1_q2 * s_a1_q3, -t91, t157),
+        c_a1_q2 * mul_add(c_a1_q2, t143, -t155),
     );
-    h[6][6] = t179;
-    let t180 = p.a1_q2_origin_z * t172;
-    let t181 = mul_add(2.0, t180, p.a1_q2_origin_z * t167);
-    let t182 = mul_add(p.a1_q2_origin_z, -t169, mul_add(s_a1_q2, -t176, c_a1_q2 * t178));
-    let t183 = (p.a1_q1_inertia_xx + t122) + (mul_add(s_a1_q2, t178, c_a1_q2 * t176) + t181);
-    let t184 = (p.a1_q1_inertia_yy + t122) + (t164 + t181);
-    let t185 = p.a1_q1_mass + t166;
-    let t186 = p.a1_mount_x * t185;
-    let t187 = p.a1_mount_y * t185;
-    let t188 = t33 + (t172 + t167);
-    let t189 = p.a1_mount_x * t170;
-    let t190 = p.a1_mount_y * t171;
-    let t191 = t189 + t190;
-    let t192 = p.a1_mount_z * t188;
-    let t193 = mul_add(
+    h[6][6] = t159;
+    let t160 = p.a1_q2_origin_z * t152;
+    let t161 = mul_add(2.0, t160, p.a1_q2_origin_z * t145);
+    let t162 = mul_add(p.a1_q2_origin_z, -t148, mul_add(s_a1_q2, -t156, c_a1_q2 * t158));
+    let t163 = (p.a1_q1_inertia_xx + t86) + (mul_add(s_a1_q2, t158, c_a1_q2 * t156) + t161);
+    let t164 = (p.a1_q1_inertia_yy + t86) + (t142 + t161);
+    let t165 = p.a1_q1_mass + t144;
+    let t166 = p.a1_mount_x * t165;
+    let t167 = p.a1_mount_y * t165;
+    let t168 = t33 + (t152 + t145);
+    let t169 = p.a1_mount_x * t149;
+    let t170 = p.a1_mount_y * t150;
+    let t171 = t169 + t170;
+    let t172 = p.a1_mount_z * t168;
+    let t173 = mul_add(
         2.0,
-        t192 + t191,
-        t185 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t20)),
+        t172 + t171,
+        t165 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t20)),
     );
-    let t194 = mul_add(p.a1_mount_z, -t170, c_a1_q1 * t182);
-    let t195 = mul_add(p.a1_mount_z, -t171, s_a1_q1 * t182);
-    let t196 = (p.platform_inertia_xx
-            + (mul_add(2.0, -t155, mul_add(p.a2_mount_x, -t152, mul_add(t150, t55, t149 * t53)))
-                    + t159))
-        + (mul_add(2.0, -t189, mul_add(p.a1_mount_x, -t186, mul_add(t184, t26, t183 * t24))) + t193);
-    let t197 = mul_add(
+    let t174 = mul_add(p.a1_mount_z, -t149, c_a1_q1 * t162);
+    let t175 = mul_add(p.a1_mount_z, -t150, s_a1_q1 * t162);
+    let t176 = (p.platform_inertia_xx
+            + (mul_add(2.0, -t130, mul_add(p.a2_mount_x, -t127, mul_add(t125, t55, t124 * t53)))
+                    + t134))
+        + (mul_add(2.0, -t169, mul_add(p.a1_mount_x, -t166, mul_add(t164, t26, t163 * t24))) + t173);
+    let t177 = mul_add(
         p.a2_mount_y,
-        -t136,
-        mul_add(p.a2_mount_x, -t137, mul_add(p.a2_mount_y, -t152, mul_add(t150, -t54, t149 * t54))),
+        -t110,
+        mul_add(p.a2_mount_x, -t111, mul_add(p.a2_mount_y, -t127, mul_add(t125, -t54, t124 * t54))),
     )
         + mul_add(
             p.a1_mount_y,
-            -t170,
+            -t149,
             mul_add(
                 p.a1_mount_x,
-                -t171,
-                mul_add(p.a1_mount_y, -t186, mul_add(t184, -t25, t183 * t25)),
+                -t150,
+                mul_add(p.a1_mount_y, -t166, mul_add(t164, -t25, t163 * t25)),
             ),
         );
-    let t198 = mul_add(p.a2_mount_x, -t154, mul_add(-p.a2_mount_z, t152, t160))
-        + mul_add(p.a1_mount_x, -t188, mul_add(-p.a1_mount_z, t186, t194));
-    let t199 = (p.platform_inertia_yy
-            + (mul_add(2.0, -t156, mul_add(p.a2_mount_y, -t153, mul_add(t150, t53, t149 * t55)))
-                    + t159))
-        + (mul_add(2.0, -t190, mul_add(p.a1_mount_y, -t187, mul_add(t184, t24, t183 * t26))) + t193);
-    h[5][5] = t199;
-    let t200 = mul_add(p.a2_mount_y, -t154, mul_add(-p.a2_mount_z, t153, t161))
-        + mul_add(p.a1_mount_y, -t188, mul_add(-p.a1_mount_z, t187, t195));
-    let t201 = (p.platform_inertia_zz + (mul_add(2.0, -t158, mul_add(t151, -t49, t145)) + t159))
-        + (mul_add(2.0, -t192, mul_add(t185, -t20, t179)) + t193);
-    let t202 = (p.platform_mass + t151) + t185;
-    h[0][0] = t202;
-    h[1][1] = t202;
-    h[2][2] = t202;
-    g[2] = mul_add(-p.gravity_z, t202, -t84 - t82 - t80 - t78);
-    let t203 = (t136 + t152) + (t170 + t186);
-    let t204 = (t137 + t153) + (t171 + t187);
-    let t205 = c_roll * t204;
-    let t206 = mul_add(p.a2_mount_z, t151, t154) + mul_add(p.a1_mount_z, t185, t188);
-    g[5] = -mul_add(t10, -t206, -t11 * t203)
+    let t178 = mul_add(p.a2_mount_x, -t129, mul_add(-p.a2_mount_z, t127, t135))
+        + mul_add(p.a1_mount_x, -t168, mul_add(-p.a1_mount_z, t166, t174));
+    let t179 = (p.platform_inertia_yy
+            + (mul_add(2.0, -t131, mul_add(p.a2_mount_y, -t128, mul_add(t125, t53, t124 * t55)))
+                    + t134))
+        + (mul_add(2.0, -t170, mul_add(p.a1_mount_y, -t167, mul_add(t164, t24, t163 * t26))) + t173);
+    h[5][5] = t179;
+    let t180 = mul_add(p.a2_mount_y, -t129, mul_add(-p.a2_mount_z, t128, t136))
+        + mul_add(p.a1_mount_y, -t168, mul_add(-p.a1_mount_z, t167, t175));
+    let t181 = (p.platform_inertia_zz + (mul_add(2.0, -t133, mul_add(t126, -t49, t120)) + t134))
+        + (mul_add(2.0, -t172, mul_add(t165, -t20, t159)) + t173);
+    let t182 = (p.platform_mass + t126) + t165;
+    h[0][0] = t182;
+    h[1][1] = t182;
+    h[2][2] = t182;
+    g[2] = mul_add(-p.gravity_z, t182, -t84 - t82 - t80 - t78);
+    let t183 = (t110 + t127) + (t149 + t166);
+    let t184 = (t111 + t128) + (t150 + t167);
+    let t185 = c_roll * t184;
+    let t186 = mul_add(p.a2_mount_z, t126, t129) + mul_add(p.a1_mount_z, t165, t168);
+    g[5] = -mul_add(t10, -t186, -t11 * t183)
         + mul_add(
             s_pitch,
             -mul_add(
@@ -2006,9 +1960,9 @@ pub fn dynamics_terms(
                 ),
             ),
         );
-    let t207 = mul_add(s_pitch, t206, c_pitch * t203);
-    let t208 = mul_add(s_pitch, -t203, c_pitch * t206);
-    g[4] = -mul_add(t208, -t2, p.gravity_z * t205)
+    let t187 = mul_add(s_pitch, t186, c_pitch * t183);
+    let t188 = mul_add(s_pitch, -t183, c_pitch * t186);
+    g[4] = -mul_add(t188, -t2, p.gravity_z * t185)
         + mul_add(
             s_roll,
             -(mul_add(t78, t12, mul_add(t80, t14, mul_add(t82, t16, t84 * t18)))
@@ -2023,177 +1977,219 @@ pub fn dynamics_terms(
                 ),
             ),
         );
-    let t209 = s_pitch * t198;
-    let t210 = mul_add(c_pitch, t196, t209);
-    let t211 = mul_add(s_pitch, t200, c_pitch * t197);
-    h[4][5] = t211;
-    h[5][4] = t211;
-    let t212 = c_pitch * t198;
-    let t213 = mul_add(s_pitch, t201, t212);
-    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t210, c_pitch * t213), s_roll * t211);
+    let t189 = s_pitch * t178;
+    let t190 = mul_add(c_pitch, t176, t189);
+    let t191 = mul_add(s_pitch, t180, c_pitch * t177);
+    h[4][5] = t191;
+    h[5][4] = t191;
+    let t192 = c_pitch * t178;
+    let t193 = mul_add(s_pitch, t181, t192);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t190, c_pitch * t193), s_roll * t191);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_pitch, t213, c_pitch * t210);
-    let t214 = mul_add(s_pitch, -t197, c_pitch * t200);
-    let t215 = mul_add(s_roll, -t208, t205);
-    let h_0_3 = mul_add(c_yaw, -t215, -s_yaw * t207);
+    h[4][4] = mul_add(s_pitch, t193, c_pitch * t190);
+    let t194 = mul_add(s_pitch, -t177, c_pitch * t180);
+    let t195 = mul_add(s_roll, -t188, t185);
+    let h_0_3 = mul_add(c_yaw, -t195, -s_yaw * t187);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_yaw, -t215, c_yaw * t207);
+    let h_1_3 = mul_add(s_yaw, -t195, c_yaw * t187);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t215;
-    h[4][2] = t215;
-    let t216 = mul_add(s_roll, t199, c_roll * t214);
+    h[2][4] = t195;
+    h[4][2] = t195;
+    let t196 = mul_add(s_roll, t179, c_roll * t194);
     h[3][3] = mul_add(
         c_roll,
         mul_add(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t196, t212),
-                c_pitch * mul_add(c_pitch, t201, -t209),
+                -mul_add(s_pitch, -t176, t192),
+                c_pitch * mul_add(c_pitch, t181, -t189),
             ),
-            s_roll * t214,
+            s_roll * t194,
         ),
-        s_roll * t216,
+        s_roll * t196,
     );
-    h[3][5] = t216;
-    h[5][3] = t216;
-    let t217 = mul_add(c_roll, -t208, -s_roll * t204);
-    let h_0_4 = -s_yaw * t217;
+    h[3][5] = t196;
+    h[5][3] = t196;
+    let t197 = mul_add(c_roll, -t188, -s_roll * t184);
+    let h_0_4 = -s_yaw * t197;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_yaw * t217;
+    let h_1_4 = c_yaw * t197;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t218 = -t207;
-    let h_2_5 = c_roll * t218;
+    let t198 = -t187;
+    let h_2_5 = c_roll * t198;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
-    let t219 = s_roll * t218;
-    let h_0_5 = mul_add(s_yaw, t219, c_yaw * t208);
+    let t199 = s_roll * t198;
+    let h_0_5 = mul_add(s_yaw, t199, c_yaw * t188);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(c_yaw, -t219, s_yaw * t208);
+    let h_1_5 = mul_add(c_yaw, -t199, s_yaw * t188);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t220 = t194;
-    let t221 = t195;
-    h[5][6] = t221;
-    h[6][5] = t221;
-    let t222 = t179 + (t191);
-    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t220, c_pitch * t222), s_roll * t221);
+    let t200 = t174;
+    let t201 = t175;
+    h[5][6] = t201;
+    h[6][5] = t201;
+    let t202 = t159 + (t171);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t200, c_pitch * t202), s_roll * t201);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = mul_add(s_pitch, t222, c_pitch * t220);
+    let h_4_6 = mul_add(s_pitch, t202, c_pitch * t200);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t223 = c_pitch * t171;
-    let t224 = s_pitch * t171;
-    let h_2_6 = mul_add(c_roll, t224, s_roll * t170);
+    let t203 = c_pitch * t150;
+    let t204 = s_pitch * t150;
+    let h_2_6 = mul_add(c_roll, t204, s_roll * t149);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t225 = mul_add(s_roll, -t224, c_roll * t170);
-    let h_0_6 = mul_add(s_yaw, -t225, -c_yaw * t223);
+    let t205 = mul_add(s_roll, -t204, c_roll * t149);
+    let h_0_6 = mul_add(s_yaw, -t205, -c_yaw * t203);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = mul_add(s_yaw, -t223, c_yaw * t225);
+    let h_1_6 = mul_add(s_yaw, -t203, c_yaw * t205);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t226 = -t169;
-    let t227 = t164 + t180;
-    let t228 = mul_add(p.a1_mount_y, -t173, p.a1_mount_x * t174);
-    let t229 = mul_add(-s_a1_q1, t227, mul_add(p.a1_mount_z, -t174, p.a1_mount_y * t226));
-    let h_4_7 = mul_add(s_pitch, t228, c_pitch * t229);
+    let t206 = -t148;
+    let t207 = t142 + t160;
+    let t208 = mul_add(p.a1_mount_y, -t153, p.a1_mount_x * t154);
+    let t209 = mul_add(-s_a1_q1, t207, mul_add(p.a1_mount_z, -t154, p.a1_mount_y * t206));
+    let h_4_7 = mul_add(s_pitch, t208, c_pitch * t209);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t230 = mul_add(c_a1_q1, t227, mul_add(p.a1_mount_x, -t226, p.a1_mount_z * t173));
-    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t229, c_pitch * t228), s_roll * t230);
+    let t210 = mul_add(c_a1_q1, t207, mul_add(p.a1_mount_x, -t206, p.a1_mount_z * t153));
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t209, c_pitch * t208), s_roll * t210);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    h[5][7] = t230;
-    h[7][5] = t230;
-    let t231 = mul_add(s_pitch, t226, c_pitch * t173);
-    let t232 = mul_add(s_pitch, -t173, c_pitch * t226);
-    let h_2_7 = mul_add(c_roll, t232, s_roll * t174);
+    h[5][7] = t210;
+    h[7][5] = t210;
+    let t211 = mul_add(s_pitch, t206, c_pitch * t153);
+    let t212 = mul_add(s_pitch, -t153, c_pitch * t206);
+    let h_2_7 = mul_add(c_roll, t212, s_roll * t154);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t233 = mul_add(s_roll, -t232, c_roll * t174);
-    let h_0_7 = mul_add(s_yaw, -t233, c_yaw * t231);
+    let t213 = mul_add(s_roll, -t212, c_roll * t154);
+    let h_0_7 = mul_add(s_yaw, -t213, c_yaw * t211);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = mul_add(c_yaw, t233, s_yaw * t231);
+    let h_1_7 = mul_add(c_yaw, t213, s_yaw * t211);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t234 = mul_add(-s_a1_q1, t103, mul_add(p.a1_mount_z, -t94, p.a1_mount_y * t90));
-    let h_4_8 = mul_add(c_pitch, t234, s_pitch * t98);
+    let t214 = t89 + t139;
+    h[7][8] = t214;
+    h[8][7] = t214;
+    let t215 = mul_add(s_a1_q2, -t137, -t151);
+    let t216 = c_a1_q1 * t215;
+    let t217 = s_a1_q1 * t215;
+    let t218 = mul_add(c_a1_q2, -t137, t147);
+    let t219 = mul_add(p.a1_q2_origin_z, t215, t214);
+    let t220 = mul_add(p.a1_mount_y, -t216, p.a1_mount_x * t217);
+    let t221 = mul_add(-s_a1_q1, t219, mul_add(p.a1_mount_z, -t217, p.a1_mount_y * t218));
+    let h_4_8 = mul_add(s_pitch, t220, c_pitch * t221);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t235 = mul_add(c_a1_q1, t103, mul_add(p.a1_mount_x, -t90, p.a1_mount_z * t93));
-    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t234, c_pitch * t98), s_roll * t235);
+    let t222 = mul_add(c_a1_q1, t219, mul_add(p.a1_mount_x, -t218, p.a1_mount_z * t216));
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t221, c_pitch * t220), s_roll * t222);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    h[5][8] = t235;
-    h[8][5] = t235;
-    let t236 = t160;
-    let t237 = t161;
-    h[5][9] = t237;
-    h[9][5] = t237;
-    let t238 = t145 + (t157);
-    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t236, c_pitch * t238), s_roll * t237);
+    h[5][8] = t222;
+    h[8][5] = t222;
+    let t223 = mul_add(s_pitch, t218, c_pitch * t216);
+    let t224 = mul_add(s_pitch, -t216, c_pitch * t218);
+    let h_2_8 = mul_add(c_roll, t224, s_roll * t217);
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
+    let t225 = mul_add(s_roll, -t224, c_roll * t217);
+    let h_0_8 = mul_add(s_yaw, -t225, c_yaw * t223);
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = mul_add(c_yaw, t225, s_yaw * t223);
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
+    let t226 = t135;
+    let t227 = t136;
+    h[5][9] = t227;
+    h[9][5] = t227;
+    let t228 = t120 + (t132);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t226, c_pitch * t228), s_roll * t227);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_pitch, t238, c_pitch * t236);
+    let h_4_9 = mul_add(s_pitch, t228, c_pitch * t226);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t239 = c_pitch * t137;
-    let t240 = s_pitch * t137;
-    let h_2_9 = mul_add(c_roll, t240, s_roll * t136);
+    let t229 = c_pitch * t111;
+    let t230 = s_pitch * t111;
+    let h_2_9 = mul_add(c_roll, t230, s_roll * t110);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t241 = mul_add(s_roll, -t240, c_roll * t136);
-    let h_0_9 = mul_add(s_yaw, -t241, -c_yaw * t239);
+    let t231 = mul_add(s_roll, -t230, c_roll * t110);
+    let h_0_9 = mul_add(s_yaw, -t231, -c_yaw * t229);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = mul_add(s_yaw, -t239, c_yaw * t241);
+    let h_1_9 = mul_add(s_yaw, -t229, c_yaw * t231);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t242 = -t135;
-    let t243 = t130 + t146;
-    let t244 = mul_add(p.a2_mount_y, -t139, p.a2_mount_x * t140);
-    let t245 = mul_add(-s_a2_q1, t243, mul_add(p.a2_mount_z, -t140, p.a2_mount_y * t242));
-    let h_4_10 = mul_add(s_pitch, t244, c_pitch * t245);
+    let t232 = -t109;
+    let t233 = t103 + t121;
+    let t234 = mul_add(p.a2_mount_y, -t114, p.a2_mount_x * t115);
+    let t235 = mul_add(-s_a2_q1, t233, mul_add(p.a2_mount_z, -t115, p.a2_mount_y * t232));
+    let h_4_10 = mul_add(s_pitch, t234, c_pitch * t235);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t246 = mul_add(c_a2_q1, t243, mul_add(p.a2_mount_x, -t242, p.a2_mount_z * t139));
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t245, c_pitch * t244), s_roll * t246);
+    let t236 = mul_add(c_a2_q1, t233, mul_add(p.a2_mount_x, -t232, p.a2_mount_z * t114));
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t235, c_pitch * t234), s_roll * t236);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    h[5][10] = t246;
-    h[10][5] = t246;
-    let t247 = mul_add(s_pitch, t242, c_pitch * t139);
-    let t248 = mul_add(s_pitch, -t139, c_pitch * t242);
-    let h_2_10 = mul_add(c_roll, t248, s_roll * t140);
+    h[5][10] = t236;
+    h[10][5] = t236;
+    let t237 = mul_add(s_pitch, t232, c_pitch * t114);
+    let t238 = mul_add(s_pitch, -t114, c_pitch * t232);
+    let h_2_10 = mul_add(c_roll, t238, s_roll * t115);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t249 = mul_add(s_roll, -t248, c_roll * t140);
-    let h_0_10 = mul_add(s_yaw, -t249, c_yaw * t247);
+    let t239 = mul_add(s_roll, -t238, c_roll * t115);
+    let h_0_10 = mul_add(s_yaw, -t239, c_yaw * t237);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = mul_add(c_yaw, t249, s_yaw * t247);
+    let h_1_10 = mul_add(c_yaw, t239, s_yaw * t237);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t250 = mul_add(-s_a2_q1, t121, mul_add(p.a2_mount_z, -t112, p.a2_mount_y * t108));
-    let h_4_11 = mul_add(c_pitch, t250, s_pitch * t116);
+    let t240 = t95 + t100;
+    h[10][11] = t240;
+    h[11][10] = t240;
+    let t241 = mul_add(s_a2_q2, -t98, -t112);
+    let t242 = c_a2_q1 * t241;
+    let t243 = s_a2_q1 * t241;
+    let t244 = mul_add(c_a2_q2, -t98, t108);
+    let t245 = mul_add(p.a2_q2_origin_z, t241, t240);
+    let t246 = mul_add(p.a2_mount_y, -t242, p.a2_mount_x * t243);
+    let t247 = mul_add(-s_a2_q1, t245, mul_add(p.a2_mount_z, -t243, p.a2_mount_y * t244));
+    let h_4_11 = mul_add(s_pitch, t246, c_pitch * t247);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t251 = mul_add(c_a2_q1, t121, mul_add(p.a2_mount_x, -t108, p.a2_mount_z * t111));
-    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t250, c_pitch * t116), s_roll * t251);
+    let t248 = mul_add(c_a2_q1, t245, mul_add(p.a2_mount_x, -t244, p.a2_mount_z * t242));
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t247, c_pitch * t246), s_roll * t248);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    h[5][11] = t251;
-    h[11][5] = t251;
+    h[5][11] = t248;
+    h[11][5] = t248;
+    let t249 = mul_add(s_pitch, t244, c_pitch * t242);
+    let t250 = mul_add(s_pitch, -t242, c_pitch * t244);
+    let h_2_11 = mul_add(c_roll, t250, s_roll * t243);
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
+    let t251 = mul_add(s_roll, -t250, c_roll * t243);
+    let h_0_11 = mul_add(s_yaw, -t251, c_yaw * t249);
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = mul_add(c_yaw, t251, s_yaw * t249);
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t252 = yaw_dot * t0;
     let t253 = yaw_dot * t1;
     let t254 = mul_add(pitch_dot, -w_platform_z, s_pitch * t253);
@@ -2202,9 +2198,9 @@ pub fn dynamics_terms(
         + mul_add(w_platform_z, -t22, w_platform_y * t23);
     let t257 = mul_add(p.a1_mount_z, -t254, p.a1_mount_x * t255)
         + mul_add(w_platform_x, -t23, w_platform_z * t21);
-    let t258 = mul_add(p.a1_mount_y, t254, -p.a1_mount_x * t252)
+    let t258 = mul_add(p.a1_mount_x, -t252, p.a1_mount_y * t254)
         + mul_add(w_platform_y, -t21, w_platform_x * t22);
-    let t259 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t254, s_a1_q1 * t252));
+    let t259 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t252, c_a1_q1 * t254));
     let t260 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t254, c_a1_q1 * t252));
     let t261 = mul_add(s_a1_q1, t257, c_a1_q1 * t256);
     let t262 = mul_add(s_a1_q1, -t256, c_a1_q1 * t257);
@@ -2229,9 +2225,9 @@ pub fn dynamics_terms(
         + mul_add(w_platform_z, -t51, w_platform_y * t52);
     let t273 = mul_add(p.a2_mount_z, -t254, p.a2_mount_x * t255)
         + mul_add(w_platform_x, -t52, w_platform_z * t50);
-    let t274 = mul_add(p.a2_mount_y, t254, -p.a2_mount_x * t252)
+    let t274 = mul_add(p.a2_mount_x, -t252, p.a2_mount_y * t254)
         + mul_add(w_platform_y, -t50, w_platform_x * t51);
-    let t275 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t254, s_a2_q1 * t252));
+    let t275 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t252, c_a2_q1 * t254));
     let t276 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t254, c_a2_q1 * t252));
     let t277 = mul_add(s_a2_q1, t273, c_a2_q1 * t272);
     let t278 = mul_add(s_a2_q1, -t272, c_a2_q1 * t273);
@@ -3192,210 +3188,210 @@ pub fn forward_dynamics(
                             mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t19),
                         )
                             - mul_add(t1, -t18, pitch_dot * p.rear_right_point_x * t3))));
-    let t86 = p.a1_q2_com_x * t41;
-    let t87 = c_a1_q3 * t48;
-    let t88 = s_a1_q3 * t48;
-    let t89 = s_a1_q2 * t88;
-    let t90 = mul_add(-c_a1_q2, t87, t89);
-    let t91 = c_a1_q2 * t88;
-    let t92 = mul_add(-s_a1_q2, t87, -t91);
-    let t93 = c_a1_q1 * t92;
-    let t94 = s_a1_q1 * t92;
-    let t95 = mul_add(c_pitch, t93, s_pitch * t90);
-    let t96 = mul_add(s_pitch, -t93, c_pitch * t90);
-    let t97 = mul_add(s_roll, -t96, c_roll * t94);
-    let t98 = mul_add(p.a1_mount_y, -t93, p.a1_mount_x * t94);
-    let t99 = p.a1_q3_com_x * t48;
-    let t100 = p.a1_q3_inertia_yy + t99;
-    let t101 = p.a1_q3_origin_x * t87;
-    let t102 = t100 + t101;
-    let t103 = mul_add(p.a1_q2_origin_z, t92, t102);
-    let t104 = p.a2_q2_com_x * t70;
-    let t105 = c_a2_q3 * t77;
-    let t106 = s_a2_q3 * t77;
-    let t107 = s_a2_q2 * t106;
-    let t108 = mul_add(-c_a2_q2, t105, t107);
-    let t109 = c_a2_q2 * t106;
-    let t110 = mul_add(-s_a2_q2, t105, -t109);
-    let t111 = c_a2_q1 * t110;
-    let t112 = s_a2_q1 * t110;
-    let t113 = mul_add(c_pitch, t111, s_pitch * t108);
-    let t114 = mul_add(s_pitch, -t111, c_pitch * t108);
-    let t115 = mul_add(s_roll, -t114, c_roll * t112);
-    let t116 = mul_add(p.a2_mount_y, -t111, p.a2_mount_x * t112);
-    let t117 = p.a2_q3_com_x * t77;
-    let t118 = p.a2_q3_inertia_yy + t117;
-    let t119 = p.a2_q3_origin_x * t105;
-    let t120 = t118 + t119;
-    let t121 = mul_add(p.a2_q2_origin_z, t110, t120);
-    let t122 = p.a1_q1_com_z * t33;
-    let t123 = p.a1_q3_inertia_zz + t99;
-    let t124 = s_a1_q3 * t123;
-    let t125 = p.a2_q1_com_z * t62;
-    let t126 = p.a2_q3_inertia_zz + t117;
-    let t127 = s_a2_q3 * t126;
-    let t128 = mul_add(p.a2_q3_origin_x, t106, c_a2_q3 * t127);
-    let t129 = mul_add(2.0, t119, p.a2_q3_origin_x * t74);
-    let t130 = (p.a2_q2_inertia_yy + t104) + (t118 + t129);
-    let t131 = (p.a2_q2_inertia_zz + t104) + mul_add(c_a2_q3 * c_a2_q3, t126, t129);
-    let t132 = p.a2_q2_mass + p.a2_q3_mass;
-    let t133 = p.a2_q2_origin_z * t132;
-    let t134 = t70 + (t74 + t105);
-    let t135 = mul_add(c_a2_q2, t134, -t107);
-    let t136 = c_a2_q1 * t135;
-    let t137 = s_a2_q1 * t135;
-    let t138 = mul_add(s_a2_q2, -t134, -t109);
-    let t139 = c_a2_q1 * t138;
-    let t140 = s_a2_q1 * t138;
-    let t141 = s_a2_q2 * t128;
-    let t142 = mul_add(c_a2_q2 * s_a2_q3, t127, t141);
-    let t143 = c_a2_q2 * t128;
-    let t144 = mul_add(s_a2_q2, t131, t143);
-    let t145 = mul_add(
+    let t86 = p.a1_q1_com_z * t33;
+    let t87 = p.a1_q2_com_x * t41;
+    let t88 = p.a1_q3_com_x * t48;
+    let t89 = p.a1_q3_inertia_yy + t88;
+    let t90 = p.a1_q3_inertia_zz + t88;
+    let t91 = s_a1_q3 * t90;
+    let t92 = p.a2_q1_com_z * t62;
+    let t93 = p.a2_q2_com_x * t70;
+    let t94 = p.a2_q3_com_x * t77;
+    let t95 = p.a2_q3_inertia_yy + t94;
+    let t96 = p.a2_q3_inertia_zz + t94;
+    let t97 = s_a2_q3 * t96;
+    let t98 = c_a2_q3 * t77;
+    let t99 = s_a2_q3 * t77;
+    let t100 = p.a2_q3_origin_x * t98;
+    let t101 = mul_add(p.a2_q3_origin_x, t99, c_a2_q3 * t97);
+    let t102 = mul_add(2.0, t100, p.a2_q3_origin_x * t74);
+    let t103 = (p.a2_q2_inertia_yy + t93) + (t95 + t102);
+    let t104 = (p.a2_q2_inertia_zz + t93) + mul_add(c_a2_q3 * c_a2_q3, t96, t102);
+    let t105 = p.a2_q2_mass + p.a2_q3_mass;
+    let t106 = p.a2_q2_origin_z * t105;
+    let t107 = t70 + (t98 + t74);
+    let t108 = s_a2_q2 * t99;
+    let t109 = mul_add(c_a2_q2, t107, -t108);
+    let t110 = c_a2_q1 * t109;
+    let t111 = s_a2_q1 * t109;
+    let t112 = c_a2_q2 * t99;
+    let t113 = mul_add(-s_a2_q2, t107, -t112);
+    let t114 = c_a2_q1 * t113;
+    let t115 = s_a2_q1 * t113;
+    let t116 = s_a2_q2 * t101;
+    let t117 = mul_add(c_a2_q2 * s_a2_q3, t97, t116);
+    let t118 = c_a2_q2 * t101;
+    let t119 = mul_add(s_a2_q2, t104, t118);
+    let t120 = mul_add(
         s_a2_q2,
-        -mul_add(s_a2_q2 * s_a2_q3, -t127, t143),
-        c_a2_q2 * mul_add(c_a2_q2, t131, -t141),
+        -mul_add(s_a2_q2 * s_a2_q3, -t97, t118),
+        c_a2_q2 * mul_add(c_a2_q2, t104, -t116),
     );
-    let t146 = p.a2_q2_origin_z * t138;
-    let t147 = mul_add(2.0, t146, p.a2_q2_origin_z * t133);
-    let t148 = mul_add(p.a2_q2_origin_z, -t135, mul_add(s_a2_q2, -t142, c_a2_q2 * t144));
-    let t149 = (p.a2_q1_inertia_xx + t125) + (mul_add(s_a2_q2, t144, c_a2_q2 * t142) + t147);
-    let t150 = (p.a2_q1_inertia_yy + t125) + (t130 + t147);
-    let t151 = p.a2_q1_mass + t132;
-    let t152 = p.a2_mount_x * t151;
-    let t153 = p.a2_mount_y * t151;
-    let t154 = t62 + (t138 + t133);
-    let t155 = p.a2_mount_x * t136;
-    let t156 = p.a2_mount_y * t137;
-    let t157 = t155 + t156;
-    let t158 = p.a2_mount_z * t154;
+    let t121 = p.a2_q2_origin_z * t113;
+    let t122 = mul_add(2.0, t121, p.a2_q2_origin_z * t106);
+    let t123 = mul_add(p.a2_q2_origin_z, -t109, mul_add(s_a2_q2, -t117, c_a2_q2 * t119));
+    let t124 = (p.a2_q1_inertia_xx + t92) + (mul_add(s_a2_q2, t119, c_a2_q2 * t117) + t122);
+    let t125 = (p.a2_q1_inertia_yy + t92) + (t103 + t122);
+    let t126 = p.a2_q1_mass + t105;
+    let t127 = p.a2_mount_x * t126;
+    let t128 = p.a2_mount_y * t126;
+    let t129 = t62 + (t113 + t106);
+    let t130 = p.a2_mount_x * t110;
+    let t131 = p.a2_mount_y * t111;
+    let t132 = t130 + t131;
+    let t133 = p.a2_mount_z * t129;
+    let t134 = mul_add(
+        2.0,
+        t133 + t132,
+        t126 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t49)),
+    );
+    let t135 = mul_add(p.a2_mount_z, -t110, c_a2_q1 * t123);
+    let t136 = mul_add(p.a2_mount_z, -t111, s_a2_q1 * t123);
+    let t137 = c_a1_q3 * t48;
+    let t138 = s_a1_q3 * t48;
+    let t139 = p.a1_q3_origin_x * t137;
+    let t140 = mul_add(p.a1_q3_origin_x, t138, c_a1_q3 * t91);
+    let t141 = mul_add(2.0, t139, p.a1_q3_origin_x * t45);
+    let t142 = (p.a1_q2_inertia_yy + t87) + (t89 + t141);
+    let t143 = (p.a1_q2_inertia_zz + t87) + mul_add(c_a1_q3 * c_a1_q3, t90, t141);
+    let t144 = p.a1_q2_mass + p.a1_q3_mass;
+    let t145 = p.a1_q2_origin_z * t144;
+    let t146 = t41 + (t137 + t45);
+    let t147 = s_a1_q2 * t138;
+    let t148 = mul_add(c_a1_q2, t146, -t147);
+    let t149 = c_a1_q1 * t148;
+    let t150 = s_a1_q1 * t148;
+    let t151 = c_a1_q2 * t138;
+    let t152 = mul_add(-s_a1_q2, t146, -t151);
+    let t153 = c_a1_q1 * t152;
+    let t154 = s_a1_q1 * t152;
+    let t155 = s_a1_q2 * t140;
+    let t156 = mul_add(c_a1_q2 * s_a1_q3, t91, t155);
+    let t157 = c_a1_q2 * t140;
+    let t158 = mul_add(s_a1_q2, t143, t157);
     let t159 = mul_add(
-        2.0,
-        t158 + t157,
-        t151 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t49)),
-    );
-    let t160 = mul_add(p.a2_mount_z, -t136, c_a2_q1 * t148);
-    let t161 = mul_add(p.a2_mount_z, -t137, s_a2_q1 * t148);
-    let t162 = mul_add(p.a1_q3_origin_x, t88, c_a1_q3 * t124);
-    let t163 = mul_add(2.0, t101, p.a1_q3_origin_x * t45);
-    let t164 = (p.a1_q2_inertia_yy + t86) + (t100 + t163);
-    let t165 = (p.a1_q2_inertia_zz + t86) + mul_add(c_a1_q3 * c_a1_q3, t123, t163);
-    let t166 = p.a1_q2_mass + p.a1_q3_mass;
-    let t167 = p.a1_q2_origin_z * t166;
-    let t168 = t41 + (t45 + t87);
-    let t169 = mul_add(c_a1_q2, t168, -t89);
-    let t170 = c_a1_q1 * t169;
-    let t171 = s_a1_q1 * t169;
-    let t172 = mul_add(s_a1_q2, -t168, -t91);
-    let t173 = c_a1_q1 * t172;
-    let t174 = s_a1_q1 * t172;
-    let t175 = s_a1_q2 * t162;
-    let t176 = mul_add(c_a1_q2 * s_a1_q3, t124, t175);
-    let t177 = c_a1_q2 * t162;
-    let t178 = mul_add(s_a1_q2, t165, t177);
-    let t179 = mul_add(
         s_a1_q2,
-        -mul_add(s_a1_q2 * s_a1_q3, -t124, t177),
-        c_a1_q2 * mul_add(c_a1_q2, t165, -t175),
+        -mul_add(s_a1_q2 * s_a1_q3, -t91, t157),
+        c_a1_q2 * mul_add(c_a1_q2, t143, -t155),
     );
-    let t180 = p.a1_q2_origin_z * t172;
-    let t181 = mul_add(2.0, t180, p.a1_q2_origin_z * t167);
-    let t182 = mul_add(p.a1_q2_origin_z, -t169, mul_add(s_a1_q2, -t176, c_a1_q2 * t178));
-    let t183 = (p.a1_q1_inertia_xx + t122) + (mul_add(s_a1_q2, t178, c_a1_q2 * t176) + t181);
-    let t184 = (p.a1_q1_inertia_yy + t122) + (t164 + t181);
-    let t185 = p.a1_q1_mass + t166;
-    let t186 = p.a1_mount_x * t185;
-    let t187 = p.a1_mount_y * t185;
-    let t188 = t33 + (t172 + t167);
-    let t189 = p.a1_mount_x * t170;
-    let t190 = p.a1_mount_y * t171;
-    let t191 = t189 + t190;
-    let t192 = p.a1_mount_z * t188;
-    let t193 = mul_add(
+    let t160 = p.a1_q2_origin_z * t152;
+    let t161 = mul_add(2.0, t160, p.a1_q2_origin_z * t145);
+    let t162 = mul_add(p.a1_q2_origin_z, -t148, mul_add(s_a1_q2, -t156, c_a1_q2 * t158));
+    let t163 = (p.a1_q1_inertia_xx + t86) + (mul_add(s_a1_q2, t158, c_a1_q2 * t156) + t161);
+    let t164 = (p.a1_q1_inertia_yy + t86) + (t142 + t161);
+    let t165 = p.a1_q1_mass + t144;
+    let t166 = p.a1_mount_x * t165;
+    let t167 = p.a1_mount_y * t165;
+    let t168 = t33 + (t152 + t145);
+    let t169 = p.a1_mount_x * t149;
+    let t170 = p.a1_mount_y * t150;
+    let t171 = t169 + t170;
+    let t172 = p.a1_mount_z * t168;
+    let t173 = mul_add(
         2.0,
-        t192 + t191,
-        t185 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t20)),
+        t172 + t171,
+        t165 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t20)),
     );
-    let t194 = mul_add(p.a1_mount_z, -t170, c_a1_q1 * t182);
-    let t195 = mul_add(p.a1_mount_z, -t171, s_a1_q1 * t182);
-    let t196 = (p.platform_inertia_xx
-            + (mul_add(2.0, -t155, mul_add(p.a2_mount_x, -t152, mul_add(t150, t55, t149 * t53)))
-                    + t159))
-        + (mul_add(2.0, -t189, mul_add(p.a1_mount_x, -t186, mul_add(t184, t26, t183 * t24))) + t193);
-    let t197 = mul_add(
+    let t174 = mul_add(p.a1_mount_z, -t149, c_a1_q1 * t162);
+    let t175 = mul_add(p.a1_mount_z, -t150, s_a1_q1 * t162);
+    let t176 = (p.platform_inertia_xx
+            + (mul_add(2.0, -t130, mul_add(p.a2_mount_x, -t127, mul_add(t125, t55, t124 * t53)))
+                    + t134))
+        + (mul_add(2.0, -t169, mul_add(p.a1_mount_x, -t166, mul_add(t164, t26, t163 * t24))) + t173);
+    let t177 = mul_add(
         p.a2_mount_y,
-        -t136,
-        mul_add(p.a2_mount_x, -t137, mul_add(p.a2_mount_y, -t152, mul_add(t150, -t54, t149 * t54))),
+        -t110,
+        mul_add(p.a2_mount_x, -t111, mul_add(p.a2_mount_y, -t127, mul_add(t125, -t54, t124 * t54))),
     )
         + mul_add(
             p.a1_mount_y,
-            -t170,
+            -t149,
             mul_add(
                 p.a1_mount_x,
-                -t171,
-                mul_add(p.a1_mount_y, -t186, mul_add(t184, -t25, t183 * t25)),
+                -t150,
+                mul_add(p.a1_mount_y, -t166, mul_add(t164, -t25, t163 * t25)),
             ),
         );
-    let t198 = mul_add(p.a2_mount_x, -t154, mul_add(-p.a2_mount_z, t152, t160))
-        + mul_add(p.a1_mount_x, -t188, mul_add(-p.a1_mount_z, t186, t194));
-    let t199 = (p.platform_inertia_yy
-            + (mul_add(2.0, -t156, mul_add(p.a2_mount_y, -t153, mul_add(t150, t53, t149 * t55)))
-                    + t159))
-        + (mul_add(2.0, -t190, mul_add(p.a1_mount_y, -t187, mul_add(t184, t24, t183 * t26))) + t193);
-    let t200 = mul_add(p.a2_mount_y, -t154, mul_add(-p.a2_mount_z, t153, t161))
-        + mul_add(p.a1_mount_y, -t188, mul_add(-p.a1_mount_z, t187, t195));
-    let t201 = (p.platform_inertia_zz + (mul_add(2.0, -t158, mul_add(t151, -t49, t145)) + t159))
-        + (mul_add(2.0, -t192, mul_add(t185, -t20, t179)) + t193);
-    let t202 = (p.platform_mass + t151) + t185;
-    let t203 = (t136 + t152) + (t170 + t186);
-    let t204 = (t137 + t153) + (t171 + t187);
-    let t205 = c_roll * t204;
-    let t206 = mul_add(p.a2_mount_z, t151, t154) + mul_add(p.a1_mount_z, t185, t188);
-    let t207 = mul_add(s_pitch, t206, c_pitch * t203);
-    let t208 = mul_add(s_pitch, -t203, c_pitch * t206);
-    let t209 = s_pitch * t198;
-    let t210 = mul_add(c_pitch, t196, t209);
-    let t211 = mul_add(s_pitch, t200, c_pitch * t197);
-    let t212 = c_pitch * t198;
-    let t213 = mul_add(s_pitch, t201, t212);
-    let t214 = mul_add(s_pitch, -t197, c_pitch * t200);
-    let t215 = mul_add(s_roll, -t208, t205);
-    let t216 = mul_add(s_roll, t199, c_roll * t214);
-    let t217 = mul_add(c_roll, -t208, -s_roll * t204);
-    let t218 = -t207;
-    let t219 = s_roll * t218;
-    let t220 = t194;
-    let t221 = t195;
-    let t222 = t179 + (t191);
-    let t223 = c_pitch * t171;
-    let t224 = s_pitch * t171;
-    let t225 = mul_add(s_roll, -t224, c_roll * t170);
-    let t226 = -t169;
-    let t227 = t164 + t180;
-    let t228 = mul_add(p.a1_mount_y, -t173, p.a1_mount_x * t174);
-    let t229 = mul_add(-s_a1_q1, t227, mul_add(p.a1_mount_z, -t174, p.a1_mount_y * t226));
-    let t230 = mul_add(c_a1_q1, t227, mul_add(p.a1_mount_x, -t226, p.a1_mount_z * t173));
-    let t231 = mul_add(s_pitch, t226, c_pitch * t173);
-    let t232 = mul_add(s_pitch, -t173, c_pitch * t226);
-    let t233 = mul_add(s_roll, -t232, c_roll * t174);
-    let t234 = mul_add(-s_a1_q1, t103, mul_add(p.a1_mount_z, -t94, p.a1_mount_y * t90));
-    let t235 = mul_add(c_a1_q1, t103, mul_add(p.a1_mount_x, -t90, p.a1_mount_z * t93));
-    let t236 = t160;
-    let t237 = t161;
-    let t238 = t145 + (t157);
-    let t239 = c_pitch * t137;
-    let t240 = s_pitch * t137;
-    let t241 = mul_add(s_roll, -t240, c_roll * t136);
-    let t242 = -t135;
-    let t243 = t130 + t146;
-    let t244 = mul_add(p.a2_mount_y, -t139, p.a2_mount_x * t140);
-    let t245 = mul_add(-s_a2_q1, t243, mul_add(p.a2_mount_z, -t140, p.a2_mount_y * t242));
-    let t246 = mul_add(c_a2_q1, t243, mul_add(p.a2_mount_x, -t242, p.a2_mount_z * t139));
-    let t247 = mul_add(s_pitch, t242, c_pitch * t139);
-    let t248 = mul_add(s_pitch, -t139, c_pitch * t242);
-    let t249 = mul_add(s_roll, -t248, c_roll * t140);
-    let t250 = mul_add(-s_a2_q1, t121, mul_add(p.a2_mount_z, -t112, p.a2_mount_y * t108));
-    let t251 = mul_add(c_a2_q1, t121, mul_add(p.a2_mount_x, -t108, p.a2_mount_z * t111));
+    let t178 = mul_add(p.a2_mount_x, -t129, mul_add(-p.a2_mount_z, t127, t135))
+        + mul_add(p.a1_mount_x, -t168, mul_add(-p.a1_mount_z, t166, t174));
+    let t179 = (p.platform_inertia_yy
+            + (mul_add(2.0, -t131, mul_add(p.a2_mount_y, -t128, mul_add(t125, t53, t124 * t55)))
+                    + t134))
+        + (mul_add(2.0, -t170, mul_add(p.a1_mount_y, -t167, mul_add(t164, t24, t163 * t26))) + t173);
+    let t180 = mul_add(p.a2_mount_y, -t129, mul_add(-p.a2_mount_z, t128, t136))
+        + mul_add(p.a1_mount_y, -t168, mul_add(-p.a1_mount_z, t167, t175));
+    let t181 = (p.platform_inertia_zz + (mul_add(2.0, -t133, mul_add(t126, -t49, t120)) + t134))
+        + (mul_add(2.0, -t172, mul_add(t165, -t20, t159)) + t173);
+    let t182 = (p.platform_mass + t126) + t165;
+    let t183 = (t110 + t127) + (t149 + t166);
+    let t184 = (t111 + t128) + (t150 + t167);
+    let t185 = c_roll * t184;
+    let t186 = mul_add(p.a2_mount_z, t126, t129) + mul_add(p.a1_mount_z, t165, t168);
+    let t187 = mul_add(s_pitch, t186, c_pitch * t183);
+    let t188 = mul_add(s_pitch, -t183, c_pitch * t186);
+    let t189 = s_pitch * t178;
+    let t190 = mul_add(c_pitch, t176, t189);
+    let t191 = mul_add(s_pitch, t180, c_pitch * t177);
+    let t192 = c_pitch * t178;
+    let t193 = mul_add(s_pitch, t181, t192);
+    let t194 = mul_add(s_pitch, -t177, c_pitch * t180);
+    let t195 = mul_add(s_roll, -t188, t185);
+    let t196 = mul_add(s_roll, t179, c_roll * t194);
+    let t197 = mul_add(c_roll, -t188, -s_roll * t184);
+    let t198 = -t187;
+    let t199 = s_roll * t198;
+    let t200 = t174;
+    let t201 = t175;
+    let t202 = t159 + (t171);
+    let t203 = c_pitch * t150;
+    let t204 = s_pitch * t150;
+    let t205 = mul_add(s_roll, -t204, c_roll * t149);
+    let t206 = -t148;
+    let t207 = t142 + t160;
+    let t208 = mul_add(p.a1_mount_y, -t153, p.a1_mount_x * t154);
+    let t209 = mul_add(-s_a1_q1, t207, mul_add(p.a1_mount_z, -t154, p.a1_mount_y * t206));
+    let t210 = mul_add(c_a1_q1, t207, mul_add(p.a1_mount_x, -t206, p.a1_mount_z * t153));
+    let t211 = mul_add(s_pitch, t206, c_pitch * t153);
+    let t212 = mul_add(s_pitch, -t153, c_pitch * t206);
+    let t213 = mul_add(s_roll, -t212, c_roll * t154);
+    let t214 = t89 + t139;
+    let t215 = mul_add(s_a1_q2, -t137, -t151);
+    let t216 = c_a1_q1 * t215;
+    let t217 = s_a1_q1 * t215;
+    let t218 = mul_add(c_a1_q2, -t137, t147);
+    let t219 = mul_add(p.a1_q2_origin_z, t215, t214);
+    let t220 = mul_add(p.a1_mount_y, -t216, p.a1_mount_x * t217);
+    let t221 = mul_add(-s_a1_q1, t219, mul_add(p.a1_mount_z, -t217, p.a1_mount_y * t218));
+    let t222 = mul_add(c_a1_q1, t219, mul_add(p.a1_mount_x, -t218, p.a1_mount_z * t216));
+    let t223 = mul_add(s_pitch, t218, c_pitch * t216);
+    let t224 = mul_add(s_pitch, -t216, c_pitch * t218);
+    let t225 = mul_add(s_roll, -t224, c_roll * t217);
+    let t226 = t135;
+    let t227 = t136;
+    let t228 = t120 + (t132);
+    let t229 = c_pitch * t111;
+    let t230 = s_pitch * t111;
+    let t231 = mul_add(s_roll, -t230, c_roll * t110);
+    let t232 = -t109;
+    let t233 = t103 + t121;
+    let t234 = mul_add(p.a2_mount_y, -t114, p.a2_mount_x * t115);
+    let t235 = mul_add(-s_a2_q1, t233, mul_add(p.a2_mount_z, -t115, p.a2_mount_y * t232));
+    let t236 = mul_add(c_a2_q1, t233, mul_add(p.a2_mount_x, -t232, p.a2_mount_z * t114));
+    let t237 = mul_add(s_pitch, t232, c_pitch * t114);
+    let t238 = mul_add(s_pitch, -t114, c_pitch * t232);
+    let t239 = mul_add(s_roll, -t238, c_roll * t115);
+    let t240 = t95 + t100;
+    let t241 = mul_add(s_a2_q2, -t98, -t112);
+    let t242 = c_a2_q1 * t241;
+    let t243 = s_a2_q1 * t241;
+    let t244 = mul_add(c_a2_q2, -t98, t108);
+    let t245 = mul_add(p.a2_q2_origin_z, t241, t240);
+    let t246 = mul_add(p.a2_mount_y, -t242, p.a2_mount_x * t243);
+    let t247 = mul_add(-s_a2_q1, t245, mul_add(p.a2_mount_z, -t243, p.a2_mount_y * t244));
+    let t248 = mul_add(c_a2_q1, t245, mul_add(p.a2_mount_x, -t244, p.a2_mount_z * t242));
+    let t249 = mul_add(s_pitch, t244, c_pitch * t242);
+    let t250 = mul_add(s_pitch, -t242, c_pitch * t244);
+    let t251 = mul_add(s_roll, -t250, c_roll * t243);
     let t252 = yaw_dot * t0;
     let t253 = yaw_dot * t1;
     let t254 = mul_add(pitch_dot, -w_platform_z, s_pitch * t253);
@@ -3404,9 +3400,9 @@ pub fn forward_dynamics(
         + mul_add(w_platform_z, -t22, w_platform_y * t23);
     let t257 = mul_add(p.a1_mount_z, -t254, p.a1_mount_x * t255)
         + mul_add(w_platform_x, -t23, w_platform_z * t21);
-    let t258 = mul_add(p.a1_mount_y, t254, -p.a1_mount_x * t252)
+    let t258 = mul_add(p.a1_mount_x, -t252, p.a1_mount_y * t254)
         + mul_add(w_platform_y, -t21, w_platform_x * t22);
-    let t259 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t254, s_a1_q1 * t252));
+    let t259 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t252, c_a1_q1 * t254));
     let t260 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t254, c_a1_q1 * t252));
     let t261 = mul_add(s_a1_q1, t257, c_a1_q1 * t256);
     let t262 = mul_add(s_a1_q1, -t256, c_a1_q1 * t257);
@@ -3431,9 +3427,9 @@ pub fn forward_dynamics(
         + mul_add(w_platform_z, -t51, w_platform_y * t52);
     let t273 = mul_add(p.a2_mount_z, -t254, p.a2_mount_x * t255)
         + mul_add(w_platform_x, -t52, w_platform_z * t50);
-    let t274 = mul_add(p.a2_mount_y, t254, -p.a2_mount_x * t252)
+    let t274 = mul_add(p.a2_mount_x, -t252, p.a2_mount_y * t254)
         + mul_add(w_platform_y, -t50, w_platform_x * t51);
-    let t275 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t254, s_a2_q1 * t252));
+    let t275 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t252, c_a2_q1 * t254));
     let t276 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t254, c_a2_q1 * t252));
     let t277 = mul_add(s_a2_q1, t273, c_a2_q1 * t272);
     let t278 = mul_add(s_a2_q1, -t272, c_a2_q1 * t273);
@@ -3591,14 +3587,14 @@ pub fn forward_dynamics(
     let t346 = mul_add(s_pitch, t342, c_pitch * t340);
     let t347 = mul_add(s_pitch, -t340, c_pitch * t342);
     let t348 = mul_add(s_roll, -t347, c_roll * t341);
-    let mut h_0_0 = t202;
+    let mut h_0_0 = t182;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t202;
+    let mut h_1_1 = t182;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t202;
-    let mut h_3_0 = mul_add(c_yaw, -t215, -s_yaw * t207);
-    let mut h_3_1 = mul_add(s_yaw, -t215, c_yaw * t207);
+    let mut h_2_2 = t182;
+    let mut h_3_0 = mul_add(c_yaw, -t195, -s_yaw * t187);
+    let mut h_3_1 = mul_add(s_yaw, -t195, c_yaw * t187);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -3606,68 +3602,68 @@ pub fn forward_dynamics(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t196, t212),
-                c_pitch * mul_add(c_pitch, t201, -t209),
+                -mul_add(s_pitch, -t176, t192),
+                c_pitch * mul_add(c_pitch, t181, -t189),
             ),
-            s_roll * t214,
+            s_roll * t194,
         ),
-        s_roll * t216,
+        s_roll * t196,
     );
-    let mut h_4_0 = -s_yaw * t217;
-    let mut h_4_1 = c_yaw * t217;
-    let mut h_4_2 = t215;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t210, c_pitch * t213), s_roll * t211);
-    let mut h_4_4 = mul_add(s_pitch, t213, c_pitch * t210);
-    let mut h_5_0 = mul_add(s_yaw, t219, c_yaw * t208);
-    let mut h_5_1 = mul_add(c_yaw, -t219, s_yaw * t208);
-    let mut h_5_2 = c_roll * t218;
-    let mut h_5_3 = t216;
-    let mut h_5_4 = t211;
-    let mut h_5_5 = t199;
-    let h_6_0 = mul_add(s_yaw, -t225, -c_yaw * t223);
-    let h_6_1 = mul_add(s_yaw, -t223, c_yaw * t225);
-    let h_6_2 = mul_add(c_roll, t224, s_roll * t170);
-    let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t220, c_pitch * t222), s_roll * t221);
-    let h_6_4 = mul_add(s_pitch, t222, c_pitch * t220);
-    let h_6_5 = t221;
-    let h_6_6 = t179;
-    let mut h_7_0 = mul_add(s_yaw, -t233, c_yaw * t231);
-    let mut h_7_1 = mul_add(c_yaw, t233, s_yaw * t231);
-    let mut h_7_2 = mul_add(c_roll, t232, s_roll * t174);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t229, c_pitch * t228), s_roll * t230);
-    let mut h_7_4 = mul_add(s_pitch, t228, c_pitch * t229);
-    let mut h_7_5 = t230;
-    let mut h_7_7 = t164;
-    let h_8_0 = mul_add(s_yaw, -t97, c_yaw * t95);
-    let h_8_1 = mul_add(s_yaw, t95, c_yaw * t97);
-    let h_8_2 = mul_add(s_roll, t94, c_roll * t96);
-    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t234, c_pitch * t98), s_roll * t235);
-    let h_8_4 = mul_add(c_pitch, t234, s_pitch * t98);
-    let h_8_5 = t235;
-    let h_8_7 = t102;
-    let h_8_8 = t100;
-    let h_9_0 = mul_add(s_yaw, -t241, -c_yaw * t239);
-    let h_9_1 = mul_add(s_yaw, -t239, c_yaw * t241);
-    let h_9_2 = mul_add(c_roll, t240, s_roll * t136);
-    let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t236, c_pitch * t238), s_roll * t237);
-    let h_9_4 = mul_add(s_pitch, t238, c_pitch * t236);
-    let h_9_5 = t237;
-    let h_9_9 = t145;
-    let mut h_10_0 = mul_add(s_yaw, -t249, c_yaw * t247);
-    let mut h_10_1 = mul_add(c_yaw, t249, s_yaw * t247);
-    let mut h_10_2 = mul_add(c_roll, t248, s_roll * t140);
-    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t245, c_pitch * t244), s_roll * t246);
-    let mut h_10_4 = mul_add(s_pitch, t244, c_pitch * t245);
-    let mut h_10_5 = t246;
-    let mut h_10_10 = t130;
-    let h_11_0 = mul_add(s_yaw, -t115, c_yaw * t113);
-    let h_11_1 = mul_add(s_yaw, t113, c_yaw * t115);
-    let h_11_2 = mul_add(s_roll, t112, c_roll * t114);
-    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t250, c_pitch * t116), s_roll * t251);
-    let h_11_4 = mul_add(c_pitch, t250, s_pitch * t116);
-    let h_11_5 = t251;
-    let h_11_10 = t120;
-    let h_11_11 = t118;
+    let mut h_4_0 = -s_yaw * t197;
+    let mut h_4_1 = c_yaw * t197;
+    let mut h_4_2 = t195;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t190, c_pitch * t193), s_roll * t191);
+    let mut h_4_4 = mul_add(s_pitch, t193, c_pitch * t190);
+    let mut h_5_0 = mul_add(s_yaw, t199, c_yaw * t188);
+    let mut h_5_1 = mul_add(c_yaw, -t199, s_yaw * t188);
+    let mut h_5_2 = c_roll * t198;
+    let mut h_5_3 = t196;
+    let mut h_5_4 = t191;
+    let mut h_5_5 = t179;
+    let h_6_0 = mul_add(s_yaw, -t205, -c_yaw * t203);
+    let h_6_1 = mul_add(s_yaw, -t203, c_yaw * t205);
+    let h_6_2 = mul_add(c_roll, t204, s_roll * t149);
+    let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t200, c_pitch * t202), s_roll * t201);
+    let h_6_4 = mul_add(s_pitch, t202, c_pitch * t200);
+    let h_6_5 = t201;
+    let h_6_6 = t159;
+    let mut h_7_0 = mul_add(s_yaw, -t213, c_yaw * t211);
+    let mut h_7_1 = mul_add(c_yaw, t213, s_yaw * t211);
+    let mut h_7_2 = mul_add(c_roll, t212, s_roll * t154);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t209, c_pitch * t208), s_roll * t210);
+    let mut h_7_4 = mul_add(s_pitch, t208, c_pitch * t209);
+    let mut h_7_5 = t210;
+    let mut h_7_7 = t142;
+    let h_8_0 = mul_add(s_yaw, -t225, c_yaw * t223);
+    let h_8_1 = mul_add(c_yaw, t225, s_yaw * t223);
+    let h_8_2 = mul_add(c_roll, t224, s_roll * t217);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t221, c_pitch * t220), s_roll * t222);
+    let h_8_4 = mul_add(s_pitch, t220, c_pitch * t221);
+    let h_8_5 = t222;
+    let h_8_7 = t214;
+    let h_8_8 = t89;
+    let h_9_0 = mul_add(s_yaw, -t231, -c_yaw * t229);
+    let h_9_1 = mul_add(s_yaw, -t229, c_yaw * t231);
+    let h_9_2 = mul_add(c_roll, t230, s_roll * t110);
+    let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t226, c_pitch * t228), s_roll * t227);
+    let h_9_4 = mul_add(s_pitch, t228, c_pitch * t226);
+    let h_9_5 = t227;
+    let h_9_9 = t120;
+    let mut h_10_0 = mul_add(s_yaw, -t239, c_yaw * t237);
+    let mut h_10_1 = mul_add(c_yaw, t239, s_yaw * t237);
+    let mut h_10_2 = mul_add(c_roll, t238, s_roll * t115);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t235, c_pitch * t234), s_roll * t236);
+    let mut h_10_4 = mul_add(s_pitch, t234, c_pitch * t235);
+    let mut h_10_5 = t236;
+    let mut h_10_10 = t103;
+    let h_11_0 = mul_add(s_yaw, -t251, c_yaw * t249);
+    let h_11_1 = mul_add(c_yaw, t251, s_yaw * t249);
+    let h_11_2 = mul_add(c_roll, t250, s_roll * t243);
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t247, c_pitch * t246), s_roll * t248);
+    let h_11_4 = mul_add(s_pitch, t246, c_pitch * t247);
+    let h_11_5 = t248;
+    let h_11_10 = t240;
+    let h_11_11 = t95;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
@@ -3911,7 +3907,7 @@ pub fn forward_dynamics(
     let mut x_0 = -mul_add(s_yaw, -t348, c_yaw * t346) + tau_x;
     let mut x_1 = -mul_add(c_yaw, t348, s_yaw * t346) + tau_y;
     let mut x_2 = -((-t85 - t83 - t81 - t79) + mul_add(c_roll, t347, s_roll * t341))
-        - mul_add(-p.gravity_z, t202, -t84 - t82 - t80 - t78) + tau_z;
+        - mul_add(-p.gravity_z, t182, -t84 - t82 - t80 - t78) + tau_z;
     let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t343, c_pitch * t345), s_roll * t344)
         + tau_yaw;
     let mut x_4 = -((mul_add(
@@ -3950,7 +3946,7 @@ pub fn forward_dynamics(
                     ),
                 ))
             + mul_add(s_pitch, t345, c_pitch * t343))
-        - (-mul_add(t208, -t2, p.gravity_z * t205)
+        - (-mul_add(t188, -t2, p.gravity_z * t185)
                 + mul_add(
                     s_roll,
                     -(mul_add(t78, t12, mul_add(t80, t14, mul_add(t82, t16, t84 * t18)))
@@ -3985,7 +3981,7 @@ pub fn forward_dynamics(
                     ),
                 ))
             + t344)
-        - (-mul_add(t10, -t206, -t11 * t203)
+        - (-mul_add(t10, -t186, -t11 * t183)
                 + mul_add(
                     s_pitch,
                     -mul_add(
@@ -4016,11 +4012,11 @@ pub fn forward_dynamics(
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = mul_add(mul_add(c_a1_q1, t2, t10 * s_a1_q1), t169, -t337) + tau_a1_q1;
-    let mut x_7 = -t329 + mul_add(t39, -t88, -t40 * t168) + tau_a1_q2;
+    let mut x_6 = mul_add(mul_add(c_a1_q1, t2, t10 * s_a1_q1), t148, -t337) + tau_a1_q1;
+    let mut x_7 = -t329 + mul_add(t39, -t138, -t40 * t146) + tau_a1_q2;
     let mut x_8 = mul_add(mul_add(t40, c_a1_q3, t39 * s_a1_q3), -t48, -t296) + tau_a1_q3;
-    let mut x_9 = mul_add(mul_add(c_a2_q1, t2, t10 * s_a2_q1), t135, -t321) + tau_a2_q1;
-    let mut x_10 = -t313 + mul_add(t68, -t106, -t69 * t134) + tau_a2_q2;
+    let mut x_9 = mul_add(mul_add(c_a2_q1, t2, t10 * s_a2_q1), t109, -t321) + tau_a2_q1;
+    let mut x_10 = -t313 + mul_add(t68, -t99, -t69 * t107) + tau_a2_q2;
     let mut x_11 = mul_add(mul_add(t69, c_a2_q3, t68 * s_a2_q3), -t77, -t306) + tau_a2_q3;
     x_10 = mul_add(l_11_10, -x_11, x_10);
     x_5 = mul_add(l_11_5, -x_11, x_5);
@@ -4375,210 +4371,210 @@ pub fn forward_dynamics_and_factor(
                             mul_add(pitch_dot * p.rear_right_point_z, -t5, -t1 * t19),
                         )
                             - mul_add(t1, -t18, pitch_dot * p.rear_right_point_x * t3))));
-    let t86 = p.a1_q2_com_x * t41;
-    let t87 = c_a1_q3 * t48;
-    let t88 = s_a1_q3 * t48;
-    let t89 = s_a1_q2 * t88;
-    let t90 = mul_add(-c_a1_q2, t87, t89);
-    let t91 = c_a1_q2 * t88;
-    let t92 = mul_add(-s_a1_q2, t87, -t91);
-    let t93 = c_a1_q1 * t92;
-    let t94 = s_a1_q1 * t92;
-    let t95 = mul_add(c_pitch, t93, s_pitch * t90);
-    let t96 = mul_add(s_pitch, -t93, c_pitch * t90);
-    let t97 = mul_add(s_roll, -t96, c_roll * t94);
-    let t98 = mul_add(p.a1_mount_y, -t93, p.a1_mount_x * t94);
-    let t99 = p.a1_q3_com_x * t48;
-    let t100 = p.a1_q3_inertia_yy + t99;
-    let t101 = p.a1_q3_origin_x * t87;
-    let t102 = t100 + t101;
-    let t103 = mul_add(p.a1_q2_origin_z, t92, t102);
-    let t104 = p.a2_q2_com_x * t70;
-    let t105 = c_a2_q3 * t77;
-    let t106 = s_a2_q3 * t77;
-    let t107 = s_a2_q2 * t106;
-    let t108 = mul_add(-c_a2_q2, t105, t107);
-    let t109 = c_a2_q2 * t106;
-    let t110 = mul_add(-s_a2_q2, t105, -t109);
-    let t111 = c_a2_q1 * t110;
-    let t112 = s_a2_q1 * t110;
-    let t113 = mul_add(c_pitch, t111, s_pitch * t108);
-    let t114 = mul_add(s_pitch, -t111, c_pitch * t108);
-    let t115 = mul_add(s_roll, -t114, c_roll * t112);
-    let t116 = mul_add(p.a2_mount_y, -t111, p.a2_mount_x * t112);
-    let t117 = p.a2_q3_com_x * t77;
-    let t118 = p.a2_q3_inertia_yy + t117;
-    let t119 = p.a2_q3_origin_x * t105;
-    let t120 = t118 + t119;
-    let t121 = mul_add(p.a2_q2_origin_z, t110, t120);
-    let t122 = p.a1_q1_com_z * t33;
-    let t123 = p.a1_q3_inertia_zz + t99;
-    let t124 = s_a1_q3 * t123;
-    let t125 = p.a2_q1_com_z * t62;
-    let t126 = p.a2_q3_inertia_zz + t117;
-    let t127 = s_a2_q3 * t126;
-    let t128 = mul_add(p.a2_q3_origin_x, t106, c_a2_q3 * t127);
-    let t129 = mul_add(2.0, t119, p.a2_q3_origin_x * t74);
-    let t130 = (p.a2_q2_inertia_yy + t104) + (t118 + t129);
-    let t131 = (p.a2_q2_inertia_zz + t104) + mul_add(c_a2_q3 * c_a2_q3, t126, t129);
-    let t132 = p.a2_q2_mass + p.a2_q3_mass;
-    let t133 = p.a2_q2_origin_z * t132;
-    let t134 = t70 + (t74 + t105);
-    let t135 = mul_add(c_a2_q2, t134, -t107);
-    let t136 = c_a2_q1 * t135;
-    let t137 = s_a2_q1 * t135;
-    let t138 = mul_add(s_a2_q2, -t134, -t109);
-    let t139 = c_a2_q1 * t138;
-    let t140 = s_a2_q1 * t138;
-    let t141 = s_a2_q2 * t128;
-    let t142 = mul_add(c_a2_q2 * s_a2_q3, t127, t141);
-    let t143 = c_a2_q2 * t128;
-    let t144 = mul_add(s_a2_q2, t131, t143);
-    let t145 = mul_add(
+    let t86 = p.a1_q1_com_z * t33;
+    let t87 = p.a1_q2_com_x * t41;
+    let t88 = p.a1_q3_com_x * t48;
+    let t89 = p.a1_q3_inertia_yy + t88;
+    let t90 = p.a1_q3_inertia_zz + t88;
+    let t91 = s_a1_q3 * t90;
+    let t92 = p.a2_q1_com_z * t62;
+    let t93 = p.a2_q2_com_x * t70;
+    let t94 = p.a2_q3_com_x * t77;
+    let t95 = p.a2_q3_inertia_yy + t94;
+    let t96 = p.a2_q3_inertia_zz + t94;
+    let t97 = s_a2_q3 * t96;
+    let t98 = c_a2_q3 * t77;
+    let t99 = s_a2_q3 * t77;
+    let t100 = p.a2_q3_origin_x * t98;
+    let t101 = mul_add(p.a2_q3_origin_x, t99, c_a2_q3 * t97);
+    let t102 = mul_add(2.0, t100, p.a2_q3_origin_x * t74);
+    let t103 = (p.a2_q2_inertia_yy + t93) + (t95 + t102);
+    let t104 = (p.a2_q2_inertia_zz + t93) + mul_add(c_a2_q3 * c_a2_q3, t96, t102);
+    let t105 = p.a2_q2_mass + p.a2_q3_mass;
+    let t106 = p.a2_q2_origin_z * t105;
+    let t107 = t70 + (t98 + t74);
+    let t108 = s_a2_q2 * t99;
+    let t109 = mul_add(c_a2_q2, t107, -t108);
+    let t110 = c_a2_q1 * t109;
+    let t111 = s_a2_q1 * t109;
+    let t112 = c_a2_q2 * t99;
+    let t113 = mul_add(-s_a2_q2, t107, -t112);
+    let t114 = c_a2_q1 * t113;
+    let t115 = s_a2_q1 * t113;
+    let t116 = s_a2_q2 * t101;
+    let t117 = mul_add(c_a2_q2 * s_a2_q3, t97, t116);
+    let t118 = c_a2_q2 * t101;
+    let t119 = mul_add(s_a2_q2, t104, t118);
+    let t120 = mul_add(
         s_a2_q2,
-        -mul_add(s_a2_q2 * s_a2_q3, -t127, t143),
-        c_a2_q2 * mul_add(c_a2_q2, t131, -t141),
+        -mul_add(s_a2_q2 * s_a2_q3, -t97, t118),
+        c_a2_q2 * mul_add(c_a2_q2, t104, -t116),
     );
-    let t146 = p.a2_q2_origin_z * t138;
-    let t147 = mul_add(2.0, t146, p.a2_q2_origin_z * t133);
-    let t148 = mul_add(p.a2_q2_origin_z, -t135, mul_add(s_a2_q2, -t142, c_a2_q2 * t144));
-    let t149 = (p.a2_q1_inertia_xx + t125) + (mul_add(s_a2_q2, t144, c_a2_q2 * t142) + t147);
-    let t150 = (p.a2_q1_inertia_yy + t125) + (t130 + t147);
-    let t151 = p.a2_q1_mass + t132;
-    let t152 = p.a2_mount_x * t151;
-    let t153 = p.a2_mount_y * t151;
-    let t154 = t62 + (t138 + t133);
-    let t155 = p.a2_mount_x * t136;
-    let t156 = p.a2_mount_y * t137;
-    let t157 = t155 + t156;
-    let t158 = p.a2_mount_z * t154;
+    let t121 = p.a2_q2_origin_z * t113;
+    let t122 = mul_add(2.0, t121, p.a2_q2_origin_z * t106);
+    let t123 = mul_add(p.a2_q2_origin_z, -t109, mul_add(s_a2_q2, -t117, c_a2_q2 * t119));
+    let t124 = (p.a2_q1_inertia_xx + t92) + (mul_add(s_a2_q2, t119, c_a2_q2 * t117) + t122);
+    let t125 = (p.a2_q1_inertia_yy + t92) + (t103 + t122);
+    let t126 = p.a2_q1_mass + t105;
+    let t127 = p.a2_mount_x * t126;
+    let t128 = p.a2_mount_y * t126;
+    let t129 = t62 + (t113 + t106);
+    let t130 = p.a2_mount_x * t110;
+    let t131 = p.a2_mount_y * t111;
+    let t132 = t130 + t131;
+    let t133 = p.a2_mount_z * t129;
+    let t134 = mul_add(
+        2.0,
+        t133 + t132,
+        t126 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t49)),
+    );
+    let t135 = mul_add(p.a2_mount_z, -t110, c_a2_q1 * t123);
+    let t136 = mul_add(p.a2_mount_z, -t111, s_a2_q1 * t123);
+    let t137 = c_a1_q3 * t48;
+    let t138 = s_a1_q3 * t48;
+    let t139 = p.a1_q3_origin_x * t137;
+    let t140 = mul_add(p.a1_q3_origin_x, t138, c_a1_q3 * t91);
+    let t141 = mul_add(2.0, t139, p.a1_q3_origin_x * t45);
+    let t142 = (p.a1_q2_inertia_yy + t87) + (t89 + t141);
+    let t143 = (p.a1_q2_inertia_zz + t87) + mul_add(c_a1_q3 * c_a1_q3, t90, t141);
+    let t144 = p.a1_q2_mass + p.a1_q3_mass;
+    let t145 = p.a1_q2_origin_z * t144;
+    let t146 = t41 + (t137 + t45);
+    let t147 = s_a1_q2 * t138;
+    let t148 = mul_add(c_a1_q2, t146, -t147);
+    let t149 = c_a1_q1 * t148;
+    let t150 = s_a1_q1 * t148;
+    let t151 = c_a1_q2 * t138;
+    let t152 = mul_add(-s_a1_q2, t146, -t151);
+    let t153 = c_a1_q1 * t152;
+    let t154 = s_a1_q1 * t152;
+    let t155 = s_a1_q2 * t140;
+    let t156 = mul_add(c_a1_q2 * s_a1_q3, t91, t155);
+    let t157 = c_a1_q2 * t140;
+    let t158 = mul_add(s_a1_q2, t143, t157);
     let t159 = mul_add(
-        2.0,
-        t158 + t157,
-        t151 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t49)),
-    );
-    let t160 = mul_add(p.a2_mount_z, -t136, c_a2_q1 * t148);
-    let t161 = mul_add(p.a2_mount_z, -t137, s_a2_q1 * t148);
-    let t162 = mul_add(p.a1_q3_origin_x, t88, c_a1_q3 * t124);
-    let t163 = mul_add(2.0, t101, p.a1_q3_origin_x * t45);
-    let t164 = (p.a1_q2_inertia_yy + t86) + (t100 + t163);
-    let t165 = (p.a1_q2_inertia_zz + t86) + mul_add(c_a1_q3 * c_a1_q3, t123, t163);
-    let t166 = p.a1_q2_mass + p.a1_q3_mass;
-    let t167 = p.a1_q2_origin_z * t166;
-    let t168 = t41 + (t45 + t87);
-    let t169 = mul_add(c_a1_q2, t168, -t89);
-    let t170 = c_a1_q1 * t169;
-    let t171 = s_a1_q1 * t169;
-    let t172 = mul_add(s_a1_q2, -t168, -t91);
-    let t173 = c_a1_q1 * t172;
-    let t174 = s_a1_q1 * t172;
-    let t175 = s_a1_q2 * t162;
-    let t176 = mul_add(c_a1_q2 * s_a1_q3, t124, t175);
-    let t177 = c_a1_q2 * t162;
-    let t178 = mul_add(s_a1_q2, t165, t177);
-    let t179 = mul_add(
         s_a1_q2,
-        -mul_add(s_a1_q2 * s_a1_q3, -t124, t177),
-        c_a1_q2 * mul_add(c_a1_q2, t165, -t175),
+        -mul_add(s_a1_q2 * s_a1_q3, -t91, t157),
+        c_a1_q2 * mul_add(c_a1_q2, t143, -t155),
     );
-    let t180 = p.a1_q2_origin_z * t172;
-    let t181 = mul_add(2.0, t180, p.a1_q2_origin_z * t167);
-    let t182 = mul_add(p.a1_q2_origin_z, -t169, mul_add(s_a1_q2, -t176, c_a1_q2 * t178));
-    let t183 = (p.a1_q1_inertia_xx + t122) + (mul_add(s_a1_q2, t178, c_a1_q2 * t176) + t181);
-    let t184 = (p.a1_q1_inertia_yy + t122) + (t164 + t181);
-    let t185 = p.a1_q1_mass + t166;
-    let t186 = p.a1_mount_x * t185;
-    let t187 = p.a1_mount_y * t185;
-    let t188 = t33 + (t172 + t167);
-    let t189 = p.a1_mount_x * t170;
-    let t190 = p.a1_mount_y * t171;
-    let t191 = t189 + t190;
-    let t192 = p.a1_mount_z * t188;
-    let t193 = mul_add(
+    let t160 = p.a1_q2_origin_z * t152;
+    let t161 = mul_add(2.0, t160, p.a1_q2_origin_z * t145);
+    let t162 = mul_add(p.a1_q2_origin_z, -t148, mul_add(s_a1_q2, -t156, c_a1_q2 * t158));
+    let t163 = (p.a1_q1_inertia_xx + t86) + (mul_add(s_a1_q2, t158, c_a1_q2 * t156) + t161);
+    let t164 = (p.a1_q1_inertia_yy + t86) + (t142 + t161);
+    let t165 = p.a1_q1_mass + t144;
+    let t166 = p.a1_mount_x * t165;
+    let t167 = p.a1_mount_y * t165;
+    let t168 = t33 + (t152 + t145);
+    let t169 = p.a1_mount_x * t149;
+    let t170 = p.a1_mount_y * t150;
+    let t171 = t169 + t170;
+    let t172 = p.a1_mount_z * t168;
+    let t173 = mul_add(
         2.0,
-        t192 + t191,
-        t185 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t20)),
+        t172 + t171,
+        t165 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t20)),
     );
-    let t194 = mul_add(p.a1_mount_z, -t170, c_a1_q1 * t182);
-    let t195 = mul_add(p.a1_mount_z, -t171, s_a1_q1 * t182);
-    let t196 = (p.platform_inertia_xx
-            + (mul_add(2.0, -t155, mul_add(p.a2_mount_x, -t152, mul_add(t150, t55, t149 * t53)))
-                    + t159))
-        + (mul_add(2.0, -t189, mul_add(p.a1_mount_x, -t186, mul_add(t184, t26, t183 * t24))) + t193);
-    let t197 = mul_add(
+    let t174 = mul_add(p.a1_mount_z, -t149, c_a1_q1 * t162);
+    let t175 = mul_add(p.a1_mount_z, -t150, s_a1_q1 * t162);
+    let t176 = (p.platform_inertia_xx
+            + (mul_add(2.0, -t130, mul_add(p.a2_mount_x, -t127, mul_add(t125, t55, t124 * t53)))
+                    + t134))
+        + (mul_add(2.0, -t169, mul_add(p.a1_mount_x, -t166, mul_add(t164, t26, t163 * t24))) + t173);
+    let t177 = mul_add(
         p.a2_mount_y,
-        -t136,
-        mul_add(p.a2_mount_x, -t137, mul_add(p.a2_mount_y, -t152, mul_add(t150, -t54, t149 * t54))),
+        -t110,
+        mul_add(p.a2_mount_x, -t111, mul_add(p.a2_mount_y, -t127, mul_add(t125, -t54, t124 * t54))),
     )
         + mul_add(
             p.a1_mount_y,
-            -t170,
+            -t149,
             mul_add(
                 p.a1_mount_x,
-                -t171,
-                mul_add(p.a1_mount_y, -t186, mul_add(t184, -t25, t183 * t25)),
+                -t150,
+                mul_add(p.a1_mount_y, -t166, mul_add(t164, -t25, t163 * t25)),
             ),
         );
-    let t198 = mul_add(p.a2_mount_x, -t154, mul_add(-p.a2_mount_z, t152, t160))
-        + mul_add(p.a1_mount_x, -t188, mul_add(-p.a1_mount_z, t186, t194));
-    let t199 = (p.platform_inertia_yy
-            + (mul_add(2.0, -t156, mul_add(p.a2_mount_y, -t153, mul_add(t150, t53, t149 * t55)))
-                    + t159))
-        + (mul_add(2.0, -t190, mul_add(p.a1_mount_y, -t187, mul_add(t184, t24, t183 * t26))) + t193);
-    let t200 = mul_add(p.a2_mount_y, -t154, mul_add(-p.a2_mount_z, t153, t161))
-        + mul_add(p.a1_mount_y, -t188, mul_add(-p.a1_mount_z, t187, t195));
-    let t201 = (p.platform_inertia_zz + (mul_add(2.0, -t158, mul_add(t151, -t49, t145)) + t159))
-        + (mul_add(2.0, -t192, mul_add(t185, -t20, t179)) + t193);
-    let t202 = (p.platform_mass + t151) + t185;
-    let t203 = (t136 + t152) + (t170 + t186);
-    let t204 = (t137 + t153) + (t171 + t187);
-    let t205 = c_roll * t204;
-    let t206 = mul_add(p.a2_mount_z, t151, t154) + mul_add(p.a1_mount_z, t185, t188);
-    let t207 = mul_add(s_pitch, t206, c_pitch * t203);
-    let t208 = mul_add(s_pitch, -t203, c_pitch * t206);
-    let t209 = s_pitch * t198;
-    let t210 = mul_add(c_pitch, t196, t209);
-    let t211 = mul_add(s_pitch, t200, c_pitch * t197);
-    let t212 = c_pitch * t198;
-    let t213 = mul_add(s_pitch, t201, t212);
-    let t214 = mul_add(s_pitch, -t197, c_pitch * t200);
-    let t215 = mul_add(s_roll, -t208, t205);
-    let t216 = mul_add(s_roll, t199, c_roll * t214);
-    let t217 = mul_add(c_roll, -t208, -s_roll * t204);
-    let t218 = -t207;
-    let t219 = s_roll * t218;
-    let t220 = t194;
-    let t221 = t195;
-    let t222 = t179 + (t191);
-    let t223 = c_pitch * t171;
-    let t224 = s_pitch * t171;
-    let t225 = mul_add(s_roll, -t224, c_roll * t170);
-    let t226 = -t169;
-    let t227 = t164 + t180;
-    let t228 = mul_add(p.a1_mount_y, -t173, p.a1_mount_x * t174);
-    let t229 = mul_add(-s_a1_q1, t227, mul_add(p.a1_mount_z, -t174, p.a1_mount_y * t226));
-    let t230 = mul_add(c_a1_q1, t227, mul_add(p.a1_mount_x, -t226, p.a1_mount_z * t173));
-    let t231 = mul_add(s_pitch, t226, c_pitch * t173);
-    let t232 = mul_add(s_pitch, -t173, c_pitch * t226);
-    let t233 = mul_add(s_roll, -t232, c_roll * t174);
-    let t234 = mul_add(-s_a1_q1, t103, mul_add(p.a1_mount_z, -t94, p.a1_mount_y * t90));
-    let t235 = mul_add(c_a1_q1, t103, mul_add(p.a1_mount_x, -t90, p.a1_mount_z * t93));
-    let t236 = t160;
-    let t237 = t161;
-    let t238 = t145 + (t157);
-    let t239 = c_pitch * t137;
-    let t240 = s_pitch * t137;
-    let t241 = mul_add(s_roll, -t240, c_roll * t136);
-    let t242 = -t135;
-    let t243 = t130 + t146;
-    let t244 = mul_add(p.a2_mount_y, -t139, p.a2_mount_x * t140);
-    let t245 = mul_add(-s_a2_q1, t243, mul_add(p.a2_mount_z, -t140, p.a2_mount_y * t242));
-    let t246 = mul_add(c_a2_q1, t243, mul_add(p.a2_mount_x, -t242, p.a2_mount_z * t139));
-    let t247 = mul_add(s_pitch, t242, c_pitch * t139);
-    let t248 = mul_add(s_pitch, -t139, c_pitch * t242);
-    let t249 = mul_add(s_roll, -t248, c_roll * t140);
-    let t250 = mul_add(-s_a2_q1, t121, mul_add(p.a2_mount_z, -t112, p.a2_mount_y * t108));
-    let t251 = mul_add(c_a2_q1, t121, mul_add(p.a2_mount_x, -t108, p.a2_mount_z * t111));
+    let t178 = mul_add(p.a2_mount_x, -t129, mul_add(-p.a2_mount_z, t127, t135))
+        + mul_add(p.a1_mount_x, -t168, mul_add(-p.a1_mount_z, t166, t174));
+    let t179 = (p.platform_inertia_yy
+            + (mul_add(2.0, -t131, mul_add(p.a2_mount_y, -t128, mul_add(t125, t53, t124 * t55)))
+                    + t134))
+        + (mul_add(2.0, -t170, mul_add(p.a1_mount_y, -t167, mul_add(t164, t24, t163 * t26))) + t173);
+    let t180 = mul_add(p.a2_mount_y, -t129, mul_add(-p.a2_mount_z, t128, t136))
+        + mul_add(p.a1_mount_y, -t168, mul_add(-p.a1_mount_z, t167, t175));
+    let t181 = (p.platform_inertia_zz + (mul_add(2.0, -t133, mul_add(t126, -t49, t120)) + t134))
+        + (mul_add(2.0, -t172, mul_add(t165, -t20, t159)) + t173);
+    let t182 = (p.platform_mass + t126) + t165;
+    let t183 = (t110 + t127) + (t149 + t166);
+    let t184 = (t111 + t128) + (t150 + t167);
+    let t185 = c_roll * t184;
+    let t186 = mul_add(p.a2_mount_z, t126, t129) + mul_add(p.a1_mount_z, t165, t168);
+    let t187 = mul_add(s_pitch, t186, c_pitch * t183);
+    let t188 = mul_add(s_pitch, -t183, c_pitch * t186);
+    let t189 = s_pitch * t178;
+    let t190 = mul_add(c_pitch, t176, t189);
+    let t191 = mul_add(s_pitch, t180, c_pitch * t177);
+    let t192 = c_pitch * t178;
+    let t193 = mul_add(s_pitch, t181, t192);
+    let t194 = mul_add(s_pitch, -t177, c_pitch * t180);
+    let t195 = mul_add(s_roll, -t188, t185);
+    let t196 = mul_add(s_roll, t179, c_roll * t194);
+    let t197 = mul_add(c_roll, -t188, -s_roll * t184);
+    let t198 = -t187;
+    let t199 = s_roll * t198;
+    let t200 = t174;
+    let t201 = t175;
+    let t202 = t159 + (t171);
+    let t203 = c_pitch * t150;
+    let t204 = s_pitch * t150;
+    let t205 = mul_add(s_roll, -t204, c_roll * t149);
+    let t206 = -t148;
+    let t207 = t142 + t160;
+    let t208 = mul_add(p.a1_mount_y, -t153, p.a1_mount_x * t154);
+    let t209 = mul_add(-s_a1_q1, t207, mul_add(p.a1_mount_z, -t154, p.a1_mount_y * t206));
+    let t210 = mul_add(c_a1_q1, t207, mul_add(p.a1_mount_x, -t206, p.a1_mount_z * t153));
+    let t211 = mul_add(s_pitch, t206, c_pitch * t153);
+    let t212 = mul_add(s_pitch, -t153, c_pitch * t206);
+    let t213 = mul_add(s_roll, -t212, c_roll * t154);
+    let t214 = t89 + t139;
+    let t215 = mul_add(s_a1_q2, -t137, -t151);
+    let t216 = c_a1_q1 * t215;
+    let t217 = s_a1_q1 * t215;
+    let t218 = mul_add(c_a1_q2, -t137, t147);
+    let t219 = mul_add(p.a1_q2_origin_z, t215, t214);
+    let t220 = mul_add(p.a1_mount_y, -t216, p.a1_mount_x * t217);
+    let t221 = mul_add(-s_a1_q1, t219, mul_add(p.a1_mount_z, -t217, p.a1_mount_y * t218));
+    let t222 = mul_add(c_a1_q1, t219, mul_add(p.a1_mount_x, -t218, p.a1_mount_z * t216));
+    let t223 = mul_add(s_pitch, t218, c_pitch * t216);
+    let t224 = mul_add(s_pitch, -t216, c_pitch * t218);
+    let t225 = mul_add(s_roll, -t224, c_roll * t217);
+    let t226 = t135;
+    let t227 = t136;
+    let t228 = t120 + (t132);
+    let t229 = c_pitch * t111;
+    let t230 = s_pitch * t111;
+    let t231 = mul_add(s_roll, -t230, c_roll * t110);
+    let t232 = -t109;
+    let t233 = t103 + t121;
+    let t234 = mul_add(p.a2_mount_y, -t114, p.a2_mount_x * t115);
+    let t235 = mul_add(-s_a2_q1, t233, mul_add(p.a2_mount_z, -t115, p.a2_mount_y * t232));
+    let t236 = mul_add(c_a2_q1, t233, mul_add(p.a2_mount_x, -t232, p.a2_mount_z * t114));
+    let t237 = mul_add(s_pitch, t232, c_pitch * t114);
+    let t238 = mul_add(s_pitch, -t114, c_pitch * t232);
+    let t239 = mul_add(s_roll, -t238, c_roll * t115);
+    let t240 = t95 + t100;
+    let t241 = mul_add(s_a2_q2, -t98, -t112);
+    let t242 = c_a2_q1 * t241;
+    let t243 = s_a2_q1 * t241;
+    let t244 = mul_add(c_a2_q2, -t98, t108);
+    let t245 = mul_add(p.a2_q2_origin_z, t241, t240);
+    let t246 = mul_add(p.a2_mount_y, -t242, p.a2_mount_x * t243);
+    let t247 = mul_add(-s_a2_q1, t245, mul_add(p.a2_mount_z, -t243, p.a2_mount_y * t244));
+    let t248 = mul_add(c_a2_q1, t245, mul_add(p.a2_mount_x, -t244, p.a2_mount_z * t242));
+    let t249 = mul_add(s_pitch, t244, c_pitch * t242);
+    let t250 = mul_add(s_pitch, -t242, c_pitch * t244);
+    let t251 = mul_add(s_roll, -t250, c_roll * t243);
     let t252 = yaw_dot * t0;
     let t253 = yaw_dot * t1;
     let t254 = mul_add(pitch_dot, -w_platform_z, s_pitch * t253);
@@ -4587,9 +4583,9 @@ pub fn forward_dynamics_and_factor(
         + mul_add(w_platform_z, -t22, w_platform_y * t23);
     let t257 = mul_add(p.a1_mount_z, -t254, p.a1_mount_x * t255)
         + mul_add(w_platform_x, -t23, w_platform_z * t21);
-    let t258 = mul_add(p.a1_mount_y, t254, -p.a1_mount_x * t252)
+    let t258 = mul_add(p.a1_mount_x, -t252, p.a1_mount_y * t254)
         + mul_add(w_platform_y, -t21, w_platform_x * t22);
-    let t259 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t254, s_a1_q1 * t252));
+    let t259 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t252, c_a1_q1 * t254));
     let t260 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t254, c_a1_q1 * t252));
     let t261 = mul_add(s_a1_q1, t257, c_a1_q1 * t256);
     let t262 = mul_add(s_a1_q1, -t256, c_a1_q1 * t257);
@@ -4614,9 +4610,9 @@ pub fn forward_dynamics_and_factor(
         + mul_add(w_platform_z, -t51, w_platform_y * t52);
     let t273 = mul_add(p.a2_mount_z, -t254, p.a2_mount_x * t255)
         + mul_add(w_platform_x, -t52, w_platform_z * t50);
-    let t274 = mul_add(p.a2_mount_y, t254, -p.a2_mount_x * t252)
+    let t274 = mul_add(p.a2_mount_x, -t252, p.a2_mount_y * t254)
         + mul_add(w_platform_y, -t50, w_platform_x * t51);
-    let t275 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t254, s_a2_q1 * t252));
+    let t275 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t252, c_a2_q1 * t254));
     let t276 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t254, c_a2_q1 * t252));
     let t277 = mul_add(s_a2_q1, t273, c_a2_q1 * t272);
     let t278 = mul_add(s_a2_q1, -t272, c_a2_q1 * t273);
@@ -4774,14 +4770,14 @@ pub fn forward_dynamics_and_factor(
     let t346 = mul_add(s_pitch, t342, c_pitch * t340);
     let t347 = mul_add(s_pitch, -t340, c_pitch * t342);
     let t348 = mul_add(s_roll, -t347, c_roll * t341);
-    let mut h_0_0 = t202;
+    let mut h_0_0 = t182;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t202;
+    let mut h_1_1 = t182;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t202;
-    let mut h_3_0 = mul_add(c_yaw, -t215, -s_yaw * t207);
-    let mut h_3_1 = mul_add(s_yaw, -t215, c_yaw * t207);
+    let mut h_2_2 = t182;
+    let mut h_3_0 = mul_add(c_yaw, -t195, -s_yaw * t187);
+    let mut h_3_1 = mul_add(s_yaw, -t195, c_yaw * t187);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -4789,68 +4785,68 @@ pub fn forward_dynamics_and_factor(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t196, t212),
-                c_pitch * mul_add(c_pitch, t201, -t209),
+                -mul_add(s_pitch, -t176, t192),
+                c_pitch * mul_add(c_pitch, t181, -t189),
             ),
-            s_roll * t214,
+            s_roll * t194,
         ),
-        s_roll * t216,
+        s_roll * t196,
     );
-    let mut h_4_0 = -s_yaw * t217;
-    let mut h_4_1 = c_yaw * t217;
-    let mut h_4_2 = t215;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t210, c_pitch * t213), s_roll * t211);
-    let mut h_4_4 = mul_add(s_pitch, t213, c_pitch * t210);
-    let mut h_5_0 = mul_add(s_yaw, t219, c_yaw * t208);
-    let mut h_5_1 = mul_add(c_yaw, -t219, s_yaw * t208);
-    let mut h_5_2 = c_roll * t218;
-    let mut h_5_3 = t216;
-    let mut h_5_4 = t211;
-    let mut h_5_5 = t199;
-    let h_6_0 = mul_add(s_yaw, -t225, -c_yaw * t223);
-    let h_6_1 = mul_add(s_yaw, -t223, c_yaw * t225);
-    let h_6_2 = mul_add(c_roll, t224, s_roll * t170);
-    let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t220, c_pitch * t222), s_roll * t221);
-    let h_6_4 = mul_add(s_pitch, t222, c_pitch * t220);
-    let h_6_5 = t221;
-    let h_6_6 = t179;
-    let mut h_7_0 = mul_add(s_yaw, -t233, c_yaw * t231);
-    let mut h_7_1 = mul_add(c_yaw, t233, s_yaw * t231);
-    let mut h_7_2 = mul_add(c_roll, t232, s_roll * t174);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t229, c_pitch * t228), s_roll * t230);
-    let mut h_7_4 = mul_add(s_pitch, t228, c_pitch * t229);
-    let mut h_7_5 = t230;
-    let mut h_7_7 = t164;
-    let h_8_0 = mul_add(s_yaw, -t97, c_yaw * t95);
-    let h_8_1 = mul_add(s_yaw, t95, c_yaw * t97);
-    let h_8_2 = mul_add(s_roll, t94, c_roll * t96);
-    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t234, c_pitch * t98), s_roll * t235);
-    let h_8_4 = mul_add(c_pitch, t234, s_pitch * t98);
-    let h_8_5 = t235;
-    let h_8_7 = t102;
-    let h_8_8 = t100;
-    let h_9_0 = mul_add(s_yaw, -t241, -c_yaw * t239);
-    let h_9_1 = mul_add(s_yaw, -t239, c_yaw * t241);
-    let h_9_2 = mul_add(c_roll, t240, s_roll * t136);
-    let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t236, c_pitch * t238), s_roll * t237);
-    let h_9_4 = mul_add(s_pitch, t238, c_pitch * t236);
-    let h_9_5 = t237;
-    let h_9_9 = t145;
-    let mut h_10_0 = mul_add(s_yaw, -t249, c_yaw * t247);
-    let mut h_10_1 = mul_add(c_yaw, t249, s_yaw * t247);
-    let mut h_10_2 = mul_add(c_roll, t248, s_roll * t140);
-    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t245, c_pitch * t244), s_roll * t246);
-    let mut h_10_4 = mul_add(s_pitch, t244, c_pitch * t245);
-    let mut h_10_5 = t246;
-    let mut h_10_10 = t130;
-    let h_11_0 = mul_add(s_yaw, -t115, c_yaw * t113);
-    let h_11_1 = mul_add(s_yaw, t113, c_yaw * t115);
-    let h_11_2 = mul_add(s_roll, t112, c_roll * t114);
-    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t250, c_pitch * t116), s_roll * t251);
-    let h_11_4 = mul_add(c_pitch, t250, s_pitch * t116);
-    let h_11_5 = t251;
-    let h_11_10 = t120;
-    let h_11_11 = t118;
+    let mut h_4_0 = -s_yaw * t197;
+    let mut h_4_1 = c_yaw * t197;
+    let mut h_4_2 = t195;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t190, c_pitch * t193), s_roll * t191);
+    let mut h_4_4 = mul_add(s_pitch, t193, c_pitch * t190);
+    let mut h_5_0 = mul_add(s_yaw, t199, c_yaw * t188);
+    let mut h_5_1 = mul_add(c_yaw, -t199, s_yaw * t188);
+    let mut h_5_2 = c_roll * t198;
+    let mut h_5_3 = t196;
+    let mut h_5_4 = t191;
+    let mut h_5_5 = t179;
+    let h_6_0 = mul_add(s_yaw, -t205, -c_yaw * t203);
+    let h_6_1 = mul_add(s_yaw, -t203, c_yaw * t205);
+    let h_6_2 = mul_add(c_roll, t204, s_roll * t149);
+    let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t200, c_pitch * t202), s_roll * t201);
+    let h_6_4 = mul_add(s_pitch, t202, c_pitch * t200);
+    let h_6_5 = t201;
+    let h_6_6 = t159;
+    let mut h_7_0 = mul_add(s_yaw, -t213, c_yaw * t211);
+    let mut h_7_1 = mul_add(c_yaw, t213, s_yaw * t211);
+    let mut h_7_2 = mul_add(c_roll, t212, s_roll * t154);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t209, c_pitch * t208), s_roll * t210);
+    let mut h_7_4 = mul_add(s_pitch, t208, c_pitch * t209);
+    let mut h_7_5 = t210;
+    let mut h_7_7 = t142;
+    let h_8_0 = mul_add(s_yaw, -t225, c_yaw * t223);
+    let h_8_1 = mul_add(c_yaw, t225, s_yaw * t223);
+    let h_8_2 = mul_add(c_roll, t224, s_roll * t217);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t221, c_pitch * t220), s_roll * t222);
+    let h_8_4 = mul_add(s_pitch, t220, c_pitch * t221);
+    let h_8_5 = t222;
+    let h_8_7 = t214;
+    let h_8_8 = t89;
+    let h_9_0 = mul_add(s_yaw, -t231, -c_yaw * t229);
+    let h_9_1 = mul_add(s_yaw, -t229, c_yaw * t231);
+    let h_9_2 = mul_add(c_roll, t230, s_roll * t110);
+    let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t226, c_pitch * t228), s_roll * t227);
+    let h_9_4 = mul_add(s_pitch, t228, c_pitch * t226);
+    let h_9_5 = t227;
+    let h_9_9 = t120;
+    let mut h_10_0 = mul_add(s_yaw, -t239, c_yaw * t237);
+    let mut h_10_1 = mul_add(c_yaw, t239, s_yaw * t237);
+    let mut h_10_2 = mul_add(c_roll, t238, s_roll * t115);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t235, c_pitch * t234), s_roll * t236);
+    let mut h_10_4 = mul_add(s_pitch, t234, c_pitch * t235);
+    let mut h_10_5 = t236;
+    let mut h_10_10 = t103;
+    let h_11_0 = mul_add(s_yaw, -t251, c_yaw * t249);
+    let h_11_1 = mul_add(c_yaw, t251, s_yaw * t249);
+    let h_11_2 = mul_add(c_roll, t250, s_roll * t243);
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t247, c_pitch * t246), s_roll * t248);
+    let h_11_4 = mul_add(s_pitch, t246, c_pitch * t247);
+    let h_11_5 = t248;
+    let h_11_10 = t240;
+    let h_11_11 = t95;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 = mul_add(l_11_10, -h_11_10, h_10_10);
@@ -5094,7 +5090,7 @@ pub fn forward_dynamics_and_factor(
     let mut x_0 = -mul_add(s_yaw, -t348, c_yaw * t346) + tau_x;
     let mut x_1 = -mul_add(c_yaw, t348, s_yaw * t346) + tau_y;
     let mut x_2 = -((-t85 - t83 - t81 - t79) + mul_add(c_roll, t347, s_roll * t341))
-        - mul_add(-p.gravity_z, t202, -t84 - t82 - t80 - t78) + tau_z;
+        - mul_add(-p.gravity_z, t182, -t84 - t82 - t80 - t78) + tau_z;
     let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t343, c_pitch * t345), s_roll * t344)
         + tau_yaw;
     let mut x_4 = -((mul_add(
@@ -5133,7 +5129,7 @@ pub fn forward_dynamics_and_factor(
                     ),
                 ))
             + mul_add(s_pitch, t345, c_pitch * t343))
-        - (-mul_add(t208, -t2, p.gravity_z * t205)
+        - (-mul_add(t188, -t2, p.gravity_z * t185)
                 + mul_add(
                     s_roll,
                     -(mul_add(t78, t12, mul_add(t80, t14, mul_add(t82, t16, t84 * t18)))
@@ -5168,7 +5164,7 @@ pub fn forward_dynamics_and_factor(
                     ),
                 ))
             + t344)
-        - (-mul_add(t10, -t206, -t11 * t203)
+        - (-mul_add(t10, -t186, -t11 * t183)
                 + mul_add(
                     s_pitch,
                     -mul_add(
@@ -5199,11 +5195,11 @@ pub fn forward_dynamics_and_factor(
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = mul_add(mul_add(c_a1_q1, t2, t10 * s_a1_q1), t169, -t337) + tau_a1_q1;
-    let mut x_7 = -t329 + mul_add(t39, -t88, -t40 * t168) + tau_a1_q2;
+    let mut x_6 = mul_add(mul_add(c_a1_q1, t2, t10 * s_a1_q1), t148, -t337) + tau_a1_q1;
+    let mut x_7 = -t329 + mul_add(t39, -t138, -t40 * t146) + tau_a1_q2;
     let mut x_8 = mul_add(mul_add(t40, c_a1_q3, t39 * s_a1_q3), -t48, -t296) + tau_a1_q3;
-    let mut x_9 = mul_add(mul_add(c_a2_q1, t2, t10 * s_a2_q1), t135, -t321) + tau_a2_q1;
-    let mut x_10 = -t313 + mul_add(t68, -t106, -t69 * t134) + tau_a2_q2;
+    let mut x_9 = mul_add(mul_add(c_a2_q1, t2, t10 * s_a2_q1), t109, -t321) + tau_a2_q1;
+    let mut x_10 = -t313 + mul_add(t68, -t99, -t69 * t107) + tau_a2_q2;
     let mut x_11 = mul_add(mul_add(t69, c_a2_q3, t68 * s_a2_q3), -t77, -t306) + tau_a2_q3;
     x_10 = mul_add(l_11_10, -x_11, x_10);
     x_5 = mul_add(l_11_5, -x_11, x_5);

@@ -16,7 +16,7 @@
 //   balance_terms                 963 add  1244 mul  32 div  18 sin/cos
 //   total_mass                      6 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 8371495631d862c1da33d4ece1da9a4581d6c2858fb496f2a436aca7ef742694
+// Content sha256: d7d64bab60e54eecaadecf73de10a32bc437a4882d19b8d3474fb2b18bf451a6
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -57,7 +57,7 @@ pub fn frame_poses(
     let t8 = mul_add(s_pitch, t2, s_yaw * c_pitch);
     let t9 = mul_add(c_pitch, -t2, s_yaw * s_pitch);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    rotation[0][0][1] = mul_add(t6, -s_a1_q1, -c_a1_q1 * t1);
+    rotation[0][0][1] = mul_add(c_a1_q1, -t1, -t6 * s_a1_q1);
     rotation[0][1][1] = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
     rotation[0][2][1] = mul_add(s_roll, c_a1_q1, s_a1_q1 * t5);
     let t10 = mul_add(c_a1_q1, -t5, s_roll * s_a1_q1);
@@ -82,7 +82,7 @@ pub fn frame_poses(
     );
     rotation[0][2][0] = t13;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    rotation[1][0][1] = mul_add(t6, -s_a2_q1, -c_a2_q1 * t1);
+    rotation[1][0][1] = mul_add(c_a2_q1, -t1, -t6 * s_a2_q1);
     rotation[1][1][1] = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
     rotation[1][2][1] = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
     let t14 = mul_add(c_a2_q1, -t5, s_roll * s_a2_q1);
@@ -106,36 +106,21 @@ pub fn frame_poses(
         ),
     );
     rotation[1][2][0] = t17;
-    let t18 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
-    let t19 = mul_add(t7, c_a2_q2, s_a2_q2 * t18);
-    let t20 = mul_add(t7, -s_a2_q2, c_a2_q2 * t18);
-    rotation[1][0][2] = mul_add(c_a2_q3, t19, s_a2_q3 * t20);
-    let t21 = mul_add(s_a2_q3, -t19, c_a2_q3 * t20);
-    position[1][0] = mul_add(
-        t21,
-        p.a2_tool_position_x,
-        mul_add(
-            p.a2_q3_origin_x,
-            t20,
-            mul_add(
-                t7,
-                p.a2_q2_origin_z,
-                x + mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x)),
-            ),
-        ),
-    );
-    rotation[1][0][0] = t21;
-    let t22 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
-    let t23 = mul_add(t7, c_a1_q2, s_a1_q2 * t22);
-    let t24 = mul_add(t7, -s_a1_q2, c_a1_q2 * t22);
-    rotation[0][0][2] = mul_add(c_a1_q3, t23, s_a1_q3 * t24);
-    let t25 = mul_add(s_a1_q3, -t23, c_a1_q3 * t24);
+    let t18 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t19 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t20 = mul_add(t7, -s_a1_q2, c_a1_q2 * t18);
+    let t21 = mul_add(t7, c_a1_q2, s_a1_q2 * t18);
+    rotation[0][0][2] = mul_add(c_a1_q3, t21, s_a1_q3 * t20);
+    let t22 = mul_add(t9, -s_a1_q2, c_a1_q2 * t19);
+    let t23 = mul_add(t9, c_a1_q2, s_a1_q2 * t19);
+    rotation[0][1][2] = mul_add(c_a1_q3, t23, s_a1_q3 * t22);
+    let t24 = mul_add(s_a1_q3, -t21, c_a1_q3 * t20);
     position[0][0] = mul_add(
-        t25,
+        t24,
         p.a1_tool_position_x,
         mul_add(
             p.a1_q3_origin_x,
-            t24,
+            t20,
             mul_add(
                 t7,
                 p.a1_q2_origin_z,
@@ -143,37 +128,14 @@ pub fn frame_poses(
             ),
         ),
     );
-    rotation[0][0][0] = t25;
-    let t26 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
-    let t27 = mul_add(t9, c_a2_q2, s_a2_q2 * t26);
-    let t28 = mul_add(t9, -s_a2_q2, c_a2_q2 * t26);
-    rotation[1][1][2] = mul_add(c_a2_q3, t27, s_a2_q3 * t28);
-    let t29 = mul_add(s_a2_q3, -t27, c_a2_q3 * t28);
-    position[1][1] = mul_add(
-        t29,
-        p.a2_tool_position_x,
-        mul_add(
-            p.a2_q3_origin_x,
-            t28,
-            mul_add(
-                t9,
-                p.a2_q2_origin_z,
-                y + mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x)),
-            ),
-        ),
-    );
-    rotation[1][1][0] = t29;
-    let t30 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
-    let t31 = mul_add(t9, c_a1_q2, s_a1_q2 * t30);
-    let t32 = mul_add(t9, -s_a1_q2, c_a1_q2 * t30);
-    rotation[0][1][2] = mul_add(c_a1_q3, t31, s_a1_q3 * t32);
-    let t33 = mul_add(s_a1_q3, -t31, c_a1_q3 * t32);
+    rotation[0][0][0] = t24;
+    let t25 = mul_add(s_a1_q3, -t23, c_a1_q3 * t22);
     position[0][1] = mul_add(
-        t33,
+        t25,
         p.a1_tool_position_x,
         mul_add(
             p.a1_q3_origin_x,
-            t32,
+            t22,
             mul_add(
                 t9,
                 p.a1_q2_origin_z,
@@ -181,7 +143,45 @@ pub fn frame_poses(
             ),
         ),
     );
-    rotation[0][1][0] = t33;
+    rotation[0][1][0] = t25;
+    let t26 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t27 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t28 = mul_add(t7, -s_a2_q2, c_a2_q2 * t26);
+    let t29 = mul_add(t7, c_a2_q2, s_a2_q2 * t26);
+    rotation[1][0][2] = mul_add(c_a2_q3, t29, s_a2_q3 * t28);
+    let t30 = mul_add(t9, -s_a2_q2, c_a2_q2 * t27);
+    let t31 = mul_add(t9, c_a2_q2, s_a2_q2 * t27);
+    rotation[1][1][2] = mul_add(c_a2_q3, t31, s_a2_q3 * t30);
+    let t32 = mul_add(s_a2_q3, -t29, c_a2_q3 * t28);
+    position[1][0] = mul_add(
+        t32,
+        p.a2_tool_position_x,
+        mul_add(
+            p.a2_q3_origin_x,
+            t28,
+            mul_add(
+                t7,
+                p.a2_q2_origin_z,
+                x + mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x)),
+            ),
+        ),
+    );
+    rotation[1][0][0] = t32;
+    let t33 = mul_add(s_a2_q3, -t31, c_a2_q3 * t30);
+    position[1][1] = mul_add(
+        t33,
+        p.a2_tool_position_x,
+        mul_add(
+            p.a2_q3_origin_x,
+            t30,
+            mul_add(
+                t9,
+                p.a2_q2_origin_z,
+                y + mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x)),
+            ),
+        ),
+    );
+    rotation[1][1][0] = t33;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -335,67 +335,67 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t23 = mul_add(p.a2_q2_origin_z, t6, t19);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t24 = mul_add(t22, p.a2_q3_origin_x, t23);
-    let t25 = mul_add(s_a2_q1, -t1, t8 * c_a2_q1);
-    let t26 = mul_add(t9, -s_a2_q2, c_a2_q2 * t25);
+    let t25 = x + mul_add(p.a1_mount_y, -t1, mul_add(t9, p.a1_mount_z, t8 * p.a1_mount_x));
+    let t26 = y + mul_add(t11, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t10 * p.a1_mount_x));
     let t27 = mul_add(s_a1_q1, -t1, t8 * c_a1_q1);
-    let t28 = mul_add(t9, -s_a1_q2, c_a1_q2 * t27);
-    let t29 = mul_add(t8, -s_a2_q1, -c_a2_q1 * t1);
-    jacobian[1][3][10] = t29;
-    jacobian[1][3][11] = t29;
-    let t30 = mul_add(t8, -s_a1_q1, -c_a1_q1 * t1);
-    jacobian[0][3][7] = t30;
-    jacobian[0][3][8] = t30;
-    let t31 = mul_add(s_a2_q1, t0, t10 * c_a2_q1);
-    let t32 = mul_add(t11, -s_a2_q2, c_a2_q2 * t31);
-    let t33 = mul_add(s_a1_q1, t0, t10 * c_a1_q1);
-    let t34 = mul_add(t11, -s_a1_q2, c_a1_q2 * t33);
-    let t35 = mul_add(t10, -s_a2_q1, c_a2_q1 * t0);
-    jacobian[1][4][10] = t35;
-    jacobian[1][4][11] = t35;
-    let t36 = mul_add(t10, -s_a1_q1, c_a1_q1 * t0);
-    jacobian[0][4][7] = t36;
-    jacobian[0][4][8] = t36;
-    let t37 = x + mul_add(p.a1_mount_y, -t1, mul_add(t9, p.a1_mount_z, t8 * p.a1_mount_x));
-    let t38 = y + mul_add(t11, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t10 * p.a1_mount_x));
-    let t39 = mul_add(t9, p.a1_q2_origin_z, t37);
-    let t40 = mul_add(t11, p.a1_q2_origin_z, t38);
-    let t41 = mul_add(p.a1_q3_origin_x, t28, t39);
-    let t42 = mul_add(p.a1_q3_origin_x, t34, t40);
-    let t43 = x + mul_add(p.a2_mount_y, -t1, mul_add(t9, p.a2_mount_z, t8 * p.a2_mount_x));
-    let t44 = y + mul_add(t11, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t10 * p.a2_mount_x));
-    let t45 = mul_add(t9, p.a2_q2_origin_z, t43);
-    let t46 = mul_add(t11, p.a2_q2_origin_z, t44);
-    let t47 = mul_add(p.a2_q3_origin_x, t26, t45);
-    let t48 = mul_add(p.a2_q3_origin_x, t32, t46);
+    let t28 = mul_add(c_a1_q1, -t1, -t8 * s_a1_q1);
+    jacobian[0][3][7] = t28;
+    jacobian[0][3][8] = t28;
+    let t29 = mul_add(s_a1_q1, t0, t10 * c_a1_q1);
+    let t30 = mul_add(t10, -s_a1_q1, c_a1_q1 * t0);
+    jacobian[0][4][7] = t30;
+    jacobian[0][4][8] = t30;
+    let t31 = mul_add(t9, -s_a1_q2, c_a1_q2 * t27);
+    let t32 = mul_add(t11, -s_a1_q2, c_a1_q2 * t29);
+    let t33 = mul_add(t9, p.a1_q2_origin_z, t25);
+    let t34 = mul_add(t11, p.a1_q2_origin_z, t26);
+    let t35 = mul_add(p.a1_q3_origin_x, t31, t33);
+    let t36 = mul_add(p.a1_q3_origin_x, t32, t34);
+    let t37 = x + mul_add(p.a2_mount_y, -t1, mul_add(t9, p.a2_mount_z, t8 * p.a2_mount_x));
+    let t38 = y + mul_add(t11, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t10 * p.a2_mount_x));
+    let t39 = mul_add(s_a2_q1, -t1, t8 * c_a2_q1);
+    let t40 = mul_add(c_a2_q1, -t1, -t8 * s_a2_q1);
+    jacobian[1][3][10] = t40;
+    jacobian[1][3][11] = t40;
+    let t41 = mul_add(s_a2_q1, t0, t10 * c_a2_q1);
+    let t42 = mul_add(t10, -s_a2_q1, c_a2_q1 * t0);
+    jacobian[1][4][10] = t42;
+    jacobian[1][4][11] = t42;
+    let t43 = mul_add(t9, -s_a2_q2, c_a2_q2 * t39);
+    let t44 = mul_add(t11, -s_a2_q2, c_a2_q2 * t41);
+    let t45 = mul_add(t9, p.a2_q2_origin_z, t37);
+    let t46 = mul_add(t11, p.a2_q2_origin_z, t38);
+    let t47 = mul_add(p.a2_q3_origin_x, t43, t45);
+    let t48 = mul_add(p.a2_q3_origin_x, t44, t46);
     let t49 = mul_add(
-        mul_add(s_a1_q3, -mul_add(t9, c_a1_q2, s_a1_q2 * t27), c_a1_q3 * t28),
+        mul_add(s_a1_q3, -mul_add(t9, c_a1_q2, s_a1_q2 * t27), c_a1_q3 * t31),
         p.a1_tool_position_x,
-        t41,
+        t35,
     );
     let t50 = mul_add(
-        mul_add(s_a1_q3, -mul_add(t11, c_a1_q2, s_a1_q2 * t33), c_a1_q3 * t34),
+        mul_add(s_a1_q3, -mul_add(t11, c_a1_q2, s_a1_q2 * t29), c_a1_q3 * t32),
         p.a1_tool_position_x,
-        t42,
+        t36,
     );
     let t51 = mul_add(
         mul_add(mul_add(c_a1_q2, t6, t14 * s_a1_q2), -s_a1_q3, t16 * c_a1_q3),
         p.a1_tool_position_x,
         t18,
     );
-    let t52 = -t41 + t49;
-    let t53 = -t42 + t50;
-    jacobian[0][2][8] = mul_add(t36, -t52, t30 * t53);
+    let t52 = -t35 + t49;
+    let t53 = -t36 + t50;
+    jacobian[0][2][8] = mul_add(t30, -t52, t28 * t53);
     let t54 = -t18 + t51;
-    jacobian[0][0][8] = mul_add(t15, -t53, t36 * t54);
-    jacobian[0][1][8] = mul_add(t30, -t54, t15 * t52);
-    let t55 = -t39 + t49;
-    let t56 = -t40 + t50;
-    jacobian[0][2][7] = mul_add(t36, -t55, t30 * t56);
+    jacobian[0][0][8] = mul_add(t15, -t53, t30 * t54);
+    jacobian[0][1][8] = mul_add(t28, -t54, t15 * t52);
+    let t55 = -t33 + t49;
+    let t56 = -t34 + t50;
+    jacobian[0][2][7] = mul_add(t30, -t55, t28 * t56);
     let t57 = -t17 + t51;
-    jacobian[0][0][7] = mul_add(t15, -t56, t36 * t57);
-    jacobian[0][1][7] = mul_add(t30, -t57, t15 * t55);
-    let t58 = -t37 + t49;
-    let t59 = -t38 + t50;
+    jacobian[0][0][7] = mul_add(t15, -t56, t30 * t57);
+    jacobian[0][1][7] = mul_add(t28, -t57, t15 * t55);
+    let t58 = -t25 + t49;
+    let t59 = -t26 + t50;
     jacobian[0][2][6] = mul_add(t11, -t58, t9 * t59);
     let t60 = -t13 + t51;
     jacobian[0][0][6] = mul_add(t59, -t6, t11 * t60);
@@ -412,12 +412,12 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][1][4] = -c_yaw * t63;
     jacobian[0][1][5] = mul_add(t63, t1, s_roll * t61);
     let t64 = mul_add(
-        mul_add(s_a2_q3, -mul_add(t9, c_a2_q2, s_a2_q2 * t25), c_a2_q3 * t26),
+        mul_add(s_a2_q3, -mul_add(t9, c_a2_q2, s_a2_q2 * t39), c_a2_q3 * t43),
         p.a2_tool_position_x,
         t47,
     );
     let t65 = mul_add(
-        mul_add(s_a2_q3, -mul_add(t11, c_a2_q2, s_a2_q2 * t31), c_a2_q3 * t32),
+        mul_add(s_a2_q3, -mul_add(t11, c_a2_q2, s_a2_q2 * t41), c_a2_q3 * t44),
         p.a2_tool_position_x,
         t48,
     );
@@ -428,18 +428,18 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     );
     let t67 = -t47 + t64;
     let t68 = -t48 + t65;
-    jacobian[1][2][11] = mul_add(t35, -t67, t29 * t68);
+    jacobian[1][2][11] = mul_add(t42, -t67, t40 * t68);
     let t69 = -t24 + t66;
-    jacobian[1][0][11] = mul_add(t21, -t68, t35 * t69);
-    jacobian[1][1][11] = mul_add(t29, -t69, t21 * t67);
+    jacobian[1][0][11] = mul_add(t21, -t68, t42 * t69);
+    jacobian[1][1][11] = mul_add(t40, -t69, t21 * t67);
     let t70 = -t45 + t64;
     let t71 = -t46 + t65;
-    jacobian[1][2][10] = mul_add(t35, -t70, t29 * t71);
+    jacobian[1][2][10] = mul_add(t42, -t70, t40 * t71);
     let t72 = -t23 + t66;
-    jacobian[1][0][10] = mul_add(t21, -t71, t35 * t72);
-    jacobian[1][1][10] = mul_add(t29, -t72, t21 * t70);
-    let t73 = -t43 + t64;
-    let t74 = -t44 + t65;
+    jacobian[1][0][10] = mul_add(t21, -t71, t42 * t72);
+    jacobian[1][1][10] = mul_add(t40, -t72, t21 * t70);
+    let t73 = -t37 + t64;
+    let t74 = -t38 + t65;
     jacobian[1][2][9] = mul_add(t11, -t73, t9 * t74);
     let t75 = -t19 + t66;
     jacobian[1][0][9] = mul_add(t74, -t6, t11 * t75);
@@ -521,50 +521,50 @@ pub fn frame_velocities(
     let t24 = p.a2_q2_origin_z * t4;
     let t25 = t23 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t26 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
-    let t27 = mul_add(t7, -s_a2_q2, c_a2_q2 * t26);
-    let t28 = p.a2_q3_origin_x * t27;
-    let t29 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
-    let t30 = mul_add(t7, -s_a1_q2, c_a1_q2 * t29);
-    let t31 = p.a1_q3_origin_x * t30;
-    let t32 = mul_add(t6, -s_a2_q1, -c_a2_q1 * t1);
-    let t33 = mul_add(t6, -s_a1_q1, -c_a1_q1 * t1);
-    let t34 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
-    let t35 = mul_add(t9, -s_a2_q2, c_a2_q2 * t34);
-    let t36 = p.a2_q3_origin_x * t35;
-    let t37 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
-    let t38 = mul_add(t9, -s_a1_q2, c_a1_q2 * t37);
-    let t39 = p.a1_q3_origin_x * t38;
-    let t40 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
-    let t41 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
-    let t42 = mul_add(p.a1_mount_y, -t1, mul_add(t7, p.a1_mount_z, t6 * p.a1_mount_x));
-    let t43 = mul_add(t9, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t8 * p.a1_mount_x));
-    let t44 = mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x));
-    let t45 = mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x));
+    let t26 = mul_add(p.a1_mount_y, -t1, mul_add(t7, p.a1_mount_z, t6 * p.a1_mount_x));
+    let t27 = mul_add(t9, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t8 * p.a1_mount_x));
+    let t28 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t29 = mul_add(c_a1_q1, -t1, -t6 * s_a1_q1);
+    let t30 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t31 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
+    let t32 = mul_add(t7, -s_a1_q2, c_a1_q2 * t28);
+    let t33 = p.a1_q3_origin_x * t32;
+    let t34 = mul_add(t9, -s_a1_q2, c_a1_q2 * t30);
+    let t35 = p.a1_q3_origin_x * t34;
+    let t36 = mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x));
+    let t37 = mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x));
+    let t38 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t39 = mul_add(c_a2_q1, -t1, -t6 * s_a2_q1);
+    let t40 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t41 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
+    let t42 = mul_add(t7, -s_a2_q2, c_a2_q2 * t38);
+    let t43 = p.a2_q3_origin_x * t42;
+    let t44 = mul_add(t9, -s_a2_q2, c_a2_q2 * t40);
+    let t45 = p.a2_q3_origin_x * t44;
     let t46 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     let t47 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
     let t48 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t49 = mul_add(t7, a1_q1_dot, t46);
     let t50 = mul_add(t9, a1_q1_dot, t47);
     let t51 = mul_add(a1_q1_dot, t4, t48);
-    let t52 = mul_add(a1_q2_dot, t33, t49);
-    let t53 = mul_add(a1_q2_dot, t41, t50);
+    let t52 = mul_add(a1_q2_dot, t29, t49);
+    let t53 = mul_add(a1_q2_dot, t31, t50);
     let t54 = mul_add(t12, a1_q2_dot, t51);
-    let t55 = mul_add(a1_q3_dot, t33, t52);
+    let t55 = mul_add(a1_q3_dot, t29, t52);
     velocity[0][3] = t55;
-    let t56 = mul_add(a1_q3_dot, t41, t53);
+    let t56 = mul_add(a1_q3_dot, t31, t53);
     velocity[0][4] = t56;
     let t57 = mul_add(t12, a1_q3_dot, t54);
     velocity[0][5] = t57;
     let t58 = mul_add(t7, a2_q1_dot, t46);
     let t59 = mul_add(t9, a2_q1_dot, t47);
     let t60 = mul_add(a2_q1_dot, t4, t48);
-    let t61 = mul_add(a2_q2_dot, t32, t58);
-    let t62 = mul_add(a2_q2_dot, t40, t59);
+    let t61 = mul_add(a2_q2_dot, t39, t58);
+    let t62 = mul_add(a2_q2_dot, t41, t59);
     let t63 = mul_add(t20, a2_q2_dot, t60);
-    let t64 = mul_add(a2_q3_dot, t32, t61);
+    let t64 = mul_add(a2_q3_dot, t39, t61);
     velocity[1][3] = t64;
-    let t65 = mul_add(a2_q3_dot, t40, t62);
+    let t65 = mul_add(a2_q3_dot, t41, t62);
     velocity[1][4] = t65;
     let t66 = mul_add(t20, a2_q3_dot, t63);
     velocity[1][5] = t66;
@@ -575,22 +575,22 @@ pub fn frame_velocities(
     ) * p.a1_tool_position_x;
     let t68 = mul_add(
         s_a1_q3,
-        -mul_add(t7, c_a1_q2, s_a1_q2 * t29),
-        c_a1_q3 * t30,
+        -mul_add(t7, c_a1_q2, s_a1_q2 * t28),
+        c_a1_q3 * t32,
     ) * p.a1_tool_position_x;
-    velocity[0][1] = (((y_dot + mul_add(t10, -t46, t42 * t48)) + mul_add(t16, -t49, t51 * t13))
-            + mul_add(t52, -t17, t54 * t31))
+    velocity[0][1] = (((y_dot + mul_add(t10, -t46, t26 * t48)) + mul_add(t16, -t49, t51 * t13))
+            + mul_add(t52, -t17, t54 * t33))
         + mul_add(t55, -t67, t57 * t68);
     let t69 = mul_add(
         s_a1_q3,
-        -mul_add(t9, c_a1_q2, s_a1_q2 * t37),
-        c_a1_q3 * t38,
+        -mul_add(t9, c_a1_q2, s_a1_q2 * t30),
+        c_a1_q3 * t34,
     ) * p.a1_tool_position_x;
-    velocity[0][0] = (((x_dot + mul_add(t43, -t48, t10 * t47)) + mul_add(t51, -t14, t16 * t50))
-            + mul_add(t54, -t39, t53 * t17))
+    velocity[0][0] = (((x_dot + mul_add(t27, -t48, t10 * t47)) + mul_add(t51, -t14, t16 * t50))
+            + mul_add(t54, -t35, t53 * t17))
         + mul_add(t57, -t69, t56 * t67);
-    velocity[0][2] = (((z_dot + mul_add(t42, -t47, t43 * t46)) + mul_add(t50, -t13, t49 * t14))
-            + mul_add(t53, -t31, t52 * t39))
+    velocity[0][2] = (((z_dot + mul_add(t26, -t47, t27 * t46)) + mul_add(t50, -t13, t49 * t14))
+            + mul_add(t53, -t33, t52 * t35))
         + mul_add(t56, -t68, t55 * t69);
     let t70 = mul_add(
         mul_add(c_a2_q2, t4, t19 * s_a2_q2),
@@ -599,22 +599,22 @@ pub fn frame_velocities(
     ) * p.a2_tool_position_x;
     let t71 = mul_add(
         s_a2_q3,
-        -mul_add(t7, c_a2_q2, s_a2_q2 * t26),
-        c_a2_q3 * t27,
+        -mul_add(t7, c_a2_q2, s_a2_q2 * t38),
+        c_a2_q3 * t42,
     ) * p.a2_tool_position_x;
-    velocity[1][1] = (((y_dot + mul_add(t18, -t46, t44 * t48)) + mul_add(t24, -t58, t60 * t21))
-            + mul_add(t61, -t25, t63 * t28))
+    velocity[1][1] = (((y_dot + mul_add(t18, -t46, t36 * t48)) + mul_add(t24, -t58, t60 * t21))
+            + mul_add(t61, -t25, t63 * t43))
         + mul_add(t64, -t70, t66 * t71);
     let t72 = mul_add(
         s_a2_q3,
-        -mul_add(t9, c_a2_q2, s_a2_q2 * t34),
-        c_a2_q3 * t35,
+        -mul_add(t9, c_a2_q2, s_a2_q2 * t40),
+        c_a2_q3 * t44,
     ) * p.a2_tool_position_x;
-    velocity[1][0] = (((x_dot + mul_add(t45, -t48, t18 * t47)) + mul_add(t60, -t22, t24 * t59))
-            + mul_add(t63, -t36, t62 * t25))
+    velocity[1][0] = (((x_dot + mul_add(t37, -t48, t18 * t47)) + mul_add(t60, -t22, t24 * t59))
+            + mul_add(t63, -t45, t62 * t25))
         + mul_add(t66, -t72, t65 * t70);
-    velocity[1][2] = (((z_dot + mul_add(t44, -t47, t45 * t46)) + mul_add(t59, -t21, t58 * t22))
-            + mul_add(t62, -t28, t61 * t36))
+    velocity[1][2] = (((z_dot + mul_add(t36, -t47, t37 * t46)) + mul_add(t59, -t21, t58 * t22))
+            + mul_add(t62, -t43, t61 * t45))
         + mul_add(t65, -t71, t64 * t72);
 }
 
@@ -690,34 +690,34 @@ pub fn frame_bias_accelerations(
     let t35 = t29 * a2_q3_dot;
     let t36 = t33 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t37 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-    let t38 = mul_add(t10, -s_a2_q2, c_a2_q2 * t37);
-    let t39 = p.a2_q3_origin_x * t38;
-    let t40 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-    let t41 = mul_add(t10, -s_a1_q2, c_a1_q2 * t40);
-    let t42 = p.a1_q3_origin_x * t41;
-    let t43 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
-    let t44 = a2_q2_dot * t43;
-    let t45 = a2_q3_dot * t43;
-    let t46 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
-    let t47 = a1_q2_dot * t46;
-    let t48 = a1_q3_dot * t46;
-    let t49 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-    let t50 = mul_add(t12, -s_a2_q2, c_a2_q2 * t49);
-    let t51 = p.a2_q3_origin_x * t50;
-    let t52 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-    let t53 = mul_add(t12, -s_a1_q2, c_a1_q2 * t52);
-    let t54 = p.a1_q3_origin_x * t53;
-    let t55 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-    let t56 = a2_q2_dot * t55;
-    let t57 = a2_q3_dot * t55;
-    let t58 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-    let t59 = a1_q2_dot * t58;
-    let t60 = a1_q3_dot * t58;
-    let t61 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
-    let t62 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
-    let t63 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
-    let t64 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+    let t37 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t38 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+    let t39 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t40 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t41 = a1_q2_dot * t40;
+    let t42 = a1_q3_dot * t40;
+    let t43 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t44 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+    let t45 = a1_q2_dot * t44;
+    let t46 = a1_q3_dot * t44;
+    let t47 = mul_add(t10, -s_a1_q2, c_a1_q2 * t39);
+    let t48 = p.a1_q3_origin_x * t47;
+    let t49 = mul_add(t12, -s_a1_q2, c_a1_q2 * t43);
+    let t50 = p.a1_q3_origin_x * t49;
+    let t51 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t52 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+    let t53 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t54 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t55 = a2_q2_dot * t54;
+    let t56 = a2_q3_dot * t54;
+    let t57 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t58 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+    let t59 = a2_q2_dot * t58;
+    let t60 = a2_q3_dot * t58;
+    let t61 = mul_add(t10, -s_a2_q2, c_a2_q2 * t53);
+    let t62 = p.a2_q3_origin_x * t61;
+    let t63 = mul_add(t12, -s_a2_q2, c_a2_q2 * t57);
+    let t64 = p.a2_q3_origin_x * t63;
     let t65 = pitch_dot * t2;
     let t66 = pitch_dot * t3;
     let t67 = mul_add(t66, t1, t65 * t0);
@@ -726,9 +726,9 @@ pub fn frame_bias_accelerations(
     let t70 = yaw_dot + t6;
     let t71 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t65, t1 * t6));
     let t72 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t66, -t0 * t6));
-    let t73 = mul_add(t62, -t70, t13 * t69);
-    let t74 = mul_add(t13, -t68, t61 * t70);
-    let t75 = mul_add(t61, -t69, t62 * t68);
+    let t73 = mul_add(t38, -t70, t13 * t69);
+    let t74 = mul_add(t13, -t68, t37 * t70);
+    let t75 = mul_add(t37, -t69, t38 * t68);
     let t76 = a1_q1_dot * t7;
     let t77 = t68 + t14;
     let t78 = t69 + t15;
@@ -739,27 +739,27 @@ pub fn frame_bias_accelerations(
     let t83 = mul_add(t79, -t20, t22 * t78);
     let t84 = mul_add(t22, -t77, t79 * t19);
     let t85 = mul_add(t78, -t19, t77 * t20);
-    let t86 = t77 + t47;
-    let t87 = t78 + t59;
+    let t86 = t77 + t41;
+    let t87 = t78 + t45;
     let t88 = t79 + t18;
-    let t89 = t80 + mul_add(t79, -t59, t78 * t18);
-    let t90 = t81 + mul_add(t77, -t18, t79 * t47);
-    let t91 = t82 + mul_add(t78, -t47, t77 * t59);
-    let t92 = mul_add(t88, -t54, t87 * t24);
-    let t93 = mul_add(t86, -t24, t88 * t42);
-    let t94 = mul_add(t87, -t42, t86 * t54);
-    let t95 = t86 + t48;
-    let t96 = t87 + t60;
+    let t89 = t80 + mul_add(t79, -t45, t78 * t18);
+    let t90 = t81 + mul_add(t77, -t18, t79 * t41);
+    let t91 = t82 + mul_add(t78, -t41, t77 * t45);
+    let t92 = mul_add(t88, -t50, t87 * t24);
+    let t93 = mul_add(t86, -t24, t88 * t48);
+    let t94 = mul_add(t87, -t48, t86 * t50);
+    let t95 = t86 + t42;
+    let t96 = t87 + t46;
     let t97 = t88 + t23;
-    let t98 = t89 + mul_add(t88, -t60, t87 * t23);
+    let t98 = t89 + mul_add(t88, -t46, t87 * t23);
     bias[0][3] = t98;
-    let t99 = t90 + mul_add(t86, -t23, t88 * t48);
+    let t99 = t90 + mul_add(t86, -t23, t88 * t42);
     bias[0][4] = t99;
-    let t100 = t91 + mul_add(t87, -t48, t86 * t60);
+    let t100 = t91 + mul_add(t87, -t42, t86 * t46);
     bias[0][5] = t100;
-    let t101 = mul_add(t64, -t70, t25 * t69);
-    let t102 = mul_add(t25, -t68, t63 * t70);
-    let t103 = mul_add(t63, -t69, t64 * t68);
+    let t101 = mul_add(t52, -t70, t25 * t69);
+    let t102 = mul_add(t25, -t68, t51 * t70);
+    let t103 = mul_add(t51, -t69, t52 * t68);
     let t104 = a2_q1_dot * t7;
     let t105 = t68 + t26;
     let t106 = t69 + t27;
@@ -770,23 +770,23 @@ pub fn frame_bias_accelerations(
     let t111 = mul_add(t107, -t32, t34 * t106);
     let t112 = mul_add(t34, -t105, t107 * t31);
     let t113 = mul_add(t106, -t31, t105 * t32);
-    let t114 = t105 + t44;
-    let t115 = t106 + t56;
+    let t114 = t105 + t55;
+    let t115 = t106 + t59;
     let t116 = t107 + t30;
-    let t117 = t108 + mul_add(t107, -t56, t106 * t30);
-    let t118 = t109 + mul_add(t105, -t30, t107 * t44);
-    let t119 = t110 + mul_add(t106, -t44, t105 * t56);
-    let t120 = mul_add(t116, -t51, t115 * t36);
-    let t121 = mul_add(t114, -t36, t116 * t39);
-    let t122 = mul_add(t115, -t39, t114 * t51);
-    let t123 = t114 + t45;
-    let t124 = t115 + t57;
+    let t117 = t108 + mul_add(t107, -t59, t106 * t30);
+    let t118 = t109 + mul_add(t105, -t30, t107 * t55);
+    let t119 = t110 + mul_add(t106, -t55, t105 * t59);
+    let t120 = mul_add(t116, -t64, t115 * t36);
+    let t121 = mul_add(t114, -t36, t116 * t62);
+    let t122 = mul_add(t115, -t62, t114 * t64);
+    let t123 = t114 + t56;
+    let t124 = t115 + t60;
     let t125 = t116 + t35;
-    let t126 = t117 + mul_add(t116, -t57, t115 * t35);
+    let t126 = t117 + mul_add(t116, -t60, t115 * t35);
     bias[1][3] = t126;
-    let t127 = t118 + mul_add(t114, -t35, t116 * t45);
+    let t127 = t118 + mul_add(t114, -t35, t116 * t56);
     bias[1][4] = t127;
-    let t128 = t119 + mul_add(t115, -t45, t114 * t57);
+    let t128 = t119 + mul_add(t115, -t56, t114 * t60);
     bias[1][5] = t128;
     let t129 = mul_add(
         mul_add(c_a1_q2, t7, t16 * s_a1_q2),
@@ -795,28 +795,28 @@ pub fn frame_bias_accelerations(
     ) * p.a1_tool_position_x;
     let t130 = mul_add(
         s_a1_q3,
-        -mul_add(t10, c_a1_q2, s_a1_q2 * t40),
-        c_a1_q3 * t41,
+        -mul_add(t10, c_a1_q2, s_a1_q2 * t39),
+        c_a1_q3 * t47,
     ) * p.a1_tool_position_x;
     let t131 = mul_add(
         s_a1_q3,
-        -mul_add(t12, c_a1_q2, s_a1_q2 * t52),
-        c_a1_q3 * t53,
+        -mul_add(t12, c_a1_q2, s_a1_q2 * t43),
+        c_a1_q3 * t49,
     ) * p.a1_tool_position_x;
     let t132 = mul_add(t97, -t131, t96 * t129);
     let t133 = mul_add(t95, -t129, t97 * t130);
-    bias[0][2] = (((mul_add(t61, -t72, t62 * t71) + mul_add(t69, -t73, t68 * t74))
+    bias[0][2] = (((mul_add(t37, -t72, t38 * t71) + mul_add(t69, -t73, t68 * t74))
                 + (mul_add(t81, -t19, t80 * t20) + mul_add(t78, -t83, t77 * t84)))
-            + (mul_add(t90, -t42, t89 * t54) + mul_add(t87, -t92, t86 * t93)))
+            + (mul_add(t90, -t48, t89 * t50) + mul_add(t87, -t92, t86 * t93)))
         + (mul_add(t99, -t130, t98 * t131) + mul_add(t96, -t132, t95 * t133));
     let t134 = mul_add(t96, -t130, t95 * t131);
-    bias[0][0] = (((mul_add(t62, -t67, t13 * t72) + mul_add(t70, -t74, t69 * t75))
+    bias[0][0] = (((mul_add(t38, -t67, t13 * t72) + mul_add(t70, -t74, t69 * t75))
                 + (mul_add(t82, -t20, t22 * t81) + mul_add(t79, -t84, t78 * t85)))
-            + (mul_add(t91, -t54, t90 * t24) + mul_add(t88, -t93, t87 * t94)))
+            + (mul_add(t91, -t50, t90 * t24) + mul_add(t88, -t93, t87 * t94)))
         + (mul_add(t100, -t131, t99 * t129) + mul_add(t97, -t133, t96 * t134));
-    bias[0][1] = (((mul_add(t13, -t71, t61 * t67) + mul_add(t68, -t75, t70 * t73))
+    bias[0][1] = (((mul_add(t13, -t71, t37 * t67) + mul_add(t68, -t75, t70 * t73))
                 + (mul_add(t22, -t80, t82 * t19) + mul_add(t77, -t85, t79 * t83)))
-            + (mul_add(t89, -t24, t91 * t42) + mul_add(t86, -t94, t88 * t92)))
+            + (mul_add(t89, -t24, t91 * t48) + mul_add(t86, -t94, t88 * t92)))
         + (mul_add(t98, -t129, t100 * t130) + mul_add(t95, -t134, t97 * t132));
     let t135 = mul_add(
         mul_add(c_a2_q2, t7, t28 * s_a2_q2),
@@ -825,28 +825,28 @@ pub fn frame_bias_accelerations(
     ) * p.a2_tool_position_x;
     let t136 = mul_add(
         s_a2_q3,
-        -mul_add(t10, c_a2_q2, s_a2_q2 * t37),
-        c_a2_q3 * t38,
+        -mul_add(t10, c_a2_q2, s_a2_q2 * t53),
+        c_a2_q3 * t61,
     ) * p.a2_tool_position_x;
     let t137 = mul_add(
         s_a2_q3,
-        -mul_add(t12, c_a2_q2, s_a2_q2 * t49),
-        c_a2_q3 * t50,
+        -mul_add(t12, c_a2_q2, s_a2_q2 * t57),
+        c_a2_q3 * t63,
     ) * p.a2_tool_position_x;
     let t138 = mul_add(t125, -t137, t124 * t135);
     let t139 = mul_add(t123, -t135, t125 * t136);
-    bias[1][2] = (((mul_add(t63, -t72, t64 * t71) + mul_add(t69, -t101, t68 * t102))
+    bias[1][2] = (((mul_add(t51, -t72, t52 * t71) + mul_add(t69, -t101, t68 * t102))
                 + (mul_add(t109, -t31, t108 * t32) + mul_add(t106, -t111, t105 * t112)))
-            + (mul_add(t118, -t39, t117 * t51) + mul_add(t115, -t120, t114 * t121)))
+            + (mul_add(t118, -t62, t117 * t64) + mul_add(t115, -t120, t114 * t121)))
         + (mul_add(t127, -t136, t126 * t137) + mul_add(t124, -t138, t123 * t139));
     let t140 = mul_add(t124, -t136, t123 * t137);
-    bias[1][0] = (((mul_add(t64, -t67, t25 * t72) + mul_add(t70, -t102, t69 * t103))
+    bias[1][0] = (((mul_add(t52, -t67, t25 * t72) + mul_add(t70, -t102, t69 * t103))
                 + (mul_add(t110, -t32, t34 * t109) + mul_add(t107, -t112, t106 * t113)))
-            + (mul_add(t119, -t51, t118 * t36) + mul_add(t116, -t121, t115 * t122)))
+            + (mul_add(t119, -t64, t118 * t36) + mul_add(t116, -t121, t115 * t122)))
         + (mul_add(t128, -t137, t127 * t135) + mul_add(t125, -t139, t124 * t140));
-    bias[1][1] = (((mul_add(t25, -t71, t63 * t67) + mul_add(t68, -t103, t70 * t101))
+    bias[1][1] = (((mul_add(t25, -t71, t51 * t67) + mul_add(t68, -t103, t70 * t101))
                 + (mul_add(t34, -t108, t110 * t31) + mul_add(t105, -t113, t107 * t111)))
-            + (mul_add(t117, -t36, t119 * t39) + mul_add(t114, -t122, t116 * t120)))
+            + (mul_add(t117, -t36, t119 * t62) + mul_add(t114, -t122, t116 * t120)))
         + (mul_add(t126, -t135, t128 * t136) + mul_add(t123, -t140, t125 * t138));
 }
 
@@ -1049,74 +1049,74 @@ pub fn frame_kinematics(
     let t48 = mul_add(t43, -s_a2_q3, t42 * c_a2_q3);
     rotation[1][2][0] = t48;
     let t49 = t45 + t47;
-    let t50 = mul_add(s_a2_q1, -t3, t11 * c_a2_q1);
-    let t51 = mul_add(t12, c_a2_q2, s_a2_q2 * t50);
-    let t52 = mul_add(t12, -s_a2_q2, c_a2_q2 * t50);
-    rotation[1][0][2] = mul_add(c_a2_q3, t51, s_a2_q3 * t52);
-    let t53 = p.a2_q3_origin_x * t52;
-    let t54 = mul_add(s_a2_q3, -t51, c_a2_q3 * t52);
-    rotation[1][0][0] = t54;
-    let t55 = mul_add(s_a1_q1, -t3, t11 * c_a1_q1);
-    let t56 = mul_add(t12, c_a1_q2, s_a1_q2 * t55);
-    let t57 = mul_add(t12, -s_a1_q2, c_a1_q2 * t55);
-    rotation[0][0][2] = mul_add(c_a1_q3, t56, s_a1_q3 * t57);
-    let t58 = p.a1_q3_origin_x * t57;
-    let t59 = mul_add(s_a1_q3, -t56, c_a1_q3 * t57);
-    rotation[0][0][0] = t59;
-    let t60 = mul_add(t11, -s_a2_q1, -c_a2_q1 * t3);
-    rotation[1][0][1] = t60;
-    jacobian[1][3][10] = t60;
-    jacobian[1][3][11] = t60;
-    let t61 = a2_q2_dot * t60;
-    let t62 = a2_q3_dot * t60;
-    let t63 = mul_add(t11, -s_a1_q1, -c_a1_q1 * t3);
-    rotation[0][0][1] = t63;
-    jacobian[0][3][7] = t63;
-    jacobian[0][3][8] = t63;
-    let t64 = a1_q2_dot * t63;
-    let t65 = a1_q3_dot * t63;
-    let t66 = mul_add(s_a2_q1, t2, t13 * c_a2_q1);
-    let t67 = mul_add(t14, c_a2_q2, s_a2_q2 * t66);
-    let t68 = mul_add(t14, -s_a2_q2, c_a2_q2 * t66);
-    rotation[1][1][2] = mul_add(c_a2_q3, t67, s_a2_q3 * t68);
-    let t69 = p.a2_q3_origin_x * t68;
-    let t70 = mul_add(s_a2_q3, -t67, c_a2_q3 * t68);
-    rotation[1][1][0] = t70;
-    let t71 = mul_add(s_a1_q1, t2, t13 * c_a1_q1);
-    let t72 = mul_add(t14, c_a1_q2, s_a1_q2 * t71);
-    let t73 = mul_add(t14, -s_a1_q2, c_a1_q2 * t71);
-    rotation[0][1][2] = mul_add(c_a1_q3, t72, s_a1_q3 * t73);
-    let t74 = p.a1_q3_origin_x * t73;
-    let t75 = mul_add(s_a1_q3, -t72, c_a1_q3 * t73);
-    rotation[0][1][0] = t75;
-    let t76 = mul_add(t13, -s_a2_q1, c_a2_q1 * t2);
-    rotation[1][1][1] = t76;
-    jacobian[1][4][10] = t76;
-    jacobian[1][4][11] = t76;
-    let t77 = a2_q2_dot * t76;
-    let t78 = a2_q3_dot * t76;
-    let t79 = mul_add(t13, -s_a1_q1, c_a1_q1 * t2);
-    rotation[0][1][1] = t79;
-    jacobian[0][4][7] = t79;
-    jacobian[0][4][8] = t79;
-    let t80 = a1_q2_dot * t79;
-    let t81 = a1_q3_dot * t79;
-    let t82 = mul_add(p.a1_mount_y, -t3, mul_add(t12, p.a1_mount_z, t11 * p.a1_mount_x));
-    let t83 = mul_add(t14, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t13 * p.a1_mount_x));
-    let t84 = x + t82;
-    let t85 = y + t83;
-    let t86 = t84 + t23;
-    let t87 = t85 + t24;
-    let t88 = t86 + t58;
-    let t89 = t87 + t74;
-    let t90 = mul_add(p.a2_mount_y, -t3, mul_add(t12, p.a2_mount_z, t11 * p.a2_mount_x));
-    let t91 = mul_add(t14, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t13 * p.a2_mount_x));
-    let t92 = x + t90;
-    let t93 = y + t91;
-    let t94 = t92 + t40;
-    let t95 = t93 + t41;
-    let t96 = t94 + t53;
-    let t97 = t95 + t69;
+    let t50 = mul_add(p.a1_mount_y, -t3, mul_add(t12, p.a1_mount_z, t11 * p.a1_mount_x));
+    let t51 = mul_add(t14, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t13 * p.a1_mount_x));
+    let t52 = x + t50;
+    let t53 = y + t51;
+    let t54 = mul_add(s_a1_q1, -t3, t11 * c_a1_q1);
+    let t55 = mul_add(c_a1_q1, -t3, -t11 * s_a1_q1);
+    rotation[0][0][1] = t55;
+    jacobian[0][3][7] = t55;
+    jacobian[0][3][8] = t55;
+    let t56 = a1_q2_dot * t55;
+    let t57 = a1_q3_dot * t55;
+    let t58 = mul_add(s_a1_q1, t2, t13 * c_a1_q1);
+    let t59 = mul_add(t13, -s_a1_q1, c_a1_q1 * t2);
+    rotation[0][1][1] = t59;
+    jacobian[0][4][7] = t59;
+    jacobian[0][4][8] = t59;
+    let t60 = a1_q2_dot * t59;
+    let t61 = a1_q3_dot * t59;
+    let t62 = mul_add(t12, -s_a1_q2, c_a1_q2 * t54);
+    let t63 = p.a1_q3_origin_x * t62;
+    let t64 = mul_add(t12, c_a1_q2, s_a1_q2 * t54);
+    rotation[0][0][2] = mul_add(c_a1_q3, t64, s_a1_q3 * t62);
+    let t65 = mul_add(t14, -s_a1_q2, c_a1_q2 * t58);
+    let t66 = p.a1_q3_origin_x * t65;
+    let t67 = mul_add(t14, c_a1_q2, s_a1_q2 * t58);
+    rotation[0][1][2] = mul_add(c_a1_q3, t67, s_a1_q3 * t65);
+    let t68 = t52 + t23;
+    let t69 = t53 + t24;
+    let t70 = mul_add(s_a1_q3, -t64, c_a1_q3 * t62);
+    rotation[0][0][0] = t70;
+    let t71 = mul_add(s_a1_q3, -t67, c_a1_q3 * t65);
+    rotation[0][1][0] = t71;
+    let t72 = t68 + t63;
+    let t73 = t69 + t66;
+    let t74 = mul_add(p.a2_mount_y, -t3, mul_add(t12, p.a2_mount_z, t11 * p.a2_mount_x));
+    let t75 = mul_add(t14, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t13 * p.a2_mount_x));
+    let t76 = x + t74;
+    let t77 = y + t75;
+    let t78 = mul_add(s_a2_q1, -t3, t11 * c_a2_q1);
+    let t79 = mul_add(c_a2_q1, -t3, -t11 * s_a2_q1);
+    rotation[1][0][1] = t79;
+    jacobian[1][3][10] = t79;
+    jacobian[1][3][11] = t79;
+    let t80 = a2_q2_dot * t79;
+    let t81 = a2_q3_dot * t79;
+    let t82 = mul_add(s_a2_q1, t2, t13 * c_a2_q1);
+    let t83 = mul_add(t13, -s_a2_q1, c_a2_q1 * t2);
+    rotation[1][1][1] = t83;
+    jacobian[1][4][10] = t83;
+    jacobian[1][4][11] = t83;
+    let t84 = a2_q2_dot * t83;
+    let t85 = a2_q3_dot * t83;
+    let t86 = mul_add(t12, -s_a2_q2, c_a2_q2 * t78);
+    let t87 = p.a2_q3_origin_x * t86;
+    let t88 = mul_add(t12, c_a2_q2, s_a2_q2 * t78);
+    rotation[1][0][2] = mul_add(c_a2_q3, t88, s_a2_q3 * t86);
+    let t89 = mul_add(t14, -s_a2_q2, c_a2_q2 * t82);
+    let t90 = p.a2_q3_origin_x * t89;
+    let t91 = mul_add(t14, c_a2_q2, s_a2_q2 * t82);
+    rotation[1][1][2] = mul_add(c_a2_q3, t91, s_a2_q3 * t89);
+    let t92 = t76 + t40;
+    let t93 = t77 + t41;
+    let t94 = mul_add(s_a2_q3, -t88, c_a2_q3 * t86);
+    rotation[1][0][0] = t94;
+    let t95 = mul_add(s_a2_q3, -t91, c_a2_q3 * t89);
+    rotation[1][1][0] = t95;
+    let t96 = t92 + t87;
+    let t97 = t93 + t90;
     let t98 = pitch_dot * t2;
     let t99 = pitch_dot * t3;
     let t100 = mul_add(t99, t1, t98 * t0);
@@ -1125,9 +1125,9 @@ pub fn frame_kinematics(
     let t103 = yaw_dot + t8;
     let t104 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t98, t1 * t8));
     let t105 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t99, -t0 * t8));
-    let t106 = mul_add(t83, -t103, t16 * t102);
-    let t107 = mul_add(t16, -t101, t82 * t103);
-    let t108 = mul_add(t82, -t102, t83 * t101);
+    let t106 = mul_add(t51, -t103, t16 * t102);
+    let t107 = mul_add(t16, -t101, t50 * t103);
+    let t108 = mul_add(t50, -t102, t51 * t101);
     let t109 = a1_q1_dot * t9;
     let t110 = t101 + t18;
     let t111 = t102 + t19;
@@ -1138,27 +1138,27 @@ pub fn frame_kinematics(
     let t116 = mul_add(t112, -t24, t27 * t111);
     let t117 = mul_add(t27, -t110, t112 * t23);
     let t118 = mul_add(t111, -t23, t110 * t24);
-    let t119 = t110 + t64;
-    let t120 = t111 + t80;
+    let t119 = t110 + t56;
+    let t120 = t111 + t60;
     let t121 = t112 + t22;
-    let t122 = t113 + mul_add(t112, -t80, t111 * t22);
-    let t123 = t114 + mul_add(t110, -t22, t112 * t64);
-    let t124 = t115 + mul_add(t111, -t64, t110 * t80);
-    let t125 = mul_add(t121, -t74, t120 * t30);
-    let t126 = mul_add(t119, -t30, t121 * t58);
-    let t127 = mul_add(t120, -t58, t119 * t74);
-    let t128 = t119 + t65;
-    let t129 = t120 + t81;
+    let t122 = t113 + mul_add(t112, -t60, t111 * t22);
+    let t123 = t114 + mul_add(t110, -t22, t112 * t56);
+    let t124 = t115 + mul_add(t111, -t56, t110 * t60);
+    let t125 = mul_add(t121, -t66, t120 * t30);
+    let t126 = mul_add(t119, -t30, t121 * t63);
+    let t127 = mul_add(t120, -t63, t119 * t66);
+    let t128 = t119 + t57;
+    let t129 = t120 + t61;
     let t130 = t121 + t29;
-    let t131 = t122 + mul_add(t121, -t81, t120 * t29);
+    let t131 = t122 + mul_add(t121, -t61, t120 * t29);
     bias[0][3] = t131;
-    let t132 = t123 + mul_add(t119, -t29, t121 * t65);
+    let t132 = t123 + mul_add(t119, -t29, t121 * t57);
     bias[0][4] = t132;
-    let t133 = t124 + mul_add(t120, -t65, t119 * t81);
+    let t133 = t124 + mul_add(t120, -t57, t119 * t61);
     bias[0][5] = t133;
-    let t134 = mul_add(t91, -t103, t33 * t102);
-    let t135 = mul_add(t33, -t101, t90 * t103);
-    let t136 = mul_add(t90, -t102, t91 * t101);
+    let t134 = mul_add(t75, -t103, t33 * t102);
+    let t135 = mul_add(t33, -t101, t74 * t103);
+    let t136 = mul_add(t74, -t102, t75 * t101);
     let t137 = a2_q1_dot * t9;
     let t138 = t101 + t35;
     let t139 = t102 + t36;
@@ -1169,62 +1169,62 @@ pub fn frame_kinematics(
     let t144 = mul_add(t140, -t41, t44 * t139);
     let t145 = mul_add(t44, -t138, t140 * t40);
     let t146 = mul_add(t139, -t40, t138 * t41);
-    let t147 = t138 + t61;
-    let t148 = t139 + t77;
+    let t147 = t138 + t80;
+    let t148 = t139 + t84;
     let t149 = t140 + t39;
-    let t150 = t141 + mul_add(t140, -t77, t139 * t39);
-    let t151 = t142 + mul_add(t138, -t39, t140 * t61);
-    let t152 = t143 + mul_add(t139, -t61, t138 * t77);
-    let t153 = mul_add(t149, -t69, t148 * t47);
-    let t154 = mul_add(t147, -t47, t149 * t53);
-    let t155 = mul_add(t148, -t53, t147 * t69);
-    let t156 = t147 + t62;
-    let t157 = t148 + t78;
+    let t150 = t141 + mul_add(t140, -t84, t139 * t39);
+    let t151 = t142 + mul_add(t138, -t39, t140 * t80);
+    let t152 = t143 + mul_add(t139, -t80, t138 * t84);
+    let t153 = mul_add(t149, -t90, t148 * t47);
+    let t154 = mul_add(t147, -t47, t149 * t87);
+    let t155 = mul_add(t148, -t87, t147 * t90);
+    let t156 = t147 + t81;
+    let t157 = t148 + t85;
     let t158 = t149 + t46;
-    let t159 = t150 + mul_add(t149, -t78, t148 * t46);
+    let t159 = t150 + mul_add(t149, -t85, t148 * t46);
     bias[1][3] = t159;
-    let t160 = t151 + mul_add(t147, -t46, t149 * t62);
+    let t160 = t151 + mul_add(t147, -t46, t149 * t81);
     bias[1][4] = t160;
-    let t161 = t152 + mul_add(t148, -t62, t147 * t78);
+    let t161 = t152 + mul_add(t148, -t81, t147 * t85);
     bias[1][5] = t161;
     let t162 = t31 * p.a1_tool_position_x;
-    let t163 = t59 * p.a1_tool_position_x;
-    let t164 = t75 * p.a1_tool_position_x;
-    let t165 = t88 + t163;
+    let t163 = t70 * p.a1_tool_position_x;
+    let t164 = t71 * p.a1_tool_position_x;
+    let t165 = t72 + t163;
     position[0][0] = t165;
-    let t166 = t89 + t164;
+    let t166 = t73 + t164;
     position[0][1] = t166;
     let t167 = t32 + t162;
     position[0][2] = t167;
     let t168 = mul_add(t130, -t164, t129 * t162);
     let t169 = mul_add(t128, -t162, t130 * t163);
-    bias[0][2] = (((mul_add(t82, -t105, t83 * t104) + mul_add(t102, -t106, t101 * t107))
+    bias[0][2] = (((mul_add(t50, -t105, t51 * t104) + mul_add(t102, -t106, t101 * t107))
                 + (mul_add(t114, -t23, t113 * t24) + mul_add(t111, -t116, t110 * t117)))
-            + (mul_add(t123, -t58, t122 * t74) + mul_add(t120, -t125, t119 * t126)))
+            + (mul_add(t123, -t63, t122 * t66) + mul_add(t120, -t125, t119 * t126)))
         + (mul_add(t132, -t163, t131 * t164) + mul_add(t129, -t168, t128 * t169));
     let t170 = mul_add(t129, -t163, t128 * t164);
-    bias[0][0] = (((mul_add(t83, -t100, t16 * t105) + mul_add(t103, -t107, t102 * t108))
+    bias[0][0] = (((mul_add(t51, -t100, t16 * t105) + mul_add(t103, -t107, t102 * t108))
                 + (mul_add(t115, -t24, t27 * t114) + mul_add(t112, -t117, t111 * t118)))
-            + (mul_add(t124, -t74, t123 * t30) + mul_add(t121, -t126, t120 * t127)))
+            + (mul_add(t124, -t66, t123 * t30) + mul_add(t121, -t126, t120 * t127)))
         + (mul_add(t133, -t164, t132 * t162) + mul_add(t130, -t169, t129 * t170));
-    bias[0][1] = (((mul_add(t16, -t104, t82 * t100) + mul_add(t101, -t108, t103 * t106))
+    bias[0][1] = (((mul_add(t16, -t104, t50 * t100) + mul_add(t101, -t108, t103 * t106))
                 + (mul_add(t27, -t113, t115 * t23) + mul_add(t110, -t118, t112 * t116)))
-            + (mul_add(t122, -t30, t124 * t58) + mul_add(t119, -t127, t121 * t125)))
+            + (mul_add(t122, -t30, t124 * t63) + mul_add(t119, -t127, t121 * t125)))
         + (mul_add(t131, -t162, t133 * t163) + mul_add(t128, -t170, t130 * t168));
-    let t171 = -t88 + t165;
-    let t172 = -t89 + t166;
-    jacobian[0][2][8] = mul_add(t79, -t171, t63 * t172);
+    let t171 = -t72 + t165;
+    let t172 = -t73 + t166;
+    jacobian[0][2][8] = mul_add(t59, -t171, t55 * t172);
     let t173 = -t32 + t167;
-    jacobian[0][0][8] = mul_add(t21, -t172, t79 * t173);
-    jacobian[0][1][8] = mul_add(t63, -t173, t21 * t171);
-    let t174 = -t86 + t165;
-    let t175 = -t87 + t166;
-    jacobian[0][2][7] = mul_add(t79, -t174, t63 * t175);
+    jacobian[0][0][8] = mul_add(t21, -t172, t59 * t173);
+    jacobian[0][1][8] = mul_add(t55, -t173, t21 * t171);
+    let t174 = -t68 + t165;
+    let t175 = -t69 + t166;
+    jacobian[0][2][7] = mul_add(t59, -t174, t55 * t175);
     let t176 = -t28 + t167;
-    jacobian[0][0][7] = mul_add(t21, -t175, t79 * t176);
-    jacobian[0][1][7] = mul_add(t63, -t176, t21 * t174);
-    let t177 = -t84 + t165;
-    let t178 = -t85 + t166;
+    jacobian[0][0][7] = mul_add(t21, -t175, t59 * t176);
+    jacobian[0][1][7] = mul_add(t55, -t176, t21 * t174);
+    let t177 = -t52 + t165;
+    let t178 = -t53 + t166;
     jacobian[0][2][6] = mul_add(t14, -t177, t12 * t178);
     let t179 = -t17 + t167;
     jacobian[0][0][6] = mul_add(t178, -t9, t14 * t179);
@@ -1241,8 +1241,8 @@ pub fn frame_kinematics(
     jacobian[0][1][4] = -c_yaw * t182;
     jacobian[0][1][5] = mul_add(t182, t3, s_roll * t180);
     let t183 = t48 * p.a2_tool_position_x;
-    let t184 = t54 * p.a2_tool_position_x;
-    let t185 = t70 * p.a2_tool_position_x;
+    let t184 = t94 * p.a2_tool_position_x;
+    let t185 = t95 * p.a2_tool_position_x;
     let t186 = t96 + t184;
     position[1][0] = t186;
     let t187 = t97 + t185;
@@ -1251,33 +1251,33 @@ pub fn frame_kinematics(
     position[1][2] = t188;
     let t189 = mul_add(t158, -t185, t157 * t183);
     let t190 = mul_add(t156, -t183, t158 * t184);
-    bias[1][2] = (((mul_add(t90, -t105, t91 * t104) + mul_add(t102, -t134, t101 * t135))
+    bias[1][2] = (((mul_add(t74, -t105, t75 * t104) + mul_add(t102, -t134, t101 * t135))
                 + (mul_add(t142, -t40, t141 * t41) + mul_add(t139, -t144, t138 * t145)))
-            + (mul_add(t151, -t53, t150 * t69) + mul_add(t148, -t153, t147 * t154)))
+            + (mul_add(t151, -t87, t150 * t90) + mul_add(t148, -t153, t147 * t154)))
         + (mul_add(t160, -t184, t159 * t185) + mul_add(t157, -t189, t156 * t190));
     let t191 = mul_add(t157, -t184, t156 * t185);
-    bias[1][0] = (((mul_add(t91, -t100, t33 * t105) + mul_add(t103, -t135, t102 * t136))
+    bias[1][0] = (((mul_add(t75, -t100, t33 * t105) + mul_add(t103, -t135, t102 * t136))
                 + (mul_add(t143, -t41, t44 * t142) + mul_add(t140, -t145, t139 * t146)))
-            + (mul_add(t152, -t69, t151 * t47) + mul_add(t149, -t154, t148 * t155)))
+            + (mul_add(t152, -t90, t151 * t47) + mul_add(t149, -t154, t148 * t155)))
         + (mul_add(t161, -t185, t160 * t183) + mul_add(t158, -t190, t157 * t191));
-    bias[1][1] = (((mul_add(t33, -t104, t90 * t100) + mul_add(t101, -t136, t103 * t134))
+    bias[1][1] = (((mul_add(t33, -t104, t74 * t100) + mul_add(t101, -t136, t103 * t134))
                 + (mul_add(t44, -t141, t143 * t40) + mul_add(t138, -t146, t140 * t144)))
-            + (mul_add(t150, -t47, t152 * t53) + mul_add(t147, -t155, t149 * t153)))
+            + (mul_add(t150, -t47, t152 * t87) + mul_add(t147, -t155, t149 * t153)))
         + (mul_add(t159, -t183, t161 * t184) + mul_add(t156, -t191, t158 * t189));
     let t192 = -t96 + t186;
     let t193 = -t97 + t187;
-    jacobian[1][2][11] = mul_add(t76, -t192, t60 * t193);
+    jacobian[1][2][11] = mul_add(t83, -t192, t79 * t193);
     let t194 = -t49 + t188;
-    jacobian[1][0][11] = mul_add(t38, -t193, t76 * t194);
-    jacobian[1][1][11] = mul_add(t60, -t194, t38 * t192);
-    let t195 = -t94 + t186;
-    let t196 = -t95 + t187;
-    jacobian[1][2][10] = mul_add(t76, -t195, t60 * t196);
+    jacobian[1][0][11] = mul_add(t38, -t193, t83 * t194);
+    jacobian[1][1][11] = mul_add(t79, -t194, t38 * t192);
+    let t195 = -t92 + t186;
+    let t196 = -t93 + t187;
+    jacobian[1][2][10] = mul_add(t83, -t195, t79 * t196);
     let t197 = -t45 + t188;
-    jacobian[1][0][10] = mul_add(t38, -t196, t76 * t197);
-    jacobian[1][1][10] = mul_add(t60, -t197, t38 * t195);
-    let t198 = -t92 + t186;
-    let t199 = -t93 + t187;
+    jacobian[1][0][10] = mul_add(t38, -t196, t83 * t197);
+    jacobian[1][1][10] = mul_add(t79, -t197, t38 * t195);
+    let t198 = -t76 + t186;
+    let t199 = -t77 + t187;
     jacobian[1][2][9] = mul_add(t14, -t198, t12 * t199);
     let t200 = -t34 + t188;
     jacobian[1][0][9] = mul_add(t199, -t9, t14 * t200);
@@ -1398,72 +1398,72 @@ pub fn center_of_mass(
     let t50 = t46 + t49;
     let t51 = p.a2_q2_mass + p.a2_q3_mass;
     let t52 = mul_add(mul_add(c_a2_q2, t7, t37 * s_a2_q2), -s_a2_q3, t44 * c_a2_q3) * p.a2_q3_com_x;
-    let t53 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-    let t54 = mul_add(t10, -s_a2_q2, c_a2_q2 * t53);
-    let t55 = p.a2_q2_com_x * t54;
-    let t56 = p.a2_q3_origin_x * t54;
-    let t57 = p.a2_q3_com_x * mul_add(
-        s_a2_q3,
-        -mul_add(t10, c_a2_q2, s_a2_q2 * t53),
-        c_a2_q3 * t54,
-    );
-    let t58 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-    let t59 = mul_add(t10, -s_a1_q2, c_a1_q2 * t58);
-    let t60 = p.a1_q2_com_x * t59;
-    let t61 = p.a1_q3_origin_x * t59;
-    let t62 = p.a1_q3_com_x * mul_add(
+    let t53 = t51;
+    let t54 = t31;
+    let t55 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t56 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+    let t57 = x + t55;
+    let t58 = y + t56;
+    let t59 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t60 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t61 = a1_q2_dot * t60;
+    let t62 = a1_q3_dot * t60;
+    let t63 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t64 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+    let t65 = a1_q2_dot * t64;
+    let t66 = a1_q3_dot * t64;
+    let t67 = mul_add(t10, -s_a1_q2, c_a1_q2 * t59);
+    let t68 = p.a1_q2_com_x * t67;
+    let t69 = p.a1_q3_origin_x * t67;
+    let t70 = mul_add(t12, -s_a1_q2, c_a1_q2 * t63);
+    let t71 = p.a1_q2_com_x * t70;
+    let t72 = p.a1_q3_origin_x * t70;
+    let t73 = t57 + t22;
+    let t74 = t58 + t23;
+    let t75 = p.a1_q3_com_x * mul_add(
         s_a1_q3,
-        -mul_add(t10, c_a1_q2, s_a1_q2 * t58),
-        c_a1_q3 * t59,
+        -mul_add(t10, c_a1_q2, s_a1_q2 * t59),
+        c_a1_q3 * t67,
     );
-    let t63 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
-    let t64 = a2_q2_dot * t63;
-    let t65 = a2_q3_dot * t63;
-    let t66 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
-    let t67 = a1_q2_dot * t66;
-    let t68 = a1_q3_dot * t66;
-    let t69 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-    let t70 = mul_add(t12, -s_a2_q2, c_a2_q2 * t69);
-    let t71 = p.a2_q2_com_x * t70;
-    let t72 = p.a2_q3_origin_x * t70;
-    let t73 = p.a2_q3_com_x * mul_add(
-        s_a2_q3,
-        -mul_add(t12, c_a2_q2, s_a2_q2 * t69),
-        c_a2_q3 * t70,
-    );
-    let t74 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-    let t75 = mul_add(t12, -s_a1_q2, c_a1_q2 * t74);
-    let t76 = p.a1_q2_com_x * t75;
-    let t77 = p.a1_q3_origin_x * t75;
-    let t78 = p.a1_q3_com_x * mul_add(
+    let t76 = p.a1_q3_com_x * mul_add(
         s_a1_q3,
-        -mul_add(t12, c_a1_q2, s_a1_q2 * t74),
-        c_a1_q3 * t75,
+        -mul_add(t12, c_a1_q2, s_a1_q2 * t63),
+        c_a1_q3 * t70,
     );
-    let t79 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-    let t80 = a2_q2_dot * t79;
-    let t81 = a2_q3_dot * t79;
-    let t82 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-    let t83 = a1_q2_dot * t82;
-    let t84 = a1_q3_dot * t82;
-    let t85 = t51;
-    let t86 = t31;
-    let t87 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
-    let t88 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
-    let t89 = x + t87;
-    let t90 = y + t88;
-    let t91 = t89 + t22;
-    let t92 = t90 + t23;
-    let t93 = t91 + t61;
-    let t94 = t92 + t77;
-    let t95 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
-    let t96 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
-    let t97 = x + t95;
-    let t98 = y + t96;
-    let t99 = t97 + t42;
-    let t100 = t98 + t43;
-    let t101 = t99 + t56;
-    let t102 = t100 + t72;
+    let t77 = t73 + t69;
+    let t78 = t74 + t72;
+    let t79 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t80 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+    let t81 = x + t79;
+    let t82 = y + t80;
+    let t83 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t84 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t85 = a2_q2_dot * t84;
+    let t86 = a2_q3_dot * t84;
+    let t87 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t88 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+    let t89 = a2_q2_dot * t88;
+    let t90 = a2_q3_dot * t88;
+    let t91 = mul_add(t10, -s_a2_q2, c_a2_q2 * t83);
+    let t92 = p.a2_q2_com_x * t91;
+    let t93 = p.a2_q3_origin_x * t91;
+    let t94 = mul_add(t12, -s_a2_q2, c_a2_q2 * t87);
+    let t95 = p.a2_q2_com_x * t94;
+    let t96 = p.a2_q3_origin_x * t94;
+    let t97 = t81 + t42;
+    let t98 = t82 + t43;
+    let t99 = p.a2_q3_com_x * mul_add(
+        s_a2_q3,
+        -mul_add(t10, c_a2_q2, s_a2_q2 * t83),
+        c_a2_q3 * t91,
+    );
+    let t100 = p.a2_q3_com_x * mul_add(
+        s_a2_q3,
+        -mul_add(t12, c_a2_q2, s_a2_q2 * t87),
+        c_a2_q3 * t94,
+    );
+    let t101 = t97 + t93;
+    let t102 = t98 + t96;
     let t103 = pitch_dot * t2;
     let t104 = pitch_dot * t3;
     let t105 = mul_add(t104, t1, t103 * t0);
@@ -1472,12 +1472,12 @@ pub fn center_of_mass(
     let t108 = yaw_dot + t6;
     let t109 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t103, t1 * t6));
     let t110 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t104, -t0 * t6));
-    let t111 = mul_add(t88, -t108, t13 * t107);
-    let t112 = mul_add(t13, -t106, t87 * t108);
-    let t113 = mul_add(t87, -t107, t88 * t106);
-    let t114 = mul_add(t88, -t105, t13 * t110) + mul_add(t108, -t112, t107 * t113);
-    let t115 = mul_add(t13, -t109, t87 * t105) + mul_add(t106, -t113, t108 * t111);
-    let t116 = mul_add(t87, -t110, t88 * t109) + mul_add(t107, -t111, t106 * t112);
+    let t111 = mul_add(t56, -t108, t13 * t107);
+    let t112 = mul_add(t13, -t106, t55 * t108);
+    let t113 = mul_add(t55, -t107, t56 * t106);
+    let t114 = mul_add(t56, -t105, t13 * t110) + mul_add(t108, -t112, t107 * t113);
+    let t115 = mul_add(t13, -t109, t55 * t105) + mul_add(t106, -t113, t108 * t111);
+    let t116 = mul_add(t55, -t110, t56 * t109) + mul_add(t107, -t111, t106 * t112);
     let t117 = a1_q1_dot * t7;
     let t118 = t106 + t15;
     let t119 = t107 + t16;
@@ -1491,27 +1491,27 @@ pub fn center_of_mass(
     let t127 = t114 + (mul_add(t123, -t23, t25 * t122) + mul_add(t120, -t125, t119 * t126));
     let t128 = t115 + (mul_add(t25, -t121, t123 * t22) + mul_add(t118, -t126, t120 * t124));
     let t129 = t116 + (mul_add(t122, -t22, t121 * t23) + mul_add(t119, -t124, t118 * t125));
-    let t130 = t118 + t67;
-    let t131 = t119 + t83;
+    let t130 = t118 + t61;
+    let t131 = t119 + t65;
     let t132 = t120 + t21;
-    let t133 = t121 + mul_add(t120, -t83, t119 * t21);
-    let t134 = t122 + mul_add(t118, -t21, t120 * t67);
-    let t135 = t123 + mul_add(t119, -t67, t118 * t83);
-    let t136 = mul_add(t132, -t77, t131 * t29);
-    let t137 = mul_add(t130, -t29, t132 * t61);
-    let t138 = mul_add(t131, -t61, t130 * t77);
-    let t139 = t130 + t68;
-    let t140 = t131 + t84;
+    let t133 = t121 + mul_add(t120, -t65, t119 * t21);
+    let t134 = t122 + mul_add(t118, -t21, t120 * t61);
+    let t135 = t123 + mul_add(t119, -t61, t118 * t65);
+    let t136 = mul_add(t132, -t72, t131 * t29);
+    let t137 = mul_add(t130, -t29, t132 * t69);
+    let t138 = mul_add(t131, -t69, t130 * t72);
+    let t139 = t130 + t62;
+    let t140 = t131 + t66;
     let t141 = t132 + t28;
-    let t142 = t133 + mul_add(t132, -t84, t131 * t28);
-    let t143 = t134 + mul_add(t130, -t28, t132 * t68);
-    let t144 = t135 + mul_add(t131, -t68, t130 * t84);
-    let t145 = mul_add(t96, -t108, t33 * t107);
-    let t146 = mul_add(t33, -t106, t95 * t108);
-    let t147 = mul_add(t95, -t107, t96 * t106);
-    let t148 = mul_add(t96, -t105, t33 * t110) + mul_add(t108, -t146, t107 * t147);
-    let t149 = mul_add(t33, -t109, t95 * t105) + mul_add(t106, -t147, t108 * t145);
-    let t150 = mul_add(t95, -t110, t96 * t109) + mul_add(t107, -t145, t106 * t146);
+    let t142 = t133 + mul_add(t132, -t66, t131 * t28);
+    let t143 = t134 + mul_add(t130, -t28, t132 * t62);
+    let t144 = t135 + mul_add(t131, -t62, t130 * t66);
+    let t145 = mul_add(t80, -t108, t33 * t107);
+    let t146 = mul_add(t33, -t106, t79 * t108);
+    let t147 = mul_add(t79, -t107, t80 * t106);
+    let t148 = mul_add(t80, -t105, t33 * t110) + mul_add(t108, -t146, t107 * t147);
+    let t149 = mul_add(t33, -t109, t79 * t105) + mul_add(t106, -t147, t108 * t145);
+    let t150 = mul_add(t79, -t110, t80 * t109) + mul_add(t107, -t145, t106 * t146);
     let t151 = a2_q1_dot * t7;
     let t152 = t106 + t35;
     let t153 = t107 + t36;
@@ -1525,70 +1525,70 @@ pub fn center_of_mass(
     let t161 = t148 + (mul_add(t157, -t43, t45 * t156) + mul_add(t154, -t159, t153 * t160));
     let t162 = t149 + (mul_add(t45, -t155, t157 * t42) + mul_add(t152, -t160, t154 * t158));
     let t163 = t150 + (mul_add(t156, -t42, t155 * t43) + mul_add(t153, -t158, t152 * t159));
-    let t164 = t152 + t64;
-    let t165 = t153 + t80;
+    let t164 = t152 + t85;
+    let t165 = t153 + t89;
     let t166 = t154 + t41;
-    let t167 = t155 + mul_add(t154, -t80, t153 * t41);
-    let t168 = t156 + mul_add(t152, -t41, t154 * t64);
-    let t169 = t157 + mul_add(t153, -t64, t152 * t80);
-    let t170 = mul_add(t166, -t72, t165 * t49);
-    let t171 = mul_add(t164, -t49, t166 * t56);
-    let t172 = mul_add(t165, -t56, t164 * t72);
-    let t173 = t164 + t65;
-    let t174 = t165 + t81;
+    let t167 = t155 + mul_add(t154, -t89, t153 * t41);
+    let t168 = t156 + mul_add(t152, -t41, t154 * t85);
+    let t169 = t157 + mul_add(t153, -t85, t152 * t89);
+    let t170 = mul_add(t166, -t96, t165 * t49);
+    let t171 = mul_add(t164, -t49, t166 * t93);
+    let t172 = mul_add(t165, -t93, t164 * t96);
+    let t173 = t164 + t86;
+    let t174 = t165 + t90;
     let t175 = t166 + t48;
-    let t176 = t167 + mul_add(t166, -t81, t165 * t48);
-    let t177 = t168 + mul_add(t164, -t48, t166 * t65);
-    let t178 = t169 + mul_add(t165, -t65, t164 * t81);
+    let t176 = t167 + mul_add(t166, -t90, t165 * t48);
+    let t177 = t168 + mul_add(t164, -t48, t166 * t86);
+    let t178 = t169 + mul_add(t165, -t86, t164 * t90);
     let t179 = p.a1_q1_com_z * t7;
-    let t180 = p.a1_q1_mass * (t89 + t19);
-    let t181 = p.a1_q1_mass * (t90 + t20);
+    let t180 = p.a1_q1_mass * (t57 + t19);
+    let t181 = p.a1_q1_mass * (t58 + t20);
     let t182 = p.a1_q1_mass * (t14 + t179);
     let t183 = mul_add(t120, -t20, t119 * t179);
     let t184 = mul_add(t118, -t179, t120 * t19);
     let t185 = mul_add(t119, -t19, t118 * t20);
-    let t186 = mul_add(t132, -t76, t131 * t27);
-    let t187 = mul_add(t130, -t27, t132 * t60);
-    let t188 = mul_add(t131, -t60, t130 * t76);
-    let t189 = p.a1_q3_mass * (t93 + t62);
-    let t190 = mul_add(p.a1_q2_mass, t91 + t60, t189);
-    let t191 = p.a1_q3_mass * (t94 + t78);
-    let t192 = mul_add(p.a1_q2_mass, t92 + t76, t191);
+    let t186 = mul_add(t132, -t71, t131 * t27);
+    let t187 = mul_add(t130, -t27, t132 * t68);
+    let t188 = mul_add(t131, -t68, t130 * t71);
+    let t189 = p.a1_q3_mass * (t77 + t75);
+    let t190 = mul_add(p.a1_q2_mass, t73 + t68, t189);
+    let t191 = p.a1_q3_mass * (t78 + t76);
+    let t192 = mul_add(p.a1_q2_mass, t74 + t71, t191);
     let t193 = p.a1_q3_mass * (t30 + t32);
     let t194 = mul_add(p.a1_q2_mass, t26 + t27, t193);
-    let t195 = mul_add(t141, -t78, t140 * t32);
-    let t196 = mul_add(t139, -t32, t141 * t62);
-    let t197 = mul_add(t140, -t62, t139 * t78);
+    let t195 = mul_add(t141, -t76, t140 * t32);
+    let t196 = mul_add(t139, -t32, t141 * t75);
+    let t197 = mul_add(t140, -t75, t139 * t76);
     let t198 = p.a2_q1_com_z * t7;
-    let t199 = p.a2_q1_mass * (t97 + t39);
-    let t200 = p.a2_q1_mass * (t98 + t40);
+    let t199 = p.a2_q1_mass * (t81 + t39);
+    let t200 = p.a2_q1_mass * (t82 + t40);
     let t201 = p.a2_q1_mass * (t34 + t198);
     let t202 = mul_add(t154, -t40, t153 * t198);
     let t203 = mul_add(t152, -t198, t154 * t39);
     let t204 = mul_add(t153, -t39, t152 * t40);
-    let t205 = mul_add(t166, -t71, t165 * t47);
-    let t206 = mul_add(t164, -t47, t166 * t55);
-    let t207 = mul_add(t165, -t55, t164 * t71);
-    let t208 = p.a2_q3_mass * (t101 + t57);
-    let t209 = mul_add(p.a2_q2_mass, t99 + t55, t208);
-    let t210 = p.a2_q3_mass * (t102 + t73);
-    let t211 = mul_add(p.a2_q2_mass, t100 + t71, t210);
+    let t205 = mul_add(t166, -t95, t165 * t47);
+    let t206 = mul_add(t164, -t47, t166 * t92);
+    let t207 = mul_add(t165, -t92, t164 * t95);
+    let t208 = p.a2_q3_mass * (t101 + t99);
+    let t209 = mul_add(p.a2_q2_mass, t97 + t92, t208);
+    let t210 = p.a2_q3_mass * (t102 + t100);
+    let t211 = mul_add(p.a2_q2_mass, t98 + t95, t210);
     let t212 = p.a2_q3_mass * (t50 + t52);
     let t213 = mul_add(p.a2_q2_mass, t46 + t47, t212);
-    let t214 = mul_add(t175, -t73, t174 * t52);
-    let t215 = mul_add(t173, -t52, t175 * t57);
-    let t216 = mul_add(t174, -t57, t173 * t73);
+    let t214 = mul_add(t175, -t100, t174 * t52);
+    let t215 = mul_add(t173, -t52, t175 * t99);
+    let t216 = mul_add(t174, -t99, t173 * t100);
     let t217 = p.platform_mass + p.a1_q1_mass + p.a2_q1_mass + t31 + t51;
     com_bias[0] = (mul_add(
             p.a2_q1_mass,
             t148 + (mul_add(t157, -t40, t156 * t198) + mul_add(t154, -t203, t153 * t204)),
             mul_add(
                 p.a1_q3_mass,
-                (t127 + (mul_add(t135, -t77, t134 * t29) + mul_add(t132, -t137, t131 * t138)))
-                    + (mul_add(t144, -t78, t143 * t32) + mul_add(t141, -t196, t140 * t197)),
+                (t127 + (mul_add(t135, -t72, t134 * t29) + mul_add(t132, -t137, t131 * t138)))
+                    + (mul_add(t144, -t76, t143 * t32) + mul_add(t141, -t196, t140 * t197)),
                 mul_add(
                     p.a1_q2_mass,
-                    t127 + (mul_add(t135, -t76, t134 * t27) + mul_add(t132, -t187, t131 * t188)),
+                    t127 + (mul_add(t135, -t71, t134 * t27) + mul_add(t132, -t187, t131 * t188)),
                     p.a1_q1_mass * (t114
                             + (mul_add(t123, -t20, t122 * t179) + mul_add(t120, -t184, t119 * t185))),
                 ),
@@ -1596,21 +1596,21 @@ pub fn center_of_mass(
         )
             + mul_add(
                 p.a2_q3_mass,
-                (t161 + (mul_add(t169, -t72, t168 * t49) + mul_add(t166, -t171, t165 * t172)))
-                    + (mul_add(t178, -t73, t177 * t52) + mul_add(t175, -t215, t174 * t216)),
+                (t161 + (mul_add(t169, -t96, t168 * t49) + mul_add(t166, -t171, t165 * t172)))
+                    + (mul_add(t178, -t100, t177 * t52) + mul_add(t175, -t215, t174 * t216)),
                 p.a2_q2_mass * (t161
-                        + (mul_add(t169, -t71, t168 * t47) + mul_add(t166, -t206, t165 * t207))),
+                        + (mul_add(t169, -t95, t168 * t47) + mul_add(t166, -t206, t165 * t207))),
             )) / t217;
     com_bias[1] = (mul_add(
             p.a2_q1_mass,
             t149 + (mul_add(t155, -t198, t157 * t39) + mul_add(t152, -t204, t154 * t202)),
             mul_add(
                 p.a1_q3_mass,
-                (t128 + (mul_add(t133, -t29, t135 * t61) + mul_add(t130, -t138, t132 * t136)))
-                    + (mul_add(t142, -t32, t144 * t62) + mul_add(t139, -t197, t141 * t195)),
+                (t128 + (mul_add(t133, -t29, t135 * t69) + mul_add(t130, -t138, t132 * t136)))
+                    + (mul_add(t142, -t32, t144 * t75) + mul_add(t139, -t197, t141 * t195)),
                 mul_add(
                     p.a1_q2_mass,
-                    t128 + (mul_add(t133, -t27, t135 * t60) + mul_add(t130, -t188, t132 * t186)),
+                    t128 + (mul_add(t133, -t27, t135 * t68) + mul_add(t130, -t188, t132 * t186)),
                     p.a1_q1_mass * (t115
                             + (mul_add(t121, -t179, t123 * t19) + mul_add(t118, -t185, t120 * t183))),
                 ),
@@ -1618,21 +1618,21 @@ pub fn center_of_mass(
         )
             + mul_add(
                 p.a2_q3_mass,
-                (t162 + (mul_add(t167, -t49, t169 * t56) + mul_add(t164, -t172, t166 * t170)))
-                    + (mul_add(t176, -t52, t178 * t57) + mul_add(t173, -t216, t175 * t214)),
+                (t162 + (mul_add(t167, -t49, t169 * t93) + mul_add(t164, -t172, t166 * t170)))
+                    + (mul_add(t176, -t52, t178 * t99) + mul_add(t173, -t216, t175 * t214)),
                 p.a2_q2_mass * (t162
-                        + (mul_add(t167, -t47, t169 * t55) + mul_add(t164, -t207, t166 * t205))),
+                        + (mul_add(t167, -t47, t169 * t92) + mul_add(t164, -t207, t166 * t205))),
             )) / t217;
     com_bias[2] = (mul_add(
             p.a2_q1_mass,
             t150 + (mul_add(t156, -t39, t155 * t40) + mul_add(t153, -t202, t152 * t203)),
             mul_add(
                 p.a1_q3_mass,
-                (t129 + (mul_add(t134, -t61, t133 * t77) + mul_add(t131, -t136, t130 * t137)))
-                    + (mul_add(t143, -t62, t142 * t78) + mul_add(t140, -t195, t139 * t196)),
+                (t129 + (mul_add(t134, -t69, t133 * t72) + mul_add(t131, -t136, t130 * t137)))
+                    + (mul_add(t143, -t75, t142 * t76) + mul_add(t140, -t195, t139 * t196)),
                 mul_add(
                     p.a1_q2_mass,
-                    t129 + (mul_add(t134, -t60, t133 * t76) + mul_add(t131, -t186, t130 * t187)),
+                    t129 + (mul_add(t134, -t68, t133 * t71) + mul_add(t131, -t186, t130 * t187)),
                     p.a1_q1_mass * (t116
                             + (mul_add(t122, -t19, t121 * t20) + mul_add(t119, -t183, t118 * t184))),
                 ),
@@ -1640,10 +1640,10 @@ pub fn center_of_mass(
         )
             + mul_add(
                 p.a2_q3_mass,
-                (t163 + (mul_add(t168, -t56, t167 * t72) + mul_add(t165, -t170, t164 * t171)))
-                    + (mul_add(t177, -t57, t176 * t73) + mul_add(t174, -t214, t173 * t215)),
+                (t163 + (mul_add(t168, -t93, t167 * t96) + mul_add(t165, -t170, t164 * t171)))
+                    + (mul_add(t177, -t99, t176 * t100) + mul_add(t174, -t214, t173 * t215)),
                 p.a2_q2_mass * (t163
-                        + (mul_add(t168, -t55, t167 * t71) + mul_add(t165, -t205, t164 * t206))),
+                        + (mul_add(t168, -t92, t167 * t95) + mul_add(t165, -t205, t164 * t206))),
             )) / t217;
     let t218 = mul_add(x, p.platform_mass, t180) + t199 + t190 + t209;
     com[0] = t218 / t217;
@@ -1663,43 +1663,43 @@ pub fn center_of_mass(
     com_jacobian[1][4] = -c_yaw * t223 / t217;
     com_jacobian[1][5] = mul_add(t223, t3, s_roll * t221) / t217;
     let t224 = p.a1_q1_mass + t31;
-    let t225 = mul_add(t89, -t224, t180 + t190);
-    let t226 = mul_add(t90, -t224, t181 + t192);
+    let t225 = mul_add(t57, -t224, t180 + t190);
+    let t226 = mul_add(t58, -t224, t181 + t192);
     com_jacobian[2][6] = mul_add(t12, -t225, t10 * t226) / t217;
     let t227 = mul_add(t14, -t224, t182 + t194);
     com_jacobian[0][6] = mul_add(t226, -t7, t12 * t227) / t217;
     com_jacobian[1][6] = mul_add(t10, -t227, t225 * t7) / t217;
-    let t228 = mul_add(t86, -t91, t190);
-    let t229 = mul_add(t86, -t92, t192);
-    com_jacobian[2][7] = mul_add(t82, -t228, t66 * t229) / t217;
-    let t230 = mul_add(t26, -t86, t194);
-    com_jacobian[0][7] = mul_add(t18, -t229, t82 * t230) / t217;
-    com_jacobian[1][7] = mul_add(t66, -t230, t18 * t228) / t217;
-    let t231 = mul_add(p.a1_q3_mass, -t93, t189);
-    let t232 = mul_add(p.a1_q3_mass, -t94, t191);
-    com_jacobian[2][8] = mul_add(t82, -t231, t66 * t232) / t217;
+    let t228 = mul_add(t54, -t73, t190);
+    let t229 = mul_add(t54, -t74, t192);
+    com_jacobian[2][7] = mul_add(t64, -t228, t60 * t229) / t217;
+    let t230 = mul_add(t26, -t54, t194);
+    com_jacobian[0][7] = mul_add(t18, -t229, t64 * t230) / t217;
+    com_jacobian[1][7] = mul_add(t60, -t230, t18 * t228) / t217;
+    let t231 = mul_add(p.a1_q3_mass, -t77, t189);
+    let t232 = mul_add(p.a1_q3_mass, -t78, t191);
+    com_jacobian[2][8] = mul_add(t64, -t231, t60 * t232) / t217;
     let t233 = mul_add(t30, -p.a1_q3_mass, t193);
-    com_jacobian[0][8] = mul_add(t18, -t232, t82 * t233) / t217;
-    com_jacobian[1][8] = mul_add(t66, -t233, t18 * t231) / t217;
+    com_jacobian[0][8] = mul_add(t18, -t232, t64 * t233) / t217;
+    com_jacobian[1][8] = mul_add(t60, -t233, t18 * t231) / t217;
     let t234 = p.a2_q1_mass + t51;
-    let t235 = mul_add(t97, -t234, t199 + t209);
-    let t236 = mul_add(t98, -t234, t200 + t211);
+    let t235 = mul_add(t81, -t234, t199 + t209);
+    let t236 = mul_add(t82, -t234, t200 + t211);
     com_jacobian[2][9] = mul_add(t12, -t235, t10 * t236) / t217;
     let t237 = mul_add(t34, -t234, t201 + t213);
     com_jacobian[0][9] = mul_add(t236, -t7, t12 * t237) / t217;
     com_jacobian[1][9] = mul_add(t10, -t237, t235 * t7) / t217;
-    let t238 = mul_add(t85, -t99, t209);
-    let t239 = mul_add(t85, -t100, t211);
-    com_jacobian[2][10] = mul_add(t79, -t238, t63 * t239) / t217;
-    let t240 = mul_add(t46, -t85, t213);
-    com_jacobian[0][10] = mul_add(t38, -t239, t79 * t240) / t217;
-    com_jacobian[1][10] = mul_add(t63, -t240, t38 * t238) / t217;
+    let t238 = mul_add(t53, -t97, t209);
+    let t239 = mul_add(t53, -t98, t211);
+    com_jacobian[2][10] = mul_add(t88, -t238, t84 * t239) / t217;
+    let t240 = mul_add(t46, -t53, t213);
+    com_jacobian[0][10] = mul_add(t38, -t239, t88 * t240) / t217;
+    com_jacobian[1][10] = mul_add(t84, -t240, t38 * t238) / t217;
     let t241 = mul_add(p.a2_q3_mass, -t101, t208);
     let t242 = mul_add(p.a2_q3_mass, -t102, t210);
-    com_jacobian[2][11] = mul_add(t79, -t241, t63 * t242) / t217;
+    com_jacobian[2][11] = mul_add(t88, -t241, t84 * t242) / t217;
     let t243 = mul_add(t50, -p.a2_q3_mass, t212);
-    com_jacobian[0][11] = mul_add(t38, -t242, t79 * t243) / t217;
-    com_jacobian[1][11] = mul_add(t63, -t243, t38 * t241) / t217;
+    com_jacobian[0][11] = mul_add(t38, -t242, t88 * t243) / t217;
+    com_jacobian[1][11] = mul_add(t84, -t243, t38 * t241) / t217;
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -1823,226 +1823,226 @@ pub fn centroidal_angular_momentum(
     let t70 = p.a2_q2_mass + p.a2_q3_mass;
     let t71 = mul_add(t60, -s_a2_q3, t59 * c_a2_q3) * p.a2_q3_com_x;
     let t72 = p.a2_q3_mass * p.a2_q3_com_x;
-    let t73 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-    let t74 = mul_add(t10, c_a2_q2, s_a2_q2 * t73);
-    let t75 = mul_add(t10, -s_a2_q2, c_a2_q2 * t73);
-    let t76 = p.a2_q2_com_x * t75;
-    let t77 = p.a2_q3_origin_x * t75;
-    let t78 = mul_add(c_a2_q3, t74, s_a2_q3 * t75);
-    let t79 = p.a2_q3_com_x * mul_add(s_a2_q3, -t74, c_a2_q3 * t75);
-    let t80 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-    let t81 = mul_add(t10, c_a1_q2, s_a1_q2 * t80);
-    let t82 = mul_add(t10, -s_a1_q2, c_a1_q2 * t80);
-    let t83 = p.a1_q2_com_x * t82;
-    let t84 = p.a1_q3_origin_x * t82;
-    let t85 = mul_add(c_a1_q3, t81, s_a1_q3 * t82);
-    let t86 = p.a1_q3_com_x * mul_add(s_a1_q3, -t81, c_a1_q3 * t82);
-    let t87 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
-    let t88 = a2_q2_dot * t87;
-    let t89 = a2_q3_dot * t87;
-    let t90 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
-    let t91 = a1_q2_dot * t90;
-    let t92 = a1_q3_dot * t90;
-    let t93 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-    let t94 = mul_add(t12, c_a2_q2, s_a2_q2 * t93);
-    let t95 = mul_add(t12, -s_a2_q2, c_a2_q2 * t93);
-    let t96 = p.a2_q2_com_x * t95;
-    let t97 = p.a2_q3_origin_x * t95;
-    let t98 = mul_add(c_a2_q3, t94, s_a2_q3 * t95);
-    let t99 = p.a2_q3_com_x * mul_add(s_a2_q3, -t94, c_a2_q3 * t95);
-    let t100 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-    let t101 = mul_add(t12, c_a1_q2, s_a1_q2 * t100);
-    let t102 = mul_add(t12, -s_a1_q2, c_a1_q2 * t100);
-    let t103 = p.a1_q2_com_x * t102;
-    let t104 = p.a1_q3_origin_x * t102;
-    let t105 = mul_add(c_a1_q3, t101, s_a1_q3 * t102);
-    let t106 = p.a1_q3_com_x * mul_add(s_a1_q3, -t101, c_a1_q3 * t102);
-    let t107 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-    let t108 = a2_q2_dot * t107;
-    let t109 = a2_q3_dot * t107;
-    let t110 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-    let t111 = a1_q2_dot * t110;
-    let t112 = a1_q3_dot * t110;
-    let t113 = p.a1_q2_com_x * t34;
-    let t114 = c_a1_q3 * t42;
-    let t115 = s_a1_q3 * t42;
-    let t116 = p.a1_q3_com_x * t42;
-    let t117 = p.a1_q3_inertia_yy + t116;
-    let t118 = p.a2_q2_com_x * t64;
-    let t119 = c_a2_q3 * t72;
-    let t120 = s_a2_q3 * t72;
-    let t121 = p.a2_q3_com_x * t72;
-    let t122 = p.a2_q3_inertia_yy + t121;
-    let t123 = p.a1_q1_com_z * t25;
-    let t124 = p.a1_q3_inertia_zz + t116;
-    let t125 = s_a1_q3 * t124;
-    let t126 = p.a2_q1_com_z * t55;
-    let t127 = p.a2_q3_inertia_zz + t121;
-    let t128 = s_a2_q3 * t127;
-    let t129 = mul_add(p.a2_q3_origin_x, t120, c_a2_q3 * t128);
-    let t130 = mul_add(2.0 * p.a2_q3_origin_x, t119, p.a2_q3_origin_x * t69);
-    let t131 = (p.a2_q2_inertia_yy + t118) + (t122 + t130);
-    let t132 = (p.a2_q2_inertia_zz + t118) + mul_add(c_a2_q3 * c_a2_q3, t127, t130);
-    let t133 = t70;
-    let t134 = p.a2_q2_origin_z * t133;
-    let t135 = t64 + (t69 + t119);
-    let t136 = mul_add(c_a2_q2, t135, -s_a2_q2 * t120);
-    let t137 = c_a2_q1 * t136;
-    let t138 = s_a2_q1 * t136;
-    let t139 = mul_add(s_a2_q2, -t135, -c_a2_q2 * t120);
-    let t140 = s_a2_q2 * t129;
-    let t141 = mul_add(c_a2_q2 * s_a2_q3, t128, t140);
-    let t142 = c_a2_q2 * t129;
-    let t143 = mul_add(s_a2_q2, t132, t142);
-    let t144 = mul_add(
+    let t73 = p.a1_q1_com_z * t25;
+    let t74 = p.a1_q2_com_x * t34;
+    let t75 = p.a1_q3_com_x * t42;
+    let t76 = p.a1_q3_inertia_yy + t75;
+    let t77 = p.a1_q3_inertia_zz + t75;
+    let t78 = s_a1_q3 * t77;
+    let t79 = p.a2_q1_com_z * t55;
+    let t80 = p.a2_q2_com_x * t64;
+    let t81 = p.a2_q3_com_x * t72;
+    let t82 = p.a2_q3_inertia_yy + t81;
+    let t83 = p.a2_q3_inertia_zz + t81;
+    let t84 = s_a2_q3 * t83;
+    let t85 = c_a2_q3 * t72;
+    let t86 = s_a2_q3 * t72;
+    let t87 = mul_add(p.a2_q3_origin_x, t86, c_a2_q3 * t84);
+    let t88 = mul_add(2.0 * p.a2_q3_origin_x, t85, p.a2_q3_origin_x * t69);
+    let t89 = (p.a2_q2_inertia_yy + t80) + (t82 + t88);
+    let t90 = (p.a2_q2_inertia_zz + t80) + mul_add(c_a2_q3 * c_a2_q3, t83, t88);
+    let t91 = t70;
+    let t92 = p.a2_q2_origin_z * t91;
+    let t93 = t64 + (t85 + t69);
+    let t94 = mul_add(s_a2_q2, -t86, c_a2_q2 * t93);
+    let t95 = c_a2_q1 * t94;
+    let t96 = s_a2_q1 * t94;
+    let t97 = mul_add(c_a2_q2, -t86, -s_a2_q2 * t93);
+    let t98 = s_a2_q2 * t87;
+    let t99 = mul_add(c_a2_q2 * s_a2_q3, t84, t98);
+    let t100 = c_a2_q2 * t87;
+    let t101 = mul_add(s_a2_q2, t90, t100);
+    let t102 = mul_add(
         s_a2_q2,
-        -mul_add(s_a2_q2 * s_a2_q3, -t128, t142),
-        c_a2_q2 * mul_add(c_a2_q2, t132, -t140),
+        -mul_add(s_a2_q2 * s_a2_q3, -t84, t100),
+        c_a2_q2 * mul_add(c_a2_q2, t90, -t98),
     );
-    let t145 = mul_add(2.0 * p.a2_q2_origin_z, t139, p.a2_q2_origin_z * t134);
-    let t146 = mul_add(p.a2_q2_origin_z, -t136, mul_add(s_a2_q2, -t141, c_a2_q2 * t143));
-    let t147 = (p.a2_q1_inertia_xx + t126) + (mul_add(s_a2_q2, t143, c_a2_q2 * t141) + t145);
-    let t148 = (p.a2_q1_inertia_yy + t126) + (t131 + t145);
-    let t149 = p.a2_q1_mass + t133;
-    let t150 = p.a2_mount_x * t149;
-    let t151 = p.a2_mount_y * t149;
-    let t152 = t55 + (t139 + t134);
-    let t153 = p.a2_mount_x * t137;
-    let t154 = p.a2_mount_y * t138;
-    let t155 = p.a2_mount_z * t152;
-    let t156 = mul_add(
+    let t103 = mul_add(2.0 * p.a2_q2_origin_z, t97, p.a2_q2_origin_z * t92);
+    let t104 = mul_add(p.a2_q2_origin_z, -t94, mul_add(s_a2_q2, -t99, c_a2_q2 * t101));
+    let t105 = (p.a2_q1_inertia_xx + t79) + (mul_add(s_a2_q2, t101, c_a2_q2 * t99) + t103);
+    let t106 = (p.a2_q1_inertia_yy + t79) + (t89 + t103);
+    let t107 = p.a2_q1_mass + t91;
+    let t108 = p.a2_mount_x * t107;
+    let t109 = p.a2_mount_y * t107;
+    let t110 = t55 + (t97 + t92);
+    let t111 = p.a2_mount_x * t95;
+    let t112 = p.a2_mount_y * t96;
+    let t113 = p.a2_mount_z * t110;
+    let t114 = mul_add(
         2.0,
-        t153 + t154 + t155,
-        t149 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t43)),
+        t111 + t112 + t113,
+        t107 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t43)),
     );
-    let t157 = mul_add(p.a1_q3_origin_x, t115, c_a1_q3 * t125);
-    let t158 = mul_add(2.0 * p.a1_q3_origin_x, t114, p.a1_q3_origin_x * t39);
-    let t159 = (p.a1_q2_inertia_yy + t113) + (t117 + t158);
-    let t160 = (p.a1_q2_inertia_zz + t113) + mul_add(c_a1_q3 * c_a1_q3, t124, t158);
-    let t161 = t40;
-    let t162 = p.a1_q2_origin_z * t161;
-    let t163 = t34 + (t39 + t114);
-    let t164 = mul_add(c_a1_q2, t163, -s_a1_q2 * t115);
-    let t165 = c_a1_q1 * t164;
-    let t166 = s_a1_q1 * t164;
-    let t167 = mul_add(s_a1_q2, -t163, -c_a1_q2 * t115);
-    let t168 = s_a1_q2 * t157;
-    let t169 = mul_add(c_a1_q2 * s_a1_q3, t125, t168);
-    let t170 = c_a1_q2 * t157;
-    let t171 = mul_add(s_a1_q2, t160, t170);
-    let t172 = mul_add(
+    let t115 = c_a1_q3 * t42;
+    let t116 = s_a1_q3 * t42;
+    let t117 = mul_add(p.a1_q3_origin_x, t116, c_a1_q3 * t78);
+    let t118 = mul_add(2.0 * p.a1_q3_origin_x, t115, p.a1_q3_origin_x * t39);
+    let t119 = (p.a1_q2_inertia_yy + t74) + (t76 + t118);
+    let t120 = (p.a1_q2_inertia_zz + t74) + mul_add(c_a1_q3 * c_a1_q3, t77, t118);
+    let t121 = t40;
+    let t122 = p.a1_q2_origin_z * t121;
+    let t123 = t34 + (t115 + t39);
+    let t124 = mul_add(s_a1_q2, -t116, c_a1_q2 * t123);
+    let t125 = c_a1_q1 * t124;
+    let t126 = s_a1_q1 * t124;
+    let t127 = mul_add(c_a1_q2, -t116, -s_a1_q2 * t123);
+    let t128 = s_a1_q2 * t117;
+    let t129 = mul_add(c_a1_q2 * s_a1_q3, t78, t128);
+    let t130 = c_a1_q2 * t117;
+    let t131 = mul_add(s_a1_q2, t120, t130);
+    let t132 = mul_add(
         s_a1_q2,
-        -mul_add(s_a1_q2 * s_a1_q3, -t125, t170),
-        c_a1_q2 * mul_add(c_a1_q2, t160, -t168),
+        -mul_add(s_a1_q2 * s_a1_q3, -t78, t130),
+        c_a1_q2 * mul_add(c_a1_q2, t120, -t128),
     );
-    let t173 = mul_add(2.0 * p.a1_q2_origin_z, t167, p.a1_q2_origin_z * t162);
-    let t174 = mul_add(p.a1_q2_origin_z, -t164, mul_add(s_a1_q2, -t169, c_a1_q2 * t171));
-    let t175 = (p.a1_q1_inertia_xx + t123) + (mul_add(s_a1_q2, t171, c_a1_q2 * t169) + t173);
-    let t176 = (p.a1_q1_inertia_yy + t123) + (t159 + t173);
-    let t177 = p.a1_q1_mass + t161;
-    let t178 = p.a1_mount_x * t177;
-    let t179 = p.a1_mount_y * t177;
-    let t180 = t25 + (t167 + t162);
-    let t181 = p.a1_mount_x * t165;
-    let t182 = p.a1_mount_y * t166;
-    let t183 = p.a1_mount_z * t180;
-    let t184 = mul_add(
+    let t133 = mul_add(2.0 * p.a1_q2_origin_z, t127, p.a1_q2_origin_z * t122);
+    let t134 = mul_add(p.a1_q2_origin_z, -t124, mul_add(s_a1_q2, -t129, c_a1_q2 * t131));
+    let t135 = (p.a1_q1_inertia_xx + t73) + (mul_add(s_a1_q2, t131, c_a1_q2 * t129) + t133);
+    let t136 = (p.a1_q1_inertia_yy + t73) + (t119 + t133);
+    let t137 = p.a1_q1_mass + t121;
+    let t138 = p.a1_mount_x * t137;
+    let t139 = p.a1_mount_y * t137;
+    let t140 = t25 + (t127 + t122);
+    let t141 = p.a1_mount_x * t125;
+    let t142 = p.a1_mount_y * t126;
+    let t143 = p.a1_mount_z * t140;
+    let t144 = mul_add(
         2.0,
-        t181 + t182 + t183,
-        t177 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t13)),
+        t141 + t142 + t143,
+        t137 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t13)),
     );
-    let t185 = (p.platform_inertia_xx
-            + (mul_add(2.0, -t153, mul_add(p.a2_mount_x, -t150, mul_add(t148, t50, t147 * t48)))
-                    + t156))
-        + (mul_add(2.0, -t181, mul_add(p.a1_mount_x, -t178, mul_add(t176, t20, t175 * t18))) + t184);
-    let t186 = mul_add(
+    let t145 = (p.platform_inertia_xx
+            + (mul_add(2.0, -t111, mul_add(p.a2_mount_x, -t108, mul_add(t106, t50, t105 * t48)))
+                    + t114))
+        + (mul_add(2.0, -t141, mul_add(p.a1_mount_x, -t138, mul_add(t136, t20, t135 * t18))) + t144);
+    let t146 = mul_add(
         p.a2_mount_y,
-        -t137,
-        mul_add(p.a2_mount_x, -t138, mul_add(p.a2_mount_y, -t150, mul_add(t148, -t49, t147 * t49))),
+        -t95,
+        mul_add(p.a2_mount_x, -t96, mul_add(p.a2_mount_y, -t108, mul_add(t106, -t49, t105 * t49))),
     )
         + mul_add(
             p.a1_mount_y,
-            -t165,
+            -t125,
             mul_add(
                 p.a1_mount_x,
-                -t166,
-                mul_add(p.a1_mount_y, -t178, mul_add(t176, -t19, t175 * t19)),
+                -t126,
+                mul_add(p.a1_mount_y, -t138, mul_add(t136, -t19, t135 * t19)),
             ),
         );
-    let t187 = mul_add(
+    let t147 = mul_add(
         p.a2_mount_z,
-        -t137,
-        mul_add(p.a2_mount_x, -t152, mul_add(p.a2_mount_z, -t150, c_a2_q1 * t146)),
+        -t95,
+        mul_add(p.a2_mount_x, -t110, mul_add(p.a2_mount_z, -t108, c_a2_q1 * t104)),
     )
         + mul_add(
             p.a1_mount_z,
-            -t165,
-            mul_add(p.a1_mount_x, -t180, mul_add(p.a1_mount_z, -t178, c_a1_q1 * t174)),
+            -t125,
+            mul_add(p.a1_mount_x, -t140, mul_add(p.a1_mount_z, -t138, c_a1_q1 * t134)),
         );
-    let t188 = (p.platform_inertia_yy
-            + (mul_add(2.0, -t154, mul_add(p.a2_mount_y, -t151, mul_add(t148, t48, t147 * t50)))
-                    + t156))
-        + (mul_add(2.0, -t182, mul_add(p.a1_mount_y, -t179, mul_add(t176, t18, t175 * t20))) + t184);
-    let t189 = mul_add(
+    let t148 = (p.platform_inertia_yy
+            + (mul_add(2.0, -t112, mul_add(p.a2_mount_y, -t109, mul_add(t106, t48, t105 * t50)))
+                    + t114))
+        + (mul_add(2.0, -t142, mul_add(p.a1_mount_y, -t139, mul_add(t136, t18, t135 * t20))) + t144);
+    let t149 = mul_add(
         p.a2_mount_z,
-        -t138,
-        mul_add(p.a2_mount_y, -t152, mul_add(p.a2_mount_z, -t151, s_a2_q1 * t146)),
+        -t96,
+        mul_add(p.a2_mount_y, -t110, mul_add(p.a2_mount_z, -t109, s_a2_q1 * t104)),
     )
         + mul_add(
             p.a1_mount_z,
-            -t166,
-            mul_add(p.a1_mount_y, -t180, mul_add(p.a1_mount_z, -t179, s_a1_q1 * t174)),
+            -t126,
+            mul_add(p.a1_mount_y, -t140, mul_add(p.a1_mount_z, -t139, s_a1_q1 * t134)),
         );
-    let t190 = (p.platform_inertia_zz + (mul_add(2.0, -t155, mul_add(t149, -t43, t144)) + t156))
-        + (mul_add(2.0, -t183, mul_add(t177, -t13, t172)) + t184);
-    let t191 = (t137 + t150) + (t165 + t178);
-    let t192 = (t138 + t151) + (t166 + t179);
-    let t193 = mul_add(p.a2_mount_z, t149, t152) + mul_add(p.a1_mount_z, t177, t180);
-    let t194 = mul_add(s_pitch, t193, c_pitch * t191);
-    let t195 = mul_add(s_pitch, -t191, c_pitch * t193);
-    let t196 = s_pitch * t187;
-    let t197 = mul_add(c_pitch, t185, t196);
-    let t198 = mul_add(s_pitch, t189, c_pitch * t186);
-    let t199 = c_pitch * t187;
-    let t200 = mul_add(s_pitch, t190, t199);
-    let t201 = mul_add(s_pitch, -t186, c_pitch * t189);
-    let t202 = mul_add(s_pitch, t200, c_pitch * t197);
-    let t203 = mul_add(s_pitch, -t197, c_pitch * t200);
-    let t204 = mul_add(
+    let t150 = (p.platform_inertia_zz + (mul_add(2.0, -t113, mul_add(t107, -t43, t102)) + t114))
+        + (mul_add(2.0, -t143, mul_add(t137, -t13, t132)) + t144);
+    let t151 = (t95 + t108) + (t125 + t138);
+    let t152 = (t96 + t109) + (t126 + t139);
+    let t153 = mul_add(p.a2_mount_z, t107, t110) + mul_add(p.a1_mount_z, t137, t140);
+    let t154 = mul_add(s_pitch, t153, c_pitch * t151);
+    let t155 = mul_add(s_pitch, -t151, c_pitch * t153);
+    let t156 = s_pitch * t147;
+    let t157 = mul_add(c_pitch, t145, t156);
+    let t158 = mul_add(s_pitch, t149, c_pitch * t146);
+    let t159 = c_pitch * t147;
+    let t160 = mul_add(s_pitch, t150, t159);
+    let t161 = mul_add(s_pitch, -t146, c_pitch * t149);
+    let t162 = mul_add(s_pitch, t160, c_pitch * t157);
+    let t163 = mul_add(s_pitch, -t157, c_pitch * t160);
+    let t164 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t185, t199),
-        c_pitch * mul_add(c_pitch, t190, -t196),
+        -mul_add(s_pitch, -t145, t159),
+        c_pitch * mul_add(c_pitch, t150, -t156),
     );
-    let t205 = mul_add(s_roll, -t195, c_roll * t192);
-    let t206 = s_roll * t192;
-    let t207 = mul_add(c_roll, t195, t206);
-    let t208 = c_yaw * t207;
-    let t209 = s_yaw * t207;
-    let t210 = s_roll * t201;
-    let t211 = c_roll * t201;
-    let t212 = mul_add(c_roll, t203, s_roll * t198);
-    let t213 = s_roll * t188;
-    let t214 = mul_add(c_roll, mul_add(s_roll, -t204, t211), s_roll * mul_add(c_roll, t188, -t210));
-    let t215 = c_yaw * t194;
-    let t216 = mul_add(s_yaw, -t205, t215);
-    let t217 = s_yaw * t194;
-    let t218 = mul_add(c_yaw, t205, t217);
-    let t219 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
-    let t220 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
-    let t221 = x + t219;
-    let t222 = y + t220;
-    let t223 = t221 + t27;
-    let t224 = t222 + t28;
-    let t225 = t223 + t84;
-    let t226 = t224 + t104;
-    let t227 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
-    let t228 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
-    let t229 = x + t227;
-    let t230 = y + t228;
-    let t231 = t229 + t57;
-    let t232 = t230 + t58;
-    let t233 = t231 + t77;
-    let t234 = t232 + t97;
+    let t165 = mul_add(s_roll, -t155, c_roll * t152);
+    let t166 = s_roll * t152;
+    let t167 = mul_add(c_roll, t155, t166);
+    let t168 = c_yaw * t167;
+    let t169 = s_yaw * t167;
+    let t170 = s_roll * t161;
+    let t171 = c_roll * t161;
+    let t172 = mul_add(c_roll, t163, s_roll * t158);
+    let t173 = s_roll * t148;
+    let t174 = mul_add(c_roll, mul_add(s_roll, -t164, t171), s_roll * mul_add(c_roll, t148, -t170));
+    let t175 = c_yaw * t154;
+    let t176 = mul_add(s_yaw, -t165, t175);
+    let t177 = s_yaw * t154;
+    let t178 = mul_add(c_yaw, t165, t177);
+    let t179 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t180 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+    let t181 = x + t179;
+    let t182 = y + t180;
+    let t183 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t184 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t185 = a1_q2_dot * t184;
+    let t186 = a1_q3_dot * t184;
+    let t187 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t188 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+    let t189 = a1_q2_dot * t188;
+    let t190 = a1_q3_dot * t188;
+    let t191 = mul_add(t10, -s_a1_q2, c_a1_q2 * t183);
+    let t192 = p.a1_q2_com_x * t191;
+    let t193 = p.a1_q3_origin_x * t191;
+    let t194 = mul_add(t10, c_a1_q2, s_a1_q2 * t183);
+    let t195 = mul_add(t12, -s_a1_q2, c_a1_q2 * t187);
+    let t196 = p.a1_q2_com_x * t195;
+    let t197 = p.a1_q3_origin_x * t195;
+    let t198 = mul_add(t12, c_a1_q2, s_a1_q2 * t187);
+    let t199 = t181 + t27;
+    let t200 = t182 + t28;
+    let t201 = p.a1_q3_com_x * mul_add(s_a1_q3, -t194, c_a1_q3 * t191);
+    let t202 = mul_add(c_a1_q3, t194, s_a1_q3 * t191);
+    let t203 = p.a1_q3_com_x * mul_add(s_a1_q3, -t198, c_a1_q3 * t195);
+    let t204 = mul_add(c_a1_q3, t198, s_a1_q3 * t195);
+    let t205 = t199 + t193;
+    let t206 = t200 + t197;
+    let t207 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t208 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+    let t209 = x + t207;
+    let t210 = y + t208;
+    let t211 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t212 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t213 = a2_q2_dot * t212;
+    let t214 = a2_q3_dot * t212;
+    let t215 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t216 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+    let t217 = a2_q2_dot * t216;
+    let t218 = a2_q3_dot * t216;
+    let t219 = mul_add(t10, -s_a2_q2, c_a2_q2 * t211);
+    let t220 = p.a2_q2_com_x * t219;
+    let t221 = p.a2_q3_origin_x * t219;
+    let t222 = mul_add(t10, c_a2_q2, s_a2_q2 * t211);
+    let t223 = mul_add(t12, -s_a2_q2, c_a2_q2 * t215);
+    let t224 = p.a2_q2_com_x * t223;
+    let t225 = p.a2_q3_origin_x * t223;
+    let t226 = mul_add(t12, c_a2_q2, s_a2_q2 * t215);
+    let t227 = t209 + t57;
+    let t228 = t210 + t58;
+    let t229 = p.a2_q3_com_x * mul_add(s_a2_q3, -t222, c_a2_q3 * t219);
+    let t230 = mul_add(c_a2_q3, t222, s_a2_q3 * t219);
+    let t231 = p.a2_q3_com_x * mul_add(s_a2_q3, -t226, c_a2_q3 * t223);
+    let t232 = mul_add(c_a2_q3, t226, s_a2_q3 * t223);
+    let t233 = t227 + t221;
+    let t234 = t228 + t225;
     let t235 = pitch_dot * t2;
     let t236 = pitch_dot * t3;
     let t237 = mul_add(t236, t1, t235 * t0);
@@ -2051,12 +2051,12 @@ pub fn centroidal_angular_momentum(
     let t240 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t241 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t235, t5 * t6));
     let t242 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t236, -t4 * t6));
-    let t243 = mul_add(t220, -t240, t14 * t239);
-    let t244 = mul_add(t14, -t238, t219 * t240);
-    let t245 = mul_add(t219, -t239, t220 * t238);
-    let t246 = mul_add(t220, -t237, t14 * t242) + mul_add(t240, -t244, t239 * t245);
-    let t247 = mul_add(t14, -t241, t219 * t237) + mul_add(t238, -t245, t240 * t243);
-    let t248 = mul_add(t219, -t242, t220 * t241) + mul_add(t239, -t243, t238 * t244);
+    let t243 = mul_add(t180, -t240, t14 * t239);
+    let t244 = mul_add(t14, -t238, t179 * t240);
+    let t245 = mul_add(t179, -t239, t180 * t238);
+    let t246 = mul_add(t180, -t237, t14 * t242) + mul_add(t240, -t244, t239 * t245);
+    let t247 = mul_add(t14, -t241, t179 * t237) + mul_add(t238, -t245, t240 * t243);
+    let t248 = mul_add(t179, -t242, t180 * t241) + mul_add(t239, -t243, t238 * t244);
     let t249 = a1_q1_dot * t7;
     let t250 = t238 + t16;
     let t251 = t239 + t17;
@@ -2070,27 +2070,27 @@ pub fn centroidal_angular_momentum(
     let t259 = t246 + (mul_add(t255, -t28, t31 * t254) + mul_add(t252, -t257, t251 * t258));
     let t260 = t247 + (mul_add(t31, -t253, t255 * t27) + mul_add(t250, -t258, t252 * t256));
     let t261 = t248 + (mul_add(t254, -t27, t253 * t28) + mul_add(t251, -t256, t250 * t257));
-    let t262 = t250 + t91;
-    let t263 = t251 + t111;
+    let t262 = t250 + t185;
+    let t263 = t251 + t189;
     let t264 = t252 + t26;
-    let t265 = t253 + mul_add(t252, -t111, t251 * t26);
-    let t266 = t254 + mul_add(t250, -t26, t252 * t91);
-    let t267 = t255 + mul_add(t251, -t91, t250 * t111);
-    let t268 = mul_add(t264, -t104, t263 * t36);
-    let t269 = mul_add(t262, -t36, t264 * t84);
-    let t270 = mul_add(t263, -t84, t262 * t104);
-    let t271 = t262 + t92;
-    let t272 = t263 + t112;
+    let t265 = t253 + mul_add(t252, -t189, t251 * t26);
+    let t266 = t254 + mul_add(t250, -t26, t252 * t185);
+    let t267 = t255 + mul_add(t251, -t185, t250 * t189);
+    let t268 = mul_add(t264, -t197, t263 * t36);
+    let t269 = mul_add(t262, -t36, t264 * t193);
+    let t270 = mul_add(t263, -t193, t262 * t197);
+    let t271 = t262 + t186;
+    let t272 = t263 + t190;
     let t273 = t264 + t35;
-    let t274 = t265 + mul_add(t264, -t112, t263 * t35);
-    let t275 = t266 + mul_add(t262, -t35, t264 * t92);
-    let t276 = t267 + mul_add(t263, -t92, t262 * t112);
-    let t277 = mul_add(t228, -t240, t44 * t239);
-    let t278 = mul_add(t44, -t238, t227 * t240);
-    let t279 = mul_add(t227, -t239, t228 * t238);
-    let t280 = mul_add(t228, -t237, t44 * t242) + mul_add(t240, -t278, t239 * t279);
-    let t281 = mul_add(t44, -t241, t227 * t237) + mul_add(t238, -t279, t240 * t277);
-    let t282 = mul_add(t227, -t242, t228 * t241) + mul_add(t239, -t277, t238 * t278);
+    let t274 = t265 + mul_add(t264, -t190, t263 * t35);
+    let t275 = t266 + mul_add(t262, -t35, t264 * t186);
+    let t276 = t267 + mul_add(t263, -t186, t262 * t190);
+    let t277 = mul_add(t208, -t240, t44 * t239);
+    let t278 = mul_add(t44, -t238, t207 * t240);
+    let t279 = mul_add(t207, -t239, t208 * t238);
+    let t280 = mul_add(t208, -t237, t44 * t242) + mul_add(t240, -t278, t239 * t279);
+    let t281 = mul_add(t44, -t241, t207 * t237) + mul_add(t238, -t279, t240 * t277);
+    let t282 = mul_add(t207, -t242, t208 * t241) + mul_add(t239, -t277, t238 * t278);
     let t283 = a2_q1_dot * t7;
     let t284 = t238 + t46;
     let t285 = t239 + t47;
@@ -2104,24 +2104,24 @@ pub fn centroidal_angular_momentum(
     let t293 = t280 + (mul_add(t289, -t58, t61 * t288) + mul_add(t286, -t291, t285 * t292));
     let t294 = t281 + (mul_add(t61, -t287, t289 * t57) + mul_add(t284, -t292, t286 * t290));
     let t295 = t282 + (mul_add(t288, -t57, t287 * t58) + mul_add(t285, -t290, t284 * t291));
-    let t296 = t284 + t88;
-    let t297 = t285 + t108;
+    let t296 = t284 + t213;
+    let t297 = t285 + t217;
     let t298 = t286 + t56;
-    let t299 = t287 + mul_add(t286, -t108, t285 * t56);
-    let t300 = t288 + mul_add(t284, -t56, t286 * t88);
-    let t301 = t289 + mul_add(t285, -t88, t284 * t108);
-    let t302 = mul_add(t298, -t97, t297 * t66);
-    let t303 = mul_add(t296, -t66, t298 * t77);
-    let t304 = mul_add(t297, -t77, t296 * t97);
-    let t305 = t296 + t89;
-    let t306 = t297 + t109;
+    let t299 = t287 + mul_add(t286, -t217, t285 * t56);
+    let t300 = t288 + mul_add(t284, -t56, t286 * t213);
+    let t301 = t289 + mul_add(t285, -t213, t284 * t217);
+    let t302 = mul_add(t298, -t225, t297 * t66);
+    let t303 = mul_add(t296, -t66, t298 * t221);
+    let t304 = mul_add(t297, -t221, t296 * t225);
+    let t305 = t296 + t214;
+    let t306 = t297 + t218;
     let t307 = t298 + t65;
-    let t308 = t299 + mul_add(t298, -t109, t297 * t65);
-    let t309 = t300 + mul_add(t296, -t65, t298 * t89);
-    let t310 = t301 + mul_add(t297, -t89, t296 * t109);
+    let t308 = t299 + mul_add(t298, -t218, t297 * t65);
+    let t309 = t300 + mul_add(t296, -t65, t298 * t214);
+    let t310 = t301 + mul_add(t297, -t214, t296 * t218);
     let t311 = p.a1_q1_com_z * t7;
-    let t312 = t221 + t23;
-    let t313 = t222 + t24;
+    let t312 = t181 + t23;
+    let t313 = t182 + t24;
     let t314 = t15 + t311;
     let t315 = mul_add(t252, -t24, t251 * t311);
     let t316 = mul_add(t250, -t311, t252 * t23);
@@ -2129,30 +2129,30 @@ pub fn centroidal_angular_momentum(
     let t318 = t246 + (mul_add(t255, -t24, t254 * t311) + mul_add(t252, -t316, t251 * t317));
     let t319 = t247 + (mul_add(t253, -t311, t255 * t23) + mul_add(t250, -t317, t252 * t315));
     let t320 = t248 + (mul_add(t254, -t23, t253 * t24) + mul_add(t251, -t315, t250 * t316));
-    let t321 = t223 + t83;
-    let t322 = t224 + t103;
+    let t321 = t199 + t192;
+    let t322 = t200 + t196;
     let t323 = t32 + t33;
-    let t324 = mul_add(t264, -t103, t263 * t33);
-    let t325 = mul_add(t262, -t33, t264 * t83);
-    let t326 = mul_add(t263, -t83, t262 * t103);
-    let t327 = t259 + (mul_add(t267, -t103, t266 * t33) + mul_add(t264, -t325, t263 * t326));
-    let t328 = t260 + (mul_add(t265, -t33, t267 * t83) + mul_add(t262, -t326, t264 * t324));
-    let t329 = t261 + (mul_add(t266, -t83, t265 * t103) + mul_add(t263, -t324, t262 * t325));
-    let t330 = t225 + t86;
-    let t331 = t226 + t106;
+    let t324 = mul_add(t264, -t196, t263 * t33);
+    let t325 = mul_add(t262, -t33, t264 * t192);
+    let t326 = mul_add(t263, -t192, t262 * t196);
+    let t327 = t259 + (mul_add(t267, -t196, t266 * t33) + mul_add(t264, -t325, t263 * t326));
+    let t328 = t260 + (mul_add(t265, -t33, t267 * t192) + mul_add(t262, -t326, t264 * t324));
+    let t329 = t261 + (mul_add(t266, -t192, t265 * t196) + mul_add(t263, -t324, t262 * t325));
+    let t330 = t205 + t201;
+    let t331 = t206 + t203;
     let t332 = t38 + t41;
-    let t333 = mul_add(t273, -t106, t272 * t41);
-    let t334 = mul_add(t271, -t41, t273 * t86);
-    let t335 = mul_add(t272, -t86, t271 * t106);
-    let t336 = (t259 + (mul_add(t267, -t104, t266 * t36) + mul_add(t264, -t269, t263 * t270)))
-        + (mul_add(t276, -t106, t275 * t41) + mul_add(t273, -t334, t272 * t335));
-    let t337 = (t260 + (mul_add(t265, -t36, t267 * t84) + mul_add(t262, -t270, t264 * t268)))
-        + (mul_add(t274, -t41, t276 * t86) + mul_add(t271, -t335, t273 * t333));
-    let t338 = (t261 + (mul_add(t266, -t84, t265 * t104) + mul_add(t263, -t268, t262 * t269)))
-        + (mul_add(t275, -t86, t274 * t106) + mul_add(t272, -t333, t271 * t334));
+    let t333 = mul_add(t273, -t203, t272 * t41);
+    let t334 = mul_add(t271, -t41, t273 * t201);
+    let t335 = mul_add(t272, -t201, t271 * t203);
+    let t336 = (t259 + (mul_add(t267, -t197, t266 * t36) + mul_add(t264, -t269, t263 * t270)))
+        + (mul_add(t276, -t203, t275 * t41) + mul_add(t273, -t334, t272 * t335));
+    let t337 = (t260 + (mul_add(t265, -t36, t267 * t193) + mul_add(t262, -t270, t264 * t268)))
+        + (mul_add(t274, -t41, t276 * t201) + mul_add(t271, -t335, t273 * t333));
+    let t338 = (t261 + (mul_add(t266, -t193, t265 * t197) + mul_add(t263, -t268, t262 * t269)))
+        + (mul_add(t275, -t201, t274 * t203) + mul_add(t272, -t333, t271 * t334));
     let t339 = p.a2_q1_com_z * t7;
-    let t340 = t229 + t53;
-    let t341 = t230 + t54;
+    let t340 = t209 + t53;
+    let t341 = t210 + t54;
     let t342 = t45 + t339;
     let t343 = mul_add(t286, -t54, t285 * t339);
     let t344 = mul_add(t284, -t339, t286 * t53);
@@ -2160,27 +2160,27 @@ pub fn centroidal_angular_momentum(
     let t346 = t280 + (mul_add(t289, -t54, t288 * t339) + mul_add(t286, -t344, t285 * t345));
     let t347 = t281 + (mul_add(t287, -t339, t289 * t53) + mul_add(t284, -t345, t286 * t343));
     let t348 = t282 + (mul_add(t288, -t53, t287 * t54) + mul_add(t285, -t343, t284 * t344));
-    let t349 = t231 + t76;
-    let t350 = t232 + t96;
+    let t349 = t227 + t220;
+    let t350 = t228 + t224;
     let t351 = t62 + t63;
-    let t352 = mul_add(t298, -t96, t297 * t63);
-    let t353 = mul_add(t296, -t63, t298 * t76);
-    let t354 = mul_add(t297, -t76, t296 * t96);
-    let t355 = t293 + (mul_add(t301, -t96, t300 * t63) + mul_add(t298, -t353, t297 * t354));
-    let t356 = t294 + (mul_add(t299, -t63, t301 * t76) + mul_add(t296, -t354, t298 * t352));
-    let t357 = t295 + (mul_add(t300, -t76, t299 * t96) + mul_add(t297, -t352, t296 * t353));
-    let t358 = t233 + t79;
-    let t359 = t234 + t99;
+    let t352 = mul_add(t298, -t224, t297 * t63);
+    let t353 = mul_add(t296, -t63, t298 * t220);
+    let t354 = mul_add(t297, -t220, t296 * t224);
+    let t355 = t293 + (mul_add(t301, -t224, t300 * t63) + mul_add(t298, -t353, t297 * t354));
+    let t356 = t294 + (mul_add(t299, -t63, t301 * t220) + mul_add(t296, -t354, t298 * t352));
+    let t357 = t295 + (mul_add(t300, -t220, t299 * t224) + mul_add(t297, -t352, t296 * t353));
+    let t358 = t233 + t229;
+    let t359 = t234 + t231;
     let t360 = t68 + t71;
-    let t361 = mul_add(t307, -t99, t306 * t71);
-    let t362 = mul_add(t305, -t71, t307 * t79);
-    let t363 = mul_add(t306, -t79, t305 * t99);
-    let t364 = (t293 + (mul_add(t301, -t97, t300 * t66) + mul_add(t298, -t303, t297 * t304)))
-        + (mul_add(t310, -t99, t309 * t71) + mul_add(t307, -t362, t306 * t363));
-    let t365 = (t294 + (mul_add(t299, -t66, t301 * t77) + mul_add(t296, -t304, t298 * t302)))
-        + (mul_add(t308, -t71, t310 * t79) + mul_add(t305, -t363, t307 * t361));
-    let t366 = (t295 + (mul_add(t300, -t77, t299 * t97) + mul_add(t297, -t302, t296 * t303)))
-        + (mul_add(t309, -t79, t308 * t99) + mul_add(t306, -t361, t305 * t362));
+    let t361 = mul_add(t307, -t231, t306 * t71);
+    let t362 = mul_add(t305, -t71, t307 * t229);
+    let t363 = mul_add(t306, -t229, t305 * t231);
+    let t364 = (t293 + (mul_add(t301, -t225, t300 * t66) + mul_add(t298, -t303, t297 * t304)))
+        + (mul_add(t310, -t231, t309 * t71) + mul_add(t307, -t362, t306 * t363));
+    let t365 = (t294 + (mul_add(t299, -t66, t301 * t221) + mul_add(t296, -t304, t298 * t302)))
+        + (mul_add(t308, -t71, t310 * t229) + mul_add(t305, -t363, t307 * t361));
+    let t366 = (t295 + (mul_add(t300, -t221, t299 * t225) + mul_add(t297, -t302, t296 * t303)))
+        + (mul_add(t309, -t229, t308 * t231) + mul_add(t306, -t361, t305 * t362));
     let t367 = p.platform_mass + p.a1_q1_mass + p.a2_q1_mass + t40 + t70;
     let t368 = (mul_add(
             p.a1_q3_mass,
@@ -2211,69 +2211,69 @@ pub fn centroidal_angular_momentum(
     let t379 = p.platform_inertia_zz * mul_add(t237, t7, mul_add(t12, t242, t10 * t241));
     let t380 = x - t368;
     let t381 = y - t369;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t204, t210), s_roll * (t211 + t213))
-        + mul_add(t218, t381, t216 * t380);
-    momentum_jacobian[2][4] = t212 + mul_add(t380, -t208, -t381 * t209);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t164, t170), s_roll * (t171 + t173))
+        + mul_add(t178, t381, t176 * t380);
+    momentum_jacobian[2][4] = t172 + mul_add(t380, -t168, -t381 * t169);
     let t382 = z - t370;
-    momentum_jacobian[0][3] = mul_add(t216, -t382, mul_add(s_yaw, -t214, c_yaw * t212));
-    momentum_jacobian[1][3] = mul_add(t218, -t382, mul_add(c_yaw, t214, s_yaw * t212));
-    let t383 = p.a1_q1_inertia_xx * mul_add(t21, t252, mul_add(t100, t251, t80 * t250));
-    let t384 = p.a1_q1_inertia_yy * mul_add(t22, t252, mul_add(t110, t251, t90 * t250));
-    let t385 = mul_add(t90, t384, t80 * t383);
-    let t386 = mul_add(t110, t384, t100 * t383);
+    momentum_jacobian[0][3] = mul_add(t176, -t382, mul_add(s_yaw, -t174, c_yaw * t172));
+    momentum_jacobian[1][3] = mul_add(t178, -t382, mul_add(c_yaw, t174, s_yaw * t172));
+    let t383 = p.a1_q1_inertia_xx * mul_add(t21, t252, mul_add(t187, t251, t183 * t250));
+    let t384 = p.a1_q1_inertia_yy * mul_add(t22, t252, mul_add(t188, t251, t184 * t250));
+    let t385 = mul_add(t184, t384, t183 * t383);
+    let t386 = mul_add(t188, t384, t187 * t383);
     let t387 = mul_add(t22, t384, t21 * t383);
-    let t388 = p.a1_q1_inertia_xx * mul_add(t21, t255, mul_add(t100, t254, t80 * t253));
-    let t389 = p.a1_q1_inertia_yy * mul_add(t22, t255, mul_add(t110, t254, t90 * t253));
+    let t388 = p.a1_q1_inertia_xx * mul_add(t21, t255, mul_add(t187, t254, t183 * t253));
+    let t389 = p.a1_q1_inertia_yy * mul_add(t22, t255, mul_add(t188, t254, t184 * t253));
     let t390 = t312 - t368;
     let t391 = t313 - t369;
     let t392 = t314 - t370;
-    let t393 = p.a1_q2_inertia_yy * mul_add(t22, t264, mul_add(t110, t263, t90 * t262));
-    let t394 = p.a1_q2_inertia_zz * mul_add(t30, t264, mul_add(t101, t263, t81 * t262));
-    let t395 = mul_add(t81, t394, t90 * t393);
-    let t396 = mul_add(t101, t394, t110 * t393);
+    let t393 = p.a1_q2_inertia_yy * mul_add(t22, t264, mul_add(t188, t263, t184 * t262));
+    let t394 = p.a1_q2_inertia_zz * mul_add(t30, t264, mul_add(t198, t263, t194 * t262));
+    let t395 = mul_add(t194, t394, t184 * t393);
+    let t396 = mul_add(t198, t394, t188 * t393);
     let t397 = mul_add(t30, t394, t22 * t393);
-    let t398 = p.a1_q2_inertia_yy * mul_add(t22, t267, mul_add(t110, t266, t90 * t265));
-    let t399 = p.a1_q2_inertia_zz * mul_add(t30, t267, mul_add(t101, t266, t81 * t265));
+    let t398 = p.a1_q2_inertia_yy * mul_add(t22, t267, mul_add(t188, t266, t184 * t265));
+    let t399 = p.a1_q2_inertia_zz * mul_add(t30, t267, mul_add(t198, t266, t194 * t265));
     let t400 = t321 - t368;
     let t401 = t322 - t369;
     let t402 = t323 - t370;
-    let t403 = p.a1_q3_inertia_yy * mul_add(t22, t273, mul_add(t110, t272, t90 * t271));
-    let t404 = p.a1_q3_inertia_zz * mul_add(t37, t273, mul_add(t105, t272, t85 * t271));
-    let t405 = mul_add(t85, t404, t90 * t403);
-    let t406 = mul_add(t105, t404, t110 * t403);
+    let t403 = p.a1_q3_inertia_yy * mul_add(t22, t273, mul_add(t188, t272, t184 * t271));
+    let t404 = p.a1_q3_inertia_zz * mul_add(t37, t273, mul_add(t204, t272, t202 * t271));
+    let t405 = mul_add(t202, t404, t184 * t403);
+    let t406 = mul_add(t204, t404, t188 * t403);
     let t407 = mul_add(t37, t404, t22 * t403);
-    let t408 = p.a1_q3_inertia_yy * mul_add(t22, t276, mul_add(t110, t275, t90 * t274));
-    let t409 = p.a1_q3_inertia_zz * mul_add(t37, t276, mul_add(t105, t275, t85 * t274));
+    let t408 = p.a1_q3_inertia_yy * mul_add(t22, t276, mul_add(t188, t275, t184 * t274));
+    let t409 = p.a1_q3_inertia_zz * mul_add(t37, t276, mul_add(t204, t275, t202 * t274));
     let t410 = t330 - t368;
     let t411 = t331 - t369;
     let t412 = t332 - t370;
-    let t413 = p.a2_q1_inertia_xx * mul_add(t51, t286, mul_add(t93, t285, t73 * t284));
-    let t414 = p.a2_q1_inertia_yy * mul_add(t52, t286, mul_add(t107, t285, t87 * t284));
-    let t415 = mul_add(t87, t414, t73 * t413);
-    let t416 = mul_add(t107, t414, t93 * t413);
+    let t413 = p.a2_q1_inertia_xx * mul_add(t51, t286, mul_add(t215, t285, t211 * t284));
+    let t414 = p.a2_q1_inertia_yy * mul_add(t52, t286, mul_add(t216, t285, t212 * t284));
+    let t415 = mul_add(t212, t414, t211 * t413);
+    let t416 = mul_add(t216, t414, t215 * t413);
     let t417 = mul_add(t52, t414, t51 * t413);
-    let t418 = p.a2_q1_inertia_xx * mul_add(t51, t289, mul_add(t93, t288, t73 * t287));
-    let t419 = p.a2_q1_inertia_yy * mul_add(t52, t289, mul_add(t107, t288, t87 * t287));
+    let t418 = p.a2_q1_inertia_xx * mul_add(t51, t289, mul_add(t215, t288, t211 * t287));
+    let t419 = p.a2_q1_inertia_yy * mul_add(t52, t289, mul_add(t216, t288, t212 * t287));
     let t420 = t340 - t368;
     let t421 = t341 - t369;
     let t422 = t342 - t370;
-    let t423 = p.a2_q2_inertia_yy * mul_add(t52, t298, mul_add(t107, t297, t87 * t296));
-    let t424 = p.a2_q2_inertia_zz * mul_add(t60, t298, mul_add(t94, t297, t74 * t296));
-    let t425 = mul_add(t74, t424, t87 * t423);
-    let t426 = mul_add(t94, t424, t107 * t423);
+    let t423 = p.a2_q2_inertia_yy * mul_add(t52, t298, mul_add(t216, t297, t212 * t296));
+    let t424 = p.a2_q2_inertia_zz * mul_add(t60, t298, mul_add(t226, t297, t222 * t296));
+    let t425 = mul_add(t222, t424, t212 * t423);
+    let t426 = mul_add(t226, t424, t216 * t423);
     let t427 = mul_add(t60, t424, t52 * t423);
-    let t428 = p.a2_q2_inertia_yy * mul_add(t52, t301, mul_add(t107, t300, t87 * t299));
-    let t429 = p.a2_q2_inertia_zz * mul_add(t60, t301, mul_add(t94, t300, t74 * t299));
+    let t428 = p.a2_q2_inertia_yy * mul_add(t52, t301, mul_add(t216, t300, t212 * t299));
+    let t429 = p.a2_q2_inertia_zz * mul_add(t60, t301, mul_add(t226, t300, t222 * t299));
     let t430 = t349 - t368;
     let t431 = t350 - t369;
     let t432 = t351 - t370;
-    let t433 = p.a2_q3_inertia_yy * mul_add(t52, t307, mul_add(t107, t306, t87 * t305));
-    let t434 = p.a2_q3_inertia_zz * mul_add(t67, t307, mul_add(t98, t306, t78 * t305));
-    let t435 = mul_add(t78, t434, t87 * t433);
-    let t436 = mul_add(t98, t434, t107 * t433);
+    let t433 = p.a2_q3_inertia_yy * mul_add(t52, t307, mul_add(t216, t306, t212 * t305));
+    let t434 = p.a2_q3_inertia_zz * mul_add(t67, t307, mul_add(t232, t306, t230 * t305));
+    let t435 = mul_add(t230, t434, t212 * t433);
+    let t436 = mul_add(t232, t434, t216 * t433);
     let t437 = mul_add(t67, t434, t52 * t433);
-    let t438 = p.a2_q3_inertia_yy * mul_add(t52, t310, mul_add(t107, t309, t87 * t308));
-    let t439 = p.a2_q3_inertia_zz * mul_add(t67, t310, mul_add(t98, t309, t78 * t308));
+    let t438 = p.a2_q3_inertia_yy * mul_add(t52, t310, mul_add(t216, t309, t212 * t308));
+    let t439 = p.a2_q3_inertia_zz * mul_add(t67, t310, mul_add(t232, t309, t230 * t308));
     let t440 = t358 - t368;
     let t441 = t359 - t369;
     momentum_bias[2] = mul_add(t8, -t377, mul_add(t7, t379, s_roll * t378))
@@ -2305,34 +2305,42 @@ pub fn centroidal_angular_momentum(
         );
     let t442 = t360 - t370;
     momentum_bias[0] = mul_add(t3, -t378, mul_add(t10, t379, t9 * t377))
-        + mul_add(t240, -t375, t239 * t376) + mul_add(t90, t389, t80 * t388)
+        + mul_add(t240, -t375, t239 * t376) + mul_add(t184, t389, t183 * t388)
         + mul_add(t252, -t386, t251 * t387)
         + mul_add(
             p.a1_q2_mass,
             mul_add(t328, -t402, t329 * t401),
-            mul_add(p.a1_q1_mass, mul_add(t319, -t392, t320 * t391), mul_add(t81, t399, t90 * t398))
+            mul_add(
+                p.a1_q1_mass,
+                mul_add(t319, -t392, t320 * t391),
+                mul_add(t194, t399, t184 * t398),
+            )
                 + mul_add(t264, -t396, t263 * t397),
         )
         + (mul_add(
                 p.a1_q3_mass,
                 mul_add(t337, -t412, t338 * t411),
-                mul_add(t85, t409, t90 * t408) + mul_add(t273, -t406, t272 * t407),
+                mul_add(t202, t409, t184 * t408) + mul_add(t273, -t406, t272 * t407),
             )
-                + mul_add(t87, t419, t73 * t418))
+                + mul_add(t212, t419, t211 * t418))
         + (mul_add(
                 p.a2_q1_mass,
                 mul_add(t347, -t422, t348 * t421),
                 mul_add(t286, -t416, t285 * t417),
             )
-                + mul_add(t74, t429, t87 * t428) + mul_add(t298, -t426, t297 * t427))
+                + mul_add(t222, t429, t212 * t428) + mul_add(t298, -t426, t297 * t427))
         + mul_add(
             p.a2_q3_mass,
             mul_add(t365, -t442, t366 * t441),
-            mul_add(p.a2_q2_mass, mul_add(t356, -t432, t357 * t431), mul_add(t78, t439, t87 * t438))
+            mul_add(
+                p.a2_q2_mass,
+                mul_add(t356, -t432, t357 * t431),
+                mul_add(t230, t439, t212 * t438),
+            )
                 + mul_add(t307, -t436, t306 * t437),
         );
     momentum_bias[1] = mul_add(t12, t379, mul_add(t2, t378, t11 * t377))
-        + mul_add(t238, -t376, t240 * t374) + mul_add(t110, t389, t100 * t388)
+        + mul_add(t238, -t376, t240 * t374) + mul_add(t188, t389, t187 * t388)
         + mul_add(t250, -t387, t252 * t385)
         + mul_add(
             p.a1_q2_mass,
@@ -2340,127 +2348,127 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.a1_q1_mass,
                 mul_add(t320, -t390, t318 * t392),
-                mul_add(t101, t399, t110 * t398),
+                mul_add(t198, t399, t188 * t398),
             )
                 + mul_add(t262, -t397, t264 * t395),
         )
         + (mul_add(
                 p.a1_q3_mass,
                 mul_add(t338, -t410, t336 * t412),
-                mul_add(t105, t409, t110 * t408) + mul_add(t271, -t407, t273 * t405),
+                mul_add(t204, t409, t188 * t408) + mul_add(t271, -t407, t273 * t405),
             )
-                + mul_add(t107, t419, t93 * t418))
+                + mul_add(t216, t419, t215 * t418))
         + (mul_add(
                 p.a2_q1_mass,
                 mul_add(t348, -t420, t346 * t422),
                 mul_add(t284, -t417, t286 * t415),
             )
-                + mul_add(t94, t429, t107 * t428) + mul_add(t296, -t427, t298 * t425))
+                + mul_add(t226, t429, t216 * t428) + mul_add(t296, -t427, t298 * t425))
         + mul_add(
             p.a2_q3_mass,
             mul_add(t366, -t440, t364 * t442),
             mul_add(
                 p.a2_q2_mass,
                 mul_add(t357, -t430, t355 * t432),
-                mul_add(t98, t439, t107 * t438),
+                mul_add(t232, t439, t216 * t438),
             )
                 + mul_add(t305, -t437, t307 * t435),
         );
-    let t443 = t192 * t3;
-    let t444 = t192 * t2;
+    let t443 = t152 * t3;
+    let t444 = t152 * t2;
     let t445 = mul_add(
         s_yaw,
-        -(mul_add(t195, t5, t215) - t443),
-        c_yaw * mul_add(t195, -t4, t217 + t444),
+        -(mul_add(t155, t5, t175) - t443),
+        c_yaw * mul_add(t155, -t4, t177 + t444),
     );
-    momentum_jacobian[0][4] = mul_add(t198, -t3, mul_add(t203, t5, c_yaw * t202))
-        + mul_add(t382, t208, t381 * t445);
-    momentum_jacobian[1][4] = mul_add(t203, -t4, mul_add(t198, t2, s_yaw * t202))
-        + mul_add(t380, -t445, t382 * t209);
-    let t446 = mul_add(t10, t193, mul_add(t9, t191, -t443));
-    let t447 = mul_add(t12, t193, mul_add(t11, t191, t444));
-    let t448 = mul_add(t191, -t8, mul_add(t193, t7, t206));
+    momentum_jacobian[0][4] = mul_add(t158, -t3, mul_add(t163, t5, c_yaw * t162))
+        + mul_add(t382, t168, t381 * t445);
+    momentum_jacobian[1][4] = mul_add(t163, -t4, mul_add(t158, t2, s_yaw * t162))
+        + mul_add(t380, -t445, t382 * t169);
+    let t446 = mul_add(t10, t153, mul_add(t9, t151, -t443));
+    let t447 = mul_add(t12, t153, mul_add(t11, t151, t444));
+    let t448 = mul_add(t151, -t8, mul_add(t153, t7, t166));
     let t449 = mul_add(s_roll, -t447, t448 * t2);
     let t450 = mul_add(t448, t3, s_roll * t446);
-    momentum_jacobian[2][5] = mul_add(t186, -t8, mul_add(t189, t7, t213))
+    momentum_jacobian[2][5] = mul_add(t146, -t8, mul_add(t149, t7, t173))
         + mul_add(t381, -t449, t380 * t450);
     let t451 = mul_add(t447, -t3, -t446 * t2);
-    momentum_jacobian[0][5] = mul_add(t188, -t3, mul_add(t10, t189, t9 * t186))
+    momentum_jacobian[0][5] = mul_add(t148, -t3, mul_add(t10, t149, t9 * t146))
         + mul_add(t382, -t450, t381 * t451);
-    momentum_jacobian[1][5] = mul_add(t12, t189, mul_add(t188, t2, t11 * t186))
+    momentum_jacobian[1][5] = mul_add(t12, t149, mul_add(t148, t2, t11 * t146))
         + mul_add(t380, -t451, t382 * t449);
-    let t452 = mul_add(t10, t180, t80 * t164);
-    let t453 = mul_add(t12, t180, t100 * t164);
-    let t454 = mul_add(t180, t7, t21 * t164);
-    let t455 = t221 - t368;
-    let t456 = t222 - t369;
+    let t452 = mul_add(t10, t140, t124 * t183);
+    let t453 = mul_add(t12, t140, t124 * t187);
+    let t454 = mul_add(t140, t7, t21 * t124);
+    let t455 = t181 - t368;
+    let t456 = t182 - t369;
     let t457 = t15 - t370;
     let t458 = mul_add(t453, -t7, t12 * t454);
     let t459 = mul_add(t10, -t454, t452 * t7);
-    momentum_jacobian[2][6] = mul_add(t172, t7, t21 * t174) + mul_add(t456, -t458, t455 * t459);
+    momentum_jacobian[2][6] = mul_add(t132, t7, t21 * t134) + mul_add(t456, -t458, t455 * t459);
     let t460 = mul_add(t12, -t452, t10 * t453);
-    momentum_jacobian[0][6] = mul_add(t10, t172, t80 * t174) + mul_add(t457, -t459, t456 * t460);
-    momentum_jacobian[1][6] = mul_add(t12, t172, t100 * t174) + mul_add(t455, -t460, t457 * t458);
-    let t461 = mul_add(t81, -t115, t82 * t163);
-    let t462 = mul_add(t101, -t115, t102 * t163);
-    let t463 = mul_add(t30, -t115, t29 * t163);
-    let t464 = t223 - t368;
-    let t465 = t224 - t369;
+    momentum_jacobian[0][6] = mul_add(t10, t132, t134 * t183) + mul_add(t457, -t459, t456 * t460);
+    momentum_jacobian[1][6] = mul_add(t12, t132, t134 * t187) + mul_add(t455, -t460, t457 * t458);
+    let t461 = mul_add(t116, -t194, t123 * t191);
+    let t462 = mul_add(t116, -t198, t123 * t195);
+    let t463 = mul_add(t30, -t116, t29 * t123);
+    let t464 = t199 - t368;
+    let t465 = t200 - t369;
     let t466 = t32 - t370;
-    let t467 = mul_add(t22, -t462, t110 * t463);
-    let t468 = mul_add(t90, -t463, t22 * t461);
-    momentum_jacobian[2][7] = mul_add(t22, t159, mul_add(t465, -t467, t464 * t468));
-    let t469 = mul_add(t110, -t461, t90 * t462);
-    momentum_jacobian[0][7] = mul_add(t90, t159, mul_add(t466, -t468, t465 * t469));
-    momentum_jacobian[1][7] = mul_add(t110, t159, mul_add(t464, -t469, t466 * t467));
-    let t470 = p.a1_q3_mass * t86;
-    let t471 = p.a1_q3_mass * t106;
+    let t467 = mul_add(t22, -t462, t188 * t463);
+    let t468 = mul_add(t184, -t463, t22 * t461);
+    momentum_jacobian[2][7] = mul_add(t22, t119, mul_add(t465, -t467, t464 * t468));
+    let t469 = mul_add(t188, -t461, t184 * t462);
+    momentum_jacobian[0][7] = mul_add(t119, t184, mul_add(t466, -t468, t465 * t469));
+    momentum_jacobian[1][7] = mul_add(t119, t188, mul_add(t464, -t469, t466 * t467));
+    let t470 = p.a1_q3_mass * t201;
+    let t471 = p.a1_q3_mass * t203;
     let t472 = p.a1_q3_mass * t41;
-    let t473 = t225 - t368;
-    let t474 = t226 - t369;
+    let t473 = t205 - t368;
+    let t474 = t206 - t369;
     let t475 = t38 - t370;
-    let t476 = mul_add(t22, -t471, t110 * t472);
-    let t477 = mul_add(t90, -t472, t22 * t470);
-    momentum_jacobian[2][8] = mul_add(t22, t117, mul_add(t474, -t476, t473 * t477));
-    let t478 = mul_add(t110, -t470, t90 * t471);
-    momentum_jacobian[0][8] = mul_add(t90, t117, mul_add(t475, -t477, t474 * t478));
-    momentum_jacobian[1][8] = mul_add(t110, t117, mul_add(t473, -t478, t475 * t476));
-    let t479 = mul_add(t10, t152, t73 * t136);
-    let t480 = mul_add(t12, t152, t93 * t136);
-    let t481 = mul_add(t152, t7, t51 * t136);
-    let t482 = t229 - t368;
-    let t483 = t230 - t369;
+    let t476 = mul_add(t22, -t471, t188 * t472);
+    let t477 = mul_add(t184, -t472, t22 * t470);
+    momentum_jacobian[2][8] = mul_add(t22, t76, mul_add(t474, -t476, t473 * t477));
+    let t478 = mul_add(t188, -t470, t184 * t471);
+    momentum_jacobian[0][8] = mul_add(t76, t184, mul_add(t475, -t477, t474 * t478));
+    momentum_jacobian[1][8] = mul_add(t76, t188, mul_add(t473, -t478, t475 * t476));
+    let t479 = mul_add(t10, t110, t94 * t211);
+    let t480 = mul_add(t12, t110, t94 * t215);
+    let t481 = mul_add(t110, t7, t51 * t94);
+    let t482 = t209 - t368;
+    let t483 = t210 - t369;
     let t484 = t45 - t370;
     let t485 = mul_add(t480, -t7, t12 * t481);
     let t486 = mul_add(t10, -t481, t479 * t7);
-    momentum_jacobian[2][9] = mul_add(t144, t7, t51 * t146) + mul_add(t483, -t485, t482 * t486);
+    momentum_jacobian[2][9] = mul_add(t102, t7, t51 * t104) + mul_add(t483, -t485, t482 * t486);
     let t487 = mul_add(t12, -t479, t10 * t480);
-    momentum_jacobian[0][9] = mul_add(t10, t144, t73 * t146) + mul_add(t484, -t486, t483 * t487);
-    momentum_jacobian[1][9] = mul_add(t12, t144, t93 * t146) + mul_add(t482, -t487, t484 * t485);
-    let t488 = mul_add(t74, -t120, t75 * t135);
-    let t489 = mul_add(t94, -t120, t95 * t135);
-    let t490 = mul_add(t60, -t120, t59 * t135);
-    let t491 = t231 - t368;
-    let t492 = t232 - t369;
+    momentum_jacobian[0][9] = mul_add(t10, t102, t104 * t211) + mul_add(t484, -t486, t483 * t487);
+    momentum_jacobian[1][9] = mul_add(t12, t102, t104 * t215) + mul_add(t482, -t487, t484 * t485);
+    let t488 = mul_add(t86, -t222, t93 * t219);
+    let t489 = mul_add(t86, -t226, t93 * t223);
+    let t490 = mul_add(t60, -t86, t59 * t93);
+    let t491 = t227 - t368;
+    let t492 = t228 - t369;
     let t493 = t62 - t370;
-    let t494 = mul_add(t52, -t489, t107 * t490);
-    let t495 = mul_add(t87, -t490, t52 * t488);
-    momentum_jacobian[2][10] = mul_add(t52, t131, mul_add(t492, -t494, t491 * t495));
-    let t496 = mul_add(t107, -t488, t87 * t489);
-    momentum_jacobian[0][10] = mul_add(t87, t131, mul_add(t493, -t495, t492 * t496));
-    momentum_jacobian[1][10] = mul_add(t107, t131, mul_add(t491, -t496, t493 * t494));
-    let t497 = p.a2_q3_mass * t79;
-    let t498 = p.a2_q3_mass * t99;
+    let t494 = mul_add(t52, -t489, t216 * t490);
+    let t495 = mul_add(t212, -t490, t52 * t488);
+    momentum_jacobian[2][10] = mul_add(t52, t89, mul_add(t492, -t494, t491 * t495));
+    let t496 = mul_add(t216, -t488, t212 * t489);
+    momentum_jacobian[0][10] = mul_add(t89, t212, mul_add(t493, -t495, t492 * t496));
+    momentum_jacobian[1][10] = mul_add(t89, t216, mul_add(t491, -t496, t493 * t494));
+    let t497 = p.a2_q3_mass * t229;
+    let t498 = p.a2_q3_mass * t231;
     let t499 = p.a2_q3_mass * t71;
     let t500 = t233 - t368;
     let t501 = t234 - t369;
     let t502 = t68 - t370;
-    let t503 = mul_add(t52, -t498, t107 * t499);
-    let t504 = mul_add(t87, -t499, t52 * t497);
-    momentum_jacobian[2][11] = mul_add(t52, t122, mul_add(t501, -t503, t500 * t504));
-    let t505 = mul_add(t107, -t497, t87 * t498);
-    momentum_jacobian[0][11] = mul_add(t87, t122, mul_add(t502, -t504, t501 * t505));
-    momentum_jacobian[1][11] = mul_add(t107, t122, mul_add(t500, -t505, t502 * t503));
+    let t503 = mul_add(t52, -t498, t216 * t499);
+    let t504 = mul_add(t212, -t499, t52 * t497);
+    momentum_jacobian[2][11] = mul_add(t52, t82, mul_add(t501, -t503, t500 * t504));
+    let t505 = mul_add(t216, -t497, t212 * t498);
+    momentum_jacobian[0][11] = mul_add(t82, t212, mul_add(t502, -t504, t501 * t505));
+    momentum_jacobian[1][11] = mul_add(t82, t216, mul_add(t500, -t505, t502 * t503));
 }
 
 /// Each suspension corner's upper point in the inertial frame, m. Its spring-damper is vertical: the wheel touches the road straight below it, at the road's height.
@@ -2771,226 +2779,226 @@ pub fn balance_terms(
     let t70 = p.a2_q2_mass + p.a2_q3_mass;
     let t71 = mul_add(t60, -s_a2_q3, t59 * c_a2_q3) * p.a2_q3_com_x;
     let t72 = p.a2_q3_mass * p.a2_q3_com_x;
-    let t73 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-    let t74 = mul_add(t10, c_a2_q2, s_a2_q2 * t73);
-    let t75 = mul_add(t10, -s_a2_q2, c_a2_q2 * t73);
-    let t76 = p.a2_q2_com_x * t75;
-    let t77 = p.a2_q3_origin_x * t75;
-    let t78 = mul_add(c_a2_q3, t74, s_a2_q3 * t75);
-    let t79 = p.a2_q3_com_x * mul_add(s_a2_q3, -t74, c_a2_q3 * t75);
-    let t80 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-    let t81 = mul_add(t10, c_a1_q2, s_a1_q2 * t80);
-    let t82 = mul_add(t10, -s_a1_q2, c_a1_q2 * t80);
-    let t83 = p.a1_q2_com_x * t82;
-    let t84 = p.a1_q3_origin_x * t82;
-    let t85 = mul_add(c_a1_q3, t81, s_a1_q3 * t82);
-    let t86 = p.a1_q3_com_x * mul_add(s_a1_q3, -t81, c_a1_q3 * t82);
-    let t87 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
-    let t88 = a2_q2_dot * t87;
-    let t89 = a2_q3_dot * t87;
-    let t90 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
-    let t91 = a1_q2_dot * t90;
-    let t92 = a1_q3_dot * t90;
-    let t93 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-    let t94 = mul_add(t12, c_a2_q2, s_a2_q2 * t93);
-    let t95 = mul_add(t12, -s_a2_q2, c_a2_q2 * t93);
-    let t96 = p.a2_q2_com_x * t95;
-    let t97 = p.a2_q3_origin_x * t95;
-    let t98 = mul_add(c_a2_q3, t94, s_a2_q3 * t95);
-    let t99 = p.a2_q3_com_x * mul_add(s_a2_q3, -t94, c_a2_q3 * t95);
-    let t100 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-    let t101 = mul_add(t12, c_a1_q2, s_a1_q2 * t100);
-    let t102 = mul_add(t12, -s_a1_q2, c_a1_q2 * t100);
-    let t103 = p.a1_q2_com_x * t102;
-    let t104 = p.a1_q3_origin_x * t102;
-    let t105 = mul_add(c_a1_q3, t101, s_a1_q3 * t102);
-    let t106 = p.a1_q3_com_x * mul_add(s_a1_q3, -t101, c_a1_q3 * t102);
-    let t107 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-    let t108 = a2_q2_dot * t107;
-    let t109 = a2_q3_dot * t107;
-    let t110 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-    let t111 = a1_q2_dot * t110;
-    let t112 = a1_q3_dot * t110;
-    let t113 = p.a1_q2_com_x * t34;
-    let t114 = c_a1_q3 * t42;
-    let t115 = s_a1_q3 * t42;
-    let t116 = p.a1_q3_com_x * t42;
-    let t117 = p.a1_q3_inertia_yy + t116;
-    let t118 = p.a2_q2_com_x * t64;
-    let t119 = c_a2_q3 * t72;
-    let t120 = s_a2_q3 * t72;
-    let t121 = p.a2_q3_com_x * t72;
-    let t122 = p.a2_q3_inertia_yy + t121;
-    let t123 = p.a1_q1_com_z * t25;
-    let t124 = p.a1_q3_inertia_zz + t116;
-    let t125 = s_a1_q3 * t124;
-    let t126 = p.a2_q1_com_z * t55;
-    let t127 = p.a2_q3_inertia_zz + t121;
-    let t128 = s_a2_q3 * t127;
-    let t129 = mul_add(p.a2_q3_origin_x, t120, c_a2_q3 * t128);
-    let t130 = mul_add(2.0 * p.a2_q3_origin_x, t119, p.a2_q3_origin_x * t69);
-    let t131 = (p.a2_q2_inertia_yy + t118) + (t122 + t130);
-    let t132 = (p.a2_q2_inertia_zz + t118) + mul_add(c_a2_q3 * c_a2_q3, t127, t130);
-    let t133 = t70;
-    let t134 = p.a2_q2_origin_z * t133;
-    let t135 = t64 + (t69 + t119);
-    let t136 = mul_add(c_a2_q2, t135, -s_a2_q2 * t120);
-    let t137 = c_a2_q1 * t136;
-    let t138 = s_a2_q1 * t136;
-    let t139 = mul_add(s_a2_q2, -t135, -c_a2_q2 * t120);
-    let t140 = s_a2_q2 * t129;
-    let t141 = mul_add(c_a2_q2 * s_a2_q3, t128, t140);
-    let t142 = c_a2_q2 * t129;
-    let t143 = mul_add(s_a2_q2, t132, t142);
-    let t144 = mul_add(
+    let t73 = p.a1_q1_com_z * t25;
+    let t74 = p.a1_q2_com_x * t34;
+    let t75 = p.a1_q3_com_x * t42;
+    let t76 = p.a1_q3_inertia_yy + t75;
+    let t77 = p.a1_q3_inertia_zz + t75;
+    let t78 = s_a1_q3 * t77;
+    let t79 = p.a2_q1_com_z * t55;
+    let t80 = p.a2_q2_com_x * t64;
+    let t81 = p.a2_q3_com_x * t72;
+    let t82 = p.a2_q3_inertia_yy + t81;
+    let t83 = p.a2_q3_inertia_zz + t81;
+    let t84 = s_a2_q3 * t83;
+    let t85 = c_a2_q3 * t72;
+    let t86 = s_a2_q3 * t72;
+    let t87 = mul_add(p.a2_q3_origin_x, t86, c_a2_q3 * t84);
+    let t88 = mul_add(2.0 * p.a2_q3_origin_x, t85, p.a2_q3_origin_x * t69);
+    let t89 = (p.a2_q2_inertia_yy + t80) + (t82 + t88);
+    let t90 = (p.a2_q2_inertia_zz + t80) + mul_add(c_a2_q3 * c_a2_q3, t83, t88);
+    let t91 = t70;
+    let t92 = p.a2_q2_origin_z * t91;
+    let t93 = t64 + (t85 + t69);
+    let t94 = mul_add(s_a2_q2, -t86, c_a2_q2 * t93);
+    let t95 = c_a2_q1 * t94;
+    let t96 = s_a2_q1 * t94;
+    let t97 = mul_add(c_a2_q2, -t86, -s_a2_q2 * t93);
+    let t98 = s_a2_q2 * t87;
+    let t99 = mul_add(c_a2_q2 * s_a2_q3, t84, t98);
+    let t100 = c_a2_q2 * t87;
+    let t101 = mul_add(s_a2_q2, t90, t100);
+    let t102 = mul_add(
         s_a2_q2,
-        -mul_add(s_a2_q2 * s_a2_q3, -t128, t142),
-        c_a2_q2 * mul_add(c_a2_q2, t132, -t140),
+        -mul_add(s_a2_q2 * s_a2_q3, -t84, t100),
+        c_a2_q2 * mul_add(c_a2_q2, t90, -t98),
     );
-    let t145 = mul_add(2.0 * p.a2_q2_origin_z, t139, p.a2_q2_origin_z * t134);
-    let t146 = mul_add(p.a2_q2_origin_z, -t136, mul_add(s_a2_q2, -t141, c_a2_q2 * t143));
-    let t147 = (p.a2_q1_inertia_xx + t126) + (mul_add(s_a2_q2, t143, c_a2_q2 * t141) + t145);
-    let t148 = (p.a2_q1_inertia_yy + t126) + (t131 + t145);
-    let t149 = p.a2_q1_mass + t133;
-    let t150 = p.a2_mount_x * t149;
-    let t151 = p.a2_mount_y * t149;
-    let t152 = t55 + (t139 + t134);
-    let t153 = p.a2_mount_x * t137;
-    let t154 = p.a2_mount_y * t138;
-    let t155 = p.a2_mount_z * t152;
-    let t156 = mul_add(
+    let t103 = mul_add(2.0 * p.a2_q2_origin_z, t97, p.a2_q2_origin_z * t92);
+    let t104 = mul_add(p.a2_q2_origin_z, -t94, mul_add(s_a2_q2, -t99, c_a2_q2 * t101));
+    let t105 = (p.a2_q1_inertia_xx + t79) + (mul_add(s_a2_q2, t101, c_a2_q2 * t99) + t103);
+    let t106 = (p.a2_q1_inertia_yy + t79) + (t89 + t103);
+    let t107 = p.a2_q1_mass + t91;
+    let t108 = p.a2_mount_x * t107;
+    let t109 = p.a2_mount_y * t107;
+    let t110 = t55 + (t97 + t92);
+    let t111 = p.a2_mount_x * t95;
+    let t112 = p.a2_mount_y * t96;
+    let t113 = p.a2_mount_z * t110;
+    let t114 = mul_add(
         2.0,
-        t153 + t154 + t155,
-        t149 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t43)),
+        t111 + t112 + t113,
+        t107 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t43)),
     );
-    let t157 = mul_add(p.a1_q3_origin_x, t115, c_a1_q3 * t125);
-    let t158 = mul_add(2.0 * p.a1_q3_origin_x, t114, p.a1_q3_origin_x * t39);
-    let t159 = (p.a1_q2_inertia_yy + t113) + (t117 + t158);
-    let t160 = (p.a1_q2_inertia_zz + t113) + mul_add(c_a1_q3 * c_a1_q3, t124, t158);
-    let t161 = t40;
-    let t162 = p.a1_q2_origin_z * t161;
-    let t163 = t34 + (t39 + t114);
-    let t164 = mul_add(c_a1_q2, t163, -s_a1_q2 * t115);
-    let t165 = c_a1_q1 * t164;
-    let t166 = s_a1_q1 * t164;
-    let t167 = mul_add(s_a1_q2, -t163, -c_a1_q2 * t115);
-    let t168 = s_a1_q2 * t157;
-    let t169 = mul_add(c_a1_q2 * s_a1_q3, t125, t168);
-    let t170 = c_a1_q2 * t157;
-    let t171 = mul_add(s_a1_q2, t160, t170);
-    let t172 = mul_add(
+    let t115 = c_a1_q3 * t42;
+    let t116 = s_a1_q3 * t42;
+    let t117 = mul_add(p.a1_q3_origin_x, t116, c_a1_q3 * t78);
+    let t118 = mul_add(2.0 * p.a1_q3_origin_x, t115, p.a1_q3_origin_x * t39);
+    let t119 = (p.a1_q2_inertia_yy + t74) + (t76 + t118);
+    let t120 = (p.a1_q2_inertia_zz + t74) + mul_add(c_a1_q3 * c_a1_q3, t77, t118);
+    let t121 = t40;
+    let t122 = p.a1_q2_origin_z * t121;
+    let t123 = t34 + (t115 + t39);
+    let t124 = mul_add(s_a1_q2, -t116, c_a1_q2 * t123);
+    let t125 = c_a1_q1 * t124;
+    let t126 = s_a1_q1 * t124;
+    let t127 = mul_add(c_a1_q2, -t116, -s_a1_q2 * t123);
+    let t128 = s_a1_q2 * t117;
+    let t129 = mul_add(c_a1_q2 * s_a1_q3, t78, t128);
+    let t130 = c_a1_q2 * t117;
+    let t131 = mul_add(s_a1_q2, t120, t130);
+    let t132 = mul_add(
         s_a1_q2,
-        -mul_add(s_a1_q2 * s_a1_q3, -t125, t170),
-        c_a1_q2 * mul_add(c_a1_q2, t160, -t168),
+        -mul_add(s_a1_q2 * s_a1_q3, -t78, t130),
+        c_a1_q2 * mul_add(c_a1_q2, t120, -t128),
     );
-    let t173 = mul_add(2.0 * p.a1_q2_origin_z, t167, p.a1_q2_origin_z * t162);
-    let t174 = mul_add(p.a1_q2_origin_z, -t164, mul_add(s_a1_q2, -t169, c_a1_q2 * t171));
-    let t175 = (p.a1_q1_inertia_xx + t123) + (mul_add(s_a1_q2, t171, c_a1_q2 * t169) + t173);
-    let t176 = (p.a1_q1_inertia_yy + t123) + (t159 + t173);
-    let t177 = p.a1_q1_mass + t161;
-    let t178 = p.a1_mount_x * t177;
-    let t179 = p.a1_mount_y * t177;
-    let t180 = t25 + (t167 + t162);
-    let t181 = p.a1_mount_x * t165;
-    let t182 = p.a1_mount_y * t166;
-    let t183 = p.a1_mount_z * t180;
-    let t184 = mul_add(
+    let t133 = mul_add(2.0 * p.a1_q2_origin_z, t127, p.a1_q2_origin_z * t122);
+    let t134 = mul_add(p.a1_q2_origin_z, -t124, mul_add(s_a1_q2, -t129, c_a1_q2 * t131));
+    let t135 = (p.a1_q1_inertia_xx + t73) + (mul_add(s_a1_q2, t131, c_a1_q2 * t129) + t133);
+    let t136 = (p.a1_q1_inertia_yy + t73) + (t119 + t133);
+    let t137 = p.a1_q1_mass + t121;
+    let t138 = p.a1_mount_x * t137;
+    let t139 = p.a1_mount_y * t137;
+    let t140 = t25 + (t127 + t122);
+    let t141 = p.a1_mount_x * t125;
+    let t142 = p.a1_mount_y * t126;
+    let t143 = p.a1_mount_z * t140;
+    let t144 = mul_add(
         2.0,
-        t181 + t182 + t183,
-        t177 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t13)),
+        t141 + t142 + t143,
+        t137 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t13)),
     );
-    let t185 = (p.platform_inertia_xx
-            + (mul_add(2.0, -t153, mul_add(p.a2_mount_x, -t150, mul_add(t148, t50, t147 * t48)))
-                    + t156))
-        + (mul_add(2.0, -t181, mul_add(p.a1_mount_x, -t178, mul_add(t176, t20, t175 * t18))) + t184);
-    let t186 = mul_add(
+    let t145 = (p.platform_inertia_xx
+            + (mul_add(2.0, -t111, mul_add(p.a2_mount_x, -t108, mul_add(t106, t50, t105 * t48)))
+                    + t114))
+        + (mul_add(2.0, -t141, mul_add(p.a1_mount_x, -t138, mul_add(t136, t20, t135 * t18))) + t144);
+    let t146 = mul_add(
         p.a2_mount_y,
-        -t137,
-        mul_add(p.a2_mount_x, -t138, mul_add(p.a2_mount_y, -t150, mul_add(t148, -t49, t147 * t49))),
+        -t95,
+        mul_add(p.a2_mount_x, -t96, mul_add(p.a2_mount_y, -t108, mul_add(t106, -t49, t105 * t49))),
     )
         + mul_add(
             p.a1_mount_y,
-            -t165,
+            -t125,
             mul_add(
                 p.a1_mount_x,
-                -t166,
-                mul_add(p.a1_mount_y, -t178, mul_add(t176, -t19, t175 * t19)),
+                -t126,
+                mul_add(p.a1_mount_y, -t138, mul_add(t136, -t19, t135 * t19)),
             ),
         );
-    let t187 = mul_add(
+    let t147 = mul_add(
         p.a2_mount_z,
-        -t137,
-        mul_add(p.a2_mount_x, -t152, mul_add(p.a2_mount_z, -t150, c_a2_q1 * t146)),
+        -t95,
+        mul_add(p.a2_mount_x, -t110, mul_add(p.a2_mount_z, -t108, c_a2_q1 * t104)),
     )
         + mul_add(
             p.a1_mount_z,
-            -t165,
-            mul_add(p.a1_mount_x, -t180, mul_add(p.a1_mount_z, -t178, c_a1_q1 * t174)),
+            -t125,
+            mul_add(p.a1_mount_x, -t140, mul_add(p.a1_mount_z, -t138, c_a1_q1 * t134)),
         );
-    let t188 = (p.platform_inertia_yy
-            + (mul_add(2.0, -t154, mul_add(p.a2_mount_y, -t151, mul_add(t148, t48, t147 * t50)))
-                    + t156))
-        + (mul_add(2.0, -t182, mul_add(p.a1_mount_y, -t179, mul_add(t176, t18, t175 * t20))) + t184);
-    let t189 = mul_add(
+    let t148 = (p.platform_inertia_yy
+            + (mul_add(2.0, -t112, mul_add(p.a2_mount_y, -t109, mul_add(t106, t48, t105 * t50)))
+                    + t114))
+        + (mul_add(2.0, -t142, mul_add(p.a1_mount_y, -t139, mul_add(t136, t18, t135 * t20))) + t144);
+    let t149 = mul_add(
         p.a2_mount_z,
-        -t138,
-        mul_add(p.a2_mount_y, -t152, mul_add(p.a2_mount_z, -t151, s_a2_q1 * t146)),
+        -t96,
+        mul_add(p.a2_mount_y, -t110, mul_add(p.a2_mount_z, -t109, s_a2_q1 * t104)),
     )
         + mul_add(
             p.a1_mount_z,
-            -t166,
-            mul_add(p.a1_mount_y, -t180, mul_add(p.a1_mount_z, -t179, s_a1_q1 * t174)),
+            -t126,
+            mul_add(p.a1_mount_y, -t140, mul_add(p.a1_mount_z, -t139, s_a1_q1 * t134)),
         );
-    let t190 = (p.platform_inertia_zz + (mul_add(2.0, -t155, mul_add(t149, -t43, t144)) + t156))
-        + (mul_add(2.0, -t183, mul_add(t177, -t13, t172)) + t184);
-    let t191 = (t137 + t150) + (t165 + t178);
-    let t192 = (t138 + t151) + (t166 + t179);
-    let t193 = mul_add(p.a2_mount_z, t149, t152) + mul_add(p.a1_mount_z, t177, t180);
-    let t194 = mul_add(s_pitch, t193, c_pitch * t191);
-    let t195 = mul_add(s_pitch, -t191, c_pitch * t193);
-    let t196 = s_pitch * t187;
-    let t197 = mul_add(c_pitch, t185, t196);
-    let t198 = mul_add(s_pitch, t189, c_pitch * t186);
-    let t199 = c_pitch * t187;
-    let t200 = mul_add(s_pitch, t190, t199);
-    let t201 = mul_add(s_pitch, -t186, c_pitch * t189);
-    let t202 = mul_add(s_pitch, t200, c_pitch * t197);
-    let t203 = mul_add(s_pitch, -t197, c_pitch * t200);
-    let t204 = mul_add(
+    let t150 = (p.platform_inertia_zz + (mul_add(2.0, -t113, mul_add(t107, -t43, t102)) + t114))
+        + (mul_add(2.0, -t143, mul_add(t137, -t13, t132)) + t144);
+    let t151 = (t95 + t108) + (t125 + t138);
+    let t152 = (t96 + t109) + (t126 + t139);
+    let t153 = mul_add(p.a2_mount_z, t107, t110) + mul_add(p.a1_mount_z, t137, t140);
+    let t154 = mul_add(s_pitch, t153, c_pitch * t151);
+    let t155 = mul_add(s_pitch, -t151, c_pitch * t153);
+    let t156 = s_pitch * t147;
+    let t157 = mul_add(c_pitch, t145, t156);
+    let t158 = mul_add(s_pitch, t149, c_pitch * t146);
+    let t159 = c_pitch * t147;
+    let t160 = mul_add(s_pitch, t150, t159);
+    let t161 = mul_add(s_pitch, -t146, c_pitch * t149);
+    let t162 = mul_add(s_pitch, t160, c_pitch * t157);
+    let t163 = mul_add(s_pitch, -t157, c_pitch * t160);
+    let t164 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t185, t199),
-        c_pitch * mul_add(c_pitch, t190, -t196),
+        -mul_add(s_pitch, -t145, t159),
+        c_pitch * mul_add(c_pitch, t150, -t156),
     );
-    let t205 = mul_add(s_roll, -t195, c_roll * t192);
-    let t206 = s_roll * t192;
-    let t207 = mul_add(c_roll, t195, t206);
-    let t208 = c_yaw * t207;
-    let t209 = s_yaw * t207;
-    let t210 = s_roll * t201;
-    let t211 = c_roll * t201;
-    let t212 = mul_add(c_roll, t203, s_roll * t198);
-    let t213 = s_roll * t188;
-    let t214 = mul_add(c_roll, mul_add(s_roll, -t204, t211), s_roll * mul_add(c_roll, t188, -t210));
-    let t215 = c_yaw * t194;
-    let t216 = mul_add(s_yaw, -t205, t215);
-    let t217 = s_yaw * t194;
-    let t218 = mul_add(c_yaw, t205, t217);
-    let t219 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
-    let t220 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
-    let t221 = x + t219;
-    let t222 = y + t220;
-    let t223 = t221 + t27;
-    let t224 = t222 + t28;
-    let t225 = t223 + t84;
-    let t226 = t224 + t104;
-    let t227 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
-    let t228 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
-    let t229 = x + t227;
-    let t230 = y + t228;
-    let t231 = t229 + t57;
-    let t232 = t230 + t58;
-    let t233 = t231 + t77;
-    let t234 = t232 + t97;
+    let t165 = mul_add(s_roll, -t155, c_roll * t152);
+    let t166 = s_roll * t152;
+    let t167 = mul_add(c_roll, t155, t166);
+    let t168 = c_yaw * t167;
+    let t169 = s_yaw * t167;
+    let t170 = s_roll * t161;
+    let t171 = c_roll * t161;
+    let t172 = mul_add(c_roll, t163, s_roll * t158);
+    let t173 = s_roll * t148;
+    let t174 = mul_add(c_roll, mul_add(s_roll, -t164, t171), s_roll * mul_add(c_roll, t148, -t170));
+    let t175 = c_yaw * t154;
+    let t176 = mul_add(s_yaw, -t165, t175);
+    let t177 = s_yaw * t154;
+    let t178 = mul_add(c_yaw, t165, t177);
+    let t179 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t180 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+    let t181 = x + t179;
+    let t182 = y + t180;
+    let t183 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t184 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t185 = a1_q2_dot * t184;
+    let t186 = a1_q3_dot * t184;
+    let t187 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t188 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+    let t189 = a1_q2_dot * t188;
+    let t190 = a1_q3_dot * t188;
+    let t191 = mul_add(t10, -s_a1_q2, c_a1_q2 * t183);
+    let t192 = p.a1_q2_com_x * t191;
+    let t193 = p.a1_q3_origin_x * t191;
+    let t194 = mul_add(t10, c_a1_q2, s_a1_q2 * t183);
+    let t195 = mul_add(t12, -s_a1_q2, c_a1_q2 * t187);
+    let t196 = p.a1_q2_com_x * t195;
+    let t197 = p.a1_q3_origin_x * t195;
+    let t198 = mul_add(t12, c_a1_q2, s_a1_q2 * t187);
+    let t199 = t181 + t27;
+    let t200 = t182 + t28;
+    let t201 = p.a1_q3_com_x * mul_add(s_a1_q3, -t194, c_a1_q3 * t191);
+    let t202 = mul_add(c_a1_q3, t194, s_a1_q3 * t191);
+    let t203 = p.a1_q3_com_x * mul_add(s_a1_q3, -t198, c_a1_q3 * t195);
+    let t204 = mul_add(c_a1_q3, t198, s_a1_q3 * t195);
+    let t205 = t199 + t193;
+    let t206 = t200 + t197;
+    let t207 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t208 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+    let t209 = x + t207;
+    let t210 = y + t208;
+    let t211 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t212 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t213 = a2_q2_dot * t212;
+    let t214 = a2_q3_dot * t212;
+    let t215 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t216 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+    let t217 = a2_q2_dot * t216;
+    let t218 = a2_q3_dot * t216;
+    let t219 = mul_add(t10, -s_a2_q2, c_a2_q2 * t211);
+    let t220 = p.a2_q2_com_x * t219;
+    let t221 = p.a2_q3_origin_x * t219;
+    let t222 = mul_add(t10, c_a2_q2, s_a2_q2 * t211);
+    let t223 = mul_add(t12, -s_a2_q2, c_a2_q2 * t215);
+    let t224 = p.a2_q2_com_x * t223;
+    let t225 = p.a2_q3_origin_x * t223;
+    let t226 = mul_add(t12, c_a2_q2, s_a2_q2 * t215);
+    let t227 = t209 + t57;
+    let t228 = t210 + t58;
+    let t229 = p.a2_q3_com_x * mul_add(s_a2_q3, -t222, c_a2_q3 * t219);
+    let t230 = mul_add(c_a2_q3, t222, s_a2_q3 * t219);
+    let t231 = p.a2_q3_com_x * mul_add(s_a2_q3, -t226, c_a2_q3 * t223);
+    let t232 = mul_add(c_a2_q3, t226, s_a2_q3 * t223);
+    let t233 = t227 + t221;
+    let t234 = t228 + t225;
     let t235 = pitch_dot * t2;
     let t236 = pitch_dot * t3;
     let t237 = mul_add(t236, t1, t235 * t0);
@@ -2999,12 +3007,12 @@ pub fn balance_terms(
     let t240 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t241 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t235, t5 * t6));
     let t242 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t236, -t4 * t6));
-    let t243 = mul_add(t220, -t240, t14 * t239);
-    let t244 = mul_add(t14, -t238, t219 * t240);
-    let t245 = mul_add(t219, -t239, t220 * t238);
-    let t246 = mul_add(t220, -t237, t14 * t242) + mul_add(t240, -t244, t239 * t245);
-    let t247 = mul_add(t14, -t241, t219 * t237) + mul_add(t238, -t245, t240 * t243);
-    let t248 = mul_add(t219, -t242, t220 * t241) + mul_add(t239, -t243, t238 * t244);
+    let t243 = mul_add(t180, -t240, t14 * t239);
+    let t244 = mul_add(t14, -t238, t179 * t240);
+    let t245 = mul_add(t179, -t239, t180 * t238);
+    let t246 = mul_add(t180, -t237, t14 * t242) + mul_add(t240, -t244, t239 * t245);
+    let t247 = mul_add(t14, -t241, t179 * t237) + mul_add(t238, -t245, t240 * t243);
+    let t248 = mul_add(t179, -t242, t180 * t241) + mul_add(t239, -t243, t238 * t244);
     let t249 = a1_q1_dot * t7;
     let t250 = t238 + t16;
     let t251 = t239 + t17;
@@ -3018,27 +3026,27 @@ pub fn balance_terms(
     let t259 = t246 + (mul_add(t255, -t28, t31 * t254) + mul_add(t252, -t257, t251 * t258));
     let t260 = t247 + (mul_add(t31, -t253, t255 * t27) + mul_add(t250, -t258, t252 * t256));
     let t261 = t248 + (mul_add(t254, -t27, t253 * t28) + mul_add(t251, -t256, t250 * t257));
-    let t262 = t250 + t91;
-    let t263 = t251 + t111;
+    let t262 = t250 + t185;
+    let t263 = t251 + t189;
     let t264 = t252 + t26;
-    let t265 = t253 + mul_add(t252, -t111, t251 * t26);
-    let t266 = t254 + mul_add(t250, -t26, t252 * t91);
-    let t267 = t255 + mul_add(t251, -t91, t250 * t111);
-    let t268 = mul_add(t264, -t104, t263 * t36);
-    let t269 = mul_add(t262, -t36, t264 * t84);
-    let t270 = mul_add(t263, -t84, t262 * t104);
-    let t271 = t262 + t92;
-    let t272 = t263 + t112;
+    let t265 = t253 + mul_add(t252, -t189, t251 * t26);
+    let t266 = t254 + mul_add(t250, -t26, t252 * t185);
+    let t267 = t255 + mul_add(t251, -t185, t250 * t189);
+    let t268 = mul_add(t264, -t197, t263 * t36);
+    let t269 = mul_add(t262, -t36, t264 * t193);
+    let t270 = mul_add(t263, -t193, t262 * t197);
+    let t271 = t262 + t186;
+    let t272 = t263 + t190;
     let t273 = t264 + t35;
-    let t274 = t265 + mul_add(t264, -t112, t263 * t35);
-    let t275 = t266 + mul_add(t262, -t35, t264 * t92);
-    let t276 = t267 + mul_add(t263, -t92, t262 * t112);
-    let t277 = mul_add(t228, -t240, t44 * t239);
-    let t278 = mul_add(t44, -t238, t227 * t240);
-    let t279 = mul_add(t227, -t239, t228 * t238);
-    let t280 = mul_add(t228, -t237, t44 * t242) + mul_add(t240, -t278, t239 * t279);
-    let t281 = mul_add(t44, -t241, t227 * t237) + mul_add(t238, -t279, t240 * t277);
-    let t282 = mul_add(t227, -t242, t228 * t241) + mul_add(t239, -t277, t238 * t278);
+    let t274 = t265 + mul_add(t264, -t190, t263 * t35);
+    let t275 = t266 + mul_add(t262, -t35, t264 * t186);
+    let t276 = t267 + mul_add(t263, -t186, t262 * t190);
+    let t277 = mul_add(t208, -t240, t44 * t239);
+    let t278 = mul_add(t44, -t238, t207 * t240);
+    let t279 = mul_add(t207, -t239, t208 * t238);
+    let t280 = mul_add(t208, -t237, t44 * t242) + mul_add(t240, -t278, t239 * t279);
+    let t281 = mul_add(t44, -t241, t207 * t237) + mul_add(t238, -t279, t240 * t277);
+    let t282 = mul_add(t207, -t242, t208 * t241) + mul_add(t239, -t277, t238 * t278);
     let t283 = a2_q1_dot * t7;
     let t284 = t238 + t46;
     let t285 = t239 + t47;
@@ -3052,24 +3060,24 @@ pub fn balance_terms(
     let t293 = t280 + (mul_add(t289, -t58, t61 * t288) + mul_add(t286, -t291, t285 * t292));
     let t294 = t281 + (mul_add(t61, -t287, t289 * t57) + mul_add(t284, -t292, t286 * t290));
     let t295 = t282 + (mul_add(t288, -t57, t287 * t58) + mul_add(t285, -t290, t284 * t291));
-    let t296 = t284 + t88;
-    let t297 = t285 + t108;
+    let t296 = t284 + t213;
+    let t297 = t285 + t217;
     let t298 = t286 + t56;
-    let t299 = t287 + mul_add(t286, -t108, t285 * t56);
-    let t300 = t288 + mul_add(t284, -t56, t286 * t88);
-    let t301 = t289 + mul_add(t285, -t88, t284 * t108);
-    let t302 = mul_add(t298, -t97, t297 * t66);
-    let t303 = mul_add(t296, -t66, t298 * t77);
-    let t304 = mul_add(t297, -t77, t296 * t97);
-    let t305 = t296 + t89;
-    let t306 = t297 + t109;
+    let t299 = t287 + mul_add(t286, -t217, t285 * t56);
+    let t300 = t288 + mul_add(t284, -t56, t286 * t213);
+    let t301 = t289 + mul_add(t285, -t213, t284 * t217);
+    let t302 = mul_add(t298, -t225, t297 * t66);
+    let t303 = mul_add(t296, -t66, t298 * t221);
+    let t304 = mul_add(t297, -t221, t296 * t225);
+    let t305 = t296 + t214;
+    let t306 = t297 + t218;
     let t307 = t298 + t65;
-    let t308 = t299 + mul_add(t298, -t109, t297 * t65);
-    let t309 = t300 + mul_add(t296, -t65, t298 * t89);
-    let t310 = t301 + mul_add(t297, -t89, t296 * t109);
+    let t308 = t299 + mul_add(t298, -t218, t297 * t65);
+    let t309 = t300 + mul_add(t296, -t65, t298 * t214);
+    let t310 = t301 + mul_add(t297, -t214, t296 * t218);
     let t311 = p.a1_q1_com_z * t7;
-    let t312 = t221 + t23;
-    let t313 = t222 + t24;
+    let t312 = t181 + t23;
+    let t313 = t182 + t24;
     let t314 = t15 + t311;
     let t315 = p.a1_q1_mass * t312;
     let t316 = p.a1_q1_mass * t313;
@@ -3080,17 +3088,17 @@ pub fn balance_terms(
     let t321 = t246 + (mul_add(t255, -t24, t254 * t311) + mul_add(t252, -t319, t251 * t320));
     let t322 = t247 + (mul_add(t253, -t311, t255 * t23) + mul_add(t250, -t320, t252 * t318));
     let t323 = t248 + (mul_add(t254, -t23, t253 * t24) + mul_add(t251, -t318, t250 * t319));
-    let t324 = t223 + t83;
-    let t325 = t224 + t103;
+    let t324 = t199 + t192;
+    let t325 = t200 + t196;
     let t326 = t32 + t33;
-    let t327 = mul_add(t264, -t103, t263 * t33);
-    let t328 = mul_add(t262, -t33, t264 * t83);
-    let t329 = mul_add(t263, -t83, t262 * t103);
-    let t330 = t259 + (mul_add(t267, -t103, t266 * t33) + mul_add(t264, -t328, t263 * t329));
-    let t331 = t260 + (mul_add(t265, -t33, t267 * t83) + mul_add(t262, -t329, t264 * t327));
-    let t332 = t261 + (mul_add(t266, -t83, t265 * t103) + mul_add(t263, -t327, t262 * t328));
-    let t333 = t225 + t86;
-    let t334 = t226 + t106;
+    let t327 = mul_add(t264, -t196, t263 * t33);
+    let t328 = mul_add(t262, -t33, t264 * t192);
+    let t329 = mul_add(t263, -t192, t262 * t196);
+    let t330 = t259 + (mul_add(t267, -t196, t266 * t33) + mul_add(t264, -t328, t263 * t329));
+    let t331 = t260 + (mul_add(t265, -t33, t267 * t192) + mul_add(t262, -t329, t264 * t327));
+    let t332 = t261 + (mul_add(t266, -t192, t265 * t196) + mul_add(t263, -t327, t262 * t328));
+    let t333 = t205 + t201;
+    let t334 = t206 + t203;
     let t335 = t38 + t41;
     let t336 = p.a1_q3_mass * t333;
     let t337 = mul_add(p.a1_q2_mass, t324, t336);
@@ -3098,18 +3106,18 @@ pub fn balance_terms(
     let t339 = mul_add(p.a1_q2_mass, t325, t338);
     let t340 = p.a1_q3_mass * t335;
     let t341 = mul_add(p.a1_q2_mass, t326, t340);
-    let t342 = mul_add(t273, -t106, t272 * t41);
-    let t343 = mul_add(t271, -t41, t273 * t86);
-    let t344 = mul_add(t272, -t86, t271 * t106);
-    let t345 = (t259 + (mul_add(t267, -t104, t266 * t36) + mul_add(t264, -t269, t263 * t270)))
-        + (mul_add(t276, -t106, t275 * t41) + mul_add(t273, -t343, t272 * t344));
-    let t346 = (t260 + (mul_add(t265, -t36, t267 * t84) + mul_add(t262, -t270, t264 * t268)))
-        + (mul_add(t274, -t41, t276 * t86) + mul_add(t271, -t344, t273 * t342));
-    let t347 = (t261 + (mul_add(t266, -t84, t265 * t104) + mul_add(t263, -t268, t262 * t269)))
-        + (mul_add(t275, -t86, t274 * t106) + mul_add(t272, -t342, t271 * t343));
+    let t342 = mul_add(t273, -t203, t272 * t41);
+    let t343 = mul_add(t271, -t41, t273 * t201);
+    let t344 = mul_add(t272, -t201, t271 * t203);
+    let t345 = (t259 + (mul_add(t267, -t197, t266 * t36) + mul_add(t264, -t269, t263 * t270)))
+        + (mul_add(t276, -t203, t275 * t41) + mul_add(t273, -t343, t272 * t344));
+    let t346 = (t260 + (mul_add(t265, -t36, t267 * t193) + mul_add(t262, -t270, t264 * t268)))
+        + (mul_add(t274, -t41, t276 * t201) + mul_add(t271, -t344, t273 * t342));
+    let t347 = (t261 + (mul_add(t266, -t193, t265 * t197) + mul_add(t263, -t268, t262 * t269)))
+        + (mul_add(t275, -t201, t274 * t203) + mul_add(t272, -t342, t271 * t343));
     let t348 = p.a2_q1_com_z * t7;
-    let t349 = t229 + t53;
-    let t350 = t230 + t54;
+    let t349 = t209 + t53;
+    let t350 = t210 + t54;
     let t351 = t45 + t348;
     let t352 = p.a2_q1_mass * t349;
     let t353 = p.a2_q1_mass * t350;
@@ -3120,17 +3128,17 @@ pub fn balance_terms(
     let t358 = t280 + (mul_add(t289, -t54, t288 * t348) + mul_add(t286, -t356, t285 * t357));
     let t359 = t281 + (mul_add(t287, -t348, t289 * t53) + mul_add(t284, -t357, t286 * t355));
     let t360 = t282 + (mul_add(t288, -t53, t287 * t54) + mul_add(t285, -t355, t284 * t356));
-    let t361 = t231 + t76;
-    let t362 = t232 + t96;
+    let t361 = t227 + t220;
+    let t362 = t228 + t224;
     let t363 = t62 + t63;
-    let t364 = mul_add(t298, -t96, t297 * t63);
-    let t365 = mul_add(t296, -t63, t298 * t76);
-    let t366 = mul_add(t297, -t76, t296 * t96);
-    let t367 = t293 + (mul_add(t301, -t96, t300 * t63) + mul_add(t298, -t365, t297 * t366));
-    let t368 = t294 + (mul_add(t299, -t63, t301 * t76) + mul_add(t296, -t366, t298 * t364));
-    let t369 = t295 + (mul_add(t300, -t76, t299 * t96) + mul_add(t297, -t364, t296 * t365));
-    let t370 = t233 + t79;
-    let t371 = t234 + t99;
+    let t364 = mul_add(t298, -t224, t297 * t63);
+    let t365 = mul_add(t296, -t63, t298 * t220);
+    let t366 = mul_add(t297, -t220, t296 * t224);
+    let t367 = t293 + (mul_add(t301, -t224, t300 * t63) + mul_add(t298, -t365, t297 * t366));
+    let t368 = t294 + (mul_add(t299, -t63, t301 * t220) + mul_add(t296, -t366, t298 * t364));
+    let t369 = t295 + (mul_add(t300, -t220, t299 * t224) + mul_add(t297, -t364, t296 * t365));
+    let t370 = t233 + t229;
+    let t371 = t234 + t231;
     let t372 = t68 + t71;
     let t373 = p.a2_q3_mass * t370;
     let t374 = mul_add(p.a2_q2_mass, t361, t373);
@@ -3138,15 +3146,15 @@ pub fn balance_terms(
     let t376 = mul_add(p.a2_q2_mass, t362, t375);
     let t377 = p.a2_q3_mass * t372;
     let t378 = mul_add(p.a2_q2_mass, t363, t377);
-    let t379 = mul_add(t307, -t99, t306 * t71);
-    let t380 = mul_add(t305, -t71, t307 * t79);
-    let t381 = mul_add(t306, -t79, t305 * t99);
-    let t382 = (t293 + (mul_add(t301, -t97, t300 * t66) + mul_add(t298, -t303, t297 * t304)))
-        + (mul_add(t310, -t99, t309 * t71) + mul_add(t307, -t380, t306 * t381));
-    let t383 = (t294 + (mul_add(t299, -t66, t301 * t77) + mul_add(t296, -t304, t298 * t302)))
-        + (mul_add(t308, -t71, t310 * t79) + mul_add(t305, -t381, t307 * t379));
-    let t384 = (t295 + (mul_add(t300, -t77, t299 * t97) + mul_add(t297, -t302, t296 * t303)))
-        + (mul_add(t309, -t79, t308 * t99) + mul_add(t306, -t379, t305 * t380));
+    let t379 = mul_add(t307, -t231, t306 * t71);
+    let t380 = mul_add(t305, -t71, t307 * t229);
+    let t381 = mul_add(t306, -t229, t305 * t231);
+    let t382 = (t293 + (mul_add(t301, -t225, t300 * t66) + mul_add(t298, -t303, t297 * t304)))
+        + (mul_add(t310, -t231, t309 * t71) + mul_add(t307, -t380, t306 * t381));
+    let t383 = (t294 + (mul_add(t299, -t66, t301 * t221) + mul_add(t296, -t304, t298 * t302)))
+        + (mul_add(t308, -t71, t310 * t229) + mul_add(t305, -t381, t307 * t379));
+    let t384 = (t295 + (mul_add(t300, -t221, t299 * t225) + mul_add(t297, -t302, t296 * t303)))
+        + (mul_add(t309, -t229, t308 * t231) + mul_add(t306, -t379, t305 * t380));
     let t385 = p.platform_mass + p.a1_q1_mass + p.a2_q1_mass + t40 + t70;
     com_bias[0] = (mul_add(
             p.a2_q1_mass,
@@ -3187,43 +3195,43 @@ pub fn balance_terms(
     com_jacobian[1][4] = -c_yaw * t394 / t385;
     com_jacobian[1][5] = mul_add(t394, t3, s_roll * t392) / t385;
     let t395 = p.a1_q1_mass + t40;
-    let t396 = mul_add(t221, -t395, t315 + t337);
-    let t397 = mul_add(t222, -t395, t316 + t339);
+    let t396 = mul_add(t181, -t395, t315 + t337);
+    let t397 = mul_add(t182, -t395, t316 + t339);
     com_jacobian[2][6] = mul_add(t12, -t396, t10 * t397) / t385;
     let t398 = mul_add(t15, -t395, t317 + t341);
     com_jacobian[0][6] = mul_add(t397, -t7, t12 * t398) / t385;
     com_jacobian[1][6] = mul_add(t10, -t398, t396 * t7) / t385;
-    let t399 = mul_add(t161, -t223, t337);
-    let t400 = mul_add(t161, -t224, t339);
-    com_jacobian[2][7] = mul_add(t110, -t399, t90 * t400) / t385;
-    let t401 = mul_add(t32, -t161, t341);
-    com_jacobian[0][7] = mul_add(t22, -t400, t110 * t401) / t385;
-    com_jacobian[1][7] = mul_add(t90, -t401, t22 * t399) / t385;
-    let t402 = mul_add(p.a1_q3_mass, -t225, t336);
-    let t403 = mul_add(p.a1_q3_mass, -t226, t338);
-    com_jacobian[2][8] = mul_add(t110, -t402, t90 * t403) / t385;
+    let t399 = mul_add(t121, -t199, t337);
+    let t400 = mul_add(t121, -t200, t339);
+    com_jacobian[2][7] = mul_add(t188, -t399, t184 * t400) / t385;
+    let t401 = mul_add(t32, -t121, t341);
+    com_jacobian[0][7] = mul_add(t22, -t400, t188 * t401) / t385;
+    com_jacobian[1][7] = mul_add(t184, -t401, t22 * t399) / t385;
+    let t402 = mul_add(p.a1_q3_mass, -t205, t336);
+    let t403 = mul_add(p.a1_q3_mass, -t206, t338);
+    com_jacobian[2][8] = mul_add(t188, -t402, t184 * t403) / t385;
     let t404 = mul_add(t38, -p.a1_q3_mass, t340);
-    com_jacobian[0][8] = mul_add(t22, -t403, t110 * t404) / t385;
-    com_jacobian[1][8] = mul_add(t90, -t404, t22 * t402) / t385;
+    com_jacobian[0][8] = mul_add(t22, -t403, t188 * t404) / t385;
+    com_jacobian[1][8] = mul_add(t184, -t404, t22 * t402) / t385;
     let t405 = p.a2_q1_mass + t70;
-    let t406 = mul_add(t229, -t405, t352 + t374);
-    let t407 = mul_add(t230, -t405, t353 + t376);
+    let t406 = mul_add(t209, -t405, t352 + t374);
+    let t407 = mul_add(t210, -t405, t353 + t376);
     com_jacobian[2][9] = mul_add(t12, -t406, t10 * t407) / t385;
     let t408 = mul_add(t45, -t405, t354 + t378);
     com_jacobian[0][9] = mul_add(t407, -t7, t12 * t408) / t385;
     com_jacobian[1][9] = mul_add(t10, -t408, t406 * t7) / t385;
-    let t409 = mul_add(t133, -t231, t374);
-    let t410 = mul_add(t133, -t232, t376);
-    com_jacobian[2][10] = mul_add(t107, -t409, t87 * t410) / t385;
-    let t411 = mul_add(t62, -t133, t378);
-    com_jacobian[0][10] = mul_add(t52, -t410, t107 * t411) / t385;
-    com_jacobian[1][10] = mul_add(t87, -t411, t52 * t409) / t385;
+    let t409 = mul_add(t91, -t227, t374);
+    let t410 = mul_add(t91, -t228, t376);
+    com_jacobian[2][10] = mul_add(t216, -t409, t212 * t410) / t385;
+    let t411 = mul_add(t62, -t91, t378);
+    com_jacobian[0][10] = mul_add(t52, -t410, t216 * t411) / t385;
+    com_jacobian[1][10] = mul_add(t212, -t411, t52 * t409) / t385;
     let t412 = mul_add(p.a2_q3_mass, -t233, t373);
     let t413 = mul_add(p.a2_q3_mass, -t234, t375);
-    com_jacobian[2][11] = mul_add(t107, -t412, t87 * t413) / t385;
+    com_jacobian[2][11] = mul_add(t216, -t412, t212 * t413) / t385;
     let t414 = mul_add(t68, -p.a2_q3_mass, t377);
-    com_jacobian[0][11] = mul_add(t52, -t413, t107 * t414) / t385;
-    com_jacobian[1][11] = mul_add(t87, -t414, t52 * t412) / t385;
+    com_jacobian[0][11] = mul_add(t52, -t413, t216 * t414) / t385;
+    com_jacobian[1][11] = mul_add(t212, -t414, t52 * t412) / t385;
     let t415 = p.platform_inertia_xx * mul_add(t240, -t8, mul_add(t11, t239, t9 * t238));
     let t416 = p.platform_inertia_yy * mul_add(t238, -t3, mul_add(s_roll, t240, t239 * t2));
     let t417 = p.platform_inertia_zz * mul_add(t240, t7, mul_add(t12, t239, t10 * t238));
@@ -3235,69 +3243,69 @@ pub fn balance_terms(
     let t423 = p.platform_inertia_zz * mul_add(t237, t7, mul_add(t12, t242, t10 * t241));
     let t424 = x - t389;
     let t425 = y - t390;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t204, t210), s_roll * (t211 + t213))
-        + mul_add(t218, t425, t216 * t424);
-    momentum_jacobian[2][4] = t212 + mul_add(t424, -t208, -t425 * t209);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t164, t170), s_roll * (t171 + t173))
+        + mul_add(t178, t425, t176 * t424);
+    momentum_jacobian[2][4] = t172 + mul_add(t424, -t168, -t425 * t169);
     let t426 = z - t391;
-    momentum_jacobian[0][3] = mul_add(t216, -t426, mul_add(s_yaw, -t214, c_yaw * t212));
-    momentum_jacobian[1][3] = mul_add(t218, -t426, mul_add(c_yaw, t214, s_yaw * t212));
-    let t427 = p.a1_q1_inertia_xx * mul_add(t21, t252, mul_add(t100, t251, t80 * t250));
-    let t428 = p.a1_q1_inertia_yy * mul_add(t22, t252, mul_add(t110, t251, t90 * t250));
-    let t429 = mul_add(t90, t428, t80 * t427);
-    let t430 = mul_add(t110, t428, t100 * t427);
+    momentum_jacobian[0][3] = mul_add(t176, -t426, mul_add(s_yaw, -t174, c_yaw * t172));
+    momentum_jacobian[1][3] = mul_add(t178, -t426, mul_add(c_yaw, t174, s_yaw * t172));
+    let t427 = p.a1_q1_inertia_xx * mul_add(t21, t252, mul_add(t187, t251, t183 * t250));
+    let t428 = p.a1_q1_inertia_yy * mul_add(t22, t252, mul_add(t188, t251, t184 * t250));
+    let t429 = mul_add(t184, t428, t183 * t427);
+    let t430 = mul_add(t188, t428, t187 * t427);
     let t431 = mul_add(t22, t428, t21 * t427);
-    let t432 = p.a1_q1_inertia_xx * mul_add(t21, t255, mul_add(t100, t254, t80 * t253));
-    let t433 = p.a1_q1_inertia_yy * mul_add(t22, t255, mul_add(t110, t254, t90 * t253));
+    let t432 = p.a1_q1_inertia_xx * mul_add(t21, t255, mul_add(t187, t254, t183 * t253));
+    let t433 = p.a1_q1_inertia_yy * mul_add(t22, t255, mul_add(t188, t254, t184 * t253));
     let t434 = t312 - t389;
     let t435 = t313 - t390;
     let t436 = t314 - t391;
-    let t437 = p.a1_q2_inertia_yy * mul_add(t22, t264, mul_add(t110, t263, t90 * t262));
-    let t438 = p.a1_q2_inertia_zz * mul_add(t30, t264, mul_add(t101, t263, t81 * t262));
-    let t439 = mul_add(t81, t438, t90 * t437);
-    let t440 = mul_add(t101, t438, t110 * t437);
+    let t437 = p.a1_q2_inertia_yy * mul_add(t22, t264, mul_add(t188, t263, t184 * t262));
+    let t438 = p.a1_q2_inertia_zz * mul_add(t30, t264, mul_add(t198, t263, t194 * t262));
+    let t439 = mul_add(t194, t438, t184 * t437);
+    let t440 = mul_add(t198, t438, t188 * t437);
     let t441 = mul_add(t30, t438, t22 * t437);
-    let t442 = p.a1_q2_inertia_yy * mul_add(t22, t267, mul_add(t110, t266, t90 * t265));
-    let t443 = p.a1_q2_inertia_zz * mul_add(t30, t267, mul_add(t101, t266, t81 * t265));
+    let t442 = p.a1_q2_inertia_yy * mul_add(t22, t267, mul_add(t188, t266, t184 * t265));
+    let t443 = p.a1_q2_inertia_zz * mul_add(t30, t267, mul_add(t198, t266, t194 * t265));
     let t444 = t324 - t389;
     let t445 = t325 - t390;
     let t446 = t326 - t391;
-    let t447 = p.a1_q3_inertia_yy * mul_add(t22, t273, mul_add(t110, t272, t90 * t271));
-    let t448 = p.a1_q3_inertia_zz * mul_add(t37, t273, mul_add(t105, t272, t85 * t271));
-    let t449 = mul_add(t85, t448, t90 * t447);
-    let t450 = mul_add(t105, t448, t110 * t447);
+    let t447 = p.a1_q3_inertia_yy * mul_add(t22, t273, mul_add(t188, t272, t184 * t271));
+    let t448 = p.a1_q3_inertia_zz * mul_add(t37, t273, mul_add(t204, t272, t202 * t271));
+    let t449 = mul_add(t202, t448, t184 * t447);
+    let t450 = mul_add(t204, t448, t188 * t447);
     let t451 = mul_add(t37, t448, t22 * t447);
-    let t452 = p.a1_q3_inertia_yy * mul_add(t22, t276, mul_add(t110, t275, t90 * t274));
-    let t453 = p.a1_q3_inertia_zz * mul_add(t37, t276, mul_add(t105, t275, t85 * t274));
+    let t452 = p.a1_q3_inertia_yy * mul_add(t22, t276, mul_add(t188, t275, t184 * t274));
+    let t453 = p.a1_q3_inertia_zz * mul_add(t37, t276, mul_add(t204, t275, t202 * t274));
     let t454 = t333 - t389;
     let t455 = t334 - t390;
     let t456 = t335 - t391;
-    let t457 = p.a2_q1_inertia_xx * mul_add(t51, t286, mul_add(t93, t285, t73 * t284));
-    let t458 = p.a2_q1_inertia_yy * mul_add(t52, t286, mul_add(t107, t285, t87 * t284));
-    let t459 = mul_add(t87, t458, t73 * t457);
-    let t460 = mul_add(t107, t458, t93 * t457);
+    let t457 = p.a2_q1_inertia_xx * mul_add(t51, t286, mul_add(t215, t285, t211 * t284));
+    let t458 = p.a2_q1_inertia_yy * mul_add(t52, t286, mul_add(t216, t285, t212 * t284));
+    let t459 = mul_add(t212, t458, t211 * t457);
+    let t460 = mul_add(t216, t458, t215 * t457);
     let t461 = mul_add(t52, t458, t51 * t457);
-    let t462 = p.a2_q1_inertia_xx * mul_add(t51, t289, mul_add(t93, t288, t73 * t287));
-    let t463 = p.a2_q1_inertia_yy * mul_add(t52, t289, mul_add(t107, t288, t87 * t287));
+    let t462 = p.a2_q1_inertia_xx * mul_add(t51, t289, mul_add(t215, t288, t211 * t287));
+    let t463 = p.a2_q1_inertia_yy * mul_add(t52, t289, mul_add(t216, t288, t212 * t287));
     let t464 = t349 - t389;
     let t465 = t350 - t390;
     let t466 = t351 - t391;
-    let t467 = p.a2_q2_inertia_yy * mul_add(t52, t298, mul_add(t107, t297, t87 * t296));
-    let t468 = p.a2_q2_inertia_zz * mul_add(t60, t298, mul_add(t94, t297, t74 * t296));
-    let t469 = mul_add(t74, t468, t87 * t467);
-    let t470 = mul_add(t94, t468, t107 * t467);
+    let t467 = p.a2_q2_inertia_yy * mul_add(t52, t298, mul_add(t216, t297, t212 * t296));
+    let t468 = p.a2_q2_inertia_zz * mul_add(t60, t298, mul_add(t226, t297, t222 * t296));
+    let t469 = mul_add(t222, t468, t212 * t467);
+    let t470 = mul_add(t226, t468, t216 * t467);
     let t471 = mul_add(t60, t468, t52 * t467);
-    let t472 = p.a2_q2_inertia_yy * mul_add(t52, t301, mul_add(t107, t300, t87 * t299));
-    let t473 = p.a2_q2_inertia_zz * mul_add(t60, t301, mul_add(t94, t300, t74 * t299));
+    let t472 = p.a2_q2_inertia_yy * mul_add(t52, t301, mul_add(t216, t300, t212 * t299));
+    let t473 = p.a2_q2_inertia_zz * mul_add(t60, t301, mul_add(t226, t300, t222 * t299));
     let t474 = t361 - t389;
     let t475 = t362 - t390;
     let t476 = t363 - t391;
-    let t477 = p.a2_q3_inertia_yy * mul_add(t52, t307, mul_add(t107, t306, t87 * t305));
-    let t478 = p.a2_q3_inertia_zz * mul_add(t67, t307, mul_add(t98, t306, t78 * t305));
-    let t479 = mul_add(t78, t478, t87 * t477);
-    let t480 = mul_add(t98, t478, t107 * t477);
+    let t477 = p.a2_q3_inertia_yy * mul_add(t52, t307, mul_add(t216, t306, t212 * t305));
+    let t478 = p.a2_q3_inertia_zz * mul_add(t67, t307, mul_add(t232, t306, t230 * t305));
+    let t479 = mul_add(t230, t478, t212 * t477);
+    let t480 = mul_add(t232, t478, t216 * t477);
     let t481 = mul_add(t67, t478, t52 * t477);
-    let t482 = p.a2_q3_inertia_yy * mul_add(t52, t310, mul_add(t107, t309, t87 * t308));
-    let t483 = p.a2_q3_inertia_zz * mul_add(t67, t310, mul_add(t98, t309, t78 * t308));
+    let t482 = p.a2_q3_inertia_yy * mul_add(t52, t310, mul_add(t216, t309, t212 * t308));
+    let t483 = p.a2_q3_inertia_zz * mul_add(t67, t310, mul_add(t232, t309, t230 * t308));
     let t484 = t370 - t389;
     let t485 = t371 - t390;
     momentum_bias[2] = mul_add(t8, -t421, mul_add(t7, t423, s_roll * t422))
@@ -3329,34 +3337,42 @@ pub fn balance_terms(
         );
     let t486 = t372 - t391;
     momentum_bias[0] = mul_add(t3, -t422, mul_add(t10, t423, t9 * t421))
-        + mul_add(t240, -t419, t239 * t420) + mul_add(t90, t433, t80 * t432)
+        + mul_add(t240, -t419, t239 * t420) + mul_add(t184, t433, t183 * t432)
         + mul_add(t252, -t430, t251 * t431)
         + mul_add(
             p.a1_q2_mass,
             mul_add(t331, -t446, t332 * t445),
-            mul_add(p.a1_q1_mass, mul_add(t322, -t436, t323 * t435), mul_add(t81, t443, t90 * t442))
+            mul_add(
+                p.a1_q1_mass,
+                mul_add(t322, -t436, t323 * t435),
+                mul_add(t194, t443, t184 * t442),
+            )
                 + mul_add(t264, -t440, t263 * t441),
         )
         + (mul_add(
                 p.a1_q3_mass,
                 mul_add(t346, -t456, t347 * t455),
-                mul_add(t85, t453, t90 * t452) + mul_add(t273, -t450, t272 * t451),
+                mul_add(t202, t453, t184 * t452) + mul_add(t273, -t450, t272 * t451),
             )
-                + mul_add(t87, t463, t73 * t462))
+                + mul_add(t212, t463, t211 * t462))
         + (mul_add(
                 p.a2_q1_mass,
                 mul_add(t359, -t466, t360 * t465),
                 mul_add(t286, -t460, t285 * t461),
             )
-                + mul_add(t74, t473, t87 * t472) + mul_add(t298, -t470, t297 * t471))
+                + mul_add(t222, t473, t212 * t472) + mul_add(t298, -t470, t297 * t471))
         + mul_add(
             p.a2_q3_mass,
             mul_add(t383, -t486, t384 * t485),
-            mul_add(p.a2_q2_mass, mul_add(t368, -t476, t369 * t475), mul_add(t78, t483, t87 * t482))
+            mul_add(
+                p.a2_q2_mass,
+                mul_add(t368, -t476, t369 * t475),
+                mul_add(t230, t483, t212 * t482),
+            )
                 + mul_add(t307, -t480, t306 * t481),
         );
     momentum_bias[1] = mul_add(t12, t423, mul_add(t2, t422, t11 * t421))
-        + mul_add(t238, -t420, t240 * t418) + mul_add(t110, t433, t100 * t432)
+        + mul_add(t238, -t420, t240 * t418) + mul_add(t188, t433, t187 * t432)
         + mul_add(t250, -t431, t252 * t429)
         + mul_add(
             p.a1_q2_mass,
@@ -3364,127 +3380,127 @@ pub fn balance_terms(
             mul_add(
                 p.a1_q1_mass,
                 mul_add(t323, -t434, t321 * t436),
-                mul_add(t101, t443, t110 * t442),
+                mul_add(t198, t443, t188 * t442),
             )
                 + mul_add(t262, -t441, t264 * t439),
         )
         + (mul_add(
                 p.a1_q3_mass,
                 mul_add(t347, -t454, t345 * t456),
-                mul_add(t105, t453, t110 * t452) + mul_add(t271, -t451, t273 * t449),
+                mul_add(t204, t453, t188 * t452) + mul_add(t271, -t451, t273 * t449),
             )
-                + mul_add(t107, t463, t93 * t462))
+                + mul_add(t216, t463, t215 * t462))
         + (mul_add(
                 p.a2_q1_mass,
                 mul_add(t360, -t464, t358 * t466),
                 mul_add(t284, -t461, t286 * t459),
             )
-                + mul_add(t94, t473, t107 * t472) + mul_add(t296, -t471, t298 * t469))
+                + mul_add(t226, t473, t216 * t472) + mul_add(t296, -t471, t298 * t469))
         + mul_add(
             p.a2_q3_mass,
             mul_add(t384, -t484, t382 * t486),
             mul_add(
                 p.a2_q2_mass,
                 mul_add(t369, -t474, t367 * t476),
-                mul_add(t98, t483, t107 * t482),
+                mul_add(t232, t483, t216 * t482),
             )
                 + mul_add(t305, -t481, t307 * t479),
         );
-    let t487 = t192 * t3;
-    let t488 = t192 * t2;
+    let t487 = t152 * t3;
+    let t488 = t152 * t2;
     let t489 = mul_add(
         s_yaw,
-        -(mul_add(t195, t5, t215) - t487),
-        c_yaw * mul_add(t195, -t4, t217 + t488),
+        -(mul_add(t155, t5, t175) - t487),
+        c_yaw * mul_add(t155, -t4, t177 + t488),
     );
-    momentum_jacobian[0][4] = mul_add(t198, -t3, mul_add(t203, t5, c_yaw * t202))
-        + mul_add(t426, t208, t425 * t489);
-    momentum_jacobian[1][4] = mul_add(t203, -t4, mul_add(t198, t2, s_yaw * t202))
-        + mul_add(t424, -t489, t426 * t209);
-    let t490 = mul_add(t10, t193, mul_add(t9, t191, -t487));
-    let t491 = mul_add(t12, t193, mul_add(t11, t191, t488));
-    let t492 = mul_add(t191, -t8, mul_add(t193, t7, t206));
+    momentum_jacobian[0][4] = mul_add(t158, -t3, mul_add(t163, t5, c_yaw * t162))
+        + mul_add(t426, t168, t425 * t489);
+    momentum_jacobian[1][4] = mul_add(t163, -t4, mul_add(t158, t2, s_yaw * t162))
+        + mul_add(t424, -t489, t426 * t169);
+    let t490 = mul_add(t10, t153, mul_add(t9, t151, -t487));
+    let t491 = mul_add(t12, t153, mul_add(t11, t151, t488));
+    let t492 = mul_add(t151, -t8, mul_add(t153, t7, t166));
     let t493 = mul_add(s_roll, -t491, t492 * t2);
     let t494 = mul_add(t492, t3, s_roll * t490);
-    momentum_jacobian[2][5] = mul_add(t186, -t8, mul_add(t189, t7, t213))
+    momentum_jacobian[2][5] = mul_add(t146, -t8, mul_add(t149, t7, t173))
         + mul_add(t425, -t493, t424 * t494);
     let t495 = mul_add(t491, -t3, -t490 * t2);
-    momentum_jacobian[0][5] = mul_add(t188, -t3, mul_add(t10, t189, t9 * t186))
+    momentum_jacobian[0][5] = mul_add(t148, -t3, mul_add(t10, t149, t9 * t146))
         + mul_add(t426, -t494, t425 * t495);
-    momentum_jacobian[1][5] = mul_add(t12, t189, mul_add(t188, t2, t11 * t186))
+    momentum_jacobian[1][5] = mul_add(t12, t149, mul_add(t148, t2, t11 * t146))
         + mul_add(t424, -t495, t426 * t493);
-    let t496 = mul_add(t10, t180, t80 * t164);
-    let t497 = mul_add(t12, t180, t100 * t164);
-    let t498 = mul_add(t180, t7, t21 * t164);
-    let t499 = t221 - t389;
-    let t500 = t222 - t390;
+    let t496 = mul_add(t10, t140, t124 * t183);
+    let t497 = mul_add(t12, t140, t124 * t187);
+    let t498 = mul_add(t140, t7, t21 * t124);
+    let t499 = t181 - t389;
+    let t500 = t182 - t390;
     let t501 = t15 - t391;
     let t502 = mul_add(t497, -t7, t12 * t498);
     let t503 = mul_add(t10, -t498, t496 * t7);
-    momentum_jacobian[2][6] = mul_add(t172, t7, t21 * t174) + mul_add(t500, -t502, t499 * t503);
+    momentum_jacobian[2][6] = mul_add(t132, t7, t21 * t134) + mul_add(t500, -t502, t499 * t503);
     let t504 = mul_add(t12, -t496, t10 * t497);
-    momentum_jacobian[0][6] = mul_add(t10, t172, t80 * t174) + mul_add(t501, -t503, t500 * t504);
-    momentum_jacobian[1][6] = mul_add(t12, t172, t100 * t174) + mul_add(t499, -t504, t501 * t502);
-    let t505 = mul_add(t81, -t115, t82 * t163);
-    let t506 = mul_add(t101, -t115, t102 * t163);
-    let t507 = mul_add(t30, -t115, t29 * t163);
-    let t508 = t223 - t389;
-    let t509 = t224 - t390;
+    momentum_jacobian[0][6] = mul_add(t10, t132, t134 * t183) + mul_add(t501, -t503, t500 * t504);
+    momentum_jacobian[1][6] = mul_add(t12, t132, t134 * t187) + mul_add(t499, -t504, t501 * t502);
+    let t505 = mul_add(t116, -t194, t123 * t191);
+    let t506 = mul_add(t116, -t198, t123 * t195);
+    let t507 = mul_add(t30, -t116, t29 * t123);
+    let t508 = t199 - t389;
+    let t509 = t200 - t390;
     let t510 = t32 - t391;
-    let t511 = mul_add(t22, -t506, t110 * t507);
-    let t512 = mul_add(t90, -t507, t22 * t505);
-    momentum_jacobian[2][7] = mul_add(t22, t159, mul_add(t509, -t511, t508 * t512));
-    let t513 = mul_add(t110, -t505, t90 * t506);
-    momentum_jacobian[0][7] = mul_add(t90, t159, mul_add(t510, -t512, t509 * t513));
-    momentum_jacobian[1][7] = mul_add(t110, t159, mul_add(t508, -t513, t510 * t511));
-    let t514 = p.a1_q3_mass * t86;
-    let t515 = p.a1_q3_mass * t106;
+    let t511 = mul_add(t22, -t506, t188 * t507);
+    let t512 = mul_add(t184, -t507, t22 * t505);
+    momentum_jacobian[2][7] = mul_add(t22, t119, mul_add(t509, -t511, t508 * t512));
+    let t513 = mul_add(t188, -t505, t184 * t506);
+    momentum_jacobian[0][7] = mul_add(t119, t184, mul_add(t510, -t512, t509 * t513));
+    momentum_jacobian[1][7] = mul_add(t119, t188, mul_add(t508, -t513, t510 * t511));
+    let t514 = p.a1_q3_mass * t201;
+    let t515 = p.a1_q3_mass * t203;
     let t516 = p.a1_q3_mass * t41;
-    let t517 = t225 - t389;
-    let t518 = t226 - t390;
+    let t517 = t205 - t389;
+    let t518 = t206 - t390;
     let t519 = t38 - t391;
-    let t520 = mul_add(t22, -t515, t110 * t516);
-    let t521 = mul_add(t90, -t516, t22 * t514);
-    momentum_jacobian[2][8] = mul_add(t22, t117, mul_add(t518, -t520, t517 * t521));
-    let t522 = mul_add(t110, -t514, t90 * t515);
-    momentum_jacobian[0][8] = mul_add(t90, t117, mul_add(t519, -t521, t518 * t522));
-    momentum_jacobian[1][8] = mul_add(t110, t117, mul_add(t517, -t522, t519 * t520));
-    let t523 = mul_add(t10, t152, t73 * t136);
-    let t524 = mul_add(t12, t152, t93 * t136);
-    let t525 = mul_add(t152, t7, t51 * t136);
-    let t526 = t229 - t389;
-    let t527 = t230 - t390;
+    let t520 = mul_add(t22, -t515, t188 * t516);
+    let t521 = mul_add(t184, -t516, t22 * t514);
+    momentum_jacobian[2][8] = mul_add(t22, t76, mul_add(t518, -t520, t517 * t521));
+    let t522 = mul_add(t188, -t514, t184 * t515);
+    momentum_jacobian[0][8] = mul_add(t76, t184, mul_add(t519, -t521, t518 * t522));
+    momentum_jacobian[1][8] = mul_add(t76, t188, mul_add(t517, -t522, t519 * t520));
+    let t523 = mul_add(t10, t110, t94 * t211);
+    let t524 = mul_add(t12, t110, t94 * t215);
+    let t525 = mul_add(t110, t7, t51 * t94);
+    let t526 = t209 - t389;
+    let t527 = t210 - t390;
     let t528 = t45 - t391;
     let t529 = mul_add(t524, -t7, t12 * t525);
     let t530 = mul_add(t10, -t525, t523 * t7);
-    momentum_jacobian[2][9] = mul_add(t144, t7, t51 * t146) + mul_add(t527, -t529, t526 * t530);
+    momentum_jacobian[2][9] = mul_add(t102, t7, t51 * t104) + mul_add(t527, -t529, t526 * t530);
     let t531 = mul_add(t12, -t523, t10 * t524);
-    momentum_jacobian[0][9] = mul_add(t10, t144, t73 * t146) + mul_add(t528, -t530, t527 * t531);
-    momentum_jacobian[1][9] = mul_add(t12, t144, t93 * t146) + mul_add(t526, -t531, t528 * t529);
-    let t532 = mul_add(t74, -t120, t75 * t135);
-    let t533 = mul_add(t94, -t120, t95 * t135);
-    let t534 = mul_add(t60, -t120, t59 * t135);
-    let t535 = t231 - t389;
-    let t536 = t232 - t390;
+    momentum_jacobian[0][9] = mul_add(t10, t102, t104 * t211) + mul_add(t528, -t530, t527 * t531);
+    momentum_jacobian[1][9] = mul_add(t12, t102, t104 * t215) + mul_add(t526, -t531, t528 * t529);
+    let t532 = mul_add(t86, -t222, t93 * t219);
+    let t533 = mul_add(t86, -t226, t93 * t223);
+    let t534 = mul_add(t60, -t86, t59 * t93);
+    let t535 = t227 - t389;
+    let t536 = t228 - t390;
     let t537 = t62 - t391;
-    let t538 = mul_add(t52, -t533, t107 * t534);
-    let t539 = mul_add(t87, -t534, t52 * t532);
-    momentum_jacobian[2][10] = mul_add(t52, t131, mul_add(t536, -t538, t535 * t539));
-    let t540 = mul_add(t107, -t532, t87 * t533);
-    momentum_jacobian[0][10] = mul_add(t87, t131, mul_add(t537, -t539, t536 * t540));
-    momentum_jacobian[1][10] = mul_add(t107, t131, mul_add(t535, -t540, t537 * t538));
-    let t541 = p.a2_q3_mass * t79;
-    let t542 = p.a2_q3_mass * t99;
+    let t538 = mul_add(t52, -t533, t216 * t534);
+    let t539 = mul_add(t212, -t534, t52 * t532);
+    momentum_jacobian[2][10] = mul_add(t52, t89, mul_add(t536, -t538, t535 * t539));
+    let t540 = mul_add(t216, -t532, t212 * t533);
+    momentum_jacobian[0][10] = mul_add(t89, t212, mul_add(t537, -t539, t536 * t540));
+    momentum_jacobian[1][10] = mul_add(t89, t216, mul_add(t535, -t540, t537 * t538));
+    let t541 = p.a2_q3_mass * t229;
+    let t542 = p.a2_q3_mass * t231;
     let t543 = p.a2_q3_mass * t71;
     let t544 = t233 - t389;
     let t545 = t234 - t390;
     let t546 = t68 - t391;
-    let t547 = mul_add(t52, -t542, t107 * t543);
-    let t548 = mul_add(t87, -t543, t52 * t541);
-    momentum_jacobian[2][11] = mul_add(t52, t122, mul_add(t545, -t547, t544 * t548));
-    let t549 = mul_add(t107, -t541, t87 * t542);
-    momentum_jacobian[0][11] = mul_add(t87, t122, mul_add(t546, -t548, t545 * t549));
-    momentum_jacobian[1][11] = mul_add(t107, t122, mul_add(t544, -t549, t546 * t547));
+    let t547 = mul_add(t52, -t542, t216 * t543);
+    let t548 = mul_add(t212, -t543, t52 * t541);
+    momentum_jacobian[2][11] = mul_add(t52, t82, mul_add(t545, -t547, t544 * t548));
+    let t549 = mul_add(t216, -t541, t212 * t542);
+    momentum_jacobian[0][11] = mul_add(t82, t212, mul_add(t546, -t548, t545 * t549));
+    momentum_jacobian[1][11] = mul_add(t82, t216, mul_add(t544, -t549, t546 * t547));
 }
 
 /// Total mass of the platform and every link, kg.

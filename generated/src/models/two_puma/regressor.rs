@@ -9,7 +9,7 @@
 //   standard_parameters           12 add    16 mul   0 div   0 sin/cos
 //   base_regressor              1007 add  1503 mul   0 div  24 sin/cos
 //   base_parameters               95 add    34 mul   0 div   0 sin/cos
-// Content sha256: 4701c94c4f0d42a33ba5bf1c5fae50b914c5b9db84483fba04bd5c56e79b3b81
+// Content sha256: f85db34bed5eaa32d964108686c7fae9c19de840d00c3cd8039d259d48e87eda
 
 //! The inverse dynamics regressor `tau = Y π`, for identification: `π` the standard parameters (`PARAMETER_NAMES`).
 
@@ -873,7 +873,7 @@ pub fn inverse_dynamics_regressor(
     y[6][14] = -t24;
     y[6][17] = t24;
     let t25 = w_a1_q1_y * w_a1_q1_y;
-    y[6][15] = -t25 + t23;
+    y[6][15] = t23 - t25;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
     let t26 = w_a1_q1_x * w_a1_q1_z;
     let t27 = w_a1_q1_y * w_a1_q1_z;
@@ -926,7 +926,7 @@ pub fn inverse_dynamics_regressor(
     y[9][44] = -t59;
     y[9][47] = t59;
     let t60 = w_a2_q1_y * w_a2_q1_y;
-    y[9][45] = -t60 + t58;
+    y[9][45] = t58 - t60;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
     let t61 = w_a2_q1_x * w_a2_q1_z;
     let t62 = w_a2_q1_y * w_a2_q1_z;
@@ -962,955 +962,995 @@ pub fn inverse_dynamics_regressor(
     let t81 = w_a2_q3_y * w_a2_q3_y;
     let t82 = mul_add(t74, -s_a2_q3, t73 * c_a2_q3);
     let t83 = mul_add(t74, c_a2_q3, t73 * s_a2_q3);
-    let t84 = mul_add(s_a2_q1, -t2, t7 * c_a2_q1);
-    let t85 = mul_add(t8, c_a2_q2, s_a2_q2 * t84);
-    let t86 = mul_add(t8, -s_a2_q2, c_a2_q2 * t84);
-    let t87 = mul_add(c_a2_q3, t85, s_a2_q3 * t86);
-    let t88 = mul_add(s_a2_q3, -t85, c_a2_q3 * t86);
-    let t89 = mul_add(s_a1_q1, -t2, t7 * c_a1_q1);
-    let t90 = mul_add(t8, c_a1_q2, s_a1_q2 * t89);
-    let t91 = mul_add(t8, -s_a1_q2, c_a1_q2 * t89);
-    let t92 = mul_add(c_a1_q3, t90, s_a1_q3 * t91);
-    let t93 = mul_add(s_a1_q3, -t90, c_a1_q3 * t91);
-    let t94 = mul_add(t7, -s_a2_q1, -c_a2_q1 * t2);
-    let t95 = mul_add(t7, -s_a1_q1, -c_a1_q1 * t2);
-    let t96 = mul_add(s_a2_q1, t1, t9 * c_a2_q1);
-    let t97 = mul_add(t10, c_a2_q2, s_a2_q2 * t96);
-    let t98 = mul_add(t10, -s_a2_q2, c_a2_q2 * t96);
-    let t99 = mul_add(c_a2_q3, t97, s_a2_q3 * t98);
-    let t100 = mul_add(s_a2_q3, -t97, c_a2_q3 * t98);
-    let t101 = mul_add(s_a1_q1, t1, t9 * c_a1_q1);
-    let t102 = mul_add(t10, c_a1_q2, s_a1_q2 * t101);
-    let t103 = mul_add(t10, -s_a1_q2, c_a1_q2 * t101);
-    let t104 = mul_add(c_a1_q3, t102, s_a1_q3 * t103);
-    let t105 = mul_add(s_a1_q3, -t102, c_a1_q3 * t103);
-    let t106 = mul_add(t9, -s_a2_q1, c_a2_q1 * t1);
-    let t107 = mul_add(t9, -s_a1_q1, c_a1_q1 * t1);
-    let t108 = mul_add(s_roll, -p.a2_mount_x, -p.a2_mount_y * t6);
-    let t109 = mul_add(p.a2_mount_y, -t5, s_roll * p.a2_mount_z);
-    let t110 = mul_add(p.a2_mount_z, t6, p.a2_mount_x * t5);
-    let t111 = mul_add(s_a2_q1, t110, c_a2_q1 * t109);
-    let t112 = mul_add(t65, p.a2_q2_origin_z, t111);
-    let t113 = mul_add(c_a2_q2, t108, s_a2_q2 * t112);
-    let t114 = mul_add(s_a2_q2, -t108, c_a2_q2 * t112);
-    let t115 = mul_add(t65, -p.a2_q3_origin_x, t113);
-    let t116 = mul_add(c_a2_q3, t115, s_a2_q3 * t114);
-    let t117 = mul_add(s_a2_q3, -t115, c_a2_q3 * t114);
-    let t118 = mul_add(s_roll, -p.a1_mount_x, -p.a1_mount_y * t6);
-    let t119 = mul_add(p.a1_mount_y, -t5, s_roll * p.a1_mount_z);
-    let t120 = mul_add(p.a1_mount_z, t6, p.a1_mount_x * t5);
-    let t121 = mul_add(s_a1_q1, t120, c_a1_q1 * t119);
-    let t122 = mul_add(t30, p.a1_q2_origin_z, t121);
-    let t123 = mul_add(c_a1_q2, t118, s_a1_q2 * t122);
-    let t124 = mul_add(s_a1_q2, -t118, c_a1_q2 * t122);
-    let t125 = mul_add(t30, -p.a1_q3_origin_x, t123);
-    let t126 = mul_add(c_a1_q3, t125, s_a1_q3 * t124);
-    let t127 = mul_add(s_a1_q3, -t125, c_a1_q3 * t124);
-    let t128 = mul_add(s_a2_q1, -t109, c_a2_q1 * t110);
-    let t129 = mul_add(t64, -p.a2_q2_origin_z, t128);
-    let t130 = mul_add(t74, p.a2_q3_origin_x, t129);
-    let t131 = mul_add(s_a1_q1, -t119, c_a1_q1 * t120);
-    let t132 = mul_add(t29, -p.a1_q2_origin_z, t131);
-    let t133 = mul_add(t39, p.a1_q3_origin_x, t132);
-    let t134 = mul_add(c_pitch, -p.a2_mount_z, s_pitch * p.a2_mount_x);
-    let t135 = mul_add(s_a2_q1, t134, -c_a2_q1 * t50);
-    let t136 = mul_add(p.a2_q2_origin_z, -t56, t135);
-    let t137 = mul_add(c_a2_q2, t49, s_a2_q2 * t136);
-    let t138 = mul_add(s_a2_q2, -t49, c_a2_q2 * t136);
-    let t139 = mul_add(p.a2_q3_origin_x, t56, t137);
-    let t140 = mul_add(c_a2_q3, t139, s_a2_q3 * t138);
-    let t141 = mul_add(s_a2_q3, -t139, c_a2_q3 * t138);
-    let t142 = mul_add(c_pitch, -p.a1_mount_z, s_pitch * p.a1_mount_x);
-    let t143 = mul_add(s_a1_q1, t142, -c_a1_q1 * t15);
-    let t144 = mul_add(p.a1_q2_origin_z, -t21, t143);
-    let t145 = mul_add(c_a1_q2, t14, s_a1_q2 * t144);
-    let t146 = mul_add(s_a1_q2, -t14, c_a1_q2 * t144);
-    let t147 = mul_add(p.a1_q3_origin_x, t21, t145);
-    let t148 = mul_add(c_a1_q3, t147, s_a1_q3 * t146);
-    let t149 = mul_add(s_a1_q3, -t147, c_a1_q3 * t146);
-    let t150 = mul_add(s_a2_q1, t50, c_a2_q1 * t134);
-    let t151 = mul_add(p.a2_q2_origin_z, -t54, t150);
-    let t152 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t54);
-    let t153 = mul_add(p.a2_q3_origin_x, t152, t151);
-    let t154 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t54);
-    let t155 = mul_add(c_a2_q3, t152, s_a2_q3 * t154);
-    let t156 = mul_add(s_a1_q1, t15, c_a1_q1 * t142);
-    let t157 = mul_add(p.a1_q2_origin_z, -t19, t156);
-    let t158 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t19);
-    let t159 = mul_add(p.a1_q3_origin_x, t158, t157);
-    let t160 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t19);
-    let t161 = mul_add(c_a1_q3, t158, s_a1_q3 * t160);
-    let t162 = mul_add(c_a2_q1, p.a2_q2_origin_z, t55);
-    let t163 = mul_add(p.a2_mount_x, -c_a2_q2, s_a2_q2 * t162);
-    let t164 = mul_add(p.a2_mount_x, s_a2_q2, c_a2_q2 * t162);
-    let t165 = mul_add(c_a2_q1, -p.a2_q3_origin_x, t163);
-    let t166 = mul_add(c_a2_q3, t165, s_a2_q3 * t164);
-    let t167 = mul_add(s_a2_q3, -t165, c_a2_q3 * t164);
-    let t168 = mul_add(c_a1_q1, p.a1_q2_origin_z, t20);
-    let t169 = mul_add(p.a1_mount_x, -c_a1_q2, s_a1_q2 * t168);
-    let t170 = mul_add(p.a1_mount_x, s_a1_q2, c_a1_q2 * t168);
-    let t171 = mul_add(c_a1_q1, -p.a1_q3_origin_x, t169);
-    let t172 = mul_add(c_a1_q3, t171, s_a1_q3 * t170);
-    let t173 = mul_add(s_a1_q3, -t171, c_a1_q3 * t170);
-    let t174 = mul_add(s_a2_q1, -p.a2_q2_origin_z, -t57);
-    let t175 = mul_add(p.a2_q3_origin_x, t67, t174);
-    let t176 = mul_add(c_a2_q3, t67, s_a2_q3 * t66);
-    let t177 = mul_add(s_a1_q1, -p.a1_q2_origin_z, -t22);
-    let t178 = mul_add(p.a1_q3_origin_x, t32, t177);
-    let t179 = mul_add(c_a1_q3, t32, s_a1_q3 * t31);
-    let t180 = mul_add(c_a1_q2, c_a1_q3, -s_a1_q2 * s_a1_q3);
-    let t181 = mul_add(c_a2_q2, c_a2_q3, -s_a2_q2 * s_a2_q3);
-    let t182 = -p.gravity_z + z_ddot;
-    let t183 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-    let t184 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-    let t185 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
-    let t186 = mul_add(s_roll, t182, c_roll * t184);
-    y[4][1] = s_pitch * t186;
-    y[4][3] = -c_pitch * t186;
-    let t187 = mul_add(s_roll, -t184, c_roll * t182);
-    let t188 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t185, c_pitch * roll_ddot));
-    y[4][4] = mul_add(w_platform_x, -t13, c_pitch * t188);
-    y[5][5] = mul_add(w_platform_z, w_platform_y, t188);
-    let t189 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t185, s_pitch * roll_ddot));
+    let t84 = -p.gravity_z + z_ddot;
+    let t85 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t86 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t87 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
+    let t88 = mul_add(s_roll, t84, c_roll * t86);
+    y[4][1] = s_pitch * t88;
+    y[4][3] = -c_pitch * t88;
+    let t89 = mul_add(s_roll, -t86, c_roll * t84);
+    let t90 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t87, c_pitch * roll_ddot));
+    y[4][4] = mul_add(w_platform_x, -t13, c_pitch * t90);
+    y[5][5] = mul_add(w_platform_z, w_platform_y, t90);
+    let t91 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t87, s_pitch * roll_ddot));
     y[4][6] = mul_add(
         w_platform_z,
         -t13,
-        mul_add(c_pitch, t189, mul_add(s_pitch, t188, w_platform_x * t12)),
+        mul_add(c_pitch, t91, mul_add(s_pitch, t90, w_platform_x * t12)),
     );
-    y[4][9] = mul_add(s_pitch, t189, w_platform_z * t12);
-    y[5][8] = mul_add(w_platform_x, -w_platform_y, t189);
-    let t190 = mul_add(s_pitch, -t187, c_pitch * t183);
-    y[3][3] = mul_add(t186, t6, s_roll * t190);
-    y[5][3] = t190;
-    let t191 = mul_add(c_pitch, t187, s_pitch * t183);
-    y[0][0] = mul_add(t186, -t2, mul_add(t7, t190, t8 * t191));
-    y[1][0] = mul_add(t9, t190, mul_add(t186, t1, t10 * t191));
-    y[2][0] = mul_add(t190, -t6, mul_add(s_roll, t186, t191 * t5));
-    y[3][1] = mul_add(s_roll, -t191, t186 * t5);
-    y[3][2] = mul_add(t191, -t6, -t190 * t5);
-    y[4][2] = mul_add(s_pitch, -t190, c_pitch * t191);
-    y[5][1] = -t191;
-    let t192 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
-    y[5][7] = t192;
-    let t193 = mul_add(w_platform_z, -t17, w_platform_y * t18)
-        + (t190 + mul_add(p.a1_mount_y, -t189, p.a1_mount_z * t192));
-    let t194 = mul_add(w_platform_x, -t18, w_platform_z * t16)
-        + (t186 + mul_add(p.a1_mount_z, -t188, p.a1_mount_x * t189));
-    let t195 = mul_add(w_platform_y, -t16, w_platform_x * t17)
-        + (t191 + mul_add(p.a1_mount_x, -t192, p.a1_mount_y * t188));
-    let t196 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t192, c_a1_q1 * t188));
-    y[5][14] = mul_add(s_a1_q1, t196, c_a1_q1 * t26);
-    y[6][16] = t196 - t27;
-    let t197 = mul_add(-a1_q1_dot, w_a1_q1_x, mul_add(s_a1_q1, -t188, c_a1_q1 * t192));
-    y[5][15] = mul_add(
-        s_a1_q1,
-        -t26,
-        mul_add(s_a1_q1, t197, mul_add(c_a1_q1, t196, c_a1_q1 * t27)),
-    );
-    y[5][17] = mul_add(s_a1_q1, -t27, c_a1_q1 * t197);
-    y[6][18] = t197 + t26;
-    let t198 = mul_add(s_a1_q1, t194, c_a1_q1 * t193);
-    y[6][12] = -t198;
-    let t199 = mul_add(s_a1_q1, -t193, c_a1_q1 * t194);
-    y[0][10] = mul_add(t89, t198, mul_add(t95, t199, t8 * t195));
-    y[1][10] = mul_add(t101, t198, mul_add(t107, t199, t10 * t195));
-    y[2][10] = mul_add(t29, t198, mul_add(t30, t199, t195 * t5));
-    y[3][10] = mul_add(t121, t198, mul_add(t131, t199, t118 * t195));
-    y[4][10] = mul_add(t143, t198, mul_add(t156, t199, t195 * t14));
-    y[5][10] = mul_add(t199, -t22, mul_add(p.a1_mount_x, -t195, t198 * t20));
-    y[6][11] = t199;
-    let t200 = t189 + a1_q1_ddot;
-    y[6][19] = t200;
-    let t201 = mul_add(p.a1_q2_origin_z, t26, mul_add(p.a1_q2_origin_z, t197, t198));
-    let t202 = mul_add(p.a1_q2_origin_z, t27, mul_add(p.a1_q2_origin_z, -t196, t199));
-    y[6][21] = c_a1_q2 * t202;
-    y[6][23] = s_a1_q2 * t202;
-    let t203 = mul_add(p.a1_q2_origin_z, -t23, -p.a1_q2_origin_z * t25) + t195;
-    let t204 = mul_add(-a1_q2_dot, w_a1_q2_z, mul_add(s_a1_q2, -t200, c_a1_q2 * t196));
-    y[6][24] = mul_add(s_a1_q2, -t204, -c_a1_q2 * t35);
-    y[7][25] = t204 + t36;
-    let t205 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t200, s_a1_q2 * t196));
+    y[4][9] = mul_add(s_pitch, t91, w_platform_z * t12);
+    y[5][8] = mul_add(w_platform_x, -w_platform_y, t91);
+    let t92 = mul_add(s_pitch, -t89, c_pitch * t85);
+    y[3][3] = mul_add(t88, t6, s_roll * t92);
+    y[5][3] = t92;
+    let t93 = mul_add(c_pitch, t89, s_pitch * t85);
+    y[0][0] = mul_add(t88, -t2, mul_add(t7, t92, t8 * t93));
+    y[1][0] = mul_add(t9, t92, mul_add(t88, t1, t10 * t93));
+    y[2][0] = mul_add(t92, -t6, mul_add(s_roll, t88, t93 * t5));
+    y[3][1] = mul_add(s_roll, -t93, t88 * t5);
+    y[3][2] = mul_add(t93, -t6, -t92 * t5);
+    y[4][2] = mul_add(s_pitch, -t92, c_pitch * t93);
+    y[5][1] = -t93;
+    let t94 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
+    y[5][7] = t94;
+    let t95 = mul_add(w_platform_z, -t17, w_platform_y * t18)
+        + (t92 + mul_add(p.a1_mount_y, -t91, p.a1_mount_z * t94));
+    let t96 = mul_add(w_platform_x, -t18, w_platform_z * t16)
+        + (t88 + mul_add(p.a1_mount_z, -t90, p.a1_mount_x * t91));
+    let t97 = mul_add(w_platform_y, -t16, w_platform_x * t17)
+        + (t93 + mul_add(p.a1_mount_x, -t94, p.a1_mount_y * t90));
+    let t98 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t94, c_a1_q1 * t90));
+    y[5][14] = mul_add(s_a1_q1, t98, c_a1_q1 * t26);
+    y[6][16] = t98 - t27;
+    let t99 = mul_add(-a1_q1_dot, w_a1_q1_x, mul_add(s_a1_q1, -t90, c_a1_q1 * t94));
+    y[5][15] = mul_add(s_a1_q1, -t26, mul_add(s_a1_q1, t99, mul_add(c_a1_q1, t98, c_a1_q1 * t27)));
+    y[5][17] = mul_add(s_a1_q1, -t27, c_a1_q1 * t99);
+    y[6][18] = t99 + t26;
+    let t100 = mul_add(s_a1_q1, t96, c_a1_q1 * t95);
+    y[6][12] = -t100;
+    let t101 = mul_add(s_a1_q1, -t95, c_a1_q1 * t96);
+    y[2][10] = mul_add(t29, t100, mul_add(t30, t101, t97 * t5));
+    y[5][10] = mul_add(t101, -t22, mul_add(p.a1_mount_x, -t97, t100 * t20));
+    y[6][11] = t101;
+    let t102 = t91 + a1_q1_ddot;
+    y[6][19] = t102;
+    let t103 = mul_add(p.a1_q2_origin_z, t26, mul_add(p.a1_q2_origin_z, t99, t100));
+    let t104 = mul_add(p.a1_q2_origin_z, t27, mul_add(p.a1_q2_origin_z, -t98, t101));
+    y[6][21] = c_a1_q2 * t104;
+    y[6][23] = s_a1_q2 * t104;
+    let t105 = mul_add(p.a1_q2_origin_z, -t23, -p.a1_q2_origin_z * t25) + t97;
+    let t106 = mul_add(-a1_q2_dot, w_a1_q2_z, mul_add(s_a1_q2, -t102, c_a1_q2 * t98));
+    y[6][24] = mul_add(s_a1_q2, -t106, -c_a1_q2 * t35);
+    y[7][25] = t106 + t36;
+    let t107 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t102, s_a1_q2 * t98));
     y[6][26] = mul_add(
         s_a1_q2,
-        -t205,
-        mul_add(c_a1_q2, -t36, mul_add(s_a1_q2, -t35, c_a1_q2 * t204)),
+        -t107,
+        mul_add(c_a1_q2, -t36, mul_add(s_a1_q2, -t35, c_a1_q2 * t106)),
     );
-    y[6][29] = mul_add(s_a1_q2, -t36, c_a1_q2 * t205);
-    y[7][28] = t205 - t35;
-    let t206 = mul_add(s_a1_q2, -t203, c_a1_q2 * t201);
-    y[7][23] = t206;
-    let t207 = mul_add(c_a1_q2, t203, s_a1_q2 * t201);
-    y[0][20] = mul_add(t91, t206, mul_add(t95, t202, t90 * t207));
-    y[1][20] = mul_add(t103, t206, mul_add(t107, t202, t102 * t207));
-    y[2][20] = mul_add(t38, t206, mul_add(t30, t202, t39 * t207));
-    y[3][20] = mul_add(t124, t206, mul_add(t132, t202, t123 * t207));
-    y[4][20] = mul_add(t146, t206, mul_add(t157, t202, t145 * t207));
-    y[5][20] = mul_add(t170, t206, mul_add(t177, t202, t169 * t207));
-    y[6][22] = mul_add(s_a1_q2, -t207, -c_a1_q2 * t206);
-    y[7][21] = -t207;
-    let t208 = t197 + a1_q2_ddot;
-    y[7][27] = t208;
-    let t209 = mul_add(p.a1_q3_origin_x, -t37, -p.a1_q3_origin_x * t34) + t206;
-    let t210 = mul_add(p.a1_q3_origin_x, t35, mul_add(p.a1_q3_origin_x, t205, t202));
-    y[6][30] = t210 * t40;
-    let t211 = mul_add(p.a1_q3_origin_x, t33, mul_add(p.a1_q3_origin_x, -t208, t207));
-    let t212 = mul_add(-a1_q3_dot, w_a1_q3_z, mul_add(s_a1_q3, -t205, c_a1_q3 * t204));
-    let t213 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t205, s_a1_q3 * t204));
-    let t214 = mul_add(s_a1_q3, -t211, c_a1_q3 * t209);
-    y[8][33] = t214;
-    let t215 = mul_add(c_a1_q3, t211, s_a1_q3 * t209);
-    y[0][30] = mul_add(t93, t214, mul_add(t95, t210, t92 * t215));
-    y[1][30] = mul_add(t105, t214, mul_add(t107, t210, t104 * t215));
-    y[2][30] = mul_add(t47, t214, mul_add(t30, t210, t48 * t215));
-    y[3][30] = mul_add(t127, t214, mul_add(t133, t210, t126 * t215));
-    y[4][30] = mul_add(t149, t214, mul_add(t159, t210, t148 * t215));
-    y[5][30] = mul_add(t173, t214, mul_add(t178, t210, t172 * t215));
-    y[7][30] = mul_add(t215, -t41, t214 * t42);
-    y[8][31] = -t215;
-    let t216 = t208 + a1_q3_ddot;
-    y[7][37] = t216;
-    y[8][37] = t216;
-    let t217 = mul_add(w_platform_z, -t52, w_platform_y * t53)
-        + (t190 + mul_add(p.a2_mount_y, -t189, p.a2_mount_z * t192));
-    let t218 = mul_add(w_platform_x, -t53, w_platform_z * t51)
-        + (t186 + mul_add(p.a2_mount_z, -t188, p.a2_mount_x * t189));
-    let t219 = mul_add(w_platform_y, -t51, w_platform_x * t52)
-        + (t191 + mul_add(p.a2_mount_x, -t192, p.a2_mount_y * t188));
-    let t220 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t192, c_a2_q1 * t188));
-    y[5][44] = mul_add(s_a2_q1, t220, c_a2_q1 * t61);
-    y[9][46] = t220 - t62;
-    let t221 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t188, c_a2_q1 * t192));
+    y[6][29] = mul_add(s_a1_q2, -t36, c_a1_q2 * t107);
+    y[7][28] = t107 - t35;
+    let t108 = mul_add(s_a1_q2, -t105, c_a1_q2 * t103);
+    y[7][23] = t108;
+    let t109 = mul_add(c_a1_q2, t105, s_a1_q2 * t103);
+    y[2][20] = mul_add(t38, t108, mul_add(t30, t104, t39 * t109));
+    y[6][22] = mul_add(s_a1_q2, -t109, -c_a1_q2 * t108);
+    y[7][21] = -t109;
+    let t110 = t99 + a1_q2_ddot;
+    y[7][27] = t110;
+    let t111 = mul_add(p.a1_q3_origin_x, -t37, -p.a1_q3_origin_x * t34) + t108;
+    let t112 = mul_add(p.a1_q3_origin_x, t35, mul_add(p.a1_q3_origin_x, t107, t104));
+    y[6][30] = t112 * t40;
+    let t113 = mul_add(p.a1_q3_origin_x, t33, mul_add(p.a1_q3_origin_x, -t110, t109));
+    let t114 = mul_add(-a1_q3_dot, w_a1_q3_z, mul_add(s_a1_q3, -t107, c_a1_q3 * t106));
+    let t115 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t107, s_a1_q3 * t106));
+    let t116 = mul_add(s_a1_q3, -t113, c_a1_q3 * t111);
+    y[8][33] = t116;
+    let t117 = mul_add(c_a1_q3, t113, s_a1_q3 * t111);
+    y[2][30] = mul_add(t47, t116, mul_add(t30, t112, t48 * t117));
+    y[7][30] = mul_add(t117, -t41, t116 * t42);
+    y[8][31] = -t117;
+    let t118 = t110 + a1_q3_ddot;
+    y[7][37] = t118;
+    y[8][37] = t118;
+    let t119 = mul_add(w_platform_z, -t52, w_platform_y * t53)
+        + (t92 + mul_add(p.a2_mount_y, -t91, p.a2_mount_z * t94));
+    let t120 = mul_add(w_platform_x, -t53, w_platform_z * t51)
+        + (t88 + mul_add(p.a2_mount_z, -t90, p.a2_mount_x * t91));
+    let t121 = mul_add(w_platform_y, -t51, w_platform_x * t52)
+        + (t93 + mul_add(p.a2_mount_x, -t94, p.a2_mount_y * t90));
+    let t122 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t94, c_a2_q1 * t90));
+    y[5][44] = mul_add(s_a2_q1, t122, c_a2_q1 * t61);
+    y[9][46] = t122 - t62;
+    let t123 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t90, c_a2_q1 * t94));
     y[5][45] = mul_add(
         s_a2_q1,
         -t61,
-        mul_add(s_a2_q1, t221, mul_add(c_a2_q1, t220, c_a2_q1 * t62)),
+        mul_add(s_a2_q1, t123, mul_add(c_a2_q1, t122, c_a2_q1 * t62)),
     );
-    y[5][47] = mul_add(s_a2_q1, -t62, c_a2_q1 * t221);
-    y[9][48] = t221 + t61;
-    let t222 = mul_add(s_a2_q1, t218, c_a2_q1 * t217);
-    y[9][42] = -t222;
-    let t223 = mul_add(s_a2_q1, -t217, c_a2_q1 * t218);
-    y[0][40] = mul_add(t84, t222, mul_add(t94, t223, t8 * t219));
-    y[1][40] = mul_add(t96, t222, mul_add(t106, t223, t10 * t219));
-    y[2][40] = mul_add(t64, t222, mul_add(t65, t223, t219 * t5));
-    y[3][40] = mul_add(t111, t222, mul_add(t128, t223, t108 * t219));
-    y[4][40] = mul_add(t135, t222, mul_add(t150, t223, t219 * t49));
-    y[5][40] = mul_add(t223, -t57, mul_add(p.a2_mount_x, -t219, t222 * t55));
-    y[9][41] = t223;
-    let t224 = t189 + a2_q1_ddot;
-    y[9][49] = t224;
-    let t225 = mul_add(p.a2_q2_origin_z, t61, mul_add(p.a2_q2_origin_z, t221, t222));
-    let t226 = mul_add(p.a2_q2_origin_z, t62, mul_add(p.a2_q2_origin_z, -t220, t223));
-    y[9][51] = c_a2_q2 * t226;
-    y[9][53] = s_a2_q2 * t226;
-    let t227 = mul_add(p.a2_q2_origin_z, -t58, -p.a2_q2_origin_z * t60) + t219;
-    let t228 = mul_add(-a2_q2_dot, w_a2_q2_z, mul_add(s_a2_q2, -t224, c_a2_q2 * t220));
-    y[9][54] = mul_add(s_a2_q2, -t228, -c_a2_q2 * t70);
-    y[10][55] = t228 + t71;
-    let t229 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t224, s_a2_q2 * t220));
+    y[5][47] = mul_add(s_a2_q1, -t62, c_a2_q1 * t123);
+    y[9][48] = t123 + t61;
+    let t124 = mul_add(s_a2_q1, t120, c_a2_q1 * t119);
+    y[9][42] = -t124;
+    let t125 = mul_add(s_a2_q1, -t119, c_a2_q1 * t120);
+    y[2][40] = mul_add(t64, t124, mul_add(t65, t125, t121 * t5));
+    y[5][40] = mul_add(t125, -t57, mul_add(p.a2_mount_x, -t121, t124 * t55));
+    y[9][41] = t125;
+    let t126 = t91 + a2_q1_ddot;
+    y[9][49] = t126;
+    let t127 = mul_add(p.a2_q2_origin_z, t61, mul_add(p.a2_q2_origin_z, t123, t124));
+    let t128 = mul_add(p.a2_q2_origin_z, t62, mul_add(p.a2_q2_origin_z, -t122, t125));
+    y[9][51] = c_a2_q2 * t128;
+    y[9][53] = s_a2_q2 * t128;
+    let t129 = mul_add(p.a2_q2_origin_z, -t58, -p.a2_q2_origin_z * t60) + t121;
+    let t130 = mul_add(-a2_q2_dot, w_a2_q2_z, mul_add(s_a2_q2, -t126, c_a2_q2 * t122));
+    y[9][54] = mul_add(s_a2_q2, -t130, -c_a2_q2 * t70);
+    y[10][55] = t130 + t71;
+    let t131 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t126, s_a2_q2 * t122));
     y[9][56] = mul_add(
         s_a2_q2,
-        -t229,
-        mul_add(c_a2_q2, -t71, mul_add(s_a2_q2, -t70, c_a2_q2 * t228)),
+        -t131,
+        mul_add(c_a2_q2, -t71, mul_add(s_a2_q2, -t70, c_a2_q2 * t130)),
     );
-    y[9][59] = mul_add(s_a2_q2, -t71, c_a2_q2 * t229);
-    y[10][58] = t229 - t70;
-    let t230 = mul_add(s_a2_q2, -t227, c_a2_q2 * t225);
-    y[10][53] = t230;
-    let t231 = mul_add(c_a2_q2, t227, s_a2_q2 * t225);
-    y[0][50] = mul_add(t86, t230, mul_add(t94, t226, t85 * t231));
-    y[1][50] = mul_add(t98, t230, mul_add(t106, t226, t97 * t231));
-    y[2][50] = mul_add(t73, t230, mul_add(t65, t226, t74 * t231));
-    y[3][50] = mul_add(t114, t230, mul_add(t129, t226, t113 * t231));
-    y[4][50] = mul_add(t138, t230, mul_add(t151, t226, t137 * t231));
-    y[5][50] = mul_add(t164, t230, mul_add(t174, t226, t163 * t231));
-    y[9][52] = mul_add(s_a2_q2, -t231, -c_a2_q2 * t230);
-    y[10][51] = -t231;
-    let t232 = t221 + a2_q2_ddot;
-    y[10][57] = t232;
-    let t233 = mul_add(p.a2_q3_origin_x, -t72, -p.a2_q3_origin_x * t69) + t230;
-    let t234 = mul_add(p.a2_q3_origin_x, t70, mul_add(p.a2_q3_origin_x, t229, t226));
-    y[9][60] = t234 * t75;
-    let t235 = mul_add(p.a2_q3_origin_x, t68, mul_add(p.a2_q3_origin_x, -t232, t231));
-    let t236 = mul_add(-a2_q3_dot, w_a2_q3_z, mul_add(s_a2_q3, -t229, c_a2_q3 * t228));
-    let t237 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t229, s_a2_q3 * t228));
-    let t238 = mul_add(s_a2_q3, -t235, c_a2_q3 * t233);
-    y[11][63] = t238;
-    let t239 = mul_add(c_a2_q3, t235, s_a2_q3 * t233);
-    y[0][60] = mul_add(t88, t238, mul_add(t94, t234, t87 * t239));
-    y[1][60] = mul_add(t100, t238, mul_add(t106, t234, t99 * t239));
-    y[2][60] = mul_add(t82, t238, mul_add(t65, t234, t83 * t239));
-    y[3][60] = mul_add(t117, t238, mul_add(t130, t234, t116 * t239));
-    y[4][60] = mul_add(t141, t238, mul_add(t153, t234, t140 * t239));
-    y[5][60] = mul_add(t167, t238, mul_add(t175, t234, t166 * t239));
-    y[10][60] = mul_add(t239, -t76, t238 * t77);
-    y[11][61] = -t239;
-    let t240 = t232 + a2_q3_ddot;
-    y[10][67] = t240;
-    y[11][67] = t240;
-    let t241 = mul_add(p.rear_right_point_z, -t6, -p.rear_right_point_x * t5);
-    y[5][80] = -t241;
-    let t242 = mul_add(p.rear_left_point_z, -t6, -p.rear_left_point_x * t5);
-    y[5][77] = -t242;
-    let t243 = mul_add(p.front_right_point_z, -t6, -p.front_right_point_x * t5);
-    y[5][74] = -t243;
-    let t244 = mul_add(p.front_left_point_z, -t6, -p.front_left_point_x * t5);
-    y[5][71] = -t244;
-    let t245 = mul_add(s_a2_q3, -t152, c_a2_q3 * t154);
-    let t246 = mul_add(s_a1_q3, -t158, c_a1_q3 * t160);
-    let t247 = mul_add(s_a2_q3, -t67, c_a2_q3 * t66);
-    let t248 = mul_add(s_a1_q3, -t32, c_a1_q3 * t31);
-    let t249 = mul_add(s_a1_q2, -c_a1_q3, -c_a1_q2 * s_a1_q3);
-    y[6][34] = mul_add(t180, -t44, t212 * t249);
-    y[6][36] = mul_add(t180, -t45, mul_add(t213, t249, mul_add(t180, t212, t249 * t44)));
-    y[6][39] = mul_add(t180, t213, t249 * t45);
-    let t250 = mul_add(s_a2_q2, -c_a2_q3, -c_a2_q2 * s_a2_q3);
-    y[9][64] = mul_add(t181, -t79, t236 * t250);
-    y[9][66] = mul_add(t181, -t80, mul_add(t237, t250, mul_add(t181, t236, t250 * t79)));
-    y[9][69] = mul_add(t181, t237, t250 * t80);
-    let t251 = mul_add(w_a2_q3_x, -t94, w_a2_q3_y * t88);
-    let t252 = mul_add(w_a2_q3_z, -t88, w_a2_q3_x * t87);
-    y[0][61] = mul_add(t87, -t240, mul_add(w_a2_q3_y, -t251, mul_add(t94, t237, w_a2_q3_z * t252)));
-    let t253 = mul_add(w_a2_q3_y, -t87, w_a2_q3_z * t94);
-    y[0][62] = mul_add(t88, -t237, mul_add(w_a2_q3_z, -t253, mul_add(t87, t236, w_a2_q3_x * t251)));
-    y[0][63] = mul_add(t94, -t236, mul_add(w_a2_q3_x, -t252, mul_add(t88, t240, w_a2_q3_y * t253)));
-    let t254 = mul_add(w_a2_q2_x, -t94, w_a2_q2_y * t86);
-    let t255 = mul_add(w_a2_q2_z, -t86, w_a2_q2_x * t85);
-    y[0][51] = mul_add(t85, -t232, mul_add(w_a2_q2_y, -t254, mul_add(t94, t229, w_a2_q2_z * t255)));
-    let t256 = mul_add(w_a2_q2_y, -t85, w_a2_q2_z * t94);
-    y[0][52] = mul_add(t86, -t229, mul_add(w_a2_q2_z, -t256, mul_add(t85, t228, w_a2_q2_x * t254)));
-    y[0][53] = mul_add(t94, -t228, mul_add(w_a2_q2_x, -t255, mul_add(t86, t232, w_a2_q2_y * t256)));
-    let t257 = mul_add(w_a2_q1_x, -t94, w_a2_q1_y * t84);
-    let t258 = mul_add(w_a2_q1_z, -t84, t8 * w_a2_q1_x);
-    y[0][41] = mul_add(t8, -t221, mul_add(w_a2_q1_y, -t257, mul_add(t94, t224, w_a2_q1_z * t258)));
-    let t259 = mul_add(t8, -w_a2_q1_y, w_a2_q1_z * t94);
-    y[0][42] = mul_add(t84, -t224, mul_add(w_a2_q1_z, -t259, mul_add(t8, t220, w_a2_q1_x * t257)));
-    y[0][43] = mul_add(t94, -t220, mul_add(w_a2_q1_x, -t258, mul_add(t84, t221, w_a2_q1_y * t259)));
-    let t260 = mul_add(w_a1_q3_x, -t95, w_a1_q3_y * t93);
-    let t261 = mul_add(w_a1_q3_z, -t93, w_a1_q3_x * t92);
-    y[0][31] = mul_add(t92, -t216, mul_add(w_a1_q3_y, -t260, mul_add(t95, t213, w_a1_q3_z * t261)));
-    let t262 = mul_add(w_a1_q3_y, -t92, w_a1_q3_z * t95);
-    y[0][32] = mul_add(t93, -t213, mul_add(w_a1_q3_z, -t262, mul_add(t92, t212, w_a1_q3_x * t260)));
-    y[0][33] = mul_add(t95, -t212, mul_add(w_a1_q3_x, -t261, mul_add(t93, t216, w_a1_q3_y * t262)));
-    let t263 = mul_add(w_a1_q2_x, -t95, w_a1_q2_y * t91);
-    let t264 = mul_add(w_a1_q2_z, -t91, w_a1_q2_x * t90);
-    y[0][21] = mul_add(t90, -t208, mul_add(w_a1_q2_y, -t263, mul_add(t95, t205, w_a1_q2_z * t264)));
-    let t265 = mul_add(w_a1_q2_y, -t90, w_a1_q2_z * t95);
-    y[0][22] = mul_add(t91, -t205, mul_add(w_a1_q2_z, -t265, mul_add(t90, t204, w_a1_q2_x * t263)));
-    y[0][23] = mul_add(t95, -t204, mul_add(w_a1_q2_x, -t264, mul_add(t91, t208, w_a1_q2_y * t265)));
-    let t266 = mul_add(w_a1_q1_x, -t95, w_a1_q1_y * t89);
-    let t267 = mul_add(w_a1_q1_z, -t89, t8 * w_a1_q1_x);
-    y[0][11] = mul_add(t8, -t197, mul_add(w_a1_q1_y, -t266, mul_add(t95, t200, w_a1_q1_z * t267)));
-    let t268 = mul_add(t8, -w_a1_q1_y, w_a1_q1_z * t95);
-    y[0][12] = mul_add(t89, -t200, mul_add(w_a1_q1_z, -t268, mul_add(t8, t196, w_a1_q1_x * t266)));
-    y[0][13] = mul_add(t95, -t196, mul_add(w_a1_q1_x, -t267, mul_add(t89, t197, w_a1_q1_y * t268)));
-    let t269 = mul_add(t7, w_platform_y, w_platform_x * t2);
-    let t270 = mul_add(t7, -w_platform_z, t8 * w_platform_x);
+    y[9][59] = mul_add(s_a2_q2, -t71, c_a2_q2 * t131);
+    y[10][58] = t131 - t70;
+    let t132 = mul_add(s_a2_q2, -t129, c_a2_q2 * t127);
+    y[10][53] = t132;
+    let t133 = mul_add(c_a2_q2, t129, s_a2_q2 * t127);
+    y[2][50] = mul_add(t73, t132, mul_add(t65, t128, t74 * t133));
+    y[9][52] = mul_add(s_a2_q2, -t133, -c_a2_q2 * t132);
+    y[10][51] = -t133;
+    let t134 = t123 + a2_q2_ddot;
+    y[10][57] = t134;
+    let t135 = mul_add(p.a2_q3_origin_x, -t72, -p.a2_q3_origin_x * t69) + t132;
+    let t136 = mul_add(p.a2_q3_origin_x, t70, mul_add(p.a2_q3_origin_x, t131, t128));
+    y[9][60] = t136 * t75;
+    let t137 = mul_add(p.a2_q3_origin_x, t68, mul_add(p.a2_q3_origin_x, -t134, t133));
+    let t138 = mul_add(-a2_q3_dot, w_a2_q3_z, mul_add(s_a2_q3, -t131, c_a2_q3 * t130));
+    let t139 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t131, s_a2_q3 * t130));
+    let t140 = mul_add(s_a2_q3, -t137, c_a2_q3 * t135);
+    y[11][63] = t140;
+    let t141 = mul_add(c_a2_q3, t137, s_a2_q3 * t135);
+    y[2][60] = mul_add(t82, t140, mul_add(t65, t136, t83 * t141));
+    y[10][60] = mul_add(t141, -t76, t140 * t77);
+    y[11][61] = -t141;
+    let t142 = t134 + a2_q3_ddot;
+    y[10][67] = t142;
+    y[11][67] = t142;
+    let t143 = mul_add(p.rear_right_point_z, -t6, -p.rear_right_point_x * t5);
+    y[5][80] = -t143;
+    let t144 = mul_add(p.rear_left_point_z, -t6, -p.rear_left_point_x * t5);
+    y[5][77] = -t144;
+    let t145 = mul_add(p.front_right_point_z, -t6, -p.front_right_point_x * t5);
+    y[5][74] = -t145;
+    let t146 = mul_add(p.front_left_point_z, -t6, -p.front_left_point_x * t5);
+    y[5][71] = -t146;
+    let t147 = mul_add(s_roll, -p.a2_mount_x, -p.a2_mount_y * t6);
+    let t148 = mul_add(p.a2_mount_z, t6, p.a2_mount_x * t5);
+    let t149 = mul_add(p.a2_mount_y, -t5, s_roll * p.a2_mount_z);
+    let t150 = mul_add(s_roll, -p.a1_mount_x, -p.a1_mount_y * t6);
+    let t151 = mul_add(p.a1_mount_z, t6, p.a1_mount_x * t5);
+    let t152 = mul_add(p.a1_mount_y, -t5, s_roll * p.a1_mount_z);
+    let t153 = mul_add(c_pitch, -p.a2_mount_z, s_pitch * p.a2_mount_x);
+    let t154 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t54);
+    let t155 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t54);
+    let t156 = mul_add(c_a2_q3, t154, s_a2_q3 * t155);
+    let t157 = mul_add(s_a2_q3, -t154, c_a2_q3 * t155);
+    let t158 = mul_add(c_pitch, -p.a1_mount_z, s_pitch * p.a1_mount_x);
+    let t159 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t19);
+    let t160 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t19);
+    let t161 = mul_add(c_a1_q3, t159, s_a1_q3 * t160);
+    let t162 = mul_add(s_a1_q3, -t159, c_a1_q3 * t160);
+    let t163 = mul_add(c_a2_q3, t67, s_a2_q3 * t66);
+    let t164 = mul_add(s_a2_q3, -t67, c_a2_q3 * t66);
+    let t165 = mul_add(c_a1_q3, t32, s_a1_q3 * t31);
+    let t166 = mul_add(s_a1_q3, -t32, c_a1_q3 * t31);
+    let t167 = mul_add(c_a1_q2, c_a1_q3, -s_a1_q2 * s_a1_q3);
+    let t168 = mul_add(c_a1_q2, -s_a1_q3, -s_a1_q2 * c_a1_q3);
+    y[6][34] = mul_add(t167, -t44, t114 * t168);
+    y[6][36] = mul_add(t167, -t45, mul_add(t115, t168, mul_add(t114, t167, t168 * t44)));
+    y[6][39] = mul_add(t115, t167, t168 * t45);
+    let t169 = mul_add(c_a2_q2, c_a2_q3, -s_a2_q2 * s_a2_q3);
+    let t170 = mul_add(c_a2_q2, -s_a2_q3, -s_a2_q2 * c_a2_q3);
+    y[9][64] = mul_add(t169, -t79, t138 * t170);
+    y[9][66] = mul_add(t169, -t80, mul_add(t139, t170, mul_add(t138, t169, t170 * t79)));
+    y[9][69] = mul_add(t139, t169, t170 * t80);
+    let t171 = mul_add(s_a1_q1, -t2, t7 * c_a1_q1);
+    let t172 = mul_add(c_a1_q1, -t2, -t7 * s_a1_q1);
+    y[0][10] = mul_add(t100, t171, mul_add(t101, t172, t8 * t97));
+    let t173 = mul_add(s_a1_q1, t1, t9 * c_a1_q1);
+    let t174 = mul_add(t9, -s_a1_q1, c_a1_q1 * t1);
+    y[1][10] = mul_add(t100, t173, mul_add(t101, t174, t10 * t97));
+    let t175 = mul_add(t8, -s_a1_q2, c_a1_q2 * t171);
+    let t176 = mul_add(t8, c_a1_q2, s_a1_q2 * t171);
+    y[0][20] = mul_add(t108, t175, mul_add(t104, t172, t109 * t176));
+    let t177 = mul_add(t10, -s_a1_q2, c_a1_q2 * t173);
+    let t178 = mul_add(t10, c_a1_q2, s_a1_q2 * t173);
+    y[1][20] = mul_add(t108, t177, mul_add(t104, t174, t109 * t178));
+    let t179 = mul_add(s_a1_q3, -t176, c_a1_q3 * t175);
+    let t180 = mul_add(c_a1_q3, t176, s_a1_q3 * t175);
+    y[0][30] = mul_add(t116, t179, mul_add(t112, t172, t117 * t180));
+    let t181 = mul_add(s_a1_q3, -t178, c_a1_q3 * t177);
+    let t182 = mul_add(c_a1_q3, t178, s_a1_q3 * t177);
+    y[1][30] = mul_add(t116, t181, mul_add(t112, t174, t117 * t182));
+    let t183 = mul_add(s_a2_q1, -t2, t7 * c_a2_q1);
+    let t184 = mul_add(c_a2_q1, -t2, -t7 * s_a2_q1);
+    y[0][40] = mul_add(t124, t183, mul_add(t125, t184, t8 * t121));
+    let t185 = mul_add(s_a2_q1, t1, t9 * c_a2_q1);
+    let t186 = mul_add(t9, -s_a2_q1, c_a2_q1 * t1);
+    y[1][40] = mul_add(t124, t185, mul_add(t125, t186, t10 * t121));
+    let t187 = mul_add(t8, -s_a2_q2, c_a2_q2 * t183);
+    let t188 = mul_add(t8, c_a2_q2, s_a2_q2 * t183);
+    y[0][50] = mul_add(t132, t187, mul_add(t128, t184, t133 * t188));
+    let t189 = mul_add(t10, -s_a2_q2, c_a2_q2 * t185);
+    let t190 = mul_add(t10, c_a2_q2, s_a2_q2 * t185);
+    y[1][50] = mul_add(t132, t189, mul_add(t128, t186, t133 * t190));
+    let t191 = mul_add(s_a2_q3, -t188, c_a2_q3 * t187);
+    let t192 = mul_add(c_a2_q3, t188, s_a2_q3 * t187);
+    y[0][60] = mul_add(t140, t191, mul_add(t136, t184, t141 * t192));
+    let t193 = mul_add(s_a2_q3, -t190, c_a2_q3 * t189);
+    let t194 = mul_add(c_a2_q3, t190, s_a2_q3 * t189);
+    y[1][60] = mul_add(t140, t193, mul_add(t136, t186, t141 * t194));
+    let t195 = mul_add(w_a2_q3_x, -t184, w_a2_q3_y * t191);
+    let t196 = mul_add(w_a2_q3_z, -t191, w_a2_q3_x * t192);
+    y[0][61] = mul_add(
+        t142,
+        -t192,
+        mul_add(w_a2_q3_y, -t195, mul_add(t139, t184, w_a2_q3_z * t196)),
+    );
+    let t197 = mul_add(w_a2_q3_y, -t192, w_a2_q3_z * t184);
+    y[0][62] = mul_add(
+        t139,
+        -t191,
+        mul_add(w_a2_q3_z, -t197, mul_add(t138, t192, w_a2_q3_x * t195)),
+    );
+    y[0][63] = mul_add(
+        t138,
+        -t184,
+        mul_add(w_a2_q3_x, -t196, mul_add(t142, t191, w_a2_q3_y * t197)),
+    );
+    let t198 = mul_add(w_a2_q2_x, -t184, w_a2_q2_y * t187);
+    let t199 = mul_add(w_a2_q2_z, -t187, w_a2_q2_x * t188);
+    y[0][51] = mul_add(
+        t134,
+        -t188,
+        mul_add(w_a2_q2_y, -t198, mul_add(t131, t184, w_a2_q2_z * t199)),
+    );
+    let t200 = mul_add(w_a2_q2_y, -t188, w_a2_q2_z * t184);
+    y[0][52] = mul_add(
+        t131,
+        -t187,
+        mul_add(w_a2_q2_z, -t200, mul_add(t130, t188, w_a2_q2_x * t198)),
+    );
+    y[0][53] = mul_add(
+        t130,
+        -t184,
+        mul_add(w_a2_q2_x, -t199, mul_add(t134, t187, w_a2_q2_y * t200)),
+    );
+    let t201 = mul_add(w_a2_q1_x, -t184, w_a2_q1_y * t183);
+    let t202 = mul_add(w_a2_q1_z, -t183, t8 * w_a2_q1_x);
+    y[0][41] = mul_add(t8, -t123, mul_add(w_a2_q1_y, -t201, mul_add(t126, t184, w_a2_q1_z * t202)));
+    let t203 = mul_add(t8, -w_a2_q1_y, w_a2_q1_z * t184);
+    y[0][42] = mul_add(t126, -t183, mul_add(w_a2_q1_z, -t203, mul_add(t8, t122, w_a2_q1_x * t201)));
+    y[0][43] = mul_add(
+        t122,
+        -t184,
+        mul_add(w_a2_q1_x, -t202, mul_add(t123, t183, w_a2_q1_y * t203)),
+    );
+    let t204 = mul_add(w_a1_q3_x, -t172, w_a1_q3_y * t179);
+    let t205 = mul_add(w_a1_q3_z, -t179, w_a1_q3_x * t180);
+    y[0][31] = mul_add(
+        t118,
+        -t180,
+        mul_add(w_a1_q3_y, -t204, mul_add(t115, t172, w_a1_q3_z * t205)),
+    );
+    let t206 = mul_add(w_a1_q3_y, -t180, w_a1_q3_z * t172);
+    y[0][32] = mul_add(
+        t115,
+        -t179,
+        mul_add(w_a1_q3_z, -t206, mul_add(t114, t180, w_a1_q3_x * t204)),
+    );
+    y[0][33] = mul_add(
+        t114,
+        -t172,
+        mul_add(w_a1_q3_x, -t205, mul_add(t118, t179, w_a1_q3_y * t206)),
+    );
+    let t207 = mul_add(w_a1_q2_x, -t172, w_a1_q2_y * t175);
+    let t208 = mul_add(w_a1_q2_z, -t175, w_a1_q2_x * t176);
+    y[0][21] = mul_add(
+        t110,
+        -t176,
+        mul_add(w_a1_q2_y, -t207, mul_add(t107, t172, w_a1_q2_z * t208)),
+    );
+    let t209 = mul_add(w_a1_q2_y, -t176, w_a1_q2_z * t172);
+    y[0][22] = mul_add(
+        t107,
+        -t175,
+        mul_add(w_a1_q2_z, -t209, mul_add(t106, t176, w_a1_q2_x * t207)),
+    );
+    y[0][23] = mul_add(
+        t106,
+        -t172,
+        mul_add(w_a1_q2_x, -t208, mul_add(t110, t175, w_a1_q2_y * t209)),
+    );
+    let t210 = mul_add(w_a1_q1_x, -t172, w_a1_q1_y * t171);
+    let t211 = mul_add(w_a1_q1_z, -t171, t8 * w_a1_q1_x);
+    y[0][11] = mul_add(t8, -t99, mul_add(w_a1_q1_y, -t210, mul_add(t102, t172, w_a1_q1_z * t211)));
+    let t212 = mul_add(t8, -w_a1_q1_y, w_a1_q1_z * t172);
+    y[0][12] = mul_add(t102, -t171, mul_add(w_a1_q1_z, -t212, mul_add(t8, t98, w_a1_q1_x * t210)));
+    y[0][13] = mul_add(t98, -t172, mul_add(w_a1_q1_x, -t211, mul_add(t99, t171, w_a1_q1_y * t212)));
+    let t213 = mul_add(t7, w_platform_y, w_platform_x * t2);
+    let t214 = mul_add(t7, -w_platform_z, t8 * w_platform_x);
     y[0][1] = mul_add(
-        t189,
+        t91,
         -t2,
-        mul_add(t8, -t192, mul_add(w_platform_y, -t269, w_platform_z * t270)),
+        mul_add(t8, -t94, mul_add(w_platform_y, -t213, w_platform_z * t214)),
     );
-    let t271 = mul_add(w_platform_z, -t2, -t8 * w_platform_y);
+    let t215 = mul_add(w_platform_z, -t2, -t8 * w_platform_y);
     y[0][2] = mul_add(
         t7,
-        -t189,
-        mul_add(w_platform_z, -t271, mul_add(t8, t188, w_platform_x * t269)),
+        -t91,
+        mul_add(w_platform_z, -t215, mul_add(t8, t90, w_platform_x * t213)),
     );
-    y[0][3] = mul_add(
-        w_platform_x,
-        -t270,
-        mul_add(t7, t192, mul_add(t188, t2, w_platform_y * t271)),
-    );
-    let t272 = mul_add(w_a2_q3_x, -t106, w_a2_q3_y * t100);
-    let t273 = mul_add(w_a2_q3_z, -t100, w_a2_q3_x * t99);
+    y[0][3] = mul_add(w_platform_x, -t214, mul_add(t7, t94, mul_add(t90, t2, w_platform_y * t215)));
+    let t216 = mul_add(w_a2_q3_x, -t186, w_a2_q3_y * t193);
+    let t217 = mul_add(w_a2_q3_z, -t193, w_a2_q3_x * t194);
     y[1][61] = mul_add(
-        t99,
-        -t240,
-        mul_add(w_a2_q3_y, -t272, mul_add(t106, t237, w_a2_q3_z * t273)),
+        t142,
+        -t194,
+        mul_add(w_a2_q3_y, -t216, mul_add(t139, t186, w_a2_q3_z * t217)),
     );
-    let t274 = mul_add(w_a2_q3_y, -t99, w_a2_q3_z * t106);
+    let t218 = mul_add(w_a2_q3_y, -t194, w_a2_q3_z * t186);
     y[1][62] = mul_add(
-        t100,
-        -t237,
-        mul_add(w_a2_q3_z, -t274, mul_add(t99, t236, w_a2_q3_x * t272)),
+        t139,
+        -t193,
+        mul_add(w_a2_q3_z, -t218, mul_add(t138, t194, w_a2_q3_x * t216)),
     );
     y[1][63] = mul_add(
-        t106,
-        -t236,
-        mul_add(w_a2_q3_x, -t273, mul_add(t100, t240, w_a2_q3_y * t274)),
+        t138,
+        -t186,
+        mul_add(w_a2_q3_x, -t217, mul_add(t142, t193, w_a2_q3_y * t218)),
     );
-    let t275 = mul_add(w_a2_q2_x, -t106, w_a2_q2_y * t98);
-    let t276 = mul_add(w_a2_q2_z, -t98, w_a2_q2_x * t97);
+    let t219 = mul_add(w_a2_q2_x, -t186, w_a2_q2_y * t189);
+    let t220 = mul_add(w_a2_q2_z, -t189, w_a2_q2_x * t190);
     y[1][51] = mul_add(
-        t97,
-        -t232,
-        mul_add(w_a2_q2_y, -t275, mul_add(t106, t229, w_a2_q2_z * t276)),
+        t134,
+        -t190,
+        mul_add(w_a2_q2_y, -t219, mul_add(t131, t186, w_a2_q2_z * t220)),
     );
-    let t277 = mul_add(w_a2_q2_y, -t97, w_a2_q2_z * t106);
-    y[1][52] = mul_add(t98, -t229, mul_add(w_a2_q2_z, -t277, mul_add(t97, t228, w_a2_q2_x * t275)));
+    let t221 = mul_add(w_a2_q2_y, -t190, w_a2_q2_z * t186);
+    y[1][52] = mul_add(
+        t131,
+        -t189,
+        mul_add(w_a2_q2_z, -t221, mul_add(t130, t190, w_a2_q2_x * t219)),
+    );
     y[1][53] = mul_add(
-        t106,
-        -t228,
-        mul_add(w_a2_q2_x, -t276, mul_add(t98, t232, w_a2_q2_y * t277)),
+        t130,
+        -t186,
+        mul_add(w_a2_q2_x, -t220, mul_add(t134, t189, w_a2_q2_y * t221)),
     );
-    let t278 = mul_add(w_a2_q1_x, -t106, w_a2_q1_y * t96);
-    let t279 = mul_add(w_a2_q1_z, -t96, t10 * w_a2_q1_x);
+    let t222 = mul_add(w_a2_q1_x, -t186, w_a2_q1_y * t185);
+    let t223 = mul_add(w_a2_q1_z, -t185, t10 * w_a2_q1_x);
     y[1][41] = mul_add(
         t10,
-        -t221,
-        mul_add(w_a2_q1_y, -t278, mul_add(t106, t224, w_a2_q1_z * t279)),
+        -t123,
+        mul_add(w_a2_q1_y, -t222, mul_add(t126, t186, w_a2_q1_z * t223)),
     );
-    let t280 = mul_add(t10, -w_a2_q1_y, w_a2_q1_z * t106);
-    y[1][42] = mul_add(t96, -t224, mul_add(w_a2_q1_z, -t280, mul_add(t10, t220, w_a2_q1_x * t278)));
+    let t224 = mul_add(t10, -w_a2_q1_y, w_a2_q1_z * t186);
+    y[1][42] = mul_add(
+        t126,
+        -t185,
+        mul_add(w_a2_q1_z, -t224, mul_add(t10, t122, w_a2_q1_x * t222)),
+    );
     y[1][43] = mul_add(
-        t106,
-        -t220,
-        mul_add(w_a2_q1_x, -t279, mul_add(t96, t221, w_a2_q1_y * t280)),
+        t122,
+        -t186,
+        mul_add(w_a2_q1_x, -t223, mul_add(t123, t185, w_a2_q1_y * t224)),
     );
-    let t281 = mul_add(w_a1_q3_x, -t107, w_a1_q3_y * t105);
-    let t282 = mul_add(w_a1_q3_z, -t105, w_a1_q3_x * t104);
+    let t225 = mul_add(w_a1_q3_x, -t174, w_a1_q3_y * t181);
+    let t226 = mul_add(w_a1_q3_z, -t181, w_a1_q3_x * t182);
     y[1][31] = mul_add(
-        t104,
-        -t216,
-        mul_add(w_a1_q3_y, -t281, mul_add(t107, t213, w_a1_q3_z * t282)),
+        t118,
+        -t182,
+        mul_add(w_a1_q3_y, -t225, mul_add(t115, t174, w_a1_q3_z * t226)),
     );
-    let t283 = mul_add(w_a1_q3_y, -t104, w_a1_q3_z * t107);
+    let t227 = mul_add(w_a1_q3_y, -t182, w_a1_q3_z * t174);
     y[1][32] = mul_add(
-        t105,
-        -t213,
-        mul_add(w_a1_q3_z, -t283, mul_add(t104, t212, w_a1_q3_x * t281)),
+        t115,
+        -t181,
+        mul_add(w_a1_q3_z, -t227, mul_add(t114, t182, w_a1_q3_x * t225)),
     );
     y[1][33] = mul_add(
-        t107,
-        -t212,
-        mul_add(w_a1_q3_x, -t282, mul_add(t105, t216, w_a1_q3_y * t283)),
+        t114,
+        -t174,
+        mul_add(w_a1_q3_x, -t226, mul_add(t118, t181, w_a1_q3_y * t227)),
     );
-    let t284 = mul_add(w_a1_q2_x, -t107, w_a1_q2_y * t103);
-    let t285 = mul_add(w_a1_q2_z, -t103, w_a1_q2_x * t102);
+    let t228 = mul_add(w_a1_q2_x, -t174, w_a1_q2_y * t177);
+    let t229 = mul_add(w_a1_q2_z, -t177, w_a1_q2_x * t178);
     y[1][21] = mul_add(
-        t102,
-        -t208,
-        mul_add(w_a1_q2_y, -t284, mul_add(t107, t205, w_a1_q2_z * t285)),
+        t110,
+        -t178,
+        mul_add(w_a1_q2_y, -t228, mul_add(t107, t174, w_a1_q2_z * t229)),
     );
-    let t286 = mul_add(w_a1_q2_y, -t102, w_a1_q2_z * t107);
+    let t230 = mul_add(w_a1_q2_y, -t178, w_a1_q2_z * t174);
     y[1][22] = mul_add(
-        t103,
-        -t205,
-        mul_add(w_a1_q2_z, -t286, mul_add(t102, t204, w_a1_q2_x * t284)),
+        t107,
+        -t177,
+        mul_add(w_a1_q2_z, -t230, mul_add(t106, t178, w_a1_q2_x * t228)),
     );
     y[1][23] = mul_add(
-        t107,
-        -t204,
-        mul_add(w_a1_q2_x, -t285, mul_add(t103, t208, w_a1_q2_y * t286)),
+        t106,
+        -t174,
+        mul_add(w_a1_q2_x, -t229, mul_add(t110, t177, w_a1_q2_y * t230)),
     );
-    let t287 = mul_add(w_a1_q1_x, -t107, w_a1_q1_y * t101);
-    let t288 = mul_add(w_a1_q1_z, -t101, t10 * w_a1_q1_x);
-    y[1][11] = mul_add(
-        t10,
-        -t197,
-        mul_add(w_a1_q1_y, -t287, mul_add(t107, t200, w_a1_q1_z * t288)),
-    );
-    let t289 = mul_add(t10, -w_a1_q1_y, w_a1_q1_z * t107);
-    y[1][12] = mul_add(
-        t101,
-        -t200,
-        mul_add(w_a1_q1_z, -t289, mul_add(t10, t196, w_a1_q1_x * t287)),
-    );
-    y[1][13] = mul_add(
-        t107,
-        -t196,
-        mul_add(w_a1_q1_x, -t288, mul_add(t101, t197, w_a1_q1_y * t289)),
-    );
-    let t290 = mul_add(w_platform_x, -t1, t9 * w_platform_y);
-    let t291 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
+    let t231 = mul_add(w_a1_q1_x, -t174, w_a1_q1_y * t173);
+    let t232 = mul_add(w_a1_q1_z, -t173, t10 * w_a1_q1_x);
+    y[1][11] = mul_add(t10, -t99, mul_add(w_a1_q1_y, -t231, mul_add(t102, t174, w_a1_q1_z * t232)));
+    let t233 = mul_add(t10, -w_a1_q1_y, w_a1_q1_z * t174);
+    y[1][12] = mul_add(t102, -t173, mul_add(w_a1_q1_z, -t233, mul_add(t10, t98, w_a1_q1_x * t231)));
+    y[1][13] = mul_add(t98, -t174, mul_add(w_a1_q1_x, -t232, mul_add(t99, t173, w_a1_q1_y * t233)));
+    let t234 = mul_add(w_platform_x, -t1, t9 * w_platform_y);
+    let t235 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
     y[1][1] = mul_add(
         t10,
-        -t192,
-        mul_add(w_platform_y, -t290, mul_add(t189, t1, w_platform_z * t291)),
+        -t94,
+        mul_add(w_platform_y, -t234, mul_add(t91, t1, w_platform_z * t235)),
     );
-    let t292 = mul_add(t10, -w_platform_y, w_platform_z * t1);
+    let t236 = mul_add(t10, -w_platform_y, w_platform_z * t1);
     y[1][2] = mul_add(
         t9,
-        -t189,
-        mul_add(w_platform_z, -t292, mul_add(t10, t188, w_platform_x * t290)),
+        -t91,
+        mul_add(w_platform_z, -t236, mul_add(t10, t90, w_platform_x * t234)),
     );
     y[1][3] = mul_add(
-        t188,
+        t90,
         -t1,
-        mul_add(w_platform_x, -t291, mul_add(t9, t192, w_platform_y * t292)),
+        mul_add(w_platform_x, -t235, mul_add(t9, t94, w_platform_y * t236)),
     );
-    let t293 = mul_add(t65, -w_a2_q3_x, w_a2_q3_y * t82);
-    y[3][69] = mul_add(t83, t237, w_a2_q3_z * t293);
-    let t294 = mul_add(w_a2_q3_z, -t82, w_a2_q3_x * t83);
-    y[3][67] = mul_add(t65, t240, w_a2_q3_y * t294);
-    let t295 = mul_add(w_a2_q3_y, -t83, t65 * w_a2_q3_z);
-    y[3][64] = mul_add(t82, t236, w_a2_q3_x * t295);
-    let t296 = mul_add(t83, t236, w_a2_q3_x * t293);
-    let t297 = mul_add(t65, t237, w_a2_q3_z * t294);
-    let t298 = mul_add(t82, t240, w_a2_q3_y * t295);
-    let t299 = mul_add(t65, -w_a2_q2_x, w_a2_q2_y * t73);
-    y[3][59] = mul_add(t74, t229, w_a2_q2_z * t299);
-    let t300 = mul_add(w_a2_q2_z, -t73, w_a2_q2_x * t74);
-    y[3][57] = mul_add(t65, t232, w_a2_q2_y * t300);
-    let t301 = mul_add(w_a2_q2_y, -t74, t65 * w_a2_q2_z);
-    y[3][54] = mul_add(t73, t228, w_a2_q2_x * t301);
-    let t302 = mul_add(t74, t228, w_a2_q2_x * t299);
-    let t303 = mul_add(t65, t229, w_a2_q2_z * t300);
-    let t304 = mul_add(t73, t232, w_a2_q2_y * t301);
-    let t305 = mul_add(w_a2_q1_x, -t65, w_a2_q1_y * t64);
-    y[3][49] = mul_add(t224, t5, w_a2_q1_z * t305);
-    let t306 = mul_add(w_a2_q1_z, -t64, w_a2_q1_x * t5);
-    y[3][47] = mul_add(t65, t221, w_a2_q1_y * t306);
-    let t307 = mul_add(w_a2_q1_y, -t5, w_a2_q1_z * t65);
-    y[3][44] = mul_add(t64, t220, w_a2_q1_x * t307);
-    let t308 = mul_add(t220, t5, w_a2_q1_x * t305);
-    let t309 = mul_add(t65, t224, w_a2_q1_z * t306);
-    let t310 = mul_add(t64, t221, w_a2_q1_y * t307);
-    let t311 = mul_add(t30, -w_a1_q3_x, w_a1_q3_y * t47);
-    y[3][39] = mul_add(t48, t213, w_a1_q3_z * t311);
-    let t312 = mul_add(w_a1_q3_z, -t47, w_a1_q3_x * t48);
-    y[3][37] = mul_add(t30, t216, w_a1_q3_y * t312);
-    let t313 = mul_add(w_a1_q3_y, -t48, t30 * w_a1_q3_z);
-    y[3][34] = mul_add(t47, t212, w_a1_q3_x * t313);
-    let t314 = mul_add(t48, t212, w_a1_q3_x * t311);
-    let t315 = mul_add(t30, t213, w_a1_q3_z * t312);
-    let t316 = mul_add(t47, t216, w_a1_q3_y * t313);
-    let t317 = mul_add(t30, -w_a1_q2_x, w_a1_q2_y * t38);
-    y[3][29] = mul_add(t39, t205, w_a1_q2_z * t317);
-    let t318 = mul_add(w_a1_q2_z, -t38, w_a1_q2_x * t39);
-    y[3][27] = mul_add(t30, t208, w_a1_q2_y * t318);
-    let t319 = mul_add(w_a1_q2_y, -t39, t30 * w_a1_q2_z);
-    y[3][24] = mul_add(t38, t204, w_a1_q2_x * t319);
-    let t320 = mul_add(t39, t204, w_a1_q2_x * t317);
-    let t321 = mul_add(t30, t205, w_a1_q2_z * t318);
-    let t322 = mul_add(t38, t208, w_a1_q2_y * t319);
-    let t323 = mul_add(w_a1_q1_x, -t30, w_a1_q1_y * t29);
-    y[3][19] = mul_add(t200, t5, w_a1_q1_z * t323);
-    let t324 = mul_add(w_a1_q1_z, -t29, w_a1_q1_x * t5);
-    y[3][17] = mul_add(t30, t197, w_a1_q1_y * t324);
-    let t325 = mul_add(w_a1_q1_y, -t5, w_a1_q1_z * t30);
-    y[3][14] = mul_add(t29, t196, w_a1_q1_x * t325);
-    let t326 = mul_add(t196, t5, w_a1_q1_x * t323);
-    let t327 = mul_add(t30, t200, w_a1_q1_z * t324);
-    let t328 = mul_add(t29, t197, w_a1_q1_y * t325);
-    let t329 = mul_add(w_platform_y, -t6, -s_roll * w_platform_x);
-    y[3][9] = mul_add(t189, t5, w_platform_z * t329);
-    let t330 = mul_add(w_platform_z, t6, w_platform_x * t5);
-    y[3][7] = mul_add(s_roll, t192, w_platform_y * t330);
-    let t331 = mul_add(w_platform_y, -t5, s_roll * w_platform_z);
-    y[3][4] = mul_add(t188, -t6, w_platform_x * t331);
-    let t332 = mul_add(t188, t5, w_platform_x * t329);
-    let t333 = mul_add(s_roll, t189, w_platform_z * t330);
-    let t334 = mul_add(t65, t236, w_a2_q3_x * t294);
-    y[2][63] = t298 - t334;
-    y[3][65] = t298 + t334;
-    let t335 = mul_add(t82, t237, w_a2_q3_z * t295);
-    y[2][62] = t296 - t335;
-    y[3][66] = t296 + t335;
-    let t336 = mul_add(t83, t240, w_a2_q3_y * t293);
-    y[2][61] = t297 - t336;
-    y[3][68] = t297 + t336;
-    let t337 = mul_add(t65, t228, w_a2_q2_x * t300);
-    y[2][53] = t304 - t337;
-    y[3][55] = t304 + t337;
-    let t338 = mul_add(t73, t229, w_a2_q2_z * t301);
-    y[2][52] = t302 - t338;
-    y[3][56] = t302 + t338;
-    let t339 = mul_add(t74, t232, w_a2_q2_y * t299);
-    y[2][51] = t303 - t339;
-    y[3][58] = t303 + t339;
-    let t340 = mul_add(t65, t220, w_a2_q1_x * t306);
-    y[2][43] = t310 - t340;
-    y[3][45] = t310 + t340;
-    let t341 = mul_add(t64, t224, w_a2_q1_z * t307);
-    y[2][42] = t308 - t341;
-    y[3][46] = t308 + t341;
-    let t342 = mul_add(t221, t5, w_a2_q1_y * t305);
-    y[2][41] = t309 - t342;
-    y[3][48] = t309 + t342;
-    let t343 = mul_add(t30, t212, w_a1_q3_x * t312);
-    y[2][33] = t316 - t343;
-    y[3][35] = t316 + t343;
-    let t344 = mul_add(t47, t213, w_a1_q3_z * t313);
-    y[2][32] = t314 - t344;
-    y[3][36] = t314 + t344;
-    let t345 = mul_add(t48, t216, w_a1_q3_y * t311);
-    y[2][31] = t315 - t345;
-    y[3][38] = t315 + t345;
-    let t346 = mul_add(t30, t204, w_a1_q2_x * t318);
-    y[2][23] = t322 - t346;
-    y[3][25] = t322 + t346;
-    let t347 = mul_add(t38, t205, w_a1_q2_z * t319);
-    y[2][22] = t320 - t347;
-    y[3][26] = t320 + t347;
-    let t348 = mul_add(t39, t208, w_a1_q2_y * t317);
-    y[2][21] = t321 - t348;
-    y[3][28] = t321 + t348;
-    let t349 = mul_add(t30, t196, w_a1_q1_x * t324);
-    y[2][13] = t328 - t349;
-    y[3][15] = t328 + t349;
-    let t350 = mul_add(t29, t200, w_a1_q1_z * t325);
-    y[2][12] = t326 - t350;
-    y[3][16] = t326 + t350;
-    let t351 = mul_add(t197, t5, w_a1_q1_y * t323);
-    y[2][11] = t327 - t351;
-    y[3][18] = t327 + t351;
-    let t352 = mul_add(s_roll, t188, w_platform_x * t330);
-    let t353 = mul_add(t192, -t6, w_platform_y * t331);
-    y[2][3] = t353 - t352;
-    y[3][5] = t353 + t352;
-    let t354 = mul_add(w_platform_z, -t331, t189 * t6);
-    y[2][2] = t332 + t354;
-    y[3][6] = t332 - t354;
-    let t355 = mul_add(t192, t5, w_platform_y * t329);
-    y[2][1] = t333 - t355;
-    y[3][8] = t333 + t355;
-    let t356 = mul_add(w_a2_q3_x, -t130, w_a2_q3_y * t117);
-    let t357 = mul_add(w_a2_q3_z, -t117, w_a2_q3_x * t116);
-    y[3][61] = mul_add(t65, -t239, mul_add(t130, t237, mul_add(w_a2_q3_z, t357, t83 * t234)))
-        - mul_add(t116, t240, w_a2_q3_y * t356);
-    let t358 = mul_add(w_a2_q3_y, -t116, w_a2_q3_z * t130);
-    y[3][62] = mul_add(t83, -t238, mul_add(t116, t236, mul_add(w_a2_q3_x, t356, t82 * t239)))
-        - mul_add(t117, t237, w_a2_q3_z * t358);
-    y[3][63] = mul_add(t82, -t234, mul_add(t117, t240, mul_add(w_a2_q3_y, t358, t65 * t238)))
-        - mul_add(t130, t236, w_a2_q3_x * t357);
-    let t359 = mul_add(w_a2_q2_x, -t129, w_a2_q2_y * t114);
-    let t360 = mul_add(w_a2_q2_z, -t114, w_a2_q2_x * t113);
-    y[3][51] = mul_add(t65, -t231, mul_add(t129, t229, mul_add(w_a2_q2_z, t360, t74 * t226)))
-        - mul_add(t113, t232, w_a2_q2_y * t359);
-    let t361 = mul_add(w_a2_q2_y, -t113, w_a2_q2_z * t129);
-    y[3][52] = mul_add(t74, -t230, mul_add(t113, t228, mul_add(w_a2_q2_x, t359, t73 * t231)))
-        - mul_add(t114, t229, w_a2_q2_z * t361);
-    y[3][53] = mul_add(t73, -t226, mul_add(t114, t232, mul_add(w_a2_q2_y, t361, t65 * t230)))
-        - mul_add(t129, t228, w_a2_q2_x * t360);
-    let t362 = mul_add(w_a2_q1_x, -t128, w_a2_q1_y * t111);
-    let t363 = mul_add(w_a2_q1_z, -t111, w_a2_q1_x * t108);
-    y[3][41] = mul_add(t65, -t219, mul_add(t128, t224, mul_add(w_a2_q1_z, t363, t223 * t5)))
-        - mul_add(t108, t221, w_a2_q1_y * t362);
-    let t364 = mul_add(w_a2_q1_y, -t108, w_a2_q1_z * t128);
-    y[3][42] = mul_add(t222, -t5, mul_add(t108, t220, mul_add(w_a2_q1_x, t362, t64 * t219)))
-        - mul_add(t111, t224, w_a2_q1_z * t364);
-    y[3][43] = mul_add(t64, -t223, mul_add(t111, t221, mul_add(w_a2_q1_y, t364, t65 * t222)))
-        - mul_add(t128, t220, w_a2_q1_x * t363);
-    let t365 = mul_add(w_a1_q3_x, -t133, w_a1_q3_y * t127);
-    let t366 = mul_add(w_a1_q3_z, -t127, w_a1_q3_x * t126);
-    y[3][31] = mul_add(t30, -t215, mul_add(t133, t213, mul_add(w_a1_q3_z, t366, t48 * t210)))
-        - mul_add(t126, t216, w_a1_q3_y * t365);
-    let t367 = mul_add(w_a1_q3_y, -t126, w_a1_q3_z * t133);
-    y[3][32] = mul_add(t48, -t214, mul_add(t126, t212, mul_add(w_a1_q3_x, t365, t47 * t215)))
-        - mul_add(t127, t213, w_a1_q3_z * t367);
-    y[3][33] = mul_add(t47, -t210, mul_add(t127, t216, mul_add(w_a1_q3_y, t367, t30 * t214)))
-        - mul_add(t133, t212, w_a1_q3_x * t366);
-    let t368 = mul_add(w_a1_q2_x, -t132, w_a1_q2_y * t124);
-    let t369 = mul_add(w_a1_q2_z, -t124, w_a1_q2_x * t123);
-    y[3][21] = mul_add(t30, -t207, mul_add(t132, t205, mul_add(w_a1_q2_z, t369, t39 * t202)))
-        - mul_add(t123, t208, w_a1_q2_y * t368);
-    let t370 = mul_add(w_a1_q2_y, -t123, w_a1_q2_z * t132);
-    y[3][22] = mul_add(t39, -t206, mul_add(t123, t204, mul_add(w_a1_q2_x, t368, t38 * t207)))
-        - mul_add(t124, t205, w_a1_q2_z * t370);
-    y[3][23] = mul_add(t38, -t202, mul_add(t124, t208, mul_add(w_a1_q2_y, t370, t30 * t206)))
-        - mul_add(t132, t204, w_a1_q2_x * t369);
-    let t371 = mul_add(w_a1_q1_x, -t131, w_a1_q1_y * t121);
-    let t372 = mul_add(w_a1_q1_z, -t121, w_a1_q1_x * t118);
-    y[3][11] = mul_add(t30, -t195, mul_add(t131, t200, mul_add(w_a1_q1_z, t372, t199 * t5)))
-        - mul_add(t118, t197, w_a1_q1_y * t371);
-    let t373 = mul_add(w_a1_q1_y, -t118, w_a1_q1_z * t131);
-    y[3][12] = mul_add(t198, -t5, mul_add(t118, t196, mul_add(w_a1_q1_x, t371, t29 * t195)))
-        - mul_add(t121, t200, w_a1_q1_z * t373);
-    y[3][13] = mul_add(t29, -t199, mul_add(t121, t197, mul_add(w_a1_q1_y, t373, t30 * t198)))
-        - mul_add(t131, t196, w_a1_q1_x * t372);
-    let t374 = mul_add(w_a2_q3_y, t245, w_a2_q3_x * t56);
-    y[4][69] = mul_add(t155, t237, w_a2_q3_z * t374);
-    let t375 = mul_add(w_a2_q3_z, -t245, w_a2_q3_x * t155);
-    y[4][67] = mul_add(t240, -t56, w_a2_q3_y * t375);
-    y[4][68] = mul_add(t237, -t56, mul_add(t155, t240, mul_add(w_a2_q3_z, t375, w_a2_q3_y * t374)));
-    let t376 = mul_add(w_a2_q3_z, -t56, -w_a2_q3_y * t155);
-    y[4][64] = mul_add(t236, t245, w_a2_q3_x * t376);
-    y[4][65] = mul_add(t236, -t56, mul_add(t240, t245, mul_add(w_a2_q3_y, t376, w_a2_q3_x * t375)));
-    y[4][66] = mul_add(t237, t245, mul_add(t155, t236, mul_add(w_a2_q3_z, t376, w_a2_q3_x * t374)));
-    let t377 = mul_add(w_a2_q3_x, -t153, w_a2_q3_y * t141);
-    let t378 = mul_add(w_a2_q3_z, -t141, w_a2_q3_x * t140);
-    y[4][61] = mul_add(t153, t237, mul_add(w_a2_q3_z, t378, mul_add(t239, t56, t155 * t234)))
-        - mul_add(t140, t240, w_a2_q3_y * t377);
-    let t379 = mul_add(w_a2_q3_y, -t140, w_a2_q3_z * t153);
-    y[4][62] = mul_add(t155, -t238, mul_add(t140, t236, mul_add(w_a2_q3_x, t377, t239 * t245)))
-        - mul_add(t141, t237, w_a2_q3_z * t379);
-    y[4][63] = mul_add(t234, -t245, mul_add(t238, -t56, mul_add(t141, t240, w_a2_q3_y * t379)))
-        - mul_add(t153, t236, w_a2_q3_x * t378);
-    let t380 = mul_add(w_a2_q2_y, t154, w_a2_q2_x * t56);
-    y[4][59] = mul_add(t152, t229, w_a2_q2_z * t380);
-    let t381 = mul_add(w_a2_q2_z, -t154, w_a2_q2_x * t152);
-    y[4][57] = mul_add(t232, -t56, w_a2_q2_y * t381);
-    y[4][58] = mul_add(t229, -t56, mul_add(t152, t232, mul_add(w_a2_q2_z, t381, w_a2_q2_y * t380)));
-    let t382 = mul_add(w_a2_q2_z, -t56, -w_a2_q2_y * t152);
-    y[4][54] = mul_add(t154, t228, w_a2_q2_x * t382);
-    y[4][55] = mul_add(t228, -t56, mul_add(t154, t232, mul_add(w_a2_q2_y, t382, w_a2_q2_x * t381)));
-    y[4][56] = mul_add(t154, t229, mul_add(t152, t228, mul_add(w_a2_q2_z, t382, w_a2_q2_x * t380)));
-    let t383 = mul_add(w_a2_q2_x, -t151, w_a2_q2_y * t138);
-    let t384 = mul_add(w_a2_q2_z, -t138, w_a2_q2_x * t137);
-    y[4][51] = mul_add(t151, t229, mul_add(w_a2_q2_z, t384, mul_add(t231, t56, t152 * t226)))
-        - mul_add(t137, t232, w_a2_q2_y * t383);
-    let t385 = mul_add(w_a2_q2_y, -t137, w_a2_q2_z * t151);
-    y[4][52] = mul_add(t152, -t230, mul_add(t137, t228, mul_add(w_a2_q2_x, t383, t154 * t231)))
-        - mul_add(t138, t229, w_a2_q2_z * t385);
-    y[4][53] = mul_add(t154, -t226, mul_add(t230, -t56, mul_add(t138, t232, w_a2_q2_y * t385)))
-        - mul_add(t151, t228, w_a2_q2_x * t384);
-    let t386 = mul_add(w_a2_q1_y, t54, w_a2_q1_x * t56);
-    y[4][49] = mul_add(s_pitch, t224, w_a2_q1_z * t386);
-    let t387 = mul_add(w_a2_q1_z, -t54, s_pitch * w_a2_q1_x);
-    y[4][47] = mul_add(t221, -t56, w_a2_q1_y * t387);
+    let t237 = mul_add(t65, -w_a2_q3_x, w_a2_q3_y * t82);
+    y[3][69] = mul_add(t83, t139, w_a2_q3_z * t237);
+    let t238 = mul_add(w_a2_q3_z, -t82, w_a2_q3_x * t83);
+    y[3][67] = mul_add(t65, t142, w_a2_q3_y * t238);
+    let t239 = mul_add(w_a2_q3_y, -t83, t65 * w_a2_q3_z);
+    y[3][64] = mul_add(t82, t138, w_a2_q3_x * t239);
+    let t240 = mul_add(t83, t138, w_a2_q3_x * t237);
+    let t241 = mul_add(t65, t139, w_a2_q3_z * t238);
+    let t242 = mul_add(t82, t142, w_a2_q3_y * t239);
+    let t243 = mul_add(t65, -w_a2_q2_x, w_a2_q2_y * t73);
+    y[3][59] = mul_add(t74, t131, w_a2_q2_z * t243);
+    let t244 = mul_add(w_a2_q2_z, -t73, w_a2_q2_x * t74);
+    y[3][57] = mul_add(t65, t134, w_a2_q2_y * t244);
+    let t245 = mul_add(w_a2_q2_y, -t74, t65 * w_a2_q2_z);
+    y[3][54] = mul_add(t73, t130, w_a2_q2_x * t245);
+    let t246 = mul_add(t74, t130, w_a2_q2_x * t243);
+    let t247 = mul_add(t65, t131, w_a2_q2_z * t244);
+    let t248 = mul_add(t73, t134, w_a2_q2_y * t245);
+    let t249 = mul_add(w_a2_q1_x, -t65, w_a2_q1_y * t64);
+    y[3][49] = mul_add(t126, t5, w_a2_q1_z * t249);
+    let t250 = mul_add(w_a2_q1_z, -t64, w_a2_q1_x * t5);
+    y[3][47] = mul_add(t65, t123, w_a2_q1_y * t250);
+    let t251 = mul_add(w_a2_q1_y, -t5, w_a2_q1_z * t65);
+    y[3][44] = mul_add(t64, t122, w_a2_q1_x * t251);
+    let t252 = mul_add(t122, t5, w_a2_q1_x * t249);
+    let t253 = mul_add(t65, t126, w_a2_q1_z * t250);
+    let t254 = mul_add(t64, t123, w_a2_q1_y * t251);
+    let t255 = mul_add(t30, -w_a1_q3_x, w_a1_q3_y * t47);
+    y[3][39] = mul_add(t48, t115, w_a1_q3_z * t255);
+    let t256 = mul_add(w_a1_q3_z, -t47, w_a1_q3_x * t48);
+    y[3][37] = mul_add(t30, t118, w_a1_q3_y * t256);
+    let t257 = mul_add(w_a1_q3_y, -t48, t30 * w_a1_q3_z);
+    y[3][34] = mul_add(t47, t114, w_a1_q3_x * t257);
+    let t258 = mul_add(t48, t114, w_a1_q3_x * t255);
+    let t259 = mul_add(t30, t115, w_a1_q3_z * t256);
+    let t260 = mul_add(t47, t118, w_a1_q3_y * t257);
+    let t261 = mul_add(t30, -w_a1_q2_x, w_a1_q2_y * t38);
+    y[3][29] = mul_add(t39, t107, w_a1_q2_z * t261);
+    let t262 = mul_add(w_a1_q2_z, -t38, w_a1_q2_x * t39);
+    y[3][27] = mul_add(t30, t110, w_a1_q2_y * t262);
+    let t263 = mul_add(w_a1_q2_y, -t39, t30 * w_a1_q2_z);
+    y[3][24] = mul_add(t38, t106, w_a1_q2_x * t263);
+    let t264 = mul_add(t39, t106, w_a1_q2_x * t261);
+    let t265 = mul_add(t30, t107, w_a1_q2_z * t262);
+    let t266 = mul_add(t38, t110, w_a1_q2_y * t263);
+    let t267 = mul_add(w_a1_q1_x, -t30, w_a1_q1_y * t29);
+    y[3][19] = mul_add(t102, t5, w_a1_q1_z * t267);
+    let t268 = mul_add(w_a1_q1_z, -t29, w_a1_q1_x * t5);
+    y[3][17] = mul_add(t30, t99, w_a1_q1_y * t268);
+    let t269 = mul_add(w_a1_q1_y, -t5, w_a1_q1_z * t30);
+    y[3][14] = mul_add(t29, t98, w_a1_q1_x * t269);
+    let t270 = mul_add(t98, t5, w_a1_q1_x * t267);
+    let t271 = mul_add(t30, t102, w_a1_q1_z * t268);
+    let t272 = mul_add(t29, t99, w_a1_q1_y * t269);
+    let t273 = mul_add(w_platform_y, -t6, -s_roll * w_platform_x);
+    y[3][9] = mul_add(t91, t5, w_platform_z * t273);
+    let t274 = mul_add(w_platform_z, t6, w_platform_x * t5);
+    y[3][7] = mul_add(s_roll, t94, w_platform_y * t274);
+    let t275 = mul_add(w_platform_y, -t5, s_roll * w_platform_z);
+    y[3][4] = mul_add(t90, -t6, w_platform_x * t275);
+    let t276 = mul_add(t90, t5, w_platform_x * t273);
+    let t277 = mul_add(s_roll, t91, w_platform_z * t274);
+    let t278 = mul_add(t65, t138, w_a2_q3_x * t238);
+    y[2][63] = t242 - t278;
+    y[3][65] = t242 + t278;
+    let t279 = mul_add(t82, t139, w_a2_q3_z * t239);
+    y[2][62] = t240 - t279;
+    y[3][66] = t240 + t279;
+    let t280 = mul_add(t83, t142, w_a2_q3_y * t237);
+    y[2][61] = t241 - t280;
+    y[3][68] = t241 + t280;
+    let t281 = mul_add(t65, t130, w_a2_q2_x * t244);
+    y[2][53] = t248 - t281;
+    y[3][55] = t248 + t281;
+    let t282 = mul_add(t73, t131, w_a2_q2_z * t245);
+    y[2][52] = t246 - t282;
+    y[3][56] = t246 + t282;
+    let t283 = mul_add(t74, t134, w_a2_q2_y * t243);
+    y[2][51] = t247 - t283;
+    y[3][58] = t247 + t283;
+    let t284 = mul_add(t65, t122, w_a2_q1_x * t250);
+    y[2][43] = t254 - t284;
+    y[3][45] = t254 + t284;
+    let t285 = mul_add(t64, t126, w_a2_q1_z * t251);
+    y[2][42] = t252 - t285;
+    y[3][46] = t252 + t285;
+    let t286 = mul_add(t123, t5, w_a2_q1_y * t249);
+    y[2][41] = t253 - t286;
+    y[3][48] = t253 + t286;
+    let t287 = mul_add(t30, t114, w_a1_q3_x * t256);
+    y[2][33] = t260 - t287;
+    y[3][35] = t260 + t287;
+    let t288 = mul_add(t47, t115, w_a1_q3_z * t257);
+    y[2][32] = t258 - t288;
+    y[3][36] = t258 + t288;
+    let t289 = mul_add(t48, t118, w_a1_q3_y * t255);
+    y[2][31] = t259 - t289;
+    y[3][38] = t259 + t289;
+    let t290 = mul_add(t30, t106, w_a1_q2_x * t262);
+    y[2][23] = t266 - t290;
+    y[3][25] = t266 + t290;
+    let t291 = mul_add(t38, t107, w_a1_q2_z * t263);
+    y[2][22] = t264 - t291;
+    y[3][26] = t264 + t291;
+    let t292 = mul_add(t39, t110, w_a1_q2_y * t261);
+    y[2][21] = t265 - t292;
+    y[3][28] = t265 + t292;
+    let t293 = mul_add(t30, t98, w_a1_q1_x * t268);
+    y[2][13] = t272 - t293;
+    y[3][15] = t272 + t293;
+    let t294 = mul_add(t29, t102, w_a1_q1_z * t269);
+    y[2][12] = t270 - t294;
+    y[3][16] = t270 + t294;
+    let t295 = mul_add(t99, t5, w_a1_q1_y * t267);
+    y[2][11] = t271 - t295;
+    y[3][18] = t271 + t295;
+    let t296 = mul_add(s_roll, t90, w_platform_x * t274);
+    let t297 = mul_add(t94, -t6, w_platform_y * t275);
+    y[2][3] = t297 - t296;
+    y[3][5] = t297 + t296;
+    let t298 = mul_add(w_platform_z, -t275, t91 * t6);
+    y[2][2] = t276 + t298;
+    y[3][6] = t276 - t298;
+    let t299 = mul_add(t94, t5, w_platform_y * t273);
+    y[2][1] = t277 - t299;
+    y[3][8] = t277 + t299;
+    let t300 = mul_add(s_a1_q1, -t152, c_a1_q1 * t151);
+    let t301 = mul_add(c_a1_q1, t152, s_a1_q1 * t151);
+    y[3][10] = mul_add(t100, t301, mul_add(t101, t300, t97 * t150));
+    let t302 = mul_add(t30, p.a1_q2_origin_z, t301);
+    let t303 = mul_add(s_a1_q2, t302, c_a1_q2 * t150);
+    let t304 = mul_add(t29, -p.a1_q2_origin_z, t300);
+    let t305 = mul_add(s_a1_q2, -t150, c_a1_q2 * t302);
+    y[3][20] = mul_add(t108, t305, mul_add(t104, t304, t109 * t303));
+    let t306 = mul_add(t30, -p.a1_q3_origin_x, t303);
+    let t307 = mul_add(s_a2_q1, -t149, c_a2_q1 * t148);
+    let t308 = mul_add(c_a2_q1, t149, s_a2_q1 * t148);
+    y[3][40] = mul_add(t124, t308, mul_add(t125, t307, t121 * t147));
+    let t309 = mul_add(t65, p.a2_q2_origin_z, t308);
+    let t310 = mul_add(s_a2_q2, t309, c_a2_q2 * t147);
+    let t311 = mul_add(t64, -p.a2_q2_origin_z, t307);
+    let t312 = mul_add(s_a2_q2, -t147, c_a2_q2 * t309);
+    y[3][50] = mul_add(t132, t312, mul_add(t128, t311, t133 * t310));
+    let t313 = mul_add(t65, -p.a2_q3_origin_x, t310);
+    let t314 = mul_add(s_a2_q3, t312, c_a2_q3 * t313);
+    let t315 = mul_add(t74, p.a2_q3_origin_x, t311);
+    let t316 = mul_add(s_a2_q3, -t313, c_a2_q3 * t312);
+    y[3][60] = mul_add(t140, t316, mul_add(t136, t315, t141 * t314));
+    let t317 = mul_add(w_a2_q3_x, -t315, w_a2_q3_y * t316);
+    let t318 = mul_add(w_a2_q3_z, -t316, w_a2_q3_x * t314);
+    y[3][61] = mul_add(t65, -t141, mul_add(t139, t315, mul_add(w_a2_q3_z, t318, t83 * t136)))
+        - mul_add(t142, t314, w_a2_q3_y * t317);
+    let t319 = mul_add(w_a2_q3_y, -t314, w_a2_q3_z * t315);
+    y[3][62] = mul_add(t83, -t140, mul_add(t138, t314, mul_add(w_a2_q3_x, t317, t82 * t141)))
+        - mul_add(t139, t316, w_a2_q3_z * t319);
+    y[3][63] = mul_add(t82, -t136, mul_add(t142, t316, mul_add(w_a2_q3_y, t319, t65 * t140)))
+        - mul_add(t138, t315, w_a2_q3_x * t318);
+    let t320 = mul_add(w_a2_q2_x, -t311, w_a2_q2_y * t312);
+    let t321 = mul_add(w_a2_q2_z, -t312, w_a2_q2_x * t310);
+    y[3][51] = mul_add(t65, -t133, mul_add(t131, t311, mul_add(w_a2_q2_z, t321, t74 * t128)))
+        - mul_add(t134, t310, w_a2_q2_y * t320);
+    let t322 = mul_add(w_a2_q2_y, -t310, w_a2_q2_z * t311);
+    y[3][52] = mul_add(t74, -t132, mul_add(t130, t310, mul_add(w_a2_q2_x, t320, t73 * t133)))
+        - mul_add(t131, t312, w_a2_q2_z * t322);
+    y[3][53] = mul_add(t73, -t128, mul_add(t134, t312, mul_add(w_a2_q2_y, t322, t65 * t132)))
+        - mul_add(t130, t311, w_a2_q2_x * t321);
+    let t323 = mul_add(w_a2_q1_x, -t307, w_a2_q1_y * t308);
+    let t324 = mul_add(w_a2_q1_z, -t308, w_a2_q1_x * t147);
+    y[3][41] = mul_add(t65, -t121, mul_add(t126, t307, mul_add(w_a2_q1_z, t324, t125 * t5)))
+        - mul_add(t123, t147, w_a2_q1_y * t323);
+    let t325 = mul_add(w_a2_q1_y, -t147, w_a2_q1_z * t307);
+    y[3][42] = mul_add(t124, -t5, mul_add(t122, t147, mul_add(w_a2_q1_x, t323, t64 * t121)))
+        - mul_add(t126, t308, w_a2_q1_z * t325);
+    y[3][43] = mul_add(t64, -t125, mul_add(t123, t308, mul_add(w_a2_q1_y, t325, t65 * t124)))
+        - mul_add(t122, t307, w_a2_q1_x * t324);
+    let t326 = mul_add(s_a1_q3, t305, c_a1_q3 * t306);
+    let t327 = mul_add(t39, p.a1_q3_origin_x, t304);
+    let t328 = mul_add(s_a1_q3, -t306, c_a1_q3 * t305);
+    y[3][30] = mul_add(t116, t328, mul_add(t112, t327, t117 * t326));
+    let t329 = mul_add(w_a1_q3_x, -t327, w_a1_q3_y * t328);
+    let t330 = mul_add(w_a1_q3_z, -t328, w_a1_q3_x * t326);
+    y[3][31] = mul_add(t30, -t117, mul_add(t115, t327, mul_add(w_a1_q3_z, t330, t48 * t112)))
+        - mul_add(t118, t326, w_a1_q3_y * t329);
+    let t331 = mul_add(w_a1_q3_y, -t326, w_a1_q3_z * t327);
+    y[3][32] = mul_add(t48, -t116, mul_add(t114, t326, mul_add(w_a1_q3_x, t329, t47 * t117)))
+        - mul_add(t115, t328, w_a1_q3_z * t331);
+    y[3][33] = mul_add(t47, -t112, mul_add(t118, t328, mul_add(w_a1_q3_y, t331, t30 * t116)))
+        - mul_add(t114, t327, w_a1_q3_x * t330);
+    let t332 = mul_add(w_a1_q2_x, -t304, w_a1_q2_y * t305);
+    let t333 = mul_add(w_a1_q2_z, -t305, w_a1_q2_x * t303);
+    y[3][21] = mul_add(t30, -t109, mul_add(t107, t304, mul_add(w_a1_q2_z, t333, t39 * t104)))
+        - mul_add(t110, t303, w_a1_q2_y * t332);
+    let t334 = mul_add(w_a1_q2_y, -t303, w_a1_q2_z * t304);
+    y[3][22] = mul_add(t39, -t108, mul_add(t106, t303, mul_add(w_a1_q2_x, t332, t38 * t109)))
+        - mul_add(t107, t305, w_a1_q2_z * t334);
+    y[3][23] = mul_add(t38, -t104, mul_add(t110, t305, mul_add(w_a1_q2_y, t334, t30 * t108)))
+        - mul_add(t106, t304, w_a1_q2_x * t333);
+    let t335 = mul_add(w_a1_q1_x, -t300, w_a1_q1_y * t301);
+    let t336 = mul_add(w_a1_q1_z, -t301, w_a1_q1_x * t150);
+    y[3][11] = mul_add(t30, -t97, mul_add(t102, t300, mul_add(w_a1_q1_z, t336, t101 * t5)))
+        - mul_add(t99, t150, w_a1_q1_y * t335);
+    let t337 = mul_add(w_a1_q1_y, -t150, w_a1_q1_z * t300);
+    y[3][12] = mul_add(t100, -t5, mul_add(t98, t150, mul_add(w_a1_q1_x, t335, t29 * t97)))
+        - mul_add(t102, t301, w_a1_q1_z * t337);
+    y[3][13] = mul_add(t29, -t101, mul_add(t99, t301, mul_add(w_a1_q1_y, t337, t30 * t100)))
+        - mul_add(t98, t300, w_a1_q1_x * t336);
+    let t338 = mul_add(s_a1_q1, t15, c_a1_q1 * t158);
+    let t339 = mul_add(c_a1_q1, -t15, s_a1_q1 * t158);
+    y[4][10] = mul_add(t100, t339, mul_add(t101, t338, t97 * t14));
+    let t340 = mul_add(p.a1_q2_origin_z, -t21, t339);
+    let t341 = mul_add(s_a1_q2, t340, c_a1_q2 * t14);
+    let t342 = mul_add(p.a1_q2_origin_z, -t19, t338);
+    let t343 = mul_add(s_a1_q2, -t14, c_a1_q2 * t340);
+    y[4][20] = mul_add(t108, t343, mul_add(t104, t342, t109 * t341));
+    let t344 = mul_add(p.a1_q3_origin_x, t21, t341);
+    let t345 = mul_add(s_a2_q1, t50, c_a2_q1 * t153);
+    let t346 = mul_add(c_a2_q1, -t50, s_a2_q1 * t153);
+    y[4][40] = mul_add(t124, t346, mul_add(t125, t345, t121 * t49));
+    let t347 = mul_add(p.a2_q2_origin_z, -t56, t346);
+    let t348 = mul_add(s_a2_q2, t347, c_a2_q2 * t49);
+    let t349 = mul_add(p.a2_q2_origin_z, -t54, t345);
+    let t350 = mul_add(s_a2_q2, -t49, c_a2_q2 * t347);
+    y[4][50] = mul_add(t132, t350, mul_add(t128, t349, t133 * t348));
+    let t351 = mul_add(p.a2_q3_origin_x, t56, t348);
+    let t352 = mul_add(w_a2_q3_y, t157, w_a2_q3_x * t56);
+    y[4][69] = mul_add(t139, t156, w_a2_q3_z * t352);
+    let t353 = mul_add(w_a2_q3_z, -t157, w_a2_q3_x * t156);
+    y[4][67] = mul_add(t142, -t56, w_a2_q3_y * t353);
+    y[4][68] = mul_add(t139, -t56, mul_add(t142, t156, mul_add(w_a2_q3_z, t353, w_a2_q3_y * t352)));
+    let t354 = mul_add(w_a2_q3_z, -t56, -w_a2_q3_y * t156);
+    y[4][64] = mul_add(t138, t157, w_a2_q3_x * t354);
+    y[4][65] = mul_add(t138, -t56, mul_add(t142, t157, mul_add(w_a2_q3_y, t354, w_a2_q3_x * t353)));
+    y[4][66] = mul_add(t139, t157, mul_add(t138, t156, mul_add(w_a2_q3_z, t354, w_a2_q3_x * t352)));
+    let t355 = mul_add(s_a2_q3, t350, c_a2_q3 * t351);
+    let t356 = mul_add(p.a2_q3_origin_x, t154, t349);
+    let t357 = mul_add(s_a2_q3, -t351, c_a2_q3 * t350);
+    y[4][60] = mul_add(t140, t357, mul_add(t136, t356, t141 * t355));
+    let t358 = mul_add(w_a2_q3_x, -t356, w_a2_q3_y * t357);
+    let t359 = mul_add(w_a2_q3_z, -t357, w_a2_q3_x * t355);
+    y[4][61] = mul_add(t139, t356, mul_add(w_a2_q3_z, t359, mul_add(t141, t56, t136 * t156)))
+        - mul_add(t142, t355, w_a2_q3_y * t358);
+    let t360 = mul_add(w_a2_q3_y, -t355, w_a2_q3_z * t356);
+    y[4][62] = mul_add(t140, -t156, mul_add(t138, t355, mul_add(w_a2_q3_x, t358, t141 * t157)))
+        - mul_add(t139, t357, w_a2_q3_z * t360);
+    y[4][63] = mul_add(t136, -t157, mul_add(t140, -t56, mul_add(t142, t357, w_a2_q3_y * t360)))
+        - mul_add(t138, t356, w_a2_q3_x * t359);
+    let t361 = mul_add(w_a2_q2_y, t155, w_a2_q2_x * t56);
+    y[4][59] = mul_add(t131, t154, w_a2_q2_z * t361);
+    let t362 = mul_add(w_a2_q2_z, -t155, w_a2_q2_x * t154);
+    y[4][57] = mul_add(t134, -t56, w_a2_q2_y * t362);
+    y[4][58] = mul_add(t131, -t56, mul_add(t134, t154, mul_add(w_a2_q2_z, t362, w_a2_q2_y * t361)));
+    let t363 = mul_add(w_a2_q2_z, -t56, -w_a2_q2_y * t154);
+    y[4][54] = mul_add(t130, t155, w_a2_q2_x * t363);
+    y[4][55] = mul_add(t130, -t56, mul_add(t134, t155, mul_add(w_a2_q2_y, t363, w_a2_q2_x * t362)));
+    y[4][56] = mul_add(t131, t155, mul_add(t130, t154, mul_add(w_a2_q2_z, t363, w_a2_q2_x * t361)));
+    let t364 = mul_add(w_a2_q2_x, -t349, w_a2_q2_y * t350);
+    let t365 = mul_add(w_a2_q2_z, -t350, w_a2_q2_x * t348);
+    y[4][51] = mul_add(t131, t349, mul_add(w_a2_q2_z, t365, mul_add(t133, t56, t128 * t154)))
+        - mul_add(t134, t348, w_a2_q2_y * t364);
+    let t366 = mul_add(w_a2_q2_y, -t348, w_a2_q2_z * t349);
+    y[4][52] = mul_add(t132, -t154, mul_add(t130, t348, mul_add(w_a2_q2_x, t364, t133 * t155)))
+        - mul_add(t131, t350, w_a2_q2_z * t366);
+    y[4][53] = mul_add(t128, -t155, mul_add(t132, -t56, mul_add(t134, t350, w_a2_q2_y * t366)))
+        - mul_add(t130, t349, w_a2_q2_x * t365);
+    let t367 = mul_add(w_a2_q1_y, t54, w_a2_q1_x * t56);
+    y[4][49] = mul_add(s_pitch, t126, w_a2_q1_z * t367);
+    let t368 = mul_add(w_a2_q1_z, -t54, s_pitch * w_a2_q1_x);
+    y[4][47] = mul_add(t123, -t56, w_a2_q1_y * t368);
     y[4][48] = mul_add(
-        t224,
+        t126,
         -t56,
-        mul_add(s_pitch, t221, mul_add(w_a2_q1_z, t387, w_a2_q1_y * t386)),
+        mul_add(s_pitch, t123, mul_add(w_a2_q1_z, t368, w_a2_q1_y * t367)),
     );
-    let t388 = mul_add(w_a2_q1_z, -t56, -s_pitch * w_a2_q1_y);
-    y[4][44] = mul_add(t220, t54, w_a2_q1_x * t388);
-    y[4][45] = mul_add(t220, -t56, mul_add(t221, t54, mul_add(w_a2_q1_y, t388, w_a2_q1_x * t387)));
+    let t369 = mul_add(w_a2_q1_z, -t56, -s_pitch * w_a2_q1_y);
+    y[4][44] = mul_add(t122, t54, w_a2_q1_x * t369);
+    y[4][45] = mul_add(t122, -t56, mul_add(t123, t54, mul_add(w_a2_q1_y, t369, w_a2_q1_x * t368)));
     y[4][46] = mul_add(
-        t224,
+        t126,
         t54,
-        mul_add(s_pitch, t220, mul_add(w_a2_q1_z, t388, w_a2_q1_x * t386)),
+        mul_add(s_pitch, t122, mul_add(w_a2_q1_z, t369, w_a2_q1_x * t367)),
     );
-    let t389 = mul_add(w_a2_q1_x, -t150, w_a2_q1_y * t135);
-    let t390 = mul_add(w_a2_q1_z, -t135, w_a2_q1_x * t49);
-    y[4][41] = mul_add(t150, t224, mul_add(w_a2_q1_z, t390, mul_add(t219, t56, s_pitch * t223)))
-        - mul_add(t221, t49, w_a2_q1_y * t389);
-    let t391 = mul_add(w_a2_q1_y, -t49, w_a2_q1_z * t150);
-    y[4][42] = mul_add(s_pitch, -t222, mul_add(t220, t49, mul_add(w_a2_q1_x, t389, t219 * t54)))
-        - mul_add(t135, t224, w_a2_q1_z * t391);
-    y[4][43] = mul_add(t223, -t54, mul_add(t222, -t56, mul_add(t135, t221, w_a2_q1_y * t391)))
-        - mul_add(t150, t220, w_a2_q1_x * t390);
-    let t392 = mul_add(w_a1_q3_y, t246, w_a1_q3_x * t21);
-    y[4][39] = mul_add(t161, t213, w_a1_q3_z * t392);
-    let t393 = mul_add(w_a1_q3_z, -t246, w_a1_q3_x * t161);
-    y[4][37] = mul_add(t216, -t21, w_a1_q3_y * t393);
-    y[4][38] = mul_add(t213, -t21, mul_add(t161, t216, mul_add(w_a1_q3_z, t393, w_a1_q3_y * t392)));
-    let t394 = mul_add(w_a1_q3_z, -t21, -w_a1_q3_y * t161);
-    y[4][34] = mul_add(t212, t246, w_a1_q3_x * t394);
-    y[4][35] = mul_add(t212, -t21, mul_add(t216, t246, mul_add(w_a1_q3_y, t394, w_a1_q3_x * t393)));
-    y[4][36] = mul_add(t213, t246, mul_add(t161, t212, mul_add(w_a1_q3_z, t394, w_a1_q3_x * t392)));
-    let t395 = mul_add(w_a1_q3_x, -t159, w_a1_q3_y * t149);
-    let t396 = mul_add(w_a1_q3_z, -t149, w_a1_q3_x * t148);
-    y[4][31] = mul_add(t159, t213, mul_add(w_a1_q3_z, t396, mul_add(t215, t21, t161 * t210)))
-        - mul_add(t148, t216, w_a1_q3_y * t395);
-    let t397 = mul_add(w_a1_q3_y, -t148, w_a1_q3_z * t159);
-    y[4][32] = mul_add(t161, -t214, mul_add(t148, t212, mul_add(w_a1_q3_x, t395, t215 * t246)))
-        - mul_add(t149, t213, w_a1_q3_z * t397);
-    y[4][33] = mul_add(t210, -t246, mul_add(t214, -t21, mul_add(t149, t216, w_a1_q3_y * t397)))
-        - mul_add(t159, t212, w_a1_q3_x * t396);
-    let t398 = mul_add(w_a1_q2_y, t160, w_a1_q2_x * t21);
-    y[4][29] = mul_add(t158, t205, w_a1_q2_z * t398);
-    let t399 = mul_add(w_a1_q2_z, -t160, w_a1_q2_x * t158);
-    y[4][27] = mul_add(t208, -t21, w_a1_q2_y * t399);
-    y[4][28] = mul_add(t205, -t21, mul_add(t158, t208, mul_add(w_a1_q2_z, t399, w_a1_q2_y * t398)));
-    let t400 = mul_add(w_a1_q2_z, -t21, -w_a1_q2_y * t158);
-    y[4][24] = mul_add(t160, t204, w_a1_q2_x * t400);
-    y[4][25] = mul_add(t204, -t21, mul_add(t160, t208, mul_add(w_a1_q2_y, t400, w_a1_q2_x * t399)));
-    y[4][26] = mul_add(t160, t205, mul_add(t158, t204, mul_add(w_a1_q2_z, t400, w_a1_q2_x * t398)));
-    let t401 = mul_add(w_a1_q2_x, -t157, w_a1_q2_y * t146);
-    let t402 = mul_add(w_a1_q2_z, -t146, w_a1_q2_x * t145);
-    y[4][21] = mul_add(t157, t205, mul_add(w_a1_q2_z, t402, mul_add(t207, t21, t158 * t202)))
-        - mul_add(t145, t208, w_a1_q2_y * t401);
-    let t403 = mul_add(w_a1_q2_y, -t145, w_a1_q2_z * t157);
-    y[4][22] = mul_add(t158, -t206, mul_add(t145, t204, mul_add(w_a1_q2_x, t401, t160 * t207)))
-        - mul_add(t146, t205, w_a1_q2_z * t403);
-    y[4][23] = mul_add(t160, -t202, mul_add(t206, -t21, mul_add(t146, t208, w_a1_q2_y * t403)))
-        - mul_add(t157, t204, w_a1_q2_x * t402);
-    let t404 = mul_add(w_a1_q1_y, t19, w_a1_q1_x * t21);
-    y[4][19] = mul_add(s_pitch, t200, w_a1_q1_z * t404);
-    let t405 = mul_add(w_a1_q1_z, -t19, s_pitch * w_a1_q1_x);
-    y[4][17] = mul_add(t197, -t21, w_a1_q1_y * t405);
+    let t370 = mul_add(w_a2_q1_x, -t345, w_a2_q1_y * t346);
+    let t371 = mul_add(w_a2_q1_z, -t346, w_a2_q1_x * t49);
+    y[4][41] = mul_add(t126, t345, mul_add(w_a2_q1_z, t371, mul_add(t121, t56, s_pitch * t125)))
+        - mul_add(t123, t49, w_a2_q1_y * t370);
+    let t372 = mul_add(w_a2_q1_y, -t49, w_a2_q1_z * t345);
+    y[4][42] = mul_add(s_pitch, -t124, mul_add(t122, t49, mul_add(w_a2_q1_x, t370, t121 * t54)))
+        - mul_add(t126, t346, w_a2_q1_z * t372);
+    y[4][43] = mul_add(t125, -t54, mul_add(t124, -t56, mul_add(t123, t346, w_a2_q1_y * t372)))
+        - mul_add(t122, t345, w_a2_q1_x * t371);
+    let t373 = mul_add(w_a1_q3_y, t162, w_a1_q3_x * t21);
+    y[4][39] = mul_add(t115, t161, w_a1_q3_z * t373);
+    let t374 = mul_add(w_a1_q3_z, -t162, w_a1_q3_x * t161);
+    y[4][37] = mul_add(t118, -t21, w_a1_q3_y * t374);
+    y[4][38] = mul_add(t115, -t21, mul_add(t118, t161, mul_add(w_a1_q3_z, t374, w_a1_q3_y * t373)));
+    let t375 = mul_add(w_a1_q3_z, -t21, -w_a1_q3_y * t161);
+    y[4][34] = mul_add(t114, t162, w_a1_q3_x * t375);
+    y[4][35] = mul_add(t114, -t21, mul_add(t118, t162, mul_add(w_a1_q3_y, t375, w_a1_q3_x * t374)));
+    y[4][36] = mul_add(t115, t162, mul_add(t114, t161, mul_add(w_a1_q3_z, t375, w_a1_q3_x * t373)));
+    let t376 = mul_add(s_a1_q3, t343, c_a1_q3 * t344);
+    let t377 = mul_add(p.a1_q3_origin_x, t159, t342);
+    let t378 = mul_add(s_a1_q3, -t344, c_a1_q3 * t343);
+    y[4][30] = mul_add(t116, t378, mul_add(t112, t377, t117 * t376));
+    let t379 = mul_add(w_a1_q3_x, -t377, w_a1_q3_y * t378);
+    let t380 = mul_add(w_a1_q3_z, -t378, w_a1_q3_x * t376);
+    y[4][31] = mul_add(t115, t377, mul_add(w_a1_q3_z, t380, mul_add(t117, t21, t112 * t161)))
+        - mul_add(t118, t376, w_a1_q3_y * t379);
+    let t381 = mul_add(w_a1_q3_y, -t376, w_a1_q3_z * t377);
+    y[4][32] = mul_add(t116, -t161, mul_add(t114, t376, mul_add(w_a1_q3_x, t379, t117 * t162)))
+        - mul_add(t115, t378, w_a1_q3_z * t381);
+    y[4][33] = mul_add(t112, -t162, mul_add(t116, -t21, mul_add(t118, t378, w_a1_q3_y * t381)))
+        - mul_add(t114, t377, w_a1_q3_x * t380);
+    let t382 = mul_add(w_a1_q2_y, t160, w_a1_q2_x * t21);
+    y[4][29] = mul_add(t107, t159, w_a1_q2_z * t382);
+    let t383 = mul_add(w_a1_q2_z, -t160, w_a1_q2_x * t159);
+    y[4][27] = mul_add(t110, -t21, w_a1_q2_y * t383);
+    y[4][28] = mul_add(t107, -t21, mul_add(t110, t159, mul_add(w_a1_q2_z, t383, w_a1_q2_y * t382)));
+    let t384 = mul_add(w_a1_q2_z, -t21, -w_a1_q2_y * t159);
+    y[4][24] = mul_add(t106, t160, w_a1_q2_x * t384);
+    y[4][25] = mul_add(t106, -t21, mul_add(t110, t160, mul_add(w_a1_q2_y, t384, w_a1_q2_x * t383)));
+    y[4][26] = mul_add(t107, t160, mul_add(t106, t159, mul_add(w_a1_q2_z, t384, w_a1_q2_x * t382)));
+    let t385 = mul_add(w_a1_q2_x, -t342, w_a1_q2_y * t343);
+    let t386 = mul_add(w_a1_q2_z, -t343, w_a1_q2_x * t341);
+    y[4][21] = mul_add(t107, t342, mul_add(w_a1_q2_z, t386, mul_add(t109, t21, t104 * t159)))
+        - mul_add(t110, t341, w_a1_q2_y * t385);
+    let t387 = mul_add(w_a1_q2_y, -t341, w_a1_q2_z * t342);
+    y[4][22] = mul_add(t108, -t159, mul_add(t106, t341, mul_add(w_a1_q2_x, t385, t109 * t160)))
+        - mul_add(t107, t343, w_a1_q2_z * t387);
+    y[4][23] = mul_add(t104, -t160, mul_add(t108, -t21, mul_add(t110, t343, w_a1_q2_y * t387)))
+        - mul_add(t106, t342, w_a1_q2_x * t386);
+    let t388 = mul_add(w_a1_q1_y, t19, w_a1_q1_x * t21);
+    y[4][19] = mul_add(s_pitch, t102, w_a1_q1_z * t388);
+    let t389 = mul_add(w_a1_q1_z, -t19, s_pitch * w_a1_q1_x);
+    y[4][17] = mul_add(t99, -t21, w_a1_q1_y * t389);
     y[4][18] = mul_add(
-        t200,
+        t102,
         -t21,
-        mul_add(s_pitch, t197, mul_add(w_a1_q1_z, t405, w_a1_q1_y * t404)),
+        mul_add(s_pitch, t99, mul_add(w_a1_q1_z, t389, w_a1_q1_y * t388)),
     );
-    let t406 = mul_add(w_a1_q1_z, -t21, -s_pitch * w_a1_q1_y);
-    y[4][14] = mul_add(t196, t19, w_a1_q1_x * t406);
-    y[4][15] = mul_add(t196, -t21, mul_add(t197, t19, mul_add(w_a1_q1_y, t406, w_a1_q1_x * t405)));
+    let t390 = mul_add(w_a1_q1_z, -t21, -s_pitch * w_a1_q1_y);
+    y[4][14] = mul_add(t98, t19, w_a1_q1_x * t390);
+    y[4][15] = mul_add(t98, -t21, mul_add(t99, t19, mul_add(w_a1_q1_y, t390, w_a1_q1_x * t389)));
     y[4][16] = mul_add(
-        t200,
+        t102,
         t19,
-        mul_add(s_pitch, t196, mul_add(w_a1_q1_z, t406, w_a1_q1_x * t404)),
+        mul_add(s_pitch, t98, mul_add(w_a1_q1_z, t390, w_a1_q1_x * t388)),
     );
-    let t407 = mul_add(w_a1_q1_x, -t156, w_a1_q1_y * t143);
-    let t408 = mul_add(w_a1_q1_z, -t143, w_a1_q1_x * t14);
-    y[4][11] = mul_add(t156, t200, mul_add(w_a1_q1_z, t408, mul_add(t195, t21, s_pitch * t199)))
-        - mul_add(t197, t14, w_a1_q1_y * t407);
-    let t409 = mul_add(w_a1_q1_y, -t14, w_a1_q1_z * t156);
-    y[4][12] = mul_add(s_pitch, -t198, mul_add(t196, t14, mul_add(w_a1_q1_x, t407, t195 * t19)))
-        - mul_add(t143, t200, w_a1_q1_z * t409);
-    y[4][13] = mul_add(t199, -t19, mul_add(t198, -t21, mul_add(t143, t197, w_a1_q1_y * t409)))
-        - mul_add(t156, t196, w_a1_q1_x * t408);
-    let t410 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
-    y[4][5] = mul_add(w_platform_y, -t13, mul_add(c_pitch, t192, w_platform_x * t410));
-    y[4][7] = w_platform_y * t410;
-    y[4][8] = mul_add(s_pitch, t192, mul_add(w_platform_z, t410, w_platform_y * t12));
-    let t411 = mul_add(c_a2_q1, -w_a2_q3_x, w_a2_q3_y * t247);
-    y[5][69] = mul_add(t176, t237, w_a2_q3_z * t411);
-    let t412 = mul_add(w_a2_q3_z, -t247, w_a2_q3_x * t176);
-    y[5][67] = mul_add(c_a2_q1, t240, w_a2_q3_y * t412);
+    let t391 = mul_add(w_a1_q1_x, -t338, w_a1_q1_y * t339);
+    let t392 = mul_add(w_a1_q1_z, -t339, w_a1_q1_x * t14);
+    y[4][11] = mul_add(t102, t338, mul_add(w_a1_q1_z, t392, mul_add(t97, t21, s_pitch * t101)))
+        - mul_add(t99, t14, w_a1_q1_y * t391);
+    let t393 = mul_add(w_a1_q1_y, -t14, w_a1_q1_z * t338);
+    y[4][12] = mul_add(s_pitch, -t100, mul_add(t98, t14, mul_add(w_a1_q1_x, t391, t97 * t19)))
+        - mul_add(t102, t339, w_a1_q1_z * t393);
+    y[4][13] = mul_add(t101, -t19, mul_add(t100, -t21, mul_add(t99, t339, w_a1_q1_y * t393)))
+        - mul_add(t98, t338, w_a1_q1_x * t392);
+    let t394 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
+    y[4][5] = mul_add(w_platform_y, -t13, mul_add(c_pitch, t94, w_platform_x * t394));
+    y[4][7] = w_platform_y * t394;
+    y[4][8] = mul_add(s_pitch, t94, mul_add(w_platform_z, t394, w_platform_y * t12));
+    let t395 = mul_add(c_a1_q1, p.a1_q2_origin_z, t20);
+    let t396 = mul_add(p.a1_mount_x, -c_a1_q2, s_a1_q2 * t395);
+    let t397 = mul_add(s_a1_q1, -p.a1_q2_origin_z, -t22);
+    let t398 = mul_add(c_a1_q2, t395, p.a1_mount_x * s_a1_q2);
+    y[5][20] = mul_add(t108, t398, mul_add(t104, t397, t109 * t396));
+    let t399 = mul_add(c_a1_q1, -p.a1_q3_origin_x, t396);
+    let t400 = mul_add(c_a2_q1, p.a2_q2_origin_z, t55);
+    let t401 = mul_add(p.a2_mount_x, -c_a2_q2, s_a2_q2 * t400);
+    let t402 = mul_add(s_a2_q1, -p.a2_q2_origin_z, -t57);
+    let t403 = mul_add(c_a2_q2, t400, p.a2_mount_x * s_a2_q2);
+    y[5][50] = mul_add(t132, t403, mul_add(t128, t402, t133 * t401));
+    let t404 = mul_add(c_a2_q1, -p.a2_q3_origin_x, t401);
+    let t405 = mul_add(c_a2_q1, -w_a2_q3_x, w_a2_q3_y * t164);
+    y[5][69] = mul_add(t139, t163, w_a2_q3_z * t405);
+    let t406 = mul_add(w_a2_q3_z, -t164, w_a2_q3_x * t163);
+    y[5][67] = mul_add(c_a2_q1, t142, w_a2_q3_y * t406);
     y[5][68] = mul_add(
         c_a2_q1,
-        t237,
-        mul_add(t176, t240, mul_add(w_a2_q3_z, t412, w_a2_q3_y * t411)),
+        t139,
+        mul_add(t142, t163, mul_add(w_a2_q3_z, t406, w_a2_q3_y * t405)),
     );
-    let t413 = mul_add(w_a2_q3_y, -t176, c_a2_q1 * w_a2_q3_z);
-    y[5][64] = mul_add(t236, t247, w_a2_q3_x * t413);
+    let t407 = mul_add(w_a2_q3_y, -t163, c_a2_q1 * w_a2_q3_z);
+    y[5][64] = mul_add(t138, t164, w_a2_q3_x * t407);
     y[5][65] = mul_add(
-        t240,
-        t247,
-        mul_add(c_a2_q1, t236, mul_add(w_a2_q3_y, t413, w_a2_q3_x * t412)),
+        t142,
+        t164,
+        mul_add(c_a2_q1, t138, mul_add(w_a2_q3_y, t407, w_a2_q3_x * t406)),
     );
-    y[5][66] = mul_add(t237, t247, mul_add(t176, t236, mul_add(w_a2_q3_z, t413, w_a2_q3_x * t411)));
-    let t414 = mul_add(w_a2_q3_x, -t175, w_a2_q3_y * t167);
-    let t415 = mul_add(w_a2_q3_z, -t167, w_a2_q3_x * t166);
-    y[5][61] = mul_add(c_a2_q1, -t239, mul_add(t175, t237, mul_add(w_a2_q3_z, t415, t176 * t234)))
-        - mul_add(t166, t240, w_a2_q3_y * t414);
-    let t416 = mul_add(w_a2_q3_y, -t166, w_a2_q3_z * t175);
-    y[5][62] = mul_add(t176, -t238, mul_add(t166, t236, mul_add(w_a2_q3_x, t414, t239 * t247)))
-        - mul_add(t167, t237, w_a2_q3_z * t416);
-    y[5][63] = mul_add(t234, -t247, mul_add(t167, t240, mul_add(w_a2_q3_y, t416, c_a2_q1 * t238)))
-        - mul_add(t175, t236, w_a2_q3_x * t415);
-    let t417 = mul_add(c_a2_q1, -w_a2_q2_x, w_a2_q2_y * t66);
-    y[5][59] = mul_add(t229, t67, w_a2_q2_z * t417);
-    let t418 = mul_add(w_a2_q2_z, -t66, w_a2_q2_x * t67);
-    y[5][57] = mul_add(c_a2_q1, t232, w_a2_q2_y * t418);
+    y[5][66] = mul_add(t139, t164, mul_add(t138, t163, mul_add(w_a2_q3_z, t407, w_a2_q3_x * t405)));
+    let t408 = mul_add(s_a2_q3, t403, c_a2_q3 * t404);
+    let t409 = mul_add(p.a2_q3_origin_x, t67, t402);
+    let t410 = mul_add(s_a2_q3, -t404, c_a2_q3 * t403);
+    y[5][60] = mul_add(t140, t410, mul_add(t136, t409, t141 * t408));
+    let t411 = mul_add(w_a2_q3_x, -t409, w_a2_q3_y * t410);
+    let t412 = mul_add(w_a2_q3_z, -t410, w_a2_q3_x * t408);
+    y[5][61] = mul_add(c_a2_q1, -t141, mul_add(t139, t409, mul_add(w_a2_q3_z, t412, t136 * t163)))
+        - mul_add(t142, t408, w_a2_q3_y * t411);
+    let t413 = mul_add(w_a2_q3_y, -t408, w_a2_q3_z * t409);
+    y[5][62] = mul_add(t140, -t163, mul_add(t138, t408, mul_add(w_a2_q3_x, t411, t141 * t164)))
+        - mul_add(t139, t410, w_a2_q3_z * t413);
+    y[5][63] = mul_add(t136, -t164, mul_add(t142, t410, mul_add(w_a2_q3_y, t413, c_a2_q1 * t140)))
+        - mul_add(t138, t409, w_a2_q3_x * t412);
+    let t414 = mul_add(c_a2_q1, -w_a2_q2_x, w_a2_q2_y * t66);
+    y[5][59] = mul_add(t131, t67, w_a2_q2_z * t414);
+    let t415 = mul_add(w_a2_q2_z, -t66, w_a2_q2_x * t67);
+    y[5][57] = mul_add(c_a2_q1, t134, w_a2_q2_y * t415);
     y[5][58] = mul_add(
         c_a2_q1,
-        t229,
-        mul_add(t232, t67, mul_add(w_a2_q2_z, t418, w_a2_q2_y * t417)),
+        t131,
+        mul_add(t134, t67, mul_add(w_a2_q2_z, t415, w_a2_q2_y * t414)),
     );
-    let t419 = mul_add(w_a2_q2_y, -t67, c_a2_q1 * w_a2_q2_z);
-    y[5][54] = mul_add(t228, t66, w_a2_q2_x * t419);
+    let t416 = mul_add(w_a2_q2_y, -t67, c_a2_q1 * w_a2_q2_z);
+    y[5][54] = mul_add(t130, t66, w_a2_q2_x * t416);
     y[5][55] = mul_add(
-        t232,
+        t134,
         t66,
-        mul_add(c_a2_q1, t228, mul_add(w_a2_q2_y, t419, w_a2_q2_x * t418)),
+        mul_add(c_a2_q1, t130, mul_add(w_a2_q2_y, t416, w_a2_q2_x * t415)),
     );
-    y[5][56] = mul_add(t229, t66, mul_add(t228, t67, mul_add(w_a2_q2_z, t419, w_a2_q2_x * t417)));
-    let t420 = mul_add(w_a2_q2_x, -t174, w_a2_q2_y * t164);
-    let t421 = mul_add(w_a2_q2_z, -t164, w_a2_q2_x * t163);
-    y[5][51] = mul_add(c_a2_q1, -t231, mul_add(t174, t229, mul_add(w_a2_q2_z, t421, t226 * t67)))
-        - mul_add(t163, t232, w_a2_q2_y * t420);
-    let t422 = mul_add(w_a2_q2_y, -t163, w_a2_q2_z * t174);
-    y[5][52] = mul_add(t230, -t67, mul_add(t163, t228, mul_add(w_a2_q2_x, t420, t231 * t66)))
-        - mul_add(t164, t229, w_a2_q2_z * t422);
-    y[5][53] = mul_add(t226, -t66, mul_add(t164, t232, mul_add(w_a2_q2_y, t422, c_a2_q1 * t230)))
-        - mul_add(t174, t228, w_a2_q2_x * t421);
-    let t423 = mul_add(c_a2_q1, -w_a2_q1_x, s_a2_q1 * w_a2_q1_y);
-    y[5][46] = mul_add(s_a2_q1, t224, mul_add(c_a2_q1, t63, w_a2_q1_x * t423));
-    y[5][48] = mul_add(s_a2_q1, -t63, mul_add(c_a2_q1, t224, w_a2_q1_y * t423));
-    y[5][49] = w_a2_q1_z * t423;
-    let t424 = mul_add(w_a2_q1_y, t55, w_a2_q1_x * t57);
-    let t425 = mul_add(w_a2_q1_z, -t55, -p.a2_mount_x * w_a2_q1_x);
+    y[5][56] = mul_add(t131, t66, mul_add(t130, t67, mul_add(w_a2_q2_z, t416, w_a2_q2_x * t414)));
+    let t417 = mul_add(w_a2_q2_x, -t402, w_a2_q2_y * t403);
+    let t418 = mul_add(w_a2_q2_z, -t403, w_a2_q2_x * t401);
+    y[5][51] = mul_add(c_a2_q1, -t133, mul_add(t131, t402, mul_add(w_a2_q2_z, t418, t128 * t67)))
+        - mul_add(t134, t401, w_a2_q2_y * t417);
+    let t419 = mul_add(w_a2_q2_y, -t401, w_a2_q2_z * t402);
+    y[5][52] = mul_add(t132, -t67, mul_add(t130, t401, mul_add(w_a2_q2_x, t417, t133 * t66)))
+        - mul_add(t131, t403, w_a2_q2_z * t419);
+    y[5][53] = mul_add(t128, -t66, mul_add(t134, t403, mul_add(w_a2_q2_y, t419, c_a2_q1 * t132)))
+        - mul_add(t130, t402, w_a2_q2_x * t418);
+    let t420 = mul_add(c_a2_q1, -w_a2_q1_x, s_a2_q1 * w_a2_q1_y);
+    y[5][46] = mul_add(s_a2_q1, t126, mul_add(c_a2_q1, t63, w_a2_q1_x * t420));
+    y[5][48] = mul_add(s_a2_q1, -t63, mul_add(c_a2_q1, t126, w_a2_q1_y * t420));
+    y[5][49] = w_a2_q1_z * t420;
+    let t421 = mul_add(w_a2_q1_y, t55, w_a2_q1_x * t57);
+    let t422 = mul_add(w_a2_q1_z, -t55, -p.a2_mount_x * w_a2_q1_x);
     y[5][41] = mul_add(
         w_a2_q1_y,
-        -t424,
-        mul_add(c_a2_q1, -t219, mul_add(p.a2_mount_x, t221, w_a2_q1_z * t425)),
+        -t421,
+        mul_add(c_a2_q1, -t121, mul_add(p.a2_mount_x, t123, w_a2_q1_z * t422)),
     )
-        - t224 * t57;
-    let t426 = mul_add(w_a2_q1_z, -t57, p.a2_mount_x * w_a2_q1_y);
+        - t126 * t57;
+    let t423 = mul_add(w_a2_q1_z, -t57, p.a2_mount_x * w_a2_q1_y);
     y[5][42] = mul_add(
         p.a2_mount_x,
-        -t220,
-        mul_add(w_a2_q1_z, -t426, mul_add(w_a2_q1_x, t424, s_a2_q1 * t219)),
+        -t122,
+        mul_add(w_a2_q1_z, -t423, mul_add(w_a2_q1_x, t421, s_a2_q1 * t121)),
     )
-        - t224 * t55;
-    y[5][43] = mul_add(t221, t55, mul_add(t220, t57, mul_add(w_a2_q1_y, t426, c_a2_q1 * t222)))
-        - mul_add(w_a2_q1_x, t425, s_a2_q1 * t223);
-    let t427 = mul_add(c_a1_q1, -w_a1_q3_x, w_a1_q3_y * t248);
-    y[5][39] = mul_add(t179, t213, w_a1_q3_z * t427);
-    let t428 = mul_add(w_a1_q3_z, -t248, w_a1_q3_x * t179);
-    y[5][37] = mul_add(c_a1_q1, t216, w_a1_q3_y * t428);
+        - t126 * t55;
+    y[5][43] = mul_add(t123, t55, mul_add(t122, t57, mul_add(w_a2_q1_y, t423, c_a2_q1 * t124)))
+        - mul_add(w_a2_q1_x, t422, s_a2_q1 * t125);
+    let t424 = mul_add(c_a1_q1, -w_a1_q3_x, w_a1_q3_y * t166);
+    y[5][39] = mul_add(t115, t165, w_a1_q3_z * t424);
+    let t425 = mul_add(w_a1_q3_z, -t166, w_a1_q3_x * t165);
+    y[5][37] = mul_add(c_a1_q1, t118, w_a1_q3_y * t425);
     y[5][38] = mul_add(
         c_a1_q1,
-        t213,
-        mul_add(t179, t216, mul_add(w_a1_q3_z, t428, w_a1_q3_y * t427)),
+        t115,
+        mul_add(t118, t165, mul_add(w_a1_q3_z, t425, w_a1_q3_y * t424)),
     );
-    let t429 = mul_add(w_a1_q3_y, -t179, c_a1_q1 * w_a1_q3_z);
-    y[5][34] = mul_add(t212, t248, w_a1_q3_x * t429);
+    let t426 = mul_add(w_a1_q3_y, -t165, c_a1_q1 * w_a1_q3_z);
+    y[5][34] = mul_add(t114, t166, w_a1_q3_x * t426);
     y[5][35] = mul_add(
-        t216,
-        t248,
-        mul_add(c_a1_q1, t212, mul_add(w_a1_q3_y, t429, w_a1_q3_x * t428)),
+        t118,
+        t166,
+        mul_add(c_a1_q1, t114, mul_add(w_a1_q3_y, t426, w_a1_q3_x * t425)),
     );
-    y[5][36] = mul_add(t213, t248, mul_add(t179, t212, mul_add(w_a1_q3_z, t429, w_a1_q3_x * t427)));
-    let t430 = mul_add(w_a1_q3_x, -t178, w_a1_q3_y * t173);
-    let t431 = mul_add(w_a1_q3_z, -t173, w_a1_q3_x * t172);
-    y[5][31] = mul_add(c_a1_q1, -t215, mul_add(t178, t213, mul_add(w_a1_q3_z, t431, t179 * t210)))
-        - mul_add(t172, t216, w_a1_q3_y * t430);
-    let t432 = mul_add(w_a1_q3_y, -t172, w_a1_q3_z * t178);
-    y[5][32] = mul_add(t179, -t214, mul_add(t172, t212, mul_add(w_a1_q3_x, t430, t215 * t248)))
-        - mul_add(t173, t213, w_a1_q3_z * t432);
-    y[5][33] = mul_add(t210, -t248, mul_add(t173, t216, mul_add(w_a1_q3_y, t432, c_a1_q1 * t214)))
-        - mul_add(t178, t212, w_a1_q3_x * t431);
+    y[5][36] = mul_add(t115, t166, mul_add(t114, t165, mul_add(w_a1_q3_z, t426, w_a1_q3_x * t424)));
+    let t427 = mul_add(s_a1_q3, t398, c_a1_q3 * t399);
+    let t428 = mul_add(p.a1_q3_origin_x, t32, t397);
+    let t429 = mul_add(s_a1_q3, -t399, c_a1_q3 * t398);
+    y[5][30] = mul_add(t116, t429, mul_add(t112, t428, t117 * t427));
+    let t430 = mul_add(w_a1_q3_x, -t428, w_a1_q3_y * t429);
+    let t431 = mul_add(w_a1_q3_z, -t429, w_a1_q3_x * t427);
+    y[5][31] = mul_add(c_a1_q1, -t117, mul_add(t115, t428, mul_add(w_a1_q3_z, t431, t112 * t165)))
+        - mul_add(t118, t427, w_a1_q3_y * t430);
+    let t432 = mul_add(w_a1_q3_y, -t427, w_a1_q3_z * t428);
+    y[5][32] = mul_add(t116, -t165, mul_add(t114, t427, mul_add(w_a1_q3_x, t430, t117 * t166)))
+        - mul_add(t115, t429, w_a1_q3_z * t432);
+    y[5][33] = mul_add(t112, -t166, mul_add(t118, t429, mul_add(w_a1_q3_y, t432, c_a1_q1 * t116)))
+        - mul_add(t114, t428, w_a1_q3_x * t431);
     let t433 = mul_add(c_a1_q1, -w_a1_q2_x, w_a1_q2_y * t31);
-    y[5][29] = mul_add(t205, t32, w_a1_q2_z * t433);
+    y[5][29] = mul_add(t107, t32, w_a1_q2_z * t433);
     let t434 = mul_add(w_a1_q2_z, -t31, w_a1_q2_x * t32);
-    y[5][27] = mul_add(c_a1_q1, t208, w_a1_q2_y * t434);
+    y[5][27] = mul_add(c_a1_q1, t110, w_a1_q2_y * t434);
     y[5][28] = mul_add(
         c_a1_q1,
-        t205,
-        mul_add(t208, t32, mul_add(w_a1_q2_z, t434, w_a1_q2_y * t433)),
+        t107,
+        mul_add(t110, t32, mul_add(w_a1_q2_z, t434, w_a1_q2_y * t433)),
     );
     let t435 = mul_add(w_a1_q2_y, -t32, c_a1_q1 * w_a1_q2_z);
-    y[5][24] = mul_add(t204, t31, w_a1_q2_x * t435);
+    y[5][24] = mul_add(t106, t31, w_a1_q2_x * t435);
     y[5][25] = mul_add(
-        t208,
+        t110,
         t31,
-        mul_add(c_a1_q1, t204, mul_add(w_a1_q2_y, t435, w_a1_q2_x * t434)),
+        mul_add(c_a1_q1, t106, mul_add(w_a1_q2_y, t435, w_a1_q2_x * t434)),
     );
-    y[5][26] = mul_add(t205, t31, mul_add(t204, t32, mul_add(w_a1_q2_z, t435, w_a1_q2_x * t433)));
-    let t436 = mul_add(w_a1_q2_x, -t177, w_a1_q2_y * t170);
-    let t437 = mul_add(w_a1_q2_z, -t170, w_a1_q2_x * t169);
-    y[5][21] = mul_add(c_a1_q1, -t207, mul_add(t177, t205, mul_add(w_a1_q2_z, t437, t202 * t32)))
-        - mul_add(t169, t208, w_a1_q2_y * t436);
-    let t438 = mul_add(w_a1_q2_y, -t169, w_a1_q2_z * t177);
-    y[5][22] = mul_add(t206, -t32, mul_add(t169, t204, mul_add(w_a1_q2_x, t436, t207 * t31)))
-        - mul_add(t170, t205, w_a1_q2_z * t438);
-    y[5][23] = mul_add(t202, -t31, mul_add(t170, t208, mul_add(w_a1_q2_y, t438, c_a1_q1 * t206)))
-        - mul_add(t177, t204, w_a1_q2_x * t437);
+    y[5][26] = mul_add(t107, t31, mul_add(t106, t32, mul_add(w_a1_q2_z, t435, w_a1_q2_x * t433)));
+    let t436 = mul_add(w_a1_q2_x, -t397, w_a1_q2_y * t398);
+    let t437 = mul_add(w_a1_q2_z, -t398, w_a1_q2_x * t396);
+    y[5][21] = mul_add(c_a1_q1, -t109, mul_add(t107, t397, mul_add(w_a1_q2_z, t437, t104 * t32)))
+        - mul_add(t110, t396, w_a1_q2_y * t436);
+    let t438 = mul_add(w_a1_q2_y, -t396, w_a1_q2_z * t397);
+    y[5][22] = mul_add(t108, -t32, mul_add(t106, t396, mul_add(w_a1_q2_x, t436, t109 * t31)))
+        - mul_add(t107, t398, w_a1_q2_z * t438);
+    y[5][23] = mul_add(t104, -t31, mul_add(t110, t398, mul_add(w_a1_q2_y, t438, c_a1_q1 * t108)))
+        - mul_add(t106, t397, w_a1_q2_x * t437);
     let t439 = mul_add(c_a1_q1, -w_a1_q1_x, s_a1_q1 * w_a1_q1_y);
-    y[5][16] = mul_add(s_a1_q1, t200, mul_add(c_a1_q1, t28, w_a1_q1_x * t439));
-    y[5][18] = mul_add(s_a1_q1, -t28, mul_add(c_a1_q1, t200, w_a1_q1_y * t439));
+    y[5][16] = mul_add(s_a1_q1, t102, mul_add(c_a1_q1, t28, w_a1_q1_x * t439));
+    y[5][18] = mul_add(s_a1_q1, -t28, mul_add(c_a1_q1, t102, w_a1_q1_y * t439));
     y[5][19] = w_a1_q1_z * t439;
     let t440 = mul_add(w_a1_q1_y, t20, w_a1_q1_x * t22);
     let t441 = mul_add(w_a1_q1_z, -t20, -p.a1_mount_x * w_a1_q1_x);
     y[5][11] = mul_add(
         w_a1_q1_y,
         -t440,
-        mul_add(c_a1_q1, -t195, mul_add(p.a1_mount_x, t197, w_a1_q1_z * t441)),
+        mul_add(c_a1_q1, -t97, mul_add(p.a1_mount_x, t99, w_a1_q1_z * t441)),
     )
-        - t200 * t22;
+        - t102 * t22;
     let t442 = mul_add(w_a1_q1_z, -t22, p.a1_mount_x * w_a1_q1_y);
     y[5][12] = mul_add(
         p.a1_mount_x,
-        -t196,
-        mul_add(w_a1_q1_z, -t442, mul_add(w_a1_q1_x, t440, s_a1_q1 * t195)),
+        -t98,
+        mul_add(w_a1_q1_z, -t442, mul_add(w_a1_q1_x, t440, s_a1_q1 * t97)),
     )
-        - t200 * t20;
-    y[5][13] = mul_add(t197, t20, mul_add(t196, t22, mul_add(w_a1_q1_y, t442, c_a1_q1 * t198)))
-        - mul_add(w_a1_q1_x, t441, s_a1_q1 * t199);
-    let t443 = mul_add(w_a1_q3_z, -t249, w_a1_q3_x * t180);
-    y[6][35] = mul_add(t180, -t46, mul_add(t216, t249, w_a1_q3_x * t443));
+        - t102 * t20;
+    y[5][13] = mul_add(t99, t20, mul_add(t98, t22, mul_add(w_a1_q1_y, t442, c_a1_q1 * t100)))
+        - mul_add(w_a1_q1_x, t441, s_a1_q1 * t101);
+    let t443 = mul_add(w_a1_q3_z, -t168, w_a1_q3_x * t167);
+    y[6][35] = mul_add(t167, -t46, mul_add(t118, t168, w_a1_q3_x * t443));
     y[6][37] = w_a1_q3_y * t443;
-    y[6][38] = mul_add(t180, t216, mul_add(w_a1_q3_z, t443, t249 * t46));
+    y[6][38] = mul_add(t118, t167, mul_add(w_a1_q3_z, t443, t168 * t46));
     let t444 = w_a1_q3_z * t40;
-    y[6][33] = mul_add(t212, -t40, mul_add(t210, -t249, w_a1_q3_y * t444));
+    y[6][33] = mul_add(t114, -t40, mul_add(t112, -t168, w_a1_q3_y * t444));
     let t445 = w_a1_q3_x * t40;
-    y[6][31] = mul_add(t213, t40, mul_add(w_a1_q3_y, t445, t180 * t210));
+    y[6][31] = mul_add(t115, t40, mul_add(w_a1_q3_y, t445, t112 * t167));
     y[6][32] = mul_add(
         w_a1_q3_z,
         -t444,
-        mul_add(w_a1_q3_x, -t445, mul_add(t180, -t214, t215 * t249)),
+        mul_add(w_a1_q3_x, -t445, mul_add(t116, -t167, t117 * t168)),
     );
     let t446 = mul_add(s_a1_q2, w_a1_q2_z, c_a1_q2 * w_a1_q2_x);
-    y[6][25] = mul_add(s_a1_q2, -t208, mul_add(c_a1_q2, -t37, w_a1_q2_x * t446));
+    y[6][25] = mul_add(s_a1_q2, -t110, mul_add(c_a1_q2, -t37, w_a1_q2_x * t446));
     y[6][27] = w_a1_q2_y * t446;
-    y[6][28] = mul_add(s_a1_q2, -t37, mul_add(c_a1_q2, t208, w_a1_q2_z * t446));
+    y[6][28] = mul_add(s_a1_q2, -t37, mul_add(c_a1_q2, t110, w_a1_q2_z * t446));
     let t447 = -t43;
     y[7][39] = t447;
     y[8][39] = t447;
@@ -1920,39 +1960,39 @@ pub fn inverse_dynamics_regressor(
     let t449 = w_a1_q3_y * t41;
     let t450 = w_a1_q3_y * t42;
     y[7][32] = mul_add(
-        t213,
+        t115,
         -t42,
-        mul_add(t212, -t41, mul_add(w_a1_q3_z, -t449, w_a1_q3_x * t450)),
+        mul_add(t114, -t41, mul_add(w_a1_q3_z, -t449, w_a1_q3_x * t450)),
     );
     let t451 = mul_add(w_a1_q3_z, -t42, -w_a1_q3_x * t41);
-    y[7][31] = mul_add(w_a1_q3_y, -t450, mul_add(t216, t41, mul_add(w_a1_q3_z, t451, -t215)));
-    y[7][33] = mul_add(w_a1_q3_x, -t451, mul_add(t216, t42, mul_add(w_a1_q3_y, t449, t214)));
-    let t452 = t213 - t44;
+    y[7][31] = mul_add(w_a1_q3_y, -t450, mul_add(t118, t41, mul_add(w_a1_q3_z, t451, -t117)));
+    y[7][33] = mul_add(w_a1_q3_x, -t451, mul_add(t118, t42, mul_add(w_a1_q3_y, t449, t116)));
+    let t452 = t115 - t44;
     y[7][38] = t452;
     y[8][38] = t452;
     let t453 = mul_add(w_a1_q3_x, -w_a1_q3_x, w_a1_q3_z * w_a1_q3_z);
     y[7][36] = t453;
     y[8][36] = t453;
-    let t454 = t212 + t45;
+    let t454 = t114 + t45;
     y[7][35] = t454;
     y[8][35] = t454;
-    let t455 = mul_add(w_a2_q3_z, -t250, w_a2_q3_x * t181);
-    y[9][65] = mul_add(t181, -t81, mul_add(t240, t250, w_a2_q3_x * t455));
+    let t455 = mul_add(w_a2_q3_z, -t170, w_a2_q3_x * t169);
+    y[9][65] = mul_add(t169, -t81, mul_add(t142, t170, w_a2_q3_x * t455));
     y[9][67] = w_a2_q3_y * t455;
-    y[9][68] = mul_add(t181, t240, mul_add(w_a2_q3_z, t455, t250 * t81));
+    y[9][68] = mul_add(t142, t169, mul_add(w_a2_q3_z, t455, t170 * t81));
     let t456 = w_a2_q3_z * t75;
-    y[9][63] = mul_add(t236, -t75, mul_add(t234, -t250, w_a2_q3_y * t456));
+    y[9][63] = mul_add(t138, -t75, mul_add(t136, -t170, w_a2_q3_y * t456));
     let t457 = w_a2_q3_x * t75;
-    y[9][61] = mul_add(t237, t75, mul_add(w_a2_q3_y, t457, t181 * t234));
+    y[9][61] = mul_add(t139, t75, mul_add(w_a2_q3_y, t457, t136 * t169));
     y[9][62] = mul_add(
         w_a2_q3_z,
         -t456,
-        mul_add(w_a2_q3_x, -t457, mul_add(t181, -t238, t239 * t250)),
+        mul_add(w_a2_q3_x, -t457, mul_add(t140, -t169, t141 * t170)),
     );
     let t458 = mul_add(s_a2_q2, w_a2_q2_z, c_a2_q2 * w_a2_q2_x);
-    y[9][55] = mul_add(s_a2_q2, -t232, mul_add(c_a2_q2, -t72, w_a2_q2_x * t458));
+    y[9][55] = mul_add(s_a2_q2, -t134, mul_add(c_a2_q2, -t72, w_a2_q2_x * t458));
     y[9][57] = w_a2_q2_y * t458;
-    y[9][58] = mul_add(s_a2_q2, -t72, mul_add(c_a2_q2, t232, w_a2_q2_z * t458));
+    y[9][58] = mul_add(s_a2_q2, -t72, mul_add(c_a2_q2, t134, w_a2_q2_z * t458));
     let t459 = -t78;
     y[10][69] = t459;
     y[11][69] = t459;
@@ -1962,20 +2002,20 @@ pub fn inverse_dynamics_regressor(
     let t461 = w_a2_q3_y * t76;
     let t462 = w_a2_q3_y * t77;
     y[10][62] = mul_add(
-        t237,
+        t139,
         -t77,
-        mul_add(t236, -t76, mul_add(w_a2_q3_z, -t461, w_a2_q3_x * t462)),
+        mul_add(t138, -t76, mul_add(w_a2_q3_z, -t461, w_a2_q3_x * t462)),
     );
     let t463 = mul_add(w_a2_q3_z, -t77, -w_a2_q3_x * t76);
-    y[10][61] = mul_add(w_a2_q3_y, -t462, mul_add(t240, t76, mul_add(w_a2_q3_z, t463, -t239)));
-    y[10][63] = mul_add(w_a2_q3_x, -t463, mul_add(t240, t77, mul_add(w_a2_q3_y, t461, t238)));
-    let t464 = t237 - t79;
+    y[10][61] = mul_add(w_a2_q3_y, -t462, mul_add(t142, t76, mul_add(w_a2_q3_z, t463, -t141)));
+    y[10][63] = mul_add(w_a2_q3_x, -t463, mul_add(t142, t77, mul_add(w_a2_q3_y, t461, t140)));
+    let t464 = t139 - t79;
     y[10][68] = t464;
     y[11][68] = t464;
     let t465 = mul_add(w_a2_q3_x, -w_a2_q3_x, w_a2_q3_z * w_a2_q3_z);
     y[10][66] = t465;
     y[11][66] = t465;
-    let t466 = t236 + t80;
+    let t466 = t138 + t80;
     y[10][65] = t466;
     y[11][65] = t466;
     let t467 = mul_add(
@@ -1993,11 +2033,11 @@ pub fn inverse_dynamics_regressor(
         - h_front_left;
     y[2][70] = t468;
     y[4][70] = t467 * t468;
-    y[5][70] = t244 * t468;
-    let t469 = -hd_front_left + mul_add(pitch_dot, t244, mul_add(roll_dot, t467, z_dot));
+    y[5][70] = t146 * t468;
+    let t469 = -hd_front_left + mul_add(pitch_dot, t146, mul_add(roll_dot, t467, z_dot));
     y[2][72] = t469;
     y[4][72] = t467 * t469;
-    y[5][72] = t244 * t469;
+    y[5][72] = t146 * t469;
     let t470 = mul_add(
         s_roll,
         -mul_add(s_pitch, -p.front_right_point_x, c_pitch * p.front_right_point_z),
@@ -2013,11 +2053,11 @@ pub fn inverse_dynamics_regressor(
         - h_front_right;
     y[2][73] = t471;
     y[4][73] = t470 * t471;
-    y[5][73] = t243 * t471;
-    let t472 = -hd_front_right + mul_add(pitch_dot, t243, mul_add(roll_dot, t470, z_dot));
+    y[5][73] = t145 * t471;
+    let t472 = -hd_front_right + mul_add(pitch_dot, t145, mul_add(roll_dot, t470, z_dot));
     y[2][75] = t472;
     y[4][75] = t470 * t472;
-    y[5][75] = t243 * t472;
+    y[5][75] = t145 * t472;
     let t473 = mul_add(
         s_roll,
         -mul_add(s_pitch, -p.rear_left_point_x, c_pitch * p.rear_left_point_z),
@@ -2033,11 +2073,11 @@ pub fn inverse_dynamics_regressor(
         - h_rear_left;
     y[2][76] = t474;
     y[4][76] = t473 * t474;
-    y[5][76] = t242 * t474;
-    let t475 = -hd_rear_left + mul_add(pitch_dot, t242, mul_add(roll_dot, t473, z_dot));
+    y[5][76] = t144 * t474;
+    let t475 = -hd_rear_left + mul_add(pitch_dot, t144, mul_add(roll_dot, t473, z_dot));
     y[2][78] = t475;
     y[4][78] = t473 * t475;
-    y[5][78] = t242 * t475;
+    y[5][78] = t144 * t475;
     let t476 = mul_add(
         s_roll,
         -mul_add(s_pitch, -p.rear_right_point_x, c_pitch * p.rear_right_point_z),
@@ -2053,11 +2093,11 @@ pub fn inverse_dynamics_regressor(
         - h_rear_right;
     y[2][79] = t477;
     y[4][79] = t476 * t477;
-    y[5][79] = t241 * t477;
-    let t478 = -hd_rear_right + mul_add(pitch_dot, t241, mul_add(roll_dot, t476, z_dot));
+    y[5][79] = t143 * t477;
+    let t478 = -hd_rear_right + mul_add(pitch_dot, t143, mul_add(roll_dot, t476, z_dot));
     y[2][81] = t478;
     y[4][81] = t476 * t478;
-    y[5][81] = t241 * t478;
+    y[5][81] = t143 * t478;
     let t479 = tanh(100.0 * a1_q1_dot);
     y[6][84] = t479;
     let t480 = tanh(100.0 * a1_q2_dot);
@@ -2169,24 +2209,24 @@ pub fn standard_parameters(p: &Params, pi: &mut [f64; PARAMETERS]) {
     pi[51] = t4;
     let t5 = p.a2_q3_mass * p.a2_q3_com_x;
     pi[61] = t5;
-    let t6 = p.a1_q2_com_x * t1;
-    pi[27] = p.a1_q2_inertia_yy + t6;
-    pi[29] = p.a1_q2_inertia_zz + t6;
-    let t7 = p.a1_q3_com_x * t2;
-    pi[37] = p.a1_q3_inertia_yy + t7;
-    pi[39] = p.a1_q3_inertia_zz + t7;
-    let t8 = p.a2_q2_com_x * t4;
-    pi[57] = p.a2_q2_inertia_yy + t8;
-    pi[59] = p.a2_q2_inertia_zz + t8;
-    let t9 = p.a2_q3_com_x * t5;
-    pi[67] = p.a2_q3_inertia_yy + t9;
-    pi[69] = p.a2_q3_inertia_zz + t9;
-    let t10 = p.a1_q1_com_z * t0;
-    pi[14] = p.a1_q1_inertia_xx + t10;
-    pi[17] = p.a1_q1_inertia_yy + t10;
-    let t11 = p.a2_q1_com_z * t3;
-    pi[44] = p.a2_q1_inertia_xx + t11;
-    pi[47] = p.a2_q1_inertia_yy + t11;
+    let t6 = p.a1_q1_com_z * t0;
+    pi[14] = p.a1_q1_inertia_xx + t6;
+    pi[17] = p.a1_q1_inertia_yy + t6;
+    let t7 = p.a1_q2_com_x * t1;
+    pi[27] = p.a1_q2_inertia_yy + t7;
+    pi[29] = p.a1_q2_inertia_zz + t7;
+    let t8 = p.a1_q3_com_x * t2;
+    pi[37] = p.a1_q3_inertia_yy + t8;
+    pi[39] = p.a1_q3_inertia_zz + t8;
+    let t9 = p.a2_q1_com_z * t3;
+    pi[44] = p.a2_q1_inertia_xx + t9;
+    pi[47] = p.a2_q1_inertia_yy + t9;
+    let t10 = p.a2_q2_com_x * t4;
+    pi[57] = p.a2_q2_inertia_yy + t10;
+    pi[59] = p.a2_q2_inertia_zz + t10;
+    let t11 = p.a2_q3_com_x * t5;
+    pi[67] = p.a2_q3_inertia_yy + t11;
+    pi[69] = p.a2_q3_inertia_zz + t11;
 }
 
 /// The base regressor: `tau = Y_base β` with `β` the base parameters (`BASE_PARAMETER_NAMES`, each the combination of standard parameters that `BASE_PARAMETER_COMBINATIONS` writes out), the columns of `Y` that the motion can tell apart; full column rank over exciting motions, which least squares needs. The geometry is baked in: the fields `BASE_REGRESSOR_GEOMETRY` (joint origins, mounts, corner points, gravity) are taken at the model file's values whatever `p` holds, the geometry the combinations were found at; with another geometry, identify with `inverse_dynamics_regressor` and `standard_parameters`.
@@ -2977,692 +3017,652 @@ pub fn base_regressor(
     let t47 = w_a2_q3_z * w_a2_q3_y;
     let t48 = mul_add(t44, -s_a2_q3, t43 * c_a2_q3);
     let t49 = mul_add(t44, c_a2_q3, t43 * s_a2_q3);
-    let t50 = w_a2_q2_z * w_a2_q2_z;
-    y[10][42] = mul_add(w_a2_q2_x, -w_a2_q2_x, t50);
-    let t51 = w_a2_q1_y * w_a2_q1_y;
-    let t52 = w_a2_q1_x * w_a2_q1_x;
-    y[9][34] = -t51 + t52;
-    let t53 = w_a1_q2_z * w_a1_q2_z;
-    y[7][21] = mul_add(w_a1_q2_x, -w_a1_q2_x, t53);
-    let t54 = w_a1_q1_y * w_a1_q1_y;
-    let t55 = w_a1_q1_x * w_a1_q1_x;
-    y[6][13] = -t54 + t55;
-    let t56 = mul_add(s_a2_q1, -t2, t7 * c_a2_q1);
-    let t57 = mul_add(t8, c_a2_q2, s_a2_q2 * t56);
-    let t58 = mul_add(t8, -s_a2_q2, c_a2_q2 * t56);
-    let t59 = mul_add(c_a2_q3, t57, s_a2_q3 * t58);
-    let t60 = mul_add(s_a2_q3, -t57, c_a2_q3 * t58);
-    let t61 = mul_add(s_a1_q1, -t2, t7 * c_a1_q1);
-    let t62 = mul_add(t8, c_a1_q2, s_a1_q2 * t61);
-    let t63 = mul_add(t8, -s_a1_q2, c_a1_q2 * t61);
-    let t64 = mul_add(c_a1_q3, t62, s_a1_q3 * t63);
-    let t65 = mul_add(s_a1_q3, -t62, c_a1_q3 * t63);
-    let t66 = mul_add(t7, -s_a2_q1, -c_a2_q1 * t2);
-    let t67 = mul_add(t7, -s_a1_q1, -c_a1_q1 * t2);
-    let t68 = mul_add(s_a2_q1, t1, t9 * c_a2_q1);
-    let t69 = mul_add(t10, c_a2_q2, s_a2_q2 * t68);
-    let t70 = mul_add(t10, -s_a2_q2, c_a2_q2 * t68);
-    let t71 = mul_add(c_a2_q3, t69, s_a2_q3 * t70);
-    let t72 = mul_add(s_a2_q3, -t69, c_a2_q3 * t70);
-    let t73 = mul_add(s_a1_q1, t1, t9 * c_a1_q1);
-    let t74 = mul_add(t10, c_a1_q2, s_a1_q2 * t73);
-    let t75 = mul_add(t10, -s_a1_q2, c_a1_q2 * t73);
-    let t76 = mul_add(c_a1_q3, t74, s_a1_q3 * t75);
-    let t77 = mul_add(s_a1_q3, -t74, c_a1_q3 * t75);
-    let t78 = mul_add(t9, -s_a2_q1, c_a2_q1 * t1);
-    let t79 = mul_add(t9, -s_a1_q1, c_a1_q1 * t1);
-    let t80 = t34;
-    let t81 = t17;
-    let t82 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t33);
-    let t83 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t33);
-    let t84 = mul_add(c_a2_q3, t82, s_a2_q3 * t83);
-    let t85 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t16);
-    let t86 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t16);
-    let t87 = mul_add(c_a1_q3, t85, s_a1_q3 * t86);
-    let t88 = mul_add(c_a2_q3, t40, s_a2_q3 * t39);
-    let t89 = mul_add(c_a1_q3, t23, s_a1_q3 * t22);
-    let t90 = mul_add(c_a1_q2, c_a1_q3, -s_a1_q2 * s_a1_q3);
-    let t91 = mul_add(c_a2_q2, c_a2_q3, -s_a2_q2 * s_a2_q3);
-    let t92 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-    let t93 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-    let t94 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
-    let t95 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t94, c_pitch * roll_ddot));
-    y[4][4] = mul_add(w_platform_x, -t15, c_pitch * t95);
-    y[5][5] = mul_add(w_platform_z, w_platform_y, t95);
-    let t96 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t94, s_pitch * roll_ddot));
+    let t50 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+    let t51 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+    let t52 = mul_add(c_roll, yaw_ddot, -s_roll * t0);
+    let t53 = mul_add(-pitch_dot, w_platform_z, mul_add(s_pitch, -t52, c_pitch * roll_ddot));
+    y[4][4] = mul_add(w_platform_x, -t15, c_pitch * t53);
+    y[5][5] = mul_add(w_platform_z, w_platform_y, t53);
+    let t54 = mul_add(pitch_dot, w_platform_x, mul_add(c_pitch, t52, s_pitch * roll_ddot));
     y[4][6] = mul_add(
         w_platform_z,
         -t15,
-        mul_add(c_pitch, t96, mul_add(s_pitch, t95, w_platform_x * t14)),
+        mul_add(c_pitch, t54, mul_add(s_pitch, t53, w_platform_x * t14)),
     );
-    y[4][9] = mul_add(s_pitch, t96, w_platform_z * t14);
-    y[5][8] = mul_add(w_platform_x, -w_platform_y, t96);
-    let t97 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
-    y[5][7] = t97;
-    let t98 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t97, c_a1_q1 * t95));
-    y[5][12] = mul_add(s_a1_q1, t98, w_a1_q1_x * t18);
-    let t99 = mul_add(-a1_q1_dot, w_a1_q1_x, mul_add(s_a1_q1, -t95, c_a1_q1 * t97));
+    y[4][9] = mul_add(s_pitch, t54, w_platform_z * t14);
+    y[5][8] = mul_add(w_platform_x, -w_platform_y, t54);
+    let t55 = mul_add(s_roll, yaw_ddot, c_roll * t0) + pitch_ddot;
+    y[5][7] = t55;
+    let t56 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t55, c_a1_q1 * t53));
+    y[5][12] = mul_add(s_a1_q1, t56, w_a1_q1_x * t18);
+    let t57 = mul_add(-a1_q1_dot, w_a1_q1_x, mul_add(s_a1_q1, -t53, c_a1_q1 * t55));
     y[5][13] = mul_add(
         w_a1_q1_x,
         -t19,
-        mul_add(s_a1_q1, t99, mul_add(c_a1_q1, t98, w_a1_q1_y * t18)),
+        mul_add(s_a1_q1, t57, mul_add(c_a1_q1, t56, w_a1_q1_y * t18)),
     );
-    let t100 = t96 + a1_q1_ddot;
-    y[6][16] = t100;
-    let t101 = mul_add(-a1_q2_dot, w_a1_q2_z, mul_add(s_a1_q2, -t100, c_a1_q2 * t98));
-    y[6][19] = mul_add(s_a1_q2, -t101, -w_a1_q2_x * t24);
-    y[7][20] = mul_add(w_a1_q2_z, w_a1_q2_y, t101);
-    let t102 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t100, s_a1_q2 * t98));
+    let t58 = t54 + a1_q1_ddot;
+    y[6][16] = t58;
+    let t59 = mul_add(-a1_q2_dot, w_a1_q2_z, mul_add(s_a1_q2, -t58, c_a1_q2 * t56));
+    y[6][19] = mul_add(s_a1_q2, -t59, -w_a1_q2_x * t24);
+    y[7][20] = mul_add(w_a1_q2_z, w_a1_q2_y, t59);
+    let t60 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t58, s_a1_q2 * t56));
     y[6][21] = mul_add(
         s_a1_q2,
-        -t102,
-        mul_add(w_a1_q2_z, -t24, mul_add(w_a1_q2_x, -t25, c_a1_q2 * t101)),
+        -t60,
+        mul_add(w_a1_q2_z, -t24, mul_add(w_a1_q2_x, -t25, c_a1_q2 * t59)),
     );
-    let t103 = t99 + a1_q2_ddot;
-    y[7][22] = t103;
-    let t104 = mul_add(-a1_q3_dot, w_a1_q3_z, mul_add(s_a1_q3, -t102, c_a1_q3 * t101));
-    let t105 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t102, s_a1_q3 * t101));
-    let t106 = t103 + a1_q3_ddot;
-    y[7][29] = t106;
-    y[8][29] = t106;
-    let t107 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t97, c_a2_q1 * t95));
-    y[5][33] = mul_add(s_a2_q1, t107, w_a2_q1_x * t35);
-    let t108 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t95, c_a2_q1 * t97));
+    let t61 = t57 + a1_q2_ddot;
+    y[7][22] = t61;
+    let t62 = mul_add(-a1_q3_dot, w_a1_q3_z, mul_add(s_a1_q3, -t60, c_a1_q3 * t59));
+    let t63 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t60, s_a1_q3 * t59));
+    let t64 = t61 + a1_q3_ddot;
+    y[7][29] = t64;
+    y[8][29] = t64;
+    let t65 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t55, c_a2_q1 * t53));
+    y[5][33] = mul_add(s_a2_q1, t65, w_a2_q1_x * t35);
+    let t66 = mul_add(-a2_q1_dot, w_a2_q1_x, mul_add(s_a2_q1, -t53, c_a2_q1 * t55));
     y[5][34] = mul_add(
         w_a2_q1_x,
         -t36,
-        mul_add(s_a2_q1, t108, mul_add(c_a2_q1, t107, w_a2_q1_y * t35)),
+        mul_add(s_a2_q1, t66, mul_add(c_a2_q1, t65, w_a2_q1_y * t35)),
     );
-    let t109 = t96 + a2_q1_ddot;
-    y[9][37] = t109;
-    let t110 = mul_add(-a2_q2_dot, w_a2_q2_z, mul_add(s_a2_q2, -t109, c_a2_q2 * t107));
-    y[9][40] = mul_add(s_a2_q2, -t110, -w_a2_q2_x * t41);
-    y[10][41] = mul_add(w_a2_q2_z, w_a2_q2_y, t110);
-    let t111 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t109, s_a2_q2 * t107));
+    let t67 = t54 + a2_q1_ddot;
+    y[9][37] = t67;
+    let t68 = mul_add(-a2_q2_dot, w_a2_q2_z, mul_add(s_a2_q2, -t67, c_a2_q2 * t65));
+    y[9][40] = mul_add(s_a2_q2, -t68, -w_a2_q2_x * t41);
+    y[10][41] = mul_add(w_a2_q2_z, w_a2_q2_y, t68);
+    let t69 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t67, s_a2_q2 * t65));
     y[9][42] = mul_add(
         s_a2_q2,
-        -t111,
-        mul_add(w_a2_q2_z, -t41, mul_add(w_a2_q2_x, -t42, c_a2_q2 * t110)),
+        -t69,
+        mul_add(w_a2_q2_z, -t41, mul_add(w_a2_q2_x, -t42, c_a2_q2 * t68)),
     );
-    let t112 = t108 + a2_q2_ddot;
-    y[10][43] = t112;
-    let t113 = mul_add(-a2_q3_dot, w_a2_q3_z, mul_add(s_a2_q3, -t111, c_a2_q3 * t110));
-    let t114 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t111, s_a2_q3 * t110));
-    let t115 = t112 + a2_q3_ddot;
-    y[10][50] = t115;
-    y[11][50] = t115;
-    let t116 = mul_add(s_a2_q3, -t82, c_a2_q3 * t83);
-    let t117 = mul_add(s_a1_q3, -t85, c_a1_q3 * t86);
-    let t118 = mul_add(s_a2_q3, -t40, c_a2_q3 * t39);
-    let t119 = mul_add(s_a1_q3, -t23, c_a1_q3 * t22);
-    let t120 = mul_add(s_a1_q2, -c_a1_q3, -c_a1_q2 * s_a1_q3);
-    y[6][26] = mul_add(t90, -t28, t104 * t120);
-    y[6][28] = mul_add(t90, -t30, mul_add(t105, t120, mul_add(t90, t104, t120 * t28)));
-    let t121 = mul_add(s_a2_q2, -c_a2_q3, -c_a2_q2 * s_a2_q3);
-    y[9][47] = mul_add(t91, -t45, t113 * t121);
-    y[9][49] = mul_add(t91, -t47, mul_add(t114, t121, mul_add(t91, t113, t121 * t45)));
-    let t122 = mul_add(w_a2_q3_z, -t60, w_a2_q3_x * t59);
+    let t70 = t66 + a2_q2_ddot;
+    y[10][43] = t70;
+    let t71 = mul_add(-a2_q3_dot, w_a2_q3_z, mul_add(s_a2_q3, -t69, c_a2_q3 * t68));
+    let t72 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t69, s_a2_q3 * t68));
+    let t73 = t70 + a2_q3_ddot;
+    y[10][50] = t73;
+    y[11][50] = t73;
+    let t74 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t33);
+    let t75 = t34;
+    let t76 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t33);
+    let t77 = mul_add(c_a2_q3, t74, s_a2_q3 * t76);
+    let t78 = mul_add(s_a2_q3, -t74, c_a2_q3 * t76);
+    let t79 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t16);
+    let t80 = t17;
+    let t81 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t16);
+    let t82 = mul_add(c_a1_q3, t79, s_a1_q3 * t81);
+    let t83 = mul_add(s_a1_q3, -t79, c_a1_q3 * t81);
+    let t84 = mul_add(c_a2_q3, t40, s_a2_q3 * t39);
+    let t85 = mul_add(s_a2_q3, -t40, c_a2_q3 * t39);
+    let t86 = mul_add(c_a1_q3, t23, s_a1_q3 * t22);
+    let t87 = mul_add(s_a1_q3, -t23, c_a1_q3 * t22);
+    let t88 = mul_add(c_a1_q2, c_a1_q3, -s_a1_q2 * s_a1_q3);
+    let t89 = mul_add(c_a1_q2, -s_a1_q3, -s_a1_q2 * c_a1_q3);
+    y[6][26] = mul_add(t88, -t28, t62 * t89);
+    y[6][28] = mul_add(t88, -t30, mul_add(t63, t89, mul_add(t62, t88, t89 * t28)));
+    let t90 = mul_add(c_a2_q2, c_a2_q3, -s_a2_q2 * s_a2_q3);
+    let t91 = mul_add(c_a2_q2, -s_a2_q3, -s_a2_q2 * c_a2_q3);
+    y[9][47] = mul_add(t90, -t45, t71 * t91);
+    y[9][49] = mul_add(t90, -t47, mul_add(t72, t91, mul_add(t71, t90, t91 * t45)));
+    let t92 = mul_add(s_a1_q1, -t2, t7 * c_a1_q1);
+    let t93 = mul_add(c_a1_q1, -t2, -t7 * s_a1_q1);
+    let t94 = mul_add(s_a1_q1, t1, t9 * c_a1_q1);
+    let t95 = mul_add(t9, -s_a1_q1, c_a1_q1 * t1);
+    let t96 = mul_add(t8, -s_a1_q2, c_a1_q2 * t92);
+    let t97 = mul_add(t8, c_a1_q2, s_a1_q2 * t92);
+    let t98 = mul_add(t10, -s_a1_q2, c_a1_q2 * t94);
+    let t99 = mul_add(t10, c_a1_q2, s_a1_q2 * t94);
+    let t100 = mul_add(s_a1_q3, -t97, c_a1_q3 * t96);
+    let t101 = mul_add(c_a1_q3, t97, s_a1_q3 * t96);
+    let t102 = mul_add(s_a1_q3, -t99, c_a1_q3 * t98);
+    let t103 = mul_add(c_a1_q3, t99, s_a1_q3 * t98);
+    let t104 = mul_add(s_a2_q1, -t2, t7 * c_a2_q1);
+    let t105 = mul_add(c_a2_q1, -t2, -t7 * s_a2_q1);
+    let t106 = mul_add(s_a2_q1, t1, t9 * c_a2_q1);
+    let t107 = mul_add(t9, -s_a2_q1, c_a2_q1 * t1);
+    let t108 = mul_add(t8, -s_a2_q2, c_a2_q2 * t104);
+    let t109 = mul_add(t8, c_a2_q2, s_a2_q2 * t104);
+    let t110 = mul_add(t10, -s_a2_q2, c_a2_q2 * t106);
+    let t111 = mul_add(t10, c_a2_q2, s_a2_q2 * t106);
+    let t112 = mul_add(s_a2_q3, -t109, c_a2_q3 * t108);
+    let t113 = mul_add(c_a2_q3, t109, s_a2_q3 * t108);
+    let t114 = mul_add(s_a2_q3, -t111, c_a2_q3 * t110);
+    let t115 = mul_add(c_a2_q3, t111, s_a2_q3 * t110);
+    let t116 = mul_add(w_a2_q3_z, -t112, w_a2_q3_x * t113);
     y[0][45] = mul_add(
-        t59,
-        -t115,
+        t73,
+        -t113,
         mul_add(
             w_a2_q3_y,
-            -mul_add(w_a2_q3_x, -t66, w_a2_q3_y * t60),
-            mul_add(t66, t114, w_a2_q3_z * t122),
+            -mul_add(w_a2_q3_x, -t105, w_a2_q3_y * t112),
+            mul_add(t72, t105, w_a2_q3_z * t116),
         ),
     );
     y[0][46] = mul_add(
-        t66,
-        -t113,
+        t71,
+        -t105,
         mul_add(
             w_a2_q3_x,
-            -t122,
-            mul_add(t60, t115, w_a2_q3_y * mul_add(w_a2_q3_y, -t59, w_a2_q3_z * t66)),
+            -t116,
+            mul_add(t73, t112, w_a2_q3_y * mul_add(w_a2_q3_y, -t113, w_a2_q3_z * t105)),
         ),
     );
-    let t123 = mul_add(w_a2_q2_z, -t58, w_a2_q2_x * t57);
+    let t117 = mul_add(w_a2_q2_z, -t108, w_a2_q2_x * t109);
     y[0][38] = mul_add(
-        t57,
-        -t112,
+        t70,
+        -t109,
         mul_add(
             w_a2_q2_y,
-            -mul_add(w_a2_q2_x, -t66, w_a2_q2_y * t58),
-            mul_add(t66, t111, w_a2_q2_z * t123),
+            -mul_add(w_a2_q2_x, -t105, w_a2_q2_y * t108),
+            mul_add(t69, t105, w_a2_q2_z * t117),
         ),
     );
     y[0][39] = mul_add(
-        t66,
-        -t110,
+        t68,
+        -t105,
         mul_add(
             w_a2_q2_x,
-            -t123,
-            mul_add(t58, t112, w_a2_q2_y * mul_add(w_a2_q2_y, -t57, w_a2_q2_z * t66)),
+            -t117,
+            mul_add(t70, t108, w_a2_q2_y * mul_add(w_a2_q2_y, -t109, w_a2_q2_z * t105)),
         ),
     );
-    let t124 = mul_add(w_a2_q1_x, -t66, w_a2_q1_y * t56);
+    let t118 = mul_add(w_a2_q1_x, -t105, w_a2_q1_y * t104);
     y[0][31] = mul_add(
         t8,
-        -t108,
+        -t66,
         mul_add(
             w_a2_q1_y,
-            -t124,
-            mul_add(t66, t109, w_a2_q1_z * mul_add(w_a2_q1_z, -t56, t8 * w_a2_q1_x)),
+            -t118,
+            mul_add(t67, t105, w_a2_q1_z * mul_add(w_a2_q1_z, -t104, t8 * w_a2_q1_x)),
         ),
     );
     y[0][32] = mul_add(
-        t56,
-        -t109,
+        t67,
+        -t104,
         mul_add(
             w_a2_q1_z,
-            -mul_add(t8, -w_a2_q1_y, w_a2_q1_z * t66),
-            mul_add(t8, t107, w_a2_q1_x * t124),
+            -mul_add(t8, -w_a2_q1_y, w_a2_q1_z * t105),
+            mul_add(t8, t65, w_a2_q1_x * t118),
         ),
     );
-    let t125 = mul_add(w_a1_q3_z, -t65, w_a1_q3_x * t64);
+    let t119 = mul_add(w_a1_q3_z, -t100, w_a1_q3_x * t101);
     y[0][24] = mul_add(
         t64,
-        -t106,
+        -t101,
         mul_add(
             w_a1_q3_y,
-            -mul_add(w_a1_q3_x, -t67, w_a1_q3_y * t65),
-            mul_add(t67, t105, w_a1_q3_z * t125),
+            -mul_add(w_a1_q3_x, -t93, w_a1_q3_y * t100),
+            mul_add(t63, t93, w_a1_q3_z * t119),
         ),
     );
     y[0][25] = mul_add(
-        t67,
-        -t104,
+        t62,
+        -t93,
         mul_add(
             w_a1_q3_x,
-            -t125,
-            mul_add(t65, t106, w_a1_q3_y * mul_add(w_a1_q3_y, -t64, w_a1_q3_z * t67)),
+            -t119,
+            mul_add(t64, t100, w_a1_q3_y * mul_add(w_a1_q3_y, -t101, w_a1_q3_z * t93)),
         ),
     );
-    let t126 = mul_add(w_a1_q2_z, -t63, w_a1_q2_x * t62);
+    let t120 = mul_add(w_a1_q2_z, -t96, w_a1_q2_x * t97);
     y[0][17] = mul_add(
-        t62,
-        -t103,
+        t61,
+        -t97,
         mul_add(
             w_a1_q2_y,
-            -mul_add(w_a1_q2_x, -t67, w_a1_q2_y * t63),
-            mul_add(t67, t102, w_a1_q2_z * t126),
+            -mul_add(w_a1_q2_x, -t93, w_a1_q2_y * t96),
+            mul_add(t60, t93, w_a1_q2_z * t120),
         ),
     );
     y[0][18] = mul_add(
-        t67,
-        -t101,
+        t59,
+        -t93,
         mul_add(
             w_a1_q2_x,
-            -t126,
-            mul_add(t63, t103, w_a1_q2_y * mul_add(w_a1_q2_y, -t62, w_a1_q2_z * t67)),
+            -t120,
+            mul_add(t61, t96, w_a1_q2_y * mul_add(w_a1_q2_y, -t97, w_a1_q2_z * t93)),
         ),
     );
-    let t127 = mul_add(w_a1_q1_x, -t67, w_a1_q1_y * t61);
+    let t121 = mul_add(w_a1_q1_x, -t93, w_a1_q1_y * t92);
     y[0][10] = mul_add(
         t8,
-        -t99,
+        -t57,
         mul_add(
             w_a1_q1_y,
-            -t127,
-            mul_add(t67, t100, w_a1_q1_z * mul_add(w_a1_q1_z, -t61, t8 * w_a1_q1_x)),
+            -t121,
+            mul_add(t58, t93, w_a1_q1_z * mul_add(w_a1_q1_z, -t92, t8 * w_a1_q1_x)),
         ),
     );
     y[0][11] = mul_add(
-        t61,
-        -t100,
+        t58,
+        -t92,
         mul_add(
             w_a1_q1_z,
-            -mul_add(t8, -w_a1_q1_y, w_a1_q1_z * t67),
-            mul_add(t8, t98, w_a1_q1_x * t127),
+            -mul_add(t8, -w_a1_q1_y, w_a1_q1_z * t93),
+            mul_add(t8, t56, w_a1_q1_x * t121),
         ),
     );
-    let t128 = mul_add(t7, w_platform_y, w_platform_x * t2);
-    let t129 = mul_add(t7, -w_platform_z, t8 * w_platform_x);
+    let t122 = mul_add(t7, w_platform_y, w_platform_x * t2);
+    let t123 = mul_add(t7, -w_platform_z, t8 * w_platform_x);
     y[0][1] = mul_add(
-        t96,
+        t54,
         -t2,
-        mul_add(t8, -t97, mul_add(w_platform_y, -t128, w_platform_z * t129)),
+        mul_add(t8, -t55, mul_add(w_platform_y, -t122, w_platform_z * t123)),
     );
-    let t130 = mul_add(w_platform_z, -t2, -t8 * w_platform_y);
+    let t124 = mul_add(w_platform_z, -t2, -t8 * w_platform_y);
     y[0][2] = mul_add(
         t7,
-        -t96,
-        mul_add(w_platform_z, -t130, mul_add(t8, t95, w_platform_x * t128)),
+        -t54,
+        mul_add(w_platform_z, -t124, mul_add(t8, t53, w_platform_x * t122)),
     );
-    y[0][3] = mul_add(w_platform_x, -t129, mul_add(t7, t97, mul_add(t95, t2, w_platform_y * t130)));
-    let t131 = mul_add(w_a2_q3_z, -t72, w_a2_q3_x * t71);
+    y[0][3] = mul_add(w_platform_x, -t123, mul_add(t7, t55, mul_add(t53, t2, w_platform_y * t124)));
+    let t125 = mul_add(w_a2_q3_z, -t114, w_a2_q3_x * t115);
     y[1][45] = mul_add(
-        t71,
+        t73,
         -t115,
         mul_add(
             w_a2_q3_y,
-            -mul_add(w_a2_q3_x, -t78, w_a2_q3_y * t72),
-            mul_add(t78, t114, w_a2_q3_z * t131),
+            -mul_add(w_a2_q3_x, -t107, w_a2_q3_y * t114),
+            mul_add(t72, t107, w_a2_q3_z * t125),
         ),
     );
     y[1][46] = mul_add(
-        t78,
-        -t113,
+        t71,
+        -t107,
         mul_add(
             w_a2_q3_x,
-            -t131,
-            mul_add(t72, t115, w_a2_q3_y * mul_add(w_a2_q3_y, -t71, w_a2_q3_z * t78)),
+            -t125,
+            mul_add(t73, t114, w_a2_q3_y * mul_add(w_a2_q3_y, -t115, w_a2_q3_z * t107)),
         ),
     );
-    let t132 = mul_add(w_a2_q2_z, -t70, w_a2_q2_x * t69);
+    let t126 = mul_add(w_a2_q2_z, -t110, w_a2_q2_x * t111);
     y[1][38] = mul_add(
-        t69,
-        -t112,
+        t70,
+        -t111,
         mul_add(
             w_a2_q2_y,
-            -mul_add(w_a2_q2_x, -t78, w_a2_q2_y * t70),
-            mul_add(t78, t111, w_a2_q2_z * t132),
+            -mul_add(w_a2_q2_x, -t107, w_a2_q2_y * t110),
+            mul_add(t69, t107, w_a2_q2_z * t126),
         ),
     );
     y[1][39] = mul_add(
-        t78,
-        -t110,
+        t68,
+        -t107,
         mul_add(
             w_a2_q2_x,
-            -t132,
-            mul_add(t70, t112, w_a2_q2_y * mul_add(w_a2_q2_y, -t69, w_a2_q2_z * t78)),
+            -t126,
+            mul_add(t70, t110, w_a2_q2_y * mul_add(w_a2_q2_y, -t111, w_a2_q2_z * t107)),
         ),
     );
-    let t133 = mul_add(w_a2_q1_x, -t78, w_a2_q1_y * t68);
+    let t127 = mul_add(w_a2_q1_x, -t107, w_a2_q1_y * t106);
     y[1][31] = mul_add(
         t10,
-        -t108,
+        -t66,
         mul_add(
             w_a2_q1_y,
-            -t133,
-            mul_add(t78, t109, w_a2_q1_z * mul_add(w_a2_q1_z, -t68, t10 * w_a2_q1_x)),
+            -t127,
+            mul_add(t67, t107, w_a2_q1_z * mul_add(w_a2_q1_z, -t106, t10 * w_a2_q1_x)),
         ),
     );
     y[1][32] = mul_add(
-        t68,
-        -t109,
-        mul_add(
-            w_a2_q1_z,
-            -mul_add(t10, -w_a2_q1_y, w_a2_q1_z * t78),
-            mul_add(t10, t107, w_a2_q1_x * t133),
-        ),
-    );
-    let t134 = mul_add(w_a1_q3_z, -t77, w_a1_q3_x * t76);
-    y[1][24] = mul_add(
-        t76,
+        t67,
         -t106,
         mul_add(
+            w_a2_q1_z,
+            -mul_add(t10, -w_a2_q1_y, w_a2_q1_z * t107),
+            mul_add(t10, t65, w_a2_q1_x * t127),
+        ),
+    );
+    let t128 = mul_add(w_a1_q3_z, -t102, w_a1_q3_x * t103);
+    y[1][24] = mul_add(
+        t64,
+        -t103,
+        mul_add(
             w_a1_q3_y,
-            -mul_add(w_a1_q3_x, -t79, w_a1_q3_y * t77),
-            mul_add(t79, t105, w_a1_q3_z * t134),
+            -mul_add(w_a1_q3_x, -t95, w_a1_q3_y * t102),
+            mul_add(t63, t95, w_a1_q3_z * t128),
         ),
     );
     y[1][25] = mul_add(
-        t79,
-        -t104,
+        t62,
+        -t95,
         mul_add(
             w_a1_q3_x,
-            -t134,
-            mul_add(t77, t106, w_a1_q3_y * mul_add(w_a1_q3_y, -t76, w_a1_q3_z * t79)),
+            -t128,
+            mul_add(t64, t102, w_a1_q3_y * mul_add(w_a1_q3_y, -t103, w_a1_q3_z * t95)),
         ),
     );
-    let t135 = mul_add(w_a1_q2_z, -t75, w_a1_q2_x * t74);
+    let t129 = mul_add(w_a1_q2_z, -t98, w_a1_q2_x * t99);
     y[1][17] = mul_add(
-        t74,
-        -t103,
+        t61,
+        -t99,
         mul_add(
             w_a1_q2_y,
-            -mul_add(w_a1_q2_x, -t79, w_a1_q2_y * t75),
-            mul_add(t79, t102, w_a1_q2_z * t135),
+            -mul_add(w_a1_q2_x, -t95, w_a1_q2_y * t98),
+            mul_add(t60, t95, w_a1_q2_z * t129),
         ),
     );
     y[1][18] = mul_add(
-        t79,
-        -t101,
+        t59,
+        -t95,
         mul_add(
             w_a1_q2_x,
-            -t135,
-            mul_add(t75, t103, w_a1_q2_y * mul_add(w_a1_q2_y, -t74, w_a1_q2_z * t79)),
+            -t129,
+            mul_add(t61, t98, w_a1_q2_y * mul_add(w_a1_q2_y, -t99, w_a1_q2_z * t95)),
         ),
     );
-    let t136 = mul_add(w_a1_q1_x, -t79, w_a1_q1_y * t73);
+    let t130 = mul_add(w_a1_q1_x, -t95, w_a1_q1_y * t94);
     y[1][10] = mul_add(
         t10,
-        -t99,
+        -t57,
         mul_add(
             w_a1_q1_y,
-            -t136,
-            mul_add(t79, t100, w_a1_q1_z * mul_add(w_a1_q1_z, -t73, t10 * w_a1_q1_x)),
+            -t130,
+            mul_add(t58, t95, w_a1_q1_z * mul_add(w_a1_q1_z, -t94, t10 * w_a1_q1_x)),
         ),
     );
     y[1][11] = mul_add(
-        t73,
-        -t100,
+        t58,
+        -t94,
         mul_add(
             w_a1_q1_z,
-            -mul_add(t10, -w_a1_q1_y, w_a1_q1_z * t79),
-            mul_add(t10, t98, w_a1_q1_x * t136),
+            -mul_add(t10, -w_a1_q1_y, w_a1_q1_z * t95),
+            mul_add(t10, t56, w_a1_q1_x * t130),
         ),
     );
-    let t137 = mul_add(w_platform_x, -t1, t9 * w_platform_y);
-    let t138 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
+    let t131 = mul_add(w_platform_x, -t1, t9 * w_platform_y);
+    let t132 = mul_add(t9, -w_platform_z, t10 * w_platform_x);
     y[1][1] = mul_add(
         t10,
-        -t97,
-        mul_add(w_platform_y, -t137, mul_add(t96, t1, w_platform_z * t138)),
+        -t55,
+        mul_add(w_platform_y, -t131, mul_add(t54, t1, w_platform_z * t132)),
     );
-    let t139 = mul_add(t10, -w_platform_y, w_platform_z * t1);
+    let t133 = mul_add(t10, -w_platform_y, w_platform_z * t1);
     y[1][2] = mul_add(
         t9,
-        -t96,
-        mul_add(w_platform_z, -t139, mul_add(t10, t95, w_platform_x * t137)),
+        -t54,
+        mul_add(w_platform_z, -t133, mul_add(t10, t53, w_platform_x * t131)),
     );
     y[1][3] = mul_add(
-        t95,
+        t53,
         -t1,
-        mul_add(w_platform_x, -t138, mul_add(t9, t97, w_platform_y * t139)),
+        mul_add(w_platform_x, -t132, mul_add(t9, t55, w_platform_y * t133)),
     );
-    let t140 = mul_add(t38, -w_a2_q3_x, w_a2_q3_y * t48);
-    let t141 = mul_add(w_a2_q3_z, -t48, w_a2_q3_x * t49);
-    y[3][50] = mul_add(t38, t115, w_a2_q3_y * t141);
-    let t142 = mul_add(w_a2_q3_y, -t49, t38 * w_a2_q3_z);
-    y[3][47] = mul_add(t48, t113, w_a2_q3_x * t142);
-    y[3][49] = mul_add(t48, t114, mul_add(w_a2_q3_z, t142, mul_add(t49, t113, w_a2_q3_x * t140)));
-    let t143 = mul_add(t38, t114, w_a2_q3_z * t141);
-    let t144 = mul_add(t48, t115, w_a2_q3_y * t142);
-    let t145 = mul_add(t38, -w_a2_q2_x, w_a2_q2_y * t43);
-    let t146 = mul_add(w_a2_q2_z, -t43, w_a2_q2_x * t44);
-    y[3][43] = mul_add(t38, t112, w_a2_q2_y * t146);
-    let t147 = mul_add(w_a2_q2_y, -t44, t38 * w_a2_q2_z);
-    y[3][40] = mul_add(t43, t110, w_a2_q2_x * t147);
-    y[3][42] = mul_add(t43, t111, mul_add(w_a2_q2_z, t147, mul_add(t44, t110, w_a2_q2_x * t145)));
-    let t148 = mul_add(t38, t111, w_a2_q2_z * t146);
-    let t149 = mul_add(t43, t112, w_a2_q2_y * t147);
-    let t150 = mul_add(w_a2_q1_x, -t38, w_a2_q1_y * t37);
-    y[3][37] = mul_add(t109, t5, w_a2_q1_z * t150);
-    let t151 = mul_add(w_a2_q1_z, -t37, w_a2_q1_x * t5);
-    let t152 = mul_add(w_a2_q1_y, -t5, w_a2_q1_z * t38);
-    y[3][33] = mul_add(t37, t107, w_a2_q1_x * t152);
-    y[3][34] = mul_add(t38, t107, mul_add(w_a2_q1_x, t151, mul_add(t37, t108, w_a2_q1_y * t152)));
-    let t153 = mul_add(t107, t5, w_a2_q1_x * t150);
-    let t154 = mul_add(t38, t109, w_a2_q1_z * t151);
-    let t155 = mul_add(t21, -w_a1_q3_x, w_a1_q3_y * t31);
-    let t156 = mul_add(w_a1_q3_z, -t31, w_a1_q3_x * t32);
-    y[3][29] = mul_add(t21, t106, w_a1_q3_y * t156);
-    let t157 = mul_add(w_a1_q3_y, -t32, t21 * w_a1_q3_z);
-    y[3][26] = mul_add(t31, t104, w_a1_q3_x * t157);
-    y[3][28] = mul_add(t31, t105, mul_add(w_a1_q3_z, t157, mul_add(t32, t104, w_a1_q3_x * t155)));
-    let t158 = mul_add(t21, t105, w_a1_q3_z * t156);
-    let t159 = mul_add(t31, t106, w_a1_q3_y * t157);
-    let t160 = mul_add(t21, -w_a1_q2_x, w_a1_q2_y * t26);
-    let t161 = mul_add(w_a1_q2_z, -t26, w_a1_q2_x * t27);
-    y[3][22] = mul_add(t21, t103, w_a1_q2_y * t161);
-    let t162 = mul_add(w_a1_q2_y, -t27, t21 * w_a1_q2_z);
-    y[3][19] = mul_add(t26, t101, w_a1_q2_x * t162);
-    y[3][21] = mul_add(t26, t102, mul_add(w_a1_q2_z, t162, mul_add(t27, t101, w_a1_q2_x * t160)));
-    let t163 = mul_add(t21, t102, w_a1_q2_z * t161);
-    let t164 = mul_add(t26, t103, w_a1_q2_y * t162);
-    let t165 = mul_add(w_a1_q1_x, -t21, w_a1_q1_y * t20);
-    y[3][16] = mul_add(t100, t5, w_a1_q1_z * t165);
-    let t166 = mul_add(w_a1_q1_z, -t20, w_a1_q1_x * t5);
-    let t167 = mul_add(w_a1_q1_y, -t5, w_a1_q1_z * t21);
-    y[3][12] = mul_add(t20, t98, w_a1_q1_x * t167);
-    y[3][13] = mul_add(t21, t98, mul_add(w_a1_q1_x, t166, mul_add(t20, t99, w_a1_q1_y * t167)));
-    let t168 = mul_add(t98, t5, w_a1_q1_x * t165);
-    let t169 = mul_add(t21, t100, w_a1_q1_z * t166);
-    let t170 = mul_add(w_platform_y, -t6, -s_roll * w_platform_x);
-    y[3][9] = mul_add(t96, t5, w_platform_z * t170);
-    let t171 = mul_add(w_platform_z, t6, w_platform_x * t5);
-    y[3][7] = mul_add(s_roll, t97, w_platform_y * t171);
-    let t172 = mul_add(w_platform_y, -t5, s_roll * w_platform_z);
-    y[3][4] = mul_add(t95, -t6, w_platform_x * t172);
-    let t173 = mul_add(t95, t5, w_platform_x * t170);
-    let t174 = mul_add(s_roll, t96, w_platform_z * t171);
-    let t175 = mul_add(t38, t113, w_a2_q3_x * t141);
-    y[2][46] = t144 - t175;
-    y[3][48] = t144 + t175;
-    let t176 = mul_add(t49, t115, w_a2_q3_y * t140);
-    y[2][45] = t143 - t176;
-    y[3][51] = t143 + t176;
-    let t177 = mul_add(t38, t110, w_a2_q2_x * t146);
-    y[2][39] = t149 - t177;
-    y[3][41] = t149 + t177;
-    let t178 = mul_add(t44, t112, w_a2_q2_y * t145);
-    y[2][38] = t148 - t178;
-    y[3][44] = t148 + t178;
-    let t179 = mul_add(t37, t109, w_a2_q1_z * t152);
-    y[2][32] = t153 - t179;
-    y[3][35] = t153 + t179;
-    let t180 = mul_add(t108, t5, w_a2_q1_y * t150);
-    y[2][31] = t154 - t180;
-    y[3][36] = t154 + t180;
-    let t181 = mul_add(t21, t104, w_a1_q3_x * t156);
-    y[2][25] = t159 - t181;
-    y[3][27] = t159 + t181;
-    let t182 = mul_add(t32, t106, w_a1_q3_y * t155);
-    y[2][24] = t158 - t182;
-    y[3][30] = t158 + t182;
-    let t183 = mul_add(t21, t101, w_a1_q2_x * t161);
-    y[2][18] = t164 - t183;
-    y[3][20] = t164 + t183;
-    let t184 = mul_add(t27, t103, w_a1_q2_y * t160);
-    y[2][17] = t163 - t184;
-    y[3][23] = t163 + t184;
-    let t185 = mul_add(t20, t100, w_a1_q1_z * t167);
-    y[2][11] = t168 - t185;
-    y[3][14] = t168 + t185;
-    let t186 = mul_add(t99, t5, w_a1_q1_y * t165);
-    y[2][10] = t169 - t186;
-    y[3][15] = t169 + t186;
-    let t187 = mul_add(s_roll, t95, w_platform_x * t171);
-    let t188 = mul_add(t97, -t6, w_platform_y * t172);
-    y[2][3] = t188 - t187;
-    y[3][5] = t188 + t187;
-    let t189 = mul_add(w_platform_z, -t172, t96 * t6);
-    y[2][2] = t173 + t189;
-    y[3][6] = t173 - t189;
-    let t190 = mul_add(t97, t5, w_platform_y * t170);
-    y[2][1] = t174 - t190;
-    y[3][8] = t174 + t190;
-    let t191 = mul_add(w_a2_q3_y, t116, w_a2_q3_x * t34);
-    let t192 = mul_add(w_a2_q3_z, -t116, w_a2_q3_x * t84);
-    y[4][50] = mul_add(t115, -t34, w_a2_q3_y * t192);
-    y[4][51] = mul_add(t114, -t34, mul_add(t84, t115, mul_add(w_a2_q3_z, t192, w_a2_q3_y * t191)));
-    let t193 = mul_add(w_a2_q3_z, -t34, -w_a2_q3_y * t84);
-    y[4][47] = mul_add(t113, t116, w_a2_q3_x * t193);
-    y[4][48] = mul_add(t113, -t34, mul_add(t115, t116, mul_add(w_a2_q3_y, t193, w_a2_q3_x * t192)));
-    y[4][49] = mul_add(t114, t116, mul_add(t84, t113, mul_add(w_a2_q3_z, t193, w_a2_q3_x * t191)));
-    let t194 = mul_add(w_a2_q2_y, t83, w_a2_q2_x * t34);
-    let t195 = mul_add(w_a2_q2_z, -t83, w_a2_q2_x * t82);
-    y[4][43] = mul_add(t112, -t34, w_a2_q2_y * t195);
-    y[4][44] = mul_add(t111, -t34, mul_add(t82, t112, mul_add(w_a2_q2_z, t195, w_a2_q2_y * t194)));
-    let t196 = mul_add(w_a2_q2_z, -t34, -w_a2_q2_y * t82);
-    y[4][40] = mul_add(t83, t110, w_a2_q2_x * t196);
-    y[4][41] = mul_add(t110, -t34, mul_add(t83, t112, mul_add(w_a2_q2_y, t196, w_a2_q2_x * t195)));
-    y[4][42] = mul_add(t83, t111, mul_add(t82, t110, mul_add(w_a2_q2_z, t196, w_a2_q2_x * t194)));
-    let t197 = mul_add(w_a2_q1_y, t33, w_a2_q1_x * t34);
-    y[4][37] = mul_add(s_pitch, t109, w_a2_q1_z * t197);
-    let t198 = mul_add(w_a2_q1_z, -t33, s_pitch * w_a2_q1_x);
+    let t134 = mul_add(t38, -w_a2_q3_x, w_a2_q3_y * t48);
+    let t135 = mul_add(w_a2_q3_z, -t48, w_a2_q3_x * t49);
+    y[3][50] = mul_add(t38, t73, w_a2_q3_y * t135);
+    let t136 = mul_add(w_a2_q3_y, -t49, t38 * w_a2_q3_z);
+    y[3][47] = mul_add(t48, t71, w_a2_q3_x * t136);
+    y[3][49] = mul_add(t48, t72, mul_add(w_a2_q3_z, t136, mul_add(t49, t71, w_a2_q3_x * t134)));
+    let t137 = mul_add(t38, t72, w_a2_q3_z * t135);
+    let t138 = mul_add(t48, t73, w_a2_q3_y * t136);
+    let t139 = mul_add(t38, -w_a2_q2_x, w_a2_q2_y * t43);
+    let t140 = mul_add(w_a2_q2_z, -t43, w_a2_q2_x * t44);
+    y[3][43] = mul_add(t38, t70, w_a2_q2_y * t140);
+    let t141 = mul_add(w_a2_q2_y, -t44, t38 * w_a2_q2_z);
+    y[3][40] = mul_add(t43, t68, w_a2_q2_x * t141);
+    y[3][42] = mul_add(t43, t69, mul_add(w_a2_q2_z, t141, mul_add(t44, t68, w_a2_q2_x * t139)));
+    let t142 = mul_add(t38, t69, w_a2_q2_z * t140);
+    let t143 = mul_add(t43, t70, w_a2_q2_y * t141);
+    let t144 = mul_add(w_a2_q1_x, -t38, w_a2_q1_y * t37);
+    y[3][37] = mul_add(t67, t5, w_a2_q1_z * t144);
+    let t145 = mul_add(w_a2_q1_z, -t37, w_a2_q1_x * t5);
+    let t146 = mul_add(w_a2_q1_y, -t5, w_a2_q1_z * t38);
+    y[3][33] = mul_add(t37, t65, w_a2_q1_x * t146);
+    y[3][34] = mul_add(t38, t65, mul_add(w_a2_q1_x, t145, mul_add(t37, t66, w_a2_q1_y * t146)));
+    let t147 = mul_add(t65, t5, w_a2_q1_x * t144);
+    let t148 = mul_add(t38, t67, w_a2_q1_z * t145);
+    let t149 = mul_add(t21, -w_a1_q3_x, w_a1_q3_y * t31);
+    let t150 = mul_add(w_a1_q3_z, -t31, w_a1_q3_x * t32);
+    y[3][29] = mul_add(t21, t64, w_a1_q3_y * t150);
+    let t151 = mul_add(w_a1_q3_y, -t32, t21 * w_a1_q3_z);
+    y[3][26] = mul_add(t31, t62, w_a1_q3_x * t151);
+    y[3][28] = mul_add(t31, t63, mul_add(w_a1_q3_z, t151, mul_add(t32, t62, w_a1_q3_x * t149)));
+    let t152 = mul_add(t21, t63, w_a1_q3_z * t150);
+    let t153 = mul_add(t31, t64, w_a1_q3_y * t151);
+    let t154 = mul_add(t21, -w_a1_q2_x, w_a1_q2_y * t26);
+    let t155 = mul_add(w_a1_q2_z, -t26, w_a1_q2_x * t27);
+    y[3][22] = mul_add(t21, t61, w_a1_q2_y * t155);
+    let t156 = mul_add(w_a1_q2_y, -t27, t21 * w_a1_q2_z);
+    y[3][19] = mul_add(t26, t59, w_a1_q2_x * t156);
+    y[3][21] = mul_add(t26, t60, mul_add(w_a1_q2_z, t156, mul_add(t27, t59, w_a1_q2_x * t154)));
+    let t157 = mul_add(t21, t60, w_a1_q2_z * t155);
+    let t158 = mul_add(t26, t61, w_a1_q2_y * t156);
+    let t159 = mul_add(w_a1_q1_x, -t21, w_a1_q1_y * t20);
+    y[3][16] = mul_add(t58, t5, w_a1_q1_z * t159);
+    let t160 = mul_add(w_a1_q1_z, -t20, w_a1_q1_x * t5);
+    let t161 = mul_add(w_a1_q1_y, -t5, w_a1_q1_z * t21);
+    y[3][12] = mul_add(t20, t56, w_a1_q1_x * t161);
+    y[3][13] = mul_add(t21, t56, mul_add(w_a1_q1_x, t160, mul_add(t20, t57, w_a1_q1_y * t161)));
+    let t162 = mul_add(t56, t5, w_a1_q1_x * t159);
+    let t163 = mul_add(t21, t58, w_a1_q1_z * t160);
+    let t164 = mul_add(w_platform_y, -t6, -s_roll * w_platform_x);
+    y[3][9] = mul_add(t54, t5, w_platform_z * t164);
+    let t165 = mul_add(w_platform_z, t6, w_platform_x * t5);
+    y[3][7] = mul_add(s_roll, t55, w_platform_y * t165);
+    let t166 = mul_add(w_platform_y, -t5, s_roll * w_platform_z);
+    y[3][4] = mul_add(t53, -t6, w_platform_x * t166);
+    let t167 = mul_add(t53, t5, w_platform_x * t164);
+    let t168 = mul_add(s_roll, t54, w_platform_z * t165);
+    let t169 = mul_add(t38, t71, w_a2_q3_x * t135);
+    y[2][46] = t138 - t169;
+    y[3][48] = t138 + t169;
+    let t170 = mul_add(t49, t73, w_a2_q3_y * t134);
+    y[2][45] = t137 - t170;
+    y[3][51] = t137 + t170;
+    let t171 = mul_add(t38, t68, w_a2_q2_x * t140);
+    y[2][39] = t143 - t171;
+    y[3][41] = t143 + t171;
+    let t172 = mul_add(t44, t70, w_a2_q2_y * t139);
+    y[2][38] = t142 - t172;
+    y[3][44] = t142 + t172;
+    let t173 = mul_add(t37, t67, w_a2_q1_z * t146);
+    y[2][32] = t147 - t173;
+    y[3][35] = t147 + t173;
+    let t174 = mul_add(t66, t5, w_a2_q1_y * t144);
+    y[2][31] = t148 - t174;
+    y[3][36] = t148 + t174;
+    let t175 = mul_add(t21, t62, w_a1_q3_x * t150);
+    y[2][25] = t153 - t175;
+    y[3][27] = t153 + t175;
+    let t176 = mul_add(t32, t64, w_a1_q3_y * t149);
+    y[2][24] = t152 - t176;
+    y[3][30] = t152 + t176;
+    let t177 = mul_add(t21, t59, w_a1_q2_x * t155);
+    y[2][18] = t158 - t177;
+    y[3][20] = t158 + t177;
+    let t178 = mul_add(t27, t61, w_a1_q2_y * t154);
+    y[2][17] = t157 - t178;
+    y[3][23] = t157 + t178;
+    let t179 = mul_add(t20, t58, w_a1_q1_z * t161);
+    y[2][11] = t162 - t179;
+    y[3][14] = t162 + t179;
+    let t180 = mul_add(t57, t5, w_a1_q1_y * t159);
+    y[2][10] = t163 - t180;
+    y[3][15] = t163 + t180;
+    let t181 = mul_add(s_roll, t53, w_platform_x * t165);
+    let t182 = mul_add(t55, -t6, w_platform_y * t166);
+    y[2][3] = t182 - t181;
+    y[3][5] = t182 + t181;
+    let t183 = mul_add(w_platform_z, -t166, t54 * t6);
+    y[2][2] = t167 + t183;
+    y[3][6] = t167 - t183;
+    let t184 = mul_add(t55, t5, w_platform_y * t164);
+    y[2][1] = t168 - t184;
+    y[3][8] = t168 + t184;
+    let t185 = mul_add(w_a2_q3_y, t78, w_a2_q3_x * t34);
+    let t186 = mul_add(w_a2_q3_z, -t78, w_a2_q3_x * t77);
+    y[4][50] = mul_add(t73, -t34, w_a2_q3_y * t186);
+    y[4][51] = mul_add(t72, -t34, mul_add(t73, t77, mul_add(w_a2_q3_z, t186, w_a2_q3_y * t185)));
+    let t187 = mul_add(w_a2_q3_z, -t34, -w_a2_q3_y * t77);
+    y[4][47] = mul_add(t71, t78, w_a2_q3_x * t187);
+    y[4][48] = mul_add(t71, -t34, mul_add(t73, t78, mul_add(w_a2_q3_y, t187, w_a2_q3_x * t186)));
+    y[4][49] = mul_add(t72, t78, mul_add(t71, t77, mul_add(w_a2_q3_z, t187, w_a2_q3_x * t185)));
+    let t188 = mul_add(w_a2_q2_y, t76, w_a2_q2_x * t34);
+    let t189 = mul_add(w_a2_q2_z, -t76, w_a2_q2_x * t74);
+    y[4][43] = mul_add(t70, -t34, w_a2_q2_y * t189);
+    y[4][44] = mul_add(t69, -t34, mul_add(t70, t74, mul_add(w_a2_q2_z, t189, w_a2_q2_y * t188)));
+    let t190 = mul_add(w_a2_q2_z, -t34, -w_a2_q2_y * t74);
+    y[4][40] = mul_add(t68, t76, w_a2_q2_x * t190);
+    y[4][41] = mul_add(t68, -t34, mul_add(t70, t76, mul_add(w_a2_q2_y, t190, w_a2_q2_x * t189)));
+    y[4][42] = mul_add(t69, t76, mul_add(t68, t74, mul_add(w_a2_q2_z, t190, w_a2_q2_x * t188)));
+    let t191 = mul_add(w_a2_q1_y, t33, w_a2_q1_x * t34);
+    y[4][37] = mul_add(s_pitch, t67, w_a2_q1_z * t191);
+    let t192 = mul_add(w_a2_q1_z, -t33, s_pitch * w_a2_q1_x);
     y[4][36] = mul_add(
-        t109,
+        t67,
         -t34,
-        mul_add(s_pitch, t108, mul_add(w_a2_q1_z, t198, w_a2_q1_y * t197)),
+        mul_add(s_pitch, t66, mul_add(w_a2_q1_z, t192, w_a2_q1_y * t191)),
     );
-    let t199 = mul_add(w_a2_q1_z, -t34, -s_pitch * w_a2_q1_y);
-    y[4][33] = mul_add(t107, t33, w_a2_q1_x * t199);
-    y[4][34] = mul_add(t107, -t34, mul_add(t108, t33, mul_add(w_a2_q1_y, t199, w_a2_q1_x * t198)));
-    y[4][35] = mul_add(
-        t109,
-        t33,
-        mul_add(s_pitch, t107, mul_add(w_a2_q1_z, t199, w_a2_q1_x * t197)),
-    );
-    let t200 = mul_add(w_a1_q3_y, t117, w_a1_q3_x * t17);
-    let t201 = mul_add(w_a1_q3_z, -t117, w_a1_q3_x * t87);
-    y[4][29] = mul_add(t106, -t17, w_a1_q3_y * t201);
-    y[4][30] = mul_add(t105, -t17, mul_add(t87, t106, mul_add(w_a1_q3_z, t201, w_a1_q3_y * t200)));
-    let t202 = mul_add(w_a1_q3_z, -t17, -w_a1_q3_y * t87);
-    y[4][26] = mul_add(t104, t117, w_a1_q3_x * t202);
-    y[4][27] = mul_add(t104, -t17, mul_add(t106, t117, mul_add(w_a1_q3_y, t202, w_a1_q3_x * t201)));
-    y[4][28] = mul_add(t105, t117, mul_add(t87, t104, mul_add(w_a1_q3_z, t202, w_a1_q3_x * t200)));
-    let t203 = mul_add(w_a1_q2_y, t86, w_a1_q2_x * t17);
-    let t204 = mul_add(w_a1_q2_z, -t86, w_a1_q2_x * t85);
-    y[4][22] = mul_add(t103, -t17, w_a1_q2_y * t204);
-    y[4][23] = mul_add(t102, -t17, mul_add(t85, t103, mul_add(w_a1_q2_z, t204, w_a1_q2_y * t203)));
-    let t205 = mul_add(w_a1_q2_z, -t17, -w_a1_q2_y * t85);
-    y[4][19] = mul_add(t86, t101, w_a1_q2_x * t205);
-    y[4][20] = mul_add(t101, -t17, mul_add(t86, t103, mul_add(w_a1_q2_y, t205, w_a1_q2_x * t204)));
-    y[4][21] = mul_add(t86, t102, mul_add(t85, t101, mul_add(w_a1_q2_z, t205, w_a1_q2_x * t203)));
-    let t206 = mul_add(w_a1_q1_y, t16, w_a1_q1_x * t17);
-    y[4][16] = mul_add(s_pitch, t100, w_a1_q1_z * t206);
-    let t207 = mul_add(w_a1_q1_z, -t16, s_pitch * w_a1_q1_x);
+    let t193 = mul_add(w_a2_q1_z, -t34, -s_pitch * w_a2_q1_y);
+    y[4][33] = mul_add(t65, t33, w_a2_q1_x * t193);
+    y[4][34] = mul_add(t65, -t34, mul_add(t66, t33, mul_add(w_a2_q1_y, t193, w_a2_q1_x * t192)));
+    y[4][35] = mul_add(t67, t33, mul_add(s_pitch, t65, mul_add(w_a2_q1_z, t193, w_a2_q1_x * t191)));
+    let t194 = mul_add(w_a1_q3_y, t83, w_a1_q3_x * t17);
+    let t195 = mul_add(w_a1_q3_z, -t83, w_a1_q3_x * t82);
+    y[4][29] = mul_add(t64, -t17, w_a1_q3_y * t195);
+    y[4][30] = mul_add(t63, -t17, mul_add(t64, t82, mul_add(w_a1_q3_z, t195, w_a1_q3_y * t194)));
+    let t196 = mul_add(w_a1_q3_z, -t17, -w_a1_q3_y * t82);
+    y[4][26] = mul_add(t62, t83, w_a1_q3_x * t196);
+    y[4][27] = mul_add(t62, -t17, mul_add(t64, t83, mul_add(w_a1_q3_y, t196, w_a1_q3_x * t195)));
+    y[4][28] = mul_add(t63, t83, mul_add(t62, t82, mul_add(w_a1_q3_z, t196, w_a1_q3_x * t194)));
+    let t197 = mul_add(w_a1_q2_y, t81, w_a1_q2_x * t17);
+    let t198 = mul_add(w_a1_q2_z, -t81, w_a1_q2_x * t79);
+    y[4][22] = mul_add(t61, -t17, w_a1_q2_y * t198);
+    y[4][23] = mul_add(t60, -t17, mul_add(t61, t79, mul_add(w_a1_q2_z, t198, w_a1_q2_y * t197)));
+    let t199 = mul_add(w_a1_q2_z, -t17, -w_a1_q2_y * t79);
+    y[4][19] = mul_add(t59, t81, w_a1_q2_x * t199);
+    y[4][20] = mul_add(t59, -t17, mul_add(t61, t81, mul_add(w_a1_q2_y, t199, w_a1_q2_x * t198)));
+    y[4][21] = mul_add(t60, t81, mul_add(t59, t79, mul_add(w_a1_q2_z, t199, w_a1_q2_x * t197)));
+    let t200 = mul_add(w_a1_q1_y, t16, w_a1_q1_x * t17);
+    y[4][16] = mul_add(s_pitch, t58, w_a1_q1_z * t200);
+    let t201 = mul_add(w_a1_q1_z, -t16, s_pitch * w_a1_q1_x);
     y[4][15] = mul_add(
-        t100,
+        t58,
         -t17,
-        mul_add(s_pitch, t99, mul_add(w_a1_q1_z, t207, w_a1_q1_y * t206)),
+        mul_add(s_pitch, t57, mul_add(w_a1_q1_z, t201, w_a1_q1_y * t200)),
     );
-    let t208 = mul_add(w_a1_q1_z, -t17, -s_pitch * w_a1_q1_y);
-    y[4][12] = mul_add(t98, t16, w_a1_q1_x * t208);
-    y[4][13] = mul_add(t98, -t17, mul_add(t99, t16, mul_add(w_a1_q1_y, t208, w_a1_q1_x * t207)));
-    y[4][14] = mul_add(
-        t100,
-        t16,
-        mul_add(s_pitch, t98, mul_add(w_a1_q1_z, t208, w_a1_q1_x * t206)),
-    );
-    let t209 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
-    y[4][5] = mul_add(w_platform_y, -t15, mul_add(c_pitch, t97, w_platform_x * t209));
-    y[4][7] = w_platform_y * t209;
-    y[4][8] = mul_add(s_pitch, t97, mul_add(w_platform_z, t209, w_platform_y * t14));
-    let t210 = mul_add(c_a2_q1, -w_a2_q3_x, w_a2_q3_y * t118);
-    let t211 = mul_add(w_a2_q3_z, -t118, w_a2_q3_x * t88);
-    y[5][50] = mul_add(c_a2_q1, t115, w_a2_q3_y * t211);
-    y[5][51] = mul_add(
-        c_a2_q1,
-        t114,
-        mul_add(t88, t115, mul_add(w_a2_q3_z, t211, w_a2_q3_y * t210)),
-    );
-    let t212 = mul_add(w_a2_q3_y, -t88, c_a2_q1 * w_a2_q3_z);
-    y[5][47] = mul_add(t113, t118, w_a2_q3_x * t212);
-    y[5][48] = mul_add(
-        t115,
-        t118,
-        mul_add(c_a2_q1, t113, mul_add(w_a2_q3_y, t212, w_a2_q3_x * t211)),
-    );
-    y[5][49] = mul_add(t114, t118, mul_add(t88, t113, mul_add(w_a2_q3_z, t212, w_a2_q3_x * t210)));
-    let t213 = mul_add(c_a2_q1, -w_a2_q2_x, w_a2_q2_y * t39);
-    let t214 = mul_add(w_a2_q2_z, -t39, w_a2_q2_x * t40);
-    y[5][43] = mul_add(c_a2_q1, t112, w_a2_q2_y * t214);
-    y[5][44] = mul_add(
-        c_a2_q1,
-        t111,
-        mul_add(t112, t40, mul_add(w_a2_q2_z, t214, w_a2_q2_y * t213)),
-    );
-    let t215 = mul_add(w_a2_q2_y, -t40, c_a2_q1 * w_a2_q2_z);
-    y[5][40] = mul_add(t110, t39, w_a2_q2_x * t215);
-    y[5][41] = mul_add(
-        t112,
-        t39,
-        mul_add(c_a2_q1, t110, mul_add(w_a2_q2_y, t215, w_a2_q2_x * t214)),
-    );
-    y[5][42] = mul_add(t111, t39, mul_add(t110, t40, mul_add(w_a2_q2_z, t215, w_a2_q2_x * t213)));
-    let t216 = mul_add(c_a2_q1, -w_a2_q1_x, s_a2_q1 * w_a2_q1_y);
-    y[5][37] = w_a2_q1_z * t216;
-    let t217 = c_a2_q1 * t109;
-    y[5][36] = mul_add(w_a2_q1_z, -t36, mul_add(w_a2_q1_y, t216, t217));
-    let t218 = s_a2_q1 * t109;
-    y[5][35] = mul_add(w_a2_q1_z, t35, mul_add(w_a2_q1_x, t216, t218));
-    let t219 = mul_add(c_a1_q1, -w_a1_q3_x, w_a1_q3_y * t119);
-    let t220 = mul_add(w_a1_q3_z, -t119, w_a1_q3_x * t89);
-    y[5][29] = mul_add(c_a1_q1, t106, w_a1_q3_y * t220);
-    y[5][30] = mul_add(
-        c_a1_q1,
-        t105,
-        mul_add(t89, t106, mul_add(w_a1_q3_z, t220, w_a1_q3_y * t219)),
-    );
-    let t221 = mul_add(w_a1_q3_y, -t89, c_a1_q1 * w_a1_q3_z);
-    y[5][26] = mul_add(t104, t119, w_a1_q3_x * t221);
-    y[5][27] = mul_add(
-        t106,
-        t119,
-        mul_add(c_a1_q1, t104, mul_add(w_a1_q3_y, t221, w_a1_q3_x * t220)),
-    );
-    y[5][28] = mul_add(t105, t119, mul_add(t89, t104, mul_add(w_a1_q3_z, t221, w_a1_q3_x * t219)));
-    let t222 = mul_add(c_a1_q1, -w_a1_q2_x, w_a1_q2_y * t22);
-    let t223 = mul_add(w_a1_q2_z, -t22, w_a1_q2_x * t23);
-    y[5][22] = mul_add(c_a1_q1, t103, w_a1_q2_y * t223);
-    y[5][23] = mul_add(
-        c_a1_q1,
-        t102,
-        mul_add(t103, t23, mul_add(w_a1_q2_z, t223, w_a1_q2_y * t222)),
-    );
-    let t224 = mul_add(w_a1_q2_y, -t23, c_a1_q1 * w_a1_q2_z);
-    y[5][19] = mul_add(t101, t22, w_a1_q2_x * t224);
-    y[5][20] = mul_add(
-        t103,
-        t22,
-        mul_add(c_a1_q1, t101, mul_add(w_a1_q2_y, t224, w_a1_q2_x * t223)),
-    );
-    y[5][21] = mul_add(t102, t22, mul_add(t101, t23, mul_add(w_a1_q2_z, t224, w_a1_q2_x * t222)));
-    let t225 = mul_add(c_a1_q1, -w_a1_q1_x, s_a1_q1 * w_a1_q1_y);
-    y[5][16] = w_a1_q1_z * t225;
-    let t226 = c_a1_q1 * t100;
-    y[5][15] = mul_add(w_a1_q1_z, -t19, mul_add(w_a1_q1_y, t225, t226));
-    let t227 = s_a1_q1 * t100;
-    y[5][14] = mul_add(w_a1_q1_z, t18, mul_add(w_a1_q1_x, t225, t227));
-    let t228 = mul_add(w_a1_q3_z, -t120, w_a1_q3_x * t90);
-    y[6][27] = mul_add(t90, -t29, mul_add(t106, t120, w_a1_q3_x * t228));
-    y[6][29] = w_a1_q3_y * t228;
-    y[6][30] = mul_add(t90, t106, mul_add(w_a1_q3_z, t228, t120 * t29));
-    let t229 = mul_add(s_a1_q2, w_a1_q2_z, c_a1_q2 * w_a1_q2_x);
-    y[6][20] = mul_add(s_a1_q2, -t103, mul_add(w_a1_q2_y, -t24, w_a1_q2_x * t229));
-    y[6][22] = w_a1_q2_y * t229;
-    y[6][23] = mul_add(w_a1_q2_y, -t25, mul_add(c_a1_q2, t103, w_a1_q2_z * t229));
-    let t230 = w_a1_q1_x * w_a1_q1_z;
-    y[6][15] = t99 + t230;
-    let t231 = w_a1_q1_y * w_a1_q1_z;
-    y[6][14] = t98 - t231;
-    let t232 = w_a1_q3_x * w_a1_q3_z;
-    y[7][26] = t232;
-    y[8][26] = t232;
-    let t233 = w_a1_q2_x * w_a1_q2_z;
-    y[7][19] = t233;
-    let t234 = t105 - t28;
-    y[7][30] = t234;
-    y[8][30] = t234;
-    let t235 = mul_add(w_a1_q3_x, -w_a1_q3_x, w_a1_q3_z * w_a1_q3_z);
-    y[7][28] = t235;
-    y[8][28] = t235;
-    let t236 = t104 + t30;
-    y[7][27] = t236;
-    y[8][27] = t236;
-    let t237 = w_a1_q2_x * w_a1_q2_y;
-    y[7][23] = t102 - t237;
-    let t238 = mul_add(w_a2_q3_z, -t121, w_a2_q3_x * t91);
-    y[9][48] = mul_add(t91, -t46, mul_add(t115, t121, w_a2_q3_x * t238));
-    y[9][50] = w_a2_q3_y * t238;
-    y[9][51] = mul_add(t91, t115, mul_add(w_a2_q3_z, t238, t121 * t46));
-    let t239 = mul_add(s_a2_q2, w_a2_q2_z, c_a2_q2 * w_a2_q2_x);
-    y[9][41] = mul_add(s_a2_q2, -t112, mul_add(w_a2_q2_y, -t41, w_a2_q2_x * t239));
-    y[9][43] = w_a2_q2_y * t239;
-    y[9][44] = mul_add(w_a2_q2_y, -t42, mul_add(c_a2_q2, t112, w_a2_q2_z * t239));
-    let t240 = w_a2_q1_x * w_a2_q1_z;
-    y[9][36] = t108 + t240;
-    let t241 = w_a2_q1_y * w_a2_q1_z;
-    y[9][35] = t107 - t241;
-    let t242 = w_a2_q3_x * w_a2_q3_z;
-    y[10][47] = t242;
-    y[11][47] = t242;
+    let t202 = mul_add(w_a1_q1_z, -t17, -s_pitch * w_a1_q1_y);
+    y[4][12] = mul_add(t56, t16, w_a1_q1_x * t202);
+    y[4][13] = mul_add(t56, -t17, mul_add(t57, t16, mul_add(w_a1_q1_y, t202, w_a1_q1_x * t201)));
+    y[4][14] = mul_add(t58, t16, mul_add(s_pitch, t56, mul_add(w_a1_q1_z, t202, w_a1_q1_x * t200)));
+    let t203 = mul_add(c_pitch, -w_platform_z, s_pitch * w_platform_x);
+    y[4][5] = mul_add(w_platform_y, -t15, mul_add(c_pitch, t55, w_platform_x * t203));
+    y[4][7] = w_platform_y * t203;
+    y[4][8] = mul_add(s_pitch, t55, mul_add(w_platform_z, t203, w_platform_y * t14));
+    let t204 = mul_add(c_a2_q1, -w_a2_q3_x, w_a2_q3_y * t85);
+    let t205 = mul_add(w_a2_q3_z, -t85, w_a2_q3_x * t84);
+    y[5][50] = mul_add(c_a2_q1, t73, w_a2_q3_y * t205);
+    y[5][51] = mul_add(c_a2_q1, t72, mul_add(t73, t84, mul_add(w_a2_q3_z, t205, w_a2_q3_y * t204)));
+    let t206 = mul_add(w_a2_q3_y, -t84, c_a2_q1 * w_a2_q3_z);
+    y[5][47] = mul_add(t71, t85, w_a2_q3_x * t206);
+    y[5][48] = mul_add(t73, t85, mul_add(c_a2_q1, t71, mul_add(w_a2_q3_y, t206, w_a2_q3_x * t205)));
+    y[5][49] = mul_add(t72, t85, mul_add(t71, t84, mul_add(w_a2_q3_z, t206, w_a2_q3_x * t204)));
+    let t207 = mul_add(c_a2_q1, -w_a2_q2_x, w_a2_q2_y * t39);
+    let t208 = mul_add(w_a2_q2_z, -t39, w_a2_q2_x * t40);
+    y[5][43] = mul_add(c_a2_q1, t70, w_a2_q2_y * t208);
+    y[5][44] = mul_add(c_a2_q1, t69, mul_add(t70, t40, mul_add(w_a2_q2_z, t208, w_a2_q2_y * t207)));
+    let t209 = mul_add(w_a2_q2_y, -t40, c_a2_q1 * w_a2_q2_z);
+    y[5][40] = mul_add(t68, t39, w_a2_q2_x * t209);
+    y[5][41] = mul_add(t70, t39, mul_add(c_a2_q1, t68, mul_add(w_a2_q2_y, t209, w_a2_q2_x * t208)));
+    y[5][42] = mul_add(t69, t39, mul_add(t68, t40, mul_add(w_a2_q2_z, t209, w_a2_q2_x * t207)));
+    let t210 = mul_add(c_a2_q1, -w_a2_q1_x, s_a2_q1 * w_a2_q1_y);
+    y[5][37] = w_a2_q1_z * t210;
+    let t211 = c_a2_q1 * t67;
+    y[5][36] = mul_add(w_a2_q1_z, -t36, mul_add(w_a2_q1_y, t210, t211));
+    let t212 = s_a2_q1 * t67;
+    y[5][35] = mul_add(w_a2_q1_z, t35, mul_add(w_a2_q1_x, t210, t212));
+    let t213 = mul_add(c_a1_q1, -w_a1_q3_x, w_a1_q3_y * t87);
+    let t214 = mul_add(w_a1_q3_z, -t87, w_a1_q3_x * t86);
+    y[5][29] = mul_add(c_a1_q1, t64, w_a1_q3_y * t214);
+    y[5][30] = mul_add(c_a1_q1, t63, mul_add(t64, t86, mul_add(w_a1_q3_z, t214, w_a1_q3_y * t213)));
+    let t215 = mul_add(w_a1_q3_y, -t86, c_a1_q1 * w_a1_q3_z);
+    y[5][26] = mul_add(t62, t87, w_a1_q3_x * t215);
+    y[5][27] = mul_add(t64, t87, mul_add(c_a1_q1, t62, mul_add(w_a1_q3_y, t215, w_a1_q3_x * t214)));
+    y[5][28] = mul_add(t63, t87, mul_add(t62, t86, mul_add(w_a1_q3_z, t215, w_a1_q3_x * t213)));
+    let t216 = mul_add(c_a1_q1, -w_a1_q2_x, w_a1_q2_y * t22);
+    let t217 = mul_add(w_a1_q2_z, -t22, w_a1_q2_x * t23);
+    y[5][22] = mul_add(c_a1_q1, t61, w_a1_q2_y * t217);
+    y[5][23] = mul_add(c_a1_q1, t60, mul_add(t61, t23, mul_add(w_a1_q2_z, t217, w_a1_q2_y * t216)));
+    let t218 = mul_add(w_a1_q2_y, -t23, c_a1_q1 * w_a1_q2_z);
+    y[5][19] = mul_add(t59, t22, w_a1_q2_x * t218);
+    y[5][20] = mul_add(t61, t22, mul_add(c_a1_q1, t59, mul_add(w_a1_q2_y, t218, w_a1_q2_x * t217)));
+    y[5][21] = mul_add(t60, t22, mul_add(t59, t23, mul_add(w_a1_q2_z, t218, w_a1_q2_x * t216)));
+    let t219 = mul_add(c_a1_q1, -w_a1_q1_x, s_a1_q1 * w_a1_q1_y);
+    y[5][16] = w_a1_q1_z * t219;
+    let t220 = c_a1_q1 * t58;
+    y[5][15] = mul_add(w_a1_q1_z, -t19, mul_add(w_a1_q1_y, t219, t220));
+    let t221 = s_a1_q1 * t58;
+    y[5][14] = mul_add(w_a1_q1_z, t18, mul_add(w_a1_q1_x, t219, t221));
+    let t222 = mul_add(w_a1_q3_z, -t89, w_a1_q3_x * t88);
+    y[6][27] = mul_add(t88, -t29, mul_add(t64, t89, w_a1_q3_x * t222));
+    y[6][29] = w_a1_q3_y * t222;
+    y[6][30] = mul_add(t64, t88, mul_add(w_a1_q3_z, t222, t89 * t29));
+    let t223 = mul_add(s_a1_q2, w_a1_q2_z, c_a1_q2 * w_a1_q2_x);
+    y[6][20] = mul_add(s_a1_q2, -t61, mul_add(w_a1_q2_y, -t24, w_a1_q2_x * t223));
+    y[6][22] = w_a1_q2_y * t223;
+    y[6][23] = mul_add(w_a1_q2_y, -t25, mul_add(c_a1_q2, t61, w_a1_q2_z * t223));
+    let t224 = w_a1_q1_x * w_a1_q1_z;
+    y[6][15] = t57 + t224;
+    let t225 = w_a1_q1_x * w_a1_q1_x;
+    let t226 = w_a1_q1_y * w_a1_q1_z;
+    y[6][14] = t56 - t226;
+    let t227 = w_a1_q1_y * w_a1_q1_y;
+    y[6][13] = t225 - t227;
+    let t228 = w_a1_q3_x * w_a1_q3_z;
+    y[7][26] = t228;
+    y[8][26] = t228;
+    let t229 = w_a1_q2_z * w_a1_q2_z;
+    y[7][21] = mul_add(w_a1_q2_x, -w_a1_q2_x, t229);
+    let t230 = w_a1_q2_x * w_a1_q2_z;
+    y[7][19] = t230;
+    let t231 = t63 - t28;
+    y[7][30] = t231;
+    y[8][30] = t231;
+    let t232 = mul_add(w_a1_q3_x, -w_a1_q3_x, w_a1_q3_z * w_a1_q3_z);
+    y[7][28] = t232;
+    y[8][28] = t232;
+    let t233 = t62 + t30;
+    y[7][27] = t233;
+    y[8][27] = t233;
+    let t234 = w_a1_q2_x * w_a1_q2_y;
+    y[7][23] = t60 - t234;
+    let t235 = mul_add(w_a2_q3_z, -t91, w_a2_q3_x * t90);
+    y[9][48] = mul_add(t90, -t46, mul_add(t73, t91, w_a2_q3_x * t235));
+    y[9][50] = w_a2_q3_y * t235;
+    y[9][51] = mul_add(t73, t90, mul_add(w_a2_q3_z, t235, t91 * t46));
+    let t236 = mul_add(s_a2_q2, w_a2_q2_z, c_a2_q2 * w_a2_q2_x);
+    y[9][41] = mul_add(s_a2_q2, -t70, mul_add(w_a2_q2_y, -t41, w_a2_q2_x * t236));
+    y[9][43] = w_a2_q2_y * t236;
+    y[9][44] = mul_add(w_a2_q2_y, -t42, mul_add(c_a2_q2, t70, w_a2_q2_z * t236));
+    let t237 = w_a2_q1_x * w_a2_q1_z;
+    y[9][36] = t66 + t237;
+    let t238 = w_a2_q1_x * w_a2_q1_x;
+    let t239 = w_a2_q1_y * w_a2_q1_z;
+    y[9][35] = t65 - t239;
+    let t240 = w_a2_q1_y * w_a2_q1_y;
+    y[9][34] = t238 - t240;
+    let t241 = w_a2_q3_x * w_a2_q3_z;
+    y[10][47] = t241;
+    y[11][47] = t241;
+    let t242 = w_a2_q2_z * w_a2_q2_z;
+    y[10][42] = mul_add(w_a2_q2_x, -w_a2_q2_x, t242);
     let t243 = w_a2_q2_x * w_a2_q2_z;
     y[10][40] = t243;
-    let t244 = t114 - t45;
+    let t244 = t72 - t45;
     y[10][51] = t244;
     y[11][51] = t244;
     let t245 = mul_add(w_a2_q3_x, -w_a2_q3_x, w_a2_q3_z * w_a2_q3_z);
     y[10][49] = t245;
     y[11][49] = t245;
-    let t246 = t113 + t47;
+    let t246 = t71 + t47;
     y[10][48] = t246;
     y[11][48] = t246;
     let t247 = w_a2_q2_x * w_a2_q2_y;
-    y[10][44] = t111 - t247;
+    y[10][44] = t69 - t247;
     let t248 = tanh(100.0 * a1_q1_dot);
     y[6][65] = t248;
     let t249 = tanh(100.0 * a1_q2_dot);
@@ -3688,448 +3688,448 @@ pub fn base_regressor(
     let t264 = t262 - t263;
     let t265 = t259 + t258;
     let t266 = -t262 - t263;
-    let t267 = 0.25 * t11;
-    let t268 = -t254 + t267;
-    let t269 = 0.1 * s_roll;
-    let t270 = 0.25 * t12;
-    let t271 = t269 + t270;
-    let t272 = 0.1 * t11;
-    let t273 = mul_add(0.5, t12, t272);
-    let t274 = mul_add(s_a2_q1, t273, c_a2_q1 * t271);
-    let t275 = t38 + t274;
-    let t276 = mul_add(c_a2_q2, t268, s_a2_q2 * t275);
-    let t277 = mul_add(s_a2_q2, -t268, c_a2_q2 * t275);
-    let t278 = -t38 + t276;
-    let t279 = mul_add(c_a2_q3, t278, s_a2_q3 * t277);
-    let t280 = mul_add(s_a2_q3, -t278, c_a2_q3 * t277);
-    let t281 = -t254 - t267;
-    let t282 = t269 - t270;
-    let t283 = mul_add(s_a1_q1, t273, c_a1_q1 * t282);
-    let t284 = t21 + t283;
-    let t285 = mul_add(c_a1_q2, t281, s_a1_q2 * t284);
-    let t286 = mul_add(s_a1_q2, -t281, c_a1_q2 * t284);
-    let t287 = -t21 + t285;
-    let t288 = mul_add(c_a1_q3, t287, s_a1_q3 * t286);
-    let t289 = mul_add(s_a1_q3, -t287, c_a1_q3 * t286);
-    let t290 = mul_add(s_a2_q1, -t271, c_a2_q1 * t273);
-    let t291 = -t37 + t290;
-    let t292 = t44 + t291;
-    let t293 = mul_add(s_a1_q1, -t282, c_a1_q1 * t273);
-    let t294 = -t20 + t293;
-    let t295 = t27 + t294;
-    let t296 = 0.1 * c_pitch;
-    let t297 = mul_add(0.5, s_pitch, -t296);
-    let t298 = mul_add(0.25 * s_pitch, c_a2_q1, s_a2_q1 * t297);
-    let t299 = -t80 + t298;
-    let t300 = mul_add(0.25 * c_pitch, -c_a2_q2, s_a2_q2 * t299);
-    let t301 = mul_add(0.25 * c_pitch, s_a2_q2, c_a2_q2 * t299);
-    let t302 = t80 + t300;
-    let t303 = mul_add(c_a2_q3, t302, s_a2_q3 * t301);
-    let t304 = mul_add(s_a2_q3, -t302, c_a2_q3 * t301);
-    let t305 = mul_add(0.25 * s_pitch, -c_a1_q1, s_a1_q1 * t297);
-    let t306 = -t81 + t305;
-    let t307 = mul_add(0.25 * c_pitch, c_a1_q2, s_a1_q2 * t306);
-    let t308 = mul_add(0.25 * c_pitch, -s_a1_q2, c_a1_q2 * t306);
-    let t309 = t81 + t307;
-    let t310 = mul_add(c_a1_q3, t309, s_a1_q3 * t308);
-    let t311 = mul_add(s_a1_q3, -t309, c_a1_q3 * t308);
-    let t312 = mul_add(0.25 * s_pitch, -s_a2_q1, c_a2_q1 * t297);
-    let t313 = -t33 + t312;
-    let t314 = t82 + t313;
-    let t315 = mul_add(0.25 * s_pitch, s_a1_q1, c_a1_q1 * t297);
-    let t316 = -t16 + t315;
-    let t317 = t85 + t316;
-    let t318 = mul_add(1.1 * c_a2_q1, s_a2_q2, -0.5 * c_a2_q2);
-    let t319 = mul_add(1.1 * c_a2_q1, c_a2_q2, 0.5 * s_a2_q2);
-    let t320 = -c_a2_q1 + t318;
-    let t321 = mul_add(c_a2_q3, t320, s_a2_q3 * t319);
-    let t322 = mul_add(s_a2_q3, -t320, c_a2_q3 * t319);
-    let t323 = mul_add(1.1 * c_a1_q1, s_a1_q2, -0.5 * c_a1_q2);
-    let t324 = mul_add(1.1 * c_a1_q1, c_a1_q2, 0.5 * s_a1_q2);
-    let t325 = -c_a1_q1 + t323;
-    let t326 = mul_add(c_a1_q3, t325, s_a1_q3 * t324);
-    let t327 = mul_add(s_a1_q3, -t325, c_a1_q3 * t324);
-    let t328 = mul_add(-1.1, s_a2_q1, t40);
-    let t329 = mul_add(-1.1, s_a1_q1, t23);
-    let t330 = 0.5 * c_roll;
-    let t331 = w_platform_z * t261;
-    let t332 = w_platform_x * t261;
-    let t333 = z_ddot + 9.81;
-    let t334 = mul_add(s_roll, t333, c_roll * t93);
-    y[4][1] = s_pitch * t334;
-    y[4][3] = -c_pitch * t334;
-    let t335 = mul_add(c_roll, t333, -s_roll * t93);
-    let t336 = mul_add(s_pitch, -t335, c_pitch * t92);
-    y[3][3] = mul_add(t334, t6, s_roll * t336);
-    y[5][3] = t336;
-    let t337 = mul_add(c_pitch, t335, s_pitch * t92);
-    y[0][0] = mul_add(t334, -t2, mul_add(t7, t336, t8 * t337));
-    y[1][0] = mul_add(t9, t336, mul_add(t334, t1, t10 * t337));
-    y[2][0] = mul_add(t336, -t6, mul_add(s_roll, t334, t337 * t5));
-    y[3][1] = mul_add(s_roll, -t337, t334 * t5);
-    y[3][2] = mul_add(t337, -t6, -t336 * t5);
-    y[4][2] = mul_add(s_pitch, -t336, c_pitch * t337);
-    y[5][1] = -t337;
-    let t338 = 0.1 * t97;
-    let t339 = 0.25 * t96;
-    let t340 = 0.25 * t95;
-    let t341 = 0.5 * t97;
-    let t342 = t334 + mul_add(0.5, t96, -0.1 * t95);
-    let t343 = mul_add(w_platform_y, t264, -t331) + (t336 + (-t339 + t338));
-    let t344 = mul_add(w_platform_x, -t264, w_platform_z * t260) + t342;
-    let t345 = mul_add(w_platform_y, -t260, t332) + (t337 + (t340 - t341));
-    let t346 = mul_add(s_a1_q1, t344, c_a1_q1 * t343);
-    y[6][11] = -t346;
-    let t347 = mul_add(s_a1_q1, -t343, c_a1_q1 * t344);
-    y[6][10] = t347;
-    let t348 = t230 + (t99 + t346);
-    let t349 = t231 + (-t98 + t347);
-    y[6][17] = c_a1_q2 * t349;
-    y[6][18] = s_a1_q2 * t349;
-    let t350 = (-t54 - t55) + t345;
-    let t351 = mul_add(s_a1_q2, -t350, c_a1_q2 * t348);
-    y[7][18] = t351;
-    let t352 = mul_add(c_a1_q2, t350, s_a1_q2 * t348);
-    y[7][17] = -t352;
-    let t353 = mul_add(w_a1_q2_y, -w_a1_q2_y, -t53) + t351;
-    let t354 = t237 + (t102 + t349);
-    y[6][24] = mul_add(c_a1_q2, t105, mul_add(c_a1_q2, t28, t90 * t354));
-    y[6][25] = mul_add(c_a1_q2, -t104, mul_add(t120, -t354, c_a1_q2 * t30));
-    let t355 = t233 + (-t103 + t352);
-    let t356 = mul_add(s_a1_q3, -t355, c_a1_q3 * t353);
-    y[8][25] = t356;
-    let t357 = mul_add(c_a1_q3, t355, s_a1_q3 * t353);
-    y[8][24] = -t357;
-    let t358 = mul_add(w_platform_y, t266, -t331) + (t336 + (t339 + t338));
-    let t359 = mul_add(w_platform_x, -t266, w_platform_z * t265) + t342;
-    let t360 = mul_add(w_platform_y, -t265, t332) + (t337 + (-t340 - t341));
-    let t361 = mul_add(s_a2_q1, t359, c_a2_q1 * t358);
-    y[9][32] = -t361;
-    let t362 = mul_add(s_a2_q1, -t358, c_a2_q1 * t359);
-    y[9][31] = t362;
-    let t363 = t240 + (t108 + t361);
-    let t364 = t241 + (-t107 + t362);
-    y[9][38] = c_a2_q2 * t364;
-    y[9][39] = s_a2_q2 * t364;
-    let t365 = (-t51 - t52) + t360;
-    let t366 = mul_add(s_a2_q2, -t365, c_a2_q2 * t363);
-    y[10][39] = t366;
-    let t367 = mul_add(c_a2_q2, t365, s_a2_q2 * t363);
-    y[10][38] = -t367;
-    let t368 = mul_add(w_a2_q2_y, -w_a2_q2_y, -t50) + t366;
-    let t369 = t247 + (t111 + t364);
-    y[9][45] = mul_add(c_a2_q2, t114, mul_add(c_a2_q2, t45, t91 * t369));
-    y[9][46] = mul_add(c_a2_q2, -t113, mul_add(t121, -t369, c_a2_q2 * t47));
-    let t370 = t243 + (-t112 + t367);
-    let t371 = mul_add(s_a2_q3, -t370, c_a2_q3 * t368);
-    y[11][46] = t371;
-    let t372 = mul_add(c_a2_q3, t370, s_a2_q3 * t368);
-    y[11][45] = -t372;
-    let t373 = t272 + t12;
-    y[5][59] = -t373;
-    let t374 = t272 - t12;
-    let t375 = -t374;
-    y[5][53] = t375;
-    y[5][56] = t375;
-    let t376 = mul_add(w_a2_q3_z, -t280, w_a2_q3_x * t279);
-    y[3][45] = mul_add(t38, -t372, mul_add(t114, t292, mul_add(w_a2_q3_z, t376, t49 * t369)))
-        - mul_add(t115, t279, w_a2_q3_y * mul_add(w_a2_q3_x, -t292, w_a2_q3_y * t280));
+    let t267 = 0.5 * c_roll;
+    let t268 = w_platform_z * t261;
+    let t269 = w_platform_x * t261;
+    let t270 = z_ddot + 9.81;
+    let t271 = mul_add(s_roll, t270, c_roll * t51);
+    y[4][1] = s_pitch * t271;
+    y[4][3] = -c_pitch * t271;
+    let t272 = mul_add(c_roll, t270, -s_roll * t51);
+    let t273 = mul_add(s_pitch, -t272, c_pitch * t50);
+    y[3][3] = mul_add(t271, t6, s_roll * t273);
+    y[5][3] = t273;
+    let t274 = mul_add(c_pitch, t272, s_pitch * t50);
+    y[0][0] = mul_add(t271, -t2, mul_add(t7, t273, t8 * t274));
+    y[1][0] = mul_add(t9, t273, mul_add(t271, t1, t10 * t274));
+    y[2][0] = mul_add(t273, -t6, mul_add(s_roll, t271, t274 * t5));
+    y[3][1] = mul_add(s_roll, -t274, t271 * t5);
+    y[3][2] = mul_add(t274, -t6, -t273 * t5);
+    y[4][2] = mul_add(s_pitch, -t273, c_pitch * t274);
+    y[5][1] = -t274;
+    let t275 = 0.1 * t55;
+    let t276 = 0.25 * t54;
+    let t277 = 0.25 * t53;
+    let t278 = 0.5 * t55;
+    let t279 = t271 + mul_add(0.5, t54, -0.1 * t53);
+    let t280 = mul_add(w_platform_y, t264, -t268) + (t273 + (-t276 + t275));
+    let t281 = mul_add(w_platform_x, -t264, w_platform_z * t260) + t279;
+    let t282 = mul_add(w_platform_y, -t260, t269) + (t274 + (t277 - t278));
+    let t283 = mul_add(s_a1_q1, t281, c_a1_q1 * t280);
+    y[6][11] = -t283;
+    let t284 = mul_add(s_a1_q1, -t280, c_a1_q1 * t281);
+    y[6][10] = t284;
+    let t285 = t224 + (t57 + t283);
+    let t286 = t226 + (-t56 + t284);
+    y[6][17] = c_a1_q2 * t286;
+    y[6][18] = s_a1_q2 * t286;
+    let t287 = (-t225 - t227) + t282;
+    let t288 = mul_add(s_a1_q2, -t287, c_a1_q2 * t285);
+    y[7][18] = t288;
+    let t289 = mul_add(c_a1_q2, t287, s_a1_q2 * t285);
+    y[7][17] = -t289;
+    let t290 = mul_add(w_a1_q2_y, -w_a1_q2_y, -t229) + t288;
+    let t291 = t234 + (t60 + t286);
+    y[6][24] = mul_add(c_a1_q2, t63, mul_add(c_a1_q2, t28, t88 * t291));
+    y[6][25] = mul_add(c_a1_q2, -t62, mul_add(t89, -t291, c_a1_q2 * t30));
+    let t292 = t230 + (-t61 + t289);
+    let t293 = mul_add(s_a1_q3, -t292, c_a1_q3 * t290);
+    y[8][25] = t293;
+    let t294 = mul_add(c_a1_q3, t292, s_a1_q3 * t290);
+    y[8][24] = -t294;
+    let t295 = mul_add(w_platform_y, t266, -t268) + (t273 + (t276 + t275));
+    let t296 = mul_add(w_platform_x, -t266, w_platform_z * t265) + t279;
+    let t297 = mul_add(w_platform_y, -t265, t269) + (t274 + (-t277 - t278));
+    let t298 = mul_add(s_a2_q1, t296, c_a2_q1 * t295);
+    y[9][32] = -t298;
+    let t299 = mul_add(s_a2_q1, -t295, c_a2_q1 * t296);
+    y[9][31] = t299;
+    let t300 = t237 + (t66 + t298);
+    let t301 = t239 + (-t65 + t299);
+    y[9][38] = c_a2_q2 * t301;
+    y[9][39] = s_a2_q2 * t301;
+    let t302 = (-t238 - t240) + t297;
+    let t303 = mul_add(s_a2_q2, -t302, c_a2_q2 * t300);
+    y[10][39] = t303;
+    let t304 = mul_add(c_a2_q2, t302, s_a2_q2 * t300);
+    y[10][38] = -t304;
+    let t305 = mul_add(w_a2_q2_y, -w_a2_q2_y, -t242) + t303;
+    let t306 = t247 + (t69 + t301);
+    y[9][45] = mul_add(c_a2_q2, t72, mul_add(c_a2_q2, t45, t90 * t306));
+    y[9][46] = mul_add(c_a2_q2, -t71, mul_add(t91, -t306, c_a2_q2 * t47));
+    let t307 = t243 + (-t70 + t304);
+    let t308 = mul_add(s_a2_q3, -t307, c_a2_q3 * t305);
+    y[11][46] = t308;
+    let t309 = mul_add(c_a2_q3, t307, s_a2_q3 * t305);
+    y[11][45] = -t309;
+    let t310 = 0.1 * t11;
+    let t311 = t310 + t12;
+    y[5][59] = -t311;
+    let t312 = t310 - t12;
+    let t313 = -t312;
+    y[5][53] = t313;
+    y[5][56] = t313;
+    let t314 = 0.25 * t11;
+    let t315 = -t254 + t314;
+    let t316 = mul_add(0.5, t12, t310);
+    let t317 = 0.1 * s_roll;
+    let t318 = 0.25 * t12;
+    let t319 = t317 + t318;
+    let t320 = -t254 - t314;
+    let t321 = t317 - t318;
+    let t322 = 0.1 * c_pitch;
+    let t323 = mul_add(0.5, s_pitch, -t322);
+    let t324 = mul_add(s_a1_q1, -t321, c_a1_q1 * t316);
+    let t325 = mul_add(c_a1_q1, t321, s_a1_q1 * t316);
+    let t326 = t21 + t325;
+    let t327 = mul_add(s_a1_q2, t326, c_a1_q2 * t320);
+    let t328 = -t20 + t324;
+    let t329 = mul_add(s_a1_q2, -t320, c_a1_q2 * t326);
+    let t330 = -t21 + t327;
+    let t331 = mul_add(s_a2_q1, -t319, c_a2_q1 * t316);
+    let t332 = mul_add(c_a2_q1, t319, s_a2_q1 * t316);
+    let t333 = t38 + t332;
+    let t334 = mul_add(s_a2_q2, t333, c_a2_q2 * t315);
+    let t335 = -t37 + t331;
+    let t336 = mul_add(s_a2_q2, -t315, c_a2_q2 * t333);
+    let t337 = -t38 + t334;
+    let t338 = mul_add(s_a2_q3, t336, c_a2_q3 * t337);
+    let t339 = t44 + t335;
+    let t340 = mul_add(s_a2_q3, -t337, c_a2_q3 * t336);
+    let t341 = mul_add(w_a2_q3_z, -t340, w_a2_q3_x * t338);
+    y[3][45] = mul_add(t38, -t309, mul_add(t72, t339, mul_add(w_a2_q3_z, t341, t49 * t306)))
+        - mul_add(t73, t338, w_a2_q3_y * mul_add(w_a2_q3_x, -t339, w_a2_q3_y * t340));
     y[3][46] = mul_add(
         t48,
-        -t369,
+        -t306,
         mul_add(
-            t115,
-            t280,
-            mul_add(w_a2_q3_y, mul_add(w_a2_q3_y, -t279, w_a2_q3_z * t292), t38 * t371),
+            t73,
+            t340,
+            mul_add(w_a2_q3_y, mul_add(w_a2_q3_y, -t338, w_a2_q3_z * t339), t38 * t308),
         ),
     )
-        - mul_add(t113, t292, w_a2_q3_x * t376);
-    let t377 = mul_add(w_a2_q2_z, -t277, w_a2_q2_x * t276);
-    y[3][38] = mul_add(t38, -t367, mul_add(t111, t291, mul_add(w_a2_q2_z, t377, t44 * t364)))
-        - mul_add(t112, t276, w_a2_q2_y * mul_add(w_a2_q2_x, -t291, w_a2_q2_y * t277));
+        - mul_add(t71, t339, w_a2_q3_x * t341);
+    let t342 = mul_add(w_a2_q2_z, -t336, w_a2_q2_x * t334);
+    y[3][38] = mul_add(t38, -t304, mul_add(t69, t335, mul_add(w_a2_q2_z, t342, t44 * t301)))
+        - mul_add(t70, t334, w_a2_q2_y * mul_add(w_a2_q2_x, -t335, w_a2_q2_y * t336));
     y[3][39] = mul_add(
         t43,
-        -t364,
+        -t301,
         mul_add(
-            t112,
-            t277,
-            mul_add(w_a2_q2_y, mul_add(w_a2_q2_y, -t276, w_a2_q2_z * t291), t38 * t366),
+            t70,
+            t336,
+            mul_add(w_a2_q2_y, mul_add(w_a2_q2_y, -t334, w_a2_q2_z * t335), t38 * t303),
         ),
     )
-        - mul_add(t110, t291, w_a2_q2_x * t377);
-    let t378 = mul_add(w_a2_q1_x, -t290, w_a2_q1_y * t274);
+        - mul_add(t68, t335, w_a2_q2_x * t342);
+    let t343 = mul_add(w_a2_q1_x, -t331, w_a2_q1_y * t332);
     y[3][31] = mul_add(
         t38,
-        -t360,
+        -t297,
         mul_add(
-            t109,
-            t290,
-            mul_add(w_a2_q1_z, mul_add(w_a2_q1_z, -t274, w_a2_q1_x * t268), t362 * t5),
+            t67,
+            t331,
+            mul_add(w_a2_q1_z, mul_add(w_a2_q1_z, -t332, w_a2_q1_x * t315), t299 * t5),
         ),
     )
-        - mul_add(t108, t268, w_a2_q1_y * t378);
-    y[3][32] = mul_add(t361, -t5, mul_add(t107, t268, mul_add(w_a2_q1_x, t378, t37 * t360)))
-        - mul_add(t109, t274, w_a2_q1_z * mul_add(w_a2_q1_y, -t268, w_a2_q1_z * t290));
-    let t379 = mul_add(w_a1_q3_z, -t289, w_a1_q3_x * t288);
-    y[3][24] = mul_add(t21, -t357, mul_add(t105, t295, mul_add(w_a1_q3_z, t379, t32 * t354)))
-        - mul_add(t106, t288, w_a1_q3_y * mul_add(w_a1_q3_x, -t295, w_a1_q3_y * t289));
+        - mul_add(t66, t315, w_a2_q1_y * t343);
+    y[3][32] = mul_add(t298, -t5, mul_add(t65, t315, mul_add(w_a2_q1_x, t343, t37 * t297)))
+        - mul_add(t67, t332, w_a2_q1_z * mul_add(w_a2_q1_y, -t315, w_a2_q1_z * t331));
+    let t344 = mul_add(s_a1_q3, t329, c_a1_q3 * t330);
+    let t345 = t27 + t328;
+    let t346 = mul_add(s_a1_q3, -t330, c_a1_q3 * t329);
+    let t347 = mul_add(w_a1_q3_z, -t346, w_a1_q3_x * t344);
+    y[3][24] = mul_add(t21, -t294, mul_add(t63, t345, mul_add(w_a1_q3_z, t347, t32 * t291)))
+        - mul_add(t64, t344, w_a1_q3_y * mul_add(w_a1_q3_x, -t345, w_a1_q3_y * t346));
     y[3][25] = mul_add(
         t31,
-        -t354,
+        -t291,
         mul_add(
-            t106,
-            t289,
-            mul_add(w_a1_q3_y, mul_add(w_a1_q3_y, -t288, w_a1_q3_z * t295), t21 * t356),
+            t64,
+            t346,
+            mul_add(w_a1_q3_y, mul_add(w_a1_q3_y, -t344, w_a1_q3_z * t345), t21 * t293),
         ),
     )
-        - mul_add(t104, t295, w_a1_q3_x * t379);
-    let t380 = mul_add(w_a1_q2_z, -t286, w_a1_q2_x * t285);
-    y[3][17] = mul_add(t21, -t352, mul_add(t102, t294, mul_add(w_a1_q2_z, t380, t27 * t349)))
-        - mul_add(t103, t285, w_a1_q2_y * mul_add(w_a1_q2_x, -t294, w_a1_q2_y * t286));
+        - mul_add(t62, t345, w_a1_q3_x * t347);
+    let t348 = mul_add(w_a1_q2_z, -t329, w_a1_q2_x * t327);
+    y[3][17] = mul_add(t21, -t289, mul_add(t60, t328, mul_add(w_a1_q2_z, t348, t27 * t286)))
+        - mul_add(t61, t327, w_a1_q2_y * mul_add(w_a1_q2_x, -t328, w_a1_q2_y * t329));
     y[3][18] = mul_add(
         t26,
-        -t349,
+        -t286,
         mul_add(
-            t103,
-            t286,
-            mul_add(w_a1_q2_y, mul_add(w_a1_q2_y, -t285, w_a1_q2_z * t294), t21 * t351),
+            t61,
+            t329,
+            mul_add(w_a1_q2_y, mul_add(w_a1_q2_y, -t327, w_a1_q2_z * t328), t21 * t288),
         ),
     )
-        - mul_add(t101, t294, w_a1_q2_x * t380);
-    let t381 = mul_add(w_a1_q1_x, -t293, w_a1_q1_y * t283);
+        - mul_add(t59, t328, w_a1_q2_x * t348);
+    let t349 = mul_add(w_a1_q1_x, -t324, w_a1_q1_y * t325);
     y[3][10] = mul_add(
         t21,
-        -t345,
+        -t282,
         mul_add(
-            t100,
-            t293,
-            mul_add(w_a1_q1_z, mul_add(w_a1_q1_z, -t283, w_a1_q1_x * t281), t347 * t5),
+            t58,
+            t324,
+            mul_add(w_a1_q1_z, mul_add(w_a1_q1_z, -t325, w_a1_q1_x * t320), t284 * t5),
         ),
     )
-        - mul_add(t99, t281, w_a1_q1_y * t381);
-    y[3][11] = mul_add(t346, -t5, mul_add(t98, t281, mul_add(w_a1_q1_x, t381, t20 * t345)))
-        - mul_add(t100, t283, w_a1_q1_z * mul_add(w_a1_q1_y, -t281, w_a1_q1_z * t293));
-    let t382 = mul_add(w_a2_q3_z, -t304, w_a2_q3_x * t303);
-    y[4][45] = mul_add(t114, t314, mul_add(w_a2_q3_z, t382, mul_add(t372, t34, t84 * t369)))
-        - mul_add(t115, t303, w_a2_q3_y * mul_add(w_a2_q3_x, -t314, w_a2_q3_y * t304));
+        - mul_add(t57, t320, w_a1_q1_y * t349);
+    y[3][11] = mul_add(t283, -t5, mul_add(t56, t320, mul_add(w_a1_q1_x, t349, t20 * t282)))
+        - mul_add(t58, t325, w_a1_q1_z * mul_add(w_a1_q1_y, -t320, w_a1_q1_z * t324));
+    let t350 = mul_add(0.25 * s_pitch, s_a1_q1, c_a1_q1 * t323);
+    let t351 = mul_add(0.25 * s_pitch, -c_a1_q1, s_a1_q1 * t323);
+    let t352 = -t80 + t351;
+    let t353 = mul_add(0.25 * c_pitch, c_a1_q2, s_a1_q2 * t352);
+    let t354 = -t16 + t350;
+    let t355 = mul_add(0.25 * c_pitch, -s_a1_q2, c_a1_q2 * t352);
+    let t356 = t80 + t353;
+    let t357 = mul_add(0.25 * s_pitch, -s_a2_q1, c_a2_q1 * t323);
+    let t358 = mul_add(0.25 * s_pitch, c_a2_q1, s_a2_q1 * t323);
+    let t359 = -t75 + t358;
+    let t360 = mul_add(0.25 * c_pitch, -c_a2_q2, s_a2_q2 * t359);
+    let t361 = -t33 + t357;
+    let t362 = mul_add(0.25 * c_pitch, s_a2_q2, c_a2_q2 * t359);
+    let t363 = t75 + t360;
+    let t364 = mul_add(s_a2_q3, t362, c_a2_q3 * t363);
+    let t365 = t74 + t361;
+    let t366 = mul_add(s_a2_q3, -t363, c_a2_q3 * t362);
+    let t367 = mul_add(w_a2_q3_z, -t366, w_a2_q3_x * t364);
+    y[4][45] = mul_add(t72, t365, mul_add(w_a2_q3_z, t367, mul_add(t309, t34, t77 * t306)))
+        - mul_add(t73, t364, w_a2_q3_y * mul_add(w_a2_q3_x, -t365, w_a2_q3_y * t366));
     y[4][46] = mul_add(
-        t116,
-        -t369,
+        t78,
+        -t306,
         mul_add(
-            t371,
+            t308,
             -t34,
-            mul_add(t115, t304, w_a2_q3_y * mul_add(w_a2_q3_y, -t303, w_a2_q3_z * t314)),
+            mul_add(t73, t366, w_a2_q3_y * mul_add(w_a2_q3_y, -t364, w_a2_q3_z * t365)),
         ),
     )
-        - mul_add(t113, t314, w_a2_q3_x * t382);
-    let t383 = mul_add(w_a2_q2_z, -t301, w_a2_q2_x * t300);
-    y[4][38] = mul_add(t111, t313, mul_add(w_a2_q2_z, t383, mul_add(t367, t34, t82 * t364)))
-        - mul_add(t112, t300, w_a2_q2_y * mul_add(w_a2_q2_x, -t313, w_a2_q2_y * t301));
+        - mul_add(t71, t365, w_a2_q3_x * t367);
+    let t368 = mul_add(w_a2_q2_z, -t362, w_a2_q2_x * t360);
+    y[4][38] = mul_add(t69, t361, mul_add(w_a2_q2_z, t368, mul_add(t304, t34, t74 * t301)))
+        - mul_add(t70, t360, w_a2_q2_y * mul_add(w_a2_q2_x, -t361, w_a2_q2_y * t362));
     y[4][39] = mul_add(
-        t83,
-        -t364,
+        t76,
+        -t301,
         mul_add(
-            t366,
+            t303,
             -t34,
-            mul_add(t112, t301, w_a2_q2_y * mul_add(w_a2_q2_y, -t300, w_a2_q2_z * t313)),
+            mul_add(t70, t362, w_a2_q2_y * mul_add(w_a2_q2_y, -t360, w_a2_q2_z * t361)),
         ),
     )
-        - mul_add(t110, t313, w_a2_q2_x * t383);
-    let t384 = mul_add(w_a2_q1_x, -t312, w_a2_q1_y * t298);
+        - mul_add(t68, t361, w_a2_q2_x * t368);
+    let t369 = mul_add(w_a2_q1_x, -t357, w_a2_q1_y * t358);
     y[4][31] = mul_add(
-        t109,
-        t312,
+        t67,
+        t357,
         mul_add(
             w_a2_q1_z,
-            mul_add(0.25 * c_pitch, -w_a2_q1_x, -w_a2_q1_z * t298),
-            mul_add(t360, t34, s_pitch * t362),
+            mul_add(0.25 * c_pitch, -w_a2_q1_x, -w_a2_q1_z * t358),
+            mul_add(t297, t34, s_pitch * t299),
         ),
     )
-        - mul_add(0.25 * c_pitch, -t108, w_a2_q1_y * t384);
+        - mul_add(0.25 * c_pitch, -t66, w_a2_q1_y * t369);
     y[4][32] = mul_add(
         w_a2_q1_z,
-        -mul_add(0.25 * c_pitch, w_a2_q1_y, w_a2_q1_z * t312),
-        mul_add(s_pitch, -t361, mul_add(w_a2_q1_x, t384, t360 * t33)),
+        -mul_add(0.25 * c_pitch, w_a2_q1_y, w_a2_q1_z * t357),
+        mul_add(s_pitch, -t298, mul_add(w_a2_q1_x, t369, t297 * t33)),
     )
-        - mul_add(0.25 * c_pitch, t107, t109 * t298);
-    let t385 = mul_add(w_a1_q3_z, -t311, w_a1_q3_x * t310);
-    y[4][24] = mul_add(t105, t317, mul_add(w_a1_q3_z, t385, mul_add(t357, t17, t87 * t354)))
-        - mul_add(t106, t310, w_a1_q3_y * mul_add(w_a1_q3_x, -t317, w_a1_q3_y * t311));
+        - mul_add(0.25 * c_pitch, t65, t67 * t358);
+    let t370 = mul_add(s_a1_q3, t355, c_a1_q3 * t356);
+    let t371 = t79 + t354;
+    let t372 = mul_add(s_a1_q3, -t356, c_a1_q3 * t355);
+    let t373 = mul_add(w_a1_q3_z, -t372, w_a1_q3_x * t370);
+    y[4][24] = mul_add(t63, t371, mul_add(w_a1_q3_z, t373, mul_add(t294, t17, t82 * t291)))
+        - mul_add(t64, t370, w_a1_q3_y * mul_add(w_a1_q3_x, -t371, w_a1_q3_y * t372));
     y[4][25] = mul_add(
-        t117,
-        -t354,
+        t83,
+        -t291,
         mul_add(
-            t356,
+            t293,
             -t17,
-            mul_add(t106, t311, w_a1_q3_y * mul_add(w_a1_q3_y, -t310, w_a1_q3_z * t317)),
+            mul_add(t64, t372, w_a1_q3_y * mul_add(w_a1_q3_y, -t370, w_a1_q3_z * t371)),
         ),
     )
-        - mul_add(t104, t317, w_a1_q3_x * t385);
-    let t386 = mul_add(w_a1_q2_z, -t308, w_a1_q2_x * t307);
-    y[4][17] = mul_add(t102, t316, mul_add(w_a1_q2_z, t386, mul_add(t352, t17, t85 * t349)))
-        - mul_add(t103, t307, w_a1_q2_y * mul_add(w_a1_q2_x, -t316, w_a1_q2_y * t308));
+        - mul_add(t62, t371, w_a1_q3_x * t373);
+    let t374 = mul_add(w_a1_q2_z, -t355, w_a1_q2_x * t353);
+    y[4][17] = mul_add(t60, t354, mul_add(w_a1_q2_z, t374, mul_add(t289, t17, t79 * t286)))
+        - mul_add(t61, t353, w_a1_q2_y * mul_add(w_a1_q2_x, -t354, w_a1_q2_y * t355));
     y[4][18] = mul_add(
-        t86,
-        -t349,
+        t81,
+        -t286,
         mul_add(
-            t351,
+            t288,
             -t17,
-            mul_add(t103, t308, w_a1_q2_y * mul_add(w_a1_q2_y, -t307, w_a1_q2_z * t316)),
+            mul_add(t61, t355, w_a1_q2_y * mul_add(w_a1_q2_y, -t353, w_a1_q2_z * t354)),
         ),
     )
-        - mul_add(t101, t316, w_a1_q2_x * t386);
-    let t387 = mul_add(w_a1_q1_x, -t315, w_a1_q1_y * t305);
+        - mul_add(t59, t354, w_a1_q2_x * t374);
+    let t375 = mul_add(w_a1_q1_x, -t350, w_a1_q1_y * t351);
     y[4][10] = mul_add(
-        t100,
-        t315,
+        t58,
+        t350,
         mul_add(
             w_a1_q1_z,
-            mul_add(0.25 * c_pitch, w_a1_q1_x, -w_a1_q1_z * t305),
-            mul_add(t345, t17, s_pitch * t347),
+            mul_add(0.25 * c_pitch, w_a1_q1_x, -w_a1_q1_z * t351),
+            mul_add(t282, t17, s_pitch * t284),
         ),
     )
-        - mul_add(0.25 * c_pitch, t99, w_a1_q1_y * t387);
+        - mul_add(0.25 * c_pitch, t57, w_a1_q1_y * t375);
     y[4][11] = mul_add(
         w_a1_q1_z,
-        -mul_add(0.25 * c_pitch, -w_a1_q1_y, w_a1_q1_z * t315),
-        mul_add(s_pitch, -t346, mul_add(w_a1_q1_x, t387, t345 * t16)),
+        -mul_add(0.25 * c_pitch, -w_a1_q1_y, w_a1_q1_z * t350),
+        mul_add(s_pitch, -t283, mul_add(w_a1_q1_x, t375, t282 * t16)),
     )
-        - mul_add(0.25 * c_pitch, -t98, t100 * t305);
-    let t388 = mul_add(w_a2_q3_z, -t322, w_a2_q3_x * t321);
-    y[5][45] = mul_add(c_a2_q1, -t372, mul_add(t114, t328, mul_add(w_a2_q3_z, t388, t88 * t369)))
-        - mul_add(t115, t321, w_a2_q3_y * mul_add(w_a2_q3_x, -t328, w_a2_q3_y * t322));
+        - mul_add(0.25 * c_pitch, -t56, t58 * t351);
+    let t376 = mul_add(1.1 * c_a1_q1, s_a1_q2, -0.5 * c_a1_q2);
+    let t377 = mul_add(1.1 * c_a1_q1, c_a1_q2, 0.5 * s_a1_q2);
+    let t378 = -c_a1_q1 + t376;
+    let t379 = mul_add(1.1 * c_a2_q1, s_a2_q2, -0.5 * c_a2_q2);
+    let t380 = mul_add(1.1 * c_a2_q1, c_a2_q2, 0.5 * s_a2_q2);
+    let t381 = -c_a2_q1 + t379;
+    let t382 = mul_add(s_a2_q3, t380, c_a2_q3 * t381);
+    let t383 = mul_add(-1.1, s_a2_q1, t40);
+    let t384 = mul_add(s_a2_q3, -t381, c_a2_q3 * t380);
+    let t385 = mul_add(w_a2_q3_z, -t384, w_a2_q3_x * t382);
+    y[5][45] = mul_add(c_a2_q1, -t309, mul_add(t72, t383, mul_add(w_a2_q3_z, t385, t84 * t306)))
+        - mul_add(t73, t382, w_a2_q3_y * mul_add(w_a2_q3_x, -t383, w_a2_q3_y * t384));
     y[5][46] = mul_add(
-        t118,
-        -t369,
+        t85,
+        -t306,
         mul_add(
-            t115,
-            t322,
-            mul_add(w_a2_q3_y, mul_add(w_a2_q3_y, -t321, w_a2_q3_z * t328), c_a2_q1 * t371),
+            t73,
+            t384,
+            mul_add(w_a2_q3_y, mul_add(w_a2_q3_y, -t382, w_a2_q3_z * t383), c_a2_q1 * t308),
         ),
     )
-        - mul_add(t113, t328, w_a2_q3_x * t388);
-    let t389 = mul_add(w_a2_q2_z, -t319, w_a2_q2_x * t318);
+        - mul_add(t71, t383, w_a2_q3_x * t385);
+    let t386 = mul_add(w_a2_q2_z, -t380, w_a2_q2_x * t379);
     y[5][38] = mul_add(
         w_a2_q2_y,
-        -mul_add(1.1 * s_a2_q1, w_a2_q2_x, w_a2_q2_y * t319),
-        mul_add(c_a2_q1, -t367, mul_add(w_a2_q2_z, t389, t364 * t40)),
+        -mul_add(1.1 * s_a2_q1, w_a2_q2_x, w_a2_q2_y * t380),
+        mul_add(c_a2_q1, -t304, mul_add(w_a2_q2_z, t386, t301 * t40)),
     )
-        - mul_add(1.1 * s_a2_q1, t111, t112 * t318);
+        - mul_add(1.1 * s_a2_q1, t69, t70 * t379);
     y[5][39] = mul_add(
-        t364,
+        t301,
         -t39,
         mul_add(
-            t112,
-            t319,
+            t70,
+            t380,
             mul_add(
                 w_a2_q2_y,
-                mul_add(1.1 * s_a2_q1, -w_a2_q2_z, -w_a2_q2_y * t318),
-                c_a2_q1 * t366,
+                mul_add(1.1 * s_a2_q1, -w_a2_q2_z, -w_a2_q2_y * t379),
+                c_a2_q1 * t303,
             ),
         ),
     )
-        - mul_add(1.1 * s_a2_q1, -t110, w_a2_q2_x * t389);
-    let t390 = 0.1 * mul_add(c_a2_q1, w_a2_q1_y, s_a2_q1 * w_a2_q1_x);
+        - mul_add(1.1 * s_a2_q1, -t68, w_a2_q2_x * t386);
+    let t387 = 0.1 * mul_add(c_a2_q1, w_a2_q1_y, s_a2_q1 * w_a2_q1_x);
     y[5][31] = mul_add(
         c_a2_q1,
-        -t360,
-        mul_add(w_a2_q1_z, mul_add(0.1, -t35, -0.5 * w_a2_q1_x), mul_add(0.1, -t218, 0.5 * t108)),
+        -t297,
+        mul_add(w_a2_q1_z, mul_add(0.1, -t35, -0.5 * w_a2_q1_x), mul_add(0.1, -t212, 0.5 * t66)),
     )
-        - w_a2_q1_y * t390;
-    y[5][32] = mul_add(w_a2_q1_x, t390, mul_add(s_a2_q1, t360, mul_add(0.1, -t217, -0.5 * t107)))
+        - w_a2_q1_y * t387;
+    y[5][32] = mul_add(w_a2_q1_x, t387, mul_add(s_a2_q1, t297, mul_add(0.1, -t211, -0.5 * t65)))
         - w_a2_q1_z * mul_add(0.1, -t36, 0.5 * w_a2_q1_y);
-    let t391 = mul_add(w_a1_q3_z, -t327, w_a1_q3_x * t326);
-    y[5][24] = mul_add(c_a1_q1, -t357, mul_add(t105, t329, mul_add(w_a1_q3_z, t391, t89 * t354)))
-        - mul_add(t106, t326, w_a1_q3_y * mul_add(w_a1_q3_x, -t329, w_a1_q3_y * t327));
+    let t388 = mul_add(s_a1_q3, t377, c_a1_q3 * t378);
+    let t389 = mul_add(-1.1, s_a1_q1, t23);
+    let t390 = mul_add(s_a1_q3, -t378, c_a1_q3 * t377);
+    let t391 = mul_add(w_a1_q3_z, -t390, w_a1_q3_x * t388);
+    y[5][24] = mul_add(c_a1_q1, -t294, mul_add(t63, t389, mul_add(w_a1_q3_z, t391, t86 * t291)))
+        - mul_add(t64, t388, w_a1_q3_y * mul_add(w_a1_q3_x, -t389, w_a1_q3_y * t390));
     y[5][25] = mul_add(
-        t119,
-        -t354,
+        t87,
+        -t291,
         mul_add(
-            t106,
-            t327,
-            mul_add(w_a1_q3_y, mul_add(w_a1_q3_y, -t326, w_a1_q3_z * t329), c_a1_q1 * t356),
+            t64,
+            t390,
+            mul_add(w_a1_q3_y, mul_add(w_a1_q3_y, -t388, w_a1_q3_z * t389), c_a1_q1 * t293),
         ),
     )
-        - mul_add(t104, t329, w_a1_q3_x * t391);
-    let t392 = mul_add(w_a1_q2_z, -t324, w_a1_q2_x * t323);
+        - mul_add(t62, t389, w_a1_q3_x * t391);
+    let t392 = mul_add(w_a1_q2_z, -t377, w_a1_q2_x * t376);
     y[5][17] = mul_add(
         w_a1_q2_y,
-        -mul_add(1.1 * s_a1_q1, w_a1_q2_x, w_a1_q2_y * t324),
-        mul_add(c_a1_q1, -t352, mul_add(w_a1_q2_z, t392, t349 * t23)),
+        -mul_add(1.1 * s_a1_q1, w_a1_q2_x, w_a1_q2_y * t377),
+        mul_add(c_a1_q1, -t289, mul_add(w_a1_q2_z, t392, t286 * t23)),
     )
-        - mul_add(1.1 * s_a1_q1, t102, t103 * t323);
+        - mul_add(1.1 * s_a1_q1, t60, t61 * t376);
     y[5][18] = mul_add(
-        t349,
+        t286,
         -t22,
         mul_add(
-            t103,
-            t324,
+            t61,
+            t377,
             mul_add(
                 w_a1_q2_y,
-                mul_add(1.1 * s_a1_q1, -w_a1_q2_z, -w_a1_q2_y * t323),
-                c_a1_q1 * t351,
+                mul_add(1.1 * s_a1_q1, -w_a1_q2_z, -w_a1_q2_y * t376),
+                c_a1_q1 * t288,
             ),
         ),
     )
-        - mul_add(1.1 * s_a1_q1, -t101, w_a1_q2_x * t392);
+        - mul_add(1.1 * s_a1_q1, -t59, w_a1_q2_x * t392);
     let t393 = 0.1 * mul_add(c_a1_q1, w_a1_q1_y, s_a1_q1 * w_a1_q1_x);
     y[5][10] = mul_add(
         c_a1_q1,
-        -t345,
-        mul_add(w_a1_q1_z, mul_add(0.1, -t18, -0.5 * w_a1_q1_x), mul_add(0.1, -t227, 0.5 * t99)),
+        -t282,
+        mul_add(w_a1_q1_z, mul_add(0.1, -t18, -0.5 * w_a1_q1_x), mul_add(0.1, -t221, 0.5 * t57)),
     )
         - w_a1_q1_y * t393;
-    y[5][11] = mul_add(w_a1_q1_x, t393, mul_add(s_a1_q1, t345, mul_add(0.1, -t226, -0.5 * t98)))
+    y[5][11] = mul_add(w_a1_q1_x, t393, mul_add(s_a1_q1, t282, mul_add(0.1, -t220, -0.5 * t56)))
         - w_a1_q1_z * mul_add(0.1, -t19, 0.5 * w_a1_q1_y);
     let t394 = mul_add(s_a1_q3, -w_a1_q3_z, -c_a1_q3 * w_a1_q3_x);
-    y[7][24] = mul_add(s_a1_q3, -t29, mul_add(c_a1_q3, t106, mul_add(w_a1_q3_z, t394, -t357)));
-    y[7][25] = mul_add(w_a1_q3_x, -t394, mul_add(s_a1_q3, t106, mul_add(c_a1_q3, t29, t356)));
+    y[7][24] = mul_add(s_a1_q3, -t29, mul_add(c_a1_q3, t64, mul_add(w_a1_q3_z, t394, -t294)));
+    y[7][25] = mul_add(w_a1_q3_x, -t394, mul_add(s_a1_q3, t64, mul_add(c_a1_q3, t29, t293)));
     let t395 = mul_add(s_a2_q3, -w_a2_q3_z, -c_a2_q3 * w_a2_q3_x);
-    y[10][45] = mul_add(s_a2_q3, -t46, mul_add(c_a2_q3, t115, mul_add(w_a2_q3_z, t395, -t372)));
-    y[10][46] = mul_add(w_a2_q3_x, -t395, mul_add(s_a2_q3, t115, mul_add(c_a2_q3, t46, t371)));
-    let t396 = s_roll * (-t296 - s_pitch);
-    let t397 = t330 - t396;
+    y[10][45] = mul_add(s_a2_q3, -t46, mul_add(c_a2_q3, t73, mul_add(w_a2_q3_z, t395, -t309)));
+    y[10][46] = mul_add(w_a2_q3_x, -t395, mul_add(s_a2_q3, t73, mul_add(c_a2_q3, t46, t308)));
+    let t396 = s_roll * (-t322 - s_pitch);
+    let t397 = t267 - t396;
     y[4][53] = -t397;
-    let t398 = mul_add(pitch_dot, t374, z_dot);
+    let t398 = mul_add(pitch_dot, t312, z_dot);
     let t399 = -h_front_left + (z + (-t257 - t256));
     y[2][52] = t399;
     y[4][52] = t397 * t399;
-    y[5][52] = t374 * t399;
+    y[5][52] = t312 * t399;
     let t400 = -hd_front_left + mul_add(roll_dot, t397, t398);
     y[2][54] = t400;
     y[4][54] = t397 * t400;
-    y[5][54] = t374 * t400;
-    let t401 = -t330 - t396;
+    y[5][54] = t312 * t400;
+    let t401 = -t267 - t396;
     y[4][56] = -t401;
     let t402 = -h_front_right + (z + (-t257 - t255));
     y[2][55] = t402;
     y[4][55] = t401 * t402;
-    y[5][55] = t374 * t402;
+    y[5][55] = t312 * t402;
     let t403 = -hd_front_right + mul_add(roll_dot, t401, t398);
     y[2][57] = t403;
     y[4][57] = t401 * t403;
-    y[5][57] = t374 * t403;
-    let t404 = s_roll * (-t296 + s_pitch);
-    let t405 = t330 - t404;
+    y[5][57] = t312 * t403;
+    let t404 = s_roll * (-t322 + s_pitch);
+    let t405 = t267 - t404;
     y[4][59] = -t405;
-    let t406 = mul_add(pitch_dot, t373, z_dot);
+    let t406 = mul_add(pitch_dot, t311, z_dot);
     let t407 = -h_rear_left + (z + (-t257 + t255));
     y[2][58] = t407;
     y[4][58] = t405 * t407;
-    y[5][58] = t373 * t407;
+    y[5][58] = t311 * t407;
     let t408 = -hd_rear_left + mul_add(roll_dot, t405, t406);
     y[2][60] = t408;
     y[4][60] = t405 * t408;
-    y[5][60] = t373 * t408;
-    let t409 = -t330 - t404;
+    y[5][60] = t311 * t408;
+    let t409 = -t267 - t404;
     let t410 = -h_rear_right + (z + (-t257 + t256));
     y[2][61] = t410;
     y[4][61] = t409 * t410;
-    y[5][61] = t373 * t410;
+    y[5][61] = t311 * t410;
     let t411 = -hd_rear_right + mul_add(roll_dot, t409, t406);
     y[2][62] = t411;
     y[4][62] = t409 * t411;
-    y[5][62] = t373 * t411;
+    y[5][62] = t311 * t411;
 }
 
 /// The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β` at the model file's geometry (`BASE_REGRESSOR_GEOMETRY`), with the coefficients found there.
@@ -4210,16 +4210,28 @@ pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
     beta[38] = p.a2_q3_mass + t4;
     let t5 = p.a2_q3_mass * p.a2_q3_com_x;
     beta[45] = t5;
-    let t6 = t3;
-    let t7 = t0;
+    let t6 = t0;
+    let t7 = p.a1_q1_com_z * t0;
+    let t8 = p.a1_q1_inertia_yy + t7;
+    let t9 = p.a1_q2_com_x * t1;
+    beta[22] = p.a1_q3_mass + (p.a1_q2_inertia_yy + t9);
+    let t10 = p.a1_q3_mass + (p.a1_q2_inertia_zz + t9);
+    beta[19] = -t10;
+    let t11 = p.a1_q3_com_x * t2;
+    beta[29] = p.a1_q3_inertia_yy + t11;
+    let t12 = p.a1_q3_inertia_zz + t11;
+    beta[12] = (p.a1_q1_inertia_xx + t7) - t8 + t12 + t10;
+    beta[16] = t12 + t10;
+    beta[26] = -t12;
+    let t13 = t3;
     beta[3] = mul_add(
         1.1,
         p.a1_q2_mass + p.a1_q3_mass + p.a2_q2_mass + p.a2_q3_mass,
-        mul_add(0.1, p.a1_q1_mass + p.a2_q1_mass, t6 + t7),
+        mul_add(0.1, p.a1_q1_mass + p.a2_q1_mass, t6 + t13),
     );
     beta[6] = mul_add(
         0.5,
-        -(t6 + t7),
+        -(t6 + t13),
         mul_add(
             0.55,
             -(p.a1_q2_mass + p.a1_q3_mass + p.a2_q2_mass + p.a2_q3_mass),
@@ -4228,45 +4240,33 @@ pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
     );
     beta[8] = mul_add(
         0.25,
-        t6 - t7,
+        -(t6 - t13),
         mul_add(
             0.275,
             -(p.a1_q2_mass + p.a1_q3_mass - p.a2_q2_mass - p.a2_q3_mass),
             -0.025 * (p.a1_q1_mass - p.a2_q1_mass),
         ),
     );
-    let t8 = p.a1_q2_com_x * t1;
-    beta[22] = p.a1_q3_mass + (p.a1_q2_inertia_yy + t8);
-    let t9 = p.a1_q3_com_x * t2;
-    beta[29] = p.a1_q3_inertia_yy + t9;
-    let t10 = p.a2_q2_com_x * t4;
-    beta[43] = p.a2_q3_mass + (p.a2_q2_inertia_yy + t10);
-    let t11 = p.a2_q3_com_x * t5;
-    beta[50] = p.a2_q3_inertia_yy + t11;
-    let t12 = p.a1_q1_com_z * t0;
-    let t13 = p.a1_q1_inertia_yy + t12;
-    let t14 = p.a1_q3_mass + (p.a1_q2_inertia_zz + t8);
-    beta[19] = -t14;
-    let t15 = p.a1_q3_inertia_zz + t9;
-    beta[12] = (p.a1_q1_inertia_xx + t12) - t13 + t15 + t14;
-    beta[16] = t15 + t14;
-    beta[26] = -t15;
-    let t16 = p.a2_q1_com_z * t3;
-    let t17 = p.a2_q1_inertia_yy + t16;
-    let t18 = t13 + t17;
-    let t19 = p.a2_q3_mass + (p.a2_q2_inertia_zz + t10);
-    beta[40] = -t19;
-    let t20 = p.a2_q3_inertia_zz + t11;
-    beta[33] = (p.a2_q1_inertia_xx + t16) - t17 + t20 + t19;
-    beta[37] = t20 + t19;
+    let t14 = p.a2_q1_com_z * t3;
+    let t15 = p.a2_q1_inertia_yy + t14;
+    let t16 = t8 + t15;
+    let t17 = p.a2_q2_com_x * t4;
+    beta[43] = p.a2_q3_mass + (p.a2_q2_inertia_yy + t17);
+    let t18 = p.a2_q3_mass + (p.a2_q2_inertia_zz + t17);
+    beta[40] = -t18;
+    let t19 = p.a2_q3_com_x * t5;
+    beta[50] = p.a2_q3_inertia_yy + t19;
+    let t20 = p.a2_q3_inertia_zz + t19;
+    beta[33] = (p.a2_q1_inertia_xx + t14) - t15 + t20 + t18;
+    beta[37] = t20 + t18;
     beta[47] = -t20;
     let t21 = p.rear_right_stiffness * p.rear_right_free_length;
     beta[53] = mul_add(p.front_left_stiffness, p.front_left_free_length, -t21);
     beta[56] = mul_add(p.front_right_stiffness, p.front_right_free_length, t21);
     beta[59] = mul_add(p.rear_left_stiffness, p.rear_left_free_length, t21);
-    let t22 = mul_add(0.2, t7, 0.2 * t6);
-    beta[4] = mul_add(0.0725, p.a1_q1_mass + p.a2_q1_mass, p.platform_inertia_xx + t18 + t22)
+    let t22 = mul_add(0.2, t13, 0.2 * t6);
+    beta[4] = mul_add(0.0725, p.a1_q1_mass + p.a2_q1_mass, p.platform_inertia_xx + t16 + t22)
         + 1.2725 * (p.a1_q2_mass + p.a1_q3_mass + p.a2_q2_mass + p.a2_q3_mass);
-    beta[7] = mul_add(0.26, p.a1_q1_mass + p.a2_q1_mass, p.platform_inertia_yy + t18 + t22)
+    beta[7] = mul_add(0.26, p.a1_q1_mass + p.a2_q1_mass, p.platform_inertia_yy + t16 + t22)
         + 1.46 * (p.a1_q2_mass + p.a1_q3_mass + p.a2_q2_mass + p.a2_q3_mass);
 }

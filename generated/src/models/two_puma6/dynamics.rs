@@ -17,7 +17,7 @@
 //   forward_dynamics             2369 add  3008 mul  18 div  30 sin/cos
 //   forward_dynamics_and_factor  2369 add  3008 mul  18 div  30 sin/cos
 //   suspension                     60 add    76 mul   0 div   4 sin/cos
-// Content sha256: bf86182cac1d59ffb6a791a24f4708f98a0e549469ccf79cbcf2a1a8e59bcd6d
+// Content sha256: 12c98f2e445c2040386a574eccfc5156ac700930b3b47577dc910c41f7297ef0
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -178,1197 +178,1197 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t25 = s_a2_q6 * s_a2_q6;
     let t26 = c_a2_q6 * s_a2_q6;
     let t27 = p.a2_q6_mass * p.a2_q6_com_z;
-    let t28 = s_a2_q5 * p.a2_q6_inertia_zz;
-    let t29 = p.object_mass * p.object_com_z;
-    let t30 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
-    h[16][17] = t30;
-    h[17][16] = t30;
-    let t31 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-    h[11][11] = t31;
-    let t32 = s_a1_q5 * t31;
-    let t33 = 0.00000000000000006123233995736766 * t31;
-    h[10][11] = t33;
-    h[11][10] = t33;
-    let t34 = 0.000000000000000000000000000000003749399456654644 * t31;
-    let t35 = c_a1_q5 * t31;
-    let t36 = t34 + t35;
-    h[9][11] = t36;
-    h[11][9] = t36;
-    let t37 = mul_add(0.00000000000000006123233995736766, t35, -t33);
-    let t38 = c_a1_q4 * t37;
-    let t39 = s_a1_q4 * t32;
-    let t40 = mul_add(0.00000000000000006123233995736766, t36, -t38) + t39;
-    h[7][11] = t40;
-    h[11][7] = t40;
-    h[8][11] = t40;
-    h[11][8] = t40;
-    let t41 = mul_add(0.00000000000000006123233995736766, t38 - t39, t36);
-    let t42 = mul_add(s_a1_q4, -t37, -c_a1_q4 * t32);
-    let t43 = mul_add(s_a1_q3, t42, c_a1_q3 * t41);
-    let t44 = c_a1_q2 * t43;
-    let t45 = mul_add(s_a1_q3, -t41, c_a1_q3 * t42);
-    let t46 = s_a1_q2 * t45;
-    let t47 = mul_add(0.00000000000000006123233995736766, t40, t44) + t46;
-    h[6][11] = t47;
-    h[11][6] = t47;
-    let t48 = mul_add(0.00000000000000006123233995736766, t44 + t46, -t40);
-    let t49 = mul_add(s_a1_q2, -t43, c_a1_q2 * t45);
-    let t50 = mul_add(s_a1_q1, t49, c_a1_q1 * t48);
-    h[5][11] = t50;
-    h[11][5] = t50;
-    let t51 = mul_add(s_a1_q1, -t48, c_a1_q1 * t49);
-    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t51, c_pitch * t47), s_roll * t50);
-    h[3][11] = h_3_11;
-    h[11][3] = h_3_11;
-    let h_4_11 = mul_add(c_pitch, t51, s_pitch * t47);
-    h[4][11] = h_4_11;
-    h[11][4] = h_4_11;
-    let t52 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
-    let t53 = c_a2_q5 * p.a2_q6_inertia_zz;
-    let t54 = t52 + t53;
-    h[15][17] = t54;
-    h[17][15] = t54;
-    let t55 = mul_add(0.00000000000000006123233995736766, t53, -t30);
-    let t56 = c_a2_q4 * t55;
-    let t57 = s_a2_q4 * t28;
-    let t58 = mul_add(0.00000000000000006123233995736766, t54, -t56) + t57;
-    h[13][17] = t58;
-    h[17][13] = t58;
-    h[14][17] = t58;
-    h[17][14] = t58;
-    let t59 = mul_add(0.00000000000000006123233995736766, t56 - t57, t54);
-    let t60 = mul_add(s_a2_q4, -t55, -c_a2_q4 * t28);
-    let t61 = mul_add(s_a2_q3, t60, c_a2_q3 * t59);
-    let t62 = c_a2_q2 * t61;
-    let t63 = mul_add(s_a2_q3, -t59, c_a2_q3 * t60);
-    let t64 = s_a2_q2 * t63;
-    let t65 = mul_add(0.00000000000000006123233995736766, t58, t62) + t64;
-    h[12][17] = t65;
-    h[17][12] = t65;
-    let t66 = mul_add(0.00000000000000006123233995736766, t62 + t64, -t58);
-    let t67 = mul_add(s_a2_q2, -t61, c_a2_q2 * t63);
-    let t68 = mul_add(s_a2_q1, t67, c_a2_q1 * t66);
-    h[5][17] = t68;
-    h[17][5] = t68;
-    let t69 = mul_add(s_a2_q1, -t66, c_a2_q1 * t67);
-    let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t69, c_pitch * t65), s_roll * t68);
-    h[3][17] = h_3_17;
-    h[17][3] = h_3_17;
-    let h_4_17 = mul_add(c_pitch, t69, s_pitch * t65);
-    h[4][17] = h_4_17;
-    h[17][4] = h_4_17;
-    let t70 = p.a1_q2_mass * mul_add(
+    let t28 = c_a2_q5 * p.a2_q6_inertia_zz;
+    let t29 = s_a2_q5 * p.a2_q6_inertia_zz;
+    let t30 = p.object_mass * p.object_com_z;
+    let t31 = p.a1_q2_mass * mul_add(
         p.a1_q2_com_z,
         p.a1_q2_com_z,
         mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
     );
-    let t71 = p.a1_q3_mass * mul_add(p.a1_q3_com_z, p.a1_q3_com_z, p.a1_q3_com_y * p.a1_q3_com_y);
-    let t72 = p.a1_q4_com_z * t11;
-    let t73 = p.a1_q6_com_z * t15;
-    let t74 = p.a2_q2_mass * mul_add(
+    let t32 = p.a1_q3_mass * mul_add(p.a1_q3_com_z, p.a1_q3_com_z, p.a1_q3_com_y * p.a1_q3_com_y);
+    let t33 = p.a1_q4_com_z * t11;
+    let t34 = p.a1_q6_com_z * t15;
+    let t35 = p.a2_q2_mass * mul_add(
         p.a2_q2_com_z,
         p.a2_q2_com_z,
         mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
     );
-    let t75 = p.a2_q3_mass * mul_add(p.a2_q3_com_z, p.a2_q3_com_z, p.a2_q3_com_y * p.a2_q3_com_y);
-    let t76 = p.a2_q4_com_z * t23;
-    let t77 = p.a2_q6_com_z * t27;
-    let t78 = p.a2_q6_inertia_xx + t77;
-    let t79 = p.a2_q6_inertia_yy + t77;
-    let t80 = p.object_com_z * t29;
-    let t81 = (p.a1_q6_inertia_xx + t73) + (p.object_inertia_xx + t80);
-    let t82 = (p.a1_q6_inertia_yy + t73) + (p.object_inertia_yy + t80);
-    let t83 = t29 + t15;
-    let t84 = c_a1_q5 * t83;
-    let t85 = s_a1_q5 * t83;
-    let t86 = t78 * t26;
-    let t87 = t79 * t26;
-    let t88 = 0.00000000000000006123233995736766 * (t86 - t87);
-    let t89 = -t86 + t87;
-    let t90 = s_a2_q5 * t89;
-    let t91 = t78 * t25;
-    let t92 = t79 * t24;
-    let t93 = mul_add(0.00000000000000006123233995736766, -(t91 + t92), t30);
-    let t94 = c_a2_q5 * t93;
-    let t95 = p.a2_q5_inertia_xx + mul_add(t79, t25, t78 * t24);
-    let t96 = s_a2_q5 * t95;
-    let t97 = p.a2_q5_inertia_yy
+    let t36 = p.a2_q3_mass * mul_add(p.a2_q3_com_z, p.a2_q3_com_z, p.a2_q3_com_y * p.a2_q3_com_y);
+    let t37 = p.a2_q4_com_z * t23;
+    let t38 = p.a2_q6_com_z * t27;
+    let t39 = p.a2_q6_inertia_xx + t38;
+    let t40 = p.a2_q6_inertia_yy + t38;
+    let t41 = p.object_com_z * t30;
+    let t42 = (p.a1_q6_inertia_xx + t34) + (p.object_inertia_xx + t41);
+    let t43 = (p.a1_q6_inertia_yy + t34) + (p.object_inertia_yy + t41);
+    let t44 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+    h[11][11] = t44;
+    let t45 = c_a1_q5 * t44;
+    let t46 = s_a1_q5 * t44;
+    let t47 = t15 + t30;
+    let t48 = c_a1_q5 * t47;
+    let t49 = s_a1_q5 * t47;
+    let t50 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
+    h[16][17] = t50;
+    h[17][16] = t50;
+    let t51 = t39 * t26;
+    let t52 = t40 * t26;
+    let t53 = 0.00000000000000006123233995736766 * (t51 - t52);
+    let t54 = -t51 + t52;
+    let t55 = s_a2_q5 * t54;
+    let t56 = t39 * t25;
+    let t57 = t40 * t24;
+    let t58 = mul_add(0.00000000000000006123233995736766, -(t56 + t57), t50);
+    let t59 = c_a2_q5 * t58;
+    let t60 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
+    let t61 = p.a2_q5_inertia_xx + mul_add(t40, t25, t39 * t24);
+    let t62 = s_a2_q5 * t61;
+    let t63 = p.a2_q5_inertia_yy
         + mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(t79, t24, t78 * t25),
+            mul_add(t40, t24, t39 * t25),
             p.a2_q6_inertia_zz,
         );
-    let t98 = c_a2_q5 * t97;
-    let t99 = p.a2_q5_inertia_zz + (t52 + t91 + t92);
-    h[16][16] = t99;
-    let t100 = p.a2_q5_mass + p.a2_q6_mass;
-    let t101 = p.a2_q5_origin_z * t100;
-    let t102 = s_a2_q5 * t27;
-    let t103 = c_a2_q5 * t27;
-    let t104 = -0.00000000000000006123233995736766 * (t27 - t103);
-    let t105 = c_a2_q4 * t104;
-    let t106 = mul_add(0.000000000000000000000000000000003749399456654644, t27, t103);
-    let t107 = s_a2_q5 * t88;
-    let t108 = mul_add(c_a2_q5, t95, -t107);
-    let t109 = s_a2_q5 * t108;
-    let t110 = c_a2_q5 * t88;
-    let t111 = mul_add(s_a2_q5, -t97, t110);
-    let t112 = c_a2_q5 * t111;
-    let t113 = mul_add(s_a2_q5, -t93, c_a2_q5 * t89);
-    let t114 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t110 + t96, -t89);
-    let t115 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t107 + t98, -t93);
-    let t116 = mul_add(0.00000000000000006123233995736766, t90 + t94, -t99);
-    let t117 = mul_add(0.00000000000000006123233995736766, t99, t90) + t94;
-    h[15][16] = t117;
-    h[16][15] = t117;
-    let t118 = mul_add(0.00000000000000006123233995736766, t109 + t112, -t113);
-    let t119 = 0.00000000000000006123233995736766 * t117;
-    let t120 = mul_add(2.0 * p.a2_q5_origin_z, t106, p.a2_q5_origin_z * t101);
-    let t121 = p.a2_q5_origin_z * t102;
-    let t122 = (mul_add(0.00000000000000006123233995736766, t113, t109) + t112) + t121;
-    let t123 = s_a2_q4 * t122;
-    let t124 = mul_add(
+    let t64 = c_a2_q5 * t63;
+    let t65 = p.a2_q5_inertia_zz + (t60 + t56 + t57);
+    h[16][16] = t65;
+    let t66 = p.a2_q5_mass + p.a2_q6_mass;
+    let t67 = p.a2_q5_origin_z * t66;
+    let t68 = s_a2_q5 * t27;
+    let t69 = c_a2_q5 * t27;
+    let t70 = -0.00000000000000006123233995736766 * (t27 - t69);
+    let t71 = c_a2_q4 * t70;
+    let t72 = mul_add(0.000000000000000000000000000000003749399456654644, t27, t69);
+    let t73 = s_a2_q5 * t53;
+    let t74 = mul_add(c_a2_q5, t61, -t73);
+    let t75 = s_a2_q5 * t74;
+    let t76 = c_a2_q5 * t53;
+    let t77 = mul_add(s_a2_q5, -t63, t76);
+    let t78 = c_a2_q5 * t77;
+    let t79 = mul_add(s_a2_q5, -t58, c_a2_q5 * t54);
+    let t80 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t76 + t62, -t54);
+    let t81 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t73 + t64, -t58);
+    let t82 = mul_add(0.00000000000000006123233995736766, t55 + t59, -t65);
+    let t83 = mul_add(0.00000000000000006123233995736766, t65, t55) + t59;
+    h[15][16] = t83;
+    h[16][15] = t83;
+    let t84 = mul_add(0.00000000000000006123233995736766, t75 + t78, -t79);
+    let t85 = 0.00000000000000006123233995736766 * t83;
+    let t86 = mul_add(2.0 * p.a2_q5_origin_z, t72, p.a2_q5_origin_z * t67);
+    let t87 = p.a2_q5_origin_z * t68;
+    let t88 = (mul_add(0.00000000000000006123233995736766, t79, t75) + t78) + t87;
+    let t89 = s_a2_q4 * t88;
+    let t90 = mul_add(
         p.a2_q5_origin_z,
-        -t104,
-        mul_add(0.00000000000000006123233995736766, t116, t114) + t115,
+        -t70,
+        mul_add(0.00000000000000006123233995736766, t82, t80) + t81,
     );
-    let t125 = c_a2_q4 * t124;
-    let t126 = (p.a2_q4_inertia_xx + t76) + (mul_add(s_a2_q5, -t111, c_a2_q5 * t108) + t120);
-    let t127 = s_a2_q4 * t126;
-    let t128 = (p.a2_q4_inertia_yy + t76)
-        + (mul_add(0.00000000000000006123233995736766, t114 + t115, -t116) + t120);
-    let t129 = c_a2_q4 * t128;
-    let t130 = p.a2_q4_inertia_zz
+    let t91 = c_a2_q4 * t90;
+    let t92 = (p.a2_q4_inertia_xx + t37) + (mul_add(s_a2_q5, -t77, c_a2_q5 * t74) + t86);
+    let t93 = s_a2_q4 * t92;
+    let t94 = (p.a2_q4_inertia_yy + t37)
+        + (mul_add(0.00000000000000006123233995736766, t80 + t81, -t82) + t86);
+    let t95 = c_a2_q4 * t94;
+    let t96 = p.a2_q4_inertia_zz
         + mul_add(
             c_a2_q5,
-            mul_add(0.00000000000000006123233995736766, t93, t107) + t98,
-            mul_add(s_a2_q5, mul_add(0.00000000000000006123233995736766, t89, t110) + t96, t119),
+            mul_add(0.00000000000000006123233995736766, t58, t73) + t64,
+            mul_add(s_a2_q5, mul_add(0.00000000000000006123233995736766, t54, t76) + t62, t85),
         );
-    h[15][15] = t130;
-    let t131 = p.a2_q4_mass + t100;
-    let t132 = p.a2_q4_origin_x * t131;
-    let t133 = t23 + (t106 + t101);
-    let t134 = c_a2_q4 * t102;
-    let t135 = s_a2_q4 * t104;
-    let t136 = -t134 - t135;
-    let t137 = s_a2_q4 * t102;
-    let t138 = t137 - t105;
-    let t139 = 0.00000000000000006123233995736766 * t137;
-    let t140 = mul_add(0.00000000000000006123233995736766, t105, t133 - t139);
-    let t141 = mul_add(0.00000000000000006123233995736766, t133, t138);
-    let t142 = s_a2_q4 * t118;
-    let t143 = mul_add(c_a2_q4, t126, -t142);
-    let t144 = s_a2_q4 * t143;
-    let t145 = c_a2_q4 * t118;
-    let t146 = mul_add(s_a2_q4, -t128, t145);
-    let t147 = c_a2_q4 * t146;
-    let t148 = mul_add(s_a2_q4, -t124, c_a2_q4 * t122);
-    let t149 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t145 + t127, t122);
-    let t150 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t142 + t129, t124);
-    let t151 = mul_add(0.00000000000000006123233995736766, t123 + t125, t130);
-    let t152 = mul_add(0.00000000000000006123233995736766, t130, -t123) - t125;
-    let t153 = p.a2_q4_origin_x * t136;
-    let t154 = p.a2_q4_origin_z * t141;
-    let t155 = mul_add(2.0, t153 + t154, t131 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t22));
-    let t156 = mul_add(
+    h[15][15] = t96;
+    let t97 = p.a2_q4_mass + t66;
+    let t98 = p.a2_q4_origin_x * t97;
+    let t99 = t23 + (t72 + t67);
+    let t100 = c_a2_q4 * t68;
+    let t101 = s_a2_q4 * t70;
+    let t102 = -t100 - t101;
+    let t103 = s_a2_q4 * t68;
+    let t104 = t103 - t71;
+    let t105 = 0.00000000000000006123233995736766 * t103;
+    let t106 = mul_add(0.00000000000000006123233995736766, t71, t99 - t105);
+    let t107 = mul_add(0.00000000000000006123233995736766, t99, t104);
+    let t108 = s_a2_q4 * t84;
+    let t109 = mul_add(c_a2_q4, t92, -t108);
+    let t110 = s_a2_q4 * t109;
+    let t111 = c_a2_q4 * t84;
+    let t112 = mul_add(s_a2_q4, -t94, t111);
+    let t113 = c_a2_q4 * t112;
+    let t114 = mul_add(s_a2_q4, -t90, c_a2_q4 * t88);
+    let t115 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t111 + t93, t88);
+    let t116 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t108 + t95, t90);
+    let t117 = mul_add(0.00000000000000006123233995736766, t89 + t91, t96);
+    let t118 = mul_add(0.00000000000000006123233995736766, t96, -t89) - t91;
+    let t119 = p.a2_q4_origin_x * t102;
+    let t120 = p.a2_q4_origin_z * t107;
+    let t121 = mul_add(2.0, t119 + t120, t97 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t22));
+    let t122 = mul_add(
         p.a2_q4_origin_x,
-        -t140,
-        mul_add(0.00000000000000006123233995736766, t144 + t147, t148),
+        -t106,
+        mul_add(0.00000000000000006123233995736766, t110 + t113, t114),
     );
-    let t157 = mul_add(
+    let t123 = mul_add(
         p.a2_q4_origin_z,
-        -t136,
+        -t102,
         mul_add(
             p.a2_q4_origin_x,
-            -t141,
+            -t107,
             mul_add(
                 p.a2_q4_origin_z,
-                -t132,
-                mul_add(0.00000000000000006123233995736766, t148, -t144) - t147,
+                -t98,
+                mul_add(0.00000000000000006123233995736766, t114, -t110) - t113,
             ),
         ),
     );
-    let t158 = t136 + t132;
-    let t159 = (p.a2_q3_inertia_xx + t75)
+    let t124 = t102 + t98;
+    let t125 = (p.a2_q3_inertia_xx + t36)
         + (mul_add(
                 2.0,
-                -t153,
-                mul_add(p.a2_q4_origin_x, -t132, mul_add(s_a2_q4, -t146, c_a2_q4 * t143)),
+                -t119,
+                mul_add(p.a2_q4_origin_x, -t98, mul_add(s_a2_q4, -t112, c_a2_q4 * t109)),
             )
-                + t155);
-    let t160 = (mul_add(p.a2_q3_com_y, -t20, p.a2_q3_inertia_yy) + t75)
-        + (mul_add(0.00000000000000006123233995736766, t149 + t150, t151) + t155);
-    let t161 = mul_add(
+                + t121);
+    let t126 = mul_add(p.a2_q3_com_y, -t20, p.a2_q3_inertia_yy + t36)
+        + (mul_add(0.00000000000000006123233995736766, t115 + t116, t117) + t121);
+    let t127 = mul_add(
         -p.a2_q3_com_z,
         t20,
         mul_add(
             p.a2_q4_origin_z,
-            -t140,
-            mul_add(0.00000000000000006123233995736766, t151, -t149) - t150,
+            -t106,
+            mul_add(0.00000000000000006123233995736766, t117, -t115) - t116,
         ),
     );
-    let t162 = mul_add(p.a2_q3_com_z, -t21, p.a2_q3_inertia_zz + t75)
+    let t128 = mul_add(p.a2_q3_com_z, -t21, p.a2_q3_inertia_zz + t36)
         + (mul_add(
                 2.0,
-                -t154,
+                -t120,
                 mul_add(
-                    t131,
+                    t97,
                     -t22,
                     mul_add(
                         c_a2_q4,
-                        -(mul_add(0.00000000000000006123233995736766, t124, -t142) - t129),
+                        -(mul_add(0.00000000000000006123233995736766, t90, -t108) - t95),
                         mul_add(
                             s_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t122, -t145) - t127),
-                            0.00000000000000006123233995736766 * t152,
+                            -(mul_add(0.00000000000000006123233995736766, t88, -t111) - t93),
+                            0.00000000000000006123233995736766 * t118,
                         ),
                     ),
                 ),
             )
-                + t155);
-    h[14][14] = t162;
-    let t163 = p.a2_q3_mass + t131;
-    let t164 = p.a2_q3_origin_x * t163;
-    let t165 = t20 + t140;
-    let t166 = t21 + mul_add(p.a2_q4_origin_z, t131, t141);
-    let t167 = mul_add(s_a2_q3, -t165, c_a2_q3 * t158);
-    let t168 = c_a2_q2 * t167;
-    let t169 = mul_add(c_a2_q3, t165, s_a2_q3 * t158);
-    let t170 = s_a2_q3 * t156;
-    let t171 = mul_add(c_a2_q3, t159, -t170);
-    let t172 = c_a2_q3 * t156;
-    let t173 = mul_add(s_a2_q3, -t160, t172);
-    let t174 = mul_add(s_a2_q3, -t161, c_a2_q3 * t157);
-    let t175 = s_a2_q2 * t174;
-    let t176 = mul_add(c_a2_q3, t161, s_a2_q3 * t157);
-    let t177 = c_a2_q2 * t176;
-    let t178 = p.a2_q3_origin_x * t167;
-    let t179 = mul_add(2.0, t178, p.a2_q3_origin_x * t164);
-    let t180 = (mul_add(p.a2_q2_com_x, -t17, p.a2_q2_inertia_xx) + t74)
-        + mul_add(s_a2_q3, -t173, c_a2_q3 * t171);
-    let t181 = s_a2_q2 * t180;
-    let t182 = mul_add(
+                + t121);
+    h[14][14] = t128;
+    let t129 = p.a2_q3_mass + t97;
+    let t130 = p.a2_q3_origin_x * t129;
+    let t131 = t20 + t106;
+    let t132 = t21 + mul_add(p.a2_q4_origin_z, t97, t107);
+    let t133 = mul_add(s_a2_q3, -t131, c_a2_q3 * t124);
+    let t134 = c_a2_q2 * t133;
+    let t135 = mul_add(c_a2_q3, t131, s_a2_q3 * t124);
+    let t136 = s_a2_q3 * t122;
+    let t137 = mul_add(c_a2_q3, t125, -t136);
+    let t138 = c_a2_q3 * t122;
+    let t139 = mul_add(s_a2_q3, -t126, t138);
+    let t140 = mul_add(s_a2_q3, -t127, c_a2_q3 * t123);
+    let t141 = s_a2_q2 * t140;
+    let t142 = mul_add(c_a2_q3, t127, s_a2_q3 * t123);
+    let t143 = c_a2_q2 * t142;
+    let t144 = p.a2_q3_origin_x * t133;
+    let t145 = mul_add(2.0, t144, p.a2_q3_origin_x * t130);
+    let t146 = (mul_add(p.a2_q2_com_x, -t17, p.a2_q2_inertia_xx) + t35)
+        + mul_add(s_a2_q3, -t139, c_a2_q3 * t137);
+    let t147 = s_a2_q2 * t146;
+    let t148 = mul_add(
         -p.a2_q2_com_y,
         t17,
-        mul_add(p.a2_q3_origin_x, -t169, mul_add(c_a2_q3, t173, s_a2_q3 * t171)),
+        mul_add(p.a2_q3_origin_x, -t135, mul_add(c_a2_q3, t139, s_a2_q3 * t137)),
     );
-    let t183 = mul_add(-p.a2_q2_com_z, t17, mul_add(p.a2_q3_origin_x, -t166, t174));
-    let t184 = s_a2_q2 * t183;
-    let t185 = (mul_add(p.a2_q2_com_y, -t18, p.a2_q2_inertia_yy) + t74)
-        + (mul_add(c_a2_q3, mul_add(c_a2_q3, t160, t170), s_a2_q3 * mul_add(s_a2_q3, t159, t172))
-                + t179);
-    let t186 = c_a2_q2 * t185;
-    let t187 = mul_add(-p.a2_q2_com_z, t18, t176);
-    let t188 = c_a2_q2 * t187;
-    let t189 = mul_add(p.a2_q2_com_z, -t19, p.a2_q2_inertia_zz + t74) + (t162 + t179);
-    h[13][13] = t189;
-    let t190 = p.a2_q2_mass + t163;
-    let t191 = p.a2_mount_x * t190;
-    let t192 = p.a2_mount_y * t190;
-    let t193 = p.a2_q2_origin_z * t190;
-    let t194 = t17 + (t167 + t164);
-    let t195 = s_a2_q2 * t194;
-    let t196 = t18 + t169;
-    let t197 = c_a2_q2 * t196;
-    let t198 = t19 + t166;
-    let t199 = c_a2_q2 * t194;
-    let t200 = s_a2_q2 * t196;
-    let t201 = t199 - t200;
-    let t202 = t195 + t197;
-    let t203 = mul_add(0.00000000000000006123233995736766, t195 + t197, -t198);
-    let t204 = mul_add(0.00000000000000006123233995736766, t198, t202);
-    let t205 = s_a2_q2 * t182;
-    let t206 = mul_add(c_a2_q2, t180, -t205);
-    let t207 = s_a2_q2 * t206;
-    let t208 = c_a2_q2 * t182;
-    let t209 = mul_add(s_a2_q2, -t185, t208);
-    let t210 = c_a2_q2 * t209;
-    let t211 = mul_add(s_a2_q2, -t187, c_a2_q2 * t183);
-    let t212 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t208 + t181, -t183);
-    let t213 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t205 + t186, -t187);
-    let t214 = mul_add(0.00000000000000006123233995736766, t184 + t188, -t189);
-    let t215 = mul_add(0.00000000000000006123233995736766, t189, t184) + t188;
-    h[12][13] = t215;
-    h[13][12] = t215;
-    let t216 = mul_add(0.00000000000000006123233995736766, t207 + t210, -t211);
-    let t217 = mul_add(2.0 * p.a2_q2_origin_z, t204, p.a2_q2_origin_z * t193);
-    let t218 = mul_add(s_a2_q2, -t209, c_a2_q2 * t206) + t217;
-    let t219 = mul_add(
+    let t149 = mul_add(-p.a2_q2_com_z, t17, mul_add(p.a2_q3_origin_x, -t132, t140));
+    let t150 = s_a2_q2 * t149;
+    let t151 = mul_add(p.a2_q2_com_y, -t18, p.a2_q2_inertia_yy + t35)
+        + (mul_add(c_a2_q3, mul_add(c_a2_q3, t126, t136), s_a2_q3 * mul_add(s_a2_q3, t125, t138))
+                + t145);
+    let t152 = c_a2_q2 * t151;
+    let t153 = mul_add(-p.a2_q2_com_z, t18, t142);
+    let t154 = c_a2_q2 * t153;
+    let t155 = mul_add(p.a2_q2_com_z, -t19, p.a2_q2_inertia_zz + t35) + (t128 + t145);
+    h[13][13] = t155;
+    let t156 = p.a2_q2_mass + t129;
+    let t157 = p.a2_mount_x * t156;
+    let t158 = p.a2_mount_y * t156;
+    let t159 = p.a2_q2_origin_z * t156;
+    let t160 = t17 + (t133 + t130);
+    let t161 = s_a2_q2 * t160;
+    let t162 = t18 + t135;
+    let t163 = c_a2_q2 * t162;
+    let t164 = t19 + t132;
+    let t165 = c_a2_q2 * t160;
+    let t166 = s_a2_q2 * t162;
+    let t167 = t165 - t166;
+    let t168 = t161 + t163;
+    let t169 = mul_add(0.00000000000000006123233995736766, t161 + t163, -t164);
+    let t170 = mul_add(0.00000000000000006123233995736766, t164, t168);
+    let t171 = s_a2_q2 * t148;
+    let t172 = mul_add(c_a2_q2, t146, -t171);
+    let t173 = s_a2_q2 * t172;
+    let t174 = c_a2_q2 * t148;
+    let t175 = mul_add(s_a2_q2, -t151, t174);
+    let t176 = c_a2_q2 * t175;
+    let t177 = mul_add(s_a2_q2, -t153, c_a2_q2 * t149);
+    let t178 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t174 + t147, -t149);
+    let t179 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t171 + t152, -t153);
+    let t180 = mul_add(0.00000000000000006123233995736766, t150 + t154, -t155);
+    let t181 = mul_add(0.00000000000000006123233995736766, t155, t150) + t154;
+    h[12][13] = t181;
+    h[13][12] = t181;
+    let t182 = mul_add(0.00000000000000006123233995736766, t173 + t176, -t177);
+    let t183 = mul_add(2.0 * p.a2_q2_origin_z, t170, p.a2_q2_origin_z * t159);
+    let t184 = mul_add(s_a2_q2, -t175, c_a2_q2 * t172) + t183;
+    let t185 = mul_add(
         p.a2_q2_origin_z,
-        -t201,
-        mul_add(0.00000000000000006123233995736766, t211, t207) + t210,
+        -t167,
+        mul_add(0.00000000000000006123233995736766, t177, t173) + t176,
     );
-    let t220 = mul_add(0.00000000000000006123233995736766, t212 + t213, -t214) + t217;
-    let t221 = mul_add(
+    let t186 = mul_add(0.00000000000000006123233995736766, t178 + t179, -t180) + t183;
+    let t187 = mul_add(
         p.a2_q2_origin_z,
-        -t203,
-        mul_add(0.00000000000000006123233995736766, t214, t212) + t213,
+        -t169,
+        mul_add(0.00000000000000006123233995736766, t180, t178) + t179,
     );
-    let t222 = t204 + t193;
-    let t223 = p.a2_q1_inertia_zz
+    let t188 = t170 + t159;
+    let t189 = p.a2_q1_inertia_zz
         + mul_add(
             c_a2_q2,
-            mul_add(0.00000000000000006123233995736766, t187, t205) + t186,
+            mul_add(0.00000000000000006123233995736766, t153, t171) + t152,
             mul_add(
                 s_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t183, t208) + t181,
-                0.00000000000000006123233995736766 * t215,
+                mul_add(0.00000000000000006123233995736766, t149, t174) + t147,
+                0.00000000000000006123233995736766 * t181,
             ),
         );
-    h[12][12] = t223;
-    let t224 = mul_add(s_a2_q1, -t203, c_a2_q1 * t201);
-    let t225 = mul_add(c_a2_q1, t203, s_a2_q1 * t201);
-    let t226 = s_a2_q1 * t216;
-    let t227 = mul_add(c_a2_q1, t218, -t226);
-    let t228 = c_a2_q1 * t216;
-    let t229 = mul_add(s_a2_q1, -t220, t228);
-    let t230 = mul_add(c_a2_q1, t221, s_a2_q1 * t219);
-    let t231 = p.a2_mount_x * t224;
-    let t232 = p.a2_mount_y * t225;
-    let t233 = p.a2_mount_z * t222;
-    let t234 = mul_add(
+    h[12][12] = t189;
+    let t190 = mul_add(s_a2_q1, -t169, c_a2_q1 * t167);
+    let t191 = mul_add(c_a2_q1, t169, s_a2_q1 * t167);
+    let t192 = s_a2_q1 * t182;
+    let t193 = mul_add(c_a2_q1, t184, -t192);
+    let t194 = c_a2_q1 * t182;
+    let t195 = mul_add(s_a2_q1, -t186, t194);
+    let t196 = mul_add(c_a2_q1, t187, s_a2_q1 * t185);
+    let t197 = p.a2_mount_x * t190;
+    let t198 = p.a2_mount_y * t191;
+    let t199 = p.a2_mount_z * t188;
+    let t200 = mul_add(
         2.0,
-        t231 + t232 + t233,
-        t190 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t16)),
+        t197 + t198 + t199,
+        t156 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t16)),
     );
-    let t235 = mul_add(p.a2_mount_z, -t224, mul_add(s_a2_q1, -t221, c_a2_q1 * t219));
-    let t236 = t81 * t14;
-    let t237 = t82 * t14;
-    let t238 = 0.00000000000000006123233995736766 * (t236 - t237);
-    let t239 = -t236 + t237;
-    let t240 = s_a1_q5 * t239;
-    let t241 = t81 * t13;
-    let t242 = t82 * t12;
-    let t243 = mul_add(0.00000000000000006123233995736766, -(t241 + t242), t33);
-    let t244 = c_a1_q5 * t243;
-    let t245 = p.a1_q5_inertia_xx + mul_add(t82, t13, t81 * t12);
-    let t246 = s_a1_q5 * t245;
-    let t247 = p.a1_q5_inertia_yy
+    let t201 = mul_add(p.a2_mount_z, -t190, mul_add(s_a2_q1, -t187, c_a2_q1 * t185));
+    let t202 = 0.00000000000000006123233995736766 * t44;
+    h[10][11] = t202;
+    h[11][10] = t202;
+    let t203 = t42 * t14;
+    let t204 = t43 * t14;
+    let t205 = 0.00000000000000006123233995736766 * (t203 - t204);
+    let t206 = -t203 + t204;
+    let t207 = s_a1_q5 * t206;
+    let t208 = t42 * t13;
+    let t209 = t43 * t12;
+    let t210 = mul_add(0.00000000000000006123233995736766, -(t208 + t209), t202);
+    let t211 = c_a1_q5 * t210;
+    let t212 = 0.000000000000000000000000000000003749399456654644 * t44;
+    let t213 = p.a1_q5_inertia_xx + mul_add(t43, t13, t42 * t12);
+    let t214 = s_a1_q5 * t213;
+    let t215 = p.a1_q5_inertia_yy
         + mul_add(
             0.000000000000000000000000000000003749399456654644,
-            mul_add(t82, t12, t81 * t13),
-            t31,
+            mul_add(t43, t12, t42 * t13),
+            t44,
         );
-    let t248 = c_a1_q5 * t247;
-    let t249 = p.a1_q5_inertia_zz + (t34 + t241 + t242);
-    h[10][10] = t249;
-    let t250 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
-    let t251 = p.a1_q5_origin_z * t250;
-    let t252 = t85;
-    let t253 = -0.00000000000000006123233995736766 * (t83 - t84);
-    let t254 = c_a1_q4 * t253;
-    let t255 = mul_add(0.000000000000000000000000000000003749399456654644, t83, t84);
-    let t256 = s_a1_q5 * t238;
-    let t257 = mul_add(c_a1_q5, t245, -t256);
-    let t258 = s_a1_q5 * t257;
-    let t259 = c_a1_q5 * t238;
-    let t260 = mul_add(s_a1_q5, -t247, t259);
-    let t261 = c_a1_q5 * t260;
-    let t262 = mul_add(s_a1_q5, -t243, c_a1_q5 * t239);
-    let t263 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t259 + t246, -t239);
-    let t264 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t256 + t248, -t243);
-    let t265 = mul_add(0.00000000000000006123233995736766, t240 + t244, -t249);
-    let t266 = mul_add(0.00000000000000006123233995736766, t249, t240) + t244;
-    h[9][10] = t266;
-    h[10][9] = t266;
-    let t267 = mul_add(0.00000000000000006123233995736766, t258 + t261, -t262);
-    let t268 = 0.00000000000000006123233995736766 * t266;
-    let t269 = mul_add(2.0 * p.a1_q5_origin_z, t255, p.a1_q5_origin_z * t251);
-    let t270 = p.a1_q5_origin_z * t85;
-    let t271 = (mul_add(0.00000000000000006123233995736766, t262, t258) + t261) + t270;
-    let t272 = s_a1_q4 * t271;
-    let t273 = mul_add(
+    let t216 = c_a1_q5 * t215;
+    let t217 = p.a1_q5_inertia_zz + (t212 + t208 + t209);
+    h[10][10] = t217;
+    let t218 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
+    let t219 = p.a1_q5_origin_z * t218;
+    let t220 = t49;
+    let t221 = -0.00000000000000006123233995736766 * (t47 - t48);
+    let t222 = c_a1_q4 * t221;
+    let t223 = mul_add(0.000000000000000000000000000000003749399456654644, t47, t48);
+    let t224 = s_a1_q5 * t205;
+    let t225 = mul_add(c_a1_q5, t213, -t224);
+    let t226 = s_a1_q5 * t225;
+    let t227 = c_a1_q5 * t205;
+    let t228 = mul_add(s_a1_q5, -t215, t227);
+    let t229 = c_a1_q5 * t228;
+    let t230 = mul_add(s_a1_q5, -t210, c_a1_q5 * t206);
+    let t231 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t227 + t214, -t206);
+    let t232 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t224 + t216, -t210);
+    let t233 = mul_add(0.00000000000000006123233995736766, t207 + t211, -t217);
+    let t234 = mul_add(0.00000000000000006123233995736766, t217, t207) + t211;
+    h[9][10] = t234;
+    h[10][9] = t234;
+    let t235 = mul_add(0.00000000000000006123233995736766, t226 + t229, -t230);
+    let t236 = 0.00000000000000006123233995736766 * t234;
+    let t237 = mul_add(2.0 * p.a1_q5_origin_z, t223, p.a1_q5_origin_z * t219);
+    let t238 = p.a1_q5_origin_z * t49;
+    let t239 = (mul_add(0.00000000000000006123233995736766, t230, t226) + t229) + t238;
+    let t240 = s_a1_q4 * t239;
+    let t241 = mul_add(
         p.a1_q5_origin_z,
-        -t253,
-        mul_add(0.00000000000000006123233995736766, t265, t263) + t264,
+        -t221,
+        mul_add(0.00000000000000006123233995736766, t233, t231) + t232,
     );
-    let t274 = c_a1_q4 * t273;
-    let t275 = (p.a1_q4_inertia_xx + t72) + (mul_add(s_a1_q5, -t260, c_a1_q5 * t257) + t269);
-    let t276 = s_a1_q4 * t275;
-    let t277 = (p.a1_q4_inertia_yy + t72)
-        + (mul_add(0.00000000000000006123233995736766, t263 + t264, -t265) + t269);
-    let t278 = c_a1_q4 * t277;
-    let t279 = p.a1_q4_inertia_zz
+    let t242 = c_a1_q4 * t241;
+    let t243 = (p.a1_q4_inertia_xx + t33) + (mul_add(s_a1_q5, -t228, c_a1_q5 * t225) + t237);
+    let t244 = s_a1_q4 * t243;
+    let t245 = (p.a1_q4_inertia_yy + t33)
+        + (mul_add(0.00000000000000006123233995736766, t231 + t232, -t233) + t237);
+    let t246 = c_a1_q4 * t245;
+    let t247 = p.a1_q4_inertia_zz
         + mul_add(
             c_a1_q5,
-            mul_add(0.00000000000000006123233995736766, t243, t256) + t248,
-            mul_add(s_a1_q5, mul_add(0.00000000000000006123233995736766, t239, t259) + t246, t268),
+            mul_add(0.00000000000000006123233995736766, t210, t224) + t216,
+            mul_add(s_a1_q5, mul_add(0.00000000000000006123233995736766, t206, t227) + t214, t236),
         );
-    h[9][9] = t279;
-    let t280 = p.a1_q4_mass + t250;
-    let t281 = p.a1_q4_origin_x * t280;
-    let t282 = t11 + (t255 + t251);
-    let t283 = c_a1_q4 * t85;
-    let t284 = s_a1_q4 * t253;
-    let t285 = -t283 - t284;
-    let t286 = s_a1_q4 * t85;
-    let t287 = t286 - t254;
-    let t288 = 0.00000000000000006123233995736766 * t286;
-    let t289 = mul_add(0.00000000000000006123233995736766, t254, t282 - t288);
-    let t290 = mul_add(0.00000000000000006123233995736766, t282, t287);
-    let t291 = s_a1_q4 * t267;
-    let t292 = mul_add(c_a1_q4, t275, -t291);
-    let t293 = s_a1_q4 * t292;
-    let t294 = c_a1_q4 * t267;
-    let t295 = mul_add(s_a1_q4, -t277, t294);
-    let t296 = c_a1_q4 * t295;
-    let t297 = mul_add(s_a1_q4, -t273, c_a1_q4 * t271);
-    let t298 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t294 + t276, t271);
-    let t299 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t291 + t278, t273);
-    let t300 = mul_add(0.00000000000000006123233995736766, t272 + t274, t279);
-    let t301 = mul_add(0.00000000000000006123233995736766, t279, -t272) - t274;
-    let t302 = p.a1_q4_origin_x * t285;
-    let t303 = p.a1_q4_origin_z * t290;
-    let t304 = mul_add(2.0, t302 + t303, t280 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t10));
-    let t305 = mul_add(
+    h[9][9] = t247;
+    let t248 = p.a1_q4_mass + t218;
+    let t249 = p.a1_q4_origin_x * t248;
+    let t250 = t11 + (t223 + t219);
+    let t251 = c_a1_q4 * t49;
+    let t252 = s_a1_q4 * t221;
+    let t253 = -t251 - t252;
+    let t254 = s_a1_q4 * t49;
+    let t255 = t254 - t222;
+    let t256 = 0.00000000000000006123233995736766 * t254;
+    let t257 = mul_add(0.00000000000000006123233995736766, t222, t250 - t256);
+    let t258 = mul_add(0.00000000000000006123233995736766, t250, t255);
+    let t259 = s_a1_q4 * t235;
+    let t260 = mul_add(c_a1_q4, t243, -t259);
+    let t261 = s_a1_q4 * t260;
+    let t262 = c_a1_q4 * t235;
+    let t263 = mul_add(s_a1_q4, -t245, t262);
+    let t264 = c_a1_q4 * t263;
+    let t265 = mul_add(s_a1_q4, -t241, c_a1_q4 * t239);
+    let t266 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t262 + t244, t239);
+    let t267 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t259 + t246, t241);
+    let t268 = mul_add(0.00000000000000006123233995736766, t240 + t242, t247);
+    let t269 = mul_add(0.00000000000000006123233995736766, t247, -t240) - t242;
+    let t270 = p.a1_q4_origin_x * t253;
+    let t271 = p.a1_q4_origin_z * t258;
+    let t272 = mul_add(2.0, t270 + t271, t248 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t10));
+    let t273 = mul_add(
         p.a1_q4_origin_x,
-        -t289,
-        mul_add(0.00000000000000006123233995736766, t293 + t296, t297),
+        -t257,
+        mul_add(0.00000000000000006123233995736766, t261 + t264, t265),
     );
-    let t306 = mul_add(
+    let t274 = mul_add(
         p.a1_q4_origin_z,
-        -t285,
+        -t253,
         mul_add(
             p.a1_q4_origin_x,
-            -t290,
+            -t258,
             mul_add(
                 p.a1_q4_origin_z,
-                -t281,
-                mul_add(0.00000000000000006123233995736766, t297, -t293) - t296,
+                -t249,
+                mul_add(0.00000000000000006123233995736766, t265, -t261) - t264,
             ),
         ),
     );
-    let t307 = t285 + t281;
-    let t308 = (p.a1_q3_inertia_xx + t71)
+    let t275 = t253 + t249;
+    let t276 = (p.a1_q3_inertia_xx + t32)
         + (mul_add(
                 2.0,
-                -t302,
-                mul_add(p.a1_q4_origin_x, -t281, mul_add(s_a1_q4, -t295, c_a1_q4 * t292)),
+                -t270,
+                mul_add(p.a1_q4_origin_x, -t249, mul_add(s_a1_q4, -t263, c_a1_q4 * t260)),
             )
-                + t304);
-    let t309 = (mul_add(p.a1_q3_com_y, -t8, p.a1_q3_inertia_yy) + t71)
-        + (mul_add(0.00000000000000006123233995736766, t298 + t299, t300) + t304);
-    let t310 = mul_add(
+                + t272);
+    let t277 = mul_add(p.a1_q3_com_y, -t8, p.a1_q3_inertia_yy + t32)
+        + (mul_add(0.00000000000000006123233995736766, t266 + t267, t268) + t272);
+    let t278 = mul_add(
         -p.a1_q3_com_z,
         t8,
         mul_add(
             p.a1_q4_origin_z,
-            -t289,
-            mul_add(0.00000000000000006123233995736766, t300, -t298) - t299,
+            -t257,
+            mul_add(0.00000000000000006123233995736766, t268, -t266) - t267,
         ),
     );
-    let t311 = mul_add(p.a1_q3_com_z, -t9, p.a1_q3_inertia_zz + t71)
+    let t279 = mul_add(p.a1_q3_com_z, -t9, p.a1_q3_inertia_zz + t32)
         + (mul_add(
                 2.0,
-                -t303,
+                -t271,
                 mul_add(
-                    t280,
+                    t248,
                     -t10,
                     mul_add(
                         c_a1_q4,
-                        -(mul_add(0.00000000000000006123233995736766, t273, -t291) - t278),
+                        -(mul_add(0.00000000000000006123233995736766, t241, -t259) - t246),
                         mul_add(
                             s_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t271, -t294) - t276),
-                            0.00000000000000006123233995736766 * t301,
+                            -(mul_add(0.00000000000000006123233995736766, t239, -t262) - t244),
+                            0.00000000000000006123233995736766 * t269,
                         ),
                     ),
                 ),
             )
-                + t304);
-    h[8][8] = t311;
-    let t312 = p.a1_q3_mass + t280;
-    let t313 = p.a1_q3_origin_x * t312;
-    let t314 = t8 + t289;
-    let t315 = t9 + mul_add(p.a1_q4_origin_z, t280, t290);
-    let t316 = mul_add(s_a1_q3, -t314, c_a1_q3 * t307);
-    let t317 = c_a1_q2 * t316;
-    let t318 = mul_add(c_a1_q3, t314, s_a1_q3 * t307);
-    let t319 = s_a1_q3 * t305;
-    let t320 = mul_add(c_a1_q3, t308, -t319);
-    let t321 = c_a1_q3 * t305;
-    let t322 = mul_add(s_a1_q3, -t309, t321);
-    let t323 = mul_add(s_a1_q3, -t310, c_a1_q3 * t306);
-    let t324 = s_a1_q2 * t323;
-    let t325 = mul_add(c_a1_q3, t310, s_a1_q3 * t306);
-    let t326 = c_a1_q2 * t325;
-    let t327 = p.a1_q3_origin_x * t316;
-    let t328 = mul_add(2.0, t327, p.a1_q3_origin_x * t313);
-    let t329 = (mul_add(p.a1_q2_com_x, -t5, p.a1_q2_inertia_xx) + t70)
-        + mul_add(s_a1_q3, -t322, c_a1_q3 * t320);
-    let t330 = s_a1_q2 * t329;
-    let t331 = mul_add(
+                + t272);
+    h[8][8] = t279;
+    let t280 = p.a1_q3_mass + t248;
+    let t281 = p.a1_q3_origin_x * t280;
+    let t282 = t8 + t257;
+    let t283 = t9 + mul_add(p.a1_q4_origin_z, t248, t258);
+    let t284 = mul_add(s_a1_q3, -t282, c_a1_q3 * t275);
+    let t285 = c_a1_q2 * t284;
+    let t286 = mul_add(c_a1_q3, t282, s_a1_q3 * t275);
+    let t287 = s_a1_q3 * t273;
+    let t288 = mul_add(c_a1_q3, t276, -t287);
+    let t289 = c_a1_q3 * t273;
+    let t290 = mul_add(s_a1_q3, -t277, t289);
+    let t291 = mul_add(s_a1_q3, -t278, c_a1_q3 * t274);
+    let t292 = s_a1_q2 * t291;
+    let t293 = mul_add(c_a1_q3, t278, s_a1_q3 * t274);
+    let t294 = c_a1_q2 * t293;
+    let t295 = p.a1_q3_origin_x * t284;
+    let t296 = mul_add(2.0, t295, p.a1_q3_origin_x * t281);
+    let t297 = (mul_add(p.a1_q2_com_x, -t5, p.a1_q2_inertia_xx) + t31)
+        + mul_add(s_a1_q3, -t290, c_a1_q3 * t288);
+    let t298 = s_a1_q2 * t297;
+    let t299 = mul_add(
         -p.a1_q2_com_y,
         t5,
-        mul_add(p.a1_q3_origin_x, -t318, mul_add(c_a1_q3, t322, s_a1_q3 * t320)),
+        mul_add(p.a1_q3_origin_x, -t286, mul_add(c_a1_q3, t290, s_a1_q3 * t288)),
     );
-    let t332 = mul_add(-p.a1_q2_com_z, t5, mul_add(p.a1_q3_origin_x, -t315, t323));
-    let t333 = s_a1_q2 * t332;
-    let t334 = (mul_add(p.a1_q2_com_y, -t6, p.a1_q2_inertia_yy) + t70)
-        + (mul_add(c_a1_q3, mul_add(c_a1_q3, t309, t319), s_a1_q3 * mul_add(s_a1_q3, t308, t321))
-                + t328);
-    let t335 = c_a1_q2 * t334;
-    let t336 = mul_add(-p.a1_q2_com_z, t6, t325);
-    let t337 = c_a1_q2 * t336;
-    let t338 = mul_add(p.a1_q2_com_z, -t7, p.a1_q2_inertia_zz + t70) + (t311 + t328);
-    h[7][7] = t338;
-    let t339 = p.a1_q2_mass + t312;
-    let t340 = p.a1_mount_x * t339;
-    let t341 = p.a1_mount_y * t339;
-    let t342 = p.a1_q2_origin_z * t339;
-    let t343 = t5 + (t316 + t313);
-    let t344 = s_a1_q2 * t343;
-    let t345 = t6 + t318;
-    let t346 = c_a1_q2 * t345;
-    let t347 = t7 + t315;
-    let t348 = c_a1_q2 * t343;
-    let t349 = s_a1_q2 * t345;
-    let t350 = t348 - t349;
-    let t351 = t344 + t346;
-    let t352 = mul_add(0.00000000000000006123233995736766, t344 + t346, -t347);
-    let t353 = mul_add(0.00000000000000006123233995736766, t347, t351);
-    let t354 = s_a1_q2 * t331;
-    let t355 = mul_add(c_a1_q2, t329, -t354);
-    let t356 = s_a1_q2 * t355;
-    let t357 = c_a1_q2 * t331;
-    let t358 = mul_add(s_a1_q2, -t334, t357);
-    let t359 = c_a1_q2 * t358;
-    let t360 = mul_add(s_a1_q2, -t336, c_a1_q2 * t332);
-    let t361 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t357 + t330, -t332);
-    let t362 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t354 + t335, -t336);
-    let t363 = mul_add(0.00000000000000006123233995736766, t333 + t337, -t338);
-    let t364 = mul_add(0.00000000000000006123233995736766, t338, t333) + t337;
-    h[6][7] = t364;
-    h[7][6] = t364;
-    let t365 = mul_add(0.00000000000000006123233995736766, t356 + t359, -t360);
-    let t366 = mul_add(2.0 * p.a1_q2_origin_z, t353, p.a1_q2_origin_z * t342);
-    let t367 = mul_add(s_a1_q2, -t358, c_a1_q2 * t355) + t366;
-    let t368 = mul_add(
+    let t300 = mul_add(-p.a1_q2_com_z, t5, mul_add(p.a1_q3_origin_x, -t283, t291));
+    let t301 = s_a1_q2 * t300;
+    let t302 = mul_add(p.a1_q2_com_y, -t6, p.a1_q2_inertia_yy + t31)
+        + (mul_add(c_a1_q3, mul_add(c_a1_q3, t277, t287), s_a1_q3 * mul_add(s_a1_q3, t276, t289))
+                + t296);
+    let t303 = c_a1_q2 * t302;
+    let t304 = mul_add(-p.a1_q2_com_z, t6, t293);
+    let t305 = c_a1_q2 * t304;
+    let t306 = mul_add(p.a1_q2_com_z, -t7, p.a1_q2_inertia_zz + t31) + (t279 + t296);
+    h[7][7] = t306;
+    let t307 = p.a1_q2_mass + t280;
+    let t308 = p.a1_mount_x * t307;
+    let t309 = p.a1_mount_y * t307;
+    let t310 = p.a1_q2_origin_z * t307;
+    let t311 = t5 + (t284 + t281);
+    let t312 = s_a1_q2 * t311;
+    let t313 = t6 + t286;
+    let t314 = c_a1_q2 * t313;
+    let t315 = t7 + t283;
+    let t316 = c_a1_q2 * t311;
+    let t317 = s_a1_q2 * t313;
+    let t318 = t316 - t317;
+    let t319 = t312 + t314;
+    let t320 = mul_add(0.00000000000000006123233995736766, t312 + t314, -t315);
+    let t321 = mul_add(0.00000000000000006123233995736766, t315, t319);
+    let t322 = s_a1_q2 * t299;
+    let t323 = mul_add(c_a1_q2, t297, -t322);
+    let t324 = s_a1_q2 * t323;
+    let t325 = c_a1_q2 * t299;
+    let t326 = mul_add(s_a1_q2, -t302, t325);
+    let t327 = c_a1_q2 * t326;
+    let t328 = mul_add(s_a1_q2, -t304, c_a1_q2 * t300);
+    let t329 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t325 + t298, -t300);
+    let t330 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t322 + t303, -t304);
+    let t331 = mul_add(0.00000000000000006123233995736766, t301 + t305, -t306);
+    let t332 = mul_add(0.00000000000000006123233995736766, t306, t301) + t305;
+    h[6][7] = t332;
+    h[7][6] = t332;
+    let t333 = mul_add(0.00000000000000006123233995736766, t324 + t327, -t328);
+    let t334 = mul_add(2.0 * p.a1_q2_origin_z, t321, p.a1_q2_origin_z * t310);
+    let t335 = mul_add(s_a1_q2, -t326, c_a1_q2 * t323) + t334;
+    let t336 = mul_add(
         p.a1_q2_origin_z,
-        -t350,
-        mul_add(0.00000000000000006123233995736766, t360, t356) + t359,
+        -t318,
+        mul_add(0.00000000000000006123233995736766, t328, t324) + t327,
     );
-    let t369 = mul_add(0.00000000000000006123233995736766, t361 + t362, -t363) + t366;
-    let t370 = mul_add(
+    let t337 = mul_add(0.00000000000000006123233995736766, t329 + t330, -t331) + t334;
+    let t338 = mul_add(
         p.a1_q2_origin_z,
-        -t352,
-        mul_add(0.00000000000000006123233995736766, t363, t361) + t362,
+        -t320,
+        mul_add(0.00000000000000006123233995736766, t331, t329) + t330,
     );
-    let t371 = t353 + t342;
-    let t372 = p.a1_q1_inertia_zz
+    let t339 = t321 + t310;
+    let t340 = p.a1_q1_inertia_zz
         + mul_add(
             c_a1_q2,
-            mul_add(0.00000000000000006123233995736766, t336, t354) + t335,
+            mul_add(0.00000000000000006123233995736766, t304, t322) + t303,
             mul_add(
                 s_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t332, t357) + t330,
-                0.00000000000000006123233995736766 * t364,
+                mul_add(0.00000000000000006123233995736766, t300, t325) + t298,
+                0.00000000000000006123233995736766 * t332,
             ),
         );
-    h[6][6] = t372;
-    let t373 = mul_add(s_a1_q1, -t352, c_a1_q1 * t350);
-    let t374 = mul_add(c_a1_q1, t352, s_a1_q1 * t350);
-    let t375 = s_a1_q1 * t365;
-    let t376 = mul_add(c_a1_q1, t367, -t375);
-    let t377 = c_a1_q1 * t365;
-    let t378 = mul_add(s_a1_q1, -t369, t377);
-    let t379 = mul_add(c_a1_q1, t370, s_a1_q1 * t368);
-    let t380 = p.a1_mount_x * t373;
-    let t381 = p.a1_mount_y * t374;
-    let t382 = p.a1_mount_z * t371;
-    let t383 = mul_add(
+    h[6][6] = t340;
+    let t341 = mul_add(s_a1_q1, -t320, c_a1_q1 * t318);
+    let t342 = mul_add(c_a1_q1, t320, s_a1_q1 * t318);
+    let t343 = s_a1_q1 * t333;
+    let t344 = mul_add(c_a1_q1, t335, -t343);
+    let t345 = c_a1_q1 * t333;
+    let t346 = mul_add(s_a1_q1, -t337, t345);
+    let t347 = mul_add(c_a1_q1, t338, s_a1_q1 * t336);
+    let t348 = p.a1_mount_x * t341;
+    let t349 = p.a1_mount_y * t342;
+    let t350 = p.a1_mount_z * t339;
+    let t351 = mul_add(
         2.0,
-        t380 + t381 + t382,
-        t339 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t4)),
+        t348 + t349 + t350,
+        t307 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t4)),
     );
-    let t384 = mul_add(p.a1_mount_z, -t373, mul_add(s_a1_q1, -t370, c_a1_q1 * t368));
-    let t385 = (p.platform_inertia_xx
+    let t352 = mul_add(p.a1_mount_z, -t341, mul_add(s_a1_q1, -t338, c_a1_q1 * t336));
+    let t353 = (p.platform_inertia_xx
             + (mul_add(
                     2.0,
-                    -t231,
-                    mul_add(p.a2_mount_x, -t191, mul_add(s_a2_q1, -t229, c_a2_q1 * t227)),
+                    -t197,
+                    mul_add(p.a2_mount_x, -t157, mul_add(s_a2_q1, -t195, c_a2_q1 * t193)),
                 )
-                    + t234))
+                    + t200))
         + (mul_add(
                 2.0,
-                -t380,
-                mul_add(p.a1_mount_x, -t340, mul_add(s_a1_q1, -t378, c_a1_q1 * t376)),
+                -t348,
+                mul_add(p.a1_mount_x, -t308, mul_add(s_a1_q1, -t346, c_a1_q1 * t344)),
             )
-                + t383);
-    let t386 = mul_add(
+                + t351);
+    let t354 = mul_add(
         p.a2_mount_y,
-        -t224,
+        -t190,
         mul_add(
             p.a2_mount_x,
-            -t225,
-            mul_add(p.a2_mount_y, -t191, mul_add(c_a2_q1, t229, s_a2_q1 * t227)),
+            -t191,
+            mul_add(p.a2_mount_y, -t157, mul_add(c_a2_q1, t195, s_a2_q1 * t193)),
         ),
     )
         + mul_add(
             p.a1_mount_y,
-            -t373,
+            -t341,
             mul_add(
                 p.a1_mount_x,
-                -t374,
-                mul_add(p.a1_mount_y, -t340, mul_add(c_a1_q1, t378, s_a1_q1 * t376)),
+                -t342,
+                mul_add(p.a1_mount_y, -t308, mul_add(c_a1_q1, t346, s_a1_q1 * t344)),
             ),
         );
-    let t387 = mul_add(p.a2_mount_x, -t222, mul_add(-p.a2_mount_z, t191, t235))
-        + mul_add(p.a1_mount_x, -t371, mul_add(-p.a1_mount_z, t340, t384));
-    let t388 = (p.platform_inertia_yy
+    let t355 = mul_add(p.a2_mount_x, -t188, mul_add(-p.a2_mount_z, t157, t201))
+        + mul_add(p.a1_mount_x, -t339, mul_add(-p.a1_mount_z, t308, t352));
+    let t356 = (p.platform_inertia_yy
             + (mul_add(
                     2.0,
-                    -t232,
+                    -t198,
                     mul_add(
                         p.a2_mount_y,
-                        -t192,
+                        -t158,
                         mul_add(
                             c_a2_q1,
-                            mul_add(c_a2_q1, t220, t226),
-                            s_a2_q1 * mul_add(s_a2_q1, t218, t228),
+                            mul_add(c_a2_q1, t186, t192),
+                            s_a2_q1 * mul_add(s_a2_q1, t184, t194),
                         ),
                     ),
                 )
-                    + t234))
+                    + t200))
         + (mul_add(
                 2.0,
-                -t381,
+                -t349,
                 mul_add(
                     p.a1_mount_y,
-                    -t341,
+                    -t309,
                     mul_add(
                         c_a1_q1,
-                        mul_add(c_a1_q1, t369, t375),
-                        s_a1_q1 * mul_add(s_a1_q1, t367, t377),
+                        mul_add(c_a1_q1, t337, t343),
+                        s_a1_q1 * mul_add(s_a1_q1, t335, t345),
                     ),
                 ),
             )
-                + t383);
-    h[5][5] = t388;
-    let t389 = mul_add(
+                + t351);
+    h[5][5] = t356;
+    let t357 = mul_add(
         p.a2_mount_z,
-        -t225,
-        mul_add(p.a2_mount_y, -t222, mul_add(p.a2_mount_z, -t192, t230)),
+        -t191,
+        mul_add(p.a2_mount_y, -t188, mul_add(p.a2_mount_z, -t158, t196)),
     )
         + mul_add(
             p.a1_mount_z,
-            -t374,
-            mul_add(p.a1_mount_y, -t371, mul_add(p.a1_mount_z, -t341, t379)),
+            -t342,
+            mul_add(p.a1_mount_y, -t339, mul_add(p.a1_mount_z, -t309, t347)),
         );
-    let t390 = (p.platform_inertia_zz + (mul_add(2.0, -t233, mul_add(t190, -t16, t223)) + t234))
-        + (mul_add(2.0, -t382, mul_add(t339, -t4, t372)) + t383);
-    let t391 = (p.platform_mass + t190) + t339;
-    h[0][0] = t391;
-    h[1][1] = t391;
-    h[2][2] = t391;
-    let t392 = (t224 + t191) + (t373 + t340);
-    let t393 = (t225 + t192) + (t374 + t341);
-    let t394 = mul_add(p.a2_mount_z, t190, t222) + mul_add(p.a1_mount_z, t339, t371);
-    let t395 = mul_add(s_pitch, t394, c_pitch * t392);
-    let t396 = mul_add(s_pitch, -t392, c_pitch * t394);
-    let t397 = s_pitch * t387;
-    let t398 = mul_add(c_pitch, t385, t397);
-    let t399 = mul_add(s_pitch, t389, c_pitch * t386);
-    h[4][5] = t399;
-    h[5][4] = t399;
-    let t400 = c_pitch * t387;
-    let t401 = mul_add(s_pitch, t390, t400);
-    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t398, c_pitch * t401), s_roll * t399);
+    let t358 = (p.platform_inertia_zz + (mul_add(2.0, -t199, mul_add(t156, -t16, t189)) + t200))
+        + (mul_add(2.0, -t350, mul_add(t307, -t4, t340)) + t351);
+    let t359 = (p.platform_mass + t156) + t307;
+    h[0][0] = t359;
+    h[1][1] = t359;
+    h[2][2] = t359;
+    let t360 = (t190 + t157) + (t341 + t308);
+    let t361 = (t191 + t158) + (t342 + t309);
+    let t362 = mul_add(p.a2_mount_z, t156, t188) + mul_add(p.a1_mount_z, t307, t339);
+    let t363 = mul_add(s_pitch, t362, c_pitch * t360);
+    let t364 = mul_add(s_pitch, -t360, c_pitch * t362);
+    let t365 = s_pitch * t355;
+    let t366 = mul_add(c_pitch, t353, t365);
+    let t367 = mul_add(s_pitch, t357, c_pitch * t354);
+    h[4][5] = t367;
+    h[5][4] = t367;
+    let t368 = c_pitch * t355;
+    let t369 = mul_add(s_pitch, t358, t368);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t366, c_pitch * t369), s_roll * t367);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_pitch, t401, c_pitch * t398);
-    let t402 = mul_add(s_pitch, -t386, c_pitch * t389);
-    let t403 = mul_add(s_roll, -t396, c_roll * t393);
-    let h_0_3 = mul_add(c_yaw, -t403, -s_yaw * t395);
+    h[4][4] = mul_add(s_pitch, t369, c_pitch * t366);
+    let t370 = mul_add(s_pitch, -t354, c_pitch * t357);
+    let t371 = mul_add(s_roll, -t364, c_roll * t361);
+    let h_0_3 = mul_add(c_yaw, -t371, -s_yaw * t363);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_yaw, -t403, c_yaw * t395);
+    let h_1_3 = mul_add(s_yaw, -t371, c_yaw * t363);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t403;
-    h[4][2] = t403;
-    let t404 = mul_add(s_roll, t388, c_roll * t402);
+    h[2][4] = t371;
+    h[4][2] = t371;
+    let t372 = mul_add(s_roll, t356, c_roll * t370);
     h[3][3] = mul_add(
         c_roll,
         mul_add(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t385, t400),
-                c_pitch * mul_add(c_pitch, t390, -t397),
+                -mul_add(s_pitch, -t353, t368),
+                c_pitch * mul_add(c_pitch, t358, -t365),
             ),
-            s_roll * t402,
+            s_roll * t370,
         ),
-        s_roll * t404,
+        s_roll * t372,
     );
-    h[3][5] = t404;
-    h[5][3] = t404;
-    let t405 = mul_add(c_roll, -t396, -s_roll * t393);
-    let h_0_4 = -s_yaw * t405;
+    h[3][5] = t372;
+    h[5][3] = t372;
+    let t373 = mul_add(c_roll, -t364, -s_roll * t361);
+    let h_0_4 = -s_yaw * t373;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_yaw * t405;
+    let h_1_4 = c_yaw * t373;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t406 = -t395;
-    let h_2_5 = c_roll * t406;
+    let t374 = -t363;
+    let h_2_5 = c_roll * t374;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
-    let t407 = s_roll * t406;
-    let h_0_5 = mul_add(s_yaw, t407, c_yaw * t396);
+    let t375 = s_roll * t374;
+    let h_0_5 = mul_add(s_yaw, t375, c_yaw * t364);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(c_yaw, -t407, s_yaw * t396);
+    let h_1_5 = mul_add(c_yaw, -t375, s_yaw * t364);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t408 = -t374;
-    let h_2_6 = mul_add(t408, -t2, s_roll * t373);
+    let t376 = -t342;
+    let h_2_6 = mul_add(t376, -t2, s_roll * t341);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t409 = t384;
-    let t410 = mul_add(p.a1_mount_z, t408, t379);
-    h[5][6] = t410;
-    h[6][5] = t410;
-    let t411 = t372 + mul_add(p.a1_mount_y, -t408, t380);
-    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t409, c_pitch * t411), s_roll * t410);
+    let t377 = t352;
+    let t378 = mul_add(p.a1_mount_z, t376, t347);
+    h[5][6] = t378;
+    h[6][5] = t378;
+    let t379 = t340 + mul_add(p.a1_mount_y, -t376, t348);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t377, c_pitch * t379), s_roll * t378);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = mul_add(s_pitch, t411, c_pitch * t409);
+    let h_4_6 = mul_add(s_pitch, t379, c_pitch * t377);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t412 = mul_add(t408, t3, c_roll * t373);
-    let h_0_6 = mul_add(s_yaw, -t412, t408 * t0);
+    let t380 = mul_add(t376, t3, c_roll * t341);
+    let h_0_6 = mul_add(s_yaw, -t380, t376 * t0);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = mul_add(c_yaw, t412, t408 * t1);
+    let h_1_6 = mul_add(c_yaw, t380, t376 * t1);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t413 = -t351;
-    let t414 = 0.00000000000000006123233995736766 * (t348 - t349);
-    let t415 = mul_add(p.a1_q2_origin_z, -t414, t360);
-    let t416 = mul_add(p.a1_q2_origin_z, t413, t363);
-    let t417 = mul_add(s_a1_q1, -t414, c_a1_q1 * t413);
-    let t418 = mul_add(c_a1_q1, t414, s_a1_q1 * t413);
-    let t419 = mul_add(s_a1_q1, -t416, c_a1_q1 * t415)
-        + mul_add(p.a1_mount_z, -t418, p.a1_mount_y * t350);
-    let t420 = mul_add(c_a1_q1, t416, s_a1_q1 * t415)
-        + mul_add(p.a1_mount_x, -t350, p.a1_mount_z * t417);
-    h[5][7] = t420;
-    h[7][5] = t420;
-    let t421 = t364 + mul_add(p.a1_mount_y, -t417, p.a1_mount_x * t418);
-    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t419, c_pitch * t421), s_roll * t420);
+    let t381 = -t319;
+    let t382 = 0.00000000000000006123233995736766 * (t316 - t317);
+    let t383 = mul_add(p.a1_q2_origin_z, -t382, t328);
+    let t384 = mul_add(p.a1_q2_origin_z, t381, t331);
+    let t385 = mul_add(s_a1_q1, -t382, c_a1_q1 * t381);
+    let t386 = mul_add(c_a1_q1, t382, s_a1_q1 * t381);
+    let t387 = mul_add(s_a1_q1, -t384, c_a1_q1 * t383)
+        + mul_add(p.a1_mount_z, -t386, p.a1_mount_y * t318);
+    let t388 = mul_add(c_a1_q1, t384, s_a1_q1 * t383)
+        + mul_add(p.a1_mount_x, -t318, p.a1_mount_z * t385);
+    h[5][7] = t388;
+    h[7][5] = t388;
+    let t389 = t332 + mul_add(p.a1_mount_y, -t385, p.a1_mount_x * t386);
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t387, c_pitch * t389), s_roll * t388);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    let h_4_7 = mul_add(s_pitch, t421, c_pitch * t419);
+    let h_4_7 = mul_add(s_pitch, t389, c_pitch * t387);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t422 = mul_add(s_pitch, t350, c_pitch * t417);
-    let t423 = mul_add(s_pitch, -t417, c_pitch * t350);
-    let h_2_7 = mul_add(c_roll, t423, s_roll * t418);
+    let t390 = mul_add(s_pitch, t318, c_pitch * t385);
+    let t391 = mul_add(s_pitch, -t385, c_pitch * t318);
+    let h_2_7 = mul_add(c_roll, t391, s_roll * t386);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t424 = mul_add(s_roll, -t423, c_roll * t418);
-    let h_0_7 = mul_add(s_yaw, -t424, c_yaw * t422);
+    let t392 = mul_add(s_roll, -t391, c_roll * t386);
+    let h_0_7 = mul_add(s_yaw, -t392, c_yaw * t390);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = mul_add(c_yaw, t424, s_yaw * t422);
+    let h_1_7 = mul_add(c_yaw, t392, s_yaw * t390);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t425 = -t318;
-    let t426 = s_a1_q2 * t425;
-    let t427 = t311 + t327;
-    h[7][8] = t427;
-    h[8][7] = t427;
-    let t428 = mul_add(s_a1_q2, -t316, c_a1_q2 * t425);
-    let t429 = 0.00000000000000006123233995736766 * (t426 + t317);
-    let t430 = t426 + t317;
-    let t431 = mul_add(0.00000000000000006123233995736766, t427, t324) + t326;
-    h[6][8] = t431;
-    h[8][6] = t431;
-    let t432 = mul_add(p.a1_q2_origin_z, -t429, mul_add(s_a1_q2, -t325, c_a1_q2 * t323));
-    let t433 = mul_add(
+    let t393 = -t286;
+    let t394 = s_a1_q2 * t393;
+    let t395 = t279 + t295;
+    h[7][8] = t395;
+    h[8][7] = t395;
+    let t396 = mul_add(s_a1_q2, -t284, c_a1_q2 * t393);
+    let t397 = 0.00000000000000006123233995736766 * (t394 + t285);
+    let t398 = t394 + t285;
+    let t399 = mul_add(0.00000000000000006123233995736766, t395, t292) + t294;
+    h[6][8] = t399;
+    h[8][6] = t399;
+    let t400 = mul_add(p.a1_q2_origin_z, -t397, mul_add(s_a1_q2, -t293, c_a1_q2 * t291));
+    let t401 = mul_add(
         p.a1_q2_origin_z,
-        t428,
-        mul_add(0.00000000000000006123233995736766, t324 + t326, -t427),
+        t396,
+        mul_add(0.00000000000000006123233995736766, t292 + t294, -t395),
     );
-    let t434 = mul_add(s_a1_q1, -t429, c_a1_q1 * t428);
-    let t435 = mul_add(c_a1_q1, t429, s_a1_q1 * t428);
-    let t436 = mul_add(s_a1_q1, -t433, c_a1_q1 * t432)
-        + mul_add(p.a1_mount_z, -t435, p.a1_mount_y * t430);
-    let t437 = mul_add(c_a1_q1, t433, s_a1_q1 * t432)
-        + mul_add(p.a1_mount_x, -t430, p.a1_mount_z * t434);
-    h[5][8] = t437;
-    h[8][5] = t437;
-    let t438 = t431 + mul_add(p.a1_mount_y, -t434, p.a1_mount_x * t435);
-    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t436, c_pitch * t438), s_roll * t437);
+    let t402 = mul_add(s_a1_q1, -t397, c_a1_q1 * t396);
+    let t403 = mul_add(c_a1_q1, t397, s_a1_q1 * t396);
+    let t404 = mul_add(s_a1_q1, -t401, c_a1_q1 * t400)
+        + mul_add(p.a1_mount_z, -t403, p.a1_mount_y * t398);
+    let t405 = mul_add(c_a1_q1, t401, s_a1_q1 * t400)
+        + mul_add(p.a1_mount_x, -t398, p.a1_mount_z * t402);
+    h[5][8] = t405;
+    h[8][5] = t405;
+    let t406 = t399 + mul_add(p.a1_mount_y, -t402, p.a1_mount_x * t403);
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t404, c_pitch * t406), s_roll * t405);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    let h_4_8 = mul_add(s_pitch, t438, c_pitch * t436);
+    let h_4_8 = mul_add(s_pitch, t406, c_pitch * t404);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t439 = mul_add(s_pitch, t430, c_pitch * t434);
-    let t440 = mul_add(s_pitch, -t434, c_pitch * t430);
-    let h_2_8 = mul_add(c_roll, t440, s_roll * t435);
+    let t407 = mul_add(s_pitch, t398, c_pitch * t402);
+    let t408 = mul_add(s_pitch, -t402, c_pitch * t398);
+    let h_2_8 = mul_add(c_roll, t408, s_roll * t403);
     h[2][8] = h_2_8;
     h[8][2] = h_2_8;
-    let t441 = mul_add(s_roll, -t440, c_roll * t435);
-    let h_0_8 = mul_add(s_yaw, -t441, c_yaw * t439);
+    let t409 = mul_add(s_roll, -t408, c_roll * t403);
+    let h_0_8 = mul_add(s_yaw, -t409, c_yaw * t407);
     h[0][8] = h_0_8;
     h[8][0] = h_0_8;
-    let h_1_8 = mul_add(c_yaw, t441, s_yaw * t439);
+    let h_1_8 = mul_add(c_yaw, t409, s_yaw * t407);
     h[1][8] = h_1_8;
     h[8][1] = h_1_8;
-    let t442 = t287;
-    let t443 = 0.00000000000000006123233995736766 * t283;
-    let t444 = mul_add(0.00000000000000006123233995736766, -t284, -t443);
-    let t445 = -t285;
-    let t446 = mul_add(p.a1_q4_origin_z, -t444, t297);
-    let t447 = t300 + mul_add(p.a1_q4_origin_x, -t445, p.a1_q4_origin_z * t442);
-    let t448 = mul_add(p.a1_q4_origin_x, t444, t301);
-    h[8][9] = t448;
-    h[9][8] = t448;
-    let t449 = mul_add(s_a1_q3, -t444, c_a1_q3 * t442);
-    let t450 = s_a1_q2 * t449;
-    let t451 = mul_add(c_a1_q3, t444, s_a1_q3 * t442);
-    let t452 = c_a1_q2 * t451;
-    let t453 = mul_add(s_a1_q3, -t447, c_a1_q3 * t446);
-    let t454 = s_a1_q2 * t453;
-    let t455 = mul_add(p.a1_q3_origin_x, -t445, mul_add(c_a1_q3, t447, s_a1_q3 * t446));
-    let t456 = c_a1_q2 * t455;
-    let t457 = mul_add(p.a1_q3_origin_x, t451, t448);
-    h[7][9] = t457;
-    h[9][7] = t457;
-    let t458 = mul_add(s_a1_q2, -t451, c_a1_q2 * t449);
-    let t459 = mul_add(0.00000000000000006123233995736766, t450 + t452, -t445);
-    let t460 = mul_add(0.00000000000000006123233995736766, t445, t450) + t452;
-    let t461 = mul_add(0.00000000000000006123233995736766, t457, t454) + t456;
-    h[6][9] = t461;
-    h[9][6] = t461;
-    let t462 = mul_add(p.a1_q2_origin_z, -t459, mul_add(s_a1_q2, -t455, c_a1_q2 * t453));
-    let t463 = mul_add(
+    let t410 = t255;
+    let t411 = 0.00000000000000006123233995736766 * t251;
+    let t412 = mul_add(0.00000000000000006123233995736766, -t252, -t411);
+    let t413 = -t253;
+    let t414 = mul_add(p.a1_q4_origin_z, -t412, t265);
+    let t415 = t268 + mul_add(p.a1_q4_origin_x, -t413, p.a1_q4_origin_z * t410);
+    let t416 = mul_add(p.a1_q4_origin_x, t412, t269);
+    h[8][9] = t416;
+    h[9][8] = t416;
+    let t417 = mul_add(s_a1_q3, -t412, c_a1_q3 * t410);
+    let t418 = s_a1_q2 * t417;
+    let t419 = mul_add(c_a1_q3, t412, s_a1_q3 * t410);
+    let t420 = c_a1_q2 * t419;
+    let t421 = mul_add(s_a1_q3, -t415, c_a1_q3 * t414);
+    let t422 = s_a1_q2 * t421;
+    let t423 = mul_add(p.a1_q3_origin_x, -t413, mul_add(c_a1_q3, t415, s_a1_q3 * t414));
+    let t424 = c_a1_q2 * t423;
+    let t425 = mul_add(p.a1_q3_origin_x, t419, t416);
+    h[7][9] = t425;
+    h[9][7] = t425;
+    let t426 = mul_add(s_a1_q2, -t419, c_a1_q2 * t417);
+    let t427 = mul_add(0.00000000000000006123233995736766, t418 + t420, -t413);
+    let t428 = mul_add(0.00000000000000006123233995736766, t413, t418) + t420;
+    let t429 = mul_add(0.00000000000000006123233995736766, t425, t422) + t424;
+    h[6][9] = t429;
+    h[9][6] = t429;
+    let t430 = mul_add(p.a1_q2_origin_z, -t427, mul_add(s_a1_q2, -t423, c_a1_q2 * t421));
+    let t431 = mul_add(
         p.a1_q2_origin_z,
-        t458,
-        mul_add(0.00000000000000006123233995736766, t454 + t456, -t457),
+        t426,
+        mul_add(0.00000000000000006123233995736766, t422 + t424, -t425),
     );
-    let t464 = mul_add(s_a1_q1, -t459, c_a1_q1 * t458);
-    let t465 = mul_add(c_a1_q1, t459, s_a1_q1 * t458);
-    let t466 = mul_add(s_a1_q1, -t463, c_a1_q1 * t462)
-        + mul_add(p.a1_mount_z, -t465, p.a1_mount_y * t460);
-    let t467 = mul_add(c_a1_q1, t463, s_a1_q1 * t462)
-        + mul_add(p.a1_mount_x, -t460, p.a1_mount_z * t464);
-    h[5][9] = t467;
-    h[9][5] = t467;
-    let t468 = t461 + mul_add(p.a1_mount_y, -t464, p.a1_mount_x * t465);
-    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t466, c_pitch * t468), s_roll * t467);
+    let t432 = mul_add(s_a1_q1, -t427, c_a1_q1 * t426);
+    let t433 = mul_add(c_a1_q1, t427, s_a1_q1 * t426);
+    let t434 = mul_add(s_a1_q1, -t431, c_a1_q1 * t430)
+        + mul_add(p.a1_mount_z, -t433, p.a1_mount_y * t428);
+    let t435 = mul_add(c_a1_q1, t431, s_a1_q1 * t430)
+        + mul_add(p.a1_mount_x, -t428, p.a1_mount_z * t432);
+    h[5][9] = t435;
+    h[9][5] = t435;
+    let t436 = t429 + mul_add(p.a1_mount_y, -t432, p.a1_mount_x * t433);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t434, c_pitch * t436), s_roll * t435);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_pitch, t468, c_pitch * t466);
+    let h_4_9 = mul_add(s_pitch, t436, c_pitch * t434);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t469 = mul_add(s_pitch, t460, c_pitch * t464);
-    let t470 = mul_add(s_pitch, -t464, c_pitch * t460);
-    let h_2_9 = mul_add(c_roll, t470, s_roll * t465);
+    let t437 = mul_add(s_pitch, t428, c_pitch * t432);
+    let t438 = mul_add(s_pitch, -t432, c_pitch * t428);
+    let h_2_9 = mul_add(c_roll, t438, s_roll * t433);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t471 = mul_add(s_roll, -t470, c_roll * t465);
-    let h_0_9 = mul_add(s_yaw, -t471, c_yaw * t469);
+    let t439 = mul_add(s_roll, -t438, c_roll * t433);
+    let h_0_9 = mul_add(s_yaw, -t439, c_yaw * t437);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = mul_add(c_yaw, t471, s_yaw * t469);
+    let h_1_9 = mul_add(c_yaw, t439, s_yaw * t437);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t472 = mul_add(0.00000000000000006123233995736766, t270, t262);
-    let t473 = s_a1_q4 * t472;
-    let t474 = mul_add(p.a1_q5_origin_z, -t84, t265);
-    let t475 = c_a1_q4 * t474;
-    let t476 = mul_add(c_a1_q4, -t84, t288);
-    let t477 = s_a1_q4 * t84;
-    let t478 = mul_add(
+    let t440 = mul_add(0.00000000000000006123233995736766, t238, t230);
+    let t441 = s_a1_q4 * t440;
+    let t442 = mul_add(p.a1_q5_origin_z, -t48, t233);
+    let t443 = c_a1_q4 * t442;
+    let t444 = mul_add(c_a1_q4, -t48, t256);
+    let t445 = s_a1_q4 * t48;
+    let t446 = mul_add(
         0.00000000000000006123233995736766,
-        -t477,
-        mul_add(0.000000000000000000000000000000003749399456654644, -t283, -t252),
+        -t445,
+        mul_add(0.000000000000000000000000000000003749399456654644, -t251, -t220),
     );
-    let t479 = mul_add(-0.00000000000000006123233995736766, t252, t443) + t477;
-    let t480 = mul_add(p.a1_q4_origin_z, -t478, mul_add(s_a1_q4, -t474, c_a1_q4 * t472));
-    let t481 = mul_add(0.00000000000000006123233995736766, t473 + t475, t266)
-        + mul_add(p.a1_q4_origin_x, -t479, p.a1_q4_origin_z * t476);
-    let t482 = mul_add(p.a1_q4_origin_x, t478, t268 - t473 - t475);
-    h[8][10] = t482;
-    h[10][8] = t482;
-    let t483 = mul_add(s_a1_q3, -t478, c_a1_q3 * t476);
-    let t484 = s_a1_q2 * t483;
-    let t485 = mul_add(c_a1_q3, t478, s_a1_q3 * t476);
-    let t486 = c_a1_q2 * t485;
-    let t487 = mul_add(s_a1_q3, -t481, c_a1_q3 * t480);
-    let t488 = s_a1_q2 * t487;
-    let t489 = mul_add(p.a1_q3_origin_x, -t479, mul_add(c_a1_q3, t481, s_a1_q3 * t480));
-    let t490 = c_a1_q2 * t489;
-    let t491 = mul_add(p.a1_q3_origin_x, t485, t482);
-    h[7][10] = t491;
-    h[10][7] = t491;
-    let t492 = mul_add(s_a1_q2, -t485, c_a1_q2 * t483);
-    let t493 = mul_add(0.00000000000000006123233995736766, t484 + t486, -t479);
-    let t494 = mul_add(0.00000000000000006123233995736766, t479, t484) + t486;
-    let t495 = mul_add(0.00000000000000006123233995736766, t491, t488) + t490;
-    h[6][10] = t495;
-    h[10][6] = t495;
-    let t496 = mul_add(p.a1_q2_origin_z, -t493, mul_add(s_a1_q2, -t489, c_a1_q2 * t487));
-    let t497 = mul_add(
+    let t447 = mul_add(-0.00000000000000006123233995736766, t220, t411) + t445;
+    let t448 = mul_add(p.a1_q4_origin_z, -t446, mul_add(s_a1_q4, -t442, c_a1_q4 * t440));
+    let t449 = mul_add(0.00000000000000006123233995736766, t441 + t443, t234)
+        + mul_add(p.a1_q4_origin_x, -t447, p.a1_q4_origin_z * t444);
+    let t450 = mul_add(p.a1_q4_origin_x, t446, t236 - t441 - t443);
+    h[8][10] = t450;
+    h[10][8] = t450;
+    let t451 = mul_add(s_a1_q3, -t446, c_a1_q3 * t444);
+    let t452 = s_a1_q2 * t451;
+    let t453 = mul_add(c_a1_q3, t446, s_a1_q3 * t444);
+    let t454 = c_a1_q2 * t453;
+    let t455 = mul_add(s_a1_q3, -t449, c_a1_q3 * t448);
+    let t456 = s_a1_q2 * t455;
+    let t457 = mul_add(p.a1_q3_origin_x, -t447, mul_add(c_a1_q3, t449, s_a1_q3 * t448));
+    let t458 = c_a1_q2 * t457;
+    let t459 = mul_add(p.a1_q3_origin_x, t453, t450);
+    h[7][10] = t459;
+    h[10][7] = t459;
+    let t460 = mul_add(s_a1_q2, -t453, c_a1_q2 * t451);
+    let t461 = mul_add(0.00000000000000006123233995736766, t452 + t454, -t447);
+    let t462 = mul_add(0.00000000000000006123233995736766, t447, t452) + t454;
+    let t463 = mul_add(0.00000000000000006123233995736766, t459, t456) + t458;
+    h[6][10] = t463;
+    h[10][6] = t463;
+    let t464 = mul_add(p.a1_q2_origin_z, -t461, mul_add(s_a1_q2, -t457, c_a1_q2 * t455));
+    let t465 = mul_add(
         p.a1_q2_origin_z,
-        t492,
-        mul_add(0.00000000000000006123233995736766, t488 + t490, -t491),
+        t460,
+        mul_add(0.00000000000000006123233995736766, t456 + t458, -t459),
     );
-    let t498 = mul_add(s_a1_q1, -t493, c_a1_q1 * t492);
-    let t499 = mul_add(c_a1_q1, t493, s_a1_q1 * t492);
-    let t500 = mul_add(s_a1_q1, -t497, c_a1_q1 * t496)
-        + mul_add(p.a1_mount_z, -t499, p.a1_mount_y * t494);
-    let t501 = mul_add(c_a1_q1, t497, s_a1_q1 * t496)
-        + mul_add(p.a1_mount_x, -t494, p.a1_mount_z * t498);
-    h[5][10] = t501;
-    h[10][5] = t501;
-    let t502 = t495 + mul_add(p.a1_mount_y, -t498, p.a1_mount_x * t499);
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t500, c_pitch * t502), s_roll * t501);
+    let t466 = mul_add(s_a1_q1, -t461, c_a1_q1 * t460);
+    let t467 = mul_add(c_a1_q1, t461, s_a1_q1 * t460);
+    let t468 = mul_add(s_a1_q1, -t465, c_a1_q1 * t464)
+        + mul_add(p.a1_mount_z, -t467, p.a1_mount_y * t462);
+    let t469 = mul_add(c_a1_q1, t465, s_a1_q1 * t464)
+        + mul_add(p.a1_mount_x, -t462, p.a1_mount_z * t466);
+    h[5][10] = t469;
+    h[10][5] = t469;
+    let t470 = t463 + mul_add(p.a1_mount_y, -t466, p.a1_mount_x * t467);
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t468, c_pitch * t470), s_roll * t469);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    let h_4_10 = mul_add(s_pitch, t502, c_pitch * t500);
+    let h_4_10 = mul_add(s_pitch, t470, c_pitch * t468);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t503 = mul_add(s_pitch, t494, c_pitch * t498);
-    let t504 = mul_add(s_pitch, -t498, c_pitch * t494);
-    let h_2_10 = mul_add(c_roll, t504, s_roll * t499);
+    let t471 = mul_add(s_pitch, t462, c_pitch * t466);
+    let t472 = mul_add(s_pitch, -t466, c_pitch * t462);
+    let h_2_10 = mul_add(c_roll, t472, s_roll * t467);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t505 = mul_add(s_roll, -t504, c_roll * t499);
-    let h_0_10 = mul_add(s_yaw, -t505, c_yaw * t503);
+    let t473 = mul_add(s_roll, -t472, c_roll * t467);
+    let h_0_10 = mul_add(s_yaw, -t473, c_yaw * t471);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = mul_add(c_yaw, t505, s_yaw * t503);
+    let h_1_10 = mul_add(c_yaw, t473, s_yaw * t471);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t506 = -t225;
-    let h_2_12 = mul_add(t506, -t2, s_roll * t224);
+    let t474 = mul_add(0.00000000000000006123233995736766, t45, -t202);
+    let t475 = c_a1_q4 * t474;
+    let t476 = t212 + t45;
+    h[9][11] = t476;
+    h[11][9] = t476;
+    let t477 = mul_add(s_a1_q4, -t474, -c_a1_q4 * t46);
+    let t478 = s_a1_q4 * t46;
+    let t479 = mul_add(0.00000000000000006123233995736766, -(t478 - t475), t476);
+    let t480 = mul_add(0.00000000000000006123233995736766, t476, t478) - t475;
+    h[7][11] = t480;
+    h[11][7] = t480;
+    h[8][11] = t480;
+    h[11][8] = t480;
+    let t481 = mul_add(s_a1_q3, -t479, c_a1_q3 * t477);
+    let t482 = s_a1_q2 * t481;
+    let t483 = mul_add(c_a1_q3, t479, s_a1_q3 * t477);
+    let t484 = c_a1_q2 * t483;
+    let t485 = mul_add(s_a1_q2, -t483, c_a1_q2 * t481);
+    let t486 = mul_add(0.00000000000000006123233995736766, t482 + t484, -t480);
+    let t487 = mul_add(0.00000000000000006123233995736766, t480, t482) + t484;
+    h[6][11] = t487;
+    h[11][6] = t487;
+    let t488 = mul_add(s_a1_q1, -t486, c_a1_q1 * t485);
+    let h_4_11 = mul_add(s_pitch, t487, c_pitch * t488);
+    h[4][11] = h_4_11;
+    h[11][4] = h_4_11;
+    let t489 = mul_add(c_a1_q1, t486, s_a1_q1 * t485);
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t488, c_pitch * t487), s_roll * t489);
+    h[3][11] = h_3_11;
+    h[11][3] = h_3_11;
+    h[5][11] = t489;
+    h[11][5] = t489;
+    let t490 = -t191;
+    let h_2_12 = mul_add(t490, -t2, s_roll * t190);
     h[2][12] = h_2_12;
     h[12][2] = h_2_12;
-    let t507 = t235;
-    let t508 = mul_add(p.a2_mount_z, t506, t230);
-    h[5][12] = t508;
-    h[12][5] = t508;
-    let t509 = t223 + mul_add(p.a2_mount_y, -t506, t231);
-    let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t507, c_pitch * t509), s_roll * t508);
+    let t491 = t201;
+    let t492 = mul_add(p.a2_mount_z, t490, t196);
+    h[5][12] = t492;
+    h[12][5] = t492;
+    let t493 = t189 + mul_add(p.a2_mount_y, -t490, t197);
+    let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t491, c_pitch * t493), s_roll * t492);
     h[3][12] = h_3_12;
     h[12][3] = h_3_12;
-    let h_4_12 = mul_add(s_pitch, t509, c_pitch * t507);
+    let h_4_12 = mul_add(s_pitch, t493, c_pitch * t491);
     h[4][12] = h_4_12;
     h[12][4] = h_4_12;
-    let t510 = mul_add(t506, t3, c_roll * t224);
-    let h_0_12 = mul_add(s_yaw, -t510, t506 * t0);
+    let t494 = mul_add(t490, t3, c_roll * t190);
+    let h_0_12 = mul_add(s_yaw, -t494, t490 * t0);
     h[0][12] = h_0_12;
     h[12][0] = h_0_12;
-    let h_1_12 = mul_add(c_yaw, t510, t506 * t1);
+    let h_1_12 = mul_add(c_yaw, t494, t490 * t1);
     h[1][12] = h_1_12;
     h[12][1] = h_1_12;
-    let t511 = -t202;
-    let t512 = 0.00000000000000006123233995736766 * (t199 - t200);
-    let t513 = mul_add(p.a2_q2_origin_z, -t512, t211);
-    let t514 = mul_add(p.a2_q2_origin_z, t511, t214);
-    let t515 = mul_add(s_a2_q1, -t512, c_a2_q1 * t511);
-    let t516 = mul_add(c_a2_q1, t512, s_a2_q1 * t511);
-    let t517 = mul_add(s_a2_q1, -t514, c_a2_q1 * t513)
-        + mul_add(p.a2_mount_z, -t516, p.a2_mount_y * t201);
-    let t518 = mul_add(c_a2_q1, t514, s_a2_q1 * t513)
-        + mul_add(p.a2_mount_x, -t201, p.a2_mount_z * t515);
-    h[5][13] = t518;
-    h[13][5] = t518;
-    let t519 = t215 + mul_add(p.a2_mount_y, -t515, p.a2_mount_x * t516);
-    let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t517, c_pitch * t519), s_roll * t518);
+    let t495 = -t168;
+    let t496 = 0.00000000000000006123233995736766 * (t165 - t166);
+    let t497 = mul_add(p.a2_q2_origin_z, -t496, t177);
+    let t498 = mul_add(p.a2_q2_origin_z, t495, t180);
+    let t499 = mul_add(s_a2_q1, -t496, c_a2_q1 * t495);
+    let t500 = mul_add(c_a2_q1, t496, s_a2_q1 * t495);
+    let t501 = mul_add(s_a2_q1, -t498, c_a2_q1 * t497)
+        + mul_add(p.a2_mount_z, -t500, p.a2_mount_y * t167);
+    let t502 = mul_add(c_a2_q1, t498, s_a2_q1 * t497)
+        + mul_add(p.a2_mount_x, -t167, p.a2_mount_z * t499);
+    h[5][13] = t502;
+    h[13][5] = t502;
+    let t503 = t181 + mul_add(p.a2_mount_y, -t499, p.a2_mount_x * t500);
+    let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t501, c_pitch * t503), s_roll * t502);
     h[3][13] = h_3_13;
     h[13][3] = h_3_13;
-    let h_4_13 = mul_add(s_pitch, t519, c_pitch * t517);
+    let h_4_13 = mul_add(s_pitch, t503, c_pitch * t501);
     h[4][13] = h_4_13;
     h[13][4] = h_4_13;
-    let t520 = mul_add(s_pitch, t201, c_pitch * t515);
-    let t521 = mul_add(s_pitch, -t515, c_pitch * t201);
-    let h_2_13 = mul_add(c_roll, t521, s_roll * t516);
+    let t504 = mul_add(s_pitch, t167, c_pitch * t499);
+    let t505 = mul_add(s_pitch, -t499, c_pitch * t167);
+    let h_2_13 = mul_add(c_roll, t505, s_roll * t500);
     h[2][13] = h_2_13;
     h[13][2] = h_2_13;
-    let t522 = mul_add(s_roll, -t521, c_roll * t516);
-    let h_0_13 = mul_add(s_yaw, -t522, c_yaw * t520);
+    let t506 = mul_add(s_roll, -t505, c_roll * t500);
+    let h_0_13 = mul_add(s_yaw, -t506, c_yaw * t504);
     h[0][13] = h_0_13;
     h[13][0] = h_0_13;
-    let h_1_13 = mul_add(c_yaw, t522, s_yaw * t520);
+    let h_1_13 = mul_add(c_yaw, t506, s_yaw * t504);
     h[1][13] = h_1_13;
     h[13][1] = h_1_13;
-    let t523 = -t169;
-    let t524 = s_a2_q2 * t523;
-    let t525 = t162 + t178;
-    h[13][14] = t525;
-    h[14][13] = t525;
-    let t526 = mul_add(s_a2_q2, -t167, c_a2_q2 * t523);
-    let t527 = 0.00000000000000006123233995736766 * (t524 + t168);
-    let t528 = t524 + t168;
-    let t529 = mul_add(0.00000000000000006123233995736766, t525, t175) + t177;
-    h[12][14] = t529;
-    h[14][12] = t529;
-    let t530 = mul_add(p.a2_q2_origin_z, -t527, mul_add(s_a2_q2, -t176, c_a2_q2 * t174));
-    let t531 = mul_add(
+    let t507 = -t135;
+    let t508 = s_a2_q2 * t507;
+    let t509 = t128 + t144;
+    h[13][14] = t509;
+    h[14][13] = t509;
+    let t510 = mul_add(s_a2_q2, -t133, c_a2_q2 * t507);
+    let t511 = 0.00000000000000006123233995736766 * (t508 + t134);
+    let t512 = t508 + t134;
+    let t513 = mul_add(0.00000000000000006123233995736766, t509, t141) + t143;
+    h[12][14] = t513;
+    h[14][12] = t513;
+    let t514 = mul_add(p.a2_q2_origin_z, -t511, mul_add(s_a2_q2, -t142, c_a2_q2 * t140));
+    let t515 = mul_add(
         p.a2_q2_origin_z,
-        t526,
-        mul_add(0.00000000000000006123233995736766, t175 + t177, -t525),
+        t510,
+        mul_add(0.00000000000000006123233995736766, t141 + t143, -t509),
     );
-    let t532 = mul_add(s_a2_q1, -t527, c_a2_q1 * t526);
-    let t533 = mul_add(c_a2_q1, t527, s_a2_q1 * t526);
-    let t534 = mul_add(s_a2_q1, -t531, c_a2_q1 * t530)
-        + mul_add(p.a2_mount_z, -t533, p.a2_mount_y * t528);
-    let t535 = mul_add(c_a2_q1, t531, s_a2_q1 * t530)
-        + mul_add(p.a2_mount_x, -t528, p.a2_mount_z * t532);
-    h[5][14] = t535;
-    h[14][5] = t535;
-    let t536 = t529 + mul_add(p.a2_mount_y, -t532, p.a2_mount_x * t533);
-    let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t534, c_pitch * t536), s_roll * t535);
+    let t516 = mul_add(s_a2_q1, -t511, c_a2_q1 * t510);
+    let t517 = mul_add(c_a2_q1, t511, s_a2_q1 * t510);
+    let t518 = mul_add(s_a2_q1, -t515, c_a2_q1 * t514)
+        + mul_add(p.a2_mount_z, -t517, p.a2_mount_y * t512);
+    let t519 = mul_add(c_a2_q1, t515, s_a2_q1 * t514)
+        + mul_add(p.a2_mount_x, -t512, p.a2_mount_z * t516);
+    h[5][14] = t519;
+    h[14][5] = t519;
+    let t520 = t513 + mul_add(p.a2_mount_y, -t516, p.a2_mount_x * t517);
+    let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t518, c_pitch * t520), s_roll * t519);
     h[3][14] = h_3_14;
     h[14][3] = h_3_14;
-    let h_4_14 = mul_add(s_pitch, t536, c_pitch * t534);
+    let h_4_14 = mul_add(s_pitch, t520, c_pitch * t518);
     h[4][14] = h_4_14;
     h[14][4] = h_4_14;
-    let t537 = mul_add(s_pitch, t528, c_pitch * t532);
-    let t538 = mul_add(s_pitch, -t532, c_pitch * t528);
-    let h_2_14 = mul_add(c_roll, t538, s_roll * t533);
+    let t521 = mul_add(s_pitch, t512, c_pitch * t516);
+    let t522 = mul_add(s_pitch, -t516, c_pitch * t512);
+    let h_2_14 = mul_add(c_roll, t522, s_roll * t517);
     h[2][14] = h_2_14;
     h[14][2] = h_2_14;
-    let t539 = mul_add(s_roll, -t538, c_roll * t533);
-    let h_0_14 = mul_add(s_yaw, -t539, c_yaw * t537);
+    let t523 = mul_add(s_roll, -t522, c_roll * t517);
+    let h_0_14 = mul_add(s_yaw, -t523, c_yaw * t521);
     h[0][14] = h_0_14;
     h[14][0] = h_0_14;
-    let h_1_14 = mul_add(c_yaw, t539, s_yaw * t537);
+    let h_1_14 = mul_add(c_yaw, t523, s_yaw * t521);
     h[1][14] = h_1_14;
     h[14][1] = h_1_14;
-    let t540 = t138;
-    let t541 = 0.00000000000000006123233995736766 * t134;
-    let t542 = mul_add(0.00000000000000006123233995736766, -t135, -t541);
-    let t543 = -t136;
-    let t544 = mul_add(p.a2_q4_origin_z, -t542, t148);
-    let t545 = t151 + mul_add(p.a2_q4_origin_x, -t543, p.a2_q4_origin_z * t540);
-    let t546 = mul_add(p.a2_q4_origin_x, t542, t152);
-    h[14][15] = t546;
-    h[15][14] = t546;
-    let t547 = mul_add(s_a2_q3, -t542, c_a2_q3 * t540);
-    let t548 = s_a2_q2 * t547;
-    let t549 = mul_add(c_a2_q3, t542, s_a2_q3 * t540);
-    let t550 = c_a2_q2 * t549;
-    let t551 = mul_add(s_a2_q3, -t545, c_a2_q3 * t544);
-    let t552 = s_a2_q2 * t551;
-    let t553 = mul_add(p.a2_q3_origin_x, -t543, mul_add(c_a2_q3, t545, s_a2_q3 * t544));
-    let t554 = c_a2_q2 * t553;
-    let t555 = mul_add(p.a2_q3_origin_x, t549, t546);
-    h[13][15] = t555;
-    h[15][13] = t555;
-    let t556 = mul_add(s_a2_q2, -t549, c_a2_q2 * t547);
-    let t557 = mul_add(0.00000000000000006123233995736766, t548 + t550, -t543);
-    let t558 = mul_add(0.00000000000000006123233995736766, t543, t548) + t550;
-    let t559 = mul_add(0.00000000000000006123233995736766, t555, t552) + t554;
-    h[12][15] = t559;
-    h[15][12] = t559;
-    let t560 = mul_add(p.a2_q2_origin_z, -t557, mul_add(s_a2_q2, -t553, c_a2_q2 * t551));
-    let t561 = mul_add(
+    let t524 = t104;
+    let t525 = 0.00000000000000006123233995736766 * t100;
+    let t526 = mul_add(0.00000000000000006123233995736766, -t101, -t525);
+    let t527 = -t102;
+    let t528 = mul_add(p.a2_q4_origin_z, -t526, t114);
+    let t529 = t117 + mul_add(p.a2_q4_origin_x, -t527, p.a2_q4_origin_z * t524);
+    let t530 = mul_add(p.a2_q4_origin_x, t526, t118);
+    h[14][15] = t530;
+    h[15][14] = t530;
+    let t531 = mul_add(s_a2_q3, -t526, c_a2_q3 * t524);
+    let t532 = s_a2_q2 * t531;
+    let t533 = mul_add(c_a2_q3, t526, s_a2_q3 * t524);
+    let t534 = c_a2_q2 * t533;
+    let t535 = mul_add(s_a2_q3, -t529, c_a2_q3 * t528);
+    let t536 = s_a2_q2 * t535;
+    let t537 = mul_add(p.a2_q3_origin_x, -t527, mul_add(c_a2_q3, t529, s_a2_q3 * t528));
+    let t538 = c_a2_q2 * t537;
+    let t539 = mul_add(p.a2_q3_origin_x, t533, t530);
+    h[13][15] = t539;
+    h[15][13] = t539;
+    let t540 = mul_add(s_a2_q2, -t533, c_a2_q2 * t531);
+    let t541 = mul_add(0.00000000000000006123233995736766, t532 + t534, -t527);
+    let t542 = mul_add(0.00000000000000006123233995736766, t527, t532) + t534;
+    let t543 = mul_add(0.00000000000000006123233995736766, t539, t536) + t538;
+    h[12][15] = t543;
+    h[15][12] = t543;
+    let t544 = mul_add(p.a2_q2_origin_z, -t541, mul_add(s_a2_q2, -t537, c_a2_q2 * t535));
+    let t545 = mul_add(
         p.a2_q2_origin_z,
-        t556,
-        mul_add(0.00000000000000006123233995736766, t552 + t554, -t555),
+        t540,
+        mul_add(0.00000000000000006123233995736766, t536 + t538, -t539),
     );
-    let t562 = mul_add(s_a2_q1, -t557, c_a2_q1 * t556);
-    let t563 = mul_add(c_a2_q1, t557, s_a2_q1 * t556);
-    let t564 = mul_add(s_a2_q1, -t561, c_a2_q1 * t560)
-        + mul_add(p.a2_mount_z, -t563, p.a2_mount_y * t558);
-    let t565 = mul_add(c_a2_q1, t561, s_a2_q1 * t560)
-        + mul_add(p.a2_mount_x, -t558, p.a2_mount_z * t562);
-    h[5][15] = t565;
-    h[15][5] = t565;
-    let t566 = t559 + mul_add(p.a2_mount_y, -t562, p.a2_mount_x * t563);
-    let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t564, c_pitch * t566), s_roll * t565);
+    let t546 = mul_add(s_a2_q1, -t541, c_a2_q1 * t540);
+    let t547 = mul_add(c_a2_q1, t541, s_a2_q1 * t540);
+    let t548 = mul_add(s_a2_q1, -t545, c_a2_q1 * t544)
+        + mul_add(p.a2_mount_z, -t547, p.a2_mount_y * t542);
+    let t549 = mul_add(c_a2_q1, t545, s_a2_q1 * t544)
+        + mul_add(p.a2_mount_x, -t542, p.a2_mount_z * t546);
+    h[5][15] = t549;
+    h[15][5] = t549;
+    let t550 = t543 + mul_add(p.a2_mount_y, -t546, p.a2_mount_x * t547);
+    let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t548, c_pitch * t550), s_roll * t549);
     h[3][15] = h_3_15;
     h[15][3] = h_3_15;
-    let h_4_15 = mul_add(s_pitch, t566, c_pitch * t564);
+    let h_4_15 = mul_add(s_pitch, t550, c_pitch * t548);
     h[4][15] = h_4_15;
     h[15][4] = h_4_15;
-    let t567 = mul_add(s_pitch, t558, c_pitch * t562);
-    let t568 = mul_add(s_pitch, -t562, c_pitch * t558);
-    let h_2_15 = mul_add(c_roll, t568, s_roll * t563);
+    let t551 = mul_add(s_pitch, t542, c_pitch * t546);
+    let t552 = mul_add(s_pitch, -t546, c_pitch * t542);
+    let h_2_15 = mul_add(c_roll, t552, s_roll * t547);
     h[2][15] = h_2_15;
     h[15][2] = h_2_15;
-    let t569 = mul_add(s_roll, -t568, c_roll * t563);
-    let h_0_15 = mul_add(s_yaw, -t569, c_yaw * t567);
+    let t553 = mul_add(s_roll, -t552, c_roll * t547);
+    let h_0_15 = mul_add(s_yaw, -t553, c_yaw * t551);
     h[0][15] = h_0_15;
     h[15][0] = h_0_15;
-    let h_1_15 = mul_add(c_yaw, t569, s_yaw * t567);
+    let h_1_15 = mul_add(c_yaw, t553, s_yaw * t551);
     h[1][15] = h_1_15;
     h[15][1] = h_1_15;
-    let t570 = mul_add(0.00000000000000006123233995736766, t121, t113);
-    let t571 = s_a2_q4 * t570;
-    let t572 = mul_add(p.a2_q5_origin_z, -t103, t116);
-    let t573 = c_a2_q4 * t572;
-    let t574 = mul_add(c_a2_q4, -t103, t139);
-    let t575 = s_a2_q4 * t103;
-    let t576 = mul_add(
+    let t554 = mul_add(0.00000000000000006123233995736766, t87, t79);
+    let t555 = s_a2_q4 * t554;
+    let t556 = mul_add(p.a2_q5_origin_z, -t69, t82);
+    let t557 = c_a2_q4 * t556;
+    let t558 = mul_add(c_a2_q4, -t69, t105);
+    let t559 = s_a2_q4 * t69;
+    let t560 = mul_add(
         0.00000000000000006123233995736766,
-        -t575,
-        mul_add(0.000000000000000000000000000000003749399456654644, -t134, -t102),
+        -t559,
+        mul_add(0.000000000000000000000000000000003749399456654644, -t100, -t68),
     );
-    let t577 = mul_add(-0.00000000000000006123233995736766, t102, t541) + t575;
-    let t578 = mul_add(p.a2_q4_origin_z, -t576, mul_add(s_a2_q4, -t572, c_a2_q4 * t570));
-    let t579 = mul_add(0.00000000000000006123233995736766, t571 + t573, t117)
-        + mul_add(p.a2_q4_origin_x, -t577, p.a2_q4_origin_z * t574);
-    let t580 = mul_add(p.a2_q4_origin_x, t576, t119 - t571 - t573);
-    h[14][16] = t580;
-    h[16][14] = t580;
-    let t581 = mul_add(s_a2_q3, -t576, c_a2_q3 * t574);
-    let t582 = s_a2_q2 * t581;
-    let t583 = mul_add(c_a2_q3, t576, s_a2_q3 * t574);
-    let t584 = c_a2_q2 * t583;
-    let t585 = mul_add(s_a2_q3, -t579, c_a2_q3 * t578);
-    let t586 = s_a2_q2 * t585;
-    let t587 = mul_add(p.a2_q3_origin_x, -t577, mul_add(c_a2_q3, t579, s_a2_q3 * t578));
-    let t588 = c_a2_q2 * t587;
-    let t589 = mul_add(p.a2_q3_origin_x, t583, t580);
-    h[13][16] = t589;
-    h[16][13] = t589;
-    let t590 = mul_add(s_a2_q2, -t583, c_a2_q2 * t581);
-    let t591 = mul_add(0.00000000000000006123233995736766, t582 + t584, -t577);
-    let t592 = mul_add(0.00000000000000006123233995736766, t577, t582) + t584;
-    let t593 = mul_add(0.00000000000000006123233995736766, t589, t586) + t588;
-    h[12][16] = t593;
-    h[16][12] = t593;
-    let t594 = mul_add(p.a2_q2_origin_z, -t591, mul_add(s_a2_q2, -t587, c_a2_q2 * t585));
-    let t595 = mul_add(
+    let t561 = mul_add(-0.00000000000000006123233995736766, t68, t525) + t559;
+    let t562 = mul_add(p.a2_q4_origin_z, -t560, mul_add(s_a2_q4, -t556, c_a2_q4 * t554));
+    let t563 = mul_add(0.00000000000000006123233995736766, t555 + t557, t83)
+        + mul_add(p.a2_q4_origin_x, -t561, p.a2_q4_origin_z * t558);
+    let t564 = mul_add(p.a2_q4_origin_x, t560, t85 - t555 - t557);
+    h[14][16] = t564;
+    h[16][14] = t564;
+    let t565 = mul_add(s_a2_q3, -t560, c_a2_q3 * t558);
+    let t566 = s_a2_q2 * t565;
+    let t567 = mul_add(c_a2_q3, t560, s_a2_q3 * t558);
+    let t568 = c_a2_q2 * t567;
+    let t569 = mul_add(s_a2_q3, -t563, c_a2_q3 * t562);
+    let t570 = s_a2_q2 * t569;
+    let t571 = mul_add(p.a2_q3_origin_x, -t561, mul_add(c_a2_q3, t563, s_a2_q3 * t562));
+    let t572 = c_a2_q2 * t571;
+    let t573 = mul_add(p.a2_q3_origin_x, t567, t564);
+    h[13][16] = t573;
+    h[16][13] = t573;
+    let t574 = mul_add(s_a2_q2, -t567, c_a2_q2 * t565);
+    let t575 = mul_add(0.00000000000000006123233995736766, t566 + t568, -t561);
+    let t576 = mul_add(0.00000000000000006123233995736766, t561, t566) + t568;
+    let t577 = mul_add(0.00000000000000006123233995736766, t573, t570) + t572;
+    h[12][16] = t577;
+    h[16][12] = t577;
+    let t578 = mul_add(p.a2_q2_origin_z, -t575, mul_add(s_a2_q2, -t571, c_a2_q2 * t569));
+    let t579 = mul_add(
         p.a2_q2_origin_z,
-        t590,
-        mul_add(0.00000000000000006123233995736766, t586 + t588, -t589),
+        t574,
+        mul_add(0.00000000000000006123233995736766, t570 + t572, -t573),
     );
-    let t596 = mul_add(s_a2_q1, -t591, c_a2_q1 * t590);
-    let t597 = mul_add(c_a2_q1, t591, s_a2_q1 * t590);
-    let t598 = mul_add(s_a2_q1, -t595, c_a2_q1 * t594)
-        + mul_add(p.a2_mount_z, -t597, p.a2_mount_y * t592);
-    let t599 = mul_add(c_a2_q1, t595, s_a2_q1 * t594)
-        + mul_add(p.a2_mount_x, -t592, p.a2_mount_z * t596);
-    h[5][16] = t599;
-    h[16][5] = t599;
-    let t600 = t593 + mul_add(p.a2_mount_y, -t596, p.a2_mount_x * t597);
-    let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t598, c_pitch * t600), s_roll * t599);
+    let t580 = mul_add(s_a2_q1, -t575, c_a2_q1 * t574);
+    let t581 = mul_add(c_a2_q1, t575, s_a2_q1 * t574);
+    let t582 = mul_add(s_a2_q1, -t579, c_a2_q1 * t578)
+        + mul_add(p.a2_mount_z, -t581, p.a2_mount_y * t576);
+    let t583 = mul_add(c_a2_q1, t579, s_a2_q1 * t578)
+        + mul_add(p.a2_mount_x, -t576, p.a2_mount_z * t580);
+    h[5][16] = t583;
+    h[16][5] = t583;
+    let t584 = t577 + mul_add(p.a2_mount_y, -t580, p.a2_mount_x * t581);
+    let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t582, c_pitch * t584), s_roll * t583);
     h[3][16] = h_3_16;
     h[16][3] = h_3_16;
-    let h_4_16 = mul_add(s_pitch, t600, c_pitch * t598);
+    let h_4_16 = mul_add(s_pitch, t584, c_pitch * t582);
     h[4][16] = h_4_16;
     h[16][4] = h_4_16;
-    let t601 = mul_add(s_pitch, t592, c_pitch * t596);
-    let t602 = mul_add(s_pitch, -t596, c_pitch * t592);
-    let h_2_16 = mul_add(c_roll, t602, s_roll * t597);
+    let t585 = mul_add(s_pitch, t576, c_pitch * t580);
+    let t586 = mul_add(s_pitch, -t580, c_pitch * t576);
+    let h_2_16 = mul_add(c_roll, t586, s_roll * t581);
     h[2][16] = h_2_16;
     h[16][2] = h_2_16;
-    let t603 = mul_add(s_roll, -t602, c_roll * t597);
-    let h_0_16 = mul_add(s_yaw, -t603, c_yaw * t601);
+    let t587 = mul_add(s_roll, -t586, c_roll * t581);
+    let h_0_16 = mul_add(s_yaw, -t587, c_yaw * t585);
     h[0][16] = h_0_16;
     h[16][0] = h_0_16;
-    let h_1_16 = mul_add(c_yaw, t603, s_yaw * t601);
+    let h_1_16 = mul_add(c_yaw, t587, s_yaw * t585);
     h[1][16] = h_1_16;
     h[16][1] = h_1_16;
+    let t588 = mul_add(0.00000000000000006123233995736766, t28, -t50);
+    let t589 = c_a2_q4 * t588;
+    let t590 = t60 + t28;
+    h[15][17] = t590;
+    h[17][15] = t590;
+    let t591 = mul_add(s_a2_q4, -t588, -c_a2_q4 * t29);
+    let t592 = s_a2_q4 * t29;
+    let t593 = mul_add(0.00000000000000006123233995736766, -(t592 - t589), t590);
+    let t594 = mul_add(0.00000000000000006123233995736766, t590, t592) - t589;
+    h[13][17] = t594;
+    h[17][13] = t594;
+    h[14][17] = t594;
+    h[17][14] = t594;
+    let t595 = mul_add(s_a2_q3, -t593, c_a2_q3 * t591);
+    let t596 = s_a2_q2 * t595;
+    let t597 = mul_add(c_a2_q3, t593, s_a2_q3 * t591);
+    let t598 = c_a2_q2 * t597;
+    let t599 = mul_add(s_a2_q2, -t597, c_a2_q2 * t595);
+    let t600 = mul_add(0.00000000000000006123233995736766, t596 + t598, -t594);
+    let t601 = mul_add(0.00000000000000006123233995736766, t594, t596) + t598;
+    h[12][17] = t601;
+    h[17][12] = t601;
+    let t602 = mul_add(s_a2_q1, -t600, c_a2_q1 * t599);
+    let h_4_17 = mul_add(s_pitch, t601, c_pitch * t602);
+    h[4][17] = h_4_17;
+    h[17][4] = h_4_17;
+    let t603 = mul_add(c_a2_q1, t600, s_a2_q1 * t599);
+    let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t602, c_pitch * t601), s_roll * t603);
+    h[3][17] = h_3_17;
+    h[17][3] = h_3_17;
+    h[5][17] = t603;
+    h[17][5] = t603;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -1678,7 +1678,7 @@ pub fn velocity_terms(
         + mul_add(w_platform_z, -t10, w_platform_y * t11);
     let t82 = mul_add(p.a1_mount_z, -t79, p.a1_mount_x * t80)
         + mul_add(w_platform_x, -t11, w_platform_z * t9);
-    let t83 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t79, s_a1_q1 * t77));
+    let t83 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t77, c_a1_q1 * t79));
     let t84 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t79, c_a1_q1 * t77));
     let t85 = mul_add(
         p.a1_q2_origin_z,
@@ -1690,7 +1690,7 @@ pub fn velocity_terms(
         t13,
         mul_add(p.a1_q2_origin_z, -t83, mul_add(s_a1_q1, -t81, c_a1_q1 * t82)),
     );
-    let t87 = (mul_add(p.a1_mount_y, t79, -p.a1_mount_x * t77)
+    let t87 = (mul_add(p.a1_mount_x, -t77, p.a1_mount_y * t79)
             + mul_add(w_platform_y, -t9, w_platform_x * t10))
         + mul_add(
             w_a1_q1_x * w_a1_q1_x,
@@ -1843,7 +1843,7 @@ pub fn velocity_terms(
         + mul_add(w_platform_z, -t39, w_platform_y * t40);
     let t127 = mul_add(p.a2_mount_z, -t79, p.a2_mount_x * t80)
         + mul_add(w_platform_x, -t40, w_platform_z * t38);
-    let t128 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t79, s_a2_q1 * t77));
+    let t128 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t77, c_a2_q1 * t79));
     let t129 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t79, c_a2_q1 * t77));
     let t130 = mul_add(
         p.a2_q2_origin_z,
@@ -1855,7 +1855,7 @@ pub fn velocity_terms(
         t42,
         mul_add(p.a2_q2_origin_z, -t128, mul_add(s_a2_q1, -t126, c_a2_q1 * t127)),
     );
-    let t132 = (mul_add(p.a2_mount_y, t79, -p.a2_mount_x * t77)
+    let t132 = (mul_add(p.a2_mount_x, -t77, p.a2_mount_y * t79)
             + mul_add(w_platform_y, -t38, w_platform_x * t39))
         + mul_add(
             w_a2_q1_x * w_a2_q1_x,
@@ -2692,7 +2692,7 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
                     mul_add(p.rear_right_point_z, t1, s_roll * p.rear_right_point_y),
                 ))
             + p.rear_right_free_length + h_rear_right);
-    let t29 = mul_add(p.a1_q6_mass, p.a1_q6_com_z, p.object_mass * p.object_com_z);
+    let t29 = mul_add(p.object_mass, p.object_com_z, p.a1_q6_mass * p.a1_q6_com_z);
     g[10] = mul_add(
         0.00000000000000006123233995736766 * t14,
         s_a1_q5,
@@ -3812,7 +3812,7 @@ pub fn dynamics_terms(
         t35, t36, t39, t40, s_a1_q4, c_a1_q4, t42, t43, t44, t45, t46, t50, s_a1_q5, c_a1_q5, t51,
         t52, t53, s_a1_q6, c_a1_q6, s_a2_q1, c_a2_q1, t67, t68, s_a2_q2, c_a2_q2, t71, t72, t73,
         t77, t78, t79, s_a2_q3, c_a2_q3, t81, t83, t84, t87, t88, s_a2_q4, c_a2_q4, t90, t91, t92,
-        t93, t94, t98, s_a2_q5, c_a2_q5, t122, t124, t126, t128, t704, t706, t707, t716, t717, t718,
+        t93, t94, t98, s_a2_q5, c_a2_q5, t123, t125, t127, t129, t704, t706, t707, t716, t717, t718,
         t725, t726, t732, t733, t734, t737, t741, t742, t743, t744, t745, t746, t760, t761, t762,
         t769, t770, t776, t777, t778, t781, t793, t794, t795, t796, t797, t798, t799, t800, t803,
         t804, t805, t806, t807, t808, t809, t810, t821, t822, t823, t824, t825, t826, t827, t828,
@@ -4231,24 +4231,25 @@ pub fn dynamics_terms(
             s_a2_q5,
             mul_add(mul_add(0.00000000000000006123233995736766, t76, t86), s_a2_q5, t96 * c_a2_q5),
         ) * t110;
-        let t111 = s_a2_q5 * p.a2_q6_inertia_zz;
-        let t112 = p.object_mass * p.object_com_z;
-        let t113 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
-        let t114 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
-        let t115 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
-        let t116 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
-        let t117 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
-        let t118 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
-        let t119 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
-        let t120 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
-        let t121 = p.front_left_stiffness * (-(z
+        let t111 = c_a2_q5 * p.a2_q6_inertia_zz;
+        let t112 = s_a2_q5 * p.a2_q6_inertia_zz;
+        let t113 = p.object_mass * p.object_com_z;
+        let t114 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+        let t115 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+        let t116 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+        let t117 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+        let t118 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+        let t119 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+        let t120 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+        let t121 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
+        let t122 = p.front_left_stiffness * (-(z
                     + mul_add(
                         p.front_left_point_x,
                         -t7,
                         mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
                     ))
                 + p.front_left_free_length + h_front_left);
-        let t122 = p.front_left_damping * (hd_front_left
+        let t123 = p.front_left_damping * (hd_front_left
                 - (z_dot
                         + (mul_add(
                                 p.front_left_point_y,
@@ -4264,14 +4265,14 @@ pub fn dynamics_terms(
                                     -t8,
                                     pitch_dot * p.front_left_point_x * t3,
                                 ))));
-        let t123 = p.front_right_stiffness * (-(z
+        let t124 = p.front_right_stiffness * (-(z
                     + mul_add(
                         p.front_right_point_x,
                         -t7,
                         mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
                     ))
                 + p.front_right_free_length + h_front_right);
-        let t124 = p.front_right_damping * (hd_front_right
+        let t125 = p.front_right_damping * (hd_front_right
                 - (z_dot
                         + (mul_add(
                                 p.front_right_point_y,
@@ -4287,14 +4288,14 @@ pub fn dynamics_terms(
                                     -t8,
                                     pitch_dot * p.front_right_point_x * t3,
                                 ))));
-        let t125 = p.rear_left_stiffness * (-(z
+        let t126 = p.rear_left_stiffness * (-(z
                     + mul_add(
                         p.rear_left_point_x,
                         -t7,
                         mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
                     ))
                 + p.rear_left_free_length + h_rear_left);
-        let t126 = p.rear_left_damping * (hd_rear_left
+        let t127 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
                         + (mul_add(
                                 p.rear_left_point_y,
@@ -4310,14 +4311,14 @@ pub fn dynamics_terms(
                                     -t8,
                                     pitch_dot * p.rear_left_point_x * t3,
                                 ))));
-        let t127 = p.rear_right_stiffness * (-(z
+        let t128 = p.rear_right_stiffness * (-(z
                     + mul_add(
                         p.rear_right_point_x,
                         -t7,
                         mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
                     ))
                 + p.rear_right_free_length + h_rear_right);
-        let t128 = p.rear_right_damping * (hd_rear_right
+        let t129 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
                         + (mul_add(
                                 p.rear_right_point_y,
@@ -4333,1311 +4334,1310 @@ pub fn dynamics_terms(
                                     -t8,
                                     pitch_dot * p.rear_right_point_x * t3,
                                 ))));
-        let t129 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
-        h[16][17] = t129;
-        h[17][16] = t129;
-        let t130 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-        h[11][11] = t130;
-        let t131 = s_a1_q5 * t130;
-        let t132 = 0.00000000000000006123233995736766 * t130;
-        h[10][11] = t132;
-        h[11][10] = t132;
-        let t133 = 0.000000000000000000000000000000003749399456654644 * t130;
-        let t134 = c_a1_q5 * t130;
-        let t135 = t133 + t134;
-        h[9][11] = t135;
-        h[11][9] = t135;
-        let t136 = mul_add(0.00000000000000006123233995736766, t134, -t132);
-        let t137 = c_a1_q4 * t136;
-        let t138 = s_a1_q4 * t131;
-        let t139 = mul_add(0.00000000000000006123233995736766, t135, -t137) + t138;
-        h[7][11] = t139;
-        h[11][7] = t139;
-        h[8][11] = t139;
-        h[11][8] = t139;
-        let t140 = mul_add(0.00000000000000006123233995736766, t137 - t138, t135);
-        let t141 = mul_add(s_a1_q4, -t136, -c_a1_q4 * t131);
-        let t142 = mul_add(s_a1_q3, t141, c_a1_q3 * t140);
-        let t143 = c_a1_q2 * t142;
-        let t144 = mul_add(s_a1_q3, -t140, c_a1_q3 * t141);
-        let t145 = s_a1_q2 * t144;
-        let t146 = mul_add(0.00000000000000006123233995736766, t139, t143) + t145;
-        h[6][11] = t146;
-        h[11][6] = t146;
-        let t147 = mul_add(0.00000000000000006123233995736766, t143 + t145, -t139);
-        let t148 = mul_add(s_a1_q2, -t142, c_a1_q2 * t144);
-        let t149 = mul_add(s_a1_q1, t148, c_a1_q1 * t147);
-        h[5][11] = t149;
-        h[11][5] = t149;
-        let t150 = mul_add(s_a1_q1, -t147, c_a1_q1 * t148);
-        let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t150, c_pitch * t146), s_roll * t149);
-        h[3][11] = h_3_11;
-        h[11][3] = h_3_11;
-        let h_4_11 = mul_add(c_pitch, t150, s_pitch * t146);
-        h[4][11] = h_4_11;
-        h[11][4] = h_4_11;
-        let t151 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
-        let t152 = c_a2_q5 * p.a2_q6_inertia_zz;
-        let t153 = t151 + t152;
-        h[15][17] = t153;
-        h[17][15] = t153;
-        let t154 = mul_add(0.00000000000000006123233995736766, t152, -t129);
-        let t155 = c_a2_q4 * t154;
-        let t156 = s_a2_q4 * t111;
-        let t157 = mul_add(0.00000000000000006123233995736766, t153, -t155) + t156;
-        h[13][17] = t157;
-        h[17][13] = t157;
-        h[14][17] = t157;
-        h[17][14] = t157;
-        let t158 = mul_add(0.00000000000000006123233995736766, t155 - t156, t153);
-        let t159 = mul_add(s_a2_q4, -t154, -c_a2_q4 * t111);
-        let t160 = mul_add(s_a2_q3, t159, c_a2_q3 * t158);
-        let t161 = c_a2_q2 * t160;
-        let t162 = mul_add(s_a2_q3, -t158, c_a2_q3 * t159);
-        let t163 = s_a2_q2 * t162;
-        let t164 = mul_add(0.00000000000000006123233995736766, t157, t161) + t163;
-        h[12][17] = t164;
-        h[17][12] = t164;
-        let t165 = mul_add(0.00000000000000006123233995736766, t161 + t163, -t157);
-        let t166 = mul_add(s_a2_q2, -t160, c_a2_q2 * t162);
-        let t167 = mul_add(s_a2_q1, t166, c_a2_q1 * t165);
-        h[5][17] = t167;
-        h[17][5] = t167;
-        let t168 = mul_add(s_a2_q1, -t165, c_a2_q1 * t166);
-        let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t168, c_pitch * t164), s_roll * t167);
-        h[3][17] = h_3_17;
-        h[17][3] = h_3_17;
-        let h_4_17 = mul_add(c_pitch, t168, s_pitch * t164);
-        h[4][17] = h_4_17;
-        h[17][4] = h_4_17;
-        let t169 = p.a1_q2_mass * mul_add(
+        let t130 = p.a1_q2_mass * mul_add(
             p.a1_q2_com_z,
             p.a1_q2_com_z,
             mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
         );
-        let t170 = p.a1_q3_mass * mul_add(
+        let t131 = p.a1_q3_mass * mul_add(
             p.a1_q3_com_z,
             p.a1_q3_com_z,
             p.a1_q3_com_y * p.a1_q3_com_y,
         );
-        let t171 = p.a1_q4_com_z * t50;
-        let t172 = p.a1_q6_com_z * t62;
-        let t173 = p.a2_q2_mass * mul_add(
+        let t132 = p.a1_q4_com_z * t50;
+        let t133 = p.a1_q6_com_z * t62;
+        let t134 = p.a2_q2_mass * mul_add(
             p.a2_q2_com_z,
             p.a2_q2_com_z,
             mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
         );
-        let t174 = p.a2_q3_mass * mul_add(
+        let t135 = p.a2_q3_mass * mul_add(
             p.a2_q3_com_z,
             p.a2_q3_com_z,
             p.a2_q3_com_y * p.a2_q3_com_y,
         );
-        let t175 = p.a2_q4_com_z * t98;
-        let t176 = p.a2_q6_com_z * t110;
-        let t177 = p.a2_q6_inertia_xx + t176;
-        let t178 = p.a2_q6_inertia_yy + t176;
-        let t179 = p.object_com_z * t112;
-        let t180 = (p.a1_q6_inertia_xx + t172) + (p.object_inertia_xx + t179);
-        let t181 = (p.a1_q6_inertia_yy + t172) + (p.object_inertia_yy + t179);
-        let t182 = t112 + t62;
+        let t136 = p.a2_q4_com_z * t98;
+        let t137 = p.a2_q6_com_z * t110;
+        let t138 = p.a2_q6_inertia_xx + t137;
+        let t139 = p.a2_q6_inertia_yy + t137;
+        let t140 = p.object_com_z * t113;
+        let t141 = (p.a1_q6_inertia_xx + t133) + (p.object_inertia_xx + t140);
+        let t142 = (p.a1_q6_inertia_yy + t133) + (p.object_inertia_yy + t140);
+        let t143 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+        h[11][11] = t143;
+        let t144 = c_a1_q5 * t143;
+        let t145 = s_a1_q5 * t143;
+        let t146 = t62 + t113;
         g[10] = mul_add(
             0.00000000000000006123233995736766 * t49,
             s_a1_q5,
             mul_add(mul_add(0.00000000000000006123233995736766, t28, t38), s_a1_q5, t48 * c_a1_q5),
-        ) * t182;
-        let t183 = c_a1_q5 * t182;
-        let t184 = s_a1_q5 * t182;
-        let t185 = t177 * t104;
-        let t186 = t178 * t104;
-        let t187 = 0.00000000000000006123233995736766 * (t185 - t186);
-        let t188 = -t185 + t186;
-        let t189 = s_a2_q5 * t188;
-        let t190 = t177 * t103;
-        let t191 = t178 * t102;
-        let t192 = mul_add(0.00000000000000006123233995736766, -(t190 + t191), t129);
-        let t193 = c_a2_q5 * t192;
-        let t194 = p.a2_q5_inertia_xx + mul_add(t178, t103, t177 * t102);
-        let t195 = s_a2_q5 * t194;
-        let t196 = p.a2_q5_inertia_yy
+        ) * t146;
+        let t147 = c_a1_q5 * t146;
+        let t148 = s_a1_q5 * t146;
+        let t149 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
+        h[16][17] = t149;
+        h[17][16] = t149;
+        let t150 = t138 * t104;
+        let t151 = t139 * t104;
+        let t152 = 0.00000000000000006123233995736766 * (t150 - t151);
+        let t153 = -t150 + t151;
+        let t154 = s_a2_q5 * t153;
+        let t155 = t138 * t103;
+        let t156 = t139 * t102;
+        let t157 = mul_add(0.00000000000000006123233995736766, -(t155 + t156), t149);
+        let t158 = c_a2_q5 * t157;
+        let t159 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
+        let t160 = p.a2_q5_inertia_xx + mul_add(t139, t103, t138 * t102);
+        let t161 = s_a2_q5 * t160;
+        let t162 = p.a2_q5_inertia_yy
             + mul_add(
                 0.000000000000000000000000000000003749399456654644,
-                mul_add(t178, t102, t177 * t103),
+                mul_add(t139, t102, t138 * t103),
                 p.a2_q6_inertia_zz,
             );
-        let t197 = c_a2_q5 * t196;
-        let t198 = p.a2_q5_inertia_zz + (t151 + t190 + t191);
-        h[16][16] = t198;
-        let t199 = p.a2_q5_mass + p.a2_q6_mass;
-        let t200 = p.a2_q5_origin_z * t199;
-        let t201 = s_a2_q5 * t110;
-        let t202 = c_a2_q5 * t110;
-        let t203 = -0.00000000000000006123233995736766 * (t110 - t202);
-        g[15] = -mul_add(t97, -t201, -t96 * t203);
-        let t204 = c_a2_q4 * t203;
-        let t205 = mul_add(0.000000000000000000000000000000003749399456654644, t110, t202);
-        let t206 = s_a2_q5 * t187;
-        let t207 = mul_add(c_a2_q5, t194, -t206);
-        let t208 = s_a2_q5 * t207;
-        let t209 = c_a2_q5 * t187;
-        let t210 = mul_add(s_a2_q5, -t196, t209);
-        let t211 = c_a2_q5 * t210;
-        let t212 = mul_add(s_a2_q5, -t192, c_a2_q5 * t188);
-        let t213 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t209 + t195, -t188);
-        let t214 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t206 + t197, -t192);
-        let t215 = mul_add(0.00000000000000006123233995736766, t189 + t193, -t198);
-        let t216 = mul_add(0.00000000000000006123233995736766, t198, t189) + t193;
-        h[15][16] = t216;
-        h[16][15] = t216;
-        let t217 = mul_add(0.00000000000000006123233995736766, t208 + t211, -t212);
-        let t218 = 0.00000000000000006123233995736766 * t216;
-        let t219 = mul_add(2.0 * p.a2_q5_origin_z, t205, p.a2_q5_origin_z * t200);
-        let t220 = p.a2_q5_origin_z * t201;
-        let t221 = (mul_add(0.00000000000000006123233995736766, t212, t208) + t211) + t220;
-        let t222 = s_a2_q4 * t221;
-        let t223 = mul_add(
+        let t163 = c_a2_q5 * t162;
+        let t164 = p.a2_q5_inertia_zz + (t159 + t155 + t156);
+        h[16][16] = t164;
+        let t165 = p.a2_q5_mass + p.a2_q6_mass;
+        let t166 = p.a2_q5_origin_z * t165;
+        let t167 = s_a2_q5 * t110;
+        let t168 = c_a2_q5 * t110;
+        let t169 = -0.00000000000000006123233995736766 * (t110 - t168);
+        g[15] = -mul_add(t97, -t167, -t96 * t169);
+        let t170 = c_a2_q4 * t169;
+        let t171 = mul_add(0.000000000000000000000000000000003749399456654644, t110, t168);
+        let t172 = s_a2_q5 * t152;
+        let t173 = mul_add(c_a2_q5, t160, -t172);
+        let t174 = s_a2_q5 * t173;
+        let t175 = c_a2_q5 * t152;
+        let t176 = mul_add(s_a2_q5, -t162, t175);
+        let t177 = c_a2_q5 * t176;
+        let t178 = mul_add(s_a2_q5, -t157, c_a2_q5 * t153);
+        let t179 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t175 + t161, -t153);
+        let t180 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t172 + t163, -t157);
+        let t181 = mul_add(0.00000000000000006123233995736766, t154 + t158, -t164);
+        let t182 = mul_add(0.00000000000000006123233995736766, t164, t154) + t158;
+        h[15][16] = t182;
+        h[16][15] = t182;
+        let t183 = mul_add(0.00000000000000006123233995736766, t174 + t177, -t178);
+        let t184 = 0.00000000000000006123233995736766 * t182;
+        let t185 = mul_add(2.0 * p.a2_q5_origin_z, t171, p.a2_q5_origin_z * t166);
+        let t186 = p.a2_q5_origin_z * t167;
+        let t187 = (mul_add(0.00000000000000006123233995736766, t178, t174) + t177) + t186;
+        let t188 = s_a2_q4 * t187;
+        let t189 = mul_add(
             p.a2_q5_origin_z,
-            -t203,
-            mul_add(0.00000000000000006123233995736766, t215, t213) + t214,
+            -t169,
+            mul_add(0.00000000000000006123233995736766, t181, t179) + t180,
         );
-        let t224 = c_a2_q4 * t223;
-        let t225 = (p.a2_q4_inertia_xx + t175) + (mul_add(s_a2_q5, -t210, c_a2_q5 * t207) + t219);
-        let t226 = s_a2_q4 * t225;
-        let t227 = (p.a2_q4_inertia_yy + t175)
-            + (mul_add(0.00000000000000006123233995736766, t213 + t214, -t215) + t219);
-        let t228 = c_a2_q4 * t227;
-        let t229 = p.a2_q4_inertia_zz
+        let t190 = c_a2_q4 * t189;
+        let t191 = (p.a2_q4_inertia_xx + t136) + (mul_add(s_a2_q5, -t176, c_a2_q5 * t173) + t185);
+        let t192 = s_a2_q4 * t191;
+        let t193 = (p.a2_q4_inertia_yy + t136)
+            + (mul_add(0.00000000000000006123233995736766, t179 + t180, -t181) + t185);
+        let t194 = c_a2_q4 * t193;
+        let t195 = p.a2_q4_inertia_zz
             + mul_add(
                 c_a2_q5,
-                mul_add(0.00000000000000006123233995736766, t192, t206) + t197,
+                mul_add(0.00000000000000006123233995736766, t157, t172) + t163,
                 mul_add(
                     s_a2_q5,
-                    mul_add(0.00000000000000006123233995736766, t188, t209) + t195,
-                    t218,
+                    mul_add(0.00000000000000006123233995736766, t153, t175) + t161,
+                    t184,
                 ),
             );
-        h[15][15] = t229;
-        let t230 = p.a2_q4_mass + t199;
-        let t231 = p.a2_q4_origin_x * t230;
-        let t232 = t98 + (t205 + t200);
-        let t233 = c_a2_q4 * t201;
-        let t234 = s_a2_q4 * t203;
-        let t235 = -t233 - t234;
-        let t236 = s_a2_q4 * t201;
-        let t237 = t236 - t204;
-        let t238 = 0.00000000000000006123233995736766 * t236;
-        let t239 = mul_add(0.00000000000000006123233995736766, t204, t232 - t238);
-        let t240 = mul_add(0.00000000000000006123233995736766, t232, t237);
-        let t241 = s_a2_q4 * t217;
-        let t242 = mul_add(c_a2_q4, t225, -t241);
-        let t243 = s_a2_q4 * t242;
-        let t244 = c_a2_q4 * t217;
-        let t245 = mul_add(s_a2_q4, -t227, t244);
-        let t246 = c_a2_q4 * t245;
-        let t247 = mul_add(s_a2_q4, -t223, c_a2_q4 * t221);
-        let t248 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t244 + t226, t221);
-        let t249 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t241 + t228, t223);
-        let t250 = mul_add(0.00000000000000006123233995736766, t222 + t224, t229);
-        let t251 = mul_add(0.00000000000000006123233995736766, t229, -t222) - t224;
-        let t252 = p.a2_q4_origin_x * t235;
-        let t253 = p.a2_q4_origin_z * t240;
-        let t254 = mul_add(
+        h[15][15] = t195;
+        let t196 = p.a2_q4_mass + t165;
+        let t197 = p.a2_q4_origin_x * t196;
+        let t198 = t98 + (t171 + t166);
+        let t199 = c_a2_q4 * t167;
+        let t200 = s_a2_q4 * t169;
+        let t201 = -t199 - t200;
+        let t202 = s_a2_q4 * t167;
+        let t203 = t202 - t170;
+        let t204 = 0.00000000000000006123233995736766 * t202;
+        let t205 = mul_add(0.00000000000000006123233995736766, t170, t198 - t204);
+        let t206 = mul_add(0.00000000000000006123233995736766, t198, t203);
+        let t207 = s_a2_q4 * t183;
+        let t208 = mul_add(c_a2_q4, t191, -t207);
+        let t209 = s_a2_q4 * t208;
+        let t210 = c_a2_q4 * t183;
+        let t211 = mul_add(s_a2_q4, -t193, t210);
+        let t212 = c_a2_q4 * t211;
+        let t213 = mul_add(s_a2_q4, -t189, c_a2_q4 * t187);
+        let t214 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t210 + t192, t187);
+        let t215 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t207 + t194, t189);
+        let t216 = mul_add(0.00000000000000006123233995736766, t188 + t190, t195);
+        let t217 = mul_add(0.00000000000000006123233995736766, t195, -t188) - t190;
+        let t218 = p.a2_q4_origin_x * t201;
+        let t219 = p.a2_q4_origin_z * t206;
+        let t220 = mul_add(
             2.0,
-            t252 + t253,
-            t230 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t89),
+            t218 + t219,
+            t196 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t89),
         );
-        let t255 = mul_add(
+        let t221 = mul_add(
             p.a2_q4_origin_x,
-            -t239,
-            mul_add(0.00000000000000006123233995736766, t243 + t246, t247),
+            -t205,
+            mul_add(0.00000000000000006123233995736766, t209 + t212, t213),
         );
-        let t256 = mul_add(
+        let t222 = mul_add(
             p.a2_q4_origin_z,
-            -t235,
+            -t201,
             mul_add(
                 p.a2_q4_origin_x,
-                -t240,
+                -t206,
                 mul_add(
                     p.a2_q4_origin_z,
-                    -t231,
-                    mul_add(0.00000000000000006123233995736766, t247, -t243) - t246,
+                    -t197,
+                    mul_add(0.00000000000000006123233995736766, t213, -t209) - t212,
                 ),
             ),
         );
-        let t257 = t235 + t231;
-        let t258 = (p.a2_q3_inertia_xx + t174)
+        let t223 = t201 + t197;
+        let t224 = (p.a2_q3_inertia_xx + t135)
             + (mul_add(
                     2.0,
-                    -t252,
-                    mul_add(p.a2_q4_origin_x, -t231, mul_add(s_a2_q4, -t245, c_a2_q4 * t242)),
+                    -t218,
+                    mul_add(p.a2_q4_origin_x, -t197, mul_add(s_a2_q4, -t211, c_a2_q4 * t208)),
                 )
-                    + t254);
-        let t259 = (mul_add(p.a2_q3_com_y, -t87, p.a2_q3_inertia_yy) + t174)
-            + (mul_add(0.00000000000000006123233995736766, t248 + t249, t250) + t254);
-        let t260 = mul_add(
+                    + t220);
+        let t225 = mul_add(p.a2_q3_com_y, -t87, p.a2_q3_inertia_yy + t135)
+            + (mul_add(0.00000000000000006123233995736766, t214 + t215, t216) + t220);
+        let t226 = mul_add(
             -p.a2_q3_com_z,
             t87,
             mul_add(
                 p.a2_q4_origin_z,
-                -t239,
-                mul_add(0.00000000000000006123233995736766, t250, -t248) - t249,
+                -t205,
+                mul_add(0.00000000000000006123233995736766, t216, -t214) - t215,
             ),
         );
-        let t261 = mul_add(p.a2_q3_com_z, -t88, p.a2_q3_inertia_zz + t174)
+        let t227 = mul_add(p.a2_q3_com_z, -t88, p.a2_q3_inertia_zz + t135)
             + (mul_add(
                     2.0,
-                    -t253,
+                    -t219,
                     mul_add(
-                        t230,
+                        t196,
                         -t89,
                         mul_add(
                             c_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t223, -t241) - t228),
+                            -(mul_add(0.00000000000000006123233995736766, t189, -t207) - t194),
                             mul_add(
                                 s_a2_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t221, -t244) - t226),
-                                0.00000000000000006123233995736766 * t251,
+                                -(mul_add(0.00000000000000006123233995736766, t187, -t210) - t192),
+                                0.00000000000000006123233995736766 * t217,
                             ),
                         ),
                     ),
                 )
-                    + t254);
-        h[14][14] = t261;
-        let t262 = p.a2_q3_mass + t230;
-        let t263 = p.a2_q3_origin_x * t262;
-        let t264 = t87 + t239;
-        g[14] = -mul_add(t85, -t264, t86 * t257);
-        let t265 = t88 + mul_add(p.a2_q4_origin_z, t230, t240);
-        let t266 = mul_add(s_a2_q3, -t264, c_a2_q3 * t257);
-        let t267 = c_a2_q2 * t266;
-        let t268 = mul_add(c_a2_q3, t264, s_a2_q3 * t257);
-        let t269 = s_a2_q3 * t255;
-        let t270 = mul_add(c_a2_q3, t258, -t269);
-        let t271 = c_a2_q3 * t255;
-        let t272 = mul_add(s_a2_q3, -t259, t271);
-        let t273 = mul_add(s_a2_q3, -t260, c_a2_q3 * t256);
-        let t274 = s_a2_q2 * t273;
-        let t275 = mul_add(c_a2_q3, t260, s_a2_q3 * t256);
-        let t276 = c_a2_q2 * t275;
-        let t277 = p.a2_q3_origin_x * t266;
-        let t278 = mul_add(2.0, t277, p.a2_q3_origin_x * t263);
-        let t279 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t173)
-            + mul_add(s_a2_q3, -t272, c_a2_q3 * t270);
-        let t280 = s_a2_q2 * t279;
-        let t281 = mul_add(
+                    + t220);
+        h[14][14] = t227;
+        let t228 = p.a2_q3_mass + t196;
+        let t229 = p.a2_q3_origin_x * t228;
+        let t230 = t87 + t205;
+        g[14] = -mul_add(t85, -t230, t86 * t223);
+        let t231 = t88 + mul_add(p.a2_q4_origin_z, t196, t206);
+        let t232 = mul_add(s_a2_q3, -t230, c_a2_q3 * t223);
+        let t233 = c_a2_q2 * t232;
+        let t234 = mul_add(c_a2_q3, t230, s_a2_q3 * t223);
+        let t235 = s_a2_q3 * t221;
+        let t236 = mul_add(c_a2_q3, t224, -t235);
+        let t237 = c_a2_q3 * t221;
+        let t238 = mul_add(s_a2_q3, -t225, t237);
+        let t239 = mul_add(s_a2_q3, -t226, c_a2_q3 * t222);
+        let t240 = s_a2_q2 * t239;
+        let t241 = mul_add(c_a2_q3, t226, s_a2_q3 * t222);
+        let t242 = c_a2_q2 * t241;
+        let t243 = p.a2_q3_origin_x * t232;
+        let t244 = mul_add(2.0, t243, p.a2_q3_origin_x * t229);
+        let t245 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t134)
+            + mul_add(s_a2_q3, -t238, c_a2_q3 * t236);
+        let t246 = s_a2_q2 * t245;
+        let t247 = mul_add(
             -p.a2_q2_com_y,
             t77,
-            mul_add(p.a2_q3_origin_x, -t268, mul_add(c_a2_q3, t272, s_a2_q3 * t270)),
+            mul_add(p.a2_q3_origin_x, -t234, mul_add(c_a2_q3, t238, s_a2_q3 * t236)),
         );
-        let t282 = mul_add(-p.a2_q2_com_z, t77, mul_add(p.a2_q3_origin_x, -t265, t273));
-        let t283 = s_a2_q2 * t282;
-        let t284 = (mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy) + t173)
+        let t248 = mul_add(-p.a2_q2_com_z, t77, mul_add(p.a2_q3_origin_x, -t231, t239));
+        let t249 = s_a2_q2 * t248;
+        let t250 = mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy + t134)
             + (mul_add(
                     c_a2_q3,
-                    mul_add(c_a2_q3, t259, t269),
-                    s_a2_q3 * mul_add(s_a2_q3, t258, t271),
+                    mul_add(c_a2_q3, t225, t235),
+                    s_a2_q3 * mul_add(s_a2_q3, t224, t237),
                 )
-                    + t278);
-        let t285 = c_a2_q2 * t284;
-        let t286 = mul_add(-p.a2_q2_com_z, t78, t275);
-        let t287 = c_a2_q2 * t286;
-        let t288 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t173) + (t261 + t278);
-        h[13][13] = t288;
-        let t289 = p.a2_q2_mass + t262;
-        let t290 = p.a2_mount_x * t289;
-        let t291 = p.a2_mount_y * t289;
-        let t292 = p.a2_q2_origin_z * t289;
-        let t293 = t77 + (t266 + t263);
-        let t294 = s_a2_q2 * t293;
-        let t295 = t78 + t268;
-        g[13] = -mul_add(t74, -t295, t75 * t293);
-        let t296 = c_a2_q2 * t295;
-        let t297 = t79 + t265;
-        let t298 = c_a2_q2 * t293;
-        let t299 = s_a2_q2 * t295;
-        let t300 = t298 - t299;
-        let t301 = t294 + t296;
-        let t302 = mul_add(0.00000000000000006123233995736766, t294 + t296, -t297);
-        g[12] = -mul_add(t69, -t302, t70 * t300);
-        let t303 = mul_add(0.00000000000000006123233995736766, t297, t301);
-        let t304 = s_a2_q2 * t281;
-        let t305 = mul_add(c_a2_q2, t279, -t304);
-        let t306 = s_a2_q2 * t305;
-        let t307 = c_a2_q2 * t281;
-        let t308 = mul_add(s_a2_q2, -t284, t307);
-        let t309 = c_a2_q2 * t308;
-        let t310 = mul_add(s_a2_q2, -t286, c_a2_q2 * t282);
-        let t311 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t307 + t280, -t282);
-        let t312 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t304 + t285, -t286);
-        let t313 = mul_add(0.00000000000000006123233995736766, t283 + t287, -t288);
-        let t314 = mul_add(0.00000000000000006123233995736766, t288, t283) + t287;
-        h[12][13] = t314;
-        h[13][12] = t314;
-        let t315 = mul_add(0.00000000000000006123233995736766, t306 + t309, -t310);
-        let t316 = mul_add(2.0 * p.a2_q2_origin_z, t303, p.a2_q2_origin_z * t292);
-        let t317 = mul_add(s_a2_q2, -t308, c_a2_q2 * t305) + t316;
-        let t318 = mul_add(
+                    + t244);
+        let t251 = c_a2_q2 * t250;
+        let t252 = mul_add(-p.a2_q2_com_z, t78, t241);
+        let t253 = c_a2_q2 * t252;
+        let t254 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t134) + (t227 + t244);
+        h[13][13] = t254;
+        let t255 = p.a2_q2_mass + t228;
+        let t256 = p.a2_mount_x * t255;
+        let t257 = p.a2_mount_y * t255;
+        let t258 = p.a2_q2_origin_z * t255;
+        let t259 = t77 + (t232 + t229);
+        let t260 = s_a2_q2 * t259;
+        let t261 = t78 + t234;
+        g[13] = -mul_add(t74, -t261, t75 * t259);
+        let t262 = c_a2_q2 * t261;
+        let t263 = t79 + t231;
+        let t264 = c_a2_q2 * t259;
+        let t265 = s_a2_q2 * t261;
+        let t266 = t264 - t265;
+        let t267 = t260 + t262;
+        let t268 = mul_add(0.00000000000000006123233995736766, t260 + t262, -t263);
+        g[12] = -mul_add(t69, -t268, t70 * t266);
+        let t269 = mul_add(0.00000000000000006123233995736766, t263, t267);
+        let t270 = s_a2_q2 * t247;
+        let t271 = mul_add(c_a2_q2, t245, -t270);
+        let t272 = s_a2_q2 * t271;
+        let t273 = c_a2_q2 * t247;
+        let t274 = mul_add(s_a2_q2, -t250, t273);
+        let t275 = c_a2_q2 * t274;
+        let t276 = mul_add(s_a2_q2, -t252, c_a2_q2 * t248);
+        let t277 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t273 + t246, -t248);
+        let t278 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t270 + t251, -t252);
+        let t279 = mul_add(0.00000000000000006123233995736766, t249 + t253, -t254);
+        let t280 = mul_add(0.00000000000000006123233995736766, t254, t249) + t253;
+        h[12][13] = t280;
+        h[13][12] = t280;
+        let t281 = mul_add(0.00000000000000006123233995736766, t272 + t275, -t276);
+        let t282 = mul_add(2.0 * p.a2_q2_origin_z, t269, p.a2_q2_origin_z * t258);
+        let t283 = mul_add(s_a2_q2, -t274, c_a2_q2 * t271) + t282;
+        let t284 = mul_add(
             p.a2_q2_origin_z,
-            -t300,
-            mul_add(0.00000000000000006123233995736766, t310, t306) + t309,
+            -t266,
+            mul_add(0.00000000000000006123233995736766, t276, t272) + t275,
         );
-        let t319 = mul_add(0.00000000000000006123233995736766, t311 + t312, -t313) + t316;
-        let t320 = mul_add(
+        let t285 = mul_add(0.00000000000000006123233995736766, t277 + t278, -t279) + t282;
+        let t286 = mul_add(
             p.a2_q2_origin_z,
-            -t302,
-            mul_add(0.00000000000000006123233995736766, t313, t311) + t312,
+            -t268,
+            mul_add(0.00000000000000006123233995736766, t279, t277) + t278,
         );
-        let t321 = t303 + t292;
-        let t322 = p.a2_q1_inertia_zz
+        let t287 = t269 + t258;
+        let t288 = p.a2_q1_inertia_zz
             + mul_add(
                 c_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t286, t304) + t285,
+                mul_add(0.00000000000000006123233995736766, t252, t270) + t251,
                 mul_add(
                     s_a2_q2,
-                    mul_add(0.00000000000000006123233995736766, t282, t307) + t280,
-                    0.00000000000000006123233995736766 * t314,
+                    mul_add(0.00000000000000006123233995736766, t248, t273) + t246,
+                    0.00000000000000006123233995736766 * t280,
                 ),
             );
-        h[12][12] = t322;
-        let t323 = mul_add(s_a2_q1, -t302, c_a2_q1 * t300);
-        let t324 = mul_add(c_a2_q1, t302, s_a2_q1 * t300);
-        let t325 = s_a2_q1 * t315;
-        let t326 = mul_add(c_a2_q1, t317, -t325);
-        let t327 = c_a2_q1 * t315;
-        let t328 = mul_add(s_a2_q1, -t319, t327);
-        let t329 = mul_add(c_a2_q1, t320, s_a2_q1 * t318);
-        let t330 = p.a2_mount_x * t323;
-        let t331 = p.a2_mount_y * t324;
-        let t332 = p.a2_mount_z * t321;
-        let t333 = mul_add(
+        h[12][12] = t288;
+        let t289 = mul_add(s_a2_q1, -t268, c_a2_q1 * t266);
+        let t290 = mul_add(c_a2_q1, t268, s_a2_q1 * t266);
+        let t291 = s_a2_q1 * t281;
+        let t292 = mul_add(c_a2_q1, t283, -t291);
+        let t293 = c_a2_q1 * t281;
+        let t294 = mul_add(s_a2_q1, -t285, t293);
+        let t295 = mul_add(c_a2_q1, t286, s_a2_q1 * t284);
+        let t296 = p.a2_mount_x * t289;
+        let t297 = p.a2_mount_y * t290;
+        let t298 = p.a2_mount_z * t287;
+        let t299 = mul_add(
             2.0,
-            t330 + t331 + t332,
-            t289 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
+            t296 + t297 + t298,
+            t255 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
         );
-        let t334 = mul_add(p.a2_mount_z, -t323, mul_add(s_a2_q1, -t320, c_a2_q1 * t318));
-        let t335 = t180 * t56;
-        let t336 = t181 * t56;
-        let t337 = 0.00000000000000006123233995736766 * (t335 - t336);
-        let t338 = -t335 + t336;
-        let t339 = s_a1_q5 * t338;
-        let t340 = t180 * t55;
-        let t341 = t181 * t54;
-        let t342 = mul_add(0.00000000000000006123233995736766, -(t340 + t341), t132);
-        let t343 = c_a1_q5 * t342;
-        let t344 = p.a1_q5_inertia_xx + mul_add(t181, t55, t180 * t54);
-        let t345 = s_a1_q5 * t344;
-        let t346 = p.a1_q5_inertia_yy
+        let t300 = mul_add(p.a2_mount_z, -t289, mul_add(s_a2_q1, -t286, c_a2_q1 * t284));
+        let t301 = 0.00000000000000006123233995736766 * t143;
+        h[10][11] = t301;
+        h[11][10] = t301;
+        let t302 = t141 * t56;
+        let t303 = t142 * t56;
+        let t304 = 0.00000000000000006123233995736766 * (t302 - t303);
+        let t305 = -t302 + t303;
+        let t306 = s_a1_q5 * t305;
+        let t307 = t141 * t55;
+        let t308 = t142 * t54;
+        let t309 = mul_add(0.00000000000000006123233995736766, -(t307 + t308), t301);
+        let t310 = c_a1_q5 * t309;
+        let t311 = 0.000000000000000000000000000000003749399456654644 * t143;
+        let t312 = p.a1_q5_inertia_xx + mul_add(t142, t55, t141 * t54);
+        let t313 = s_a1_q5 * t312;
+        let t314 = p.a1_q5_inertia_yy
             + mul_add(
                 0.000000000000000000000000000000003749399456654644,
-                mul_add(t181, t54, t180 * t55),
-                t130,
+                mul_add(t142, t54, t141 * t55),
+                t143,
             );
-        let t347 = c_a1_q5 * t346;
-        let t348 = p.a1_q5_inertia_zz + (t133 + t340 + t341);
-        h[10][10] = t348;
-        let t349 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
-        let t350 = p.a1_q5_origin_z * t349;
-        let t351 = t184;
-        let t352 = -0.00000000000000006123233995736766 * (t182 - t183);
-        g[9] = -mul_add(t49, -t184, -t48 * t352);
-        let t353 = c_a1_q4 * t352;
-        let t354 = mul_add(0.000000000000000000000000000000003749399456654644, t182, t183);
-        let t355 = s_a1_q5 * t337;
-        let t356 = mul_add(c_a1_q5, t344, -t355);
-        let t357 = s_a1_q5 * t356;
-        let t358 = c_a1_q5 * t337;
-        let t359 = mul_add(s_a1_q5, -t346, t358);
-        let t360 = c_a1_q5 * t359;
-        let t361 = mul_add(s_a1_q5, -t342, c_a1_q5 * t338);
-        let t362 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t358 + t345, -t338);
-        let t363 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t355 + t347, -t342);
-        let t364 = mul_add(0.00000000000000006123233995736766, t339 + t343, -t348);
-        let t365 = mul_add(0.00000000000000006123233995736766, t348, t339) + t343;
-        h[9][10] = t365;
-        h[10][9] = t365;
-        let t366 = mul_add(0.00000000000000006123233995736766, t357 + t360, -t361);
-        let t367 = 0.00000000000000006123233995736766 * t365;
-        let t368 = mul_add(2.0 * p.a1_q5_origin_z, t354, p.a1_q5_origin_z * t350);
-        let t369 = p.a1_q5_origin_z * t184;
-        let t370 = (mul_add(0.00000000000000006123233995736766, t361, t357) + t360) + t369;
-        let t371 = s_a1_q4 * t370;
-        let t372 = mul_add(
+        let t315 = c_a1_q5 * t314;
+        let t316 = p.a1_q5_inertia_zz + (t311 + t307 + t308);
+        h[10][10] = t316;
+        let t317 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
+        let t318 = p.a1_q5_origin_z * t317;
+        let t319 = t148;
+        let t320 = -0.00000000000000006123233995736766 * (t146 - t147);
+        g[9] = -mul_add(t49, -t148, -t48 * t320);
+        let t321 = c_a1_q4 * t320;
+        let t322 = mul_add(0.000000000000000000000000000000003749399456654644, t146, t147);
+        let t323 = s_a1_q5 * t304;
+        let t324 = mul_add(c_a1_q5, t312, -t323);
+        let t325 = s_a1_q5 * t324;
+        let t326 = c_a1_q5 * t304;
+        let t327 = mul_add(s_a1_q5, -t314, t326);
+        let t328 = c_a1_q5 * t327;
+        let t329 = mul_add(s_a1_q5, -t309, c_a1_q5 * t305);
+        let t330 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t326 + t313, -t305);
+        let t331 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t323 + t315, -t309);
+        let t332 = mul_add(0.00000000000000006123233995736766, t306 + t310, -t316);
+        let t333 = mul_add(0.00000000000000006123233995736766, t316, t306) + t310;
+        h[9][10] = t333;
+        h[10][9] = t333;
+        let t334 = mul_add(0.00000000000000006123233995736766, t325 + t328, -t329);
+        let t335 = 0.00000000000000006123233995736766 * t333;
+        let t336 = mul_add(2.0 * p.a1_q5_origin_z, t322, p.a1_q5_origin_z * t318);
+        let t337 = p.a1_q5_origin_z * t148;
+        let t338 = (mul_add(0.00000000000000006123233995736766, t329, t325) + t328) + t337;
+        let t339 = s_a1_q4 * t338;
+        let t340 = mul_add(
             p.a1_q5_origin_z,
-            -t352,
-            mul_add(0.00000000000000006123233995736766, t364, t362) + t363,
+            -t320,
+            mul_add(0.00000000000000006123233995736766, t332, t330) + t331,
         );
-        let t373 = c_a1_q4 * t372;
-        let t374 = (p.a1_q4_inertia_xx + t171) + (mul_add(s_a1_q5, -t359, c_a1_q5 * t356) + t368);
-        let t375 = s_a1_q4 * t374;
-        let t376 = (p.a1_q4_inertia_yy + t171)
-            + (mul_add(0.00000000000000006123233995736766, t362 + t363, -t364) + t368);
-        let t377 = c_a1_q4 * t376;
-        let t378 = p.a1_q4_inertia_zz
+        let t341 = c_a1_q4 * t340;
+        let t342 = (p.a1_q4_inertia_xx + t132) + (mul_add(s_a1_q5, -t327, c_a1_q5 * t324) + t336);
+        let t343 = s_a1_q4 * t342;
+        let t344 = (p.a1_q4_inertia_yy + t132)
+            + (mul_add(0.00000000000000006123233995736766, t330 + t331, -t332) + t336);
+        let t345 = c_a1_q4 * t344;
+        let t346 = p.a1_q4_inertia_zz
             + mul_add(
                 c_a1_q5,
-                mul_add(0.00000000000000006123233995736766, t342, t355) + t347,
+                mul_add(0.00000000000000006123233995736766, t309, t323) + t315,
                 mul_add(
                     s_a1_q5,
-                    mul_add(0.00000000000000006123233995736766, t338, t358) + t345,
-                    t367,
+                    mul_add(0.00000000000000006123233995736766, t305, t326) + t313,
+                    t335,
                 ),
             );
-        h[9][9] = t378;
-        let t379 = p.a1_q4_mass + t349;
-        let t380 = p.a1_q4_origin_x * t379;
-        let t381 = t50 + (t354 + t350);
-        let t382 = c_a1_q4 * t184;
-        let t383 = s_a1_q4 * t352;
-        let t384 = -t382 - t383;
-        let t385 = s_a1_q4 * t184;
-        let t386 = t385 - t353;
-        let t387 = 0.00000000000000006123233995736766 * t385;
-        let t388 = mul_add(0.00000000000000006123233995736766, t353, t381 - t387);
-        let t389 = mul_add(0.00000000000000006123233995736766, t381, t386);
-        let t390 = s_a1_q4 * t366;
-        let t391 = mul_add(c_a1_q4, t374, -t390);
-        let t392 = s_a1_q4 * t391;
-        let t393 = c_a1_q4 * t366;
-        let t394 = mul_add(s_a1_q4, -t376, t393);
-        let t395 = c_a1_q4 * t394;
-        let t396 = mul_add(s_a1_q4, -t372, c_a1_q4 * t370);
-        let t397 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t393 + t375, t370);
-        let t398 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t390 + t377, t372);
-        let t399 = mul_add(0.00000000000000006123233995736766, t371 + t373, t378);
-        let t400 = mul_add(0.00000000000000006123233995736766, t378, -t371) - t373;
-        let t401 = p.a1_q4_origin_x * t384;
-        let t402 = p.a1_q4_origin_z * t389;
-        let t403 = mul_add(
+        h[9][9] = t346;
+        let t347 = p.a1_q4_mass + t317;
+        let t348 = p.a1_q4_origin_x * t347;
+        let t349 = t50 + (t322 + t318);
+        let t350 = c_a1_q4 * t148;
+        let t351 = s_a1_q4 * t320;
+        let t352 = -t350 - t351;
+        let t353 = s_a1_q4 * t148;
+        let t354 = t353 - t321;
+        let t355 = 0.00000000000000006123233995736766 * t353;
+        let t356 = mul_add(0.00000000000000006123233995736766, t321, t349 - t355);
+        let t357 = mul_add(0.00000000000000006123233995736766, t349, t354);
+        let t358 = s_a1_q4 * t334;
+        let t359 = mul_add(c_a1_q4, t342, -t358);
+        let t360 = s_a1_q4 * t359;
+        let t361 = c_a1_q4 * t334;
+        let t362 = mul_add(s_a1_q4, -t344, t361);
+        let t363 = c_a1_q4 * t362;
+        let t364 = mul_add(s_a1_q4, -t340, c_a1_q4 * t338);
+        let t365 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t361 + t343, t338);
+        let t366 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t358 + t345, t340);
+        let t367 = mul_add(0.00000000000000006123233995736766, t339 + t341, t346);
+        let t368 = mul_add(0.00000000000000006123233995736766, t346, -t339) - t341;
+        let t369 = p.a1_q4_origin_x * t352;
+        let t370 = p.a1_q4_origin_z * t357;
+        let t371 = mul_add(
             2.0,
-            t401 + t402,
-            t379 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t41),
+            t369 + t370,
+            t347 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t41),
         );
-        let t404 = mul_add(
+        let t372 = mul_add(
             p.a1_q4_origin_x,
-            -t388,
-            mul_add(0.00000000000000006123233995736766, t392 + t395, t396),
+            -t356,
+            mul_add(0.00000000000000006123233995736766, t360 + t363, t364),
         );
-        let t405 = mul_add(
+        let t373 = mul_add(
             p.a1_q4_origin_z,
-            -t384,
+            -t352,
             mul_add(
                 p.a1_q4_origin_x,
-                -t389,
+                -t357,
                 mul_add(
                     p.a1_q4_origin_z,
-                    -t380,
-                    mul_add(0.00000000000000006123233995736766, t396, -t392) - t395,
+                    -t348,
+                    mul_add(0.00000000000000006123233995736766, t364, -t360) - t363,
                 ),
             ),
         );
-        let t406 = t384 + t380;
-        let t407 = (p.a1_q3_inertia_xx + t170)
+        let t374 = t352 + t348;
+        let t375 = (p.a1_q3_inertia_xx + t131)
             + (mul_add(
                     2.0,
-                    -t401,
-                    mul_add(p.a1_q4_origin_x, -t380, mul_add(s_a1_q4, -t394, c_a1_q4 * t391)),
+                    -t369,
+                    mul_add(p.a1_q4_origin_x, -t348, mul_add(s_a1_q4, -t362, c_a1_q4 * t359)),
                 )
-                    + t403);
-        let t408 = (mul_add(p.a1_q3_com_y, -t39, p.a1_q3_inertia_yy) + t170)
-            + (mul_add(0.00000000000000006123233995736766, t397 + t398, t399) + t403);
-        let t409 = mul_add(
+                    + t371);
+        let t376 = mul_add(p.a1_q3_com_y, -t39, p.a1_q3_inertia_yy + t131)
+            + (mul_add(0.00000000000000006123233995736766, t365 + t366, t367) + t371);
+        let t377 = mul_add(
             -p.a1_q3_com_z,
             t39,
             mul_add(
                 p.a1_q4_origin_z,
-                -t388,
-                mul_add(0.00000000000000006123233995736766, t399, -t397) - t398,
+                -t356,
+                mul_add(0.00000000000000006123233995736766, t367, -t365) - t366,
             ),
         );
-        let t410 = mul_add(p.a1_q3_com_z, -t40, p.a1_q3_inertia_zz + t170)
+        let t378 = mul_add(p.a1_q3_com_z, -t40, p.a1_q3_inertia_zz + t131)
             + (mul_add(
                     2.0,
-                    -t402,
+                    -t370,
                     mul_add(
-                        t379,
+                        t347,
                         -t41,
                         mul_add(
                             c_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t372, -t390) - t377),
+                            -(mul_add(0.00000000000000006123233995736766, t340, -t358) - t345),
                             mul_add(
                                 s_a1_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t370, -t393) - t375),
-                                0.00000000000000006123233995736766 * t400,
+                                -(mul_add(0.00000000000000006123233995736766, t338, -t361) - t343),
+                                0.00000000000000006123233995736766 * t368,
                             ),
                         ),
                     ),
                 )
-                    + t403);
-        h[8][8] = t410;
-        let t411 = p.a1_q3_mass + t379;
-        let t412 = p.a1_q3_origin_x * t411;
-        let t413 = t39 + t388;
-        g[8] = -mul_add(t37, -t413, t38 * t406);
-        let t414 = t40 + mul_add(p.a1_q4_origin_z, t379, t389);
-        let t415 = mul_add(s_a1_q3, -t413, c_a1_q3 * t406);
-        let t416 = c_a1_q2 * t415;
-        let t417 = mul_add(c_a1_q3, t413, s_a1_q3 * t406);
-        let t418 = s_a1_q3 * t404;
-        let t419 = mul_add(c_a1_q3, t407, -t418);
-        let t420 = c_a1_q3 * t404;
-        let t421 = mul_add(s_a1_q3, -t408, t420);
-        let t422 = mul_add(s_a1_q3, -t409, c_a1_q3 * t405);
-        let t423 = s_a1_q2 * t422;
-        let t424 = mul_add(c_a1_q3, t409, s_a1_q3 * t405);
-        let t425 = c_a1_q2 * t424;
-        let t426 = p.a1_q3_origin_x * t415;
-        let t427 = mul_add(2.0, t426, p.a1_q3_origin_x * t412);
-        let t428 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t169)
-            + mul_add(s_a1_q3, -t421, c_a1_q3 * t419);
-        let t429 = s_a1_q2 * t428;
-        let t430 = mul_add(
+                    + t371);
+        h[8][8] = t378;
+        let t379 = p.a1_q3_mass + t347;
+        let t380 = p.a1_q3_origin_x * t379;
+        let t381 = t39 + t356;
+        g[8] = -mul_add(t37, -t381, t38 * t374);
+        let t382 = t40 + mul_add(p.a1_q4_origin_z, t347, t357);
+        let t383 = mul_add(s_a1_q3, -t381, c_a1_q3 * t374);
+        let t384 = c_a1_q2 * t383;
+        let t385 = mul_add(c_a1_q3, t381, s_a1_q3 * t374);
+        let t386 = s_a1_q3 * t372;
+        let t387 = mul_add(c_a1_q3, t375, -t386);
+        let t388 = c_a1_q3 * t372;
+        let t389 = mul_add(s_a1_q3, -t376, t388);
+        let t390 = mul_add(s_a1_q3, -t377, c_a1_q3 * t373);
+        let t391 = s_a1_q2 * t390;
+        let t392 = mul_add(c_a1_q3, t377, s_a1_q3 * t373);
+        let t393 = c_a1_q2 * t392;
+        let t394 = p.a1_q3_origin_x * t383;
+        let t395 = mul_add(2.0, t394, p.a1_q3_origin_x * t380);
+        let t396 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t130)
+            + mul_add(s_a1_q3, -t389, c_a1_q3 * t387);
+        let t397 = s_a1_q2 * t396;
+        let t398 = mul_add(
             -p.a1_q2_com_y,
             t29,
-            mul_add(p.a1_q3_origin_x, -t417, mul_add(c_a1_q3, t421, s_a1_q3 * t419)),
+            mul_add(p.a1_q3_origin_x, -t385, mul_add(c_a1_q3, t389, s_a1_q3 * t387)),
         );
-        let t431 = mul_add(-p.a1_q2_com_z, t29, mul_add(p.a1_q3_origin_x, -t414, t422));
-        let t432 = s_a1_q2 * t431;
-        let t433 = (mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy) + t169)
+        let t399 = mul_add(-p.a1_q2_com_z, t29, mul_add(p.a1_q3_origin_x, -t382, t390));
+        let t400 = s_a1_q2 * t399;
+        let t401 = mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy + t130)
             + (mul_add(
                     c_a1_q3,
-                    mul_add(c_a1_q3, t408, t418),
-                    s_a1_q3 * mul_add(s_a1_q3, t407, t420),
+                    mul_add(c_a1_q3, t376, t386),
+                    s_a1_q3 * mul_add(s_a1_q3, t375, t388),
                 )
-                    + t427);
-        let t434 = c_a1_q2 * t433;
-        let t435 = mul_add(-p.a1_q2_com_z, t30, t424);
-        let t436 = c_a1_q2 * t435;
-        let t437 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t169) + (t410 + t427);
-        h[7][7] = t437;
-        let t438 = p.a1_q2_mass + t411;
-        let t439 = p.a1_mount_x * t438;
-        let t440 = p.a1_mount_y * t438;
-        let t441 = p.a1_q2_origin_z * t438;
-        let t442 = t29 + (t415 + t412);
-        let t443 = s_a1_q2 * t442;
-        let t444 = t30 + t417;
-        g[7] = -mul_add(t25, -t444, t26 * t442);
-        let t445 = c_a1_q2 * t444;
-        let t446 = t31 + t414;
-        let t447 = c_a1_q2 * t442;
-        let t448 = s_a1_q2 * t444;
-        let t449 = t447 - t448;
-        let t450 = t443 + t445;
-        let t451 = mul_add(0.00000000000000006123233995736766, t443 + t445, -t446);
-        g[6] = -mul_add(t20, -t451, t21 * t449);
-        let t452 = mul_add(0.00000000000000006123233995736766, t446, t450);
-        let t453 = s_a1_q2 * t430;
-        let t454 = mul_add(c_a1_q2, t428, -t453);
-        let t455 = s_a1_q2 * t454;
-        let t456 = c_a1_q2 * t430;
-        let t457 = mul_add(s_a1_q2, -t433, t456);
-        let t458 = c_a1_q2 * t457;
-        let t459 = mul_add(s_a1_q2, -t435, c_a1_q2 * t431);
-        let t460 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t456 + t429, -t431);
-        let t461 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t453 + t434, -t435);
-        let t462 = mul_add(0.00000000000000006123233995736766, t432 + t436, -t437);
-        let t463 = mul_add(0.00000000000000006123233995736766, t437, t432) + t436;
-        h[6][7] = t463;
-        h[7][6] = t463;
-        let t464 = mul_add(0.00000000000000006123233995736766, t455 + t458, -t459);
-        let t465 = mul_add(2.0 * p.a1_q2_origin_z, t452, p.a1_q2_origin_z * t441);
-        let t466 = mul_add(s_a1_q2, -t457, c_a1_q2 * t454) + t465;
-        let t467 = mul_add(
+                    + t395);
+        let t402 = c_a1_q2 * t401;
+        let t403 = mul_add(-p.a1_q2_com_z, t30, t392);
+        let t404 = c_a1_q2 * t403;
+        let t405 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t130) + (t378 + t395);
+        h[7][7] = t405;
+        let t406 = p.a1_q2_mass + t379;
+        let t407 = p.a1_mount_x * t406;
+        let t408 = p.a1_mount_y * t406;
+        let t409 = p.a1_q2_origin_z * t406;
+        let t410 = t29 + (t383 + t380);
+        let t411 = s_a1_q2 * t410;
+        let t412 = t30 + t385;
+        g[7] = -mul_add(t25, -t412, t26 * t410);
+        let t413 = c_a1_q2 * t412;
+        let t414 = t31 + t382;
+        let t415 = c_a1_q2 * t410;
+        let t416 = s_a1_q2 * t412;
+        let t417 = t415 - t416;
+        let t418 = t411 + t413;
+        let t419 = mul_add(0.00000000000000006123233995736766, t411 + t413, -t414);
+        g[6] = -mul_add(t20, -t419, t21 * t417);
+        let t420 = mul_add(0.00000000000000006123233995736766, t414, t418);
+        let t421 = s_a1_q2 * t398;
+        let t422 = mul_add(c_a1_q2, t396, -t421);
+        let t423 = s_a1_q2 * t422;
+        let t424 = c_a1_q2 * t398;
+        let t425 = mul_add(s_a1_q2, -t401, t424);
+        let t426 = c_a1_q2 * t425;
+        let t427 = mul_add(s_a1_q2, -t403, c_a1_q2 * t399);
+        let t428 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t424 + t397, -t399);
+        let t429 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t421 + t402, -t403);
+        let t430 = mul_add(0.00000000000000006123233995736766, t400 + t404, -t405);
+        let t431 = mul_add(0.00000000000000006123233995736766, t405, t400) + t404;
+        h[6][7] = t431;
+        h[7][6] = t431;
+        let t432 = mul_add(0.00000000000000006123233995736766, t423 + t426, -t427);
+        let t433 = mul_add(2.0 * p.a1_q2_origin_z, t420, p.a1_q2_origin_z * t409);
+        let t434 = mul_add(s_a1_q2, -t425, c_a1_q2 * t422) + t433;
+        let t435 = mul_add(
             p.a1_q2_origin_z,
-            -t449,
-            mul_add(0.00000000000000006123233995736766, t459, t455) + t458,
+            -t417,
+            mul_add(0.00000000000000006123233995736766, t427, t423) + t426,
         );
-        let t468 = mul_add(0.00000000000000006123233995736766, t460 + t461, -t462) + t465;
-        let t469 = mul_add(
+        let t436 = mul_add(0.00000000000000006123233995736766, t428 + t429, -t430) + t433;
+        let t437 = mul_add(
             p.a1_q2_origin_z,
-            -t451,
-            mul_add(0.00000000000000006123233995736766, t462, t460) + t461,
+            -t419,
+            mul_add(0.00000000000000006123233995736766, t430, t428) + t429,
         );
-        let t470 = t452 + t441;
-        let t471 = p.a1_q1_inertia_zz
+        let t438 = t420 + t409;
+        let t439 = p.a1_q1_inertia_zz
             + mul_add(
                 c_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t435, t453) + t434,
+                mul_add(0.00000000000000006123233995736766, t403, t421) + t402,
                 mul_add(
                     s_a1_q2,
-                    mul_add(0.00000000000000006123233995736766, t431, t456) + t429,
-                    0.00000000000000006123233995736766 * t463,
+                    mul_add(0.00000000000000006123233995736766, t399, t424) + t397,
+                    0.00000000000000006123233995736766 * t431,
                 ),
             );
-        h[6][6] = t471;
-        let t472 = mul_add(s_a1_q1, -t451, c_a1_q1 * t449);
-        let t473 = mul_add(c_a1_q1, t451, s_a1_q1 * t449);
-        let t474 = s_a1_q1 * t464;
-        let t475 = mul_add(c_a1_q1, t466, -t474);
-        let t476 = c_a1_q1 * t464;
-        let t477 = mul_add(s_a1_q1, -t468, t476);
-        let t478 = mul_add(c_a1_q1, t469, s_a1_q1 * t467);
-        let t479 = p.a1_mount_x * t472;
-        let t480 = p.a1_mount_y * t473;
-        let t481 = p.a1_mount_z * t470;
-        let t482 = mul_add(
+        h[6][6] = t439;
+        let t440 = mul_add(s_a1_q1, -t419, c_a1_q1 * t417);
+        let t441 = mul_add(c_a1_q1, t419, s_a1_q1 * t417);
+        let t442 = s_a1_q1 * t432;
+        let t443 = mul_add(c_a1_q1, t434, -t442);
+        let t444 = c_a1_q1 * t432;
+        let t445 = mul_add(s_a1_q1, -t436, t444);
+        let t446 = mul_add(c_a1_q1, t437, s_a1_q1 * t435);
+        let t447 = p.a1_mount_x * t440;
+        let t448 = p.a1_mount_y * t441;
+        let t449 = p.a1_mount_z * t438;
+        let t450 = mul_add(
             2.0,
-            t479 + t480 + t481,
-            t438 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
+            t447 + t448 + t449,
+            t406 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
         );
-        let t483 = mul_add(p.a1_mount_z, -t472, mul_add(s_a1_q1, -t469, c_a1_q1 * t467));
-        let t484 = (p.platform_inertia_xx
+        let t451 = mul_add(p.a1_mount_z, -t440, mul_add(s_a1_q1, -t437, c_a1_q1 * t435));
+        let t452 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t330,
-                        mul_add(p.a2_mount_x, -t290, mul_add(s_a2_q1, -t328, c_a2_q1 * t326)),
+                        -t296,
+                        mul_add(p.a2_mount_x, -t256, mul_add(s_a2_q1, -t294, c_a2_q1 * t292)),
                     )
-                        + t333))
+                        + t299))
             + (mul_add(
                     2.0,
-                    -t479,
-                    mul_add(p.a1_mount_x, -t439, mul_add(s_a1_q1, -t477, c_a1_q1 * t475)),
+                    -t447,
+                    mul_add(p.a1_mount_x, -t407, mul_add(s_a1_q1, -t445, c_a1_q1 * t443)),
                 )
-                    + t482);
-        let t485 = mul_add(
+                    + t450);
+        let t453 = mul_add(
             p.a2_mount_y,
-            -t323,
+            -t289,
             mul_add(
                 p.a2_mount_x,
-                -t324,
-                mul_add(p.a2_mount_y, -t290, mul_add(c_a2_q1, t328, s_a2_q1 * t326)),
+                -t290,
+                mul_add(p.a2_mount_y, -t256, mul_add(c_a2_q1, t294, s_a2_q1 * t292)),
             ),
         )
             + mul_add(
                 p.a1_mount_y,
-                -t472,
+                -t440,
                 mul_add(
                     p.a1_mount_x,
-                    -t473,
-                    mul_add(p.a1_mount_y, -t439, mul_add(c_a1_q1, t477, s_a1_q1 * t475)),
+                    -t441,
+                    mul_add(p.a1_mount_y, -t407, mul_add(c_a1_q1, t445, s_a1_q1 * t443)),
                 ),
             );
-        let t486 = mul_add(p.a2_mount_x, -t321, mul_add(-p.a2_mount_z, t290, t334))
-            + mul_add(p.a1_mount_x, -t470, mul_add(-p.a1_mount_z, t439, t483));
-        let t487 = (p.platform_inertia_yy
+        let t454 = mul_add(p.a2_mount_x, -t287, mul_add(-p.a2_mount_z, t256, t300))
+            + mul_add(p.a1_mount_x, -t438, mul_add(-p.a1_mount_z, t407, t451));
+        let t455 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t331,
+                        -t297,
                         mul_add(
                             p.a2_mount_y,
-                            -t291,
+                            -t257,
                             mul_add(
                                 c_a2_q1,
-                                mul_add(c_a2_q1, t319, t325),
-                                s_a2_q1 * mul_add(s_a2_q1, t317, t327),
+                                mul_add(c_a2_q1, t285, t291),
+                                s_a2_q1 * mul_add(s_a2_q1, t283, t293),
                             ),
                         ),
                     )
-                        + t333))
+                        + t299))
             + (mul_add(
                     2.0,
-                    -t480,
+                    -t448,
                     mul_add(
                         p.a1_mount_y,
-                        -t440,
+                        -t408,
                         mul_add(
                             c_a1_q1,
-                            mul_add(c_a1_q1, t468, t474),
-                            s_a1_q1 * mul_add(s_a1_q1, t466, t476),
+                            mul_add(c_a1_q1, t436, t442),
+                            s_a1_q1 * mul_add(s_a1_q1, t434, t444),
                         ),
                     ),
                 )
-                    + t482);
-        h[5][5] = t487;
-        let t488 = mul_add(
+                    + t450);
+        h[5][5] = t455;
+        let t456 = mul_add(
             p.a2_mount_z,
-            -t324,
-            mul_add(p.a2_mount_y, -t321, mul_add(p.a2_mount_z, -t291, t329)),
+            -t290,
+            mul_add(p.a2_mount_y, -t287, mul_add(p.a2_mount_z, -t257, t295)),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t473,
-                mul_add(p.a1_mount_y, -t470, mul_add(p.a1_mount_z, -t440, t478)),
+                -t441,
+                mul_add(p.a1_mount_y, -t438, mul_add(p.a1_mount_z, -t408, t446)),
             );
-        let t489 = (p.platform_inertia_zz + (mul_add(2.0, -t332, mul_add(t289, -t63, t322)) + t333))
-            + (mul_add(2.0, -t481, mul_add(t438, -t14, t471)) + t482);
-        let t490 = (p.platform_mass + t289) + t438;
-        h[0][0] = t490;
-        h[1][1] = t490;
-        h[2][2] = t490;
-        g[2] = mul_add(-p.gravity_z, t490, -t127 - t125 - t123 - t121);
-        let t491 = (t323 + t290) + (t472 + t439);
-        let t492 = (t324 + t291) + (t473 + t440);
-        let t493 = c_roll * t492;
-        let t494 = mul_add(p.a2_mount_z, t289, t321) + mul_add(p.a1_mount_z, t438, t470);
-        g[5] = -mul_add(t12, -t494, -t13 * t491)
+        let t457 = (p.platform_inertia_zz + (mul_add(2.0, -t298, mul_add(t255, -t63, t288)) + t299))
+            + (mul_add(2.0, -t449, mul_add(t406, -t14, t439)) + t450);
+        let t458 = (p.platform_mass + t255) + t406;
+        h[0][0] = t458;
+        h[1][1] = t458;
+        h[2][2] = t458;
+        g[2] = mul_add(-p.gravity_z, t458, -t128 - t126 - t124 - t122);
+        let t459 = (t289 + t256) + (t440 + t407);
+        let t460 = (t290 + t257) + (t441 + t408);
+        let t461 = c_roll * t460;
+        let t462 = mul_add(p.a2_mount_z, t255, t287) + mul_add(p.a1_mount_z, t406, t438);
+        g[5] = -mul_add(t12, -t462, -t13 * t459)
             + mul_add(
                 s_pitch,
                 -mul_add(
                     c_roll * p.front_left_point_z,
-                    -t121,
+                    -t122,
                     mul_add(
                         c_roll * p.front_right_point_z,
-                        -t123,
+                        -t124,
                         mul_add(
                             c_roll * p.rear_left_point_z,
-                            -t125,
-                            -c_roll * p.rear_right_point_z * t127,
+                            -t126,
+                            -c_roll * p.rear_right_point_z * t128,
                         ),
                     ),
                 ),
                 c_pitch * mul_add(
                     c_roll * p.front_left_point_x,
-                    t121,
+                    t122,
                     mul_add(
                         c_roll * p.front_right_point_x,
-                        t123,
+                        t124,
                         mul_add(
                             c_roll * p.rear_left_point_x,
-                            t125,
-                            c_roll * p.rear_right_point_x * t127,
+                            t126,
+                            c_roll * p.rear_right_point_x * t128,
                         ),
                     ),
                 ),
             );
-        let t495 = mul_add(s_pitch, t494, c_pitch * t491);
-        let t496 = mul_add(s_pitch, -t491, c_pitch * t494);
-        g[4] = -mul_add(t496, -t1, p.gravity_z * t493)
+        let t463 = mul_add(s_pitch, t462, c_pitch * t459);
+        let t464 = mul_add(s_pitch, -t459, c_pitch * t462);
+        g[4] = -mul_add(t464, -t1, p.gravity_z * t461)
             + mul_add(
                 s_roll,
                 -(mul_add(
                         s_pitch * p.front_left_point_x,
-                        t121,
+                        t122,
                         mul_add(
                             s_pitch * p.front_right_point_x,
-                            t123,
+                            t124,
                             mul_add(
                                 s_pitch * p.rear_left_point_x,
-                                t125,
-                                s_pitch * p.rear_right_point_x * t127,
+                                t126,
+                                s_pitch * p.rear_right_point_x * t128,
                             ),
                         ),
                     )
                         - mul_add(
                             c_pitch * p.front_left_point_z,
-                            t121,
+                            t122,
                             mul_add(
                                 c_pitch * p.front_right_point_z,
-                                t123,
+                                t124,
                                 mul_add(
                                     c_pitch * p.rear_left_point_z,
-                                    t125,
-                                    c_pitch * p.rear_right_point_z * t127,
+                                    t126,
+                                    c_pitch * p.rear_right_point_z * t128,
                                 ),
                             ),
                         )),
                 c_roll * mul_add(
                     p.front_left_point_y,
-                    -t121,
+                    -t122,
                     mul_add(
                         p.front_right_point_y,
-                        -t123,
-                        mul_add(p.rear_left_point_y, -t125, -p.rear_right_point_y * t127),
+                        -t124,
+                        mul_add(p.rear_left_point_y, -t126, -p.rear_right_point_y * t128),
                     ),
                 ),
             );
-        let t497 = s_pitch * t486;
-        let t498 = mul_add(c_pitch, t484, t497);
-        let t499 = mul_add(s_pitch, t488, c_pitch * t485);
-        h[4][5] = t499;
-        h[5][4] = t499;
-        let t500 = c_pitch * t486;
-        let t501 = mul_add(s_pitch, t489, t500);
-        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t498, c_pitch * t501), s_roll * t499);
+        let t465 = s_pitch * t454;
+        let t466 = mul_add(c_pitch, t452, t465);
+        let t467 = mul_add(s_pitch, t456, c_pitch * t453);
+        h[4][5] = t467;
+        h[5][4] = t467;
+        let t468 = c_pitch * t454;
+        let t469 = mul_add(s_pitch, t457, t468);
+        let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t466, c_pitch * t469), s_roll * t467);
         h[3][4] = h_3_4;
         h[4][3] = h_3_4;
-        h[4][4] = mul_add(s_pitch, t501, c_pitch * t498);
-        let t502 = mul_add(s_pitch, -t485, c_pitch * t488);
-        let t503 = mul_add(s_roll, -t496, t493);
-        let h_0_3 = mul_add(c_yaw, -t503, -s_yaw * t495);
+        h[4][4] = mul_add(s_pitch, t469, c_pitch * t466);
+        let t470 = mul_add(s_pitch, -t453, c_pitch * t456);
+        let t471 = mul_add(s_roll, -t464, t461);
+        let h_0_3 = mul_add(c_yaw, -t471, -s_yaw * t463);
         h[0][3] = h_0_3;
         h[3][0] = h_0_3;
-        let h_1_3 = mul_add(s_yaw, -t503, c_yaw * t495);
+        let h_1_3 = mul_add(s_yaw, -t471, c_yaw * t463);
         h[1][3] = h_1_3;
         h[3][1] = h_1_3;
-        h[2][4] = t503;
-        h[4][2] = t503;
-        let t504 = mul_add(s_roll, t487, c_roll * t502);
+        h[2][4] = t471;
+        h[4][2] = t471;
+        let t472 = mul_add(s_roll, t455, c_roll * t470);
         h[3][3] = mul_add(
             c_roll,
             mul_add(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t484, t500),
-                    c_pitch * mul_add(c_pitch, t489, -t497),
+                    -mul_add(s_pitch, -t452, t468),
+                    c_pitch * mul_add(c_pitch, t457, -t465),
                 ),
-                s_roll * t502,
+                s_roll * t470,
             ),
-            s_roll * t504,
+            s_roll * t472,
         );
-        h[3][5] = t504;
-        h[5][3] = t504;
-        let t505 = mul_add(c_roll, -t496, -s_roll * t492);
-        let h_0_4 = -s_yaw * t505;
+        h[3][5] = t472;
+        h[5][3] = t472;
+        let t473 = mul_add(c_roll, -t464, -s_roll * t460);
+        let h_0_4 = -s_yaw * t473;
         h[0][4] = h_0_4;
         h[4][0] = h_0_4;
-        let h_1_4 = c_yaw * t505;
+        let h_1_4 = c_yaw * t473;
         h[1][4] = h_1_4;
         h[4][1] = h_1_4;
-        let t506 = -t495;
-        let h_2_5 = c_roll * t506;
+        let t474 = -t463;
+        let h_2_5 = c_roll * t474;
         h[2][5] = h_2_5;
         h[5][2] = h_2_5;
-        let t507 = s_roll * t506;
-        let h_0_5 = mul_add(s_yaw, t507, c_yaw * t496);
+        let t475 = s_roll * t474;
+        let h_0_5 = mul_add(s_yaw, t475, c_yaw * t464);
         h[0][5] = h_0_5;
         h[5][0] = h_0_5;
-        let h_1_5 = mul_add(c_yaw, -t507, s_yaw * t496);
+        let h_1_5 = mul_add(c_yaw, -t475, s_yaw * t464);
         h[1][5] = h_1_5;
         h[5][1] = h_1_5;
-        let t508 = -t473;
-        let h_2_6 = mul_add(t508, -t7, s_roll * t472);
+        let t476 = -t441;
+        let h_2_6 = mul_add(t476, -t7, s_roll * t440);
         h[2][6] = h_2_6;
         h[6][2] = h_2_6;
-        let t509 = t483;
-        let t510 = mul_add(p.a1_mount_z, t508, t478);
-        h[5][6] = t510;
-        h[6][5] = t510;
-        let t511 = t471 + mul_add(p.a1_mount_y, -t508, t479);
-        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t509, c_pitch * t511), s_roll * t510);
+        let t477 = t451;
+        let t478 = mul_add(p.a1_mount_z, t476, t446);
+        h[5][6] = t478;
+        h[6][5] = t478;
+        let t479 = t439 + mul_add(p.a1_mount_y, -t476, t447);
+        let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t477, c_pitch * t479), s_roll * t478);
         h[3][6] = h_3_6;
         h[6][3] = h_3_6;
-        let h_4_6 = mul_add(s_pitch, t511, c_pitch * t509);
+        let h_4_6 = mul_add(s_pitch, t479, c_pitch * t477);
         h[4][6] = h_4_6;
         h[6][4] = h_4_6;
-        let t512 = mul_add(t508, t8, c_roll * t472);
-        let h_0_6 = mul_add(s_yaw, -t512, t508 * t5);
+        let t480 = mul_add(t476, t8, c_roll * t440);
+        let h_0_6 = mul_add(s_yaw, -t480, t476 * t5);
         h[0][6] = h_0_6;
         h[6][0] = h_0_6;
-        let h_1_6 = mul_add(c_yaw, t512, t508 * t6);
+        let h_1_6 = mul_add(c_yaw, t480, t476 * t6);
         h[1][6] = h_1_6;
         h[6][1] = h_1_6;
-        let t513 = -t450;
-        let t514 = 0.00000000000000006123233995736766 * (t447 - t448);
-        let t515 = mul_add(p.a1_q2_origin_z, -t514, t459);
-        let t516 = mul_add(p.a1_q2_origin_z, t513, t462);
-        let t517 = mul_add(s_a1_q1, -t514, c_a1_q1 * t513);
-        let t518 = mul_add(c_a1_q1, t514, s_a1_q1 * t513);
-        let t519 = mul_add(s_a1_q1, -t516, c_a1_q1 * t515)
-            + mul_add(p.a1_mount_z, -t518, p.a1_mount_y * t449);
-        let t520 = mul_add(c_a1_q1, t516, s_a1_q1 * t515)
-            + mul_add(p.a1_mount_x, -t449, p.a1_mount_z * t517);
-        h[5][7] = t520;
-        h[7][5] = t520;
-        let t521 = t463 + mul_add(p.a1_mount_y, -t517, p.a1_mount_x * t518);
-        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t519, c_pitch * t521), s_roll * t520);
+        let t481 = -t418;
+        let t482 = 0.00000000000000006123233995736766 * (t415 - t416);
+        let t483 = mul_add(p.a1_q2_origin_z, -t482, t427);
+        let t484 = mul_add(p.a1_q2_origin_z, t481, t430);
+        let t485 = mul_add(s_a1_q1, -t482, c_a1_q1 * t481);
+        let t486 = mul_add(c_a1_q1, t482, s_a1_q1 * t481);
+        let t487 = mul_add(s_a1_q1, -t484, c_a1_q1 * t483)
+            + mul_add(p.a1_mount_z, -t486, p.a1_mount_y * t417);
+        let t488 = mul_add(c_a1_q1, t484, s_a1_q1 * t483)
+            + mul_add(p.a1_mount_x, -t417, p.a1_mount_z * t485);
+        h[5][7] = t488;
+        h[7][5] = t488;
+        let t489 = t431 + mul_add(p.a1_mount_y, -t485, p.a1_mount_x * t486);
+        let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t487, c_pitch * t489), s_roll * t488);
         h[3][7] = h_3_7;
         h[7][3] = h_3_7;
-        let h_4_7 = mul_add(s_pitch, t521, c_pitch * t519);
+        let h_4_7 = mul_add(s_pitch, t489, c_pitch * t487);
         h[4][7] = h_4_7;
         h[7][4] = h_4_7;
-        let t522 = mul_add(s_pitch, t449, c_pitch * t517);
-        let t523 = mul_add(s_pitch, -t517, c_pitch * t449);
-        let h_2_7 = mul_add(c_roll, t523, s_roll * t518);
+        let t490 = mul_add(s_pitch, t417, c_pitch * t485);
+        let t491 = mul_add(s_pitch, -t485, c_pitch * t417);
+        let h_2_7 = mul_add(c_roll, t491, s_roll * t486);
         h[2][7] = h_2_7;
         h[7][2] = h_2_7;
-        let t524 = mul_add(s_roll, -t523, c_roll * t518);
-        let h_0_7 = mul_add(s_yaw, -t524, c_yaw * t522);
+        let t492 = mul_add(s_roll, -t491, c_roll * t486);
+        let h_0_7 = mul_add(s_yaw, -t492, c_yaw * t490);
         h[0][7] = h_0_7;
         h[7][0] = h_0_7;
-        let h_1_7 = mul_add(c_yaw, t524, s_yaw * t522);
+        let h_1_7 = mul_add(c_yaw, t492, s_yaw * t490);
         h[1][7] = h_1_7;
         h[7][1] = h_1_7;
-        let t525 = -t417;
-        let t526 = s_a1_q2 * t525;
-        let t527 = t410 + t426;
-        h[7][8] = t527;
-        h[8][7] = t527;
-        let t528 = mul_add(s_a1_q2, -t415, c_a1_q2 * t525);
-        let t529 = 0.00000000000000006123233995736766 * (t526 + t416);
-        let t530 = t526 + t416;
-        let t531 = mul_add(0.00000000000000006123233995736766, t527, t423) + t425;
-        h[6][8] = t531;
-        h[8][6] = t531;
-        let t532 = mul_add(p.a1_q2_origin_z, -t529, mul_add(s_a1_q2, -t424, c_a1_q2 * t422));
-        let t533 = mul_add(
+        let t493 = -t385;
+        let t494 = s_a1_q2 * t493;
+        let t495 = t378 + t394;
+        h[7][8] = t495;
+        h[8][7] = t495;
+        let t496 = mul_add(s_a1_q2, -t383, c_a1_q2 * t493);
+        let t497 = 0.00000000000000006123233995736766 * (t494 + t384);
+        let t498 = t494 + t384;
+        let t499 = mul_add(0.00000000000000006123233995736766, t495, t391) + t393;
+        h[6][8] = t499;
+        h[8][6] = t499;
+        let t500 = mul_add(p.a1_q2_origin_z, -t497, mul_add(s_a1_q2, -t392, c_a1_q2 * t390));
+        let t501 = mul_add(
             p.a1_q2_origin_z,
-            t528,
-            mul_add(0.00000000000000006123233995736766, t423 + t425, -t527),
+            t496,
+            mul_add(0.00000000000000006123233995736766, t391 + t393, -t495),
         );
-        let t534 = mul_add(s_a1_q1, -t529, c_a1_q1 * t528);
-        let t535 = mul_add(c_a1_q1, t529, s_a1_q1 * t528);
-        let t536 = mul_add(s_a1_q1, -t533, c_a1_q1 * t532)
-            + mul_add(p.a1_mount_z, -t535, p.a1_mount_y * t530);
-        let t537 = mul_add(c_a1_q1, t533, s_a1_q1 * t532)
-            + mul_add(p.a1_mount_x, -t530, p.a1_mount_z * t534);
-        h[5][8] = t537;
-        h[8][5] = t537;
-        let t538 = t531 + mul_add(p.a1_mount_y, -t534, p.a1_mount_x * t535);
-        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t536, c_pitch * t538), s_roll * t537);
+        let t502 = mul_add(s_a1_q1, -t497, c_a1_q1 * t496);
+        let t503 = mul_add(c_a1_q1, t497, s_a1_q1 * t496);
+        let t504 = mul_add(s_a1_q1, -t501, c_a1_q1 * t500)
+            + mul_add(p.a1_mount_z, -t503, p.a1_mount_y * t498);
+        let t505 = mul_add(c_a1_q1, t501, s_a1_q1 * t500)
+            + mul_add(p.a1_mount_x, -t498, p.a1_mount_z * t502);
+        h[5][8] = t505;
+        h[8][5] = t505;
+        let t506 = t499 + mul_add(p.a1_mount_y, -t502, p.a1_mount_x * t503);
+        let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t504, c_pitch * t506), s_roll * t505);
         h[3][8] = h_3_8;
         h[8][3] = h_3_8;
-        let h_4_8 = mul_add(s_pitch, t538, c_pitch * t536);
+        let h_4_8 = mul_add(s_pitch, t506, c_pitch * t504);
         h[4][8] = h_4_8;
         h[8][4] = h_4_8;
-        let t539 = mul_add(s_pitch, t530, c_pitch * t534);
-        let t540 = mul_add(s_pitch, -t534, c_pitch * t530);
-        let h_2_8 = mul_add(c_roll, t540, s_roll * t535);
+        let t507 = mul_add(s_pitch, t498, c_pitch * t502);
+        let t508 = mul_add(s_pitch, -t502, c_pitch * t498);
+        let h_2_8 = mul_add(c_roll, t508, s_roll * t503);
         h[2][8] = h_2_8;
         h[8][2] = h_2_8;
-        let t541 = mul_add(s_roll, -t540, c_roll * t535);
-        let h_0_8 = mul_add(s_yaw, -t541, c_yaw * t539);
+        let t509 = mul_add(s_roll, -t508, c_roll * t503);
+        let h_0_8 = mul_add(s_yaw, -t509, c_yaw * t507);
         h[0][8] = h_0_8;
         h[8][0] = h_0_8;
-        let h_1_8 = mul_add(c_yaw, t541, s_yaw * t539);
+        let h_1_8 = mul_add(c_yaw, t509, s_yaw * t507);
         h[1][8] = h_1_8;
         h[8][1] = h_1_8;
-        let t542 = t386;
-        let t543 = 0.00000000000000006123233995736766 * t382;
-        let t544 = mul_add(0.00000000000000006123233995736766, -t383, -t543);
-        let t545 = -t384;
-        let t546 = mul_add(p.a1_q4_origin_z, -t544, t396);
-        let t547 = t399 + mul_add(p.a1_q4_origin_x, -t545, p.a1_q4_origin_z * t542);
-        let t548 = mul_add(p.a1_q4_origin_x, t544, t400);
-        h[8][9] = t548;
-        h[9][8] = t548;
-        let t549 = mul_add(s_a1_q3, -t544, c_a1_q3 * t542);
-        let t550 = s_a1_q2 * t549;
-        let t551 = mul_add(c_a1_q3, t544, s_a1_q3 * t542);
-        let t552 = c_a1_q2 * t551;
-        let t553 = mul_add(s_a1_q3, -t547, c_a1_q3 * t546);
-        let t554 = s_a1_q2 * t553;
-        let t555 = mul_add(p.a1_q3_origin_x, -t545, mul_add(c_a1_q3, t547, s_a1_q3 * t546));
-        let t556 = c_a1_q2 * t555;
-        let t557 = mul_add(p.a1_q3_origin_x, t551, t548);
-        h[7][9] = t557;
-        h[9][7] = t557;
-        let t558 = mul_add(s_a1_q2, -t551, c_a1_q2 * t549);
-        let t559 = mul_add(0.00000000000000006123233995736766, t550 + t552, -t545);
-        let t560 = mul_add(0.00000000000000006123233995736766, t545, t550) + t552;
-        let t561 = mul_add(0.00000000000000006123233995736766, t557, t554) + t556;
-        h[6][9] = t561;
-        h[9][6] = t561;
-        let t562 = mul_add(p.a1_q2_origin_z, -t559, mul_add(s_a1_q2, -t555, c_a1_q2 * t553));
-        let t563 = mul_add(
+        let t510 = t354;
+        let t511 = 0.00000000000000006123233995736766 * t350;
+        let t512 = mul_add(0.00000000000000006123233995736766, -t351, -t511);
+        let t513 = -t352;
+        let t514 = mul_add(p.a1_q4_origin_z, -t512, t364);
+        let t515 = t367 + mul_add(p.a1_q4_origin_x, -t513, p.a1_q4_origin_z * t510);
+        let t516 = mul_add(p.a1_q4_origin_x, t512, t368);
+        h[8][9] = t516;
+        h[9][8] = t516;
+        let t517 = mul_add(s_a1_q3, -t512, c_a1_q3 * t510);
+        let t518 = s_a1_q2 * t517;
+        let t519 = mul_add(c_a1_q3, t512, s_a1_q3 * t510);
+        let t520 = c_a1_q2 * t519;
+        let t521 = mul_add(s_a1_q3, -t515, c_a1_q3 * t514);
+        let t522 = s_a1_q2 * t521;
+        let t523 = mul_add(p.a1_q3_origin_x, -t513, mul_add(c_a1_q3, t515, s_a1_q3 * t514));
+        let t524 = c_a1_q2 * t523;
+        let t525 = mul_add(p.a1_q3_origin_x, t519, t516);
+        h[7][9] = t525;
+        h[9][7] = t525;
+        let t526 = mul_add(s_a1_q2, -t519, c_a1_q2 * t517);
+        let t527 = mul_add(0.00000000000000006123233995736766, t518 + t520, -t513);
+        let t528 = mul_add(0.00000000000000006123233995736766, t513, t518) + t520;
+        let t529 = mul_add(0.00000000000000006123233995736766, t525, t522) + t524;
+        h[6][9] = t529;
+        h[9][6] = t529;
+        let t530 = mul_add(p.a1_q2_origin_z, -t527, mul_add(s_a1_q2, -t523, c_a1_q2 * t521));
+        let t531 = mul_add(
             p.a1_q2_origin_z,
-            t558,
-            mul_add(0.00000000000000006123233995736766, t554 + t556, -t557),
+            t526,
+            mul_add(0.00000000000000006123233995736766, t522 + t524, -t525),
         );
-        let t564 = mul_add(s_a1_q1, -t559, c_a1_q1 * t558);
-        let t565 = mul_add(c_a1_q1, t559, s_a1_q1 * t558);
-        let t566 = mul_add(s_a1_q1, -t563, c_a1_q1 * t562)
-            + mul_add(p.a1_mount_z, -t565, p.a1_mount_y * t560);
-        let t567 = mul_add(c_a1_q1, t563, s_a1_q1 * t562)
-            + mul_add(p.a1_mount_x, -t560, p.a1_mount_z * t564);
-        h[5][9] = t567;
-        h[9][5] = t567;
-        let t568 = t561 + mul_add(p.a1_mount_y, -t564, p.a1_mount_x * t565);
-        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t566, c_pitch * t568), s_roll * t567);
+        let t532 = mul_add(s_a1_q1, -t527, c_a1_q1 * t526);
+        let t533 = mul_add(c_a1_q1, t527, s_a1_q1 * t526);
+        let t534 = mul_add(s_a1_q1, -t531, c_a1_q1 * t530)
+            + mul_add(p.a1_mount_z, -t533, p.a1_mount_y * t528);
+        let t535 = mul_add(c_a1_q1, t531, s_a1_q1 * t530)
+            + mul_add(p.a1_mount_x, -t528, p.a1_mount_z * t532);
+        h[5][9] = t535;
+        h[9][5] = t535;
+        let t536 = t529 + mul_add(p.a1_mount_y, -t532, p.a1_mount_x * t533);
+        let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t534, c_pitch * t536), s_roll * t535);
         h[3][9] = h_3_9;
         h[9][3] = h_3_9;
-        let h_4_9 = mul_add(s_pitch, t568, c_pitch * t566);
+        let h_4_9 = mul_add(s_pitch, t536, c_pitch * t534);
         h[4][9] = h_4_9;
         h[9][4] = h_4_9;
-        let t569 = mul_add(s_pitch, t560, c_pitch * t564);
-        let t570 = mul_add(s_pitch, -t564, c_pitch * t560);
-        let h_2_9 = mul_add(c_roll, t570, s_roll * t565);
+        let t537 = mul_add(s_pitch, t528, c_pitch * t532);
+        let t538 = mul_add(s_pitch, -t532, c_pitch * t528);
+        let h_2_9 = mul_add(c_roll, t538, s_roll * t533);
         h[2][9] = h_2_9;
         h[9][2] = h_2_9;
-        let t571 = mul_add(s_roll, -t570, c_roll * t565);
-        let h_0_9 = mul_add(s_yaw, -t571, c_yaw * t569);
+        let t539 = mul_add(s_roll, -t538, c_roll * t533);
+        let h_0_9 = mul_add(s_yaw, -t539, c_yaw * t537);
         h[0][9] = h_0_9;
         h[9][0] = h_0_9;
-        let h_1_9 = mul_add(c_yaw, t571, s_yaw * t569);
+        let h_1_9 = mul_add(c_yaw, t539, s_yaw * t537);
         h[1][9] = h_1_9;
         h[9][1] = h_1_9;
-        let t572 = mul_add(0.00000000000000006123233995736766, t369, t361);
-        let t573 = s_a1_q4 * t572;
-        let t574 = mul_add(p.a1_q5_origin_z, -t183, t364);
-        let t575 = c_a1_q4 * t574;
-        let t576 = mul_add(c_a1_q4, -t183, t387);
-        let t577 = s_a1_q4 * t183;
-        let t578 = mul_add(
+        let t540 = mul_add(0.00000000000000006123233995736766, t337, t329);
+        let t541 = s_a1_q4 * t540;
+        let t542 = mul_add(p.a1_q5_origin_z, -t147, t332);
+        let t543 = c_a1_q4 * t542;
+        let t544 = mul_add(c_a1_q4, -t147, t355);
+        let t545 = s_a1_q4 * t147;
+        let t546 = mul_add(
             0.00000000000000006123233995736766,
-            -t577,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t382, -t351),
+            -t545,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t350, -t319),
         );
-        let t579 = mul_add(-0.00000000000000006123233995736766, t351, t543) + t577;
-        let t580 = mul_add(p.a1_q4_origin_z, -t578, mul_add(s_a1_q4, -t574, c_a1_q4 * t572));
-        let t581 = mul_add(0.00000000000000006123233995736766, t573 + t575, t365)
-            + mul_add(p.a1_q4_origin_x, -t579, p.a1_q4_origin_z * t576);
-        let t582 = mul_add(p.a1_q4_origin_x, t578, t367 - t573 - t575);
-        h[8][10] = t582;
-        h[10][8] = t582;
-        let t583 = mul_add(s_a1_q3, -t578, c_a1_q3 * t576);
-        let t584 = s_a1_q2 * t583;
-        let t585 = mul_add(c_a1_q3, t578, s_a1_q3 * t576);
-        let t586 = c_a1_q2 * t585;
-        let t587 = mul_add(s_a1_q3, -t581, c_a1_q3 * t580);
-        let t588 = s_a1_q2 * t587;
-        let t589 = mul_add(p.a1_q3_origin_x, -t579, mul_add(c_a1_q3, t581, s_a1_q3 * t580));
-        let t590 = c_a1_q2 * t589;
-        let t591 = mul_add(p.a1_q3_origin_x, t585, t582);
-        h[7][10] = t591;
-        h[10][7] = t591;
-        let t592 = mul_add(s_a1_q2, -t585, c_a1_q2 * t583);
-        let t593 = mul_add(0.00000000000000006123233995736766, t584 + t586, -t579);
-        let t594 = mul_add(0.00000000000000006123233995736766, t579, t584) + t586;
-        let t595 = mul_add(0.00000000000000006123233995736766, t591, t588) + t590;
-        h[6][10] = t595;
-        h[10][6] = t595;
-        let t596 = mul_add(p.a1_q2_origin_z, -t593, mul_add(s_a1_q2, -t589, c_a1_q2 * t587));
-        let t597 = mul_add(
+        let t547 = mul_add(-0.00000000000000006123233995736766, t319, t511) + t545;
+        let t548 = mul_add(p.a1_q4_origin_z, -t546, mul_add(s_a1_q4, -t542, c_a1_q4 * t540));
+        let t549 = mul_add(0.00000000000000006123233995736766, t541 + t543, t333)
+            + mul_add(p.a1_q4_origin_x, -t547, p.a1_q4_origin_z * t544);
+        let t550 = mul_add(p.a1_q4_origin_x, t546, t335 - t541 - t543);
+        h[8][10] = t550;
+        h[10][8] = t550;
+        let t551 = mul_add(s_a1_q3, -t546, c_a1_q3 * t544);
+        let t552 = s_a1_q2 * t551;
+        let t553 = mul_add(c_a1_q3, t546, s_a1_q3 * t544);
+        let t554 = c_a1_q2 * t553;
+        let t555 = mul_add(s_a1_q3, -t549, c_a1_q3 * t548);
+        let t556 = s_a1_q2 * t555;
+        let t557 = mul_add(p.a1_q3_origin_x, -t547, mul_add(c_a1_q3, t549, s_a1_q3 * t548));
+        let t558 = c_a1_q2 * t557;
+        let t559 = mul_add(p.a1_q3_origin_x, t553, t550);
+        h[7][10] = t559;
+        h[10][7] = t559;
+        let t560 = mul_add(s_a1_q2, -t553, c_a1_q2 * t551);
+        let t561 = mul_add(0.00000000000000006123233995736766, t552 + t554, -t547);
+        let t562 = mul_add(0.00000000000000006123233995736766, t547, t552) + t554;
+        let t563 = mul_add(0.00000000000000006123233995736766, t559, t556) + t558;
+        h[6][10] = t563;
+        h[10][6] = t563;
+        let t564 = mul_add(p.a1_q2_origin_z, -t561, mul_add(s_a1_q2, -t557, c_a1_q2 * t555));
+        let t565 = mul_add(
             p.a1_q2_origin_z,
-            t592,
-            mul_add(0.00000000000000006123233995736766, t588 + t590, -t591),
+            t560,
+            mul_add(0.00000000000000006123233995736766, t556 + t558, -t559),
         );
-        let t598 = mul_add(s_a1_q1, -t593, c_a1_q1 * t592);
-        let t599 = mul_add(c_a1_q1, t593, s_a1_q1 * t592);
-        let t600 = mul_add(s_a1_q1, -t597, c_a1_q1 * t596)
-            + mul_add(p.a1_mount_z, -t599, p.a1_mount_y * t594);
-        let t601 = mul_add(c_a1_q1, t597, s_a1_q1 * t596)
-            + mul_add(p.a1_mount_x, -t594, p.a1_mount_z * t598);
-        h[5][10] = t601;
-        h[10][5] = t601;
-        let t602 = t595 + mul_add(p.a1_mount_y, -t598, p.a1_mount_x * t599);
-        let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t600, c_pitch * t602), s_roll * t601);
+        let t566 = mul_add(s_a1_q1, -t561, c_a1_q1 * t560);
+        let t567 = mul_add(c_a1_q1, t561, s_a1_q1 * t560);
+        let t568 = mul_add(s_a1_q1, -t565, c_a1_q1 * t564)
+            + mul_add(p.a1_mount_z, -t567, p.a1_mount_y * t562);
+        let t569 = mul_add(c_a1_q1, t565, s_a1_q1 * t564)
+            + mul_add(p.a1_mount_x, -t562, p.a1_mount_z * t566);
+        h[5][10] = t569;
+        h[10][5] = t569;
+        let t570 = t563 + mul_add(p.a1_mount_y, -t566, p.a1_mount_x * t567);
+        let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t568, c_pitch * t570), s_roll * t569);
         h[3][10] = h_3_10;
         h[10][3] = h_3_10;
-        let h_4_10 = mul_add(s_pitch, t602, c_pitch * t600);
+        let h_4_10 = mul_add(s_pitch, t570, c_pitch * t568);
         h[4][10] = h_4_10;
         h[10][4] = h_4_10;
-        let t603 = mul_add(s_pitch, t594, c_pitch * t598);
-        let t604 = mul_add(s_pitch, -t598, c_pitch * t594);
-        let h_2_10 = mul_add(c_roll, t604, s_roll * t599);
+        let t571 = mul_add(s_pitch, t562, c_pitch * t566);
+        let t572 = mul_add(s_pitch, -t566, c_pitch * t562);
+        let h_2_10 = mul_add(c_roll, t572, s_roll * t567);
         h[2][10] = h_2_10;
         h[10][2] = h_2_10;
-        let t605 = mul_add(s_roll, -t604, c_roll * t599);
-        let h_0_10 = mul_add(s_yaw, -t605, c_yaw * t603);
+        let t573 = mul_add(s_roll, -t572, c_roll * t567);
+        let h_0_10 = mul_add(s_yaw, -t573, c_yaw * t571);
         h[0][10] = h_0_10;
         h[10][0] = h_0_10;
-        let h_1_10 = mul_add(c_yaw, t605, s_yaw * t603);
+        let h_1_10 = mul_add(c_yaw, t573, s_yaw * t571);
         h[1][10] = h_1_10;
         h[10][1] = h_1_10;
-        let t606 = -t324;
-        let h_2_12 = mul_add(t606, -t7, s_roll * t323);
+        let t574 = mul_add(0.00000000000000006123233995736766, t144, -t301);
+        let t575 = c_a1_q4 * t574;
+        let t576 = t311 + t144;
+        h[9][11] = t576;
+        h[11][9] = t576;
+        let t577 = mul_add(s_a1_q4, -t574, -c_a1_q4 * t145);
+        let t578 = s_a1_q4 * t145;
+        let t579 = mul_add(0.00000000000000006123233995736766, -(t578 - t575), t576);
+        let t580 = mul_add(0.00000000000000006123233995736766, t576, t578) - t575;
+        h[7][11] = t580;
+        h[11][7] = t580;
+        h[8][11] = t580;
+        h[11][8] = t580;
+        let t581 = mul_add(s_a1_q3, -t579, c_a1_q3 * t577);
+        let t582 = s_a1_q2 * t581;
+        let t583 = mul_add(c_a1_q3, t579, s_a1_q3 * t577);
+        let t584 = c_a1_q2 * t583;
+        let t585 = mul_add(s_a1_q2, -t583, c_a1_q2 * t581);
+        let t586 = mul_add(0.00000000000000006123233995736766, t582 + t584, -t580);
+        let t587 = mul_add(0.00000000000000006123233995736766, t580, t582) + t584;
+        h[6][11] = t587;
+        h[11][6] = t587;
+        let t588 = mul_add(s_a1_q1, -t586, c_a1_q1 * t585);
+        let h_4_11 = mul_add(s_pitch, t587, c_pitch * t588);
+        h[4][11] = h_4_11;
+        h[11][4] = h_4_11;
+        let t589 = mul_add(c_a1_q1, t586, s_a1_q1 * t585);
+        let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t588, c_pitch * t587), s_roll * t589);
+        h[3][11] = h_3_11;
+        h[11][3] = h_3_11;
+        h[5][11] = t589;
+        h[11][5] = t589;
+        let t590 = -t290;
+        let h_2_12 = mul_add(t590, -t7, s_roll * t289);
         h[2][12] = h_2_12;
         h[12][2] = h_2_12;
-        let t607 = t334;
-        let t608 = mul_add(p.a2_mount_z, t606, t329);
-        h[5][12] = t608;
-        h[12][5] = t608;
-        let t609 = t322 + mul_add(p.a2_mount_y, -t606, t330);
-        let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t607, c_pitch * t609), s_roll * t608);
+        let t591 = t300;
+        let t592 = mul_add(p.a2_mount_z, t590, t295);
+        h[5][12] = t592;
+        h[12][5] = t592;
+        let t593 = t288 + mul_add(p.a2_mount_y, -t590, t296);
+        let h_3_12 = mul_add(c_roll, mul_add(s_pitch, -t591, c_pitch * t593), s_roll * t592);
         h[3][12] = h_3_12;
         h[12][3] = h_3_12;
-        let h_4_12 = mul_add(s_pitch, t609, c_pitch * t607);
+        let h_4_12 = mul_add(s_pitch, t593, c_pitch * t591);
         h[4][12] = h_4_12;
         h[12][4] = h_4_12;
-        let t610 = mul_add(t606, t8, c_roll * t323);
-        let h_0_12 = mul_add(s_yaw, -t610, t606 * t5);
+        let t594 = mul_add(t590, t8, c_roll * t289);
+        let h_0_12 = mul_add(s_yaw, -t594, t590 * t5);
         h[0][12] = h_0_12;
         h[12][0] = h_0_12;
-        let h_1_12 = mul_add(c_yaw, t610, t606 * t6);
+        let h_1_12 = mul_add(c_yaw, t594, t590 * t6);
         h[1][12] = h_1_12;
         h[12][1] = h_1_12;
-        let t611 = -t301;
-        let t612 = 0.00000000000000006123233995736766 * (t298 - t299);
-        let t613 = mul_add(p.a2_q2_origin_z, -t612, t310);
-        let t614 = mul_add(p.a2_q2_origin_z, t611, t313);
-        let t615 = mul_add(s_a2_q1, -t612, c_a2_q1 * t611);
-        let t616 = mul_add(c_a2_q1, t612, s_a2_q1 * t611);
-        let t617 = mul_add(s_a2_q1, -t614, c_a2_q1 * t613)
-            + mul_add(p.a2_mount_z, -t616, p.a2_mount_y * t300);
-        let t618 = mul_add(c_a2_q1, t614, s_a2_q1 * t613)
-            + mul_add(p.a2_mount_x, -t300, p.a2_mount_z * t615);
-        h[5][13] = t618;
-        h[13][5] = t618;
-        let t619 = t314 + mul_add(p.a2_mount_y, -t615, p.a2_mount_x * t616);
-        let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t617, c_pitch * t619), s_roll * t618);
+        let t595 = -t267;
+        let t596 = 0.00000000000000006123233995736766 * (t264 - t265);
+        let t597 = mul_add(p.a2_q2_origin_z, -t596, t276);
+        let t598 = mul_add(p.a2_q2_origin_z, t595, t279);
+        let t599 = mul_add(s_a2_q1, -t596, c_a2_q1 * t595);
+        let t600 = mul_add(c_a2_q1, t596, s_a2_q1 * t595);
+        let t601 = mul_add(s_a2_q1, -t598, c_a2_q1 * t597)
+            + mul_add(p.a2_mount_z, -t600, p.a2_mount_y * t266);
+        let t602 = mul_add(c_a2_q1, t598, s_a2_q1 * t597)
+            + mul_add(p.a2_mount_x, -t266, p.a2_mount_z * t599);
+        h[5][13] = t602;
+        h[13][5] = t602;
+        let t603 = t280 + mul_add(p.a2_mount_y, -t599, p.a2_mount_x * t600);
+        let h_3_13 = mul_add(c_roll, mul_add(s_pitch, -t601, c_pitch * t603), s_roll * t602);
         h[3][13] = h_3_13;
         h[13][3] = h_3_13;
-        let h_4_13 = mul_add(s_pitch, t619, c_pitch * t617);
+        let h_4_13 = mul_add(s_pitch, t603, c_pitch * t601);
         h[4][13] = h_4_13;
         h[13][4] = h_4_13;
-        let t620 = mul_add(s_pitch, t300, c_pitch * t615);
-        let t621 = mul_add(s_pitch, -t615, c_pitch * t300);
-        let h_2_13 = mul_add(c_roll, t621, s_roll * t616);
+        let t604 = mul_add(s_pitch, t266, c_pitch * t599);
+        let t605 = mul_add(s_pitch, -t599, c_pitch * t266);
+        let h_2_13 = mul_add(c_roll, t605, s_roll * t600);
         h[2][13] = h_2_13;
         h[13][2] = h_2_13;
-        let t622 = mul_add(s_roll, -t621, c_roll * t616);
-        let h_0_13 = mul_add(s_yaw, -t622, c_yaw * t620);
+        let t606 = mul_add(s_roll, -t605, c_roll * t600);
+        let h_0_13 = mul_add(s_yaw, -t606, c_yaw * t604);
         h[0][13] = h_0_13;
         h[13][0] = h_0_13;
-        let h_1_13 = mul_add(c_yaw, t622, s_yaw * t620);
+        let h_1_13 = mul_add(c_yaw, t606, s_yaw * t604);
         h[1][13] = h_1_13;
         h[13][1] = h_1_13;
-        let t623 = -t268;
-        let t624 = s_a2_q2 * t623;
-        let t625 = t261 + t277;
-        h[13][14] = t625;
-        h[14][13] = t625;
-        let t626 = mul_add(s_a2_q2, -t266, c_a2_q2 * t623);
-        let t627 = 0.00000000000000006123233995736766 * (t624 + t267);
-        let t628 = t624 + t267;
-        let t629 = mul_add(0.00000000000000006123233995736766, t625, t274) + t276;
-        h[12][14] = t629;
-        h[14][12] = t629;
-        let t630 = mul_add(p.a2_q2_origin_z, -t627, mul_add(s_a2_q2, -t275, c_a2_q2 * t273));
-        let t631 = mul_add(
+        let t607 = -t234;
+        let t608 = s_a2_q2 * t607;
+        let t609 = t227 + t243;
+        h[13][14] = t609;
+        h[14][13] = t609;
+        let t610 = mul_add(s_a2_q2, -t232, c_a2_q2 * t607);
+        let t611 = 0.00000000000000006123233995736766 * (t608 + t233);
+        let t612 = t608 + t233;
+        let t613 = mul_add(0.00000000000000006123233995736766, t609, t240) + t242;
+        h[12][14] = t613;
+        h[14][12] = t613;
+        let t614 = mul_add(p.a2_q2_origin_z, -t611, mul_add(s_a2_q2, -t241, c_a2_q2 * t239));
+        let t615 = mul_add(
             p.a2_q2_origin_z,
-            t626,
-            mul_add(0.00000000000000006123233995736766, t274 + t276, -t625),
+            t610,
+            mul_add(0.00000000000000006123233995736766, t240 + t242, -t609),
         );
-        let t632 = mul_add(s_a2_q1, -t627, c_a2_q1 * t626);
-        let t633 = mul_add(c_a2_q1, t627, s_a2_q1 * t626);
-        let t634 = mul_add(s_a2_q1, -t631, c_a2_q1 * t630)
-            + mul_add(p.a2_mount_z, -t633, p.a2_mount_y * t628);
-        let t635 = mul_add(c_a2_q1, t631, s_a2_q1 * t630)
-            + mul_add(p.a2_mount_x, -t628, p.a2_mount_z * t632);
-        h[5][14] = t635;
-        h[14][5] = t635;
-        let t636 = t629 + mul_add(p.a2_mount_y, -t632, p.a2_mount_x * t633);
-        let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t634, c_pitch * t636), s_roll * t635);
+        let t616 = mul_add(s_a2_q1, -t611, c_a2_q1 * t610);
+        let t617 = mul_add(c_a2_q1, t611, s_a2_q1 * t610);
+        let t618 = mul_add(s_a2_q1, -t615, c_a2_q1 * t614)
+            + mul_add(p.a2_mount_z, -t617, p.a2_mount_y * t612);
+        let t619 = mul_add(c_a2_q1, t615, s_a2_q1 * t614)
+            + mul_add(p.a2_mount_x, -t612, p.a2_mount_z * t616);
+        h[5][14] = t619;
+        h[14][5] = t619;
+        let t620 = t613 + mul_add(p.a2_mount_y, -t616, p.a2_mount_x * t617);
+        let h_3_14 = mul_add(c_roll, mul_add(s_pitch, -t618, c_pitch * t620), s_roll * t619);
         h[3][14] = h_3_14;
         h[14][3] = h_3_14;
-        let h_4_14 = mul_add(s_pitch, t636, c_pitch * t634);
+        let h_4_14 = mul_add(s_pitch, t620, c_pitch * t618);
         h[4][14] = h_4_14;
         h[14][4] = h_4_14;
-        let t637 = mul_add(s_pitch, t628, c_pitch * t632);
-        let t638 = mul_add(s_pitch, -t632, c_pitch * t628);
-        let h_2_14 = mul_add(c_roll, t638, s_roll * t633);
+        let t621 = mul_add(s_pitch, t612, c_pitch * t616);
+        let t622 = mul_add(s_pitch, -t616, c_pitch * t612);
+        let h_2_14 = mul_add(c_roll, t622, s_roll * t617);
         h[2][14] = h_2_14;
         h[14][2] = h_2_14;
-        let t639 = mul_add(s_roll, -t638, c_roll * t633);
-        let h_0_14 = mul_add(s_yaw, -t639, c_yaw * t637);
+        let t623 = mul_add(s_roll, -t622, c_roll * t617);
+        let h_0_14 = mul_add(s_yaw, -t623, c_yaw * t621);
         h[0][14] = h_0_14;
         h[14][0] = h_0_14;
-        let h_1_14 = mul_add(c_yaw, t639, s_yaw * t637);
+        let h_1_14 = mul_add(c_yaw, t623, s_yaw * t621);
         h[1][14] = h_1_14;
         h[14][1] = h_1_14;
-        let t640 = t237;
-        let t641 = 0.00000000000000006123233995736766 * t233;
-        let t642 = mul_add(0.00000000000000006123233995736766, -t234, -t641);
-        let t643 = -t235;
-        let t644 = mul_add(p.a2_q4_origin_z, -t642, t247);
-        let t645 = t250 + mul_add(p.a2_q4_origin_x, -t643, p.a2_q4_origin_z * t640);
-        let t646 = mul_add(p.a2_q4_origin_x, t642, t251);
-        h[14][15] = t646;
-        h[15][14] = t646;
-        let t647 = mul_add(s_a2_q3, -t642, c_a2_q3 * t640);
-        let t648 = s_a2_q2 * t647;
-        let t649 = mul_add(c_a2_q3, t642, s_a2_q3 * t640);
-        let t650 = c_a2_q2 * t649;
-        let t651 = mul_add(s_a2_q3, -t645, c_a2_q3 * t644);
-        let t652 = s_a2_q2 * t651;
-        let t653 = mul_add(p.a2_q3_origin_x, -t643, mul_add(c_a2_q3, t645, s_a2_q3 * t644));
-        let t654 = c_a2_q2 * t653;
-        let t655 = mul_add(p.a2_q3_origin_x, t649, t646);
-        h[13][15] = t655;
-        h[15][13] = t655;
-        let t656 = mul_add(s_a2_q2, -t649, c_a2_q2 * t647);
-        let t657 = mul_add(0.00000000000000006123233995736766, t648 + t650, -t643);
-        let t658 = mul_add(0.00000000000000006123233995736766, t643, t648) + t650;
-        let t659 = mul_add(0.00000000000000006123233995736766, t655, t652) + t654;
-        h[12][15] = t659;
-        h[15][12] = t659;
-        let t660 = mul_add(p.a2_q2_origin_z, -t657, mul_add(s_a2_q2, -t653, c_a2_q2 * t651));
-        let t661 = mul_add(
+        let t624 = t203;
+        let t625 = 0.00000000000000006123233995736766 * t199;
+        let t626 = mul_add(0.00000000000000006123233995736766, -t200, -t625);
+        let t627 = -t201;
+        let t628 = mul_add(p.a2_q4_origin_z, -t626, t213);
+        let t629 = t216 + mul_add(p.a2_q4_origin_x, -t627, p.a2_q4_origin_z * t624);
+        let t630 = mul_add(p.a2_q4_origin_x, t626, t217);
+        h[14][15] = t630;
+        h[15][14] = t630;
+        let t631 = mul_add(s_a2_q3, -t626, c_a2_q3 * t624);
+        let t632 = s_a2_q2 * t631;
+        let t633 = mul_add(c_a2_q3, t626, s_a2_q3 * t624);
+        let t634 = c_a2_q2 * t633;
+        let t635 = mul_add(s_a2_q3, -t629, c_a2_q3 * t628);
+        let t636 = s_a2_q2 * t635;
+        let t637 = mul_add(p.a2_q3_origin_x, -t627, mul_add(c_a2_q3, t629, s_a2_q3 * t628));
+        let t638 = c_a2_q2 * t637;
+        let t639 = mul_add(p.a2_q3_origin_x, t633, t630);
+        h[13][15] = t639;
+        h[15][13] = t639;
+        let t640 = mul_add(s_a2_q2, -t633, c_a2_q2 * t631);
+        let t641 = mul_add(0.00000000000000006123233995736766, t632 + t634, -t627);
+        let t642 = mul_add(0.00000000000000006123233995736766, t627, t632) + t634;
+        let t643 = mul_add(0.00000000000000006123233995736766, t639, t636) + t638;
+        h[12][15] = t643;
+        h[15][12] = t643;
+        let t644 = mul_add(p.a2_q2_origin_z, -t641, mul_add(s_a2_q2, -t637, c_a2_q2 * t635));
+        let t645 = mul_add(
             p.a2_q2_origin_z,
-            t656,
-            mul_add(0.00000000000000006123233995736766, t652 + t654, -t655),
+            t640,
+            mul_add(0.00000000000000006123233995736766, t636 + t638, -t639),
         );
-        let t662 = mul_add(s_a2_q1, -t657, c_a2_q1 * t656);
-        let t663 = mul_add(c_a2_q1, t657, s_a2_q1 * t656);
-        let t664 = mul_add(s_a2_q1, -t661, c_a2_q1 * t660)
-            + mul_add(p.a2_mount_z, -t663, p.a2_mount_y * t658);
-        let t665 = mul_add(c_a2_q1, t661, s_a2_q1 * t660)
-            + mul_add(p.a2_mount_x, -t658, p.a2_mount_z * t662);
-        h[5][15] = t665;
-        h[15][5] = t665;
-        let t666 = t659 + mul_add(p.a2_mount_y, -t662, p.a2_mount_x * t663);
-        let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t664, c_pitch * t666), s_roll * t665);
+        let t646 = mul_add(s_a2_q1, -t641, c_a2_q1 * t640);
+        let t647 = mul_add(c_a2_q1, t641, s_a2_q1 * t640);
+        let t648 = mul_add(s_a2_q1, -t645, c_a2_q1 * t644)
+            + mul_add(p.a2_mount_z, -t647, p.a2_mount_y * t642);
+        let t649 = mul_add(c_a2_q1, t645, s_a2_q1 * t644)
+            + mul_add(p.a2_mount_x, -t642, p.a2_mount_z * t646);
+        h[5][15] = t649;
+        h[15][5] = t649;
+        let t650 = t643 + mul_add(p.a2_mount_y, -t646, p.a2_mount_x * t647);
+        let h_3_15 = mul_add(c_roll, mul_add(s_pitch, -t648, c_pitch * t650), s_roll * t649);
         h[3][15] = h_3_15;
         h[15][3] = h_3_15;
-        let h_4_15 = mul_add(s_pitch, t666, c_pitch * t664);
+        let h_4_15 = mul_add(s_pitch, t650, c_pitch * t648);
         h[4][15] = h_4_15;
         h[15][4] = h_4_15;
-        let t667 = mul_add(s_pitch, t658, c_pitch * t662);
-        let t668 = mul_add(s_pitch, -t662, c_pitch * t658);
-        let h_2_15 = mul_add(c_roll, t668, s_roll * t663);
+        let t651 = mul_add(s_pitch, t642, c_pitch * t646);
+        let t652 = mul_add(s_pitch, -t646, c_pitch * t642);
+        let h_2_15 = mul_add(c_roll, t652, s_roll * t647);
         h[2][15] = h_2_15;
         h[15][2] = h_2_15;
-        let t669 = mul_add(s_roll, -t668, c_roll * t663);
-        let h_0_15 = mul_add(s_yaw, -t669, c_yaw * t667);
+        let t653 = mul_add(s_roll, -t652, c_roll * t647);
+        let h_0_15 = mul_add(s_yaw, -t653, c_yaw * t651);
         h[0][15] = h_0_15;
         h[15][0] = h_0_15;
-        let h_1_15 = mul_add(c_yaw, t669, s_yaw * t667);
+        let h_1_15 = mul_add(c_yaw, t653, s_yaw * t651);
         h[1][15] = h_1_15;
         h[15][1] = h_1_15;
-        let t670 = mul_add(0.00000000000000006123233995736766, t220, t212);
-        let t671 = s_a2_q4 * t670;
-        let t672 = mul_add(p.a2_q5_origin_z, -t202, t215);
-        let t673 = c_a2_q4 * t672;
-        let t674 = mul_add(c_a2_q4, -t202, t238);
-        let t675 = s_a2_q4 * t202;
-        let t676 = mul_add(
+        let t654 = mul_add(0.00000000000000006123233995736766, t186, t178);
+        let t655 = s_a2_q4 * t654;
+        let t656 = mul_add(p.a2_q5_origin_z, -t168, t181);
+        let t657 = c_a2_q4 * t656;
+        let t658 = mul_add(c_a2_q4, -t168, t204);
+        let t659 = s_a2_q4 * t168;
+        let t660 = mul_add(
             0.00000000000000006123233995736766,
-            -t675,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t233, -t201),
+            -t659,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t199, -t167),
         );
-        let t677 = mul_add(-0.00000000000000006123233995736766, t201, t641) + t675;
-        let t678 = mul_add(p.a2_q4_origin_z, -t676, mul_add(s_a2_q4, -t672, c_a2_q4 * t670));
-        let t679 = mul_add(0.00000000000000006123233995736766, t671 + t673, t216)
-            + mul_add(p.a2_q4_origin_x, -t677, p.a2_q4_origin_z * t674);
-        let t680 = mul_add(p.a2_q4_origin_x, t676, t218 - t671 - t673);
-        h[14][16] = t680;
-        h[16][14] = t680;
-        let t681 = mul_add(s_a2_q3, -t676, c_a2_q3 * t674);
-        let t682 = s_a2_q2 * t681;
-        let t683 = mul_add(c_a2_q3, t676, s_a2_q3 * t674);
-        let t684 = c_a2_q2 * t683;
-        let t685 = mul_add(s_a2_q3, -t679, c_a2_q3 * t678);
-        let t686 = s_a2_q2 * t685;
-        let t687 = mul_add(p.a2_q3_origin_x, -t677, mul_add(c_a2_q3, t679, s_a2_q3 * t678));
-        let t688 = c_a2_q2 * t687;
-        let t689 = mul_add(p.a2_q3_origin_x, t683, t680);
-        h[13][16] = t689;
-        h[16][13] = t689;
-        let t690 = mul_add(s_a2_q2, -t683, c_a2_q2 * t681);
-        let t691 = mul_add(0.00000000000000006123233995736766, t682 + t684, -t677);
-        let t692 = mul_add(0.00000000000000006123233995736766, t677, t682) + t684;
-        let t693 = mul_add(0.00000000000000006123233995736766, t689, t686) + t688;
-        h[12][16] = t693;
-        h[16][12] = t693;
-        let t694 = mul_add(p.a2_q2_origin_z, -t691, mul_add(s_a2_q2, -t687, c_a2_q2 * t685));
-        let t695 = mul_add(
+        let t661 = mul_add(-0.00000000000000006123233995736766, t167, t625) + t659;
+        let t662 = mul_add(p.a2_q4_origin_z, -t660, mul_add(s_a2_q4, -t656, c_a2_q4 * t654));
+        let t663 = mul_add(0.00000000000000006123233995736766, t655 + t657, t182)
+            + mul_add(p.a2_q4_origin_x, -t661, p.a2_q4_origin_z * t658);
+        let t664 = mul_add(p.a2_q4_origin_x, t660, t184 - t655 - t657);
+        h[14][16] = t664;
+        h[16][14] = t664;
+        let t665 = mul_add(s_a2_q3, -t660, c_a2_q3 * t658);
+        let t666 = s_a2_q2 * t665;
+        let t667 = mul_add(c_a2_q3, t660, s_a2_q3 * t658);
+        let t668 = c_a2_q2 * t667;
+        let t669 = mul_add(s_a2_q3, -t663, c_a2_q3 * t662);
+        let t670 = s_a2_q2 * t669;
+        let t671 = mul_add(p.a2_q3_origin_x, -t661, mul_add(c_a2_q3, t663, s_a2_q3 * t662));
+        let t672 = c_a2_q2 * t671;
+        let t673 = mul_add(p.a2_q3_origin_x, t667, t664);
+        h[13][16] = t673;
+        h[16][13] = t673;
+        let t674 = mul_add(s_a2_q2, -t667, c_a2_q2 * t665);
+        let t675 = mul_add(0.00000000000000006123233995736766, t666 + t668, -t661);
+        let t676 = mul_add(0.00000000000000006123233995736766, t661, t666) + t668;
+        let t677 = mul_add(0.00000000000000006123233995736766, t673, t670) + t672;
+        h[12][16] = t677;
+        h[16][12] = t677;
+        let t678 = mul_add(p.a2_q2_origin_z, -t675, mul_add(s_a2_q2, -t671, c_a2_q2 * t669));
+        let t679 = mul_add(
             p.a2_q2_origin_z,
-            t690,
-            mul_add(0.00000000000000006123233995736766, t686 + t688, -t689),
+            t674,
+            mul_add(0.00000000000000006123233995736766, t670 + t672, -t673),
         );
-        let t696 = mul_add(s_a2_q1, -t691, c_a2_q1 * t690);
-        let t697 = mul_add(c_a2_q1, t691, s_a2_q1 * t690);
-        let t698 = mul_add(s_a2_q1, -t695, c_a2_q1 * t694)
-            + mul_add(p.a2_mount_z, -t697, p.a2_mount_y * t692);
-        let t699 = mul_add(c_a2_q1, t695, s_a2_q1 * t694)
-            + mul_add(p.a2_mount_x, -t692, p.a2_mount_z * t696);
-        h[5][16] = t699;
-        h[16][5] = t699;
-        let t700 = t693 + mul_add(p.a2_mount_y, -t696, p.a2_mount_x * t697);
-        let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t698, c_pitch * t700), s_roll * t699);
+        let t680 = mul_add(s_a2_q1, -t675, c_a2_q1 * t674);
+        let t681 = mul_add(c_a2_q1, t675, s_a2_q1 * t674);
+        let t682 = mul_add(s_a2_q1, -t679, c_a2_q1 * t678)
+            + mul_add(p.a2_mount_z, -t681, p.a2_mount_y * t676);
+        let t683 = mul_add(c_a2_q1, t679, s_a2_q1 * t678)
+            + mul_add(p.a2_mount_x, -t676, p.a2_mount_z * t680);
+        h[5][16] = t683;
+        h[16][5] = t683;
+        let t684 = t677 + mul_add(p.a2_mount_y, -t680, p.a2_mount_x * t681);
+        let h_3_16 = mul_add(c_roll, mul_add(s_pitch, -t682, c_pitch * t684), s_roll * t683);
         h[3][16] = h_3_16;
         h[16][3] = h_3_16;
-        let h_4_16 = mul_add(s_pitch, t700, c_pitch * t698);
+        let h_4_16 = mul_add(s_pitch, t684, c_pitch * t682);
         h[4][16] = h_4_16;
         h[16][4] = h_4_16;
-        let t701 = mul_add(s_pitch, t692, c_pitch * t696);
-        let t702 = mul_add(s_pitch, -t696, c_pitch * t692);
-        let h_2_16 = mul_add(c_roll, t702, s_roll * t697);
+        let t685 = mul_add(s_pitch, t676, c_pitch * t680);
+        let t686 = mul_add(s_pitch, -t680, c_pitch * t676);
+        let h_2_16 = mul_add(c_roll, t686, s_roll * t681);
         h[2][16] = h_2_16;
         h[16][2] = h_2_16;
-        let t703 = mul_add(s_roll, -t702, c_roll * t697);
-        let h_0_16 = mul_add(s_yaw, -t703, c_yaw * t701);
+        let t687 = mul_add(s_roll, -t686, c_roll * t681);
+        let h_0_16 = mul_add(s_yaw, -t687, c_yaw * t685);
         h[0][16] = h_0_16;
         h[16][0] = h_0_16;
-        let h_1_16 = mul_add(c_yaw, t703, s_yaw * t701);
+        let h_1_16 = mul_add(c_yaw, t687, s_yaw * t685);
         h[1][16] = h_1_16;
         h[16][1] = h_1_16;
+        let t688 = mul_add(0.00000000000000006123233995736766, t111, -t149);
+        let t689 = c_a2_q4 * t688;
+        let t690 = t159 + t111;
+        h[15][17] = t690;
+        h[17][15] = t690;
+        let t691 = mul_add(s_a2_q4, -t688, -c_a2_q4 * t112);
+        let t692 = s_a2_q4 * t112;
+        let t693 = mul_add(0.00000000000000006123233995736766, -(t692 - t689), t690);
+        let t694 = mul_add(0.00000000000000006123233995736766, t690, t692) - t689;
+        h[13][17] = t694;
+        h[17][13] = t694;
+        h[14][17] = t694;
+        h[17][14] = t694;
+        let t695 = mul_add(s_a2_q3, -t693, c_a2_q3 * t691);
+        let t696 = s_a2_q2 * t695;
+        let t697 = mul_add(c_a2_q3, t693, s_a2_q3 * t691);
+        let t698 = c_a2_q2 * t697;
+        let t699 = mul_add(s_a2_q2, -t697, c_a2_q2 * t695);
+        let t700 = mul_add(0.00000000000000006123233995736766, t696 + t698, -t694);
+        let t701 = mul_add(0.00000000000000006123233995736766, t694, t696) + t698;
+        h[12][17] = t701;
+        h[17][12] = t701;
+        let t702 = mul_add(s_a2_q1, -t700, c_a2_q1 * t699);
+        let h_4_17 = mul_add(s_pitch, t701, c_pitch * t702);
+        h[4][17] = h_4_17;
+        h[17][4] = h_4_17;
+        let t703 = mul_add(c_a2_q1, t700, s_a2_q1 * t699);
+        let h_3_17 = mul_add(c_roll, mul_add(s_pitch, -t702, c_pitch * t701), s_roll * t703);
+        h[3][17] = h_3_17;
+        h[17][3] = h_3_17;
+        h[5][17] = t703;
+        h[17][5] = t703;
         let t704 = yaw_dot * t0;
         let t705 = roll_dot * t2;
         let t706 = mul_add(pitch_dot, -w_platform_z, s_pitch * t705);
@@ -5646,7 +5646,7 @@ pub fn dynamics_terms(
             + mul_add(w_platform_z, -t16, w_platform_y * t17);
         let t709 = mul_add(p.a1_mount_z, -t706, p.a1_mount_x * t707)
             + mul_add(w_platform_x, -t17, w_platform_z * t15);
-        let t710 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t706, s_a1_q1 * t704));
+        let t710 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t704, c_a1_q1 * t706));
         let t711 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t706, c_a1_q1 * t704));
         let t712 = mul_add(
             p.a1_q2_origin_z,
@@ -5658,7 +5658,7 @@ pub fn dynamics_terms(
             t19,
             mul_add(p.a1_q2_origin_z, -t710, mul_add(s_a1_q1, -t708, c_a1_q1 * t709)),
         );
-        let t714 = (mul_add(p.a1_mount_y, t706, -p.a1_mount_x * t704)
+        let t714 = (mul_add(p.a1_mount_x, -t704, p.a1_mount_y * t706)
                 + mul_add(w_platform_y, -t15, w_platform_x * t16))
             + mul_add(
                 w_a1_q1_x * w_a1_q1_x,
@@ -5811,7 +5811,7 @@ pub fn dynamics_terms(
             + mul_add(w_platform_z, -t65, w_platform_y * t66);
         let t754 = mul_add(p.a2_mount_z, -t706, p.a2_mount_x * t707)
             + mul_add(w_platform_x, -t66, w_platform_z * t64);
-        let t755 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t706, s_a2_q1 * t704));
+        let t755 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t704, c_a2_q1 * t706));
         let t756 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t706, c_a2_q1 * t704));
         let t757 = mul_add(
             p.a2_q2_origin_z,
@@ -5823,7 +5823,7 @@ pub fn dynamics_terms(
             t68,
             mul_add(p.a2_q2_origin_z, -t755, mul_add(s_a2_q1, -t753, c_a2_q1 * t754)),
         );
-        let t759 = (mul_add(p.a2_mount_y, t706, -p.a2_mount_x * t704)
+        let t759 = (mul_add(p.a2_mount_x, -t704, p.a2_mount_y * t706)
                 + mul_add(w_platform_y, -t64, w_platform_x * t65))
             + mul_add(
                 w_a2_q1_x * w_a2_q1_x,
@@ -5959,33 +5959,33 @@ pub fn dynamics_terms(
                 mul_add(0.00000000000000006123233995736766 * c_a2_q6, t787, -s_a2_q6 * t786),
             ),
         );
-        let t793 = mul_add(w_a1_q2_z, -t114, w_a1_q2_y * t115)
+        let t793 = mul_add(w_a1_q2_z, -t115, w_a1_q2_y * t116)
             + (t719 + mul_add(p.a1_q2_com_y, -t716, p.a1_q2_com_z * t718));
-        let t794 = mul_add(w_a1_q2_x, -t115, w_a1_q2_z * t113)
+        let t794 = mul_add(w_a1_q2_x, -t116, w_a1_q2_z * t114)
             + (t720 + mul_add(p.a1_q2_com_z, -t717, p.a1_q2_com_x * t716));
-        let t795 = mul_add(w_a1_q2_y, -t113, w_a1_q2_x * t114)
+        let t795 = mul_add(w_a1_q2_y, -t114, w_a1_q2_x * t115)
             + (t721 + mul_add(p.a1_q2_com_x, -t718, p.a1_q2_com_y * t717));
         let t796 = mul_add(p.a1_q3_com_z, t35, p.a1_q3_com_y * t33)
             + (t727 + mul_add(p.a1_q3_com_y, -t716, p.a1_q3_com_z * t726));
-        let t797 = mul_add(p.a1_q3_com_y, -t32, w_a1_q3_z * t116)
+        let t797 = mul_add(p.a1_q3_com_y, -t32, w_a1_q3_z * t117)
             + mul_add(p.a1_q3_com_z, -t725, t728);
-        let t798 = mul_add(p.a1_q3_com_z, -t32, -w_a1_q3_y * t116)
+        let t798 = mul_add(p.a1_q3_com_z, -t32, -w_a1_q3_y * t117)
             + mul_add(p.a1_q3_com_y, t725, t724);
         let t799 = mul_add(p.a1_q4_com_z, t45, mul_add(p.a1_q4_com_z, t734, t735));
         let t800 = mul_add(p.a1_q4_com_z, t46, mul_add(p.a1_q4_com_z, -t733, t736));
         let t801 = mul_add(p.a1_q6_com_z, t60, mul_add(p.a1_q6_com_z, t749, t750));
         let t802 = mul_add(p.a1_q6_com_z, t61, mul_add(p.a1_q6_com_z, -t748, t751));
-        let t803 = mul_add(w_a2_q2_z, -t118, w_a2_q2_y * t119)
+        let t803 = mul_add(w_a2_q2_z, -t119, w_a2_q2_y * t120)
             + (t763 + mul_add(p.a2_q2_com_y, -t760, p.a2_q2_com_z * t762));
-        let t804 = mul_add(w_a2_q2_x, -t119, w_a2_q2_z * t117)
+        let t804 = mul_add(w_a2_q2_x, -t120, w_a2_q2_z * t118)
             + (t764 + mul_add(p.a2_q2_com_z, -t761, p.a2_q2_com_x * t760));
-        let t805 = mul_add(w_a2_q2_y, -t117, w_a2_q2_x * t118)
+        let t805 = mul_add(w_a2_q2_y, -t118, w_a2_q2_x * t119)
             + (t765 + mul_add(p.a2_q2_com_x, -t762, p.a2_q2_com_y * t761));
         let t806 = mul_add(p.a2_q3_com_z, t83, p.a2_q3_com_y * t81)
             + (t771 + mul_add(p.a2_q3_com_y, -t760, p.a2_q3_com_z * t770));
-        let t807 = mul_add(p.a2_q3_com_y, -t80, w_a2_q3_z * t120)
+        let t807 = mul_add(p.a2_q3_com_y, -t80, w_a2_q3_z * t121)
             + mul_add(p.a2_q3_com_z, -t769, t772);
-        let t808 = mul_add(p.a2_q3_com_z, -t80, -w_a2_q3_y * t120)
+        let t808 = mul_add(p.a2_q3_com_z, -t80, -w_a2_q3_y * t121)
             + mul_add(p.a2_q3_com_y, t769, t768);
         let t809 = mul_add(p.a2_q4_com_z, t93, mul_add(p.a2_q4_com_z, t778, t779));
         let t810 = mul_add(p.a2_q4_com_z, t94, mul_add(p.a2_q4_com_z, -t777, t780));
@@ -6069,7 +6069,7 @@ pub fn dynamics_terms(
         )
             + mul_add(
                 -t820,
-                t112,
+                t113,
                 mul_add(
                     p.object_inertia_xx,
                     t748,
@@ -6088,7 +6088,7 @@ pub fn dynamics_terms(
         )
             + mul_add(
                 t819,
-                t112,
+                t113,
                 mul_add(
                     p.object_inertia_yy,
                     t749,
@@ -6150,7 +6150,7 @@ pub fn dynamics_terms(
             t33, t35, t36, t39, t40, s_a1_q4, c_a1_q4, t42, t43, t44, t45, t46, t50, s_a1_q5,
             c_a1_q5, t51, t52, t53, s_a1_q6, c_a1_q6, s_a2_q1, c_a2_q1, t67, t68, s_a2_q2, c_a2_q2,
             t71, t72, t73, t77, t78, t79, s_a2_q3, c_a2_q3, t81, t83, t84, t87, t88, s_a2_q4,
-            c_a2_q4, t90, t91, t92, t93, t94, t98, s_a2_q5, c_a2_q5, t122, t124, t126, t128, t704,
+            c_a2_q4, t90, t91, t92, t93, t94, t98, s_a2_q5, c_a2_q5, t123, t125, t127, t129, t704,
             t706, t707, t716, t717, t718, t725, t726, t732, t733, t734, t737, t741, t742, t743,
             t744, t745, t746, t760, t761, t762, t769, t770, t776, t777, t778, t781, t793, t794,
             t795, t796, t797, t798, t799, t800, t803, t804, t805, t806, t807, t808, t809, t810,
@@ -6490,20 +6490,20 @@ pub fn dynamics_terms(
                 + mul_add(p.a1_mount_x, -t927, p.a1_mount_z * t931));
     c[5] = (mul_add(
             p.rear_left_point_z * t7,
-            t126,
+            t127,
             mul_add(
                 p.rear_left_point_x * t3,
-                t126,
-                mul_add(p.rear_right_point_z * t7, t128, p.rear_right_point_x * t3 * t128),
+                t127,
+                mul_add(p.rear_right_point_z * t7, t129, p.rear_right_point_x * t3 * t129),
             ),
         )
             + mul_add(
                 p.front_left_point_z * t7,
-                t122,
+                t123,
                 mul_add(
                     p.front_left_point_x * t3,
-                    t122,
-                    mul_add(p.front_right_point_z * t7, t124, p.front_right_point_x * t3 * t124),
+                    t123,
+                    mul_add(p.front_right_point_z * t7, t125, p.front_right_point_x * t3 * t125),
                 ),
             ))
         + t937;
@@ -6517,39 +6517,39 @@ pub fn dynamics_terms(
     c[3] = mul_add(c_roll, mul_add(s_pitch, -t936, c_pitch * t938), s_roll * t937);
     c[4] = (mul_add(
             p.front_left_point_z * t4,
-            t122,
+            t123,
             mul_add(
                 p.front_right_point_z * t4,
-                t124,
-                mul_add(p.rear_left_point_z * t4, t126, p.rear_right_point_z * t4 * t128),
+                t125,
+                mul_add(p.rear_left_point_z * t4, t127, p.rear_right_point_z * t4 * t129),
             ),
         )
             - mul_add(
                 c_roll * p.rear_left_point_y,
-                t126,
+                t127,
                 mul_add(
                     p.rear_left_point_x * t8,
-                    t126,
-                    mul_add(c_roll * p.rear_right_point_y, t128, p.rear_right_point_x * t8 * t128),
+                    t127,
+                    mul_add(c_roll * p.rear_right_point_y, t129, p.rear_right_point_x * t8 * t129),
                 ),
             )
             - mul_add(
                 c_roll * p.front_left_point_y,
-                t122,
+                t123,
                 mul_add(
                     p.front_left_point_x * t8,
-                    t122,
+                    t123,
                     mul_add(
                         c_roll * p.front_right_point_y,
-                        t124,
-                        p.front_right_point_x * t8 * t124,
+                        t125,
+                        p.front_right_point_x * t8 * t125,
                     ),
                 ),
             ))
         + mul_add(s_pitch, t938, c_pitch * t936);
     let t939 = mul_add(s_pitch, t935, c_pitch * t933);
     let t940 = mul_add(s_pitch, -t933, c_pitch * t935);
-    c[2] = (-t128 - t126 - t124 - t122) + mul_add(c_roll, t940, s_roll * t934);
+    c[2] = (-t129 - t127 - t125 - t123) + mul_add(c_roll, t940, s_roll * t934);
     let t941 = mul_add(s_roll, -t940, c_roll * t934);
     c[0] = mul_add(s_yaw, -t941, c_yaw * t939);
     c[1] = mul_add(c_yaw, t941, s_yaw * t939);
@@ -7851,17 +7851,17 @@ pub fn forward_dynamics(
         t25, t26, t28, t29, t30, t31, s_a1_q3, c_a1_q3, t33, t35, t36, t37, t38, t39, t40, s_a1_q4,
         c_a1_q4, t42, t43, t44, t45, t46, t48, t49, t50, s_a1_q5, c_a1_q5, t51, t52, t53, s_a1_q6,
         c_a1_q6, s_a2_q1, c_a2_q1, t69, t70, t74, t75, t76, t85, t86, t96, t97, s_a2_q5, c_a2_q5,
-        t110, t121, t122, t123, t124, t125, t126, t127, t128, t129, t130, t132, t135, t139, t146,
-        t149, t150, t153, t157, t164, t167, t168, t182, t184, t198, t201, t203, t216, t229, t257,
-        t261, t264, t288, t293, t295, t300, t302, t314, t322, t323, t348, t352, t365, t378, t406,
-        t410, t413, t437, t442, t444, t449, t451, t463, t471, t472, t484, t487, t489, t490, t491,
-        t493, t494, t495, t496, t497, t498, t499, t500, t501, t502, t503, t504, t505, t506, t507,
-        t508, t509, t510, t511, t512, t518, t519, t520, t521, t522, t523, t524, t527, t531, t535,
-        t536, t537, t538, t539, t540, t541, t548, t557, t561, t565, t566, t567, t568, t569, t570,
-        t571, t582, t591, t595, t599, t600, t601, t602, t603, t604, t605, t606, t607, t608, t609,
-        t610, t616, t617, t618, t619, t620, t621, t622, t625, t629, t633, t634, t635, t636, t637,
-        t638, t639, t646, t655, t659, t663, t664, t665, t666, t667, t668, t669, t680, t689, t693,
-        t697, t698, t699, t700, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
+        t110, t122, t123, t124, t125, t126, t127, t128, t129, t143, t146, t148, t149, t164, t167,
+        t169, t182, t195, t223, t227, t230, t254, t259, t261, t266, t268, t280, t288, t289, t301,
+        t316, t320, t333, t346, t374, t378, t381, t405, t410, t412, t417, t419, t431, t439, t440,
+        t452, t455, t457, t458, t459, t461, t462, t463, t464, t465, t466, t467, t468, t469, t470,
+        t471, t472, t473, t474, t475, t476, t477, t478, t479, t480, t486, t487, t488, t489, t490,
+        t491, t492, t495, t499, t503, t504, t505, t506, t507, t508, t509, t516, t525, t529, t533,
+        t534, t535, t536, t537, t538, t539, t550, t559, t563, t567, t568, t569, t570, t571, t572,
+        t573, t576, t580, t587, t588, t589, t590, t591, t592, t593, t594, t600, t601, t602, t603,
+        t604, t605, t606, t609, t613, t617, t618, t619, t620, t621, t622, t623, t630, t639, t643,
+        t647, t648, t649, t650, t651, t652, t653, t664, t673, t677, t681, t682, t683, t684, t685,
+        t686, t687, t690, t694, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
         t732, t733, t734, t737, t741, t742, t743, t793, t794, t795, t796, t797, t798, t799, t800,
         t814, t826, t827, t828, t829, t830, t842, t854, t863, t874, t877, t878, t879, t880, t881,
         t882, t883, t884, t885, t886, t887,
@@ -8194,24 +8194,25 @@ pub fn forward_dynamics(
         let t108 = c_a2_q6 * p.a2_q6_mass;
         let t109 = s_a2_q6 * p.a2_q6_mass;
         let t110 = p.a2_q6_mass * p.a2_q6_com_z;
-        let t111 = s_a2_q5 * p.a2_q6_inertia_zz;
-        let t112 = p.object_mass * p.object_com_z;
-        let t113 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
-        let t114 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
-        let t115 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
-        let t116 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
-        let t117 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
-        let t118 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
-        let t119 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
-        let t120 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
-        let t121 = p.front_left_stiffness * (-(z
+        let t111 = c_a2_q5 * p.a2_q6_inertia_zz;
+        let t112 = s_a2_q5 * p.a2_q6_inertia_zz;
+        let t113 = p.object_mass * p.object_com_z;
+        let t114 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+        let t115 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+        let t116 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+        let t117 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+        let t118 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+        let t119 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+        let t120 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+        let t121 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
+        let t122 = p.front_left_stiffness * (-(z
                     + mul_add(
                         p.front_left_point_x,
                         -t7,
                         mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
                     ))
                 + p.front_left_free_length + h_front_left);
-        let t122 = p.front_left_damping * (hd_front_left
+        let t123 = p.front_left_damping * (hd_front_left
                 - (z_dot
                         + (mul_add(
                                 p.front_left_point_y,
@@ -8227,14 +8228,14 @@ pub fn forward_dynamics(
                                     -t8,
                                     pitch_dot * p.front_left_point_x * t3,
                                 ))));
-        let t123 = p.front_right_stiffness * (-(z
+        let t124 = p.front_right_stiffness * (-(z
                     + mul_add(
                         p.front_right_point_x,
                         -t7,
                         mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
                     ))
                 + p.front_right_free_length + h_front_right);
-        let t124 = p.front_right_damping * (hd_front_right
+        let t125 = p.front_right_damping * (hd_front_right
                 - (z_dot
                         + (mul_add(
                                 p.front_right_point_y,
@@ -8250,14 +8251,14 @@ pub fn forward_dynamics(
                                     -t8,
                                     pitch_dot * p.front_right_point_x * t3,
                                 ))));
-        let t125 = p.rear_left_stiffness * (-(z
+        let t126 = p.rear_left_stiffness * (-(z
                     + mul_add(
                         p.rear_left_point_x,
                         -t7,
                         mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
                     ))
                 + p.rear_left_free_length + h_rear_left);
-        let t126 = p.rear_left_damping * (hd_rear_left
+        let t127 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
                         + (mul_add(
                                 p.rear_left_point_y,
@@ -8273,14 +8274,14 @@ pub fn forward_dynamics(
                                     -t8,
                                     pitch_dot * p.rear_left_point_x * t3,
                                 ))));
-        let t127 = p.rear_right_stiffness * (-(z
+        let t128 = p.rear_right_stiffness * (-(z
                     + mul_add(
                         p.rear_right_point_x,
                         -t7,
                         mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
                     ))
                 + p.rear_right_free_length + h_rear_right);
-        let t128 = p.rear_right_damping * (hd_rear_right
+        let t129 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
                         + (mul_add(
                                 p.rear_right_point_y,
@@ -8296,923 +8297,922 @@ pub fn forward_dynamics(
                                     -t8,
                                     pitch_dot * p.rear_right_point_x * t3,
                                 ))));
-        let t129 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
-        let t130 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-        let t131 = s_a1_q5 * t130;
-        let t132 = 0.00000000000000006123233995736766 * t130;
-        let t133 = 0.000000000000000000000000000000003749399456654644 * t130;
-        let t134 = c_a1_q5 * t130;
-        let t135 = t133 + t134;
-        let t136 = mul_add(0.00000000000000006123233995736766, t134, -t132);
-        let t137 = c_a1_q4 * t136;
-        let t138 = s_a1_q4 * t131;
-        let t139 = mul_add(0.00000000000000006123233995736766, t135, -t137) + t138;
-        let t140 = mul_add(0.00000000000000006123233995736766, t137 - t138, t135);
-        let t141 = mul_add(s_a1_q4, -t136, -c_a1_q4 * t131);
-        let t142 = mul_add(s_a1_q3, t141, c_a1_q3 * t140);
-        let t143 = c_a1_q2 * t142;
-        let t144 = mul_add(s_a1_q3, -t140, c_a1_q3 * t141);
-        let t145 = s_a1_q2 * t144;
-        let t146 = mul_add(0.00000000000000006123233995736766, t139, t143) + t145;
-        let t147 = mul_add(0.00000000000000006123233995736766, t143 + t145, -t139);
-        let t148 = mul_add(s_a1_q2, -t142, c_a1_q2 * t144);
-        let t149 = mul_add(s_a1_q1, t148, c_a1_q1 * t147);
-        let t150 = mul_add(s_a1_q1, -t147, c_a1_q1 * t148);
-        let t151 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
-        let t152 = c_a2_q5 * p.a2_q6_inertia_zz;
-        let t153 = t151 + t152;
-        let t154 = mul_add(0.00000000000000006123233995736766, t152, -t129);
-        let t155 = c_a2_q4 * t154;
-        let t156 = s_a2_q4 * t111;
-        let t157 = mul_add(0.00000000000000006123233995736766, t153, -t155) + t156;
-        let t158 = mul_add(0.00000000000000006123233995736766, t155 - t156, t153);
-        let t159 = mul_add(s_a2_q4, -t154, -c_a2_q4 * t111);
-        let t160 = mul_add(s_a2_q3, t159, c_a2_q3 * t158);
-        let t161 = c_a2_q2 * t160;
-        let t162 = mul_add(s_a2_q3, -t158, c_a2_q3 * t159);
-        let t163 = s_a2_q2 * t162;
-        let t164 = mul_add(0.00000000000000006123233995736766, t157, t161) + t163;
-        let t165 = mul_add(0.00000000000000006123233995736766, t161 + t163, -t157);
-        let t166 = mul_add(s_a2_q2, -t160, c_a2_q2 * t162);
-        let t167 = mul_add(s_a2_q1, t166, c_a2_q1 * t165);
-        let t168 = mul_add(s_a2_q1, -t165, c_a2_q1 * t166);
-        let t169 = p.a1_q2_mass * mul_add(
+        let t130 = p.a1_q2_mass * mul_add(
             p.a1_q2_com_z,
             p.a1_q2_com_z,
             mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
         );
-        let t170 = p.a1_q3_mass * mul_add(
+        let t131 = p.a1_q3_mass * mul_add(
             p.a1_q3_com_z,
             p.a1_q3_com_z,
             p.a1_q3_com_y * p.a1_q3_com_y,
         );
-        let t171 = p.a1_q4_com_z * t50;
-        let t172 = p.a1_q6_com_z * t62;
-        let t173 = p.a2_q2_mass * mul_add(
+        let t132 = p.a1_q4_com_z * t50;
+        let t133 = p.a1_q6_com_z * t62;
+        let t134 = p.a2_q2_mass * mul_add(
             p.a2_q2_com_z,
             p.a2_q2_com_z,
             mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
         );
-        let t174 = p.a2_q3_mass * mul_add(
+        let t135 = p.a2_q3_mass * mul_add(
             p.a2_q3_com_z,
             p.a2_q3_com_z,
             p.a2_q3_com_y * p.a2_q3_com_y,
         );
-        let t175 = p.a2_q4_com_z * t98;
-        let t176 = p.a2_q6_com_z * t110;
-        let t177 = p.a2_q6_inertia_xx + t176;
-        let t178 = p.a2_q6_inertia_yy + t176;
-        let t179 = p.object_com_z * t112;
-        let t180 = (p.a1_q6_inertia_xx + t172) + (p.object_inertia_xx + t179);
-        let t181 = (p.a1_q6_inertia_yy + t172) + (p.object_inertia_yy + t179);
-        let t182 = t112 + t62;
-        let t183 = c_a1_q5 * t182;
-        let t184 = s_a1_q5 * t182;
-        let t185 = t177 * t104;
-        let t186 = t178 * t104;
-        let t187 = 0.00000000000000006123233995736766 * (t185 - t186);
-        let t188 = -t185 + t186;
-        let t189 = s_a2_q5 * t188;
-        let t190 = t177 * t103;
-        let t191 = t178 * t102;
-        let t192 = mul_add(0.00000000000000006123233995736766, -(t190 + t191), t129);
-        let t193 = c_a2_q5 * t192;
-        let t194 = p.a2_q5_inertia_xx + mul_add(t178, t103, t177 * t102);
-        let t195 = s_a2_q5 * t194;
-        let t196 = p.a2_q5_inertia_yy
+        let t136 = p.a2_q4_com_z * t98;
+        let t137 = p.a2_q6_com_z * t110;
+        let t138 = p.a2_q6_inertia_xx + t137;
+        let t139 = p.a2_q6_inertia_yy + t137;
+        let t140 = p.object_com_z * t113;
+        let t141 = (p.a1_q6_inertia_xx + t133) + (p.object_inertia_xx + t140);
+        let t142 = (p.a1_q6_inertia_yy + t133) + (p.object_inertia_yy + t140);
+        let t143 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+        let t144 = c_a1_q5 * t143;
+        let t145 = s_a1_q5 * t143;
+        let t146 = t62 + t113;
+        let t147 = c_a1_q5 * t146;
+        let t148 = s_a1_q5 * t146;
+        let t149 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
+        let t150 = t138 * t104;
+        let t151 = t139 * t104;
+        let t152 = 0.00000000000000006123233995736766 * (t150 - t151);
+        let t153 = -t150 + t151;
+        let t154 = s_a2_q5 * t153;
+        let t155 = t138 * t103;
+        let t156 = t139 * t102;
+        let t157 = mul_add(0.00000000000000006123233995736766, -(t155 + t156), t149);
+        let t158 = c_a2_q5 * t157;
+        let t159 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
+        let t160 = p.a2_q5_inertia_xx + mul_add(t139, t103, t138 * t102);
+        let t161 = s_a2_q5 * t160;
+        let t162 = p.a2_q5_inertia_yy
             + mul_add(
                 0.000000000000000000000000000000003749399456654644,
-                mul_add(t178, t102, t177 * t103),
+                mul_add(t139, t102, t138 * t103),
                 p.a2_q6_inertia_zz,
             );
-        let t197 = c_a2_q5 * t196;
-        let t198 = p.a2_q5_inertia_zz + (t151 + t190 + t191);
-        let t199 = p.a2_q5_mass + p.a2_q6_mass;
-        let t200 = p.a2_q5_origin_z * t199;
-        let t201 = s_a2_q5 * t110;
-        let t202 = c_a2_q5 * t110;
-        let t203 = -0.00000000000000006123233995736766 * (t110 - t202);
-        let t204 = c_a2_q4 * t203;
-        let t205 = mul_add(0.000000000000000000000000000000003749399456654644, t110, t202);
-        let t206 = s_a2_q5 * t187;
-        let t207 = mul_add(c_a2_q5, t194, -t206);
-        let t208 = s_a2_q5 * t207;
-        let t209 = c_a2_q5 * t187;
-        let t210 = mul_add(s_a2_q5, -t196, t209);
-        let t211 = c_a2_q5 * t210;
-        let t212 = mul_add(s_a2_q5, -t192, c_a2_q5 * t188);
-        let t213 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t209 + t195, -t188);
-        let t214 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t206 + t197, -t192);
-        let t215 = mul_add(0.00000000000000006123233995736766, t189 + t193, -t198);
-        let t216 = mul_add(0.00000000000000006123233995736766, t198, t189) + t193;
-        let t217 = mul_add(0.00000000000000006123233995736766, t208 + t211, -t212);
-        let t218 = 0.00000000000000006123233995736766 * t216;
-        let t219 = mul_add(2.0 * p.a2_q5_origin_z, t205, p.a2_q5_origin_z * t200);
-        let t220 = p.a2_q5_origin_z * t201;
-        let t221 = (mul_add(0.00000000000000006123233995736766, t212, t208) + t211) + t220;
-        let t222 = s_a2_q4 * t221;
-        let t223 = mul_add(
+        let t163 = c_a2_q5 * t162;
+        let t164 = p.a2_q5_inertia_zz + (t159 + t155 + t156);
+        let t165 = p.a2_q5_mass + p.a2_q6_mass;
+        let t166 = p.a2_q5_origin_z * t165;
+        let t167 = s_a2_q5 * t110;
+        let t168 = c_a2_q5 * t110;
+        let t169 = -0.00000000000000006123233995736766 * (t110 - t168);
+        let t170 = c_a2_q4 * t169;
+        let t171 = mul_add(0.000000000000000000000000000000003749399456654644, t110, t168);
+        let t172 = s_a2_q5 * t152;
+        let t173 = mul_add(c_a2_q5, t160, -t172);
+        let t174 = s_a2_q5 * t173;
+        let t175 = c_a2_q5 * t152;
+        let t176 = mul_add(s_a2_q5, -t162, t175);
+        let t177 = c_a2_q5 * t176;
+        let t178 = mul_add(s_a2_q5, -t157, c_a2_q5 * t153);
+        let t179 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t175 + t161, -t153);
+        let t180 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t172 + t163, -t157);
+        let t181 = mul_add(0.00000000000000006123233995736766, t154 + t158, -t164);
+        let t182 = mul_add(0.00000000000000006123233995736766, t164, t154) + t158;
+        let t183 = mul_add(0.00000000000000006123233995736766, t174 + t177, -t178);
+        let t184 = 0.00000000000000006123233995736766 * t182;
+        let t185 = mul_add(2.0 * p.a2_q5_origin_z, t171, p.a2_q5_origin_z * t166);
+        let t186 = p.a2_q5_origin_z * t167;
+        let t187 = (mul_add(0.00000000000000006123233995736766, t178, t174) + t177) + t186;
+        let t188 = s_a2_q4 * t187;
+        let t189 = mul_add(
             p.a2_q5_origin_z,
-            -t203,
-            mul_add(0.00000000000000006123233995736766, t215, t213) + t214,
+            -t169,
+            mul_add(0.00000000000000006123233995736766, t181, t179) + t180,
         );
-        let t224 = c_a2_q4 * t223;
-        let t225 = (p.a2_q4_inertia_xx + t175) + (mul_add(s_a2_q5, -t210, c_a2_q5 * t207) + t219);
-        let t226 = s_a2_q4 * t225;
-        let t227 = (p.a2_q4_inertia_yy + t175)
-            + (mul_add(0.00000000000000006123233995736766, t213 + t214, -t215) + t219);
-        let t228 = c_a2_q4 * t227;
-        let t229 = p.a2_q4_inertia_zz
+        let t190 = c_a2_q4 * t189;
+        let t191 = (p.a2_q4_inertia_xx + t136) + (mul_add(s_a2_q5, -t176, c_a2_q5 * t173) + t185);
+        let t192 = s_a2_q4 * t191;
+        let t193 = (p.a2_q4_inertia_yy + t136)
+            + (mul_add(0.00000000000000006123233995736766, t179 + t180, -t181) + t185);
+        let t194 = c_a2_q4 * t193;
+        let t195 = p.a2_q4_inertia_zz
             + mul_add(
                 c_a2_q5,
-                mul_add(0.00000000000000006123233995736766, t192, t206) + t197,
+                mul_add(0.00000000000000006123233995736766, t157, t172) + t163,
                 mul_add(
                     s_a2_q5,
-                    mul_add(0.00000000000000006123233995736766, t188, t209) + t195,
-                    t218,
+                    mul_add(0.00000000000000006123233995736766, t153, t175) + t161,
+                    t184,
                 ),
             );
-        let t230 = p.a2_q4_mass + t199;
-        let t231 = p.a2_q4_origin_x * t230;
-        let t232 = t98 + (t205 + t200);
-        let t233 = c_a2_q4 * t201;
-        let t234 = s_a2_q4 * t203;
-        let t235 = -t233 - t234;
-        let t236 = s_a2_q4 * t201;
-        let t237 = t236 - t204;
-        let t238 = 0.00000000000000006123233995736766 * t236;
-        let t239 = mul_add(0.00000000000000006123233995736766, t204, t232 - t238);
-        let t240 = mul_add(0.00000000000000006123233995736766, t232, t237);
-        let t241 = s_a2_q4 * t217;
-        let t242 = mul_add(c_a2_q4, t225, -t241);
-        let t243 = s_a2_q4 * t242;
-        let t244 = c_a2_q4 * t217;
-        let t245 = mul_add(s_a2_q4, -t227, t244);
-        let t246 = c_a2_q4 * t245;
-        let t247 = mul_add(s_a2_q4, -t223, c_a2_q4 * t221);
-        let t248 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t244 + t226, t221);
-        let t249 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t241 + t228, t223);
-        let t250 = mul_add(0.00000000000000006123233995736766, t222 + t224, t229);
-        let t251 = mul_add(0.00000000000000006123233995736766, t229, -t222) - t224;
-        let t252 = p.a2_q4_origin_x * t235;
-        let t253 = p.a2_q4_origin_z * t240;
-        let t254 = mul_add(
+        let t196 = p.a2_q4_mass + t165;
+        let t197 = p.a2_q4_origin_x * t196;
+        let t198 = t98 + (t171 + t166);
+        let t199 = c_a2_q4 * t167;
+        let t200 = s_a2_q4 * t169;
+        let t201 = -t199 - t200;
+        let t202 = s_a2_q4 * t167;
+        let t203 = t202 - t170;
+        let t204 = 0.00000000000000006123233995736766 * t202;
+        let t205 = mul_add(0.00000000000000006123233995736766, t170, t198 - t204);
+        let t206 = mul_add(0.00000000000000006123233995736766, t198, t203);
+        let t207 = s_a2_q4 * t183;
+        let t208 = mul_add(c_a2_q4, t191, -t207);
+        let t209 = s_a2_q4 * t208;
+        let t210 = c_a2_q4 * t183;
+        let t211 = mul_add(s_a2_q4, -t193, t210);
+        let t212 = c_a2_q4 * t211;
+        let t213 = mul_add(s_a2_q4, -t189, c_a2_q4 * t187);
+        let t214 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t210 + t192, t187);
+        let t215 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t207 + t194, t189);
+        let t216 = mul_add(0.00000000000000006123233995736766, t188 + t190, t195);
+        let t217 = mul_add(0.00000000000000006123233995736766, t195, -t188) - t190;
+        let t218 = p.a2_q4_origin_x * t201;
+        let t219 = p.a2_q4_origin_z * t206;
+        let t220 = mul_add(
             2.0,
-            t252 + t253,
-            t230 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t89),
+            t218 + t219,
+            t196 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t89),
         );
-        let t255 = mul_add(
+        let t221 = mul_add(
             p.a2_q4_origin_x,
-            -t239,
-            mul_add(0.00000000000000006123233995736766, t243 + t246, t247),
+            -t205,
+            mul_add(0.00000000000000006123233995736766, t209 + t212, t213),
         );
-        let t256 = mul_add(
+        let t222 = mul_add(
             p.a2_q4_origin_z,
-            -t235,
+            -t201,
             mul_add(
                 p.a2_q4_origin_x,
-                -t240,
+                -t206,
                 mul_add(
                     p.a2_q4_origin_z,
-                    -t231,
-                    mul_add(0.00000000000000006123233995736766, t247, -t243) - t246,
+                    -t197,
+                    mul_add(0.00000000000000006123233995736766, t213, -t209) - t212,
                 ),
             ),
         );
-        let t257 = t235 + t231;
-        let t258 = (p.a2_q3_inertia_xx + t174)
+        let t223 = t201 + t197;
+        let t224 = (p.a2_q3_inertia_xx + t135)
             + (mul_add(
                     2.0,
-                    -t252,
-                    mul_add(p.a2_q4_origin_x, -t231, mul_add(s_a2_q4, -t245, c_a2_q4 * t242)),
+                    -t218,
+                    mul_add(p.a2_q4_origin_x, -t197, mul_add(s_a2_q4, -t211, c_a2_q4 * t208)),
                 )
-                    + t254);
-        let t259 = (mul_add(p.a2_q3_com_y, -t87, p.a2_q3_inertia_yy) + t174)
-            + (mul_add(0.00000000000000006123233995736766, t248 + t249, t250) + t254);
-        let t260 = mul_add(
+                    + t220);
+        let t225 = mul_add(p.a2_q3_com_y, -t87, p.a2_q3_inertia_yy + t135)
+            + (mul_add(0.00000000000000006123233995736766, t214 + t215, t216) + t220);
+        let t226 = mul_add(
             -p.a2_q3_com_z,
             t87,
             mul_add(
                 p.a2_q4_origin_z,
-                -t239,
-                mul_add(0.00000000000000006123233995736766, t250, -t248) - t249,
+                -t205,
+                mul_add(0.00000000000000006123233995736766, t216, -t214) - t215,
             ),
         );
-        let t261 = mul_add(p.a2_q3_com_z, -t88, p.a2_q3_inertia_zz + t174)
+        let t227 = mul_add(p.a2_q3_com_z, -t88, p.a2_q3_inertia_zz + t135)
             + (mul_add(
                     2.0,
-                    -t253,
+                    -t219,
                     mul_add(
-                        t230,
+                        t196,
                         -t89,
                         mul_add(
                             c_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t223, -t241) - t228),
+                            -(mul_add(0.00000000000000006123233995736766, t189, -t207) - t194),
                             mul_add(
                                 s_a2_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t221, -t244) - t226),
-                                0.00000000000000006123233995736766 * t251,
+                                -(mul_add(0.00000000000000006123233995736766, t187, -t210) - t192),
+                                0.00000000000000006123233995736766 * t217,
                             ),
                         ),
                     ),
                 )
-                    + t254);
-        let t262 = p.a2_q3_mass + t230;
-        let t263 = p.a2_q3_origin_x * t262;
-        let t264 = t87 + t239;
-        let t265 = t88 + mul_add(p.a2_q4_origin_z, t230, t240);
-        let t266 = mul_add(s_a2_q3, -t264, c_a2_q3 * t257);
-        let t267 = c_a2_q2 * t266;
-        let t268 = mul_add(c_a2_q3, t264, s_a2_q3 * t257);
-        let t269 = s_a2_q3 * t255;
-        let t270 = mul_add(c_a2_q3, t258, -t269);
-        let t271 = c_a2_q3 * t255;
-        let t272 = mul_add(s_a2_q3, -t259, t271);
-        let t273 = mul_add(s_a2_q3, -t260, c_a2_q3 * t256);
-        let t274 = s_a2_q2 * t273;
-        let t275 = mul_add(c_a2_q3, t260, s_a2_q3 * t256);
-        let t276 = c_a2_q2 * t275;
-        let t277 = p.a2_q3_origin_x * t266;
-        let t278 = mul_add(2.0, t277, p.a2_q3_origin_x * t263);
-        let t279 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t173)
-            + mul_add(s_a2_q3, -t272, c_a2_q3 * t270);
-        let t280 = s_a2_q2 * t279;
-        let t281 = mul_add(
+                    + t220);
+        let t228 = p.a2_q3_mass + t196;
+        let t229 = p.a2_q3_origin_x * t228;
+        let t230 = t87 + t205;
+        let t231 = t88 + mul_add(p.a2_q4_origin_z, t196, t206);
+        let t232 = mul_add(s_a2_q3, -t230, c_a2_q3 * t223);
+        let t233 = c_a2_q2 * t232;
+        let t234 = mul_add(c_a2_q3, t230, s_a2_q3 * t223);
+        let t235 = s_a2_q3 * t221;
+        let t236 = mul_add(c_a2_q3, t224, -t235);
+        let t237 = c_a2_q3 * t221;
+        let t238 = mul_add(s_a2_q3, -t225, t237);
+        let t239 = mul_add(s_a2_q3, -t226, c_a2_q3 * t222);
+        let t240 = s_a2_q2 * t239;
+        let t241 = mul_add(c_a2_q3, t226, s_a2_q3 * t222);
+        let t242 = c_a2_q2 * t241;
+        let t243 = p.a2_q3_origin_x * t232;
+        let t244 = mul_add(2.0, t243, p.a2_q3_origin_x * t229);
+        let t245 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t134)
+            + mul_add(s_a2_q3, -t238, c_a2_q3 * t236);
+        let t246 = s_a2_q2 * t245;
+        let t247 = mul_add(
             -p.a2_q2_com_y,
             t77,
-            mul_add(p.a2_q3_origin_x, -t268, mul_add(c_a2_q3, t272, s_a2_q3 * t270)),
+            mul_add(p.a2_q3_origin_x, -t234, mul_add(c_a2_q3, t238, s_a2_q3 * t236)),
         );
-        let t282 = mul_add(-p.a2_q2_com_z, t77, mul_add(p.a2_q3_origin_x, -t265, t273));
-        let t283 = s_a2_q2 * t282;
-        let t284 = (mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy) + t173)
+        let t248 = mul_add(-p.a2_q2_com_z, t77, mul_add(p.a2_q3_origin_x, -t231, t239));
+        let t249 = s_a2_q2 * t248;
+        let t250 = mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy + t134)
             + (mul_add(
                     c_a2_q3,
-                    mul_add(c_a2_q3, t259, t269),
-                    s_a2_q3 * mul_add(s_a2_q3, t258, t271),
+                    mul_add(c_a2_q3, t225, t235),
+                    s_a2_q3 * mul_add(s_a2_q3, t224, t237),
                 )
-                    + t278);
-        let t285 = c_a2_q2 * t284;
-        let t286 = mul_add(-p.a2_q2_com_z, t78, t275);
-        let t287 = c_a2_q2 * t286;
-        let t288 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t173) + (t261 + t278);
-        let t289 = p.a2_q2_mass + t262;
-        let t290 = p.a2_mount_x * t289;
-        let t291 = p.a2_mount_y * t289;
-        let t292 = p.a2_q2_origin_z * t289;
-        let t293 = t77 + (t266 + t263);
-        let t294 = s_a2_q2 * t293;
-        let t295 = t78 + t268;
-        let t296 = c_a2_q2 * t295;
-        let t297 = t79 + t265;
-        let t298 = c_a2_q2 * t293;
-        let t299 = s_a2_q2 * t295;
-        let t300 = t298 - t299;
-        let t301 = t294 + t296;
-        let t302 = mul_add(0.00000000000000006123233995736766, t294 + t296, -t297);
-        let t303 = mul_add(0.00000000000000006123233995736766, t297, t301);
-        let t304 = s_a2_q2 * t281;
-        let t305 = mul_add(c_a2_q2, t279, -t304);
-        let t306 = s_a2_q2 * t305;
-        let t307 = c_a2_q2 * t281;
-        let t308 = mul_add(s_a2_q2, -t284, t307);
-        let t309 = c_a2_q2 * t308;
-        let t310 = mul_add(s_a2_q2, -t286, c_a2_q2 * t282);
-        let t311 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t307 + t280, -t282);
-        let t312 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t304 + t285, -t286);
-        let t313 = mul_add(0.00000000000000006123233995736766, t283 + t287, -t288);
-        let t314 = mul_add(0.00000000000000006123233995736766, t288, t283) + t287;
-        let t315 = mul_add(0.00000000000000006123233995736766, t306 + t309, -t310);
-        let t316 = mul_add(2.0 * p.a2_q2_origin_z, t303, p.a2_q2_origin_z * t292);
-        let t317 = mul_add(s_a2_q2, -t308, c_a2_q2 * t305) + t316;
-        let t318 = mul_add(
+                    + t244);
+        let t251 = c_a2_q2 * t250;
+        let t252 = mul_add(-p.a2_q2_com_z, t78, t241);
+        let t253 = c_a2_q2 * t252;
+        let t254 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t134) + (t227 + t244);
+        let t255 = p.a2_q2_mass + t228;
+        let t256 = p.a2_mount_x * t255;
+        let t257 = p.a2_mount_y * t255;
+        let t258 = p.a2_q2_origin_z * t255;
+        let t259 = t77 + (t232 + t229);
+        let t260 = s_a2_q2 * t259;
+        let t261 = t78 + t234;
+        let t262 = c_a2_q2 * t261;
+        let t263 = t79 + t231;
+        let t264 = c_a2_q2 * t259;
+        let t265 = s_a2_q2 * t261;
+        let t266 = t264 - t265;
+        let t267 = t260 + t262;
+        let t268 = mul_add(0.00000000000000006123233995736766, t260 + t262, -t263);
+        let t269 = mul_add(0.00000000000000006123233995736766, t263, t267);
+        let t270 = s_a2_q2 * t247;
+        let t271 = mul_add(c_a2_q2, t245, -t270);
+        let t272 = s_a2_q2 * t271;
+        let t273 = c_a2_q2 * t247;
+        let t274 = mul_add(s_a2_q2, -t250, t273);
+        let t275 = c_a2_q2 * t274;
+        let t276 = mul_add(s_a2_q2, -t252, c_a2_q2 * t248);
+        let t277 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t273 + t246, -t248);
+        let t278 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t270 + t251, -t252);
+        let t279 = mul_add(0.00000000000000006123233995736766, t249 + t253, -t254);
+        let t280 = mul_add(0.00000000000000006123233995736766, t254, t249) + t253;
+        let t281 = mul_add(0.00000000000000006123233995736766, t272 + t275, -t276);
+        let t282 = mul_add(2.0 * p.a2_q2_origin_z, t269, p.a2_q2_origin_z * t258);
+        let t283 = mul_add(s_a2_q2, -t274, c_a2_q2 * t271) + t282;
+        let t284 = mul_add(
             p.a2_q2_origin_z,
-            -t300,
-            mul_add(0.00000000000000006123233995736766, t310, t306) + t309,
+            -t266,
+            mul_add(0.00000000000000006123233995736766, t276, t272) + t275,
         );
-        let t319 = mul_add(0.00000000000000006123233995736766, t311 + t312, -t313) + t316;
-        let t320 = mul_add(
+        let t285 = mul_add(0.00000000000000006123233995736766, t277 + t278, -t279) + t282;
+        let t286 = mul_add(
             p.a2_q2_origin_z,
-            -t302,
-            mul_add(0.00000000000000006123233995736766, t313, t311) + t312,
+            -t268,
+            mul_add(0.00000000000000006123233995736766, t279, t277) + t278,
         );
-        let t321 = t303 + t292;
-        let t322 = p.a2_q1_inertia_zz
+        let t287 = t269 + t258;
+        let t288 = p.a2_q1_inertia_zz
             + mul_add(
                 c_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t286, t304) + t285,
+                mul_add(0.00000000000000006123233995736766, t252, t270) + t251,
                 mul_add(
                     s_a2_q2,
-                    mul_add(0.00000000000000006123233995736766, t282, t307) + t280,
-                    0.00000000000000006123233995736766 * t314,
+                    mul_add(0.00000000000000006123233995736766, t248, t273) + t246,
+                    0.00000000000000006123233995736766 * t280,
                 ),
             );
-        let t323 = mul_add(s_a2_q1, -t302, c_a2_q1 * t300);
-        let t324 = mul_add(c_a2_q1, t302, s_a2_q1 * t300);
-        let t325 = s_a2_q1 * t315;
-        let t326 = mul_add(c_a2_q1, t317, -t325);
-        let t327 = c_a2_q1 * t315;
-        let t328 = mul_add(s_a2_q1, -t319, t327);
-        let t329 = mul_add(c_a2_q1, t320, s_a2_q1 * t318);
-        let t330 = p.a2_mount_x * t323;
-        let t331 = p.a2_mount_y * t324;
-        let t332 = p.a2_mount_z * t321;
-        let t333 = mul_add(
+        let t289 = mul_add(s_a2_q1, -t268, c_a2_q1 * t266);
+        let t290 = mul_add(c_a2_q1, t268, s_a2_q1 * t266);
+        let t291 = s_a2_q1 * t281;
+        let t292 = mul_add(c_a2_q1, t283, -t291);
+        let t293 = c_a2_q1 * t281;
+        let t294 = mul_add(s_a2_q1, -t285, t293);
+        let t295 = mul_add(c_a2_q1, t286, s_a2_q1 * t284);
+        let t296 = p.a2_mount_x * t289;
+        let t297 = p.a2_mount_y * t290;
+        let t298 = p.a2_mount_z * t287;
+        let t299 = mul_add(
             2.0,
-            t330 + t331 + t332,
-            t289 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
+            t296 + t297 + t298,
+            t255 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
         );
-        let t334 = mul_add(p.a2_mount_z, -t323, mul_add(s_a2_q1, -t320, c_a2_q1 * t318));
-        let t335 = t180 * t56;
-        let t336 = t181 * t56;
-        let t337 = 0.00000000000000006123233995736766 * (t335 - t336);
-        let t338 = -t335 + t336;
-        let t339 = s_a1_q5 * t338;
-        let t340 = t180 * t55;
-        let t341 = t181 * t54;
-        let t342 = mul_add(0.00000000000000006123233995736766, -(t340 + t341), t132);
-        let t343 = c_a1_q5 * t342;
-        let t344 = p.a1_q5_inertia_xx + mul_add(t181, t55, t180 * t54);
-        let t345 = s_a1_q5 * t344;
-        let t346 = p.a1_q5_inertia_yy
+        let t300 = mul_add(p.a2_mount_z, -t289, mul_add(s_a2_q1, -t286, c_a2_q1 * t284));
+        let t301 = 0.00000000000000006123233995736766 * t143;
+        let t302 = t141 * t56;
+        let t303 = t142 * t56;
+        let t304 = 0.00000000000000006123233995736766 * (t302 - t303);
+        let t305 = -t302 + t303;
+        let t306 = s_a1_q5 * t305;
+        let t307 = t141 * t55;
+        let t308 = t142 * t54;
+        let t309 = mul_add(0.00000000000000006123233995736766, -(t307 + t308), t301);
+        let t310 = c_a1_q5 * t309;
+        let t311 = 0.000000000000000000000000000000003749399456654644 * t143;
+        let t312 = p.a1_q5_inertia_xx + mul_add(t142, t55, t141 * t54);
+        let t313 = s_a1_q5 * t312;
+        let t314 = p.a1_q5_inertia_yy
             + mul_add(
                 0.000000000000000000000000000000003749399456654644,
-                mul_add(t181, t54, t180 * t55),
-                t130,
+                mul_add(t142, t54, t141 * t55),
+                t143,
             );
-        let t347 = c_a1_q5 * t346;
-        let t348 = p.a1_q5_inertia_zz + (t133 + t340 + t341);
-        let t349 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
-        let t350 = p.a1_q5_origin_z * t349;
-        let t351 = t184;
-        let t352 = -0.00000000000000006123233995736766 * (t182 - t183);
-        let t353 = c_a1_q4 * t352;
-        let t354 = mul_add(0.000000000000000000000000000000003749399456654644, t182, t183);
-        let t355 = s_a1_q5 * t337;
-        let t356 = mul_add(c_a1_q5, t344, -t355);
-        let t357 = s_a1_q5 * t356;
-        let t358 = c_a1_q5 * t337;
-        let t359 = mul_add(s_a1_q5, -t346, t358);
-        let t360 = c_a1_q5 * t359;
-        let t361 = mul_add(s_a1_q5, -t342, c_a1_q5 * t338);
-        let t362 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t358 + t345, -t338);
-        let t363 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t355 + t347, -t342);
-        let t364 = mul_add(0.00000000000000006123233995736766, t339 + t343, -t348);
-        let t365 = mul_add(0.00000000000000006123233995736766, t348, t339) + t343;
-        let t366 = mul_add(0.00000000000000006123233995736766, t357 + t360, -t361);
-        let t367 = 0.00000000000000006123233995736766 * t365;
-        let t368 = mul_add(2.0 * p.a1_q5_origin_z, t354, p.a1_q5_origin_z * t350);
-        let t369 = p.a1_q5_origin_z * t184;
-        let t370 = (mul_add(0.00000000000000006123233995736766, t361, t357) + t360) + t369;
-        let t371 = s_a1_q4 * t370;
-        let t372 = mul_add(
+        let t315 = c_a1_q5 * t314;
+        let t316 = p.a1_q5_inertia_zz + (t311 + t307 + t308);
+        let t317 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
+        let t318 = p.a1_q5_origin_z * t317;
+        let t319 = t148;
+        let t320 = -0.00000000000000006123233995736766 * (t146 - t147);
+        let t321 = c_a1_q4 * t320;
+        let t322 = mul_add(0.000000000000000000000000000000003749399456654644, t146, t147);
+        let t323 = s_a1_q5 * t304;
+        let t324 = mul_add(c_a1_q5, t312, -t323);
+        let t325 = s_a1_q5 * t324;
+        let t326 = c_a1_q5 * t304;
+        let t327 = mul_add(s_a1_q5, -t314, t326);
+        let t328 = c_a1_q5 * t327;
+        let t329 = mul_add(s_a1_q5, -t309, c_a1_q5 * t305);
+        let t330 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t326 + t313, -t305);
+        let t331 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t323 + t315, -t309);
+        let t332 = mul_add(0.00000000000000006123233995736766, t306 + t310, -t316);
+        let t333 = mul_add(0.00000000000000006123233995736766, t316, t306) + t310;
+        let t334 = mul_add(0.00000000000000006123233995736766, t325 + t328, -t329);
+        let t335 = 0.00000000000000006123233995736766 * t333;
+        let t336 = mul_add(2.0 * p.a1_q5_origin_z, t322, p.a1_q5_origin_z * t318);
+        let t337 = p.a1_q5_origin_z * t148;
+        let t338 = (mul_add(0.00000000000000006123233995736766, t329, t325) + t328) + t337;
+        let t339 = s_a1_q4 * t338;
+        let t340 = mul_add(
             p.a1_q5_origin_z,
-            -t352,
-            mul_add(0.00000000000000006123233995736766, t364, t362) + t363,
+            -t320,
+            mul_add(0.00000000000000006123233995736766, t332, t330) + t331,
         );
-        let t373 = c_a1_q4 * t372;
-        let t374 = (p.a1_q4_inertia_xx + t171) + (mul_add(s_a1_q5, -t359, c_a1_q5 * t356) + t368);
-        let t375 = s_a1_q4 * t374;
-        let t376 = (p.a1_q4_inertia_yy + t171)
-            + (mul_add(0.00000000000000006123233995736766, t362 + t363, -t364) + t368);
-        let t377 = c_a1_q4 * t376;
-        let t378 = p.a1_q4_inertia_zz
+        let t341 = c_a1_q4 * t340;
+        let t342 = (p.a1_q4_inertia_xx + t132) + (mul_add(s_a1_q5, -t327, c_a1_q5 * t324) + t336);
+        let t343 = s_a1_q4 * t342;
+        let t344 = (p.a1_q4_inertia_yy + t132)
+            + (mul_add(0.00000000000000006123233995736766, t330 + t331, -t332) + t336);
+        let t345 = c_a1_q4 * t344;
+        let t346 = p.a1_q4_inertia_zz
             + mul_add(
                 c_a1_q5,
-                mul_add(0.00000000000000006123233995736766, t342, t355) + t347,
+                mul_add(0.00000000000000006123233995736766, t309, t323) + t315,
                 mul_add(
                     s_a1_q5,
-                    mul_add(0.00000000000000006123233995736766, t338, t358) + t345,
-                    t367,
+                    mul_add(0.00000000000000006123233995736766, t305, t326) + t313,
+                    t335,
                 ),
             );
-        let t379 = p.a1_q4_mass + t349;
-        let t380 = p.a1_q4_origin_x * t379;
-        let t381 = t50 + (t354 + t350);
-        let t382 = c_a1_q4 * t184;
-        let t383 = s_a1_q4 * t352;
-        let t384 = -t382 - t383;
-        let t385 = s_a1_q4 * t184;
-        let t386 = t385 - t353;
-        let t387 = 0.00000000000000006123233995736766 * t385;
-        let t388 = mul_add(0.00000000000000006123233995736766, t353, t381 - t387);
-        let t389 = mul_add(0.00000000000000006123233995736766, t381, t386);
-        let t390 = s_a1_q4 * t366;
-        let t391 = mul_add(c_a1_q4, t374, -t390);
-        let t392 = s_a1_q4 * t391;
-        let t393 = c_a1_q4 * t366;
-        let t394 = mul_add(s_a1_q4, -t376, t393);
-        let t395 = c_a1_q4 * t394;
-        let t396 = mul_add(s_a1_q4, -t372, c_a1_q4 * t370);
-        let t397 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t393 + t375, t370);
-        let t398 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t390 + t377, t372);
-        let t399 = mul_add(0.00000000000000006123233995736766, t371 + t373, t378);
-        let t400 = mul_add(0.00000000000000006123233995736766, t378, -t371) - t373;
-        let t401 = p.a1_q4_origin_x * t384;
-        let t402 = p.a1_q4_origin_z * t389;
-        let t403 = mul_add(
+        let t347 = p.a1_q4_mass + t317;
+        let t348 = p.a1_q4_origin_x * t347;
+        let t349 = t50 + (t322 + t318);
+        let t350 = c_a1_q4 * t148;
+        let t351 = s_a1_q4 * t320;
+        let t352 = -t350 - t351;
+        let t353 = s_a1_q4 * t148;
+        let t354 = t353 - t321;
+        let t355 = 0.00000000000000006123233995736766 * t353;
+        let t356 = mul_add(0.00000000000000006123233995736766, t321, t349 - t355);
+        let t357 = mul_add(0.00000000000000006123233995736766, t349, t354);
+        let t358 = s_a1_q4 * t334;
+        let t359 = mul_add(c_a1_q4, t342, -t358);
+        let t360 = s_a1_q4 * t359;
+        let t361 = c_a1_q4 * t334;
+        let t362 = mul_add(s_a1_q4, -t344, t361);
+        let t363 = c_a1_q4 * t362;
+        let t364 = mul_add(s_a1_q4, -t340, c_a1_q4 * t338);
+        let t365 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t361 + t343, t338);
+        let t366 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t358 + t345, t340);
+        let t367 = mul_add(0.00000000000000006123233995736766, t339 + t341, t346);
+        let t368 = mul_add(0.00000000000000006123233995736766, t346, -t339) - t341;
+        let t369 = p.a1_q4_origin_x * t352;
+        let t370 = p.a1_q4_origin_z * t357;
+        let t371 = mul_add(
             2.0,
-            t401 + t402,
-            t379 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t41),
+            t369 + t370,
+            t347 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t41),
         );
-        let t404 = mul_add(
+        let t372 = mul_add(
             p.a1_q4_origin_x,
-            -t388,
-            mul_add(0.00000000000000006123233995736766, t392 + t395, t396),
+            -t356,
+            mul_add(0.00000000000000006123233995736766, t360 + t363, t364),
         );
-        let t405 = mul_add(
+        let t373 = mul_add(
             p.a1_q4_origin_z,
-            -t384,
+            -t352,
             mul_add(
                 p.a1_q4_origin_x,
-                -t389,
+                -t357,
                 mul_add(
                     p.a1_q4_origin_z,
-                    -t380,
-                    mul_add(0.00000000000000006123233995736766, t396, -t392) - t395,
+                    -t348,
+                    mul_add(0.00000000000000006123233995736766, t364, -t360) - t363,
                 ),
             ),
         );
-        let t406 = t384 + t380;
-        let t407 = (p.a1_q3_inertia_xx + t170)
+        let t374 = t352 + t348;
+        let t375 = (p.a1_q3_inertia_xx + t131)
             + (mul_add(
                     2.0,
-                    -t401,
-                    mul_add(p.a1_q4_origin_x, -t380, mul_add(s_a1_q4, -t394, c_a1_q4 * t391)),
+                    -t369,
+                    mul_add(p.a1_q4_origin_x, -t348, mul_add(s_a1_q4, -t362, c_a1_q4 * t359)),
                 )
-                    + t403);
-        let t408 = (mul_add(p.a1_q3_com_y, -t39, p.a1_q3_inertia_yy) + t170)
-            + (mul_add(0.00000000000000006123233995736766, t397 + t398, t399) + t403);
-        let t409 = mul_add(
+                    + t371);
+        let t376 = mul_add(p.a1_q3_com_y, -t39, p.a1_q3_inertia_yy + t131)
+            + (mul_add(0.00000000000000006123233995736766, t365 + t366, t367) + t371);
+        let t377 = mul_add(
             -p.a1_q3_com_z,
             t39,
             mul_add(
                 p.a1_q4_origin_z,
-                -t388,
-                mul_add(0.00000000000000006123233995736766, t399, -t397) - t398,
+                -t356,
+                mul_add(0.00000000000000006123233995736766, t367, -t365) - t366,
             ),
         );
-        let t410 = mul_add(p.a1_q3_com_z, -t40, p.a1_q3_inertia_zz + t170)
+        let t378 = mul_add(p.a1_q3_com_z, -t40, p.a1_q3_inertia_zz + t131)
             + (mul_add(
                     2.0,
-                    -t402,
+                    -t370,
                     mul_add(
-                        t379,
+                        t347,
                         -t41,
                         mul_add(
                             c_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t372, -t390) - t377),
+                            -(mul_add(0.00000000000000006123233995736766, t340, -t358) - t345),
                             mul_add(
                                 s_a1_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t370, -t393) - t375),
-                                0.00000000000000006123233995736766 * t400,
+                                -(mul_add(0.00000000000000006123233995736766, t338, -t361) - t343),
+                                0.00000000000000006123233995736766 * t368,
                             ),
                         ),
                     ),
                 )
-                    + t403);
-        let t411 = p.a1_q3_mass + t379;
-        let t412 = p.a1_q3_origin_x * t411;
-        let t413 = t39 + t388;
-        let t414 = t40 + mul_add(p.a1_q4_origin_z, t379, t389);
-        let t415 = mul_add(s_a1_q3, -t413, c_a1_q3 * t406);
-        let t416 = c_a1_q2 * t415;
-        let t417 = mul_add(c_a1_q3, t413, s_a1_q3 * t406);
-        let t418 = s_a1_q3 * t404;
-        let t419 = mul_add(c_a1_q3, t407, -t418);
-        let t420 = c_a1_q3 * t404;
-        let t421 = mul_add(s_a1_q3, -t408, t420);
-        let t422 = mul_add(s_a1_q3, -t409, c_a1_q3 * t405);
-        let t423 = s_a1_q2 * t422;
-        let t424 = mul_add(c_a1_q3, t409, s_a1_q3 * t405);
-        let t425 = c_a1_q2 * t424;
-        let t426 = p.a1_q3_origin_x * t415;
-        let t427 = mul_add(2.0, t426, p.a1_q3_origin_x * t412);
-        let t428 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t169)
-            + mul_add(s_a1_q3, -t421, c_a1_q3 * t419);
-        let t429 = s_a1_q2 * t428;
-        let t430 = mul_add(
+                    + t371);
+        let t379 = p.a1_q3_mass + t347;
+        let t380 = p.a1_q3_origin_x * t379;
+        let t381 = t39 + t356;
+        let t382 = t40 + mul_add(p.a1_q4_origin_z, t347, t357);
+        let t383 = mul_add(s_a1_q3, -t381, c_a1_q3 * t374);
+        let t384 = c_a1_q2 * t383;
+        let t385 = mul_add(c_a1_q3, t381, s_a1_q3 * t374);
+        let t386 = s_a1_q3 * t372;
+        let t387 = mul_add(c_a1_q3, t375, -t386);
+        let t388 = c_a1_q3 * t372;
+        let t389 = mul_add(s_a1_q3, -t376, t388);
+        let t390 = mul_add(s_a1_q3, -t377, c_a1_q3 * t373);
+        let t391 = s_a1_q2 * t390;
+        let t392 = mul_add(c_a1_q3, t377, s_a1_q3 * t373);
+        let t393 = c_a1_q2 * t392;
+        let t394 = p.a1_q3_origin_x * t383;
+        let t395 = mul_add(2.0, t394, p.a1_q3_origin_x * t380);
+        let t396 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t130)
+            + mul_add(s_a1_q3, -t389, c_a1_q3 * t387);
+        let t397 = s_a1_q2 * t396;
+        let t398 = mul_add(
             -p.a1_q2_com_y,
             t29,
-            mul_add(p.a1_q3_origin_x, -t417, mul_add(c_a1_q3, t421, s_a1_q3 * t419)),
+            mul_add(p.a1_q3_origin_x, -t385, mul_add(c_a1_q3, t389, s_a1_q3 * t387)),
         );
-        let t431 = mul_add(-p.a1_q2_com_z, t29, mul_add(p.a1_q3_origin_x, -t414, t422));
-        let t432 = s_a1_q2 * t431;
-        let t433 = (mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy) + t169)
+        let t399 = mul_add(-p.a1_q2_com_z, t29, mul_add(p.a1_q3_origin_x, -t382, t390));
+        let t400 = s_a1_q2 * t399;
+        let t401 = mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy + t130)
             + (mul_add(
                     c_a1_q3,
-                    mul_add(c_a1_q3, t408, t418),
-                    s_a1_q3 * mul_add(s_a1_q3, t407, t420),
+                    mul_add(c_a1_q3, t376, t386),
+                    s_a1_q3 * mul_add(s_a1_q3, t375, t388),
                 )
-                    + t427);
-        let t434 = c_a1_q2 * t433;
-        let t435 = mul_add(-p.a1_q2_com_z, t30, t424);
-        let t436 = c_a1_q2 * t435;
-        let t437 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t169) + (t410 + t427);
-        let t438 = p.a1_q2_mass + t411;
-        let t439 = p.a1_mount_x * t438;
-        let t440 = p.a1_mount_y * t438;
-        let t441 = p.a1_q2_origin_z * t438;
-        let t442 = t29 + (t415 + t412);
-        let t443 = s_a1_q2 * t442;
-        let t444 = t30 + t417;
-        let t445 = c_a1_q2 * t444;
-        let t446 = t31 + t414;
-        let t447 = c_a1_q2 * t442;
-        let t448 = s_a1_q2 * t444;
-        let t449 = t447 - t448;
-        let t450 = t443 + t445;
-        let t451 = mul_add(0.00000000000000006123233995736766, t443 + t445, -t446);
-        let t452 = mul_add(0.00000000000000006123233995736766, t446, t450);
-        let t453 = s_a1_q2 * t430;
-        let t454 = mul_add(c_a1_q2, t428, -t453);
-        let t455 = s_a1_q2 * t454;
-        let t456 = c_a1_q2 * t430;
-        let t457 = mul_add(s_a1_q2, -t433, t456);
-        let t458 = c_a1_q2 * t457;
-        let t459 = mul_add(s_a1_q2, -t435, c_a1_q2 * t431);
-        let t460 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t456 + t429, -t431);
-        let t461 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t453 + t434, -t435);
-        let t462 = mul_add(0.00000000000000006123233995736766, t432 + t436, -t437);
-        let t463 = mul_add(0.00000000000000006123233995736766, t437, t432) + t436;
-        let t464 = mul_add(0.00000000000000006123233995736766, t455 + t458, -t459);
-        let t465 = mul_add(2.0 * p.a1_q2_origin_z, t452, p.a1_q2_origin_z * t441);
-        let t466 = mul_add(s_a1_q2, -t457, c_a1_q2 * t454) + t465;
-        let t467 = mul_add(
+                    + t395);
+        let t402 = c_a1_q2 * t401;
+        let t403 = mul_add(-p.a1_q2_com_z, t30, t392);
+        let t404 = c_a1_q2 * t403;
+        let t405 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t130) + (t378 + t395);
+        let t406 = p.a1_q2_mass + t379;
+        let t407 = p.a1_mount_x * t406;
+        let t408 = p.a1_mount_y * t406;
+        let t409 = p.a1_q2_origin_z * t406;
+        let t410 = t29 + (t383 + t380);
+        let t411 = s_a1_q2 * t410;
+        let t412 = t30 + t385;
+        let t413 = c_a1_q2 * t412;
+        let t414 = t31 + t382;
+        let t415 = c_a1_q2 * t410;
+        let t416 = s_a1_q2 * t412;
+        let t417 = t415 - t416;
+        let t418 = t411 + t413;
+        let t419 = mul_add(0.00000000000000006123233995736766, t411 + t413, -t414);
+        let t420 = mul_add(0.00000000000000006123233995736766, t414, t418);
+        let t421 = s_a1_q2 * t398;
+        let t422 = mul_add(c_a1_q2, t396, -t421);
+        let t423 = s_a1_q2 * t422;
+        let t424 = c_a1_q2 * t398;
+        let t425 = mul_add(s_a1_q2, -t401, t424);
+        let t426 = c_a1_q2 * t425;
+        let t427 = mul_add(s_a1_q2, -t403, c_a1_q2 * t399);
+        let t428 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t424 + t397, -t399);
+        let t429 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t421 + t402, -t403);
+        let t430 = mul_add(0.00000000000000006123233995736766, t400 + t404, -t405);
+        let t431 = mul_add(0.00000000000000006123233995736766, t405, t400) + t404;
+        let t432 = mul_add(0.00000000000000006123233995736766, t423 + t426, -t427);
+        let t433 = mul_add(2.0 * p.a1_q2_origin_z, t420, p.a1_q2_origin_z * t409);
+        let t434 = mul_add(s_a1_q2, -t425, c_a1_q2 * t422) + t433;
+        let t435 = mul_add(
             p.a1_q2_origin_z,
-            -t449,
-            mul_add(0.00000000000000006123233995736766, t459, t455) + t458,
+            -t417,
+            mul_add(0.00000000000000006123233995736766, t427, t423) + t426,
         );
-        let t468 = mul_add(0.00000000000000006123233995736766, t460 + t461, -t462) + t465;
-        let t469 = mul_add(
+        let t436 = mul_add(0.00000000000000006123233995736766, t428 + t429, -t430) + t433;
+        let t437 = mul_add(
             p.a1_q2_origin_z,
-            -t451,
-            mul_add(0.00000000000000006123233995736766, t462, t460) + t461,
+            -t419,
+            mul_add(0.00000000000000006123233995736766, t430, t428) + t429,
         );
-        let t470 = t452 + t441;
-        let t471 = p.a1_q1_inertia_zz
+        let t438 = t420 + t409;
+        let t439 = p.a1_q1_inertia_zz
             + mul_add(
                 c_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t435, t453) + t434,
+                mul_add(0.00000000000000006123233995736766, t403, t421) + t402,
                 mul_add(
                     s_a1_q2,
-                    mul_add(0.00000000000000006123233995736766, t431, t456) + t429,
-                    0.00000000000000006123233995736766 * t463,
+                    mul_add(0.00000000000000006123233995736766, t399, t424) + t397,
+                    0.00000000000000006123233995736766 * t431,
                 ),
             );
-        let t472 = mul_add(s_a1_q1, -t451, c_a1_q1 * t449);
-        let t473 = mul_add(c_a1_q1, t451, s_a1_q1 * t449);
-        let t474 = s_a1_q1 * t464;
-        let t475 = mul_add(c_a1_q1, t466, -t474);
-        let t476 = c_a1_q1 * t464;
-        let t477 = mul_add(s_a1_q1, -t468, t476);
-        let t478 = mul_add(c_a1_q1, t469, s_a1_q1 * t467);
-        let t479 = p.a1_mount_x * t472;
-        let t480 = p.a1_mount_y * t473;
-        let t481 = p.a1_mount_z * t470;
-        let t482 = mul_add(
+        let t440 = mul_add(s_a1_q1, -t419, c_a1_q1 * t417);
+        let t441 = mul_add(c_a1_q1, t419, s_a1_q1 * t417);
+        let t442 = s_a1_q1 * t432;
+        let t443 = mul_add(c_a1_q1, t434, -t442);
+        let t444 = c_a1_q1 * t432;
+        let t445 = mul_add(s_a1_q1, -t436, t444);
+        let t446 = mul_add(c_a1_q1, t437, s_a1_q1 * t435);
+        let t447 = p.a1_mount_x * t440;
+        let t448 = p.a1_mount_y * t441;
+        let t449 = p.a1_mount_z * t438;
+        let t450 = mul_add(
             2.0,
-            t479 + t480 + t481,
-            t438 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
+            t447 + t448 + t449,
+            t406 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
         );
-        let t483 = mul_add(p.a1_mount_z, -t472, mul_add(s_a1_q1, -t469, c_a1_q1 * t467));
-        let t484 = (p.platform_inertia_xx
+        let t451 = mul_add(p.a1_mount_z, -t440, mul_add(s_a1_q1, -t437, c_a1_q1 * t435));
+        let t452 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t330,
-                        mul_add(p.a2_mount_x, -t290, mul_add(s_a2_q1, -t328, c_a2_q1 * t326)),
+                        -t296,
+                        mul_add(p.a2_mount_x, -t256, mul_add(s_a2_q1, -t294, c_a2_q1 * t292)),
                     )
-                        + t333))
+                        + t299))
             + (mul_add(
                     2.0,
-                    -t479,
-                    mul_add(p.a1_mount_x, -t439, mul_add(s_a1_q1, -t477, c_a1_q1 * t475)),
+                    -t447,
+                    mul_add(p.a1_mount_x, -t407, mul_add(s_a1_q1, -t445, c_a1_q1 * t443)),
                 )
-                    + t482);
-        let t485 = mul_add(
+                    + t450);
+        let t453 = mul_add(
             p.a2_mount_y,
-            -t323,
+            -t289,
             mul_add(
                 p.a2_mount_x,
-                -t324,
-                mul_add(p.a2_mount_y, -t290, mul_add(c_a2_q1, t328, s_a2_q1 * t326)),
+                -t290,
+                mul_add(p.a2_mount_y, -t256, mul_add(c_a2_q1, t294, s_a2_q1 * t292)),
             ),
         )
             + mul_add(
                 p.a1_mount_y,
-                -t472,
+                -t440,
                 mul_add(
                     p.a1_mount_x,
-                    -t473,
-                    mul_add(p.a1_mount_y, -t439, mul_add(c_a1_q1, t477, s_a1_q1 * t475)),
+                    -t441,
+                    mul_add(p.a1_mount_y, -t407, mul_add(c_a1_q1, t445, s_a1_q1 * t443)),
                 ),
             );
-        let t486 = mul_add(p.a2_mount_x, -t321, mul_add(-p.a2_mount_z, t290, t334))
-            + mul_add(p.a1_mount_x, -t470, mul_add(-p.a1_mount_z, t439, t483));
-        let t487 = (p.platform_inertia_yy
+        let t454 = mul_add(p.a2_mount_x, -t287, mul_add(-p.a2_mount_z, t256, t300))
+            + mul_add(p.a1_mount_x, -t438, mul_add(-p.a1_mount_z, t407, t451));
+        let t455 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t331,
+                        -t297,
                         mul_add(
                             p.a2_mount_y,
-                            -t291,
+                            -t257,
                             mul_add(
                                 c_a2_q1,
-                                mul_add(c_a2_q1, t319, t325),
-                                s_a2_q1 * mul_add(s_a2_q1, t317, t327),
+                                mul_add(c_a2_q1, t285, t291),
+                                s_a2_q1 * mul_add(s_a2_q1, t283, t293),
                             ),
                         ),
                     )
-                        + t333))
+                        + t299))
             + (mul_add(
                     2.0,
-                    -t480,
+                    -t448,
                     mul_add(
                         p.a1_mount_y,
-                        -t440,
+                        -t408,
                         mul_add(
                             c_a1_q1,
-                            mul_add(c_a1_q1, t468, t474),
-                            s_a1_q1 * mul_add(s_a1_q1, t466, t476),
+                            mul_add(c_a1_q1, t436, t442),
+                            s_a1_q1 * mul_add(s_a1_q1, t434, t444),
                         ),
                     ),
                 )
-                    + t482);
-        let t488 = mul_add(
+                    + t450);
+        let t456 = mul_add(
             p.a2_mount_z,
-            -t324,
-            mul_add(p.a2_mount_y, -t321, mul_add(p.a2_mount_z, -t291, t329)),
+            -t290,
+            mul_add(p.a2_mount_y, -t287, mul_add(p.a2_mount_z, -t257, t295)),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t473,
-                mul_add(p.a1_mount_y, -t470, mul_add(p.a1_mount_z, -t440, t478)),
+                -t441,
+                mul_add(p.a1_mount_y, -t438, mul_add(p.a1_mount_z, -t408, t446)),
             );
-        let t489 = (p.platform_inertia_zz + (mul_add(2.0, -t332, mul_add(t289, -t63, t322)) + t333))
-            + (mul_add(2.0, -t481, mul_add(t438, -t14, t471)) + t482);
-        let t490 = (p.platform_mass + t289) + t438;
-        let t491 = (t323 + t290) + (t472 + t439);
-        let t492 = (t324 + t291) + (t473 + t440);
-        let t493 = c_roll * t492;
-        let t494 = mul_add(p.a2_mount_z, t289, t321) + mul_add(p.a1_mount_z, t438, t470);
-        let t495 = mul_add(s_pitch, t494, c_pitch * t491);
-        let t496 = mul_add(s_pitch, -t491, c_pitch * t494);
-        let t497 = s_pitch * t486;
-        let t498 = mul_add(c_pitch, t484, t497);
-        let t499 = mul_add(s_pitch, t488, c_pitch * t485);
-        let t500 = c_pitch * t486;
-        let t501 = mul_add(s_pitch, t489, t500);
-        let t502 = mul_add(s_pitch, -t485, c_pitch * t488);
-        let t503 = mul_add(s_roll, -t496, t493);
-        let t504 = mul_add(s_roll, t487, c_roll * t502);
-        let t505 = mul_add(c_roll, -t496, -s_roll * t492);
-        let t506 = -t495;
-        let t507 = s_roll * t506;
-        let t508 = -t473;
-        let t509 = t483;
-        let t510 = mul_add(p.a1_mount_z, t508, t478);
-        let t511 = t471 + mul_add(p.a1_mount_y, -t508, t479);
-        let t512 = mul_add(t508, t8, c_roll * t472);
-        let t513 = -t450;
-        let t514 = 0.00000000000000006123233995736766 * (t447 - t448);
-        let t515 = mul_add(p.a1_q2_origin_z, -t514, t459);
-        let t516 = mul_add(p.a1_q2_origin_z, t513, t462);
-        let t517 = mul_add(s_a1_q1, -t514, c_a1_q1 * t513);
-        let t518 = mul_add(c_a1_q1, t514, s_a1_q1 * t513);
-        let t519 = mul_add(s_a1_q1, -t516, c_a1_q1 * t515)
-            + mul_add(p.a1_mount_z, -t518, p.a1_mount_y * t449);
-        let t520 = mul_add(c_a1_q1, t516, s_a1_q1 * t515)
-            + mul_add(p.a1_mount_x, -t449, p.a1_mount_z * t517);
-        let t521 = t463 + mul_add(p.a1_mount_y, -t517, p.a1_mount_x * t518);
-        let t522 = mul_add(s_pitch, t449, c_pitch * t517);
-        let t523 = mul_add(s_pitch, -t517, c_pitch * t449);
-        let t524 = mul_add(s_roll, -t523, c_roll * t518);
-        let t525 = -t417;
-        let t526 = s_a1_q2 * t525;
-        let t527 = t410 + t426;
-        let t528 = mul_add(s_a1_q2, -t415, c_a1_q2 * t525);
-        let t529 = 0.00000000000000006123233995736766 * (t526 + t416);
-        let t530 = t526 + t416;
-        let t531 = mul_add(0.00000000000000006123233995736766, t527, t423) + t425;
-        let t532 = mul_add(p.a1_q2_origin_z, -t529, mul_add(s_a1_q2, -t424, c_a1_q2 * t422));
-        let t533 = mul_add(
+        let t457 = (p.platform_inertia_zz + (mul_add(2.0, -t298, mul_add(t255, -t63, t288)) + t299))
+            + (mul_add(2.0, -t449, mul_add(t406, -t14, t439)) + t450);
+        let t458 = (p.platform_mass + t255) + t406;
+        let t459 = (t289 + t256) + (t440 + t407);
+        let t460 = (t290 + t257) + (t441 + t408);
+        let t461 = c_roll * t460;
+        let t462 = mul_add(p.a2_mount_z, t255, t287) + mul_add(p.a1_mount_z, t406, t438);
+        let t463 = mul_add(s_pitch, t462, c_pitch * t459);
+        let t464 = mul_add(s_pitch, -t459, c_pitch * t462);
+        let t465 = s_pitch * t454;
+        let t466 = mul_add(c_pitch, t452, t465);
+        let t467 = mul_add(s_pitch, t456, c_pitch * t453);
+        let t468 = c_pitch * t454;
+        let t469 = mul_add(s_pitch, t457, t468);
+        let t470 = mul_add(s_pitch, -t453, c_pitch * t456);
+        let t471 = mul_add(s_roll, -t464, t461);
+        let t472 = mul_add(s_roll, t455, c_roll * t470);
+        let t473 = mul_add(c_roll, -t464, -s_roll * t460);
+        let t474 = -t463;
+        let t475 = s_roll * t474;
+        let t476 = -t441;
+        let t477 = t451;
+        let t478 = mul_add(p.a1_mount_z, t476, t446);
+        let t479 = t439 + mul_add(p.a1_mount_y, -t476, t447);
+        let t480 = mul_add(t476, t8, c_roll * t440);
+        let t481 = -t418;
+        let t482 = 0.00000000000000006123233995736766 * (t415 - t416);
+        let t483 = mul_add(p.a1_q2_origin_z, -t482, t427);
+        let t484 = mul_add(p.a1_q2_origin_z, t481, t430);
+        let t485 = mul_add(s_a1_q1, -t482, c_a1_q1 * t481);
+        let t486 = mul_add(c_a1_q1, t482, s_a1_q1 * t481);
+        let t487 = mul_add(s_a1_q1, -t484, c_a1_q1 * t483)
+            + mul_add(p.a1_mount_z, -t486, p.a1_mount_y * t417);
+        let t488 = mul_add(c_a1_q1, t484, s_a1_q1 * t483)
+            + mul_add(p.a1_mount_x, -t417, p.a1_mount_z * t485);
+        let t489 = t431 + mul_add(p.a1_mount_y, -t485, p.a1_mount_x * t486);
+        let t490 = mul_add(s_pitch, t417, c_pitch * t485);
+        let t491 = mul_add(s_pitch, -t485, c_pitch * t417);
+        let t492 = mul_add(s_roll, -t491, c_roll * t486);
+        let t493 = -t385;
+        let t494 = s_a1_q2 * t493;
+        let t495 = t378 + t394;
+        let t496 = mul_add(s_a1_q2, -t383, c_a1_q2 * t493);
+        let t497 = 0.00000000000000006123233995736766 * (t494 + t384);
+        let t498 = t494 + t384;
+        let t499 = mul_add(0.00000000000000006123233995736766, t495, t391) + t393;
+        let t500 = mul_add(p.a1_q2_origin_z, -t497, mul_add(s_a1_q2, -t392, c_a1_q2 * t390));
+        let t501 = mul_add(
             p.a1_q2_origin_z,
-            t528,
-            mul_add(0.00000000000000006123233995736766, t423 + t425, -t527),
+            t496,
+            mul_add(0.00000000000000006123233995736766, t391 + t393, -t495),
         );
-        let t534 = mul_add(s_a1_q1, -t529, c_a1_q1 * t528);
-        let t535 = mul_add(c_a1_q1, t529, s_a1_q1 * t528);
-        let t536 = mul_add(s_a1_q1, -t533, c_a1_q1 * t532)
-            + mul_add(p.a1_mount_z, -t535, p.a1_mount_y * t530);
-        let t537 = mul_add(c_a1_q1, t533, s_a1_q1 * t532)
-            + mul_add(p.a1_mount_x, -t530, p.a1_mount_z * t534);
-        let t538 = t531 + mul_add(p.a1_mount_y, -t534, p.a1_mount_x * t535);
-        let t539 = mul_add(s_pitch, t530, c_pitch * t534);
-        let t540 = mul_add(s_pitch, -t534, c_pitch * t530);
-        let t541 = mul_add(s_roll, -t540, c_roll * t535);
-        let t542 = t386;
-        let t543 = 0.00000000000000006123233995736766 * t382;
-        let t544 = mul_add(0.00000000000000006123233995736766, -t383, -t543);
-        let t545 = -t384;
-        let t546 = mul_add(p.a1_q4_origin_z, -t544, t396);
-        let t547 = t399 + mul_add(p.a1_q4_origin_x, -t545, p.a1_q4_origin_z * t542);
-        let t548 = mul_add(p.a1_q4_origin_x, t544, t400);
-        let t549 = mul_add(s_a1_q3, -t544, c_a1_q3 * t542);
-        let t550 = s_a1_q2 * t549;
-        let t551 = mul_add(c_a1_q3, t544, s_a1_q3 * t542);
-        let t552 = c_a1_q2 * t551;
-        let t553 = mul_add(s_a1_q3, -t547, c_a1_q3 * t546);
-        let t554 = s_a1_q2 * t553;
-        let t555 = mul_add(p.a1_q3_origin_x, -t545, mul_add(c_a1_q3, t547, s_a1_q3 * t546));
-        let t556 = c_a1_q2 * t555;
-        let t557 = mul_add(p.a1_q3_origin_x, t551, t548);
-        let t558 = mul_add(s_a1_q2, -t551, c_a1_q2 * t549);
-        let t559 = mul_add(0.00000000000000006123233995736766, t550 + t552, -t545);
-        let t560 = mul_add(0.00000000000000006123233995736766, t545, t550) + t552;
-        let t561 = mul_add(0.00000000000000006123233995736766, t557, t554) + t556;
-        let t562 = mul_add(p.a1_q2_origin_z, -t559, mul_add(s_a1_q2, -t555, c_a1_q2 * t553));
-        let t563 = mul_add(
+        let t502 = mul_add(s_a1_q1, -t497, c_a1_q1 * t496);
+        let t503 = mul_add(c_a1_q1, t497, s_a1_q1 * t496);
+        let t504 = mul_add(s_a1_q1, -t501, c_a1_q1 * t500)
+            + mul_add(p.a1_mount_z, -t503, p.a1_mount_y * t498);
+        let t505 = mul_add(c_a1_q1, t501, s_a1_q1 * t500)
+            + mul_add(p.a1_mount_x, -t498, p.a1_mount_z * t502);
+        let t506 = t499 + mul_add(p.a1_mount_y, -t502, p.a1_mount_x * t503);
+        let t507 = mul_add(s_pitch, t498, c_pitch * t502);
+        let t508 = mul_add(s_pitch, -t502, c_pitch * t498);
+        let t509 = mul_add(s_roll, -t508, c_roll * t503);
+        let t510 = t354;
+        let t511 = 0.00000000000000006123233995736766 * t350;
+        let t512 = mul_add(0.00000000000000006123233995736766, -t351, -t511);
+        let t513 = -t352;
+        let t514 = mul_add(p.a1_q4_origin_z, -t512, t364);
+        let t515 = t367 + mul_add(p.a1_q4_origin_x, -t513, p.a1_q4_origin_z * t510);
+        let t516 = mul_add(p.a1_q4_origin_x, t512, t368);
+        let t517 = mul_add(s_a1_q3, -t512, c_a1_q3 * t510);
+        let t518 = s_a1_q2 * t517;
+        let t519 = mul_add(c_a1_q3, t512, s_a1_q3 * t510);
+        let t520 = c_a1_q2 * t519;
+        let t521 = mul_add(s_a1_q3, -t515, c_a1_q3 * t514);
+        let t522 = s_a1_q2 * t521;
+        let t523 = mul_add(p.a1_q3_origin_x, -t513, mul_add(c_a1_q3, t515, s_a1_q3 * t514));
+        let t524 = c_a1_q2 * t523;
+        let t525 = mul_add(p.a1_q3_origin_x, t519, t516);
+        let t526 = mul_add(s_a1_q2, -t519, c_a1_q2 * t517);
+        let t527 = mul_add(0.00000000000000006123233995736766, t518 + t520, -t513);
+        let t528 = mul_add(0.00000000000000006123233995736766, t513, t518) + t520;
+        let t529 = mul_add(0.00000000000000006123233995736766, t525, t522) + t524;
+        let t530 = mul_add(p.a1_q2_origin_z, -t527, mul_add(s_a1_q2, -t523, c_a1_q2 * t521));
+        let t531 = mul_add(
             p.a1_q2_origin_z,
-            t558,
-            mul_add(0.00000000000000006123233995736766, t554 + t556, -t557),
+            t526,
+            mul_add(0.00000000000000006123233995736766, t522 + t524, -t525),
         );
-        let t564 = mul_add(s_a1_q1, -t559, c_a1_q1 * t558);
-        let t565 = mul_add(c_a1_q1, t559, s_a1_q1 * t558);
-        let t566 = mul_add(s_a1_q1, -t563, c_a1_q1 * t562)
-            + mul_add(p.a1_mount_z, -t565, p.a1_mount_y * t560);
-        let t567 = mul_add(c_a1_q1, t563, s_a1_q1 * t562)
-            + mul_add(p.a1_mount_x, -t560, p.a1_mount_z * t564);
-        let t568 = t561 + mul_add(p.a1_mount_y, -t564, p.a1_mount_x * t565);
-        let t569 = mul_add(s_pitch, t560, c_pitch * t564);
-        let t570 = mul_add(s_pitch, -t564, c_pitch * t560);
-        let t571 = mul_add(s_roll, -t570, c_roll * t565);
-        let t572 = mul_add(0.00000000000000006123233995736766, t369, t361);
-        let t573 = s_a1_q4 * t572;
-        let t574 = mul_add(p.a1_q5_origin_z, -t183, t364);
+        let t532 = mul_add(s_a1_q1, -t527, c_a1_q1 * t526);
+        let t533 = mul_add(c_a1_q1, t527, s_a1_q1 * t526);
+        let t534 = mul_add(s_a1_q1, -t531, c_a1_q1 * t530)
+            + mul_add(p.a1_mount_z, -t533, p.a1_mount_y * t528);
+        let t535 = mul_add(c_a1_q1, t531, s_a1_q1 * t530)
+            + mul_add(p.a1_mount_x, -t528, p.a1_mount_z * t532);
+        let t536 = t529 + mul_add(p.a1_mount_y, -t532, p.a1_mount_x * t533);
+        let t537 = mul_add(s_pitch, t528, c_pitch * t532);
+        let t538 = mul_add(s_pitch, -t532, c_pitch * t528);
+        let t539 = mul_add(s_roll, -t538, c_roll * t533);
+        let t540 = mul_add(0.00000000000000006123233995736766, t337, t329);
+        let t541 = s_a1_q4 * t540;
+        let t542 = mul_add(p.a1_q5_origin_z, -t147, t332);
+        let t543 = c_a1_q4 * t542;
+        let t544 = mul_add(c_a1_q4, -t147, t355);
+        let t545 = s_a1_q4 * t147;
+        let t546 = mul_add(
+            0.00000000000000006123233995736766,
+            -t545,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t350, -t319),
+        );
+        let t547 = mul_add(-0.00000000000000006123233995736766, t319, t511) + t545;
+        let t548 = mul_add(p.a1_q4_origin_z, -t546, mul_add(s_a1_q4, -t542, c_a1_q4 * t540));
+        let t549 = mul_add(0.00000000000000006123233995736766, t541 + t543, t333)
+            + mul_add(p.a1_q4_origin_x, -t547, p.a1_q4_origin_z * t544);
+        let t550 = mul_add(p.a1_q4_origin_x, t546, t335 - t541 - t543);
+        let t551 = mul_add(s_a1_q3, -t546, c_a1_q3 * t544);
+        let t552 = s_a1_q2 * t551;
+        let t553 = mul_add(c_a1_q3, t546, s_a1_q3 * t544);
+        let t554 = c_a1_q2 * t553;
+        let t555 = mul_add(s_a1_q3, -t549, c_a1_q3 * t548);
+        let t556 = s_a1_q2 * t555;
+        let t557 = mul_add(p.a1_q3_origin_x, -t547, mul_add(c_a1_q3, t549, s_a1_q3 * t548));
+        let t558 = c_a1_q2 * t557;
+        let t559 = mul_add(p.a1_q3_origin_x, t553, t550);
+        let t560 = mul_add(s_a1_q2, -t553, c_a1_q2 * t551);
+        let t561 = mul_add(0.00000000000000006123233995736766, t552 + t554, -t547);
+        let t562 = mul_add(0.00000000000000006123233995736766, t547, t552) + t554;
+        let t563 = mul_add(0.00000000000000006123233995736766, t559, t556) + t558;
+        let t564 = mul_add(p.a1_q2_origin_z, -t561, mul_add(s_a1_q2, -t557, c_a1_q2 * t555));
+        let t565 = mul_add(
+            p.a1_q2_origin_z,
+            t560,
+            mul_add(0.00000000000000006123233995736766, t556 + t558, -t559),
+        );
+        let t566 = mul_add(s_a1_q1, -t561, c_a1_q1 * t560);
+        let t567 = mul_add(c_a1_q1, t561, s_a1_q1 * t560);
+        let t568 = mul_add(s_a1_q1, -t565, c_a1_q1 * t564)
+            + mul_add(p.a1_mount_z, -t567, p.a1_mount_y * t562);
+        let t569 = mul_add(c_a1_q1, t565, s_a1_q1 * t564)
+            + mul_add(p.a1_mount_x, -t562, p.a1_mount_z * t566);
+        let t570 = t563 + mul_add(p.a1_mount_y, -t566, p.a1_mount_x * t567);
+        let t571 = mul_add(s_pitch, t562, c_pitch * t566);
+        let t572 = mul_add(s_pitch, -t566, c_pitch * t562);
+        let t573 = mul_add(s_roll, -t572, c_roll * t567);
+        let t574 = mul_add(0.00000000000000006123233995736766, t144, -t301);
         let t575 = c_a1_q4 * t574;
-        let t576 = mul_add(c_a1_q4, -t183, t387);
-        let t577 = s_a1_q4 * t183;
-        let t578 = mul_add(
+        let t576 = t311 + t144;
+        let t577 = mul_add(s_a1_q4, -t574, -c_a1_q4 * t145);
+        let t578 = s_a1_q4 * t145;
+        let t579 = mul_add(0.00000000000000006123233995736766, -(t578 - t575), t576);
+        let t580 = mul_add(0.00000000000000006123233995736766, t576, t578) - t575;
+        let t581 = mul_add(s_a1_q3, -t579, c_a1_q3 * t577);
+        let t582 = s_a1_q2 * t581;
+        let t583 = mul_add(c_a1_q3, t579, s_a1_q3 * t577);
+        let t584 = c_a1_q2 * t583;
+        let t585 = mul_add(s_a1_q2, -t583, c_a1_q2 * t581);
+        let t586 = mul_add(0.00000000000000006123233995736766, t582 + t584, -t580);
+        let t587 = mul_add(0.00000000000000006123233995736766, t580, t582) + t584;
+        let t588 = mul_add(s_a1_q1, -t586, c_a1_q1 * t585);
+        let t589 = mul_add(c_a1_q1, t586, s_a1_q1 * t585);
+        let t590 = -t290;
+        let t591 = t300;
+        let t592 = mul_add(p.a2_mount_z, t590, t295);
+        let t593 = t288 + mul_add(p.a2_mount_y, -t590, t296);
+        let t594 = mul_add(t590, t8, c_roll * t289);
+        let t595 = -t267;
+        let t596 = 0.00000000000000006123233995736766 * (t264 - t265);
+        let t597 = mul_add(p.a2_q2_origin_z, -t596, t276);
+        let t598 = mul_add(p.a2_q2_origin_z, t595, t279);
+        let t599 = mul_add(s_a2_q1, -t596, c_a2_q1 * t595);
+        let t600 = mul_add(c_a2_q1, t596, s_a2_q1 * t595);
+        let t601 = mul_add(s_a2_q1, -t598, c_a2_q1 * t597)
+            + mul_add(p.a2_mount_z, -t600, p.a2_mount_y * t266);
+        let t602 = mul_add(c_a2_q1, t598, s_a2_q1 * t597)
+            + mul_add(p.a2_mount_x, -t266, p.a2_mount_z * t599);
+        let t603 = t280 + mul_add(p.a2_mount_y, -t599, p.a2_mount_x * t600);
+        let t604 = mul_add(s_pitch, t266, c_pitch * t599);
+        let t605 = mul_add(s_pitch, -t599, c_pitch * t266);
+        let t606 = mul_add(s_roll, -t605, c_roll * t600);
+        let t607 = -t234;
+        let t608 = s_a2_q2 * t607;
+        let t609 = t227 + t243;
+        let t610 = mul_add(s_a2_q2, -t232, c_a2_q2 * t607);
+        let t611 = 0.00000000000000006123233995736766 * (t608 + t233);
+        let t612 = t608 + t233;
+        let t613 = mul_add(0.00000000000000006123233995736766, t609, t240) + t242;
+        let t614 = mul_add(p.a2_q2_origin_z, -t611, mul_add(s_a2_q2, -t241, c_a2_q2 * t239));
+        let t615 = mul_add(
+            p.a2_q2_origin_z,
+            t610,
+            mul_add(0.00000000000000006123233995736766, t240 + t242, -t609),
+        );
+        let t616 = mul_add(s_a2_q1, -t611, c_a2_q1 * t610);
+        let t617 = mul_add(c_a2_q1, t611, s_a2_q1 * t610);
+        let t618 = mul_add(s_a2_q1, -t615, c_a2_q1 * t614)
+            + mul_add(p.a2_mount_z, -t617, p.a2_mount_y * t612);
+        let t619 = mul_add(c_a2_q1, t615, s_a2_q1 * t614)
+            + mul_add(p.a2_mount_x, -t612, p.a2_mount_z * t616);
+        let t620 = t613 + mul_add(p.a2_mount_y, -t616, p.a2_mount_x * t617);
+        let t621 = mul_add(s_pitch, t612, c_pitch * t616);
+        let t622 = mul_add(s_pitch, -t616, c_pitch * t612);
+        let t623 = mul_add(s_roll, -t622, c_roll * t617);
+        let t624 = t203;
+        let t625 = 0.00000000000000006123233995736766 * t199;
+        let t626 = mul_add(0.00000000000000006123233995736766, -t200, -t625);
+        let t627 = -t201;
+        let t628 = mul_add(p.a2_q4_origin_z, -t626, t213);
+        let t629 = t216 + mul_add(p.a2_q4_origin_x, -t627, p.a2_q4_origin_z * t624);
+        let t630 = mul_add(p.a2_q4_origin_x, t626, t217);
+        let t631 = mul_add(s_a2_q3, -t626, c_a2_q3 * t624);
+        let t632 = s_a2_q2 * t631;
+        let t633 = mul_add(c_a2_q3, t626, s_a2_q3 * t624);
+        let t634 = c_a2_q2 * t633;
+        let t635 = mul_add(s_a2_q3, -t629, c_a2_q3 * t628);
+        let t636 = s_a2_q2 * t635;
+        let t637 = mul_add(p.a2_q3_origin_x, -t627, mul_add(c_a2_q3, t629, s_a2_q3 * t628));
+        let t638 = c_a2_q2 * t637;
+        let t639 = mul_add(p.a2_q3_origin_x, t633, t630);
+        let t640 = mul_add(s_a2_q2, -t633, c_a2_q2 * t631);
+        let t641 = mul_add(0.00000000000000006123233995736766, t632 + t634, -t627);
+        let t642 = mul_add(0.00000000000000006123233995736766, t627, t632) + t634;
+        let t643 = mul_add(0.00000000000000006123233995736766, t639, t636) + t638;
+        let t644 = mul_add(p.a2_q2_origin_z, -t641, mul_add(s_a2_q2, -t637, c_a2_q2 * t635));
+        let t645 = mul_add(
+            p.a2_q2_origin_z,
+            t640,
+            mul_add(0.00000000000000006123233995736766, t636 + t638, -t639),
+        );
+        let t646 = mul_add(s_a2_q1, -t641, c_a2_q1 * t640);
+        let t647 = mul_add(c_a2_q1, t641, s_a2_q1 * t640);
+        let t648 = mul_add(s_a2_q1, -t645, c_a2_q1 * t644)
+            + mul_add(p.a2_mount_z, -t647, p.a2_mount_y * t642);
+        let t649 = mul_add(c_a2_q1, t645, s_a2_q1 * t644)
+            + mul_add(p.a2_mount_x, -t642, p.a2_mount_z * t646);
+        let t650 = t643 + mul_add(p.a2_mount_y, -t646, p.a2_mount_x * t647);
+        let t651 = mul_add(s_pitch, t642, c_pitch * t646);
+        let t652 = mul_add(s_pitch, -t646, c_pitch * t642);
+        let t653 = mul_add(s_roll, -t652, c_roll * t647);
+        let t654 = mul_add(0.00000000000000006123233995736766, t186, t178);
+        let t655 = s_a2_q4 * t654;
+        let t656 = mul_add(p.a2_q5_origin_z, -t168, t181);
+        let t657 = c_a2_q4 * t656;
+        let t658 = mul_add(c_a2_q4, -t168, t204);
+        let t659 = s_a2_q4 * t168;
+        let t660 = mul_add(
             0.00000000000000006123233995736766,
-            -t577,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t382, -t351),
+            -t659,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t199, -t167),
         );
-        let t579 = mul_add(-0.00000000000000006123233995736766, t351, t543) + t577;
-        let t580 = mul_add(p.a1_q4_origin_z, -t578, mul_add(s_a1_q4, -t574, c_a1_q4 * t572));
-        let t581 = mul_add(0.00000000000000006123233995736766, t573 + t575, t365)
-            + mul_add(p.a1_q4_origin_x, -t579, p.a1_q4_origin_z * t576);
-        let t582 = mul_add(p.a1_q4_origin_x, t578, t367 - t573 - t575);
-        let t583 = mul_add(s_a1_q3, -t578, c_a1_q3 * t576);
-        let t584 = s_a1_q2 * t583;
-        let t585 = mul_add(c_a1_q3, t578, s_a1_q3 * t576);
-        let t586 = c_a1_q2 * t585;
-        let t587 = mul_add(s_a1_q3, -t581, c_a1_q3 * t580);
-        let t588 = s_a1_q2 * t587;
-        let t589 = mul_add(p.a1_q3_origin_x, -t579, mul_add(c_a1_q3, t581, s_a1_q3 * t580));
-        let t590 = c_a1_q2 * t589;
-        let t591 = mul_add(p.a1_q3_origin_x, t585, t582);
-        let t592 = mul_add(s_a1_q2, -t585, c_a1_q2 * t583);
-        let t593 = mul_add(0.00000000000000006123233995736766, t584 + t586, -t579);
-        let t594 = mul_add(0.00000000000000006123233995736766, t579, t584) + t586;
-        let t595 = mul_add(0.00000000000000006123233995736766, t591, t588) + t590;
-        let t596 = mul_add(p.a1_q2_origin_z, -t593, mul_add(s_a1_q2, -t589, c_a1_q2 * t587));
-        let t597 = mul_add(
-            p.a1_q2_origin_z,
-            t592,
-            mul_add(0.00000000000000006123233995736766, t588 + t590, -t591),
-        );
-        let t598 = mul_add(s_a1_q1, -t593, c_a1_q1 * t592);
-        let t599 = mul_add(c_a1_q1, t593, s_a1_q1 * t592);
-        let t600 = mul_add(s_a1_q1, -t597, c_a1_q1 * t596)
-            + mul_add(p.a1_mount_z, -t599, p.a1_mount_y * t594);
-        let t601 = mul_add(c_a1_q1, t597, s_a1_q1 * t596)
-            + mul_add(p.a1_mount_x, -t594, p.a1_mount_z * t598);
-        let t602 = t595 + mul_add(p.a1_mount_y, -t598, p.a1_mount_x * t599);
-        let t603 = mul_add(s_pitch, t594, c_pitch * t598);
-        let t604 = mul_add(s_pitch, -t598, c_pitch * t594);
-        let t605 = mul_add(s_roll, -t604, c_roll * t599);
-        let t606 = -t324;
-        let t607 = t334;
-        let t608 = mul_add(p.a2_mount_z, t606, t329);
-        let t609 = t322 + mul_add(p.a2_mount_y, -t606, t330);
-        let t610 = mul_add(t606, t8, c_roll * t323);
-        let t611 = -t301;
-        let t612 = 0.00000000000000006123233995736766 * (t298 - t299);
-        let t613 = mul_add(p.a2_q2_origin_z, -t612, t310);
-        let t614 = mul_add(p.a2_q2_origin_z, t611, t313);
-        let t615 = mul_add(s_a2_q1, -t612, c_a2_q1 * t611);
-        let t616 = mul_add(c_a2_q1, t612, s_a2_q1 * t611);
-        let t617 = mul_add(s_a2_q1, -t614, c_a2_q1 * t613)
-            + mul_add(p.a2_mount_z, -t616, p.a2_mount_y * t300);
-        let t618 = mul_add(c_a2_q1, t614, s_a2_q1 * t613)
-            + mul_add(p.a2_mount_x, -t300, p.a2_mount_z * t615);
-        let t619 = t314 + mul_add(p.a2_mount_y, -t615, p.a2_mount_x * t616);
-        let t620 = mul_add(s_pitch, t300, c_pitch * t615);
-        let t621 = mul_add(s_pitch, -t615, c_pitch * t300);
-        let t622 = mul_add(s_roll, -t621, c_roll * t616);
-        let t623 = -t268;
-        let t624 = s_a2_q2 * t623;
-        let t625 = t261 + t277;
-        let t626 = mul_add(s_a2_q2, -t266, c_a2_q2 * t623);
-        let t627 = 0.00000000000000006123233995736766 * (t624 + t267);
-        let t628 = t624 + t267;
-        let t629 = mul_add(0.00000000000000006123233995736766, t625, t274) + t276;
-        let t630 = mul_add(p.a2_q2_origin_z, -t627, mul_add(s_a2_q2, -t275, c_a2_q2 * t273));
-        let t631 = mul_add(
+        let t661 = mul_add(-0.00000000000000006123233995736766, t167, t625) + t659;
+        let t662 = mul_add(p.a2_q4_origin_z, -t660, mul_add(s_a2_q4, -t656, c_a2_q4 * t654));
+        let t663 = mul_add(0.00000000000000006123233995736766, t655 + t657, t182)
+            + mul_add(p.a2_q4_origin_x, -t661, p.a2_q4_origin_z * t658);
+        let t664 = mul_add(p.a2_q4_origin_x, t660, t184 - t655 - t657);
+        let t665 = mul_add(s_a2_q3, -t660, c_a2_q3 * t658);
+        let t666 = s_a2_q2 * t665;
+        let t667 = mul_add(c_a2_q3, t660, s_a2_q3 * t658);
+        let t668 = c_a2_q2 * t667;
+        let t669 = mul_add(s_a2_q3, -t663, c_a2_q3 * t662);
+        let t670 = s_a2_q2 * t669;
+        let t671 = mul_add(p.a2_q3_origin_x, -t661, mul_add(c_a2_q3, t663, s_a2_q3 * t662));
+        let t672 = c_a2_q2 * t671;
+        let t673 = mul_add(p.a2_q3_origin_x, t667, t664);
+        let t674 = mul_add(s_a2_q2, -t667, c_a2_q2 * t665);
+        let t675 = mul_add(0.00000000000000006123233995736766, t666 + t668, -t661);
+        let t676 = mul_add(0.00000000000000006123233995736766, t661, t666) + t668;
+        let t677 = mul_add(0.00000000000000006123233995736766, t673, t670) + t672;
+        let t678 = mul_add(p.a2_q2_origin_z, -t675, mul_add(s_a2_q2, -t671, c_a2_q2 * t669));
+        let t679 = mul_add(
             p.a2_q2_origin_z,
-            t626,
-            mul_add(0.00000000000000006123233995736766, t274 + t276, -t625),
+            t674,
+            mul_add(0.00000000000000006123233995736766, t670 + t672, -t673),
         );
-        let t632 = mul_add(s_a2_q1, -t627, c_a2_q1 * t626);
-        let t633 = mul_add(c_a2_q1, t627, s_a2_q1 * t626);
-        let t634 = mul_add(s_a2_q1, -t631, c_a2_q1 * t630)
-            + mul_add(p.a2_mount_z, -t633, p.a2_mount_y * t628);
-        let t635 = mul_add(c_a2_q1, t631, s_a2_q1 * t630)
-            + mul_add(p.a2_mount_x, -t628, p.a2_mount_z * t632);
-        let t636 = t629 + mul_add(p.a2_mount_y, -t632, p.a2_mount_x * t633);
-        let t637 = mul_add(s_pitch, t628, c_pitch * t632);
-        let t638 = mul_add(s_pitch, -t632, c_pitch * t628);
-        let t639 = mul_add(s_roll, -t638, c_roll * t633);
-        let t640 = t237;
-        let t641 = 0.00000000000000006123233995736766 * t233;
-        let t642 = mul_add(0.00000000000000006123233995736766, -t234, -t641);
-        let t643 = -t235;
-        let t644 = mul_add(p.a2_q4_origin_z, -t642, t247);
-        let t645 = t250 + mul_add(p.a2_q4_origin_x, -t643, p.a2_q4_origin_z * t640);
-        let t646 = mul_add(p.a2_q4_origin_x, t642, t251);
-        let t647 = mul_add(s_a2_q3, -t642, c_a2_q3 * t640);
-        let t648 = s_a2_q2 * t647;
-        let t649 = mul_add(c_a2_q3, t642, s_a2_q3 * t640);
-        let t650 = c_a2_q2 * t649;
-        let t651 = mul_add(s_a2_q3, -t645, c_a2_q3 * t644);
-        let t652 = s_a2_q2 * t651;
-        let t653 = mul_add(p.a2_q3_origin_x, -t643, mul_add(c_a2_q3, t645, s_a2_q3 * t644));
-        let t654 = c_a2_q2 * t653;
-        let t655 = mul_add(p.a2_q3_origin_x, t649, t646);
-        let t656 = mul_add(s_a2_q2, -t649, c_a2_q2 * t647);
-        let t657 = mul_add(0.00000000000000006123233995736766, t648 + t650, -t643);
-        let t658 = mul_add(0.00000000000000006123233995736766, t643, t648) + t650;
-        let t659 = mul_add(0.00000000000000006123233995736766, t655, t652) + t654;
-        let t660 = mul_add(p.a2_q2_origin_z, -t657, mul_add(s_a2_q2, -t653, c_a2_q2 * t651));
-        let t661 = mul_add(
-            p.a2_q2_origin_z,
-            t656,
-            mul_add(0.00000000000000006123233995736766, t652 + t654, -t655),
-        );
-        let t662 = mul_add(s_a2_q1, -t657, c_a2_q1 * t656);
-        let t663 = mul_add(c_a2_q1, t657, s_a2_q1 * t656);
-        let t664 = mul_add(s_a2_q1, -t661, c_a2_q1 * t660)
-            + mul_add(p.a2_mount_z, -t663, p.a2_mount_y * t658);
-        let t665 = mul_add(c_a2_q1, t661, s_a2_q1 * t660)
-            + mul_add(p.a2_mount_x, -t658, p.a2_mount_z * t662);
-        let t666 = t659 + mul_add(p.a2_mount_y, -t662, p.a2_mount_x * t663);
-        let t667 = mul_add(s_pitch, t658, c_pitch * t662);
-        let t668 = mul_add(s_pitch, -t662, c_pitch * t658);
-        let t669 = mul_add(s_roll, -t668, c_roll * t663);
-        let t670 = mul_add(0.00000000000000006123233995736766, t220, t212);
-        let t671 = s_a2_q4 * t670;
-        let t672 = mul_add(p.a2_q5_origin_z, -t202, t215);
-        let t673 = c_a2_q4 * t672;
-        let t674 = mul_add(c_a2_q4, -t202, t238);
-        let t675 = s_a2_q4 * t202;
-        let t676 = mul_add(
-            0.00000000000000006123233995736766,
-            -t675,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t233, -t201),
-        );
-        let t677 = mul_add(-0.00000000000000006123233995736766, t201, t641) + t675;
-        let t678 = mul_add(p.a2_q4_origin_z, -t676, mul_add(s_a2_q4, -t672, c_a2_q4 * t670));
-        let t679 = mul_add(0.00000000000000006123233995736766, t671 + t673, t216)
-            + mul_add(p.a2_q4_origin_x, -t677, p.a2_q4_origin_z * t674);
-        let t680 = mul_add(p.a2_q4_origin_x, t676, t218 - t671 - t673);
-        let t681 = mul_add(s_a2_q3, -t676, c_a2_q3 * t674);
-        let t682 = s_a2_q2 * t681;
-        let t683 = mul_add(c_a2_q3, t676, s_a2_q3 * t674);
-        let t684 = c_a2_q2 * t683;
-        let t685 = mul_add(s_a2_q3, -t679, c_a2_q3 * t678);
-        let t686 = s_a2_q2 * t685;
-        let t687 = mul_add(p.a2_q3_origin_x, -t677, mul_add(c_a2_q3, t679, s_a2_q3 * t678));
-        let t688 = c_a2_q2 * t687;
-        let t689 = mul_add(p.a2_q3_origin_x, t683, t680);
-        let t690 = mul_add(s_a2_q2, -t683, c_a2_q2 * t681);
-        let t691 = mul_add(0.00000000000000006123233995736766, t682 + t684, -t677);
-        let t692 = mul_add(0.00000000000000006123233995736766, t677, t682) + t684;
-        let t693 = mul_add(0.00000000000000006123233995736766, t689, t686) + t688;
-        let t694 = mul_add(p.a2_q2_origin_z, -t691, mul_add(s_a2_q2, -t687, c_a2_q2 * t685));
-        let t695 = mul_add(
-            p.a2_q2_origin_z,
-            t690,
-            mul_add(0.00000000000000006123233995736766, t686 + t688, -t689),
-        );
-        let t696 = mul_add(s_a2_q1, -t691, c_a2_q1 * t690);
-        let t697 = mul_add(c_a2_q1, t691, s_a2_q1 * t690);
-        let t698 = mul_add(s_a2_q1, -t695, c_a2_q1 * t694)
-            + mul_add(p.a2_mount_z, -t697, p.a2_mount_y * t692);
-        let t699 = mul_add(c_a2_q1, t695, s_a2_q1 * t694)
-            + mul_add(p.a2_mount_x, -t692, p.a2_mount_z * t696);
-        let t700 = t693 + mul_add(p.a2_mount_y, -t696, p.a2_mount_x * t697);
-        let t701 = mul_add(s_pitch, t692, c_pitch * t696);
-        let t702 = mul_add(s_pitch, -t696, c_pitch * t692);
-        let t703 = mul_add(s_roll, -t702, c_roll * t697);
+        let t680 = mul_add(s_a2_q1, -t675, c_a2_q1 * t674);
+        let t681 = mul_add(c_a2_q1, t675, s_a2_q1 * t674);
+        let t682 = mul_add(s_a2_q1, -t679, c_a2_q1 * t678)
+            + mul_add(p.a2_mount_z, -t681, p.a2_mount_y * t676);
+        let t683 = mul_add(c_a2_q1, t679, s_a2_q1 * t678)
+            + mul_add(p.a2_mount_x, -t676, p.a2_mount_z * t680);
+        let t684 = t677 + mul_add(p.a2_mount_y, -t680, p.a2_mount_x * t681);
+        let t685 = mul_add(s_pitch, t676, c_pitch * t680);
+        let t686 = mul_add(s_pitch, -t680, c_pitch * t676);
+        let t687 = mul_add(s_roll, -t686, c_roll * t681);
+        let t688 = mul_add(0.00000000000000006123233995736766, t111, -t149);
+        let t689 = c_a2_q4 * t688;
+        let t690 = t159 + t111;
+        let t691 = mul_add(s_a2_q4, -t688, -c_a2_q4 * t112);
+        let t692 = s_a2_q4 * t112;
+        let t693 = mul_add(0.00000000000000006123233995736766, -(t692 - t689), t690);
+        let t694 = mul_add(0.00000000000000006123233995736766, t690, t692) - t689;
+        let t695 = mul_add(s_a2_q3, -t693, c_a2_q3 * t691);
+        let t696 = s_a2_q2 * t695;
+        let t697 = mul_add(c_a2_q3, t693, s_a2_q3 * t691);
+        let t698 = c_a2_q2 * t697;
+        let t699 = mul_add(s_a2_q2, -t697, c_a2_q2 * t695);
+        let t700 = mul_add(0.00000000000000006123233995736766, t696 + t698, -t694);
+        let t701 = mul_add(0.00000000000000006123233995736766, t694, t696) + t698;
+        let t702 = mul_add(s_a2_q1, -t700, c_a2_q1 * t699);
+        let t703 = mul_add(c_a2_q1, t700, s_a2_q1 * t699);
         let t704 = yaw_dot * t0;
         let t705 = roll_dot * t2;
         let t706 = mul_add(pitch_dot, -w_platform_z, s_pitch * t705);
@@ -9221,7 +9221,7 @@ pub fn forward_dynamics(
             + mul_add(w_platform_z, -t16, w_platform_y * t17);
         let t709 = mul_add(p.a1_mount_z, -t706, p.a1_mount_x * t707)
             + mul_add(w_platform_x, -t17, w_platform_z * t15);
-        let t710 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t706, s_a1_q1 * t704));
+        let t710 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t704, c_a1_q1 * t706));
         let t711 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t706, c_a1_q1 * t704));
         let t712 = mul_add(
             p.a1_q2_origin_z,
@@ -9233,7 +9233,7 @@ pub fn forward_dynamics(
             t19,
             mul_add(p.a1_q2_origin_z, -t710, mul_add(s_a1_q1, -t708, c_a1_q1 * t709)),
         );
-        let t714 = (mul_add(p.a1_mount_y, t706, -p.a1_mount_x * t704)
+        let t714 = (mul_add(p.a1_mount_x, -t704, p.a1_mount_y * t706)
                 + mul_add(w_platform_y, -t15, w_platform_x * t16))
             + mul_add(
                 w_a1_q1_x * w_a1_q1_x,
@@ -9386,7 +9386,7 @@ pub fn forward_dynamics(
             + mul_add(w_platform_z, -t65, w_platform_y * t66);
         let t754 = mul_add(p.a2_mount_z, -t706, p.a2_mount_x * t707)
             + mul_add(w_platform_x, -t66, w_platform_z * t64);
-        let t755 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t706, s_a2_q1 * t704));
+        let t755 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t704, c_a2_q1 * t706));
         let t756 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t706, c_a2_q1 * t704));
         let t757 = mul_add(
             p.a2_q2_origin_z,
@@ -9398,7 +9398,7 @@ pub fn forward_dynamics(
             t68,
             mul_add(p.a2_q2_origin_z, -t755, mul_add(s_a2_q1, -t753, c_a2_q1 * t754)),
         );
-        let t759 = (mul_add(p.a2_mount_y, t706, -p.a2_mount_x * t704)
+        let t759 = (mul_add(p.a2_mount_x, -t704, p.a2_mount_y * t706)
                 + mul_add(w_platform_y, -t64, w_platform_x * t65))
             + mul_add(
                 w_a2_q1_x * w_a2_q1_x,
@@ -9534,33 +9534,33 @@ pub fn forward_dynamics(
                 mul_add(0.00000000000000006123233995736766 * c_a2_q6, t787, -s_a2_q6 * t786),
             ),
         );
-        let t793 = mul_add(w_a1_q2_z, -t114, w_a1_q2_y * t115)
+        let t793 = mul_add(w_a1_q2_z, -t115, w_a1_q2_y * t116)
             + (t719 + mul_add(p.a1_q2_com_y, -t716, p.a1_q2_com_z * t718));
-        let t794 = mul_add(w_a1_q2_x, -t115, w_a1_q2_z * t113)
+        let t794 = mul_add(w_a1_q2_x, -t116, w_a1_q2_z * t114)
             + (t720 + mul_add(p.a1_q2_com_z, -t717, p.a1_q2_com_x * t716));
-        let t795 = mul_add(w_a1_q2_y, -t113, w_a1_q2_x * t114)
+        let t795 = mul_add(w_a1_q2_y, -t114, w_a1_q2_x * t115)
             + (t721 + mul_add(p.a1_q2_com_x, -t718, p.a1_q2_com_y * t717));
         let t796 = mul_add(p.a1_q3_com_z, t35, p.a1_q3_com_y * t33)
             + (t727 + mul_add(p.a1_q3_com_y, -t716, p.a1_q3_com_z * t726));
-        let t797 = mul_add(p.a1_q3_com_y, -t32, w_a1_q3_z * t116)
+        let t797 = mul_add(p.a1_q3_com_y, -t32, w_a1_q3_z * t117)
             + mul_add(p.a1_q3_com_z, -t725, t728);
-        let t798 = mul_add(p.a1_q3_com_z, -t32, -w_a1_q3_y * t116)
+        let t798 = mul_add(p.a1_q3_com_z, -t32, -w_a1_q3_y * t117)
             + mul_add(p.a1_q3_com_y, t725, t724);
         let t799 = mul_add(p.a1_q4_com_z, t45, mul_add(p.a1_q4_com_z, t734, t735));
         let t800 = mul_add(p.a1_q4_com_z, t46, mul_add(p.a1_q4_com_z, -t733, t736));
         let t801 = mul_add(p.a1_q6_com_z, t60, mul_add(p.a1_q6_com_z, t749, t750));
         let t802 = mul_add(p.a1_q6_com_z, t61, mul_add(p.a1_q6_com_z, -t748, t751));
-        let t803 = mul_add(w_a2_q2_z, -t118, w_a2_q2_y * t119)
+        let t803 = mul_add(w_a2_q2_z, -t119, w_a2_q2_y * t120)
             + (t763 + mul_add(p.a2_q2_com_y, -t760, p.a2_q2_com_z * t762));
-        let t804 = mul_add(w_a2_q2_x, -t119, w_a2_q2_z * t117)
+        let t804 = mul_add(w_a2_q2_x, -t120, w_a2_q2_z * t118)
             + (t764 + mul_add(p.a2_q2_com_z, -t761, p.a2_q2_com_x * t760));
-        let t805 = mul_add(w_a2_q2_y, -t117, w_a2_q2_x * t118)
+        let t805 = mul_add(w_a2_q2_y, -t118, w_a2_q2_x * t119)
             + (t765 + mul_add(p.a2_q2_com_x, -t762, p.a2_q2_com_y * t761));
         let t806 = mul_add(p.a2_q3_com_z, t83, p.a2_q3_com_y * t81)
             + (t771 + mul_add(p.a2_q3_com_y, -t760, p.a2_q3_com_z * t770));
-        let t807 = mul_add(p.a2_q3_com_y, -t80, w_a2_q3_z * t120)
+        let t807 = mul_add(p.a2_q3_com_y, -t80, w_a2_q3_z * t121)
             + mul_add(p.a2_q3_com_z, -t769, t772);
-        let t808 = mul_add(p.a2_q3_com_z, -t80, -w_a2_q3_y * t120)
+        let t808 = mul_add(p.a2_q3_com_z, -t80, -w_a2_q3_y * t121)
             + mul_add(p.a2_q3_com_y, t769, t768);
         let t809 = mul_add(p.a2_q4_com_z, t93, mul_add(p.a2_q4_com_z, t778, t779));
         let t810 = mul_add(p.a2_q4_com_z, t94, mul_add(p.a2_q4_com_z, -t777, t780));
@@ -9643,7 +9643,7 @@ pub fn forward_dynamics(
         )
             + mul_add(
                 -t820,
-                t112,
+                t113,
                 mul_add(
                     p.object_inertia_xx,
                     t748,
@@ -9662,7 +9662,7 @@ pub fn forward_dynamics(
         )
             + mul_add(
                 t819,
-                t112,
+                t113,
                 mul_add(
                     p.object_inertia_yy,
                     t749,
@@ -9870,18 +9870,18 @@ pub fn forward_dynamics(
             t23, t24, t25, t26, t28, t29, t30, t31, s_a1_q3, c_a1_q3, t33, t35, t36, t37, t38, t39,
             t40, s_a1_q4, c_a1_q4, t42, t43, t44, t45, t46, t48, t49, t50, s_a1_q5, c_a1_q5, t51,
             t52, t53, s_a1_q6, c_a1_q6, s_a2_q1, c_a2_q1, t69, t70, t74, t75, t76, t85, t86, t96,
-            t97, s_a2_q5, c_a2_q5, t110, t121, t122, t123, t124, t125, t126, t127, t128, t129, t130,
-            t132, t135, t139, t146, t149, t150, t153, t157, t164, t167, t168, t182, t184, t198,
-            t201, t203, t216, t229, t257, t261, t264, t288, t293, t295, t300, t302, t314, t322,
-            t323, t348, t352, t365, t378, t406, t410, t413, t437, t442, t444, t449, t451, t463,
-            t471, t472, t484, t487, t489, t490, t491, t493, t494, t495, t496, t497, t498, t499,
-            t500, t501, t502, t503, t504, t505, t506, t507, t508, t509, t510, t511, t512, t518,
-            t519, t520, t521, t522, t523, t524, t527, t531, t535, t536, t537, t538, t539, t540,
-            t541, t548, t557, t561, t565, t566, t567, t568, t569, t570, t571, t582, t591, t595,
-            t599, t600, t601, t602, t603, t604, t605, t606, t607, t608, t609, t610, t616, t617,
-            t618, t619, t620, t621, t622, t625, t629, t633, t634, t635, t636, t637, t638, t639,
-            t646, t655, t659, t663, t664, t665, t666, t667, t668, t669, t680, t689, t693, t697,
-            t698, t699, t700, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
+            t97, s_a2_q5, c_a2_q5, t110, t122, t123, t124, t125, t126, t127, t128, t129, t143, t146,
+            t148, t149, t164, t167, t169, t182, t195, t223, t227, t230, t254, t259, t261, t266,
+            t268, t280, t288, t289, t301, t316, t320, t333, t346, t374, t378, t381, t405, t410,
+            t412, t417, t419, t431, t439, t440, t452, t455, t457, t458, t459, t461, t462, t463,
+            t464, t465, t466, t467, t468, t469, t470, t471, t472, t473, t474, t475, t476, t477,
+            t478, t479, t480, t486, t487, t488, t489, t490, t491, t492, t495, t499, t503, t504,
+            t505, t506, t507, t508, t509, t516, t525, t529, t533, t534, t535, t536, t537, t538,
+            t539, t550, t559, t563, t567, t568, t569, t570, t571, t572, t573, t576, t580, t587,
+            t588, t589, t590, t591, t592, t593, t594, t600, t601, t602, t603, t604, t605, t606,
+            t609, t613, t617, t618, t619, t620, t621, t622, t623, t630, t639, t643, t647, t648,
+            t649, t650, t651, t652, t653, t664, t673, t677, t681, t682, t683, t684, t685, t686,
+            t687, t690, t694, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
             t732, t733, t734, t737, t741, t742, t743, t793, t794, t795, t796, t797, t798, t799,
             t800, t814, t826, t827, t828, t829, t830, t842, t854, t863, t874, t877, t878, t879,
             t880, t881, t882, t883, t884, t885, t886, t887,
@@ -10072,14 +10072,14 @@ pub fn forward_dynamics(
     let t939 = mul_add(s_pitch, t935, c_pitch * t933);
     let t940 = mul_add(s_pitch, -t933, c_pitch * t935);
     let t941 = mul_add(s_roll, -t940, c_roll * t934);
-    let mut h_0_0 = t490;
+    let mut h_0_0 = t458;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t490;
+    let mut h_1_1 = t458;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t490;
-    let mut h_3_0 = mul_add(c_yaw, -t503, -s_yaw * t495);
-    let mut h_3_1 = mul_add(s_yaw, -t503, c_yaw * t495);
+    let mut h_2_2 = t458;
+    let mut h_3_0 = mul_add(c_yaw, -t471, -s_yaw * t463);
+    let mut h_3_1 = mul_add(s_yaw, -t471, c_yaw * t463);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -10087,131 +10087,131 @@ pub fn forward_dynamics(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t484, t500),
-                c_pitch * mul_add(c_pitch, t489, -t497),
+                -mul_add(s_pitch, -t452, t468),
+                c_pitch * mul_add(c_pitch, t457, -t465),
             ),
-            s_roll * t502,
+            s_roll * t470,
         ),
-        s_roll * t504,
+        s_roll * t472,
     );
-    let mut h_4_0 = -s_yaw * t505;
-    let mut h_4_1 = c_yaw * t505;
-    let mut h_4_2 = t503;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t498, c_pitch * t501), s_roll * t499);
-    let mut h_4_4 = mul_add(s_pitch, t501, c_pitch * t498);
-    let mut h_5_0 = mul_add(s_yaw, t507, c_yaw * t496);
-    let mut h_5_1 = mul_add(c_yaw, -t507, s_yaw * t496);
-    let mut h_5_2 = c_roll * t506;
-    let mut h_5_3 = t504;
-    let mut h_5_4 = t499;
-    let mut h_5_5 = t487;
-    let mut h_6_0 = mul_add(s_yaw, -t512, t508 * t5);
-    let mut h_6_1 = mul_add(c_yaw, t512, t508 * t6);
-    let mut h_6_2 = mul_add(t508, -t7, s_roll * t472);
-    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t509, c_pitch * t511), s_roll * t510);
-    let mut h_6_4 = mul_add(s_pitch, t511, c_pitch * t509);
-    let mut h_6_5 = t510;
-    let mut h_6_6 = t471;
-    let mut h_7_0 = mul_add(s_yaw, -t524, c_yaw * t522);
-    let mut h_7_1 = mul_add(c_yaw, t524, s_yaw * t522);
-    let mut h_7_2 = mul_add(c_roll, t523, s_roll * t518);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t519, c_pitch * t521), s_roll * t520);
-    let mut h_7_4 = mul_add(s_pitch, t521, c_pitch * t519);
-    let mut h_7_5 = t520;
-    let mut h_7_6 = t463;
-    let mut h_7_7 = t437;
-    let mut h_8_0 = mul_add(s_yaw, -t541, c_yaw * t539);
-    let mut h_8_1 = mul_add(c_yaw, t541, s_yaw * t539);
-    let mut h_8_2 = mul_add(c_roll, t540, s_roll * t535);
-    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t536, c_pitch * t538), s_roll * t537);
-    let mut h_8_4 = mul_add(s_pitch, t538, c_pitch * t536);
-    let mut h_8_5 = t537;
-    let mut h_8_6 = t531;
-    let mut h_8_7 = t527;
-    let mut h_8_8 = t410;
-    let mut h_9_0 = mul_add(s_yaw, -t571, c_yaw * t569);
-    let mut h_9_1 = mul_add(c_yaw, t571, s_yaw * t569);
-    let mut h_9_2 = mul_add(c_roll, t570, s_roll * t565);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t566, c_pitch * t568), s_roll * t567);
-    let mut h_9_4 = mul_add(s_pitch, t568, c_pitch * t566);
-    let mut h_9_5 = t567;
-    let mut h_9_6 = t561;
-    let mut h_9_7 = t557;
-    let mut h_9_8 = t548;
-    let mut h_9_9 = t378;
-    let h_10_0 = mul_add(s_yaw, -t605, c_yaw * t603);
-    let h_10_1 = mul_add(c_yaw, t605, s_yaw * t603);
-    let h_10_2 = mul_add(c_roll, t604, s_roll * t599);
-    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t600, c_pitch * t602), s_roll * t601);
-    let mut h_10_4 = mul_add(s_pitch, t602, c_pitch * t600);
-    let mut h_10_5 = t601;
-    let mut h_10_6 = t595;
-    let mut h_10_7 = t591;
-    let mut h_10_8 = t582;
-    let mut h_10_9 = t365;
-    let mut h_10_10 = t348;
-    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t150, c_pitch * t146), s_roll * t149);
-    let h_11_4 = mul_add(c_pitch, t150, s_pitch * t146);
-    let h_11_5 = t149;
-    let h_11_6 = t146;
-    let h_11_7 = t139;
-    let h_11_8 = t139;
-    let h_11_9 = t135;
-    let h_11_10 = t132;
-    let h_11_11 = t130;
-    let mut h_12_0 = mul_add(s_yaw, -t610, t606 * t5);
-    let mut h_12_1 = mul_add(c_yaw, t610, t606 * t6);
-    let mut h_12_2 = mul_add(t606, -t7, s_roll * t323);
-    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t607, c_pitch * t609), s_roll * t608);
-    let mut h_12_4 = mul_add(s_pitch, t609, c_pitch * t607);
-    let mut h_12_5 = t608;
-    let mut h_12_12 = t322;
-    let mut h_13_0 = mul_add(s_yaw, -t622, c_yaw * t620);
-    let mut h_13_1 = mul_add(c_yaw, t622, s_yaw * t620);
-    let mut h_13_2 = mul_add(c_roll, t621, s_roll * t616);
-    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t617, c_pitch * t619), s_roll * t618);
-    let mut h_13_4 = mul_add(s_pitch, t619, c_pitch * t617);
-    let mut h_13_5 = t618;
-    let mut h_13_12 = t314;
-    let mut h_13_13 = t288;
-    let mut h_14_0 = mul_add(s_yaw, -t639, c_yaw * t637);
-    let mut h_14_1 = mul_add(c_yaw, t639, s_yaw * t637);
-    let mut h_14_2 = mul_add(c_roll, t638, s_roll * t633);
-    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t634, c_pitch * t636), s_roll * t635);
-    let mut h_14_4 = mul_add(s_pitch, t636, c_pitch * t634);
-    let mut h_14_5 = t635;
-    let mut h_14_12 = t629;
-    let mut h_14_13 = t625;
-    let mut h_14_14 = t261;
-    let mut h_15_0 = mul_add(s_yaw, -t669, c_yaw * t667);
-    let mut h_15_1 = mul_add(c_yaw, t669, s_yaw * t667);
-    let mut h_15_2 = mul_add(c_roll, t668, s_roll * t663);
-    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t664, c_pitch * t666), s_roll * t665);
-    let mut h_15_4 = mul_add(s_pitch, t666, c_pitch * t664);
-    let mut h_15_5 = t665;
-    let mut h_15_12 = t659;
-    let mut h_15_13 = t655;
-    let mut h_15_14 = t646;
-    let mut h_15_15 = t229;
-    let h_16_0 = mul_add(s_yaw, -t703, c_yaw * t701);
-    let h_16_1 = mul_add(c_yaw, t703, s_yaw * t701);
-    let h_16_2 = mul_add(c_roll, t702, s_roll * t697);
-    let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t698, c_pitch * t700), s_roll * t699);
-    let mut h_16_4 = mul_add(s_pitch, t700, c_pitch * t698);
-    let mut h_16_5 = t699;
-    let mut h_16_12 = t693;
-    let mut h_16_13 = t689;
-    let mut h_16_14 = t680;
-    let mut h_16_15 = t216;
-    let mut h_16_16 = t198;
-    let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t168, c_pitch * t164), s_roll * t167);
-    let h_17_4 = mul_add(c_pitch, t168, s_pitch * t164);
-    let h_17_5 = t167;
-    let h_17_12 = t164;
-    let h_17_13 = t157;
-    let h_17_14 = t157;
-    let h_17_15 = t153;
-    let h_17_16 = t129;
+    let mut h_4_0 = -s_yaw * t473;
+    let mut h_4_1 = c_yaw * t473;
+    let mut h_4_2 = t471;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t466, c_pitch * t469), s_roll * t467);
+    let mut h_4_4 = mul_add(s_pitch, t469, c_pitch * t466);
+    let mut h_5_0 = mul_add(s_yaw, t475, c_yaw * t464);
+    let mut h_5_1 = mul_add(c_yaw, -t475, s_yaw * t464);
+    let mut h_5_2 = c_roll * t474;
+    let mut h_5_3 = t472;
+    let mut h_5_4 = t467;
+    let mut h_5_5 = t455;
+    let mut h_6_0 = mul_add(s_yaw, -t480, t476 * t5);
+    let mut h_6_1 = mul_add(c_yaw, t480, t476 * t6);
+    let mut h_6_2 = mul_add(t476, -t7, s_roll * t440);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t477, c_pitch * t479), s_roll * t478);
+    let mut h_6_4 = mul_add(s_pitch, t479, c_pitch * t477);
+    let mut h_6_5 = t478;
+    let mut h_6_6 = t439;
+    let mut h_7_0 = mul_add(s_yaw, -t492, c_yaw * t490);
+    let mut h_7_1 = mul_add(c_yaw, t492, s_yaw * t490);
+    let mut h_7_2 = mul_add(c_roll, t491, s_roll * t486);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t487, c_pitch * t489), s_roll * t488);
+    let mut h_7_4 = mul_add(s_pitch, t489, c_pitch * t487);
+    let mut h_7_5 = t488;
+    let mut h_7_6 = t431;
+    let mut h_7_7 = t405;
+    let mut h_8_0 = mul_add(s_yaw, -t509, c_yaw * t507);
+    let mut h_8_1 = mul_add(c_yaw, t509, s_yaw * t507);
+    let mut h_8_2 = mul_add(c_roll, t508, s_roll * t503);
+    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t504, c_pitch * t506), s_roll * t505);
+    let mut h_8_4 = mul_add(s_pitch, t506, c_pitch * t504);
+    let mut h_8_5 = t505;
+    let mut h_8_6 = t499;
+    let mut h_8_7 = t495;
+    let mut h_8_8 = t378;
+    let mut h_9_0 = mul_add(s_yaw, -t539, c_yaw * t537);
+    let mut h_9_1 = mul_add(c_yaw, t539, s_yaw * t537);
+    let mut h_9_2 = mul_add(c_roll, t538, s_roll * t533);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t534, c_pitch * t536), s_roll * t535);
+    let mut h_9_4 = mul_add(s_pitch, t536, c_pitch * t534);
+    let mut h_9_5 = t535;
+    let mut h_9_6 = t529;
+    let mut h_9_7 = t525;
+    let mut h_9_8 = t516;
+    let mut h_9_9 = t346;
+    let h_10_0 = mul_add(s_yaw, -t573, c_yaw * t571);
+    let h_10_1 = mul_add(c_yaw, t573, s_yaw * t571);
+    let h_10_2 = mul_add(c_roll, t572, s_roll * t567);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t568, c_pitch * t570), s_roll * t569);
+    let mut h_10_4 = mul_add(s_pitch, t570, c_pitch * t568);
+    let mut h_10_5 = t569;
+    let mut h_10_6 = t563;
+    let mut h_10_7 = t559;
+    let mut h_10_8 = t550;
+    let mut h_10_9 = t333;
+    let mut h_10_10 = t316;
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t588, c_pitch * t587), s_roll * t589);
+    let h_11_4 = mul_add(s_pitch, t587, c_pitch * t588);
+    let h_11_5 = t589;
+    let h_11_6 = t587;
+    let h_11_7 = t580;
+    let h_11_8 = t580;
+    let h_11_9 = t576;
+    let h_11_10 = t301;
+    let h_11_11 = t143;
+    let mut h_12_0 = mul_add(s_yaw, -t594, t590 * t5);
+    let mut h_12_1 = mul_add(c_yaw, t594, t590 * t6);
+    let mut h_12_2 = mul_add(t590, -t7, s_roll * t289);
+    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t591, c_pitch * t593), s_roll * t592);
+    let mut h_12_4 = mul_add(s_pitch, t593, c_pitch * t591);
+    let mut h_12_5 = t592;
+    let mut h_12_12 = t288;
+    let mut h_13_0 = mul_add(s_yaw, -t606, c_yaw * t604);
+    let mut h_13_1 = mul_add(c_yaw, t606, s_yaw * t604);
+    let mut h_13_2 = mul_add(c_roll, t605, s_roll * t600);
+    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t601, c_pitch * t603), s_roll * t602);
+    let mut h_13_4 = mul_add(s_pitch, t603, c_pitch * t601);
+    let mut h_13_5 = t602;
+    let mut h_13_12 = t280;
+    let mut h_13_13 = t254;
+    let mut h_14_0 = mul_add(s_yaw, -t623, c_yaw * t621);
+    let mut h_14_1 = mul_add(c_yaw, t623, s_yaw * t621);
+    let mut h_14_2 = mul_add(c_roll, t622, s_roll * t617);
+    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t618, c_pitch * t620), s_roll * t619);
+    let mut h_14_4 = mul_add(s_pitch, t620, c_pitch * t618);
+    let mut h_14_5 = t619;
+    let mut h_14_12 = t613;
+    let mut h_14_13 = t609;
+    let mut h_14_14 = t227;
+    let mut h_15_0 = mul_add(s_yaw, -t653, c_yaw * t651);
+    let mut h_15_1 = mul_add(c_yaw, t653, s_yaw * t651);
+    let mut h_15_2 = mul_add(c_roll, t652, s_roll * t647);
+    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t648, c_pitch * t650), s_roll * t649);
+    let mut h_15_4 = mul_add(s_pitch, t650, c_pitch * t648);
+    let mut h_15_5 = t649;
+    let mut h_15_12 = t643;
+    let mut h_15_13 = t639;
+    let mut h_15_14 = t630;
+    let mut h_15_15 = t195;
+    let h_16_0 = mul_add(s_yaw, -t687, c_yaw * t685);
+    let h_16_1 = mul_add(c_yaw, t687, s_yaw * t685);
+    let h_16_2 = mul_add(c_roll, t686, s_roll * t681);
+    let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t682, c_pitch * t684), s_roll * t683);
+    let mut h_16_4 = mul_add(s_pitch, t684, c_pitch * t682);
+    let mut h_16_5 = t683;
+    let mut h_16_12 = t677;
+    let mut h_16_13 = t673;
+    let mut h_16_14 = t664;
+    let mut h_16_15 = t182;
+    let mut h_16_16 = t164;
+    let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t702, c_pitch * t701), s_roll * t703);
+    let h_17_4 = mul_add(s_pitch, t701, c_pitch * t702);
+    let h_17_5 = t703;
+    let h_17_12 = t701;
+    let h_17_13 = t694;
+    let h_17_14 = t694;
+    let h_17_15 = t690;
+    let h_17_16 = t149;
     let h_17_17 = p.a2_q6_inertia_zz;
     let inv_d_17 = 1.0 / h_17_17;
     let l_17_16 = h_17_16 * inv_d_17;
@@ -10821,159 +10821,159 @@ pub fn forward_dynamics(
     let inv_d_0 = 1.0 / h_0_0;
     let mut x_0 = -mul_add(s_yaw, -t941, c_yaw * t939) + tau_x;
     let mut x_1 = -mul_add(c_yaw, t941, s_yaw * t939) + tau_y;
-    let mut x_2 = -((-t128 - t126 - t124 - t122) + mul_add(c_roll, t940, s_roll * t934))
-        - mul_add(-p.gravity_z, t490, -t127 - t125 - t123 - t121) + tau_z;
+    let mut x_2 = -((-t129 - t127 - t125 - t123) + mul_add(c_roll, t940, s_roll * t934))
+        - mul_add(-p.gravity_z, t458, -t128 - t126 - t124 - t122) + tau_z;
     let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t936, c_pitch * t938), s_roll * t937)
         + tau_yaw;
     let mut x_4 = -((mul_add(
                 p.front_left_point_z * t4,
-                t122,
+                t123,
                 mul_add(
                     p.front_right_point_z * t4,
-                    t124,
-                    mul_add(p.rear_left_point_z * t4, t126, p.rear_right_point_z * t4 * t128),
+                    t125,
+                    mul_add(p.rear_left_point_z * t4, t127, p.rear_right_point_z * t4 * t129),
                 ),
             )
                 - mul_add(
                     c_roll * p.rear_left_point_y,
-                    t126,
+                    t127,
                     mul_add(
                         p.rear_left_point_x * t8,
-                        t126,
+                        t127,
                         mul_add(
                             c_roll * p.rear_right_point_y,
-                            t128,
-                            p.rear_right_point_x * t8 * t128,
+                            t129,
+                            p.rear_right_point_x * t8 * t129,
                         ),
                     ),
                 )
                 - mul_add(
                     c_roll * p.front_left_point_y,
-                    t122,
+                    t123,
                     mul_add(
                         p.front_left_point_x * t8,
-                        t122,
+                        t123,
                         mul_add(
                             c_roll * p.front_right_point_y,
-                            t124,
-                            p.front_right_point_x * t8 * t124,
+                            t125,
+                            p.front_right_point_x * t8 * t125,
                         ),
                     ),
                 ))
             + mul_add(s_pitch, t938, c_pitch * t936))
-        - (-mul_add(t496, -t1, p.gravity_z * t493)
+        - (-mul_add(t464, -t1, p.gravity_z * t461)
                 + mul_add(
                     s_roll,
                     -(mul_add(
                             s_pitch * p.front_left_point_x,
-                            t121,
+                            t122,
                             mul_add(
                                 s_pitch * p.front_right_point_x,
-                                t123,
+                                t124,
                                 mul_add(
                                     s_pitch * p.rear_left_point_x,
-                                    t125,
-                                    s_pitch * p.rear_right_point_x * t127,
+                                    t126,
+                                    s_pitch * p.rear_right_point_x * t128,
                                 ),
                             ),
                         )
                             - mul_add(
                                 c_pitch * p.front_left_point_z,
-                                t121,
+                                t122,
                                 mul_add(
                                     c_pitch * p.front_right_point_z,
-                                    t123,
+                                    t124,
                                     mul_add(
                                         c_pitch * p.rear_left_point_z,
-                                        t125,
-                                        c_pitch * p.rear_right_point_z * t127,
+                                        t126,
+                                        c_pitch * p.rear_right_point_z * t128,
                                     ),
                                 ),
                             )),
                     c_roll * mul_add(
                         p.front_left_point_y,
-                        -t121,
+                        -t122,
                         mul_add(
                             p.front_right_point_y,
-                            -t123,
-                            mul_add(p.rear_left_point_y, -t125, -p.rear_right_point_y * t127),
+                            -t124,
+                            mul_add(p.rear_left_point_y, -t126, -p.rear_right_point_y * t128),
                         ),
                     ),
                 ))
         + tau_roll;
     let mut x_5 = -((mul_add(
                 p.rear_left_point_z * t7,
-                t126,
+                t127,
                 mul_add(
                     p.rear_left_point_x * t3,
-                    t126,
-                    mul_add(p.rear_right_point_z * t7, t128, p.rear_right_point_x * t3 * t128),
+                    t127,
+                    mul_add(p.rear_right_point_z * t7, t129, p.rear_right_point_x * t3 * t129),
                 ),
             )
                 + mul_add(
                     p.front_left_point_z * t7,
-                    t122,
+                    t123,
                     mul_add(
                         p.front_left_point_x * t3,
-                        t122,
+                        t123,
                         mul_add(
                             p.front_right_point_z * t7,
-                            t124,
-                            p.front_right_point_x * t3 * t124,
+                            t125,
+                            p.front_right_point_x * t3 * t125,
                         ),
                     ),
                 ))
             + t937)
-        - (-mul_add(t12, -t494, -t13 * t491)
+        - (-mul_add(t12, -t462, -t13 * t459)
                 + mul_add(
                     s_pitch,
                     -mul_add(
                         c_roll * p.front_left_point_z,
-                        -t121,
+                        -t122,
                         mul_add(
                             c_roll * p.front_right_point_z,
-                            -t123,
+                            -t124,
                             mul_add(
                                 c_roll * p.rear_left_point_z,
-                                -t125,
-                                -c_roll * p.rear_right_point_z * t127,
+                                -t126,
+                                -c_roll * p.rear_right_point_z * t128,
                             ),
                         ),
                     ),
                     c_pitch * mul_add(
                         c_roll * p.front_left_point_x,
-                        t121,
+                        t122,
                         mul_add(
                             c_roll * p.front_right_point_x,
-                            t123,
+                            t124,
                             mul_add(
                                 c_roll * p.rear_left_point_x,
-                                t125,
-                                c_roll * p.rear_right_point_x * t127,
+                                t126,
+                                c_roll * p.rear_right_point_x * t128,
                             ),
                         ),
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = -t930 + mul_add(t20, -t451, t21 * t449) + tau_a1_q1;
-    let mut x_7 = -t924 + mul_add(t25, -t444, t26 * t442) + tau_a1_q2;
-    let mut x_8 = -t913 + mul_add(t37, -t413, t38 * t406) + tau_a1_q3;
-    let mut x_9 = -t904 + mul_add(t49, -t184, -t48 * t352) + tau_a1_q4;
+    let mut x_6 = -t930 + mul_add(t20, -t419, t21 * t417) + tau_a1_q1;
+    let mut x_7 = -t924 + mul_add(t25, -t412, t26 * t410) + tau_a1_q2;
+    let mut x_8 = -t913 + mul_add(t37, -t381, t38 * t374) + tau_a1_q3;
+    let mut x_9 = -t904 + mul_add(t49, -t148, -t48 * t320) + tau_a1_q4;
     let mut x_10 = mul_add(
         mul_add(
             0.00000000000000006123233995736766 * t49,
             s_a1_q5,
             mul_add(mul_add(0.00000000000000006123233995736766, t28, t38), s_a1_q5, t48 * c_a1_q5),
         ),
-        -t182,
+        -t146,
         -t892,
     )
         + tau_a1_q5;
     let mut x_11 = -t830 + tau_a1_q6;
-    let mut x_12 = -t880 + mul_add(t69, -t302, t70 * t300) + tau_a2_q1;
-    let mut x_13 = -t874 + mul_add(t74, -t295, t75 * t293) + tau_a2_q2;
-    let mut x_14 = -t863 + mul_add(t85, -t264, t86 * t257) + tau_a2_q3;
-    let mut x_15 = -t854 + mul_add(t97, -t201, -t96 * t203) + tau_a2_q4;
+    let mut x_12 = -t880 + mul_add(t69, -t268, t70 * t266) + tau_a2_q1;
+    let mut x_13 = -t874 + mul_add(t74, -t261, t75 * t259) + tau_a2_q2;
+    let mut x_14 = -t863 + mul_add(t85, -t230, t86 * t223) + tau_a2_q3;
+    let mut x_15 = -t854 + mul_add(t97, -t167, -t96 * t169) + tau_a2_q4;
     let mut x_16 = mul_add(
         mul_add(
             0.00000000000000006123233995736766 * t97,
@@ -11266,17 +11266,17 @@ pub fn forward_dynamics_and_factor(
         t25, t26, t28, t29, t30, t31, s_a1_q3, c_a1_q3, t33, t35, t36, t37, t38, t39, t40, s_a1_q4,
         c_a1_q4, t42, t43, t44, t45, t46, t48, t49, t50, s_a1_q5, c_a1_q5, t51, t52, t53, s_a1_q6,
         c_a1_q6, s_a2_q1, c_a2_q1, t69, t70, t74, t75, t76, t85, t86, t96, t97, s_a2_q5, c_a2_q5,
-        t110, t121, t122, t123, t124, t125, t126, t127, t128, t129, t130, t132, t135, t139, t146,
-        t149, t150, t153, t157, t164, t167, t168, t182, t184, t198, t201, t203, t216, t229, t257,
-        t261, t264, t288, t293, t295, t300, t302, t314, t322, t323, t348, t352, t365, t378, t406,
-        t410, t413, t437, t442, t444, t449, t451, t463, t471, t472, t484, t487, t489, t490, t491,
-        t493, t494, t495, t496, t497, t498, t499, t500, t501, t502, t503, t504, t505, t506, t507,
-        t508, t509, t510, t511, t512, t518, t519, t520, t521, t522, t523, t524, t527, t531, t535,
-        t536, t537, t538, t539, t540, t541, t548, t557, t561, t565, t566, t567, t568, t569, t570,
-        t571, t582, t591, t595, t599, t600, t601, t602, t603, t604, t605, t606, t607, t608, t609,
-        t610, t616, t617, t618, t619, t620, t621, t622, t625, t629, t633, t634, t635, t636, t637,
-        t638, t639, t646, t655, t659, t663, t664, t665, t666, t667, t668, t669, t680, t689, t693,
-        t697, t698, t699, t700, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
+        t110, t122, t123, t124, t125, t126, t127, t128, t129, t143, t146, t148, t149, t164, t167,
+        t169, t182, t195, t223, t227, t230, t254, t259, t261, t266, t268, t280, t288, t289, t301,
+        t316, t320, t333, t346, t374, t378, t381, t405, t410, t412, t417, t419, t431, t439, t440,
+        t452, t455, t457, t458, t459, t461, t462, t463, t464, t465, t466, t467, t468, t469, t470,
+        t471, t472, t473, t474, t475, t476, t477, t478, t479, t480, t486, t487, t488, t489, t490,
+        t491, t492, t495, t499, t503, t504, t505, t506, t507, t508, t509, t516, t525, t529, t533,
+        t534, t535, t536, t537, t538, t539, t550, t559, t563, t567, t568, t569, t570, t571, t572,
+        t573, t576, t580, t587, t588, t589, t590, t591, t592, t593, t594, t600, t601, t602, t603,
+        t604, t605, t606, t609, t613, t617, t618, t619, t620, t621, t622, t623, t630, t639, t643,
+        t647, t648, t649, t650, t651, t652, t653, t664, t673, t677, t681, t682, t683, t684, t685,
+        t686, t687, t690, t694, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
         t732, t733, t734, t737, t741, t742, t743, t793, t794, t795, t796, t797, t798, t799, t800,
         t814, t826, t827, t828, t829, t830, t842, t854, t863, t874, t877, t878, t879, t880, t881,
         t882, t883, t884, t885, t886, t887,
@@ -11609,24 +11609,25 @@ pub fn forward_dynamics_and_factor(
         let t108 = c_a2_q6 * p.a2_q6_mass;
         let t109 = s_a2_q6 * p.a2_q6_mass;
         let t110 = p.a2_q6_mass * p.a2_q6_com_z;
-        let t111 = s_a2_q5 * p.a2_q6_inertia_zz;
-        let t112 = p.object_mass * p.object_com_z;
-        let t113 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
-        let t114 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
-        let t115 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
-        let t116 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
-        let t117 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
-        let t118 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
-        let t119 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
-        let t120 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
-        let t121 = p.front_left_stiffness * (-(z
+        let t111 = c_a2_q5 * p.a2_q6_inertia_zz;
+        let t112 = s_a2_q5 * p.a2_q6_inertia_zz;
+        let t113 = p.object_mass * p.object_com_z;
+        let t114 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+        let t115 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+        let t116 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+        let t117 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+        let t118 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+        let t119 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+        let t120 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+        let t121 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
+        let t122 = p.front_left_stiffness * (-(z
                     + mul_add(
                         p.front_left_point_x,
                         -t7,
                         mul_add(p.front_left_point_z, t3, s_roll * p.front_left_point_y),
                     ))
                 + p.front_left_free_length + h_front_left);
-        let t122 = p.front_left_damping * (hd_front_left
+        let t123 = p.front_left_damping * (hd_front_left
                 - (z_dot
                         + (mul_add(
                                 p.front_left_point_y,
@@ -11642,14 +11643,14 @@ pub fn forward_dynamics_and_factor(
                                     -t8,
                                     pitch_dot * p.front_left_point_x * t3,
                                 ))));
-        let t123 = p.front_right_stiffness * (-(z
+        let t124 = p.front_right_stiffness * (-(z
                     + mul_add(
                         p.front_right_point_x,
                         -t7,
                         mul_add(p.front_right_point_z, t3, s_roll * p.front_right_point_y),
                     ))
                 + p.front_right_free_length + h_front_right);
-        let t124 = p.front_right_damping * (hd_front_right
+        let t125 = p.front_right_damping * (hd_front_right
                 - (z_dot
                         + (mul_add(
                                 p.front_right_point_y,
@@ -11665,14 +11666,14 @@ pub fn forward_dynamics_and_factor(
                                     -t8,
                                     pitch_dot * p.front_right_point_x * t3,
                                 ))));
-        let t125 = p.rear_left_stiffness * (-(z
+        let t126 = p.rear_left_stiffness * (-(z
                     + mul_add(
                         p.rear_left_point_x,
                         -t7,
                         mul_add(p.rear_left_point_z, t3, s_roll * p.rear_left_point_y),
                     ))
                 + p.rear_left_free_length + h_rear_left);
-        let t126 = p.rear_left_damping * (hd_rear_left
+        let t127 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
                         + (mul_add(
                                 p.rear_left_point_y,
@@ -11688,14 +11689,14 @@ pub fn forward_dynamics_and_factor(
                                     -t8,
                                     pitch_dot * p.rear_left_point_x * t3,
                                 ))));
-        let t127 = p.rear_right_stiffness * (-(z
+        let t128 = p.rear_right_stiffness * (-(z
                     + mul_add(
                         p.rear_right_point_x,
                         -t7,
                         mul_add(p.rear_right_point_z, t3, s_roll * p.rear_right_point_y),
                     ))
                 + p.rear_right_free_length + h_rear_right);
-        let t128 = p.rear_right_damping * (hd_rear_right
+        let t129 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
                         + (mul_add(
                                 p.rear_right_point_y,
@@ -11711,923 +11712,922 @@ pub fn forward_dynamics_and_factor(
                                     -t8,
                                     pitch_dot * p.rear_right_point_x * t3,
                                 ))));
-        let t129 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
-        let t130 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-        let t131 = s_a1_q5 * t130;
-        let t132 = 0.00000000000000006123233995736766 * t130;
-        let t133 = 0.000000000000000000000000000000003749399456654644 * t130;
-        let t134 = c_a1_q5 * t130;
-        let t135 = t133 + t134;
-        let t136 = mul_add(0.00000000000000006123233995736766, t134, -t132);
-        let t137 = c_a1_q4 * t136;
-        let t138 = s_a1_q4 * t131;
-        let t139 = mul_add(0.00000000000000006123233995736766, t135, -t137) + t138;
-        let t140 = mul_add(0.00000000000000006123233995736766, t137 - t138, t135);
-        let t141 = mul_add(s_a1_q4, -t136, -c_a1_q4 * t131);
-        let t142 = mul_add(s_a1_q3, t141, c_a1_q3 * t140);
-        let t143 = c_a1_q2 * t142;
-        let t144 = mul_add(s_a1_q3, -t140, c_a1_q3 * t141);
-        let t145 = s_a1_q2 * t144;
-        let t146 = mul_add(0.00000000000000006123233995736766, t139, t143) + t145;
-        let t147 = mul_add(0.00000000000000006123233995736766, t143 + t145, -t139);
-        let t148 = mul_add(s_a1_q2, -t142, c_a1_q2 * t144);
-        let t149 = mul_add(s_a1_q1, t148, c_a1_q1 * t147);
-        let t150 = mul_add(s_a1_q1, -t147, c_a1_q1 * t148);
-        let t151 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
-        let t152 = c_a2_q5 * p.a2_q6_inertia_zz;
-        let t153 = t151 + t152;
-        let t154 = mul_add(0.00000000000000006123233995736766, t152, -t129);
-        let t155 = c_a2_q4 * t154;
-        let t156 = s_a2_q4 * t111;
-        let t157 = mul_add(0.00000000000000006123233995736766, t153, -t155) + t156;
-        let t158 = mul_add(0.00000000000000006123233995736766, t155 - t156, t153);
-        let t159 = mul_add(s_a2_q4, -t154, -c_a2_q4 * t111);
-        let t160 = mul_add(s_a2_q3, t159, c_a2_q3 * t158);
-        let t161 = c_a2_q2 * t160;
-        let t162 = mul_add(s_a2_q3, -t158, c_a2_q3 * t159);
-        let t163 = s_a2_q2 * t162;
-        let t164 = mul_add(0.00000000000000006123233995736766, t157, t161) + t163;
-        let t165 = mul_add(0.00000000000000006123233995736766, t161 + t163, -t157);
-        let t166 = mul_add(s_a2_q2, -t160, c_a2_q2 * t162);
-        let t167 = mul_add(s_a2_q1, t166, c_a2_q1 * t165);
-        let t168 = mul_add(s_a2_q1, -t165, c_a2_q1 * t166);
-        let t169 = p.a1_q2_mass * mul_add(
+        let t130 = p.a1_q2_mass * mul_add(
             p.a1_q2_com_z,
             p.a1_q2_com_z,
             mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
         );
-        let t170 = p.a1_q3_mass * mul_add(
+        let t131 = p.a1_q3_mass * mul_add(
             p.a1_q3_com_z,
             p.a1_q3_com_z,
             p.a1_q3_com_y * p.a1_q3_com_y,
         );
-        let t171 = p.a1_q4_com_z * t50;
-        let t172 = p.a1_q6_com_z * t62;
-        let t173 = p.a2_q2_mass * mul_add(
+        let t132 = p.a1_q4_com_z * t50;
+        let t133 = p.a1_q6_com_z * t62;
+        let t134 = p.a2_q2_mass * mul_add(
             p.a2_q2_com_z,
             p.a2_q2_com_z,
             mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
         );
-        let t174 = p.a2_q3_mass * mul_add(
+        let t135 = p.a2_q3_mass * mul_add(
             p.a2_q3_com_z,
             p.a2_q3_com_z,
             p.a2_q3_com_y * p.a2_q3_com_y,
         );
-        let t175 = p.a2_q4_com_z * t98;
-        let t176 = p.a2_q6_com_z * t110;
-        let t177 = p.a2_q6_inertia_xx + t176;
-        let t178 = p.a2_q6_inertia_yy + t176;
-        let t179 = p.object_com_z * t112;
-        let t180 = (p.a1_q6_inertia_xx + t172) + (p.object_inertia_xx + t179);
-        let t181 = (p.a1_q6_inertia_yy + t172) + (p.object_inertia_yy + t179);
-        let t182 = t112 + t62;
-        let t183 = c_a1_q5 * t182;
-        let t184 = s_a1_q5 * t182;
-        let t185 = t177 * t104;
-        let t186 = t178 * t104;
-        let t187 = 0.00000000000000006123233995736766 * (t185 - t186);
-        let t188 = -t185 + t186;
-        let t189 = s_a2_q5 * t188;
-        let t190 = t177 * t103;
-        let t191 = t178 * t102;
-        let t192 = mul_add(0.00000000000000006123233995736766, -(t190 + t191), t129);
-        let t193 = c_a2_q5 * t192;
-        let t194 = p.a2_q5_inertia_xx + mul_add(t178, t103, t177 * t102);
-        let t195 = s_a2_q5 * t194;
-        let t196 = p.a2_q5_inertia_yy
+        let t136 = p.a2_q4_com_z * t98;
+        let t137 = p.a2_q6_com_z * t110;
+        let t138 = p.a2_q6_inertia_xx + t137;
+        let t139 = p.a2_q6_inertia_yy + t137;
+        let t140 = p.object_com_z * t113;
+        let t141 = (p.a1_q6_inertia_xx + t133) + (p.object_inertia_xx + t140);
+        let t142 = (p.a1_q6_inertia_yy + t133) + (p.object_inertia_yy + t140);
+        let t143 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+        let t144 = c_a1_q5 * t143;
+        let t145 = s_a1_q5 * t143;
+        let t146 = t62 + t113;
+        let t147 = c_a1_q5 * t146;
+        let t148 = s_a1_q5 * t146;
+        let t149 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
+        let t150 = t138 * t104;
+        let t151 = t139 * t104;
+        let t152 = 0.00000000000000006123233995736766 * (t150 - t151);
+        let t153 = -t150 + t151;
+        let t154 = s_a2_q5 * t153;
+        let t155 = t138 * t103;
+        let t156 = t139 * t102;
+        let t157 = mul_add(0.00000000000000006123233995736766, -(t155 + t156), t149);
+        let t158 = c_a2_q5 * t157;
+        let t159 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
+        let t160 = p.a2_q5_inertia_xx + mul_add(t139, t103, t138 * t102);
+        let t161 = s_a2_q5 * t160;
+        let t162 = p.a2_q5_inertia_yy
             + mul_add(
                 0.000000000000000000000000000000003749399456654644,
-                mul_add(t178, t102, t177 * t103),
+                mul_add(t139, t102, t138 * t103),
                 p.a2_q6_inertia_zz,
             );
-        let t197 = c_a2_q5 * t196;
-        let t198 = p.a2_q5_inertia_zz + (t151 + t190 + t191);
-        let t199 = p.a2_q5_mass + p.a2_q6_mass;
-        let t200 = p.a2_q5_origin_z * t199;
-        let t201 = s_a2_q5 * t110;
-        let t202 = c_a2_q5 * t110;
-        let t203 = -0.00000000000000006123233995736766 * (t110 - t202);
-        let t204 = c_a2_q4 * t203;
-        let t205 = mul_add(0.000000000000000000000000000000003749399456654644, t110, t202);
-        let t206 = s_a2_q5 * t187;
-        let t207 = mul_add(c_a2_q5, t194, -t206);
-        let t208 = s_a2_q5 * t207;
-        let t209 = c_a2_q5 * t187;
-        let t210 = mul_add(s_a2_q5, -t196, t209);
-        let t211 = c_a2_q5 * t210;
-        let t212 = mul_add(s_a2_q5, -t192, c_a2_q5 * t188);
-        let t213 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t209 + t195, -t188);
-        let t214 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t206 + t197, -t192);
-        let t215 = mul_add(0.00000000000000006123233995736766, t189 + t193, -t198);
-        let t216 = mul_add(0.00000000000000006123233995736766, t198, t189) + t193;
-        let t217 = mul_add(0.00000000000000006123233995736766, t208 + t211, -t212);
-        let t218 = 0.00000000000000006123233995736766 * t216;
-        let t219 = mul_add(2.0 * p.a2_q5_origin_z, t205, p.a2_q5_origin_z * t200);
-        let t220 = p.a2_q5_origin_z * t201;
-        let t221 = (mul_add(0.00000000000000006123233995736766, t212, t208) + t211) + t220;
-        let t222 = s_a2_q4 * t221;
-        let t223 = mul_add(
+        let t163 = c_a2_q5 * t162;
+        let t164 = p.a2_q5_inertia_zz + (t159 + t155 + t156);
+        let t165 = p.a2_q5_mass + p.a2_q6_mass;
+        let t166 = p.a2_q5_origin_z * t165;
+        let t167 = s_a2_q5 * t110;
+        let t168 = c_a2_q5 * t110;
+        let t169 = -0.00000000000000006123233995736766 * (t110 - t168);
+        let t170 = c_a2_q4 * t169;
+        let t171 = mul_add(0.000000000000000000000000000000003749399456654644, t110, t168);
+        let t172 = s_a2_q5 * t152;
+        let t173 = mul_add(c_a2_q5, t160, -t172);
+        let t174 = s_a2_q5 * t173;
+        let t175 = c_a2_q5 * t152;
+        let t176 = mul_add(s_a2_q5, -t162, t175);
+        let t177 = c_a2_q5 * t176;
+        let t178 = mul_add(s_a2_q5, -t157, c_a2_q5 * t153);
+        let t179 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t175 + t161, -t153);
+        let t180 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t172 + t163, -t157);
+        let t181 = mul_add(0.00000000000000006123233995736766, t154 + t158, -t164);
+        let t182 = mul_add(0.00000000000000006123233995736766, t164, t154) + t158;
+        let t183 = mul_add(0.00000000000000006123233995736766, t174 + t177, -t178);
+        let t184 = 0.00000000000000006123233995736766 * t182;
+        let t185 = mul_add(2.0 * p.a2_q5_origin_z, t171, p.a2_q5_origin_z * t166);
+        let t186 = p.a2_q5_origin_z * t167;
+        let t187 = (mul_add(0.00000000000000006123233995736766, t178, t174) + t177) + t186;
+        let t188 = s_a2_q4 * t187;
+        let t189 = mul_add(
             p.a2_q5_origin_z,
-            -t203,
-            mul_add(0.00000000000000006123233995736766, t215, t213) + t214,
+            -t169,
+            mul_add(0.00000000000000006123233995736766, t181, t179) + t180,
         );
-        let t224 = c_a2_q4 * t223;
-        let t225 = (p.a2_q4_inertia_xx + t175) + (mul_add(s_a2_q5, -t210, c_a2_q5 * t207) + t219);
-        let t226 = s_a2_q4 * t225;
-        let t227 = (p.a2_q4_inertia_yy + t175)
-            + (mul_add(0.00000000000000006123233995736766, t213 + t214, -t215) + t219);
-        let t228 = c_a2_q4 * t227;
-        let t229 = p.a2_q4_inertia_zz
+        let t190 = c_a2_q4 * t189;
+        let t191 = (p.a2_q4_inertia_xx + t136) + (mul_add(s_a2_q5, -t176, c_a2_q5 * t173) + t185);
+        let t192 = s_a2_q4 * t191;
+        let t193 = (p.a2_q4_inertia_yy + t136)
+            + (mul_add(0.00000000000000006123233995736766, t179 + t180, -t181) + t185);
+        let t194 = c_a2_q4 * t193;
+        let t195 = p.a2_q4_inertia_zz
             + mul_add(
                 c_a2_q5,
-                mul_add(0.00000000000000006123233995736766, t192, t206) + t197,
+                mul_add(0.00000000000000006123233995736766, t157, t172) + t163,
                 mul_add(
                     s_a2_q5,
-                    mul_add(0.00000000000000006123233995736766, t188, t209) + t195,
-                    t218,
+                    mul_add(0.00000000000000006123233995736766, t153, t175) + t161,
+                    t184,
                 ),
             );
-        let t230 = p.a2_q4_mass + t199;
-        let t231 = p.a2_q4_origin_x * t230;
-        let t232 = t98 + (t205 + t200);
-        let t233 = c_a2_q4 * t201;
-        let t234 = s_a2_q4 * t203;
-        let t235 = -t233 - t234;
-        let t236 = s_a2_q4 * t201;
-        let t237 = t236 - t204;
-        let t238 = 0.00000000000000006123233995736766 * t236;
-        let t239 = mul_add(0.00000000000000006123233995736766, t204, t232 - t238);
-        let t240 = mul_add(0.00000000000000006123233995736766, t232, t237);
-        let t241 = s_a2_q4 * t217;
-        let t242 = mul_add(c_a2_q4, t225, -t241);
-        let t243 = s_a2_q4 * t242;
-        let t244 = c_a2_q4 * t217;
-        let t245 = mul_add(s_a2_q4, -t227, t244);
-        let t246 = c_a2_q4 * t245;
-        let t247 = mul_add(s_a2_q4, -t223, c_a2_q4 * t221);
-        let t248 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t244 + t226, t221);
-        let t249 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t241 + t228, t223);
-        let t250 = mul_add(0.00000000000000006123233995736766, t222 + t224, t229);
-        let t251 = mul_add(0.00000000000000006123233995736766, t229, -t222) - t224;
-        let t252 = p.a2_q4_origin_x * t235;
-        let t253 = p.a2_q4_origin_z * t240;
-        let t254 = mul_add(
+        let t196 = p.a2_q4_mass + t165;
+        let t197 = p.a2_q4_origin_x * t196;
+        let t198 = t98 + (t171 + t166);
+        let t199 = c_a2_q4 * t167;
+        let t200 = s_a2_q4 * t169;
+        let t201 = -t199 - t200;
+        let t202 = s_a2_q4 * t167;
+        let t203 = t202 - t170;
+        let t204 = 0.00000000000000006123233995736766 * t202;
+        let t205 = mul_add(0.00000000000000006123233995736766, t170, t198 - t204);
+        let t206 = mul_add(0.00000000000000006123233995736766, t198, t203);
+        let t207 = s_a2_q4 * t183;
+        let t208 = mul_add(c_a2_q4, t191, -t207);
+        let t209 = s_a2_q4 * t208;
+        let t210 = c_a2_q4 * t183;
+        let t211 = mul_add(s_a2_q4, -t193, t210);
+        let t212 = c_a2_q4 * t211;
+        let t213 = mul_add(s_a2_q4, -t189, c_a2_q4 * t187);
+        let t214 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t210 + t192, t187);
+        let t215 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t207 + t194, t189);
+        let t216 = mul_add(0.00000000000000006123233995736766, t188 + t190, t195);
+        let t217 = mul_add(0.00000000000000006123233995736766, t195, -t188) - t190;
+        let t218 = p.a2_q4_origin_x * t201;
+        let t219 = p.a2_q4_origin_z * t206;
+        let t220 = mul_add(
             2.0,
-            t252 + t253,
-            t230 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t89),
+            t218 + t219,
+            t196 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t89),
         );
-        let t255 = mul_add(
+        let t221 = mul_add(
             p.a2_q4_origin_x,
-            -t239,
-            mul_add(0.00000000000000006123233995736766, t243 + t246, t247),
+            -t205,
+            mul_add(0.00000000000000006123233995736766, t209 + t212, t213),
         );
-        let t256 = mul_add(
+        let t222 = mul_add(
             p.a2_q4_origin_z,
-            -t235,
+            -t201,
             mul_add(
                 p.a2_q4_origin_x,
-                -t240,
+                -t206,
                 mul_add(
                     p.a2_q4_origin_z,
-                    -t231,
-                    mul_add(0.00000000000000006123233995736766, t247, -t243) - t246,
+                    -t197,
+                    mul_add(0.00000000000000006123233995736766, t213, -t209) - t212,
                 ),
             ),
         );
-        let t257 = t235 + t231;
-        let t258 = (p.a2_q3_inertia_xx + t174)
+        let t223 = t201 + t197;
+        let t224 = (p.a2_q3_inertia_xx + t135)
             + (mul_add(
                     2.0,
-                    -t252,
-                    mul_add(p.a2_q4_origin_x, -t231, mul_add(s_a2_q4, -t245, c_a2_q4 * t242)),
+                    -t218,
+                    mul_add(p.a2_q4_origin_x, -t197, mul_add(s_a2_q4, -t211, c_a2_q4 * t208)),
                 )
-                    + t254);
-        let t259 = (mul_add(p.a2_q3_com_y, -t87, p.a2_q3_inertia_yy) + t174)
-            + (mul_add(0.00000000000000006123233995736766, t248 + t249, t250) + t254);
-        let t260 = mul_add(
+                    + t220);
+        let t225 = mul_add(p.a2_q3_com_y, -t87, p.a2_q3_inertia_yy + t135)
+            + (mul_add(0.00000000000000006123233995736766, t214 + t215, t216) + t220);
+        let t226 = mul_add(
             -p.a2_q3_com_z,
             t87,
             mul_add(
                 p.a2_q4_origin_z,
-                -t239,
-                mul_add(0.00000000000000006123233995736766, t250, -t248) - t249,
+                -t205,
+                mul_add(0.00000000000000006123233995736766, t216, -t214) - t215,
             ),
         );
-        let t261 = mul_add(p.a2_q3_com_z, -t88, p.a2_q3_inertia_zz + t174)
+        let t227 = mul_add(p.a2_q3_com_z, -t88, p.a2_q3_inertia_zz + t135)
             + (mul_add(
                     2.0,
-                    -t253,
+                    -t219,
                     mul_add(
-                        t230,
+                        t196,
                         -t89,
                         mul_add(
                             c_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t223, -t241) - t228),
+                            -(mul_add(0.00000000000000006123233995736766, t189, -t207) - t194),
                             mul_add(
                                 s_a2_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t221, -t244) - t226),
-                                0.00000000000000006123233995736766 * t251,
+                                -(mul_add(0.00000000000000006123233995736766, t187, -t210) - t192),
+                                0.00000000000000006123233995736766 * t217,
                             ),
                         ),
                     ),
                 )
-                    + t254);
-        let t262 = p.a2_q3_mass + t230;
-        let t263 = p.a2_q3_origin_x * t262;
-        let t264 = t87 + t239;
-        let t265 = t88 + mul_add(p.a2_q4_origin_z, t230, t240);
-        let t266 = mul_add(s_a2_q3, -t264, c_a2_q3 * t257);
-        let t267 = c_a2_q2 * t266;
-        let t268 = mul_add(c_a2_q3, t264, s_a2_q3 * t257);
-        let t269 = s_a2_q3 * t255;
-        let t270 = mul_add(c_a2_q3, t258, -t269);
-        let t271 = c_a2_q3 * t255;
-        let t272 = mul_add(s_a2_q3, -t259, t271);
-        let t273 = mul_add(s_a2_q3, -t260, c_a2_q3 * t256);
-        let t274 = s_a2_q2 * t273;
-        let t275 = mul_add(c_a2_q3, t260, s_a2_q3 * t256);
-        let t276 = c_a2_q2 * t275;
-        let t277 = p.a2_q3_origin_x * t266;
-        let t278 = mul_add(2.0, t277, p.a2_q3_origin_x * t263);
-        let t279 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t173)
-            + mul_add(s_a2_q3, -t272, c_a2_q3 * t270);
-        let t280 = s_a2_q2 * t279;
-        let t281 = mul_add(
+                    + t220);
+        let t228 = p.a2_q3_mass + t196;
+        let t229 = p.a2_q3_origin_x * t228;
+        let t230 = t87 + t205;
+        let t231 = t88 + mul_add(p.a2_q4_origin_z, t196, t206);
+        let t232 = mul_add(s_a2_q3, -t230, c_a2_q3 * t223);
+        let t233 = c_a2_q2 * t232;
+        let t234 = mul_add(c_a2_q3, t230, s_a2_q3 * t223);
+        let t235 = s_a2_q3 * t221;
+        let t236 = mul_add(c_a2_q3, t224, -t235);
+        let t237 = c_a2_q3 * t221;
+        let t238 = mul_add(s_a2_q3, -t225, t237);
+        let t239 = mul_add(s_a2_q3, -t226, c_a2_q3 * t222);
+        let t240 = s_a2_q2 * t239;
+        let t241 = mul_add(c_a2_q3, t226, s_a2_q3 * t222);
+        let t242 = c_a2_q2 * t241;
+        let t243 = p.a2_q3_origin_x * t232;
+        let t244 = mul_add(2.0, t243, p.a2_q3_origin_x * t229);
+        let t245 = (mul_add(p.a2_q2_com_x, -t77, p.a2_q2_inertia_xx) + t134)
+            + mul_add(s_a2_q3, -t238, c_a2_q3 * t236);
+        let t246 = s_a2_q2 * t245;
+        let t247 = mul_add(
             -p.a2_q2_com_y,
             t77,
-            mul_add(p.a2_q3_origin_x, -t268, mul_add(c_a2_q3, t272, s_a2_q3 * t270)),
+            mul_add(p.a2_q3_origin_x, -t234, mul_add(c_a2_q3, t238, s_a2_q3 * t236)),
         );
-        let t282 = mul_add(-p.a2_q2_com_z, t77, mul_add(p.a2_q3_origin_x, -t265, t273));
-        let t283 = s_a2_q2 * t282;
-        let t284 = (mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy) + t173)
+        let t248 = mul_add(-p.a2_q2_com_z, t77, mul_add(p.a2_q3_origin_x, -t231, t239));
+        let t249 = s_a2_q2 * t248;
+        let t250 = mul_add(p.a2_q2_com_y, -t78, p.a2_q2_inertia_yy + t134)
             + (mul_add(
                     c_a2_q3,
-                    mul_add(c_a2_q3, t259, t269),
-                    s_a2_q3 * mul_add(s_a2_q3, t258, t271),
+                    mul_add(c_a2_q3, t225, t235),
+                    s_a2_q3 * mul_add(s_a2_q3, t224, t237),
                 )
-                    + t278);
-        let t285 = c_a2_q2 * t284;
-        let t286 = mul_add(-p.a2_q2_com_z, t78, t275);
-        let t287 = c_a2_q2 * t286;
-        let t288 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t173) + (t261 + t278);
-        let t289 = p.a2_q2_mass + t262;
-        let t290 = p.a2_mount_x * t289;
-        let t291 = p.a2_mount_y * t289;
-        let t292 = p.a2_q2_origin_z * t289;
-        let t293 = t77 + (t266 + t263);
-        let t294 = s_a2_q2 * t293;
-        let t295 = t78 + t268;
-        let t296 = c_a2_q2 * t295;
-        let t297 = t79 + t265;
-        let t298 = c_a2_q2 * t293;
-        let t299 = s_a2_q2 * t295;
-        let t300 = t298 - t299;
-        let t301 = t294 + t296;
-        let t302 = mul_add(0.00000000000000006123233995736766, t294 + t296, -t297);
-        let t303 = mul_add(0.00000000000000006123233995736766, t297, t301);
-        let t304 = s_a2_q2 * t281;
-        let t305 = mul_add(c_a2_q2, t279, -t304);
-        let t306 = s_a2_q2 * t305;
-        let t307 = c_a2_q2 * t281;
-        let t308 = mul_add(s_a2_q2, -t284, t307);
-        let t309 = c_a2_q2 * t308;
-        let t310 = mul_add(s_a2_q2, -t286, c_a2_q2 * t282);
-        let t311 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t307 + t280, -t282);
-        let t312 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t304 + t285, -t286);
-        let t313 = mul_add(0.00000000000000006123233995736766, t283 + t287, -t288);
-        let t314 = mul_add(0.00000000000000006123233995736766, t288, t283) + t287;
-        let t315 = mul_add(0.00000000000000006123233995736766, t306 + t309, -t310);
-        let t316 = mul_add(2.0 * p.a2_q2_origin_z, t303, p.a2_q2_origin_z * t292);
-        let t317 = mul_add(s_a2_q2, -t308, c_a2_q2 * t305) + t316;
-        let t318 = mul_add(
+                    + t244);
+        let t251 = c_a2_q2 * t250;
+        let t252 = mul_add(-p.a2_q2_com_z, t78, t241);
+        let t253 = c_a2_q2 * t252;
+        let t254 = mul_add(p.a2_q2_com_z, -t79, p.a2_q2_inertia_zz + t134) + (t227 + t244);
+        let t255 = p.a2_q2_mass + t228;
+        let t256 = p.a2_mount_x * t255;
+        let t257 = p.a2_mount_y * t255;
+        let t258 = p.a2_q2_origin_z * t255;
+        let t259 = t77 + (t232 + t229);
+        let t260 = s_a2_q2 * t259;
+        let t261 = t78 + t234;
+        let t262 = c_a2_q2 * t261;
+        let t263 = t79 + t231;
+        let t264 = c_a2_q2 * t259;
+        let t265 = s_a2_q2 * t261;
+        let t266 = t264 - t265;
+        let t267 = t260 + t262;
+        let t268 = mul_add(0.00000000000000006123233995736766, t260 + t262, -t263);
+        let t269 = mul_add(0.00000000000000006123233995736766, t263, t267);
+        let t270 = s_a2_q2 * t247;
+        let t271 = mul_add(c_a2_q2, t245, -t270);
+        let t272 = s_a2_q2 * t271;
+        let t273 = c_a2_q2 * t247;
+        let t274 = mul_add(s_a2_q2, -t250, t273);
+        let t275 = c_a2_q2 * t274;
+        let t276 = mul_add(s_a2_q2, -t252, c_a2_q2 * t248);
+        let t277 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t273 + t246, -t248);
+        let t278 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t270 + t251, -t252);
+        let t279 = mul_add(0.00000000000000006123233995736766, t249 + t253, -t254);
+        let t280 = mul_add(0.00000000000000006123233995736766, t254, t249) + t253;
+        let t281 = mul_add(0.00000000000000006123233995736766, t272 + t275, -t276);
+        let t282 = mul_add(2.0 * p.a2_q2_origin_z, t269, p.a2_q2_origin_z * t258);
+        let t283 = mul_add(s_a2_q2, -t274, c_a2_q2 * t271) + t282;
+        let t284 = mul_add(
             p.a2_q2_origin_z,
-            -t300,
-            mul_add(0.00000000000000006123233995736766, t310, t306) + t309,
+            -t266,
+            mul_add(0.00000000000000006123233995736766, t276, t272) + t275,
         );
-        let t319 = mul_add(0.00000000000000006123233995736766, t311 + t312, -t313) + t316;
-        let t320 = mul_add(
+        let t285 = mul_add(0.00000000000000006123233995736766, t277 + t278, -t279) + t282;
+        let t286 = mul_add(
             p.a2_q2_origin_z,
-            -t302,
-            mul_add(0.00000000000000006123233995736766, t313, t311) + t312,
+            -t268,
+            mul_add(0.00000000000000006123233995736766, t279, t277) + t278,
         );
-        let t321 = t303 + t292;
-        let t322 = p.a2_q1_inertia_zz
+        let t287 = t269 + t258;
+        let t288 = p.a2_q1_inertia_zz
             + mul_add(
                 c_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t286, t304) + t285,
+                mul_add(0.00000000000000006123233995736766, t252, t270) + t251,
                 mul_add(
                     s_a2_q2,
-                    mul_add(0.00000000000000006123233995736766, t282, t307) + t280,
-                    0.00000000000000006123233995736766 * t314,
+                    mul_add(0.00000000000000006123233995736766, t248, t273) + t246,
+                    0.00000000000000006123233995736766 * t280,
                 ),
             );
-        let t323 = mul_add(s_a2_q1, -t302, c_a2_q1 * t300);
-        let t324 = mul_add(c_a2_q1, t302, s_a2_q1 * t300);
-        let t325 = s_a2_q1 * t315;
-        let t326 = mul_add(c_a2_q1, t317, -t325);
-        let t327 = c_a2_q1 * t315;
-        let t328 = mul_add(s_a2_q1, -t319, t327);
-        let t329 = mul_add(c_a2_q1, t320, s_a2_q1 * t318);
-        let t330 = p.a2_mount_x * t323;
-        let t331 = p.a2_mount_y * t324;
-        let t332 = p.a2_mount_z * t321;
-        let t333 = mul_add(
+        let t289 = mul_add(s_a2_q1, -t268, c_a2_q1 * t266);
+        let t290 = mul_add(c_a2_q1, t268, s_a2_q1 * t266);
+        let t291 = s_a2_q1 * t281;
+        let t292 = mul_add(c_a2_q1, t283, -t291);
+        let t293 = c_a2_q1 * t281;
+        let t294 = mul_add(s_a2_q1, -t285, t293);
+        let t295 = mul_add(c_a2_q1, t286, s_a2_q1 * t284);
+        let t296 = p.a2_mount_x * t289;
+        let t297 = p.a2_mount_y * t290;
+        let t298 = p.a2_mount_z * t287;
+        let t299 = mul_add(
             2.0,
-            t330 + t331 + t332,
-            t289 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
+            t296 + t297 + t298,
+            t255 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
         );
-        let t334 = mul_add(p.a2_mount_z, -t323, mul_add(s_a2_q1, -t320, c_a2_q1 * t318));
-        let t335 = t180 * t56;
-        let t336 = t181 * t56;
-        let t337 = 0.00000000000000006123233995736766 * (t335 - t336);
-        let t338 = -t335 + t336;
-        let t339 = s_a1_q5 * t338;
-        let t340 = t180 * t55;
-        let t341 = t181 * t54;
-        let t342 = mul_add(0.00000000000000006123233995736766, -(t340 + t341), t132);
-        let t343 = c_a1_q5 * t342;
-        let t344 = p.a1_q5_inertia_xx + mul_add(t181, t55, t180 * t54);
-        let t345 = s_a1_q5 * t344;
-        let t346 = p.a1_q5_inertia_yy
+        let t300 = mul_add(p.a2_mount_z, -t289, mul_add(s_a2_q1, -t286, c_a2_q1 * t284));
+        let t301 = 0.00000000000000006123233995736766 * t143;
+        let t302 = t141 * t56;
+        let t303 = t142 * t56;
+        let t304 = 0.00000000000000006123233995736766 * (t302 - t303);
+        let t305 = -t302 + t303;
+        let t306 = s_a1_q5 * t305;
+        let t307 = t141 * t55;
+        let t308 = t142 * t54;
+        let t309 = mul_add(0.00000000000000006123233995736766, -(t307 + t308), t301);
+        let t310 = c_a1_q5 * t309;
+        let t311 = 0.000000000000000000000000000000003749399456654644 * t143;
+        let t312 = p.a1_q5_inertia_xx + mul_add(t142, t55, t141 * t54);
+        let t313 = s_a1_q5 * t312;
+        let t314 = p.a1_q5_inertia_yy
             + mul_add(
                 0.000000000000000000000000000000003749399456654644,
-                mul_add(t181, t54, t180 * t55),
-                t130,
+                mul_add(t142, t54, t141 * t55),
+                t143,
             );
-        let t347 = c_a1_q5 * t346;
-        let t348 = p.a1_q5_inertia_zz + (t133 + t340 + t341);
-        let t349 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
-        let t350 = p.a1_q5_origin_z * t349;
-        let t351 = t184;
-        let t352 = -0.00000000000000006123233995736766 * (t182 - t183);
-        let t353 = c_a1_q4 * t352;
-        let t354 = mul_add(0.000000000000000000000000000000003749399456654644, t182, t183);
-        let t355 = s_a1_q5 * t337;
-        let t356 = mul_add(c_a1_q5, t344, -t355);
-        let t357 = s_a1_q5 * t356;
-        let t358 = c_a1_q5 * t337;
-        let t359 = mul_add(s_a1_q5, -t346, t358);
-        let t360 = c_a1_q5 * t359;
-        let t361 = mul_add(s_a1_q5, -t342, c_a1_q5 * t338);
-        let t362 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t358 + t345, -t338);
-        let t363 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t355 + t347, -t342);
-        let t364 = mul_add(0.00000000000000006123233995736766, t339 + t343, -t348);
-        let t365 = mul_add(0.00000000000000006123233995736766, t348, t339) + t343;
-        let t366 = mul_add(0.00000000000000006123233995736766, t357 + t360, -t361);
-        let t367 = 0.00000000000000006123233995736766 * t365;
-        let t368 = mul_add(2.0 * p.a1_q5_origin_z, t354, p.a1_q5_origin_z * t350);
-        let t369 = p.a1_q5_origin_z * t184;
-        let t370 = (mul_add(0.00000000000000006123233995736766, t361, t357) + t360) + t369;
-        let t371 = s_a1_q4 * t370;
-        let t372 = mul_add(
+        let t315 = c_a1_q5 * t314;
+        let t316 = p.a1_q5_inertia_zz + (t311 + t307 + t308);
+        let t317 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
+        let t318 = p.a1_q5_origin_z * t317;
+        let t319 = t148;
+        let t320 = -0.00000000000000006123233995736766 * (t146 - t147);
+        let t321 = c_a1_q4 * t320;
+        let t322 = mul_add(0.000000000000000000000000000000003749399456654644, t146, t147);
+        let t323 = s_a1_q5 * t304;
+        let t324 = mul_add(c_a1_q5, t312, -t323);
+        let t325 = s_a1_q5 * t324;
+        let t326 = c_a1_q5 * t304;
+        let t327 = mul_add(s_a1_q5, -t314, t326);
+        let t328 = c_a1_q5 * t327;
+        let t329 = mul_add(s_a1_q5, -t309, c_a1_q5 * t305);
+        let t330 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t326 + t313, -t305);
+        let t331 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t323 + t315, -t309);
+        let t332 = mul_add(0.00000000000000006123233995736766, t306 + t310, -t316);
+        let t333 = mul_add(0.00000000000000006123233995736766, t316, t306) + t310;
+        let t334 = mul_add(0.00000000000000006123233995736766, t325 + t328, -t329);
+        let t335 = 0.00000000000000006123233995736766 * t333;
+        let t336 = mul_add(2.0 * p.a1_q5_origin_z, t322, p.a1_q5_origin_z * t318);
+        let t337 = p.a1_q5_origin_z * t148;
+        let t338 = (mul_add(0.00000000000000006123233995736766, t329, t325) + t328) + t337;
+        let t339 = s_a1_q4 * t338;
+        let t340 = mul_add(
             p.a1_q5_origin_z,
-            -t352,
-            mul_add(0.00000000000000006123233995736766, t364, t362) + t363,
+            -t320,
+            mul_add(0.00000000000000006123233995736766, t332, t330) + t331,
         );
-        let t373 = c_a1_q4 * t372;
-        let t374 = (p.a1_q4_inertia_xx + t171) + (mul_add(s_a1_q5, -t359, c_a1_q5 * t356) + t368);
-        let t375 = s_a1_q4 * t374;
-        let t376 = (p.a1_q4_inertia_yy + t171)
-            + (mul_add(0.00000000000000006123233995736766, t362 + t363, -t364) + t368);
-        let t377 = c_a1_q4 * t376;
-        let t378 = p.a1_q4_inertia_zz
+        let t341 = c_a1_q4 * t340;
+        let t342 = (p.a1_q4_inertia_xx + t132) + (mul_add(s_a1_q5, -t327, c_a1_q5 * t324) + t336);
+        let t343 = s_a1_q4 * t342;
+        let t344 = (p.a1_q4_inertia_yy + t132)
+            + (mul_add(0.00000000000000006123233995736766, t330 + t331, -t332) + t336);
+        let t345 = c_a1_q4 * t344;
+        let t346 = p.a1_q4_inertia_zz
             + mul_add(
                 c_a1_q5,
-                mul_add(0.00000000000000006123233995736766, t342, t355) + t347,
+                mul_add(0.00000000000000006123233995736766, t309, t323) + t315,
                 mul_add(
                     s_a1_q5,
-                    mul_add(0.00000000000000006123233995736766, t338, t358) + t345,
-                    t367,
+                    mul_add(0.00000000000000006123233995736766, t305, t326) + t313,
+                    t335,
                 ),
             );
-        let t379 = p.a1_q4_mass + t349;
-        let t380 = p.a1_q4_origin_x * t379;
-        let t381 = t50 + (t354 + t350);
-        let t382 = c_a1_q4 * t184;
-        let t383 = s_a1_q4 * t352;
-        let t384 = -t382 - t383;
-        let t385 = s_a1_q4 * t184;
-        let t386 = t385 - t353;
-        let t387 = 0.00000000000000006123233995736766 * t385;
-        let t388 = mul_add(0.00000000000000006123233995736766, t353, t381 - t387);
-        let t389 = mul_add(0.00000000000000006123233995736766, t381, t386);
-        let t390 = s_a1_q4 * t366;
-        let t391 = mul_add(c_a1_q4, t374, -t390);
-        let t392 = s_a1_q4 * t391;
-        let t393 = c_a1_q4 * t366;
-        let t394 = mul_add(s_a1_q4, -t376, t393);
-        let t395 = c_a1_q4 * t394;
-        let t396 = mul_add(s_a1_q4, -t372, c_a1_q4 * t370);
-        let t397 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t393 + t375, t370);
-        let t398 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t390 + t377, t372);
-        let t399 = mul_add(0.00000000000000006123233995736766, t371 + t373, t378);
-        let t400 = mul_add(0.00000000000000006123233995736766, t378, -t371) - t373;
-        let t401 = p.a1_q4_origin_x * t384;
-        let t402 = p.a1_q4_origin_z * t389;
-        let t403 = mul_add(
+        let t347 = p.a1_q4_mass + t317;
+        let t348 = p.a1_q4_origin_x * t347;
+        let t349 = t50 + (t322 + t318);
+        let t350 = c_a1_q4 * t148;
+        let t351 = s_a1_q4 * t320;
+        let t352 = -t350 - t351;
+        let t353 = s_a1_q4 * t148;
+        let t354 = t353 - t321;
+        let t355 = 0.00000000000000006123233995736766 * t353;
+        let t356 = mul_add(0.00000000000000006123233995736766, t321, t349 - t355);
+        let t357 = mul_add(0.00000000000000006123233995736766, t349, t354);
+        let t358 = s_a1_q4 * t334;
+        let t359 = mul_add(c_a1_q4, t342, -t358);
+        let t360 = s_a1_q4 * t359;
+        let t361 = c_a1_q4 * t334;
+        let t362 = mul_add(s_a1_q4, -t344, t361);
+        let t363 = c_a1_q4 * t362;
+        let t364 = mul_add(s_a1_q4, -t340, c_a1_q4 * t338);
+        let t365 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t361 + t343, t338);
+        let t366 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t358 + t345, t340);
+        let t367 = mul_add(0.00000000000000006123233995736766, t339 + t341, t346);
+        let t368 = mul_add(0.00000000000000006123233995736766, t346, -t339) - t341;
+        let t369 = p.a1_q4_origin_x * t352;
+        let t370 = p.a1_q4_origin_z * t357;
+        let t371 = mul_add(
             2.0,
-            t401 + t402,
-            t379 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t41),
+            t369 + t370,
+            t347 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t41),
         );
-        let t404 = mul_add(
+        let t372 = mul_add(
             p.a1_q4_origin_x,
-            -t388,
-            mul_add(0.00000000000000006123233995736766, t392 + t395, t396),
+            -t356,
+            mul_add(0.00000000000000006123233995736766, t360 + t363, t364),
         );
-        let t405 = mul_add(
+        let t373 = mul_add(
             p.a1_q4_origin_z,
-            -t384,
+            -t352,
             mul_add(
                 p.a1_q4_origin_x,
-                -t389,
+                -t357,
                 mul_add(
                     p.a1_q4_origin_z,
-                    -t380,
-                    mul_add(0.00000000000000006123233995736766, t396, -t392) - t395,
+                    -t348,
+                    mul_add(0.00000000000000006123233995736766, t364, -t360) - t363,
                 ),
             ),
         );
-        let t406 = t384 + t380;
-        let t407 = (p.a1_q3_inertia_xx + t170)
+        let t374 = t352 + t348;
+        let t375 = (p.a1_q3_inertia_xx + t131)
             + (mul_add(
                     2.0,
-                    -t401,
-                    mul_add(p.a1_q4_origin_x, -t380, mul_add(s_a1_q4, -t394, c_a1_q4 * t391)),
+                    -t369,
+                    mul_add(p.a1_q4_origin_x, -t348, mul_add(s_a1_q4, -t362, c_a1_q4 * t359)),
                 )
-                    + t403);
-        let t408 = (mul_add(p.a1_q3_com_y, -t39, p.a1_q3_inertia_yy) + t170)
-            + (mul_add(0.00000000000000006123233995736766, t397 + t398, t399) + t403);
-        let t409 = mul_add(
+                    + t371);
+        let t376 = mul_add(p.a1_q3_com_y, -t39, p.a1_q3_inertia_yy + t131)
+            + (mul_add(0.00000000000000006123233995736766, t365 + t366, t367) + t371);
+        let t377 = mul_add(
             -p.a1_q3_com_z,
             t39,
             mul_add(
                 p.a1_q4_origin_z,
-                -t388,
-                mul_add(0.00000000000000006123233995736766, t399, -t397) - t398,
+                -t356,
+                mul_add(0.00000000000000006123233995736766, t367, -t365) - t366,
             ),
         );
-        let t410 = mul_add(p.a1_q3_com_z, -t40, p.a1_q3_inertia_zz + t170)
+        let t378 = mul_add(p.a1_q3_com_z, -t40, p.a1_q3_inertia_zz + t131)
             + (mul_add(
                     2.0,
-                    -t402,
+                    -t370,
                     mul_add(
-                        t379,
+                        t347,
                         -t41,
                         mul_add(
                             c_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t372, -t390) - t377),
+                            -(mul_add(0.00000000000000006123233995736766, t340, -t358) - t345),
                             mul_add(
                                 s_a1_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t370, -t393) - t375),
-                                0.00000000000000006123233995736766 * t400,
+                                -(mul_add(0.00000000000000006123233995736766, t338, -t361) - t343),
+                                0.00000000000000006123233995736766 * t368,
                             ),
                         ),
                     ),
                 )
-                    + t403);
-        let t411 = p.a1_q3_mass + t379;
-        let t412 = p.a1_q3_origin_x * t411;
-        let t413 = t39 + t388;
-        let t414 = t40 + mul_add(p.a1_q4_origin_z, t379, t389);
-        let t415 = mul_add(s_a1_q3, -t413, c_a1_q3 * t406);
-        let t416 = c_a1_q2 * t415;
-        let t417 = mul_add(c_a1_q3, t413, s_a1_q3 * t406);
-        let t418 = s_a1_q3 * t404;
-        let t419 = mul_add(c_a1_q3, t407, -t418);
-        let t420 = c_a1_q3 * t404;
-        let t421 = mul_add(s_a1_q3, -t408, t420);
-        let t422 = mul_add(s_a1_q3, -t409, c_a1_q3 * t405);
-        let t423 = s_a1_q2 * t422;
-        let t424 = mul_add(c_a1_q3, t409, s_a1_q3 * t405);
-        let t425 = c_a1_q2 * t424;
-        let t426 = p.a1_q3_origin_x * t415;
-        let t427 = mul_add(2.0, t426, p.a1_q3_origin_x * t412);
-        let t428 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t169)
-            + mul_add(s_a1_q3, -t421, c_a1_q3 * t419);
-        let t429 = s_a1_q2 * t428;
-        let t430 = mul_add(
+                    + t371);
+        let t379 = p.a1_q3_mass + t347;
+        let t380 = p.a1_q3_origin_x * t379;
+        let t381 = t39 + t356;
+        let t382 = t40 + mul_add(p.a1_q4_origin_z, t347, t357);
+        let t383 = mul_add(s_a1_q3, -t381, c_a1_q3 * t374);
+        let t384 = c_a1_q2 * t383;
+        let t385 = mul_add(c_a1_q3, t381, s_a1_q3 * t374);
+        let t386 = s_a1_q3 * t372;
+        let t387 = mul_add(c_a1_q3, t375, -t386);
+        let t388 = c_a1_q3 * t372;
+        let t389 = mul_add(s_a1_q3, -t376, t388);
+        let t390 = mul_add(s_a1_q3, -t377, c_a1_q3 * t373);
+        let t391 = s_a1_q2 * t390;
+        let t392 = mul_add(c_a1_q3, t377, s_a1_q3 * t373);
+        let t393 = c_a1_q2 * t392;
+        let t394 = p.a1_q3_origin_x * t383;
+        let t395 = mul_add(2.0, t394, p.a1_q3_origin_x * t380);
+        let t396 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t130)
+            + mul_add(s_a1_q3, -t389, c_a1_q3 * t387);
+        let t397 = s_a1_q2 * t396;
+        let t398 = mul_add(
             -p.a1_q2_com_y,
             t29,
-            mul_add(p.a1_q3_origin_x, -t417, mul_add(c_a1_q3, t421, s_a1_q3 * t419)),
+            mul_add(p.a1_q3_origin_x, -t385, mul_add(c_a1_q3, t389, s_a1_q3 * t387)),
         );
-        let t431 = mul_add(-p.a1_q2_com_z, t29, mul_add(p.a1_q3_origin_x, -t414, t422));
-        let t432 = s_a1_q2 * t431;
-        let t433 = (mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy) + t169)
+        let t399 = mul_add(-p.a1_q2_com_z, t29, mul_add(p.a1_q3_origin_x, -t382, t390));
+        let t400 = s_a1_q2 * t399;
+        let t401 = mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy + t130)
             + (mul_add(
                     c_a1_q3,
-                    mul_add(c_a1_q3, t408, t418),
-                    s_a1_q3 * mul_add(s_a1_q3, t407, t420),
+                    mul_add(c_a1_q3, t376, t386),
+                    s_a1_q3 * mul_add(s_a1_q3, t375, t388),
                 )
-                    + t427);
-        let t434 = c_a1_q2 * t433;
-        let t435 = mul_add(-p.a1_q2_com_z, t30, t424);
-        let t436 = c_a1_q2 * t435;
-        let t437 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t169) + (t410 + t427);
-        let t438 = p.a1_q2_mass + t411;
-        let t439 = p.a1_mount_x * t438;
-        let t440 = p.a1_mount_y * t438;
-        let t441 = p.a1_q2_origin_z * t438;
-        let t442 = t29 + (t415 + t412);
-        let t443 = s_a1_q2 * t442;
-        let t444 = t30 + t417;
-        let t445 = c_a1_q2 * t444;
-        let t446 = t31 + t414;
-        let t447 = c_a1_q2 * t442;
-        let t448 = s_a1_q2 * t444;
-        let t449 = t447 - t448;
-        let t450 = t443 + t445;
-        let t451 = mul_add(0.00000000000000006123233995736766, t443 + t445, -t446);
-        let t452 = mul_add(0.00000000000000006123233995736766, t446, t450);
-        let t453 = s_a1_q2 * t430;
-        let t454 = mul_add(c_a1_q2, t428, -t453);
-        let t455 = s_a1_q2 * t454;
-        let t456 = c_a1_q2 * t430;
-        let t457 = mul_add(s_a1_q2, -t433, t456);
-        let t458 = c_a1_q2 * t457;
-        let t459 = mul_add(s_a1_q2, -t435, c_a1_q2 * t431);
-        let t460 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t456 + t429, -t431);
-        let t461 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t453 + t434, -t435);
-        let t462 = mul_add(0.00000000000000006123233995736766, t432 + t436, -t437);
-        let t463 = mul_add(0.00000000000000006123233995736766, t437, t432) + t436;
-        let t464 = mul_add(0.00000000000000006123233995736766, t455 + t458, -t459);
-        let t465 = mul_add(2.0 * p.a1_q2_origin_z, t452, p.a1_q2_origin_z * t441);
-        let t466 = mul_add(s_a1_q2, -t457, c_a1_q2 * t454) + t465;
-        let t467 = mul_add(
+                    + t395);
+        let t402 = c_a1_q2 * t401;
+        let t403 = mul_add(-p.a1_q2_com_z, t30, t392);
+        let t404 = c_a1_q2 * t403;
+        let t405 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t130) + (t378 + t395);
+        let t406 = p.a1_q2_mass + t379;
+        let t407 = p.a1_mount_x * t406;
+        let t408 = p.a1_mount_y * t406;
+        let t409 = p.a1_q2_origin_z * t406;
+        let t410 = t29 + (t383 + t380);
+        let t411 = s_a1_q2 * t410;
+        let t412 = t30 + t385;
+        let t413 = c_a1_q2 * t412;
+        let t414 = t31 + t382;
+        let t415 = c_a1_q2 * t410;
+        let t416 = s_a1_q2 * t412;
+        let t417 = t415 - t416;
+        let t418 = t411 + t413;
+        let t419 = mul_add(0.00000000000000006123233995736766, t411 + t413, -t414);
+        let t420 = mul_add(0.00000000000000006123233995736766, t414, t418);
+        let t421 = s_a1_q2 * t398;
+        let t422 = mul_add(c_a1_q2, t396, -t421);
+        let t423 = s_a1_q2 * t422;
+        let t424 = c_a1_q2 * t398;
+        let t425 = mul_add(s_a1_q2, -t401, t424);
+        let t426 = c_a1_q2 * t425;
+        let t427 = mul_add(s_a1_q2, -t403, c_a1_q2 * t399);
+        let t428 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t424 + t397, -t399);
+        let t429 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t421 + t402, -t403);
+        let t430 = mul_add(0.00000000000000006123233995736766, t400 + t404, -t405);
+        let t431 = mul_add(0.00000000000000006123233995736766, t405, t400) + t404;
+        let t432 = mul_add(0.00000000000000006123233995736766, t423 + t426, -t427);
+        let t433 = mul_add(2.0 * p.a1_q2_origin_z, t420, p.a1_q2_origin_z * t409);
+        let t434 = mul_add(s_a1_q2, -t425, c_a1_q2 * t422) + t433;
+        let t435 = mul_add(
             p.a1_q2_origin_z,
-            -t449,
-            mul_add(0.00000000000000006123233995736766, t459, t455) + t458,
+            -t417,
+            mul_add(0.00000000000000006123233995736766, t427, t423) + t426,
         );
-        let t468 = mul_add(0.00000000000000006123233995736766, t460 + t461, -t462) + t465;
-        let t469 = mul_add(
+        let t436 = mul_add(0.00000000000000006123233995736766, t428 + t429, -t430) + t433;
+        let t437 = mul_add(
             p.a1_q2_origin_z,
-            -t451,
-            mul_add(0.00000000000000006123233995736766, t462, t460) + t461,
+            -t419,
+            mul_add(0.00000000000000006123233995736766, t430, t428) + t429,
         );
-        let t470 = t452 + t441;
-        let t471 = p.a1_q1_inertia_zz
+        let t438 = t420 + t409;
+        let t439 = p.a1_q1_inertia_zz
             + mul_add(
                 c_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t435, t453) + t434,
+                mul_add(0.00000000000000006123233995736766, t403, t421) + t402,
                 mul_add(
                     s_a1_q2,
-                    mul_add(0.00000000000000006123233995736766, t431, t456) + t429,
-                    0.00000000000000006123233995736766 * t463,
+                    mul_add(0.00000000000000006123233995736766, t399, t424) + t397,
+                    0.00000000000000006123233995736766 * t431,
                 ),
             );
-        let t472 = mul_add(s_a1_q1, -t451, c_a1_q1 * t449);
-        let t473 = mul_add(c_a1_q1, t451, s_a1_q1 * t449);
-        let t474 = s_a1_q1 * t464;
-        let t475 = mul_add(c_a1_q1, t466, -t474);
-        let t476 = c_a1_q1 * t464;
-        let t477 = mul_add(s_a1_q1, -t468, t476);
-        let t478 = mul_add(c_a1_q1, t469, s_a1_q1 * t467);
-        let t479 = p.a1_mount_x * t472;
-        let t480 = p.a1_mount_y * t473;
-        let t481 = p.a1_mount_z * t470;
-        let t482 = mul_add(
+        let t440 = mul_add(s_a1_q1, -t419, c_a1_q1 * t417);
+        let t441 = mul_add(c_a1_q1, t419, s_a1_q1 * t417);
+        let t442 = s_a1_q1 * t432;
+        let t443 = mul_add(c_a1_q1, t434, -t442);
+        let t444 = c_a1_q1 * t432;
+        let t445 = mul_add(s_a1_q1, -t436, t444);
+        let t446 = mul_add(c_a1_q1, t437, s_a1_q1 * t435);
+        let t447 = p.a1_mount_x * t440;
+        let t448 = p.a1_mount_y * t441;
+        let t449 = p.a1_mount_z * t438;
+        let t450 = mul_add(
             2.0,
-            t479 + t480 + t481,
-            t438 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
+            t447 + t448 + t449,
+            t406 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t14)),
         );
-        let t483 = mul_add(p.a1_mount_z, -t472, mul_add(s_a1_q1, -t469, c_a1_q1 * t467));
-        let t484 = (p.platform_inertia_xx
+        let t451 = mul_add(p.a1_mount_z, -t440, mul_add(s_a1_q1, -t437, c_a1_q1 * t435));
+        let t452 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t330,
-                        mul_add(p.a2_mount_x, -t290, mul_add(s_a2_q1, -t328, c_a2_q1 * t326)),
+                        -t296,
+                        mul_add(p.a2_mount_x, -t256, mul_add(s_a2_q1, -t294, c_a2_q1 * t292)),
                     )
-                        + t333))
+                        + t299))
             + (mul_add(
                     2.0,
-                    -t479,
-                    mul_add(p.a1_mount_x, -t439, mul_add(s_a1_q1, -t477, c_a1_q1 * t475)),
+                    -t447,
+                    mul_add(p.a1_mount_x, -t407, mul_add(s_a1_q1, -t445, c_a1_q1 * t443)),
                 )
-                    + t482);
-        let t485 = mul_add(
+                    + t450);
+        let t453 = mul_add(
             p.a2_mount_y,
-            -t323,
+            -t289,
             mul_add(
                 p.a2_mount_x,
-                -t324,
-                mul_add(p.a2_mount_y, -t290, mul_add(c_a2_q1, t328, s_a2_q1 * t326)),
+                -t290,
+                mul_add(p.a2_mount_y, -t256, mul_add(c_a2_q1, t294, s_a2_q1 * t292)),
             ),
         )
             + mul_add(
                 p.a1_mount_y,
-                -t472,
+                -t440,
                 mul_add(
                     p.a1_mount_x,
-                    -t473,
-                    mul_add(p.a1_mount_y, -t439, mul_add(c_a1_q1, t477, s_a1_q1 * t475)),
+                    -t441,
+                    mul_add(p.a1_mount_y, -t407, mul_add(c_a1_q1, t445, s_a1_q1 * t443)),
                 ),
             );
-        let t486 = mul_add(p.a2_mount_x, -t321, mul_add(-p.a2_mount_z, t290, t334))
-            + mul_add(p.a1_mount_x, -t470, mul_add(-p.a1_mount_z, t439, t483));
-        let t487 = (p.platform_inertia_yy
+        let t454 = mul_add(p.a2_mount_x, -t287, mul_add(-p.a2_mount_z, t256, t300))
+            + mul_add(p.a1_mount_x, -t438, mul_add(-p.a1_mount_z, t407, t451));
+        let t455 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t331,
+                        -t297,
                         mul_add(
                             p.a2_mount_y,
-                            -t291,
+                            -t257,
                             mul_add(
                                 c_a2_q1,
-                                mul_add(c_a2_q1, t319, t325),
-                                s_a2_q1 * mul_add(s_a2_q1, t317, t327),
+                                mul_add(c_a2_q1, t285, t291),
+                                s_a2_q1 * mul_add(s_a2_q1, t283, t293),
                             ),
                         ),
                     )
-                        + t333))
+                        + t299))
             + (mul_add(
                     2.0,
-                    -t480,
+                    -t448,
                     mul_add(
                         p.a1_mount_y,
-                        -t440,
+                        -t408,
                         mul_add(
                             c_a1_q1,
-                            mul_add(c_a1_q1, t468, t474),
-                            s_a1_q1 * mul_add(s_a1_q1, t466, t476),
+                            mul_add(c_a1_q1, t436, t442),
+                            s_a1_q1 * mul_add(s_a1_q1, t434, t444),
                         ),
                     ),
                 )
-                    + t482);
-        let t488 = mul_add(
+                    + t450);
+        let t456 = mul_add(
             p.a2_mount_z,
-            -t324,
-            mul_add(p.a2_mount_y, -t321, mul_add(p.a2_mount_z, -t291, t329)),
+            -t290,
+            mul_add(p.a2_mount_y, -t287, mul_add(p.a2_mount_z, -t257, t295)),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t473,
-                mul_add(p.a1_mount_y, -t470, mul_add(p.a1_mount_z, -t440, t478)),
+                -t441,
+                mul_add(p.a1_mount_y, -t438, mul_add(p.a1_mount_z, -t408, t446)),
             );
-        let t489 = (p.platform_inertia_zz + (mul_add(2.0, -t332, mul_add(t289, -t63, t322)) + t333))
-            + (mul_add(2.0, -t481, mul_add(t438, -t14, t471)) + t482);
-        let t490 = (p.platform_mass + t289) + t438;
-        let t491 = (t323 + t290) + (t472 + t439);
-        let t492 = (t324 + t291) + (t473 + t440);
-        let t493 = c_roll * t492;
-        let t494 = mul_add(p.a2_mount_z, t289, t321) + mul_add(p.a1_mount_z, t438, t470);
-        let t495 = mul_add(s_pitch, t494, c_pitch * t491);
-        let t496 = mul_add(s_pitch, -t491, c_pitch * t494);
-        let t497 = s_pitch * t486;
-        let t498 = mul_add(c_pitch, t484, t497);
-        let t499 = mul_add(s_pitch, t488, c_pitch * t485);
-        let t500 = c_pitch * t486;
-        let t501 = mul_add(s_pitch, t489, t500);
-        let t502 = mul_add(s_pitch, -t485, c_pitch * t488);
-        let t503 = mul_add(s_roll, -t496, t493);
-        let t504 = mul_add(s_roll, t487, c_roll * t502);
-        let t505 = mul_add(c_roll, -t496, -s_roll * t492);
-        let t506 = -t495;
-        let t507 = s_roll * t506;
-        let t508 = -t473;
-        let t509 = t483;
-        let t510 = mul_add(p.a1_mount_z, t508, t478);
-        let t511 = t471 + mul_add(p.a1_mount_y, -t508, t479);
-        let t512 = mul_add(t508, t8, c_roll * t472);
-        let t513 = -t450;
-        let t514 = 0.00000000000000006123233995736766 * (t447 - t448);
-        let t515 = mul_add(p.a1_q2_origin_z, -t514, t459);
-        let t516 = mul_add(p.a1_q2_origin_z, t513, t462);
-        let t517 = mul_add(s_a1_q1, -t514, c_a1_q1 * t513);
-        let t518 = mul_add(c_a1_q1, t514, s_a1_q1 * t513);
-        let t519 = mul_add(s_a1_q1, -t516, c_a1_q1 * t515)
-            + mul_add(p.a1_mount_z, -t518, p.a1_mount_y * t449);
-        let t520 = mul_add(c_a1_q1, t516, s_a1_q1 * t515)
-            + mul_add(p.a1_mount_x, -t449, p.a1_mount_z * t517);
-        let t521 = t463 + mul_add(p.a1_mount_y, -t517, p.a1_mount_x * t518);
-        let t522 = mul_add(s_pitch, t449, c_pitch * t517);
-        let t523 = mul_add(s_pitch, -t517, c_pitch * t449);
-        let t524 = mul_add(s_roll, -t523, c_roll * t518);
-        let t525 = -t417;
-        let t526 = s_a1_q2 * t525;
-        let t527 = t410 + t426;
-        let t528 = mul_add(s_a1_q2, -t415, c_a1_q2 * t525);
-        let t529 = 0.00000000000000006123233995736766 * (t526 + t416);
-        let t530 = t526 + t416;
-        let t531 = mul_add(0.00000000000000006123233995736766, t527, t423) + t425;
-        let t532 = mul_add(p.a1_q2_origin_z, -t529, mul_add(s_a1_q2, -t424, c_a1_q2 * t422));
-        let t533 = mul_add(
+        let t457 = (p.platform_inertia_zz + (mul_add(2.0, -t298, mul_add(t255, -t63, t288)) + t299))
+            + (mul_add(2.0, -t449, mul_add(t406, -t14, t439)) + t450);
+        let t458 = (p.platform_mass + t255) + t406;
+        let t459 = (t289 + t256) + (t440 + t407);
+        let t460 = (t290 + t257) + (t441 + t408);
+        let t461 = c_roll * t460;
+        let t462 = mul_add(p.a2_mount_z, t255, t287) + mul_add(p.a1_mount_z, t406, t438);
+        let t463 = mul_add(s_pitch, t462, c_pitch * t459);
+        let t464 = mul_add(s_pitch, -t459, c_pitch * t462);
+        let t465 = s_pitch * t454;
+        let t466 = mul_add(c_pitch, t452, t465);
+        let t467 = mul_add(s_pitch, t456, c_pitch * t453);
+        let t468 = c_pitch * t454;
+        let t469 = mul_add(s_pitch, t457, t468);
+        let t470 = mul_add(s_pitch, -t453, c_pitch * t456);
+        let t471 = mul_add(s_roll, -t464, t461);
+        let t472 = mul_add(s_roll, t455, c_roll * t470);
+        let t473 = mul_add(c_roll, -t464, -s_roll * t460);
+        let t474 = -t463;
+        let t475 = s_roll * t474;
+        let t476 = -t441;
+        let t477 = t451;
+        let t478 = mul_add(p.a1_mount_z, t476, t446);
+        let t479 = t439 + mul_add(p.a1_mount_y, -t476, t447);
+        let t480 = mul_add(t476, t8, c_roll * t440);
+        let t481 = -t418;
+        let t482 = 0.00000000000000006123233995736766 * (t415 - t416);
+        let t483 = mul_add(p.a1_q2_origin_z, -t482, t427);
+        let t484 = mul_add(p.a1_q2_origin_z, t481, t430);
+        let t485 = mul_add(s_a1_q1, -t482, c_a1_q1 * t481);
+        let t486 = mul_add(c_a1_q1, t482, s_a1_q1 * t481);
+        let t487 = mul_add(s_a1_q1, -t484, c_a1_q1 * t483)
+            + mul_add(p.a1_mount_z, -t486, p.a1_mount_y * t417);
+        let t488 = mul_add(c_a1_q1, t484, s_a1_q1 * t483)
+            + mul_add(p.a1_mount_x, -t417, p.a1_mount_z * t485);
+        let t489 = t431 + mul_add(p.a1_mount_y, -t485, p.a1_mount_x * t486);
+        let t490 = mul_add(s_pitch, t417, c_pitch * t485);
+        let t491 = mul_add(s_pitch, -t485, c_pitch * t417);
+        let t492 = mul_add(s_roll, -t491, c_roll * t486);
+        let t493 = -t385;
+        let t494 = s_a1_q2 * t493;
+        let t495 = t378 + t394;
+        let t496 = mul_add(s_a1_q2, -t383, c_a1_q2 * t493);
+        let t497 = 0.00000000000000006123233995736766 * (t494 + t384);
+        let t498 = t494 + t384;
+        let t499 = mul_add(0.00000000000000006123233995736766, t495, t391) + t393;
+        let t500 = mul_add(p.a1_q2_origin_z, -t497, mul_add(s_a1_q2, -t392, c_a1_q2 * t390));
+        let t501 = mul_add(
             p.a1_q2_origin_z,
-            t528,
-            mul_add(0.00000000000000006123233995736766, t423 + t425, -t527),
+            t496,
+            mul_add(0.00000000000000006123233995736766, t391 + t393, -t495),
         );
-        let t534 = mul_add(s_a1_q1, -t529, c_a1_q1 * t528);
-        let t535 = mul_add(c_a1_q1, t529, s_a1_q1 * t528);
-        let t536 = mul_add(s_a1_q1, -t533, c_a1_q1 * t532)
-            + mul_add(p.a1_mount_z, -t535, p.a1_mount_y * t530);
-        let t537 = mul_add(c_a1_q1, t533, s_a1_q1 * t532)
-            + mul_add(p.a1_mount_x, -t530, p.a1_mount_z * t534);
-        let t538 = t531 + mul_add(p.a1_mount_y, -t534, p.a1_mount_x * t535);
-        let t539 = mul_add(s_pitch, t530, c_pitch * t534);
-        let t540 = mul_add(s_pitch, -t534, c_pitch * t530);
-        let t541 = mul_add(s_roll, -t540, c_roll * t535);
-        let t542 = t386;
-        let t543 = 0.00000000000000006123233995736766 * t382;
-        let t544 = mul_add(0.00000000000000006123233995736766, -t383, -t543);
-        let t545 = -t384;
-        let t546 = mul_add(p.a1_q4_origin_z, -t544, t396);
-        let t547 = t399 + mul_add(p.a1_q4_origin_x, -t545, p.a1_q4_origin_z * t542);
-        let t548 = mul_add(p.a1_q4_origin_x, t544, t400);
-        let t549 = mul_add(s_a1_q3, -t544, c_a1_q3 * t542);
-        let t550 = s_a1_q2 * t549;
-        let t551 = mul_add(c_a1_q3, t544, s_a1_q3 * t542);
-        let t552 = c_a1_q2 * t551;
-        let t553 = mul_add(s_a1_q3, -t547, c_a1_q3 * t546);
-        let t554 = s_a1_q2 * t553;
-        let t555 = mul_add(p.a1_q3_origin_x, -t545, mul_add(c_a1_q3, t547, s_a1_q3 * t546));
-        let t556 = c_a1_q2 * t555;
-        let t557 = mul_add(p.a1_q3_origin_x, t551, t548);
-        let t558 = mul_add(s_a1_q2, -t551, c_a1_q2 * t549);
-        let t559 = mul_add(0.00000000000000006123233995736766, t550 + t552, -t545);
-        let t560 = mul_add(0.00000000000000006123233995736766, t545, t550) + t552;
-        let t561 = mul_add(0.00000000000000006123233995736766, t557, t554) + t556;
-        let t562 = mul_add(p.a1_q2_origin_z, -t559, mul_add(s_a1_q2, -t555, c_a1_q2 * t553));
-        let t563 = mul_add(
+        let t502 = mul_add(s_a1_q1, -t497, c_a1_q1 * t496);
+        let t503 = mul_add(c_a1_q1, t497, s_a1_q1 * t496);
+        let t504 = mul_add(s_a1_q1, -t501, c_a1_q1 * t500)
+            + mul_add(p.a1_mount_z, -t503, p.a1_mount_y * t498);
+        let t505 = mul_add(c_a1_q1, t501, s_a1_q1 * t500)
+            + mul_add(p.a1_mount_x, -t498, p.a1_mount_z * t502);
+        let t506 = t499 + mul_add(p.a1_mount_y, -t502, p.a1_mount_x * t503);
+        let t507 = mul_add(s_pitch, t498, c_pitch * t502);
+        let t508 = mul_add(s_pitch, -t502, c_pitch * t498);
+        let t509 = mul_add(s_roll, -t508, c_roll * t503);
+        let t510 = t354;
+        let t511 = 0.00000000000000006123233995736766 * t350;
+        let t512 = mul_add(0.00000000000000006123233995736766, -t351, -t511);
+        let t513 = -t352;
+        let t514 = mul_add(p.a1_q4_origin_z, -t512, t364);
+        let t515 = t367 + mul_add(p.a1_q4_origin_x, -t513, p.a1_q4_origin_z * t510);
+        let t516 = mul_add(p.a1_q4_origin_x, t512, t368);
+        let t517 = mul_add(s_a1_q3, -t512, c_a1_q3 * t510);
+        let t518 = s_a1_q2 * t517;
+        let t519 = mul_add(c_a1_q3, t512, s_a1_q3 * t510);
+        let t520 = c_a1_q2 * t519;
+        let t521 = mul_add(s_a1_q3, -t515, c_a1_q3 * t514);
+        let t522 = s_a1_q2 * t521;
+        let t523 = mul_add(p.a1_q3_origin_x, -t513, mul_add(c_a1_q3, t515, s_a1_q3 * t514));
+        let t524 = c_a1_q2 * t523;
+        let t525 = mul_add(p.a1_q3_origin_x, t519, t516);
+        let t526 = mul_add(s_a1_q2, -t519, c_a1_q2 * t517);
+        let t527 = mul_add(0.00000000000000006123233995736766, t518 + t520, -t513);
+        let t528 = mul_add(0.00000000000000006123233995736766, t513, t518) + t520;
+        let t529 = mul_add(0.00000000000000006123233995736766, t525, t522) + t524;
+        let t530 = mul_add(p.a1_q2_origin_z, -t527, mul_add(s_a1_q2, -t523, c_a1_q2 * t521));
+        let t531 = mul_add(
             p.a1_q2_origin_z,
-            t558,
-            mul_add(0.00000000000000006123233995736766, t554 + t556, -t557),
+            t526,
+            mul_add(0.00000000000000006123233995736766, t522 + t524, -t525),
         );
-        let t564 = mul_add(s_a1_q1, -t559, c_a1_q1 * t558);
-        let t565 = mul_add(c_a1_q1, t559, s_a1_q1 * t558);
-        let t566 = mul_add(s_a1_q1, -t563, c_a1_q1 * t562)
-            + mul_add(p.a1_mount_z, -t565, p.a1_mount_y * t560);
-        let t567 = mul_add(c_a1_q1, t563, s_a1_q1 * t562)
-            + mul_add(p.a1_mount_x, -t560, p.a1_mount_z * t564);
-        let t568 = t561 + mul_add(p.a1_mount_y, -t564, p.a1_mount_x * t565);
-        let t569 = mul_add(s_pitch, t560, c_pitch * t564);
-        let t570 = mul_add(s_pitch, -t564, c_pitch * t560);
-        let t571 = mul_add(s_roll, -t570, c_roll * t565);
-        let t572 = mul_add(0.00000000000000006123233995736766, t369, t361);
-        let t573 = s_a1_q4 * t572;
-        let t574 = mul_add(p.a1_q5_origin_z, -t183, t364);
+        let t532 = mul_add(s_a1_q1, -t527, c_a1_q1 * t526);
+        let t533 = mul_add(c_a1_q1, t527, s_a1_q1 * t526);
+        let t534 = mul_add(s_a1_q1, -t531, c_a1_q1 * t530)
+            + mul_add(p.a1_mount_z, -t533, p.a1_mount_y * t528);
+        let t535 = mul_add(c_a1_q1, t531, s_a1_q1 * t530)
+            + mul_add(p.a1_mount_x, -t528, p.a1_mount_z * t532);
+        let t536 = t529 + mul_add(p.a1_mount_y, -t532, p.a1_mount_x * t533);
+        let t537 = mul_add(s_pitch, t528, c_pitch * t532);
+        let t538 = mul_add(s_pitch, -t532, c_pitch * t528);
+        let t539 = mul_add(s_roll, -t538, c_roll * t533);
+        let t540 = mul_add(0.00000000000000006123233995736766, t337, t329);
+        let t541 = s_a1_q4 * t540;
+        let t542 = mul_add(p.a1_q5_origin_z, -t147, t332);
+        let t543 = c_a1_q4 * t542;
+        let t544 = mul_add(c_a1_q4, -t147, t355);
+        let t545 = s_a1_q4 * t147;
+        let t546 = mul_add(
+            0.00000000000000006123233995736766,
+            -t545,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t350, -t319),
+        );
+        let t547 = mul_add(-0.00000000000000006123233995736766, t319, t511) + t545;
+        let t548 = mul_add(p.a1_q4_origin_z, -t546, mul_add(s_a1_q4, -t542, c_a1_q4 * t540));
+        let t549 = mul_add(0.00000000000000006123233995736766, t541 + t543, t333)
+            + mul_add(p.a1_q4_origin_x, -t547, p.a1_q4_origin_z * t544);
+        let t550 = mul_add(p.a1_q4_origin_x, t546, t335 - t541 - t543);
+        let t551 = mul_add(s_a1_q3, -t546, c_a1_q3 * t544);
+        let t552 = s_a1_q2 * t551;
+        let t553 = mul_add(c_a1_q3, t546, s_a1_q3 * t544);
+        let t554 = c_a1_q2 * t553;
+        let t555 = mul_add(s_a1_q3, -t549, c_a1_q3 * t548);
+        let t556 = s_a1_q2 * t555;
+        let t557 = mul_add(p.a1_q3_origin_x, -t547, mul_add(c_a1_q3, t549, s_a1_q3 * t548));
+        let t558 = c_a1_q2 * t557;
+        let t559 = mul_add(p.a1_q3_origin_x, t553, t550);
+        let t560 = mul_add(s_a1_q2, -t553, c_a1_q2 * t551);
+        let t561 = mul_add(0.00000000000000006123233995736766, t552 + t554, -t547);
+        let t562 = mul_add(0.00000000000000006123233995736766, t547, t552) + t554;
+        let t563 = mul_add(0.00000000000000006123233995736766, t559, t556) + t558;
+        let t564 = mul_add(p.a1_q2_origin_z, -t561, mul_add(s_a1_q2, -t557, c_a1_q2 * t555));
+        let t565 = mul_add(
+            p.a1_q2_origin_z,
+            t560,
+            mul_add(0.00000000000000006123233995736766, t556 + t558, -t559),
+        );
+        let t566 = mul_add(s_a1_q1, -t561, c_a1_q1 * t560);
+        let t567 = mul_add(c_a1_q1, t561, s_a1_q1 * t560);
+        let t568 = mul_add(s_a1_q1, -t565, c_a1_q1 * t564)
+            + mul_add(p.a1_mount_z, -t567, p.a1_mount_y * t562);
+        let t569 = mul_add(c_a1_q1, t565, s_a1_q1 * t564)
+            + mul_add(p.a1_mount_x, -t562, p.a1_mount_z * t566);
+        let t570 = t563 + mul_add(p.a1_mount_y, -t566, p.a1_mount_x * t567);
+        let t571 = mul_add(s_pitch, t562, c_pitch * t566);
+        let t572 = mul_add(s_pitch, -t566, c_pitch * t562);
+        let t573 = mul_add(s_roll, -t572, c_roll * t567);
+        let t574 = mul_add(0.00000000000000006123233995736766, t144, -t301);
         let t575 = c_a1_q4 * t574;
-        let t576 = mul_add(c_a1_q4, -t183, t387);
-        let t577 = s_a1_q4 * t183;
-        let t578 = mul_add(
+        let t576 = t311 + t144;
+        let t577 = mul_add(s_a1_q4, -t574, -c_a1_q4 * t145);
+        let t578 = s_a1_q4 * t145;
+        let t579 = mul_add(0.00000000000000006123233995736766, -(t578 - t575), t576);
+        let t580 = mul_add(0.00000000000000006123233995736766, t576, t578) - t575;
+        let t581 = mul_add(s_a1_q3, -t579, c_a1_q3 * t577);
+        let t582 = s_a1_q2 * t581;
+        let t583 = mul_add(c_a1_q3, t579, s_a1_q3 * t577);
+        let t584 = c_a1_q2 * t583;
+        let t585 = mul_add(s_a1_q2, -t583, c_a1_q2 * t581);
+        let t586 = mul_add(0.00000000000000006123233995736766, t582 + t584, -t580);
+        let t587 = mul_add(0.00000000000000006123233995736766, t580, t582) + t584;
+        let t588 = mul_add(s_a1_q1, -t586, c_a1_q1 * t585);
+        let t589 = mul_add(c_a1_q1, t586, s_a1_q1 * t585);
+        let t590 = -t290;
+        let t591 = t300;
+        let t592 = mul_add(p.a2_mount_z, t590, t295);
+        let t593 = t288 + mul_add(p.a2_mount_y, -t590, t296);
+        let t594 = mul_add(t590, t8, c_roll * t289);
+        let t595 = -t267;
+        let t596 = 0.00000000000000006123233995736766 * (t264 - t265);
+        let t597 = mul_add(p.a2_q2_origin_z, -t596, t276);
+        let t598 = mul_add(p.a2_q2_origin_z, t595, t279);
+        let t599 = mul_add(s_a2_q1, -t596, c_a2_q1 * t595);
+        let t600 = mul_add(c_a2_q1, t596, s_a2_q1 * t595);
+        let t601 = mul_add(s_a2_q1, -t598, c_a2_q1 * t597)
+            + mul_add(p.a2_mount_z, -t600, p.a2_mount_y * t266);
+        let t602 = mul_add(c_a2_q1, t598, s_a2_q1 * t597)
+            + mul_add(p.a2_mount_x, -t266, p.a2_mount_z * t599);
+        let t603 = t280 + mul_add(p.a2_mount_y, -t599, p.a2_mount_x * t600);
+        let t604 = mul_add(s_pitch, t266, c_pitch * t599);
+        let t605 = mul_add(s_pitch, -t599, c_pitch * t266);
+        let t606 = mul_add(s_roll, -t605, c_roll * t600);
+        let t607 = -t234;
+        let t608 = s_a2_q2 * t607;
+        let t609 = t227 + t243;
+        let t610 = mul_add(s_a2_q2, -t232, c_a2_q2 * t607);
+        let t611 = 0.00000000000000006123233995736766 * (t608 + t233);
+        let t612 = t608 + t233;
+        let t613 = mul_add(0.00000000000000006123233995736766, t609, t240) + t242;
+        let t614 = mul_add(p.a2_q2_origin_z, -t611, mul_add(s_a2_q2, -t241, c_a2_q2 * t239));
+        let t615 = mul_add(
+            p.a2_q2_origin_z,
+            t610,
+            mul_add(0.00000000000000006123233995736766, t240 + t242, -t609),
+        );
+        let t616 = mul_add(s_a2_q1, -t611, c_a2_q1 * t610);
+        let t617 = mul_add(c_a2_q1, t611, s_a2_q1 * t610);
+        let t618 = mul_add(s_a2_q1, -t615, c_a2_q1 * t614)
+            + mul_add(p.a2_mount_z, -t617, p.a2_mount_y * t612);
+        let t619 = mul_add(c_a2_q1, t615, s_a2_q1 * t614)
+            + mul_add(p.a2_mount_x, -t612, p.a2_mount_z * t616);
+        let t620 = t613 + mul_add(p.a2_mount_y, -t616, p.a2_mount_x * t617);
+        let t621 = mul_add(s_pitch, t612, c_pitch * t616);
+        let t622 = mul_add(s_pitch, -t616, c_pitch * t612);
+        let t623 = mul_add(s_roll, -t622, c_roll * t617);
+        let t624 = t203;
+        let t625 = 0.00000000000000006123233995736766 * t199;
+        let t626 = mul_add(0.00000000000000006123233995736766, -t200, -t625);
+        let t627 = -t201;
+        let t628 = mul_add(p.a2_q4_origin_z, -t626, t213);
+        let t629 = t216 + mul_add(p.a2_q4_origin_x, -t627, p.a2_q4_origin_z * t624);
+        let t630 = mul_add(p.a2_q4_origin_x, t626, t217);
+        let t631 = mul_add(s_a2_q3, -t626, c_a2_q3 * t624);
+        let t632 = s_a2_q2 * t631;
+        let t633 = mul_add(c_a2_q3, t626, s_a2_q3 * t624);
+        let t634 = c_a2_q2 * t633;
+        let t635 = mul_add(s_a2_q3, -t629, c_a2_q3 * t628);
+        let t636 = s_a2_q2 * t635;
+        let t637 = mul_add(p.a2_q3_origin_x, -t627, mul_add(c_a2_q3, t629, s_a2_q3 * t628));
+        let t638 = c_a2_q2 * t637;
+        let t639 = mul_add(p.a2_q3_origin_x, t633, t630);
+        let t640 = mul_add(s_a2_q2, -t633, c_a2_q2 * t631);
+        let t641 = mul_add(0.00000000000000006123233995736766, t632 + t634, -t627);
+        let t642 = mul_add(0.00000000000000006123233995736766, t627, t632) + t634;
+        let t643 = mul_add(0.00000000000000006123233995736766, t639, t636) + t638;
+        let t644 = mul_add(p.a2_q2_origin_z, -t641, mul_add(s_a2_q2, -t637, c_a2_q2 * t635));
+        let t645 = mul_add(
+            p.a2_q2_origin_z,
+            t640,
+            mul_add(0.00000000000000006123233995736766, t636 + t638, -t639),
+        );
+        let t646 = mul_add(s_a2_q1, -t641, c_a2_q1 * t640);
+        let t647 = mul_add(c_a2_q1, t641, s_a2_q1 * t640);
+        let t648 = mul_add(s_a2_q1, -t645, c_a2_q1 * t644)
+            + mul_add(p.a2_mount_z, -t647, p.a2_mount_y * t642);
+        let t649 = mul_add(c_a2_q1, t645, s_a2_q1 * t644)
+            + mul_add(p.a2_mount_x, -t642, p.a2_mount_z * t646);
+        let t650 = t643 + mul_add(p.a2_mount_y, -t646, p.a2_mount_x * t647);
+        let t651 = mul_add(s_pitch, t642, c_pitch * t646);
+        let t652 = mul_add(s_pitch, -t646, c_pitch * t642);
+        let t653 = mul_add(s_roll, -t652, c_roll * t647);
+        let t654 = mul_add(0.00000000000000006123233995736766, t186, t178);
+        let t655 = s_a2_q4 * t654;
+        let t656 = mul_add(p.a2_q5_origin_z, -t168, t181);
+        let t657 = c_a2_q4 * t656;
+        let t658 = mul_add(c_a2_q4, -t168, t204);
+        let t659 = s_a2_q4 * t168;
+        let t660 = mul_add(
             0.00000000000000006123233995736766,
-            -t577,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t382, -t351),
+            -t659,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t199, -t167),
         );
-        let t579 = mul_add(-0.00000000000000006123233995736766, t351, t543) + t577;
-        let t580 = mul_add(p.a1_q4_origin_z, -t578, mul_add(s_a1_q4, -t574, c_a1_q4 * t572));
-        let t581 = mul_add(0.00000000000000006123233995736766, t573 + t575, t365)
-            + mul_add(p.a1_q4_origin_x, -t579, p.a1_q4_origin_z * t576);
-        let t582 = mul_add(p.a1_q4_origin_x, t578, t367 - t573 - t575);
-        let t583 = mul_add(s_a1_q3, -t578, c_a1_q3 * t576);
-        let t584 = s_a1_q2 * t583;
-        let t585 = mul_add(c_a1_q3, t578, s_a1_q3 * t576);
-        let t586 = c_a1_q2 * t585;
-        let t587 = mul_add(s_a1_q3, -t581, c_a1_q3 * t580);
-        let t588 = s_a1_q2 * t587;
-        let t589 = mul_add(p.a1_q3_origin_x, -t579, mul_add(c_a1_q3, t581, s_a1_q3 * t580));
-        let t590 = c_a1_q2 * t589;
-        let t591 = mul_add(p.a1_q3_origin_x, t585, t582);
-        let t592 = mul_add(s_a1_q2, -t585, c_a1_q2 * t583);
-        let t593 = mul_add(0.00000000000000006123233995736766, t584 + t586, -t579);
-        let t594 = mul_add(0.00000000000000006123233995736766, t579, t584) + t586;
-        let t595 = mul_add(0.00000000000000006123233995736766, t591, t588) + t590;
-        let t596 = mul_add(p.a1_q2_origin_z, -t593, mul_add(s_a1_q2, -t589, c_a1_q2 * t587));
-        let t597 = mul_add(
-            p.a1_q2_origin_z,
-            t592,
-            mul_add(0.00000000000000006123233995736766, t588 + t590, -t591),
-        );
-        let t598 = mul_add(s_a1_q1, -t593, c_a1_q1 * t592);
-        let t599 = mul_add(c_a1_q1, t593, s_a1_q1 * t592);
-        let t600 = mul_add(s_a1_q1, -t597, c_a1_q1 * t596)
-            + mul_add(p.a1_mount_z, -t599, p.a1_mount_y * t594);
-        let t601 = mul_add(c_a1_q1, t597, s_a1_q1 * t596)
-            + mul_add(p.a1_mount_x, -t594, p.a1_mount_z * t598);
-        let t602 = t595 + mul_add(p.a1_mount_y, -t598, p.a1_mount_x * t599);
-        let t603 = mul_add(s_pitch, t594, c_pitch * t598);
-        let t604 = mul_add(s_pitch, -t598, c_pitch * t594);
-        let t605 = mul_add(s_roll, -t604, c_roll * t599);
-        let t606 = -t324;
-        let t607 = t334;
-        let t608 = mul_add(p.a2_mount_z, t606, t329);
-        let t609 = t322 + mul_add(p.a2_mount_y, -t606, t330);
-        let t610 = mul_add(t606, t8, c_roll * t323);
-        let t611 = -t301;
-        let t612 = 0.00000000000000006123233995736766 * (t298 - t299);
-        let t613 = mul_add(p.a2_q2_origin_z, -t612, t310);
-        let t614 = mul_add(p.a2_q2_origin_z, t611, t313);
-        let t615 = mul_add(s_a2_q1, -t612, c_a2_q1 * t611);
-        let t616 = mul_add(c_a2_q1, t612, s_a2_q1 * t611);
-        let t617 = mul_add(s_a2_q1, -t614, c_a2_q1 * t613)
-            + mul_add(p.a2_mount_z, -t616, p.a2_mount_y * t300);
-        let t618 = mul_add(c_a2_q1, t614, s_a2_q1 * t613)
-            + mul_add(p.a2_mount_x, -t300, p.a2_mount_z * t615);
-        let t619 = t314 + mul_add(p.a2_mount_y, -t615, p.a2_mount_x * t616);
-        let t620 = mul_add(s_pitch, t300, c_pitch * t615);
-        let t621 = mul_add(s_pitch, -t615, c_pitch * t300);
-        let t622 = mul_add(s_roll, -t621, c_roll * t616);
-        let t623 = -t268;
-        let t624 = s_a2_q2 * t623;
-        let t625 = t261 + t277;
-        let t626 = mul_add(s_a2_q2, -t266, c_a2_q2 * t623);
-        let t627 = 0.00000000000000006123233995736766 * (t624 + t267);
-        let t628 = t624 + t267;
-        let t629 = mul_add(0.00000000000000006123233995736766, t625, t274) + t276;
-        let t630 = mul_add(p.a2_q2_origin_z, -t627, mul_add(s_a2_q2, -t275, c_a2_q2 * t273));
-        let t631 = mul_add(
+        let t661 = mul_add(-0.00000000000000006123233995736766, t167, t625) + t659;
+        let t662 = mul_add(p.a2_q4_origin_z, -t660, mul_add(s_a2_q4, -t656, c_a2_q4 * t654));
+        let t663 = mul_add(0.00000000000000006123233995736766, t655 + t657, t182)
+            + mul_add(p.a2_q4_origin_x, -t661, p.a2_q4_origin_z * t658);
+        let t664 = mul_add(p.a2_q4_origin_x, t660, t184 - t655 - t657);
+        let t665 = mul_add(s_a2_q3, -t660, c_a2_q3 * t658);
+        let t666 = s_a2_q2 * t665;
+        let t667 = mul_add(c_a2_q3, t660, s_a2_q3 * t658);
+        let t668 = c_a2_q2 * t667;
+        let t669 = mul_add(s_a2_q3, -t663, c_a2_q3 * t662);
+        let t670 = s_a2_q2 * t669;
+        let t671 = mul_add(p.a2_q3_origin_x, -t661, mul_add(c_a2_q3, t663, s_a2_q3 * t662));
+        let t672 = c_a2_q2 * t671;
+        let t673 = mul_add(p.a2_q3_origin_x, t667, t664);
+        let t674 = mul_add(s_a2_q2, -t667, c_a2_q2 * t665);
+        let t675 = mul_add(0.00000000000000006123233995736766, t666 + t668, -t661);
+        let t676 = mul_add(0.00000000000000006123233995736766, t661, t666) + t668;
+        let t677 = mul_add(0.00000000000000006123233995736766, t673, t670) + t672;
+        let t678 = mul_add(p.a2_q2_origin_z, -t675, mul_add(s_a2_q2, -t671, c_a2_q2 * t669));
+        let t679 = mul_add(
             p.a2_q2_origin_z,
-            t626,
-            mul_add(0.00000000000000006123233995736766, t274 + t276, -t625),
+            t674,
+            mul_add(0.00000000000000006123233995736766, t670 + t672, -t673),
         );
-        let t632 = mul_add(s_a2_q1, -t627, c_a2_q1 * t626);
-        let t633 = mul_add(c_a2_q1, t627, s_a2_q1 * t626);
-        let t634 = mul_add(s_a2_q1, -t631, c_a2_q1 * t630)
-            + mul_add(p.a2_mount_z, -t633, p.a2_mount_y * t628);
-        let t635 = mul_add(c_a2_q1, t631, s_a2_q1 * t630)
-            + mul_add(p.a2_mount_x, -t628, p.a2_mount_z * t632);
-        let t636 = t629 + mul_add(p.a2_mount_y, -t632, p.a2_mount_x * t633);
-        let t637 = mul_add(s_pitch, t628, c_pitch * t632);
-        let t638 = mul_add(s_pitch, -t632, c_pitch * t628);
-        let t639 = mul_add(s_roll, -t638, c_roll * t633);
-        let t640 = t237;
-        let t641 = 0.00000000000000006123233995736766 * t233;
-        let t642 = mul_add(0.00000000000000006123233995736766, -t234, -t641);
-        let t643 = -t235;
-        let t644 = mul_add(p.a2_q4_origin_z, -t642, t247);
-        let t645 = t250 + mul_add(p.a2_q4_origin_x, -t643, p.a2_q4_origin_z * t640);
-        let t646 = mul_add(p.a2_q4_origin_x, t642, t251);
-        let t647 = mul_add(s_a2_q3, -t642, c_a2_q3 * t640);
-        let t648 = s_a2_q2 * t647;
-        let t649 = mul_add(c_a2_q3, t642, s_a2_q3 * t640);
-        let t650 = c_a2_q2 * t649;
-        let t651 = mul_add(s_a2_q3, -t645, c_a2_q3 * t644);
-        let t652 = s_a2_q2 * t651;
-        let t653 = mul_add(p.a2_q3_origin_x, -t643, mul_add(c_a2_q3, t645, s_a2_q3 * t644));
-        let t654 = c_a2_q2 * t653;
-        let t655 = mul_add(p.a2_q3_origin_x, t649, t646);
-        let t656 = mul_add(s_a2_q2, -t649, c_a2_q2 * t647);
-        let t657 = mul_add(0.00000000000000006123233995736766, t648 + t650, -t643);
-        let t658 = mul_add(0.00000000000000006123233995736766, t643, t648) + t650;
-        let t659 = mul_add(0.00000000000000006123233995736766, t655, t652) + t654;
-        let t660 = mul_add(p.a2_q2_origin_z, -t657, mul_add(s_a2_q2, -t653, c_a2_q2 * t651));
-        let t661 = mul_add(
-            p.a2_q2_origin_z,
-            t656,
-            mul_add(0.00000000000000006123233995736766, t652 + t654, -t655),
-        );
-        let t662 = mul_add(s_a2_q1, -t657, c_a2_q1 * t656);
-        let t663 = mul_add(c_a2_q1, t657, s_a2_q1 * t656);
-        let t664 = mul_add(s_a2_q1, -t661, c_a2_q1 * t660)
-            + mul_add(p.a2_mount_z, -t663, p.a2_mount_y * t658);
-        let t665 = mul_add(c_a2_q1, t661, s_a2_q1 * t660)
-            + mul_add(p.a2_mount_x, -t658, p.a2_mount_z * t662);
-        let t666 = t659 + mul_add(p.a2_mount_y, -t662, p.a2_mount_x * t663);
-        let t667 = mul_add(s_pitch, t658, c_pitch * t662);
-        let t668 = mul_add(s_pitch, -t662, c_pitch * t658);
-        let t669 = mul_add(s_roll, -t668, c_roll * t663);
-        let t670 = mul_add(0.00000000000000006123233995736766, t220, t212);
-        let t671 = s_a2_q4 * t670;
-        let t672 = mul_add(p.a2_q5_origin_z, -t202, t215);
-        let t673 = c_a2_q4 * t672;
-        let t674 = mul_add(c_a2_q4, -t202, t238);
-        let t675 = s_a2_q4 * t202;
-        let t676 = mul_add(
-            0.00000000000000006123233995736766,
-            -t675,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t233, -t201),
-        );
-        let t677 = mul_add(-0.00000000000000006123233995736766, t201, t641) + t675;
-        let t678 = mul_add(p.a2_q4_origin_z, -t676, mul_add(s_a2_q4, -t672, c_a2_q4 * t670));
-        let t679 = mul_add(0.00000000000000006123233995736766, t671 + t673, t216)
-            + mul_add(p.a2_q4_origin_x, -t677, p.a2_q4_origin_z * t674);
-        let t680 = mul_add(p.a2_q4_origin_x, t676, t218 - t671 - t673);
-        let t681 = mul_add(s_a2_q3, -t676, c_a2_q3 * t674);
-        let t682 = s_a2_q2 * t681;
-        let t683 = mul_add(c_a2_q3, t676, s_a2_q3 * t674);
-        let t684 = c_a2_q2 * t683;
-        let t685 = mul_add(s_a2_q3, -t679, c_a2_q3 * t678);
-        let t686 = s_a2_q2 * t685;
-        let t687 = mul_add(p.a2_q3_origin_x, -t677, mul_add(c_a2_q3, t679, s_a2_q3 * t678));
-        let t688 = c_a2_q2 * t687;
-        let t689 = mul_add(p.a2_q3_origin_x, t683, t680);
-        let t690 = mul_add(s_a2_q2, -t683, c_a2_q2 * t681);
-        let t691 = mul_add(0.00000000000000006123233995736766, t682 + t684, -t677);
-        let t692 = mul_add(0.00000000000000006123233995736766, t677, t682) + t684;
-        let t693 = mul_add(0.00000000000000006123233995736766, t689, t686) + t688;
-        let t694 = mul_add(p.a2_q2_origin_z, -t691, mul_add(s_a2_q2, -t687, c_a2_q2 * t685));
-        let t695 = mul_add(
-            p.a2_q2_origin_z,
-            t690,
-            mul_add(0.00000000000000006123233995736766, t686 + t688, -t689),
-        );
-        let t696 = mul_add(s_a2_q1, -t691, c_a2_q1 * t690);
-        let t697 = mul_add(c_a2_q1, t691, s_a2_q1 * t690);
-        let t698 = mul_add(s_a2_q1, -t695, c_a2_q1 * t694)
-            + mul_add(p.a2_mount_z, -t697, p.a2_mount_y * t692);
-        let t699 = mul_add(c_a2_q1, t695, s_a2_q1 * t694)
-            + mul_add(p.a2_mount_x, -t692, p.a2_mount_z * t696);
-        let t700 = t693 + mul_add(p.a2_mount_y, -t696, p.a2_mount_x * t697);
-        let t701 = mul_add(s_pitch, t692, c_pitch * t696);
-        let t702 = mul_add(s_pitch, -t696, c_pitch * t692);
-        let t703 = mul_add(s_roll, -t702, c_roll * t697);
+        let t680 = mul_add(s_a2_q1, -t675, c_a2_q1 * t674);
+        let t681 = mul_add(c_a2_q1, t675, s_a2_q1 * t674);
+        let t682 = mul_add(s_a2_q1, -t679, c_a2_q1 * t678)
+            + mul_add(p.a2_mount_z, -t681, p.a2_mount_y * t676);
+        let t683 = mul_add(c_a2_q1, t679, s_a2_q1 * t678)
+            + mul_add(p.a2_mount_x, -t676, p.a2_mount_z * t680);
+        let t684 = t677 + mul_add(p.a2_mount_y, -t680, p.a2_mount_x * t681);
+        let t685 = mul_add(s_pitch, t676, c_pitch * t680);
+        let t686 = mul_add(s_pitch, -t680, c_pitch * t676);
+        let t687 = mul_add(s_roll, -t686, c_roll * t681);
+        let t688 = mul_add(0.00000000000000006123233995736766, t111, -t149);
+        let t689 = c_a2_q4 * t688;
+        let t690 = t159 + t111;
+        let t691 = mul_add(s_a2_q4, -t688, -c_a2_q4 * t112);
+        let t692 = s_a2_q4 * t112;
+        let t693 = mul_add(0.00000000000000006123233995736766, -(t692 - t689), t690);
+        let t694 = mul_add(0.00000000000000006123233995736766, t690, t692) - t689;
+        let t695 = mul_add(s_a2_q3, -t693, c_a2_q3 * t691);
+        let t696 = s_a2_q2 * t695;
+        let t697 = mul_add(c_a2_q3, t693, s_a2_q3 * t691);
+        let t698 = c_a2_q2 * t697;
+        let t699 = mul_add(s_a2_q2, -t697, c_a2_q2 * t695);
+        let t700 = mul_add(0.00000000000000006123233995736766, t696 + t698, -t694);
+        let t701 = mul_add(0.00000000000000006123233995736766, t694, t696) + t698;
+        let t702 = mul_add(s_a2_q1, -t700, c_a2_q1 * t699);
+        let t703 = mul_add(c_a2_q1, t700, s_a2_q1 * t699);
         let t704 = yaw_dot * t0;
         let t705 = roll_dot * t2;
         let t706 = mul_add(pitch_dot, -w_platform_z, s_pitch * t705);
@@ -12636,7 +12636,7 @@ pub fn forward_dynamics_and_factor(
             + mul_add(w_platform_z, -t16, w_platform_y * t17);
         let t709 = mul_add(p.a1_mount_z, -t706, p.a1_mount_x * t707)
             + mul_add(w_platform_x, -t17, w_platform_z * t15);
-        let t710 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t706, s_a1_q1 * t704));
+        let t710 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t704, c_a1_q1 * t706));
         let t711 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t706, c_a1_q1 * t704));
         let t712 = mul_add(
             p.a1_q2_origin_z,
@@ -12648,7 +12648,7 @@ pub fn forward_dynamics_and_factor(
             t19,
             mul_add(p.a1_q2_origin_z, -t710, mul_add(s_a1_q1, -t708, c_a1_q1 * t709)),
         );
-        let t714 = (mul_add(p.a1_mount_y, t706, -p.a1_mount_x * t704)
+        let t714 = (mul_add(p.a1_mount_x, -t704, p.a1_mount_y * t706)
                 + mul_add(w_platform_y, -t15, w_platform_x * t16))
             + mul_add(
                 w_a1_q1_x * w_a1_q1_x,
@@ -12801,7 +12801,7 @@ pub fn forward_dynamics_and_factor(
             + mul_add(w_platform_z, -t65, w_platform_y * t66);
         let t754 = mul_add(p.a2_mount_z, -t706, p.a2_mount_x * t707)
             + mul_add(w_platform_x, -t66, w_platform_z * t64);
-        let t755 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t706, s_a2_q1 * t704));
+        let t755 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t704, c_a2_q1 * t706));
         let t756 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t706, c_a2_q1 * t704));
         let t757 = mul_add(
             p.a2_q2_origin_z,
@@ -12813,7 +12813,7 @@ pub fn forward_dynamics_and_factor(
             t68,
             mul_add(p.a2_q2_origin_z, -t755, mul_add(s_a2_q1, -t753, c_a2_q1 * t754)),
         );
-        let t759 = (mul_add(p.a2_mount_y, t706, -p.a2_mount_x * t704)
+        let t759 = (mul_add(p.a2_mount_x, -t704, p.a2_mount_y * t706)
                 + mul_add(w_platform_y, -t64, w_platform_x * t65))
             + mul_add(
                 w_a2_q1_x * w_a2_q1_x,
@@ -12949,33 +12949,33 @@ pub fn forward_dynamics_and_factor(
                 mul_add(0.00000000000000006123233995736766 * c_a2_q6, t787, -s_a2_q6 * t786),
             ),
         );
-        let t793 = mul_add(w_a1_q2_z, -t114, w_a1_q2_y * t115)
+        let t793 = mul_add(w_a1_q2_z, -t115, w_a1_q2_y * t116)
             + (t719 + mul_add(p.a1_q2_com_y, -t716, p.a1_q2_com_z * t718));
-        let t794 = mul_add(w_a1_q2_x, -t115, w_a1_q2_z * t113)
+        let t794 = mul_add(w_a1_q2_x, -t116, w_a1_q2_z * t114)
             + (t720 + mul_add(p.a1_q2_com_z, -t717, p.a1_q2_com_x * t716));
-        let t795 = mul_add(w_a1_q2_y, -t113, w_a1_q2_x * t114)
+        let t795 = mul_add(w_a1_q2_y, -t114, w_a1_q2_x * t115)
             + (t721 + mul_add(p.a1_q2_com_x, -t718, p.a1_q2_com_y * t717));
         let t796 = mul_add(p.a1_q3_com_z, t35, p.a1_q3_com_y * t33)
             + (t727 + mul_add(p.a1_q3_com_y, -t716, p.a1_q3_com_z * t726));
-        let t797 = mul_add(p.a1_q3_com_y, -t32, w_a1_q3_z * t116)
+        let t797 = mul_add(p.a1_q3_com_y, -t32, w_a1_q3_z * t117)
             + mul_add(p.a1_q3_com_z, -t725, t728);
-        let t798 = mul_add(p.a1_q3_com_z, -t32, -w_a1_q3_y * t116)
+        let t798 = mul_add(p.a1_q3_com_z, -t32, -w_a1_q3_y * t117)
             + mul_add(p.a1_q3_com_y, t725, t724);
         let t799 = mul_add(p.a1_q4_com_z, t45, mul_add(p.a1_q4_com_z, t734, t735));
         let t800 = mul_add(p.a1_q4_com_z, t46, mul_add(p.a1_q4_com_z, -t733, t736));
         let t801 = mul_add(p.a1_q6_com_z, t60, mul_add(p.a1_q6_com_z, t749, t750));
         let t802 = mul_add(p.a1_q6_com_z, t61, mul_add(p.a1_q6_com_z, -t748, t751));
-        let t803 = mul_add(w_a2_q2_z, -t118, w_a2_q2_y * t119)
+        let t803 = mul_add(w_a2_q2_z, -t119, w_a2_q2_y * t120)
             + (t763 + mul_add(p.a2_q2_com_y, -t760, p.a2_q2_com_z * t762));
-        let t804 = mul_add(w_a2_q2_x, -t119, w_a2_q2_z * t117)
+        let t804 = mul_add(w_a2_q2_x, -t120, w_a2_q2_z * t118)
             + (t764 + mul_add(p.a2_q2_com_z, -t761, p.a2_q2_com_x * t760));
-        let t805 = mul_add(w_a2_q2_y, -t117, w_a2_q2_x * t118)
+        let t805 = mul_add(w_a2_q2_y, -t118, w_a2_q2_x * t119)
             + (t765 + mul_add(p.a2_q2_com_x, -t762, p.a2_q2_com_y * t761));
         let t806 = mul_add(p.a2_q3_com_z, t83, p.a2_q3_com_y * t81)
             + (t771 + mul_add(p.a2_q3_com_y, -t760, p.a2_q3_com_z * t770));
-        let t807 = mul_add(p.a2_q3_com_y, -t80, w_a2_q3_z * t120)
+        let t807 = mul_add(p.a2_q3_com_y, -t80, w_a2_q3_z * t121)
             + mul_add(p.a2_q3_com_z, -t769, t772);
-        let t808 = mul_add(p.a2_q3_com_z, -t80, -w_a2_q3_y * t120)
+        let t808 = mul_add(p.a2_q3_com_z, -t80, -w_a2_q3_y * t121)
             + mul_add(p.a2_q3_com_y, t769, t768);
         let t809 = mul_add(p.a2_q4_com_z, t93, mul_add(p.a2_q4_com_z, t778, t779));
         let t810 = mul_add(p.a2_q4_com_z, t94, mul_add(p.a2_q4_com_z, -t777, t780));
@@ -13058,7 +13058,7 @@ pub fn forward_dynamics_and_factor(
         )
             + mul_add(
                 -t820,
-                t112,
+                t113,
                 mul_add(
                     p.object_inertia_xx,
                     t748,
@@ -13077,7 +13077,7 @@ pub fn forward_dynamics_and_factor(
         )
             + mul_add(
                 t819,
-                t112,
+                t113,
                 mul_add(
                     p.object_inertia_yy,
                     t749,
@@ -13285,18 +13285,18 @@ pub fn forward_dynamics_and_factor(
             t23, t24, t25, t26, t28, t29, t30, t31, s_a1_q3, c_a1_q3, t33, t35, t36, t37, t38, t39,
             t40, s_a1_q4, c_a1_q4, t42, t43, t44, t45, t46, t48, t49, t50, s_a1_q5, c_a1_q5, t51,
             t52, t53, s_a1_q6, c_a1_q6, s_a2_q1, c_a2_q1, t69, t70, t74, t75, t76, t85, t86, t96,
-            t97, s_a2_q5, c_a2_q5, t110, t121, t122, t123, t124, t125, t126, t127, t128, t129, t130,
-            t132, t135, t139, t146, t149, t150, t153, t157, t164, t167, t168, t182, t184, t198,
-            t201, t203, t216, t229, t257, t261, t264, t288, t293, t295, t300, t302, t314, t322,
-            t323, t348, t352, t365, t378, t406, t410, t413, t437, t442, t444, t449, t451, t463,
-            t471, t472, t484, t487, t489, t490, t491, t493, t494, t495, t496, t497, t498, t499,
-            t500, t501, t502, t503, t504, t505, t506, t507, t508, t509, t510, t511, t512, t518,
-            t519, t520, t521, t522, t523, t524, t527, t531, t535, t536, t537, t538, t539, t540,
-            t541, t548, t557, t561, t565, t566, t567, t568, t569, t570, t571, t582, t591, t595,
-            t599, t600, t601, t602, t603, t604, t605, t606, t607, t608, t609, t610, t616, t617,
-            t618, t619, t620, t621, t622, t625, t629, t633, t634, t635, t636, t637, t638, t639,
-            t646, t655, t659, t663, t664, t665, t666, t667, t668, t669, t680, t689, t693, t697,
-            t698, t699, t700, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
+            t97, s_a2_q5, c_a2_q5, t110, t122, t123, t124, t125, t126, t127, t128, t129, t143, t146,
+            t148, t149, t164, t167, t169, t182, t195, t223, t227, t230, t254, t259, t261, t266,
+            t268, t280, t288, t289, t301, t316, t320, t333, t346, t374, t378, t381, t405, t410,
+            t412, t417, t419, t431, t439, t440, t452, t455, t457, t458, t459, t461, t462, t463,
+            t464, t465, t466, t467, t468, t469, t470, t471, t472, t473, t474, t475, t476, t477,
+            t478, t479, t480, t486, t487, t488, t489, t490, t491, t492, t495, t499, t503, t504,
+            t505, t506, t507, t508, t509, t516, t525, t529, t533, t534, t535, t536, t537, t538,
+            t539, t550, t559, t563, t567, t568, t569, t570, t571, t572, t573, t576, t580, t587,
+            t588, t589, t590, t591, t592, t593, t594, t600, t601, t602, t603, t604, t605, t606,
+            t609, t613, t617, t618, t619, t620, t621, t622, t623, t630, t639, t643, t647, t648,
+            t649, t650, t651, t652, t653, t664, t673, t677, t681, t682, t683, t684, t685, t686,
+            t687, t690, t694, t701, t702, t703, t704, t706, t707, t716, t717, t718, t725, t726,
             t732, t733, t734, t737, t741, t742, t743, t793, t794, t795, t796, t797, t798, t799,
             t800, t814, t826, t827, t828, t829, t830, t842, t854, t863, t874, t877, t878, t879,
             t880, t881, t882, t883, t884, t885, t886, t887,
@@ -13487,14 +13487,14 @@ pub fn forward_dynamics_and_factor(
     let t939 = mul_add(s_pitch, t935, c_pitch * t933);
     let t940 = mul_add(s_pitch, -t933, c_pitch * t935);
     let t941 = mul_add(s_roll, -t940, c_roll * t934);
-    let mut h_0_0 = t490;
+    let mut h_0_0 = t458;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t490;
+    let mut h_1_1 = t458;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t490;
-    let mut h_3_0 = mul_add(c_yaw, -t503, -s_yaw * t495);
-    let mut h_3_1 = mul_add(s_yaw, -t503, c_yaw * t495);
+    let mut h_2_2 = t458;
+    let mut h_3_0 = mul_add(c_yaw, -t471, -s_yaw * t463);
+    let mut h_3_1 = mul_add(s_yaw, -t471, c_yaw * t463);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -13502,131 +13502,131 @@ pub fn forward_dynamics_and_factor(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t484, t500),
-                c_pitch * mul_add(c_pitch, t489, -t497),
+                -mul_add(s_pitch, -t452, t468),
+                c_pitch * mul_add(c_pitch, t457, -t465),
             ),
-            s_roll * t502,
+            s_roll * t470,
         ),
-        s_roll * t504,
+        s_roll * t472,
     );
-    let mut h_4_0 = -s_yaw * t505;
-    let mut h_4_1 = c_yaw * t505;
-    let mut h_4_2 = t503;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t498, c_pitch * t501), s_roll * t499);
-    let mut h_4_4 = mul_add(s_pitch, t501, c_pitch * t498);
-    let mut h_5_0 = mul_add(s_yaw, t507, c_yaw * t496);
-    let mut h_5_1 = mul_add(c_yaw, -t507, s_yaw * t496);
-    let mut h_5_2 = c_roll * t506;
-    let mut h_5_3 = t504;
-    let mut h_5_4 = t499;
-    let mut h_5_5 = t487;
-    let mut h_6_0 = mul_add(s_yaw, -t512, t508 * t5);
-    let mut h_6_1 = mul_add(c_yaw, t512, t508 * t6);
-    let mut h_6_2 = mul_add(t508, -t7, s_roll * t472);
-    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t509, c_pitch * t511), s_roll * t510);
-    let mut h_6_4 = mul_add(s_pitch, t511, c_pitch * t509);
-    let mut h_6_5 = t510;
-    let mut h_6_6 = t471;
-    let mut h_7_0 = mul_add(s_yaw, -t524, c_yaw * t522);
-    let mut h_7_1 = mul_add(c_yaw, t524, s_yaw * t522);
-    let mut h_7_2 = mul_add(c_roll, t523, s_roll * t518);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t519, c_pitch * t521), s_roll * t520);
-    let mut h_7_4 = mul_add(s_pitch, t521, c_pitch * t519);
-    let mut h_7_5 = t520;
-    let mut h_7_6 = t463;
-    let mut h_7_7 = t437;
-    let mut h_8_0 = mul_add(s_yaw, -t541, c_yaw * t539);
-    let mut h_8_1 = mul_add(c_yaw, t541, s_yaw * t539);
-    let mut h_8_2 = mul_add(c_roll, t540, s_roll * t535);
-    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t536, c_pitch * t538), s_roll * t537);
-    let mut h_8_4 = mul_add(s_pitch, t538, c_pitch * t536);
-    let mut h_8_5 = t537;
-    let mut h_8_6 = t531;
-    let mut h_8_7 = t527;
-    let mut h_8_8 = t410;
-    let mut h_9_0 = mul_add(s_yaw, -t571, c_yaw * t569);
-    let mut h_9_1 = mul_add(c_yaw, t571, s_yaw * t569);
-    let mut h_9_2 = mul_add(c_roll, t570, s_roll * t565);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t566, c_pitch * t568), s_roll * t567);
-    let mut h_9_4 = mul_add(s_pitch, t568, c_pitch * t566);
-    let mut h_9_5 = t567;
-    let mut h_9_6 = t561;
-    let mut h_9_7 = t557;
-    let mut h_9_8 = t548;
-    let mut h_9_9 = t378;
-    let h_10_0 = mul_add(s_yaw, -t605, c_yaw * t603);
-    let h_10_1 = mul_add(c_yaw, t605, s_yaw * t603);
-    let h_10_2 = mul_add(c_roll, t604, s_roll * t599);
-    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t600, c_pitch * t602), s_roll * t601);
-    let mut h_10_4 = mul_add(s_pitch, t602, c_pitch * t600);
-    let mut h_10_5 = t601;
-    let mut h_10_6 = t595;
-    let mut h_10_7 = t591;
-    let mut h_10_8 = t582;
-    let mut h_10_9 = t365;
-    let mut h_10_10 = t348;
-    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t150, c_pitch * t146), s_roll * t149);
-    let h_11_4 = mul_add(c_pitch, t150, s_pitch * t146);
-    let h_11_5 = t149;
-    let h_11_6 = t146;
-    let h_11_7 = t139;
-    let h_11_8 = t139;
-    let h_11_9 = t135;
-    let h_11_10 = t132;
-    let h_11_11 = t130;
-    let mut h_12_0 = mul_add(s_yaw, -t610, t606 * t5);
-    let mut h_12_1 = mul_add(c_yaw, t610, t606 * t6);
-    let mut h_12_2 = mul_add(t606, -t7, s_roll * t323);
-    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t607, c_pitch * t609), s_roll * t608);
-    let mut h_12_4 = mul_add(s_pitch, t609, c_pitch * t607);
-    let mut h_12_5 = t608;
-    let mut h_12_12 = t322;
-    let mut h_13_0 = mul_add(s_yaw, -t622, c_yaw * t620);
-    let mut h_13_1 = mul_add(c_yaw, t622, s_yaw * t620);
-    let mut h_13_2 = mul_add(c_roll, t621, s_roll * t616);
-    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t617, c_pitch * t619), s_roll * t618);
-    let mut h_13_4 = mul_add(s_pitch, t619, c_pitch * t617);
-    let mut h_13_5 = t618;
-    let mut h_13_12 = t314;
-    let mut h_13_13 = t288;
-    let mut h_14_0 = mul_add(s_yaw, -t639, c_yaw * t637);
-    let mut h_14_1 = mul_add(c_yaw, t639, s_yaw * t637);
-    let mut h_14_2 = mul_add(c_roll, t638, s_roll * t633);
-    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t634, c_pitch * t636), s_roll * t635);
-    let mut h_14_4 = mul_add(s_pitch, t636, c_pitch * t634);
-    let mut h_14_5 = t635;
-    let mut h_14_12 = t629;
-    let mut h_14_13 = t625;
-    let mut h_14_14 = t261;
-    let mut h_15_0 = mul_add(s_yaw, -t669, c_yaw * t667);
-    let mut h_15_1 = mul_add(c_yaw, t669, s_yaw * t667);
-    let mut h_15_2 = mul_add(c_roll, t668, s_roll * t663);
-    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t664, c_pitch * t666), s_roll * t665);
-    let mut h_15_4 = mul_add(s_pitch, t666, c_pitch * t664);
-    let mut h_15_5 = t665;
-    let mut h_15_12 = t659;
-    let mut h_15_13 = t655;
-    let mut h_15_14 = t646;
-    let mut h_15_15 = t229;
-    let h_16_0 = mul_add(s_yaw, -t703, c_yaw * t701);
-    let h_16_1 = mul_add(c_yaw, t703, s_yaw * t701);
-    let h_16_2 = mul_add(c_roll, t702, s_roll * t697);
-    let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t698, c_pitch * t700), s_roll * t699);
-    let mut h_16_4 = mul_add(s_pitch, t700, c_pitch * t698);
-    let mut h_16_5 = t699;
-    let mut h_16_12 = t693;
-    let mut h_16_13 = t689;
-    let mut h_16_14 = t680;
-    let mut h_16_15 = t216;
-    let mut h_16_16 = t198;
-    let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t168, c_pitch * t164), s_roll * t167);
-    let h_17_4 = mul_add(c_pitch, t168, s_pitch * t164);
-    let h_17_5 = t167;
-    let h_17_12 = t164;
-    let h_17_13 = t157;
-    let h_17_14 = t157;
-    let h_17_15 = t153;
-    let h_17_16 = t129;
+    let mut h_4_0 = -s_yaw * t473;
+    let mut h_4_1 = c_yaw * t473;
+    let mut h_4_2 = t471;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t466, c_pitch * t469), s_roll * t467);
+    let mut h_4_4 = mul_add(s_pitch, t469, c_pitch * t466);
+    let mut h_5_0 = mul_add(s_yaw, t475, c_yaw * t464);
+    let mut h_5_1 = mul_add(c_yaw, -t475, s_yaw * t464);
+    let mut h_5_2 = c_roll * t474;
+    let mut h_5_3 = t472;
+    let mut h_5_4 = t467;
+    let mut h_5_5 = t455;
+    let mut h_6_0 = mul_add(s_yaw, -t480, t476 * t5);
+    let mut h_6_1 = mul_add(c_yaw, t480, t476 * t6);
+    let mut h_6_2 = mul_add(t476, -t7, s_roll * t440);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t477, c_pitch * t479), s_roll * t478);
+    let mut h_6_4 = mul_add(s_pitch, t479, c_pitch * t477);
+    let mut h_6_5 = t478;
+    let mut h_6_6 = t439;
+    let mut h_7_0 = mul_add(s_yaw, -t492, c_yaw * t490);
+    let mut h_7_1 = mul_add(c_yaw, t492, s_yaw * t490);
+    let mut h_7_2 = mul_add(c_roll, t491, s_roll * t486);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t487, c_pitch * t489), s_roll * t488);
+    let mut h_7_4 = mul_add(s_pitch, t489, c_pitch * t487);
+    let mut h_7_5 = t488;
+    let mut h_7_6 = t431;
+    let mut h_7_7 = t405;
+    let mut h_8_0 = mul_add(s_yaw, -t509, c_yaw * t507);
+    let mut h_8_1 = mul_add(c_yaw, t509, s_yaw * t507);
+    let mut h_8_2 = mul_add(c_roll, t508, s_roll * t503);
+    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t504, c_pitch * t506), s_roll * t505);
+    let mut h_8_4 = mul_add(s_pitch, t506, c_pitch * t504);
+    let mut h_8_5 = t505;
+    let mut h_8_6 = t499;
+    let mut h_8_7 = t495;
+    let mut h_8_8 = t378;
+    let mut h_9_0 = mul_add(s_yaw, -t539, c_yaw * t537);
+    let mut h_9_1 = mul_add(c_yaw, t539, s_yaw * t537);
+    let mut h_9_2 = mul_add(c_roll, t538, s_roll * t533);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t534, c_pitch * t536), s_roll * t535);
+    let mut h_9_4 = mul_add(s_pitch, t536, c_pitch * t534);
+    let mut h_9_5 = t535;
+    let mut h_9_6 = t529;
+    let mut h_9_7 = t525;
+    let mut h_9_8 = t516;
+    let mut h_9_9 = t346;
+    let h_10_0 = mul_add(s_yaw, -t573, c_yaw * t571);
+    let h_10_1 = mul_add(c_yaw, t573, s_yaw * t571);
+    let h_10_2 = mul_add(c_roll, t572, s_roll * t567);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t568, c_pitch * t570), s_roll * t569);
+    let mut h_10_4 = mul_add(s_pitch, t570, c_pitch * t568);
+    let mut h_10_5 = t569;
+    let mut h_10_6 = t563;
+    let mut h_10_7 = t559;
+    let mut h_10_8 = t550;
+    let mut h_10_9 = t333;
+    let mut h_10_10 = t316;
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t588, c_pitch * t587), s_roll * t589);
+    let h_11_4 = mul_add(s_pitch, t587, c_pitch * t588);
+    let h_11_5 = t589;
+    let h_11_6 = t587;
+    let h_11_7 = t580;
+    let h_11_8 = t580;
+    let h_11_9 = t576;
+    let h_11_10 = t301;
+    let h_11_11 = t143;
+    let mut h_12_0 = mul_add(s_yaw, -t594, t590 * t5);
+    let mut h_12_1 = mul_add(c_yaw, t594, t590 * t6);
+    let mut h_12_2 = mul_add(t590, -t7, s_roll * t289);
+    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t591, c_pitch * t593), s_roll * t592);
+    let mut h_12_4 = mul_add(s_pitch, t593, c_pitch * t591);
+    let mut h_12_5 = t592;
+    let mut h_12_12 = t288;
+    let mut h_13_0 = mul_add(s_yaw, -t606, c_yaw * t604);
+    let mut h_13_1 = mul_add(c_yaw, t606, s_yaw * t604);
+    let mut h_13_2 = mul_add(c_roll, t605, s_roll * t600);
+    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t601, c_pitch * t603), s_roll * t602);
+    let mut h_13_4 = mul_add(s_pitch, t603, c_pitch * t601);
+    let mut h_13_5 = t602;
+    let mut h_13_12 = t280;
+    let mut h_13_13 = t254;
+    let mut h_14_0 = mul_add(s_yaw, -t623, c_yaw * t621);
+    let mut h_14_1 = mul_add(c_yaw, t623, s_yaw * t621);
+    let mut h_14_2 = mul_add(c_roll, t622, s_roll * t617);
+    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t618, c_pitch * t620), s_roll * t619);
+    let mut h_14_4 = mul_add(s_pitch, t620, c_pitch * t618);
+    let mut h_14_5 = t619;
+    let mut h_14_12 = t613;
+    let mut h_14_13 = t609;
+    let mut h_14_14 = t227;
+    let mut h_15_0 = mul_add(s_yaw, -t653, c_yaw * t651);
+    let mut h_15_1 = mul_add(c_yaw, t653, s_yaw * t651);
+    let mut h_15_2 = mul_add(c_roll, t652, s_roll * t647);
+    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t648, c_pitch * t650), s_roll * t649);
+    let mut h_15_4 = mul_add(s_pitch, t650, c_pitch * t648);
+    let mut h_15_5 = t649;
+    let mut h_15_12 = t643;
+    let mut h_15_13 = t639;
+    let mut h_15_14 = t630;
+    let mut h_15_15 = t195;
+    let h_16_0 = mul_add(s_yaw, -t687, c_yaw * t685);
+    let h_16_1 = mul_add(c_yaw, t687, s_yaw * t685);
+    let h_16_2 = mul_add(c_roll, t686, s_roll * t681);
+    let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t682, c_pitch * t684), s_roll * t683);
+    let mut h_16_4 = mul_add(s_pitch, t684, c_pitch * t682);
+    let mut h_16_5 = t683;
+    let mut h_16_12 = t677;
+    let mut h_16_13 = t673;
+    let mut h_16_14 = t664;
+    let mut h_16_15 = t182;
+    let mut h_16_16 = t164;
+    let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t702, c_pitch * t701), s_roll * t703);
+    let h_17_4 = mul_add(s_pitch, t701, c_pitch * t702);
+    let h_17_5 = t703;
+    let h_17_12 = t701;
+    let h_17_13 = t694;
+    let h_17_14 = t694;
+    let h_17_15 = t690;
+    let h_17_16 = t149;
     let h_17_17 = p.a2_q6_inertia_zz;
     let inv_d_17 = 1.0 / h_17_17;
     let l_17_16 = h_17_16 * inv_d_17;
@@ -14236,159 +14236,159 @@ pub fn forward_dynamics_and_factor(
     let inv_d_0 = 1.0 / h_0_0;
     let mut x_0 = -mul_add(s_yaw, -t941, c_yaw * t939) + tau_x;
     let mut x_1 = -mul_add(c_yaw, t941, s_yaw * t939) + tau_y;
-    let mut x_2 = -((-t128 - t126 - t124 - t122) + mul_add(c_roll, t940, s_roll * t934))
-        - mul_add(-p.gravity_z, t490, -t127 - t125 - t123 - t121) + tau_z;
+    let mut x_2 = -((-t129 - t127 - t125 - t123) + mul_add(c_roll, t940, s_roll * t934))
+        - mul_add(-p.gravity_z, t458, -t128 - t126 - t124 - t122) + tau_z;
     let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t936, c_pitch * t938), s_roll * t937)
         + tau_yaw;
     let mut x_4 = -((mul_add(
                 p.front_left_point_z * t4,
-                t122,
+                t123,
                 mul_add(
                     p.front_right_point_z * t4,
-                    t124,
-                    mul_add(p.rear_left_point_z * t4, t126, p.rear_right_point_z * t4 * t128),
+                    t125,
+                    mul_add(p.rear_left_point_z * t4, t127, p.rear_right_point_z * t4 * t129),
                 ),
             )
                 - mul_add(
                     c_roll * p.rear_left_point_y,
-                    t126,
+                    t127,
                     mul_add(
                         p.rear_left_point_x * t8,
-                        t126,
+                        t127,
                         mul_add(
                             c_roll * p.rear_right_point_y,
-                            t128,
-                            p.rear_right_point_x * t8 * t128,
+                            t129,
+                            p.rear_right_point_x * t8 * t129,
                         ),
                     ),
                 )
                 - mul_add(
                     c_roll * p.front_left_point_y,
-                    t122,
+                    t123,
                     mul_add(
                         p.front_left_point_x * t8,
-                        t122,
+                        t123,
                         mul_add(
                             c_roll * p.front_right_point_y,
-                            t124,
-                            p.front_right_point_x * t8 * t124,
+                            t125,
+                            p.front_right_point_x * t8 * t125,
                         ),
                     ),
                 ))
             + mul_add(s_pitch, t938, c_pitch * t936))
-        - (-mul_add(t496, -t1, p.gravity_z * t493)
+        - (-mul_add(t464, -t1, p.gravity_z * t461)
                 + mul_add(
                     s_roll,
                     -(mul_add(
                             s_pitch * p.front_left_point_x,
-                            t121,
+                            t122,
                             mul_add(
                                 s_pitch * p.front_right_point_x,
-                                t123,
+                                t124,
                                 mul_add(
                                     s_pitch * p.rear_left_point_x,
-                                    t125,
-                                    s_pitch * p.rear_right_point_x * t127,
+                                    t126,
+                                    s_pitch * p.rear_right_point_x * t128,
                                 ),
                             ),
                         )
                             - mul_add(
                                 c_pitch * p.front_left_point_z,
-                                t121,
+                                t122,
                                 mul_add(
                                     c_pitch * p.front_right_point_z,
-                                    t123,
+                                    t124,
                                     mul_add(
                                         c_pitch * p.rear_left_point_z,
-                                        t125,
-                                        c_pitch * p.rear_right_point_z * t127,
+                                        t126,
+                                        c_pitch * p.rear_right_point_z * t128,
                                     ),
                                 ),
                             )),
                     c_roll * mul_add(
                         p.front_left_point_y,
-                        -t121,
+                        -t122,
                         mul_add(
                             p.front_right_point_y,
-                            -t123,
-                            mul_add(p.rear_left_point_y, -t125, -p.rear_right_point_y * t127),
+                            -t124,
+                            mul_add(p.rear_left_point_y, -t126, -p.rear_right_point_y * t128),
                         ),
                     ),
                 ))
         + tau_roll;
     let mut x_5 = -((mul_add(
                 p.rear_left_point_z * t7,
-                t126,
+                t127,
                 mul_add(
                     p.rear_left_point_x * t3,
-                    t126,
-                    mul_add(p.rear_right_point_z * t7, t128, p.rear_right_point_x * t3 * t128),
+                    t127,
+                    mul_add(p.rear_right_point_z * t7, t129, p.rear_right_point_x * t3 * t129),
                 ),
             )
                 + mul_add(
                     p.front_left_point_z * t7,
-                    t122,
+                    t123,
                     mul_add(
                         p.front_left_point_x * t3,
-                        t122,
+                        t123,
                         mul_add(
                             p.front_right_point_z * t7,
-                            t124,
-                            p.front_right_point_x * t3 * t124,
+                            t125,
+                            p.front_right_point_x * t3 * t125,
                         ),
                     ),
                 ))
             + t937)
-        - (-mul_add(t12, -t494, -t13 * t491)
+        - (-mul_add(t12, -t462, -t13 * t459)
                 + mul_add(
                     s_pitch,
                     -mul_add(
                         c_roll * p.front_left_point_z,
-                        -t121,
+                        -t122,
                         mul_add(
                             c_roll * p.front_right_point_z,
-                            -t123,
+                            -t124,
                             mul_add(
                                 c_roll * p.rear_left_point_z,
-                                -t125,
-                                -c_roll * p.rear_right_point_z * t127,
+                                -t126,
+                                -c_roll * p.rear_right_point_z * t128,
                             ),
                         ),
                     ),
                     c_pitch * mul_add(
                         c_roll * p.front_left_point_x,
-                        t121,
+                        t122,
                         mul_add(
                             c_roll * p.front_right_point_x,
-                            t123,
+                            t124,
                             mul_add(
                                 c_roll * p.rear_left_point_x,
-                                t125,
-                                c_roll * p.rear_right_point_x * t127,
+                                t126,
+                                c_roll * p.rear_right_point_x * t128,
                             ),
                         ),
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = -t930 + mul_add(t20, -t451, t21 * t449) + tau_a1_q1;
-    let mut x_7 = -t924 + mul_add(t25, -t444, t26 * t442) + tau_a1_q2;
-    let mut x_8 = -t913 + mul_add(t37, -t413, t38 * t406) + tau_a1_q3;
-    let mut x_9 = -t904 + mul_add(t49, -t184, -t48 * t352) + tau_a1_q4;
+    let mut x_6 = -t930 + mul_add(t20, -t419, t21 * t417) + tau_a1_q1;
+    let mut x_7 = -t924 + mul_add(t25, -t412, t26 * t410) + tau_a1_q2;
+    let mut x_8 = -t913 + mul_add(t37, -t381, t38 * t374) + tau_a1_q3;
+    let mut x_9 = -t904 + mul_add(t49, -t148, -t48 * t320) + tau_a1_q4;
     let mut x_10 = mul_add(
         mul_add(
             0.00000000000000006123233995736766 * t49,
             s_a1_q5,
             mul_add(mul_add(0.00000000000000006123233995736766, t28, t38), s_a1_q5, t48 * c_a1_q5),
         ),
-        -t182,
+        -t146,
         -t892,
     )
         + tau_a1_q5;
     let mut x_11 = -t830 + tau_a1_q6;
-    let mut x_12 = -t880 + mul_add(t69, -t302, t70 * t300) + tau_a2_q1;
-    let mut x_13 = -t874 + mul_add(t74, -t295, t75 * t293) + tau_a2_q2;
-    let mut x_14 = -t863 + mul_add(t85, -t264, t86 * t257) + tau_a2_q3;
-    let mut x_15 = -t854 + mul_add(t97, -t201, -t96 * t203) + tau_a2_q4;
+    let mut x_12 = -t880 + mul_add(t69, -t268, t70 * t266) + tau_a2_q1;
+    let mut x_13 = -t874 + mul_add(t74, -t261, t75 * t259) + tau_a2_q2;
+    let mut x_14 = -t863 + mul_add(t85, -t230, t86 * t223) + tau_a2_q3;
+    let mut x_15 = -t854 + mul_add(t97, -t167, -t96 * t169) + tau_a2_q4;
     let mut x_16 = mul_add(
         mul_add(
             0.00000000000000006123233995736766 * t97,

@@ -17,7 +17,7 @@
 //   total_mass                      11 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                     48 add    61 mul   0 div   4 sin/cos
 //   forward_dynamics_with_frames  2881 add  3694 mul  18 div  30 sin/cos
-// Content sha256: 924915a580a803d908fe11bf62db28acdfe42edd4bf56b7fe663ba4e36885e93
+// Content sha256: dd4944ce58cf58b8c642639a2ed002497376973d679532b772428509e6187c00
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -213,256 +213,256 @@ pub fn frame_poses(
         -c_a2_q6,
         mul_add(0.00000000000000006123233995736766 * t36, c_a2_q6, -t35 * s_a2_q6),
     );
-    let t38 = 0.00000000000000006123233995736766 * t7;
-    let t39 = mul_add(t6, -s_a2_q1, -c_a2_q1 * t1);
-    let t40 = t38 - t39;
-    let t41 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t38 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t39 = mul_add(c_a1_q1, -t1, -t6 * s_a1_q1);
+    let t40 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t41 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
     let t42 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
+        0.00000000000000006123233995736766 * s_a1_q2,
         t39,
-        mul_add(s_a2_q2, -t41, t7 * c_a2_q2),
+        mul_add(t7, s_a1_q2, c_a1_q2 * t38),
     );
     let t43 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
+        0.00000000000000006123233995736766 * c_a1_q2,
         t39,
-        mul_add(t7, s_a2_q2, c_a2_q2 * t41),
+        mul_add(s_a1_q2, -t38, t7 * c_a1_q2),
     );
-    let t44 = mul_add(s_a2_q3, -t43, c_a2_q3 * t42);
-    let t45 = mul_add(0.00000000000000006123233995736766, t40, t44);
-    let t46 = mul_add(s_a2_q3, t42, c_a2_q3 * t43);
-    position[1][0] = mul_add(
-        p.a2_q5_origin_z,
-        t45,
-        mul_add(
-            p.a2_q3_origin_x,
-            t43,
-            mul_add(
-                t7,
-                p.a2_q2_origin_z,
-                x + mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x)),
-            ),
-        )
-            + mul_add(p.a2_q4_origin_z, t40, p.a2_q4_origin_x * t46),
+    let t44 = 0.00000000000000006123233995736766 * t7;
+    let t45 = t44 - t39;
+    let t46 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t41,
+        mul_add(t9, s_a1_q2, c_a1_q2 * t40),
     );
     let t47 = mul_add(
-        s_a2_q4,
-        -t40,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t44, c_a2_q4 * t46),
-    );
-    let t48 = mul_add(
-        c_a2_q4,
-        -t40,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t44, -s_a2_q4 * t46),
-    );
-    let t49 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t48,
-        mul_add(s_a2_q5, -t47, c_a2_q5 * t45),
-    );
-    let t50 = mul_add(0.00000000000000006123233995736766, t45, -t48);
-    rotation[1][0][2] = mul_add(0.00000000000000006123233995736766, t50, t49);
-    let t51 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t48,
-        mul_add(s_a2_q5, t45, c_a2_q5 * t47),
-    );
-    rotation[1][0][0] = mul_add(
-        s_a2_q6,
-        -t50,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t49, c_a2_q6 * t51),
-    );
-    rotation[1][0][1] = mul_add(
-        c_a2_q6,
-        -t50,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t49, -s_a2_q6 * t51),
-    );
-    let t52 = mul_add(t6, -s_a1_q1, -c_a1_q1 * t1);
-    let t53 = t38 - t52;
-    let t54 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
-    let t55 = mul_add(
         0.00000000000000006123233995736766 * c_a1_q2,
-        t52,
-        mul_add(s_a1_q2, -t54, t7 * c_a1_q2),
+        t41,
+        mul_add(s_a1_q2, -t40, t9 * c_a1_q2),
     );
-    let t56 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t52,
-        mul_add(t7, s_a1_q2, c_a1_q2 * t54),
+    let t48 = 0.00000000000000006123233995736766 * t9;
+    let t49 = t48 - t41;
+    let t50 = mul_add(s_a1_q3, t43, c_a1_q3 * t42);
+    let t51 = mul_add(s_a1_q3, -t42, c_a1_q3 * t43);
+    let t52 = mul_add(s_a1_q3, t47, c_a1_q3 * t46);
+    let t53 = mul_add(s_a1_q3, -t46, c_a1_q3 * t47);
+    let t54 = mul_add(
+        s_a1_q4,
+        -t45,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t51, c_a1_q4 * t50),
     );
-    let t57 = mul_add(s_a1_q3, -t56, c_a1_q3 * t55);
-    let t58 = mul_add(0.00000000000000006123233995736766, t53, t57);
-    let t59 = mul_add(s_a1_q3, t55, c_a1_q3 * t56);
+    let t55 = mul_add(
+        c_a1_q4,
+        -t45,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t51, -s_a1_q4 * t50),
+    );
+    let t56 = mul_add(0.00000000000000006123233995736766, t45, t51);
     position[0][0] = mul_add(
         p.a1_q5_origin_z,
-        t58,
+        t56,
         mul_add(
             p.a1_q3_origin_x,
-            t56,
+            t42,
             mul_add(
                 t7,
                 p.a1_q2_origin_z,
                 x + mul_add(p.a1_mount_y, -t1, mul_add(t7, p.a1_mount_z, t6 * p.a1_mount_x)),
             ),
         )
-            + mul_add(p.a1_q4_origin_z, t53, p.a1_q4_origin_x * t59),
+            + mul_add(p.a1_q4_origin_z, t45, p.a1_q4_origin_x * t50),
     );
-    let t60 = mul_add(
-        c_a1_q4,
-        -t53,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t57, -s_a1_q4 * t59),
-    );
-    let t61 = mul_add(0.00000000000000006123233995736766, t58, -t60);
-    let t62 = mul_add(
+    let t57 = mul_add(
         s_a1_q4,
-        -t53,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t57, c_a1_q4 * t59),
+        -t49,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t53, c_a1_q4 * t52),
     );
-    let t63 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t60,
-        mul_add(s_a1_q5, -t62, c_a1_q5 * t58),
+    let t58 = mul_add(
+        c_a1_q4,
+        -t49,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t53, -s_a1_q4 * t52),
     );
-    rotation[0][0][2] = mul_add(0.00000000000000006123233995736766, t61, t63);
-    let t64 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q5,
-        t60,
-        mul_add(s_a1_q5, t58, c_a1_q5 * t62),
-    );
-    rotation[0][0][0] = mul_add(
-        s_a1_q6,
-        -t61,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t63, c_a1_q6 * t64),
-    );
-    rotation[0][0][1] = mul_add(
-        c_a1_q6,
-        -t61,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t63, -s_a1_q6 * t64),
-    );
-    let t65 = 0.00000000000000006123233995736766 * t9;
-    let t66 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
-    let t67 = t65 - t66;
-    let t68 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
-    let t69 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t66,
-        mul_add(s_a2_q2, -t68, t9 * c_a2_q2),
-    );
-    let t70 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t66,
-        mul_add(t9, s_a2_q2, c_a2_q2 * t68),
-    );
-    let t71 = mul_add(s_a2_q3, -t70, c_a2_q3 * t69);
-    let t72 = mul_add(0.00000000000000006123233995736766, t67, t71);
-    let t73 = mul_add(s_a2_q3, t69, c_a2_q3 * t70);
-    position[1][1] = mul_add(
-        p.a2_q5_origin_z,
-        t72,
-        mul_add(
-            p.a2_q3_origin_x,
-            t70,
-            mul_add(
-                t9,
-                p.a2_q2_origin_z,
-                y + mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x)),
-            ),
-        )
-            + mul_add(p.a2_q4_origin_z, t67, p.a2_q4_origin_x * t73),
-    );
-    let t74 = mul_add(
-        s_a2_q4,
-        -t67,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t71, c_a2_q4 * t73),
-    );
-    let t75 = mul_add(
-        c_a2_q4,
-        -t67,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t71, -s_a2_q4 * t73),
-    );
-    let t76 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t75,
-        mul_add(s_a2_q5, -t74, c_a2_q5 * t72),
-    );
-    let t77 = mul_add(0.00000000000000006123233995736766, t72, -t75);
-    rotation[1][1][2] = mul_add(0.00000000000000006123233995736766, t77, t76);
-    let t78 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t75,
-        mul_add(s_a2_q5, t72, c_a2_q5 * t74),
-    );
-    rotation[1][1][0] = mul_add(
-        s_a2_q6,
-        -t77,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t76, c_a2_q6 * t78),
-    );
-    rotation[1][1][1] = mul_add(
-        c_a2_q6,
-        -t77,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t76, -s_a2_q6 * t78),
-    );
-    let t79 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
-    let t80 = t65 - t79;
-    let t81 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
-    let t82 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t79,
-        mul_add(s_a1_q2, -t81, t9 * c_a1_q2),
-    );
-    let t83 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t79,
-        mul_add(t9, s_a1_q2, c_a1_q2 * t81),
-    );
-    let t84 = mul_add(s_a1_q3, -t83, c_a1_q3 * t82);
-    let t85 = mul_add(0.00000000000000006123233995736766, t80, t84);
-    let t86 = mul_add(s_a1_q3, t82, c_a1_q3 * t83);
+    let t59 = mul_add(0.00000000000000006123233995736766, t49, t53);
     position[0][1] = mul_add(
         p.a1_q5_origin_z,
-        t85,
+        t59,
         mul_add(
             p.a1_q3_origin_x,
-            t83,
+            t46,
             mul_add(
                 t9,
                 p.a1_q2_origin_z,
                 y + mul_add(t9, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t8 * p.a1_mount_x)),
             ),
         )
-            + mul_add(p.a1_q4_origin_z, t80, p.a1_q4_origin_x * t86),
+            + mul_add(p.a1_q4_origin_z, t49, p.a1_q4_origin_x * t52),
     );
-    let t87 = mul_add(
-        c_a1_q4,
-        -t80,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t84, -s_a1_q4 * t86),
-    );
-    let t88 = mul_add(0.00000000000000006123233995736766, t85, -t87);
-    let t89 = mul_add(
-        s_a1_q4,
-        -t80,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t84, c_a1_q4 * t86),
-    );
-    let t90 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t87,
-        mul_add(s_a1_q5, -t89, c_a1_q5 * t85),
-    );
-    rotation[0][1][2] = mul_add(0.00000000000000006123233995736766, t88, t90);
-    let t91 = mul_add(
+    let t60 = mul_add(
         0.00000000000000006123233995736766 * s_a1_q5,
-        t87,
-        mul_add(s_a1_q5, t85, c_a1_q5 * t89),
+        t55,
+        mul_add(s_a1_q5, t56, c_a1_q5 * t54),
     );
+    let t61 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t55,
+        mul_add(s_a1_q5, -t54, c_a1_q5 * t56),
+    );
+    let t62 = mul_add(0.00000000000000006123233995736766, t56, -t55);
+    rotation[0][0][0] = mul_add(
+        s_a1_q6,
+        -t62,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t61, c_a1_q6 * t60),
+    );
+    rotation[0][0][1] = mul_add(
+        c_a1_q6,
+        -t62,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t61, -s_a1_q6 * t60),
+    );
+    rotation[0][0][2] = mul_add(0.00000000000000006123233995736766, t62, t61);
+    let t63 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q5,
+        t58,
+        mul_add(s_a1_q5, t59, c_a1_q5 * t57),
+    );
+    let t64 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t58,
+        mul_add(s_a1_q5, -t57, c_a1_q5 * t59),
+    );
+    let t65 = mul_add(0.00000000000000006123233995736766, t59, -t58);
     rotation[0][1][0] = mul_add(
         s_a1_q6,
-        -t88,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t90, c_a1_q6 * t91),
+        -t65,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t64, c_a1_q6 * t63),
     );
     rotation[0][1][1] = mul_add(
         c_a1_q6,
-        -t88,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t90, -s_a1_q6 * t91),
+        -t65,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t64, -s_a1_q6 * t63),
     );
+    rotation[0][1][2] = mul_add(0.00000000000000006123233995736766, t65, t64);
+    let t66 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t67 = mul_add(c_a2_q1, -t1, -t6 * s_a2_q1);
+    let t68 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t69 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
+    let t70 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t67,
+        mul_add(t7, s_a2_q2, c_a2_q2 * t66),
+    );
+    let t71 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t67,
+        mul_add(s_a2_q2, -t66, t7 * c_a2_q2),
+    );
+    let t72 = t44 - t67;
+    let t73 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t69,
+        mul_add(t9, s_a2_q2, c_a2_q2 * t68),
+    );
+    let t74 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t69,
+        mul_add(s_a2_q2, -t68, t9 * c_a2_q2),
+    );
+    let t75 = t48 - t69;
+    let t76 = mul_add(s_a2_q3, t71, c_a2_q3 * t70);
+    let t77 = mul_add(s_a2_q3, -t70, c_a2_q3 * t71);
+    let t78 = mul_add(s_a2_q3, t74, c_a2_q3 * t73);
+    let t79 = mul_add(s_a2_q3, -t73, c_a2_q3 * t74);
+    let t80 = mul_add(
+        s_a2_q4,
+        -t72,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t77, c_a2_q4 * t76),
+    );
+    let t81 = mul_add(
+        c_a2_q4,
+        -t72,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t77, -s_a2_q4 * t76),
+    );
+    let t82 = mul_add(0.00000000000000006123233995736766, t72, t77);
+    position[1][0] = mul_add(
+        p.a2_q5_origin_z,
+        t82,
+        mul_add(
+            p.a2_q3_origin_x,
+            t70,
+            mul_add(
+                t7,
+                p.a2_q2_origin_z,
+                x + mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x)),
+            ),
+        )
+            + mul_add(p.a2_q4_origin_z, t72, p.a2_q4_origin_x * t76),
+    );
+    let t83 = mul_add(
+        s_a2_q4,
+        -t75,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t79, c_a2_q4 * t78),
+    );
+    let t84 = mul_add(
+        c_a2_q4,
+        -t75,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t79, -s_a2_q4 * t78),
+    );
+    let t85 = mul_add(0.00000000000000006123233995736766, t75, t79);
+    position[1][1] = mul_add(
+        p.a2_q5_origin_z,
+        t85,
+        mul_add(
+            p.a2_q3_origin_x,
+            t73,
+            mul_add(
+                t9,
+                p.a2_q2_origin_z,
+                y + mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x)),
+            ),
+        )
+            + mul_add(p.a2_q4_origin_z, t75, p.a2_q4_origin_x * t78),
+    );
+    let t86 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t81,
+        mul_add(s_a2_q5, t82, c_a2_q5 * t80),
+    );
+    let t87 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t81,
+        mul_add(s_a2_q5, -t80, c_a2_q5 * t82),
+    );
+    let t88 = mul_add(0.00000000000000006123233995736766, t82, -t81);
+    rotation[1][0][0] = mul_add(
+        s_a2_q6,
+        -t88,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t87, c_a2_q6 * t86),
+    );
+    rotation[1][0][1] = mul_add(
+        c_a2_q6,
+        -t88,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t87, -s_a2_q6 * t86),
+    );
+    rotation[1][0][2] = mul_add(0.00000000000000006123233995736766, t88, t87);
+    let t89 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t84,
+        mul_add(s_a2_q5, t85, c_a2_q5 * t83),
+    );
+    let t90 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t84,
+        mul_add(s_a2_q5, -t83, c_a2_q5 * t85),
+    );
+    let t91 = mul_add(0.00000000000000006123233995736766, t85, -t84);
+    rotation[1][1][0] = mul_add(
+        s_a2_q6,
+        -t91,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t90, c_a2_q6 * t89),
+    );
+    rotation[1][1][1] = mul_add(
+        c_a2_q6,
+        -t91,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t90, -s_a2_q6 * t89),
+    );
+    rotation[1][1][2] = mul_add(0.00000000000000006123233995736766, t91, t90);
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -861,227 +861,227 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
         ),
     );
     let t43 = mul_add(t40, p.a2_q5_origin_z, t41);
-    let t44 = 0.00000000000000006123233995736766 * t9;
-    let t45 = mul_add(t8, -s_a2_q1, -c_a2_q1 * t1);
-    let t46 = t44 - t45;
-    jacobian[1][3][13] = t46;
-    jacobian[1][3][14] = t46;
-    let t47 = mul_add(s_a2_q1, -t1, t8 * c_a2_q1);
-    let t48 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t45,
-        mul_add(s_a2_q2, -t47, t9 * c_a2_q2),
-    );
-    let t49 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t45,
-        mul_add(t9, s_a2_q2, c_a2_q2 * t47),
-    );
-    let t50 = mul_add(s_a2_q3, -t49, c_a2_q3 * t48);
-    let t51 = mul_add(0.00000000000000006123233995736766, t46, t50);
-    jacobian[1][3][15] = t51;
-    let t52 = mul_add(s_a2_q3, t48, c_a2_q3 * t49);
-    let t53 = mul_add(
-        c_a2_q4,
-        -t46,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t50, -s_a2_q4 * t52),
-    );
-    let t54 = mul_add(0.00000000000000006123233995736766, t51, -t53);
-    jacobian[1][3][16] = t54;
-    jacobian[1][3][17] = mul_add(
-        0.00000000000000006123233995736766,
-        t54,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t53,
-            mul_add(
-                s_a2_q5,
-                -mul_add(
-                    s_a2_q4,
-                    -t46,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t50, c_a2_q4 * t52),
-                ),
-                c_a2_q5 * t51,
-            ),
-        ),
-    );
-    let t55 = mul_add(t8, -s_a1_q1, -c_a1_q1 * t1);
-    let t56 = t44 - t55;
-    jacobian[0][3][7] = t56;
-    jacobian[0][3][8] = t56;
-    let t57 = mul_add(s_a1_q1, -t1, t8 * c_a1_q1);
-    let t58 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t55,
-        mul_add(s_a1_q2, -t57, t9 * c_a1_q2),
-    );
-    let t59 = mul_add(
+    let t44 = x + mul_add(p.a1_mount_y, -t1, mul_add(t9, p.a1_mount_z, t8 * p.a1_mount_x));
+    let t45 = y + mul_add(t11, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t10 * p.a1_mount_x));
+    let t46 = mul_add(s_a1_q1, -t1, t8 * c_a1_q1);
+    let t47 = mul_add(c_a1_q1, -t1, -t8 * s_a1_q1);
+    let t48 = mul_add(s_a1_q1, t0, t10 * c_a1_q1);
+    let t49 = mul_add(t10, -s_a1_q1, c_a1_q1 * t0);
+    let t50 = mul_add(
         0.00000000000000006123233995736766 * s_a1_q2,
-        t55,
-        mul_add(t9, s_a1_q2, c_a1_q2 * t57),
+        t47,
+        mul_add(t9, s_a1_q2, c_a1_q2 * t46),
     );
-    let t60 = mul_add(s_a1_q3, -t59, c_a1_q3 * t58);
-    let t61 = mul_add(0.00000000000000006123233995736766, t56, t60);
-    jacobian[0][3][9] = t61;
-    let t62 = mul_add(s_a1_q3, t58, c_a1_q3 * t59);
-    let t63 = mul_add(
+    let t51 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t47,
+        mul_add(s_a1_q2, -t46, t9 * c_a1_q2),
+    );
+    let t52 = 0.00000000000000006123233995736766 * t9;
+    let t53 = t52 - t47;
+    jacobian[0][3][7] = t53;
+    jacobian[0][3][8] = t53;
+    let t54 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t49,
+        mul_add(t11, s_a1_q2, c_a1_q2 * t48),
+    );
+    let t55 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t49,
+        mul_add(s_a1_q2, -t48, t11 * c_a1_q2),
+    );
+    let t56 = 0.00000000000000006123233995736766 * t11;
+    let t57 = t56 - t49;
+    jacobian[0][4][7] = t57;
+    jacobian[0][4][8] = t57;
+    let t58 = mul_add(t9, p.a1_q2_origin_z, t44);
+    let t59 = mul_add(t11, p.a1_q2_origin_z, t45);
+    let t60 = mul_add(s_a1_q3, t51, c_a1_q3 * t50);
+    let t61 = mul_add(s_a1_q3, -t50, c_a1_q3 * t51);
+    let t62 = mul_add(s_a1_q3, t55, c_a1_q3 * t54);
+    let t63 = mul_add(s_a1_q3, -t54, c_a1_q3 * t55);
+    let t64 = mul_add(p.a1_q3_origin_x, t50, t58);
+    let t65 = mul_add(p.a1_q3_origin_x, t54, t59);
+    let t66 = mul_add(
         c_a1_q4,
-        -t56,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t60, -s_a1_q4 * t62),
+        -t53,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t61, -s_a1_q4 * t60),
     );
-    let t64 = mul_add(0.00000000000000006123233995736766, t61, -t63);
-    jacobian[0][3][10] = t64;
+    let t67 = mul_add(0.00000000000000006123233995736766, t53, t61);
+    jacobian[0][3][9] = t67;
+    let t68 = mul_add(
+        c_a1_q4,
+        -t57,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t63, -s_a1_q4 * t62),
+    );
+    let t69 = mul_add(0.00000000000000006123233995736766, t57, t63);
+    jacobian[0][4][9] = t69;
+    let t70 = t64 + mul_add(p.a1_q4_origin_z, t53, p.a1_q4_origin_x * t60);
+    let t71 = t65 + mul_add(p.a1_q4_origin_z, t57, p.a1_q4_origin_x * t62);
+    let t72 = mul_add(0.00000000000000006123233995736766, t67, -t66);
+    jacobian[0][3][10] = t72;
     jacobian[0][3][11] = mul_add(
         0.00000000000000006123233995736766,
-        t64,
+        t72,
         mul_add(
             0.00000000000000006123233995736766 * c_a1_q5,
-            t63,
+            t66,
             mul_add(
                 s_a1_q5,
                 -mul_add(
                     s_a1_q4,
-                    -t56,
-                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t60, c_a1_q4 * t62),
+                    -t53,
+                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t61, c_a1_q4 * t60),
                 ),
-                c_a1_q5 * t61,
+                c_a1_q5 * t67,
             ),
         ),
     );
-    let t65 = 0.00000000000000006123233995736766 * t11;
-    let t66 = mul_add(t10, -s_a2_q1, c_a2_q1 * t0);
-    let t67 = t65 - t66;
-    jacobian[1][4][13] = t67;
-    jacobian[1][4][14] = t67;
-    let t68 = mul_add(s_a2_q1, t0, t10 * c_a2_q1);
-    let t69 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t66,
-        mul_add(s_a2_q2, -t68, t11 * c_a2_q2),
-    );
-    let t70 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t66,
-        mul_add(t11, s_a2_q2, c_a2_q2 * t68),
-    );
-    let t71 = mul_add(s_a2_q3, -t70, c_a2_q3 * t69);
-    let t72 = mul_add(0.00000000000000006123233995736766, t67, t71);
-    jacobian[1][4][15] = t72;
-    let t73 = mul_add(s_a2_q3, t69, c_a2_q3 * t70);
-    let t74 = mul_add(
-        c_a2_q4,
-        -t67,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t71, -s_a2_q4 * t73),
-    );
-    let t75 = mul_add(0.00000000000000006123233995736766, t72, -t74);
-    jacobian[1][4][16] = t75;
-    jacobian[1][4][17] = mul_add(
+    let t73 = mul_add(0.00000000000000006123233995736766, t69, -t68);
+    jacobian[0][4][10] = t73;
+    jacobian[0][4][11] = mul_add(
         0.00000000000000006123233995736766,
-        t75,
+        t73,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t68,
+            mul_add(
+                s_a1_q5,
+                -mul_add(
+                    s_a1_q4,
+                    -t57,
+                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t63, c_a1_q4 * t62),
+                ),
+                c_a1_q5 * t69,
+            ),
+        ),
+    );
+    let t74 = mul_add(p.a1_q5_origin_z, t67, t70);
+    let t75 = mul_add(p.a1_q5_origin_z, t69, t71);
+    let t76 = x + mul_add(p.a2_mount_y, -t1, mul_add(t9, p.a2_mount_z, t8 * p.a2_mount_x));
+    let t77 = y + mul_add(t11, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t10 * p.a2_mount_x));
+    let t78 = mul_add(s_a2_q1, -t1, t8 * c_a2_q1);
+    let t79 = mul_add(c_a2_q1, -t1, -t8 * s_a2_q1);
+    let t80 = mul_add(s_a2_q1, t0, t10 * c_a2_q1);
+    let t81 = mul_add(t10, -s_a2_q1, c_a2_q1 * t0);
+    let t82 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t79,
+        mul_add(t9, s_a2_q2, c_a2_q2 * t78),
+    );
+    let t83 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t79,
+        mul_add(s_a2_q2, -t78, t9 * c_a2_q2),
+    );
+    let t84 = t52 - t79;
+    jacobian[1][3][13] = t84;
+    jacobian[1][3][14] = t84;
+    let t85 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t81,
+        mul_add(t11, s_a2_q2, c_a2_q2 * t80),
+    );
+    let t86 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t81,
+        mul_add(s_a2_q2, -t80, t11 * c_a2_q2),
+    );
+    let t87 = t56 - t81;
+    jacobian[1][4][13] = t87;
+    jacobian[1][4][14] = t87;
+    let t88 = mul_add(t9, p.a2_q2_origin_z, t76);
+    let t89 = mul_add(t11, p.a2_q2_origin_z, t77);
+    let t90 = mul_add(s_a2_q3, t83, c_a2_q3 * t82);
+    let t91 = mul_add(s_a2_q3, -t82, c_a2_q3 * t83);
+    let t92 = mul_add(s_a2_q3, t86, c_a2_q3 * t85);
+    let t93 = mul_add(s_a2_q3, -t85, c_a2_q3 * t86);
+    let t94 = mul_add(p.a2_q3_origin_x, t82, t88);
+    let t95 = mul_add(p.a2_q3_origin_x, t85, t89);
+    let t96 = mul_add(
+        c_a2_q4,
+        -t84,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t91, -s_a2_q4 * t90),
+    );
+    let t97 = mul_add(0.00000000000000006123233995736766, t84, t91);
+    jacobian[1][3][15] = t97;
+    let t98 = mul_add(
+        c_a2_q4,
+        -t87,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t93, -s_a2_q4 * t92),
+    );
+    let t99 = mul_add(0.00000000000000006123233995736766, t87, t93);
+    jacobian[1][4][15] = t99;
+    let t100 = t94 + mul_add(p.a2_q4_origin_z, t84, p.a2_q4_origin_x * t90);
+    let t101 = t95 + mul_add(p.a2_q4_origin_z, t87, p.a2_q4_origin_x * t92);
+    let t102 = mul_add(0.00000000000000006123233995736766, t97, -t96);
+    jacobian[1][3][16] = t102;
+    jacobian[1][3][17] = mul_add(
+        0.00000000000000006123233995736766,
+        t102,
         mul_add(
             0.00000000000000006123233995736766 * c_a2_q5,
-            t74,
+            t96,
             mul_add(
                 s_a2_q5,
                 -mul_add(
                     s_a2_q4,
-                    -t67,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t71, c_a2_q4 * t73),
+                    -t84,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t91, c_a2_q4 * t90),
                 ),
-                c_a2_q5 * t72,
+                c_a2_q5 * t97,
             ),
         ),
     );
-    let t76 = mul_add(t10, -s_a1_q1, c_a1_q1 * t0);
-    let t77 = t65 - t76;
-    jacobian[0][4][7] = t77;
-    jacobian[0][4][8] = t77;
-    let t78 = mul_add(s_a1_q1, t0, t10 * c_a1_q1);
-    let t79 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t76,
-        mul_add(s_a1_q2, -t78, t11 * c_a1_q2),
-    );
-    let t80 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t76,
-        mul_add(t11, s_a1_q2, c_a1_q2 * t78),
-    );
-    let t81 = mul_add(s_a1_q3, -t80, c_a1_q3 * t79);
-    let t82 = mul_add(0.00000000000000006123233995736766, t77, t81);
-    jacobian[0][4][9] = t82;
-    let t83 = mul_add(s_a1_q3, t79, c_a1_q3 * t80);
-    let t84 = mul_add(
-        c_a1_q4,
-        -t77,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t81, -s_a1_q4 * t83),
-    );
-    let t85 = mul_add(0.00000000000000006123233995736766, t82, -t84);
-    jacobian[0][4][10] = t85;
-    jacobian[0][4][11] = mul_add(
+    let t103 = mul_add(0.00000000000000006123233995736766, t99, -t98);
+    jacobian[1][4][16] = t103;
+    jacobian[1][4][17] = mul_add(
         0.00000000000000006123233995736766,
-        t85,
+        t103,
         mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t84,
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t98,
             mul_add(
-                s_a1_q5,
+                s_a2_q5,
                 -mul_add(
-                    s_a1_q4,
-                    -t77,
-                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t81, c_a1_q4 * t83),
+                    s_a2_q4,
+                    -t87,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t93, c_a2_q4 * t92),
                 ),
-                c_a1_q5 * t82,
+                c_a2_q5 * t99,
             ),
         ),
     );
-    let t86 = x + mul_add(p.a1_mount_y, -t1, mul_add(t9, p.a1_mount_z, t8 * p.a1_mount_x));
-    let t87 = y + mul_add(t11, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t10 * p.a1_mount_x));
-    let t88 = mul_add(t9, p.a1_q2_origin_z, t86);
-    let t89 = mul_add(t11, p.a1_q2_origin_z, t87);
-    let t90 = mul_add(p.a1_q3_origin_x, t59, t88);
-    let t91 = mul_add(p.a1_q3_origin_x, t80, t89);
-    let t92 = t90 + mul_add(p.a1_q4_origin_z, t56, p.a1_q4_origin_x * t62);
-    let t93 = t91 + mul_add(p.a1_q4_origin_z, t77, p.a1_q4_origin_x * t83);
-    let t94 = mul_add(p.a1_q5_origin_z, t61, t92);
-    let t95 = mul_add(p.a1_q5_origin_z, t82, t93);
-    let t96 = x + mul_add(p.a2_mount_y, -t1, mul_add(t9, p.a2_mount_z, t8 * p.a2_mount_x));
-    let t97 = y + mul_add(t11, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t10 * p.a2_mount_x));
-    let t98 = mul_add(t9, p.a2_q2_origin_z, t96);
-    let t99 = mul_add(t11, p.a2_q2_origin_z, t97);
-    let t100 = mul_add(p.a2_q3_origin_x, t49, t98);
-    let t101 = mul_add(p.a2_q3_origin_x, t70, t99);
-    let t102 = t100 + mul_add(p.a2_q4_origin_z, t46, p.a2_q4_origin_x * t52);
-    let t103 = t101 + mul_add(p.a2_q4_origin_z, t67, p.a2_q4_origin_x * t73);
-    let t104 = mul_add(p.a2_q5_origin_z, t51, t102);
-    let t105 = mul_add(p.a2_q5_origin_z, t72, t103);
-    let t106 = -t92 + t94;
-    let t107 = -t93 + t95;
-    jacobian[0][2][9] = mul_add(t82, -t106, t61 * t107);
+    let t104 = mul_add(p.a2_q5_origin_z, t97, t100);
+    let t105 = mul_add(p.a2_q5_origin_z, t99, t101);
+    let t106 = -t70 + t74;
+    let t107 = -t71 + t75;
+    jacobian[0][2][9] = mul_add(t69, -t106, t67 * t107);
     let t108 = -t26 + t28;
-    jacobian[0][0][9] = mul_add(t25, -t107, t82 * t108);
-    jacobian[0][1][9] = mul_add(t61, -t108, t25 * t106);
-    let t109 = -t90 + t94;
-    let t110 = -t91 + t95;
-    jacobian[0][2][8] = mul_add(t77, -t109, t56 * t110);
+    jacobian[0][0][9] = mul_add(t25, -t107, t69 * t108);
+    jacobian[0][1][9] = mul_add(t67, -t108, t25 * t106);
+    let t109 = -t64 + t74;
+    let t110 = -t65 + t75;
+    jacobian[0][2][8] = mul_add(t57, -t109, t53 * t110);
     let t111 = -t23 + t28;
-    jacobian[0][0][8] = mul_add(t19, -t110, t77 * t111);
-    jacobian[0][1][8] = mul_add(t56, -t111, t19 * t109);
-    let t112 = -t88 + t94;
-    let t113 = -t89 + t95;
-    jacobian[0][2][7] = mul_add(t77, -t112, t56 * t113);
+    jacobian[0][0][8] = mul_add(t19, -t110, t57 * t111);
+    jacobian[0][1][8] = mul_add(t53, -t111, t19 * t109);
+    let t112 = -t58 + t74;
+    let t113 = -t59 + t75;
+    jacobian[0][2][7] = mul_add(t57, -t112, t53 * t113);
     let t114 = -t20 + t28;
-    jacobian[0][0][7] = mul_add(t19, -t113, t77 * t114);
-    jacobian[0][1][7] = mul_add(t56, -t114, t19 * t112);
-    let t115 = -t86 + t94;
-    let t116 = -t87 + t95;
+    jacobian[0][0][7] = mul_add(t19, -t113, t57 * t114);
+    jacobian[0][1][7] = mul_add(t53, -t114, t19 * t112);
+    let t115 = -t44 + t74;
+    let t116 = -t45 + t75;
     jacobian[0][2][6] = mul_add(t11, -t115, t9 * t116);
     let t117 = -t13 + t28;
     jacobian[0][0][6] = mul_add(t116, -t6, t11 * t117);
     jacobian[0][1][6] = mul_add(t9, -t117, t115 * t6);
-    let t118 = -x + t94;
+    let t118 = -x + t74;
     jacobian[0][1][3] = t118;
-    let t119 = -y + t95;
+    let t119 = -y + t75;
     jacobian[0][0][3] = -t119;
     jacobian[0][2][4] = mul_add(s_yaw, -t118, c_yaw * t119);
     jacobian[0][2][5] = mul_add(t119, -t1, -t118 * t0);
@@ -1090,26 +1090,26 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][0][5] = mul_add(s_roll, -t119, t120 * t0);
     jacobian[0][1][4] = -c_yaw * t120;
     jacobian[0][1][5] = mul_add(t120, t1, s_roll * t118);
-    let t121 = -t102 + t104;
-    let t122 = -t103 + t105;
-    jacobian[1][2][15] = mul_add(t72, -t121, t51 * t122);
+    let t121 = -t100 + t104;
+    let t122 = -t101 + t105;
+    jacobian[1][2][15] = mul_add(t99, -t121, t97 * t122);
     let t123 = -t41 + t43;
-    jacobian[1][0][15] = mul_add(t40, -t122, t72 * t123);
-    jacobian[1][1][15] = mul_add(t51, -t123, t40 * t121);
-    let t124 = -t100 + t104;
-    let t125 = -t101 + t105;
-    jacobian[1][2][14] = mul_add(t67, -t124, t46 * t125);
+    jacobian[1][0][15] = mul_add(t40, -t122, t99 * t123);
+    jacobian[1][1][15] = mul_add(t97, -t123, t40 * t121);
+    let t124 = -t94 + t104;
+    let t125 = -t95 + t105;
+    jacobian[1][2][14] = mul_add(t87, -t124, t84 * t125);
     let t126 = -t38 + t43;
-    jacobian[1][0][14] = mul_add(t34, -t125, t67 * t126);
-    jacobian[1][1][14] = mul_add(t46, -t126, t34 * t124);
-    let t127 = -t98 + t104;
-    let t128 = -t99 + t105;
-    jacobian[1][2][13] = mul_add(t67, -t127, t46 * t128);
+    jacobian[1][0][14] = mul_add(t34, -t125, t87 * t126);
+    jacobian[1][1][14] = mul_add(t84, -t126, t34 * t124);
+    let t127 = -t88 + t104;
+    let t128 = -t89 + t105;
+    jacobian[1][2][13] = mul_add(t87, -t127, t84 * t128);
     let t129 = -t35 + t43;
-    jacobian[1][0][13] = mul_add(t34, -t128, t67 * t129);
-    jacobian[1][1][13] = mul_add(t46, -t129, t34 * t127);
-    let t130 = -t96 + t104;
-    let t131 = -t97 + t105;
+    jacobian[1][0][13] = mul_add(t34, -t128, t87 * t129);
+    jacobian[1][1][13] = mul_add(t84, -t129, t34 * t127);
+    let t130 = -t76 + t104;
+    let t131 = -t77 + t105;
     jacobian[1][2][12] = mul_add(t11, -t130, t9 * t131);
     let t132 = -t29 + t43;
     jacobian[1][0][12] = mul_add(t131, -t6, t11 * t132);
@@ -1251,112 +1251,112 @@ pub fn frame_velocities(
     let t43 = t41 * p.a2_q5_origin_z;
     let (s_a2_q5, c_a2_q5) = sincos(a2_q5);
     let t44 = mul_add(0.00000000000000006123233995736766, t41, -t40);
-    let t45 = 0.00000000000000006123233995736766 * t7;
-    let t46 = mul_add(t6, -s_a2_q1, -c_a2_q1 * t1);
-    let t47 = t45 - t46;
-    let t48 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
-    let t49 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t46,
-        mul_add(s_a2_q2, -t48, t7 * c_a2_q2),
-    );
-    let t50 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t46,
-        mul_add(t7, s_a2_q2, c_a2_q2 * t48),
-    );
-    let t51 = p.a2_q3_origin_x * t50;
-    let t52 = mul_add(s_a2_q3, -t50, c_a2_q3 * t49);
-    let t53 = mul_add(0.00000000000000006123233995736766, t47, t52);
-    let t54 = p.a2_q5_origin_z * t53;
-    let t55 = mul_add(s_a2_q3, t49, c_a2_q3 * t50);
-    let t56 = mul_add(
-        c_a2_q4,
-        -t47,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t52, -s_a2_q4 * t55),
-    );
-    let t57 = mul_add(0.00000000000000006123233995736766, t53, -t56);
-    let t58 = mul_add(t6, -s_a1_q1, -c_a1_q1 * t1);
-    let t59 = t45 - t58;
-    let t60 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
-    let t61 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t58,
-        mul_add(s_a1_q2, -t60, t7 * c_a1_q2),
-    );
-    let t62 = mul_add(
+    let t45 = mul_add(p.a1_mount_y, -t1, mul_add(t7, p.a1_mount_z, t6 * p.a1_mount_x));
+    let t46 = mul_add(t9, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t8 * p.a1_mount_x));
+    let t47 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t48 = mul_add(c_a1_q1, -t1, -t6 * s_a1_q1);
+    let t49 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t50 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
+    let t51 = mul_add(
         0.00000000000000006123233995736766 * s_a1_q2,
-        t58,
-        mul_add(t7, s_a1_q2, c_a1_q2 * t60),
+        t48,
+        mul_add(t7, s_a1_q2, c_a1_q2 * t47),
     );
-    let t63 = p.a1_q3_origin_x * t62;
-    let t64 = mul_add(s_a1_q3, -t62, c_a1_q3 * t61);
-    let t65 = mul_add(0.00000000000000006123233995736766, t59, t64);
-    let t66 = p.a1_q5_origin_z * t65;
-    let t67 = mul_add(s_a1_q3, t61, c_a1_q3 * t62);
+    let t52 = p.a1_q3_origin_x * t51;
+    let t53 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t48,
+        mul_add(s_a1_q2, -t47, t7 * c_a1_q2),
+    );
+    let t54 = 0.00000000000000006123233995736766 * t7;
+    let t55 = t54 - t48;
+    let t56 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t50,
+        mul_add(t9, s_a1_q2, c_a1_q2 * t49),
+    );
+    let t57 = p.a1_q3_origin_x * t56;
+    let t58 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t50,
+        mul_add(s_a1_q2, -t49, t9 * c_a1_q2),
+    );
+    let t59 = 0.00000000000000006123233995736766 * t9;
+    let t60 = t59 - t50;
+    let t61 = mul_add(s_a1_q3, t53, c_a1_q3 * t51);
+    let t62 = mul_add(s_a1_q3, -t51, c_a1_q3 * t53);
+    let t63 = mul_add(s_a1_q3, t58, c_a1_q3 * t56);
+    let t64 = mul_add(s_a1_q3, -t56, c_a1_q3 * t58);
+    let t65 = mul_add(
+        c_a1_q4,
+        -t55,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t62, -s_a1_q4 * t61),
+    );
+    let t66 = mul_add(0.00000000000000006123233995736766, t55, t62);
+    let t67 = p.a1_q5_origin_z * t66;
     let t68 = mul_add(
         c_a1_q4,
-        -t59,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t64, -s_a1_q4 * t67),
+        -t60,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t64, -s_a1_q4 * t63),
     );
-    let t69 = mul_add(0.00000000000000006123233995736766, t65, -t68);
-    let t70 = 0.00000000000000006123233995736766 * t9;
-    let t71 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
-    let t72 = t70 - t71;
-    let t73 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
-    let t74 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t71,
-        mul_add(s_a2_q2, -t73, t9 * c_a2_q2),
-    );
-    let t75 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t71,
-        mul_add(t9, s_a2_q2, c_a2_q2 * t73),
-    );
-    let t76 = p.a2_q3_origin_x * t75;
-    let t77 = mul_add(s_a2_q3, -t75, c_a2_q3 * t74);
-    let t78 = mul_add(0.00000000000000006123233995736766, t72, t77);
-    let t79 = p.a2_q5_origin_z * t78;
-    let t80 = mul_add(s_a2_q3, t74, c_a2_q3 * t75);
+    let t69 = mul_add(0.00000000000000006123233995736766, t60, t64);
+    let t70 = p.a1_q5_origin_z * t69;
+    let t71 = mul_add(p.a1_q4_origin_z, t55, p.a1_q4_origin_x * t61);
+    let t72 = mul_add(p.a1_q4_origin_z, t60, p.a1_q4_origin_x * t63);
+    let t73 = mul_add(0.00000000000000006123233995736766, t66, -t65);
+    let t74 = mul_add(0.00000000000000006123233995736766, t69, -t68);
+    let t75 = mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x));
+    let t76 = mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x));
+    let t77 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t78 = mul_add(c_a2_q1, -t1, -t6 * s_a2_q1);
+    let t79 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t80 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
     let t81 = mul_add(
-        c_a2_q4,
-        -t72,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t77, -s_a2_q4 * t80),
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t78,
+        mul_add(t7, s_a2_q2, c_a2_q2 * t77),
     );
-    let t82 = mul_add(0.00000000000000006123233995736766, t78, -t81);
-    let t83 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
-    let t84 = t70 - t83;
-    let t85 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
-    let t86 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t83,
-        mul_add(s_a1_q2, -t85, t9 * c_a1_q2),
+    let t82 = p.a2_q3_origin_x * t81;
+    let t83 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t78,
+        mul_add(s_a2_q2, -t77, t7 * c_a2_q2),
     );
+    let t84 = t54 - t78;
+    let t85 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t80,
+        mul_add(t9, s_a2_q2, c_a2_q2 * t79),
+    );
+    let t86 = p.a2_q3_origin_x * t85;
     let t87 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t83,
-        mul_add(t9, s_a1_q2, c_a1_q2 * t85),
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t80,
+        mul_add(s_a2_q2, -t79, t9 * c_a2_q2),
     );
-    let t88 = p.a1_q3_origin_x * t87;
-    let t89 = mul_add(s_a1_q3, -t87, c_a1_q3 * t86);
-    let t90 = mul_add(0.00000000000000006123233995736766, t84, t89);
-    let t91 = p.a1_q5_origin_z * t90;
-    let t92 = mul_add(s_a1_q3, t86, c_a1_q3 * t87);
+    let t88 = t59 - t80;
+    let t89 = mul_add(s_a2_q3, t83, c_a2_q3 * t81);
+    let t90 = mul_add(s_a2_q3, -t81, c_a2_q3 * t83);
+    let t91 = mul_add(s_a2_q3, t87, c_a2_q3 * t85);
+    let t92 = mul_add(s_a2_q3, -t85, c_a2_q3 * t87);
     let t93 = mul_add(
-        c_a1_q4,
+        c_a2_q4,
         -t84,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t89, -s_a1_q4 * t92),
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t90, -s_a2_q4 * t89),
     );
-    let t94 = mul_add(0.00000000000000006123233995736766, t90, -t93);
-    let t95 = mul_add(p.a1_mount_y, -t1, mul_add(t7, p.a1_mount_z, t6 * p.a1_mount_x));
-    let t96 = mul_add(t9, p.a1_mount_z, mul_add(p.a1_mount_y, t0, t8 * p.a1_mount_x));
-    let t97 = mul_add(p.a1_q4_origin_z, t59, p.a1_q4_origin_x * t67);
-    let t98 = mul_add(p.a1_q4_origin_z, t84, p.a1_q4_origin_x * t92);
-    let t99 = mul_add(p.a2_mount_y, -t1, mul_add(t7, p.a2_mount_z, t6 * p.a2_mount_x));
-    let t100 = mul_add(t9, p.a2_mount_z, mul_add(p.a2_mount_y, t0, t8 * p.a2_mount_x));
-    let t101 = mul_add(p.a2_q4_origin_z, t47, p.a2_q4_origin_x * t55);
-    let t102 = mul_add(p.a2_q4_origin_z, t72, p.a2_q4_origin_x * t80);
+    let t94 = mul_add(0.00000000000000006123233995736766, t84, t90);
+    let t95 = p.a2_q5_origin_z * t94;
+    let t96 = mul_add(
+        c_a2_q4,
+        -t88,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t92, -s_a2_q4 * t91),
+    );
+    let t97 = mul_add(0.00000000000000006123233995736766, t88, t92);
+    let t98 = p.a2_q5_origin_z * t97;
+    let t99 = mul_add(p.a2_q4_origin_z, t84, p.a2_q4_origin_x * t89);
+    let t100 = mul_add(p.a2_q4_origin_z, t88, p.a2_q4_origin_x * t91);
+    let t101 = mul_add(0.00000000000000006123233995736766, t94, -t93);
+    let t102 = mul_add(0.00000000000000006123233995736766, t97, -t96);
     let t103 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     velocity[2][3] = t103;
     let t104 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
@@ -1366,18 +1366,44 @@ pub fn frame_velocities(
     let t106 = mul_add(t7, a1_q1_dot, t103);
     let t107 = mul_add(t9, a1_q1_dot, t104);
     let t108 = mul_add(a1_q1_dot, t4, t105);
-    let t109 = mul_add(a1_q2_dot, t59, t106);
-    let t110 = mul_add(a1_q2_dot, t84, t107);
+    let t109 = mul_add(a1_q2_dot, t55, t106);
+    let t110 = mul_add(a1_q2_dot, t60, t107);
     let t111 = mul_add(a1_q2_dot, t18, t108);
-    let t112 = mul_add(a1_q3_dot, t59, t109);
-    let t113 = mul_add(a1_q3_dot, t84, t110);
+    let t112 = mul_add(a1_q3_dot, t55, t109);
+    let t113 = mul_add(a1_q3_dot, t60, t110);
     let t114 = mul_add(t18, a1_q3_dot, t111);
-    let t115 = mul_add(a1_q4_dot, t65, t112);
+    let t115 = mul_add(a1_q4_dot, t66, t112);
     velocity[0][3] = mul_add(
         a1_q6_dot,
         mul_add(
             0.00000000000000006123233995736766,
-            t69,
+            t73,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a1_q5,
+                t65,
+                mul_add(
+                    s_a1_q5,
+                    -mul_add(
+                        s_a1_q4,
+                        -t55,
+                        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t62, c_a1_q4 * t61),
+                    ),
+                    c_a1_q5 * t66,
+                ),
+            ),
+        ),
+        mul_add(a1_q5_dot, t73, t115),
+    );
+    let t116 = mul_add(a1_q4_dot, t69, t113);
+    velocity[0][2] = ((((z_dot + mul_add(t45, -t104, t46 * t103)) + mul_add(t107, -t13, t106 * t14))
+                + mul_add(t110, -t52, t109 * t57))
+            + mul_add(t71, -t113, t72 * t112))
+        + mul_add(t116, -t67, t115 * t70);
+    velocity[0][4] = mul_add(
+        a1_q6_dot,
+        mul_add(
+            0.00000000000000006123233995736766,
+            t74,
             mul_add(
                 0.00000000000000006123233995736766 * c_a1_q5,
                 t68,
@@ -1385,50 +1411,24 @@ pub fn frame_velocities(
                     s_a1_q5,
                     -mul_add(
                         s_a1_q4,
-                        -t59,
-                        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t64, c_a1_q4 * t67),
+                        -t60,
+                        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t64, c_a1_q4 * t63),
                     ),
-                    c_a1_q5 * t65,
+                    c_a1_q5 * t69,
                 ),
             ),
         ),
-        mul_add(a1_q5_dot, t69, t115),
-    );
-    let t116 = mul_add(a1_q4_dot, t90, t113);
-    velocity[0][2] = ((((z_dot + mul_add(t95, -t104, t96 * t103)) + mul_add(t107, -t13, t106 * t14))
-                + mul_add(t110, -t63, t109 * t88))
-            + mul_add(t97, -t113, t98 * t112))
-        + mul_add(t116, -t66, t115 * t91);
-    velocity[0][4] = mul_add(
-        a1_q6_dot,
-        mul_add(
-            0.00000000000000006123233995736766,
-            t94,
-            mul_add(
-                0.00000000000000006123233995736766 * c_a1_q5,
-                t93,
-                mul_add(
-                    s_a1_q5,
-                    -mul_add(
-                        s_a1_q4,
-                        -t84,
-                        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t89, c_a1_q4 * t92),
-                    ),
-                    c_a1_q5 * t90,
-                ),
-            ),
-        ),
-        mul_add(a1_q5_dot, t94, t116),
+        mul_add(a1_q5_dot, t74, t116),
     );
     let t117 = mul_add(a1_q4_dot, t24, t114);
-    velocity[0][0] = ((((x_dot + mul_add(t96, -t105, t10 * t104)) + mul_add(t108, -t14, t19 * t107))
-                + mul_add(t111, -t88, t110 * t20))
-            + mul_add(t98, -t114, t25 * t113))
-        + mul_add(t117, -t91, t116 * t26);
-    velocity[0][1] = ((((y_dot + mul_add(t10, -t103, t95 * t105)) + mul_add(t19, -t106, t108 * t13))
-                + mul_add(t109, -t20, t111 * t63))
-            + mul_add(t25, -t112, t97 * t114))
-        + mul_add(t115, -t26, t117 * t66);
+    velocity[0][0] = ((((x_dot + mul_add(t46, -t105, t10 * t104)) + mul_add(t108, -t14, t19 * t107))
+                + mul_add(t111, -t57, t110 * t20))
+            + mul_add(t72, -t114, t25 * t113))
+        + mul_add(t117, -t70, t116 * t26);
+    velocity[0][1] = ((((y_dot + mul_add(t10, -t103, t45 * t105)) + mul_add(t19, -t106, t108 * t13))
+                + mul_add(t109, -t20, t111 * t52))
+            + mul_add(t25, -t112, t71 * t114))
+        + mul_add(t115, -t26, t117 * t67);
     velocity[0][5] = mul_add(
         a1_q6_dot,
         mul_add(
@@ -1453,69 +1453,69 @@ pub fn frame_velocities(
     let t118 = mul_add(t7, a2_q1_dot, t103);
     let t119 = mul_add(t9, a2_q1_dot, t104);
     let t120 = mul_add(a2_q1_dot, t4, t105);
-    let t121 = mul_add(a2_q2_dot, t47, t118);
-    let t122 = mul_add(a2_q2_dot, t72, t119);
+    let t121 = mul_add(a2_q2_dot, t84, t118);
+    let t122 = mul_add(a2_q2_dot, t88, t119);
     let t123 = mul_add(a2_q2_dot, t35, t120);
-    let t124 = mul_add(a2_q3_dot, t47, t121);
-    let t125 = mul_add(a2_q3_dot, t72, t122);
+    let t124 = mul_add(a2_q3_dot, t84, t121);
+    let t125 = mul_add(a2_q3_dot, t88, t122);
     let t126 = mul_add(t35, a2_q3_dot, t123);
-    let t127 = mul_add(a2_q4_dot, t53, t124);
+    let t127 = mul_add(a2_q4_dot, t94, t124);
     velocity[1][3] = mul_add(
         a2_q6_dot,
         mul_add(
             0.00000000000000006123233995736766,
-            t57,
+            t101,
             mul_add(
                 0.00000000000000006123233995736766 * c_a2_q5,
-                t56,
+                t93,
                 mul_add(
                     s_a2_q5,
                     -mul_add(
                         s_a2_q4,
-                        -t47,
-                        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t52, c_a2_q4 * t55),
+                        -t84,
+                        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t90, c_a2_q4 * t89),
                     ),
-                    c_a2_q5 * t53,
+                    c_a2_q5 * t94,
                 ),
             ),
         ),
-        mul_add(a2_q5_dot, t57, t127),
+        mul_add(a2_q5_dot, t101, t127),
     );
-    let t128 = mul_add(a2_q4_dot, t78, t125);
-    velocity[1][2] = ((((z_dot + mul_add(t99, -t104, t100 * t103)) + mul_add(t119, -t31, t118 * t32))
-                + mul_add(t122, -t51, t121 * t76))
-            + mul_add(t101, -t125, t102 * t124))
-        + mul_add(t128, -t54, t127 * t79);
+    let t128 = mul_add(a2_q4_dot, t97, t125);
+    velocity[1][2] = ((((z_dot + mul_add(t75, -t104, t76 * t103)) + mul_add(t119, -t31, t118 * t32))
+                + mul_add(t122, -t82, t121 * t86))
+            + mul_add(t99, -t125, t100 * t124))
+        + mul_add(t128, -t95, t127 * t98);
     velocity[1][4] = mul_add(
         a2_q6_dot,
         mul_add(
             0.00000000000000006123233995736766,
-            t82,
+            t102,
             mul_add(
                 0.00000000000000006123233995736766 * c_a2_q5,
-                t81,
+                t96,
                 mul_add(
                     s_a2_q5,
                     -mul_add(
                         s_a2_q4,
-                        -t72,
-                        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t77, c_a2_q4 * t80),
+                        -t88,
+                        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t92, c_a2_q4 * t91),
                     ),
-                    c_a2_q5 * t78,
+                    c_a2_q5 * t97,
                 ),
             ),
         ),
-        mul_add(a2_q5_dot, t82, t128),
+        mul_add(a2_q5_dot, t102, t128),
     );
     let t129 = mul_add(a2_q4_dot, t41, t126);
-    velocity[1][0] = ((((x_dot + mul_add(t100, -t105, t28 * t104)) + mul_add(t120, -t32, t36 * t119))
-                + mul_add(t123, -t76, t122 * t37))
-            + mul_add(t102, -t126, t42 * t125))
-        + mul_add(t129, -t79, t128 * t43);
-    velocity[1][1] = ((((y_dot + mul_add(t28, -t103, t99 * t105)) + mul_add(t36, -t118, t120 * t31))
-                + mul_add(t121, -t37, t123 * t51))
-            + mul_add(t42, -t124, t101 * t126))
-        + mul_add(t127, -t43, t129 * t54);
+    velocity[1][0] = ((((x_dot + mul_add(t76, -t105, t28 * t104)) + mul_add(t120, -t32, t36 * t119))
+                + mul_add(t123, -t86, t122 * t37))
+            + mul_add(t100, -t126, t42 * t125))
+        + mul_add(t129, -t98, t128 * t43);
+    velocity[1][1] = ((((y_dot + mul_add(t28, -t103, t75 * t105)) + mul_add(t36, -t118, t120 * t31))
+                + mul_add(t121, -t37, t123 * t82))
+            + mul_add(t42, -t124, t99 * t126))
+        + mul_add(t127, -t43, t129 * t95);
     velocity[1][5] = mul_add(
         a2_q6_dot,
         mul_add(
@@ -1709,196 +1709,196 @@ pub fn frame_bias_accelerations(
             ),
         ),
     );
-    let t62 = 0.00000000000000006123233995736766 * t10;
-    let t63 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
-    let t64 = t62 - t63;
-    let t65 = a2_q2_dot * t64;
-    let t66 = a2_q3_dot * t64;
-    let t67 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t62 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t63 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+    let t64 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t65 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t66 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t67 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
     let t68 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t63,
-        mul_add(s_a2_q2, -t67, t10 * c_a2_q2),
-    );
-    let t69 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t63,
-        mul_add(t10, s_a2_q2, c_a2_q2 * t67),
-    );
-    let t70 = p.a2_q3_origin_x * t69;
-    let t71 = mul_add(s_a2_q3, -t69, c_a2_q3 * t68);
-    let t72 = mul_add(0.00000000000000006123233995736766, t64, t71);
-    let t73 = p.a2_q5_origin_z * t72;
-    let t74 = a2_q4_dot * t72;
-    let t75 = mul_add(s_a2_q3, t68, c_a2_q3 * t69);
-    let t76 = mul_add(
-        c_a2_q4,
-        -t64,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t71, -s_a2_q4 * t75),
-    );
-    let t77 = mul_add(0.00000000000000006123233995736766, t72, -t76);
-    let t78 = a2_q5_dot * t77;
-    let t79 = a2_q6_dot * mul_add(
-        0.00000000000000006123233995736766,
-        t77,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t76,
-            mul_add(
-                s_a2_q5,
-                -mul_add(
-                    s_a2_q4,
-                    -t64,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t71, c_a2_q4 * t75),
-                ),
-                c_a2_q5 * t72,
-            ),
-        ),
-    );
-    let t80 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
-    let t81 = t62 - t80;
-    let t82 = a1_q2_dot * t81;
-    let t83 = a1_q3_dot * t81;
-    let t84 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-    let t85 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t80,
-        mul_add(s_a1_q2, -t84, t10 * c_a1_q2),
-    );
-    let t86 = mul_add(
         0.00000000000000006123233995736766 * s_a1_q2,
-        t80,
-        mul_add(t10, s_a1_q2, c_a1_q2 * t84),
+        t65,
+        mul_add(t10, s_a1_q2, c_a1_q2 * t64),
     );
-    let t87 = p.a1_q3_origin_x * t86;
-    let t88 = mul_add(s_a1_q3, -t86, c_a1_q3 * t85);
-    let t89 = mul_add(0.00000000000000006123233995736766, t81, t88);
-    let t90 = p.a1_q5_origin_z * t89;
-    let t91 = a1_q4_dot * t89;
-    let t92 = mul_add(s_a1_q3, t85, c_a1_q3 * t86);
-    let t93 = mul_add(
+    let t69 = p.a1_q3_origin_x * t68;
+    let t70 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t65,
+        mul_add(s_a1_q2, -t64, t10 * c_a1_q2),
+    );
+    let t71 = 0.00000000000000006123233995736766 * t10;
+    let t72 = t71 - t65;
+    let t73 = a1_q2_dot * t72;
+    let t74 = a1_q3_dot * t72;
+    let t75 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t67,
+        mul_add(t12, s_a1_q2, c_a1_q2 * t66),
+    );
+    let t76 = p.a1_q3_origin_x * t75;
+    let t77 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t67,
+        mul_add(s_a1_q2, -t66, t12 * c_a1_q2),
+    );
+    let t78 = 0.00000000000000006123233995736766 * t12;
+    let t79 = t78 - t67;
+    let t80 = a1_q2_dot * t79;
+    let t81 = a1_q3_dot * t79;
+    let t82 = mul_add(s_a1_q3, t70, c_a1_q3 * t68);
+    let t83 = mul_add(s_a1_q3, -t68, c_a1_q3 * t70);
+    let t84 = mul_add(s_a1_q3, t77, c_a1_q3 * t75);
+    let t85 = mul_add(s_a1_q3, -t75, c_a1_q3 * t77);
+    let t86 = mul_add(
         c_a1_q4,
-        -t81,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t88, -s_a1_q4 * t92),
+        -t72,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t83, -s_a1_q4 * t82),
     );
-    let t94 = mul_add(0.00000000000000006123233995736766, t89, -t93);
-    let t95 = a1_q5_dot * t94;
-    let t96 = a1_q6_dot * mul_add(
+    let t87 = mul_add(0.00000000000000006123233995736766, t72, t83);
+    let t88 = p.a1_q5_origin_z * t87;
+    let t89 = a1_q4_dot * t87;
+    let t90 = mul_add(
+        c_a1_q4,
+        -t79,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t85, -s_a1_q4 * t84),
+    );
+    let t91 = mul_add(0.00000000000000006123233995736766, t79, t85);
+    let t92 = p.a1_q5_origin_z * t91;
+    let t93 = a1_q4_dot * t91;
+    let t94 = mul_add(p.a1_q4_origin_z, t72, p.a1_q4_origin_x * t82);
+    let t95 = mul_add(p.a1_q4_origin_z, t79, p.a1_q4_origin_x * t84);
+    let t96 = mul_add(0.00000000000000006123233995736766, t87, -t86);
+    let t97 = a1_q5_dot * t96;
+    let t98 = mul_add(0.00000000000000006123233995736766, t91, -t90);
+    let t99 = a1_q5_dot * t98;
+    let t100 = a1_q6_dot * mul_add(
         0.00000000000000006123233995736766,
-        t94,
+        t96,
         mul_add(
             0.00000000000000006123233995736766 * c_a1_q5,
-            t93,
+            t86,
             mul_add(
                 s_a1_q5,
                 -mul_add(
                     s_a1_q4,
-                    -t81,
-                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t88, c_a1_q4 * t92),
+                    -t72,
+                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t83, c_a1_q4 * t82),
                 ),
-                c_a1_q5 * t89,
+                c_a1_q5 * t87,
             ),
         ),
     );
-    let t97 = 0.00000000000000006123233995736766 * t12;
-    let t98 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-    let t99 = t97 - t98;
-    let t100 = a2_q2_dot * t99;
-    let t101 = a2_q3_dot * t99;
-    let t102 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-    let t103 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t98,
-        mul_add(s_a2_q2, -t102, t12 * c_a2_q2),
-    );
-    let t104 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t98,
-        mul_add(t12, s_a2_q2, c_a2_q2 * t102),
-    );
-    let t105 = p.a2_q3_origin_x * t104;
-    let t106 = mul_add(s_a2_q3, -t104, c_a2_q3 * t103);
-    let t107 = mul_add(0.00000000000000006123233995736766, t99, t106);
-    let t108 = p.a2_q5_origin_z * t107;
-    let t109 = a2_q4_dot * t107;
-    let t110 = mul_add(s_a2_q3, t103, c_a2_q3 * t104);
-    let t111 = mul_add(
-        c_a2_q4,
-        -t99,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t106, -s_a2_q4 * t110),
-    );
-    let t112 = mul_add(0.00000000000000006123233995736766, t107, -t111);
-    let t113 = a2_q5_dot * t112;
-    let t114 = a2_q6_dot * mul_add(
+    let t101 = a1_q6_dot * mul_add(
         0.00000000000000006123233995736766,
-        t112,
+        t98,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t90,
+            mul_add(
+                s_a1_q5,
+                -mul_add(
+                    s_a1_q4,
+                    -t79,
+                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t85, c_a1_q4 * t84),
+                ),
+                c_a1_q5 * t91,
+            ),
+        ),
+    );
+    let t102 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t103 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+    let t104 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t105 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t106 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t107 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+    let t108 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t105,
+        mul_add(t10, s_a2_q2, c_a2_q2 * t104),
+    );
+    let t109 = p.a2_q3_origin_x * t108;
+    let t110 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t105,
+        mul_add(s_a2_q2, -t104, t10 * c_a2_q2),
+    );
+    let t111 = t71 - t105;
+    let t112 = a2_q2_dot * t111;
+    let t113 = a2_q3_dot * t111;
+    let t114 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t107,
+        mul_add(t12, s_a2_q2, c_a2_q2 * t106),
+    );
+    let t115 = p.a2_q3_origin_x * t114;
+    let t116 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t107,
+        mul_add(s_a2_q2, -t106, t12 * c_a2_q2),
+    );
+    let t117 = t78 - t107;
+    let t118 = a2_q2_dot * t117;
+    let t119 = a2_q3_dot * t117;
+    let t120 = mul_add(s_a2_q3, t110, c_a2_q3 * t108);
+    let t121 = mul_add(s_a2_q3, -t108, c_a2_q3 * t110);
+    let t122 = mul_add(s_a2_q3, t116, c_a2_q3 * t114);
+    let t123 = mul_add(s_a2_q3, -t114, c_a2_q3 * t116);
+    let t124 = mul_add(
+        c_a2_q4,
+        -t111,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t121, -s_a2_q4 * t120),
+    );
+    let t125 = mul_add(0.00000000000000006123233995736766, t111, t121);
+    let t126 = p.a2_q5_origin_z * t125;
+    let t127 = a2_q4_dot * t125;
+    let t128 = mul_add(
+        c_a2_q4,
+        -t117,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t123, -s_a2_q4 * t122),
+    );
+    let t129 = mul_add(0.00000000000000006123233995736766, t117, t123);
+    let t130 = p.a2_q5_origin_z * t129;
+    let t131 = a2_q4_dot * t129;
+    let t132 = mul_add(p.a2_q4_origin_z, t111, p.a2_q4_origin_x * t120);
+    let t133 = mul_add(p.a2_q4_origin_z, t117, p.a2_q4_origin_x * t122);
+    let t134 = mul_add(0.00000000000000006123233995736766, t125, -t124);
+    let t135 = a2_q5_dot * t134;
+    let t136 = mul_add(0.00000000000000006123233995736766, t129, -t128);
+    let t137 = a2_q5_dot * t136;
+    let t138 = a2_q6_dot * mul_add(
+        0.00000000000000006123233995736766,
+        t134,
         mul_add(
             0.00000000000000006123233995736766 * c_a2_q5,
-            t111,
+            t124,
             mul_add(
                 s_a2_q5,
                 -mul_add(
                     s_a2_q4,
-                    -t99,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t106, c_a2_q4 * t110),
+                    -t111,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t121, c_a2_q4 * t120),
                 ),
-                c_a2_q5 * t107,
+                c_a2_q5 * t125,
             ),
         ),
     );
-    let t115 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-    let t116 = t97 - t115;
-    let t117 = a1_q2_dot * t116;
-    let t118 = a1_q3_dot * t116;
-    let t119 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-    let t120 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t115,
-        mul_add(s_a1_q2, -t119, t12 * c_a1_q2),
-    );
-    let t121 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t115,
-        mul_add(t12, s_a1_q2, c_a1_q2 * t119),
-    );
-    let t122 = p.a1_q3_origin_x * t121;
-    let t123 = mul_add(s_a1_q3, -t121, c_a1_q3 * t120);
-    let t124 = mul_add(0.00000000000000006123233995736766, t116, t123);
-    let t125 = p.a1_q5_origin_z * t124;
-    let t126 = a1_q4_dot * t124;
-    let t127 = mul_add(s_a1_q3, t120, c_a1_q3 * t121);
-    let t128 = mul_add(
-        c_a1_q4,
-        -t116,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t123, -s_a1_q4 * t127),
-    );
-    let t129 = mul_add(0.00000000000000006123233995736766, t124, -t128);
-    let t130 = a1_q5_dot * t129;
-    let t131 = a1_q6_dot * mul_add(
+    let t139 = a2_q6_dot * mul_add(
         0.00000000000000006123233995736766,
-        t129,
+        t136,
         mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
+            0.00000000000000006123233995736766 * c_a2_q5,
             t128,
             mul_add(
-                s_a1_q5,
+                s_a2_q5,
                 -mul_add(
-                    s_a1_q4,
-                    -t116,
-                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t123, c_a1_q4 * t127),
+                    s_a2_q4,
+                    -t117,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t123, c_a2_q4 * t122),
                 ),
-                c_a1_q5 * t124,
+                c_a2_q5 * t129,
             ),
         ),
     );
-    let t132 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
-    let t133 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
-    let t134 = mul_add(p.a1_q4_origin_z, t81, p.a1_q4_origin_x * t92);
-    let t135 = mul_add(p.a1_q4_origin_z, t116, p.a1_q4_origin_x * t127);
-    let t136 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
-    let t137 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
-    let t138 = mul_add(p.a2_q4_origin_z, t64, p.a2_q4_origin_x * t75);
-    let t139 = mul_add(p.a2_q4_origin_z, t99, p.a2_q4_origin_x * t110);
     let t140 = pitch_dot * t2;
     let t141 = pitch_dot * t3;
     let t142 = mul_add(t141, t1, t140 * t0);
@@ -1910,9 +1910,9 @@ pub fn frame_bias_accelerations(
     bias[2][3] = t146;
     let t147 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t141, -t0 * t6));
     bias[2][4] = t147;
-    let t148 = mul_add(t133, -t145, t13 * t144);
-    let t149 = mul_add(t13, -t143, t132 * t145);
-    let t150 = mul_add(t132, -t144, t133 * t143);
+    let t148 = mul_add(t63, -t145, t13 * t144);
+    let t149 = mul_add(t13, -t143, t62 * t145);
+    let t150 = mul_add(t62, -t144, t63 * t143);
     let t151 = a1_q1_dot * t7;
     let t152 = t143 + t14;
     let t153 = t144 + t15;
@@ -1923,57 +1923,57 @@ pub fn frame_bias_accelerations(
     let t158 = mul_add(t154, -t19, t25 * t153);
     let t159 = mul_add(t25, -t152, t154 * t18);
     let t160 = mul_add(t153, -t18, t152 * t19);
-    let t161 = t152 + t82;
-    let t162 = t153 + t117;
+    let t161 = t152 + t73;
+    let t162 = t153 + t80;
     let t163 = t154 + t24;
-    let t164 = t155 + mul_add(t154, -t117, t153 * t24);
-    let t165 = t156 + mul_add(t152, -t24, t154 * t82);
-    let t166 = t157 + mul_add(t153, -t82, t152 * t117);
-    let t167 = mul_add(t163, -t122, t162 * t27);
-    let t168 = mul_add(t161, -t27, t163 * t87);
-    let t169 = mul_add(t162, -t87, t161 * t122);
-    let t170 = t161 + t83;
-    let t171 = t162 + t118;
+    let t164 = t155 + mul_add(t154, -t80, t153 * t24);
+    let t165 = t156 + mul_add(t152, -t24, t154 * t73);
+    let t166 = t157 + mul_add(t153, -t73, t152 * t80);
+    let t167 = mul_add(t163, -t76, t162 * t27);
+    let t168 = mul_add(t161, -t27, t163 * t69);
+    let t169 = mul_add(t162, -t69, t161 * t76);
+    let t170 = t161 + t74;
+    let t171 = t162 + t81;
     let t172 = t163 + t26;
-    let t173 = t164 + mul_add(t163, -t118, t162 * t26);
-    let t174 = t165 + mul_add(t161, -t26, t163 * t83);
-    let t175 = t166 + mul_add(t162, -t83, t161 * t118);
-    let t176 = mul_add(t135, -t172, t33 * t171);
-    let t177 = mul_add(t33, -t170, t134 * t172);
-    let t178 = mul_add(t134, -t171, t135 * t170);
-    let t179 = t170 + t91;
-    let t180 = t171 + t126;
+    let t173 = t164 + mul_add(t163, -t81, t162 * t26);
+    let t174 = t165 + mul_add(t161, -t26, t163 * t74);
+    let t175 = t166 + mul_add(t162, -t74, t161 * t81);
+    let t176 = mul_add(t95, -t172, t33 * t171);
+    let t177 = mul_add(t33, -t170, t94 * t172);
+    let t178 = mul_add(t94, -t171, t95 * t170);
+    let t179 = t170 + t89;
+    let t180 = t171 + t93;
     let t181 = t172 + t32;
-    let t182 = t173 + mul_add(t172, -t126, t171 * t32);
-    let t183 = t174 + mul_add(t170, -t32, t172 * t91);
-    let t184 = t175 + mul_add(t171, -t91, t170 * t126);
-    let t185 = mul_add(t181, -t125, t180 * t34);
-    let t186 = mul_add(t179, -t34, t181 * t90);
-    bias[0][2] = ((((mul_add(t132, -t147, t133 * t146) + mul_add(t144, -t148, t143 * t149))
+    let t182 = t173 + mul_add(t172, -t93, t171 * t32);
+    let t183 = t174 + mul_add(t170, -t32, t172 * t89);
+    let t184 = t175 + mul_add(t171, -t89, t170 * t93);
+    let t185 = mul_add(t181, -t92, t180 * t34);
+    let t186 = mul_add(t179, -t34, t181 * t88);
+    bias[0][2] = ((((mul_add(t62, -t147, t63 * t146) + mul_add(t144, -t148, t143 * t149))
                     + (mul_add(t156, -t18, t155 * t19) + mul_add(t153, -t158, t152 * t159)))
-                + (mul_add(t165, -t87, t164 * t122) + mul_add(t162, -t167, t161 * t168)))
-            + (mul_add(t134, -t174, t135 * t173) + mul_add(t171, -t176, t170 * t177)))
-        + (mul_add(t183, -t90, t182 * t125) + mul_add(t180, -t185, t179 * t186));
-    let t187 = mul_add(t180, -t90, t179 * t125);
-    bias[0][0] = ((((mul_add(t133, -t142, t13 * t147) + mul_add(t145, -t149, t144 * t150))
+                + (mul_add(t165, -t69, t164 * t76) + mul_add(t162, -t167, t161 * t168)))
+            + (mul_add(t94, -t174, t95 * t173) + mul_add(t171, -t176, t170 * t177)))
+        + (mul_add(t183, -t88, t182 * t92) + mul_add(t180, -t185, t179 * t186));
+    let t187 = mul_add(t180, -t88, t179 * t92);
+    bias[0][0] = ((((mul_add(t63, -t142, t13 * t147) + mul_add(t145, -t149, t144 * t150))
                     + (mul_add(t157, -t19, t25 * t156) + mul_add(t154, -t159, t153 * t160)))
-                + (mul_add(t166, -t122, t165 * t27) + mul_add(t163, -t168, t162 * t169)))
-            + (mul_add(t135, -t175, t33 * t174) + mul_add(t172, -t177, t171 * t178)))
-        + (mul_add(t184, -t125, t183 * t34) + mul_add(t181, -t186, t180 * t187));
-    bias[0][1] = ((((mul_add(t13, -t146, t132 * t142) + mul_add(t143, -t150, t145 * t148))
+                + (mul_add(t166, -t76, t165 * t27) + mul_add(t163, -t168, t162 * t169)))
+            + (mul_add(t95, -t175, t33 * t174) + mul_add(t172, -t177, t171 * t178)))
+        + (mul_add(t184, -t92, t183 * t34) + mul_add(t181, -t186, t180 * t187));
+    bias[0][1] = ((((mul_add(t13, -t146, t62 * t142) + mul_add(t143, -t150, t145 * t148))
                     + (mul_add(t25, -t155, t157 * t18) + mul_add(t152, -t160, t154 * t158)))
-                + (mul_add(t164, -t27, t166 * t87) + mul_add(t161, -t169, t163 * t167)))
-            + (mul_add(t33, -t173, t134 * t175) + mul_add(t170, -t178, t172 * t176)))
-        + (mul_add(t182, -t34, t184 * t90) + mul_add(t179, -t187, t181 * t185));
-    let t188 = t179 + t95;
-    let t189 = t180 + t130;
-    bias[0][5] = (t184 + mul_add(t180, -t95, t179 * t130)) + mul_add(t189, -t96, t188 * t131);
+                + (mul_add(t164, -t27, t166 * t69) + mul_add(t161, -t169, t163 * t167)))
+            + (mul_add(t33, -t173, t94 * t175) + mul_add(t170, -t178, t172 * t176)))
+        + (mul_add(t182, -t34, t184 * t88) + mul_add(t179, -t187, t181 * t185));
+    let t188 = t179 + t97;
+    let t189 = t180 + t99;
+    bias[0][5] = (t184 + mul_add(t180, -t97, t179 * t99)) + mul_add(t189, -t100, t188 * t101);
     let t190 = t181 + t36;
-    bias[0][3] = (t182 + mul_add(t181, -t130, t180 * t36)) + mul_add(t190, -t131, t189 * t37);
-    bias[0][4] = (t183 + mul_add(t179, -t36, t181 * t95)) + mul_add(t188, -t37, t190 * t96);
-    let t191 = mul_add(t137, -t145, t38 * t144);
-    let t192 = mul_add(t38, -t143, t136 * t145);
-    let t193 = mul_add(t136, -t144, t137 * t143);
+    bias[0][3] = (t182 + mul_add(t181, -t99, t180 * t36)) + mul_add(t190, -t101, t189 * t37);
+    bias[0][4] = (t183 + mul_add(t179, -t36, t181 * t97)) + mul_add(t188, -t37, t190 * t100);
+    let t191 = mul_add(t103, -t145, t38 * t144);
+    let t192 = mul_add(t38, -t143, t102 * t145);
+    let t193 = mul_add(t102, -t144, t103 * t143);
     let t194 = a2_q1_dot * t7;
     let t195 = t143 + t39;
     let t196 = t144 + t40;
@@ -1984,54 +1984,54 @@ pub fn frame_bias_accelerations(
     let t201 = mul_add(t197, -t44, t49 * t196);
     let t202 = mul_add(t49, -t195, t197 * t43);
     let t203 = mul_add(t196, -t43, t195 * t44);
-    let t204 = t195 + t65;
-    let t205 = t196 + t100;
+    let t204 = t195 + t112;
+    let t205 = t196 + t118;
     let t206 = t197 + t48;
-    let t207 = t198 + mul_add(t197, -t100, t196 * t48);
-    let t208 = t199 + mul_add(t195, -t48, t197 * t65);
-    let t209 = t200 + mul_add(t196, -t65, t195 * t100);
-    let t210 = mul_add(t206, -t105, t205 * t51);
-    let t211 = mul_add(t204, -t51, t206 * t70);
-    let t212 = mul_add(t205, -t70, t204 * t105);
-    let t213 = t204 + t66;
-    let t214 = t205 + t101;
+    let t207 = t198 + mul_add(t197, -t118, t196 * t48);
+    let t208 = t199 + mul_add(t195, -t48, t197 * t112);
+    let t209 = t200 + mul_add(t196, -t112, t195 * t118);
+    let t210 = mul_add(t206, -t115, t205 * t51);
+    let t211 = mul_add(t204, -t51, t206 * t109);
+    let t212 = mul_add(t205, -t109, t204 * t115);
+    let t213 = t204 + t113;
+    let t214 = t205 + t119;
     let t215 = t206 + t50;
-    let t216 = t207 + mul_add(t206, -t101, t205 * t50);
-    let t217 = t208 + mul_add(t204, -t50, t206 * t66);
-    let t218 = t209 + mul_add(t205, -t66, t204 * t101);
-    let t219 = mul_add(t139, -t215, t57 * t214);
-    let t220 = mul_add(t57, -t213, t138 * t215);
-    let t221 = mul_add(t138, -t214, t139 * t213);
-    let t222 = t213 + t74;
-    let t223 = t214 + t109;
+    let t216 = t207 + mul_add(t206, -t119, t205 * t50);
+    let t217 = t208 + mul_add(t204, -t50, t206 * t113);
+    let t218 = t209 + mul_add(t205, -t113, t204 * t119);
+    let t219 = mul_add(t133, -t215, t57 * t214);
+    let t220 = mul_add(t57, -t213, t132 * t215);
+    let t221 = mul_add(t132, -t214, t133 * t213);
+    let t222 = t213 + t127;
+    let t223 = t214 + t131;
     let t224 = t215 + t56;
-    let t225 = t216 + mul_add(t215, -t109, t214 * t56);
-    let t226 = t217 + mul_add(t213, -t56, t215 * t74);
-    let t227 = t218 + mul_add(t214, -t74, t213 * t109);
-    let t228 = mul_add(t224, -t108, t223 * t58);
-    let t229 = mul_add(t222, -t58, t224 * t73);
-    bias[1][2] = ((((mul_add(t136, -t147, t137 * t146) + mul_add(t144, -t191, t143 * t192))
+    let t225 = t216 + mul_add(t215, -t131, t214 * t56);
+    let t226 = t217 + mul_add(t213, -t56, t215 * t127);
+    let t227 = t218 + mul_add(t214, -t127, t213 * t131);
+    let t228 = mul_add(t224, -t130, t223 * t58);
+    let t229 = mul_add(t222, -t58, t224 * t126);
+    bias[1][2] = ((((mul_add(t102, -t147, t103 * t146) + mul_add(t144, -t191, t143 * t192))
                     + (mul_add(t199, -t43, t198 * t44) + mul_add(t196, -t201, t195 * t202)))
-                + (mul_add(t208, -t70, t207 * t105) + mul_add(t205, -t210, t204 * t211)))
-            + (mul_add(t138, -t217, t139 * t216) + mul_add(t214, -t219, t213 * t220)))
-        + (mul_add(t226, -t73, t225 * t108) + mul_add(t223, -t228, t222 * t229));
-    let t230 = mul_add(t223, -t73, t222 * t108);
-    bias[1][0] = ((((mul_add(t137, -t142, t38 * t147) + mul_add(t145, -t192, t144 * t193))
+                + (mul_add(t208, -t109, t207 * t115) + mul_add(t205, -t210, t204 * t211)))
+            + (mul_add(t132, -t217, t133 * t216) + mul_add(t214, -t219, t213 * t220)))
+        + (mul_add(t226, -t126, t225 * t130) + mul_add(t223, -t228, t222 * t229));
+    let t230 = mul_add(t223, -t126, t222 * t130);
+    bias[1][0] = ((((mul_add(t103, -t142, t38 * t147) + mul_add(t145, -t192, t144 * t193))
                     + (mul_add(t200, -t44, t49 * t199) + mul_add(t197, -t202, t196 * t203)))
-                + (mul_add(t209, -t105, t208 * t51) + mul_add(t206, -t211, t205 * t212)))
-            + (mul_add(t139, -t218, t57 * t217) + mul_add(t215, -t220, t214 * t221)))
-        + (mul_add(t227, -t108, t226 * t58) + mul_add(t224, -t229, t223 * t230));
-    bias[1][1] = ((((mul_add(t38, -t146, t136 * t142) + mul_add(t143, -t193, t145 * t191))
+                + (mul_add(t209, -t115, t208 * t51) + mul_add(t206, -t211, t205 * t212)))
+            + (mul_add(t133, -t218, t57 * t217) + mul_add(t215, -t220, t214 * t221)))
+        + (mul_add(t227, -t130, t226 * t58) + mul_add(t224, -t229, t223 * t230));
+    bias[1][1] = ((((mul_add(t38, -t146, t102 * t142) + mul_add(t143, -t193, t145 * t191))
                     + (mul_add(t49, -t198, t200 * t43) + mul_add(t195, -t203, t197 * t201)))
-                + (mul_add(t207, -t51, t209 * t70) + mul_add(t204, -t212, t206 * t210)))
-            + (mul_add(t57, -t216, t138 * t218) + mul_add(t213, -t221, t215 * t219)))
-        + (mul_add(t225, -t58, t227 * t73) + mul_add(t222, -t230, t224 * t228));
-    let t231 = t222 + t78;
-    let t232 = t223 + t113;
-    bias[1][5] = (t227 + mul_add(t223, -t78, t222 * t113)) + mul_add(t232, -t79, t231 * t114);
+                + (mul_add(t207, -t51, t209 * t109) + mul_add(t204, -t212, t206 * t210)))
+            + (mul_add(t57, -t216, t132 * t218) + mul_add(t213, -t221, t215 * t219)))
+        + (mul_add(t225, -t58, t227 * t126) + mul_add(t222, -t230, t224 * t228));
+    let t231 = t222 + t135;
+    let t232 = t223 + t137;
+    bias[1][5] = (t227 + mul_add(t223, -t135, t222 * t137)) + mul_add(t232, -t138, t231 * t139);
     let t233 = t224 + t60;
-    bias[1][3] = (t225 + mul_add(t224, -t113, t223 * t60)) + mul_add(t233, -t114, t232 * t61);
-    bias[1][4] = (t226 + mul_add(t222, -t60, t224 * t78)) + mul_add(t231, -t61, t233 * t79);
+    bias[1][3] = (t225 + mul_add(t224, -t137, t223 * t60)) + mul_add(t233, -t139, t232 * t61);
+    bias[1][4] = (t226 + mul_add(t222, -t60, t224 * t135)) + mul_add(t231, -t61, t233 * t138);
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -2527,284 +2527,284 @@ pub fn frame_kinematics(
     rotation[1][2][2] = t81;
     jacobian[1][5][17] = t81;
     let t82 = a2_q6_dot * t81;
-    let t83 = 0.00000000000000006123233995736766 * t12;
-    let t84 = mul_add(t11, -s_a2_q1, -c_a2_q1 * t3);
-    let t85 = t83 - t84;
-    jacobian[1][3][13] = t85;
-    jacobian[1][3][14] = t85;
-    let t86 = a2_q2_dot * t85;
-    let t87 = a2_q3_dot * t85;
-    let t88 = mul_add(s_a2_q1, -t3, t11 * c_a2_q1);
-    let t89 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t84,
-        mul_add(s_a2_q2, -t88, t12 * c_a2_q2),
-    );
-    let t90 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t84,
-        mul_add(t12, s_a2_q2, c_a2_q2 * t88),
-    );
-    let t91 = p.a2_q3_origin_x * t90;
-    let t92 = mul_add(s_a2_q3, -t90, c_a2_q3 * t89);
-    let t93 = mul_add(0.00000000000000006123233995736766, t85, t92);
-    jacobian[1][3][15] = t93;
-    let t94 = p.a2_q5_origin_z * t93;
-    let t95 = a2_q4_dot * t93;
-    let t96 = mul_add(s_a2_q3, t89, c_a2_q3 * t90);
-    let t97 = mul_add(
-        s_a2_q4,
-        -t85,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t92, c_a2_q4 * t96),
-    );
-    let t98 = mul_add(
-        c_a2_q4,
-        -t85,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t92, -s_a2_q4 * t96),
-    );
-    let t99 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t98,
-        mul_add(s_a2_q5, -t97, c_a2_q5 * t93),
-    );
-    let t100 = mul_add(0.00000000000000006123233995736766, t93, -t98);
-    jacobian[1][3][16] = t100;
-    let t101 = a2_q5_dot * t100;
-    let t102 = mul_add(0.00000000000000006123233995736766, t100, t99);
-    rotation[1][0][2] = t102;
-    jacobian[1][3][17] = t102;
-    let t103 = a2_q6_dot * t102;
-    let t104 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t98,
-        mul_add(s_a2_q5, t93, c_a2_q5 * t97),
-    );
-    rotation[1][0][0] = mul_add(
-        s_a2_q6,
-        -t100,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t99, c_a2_q6 * t104),
-    );
-    rotation[1][0][1] = mul_add(
-        c_a2_q6,
-        -t100,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t99, -s_a2_q6 * t104),
-    );
-    let t105 = mul_add(t11, -s_a1_q1, -c_a1_q1 * t3);
-    let t106 = t83 - t105;
-    jacobian[0][3][7] = t106;
-    jacobian[0][3][8] = t106;
-    let t107 = a1_q2_dot * t106;
-    let t108 = a1_q3_dot * t106;
-    let t109 = mul_add(s_a1_q1, -t3, t11 * c_a1_q1);
-    let t110 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t105,
-        mul_add(s_a1_q2, -t109, t12 * c_a1_q2),
-    );
-    let t111 = mul_add(
+    let t83 = mul_add(p.a1_mount_y, -t3, mul_add(t12, p.a1_mount_z, t11 * p.a1_mount_x));
+    let t84 = mul_add(t14, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t13 * p.a1_mount_x));
+    let t85 = x + t83;
+    let t86 = y + t84;
+    let t87 = mul_add(s_a1_q1, -t3, t11 * c_a1_q1);
+    let t88 = mul_add(c_a1_q1, -t3, -t11 * s_a1_q1);
+    let t89 = mul_add(s_a1_q1, t2, t13 * c_a1_q1);
+    let t90 = mul_add(t13, -s_a1_q1, c_a1_q1 * t2);
+    let t91 = mul_add(
         0.00000000000000006123233995736766 * s_a1_q2,
-        t105,
-        mul_add(t12, s_a1_q2, c_a1_q2 * t109),
+        t88,
+        mul_add(t12, s_a1_q2, c_a1_q2 * t87),
     );
-    let t112 = p.a1_q3_origin_x * t111;
-    let t113 = mul_add(s_a1_q3, -t111, c_a1_q3 * t110);
-    let t114 = mul_add(0.00000000000000006123233995736766, t106, t113);
-    jacobian[0][3][9] = t114;
-    let t115 = p.a1_q5_origin_z * t114;
-    let t116 = a1_q4_dot * t114;
-    let t117 = mul_add(s_a1_q3, t110, c_a1_q3 * t111);
-    let t118 = mul_add(
-        c_a1_q4,
-        -t106,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t113, -s_a1_q4 * t117),
+    let t92 = p.a1_q3_origin_x * t91;
+    let t93 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t88,
+        mul_add(s_a1_q2, -t87, t12 * c_a1_q2),
     );
-    let t119 = mul_add(0.00000000000000006123233995736766, t114, -t118);
-    jacobian[0][3][10] = t119;
-    let t120 = a1_q5_dot * t119;
-    let t121 = mul_add(
+    let t94 = 0.00000000000000006123233995736766 * t12;
+    let t95 = t94 - t88;
+    jacobian[0][3][7] = t95;
+    jacobian[0][3][8] = t95;
+    let t96 = a1_q2_dot * t95;
+    let t97 = a1_q3_dot * t95;
+    let t98 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t90,
+        mul_add(t14, s_a1_q2, c_a1_q2 * t89),
+    );
+    let t99 = p.a1_q3_origin_x * t98;
+    let t100 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t90,
+        mul_add(s_a1_q2, -t89, t14 * c_a1_q2),
+    );
+    let t101 = 0.00000000000000006123233995736766 * t14;
+    let t102 = t101 - t90;
+    jacobian[0][4][7] = t102;
+    jacobian[0][4][8] = t102;
+    let t103 = a1_q2_dot * t102;
+    let t104 = a1_q3_dot * t102;
+    let t105 = t85 + t22;
+    let t106 = t86 + t23;
+    let t107 = mul_add(s_a1_q3, t93, c_a1_q3 * t91);
+    let t108 = mul_add(s_a1_q3, -t91, c_a1_q3 * t93);
+    let t109 = mul_add(s_a1_q3, t100, c_a1_q3 * t98);
+    let t110 = mul_add(s_a1_q3, -t98, c_a1_q3 * t100);
+    let t111 = t105 + t92;
+    let t112 = t106 + t99;
+    let t113 = mul_add(
         s_a1_q4,
-        -t106,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t113, c_a1_q4 * t117),
+        -t95,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t108, c_a1_q4 * t107),
     );
-    let t122 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t118,
-        mul_add(s_a1_q5, -t121, c_a1_q5 * t114),
+    let t114 = mul_add(
+        c_a1_q4,
+        -t95,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t108, -s_a1_q4 * t107),
     );
-    let t123 = mul_add(0.00000000000000006123233995736766, t119, t122);
-    rotation[0][0][2] = t123;
-    jacobian[0][3][11] = t123;
-    let t124 = a1_q6_dot * t123;
-    let t125 = mul_add(
+    let t115 = mul_add(0.00000000000000006123233995736766, t95, t108);
+    jacobian[0][3][9] = t115;
+    let t116 = p.a1_q5_origin_z * t115;
+    let t117 = a1_q4_dot * t115;
+    let t118 = mul_add(
+        s_a1_q4,
+        -t102,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t110, c_a1_q4 * t109),
+    );
+    let t119 = mul_add(
+        c_a1_q4,
+        -t102,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t110, -s_a1_q4 * t109),
+    );
+    let t120 = mul_add(0.00000000000000006123233995736766, t102, t110);
+    jacobian[0][4][9] = t120;
+    let t121 = p.a1_q5_origin_z * t120;
+    let t122 = a1_q4_dot * t120;
+    let t123 = mul_add(p.a1_q4_origin_z, t95, p.a1_q4_origin_x * t107);
+    let t124 = mul_add(p.a1_q4_origin_z, t102, p.a1_q4_origin_x * t109);
+    let t125 = t111 + t123;
+    let t126 = t112 + t124;
+    let t127 = mul_add(
         0.00000000000000006123233995736766 * s_a1_q5,
-        t118,
-        mul_add(s_a1_q5, t114, c_a1_q5 * t121),
+        t114,
+        mul_add(s_a1_q5, t115, c_a1_q5 * t113),
     );
+    let t128 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t114,
+        mul_add(s_a1_q5, -t113, c_a1_q5 * t115),
+    );
+    let t129 = mul_add(0.00000000000000006123233995736766, t115, -t114);
     rotation[0][0][0] = mul_add(
         s_a1_q6,
-        -t119,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t122, c_a1_q6 * t125),
+        -t129,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t128, c_a1_q6 * t127),
     );
     rotation[0][0][1] = mul_add(
         c_a1_q6,
-        -t119,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t122, -s_a1_q6 * t125),
+        -t129,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t128, -s_a1_q6 * t127),
     );
-    let t126 = 0.00000000000000006123233995736766 * t14;
-    let t127 = mul_add(t13, -s_a2_q1, c_a2_q1 * t2);
-    let t128 = t126 - t127;
-    jacobian[1][4][13] = t128;
-    jacobian[1][4][14] = t128;
-    let t129 = a2_q2_dot * t128;
-    let t130 = a2_q3_dot * t128;
-    let t131 = mul_add(s_a2_q1, t2, t13 * c_a2_q1);
-    let t132 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t127,
-        mul_add(s_a2_q2, -t131, t14 * c_a2_q2),
-    );
-    let t133 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t127,
-        mul_add(t14, s_a2_q2, c_a2_q2 * t131),
-    );
-    let t134 = p.a2_q3_origin_x * t133;
-    let t135 = mul_add(s_a2_q3, -t133, c_a2_q3 * t132);
-    let t136 = mul_add(0.00000000000000006123233995736766, t128, t135);
-    jacobian[1][4][15] = t136;
-    let t137 = p.a2_q5_origin_z * t136;
-    let t138 = a2_q4_dot * t136;
-    let t139 = mul_add(s_a2_q3, t132, c_a2_q3 * t133);
-    let t140 = mul_add(
-        s_a2_q4,
-        -t128,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t135, c_a2_q4 * t139),
-    );
-    let t141 = mul_add(
-        c_a2_q4,
-        -t128,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t135, -s_a2_q4 * t139),
-    );
-    let t142 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t141,
-        mul_add(s_a2_q5, -t140, c_a2_q5 * t136),
-    );
-    let t143 = mul_add(0.00000000000000006123233995736766, t136, -t141);
-    jacobian[1][4][16] = t143;
-    let t144 = a2_q5_dot * t143;
-    let t145 = mul_add(0.00000000000000006123233995736766, t143, t142);
-    rotation[1][1][2] = t145;
-    jacobian[1][4][17] = t145;
-    let t146 = a2_q6_dot * t145;
-    let t147 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t141,
-        mul_add(s_a2_q5, t136, c_a2_q5 * t140),
-    );
-    rotation[1][1][0] = mul_add(
-        s_a2_q6,
-        -t143,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t142, c_a2_q6 * t147),
-    );
-    rotation[1][1][1] = mul_add(
-        c_a2_q6,
-        -t143,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t142, -s_a2_q6 * t147),
-    );
-    let t148 = mul_add(t13, -s_a1_q1, c_a1_q1 * t2);
-    let t149 = t126 - t148;
-    jacobian[0][4][7] = t149;
-    jacobian[0][4][8] = t149;
-    let t150 = a1_q2_dot * t149;
-    let t151 = a1_q3_dot * t149;
-    let t152 = mul_add(s_a1_q1, t2, t13 * c_a1_q1);
-    let t153 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t148,
-        mul_add(s_a1_q2, -t152, t14 * c_a1_q2),
-    );
-    let t154 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t148,
-        mul_add(t14, s_a1_q2, c_a1_q2 * t152),
-    );
-    let t155 = p.a1_q3_origin_x * t154;
-    let t156 = mul_add(s_a1_q3, -t154, c_a1_q3 * t153);
-    let t157 = mul_add(0.00000000000000006123233995736766, t149, t156);
-    jacobian[0][4][9] = t157;
-    let t158 = p.a1_q5_origin_z * t157;
-    let t159 = a1_q4_dot * t157;
-    let t160 = mul_add(s_a1_q3, t153, c_a1_q3 * t154);
-    let t161 = mul_add(
-        c_a1_q4,
-        -t149,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t156, -s_a1_q4 * t160),
-    );
-    let t162 = mul_add(0.00000000000000006123233995736766, t157, -t161);
-    jacobian[0][4][10] = t162;
-    let t163 = a1_q5_dot * t162;
-    let t164 = mul_add(
-        s_a1_q4,
-        -t149,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t156, c_a1_q4 * t160),
-    );
-    let t165 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t161,
-        mul_add(s_a1_q5, -t164, c_a1_q5 * t157),
-    );
-    let t166 = mul_add(0.00000000000000006123233995736766, t162, t165);
-    rotation[0][1][2] = t166;
-    jacobian[0][4][11] = t166;
-    let t167 = a1_q6_dot * t166;
-    let t168 = mul_add(
+    jacobian[0][3][10] = t129;
+    let t130 = a1_q5_dot * t129;
+    let t131 = mul_add(
         0.00000000000000006123233995736766 * s_a1_q5,
-        t161,
-        mul_add(s_a1_q5, t157, c_a1_q5 * t164),
+        t119,
+        mul_add(s_a1_q5, t120, c_a1_q5 * t118),
     );
+    let t132 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t119,
+        mul_add(s_a1_q5, -t118, c_a1_q5 * t120),
+    );
+    let t133 = mul_add(0.00000000000000006123233995736766, t120, -t119);
     rotation[0][1][0] = mul_add(
         s_a1_q6,
-        -t162,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t165, c_a1_q6 * t168),
+        -t133,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t132, c_a1_q6 * t131),
     );
     rotation[0][1][1] = mul_add(
         c_a1_q6,
-        -t162,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t165, -s_a1_q6 * t168),
+        -t133,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t132, -s_a1_q6 * t131),
     );
-    let t169 = mul_add(p.a1_mount_y, -t3, mul_add(t12, p.a1_mount_z, t11 * p.a1_mount_x));
-    let t170 = mul_add(t14, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t13 * p.a1_mount_x));
-    let t171 = x + t169;
-    let t172 = y + t170;
-    let t173 = t171 + t22;
-    let t174 = t172 + t23;
-    let t175 = t173 + t112;
-    let t176 = t174 + t155;
-    let t177 = mul_add(p.a1_q4_origin_z, t106, p.a1_q4_origin_x * t117);
-    let t178 = mul_add(p.a1_q4_origin_z, t149, p.a1_q4_origin_x * t160);
-    let t179 = t175 + t177;
-    let t180 = t176 + t178;
-    let t181 = t179 + t115;
-    position[0][0] = t181;
-    let t182 = t180 + t158;
-    position[0][1] = t182;
-    let t183 = mul_add(p.a2_mount_y, -t3, mul_add(t12, p.a2_mount_z, t11 * p.a2_mount_x));
-    let t184 = mul_add(t14, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t13 * p.a2_mount_x));
-    let t185 = x + t183;
-    let t186 = y + t184;
-    let t187 = t185 + t56;
-    let t188 = t186 + t57;
-    let t189 = t187 + t91;
-    let t190 = t188 + t134;
-    let t191 = mul_add(p.a2_q4_origin_z, t85, p.a2_q4_origin_x * t96);
-    let t192 = mul_add(p.a2_q4_origin_z, t128, p.a2_q4_origin_x * t139);
-    let t193 = t189 + t191;
-    let t194 = t190 + t192;
-    let t195 = t193 + t94;
-    position[1][0] = t195;
-    let t196 = t194 + t137;
-    position[1][1] = t196;
+    jacobian[0][4][10] = t133;
+    let t134 = a1_q5_dot * t133;
+    let t135 = t125 + t116;
+    position[0][0] = t135;
+    let t136 = t126 + t121;
+    position[0][1] = t136;
+    let t137 = mul_add(0.00000000000000006123233995736766, t129, t128);
+    rotation[0][0][2] = t137;
+    jacobian[0][3][11] = t137;
+    let t138 = a1_q6_dot * t137;
+    let t139 = mul_add(0.00000000000000006123233995736766, t133, t132);
+    rotation[0][1][2] = t139;
+    jacobian[0][4][11] = t139;
+    let t140 = a1_q6_dot * t139;
+    let t141 = mul_add(p.a2_mount_y, -t3, mul_add(t12, p.a2_mount_z, t11 * p.a2_mount_x));
+    let t142 = mul_add(t14, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t13 * p.a2_mount_x));
+    let t143 = x + t141;
+    let t144 = y + t142;
+    let t145 = mul_add(s_a2_q1, -t3, t11 * c_a2_q1);
+    let t146 = mul_add(c_a2_q1, -t3, -t11 * s_a2_q1);
+    let t147 = mul_add(s_a2_q1, t2, t13 * c_a2_q1);
+    let t148 = mul_add(t13, -s_a2_q1, c_a2_q1 * t2);
+    let t149 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t146,
+        mul_add(t12, s_a2_q2, c_a2_q2 * t145),
+    );
+    let t150 = p.a2_q3_origin_x * t149;
+    let t151 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t146,
+        mul_add(s_a2_q2, -t145, t12 * c_a2_q2),
+    );
+    let t152 = t94 - t146;
+    jacobian[1][3][13] = t152;
+    jacobian[1][3][14] = t152;
+    let t153 = a2_q2_dot * t152;
+    let t154 = a2_q3_dot * t152;
+    let t155 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t148,
+        mul_add(t14, s_a2_q2, c_a2_q2 * t147),
+    );
+    let t156 = p.a2_q3_origin_x * t155;
+    let t157 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t148,
+        mul_add(s_a2_q2, -t147, t14 * c_a2_q2),
+    );
+    let t158 = t101 - t148;
+    jacobian[1][4][13] = t158;
+    jacobian[1][4][14] = t158;
+    let t159 = a2_q2_dot * t158;
+    let t160 = a2_q3_dot * t158;
+    let t161 = t143 + t56;
+    let t162 = t144 + t57;
+    let t163 = mul_add(s_a2_q3, t151, c_a2_q3 * t149);
+    let t164 = mul_add(s_a2_q3, -t149, c_a2_q3 * t151);
+    let t165 = mul_add(s_a2_q3, t157, c_a2_q3 * t155);
+    let t166 = mul_add(s_a2_q3, -t155, c_a2_q3 * t157);
+    let t167 = t161 + t150;
+    let t168 = t162 + t156;
+    let t169 = mul_add(
+        s_a2_q4,
+        -t152,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t164, c_a2_q4 * t163),
+    );
+    let t170 = mul_add(
+        c_a2_q4,
+        -t152,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t164, -s_a2_q4 * t163),
+    );
+    let t171 = mul_add(0.00000000000000006123233995736766, t152, t164);
+    jacobian[1][3][15] = t171;
+    let t172 = p.a2_q5_origin_z * t171;
+    let t173 = a2_q4_dot * t171;
+    let t174 = mul_add(
+        s_a2_q4,
+        -t158,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t166, c_a2_q4 * t165),
+    );
+    let t175 = mul_add(
+        c_a2_q4,
+        -t158,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t166, -s_a2_q4 * t165),
+    );
+    let t176 = mul_add(0.00000000000000006123233995736766, t158, t166);
+    jacobian[1][4][15] = t176;
+    let t177 = p.a2_q5_origin_z * t176;
+    let t178 = a2_q4_dot * t176;
+    let t179 = mul_add(p.a2_q4_origin_z, t152, p.a2_q4_origin_x * t163);
+    let t180 = mul_add(p.a2_q4_origin_z, t158, p.a2_q4_origin_x * t165);
+    let t181 = t167 + t179;
+    let t182 = t168 + t180;
+    let t183 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t170,
+        mul_add(s_a2_q5, t171, c_a2_q5 * t169),
+    );
+    let t184 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t170,
+        mul_add(s_a2_q5, -t169, c_a2_q5 * t171),
+    );
+    let t185 = mul_add(0.00000000000000006123233995736766, t171, -t170);
+    rotation[1][0][0] = mul_add(
+        s_a2_q6,
+        -t185,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t184, c_a2_q6 * t183),
+    );
+    rotation[1][0][1] = mul_add(
+        c_a2_q6,
+        -t185,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t184, -s_a2_q6 * t183),
+    );
+    jacobian[1][3][16] = t185;
+    let t186 = a2_q5_dot * t185;
+    let t187 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t175,
+        mul_add(s_a2_q5, t176, c_a2_q5 * t174),
+    );
+    let t188 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t175,
+        mul_add(s_a2_q5, -t174, c_a2_q5 * t176),
+    );
+    let t189 = mul_add(0.00000000000000006123233995736766, t176, -t175);
+    rotation[1][1][0] = mul_add(
+        s_a2_q6,
+        -t189,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t188, c_a2_q6 * t187),
+    );
+    rotation[1][1][1] = mul_add(
+        c_a2_q6,
+        -t189,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t188, -s_a2_q6 * t187),
+    );
+    jacobian[1][4][16] = t189;
+    let t190 = a2_q5_dot * t189;
+    let t191 = t181 + t172;
+    position[1][0] = t191;
+    let t192 = t182 + t177;
+    position[1][1] = t192;
+    let t193 = mul_add(0.00000000000000006123233995736766, t185, t184);
+    rotation[1][0][2] = t193;
+    jacobian[1][3][17] = t193;
+    let t194 = a2_q6_dot * t193;
+    let t195 = mul_add(0.00000000000000006123233995736766, t189, t188);
+    rotation[1][1][2] = t195;
+    jacobian[1][4][17] = t195;
+    let t196 = a2_q6_dot * t195;
     let t197 = pitch_dot * t2;
     let t198 = pitch_dot * t3;
     let t199 = mul_add(t198, t1, t197 * t0);
@@ -2816,9 +2816,9 @@ pub fn frame_kinematics(
     bias[2][3] = t203;
     let t204 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t198, -t0 * t8));
     bias[2][4] = t204;
-    let t205 = mul_add(t170, -t202, t16 * t201);
-    let t206 = mul_add(t16, -t200, t169 * t202);
-    let t207 = mul_add(t169, -t201, t170 * t200);
+    let t205 = mul_add(t84, -t202, t16 * t201);
+    let t206 = mul_add(t16, -t200, t83 * t202);
+    let t207 = mul_add(t83, -t201, t84 * t200);
     let t208 = a1_q1_dot * t9;
     let t209 = t200 + t18;
     let t210 = t201 + t19;
@@ -2829,57 +2829,57 @@ pub fn frame_kinematics(
     let t215 = mul_add(t211, -t23, t29 * t210);
     let t216 = mul_add(t29, -t209, t211 * t22);
     let t217 = mul_add(t210, -t22, t209 * t23);
-    let t218 = t209 + t107;
-    let t219 = t210 + t150;
+    let t218 = t209 + t96;
+    let t219 = t210 + t103;
     let t220 = t211 + t28;
-    let t221 = t212 + mul_add(t211, -t150, t210 * t28);
-    let t222 = t213 + mul_add(t209, -t28, t211 * t107);
-    let t223 = t214 + mul_add(t210, -t107, t209 * t150);
-    let t224 = mul_add(t220, -t155, t219 * t32);
-    let t225 = mul_add(t218, -t32, t220 * t112);
-    let t226 = mul_add(t219, -t112, t218 * t155);
-    let t227 = t218 + t108;
-    let t228 = t219 + t151;
+    let t221 = t212 + mul_add(t211, -t103, t210 * t28);
+    let t222 = t213 + mul_add(t209, -t28, t211 * t96);
+    let t223 = t214 + mul_add(t210, -t96, t209 * t103);
+    let t224 = mul_add(t220, -t99, t219 * t32);
+    let t225 = mul_add(t218, -t32, t220 * t92);
+    let t226 = mul_add(t219, -t92, t218 * t99);
+    let t227 = t218 + t97;
+    let t228 = t219 + t104;
     let t229 = t220 + t31;
-    let t230 = t221 + mul_add(t220, -t151, t219 * t31);
-    let t231 = t222 + mul_add(t218, -t31, t220 * t108);
-    let t232 = t223 + mul_add(t219, -t108, t218 * t151);
-    let t233 = mul_add(t178, -t229, t40 * t228);
-    let t234 = mul_add(t40, -t227, t177 * t229);
-    let t235 = mul_add(t177, -t228, t178 * t227);
-    let t236 = t227 + t116;
-    let t237 = t228 + t159;
+    let t230 = t221 + mul_add(t220, -t104, t219 * t31);
+    let t231 = t222 + mul_add(t218, -t31, t220 * t97);
+    let t232 = t223 + mul_add(t219, -t97, t218 * t104);
+    let t233 = mul_add(t124, -t229, t40 * t228);
+    let t234 = mul_add(t40, -t227, t123 * t229);
+    let t235 = mul_add(t123, -t228, t124 * t227);
+    let t236 = t227 + t117;
+    let t237 = t228 + t122;
     let t238 = t229 + t39;
-    let t239 = t230 + mul_add(t229, -t159, t228 * t39);
-    let t240 = t231 + mul_add(t227, -t39, t229 * t116);
-    let t241 = t232 + mul_add(t228, -t116, t227 * t159);
-    let t242 = mul_add(t238, -t158, t237 * t42);
-    let t243 = mul_add(t236, -t42, t238 * t115);
-    bias[0][2] = ((((mul_add(t169, -t204, t170 * t203) + mul_add(t201, -t205, t200 * t206))
+    let t239 = t230 + mul_add(t229, -t122, t228 * t39);
+    let t240 = t231 + mul_add(t227, -t39, t229 * t117);
+    let t241 = t232 + mul_add(t228, -t117, t227 * t122);
+    let t242 = mul_add(t238, -t121, t237 * t42);
+    let t243 = mul_add(t236, -t42, t238 * t116);
+    bias[0][2] = ((((mul_add(t83, -t204, t84 * t203) + mul_add(t201, -t205, t200 * t206))
                     + (mul_add(t213, -t22, t212 * t23) + mul_add(t210, -t215, t209 * t216)))
-                + (mul_add(t222, -t112, t221 * t155) + mul_add(t219, -t224, t218 * t225)))
-            + (mul_add(t177, -t231, t178 * t230) + mul_add(t228, -t233, t227 * t234)))
-        + (mul_add(t240, -t115, t239 * t158) + mul_add(t237, -t242, t236 * t243));
-    let t244 = mul_add(t237, -t115, t236 * t158);
-    bias[0][0] = ((((mul_add(t170, -t199, t16 * t204) + mul_add(t202, -t206, t201 * t207))
+                + (mul_add(t222, -t92, t221 * t99) + mul_add(t219, -t224, t218 * t225)))
+            + (mul_add(t123, -t231, t124 * t230) + mul_add(t228, -t233, t227 * t234)))
+        + (mul_add(t240, -t116, t239 * t121) + mul_add(t237, -t242, t236 * t243));
+    let t244 = mul_add(t237, -t116, t236 * t121);
+    bias[0][0] = ((((mul_add(t84, -t199, t16 * t204) + mul_add(t202, -t206, t201 * t207))
                     + (mul_add(t214, -t23, t29 * t213) + mul_add(t211, -t216, t210 * t217)))
-                + (mul_add(t223, -t155, t222 * t32) + mul_add(t220, -t225, t219 * t226)))
-            + (mul_add(t178, -t232, t40 * t231) + mul_add(t229, -t234, t228 * t235)))
-        + (mul_add(t241, -t158, t240 * t42) + mul_add(t238, -t243, t237 * t244));
-    bias[0][1] = ((((mul_add(t16, -t203, t169 * t199) + mul_add(t200, -t207, t202 * t205))
+                + (mul_add(t223, -t99, t222 * t32) + mul_add(t220, -t225, t219 * t226)))
+            + (mul_add(t124, -t232, t40 * t231) + mul_add(t229, -t234, t228 * t235)))
+        + (mul_add(t241, -t121, t240 * t42) + mul_add(t238, -t243, t237 * t244));
+    bias[0][1] = ((((mul_add(t16, -t203, t83 * t199) + mul_add(t200, -t207, t202 * t205))
                     + (mul_add(t29, -t212, t214 * t22) + mul_add(t209, -t217, t211 * t215)))
-                + (mul_add(t221, -t32, t223 * t112) + mul_add(t218, -t226, t220 * t224)))
-            + (mul_add(t40, -t230, t177 * t232) + mul_add(t227, -t235, t229 * t233)))
-        + (mul_add(t239, -t42, t241 * t115) + mul_add(t236, -t244, t238 * t242));
-    let t245 = t236 + t120;
-    let t246 = t237 + t163;
-    bias[0][5] = (t241 + mul_add(t237, -t120, t236 * t163)) + mul_add(t246, -t124, t245 * t167);
+                + (mul_add(t221, -t32, t223 * t92) + mul_add(t218, -t226, t220 * t224)))
+            + (mul_add(t40, -t230, t123 * t232) + mul_add(t227, -t235, t229 * t233)))
+        + (mul_add(t239, -t42, t241 * t116) + mul_add(t236, -t244, t238 * t242));
+    let t245 = t236 + t130;
+    let t246 = t237 + t134;
+    bias[0][5] = (t241 + mul_add(t237, -t130, t236 * t134)) + mul_add(t246, -t138, t245 * t140);
     let t247 = t238 + t46;
-    bias[0][3] = (t239 + mul_add(t238, -t163, t237 * t46)) + mul_add(t247, -t167, t246 * t49);
-    bias[0][4] = (t240 + mul_add(t236, -t46, t238 * t120)) + mul_add(t245, -t49, t247 * t124);
-    let t248 = mul_add(t184, -t202, t50 * t201);
-    let t249 = mul_add(t50, -t200, t183 * t202);
-    let t250 = mul_add(t183, -t201, t184 * t200);
+    bias[0][3] = (t239 + mul_add(t238, -t134, t237 * t46)) + mul_add(t247, -t140, t246 * t49);
+    bias[0][4] = (t240 + mul_add(t236, -t46, t238 * t130)) + mul_add(t245, -t49, t247 * t138);
+    let t248 = mul_add(t142, -t202, t50 * t201);
+    let t249 = mul_add(t50, -t200, t141 * t202);
+    let t250 = mul_add(t141, -t201, t142 * t200);
     let t251 = a2_q1_dot * t9;
     let t252 = t200 + t52;
     let t253 = t201 + t53;
@@ -2890,81 +2890,81 @@ pub fn frame_kinematics(
     let t258 = mul_add(t254, -t57, t62 * t253);
     let t259 = mul_add(t62, -t252, t254 * t56);
     let t260 = mul_add(t253, -t56, t252 * t57);
-    let t261 = t252 + t86;
-    let t262 = t253 + t129;
+    let t261 = t252 + t153;
+    let t262 = t253 + t159;
     let t263 = t254 + t61;
-    let t264 = t255 + mul_add(t254, -t129, t253 * t61);
-    let t265 = t256 + mul_add(t252, -t61, t254 * t86);
-    let t266 = t257 + mul_add(t253, -t86, t252 * t129);
-    let t267 = mul_add(t263, -t134, t262 * t65);
-    let t268 = mul_add(t261, -t65, t263 * t91);
-    let t269 = mul_add(t262, -t91, t261 * t134);
-    let t270 = t261 + t87;
-    let t271 = t262 + t130;
+    let t264 = t255 + mul_add(t254, -t159, t253 * t61);
+    let t265 = t256 + mul_add(t252, -t61, t254 * t153);
+    let t266 = t257 + mul_add(t253, -t153, t252 * t159);
+    let t267 = mul_add(t263, -t156, t262 * t65);
+    let t268 = mul_add(t261, -t65, t263 * t150);
+    let t269 = mul_add(t262, -t150, t261 * t156);
+    let t270 = t261 + t154;
+    let t271 = t262 + t160;
     let t272 = t263 + t64;
-    let t273 = t264 + mul_add(t263, -t130, t262 * t64);
-    let t274 = t265 + mul_add(t261, -t64, t263 * t87);
-    let t275 = t266 + mul_add(t262, -t87, t261 * t130);
-    let t276 = mul_add(t192, -t272, t73 * t271);
-    let t277 = mul_add(t73, -t270, t191 * t272);
-    let t278 = mul_add(t191, -t271, t192 * t270);
-    let t279 = t270 + t95;
-    let t280 = t271 + t138;
+    let t273 = t264 + mul_add(t263, -t160, t262 * t64);
+    let t274 = t265 + mul_add(t261, -t64, t263 * t154);
+    let t275 = t266 + mul_add(t262, -t154, t261 * t160);
+    let t276 = mul_add(t180, -t272, t73 * t271);
+    let t277 = mul_add(t73, -t270, t179 * t272);
+    let t278 = mul_add(t179, -t271, t180 * t270);
+    let t279 = t270 + t173;
+    let t280 = t271 + t178;
     let t281 = t272 + t72;
-    let t282 = t273 + mul_add(t272, -t138, t271 * t72);
-    let t283 = t274 + mul_add(t270, -t72, t272 * t95);
-    let t284 = t275 + mul_add(t271, -t95, t270 * t138);
-    let t285 = mul_add(t281, -t137, t280 * t75);
-    let t286 = mul_add(t279, -t75, t281 * t94);
-    bias[1][2] = ((((mul_add(t183, -t204, t184 * t203) + mul_add(t201, -t248, t200 * t249))
+    let t282 = t273 + mul_add(t272, -t178, t271 * t72);
+    let t283 = t274 + mul_add(t270, -t72, t272 * t173);
+    let t284 = t275 + mul_add(t271, -t173, t270 * t178);
+    let t285 = mul_add(t281, -t177, t280 * t75);
+    let t286 = mul_add(t279, -t75, t281 * t172);
+    bias[1][2] = ((((mul_add(t141, -t204, t142 * t203) + mul_add(t201, -t248, t200 * t249))
                     + (mul_add(t256, -t56, t255 * t57) + mul_add(t253, -t258, t252 * t259)))
-                + (mul_add(t265, -t91, t264 * t134) + mul_add(t262, -t267, t261 * t268)))
-            + (mul_add(t191, -t274, t192 * t273) + mul_add(t271, -t276, t270 * t277)))
-        + (mul_add(t283, -t94, t282 * t137) + mul_add(t280, -t285, t279 * t286));
-    let t287 = mul_add(t280, -t94, t279 * t137);
-    bias[1][0] = ((((mul_add(t184, -t199, t50 * t204) + mul_add(t202, -t249, t201 * t250))
+                + (mul_add(t265, -t150, t264 * t156) + mul_add(t262, -t267, t261 * t268)))
+            + (mul_add(t179, -t274, t180 * t273) + mul_add(t271, -t276, t270 * t277)))
+        + (mul_add(t283, -t172, t282 * t177) + mul_add(t280, -t285, t279 * t286));
+    let t287 = mul_add(t280, -t172, t279 * t177);
+    bias[1][0] = ((((mul_add(t142, -t199, t50 * t204) + mul_add(t202, -t249, t201 * t250))
                     + (mul_add(t257, -t57, t62 * t256) + mul_add(t254, -t259, t253 * t260)))
-                + (mul_add(t266, -t134, t265 * t65) + mul_add(t263, -t268, t262 * t269)))
-            + (mul_add(t192, -t275, t73 * t274) + mul_add(t272, -t277, t271 * t278)))
-        + (mul_add(t284, -t137, t283 * t75) + mul_add(t281, -t286, t280 * t287));
-    bias[1][1] = ((((mul_add(t50, -t203, t183 * t199) + mul_add(t200, -t250, t202 * t248))
+                + (mul_add(t266, -t156, t265 * t65) + mul_add(t263, -t268, t262 * t269)))
+            + (mul_add(t180, -t275, t73 * t274) + mul_add(t272, -t277, t271 * t278)))
+        + (mul_add(t284, -t177, t283 * t75) + mul_add(t281, -t286, t280 * t287));
+    bias[1][1] = ((((mul_add(t50, -t203, t141 * t199) + mul_add(t200, -t250, t202 * t248))
                     + (mul_add(t62, -t255, t257 * t56) + mul_add(t252, -t260, t254 * t258)))
-                + (mul_add(t264, -t65, t266 * t91) + mul_add(t261, -t269, t263 * t267)))
-            + (mul_add(t73, -t273, t191 * t275) + mul_add(t270, -t278, t272 * t276)))
-        + (mul_add(t282, -t75, t284 * t94) + mul_add(t279, -t287, t281 * t285));
-    let t288 = t279 + t101;
-    let t289 = t280 + t144;
-    bias[1][5] = (t284 + mul_add(t280, -t101, t279 * t144)) + mul_add(t289, -t103, t288 * t146);
+                + (mul_add(t264, -t65, t266 * t150) + mul_add(t261, -t269, t263 * t267)))
+            + (mul_add(t73, -t273, t179 * t275) + mul_add(t270, -t278, t272 * t276)))
+        + (mul_add(t282, -t75, t284 * t172) + mul_add(t279, -t287, t281 * t285));
+    let t288 = t279 + t186;
+    let t289 = t280 + t190;
+    bias[1][5] = (t284 + mul_add(t280, -t186, t279 * t190)) + mul_add(t289, -t194, t288 * t196);
     let t290 = t281 + t79;
-    bias[1][3] = (t282 + mul_add(t281, -t144, t280 * t79)) + mul_add(t290, -t146, t289 * t82);
-    bias[1][4] = (t283 + mul_add(t279, -t79, t281 * t101)) + mul_add(t288, -t82, t290 * t103);
-    let t291 = -t179 + t181;
-    let t292 = -t180 + t182;
-    jacobian[0][2][9] = mul_add(t157, -t291, t114 * t292);
+    bias[1][3] = (t282 + mul_add(t281, -t190, t280 * t79)) + mul_add(t290, -t196, t289 * t82);
+    bias[1][4] = (t283 + mul_add(t279, -t79, t281 * t186)) + mul_add(t288, -t82, t290 * t194);
+    let t291 = -t125 + t135;
+    let t292 = -t126 + t136;
+    jacobian[0][2][9] = mul_add(t120, -t291, t115 * t292);
     let t293 = -t41 + t47;
-    jacobian[0][0][9] = mul_add(t38, -t292, t157 * t293);
-    jacobian[0][1][9] = mul_add(t114, -t293, t38 * t291);
-    let t294 = -t175 + t181;
-    let t295 = -t176 + t182;
-    jacobian[0][2][8] = mul_add(t149, -t294, t106 * t295);
+    jacobian[0][0][9] = mul_add(t38, -t292, t120 * t293);
+    jacobian[0][1][9] = mul_add(t115, -t293, t38 * t291);
+    let t294 = -t111 + t135;
+    let t295 = -t112 + t136;
+    jacobian[0][2][8] = mul_add(t102, -t294, t95 * t295);
     let t296 = -t35 + t47;
-    jacobian[0][0][8] = mul_add(t27, -t295, t149 * t296);
-    jacobian[0][1][8] = mul_add(t106, -t296, t27 * t294);
-    let t297 = -t173 + t181;
-    let t298 = -t174 + t182;
-    jacobian[0][2][7] = mul_add(t149, -t297, t106 * t298);
+    jacobian[0][0][8] = mul_add(t27, -t295, t102 * t296);
+    jacobian[0][1][8] = mul_add(t95, -t296, t27 * t294);
+    let t297 = -t105 + t135;
+    let t298 = -t106 + t136;
+    jacobian[0][2][7] = mul_add(t102, -t297, t95 * t298);
     let t299 = -t30 + t47;
-    jacobian[0][0][7] = mul_add(t27, -t298, t149 * t299);
-    jacobian[0][1][7] = mul_add(t106, -t299, t27 * t297);
-    let t300 = -t171 + t181;
-    let t301 = -t172 + t182;
+    jacobian[0][0][7] = mul_add(t27, -t298, t102 * t299);
+    jacobian[0][1][7] = mul_add(t95, -t299, t27 * t297);
+    let t300 = -t85 + t135;
+    let t301 = -t86 + t136;
     jacobian[0][2][6] = mul_add(t14, -t300, t12 * t301);
     let t302 = -t17 + t47;
     jacobian[0][0][6] = mul_add(t301, -t9, t14 * t302);
     jacobian[0][1][6] = mul_add(t12, -t302, t300 * t9);
-    let t303 = -x + t181;
+    let t303 = -x + t135;
     jacobian[0][1][3] = t303;
-    let t304 = -y + t182;
+    let t304 = -y + t136;
     jacobian[0][0][3] = -t304;
     jacobian[0][2][4] = mul_add(s_yaw, -t303, c_yaw * t304);
     jacobian[0][2][5] = mul_add(t304, -t3, -t303 * t2);
@@ -2973,33 +2973,33 @@ pub fn frame_kinematics(
     jacobian[0][0][5] = mul_add(s_roll, -t304, t305 * t2);
     jacobian[0][1][4] = -c_yaw * t305;
     jacobian[0][1][5] = mul_add(t305, t3, s_roll * t303);
-    let t306 = -t193 + t195;
-    let t307 = -t194 + t196;
-    jacobian[1][2][15] = mul_add(t136, -t306, t93 * t307);
+    let t306 = -t181 + t191;
+    let t307 = -t182 + t192;
+    jacobian[1][2][15] = mul_add(t176, -t306, t171 * t307);
     let t308 = -t74 + t80;
-    jacobian[1][0][15] = mul_add(t71, -t307, t136 * t308);
-    jacobian[1][1][15] = mul_add(t93, -t308, t71 * t306);
-    let t309 = -t189 + t195;
-    let t310 = -t190 + t196;
-    jacobian[1][2][14] = mul_add(t128, -t309, t85 * t310);
+    jacobian[1][0][15] = mul_add(t71, -t307, t176 * t308);
+    jacobian[1][1][15] = mul_add(t171, -t308, t71 * t306);
+    let t309 = -t167 + t191;
+    let t310 = -t168 + t192;
+    jacobian[1][2][14] = mul_add(t158, -t309, t152 * t310);
     let t311 = -t68 + t80;
-    jacobian[1][0][14] = mul_add(t60, -t310, t128 * t311);
-    jacobian[1][1][14] = mul_add(t85, -t311, t60 * t309);
-    let t312 = -t187 + t195;
-    let t313 = -t188 + t196;
-    jacobian[1][2][13] = mul_add(t128, -t312, t85 * t313);
+    jacobian[1][0][14] = mul_add(t60, -t310, t158 * t311);
+    jacobian[1][1][14] = mul_add(t152, -t311, t60 * t309);
+    let t312 = -t161 + t191;
+    let t313 = -t162 + t192;
+    jacobian[1][2][13] = mul_add(t158, -t312, t152 * t313);
     let t314 = -t63 + t80;
-    jacobian[1][0][13] = mul_add(t60, -t313, t128 * t314);
-    jacobian[1][1][13] = mul_add(t85, -t314, t60 * t312);
-    let t315 = -t185 + t195;
-    let t316 = -t186 + t196;
+    jacobian[1][0][13] = mul_add(t60, -t313, t158 * t314);
+    jacobian[1][1][13] = mul_add(t152, -t314, t60 * t312);
+    let t315 = -t143 + t191;
+    let t316 = -t144 + t192;
     jacobian[1][2][12] = mul_add(t14, -t315, t12 * t316);
     let t317 = -t51 + t80;
     jacobian[1][0][12] = mul_add(t316, -t9, t14 * t317);
     jacobian[1][1][12] = mul_add(t12, -t317, t315 * t9);
-    let t318 = -x + t195;
+    let t318 = -x + t191;
     jacobian[1][1][3] = t318;
-    let t319 = -y + t196;
+    let t319 = -y + t192;
     jacobian[1][0][3] = -t319;
     jacobian[1][2][4] = mul_add(s_yaw, -t318, c_yaw * t319);
     jacobian[1][2][5] = mul_add(t319, -t3, -t318 * t2);
@@ -3214,232 +3214,232 @@ pub fn center_of_mass(
     let t81 = t78 * p.a2_q6_com_z;
     let t82 = p.a1_q6_mass + p.object_mass;
     let t83 = t45 * p.object_com_z;
-    let t84 = 0.00000000000000006123233995736766 * t10;
-    let t85 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
-    let t86 = t84 - t85;
-    let t87 = a2_q2_dot * t86;
-    let t88 = a2_q3_dot * t86;
-    let t89 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-    let t90 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t85,
-        mul_add(s_a2_q2, -t89, t10 * c_a2_q2),
-    );
-    let t91 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t85,
-        mul_add(t10, s_a2_q2, c_a2_q2 * t89),
-    );
-    let t92 = p.a2_q3_origin_x * t91;
-    let t93 = mul_add(s_a2_q3, -t91, c_a2_q3 * t90);
-    let t94 = mul_add(0.00000000000000006123233995736766, t86, t93);
-    let t95 = p.a2_q4_com_z * t94;
-    let t96 = p.a2_q5_origin_z * t94;
-    let t97 = a2_q4_dot * t94;
-    let t98 = mul_add(s_a2_q3, t90, c_a2_q3 * t91);
-    let t99 = mul_add(
-        c_a2_q4,
-        -t86,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t93, -s_a2_q4 * t98),
-    );
-    let t100 = mul_add(0.00000000000000006123233995736766, t94, -t99);
-    let t101 = a2_q5_dot * t100;
-    let t102 = mul_add(
-        0.00000000000000006123233995736766,
-        t100,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t99,
-            mul_add(
-                s_a2_q5,
-                -mul_add(
-                    s_a2_q4,
-                    -t86,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t93, c_a2_q4 * t98),
-                ),
-                c_a2_q5 * t94,
-            ),
-        ),
-    );
-    let t103 = p.a2_q6_com_z * t102;
-    let t104 = a2_q6_dot * t102;
-    let t105 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
-    let t106 = t84 - t105;
-    let t107 = a1_q2_dot * t106;
-    let t108 = a1_q3_dot * t106;
-    let t109 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-    let t110 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t105,
-        mul_add(s_a1_q2, -t109, t10 * c_a1_q2),
-    );
-    let t111 = mul_add(
+    let t84 = t82;
+    let t85 = t80;
+    let t86 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+    let t87 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+    let t88 = x + t86;
+    let t89 = y + t87;
+    let t90 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t91 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t92 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t93 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+    let t94 = mul_add(
         0.00000000000000006123233995736766 * s_a1_q2,
-        t105,
-        mul_add(t10, s_a1_q2, c_a1_q2 * t109),
+        t91,
+        mul_add(t10, s_a1_q2, c_a1_q2 * t90),
     );
-    let t112 = p.a1_q3_origin_x * t111;
-    let t113 = mul_add(s_a1_q3, -t111, c_a1_q3 * t110);
-    let t114 = mul_add(0.00000000000000006123233995736766, t106, t113);
-    let t115 = p.a1_q4_com_z * t114;
-    let t116 = p.a1_q5_origin_z * t114;
-    let t117 = a1_q4_dot * t114;
-    let t118 = mul_add(s_a1_q3, t110, c_a1_q3 * t111);
-    let t119 = mul_add(
+    let t95 = p.a1_q3_origin_x * t94;
+    let t96 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t91,
+        mul_add(s_a1_q2, -t90, t10 * c_a1_q2),
+    );
+    let t97 = 0.00000000000000006123233995736766 * t10;
+    let t98 = t97 - t91;
+    let t99 = a1_q2_dot * t98;
+    let t100 = a1_q3_dot * t98;
+    let t101 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t93,
+        mul_add(t12, s_a1_q2, c_a1_q2 * t92),
+    );
+    let t102 = p.a1_q3_origin_x * t101;
+    let t103 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t93,
+        mul_add(s_a1_q2, -t92, t12 * c_a1_q2),
+    );
+    let t104 = 0.00000000000000006123233995736766 * t12;
+    let t105 = t104 - t93;
+    let t106 = a1_q2_dot * t105;
+    let t107 = a1_q3_dot * t105;
+    let t108 = t88 + t19;
+    let t109 = t89 + t20;
+    let t110 = mul_add(s_a1_q3, t96, c_a1_q3 * t94);
+    let t111 = mul_add(s_a1_q3, -t94, c_a1_q3 * t96);
+    let t112 = mul_add(s_a1_q3, t103, c_a1_q3 * t101);
+    let t113 = mul_add(s_a1_q3, -t101, c_a1_q3 * t103);
+    let t114 = t108 + t95;
+    let t115 = t109 + t102;
+    let t116 = mul_add(
         c_a1_q4,
-        -t106,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t113, -s_a1_q4 * t118),
+        -t98,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t111, -s_a1_q4 * t110),
     );
-    let t120 = mul_add(0.00000000000000006123233995736766, t114, -t119);
-    let t121 = a1_q5_dot * t120;
-    let t122 = mul_add(
+    let t117 = mul_add(0.00000000000000006123233995736766, t98, t111);
+    let t118 = p.a1_q4_com_z * t117;
+    let t119 = p.a1_q5_origin_z * t117;
+    let t120 = a1_q4_dot * t117;
+    let t121 = mul_add(
+        c_a1_q4,
+        -t105,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t113, -s_a1_q4 * t112),
+    );
+    let t122 = mul_add(0.00000000000000006123233995736766, t105, t113);
+    let t123 = p.a1_q4_com_z * t122;
+    let t124 = p.a1_q5_origin_z * t122;
+    let t125 = a1_q4_dot * t122;
+    let t126 = mul_add(p.a1_q4_origin_z, t98, p.a1_q4_origin_x * t110);
+    let t127 = mul_add(p.a1_q4_origin_z, t105, p.a1_q4_origin_x * t112);
+    let t128 = t114 + t126;
+    let t129 = t115 + t127;
+    let t130 = mul_add(0.00000000000000006123233995736766, t117, -t116);
+    let t131 = a1_q5_dot * t130;
+    let t132 = mul_add(0.00000000000000006123233995736766, t122, -t121);
+    let t133 = a1_q5_dot * t132;
+    let t134 = t128 + t119;
+    let t135 = t129 + t124;
+    let t136 = mul_add(
         0.00000000000000006123233995736766,
-        t120,
+        t130,
         mul_add(
             0.00000000000000006123233995736766 * c_a1_q5,
-            t119,
+            t116,
             mul_add(
                 s_a1_q5,
                 -mul_add(
                     s_a1_q4,
-                    -t106,
-                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t113, c_a1_q4 * t118),
+                    -t98,
+                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t111, c_a1_q4 * t110),
                 ),
-                c_a1_q5 * t114,
+                c_a1_q5 * t117,
             ),
         ),
     );
-    let t123 = p.a1_q6_com_z * t122;
-    let t124 = p.object_com_z * t122;
-    let t125 = a1_q6_dot * t122;
-    let t126 = 0.00000000000000006123233995736766 * t12;
-    let t127 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-    let t128 = t126 - t127;
-    let t129 = a2_q2_dot * t128;
-    let t130 = a2_q3_dot * t128;
-    let t131 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-    let t132 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t127,
-        mul_add(s_a2_q2, -t131, t12 * c_a2_q2),
-    );
-    let t133 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t127,
-        mul_add(t12, s_a2_q2, c_a2_q2 * t131),
-    );
-    let t134 = p.a2_q3_origin_x * t133;
-    let t135 = mul_add(s_a2_q3, -t133, c_a2_q3 * t132);
-    let t136 = mul_add(0.00000000000000006123233995736766, t128, t135);
-    let t137 = p.a2_q4_com_z * t136;
-    let t138 = p.a2_q5_origin_z * t136;
-    let t139 = a2_q4_dot * t136;
-    let t140 = mul_add(s_a2_q3, t132, c_a2_q3 * t133);
-    let t141 = mul_add(
-        c_a2_q4,
-        -t128,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t135, -s_a2_q4 * t140),
-    );
-    let t142 = mul_add(0.00000000000000006123233995736766, t136, -t141);
-    let t143 = a2_q5_dot * t142;
-    let t144 = mul_add(
+    let t137 = p.a1_q6_com_z * t136;
+    let t138 = p.object_com_z * t136;
+    let t139 = a1_q6_dot * t136;
+    let t140 = mul_add(
         0.00000000000000006123233995736766,
-        t142,
+        t132,
         mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t141,
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t121,
             mul_add(
-                s_a2_q5,
+                s_a1_q5,
                 -mul_add(
-                    s_a2_q4,
-                    -t128,
-                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t135, c_a2_q4 * t140),
+                    s_a1_q4,
+                    -t105,
+                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t113, c_a1_q4 * t112),
                 ),
-                c_a2_q5 * t136,
+                c_a1_q5 * t122,
             ),
         ),
     );
-    let t145 = p.a2_q6_com_z * t144;
-    let t146 = a2_q6_dot * t144;
-    let t147 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-    let t148 = t126 - t147;
-    let t149 = a1_q2_dot * t148;
-    let t150 = a1_q3_dot * t148;
-    let t151 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t141 = p.a1_q6_com_z * t140;
+    let t142 = p.object_com_z * t140;
+    let t143 = a1_q6_dot * t140;
+    let t144 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+    let t145 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+    let t146 = x + t144;
+    let t147 = y + t145;
+    let t148 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t149 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t150 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t151 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
     let t152 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q2,
-        t147,
-        mul_add(s_a1_q2, -t151, t12 * c_a1_q2),
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t149,
+        mul_add(t10, s_a2_q2, c_a2_q2 * t148),
     );
-    let t153 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q2,
-        t147,
-        mul_add(t12, s_a1_q2, c_a1_q2 * t151),
+    let t153 = p.a2_q3_origin_x * t152;
+    let t154 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t149,
+        mul_add(s_a2_q2, -t148, t10 * c_a2_q2),
     );
-    let t154 = p.a1_q3_origin_x * t153;
-    let t155 = mul_add(s_a1_q3, -t153, c_a1_q3 * t152);
-    let t156 = mul_add(0.00000000000000006123233995736766, t148, t155);
-    let t157 = p.a1_q4_com_z * t156;
-    let t158 = p.a1_q5_origin_z * t156;
-    let t159 = a1_q4_dot * t156;
-    let t160 = mul_add(s_a1_q3, t152, c_a1_q3 * t153);
-    let t161 = mul_add(
-        c_a1_q4,
-        -t148,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t155, -s_a1_q4 * t160),
+    let t155 = t97 - t149;
+    let t156 = a2_q2_dot * t155;
+    let t157 = a2_q3_dot * t155;
+    let t158 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t151,
+        mul_add(t12, s_a2_q2, c_a2_q2 * t150),
     );
-    let t162 = mul_add(0.00000000000000006123233995736766, t156, -t161);
-    let t163 = a1_q5_dot * t162;
-    let t164 = mul_add(
+    let t159 = p.a2_q3_origin_x * t158;
+    let t160 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t151,
+        mul_add(s_a2_q2, -t150, t12 * c_a2_q2),
+    );
+    let t161 = t104 - t151;
+    let t162 = a2_q2_dot * t161;
+    let t163 = a2_q3_dot * t161;
+    let t164 = t146 + t54;
+    let t165 = t147 + t55;
+    let t166 = mul_add(s_a2_q3, t154, c_a2_q3 * t152);
+    let t167 = mul_add(s_a2_q3, -t152, c_a2_q3 * t154);
+    let t168 = mul_add(s_a2_q3, t160, c_a2_q3 * t158);
+    let t169 = mul_add(s_a2_q3, -t158, c_a2_q3 * t160);
+    let t170 = t164 + t153;
+    let t171 = t165 + t159;
+    let t172 = mul_add(
+        c_a2_q4,
+        -t155,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t167, -s_a2_q4 * t166),
+    );
+    let t173 = mul_add(0.00000000000000006123233995736766, t155, t167);
+    let t174 = p.a2_q4_com_z * t173;
+    let t175 = p.a2_q5_origin_z * t173;
+    let t176 = a2_q4_dot * t173;
+    let t177 = mul_add(
+        c_a2_q4,
+        -t161,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t169, -s_a2_q4 * t168),
+    );
+    let t178 = mul_add(0.00000000000000006123233995736766, t161, t169);
+    let t179 = p.a2_q4_com_z * t178;
+    let t180 = p.a2_q5_origin_z * t178;
+    let t181 = a2_q4_dot * t178;
+    let t182 = mul_add(p.a2_q4_origin_z, t155, p.a2_q4_origin_x * t166);
+    let t183 = mul_add(p.a2_q4_origin_z, t161, p.a2_q4_origin_x * t168);
+    let t184 = t170 + t182;
+    let t185 = t171 + t183;
+    let t186 = mul_add(0.00000000000000006123233995736766, t173, -t172);
+    let t187 = a2_q5_dot * t186;
+    let t188 = mul_add(0.00000000000000006123233995736766, t178, -t177);
+    let t189 = a2_q5_dot * t188;
+    let t190 = t184 + t175;
+    let t191 = t185 + t180;
+    let t192 = mul_add(
         0.00000000000000006123233995736766,
-        t162,
+        t186,
         mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t161,
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t172,
             mul_add(
-                s_a1_q5,
+                s_a2_q5,
                 -mul_add(
-                    s_a1_q4,
-                    -t148,
-                    mul_add(0.00000000000000006123233995736766 * s_a1_q4, t155, c_a1_q4 * t160),
+                    s_a2_q4,
+                    -t155,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t167, c_a2_q4 * t166),
                 ),
-                c_a1_q5 * t156,
+                c_a2_q5 * t173,
             ),
         ),
     );
-    let t165 = p.a1_q6_com_z * t164;
-    let t166 = p.object_com_z * t164;
-    let t167 = a1_q6_dot * t164;
-    let t168 = t82;
-    let t169 = t80;
-    let t170 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
-    let t171 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
-    let t172 = x + t170;
-    let t173 = y + t171;
-    let t174 = t172 + t19;
-    let t175 = t173 + t20;
-    let t176 = t174 + t112;
-    let t177 = t175 + t154;
-    let t178 = mul_add(p.a1_q4_origin_z, t106, p.a1_q4_origin_x * t118);
-    let t179 = mul_add(p.a1_q4_origin_z, t148, p.a1_q4_origin_x * t160);
-    let t180 = t176 + t178;
-    let t181 = t177 + t179;
-    let t182 = t180 + t116;
-    let t183 = t181 + t158;
-    let t184 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
-    let t185 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
-    let t186 = x + t184;
-    let t187 = y + t185;
-    let t188 = t186 + t54;
-    let t189 = t187 + t55;
-    let t190 = t188 + t92;
-    let t191 = t189 + t134;
-    let t192 = mul_add(p.a2_q4_origin_z, t86, p.a2_q4_origin_x * t98);
-    let t193 = mul_add(p.a2_q4_origin_z, t128, p.a2_q4_origin_x * t140);
-    let t194 = t190 + t192;
-    let t195 = t191 + t193;
-    let t196 = t194 + t96;
-    let t197 = t195 + t138;
+    let t193 = p.a2_q6_com_z * t192;
+    let t194 = a2_q6_dot * t192;
+    let t195 = mul_add(
+        0.00000000000000006123233995736766,
+        t188,
+        mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t177,
+            mul_add(
+                s_a2_q5,
+                -mul_add(
+                    s_a2_q4,
+                    -t161,
+                    mul_add(0.00000000000000006123233995736766 * s_a2_q4, t169, c_a2_q4 * t168),
+                ),
+                c_a2_q5 * t178,
+            ),
+        ),
+    );
+    let t196 = p.a2_q6_com_z * t195;
+    let t197 = a2_q6_dot * t195;
     let t198 = pitch_dot * t2;
     let t199 = pitch_dot * t3;
     let t200 = mul_add(t199, t1, t198 * t0);
@@ -3448,9 +3448,9 @@ pub fn center_of_mass(
     let t203 = yaw_dot + t6;
     let t204 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t198, t1 * t6));
     let t205 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t199, -t0 * t6));
-    let t206 = mul_add(t171, -t203, t13 * t202);
-    let t207 = mul_add(t13, -t201, t170 * t203);
-    let t208 = mul_add(t170, -t202, t171 * t201);
+    let t206 = mul_add(t87, -t203, t13 * t202);
+    let t207 = mul_add(t13, -t201, t86 * t203);
+    let t208 = mul_add(t86, -t202, t87 * t201);
     let t209 = a1_q1_dot * t7;
     let t210 = t201 + t15;
     let t211 = t202 + t16;
@@ -3461,60 +3461,60 @@ pub fn center_of_mass(
     let t216 = mul_add(t212, -t20, t26 * t211);
     let t217 = mul_add(t26, -t210, t212 * t19);
     let t218 = mul_add(t211, -t19, t210 * t20);
-    let t219 = (mul_add(t171, -t200, t13 * t205) + mul_add(t203, -t207, t202 * t208))
+    let t219 = (mul_add(t87, -t200, t13 * t205) + mul_add(t203, -t207, t202 * t208))
         + (mul_add(t215, -t20, t26 * t214) + mul_add(t212, -t217, t211 * t218));
-    let t220 = (mul_add(t13, -t204, t170 * t200) + mul_add(t201, -t208, t203 * t206))
+    let t220 = (mul_add(t13, -t204, t86 * t200) + mul_add(t201, -t208, t203 * t206))
         + (mul_add(t26, -t213, t215 * t19) + mul_add(t210, -t218, t212 * t216));
-    let t221 = (mul_add(t170, -t205, t171 * t204) + mul_add(t202, -t206, t201 * t207))
+    let t221 = (mul_add(t86, -t205, t87 * t204) + mul_add(t202, -t206, t201 * t207))
         + (mul_add(t214, -t19, t213 * t20) + mul_add(t211, -t216, t210 * t217));
-    let t222 = t210 + t107;
-    let t223 = t211 + t149;
+    let t222 = t210 + t99;
+    let t223 = t211 + t106;
     let t224 = t212 + t25;
-    let t225 = t213 + mul_add(t212, -t149, t211 * t25);
-    let t226 = t214 + mul_add(t210, -t25, t212 * t107);
-    let t227 = t215 + mul_add(t211, -t107, t210 * t149);
-    let t228 = mul_add(t224, -t154, t223 * t29);
-    let t229 = mul_add(t222, -t29, t224 * t112);
-    let t230 = mul_add(t223, -t112, t222 * t154);
-    let t231 = t219 + (mul_add(t227, -t154, t226 * t29) + mul_add(t224, -t229, t223 * t230));
-    let t232 = t220 + (mul_add(t225, -t29, t227 * t112) + mul_add(t222, -t230, t224 * t228));
-    let t233 = t221 + (mul_add(t226, -t112, t225 * t154) + mul_add(t223, -t228, t222 * t229));
-    let t234 = t222 + t108;
-    let t235 = t223 + t150;
+    let t225 = t213 + mul_add(t212, -t106, t211 * t25);
+    let t226 = t214 + mul_add(t210, -t25, t212 * t99);
+    let t227 = t215 + mul_add(t211, -t99, t210 * t106);
+    let t228 = mul_add(t224, -t102, t223 * t29);
+    let t229 = mul_add(t222, -t29, t224 * t95);
+    let t230 = mul_add(t223, -t95, t222 * t102);
+    let t231 = t219 + (mul_add(t227, -t102, t226 * t29) + mul_add(t224, -t229, t223 * t230));
+    let t232 = t220 + (mul_add(t225, -t29, t227 * t95) + mul_add(t222, -t230, t224 * t228));
+    let t233 = t221 + (mul_add(t226, -t95, t225 * t102) + mul_add(t223, -t228, t222 * t229));
+    let t234 = t222 + t100;
+    let t235 = t223 + t107;
     let t236 = t224 + t28;
-    let t237 = t225 + mul_add(t224, -t150, t223 * t28);
-    let t238 = t226 + mul_add(t222, -t28, t224 * t108);
-    let t239 = t227 + mul_add(t223, -t108, t222 * t150);
-    let t240 = mul_add(t179, -t236, t37 * t235);
-    let t241 = mul_add(t37, -t234, t178 * t236);
-    let t242 = mul_add(t178, -t235, t179 * t234);
-    let t243 = t231 + (mul_add(t179, -t239, t37 * t238) + mul_add(t236, -t241, t235 * t242));
-    let t244 = t232 + (mul_add(t37, -t237, t178 * t239) + mul_add(t234, -t242, t236 * t240));
-    let t245 = t233 + (mul_add(t178, -t238, t179 * t237) + mul_add(t235, -t240, t234 * t241));
-    let t246 = t234 + t117;
-    let t247 = t235 + t159;
+    let t237 = t225 + mul_add(t224, -t107, t223 * t28);
+    let t238 = t226 + mul_add(t222, -t28, t224 * t100);
+    let t239 = t227 + mul_add(t223, -t100, t222 * t107);
+    let t240 = mul_add(t127, -t236, t37 * t235);
+    let t241 = mul_add(t37, -t234, t126 * t236);
+    let t242 = mul_add(t126, -t235, t127 * t234);
+    let t243 = t231 + (mul_add(t127, -t239, t37 * t238) + mul_add(t236, -t241, t235 * t242));
+    let t244 = t232 + (mul_add(t37, -t237, t126 * t239) + mul_add(t234, -t242, t236 * t240));
+    let t245 = t233 + (mul_add(t126, -t238, t127 * t237) + mul_add(t235, -t240, t234 * t241));
+    let t246 = t234 + t120;
+    let t247 = t235 + t125;
     let t248 = t236 + t36;
-    let t249 = t237 + mul_add(t236, -t159, t235 * t36);
-    let t250 = t238 + mul_add(t234, -t36, t236 * t117);
-    let t251 = t239 + mul_add(t235, -t117, t234 * t159);
-    let t252 = mul_add(t248, -t158, t247 * t40);
-    let t253 = mul_add(t246, -t40, t248 * t116);
-    let t254 = mul_add(t247, -t116, t246 * t158);
-    let t255 = t243 + (mul_add(t251, -t158, t250 * t40) + mul_add(t248, -t253, t247 * t254));
-    let t256 = t244 + (mul_add(t249, -t40, t251 * t116) + mul_add(t246, -t254, t248 * t252));
-    let t257 = t245 + (mul_add(t250, -t116, t249 * t158) + mul_add(t247, -t252, t246 * t253));
-    let t258 = t246 + t121;
-    let t259 = t247 + t163;
+    let t249 = t237 + mul_add(t236, -t125, t235 * t36);
+    let t250 = t238 + mul_add(t234, -t36, t236 * t120);
+    let t251 = t239 + mul_add(t235, -t120, t234 * t125);
+    let t252 = mul_add(t248, -t124, t247 * t40);
+    let t253 = mul_add(t246, -t40, t248 * t119);
+    let t254 = mul_add(t247, -t119, t246 * t124);
+    let t255 = t243 + (mul_add(t251, -t124, t250 * t40) + mul_add(t248, -t253, t247 * t254));
+    let t256 = t244 + (mul_add(t249, -t40, t251 * t119) + mul_add(t246, -t254, t248 * t252));
+    let t257 = t245 + (mul_add(t250, -t119, t249 * t124) + mul_add(t247, -t252, t246 * t253));
+    let t258 = t246 + t131;
+    let t259 = t247 + t133;
     let t260 = t248 + t42;
-    let t261 = t258 + t125;
-    let t262 = t259 + t167;
+    let t261 = t258 + t139;
+    let t262 = t259 + t143;
     let t263 = t260 + t46;
-    let t264 = (t249 + mul_add(t248, -t163, t247 * t42)) + mul_add(t260, -t167, t259 * t46);
-    let t265 = (t250 + mul_add(t246, -t42, t248 * t121)) + mul_add(t258, -t46, t260 * t125);
-    let t266 = (t251 + mul_add(t247, -t121, t246 * t163)) + mul_add(t259, -t125, t258 * t167);
-    let t267 = mul_add(t185, -t203, t48 * t202);
-    let t268 = mul_add(t48, -t201, t184 * t203);
-    let t269 = mul_add(t184, -t202, t185 * t201);
+    let t264 = (t249 + mul_add(t248, -t133, t247 * t42)) + mul_add(t260, -t143, t259 * t46);
+    let t265 = (t250 + mul_add(t246, -t42, t248 * t131)) + mul_add(t258, -t46, t260 * t139);
+    let t266 = (t251 + mul_add(t247, -t131, t246 * t133)) + mul_add(t259, -t139, t258 * t143);
+    let t267 = mul_add(t145, -t203, t48 * t202);
+    let t268 = mul_add(t48, -t201, t144 * t203);
+    let t269 = mul_add(t144, -t202, t145 * t201);
     let t270 = a2_q1_dot * t7;
     let t271 = t201 + t50;
     let t272 = t202 + t51;
@@ -3525,133 +3525,133 @@ pub fn center_of_mass(
     let t277 = mul_add(t273, -t55, t60 * t272);
     let t278 = mul_add(t60, -t271, t273 * t54);
     let t279 = mul_add(t272, -t54, t271 * t55);
-    let t280 = (mul_add(t185, -t200, t48 * t205) + mul_add(t203, -t268, t202 * t269))
+    let t280 = (mul_add(t145, -t200, t48 * t205) + mul_add(t203, -t268, t202 * t269))
         + (mul_add(t276, -t55, t60 * t275) + mul_add(t273, -t278, t272 * t279));
-    let t281 = (mul_add(t48, -t204, t184 * t200) + mul_add(t201, -t269, t203 * t267))
+    let t281 = (mul_add(t48, -t204, t144 * t200) + mul_add(t201, -t269, t203 * t267))
         + (mul_add(t60, -t274, t276 * t54) + mul_add(t271, -t279, t273 * t277));
-    let t282 = (mul_add(t184, -t205, t185 * t204) + mul_add(t202, -t267, t201 * t268))
+    let t282 = (mul_add(t144, -t205, t145 * t204) + mul_add(t202, -t267, t201 * t268))
         + (mul_add(t275, -t54, t274 * t55) + mul_add(t272, -t277, t271 * t278));
-    let t283 = t271 + t87;
-    let t284 = t272 + t129;
+    let t283 = t271 + t156;
+    let t284 = t272 + t162;
     let t285 = t273 + t59;
-    let t286 = t274 + mul_add(t273, -t129, t272 * t59);
-    let t287 = t275 + mul_add(t271, -t59, t273 * t87);
-    let t288 = t276 + mul_add(t272, -t87, t271 * t129);
-    let t289 = mul_add(t285, -t134, t284 * t63);
-    let t290 = mul_add(t283, -t63, t285 * t92);
-    let t291 = mul_add(t284, -t92, t283 * t134);
-    let t292 = t280 + (mul_add(t288, -t134, t287 * t63) + mul_add(t285, -t290, t284 * t291));
-    let t293 = t281 + (mul_add(t286, -t63, t288 * t92) + mul_add(t283, -t291, t285 * t289));
-    let t294 = t282 + (mul_add(t287, -t92, t286 * t134) + mul_add(t284, -t289, t283 * t290));
-    let t295 = t283 + t88;
-    let t296 = t284 + t130;
+    let t286 = t274 + mul_add(t273, -t162, t272 * t59);
+    let t287 = t275 + mul_add(t271, -t59, t273 * t156);
+    let t288 = t276 + mul_add(t272, -t156, t271 * t162);
+    let t289 = mul_add(t285, -t159, t284 * t63);
+    let t290 = mul_add(t283, -t63, t285 * t153);
+    let t291 = mul_add(t284, -t153, t283 * t159);
+    let t292 = t280 + (mul_add(t288, -t159, t287 * t63) + mul_add(t285, -t290, t284 * t291));
+    let t293 = t281 + (mul_add(t286, -t63, t288 * t153) + mul_add(t283, -t291, t285 * t289));
+    let t294 = t282 + (mul_add(t287, -t153, t286 * t159) + mul_add(t284, -t289, t283 * t290));
+    let t295 = t283 + t157;
+    let t296 = t284 + t163;
     let t297 = t285 + t62;
-    let t298 = t286 + mul_add(t285, -t130, t284 * t62);
-    let t299 = t287 + mul_add(t283, -t62, t285 * t88);
-    let t300 = t288 + mul_add(t284, -t88, t283 * t130);
-    let t301 = mul_add(t193, -t297, t70 * t296);
-    let t302 = mul_add(t70, -t295, t192 * t297);
-    let t303 = mul_add(t192, -t296, t193 * t295);
-    let t304 = t292 + (mul_add(t193, -t300, t70 * t299) + mul_add(t297, -t302, t296 * t303));
-    let t305 = t293 + (mul_add(t70, -t298, t192 * t300) + mul_add(t295, -t303, t297 * t301));
-    let t306 = t294 + (mul_add(t192, -t299, t193 * t298) + mul_add(t296, -t301, t295 * t302));
-    let t307 = t295 + t97;
-    let t308 = t296 + t139;
+    let t298 = t286 + mul_add(t285, -t163, t284 * t62);
+    let t299 = t287 + mul_add(t283, -t62, t285 * t157);
+    let t300 = t288 + mul_add(t284, -t157, t283 * t163);
+    let t301 = mul_add(t183, -t297, t70 * t296);
+    let t302 = mul_add(t70, -t295, t182 * t297);
+    let t303 = mul_add(t182, -t296, t183 * t295);
+    let t304 = t292 + (mul_add(t183, -t300, t70 * t299) + mul_add(t297, -t302, t296 * t303));
+    let t305 = t293 + (mul_add(t70, -t298, t182 * t300) + mul_add(t295, -t303, t297 * t301));
+    let t306 = t294 + (mul_add(t182, -t299, t183 * t298) + mul_add(t296, -t301, t295 * t302));
+    let t307 = t295 + t176;
+    let t308 = t296 + t181;
     let t309 = t297 + t69;
-    let t310 = t298 + mul_add(t297, -t139, t296 * t69);
-    let t311 = t299 + mul_add(t295, -t69, t297 * t97);
-    let t312 = t300 + mul_add(t296, -t97, t295 * t139);
-    let t313 = mul_add(t309, -t138, t308 * t74);
-    let t314 = mul_add(t307, -t74, t309 * t96);
-    let t315 = mul_add(t308, -t96, t307 * t138);
-    let t316 = t304 + (mul_add(t312, -t138, t311 * t74) + mul_add(t309, -t314, t308 * t315));
-    let t317 = t305 + (mul_add(t310, -t74, t312 * t96) + mul_add(t307, -t315, t309 * t313));
-    let t318 = t306 + (mul_add(t311, -t96, t310 * t138) + mul_add(t308, -t313, t307 * t314));
-    let t319 = t307 + t101;
-    let t320 = t308 + t143;
+    let t310 = t298 + mul_add(t297, -t181, t296 * t69);
+    let t311 = t299 + mul_add(t295, -t69, t297 * t176);
+    let t312 = t300 + mul_add(t296, -t176, t295 * t181);
+    let t313 = mul_add(t309, -t180, t308 * t74);
+    let t314 = mul_add(t307, -t74, t309 * t175);
+    let t315 = mul_add(t308, -t175, t307 * t180);
+    let t316 = t304 + (mul_add(t312, -t180, t311 * t74) + mul_add(t309, -t314, t308 * t315));
+    let t317 = t305 + (mul_add(t310, -t74, t312 * t175) + mul_add(t307, -t315, t309 * t313));
+    let t318 = t306 + (mul_add(t311, -t175, t310 * t180) + mul_add(t308, -t313, t307 * t314));
+    let t319 = t307 + t187;
+    let t320 = t308 + t189;
     let t321 = t309 + t76;
-    let t322 = t319 + t104;
-    let t323 = t320 + t146;
+    let t322 = t319 + t194;
+    let t323 = t320 + t197;
     let t324 = t321 + t79;
-    let t325 = (t310 + mul_add(t309, -t143, t308 * t76)) + mul_add(t321, -t146, t320 * t79);
-    let t326 = (t311 + mul_add(t307, -t76, t309 * t101)) + mul_add(t319, -t79, t321 * t104);
-    let t327 = (t312 + mul_add(t308, -t101, t307 * t143)) + mul_add(t320, -t104, t319 * t146);
-    let t328 = mul_add(p.a1_q2_com_z, t106, mul_add(p.a1_q2_com_y, t110, p.a1_q2_com_x * t111));
-    let t329 = mul_add(p.a1_q2_com_z, t148, mul_add(p.a1_q2_com_y, t152, p.a1_q2_com_x * t153));
+    let t325 = (t310 + mul_add(t309, -t189, t308 * t76)) + mul_add(t321, -t197, t320 * t79);
+    let t326 = (t311 + mul_add(t307, -t76, t309 * t187)) + mul_add(t319, -t79, t321 * t194);
+    let t327 = (t312 + mul_add(t308, -t187, t307 * t189)) + mul_add(t320, -t194, t319 * t197);
+    let t328 = mul_add(p.a1_q2_com_z, t98, mul_add(p.a1_q2_com_y, t96, p.a1_q2_com_x * t94));
+    let t329 = mul_add(p.a1_q2_com_z, t105, mul_add(p.a1_q2_com_y, t103, p.a1_q2_com_x * t101));
     let t330 = mul_add(t24, p.a1_q2_com_z, mul_add(t22, p.a1_q2_com_y, t21 * p.a1_q2_com_x));
     let t331 = mul_add(t224, -t329, t223 * t330);
     let t332 = mul_add(t222, -t330, t224 * t328);
     let t333 = mul_add(t223, -t328, t222 * t329);
-    let t334 = mul_add(p.a1_q3_com_z, t106, p.a1_q3_com_y * t113);
-    let t335 = mul_add(p.a1_q3_com_z, t148, p.a1_q3_com_y * t155);
+    let t334 = mul_add(p.a1_q3_com_z, t98, p.a1_q3_com_y * t111);
+    let t335 = mul_add(p.a1_q3_com_z, t105, p.a1_q3_com_y * t113);
     let t336 = mul_add(t24, p.a1_q3_com_z, t31 * p.a1_q3_com_y);
-    let t337 = p.a1_q3_mass * (t176 + t334);
-    let t338 = mul_add(p.a1_q2_mass, t174 + t328, t337);
-    let t339 = p.a1_q3_mass * (t177 + t335);
-    let t340 = mul_add(p.a1_q2_mass, t175 + t329, t339);
+    let t337 = p.a1_q3_mass * (t114 + t334);
+    let t338 = mul_add(p.a1_q2_mass, t108 + t328, t337);
+    let t339 = p.a1_q3_mass * (t115 + t335);
+    let t340 = mul_add(p.a1_q2_mass, t109 + t329, t339);
     let t341 = p.a1_q3_mass * (t32 + t336);
     let t342 = mul_add(p.a1_q2_mass, t27 + t330, t341);
     let t343 = mul_add(t236, -t335, t235 * t336);
     let t344 = mul_add(t234, -t336, t236 * t334);
     let t345 = mul_add(t235, -t334, t234 * t335);
-    let t346 = mul_add(t248, -t157, t247 * t39);
-    let t347 = mul_add(t246, -t39, t248 * t115);
-    let t348 = mul_add(t247, -t115, t246 * t157);
-    let t349 = p.a1_q5_mass * t182;
-    let t350 = mul_add(p.a1_q4_mass, t180 + t115, t349);
-    let t351 = p.a1_q5_mass * t183;
-    let t352 = mul_add(p.a1_q4_mass, t181 + t157, t351);
+    let t346 = mul_add(t248, -t123, t247 * t39);
+    let t347 = mul_add(t246, -t39, t248 * t118);
+    let t348 = mul_add(t247, -t118, t246 * t123);
+    let t349 = p.a1_q5_mass * t134;
+    let t350 = mul_add(p.a1_q4_mass, t128 + t118, t349);
+    let t351 = p.a1_q5_mass * t135;
+    let t352 = mul_add(p.a1_q4_mass, t129 + t123, t351);
     let t353 = t43 * p.a1_q5_mass;
     let t354 = mul_add(p.a1_q4_mass, t38 + t39, t353);
-    let t355 = mul_add(t263, -t165, t262 * t47);
-    let t356 = mul_add(t261, -t47, t263 * t123);
-    let t357 = mul_add(t262, -t123, t261 * t165);
-    let t358 = mul_add(p.a2_q2_com_z, t86, mul_add(p.a2_q2_com_y, t90, p.a2_q2_com_x * t91));
-    let t359 = mul_add(p.a2_q2_com_z, t128, mul_add(p.a2_q2_com_y, t132, p.a2_q2_com_x * t133));
+    let t355 = mul_add(t263, -t141, t262 * t47);
+    let t356 = mul_add(t261, -t47, t263 * t137);
+    let t357 = mul_add(t262, -t137, t261 * t141);
+    let t358 = mul_add(p.a2_q2_com_z, t155, mul_add(p.a2_q2_com_y, t154, p.a2_q2_com_x * t152));
+    let t359 = mul_add(p.a2_q2_com_z, t161, mul_add(p.a2_q2_com_y, t160, p.a2_q2_com_x * t158));
     let t360 = mul_add(t58, p.a2_q2_com_z, mul_add(t57, p.a2_q2_com_y, t56 * p.a2_q2_com_x));
-    let t361 = p.a2_q2_mass * (t188 + t358);
-    let t362 = p.a2_q2_mass * (t189 + t359);
+    let t361 = p.a2_q2_mass * (t164 + t358);
+    let t362 = p.a2_q2_mass * (t165 + t359);
     let t363 = p.a2_q2_mass * (t61 + t360);
     let t364 = mul_add(t285, -t359, t284 * t360);
     let t365 = mul_add(t283, -t360, t285 * t358);
     let t366 = mul_add(t284, -t358, t283 * t359);
-    let t367 = mul_add(p.a2_q3_com_z, t86, p.a2_q3_com_y * t93);
-    let t368 = mul_add(p.a2_q3_com_z, t128, p.a2_q3_com_y * t135);
+    let t367 = mul_add(p.a2_q3_com_z, t155, p.a2_q3_com_y * t167);
+    let t368 = mul_add(p.a2_q3_com_z, t161, p.a2_q3_com_y * t169);
     let t369 = mul_add(t58, p.a2_q3_com_z, t65 * p.a2_q3_com_y);
     let t370 = mul_add(t297, -t368, t296 * t369);
     let t371 = mul_add(t295, -t369, t297 * t367);
     let t372 = mul_add(t296, -t367, t295 * t368);
-    let t373 = p.a2_q4_mass * (t194 + t95);
-    let t374 = mul_add(p.a2_q3_mass, t190 + t367, t373);
-    let t375 = p.a2_q4_mass * (t195 + t137);
-    let t376 = mul_add(p.a2_q3_mass, t191 + t368, t375);
+    let t373 = p.a2_q4_mass * (t184 + t174);
+    let t374 = mul_add(p.a2_q3_mass, t170 + t367, t373);
+    let t375 = p.a2_q4_mass * (t185 + t179);
+    let t376 = mul_add(p.a2_q3_mass, t171 + t368, t375);
     let t377 = p.a2_q4_mass * (t71 + t73);
     let t378 = mul_add(p.a2_q3_mass, t66 + t369, t377);
-    let t379 = mul_add(t309, -t137, t308 * t73);
-    let t380 = mul_add(t307, -t73, t309 * t95);
-    let t381 = mul_add(t308, -t95, t307 * t137);
-    let t382 = p.a2_q6_mass * (t196 + t103);
-    let t383 = mul_add(p.a2_q5_mass, t196, t382);
-    let t384 = p.a2_q6_mass * (t197 + t145);
-    let t385 = mul_add(p.a2_q5_mass, t197, t384);
+    let t379 = mul_add(t309, -t179, t308 * t73);
+    let t380 = mul_add(t307, -t73, t309 * t174);
+    let t381 = mul_add(t308, -t174, t307 * t179);
+    let t382 = p.a2_q6_mass * (t190 + t193);
+    let t383 = mul_add(p.a2_q5_mass, t190, t382);
+    let t384 = p.a2_q6_mass * (t191 + t196);
+    let t385 = mul_add(p.a2_q5_mass, t191, t384);
     let t386 = p.a2_q6_mass * (t77 + t81);
     let t387 = mul_add(t77, p.a2_q5_mass, t386);
-    let t388 = mul_add(t324, -t145, t323 * t81);
-    let t389 = mul_add(t322, -t81, t324 * t103);
-    let t390 = mul_add(t323, -t103, t322 * t145);
-    let t391 = mul_add(p.object_mass, t182 + t124, p.a1_q6_mass * (t182 + t123));
-    let t392 = mul_add(p.object_mass, t183 + t166, p.a1_q6_mass * (t183 + t165));
+    let t388 = mul_add(t324, -t196, t323 * t81);
+    let t389 = mul_add(t322, -t81, t324 * t193);
+    let t390 = mul_add(t323, -t193, t322 * t196);
+    let t391 = mul_add(p.object_mass, t134 + t138, p.a1_q6_mass * (t134 + t137));
+    let t392 = mul_add(p.object_mass, t135 + t142, p.a1_q6_mass * (t135 + t141));
     let t393 = mul_add(p.object_mass, t43 + t83, p.a1_q6_mass * (t43 + t47));
-    let t394 = mul_add(t263, -t166, t262 * t83);
-    let t395 = mul_add(t261, -t83, t263 * t124);
-    let t396 = mul_add(t262, -t124, t261 * t166);
+    let t394 = mul_add(t263, -t142, t262 * t83);
+    let t395 = mul_add(t261, -t83, t263 * t138);
+    let t396 = mul_add(t262, -t138, t261 * t142);
     let t397 = p.platform_mass + p.a2_q2_mass + t82 + t80 + t44 + t72 + t33;
     com_bias[0] = (mul_add(
             p.a1_q5_mass,
             t255,
             mul_add(
                 p.a1_q4_mass,
-                t243 + (mul_add(t251, -t157, t250 * t39) + mul_add(t248, -t347, t247 * t348)),
+                t243 + (mul_add(t251, -t123, t250 * t39) + mul_add(t248, -t347, t247 * t348)),
                 mul_add(
                     p.a1_q3_mass,
                     t231 + (mul_add(t239, -t335, t238 * t336) + mul_add(t236, -t344, t235 * t345)),
@@ -3663,7 +3663,7 @@ pub fn center_of_mass(
         )
             + mul_add(
                 p.a2_q4_mass,
-                t304 + (mul_add(t312, -t137, t311 * t73) + mul_add(t309, -t380, t308 * t381)),
+                t304 + (mul_add(t312, -t179, t311 * t73) + mul_add(t309, -t380, t308 * t381)),
                 mul_add(
                     p.a2_q3_mass,
                     t292 + (mul_add(t300, -t368, t299 * t369) + mul_add(t297, -t371, t296 * t372)),
@@ -3673,17 +3673,17 @@ pub fn center_of_mass(
                             + (mul_add(t288, -t359, t287 * t360)
                                     + mul_add(t285, -t365, t284 * t366)),
                         p.a1_q6_mass * (t255
-                                + (mul_add(t266, -t165, t265 * t47)
+                                + (mul_add(t266, -t141, t265 * t47)
                                         + mul_add(t263, -t356, t262 * t357))),
                     ),
                 ),
             )
             + mul_add(
                 p.object_mass,
-                t255 + (mul_add(t266, -t166, t265 * t83) + mul_add(t263, -t395, t262 * t396)),
+                t255 + (mul_add(t266, -t142, t265 * t83) + mul_add(t263, -t395, t262 * t396)),
                 mul_add(
                     p.a2_q6_mass,
-                    t316 + (mul_add(t327, -t145, t326 * t81) + mul_add(t324, -t389, t323 * t390)),
+                    t316 + (mul_add(t327, -t196, t326 * t81) + mul_add(t324, -t389, t323 * t390)),
                     p.a2_q5_mass * t316,
                 ),
             )) / t397;
@@ -3692,7 +3692,7 @@ pub fn center_of_mass(
             t256,
             mul_add(
                 p.a1_q4_mass,
-                t244 + (mul_add(t249, -t39, t251 * t115) + mul_add(t246, -t348, t248 * t346)),
+                t244 + (mul_add(t249, -t39, t251 * t118) + mul_add(t246, -t348, t248 * t346)),
                 mul_add(
                     p.a1_q3_mass,
                     t232 + (mul_add(t237, -t336, t239 * t334) + mul_add(t234, -t345, t236 * t343)),
@@ -3704,7 +3704,7 @@ pub fn center_of_mass(
         )
             + mul_add(
                 p.a2_q4_mass,
-                t305 + (mul_add(t310, -t73, t312 * t95) + mul_add(t307, -t381, t309 * t379)),
+                t305 + (mul_add(t310, -t73, t312 * t174) + mul_add(t307, -t381, t309 * t379)),
                 mul_add(
                     p.a2_q3_mass,
                     t293 + (mul_add(t298, -t369, t300 * t367) + mul_add(t295, -t372, t297 * t370)),
@@ -3714,17 +3714,17 @@ pub fn center_of_mass(
                             + (mul_add(t286, -t360, t288 * t358)
                                     + mul_add(t283, -t366, t285 * t364)),
                         p.a1_q6_mass * (t256
-                                + (mul_add(t264, -t47, t266 * t123)
+                                + (mul_add(t264, -t47, t266 * t137)
                                         + mul_add(t261, -t357, t263 * t355))),
                     ),
                 ),
             )
             + mul_add(
                 p.object_mass,
-                t256 + (mul_add(t264, -t83, t266 * t124) + mul_add(t261, -t396, t263 * t394)),
+                t256 + (mul_add(t264, -t83, t266 * t138) + mul_add(t261, -t396, t263 * t394)),
                 mul_add(
                     p.a2_q6_mass,
-                    t317 + (mul_add(t325, -t81, t327 * t103) + mul_add(t322, -t390, t324 * t388)),
+                    t317 + (mul_add(t325, -t81, t327 * t193) + mul_add(t322, -t390, t324 * t388)),
                     p.a2_q5_mass * t317,
                 ),
             )) / t397;
@@ -3733,7 +3733,7 @@ pub fn center_of_mass(
             t257,
             mul_add(
                 p.a1_q4_mass,
-                t245 + (mul_add(t250, -t115, t249 * t157) + mul_add(t247, -t346, t246 * t347)),
+                t245 + (mul_add(t250, -t118, t249 * t123) + mul_add(t247, -t346, t246 * t347)),
                 mul_add(
                     p.a1_q3_mass,
                     t233 + (mul_add(t238, -t334, t237 * t335) + mul_add(t235, -t343, t234 * t344)),
@@ -3745,7 +3745,7 @@ pub fn center_of_mass(
         )
             + mul_add(
                 p.a2_q4_mass,
-                t306 + (mul_add(t311, -t95, t310 * t137) + mul_add(t308, -t379, t307 * t380)),
+                t306 + (mul_add(t311, -t174, t310 * t179) + mul_add(t308, -t379, t307 * t380)),
                 mul_add(
                     p.a2_q3_mass,
                     t294 + (mul_add(t299, -t367, t298 * t368) + mul_add(t296, -t370, t295 * t371)),
@@ -3755,17 +3755,17 @@ pub fn center_of_mass(
                             + (mul_add(t287, -t358, t286 * t359)
                                     + mul_add(t284, -t364, t283 * t365)),
                         p.a1_q6_mass * (t257
-                                + (mul_add(t265, -t123, t264 * t165)
+                                + (mul_add(t265, -t137, t264 * t141)
                                         + mul_add(t262, -t355, t261 * t356))),
                     ),
                 ),
             )
             + mul_add(
                 p.object_mass,
-                t257 + (mul_add(t265, -t124, t264 * t166) + mul_add(t262, -t394, t261 * t395)),
+                t257 + (mul_add(t265, -t138, t264 * t142) + mul_add(t262, -t394, t261 * t395)),
                 mul_add(
                     p.a2_q6_mass,
-                    t318 + (mul_add(t326, -t103, t325 * t145) + mul_add(t323, -t388, t322 * t389)),
+                    t318 + (mul_add(t326, -t193, t325 * t196) + mul_add(t323, -t388, t322 * t389)),
                     p.a2_q5_mass * t318,
                 ),
             )) / t397;
@@ -3793,84 +3793,84 @@ pub fn center_of_mass(
     com_jacobian[1][4] = -c_yaw * t409 / t397;
     com_jacobian[1][5] = mul_add(t409, t3, s_roll * t407) / t397;
     let t410 = t82 + t44 + t33;
-    let t411 = mul_add(t172, -t410, t401);
-    let t412 = mul_add(t173, -t410, t402);
+    let t411 = mul_add(t88, -t410, t401);
+    let t412 = mul_add(t89, -t410, t402);
     com_jacobian[2][6] = mul_add(t12, -t411, t10 * t412) / t397;
     let t413 = mul_add(t14, -t410, t403);
     com_jacobian[0][6] = mul_add(t412, -t7, t12 * t413) / t397;
     com_jacobian[1][6] = mul_add(t10, -t413, t411 * t7) / t397;
-    let t414 = mul_add(t174, -t410, t401);
-    let t415 = mul_add(t175, -t410, t402);
-    com_jacobian[2][7] = mul_add(t148, -t414, t106 * t415) / t397;
+    let t414 = mul_add(t108, -t410, t401);
+    let t415 = mul_add(t109, -t410, t402);
+    com_jacobian[2][7] = mul_add(t105, -t414, t98 * t415) / t397;
     let t416 = mul_add(t27, -t410, t403);
-    com_jacobian[0][7] = mul_add(t24, -t415, t148 * t416) / t397;
-    com_jacobian[1][7] = mul_add(t106, -t416, t24 * t414) / t397;
+    com_jacobian[0][7] = mul_add(t24, -t415, t105 * t416) / t397;
+    com_jacobian[1][7] = mul_add(t98, -t416, t24 * t414) / t397;
     let t417 = p.a1_q3_mass + t82 + t44;
-    let t418 = mul_add(t176, -t417, t337 + t391 + t350);
-    let t419 = mul_add(t177, -t417, t339 + t392 + t352);
-    com_jacobian[2][8] = mul_add(t148, -t418, t106 * t419) / t397;
+    let t418 = mul_add(t114, -t417, t337 + t391 + t350);
+    let t419 = mul_add(t115, -t417, t339 + t392 + t352);
+    com_jacobian[2][8] = mul_add(t105, -t418, t98 * t419) / t397;
     let t420 = mul_add(t32, -t417, t341 + t393 + t354);
-    com_jacobian[0][8] = mul_add(t24, -t419, t148 * t420) / t397;
-    com_jacobian[1][8] = mul_add(t106, -t420, t24 * t418) / t397;
+    com_jacobian[0][8] = mul_add(t24, -t419, t105 * t420) / t397;
+    com_jacobian[1][8] = mul_add(t98, -t420, t24 * t418) / t397;
     let t421 = t82 + t44;
-    let t422 = mul_add(t180, -t421, t391 + t350);
-    let t423 = mul_add(t181, -t421, t392 + t352);
-    com_jacobian[2][9] = mul_add(t156, -t422, t114 * t423) / t397;
+    let t422 = mul_add(t128, -t421, t391 + t350);
+    let t423 = mul_add(t129, -t421, t392 + t352);
+    com_jacobian[2][9] = mul_add(t122, -t422, t117 * t423) / t397;
     let t424 = mul_add(t38, -t421, t393 + t354);
-    com_jacobian[0][9] = mul_add(t35, -t423, t156 * t424) / t397;
-    com_jacobian[1][9] = mul_add(t114, -t424, t35 * t422) / t397;
+    com_jacobian[0][9] = mul_add(t35, -t423, t122 * t424) / t397;
+    com_jacobian[1][9] = mul_add(t117, -t424, t35 * t422) / t397;
     let t425 = p.a1_q5_mass + t82;
-    let t426 = mul_add(t182, -t425, t349 + t391);
-    let t427 = mul_add(t183, -t425, t351 + t392);
-    com_jacobian[2][10] = mul_add(t162, -t426, t120 * t427) / t397;
+    let t426 = mul_add(t134, -t425, t349 + t391);
+    let t427 = mul_add(t135, -t425, t351 + t392);
+    com_jacobian[2][10] = mul_add(t132, -t426, t130 * t427) / t397;
     let t428 = mul_add(t43, -t425, t353 + t393);
-    com_jacobian[0][10] = mul_add(t41, -t427, t162 * t428) / t397;
-    com_jacobian[1][10] = mul_add(t120, -t428, t41 * t426) / t397;
-    let t429 = mul_add(t168, -t182, t391);
-    let t430 = mul_add(t168, -t183, t392);
-    com_jacobian[2][11] = mul_add(t164, -t429, t122 * t430) / t397;
-    let t431 = mul_add(t43, -t168, t393);
-    com_jacobian[0][11] = mul_add(t45, -t430, t164 * t431) / t397;
-    com_jacobian[1][11] = mul_add(t122, -t431, t45 * t429) / t397;
+    com_jacobian[0][10] = mul_add(t41, -t427, t132 * t428) / t397;
+    com_jacobian[1][10] = mul_add(t130, -t428, t41 * t426) / t397;
+    let t429 = mul_add(t84, -t134, t391);
+    let t430 = mul_add(t84, -t135, t392);
+    com_jacobian[2][11] = mul_add(t140, -t429, t136 * t430) / t397;
+    let t431 = mul_add(t43, -t84, t393);
+    com_jacobian[0][11] = mul_add(t45, -t430, t140 * t431) / t397;
+    com_jacobian[1][11] = mul_add(t136, -t431, t45 * t429) / t397;
     let t432 = p.a2_q2_mass + t80 + t72;
-    let t433 = mul_add(t186, -t432, t404);
-    let t434 = mul_add(t187, -t432, t405);
+    let t433 = mul_add(t146, -t432, t404);
+    let t434 = mul_add(t147, -t432, t405);
     com_jacobian[2][12] = mul_add(t12, -t433, t10 * t434) / t397;
     let t435 = mul_add(t49, -t432, t406);
     com_jacobian[0][12] = mul_add(t434, -t7, t12 * t435) / t397;
     com_jacobian[1][12] = mul_add(t10, -t435, t433 * t7) / t397;
-    let t436 = mul_add(t188, -t432, t404);
-    let t437 = mul_add(t189, -t432, t405);
-    com_jacobian[2][13] = mul_add(t128, -t436, t86 * t437) / t397;
+    let t436 = mul_add(t164, -t432, t404);
+    let t437 = mul_add(t165, -t432, t405);
+    com_jacobian[2][13] = mul_add(t161, -t436, t155 * t437) / t397;
     let t438 = mul_add(t61, -t432, t406);
-    com_jacobian[0][13] = mul_add(t58, -t437, t128 * t438) / t397;
-    com_jacobian[1][13] = mul_add(t86, -t438, t58 * t436) / t397;
+    com_jacobian[0][13] = mul_add(t58, -t437, t161 * t438) / t397;
+    com_jacobian[1][13] = mul_add(t155, -t438, t58 * t436) / t397;
     let t439 = t80 + t72;
-    let t440 = mul_add(t190, -t439, t383 + t374);
-    let t441 = mul_add(t191, -t439, t385 + t376);
-    com_jacobian[2][14] = mul_add(t128, -t440, t86 * t441) / t397;
+    let t440 = mul_add(t170, -t439, t383 + t374);
+    let t441 = mul_add(t171, -t439, t385 + t376);
+    com_jacobian[2][14] = mul_add(t161, -t440, t155 * t441) / t397;
     let t442 = mul_add(t66, -t439, t387 + t378);
-    com_jacobian[0][14] = mul_add(t58, -t441, t128 * t442) / t397;
-    com_jacobian[1][14] = mul_add(t86, -t442, t58 * t440) / t397;
+    com_jacobian[0][14] = mul_add(t58, -t441, t161 * t442) / t397;
+    com_jacobian[1][14] = mul_add(t155, -t442, t58 * t440) / t397;
     let t443 = p.a2_q4_mass + t80;
-    let t444 = mul_add(t194, -t443, t373 + t383);
-    let t445 = mul_add(t195, -t443, t375 + t385);
-    com_jacobian[2][15] = mul_add(t136, -t444, t94 * t445) / t397;
+    let t444 = mul_add(t184, -t443, t373 + t383);
+    let t445 = mul_add(t185, -t443, t375 + t385);
+    com_jacobian[2][15] = mul_add(t178, -t444, t173 * t445) / t397;
     let t446 = mul_add(t71, -t443, t377 + t387);
-    com_jacobian[0][15] = mul_add(t68, -t445, t136 * t446) / t397;
-    com_jacobian[1][15] = mul_add(t94, -t446, t68 * t444) / t397;
-    let t447 = mul_add(t169, -t196, t383);
-    let t448 = mul_add(t169, -t197, t385);
-    com_jacobian[2][16] = mul_add(t142, -t447, t100 * t448) / t397;
-    let t449 = mul_add(t77, -t169, t387);
-    com_jacobian[0][16] = mul_add(t75, -t448, t142 * t449) / t397;
-    com_jacobian[1][16] = mul_add(t100, -t449, t75 * t447) / t397;
-    let t450 = mul_add(p.a2_q6_mass, -t196, t382);
-    let t451 = mul_add(p.a2_q6_mass, -t197, t384);
-    com_jacobian[2][17] = mul_add(t144, -t450, t102 * t451) / t397;
+    com_jacobian[0][15] = mul_add(t68, -t445, t178 * t446) / t397;
+    com_jacobian[1][15] = mul_add(t173, -t446, t68 * t444) / t397;
+    let t447 = mul_add(t85, -t190, t383);
+    let t448 = mul_add(t85, -t191, t385);
+    com_jacobian[2][16] = mul_add(t188, -t447, t186 * t448) / t397;
+    let t449 = mul_add(t77, -t85, t387);
+    com_jacobian[0][16] = mul_add(t75, -t448, t188 * t449) / t397;
+    com_jacobian[1][16] = mul_add(t186, -t449, t75 * t447) / t397;
+    let t450 = mul_add(p.a2_q6_mass, -t190, t382);
+    let t451 = mul_add(p.a2_q6_mass, -t191, t384);
+    com_jacobian[2][17] = mul_add(t195, -t450, t192 * t451) / t397;
     let t452 = mul_add(t77, -p.a2_q6_mass, t386);
-    com_jacobian[0][17] = mul_add(t78, -t451, t144 * t452) / t397;
-    com_jacobian[1][17] = mul_add(t102, -t452, t78 * t450) / t397;
+    com_jacobian[0][17] = mul_add(t78, -t451, t195 * t452) / t397;
+    com_jacobian[1][17] = mul_add(t192, -t452, t78 * t450) / t397;
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -3886,17 +3886,17 @@ pub fn centroidal_angular_momentum(
         s_yaw, c_yaw, s_roll, t2, t3, t4, t5, t7, t8, t9, t10, t11, t12, t15, t18, t19, t22, t23,
         t25, t28, t34, t35, t36, t40, t41, t42, t45, t49, t50, t51, t57, t58, t59, t65, t68, t69,
         t72, t73, t74, t77, t83, t84, t85, t89, t90, t91, t94, t98, t99, t100, t106, t107, t108,
-        t111, t113, t118, t119, t122, t123, t124, t126, t127, t131, t132, t133, t134, t135, t137,
-        t140, t141, t142, t143, t144, t145, t148, t149, t150, t152, t153, t157, t158, t159, t161,
-        t162, t163, t167, t168, t169, t171, t172, t175, t176, t177, t179, t180, t184, t185, t186,
-        t187, t188, t190, t193, t194, t195, t196, t197, t198, t201, t202, t203, t205, t206, t210,
-        t211, t212, t214, t215, t216, t220, t221, t222, t237, t238, t243, t247, t253, t256, t258,
-        t273, t275, t281, t284, t303, t304, t307, t308, t311, t312, t323, t327, t329, t334, t336,
-        t338, t339, t340, t355, t357, t358, t359, t373, t377, t383, t386, t401, t403, t409, t412,
-        t431, t432, t435, t436, t439, t440, t451, t455, t457, t462, t464, t466, t467, t468, t483,
-        t485, t486, t487, t499, t501, t502, t504, t505, t506, t508, t511, t515, t516, t519, t521,
-        t522, t526, t528, t530, t534, t535, t536, t537, t538, t539, t542, t543, t548, t549, t550,
-        t551, t552, t553, t556, t557, t563, t564, t565, t572, t573, t574, t584, t585, t586, t596,
+        t111, t113, t131, t132, t137, t141, t147, t150, t152, t167, t169, t175, t178, t197, t198,
+        t201, t202, t205, t206, t217, t221, t223, t228, t230, t232, t233, t234, t249, t251, t252,
+        t253, t267, t271, t277, t280, t295, t297, t303, t306, t325, t326, t329, t330, t333, t334,
+        t345, t349, t351, t356, t358, t360, t361, t362, t377, t379, t380, t381, t393, t395, t396,
+        t398, t399, t400, t402, t405, t409, t410, t413, t415, t416, t420, t422, t424, t428, t429,
+        t430, t431, t432, t433, t434, t436, t438, t441, t443, t445, t448, t449, t450, t451, t452,
+        t453, t454, t455, t456, t457, t458, t462, t463, t464, t470, t471, t472, t473, t474, t476,
+        t477, t478, t482, t483, t484, t488, t489, t490, t496, t497, t498, t499, t500, t501, t502,
+        t504, t505, t508, t510, t511, t514, t515, t516, t517, t518, t519, t520, t521, t522, t523,
+        t524, t528, t529, t530, t536, t537, t538, t539, t540, t542, t543, t544, t548, t549, t550,
+        t553, t554, t555, t556, t559, t563, t564, t565, t572, t573, t574, t584, t585, t586, t596,
         t597, t598, t608, t609, t610, t617, t618, t619, t620, t621, t622, t626, t627, t628, t636,
         t637, t638, t648, t649, t650, t660, t661, t662, t672, t673, t674, t681, t682, t683, t684,
         t685, t686, t690, t691, t692, t705, t706, t707, t717, t718, t719, t726, t727, t728, t735,
@@ -4150,957 +4150,957 @@ pub fn centroidal_angular_momentum(
         let t114 = p.a1_q6_mass + p.object_mass;
         let t115 = t59 * p.object_com_z;
         let t116 = p.object_mass * p.object_com_z;
-        let t117 = 0.00000000000000006123233995736766 * t10;
-        let t118 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
-        let t119 = t117 - t118;
-        let t120 = a2_q2_dot * t119;
-        let t121 = a2_q3_dot * t119;
-        let t122 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-        let t123 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t118,
-            mul_add(s_a2_q2, -t122, t10 * c_a2_q2),
-        );
-        let t124 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t118,
-            mul_add(t10, s_a2_q2, c_a2_q2 * t122),
-        );
-        let t125 = p.a2_q3_origin_x * t124;
-        let t126 = mul_add(s_a2_q3, -t124, c_a2_q3 * t123);
-        let t127 = mul_add(0.00000000000000006123233995736766, t119, t126);
-        let t128 = p.a2_q4_com_z * t127;
-        let t129 = p.a2_q5_origin_z * t127;
-        let t130 = a2_q4_dot * t127;
-        let t131 = mul_add(s_a2_q3, t123, c_a2_q3 * t124);
-        let t132 = mul_add(
-            s_a2_q4,
-            -t119,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t126, c_a2_q4 * t131),
-        );
-        let t133 = mul_add(
-            c_a2_q4,
-            -t119,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t126, -s_a2_q4 * t131),
-        );
-        let t134 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t133,
-            mul_add(s_a2_q5, -t132, c_a2_q5 * t127),
-        );
-        let t135 = mul_add(0.00000000000000006123233995736766, t127, -t133);
-        let t136 = a2_q5_dot * t135;
-        let t137 = mul_add(0.00000000000000006123233995736766, t135, t134);
-        let t138 = p.a2_q6_com_z * t137;
-        let t139 = a2_q6_dot * t137;
-        let t140 = p.a2_q6_inertia_zz * t137;
-        let t141 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t133,
-            mul_add(s_a2_q5, t127, c_a2_q5 * t132),
-        );
-        let t142 = mul_add(
-            c_a2_q6,
-            -t135,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t134, -s_a2_q6 * t141),
-        );
-        let t143 = mul_add(
-            s_a2_q6,
-            -t135,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t134, c_a2_q6 * t141),
-        );
-        let t144 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
-        let t145 = t117 - t144;
-        let t146 = a1_q2_dot * t145;
-        let t147 = a1_q3_dot * t145;
-        let t148 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-        let t149 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t144,
-            mul_add(s_a1_q2, -t148, t10 * c_a1_q2),
-        );
-        let t150 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t144,
-            mul_add(t10, s_a1_q2, c_a1_q2 * t148),
-        );
-        let t151 = p.a1_q3_origin_x * t150;
-        let t152 = mul_add(s_a1_q3, -t150, c_a1_q3 * t149);
-        let t153 = mul_add(0.00000000000000006123233995736766, t145, t152);
-        let t154 = p.a1_q4_com_z * t153;
-        let t155 = p.a1_q5_origin_z * t153;
-        let t156 = a1_q4_dot * t153;
-        let t157 = mul_add(s_a1_q3, t149, c_a1_q3 * t150);
-        let t158 = mul_add(
-            c_a1_q4,
-            -t145,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t152, -s_a1_q4 * t157),
-        );
-        let t159 = mul_add(0.00000000000000006123233995736766, t153, -t158);
-        let t160 = a1_q5_dot * t159;
-        let t161 = mul_add(
-            s_a1_q4,
-            -t145,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t152, c_a1_q4 * t157),
-        );
-        let t162 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t158,
-            mul_add(s_a1_q5, -t161, c_a1_q5 * t153),
-        );
-        let t163 = mul_add(0.00000000000000006123233995736766, t159, t162);
-        let t164 = p.a1_q6_com_z * t163;
-        let t165 = p.object_com_z * t163;
-        let t166 = a1_q6_dot * t163;
-        let t167 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t158,
-            mul_add(s_a1_q5, t153, c_a1_q5 * t161),
-        );
-        let t168 = mul_add(
-            c_a1_q6,
-            -t159,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t162, -s_a1_q6 * t167),
-        );
-        let t169 = mul_add(
-            s_a1_q6,
-            -t159,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t162, c_a1_q6 * t167),
-        );
-        let t170 = 0.00000000000000006123233995736766 * t12;
-        let t171 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-        let t172 = t170 - t171;
-        let t173 = a2_q2_dot * t172;
-        let t174 = a2_q3_dot * t172;
-        let t175 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-        let t176 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t171,
-            mul_add(s_a2_q2, -t175, t12 * c_a2_q2),
-        );
-        let t177 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t171,
-            mul_add(t12, s_a2_q2, c_a2_q2 * t175),
-        );
-        let t178 = p.a2_q3_origin_x * t177;
-        let t179 = mul_add(s_a2_q3, -t177, c_a2_q3 * t176);
-        let t180 = mul_add(0.00000000000000006123233995736766, t172, t179);
-        let t181 = p.a2_q4_com_z * t180;
-        let t182 = p.a2_q5_origin_z * t180;
-        let t183 = a2_q4_dot * t180;
-        let t184 = mul_add(s_a2_q3, t176, c_a2_q3 * t177);
-        let t185 = mul_add(
-            s_a2_q4,
-            -t172,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t179, c_a2_q4 * t184),
-        );
-        let t186 = mul_add(
-            c_a2_q4,
-            -t172,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t179, -s_a2_q4 * t184),
-        );
-        let t187 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t186,
-            mul_add(s_a2_q5, -t185, c_a2_q5 * t180),
-        );
-        let t188 = mul_add(0.00000000000000006123233995736766, t180, -t186);
-        let t189 = a2_q5_dot * t188;
-        let t190 = mul_add(0.00000000000000006123233995736766, t188, t187);
-        let t191 = p.a2_q6_com_z * t190;
-        let t192 = a2_q6_dot * t190;
-        let t193 = p.a2_q6_inertia_zz * t190;
-        let t194 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t186,
-            mul_add(s_a2_q5, t180, c_a2_q5 * t185),
-        );
-        let t195 = mul_add(
-            c_a2_q6,
-            -t188,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t187, -s_a2_q6 * t194),
-        );
-        let t196 = mul_add(
-            s_a2_q6,
-            -t188,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t187, c_a2_q6 * t194),
-        );
-        let t197 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-        let t198 = t170 - t197;
-        let t199 = a1_q2_dot * t198;
-        let t200 = a1_q3_dot * t198;
-        let t201 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-        let t202 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t197,
-            mul_add(s_a1_q2, -t201, t12 * c_a1_q2),
-        );
-        let t203 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t197,
-            mul_add(t12, s_a1_q2, c_a1_q2 * t201),
-        );
-        let t204 = p.a1_q3_origin_x * t203;
-        let t205 = mul_add(s_a1_q3, -t203, c_a1_q3 * t202);
-        let t206 = mul_add(0.00000000000000006123233995736766, t198, t205);
-        let t207 = p.a1_q4_com_z * t206;
-        let t208 = p.a1_q5_origin_z * t206;
-        let t209 = a1_q4_dot * t206;
-        let t210 = mul_add(s_a1_q3, t202, c_a1_q3 * t203);
-        let t211 = mul_add(
-            c_a1_q4,
-            -t198,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t205, -s_a1_q4 * t210),
-        );
-        let t212 = mul_add(0.00000000000000006123233995736766, t206, -t211);
-        let t213 = a1_q5_dot * t212;
-        let t214 = mul_add(
-            s_a1_q4,
-            -t198,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t205, c_a1_q4 * t210),
-        );
-        let t215 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t211,
-            mul_add(s_a1_q5, -t214, c_a1_q5 * t206),
-        );
-        let t216 = mul_add(0.00000000000000006123233995736766, t212, t215);
-        let t217 = p.a1_q6_com_z * t216;
-        let t218 = p.object_com_z * t216;
-        let t219 = a1_q6_dot * t216;
-        let t220 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t211,
-            mul_add(s_a1_q5, t206, c_a1_q5 * t214),
-        );
-        let t221 = mul_add(
-            c_a1_q6,
-            -t212,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t215, -s_a1_q6 * t220),
-        );
-        let t222 = mul_add(
-            s_a1_q6,
-            -t212,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t215, c_a1_q6 * t220),
-        );
-        let t223 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-        momentum_jacobian[0][11] = t163 * t223;
-        momentum_jacobian[1][11] = t216 * t223;
-        momentum_jacobian[2][11] = t59 * t223;
-        let t224 = p.a1_q2_mass * mul_add(
+        let t117 = p.a1_q2_mass * mul_add(
             p.a1_q2_com_z,
             p.a1_q2_com_z,
             mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
         );
-        let t225 = p.a1_q3_mass * mul_add(
+        let t118 = p.a1_q3_mass * mul_add(
             p.a1_q3_com_z,
             p.a1_q3_com_z,
             p.a1_q3_com_y * p.a1_q3_com_y,
         );
-        let t226 = p.a1_q4_com_z * t47;
-        let t227 = p.a1_q6_com_z * t62;
-        let t228 = p.a2_q2_mass * mul_add(
+        let t119 = p.a1_q4_com_z * t47;
+        let t120 = p.a1_q6_com_z * t62;
+        let t121 = p.a2_q2_mass * mul_add(
             p.a2_q2_com_z,
             p.a2_q2_com_z,
             mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
         );
-        let t229 = p.a2_q3_mass * mul_add(
+        let t122 = p.a2_q3_mass * mul_add(
             p.a2_q3_com_z,
             p.a2_q3_com_z,
             p.a2_q3_com_y * p.a2_q3_com_y,
         );
-        let t230 = p.a2_q4_com_z * t96;
-        let t231 = p.a2_q6_com_z * t111;
-        let t232 = p.a2_q6_inertia_xx + t231;
-        let t233 = p.a2_q6_inertia_yy + t231;
-        let t234 = p.object_com_z * t116;
-        let t235 = (p.a1_q6_inertia_xx + t227) + (p.object_inertia_xx + t234);
-        let t236 = (p.a1_q6_inertia_yy + t227) + (p.object_inertia_yy + t234);
-        let t237 = t116 + t62;
-        let t238 = s_a1_q5 * t237;
-        let t239 = c_a1_q5 * t237;
-        let t240 = t232 * t105;
-        let t241 = t233 * t105;
-        let t242 = 0.00000000000000006123233995736766 * (t240 - t241);
-        let t243 = -t240 + t241;
-        let t244 = s_a2_q5 * t243;
-        let t245 = t232 * t104;
-        let t246 = t233 * t103;
-        let t247 = 0.00000000000000006123233995736766 * (p.a2_q6_inertia_zz - t245 - t246);
-        let t248 = c_a2_q5 * t247;
-        let t249 = p.a2_q5_inertia_xx + mul_add(t233, t104, t232 * t103);
-        let t250 = s_a2_q5 * t249;
-        let t251 = p.a2_q5_inertia_yy
+        let t123 = p.a2_q4_com_z * t96;
+        let t124 = p.a2_q6_com_z * t111;
+        let t125 = p.a2_q6_inertia_xx + t124;
+        let t126 = p.a2_q6_inertia_yy + t124;
+        let t127 = p.object_com_z * t116;
+        let t128 = (p.a1_q6_inertia_xx + t120) + (p.object_inertia_xx + t127);
+        let t129 = (p.a1_q6_inertia_yy + t120) + (p.object_inertia_yy + t127);
+        let t130 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+        momentum_jacobian[2][11] = t59 * t130;
+        let t131 = t62 + t116;
+        let t132 = s_a1_q5 * t131;
+        let t133 = c_a1_q5 * t131;
+        let t134 = t125 * t105;
+        let t135 = t126 * t105;
+        let t136 = 0.00000000000000006123233995736766 * (t134 - t135);
+        let t137 = -t134 + t135;
+        let t138 = s_a2_q5 * t137;
+        let t139 = t125 * t104;
+        let t140 = t126 * t103;
+        let t141 = 0.00000000000000006123233995736766 * (p.a2_q6_inertia_zz - t139 - t140);
+        let t142 = c_a2_q5 * t141;
+        let t143 = p.a2_q5_inertia_xx + mul_add(t126, t104, t125 * t103);
+        let t144 = s_a2_q5 * t143;
+        let t145 = p.a2_q5_inertia_yy
             + mul_add(
                 0.000000000000000000000000000000003749399456654644,
-                mul_add(t233, t103, t232 * t104),
+                mul_add(t126, t103, t125 * t104),
                 p.a2_q6_inertia_zz,
             );
-        let t252 = c_a2_q5 * t251;
-        let t253 = p.a2_q5_inertia_zz
+        let t146 = c_a2_q5 * t145;
+        let t147 = p.a2_q5_inertia_zz
             + (mul_add(
                     0.000000000000000000000000000000003749399456654644,
                     p.a2_q6_inertia_zz,
-                    t245,
+                    t139,
                 )
-                    + t246);
-        let t254 = t110;
-        let t255 = p.a2_q5_origin_z * t254;
-        let t256 = s_a2_q5 * t111;
-        let t257 = c_a2_q5 * t111;
-        let t258 = -0.00000000000000006123233995736766 * (t111 - t257);
-        let t259 = c_a2_q4 * t258;
-        let t260 = mul_add(0.000000000000000000000000000000003749399456654644, t111, t257);
-        let t261 = s_a2_q5 * t242;
-        let t262 = mul_add(c_a2_q5, t249, -t261);
-        let t263 = s_a2_q5 * t262;
-        let t264 = c_a2_q5 * t242;
-        let t265 = mul_add(s_a2_q5, -t251, t264);
-        let t266 = c_a2_q5 * t265;
-        let t267 = mul_add(s_a2_q5, -t247, c_a2_q5 * t243);
-        let t268 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t264 + t250, -t243);
-        let t269 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t261 + t252, -t247);
-        let t270 = mul_add(0.00000000000000006123233995736766, t244 + t248, -t253);
-        let t271 = mul_add(0.00000000000000006123233995736766, t263 + t266, -t267);
-        let t272 = mul_add(2.0 * p.a2_q5_origin_z, t260, p.a2_q5_origin_z * t255);
-        let t273 = mul_add(
+                    + t140);
+        let t148 = t110;
+        let t149 = p.a2_q5_origin_z * t148;
+        let t150 = s_a2_q5 * t111;
+        let t151 = c_a2_q5 * t111;
+        let t152 = -0.00000000000000006123233995736766 * (t111 - t151);
+        let t153 = c_a2_q4 * t152;
+        let t154 = mul_add(0.000000000000000000000000000000003749399456654644, t111, t151);
+        let t155 = s_a2_q5 * t136;
+        let t156 = mul_add(c_a2_q5, t143, -t155);
+        let t157 = s_a2_q5 * t156;
+        let t158 = c_a2_q5 * t136;
+        let t159 = mul_add(s_a2_q5, -t145, t158);
+        let t160 = c_a2_q5 * t159;
+        let t161 = mul_add(s_a2_q5, -t141, c_a2_q5 * t137);
+        let t162 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t158 + t144, -t137);
+        let t163 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t155 + t146, -t141);
+        let t164 = mul_add(0.00000000000000006123233995736766, t138 + t142, -t147);
+        let t165 = mul_add(0.00000000000000006123233995736766, t157 + t160, -t161);
+        let t166 = mul_add(2.0 * p.a2_q5_origin_z, t154, p.a2_q5_origin_z * t149);
+        let t167 = mul_add(
             p.a2_q5_origin_z,
-            t256,
-            mul_add(0.00000000000000006123233995736766, t267, t263) + t266,
+            t150,
+            mul_add(0.00000000000000006123233995736766, t161, t157) + t160,
         );
-        let t274 = s_a2_q4 * t273;
-        let t275 = mul_add(
+        let t168 = s_a2_q4 * t167;
+        let t169 = mul_add(
             p.a2_q5_origin_z,
-            -t258,
-            mul_add(0.00000000000000006123233995736766, t270, t268) + t269,
+            -t152,
+            mul_add(0.00000000000000006123233995736766, t164, t162) + t163,
         );
-        let t276 = c_a2_q4 * t275;
-        let t277 = (p.a2_q4_inertia_xx + t230) + (mul_add(s_a2_q5, -t265, c_a2_q5 * t262) + t272);
-        let t278 = s_a2_q4 * t277;
-        let t279 = (p.a2_q4_inertia_yy + t230)
-            + (mul_add(0.00000000000000006123233995736766, t268 + t269, -t270) + t272);
-        let t280 = c_a2_q4 * t279;
-        let t281 = p.a2_q4_inertia_zz
+        let t170 = c_a2_q4 * t169;
+        let t171 = (p.a2_q4_inertia_xx + t123) + (mul_add(s_a2_q5, -t159, c_a2_q5 * t156) + t166);
+        let t172 = s_a2_q4 * t171;
+        let t173 = (p.a2_q4_inertia_yy + t123)
+            + (mul_add(0.00000000000000006123233995736766, t162 + t163, -t164) + t166);
+        let t174 = c_a2_q4 * t173;
+        let t175 = p.a2_q4_inertia_zz
             + mul_add(
                 c_a2_q5,
-                mul_add(0.00000000000000006123233995736766, t247, t261) + t252,
+                mul_add(0.00000000000000006123233995736766, t141, t155) + t146,
                 mul_add(
                     s_a2_q5,
-                    mul_add(0.00000000000000006123233995736766, t243, t264) + t250,
+                    mul_add(0.00000000000000006123233995736766, t137, t158) + t144,
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t253,
-                            t244,
+                            t147,
+                            t138,
                         )
-                            + t248),
+                            + t142),
                 ),
             );
-        let t282 = p.a2_q4_mass + t254;
-        let t283 = p.a2_q4_origin_x * t282;
-        let t284 = t96 + (t260 + t255);
-        let t285 = mul_add(s_a2_q4, -t258, -c_a2_q4 * t256);
-        let t286 = s_a2_q4 * t256;
-        let t287 = mul_add(0.00000000000000006123233995736766, -(t286 - t259), t284);
-        let t288 = mul_add(0.00000000000000006123233995736766, t284, t286) - t259;
-        let t289 = s_a2_q4 * t271;
-        let t290 = mul_add(c_a2_q4, t277, -t289);
-        let t291 = s_a2_q4 * t290;
-        let t292 = c_a2_q4 * t271;
-        let t293 = mul_add(s_a2_q4, -t279, t292);
-        let t294 = c_a2_q4 * t293;
-        let t295 = mul_add(s_a2_q4, -t275, c_a2_q4 * t273);
-        let t296 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t292 + t278, t273);
-        let t297 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t289 + t280, t275);
-        let t298 = mul_add(0.00000000000000006123233995736766, t274 + t276, t281);
-        let t299 = p.a2_q4_origin_x * t285;
-        let t300 = p.a2_q4_origin_z * t288;
-        let t301 = mul_add(
+        let t176 = p.a2_q4_mass + t148;
+        let t177 = p.a2_q4_origin_x * t176;
+        let t178 = t96 + (t154 + t149);
+        let t179 = mul_add(s_a2_q4, -t152, -c_a2_q4 * t150);
+        let t180 = s_a2_q4 * t150;
+        let t181 = mul_add(0.00000000000000006123233995736766, -(t180 - t153), t178);
+        let t182 = mul_add(0.00000000000000006123233995736766, t178, t180) - t153;
+        let t183 = s_a2_q4 * t165;
+        let t184 = mul_add(c_a2_q4, t171, -t183);
+        let t185 = s_a2_q4 * t184;
+        let t186 = c_a2_q4 * t165;
+        let t187 = mul_add(s_a2_q4, -t173, t186);
+        let t188 = c_a2_q4 * t187;
+        let t189 = mul_add(s_a2_q4, -t169, c_a2_q4 * t167);
+        let t190 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t186 + t172, t167);
+        let t191 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t183 + t174, t169);
+        let t192 = mul_add(0.00000000000000006123233995736766, t168 + t170, t175);
+        let t193 = p.a2_q4_origin_x * t179;
+        let t194 = p.a2_q4_origin_z * t182;
+        let t195 = mul_add(
             2.0,
-            t299 + t300,
-            t282 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t88),
+            t193 + t194,
+            t176 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t88),
         );
-        let t302 = mul_add(
+        let t196 = mul_add(
             p.a2_q4_origin_x,
-            -t287,
-            mul_add(0.00000000000000006123233995736766, t291 + t294, t295),
+            -t181,
+            mul_add(0.00000000000000006123233995736766, t185 + t188, t189),
         );
-        let t303 = mul_add(
+        let t197 = mul_add(
             p.a2_q4_origin_z,
-            -t285,
+            -t179,
             mul_add(
                 p.a2_q4_origin_x,
-                -t288,
+                -t182,
                 mul_add(
                     p.a2_q4_origin_z,
-                    -t283,
-                    mul_add(0.00000000000000006123233995736766, t295, -t291) - t294,
+                    -t177,
+                    mul_add(0.00000000000000006123233995736766, t189, -t185) - t188,
                 ),
             ),
         );
-        let t304 = t285 + t283;
-        let t305 = (p.a2_q3_inertia_xx + t229)
+        let t198 = t179 + t177;
+        let t199 = (p.a2_q3_inertia_xx + t122)
             + (mul_add(
                     2.0,
-                    -t299,
-                    mul_add(p.a2_q4_origin_x, -t283, mul_add(s_a2_q4, -t293, c_a2_q4 * t290)),
+                    -t193,
+                    mul_add(p.a2_q4_origin_x, -t177, mul_add(s_a2_q4, -t187, c_a2_q4 * t184)),
                 )
-                    + t301);
-        let t306 = (mul_add(p.a2_q3_com_y, -t86, p.a2_q3_inertia_yy) + t229)
-            + (mul_add(0.00000000000000006123233995736766, t296 + t297, t298) + t301);
-        let t307 = mul_add(
+                    + t195);
+        let t200 = mul_add(p.a2_q3_com_y, -t86, p.a2_q3_inertia_yy + t122)
+            + (mul_add(0.00000000000000006123233995736766, t190 + t191, t192) + t195);
+        let t201 = mul_add(
             -p.a2_q3_com_z,
             t86,
             mul_add(
                 p.a2_q4_origin_z,
-                -t287,
-                mul_add(0.00000000000000006123233995736766, t298, -t296) - t297,
+                -t181,
+                mul_add(0.00000000000000006123233995736766, t192, -t190) - t191,
             ),
         );
-        let t308 = mul_add(p.a2_q3_com_z, -t87, p.a2_q3_inertia_zz + t229)
+        let t202 = mul_add(p.a2_q3_com_z, -t87, p.a2_q3_inertia_zz + t122)
             + (mul_add(
                     2.0,
-                    -t300,
+                    -t194,
                     mul_add(
-                        t282,
+                        t176,
                         -t88,
                         mul_add(
                             c_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t275, -t289) - t280),
+                            -(mul_add(0.00000000000000006123233995736766, t169, -t183) - t174),
                             mul_add(
                                 s_a2_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t273, -t292) - t278),
+                                -(mul_add(0.00000000000000006123233995736766, t167, -t186) - t172),
                                 0.00000000000000006123233995736766 * (mul_add(
                                         0.00000000000000006123233995736766,
-                                        t281,
-                                        -t274,
+                                        t175,
+                                        -t168,
                                     )
-                                        - t276),
+                                        - t170),
                             ),
                         ),
                     ),
                 )
-                    + t301);
-        let t309 = p.a2_q3_mass + t282;
-        let t310 = p.a2_q3_origin_x * t309;
-        let t311 = t86 + t287;
-        let t312 = t87 + mul_add(p.a2_q4_origin_z, t282, t288);
-        let t313 = mul_add(s_a2_q3, -t311, c_a2_q3 * t304);
-        let t314 = mul_add(c_a2_q3, t311, s_a2_q3 * t304);
-        let t315 = s_a2_q3 * t302;
-        let t316 = mul_add(c_a2_q3, t305, -t315);
-        let t317 = c_a2_q3 * t302;
-        let t318 = mul_add(s_a2_q3, -t306, t317);
-        let t319 = mul_add(2.0 * p.a2_q3_origin_x, t313, p.a2_q3_origin_x * t310);
-        let t320 = (mul_add(p.a2_q2_com_x, -t78, p.a2_q2_inertia_xx) + t228)
-            + mul_add(s_a2_q3, -t318, c_a2_q3 * t316);
-        let t321 = s_a2_q2 * t320;
-        let t322 = mul_add(
+                    + t195);
+        let t203 = p.a2_q3_mass + t176;
+        let t204 = p.a2_q3_origin_x * t203;
+        let t205 = t86 + t181;
+        let t206 = t87 + mul_add(p.a2_q4_origin_z, t176, t182);
+        let t207 = mul_add(s_a2_q3, -t205, c_a2_q3 * t198);
+        let t208 = mul_add(c_a2_q3, t205, s_a2_q3 * t198);
+        let t209 = s_a2_q3 * t196;
+        let t210 = mul_add(c_a2_q3, t199, -t209);
+        let t211 = c_a2_q3 * t196;
+        let t212 = mul_add(s_a2_q3, -t200, t211);
+        let t213 = mul_add(2.0 * p.a2_q3_origin_x, t207, p.a2_q3_origin_x * t204);
+        let t214 = (mul_add(p.a2_q2_com_x, -t78, p.a2_q2_inertia_xx) + t121)
+            + mul_add(s_a2_q3, -t212, c_a2_q3 * t210);
+        let t215 = s_a2_q2 * t214;
+        let t216 = mul_add(
             -p.a2_q2_com_y,
             t78,
-            mul_add(p.a2_q3_origin_x, -t314, mul_add(c_a2_q3, t318, s_a2_q3 * t316)),
+            mul_add(p.a2_q3_origin_x, -t208, mul_add(c_a2_q3, t212, s_a2_q3 * t210)),
         );
-        let t323 = mul_add(
+        let t217 = mul_add(
             -p.a2_q2_com_z,
             t78,
-            mul_add(p.a2_q3_origin_x, -t312, mul_add(s_a2_q3, -t307, c_a2_q3 * t303)),
+            mul_add(p.a2_q3_origin_x, -t206, mul_add(s_a2_q3, -t201, c_a2_q3 * t197)),
         );
-        let t324 = s_a2_q2 * t323;
-        let t325 = (mul_add(p.a2_q2_com_y, -t79, p.a2_q2_inertia_yy) + t228)
+        let t218 = s_a2_q2 * t217;
+        let t219 = mul_add(p.a2_q2_com_y, -t79, p.a2_q2_inertia_yy + t121)
             + (mul_add(
                     c_a2_q3,
-                    mul_add(c_a2_q3, t306, t315),
-                    s_a2_q3 * mul_add(s_a2_q3, t305, t317),
+                    mul_add(c_a2_q3, t200, t209),
+                    s_a2_q3 * mul_add(s_a2_q3, t199, t211),
                 )
-                    + t319);
-        let t326 = c_a2_q2 * t325;
-        let t327 = mul_add(-p.a2_q2_com_z, t79, mul_add(c_a2_q3, t307, s_a2_q3 * t303));
-        let t328 = c_a2_q2 * t327;
-        let t329 = mul_add(p.a2_q2_com_z, -t80, p.a2_q2_inertia_zz + t228) + (t308 + t319);
-        let t330 = p.a2_q2_mass + t309;
-        let t331 = p.a2_mount_x * t330;
-        let t332 = p.a2_mount_y * t330;
-        let t333 = p.a2_q2_origin_z * t330;
-        let t334 = t78 + (t313 + t310);
-        let t335 = s_a2_q2 * t334;
-        let t336 = t79 + t314;
-        let t337 = c_a2_q2 * t336;
-        let t338 = t80 + t312;
-        let t339 = mul_add(s_a2_q2, -t336, c_a2_q2 * t334);
-        let t340 = mul_add(0.00000000000000006123233995736766, t335 + t337, -t338);
-        let t341 = mul_add(0.00000000000000006123233995736766, t338, t335) + t337;
-        let t342 = s_a2_q2 * t322;
-        let t343 = mul_add(c_a2_q2, t320, -t342);
-        let t344 = s_a2_q2 * t343;
-        let t345 = c_a2_q2 * t322;
-        let t346 = mul_add(s_a2_q2, -t325, t345);
-        let t347 = c_a2_q2 * t346;
-        let t348 = mul_add(s_a2_q2, -t327, c_a2_q2 * t323);
-        let t349 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t345 + t321, -t323);
-        let t350 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t342 + t326, -t327);
-        let t351 = mul_add(0.00000000000000006123233995736766, t324 + t328, -t329);
-        let t352 = mul_add(0.00000000000000006123233995736766, t344 + t347, -t348);
-        let t353 = mul_add(2.0 * p.a2_q2_origin_z, t341, p.a2_q2_origin_z * t333);
-        let t354 = mul_add(s_a2_q2, -t346, c_a2_q2 * t343) + t353;
-        let t355 = mul_add(
+                    + t213);
+        let t220 = c_a2_q2 * t219;
+        let t221 = mul_add(-p.a2_q2_com_z, t79, mul_add(c_a2_q3, t201, s_a2_q3 * t197));
+        let t222 = c_a2_q2 * t221;
+        let t223 = mul_add(p.a2_q2_com_z, -t80, p.a2_q2_inertia_zz + t121) + (t202 + t213);
+        let t224 = p.a2_q2_mass + t203;
+        let t225 = p.a2_mount_x * t224;
+        let t226 = p.a2_mount_y * t224;
+        let t227 = p.a2_q2_origin_z * t224;
+        let t228 = t78 + (t207 + t204);
+        let t229 = s_a2_q2 * t228;
+        let t230 = t79 + t208;
+        let t231 = c_a2_q2 * t230;
+        let t232 = t80 + t206;
+        let t233 = mul_add(s_a2_q2, -t230, c_a2_q2 * t228);
+        let t234 = mul_add(0.00000000000000006123233995736766, t229 + t231, -t232);
+        let t235 = mul_add(0.00000000000000006123233995736766, t232, t229) + t231;
+        let t236 = s_a2_q2 * t216;
+        let t237 = mul_add(c_a2_q2, t214, -t236);
+        let t238 = s_a2_q2 * t237;
+        let t239 = c_a2_q2 * t216;
+        let t240 = mul_add(s_a2_q2, -t219, t239);
+        let t241 = c_a2_q2 * t240;
+        let t242 = mul_add(s_a2_q2, -t221, c_a2_q2 * t217);
+        let t243 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t239 + t215, -t217);
+        let t244 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t236 + t220, -t221);
+        let t245 = mul_add(0.00000000000000006123233995736766, t218 + t222, -t223);
+        let t246 = mul_add(0.00000000000000006123233995736766, t238 + t241, -t242);
+        let t247 = mul_add(2.0 * p.a2_q2_origin_z, t235, p.a2_q2_origin_z * t227);
+        let t248 = mul_add(s_a2_q2, -t240, c_a2_q2 * t237) + t247;
+        let t249 = mul_add(
             p.a2_q2_origin_z,
-            -t339,
-            mul_add(0.00000000000000006123233995736766, t348, t344) + t347,
+            -t233,
+            mul_add(0.00000000000000006123233995736766, t242, t238) + t241,
         );
-        let t356 = mul_add(0.00000000000000006123233995736766, t349 + t350, -t351) + t353;
-        let t357 = mul_add(
+        let t250 = mul_add(0.00000000000000006123233995736766, t243 + t244, -t245) + t247;
+        let t251 = mul_add(
             p.a2_q2_origin_z,
-            -t340,
-            mul_add(0.00000000000000006123233995736766, t351, t349) + t350,
+            -t234,
+            mul_add(0.00000000000000006123233995736766, t245, t243) + t244,
         );
-        let t358 = t341 + t333;
-        let t359 = p.a2_q1_inertia_zz
+        let t252 = t235 + t227;
+        let t253 = p.a2_q1_inertia_zz
             + mul_add(
                 c_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t327, t342) + t326,
+                mul_add(0.00000000000000006123233995736766, t221, t236) + t220,
                 mul_add(
                     s_a2_q2,
-                    mul_add(0.00000000000000006123233995736766, t323, t345) + t321,
+                    mul_add(0.00000000000000006123233995736766, t217, t239) + t215,
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t329,
-                            t324,
+                            t223,
+                            t218,
                         )
-                            + t328),
+                            + t222),
                 ),
             );
-        let t360 = mul_add(s_a2_q1, -t340, c_a2_q1 * t339);
-        let t361 = mul_add(c_a2_q1, t340, s_a2_q1 * t339);
-        let t362 = s_a2_q1 * t352;
-        let t363 = mul_add(c_a2_q1, t354, -t362);
-        let t364 = c_a2_q1 * t352;
-        let t365 = mul_add(s_a2_q1, -t356, t364);
-        let t366 = p.a2_mount_x * t360;
-        let t367 = p.a2_mount_y * t361;
-        let t368 = p.a2_mount_z * t358;
-        let t369 = mul_add(
+        let t254 = mul_add(s_a2_q1, -t234, c_a2_q1 * t233);
+        let t255 = mul_add(c_a2_q1, t234, s_a2_q1 * t233);
+        let t256 = s_a2_q1 * t246;
+        let t257 = mul_add(c_a2_q1, t248, -t256);
+        let t258 = c_a2_q1 * t246;
+        let t259 = mul_add(s_a2_q1, -t250, t258);
+        let t260 = p.a2_mount_x * t254;
+        let t261 = p.a2_mount_y * t255;
+        let t262 = p.a2_mount_z * t252;
+        let t263 = mul_add(
             2.0,
-            t366 + t367 + t368,
-            t330 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
+            t260 + t261 + t262,
+            t224 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t63)),
         );
-        let t370 = t235 * t56;
-        let t371 = t236 * t56;
-        let t372 = 0.00000000000000006123233995736766 * (t370 - t371);
-        let t373 = -t370 + t371;
-        let t374 = s_a1_q5 * t373;
-        let t375 = t235 * t55;
-        let t376 = t236 * t54;
-        let t377 = 0.00000000000000006123233995736766 * (t223 - t375 - t376);
-        let t378 = c_a1_q5 * t377;
-        let t379 = p.a1_q5_inertia_xx + mul_add(t236, t55, t235 * t54);
-        let t380 = s_a1_q5 * t379;
-        let t381 = p.a1_q5_inertia_yy
+        let t264 = t128 * t56;
+        let t265 = t129 * t56;
+        let t266 = 0.00000000000000006123233995736766 * (t264 - t265);
+        let t267 = -t264 + t265;
+        let t268 = s_a1_q5 * t267;
+        let t269 = t128 * t55;
+        let t270 = t129 * t54;
+        let t271 = 0.00000000000000006123233995736766 * (t130 - t269 - t270);
+        let t272 = c_a1_q5 * t271;
+        let t273 = p.a1_q5_inertia_xx + mul_add(t129, t55, t128 * t54);
+        let t274 = s_a1_q5 * t273;
+        let t275 = p.a1_q5_inertia_yy
             + mul_add(
                 0.000000000000000000000000000000003749399456654644,
-                mul_add(t236, t54, t235 * t55),
-                t223,
+                mul_add(t129, t54, t128 * t55),
+                t130,
             );
-        let t382 = c_a1_q5 * t381;
-        let t383 = p.a1_q5_inertia_zz
-            + (mul_add(0.000000000000000000000000000000003749399456654644, t223, t375) + t376);
-        let t384 = p.a1_q5_mass + (t114);
-        let t385 = p.a1_q5_origin_z * t384;
-        let t386 = -0.00000000000000006123233995736766 * (t237 - t239);
-        let t387 = c_a1_q4 * t386;
-        let t388 = mul_add(0.000000000000000000000000000000003749399456654644, t237, t239);
-        let t389 = s_a1_q5 * t372;
-        let t390 = mul_add(c_a1_q5, t379, -t389);
-        let t391 = s_a1_q5 * t390;
-        let t392 = c_a1_q5 * t372;
-        let t393 = mul_add(s_a1_q5, -t381, t392);
-        let t394 = c_a1_q5 * t393;
-        let t395 = mul_add(s_a1_q5, -t377, c_a1_q5 * t373);
-        let t396 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t392 + t380, -t373);
-        let t397 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t389 + t382, -t377);
-        let t398 = mul_add(0.00000000000000006123233995736766, t374 + t378, -t383);
-        let t399 = mul_add(0.00000000000000006123233995736766, t391 + t394, -t395);
-        let t400 = mul_add(2.0 * p.a1_q5_origin_z, t388, p.a1_q5_origin_z * t385);
-        let t401 = mul_add(
+        let t276 = c_a1_q5 * t275;
+        let t277 = p.a1_q5_inertia_zz
+            + (mul_add(0.000000000000000000000000000000003749399456654644, t130, t269) + t270);
+        let t278 = p.a1_q5_mass + (t114);
+        let t279 = p.a1_q5_origin_z * t278;
+        let t280 = -0.00000000000000006123233995736766 * (t131 - t133);
+        let t281 = c_a1_q4 * t280;
+        let t282 = mul_add(0.000000000000000000000000000000003749399456654644, t131, t133);
+        let t283 = s_a1_q5 * t266;
+        let t284 = mul_add(c_a1_q5, t273, -t283);
+        let t285 = s_a1_q5 * t284;
+        let t286 = c_a1_q5 * t266;
+        let t287 = mul_add(s_a1_q5, -t275, t286);
+        let t288 = c_a1_q5 * t287;
+        let t289 = mul_add(s_a1_q5, -t271, c_a1_q5 * t267);
+        let t290 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t286 + t274, -t267);
+        let t291 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t283 + t276, -t271);
+        let t292 = mul_add(0.00000000000000006123233995736766, t268 + t272, -t277);
+        let t293 = mul_add(0.00000000000000006123233995736766, t285 + t288, -t289);
+        let t294 = mul_add(2.0 * p.a1_q5_origin_z, t282, p.a1_q5_origin_z * t279);
+        let t295 = mul_add(
             p.a1_q5_origin_z,
-            t238,
-            mul_add(0.00000000000000006123233995736766, t395, t391) + t394,
+            t132,
+            mul_add(0.00000000000000006123233995736766, t289, t285) + t288,
         );
-        let t402 = s_a1_q4 * t401;
-        let t403 = mul_add(
+        let t296 = s_a1_q4 * t295;
+        let t297 = mul_add(
             p.a1_q5_origin_z,
-            -t386,
-            mul_add(0.00000000000000006123233995736766, t398, t396) + t397,
+            -t280,
+            mul_add(0.00000000000000006123233995736766, t292, t290) + t291,
         );
-        let t404 = c_a1_q4 * t403;
-        let t405 = (p.a1_q4_inertia_xx + t226) + (mul_add(s_a1_q5, -t393, c_a1_q5 * t390) + t400);
-        let t406 = s_a1_q4 * t405;
-        let t407 = (p.a1_q4_inertia_yy + t226)
-            + (mul_add(0.00000000000000006123233995736766, t396 + t397, -t398) + t400);
-        let t408 = c_a1_q4 * t407;
-        let t409 = p.a1_q4_inertia_zz
+        let t298 = c_a1_q4 * t297;
+        let t299 = (p.a1_q4_inertia_xx + t119) + (mul_add(s_a1_q5, -t287, c_a1_q5 * t284) + t294);
+        let t300 = s_a1_q4 * t299;
+        let t301 = (p.a1_q4_inertia_yy + t119)
+            + (mul_add(0.00000000000000006123233995736766, t290 + t291, -t292) + t294);
+        let t302 = c_a1_q4 * t301;
+        let t303 = p.a1_q4_inertia_zz
             + mul_add(
                 c_a1_q5,
-                mul_add(0.00000000000000006123233995736766, t377, t389) + t382,
+                mul_add(0.00000000000000006123233995736766, t271, t283) + t276,
                 mul_add(
                     s_a1_q5,
-                    mul_add(0.00000000000000006123233995736766, t373, t392) + t380,
+                    mul_add(0.00000000000000006123233995736766, t267, t286) + t274,
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t383,
-                            t374,
+                            t277,
+                            t268,
                         )
-                            + t378),
+                            + t272),
                 ),
             );
-        let t410 = p.a1_q4_mass + t384;
-        let t411 = p.a1_q4_origin_x * t410;
-        let t412 = t47 + (t388 + t385);
-        let t413 = mul_add(s_a1_q4, -t386, -c_a1_q4 * t238);
-        let t414 = s_a1_q4 * t238;
-        let t415 = mul_add(0.00000000000000006123233995736766, -(t414 - t387), t412);
-        let t416 = mul_add(0.00000000000000006123233995736766, t412, t414) - t387;
-        let t417 = s_a1_q4 * t399;
-        let t418 = mul_add(c_a1_q4, t405, -t417);
-        let t419 = s_a1_q4 * t418;
-        let t420 = c_a1_q4 * t399;
-        let t421 = mul_add(s_a1_q4, -t407, t420);
-        let t422 = c_a1_q4 * t421;
-        let t423 = mul_add(s_a1_q4, -t403, c_a1_q4 * t401);
-        let t424 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t420 + t406, t401);
-        let t425 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t417 + t408, t403);
-        let t426 = mul_add(0.00000000000000006123233995736766, t402 + t404, t409);
-        let t427 = p.a1_q4_origin_x * t413;
-        let t428 = p.a1_q4_origin_z * t416;
-        let t429 = mul_add(
+        let t304 = p.a1_q4_mass + t278;
+        let t305 = p.a1_q4_origin_x * t304;
+        let t306 = t47 + (t282 + t279);
+        let t307 = mul_add(s_a1_q4, -t280, -c_a1_q4 * t132);
+        let t308 = s_a1_q4 * t132;
+        let t309 = mul_add(0.00000000000000006123233995736766, -(t308 - t281), t306);
+        let t310 = mul_add(0.00000000000000006123233995736766, t306, t308) - t281;
+        let t311 = s_a1_q4 * t293;
+        let t312 = mul_add(c_a1_q4, t299, -t311);
+        let t313 = s_a1_q4 * t312;
+        let t314 = c_a1_q4 * t293;
+        let t315 = mul_add(s_a1_q4, -t301, t314);
+        let t316 = c_a1_q4 * t315;
+        let t317 = mul_add(s_a1_q4, -t297, c_a1_q4 * t295);
+        let t318 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t314 + t300, t295);
+        let t319 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t311 + t302, t297);
+        let t320 = mul_add(0.00000000000000006123233995736766, t296 + t298, t303);
+        let t321 = p.a1_q4_origin_x * t307;
+        let t322 = p.a1_q4_origin_z * t310;
+        let t323 = mul_add(
             2.0,
-            t427 + t428,
-            t410 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t39),
+            t321 + t322,
+            t304 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t39),
         );
-        let t430 = mul_add(
+        let t324 = mul_add(
             p.a1_q4_origin_x,
-            -t415,
-            mul_add(0.00000000000000006123233995736766, t419 + t422, t423),
+            -t309,
+            mul_add(0.00000000000000006123233995736766, t313 + t316, t317),
         );
-        let t431 = mul_add(
+        let t325 = mul_add(
             p.a1_q4_origin_z,
-            -t413,
+            -t307,
             mul_add(
                 p.a1_q4_origin_x,
-                -t416,
+                -t310,
                 mul_add(
                     p.a1_q4_origin_z,
-                    -t411,
-                    mul_add(0.00000000000000006123233995736766, t423, -t419) - t422,
+                    -t305,
+                    mul_add(0.00000000000000006123233995736766, t317, -t313) - t316,
                 ),
             ),
         );
-        let t432 = t413 + t411;
-        let t433 = (p.a1_q3_inertia_xx + t225)
+        let t326 = t307 + t305;
+        let t327 = (p.a1_q3_inertia_xx + t118)
             + (mul_add(
                     2.0,
-                    -t427,
-                    mul_add(p.a1_q4_origin_x, -t411, mul_add(s_a1_q4, -t421, c_a1_q4 * t418)),
+                    -t321,
+                    mul_add(p.a1_q4_origin_x, -t305, mul_add(s_a1_q4, -t315, c_a1_q4 * t312)),
                 )
-                    + t429);
-        let t434 = (mul_add(p.a1_q3_com_y, -t37, p.a1_q3_inertia_yy) + t225)
-            + (mul_add(0.00000000000000006123233995736766, t424 + t425, t426) + t429);
-        let t435 = mul_add(
+                    + t323);
+        let t328 = mul_add(p.a1_q3_com_y, -t37, p.a1_q3_inertia_yy + t118)
+            + (mul_add(0.00000000000000006123233995736766, t318 + t319, t320) + t323);
+        let t329 = mul_add(
             -p.a1_q3_com_z,
             t37,
             mul_add(
                 p.a1_q4_origin_z,
-                -t415,
-                mul_add(0.00000000000000006123233995736766, t426, -t424) - t425,
+                -t309,
+                mul_add(0.00000000000000006123233995736766, t320, -t318) - t319,
             ),
         );
-        let t436 = mul_add(p.a1_q3_com_z, -t38, p.a1_q3_inertia_zz + t225)
+        let t330 = mul_add(p.a1_q3_com_z, -t38, p.a1_q3_inertia_zz + t118)
             + (mul_add(
                     2.0,
-                    -t428,
+                    -t322,
                     mul_add(
-                        t410,
+                        t304,
                         -t39,
                         mul_add(
                             c_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t403, -t417) - t408),
+                            -(mul_add(0.00000000000000006123233995736766, t297, -t311) - t302),
                             mul_add(
                                 s_a1_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t401, -t420) - t406),
+                                -(mul_add(0.00000000000000006123233995736766, t295, -t314) - t300),
                                 0.00000000000000006123233995736766 * (mul_add(
                                         0.00000000000000006123233995736766,
-                                        t409,
-                                        -t402,
+                                        t303,
+                                        -t296,
                                     )
-                                        - t404),
+                                        - t298),
                             ),
                         ),
                     ),
                 )
-                    + t429);
-        let t437 = p.a1_q3_mass + t410;
-        let t438 = p.a1_q3_origin_x * t437;
-        let t439 = t37 + t415;
-        let t440 = t38 + mul_add(p.a1_q4_origin_z, t410, t416);
-        let t441 = mul_add(s_a1_q3, -t439, c_a1_q3 * t432);
-        let t442 = mul_add(c_a1_q3, t439, s_a1_q3 * t432);
-        let t443 = s_a1_q3 * t430;
-        let t444 = mul_add(c_a1_q3, t433, -t443);
-        let t445 = c_a1_q3 * t430;
-        let t446 = mul_add(s_a1_q3, -t434, t445);
-        let t447 = mul_add(2.0 * p.a1_q3_origin_x, t441, p.a1_q3_origin_x * t438);
-        let t448 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t224)
-            + mul_add(s_a1_q3, -t446, c_a1_q3 * t444);
-        let t449 = s_a1_q2 * t448;
-        let t450 = mul_add(
+                    + t323);
+        let t331 = p.a1_q3_mass + t304;
+        let t332 = p.a1_q3_origin_x * t331;
+        let t333 = t37 + t309;
+        let t334 = t38 + mul_add(p.a1_q4_origin_z, t304, t310);
+        let t335 = mul_add(s_a1_q3, -t333, c_a1_q3 * t326);
+        let t336 = mul_add(c_a1_q3, t333, s_a1_q3 * t326);
+        let t337 = s_a1_q3 * t324;
+        let t338 = mul_add(c_a1_q3, t327, -t337);
+        let t339 = c_a1_q3 * t324;
+        let t340 = mul_add(s_a1_q3, -t328, t339);
+        let t341 = mul_add(2.0 * p.a1_q3_origin_x, t335, p.a1_q3_origin_x * t332);
+        let t342 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t117)
+            + mul_add(s_a1_q3, -t340, c_a1_q3 * t338);
+        let t343 = s_a1_q2 * t342;
+        let t344 = mul_add(
             -p.a1_q2_com_y,
             t29,
-            mul_add(p.a1_q3_origin_x, -t442, mul_add(c_a1_q3, t446, s_a1_q3 * t444)),
+            mul_add(p.a1_q3_origin_x, -t336, mul_add(c_a1_q3, t340, s_a1_q3 * t338)),
         );
-        let t451 = mul_add(
+        let t345 = mul_add(
             -p.a1_q2_com_z,
             t29,
-            mul_add(p.a1_q3_origin_x, -t440, mul_add(s_a1_q3, -t435, c_a1_q3 * t431)),
+            mul_add(p.a1_q3_origin_x, -t334, mul_add(s_a1_q3, -t329, c_a1_q3 * t325)),
         );
-        let t452 = s_a1_q2 * t451;
-        let t453 = (mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy) + t224)
+        let t346 = s_a1_q2 * t345;
+        let t347 = mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy + t117)
             + (mul_add(
                     c_a1_q3,
-                    mul_add(c_a1_q3, t434, t443),
-                    s_a1_q3 * mul_add(s_a1_q3, t433, t445),
+                    mul_add(c_a1_q3, t328, t337),
+                    s_a1_q3 * mul_add(s_a1_q3, t327, t339),
                 )
-                    + t447);
-        let t454 = c_a1_q2 * t453;
-        let t455 = mul_add(-p.a1_q2_com_z, t30, mul_add(c_a1_q3, t435, s_a1_q3 * t431));
-        let t456 = c_a1_q2 * t455;
-        let t457 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t224) + (t436 + t447);
-        let t458 = p.a1_q2_mass + t437;
-        let t459 = p.a1_mount_x * t458;
-        let t460 = p.a1_mount_y * t458;
-        let t461 = p.a1_q2_origin_z * t458;
-        let t462 = t29 + (t441 + t438);
-        let t463 = s_a1_q2 * t462;
-        let t464 = t30 + t442;
-        let t465 = c_a1_q2 * t464;
-        let t466 = t31 + t440;
-        let t467 = mul_add(s_a1_q2, -t464, c_a1_q2 * t462);
-        let t468 = mul_add(0.00000000000000006123233995736766, t463 + t465, -t466);
-        let t469 = mul_add(0.00000000000000006123233995736766, t466, t463) + t465;
-        let t470 = s_a1_q2 * t450;
-        let t471 = mul_add(c_a1_q2, t448, -t470);
-        let t472 = s_a1_q2 * t471;
-        let t473 = c_a1_q2 * t450;
-        let t474 = mul_add(s_a1_q2, -t453, t473);
-        let t475 = c_a1_q2 * t474;
-        let t476 = mul_add(s_a1_q2, -t455, c_a1_q2 * t451);
-        let t477 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t473 + t449, -t451);
-        let t478 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t470 + t454, -t455);
-        let t479 = mul_add(0.00000000000000006123233995736766, t452 + t456, -t457);
-        let t480 = mul_add(0.00000000000000006123233995736766, t472 + t475, -t476);
-        let t481 = mul_add(2.0 * p.a1_q2_origin_z, t469, p.a1_q2_origin_z * t461);
-        let t482 = mul_add(s_a1_q2, -t474, c_a1_q2 * t471) + t481;
-        let t483 = mul_add(
+                    + t341);
+        let t348 = c_a1_q2 * t347;
+        let t349 = mul_add(-p.a1_q2_com_z, t30, mul_add(c_a1_q3, t329, s_a1_q3 * t325));
+        let t350 = c_a1_q2 * t349;
+        let t351 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t117) + (t330 + t341);
+        let t352 = p.a1_q2_mass + t331;
+        let t353 = p.a1_mount_x * t352;
+        let t354 = p.a1_mount_y * t352;
+        let t355 = p.a1_q2_origin_z * t352;
+        let t356 = t29 + (t335 + t332);
+        let t357 = s_a1_q2 * t356;
+        let t358 = t30 + t336;
+        let t359 = c_a1_q2 * t358;
+        let t360 = t31 + t334;
+        let t361 = mul_add(s_a1_q2, -t358, c_a1_q2 * t356);
+        let t362 = mul_add(0.00000000000000006123233995736766, t357 + t359, -t360);
+        let t363 = mul_add(0.00000000000000006123233995736766, t360, t357) + t359;
+        let t364 = s_a1_q2 * t344;
+        let t365 = mul_add(c_a1_q2, t342, -t364);
+        let t366 = s_a1_q2 * t365;
+        let t367 = c_a1_q2 * t344;
+        let t368 = mul_add(s_a1_q2, -t347, t367);
+        let t369 = c_a1_q2 * t368;
+        let t370 = mul_add(s_a1_q2, -t349, c_a1_q2 * t345);
+        let t371 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t367 + t343, -t345);
+        let t372 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t364 + t348, -t349);
+        let t373 = mul_add(0.00000000000000006123233995736766, t346 + t350, -t351);
+        let t374 = mul_add(0.00000000000000006123233995736766, t366 + t369, -t370);
+        let t375 = mul_add(2.0 * p.a1_q2_origin_z, t363, p.a1_q2_origin_z * t355);
+        let t376 = mul_add(s_a1_q2, -t368, c_a1_q2 * t365) + t375;
+        let t377 = mul_add(
             p.a1_q2_origin_z,
-            -t467,
-            mul_add(0.00000000000000006123233995736766, t476, t472) + t475,
+            -t361,
+            mul_add(0.00000000000000006123233995736766, t370, t366) + t369,
         );
-        let t484 = mul_add(0.00000000000000006123233995736766, t477 + t478, -t479) + t481;
-        let t485 = mul_add(
+        let t378 = mul_add(0.00000000000000006123233995736766, t371 + t372, -t373) + t375;
+        let t379 = mul_add(
             p.a1_q2_origin_z,
-            -t468,
-            mul_add(0.00000000000000006123233995736766, t479, t477) + t478,
+            -t362,
+            mul_add(0.00000000000000006123233995736766, t373, t371) + t372,
         );
-        let t486 = t469 + t461;
-        let t487 = p.a1_q1_inertia_zz
+        let t380 = t363 + t355;
+        let t381 = p.a1_q1_inertia_zz
             + mul_add(
                 c_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t455, t470) + t454,
+                mul_add(0.00000000000000006123233995736766, t349, t364) + t348,
                 mul_add(
                     s_a1_q2,
-                    mul_add(0.00000000000000006123233995736766, t451, t473) + t449,
+                    mul_add(0.00000000000000006123233995736766, t345, t367) + t343,
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t457,
-                            t452,
+                            t351,
+                            t346,
                         )
-                            + t456),
+                            + t350),
                 ),
             );
-        let t488 = mul_add(s_a1_q1, -t468, c_a1_q1 * t467);
-        let t489 = mul_add(c_a1_q1, t468, s_a1_q1 * t467);
-        let t490 = s_a1_q1 * t480;
-        let t491 = mul_add(c_a1_q1, t482, -t490);
-        let t492 = c_a1_q1 * t480;
-        let t493 = mul_add(s_a1_q1, -t484, t492);
-        let t494 = p.a1_mount_x * t488;
-        let t495 = p.a1_mount_y * t489;
-        let t496 = p.a1_mount_z * t486;
-        let t497 = mul_add(
+        let t382 = mul_add(s_a1_q1, -t362, c_a1_q1 * t361);
+        let t383 = mul_add(c_a1_q1, t362, s_a1_q1 * t361);
+        let t384 = s_a1_q1 * t374;
+        let t385 = mul_add(c_a1_q1, t376, -t384);
+        let t386 = c_a1_q1 * t374;
+        let t387 = mul_add(s_a1_q1, -t378, t386);
+        let t388 = p.a1_mount_x * t382;
+        let t389 = p.a1_mount_y * t383;
+        let t390 = p.a1_mount_z * t380;
+        let t391 = mul_add(
             2.0,
-            t494 + t495 + t496,
-            t458 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t13)),
+            t388 + t389 + t390,
+            t352 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t13)),
         );
-        let t498 = (p.platform_inertia_xx
+        let t392 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t366,
-                        mul_add(p.a2_mount_x, -t331, mul_add(s_a2_q1, -t365, c_a2_q1 * t363)),
+                        -t260,
+                        mul_add(p.a2_mount_x, -t225, mul_add(s_a2_q1, -t259, c_a2_q1 * t257)),
                     )
-                        + t369))
+                        + t263))
             + (mul_add(
                     2.0,
-                    -t494,
-                    mul_add(p.a1_mount_x, -t459, mul_add(s_a1_q1, -t493, c_a1_q1 * t491)),
+                    -t388,
+                    mul_add(p.a1_mount_x, -t353, mul_add(s_a1_q1, -t387, c_a1_q1 * t385)),
                 )
-                    + t497);
-        let t499 = mul_add(
+                    + t391);
+        let t393 = mul_add(
             p.a2_mount_y,
-            -t360,
+            -t254,
             mul_add(
                 p.a2_mount_x,
-                -t361,
-                mul_add(p.a2_mount_y, -t331, mul_add(c_a2_q1, t365, s_a2_q1 * t363)),
+                -t255,
+                mul_add(p.a2_mount_y, -t225, mul_add(c_a2_q1, t259, s_a2_q1 * t257)),
             ),
         )
             + mul_add(
                 p.a1_mount_y,
-                -t488,
+                -t382,
                 mul_add(
                     p.a1_mount_x,
-                    -t489,
-                    mul_add(p.a1_mount_y, -t459, mul_add(c_a1_q1, t493, s_a1_q1 * t491)),
+                    -t383,
+                    mul_add(p.a1_mount_y, -t353, mul_add(c_a1_q1, t387, s_a1_q1 * t385)),
                 ),
             );
-        let t500 = mul_add(
+        let t394 = mul_add(
             p.a2_mount_z,
-            -t360,
+            -t254,
             mul_add(
                 p.a2_mount_x,
-                -t358,
-                mul_add(p.a2_mount_z, -t331, mul_add(s_a2_q1, -t357, c_a2_q1 * t355)),
+                -t252,
+                mul_add(p.a2_mount_z, -t225, mul_add(s_a2_q1, -t251, c_a2_q1 * t249)),
             ),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t488,
+                -t382,
                 mul_add(
                     p.a1_mount_x,
-                    -t486,
-                    mul_add(p.a1_mount_z, -t459, mul_add(s_a1_q1, -t485, c_a1_q1 * t483)),
+                    -t380,
+                    mul_add(p.a1_mount_z, -t353, mul_add(s_a1_q1, -t379, c_a1_q1 * t377)),
                 ),
             );
-        let t501 = (p.platform_inertia_yy
+        let t395 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t367,
+                        -t261,
                         mul_add(
                             p.a2_mount_y,
-                            -t332,
+                            -t226,
                             mul_add(
                                 c_a2_q1,
-                                mul_add(c_a2_q1, t356, t362),
-                                s_a2_q1 * mul_add(s_a2_q1, t354, t364),
+                                mul_add(c_a2_q1, t250, t256),
+                                s_a2_q1 * mul_add(s_a2_q1, t248, t258),
                             ),
                         ),
                     )
-                        + t369))
+                        + t263))
             + (mul_add(
                     2.0,
-                    -t495,
+                    -t389,
                     mul_add(
                         p.a1_mount_y,
-                        -t460,
+                        -t354,
                         mul_add(
                             c_a1_q1,
-                            mul_add(c_a1_q1, t484, t490),
-                            s_a1_q1 * mul_add(s_a1_q1, t482, t492),
+                            mul_add(c_a1_q1, t378, t384),
+                            s_a1_q1 * mul_add(s_a1_q1, t376, t386),
                         ),
                     ),
                 )
-                    + t497);
-        let t502 = mul_add(
+                    + t391);
+        let t396 = mul_add(
             p.a2_mount_z,
-            -t361,
+            -t255,
             mul_add(
                 p.a2_mount_y,
-                -t358,
-                mul_add(p.a2_mount_z, -t332, mul_add(c_a2_q1, t357, s_a2_q1 * t355)),
+                -t252,
+                mul_add(p.a2_mount_z, -t226, mul_add(c_a2_q1, t251, s_a2_q1 * t249)),
             ),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t489,
+                -t383,
                 mul_add(
                     p.a1_mount_y,
-                    -t486,
-                    mul_add(p.a1_mount_z, -t460, mul_add(c_a1_q1, t485, s_a1_q1 * t483)),
+                    -t380,
+                    mul_add(p.a1_mount_z, -t354, mul_add(c_a1_q1, t379, s_a1_q1 * t377)),
                 ),
             );
-        let t503 = (p.platform_inertia_zz + (mul_add(2.0, -t368, mul_add(t330, -t63, t359)) + t369))
-            + (mul_add(2.0, -t496, mul_add(t458, -t13, t487)) + t497);
-        let t504 = (t360 + t331) + (t488 + t459);
-        let t505 = (t361 + t332) + (t489 + t460);
-        let t506 = mul_add(p.a2_mount_z, t330, t358) + mul_add(p.a1_mount_z, t458, t486);
-        let t507 = mul_add(s_pitch, t506, c_pitch * t504);
-        let t508 = mul_add(s_pitch, -t504, c_pitch * t506);
-        let t509 = s_pitch * t500;
-        let t510 = mul_add(c_pitch, t498, t509);
-        let t511 = mul_add(s_pitch, t502, c_pitch * t499);
-        let t512 = c_pitch * t500;
-        let t513 = mul_add(s_pitch, t503, t512);
-        let t514 = mul_add(s_pitch, -t499, c_pitch * t502);
-        let t515 = mul_add(s_pitch, t513, c_pitch * t510);
-        let t516 = mul_add(s_pitch, -t510, c_pitch * t513);
-        let t517 = mul_add(
+        let t397 = (p.platform_inertia_zz + (mul_add(2.0, -t262, mul_add(t224, -t63, t253)) + t263))
+            + (mul_add(2.0, -t390, mul_add(t352, -t13, t381)) + t391);
+        let t398 = (t254 + t225) + (t382 + t353);
+        let t399 = (t255 + t226) + (t383 + t354);
+        let t400 = mul_add(p.a2_mount_z, t224, t252) + mul_add(p.a1_mount_z, t352, t380);
+        let t401 = mul_add(s_pitch, t400, c_pitch * t398);
+        let t402 = mul_add(s_pitch, -t398, c_pitch * t400);
+        let t403 = s_pitch * t394;
+        let t404 = mul_add(c_pitch, t392, t403);
+        let t405 = mul_add(s_pitch, t396, c_pitch * t393);
+        let t406 = c_pitch * t394;
+        let t407 = mul_add(s_pitch, t397, t406);
+        let t408 = mul_add(s_pitch, -t393, c_pitch * t396);
+        let t409 = mul_add(s_pitch, t407, c_pitch * t404);
+        let t410 = mul_add(s_pitch, -t404, c_pitch * t407);
+        let t411 = mul_add(
             s_pitch,
-            -mul_add(s_pitch, -t498, t512),
-            c_pitch * mul_add(c_pitch, t503, -t509),
+            -mul_add(s_pitch, -t392, t406),
+            c_pitch * mul_add(c_pitch, t397, -t403),
         );
-        let t518 = mul_add(s_roll, -t508, c_roll * t505);
-        let t519 = s_roll * t505;
-        let t520 = mul_add(c_roll, t508, t519);
-        let t521 = c_yaw * t520;
-        let t522 = s_yaw * t520;
-        let t523 = s_roll * t514;
-        let t524 = c_roll * t514;
-        let t525 = mul_add(c_roll, t516, s_roll * t511);
-        let t526 = s_roll * t501;
-        let t527 = mul_add(
+        let t412 = mul_add(s_roll, -t402, c_roll * t399);
+        let t413 = s_roll * t399;
+        let t414 = mul_add(c_roll, t402, t413);
+        let t415 = c_yaw * t414;
+        let t416 = s_yaw * t414;
+        let t417 = s_roll * t408;
+        let t418 = c_roll * t408;
+        let t419 = mul_add(c_roll, t410, s_roll * t405);
+        let t420 = s_roll * t395;
+        let t421 = mul_add(
             c_roll,
-            mul_add(s_roll, -t517, t524),
-            s_roll * mul_add(c_roll, t501, -t523),
+            mul_add(s_roll, -t411, t418),
+            s_roll * mul_add(c_roll, t395, -t417),
         );
-        let t528 = c_yaw * t507;
-        let t529 = mul_add(s_yaw, -t518, t528);
-        let t530 = s_yaw * t507;
-        let t531 = mul_add(c_yaw, t518, t530);
-        let t532 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
-        let t533 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
-        let t534 = x + t532;
-        let t535 = y + t533;
-        let t536 = t534 + t20;
-        let t537 = t535 + t21;
-        let t538 = t536 + t151;
-        let t539 = t537 + t204;
-        let t540 = mul_add(p.a1_q4_origin_z, t145, p.a1_q4_origin_x * t157);
-        let t541 = mul_add(p.a1_q4_origin_z, t198, p.a1_q4_origin_x * t210);
-        let t542 = t538 + t540;
-        let t543 = t539 + t541;
-        let t544 = t542 + t155;
-        let t545 = t543 + t208;
-        let t546 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
-        let t547 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
-        let t548 = x + t546;
-        let t549 = y + t547;
-        let t550 = t548 + t70;
-        let t551 = t549 + t71;
-        let t552 = t550 + t125;
-        let t553 = t551 + t178;
-        let t554 = mul_add(p.a2_q4_origin_z, t119, p.a2_q4_origin_x * t131);
-        let t555 = mul_add(p.a2_q4_origin_z, t172, p.a2_q4_origin_x * t184);
-        let t556 = t552 + t554;
-        let t557 = t553 + t555;
-        let t558 = t556 + t129;
-        let t559 = t557 + t182;
+        let t422 = c_yaw * t401;
+        let t423 = mul_add(s_yaw, -t412, t422);
+        let t424 = s_yaw * t401;
+        let t425 = mul_add(c_yaw, t412, t424);
+        let t426 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+        let t427 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+        let t428 = x + t426;
+        let t429 = y + t427;
+        let t430 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+        let t431 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+        let t432 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+        let t433 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+        let t434 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q2,
+            t431,
+            mul_add(t10, s_a1_q2, c_a1_q2 * t430),
+        );
+        let t435 = p.a1_q3_origin_x * t434;
+        let t436 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q2,
+            t431,
+            mul_add(s_a1_q2, -t430, t10 * c_a1_q2),
+        );
+        let t437 = 0.00000000000000006123233995736766 * t10;
+        let t438 = t437 - t431;
+        let t439 = a1_q2_dot * t438;
+        let t440 = a1_q3_dot * t438;
+        let t441 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q2,
+            t433,
+            mul_add(t12, s_a1_q2, c_a1_q2 * t432),
+        );
+        let t442 = p.a1_q3_origin_x * t441;
+        let t443 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q2,
+            t433,
+            mul_add(s_a1_q2, -t432, t12 * c_a1_q2),
+        );
+        let t444 = 0.00000000000000006123233995736766 * t12;
+        let t445 = t444 - t433;
+        let t446 = a1_q2_dot * t445;
+        let t447 = a1_q3_dot * t445;
+        let t448 = t428 + t20;
+        let t449 = t429 + t21;
+        let t450 = mul_add(s_a1_q3, t436, c_a1_q3 * t434);
+        let t451 = mul_add(s_a1_q3, -t434, c_a1_q3 * t436);
+        let t452 = mul_add(s_a1_q3, t443, c_a1_q3 * t441);
+        let t453 = mul_add(s_a1_q3, -t441, c_a1_q3 * t443);
+        let t454 = t448 + t435;
+        let t455 = t449 + t442;
+        let t456 = mul_add(
+            s_a1_q4,
+            -t438,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t451, c_a1_q4 * t450),
+        );
+        let t457 = mul_add(
+            c_a1_q4,
+            -t438,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t451, -s_a1_q4 * t450),
+        );
+        let t458 = mul_add(0.00000000000000006123233995736766, t438, t451);
+        let t459 = p.a1_q4_com_z * t458;
+        let t460 = p.a1_q5_origin_z * t458;
+        let t461 = a1_q4_dot * t458;
+        let t462 = mul_add(
+            s_a1_q4,
+            -t445,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t453, c_a1_q4 * t452),
+        );
+        let t463 = mul_add(
+            c_a1_q4,
+            -t445,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t453, -s_a1_q4 * t452),
+        );
+        let t464 = mul_add(0.00000000000000006123233995736766, t445, t453);
+        let t465 = p.a1_q4_com_z * t464;
+        let t466 = p.a1_q5_origin_z * t464;
+        let t467 = a1_q4_dot * t464;
+        let t468 = mul_add(p.a1_q4_origin_z, t438, p.a1_q4_origin_x * t450);
+        let t469 = mul_add(p.a1_q4_origin_z, t445, p.a1_q4_origin_x * t452);
+        let t470 = t454 + t468;
+        let t471 = t455 + t469;
+        let t472 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q5,
+            t457,
+            mul_add(s_a1_q5, t458, c_a1_q5 * t456),
+        );
+        let t473 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t457,
+            mul_add(s_a1_q5, -t456, c_a1_q5 * t458),
+        );
+        let t474 = mul_add(0.00000000000000006123233995736766, t458, -t457);
+        let t475 = a1_q5_dot * t474;
+        let t476 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q5,
+            t463,
+            mul_add(s_a1_q5, t464, c_a1_q5 * t462),
+        );
+        let t477 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t463,
+            mul_add(s_a1_q5, -t462, c_a1_q5 * t464),
+        );
+        let t478 = mul_add(0.00000000000000006123233995736766, t464, -t463);
+        let t479 = a1_q5_dot * t478;
+        let t480 = t470 + t460;
+        let t481 = t471 + t466;
+        let t482 = mul_add(
+            s_a1_q6,
+            -t474,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t473, c_a1_q6 * t472),
+        );
+        let t483 = mul_add(
+            c_a1_q6,
+            -t474,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t473, -s_a1_q6 * t472),
+        );
+        let t484 = mul_add(0.00000000000000006123233995736766, t474, t473);
+        momentum_jacobian[0][11] = t130 * t484;
+        let t485 = p.a1_q6_com_z * t484;
+        let t486 = p.object_com_z * t484;
+        let t487 = a1_q6_dot * t484;
+        let t488 = mul_add(
+            s_a1_q6,
+            -t478,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t477, c_a1_q6 * t476),
+        );
+        let t489 = mul_add(
+            c_a1_q6,
+            -t478,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t477, -s_a1_q6 * t476),
+        );
+        let t490 = mul_add(0.00000000000000006123233995736766, t478, t477);
+        momentum_jacobian[1][11] = t130 * t490;
+        let t491 = p.a1_q6_com_z * t490;
+        let t492 = p.object_com_z * t490;
+        let t493 = a1_q6_dot * t490;
+        let t494 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+        let t495 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+        let t496 = x + t494;
+        let t497 = y + t495;
+        let t498 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+        let t499 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+        let t500 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+        let t501 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+        let t502 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q2,
+            t499,
+            mul_add(t10, s_a2_q2, c_a2_q2 * t498),
+        );
+        let t503 = p.a2_q3_origin_x * t502;
+        let t504 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q2,
+            t499,
+            mul_add(s_a2_q2, -t498, t10 * c_a2_q2),
+        );
+        let t505 = t437 - t499;
+        let t506 = a2_q2_dot * t505;
+        let t507 = a2_q3_dot * t505;
+        let t508 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q2,
+            t501,
+            mul_add(t12, s_a2_q2, c_a2_q2 * t500),
+        );
+        let t509 = p.a2_q3_origin_x * t508;
+        let t510 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q2,
+            t501,
+            mul_add(s_a2_q2, -t500, t12 * c_a2_q2),
+        );
+        let t511 = t444 - t501;
+        let t512 = a2_q2_dot * t511;
+        let t513 = a2_q3_dot * t511;
+        let t514 = t496 + t70;
+        let t515 = t497 + t71;
+        let t516 = mul_add(s_a2_q3, t504, c_a2_q3 * t502);
+        let t517 = mul_add(s_a2_q3, -t502, c_a2_q3 * t504);
+        let t518 = mul_add(s_a2_q3, t510, c_a2_q3 * t508);
+        let t519 = mul_add(s_a2_q3, -t508, c_a2_q3 * t510);
+        let t520 = t514 + t503;
+        let t521 = t515 + t509;
+        let t522 = mul_add(
+            s_a2_q4,
+            -t505,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t517, c_a2_q4 * t516),
+        );
+        let t523 = mul_add(
+            c_a2_q4,
+            -t505,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t517, -s_a2_q4 * t516),
+        );
+        let t524 = mul_add(0.00000000000000006123233995736766, t505, t517);
+        let t525 = p.a2_q4_com_z * t524;
+        let t526 = p.a2_q5_origin_z * t524;
+        let t527 = a2_q4_dot * t524;
+        let t528 = mul_add(
+            s_a2_q4,
+            -t511,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t519, c_a2_q4 * t518),
+        );
+        let t529 = mul_add(
+            c_a2_q4,
+            -t511,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t519, -s_a2_q4 * t518),
+        );
+        let t530 = mul_add(0.00000000000000006123233995736766, t511, t519);
+        let t531 = p.a2_q4_com_z * t530;
+        let t532 = p.a2_q5_origin_z * t530;
+        let t533 = a2_q4_dot * t530;
+        let t534 = mul_add(p.a2_q4_origin_z, t505, p.a2_q4_origin_x * t516);
+        let t535 = mul_add(p.a2_q4_origin_z, t511, p.a2_q4_origin_x * t518);
+        let t536 = t520 + t534;
+        let t537 = t521 + t535;
+        let t538 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q5,
+            t523,
+            mul_add(s_a2_q5, t524, c_a2_q5 * t522),
+        );
+        let t539 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t523,
+            mul_add(s_a2_q5, -t522, c_a2_q5 * t524),
+        );
+        let t540 = mul_add(0.00000000000000006123233995736766, t524, -t523);
+        let t541 = a2_q5_dot * t540;
+        let t542 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q5,
+            t529,
+            mul_add(s_a2_q5, t530, c_a2_q5 * t528),
+        );
+        let t543 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t529,
+            mul_add(s_a2_q5, -t528, c_a2_q5 * t530),
+        );
+        let t544 = mul_add(0.00000000000000006123233995736766, t530, -t529);
+        let t545 = a2_q5_dot * t544;
+        let t546 = t536 + t526;
+        let t547 = t537 + t532;
+        let t548 = mul_add(
+            s_a2_q6,
+            -t540,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t539, c_a2_q6 * t538),
+        );
+        let t549 = mul_add(
+            c_a2_q6,
+            -t540,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t539, -s_a2_q6 * t538),
+        );
+        let t550 = mul_add(0.00000000000000006123233995736766, t540, t539);
+        let t551 = p.a2_q6_com_z * t550;
+        let t552 = a2_q6_dot * t550;
+        let t553 = p.a2_q6_inertia_zz * t550;
+        let t554 = mul_add(
+            s_a2_q6,
+            -t544,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t543, c_a2_q6 * t542),
+        );
+        let t555 = mul_add(
+            c_a2_q6,
+            -t544,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t543, -s_a2_q6 * t542),
+        );
+        let t556 = mul_add(0.00000000000000006123233995736766, t544, t543);
+        let t557 = p.a2_q6_com_z * t556;
+        let t558 = a2_q6_dot * t556;
+        let t559 = p.a2_q6_inertia_zz * t556;
         let t560 = pitch_dot * t2;
         let t561 = pitch_dot * t3;
         let t562 = mul_add(t561, t1, t560 * t0);
@@ -5109,9 +5109,9 @@ pub fn centroidal_angular_momentum(
         let t565 = mul_add(s_roll, pitch_dot, yaw_dot);
         let t566 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t560, t5 * t6));
         let t567 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t561, -t4 * t6));
-        let t568 = mul_add(t533, -t565, t14 * t564);
-        let t569 = mul_add(t14, -t563, t532 * t565);
-        let t570 = mul_add(t532, -t564, t533 * t563);
+        let t568 = mul_add(t427, -t565, t14 * t564);
+        let t569 = mul_add(t14, -t563, t426 * t565);
+        let t570 = mul_add(t426, -t564, t427 * t563);
         let t571 = a1_q1_dot * t7;
         let t572 = t563 + t16;
         let t573 = t564 + t17;
@@ -5122,63 +5122,63 @@ pub fn centroidal_angular_momentum(
         let t578 = mul_add(t574, -t21, t27 * t573);
         let t579 = mul_add(t27, -t572, t574 * t20);
         let t580 = mul_add(t573, -t20, t572 * t21);
-        let t581 = (mul_add(t533, -t562, t14 * t567) + mul_add(t565, -t569, t564 * t570))
+        let t581 = (mul_add(t427, -t562, t14 * t567) + mul_add(t565, -t569, t564 * t570))
             + (mul_add(t577, -t21, t27 * t576) + mul_add(t574, -t579, t573 * t580));
-        let t582 = (mul_add(t14, -t566, t532 * t562) + mul_add(t563, -t570, t565 * t568))
+        let t582 = (mul_add(t14, -t566, t426 * t562) + mul_add(t563, -t570, t565 * t568))
             + (mul_add(t27, -t575, t577 * t20) + mul_add(t572, -t580, t574 * t578));
-        let t583 = (mul_add(t532, -t567, t533 * t566) + mul_add(t564, -t568, t563 * t569))
+        let t583 = (mul_add(t426, -t567, t427 * t566) + mul_add(t564, -t568, t563 * t569))
             + (mul_add(t576, -t20, t575 * t21) + mul_add(t573, -t578, t572 * t579));
-        let t584 = t572 + t146;
-        let t585 = t573 + t199;
+        let t584 = t572 + t439;
+        let t585 = t573 + t446;
         let t586 = t574 + t26;
-        let t587 = t575 + mul_add(t574, -t199, t573 * t26);
-        let t588 = t576 + mul_add(t572, -t26, t574 * t146);
-        let t589 = t577 + mul_add(t573, -t146, t572 * t199);
-        let t590 = mul_add(t586, -t204, t585 * t33);
-        let t591 = mul_add(t584, -t33, t586 * t151);
-        let t592 = mul_add(t585, -t151, t584 * t204);
-        let t593 = t581 + (mul_add(t589, -t204, t588 * t33) + mul_add(t586, -t591, t585 * t592));
-        let t594 = t582 + (mul_add(t587, -t33, t589 * t151) + mul_add(t584, -t592, t586 * t590));
-        let t595 = t583 + (mul_add(t588, -t151, t587 * t204) + mul_add(t585, -t590, t584 * t591));
-        let t596 = t584 + t147;
-        let t597 = t585 + t200;
+        let t587 = t575 + mul_add(t574, -t446, t573 * t26);
+        let t588 = t576 + mul_add(t572, -t26, t574 * t439);
+        let t589 = t577 + mul_add(t573, -t439, t572 * t446);
+        let t590 = mul_add(t586, -t442, t585 * t33);
+        let t591 = mul_add(t584, -t33, t586 * t435);
+        let t592 = mul_add(t585, -t435, t584 * t442);
+        let t593 = t581 + (mul_add(t589, -t442, t588 * t33) + mul_add(t586, -t591, t585 * t592));
+        let t594 = t582 + (mul_add(t587, -t33, t589 * t435) + mul_add(t584, -t592, t586 * t590));
+        let t595 = t583 + (mul_add(t588, -t435, t587 * t442) + mul_add(t585, -t590, t584 * t591));
+        let t596 = t584 + t440;
+        let t597 = t585 + t447;
         let t598 = t586 + t32;
-        let t599 = t587 + mul_add(t586, -t200, t585 * t32);
-        let t600 = t588 + mul_add(t584, -t32, t586 * t147);
-        let t601 = t589 + mul_add(t585, -t147, t584 * t200);
-        let t602 = mul_add(t541, -t598, t44 * t597);
-        let t603 = mul_add(t44, -t596, t540 * t598);
-        let t604 = mul_add(t540, -t597, t541 * t596);
-        let t605 = t593 + (mul_add(t541, -t601, t44 * t600) + mul_add(t598, -t603, t597 * t604));
-        let t606 = t594 + (mul_add(t44, -t599, t540 * t601) + mul_add(t596, -t604, t598 * t602));
-        let t607 = t595 + (mul_add(t540, -t600, t541 * t599) + mul_add(t597, -t602, t596 * t603));
-        let t608 = t596 + t156;
-        let t609 = t597 + t209;
+        let t599 = t587 + mul_add(t586, -t447, t585 * t32);
+        let t600 = t588 + mul_add(t584, -t32, t586 * t440);
+        let t601 = t589 + mul_add(t585, -t440, t584 * t447);
+        let t602 = mul_add(t469, -t598, t44 * t597);
+        let t603 = mul_add(t44, -t596, t468 * t598);
+        let t604 = mul_add(t468, -t597, t469 * t596);
+        let t605 = t593 + (mul_add(t469, -t601, t44 * t600) + mul_add(t598, -t603, t597 * t604));
+        let t606 = t594 + (mul_add(t44, -t599, t468 * t601) + mul_add(t596, -t604, t598 * t602));
+        let t607 = t595 + (mul_add(t468, -t600, t469 * t599) + mul_add(t597, -t602, t596 * t603));
+        let t608 = t596 + t461;
+        let t609 = t597 + t467;
         let t610 = t598 + t43;
-        let t611 = t599 + mul_add(t598, -t209, t597 * t43);
-        let t612 = t600 + mul_add(t596, -t43, t598 * t156);
-        let t613 = t601 + mul_add(t597, -t156, t596 * t209);
-        let t614 = mul_add(t610, -t208, t609 * t48);
-        let t615 = mul_add(t608, -t48, t610 * t155);
-        let t616 = mul_add(t609, -t155, t608 * t208);
-        let t617 = t605 + (mul_add(t613, -t208, t612 * t48) + mul_add(t610, -t615, t609 * t616));
-        let t618 = t606 + (mul_add(t611, -t48, t613 * t155) + mul_add(t608, -t616, t610 * t614));
-        let t619 = t607 + (mul_add(t612, -t155, t611 * t208) + mul_add(t609, -t614, t608 * t615));
-        let t620 = t608 + t160;
-        let t621 = t609 + t213;
+        let t611 = t599 + mul_add(t598, -t467, t597 * t43);
+        let t612 = t600 + mul_add(t596, -t43, t598 * t461);
+        let t613 = t601 + mul_add(t597, -t461, t596 * t467);
+        let t614 = mul_add(t610, -t466, t609 * t48);
+        let t615 = mul_add(t608, -t48, t610 * t460);
+        let t616 = mul_add(t609, -t460, t608 * t466);
+        let t617 = t605 + (mul_add(t613, -t466, t612 * t48) + mul_add(t610, -t615, t609 * t616));
+        let t618 = t606 + (mul_add(t611, -t48, t613 * t460) + mul_add(t608, -t616, t610 * t614));
+        let t619 = t607 + (mul_add(t612, -t460, t611 * t466) + mul_add(t609, -t614, t608 * t615));
+        let t620 = t608 + t475;
+        let t621 = t609 + t479;
         let t622 = t610 + t52;
-        let t623 = t611 + mul_add(t610, -t213, t609 * t52);
-        let t624 = t612 + mul_add(t608, -t52, t610 * t160);
-        let t625 = t613 + mul_add(t609, -t160, t608 * t213);
-        let t626 = t620 + t166;
-        let t627 = t621 + t219;
+        let t623 = t611 + mul_add(t610, -t479, t609 * t52);
+        let t624 = t612 + mul_add(t608, -t52, t610 * t475);
+        let t625 = t613 + mul_add(t609, -t475, t608 * t479);
+        let t626 = t620 + t487;
+        let t627 = t621 + t493;
         let t628 = t622 + t60;
-        let t629 = t623 + mul_add(t622, -t219, t621 * t60);
-        let t630 = t624 + mul_add(t620, -t60, t622 * t166);
-        let t631 = t625 + mul_add(t621, -t166, t620 * t219);
-        let t632 = mul_add(t547, -t565, t64 * t564);
-        let t633 = mul_add(t64, -t563, t546 * t565);
-        let t634 = mul_add(t546, -t564, t547 * t563);
+        let t629 = t623 + mul_add(t622, -t493, t621 * t60);
+        let t630 = t624 + mul_add(t620, -t60, t622 * t487);
+        let t631 = t625 + mul_add(t621, -t487, t620 * t493);
+        let t632 = mul_add(t495, -t565, t64 * t564);
+        let t633 = mul_add(t64, -t563, t494 * t565);
+        let t634 = mul_add(t494, -t564, t495 * t563);
         let t635 = a2_q1_dot * t7;
         let t636 = t563 + t66;
         let t637 = t564 + t67;
@@ -5189,65 +5189,65 @@ pub fn centroidal_angular_momentum(
         let t642 = mul_add(t638, -t71, t76 * t637);
         let t643 = mul_add(t76, -t636, t638 * t70);
         let t644 = mul_add(t637, -t70, t636 * t71);
-        let t645 = (mul_add(t547, -t562, t64 * t567) + mul_add(t565, -t633, t564 * t634))
+        let t645 = (mul_add(t495, -t562, t64 * t567) + mul_add(t565, -t633, t564 * t634))
             + (mul_add(t641, -t71, t76 * t640) + mul_add(t638, -t643, t637 * t644));
-        let t646 = (mul_add(t64, -t566, t546 * t562) + mul_add(t563, -t634, t565 * t632))
+        let t646 = (mul_add(t64, -t566, t494 * t562) + mul_add(t563, -t634, t565 * t632))
             + (mul_add(t76, -t639, t641 * t70) + mul_add(t636, -t644, t638 * t642));
-        let t647 = (mul_add(t546, -t567, t547 * t566) + mul_add(t564, -t632, t563 * t633))
+        let t647 = (mul_add(t494, -t567, t495 * t566) + mul_add(t564, -t632, t563 * t633))
             + (mul_add(t640, -t70, t639 * t71) + mul_add(t637, -t642, t636 * t643));
-        let t648 = t636 + t120;
-        let t649 = t637 + t173;
+        let t648 = t636 + t506;
+        let t649 = t637 + t512;
         let t650 = t638 + t75;
-        let t651 = t639 + mul_add(t638, -t173, t637 * t75);
-        let t652 = t640 + mul_add(t636, -t75, t638 * t120);
-        let t653 = t641 + mul_add(t637, -t120, t636 * t173);
-        let t654 = mul_add(t650, -t178, t649 * t82);
-        let t655 = mul_add(t648, -t82, t650 * t125);
-        let t656 = mul_add(t649, -t125, t648 * t178);
-        let t657 = t645 + (mul_add(t653, -t178, t652 * t82) + mul_add(t650, -t655, t649 * t656));
-        let t658 = t646 + (mul_add(t651, -t82, t653 * t125) + mul_add(t648, -t656, t650 * t654));
-        let t659 = t647 + (mul_add(t652, -t125, t651 * t178) + mul_add(t649, -t654, t648 * t655));
-        let t660 = t648 + t121;
-        let t661 = t649 + t174;
+        let t651 = t639 + mul_add(t638, -t512, t637 * t75);
+        let t652 = t640 + mul_add(t636, -t75, t638 * t506);
+        let t653 = t641 + mul_add(t637, -t506, t636 * t512);
+        let t654 = mul_add(t650, -t509, t649 * t82);
+        let t655 = mul_add(t648, -t82, t650 * t503);
+        let t656 = mul_add(t649, -t503, t648 * t509);
+        let t657 = t645 + (mul_add(t653, -t509, t652 * t82) + mul_add(t650, -t655, t649 * t656));
+        let t658 = t646 + (mul_add(t651, -t82, t653 * t503) + mul_add(t648, -t656, t650 * t654));
+        let t659 = t647 + (mul_add(t652, -t503, t651 * t509) + mul_add(t649, -t654, t648 * t655));
+        let t660 = t648 + t507;
+        let t661 = t649 + t513;
         let t662 = t650 + t81;
-        let t663 = t651 + mul_add(t650, -t174, t649 * t81);
-        let t664 = t652 + mul_add(t648, -t81, t650 * t121);
-        let t665 = t653 + mul_add(t649, -t121, t648 * t174);
-        let t666 = mul_add(t555, -t662, t93 * t661);
-        let t667 = mul_add(t93, -t660, t554 * t662);
-        let t668 = mul_add(t554, -t661, t555 * t660);
-        let t669 = t657 + (mul_add(t555, -t665, t93 * t664) + mul_add(t662, -t667, t661 * t668));
-        let t670 = t658 + (mul_add(t93, -t663, t554 * t665) + mul_add(t660, -t668, t662 * t666));
-        let t671 = t659 + (mul_add(t554, -t664, t555 * t663) + mul_add(t661, -t666, t660 * t667));
-        let t672 = t660 + t130;
-        let t673 = t661 + t183;
+        let t663 = t651 + mul_add(t650, -t513, t649 * t81);
+        let t664 = t652 + mul_add(t648, -t81, t650 * t507);
+        let t665 = t653 + mul_add(t649, -t507, t648 * t513);
+        let t666 = mul_add(t535, -t662, t93 * t661);
+        let t667 = mul_add(t93, -t660, t534 * t662);
+        let t668 = mul_add(t534, -t661, t535 * t660);
+        let t669 = t657 + (mul_add(t535, -t665, t93 * t664) + mul_add(t662, -t667, t661 * t668));
+        let t670 = t658 + (mul_add(t93, -t663, t534 * t665) + mul_add(t660, -t668, t662 * t666));
+        let t671 = t659 + (mul_add(t534, -t664, t535 * t663) + mul_add(t661, -t666, t660 * t667));
+        let t672 = t660 + t527;
+        let t673 = t661 + t533;
         let t674 = t662 + t92;
-        let t675 = t663 + mul_add(t662, -t183, t661 * t92);
-        let t676 = t664 + mul_add(t660, -t92, t662 * t130);
-        let t677 = t665 + mul_add(t661, -t130, t660 * t183);
-        let t678 = mul_add(t674, -t182, t673 * t97);
-        let t679 = mul_add(t672, -t97, t674 * t129);
-        let t680 = mul_add(t673, -t129, t672 * t182);
-        let t681 = t669 + (mul_add(t677, -t182, t676 * t97) + mul_add(t674, -t679, t673 * t680));
-        let t682 = t670 + (mul_add(t675, -t97, t677 * t129) + mul_add(t672, -t680, t674 * t678));
-        let t683 = t671 + (mul_add(t676, -t129, t675 * t182) + mul_add(t673, -t678, t672 * t679));
-        let t684 = t672 + t136;
-        let t685 = t673 + t189;
+        let t675 = t663 + mul_add(t662, -t533, t661 * t92);
+        let t676 = t664 + mul_add(t660, -t92, t662 * t527);
+        let t677 = t665 + mul_add(t661, -t527, t660 * t533);
+        let t678 = mul_add(t674, -t532, t673 * t97);
+        let t679 = mul_add(t672, -t97, t674 * t526);
+        let t680 = mul_add(t673, -t526, t672 * t532);
+        let t681 = t669 + (mul_add(t677, -t532, t676 * t97) + mul_add(t674, -t679, t673 * t680));
+        let t682 = t670 + (mul_add(t675, -t97, t677 * t526) + mul_add(t672, -t680, t674 * t678));
+        let t683 = t671 + (mul_add(t676, -t526, t675 * t532) + mul_add(t673, -t678, t672 * t679));
+        let t684 = t672 + t541;
+        let t685 = t673 + t545;
         let t686 = t674 + t101;
-        let t687 = t675 + mul_add(t674, -t189, t673 * t101);
-        let t688 = t676 + mul_add(t672, -t101, t674 * t136);
-        let t689 = t677 + mul_add(t673, -t136, t672 * t189);
-        let t690 = t684 + t139;
-        let t691 = t685 + t192;
+        let t687 = t675 + mul_add(t674, -t545, t673 * t101);
+        let t688 = t676 + mul_add(t672, -t101, t674 * t541);
+        let t689 = t677 + mul_add(t673, -t541, t672 * t545);
+        let t690 = t684 + t552;
+        let t691 = t685 + t558;
         let t692 = t686 + t109;
-        let t693 = t687 + mul_add(t686, -t192, t685 * t109);
-        let t694 = t688 + mul_add(t684, -t109, t686 * t139);
-        let t695 = t689 + mul_add(t685, -t139, t684 * t192);
-        let t696 = mul_add(p.a1_q2_com_z, t145, mul_add(p.a1_q2_com_y, t149, p.a1_q2_com_x * t150));
-        let t697 = mul_add(p.a1_q2_com_z, t198, mul_add(p.a1_q2_com_y, t202, p.a1_q2_com_x * t203));
+        let t693 = t687 + mul_add(t686, -t558, t685 * t109);
+        let t694 = t688 + mul_add(t684, -t109, t686 * t552);
+        let t695 = t689 + mul_add(t685, -t552, t684 * t558);
+        let t696 = mul_add(p.a1_q2_com_z, t438, mul_add(p.a1_q2_com_y, t436, p.a1_q2_com_x * t434));
+        let t697 = mul_add(p.a1_q2_com_z, t445, mul_add(p.a1_q2_com_y, t443, p.a1_q2_com_x * t441));
         let t698 = mul_add(t25, p.a1_q2_com_z, mul_add(t23, p.a1_q2_com_y, t22 * p.a1_q2_com_x));
-        let t699 = t536 + t696;
-        let t700 = t537 + t697;
+        let t699 = t448 + t696;
+        let t700 = t449 + t697;
         let t701 = t28 + t698;
         let t702 = mul_add(t586, -t697, t585 * t698);
         let t703 = mul_add(t584, -t698, t586 * t696);
@@ -5255,11 +5255,11 @@ pub fn centroidal_angular_momentum(
         let t705 = t581 + (mul_add(t589, -t697, t588 * t698) + mul_add(t586, -t703, t585 * t704));
         let t706 = t582 + (mul_add(t587, -t698, t589 * t696) + mul_add(t584, -t704, t586 * t702));
         let t707 = t583 + (mul_add(t588, -t696, t587 * t697) + mul_add(t585, -t702, t584 * t703));
-        let t708 = mul_add(p.a1_q3_com_z, t145, p.a1_q3_com_y * t152);
-        let t709 = mul_add(p.a1_q3_com_z, t198, p.a1_q3_com_y * t205);
+        let t708 = mul_add(p.a1_q3_com_z, t438, p.a1_q3_com_y * t451);
+        let t709 = mul_add(p.a1_q3_com_z, t445, p.a1_q3_com_y * t453);
         let t710 = mul_add(t25, p.a1_q3_com_z, t35 * p.a1_q3_com_y);
-        let t711 = t538 + t708;
-        let t712 = t539 + t709;
+        let t711 = t454 + t708;
+        let t712 = t455 + t709;
         let t713 = t36 + t710;
         let t714 = mul_add(t598, -t709, t597 * t710);
         let t715 = mul_add(t596, -t710, t598 * t708);
@@ -5267,29 +5267,29 @@ pub fn centroidal_angular_momentum(
         let t717 = t593 + (mul_add(t601, -t709, t600 * t710) + mul_add(t598, -t715, t597 * t716));
         let t718 = t594 + (mul_add(t599, -t710, t601 * t708) + mul_add(t596, -t716, t598 * t714));
         let t719 = t595 + (mul_add(t600, -t708, t599 * t709) + mul_add(t597, -t714, t596 * t715));
-        let t720 = t542 + t154;
-        let t721 = t543 + t207;
+        let t720 = t470 + t459;
+        let t721 = t471 + t465;
         let t722 = t45 + t46;
-        let t723 = mul_add(t610, -t207, t609 * t46);
-        let t724 = mul_add(t608, -t46, t610 * t154);
-        let t725 = mul_add(t609, -t154, t608 * t207);
-        let t726 = t605 + (mul_add(t613, -t207, t612 * t46) + mul_add(t610, -t724, t609 * t725));
-        let t727 = t606 + (mul_add(t611, -t46, t613 * t154) + mul_add(t608, -t725, t610 * t723));
-        let t728 = t607 + (mul_add(t612, -t154, t611 * t207) + mul_add(t609, -t723, t608 * t724));
-        let t729 = t544 + t164;
-        let t730 = t545 + t217;
+        let t723 = mul_add(t610, -t465, t609 * t46);
+        let t724 = mul_add(t608, -t46, t610 * t459);
+        let t725 = mul_add(t609, -t459, t608 * t465);
+        let t726 = t605 + (mul_add(t613, -t465, t612 * t46) + mul_add(t610, -t724, t609 * t725));
+        let t727 = t606 + (mul_add(t611, -t46, t613 * t459) + mul_add(t608, -t725, t610 * t723));
+        let t728 = t607 + (mul_add(t612, -t459, t611 * t465) + mul_add(t609, -t723, t608 * t724));
+        let t729 = t480 + t485;
+        let t730 = t481 + t491;
         let t731 = t53 + t61;
-        let t732 = mul_add(t628, -t217, t627 * t61);
-        let t733 = mul_add(t626, -t61, t628 * t164);
-        let t734 = mul_add(t627, -t164, t626 * t217);
-        let t735 = t617 + (mul_add(t631, -t217, t630 * t61) + mul_add(t628, -t733, t627 * t734));
-        let t736 = t618 + (mul_add(t629, -t61, t631 * t164) + mul_add(t626, -t734, t628 * t732));
-        let t737 = t619 + (mul_add(t630, -t164, t629 * t217) + mul_add(t627, -t732, t626 * t733));
-        let t738 = mul_add(p.a2_q2_com_z, t119, mul_add(p.a2_q2_com_y, t123, p.a2_q2_com_x * t124));
-        let t739 = mul_add(p.a2_q2_com_z, t172, mul_add(p.a2_q2_com_y, t176, p.a2_q2_com_x * t177));
+        let t732 = mul_add(t628, -t491, t627 * t61);
+        let t733 = mul_add(t626, -t61, t628 * t485);
+        let t734 = mul_add(t627, -t485, t626 * t491);
+        let t735 = t617 + (mul_add(t631, -t491, t630 * t61) + mul_add(t628, -t733, t627 * t734));
+        let t736 = t618 + (mul_add(t629, -t61, t631 * t485) + mul_add(t626, -t734, t628 * t732));
+        let t737 = t619 + (mul_add(t630, -t485, t629 * t491) + mul_add(t627, -t732, t626 * t733));
+        let t738 = mul_add(p.a2_q2_com_z, t505, mul_add(p.a2_q2_com_y, t504, p.a2_q2_com_x * t502));
+        let t739 = mul_add(p.a2_q2_com_z, t511, mul_add(p.a2_q2_com_y, t510, p.a2_q2_com_x * t508));
         let t740 = mul_add(t74, p.a2_q2_com_z, mul_add(t73, p.a2_q2_com_y, t72 * p.a2_q2_com_x));
-        let t741 = t550 + t738;
-        let t742 = t551 + t739;
+        let t741 = t514 + t738;
+        let t742 = t515 + t739;
         let t743 = t77 + t740;
         let t744 = mul_add(t650, -t739, t649 * t740);
         let t745 = mul_add(t648, -t740, t650 * t738);
@@ -5297,11 +5297,11 @@ pub fn centroidal_angular_momentum(
         let t747 = t645 + (mul_add(t653, -t739, t652 * t740) + mul_add(t650, -t745, t649 * t746));
         let t748 = t646 + (mul_add(t651, -t740, t653 * t738) + mul_add(t648, -t746, t650 * t744));
         let t749 = t647 + (mul_add(t652, -t738, t651 * t739) + mul_add(t649, -t744, t648 * t745));
-        let t750 = mul_add(p.a2_q3_com_z, t119, p.a2_q3_com_y * t126);
-        let t751 = mul_add(p.a2_q3_com_z, t172, p.a2_q3_com_y * t179);
+        let t750 = mul_add(p.a2_q3_com_z, t505, p.a2_q3_com_y * t517);
+        let t751 = mul_add(p.a2_q3_com_z, t511, p.a2_q3_com_y * t519);
         let t752 = mul_add(t74, p.a2_q3_com_z, t84 * p.a2_q3_com_y);
-        let t753 = t552 + t750;
-        let t754 = t553 + t751;
+        let t753 = t520 + t750;
+        let t754 = t521 + t751;
         let t755 = t85 + t752;
         let t756 = mul_add(t662, -t751, t661 * t752);
         let t757 = mul_add(t660, -t752, t662 * t750);
@@ -5309,33 +5309,33 @@ pub fn centroidal_angular_momentum(
         let t759 = t657 + (mul_add(t665, -t751, t664 * t752) + mul_add(t662, -t757, t661 * t758));
         let t760 = t658 + (mul_add(t663, -t752, t665 * t750) + mul_add(t660, -t758, t662 * t756));
         let t761 = t659 + (mul_add(t664, -t750, t663 * t751) + mul_add(t661, -t756, t660 * t757));
-        let t762 = t556 + t128;
-        let t763 = t557 + t181;
+        let t762 = t536 + t525;
+        let t763 = t537 + t531;
         let t764 = t94 + t95;
-        let t765 = mul_add(t674, -t181, t673 * t95);
-        let t766 = mul_add(t672, -t95, t674 * t128);
-        let t767 = mul_add(t673, -t128, t672 * t181);
-        let t768 = t669 + (mul_add(t677, -t181, t676 * t95) + mul_add(t674, -t766, t673 * t767));
-        let t769 = t670 + (mul_add(t675, -t95, t677 * t128) + mul_add(t672, -t767, t674 * t765));
-        let t770 = t671 + (mul_add(t676, -t128, t675 * t181) + mul_add(t673, -t765, t672 * t766));
-        let t771 = t558 + t138;
-        let t772 = t559 + t191;
+        let t765 = mul_add(t674, -t531, t673 * t95);
+        let t766 = mul_add(t672, -t95, t674 * t525);
+        let t767 = mul_add(t673, -t525, t672 * t531);
+        let t768 = t669 + (mul_add(t677, -t531, t676 * t95) + mul_add(t674, -t766, t673 * t767));
+        let t769 = t670 + (mul_add(t675, -t95, t677 * t525) + mul_add(t672, -t767, t674 * t765));
+        let t770 = t671 + (mul_add(t676, -t525, t675 * t531) + mul_add(t673, -t765, t672 * t766));
+        let t771 = t546 + t551;
+        let t772 = t547 + t557;
         let t773 = t102 + t112;
-        let t774 = mul_add(t692, -t191, t691 * t112);
-        let t775 = mul_add(t690, -t112, t692 * t138);
-        let t776 = mul_add(t691, -t138, t690 * t191);
-        let t777 = t681 + (mul_add(t695, -t191, t694 * t112) + mul_add(t692, -t775, t691 * t776));
-        let t778 = t682 + (mul_add(t693, -t112, t695 * t138) + mul_add(t690, -t776, t692 * t774));
-        let t779 = t683 + (mul_add(t694, -t138, t693 * t191) + mul_add(t691, -t774, t690 * t775));
-        let t780 = t544 + t165;
-        let t781 = t545 + t218;
+        let t774 = mul_add(t692, -t557, t691 * t112);
+        let t775 = mul_add(t690, -t112, t692 * t551);
+        let t776 = mul_add(t691, -t551, t690 * t557);
+        let t777 = t681 + (mul_add(t695, -t557, t694 * t112) + mul_add(t692, -t775, t691 * t776));
+        let t778 = t682 + (mul_add(t693, -t112, t695 * t551) + mul_add(t690, -t776, t692 * t774));
+        let t779 = t683 + (mul_add(t694, -t551, t693 * t557) + mul_add(t691, -t774, t690 * t775));
+        let t780 = t480 + t486;
+        let t781 = t481 + t492;
         let t782 = t53 + t115;
-        let t783 = mul_add(t628, -t218, t627 * t115);
-        let t784 = mul_add(t626, -t115, t628 * t165);
-        let t785 = mul_add(t627, -t165, t626 * t218);
-        let t786 = t617 + (mul_add(t631, -t218, t630 * t115) + mul_add(t628, -t784, t627 * t785));
-        let t787 = t618 + (mul_add(t629, -t115, t631 * t165) + mul_add(t626, -t785, t628 * t783));
-        let t788 = t619 + (mul_add(t630, -t165, t629 * t218) + mul_add(t627, -t783, t626 * t784));
+        let t783 = mul_add(t628, -t492, t627 * t115);
+        let t784 = mul_add(t626, -t115, t628 * t486);
+        let t785 = mul_add(t627, -t486, t626 * t492);
+        let t786 = t617 + (mul_add(t631, -t492, t630 * t115) + mul_add(t628, -t784, t627 * t785));
+        let t787 = t618 + (mul_add(t629, -t115, t631 * t486) + mul_add(t626, -t785, t628 * t783));
+        let t788 = t619 + (mul_add(t630, -t486, t629 * t492) + mul_add(t627, -t783, t626 * t784));
         let t789 = p.platform_mass + p.a1_q2_mass + p.a1_q3_mass + p.a1_q4_mass + p.a1_q5_mass
             + p.a2_q2_mass + p.a2_q3_mass + p.a2_q4_mass + t114 + t110;
         let t790 = (mul_add(
@@ -5346,12 +5346,12 @@ pub fn centroidal_angular_momentum(
                 + mul_add(
                     p.a2_q3_mass,
                     t753,
-                    mul_add(p.a2_q2_mass, t741, mul_add(p.a1_q6_mass, t729, p.a1_q5_mass * t544)),
+                    mul_add(p.a2_q2_mass, t741, mul_add(p.a1_q6_mass, t729, p.a1_q5_mass * t480)),
                 )
                 + mul_add(
                     p.object_mass,
                     t780,
-                    mul_add(p.a2_q6_mass, t771, mul_add(p.a2_q5_mass, t558, p.a2_q4_mass * t762)),
+                    mul_add(p.a2_q6_mass, t771, mul_add(p.a2_q5_mass, t546, p.a2_q4_mass * t762)),
                 )) / t789;
         let t791 = (mul_add(
                 p.a1_q4_mass,
@@ -5361,12 +5361,12 @@ pub fn centroidal_angular_momentum(
                 + mul_add(
                     p.a2_q3_mass,
                     t754,
-                    mul_add(p.a2_q2_mass, t742, mul_add(p.a1_q6_mass, t730, p.a1_q5_mass * t545)),
+                    mul_add(p.a2_q2_mass, t742, mul_add(p.a1_q6_mass, t730, p.a1_q5_mass * t481)),
                 )
                 + mul_add(
                     p.object_mass,
                     t781,
-                    mul_add(p.a2_q6_mass, t772, mul_add(p.a2_q5_mass, t559, p.a2_q4_mass * t763)),
+                    mul_add(p.a2_q6_mass, t772, mul_add(p.a2_q5_mass, t547, p.a2_q4_mass * t763)),
                 )) / t789;
         let t792 = (mul_add(
                 p.a1_q4_mass,
@@ -5396,86 +5396,86 @@ pub fn centroidal_angular_momentum(
         let t803 = y - t791;
         momentum_jacobian[2][3] = mul_add(
             c_roll,
-            mul_add(c_roll, t517, t523),
-            s_roll * (t524 + t526),
+            mul_add(c_roll, t411, t417),
+            s_roll * (t418 + t420),
         )
-            + mul_add(t531, t803, t529 * t802);
-        momentum_jacobian[2][4] = t525 + mul_add(t802, -t521, -t803 * t522);
+            + mul_add(t425, t803, t423 * t802);
+        momentum_jacobian[2][4] = t419 + mul_add(t802, -t415, -t803 * t416);
         let t804 = z - t792;
-        momentum_jacobian[0][3] = mul_add(t529, -t804, mul_add(s_yaw, -t527, c_yaw * t525));
-        momentum_jacobian[1][3] = mul_add(t531, -t804, mul_add(c_yaw, t527, s_yaw * t525));
+        momentum_jacobian[0][3] = mul_add(t423, -t804, mul_add(s_yaw, -t421, c_yaw * t419));
+        momentum_jacobian[1][3] = mul_add(t425, -t804, mul_add(c_yaw, t421, s_yaw * t419));
         let t805 = p.a1_q1_inertia_zz * mul_add(t574, t7, mul_add(t12, t573, t10 * t572));
         let t806 = t10 * t805;
         let t807 = t12 * t805;
         let t808 = t7 * t805;
         let t809 = p.a1_q1_inertia_zz * mul_add(t577, t7, mul_add(t12, t576, t10 * t575));
-        let t810 = p.a1_q2_inertia_xx * mul_add(t22, t586, mul_add(t203, t585, t150 * t584));
-        let t811 = p.a1_q2_inertia_yy * mul_add(t23, t586, mul_add(t202, t585, t149 * t584));
-        let t812 = p.a1_q2_inertia_zz * mul_add(t25, t586, mul_add(t198, t585, t145 * t584));
-        let t813 = mul_add(t145, t812, mul_add(t149, t811, t150 * t810));
-        let t814 = mul_add(t198, t812, mul_add(t202, t811, t203 * t810));
+        let t810 = p.a1_q2_inertia_xx * mul_add(t22, t586, mul_add(t441, t585, t434 * t584));
+        let t811 = p.a1_q2_inertia_yy * mul_add(t23, t586, mul_add(t443, t585, t436 * t584));
+        let t812 = p.a1_q2_inertia_zz * mul_add(t25, t586, mul_add(t445, t585, t438 * t584));
+        let t813 = mul_add(t438, t812, mul_add(t436, t811, t434 * t810));
+        let t814 = mul_add(t445, t812, mul_add(t443, t811, t441 * t810));
         let t815 = mul_add(t25, t812, mul_add(t23, t811, t22 * t810));
-        let t816 = p.a1_q2_inertia_xx * mul_add(t22, t589, mul_add(t203, t588, t150 * t587));
-        let t817 = p.a1_q2_inertia_yy * mul_add(t23, t589, mul_add(t202, t588, t149 * t587));
-        let t818 = p.a1_q2_inertia_zz * mul_add(t25, t589, mul_add(t198, t588, t145 * t587));
+        let t816 = p.a1_q2_inertia_xx * mul_add(t22, t589, mul_add(t441, t588, t434 * t587));
+        let t817 = p.a1_q2_inertia_yy * mul_add(t23, t589, mul_add(t443, t588, t436 * t587));
+        let t818 = p.a1_q2_inertia_zz * mul_add(t25, t589, mul_add(t445, t588, t438 * t587));
         let t819 = t699 - t790;
         let t820 = t700 - t791;
         let t821 = t701 - t792;
-        let t822 = p.a1_q3_inertia_xx * mul_add(t34, t598, mul_add(t210, t597, t157 * t596));
-        let t823 = p.a1_q3_inertia_yy * mul_add(t35, t598, mul_add(t205, t597, t152 * t596));
-        let t824 = p.a1_q3_inertia_zz * mul_add(t25, t598, mul_add(t198, t597, t145 * t596));
-        let t825 = mul_add(t145, t824, mul_add(t152, t823, t157 * t822));
-        let t826 = mul_add(t198, t824, mul_add(t205, t823, t210 * t822));
+        let t822 = p.a1_q3_inertia_xx * mul_add(t34, t598, mul_add(t452, t597, t450 * t596));
+        let t823 = p.a1_q3_inertia_yy * mul_add(t35, t598, mul_add(t453, t597, t451 * t596));
+        let t824 = p.a1_q3_inertia_zz * mul_add(t25, t598, mul_add(t445, t597, t438 * t596));
+        let t825 = mul_add(t438, t824, mul_add(t451, t823, t450 * t822));
+        let t826 = mul_add(t445, t824, mul_add(t453, t823, t452 * t822));
         let t827 = mul_add(t25, t824, mul_add(t35, t823, t34 * t822));
-        let t828 = p.a1_q3_inertia_xx * mul_add(t34, t601, mul_add(t210, t600, t157 * t599));
-        let t829 = p.a1_q3_inertia_yy * mul_add(t35, t601, mul_add(t205, t600, t152 * t599));
-        let t830 = p.a1_q3_inertia_zz * mul_add(t25, t601, mul_add(t198, t600, t145 * t599));
+        let t828 = p.a1_q3_inertia_xx * mul_add(t34, t601, mul_add(t452, t600, t450 * t599));
+        let t829 = p.a1_q3_inertia_yy * mul_add(t35, t601, mul_add(t453, t600, t451 * t599));
+        let t830 = p.a1_q3_inertia_zz * mul_add(t25, t601, mul_add(t445, t600, t438 * t599));
         let t831 = t711 - t790;
         let t832 = t712 - t791;
         let t833 = t713 - t792;
-        let t834 = p.a1_q4_inertia_xx * mul_add(t40, t610, mul_add(t214, t609, t161 * t608));
-        let t835 = p.a1_q4_inertia_yy * mul_add(t41, t610, mul_add(t211, t609, t158 * t608));
-        let t836 = p.a1_q4_inertia_zz * mul_add(t42, t610, mul_add(t206, t609, t153 * t608));
-        let t837 = mul_add(t153, t836, mul_add(t158, t835, t161 * t834));
-        let t838 = mul_add(t206, t836, mul_add(t211, t835, t214 * t834));
+        let t834 = p.a1_q4_inertia_xx * mul_add(t40, t610, mul_add(t462, t609, t456 * t608));
+        let t835 = p.a1_q4_inertia_yy * mul_add(t41, t610, mul_add(t463, t609, t457 * t608));
+        let t836 = p.a1_q4_inertia_zz * mul_add(t42, t610, mul_add(t464, t609, t458 * t608));
+        let t837 = mul_add(t458, t836, mul_add(t457, t835, t456 * t834));
+        let t838 = mul_add(t464, t836, mul_add(t463, t835, t462 * t834));
         let t839 = mul_add(t42, t836, mul_add(t41, t835, t40 * t834));
-        let t840 = p.a1_q4_inertia_xx * mul_add(t40, t613, mul_add(t214, t612, t161 * t611));
-        let t841 = p.a1_q4_inertia_yy * mul_add(t41, t613, mul_add(t211, t612, t158 * t611));
-        let t842 = p.a1_q4_inertia_zz * mul_add(t42, t613, mul_add(t206, t612, t153 * t611));
+        let t840 = p.a1_q4_inertia_xx * mul_add(t40, t613, mul_add(t462, t612, t456 * t611));
+        let t841 = p.a1_q4_inertia_yy * mul_add(t41, t613, mul_add(t463, t612, t457 * t611));
+        let t842 = p.a1_q4_inertia_zz * mul_add(t42, t613, mul_add(t464, t612, t458 * t611));
         let t843 = t720 - t790;
         let t844 = t721 - t791;
         let t845 = t722 - t792;
-        let t846 = p.a1_q5_inertia_xx * mul_add(t49, t622, mul_add(t220, t621, t167 * t620));
-        let t847 = p.a1_q5_inertia_yy * mul_add(t50, t622, mul_add(t215, t621, t162 * t620));
-        let t848 = p.a1_q5_inertia_zz * mul_add(t51, t622, mul_add(t212, t621, t159 * t620));
-        let t849 = mul_add(t159, t848, mul_add(t162, t847, t167 * t846));
-        let t850 = mul_add(t212, t848, mul_add(t215, t847, t220 * t846));
+        let t846 = p.a1_q5_inertia_xx * mul_add(t49, t622, mul_add(t476, t621, t472 * t620));
+        let t847 = p.a1_q5_inertia_yy * mul_add(t50, t622, mul_add(t477, t621, t473 * t620));
+        let t848 = p.a1_q5_inertia_zz * mul_add(t51, t622, mul_add(t478, t621, t474 * t620));
+        let t849 = mul_add(t474, t848, mul_add(t473, t847, t472 * t846));
+        let t850 = mul_add(t478, t848, mul_add(t477, t847, t476 * t846));
         let t851 = mul_add(t51, t848, mul_add(t50, t847, t49 * t846));
-        let t852 = p.a1_q5_inertia_xx * mul_add(t49, t625, mul_add(t220, t624, t167 * t623));
-        let t853 = p.a1_q5_inertia_yy * mul_add(t50, t625, mul_add(t215, t624, t162 * t623));
-        let t854 = p.a1_q5_inertia_zz * mul_add(t51, t625, mul_add(t212, t624, t159 * t623));
-        let t855 = t544 - t790;
-        let t856 = t545 - t791;
+        let t852 = p.a1_q5_inertia_xx * mul_add(t49, t625, mul_add(t476, t624, t472 * t623));
+        let t853 = p.a1_q5_inertia_yy * mul_add(t50, t625, mul_add(t477, t624, t473 * t623));
+        let t854 = p.a1_q5_inertia_zz * mul_add(t51, t625, mul_add(t478, t624, t474 * t623));
+        let t855 = t480 - t790;
+        let t856 = t481 - t791;
         let t857 = t53 - t792;
-        let t858 = mul_add(t57, t628, mul_add(t222, t627, t169 * t626));
+        let t858 = mul_add(t57, t628, mul_add(t488, t627, t482 * t626));
         let t859 = p.a1_q6_inertia_xx * t858;
         let t860 = p.object_inertia_xx * t858;
-        let t861 = mul_add(t58, t628, mul_add(t221, t627, t168 * t626));
+        let t861 = mul_add(t58, t628, mul_add(t489, t627, t483 * t626));
         let t862 = p.a1_q6_inertia_yy * t861;
         let t863 = p.object_inertia_yy * t861;
-        let t864 = mul_add(t59, t628, mul_add(t216, t627, t163 * t626));
+        let t864 = mul_add(t59, t628, mul_add(t490, t627, t484 * t626));
         let t865 = p.a1_q6_inertia_zz * t864;
         let t866 = p.object_inertia_zz * t864;
-        let t867 = mul_add(t163, t865, mul_add(t168, t862, t169 * t859));
-        let t868 = mul_add(t216, t865, mul_add(t221, t862, t222 * t859));
+        let t867 = mul_add(t484, t865, mul_add(t483, t862, t482 * t859));
+        let t868 = mul_add(t490, t865, mul_add(t489, t862, t488 * t859));
         let t869 = mul_add(t59, t865, mul_add(t58, t862, t57 * t859));
-        let t870 = mul_add(t57, t631, mul_add(t222, t630, t169 * t629));
+        let t870 = mul_add(t57, t631, mul_add(t488, t630, t482 * t629));
         let t871 = p.a1_q6_inertia_xx * t870;
         let t872 = p.object_inertia_xx * t870;
-        let t873 = mul_add(t58, t631, mul_add(t221, t630, t168 * t629));
+        let t873 = mul_add(t58, t631, mul_add(t489, t630, t483 * t629));
         let t874 = p.a1_q6_inertia_yy * t873;
         let t875 = p.object_inertia_yy * t873;
-        let t876 = mul_add(t59, t631, mul_add(t216, t630, t163 * t629));
+        let t876 = mul_add(t59, t631, mul_add(t490, t630, t484 * t629));
         let t877 = p.a1_q6_inertia_zz * t876;
         let t878 = p.object_inertia_zz * t876;
         let t879 = t729 - t790;
@@ -5486,68 +5486,68 @@ pub fn centroidal_angular_momentum(
         let t884 = t12 * t882;
         let t885 = t7 * t882;
         let t886 = p.a2_q1_inertia_zz * mul_add(t641, t7, mul_add(t12, t640, t10 * t639));
-        let t887 = p.a2_q2_inertia_xx * mul_add(t72, t650, mul_add(t177, t649, t124 * t648));
-        let t888 = p.a2_q2_inertia_yy * mul_add(t73, t650, mul_add(t176, t649, t123 * t648));
-        let t889 = p.a2_q2_inertia_zz * mul_add(t74, t650, mul_add(t172, t649, t119 * t648));
-        let t890 = mul_add(t119, t889, mul_add(t123, t888, t124 * t887));
-        let t891 = mul_add(t172, t889, mul_add(t176, t888, t177 * t887));
+        let t887 = p.a2_q2_inertia_xx * mul_add(t72, t650, mul_add(t508, t649, t502 * t648));
+        let t888 = p.a2_q2_inertia_yy * mul_add(t73, t650, mul_add(t510, t649, t504 * t648));
+        let t889 = p.a2_q2_inertia_zz * mul_add(t74, t650, mul_add(t511, t649, t505 * t648));
+        let t890 = mul_add(t505, t889, mul_add(t504, t888, t502 * t887));
+        let t891 = mul_add(t511, t889, mul_add(t510, t888, t508 * t887));
         let t892 = mul_add(t74, t889, mul_add(t73, t888, t72 * t887));
-        let t893 = p.a2_q2_inertia_xx * mul_add(t72, t653, mul_add(t177, t652, t124 * t651));
-        let t894 = p.a2_q2_inertia_yy * mul_add(t73, t653, mul_add(t176, t652, t123 * t651));
-        let t895 = p.a2_q2_inertia_zz * mul_add(t74, t653, mul_add(t172, t652, t119 * t651));
+        let t893 = p.a2_q2_inertia_xx * mul_add(t72, t653, mul_add(t508, t652, t502 * t651));
+        let t894 = p.a2_q2_inertia_yy * mul_add(t73, t653, mul_add(t510, t652, t504 * t651));
+        let t895 = p.a2_q2_inertia_zz * mul_add(t74, t653, mul_add(t511, t652, t505 * t651));
         let t896 = t741 - t790;
         let t897 = t742 - t791;
         let t898 = t743 - t792;
-        let t899 = p.a2_q3_inertia_xx * mul_add(t83, t662, mul_add(t184, t661, t131 * t660));
-        let t900 = p.a2_q3_inertia_yy * mul_add(t84, t662, mul_add(t179, t661, t126 * t660));
-        let t901 = p.a2_q3_inertia_zz * mul_add(t74, t662, mul_add(t172, t661, t119 * t660));
-        let t902 = mul_add(t119, t901, mul_add(t126, t900, t131 * t899));
-        let t903 = mul_add(t172, t901, mul_add(t179, t900, t184 * t899));
+        let t899 = p.a2_q3_inertia_xx * mul_add(t83, t662, mul_add(t518, t661, t516 * t660));
+        let t900 = p.a2_q3_inertia_yy * mul_add(t84, t662, mul_add(t519, t661, t517 * t660));
+        let t901 = p.a2_q3_inertia_zz * mul_add(t74, t662, mul_add(t511, t661, t505 * t660));
+        let t902 = mul_add(t505, t901, mul_add(t517, t900, t516 * t899));
+        let t903 = mul_add(t511, t901, mul_add(t519, t900, t518 * t899));
         let t904 = mul_add(t74, t901, mul_add(t84, t900, t83 * t899));
-        let t905 = p.a2_q3_inertia_xx * mul_add(t83, t665, mul_add(t184, t664, t131 * t663));
-        let t906 = p.a2_q3_inertia_yy * mul_add(t84, t665, mul_add(t179, t664, t126 * t663));
-        let t907 = p.a2_q3_inertia_zz * mul_add(t74, t665, mul_add(t172, t664, t119 * t663));
+        let t905 = p.a2_q3_inertia_xx * mul_add(t83, t665, mul_add(t518, t664, t516 * t663));
+        let t906 = p.a2_q3_inertia_yy * mul_add(t84, t665, mul_add(t519, t664, t517 * t663));
+        let t907 = p.a2_q3_inertia_zz * mul_add(t74, t665, mul_add(t511, t664, t505 * t663));
         let t908 = t753 - t790;
         let t909 = t754 - t791;
         let t910 = t755 - t792;
-        let t911 = p.a2_q4_inertia_xx * mul_add(t89, t674, mul_add(t185, t673, t132 * t672));
-        let t912 = p.a2_q4_inertia_yy * mul_add(t90, t674, mul_add(t186, t673, t133 * t672));
-        let t913 = p.a2_q4_inertia_zz * mul_add(t91, t674, mul_add(t180, t673, t127 * t672));
-        let t914 = mul_add(t127, t913, mul_add(t133, t912, t132 * t911));
-        let t915 = mul_add(t180, t913, mul_add(t186, t912, t185 * t911));
+        let t911 = p.a2_q4_inertia_xx * mul_add(t89, t674, mul_add(t528, t673, t522 * t672));
+        let t912 = p.a2_q4_inertia_yy * mul_add(t90, t674, mul_add(t529, t673, t523 * t672));
+        let t913 = p.a2_q4_inertia_zz * mul_add(t91, t674, mul_add(t530, t673, t524 * t672));
+        let t914 = mul_add(t524, t913, mul_add(t523, t912, t522 * t911));
+        let t915 = mul_add(t530, t913, mul_add(t529, t912, t528 * t911));
         let t916 = mul_add(t91, t913, mul_add(t90, t912, t89 * t911));
-        let t917 = p.a2_q4_inertia_xx * mul_add(t89, t677, mul_add(t185, t676, t132 * t675));
-        let t918 = p.a2_q4_inertia_yy * mul_add(t90, t677, mul_add(t186, t676, t133 * t675));
-        let t919 = p.a2_q4_inertia_zz * mul_add(t91, t677, mul_add(t180, t676, t127 * t675));
+        let t917 = p.a2_q4_inertia_xx * mul_add(t89, t677, mul_add(t528, t676, t522 * t675));
+        let t918 = p.a2_q4_inertia_yy * mul_add(t90, t677, mul_add(t529, t676, t523 * t675));
+        let t919 = p.a2_q4_inertia_zz * mul_add(t91, t677, mul_add(t530, t676, t524 * t675));
         let t920 = t762 - t790;
         let t921 = t763 - t791;
         let t922 = t764 - t792;
-        let t923 = p.a2_q5_inertia_xx * mul_add(t98, t686, mul_add(t194, t685, t141 * t684));
-        let t924 = p.a2_q5_inertia_yy * mul_add(t99, t686, mul_add(t187, t685, t134 * t684));
-        let t925 = p.a2_q5_inertia_zz * mul_add(t100, t686, mul_add(t188, t685, t135 * t684));
-        let t926 = mul_add(t135, t925, mul_add(t134, t924, t141 * t923));
-        let t927 = mul_add(t188, t925, mul_add(t187, t924, t194 * t923));
+        let t923 = p.a2_q5_inertia_xx * mul_add(t98, t686, mul_add(t542, t685, t538 * t684));
+        let t924 = p.a2_q5_inertia_yy * mul_add(t99, t686, mul_add(t543, t685, t539 * t684));
+        let t925 = p.a2_q5_inertia_zz * mul_add(t100, t686, mul_add(t544, t685, t540 * t684));
+        let t926 = mul_add(t540, t925, mul_add(t539, t924, t538 * t923));
+        let t927 = mul_add(t544, t925, mul_add(t543, t924, t542 * t923));
         let t928 = mul_add(t100, t925, mul_add(t99, t924, t98 * t923));
-        let t929 = p.a2_q5_inertia_xx * mul_add(t98, t689, mul_add(t194, t688, t141 * t687));
-        let t930 = p.a2_q5_inertia_yy * mul_add(t99, t689, mul_add(t187, t688, t134 * t687));
-        let t931 = p.a2_q5_inertia_zz * mul_add(t100, t689, mul_add(t188, t688, t135 * t687));
-        let t932 = t558 - t790;
-        let t933 = t559 - t791;
+        let t929 = p.a2_q5_inertia_xx * mul_add(t98, t689, mul_add(t542, t688, t538 * t687));
+        let t930 = p.a2_q5_inertia_yy * mul_add(t99, t689, mul_add(t543, t688, t539 * t687));
+        let t931 = p.a2_q5_inertia_zz * mul_add(t100, t689, mul_add(t544, t688, t540 * t687));
+        let t932 = t546 - t790;
+        let t933 = t547 - t791;
         let t934 = t102 - t792;
-        let t935 = p.a2_q6_inertia_xx * mul_add(t106, t692, mul_add(t196, t691, t143 * t690));
-        let t936 = p.a2_q6_inertia_yy * mul_add(t107, t692, mul_add(t195, t691, t142 * t690));
-        let t937 = mul_add(t108, t692, mul_add(t190, t691, t137 * t690));
-        let t938 = mul_add(t937, t140, mul_add(t142, t936, t143 * t935));
-        let t939 = mul_add(t937, t193, mul_add(t195, t936, t196 * t935));
+        let t935 = p.a2_q6_inertia_xx * mul_add(t106, t692, mul_add(t554, t691, t548 * t690));
+        let t936 = p.a2_q6_inertia_yy * mul_add(t107, t692, mul_add(t555, t691, t549 * t690));
+        let t937 = mul_add(t108, t692, mul_add(t556, t691, t550 * t690));
+        let t938 = mul_add(t937, t553, mul_add(t549, t936, t548 * t935));
+        let t939 = mul_add(t937, t559, mul_add(t555, t936, t554 * t935));
         let t940 = mul_add(t937, t113, mul_add(t107, t936, t106 * t935));
-        let t941 = p.a2_q6_inertia_xx * mul_add(t106, t695, mul_add(t196, t694, t143 * t693));
-        let t942 = p.a2_q6_inertia_yy * mul_add(t107, t695, mul_add(t195, t694, t142 * t693));
-        let t943 = mul_add(t108, t695, mul_add(t190, t694, t137 * t693));
+        let t941 = p.a2_q6_inertia_xx * mul_add(t106, t695, mul_add(t554, t694, t548 * t693));
+        let t942 = p.a2_q6_inertia_yy * mul_add(t107, t695, mul_add(t555, t694, t549 * t693));
+        let t943 = mul_add(t108, t695, mul_add(t556, t694, t550 * t693));
         let t944 = t771 - t790;
         let t945 = t772 - t791;
         let t946 = t773 - t792;
-        let t947 = mul_add(t163, t866, mul_add(t168, t863, t169 * t860));
-        let t948 = mul_add(t216, t866, mul_add(t221, t863, t222 * t860));
+        let t947 = mul_add(t484, t866, mul_add(t483, t863, t482 * t860));
+        let t948 = mul_add(t490, t866, mul_add(t489, t863, t488 * t860));
         let t949 = mul_add(t59, t866, mul_add(t58, t863, t57 * t860));
         let t950 = t780 - t790;
         let t951 = t781 - t791;
@@ -5555,18 +5555,18 @@ pub fn centroidal_angular_momentum(
             s_yaw, c_yaw, s_roll, t2, t3, t4, t5, t7, t8, t9, t10, t11, t12, t15, t18, t19, t22,
             t23, t25, t28, t34, t35, t36, t40, t41, t42, t45, t49, t50, t51, t57, t58, t59, t65,
             t68, t69, t72, t73, t74, t77, t83, t84, t85, t89, t90, t91, t94, t98, t99, t100, t106,
-            t107, t108, t111, t113, t118, t119, t122, t123, t124, t126, t127, t131, t132, t133,
-            t134, t135, t137, t140, t141, t142, t143, t144, t145, t148, t149, t150, t152, t153,
-            t157, t158, t159, t161, t162, t163, t167, t168, t169, t171, t172, t175, t176, t177,
-            t179, t180, t184, t185, t186, t187, t188, t190, t193, t194, t195, t196, t197, t198,
-            t201, t202, t203, t205, t206, t210, t211, t212, t214, t215, t216, t220, t221, t222,
-            t237, t238, t243, t247, t253, t256, t258, t273, t275, t281, t284, t303, t304, t307,
-            t308, t311, t312, t323, t327, t329, t334, t336, t338, t339, t340, t355, t357, t358,
-            t359, t373, t377, t383, t386, t401, t403, t409, t412, t431, t432, t435, t436, t439,
-            t440, t451, t455, t457, t462, t464, t466, t467, t468, t483, t485, t486, t487, t499,
-            t501, t502, t504, t505, t506, t508, t511, t515, t516, t519, t521, t522, t526, t528,
-            t530, t534, t535, t536, t537, t538, t539, t542, t543, t548, t549, t550, t551, t552,
-            t553, t556, t557, t563, t564, t565, t572, t573, t574, t584, t585, t586, t596, t597,
+            t107, t108, t111, t113, t131, t132, t137, t141, t147, t150, t152, t167, t169, t175,
+            t178, t197, t198, t201, t202, t205, t206, t217, t221, t223, t228, t230, t232, t233,
+            t234, t249, t251, t252, t253, t267, t271, t277, t280, t295, t297, t303, t306, t325,
+            t326, t329, t330, t333, t334, t345, t349, t351, t356, t358, t360, t361, t362, t377,
+            t379, t380, t381, t393, t395, t396, t398, t399, t400, t402, t405, t409, t410, t413,
+            t415, t416, t420, t422, t424, t428, t429, t430, t431, t432, t433, t434, t436, t438,
+            t441, t443, t445, t448, t449, t450, t451, t452, t453, t454, t455, t456, t457, t458,
+            t462, t463, t464, t470, t471, t472, t473, t474, t476, t477, t478, t482, t483, t484,
+            t488, t489, t490, t496, t497, t498, t499, t500, t501, t502, t504, t505, t508, t510,
+            t511, t514, t515, t516, t517, t518, t519, t520, t521, t522, t523, t524, t528, t529,
+            t530, t536, t537, t538, t539, t540, t542, t543, t544, t548, t549, t550, t553, t554,
+            t555, t556, t559, t563, t564, t565, t572, t573, t574, t584, t585, t586, t596, t597,
             t598, t608, t609, t610, t617, t618, t619, t620, t621, t622, t626, t627, t628, t636,
             t637, t638, t648, t649, t650, t660, t661, t662, t672, t673, t674, t681, t682, t683,
             t684, t685, t686, t690, t691, t692, t705, t706, t707, t717, t718, t719, t726, t727,
@@ -5667,16 +5667,16 @@ pub fn centroidal_angular_momentum(
         + (mul_add(
                 p.a1_q2_mass,
                 mul_add(t706, -t821, t707 * t820),
-                mul_add(t145, t818, mul_add(t149, t817, t150 * t816))
+                mul_add(t438, t818, mul_add(t436, t817, t434 * t816))
                     + mul_add(t586, -t814, t585 * t815),
             )
-                + mul_add(t145, t830, mul_add(t152, t829, t157 * t828)))
+                + mul_add(t438, t830, mul_add(t451, t829, t450 * t828)))
         + (mul_add(
                 p.a1_q3_mass,
                 mul_add(t718, -t833, t719 * t832),
                 mul_add(t598, -t826, t597 * t827),
             )
-                + mul_add(t153, t842, mul_add(t158, t841, t161 * t840))
+                + mul_add(t458, t842, mul_add(t457, t841, t456 * t840))
                 + mul_add(t610, -t838, t609 * t839))
         + mul_add(
             p.a1_q5_mass,
@@ -5684,7 +5684,7 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.a1_q4_mass,
                 mul_add(t727, -t845, t728 * t844),
-                mul_add(t159, t854, mul_add(t162, t853, t167 * t852)),
+                mul_add(t474, t854, mul_add(t473, t853, t472 * t852)),
             )
                 + mul_add(t622, -t850, t621 * t851),
         )
@@ -5694,7 +5694,7 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.a1_q6_mass,
                 mul_add(t736, -t881, t737 * t880),
-                mul_add(t163, t877, mul_add(t168, t874, t169 * t871))
+                mul_add(t484, t877, mul_add(t483, t874, t482 * t871))
                     + mul_add(t628, -t868, t627 * t869),
             ),
         )
@@ -5702,22 +5702,22 @@ pub fn centroidal_angular_momentum(
             p.a2_q2_mass,
             mul_add(t748, -t898, t749 * t897),
             mul_add(t638, -t884, t637 * t885)
-                + mul_add(t119, t895, mul_add(t123, t894, t124 * t893))
+                + mul_add(t505, t895, mul_add(t504, t894, t502 * t893))
                 + mul_add(t650, -t891, t649 * t892),
         )
         + (mul_add(
                 p.a2_q3_mass,
                 mul_add(t760, -t910, t761 * t909),
-                mul_add(t119, t907, mul_add(t126, t906, t131 * t905))
+                mul_add(t505, t907, mul_add(t517, t906, t516 * t905))
                     + mul_add(t662, -t903, t661 * t904),
             )
-                + mul_add(t127, t919, mul_add(t133, t918, t132 * t917)))
+                + mul_add(t524, t919, mul_add(t523, t918, t522 * t917)))
         + (mul_add(
                 p.a2_q4_mass,
                 mul_add(t769, -t922, t770 * t921),
                 mul_add(t674, -t915, t673 * t916),
             )
-                + mul_add(t135, t931, mul_add(t134, t930, t141 * t929))
+                + mul_add(t540, t931, mul_add(t539, t930, t538 * t929))
                 + mul_add(t686, -t927, t685 * t928))
         + mul_add(
             p.a2_q6_mass,
@@ -5725,14 +5725,14 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.a2_q5_mass,
                 mul_add(t682, -t934, t683 * t933),
-                mul_add(t943, t140, mul_add(t142, t942, t143 * t941)),
+                mul_add(t943, t553, mul_add(t549, t942, t548 * t941)),
             )
                 + mul_add(t692, -t939, t691 * t940),
         )
         + mul_add(
             p.object_mass,
             mul_add(t787, -t952, t788 * t951),
-            mul_add(t163, t878, mul_add(t168, t875, t169 * t872))
+            mul_add(t484, t878, mul_add(t483, t875, t482 * t872))
                 + mul_add(t628, -t948, t627 * t949),
         );
     momentum_bias[1] = mul_add(
@@ -5744,16 +5744,16 @@ pub fn centroidal_angular_momentum(
         + (mul_add(
                 p.a1_q2_mass,
                 mul_add(t707, -t819, t705 * t821),
-                mul_add(t198, t818, mul_add(t202, t817, t203 * t816))
+                mul_add(t445, t818, mul_add(t443, t817, t441 * t816))
                     + mul_add(t584, -t815, t586 * t813),
             )
-                + mul_add(t198, t830, mul_add(t205, t829, t210 * t828)))
+                + mul_add(t445, t830, mul_add(t453, t829, t452 * t828)))
         + (mul_add(
                 p.a1_q3_mass,
                 mul_add(t719, -t831, t717 * t833),
                 mul_add(t596, -t827, t598 * t825),
             )
-                + mul_add(t206, t842, mul_add(t211, t841, t214 * t840))
+                + mul_add(t464, t842, mul_add(t463, t841, t462 * t840))
                 + mul_add(t608, -t839, t610 * t837))
         + mul_add(
             p.a1_q5_mass,
@@ -5761,7 +5761,7 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.a1_q4_mass,
                 mul_add(t728, -t843, t726 * t845),
-                mul_add(t212, t854, mul_add(t215, t853, t220 * t852)),
+                mul_add(t478, t854, mul_add(t477, t853, t476 * t852)),
             )
                 + mul_add(t620, -t851, t622 * t849),
         )
@@ -5771,7 +5771,7 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.a1_q6_mass,
                 mul_add(t737, -t879, t735 * t881),
-                mul_add(t216, t877, mul_add(t221, t874, t222 * t871))
+                mul_add(t490, t877, mul_add(t489, t874, t488 * t871))
                     + mul_add(t626, -t869, t628 * t867),
             ),
         )
@@ -5779,22 +5779,22 @@ pub fn centroidal_angular_momentum(
             p.a2_q2_mass,
             mul_add(t749, -t896, t747 * t898),
             mul_add(t636, -t885, t638 * t883)
-                + mul_add(t172, t895, mul_add(t176, t894, t177 * t893))
+                + mul_add(t511, t895, mul_add(t510, t894, t508 * t893))
                 + mul_add(t648, -t892, t650 * t890),
         )
         + (mul_add(
                 p.a2_q3_mass,
                 mul_add(t761, -t908, t759 * t910),
-                mul_add(t172, t907, mul_add(t179, t906, t184 * t905))
+                mul_add(t511, t907, mul_add(t519, t906, t518 * t905))
                     + mul_add(t660, -t904, t662 * t902),
             )
-                + mul_add(t180, t919, mul_add(t186, t918, t185 * t917)))
+                + mul_add(t530, t919, mul_add(t529, t918, t528 * t917)))
         + (mul_add(
                 p.a2_q4_mass,
                 mul_add(t770, -t920, t768 * t922),
                 mul_add(t672, -t916, t674 * t914),
             )
-                + mul_add(t188, t931, mul_add(t187, t930, t194 * t929))
+                + mul_add(t544, t931, mul_add(t543, t930, t542 * t929))
                 + mul_add(t684, -t928, t686 * t926))
         + mul_add(
             p.a2_q6_mass,
@@ -5802,192 +5802,192 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 p.a2_q5_mass,
                 mul_add(t683, -t932, t681 * t934),
-                mul_add(t943, t193, mul_add(t195, t942, t196 * t941)),
+                mul_add(t943, t559, mul_add(t555, t942, t554 * t941)),
             )
                 + mul_add(t690, -t940, t692 * t938),
         )
         + mul_add(
             p.object_mass,
             mul_add(t788, -t950, t786 * t952),
-            mul_add(t216, t878, mul_add(t221, t875, t222 * t872))
+            mul_add(t490, t878, mul_add(t489, t875, t488 * t872))
                 + mul_add(t626, -t949, t628 * t947),
         );
-    let t953 = t505 * t3;
-    let t954 = t505 * t2;
+    let t953 = t399 * t3;
+    let t954 = t399 * t2;
     let t955 = mul_add(
         s_yaw,
-        -(mul_add(t508, t5, t528) - t953),
-        c_yaw * mul_add(t508, -t4, t530 + t954),
+        -(mul_add(t402, t5, t422) - t953),
+        c_yaw * mul_add(t402, -t4, t424 + t954),
     );
-    momentum_jacobian[0][4] = mul_add(t511, -t3, mul_add(t516, t5, c_yaw * t515))
-        + mul_add(t804, t521, t803 * t955);
-    momentum_jacobian[1][4] = mul_add(t516, -t4, mul_add(t511, t2, s_yaw * t515))
-        + mul_add(t802, -t955, t804 * t522);
-    let t956 = mul_add(t10, t506, mul_add(t9, t504, -t953));
-    let t957 = mul_add(t12, t506, mul_add(t11, t504, t954));
-    let t958 = mul_add(t504, -t8, mul_add(t506, t7, t519));
+    momentum_jacobian[0][4] = mul_add(t405, -t3, mul_add(t410, t5, c_yaw * t409))
+        + mul_add(t804, t415, t803 * t955);
+    momentum_jacobian[1][4] = mul_add(t410, -t4, mul_add(t405, t2, s_yaw * t409))
+        + mul_add(t802, -t955, t804 * t416);
+    let t956 = mul_add(t10, t400, mul_add(t9, t398, -t953));
+    let t957 = mul_add(t12, t400, mul_add(t11, t398, t954));
+    let t958 = mul_add(t398, -t8, mul_add(t400, t7, t413));
     let t959 = mul_add(s_roll, -t957, t958 * t2);
     let t960 = mul_add(t958, t3, s_roll * t956);
-    momentum_jacobian[2][5] = mul_add(t499, -t8, mul_add(t502, t7, t526))
+    momentum_jacobian[2][5] = mul_add(t393, -t8, mul_add(t396, t7, t420))
         + mul_add(t803, -t959, t802 * t960);
     let t961 = mul_add(t957, -t3, -t956 * t2);
-    momentum_jacobian[0][5] = mul_add(t501, -t3, mul_add(t10, t502, t9 * t499))
+    momentum_jacobian[0][5] = mul_add(t395, -t3, mul_add(t10, t396, t9 * t393))
         + mul_add(t804, -t960, t803 * t961);
-    momentum_jacobian[1][5] = mul_add(t12, t502, mul_add(t501, t2, t11 * t499))
+    momentum_jacobian[1][5] = mul_add(t12, t396, mul_add(t395, t2, t11 * t393))
         + mul_add(t802, -t961, t804 * t959);
-    let t962 = mul_add(t10, t486, mul_add(t144, t468, t148 * t467));
-    let t963 = mul_add(t12, t486, mul_add(t197, t468, t201 * t467));
-    let t964 = mul_add(t486, t7, mul_add(t19, t468, t18 * t467));
-    let t965 = t534 - t790;
-    let t966 = t535 - t791;
+    let t962 = mul_add(t10, t380, mul_add(t362, t431, t361 * t430));
+    let t963 = mul_add(t12, t380, mul_add(t362, t433, t361 * t432));
+    let t964 = mul_add(t380, t7, mul_add(t19, t362, t18 * t361));
+    let t965 = t428 - t790;
+    let t966 = t429 - t791;
     let t967 = t15 - t792;
     let t968 = mul_add(t963, -t7, t12 * t964);
     let t969 = mul_add(t10, -t964, t962 * t7);
-    momentum_jacobian[2][6] = mul_add(t487, t7, mul_add(t19, t485, t18 * t483))
+    momentum_jacobian[2][6] = mul_add(t381, t7, mul_add(t19, t379, t18 * t377))
         + mul_add(t966, -t968, t965 * t969);
     let t970 = mul_add(t12, -t962, t10 * t963);
-    momentum_jacobian[0][6] = mul_add(t10, t487, mul_add(t144, t485, t148 * t483))
+    momentum_jacobian[0][6] = mul_add(t10, t381, mul_add(t379, t431, t377 * t430))
         + mul_add(t967, -t969, t966 * t970);
-    momentum_jacobian[1][6] = mul_add(t12, t487, mul_add(t197, t485, t201 * t483))
+    momentum_jacobian[1][6] = mul_add(t12, t381, mul_add(t379, t433, t377 * t432))
         + mul_add(t965, -t970, t967 * t968);
-    let t971 = mul_add(t145, t466, mul_add(t149, t464, t150 * t462));
-    let t972 = mul_add(t198, t466, mul_add(t202, t464, t203 * t462));
-    let t973 = mul_add(t25, t466, mul_add(t23, t464, t22 * t462));
-    let t974 = t536 - t790;
-    let t975 = t537 - t791;
+    let t971 = mul_add(t360, t438, mul_add(t358, t436, t356 * t434));
+    let t972 = mul_add(t360, t445, mul_add(t358, t443, t356 * t441));
+    let t973 = mul_add(t25, t360, mul_add(t23, t358, t22 * t356));
+    let t974 = t448 - t790;
+    let t975 = t449 - t791;
     let t976 = t28 - t792;
-    let t977 = mul_add(t25, -t972, t198 * t973);
-    let t978 = mul_add(t145, -t973, t25 * t971);
-    momentum_jacobian[2][7] = mul_add(t25, t457, mul_add(t23, t455, t22 * t451))
+    let t977 = mul_add(t25, -t972, t445 * t973);
+    let t978 = mul_add(t438, -t973, t25 * t971);
+    momentum_jacobian[2][7] = mul_add(t25, t351, mul_add(t23, t349, t22 * t345))
         + mul_add(t975, -t977, t974 * t978);
-    let t979 = mul_add(t198, -t971, t145 * t972);
-    momentum_jacobian[0][7] = mul_add(t145, t457, mul_add(t149, t455, t150 * t451))
+    let t979 = mul_add(t445, -t971, t438 * t972);
+    momentum_jacobian[0][7] = mul_add(t351, t438, mul_add(t349, t436, t345 * t434))
         + mul_add(t976, -t978, t975 * t979);
-    momentum_jacobian[1][7] = mul_add(t198, t457, mul_add(t202, t455, t203 * t451))
+    momentum_jacobian[1][7] = mul_add(t351, t445, mul_add(t349, t443, t345 * t441))
         + mul_add(t974, -t979, t976 * t977);
-    let t980 = mul_add(t145, t440, mul_add(t152, t439, t157 * t432));
-    let t981 = mul_add(t198, t440, mul_add(t205, t439, t210 * t432));
-    let t982 = mul_add(t25, t440, mul_add(t35, t439, t34 * t432));
-    let t983 = t538 - t790;
-    let t984 = t539 - t791;
+    let t980 = mul_add(t334, t438, mul_add(t333, t451, t326 * t450));
+    let t981 = mul_add(t334, t445, mul_add(t333, t453, t326 * t452));
+    let t982 = mul_add(t25, t334, mul_add(t35, t333, t34 * t326));
+    let t983 = t454 - t790;
+    let t984 = t455 - t791;
     let t985 = t36 - t792;
-    let t986 = mul_add(t25, -t981, t198 * t982);
-    let t987 = mul_add(t145, -t982, t25 * t980);
-    momentum_jacobian[2][8] = mul_add(t25, t436, mul_add(t35, t435, t34 * t431))
+    let t986 = mul_add(t25, -t981, t445 * t982);
+    let t987 = mul_add(t438, -t982, t25 * t980);
+    momentum_jacobian[2][8] = mul_add(t25, t330, mul_add(t35, t329, t34 * t325))
         + mul_add(t984, -t986, t983 * t987);
-    let t988 = mul_add(t198, -t980, t145 * t981);
-    momentum_jacobian[0][8] = mul_add(t145, t436, mul_add(t152, t435, t157 * t431))
+    let t988 = mul_add(t445, -t980, t438 * t981);
+    momentum_jacobian[0][8] = mul_add(t330, t438, mul_add(t329, t451, t325 * t450))
         + mul_add(t985, -t987, t984 * t988);
-    momentum_jacobian[1][8] = mul_add(t198, t436, mul_add(t205, t435, t210 * t431))
+    momentum_jacobian[1][8] = mul_add(t330, t445, mul_add(t329, t453, t325 * t452))
         + mul_add(t983, -t988, t985 * t986);
-    let t989 = mul_add(t161, -t238, mul_add(t153, t412, t158 * t386));
-    let t990 = mul_add(t214, -t238, mul_add(t206, t412, t211 * t386));
-    let t991 = mul_add(t40, -t238, mul_add(t42, t412, t41 * t386));
-    let t992 = t542 - t790;
-    let t993 = t543 - t791;
+    let t989 = mul_add(t456, -t132, mul_add(t306, t458, t280 * t457));
+    let t990 = mul_add(t462, -t132, mul_add(t306, t464, t280 * t463));
+    let t991 = mul_add(t40, -t132, mul_add(t42, t306, t41 * t280));
+    let t992 = t470 - t790;
+    let t993 = t471 - t791;
     let t994 = t45 - t792;
-    let t995 = mul_add(t42, -t990, t206 * t991);
-    let t996 = mul_add(t153, -t991, t42 * t989);
-    momentum_jacobian[2][9] = mul_add(t42, t409, mul_add(t41, t403, t40 * t401))
+    let t995 = mul_add(t42, -t990, t464 * t991);
+    let t996 = mul_add(t458, -t991, t42 * t989);
+    momentum_jacobian[2][9] = mul_add(t42, t303, mul_add(t41, t297, t40 * t295))
         + mul_add(t993, -t995, t992 * t996);
-    let t997 = mul_add(t206, -t989, t153 * t990);
-    momentum_jacobian[0][9] = mul_add(t153, t409, mul_add(t158, t403, t161 * t401))
+    let t997 = mul_add(t464, -t989, t458 * t990);
+    momentum_jacobian[0][9] = mul_add(t303, t458, mul_add(t297, t457, t295 * t456))
         + mul_add(t994, -t996, t993 * t997);
-    momentum_jacobian[1][9] = mul_add(t206, t409, mul_add(t211, t403, t214 * t401))
+    momentum_jacobian[1][9] = mul_add(t303, t464, mul_add(t297, t463, t295 * t462))
         + mul_add(t992, -t997, t994 * t995);
-    let t998 = mul_add(0.00000000000000006123233995736766 * t159, t237, t162 * t237);
-    let t999 = mul_add(0.00000000000000006123233995736766 * t212, t237, t215 * t237);
-    let t1000 = mul_add(0.00000000000000006123233995736766 * t51, t237, t50 * t237);
-    let t1001 = mul_add(t51, -t999, t212 * t1000);
-    let t1002 = mul_add(t159, -t1000, t51 * t998);
-    momentum_jacobian[2][10] = mul_add(t51, t383, mul_add(t50, t377, t49 * t373))
+    let t998 = mul_add(0.00000000000000006123233995736766 * t131, t474, t131 * t473);
+    let t999 = mul_add(0.00000000000000006123233995736766 * t131, t478, t131 * t477);
+    let t1000 = mul_add(0.00000000000000006123233995736766 * t51, t131, t50 * t131);
+    let t1001 = mul_add(t51, -t999, t478 * t1000);
+    let t1002 = mul_add(t474, -t1000, t51 * t998);
+    momentum_jacobian[2][10] = mul_add(t51, t277, mul_add(t50, t271, t49 * t267))
         + mul_add(t856, -t1001, t855 * t1002);
-    let t1003 = mul_add(t212, -t998, t159 * t999);
-    momentum_jacobian[0][10] = mul_add(t159, t383, mul_add(t162, t377, t167 * t373))
+    let t1003 = mul_add(t478, -t998, t474 * t999);
+    momentum_jacobian[0][10] = mul_add(t277, t474, mul_add(t271, t473, t267 * t472))
         + mul_add(t857, -t1002, t856 * t1003);
-    momentum_jacobian[1][10] = mul_add(t212, t383, mul_add(t215, t377, t220 * t373))
+    momentum_jacobian[1][10] = mul_add(t277, t478, mul_add(t271, t477, t267 * t476))
         + mul_add(t855, -t1003, t857 * t1001);
-    let t1004 = mul_add(t10, t358, mul_add(t118, t340, t122 * t339));
-    let t1005 = mul_add(t12, t358, mul_add(t171, t340, t175 * t339));
-    let t1006 = mul_add(t358, t7, mul_add(t69, t340, t68 * t339));
-    let t1007 = t548 - t790;
-    let t1008 = t549 - t791;
+    let t1004 = mul_add(t10, t252, mul_add(t234, t499, t233 * t498));
+    let t1005 = mul_add(t12, t252, mul_add(t234, t501, t233 * t500));
+    let t1006 = mul_add(t252, t7, mul_add(t69, t234, t68 * t233));
+    let t1007 = t496 - t790;
+    let t1008 = t497 - t791;
     let t1009 = t65 - t792;
     let t1010 = mul_add(t1005, -t7, t12 * t1006);
     let t1011 = mul_add(t10, -t1006, t1004 * t7);
-    momentum_jacobian[2][12] = mul_add(t359, t7, mul_add(t69, t357, t68 * t355))
+    momentum_jacobian[2][12] = mul_add(t253, t7, mul_add(t69, t251, t68 * t249))
         + mul_add(t1008, -t1010, t1007 * t1011);
     let t1012 = mul_add(t12, -t1004, t10 * t1005);
-    momentum_jacobian[0][12] = mul_add(t10, t359, mul_add(t118, t357, t122 * t355))
+    momentum_jacobian[0][12] = mul_add(t10, t253, mul_add(t251, t499, t249 * t498))
         + mul_add(t1009, -t1011, t1008 * t1012);
-    momentum_jacobian[1][12] = mul_add(t12, t359, mul_add(t171, t357, t175 * t355))
+    momentum_jacobian[1][12] = mul_add(t12, t253, mul_add(t251, t501, t249 * t500))
         + mul_add(t1007, -t1012, t1009 * t1010);
-    let t1013 = mul_add(t119, t338, mul_add(t123, t336, t124 * t334));
-    let t1014 = mul_add(t172, t338, mul_add(t176, t336, t177 * t334));
-    let t1015 = mul_add(t74, t338, mul_add(t73, t336, t72 * t334));
-    let t1016 = t550 - t790;
-    let t1017 = t551 - t791;
+    let t1013 = mul_add(t232, t505, mul_add(t230, t504, t228 * t502));
+    let t1014 = mul_add(t232, t511, mul_add(t230, t510, t228 * t508));
+    let t1015 = mul_add(t74, t232, mul_add(t73, t230, t72 * t228));
+    let t1016 = t514 - t790;
+    let t1017 = t515 - t791;
     let t1018 = t77 - t792;
-    let t1019 = mul_add(t74, -t1014, t172 * t1015);
-    let t1020 = mul_add(t119, -t1015, t74 * t1013);
-    momentum_jacobian[2][13] = mul_add(t74, t329, mul_add(t73, t327, t72 * t323))
+    let t1019 = mul_add(t74, -t1014, t511 * t1015);
+    let t1020 = mul_add(t505, -t1015, t74 * t1013);
+    momentum_jacobian[2][13] = mul_add(t74, t223, mul_add(t73, t221, t72 * t217))
         + mul_add(t1017, -t1019, t1016 * t1020);
-    let t1021 = mul_add(t172, -t1013, t119 * t1014);
-    momentum_jacobian[0][13] = mul_add(t119, t329, mul_add(t123, t327, t124 * t323))
+    let t1021 = mul_add(t511, -t1013, t505 * t1014);
+    momentum_jacobian[0][13] = mul_add(t223, t505, mul_add(t221, t504, t217 * t502))
         + mul_add(t1018, -t1020, t1017 * t1021);
-    momentum_jacobian[1][13] = mul_add(t172, t329, mul_add(t176, t327, t177 * t323))
+    momentum_jacobian[1][13] = mul_add(t223, t511, mul_add(t221, t510, t217 * t508))
         + mul_add(t1016, -t1021, t1018 * t1019);
-    let t1022 = mul_add(t119, t312, mul_add(t126, t311, t131 * t304));
-    let t1023 = mul_add(t172, t312, mul_add(t179, t311, t184 * t304));
-    let t1024 = mul_add(t74, t312, mul_add(t84, t311, t83 * t304));
-    let t1025 = t552 - t790;
-    let t1026 = t553 - t791;
+    let t1022 = mul_add(t206, t505, mul_add(t205, t517, t198 * t516));
+    let t1023 = mul_add(t206, t511, mul_add(t205, t519, t198 * t518));
+    let t1024 = mul_add(t74, t206, mul_add(t84, t205, t83 * t198));
+    let t1025 = t520 - t790;
+    let t1026 = t521 - t791;
     let t1027 = t85 - t792;
-    let t1028 = mul_add(t74, -t1023, t172 * t1024);
-    let t1029 = mul_add(t119, -t1024, t74 * t1022);
-    momentum_jacobian[2][14] = mul_add(t74, t308, mul_add(t84, t307, t83 * t303))
+    let t1028 = mul_add(t74, -t1023, t511 * t1024);
+    let t1029 = mul_add(t505, -t1024, t74 * t1022);
+    momentum_jacobian[2][14] = mul_add(t74, t202, mul_add(t84, t201, t83 * t197))
         + mul_add(t1026, -t1028, t1025 * t1029);
-    let t1030 = mul_add(t172, -t1022, t119 * t1023);
-    momentum_jacobian[0][14] = mul_add(t119, t308, mul_add(t126, t307, t131 * t303))
+    let t1030 = mul_add(t511, -t1022, t505 * t1023);
+    momentum_jacobian[0][14] = mul_add(t202, t505, mul_add(t201, t517, t197 * t516))
         + mul_add(t1027, -t1029, t1026 * t1030);
-    momentum_jacobian[1][14] = mul_add(t172, t308, mul_add(t179, t307, t184 * t303))
+    momentum_jacobian[1][14] = mul_add(t202, t511, mul_add(t201, t519, t197 * t518))
         + mul_add(t1025, -t1030, t1027 * t1028);
-    let t1031 = mul_add(t132, -t256, mul_add(t127, t284, t133 * t258));
-    let t1032 = mul_add(t185, -t256, mul_add(t180, t284, t186 * t258));
-    let t1033 = mul_add(t89, -t256, mul_add(t91, t284, t90 * t258));
-    let t1034 = t556 - t790;
-    let t1035 = t557 - t791;
+    let t1031 = mul_add(t150, -t522, mul_add(t178, t524, t152 * t523));
+    let t1032 = mul_add(t150, -t528, mul_add(t178, t530, t152 * t529));
+    let t1033 = mul_add(t89, -t150, mul_add(t91, t178, t90 * t152));
+    let t1034 = t536 - t790;
+    let t1035 = t537 - t791;
     let t1036 = t94 - t792;
-    let t1037 = mul_add(t91, -t1032, t180 * t1033);
-    let t1038 = mul_add(t127, -t1033, t91 * t1031);
-    momentum_jacobian[2][15] = mul_add(t91, t281, mul_add(t90, t275, t89 * t273))
+    let t1037 = mul_add(t91, -t1032, t530 * t1033);
+    let t1038 = mul_add(t524, -t1033, t91 * t1031);
+    momentum_jacobian[2][15] = mul_add(t91, t175, mul_add(t90, t169, t89 * t167))
         + mul_add(t1035, -t1037, t1034 * t1038);
-    let t1039 = mul_add(t180, -t1031, t127 * t1032);
-    momentum_jacobian[0][15] = mul_add(t127, t281, mul_add(t133, t275, t132 * t273))
+    let t1039 = mul_add(t530, -t1031, t524 * t1032);
+    momentum_jacobian[0][15] = mul_add(t175, t524, mul_add(t169, t523, t167 * t522))
         + mul_add(t1036, -t1038, t1035 * t1039);
-    momentum_jacobian[1][15] = mul_add(t180, t281, mul_add(t186, t275, t185 * t273))
+    momentum_jacobian[1][15] = mul_add(t175, t530, mul_add(t169, t529, t167 * t528))
         + mul_add(t1034, -t1039, t1036 * t1037);
-    let t1040 = mul_add(0.00000000000000006123233995736766 * t135, t111, t134 * t111);
-    let t1041 = mul_add(0.00000000000000006123233995736766 * t188, t111, t187 * t111);
+    let t1040 = mul_add(0.00000000000000006123233995736766 * t540, t111, t539 * t111);
+    let t1041 = mul_add(0.00000000000000006123233995736766 * t544, t111, t543 * t111);
     let t1042 = mul_add(0.00000000000000006123233995736766 * t100, t111, t99 * t111);
-    let t1043 = mul_add(t100, -t1041, t188 * t1042);
-    let t1044 = mul_add(t135, -t1042, t100 * t1040);
-    momentum_jacobian[2][16] = mul_add(t100, t253, mul_add(t99, t247, t98 * t243))
+    let t1043 = mul_add(t100, -t1041, t544 * t1042);
+    let t1044 = mul_add(t540, -t1042, t100 * t1040);
+    momentum_jacobian[2][16] = mul_add(t100, t147, mul_add(t99, t141, t98 * t137))
         + mul_add(t933, -t1043, t932 * t1044);
-    let t1045 = mul_add(t188, -t1040, t135 * t1041);
-    momentum_jacobian[0][16] = mul_add(t135, t253, mul_add(t134, t247, t141 * t243))
+    let t1045 = mul_add(t544, -t1040, t540 * t1041);
+    momentum_jacobian[0][16] = mul_add(t147, t540, mul_add(t141, t539, t137 * t538))
         + mul_add(t934, -t1044, t933 * t1045);
-    momentum_jacobian[1][16] = mul_add(t188, t253, mul_add(t187, t247, t194 * t243))
+    momentum_jacobian[1][16] = mul_add(t147, t544, mul_add(t141, t543, t137 * t542))
         + mul_add(t932, -t1045, t934 * t1043);
-    let t1046 = t137 * t111;
-    let t1047 = t190 * t111;
+    let t1046 = t550 * t111;
+    let t1047 = t556 * t111;
     let t1048 = t108 * t111;
-    let t1049 = mul_add(t108, -t1047, t190 * t1048);
-    let t1050 = mul_add(t137, -t1048, t108 * t1046);
+    let t1049 = mul_add(t108, -t1047, t556 * t1048);
+    let t1050 = mul_add(t550, -t1048, t108 * t1046);
     momentum_jacobian[2][17] = t113 + mul_add(t933, -t1049, t932 * t1050);
-    let t1051 = mul_add(t190, -t1046, t137 * t1047);
-    momentum_jacobian[0][17] = t140 + mul_add(t934, -t1050, t933 * t1051);
-    momentum_jacobian[1][17] = t193 + mul_add(t932, -t1051, t934 * t1049);
+    let t1051 = mul_add(t556, -t1046, t550 * t1047);
+    momentum_jacobian[0][17] = t553 + mul_add(t934, -t1050, t933 * t1051);
+    momentum_jacobian[1][17] = t559 + mul_add(t932, -t1051, t934 * t1049);
 }
 
 /// Each suspension corner's upper point in the inertial frame, m. Its spring-damper is vertical: the wheel touches the road straight below it, at the road's height.
@@ -6105,17 +6105,17 @@ pub fn balance_terms(
         s_yaw, c_yaw, s_roll, t2, t3, t4, t5, t7, t8, t9, t10, t11, t12, t15, t18, t19, t22, t23,
         t25, t28, t34, t35, t36, t41, t42, t43, t46, t50, t51, t52, t59, t60, t61, t67, t70, t71,
         t74, t75, t76, t79, t85, t86, t87, t91, t92, t93, t96, t101, t102, t103, t105, t109, t110,
-        t111, t114, t116, t121, t122, t125, t126, t127, t129, t130, t134, t135, t136, t137, t138,
-        t140, t143, t144, t145, t146, t147, t148, t151, t152, t153, t155, t156, t160, t161, t162,
-        t164, t165, t166, t170, t171, t172, t174, t175, t178, t179, t180, t182, t183, t187, t188,
-        t189, t190, t191, t193, t196, t197, t198, t199, t200, t201, t204, t205, t206, t208, t209,
-        t213, t214, t215, t217, t218, t219, t223, t224, t225, t241, t242, t247, t251, t257, t260,
-        t262, t277, t279, t285, t288, t307, t308, t311, t312, t315, t316, t327, t331, t333, t338,
-        t340, t342, t343, t344, t359, t361, t362, t363, t377, t381, t387, t390, t405, t407, t413,
-        t416, t435, t436, t439, t440, t443, t444, t455, t459, t461, t466, t468, t470, t471, t472,
-        t487, t489, t490, t491, t503, t505, t506, t508, t509, t510, t512, t515, t519, t520, t523,
-        t525, t526, t530, t532, t534, t538, t539, t540, t541, t542, t543, t546, t547, t552, t553,
-        t554, t555, t556, t557, t560, t561, t562, t563, t567, t568, t569, t576, t577, t578, t588,
+        t111, t114, t116, t135, t136, t141, t145, t151, t154, t156, t171, t173, t179, t182, t201,
+        t202, t205, t206, t209, t210, t221, t225, t227, t232, t234, t236, t237, t238, t253, t255,
+        t256, t257, t271, t275, t281, t284, t299, t301, t307, t310, t329, t330, t333, t334, t337,
+        t338, t349, t353, t355, t360, t362, t364, t365, t366, t381, t383, t384, t385, t397, t399,
+        t400, t402, t403, t404, t406, t409, t413, t414, t417, t419, t420, t424, t426, t428, t432,
+        t433, t434, t435, t436, t437, t438, t440, t442, t445, t447, t449, t452, t453, t454, t455,
+        t456, t457, t458, t459, t460, t461, t462, t466, t467, t468, t474, t475, t476, t477, t478,
+        t480, t481, t482, t486, t487, t488, t492, t493, t494, t500, t501, t502, t503, t504, t505,
+        t506, t508, t509, t512, t514, t515, t518, t519, t520, t521, t522, t523, t524, t525, t526,
+        t527, t528, t532, t533, t534, t540, t541, t542, t543, t544, t546, t547, t548, t550, t551,
+        t552, t553, t554, t557, t558, t559, t560, t563, t567, t568, t569, t576, t577, t578, t588,
         t589, t590, t600, t601, t602, t612, t613, t614, t621, t622, t623, t624, t625, t626, t630,
         t631, t632, t633, t634, t635, t640, t641, t642, t643, t644, t645, t652, t653, t654, t655,
         t656, t657, t664, t665, t666, t667, t668, t669, t676, t677, t678, t679, t680, t681, t685,
@@ -6455,958 +6455,958 @@ pub fn balance_terms(
         let t117 = p.a1_q6_mass + p.object_mass;
         let t118 = t61 * p.object_com_z;
         let t119 = p.object_mass * p.object_com_z;
-        let t120 = 0.00000000000000006123233995736766 * t10;
-        let t121 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
-        let t122 = t120 - t121;
-        let t123 = a2_q2_dot * t122;
-        let t124 = a2_q3_dot * t122;
-        let t125 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-        let t126 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t121,
-            mul_add(s_a2_q2, -t125, t10 * c_a2_q2),
-        );
-        let t127 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t121,
-            mul_add(t10, s_a2_q2, c_a2_q2 * t125),
-        );
-        let t128 = p.a2_q3_origin_x * t127;
-        let t129 = mul_add(s_a2_q3, -t127, c_a2_q3 * t126);
-        let t130 = mul_add(0.00000000000000006123233995736766, t122, t129);
-        let t131 = p.a2_q4_com_z * t130;
-        let t132 = p.a2_q5_origin_z * t130;
-        let t133 = a2_q4_dot * t130;
-        let t134 = mul_add(s_a2_q3, t126, c_a2_q3 * t127);
-        let t135 = mul_add(
-            s_a2_q4,
-            -t122,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t129, c_a2_q4 * t134),
-        );
-        let t136 = mul_add(
-            c_a2_q4,
-            -t122,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t129, -s_a2_q4 * t134),
-        );
-        let t137 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t136,
-            mul_add(s_a2_q5, -t135, c_a2_q5 * t130),
-        );
-        let t138 = mul_add(0.00000000000000006123233995736766, t130, -t136);
-        let t139 = a2_q5_dot * t138;
-        let t140 = mul_add(0.00000000000000006123233995736766, t138, t137);
-        let t141 = p.a2_q6_com_z * t140;
-        let t142 = a2_q6_dot * t140;
-        let t143 = p.a2_q6_inertia_zz * t140;
-        let t144 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t136,
-            mul_add(s_a2_q5, t130, c_a2_q5 * t135),
-        );
-        let t145 = mul_add(
-            c_a2_q6,
-            -t138,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t137, -s_a2_q6 * t144),
-        );
-        let t146 = mul_add(
-            s_a2_q6,
-            -t138,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t137, c_a2_q6 * t144),
-        );
-        let t147 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
-        let t148 = t120 - t147;
-        let t149 = a1_q2_dot * t148;
-        let t150 = a1_q3_dot * t148;
-        let t151 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-        let t152 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t147,
-            mul_add(s_a1_q2, -t151, t10 * c_a1_q2),
-        );
-        let t153 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t147,
-            mul_add(t10, s_a1_q2, c_a1_q2 * t151),
-        );
-        let t154 = p.a1_q3_origin_x * t153;
-        let t155 = mul_add(s_a1_q3, -t153, c_a1_q3 * t152);
-        let t156 = mul_add(0.00000000000000006123233995736766, t148, t155);
-        let t157 = p.a1_q4_com_z * t156;
-        let t158 = p.a1_q5_origin_z * t156;
-        let t159 = a1_q4_dot * t156;
-        let t160 = mul_add(s_a1_q3, t152, c_a1_q3 * t153);
-        let t161 = mul_add(
-            c_a1_q4,
-            -t148,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t155, -s_a1_q4 * t160),
-        );
-        let t162 = mul_add(0.00000000000000006123233995736766, t156, -t161);
-        let t163 = a1_q5_dot * t162;
-        let t164 = mul_add(
-            s_a1_q4,
-            -t148,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t155, c_a1_q4 * t160),
-        );
-        let t165 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t161,
-            mul_add(s_a1_q5, -t164, c_a1_q5 * t156),
-        );
-        let t166 = mul_add(0.00000000000000006123233995736766, t162, t165);
-        let t167 = p.a1_q6_com_z * t166;
-        let t168 = p.object_com_z * t166;
-        let t169 = a1_q6_dot * t166;
-        let t170 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t161,
-            mul_add(s_a1_q5, t156, c_a1_q5 * t164),
-        );
-        let t171 = mul_add(
-            c_a1_q6,
-            -t162,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t165, -s_a1_q6 * t170),
-        );
-        let t172 = mul_add(
-            s_a1_q6,
-            -t162,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t165, c_a1_q6 * t170),
-        );
-        let t173 = 0.00000000000000006123233995736766 * t12;
-        let t174 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-        let t175 = t173 - t174;
-        let t176 = a2_q2_dot * t175;
-        let t177 = a2_q3_dot * t175;
-        let t178 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-        let t179 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t174,
-            mul_add(s_a2_q2, -t178, t12 * c_a2_q2),
-        );
-        let t180 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t174,
-            mul_add(t12, s_a2_q2, c_a2_q2 * t178),
-        );
-        let t181 = p.a2_q3_origin_x * t180;
-        let t182 = mul_add(s_a2_q3, -t180, c_a2_q3 * t179);
-        let t183 = mul_add(0.00000000000000006123233995736766, t175, t182);
-        let t184 = p.a2_q4_com_z * t183;
-        let t185 = p.a2_q5_origin_z * t183;
-        let t186 = a2_q4_dot * t183;
-        let t187 = mul_add(s_a2_q3, t179, c_a2_q3 * t180);
-        let t188 = mul_add(
-            s_a2_q4,
-            -t175,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t182, c_a2_q4 * t187),
-        );
-        let t189 = mul_add(
-            c_a2_q4,
-            -t175,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t182, -s_a2_q4 * t187),
-        );
-        let t190 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t189,
-            mul_add(s_a2_q5, -t188, c_a2_q5 * t183),
-        );
-        let t191 = mul_add(0.00000000000000006123233995736766, t183, -t189);
-        let t192 = a2_q5_dot * t191;
-        let t193 = mul_add(0.00000000000000006123233995736766, t191, t190);
-        let t194 = p.a2_q6_com_z * t193;
-        let t195 = a2_q6_dot * t193;
-        let t196 = p.a2_q6_inertia_zz * t193;
-        let t197 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t189,
-            mul_add(s_a2_q5, t183, c_a2_q5 * t188),
-        );
-        let t198 = mul_add(
-            c_a2_q6,
-            -t191,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t190, -s_a2_q6 * t197),
-        );
-        let t199 = mul_add(
-            s_a2_q6,
-            -t191,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t190, c_a2_q6 * t197),
-        );
-        let t200 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-        let t201 = t173 - t200;
-        let t202 = a1_q2_dot * t201;
-        let t203 = a1_q3_dot * t201;
-        let t204 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-        let t205 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t200,
-            mul_add(s_a1_q2, -t204, t12 * c_a1_q2),
-        );
-        let t206 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t200,
-            mul_add(t12, s_a1_q2, c_a1_q2 * t204),
-        );
-        let t207 = p.a1_q3_origin_x * t206;
-        let t208 = mul_add(s_a1_q3, -t206, c_a1_q3 * t205);
-        let t209 = mul_add(0.00000000000000006123233995736766, t201, t208);
-        let t210 = p.a1_q4_com_z * t209;
-        let t211 = p.a1_q5_origin_z * t209;
-        let t212 = a1_q4_dot * t209;
-        let t213 = mul_add(s_a1_q3, t205, c_a1_q3 * t206);
-        let t214 = mul_add(
-            c_a1_q4,
-            -t201,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t208, -s_a1_q4 * t213),
-        );
-        let t215 = mul_add(0.00000000000000006123233995736766, t209, -t214);
-        let t216 = a1_q5_dot * t215;
-        let t217 = mul_add(
-            s_a1_q4,
-            -t201,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t208, c_a1_q4 * t213),
-        );
-        let t218 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t214,
-            mul_add(s_a1_q5, -t217, c_a1_q5 * t209),
-        );
-        let t219 = mul_add(0.00000000000000006123233995736766, t215, t218);
-        let t220 = p.a1_q6_com_z * t219;
-        let t221 = p.object_com_z * t219;
-        let t222 = a1_q6_dot * t219;
-        let t223 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t214,
-            mul_add(s_a1_q5, t209, c_a1_q5 * t217),
-        );
-        let t224 = mul_add(
-            c_a1_q6,
-            -t215,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t218, -s_a1_q6 * t223),
-        );
-        let t225 = mul_add(
-            s_a1_q6,
-            -t215,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t218, c_a1_q6 * t223),
-        );
-        let t226 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-        momentum_jacobian[0][11] = t166 * t226;
-        momentum_jacobian[1][11] = t219 * t226;
-        momentum_jacobian[2][11] = t61 * t226;
-        let t227 = p.a1_q2_mass * mul_add(
+        let t120 = p.a1_q2_mass * mul_add(
             p.a1_q2_com_z,
             p.a1_q2_com_z,
             mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
         );
-        let t228 = p.a1_q3_mass * mul_add(
+        let t121 = p.a1_q3_mass * mul_add(
             p.a1_q3_com_z,
             p.a1_q3_com_z,
             p.a1_q3_com_y * p.a1_q3_com_y,
         );
-        let t229 = p.a1_q4_com_z * t48;
-        let t230 = p.a1_q6_com_z * t64;
-        let t231 = p.a2_q2_mass * mul_add(
+        let t122 = p.a1_q4_com_z * t48;
+        let t123 = p.a1_q6_com_z * t64;
+        let t124 = p.a2_q2_mass * mul_add(
             p.a2_q2_com_z,
             p.a2_q2_com_z,
             mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
         );
-        let t232 = p.a2_q3_mass * mul_add(
+        let t125 = p.a2_q3_mass * mul_add(
             p.a2_q3_com_z,
             p.a2_q3_com_z,
             p.a2_q3_com_y * p.a2_q3_com_y,
         );
-        let t233 = p.a2_q4_com_z * t99;
-        let t234 = p.a2_q6_com_z * t114;
-        let t235 = p.a2_q6_inertia_xx + t234;
-        let t236 = p.a2_q6_inertia_yy + t234;
-        let t237 = p.object_com_z * t119;
-        let t238 = (p.a1_q6_inertia_xx + t230) + (p.object_inertia_xx + t237);
-        let t239 = (p.a1_q6_inertia_yy + t230) + (p.object_inertia_yy + t237);
-        let t240 = t117;
-        let t241 = t119 + t64;
-        let t242 = s_a1_q5 * t241;
-        let t243 = c_a1_q5 * t241;
-        let t244 = t235 * t108;
-        let t245 = t236 * t108;
-        let t246 = 0.00000000000000006123233995736766 * (t244 - t245);
-        let t247 = -t244 + t245;
-        let t248 = s_a2_q5 * t247;
-        let t249 = t235 * t107;
-        let t250 = t236 * t106;
-        let t251 = 0.00000000000000006123233995736766 * (p.a2_q6_inertia_zz - t249 - t250);
-        let t252 = c_a2_q5 * t251;
-        let t253 = p.a2_q5_inertia_xx + mul_add(t236, t107, t235 * t106);
-        let t254 = s_a2_q5 * t253;
-        let t255 = p.a2_q5_inertia_yy
+        let t126 = p.a2_q4_com_z * t99;
+        let t127 = p.a2_q6_com_z * t114;
+        let t128 = p.a2_q6_inertia_xx + t127;
+        let t129 = p.a2_q6_inertia_yy + t127;
+        let t130 = p.object_com_z * t119;
+        let t131 = (p.a1_q6_inertia_xx + t123) + (p.object_inertia_xx + t130);
+        let t132 = (p.a1_q6_inertia_yy + t123) + (p.object_inertia_yy + t130);
+        let t133 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+        momentum_jacobian[2][11] = t61 * t133;
+        let t134 = t117;
+        let t135 = t64 + t119;
+        let t136 = s_a1_q5 * t135;
+        let t137 = c_a1_q5 * t135;
+        let t138 = t128 * t108;
+        let t139 = t129 * t108;
+        let t140 = 0.00000000000000006123233995736766 * (t138 - t139);
+        let t141 = -t138 + t139;
+        let t142 = s_a2_q5 * t141;
+        let t143 = t128 * t107;
+        let t144 = t129 * t106;
+        let t145 = 0.00000000000000006123233995736766 * (p.a2_q6_inertia_zz - t143 - t144);
+        let t146 = c_a2_q5 * t145;
+        let t147 = p.a2_q5_inertia_xx + mul_add(t129, t107, t128 * t106);
+        let t148 = s_a2_q5 * t147;
+        let t149 = p.a2_q5_inertia_yy
             + mul_add(
                 0.000000000000000000000000000000003749399456654644,
-                mul_add(t236, t106, t235 * t107),
+                mul_add(t129, t106, t128 * t107),
                 p.a2_q6_inertia_zz,
             );
-        let t256 = c_a2_q5 * t255;
-        let t257 = p.a2_q5_inertia_zz
+        let t150 = c_a2_q5 * t149;
+        let t151 = p.a2_q5_inertia_zz
             + (mul_add(
                     0.000000000000000000000000000000003749399456654644,
                     p.a2_q6_inertia_zz,
-                    t249,
+                    t143,
                 )
-                    + t250);
-        let t258 = t113;
-        let t259 = p.a2_q5_origin_z * t258;
-        let t260 = s_a2_q5 * t114;
-        let t261 = c_a2_q5 * t114;
-        let t262 = -0.00000000000000006123233995736766 * (t114 - t261);
-        let t263 = c_a2_q4 * t262;
-        let t264 = mul_add(0.000000000000000000000000000000003749399456654644, t114, t261);
-        let t265 = s_a2_q5 * t246;
-        let t266 = mul_add(c_a2_q5, t253, -t265);
-        let t267 = s_a2_q5 * t266;
-        let t268 = c_a2_q5 * t246;
-        let t269 = mul_add(s_a2_q5, -t255, t268);
-        let t270 = c_a2_q5 * t269;
-        let t271 = mul_add(s_a2_q5, -t251, c_a2_q5 * t247);
-        let t272 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t268 + t254, -t247);
-        let t273 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t265 + t256, -t251);
-        let t274 = mul_add(0.00000000000000006123233995736766, t248 + t252, -t257);
-        let t275 = mul_add(0.00000000000000006123233995736766, t267 + t270, -t271);
-        let t276 = mul_add(2.0 * p.a2_q5_origin_z, t264, p.a2_q5_origin_z * t259);
-        let t277 = mul_add(
+                    + t144);
+        let t152 = t113;
+        let t153 = p.a2_q5_origin_z * t152;
+        let t154 = s_a2_q5 * t114;
+        let t155 = c_a2_q5 * t114;
+        let t156 = -0.00000000000000006123233995736766 * (t114 - t155);
+        let t157 = c_a2_q4 * t156;
+        let t158 = mul_add(0.000000000000000000000000000000003749399456654644, t114, t155);
+        let t159 = s_a2_q5 * t140;
+        let t160 = mul_add(c_a2_q5, t147, -t159);
+        let t161 = s_a2_q5 * t160;
+        let t162 = c_a2_q5 * t140;
+        let t163 = mul_add(s_a2_q5, -t149, t162);
+        let t164 = c_a2_q5 * t163;
+        let t165 = mul_add(s_a2_q5, -t145, c_a2_q5 * t141);
+        let t166 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t162 + t148, -t141);
+        let t167 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t159 + t150, -t145);
+        let t168 = mul_add(0.00000000000000006123233995736766, t142 + t146, -t151);
+        let t169 = mul_add(0.00000000000000006123233995736766, t161 + t164, -t165);
+        let t170 = mul_add(2.0 * p.a2_q5_origin_z, t158, p.a2_q5_origin_z * t153);
+        let t171 = mul_add(
             p.a2_q5_origin_z,
-            t260,
-            mul_add(0.00000000000000006123233995736766, t271, t267) + t270,
+            t154,
+            mul_add(0.00000000000000006123233995736766, t165, t161) + t164,
         );
-        let t278 = s_a2_q4 * t277;
-        let t279 = mul_add(
+        let t172 = s_a2_q4 * t171;
+        let t173 = mul_add(
             p.a2_q5_origin_z,
-            -t262,
-            mul_add(0.00000000000000006123233995736766, t274, t272) + t273,
+            -t156,
+            mul_add(0.00000000000000006123233995736766, t168, t166) + t167,
         );
-        let t280 = c_a2_q4 * t279;
-        let t281 = (p.a2_q4_inertia_xx + t233) + (mul_add(s_a2_q5, -t269, c_a2_q5 * t266) + t276);
-        let t282 = s_a2_q4 * t281;
-        let t283 = (p.a2_q4_inertia_yy + t233)
-            + (mul_add(0.00000000000000006123233995736766, t272 + t273, -t274) + t276);
-        let t284 = c_a2_q4 * t283;
-        let t285 = p.a2_q4_inertia_zz
+        let t174 = c_a2_q4 * t173;
+        let t175 = (p.a2_q4_inertia_xx + t126) + (mul_add(s_a2_q5, -t163, c_a2_q5 * t160) + t170);
+        let t176 = s_a2_q4 * t175;
+        let t177 = (p.a2_q4_inertia_yy + t126)
+            + (mul_add(0.00000000000000006123233995736766, t166 + t167, -t168) + t170);
+        let t178 = c_a2_q4 * t177;
+        let t179 = p.a2_q4_inertia_zz
             + mul_add(
                 c_a2_q5,
-                mul_add(0.00000000000000006123233995736766, t251, t265) + t256,
+                mul_add(0.00000000000000006123233995736766, t145, t159) + t150,
                 mul_add(
                     s_a2_q5,
-                    mul_add(0.00000000000000006123233995736766, t247, t268) + t254,
+                    mul_add(0.00000000000000006123233995736766, t141, t162) + t148,
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t257,
-                            t248,
+                            t151,
+                            t142,
                         )
-                            + t252),
+                            + t146),
                 ),
             );
-        let t286 = p.a2_q4_mass + t258;
-        let t287 = p.a2_q4_origin_x * t286;
-        let t288 = t99 + (t264 + t259);
-        let t289 = mul_add(s_a2_q4, -t262, -c_a2_q4 * t260);
-        let t290 = s_a2_q4 * t260;
-        let t291 = mul_add(0.00000000000000006123233995736766, -(t290 - t263), t288);
-        let t292 = mul_add(0.00000000000000006123233995736766, t288, t290) - t263;
-        let t293 = s_a2_q4 * t275;
-        let t294 = mul_add(c_a2_q4, t281, -t293);
-        let t295 = s_a2_q4 * t294;
-        let t296 = c_a2_q4 * t275;
-        let t297 = mul_add(s_a2_q4, -t283, t296);
-        let t298 = c_a2_q4 * t297;
-        let t299 = mul_add(s_a2_q4, -t279, c_a2_q4 * t277);
-        let t300 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t296 + t282, t277);
-        let t301 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t293 + t284, t279);
-        let t302 = mul_add(0.00000000000000006123233995736766, t278 + t280, t285);
-        let t303 = p.a2_q4_origin_x * t289;
-        let t304 = p.a2_q4_origin_z * t292;
-        let t305 = mul_add(
+        let t180 = p.a2_q4_mass + t152;
+        let t181 = p.a2_q4_origin_x * t180;
+        let t182 = t99 + (t158 + t153);
+        let t183 = mul_add(s_a2_q4, -t156, -c_a2_q4 * t154);
+        let t184 = s_a2_q4 * t154;
+        let t185 = mul_add(0.00000000000000006123233995736766, -(t184 - t157), t182);
+        let t186 = mul_add(0.00000000000000006123233995736766, t182, t184) - t157;
+        let t187 = s_a2_q4 * t169;
+        let t188 = mul_add(c_a2_q4, t175, -t187);
+        let t189 = s_a2_q4 * t188;
+        let t190 = c_a2_q4 * t169;
+        let t191 = mul_add(s_a2_q4, -t177, t190);
+        let t192 = c_a2_q4 * t191;
+        let t193 = mul_add(s_a2_q4, -t173, c_a2_q4 * t171);
+        let t194 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t190 + t176, t171);
+        let t195 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t187 + t178, t173);
+        let t196 = mul_add(0.00000000000000006123233995736766, t172 + t174, t179);
+        let t197 = p.a2_q4_origin_x * t183;
+        let t198 = p.a2_q4_origin_z * t186;
+        let t199 = mul_add(
             2.0,
-            t303 + t304,
-            t286 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t90),
+            t197 + t198,
+            t180 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t90),
         );
-        let t306 = mul_add(
+        let t200 = mul_add(
             p.a2_q4_origin_x,
-            -t291,
-            mul_add(0.00000000000000006123233995736766, t295 + t298, t299),
+            -t185,
+            mul_add(0.00000000000000006123233995736766, t189 + t192, t193),
         );
-        let t307 = mul_add(
+        let t201 = mul_add(
             p.a2_q4_origin_z,
-            -t289,
+            -t183,
             mul_add(
                 p.a2_q4_origin_x,
-                -t292,
+                -t186,
                 mul_add(
                     p.a2_q4_origin_z,
-                    -t287,
-                    mul_add(0.00000000000000006123233995736766, t299, -t295) - t298,
+                    -t181,
+                    mul_add(0.00000000000000006123233995736766, t193, -t189) - t192,
                 ),
             ),
         );
-        let t308 = t289 + t287;
-        let t309 = (p.a2_q3_inertia_xx + t232)
+        let t202 = t183 + t181;
+        let t203 = (p.a2_q3_inertia_xx + t125)
             + (mul_add(
                     2.0,
-                    -t303,
-                    mul_add(p.a2_q4_origin_x, -t287, mul_add(s_a2_q4, -t297, c_a2_q4 * t294)),
+                    -t197,
+                    mul_add(p.a2_q4_origin_x, -t181, mul_add(s_a2_q4, -t191, c_a2_q4 * t188)),
                 )
-                    + t305);
-        let t310 = (mul_add(p.a2_q3_com_y, -t88, p.a2_q3_inertia_yy) + t232)
-            + (mul_add(0.00000000000000006123233995736766, t300 + t301, t302) + t305);
-        let t311 = mul_add(
+                    + t199);
+        let t204 = mul_add(p.a2_q3_com_y, -t88, p.a2_q3_inertia_yy + t125)
+            + (mul_add(0.00000000000000006123233995736766, t194 + t195, t196) + t199);
+        let t205 = mul_add(
             -p.a2_q3_com_z,
             t88,
             mul_add(
                 p.a2_q4_origin_z,
-                -t291,
-                mul_add(0.00000000000000006123233995736766, t302, -t300) - t301,
+                -t185,
+                mul_add(0.00000000000000006123233995736766, t196, -t194) - t195,
             ),
         );
-        let t312 = mul_add(p.a2_q3_com_z, -t89, p.a2_q3_inertia_zz + t232)
+        let t206 = mul_add(p.a2_q3_com_z, -t89, p.a2_q3_inertia_zz + t125)
             + (mul_add(
                     2.0,
-                    -t304,
+                    -t198,
                     mul_add(
-                        t286,
+                        t180,
                         -t90,
                         mul_add(
                             c_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t279, -t293) - t284),
+                            -(mul_add(0.00000000000000006123233995736766, t173, -t187) - t178),
                             mul_add(
                                 s_a2_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t277, -t296) - t282),
+                                -(mul_add(0.00000000000000006123233995736766, t171, -t190) - t176),
                                 0.00000000000000006123233995736766 * (mul_add(
                                         0.00000000000000006123233995736766,
-                                        t285,
-                                        -t278,
+                                        t179,
+                                        -t172,
                                     )
-                                        - t280),
+                                        - t174),
                             ),
                         ),
                     ),
                 )
-                    + t305);
-        let t313 = p.a2_q3_mass + t286;
-        let t314 = p.a2_q3_origin_x * t313;
-        let t315 = t88 + t291;
-        let t316 = t89 + mul_add(p.a2_q4_origin_z, t286, t292);
-        let t317 = mul_add(s_a2_q3, -t315, c_a2_q3 * t308);
-        let t318 = mul_add(c_a2_q3, t315, s_a2_q3 * t308);
-        let t319 = s_a2_q3 * t306;
-        let t320 = mul_add(c_a2_q3, t309, -t319);
-        let t321 = c_a2_q3 * t306;
-        let t322 = mul_add(s_a2_q3, -t310, t321);
-        let t323 = mul_add(2.0 * p.a2_q3_origin_x, t317, p.a2_q3_origin_x * t314);
-        let t324 = (mul_add(p.a2_q2_com_x, -t80, p.a2_q2_inertia_xx) + t231)
-            + mul_add(s_a2_q3, -t322, c_a2_q3 * t320);
-        let t325 = s_a2_q2 * t324;
-        let t326 = mul_add(
+                    + t199);
+        let t207 = p.a2_q3_mass + t180;
+        let t208 = p.a2_q3_origin_x * t207;
+        let t209 = t88 + t185;
+        let t210 = t89 + mul_add(p.a2_q4_origin_z, t180, t186);
+        let t211 = mul_add(s_a2_q3, -t209, c_a2_q3 * t202);
+        let t212 = mul_add(c_a2_q3, t209, s_a2_q3 * t202);
+        let t213 = s_a2_q3 * t200;
+        let t214 = mul_add(c_a2_q3, t203, -t213);
+        let t215 = c_a2_q3 * t200;
+        let t216 = mul_add(s_a2_q3, -t204, t215);
+        let t217 = mul_add(2.0 * p.a2_q3_origin_x, t211, p.a2_q3_origin_x * t208);
+        let t218 = (mul_add(p.a2_q2_com_x, -t80, p.a2_q2_inertia_xx) + t124)
+            + mul_add(s_a2_q3, -t216, c_a2_q3 * t214);
+        let t219 = s_a2_q2 * t218;
+        let t220 = mul_add(
             -p.a2_q2_com_y,
             t80,
-            mul_add(p.a2_q3_origin_x, -t318, mul_add(c_a2_q3, t322, s_a2_q3 * t320)),
+            mul_add(p.a2_q3_origin_x, -t212, mul_add(c_a2_q3, t216, s_a2_q3 * t214)),
         );
-        let t327 = mul_add(
+        let t221 = mul_add(
             -p.a2_q2_com_z,
             t80,
-            mul_add(p.a2_q3_origin_x, -t316, mul_add(s_a2_q3, -t311, c_a2_q3 * t307)),
+            mul_add(p.a2_q3_origin_x, -t210, mul_add(s_a2_q3, -t205, c_a2_q3 * t201)),
         );
-        let t328 = s_a2_q2 * t327;
-        let t329 = (mul_add(p.a2_q2_com_y, -t81, p.a2_q2_inertia_yy) + t231)
+        let t222 = s_a2_q2 * t221;
+        let t223 = mul_add(p.a2_q2_com_y, -t81, p.a2_q2_inertia_yy + t124)
             + (mul_add(
                     c_a2_q3,
-                    mul_add(c_a2_q3, t310, t319),
-                    s_a2_q3 * mul_add(s_a2_q3, t309, t321),
+                    mul_add(c_a2_q3, t204, t213),
+                    s_a2_q3 * mul_add(s_a2_q3, t203, t215),
                 )
-                    + t323);
-        let t330 = c_a2_q2 * t329;
-        let t331 = mul_add(-p.a2_q2_com_z, t81, mul_add(c_a2_q3, t311, s_a2_q3 * t307));
-        let t332 = c_a2_q2 * t331;
-        let t333 = mul_add(p.a2_q2_com_z, -t82, p.a2_q2_inertia_zz + t231) + (t312 + t323);
-        let t334 = p.a2_q2_mass + t313;
-        let t335 = p.a2_mount_x * t334;
-        let t336 = p.a2_mount_y * t334;
-        let t337 = p.a2_q2_origin_z * t334;
-        let t338 = t80 + (t317 + t314);
-        let t339 = s_a2_q2 * t338;
-        let t340 = t81 + t318;
-        let t341 = c_a2_q2 * t340;
-        let t342 = t82 + t316;
-        let t343 = mul_add(s_a2_q2, -t340, c_a2_q2 * t338);
-        let t344 = mul_add(0.00000000000000006123233995736766, t339 + t341, -t342);
-        let t345 = mul_add(0.00000000000000006123233995736766, t342, t339) + t341;
-        let t346 = s_a2_q2 * t326;
-        let t347 = mul_add(c_a2_q2, t324, -t346);
-        let t348 = s_a2_q2 * t347;
-        let t349 = c_a2_q2 * t326;
-        let t350 = mul_add(s_a2_q2, -t329, t349);
-        let t351 = c_a2_q2 * t350;
-        let t352 = mul_add(s_a2_q2, -t331, c_a2_q2 * t327);
-        let t353 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t349 + t325, -t327);
-        let t354 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t346 + t330, -t331);
-        let t355 = mul_add(0.00000000000000006123233995736766, t328 + t332, -t333);
-        let t356 = mul_add(0.00000000000000006123233995736766, t348 + t351, -t352);
-        let t357 = mul_add(2.0 * p.a2_q2_origin_z, t345, p.a2_q2_origin_z * t337);
-        let t358 = mul_add(s_a2_q2, -t350, c_a2_q2 * t347) + t357;
-        let t359 = mul_add(
+                    + t217);
+        let t224 = c_a2_q2 * t223;
+        let t225 = mul_add(-p.a2_q2_com_z, t81, mul_add(c_a2_q3, t205, s_a2_q3 * t201));
+        let t226 = c_a2_q2 * t225;
+        let t227 = mul_add(p.a2_q2_com_z, -t82, p.a2_q2_inertia_zz + t124) + (t206 + t217);
+        let t228 = p.a2_q2_mass + t207;
+        let t229 = p.a2_mount_x * t228;
+        let t230 = p.a2_mount_y * t228;
+        let t231 = p.a2_q2_origin_z * t228;
+        let t232 = t80 + (t211 + t208);
+        let t233 = s_a2_q2 * t232;
+        let t234 = t81 + t212;
+        let t235 = c_a2_q2 * t234;
+        let t236 = t82 + t210;
+        let t237 = mul_add(s_a2_q2, -t234, c_a2_q2 * t232);
+        let t238 = mul_add(0.00000000000000006123233995736766, t233 + t235, -t236);
+        let t239 = mul_add(0.00000000000000006123233995736766, t236, t233) + t235;
+        let t240 = s_a2_q2 * t220;
+        let t241 = mul_add(c_a2_q2, t218, -t240);
+        let t242 = s_a2_q2 * t241;
+        let t243 = c_a2_q2 * t220;
+        let t244 = mul_add(s_a2_q2, -t223, t243);
+        let t245 = c_a2_q2 * t244;
+        let t246 = mul_add(s_a2_q2, -t225, c_a2_q2 * t221);
+        let t247 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t243 + t219, -t221);
+        let t248 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t240 + t224, -t225);
+        let t249 = mul_add(0.00000000000000006123233995736766, t222 + t226, -t227);
+        let t250 = mul_add(0.00000000000000006123233995736766, t242 + t245, -t246);
+        let t251 = mul_add(2.0 * p.a2_q2_origin_z, t239, p.a2_q2_origin_z * t231);
+        let t252 = mul_add(s_a2_q2, -t244, c_a2_q2 * t241) + t251;
+        let t253 = mul_add(
             p.a2_q2_origin_z,
-            -t343,
-            mul_add(0.00000000000000006123233995736766, t352, t348) + t351,
+            -t237,
+            mul_add(0.00000000000000006123233995736766, t246, t242) + t245,
         );
-        let t360 = mul_add(0.00000000000000006123233995736766, t353 + t354, -t355) + t357;
-        let t361 = mul_add(
+        let t254 = mul_add(0.00000000000000006123233995736766, t247 + t248, -t249) + t251;
+        let t255 = mul_add(
             p.a2_q2_origin_z,
-            -t344,
-            mul_add(0.00000000000000006123233995736766, t355, t353) + t354,
+            -t238,
+            mul_add(0.00000000000000006123233995736766, t249, t247) + t248,
         );
-        let t362 = t345 + t337;
-        let t363 = p.a2_q1_inertia_zz
+        let t256 = t239 + t231;
+        let t257 = p.a2_q1_inertia_zz
             + mul_add(
                 c_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t331, t346) + t330,
+                mul_add(0.00000000000000006123233995736766, t225, t240) + t224,
                 mul_add(
                     s_a2_q2,
-                    mul_add(0.00000000000000006123233995736766, t327, t349) + t325,
+                    mul_add(0.00000000000000006123233995736766, t221, t243) + t219,
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t333,
-                            t328,
+                            t227,
+                            t222,
                         )
-                            + t332),
+                            + t226),
                 ),
             );
-        let t364 = mul_add(s_a2_q1, -t344, c_a2_q1 * t343);
-        let t365 = mul_add(c_a2_q1, t344, s_a2_q1 * t343);
-        let t366 = s_a2_q1 * t356;
-        let t367 = mul_add(c_a2_q1, t358, -t366);
-        let t368 = c_a2_q1 * t356;
-        let t369 = mul_add(s_a2_q1, -t360, t368);
-        let t370 = p.a2_mount_x * t364;
-        let t371 = p.a2_mount_y * t365;
-        let t372 = p.a2_mount_z * t362;
-        let t373 = mul_add(
+        let t258 = mul_add(s_a2_q1, -t238, c_a2_q1 * t237);
+        let t259 = mul_add(c_a2_q1, t238, s_a2_q1 * t237);
+        let t260 = s_a2_q1 * t250;
+        let t261 = mul_add(c_a2_q1, t252, -t260);
+        let t262 = c_a2_q1 * t250;
+        let t263 = mul_add(s_a2_q1, -t254, t262);
+        let t264 = p.a2_mount_x * t258;
+        let t265 = p.a2_mount_y * t259;
+        let t266 = p.a2_mount_z * t256;
+        let t267 = mul_add(
             2.0,
-            t370 + t371 + t372,
-            t334 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t65)),
+            t264 + t265 + t266,
+            t228 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t65)),
         );
-        let t374 = t238 * t58;
-        let t375 = t239 * t58;
-        let t376 = 0.00000000000000006123233995736766 * (t374 - t375);
-        let t377 = -t374 + t375;
-        let t378 = s_a1_q5 * t377;
-        let t379 = t238 * t57;
-        let t380 = t239 * t56;
-        let t381 = 0.00000000000000006123233995736766 * (t226 - t379 - t380);
-        let t382 = c_a1_q5 * t381;
-        let t383 = p.a1_q5_inertia_xx + mul_add(t239, t57, t238 * t56);
-        let t384 = s_a1_q5 * t383;
-        let t385 = p.a1_q5_inertia_yy
+        let t268 = t131 * t58;
+        let t269 = t132 * t58;
+        let t270 = 0.00000000000000006123233995736766 * (t268 - t269);
+        let t271 = -t268 + t269;
+        let t272 = s_a1_q5 * t271;
+        let t273 = t131 * t57;
+        let t274 = t132 * t56;
+        let t275 = 0.00000000000000006123233995736766 * (t133 - t273 - t274);
+        let t276 = c_a1_q5 * t275;
+        let t277 = p.a1_q5_inertia_xx + mul_add(t132, t57, t131 * t56);
+        let t278 = s_a1_q5 * t277;
+        let t279 = p.a1_q5_inertia_yy
             + mul_add(
                 0.000000000000000000000000000000003749399456654644,
-                mul_add(t239, t56, t238 * t57),
-                t226,
+                mul_add(t132, t56, t131 * t57),
+                t133,
             );
-        let t386 = c_a1_q5 * t385;
-        let t387 = p.a1_q5_inertia_zz
-            + (mul_add(0.000000000000000000000000000000003749399456654644, t226, t379) + t380);
-        let t388 = p.a1_q5_mass + t240;
-        let t389 = p.a1_q5_origin_z * t388;
-        let t390 = -0.00000000000000006123233995736766 * (t241 - t243);
-        let t391 = c_a1_q4 * t390;
-        let t392 = mul_add(0.000000000000000000000000000000003749399456654644, t241, t243);
-        let t393 = s_a1_q5 * t376;
-        let t394 = mul_add(c_a1_q5, t383, -t393);
-        let t395 = s_a1_q5 * t394;
-        let t396 = c_a1_q5 * t376;
-        let t397 = mul_add(s_a1_q5, -t385, t396);
-        let t398 = c_a1_q5 * t397;
-        let t399 = mul_add(s_a1_q5, -t381, c_a1_q5 * t377);
-        let t400 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t396 + t384, -t377);
-        let t401 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t393 + t386, -t381);
-        let t402 = mul_add(0.00000000000000006123233995736766, t378 + t382, -t387);
-        let t403 = mul_add(0.00000000000000006123233995736766, t395 + t398, -t399);
-        let t404 = mul_add(2.0 * p.a1_q5_origin_z, t392, p.a1_q5_origin_z * t389);
-        let t405 = mul_add(
+        let t280 = c_a1_q5 * t279;
+        let t281 = p.a1_q5_inertia_zz
+            + (mul_add(0.000000000000000000000000000000003749399456654644, t133, t273) + t274);
+        let t282 = p.a1_q5_mass + t134;
+        let t283 = p.a1_q5_origin_z * t282;
+        let t284 = -0.00000000000000006123233995736766 * (t135 - t137);
+        let t285 = c_a1_q4 * t284;
+        let t286 = mul_add(0.000000000000000000000000000000003749399456654644, t135, t137);
+        let t287 = s_a1_q5 * t270;
+        let t288 = mul_add(c_a1_q5, t277, -t287);
+        let t289 = s_a1_q5 * t288;
+        let t290 = c_a1_q5 * t270;
+        let t291 = mul_add(s_a1_q5, -t279, t290);
+        let t292 = c_a1_q5 * t291;
+        let t293 = mul_add(s_a1_q5, -t275, c_a1_q5 * t271);
+        let t294 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t290 + t278, -t271);
+        let t295 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t287 + t280, -t275);
+        let t296 = mul_add(0.00000000000000006123233995736766, t272 + t276, -t281);
+        let t297 = mul_add(0.00000000000000006123233995736766, t289 + t292, -t293);
+        let t298 = mul_add(2.0 * p.a1_q5_origin_z, t286, p.a1_q5_origin_z * t283);
+        let t299 = mul_add(
             p.a1_q5_origin_z,
-            t242,
-            mul_add(0.00000000000000006123233995736766, t399, t395) + t398,
+            t136,
+            mul_add(0.00000000000000006123233995736766, t293, t289) + t292,
         );
-        let t406 = s_a1_q4 * t405;
-        let t407 = mul_add(
+        let t300 = s_a1_q4 * t299;
+        let t301 = mul_add(
             p.a1_q5_origin_z,
-            -t390,
-            mul_add(0.00000000000000006123233995736766, t402, t400) + t401,
+            -t284,
+            mul_add(0.00000000000000006123233995736766, t296, t294) + t295,
         );
-        let t408 = c_a1_q4 * t407;
-        let t409 = (p.a1_q4_inertia_xx + t229) + (mul_add(s_a1_q5, -t397, c_a1_q5 * t394) + t404);
-        let t410 = s_a1_q4 * t409;
-        let t411 = (p.a1_q4_inertia_yy + t229)
-            + (mul_add(0.00000000000000006123233995736766, t400 + t401, -t402) + t404);
-        let t412 = c_a1_q4 * t411;
-        let t413 = p.a1_q4_inertia_zz
+        let t302 = c_a1_q4 * t301;
+        let t303 = (p.a1_q4_inertia_xx + t122) + (mul_add(s_a1_q5, -t291, c_a1_q5 * t288) + t298);
+        let t304 = s_a1_q4 * t303;
+        let t305 = (p.a1_q4_inertia_yy + t122)
+            + (mul_add(0.00000000000000006123233995736766, t294 + t295, -t296) + t298);
+        let t306 = c_a1_q4 * t305;
+        let t307 = p.a1_q4_inertia_zz
             + mul_add(
                 c_a1_q5,
-                mul_add(0.00000000000000006123233995736766, t381, t393) + t386,
+                mul_add(0.00000000000000006123233995736766, t275, t287) + t280,
                 mul_add(
                     s_a1_q5,
-                    mul_add(0.00000000000000006123233995736766, t377, t396) + t384,
+                    mul_add(0.00000000000000006123233995736766, t271, t290) + t278,
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t387,
-                            t378,
+                            t281,
+                            t272,
                         )
-                            + t382),
+                            + t276),
                 ),
             );
-        let t414 = p.a1_q4_mass + t388;
-        let t415 = p.a1_q4_origin_x * t414;
-        let t416 = t48 + (t392 + t389);
-        let t417 = mul_add(s_a1_q4, -t390, -c_a1_q4 * t242);
-        let t418 = s_a1_q4 * t242;
-        let t419 = mul_add(0.00000000000000006123233995736766, -(t418 - t391), t416);
-        let t420 = mul_add(0.00000000000000006123233995736766, t416, t418) - t391;
-        let t421 = s_a1_q4 * t403;
-        let t422 = mul_add(c_a1_q4, t409, -t421);
-        let t423 = s_a1_q4 * t422;
-        let t424 = c_a1_q4 * t403;
-        let t425 = mul_add(s_a1_q4, -t411, t424);
-        let t426 = c_a1_q4 * t425;
-        let t427 = mul_add(s_a1_q4, -t407, c_a1_q4 * t405);
-        let t428 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t424 + t410, t405);
-        let t429 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t421 + t412, t407);
-        let t430 = mul_add(0.00000000000000006123233995736766, t406 + t408, t413);
-        let t431 = p.a1_q4_origin_x * t417;
-        let t432 = p.a1_q4_origin_z * t420;
-        let t433 = mul_add(
+        let t308 = p.a1_q4_mass + t282;
+        let t309 = p.a1_q4_origin_x * t308;
+        let t310 = t48 + (t286 + t283);
+        let t311 = mul_add(s_a1_q4, -t284, -c_a1_q4 * t136);
+        let t312 = s_a1_q4 * t136;
+        let t313 = mul_add(0.00000000000000006123233995736766, -(t312 - t285), t310);
+        let t314 = mul_add(0.00000000000000006123233995736766, t310, t312) - t285;
+        let t315 = s_a1_q4 * t297;
+        let t316 = mul_add(c_a1_q4, t303, -t315);
+        let t317 = s_a1_q4 * t316;
+        let t318 = c_a1_q4 * t297;
+        let t319 = mul_add(s_a1_q4, -t305, t318);
+        let t320 = c_a1_q4 * t319;
+        let t321 = mul_add(s_a1_q4, -t301, c_a1_q4 * t299);
+        let t322 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t318 + t304, t299);
+        let t323 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t315 + t306, t301);
+        let t324 = mul_add(0.00000000000000006123233995736766, t300 + t302, t307);
+        let t325 = p.a1_q4_origin_x * t311;
+        let t326 = p.a1_q4_origin_z * t314;
+        let t327 = mul_add(
             2.0,
-            t431 + t432,
-            t414 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t40),
+            t325 + t326,
+            t308 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t40),
         );
-        let t434 = mul_add(
+        let t328 = mul_add(
             p.a1_q4_origin_x,
-            -t419,
-            mul_add(0.00000000000000006123233995736766, t423 + t426, t427),
+            -t313,
+            mul_add(0.00000000000000006123233995736766, t317 + t320, t321),
         );
-        let t435 = mul_add(
+        let t329 = mul_add(
             p.a1_q4_origin_z,
-            -t417,
+            -t311,
             mul_add(
                 p.a1_q4_origin_x,
-                -t420,
+                -t314,
                 mul_add(
                     p.a1_q4_origin_z,
-                    -t415,
-                    mul_add(0.00000000000000006123233995736766, t427, -t423) - t426,
+                    -t309,
+                    mul_add(0.00000000000000006123233995736766, t321, -t317) - t320,
                 ),
             ),
         );
-        let t436 = t417 + t415;
-        let t437 = (p.a1_q3_inertia_xx + t228)
+        let t330 = t311 + t309;
+        let t331 = (p.a1_q3_inertia_xx + t121)
             + (mul_add(
                     2.0,
-                    -t431,
-                    mul_add(p.a1_q4_origin_x, -t415, mul_add(s_a1_q4, -t425, c_a1_q4 * t422)),
+                    -t325,
+                    mul_add(p.a1_q4_origin_x, -t309, mul_add(s_a1_q4, -t319, c_a1_q4 * t316)),
                 )
-                    + t433);
-        let t438 = (mul_add(p.a1_q3_com_y, -t38, p.a1_q3_inertia_yy) + t228)
-            + (mul_add(0.00000000000000006123233995736766, t428 + t429, t430) + t433);
-        let t439 = mul_add(
+                    + t327);
+        let t332 = mul_add(p.a1_q3_com_y, -t38, p.a1_q3_inertia_yy + t121)
+            + (mul_add(0.00000000000000006123233995736766, t322 + t323, t324) + t327);
+        let t333 = mul_add(
             -p.a1_q3_com_z,
             t38,
             mul_add(
                 p.a1_q4_origin_z,
-                -t419,
-                mul_add(0.00000000000000006123233995736766, t430, -t428) - t429,
+                -t313,
+                mul_add(0.00000000000000006123233995736766, t324, -t322) - t323,
             ),
         );
-        let t440 = mul_add(p.a1_q3_com_z, -t39, p.a1_q3_inertia_zz + t228)
+        let t334 = mul_add(p.a1_q3_com_z, -t39, p.a1_q3_inertia_zz + t121)
             + (mul_add(
                     2.0,
-                    -t432,
+                    -t326,
                     mul_add(
-                        t414,
+                        t308,
                         -t40,
                         mul_add(
                             c_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t407, -t421) - t412),
+                            -(mul_add(0.00000000000000006123233995736766, t301, -t315) - t306),
                             mul_add(
                                 s_a1_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t405, -t424) - t410),
+                                -(mul_add(0.00000000000000006123233995736766, t299, -t318) - t304),
                                 0.00000000000000006123233995736766 * (mul_add(
                                         0.00000000000000006123233995736766,
-                                        t413,
-                                        -t406,
+                                        t307,
+                                        -t300,
                                     )
-                                        - t408),
+                                        - t302),
                             ),
                         ),
                     ),
                 )
-                    + t433);
-        let t441 = p.a1_q3_mass + t414;
-        let t442 = p.a1_q3_origin_x * t441;
-        let t443 = t38 + t419;
-        let t444 = t39 + mul_add(p.a1_q4_origin_z, t414, t420);
-        let t445 = mul_add(s_a1_q3, -t443, c_a1_q3 * t436);
-        let t446 = mul_add(c_a1_q3, t443, s_a1_q3 * t436);
-        let t447 = s_a1_q3 * t434;
-        let t448 = mul_add(c_a1_q3, t437, -t447);
-        let t449 = c_a1_q3 * t434;
-        let t450 = mul_add(s_a1_q3, -t438, t449);
-        let t451 = mul_add(2.0 * p.a1_q3_origin_x, t445, p.a1_q3_origin_x * t442);
-        let t452 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t227)
-            + mul_add(s_a1_q3, -t450, c_a1_q3 * t448);
-        let t453 = s_a1_q2 * t452;
-        let t454 = mul_add(
+                    + t327);
+        let t335 = p.a1_q3_mass + t308;
+        let t336 = p.a1_q3_origin_x * t335;
+        let t337 = t38 + t313;
+        let t338 = t39 + mul_add(p.a1_q4_origin_z, t308, t314);
+        let t339 = mul_add(s_a1_q3, -t337, c_a1_q3 * t330);
+        let t340 = mul_add(c_a1_q3, t337, s_a1_q3 * t330);
+        let t341 = s_a1_q3 * t328;
+        let t342 = mul_add(c_a1_q3, t331, -t341);
+        let t343 = c_a1_q3 * t328;
+        let t344 = mul_add(s_a1_q3, -t332, t343);
+        let t345 = mul_add(2.0 * p.a1_q3_origin_x, t339, p.a1_q3_origin_x * t336);
+        let t346 = (mul_add(p.a1_q2_com_x, -t29, p.a1_q2_inertia_xx) + t120)
+            + mul_add(s_a1_q3, -t344, c_a1_q3 * t342);
+        let t347 = s_a1_q2 * t346;
+        let t348 = mul_add(
             -p.a1_q2_com_y,
             t29,
-            mul_add(p.a1_q3_origin_x, -t446, mul_add(c_a1_q3, t450, s_a1_q3 * t448)),
+            mul_add(p.a1_q3_origin_x, -t340, mul_add(c_a1_q3, t344, s_a1_q3 * t342)),
         );
-        let t455 = mul_add(
+        let t349 = mul_add(
             -p.a1_q2_com_z,
             t29,
-            mul_add(p.a1_q3_origin_x, -t444, mul_add(s_a1_q3, -t439, c_a1_q3 * t435)),
+            mul_add(p.a1_q3_origin_x, -t338, mul_add(s_a1_q3, -t333, c_a1_q3 * t329)),
         );
-        let t456 = s_a1_q2 * t455;
-        let t457 = (mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy) + t227)
+        let t350 = s_a1_q2 * t349;
+        let t351 = mul_add(p.a1_q2_com_y, -t30, p.a1_q2_inertia_yy + t120)
             + (mul_add(
                     c_a1_q3,
-                    mul_add(c_a1_q3, t438, t447),
-                    s_a1_q3 * mul_add(s_a1_q3, t437, t449),
+                    mul_add(c_a1_q3, t332, t341),
+                    s_a1_q3 * mul_add(s_a1_q3, t331, t343),
                 )
-                    + t451);
-        let t458 = c_a1_q2 * t457;
-        let t459 = mul_add(-p.a1_q2_com_z, t30, mul_add(c_a1_q3, t439, s_a1_q3 * t435));
-        let t460 = c_a1_q2 * t459;
-        let t461 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t227) + (t440 + t451);
-        let t462 = p.a1_q2_mass + t441;
-        let t463 = p.a1_mount_x * t462;
-        let t464 = p.a1_mount_y * t462;
-        let t465 = p.a1_q2_origin_z * t462;
-        let t466 = t29 + (t445 + t442);
-        let t467 = s_a1_q2 * t466;
-        let t468 = t30 + t446;
-        let t469 = c_a1_q2 * t468;
-        let t470 = t31 + t444;
-        let t471 = mul_add(s_a1_q2, -t468, c_a1_q2 * t466);
-        let t472 = mul_add(0.00000000000000006123233995736766, t467 + t469, -t470);
-        let t473 = mul_add(0.00000000000000006123233995736766, t470, t467) + t469;
-        let t474 = s_a1_q2 * t454;
-        let t475 = mul_add(c_a1_q2, t452, -t474);
-        let t476 = s_a1_q2 * t475;
-        let t477 = c_a1_q2 * t454;
-        let t478 = mul_add(s_a1_q2, -t457, t477);
-        let t479 = c_a1_q2 * t478;
-        let t480 = mul_add(s_a1_q2, -t459, c_a1_q2 * t455);
-        let t481 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t477 + t453, -t455);
-        let t482 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t474 + t458, -t459);
-        let t483 = mul_add(0.00000000000000006123233995736766, t456 + t460, -t461);
-        let t484 = mul_add(0.00000000000000006123233995736766, t476 + t479, -t480);
-        let t485 = mul_add(2.0 * p.a1_q2_origin_z, t473, p.a1_q2_origin_z * t465);
-        let t486 = mul_add(s_a1_q2, -t478, c_a1_q2 * t475) + t485;
-        let t487 = mul_add(
+                    + t345);
+        let t352 = c_a1_q2 * t351;
+        let t353 = mul_add(-p.a1_q2_com_z, t30, mul_add(c_a1_q3, t333, s_a1_q3 * t329));
+        let t354 = c_a1_q2 * t353;
+        let t355 = mul_add(p.a1_q2_com_z, -t31, p.a1_q2_inertia_zz + t120) + (t334 + t345);
+        let t356 = p.a1_q2_mass + t335;
+        let t357 = p.a1_mount_x * t356;
+        let t358 = p.a1_mount_y * t356;
+        let t359 = p.a1_q2_origin_z * t356;
+        let t360 = t29 + (t339 + t336);
+        let t361 = s_a1_q2 * t360;
+        let t362 = t30 + t340;
+        let t363 = c_a1_q2 * t362;
+        let t364 = t31 + t338;
+        let t365 = mul_add(s_a1_q2, -t362, c_a1_q2 * t360);
+        let t366 = mul_add(0.00000000000000006123233995736766, t361 + t363, -t364);
+        let t367 = mul_add(0.00000000000000006123233995736766, t364, t361) + t363;
+        let t368 = s_a1_q2 * t348;
+        let t369 = mul_add(c_a1_q2, t346, -t368);
+        let t370 = s_a1_q2 * t369;
+        let t371 = c_a1_q2 * t348;
+        let t372 = mul_add(s_a1_q2, -t351, t371);
+        let t373 = c_a1_q2 * t372;
+        let t374 = mul_add(s_a1_q2, -t353, c_a1_q2 * t349);
+        let t375 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t371 + t347, -t349);
+        let t376 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t368 + t352, -t353);
+        let t377 = mul_add(0.00000000000000006123233995736766, t350 + t354, -t355);
+        let t378 = mul_add(0.00000000000000006123233995736766, t370 + t373, -t374);
+        let t379 = mul_add(2.0 * p.a1_q2_origin_z, t367, p.a1_q2_origin_z * t359);
+        let t380 = mul_add(s_a1_q2, -t372, c_a1_q2 * t369) + t379;
+        let t381 = mul_add(
             p.a1_q2_origin_z,
-            -t471,
-            mul_add(0.00000000000000006123233995736766, t480, t476) + t479,
+            -t365,
+            mul_add(0.00000000000000006123233995736766, t374, t370) + t373,
         );
-        let t488 = mul_add(0.00000000000000006123233995736766, t481 + t482, -t483) + t485;
-        let t489 = mul_add(
+        let t382 = mul_add(0.00000000000000006123233995736766, t375 + t376, -t377) + t379;
+        let t383 = mul_add(
             p.a1_q2_origin_z,
-            -t472,
-            mul_add(0.00000000000000006123233995736766, t483, t481) + t482,
+            -t366,
+            mul_add(0.00000000000000006123233995736766, t377, t375) + t376,
         );
-        let t490 = t473 + t465;
-        let t491 = p.a1_q1_inertia_zz
+        let t384 = t367 + t359;
+        let t385 = p.a1_q1_inertia_zz
             + mul_add(
                 c_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t459, t474) + t458,
+                mul_add(0.00000000000000006123233995736766, t353, t368) + t352,
                 mul_add(
                     s_a1_q2,
-                    mul_add(0.00000000000000006123233995736766, t455, t477) + t453,
+                    mul_add(0.00000000000000006123233995736766, t349, t371) + t347,
                     0.00000000000000006123233995736766 * (mul_add(
                             0.00000000000000006123233995736766,
-                            t461,
-                            t456,
+                            t355,
+                            t350,
                         )
-                            + t460),
+                            + t354),
                 ),
             );
-        let t492 = mul_add(s_a1_q1, -t472, c_a1_q1 * t471);
-        let t493 = mul_add(c_a1_q1, t472, s_a1_q1 * t471);
-        let t494 = s_a1_q1 * t484;
-        let t495 = mul_add(c_a1_q1, t486, -t494);
-        let t496 = c_a1_q1 * t484;
-        let t497 = mul_add(s_a1_q1, -t488, t496);
-        let t498 = p.a1_mount_x * t492;
-        let t499 = p.a1_mount_y * t493;
-        let t500 = p.a1_mount_z * t490;
-        let t501 = mul_add(
+        let t386 = mul_add(s_a1_q1, -t366, c_a1_q1 * t365);
+        let t387 = mul_add(c_a1_q1, t366, s_a1_q1 * t365);
+        let t388 = s_a1_q1 * t378;
+        let t389 = mul_add(c_a1_q1, t380, -t388);
+        let t390 = c_a1_q1 * t378;
+        let t391 = mul_add(s_a1_q1, -t382, t390);
+        let t392 = p.a1_mount_x * t386;
+        let t393 = p.a1_mount_y * t387;
+        let t394 = p.a1_mount_z * t384;
+        let t395 = mul_add(
             2.0,
-            t498 + t499 + t500,
-            t462 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t13)),
+            t392 + t393 + t394,
+            t356 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t13)),
         );
-        let t502 = (p.platform_inertia_xx
+        let t396 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t370,
-                        mul_add(p.a2_mount_x, -t335, mul_add(s_a2_q1, -t369, c_a2_q1 * t367)),
+                        -t264,
+                        mul_add(p.a2_mount_x, -t229, mul_add(s_a2_q1, -t263, c_a2_q1 * t261)),
                     )
-                        + t373))
+                        + t267))
             + (mul_add(
                     2.0,
-                    -t498,
-                    mul_add(p.a1_mount_x, -t463, mul_add(s_a1_q1, -t497, c_a1_q1 * t495)),
+                    -t392,
+                    mul_add(p.a1_mount_x, -t357, mul_add(s_a1_q1, -t391, c_a1_q1 * t389)),
                 )
-                    + t501);
-        let t503 = mul_add(
+                    + t395);
+        let t397 = mul_add(
             p.a2_mount_y,
-            -t364,
+            -t258,
             mul_add(
                 p.a2_mount_x,
-                -t365,
-                mul_add(p.a2_mount_y, -t335, mul_add(c_a2_q1, t369, s_a2_q1 * t367)),
+                -t259,
+                mul_add(p.a2_mount_y, -t229, mul_add(c_a2_q1, t263, s_a2_q1 * t261)),
             ),
         )
             + mul_add(
                 p.a1_mount_y,
-                -t492,
+                -t386,
                 mul_add(
                     p.a1_mount_x,
-                    -t493,
-                    mul_add(p.a1_mount_y, -t463, mul_add(c_a1_q1, t497, s_a1_q1 * t495)),
+                    -t387,
+                    mul_add(p.a1_mount_y, -t357, mul_add(c_a1_q1, t391, s_a1_q1 * t389)),
                 ),
             );
-        let t504 = mul_add(
+        let t398 = mul_add(
             p.a2_mount_z,
-            -t364,
+            -t258,
             mul_add(
                 p.a2_mount_x,
-                -t362,
-                mul_add(p.a2_mount_z, -t335, mul_add(s_a2_q1, -t361, c_a2_q1 * t359)),
+                -t256,
+                mul_add(p.a2_mount_z, -t229, mul_add(s_a2_q1, -t255, c_a2_q1 * t253)),
             ),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t492,
+                -t386,
                 mul_add(
                     p.a1_mount_x,
-                    -t490,
-                    mul_add(p.a1_mount_z, -t463, mul_add(s_a1_q1, -t489, c_a1_q1 * t487)),
+                    -t384,
+                    mul_add(p.a1_mount_z, -t357, mul_add(s_a1_q1, -t383, c_a1_q1 * t381)),
                 ),
             );
-        let t505 = (p.platform_inertia_yy
+        let t399 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t371,
+                        -t265,
                         mul_add(
                             p.a2_mount_y,
-                            -t336,
+                            -t230,
                             mul_add(
                                 c_a2_q1,
-                                mul_add(c_a2_q1, t360, t366),
-                                s_a2_q1 * mul_add(s_a2_q1, t358, t368),
+                                mul_add(c_a2_q1, t254, t260),
+                                s_a2_q1 * mul_add(s_a2_q1, t252, t262),
                             ),
                         ),
                     )
-                        + t373))
+                        + t267))
             + (mul_add(
                     2.0,
-                    -t499,
+                    -t393,
                     mul_add(
                         p.a1_mount_y,
-                        -t464,
+                        -t358,
                         mul_add(
                             c_a1_q1,
-                            mul_add(c_a1_q1, t488, t494),
-                            s_a1_q1 * mul_add(s_a1_q1, t486, t496),
+                            mul_add(c_a1_q1, t382, t388),
+                            s_a1_q1 * mul_add(s_a1_q1, t380, t390),
                         ),
                     ),
                 )
-                    + t501);
-        let t506 = mul_add(
+                    + t395);
+        let t400 = mul_add(
             p.a2_mount_z,
-            -t365,
+            -t259,
             mul_add(
                 p.a2_mount_y,
-                -t362,
-                mul_add(p.a2_mount_z, -t336, mul_add(c_a2_q1, t361, s_a2_q1 * t359)),
+                -t256,
+                mul_add(p.a2_mount_z, -t230, mul_add(c_a2_q1, t255, s_a2_q1 * t253)),
             ),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t493,
+                -t387,
                 mul_add(
                     p.a1_mount_y,
-                    -t490,
-                    mul_add(p.a1_mount_z, -t464, mul_add(c_a1_q1, t489, s_a1_q1 * t487)),
+                    -t384,
+                    mul_add(p.a1_mount_z, -t358, mul_add(c_a1_q1, t383, s_a1_q1 * t381)),
                 ),
             );
-        let t507 = (p.platform_inertia_zz + (mul_add(2.0, -t372, mul_add(t334, -t65, t363)) + t373))
-            + (mul_add(2.0, -t500, mul_add(t462, -t13, t491)) + t501);
-        let t508 = (t364 + t335) + (t492 + t463);
-        let t509 = (t365 + t336) + (t493 + t464);
-        let t510 = mul_add(p.a2_mount_z, t334, t362) + mul_add(p.a1_mount_z, t462, t490);
-        let t511 = mul_add(s_pitch, t510, c_pitch * t508);
-        let t512 = mul_add(s_pitch, -t508, c_pitch * t510);
-        let t513 = s_pitch * t504;
-        let t514 = mul_add(c_pitch, t502, t513);
-        let t515 = mul_add(s_pitch, t506, c_pitch * t503);
-        let t516 = c_pitch * t504;
-        let t517 = mul_add(s_pitch, t507, t516);
-        let t518 = mul_add(s_pitch, -t503, c_pitch * t506);
-        let t519 = mul_add(s_pitch, t517, c_pitch * t514);
-        let t520 = mul_add(s_pitch, -t514, c_pitch * t517);
-        let t521 = mul_add(
+        let t401 = (p.platform_inertia_zz + (mul_add(2.0, -t266, mul_add(t228, -t65, t257)) + t267))
+            + (mul_add(2.0, -t394, mul_add(t356, -t13, t385)) + t395);
+        let t402 = (t258 + t229) + (t386 + t357);
+        let t403 = (t259 + t230) + (t387 + t358);
+        let t404 = mul_add(p.a2_mount_z, t228, t256) + mul_add(p.a1_mount_z, t356, t384);
+        let t405 = mul_add(s_pitch, t404, c_pitch * t402);
+        let t406 = mul_add(s_pitch, -t402, c_pitch * t404);
+        let t407 = s_pitch * t398;
+        let t408 = mul_add(c_pitch, t396, t407);
+        let t409 = mul_add(s_pitch, t400, c_pitch * t397);
+        let t410 = c_pitch * t398;
+        let t411 = mul_add(s_pitch, t401, t410);
+        let t412 = mul_add(s_pitch, -t397, c_pitch * t400);
+        let t413 = mul_add(s_pitch, t411, c_pitch * t408);
+        let t414 = mul_add(s_pitch, -t408, c_pitch * t411);
+        let t415 = mul_add(
             s_pitch,
-            -mul_add(s_pitch, -t502, t516),
-            c_pitch * mul_add(c_pitch, t507, -t513),
+            -mul_add(s_pitch, -t396, t410),
+            c_pitch * mul_add(c_pitch, t401, -t407),
         );
-        let t522 = mul_add(s_roll, -t512, c_roll * t509);
-        let t523 = s_roll * t509;
-        let t524 = mul_add(c_roll, t512, t523);
-        let t525 = c_yaw * t524;
-        let t526 = s_yaw * t524;
-        let t527 = s_roll * t518;
-        let t528 = c_roll * t518;
-        let t529 = mul_add(c_roll, t520, s_roll * t515);
-        let t530 = s_roll * t505;
-        let t531 = mul_add(
+        let t416 = mul_add(s_roll, -t406, c_roll * t403);
+        let t417 = s_roll * t403;
+        let t418 = mul_add(c_roll, t406, t417);
+        let t419 = c_yaw * t418;
+        let t420 = s_yaw * t418;
+        let t421 = s_roll * t412;
+        let t422 = c_roll * t412;
+        let t423 = mul_add(c_roll, t414, s_roll * t409);
+        let t424 = s_roll * t399;
+        let t425 = mul_add(
             c_roll,
-            mul_add(s_roll, -t521, t528),
-            s_roll * mul_add(c_roll, t505, -t527),
+            mul_add(s_roll, -t415, t422),
+            s_roll * mul_add(c_roll, t399, -t421),
         );
-        let t532 = c_yaw * t511;
-        let t533 = mul_add(s_yaw, -t522, t532);
-        let t534 = s_yaw * t511;
-        let t535 = mul_add(c_yaw, t522, t534);
-        let t536 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
-        let t537 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
-        let t538 = x + t536;
-        let t539 = y + t537;
-        let t540 = t538 + t20;
-        let t541 = t539 + t21;
-        let t542 = t540 + t154;
-        let t543 = t541 + t207;
-        let t544 = mul_add(p.a1_q4_origin_z, t148, p.a1_q4_origin_x * t160);
-        let t545 = mul_add(p.a1_q4_origin_z, t201, p.a1_q4_origin_x * t213);
-        let t546 = t542 + t544;
-        let t547 = t543 + t545;
-        let t548 = t546 + t158;
-        let t549 = t547 + t211;
-        let t550 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
-        let t551 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
-        let t552 = x + t550;
-        let t553 = y + t551;
-        let t554 = t552 + t72;
-        let t555 = t553 + t73;
-        let t556 = t554 + t128;
-        let t557 = t555 + t181;
-        let t558 = mul_add(p.a2_q4_origin_z, t122, p.a2_q4_origin_x * t134);
-        let t559 = mul_add(p.a2_q4_origin_z, t175, p.a2_q4_origin_x * t187);
-        let t560 = t556 + t558;
-        let t561 = t557 + t559;
-        let t562 = t560 + t132;
-        let t563 = t561 + t185;
+        let t426 = c_yaw * t405;
+        let t427 = mul_add(s_yaw, -t416, t426);
+        let t428 = s_yaw * t405;
+        let t429 = mul_add(c_yaw, t416, t428);
+        let t430 = mul_add(p.a1_mount_y, -t3, mul_add(t10, p.a1_mount_z, t9 * p.a1_mount_x));
+        let t431 = mul_add(t12, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t11 * p.a1_mount_x));
+        let t432 = x + t430;
+        let t433 = y + t431;
+        let t434 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+        let t435 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+        let t436 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+        let t437 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+        let t438 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q2,
+            t435,
+            mul_add(t10, s_a1_q2, c_a1_q2 * t434),
+        );
+        let t439 = p.a1_q3_origin_x * t438;
+        let t440 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q2,
+            t435,
+            mul_add(s_a1_q2, -t434, t10 * c_a1_q2),
+        );
+        let t441 = 0.00000000000000006123233995736766 * t10;
+        let t442 = t441 - t435;
+        let t443 = a1_q2_dot * t442;
+        let t444 = a1_q3_dot * t442;
+        let t445 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q2,
+            t437,
+            mul_add(t12, s_a1_q2, c_a1_q2 * t436),
+        );
+        let t446 = p.a1_q3_origin_x * t445;
+        let t447 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q2,
+            t437,
+            mul_add(s_a1_q2, -t436, t12 * c_a1_q2),
+        );
+        let t448 = 0.00000000000000006123233995736766 * t12;
+        let t449 = t448 - t437;
+        let t450 = a1_q2_dot * t449;
+        let t451 = a1_q3_dot * t449;
+        let t452 = t432 + t20;
+        let t453 = t433 + t21;
+        let t454 = mul_add(s_a1_q3, t440, c_a1_q3 * t438);
+        let t455 = mul_add(s_a1_q3, -t438, c_a1_q3 * t440);
+        let t456 = mul_add(s_a1_q3, t447, c_a1_q3 * t445);
+        let t457 = mul_add(s_a1_q3, -t445, c_a1_q3 * t447);
+        let t458 = t452 + t439;
+        let t459 = t453 + t446;
+        let t460 = mul_add(
+            s_a1_q4,
+            -t442,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t455, c_a1_q4 * t454),
+        );
+        let t461 = mul_add(
+            c_a1_q4,
+            -t442,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t455, -s_a1_q4 * t454),
+        );
+        let t462 = mul_add(0.00000000000000006123233995736766, t442, t455);
+        let t463 = p.a1_q4_com_z * t462;
+        let t464 = p.a1_q5_origin_z * t462;
+        let t465 = a1_q4_dot * t462;
+        let t466 = mul_add(
+            s_a1_q4,
+            -t449,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t457, c_a1_q4 * t456),
+        );
+        let t467 = mul_add(
+            c_a1_q4,
+            -t449,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t457, -s_a1_q4 * t456),
+        );
+        let t468 = mul_add(0.00000000000000006123233995736766, t449, t457);
+        let t469 = p.a1_q4_com_z * t468;
+        let t470 = p.a1_q5_origin_z * t468;
+        let t471 = a1_q4_dot * t468;
+        let t472 = mul_add(p.a1_q4_origin_z, t442, p.a1_q4_origin_x * t454);
+        let t473 = mul_add(p.a1_q4_origin_z, t449, p.a1_q4_origin_x * t456);
+        let t474 = t458 + t472;
+        let t475 = t459 + t473;
+        let t476 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q5,
+            t461,
+            mul_add(s_a1_q5, t462, c_a1_q5 * t460),
+        );
+        let t477 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t461,
+            mul_add(s_a1_q5, -t460, c_a1_q5 * t462),
+        );
+        let t478 = mul_add(0.00000000000000006123233995736766, t462, -t461);
+        let t479 = a1_q5_dot * t478;
+        let t480 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q5,
+            t467,
+            mul_add(s_a1_q5, t468, c_a1_q5 * t466),
+        );
+        let t481 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t467,
+            mul_add(s_a1_q5, -t466, c_a1_q5 * t468),
+        );
+        let t482 = mul_add(0.00000000000000006123233995736766, t468, -t467);
+        let t483 = a1_q5_dot * t482;
+        let t484 = t474 + t464;
+        let t485 = t475 + t470;
+        let t486 = mul_add(
+            s_a1_q6,
+            -t478,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t477, c_a1_q6 * t476),
+        );
+        let t487 = mul_add(
+            c_a1_q6,
+            -t478,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t477, -s_a1_q6 * t476),
+        );
+        let t488 = mul_add(0.00000000000000006123233995736766, t478, t477);
+        momentum_jacobian[0][11] = t133 * t488;
+        let t489 = p.a1_q6_com_z * t488;
+        let t490 = p.object_com_z * t488;
+        let t491 = a1_q6_dot * t488;
+        let t492 = mul_add(
+            s_a1_q6,
+            -t482,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t481, c_a1_q6 * t480),
+        );
+        let t493 = mul_add(
+            c_a1_q6,
+            -t482,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t481, -s_a1_q6 * t480),
+        );
+        let t494 = mul_add(0.00000000000000006123233995736766, t482, t481);
+        momentum_jacobian[1][11] = t133 * t494;
+        let t495 = p.a1_q6_com_z * t494;
+        let t496 = p.object_com_z * t494;
+        let t497 = a1_q6_dot * t494;
+        let t498 = mul_add(p.a2_mount_y, -t3, mul_add(t10, p.a2_mount_z, t9 * p.a2_mount_x));
+        let t499 = mul_add(t12, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t11 * p.a2_mount_x));
+        let t500 = x + t498;
+        let t501 = y + t499;
+        let t502 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+        let t503 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+        let t504 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+        let t505 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+        let t506 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q2,
+            t503,
+            mul_add(t10, s_a2_q2, c_a2_q2 * t502),
+        );
+        let t507 = p.a2_q3_origin_x * t506;
+        let t508 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q2,
+            t503,
+            mul_add(s_a2_q2, -t502, t10 * c_a2_q2),
+        );
+        let t509 = t441 - t503;
+        let t510 = a2_q2_dot * t509;
+        let t511 = a2_q3_dot * t509;
+        let t512 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q2,
+            t505,
+            mul_add(t12, s_a2_q2, c_a2_q2 * t504),
+        );
+        let t513 = p.a2_q3_origin_x * t512;
+        let t514 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q2,
+            t505,
+            mul_add(s_a2_q2, -t504, t12 * c_a2_q2),
+        );
+        let t515 = t448 - t505;
+        let t516 = a2_q2_dot * t515;
+        let t517 = a2_q3_dot * t515;
+        let t518 = t500 + t72;
+        let t519 = t501 + t73;
+        let t520 = mul_add(s_a2_q3, t508, c_a2_q3 * t506);
+        let t521 = mul_add(s_a2_q3, -t506, c_a2_q3 * t508);
+        let t522 = mul_add(s_a2_q3, t514, c_a2_q3 * t512);
+        let t523 = mul_add(s_a2_q3, -t512, c_a2_q3 * t514);
+        let t524 = t518 + t507;
+        let t525 = t519 + t513;
+        let t526 = mul_add(
+            s_a2_q4,
+            -t509,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t521, c_a2_q4 * t520),
+        );
+        let t527 = mul_add(
+            c_a2_q4,
+            -t509,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t521, -s_a2_q4 * t520),
+        );
+        let t528 = mul_add(0.00000000000000006123233995736766, t509, t521);
+        let t529 = p.a2_q4_com_z * t528;
+        let t530 = p.a2_q5_origin_z * t528;
+        let t531 = a2_q4_dot * t528;
+        let t532 = mul_add(
+            s_a2_q4,
+            -t515,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t523, c_a2_q4 * t522),
+        );
+        let t533 = mul_add(
+            c_a2_q4,
+            -t515,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t523, -s_a2_q4 * t522),
+        );
+        let t534 = mul_add(0.00000000000000006123233995736766, t515, t523);
+        let t535 = p.a2_q4_com_z * t534;
+        let t536 = p.a2_q5_origin_z * t534;
+        let t537 = a2_q4_dot * t534;
+        let t538 = mul_add(p.a2_q4_origin_z, t509, p.a2_q4_origin_x * t520);
+        let t539 = mul_add(p.a2_q4_origin_z, t515, p.a2_q4_origin_x * t522);
+        let t540 = t524 + t538;
+        let t541 = t525 + t539;
+        let t542 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q5,
+            t527,
+            mul_add(s_a2_q5, t528, c_a2_q5 * t526),
+        );
+        let t543 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t527,
+            mul_add(s_a2_q5, -t526, c_a2_q5 * t528),
+        );
+        let t544 = mul_add(0.00000000000000006123233995736766, t528, -t527);
+        let t545 = a2_q5_dot * t544;
+        let t546 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q5,
+            t533,
+            mul_add(s_a2_q5, t534, c_a2_q5 * t532),
+        );
+        let t547 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t533,
+            mul_add(s_a2_q5, -t532, c_a2_q5 * t534),
+        );
+        let t548 = mul_add(0.00000000000000006123233995736766, t534, -t533);
+        let t549 = a2_q5_dot * t548;
+        let t550 = t540 + t530;
+        let t551 = t541 + t536;
+        let t552 = mul_add(
+            s_a2_q6,
+            -t544,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t543, c_a2_q6 * t542),
+        );
+        let t553 = mul_add(
+            c_a2_q6,
+            -t544,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t543, -s_a2_q6 * t542),
+        );
+        let t554 = mul_add(0.00000000000000006123233995736766, t544, t543);
+        let t555 = p.a2_q6_com_z * t554;
+        let t556 = a2_q6_dot * t554;
+        let t557 = p.a2_q6_inertia_zz * t554;
+        let t558 = mul_add(
+            s_a2_q6,
+            -t548,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t547, c_a2_q6 * t546),
+        );
+        let t559 = mul_add(
+            c_a2_q6,
+            -t548,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t547, -s_a2_q6 * t546),
+        );
+        let t560 = mul_add(0.00000000000000006123233995736766, t548, t547);
+        let t561 = p.a2_q6_com_z * t560;
+        let t562 = a2_q6_dot * t560;
+        let t563 = p.a2_q6_inertia_zz * t560;
         let t564 = pitch_dot * t2;
         let t565 = pitch_dot * t3;
         let t566 = mul_add(t565, t1, t564 * t0);
@@ -7415,9 +7415,9 @@ pub fn balance_terms(
         let t569 = mul_add(s_roll, pitch_dot, yaw_dot);
         let t570 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t564, t5 * t6));
         let t571 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t565, -t4 * t6));
-        let t572 = mul_add(t537, -t569, t14 * t568);
-        let t573 = mul_add(t14, -t567, t536 * t569);
-        let t574 = mul_add(t536, -t568, t537 * t567);
+        let t572 = mul_add(t431, -t569, t14 * t568);
+        let t573 = mul_add(t14, -t567, t430 * t569);
+        let t574 = mul_add(t430, -t568, t431 * t567);
         let t575 = a1_q1_dot * t7;
         let t576 = t567 + t16;
         let t577 = t568 + t17;
@@ -7428,63 +7428,63 @@ pub fn balance_terms(
         let t582 = mul_add(t578, -t21, t27 * t577);
         let t583 = mul_add(t27, -t576, t578 * t20);
         let t584 = mul_add(t577, -t20, t576 * t21);
-        let t585 = (mul_add(t537, -t566, t14 * t571) + mul_add(t569, -t573, t568 * t574))
+        let t585 = (mul_add(t431, -t566, t14 * t571) + mul_add(t569, -t573, t568 * t574))
             + (mul_add(t581, -t21, t27 * t580) + mul_add(t578, -t583, t577 * t584));
-        let t586 = (mul_add(t14, -t570, t536 * t566) + mul_add(t567, -t574, t569 * t572))
+        let t586 = (mul_add(t14, -t570, t430 * t566) + mul_add(t567, -t574, t569 * t572))
             + (mul_add(t27, -t579, t581 * t20) + mul_add(t576, -t584, t578 * t582));
-        let t587 = (mul_add(t536, -t571, t537 * t570) + mul_add(t568, -t572, t567 * t573))
+        let t587 = (mul_add(t430, -t571, t431 * t570) + mul_add(t568, -t572, t567 * t573))
             + (mul_add(t580, -t20, t579 * t21) + mul_add(t577, -t582, t576 * t583));
-        let t588 = t576 + t149;
-        let t589 = t577 + t202;
+        let t588 = t576 + t443;
+        let t589 = t577 + t450;
         let t590 = t578 + t26;
-        let t591 = t579 + mul_add(t578, -t202, t577 * t26);
-        let t592 = t580 + mul_add(t576, -t26, t578 * t149);
-        let t593 = t581 + mul_add(t577, -t149, t576 * t202);
-        let t594 = mul_add(t590, -t207, t589 * t33);
-        let t595 = mul_add(t588, -t33, t590 * t154);
-        let t596 = mul_add(t589, -t154, t588 * t207);
-        let t597 = t585 + (mul_add(t593, -t207, t592 * t33) + mul_add(t590, -t595, t589 * t596));
-        let t598 = t586 + (mul_add(t591, -t33, t593 * t154) + mul_add(t588, -t596, t590 * t594));
-        let t599 = t587 + (mul_add(t592, -t154, t591 * t207) + mul_add(t589, -t594, t588 * t595));
-        let t600 = t588 + t150;
-        let t601 = t589 + t203;
+        let t591 = t579 + mul_add(t578, -t450, t577 * t26);
+        let t592 = t580 + mul_add(t576, -t26, t578 * t443);
+        let t593 = t581 + mul_add(t577, -t443, t576 * t450);
+        let t594 = mul_add(t590, -t446, t589 * t33);
+        let t595 = mul_add(t588, -t33, t590 * t439);
+        let t596 = mul_add(t589, -t439, t588 * t446);
+        let t597 = t585 + (mul_add(t593, -t446, t592 * t33) + mul_add(t590, -t595, t589 * t596));
+        let t598 = t586 + (mul_add(t591, -t33, t593 * t439) + mul_add(t588, -t596, t590 * t594));
+        let t599 = t587 + (mul_add(t592, -t439, t591 * t446) + mul_add(t589, -t594, t588 * t595));
+        let t600 = t588 + t444;
+        let t601 = t589 + t451;
         let t602 = t590 + t32;
-        let t603 = t591 + mul_add(t590, -t203, t589 * t32);
-        let t604 = t592 + mul_add(t588, -t32, t590 * t150);
-        let t605 = t593 + mul_add(t589, -t150, t588 * t203);
-        let t606 = mul_add(t545, -t602, t45 * t601);
-        let t607 = mul_add(t45, -t600, t544 * t602);
-        let t608 = mul_add(t544, -t601, t545 * t600);
-        let t609 = t597 + (mul_add(t545, -t605, t45 * t604) + mul_add(t602, -t607, t601 * t608));
-        let t610 = t598 + (mul_add(t45, -t603, t544 * t605) + mul_add(t600, -t608, t602 * t606));
-        let t611 = t599 + (mul_add(t544, -t604, t545 * t603) + mul_add(t601, -t606, t600 * t607));
-        let t612 = t600 + t159;
-        let t613 = t601 + t212;
+        let t603 = t591 + mul_add(t590, -t451, t589 * t32);
+        let t604 = t592 + mul_add(t588, -t32, t590 * t444);
+        let t605 = t593 + mul_add(t589, -t444, t588 * t451);
+        let t606 = mul_add(t473, -t602, t45 * t601);
+        let t607 = mul_add(t45, -t600, t472 * t602);
+        let t608 = mul_add(t472, -t601, t473 * t600);
+        let t609 = t597 + (mul_add(t473, -t605, t45 * t604) + mul_add(t602, -t607, t601 * t608));
+        let t610 = t598 + (mul_add(t45, -t603, t472 * t605) + mul_add(t600, -t608, t602 * t606));
+        let t611 = t599 + (mul_add(t472, -t604, t473 * t603) + mul_add(t601, -t606, t600 * t607));
+        let t612 = t600 + t465;
+        let t613 = t601 + t471;
         let t614 = t602 + t44;
-        let t615 = t603 + mul_add(t602, -t212, t601 * t44);
-        let t616 = t604 + mul_add(t600, -t44, t602 * t159);
-        let t617 = t605 + mul_add(t601, -t159, t600 * t212);
-        let t618 = mul_add(t614, -t211, t613 * t49);
-        let t619 = mul_add(t612, -t49, t614 * t158);
-        let t620 = mul_add(t613, -t158, t612 * t211);
-        let t621 = t609 + (mul_add(t617, -t211, t616 * t49) + mul_add(t614, -t619, t613 * t620));
-        let t622 = t610 + (mul_add(t615, -t49, t617 * t158) + mul_add(t612, -t620, t614 * t618));
-        let t623 = t611 + (mul_add(t616, -t158, t615 * t211) + mul_add(t613, -t618, t612 * t619));
-        let t624 = t612 + t163;
-        let t625 = t613 + t216;
+        let t615 = t603 + mul_add(t602, -t471, t601 * t44);
+        let t616 = t604 + mul_add(t600, -t44, t602 * t465);
+        let t617 = t605 + mul_add(t601, -t465, t600 * t471);
+        let t618 = mul_add(t614, -t470, t613 * t49);
+        let t619 = mul_add(t612, -t49, t614 * t464);
+        let t620 = mul_add(t613, -t464, t612 * t470);
+        let t621 = t609 + (mul_add(t617, -t470, t616 * t49) + mul_add(t614, -t619, t613 * t620));
+        let t622 = t610 + (mul_add(t615, -t49, t617 * t464) + mul_add(t612, -t620, t614 * t618));
+        let t623 = t611 + (mul_add(t616, -t464, t615 * t470) + mul_add(t613, -t618, t612 * t619));
+        let t624 = t612 + t479;
+        let t625 = t613 + t483;
         let t626 = t614 + t53;
-        let t627 = t615 + mul_add(t614, -t216, t613 * t53);
-        let t628 = t616 + mul_add(t612, -t53, t614 * t163);
-        let t629 = t617 + mul_add(t613, -t163, t612 * t216);
-        let t630 = t624 + t169;
-        let t631 = t625 + t222;
+        let t627 = t615 + mul_add(t614, -t483, t613 * t53);
+        let t628 = t616 + mul_add(t612, -t53, t614 * t479);
+        let t629 = t617 + mul_add(t613, -t479, t612 * t483);
+        let t630 = t624 + t491;
+        let t631 = t625 + t497;
         let t632 = t626 + t62;
-        let t633 = t627 + mul_add(t626, -t222, t625 * t62);
-        let t634 = t628 + mul_add(t624, -t62, t626 * t169);
-        let t635 = t629 + mul_add(t625, -t169, t624 * t222);
-        let t636 = mul_add(t551, -t569, t66 * t568);
-        let t637 = mul_add(t66, -t567, t550 * t569);
-        let t638 = mul_add(t550, -t568, t551 * t567);
+        let t633 = t627 + mul_add(t626, -t497, t625 * t62);
+        let t634 = t628 + mul_add(t624, -t62, t626 * t491);
+        let t635 = t629 + mul_add(t625, -t491, t624 * t497);
+        let t636 = mul_add(t499, -t569, t66 * t568);
+        let t637 = mul_add(t66, -t567, t498 * t569);
+        let t638 = mul_add(t498, -t568, t499 * t567);
         let t639 = a2_q1_dot * t7;
         let t640 = t567 + t68;
         let t641 = t568 + t69;
@@ -7495,65 +7495,65 @@ pub fn balance_terms(
         let t646 = mul_add(t642, -t73, t78 * t641);
         let t647 = mul_add(t78, -t640, t642 * t72);
         let t648 = mul_add(t641, -t72, t640 * t73);
-        let t649 = (mul_add(t551, -t566, t66 * t571) + mul_add(t569, -t637, t568 * t638))
+        let t649 = (mul_add(t499, -t566, t66 * t571) + mul_add(t569, -t637, t568 * t638))
             + (mul_add(t645, -t73, t78 * t644) + mul_add(t642, -t647, t641 * t648));
-        let t650 = (mul_add(t66, -t570, t550 * t566) + mul_add(t567, -t638, t569 * t636))
+        let t650 = (mul_add(t66, -t570, t498 * t566) + mul_add(t567, -t638, t569 * t636))
             + (mul_add(t78, -t643, t645 * t72) + mul_add(t640, -t648, t642 * t646));
-        let t651 = (mul_add(t550, -t571, t551 * t570) + mul_add(t568, -t636, t567 * t637))
+        let t651 = (mul_add(t498, -t571, t499 * t570) + mul_add(t568, -t636, t567 * t637))
             + (mul_add(t644, -t72, t643 * t73) + mul_add(t641, -t646, t640 * t647));
-        let t652 = t640 + t123;
-        let t653 = t641 + t176;
+        let t652 = t640 + t510;
+        let t653 = t641 + t516;
         let t654 = t642 + t77;
-        let t655 = t643 + mul_add(t642, -t176, t641 * t77);
-        let t656 = t644 + mul_add(t640, -t77, t642 * t123);
-        let t657 = t645 + mul_add(t641, -t123, t640 * t176);
-        let t658 = mul_add(t654, -t181, t653 * t84);
-        let t659 = mul_add(t652, -t84, t654 * t128);
-        let t660 = mul_add(t653, -t128, t652 * t181);
-        let t661 = t649 + (mul_add(t657, -t181, t656 * t84) + mul_add(t654, -t659, t653 * t660));
-        let t662 = t650 + (mul_add(t655, -t84, t657 * t128) + mul_add(t652, -t660, t654 * t658));
-        let t663 = t651 + (mul_add(t656, -t128, t655 * t181) + mul_add(t653, -t658, t652 * t659));
-        let t664 = t652 + t124;
-        let t665 = t653 + t177;
+        let t655 = t643 + mul_add(t642, -t516, t641 * t77);
+        let t656 = t644 + mul_add(t640, -t77, t642 * t510);
+        let t657 = t645 + mul_add(t641, -t510, t640 * t516);
+        let t658 = mul_add(t654, -t513, t653 * t84);
+        let t659 = mul_add(t652, -t84, t654 * t507);
+        let t660 = mul_add(t653, -t507, t652 * t513);
+        let t661 = t649 + (mul_add(t657, -t513, t656 * t84) + mul_add(t654, -t659, t653 * t660));
+        let t662 = t650 + (mul_add(t655, -t84, t657 * t507) + mul_add(t652, -t660, t654 * t658));
+        let t663 = t651 + (mul_add(t656, -t507, t655 * t513) + mul_add(t653, -t658, t652 * t659));
+        let t664 = t652 + t511;
+        let t665 = t653 + t517;
         let t666 = t654 + t83;
-        let t667 = t655 + mul_add(t654, -t177, t653 * t83);
-        let t668 = t656 + mul_add(t652, -t83, t654 * t124);
-        let t669 = t657 + mul_add(t653, -t124, t652 * t177);
-        let t670 = mul_add(t559, -t666, t95 * t665);
-        let t671 = mul_add(t95, -t664, t558 * t666);
-        let t672 = mul_add(t558, -t665, t559 * t664);
-        let t673 = t661 + (mul_add(t559, -t669, t95 * t668) + mul_add(t666, -t671, t665 * t672));
-        let t674 = t662 + (mul_add(t95, -t667, t558 * t669) + mul_add(t664, -t672, t666 * t670));
-        let t675 = t663 + (mul_add(t558, -t668, t559 * t667) + mul_add(t665, -t670, t664 * t671));
-        let t676 = t664 + t133;
-        let t677 = t665 + t186;
+        let t667 = t655 + mul_add(t654, -t517, t653 * t83);
+        let t668 = t656 + mul_add(t652, -t83, t654 * t511);
+        let t669 = t657 + mul_add(t653, -t511, t652 * t517);
+        let t670 = mul_add(t539, -t666, t95 * t665);
+        let t671 = mul_add(t95, -t664, t538 * t666);
+        let t672 = mul_add(t538, -t665, t539 * t664);
+        let t673 = t661 + (mul_add(t539, -t669, t95 * t668) + mul_add(t666, -t671, t665 * t672));
+        let t674 = t662 + (mul_add(t95, -t667, t538 * t669) + mul_add(t664, -t672, t666 * t670));
+        let t675 = t663 + (mul_add(t538, -t668, t539 * t667) + mul_add(t665, -t670, t664 * t671));
+        let t676 = t664 + t531;
+        let t677 = t665 + t537;
         let t678 = t666 + t94;
-        let t679 = t667 + mul_add(t666, -t186, t665 * t94);
-        let t680 = t668 + mul_add(t664, -t94, t666 * t133);
-        let t681 = t669 + mul_add(t665, -t133, t664 * t186);
-        let t682 = mul_add(t678, -t185, t677 * t100);
-        let t683 = mul_add(t676, -t100, t678 * t132);
-        let t684 = mul_add(t677, -t132, t676 * t185);
-        let t685 = t673 + (mul_add(t681, -t185, t680 * t100) + mul_add(t678, -t683, t677 * t684));
-        let t686 = t674 + (mul_add(t679, -t100, t681 * t132) + mul_add(t676, -t684, t678 * t682));
-        let t687 = t675 + (mul_add(t680, -t132, t679 * t185) + mul_add(t677, -t682, t676 * t683));
-        let t688 = t676 + t139;
-        let t689 = t677 + t192;
+        let t679 = t667 + mul_add(t666, -t537, t665 * t94);
+        let t680 = t668 + mul_add(t664, -t94, t666 * t531);
+        let t681 = t669 + mul_add(t665, -t531, t664 * t537);
+        let t682 = mul_add(t678, -t536, t677 * t100);
+        let t683 = mul_add(t676, -t100, t678 * t530);
+        let t684 = mul_add(t677, -t530, t676 * t536);
+        let t685 = t673 + (mul_add(t681, -t536, t680 * t100) + mul_add(t678, -t683, t677 * t684));
+        let t686 = t674 + (mul_add(t679, -t100, t681 * t530) + mul_add(t676, -t684, t678 * t682));
+        let t687 = t675 + (mul_add(t680, -t530, t679 * t536) + mul_add(t677, -t682, t676 * t683));
+        let t688 = t676 + t545;
+        let t689 = t677 + t549;
         let t690 = t678 + t104;
-        let t691 = t679 + mul_add(t678, -t192, t677 * t104);
-        let t692 = t680 + mul_add(t676, -t104, t678 * t139);
-        let t693 = t681 + mul_add(t677, -t139, t676 * t192);
-        let t694 = t688 + t142;
-        let t695 = t689 + t195;
+        let t691 = t679 + mul_add(t678, -t549, t677 * t104);
+        let t692 = t680 + mul_add(t676, -t104, t678 * t545);
+        let t693 = t681 + mul_add(t677, -t545, t676 * t549);
+        let t694 = t688 + t556;
+        let t695 = t689 + t562;
         let t696 = t690 + t112;
-        let t697 = t691 + mul_add(t690, -t195, t689 * t112);
-        let t698 = t692 + mul_add(t688, -t112, t690 * t142);
-        let t699 = t693 + mul_add(t689, -t142, t688 * t195);
-        let t700 = mul_add(p.a1_q2_com_z, t148, mul_add(p.a1_q2_com_y, t152, p.a1_q2_com_x * t153));
-        let t701 = mul_add(p.a1_q2_com_z, t201, mul_add(p.a1_q2_com_y, t205, p.a1_q2_com_x * t206));
+        let t697 = t691 + mul_add(t690, -t562, t689 * t112);
+        let t698 = t692 + mul_add(t688, -t112, t690 * t556);
+        let t699 = t693 + mul_add(t689, -t556, t688 * t562);
+        let t700 = mul_add(p.a1_q2_com_z, t442, mul_add(p.a1_q2_com_y, t440, p.a1_q2_com_x * t438));
+        let t701 = mul_add(p.a1_q2_com_z, t449, mul_add(p.a1_q2_com_y, t447, p.a1_q2_com_x * t445));
         let t702 = mul_add(t25, p.a1_q2_com_z, mul_add(t23, p.a1_q2_com_y, t22 * p.a1_q2_com_x));
-        let t703 = t540 + t700;
-        let t704 = t541 + t701;
+        let t703 = t452 + t700;
+        let t704 = t453 + t701;
         let t705 = t28 + t702;
         let t706 = mul_add(t590, -t701, t589 * t702);
         let t707 = mul_add(t588, -t702, t590 * t700);
@@ -7561,11 +7561,11 @@ pub fn balance_terms(
         let t709 = t585 + (mul_add(t593, -t701, t592 * t702) + mul_add(t590, -t707, t589 * t708));
         let t710 = t586 + (mul_add(t591, -t702, t593 * t700) + mul_add(t588, -t708, t590 * t706));
         let t711 = t587 + (mul_add(t592, -t700, t591 * t701) + mul_add(t589, -t706, t588 * t707));
-        let t712 = mul_add(p.a1_q3_com_z, t148, p.a1_q3_com_y * t155);
-        let t713 = mul_add(p.a1_q3_com_z, t201, p.a1_q3_com_y * t208);
+        let t712 = mul_add(p.a1_q3_com_z, t442, p.a1_q3_com_y * t455);
+        let t713 = mul_add(p.a1_q3_com_z, t449, p.a1_q3_com_y * t457);
         let t714 = mul_add(t25, p.a1_q3_com_z, t35 * p.a1_q3_com_y);
-        let t715 = t542 + t712;
-        let t716 = t543 + t713;
+        let t715 = t458 + t712;
+        let t716 = t459 + t713;
         let t717 = t36 + t714;
         let t718 = p.a1_q3_mass * t715;
         let t719 = mul_add(p.a1_q2_mass, t703, t718);
@@ -7579,35 +7579,35 @@ pub fn balance_terms(
         let t727 = t597 + (mul_add(t605, -t713, t604 * t714) + mul_add(t602, -t725, t601 * t726));
         let t728 = t598 + (mul_add(t603, -t714, t605 * t712) + mul_add(t600, -t726, t602 * t724));
         let t729 = t599 + (mul_add(t604, -t712, t603 * t713) + mul_add(t601, -t724, t600 * t725));
-        let t730 = t546 + t157;
-        let t731 = t547 + t210;
+        let t730 = t474 + t463;
+        let t731 = t475 + t469;
         let t732 = t46 + t47;
-        let t733 = mul_add(t614, -t210, t613 * t47);
-        let t734 = mul_add(t612, -t47, t614 * t157);
-        let t735 = mul_add(t613, -t157, t612 * t210);
-        let t736 = t609 + (mul_add(t617, -t210, t616 * t47) + mul_add(t614, -t734, t613 * t735));
-        let t737 = t610 + (mul_add(t615, -t47, t617 * t157) + mul_add(t612, -t735, t614 * t733));
-        let t738 = t611 + (mul_add(t616, -t157, t615 * t210) + mul_add(t613, -t733, t612 * t734));
-        let t739 = p.a1_q5_mass * t548;
+        let t733 = mul_add(t614, -t469, t613 * t47);
+        let t734 = mul_add(t612, -t47, t614 * t463);
+        let t735 = mul_add(t613, -t463, t612 * t469);
+        let t736 = t609 + (mul_add(t617, -t469, t616 * t47) + mul_add(t614, -t734, t613 * t735));
+        let t737 = t610 + (mul_add(t615, -t47, t617 * t463) + mul_add(t612, -t735, t614 * t733));
+        let t738 = t611 + (mul_add(t616, -t463, t615 * t469) + mul_add(t613, -t733, t612 * t734));
+        let t739 = p.a1_q5_mass * t484;
         let t740 = mul_add(p.a1_q4_mass, t730, t739);
-        let t741 = p.a1_q5_mass * t549;
+        let t741 = p.a1_q5_mass * t485;
         let t742 = mul_add(p.a1_q4_mass, t731, t741);
         let t743 = t54 * p.a1_q5_mass;
         let t744 = mul_add(p.a1_q4_mass, t732, t743);
-        let t745 = t548 + t167;
-        let t746 = t549 + t220;
+        let t745 = t484 + t489;
+        let t746 = t485 + t495;
         let t747 = t54 + t63;
-        let t748 = mul_add(t632, -t220, t631 * t63);
-        let t749 = mul_add(t630, -t63, t632 * t167);
-        let t750 = mul_add(t631, -t167, t630 * t220);
-        let t751 = t621 + (mul_add(t635, -t220, t634 * t63) + mul_add(t632, -t749, t631 * t750));
-        let t752 = t622 + (mul_add(t633, -t63, t635 * t167) + mul_add(t630, -t750, t632 * t748));
-        let t753 = t623 + (mul_add(t634, -t167, t633 * t220) + mul_add(t631, -t748, t630 * t749));
-        let t754 = mul_add(p.a2_q2_com_z, t122, mul_add(p.a2_q2_com_y, t126, p.a2_q2_com_x * t127));
-        let t755 = mul_add(p.a2_q2_com_z, t175, mul_add(p.a2_q2_com_y, t179, p.a2_q2_com_x * t180));
+        let t748 = mul_add(t632, -t495, t631 * t63);
+        let t749 = mul_add(t630, -t63, t632 * t489);
+        let t750 = mul_add(t631, -t489, t630 * t495);
+        let t751 = t621 + (mul_add(t635, -t495, t634 * t63) + mul_add(t632, -t749, t631 * t750));
+        let t752 = t622 + (mul_add(t633, -t63, t635 * t489) + mul_add(t630, -t750, t632 * t748));
+        let t753 = t623 + (mul_add(t634, -t489, t633 * t495) + mul_add(t631, -t748, t630 * t749));
+        let t754 = mul_add(p.a2_q2_com_z, t509, mul_add(p.a2_q2_com_y, t508, p.a2_q2_com_x * t506));
+        let t755 = mul_add(p.a2_q2_com_z, t515, mul_add(p.a2_q2_com_y, t514, p.a2_q2_com_x * t512));
         let t756 = mul_add(t76, p.a2_q2_com_z, mul_add(t75, p.a2_q2_com_y, t74 * p.a2_q2_com_x));
-        let t757 = t554 + t754;
-        let t758 = t555 + t755;
+        let t757 = t518 + t754;
+        let t758 = t519 + t755;
         let t759 = t79 + t756;
         let t760 = p.a2_q2_mass * t757;
         let t761 = p.a2_q2_mass * t758;
@@ -7618,11 +7618,11 @@ pub fn balance_terms(
         let t766 = t649 + (mul_add(t657, -t755, t656 * t756) + mul_add(t654, -t764, t653 * t765));
         let t767 = t650 + (mul_add(t655, -t756, t657 * t754) + mul_add(t652, -t765, t654 * t763));
         let t768 = t651 + (mul_add(t656, -t754, t655 * t755) + mul_add(t653, -t763, t652 * t764));
-        let t769 = mul_add(p.a2_q3_com_z, t122, p.a2_q3_com_y * t129);
-        let t770 = mul_add(p.a2_q3_com_z, t175, p.a2_q3_com_y * t182);
+        let t769 = mul_add(p.a2_q3_com_z, t509, p.a2_q3_com_y * t521);
+        let t770 = mul_add(p.a2_q3_com_z, t515, p.a2_q3_com_y * t523);
         let t771 = mul_add(t76, p.a2_q3_com_z, t86 * p.a2_q3_com_y);
-        let t772 = t556 + t769;
-        let t773 = t557 + t770;
+        let t772 = t524 + t769;
+        let t773 = t525 + t770;
         let t774 = t87 + t771;
         let t775 = mul_add(t666, -t770, t665 * t771);
         let t776 = mul_add(t664, -t771, t666 * t769);
@@ -7630,8 +7630,8 @@ pub fn balance_terms(
         let t778 = t661 + (mul_add(t669, -t770, t668 * t771) + mul_add(t666, -t776, t665 * t777));
         let t779 = t662 + (mul_add(t667, -t771, t669 * t769) + mul_add(t664, -t777, t666 * t775));
         let t780 = t663 + (mul_add(t668, -t769, t667 * t770) + mul_add(t665, -t775, t664 * t776));
-        let t781 = t560 + t131;
-        let t782 = t561 + t184;
+        let t781 = t540 + t529;
+        let t782 = t541 + t535;
         let t783 = t96 + t98;
         let t784 = p.a2_q4_mass * t781;
         let t785 = mul_add(p.a2_q3_mass, t772, t784);
@@ -7639,39 +7639,39 @@ pub fn balance_terms(
         let t787 = mul_add(p.a2_q3_mass, t773, t786);
         let t788 = p.a2_q4_mass * t783;
         let t789 = mul_add(p.a2_q3_mass, t774, t788);
-        let t790 = mul_add(t678, -t184, t677 * t98);
-        let t791 = mul_add(t676, -t98, t678 * t131);
-        let t792 = mul_add(t677, -t131, t676 * t184);
-        let t793 = t673 + (mul_add(t681, -t184, t680 * t98) + mul_add(t678, -t791, t677 * t792));
-        let t794 = t674 + (mul_add(t679, -t98, t681 * t131) + mul_add(t676, -t792, t678 * t790));
-        let t795 = t675 + (mul_add(t680, -t131, t679 * t184) + mul_add(t677, -t790, t676 * t791));
-        let t796 = t562 + t141;
-        let t797 = t563 + t194;
+        let t790 = mul_add(t678, -t535, t677 * t98);
+        let t791 = mul_add(t676, -t98, t678 * t529);
+        let t792 = mul_add(t677, -t529, t676 * t535);
+        let t793 = t673 + (mul_add(t681, -t535, t680 * t98) + mul_add(t678, -t791, t677 * t792));
+        let t794 = t674 + (mul_add(t679, -t98, t681 * t529) + mul_add(t676, -t792, t678 * t790));
+        let t795 = t675 + (mul_add(t680, -t529, t679 * t535) + mul_add(t677, -t790, t676 * t791));
+        let t796 = t550 + t555;
+        let t797 = t551 + t561;
         let t798 = t105 + t115;
         let t799 = p.a2_q6_mass * t796;
-        let t800 = mul_add(p.a2_q5_mass, t562, t799);
+        let t800 = mul_add(p.a2_q5_mass, t550, t799);
         let t801 = p.a2_q6_mass * t797;
-        let t802 = mul_add(p.a2_q5_mass, t563, t801);
+        let t802 = mul_add(p.a2_q5_mass, t551, t801);
         let t803 = p.a2_q6_mass * t798;
         let t804 = mul_add(t105, p.a2_q5_mass, t803);
-        let t805 = mul_add(t696, -t194, t695 * t115);
-        let t806 = mul_add(t694, -t115, t696 * t141);
-        let t807 = mul_add(t695, -t141, t694 * t194);
-        let t808 = t685 + (mul_add(t699, -t194, t698 * t115) + mul_add(t696, -t806, t695 * t807));
-        let t809 = t686 + (mul_add(t697, -t115, t699 * t141) + mul_add(t694, -t807, t696 * t805));
-        let t810 = t687 + (mul_add(t698, -t141, t697 * t194) + mul_add(t695, -t805, t694 * t806));
-        let t811 = t548 + t168;
-        let t812 = t549 + t221;
+        let t805 = mul_add(t696, -t561, t695 * t115);
+        let t806 = mul_add(t694, -t115, t696 * t555);
+        let t807 = mul_add(t695, -t555, t694 * t561);
+        let t808 = t685 + (mul_add(t699, -t561, t698 * t115) + mul_add(t696, -t806, t695 * t807));
+        let t809 = t686 + (mul_add(t697, -t115, t699 * t555) + mul_add(t694, -t807, t696 * t805));
+        let t810 = t687 + (mul_add(t698, -t555, t697 * t561) + mul_add(t695, -t805, t694 * t806));
+        let t811 = t484 + t490;
+        let t812 = t485 + t496;
         let t813 = t54 + t118;
         let t814 = mul_add(p.object_mass, t811, p.a1_q6_mass * t745);
         let t815 = mul_add(p.object_mass, t812, p.a1_q6_mass * t746);
         let t816 = mul_add(p.object_mass, t813, p.a1_q6_mass * t747);
-        let t817 = mul_add(t632, -t221, t631 * t118);
-        let t818 = mul_add(t630, -t118, t632 * t168);
-        let t819 = mul_add(t631, -t168, t630 * t221);
-        let t820 = t621 + (mul_add(t635, -t221, t634 * t118) + mul_add(t632, -t818, t631 * t819));
-        let t821 = t622 + (mul_add(t633, -t118, t635 * t168) + mul_add(t630, -t819, t632 * t817));
-        let t822 = t623 + (mul_add(t634, -t168, t633 * t221) + mul_add(t631, -t817, t630 * t818));
+        let t817 = mul_add(t632, -t496, t631 * t118);
+        let t818 = mul_add(t630, -t118, t632 * t490);
+        let t819 = mul_add(t631, -t490, t630 * t496);
+        let t820 = t621 + (mul_add(t635, -t496, t634 * t118) + mul_add(t632, -t818, t631 * t819));
+        let t821 = t622 + (mul_add(t633, -t118, t635 * t490) + mul_add(t630, -t819, t632 * t817));
+        let t822 = t623 + (mul_add(t634, -t490, t633 * t496) + mul_add(t631, -t817, t630 * t818));
         let t823 = p.platform_mass + p.a2_q2_mass + t117 + t113 + t55 + t97 + t37;
         com_bias[0] = (mul_add(
                 p.a1_q5_mass,
@@ -7733,84 +7733,84 @@ pub fn balance_terms(
         com_jacobian[1][4] = -c_yaw * t838 / t823;
         com_jacobian[1][5] = mul_add(t838, t3, s_roll * t836) / t823;
         let t839 = t117 + t55 + t37;
-        let t840 = mul_add(t538, -t839, t827);
-        let t841 = mul_add(t539, -t839, t828);
+        let t840 = mul_add(t432, -t839, t827);
+        let t841 = mul_add(t433, -t839, t828);
         com_jacobian[2][6] = mul_add(t12, -t840, t10 * t841) / t823;
         let t842 = mul_add(t15, -t839, t829);
         com_jacobian[0][6] = mul_add(t841, -t7, t12 * t842) / t823;
         com_jacobian[1][6] = mul_add(t10, -t842, t840 * t7) / t823;
-        let t843 = mul_add(t540, -t839, t827);
-        let t844 = mul_add(t541, -t839, t828);
-        com_jacobian[2][7] = mul_add(t201, -t843, t148 * t844) / t823;
+        let t843 = mul_add(t452, -t839, t827);
+        let t844 = mul_add(t453, -t839, t828);
+        com_jacobian[2][7] = mul_add(t449, -t843, t442 * t844) / t823;
         let t845 = mul_add(t28, -t839, t829);
-        com_jacobian[0][7] = mul_add(t25, -t844, t201 * t845) / t823;
-        com_jacobian[1][7] = mul_add(t148, -t845, t25 * t843) / t823;
+        com_jacobian[0][7] = mul_add(t25, -t844, t449 * t845) / t823;
+        com_jacobian[1][7] = mul_add(t442, -t845, t25 * t843) / t823;
         let t846 = p.a1_q3_mass + t117 + t55;
-        let t847 = mul_add(t542, -t846, t718 + t814 + t740);
-        let t848 = mul_add(t543, -t846, t720 + t815 + t742);
-        com_jacobian[2][8] = mul_add(t201, -t847, t148 * t848) / t823;
+        let t847 = mul_add(t458, -t846, t718 + t814 + t740);
+        let t848 = mul_add(t459, -t846, t720 + t815 + t742);
+        com_jacobian[2][8] = mul_add(t449, -t847, t442 * t848) / t823;
         let t849 = mul_add(t36, -t846, t722 + t816 + t744);
-        com_jacobian[0][8] = mul_add(t25, -t848, t201 * t849) / t823;
-        com_jacobian[1][8] = mul_add(t148, -t849, t25 * t847) / t823;
+        com_jacobian[0][8] = mul_add(t25, -t848, t449 * t849) / t823;
+        com_jacobian[1][8] = mul_add(t442, -t849, t25 * t847) / t823;
         let t850 = t117 + t55;
-        let t851 = mul_add(t546, -t850, t814 + t740);
-        let t852 = mul_add(t547, -t850, t815 + t742);
-        com_jacobian[2][9] = mul_add(t209, -t851, t156 * t852) / t823;
+        let t851 = mul_add(t474, -t850, t814 + t740);
+        let t852 = mul_add(t475, -t850, t815 + t742);
+        com_jacobian[2][9] = mul_add(t468, -t851, t462 * t852) / t823;
         let t853 = mul_add(t46, -t850, t816 + t744);
-        com_jacobian[0][9] = mul_add(t43, -t852, t209 * t853) / t823;
-        com_jacobian[1][9] = mul_add(t156, -t853, t43 * t851) / t823;
+        com_jacobian[0][9] = mul_add(t43, -t852, t468 * t853) / t823;
+        com_jacobian[1][9] = mul_add(t462, -t853, t43 * t851) / t823;
         let t854 = p.a1_q5_mass + t117;
-        let t855 = mul_add(t548, -t854, t739 + t814);
-        let t856 = mul_add(t549, -t854, t741 + t815);
-        com_jacobian[2][10] = mul_add(t215, -t855, t162 * t856) / t823;
+        let t855 = mul_add(t484, -t854, t739 + t814);
+        let t856 = mul_add(t485, -t854, t741 + t815);
+        com_jacobian[2][10] = mul_add(t482, -t855, t478 * t856) / t823;
         let t857 = mul_add(t54, -t854, t743 + t816);
-        com_jacobian[0][10] = mul_add(t52, -t856, t215 * t857) / t823;
-        com_jacobian[1][10] = mul_add(t162, -t857, t52 * t855) / t823;
-        let t858 = mul_add(t240, -t548, t814);
-        let t859 = mul_add(t240, -t549, t815);
-        com_jacobian[2][11] = mul_add(t219, -t858, t166 * t859) / t823;
-        let t860 = mul_add(t54, -t240, t816);
-        com_jacobian[0][11] = mul_add(t61, -t859, t219 * t860) / t823;
-        com_jacobian[1][11] = mul_add(t166, -t860, t61 * t858) / t823;
+        com_jacobian[0][10] = mul_add(t52, -t856, t482 * t857) / t823;
+        com_jacobian[1][10] = mul_add(t478, -t857, t52 * t855) / t823;
+        let t858 = mul_add(t134, -t484, t814);
+        let t859 = mul_add(t134, -t485, t815);
+        com_jacobian[2][11] = mul_add(t494, -t858, t488 * t859) / t823;
+        let t860 = mul_add(t54, -t134, t816);
+        com_jacobian[0][11] = mul_add(t61, -t859, t494 * t860) / t823;
+        com_jacobian[1][11] = mul_add(t488, -t860, t61 * t858) / t823;
         let t861 = p.a2_q2_mass + t113 + t97;
-        let t862 = mul_add(t552, -t861, t830);
-        let t863 = mul_add(t553, -t861, t831);
+        let t862 = mul_add(t500, -t861, t830);
+        let t863 = mul_add(t501, -t861, t831);
         com_jacobian[2][12] = mul_add(t12, -t862, t10 * t863) / t823;
         let t864 = mul_add(t67, -t861, t832);
         com_jacobian[0][12] = mul_add(t863, -t7, t12 * t864) / t823;
         com_jacobian[1][12] = mul_add(t10, -t864, t862 * t7) / t823;
-        let t865 = mul_add(t554, -t861, t830);
-        let t866 = mul_add(t555, -t861, t831);
-        com_jacobian[2][13] = mul_add(t175, -t865, t122 * t866) / t823;
+        let t865 = mul_add(t518, -t861, t830);
+        let t866 = mul_add(t519, -t861, t831);
+        com_jacobian[2][13] = mul_add(t515, -t865, t509 * t866) / t823;
         let t867 = mul_add(t79, -t861, t832);
-        com_jacobian[0][13] = mul_add(t76, -t866, t175 * t867) / t823;
-        com_jacobian[1][13] = mul_add(t122, -t867, t76 * t865) / t823;
+        com_jacobian[0][13] = mul_add(t76, -t866, t515 * t867) / t823;
+        com_jacobian[1][13] = mul_add(t509, -t867, t76 * t865) / t823;
         let t868 = t113 + t97;
-        let t869 = mul_add(t556, -t868, t800 + t785);
-        let t870 = mul_add(t557, -t868, t802 + t787);
-        com_jacobian[2][14] = mul_add(t175, -t869, t122 * t870) / t823;
+        let t869 = mul_add(t524, -t868, t800 + t785);
+        let t870 = mul_add(t525, -t868, t802 + t787);
+        com_jacobian[2][14] = mul_add(t515, -t869, t509 * t870) / t823;
         let t871 = mul_add(t87, -t868, t804 + t789);
-        com_jacobian[0][14] = mul_add(t76, -t870, t175 * t871) / t823;
-        com_jacobian[1][14] = mul_add(t122, -t871, t76 * t869) / t823;
+        com_jacobian[0][14] = mul_add(t76, -t870, t515 * t871) / t823;
+        com_jacobian[1][14] = mul_add(t509, -t871, t76 * t869) / t823;
         let t872 = p.a2_q4_mass + t113;
-        let t873 = mul_add(t560, -t872, t784 + t800);
-        let t874 = mul_add(t561, -t872, t786 + t802);
-        com_jacobian[2][15] = mul_add(t183, -t873, t130 * t874) / t823;
+        let t873 = mul_add(t540, -t872, t784 + t800);
+        let t874 = mul_add(t541, -t872, t786 + t802);
+        com_jacobian[2][15] = mul_add(t534, -t873, t528 * t874) / t823;
         let t875 = mul_add(t96, -t872, t788 + t804);
-        com_jacobian[0][15] = mul_add(t93, -t874, t183 * t875) / t823;
-        com_jacobian[1][15] = mul_add(t130, -t875, t93 * t873) / t823;
-        let t876 = mul_add(t258, -t562, t800);
-        let t877 = mul_add(t258, -t563, t802);
-        com_jacobian[2][16] = mul_add(t191, -t876, t138 * t877) / t823;
-        let t878 = mul_add(t105, -t258, t804);
-        com_jacobian[0][16] = mul_add(t103, -t877, t191 * t878) / t823;
-        com_jacobian[1][16] = mul_add(t138, -t878, t103 * t876) / t823;
-        let t879 = mul_add(p.a2_q6_mass, -t562, t799);
-        let t880 = mul_add(p.a2_q6_mass, -t563, t801);
-        com_jacobian[2][17] = mul_add(t193, -t879, t140 * t880) / t823;
+        com_jacobian[0][15] = mul_add(t93, -t874, t534 * t875) / t823;
+        com_jacobian[1][15] = mul_add(t528, -t875, t93 * t873) / t823;
+        let t876 = mul_add(t152, -t550, t800);
+        let t877 = mul_add(t152, -t551, t802);
+        com_jacobian[2][16] = mul_add(t548, -t876, t544 * t877) / t823;
+        let t878 = mul_add(t105, -t152, t804);
+        com_jacobian[0][16] = mul_add(t103, -t877, t548 * t878) / t823;
+        com_jacobian[1][16] = mul_add(t544, -t878, t103 * t876) / t823;
+        let t879 = mul_add(p.a2_q6_mass, -t550, t799);
+        let t880 = mul_add(p.a2_q6_mass, -t551, t801);
+        com_jacobian[2][17] = mul_add(t560, -t879, t554 * t880) / t823;
         let t881 = mul_add(t105, -p.a2_q6_mass, t803);
-        com_jacobian[0][17] = mul_add(t111, -t880, t193 * t881) / t823;
-        com_jacobian[1][17] = mul_add(t140, -t881, t111 * t879) / t823;
+        com_jacobian[0][17] = mul_add(t111, -t880, t560 * t881) / t823;
+        com_jacobian[1][17] = mul_add(t554, -t881, t111 * t879) / t823;
         let t882 = p.platform_inertia_xx * mul_add(t569, -t8, mul_add(t11, t568, t9 * t567));
         let t883 = p.platform_inertia_yy * mul_add(t567, -t3, mul_add(s_roll, t569, t568 * t2));
         let t884 = p.platform_inertia_zz * mul_add(t569, t7, mul_add(t12, t568, t10 * t567));
@@ -7824,88 +7824,88 @@ pub fn balance_terms(
         let t892 = y - t834;
         momentum_jacobian[2][3] = mul_add(
             c_roll,
-            mul_add(c_roll, t521, t527),
-            s_roll * (t528 + t530),
+            mul_add(c_roll, t415, t421),
+            s_roll * (t422 + t424),
         )
-            + mul_add(t535, t892, t533 * t891);
-        momentum_jacobian[2][4] = t529 + mul_add(t891, -t525, -t892 * t526);
+            + mul_add(t429, t892, t427 * t891);
+        momentum_jacobian[2][4] = t423 + mul_add(t891, -t419, -t892 * t420);
         let t893 = z - t835;
-        momentum_jacobian[0][3] = mul_add(t533, -t893, mul_add(s_yaw, -t531, c_yaw * t529));
-        momentum_jacobian[1][3] = mul_add(t535, -t893, mul_add(c_yaw, t531, s_yaw * t529));
+        momentum_jacobian[0][3] = mul_add(t427, -t893, mul_add(s_yaw, -t425, c_yaw * t423));
+        momentum_jacobian[1][3] = mul_add(t429, -t893, mul_add(c_yaw, t425, s_yaw * t423));
         let t894 = p.a1_q1_inertia_zz * mul_add(t578, t7, mul_add(t12, t577, t10 * t576));
         let t895 = t10 * t894;
         let t896 = t12 * t894;
         let t897 = t7 * t894;
         let t898 = p.a1_q1_inertia_zz * mul_add(t581, t7, mul_add(t12, t580, t10 * t579));
-        let t899 = p.a1_q2_inertia_xx * mul_add(t22, t590, mul_add(t206, t589, t153 * t588));
-        let t900 = p.a1_q2_inertia_yy * mul_add(t23, t590, mul_add(t205, t589, t152 * t588));
-        let t901 = p.a1_q2_inertia_zz * mul_add(t25, t590, mul_add(t201, t589, t148 * t588));
-        let t902 = mul_add(t148, t901, mul_add(t152, t900, t153 * t899));
-        let t903 = mul_add(t201, t901, mul_add(t205, t900, t206 * t899));
+        let t899 = p.a1_q2_inertia_xx * mul_add(t22, t590, mul_add(t445, t589, t438 * t588));
+        let t900 = p.a1_q2_inertia_yy * mul_add(t23, t590, mul_add(t447, t589, t440 * t588));
+        let t901 = p.a1_q2_inertia_zz * mul_add(t25, t590, mul_add(t449, t589, t442 * t588));
+        let t902 = mul_add(t442, t901, mul_add(t440, t900, t438 * t899));
+        let t903 = mul_add(t449, t901, mul_add(t447, t900, t445 * t899));
         let t904 = mul_add(t25, t901, mul_add(t23, t900, t22 * t899));
-        let t905 = p.a1_q2_inertia_xx * mul_add(t22, t593, mul_add(t206, t592, t153 * t591));
-        let t906 = p.a1_q2_inertia_yy * mul_add(t23, t593, mul_add(t205, t592, t152 * t591));
-        let t907 = p.a1_q2_inertia_zz * mul_add(t25, t593, mul_add(t201, t592, t148 * t591));
+        let t905 = p.a1_q2_inertia_xx * mul_add(t22, t593, mul_add(t445, t592, t438 * t591));
+        let t906 = p.a1_q2_inertia_yy * mul_add(t23, t593, mul_add(t447, t592, t440 * t591));
+        let t907 = p.a1_q2_inertia_zz * mul_add(t25, t593, mul_add(t449, t592, t442 * t591));
         let t908 = t703 - t833;
         let t909 = t704 - t834;
         let t910 = t705 - t835;
-        let t911 = p.a1_q3_inertia_xx * mul_add(t34, t602, mul_add(t213, t601, t160 * t600));
-        let t912 = p.a1_q3_inertia_yy * mul_add(t35, t602, mul_add(t208, t601, t155 * t600));
-        let t913 = p.a1_q3_inertia_zz * mul_add(t25, t602, mul_add(t201, t601, t148 * t600));
-        let t914 = mul_add(t148, t913, mul_add(t155, t912, t160 * t911));
-        let t915 = mul_add(t201, t913, mul_add(t208, t912, t213 * t911));
+        let t911 = p.a1_q3_inertia_xx * mul_add(t34, t602, mul_add(t456, t601, t454 * t600));
+        let t912 = p.a1_q3_inertia_yy * mul_add(t35, t602, mul_add(t457, t601, t455 * t600));
+        let t913 = p.a1_q3_inertia_zz * mul_add(t25, t602, mul_add(t449, t601, t442 * t600));
+        let t914 = mul_add(t442, t913, mul_add(t455, t912, t454 * t911));
+        let t915 = mul_add(t449, t913, mul_add(t457, t912, t456 * t911));
         let t916 = mul_add(t25, t913, mul_add(t35, t912, t34 * t911));
-        let t917 = p.a1_q3_inertia_xx * mul_add(t34, t605, mul_add(t213, t604, t160 * t603));
-        let t918 = p.a1_q3_inertia_yy * mul_add(t35, t605, mul_add(t208, t604, t155 * t603));
-        let t919 = p.a1_q3_inertia_zz * mul_add(t25, t605, mul_add(t201, t604, t148 * t603));
+        let t917 = p.a1_q3_inertia_xx * mul_add(t34, t605, mul_add(t456, t604, t454 * t603));
+        let t918 = p.a1_q3_inertia_yy * mul_add(t35, t605, mul_add(t457, t604, t455 * t603));
+        let t919 = p.a1_q3_inertia_zz * mul_add(t25, t605, mul_add(t449, t604, t442 * t603));
         let t920 = t715 - t833;
         let t921 = t716 - t834;
         let t922 = t717 - t835;
-        let t923 = p.a1_q4_inertia_xx * mul_add(t41, t614, mul_add(t217, t613, t164 * t612));
-        let t924 = p.a1_q4_inertia_yy * mul_add(t42, t614, mul_add(t214, t613, t161 * t612));
-        let t925 = p.a1_q4_inertia_zz * mul_add(t43, t614, mul_add(t209, t613, t156 * t612));
-        let t926 = mul_add(t156, t925, mul_add(t161, t924, t164 * t923));
-        let t927 = mul_add(t209, t925, mul_add(t214, t924, t217 * t923));
+        let t923 = p.a1_q4_inertia_xx * mul_add(t41, t614, mul_add(t466, t613, t460 * t612));
+        let t924 = p.a1_q4_inertia_yy * mul_add(t42, t614, mul_add(t467, t613, t461 * t612));
+        let t925 = p.a1_q4_inertia_zz * mul_add(t43, t614, mul_add(t468, t613, t462 * t612));
+        let t926 = mul_add(t462, t925, mul_add(t461, t924, t460 * t923));
+        let t927 = mul_add(t468, t925, mul_add(t467, t924, t466 * t923));
         let t928 = mul_add(t43, t925, mul_add(t42, t924, t41 * t923));
-        let t929 = p.a1_q4_inertia_xx * mul_add(t41, t617, mul_add(t217, t616, t164 * t615));
-        let t930 = p.a1_q4_inertia_yy * mul_add(t42, t617, mul_add(t214, t616, t161 * t615));
-        let t931 = p.a1_q4_inertia_zz * mul_add(t43, t617, mul_add(t209, t616, t156 * t615));
+        let t929 = p.a1_q4_inertia_xx * mul_add(t41, t617, mul_add(t466, t616, t460 * t615));
+        let t930 = p.a1_q4_inertia_yy * mul_add(t42, t617, mul_add(t467, t616, t461 * t615));
+        let t931 = p.a1_q4_inertia_zz * mul_add(t43, t617, mul_add(t468, t616, t462 * t615));
         let t932 = t730 - t833;
         let t933 = t731 - t834;
         let t934 = t732 - t835;
-        let t935 = p.a1_q5_inertia_xx * mul_add(t50, t626, mul_add(t223, t625, t170 * t624));
-        let t936 = p.a1_q5_inertia_yy * mul_add(t51, t626, mul_add(t218, t625, t165 * t624));
-        let t937 = p.a1_q5_inertia_zz * mul_add(t52, t626, mul_add(t215, t625, t162 * t624));
-        let t938 = mul_add(t162, t937, mul_add(t165, t936, t170 * t935));
-        let t939 = mul_add(t215, t937, mul_add(t218, t936, t223 * t935));
+        let t935 = p.a1_q5_inertia_xx * mul_add(t50, t626, mul_add(t480, t625, t476 * t624));
+        let t936 = p.a1_q5_inertia_yy * mul_add(t51, t626, mul_add(t481, t625, t477 * t624));
+        let t937 = p.a1_q5_inertia_zz * mul_add(t52, t626, mul_add(t482, t625, t478 * t624));
+        let t938 = mul_add(t478, t937, mul_add(t477, t936, t476 * t935));
+        let t939 = mul_add(t482, t937, mul_add(t481, t936, t480 * t935));
         let t940 = mul_add(t52, t937, mul_add(t51, t936, t50 * t935));
-        let t941 = p.a1_q5_inertia_xx * mul_add(t50, t629, mul_add(t223, t628, t170 * t627));
-        let t942 = p.a1_q5_inertia_yy * mul_add(t51, t629, mul_add(t218, t628, t165 * t627));
-        let t943 = p.a1_q5_inertia_zz * mul_add(t52, t629, mul_add(t215, t628, t162 * t627));
-        let t944 = t548 - t833;
-        let t945 = t549 - t834;
+        let t941 = p.a1_q5_inertia_xx * mul_add(t50, t629, mul_add(t480, t628, t476 * t627));
+        let t942 = p.a1_q5_inertia_yy * mul_add(t51, t629, mul_add(t481, t628, t477 * t627));
+        let t943 = p.a1_q5_inertia_zz * mul_add(t52, t629, mul_add(t482, t628, t478 * t627));
+        let t944 = t484 - t833;
+        let t945 = t485 - t834;
         let t946 = t54 - t835;
-        let t947 = mul_add(t59, t632, mul_add(t225, t631, t172 * t630));
+        let t947 = mul_add(t59, t632, mul_add(t492, t631, t486 * t630));
         let t948 = p.a1_q6_inertia_xx * t947;
         let t949 = p.object_inertia_xx * t947;
-        let t950 = mul_add(t60, t632, mul_add(t224, t631, t171 * t630));
+        let t950 = mul_add(t60, t632, mul_add(t493, t631, t487 * t630));
         let t951 = p.a1_q6_inertia_yy * t950;
         (
             s_yaw, c_yaw, s_roll, t2, t3, t4, t5, t7, t8, t9, t10, t11, t12, t15, t18, t19, t22,
             t23, t25, t28, t34, t35, t36, t41, t42, t43, t46, t50, t51, t52, t59, t60, t61, t67,
             t70, t71, t74, t75, t76, t79, t85, t86, t87, t91, t92, t93, t96, t101, t102, t103, t105,
-            t109, t110, t111, t114, t116, t121, t122, t125, t126, t127, t129, t130, t134, t135,
-            t136, t137, t138, t140, t143, t144, t145, t146, t147, t148, t151, t152, t153, t155,
-            t156, t160, t161, t162, t164, t165, t166, t170, t171, t172, t174, t175, t178, t179,
-            t180, t182, t183, t187, t188, t189, t190, t191, t193, t196, t197, t198, t199, t200,
-            t201, t204, t205, t206, t208, t209, t213, t214, t215, t217, t218, t219, t223, t224,
-            t225, t241, t242, t247, t251, t257, t260, t262, t277, t279, t285, t288, t307, t308,
-            t311, t312, t315, t316, t327, t331, t333, t338, t340, t342, t343, t344, t359, t361,
-            t362, t363, t377, t381, t387, t390, t405, t407, t413, t416, t435, t436, t439, t440,
-            t443, t444, t455, t459, t461, t466, t468, t470, t471, t472, t487, t489, t490, t491,
-            t503, t505, t506, t508, t509, t510, t512, t515, t519, t520, t523, t525, t526, t530,
-            t532, t534, t538, t539, t540, t541, t542, t543, t546, t547, t552, t553, t554, t555,
-            t556, t557, t560, t561, t562, t563, t567, t568, t569, t576, t577, t578, t588, t589,
+            t109, t110, t111, t114, t116, t135, t136, t141, t145, t151, t154, t156, t171, t173,
+            t179, t182, t201, t202, t205, t206, t209, t210, t221, t225, t227, t232, t234, t236,
+            t237, t238, t253, t255, t256, t257, t271, t275, t281, t284, t299, t301, t307, t310,
+            t329, t330, t333, t334, t337, t338, t349, t353, t355, t360, t362, t364, t365, t366,
+            t381, t383, t384, t385, t397, t399, t400, t402, t403, t404, t406, t409, t413, t414,
+            t417, t419, t420, t424, t426, t428, t432, t433, t434, t435, t436, t437, t438, t440,
+            t442, t445, t447, t449, t452, t453, t454, t455, t456, t457, t458, t459, t460, t461,
+            t462, t466, t467, t468, t474, t475, t476, t477, t478, t480, t481, t482, t486, t487,
+            t488, t492, t493, t494, t500, t501, t502, t503, t504, t505, t506, t508, t509, t512,
+            t514, t515, t518, t519, t520, t521, t522, t523, t524, t525, t526, t527, t528, t532,
+            t533, t534, t540, t541, t542, t543, t544, t546, t547, t548, t550, t551, t552, t553,
+            t554, t557, t558, t559, t560, t563, t567, t568, t569, t576, t577, t578, t588, t589,
             t590, t600, t601, t602, t612, t613, t614, t621, t622, t623, t624, t625, t626, t630,
             t631, t632, t633, t634, t635, t640, t641, t642, t643, t644, t645, t652, t653, t654,
             t655, t656, t657, t664, t665, t666, t667, t668, t669, t676, t677, t678, t679, t680,
@@ -7921,19 +7921,19 @@ pub fn balance_terms(
         )
     };
     let t952 = p.object_inertia_yy * t950;
-    let t953 = mul_add(t61, t632, mul_add(t219, t631, t166 * t630));
+    let t953 = mul_add(t61, t632, mul_add(t494, t631, t488 * t630));
     let t954 = p.a1_q6_inertia_zz * t953;
     let t955 = p.object_inertia_zz * t953;
-    let t956 = mul_add(t166, t954, mul_add(t171, t951, t172 * t948));
-    let t957 = mul_add(t219, t954, mul_add(t224, t951, t225 * t948));
+    let t956 = mul_add(t488, t954, mul_add(t487, t951, t486 * t948));
+    let t957 = mul_add(t494, t954, mul_add(t493, t951, t492 * t948));
     let t958 = mul_add(t61, t954, mul_add(t60, t951, t59 * t948));
-    let t959 = mul_add(t59, t635, mul_add(t225, t634, t172 * t633));
+    let t959 = mul_add(t59, t635, mul_add(t492, t634, t486 * t633));
     let t960 = p.a1_q6_inertia_xx * t959;
     let t961 = p.object_inertia_xx * t959;
-    let t962 = mul_add(t60, t635, mul_add(t224, t634, t171 * t633));
+    let t962 = mul_add(t60, t635, mul_add(t493, t634, t487 * t633));
     let t963 = p.a1_q6_inertia_yy * t962;
     let t964 = p.object_inertia_yy * t962;
-    let t965 = mul_add(t61, t635, mul_add(t219, t634, t166 * t633));
+    let t965 = mul_add(t61, t635, mul_add(t494, t634, t488 * t633));
     let t966 = p.a1_q6_inertia_zz * t965;
     let t967 = p.object_inertia_zz * t965;
     let t968 = t745 - t833;
@@ -7944,68 +7944,68 @@ pub fn balance_terms(
     let t973 = t12 * t971;
     let t974 = t7 * t971;
     let t975 = p.a2_q1_inertia_zz * mul_add(t645, t7, mul_add(t12, t644, t10 * t643));
-    let t976 = p.a2_q2_inertia_xx * mul_add(t74, t654, mul_add(t180, t653, t127 * t652));
-    let t977 = p.a2_q2_inertia_yy * mul_add(t75, t654, mul_add(t179, t653, t126 * t652));
-    let t978 = p.a2_q2_inertia_zz * mul_add(t76, t654, mul_add(t175, t653, t122 * t652));
-    let t979 = mul_add(t122, t978, mul_add(t126, t977, t127 * t976));
-    let t980 = mul_add(t175, t978, mul_add(t179, t977, t180 * t976));
+    let t976 = p.a2_q2_inertia_xx * mul_add(t74, t654, mul_add(t512, t653, t506 * t652));
+    let t977 = p.a2_q2_inertia_yy * mul_add(t75, t654, mul_add(t514, t653, t508 * t652));
+    let t978 = p.a2_q2_inertia_zz * mul_add(t76, t654, mul_add(t515, t653, t509 * t652));
+    let t979 = mul_add(t509, t978, mul_add(t508, t977, t506 * t976));
+    let t980 = mul_add(t515, t978, mul_add(t514, t977, t512 * t976));
     let t981 = mul_add(t76, t978, mul_add(t75, t977, t74 * t976));
-    let t982 = p.a2_q2_inertia_xx * mul_add(t74, t657, mul_add(t180, t656, t127 * t655));
-    let t983 = p.a2_q2_inertia_yy * mul_add(t75, t657, mul_add(t179, t656, t126 * t655));
-    let t984 = p.a2_q2_inertia_zz * mul_add(t76, t657, mul_add(t175, t656, t122 * t655));
+    let t982 = p.a2_q2_inertia_xx * mul_add(t74, t657, mul_add(t512, t656, t506 * t655));
+    let t983 = p.a2_q2_inertia_yy * mul_add(t75, t657, mul_add(t514, t656, t508 * t655));
+    let t984 = p.a2_q2_inertia_zz * mul_add(t76, t657, mul_add(t515, t656, t509 * t655));
     let t985 = t757 - t833;
     let t986 = t758 - t834;
     let t987 = t759 - t835;
-    let t988 = p.a2_q3_inertia_xx * mul_add(t85, t666, mul_add(t187, t665, t134 * t664));
-    let t989 = p.a2_q3_inertia_yy * mul_add(t86, t666, mul_add(t182, t665, t129 * t664));
-    let t990 = p.a2_q3_inertia_zz * mul_add(t76, t666, mul_add(t175, t665, t122 * t664));
-    let t991 = mul_add(t122, t990, mul_add(t129, t989, t134 * t988));
-    let t992 = mul_add(t175, t990, mul_add(t182, t989, t187 * t988));
+    let t988 = p.a2_q3_inertia_xx * mul_add(t85, t666, mul_add(t522, t665, t520 * t664));
+    let t989 = p.a2_q3_inertia_yy * mul_add(t86, t666, mul_add(t523, t665, t521 * t664));
+    let t990 = p.a2_q3_inertia_zz * mul_add(t76, t666, mul_add(t515, t665, t509 * t664));
+    let t991 = mul_add(t509, t990, mul_add(t521, t989, t520 * t988));
+    let t992 = mul_add(t515, t990, mul_add(t523, t989, t522 * t988));
     let t993 = mul_add(t76, t990, mul_add(t86, t989, t85 * t988));
-    let t994 = p.a2_q3_inertia_xx * mul_add(t85, t669, mul_add(t187, t668, t134 * t667));
-    let t995 = p.a2_q3_inertia_yy * mul_add(t86, t669, mul_add(t182, t668, t129 * t667));
-    let t996 = p.a2_q3_inertia_zz * mul_add(t76, t669, mul_add(t175, t668, t122 * t667));
+    let t994 = p.a2_q3_inertia_xx * mul_add(t85, t669, mul_add(t522, t668, t520 * t667));
+    let t995 = p.a2_q3_inertia_yy * mul_add(t86, t669, mul_add(t523, t668, t521 * t667));
+    let t996 = p.a2_q3_inertia_zz * mul_add(t76, t669, mul_add(t515, t668, t509 * t667));
     let t997 = t772 - t833;
     let t998 = t773 - t834;
     let t999 = t774 - t835;
-    let t1000 = p.a2_q4_inertia_xx * mul_add(t91, t678, mul_add(t188, t677, t135 * t676));
-    let t1001 = p.a2_q4_inertia_yy * mul_add(t92, t678, mul_add(t189, t677, t136 * t676));
-    let t1002 = p.a2_q4_inertia_zz * mul_add(t93, t678, mul_add(t183, t677, t130 * t676));
-    let t1003 = mul_add(t130, t1002, mul_add(t136, t1001, t135 * t1000));
-    let t1004 = mul_add(t183, t1002, mul_add(t189, t1001, t188 * t1000));
+    let t1000 = p.a2_q4_inertia_xx * mul_add(t91, t678, mul_add(t532, t677, t526 * t676));
+    let t1001 = p.a2_q4_inertia_yy * mul_add(t92, t678, mul_add(t533, t677, t527 * t676));
+    let t1002 = p.a2_q4_inertia_zz * mul_add(t93, t678, mul_add(t534, t677, t528 * t676));
+    let t1003 = mul_add(t528, t1002, mul_add(t527, t1001, t526 * t1000));
+    let t1004 = mul_add(t534, t1002, mul_add(t533, t1001, t532 * t1000));
     let t1005 = mul_add(t93, t1002, mul_add(t92, t1001, t91 * t1000));
-    let t1006 = p.a2_q4_inertia_xx * mul_add(t91, t681, mul_add(t188, t680, t135 * t679));
-    let t1007 = p.a2_q4_inertia_yy * mul_add(t92, t681, mul_add(t189, t680, t136 * t679));
-    let t1008 = p.a2_q4_inertia_zz * mul_add(t93, t681, mul_add(t183, t680, t130 * t679));
+    let t1006 = p.a2_q4_inertia_xx * mul_add(t91, t681, mul_add(t532, t680, t526 * t679));
+    let t1007 = p.a2_q4_inertia_yy * mul_add(t92, t681, mul_add(t533, t680, t527 * t679));
+    let t1008 = p.a2_q4_inertia_zz * mul_add(t93, t681, mul_add(t534, t680, t528 * t679));
     let t1009 = t781 - t833;
     let t1010 = t782 - t834;
     let t1011 = t783 - t835;
-    let t1012 = p.a2_q5_inertia_xx * mul_add(t101, t690, mul_add(t197, t689, t144 * t688));
-    let t1013 = p.a2_q5_inertia_yy * mul_add(t102, t690, mul_add(t190, t689, t137 * t688));
-    let t1014 = p.a2_q5_inertia_zz * mul_add(t103, t690, mul_add(t191, t689, t138 * t688));
-    let t1015 = mul_add(t138, t1014, mul_add(t137, t1013, t144 * t1012));
-    let t1016 = mul_add(t191, t1014, mul_add(t190, t1013, t197 * t1012));
+    let t1012 = p.a2_q5_inertia_xx * mul_add(t101, t690, mul_add(t546, t689, t542 * t688));
+    let t1013 = p.a2_q5_inertia_yy * mul_add(t102, t690, mul_add(t547, t689, t543 * t688));
+    let t1014 = p.a2_q5_inertia_zz * mul_add(t103, t690, mul_add(t548, t689, t544 * t688));
+    let t1015 = mul_add(t544, t1014, mul_add(t543, t1013, t542 * t1012));
+    let t1016 = mul_add(t548, t1014, mul_add(t547, t1013, t546 * t1012));
     let t1017 = mul_add(t103, t1014, mul_add(t102, t1013, t101 * t1012));
-    let t1018 = p.a2_q5_inertia_xx * mul_add(t101, t693, mul_add(t197, t692, t144 * t691));
-    let t1019 = p.a2_q5_inertia_yy * mul_add(t102, t693, mul_add(t190, t692, t137 * t691));
-    let t1020 = p.a2_q5_inertia_zz * mul_add(t103, t693, mul_add(t191, t692, t138 * t691));
-    let t1021 = t562 - t833;
-    let t1022 = t563 - t834;
+    let t1018 = p.a2_q5_inertia_xx * mul_add(t101, t693, mul_add(t546, t692, t542 * t691));
+    let t1019 = p.a2_q5_inertia_yy * mul_add(t102, t693, mul_add(t547, t692, t543 * t691));
+    let t1020 = p.a2_q5_inertia_zz * mul_add(t103, t693, mul_add(t548, t692, t544 * t691));
+    let t1021 = t550 - t833;
+    let t1022 = t551 - t834;
     let t1023 = t105 - t835;
-    let t1024 = p.a2_q6_inertia_xx * mul_add(t109, t696, mul_add(t199, t695, t146 * t694));
-    let t1025 = p.a2_q6_inertia_yy * mul_add(t110, t696, mul_add(t198, t695, t145 * t694));
-    let t1026 = mul_add(t111, t696, mul_add(t193, t695, t140 * t694));
-    let t1027 = mul_add(t1026, t143, mul_add(t145, t1025, t146 * t1024));
-    let t1028 = mul_add(t1026, t196, mul_add(t198, t1025, t199 * t1024));
+    let t1024 = p.a2_q6_inertia_xx * mul_add(t109, t696, mul_add(t558, t695, t552 * t694));
+    let t1025 = p.a2_q6_inertia_yy * mul_add(t110, t696, mul_add(t559, t695, t553 * t694));
+    let t1026 = mul_add(t111, t696, mul_add(t560, t695, t554 * t694));
+    let t1027 = mul_add(t1026, t557, mul_add(t553, t1025, t552 * t1024));
+    let t1028 = mul_add(t1026, t563, mul_add(t559, t1025, t558 * t1024));
     let t1029 = mul_add(t1026, t116, mul_add(t110, t1025, t109 * t1024));
-    let t1030 = p.a2_q6_inertia_xx * mul_add(t109, t699, mul_add(t199, t698, t146 * t697));
-    let t1031 = p.a2_q6_inertia_yy * mul_add(t110, t699, mul_add(t198, t698, t145 * t697));
-    let t1032 = mul_add(t111, t699, mul_add(t193, t698, t140 * t697));
+    let t1030 = p.a2_q6_inertia_xx * mul_add(t109, t699, mul_add(t558, t698, t552 * t697));
+    let t1031 = p.a2_q6_inertia_yy * mul_add(t110, t699, mul_add(t559, t698, t553 * t697));
+    let t1032 = mul_add(t111, t699, mul_add(t560, t698, t554 * t697));
     let t1033 = t796 - t833;
     let t1034 = t797 - t834;
     let t1035 = t798 - t835;
-    let t1036 = mul_add(t166, t955, mul_add(t171, t952, t172 * t949));
-    let t1037 = mul_add(t219, t955, mul_add(t224, t952, t225 * t949));
+    let t1036 = mul_add(t488, t955, mul_add(t487, t952, t486 * t949));
+    let t1037 = mul_add(t494, t955, mul_add(t493, t952, t492 * t949));
     let t1038 = mul_add(t61, t955, mul_add(t60, t952, t59 * t949));
     let t1039 = t811 - t833;
     let t1040 = t812 - t834;
@@ -8095,16 +8095,16 @@ pub fn balance_terms(
         + (mul_add(
                 p.a1_q2_mass,
                 mul_add(t710, -t910, t711 * t909),
-                mul_add(t148, t907, mul_add(t152, t906, t153 * t905))
+                mul_add(t442, t907, mul_add(t440, t906, t438 * t905))
                     + mul_add(t590, -t903, t589 * t904),
             )
-                + mul_add(t148, t919, mul_add(t155, t918, t160 * t917)))
+                + mul_add(t442, t919, mul_add(t455, t918, t454 * t917)))
         + (mul_add(
                 p.a1_q3_mass,
                 mul_add(t728, -t922, t729 * t921),
                 mul_add(t602, -t915, t601 * t916),
             )
-                + mul_add(t156, t931, mul_add(t161, t930, t164 * t929))
+                + mul_add(t462, t931, mul_add(t461, t930, t460 * t929))
                 + mul_add(t614, -t927, t613 * t928))
         + mul_add(
             p.a1_q5_mass,
@@ -8112,7 +8112,7 @@ pub fn balance_terms(
             mul_add(
                 p.a1_q4_mass,
                 mul_add(t737, -t934, t738 * t933),
-                mul_add(t162, t943, mul_add(t165, t942, t170 * t941)),
+                mul_add(t478, t943, mul_add(t477, t942, t476 * t941)),
             )
                 + mul_add(t626, -t939, t625 * t940),
         )
@@ -8122,7 +8122,7 @@ pub fn balance_terms(
             mul_add(
                 p.a1_q6_mass,
                 mul_add(t752, -t970, t753 * t969),
-                mul_add(t166, t966, mul_add(t171, t963, t172 * t960))
+                mul_add(t488, t966, mul_add(t487, t963, t486 * t960))
                     + mul_add(t632, -t957, t631 * t958),
             ),
         )
@@ -8130,22 +8130,22 @@ pub fn balance_terms(
             p.a2_q2_mass,
             mul_add(t767, -t987, t768 * t986),
             mul_add(t642, -t973, t641 * t974)
-                + mul_add(t122, t984, mul_add(t126, t983, t127 * t982))
+                + mul_add(t509, t984, mul_add(t508, t983, t506 * t982))
                 + mul_add(t654, -t980, t653 * t981),
         )
         + (mul_add(
                 p.a2_q3_mass,
                 mul_add(t779, -t999, t780 * t998),
-                mul_add(t122, t996, mul_add(t129, t995, t134 * t994))
+                mul_add(t509, t996, mul_add(t521, t995, t520 * t994))
                     + mul_add(t666, -t992, t665 * t993),
             )
-                + mul_add(t130, t1008, mul_add(t136, t1007, t135 * t1006)))
+                + mul_add(t528, t1008, mul_add(t527, t1007, t526 * t1006)))
         + (mul_add(
                 p.a2_q4_mass,
                 mul_add(t794, -t1011, t795 * t1010),
                 mul_add(t678, -t1004, t677 * t1005),
             )
-                + mul_add(t138, t1020, mul_add(t137, t1019, t144 * t1018))
+                + mul_add(t544, t1020, mul_add(t543, t1019, t542 * t1018))
                 + mul_add(t690, -t1016, t689 * t1017))
         + mul_add(
             p.a2_q6_mass,
@@ -8153,14 +8153,14 @@ pub fn balance_terms(
             mul_add(
                 p.a2_q5_mass,
                 mul_add(t686, -t1023, t687 * t1022),
-                mul_add(t1032, t143, mul_add(t145, t1031, t146 * t1030)),
+                mul_add(t1032, t557, mul_add(t553, t1031, t552 * t1030)),
             )
                 + mul_add(t696, -t1028, t695 * t1029),
         )
         + mul_add(
             p.object_mass,
             mul_add(t821, -t1041, t822 * t1040),
-            mul_add(t166, t967, mul_add(t171, t964, t172 * t961))
+            mul_add(t488, t967, mul_add(t487, t964, t486 * t961))
                 + mul_add(t632, -t1037, t631 * t1038),
         );
     momentum_bias[1] = mul_add(
@@ -8172,16 +8172,16 @@ pub fn balance_terms(
         + (mul_add(
                 p.a1_q2_mass,
                 mul_add(t711, -t908, t709 * t910),
-                mul_add(t201, t907, mul_add(t205, t906, t206 * t905))
+                mul_add(t449, t907, mul_add(t447, t906, t445 * t905))
                     + mul_add(t588, -t904, t590 * t902),
             )
-                + mul_add(t201, t919, mul_add(t208, t918, t213 * t917)))
+                + mul_add(t449, t919, mul_add(t457, t918, t456 * t917)))
         + (mul_add(
                 p.a1_q3_mass,
                 mul_add(t729, -t920, t727 * t922),
                 mul_add(t600, -t916, t602 * t914),
             )
-                + mul_add(t209, t931, mul_add(t214, t930, t217 * t929))
+                + mul_add(t468, t931, mul_add(t467, t930, t466 * t929))
                 + mul_add(t612, -t928, t614 * t926))
         + mul_add(
             p.a1_q5_mass,
@@ -8189,7 +8189,7 @@ pub fn balance_terms(
             mul_add(
                 p.a1_q4_mass,
                 mul_add(t738, -t932, t736 * t934),
-                mul_add(t215, t943, mul_add(t218, t942, t223 * t941)),
+                mul_add(t482, t943, mul_add(t481, t942, t480 * t941)),
             )
                 + mul_add(t624, -t940, t626 * t938),
         )
@@ -8199,7 +8199,7 @@ pub fn balance_terms(
             mul_add(
                 p.a1_q6_mass,
                 mul_add(t753, -t968, t751 * t970),
-                mul_add(t219, t966, mul_add(t224, t963, t225 * t960))
+                mul_add(t494, t966, mul_add(t493, t963, t492 * t960))
                     + mul_add(t630, -t958, t632 * t956),
             ),
         )
@@ -8207,22 +8207,22 @@ pub fn balance_terms(
             p.a2_q2_mass,
             mul_add(t768, -t985, t766 * t987),
             mul_add(t640, -t974, t642 * t972)
-                + mul_add(t175, t984, mul_add(t179, t983, t180 * t982))
+                + mul_add(t515, t984, mul_add(t514, t983, t512 * t982))
                 + mul_add(t652, -t981, t654 * t979),
         )
         + (mul_add(
                 p.a2_q3_mass,
                 mul_add(t780, -t997, t778 * t999),
-                mul_add(t175, t996, mul_add(t182, t995, t187 * t994))
+                mul_add(t515, t996, mul_add(t523, t995, t522 * t994))
                     + mul_add(t664, -t993, t666 * t991),
             )
-                + mul_add(t183, t1008, mul_add(t189, t1007, t188 * t1006)))
+                + mul_add(t534, t1008, mul_add(t533, t1007, t532 * t1006)))
         + (mul_add(
                 p.a2_q4_mass,
                 mul_add(t795, -t1009, t793 * t1011),
                 mul_add(t676, -t1005, t678 * t1003),
             )
-                + mul_add(t191, t1020, mul_add(t190, t1019, t197 * t1018))
+                + mul_add(t548, t1020, mul_add(t547, t1019, t546 * t1018))
                 + mul_add(t688, -t1017, t690 * t1015))
         + mul_add(
             p.a2_q6_mass,
@@ -8230,192 +8230,192 @@ pub fn balance_terms(
             mul_add(
                 p.a2_q5_mass,
                 mul_add(t687, -t1021, t685 * t1023),
-                mul_add(t1032, t196, mul_add(t198, t1031, t199 * t1030)),
+                mul_add(t1032, t563, mul_add(t559, t1031, t558 * t1030)),
             )
                 + mul_add(t694, -t1029, t696 * t1027),
         )
         + mul_add(
             p.object_mass,
             mul_add(t822, -t1039, t820 * t1041),
-            mul_add(t219, t967, mul_add(t224, t964, t225 * t961))
+            mul_add(t494, t967, mul_add(t493, t964, t492 * t961))
                 + mul_add(t630, -t1038, t632 * t1036),
         );
-    let t1042 = t509 * t3;
-    let t1043 = t509 * t2;
+    let t1042 = t403 * t3;
+    let t1043 = t403 * t2;
     let t1044 = mul_add(
         s_yaw,
-        -(mul_add(t512, t5, t532) - t1042),
-        c_yaw * mul_add(t512, -t4, t534 + t1043),
+        -(mul_add(t406, t5, t426) - t1042),
+        c_yaw * mul_add(t406, -t4, t428 + t1043),
     );
-    momentum_jacobian[0][4] = mul_add(t515, -t3, mul_add(t520, t5, c_yaw * t519))
-        + mul_add(t893, t525, t892 * t1044);
-    momentum_jacobian[1][4] = mul_add(t520, -t4, mul_add(t515, t2, s_yaw * t519))
-        + mul_add(t891, -t1044, t893 * t526);
-    let t1045 = mul_add(t10, t510, mul_add(t9, t508, -t1042));
-    let t1046 = mul_add(t12, t510, mul_add(t11, t508, t1043));
-    let t1047 = mul_add(t508, -t8, mul_add(t510, t7, t523));
+    momentum_jacobian[0][4] = mul_add(t409, -t3, mul_add(t414, t5, c_yaw * t413))
+        + mul_add(t893, t419, t892 * t1044);
+    momentum_jacobian[1][4] = mul_add(t414, -t4, mul_add(t409, t2, s_yaw * t413))
+        + mul_add(t891, -t1044, t893 * t420);
+    let t1045 = mul_add(t10, t404, mul_add(t9, t402, -t1042));
+    let t1046 = mul_add(t12, t404, mul_add(t11, t402, t1043));
+    let t1047 = mul_add(t402, -t8, mul_add(t404, t7, t417));
     let t1048 = mul_add(s_roll, -t1046, t1047 * t2);
     let t1049 = mul_add(t1047, t3, s_roll * t1045);
-    momentum_jacobian[2][5] = mul_add(t503, -t8, mul_add(t506, t7, t530))
+    momentum_jacobian[2][5] = mul_add(t397, -t8, mul_add(t400, t7, t424))
         + mul_add(t892, -t1048, t891 * t1049);
     let t1050 = mul_add(t1046, -t3, -t1045 * t2);
-    momentum_jacobian[0][5] = mul_add(t505, -t3, mul_add(t10, t506, t9 * t503))
+    momentum_jacobian[0][5] = mul_add(t399, -t3, mul_add(t10, t400, t9 * t397))
         + mul_add(t893, -t1049, t892 * t1050);
-    momentum_jacobian[1][5] = mul_add(t12, t506, mul_add(t505, t2, t11 * t503))
+    momentum_jacobian[1][5] = mul_add(t12, t400, mul_add(t399, t2, t11 * t397))
         + mul_add(t891, -t1050, t893 * t1048);
-    let t1051 = mul_add(t10, t490, mul_add(t147, t472, t151 * t471));
-    let t1052 = mul_add(t12, t490, mul_add(t200, t472, t204 * t471));
-    let t1053 = mul_add(t490, t7, mul_add(t19, t472, t18 * t471));
-    let t1054 = t538 - t833;
-    let t1055 = t539 - t834;
+    let t1051 = mul_add(t10, t384, mul_add(t366, t435, t365 * t434));
+    let t1052 = mul_add(t12, t384, mul_add(t366, t437, t365 * t436));
+    let t1053 = mul_add(t384, t7, mul_add(t19, t366, t18 * t365));
+    let t1054 = t432 - t833;
+    let t1055 = t433 - t834;
     let t1056 = t15 - t835;
     let t1057 = mul_add(t1052, -t7, t12 * t1053);
     let t1058 = mul_add(t10, -t1053, t1051 * t7);
-    momentum_jacobian[2][6] = mul_add(t491, t7, mul_add(t19, t489, t18 * t487))
+    momentum_jacobian[2][6] = mul_add(t385, t7, mul_add(t19, t383, t18 * t381))
         + mul_add(t1055, -t1057, t1054 * t1058);
     let t1059 = mul_add(t12, -t1051, t10 * t1052);
-    momentum_jacobian[0][6] = mul_add(t10, t491, mul_add(t147, t489, t151 * t487))
+    momentum_jacobian[0][6] = mul_add(t10, t385, mul_add(t383, t435, t381 * t434))
         + mul_add(t1056, -t1058, t1055 * t1059);
-    momentum_jacobian[1][6] = mul_add(t12, t491, mul_add(t200, t489, t204 * t487))
+    momentum_jacobian[1][6] = mul_add(t12, t385, mul_add(t383, t437, t381 * t436))
         + mul_add(t1054, -t1059, t1056 * t1057);
-    let t1060 = mul_add(t148, t470, mul_add(t152, t468, t153 * t466));
-    let t1061 = mul_add(t201, t470, mul_add(t205, t468, t206 * t466));
-    let t1062 = mul_add(t25, t470, mul_add(t23, t468, t22 * t466));
-    let t1063 = t540 - t833;
-    let t1064 = t541 - t834;
+    let t1060 = mul_add(t364, t442, mul_add(t362, t440, t360 * t438));
+    let t1061 = mul_add(t364, t449, mul_add(t362, t447, t360 * t445));
+    let t1062 = mul_add(t25, t364, mul_add(t23, t362, t22 * t360));
+    let t1063 = t452 - t833;
+    let t1064 = t453 - t834;
     let t1065 = t28 - t835;
-    let t1066 = mul_add(t25, -t1061, t201 * t1062);
-    let t1067 = mul_add(t148, -t1062, t25 * t1060);
-    momentum_jacobian[2][7] = mul_add(t25, t461, mul_add(t23, t459, t22 * t455))
+    let t1066 = mul_add(t25, -t1061, t449 * t1062);
+    let t1067 = mul_add(t442, -t1062, t25 * t1060);
+    momentum_jacobian[2][7] = mul_add(t25, t355, mul_add(t23, t353, t22 * t349))
         + mul_add(t1064, -t1066, t1063 * t1067);
-    let t1068 = mul_add(t201, -t1060, t148 * t1061);
-    momentum_jacobian[0][7] = mul_add(t148, t461, mul_add(t152, t459, t153 * t455))
+    let t1068 = mul_add(t449, -t1060, t442 * t1061);
+    momentum_jacobian[0][7] = mul_add(t355, t442, mul_add(t353, t440, t349 * t438))
         + mul_add(t1065, -t1067, t1064 * t1068);
-    momentum_jacobian[1][7] = mul_add(t201, t461, mul_add(t205, t459, t206 * t455))
+    momentum_jacobian[1][7] = mul_add(t355, t449, mul_add(t353, t447, t349 * t445))
         + mul_add(t1063, -t1068, t1065 * t1066);
-    let t1069 = mul_add(t148, t444, mul_add(t155, t443, t160 * t436));
-    let t1070 = mul_add(t201, t444, mul_add(t208, t443, t213 * t436));
-    let t1071 = mul_add(t25, t444, mul_add(t35, t443, t34 * t436));
-    let t1072 = t542 - t833;
-    let t1073 = t543 - t834;
+    let t1069 = mul_add(t338, t442, mul_add(t337, t455, t330 * t454));
+    let t1070 = mul_add(t338, t449, mul_add(t337, t457, t330 * t456));
+    let t1071 = mul_add(t25, t338, mul_add(t35, t337, t34 * t330));
+    let t1072 = t458 - t833;
+    let t1073 = t459 - t834;
     let t1074 = t36 - t835;
-    let t1075 = mul_add(t25, -t1070, t201 * t1071);
-    let t1076 = mul_add(t148, -t1071, t25 * t1069);
-    momentum_jacobian[2][8] = mul_add(t25, t440, mul_add(t35, t439, t34 * t435))
+    let t1075 = mul_add(t25, -t1070, t449 * t1071);
+    let t1076 = mul_add(t442, -t1071, t25 * t1069);
+    momentum_jacobian[2][8] = mul_add(t25, t334, mul_add(t35, t333, t34 * t329))
         + mul_add(t1073, -t1075, t1072 * t1076);
-    let t1077 = mul_add(t201, -t1069, t148 * t1070);
-    momentum_jacobian[0][8] = mul_add(t148, t440, mul_add(t155, t439, t160 * t435))
+    let t1077 = mul_add(t449, -t1069, t442 * t1070);
+    momentum_jacobian[0][8] = mul_add(t334, t442, mul_add(t333, t455, t329 * t454))
         + mul_add(t1074, -t1076, t1073 * t1077);
-    momentum_jacobian[1][8] = mul_add(t201, t440, mul_add(t208, t439, t213 * t435))
+    momentum_jacobian[1][8] = mul_add(t334, t449, mul_add(t333, t457, t329 * t456))
         + mul_add(t1072, -t1077, t1074 * t1075);
-    let t1078 = mul_add(t164, -t242, mul_add(t156, t416, t161 * t390));
-    let t1079 = mul_add(t217, -t242, mul_add(t209, t416, t214 * t390));
-    let t1080 = mul_add(t41, -t242, mul_add(t43, t416, t42 * t390));
-    let t1081 = t546 - t833;
-    let t1082 = t547 - t834;
+    let t1078 = mul_add(t460, -t136, mul_add(t310, t462, t284 * t461));
+    let t1079 = mul_add(t466, -t136, mul_add(t310, t468, t284 * t467));
+    let t1080 = mul_add(t41, -t136, mul_add(t43, t310, t42 * t284));
+    let t1081 = t474 - t833;
+    let t1082 = t475 - t834;
     let t1083 = t46 - t835;
-    let t1084 = mul_add(t43, -t1079, t209 * t1080);
-    let t1085 = mul_add(t156, -t1080, t43 * t1078);
-    momentum_jacobian[2][9] = mul_add(t43, t413, mul_add(t42, t407, t41 * t405))
+    let t1084 = mul_add(t43, -t1079, t468 * t1080);
+    let t1085 = mul_add(t462, -t1080, t43 * t1078);
+    momentum_jacobian[2][9] = mul_add(t43, t307, mul_add(t42, t301, t41 * t299))
         + mul_add(t1082, -t1084, t1081 * t1085);
-    let t1086 = mul_add(t209, -t1078, t156 * t1079);
-    momentum_jacobian[0][9] = mul_add(t156, t413, mul_add(t161, t407, t164 * t405))
+    let t1086 = mul_add(t468, -t1078, t462 * t1079);
+    momentum_jacobian[0][9] = mul_add(t307, t462, mul_add(t301, t461, t299 * t460))
         + mul_add(t1083, -t1085, t1082 * t1086);
-    momentum_jacobian[1][9] = mul_add(t209, t413, mul_add(t214, t407, t217 * t405))
+    momentum_jacobian[1][9] = mul_add(t307, t468, mul_add(t301, t467, t299 * t466))
         + mul_add(t1081, -t1086, t1083 * t1084);
-    let t1087 = mul_add(0.00000000000000006123233995736766 * t162, t241, t165 * t241);
-    let t1088 = mul_add(0.00000000000000006123233995736766 * t215, t241, t218 * t241);
-    let t1089 = mul_add(0.00000000000000006123233995736766 * t52, t241, t51 * t241);
-    let t1090 = mul_add(t52, -t1088, t215 * t1089);
-    let t1091 = mul_add(t162, -t1089, t52 * t1087);
-    momentum_jacobian[2][10] = mul_add(t52, t387, mul_add(t51, t381, t50 * t377))
+    let t1087 = mul_add(0.00000000000000006123233995736766 * t135, t478, t135 * t477);
+    let t1088 = mul_add(0.00000000000000006123233995736766 * t135, t482, t135 * t481);
+    let t1089 = mul_add(0.00000000000000006123233995736766 * t52, t135, t51 * t135);
+    let t1090 = mul_add(t52, -t1088, t482 * t1089);
+    let t1091 = mul_add(t478, -t1089, t52 * t1087);
+    momentum_jacobian[2][10] = mul_add(t52, t281, mul_add(t51, t275, t50 * t271))
         + mul_add(t945, -t1090, t944 * t1091);
-    let t1092 = mul_add(t215, -t1087, t162 * t1088);
-    momentum_jacobian[0][10] = mul_add(t162, t387, mul_add(t165, t381, t170 * t377))
+    let t1092 = mul_add(t482, -t1087, t478 * t1088);
+    momentum_jacobian[0][10] = mul_add(t281, t478, mul_add(t275, t477, t271 * t476))
         + mul_add(t946, -t1091, t945 * t1092);
-    momentum_jacobian[1][10] = mul_add(t215, t387, mul_add(t218, t381, t223 * t377))
+    momentum_jacobian[1][10] = mul_add(t281, t482, mul_add(t275, t481, t271 * t480))
         + mul_add(t944, -t1092, t946 * t1090);
-    let t1093 = mul_add(t10, t362, mul_add(t121, t344, t125 * t343));
-    let t1094 = mul_add(t12, t362, mul_add(t174, t344, t178 * t343));
-    let t1095 = mul_add(t362, t7, mul_add(t71, t344, t70 * t343));
-    let t1096 = t552 - t833;
-    let t1097 = t553 - t834;
+    let t1093 = mul_add(t10, t256, mul_add(t238, t503, t237 * t502));
+    let t1094 = mul_add(t12, t256, mul_add(t238, t505, t237 * t504));
+    let t1095 = mul_add(t256, t7, mul_add(t71, t238, t70 * t237));
+    let t1096 = t500 - t833;
+    let t1097 = t501 - t834;
     let t1098 = t67 - t835;
     let t1099 = mul_add(t1094, -t7, t12 * t1095);
     let t1100 = mul_add(t10, -t1095, t1093 * t7);
-    momentum_jacobian[2][12] = mul_add(t363, t7, mul_add(t71, t361, t70 * t359))
+    momentum_jacobian[2][12] = mul_add(t257, t7, mul_add(t71, t255, t70 * t253))
         + mul_add(t1097, -t1099, t1096 * t1100);
     let t1101 = mul_add(t12, -t1093, t10 * t1094);
-    momentum_jacobian[0][12] = mul_add(t10, t363, mul_add(t121, t361, t125 * t359))
+    momentum_jacobian[0][12] = mul_add(t10, t257, mul_add(t255, t503, t253 * t502))
         + mul_add(t1098, -t1100, t1097 * t1101);
-    momentum_jacobian[1][12] = mul_add(t12, t363, mul_add(t174, t361, t178 * t359))
+    momentum_jacobian[1][12] = mul_add(t12, t257, mul_add(t255, t505, t253 * t504))
         + mul_add(t1096, -t1101, t1098 * t1099);
-    let t1102 = mul_add(t122, t342, mul_add(t126, t340, t127 * t338));
-    let t1103 = mul_add(t175, t342, mul_add(t179, t340, t180 * t338));
-    let t1104 = mul_add(t76, t342, mul_add(t75, t340, t74 * t338));
-    let t1105 = t554 - t833;
-    let t1106 = t555 - t834;
+    let t1102 = mul_add(t236, t509, mul_add(t234, t508, t232 * t506));
+    let t1103 = mul_add(t236, t515, mul_add(t234, t514, t232 * t512));
+    let t1104 = mul_add(t76, t236, mul_add(t75, t234, t74 * t232));
+    let t1105 = t518 - t833;
+    let t1106 = t519 - t834;
     let t1107 = t79 - t835;
-    let t1108 = mul_add(t76, -t1103, t175 * t1104);
-    let t1109 = mul_add(t122, -t1104, t76 * t1102);
-    momentum_jacobian[2][13] = mul_add(t76, t333, mul_add(t75, t331, t74 * t327))
+    let t1108 = mul_add(t76, -t1103, t515 * t1104);
+    let t1109 = mul_add(t509, -t1104, t76 * t1102);
+    momentum_jacobian[2][13] = mul_add(t76, t227, mul_add(t75, t225, t74 * t221))
         + mul_add(t1106, -t1108, t1105 * t1109);
-    let t1110 = mul_add(t175, -t1102, t122 * t1103);
-    momentum_jacobian[0][13] = mul_add(t122, t333, mul_add(t126, t331, t127 * t327))
+    let t1110 = mul_add(t515, -t1102, t509 * t1103);
+    momentum_jacobian[0][13] = mul_add(t227, t509, mul_add(t225, t508, t221 * t506))
         + mul_add(t1107, -t1109, t1106 * t1110);
-    momentum_jacobian[1][13] = mul_add(t175, t333, mul_add(t179, t331, t180 * t327))
+    momentum_jacobian[1][13] = mul_add(t227, t515, mul_add(t225, t514, t221 * t512))
         + mul_add(t1105, -t1110, t1107 * t1108);
-    let t1111 = mul_add(t122, t316, mul_add(t129, t315, t134 * t308));
-    let t1112 = mul_add(t175, t316, mul_add(t182, t315, t187 * t308));
-    let t1113 = mul_add(t76, t316, mul_add(t86, t315, t85 * t308));
-    let t1114 = t556 - t833;
-    let t1115 = t557 - t834;
+    let t1111 = mul_add(t210, t509, mul_add(t209, t521, t202 * t520));
+    let t1112 = mul_add(t210, t515, mul_add(t209, t523, t202 * t522));
+    let t1113 = mul_add(t76, t210, mul_add(t86, t209, t85 * t202));
+    let t1114 = t524 - t833;
+    let t1115 = t525 - t834;
     let t1116 = t87 - t835;
-    let t1117 = mul_add(t76, -t1112, t175 * t1113);
-    let t1118 = mul_add(t122, -t1113, t76 * t1111);
-    momentum_jacobian[2][14] = mul_add(t76, t312, mul_add(t86, t311, t85 * t307))
+    let t1117 = mul_add(t76, -t1112, t515 * t1113);
+    let t1118 = mul_add(t509, -t1113, t76 * t1111);
+    momentum_jacobian[2][14] = mul_add(t76, t206, mul_add(t86, t205, t85 * t201))
         + mul_add(t1115, -t1117, t1114 * t1118);
-    let t1119 = mul_add(t175, -t1111, t122 * t1112);
-    momentum_jacobian[0][14] = mul_add(t122, t312, mul_add(t129, t311, t134 * t307))
+    let t1119 = mul_add(t515, -t1111, t509 * t1112);
+    momentum_jacobian[0][14] = mul_add(t206, t509, mul_add(t205, t521, t201 * t520))
         + mul_add(t1116, -t1118, t1115 * t1119);
-    momentum_jacobian[1][14] = mul_add(t175, t312, mul_add(t182, t311, t187 * t307))
+    momentum_jacobian[1][14] = mul_add(t206, t515, mul_add(t205, t523, t201 * t522))
         + mul_add(t1114, -t1119, t1116 * t1117);
-    let t1120 = mul_add(t135, -t260, mul_add(t130, t288, t136 * t262));
-    let t1121 = mul_add(t188, -t260, mul_add(t183, t288, t189 * t262));
-    let t1122 = mul_add(t91, -t260, mul_add(t93, t288, t92 * t262));
-    let t1123 = t560 - t833;
-    let t1124 = t561 - t834;
+    let t1120 = mul_add(t154, -t526, mul_add(t182, t528, t156 * t527));
+    let t1121 = mul_add(t154, -t532, mul_add(t182, t534, t156 * t533));
+    let t1122 = mul_add(t91, -t154, mul_add(t93, t182, t92 * t156));
+    let t1123 = t540 - t833;
+    let t1124 = t541 - t834;
     let t1125 = t96 - t835;
-    let t1126 = mul_add(t93, -t1121, t183 * t1122);
-    let t1127 = mul_add(t130, -t1122, t93 * t1120);
-    momentum_jacobian[2][15] = mul_add(t93, t285, mul_add(t92, t279, t91 * t277))
+    let t1126 = mul_add(t93, -t1121, t534 * t1122);
+    let t1127 = mul_add(t528, -t1122, t93 * t1120);
+    momentum_jacobian[2][15] = mul_add(t93, t179, mul_add(t92, t173, t91 * t171))
         + mul_add(t1124, -t1126, t1123 * t1127);
-    let t1128 = mul_add(t183, -t1120, t130 * t1121);
-    momentum_jacobian[0][15] = mul_add(t130, t285, mul_add(t136, t279, t135 * t277))
+    let t1128 = mul_add(t534, -t1120, t528 * t1121);
+    momentum_jacobian[0][15] = mul_add(t179, t528, mul_add(t173, t527, t171 * t526))
         + mul_add(t1125, -t1127, t1124 * t1128);
-    momentum_jacobian[1][15] = mul_add(t183, t285, mul_add(t189, t279, t188 * t277))
+    momentum_jacobian[1][15] = mul_add(t179, t534, mul_add(t173, t533, t171 * t532))
         + mul_add(t1123, -t1128, t1125 * t1126);
-    let t1129 = mul_add(0.00000000000000006123233995736766 * t138, t114, t137 * t114);
-    let t1130 = mul_add(0.00000000000000006123233995736766 * t191, t114, t190 * t114);
+    let t1129 = mul_add(0.00000000000000006123233995736766 * t544, t114, t543 * t114);
+    let t1130 = mul_add(0.00000000000000006123233995736766 * t548, t114, t547 * t114);
     let t1131 = mul_add(0.00000000000000006123233995736766 * t103, t114, t102 * t114);
-    let t1132 = mul_add(t103, -t1130, t191 * t1131);
-    let t1133 = mul_add(t138, -t1131, t103 * t1129);
-    momentum_jacobian[2][16] = mul_add(t103, t257, mul_add(t102, t251, t101 * t247))
+    let t1132 = mul_add(t103, -t1130, t548 * t1131);
+    let t1133 = mul_add(t544, -t1131, t103 * t1129);
+    momentum_jacobian[2][16] = mul_add(t103, t151, mul_add(t102, t145, t101 * t141))
         + mul_add(t1022, -t1132, t1021 * t1133);
-    let t1134 = mul_add(t191, -t1129, t138 * t1130);
-    momentum_jacobian[0][16] = mul_add(t138, t257, mul_add(t137, t251, t144 * t247))
+    let t1134 = mul_add(t548, -t1129, t544 * t1130);
+    momentum_jacobian[0][16] = mul_add(t151, t544, mul_add(t145, t543, t141 * t542))
         + mul_add(t1023, -t1133, t1022 * t1134);
-    momentum_jacobian[1][16] = mul_add(t191, t257, mul_add(t190, t251, t197 * t247))
+    momentum_jacobian[1][16] = mul_add(t151, t548, mul_add(t145, t547, t141 * t546))
         + mul_add(t1021, -t1134, t1023 * t1132);
-    let t1135 = t140 * t114;
-    let t1136 = t193 * t114;
+    let t1135 = t554 * t114;
+    let t1136 = t560 * t114;
     let t1137 = t111 * t114;
-    let t1138 = mul_add(t111, -t1136, t193 * t1137);
-    let t1139 = mul_add(t140, -t1137, t111 * t1135);
+    let t1138 = mul_add(t111, -t1136, t560 * t1137);
+    let t1139 = mul_add(t554, -t1137, t111 * t1135);
     momentum_jacobian[2][17] = t116 + mul_add(t1022, -t1138, t1021 * t1139);
-    let t1140 = mul_add(t193, -t1135, t140 * t1136);
-    momentum_jacobian[0][17] = t143 + mul_add(t1023, -t1139, t1022 * t1140);
-    momentum_jacobian[1][17] = t196 + mul_add(t1021, -t1140, t1023 * t1138);
+    let t1140 = mul_add(t560, -t1135, t554 * t1136);
+    momentum_jacobian[0][17] = t557 + mul_add(t1023, -t1139, t1022 * t1140);
+    momentum_jacobian[1][17] = t563 + mul_add(t1021, -t1140, t1023 * t1138);
 }
 
 /// Total mass of the platform and every link, kg.
@@ -8580,42 +8580,37 @@ pub fn forward_dynamics_with_frames(
     bias: &mut [[f64; 6]; FRAMES],
 ) {
     let (
-        x, y, z, yaw_dot, pitch_dot, a1_q1_dot, a1_q3_dot, a1_q4_dot, a1_q5_dot, a1_q6_dot,
-        a2_q1_dot, a2_q2_dot, a2_q3_dot, a2_q4_dot, a2_q5_dot, a2_q6_dot, tau_x, tau_y, tau_z,
-        tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3, tau_a1_q4, tau_a1_q5,
+        x, y, z, yaw_dot, pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a1_q4_dot, a1_q5_dot,
+        a1_q6_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, a2_q4_dot, a2_q5_dot, a2_q6_dot, tau_x, tau_y,
+        tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3, tau_a1_q4, tau_a1_q5,
         tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4, tau_a2_q5, tau_a2_q6, s_yaw, c_yaw,
         t0, t1, s_roll, c_roll, t2, t3, t5, t7, t8, t9, s_pitch, c_pitch, t10, t11, t12, t13, t14,
-        t15, t16, t17, t18, t19, t20, w_platform_x, w_platform_z, t21, w_platform_y, t22, t23, t24,
-        t25, t30, t31, t32, t33, s_a1_q1, c_a1_q1, t34, t35, t36, t37, t40, t41, s_a1_q2, c_a1_q2,
-        w_a1_q2_x, w_a1_q2_y, t42, w_a1_q2_z, t43, t44, t45, t46, t48, t52, t53, t54, t55, t56, t57,
-        t58, t59, t60, s_a1_q3, c_a1_q3, w_a1_q3_x, t61, w_a1_q3_y, t62, t63, w_a1_q3_z, t64, t65,
-        t66, t67, t70, t71, t72, s_a1_q4, c_a1_q4, w_a1_q4_x, t74, w_a1_q4_y, t75, t76, t77, t78,
-        t79, t80, t81, t84, t85, t86, t87, t88, t89, s_a1_q5, c_a1_q5, w_a1_q5_x, w_a1_q5_y, t90,
-        t91, t92, t93, t94, t95, t96, t97, s_a1_q6, c_a1_q6, w_a1_q6_x, t101, w_a1_q6_y, t102, t103,
-        t104, t105, t106, t107, t108, t110, t111, t112, t113, t114, t115, t116, s_a2_q1, c_a2_q1,
-        w_a2_q1_x, w_a2_q1_y, t117, t118, t119, t120, t123, t124, s_a2_q2, c_a2_q2, w_a2_q2_x,
-        w_a2_q2_y, t125, w_a2_q2_z, t126, t127, t128, t129, t130, t133, t134, t135, t136, t137,
-        t138, t139, t140, t141, s_a2_q3, c_a2_q3, w_a2_q3_x, t142, w_a2_q3_y, t143, t144, w_a2_q3_z,
-        t145, t146, t147, t148, t151, t152, t153, s_a2_q4, c_a2_q4, w_a2_q4_x, t155, w_a2_q4_y,
-        t156, t157, t158, t159, t160, t161, t162, t165, t166, t167, t168, t169, t170, s_a2_q5,
-        c_a2_q5, w_a2_q5_x, w_a2_q5_y, t171, t172, t173, t174, t175, t176, t177, t178, s_a2_q6,
-        c_a2_q6, w_a2_q6_x, w_a2_q6_y, t182, t183, t184, t185, t186, t187, t188, t189, t191, t192,
-        t193, t194, t195, t196, t197, t198, t199, t200, t201, t202, t203, t204, t205, t206, t207,
-        t210, t211, t212, t216, t218, t219, t220, t221, t224, t225, t226, t227, t228, t229, t231,
-        t232, t233, t237, t239, t240, t241, t242, t244, t245, t247, t248, t249, t250, t253, t254,
-        t255, t259, t261, t262, t263, t264, t267, t268, t269, t270, t271, t272, t274, t275, t276,
-        t280, t282, t283, t284, t285, t287, t288, t290, t291, t292, t293, t294, t295, t297, t300,
-        t304, t311, t314, t315, t318, t322, t329, t332, t333, t347, t349, t363, t366, t368, t381,
-        t394, t422, t426, t429, t453, t458, t460, t465, t467, t479, t487, t488, t513, t517, t530,
-        t543, t571, t575, t578, t602, t607, t609, t614, t616, t628, t636, t637, t649, t652, t654,
-        t655, t656, t658, t659, t660, t661, t662, t663, t664, t665, t666, t667, t668, t669, t670,
-        t671, t672, t673, t674, t675, t676, t677, t683, t684, t685, t686, t687, t688, t689, t692,
-        t696, t700, t701, t702, t703, t704, t705, t706, t713, t722, t726, t730, t731, t732, t733,
-        t734, t735, t736, t747, t756, t760, t764, t765, t766, t767, t768, t769, t770, t771, t772,
-        t773, t774, t775, t781, t782, t783, t784, t785, t786, t787, t790, t794, t798, t799, t800,
-        t801, t802, t803, t804, t811, t820, t824, t828, t829, t830, t831, t832, t833, t834, t845,
-        t854, t858, t862, t863, t864, t865, t866, t867, t868, t869, t871, t872, t878, t879, t880,
-        t881, t882, t883, t884, t885,
+        t15, t16, t17, t18, t19, t20, t21, t22, t23, t24, t25, t30, t31, t32, t33, s_a1_q1, c_a1_q1,
+        t34, t35, t36, t37, t40, t41, s_a1_q2, c_a1_q2, t42, t43, t44, t45, t46, t48, t52, t53, t54,
+        t55, t56, t57, t58, t59, t60, s_a1_q3, c_a1_q3, t62, t64, t65, t66, t67, t70, t71, t72,
+        s_a1_q4, c_a1_q4, t74, t75, t76, t77, t78, t80, t81, t84, t85, t86, t87, t88, t89, s_a1_q5,
+        c_a1_q5, t90, t91, t92, t93, t94, t95, t96, t97, s_a1_q6, c_a1_q6, t101, t102, t103, t104,
+        t105, t106, t107, t108, t113, t114, t115, t116, s_a2_q1, c_a2_q1, t117, t118, t119, t120,
+        t123, t124, s_a2_q2, c_a2_q2, t125, t126, t127, t128, t129, t130, t133, t134, t135, t136,
+        t137, t138, t139, t140, t141, s_a2_q3, c_a2_q3, t142, w_a2_q3_y, t143, w_a2_q3_z, t145,
+        t146, t147, t148, t151, t152, t153, s_a2_q4, c_a2_q4, t155, t156, t157, t158, t159, t161,
+        t162, t165, t166, t167, t168, t169, t170, s_a2_q5, c_a2_q5, t171, t172, t173, t174, t175,
+        t176, t177, t178, s_a2_q6, c_a2_q6, w_a2_q6_x, w_a2_q6_y, t182, t183, t184, t185, t186,
+        t187, t188, t189, t192, t200, t201, t202, t203, t204, t205, t206, t207, t208, t222, t225,
+        t227, t228, t243, t246, t248, t261, t274, t302, t306, t309, t333, t338, t340, t345, t347,
+        t359, t367, t368, t380, t395, t399, t412, t425, t453, t457, t460, t484, t489, t491, t496,
+        t498, t510, t518, t519, t531, t534, t536, t537, t538, t540, t541, t542, t543, t544, t545,
+        t546, t547, t548, t549, t550, t551, t552, t553, t554, t555, t556, t557, t558, t559, t565,
+        t566, t567, t568, t569, t570, t571, t574, t578, t582, t583, t584, t585, t586, t587, t588,
+        t595, t604, t608, t612, t613, t614, t615, t616, t617, t618, t629, t638, t642, t646, t647,
+        t648, t649, t650, t651, t652, t655, t659, t666, t667, t668, t669, t670, t671, t672, t673,
+        t679, t680, t681, t682, t683, t684, t685, t688, t692, t696, t697, t698, t699, t700, t701,
+        t702, t709, t718, t722, t726, t727, t728, t729, t730, t731, t732, t743, t752, t756, t760,
+        t761, t762, t763, t764, t765, t766, t769, t773, t780, t781, t782, t783, t785, t786, t795,
+        t796, t797, t804, t805, t811, t812, t813, t816, t820, t821, t822, t823, t824, t825, t826,
+        t827, t828, t829, t830, t831, t839, t840, t841, t847, t848, t849, t851, t855, t856, t857,
+        t858, t859, t860, t864, t865, t866, t867, t868, t869, t870, t871, t872, t873, t874, t875,
+        t876, t877, t878, t879, t880, t881, t882, t883, t884, t885,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let x = q[0];
@@ -9074,24 +9069,25 @@ pub fn forward_dynamics_with_frames(
         let t187 = c_a2_q6 * p.a2_q6_mass;
         let t188 = s_a2_q6 * p.a2_q6_mass;
         let t189 = p.a2_q6_mass * p.a2_q6_com_z;
-        let t190 = s_a2_q5 * p.a2_q6_inertia_zz;
-        let t191 = p.object_mass * p.object_com_z;
-        let t192 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
-        let t193 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
-        let t194 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
-        let t195 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
-        let t196 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
-        let t197 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
-        let t198 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
-        let t199 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
-        let t200 = p.front_left_stiffness * (-(z
+        let t190 = c_a2_q5 * p.a2_q6_inertia_zz;
+        let t191 = s_a2_q5 * p.a2_q6_inertia_zz;
+        let t192 = p.object_mass * p.object_com_z;
+        let t193 = mul_add(w_a1_q2_z, -p.a1_q2_com_y, w_a1_q2_y * p.a1_q2_com_z);
+        let t194 = mul_add(w_a1_q2_x, -p.a1_q2_com_z, w_a1_q2_z * p.a1_q2_com_x);
+        let t195 = mul_add(w_a1_q2_y, -p.a1_q2_com_x, w_a1_q2_x * p.a1_q2_com_y);
+        let t196 = mul_add(w_a1_q3_z, -p.a1_q3_com_y, w_a1_q3_y * p.a1_q3_com_z);
+        let t197 = mul_add(w_a2_q2_z, -p.a2_q2_com_y, w_a2_q2_y * p.a2_q2_com_z);
+        let t198 = mul_add(w_a2_q2_x, -p.a2_q2_com_z, w_a2_q2_z * p.a2_q2_com_x);
+        let t199 = mul_add(w_a2_q2_y, -p.a2_q2_com_x, w_a2_q2_x * p.a2_q2_com_y);
+        let t200 = mul_add(w_a2_q3_z, -p.a2_q3_com_y, w_a2_q3_y * p.a2_q3_com_z);
+        let t201 = p.front_left_stiffness * (-(z
                     + mul_add(
                         p.front_left_point_x,
                         -t14,
                         mul_add(p.front_left_point_z, t10, s_roll * p.front_left_point_y),
                     ))
                 + p.front_left_free_length + h_front_left);
-        let t201 = p.front_left_damping * (hd_front_left
+        let t202 = p.front_left_damping * (hd_front_left
                 - (z_dot
                         + (mul_add(
                                 p.front_left_point_y,
@@ -9107,14 +9103,14 @@ pub fn forward_dynamics_with_frames(
                                     -t15,
                                     pitch_dot * p.front_left_point_x * t10,
                                 ))));
-        let t202 = p.front_right_stiffness * (-(z
+        let t203 = p.front_right_stiffness * (-(z
                     + mul_add(
                         p.front_right_point_x,
                         -t14,
                         mul_add(p.front_right_point_z, t10, s_roll * p.front_right_point_y),
                     ))
                 + p.front_right_free_length + h_front_right);
-        let t203 = p.front_right_damping * (hd_front_right
+        let t204 = p.front_right_damping * (hd_front_right
                 - (z_dot
                         + (mul_add(
                                 p.front_right_point_y,
@@ -9130,14 +9126,14 @@ pub fn forward_dynamics_with_frames(
                                     -t15,
                                     pitch_dot * p.front_right_point_x * t10,
                                 ))));
-        let t204 = p.rear_left_stiffness * (-(z
+        let t205 = p.rear_left_stiffness * (-(z
                     + mul_add(
                         p.rear_left_point_x,
                         -t14,
                         mul_add(p.rear_left_point_z, t10, s_roll * p.rear_left_point_y),
                     ))
                 + p.rear_left_free_length + h_rear_left);
-        let t205 = p.rear_left_damping * (hd_rear_left
+        let t206 = p.rear_left_damping * (hd_rear_left
                 - (z_dot
                         + (mul_add(
                                 p.rear_left_point_y,
@@ -9153,14 +9149,14 @@ pub fn forward_dynamics_with_frames(
                                     -t15,
                                     pitch_dot * p.rear_left_point_x * t10,
                                 ))));
-        let t206 = p.rear_right_stiffness * (-(z
+        let t207 = p.rear_right_stiffness * (-(z
                     + mul_add(
                         p.rear_right_point_x,
                         -t14,
                         mul_add(p.rear_right_point_z, t10, s_roll * p.rear_right_point_y),
                     ))
                 + p.rear_right_free_length + h_rear_right);
-        let t207 = p.rear_right_damping * (hd_rear_right
+        let t208 = p.rear_right_damping * (hd_rear_right
                 - (z_dot
                         + (mul_add(
                                 p.rear_right_point_y,
@@ -9176,2002 +9172,1998 @@ pub fn forward_dynamics_with_frames(
                                     -t15,
                                     pitch_dot * p.rear_right_point_x * t10,
                                 ))));
-        let t208 = 0.00000000000000006123233995736766 * t17;
-        let t209 = mul_add(t16, -s_a2_q1, -c_a2_q1 * t3);
-        let t210 = t208 - t209;
-        let t211 = a2_q2_dot * t210;
-        let t212 = a2_q3_dot * t210;
-        let t213 = mul_add(s_a2_q1, -t3, t16 * c_a2_q1);
-        let t214 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t209,
-            mul_add(s_a2_q2, -t213, t17 * c_a2_q2),
-        );
-        let t215 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t209,
-            mul_add(t17, s_a2_q2, c_a2_q2 * t213),
-        );
-        let t216 = p.a2_q3_origin_x * t215;
-        let t217 = mul_add(s_a2_q3, -t215, c_a2_q3 * t214);
-        let t218 = mul_add(0.00000000000000006123233995736766, t210, t217);
-        let t219 = p.a2_q5_origin_z * t218;
-        let t220 = a2_q4_dot * t218;
-        let t221 = mul_add(s_a2_q3, t214, c_a2_q3 * t215);
-        let t222 = mul_add(
-            s_a2_q4,
-            -t210,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t217, c_a2_q4 * t221),
-        );
-        let t223 = mul_add(
-            c_a2_q4,
-            -t210,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t217, -s_a2_q4 * t221),
-        );
-        let t224 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t223,
-            mul_add(s_a2_q5, -t222, c_a2_q5 * t218),
-        );
-        let t225 = mul_add(0.00000000000000006123233995736766, t218, -t223);
-        let t226 = a2_q5_dot * t225;
-        let t227 = mul_add(0.00000000000000006123233995736766, t225, t224);
-        let t228 = a2_q6_dot * t227;
-        let t229 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t223,
-            mul_add(s_a2_q5, t218, c_a2_q5 * t222),
-        );
-        let t230 = mul_add(t16, -s_a1_q1, -c_a1_q1 * t3);
-        let t231 = t208 - t230;
-        let t232 = a1_q2_dot * t231;
-        let t233 = a1_q3_dot * t231;
-        let t234 = mul_add(s_a1_q1, -t3, t16 * c_a1_q1);
-        let t235 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t230,
-            mul_add(s_a1_q2, -t234, t17 * c_a1_q2),
-        );
-        let t236 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t230,
-            mul_add(t17, s_a1_q2, c_a1_q2 * t234),
-        );
-        let t237 = p.a1_q3_origin_x * t236;
-        let t238 = mul_add(s_a1_q3, -t236, c_a1_q3 * t235);
-        let t239 = mul_add(0.00000000000000006123233995736766, t231, t238);
-        let t240 = p.a1_q5_origin_z * t239;
-        let t241 = a1_q4_dot * t239;
-        let t242 = mul_add(s_a1_q3, t235, c_a1_q3 * t236);
-        let t243 = mul_add(
-            c_a1_q4,
-            -t231,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t238, -s_a1_q4 * t242),
-        );
-        let t244 = mul_add(0.00000000000000006123233995736766, t239, -t243);
-        let t245 = a1_q5_dot * t244;
-        let t246 = mul_add(
-            s_a1_q4,
-            -t231,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t238, c_a1_q4 * t242),
-        );
-        let t247 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t243,
-            mul_add(s_a1_q5, -t246, c_a1_q5 * t239),
-        );
-        let t248 = mul_add(0.00000000000000006123233995736766, t244, t247);
-        let t249 = a1_q6_dot * t248;
-        let t250 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t243,
-            mul_add(s_a1_q5, t239, c_a1_q5 * t246),
-        );
-        let t251 = 0.00000000000000006123233995736766 * t19;
-        let t252 = mul_add(t18, -s_a2_q1, c_a2_q1 * t2);
-        let t253 = t251 - t252;
-        let t254 = a2_q2_dot * t253;
-        let t255 = a2_q3_dot * t253;
-        let t256 = mul_add(s_a2_q1, t2, t18 * c_a2_q1);
-        let t257 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t252,
-            mul_add(s_a2_q2, -t256, t19 * c_a2_q2),
-        );
-        let t258 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t252,
-            mul_add(t19, s_a2_q2, c_a2_q2 * t256),
-        );
-        let t259 = p.a2_q3_origin_x * t258;
-        let t260 = mul_add(s_a2_q3, -t258, c_a2_q3 * t257);
-        let t261 = mul_add(0.00000000000000006123233995736766, t253, t260);
-        let t262 = p.a2_q5_origin_z * t261;
-        let t263 = a2_q4_dot * t261;
-        let t264 = mul_add(s_a2_q3, t257, c_a2_q3 * t258);
-        let t265 = mul_add(
-            s_a2_q4,
-            -t253,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t260, c_a2_q4 * t264),
-        );
-        let t266 = mul_add(
-            c_a2_q4,
-            -t253,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t260, -s_a2_q4 * t264),
-        );
-        let t267 = mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t266,
-            mul_add(s_a2_q5, -t265, c_a2_q5 * t261),
-        );
-        let t268 = mul_add(0.00000000000000006123233995736766, t261, -t266);
-        let t269 = a2_q5_dot * t268;
-        let t270 = mul_add(0.00000000000000006123233995736766, t268, t267);
-        let t271 = a2_q6_dot * t270;
-        let t272 = mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t266,
-            mul_add(s_a2_q5, t261, c_a2_q5 * t265),
-        );
-        let t273 = mul_add(t18, -s_a1_q1, c_a1_q1 * t2);
-        let t274 = t251 - t273;
-        let t275 = a1_q2_dot * t274;
-        let t276 = a1_q3_dot * t274;
-        let t277 = mul_add(s_a1_q1, t2, t18 * c_a1_q1);
-        let t278 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q2,
-            t273,
-            mul_add(s_a1_q2, -t277, t19 * c_a1_q2),
-        );
-        let t279 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q2,
-            t273,
-            mul_add(t19, s_a1_q2, c_a1_q2 * t277),
-        );
-        let t280 = p.a1_q3_origin_x * t279;
-        let t281 = mul_add(s_a1_q3, -t279, c_a1_q3 * t278);
-        let t282 = mul_add(0.00000000000000006123233995736766, t274, t281);
-        let t283 = p.a1_q5_origin_z * t282;
-        let t284 = a1_q4_dot * t282;
-        let t285 = mul_add(s_a1_q3, t278, c_a1_q3 * t279);
-        let t286 = mul_add(
-            c_a1_q4,
-            -t274,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t281, -s_a1_q4 * t285),
-        );
-        let t287 = mul_add(0.00000000000000006123233995736766, t282, -t286);
-        let t288 = a1_q5_dot * t287;
-        let t289 = mul_add(
-            s_a1_q4,
-            -t274,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t281, c_a1_q4 * t285),
-        );
-        let t290 = mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t286,
-            mul_add(s_a1_q5, -t289, c_a1_q5 * t282),
-        );
-        let t291 = mul_add(0.00000000000000006123233995736766, t287, t290);
-        let t292 = a1_q6_dot * t291;
-        let t293 = mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t286,
-            mul_add(s_a1_q5, t282, c_a1_q5 * t289),
-        );
-        let t294 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
-        let t295 = p.a1_q6_inertia_zz + p.object_inertia_zz;
-        let t296 = s_a1_q5 * t295;
-        let t297 = 0.00000000000000006123233995736766 * t295;
-        let t298 = 0.000000000000000000000000000000003749399456654644 * t295;
-        let t299 = c_a1_q5 * t295;
-        let t300 = t298 + t299;
-        let t301 = mul_add(0.00000000000000006123233995736766, t299, -t297);
-        let t302 = c_a1_q4 * t301;
-        let t303 = s_a1_q4 * t296;
-        let t304 = mul_add(0.00000000000000006123233995736766, t300, -t302) + t303;
-        let t305 = mul_add(0.00000000000000006123233995736766, t302 - t303, t300);
-        let t306 = mul_add(s_a1_q4, -t301, -c_a1_q4 * t296);
-        let t307 = mul_add(s_a1_q3, t306, c_a1_q3 * t305);
-        let t308 = c_a1_q2 * t307;
-        let t309 = mul_add(s_a1_q3, -t305, c_a1_q3 * t306);
-        let t310 = s_a1_q2 * t309;
-        let t311 = mul_add(0.00000000000000006123233995736766, t304, t308) + t310;
-        let t312 = mul_add(0.00000000000000006123233995736766, t308 + t310, -t304);
-        let t313 = mul_add(s_a1_q2, -t307, c_a1_q2 * t309);
-        let t314 = mul_add(s_a1_q1, t313, c_a1_q1 * t312);
-        let t315 = mul_add(s_a1_q1, -t312, c_a1_q1 * t313);
-        let t316 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
-        let t317 = c_a2_q5 * p.a2_q6_inertia_zz;
-        let t318 = t316 + t317;
-        let t319 = mul_add(0.00000000000000006123233995736766, t317, -t294);
-        let t320 = c_a2_q4 * t319;
-        let t321 = s_a2_q4 * t190;
-        let t322 = mul_add(0.00000000000000006123233995736766, t318, -t320) + t321;
-        let t323 = mul_add(0.00000000000000006123233995736766, t320 - t321, t318);
-        let t324 = mul_add(s_a2_q4, -t319, -c_a2_q4 * t190);
-        let t325 = mul_add(s_a2_q3, t324, c_a2_q3 * t323);
-        let t326 = c_a2_q2 * t325;
-        let t327 = mul_add(s_a2_q3, -t323, c_a2_q3 * t324);
-        let t328 = s_a2_q2 * t327;
-        let t329 = mul_add(0.00000000000000006123233995736766, t322, t326) + t328;
-        let t330 = mul_add(0.00000000000000006123233995736766, t326 + t328, -t322);
-        let t331 = mul_add(s_a2_q2, -t325, c_a2_q2 * t327);
-        let t332 = mul_add(s_a2_q1, t331, c_a2_q1 * t330);
-        let t333 = mul_add(s_a2_q1, -t330, c_a2_q1 * t331);
-        let t334 = p.a1_q2_mass * mul_add(
+        let t209 = p.a1_q2_mass * mul_add(
             p.a1_q2_com_z,
             p.a1_q2_com_z,
             mul_add(p.a1_q2_com_y, p.a1_q2_com_y, p.a1_q2_com_x * p.a1_q2_com_x),
         );
-        let t335 = p.a1_q3_mass * mul_add(
+        let t210 = p.a1_q3_mass * mul_add(
             p.a1_q3_com_z,
             p.a1_q3_com_z,
             p.a1_q3_com_y * p.a1_q3_com_y,
         );
-        let t336 = p.a1_q4_com_z * t88;
-        let t337 = p.a1_q6_com_z * t108;
-        let t338 = p.a2_q2_mass * mul_add(
+        let t211 = p.a1_q4_com_z * t88;
+        let t212 = p.a1_q6_com_z * t108;
+        let t213 = p.a2_q2_mass * mul_add(
             p.a2_q2_com_z,
             p.a2_q2_com_z,
             mul_add(p.a2_q2_com_y, p.a2_q2_com_y, p.a2_q2_com_x * p.a2_q2_com_x),
         );
-        let t339 = p.a2_q3_mass * mul_add(
+        let t214 = p.a2_q3_mass * mul_add(
             p.a2_q3_com_z,
             p.a2_q3_com_z,
             p.a2_q3_com_y * p.a2_q3_com_y,
         );
-        let t340 = p.a2_q4_com_z * t169;
-        let t341 = p.a2_q6_com_z * t189;
-        let t342 = p.a2_q6_inertia_xx + t341;
-        let t343 = p.a2_q6_inertia_yy + t341;
-        let t344 = p.object_com_z * t191;
-        let t345 = (p.a1_q6_inertia_xx + t337) + (p.object_inertia_xx + t344);
-        let t346 = (p.a1_q6_inertia_yy + t337) + (p.object_inertia_yy + t344);
-        let t347 = t191 + t108;
-        let t348 = c_a1_q5 * t347;
-        let t349 = s_a1_q5 * t347;
-        let t350 = t342 * t181;
-        let t351 = t343 * t181;
-        let t352 = 0.00000000000000006123233995736766 * (t350 - t351);
-        let t353 = -t350 + t351;
-        let t354 = s_a2_q5 * t353;
-        let t355 = t342 * t180;
-        let t356 = t343 * t179;
-        let t357 = mul_add(0.00000000000000006123233995736766, -(t355 + t356), t294);
-        let t358 = c_a2_q5 * t357;
-        let t359 = p.a2_q5_inertia_xx + mul_add(t343, t180, t342 * t179);
-        let t360 = s_a2_q5 * t359;
-        let t361 = p.a2_q5_inertia_yy
+        let t215 = p.a2_q4_com_z * t169;
+        let t216 = p.a2_q6_com_z * t189;
+        let t217 = p.a2_q6_inertia_xx + t216;
+        let t218 = p.a2_q6_inertia_yy + t216;
+        let t219 = p.object_com_z * t192;
+        let t220 = (p.a1_q6_inertia_xx + t212) + (p.object_inertia_xx + t219);
+        let t221 = (p.a1_q6_inertia_yy + t212) + (p.object_inertia_yy + t219);
+        let t222 = p.a1_q6_inertia_zz + p.object_inertia_zz;
+        let t223 = c_a1_q5 * t222;
+        let t224 = s_a1_q5 * t222;
+        let t225 = t108 + t192;
+        let t226 = c_a1_q5 * t225;
+        let t227 = s_a1_q5 * t225;
+        let t228 = 0.00000000000000006123233995736766 * p.a2_q6_inertia_zz;
+        let t229 = t217 * t181;
+        let t230 = t218 * t181;
+        let t231 = 0.00000000000000006123233995736766 * (t229 - t230);
+        let t232 = -t229 + t230;
+        let t233 = s_a2_q5 * t232;
+        let t234 = t217 * t180;
+        let t235 = t218 * t179;
+        let t236 = mul_add(0.00000000000000006123233995736766, -(t234 + t235), t228);
+        let t237 = c_a2_q5 * t236;
+        let t238 = 0.000000000000000000000000000000003749399456654644 * p.a2_q6_inertia_zz;
+        let t239 = p.a2_q5_inertia_xx + mul_add(t218, t180, t217 * t179);
+        let t240 = s_a2_q5 * t239;
+        let t241 = p.a2_q5_inertia_yy
             + mul_add(
                 0.000000000000000000000000000000003749399456654644,
-                mul_add(t343, t179, t342 * t180),
+                mul_add(t218, t179, t217 * t180),
                 p.a2_q6_inertia_zz,
             );
-        let t362 = c_a2_q5 * t361;
-        let t363 = p.a2_q5_inertia_zz + (t316 + t355 + t356);
-        let t364 = p.a2_q5_mass + p.a2_q6_mass;
-        let t365 = p.a2_q5_origin_z * t364;
-        let t366 = s_a2_q5 * t189;
-        let t367 = c_a2_q5 * t189;
-        let t368 = -0.00000000000000006123233995736766 * (t189 - t367);
-        let t369 = c_a2_q4 * t368;
-        let t370 = mul_add(0.000000000000000000000000000000003749399456654644, t189, t367);
-        let t371 = s_a2_q5 * t352;
-        let t372 = mul_add(c_a2_q5, t359, -t371);
-        let t373 = s_a2_q5 * t372;
-        let t374 = c_a2_q5 * t352;
-        let t375 = mul_add(s_a2_q5, -t361, t374);
-        let t376 = c_a2_q5 * t375;
-        let t377 = mul_add(s_a2_q5, -t357, c_a2_q5 * t353);
-        let t378 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t374 + t360, -t353);
-        let t379 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t371 + t362, -t357);
-        let t380 = mul_add(0.00000000000000006123233995736766, t354 + t358, -t363);
-        let t381 = mul_add(0.00000000000000006123233995736766, t363, t354) + t358;
-        let t382 = mul_add(0.00000000000000006123233995736766, t373 + t376, -t377);
-        let t383 = 0.00000000000000006123233995736766 * t381;
-        let t384 = mul_add(2.0 * p.a2_q5_origin_z, t370, p.a2_q5_origin_z * t365);
-        let t385 = p.a2_q5_origin_z * t366;
-        let t386 = (mul_add(0.00000000000000006123233995736766, t377, t373) + t376) + t385;
-        let t387 = s_a2_q4 * t386;
-        let t388 = mul_add(
+        let t242 = c_a2_q5 * t241;
+        let t243 = p.a2_q5_inertia_zz + (t238 + t234 + t235);
+        let t244 = p.a2_q5_mass + p.a2_q6_mass;
+        let t245 = p.a2_q5_origin_z * t244;
+        let t246 = s_a2_q5 * t189;
+        let t247 = c_a2_q5 * t189;
+        let t248 = -0.00000000000000006123233995736766 * (t189 - t247);
+        let t249 = c_a2_q4 * t248;
+        let t250 = mul_add(0.000000000000000000000000000000003749399456654644, t189, t247);
+        let t251 = s_a2_q5 * t231;
+        let t252 = mul_add(c_a2_q5, t239, -t251);
+        let t253 = s_a2_q5 * t252;
+        let t254 = c_a2_q5 * t231;
+        let t255 = mul_add(s_a2_q5, -t241, t254);
+        let t256 = c_a2_q5 * t255;
+        let t257 = mul_add(s_a2_q5, -t236, c_a2_q5 * t232);
+        let t258 = s_a2_q5 * mul_add(0.00000000000000006123233995736766, t254 + t240, -t232);
+        let t259 = c_a2_q5 * mul_add(0.00000000000000006123233995736766, t251 + t242, -t236);
+        let t260 = mul_add(0.00000000000000006123233995736766, t233 + t237, -t243);
+        let t261 = mul_add(0.00000000000000006123233995736766, t243, t233) + t237;
+        let t262 = mul_add(0.00000000000000006123233995736766, t253 + t256, -t257);
+        let t263 = 0.00000000000000006123233995736766 * t261;
+        let t264 = mul_add(2.0 * p.a2_q5_origin_z, t250, p.a2_q5_origin_z * t245);
+        let t265 = p.a2_q5_origin_z * t246;
+        let t266 = (mul_add(0.00000000000000006123233995736766, t257, t253) + t256) + t265;
+        let t267 = s_a2_q4 * t266;
+        let t268 = mul_add(
             p.a2_q5_origin_z,
-            -t368,
-            mul_add(0.00000000000000006123233995736766, t380, t378) + t379,
+            -t248,
+            mul_add(0.00000000000000006123233995736766, t260, t258) + t259,
         );
-        let t389 = c_a2_q4 * t388;
-        let t390 = (p.a2_q4_inertia_xx + t340) + (mul_add(s_a2_q5, -t375, c_a2_q5 * t372) + t384);
-        let t391 = s_a2_q4 * t390;
-        let t392 = (p.a2_q4_inertia_yy + t340)
-            + (mul_add(0.00000000000000006123233995736766, t378 + t379, -t380) + t384);
-        let t393 = c_a2_q4 * t392;
-        let t394 = p.a2_q4_inertia_zz
+        let t269 = c_a2_q4 * t268;
+        let t270 = (p.a2_q4_inertia_xx + t215) + (mul_add(s_a2_q5, -t255, c_a2_q5 * t252) + t264);
+        let t271 = s_a2_q4 * t270;
+        let t272 = (p.a2_q4_inertia_yy + t215)
+            + (mul_add(0.00000000000000006123233995736766, t258 + t259, -t260) + t264);
+        let t273 = c_a2_q4 * t272;
+        let t274 = p.a2_q4_inertia_zz
             + mul_add(
                 c_a2_q5,
-                mul_add(0.00000000000000006123233995736766, t357, t371) + t362,
+                mul_add(0.00000000000000006123233995736766, t236, t251) + t242,
                 mul_add(
                     s_a2_q5,
-                    mul_add(0.00000000000000006123233995736766, t353, t374) + t360,
-                    t383,
+                    mul_add(0.00000000000000006123233995736766, t232, t254) + t240,
+                    t263,
                 ),
             );
-        let t395 = p.a2_q4_mass + t364;
-        let t396 = p.a2_q4_origin_x * t395;
-        let t397 = t169 + (t370 + t365);
-        let t398 = c_a2_q4 * t366;
-        let t399 = s_a2_q4 * t368;
-        let t400 = -t398 - t399;
-        let t401 = s_a2_q4 * t366;
-        let t402 = t401 - t369;
-        let t403 = 0.00000000000000006123233995736766 * t401;
-        let t404 = mul_add(0.00000000000000006123233995736766, t369, t397 - t403);
-        let t405 = mul_add(0.00000000000000006123233995736766, t397, t402);
-        let t406 = s_a2_q4 * t382;
-        let t407 = mul_add(c_a2_q4, t390, -t406);
-        let t408 = s_a2_q4 * t407;
-        let t409 = c_a2_q4 * t382;
-        let t410 = mul_add(s_a2_q4, -t392, t409);
-        let t411 = c_a2_q4 * t410;
-        let t412 = mul_add(s_a2_q4, -t388, c_a2_q4 * t386);
-        let t413 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t409 + t391, t386);
-        let t414 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t406 + t393, t388);
-        let t415 = mul_add(0.00000000000000006123233995736766, t387 + t389, t394);
-        let t416 = mul_add(0.00000000000000006123233995736766, t394, -t387) - t389;
-        let t417 = p.a2_q4_origin_x * t400;
-        let t418 = p.a2_q4_origin_z * t405;
-        let t419 = mul_add(
+        let t275 = p.a2_q4_mass + t244;
+        let t276 = p.a2_q4_origin_x * t275;
+        let t277 = t169 + (t250 + t245);
+        let t278 = c_a2_q4 * t246;
+        let t279 = s_a2_q4 * t248;
+        let t280 = -t278 - t279;
+        let t281 = s_a2_q4 * t246;
+        let t282 = t281 - t249;
+        let t283 = 0.00000000000000006123233995736766 * t281;
+        let t284 = mul_add(0.00000000000000006123233995736766, t249, t277 - t283);
+        let t285 = mul_add(0.00000000000000006123233995736766, t277, t282);
+        let t286 = s_a2_q4 * t262;
+        let t287 = mul_add(c_a2_q4, t270, -t286);
+        let t288 = s_a2_q4 * t287;
+        let t289 = c_a2_q4 * t262;
+        let t290 = mul_add(s_a2_q4, -t272, t289);
+        let t291 = c_a2_q4 * t290;
+        let t292 = mul_add(s_a2_q4, -t268, c_a2_q4 * t266);
+        let t293 = s_a2_q4 * mul_add(0.00000000000000006123233995736766, t289 + t271, t266);
+        let t294 = c_a2_q4 * mul_add(0.00000000000000006123233995736766, t286 + t273, t268);
+        let t295 = mul_add(0.00000000000000006123233995736766, t267 + t269, t274);
+        let t296 = mul_add(0.00000000000000006123233995736766, t274, -t267) - t269;
+        let t297 = p.a2_q4_origin_x * t280;
+        let t298 = p.a2_q4_origin_z * t285;
+        let t299 = mul_add(
             2.0,
-            t417 + t418,
-            t395 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t154),
+            t297 + t298,
+            t275 * mul_add(p.a2_q4_origin_x, p.a2_q4_origin_x, t154),
         );
-        let t420 = mul_add(
+        let t300 = mul_add(
             p.a2_q4_origin_x,
-            -t404,
-            mul_add(0.00000000000000006123233995736766, t408 + t411, t412),
+            -t284,
+            mul_add(0.00000000000000006123233995736766, t288 + t291, t292),
         );
-        let t421 = mul_add(
+        let t301 = mul_add(
             p.a2_q4_origin_z,
-            -t400,
+            -t280,
             mul_add(
                 p.a2_q4_origin_x,
-                -t405,
+                -t285,
                 mul_add(
                     p.a2_q4_origin_z,
-                    -t396,
-                    mul_add(0.00000000000000006123233995736766, t412, -t408) - t411,
+                    -t276,
+                    mul_add(0.00000000000000006123233995736766, t292, -t288) - t291,
                 ),
             ),
         );
-        let t422 = t400 + t396;
-        let t423 = (p.a2_q3_inertia_xx + t339)
+        let t302 = t280 + t276;
+        let t303 = (p.a2_q3_inertia_xx + t214)
             + (mul_add(
                     2.0,
-                    -t417,
-                    mul_add(p.a2_q4_origin_x, -t396, mul_add(s_a2_q4, -t410, c_a2_q4 * t407)),
+                    -t297,
+                    mul_add(p.a2_q4_origin_x, -t276, mul_add(s_a2_q4, -t290, c_a2_q4 * t287)),
                 )
-                    + t419);
-        let t424 = (mul_add(p.a2_q3_com_y, -t152, p.a2_q3_inertia_yy) + t339)
-            + (mul_add(0.00000000000000006123233995736766, t413 + t414, t415) + t419);
-        let t425 = mul_add(
+                    + t299);
+        let t304 = mul_add(p.a2_q3_com_y, -t152, p.a2_q3_inertia_yy + t214)
+            + (mul_add(0.00000000000000006123233995736766, t293 + t294, t295) + t299);
+        let t305 = mul_add(
             -p.a2_q3_com_z,
             t152,
             mul_add(
                 p.a2_q4_origin_z,
-                -t404,
-                mul_add(0.00000000000000006123233995736766, t415, -t413) - t414,
+                -t284,
+                mul_add(0.00000000000000006123233995736766, t295, -t293) - t294,
             ),
         );
-        let t426 = mul_add(p.a2_q3_com_z, -t153, p.a2_q3_inertia_zz + t339)
+        let t306 = mul_add(p.a2_q3_com_z, -t153, p.a2_q3_inertia_zz + t214)
             + (mul_add(
                     2.0,
-                    -t418,
+                    -t298,
                     mul_add(
-                        t395,
+                        t275,
                         -t154,
                         mul_add(
                             c_a2_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t388, -t406) - t393),
+                            -(mul_add(0.00000000000000006123233995736766, t268, -t286) - t273),
                             mul_add(
                                 s_a2_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t386, -t409) - t391),
-                                0.00000000000000006123233995736766 * t416,
+                                -(mul_add(0.00000000000000006123233995736766, t266, -t289) - t271),
+                                0.00000000000000006123233995736766 * t296,
                             ),
                         ),
                     ),
                 )
-                    + t419);
-        let t427 = p.a2_q3_mass + t395;
-        let t428 = p.a2_q3_origin_x * t427;
-        let t429 = t152 + t404;
-        let t430 = t153 + mul_add(p.a2_q4_origin_z, t395, t405);
-        let t431 = mul_add(s_a2_q3, -t429, c_a2_q3 * t422);
-        let t432 = c_a2_q2 * t431;
-        let t433 = mul_add(c_a2_q3, t429, s_a2_q3 * t422);
-        let t434 = s_a2_q3 * t420;
-        let t435 = mul_add(c_a2_q3, t423, -t434);
-        let t436 = c_a2_q3 * t420;
-        let t437 = mul_add(s_a2_q3, -t424, t436);
-        let t438 = mul_add(s_a2_q3, -t425, c_a2_q3 * t421);
-        let t439 = s_a2_q2 * t438;
-        let t440 = mul_add(c_a2_q3, t425, s_a2_q3 * t421);
-        let t441 = c_a2_q2 * t440;
-        let t442 = p.a2_q3_origin_x * t431;
-        let t443 = mul_add(2.0, t442, p.a2_q3_origin_x * t428);
-        let t444 = (mul_add(p.a2_q2_com_x, -t137, p.a2_q2_inertia_xx) + t338)
-            + mul_add(s_a2_q3, -t437, c_a2_q3 * t435);
-        let t445 = s_a2_q2 * t444;
-        let t446 = mul_add(
+                    + t299);
+        let t307 = p.a2_q3_mass + t275;
+        let t308 = p.a2_q3_origin_x * t307;
+        let t309 = t152 + t284;
+        let t310 = t153 + mul_add(p.a2_q4_origin_z, t275, t285);
+        let t311 = mul_add(s_a2_q3, -t309, c_a2_q3 * t302);
+        let t312 = c_a2_q2 * t311;
+        let t313 = mul_add(c_a2_q3, t309, s_a2_q3 * t302);
+        let t314 = s_a2_q3 * t300;
+        let t315 = mul_add(c_a2_q3, t303, -t314);
+        let t316 = c_a2_q3 * t300;
+        let t317 = mul_add(s_a2_q3, -t304, t316);
+        let t318 = mul_add(s_a2_q3, -t305, c_a2_q3 * t301);
+        let t319 = s_a2_q2 * t318;
+        let t320 = mul_add(c_a2_q3, t305, s_a2_q3 * t301);
+        let t321 = c_a2_q2 * t320;
+        let t322 = p.a2_q3_origin_x * t311;
+        let t323 = mul_add(2.0, t322, p.a2_q3_origin_x * t308);
+        let t324 = (mul_add(p.a2_q2_com_x, -t137, p.a2_q2_inertia_xx) + t213)
+            + mul_add(s_a2_q3, -t317, c_a2_q3 * t315);
+        let t325 = s_a2_q2 * t324;
+        let t326 = mul_add(
             -p.a2_q2_com_y,
             t137,
-            mul_add(p.a2_q3_origin_x, -t433, mul_add(c_a2_q3, t437, s_a2_q3 * t435)),
+            mul_add(p.a2_q3_origin_x, -t313, mul_add(c_a2_q3, t317, s_a2_q3 * t315)),
         );
-        let t447 = mul_add(-p.a2_q2_com_z, t137, mul_add(p.a2_q3_origin_x, -t430, t438));
-        let t448 = s_a2_q2 * t447;
-        let t449 = (mul_add(p.a2_q2_com_y, -t138, p.a2_q2_inertia_yy) + t338)
+        let t327 = mul_add(-p.a2_q2_com_z, t137, mul_add(p.a2_q3_origin_x, -t310, t318));
+        let t328 = s_a2_q2 * t327;
+        let t329 = mul_add(p.a2_q2_com_y, -t138, p.a2_q2_inertia_yy + t213)
             + (mul_add(
                     c_a2_q3,
-                    mul_add(c_a2_q3, t424, t434),
-                    s_a2_q3 * mul_add(s_a2_q3, t423, t436),
+                    mul_add(c_a2_q3, t304, t314),
+                    s_a2_q3 * mul_add(s_a2_q3, t303, t316),
                 )
-                    + t443);
-        let t450 = c_a2_q2 * t449;
-        let t451 = mul_add(-p.a2_q2_com_z, t138, t440);
-        let t452 = c_a2_q2 * t451;
-        let t453 = mul_add(p.a2_q2_com_z, -t139, p.a2_q2_inertia_zz + t338) + (t426 + t443);
-        let t454 = p.a2_q2_mass + t427;
-        let t455 = p.a2_mount_x * t454;
-        let t456 = p.a2_mount_y * t454;
-        let t457 = p.a2_q2_origin_z * t454;
-        let t458 = t137 + (t431 + t428);
-        let t459 = s_a2_q2 * t458;
-        let t460 = t138 + t433;
-        let t461 = c_a2_q2 * t460;
-        let t462 = t139 + t430;
-        let t463 = c_a2_q2 * t458;
-        let t464 = s_a2_q2 * t460;
-        let t465 = t463 - t464;
-        let t466 = t459 + t461;
-        let t467 = mul_add(0.00000000000000006123233995736766, t459 + t461, -t462);
-        let t468 = mul_add(0.00000000000000006123233995736766, t462, t466);
-        let t469 = s_a2_q2 * t446;
-        let t470 = mul_add(c_a2_q2, t444, -t469);
-        let t471 = s_a2_q2 * t470;
-        let t472 = c_a2_q2 * t446;
-        let t473 = mul_add(s_a2_q2, -t449, t472);
-        let t474 = c_a2_q2 * t473;
-        let t475 = mul_add(s_a2_q2, -t451, c_a2_q2 * t447);
-        let t476 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t472 + t445, -t447);
-        let t477 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t469 + t450, -t451);
-        let t478 = mul_add(0.00000000000000006123233995736766, t448 + t452, -t453);
-        let t479 = mul_add(0.00000000000000006123233995736766, t453, t448) + t452;
-        let t480 = mul_add(0.00000000000000006123233995736766, t471 + t474, -t475);
-        let t481 = mul_add(2.0 * p.a2_q2_origin_z, t468, p.a2_q2_origin_z * t457);
-        let t482 = mul_add(s_a2_q2, -t473, c_a2_q2 * t470) + t481;
-        let t483 = mul_add(
+                    + t323);
+        let t330 = c_a2_q2 * t329;
+        let t331 = mul_add(-p.a2_q2_com_z, t138, t320);
+        let t332 = c_a2_q2 * t331;
+        let t333 = mul_add(p.a2_q2_com_z, -t139, p.a2_q2_inertia_zz + t213) + (t306 + t323);
+        let t334 = p.a2_q2_mass + t307;
+        let t335 = p.a2_mount_x * t334;
+        let t336 = p.a2_mount_y * t334;
+        let t337 = p.a2_q2_origin_z * t334;
+        let t338 = t137 + (t311 + t308);
+        let t339 = s_a2_q2 * t338;
+        let t340 = t138 + t313;
+        let t341 = c_a2_q2 * t340;
+        let t342 = t139 + t310;
+        let t343 = c_a2_q2 * t338;
+        let t344 = s_a2_q2 * t340;
+        let t345 = t343 - t344;
+        let t346 = t339 + t341;
+        let t347 = mul_add(0.00000000000000006123233995736766, t339 + t341, -t342);
+        let t348 = mul_add(0.00000000000000006123233995736766, t342, t346);
+        let t349 = s_a2_q2 * t326;
+        let t350 = mul_add(c_a2_q2, t324, -t349);
+        let t351 = s_a2_q2 * t350;
+        let t352 = c_a2_q2 * t326;
+        let t353 = mul_add(s_a2_q2, -t329, t352);
+        let t354 = c_a2_q2 * t353;
+        let t355 = mul_add(s_a2_q2, -t331, c_a2_q2 * t327);
+        let t356 = s_a2_q2 * mul_add(0.00000000000000006123233995736766, t352 + t325, -t327);
+        let t357 = c_a2_q2 * mul_add(0.00000000000000006123233995736766, t349 + t330, -t331);
+        let t358 = mul_add(0.00000000000000006123233995736766, t328 + t332, -t333);
+        let t359 = mul_add(0.00000000000000006123233995736766, t333, t328) + t332;
+        let t360 = mul_add(0.00000000000000006123233995736766, t351 + t354, -t355);
+        let t361 = mul_add(2.0 * p.a2_q2_origin_z, t348, p.a2_q2_origin_z * t337);
+        let t362 = mul_add(s_a2_q2, -t353, c_a2_q2 * t350) + t361;
+        let t363 = mul_add(
             p.a2_q2_origin_z,
-            -t465,
-            mul_add(0.00000000000000006123233995736766, t475, t471) + t474,
+            -t345,
+            mul_add(0.00000000000000006123233995736766, t355, t351) + t354,
         );
-        let t484 = mul_add(0.00000000000000006123233995736766, t476 + t477, -t478) + t481;
-        let t485 = mul_add(
+        let t364 = mul_add(0.00000000000000006123233995736766, t356 + t357, -t358) + t361;
+        let t365 = mul_add(
             p.a2_q2_origin_z,
-            -t467,
-            mul_add(0.00000000000000006123233995736766, t478, t476) + t477,
+            -t347,
+            mul_add(0.00000000000000006123233995736766, t358, t356) + t357,
         );
-        let t486 = t468 + t457;
-        let t487 = p.a2_q1_inertia_zz
+        let t366 = t348 + t337;
+        let t367 = p.a2_q1_inertia_zz
             + mul_add(
                 c_a2_q2,
-                mul_add(0.00000000000000006123233995736766, t451, t469) + t450,
+                mul_add(0.00000000000000006123233995736766, t331, t349) + t330,
                 mul_add(
                     s_a2_q2,
-                    mul_add(0.00000000000000006123233995736766, t447, t472) + t445,
-                    0.00000000000000006123233995736766 * t479,
+                    mul_add(0.00000000000000006123233995736766, t327, t352) + t325,
+                    0.00000000000000006123233995736766 * t359,
                 ),
             );
-        let t488 = mul_add(s_a2_q1, -t467, c_a2_q1 * t465);
-        let t489 = mul_add(c_a2_q1, t467, s_a2_q1 * t465);
-        let t490 = s_a2_q1 * t480;
-        let t491 = mul_add(c_a2_q1, t482, -t490);
-        let t492 = c_a2_q1 * t480;
-        let t493 = mul_add(s_a2_q1, -t484, t492);
-        let t494 = mul_add(c_a2_q1, t485, s_a2_q1 * t483);
-        let t495 = p.a2_mount_x * t488;
-        let t496 = p.a2_mount_y * t489;
-        let t497 = p.a2_mount_z * t486;
-        let t498 = mul_add(
+        let t368 = mul_add(s_a2_q1, -t347, c_a2_q1 * t345);
+        let t369 = mul_add(c_a2_q1, t347, s_a2_q1 * t345);
+        let t370 = s_a2_q1 * t360;
+        let t371 = mul_add(c_a2_q1, t362, -t370);
+        let t372 = c_a2_q1 * t360;
+        let t373 = mul_add(s_a2_q1, -t364, t372);
+        let t374 = mul_add(c_a2_q1, t365, s_a2_q1 * t363);
+        let t375 = p.a2_mount_x * t368;
+        let t376 = p.a2_mount_y * t369;
+        let t377 = p.a2_mount_z * t366;
+        let t378 = mul_add(
             2.0,
-            t495 + t496 + t497,
-            t454 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t109)),
+            t375 + t376 + t377,
+            t334 * mul_add(p.a2_mount_y, p.a2_mount_y, mul_add(p.a2_mount_x, p.a2_mount_x, t109)),
         );
-        let t499 = mul_add(p.a2_mount_z, -t488, mul_add(s_a2_q1, -t485, c_a2_q1 * t483));
-        let t500 = t345 * t100;
-        let t501 = t346 * t100;
-        let t502 = 0.00000000000000006123233995736766 * (t500 - t501);
-        let t503 = -t500 + t501;
-        let t504 = s_a1_q5 * t503;
-        let t505 = t345 * t99;
-        let t506 = t346 * t98;
-        let t507 = mul_add(0.00000000000000006123233995736766, -(t505 + t506), t297);
-        let t508 = c_a1_q5 * t507;
-        let t509 = p.a1_q5_inertia_xx + mul_add(t346, t99, t345 * t98);
-        let t510 = s_a1_q5 * t509;
-        let t511 = p.a1_q5_inertia_yy
+        let t379 = mul_add(p.a2_mount_z, -t368, mul_add(s_a2_q1, -t365, c_a2_q1 * t363));
+        let t380 = 0.00000000000000006123233995736766 * t222;
+        let t381 = t220 * t100;
+        let t382 = t221 * t100;
+        let t383 = 0.00000000000000006123233995736766 * (t381 - t382);
+        let t384 = -t381 + t382;
+        let t385 = s_a1_q5 * t384;
+        let t386 = t220 * t99;
+        let t387 = t221 * t98;
+        let t388 = mul_add(0.00000000000000006123233995736766, -(t386 + t387), t380);
+        let t389 = c_a1_q5 * t388;
+        let t390 = 0.000000000000000000000000000000003749399456654644 * t222;
+        let t391 = p.a1_q5_inertia_xx + mul_add(t221, t99, t220 * t98);
+        let t392 = s_a1_q5 * t391;
+        let t393 = p.a1_q5_inertia_yy
             + mul_add(
                 0.000000000000000000000000000000003749399456654644,
-                mul_add(t346, t98, t345 * t99),
-                t295,
+                mul_add(t221, t98, t220 * t99),
+                t222,
             );
-        let t512 = c_a1_q5 * t511;
-        let t513 = p.a1_q5_inertia_zz + (t298 + t505 + t506);
-        let t514 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
-        let t515 = p.a1_q5_origin_z * t514;
-        let t516 = t349;
-        let t517 = -0.00000000000000006123233995736766 * (t347 - t348);
-        let t518 = c_a1_q4 * t517;
-        let t519 = mul_add(0.000000000000000000000000000000003749399456654644, t347, t348);
-        let t520 = s_a1_q5 * t502;
-        let t521 = mul_add(c_a1_q5, t509, -t520);
-        let t522 = s_a1_q5 * t521;
-        let t523 = c_a1_q5 * t502;
-        let t524 = mul_add(s_a1_q5, -t511, t523);
-        let t525 = c_a1_q5 * t524;
-        let t526 = mul_add(s_a1_q5, -t507, c_a1_q5 * t503);
-        let t527 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t523 + t510, -t503);
-        let t528 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t520 + t512, -t507);
-        let t529 = mul_add(0.00000000000000006123233995736766, t504 + t508, -t513);
-        let t530 = mul_add(0.00000000000000006123233995736766, t513, t504) + t508;
-        let t531 = mul_add(0.00000000000000006123233995736766, t522 + t525, -t526);
-        let t532 = 0.00000000000000006123233995736766 * t530;
-        let t533 = mul_add(2.0 * p.a1_q5_origin_z, t519, p.a1_q5_origin_z * t515);
-        let t534 = p.a1_q5_origin_z * t349;
-        let t535 = (mul_add(0.00000000000000006123233995736766, t526, t522) + t525) + t534;
-        let t536 = s_a1_q4 * t535;
-        let t537 = mul_add(
+        let t394 = c_a1_q5 * t393;
+        let t395 = p.a1_q5_inertia_zz + (t390 + t386 + t387);
+        let t396 = p.a1_q5_mass + (p.a1_q6_mass + p.object_mass);
+        let t397 = p.a1_q5_origin_z * t396;
+        let t398 = t227;
+        let t399 = -0.00000000000000006123233995736766 * (t225 - t226);
+        let t400 = c_a1_q4 * t399;
+        let t401 = mul_add(0.000000000000000000000000000000003749399456654644, t225, t226);
+        let t402 = s_a1_q5 * t383;
+        let t403 = mul_add(c_a1_q5, t391, -t402);
+        let t404 = s_a1_q5 * t403;
+        let t405 = c_a1_q5 * t383;
+        let t406 = mul_add(s_a1_q5, -t393, t405);
+        let t407 = c_a1_q5 * t406;
+        let t408 = mul_add(s_a1_q5, -t388, c_a1_q5 * t384);
+        let t409 = s_a1_q5 * mul_add(0.00000000000000006123233995736766, t405 + t392, -t384);
+        let t410 = c_a1_q5 * mul_add(0.00000000000000006123233995736766, t402 + t394, -t388);
+        let t411 = mul_add(0.00000000000000006123233995736766, t385 + t389, -t395);
+        let t412 = mul_add(0.00000000000000006123233995736766, t395, t385) + t389;
+        let t413 = mul_add(0.00000000000000006123233995736766, t404 + t407, -t408);
+        let t414 = 0.00000000000000006123233995736766 * t412;
+        let t415 = mul_add(2.0 * p.a1_q5_origin_z, t401, p.a1_q5_origin_z * t397);
+        let t416 = p.a1_q5_origin_z * t227;
+        let t417 = (mul_add(0.00000000000000006123233995736766, t408, t404) + t407) + t416;
+        let t418 = s_a1_q4 * t417;
+        let t419 = mul_add(
             p.a1_q5_origin_z,
-            -t517,
-            mul_add(0.00000000000000006123233995736766, t529, t527) + t528,
+            -t399,
+            mul_add(0.00000000000000006123233995736766, t411, t409) + t410,
         );
-        let t538 = c_a1_q4 * t537;
-        let t539 = (p.a1_q4_inertia_xx + t336) + (mul_add(s_a1_q5, -t524, c_a1_q5 * t521) + t533);
-        let t540 = s_a1_q4 * t539;
-        let t541 = (p.a1_q4_inertia_yy + t336)
-            + (mul_add(0.00000000000000006123233995736766, t527 + t528, -t529) + t533);
-        let t542 = c_a1_q4 * t541;
-        let t543 = p.a1_q4_inertia_zz
+        let t420 = c_a1_q4 * t419;
+        let t421 = (p.a1_q4_inertia_xx + t211) + (mul_add(s_a1_q5, -t406, c_a1_q5 * t403) + t415);
+        let t422 = s_a1_q4 * t421;
+        let t423 = (p.a1_q4_inertia_yy + t211)
+            + (mul_add(0.00000000000000006123233995736766, t409 + t410, -t411) + t415);
+        let t424 = c_a1_q4 * t423;
+        let t425 = p.a1_q4_inertia_zz
             + mul_add(
                 c_a1_q5,
-                mul_add(0.00000000000000006123233995736766, t507, t520) + t512,
+                mul_add(0.00000000000000006123233995736766, t388, t402) + t394,
                 mul_add(
                     s_a1_q5,
-                    mul_add(0.00000000000000006123233995736766, t503, t523) + t510,
-                    t532,
+                    mul_add(0.00000000000000006123233995736766, t384, t405) + t392,
+                    t414,
                 ),
             );
-        let t544 = p.a1_q4_mass + t514;
-        let t545 = p.a1_q4_origin_x * t544;
-        let t546 = t88 + (t519 + t515);
-        let t547 = c_a1_q4 * t349;
-        let t548 = s_a1_q4 * t517;
-        let t549 = -t547 - t548;
-        let t550 = s_a1_q4 * t349;
-        let t551 = t550 - t518;
-        let t552 = 0.00000000000000006123233995736766 * t550;
-        let t553 = mul_add(0.00000000000000006123233995736766, t518, t546 - t552);
-        let t554 = mul_add(0.00000000000000006123233995736766, t546, t551);
-        let t555 = s_a1_q4 * t531;
-        let t556 = mul_add(c_a1_q4, t539, -t555);
-        let t557 = s_a1_q4 * t556;
-        let t558 = c_a1_q4 * t531;
-        let t559 = mul_add(s_a1_q4, -t541, t558);
-        let t560 = c_a1_q4 * t559;
-        let t561 = mul_add(s_a1_q4, -t537, c_a1_q4 * t535);
-        let t562 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t558 + t540, t535);
-        let t563 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t555 + t542, t537);
-        let t564 = mul_add(0.00000000000000006123233995736766, t536 + t538, t543);
-        let t565 = mul_add(0.00000000000000006123233995736766, t543, -t536) - t538;
-        let t566 = p.a1_q4_origin_x * t549;
-        let t567 = p.a1_q4_origin_z * t554;
-        let t568 = mul_add(
+        let t426 = p.a1_q4_mass + t396;
+        let t427 = p.a1_q4_origin_x * t426;
+        let t428 = t88 + (t401 + t397);
+        let t429 = c_a1_q4 * t227;
+        let t430 = s_a1_q4 * t399;
+        let t431 = -t429 - t430;
+        let t432 = s_a1_q4 * t227;
+        let t433 = t432 - t400;
+        let t434 = 0.00000000000000006123233995736766 * t432;
+        let t435 = mul_add(0.00000000000000006123233995736766, t400, t428 - t434);
+        let t436 = mul_add(0.00000000000000006123233995736766, t428, t433);
+        let t437 = s_a1_q4 * t413;
+        let t438 = mul_add(c_a1_q4, t421, -t437);
+        let t439 = s_a1_q4 * t438;
+        let t440 = c_a1_q4 * t413;
+        let t441 = mul_add(s_a1_q4, -t423, t440);
+        let t442 = c_a1_q4 * t441;
+        let t443 = mul_add(s_a1_q4, -t419, c_a1_q4 * t417);
+        let t444 = s_a1_q4 * mul_add(0.00000000000000006123233995736766, t440 + t422, t417);
+        let t445 = c_a1_q4 * mul_add(0.00000000000000006123233995736766, t437 + t424, t419);
+        let t446 = mul_add(0.00000000000000006123233995736766, t418 + t420, t425);
+        let t447 = mul_add(0.00000000000000006123233995736766, t425, -t418) - t420;
+        let t448 = p.a1_q4_origin_x * t431;
+        let t449 = p.a1_q4_origin_z * t436;
+        let t450 = mul_add(
             2.0,
-            t566 + t567,
-            t544 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t73),
+            t448 + t449,
+            t426 * mul_add(p.a1_q4_origin_x, p.a1_q4_origin_x, t73),
         );
-        let t569 = mul_add(
+        let t451 = mul_add(
             p.a1_q4_origin_x,
-            -t553,
-            mul_add(0.00000000000000006123233995736766, t557 + t560, t561),
+            -t435,
+            mul_add(0.00000000000000006123233995736766, t439 + t442, t443),
         );
-        let t570 = mul_add(
+        let t452 = mul_add(
             p.a1_q4_origin_z,
-            -t549,
+            -t431,
             mul_add(
                 p.a1_q4_origin_x,
-                -t554,
+                -t436,
                 mul_add(
                     p.a1_q4_origin_z,
-                    -t545,
-                    mul_add(0.00000000000000006123233995736766, t561, -t557) - t560,
+                    -t427,
+                    mul_add(0.00000000000000006123233995736766, t443, -t439) - t442,
                 ),
             ),
         );
-        let t571 = t549 + t545;
-        let t572 = (p.a1_q3_inertia_xx + t335)
+        let t453 = t431 + t427;
+        let t454 = (p.a1_q3_inertia_xx + t210)
             + (mul_add(
                     2.0,
-                    -t566,
-                    mul_add(p.a1_q4_origin_x, -t545, mul_add(s_a1_q4, -t559, c_a1_q4 * t556)),
+                    -t448,
+                    mul_add(p.a1_q4_origin_x, -t427, mul_add(s_a1_q4, -t441, c_a1_q4 * t438)),
                 )
-                    + t568);
-        let t573 = (mul_add(p.a1_q3_com_y, -t71, p.a1_q3_inertia_yy) + t335)
-            + (mul_add(0.00000000000000006123233995736766, t562 + t563, t564) + t568);
-        let t574 = mul_add(
+                    + t450);
+        let t455 = mul_add(p.a1_q3_com_y, -t71, p.a1_q3_inertia_yy + t210)
+            + (mul_add(0.00000000000000006123233995736766, t444 + t445, t446) + t450);
+        let t456 = mul_add(
             -p.a1_q3_com_z,
             t71,
             mul_add(
                 p.a1_q4_origin_z,
-                -t553,
-                mul_add(0.00000000000000006123233995736766, t564, -t562) - t563,
+                -t435,
+                mul_add(0.00000000000000006123233995736766, t446, -t444) - t445,
             ),
         );
-        let t575 = mul_add(p.a1_q3_com_z, -t72, p.a1_q3_inertia_zz + t335)
+        let t457 = mul_add(p.a1_q3_com_z, -t72, p.a1_q3_inertia_zz + t210)
             + (mul_add(
                     2.0,
-                    -t567,
+                    -t449,
                     mul_add(
-                        t544,
+                        t426,
                         -t73,
                         mul_add(
                             c_a1_q4,
-                            -(mul_add(0.00000000000000006123233995736766, t537, -t555) - t542),
+                            -(mul_add(0.00000000000000006123233995736766, t419, -t437) - t424),
                             mul_add(
                                 s_a1_q4,
-                                -(mul_add(0.00000000000000006123233995736766, t535, -t558) - t540),
-                                0.00000000000000006123233995736766 * t565,
+                                -(mul_add(0.00000000000000006123233995736766, t417, -t440) - t422),
+                                0.00000000000000006123233995736766 * t447,
                             ),
                         ),
                     ),
                 )
-                    + t568);
-        let t576 = p.a1_q3_mass + t544;
-        let t577 = p.a1_q3_origin_x * t576;
-        let t578 = t71 + t553;
-        let t579 = t72 + mul_add(p.a1_q4_origin_z, t544, t554);
-        let t580 = mul_add(s_a1_q3, -t578, c_a1_q3 * t571);
-        let t581 = c_a1_q2 * t580;
-        let t582 = mul_add(c_a1_q3, t578, s_a1_q3 * t571);
-        let t583 = s_a1_q3 * t569;
-        let t584 = mul_add(c_a1_q3, t572, -t583);
-        let t585 = c_a1_q3 * t569;
-        let t586 = mul_add(s_a1_q3, -t573, t585);
-        let t587 = mul_add(s_a1_q3, -t574, c_a1_q3 * t570);
-        let t588 = s_a1_q2 * t587;
-        let t589 = mul_add(c_a1_q3, t574, s_a1_q3 * t570);
-        let t590 = c_a1_q2 * t589;
-        let t591 = p.a1_q3_origin_x * t580;
-        let t592 = mul_add(2.0, t591, p.a1_q3_origin_x * t577);
-        let t593 = (mul_add(p.a1_q2_com_x, -t56, p.a1_q2_inertia_xx) + t334)
-            + mul_add(s_a1_q3, -t586, c_a1_q3 * t584);
-        let t594 = s_a1_q2 * t593;
-        let t595 = mul_add(
+                    + t450);
+        let t458 = p.a1_q3_mass + t426;
+        let t459 = p.a1_q3_origin_x * t458;
+        let t460 = t71 + t435;
+        let t461 = t72 + mul_add(p.a1_q4_origin_z, t426, t436);
+        let t462 = mul_add(s_a1_q3, -t460, c_a1_q3 * t453);
+        let t463 = c_a1_q2 * t462;
+        let t464 = mul_add(c_a1_q3, t460, s_a1_q3 * t453);
+        let t465 = s_a1_q3 * t451;
+        let t466 = mul_add(c_a1_q3, t454, -t465);
+        let t467 = c_a1_q3 * t451;
+        let t468 = mul_add(s_a1_q3, -t455, t467);
+        let t469 = mul_add(s_a1_q3, -t456, c_a1_q3 * t452);
+        let t470 = s_a1_q2 * t469;
+        let t471 = mul_add(c_a1_q3, t456, s_a1_q3 * t452);
+        let t472 = c_a1_q2 * t471;
+        let t473 = p.a1_q3_origin_x * t462;
+        let t474 = mul_add(2.0, t473, p.a1_q3_origin_x * t459);
+        let t475 = (mul_add(p.a1_q2_com_x, -t56, p.a1_q2_inertia_xx) + t209)
+            + mul_add(s_a1_q3, -t468, c_a1_q3 * t466);
+        let t476 = s_a1_q2 * t475;
+        let t477 = mul_add(
             -p.a1_q2_com_y,
             t56,
-            mul_add(p.a1_q3_origin_x, -t582, mul_add(c_a1_q3, t586, s_a1_q3 * t584)),
+            mul_add(p.a1_q3_origin_x, -t464, mul_add(c_a1_q3, t468, s_a1_q3 * t466)),
         );
-        let t596 = mul_add(-p.a1_q2_com_z, t56, mul_add(p.a1_q3_origin_x, -t579, t587));
-        let t597 = s_a1_q2 * t596;
-        let t598 = (mul_add(p.a1_q2_com_y, -t57, p.a1_q2_inertia_yy) + t334)
+        let t478 = mul_add(-p.a1_q2_com_z, t56, mul_add(p.a1_q3_origin_x, -t461, t469));
+        let t479 = s_a1_q2 * t478;
+        let t480 = mul_add(p.a1_q2_com_y, -t57, p.a1_q2_inertia_yy + t209)
             + (mul_add(
                     c_a1_q3,
-                    mul_add(c_a1_q3, t573, t583),
-                    s_a1_q3 * mul_add(s_a1_q3, t572, t585),
+                    mul_add(c_a1_q3, t455, t465),
+                    s_a1_q3 * mul_add(s_a1_q3, t454, t467),
                 )
-                    + t592);
-        let t599 = c_a1_q2 * t598;
-        let t600 = mul_add(-p.a1_q2_com_z, t57, t589);
-        let t601 = c_a1_q2 * t600;
-        let t602 = mul_add(p.a1_q2_com_z, -t58, p.a1_q2_inertia_zz + t334) + (t575 + t592);
-        let t603 = p.a1_q2_mass + t576;
-        let t604 = p.a1_mount_x * t603;
-        let t605 = p.a1_mount_y * t603;
-        let t606 = p.a1_q2_origin_z * t603;
-        let t607 = t56 + (t580 + t577);
-        let t608 = s_a1_q2 * t607;
-        let t609 = t57 + t582;
-        let t610 = c_a1_q2 * t609;
-        let t611 = t58 + t579;
-        let t612 = c_a1_q2 * t607;
-        let t613 = s_a1_q2 * t609;
-        let t614 = t612 - t613;
-        let t615 = t608 + t610;
-        let t616 = mul_add(0.00000000000000006123233995736766, t608 + t610, -t611);
-        let t617 = mul_add(0.00000000000000006123233995736766, t611, t615);
-        let t618 = s_a1_q2 * t595;
-        let t619 = mul_add(c_a1_q2, t593, -t618);
-        let t620 = s_a1_q2 * t619;
-        let t621 = c_a1_q2 * t595;
-        let t622 = mul_add(s_a1_q2, -t598, t621);
-        let t623 = c_a1_q2 * t622;
-        let t624 = mul_add(s_a1_q2, -t600, c_a1_q2 * t596);
-        let t625 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t621 + t594, -t596);
-        let t626 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t618 + t599, -t600);
-        let t627 = mul_add(0.00000000000000006123233995736766, t597 + t601, -t602);
-        let t628 = mul_add(0.00000000000000006123233995736766, t602, t597) + t601;
-        let t629 = mul_add(0.00000000000000006123233995736766, t620 + t623, -t624);
-        let t630 = mul_add(2.0 * p.a1_q2_origin_z, t617, p.a1_q2_origin_z * t606);
-        let t631 = mul_add(s_a1_q2, -t622, c_a1_q2 * t619) + t630;
-        let t632 = mul_add(
+                    + t474);
+        let t481 = c_a1_q2 * t480;
+        let t482 = mul_add(-p.a1_q2_com_z, t57, t471);
+        let t483 = c_a1_q2 * t482;
+        let t484 = mul_add(p.a1_q2_com_z, -t58, p.a1_q2_inertia_zz + t209) + (t457 + t474);
+        let t485 = p.a1_q2_mass + t458;
+        let t486 = p.a1_mount_x * t485;
+        let t487 = p.a1_mount_y * t485;
+        let t488 = p.a1_q2_origin_z * t485;
+        let t489 = t56 + (t462 + t459);
+        let t490 = s_a1_q2 * t489;
+        let t491 = t57 + t464;
+        let t492 = c_a1_q2 * t491;
+        let t493 = t58 + t461;
+        let t494 = c_a1_q2 * t489;
+        let t495 = s_a1_q2 * t491;
+        let t496 = t494 - t495;
+        let t497 = t490 + t492;
+        let t498 = mul_add(0.00000000000000006123233995736766, t490 + t492, -t493);
+        let t499 = mul_add(0.00000000000000006123233995736766, t493, t497);
+        let t500 = s_a1_q2 * t477;
+        let t501 = mul_add(c_a1_q2, t475, -t500);
+        let t502 = s_a1_q2 * t501;
+        let t503 = c_a1_q2 * t477;
+        let t504 = mul_add(s_a1_q2, -t480, t503);
+        let t505 = c_a1_q2 * t504;
+        let t506 = mul_add(s_a1_q2, -t482, c_a1_q2 * t478);
+        let t507 = s_a1_q2 * mul_add(0.00000000000000006123233995736766, t503 + t476, -t478);
+        let t508 = c_a1_q2 * mul_add(0.00000000000000006123233995736766, t500 + t481, -t482);
+        let t509 = mul_add(0.00000000000000006123233995736766, t479 + t483, -t484);
+        let t510 = mul_add(0.00000000000000006123233995736766, t484, t479) + t483;
+        let t511 = mul_add(0.00000000000000006123233995736766, t502 + t505, -t506);
+        let t512 = mul_add(2.0 * p.a1_q2_origin_z, t499, p.a1_q2_origin_z * t488);
+        let t513 = mul_add(s_a1_q2, -t504, c_a1_q2 * t501) + t512;
+        let t514 = mul_add(
             p.a1_q2_origin_z,
-            -t614,
-            mul_add(0.00000000000000006123233995736766, t624, t620) + t623,
+            -t496,
+            mul_add(0.00000000000000006123233995736766, t506, t502) + t505,
         );
-        let t633 = mul_add(0.00000000000000006123233995736766, t625 + t626, -t627) + t630;
-        let t634 = mul_add(
+        let t515 = mul_add(0.00000000000000006123233995736766, t507 + t508, -t509) + t512;
+        let t516 = mul_add(
             p.a1_q2_origin_z,
-            -t616,
-            mul_add(0.00000000000000006123233995736766, t627, t625) + t626,
+            -t498,
+            mul_add(0.00000000000000006123233995736766, t509, t507) + t508,
         );
-        let t635 = t617 + t606;
-        let t636 = p.a1_q1_inertia_zz
+        let t517 = t499 + t488;
+        let t518 = p.a1_q1_inertia_zz
             + mul_add(
                 c_a1_q2,
-                mul_add(0.00000000000000006123233995736766, t600, t618) + t599,
+                mul_add(0.00000000000000006123233995736766, t482, t500) + t481,
                 mul_add(
                     s_a1_q2,
-                    mul_add(0.00000000000000006123233995736766, t596, t621) + t594,
-                    0.00000000000000006123233995736766 * t628,
+                    mul_add(0.00000000000000006123233995736766, t478, t503) + t476,
+                    0.00000000000000006123233995736766 * t510,
                 ),
             );
-        let t637 = mul_add(s_a1_q1, -t616, c_a1_q1 * t614);
-        let t638 = mul_add(c_a1_q1, t616, s_a1_q1 * t614);
-        let t639 = s_a1_q1 * t629;
-        let t640 = mul_add(c_a1_q1, t631, -t639);
-        let t641 = c_a1_q1 * t629;
-        let t642 = mul_add(s_a1_q1, -t633, t641);
-        let t643 = mul_add(c_a1_q1, t634, s_a1_q1 * t632);
-        let t644 = p.a1_mount_x * t637;
-        let t645 = p.a1_mount_y * t638;
-        let t646 = p.a1_mount_z * t635;
-        let t647 = mul_add(
+        let t519 = mul_add(s_a1_q1, -t498, c_a1_q1 * t496);
+        let t520 = mul_add(c_a1_q1, t498, s_a1_q1 * t496);
+        let t521 = s_a1_q1 * t511;
+        let t522 = mul_add(c_a1_q1, t513, -t521);
+        let t523 = c_a1_q1 * t511;
+        let t524 = mul_add(s_a1_q1, -t515, t523);
+        let t525 = mul_add(c_a1_q1, t516, s_a1_q1 * t514);
+        let t526 = p.a1_mount_x * t519;
+        let t527 = p.a1_mount_y * t520;
+        let t528 = p.a1_mount_z * t517;
+        let t529 = mul_add(
             2.0,
-            t644 + t645 + t646,
-            t603 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t26)),
+            t526 + t527 + t528,
+            t485 * mul_add(p.a1_mount_y, p.a1_mount_y, mul_add(p.a1_mount_x, p.a1_mount_x, t26)),
         );
-        let t648 = mul_add(p.a1_mount_z, -t637, mul_add(s_a1_q1, -t634, c_a1_q1 * t632));
-        let t649 = (p.platform_inertia_xx
+        let t530 = mul_add(p.a1_mount_z, -t519, mul_add(s_a1_q1, -t516, c_a1_q1 * t514));
+        let t531 = (p.platform_inertia_xx
                 + (mul_add(
                         2.0,
-                        -t495,
-                        mul_add(p.a2_mount_x, -t455, mul_add(s_a2_q1, -t493, c_a2_q1 * t491)),
+                        -t375,
+                        mul_add(p.a2_mount_x, -t335, mul_add(s_a2_q1, -t373, c_a2_q1 * t371)),
                     )
-                        + t498))
+                        + t378))
             + (mul_add(
                     2.0,
-                    -t644,
-                    mul_add(p.a1_mount_x, -t604, mul_add(s_a1_q1, -t642, c_a1_q1 * t640)),
+                    -t526,
+                    mul_add(p.a1_mount_x, -t486, mul_add(s_a1_q1, -t524, c_a1_q1 * t522)),
                 )
-                    + t647);
-        let t650 = mul_add(
+                    + t529);
+        let t532 = mul_add(
             p.a2_mount_y,
-            -t488,
+            -t368,
             mul_add(
                 p.a2_mount_x,
-                -t489,
-                mul_add(p.a2_mount_y, -t455, mul_add(c_a2_q1, t493, s_a2_q1 * t491)),
+                -t369,
+                mul_add(p.a2_mount_y, -t335, mul_add(c_a2_q1, t373, s_a2_q1 * t371)),
             ),
         )
             + mul_add(
                 p.a1_mount_y,
-                -t637,
+                -t519,
                 mul_add(
                     p.a1_mount_x,
-                    -t638,
-                    mul_add(p.a1_mount_y, -t604, mul_add(c_a1_q1, t642, s_a1_q1 * t640)),
+                    -t520,
+                    mul_add(p.a1_mount_y, -t486, mul_add(c_a1_q1, t524, s_a1_q1 * t522)),
                 ),
             );
-        let t651 = mul_add(p.a2_mount_x, -t486, mul_add(-p.a2_mount_z, t455, t499))
-            + mul_add(p.a1_mount_x, -t635, mul_add(-p.a1_mount_z, t604, t648));
-        let t652 = (p.platform_inertia_yy
+        let t533 = mul_add(p.a2_mount_x, -t366, mul_add(-p.a2_mount_z, t335, t379))
+            + mul_add(p.a1_mount_x, -t517, mul_add(-p.a1_mount_z, t486, t530));
+        let t534 = (p.platform_inertia_yy
                 + (mul_add(
                         2.0,
-                        -t496,
+                        -t376,
                         mul_add(
                             p.a2_mount_y,
-                            -t456,
+                            -t336,
                             mul_add(
                                 c_a2_q1,
-                                mul_add(c_a2_q1, t484, t490),
-                                s_a2_q1 * mul_add(s_a2_q1, t482, t492),
+                                mul_add(c_a2_q1, t364, t370),
+                                s_a2_q1 * mul_add(s_a2_q1, t362, t372),
                             ),
                         ),
                     )
-                        + t498))
+                        + t378))
             + (mul_add(
                     2.0,
-                    -t645,
+                    -t527,
                     mul_add(
                         p.a1_mount_y,
-                        -t605,
+                        -t487,
                         mul_add(
                             c_a1_q1,
-                            mul_add(c_a1_q1, t633, t639),
-                            s_a1_q1 * mul_add(s_a1_q1, t631, t641),
+                            mul_add(c_a1_q1, t515, t521),
+                            s_a1_q1 * mul_add(s_a1_q1, t513, t523),
                         ),
                     ),
                 )
-                    + t647);
-        let t653 = mul_add(
+                    + t529);
+        let t535 = mul_add(
             p.a2_mount_z,
-            -t489,
-            mul_add(p.a2_mount_y, -t486, mul_add(p.a2_mount_z, -t456, t494)),
+            -t369,
+            mul_add(p.a2_mount_y, -t366, mul_add(p.a2_mount_z, -t336, t374)),
         )
             + mul_add(
                 p.a1_mount_z,
-                -t638,
-                mul_add(p.a1_mount_y, -t635, mul_add(p.a1_mount_z, -t605, t643)),
+                -t520,
+                mul_add(p.a1_mount_y, -t517, mul_add(p.a1_mount_z, -t487, t525)),
             );
-        let t654 = (p.platform_inertia_zz + (mul_add(2.0, -t497, mul_add(t454, -t109, t487)) + t498))
-            + (mul_add(2.0, -t646, mul_add(t603, -t26, t636)) + t647);
-        let t655 = (p.platform_mass + t454) + t603;
-        let t656 = (t488 + t455) + (t637 + t604);
-        let t657 = (t489 + t456) + (t638 + t605);
-        let t658 = c_roll * t657;
-        let t659 = mul_add(p.a2_mount_z, t454, t486) + mul_add(p.a1_mount_z, t603, t635);
-        let t660 = mul_add(s_pitch, t659, c_pitch * t656);
-        let t661 = mul_add(s_pitch, -t656, c_pitch * t659);
-        let t662 = s_pitch * t651;
-        let t663 = mul_add(c_pitch, t649, t662);
-        let t664 = mul_add(s_pitch, t653, c_pitch * t650);
-        let t665 = c_pitch * t651;
-        let t666 = mul_add(s_pitch, t654, t665);
-        let t667 = mul_add(s_pitch, -t650, c_pitch * t653);
-        let t668 = mul_add(s_roll, -t661, t658);
-        let t669 = mul_add(s_roll, t652, c_roll * t667);
-        let t670 = mul_add(c_roll, -t661, -s_roll * t657);
-        let t671 = -t660;
-        let t672 = s_roll * t671;
-        let t673 = -t638;
-        let t674 = t648;
-        let t675 = mul_add(p.a1_mount_z, t673, t643);
-        let t676 = t636 + mul_add(p.a1_mount_y, -t673, t644);
-        let t677 = mul_add(t673, t15, c_roll * t637);
-        let t678 = -t615;
-        let t679 = 0.00000000000000006123233995736766 * (t612 - t613);
-        let t680 = mul_add(p.a1_q2_origin_z, -t679, t624);
-        let t681 = mul_add(p.a1_q2_origin_z, t678, t627);
-        let t682 = mul_add(s_a1_q1, -t679, c_a1_q1 * t678);
-        let t683 = mul_add(c_a1_q1, t679, s_a1_q1 * t678);
-        let t684 = mul_add(s_a1_q1, -t681, c_a1_q1 * t680)
-            + mul_add(p.a1_mount_z, -t683, p.a1_mount_y * t614);
-        let t685 = mul_add(c_a1_q1, t681, s_a1_q1 * t680)
-            + mul_add(p.a1_mount_x, -t614, p.a1_mount_z * t682);
-        let t686 = t628 + mul_add(p.a1_mount_y, -t682, p.a1_mount_x * t683);
-        let t687 = mul_add(s_pitch, t614, c_pitch * t682);
-        let t688 = mul_add(s_pitch, -t682, c_pitch * t614);
-        let t689 = mul_add(s_roll, -t688, c_roll * t683);
-        let t690 = -t582;
-        let t691 = s_a1_q2 * t690;
-        let t692 = t575 + t591;
-        let t693 = mul_add(s_a1_q2, -t580, c_a1_q2 * t690);
-        let t694 = 0.00000000000000006123233995736766 * (t691 + t581);
-        let t695 = t691 + t581;
-        let t696 = mul_add(0.00000000000000006123233995736766, t692, t588) + t590;
-        let t697 = mul_add(p.a1_q2_origin_z, -t694, mul_add(s_a1_q2, -t589, c_a1_q2 * t587));
-        let t698 = mul_add(
+        let t536 = (p.platform_inertia_zz + (mul_add(2.0, -t377, mul_add(t334, -t109, t367)) + t378))
+            + (mul_add(2.0, -t528, mul_add(t485, -t26, t518)) + t529);
+        let t537 = (p.platform_mass + t334) + t485;
+        let t538 = (t368 + t335) + (t519 + t486);
+        let t539 = (t369 + t336) + (t520 + t487);
+        let t540 = c_roll * t539;
+        let t541 = mul_add(p.a2_mount_z, t334, t366) + mul_add(p.a1_mount_z, t485, t517);
+        let t542 = mul_add(s_pitch, t541, c_pitch * t538);
+        let t543 = mul_add(s_pitch, -t538, c_pitch * t541);
+        let t544 = s_pitch * t533;
+        let t545 = mul_add(c_pitch, t531, t544);
+        let t546 = mul_add(s_pitch, t535, c_pitch * t532);
+        let t547 = c_pitch * t533;
+        let t548 = mul_add(s_pitch, t536, t547);
+        let t549 = mul_add(s_pitch, -t532, c_pitch * t535);
+        let t550 = mul_add(s_roll, -t543, t540);
+        let t551 = mul_add(s_roll, t534, c_roll * t549);
+        let t552 = mul_add(c_roll, -t543, -s_roll * t539);
+        let t553 = -t542;
+        let t554 = s_roll * t553;
+        let t555 = -t520;
+        let t556 = t530;
+        let t557 = mul_add(p.a1_mount_z, t555, t525);
+        let t558 = t518 + mul_add(p.a1_mount_y, -t555, t526);
+        let t559 = mul_add(t555, t15, c_roll * t519);
+        let t560 = -t497;
+        let t561 = 0.00000000000000006123233995736766 * (t494 - t495);
+        let t562 = mul_add(p.a1_q2_origin_z, -t561, t506);
+        let t563 = mul_add(p.a1_q2_origin_z, t560, t509);
+        let t564 = mul_add(s_a1_q1, -t561, c_a1_q1 * t560);
+        let t565 = mul_add(c_a1_q1, t561, s_a1_q1 * t560);
+        let t566 = mul_add(s_a1_q1, -t563, c_a1_q1 * t562)
+            + mul_add(p.a1_mount_z, -t565, p.a1_mount_y * t496);
+        let t567 = mul_add(c_a1_q1, t563, s_a1_q1 * t562)
+            + mul_add(p.a1_mount_x, -t496, p.a1_mount_z * t564);
+        let t568 = t510 + mul_add(p.a1_mount_y, -t564, p.a1_mount_x * t565);
+        let t569 = mul_add(s_pitch, t496, c_pitch * t564);
+        let t570 = mul_add(s_pitch, -t564, c_pitch * t496);
+        let t571 = mul_add(s_roll, -t570, c_roll * t565);
+        let t572 = -t464;
+        let t573 = s_a1_q2 * t572;
+        let t574 = t457 + t473;
+        let t575 = mul_add(s_a1_q2, -t462, c_a1_q2 * t572);
+        let t576 = 0.00000000000000006123233995736766 * (t573 + t463);
+        let t577 = t573 + t463;
+        let t578 = mul_add(0.00000000000000006123233995736766, t574, t470) + t472;
+        let t579 = mul_add(p.a1_q2_origin_z, -t576, mul_add(s_a1_q2, -t471, c_a1_q2 * t469));
+        let t580 = mul_add(
             p.a1_q2_origin_z,
-            t693,
-            mul_add(0.00000000000000006123233995736766, t588 + t590, -t692),
+            t575,
+            mul_add(0.00000000000000006123233995736766, t470 + t472, -t574),
         );
-        let t699 = mul_add(s_a1_q1, -t694, c_a1_q1 * t693);
-        let t700 = mul_add(c_a1_q1, t694, s_a1_q1 * t693);
-        let t701 = mul_add(s_a1_q1, -t698, c_a1_q1 * t697)
-            + mul_add(p.a1_mount_z, -t700, p.a1_mount_y * t695);
-        let t702 = mul_add(c_a1_q1, t698, s_a1_q1 * t697)
-            + mul_add(p.a1_mount_x, -t695, p.a1_mount_z * t699);
-        let t703 = t696 + mul_add(p.a1_mount_y, -t699, p.a1_mount_x * t700);
-        let t704 = mul_add(s_pitch, t695, c_pitch * t699);
-        let t705 = mul_add(s_pitch, -t699, c_pitch * t695);
-        let t706 = mul_add(s_roll, -t705, c_roll * t700);
-        let t707 = t551;
-        let t708 = 0.00000000000000006123233995736766 * t547;
-        let t709 = mul_add(0.00000000000000006123233995736766, -t548, -t708);
-        let t710 = -t549;
-        let t711 = mul_add(p.a1_q4_origin_z, -t709, t561);
-        let t712 = t564 + mul_add(p.a1_q4_origin_x, -t710, p.a1_q4_origin_z * t707);
-        let t713 = mul_add(p.a1_q4_origin_x, t709, t565);
-        let t714 = mul_add(s_a1_q3, -t709, c_a1_q3 * t707);
-        let t715 = s_a1_q2 * t714;
-        let t716 = mul_add(c_a1_q3, t709, s_a1_q3 * t707);
-        let t717 = c_a1_q2 * t716;
-        let t718 = mul_add(s_a1_q3, -t712, c_a1_q3 * t711);
-        let t719 = s_a1_q2 * t718;
-        let t720 = mul_add(p.a1_q3_origin_x, -t710, mul_add(c_a1_q3, t712, s_a1_q3 * t711));
-        let t721 = c_a1_q2 * t720;
-        let t722 = mul_add(p.a1_q3_origin_x, t716, t713);
-        let t723 = mul_add(s_a1_q2, -t716, c_a1_q2 * t714);
-        let t724 = mul_add(0.00000000000000006123233995736766, t715 + t717, -t710);
-        let t725 = mul_add(0.00000000000000006123233995736766, t710, t715) + t717;
-        let t726 = mul_add(0.00000000000000006123233995736766, t722, t719) + t721;
-        let t727 = mul_add(p.a1_q2_origin_z, -t724, mul_add(s_a1_q2, -t720, c_a1_q2 * t718));
-        let t728 = mul_add(
+        let t581 = mul_add(s_a1_q1, -t576, c_a1_q1 * t575);
+        let t582 = mul_add(c_a1_q1, t576, s_a1_q1 * t575);
+        let t583 = mul_add(s_a1_q1, -t580, c_a1_q1 * t579)
+            + mul_add(p.a1_mount_z, -t582, p.a1_mount_y * t577);
+        let t584 = mul_add(c_a1_q1, t580, s_a1_q1 * t579)
+            + mul_add(p.a1_mount_x, -t577, p.a1_mount_z * t581);
+        let t585 = t578 + mul_add(p.a1_mount_y, -t581, p.a1_mount_x * t582);
+        let t586 = mul_add(s_pitch, t577, c_pitch * t581);
+        let t587 = mul_add(s_pitch, -t581, c_pitch * t577);
+        let t588 = mul_add(s_roll, -t587, c_roll * t582);
+        let t589 = t433;
+        let t590 = 0.00000000000000006123233995736766 * t429;
+        let t591 = mul_add(0.00000000000000006123233995736766, -t430, -t590);
+        let t592 = -t431;
+        let t593 = mul_add(p.a1_q4_origin_z, -t591, t443);
+        let t594 = t446 + mul_add(p.a1_q4_origin_x, -t592, p.a1_q4_origin_z * t589);
+        let t595 = mul_add(p.a1_q4_origin_x, t591, t447);
+        let t596 = mul_add(s_a1_q3, -t591, c_a1_q3 * t589);
+        let t597 = s_a1_q2 * t596;
+        let t598 = mul_add(c_a1_q3, t591, s_a1_q3 * t589);
+        let t599 = c_a1_q2 * t598;
+        let t600 = mul_add(s_a1_q3, -t594, c_a1_q3 * t593);
+        let t601 = s_a1_q2 * t600;
+        let t602 = mul_add(p.a1_q3_origin_x, -t592, mul_add(c_a1_q3, t594, s_a1_q3 * t593));
+        let t603 = c_a1_q2 * t602;
+        let t604 = mul_add(p.a1_q3_origin_x, t598, t595);
+        let t605 = mul_add(s_a1_q2, -t598, c_a1_q2 * t596);
+        let t606 = mul_add(0.00000000000000006123233995736766, t597 + t599, -t592);
+        let t607 = mul_add(0.00000000000000006123233995736766, t592, t597) + t599;
+        let t608 = mul_add(0.00000000000000006123233995736766, t604, t601) + t603;
+        let t609 = mul_add(p.a1_q2_origin_z, -t606, mul_add(s_a1_q2, -t602, c_a1_q2 * t600));
+        let t610 = mul_add(
             p.a1_q2_origin_z,
-            t723,
-            mul_add(0.00000000000000006123233995736766, t719 + t721, -t722),
+            t605,
+            mul_add(0.00000000000000006123233995736766, t601 + t603, -t604),
         );
-        let t729 = mul_add(s_a1_q1, -t724, c_a1_q1 * t723);
-        let t730 = mul_add(c_a1_q1, t724, s_a1_q1 * t723);
-        let t731 = mul_add(s_a1_q1, -t728, c_a1_q1 * t727)
-            + mul_add(p.a1_mount_z, -t730, p.a1_mount_y * t725);
-        let t732 = mul_add(c_a1_q1, t728, s_a1_q1 * t727)
-            + mul_add(p.a1_mount_x, -t725, p.a1_mount_z * t729);
-        let t733 = t726 + mul_add(p.a1_mount_y, -t729, p.a1_mount_x * t730);
-        let t734 = mul_add(s_pitch, t725, c_pitch * t729);
-        let t735 = mul_add(s_pitch, -t729, c_pitch * t725);
-        let t736 = mul_add(s_roll, -t735, c_roll * t730);
-        let t737 = mul_add(0.00000000000000006123233995736766, t534, t526);
-        let t738 = s_a1_q4 * t737;
-        let t739 = mul_add(p.a1_q5_origin_z, -t348, t529);
-        let t740 = c_a1_q4 * t739;
-        let t741 = mul_add(c_a1_q4, -t348, t552);
-        let t742 = s_a1_q4 * t348;
-        let t743 = mul_add(
+        let t611 = mul_add(s_a1_q1, -t606, c_a1_q1 * t605);
+        let t612 = mul_add(c_a1_q1, t606, s_a1_q1 * t605);
+        let t613 = mul_add(s_a1_q1, -t610, c_a1_q1 * t609)
+            + mul_add(p.a1_mount_z, -t612, p.a1_mount_y * t607);
+        let t614 = mul_add(c_a1_q1, t610, s_a1_q1 * t609)
+            + mul_add(p.a1_mount_x, -t607, p.a1_mount_z * t611);
+        let t615 = t608 + mul_add(p.a1_mount_y, -t611, p.a1_mount_x * t612);
+        let t616 = mul_add(s_pitch, t607, c_pitch * t611);
+        let t617 = mul_add(s_pitch, -t611, c_pitch * t607);
+        let t618 = mul_add(s_roll, -t617, c_roll * t612);
+        let t619 = mul_add(0.00000000000000006123233995736766, t416, t408);
+        let t620 = s_a1_q4 * t619;
+        let t621 = mul_add(p.a1_q5_origin_z, -t226, t411);
+        let t622 = c_a1_q4 * t621;
+        let t623 = mul_add(c_a1_q4, -t226, t434);
+        let t624 = s_a1_q4 * t226;
+        let t625 = mul_add(
             0.00000000000000006123233995736766,
-            -t742,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t547, -t516),
+            -t624,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t429, -t398),
         );
-        let t744 = mul_add(-0.00000000000000006123233995736766, t516, t708) + t742;
-        let t745 = mul_add(p.a1_q4_origin_z, -t743, mul_add(s_a1_q4, -t739, c_a1_q4 * t737));
-        let t746 = mul_add(0.00000000000000006123233995736766, t738 + t740, t530)
-            + mul_add(p.a1_q4_origin_x, -t744, p.a1_q4_origin_z * t741);
-        let t747 = mul_add(p.a1_q4_origin_x, t743, t532 - t738 - t740);
-        let t748 = mul_add(s_a1_q3, -t743, c_a1_q3 * t741);
-        let t749 = s_a1_q2 * t748;
-        let t750 = mul_add(c_a1_q3, t743, s_a1_q3 * t741);
-        let t751 = c_a1_q2 * t750;
-        let t752 = mul_add(s_a1_q3, -t746, c_a1_q3 * t745);
-        let t753 = s_a1_q2 * t752;
-        let t754 = mul_add(p.a1_q3_origin_x, -t744, mul_add(c_a1_q3, t746, s_a1_q3 * t745));
-        let t755 = c_a1_q2 * t754;
-        let t756 = mul_add(p.a1_q3_origin_x, t750, t747);
-        let t757 = mul_add(s_a1_q2, -t750, c_a1_q2 * t748);
-        let t758 = mul_add(0.00000000000000006123233995736766, t749 + t751, -t744);
-        let t759 = mul_add(0.00000000000000006123233995736766, t744, t749) + t751;
-        let t760 = mul_add(0.00000000000000006123233995736766, t756, t753) + t755;
-        let t761 = mul_add(p.a1_q2_origin_z, -t758, mul_add(s_a1_q2, -t754, c_a1_q2 * t752));
-        let t762 = mul_add(
+        let t626 = mul_add(-0.00000000000000006123233995736766, t398, t590) + t624;
+        let t627 = mul_add(p.a1_q4_origin_z, -t625, mul_add(s_a1_q4, -t621, c_a1_q4 * t619));
+        let t628 = mul_add(0.00000000000000006123233995736766, t620 + t622, t412)
+            + mul_add(p.a1_q4_origin_x, -t626, p.a1_q4_origin_z * t623);
+        let t629 = mul_add(p.a1_q4_origin_x, t625, t414 - t620 - t622);
+        let t630 = mul_add(s_a1_q3, -t625, c_a1_q3 * t623);
+        let t631 = s_a1_q2 * t630;
+        let t632 = mul_add(c_a1_q3, t625, s_a1_q3 * t623);
+        let t633 = c_a1_q2 * t632;
+        let t634 = mul_add(s_a1_q3, -t628, c_a1_q3 * t627);
+        let t635 = s_a1_q2 * t634;
+        let t636 = mul_add(p.a1_q3_origin_x, -t626, mul_add(c_a1_q3, t628, s_a1_q3 * t627));
+        let t637 = c_a1_q2 * t636;
+        let t638 = mul_add(p.a1_q3_origin_x, t632, t629);
+        let t639 = mul_add(s_a1_q2, -t632, c_a1_q2 * t630);
+        let t640 = mul_add(0.00000000000000006123233995736766, t631 + t633, -t626);
+        let t641 = mul_add(0.00000000000000006123233995736766, t626, t631) + t633;
+        let t642 = mul_add(0.00000000000000006123233995736766, t638, t635) + t637;
+        let t643 = mul_add(p.a1_q2_origin_z, -t640, mul_add(s_a1_q2, -t636, c_a1_q2 * t634));
+        let t644 = mul_add(
             p.a1_q2_origin_z,
-            t757,
-            mul_add(0.00000000000000006123233995736766, t753 + t755, -t756),
+            t639,
+            mul_add(0.00000000000000006123233995736766, t635 + t637, -t638),
         );
-        let t763 = mul_add(s_a1_q1, -t758, c_a1_q1 * t757);
-        let t764 = mul_add(c_a1_q1, t758, s_a1_q1 * t757);
-        let t765 = mul_add(s_a1_q1, -t762, c_a1_q1 * t761)
-            + mul_add(p.a1_mount_z, -t764, p.a1_mount_y * t759);
-        let t766 = mul_add(c_a1_q1, t762, s_a1_q1 * t761)
-            + mul_add(p.a1_mount_x, -t759, p.a1_mount_z * t763);
-        let t767 = t760 + mul_add(p.a1_mount_y, -t763, p.a1_mount_x * t764);
-        let t768 = mul_add(s_pitch, t759, c_pitch * t763);
-        let t769 = mul_add(s_pitch, -t763, c_pitch * t759);
-        let t770 = mul_add(s_roll, -t769, c_roll * t764);
-        let t771 = -t489;
-        let t772 = t499;
-        let t773 = mul_add(p.a2_mount_z, t771, t494);
-        let t774 = t487 + mul_add(p.a2_mount_y, -t771, t495);
-        let t775 = mul_add(t771, t15, c_roll * t488);
-        let t776 = -t466;
-        let t777 = 0.00000000000000006123233995736766 * (t463 - t464);
-        let t778 = mul_add(p.a2_q2_origin_z, -t777, t475);
-        let t779 = mul_add(p.a2_q2_origin_z, t776, t478);
-        let t780 = mul_add(s_a2_q1, -t777, c_a2_q1 * t776);
-        let t781 = mul_add(c_a2_q1, t777, s_a2_q1 * t776);
-        let t782 = mul_add(s_a2_q1, -t779, c_a2_q1 * t778)
-            + mul_add(p.a2_mount_z, -t781, p.a2_mount_y * t465);
-        let t783 = mul_add(c_a2_q1, t779, s_a2_q1 * t778)
-            + mul_add(p.a2_mount_x, -t465, p.a2_mount_z * t780);
-        let t784 = t479 + mul_add(p.a2_mount_y, -t780, p.a2_mount_x * t781);
-        let t785 = mul_add(s_pitch, t465, c_pitch * t780);
-        let t786 = mul_add(s_pitch, -t780, c_pitch * t465);
-        let t787 = mul_add(s_roll, -t786, c_roll * t781);
-        let t788 = -t433;
-        let t789 = s_a2_q2 * t788;
-        let t790 = t426 + t442;
-        let t791 = mul_add(s_a2_q2, -t431, c_a2_q2 * t788);
-        let t792 = 0.00000000000000006123233995736766 * (t789 + t432);
-        let t793 = t789 + t432;
-        let t794 = mul_add(0.00000000000000006123233995736766, t790, t439) + t441;
-        let t795 = mul_add(p.a2_q2_origin_z, -t792, mul_add(s_a2_q2, -t440, c_a2_q2 * t438));
-        let t796 = mul_add(
+        let t645 = mul_add(s_a1_q1, -t640, c_a1_q1 * t639);
+        let t646 = mul_add(c_a1_q1, t640, s_a1_q1 * t639);
+        let t647 = mul_add(s_a1_q1, -t644, c_a1_q1 * t643)
+            + mul_add(p.a1_mount_z, -t646, p.a1_mount_y * t641);
+        let t648 = mul_add(c_a1_q1, t644, s_a1_q1 * t643)
+            + mul_add(p.a1_mount_x, -t641, p.a1_mount_z * t645);
+        let t649 = t642 + mul_add(p.a1_mount_y, -t645, p.a1_mount_x * t646);
+        let t650 = mul_add(s_pitch, t641, c_pitch * t645);
+        let t651 = mul_add(s_pitch, -t645, c_pitch * t641);
+        let t652 = mul_add(s_roll, -t651, c_roll * t646);
+        let t653 = mul_add(0.00000000000000006123233995736766, t223, -t380);
+        let t654 = c_a1_q4 * t653;
+        let t655 = t390 + t223;
+        let t656 = mul_add(s_a1_q4, -t653, -c_a1_q4 * t224);
+        let t657 = s_a1_q4 * t224;
+        let t658 = mul_add(0.00000000000000006123233995736766, -(t657 - t654), t655);
+        let t659 = mul_add(0.00000000000000006123233995736766, t655, t657) - t654;
+        let t660 = mul_add(s_a1_q3, -t658, c_a1_q3 * t656);
+        let t661 = s_a1_q2 * t660;
+        let t662 = mul_add(c_a1_q3, t658, s_a1_q3 * t656);
+        let t663 = c_a1_q2 * t662;
+        let t664 = mul_add(s_a1_q2, -t662, c_a1_q2 * t660);
+        let t665 = mul_add(0.00000000000000006123233995736766, t661 + t663, -t659);
+        let t666 = mul_add(0.00000000000000006123233995736766, t659, t661) + t663;
+        let t667 = mul_add(s_a1_q1, -t665, c_a1_q1 * t664);
+        let t668 = mul_add(c_a1_q1, t665, s_a1_q1 * t664);
+        let t669 = -t369;
+        let t670 = t379;
+        let t671 = mul_add(p.a2_mount_z, t669, t374);
+        let t672 = t367 + mul_add(p.a2_mount_y, -t669, t375);
+        let t673 = mul_add(t669, t15, c_roll * t368);
+        let t674 = -t346;
+        let t675 = 0.00000000000000006123233995736766 * (t343 - t344);
+        let t676 = mul_add(p.a2_q2_origin_z, -t675, t355);
+        let t677 = mul_add(p.a2_q2_origin_z, t674, t358);
+        let t678 = mul_add(s_a2_q1, -t675, c_a2_q1 * t674);
+        let t679 = mul_add(c_a2_q1, t675, s_a2_q1 * t674);
+        let t680 = mul_add(s_a2_q1, -t677, c_a2_q1 * t676)
+            + mul_add(p.a2_mount_z, -t679, p.a2_mount_y * t345);
+        let t681 = mul_add(c_a2_q1, t677, s_a2_q1 * t676)
+            + mul_add(p.a2_mount_x, -t345, p.a2_mount_z * t678);
+        let t682 = t359 + mul_add(p.a2_mount_y, -t678, p.a2_mount_x * t679);
+        let t683 = mul_add(s_pitch, t345, c_pitch * t678);
+        let t684 = mul_add(s_pitch, -t678, c_pitch * t345);
+        let t685 = mul_add(s_roll, -t684, c_roll * t679);
+        let t686 = -t313;
+        let t687 = s_a2_q2 * t686;
+        let t688 = t306 + t322;
+        let t689 = mul_add(s_a2_q2, -t311, c_a2_q2 * t686);
+        let t690 = 0.00000000000000006123233995736766 * (t687 + t312);
+        let t691 = t687 + t312;
+        let t692 = mul_add(0.00000000000000006123233995736766, t688, t319) + t321;
+        let t693 = mul_add(p.a2_q2_origin_z, -t690, mul_add(s_a2_q2, -t320, c_a2_q2 * t318));
+        let t694 = mul_add(
             p.a2_q2_origin_z,
-            t791,
-            mul_add(0.00000000000000006123233995736766, t439 + t441, -t790),
+            t689,
+            mul_add(0.00000000000000006123233995736766, t319 + t321, -t688),
         );
-        let t797 = mul_add(s_a2_q1, -t792, c_a2_q1 * t791);
-        let t798 = mul_add(c_a2_q1, t792, s_a2_q1 * t791);
-        let t799 = mul_add(s_a2_q1, -t796, c_a2_q1 * t795)
-            + mul_add(p.a2_mount_z, -t798, p.a2_mount_y * t793);
-        let t800 = mul_add(c_a2_q1, t796, s_a2_q1 * t795)
-            + mul_add(p.a2_mount_x, -t793, p.a2_mount_z * t797);
-        let t801 = t794 + mul_add(p.a2_mount_y, -t797, p.a2_mount_x * t798);
-        let t802 = mul_add(s_pitch, t793, c_pitch * t797);
-        let t803 = mul_add(s_pitch, -t797, c_pitch * t793);
-        let t804 = mul_add(s_roll, -t803, c_roll * t798);
-        let t805 = t402;
-        let t806 = 0.00000000000000006123233995736766 * t398;
-        let t807 = mul_add(0.00000000000000006123233995736766, -t399, -t806);
-        let t808 = -t400;
-        let t809 = mul_add(p.a2_q4_origin_z, -t807, t412);
-        let t810 = t415 + mul_add(p.a2_q4_origin_x, -t808, p.a2_q4_origin_z * t805);
-        let t811 = mul_add(p.a2_q4_origin_x, t807, t416);
-        let t812 = mul_add(s_a2_q3, -t807, c_a2_q3 * t805);
-        let t813 = s_a2_q2 * t812;
-        let t814 = mul_add(c_a2_q3, t807, s_a2_q3 * t805);
-        let t815 = c_a2_q2 * t814;
-        let t816 = mul_add(s_a2_q3, -t810, c_a2_q3 * t809);
-        let t817 = s_a2_q2 * t816;
-        let t818 = mul_add(p.a2_q3_origin_x, -t808, mul_add(c_a2_q3, t810, s_a2_q3 * t809));
-        let t819 = c_a2_q2 * t818;
-        let t820 = mul_add(p.a2_q3_origin_x, t814, t811);
-        let t821 = mul_add(s_a2_q2, -t814, c_a2_q2 * t812);
-        let t822 = mul_add(0.00000000000000006123233995736766, t813 + t815, -t808);
-        let t823 = mul_add(0.00000000000000006123233995736766, t808, t813) + t815;
-        let t824 = mul_add(0.00000000000000006123233995736766, t820, t817) + t819;
-        let t825 = mul_add(p.a2_q2_origin_z, -t822, mul_add(s_a2_q2, -t818, c_a2_q2 * t816));
-        let t826 = mul_add(
+        let t695 = mul_add(s_a2_q1, -t690, c_a2_q1 * t689);
+        let t696 = mul_add(c_a2_q1, t690, s_a2_q1 * t689);
+        let t697 = mul_add(s_a2_q1, -t694, c_a2_q1 * t693)
+            + mul_add(p.a2_mount_z, -t696, p.a2_mount_y * t691);
+        let t698 = mul_add(c_a2_q1, t694, s_a2_q1 * t693)
+            + mul_add(p.a2_mount_x, -t691, p.a2_mount_z * t695);
+        let t699 = t692 + mul_add(p.a2_mount_y, -t695, p.a2_mount_x * t696);
+        let t700 = mul_add(s_pitch, t691, c_pitch * t695);
+        let t701 = mul_add(s_pitch, -t695, c_pitch * t691);
+        let t702 = mul_add(s_roll, -t701, c_roll * t696);
+        let t703 = t282;
+        let t704 = 0.00000000000000006123233995736766 * t278;
+        let t705 = mul_add(0.00000000000000006123233995736766, -t279, -t704);
+        let t706 = -t280;
+        let t707 = mul_add(p.a2_q4_origin_z, -t705, t292);
+        let t708 = t295 + mul_add(p.a2_q4_origin_x, -t706, p.a2_q4_origin_z * t703);
+        let t709 = mul_add(p.a2_q4_origin_x, t705, t296);
+        let t710 = mul_add(s_a2_q3, -t705, c_a2_q3 * t703);
+        let t711 = s_a2_q2 * t710;
+        let t712 = mul_add(c_a2_q3, t705, s_a2_q3 * t703);
+        let t713 = c_a2_q2 * t712;
+        let t714 = mul_add(s_a2_q3, -t708, c_a2_q3 * t707);
+        let t715 = s_a2_q2 * t714;
+        let t716 = mul_add(p.a2_q3_origin_x, -t706, mul_add(c_a2_q3, t708, s_a2_q3 * t707));
+        let t717 = c_a2_q2 * t716;
+        let t718 = mul_add(p.a2_q3_origin_x, t712, t709);
+        let t719 = mul_add(s_a2_q2, -t712, c_a2_q2 * t710);
+        let t720 = mul_add(0.00000000000000006123233995736766, t711 + t713, -t706);
+        let t721 = mul_add(0.00000000000000006123233995736766, t706, t711) + t713;
+        let t722 = mul_add(0.00000000000000006123233995736766, t718, t715) + t717;
+        let t723 = mul_add(p.a2_q2_origin_z, -t720, mul_add(s_a2_q2, -t716, c_a2_q2 * t714));
+        let t724 = mul_add(
             p.a2_q2_origin_z,
-            t821,
-            mul_add(0.00000000000000006123233995736766, t817 + t819, -t820),
+            t719,
+            mul_add(0.00000000000000006123233995736766, t715 + t717, -t718),
         );
-        let t827 = mul_add(s_a2_q1, -t822, c_a2_q1 * t821);
-        let t828 = mul_add(c_a2_q1, t822, s_a2_q1 * t821);
-        let t829 = mul_add(s_a2_q1, -t826, c_a2_q1 * t825)
-            + mul_add(p.a2_mount_z, -t828, p.a2_mount_y * t823);
-        let t830 = mul_add(c_a2_q1, t826, s_a2_q1 * t825)
-            + mul_add(p.a2_mount_x, -t823, p.a2_mount_z * t827);
-        let t831 = t824 + mul_add(p.a2_mount_y, -t827, p.a2_mount_x * t828);
-        let t832 = mul_add(s_pitch, t823, c_pitch * t827);
-        let t833 = mul_add(s_pitch, -t827, c_pitch * t823);
-        let t834 = mul_add(s_roll, -t833, c_roll * t828);
-        let t835 = mul_add(0.00000000000000006123233995736766, t385, t377);
-        let t836 = s_a2_q4 * t835;
-        let t837 = mul_add(p.a2_q5_origin_z, -t367, t380);
-        let t838 = c_a2_q4 * t837;
-        let t839 = mul_add(c_a2_q4, -t367, t403);
-        let t840 = s_a2_q4 * t367;
-        let t841 = mul_add(
+        let t725 = mul_add(s_a2_q1, -t720, c_a2_q1 * t719);
+        let t726 = mul_add(c_a2_q1, t720, s_a2_q1 * t719);
+        let t727 = mul_add(s_a2_q1, -t724, c_a2_q1 * t723)
+            + mul_add(p.a2_mount_z, -t726, p.a2_mount_y * t721);
+        let t728 = mul_add(c_a2_q1, t724, s_a2_q1 * t723)
+            + mul_add(p.a2_mount_x, -t721, p.a2_mount_z * t725);
+        let t729 = t722 + mul_add(p.a2_mount_y, -t725, p.a2_mount_x * t726);
+        let t730 = mul_add(s_pitch, t721, c_pitch * t725);
+        let t731 = mul_add(s_pitch, -t725, c_pitch * t721);
+        let t732 = mul_add(s_roll, -t731, c_roll * t726);
+        let t733 = mul_add(0.00000000000000006123233995736766, t265, t257);
+        let t734 = s_a2_q4 * t733;
+        let t735 = mul_add(p.a2_q5_origin_z, -t247, t260);
+        let t736 = c_a2_q4 * t735;
+        let t737 = mul_add(c_a2_q4, -t247, t283);
+        let t738 = s_a2_q4 * t247;
+        let t739 = mul_add(
             0.00000000000000006123233995736766,
-            -t840,
-            mul_add(0.000000000000000000000000000000003749399456654644, -t398, -t366),
+            -t738,
+            mul_add(0.000000000000000000000000000000003749399456654644, -t278, -t246),
         );
-        let t842 = mul_add(-0.00000000000000006123233995736766, t366, t806) + t840;
-        let t843 = mul_add(p.a2_q4_origin_z, -t841, mul_add(s_a2_q4, -t837, c_a2_q4 * t835));
-        let t844 = mul_add(0.00000000000000006123233995736766, t836 + t838, t381)
-            + mul_add(p.a2_q4_origin_x, -t842, p.a2_q4_origin_z * t839);
-        let t845 = mul_add(p.a2_q4_origin_x, t841, t383 - t836 - t838);
-        let t846 = mul_add(s_a2_q3, -t841, c_a2_q3 * t839);
-        let t847 = s_a2_q2 * t846;
-        let t848 = mul_add(c_a2_q3, t841, s_a2_q3 * t839);
-        let t849 = c_a2_q2 * t848;
-        let t850 = mul_add(s_a2_q3, -t844, c_a2_q3 * t843);
-        let t851 = s_a2_q2 * t850;
-        let t852 = mul_add(p.a2_q3_origin_x, -t842, mul_add(c_a2_q3, t844, s_a2_q3 * t843));
-        let t853 = c_a2_q2 * t852;
-        let t854 = mul_add(p.a2_q3_origin_x, t848, t845);
-        let t855 = mul_add(s_a2_q2, -t848, c_a2_q2 * t846);
-        let t856 = mul_add(0.00000000000000006123233995736766, t847 + t849, -t842);
-        let t857 = mul_add(0.00000000000000006123233995736766, t842, t847) + t849;
-        let t858 = mul_add(0.00000000000000006123233995736766, t854, t851) + t853;
-        let t859 = mul_add(p.a2_q2_origin_z, -t856, mul_add(s_a2_q2, -t852, c_a2_q2 * t850));
-        let t860 = mul_add(
+        let t740 = mul_add(-0.00000000000000006123233995736766, t246, t704) + t738;
+        let t741 = mul_add(p.a2_q4_origin_z, -t739, mul_add(s_a2_q4, -t735, c_a2_q4 * t733));
+        let t742 = mul_add(0.00000000000000006123233995736766, t734 + t736, t261)
+            + mul_add(p.a2_q4_origin_x, -t740, p.a2_q4_origin_z * t737);
+        let t743 = mul_add(p.a2_q4_origin_x, t739, t263 - t734 - t736);
+        let t744 = mul_add(s_a2_q3, -t739, c_a2_q3 * t737);
+        let t745 = s_a2_q2 * t744;
+        let t746 = mul_add(c_a2_q3, t739, s_a2_q3 * t737);
+        let t747 = c_a2_q2 * t746;
+        let t748 = mul_add(s_a2_q3, -t742, c_a2_q3 * t741);
+        let t749 = s_a2_q2 * t748;
+        let t750 = mul_add(p.a2_q3_origin_x, -t740, mul_add(c_a2_q3, t742, s_a2_q3 * t741));
+        let t751 = c_a2_q2 * t750;
+        let t752 = mul_add(p.a2_q3_origin_x, t746, t743);
+        let t753 = mul_add(s_a2_q2, -t746, c_a2_q2 * t744);
+        let t754 = mul_add(0.00000000000000006123233995736766, t745 + t747, -t740);
+        let t755 = mul_add(0.00000000000000006123233995736766, t740, t745) + t747;
+        let t756 = mul_add(0.00000000000000006123233995736766, t752, t749) + t751;
+        let t757 = mul_add(p.a2_q2_origin_z, -t754, mul_add(s_a2_q2, -t750, c_a2_q2 * t748));
+        let t758 = mul_add(
             p.a2_q2_origin_z,
-            t855,
-            mul_add(0.00000000000000006123233995736766, t851 + t853, -t854),
+            t753,
+            mul_add(0.00000000000000006123233995736766, t749 + t751, -t752),
         );
-        let t861 = mul_add(s_a2_q1, -t856, c_a2_q1 * t855);
-        let t862 = mul_add(c_a2_q1, t856, s_a2_q1 * t855);
-        let t863 = mul_add(s_a2_q1, -t860, c_a2_q1 * t859)
-            + mul_add(p.a2_mount_z, -t862, p.a2_mount_y * t857);
-        let t864 = mul_add(c_a2_q1, t860, s_a2_q1 * t859)
-            + mul_add(p.a2_mount_x, -t857, p.a2_mount_z * t861);
-        let t865 = t858 + mul_add(p.a2_mount_y, -t861, p.a2_mount_x * t862);
-        let t866 = mul_add(s_pitch, t857, c_pitch * t861);
-        let t867 = mul_add(s_pitch, -t861, c_pitch * t857);
-        let t868 = mul_add(s_roll, -t867, c_roll * t862);
-        let t869 = yaw_dot * t4;
-        let t870 = roll_dot * t6;
-        let t871 = mul_add(pitch_dot, -w_platform_z, s_pitch * t870);
-        let t872 = mul_add(pitch_dot, w_platform_x, -c_pitch * t870);
-        let t873 = mul_add(p.a1_mount_y, -t872, p.a1_mount_z * t869)
+        let t759 = mul_add(s_a2_q1, -t754, c_a2_q1 * t753);
+        let t760 = mul_add(c_a2_q1, t754, s_a2_q1 * t753);
+        let t761 = mul_add(s_a2_q1, -t758, c_a2_q1 * t757)
+            + mul_add(p.a2_mount_z, -t760, p.a2_mount_y * t755);
+        let t762 = mul_add(c_a2_q1, t758, s_a2_q1 * t757)
+            + mul_add(p.a2_mount_x, -t755, p.a2_mount_z * t759);
+        let t763 = t756 + mul_add(p.a2_mount_y, -t759, p.a2_mount_x * t760);
+        let t764 = mul_add(s_pitch, t755, c_pitch * t759);
+        let t765 = mul_add(s_pitch, -t759, c_pitch * t755);
+        let t766 = mul_add(s_roll, -t765, c_roll * t760);
+        let t767 = mul_add(0.00000000000000006123233995736766, t190, -t228);
+        let t768 = c_a2_q4 * t767;
+        let t769 = t238 + t190;
+        let t770 = mul_add(s_a2_q4, -t767, -c_a2_q4 * t191);
+        let t771 = s_a2_q4 * t191;
+        let t772 = mul_add(0.00000000000000006123233995736766, -(t771 - t768), t769);
+        let t773 = mul_add(0.00000000000000006123233995736766, t769, t771) - t768;
+        let t774 = mul_add(s_a2_q3, -t772, c_a2_q3 * t770);
+        let t775 = s_a2_q2 * t774;
+        let t776 = mul_add(c_a2_q3, t772, s_a2_q3 * t770);
+        let t777 = c_a2_q2 * t776;
+        let t778 = mul_add(s_a2_q2, -t776, c_a2_q2 * t774);
+        let t779 = mul_add(0.00000000000000006123233995736766, t775 + t777, -t773);
+        let t780 = mul_add(0.00000000000000006123233995736766, t773, t775) + t777;
+        let t781 = mul_add(s_a2_q1, -t779, c_a2_q1 * t778);
+        let t782 = mul_add(c_a2_q1, t779, s_a2_q1 * t778);
+        let t783 = yaw_dot * t4;
+        let t784 = roll_dot * t6;
+        let t785 = mul_add(pitch_dot, -w_platform_z, s_pitch * t784);
+        let t786 = mul_add(pitch_dot, w_platform_x, -c_pitch * t784);
+        let t787 = mul_add(p.a1_mount_y, -t786, p.a1_mount_z * t783)
             + mul_add(w_platform_z, -t28, w_platform_y * t29);
-        let t874 = mul_add(p.a1_mount_z, -t871, p.a1_mount_x * t872)
+        let t788 = mul_add(p.a1_mount_z, -t785, p.a1_mount_x * t786)
             + mul_add(w_platform_x, -t29, w_platform_z * t27);
-        let t875 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t871, s_a1_q1 * t869));
-        let t876 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t871, c_a1_q1 * t869));
-        let t877 = mul_add(
+        let t789 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t783, c_a1_q1 * t785));
+        let t790 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t785, c_a1_q1 * t783));
+        let t791 = mul_add(
             p.a1_q2_origin_z,
             t34,
-            mul_add(p.a1_q2_origin_z, t876, mul_add(s_a1_q1, t874, c_a1_q1 * t873)),
+            mul_add(p.a1_q2_origin_z, t790, mul_add(s_a1_q1, t788, c_a1_q1 * t787)),
         );
-        let t878 = mul_add(
+        let t792 = mul_add(
             p.a1_q2_origin_z,
             t35,
-            mul_add(p.a1_q2_origin_z, -t875, mul_add(s_a1_q1, -t873, c_a1_q1 * t874)),
+            mul_add(p.a1_q2_origin_z, -t789, mul_add(s_a1_q1, -t787, c_a1_q1 * t788)),
         );
-        let t879 = (mul_add(p.a1_mount_y, t871, -p.a1_mount_x * t869)
+        let t793 = (mul_add(p.a1_mount_x, -t783, p.a1_mount_y * t785)
                 + mul_add(w_platform_y, -t27, w_platform_x * t28))
             + mul_add(
                 w_a1_q1_x * w_a1_q1_x,
                 -p.a1_q2_origin_z,
                 -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z,
             );
-        let t880 = 0.00000000000000006123233995736766 * t872;
-        let t881 = t880 - t876;
-        let t882 = mul_add(
+        let t794 = 0.00000000000000006123233995736766 * t786;
+        let t795 = t794 - t790;
+        let t796 = mul_add(
             a1_q2_dot,
             w_a1_q2_y,
             mul_add(
                 0.00000000000000006123233995736766 * s_a1_q2,
-                t876,
-                mul_add(s_a1_q2, t872, c_a1_q2 * t875),
+                t790,
+                mul_add(s_a1_q2, t786, c_a1_q2 * t789),
             ),
         );
-        let t883 = mul_add(
+        let t797 = mul_add(
             a1_q2_dot,
             -w_a1_q2_x,
             mul_add(
                 0.00000000000000006123233995736766 * c_a1_q2,
-                t876,
-                mul_add(s_a1_q2, -t875, c_a1_q2 * t872),
+                t790,
+                mul_add(s_a1_q2, -t789, c_a1_q2 * t786),
             ),
         );
-        let t884 = mul_add(
+        let t798 = mul_add(
             0.00000000000000006123233995736766 * s_a1_q2,
-            t878,
-            mul_add(s_a1_q2, t879, c_a1_q2 * t877),
+            t792,
+            mul_add(s_a1_q2, t793, c_a1_q2 * t791),
         );
-        let t885 = mul_add(
+        let t799 = mul_add(
             0.00000000000000006123233995736766 * c_a1_q2,
-            t878,
-            mul_add(s_a1_q2, -t877, c_a1_q2 * t879),
+            t792,
+            mul_add(s_a1_q2, -t791, c_a1_q2 * t793),
         );
+        let t800 = mul_add(0.00000000000000006123233995736766, t793, -t792);
+        let t801 = t798
+            + mul_add(
+                w_a1_q2_y * w_a1_q2_y,
+                -p.a1_q3_origin_x,
+                -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
+            );
+        let t802 = mul_add(p.a1_q3_origin_x, t42, mul_add(p.a1_q3_origin_x, t795, t799));
+        let t803 = mul_add(p.a1_q3_origin_x, t43, mul_add(p.a1_q3_origin_x, -t797, t800));
+        let t804 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t797, c_a1_q3 * t796));
+        let t805 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t796, c_a1_q3 * t797));
+        let t806 = mul_add(s_a1_q3, t802, c_a1_q3 * t801);
+        let t807 = mul_add(s_a1_q3, -t801, c_a1_q3 * t802);
+        let t808 = mul_add(p.a1_q4_origin_x, -t63, -w_a1_q3_z * t79)
+            + mul_add(p.a1_q4_origin_z, t805, t806);
+        let t809 = mul_add(p.a1_q4_origin_x, t62, p.a1_q4_origin_z * t65)
+            + (t807 + mul_add(p.a1_q4_origin_z, -t804, p.a1_q4_origin_x * t795));
+        let t810 = mul_add(p.a1_q4_origin_z, -t63, w_a1_q3_x * t79)
+            + mul_add(p.a1_q4_origin_x, -t805, t803);
+        let t811 = mul_add(0.00000000000000006123233995736766, t795, t805);
+        let t812 = mul_add(
+            a1_q4_dot,
+            w_a1_q4_y,
+            mul_add(
+                s_a1_q4,
+                -t795,
+                mul_add(0.00000000000000006123233995736766 * s_a1_q4, t805, c_a1_q4 * t804),
+            ),
+        );
+        let t813 = mul_add(
+            a1_q4_dot,
+            -w_a1_q4_x,
+            mul_add(
+                c_a1_q4,
+                -t795,
+                mul_add(0.00000000000000006123233995736766 * c_a1_q4, t805, -s_a1_q4 * t804),
+            ),
+        );
+        let t814 = mul_add(
+            s_a1_q4,
+            -t810,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t809, c_a1_q4 * t808),
+        );
+        let t815 = mul_add(
+            c_a1_q4,
+            -t810,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t809, -s_a1_q4 * t808),
+        );
+        let t816 = mul_add(0.00000000000000006123233995736766, t810, t809);
+        let t817 = mul_add(p.a1_q5_origin_z, t77, mul_add(p.a1_q5_origin_z, t813, t814));
+        let t818 = mul_add(p.a1_q5_origin_z, t78, mul_add(p.a1_q5_origin_z, -t812, t815));
+        let t819 = t816 + mul_add(p.a1_q5_origin_z, -t74, -p.a1_q5_origin_z * t76);
+        let t820 = mul_add(0.00000000000000006123233995736766, t811, -t813);
+        let t821 = mul_add(
+            a1_q5_dot,
+            w_a1_q5_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a1_q5,
+                t813,
+                mul_add(s_a1_q5, t811, c_a1_q5 * t812),
+            ),
+        );
+        let t822 = mul_add(
+            a1_q5_dot,
+            -w_a1_q5_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a1_q5,
+                t813,
+                mul_add(s_a1_q5, -t812, c_a1_q5 * t811),
+            ),
+        );
+        let t823 = mul_add(
+            0.00000000000000006123233995736766 * s_a1_q5,
+            t818,
+            mul_add(s_a1_q5, t819, c_a1_q5 * t817),
+        );
+        let t824 = mul_add(
+            0.00000000000000006123233995736766 * c_a1_q5,
+            t818,
+            mul_add(s_a1_q5, -t817, c_a1_q5 * t819),
+        );
+        let t825 = mul_add(0.00000000000000006123233995736766, t819, -t818);
+        let t826 = mul_add(0.00000000000000006123233995736766, t820, t822);
+        let t827 = mul_add(
+            a1_q6_dot,
+            w_a1_q6_y,
+            mul_add(
+                s_a1_q6,
+                -t820,
+                mul_add(0.00000000000000006123233995736766 * s_a1_q6, t822, c_a1_q6 * t821),
+            ),
+        );
+        let t828 = mul_add(
+            a1_q6_dot,
+            -w_a1_q6_x,
+            mul_add(
+                c_a1_q6,
+                -t820,
+                mul_add(0.00000000000000006123233995736766 * c_a1_q6, t822, -s_a1_q6 * t821),
+            ),
+        );
+        let t829 = mul_add(
+            s_a1_q6,
+            -t825,
+            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t824, c_a1_q6 * t823),
+        );
+        let t830 = mul_add(
+            c_a1_q6,
+            -t825,
+            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t824, -s_a1_q6 * t823),
+        );
+        let t831 = mul_add(0.00000000000000006123233995736766, t825, t824);
+        let t832 = mul_add(p.a2_mount_y, -t786, p.a2_mount_z * t783)
+            + mul_add(w_platform_z, -t111, w_platform_y * t112);
+        let t833 = mul_add(p.a2_mount_z, -t785, p.a2_mount_x * t786)
+            + mul_add(w_platform_x, -t112, w_platform_z * t110);
+        let t834 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t783, c_a2_q1 * t785));
+        let t835 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t785, c_a2_q1 * t783));
+        let t836 = mul_add(
+            p.a2_q2_origin_z,
+            t117,
+            mul_add(p.a2_q2_origin_z, t835, mul_add(s_a2_q1, t833, c_a2_q1 * t832)),
+        );
+        let t837 = mul_add(
+            p.a2_q2_origin_z,
+            t118,
+            mul_add(p.a2_q2_origin_z, -t834, mul_add(s_a2_q1, -t832, c_a2_q1 * t833)),
+        );
+        let t838 = (mul_add(p.a2_mount_x, -t783, p.a2_mount_y * t785)
+                + mul_add(w_platform_y, -t110, w_platform_x * t111))
+            + mul_add(
+                w_a2_q1_x * w_a2_q1_x,
+                -p.a2_q2_origin_z,
+                -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
+            );
+        let t839 = t794 - t835;
+        let t840 = mul_add(
+            a2_q2_dot,
+            w_a2_q2_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a2_q2,
+                t835,
+                mul_add(s_a2_q2, t786, c_a2_q2 * t834),
+            ),
+        );
+        let t841 = mul_add(
+            a2_q2_dot,
+            -w_a2_q2_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a2_q2,
+                t835,
+                mul_add(s_a2_q2, -t834, c_a2_q2 * t786),
+            ),
+        );
+        let t842 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q2,
+            t837,
+            mul_add(s_a2_q2, t838, c_a2_q2 * t836),
+        );
+        let t843 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q2,
+            t837,
+            mul_add(s_a2_q2, -t836, c_a2_q2 * t838),
+        );
+        let t844 = mul_add(0.00000000000000006123233995736766, t838, -t837);
+        let t845 = t842
+            + mul_add(
+                w_a2_q2_y * w_a2_q2_y,
+                -p.a2_q3_origin_x,
+                -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
+            );
+        let t846 = mul_add(p.a2_q3_origin_x, t125, mul_add(p.a2_q3_origin_x, t839, t843));
+        let t847 = mul_add(p.a2_q3_origin_x, t126, mul_add(p.a2_q3_origin_x, -t841, t844));
+        let t848 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t841, c_a2_q3 * t840));
+        let t849 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t840, c_a2_q3 * t841));
+        let t850 = mul_add(s_a2_q3, t846, c_a2_q3 * t845);
+        let t851 = mul_add(s_a2_q3, -t845, c_a2_q3 * t846);
+        let t852 = mul_add(p.a2_q4_origin_x, -t144, -w_a2_q3_z * t160)
+            + mul_add(p.a2_q4_origin_z, t849, t850);
+        let t853 = mul_add(p.a2_q4_origin_x, t143, p.a2_q4_origin_z * t146)
+            + (t851 + mul_add(p.a2_q4_origin_z, -t848, p.a2_q4_origin_x * t839));
+        let t854 = mul_add(p.a2_q4_origin_z, -t144, w_a2_q3_x * t160)
+            + mul_add(p.a2_q4_origin_x, -t849, t847);
+        let t855 = mul_add(0.00000000000000006123233995736766, t839, t849);
+        let t856 = mul_add(
+            a2_q4_dot,
+            w_a2_q4_y,
+            mul_add(
+                s_a2_q4,
+                -t839,
+                mul_add(0.00000000000000006123233995736766 * s_a2_q4, t849, c_a2_q4 * t848),
+            ),
+        );
+        let t857 = mul_add(
+            a2_q4_dot,
+            -w_a2_q4_x,
+            mul_add(
+                c_a2_q4,
+                -t839,
+                mul_add(0.00000000000000006123233995736766 * c_a2_q4, t849, -s_a2_q4 * t848),
+            ),
+        );
+        let t858 = mul_add(
+            s_a2_q4,
+            -t854,
+            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t853, c_a2_q4 * t852),
+        );
+        let t859 = mul_add(
+            c_a2_q4,
+            -t854,
+            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t853, -s_a2_q4 * t852),
+        );
+        let t860 = mul_add(0.00000000000000006123233995736766, t854, t853);
+        let t861 = mul_add(p.a2_q5_origin_z, t158, mul_add(p.a2_q5_origin_z, t857, t858));
+        let t862 = mul_add(p.a2_q5_origin_z, t159, mul_add(p.a2_q5_origin_z, -t856, t859));
+        let t863 = t860 + mul_add(p.a2_q5_origin_z, -t155, -p.a2_q5_origin_z * t157);
+        let t864 = mul_add(0.00000000000000006123233995736766, t855, -t857);
+        let t865 = mul_add(
+            a2_q5_dot,
+            w_a2_q5_y,
+            mul_add(
+                0.00000000000000006123233995736766 * s_a2_q5,
+                t857,
+                mul_add(s_a2_q5, t855, c_a2_q5 * t856),
+            ),
+        );
+        let t866 = mul_add(
+            a2_q5_dot,
+            -w_a2_q5_x,
+            mul_add(
+                0.00000000000000006123233995736766 * c_a2_q5,
+                t857,
+                mul_add(s_a2_q5, -t856, c_a2_q5 * t855),
+            ),
+        );
+        let t867 = mul_add(
+            0.00000000000000006123233995736766 * s_a2_q5,
+            t862,
+            mul_add(s_a2_q5, t863, c_a2_q5 * t861),
+        );
+        let t868 = mul_add(
+            0.00000000000000006123233995736766 * c_a2_q5,
+            t862,
+            mul_add(s_a2_q5, -t861, c_a2_q5 * t863),
+        );
+        let t869 = mul_add(0.00000000000000006123233995736766, t863, -t862);
+        let t870 = mul_add(
+            a2_q6_dot,
+            w_a2_q6_y,
+            mul_add(
+                s_a2_q6,
+                -t864,
+                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t866, c_a2_q6 * t865),
+            ),
+        );
+        let t871 = mul_add(
+            a2_q6_dot,
+            -w_a2_q6_x,
+            mul_add(
+                c_a2_q6,
+                -t864,
+                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t866, -s_a2_q6 * t865),
+            ),
+        );
+        let t872 = mul_add(w_a1_q2_z, -t194, w_a1_q2_y * t195)
+            + (t798 + mul_add(p.a1_q2_com_y, -t795, p.a1_q2_com_z * t797));
+        let t873 = mul_add(w_a1_q2_x, -t195, w_a1_q2_z * t193)
+            + (t799 + mul_add(p.a1_q2_com_z, -t796, p.a1_q2_com_x * t795));
+        let t874 = mul_add(w_a1_q2_y, -t193, w_a1_q2_x * t194)
+            + (t800 + mul_add(p.a1_q2_com_x, -t797, p.a1_q2_com_y * t796));
+        let t875 = mul_add(p.a1_q3_com_z, t64, p.a1_q3_com_y * t62)
+            + (t806 + mul_add(p.a1_q3_com_y, -t795, p.a1_q3_com_z * t805));
+        let t876 = mul_add(p.a1_q3_com_y, -t61, w_a1_q3_z * t196)
+            + mul_add(p.a1_q3_com_z, -t804, t807);
+        let t877 = mul_add(p.a1_q3_com_z, -t61, -w_a1_q3_y * t196)
+            + mul_add(p.a1_q3_com_y, t804, t803);
+        let t878 = mul_add(p.a1_q4_com_z, t77, mul_add(p.a1_q4_com_z, t813, t814));
+        let t879 = mul_add(p.a1_q4_com_z, t78, mul_add(p.a1_q4_com_z, -t812, t815));
+        let t880 = mul_add(p.a1_q6_com_z, t104, mul_add(p.a1_q6_com_z, t828, t829));
+        let t881 = mul_add(p.a1_q6_com_z, t105, mul_add(p.a1_q6_com_z, -t827, t830));
+        let t882 = mul_add(w_a2_q2_z, -t198, w_a2_q2_y * t199)
+            + (t842 + mul_add(p.a2_q2_com_y, -t839, p.a2_q2_com_z * t841));
+        let t883 = mul_add(w_a2_q2_x, -t199, w_a2_q2_z * t197)
+            + (t843 + mul_add(p.a2_q2_com_z, -t840, p.a2_q2_com_x * t839));
+        let t884 = mul_add(w_a2_q2_y, -t197, w_a2_q2_x * t198)
+            + (t844 + mul_add(p.a2_q2_com_x, -t841, p.a2_q2_com_y * t840));
+        let t885 = mul_add(p.a2_q3_com_z, t145, p.a2_q3_com_y * t143)
+            + (t850 + mul_add(p.a2_q3_com_y, -t839, p.a2_q3_com_z * t849));
         (
-            x, y, z, yaw_dot, pitch_dot, a1_q1_dot, a1_q3_dot, a1_q4_dot, a1_q5_dot, a1_q6_dot,
-            a2_q1_dot, a2_q2_dot, a2_q3_dot, a2_q4_dot, a2_q5_dot, a2_q6_dot, tau_x, tau_y, tau_z,
-            tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3, tau_a1_q4, tau_a1_q5,
-            tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4, tau_a2_q5, tau_a2_q6, s_yaw,
-            c_yaw, t0, t1, s_roll, c_roll, t2, t3, t5, t7, t8, t9, s_pitch, c_pitch, t10, t11, t12,
-            t13, t14, t15, t16, t17, t18, t19, t20, w_platform_x, w_platform_z, t21, w_platform_y,
-            t22, t23, t24, t25, t30, t31, t32, t33, s_a1_q1, c_a1_q1, t34, t35, t36, t37, t40, t41,
-            s_a1_q2, c_a1_q2, w_a1_q2_x, w_a1_q2_y, t42, w_a1_q2_z, t43, t44, t45, t46, t48, t52,
-            t53, t54, t55, t56, t57, t58, t59, t60, s_a1_q3, c_a1_q3, w_a1_q3_x, t61, w_a1_q3_y,
-            t62, t63, w_a1_q3_z, t64, t65, t66, t67, t70, t71, t72, s_a1_q4, c_a1_q4, w_a1_q4_x,
-            t74, w_a1_q4_y, t75, t76, t77, t78, t79, t80, t81, t84, t85, t86, t87, t88, t89,
-            s_a1_q5, c_a1_q5, w_a1_q5_x, w_a1_q5_y, t90, t91, t92, t93, t94, t95, t96, t97, s_a1_q6,
-            c_a1_q6, w_a1_q6_x, t101, w_a1_q6_y, t102, t103, t104, t105, t106, t107, t108, t110,
-            t111, t112, t113, t114, t115, t116, s_a2_q1, c_a2_q1, w_a2_q1_x, w_a2_q1_y, t117, t118,
-            t119, t120, t123, t124, s_a2_q2, c_a2_q2, w_a2_q2_x, w_a2_q2_y, t125, w_a2_q2_z, t126,
-            t127, t128, t129, t130, t133, t134, t135, t136, t137, t138, t139, t140, t141, s_a2_q3,
-            c_a2_q3, w_a2_q3_x, t142, w_a2_q3_y, t143, t144, w_a2_q3_z, t145, t146, t147, t148,
-            t151, t152, t153, s_a2_q4, c_a2_q4, w_a2_q4_x, t155, w_a2_q4_y, t156, t157, t158, t159,
-            t160, t161, t162, t165, t166, t167, t168, t169, t170, s_a2_q5, c_a2_q5, w_a2_q5_x,
-            w_a2_q5_y, t171, t172, t173, t174, t175, t176, t177, t178, s_a2_q6, c_a2_q6, w_a2_q6_x,
-            w_a2_q6_y, t182, t183, t184, t185, t186, t187, t188, t189, t191, t192, t193, t194, t195,
-            t196, t197, t198, t199, t200, t201, t202, t203, t204, t205, t206, t207, t210, t211,
-            t212, t216, t218, t219, t220, t221, t224, t225, t226, t227, t228, t229, t231, t232,
-            t233, t237, t239, t240, t241, t242, t244, t245, t247, t248, t249, t250, t253, t254,
-            t255, t259, t261, t262, t263, t264, t267, t268, t269, t270, t271, t272, t274, t275,
-            t276, t280, t282, t283, t284, t285, t287, t288, t290, t291, t292, t293, t294, t295,
-            t297, t300, t304, t311, t314, t315, t318, t322, t329, t332, t333, t347, t349, t363,
-            t366, t368, t381, t394, t422, t426, t429, t453, t458, t460, t465, t467, t479, t487,
-            t488, t513, t517, t530, t543, t571, t575, t578, t602, t607, t609, t614, t616, t628,
-            t636, t637, t649, t652, t654, t655, t656, t658, t659, t660, t661, t662, t663, t664,
-            t665, t666, t667, t668, t669, t670, t671, t672, t673, t674, t675, t676, t677, t683,
-            t684, t685, t686, t687, t688, t689, t692, t696, t700, t701, t702, t703, t704, t705,
-            t706, t713, t722, t726, t730, t731, t732, t733, t734, t735, t736, t747, t756, t760,
-            t764, t765, t766, t767, t768, t769, t770, t771, t772, t773, t774, t775, t781, t782,
-            t783, t784, t785, t786, t787, t790, t794, t798, t799, t800, t801, t802, t803, t804,
-            t811, t820, t824, t828, t829, t830, t831, t832, t833, t834, t845, t854, t858, t862,
-            t863, t864, t865, t866, t867, t868, t869, t871, t872, t878, t879, t880, t881, t882,
-            t883, t884, t885,
+            x, y, z, yaw_dot, pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a1_q4_dot, a1_q5_dot,
+            a1_q6_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, a2_q4_dot, a2_q5_dot, a2_q6_dot, tau_x,
+            tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3, tau_a1_q4,
+            tau_a1_q5, tau_a1_q6, tau_a2_q1, tau_a2_q2, tau_a2_q3, tau_a2_q4, tau_a2_q5, tau_a2_q6,
+            s_yaw, c_yaw, t0, t1, s_roll, c_roll, t2, t3, t5, t7, t8, t9, s_pitch, c_pitch, t10,
+            t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t21, t22, t23, t24, t25, t30, t31,
+            t32, t33, s_a1_q1, c_a1_q1, t34, t35, t36, t37, t40, t41, s_a1_q2, c_a1_q2, t42, t43,
+            t44, t45, t46, t48, t52, t53, t54, t55, t56, t57, t58, t59, t60, s_a1_q3, c_a1_q3, t62,
+            t64, t65, t66, t67, t70, t71, t72, s_a1_q4, c_a1_q4, t74, t75, t76, t77, t78, t80, t81,
+            t84, t85, t86, t87, t88, t89, s_a1_q5, c_a1_q5, t90, t91, t92, t93, t94, t95, t96, t97,
+            s_a1_q6, c_a1_q6, t101, t102, t103, t104, t105, t106, t107, t108, t113, t114, t115,
+            t116, s_a2_q1, c_a2_q1, t117, t118, t119, t120, t123, t124, s_a2_q2, c_a2_q2, t125,
+            t126, t127, t128, t129, t130, t133, t134, t135, t136, t137, t138, t139, t140, t141,
+            s_a2_q3, c_a2_q3, t142, w_a2_q3_y, t143, w_a2_q3_z, t145, t146, t147, t148, t151, t152,
+            t153, s_a2_q4, c_a2_q4, t155, t156, t157, t158, t159, t161, t162, t165, t166, t167,
+            t168, t169, t170, s_a2_q5, c_a2_q5, t171, t172, t173, t174, t175, t176, t177, t178,
+            s_a2_q6, c_a2_q6, w_a2_q6_x, w_a2_q6_y, t182, t183, t184, t185, t186, t187, t188, t189,
+            t192, t200, t201, t202, t203, t204, t205, t206, t207, t208, t222, t225, t227, t228,
+            t243, t246, t248, t261, t274, t302, t306, t309, t333, t338, t340, t345, t347, t359,
+            t367, t368, t380, t395, t399, t412, t425, t453, t457, t460, t484, t489, t491, t496,
+            t498, t510, t518, t519, t531, t534, t536, t537, t538, t540, t541, t542, t543, t544,
+            t545, t546, t547, t548, t549, t550, t551, t552, t553, t554, t555, t556, t557, t558,
+            t559, t565, t566, t567, t568, t569, t570, t571, t574, t578, t582, t583, t584, t585,
+            t586, t587, t588, t595, t604, t608, t612, t613, t614, t615, t616, t617, t618, t629,
+            t638, t642, t646, t647, t648, t649, t650, t651, t652, t655, t659, t666, t667, t668,
+            t669, t670, t671, t672, t673, t679, t680, t681, t682, t683, t684, t685, t688, t692,
+            t696, t697, t698, t699, t700, t701, t702, t709, t718, t722, t726, t727, t728, t729,
+            t730, t731, t732, t743, t752, t756, t760, t761, t762, t763, t764, t765, t766, t769,
+            t773, t780, t781, t782, t783, t785, t786, t795, t796, t797, t804, t805, t811, t812,
+            t813, t816, t820, t821, t822, t823, t824, t825, t826, t827, t828, t829, t830, t831,
+            t839, t840, t841, t847, t848, t849, t851, t855, t856, t857, t858, t859, t860, t864,
+            t865, t866, t867, t868, t869, t870, t871, t872, t873, t874, t875, t876, t877, t878,
+            t879, t880, t881, t882, t883, t884, t885,
         )
     };
-    let t886 = mul_add(0.00000000000000006123233995736766, t879, -t878);
-    let t887 = t884
-        + mul_add(
-            w_a1_q2_y * w_a1_q2_y,
-            -p.a1_q3_origin_x,
-            -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x,
-        );
-    let t888 = mul_add(p.a1_q3_origin_x, t42, mul_add(p.a1_q3_origin_x, t881, t885));
-    let t889 = mul_add(p.a1_q3_origin_x, t43, mul_add(p.a1_q3_origin_x, -t883, t886));
-    let t890 = mul_add(a1_q3_dot, w_a1_q3_y, mul_add(s_a1_q3, t883, c_a1_q3 * t882));
-    let t891 = mul_add(a1_q3_dot, -w_a1_q3_x, mul_add(s_a1_q3, -t882, c_a1_q3 * t883));
-    let t892 = mul_add(s_a1_q3, t888, c_a1_q3 * t887);
-    let t893 = mul_add(s_a1_q3, -t887, c_a1_q3 * t888);
-    let t894 = mul_add(p.a1_q4_origin_x, -t63, -w_a1_q3_z * t79)
-        + mul_add(p.a1_q4_origin_z, t891, t892);
-    let t895 = mul_add(p.a1_q4_origin_x, t62, p.a1_q4_origin_z * t65)
-        + (t893 + mul_add(p.a1_q4_origin_z, -t890, p.a1_q4_origin_x * t881));
-    let t896 = mul_add(p.a1_q4_origin_z, -t63, w_a1_q3_x * t79)
-        + mul_add(p.a1_q4_origin_x, -t891, t889);
-    let t897 = mul_add(0.00000000000000006123233995736766, t881, t891);
-    let t898 = mul_add(
-        a1_q4_dot,
-        w_a1_q4_y,
-        mul_add(
-            s_a1_q4,
-            -t881,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q4, t891, c_a1_q4 * t890),
-        ),
-    );
-    let t899 = mul_add(
-        a1_q4_dot,
-        -w_a1_q4_x,
-        mul_add(
-            c_a1_q4,
-            -t881,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q4, t891, -s_a1_q4 * t890),
-        ),
-    );
-    let t900 = mul_add(
-        s_a1_q4,
-        -t896,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t895, c_a1_q4 * t894),
-    );
-    let t901 = mul_add(
-        c_a1_q4,
-        -t896,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t895, -s_a1_q4 * t894),
-    );
-    let t902 = mul_add(0.00000000000000006123233995736766, t896, t895);
-    let t903 = mul_add(p.a1_q5_origin_z, t77, mul_add(p.a1_q5_origin_z, t899, t900));
-    let t904 = mul_add(p.a1_q5_origin_z, t78, mul_add(p.a1_q5_origin_z, -t898, t901));
-    let t905 = t902 + mul_add(p.a1_q5_origin_z, -t74, -p.a1_q5_origin_z * t76);
-    let t906 = mul_add(0.00000000000000006123233995736766, t897, -t899);
-    let t907 = mul_add(
-        a1_q5_dot,
-        w_a1_q5_y,
-        mul_add(
-            0.00000000000000006123233995736766 * s_a1_q5,
-            t899,
-            mul_add(s_a1_q5, t897, c_a1_q5 * t898),
-        ),
-    );
-    let t908 = mul_add(
-        a1_q5_dot,
-        -w_a1_q5_x,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a1_q5,
-            t899,
-            mul_add(s_a1_q5, -t898, c_a1_q5 * t897),
-        ),
-    );
-    let t909 = mul_add(
-        0.00000000000000006123233995736766 * s_a1_q5,
-        t904,
-        mul_add(s_a1_q5, t905, c_a1_q5 * t903),
-    );
-    let t910 = mul_add(
-        0.00000000000000006123233995736766 * c_a1_q5,
-        t904,
-        mul_add(s_a1_q5, -t903, c_a1_q5 * t905),
-    );
-    let t911 = mul_add(0.00000000000000006123233995736766, t905, -t904);
-    let t912 = mul_add(0.00000000000000006123233995736766, t906, t908);
-    let t913 = mul_add(
-        a1_q6_dot,
-        w_a1_q6_y,
-        mul_add(
-            s_a1_q6,
-            -t906,
-            mul_add(0.00000000000000006123233995736766 * s_a1_q6, t908, c_a1_q6 * t907),
-        ),
-    );
-    let t914 = mul_add(
-        a1_q6_dot,
-        -w_a1_q6_x,
-        mul_add(
-            c_a1_q6,
-            -t906,
-            mul_add(0.00000000000000006123233995736766 * c_a1_q6, t908, -s_a1_q6 * t907),
-        ),
-    );
-    let t915 = mul_add(
-        s_a1_q6,
-        -t911,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t910, c_a1_q6 * t909),
-    );
-    let t916 = mul_add(
-        c_a1_q6,
-        -t911,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t910, -s_a1_q6 * t909),
-    );
-    let t917 = mul_add(0.00000000000000006123233995736766, t911, t910);
-    let t918 = mul_add(p.a2_mount_y, -t872, p.a2_mount_z * t869)
-        + mul_add(w_platform_z, -t111, w_platform_y * t112);
-    let t919 = mul_add(p.a2_mount_z, -t871, p.a2_mount_x * t872)
-        + mul_add(w_platform_x, -t112, w_platform_z * t110);
-    let t920 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t871, s_a2_q1 * t869));
-    let t921 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t871, c_a2_q1 * t869));
-    let t922 = mul_add(
-        p.a2_q2_origin_z,
-        t117,
-        mul_add(p.a2_q2_origin_z, t921, mul_add(s_a2_q1, t919, c_a2_q1 * t918)),
-    );
-    let t923 = mul_add(
-        p.a2_q2_origin_z,
-        t118,
-        mul_add(p.a2_q2_origin_z, -t920, mul_add(s_a2_q1, -t918, c_a2_q1 * t919)),
-    );
-    let t924 = (mul_add(p.a2_mount_y, t871, -p.a2_mount_x * t869)
-            + mul_add(w_platform_y, -t110, w_platform_x * t111))
-        + mul_add(
-            w_a2_q1_x * w_a2_q1_x,
-            -p.a2_q2_origin_z,
-            -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z,
-        );
-    let t925 = t880 - t921;
-    let t926 = mul_add(
-        a2_q2_dot,
-        w_a2_q2_y,
-        mul_add(
-            0.00000000000000006123233995736766 * s_a2_q2,
-            t921,
-            mul_add(s_a2_q2, t872, c_a2_q2 * t920),
-        ),
-    );
-    let t927 = mul_add(
-        a2_q2_dot,
-        -w_a2_q2_x,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q2,
-            t921,
-            mul_add(s_a2_q2, -t920, c_a2_q2 * t872),
-        ),
-    );
-    let t928 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q2,
-        t923,
-        mul_add(s_a2_q2, t924, c_a2_q2 * t922),
-    );
-    let t929 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q2,
-        t923,
-        mul_add(s_a2_q2, -t922, c_a2_q2 * t924),
-    );
-    let t930 = mul_add(0.00000000000000006123233995736766, t924, -t923);
-    let t931 = t928
-        + mul_add(
-            w_a2_q2_y * w_a2_q2_y,
-            -p.a2_q3_origin_x,
-            -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x,
-        );
-    let t932 = mul_add(p.a2_q3_origin_x, t125, mul_add(p.a2_q3_origin_x, t925, t929));
-    let t933 = mul_add(p.a2_q3_origin_x, t126, mul_add(p.a2_q3_origin_x, -t927, t930));
-    let t934 = mul_add(a2_q3_dot, w_a2_q3_y, mul_add(s_a2_q3, t927, c_a2_q3 * t926));
-    let t935 = mul_add(a2_q3_dot, -w_a2_q3_x, mul_add(s_a2_q3, -t926, c_a2_q3 * t927));
-    let t936 = mul_add(s_a2_q3, t932, c_a2_q3 * t931);
-    let t937 = mul_add(s_a2_q3, -t931, c_a2_q3 * t932);
-    let t938 = mul_add(p.a2_q4_origin_x, -t144, -w_a2_q3_z * t160)
-        + mul_add(p.a2_q4_origin_z, t935, t936);
-    let t939 = mul_add(p.a2_q4_origin_x, t143, p.a2_q4_origin_z * t146)
-        + (t937 + mul_add(p.a2_q4_origin_z, -t934, p.a2_q4_origin_x * t925));
-    let t940 = mul_add(p.a2_q4_origin_z, -t144, w_a2_q3_x * t160)
-        + mul_add(p.a2_q4_origin_x, -t935, t933);
-    let t941 = mul_add(0.00000000000000006123233995736766, t925, t935);
-    let t942 = mul_add(
-        a2_q4_dot,
-        w_a2_q4_y,
-        mul_add(
-            s_a2_q4,
-            -t925,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q4, t935, c_a2_q4 * t934),
-        ),
-    );
-    let t943 = mul_add(
-        a2_q4_dot,
-        -w_a2_q4_x,
-        mul_add(
-            c_a2_q4,
-            -t925,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q4, t935, -s_a2_q4 * t934),
-        ),
-    );
-    let t944 = mul_add(
-        s_a2_q4,
-        -t940,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t939, c_a2_q4 * t938),
-    );
-    let t945 = mul_add(
-        c_a2_q4,
-        -t940,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t939, -s_a2_q4 * t938),
-    );
-    let t946 = mul_add(0.00000000000000006123233995736766, t940, t939);
-    let t947 = mul_add(p.a2_q5_origin_z, t158, mul_add(p.a2_q5_origin_z, t943, t944));
-    let t948 = mul_add(p.a2_q5_origin_z, t159, mul_add(p.a2_q5_origin_z, -t942, t945));
-    let t949 = t946 + mul_add(p.a2_q5_origin_z, -t155, -p.a2_q5_origin_z * t157);
-    let t950 = mul_add(0.00000000000000006123233995736766, t941, -t943);
-    let t951 = mul_add(
-        a2_q5_dot,
-        w_a2_q5_y,
-        mul_add(
-            0.00000000000000006123233995736766 * s_a2_q5,
-            t943,
-            mul_add(s_a2_q5, t941, c_a2_q5 * t942),
-        ),
-    );
-    let t952 = mul_add(
-        a2_q5_dot,
-        -w_a2_q5_x,
-        mul_add(
-            0.00000000000000006123233995736766 * c_a2_q5,
-            t943,
-            mul_add(s_a2_q5, -t942, c_a2_q5 * t941),
-        ),
-    );
-    let t953 = mul_add(
-        0.00000000000000006123233995736766 * s_a2_q5,
-        t948,
-        mul_add(s_a2_q5, t949, c_a2_q5 * t947),
-    );
-    let t954 = mul_add(
-        0.00000000000000006123233995736766 * c_a2_q5,
-        t948,
-        mul_add(s_a2_q5, -t947, c_a2_q5 * t949),
-    );
-    let t955 = mul_add(0.00000000000000006123233995736766, t949, -t948);
-    let t956 = mul_add(
-        a2_q6_dot,
-        w_a2_q6_y,
-        mul_add(
-            s_a2_q6,
-            -t950,
-            mul_add(0.00000000000000006123233995736766 * s_a2_q6, t952, c_a2_q6 * t951),
-        ),
-    );
-    let t957 = mul_add(
-        a2_q6_dot,
-        -w_a2_q6_x,
-        mul_add(
-            c_a2_q6,
-            -t950,
-            mul_add(0.00000000000000006123233995736766 * c_a2_q6, t952, -s_a2_q6 * t951),
-        ),
-    );
-    let t958 = mul_add(w_a1_q2_z, -t193, w_a1_q2_y * t194)
-        + (t884 + mul_add(p.a1_q2_com_y, -t881, p.a1_q2_com_z * t883));
-    let t959 = mul_add(w_a1_q2_x, -t194, w_a1_q2_z * t192)
-        + (t885 + mul_add(p.a1_q2_com_z, -t882, p.a1_q2_com_x * t881));
-    let t960 = mul_add(w_a1_q2_y, -t192, w_a1_q2_x * t193)
-        + (t886 + mul_add(p.a1_q2_com_x, -t883, p.a1_q2_com_y * t882));
-    let t961 = mul_add(p.a1_q3_com_z, t64, p.a1_q3_com_y * t62)
-        + (t892 + mul_add(p.a1_q3_com_y, -t881, p.a1_q3_com_z * t891));
-    let t962 = mul_add(p.a1_q3_com_y, -t61, w_a1_q3_z * t195) + mul_add(p.a1_q3_com_z, -t890, t893);
-    let t963 = mul_add(p.a1_q3_com_z, -t61, -w_a1_q3_y * t195) + mul_add(p.a1_q3_com_y, t890, t889);
-    let t964 = mul_add(p.a1_q4_com_z, t77, mul_add(p.a1_q4_com_z, t899, t900));
-    let t965 = mul_add(p.a1_q4_com_z, t78, mul_add(p.a1_q4_com_z, -t898, t901));
-    let t966 = mul_add(p.a1_q6_com_z, t104, mul_add(p.a1_q6_com_z, t914, t915));
-    let t967 = mul_add(p.a1_q6_com_z, t105, mul_add(p.a1_q6_com_z, -t913, t916));
-    let t968 = mul_add(w_a2_q2_z, -t197, w_a2_q2_y * t198)
-        + (t928 + mul_add(p.a2_q2_com_y, -t925, p.a2_q2_com_z * t927));
-    let t969 = mul_add(w_a2_q2_x, -t198, w_a2_q2_z * t196)
-        + (t929 + mul_add(p.a2_q2_com_z, -t926, p.a2_q2_com_x * t925));
-    let t970 = mul_add(w_a2_q2_y, -t196, w_a2_q2_x * t197)
-        + (t930 + mul_add(p.a2_q2_com_x, -t927, p.a2_q2_com_y * t926));
-    let t971 = mul_add(p.a2_q3_com_z, t145, p.a2_q3_com_y * t143)
-        + (t936 + mul_add(p.a2_q3_com_y, -t925, p.a2_q3_com_z * t935));
-    let t972 = mul_add(p.a2_q3_com_y, -t142, w_a2_q3_z * t199)
-        + mul_add(p.a2_q3_com_z, -t934, t937);
-    let t973 = mul_add(p.a2_q3_com_z, -t142, -w_a2_q3_y * t199)
-        + mul_add(p.a2_q3_com_y, t934, t933);
-    let t974 = mul_add(p.a2_q4_com_z, t158, mul_add(p.a2_q4_com_z, t943, t944));
-    let t975 = mul_add(p.a2_q4_com_z, t159, mul_add(p.a2_q4_com_z, -t942, t945));
-    let t976 = mul_add(
+    let t886 = mul_add(p.a2_q3_com_y, -t142, w_a2_q3_z * t200)
+        + mul_add(p.a2_q3_com_z, -t848, t851);
+    let t887 = mul_add(p.a2_q3_com_z, -t142, -w_a2_q3_y * t200)
+        + mul_add(p.a2_q3_com_y, t848, t847);
+    let t888 = mul_add(p.a2_q4_com_z, t158, mul_add(p.a2_q4_com_z, t857, t858));
+    let t889 = mul_add(p.a2_q4_com_z, t159, mul_add(p.a2_q4_com_z, -t856, t859));
+    let t890 = mul_add(
         p.a2_q6_com_z,
         t183,
         mul_add(
             p.a2_q6_com_z,
-            t957,
+            t871,
             mul_add(
                 s_a2_q6,
-                -t955,
-                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t954, c_a2_q6 * t953),
+                -t869,
+                mul_add(0.00000000000000006123233995736766 * s_a2_q6, t868, c_a2_q6 * t867),
             ),
         ),
     );
-    let t977 = mul_add(
+    let t891 = mul_add(
         p.a2_q6_com_z,
         t184,
         mul_add(
             p.a2_q6_com_z,
-            -t956,
+            -t870,
             mul_add(
                 c_a2_q6,
-                -t955,
-                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t954, -s_a2_q6 * t953),
+                -t869,
+                mul_add(0.00000000000000006123233995736766 * c_a2_q6, t868, -s_a2_q6 * t867),
             ),
         ),
     );
-    let t978 = p.a2_q6_mass * (mul_add(0.00000000000000006123233995736766, t955, t954)
+    let t892 = p.a2_q6_mass * (mul_add(0.00000000000000006123233995736766, t869, t868)
             + mul_add(w_a2_q6_x * w_a2_q6_x, -p.a2_q6_com_z, -w_a2_q6_y * w_a2_q6_y * p.a2_q6_com_z));
-    let t979 = mul_add(
+    let t893 = mul_add(
         p.a2_q6_inertia_zz,
-        mul_add(0.00000000000000006123233995736766, t950, t952),
+        mul_add(0.00000000000000006123233995736766, t864, t866),
         mul_add(p.a2_q6_inertia_xx, -t182, p.a2_q6_inertia_yy * t182),
     );
-    let t980 = mul_add(
-        -t977,
+    let t894 = mul_add(
+        -t891,
         t189,
         mul_add(
             p.a2_q6_inertia_xx,
-            t956,
+            t870,
             mul_add(p.a2_q6_inertia_yy, -t184, p.a2_q6_inertia_zz * t184),
         ),
     );
-    let t981 = s_a2_q6 * t980;
-    let t982 = mul_add(
-        t976,
+    let t895 = s_a2_q6 * t894;
+    let t896 = mul_add(
+        t890,
         t189,
         mul_add(
             p.a2_q6_inertia_yy,
-            t957,
+            t871,
             mul_add(p.a2_q6_inertia_zz, -t183, p.a2_q6_inertia_xx * t183),
         ),
     );
-    let t983 = c_a2_q6 * t982;
-    let t984 = mul_add(p.object_com_z, t104, mul_add(p.object_com_z, t914, t915));
-    let t985 = mul_add(p.object_com_z, t105, mul_add(p.object_com_z, -t913, t916));
-    let t986 = mul_add(p.object_mass, t984, p.a1_q6_mass * t966);
-    let t987 = s_a1_q6 * t986;
-    let t988 = mul_add(p.object_mass, t985, p.a1_q6_mass * t967);
-    let t989 = c_a1_q6 * t988;
-    let t990 = mul_add(
+    let t897 = c_a2_q6 * t896;
+    let t898 = mul_add(p.object_com_z, t104, mul_add(p.object_com_z, t828, t829));
+    let t899 = mul_add(p.object_com_z, t105, mul_add(p.object_com_z, -t827, t830));
+    let t900 = mul_add(p.object_mass, t898, p.a1_q6_mass * t880);
+    let t901 = s_a1_q6 * t900;
+    let t902 = mul_add(p.object_mass, t899, p.a1_q6_mass * t881);
+    let t903 = c_a1_q6 * t902;
+    let t904 = mul_add(
         p.object_mass,
-        t917 + mul_add(p.object_com_z, -t101, -p.object_com_z * t103),
-        p.a1_q6_mass * (t917 + mul_add(p.a1_q6_com_z, -t101, -p.a1_q6_com_z * t103)),
+        t831 + mul_add(p.object_com_z, -t101, -p.object_com_z * t103),
+        p.a1_q6_mass * (t831 + mul_add(p.a1_q6_com_z, -t101, -p.a1_q6_com_z * t103)),
     );
-    let t991 = mul_add(
-        -t967,
+    let t905 = mul_add(
+        -t881,
         t108,
         mul_add(
             p.a1_q6_inertia_xx,
-            t913,
+            t827,
             mul_add(p.a1_q6_inertia_yy, -t105, p.a1_q6_inertia_zz * t105),
         ),
     )
         + mul_add(
-            -t985,
-            t191,
+            -t899,
+            t192,
             mul_add(
                 p.object_inertia_xx,
-                t913,
+                t827,
                 mul_add(p.object_inertia_yy, -t105, p.object_inertia_zz * t105),
             ),
         );
-    let t992 = s_a1_q6 * t991;
-    let t993 = mul_add(
-        t966,
+    let t906 = s_a1_q6 * t905;
+    let t907 = mul_add(
+        t880,
         t108,
         mul_add(
             p.a1_q6_inertia_yy,
-            t914,
+            t828,
             mul_add(p.a1_q6_inertia_zz, -t104, p.a1_q6_inertia_xx * t104),
         ),
     )
         + mul_add(
-            t984,
-            t191,
+            t898,
+            t192,
             mul_add(
                 p.object_inertia_yy,
-                t914,
+                t828,
                 mul_add(p.object_inertia_zz, -t104, p.object_inertia_xx * t104),
             ),
         );
-    let t994 = c_a1_q6 * t993;
-    let t995 = mul_add(
+    let t908 = c_a1_q6 * t907;
+    let t909 = mul_add(
         p.a1_q6_inertia_zz,
-        t912,
+        t826,
         mul_add(p.a1_q6_inertia_xx, -t102, p.a1_q6_inertia_yy * t102),
     )
         + mul_add(
             p.object_inertia_zz,
-            t912,
+            t826,
             mul_add(p.object_inertia_xx, -t102, p.object_inertia_yy * t102),
         );
-    let t996 = t976 * t188;
-    let t997 = t977 * t187;
-    let t998 = mul_add(p.a2_q5_mass, t953, mul_add(t977, -t188, t976 * t187));
-    let t999 = s_a2_q5 * t998;
-    let t1000 = mul_add(
+    let t910 = t890 * t188;
+    let t911 = t891 * t187;
+    let t912 = mul_add(p.a2_q5_mass, t867, mul_add(t891, -t188, t890 * t187));
+    let t913 = s_a2_q5 * t912;
+    let t914 = mul_add(
         p.a2_q5_mass,
-        t954,
-        mul_add(0.00000000000000006123233995736766, t996 + t997, t978),
+        t868,
+        mul_add(0.00000000000000006123233995736766, t910 + t911, t892),
     );
-    let t1001 = c_a2_q5 * t1000;
-    let t1002 = mul_add(
+    let t915 = c_a2_q5 * t914;
+    let t916 = mul_add(
         p.a2_q5_mass,
-        t955,
-        mul_add(0.00000000000000006123233995736766, t978, -t996) - t997,
+        t869,
+        mul_add(0.00000000000000006123233995736766, t892, -t910) - t911,
     );
-    let t1003 = mul_add(
+    let t917 = mul_add(
         p.a2_q5_inertia_xx,
-        t951,
+        t865,
         mul_add(p.a2_q5_inertia_yy, -t173, p.a2_q5_inertia_zz * t173),
     )
-        + mul_add(s_a2_q6, -t982, c_a2_q6 * t980);
-    let t1004 = s_a2_q5 * t1003;
-    let t1005 = mul_add(
+        + mul_add(s_a2_q6, -t896, c_a2_q6 * t894);
+    let t918 = s_a2_q5 * t917;
+    let t919 = mul_add(
         p.a2_q5_inertia_yy,
-        t952,
+        t866,
         mul_add(p.a2_q5_inertia_zz, -t172, p.a2_q5_inertia_xx * t172),
     )
-        + mul_add(0.00000000000000006123233995736766, t981 + t983, t979);
-    let t1006 = c_a2_q5 * t1005;
-    let t1007 = mul_add(
+        + mul_add(0.00000000000000006123233995736766, t895 + t897, t893);
+    let t920 = c_a2_q5 * t919;
+    let t921 = mul_add(
         p.a2_q5_inertia_zz,
-        t950,
+        t864,
         mul_add(p.a2_q5_inertia_xx, -t171, p.a2_q5_inertia_yy * t171),
     )
-        + (mul_add(0.00000000000000006123233995736766, t979, -t981) - t983);
-    let t1008 = mul_add(s_a2_q5, -t1000, c_a2_q5 * t998);
-    let t1009 = mul_add(0.00000000000000006123233995736766, t999 + t1001, -t1002);
-    let t1010 = mul_add(p.a2_q4_mass, t974, t1008);
-    let t1011 = s_a2_q4 * t1010;
-    let t1012 = mul_add(p.a2_q4_mass, t975, t1009);
-    let t1013 = c_a2_q4 * t1012;
-    let t1014 = mul_add(
+        + (mul_add(0.00000000000000006123233995736766, t893, -t895) - t897);
+    let t922 = mul_add(s_a2_q5, -t914, c_a2_q5 * t912);
+    let t923 = mul_add(0.00000000000000006123233995736766, t913 + t915, -t916);
+    let t924 = mul_add(p.a2_q4_mass, t888, t922);
+    let t925 = s_a2_q4 * t924;
+    let t926 = mul_add(p.a2_q4_mass, t889, t923);
+    let t927 = c_a2_q4 * t926;
+    let t928 = mul_add(
         p.a2_q4_mass,
-        t946 + mul_add(p.a2_q4_com_z, -t155, -p.a2_q4_com_z * t157),
-        mul_add(0.00000000000000006123233995736766, t1002, t999) + t1001,
+        t860 + mul_add(p.a2_q4_com_z, -t155, -p.a2_q4_com_z * t157),
+        mul_add(0.00000000000000006123233995736766, t916, t913) + t915,
     );
-    let t1015 = mul_add(
-        -t975,
+    let t929 = mul_add(
+        -t889,
         t169,
         mul_add(
             p.a2_q4_inertia_xx,
-            t942,
+            t856,
             mul_add(p.a2_q4_inertia_yy, -t159, p.a2_q4_inertia_zz * t159),
         ),
     )
-        + mul_add(p.a2_q5_origin_z, -t1009, mul_add(s_a2_q5, -t1005, c_a2_q5 * t1003));
-    let t1016 = s_a2_q4 * t1015;
-    let t1017 = mul_add(
-        t974,
+        + mul_add(p.a2_q5_origin_z, -t923, mul_add(s_a2_q5, -t919, c_a2_q5 * t917));
+    let t930 = s_a2_q4 * t929;
+    let t931 = mul_add(
+        t888,
         t169,
         mul_add(
             p.a2_q4_inertia_yy,
-            t943,
+            t857,
             mul_add(p.a2_q4_inertia_zz, -t158, p.a2_q4_inertia_xx * t158),
         ),
     )
         + mul_add(
             p.a2_q5_origin_z,
-            t1008,
-            mul_add(0.00000000000000006123233995736766, t1004 + t1006, -t1007),
+            t922,
+            mul_add(0.00000000000000006123233995736766, t918 + t920, -t921),
         );
-    let t1018 = c_a2_q4 * t1017;
-    let t1019 = mul_add(
+    let t932 = c_a2_q4 * t931;
+    let t933 = mul_add(
         p.a2_q4_inertia_zz,
-        t941,
+        t855,
         mul_add(p.a2_q4_inertia_xx, -t156, p.a2_q4_inertia_yy * t156),
     )
-        + (mul_add(0.00000000000000006123233995736766, t1007, t1004) + t1006);
-    let t1020 = mul_add(s_a2_q4, -t1012, c_a2_q4 * t1010);
-    let t1021 = mul_add(0.00000000000000006123233995736766, t1011 + t1013, t1014);
-    let t1022 = mul_add(0.00000000000000006123233995736766, t1014, -t1011) - t1013;
-    let t1023 = mul_add(p.a2_q3_mass, t971, t1020);
-    let t1024 = mul_add(p.a2_q3_mass, t972, t1021);
-    let t1025 = mul_add(p.a2_q3_mass, t973, t1022);
-    let t1026 = (mul_add(t972, -t153, t973 * t152)
+        + (mul_add(0.00000000000000006123233995736766, t921, t918) + t920);
+    let t934 = mul_add(s_a2_q4, -t926, c_a2_q4 * t924);
+    let t935 = mul_add(0.00000000000000006123233995736766, t925 + t927, t928);
+    let t936 = mul_add(0.00000000000000006123233995736766, t928, -t925) - t927;
+    let t937 = mul_add(p.a2_q3_mass, t885, t934);
+    let t938 = mul_add(p.a2_q3_mass, t886, t935);
+    let t939 = mul_add(p.a2_q3_mass, t887, t936);
+    let t940 = (mul_add(t886, -t153, t887 * t152)
             + mul_add(
                 p.a2_q3_inertia_xx,
-                t934,
+                t848,
                 mul_add(p.a2_q3_inertia_yy, -t146, p.a2_q3_inertia_zz * t146),
             ))
-        + mul_add(p.a2_q4_origin_z, -t1021, mul_add(s_a2_q4, -t1017, c_a2_q4 * t1015));
-    let t1027 = mul_add(
-        t971,
+        + mul_add(p.a2_q4_origin_z, -t935, mul_add(s_a2_q4, -t931, c_a2_q4 * t929));
+    let t941 = mul_add(
+        t885,
         t153,
         mul_add(
             p.a2_q3_inertia_yy,
-            t935,
+            t849,
             mul_add(p.a2_q3_inertia_zz, -t145, p.a2_q3_inertia_xx * t145),
         ),
     )
-        + (mul_add(0.00000000000000006123233995736766, t1016 + t1018, t1019)
-                + mul_add(p.a2_q4_origin_x, -t1022, p.a2_q4_origin_z * t1020));
-    let t1028 = mul_add(
-        -t971,
+        + (mul_add(0.00000000000000006123233995736766, t930 + t932, t933)
+                + mul_add(p.a2_q4_origin_x, -t936, p.a2_q4_origin_z * t934));
+    let t942 = mul_add(
+        -t885,
         t152,
         mul_add(
             p.a2_q3_inertia_zz,
-            t925,
+            t839,
             mul_add(p.a2_q3_inertia_xx, -t143, p.a2_q3_inertia_yy * t143),
         ),
     )
         + mul_add(
             p.a2_q4_origin_x,
-            t1021,
-            mul_add(0.00000000000000006123233995736766, t1019, -t1016) - t1018,
+            t935,
+            mul_add(0.00000000000000006123233995736766, t933, -t930) - t932,
         );
-    let t1029 = mul_add(c_a2_q3, t1024, s_a2_q3 * t1023);
-    let t1030 = mul_add(p.a2_q2_mass, t968, mul_add(s_a2_q3, -t1024, c_a2_q3 * t1023));
-    let t1031 = s_a2_q2 * t1030;
-    let t1032 = mul_add(p.a2_q2_mass, t969, t1029);
-    let t1033 = c_a2_q2 * t1032;
-    let t1034 = mul_add(p.a2_q2_mass, t970, t1025);
-    let t1035 = (mul_add(t969, -t139, t970 * t138)
+    let t943 = mul_add(c_a2_q3, t938, s_a2_q3 * t937);
+    let t944 = mul_add(p.a2_q2_mass, t882, mul_add(s_a2_q3, -t938, c_a2_q3 * t937));
+    let t945 = s_a2_q2 * t944;
+    let t946 = mul_add(p.a2_q2_mass, t883, t943);
+    let t947 = c_a2_q2 * t946;
+    let t948 = mul_add(p.a2_q2_mass, t884, t939);
+    let t949 = (mul_add(t883, -t139, t884 * t138)
             + mul_add(
                 p.a2_q2_inertia_xx,
-                t926,
+                t840,
                 mul_add(p.a2_q2_inertia_yy, -t127, p.a2_q2_inertia_zz * t127),
             ))
-        + mul_add(s_a2_q3, -t1027, c_a2_q3 * t1026);
-    let t1036 = s_a2_q2 * t1035;
-    let t1037 = (mul_add(t970, -t137, t968 * t139)
+        + mul_add(s_a2_q3, -t941, c_a2_q3 * t940);
+    let t950 = s_a2_q2 * t949;
+    let t951 = (mul_add(t884, -t137, t882 * t139)
             + mul_add(
                 p.a2_q2_inertia_yy,
-                t927,
+                t841,
                 mul_add(p.a2_q2_inertia_zz, -t126, p.a2_q2_inertia_xx * t126),
             ))
-        + mul_add(p.a2_q3_origin_x, -t1025, mul_add(c_a2_q3, t1027, s_a2_q3 * t1026));
-    let t1038 = c_a2_q2 * t1037;
-    let t1039 = (mul_add(t968, -t138, t969 * t137)
+        + mul_add(p.a2_q3_origin_x, -t939, mul_add(c_a2_q3, t941, s_a2_q3 * t940));
+    let t952 = c_a2_q2 * t951;
+    let t953 = (mul_add(t882, -t138, t883 * t137)
             + mul_add(
                 p.a2_q2_inertia_zz,
-                t925,
+                t839,
                 mul_add(p.a2_q2_inertia_xx, -t125, p.a2_q2_inertia_yy * t125),
             ))
-        + mul_add(p.a2_q3_origin_x, t1029, t1028);
-    let t1040 = mul_add(s_a2_q2, -t1032, c_a2_q2 * t1030);
-    let t1041 = mul_add(0.00000000000000006123233995736766, t1031 + t1033, -t1034);
-    let t1042 = mul_add(0.00000000000000006123233995736766, t1034, t1031) + t1033;
-    let t1043 = mul_add(
+        + mul_add(p.a2_q3_origin_x, t943, t942);
+    let t954 = mul_add(s_a2_q2, -t946, c_a2_q2 * t944);
+    let t955 = mul_add(0.00000000000000006123233995736766, t945 + t947, -t948);
+    let t956 = mul_add(0.00000000000000006123233995736766, t948, t945) + t947;
+    let t957 = mul_add(
         p.a2_q1_inertia_zz,
         t118,
-        mul_add(p.a2_q2_origin_z, -t1041, mul_add(s_a2_q2, -t1037, c_a2_q2 * t1035)),
+        mul_add(p.a2_q2_origin_z, -t955, mul_add(s_a2_q2, -t951, c_a2_q2 * t949)),
     );
-    let t1044 = mul_add(
+    let t958 = mul_add(
         -p.a2_q1_inertia_zz,
         t117,
         mul_add(
             p.a2_q2_origin_z,
-            t1040,
-            mul_add(0.00000000000000006123233995736766, t1036 + t1038, -t1039),
+            t954,
+            mul_add(0.00000000000000006123233995736766, t950 + t952, -t953),
         ),
     );
-    let t1045 = mul_add(
+    let t959 = mul_add(
         p.a2_q1_inertia_zz,
-        t872,
-        mul_add(0.00000000000000006123233995736766, t1039, t1036) + t1038,
+        t786,
+        mul_add(0.00000000000000006123233995736766, t953, t950) + t952,
     );
-    let t1046 = mul_add(s_a2_q1, -t1041, c_a2_q1 * t1040);
-    let t1047 = mul_add(c_a2_q1, t1041, s_a2_q1 * t1040);
-    let t1048 = mul_add(p.a1_q5_mass, t909, mul_add(s_a1_q6, -t988, c_a1_q6 * t986));
-    let t1049 = s_a1_q5 * t1048;
-    let t1050 = mul_add(
+    let t960 = mul_add(s_a2_q1, -t955, c_a2_q1 * t954);
+    let t961 = mul_add(c_a2_q1, t955, s_a2_q1 * t954);
+    let t962 = mul_add(p.a1_q5_mass, t823, mul_add(s_a1_q6, -t902, c_a1_q6 * t900));
+    let t963 = s_a1_q5 * t962;
+    let t964 = mul_add(
         p.a1_q5_mass,
-        t910,
-        mul_add(0.00000000000000006123233995736766, t987 + t989, t990),
+        t824,
+        mul_add(0.00000000000000006123233995736766, t901 + t903, t904),
     );
-    let t1051 = c_a1_q5 * t1050;
-    let t1052 = mul_add(
+    let t965 = c_a1_q5 * t964;
+    let t966 = mul_add(
         p.a1_q5_mass,
-        t911,
-        mul_add(0.00000000000000006123233995736766, t990, -t987) - t989,
+        t825,
+        mul_add(0.00000000000000006123233995736766, t904, -t901) - t903,
     );
-    let t1053 = mul_add(
+    let t967 = mul_add(
         p.a1_q5_inertia_xx,
-        t907,
+        t821,
         mul_add(p.a1_q5_inertia_yy, -t92, p.a1_q5_inertia_zz * t92),
     )
-        + mul_add(s_a1_q6, -t993, c_a1_q6 * t991);
-    let t1054 = s_a1_q5 * t1053;
-    let t1055 = mul_add(
+        + mul_add(s_a1_q6, -t907, c_a1_q6 * t905);
+    let t968 = s_a1_q5 * t967;
+    let t969 = mul_add(
         p.a1_q5_inertia_yy,
-        t908,
+        t822,
         mul_add(p.a1_q5_inertia_zz, -t91, p.a1_q5_inertia_xx * t91),
     )
-        + mul_add(0.00000000000000006123233995736766, t992 + t994, t995);
-    let t1056 = c_a1_q5 * t1055;
-    let t1057 = mul_add(
+        + mul_add(0.00000000000000006123233995736766, t906 + t908, t909);
+    let t970 = c_a1_q5 * t969;
+    let t971 = mul_add(
         p.a1_q5_inertia_zz,
-        t906,
+        t820,
         mul_add(p.a1_q5_inertia_xx, -t90, p.a1_q5_inertia_yy * t90),
     )
-        + (mul_add(0.00000000000000006123233995736766, t995, -t992) - t994);
-    let t1058 = mul_add(s_a1_q5, -t1050, c_a1_q5 * t1048);
-    let t1059 = mul_add(0.00000000000000006123233995736766, t1049 + t1051, -t1052);
-    let t1060 = mul_add(p.a1_q4_mass, t964, t1058);
-    let t1061 = s_a1_q4 * t1060;
-    let t1062 = mul_add(p.a1_q4_mass, t965, t1059);
-    let t1063 = c_a1_q4 * t1062;
-    let t1064 = mul_add(
+        + (mul_add(0.00000000000000006123233995736766, t909, -t906) - t908);
+    let t972 = mul_add(s_a1_q5, -t964, c_a1_q5 * t962);
+    let t973 = mul_add(0.00000000000000006123233995736766, t963 + t965, -t966);
+    let t974 = mul_add(p.a1_q4_mass, t878, t972);
+    let t975 = s_a1_q4 * t974;
+    let t976 = mul_add(p.a1_q4_mass, t879, t973);
+    let t977 = c_a1_q4 * t976;
+    let t978 = mul_add(
         p.a1_q4_mass,
-        t902 + mul_add(p.a1_q4_com_z, -t74, -p.a1_q4_com_z * t76),
-        mul_add(0.00000000000000006123233995736766, t1052, t1049) + t1051,
+        t816 + mul_add(p.a1_q4_com_z, -t74, -p.a1_q4_com_z * t76),
+        mul_add(0.00000000000000006123233995736766, t966, t963) + t965,
     );
-    let t1065 = mul_add(
-        -t965,
+    let t979 = mul_add(
+        -t879,
         t88,
         mul_add(
             p.a1_q4_inertia_xx,
-            t898,
+            t812,
             mul_add(p.a1_q4_inertia_yy, -t78, p.a1_q4_inertia_zz * t78),
         ),
     )
-        + mul_add(p.a1_q5_origin_z, -t1059, mul_add(s_a1_q5, -t1055, c_a1_q5 * t1053));
-    let t1066 = s_a1_q4 * t1065;
-    let t1067 = mul_add(
-        t964,
+        + mul_add(p.a1_q5_origin_z, -t973, mul_add(s_a1_q5, -t969, c_a1_q5 * t967));
+    let t980 = s_a1_q4 * t979;
+    let t981 = mul_add(
+        t878,
         t88,
         mul_add(
             p.a1_q4_inertia_yy,
-            t899,
+            t813,
             mul_add(p.a1_q4_inertia_zz, -t77, p.a1_q4_inertia_xx * t77),
         ),
     )
         + mul_add(
             p.a1_q5_origin_z,
-            t1058,
-            mul_add(0.00000000000000006123233995736766, t1054 + t1056, -t1057),
+            t972,
+            mul_add(0.00000000000000006123233995736766, t968 + t970, -t971),
         );
-    let t1068 = c_a1_q4 * t1067;
-    let t1069 = mul_add(
+    let t982 = c_a1_q4 * t981;
+    let t983 = mul_add(
         p.a1_q4_inertia_zz,
-        t897,
+        t811,
         mul_add(p.a1_q4_inertia_xx, -t75, p.a1_q4_inertia_yy * t75),
     )
-        + (mul_add(0.00000000000000006123233995736766, t1057, t1054) + t1056);
-    let t1070 = mul_add(s_a1_q4, -t1062, c_a1_q4 * t1060);
-    let t1071 = mul_add(0.00000000000000006123233995736766, t1061 + t1063, t1064);
-    let t1072 = mul_add(0.00000000000000006123233995736766, t1064, -t1061) - t1063;
-    let t1073 = mul_add(p.a1_q3_mass, t961, t1070);
-    let t1074 = mul_add(p.a1_q3_mass, t962, t1071);
-    let t1075 = mul_add(p.a1_q3_mass, t963, t1072);
-    let t1076 = (mul_add(t962, -t72, t963 * t71)
+        + (mul_add(0.00000000000000006123233995736766, t971, t968) + t970);
+    let t984 = mul_add(s_a1_q4, -t976, c_a1_q4 * t974);
+    let t985 = mul_add(0.00000000000000006123233995736766, t975 + t977, t978);
+    let t986 = mul_add(0.00000000000000006123233995736766, t978, -t975) - t977;
+    let t987 = mul_add(p.a1_q3_mass, t875, t984);
+    let t988 = mul_add(p.a1_q3_mass, t876, t985);
+    let t989 = mul_add(p.a1_q3_mass, t877, t986);
+    let t990 = (mul_add(t876, -t72, t877 * t71)
             + mul_add(
                 p.a1_q3_inertia_xx,
-                t890,
+                t804,
                 mul_add(p.a1_q3_inertia_yy, -t65, p.a1_q3_inertia_zz * t65),
             ))
-        + mul_add(p.a1_q4_origin_z, -t1071, mul_add(s_a1_q4, -t1067, c_a1_q4 * t1065));
-    let t1077 = mul_add(
-        t961,
+        + mul_add(p.a1_q4_origin_z, -t985, mul_add(s_a1_q4, -t981, c_a1_q4 * t979));
+    let t991 = mul_add(
+        t875,
         t72,
         mul_add(
             p.a1_q3_inertia_yy,
-            t891,
+            t805,
             mul_add(p.a1_q3_inertia_zz, -t64, p.a1_q3_inertia_xx * t64),
         ),
     )
-        + (mul_add(0.00000000000000006123233995736766, t1066 + t1068, t1069)
-                + mul_add(p.a1_q4_origin_x, -t1072, p.a1_q4_origin_z * t1070));
-    let t1078 = mul_add(
-        -t961,
+        + (mul_add(0.00000000000000006123233995736766, t980 + t982, t983)
+                + mul_add(p.a1_q4_origin_x, -t986, p.a1_q4_origin_z * t984));
+    let t992 = mul_add(
+        -t875,
         t71,
         mul_add(
             p.a1_q3_inertia_zz,
-            t881,
+            t795,
             mul_add(p.a1_q3_inertia_xx, -t62, p.a1_q3_inertia_yy * t62),
         ),
     )
         + mul_add(
             p.a1_q4_origin_x,
-            t1071,
-            mul_add(0.00000000000000006123233995736766, t1069, -t1066) - t1068,
+            t985,
+            mul_add(0.00000000000000006123233995736766, t983, -t980) - t982,
         );
-    let t1079 = mul_add(c_a1_q3, t1074, s_a1_q3 * t1073);
-    let t1080 = mul_add(p.a1_q2_mass, t958, mul_add(s_a1_q3, -t1074, c_a1_q3 * t1073));
-    let t1081 = s_a1_q2 * t1080;
-    let t1082 = mul_add(p.a1_q2_mass, t959, t1079);
-    let t1083 = c_a1_q2 * t1082;
-    let t1084 = mul_add(p.a1_q2_mass, t960, t1075);
-    let t1085 = (mul_add(t959, -t58, t960 * t57)
+    let t993 = mul_add(c_a1_q3, t988, s_a1_q3 * t987);
+    let t994 = mul_add(p.a1_q2_mass, t872, mul_add(s_a1_q3, -t988, c_a1_q3 * t987));
+    let t995 = s_a1_q2 * t994;
+    let t996 = mul_add(p.a1_q2_mass, t873, t993);
+    let t997 = c_a1_q2 * t996;
+    let t998 = mul_add(p.a1_q2_mass, t874, t989);
+    let t999 = (mul_add(t873, -t58, t874 * t57)
             + mul_add(
                 p.a1_q2_inertia_xx,
-                t882,
+                t796,
                 mul_add(p.a1_q2_inertia_yy, -t44, p.a1_q2_inertia_zz * t44),
             ))
-        + mul_add(s_a1_q3, -t1077, c_a1_q3 * t1076);
-    let t1086 = s_a1_q2 * t1085;
-    let t1087 = (mul_add(t960, -t56, t958 * t58)
+        + mul_add(s_a1_q3, -t991, c_a1_q3 * t990);
+    let t1000 = s_a1_q2 * t999;
+    let t1001 = (mul_add(t874, -t56, t872 * t58)
             + mul_add(
                 p.a1_q2_inertia_yy,
-                t883,
+                t797,
                 mul_add(p.a1_q2_inertia_zz, -t43, p.a1_q2_inertia_xx * t43),
             ))
-        + mul_add(p.a1_q3_origin_x, -t1075, mul_add(c_a1_q3, t1077, s_a1_q3 * t1076));
-    let t1088 = c_a1_q2 * t1087;
-    let t1089 = (mul_add(t958, -t57, t959 * t56)
+        + mul_add(p.a1_q3_origin_x, -t989, mul_add(c_a1_q3, t991, s_a1_q3 * t990));
+    let t1002 = c_a1_q2 * t1001;
+    let t1003 = (mul_add(t872, -t57, t873 * t56)
             + mul_add(
                 p.a1_q2_inertia_zz,
-                t881,
+                t795,
                 mul_add(p.a1_q2_inertia_xx, -t42, p.a1_q2_inertia_yy * t42),
             ))
-        + mul_add(p.a1_q3_origin_x, t1079, t1078);
-    let t1090 = mul_add(s_a1_q2, -t1082, c_a1_q2 * t1080);
-    let t1091 = mul_add(0.00000000000000006123233995736766, t1081 + t1083, -t1084);
-    let t1092 = mul_add(0.00000000000000006123233995736766, t1084, t1081) + t1083;
-    let t1093 = mul_add(
+        + mul_add(p.a1_q3_origin_x, t993, t992);
+    let t1004 = mul_add(s_a1_q2, -t996, c_a1_q2 * t994);
+    let t1005 = mul_add(0.00000000000000006123233995736766, t995 + t997, -t998);
+    let t1006 = mul_add(0.00000000000000006123233995736766, t998, t995) + t997;
+    let t1007 = mul_add(
         p.a1_q1_inertia_zz,
         t35,
-        mul_add(p.a1_q2_origin_z, -t1091, mul_add(s_a1_q2, -t1087, c_a1_q2 * t1085)),
+        mul_add(p.a1_q2_origin_z, -t1005, mul_add(s_a1_q2, -t1001, c_a1_q2 * t999)),
     );
-    let t1094 = mul_add(
+    let t1008 = mul_add(
         -p.a1_q1_inertia_zz,
         t34,
         mul_add(
             p.a1_q2_origin_z,
-            t1090,
-            mul_add(0.00000000000000006123233995736766, t1086 + t1088, -t1089),
+            t1004,
+            mul_add(0.00000000000000006123233995736766, t1000 + t1002, -t1003),
         ),
     );
-    let t1095 = mul_add(
+    let t1009 = mul_add(
         p.a1_q1_inertia_zz,
-        t872,
-        mul_add(0.00000000000000006123233995736766, t1089, t1086) + t1088,
+        t786,
+        mul_add(0.00000000000000006123233995736766, t1003, t1000) + t1002,
     );
-    let t1096 = mul_add(s_a1_q1, -t1091, c_a1_q1 * t1090);
-    let t1097 = mul_add(c_a1_q1, t1091, s_a1_q1 * t1090);
-    let t1098 = t1046 + t1096;
-    let t1099 = t1047 + t1097;
-    let t1100 = t1042 + t1092;
-    let t1101 = (mul_add(
+    let t1010 = mul_add(s_a1_q1, -t1005, c_a1_q1 * t1004);
+    let t1011 = mul_add(c_a1_q1, t1005, s_a1_q1 * t1004);
+    let t1012 = t960 + t1010;
+    let t1013 = t961 + t1011;
+    let t1014 = t956 + t1006;
+    let t1015 = (mul_add(
             p.platform_inertia_xx,
-            t871,
+            t785,
             mul_add(p.platform_inertia_yy, -t23, p.platform_inertia_zz * t23),
         )
-            + (mul_add(s_a2_q1, -t1044, c_a2_q1 * t1043)
-                    + mul_add(p.a2_mount_z, -t1047, p.a2_mount_y * t1042)))
-        + (mul_add(s_a1_q1, -t1094, c_a1_q1 * t1093)
-                + mul_add(p.a1_mount_z, -t1097, p.a1_mount_y * t1092));
-    let t1102 = (mul_add(
+            + (mul_add(s_a2_q1, -t958, c_a2_q1 * t957)
+                    + mul_add(p.a2_mount_z, -t961, p.a2_mount_y * t956)))
+        + (mul_add(s_a1_q1, -t1008, c_a1_q1 * t1007)
+                + mul_add(p.a1_mount_z, -t1011, p.a1_mount_y * t1006));
+    let t1016 = (mul_add(
             p.platform_inertia_yy,
-            t869,
+            t783,
             mul_add(p.platform_inertia_zz, -t21, p.platform_inertia_xx * t21),
         )
-            + (mul_add(c_a2_q1, t1044, s_a2_q1 * t1043)
-                    + mul_add(p.a2_mount_x, -t1042, p.a2_mount_z * t1046)))
-        + (mul_add(c_a1_q1, t1094, s_a1_q1 * t1093)
-                + mul_add(p.a1_mount_x, -t1092, p.a1_mount_z * t1096));
-    let t1103 = (mul_add(
+            + (mul_add(c_a2_q1, t958, s_a2_q1 * t957)
+                    + mul_add(p.a2_mount_x, -t956, p.a2_mount_z * t960)))
+        + (mul_add(c_a1_q1, t1008, s_a1_q1 * t1007)
+                + mul_add(p.a1_mount_x, -t1006, p.a1_mount_z * t1010));
+    let t1017 = (mul_add(
             p.platform_inertia_zz,
-            t872,
+            t786,
             mul_add(p.platform_inertia_xx, -t22, p.platform_inertia_yy * t22),
         )
-            + (t1045 + mul_add(p.a2_mount_y, -t1046, p.a2_mount_x * t1047)))
-        + (t1095 + mul_add(p.a1_mount_y, -t1096, p.a1_mount_x * t1097));
-    let t1104 = mul_add(s_pitch, t1100, c_pitch * t1098);
-    let t1105 = mul_add(s_pitch, -t1098, c_pitch * t1100);
-    let t1106 = mul_add(s_roll, -t1105, c_roll * t1099);
-    let t1107 = mul_add(p.a1_mount_y, -t3, mul_add(t17, p.a1_mount_z, t16 * p.a1_mount_x));
-    let t1108 = mul_add(t19, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t18 * p.a1_mount_x));
-    let t1109 = x + t1107;
-    let t1110 = y + t1108;
-    let t1111 = t1109 + t40;
-    let t1112 = t1110 + t41;
-    let t1113 = t1111 + t237;
-    let t1114 = t1112 + t280;
-    let t1115 = mul_add(p.a1_q4_origin_z, t231, p.a1_q4_origin_x * t242);
-    let t1116 = mul_add(p.a1_q4_origin_z, t274, p.a1_q4_origin_x * t285);
-    let t1117 = t1113 + t1115;
-    let t1118 = t1114 + t1116;
-    let t1119 = t1117 + t240;
-    let t1120 = t1118 + t283;
-    let t1121 = mul_add(p.a2_mount_y, -t3, mul_add(t17, p.a2_mount_z, t16 * p.a2_mount_x));
-    let t1122 = mul_add(t19, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t18 * p.a2_mount_x));
-    let t1123 = x + t1121;
-    let t1124 = y + t1122;
-    let t1125 = t1123 + t123;
-    let t1126 = t1124 + t124;
-    let t1127 = t1125 + t216;
-    let t1128 = t1126 + t259;
-    let t1129 = mul_add(p.a2_q4_origin_z, t210, p.a2_q4_origin_x * t221);
-    let t1130 = mul_add(p.a2_q4_origin_z, t253, p.a2_q4_origin_x * t264);
-    let t1131 = t1127 + t1129;
-    let t1132 = t1128 + t1130;
-    let t1133 = t1131 + t219;
-    let t1134 = t1132 + t262;
+            + (t959 + mul_add(p.a2_mount_y, -t960, p.a2_mount_x * t961)))
+        + (t1009 + mul_add(p.a1_mount_y, -t1010, p.a1_mount_x * t1011));
+    let t1018 = mul_add(s_pitch, t1014, c_pitch * t1012);
+    let t1019 = mul_add(s_pitch, -t1012, c_pitch * t1014);
+    let t1020 = mul_add(s_roll, -t1019, c_roll * t1013);
+    let t1021 = mul_add(p.a1_mount_y, -t3, mul_add(t17, p.a1_mount_z, t16 * p.a1_mount_x));
+    let t1022 = mul_add(t19, p.a1_mount_z, mul_add(p.a1_mount_y, t2, t18 * p.a1_mount_x));
+    let t1023 = x + t1021;
+    let t1024 = y + t1022;
+    let t1025 = mul_add(s_a1_q1, -t3, t16 * c_a1_q1);
+    let t1026 = mul_add(c_a1_q1, -t3, -t16 * s_a1_q1);
+    let t1027 = mul_add(s_a1_q1, t2, t18 * c_a1_q1);
+    let t1028 = mul_add(t18, -s_a1_q1, c_a1_q1 * t2);
+    let t1029 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t1026,
+        mul_add(t17, s_a1_q2, c_a1_q2 * t1025),
+    );
+    let t1030 = p.a1_q3_origin_x * t1029;
+    let t1031 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t1026,
+        mul_add(s_a1_q2, -t1025, t17 * c_a1_q2),
+    );
+    let t1032 = 0.00000000000000006123233995736766 * t17;
+    let t1033 = t1032 - t1026;
+    let t1034 = a1_q2_dot * t1033;
+    let t1035 = a1_q3_dot * t1033;
+    let t1036 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q2,
+        t1028,
+        mul_add(t19, s_a1_q2, c_a1_q2 * t1027),
+    );
+    let t1037 = p.a1_q3_origin_x * t1036;
+    let t1038 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q2,
+        t1028,
+        mul_add(s_a1_q2, -t1027, t19 * c_a1_q2),
+    );
+    let t1039 = 0.00000000000000006123233995736766 * t19;
+    let t1040 = t1039 - t1028;
+    let t1041 = a1_q2_dot * t1040;
+    let t1042 = a1_q3_dot * t1040;
+    let t1043 = t1023 + t40;
+    let t1044 = t1024 + t41;
+    let t1045 = mul_add(s_a1_q3, t1031, c_a1_q3 * t1029);
+    let t1046 = mul_add(s_a1_q3, -t1029, c_a1_q3 * t1031);
+    let t1047 = mul_add(s_a1_q3, t1038, c_a1_q3 * t1036);
+    let t1048 = mul_add(s_a1_q3, -t1036, c_a1_q3 * t1038);
+    let t1049 = t1043 + t1030;
+    let t1050 = t1044 + t1037;
+    let t1051 = mul_add(
+        s_a1_q4,
+        -t1033,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t1046, c_a1_q4 * t1045),
+    );
+    let t1052 = mul_add(
+        c_a1_q4,
+        -t1033,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t1046, -s_a1_q4 * t1045),
+    );
+    let t1053 = mul_add(0.00000000000000006123233995736766, t1033, t1046);
+    let t1054 = p.a1_q5_origin_z * t1053;
+    let t1055 = a1_q4_dot * t1053;
+    let t1056 = mul_add(
+        s_a1_q4,
+        -t1040,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q4, t1048, c_a1_q4 * t1047),
+    );
+    let t1057 = mul_add(
+        c_a1_q4,
+        -t1040,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q4, t1048, -s_a1_q4 * t1047),
+    );
+    let t1058 = mul_add(0.00000000000000006123233995736766, t1040, t1048);
+    let t1059 = p.a1_q5_origin_z * t1058;
+    let t1060 = a1_q4_dot * t1058;
+    let t1061 = mul_add(p.a1_q4_origin_z, t1033, p.a1_q4_origin_x * t1045);
+    let t1062 = mul_add(p.a1_q4_origin_z, t1040, p.a1_q4_origin_x * t1047);
+    let t1063 = t1049 + t1061;
+    let t1064 = t1050 + t1062;
+    let t1065 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q5,
+        t1052,
+        mul_add(s_a1_q5, t1053, c_a1_q5 * t1051),
+    );
+    let t1066 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t1052,
+        mul_add(s_a1_q5, -t1051, c_a1_q5 * t1053),
+    );
+    let t1067 = mul_add(0.00000000000000006123233995736766, t1053, -t1052);
+    let t1068 = a1_q5_dot * t1067;
+    let t1069 = mul_add(
+        0.00000000000000006123233995736766 * s_a1_q5,
+        t1057,
+        mul_add(s_a1_q5, t1058, c_a1_q5 * t1056),
+    );
+    let t1070 = mul_add(
+        0.00000000000000006123233995736766 * c_a1_q5,
+        t1057,
+        mul_add(s_a1_q5, -t1056, c_a1_q5 * t1058),
+    );
+    let t1071 = mul_add(0.00000000000000006123233995736766, t1058, -t1057);
+    let t1072 = a1_q5_dot * t1071;
+    let t1073 = t1063 + t1054;
+    let t1074 = t1064 + t1059;
+    let t1075 = mul_add(0.00000000000000006123233995736766, t1067, t1066);
+    let t1076 = a1_q6_dot * t1075;
+    let t1077 = mul_add(0.00000000000000006123233995736766, t1071, t1070);
+    let t1078 = a1_q6_dot * t1077;
+    let t1079 = mul_add(p.a2_mount_y, -t3, mul_add(t17, p.a2_mount_z, t16 * p.a2_mount_x));
+    let t1080 = mul_add(t19, p.a2_mount_z, mul_add(p.a2_mount_y, t2, t18 * p.a2_mount_x));
+    let t1081 = x + t1079;
+    let t1082 = y + t1080;
+    let t1083 = mul_add(s_a2_q1, -t3, t16 * c_a2_q1);
+    let t1084 = mul_add(c_a2_q1, -t3, -t16 * s_a2_q1);
+    let t1085 = mul_add(s_a2_q1, t2, t18 * c_a2_q1);
+    let t1086 = mul_add(t18, -s_a2_q1, c_a2_q1 * t2);
+    let t1087 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t1084,
+        mul_add(t17, s_a2_q2, c_a2_q2 * t1083),
+    );
+    let t1088 = p.a2_q3_origin_x * t1087;
+    let t1089 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t1084,
+        mul_add(s_a2_q2, -t1083, t17 * c_a2_q2),
+    );
+    let t1090 = t1032 - t1084;
+    let t1091 = a2_q2_dot * t1090;
+    let t1092 = a2_q3_dot * t1090;
+    let t1093 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q2,
+        t1086,
+        mul_add(t19, s_a2_q2, c_a2_q2 * t1085),
+    );
+    let t1094 = p.a2_q3_origin_x * t1093;
+    let t1095 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q2,
+        t1086,
+        mul_add(s_a2_q2, -t1085, t19 * c_a2_q2),
+    );
+    let t1096 = t1039 - t1086;
+    let t1097 = a2_q2_dot * t1096;
+    let t1098 = a2_q3_dot * t1096;
+    let t1099 = t1081 + t123;
+    let t1100 = t1082 + t124;
+    let t1101 = mul_add(s_a2_q3, t1089, c_a2_q3 * t1087);
+    let t1102 = mul_add(s_a2_q3, -t1087, c_a2_q3 * t1089);
+    let t1103 = mul_add(s_a2_q3, t1095, c_a2_q3 * t1093);
+    let t1104 = mul_add(s_a2_q3, -t1093, c_a2_q3 * t1095);
+    let t1105 = t1099 + t1088;
+    let t1106 = t1100 + t1094;
+    let t1107 = mul_add(
+        s_a2_q4,
+        -t1090,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t1102, c_a2_q4 * t1101),
+    );
+    let t1108 = mul_add(
+        c_a2_q4,
+        -t1090,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t1102, -s_a2_q4 * t1101),
+    );
+    let t1109 = mul_add(0.00000000000000006123233995736766, t1090, t1102);
+    let t1110 = p.a2_q5_origin_z * t1109;
+    let t1111 = a2_q4_dot * t1109;
+    let t1112 = mul_add(
+        s_a2_q4,
+        -t1096,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q4, t1104, c_a2_q4 * t1103),
+    );
+    let t1113 = mul_add(
+        c_a2_q4,
+        -t1096,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q4, t1104, -s_a2_q4 * t1103),
+    );
+    let t1114 = mul_add(0.00000000000000006123233995736766, t1096, t1104);
+    let t1115 = p.a2_q5_origin_z * t1114;
+    let t1116 = a2_q4_dot * t1114;
+    let t1117 = mul_add(p.a2_q4_origin_z, t1090, p.a2_q4_origin_x * t1101);
+    let t1118 = mul_add(p.a2_q4_origin_z, t1096, p.a2_q4_origin_x * t1103);
+    let t1119 = t1105 + t1117;
+    let t1120 = t1106 + t1118;
+    let t1121 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t1108,
+        mul_add(s_a2_q5, t1109, c_a2_q5 * t1107),
+    );
+    let t1122 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t1108,
+        mul_add(s_a2_q5, -t1107, c_a2_q5 * t1109),
+    );
+    let t1123 = mul_add(0.00000000000000006123233995736766, t1109, -t1108);
+    let t1124 = a2_q5_dot * t1123;
+    let t1125 = mul_add(
+        0.00000000000000006123233995736766 * s_a2_q5,
+        t1113,
+        mul_add(s_a2_q5, t1114, c_a2_q5 * t1112),
+    );
+    let t1126 = mul_add(
+        0.00000000000000006123233995736766 * c_a2_q5,
+        t1113,
+        mul_add(s_a2_q5, -t1112, c_a2_q5 * t1114),
+    );
+    let t1127 = mul_add(0.00000000000000006123233995736766, t1114, -t1113);
+    let t1128 = a2_q5_dot * t1127;
+    let t1129 = t1119 + t1110;
+    let t1130 = t1120 + t1115;
+    let t1131 = mul_add(0.00000000000000006123233995736766, t1123, t1122);
+    let t1132 = a2_q6_dot * t1131;
+    let t1133 = mul_add(0.00000000000000006123233995736766, t1127, t1126);
+    let t1134 = a2_q6_dot * t1133;
     let t1135 = pitch_dot * t2;
     let t1136 = pitch_dot * t3;
     let t1137 = mul_add(t1136, t1, t1135 * t0);
@@ -11180,9 +11172,9 @@ pub fn forward_dynamics_with_frames(
     let t1140 = yaw_dot + t9;
     let t1141 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t1135, t1 * t9));
     let t1142 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t1136, -t0 * t9));
-    let t1143 = mul_add(t1108, -t1140, t30 * t1139);
-    let t1144 = mul_add(t30, -t1138, t1107 * t1140);
-    let t1145 = mul_add(t1107, -t1139, t1108 * t1138);
+    let t1143 = mul_add(t1022, -t1140, t30 * t1139);
+    let t1144 = mul_add(t30, -t1138, t1021 * t1140);
+    let t1145 = mul_add(t1021, -t1139, t1022 * t1138);
     let t1146 = a1_q1_dot * t10;
     let t1147 = t1138 + t32;
     let t1148 = t1139 + t33;
@@ -11193,39 +11185,39 @@ pub fn forward_dynamics_with_frames(
     let t1153 = mul_add(t1149, -t41, t54 * t1148);
     let t1154 = mul_add(t54, -t1147, t1149 * t40);
     let t1155 = mul_add(t1148, -t40, t1147 * t41);
-    let t1156 = t1147 + t232;
-    let t1157 = t1148 + t275;
+    let t1156 = t1147 + t1034;
+    let t1157 = t1148 + t1041;
     let t1158 = t1149 + t53;
-    let t1159 = t1150 + mul_add(t1149, -t275, t1148 * t53);
-    let t1160 = t1151 + mul_add(t1147, -t53, t1149 * t232);
-    let t1161 = t1152 + mul_add(t1148, -t232, t1147 * t275);
-    let t1162 = mul_add(t1158, -t280, t1157 * t60);
-    let t1163 = mul_add(t1156, -t60, t1158 * t237);
-    let t1164 = mul_add(t1157, -t237, t1156 * t280);
-    let t1165 = t1156 + t233;
-    let t1166 = t1157 + t276;
+    let t1159 = t1150 + mul_add(t1149, -t1041, t1148 * t53);
+    let t1160 = t1151 + mul_add(t1147, -t53, t1149 * t1034);
+    let t1161 = t1152 + mul_add(t1148, -t1034, t1147 * t1041);
+    let t1162 = mul_add(t1158, -t1037, t1157 * t60);
+    let t1163 = mul_add(t1156, -t60, t1158 * t1030);
+    let t1164 = mul_add(t1157, -t1030, t1156 * t1037);
+    let t1165 = t1156 + t1035;
+    let t1166 = t1157 + t1042;
     let t1167 = t1158 + t59;
-    let t1168 = t1159 + mul_add(t1158, -t276, t1157 * t59);
-    let t1169 = t1160 + mul_add(t1156, -t59, t1158 * t233);
-    let t1170 = t1161 + mul_add(t1157, -t233, t1156 * t276);
-    let t1171 = mul_add(t1116, -t1167, t86 * t1166);
-    let t1172 = mul_add(t86, -t1165, t1115 * t1167);
-    let t1173 = mul_add(t1115, -t1166, t1116 * t1165);
-    let t1174 = t1165 + t241;
-    let t1175 = t1166 + t284;
+    let t1168 = t1159 + mul_add(t1158, -t1042, t1157 * t59);
+    let t1169 = t1160 + mul_add(t1156, -t59, t1158 * t1035);
+    let t1170 = t1161 + mul_add(t1157, -t1035, t1156 * t1042);
+    let t1171 = mul_add(t1062, -t1167, t86 * t1166);
+    let t1172 = mul_add(t86, -t1165, t1061 * t1167);
+    let t1173 = mul_add(t1061, -t1166, t1062 * t1165);
+    let t1174 = t1165 + t1055;
+    let t1175 = t1166 + t1060;
     let t1176 = t1167 + t85;
-    let t1177 = t1168 + mul_add(t1167, -t284, t1166 * t85);
-    let t1178 = t1169 + mul_add(t1165, -t85, t1167 * t241);
-    let t1179 = t1170 + mul_add(t1166, -t241, t1165 * t284);
-    let t1180 = mul_add(t1176, -t283, t1175 * t89);
-    let t1181 = mul_add(t1174, -t89, t1176 * t240);
-    let t1182 = mul_add(t1175, -t240, t1174 * t283);
-    let t1183 = t1174 + t245;
-    let t1184 = t1175 + t288;
+    let t1177 = t1168 + mul_add(t1167, -t1060, t1166 * t85);
+    let t1178 = t1169 + mul_add(t1165, -t85, t1167 * t1055);
+    let t1179 = t1170 + mul_add(t1166, -t1055, t1165 * t1060);
+    let t1180 = mul_add(t1176, -t1059, t1175 * t89);
+    let t1181 = mul_add(t1174, -t89, t1176 * t1054);
+    let t1182 = mul_add(t1175, -t1054, t1174 * t1059);
+    let t1183 = t1174 + t1068;
+    let t1184 = t1175 + t1072;
     let t1185 = t1176 + t96;
-    let t1186 = mul_add(t1122, -t1140, t113 * t1139);
-    let t1187 = mul_add(t113, -t1138, t1121 * t1140);
-    let t1188 = mul_add(t1121, -t1139, t1122 * t1138);
+    let t1186 = mul_add(t1080, -t1140, t113 * t1139);
+    let t1187 = mul_add(t113, -t1138, t1079 * t1140);
+    let t1188 = mul_add(t1079, -t1139, t1080 * t1138);
     let t1189 = a2_q1_dot * t10;
     let t1190 = t1138 + t115;
     let t1191 = t1139 + t116;
@@ -11236,74 +11228,74 @@ pub fn forward_dynamics_with_frames(
     let t1196 = mul_add(t1192, -t124, t135 * t1191);
     let t1197 = mul_add(t135, -t1190, t1192 * t123);
     let t1198 = mul_add(t1191, -t123, t1190 * t124);
-    let t1199 = t1190 + t211;
-    let t1200 = t1191 + t254;
+    let t1199 = t1190 + t1091;
+    let t1200 = t1191 + t1097;
     let t1201 = t1192 + t134;
-    let t1202 = t1193 + mul_add(t1192, -t254, t1191 * t134);
-    let t1203 = t1194 + mul_add(t1190, -t134, t1192 * t211);
-    let t1204 = t1195 + mul_add(t1191, -t211, t1190 * t254);
-    let t1205 = mul_add(t1201, -t259, t1200 * t141);
-    let t1206 = mul_add(t1199, -t141, t1201 * t216);
-    let t1207 = mul_add(t1200, -t216, t1199 * t259);
-    let t1208 = t1199 + t212;
-    let t1209 = t1200 + t255;
+    let t1202 = t1193 + mul_add(t1192, -t1097, t1191 * t134);
+    let t1203 = t1194 + mul_add(t1190, -t134, t1192 * t1091);
+    let t1204 = t1195 + mul_add(t1191, -t1091, t1190 * t1097);
+    let t1205 = mul_add(t1201, -t1094, t1200 * t141);
+    let t1206 = mul_add(t1199, -t141, t1201 * t1088);
+    let t1207 = mul_add(t1200, -t1088, t1199 * t1094);
+    let t1208 = t1199 + t1092;
+    let t1209 = t1200 + t1098;
     let t1210 = t1201 + t140;
-    let t1211 = t1202 + mul_add(t1201, -t255, t1200 * t140);
-    let t1212 = t1203 + mul_add(t1199, -t140, t1201 * t212);
-    let t1213 = t1204 + mul_add(t1200, -t212, t1199 * t255);
-    let t1214 = mul_add(t1130, -t1210, t167 * t1209);
-    let t1215 = mul_add(t167, -t1208, t1129 * t1210);
-    let t1216 = mul_add(t1129, -t1209, t1130 * t1208);
-    let t1217 = t1208 + t220;
-    let t1218 = t1209 + t263;
+    let t1211 = t1202 + mul_add(t1201, -t1098, t1200 * t140);
+    let t1212 = t1203 + mul_add(t1199, -t140, t1201 * t1092);
+    let t1213 = t1204 + mul_add(t1200, -t1092, t1199 * t1098);
+    let t1214 = mul_add(t1118, -t1210, t167 * t1209);
+    let t1215 = mul_add(t167, -t1208, t1117 * t1210);
+    let t1216 = mul_add(t1117, -t1209, t1118 * t1208);
+    let t1217 = t1208 + t1111;
+    let t1218 = t1209 + t1116;
     let t1219 = t1210 + t166;
-    let t1220 = t1211 + mul_add(t1210, -t263, t1209 * t166);
-    let t1221 = t1212 + mul_add(t1208, -t166, t1210 * t220);
-    let t1222 = t1213 + mul_add(t1209, -t220, t1208 * t263);
-    let t1223 = mul_add(t1219, -t262, t1218 * t170);
-    let t1224 = mul_add(t1217, -t170, t1219 * t219);
-    let t1225 = mul_add(t1218, -t219, t1217 * t262);
-    let t1226 = t1217 + t226;
-    let t1227 = t1218 + t269;
+    let t1220 = t1211 + mul_add(t1210, -t1116, t1209 * t166);
+    let t1221 = t1212 + mul_add(t1208, -t166, t1210 * t1111);
+    let t1222 = t1213 + mul_add(t1209, -t1111, t1208 * t1116);
+    let t1223 = mul_add(t1219, -t1115, t1218 * t170);
+    let t1224 = mul_add(t1217, -t170, t1219 * t1110);
+    let t1225 = mul_add(t1218, -t1110, t1217 * t1115);
+    let t1226 = t1217 + t1124;
+    let t1227 = t1218 + t1128;
     let t1228 = t1219 + t177;
-    let t1229 = -t1117 + t1119;
-    let t1230 = -t1118 + t1120;
+    let t1229 = -t1063 + t1073;
+    let t1230 = -t1064 + t1074;
     let t1231 = -t87 + t97;
-    let t1232 = -t1113 + t1119;
-    let t1233 = -t1114 + t1120;
+    let t1232 = -t1049 + t1073;
+    let t1233 = -t1050 + t1074;
     let t1234 = -t70 + t97;
-    let t1235 = -t1111 + t1119;
-    let t1236 = -t1112 + t1120;
+    let t1235 = -t1043 + t1073;
+    let t1236 = -t1044 + t1074;
     let t1237 = -t55 + t97;
-    let t1238 = -t1109 + t1119;
-    let t1239 = -t1110 + t1120;
+    let t1238 = -t1023 + t1073;
+    let t1239 = -t1024 + t1074;
     let t1240 = -t31 + t97;
-    let t1241 = -x + t1119;
-    let t1242 = -y + t1120;
+    let t1241 = -x + t1073;
+    let t1242 = -y + t1074;
     let t1243 = -z + t97;
-    let t1244 = -t1131 + t1133;
-    let t1245 = -t1132 + t1134;
+    let t1244 = -t1119 + t1129;
+    let t1245 = -t1120 + t1130;
     let t1246 = -t168 + t178;
-    let t1247 = -t1127 + t1133;
-    let t1248 = -t1128 + t1134;
+    let t1247 = -t1105 + t1129;
+    let t1248 = -t1106 + t1130;
     let t1249 = -t151 + t178;
-    let t1250 = -t1125 + t1133;
-    let t1251 = -t1126 + t1134;
+    let t1250 = -t1099 + t1129;
+    let t1251 = -t1100 + t1130;
     let t1252 = -t136 + t178;
-    let t1253 = -t1123 + t1133;
-    let t1254 = -t1124 + t1134;
+    let t1253 = -t1081 + t1129;
+    let t1254 = -t1082 + t1130;
     let t1255 = -t114 + t178;
-    let t1256 = -x + t1133;
-    let t1257 = -y + t1134;
+    let t1256 = -x + t1129;
+    let t1257 = -y + t1130;
     let t1258 = -z + t178;
-    let mut h_0_0 = t655;
+    let mut h_0_0 = t537;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t655;
+    let mut h_1_1 = t537;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t655;
-    let mut h_3_0 = mul_add(c_yaw, -t668, -s_yaw * t660);
-    let mut h_3_1 = mul_add(s_yaw, -t668, c_yaw * t660);
+    let mut h_2_2 = t537;
+    let mut h_3_0 = mul_add(c_yaw, -t550, -s_yaw * t542);
+    let mut h_3_1 = mul_add(s_yaw, -t550, c_yaw * t542);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -11311,131 +11303,131 @@ pub fn forward_dynamics_with_frames(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t649, t665),
-                c_pitch * mul_add(c_pitch, t654, -t662),
+                -mul_add(s_pitch, -t531, t547),
+                c_pitch * mul_add(c_pitch, t536, -t544),
             ),
-            s_roll * t667,
+            s_roll * t549,
         ),
-        s_roll * t669,
+        s_roll * t551,
     );
-    let mut h_4_0 = -s_yaw * t670;
-    let mut h_4_1 = c_yaw * t670;
-    let mut h_4_2 = t668;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t663, c_pitch * t666), s_roll * t664);
-    let mut h_4_4 = mul_add(s_pitch, t666, c_pitch * t663);
-    let mut h_5_0 = mul_add(s_yaw, t672, c_yaw * t661);
-    let mut h_5_1 = mul_add(c_yaw, -t672, s_yaw * t661);
-    let mut h_5_2 = c_roll * t671;
-    let mut h_5_3 = t669;
-    let mut h_5_4 = t664;
-    let mut h_5_5 = t652;
-    let mut h_6_0 = mul_add(s_yaw, -t677, t673 * t12);
-    let mut h_6_1 = mul_add(c_yaw, t677, t673 * t13);
-    let mut h_6_2 = mul_add(t673, -t14, s_roll * t637);
-    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t674, c_pitch * t676), s_roll * t675);
-    let mut h_6_4 = mul_add(s_pitch, t676, c_pitch * t674);
-    let mut h_6_5 = t675;
-    let mut h_6_6 = t636;
-    let mut h_7_0 = mul_add(s_yaw, -t689, c_yaw * t687);
-    let mut h_7_1 = mul_add(c_yaw, t689, s_yaw * t687);
-    let mut h_7_2 = mul_add(c_roll, t688, s_roll * t683);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t684, c_pitch * t686), s_roll * t685);
-    let mut h_7_4 = mul_add(s_pitch, t686, c_pitch * t684);
-    let mut h_7_5 = t685;
-    let mut h_7_6 = t628;
-    let mut h_7_7 = t602;
-    let mut h_8_0 = mul_add(s_yaw, -t706, c_yaw * t704);
-    let mut h_8_1 = mul_add(c_yaw, t706, s_yaw * t704);
-    let mut h_8_2 = mul_add(c_roll, t705, s_roll * t700);
-    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t701, c_pitch * t703), s_roll * t702);
-    let mut h_8_4 = mul_add(s_pitch, t703, c_pitch * t701);
-    let mut h_8_5 = t702;
-    let mut h_8_6 = t696;
-    let mut h_8_7 = t692;
-    let mut h_8_8 = t575;
-    let mut h_9_0 = mul_add(s_yaw, -t736, c_yaw * t734);
-    let mut h_9_1 = mul_add(c_yaw, t736, s_yaw * t734);
-    let mut h_9_2 = mul_add(c_roll, t735, s_roll * t730);
-    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t731, c_pitch * t733), s_roll * t732);
-    let mut h_9_4 = mul_add(s_pitch, t733, c_pitch * t731);
-    let mut h_9_5 = t732;
-    let mut h_9_6 = t726;
-    let mut h_9_7 = t722;
-    let mut h_9_8 = t713;
-    let mut h_9_9 = t543;
-    let h_10_0 = mul_add(s_yaw, -t770, c_yaw * t768);
-    let h_10_1 = mul_add(c_yaw, t770, s_yaw * t768);
-    let h_10_2 = mul_add(c_roll, t769, s_roll * t764);
-    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t765, c_pitch * t767), s_roll * t766);
-    let mut h_10_4 = mul_add(s_pitch, t767, c_pitch * t765);
-    let mut h_10_5 = t766;
-    let mut h_10_6 = t760;
-    let mut h_10_7 = t756;
-    let mut h_10_8 = t747;
-    let mut h_10_9 = t530;
-    let mut h_10_10 = t513;
-    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t315, c_pitch * t311), s_roll * t314);
-    let h_11_4 = mul_add(c_pitch, t315, s_pitch * t311);
-    let h_11_5 = t314;
-    let h_11_6 = t311;
-    let h_11_7 = t304;
-    let h_11_8 = t304;
-    let h_11_9 = t300;
-    let h_11_10 = t297;
-    let h_11_11 = t295;
-    let mut h_12_0 = mul_add(s_yaw, -t775, t771 * t12);
-    let mut h_12_1 = mul_add(c_yaw, t775, t771 * t13);
-    let mut h_12_2 = mul_add(t771, -t14, s_roll * t488);
-    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t772, c_pitch * t774), s_roll * t773);
-    let mut h_12_4 = mul_add(s_pitch, t774, c_pitch * t772);
-    let mut h_12_5 = t773;
-    let mut h_12_12 = t487;
-    let mut h_13_0 = mul_add(s_yaw, -t787, c_yaw * t785);
-    let mut h_13_1 = mul_add(c_yaw, t787, s_yaw * t785);
-    let mut h_13_2 = mul_add(c_roll, t786, s_roll * t781);
-    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t782, c_pitch * t784), s_roll * t783);
-    let mut h_13_4 = mul_add(s_pitch, t784, c_pitch * t782);
-    let mut h_13_5 = t783;
-    let mut h_13_12 = t479;
-    let mut h_13_13 = t453;
-    let mut h_14_0 = mul_add(s_yaw, -t804, c_yaw * t802);
-    let mut h_14_1 = mul_add(c_yaw, t804, s_yaw * t802);
-    let mut h_14_2 = mul_add(c_roll, t803, s_roll * t798);
-    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t799, c_pitch * t801), s_roll * t800);
-    let mut h_14_4 = mul_add(s_pitch, t801, c_pitch * t799);
-    let mut h_14_5 = t800;
-    let mut h_14_12 = t794;
-    let mut h_14_13 = t790;
-    let mut h_14_14 = t426;
-    let mut h_15_0 = mul_add(s_yaw, -t834, c_yaw * t832);
-    let mut h_15_1 = mul_add(c_yaw, t834, s_yaw * t832);
-    let mut h_15_2 = mul_add(c_roll, t833, s_roll * t828);
-    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t829, c_pitch * t831), s_roll * t830);
-    let mut h_15_4 = mul_add(s_pitch, t831, c_pitch * t829);
-    let mut h_15_5 = t830;
-    let mut h_15_12 = t824;
-    let mut h_15_13 = t820;
-    let mut h_15_14 = t811;
-    let mut h_15_15 = t394;
-    let h_16_0 = mul_add(s_yaw, -t868, c_yaw * t866);
-    let h_16_1 = mul_add(c_yaw, t868, s_yaw * t866);
-    let h_16_2 = mul_add(c_roll, t867, s_roll * t862);
-    let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t863, c_pitch * t865), s_roll * t864);
-    let mut h_16_4 = mul_add(s_pitch, t865, c_pitch * t863);
-    let mut h_16_5 = t864;
-    let mut h_16_12 = t858;
-    let mut h_16_13 = t854;
-    let mut h_16_14 = t845;
-    let mut h_16_15 = t381;
-    let mut h_16_16 = t363;
-    let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t333, c_pitch * t329), s_roll * t332);
-    let h_17_4 = mul_add(c_pitch, t333, s_pitch * t329);
-    let h_17_5 = t332;
-    let h_17_12 = t329;
-    let h_17_13 = t322;
-    let h_17_14 = t322;
-    let h_17_15 = t318;
-    let h_17_16 = t294;
+    let mut h_4_0 = -s_yaw * t552;
+    let mut h_4_1 = c_yaw * t552;
+    let mut h_4_2 = t550;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t545, c_pitch * t548), s_roll * t546);
+    let mut h_4_4 = mul_add(s_pitch, t548, c_pitch * t545);
+    let mut h_5_0 = mul_add(s_yaw, t554, c_yaw * t543);
+    let mut h_5_1 = mul_add(c_yaw, -t554, s_yaw * t543);
+    let mut h_5_2 = c_roll * t553;
+    let mut h_5_3 = t551;
+    let mut h_5_4 = t546;
+    let mut h_5_5 = t534;
+    let mut h_6_0 = mul_add(s_yaw, -t559, t555 * t12);
+    let mut h_6_1 = mul_add(c_yaw, t559, t555 * t13);
+    let mut h_6_2 = mul_add(t555, -t14, s_roll * t519);
+    let mut h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t556, c_pitch * t558), s_roll * t557);
+    let mut h_6_4 = mul_add(s_pitch, t558, c_pitch * t556);
+    let mut h_6_5 = t557;
+    let mut h_6_6 = t518;
+    let mut h_7_0 = mul_add(s_yaw, -t571, c_yaw * t569);
+    let mut h_7_1 = mul_add(c_yaw, t571, s_yaw * t569);
+    let mut h_7_2 = mul_add(c_roll, t570, s_roll * t565);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t566, c_pitch * t568), s_roll * t567);
+    let mut h_7_4 = mul_add(s_pitch, t568, c_pitch * t566);
+    let mut h_7_5 = t567;
+    let mut h_7_6 = t510;
+    let mut h_7_7 = t484;
+    let mut h_8_0 = mul_add(s_yaw, -t588, c_yaw * t586);
+    let mut h_8_1 = mul_add(c_yaw, t588, s_yaw * t586);
+    let mut h_8_2 = mul_add(c_roll, t587, s_roll * t582);
+    let mut h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t583, c_pitch * t585), s_roll * t584);
+    let mut h_8_4 = mul_add(s_pitch, t585, c_pitch * t583);
+    let mut h_8_5 = t584;
+    let mut h_8_6 = t578;
+    let mut h_8_7 = t574;
+    let mut h_8_8 = t457;
+    let mut h_9_0 = mul_add(s_yaw, -t618, c_yaw * t616);
+    let mut h_9_1 = mul_add(c_yaw, t618, s_yaw * t616);
+    let mut h_9_2 = mul_add(c_roll, t617, s_roll * t612);
+    let mut h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t613, c_pitch * t615), s_roll * t614);
+    let mut h_9_4 = mul_add(s_pitch, t615, c_pitch * t613);
+    let mut h_9_5 = t614;
+    let mut h_9_6 = t608;
+    let mut h_9_7 = t604;
+    let mut h_9_8 = t595;
+    let mut h_9_9 = t425;
+    let h_10_0 = mul_add(s_yaw, -t652, c_yaw * t650);
+    let h_10_1 = mul_add(c_yaw, t652, s_yaw * t650);
+    let h_10_2 = mul_add(c_roll, t651, s_roll * t646);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t647, c_pitch * t649), s_roll * t648);
+    let mut h_10_4 = mul_add(s_pitch, t649, c_pitch * t647);
+    let mut h_10_5 = t648;
+    let mut h_10_6 = t642;
+    let mut h_10_7 = t638;
+    let mut h_10_8 = t629;
+    let mut h_10_9 = t412;
+    let mut h_10_10 = t395;
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t667, c_pitch * t666), s_roll * t668);
+    let h_11_4 = mul_add(s_pitch, t666, c_pitch * t667);
+    let h_11_5 = t668;
+    let h_11_6 = t666;
+    let h_11_7 = t659;
+    let h_11_8 = t659;
+    let h_11_9 = t655;
+    let h_11_10 = t380;
+    let h_11_11 = t222;
+    let mut h_12_0 = mul_add(s_yaw, -t673, t669 * t12);
+    let mut h_12_1 = mul_add(c_yaw, t673, t669 * t13);
+    let mut h_12_2 = mul_add(t669, -t14, s_roll * t368);
+    let mut h_12_3 = mul_add(c_roll, mul_add(s_pitch, -t670, c_pitch * t672), s_roll * t671);
+    let mut h_12_4 = mul_add(s_pitch, t672, c_pitch * t670);
+    let mut h_12_5 = t671;
+    let mut h_12_12 = t367;
+    let mut h_13_0 = mul_add(s_yaw, -t685, c_yaw * t683);
+    let mut h_13_1 = mul_add(c_yaw, t685, s_yaw * t683);
+    let mut h_13_2 = mul_add(c_roll, t684, s_roll * t679);
+    let mut h_13_3 = mul_add(c_roll, mul_add(s_pitch, -t680, c_pitch * t682), s_roll * t681);
+    let mut h_13_4 = mul_add(s_pitch, t682, c_pitch * t680);
+    let mut h_13_5 = t681;
+    let mut h_13_12 = t359;
+    let mut h_13_13 = t333;
+    let mut h_14_0 = mul_add(s_yaw, -t702, c_yaw * t700);
+    let mut h_14_1 = mul_add(c_yaw, t702, s_yaw * t700);
+    let mut h_14_2 = mul_add(c_roll, t701, s_roll * t696);
+    let mut h_14_3 = mul_add(c_roll, mul_add(s_pitch, -t697, c_pitch * t699), s_roll * t698);
+    let mut h_14_4 = mul_add(s_pitch, t699, c_pitch * t697);
+    let mut h_14_5 = t698;
+    let mut h_14_12 = t692;
+    let mut h_14_13 = t688;
+    let mut h_14_14 = t306;
+    let mut h_15_0 = mul_add(s_yaw, -t732, c_yaw * t730);
+    let mut h_15_1 = mul_add(c_yaw, t732, s_yaw * t730);
+    let mut h_15_2 = mul_add(c_roll, t731, s_roll * t726);
+    let mut h_15_3 = mul_add(c_roll, mul_add(s_pitch, -t727, c_pitch * t729), s_roll * t728);
+    let mut h_15_4 = mul_add(s_pitch, t729, c_pitch * t727);
+    let mut h_15_5 = t728;
+    let mut h_15_12 = t722;
+    let mut h_15_13 = t718;
+    let mut h_15_14 = t709;
+    let mut h_15_15 = t274;
+    let h_16_0 = mul_add(s_yaw, -t766, c_yaw * t764);
+    let h_16_1 = mul_add(c_yaw, t766, s_yaw * t764);
+    let h_16_2 = mul_add(c_roll, t765, s_roll * t760);
+    let mut h_16_3 = mul_add(c_roll, mul_add(s_pitch, -t761, c_pitch * t763), s_roll * t762);
+    let mut h_16_4 = mul_add(s_pitch, t763, c_pitch * t761);
+    let mut h_16_5 = t762;
+    let mut h_16_12 = t756;
+    let mut h_16_13 = t752;
+    let mut h_16_14 = t743;
+    let mut h_16_15 = t261;
+    let mut h_16_16 = t243;
+    let h_17_3 = mul_add(c_roll, mul_add(s_pitch, -t781, c_pitch * t780), s_roll * t782);
+    let h_17_4 = mul_add(s_pitch, t780, c_pitch * t781);
+    let h_17_5 = t782;
+    let h_17_12 = t780;
+    let h_17_13 = t773;
+    let h_17_14 = t773;
+    let h_17_15 = t769;
+    let h_17_16 = t228;
     let h_17_17 = p.a2_q6_inertia_zz;
     let inv_d_17 = 1.0 / h_17_17;
     let l_17_16 = h_17_16 * inv_d_17;
@@ -12043,161 +12035,161 @@ pub fn forward_dynamics_with_frames(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -mul_add(s_yaw, -t1106, c_yaw * t1104) + tau_x;
-    let mut x_1 = -mul_add(c_yaw, t1106, s_yaw * t1104) + tau_y;
-    let mut x_2 = -((-t207 - t205 - t203 - t201) + mul_add(c_roll, t1105, s_roll * t1099))
-        - mul_add(-p.gravity_z, t655, -t206 - t204 - t202 - t200) + tau_z;
-    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t1101, c_pitch * t1103), s_roll * t1102)
+    let mut x_0 = -mul_add(s_yaw, -t1020, c_yaw * t1018) + tau_x;
+    let mut x_1 = -mul_add(c_yaw, t1020, s_yaw * t1018) + tau_y;
+    let mut x_2 = -((-t208 - t206 - t204 - t202) + mul_add(c_roll, t1019, s_roll * t1013))
+        - mul_add(-p.gravity_z, t537, -t207 - t205 - t203 - t201) + tau_z;
+    let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t1015, c_pitch * t1017), s_roll * t1016)
         + tau_yaw;
     let mut x_4 = -((mul_add(
                 p.front_left_point_z * t11,
-                t201,
+                t202,
                 mul_add(
                     p.front_right_point_z * t11,
-                    t203,
-                    mul_add(p.rear_left_point_z * t11, t205, p.rear_right_point_z * t11 * t207),
+                    t204,
+                    mul_add(p.rear_left_point_z * t11, t206, p.rear_right_point_z * t11 * t208),
                 ),
             )
                 - mul_add(
                     c_roll * p.rear_left_point_y,
-                    t205,
+                    t206,
                     mul_add(
                         p.rear_left_point_x * t15,
-                        t205,
+                        t206,
                         mul_add(
                             c_roll * p.rear_right_point_y,
-                            t207,
-                            p.rear_right_point_x * t15 * t207,
+                            t208,
+                            p.rear_right_point_x * t15 * t208,
                         ),
                     ),
                 )
                 - mul_add(
                     c_roll * p.front_left_point_y,
-                    t201,
+                    t202,
                     mul_add(
                         p.front_left_point_x * t15,
-                        t201,
+                        t202,
                         mul_add(
                             c_roll * p.front_right_point_y,
-                            t203,
-                            p.front_right_point_x * t15 * t203,
+                            t204,
+                            p.front_right_point_x * t15 * t204,
                         ),
                     ),
                 ))
-            + mul_add(s_pitch, t1103, c_pitch * t1101))
-        - (-mul_add(t661, -t5, p.gravity_z * t658)
+            + mul_add(s_pitch, t1017, c_pitch * t1015))
+        - (-mul_add(t543, -t5, p.gravity_z * t540)
                 + mul_add(
                     s_roll,
                     -(mul_add(
                             s_pitch * p.front_left_point_x,
-                            t200,
+                            t201,
                             mul_add(
                                 s_pitch * p.front_right_point_x,
-                                t202,
+                                t203,
                                 mul_add(
                                     s_pitch * p.rear_left_point_x,
-                                    t204,
-                                    s_pitch * p.rear_right_point_x * t206,
+                                    t205,
+                                    s_pitch * p.rear_right_point_x * t207,
                                 ),
                             ),
                         )
                             - mul_add(
                                 c_pitch * p.front_left_point_z,
-                                t200,
+                                t201,
                                 mul_add(
                                     c_pitch * p.front_right_point_z,
-                                    t202,
+                                    t203,
                                     mul_add(
                                         c_pitch * p.rear_left_point_z,
-                                        t204,
-                                        c_pitch * p.rear_right_point_z * t206,
+                                        t205,
+                                        c_pitch * p.rear_right_point_z * t207,
                                     ),
                                 ),
                             )),
                     c_roll * mul_add(
                         p.front_left_point_y,
-                        -t200,
+                        -t201,
                         mul_add(
                             p.front_right_point_y,
-                            -t202,
-                            mul_add(p.rear_left_point_y, -t204, -p.rear_right_point_y * t206),
+                            -t203,
+                            mul_add(p.rear_left_point_y, -t205, -p.rear_right_point_y * t207),
                         ),
                     ),
                 ))
         + tau_roll;
     let mut x_5 = -((mul_add(
                 p.rear_left_point_z * t14,
-                t205,
+                t206,
                 mul_add(
                     p.rear_left_point_x * t10,
-                    t205,
-                    mul_add(p.rear_right_point_z * t14, t207, p.rear_right_point_x * t10 * t207),
+                    t206,
+                    mul_add(p.rear_right_point_z * t14, t208, p.rear_right_point_x * t10 * t208),
                 ),
             )
                 + mul_add(
                     p.front_left_point_z * t14,
-                    t201,
+                    t202,
                     mul_add(
                         p.front_left_point_x * t10,
-                        t201,
+                        t202,
                         mul_add(
                             p.front_right_point_z * t14,
-                            t203,
-                            p.front_right_point_x * t10 * t203,
+                            t204,
+                            p.front_right_point_x * t10 * t204,
                         ),
                     ),
                 ))
-            + t1102)
-        - (-mul_add(t24, -t659, -t25 * t656)
+            + t1016)
+        - (-mul_add(t24, -t541, -t25 * t538)
                 + mul_add(
                     s_pitch,
                     -mul_add(
                         c_roll * p.front_left_point_z,
-                        -t200,
+                        -t201,
                         mul_add(
                             c_roll * p.front_right_point_z,
-                            -t202,
+                            -t203,
                             mul_add(
                                 c_roll * p.rear_left_point_z,
-                                -t204,
-                                -c_roll * p.rear_right_point_z * t206,
+                                -t205,
+                                -c_roll * p.rear_right_point_z * t207,
                             ),
                         ),
                     ),
                     c_pitch * mul_add(
                         c_roll * p.front_left_point_x,
-                        t200,
+                        t201,
                         mul_add(
                             c_roll * p.front_right_point_x,
-                            t202,
+                            t203,
                             mul_add(
                                 c_roll * p.rear_left_point_x,
-                                t204,
-                                c_roll * p.rear_right_point_x * t206,
+                                t205,
+                                c_roll * p.rear_right_point_x * t207,
                             ),
                         ),
                     ),
                 ))
         + tau_pitch;
-    let mut x_6 = -t1095 + mul_add(t36, -t616, t37 * t614) + tau_a1_q1;
-    let mut x_7 = -t1089 + mul_add(t45, -t609, t46 * t607) + tau_a1_q2;
-    let mut x_8 = -t1078 + mul_add(t66, -t578, t67 * t571) + tau_a1_q3;
-    let mut x_9 = -t1069 + mul_add(t81, -t349, -t80 * t517) + tau_a1_q4;
+    let mut x_6 = -t1009 + mul_add(t36, -t498, t37 * t496) + tau_a1_q1;
+    let mut x_7 = -t1003 + mul_add(t45, -t491, t46 * t489) + tau_a1_q2;
+    let mut x_8 = -t992 + mul_add(t66, -t460, t67 * t453) + tau_a1_q3;
+    let mut x_9 = -t983 + mul_add(t81, -t227, -t80 * t399) + tau_a1_q4;
     let mut x_10 = mul_add(
         mul_add(
             0.00000000000000006123233995736766 * t81,
             s_a1_q5,
             mul_add(mul_add(0.00000000000000006123233995736766, t48, t67), s_a1_q5, t80 * c_a1_q5),
         ),
-        -t347,
-        -t1057,
+        -t225,
+        -t971,
     )
         + tau_a1_q5;
-    let mut x_11 = -t995 + tau_a1_q6;
-    let mut x_12 = -t1045 + mul_add(t119, -t467, t120 * t465) + tau_a2_q1;
-    let mut x_13 = -t1039 + mul_add(t128, -t460, t129 * t458) + tau_a2_q2;
-    let mut x_14 = -t1028 + mul_add(t147, -t429, t148 * t422) + tau_a2_q3;
-    let mut x_15 = -t1019 + mul_add(t162, -t366, -t161 * t368) + tau_a2_q4;
+    let mut x_11 = -t909 + tau_a1_q6;
+    let mut x_12 = -t959 + mul_add(t119, -t347, t120 * t345) + tau_a2_q1;
+    let mut x_13 = -t953 + mul_add(t128, -t340, t129 * t338) + tau_a2_q2;
+    let mut x_14 = -t942 + mul_add(t147, -t309, t148 * t302) + tau_a2_q3;
+    let mut x_15 = -t933 + mul_add(t162, -t246, -t161 * t248) + tau_a2_q4;
     let mut x_16 = mul_add(
         mul_add(
             0.00000000000000006123233995736766 * t162,
@@ -12209,10 +12201,10 @@ pub fn forward_dynamics_with_frames(
             ),
         ),
         -t189,
-        -t1007,
+        -t921,
     )
         + tau_a2_q5;
-    let mut x_17 = -t979 + tau_a2_q6;
+    let mut x_17 = -t893 + tau_a2_q6;
     x_16 = mul_add(l_17_16, -x_17, x_16);
     x_15 = mul_add(l_17_15, -x_17, x_15);
     x_14 = mul_add(l_17_14, -x_17, x_14);
@@ -12795,37 +12787,37 @@ pub fn forward_dynamics_with_frames(
     factor[17][15] = l_17_15;
     factor[17][16] = l_17_16;
     factor[17][17] = inv_d_17;
-    position[0][0] = t1119;
-    position[0][1] = t1120;
+    position[0][0] = t1073;
+    position[0][1] = t1074;
     position[0][2] = t97;
-    position[1][0] = t1133;
-    position[1][1] = t1134;
+    position[1][0] = t1129;
+    position[1][1] = t1130;
     position[1][2] = t178;
     position[2][0] = x;
     position[2][1] = y;
     position[2][2] = z;
     rotation[0][0][0] = mul_add(
         s_a1_q6,
-        -t244,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t247, c_a1_q6 * t250),
+        -t1067,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t1066, c_a1_q6 * t1065),
     );
     rotation[0][0][1] = mul_add(
         c_a1_q6,
-        -t244,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t247, -s_a1_q6 * t250),
+        -t1067,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t1066, -s_a1_q6 * t1065),
     );
-    rotation[0][0][2] = t248;
+    rotation[0][0][2] = t1075;
     rotation[0][1][0] = mul_add(
         s_a1_q6,
-        -t287,
-        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t290, c_a1_q6 * t293),
+        -t1071,
+        mul_add(0.00000000000000006123233995736766 * s_a1_q6, t1070, c_a1_q6 * t1069),
     );
     rotation[0][1][1] = mul_add(
         c_a1_q6,
-        -t287,
-        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t290, -s_a1_q6 * t293),
+        -t1071,
+        mul_add(0.00000000000000006123233995736766 * c_a1_q6, t1070, -s_a1_q6 * t1069),
     );
-    rotation[0][1][2] = t291;
+    rotation[0][1][2] = t1077;
     rotation[0][2][0] = mul_add(
         t95,
         -s_a1_q6,
@@ -12839,26 +12831,26 @@ pub fn forward_dynamics_with_frames(
     rotation[0][2][2] = t106;
     rotation[1][0][0] = mul_add(
         s_a2_q6,
-        -t225,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t224, c_a2_q6 * t229),
+        -t1123,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t1122, c_a2_q6 * t1121),
     );
     rotation[1][0][1] = mul_add(
         c_a2_q6,
-        -t225,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t224, -s_a2_q6 * t229),
+        -t1123,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t1122, -s_a2_q6 * t1121),
     );
-    rotation[1][0][2] = t227;
+    rotation[1][0][2] = t1131;
     rotation[1][1][0] = mul_add(
         s_a2_q6,
-        -t268,
-        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t267, c_a2_q6 * t272),
+        -t1127,
+        mul_add(0.00000000000000006123233995736766 * s_a2_q6, t1126, c_a2_q6 * t1125),
     );
     rotation[1][1][1] = mul_add(
         c_a2_q6,
-        -t268,
-        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t267, -s_a2_q6 * t272),
+        -t1127,
+        mul_add(0.00000000000000006123233995736766 * c_a2_q6, t1126, -s_a2_q6 * t1125),
     );
-    rotation[1][1][2] = t270;
+    rotation[1][1][2] = t1133;
     rotation[1][2][0] = mul_add(
         t176,
         -s_a2_q6,
@@ -12886,9 +12878,9 @@ pub fn forward_dynamics_with_frames(
     jacobian[0][0][4] = s_yaw * t1243;
     jacobian[0][0][5] = mul_add(s_roll, -t1242, t1243 * t2);
     jacobian[0][0][6] = mul_add(t1239, -t10, t19 * t1240);
-    jacobian[0][0][7] = mul_add(t52, -t1236, t274 * t1237);
-    jacobian[0][0][8] = mul_add(t52, -t1233, t274 * t1234);
-    jacobian[0][0][9] = mul_add(t84, -t1230, t282 * t1231);
+    jacobian[0][0][7] = mul_add(t52, -t1236, t1040 * t1237);
+    jacobian[0][0][8] = mul_add(t52, -t1233, t1040 * t1234);
+    jacobian[0][0][9] = mul_add(t84, -t1230, t1058 * t1231);
     jacobian[0][0][10] = 0.0;
     jacobian[0][0][11] = 0.0;
     jacobian[0][0][12] = 0.0;
@@ -12904,9 +12896,9 @@ pub fn forward_dynamics_with_frames(
     jacobian[0][1][4] = -c_yaw * t1243;
     jacobian[0][1][5] = mul_add(t1243, t3, s_roll * t1241);
     jacobian[0][1][6] = mul_add(t17, -t1240, t1238 * t10);
-    jacobian[0][1][7] = mul_add(t231, -t1237, t52 * t1235);
-    jacobian[0][1][8] = mul_add(t231, -t1234, t52 * t1232);
-    jacobian[0][1][9] = mul_add(t239, -t1231, t84 * t1229);
+    jacobian[0][1][7] = mul_add(t1033, -t1237, t52 * t1235);
+    jacobian[0][1][8] = mul_add(t1033, -t1234, t52 * t1232);
+    jacobian[0][1][9] = mul_add(t1053, -t1231, t84 * t1229);
     jacobian[0][1][10] = 0.0;
     jacobian[0][1][11] = 0.0;
     jacobian[0][1][12] = 0.0;
@@ -12922,9 +12914,9 @@ pub fn forward_dynamics_with_frames(
     jacobian[0][2][4] = mul_add(s_yaw, -t1241, c_yaw * t1242);
     jacobian[0][2][5] = mul_add(t1242, -t3, -t1241 * t2);
     jacobian[0][2][6] = mul_add(t19, -t1238, t17 * t1239);
-    jacobian[0][2][7] = mul_add(t274, -t1235, t231 * t1236);
-    jacobian[0][2][8] = mul_add(t274, -t1232, t231 * t1233);
-    jacobian[0][2][9] = mul_add(t282, -t1229, t239 * t1230);
+    jacobian[0][2][7] = mul_add(t1040, -t1235, t1033 * t1236);
+    jacobian[0][2][8] = mul_add(t1040, -t1232, t1033 * t1233);
+    jacobian[0][2][9] = mul_add(t1058, -t1229, t1053 * t1230);
     jacobian[0][2][10] = 0.0;
     jacobian[0][2][11] = 0.0;
     jacobian[0][2][12] = 0.0;
@@ -12940,11 +12932,11 @@ pub fn forward_dynamics_with_frames(
     jacobian[0][3][4] = c_yaw;
     jacobian[0][3][5] = t7;
     jacobian[0][3][6] = t17;
-    jacobian[0][3][7] = t231;
-    jacobian[0][3][8] = t231;
-    jacobian[0][3][9] = t239;
-    jacobian[0][3][10] = t244;
-    jacobian[0][3][11] = t248;
+    jacobian[0][3][7] = t1033;
+    jacobian[0][3][8] = t1033;
+    jacobian[0][3][9] = t1053;
+    jacobian[0][3][10] = t1067;
+    jacobian[0][3][11] = t1075;
     jacobian[0][3][12] = 0.0;
     jacobian[0][3][13] = 0.0;
     jacobian[0][3][14] = 0.0;
@@ -12958,11 +12950,11 @@ pub fn forward_dynamics_with_frames(
     jacobian[0][4][4] = s_yaw;
     jacobian[0][4][5] = t8;
     jacobian[0][4][6] = t19;
-    jacobian[0][4][7] = t274;
-    jacobian[0][4][8] = t274;
-    jacobian[0][4][9] = t282;
-    jacobian[0][4][10] = t287;
-    jacobian[0][4][11] = t291;
+    jacobian[0][4][7] = t1040;
+    jacobian[0][4][8] = t1040;
+    jacobian[0][4][9] = t1058;
+    jacobian[0][4][10] = t1071;
+    jacobian[0][4][11] = t1077;
     jacobian[0][4][12] = 0.0;
     jacobian[0][4][13] = 0.0;
     jacobian[0][4][14] = 0.0;
@@ -13000,9 +12992,9 @@ pub fn forward_dynamics_with_frames(
     jacobian[1][0][10] = 0.0;
     jacobian[1][0][11] = 0.0;
     jacobian[1][0][12] = mul_add(t1254, -t10, t19 * t1255);
-    jacobian[1][0][13] = mul_add(t133, -t1251, t253 * t1252);
-    jacobian[1][0][14] = mul_add(t133, -t1248, t253 * t1249);
-    jacobian[1][0][15] = mul_add(t165, -t1245, t261 * t1246);
+    jacobian[1][0][13] = mul_add(t133, -t1251, t1096 * t1252);
+    jacobian[1][0][14] = mul_add(t133, -t1248, t1096 * t1249);
+    jacobian[1][0][15] = mul_add(t165, -t1245, t1114 * t1246);
     jacobian[1][0][16] = 0.0;
     jacobian[1][0][17] = 0.0;
     jacobian[1][1][0] = 0.0;
@@ -13018,9 +13010,9 @@ pub fn forward_dynamics_with_frames(
     jacobian[1][1][10] = 0.0;
     jacobian[1][1][11] = 0.0;
     jacobian[1][1][12] = mul_add(t17, -t1255, t1253 * t10);
-    jacobian[1][1][13] = mul_add(t210, -t1252, t133 * t1250);
-    jacobian[1][1][14] = mul_add(t210, -t1249, t133 * t1247);
-    jacobian[1][1][15] = mul_add(t218, -t1246, t165 * t1244);
+    jacobian[1][1][13] = mul_add(t1090, -t1252, t133 * t1250);
+    jacobian[1][1][14] = mul_add(t1090, -t1249, t133 * t1247);
+    jacobian[1][1][15] = mul_add(t1109, -t1246, t165 * t1244);
     jacobian[1][1][16] = 0.0;
     jacobian[1][1][17] = 0.0;
     jacobian[1][2][0] = 0.0;
@@ -13036,9 +13028,9 @@ pub fn forward_dynamics_with_frames(
     jacobian[1][2][10] = 0.0;
     jacobian[1][2][11] = 0.0;
     jacobian[1][2][12] = mul_add(t19, -t1253, t17 * t1254);
-    jacobian[1][2][13] = mul_add(t253, -t1250, t210 * t1251);
-    jacobian[1][2][14] = mul_add(t253, -t1247, t210 * t1248);
-    jacobian[1][2][15] = mul_add(t261, -t1244, t218 * t1245);
+    jacobian[1][2][13] = mul_add(t1096, -t1250, t1090 * t1251);
+    jacobian[1][2][14] = mul_add(t1096, -t1247, t1090 * t1248);
+    jacobian[1][2][15] = mul_add(t1114, -t1244, t1109 * t1245);
     jacobian[1][2][16] = 0.0;
     jacobian[1][2][17] = 0.0;
     jacobian[1][3][0] = 0.0;
@@ -13054,11 +13046,11 @@ pub fn forward_dynamics_with_frames(
     jacobian[1][3][10] = 0.0;
     jacobian[1][3][11] = 0.0;
     jacobian[1][3][12] = t17;
-    jacobian[1][3][13] = t210;
-    jacobian[1][3][14] = t210;
-    jacobian[1][3][15] = t218;
-    jacobian[1][3][16] = t225;
-    jacobian[1][3][17] = t227;
+    jacobian[1][3][13] = t1090;
+    jacobian[1][3][14] = t1090;
+    jacobian[1][3][15] = t1109;
+    jacobian[1][3][16] = t1123;
+    jacobian[1][3][17] = t1131;
     jacobian[1][4][0] = 0.0;
     jacobian[1][4][1] = 0.0;
     jacobian[1][4][2] = 0.0;
@@ -13072,11 +13064,11 @@ pub fn forward_dynamics_with_frames(
     jacobian[1][4][10] = 0.0;
     jacobian[1][4][11] = 0.0;
     jacobian[1][4][12] = t19;
-    jacobian[1][4][13] = t253;
-    jacobian[1][4][14] = t253;
-    jacobian[1][4][15] = t261;
-    jacobian[1][4][16] = t268;
-    jacobian[1][4][17] = t270;
+    jacobian[1][4][13] = t1096;
+    jacobian[1][4][14] = t1096;
+    jacobian[1][4][15] = t1114;
+    jacobian[1][4][16] = t1127;
+    jacobian[1][4][17] = t1133;
     jacobian[1][5][0] = 0.0;
     jacobian[1][5][1] = 0.0;
     jacobian[1][5][2] = 0.0;
@@ -13203,46 +13195,48 @@ pub fn forward_dynamics_with_frames(
     jacobian[2][5][15] = 0.0;
     jacobian[2][5][16] = 0.0;
     jacobian[2][5][17] = 0.0;
-    bias[0][0] = ((((mul_add(t1108, -t1137, t30 * t1142) + mul_add(t1140, -t1144, t1139 * t1145))
+    bias[0][0] = ((((mul_add(t1022, -t1137, t30 * t1142) + mul_add(t1140, -t1144, t1139 * t1145))
                     + (mul_add(t1152, -t41, t54 * t1151) + mul_add(t1149, -t1154, t1148 * t1155)))
-                + (mul_add(t1161, -t280, t1160 * t60) + mul_add(t1158, -t1163, t1157 * t1164)))
-            + (mul_add(t1116, -t1170, t86 * t1169) + mul_add(t1167, -t1172, t1166 * t1173)))
-        + (mul_add(t1179, -t283, t1178 * t89) + mul_add(t1176, -t1181, t1175 * t1182));
-    bias[0][1] = ((((mul_add(t30, -t1141, t1107 * t1137) + mul_add(t1138, -t1145, t1140 * t1143))
+                + (mul_add(t1161, -t1037, t1160 * t60) + mul_add(t1158, -t1163, t1157 * t1164)))
+            + (mul_add(t1062, -t1170, t86 * t1169) + mul_add(t1167, -t1172, t1166 * t1173)))
+        + (mul_add(t1179, -t1059, t1178 * t89) + mul_add(t1176, -t1181, t1175 * t1182));
+    bias[0][1] = ((((mul_add(t30, -t1141, t1021 * t1137) + mul_add(t1138, -t1145, t1140 * t1143))
                     + (mul_add(t54, -t1150, t1152 * t40) + mul_add(t1147, -t1155, t1149 * t1153)))
-                + (mul_add(t1159, -t60, t1161 * t237) + mul_add(t1156, -t1164, t1158 * t1162)))
-            + (mul_add(t86, -t1168, t1115 * t1170) + mul_add(t1165, -t1173, t1167 * t1171)))
-        + (mul_add(t1177, -t89, t1179 * t240) + mul_add(t1174, -t1182, t1176 * t1180));
-    bias[0][2] = ((((mul_add(t1107, -t1142, t1108 * t1141) + mul_add(t1139, -t1143, t1138 * t1144))
+                + (mul_add(t1159, -t60, t1161 * t1030) + mul_add(t1156, -t1164, t1158 * t1162)))
+            + (mul_add(t86, -t1168, t1061 * t1170) + mul_add(t1165, -t1173, t1167 * t1171)))
+        + (mul_add(t1177, -t89, t1179 * t1054) + mul_add(t1174, -t1182, t1176 * t1180));
+    bias[0][2] = ((((mul_add(t1021, -t1142, t1022 * t1141) + mul_add(t1139, -t1143, t1138 * t1144))
                     + (mul_add(t1151, -t40, t1150 * t41) + mul_add(t1148, -t1153, t1147 * t1154)))
-                + (mul_add(t1160, -t237, t1159 * t280) + mul_add(t1157, -t1162, t1156 * t1163)))
-            + (mul_add(t1115, -t1169, t1116 * t1168) + mul_add(t1166, -t1171, t1165 * t1172)))
-        + (mul_add(t1178, -t240, t1177 * t283) + mul_add(t1175, -t1180, t1174 * t1181));
-    bias[0][3] = (t1177 + mul_add(t1176, -t288, t1175 * t96)) + mul_add(t1185, -t292, t1184 * t107);
-    bias[0][4] = (t1178 + mul_add(t1174, -t96, t1176 * t245)) + mul_add(t1183, -t107, t1185 * t249);
-    bias[0][5] = (t1179 + mul_add(t1175, -t245, t1174 * t288))
-        + mul_add(t1184, -t249, t1183 * t292);
-    bias[1][0] = ((((mul_add(t1122, -t1137, t113 * t1142) + mul_add(t1140, -t1187, t1139 * t1188))
+                + (mul_add(t1160, -t1030, t1159 * t1037) + mul_add(t1157, -t1162, t1156 * t1163)))
+            + (mul_add(t1061, -t1169, t1062 * t1168) + mul_add(t1166, -t1171, t1165 * t1172)))
+        + (mul_add(t1178, -t1054, t1177 * t1059) + mul_add(t1175, -t1180, t1174 * t1181));
+    bias[0][3] = (t1177 + mul_add(t1176, -t1072, t1175 * t96))
+        + mul_add(t1185, -t1078, t1184 * t107);
+    bias[0][4] = (t1178 + mul_add(t1174, -t96, t1176 * t1068))
+        + mul_add(t1183, -t107, t1185 * t1076);
+    bias[0][5] = (t1179 + mul_add(t1175, -t1068, t1174 * t1072))
+        + mul_add(t1184, -t1076, t1183 * t1078);
+    bias[1][0] = ((((mul_add(t1080, -t1137, t113 * t1142) + mul_add(t1140, -t1187, t1139 * t1188))
                     + (mul_add(t1195, -t124, t135 * t1194) + mul_add(t1192, -t1197, t1191 * t1198)))
-                + (mul_add(t1204, -t259, t1203 * t141) + mul_add(t1201, -t1206, t1200 * t1207)))
-            + (mul_add(t1130, -t1213, t167 * t1212) + mul_add(t1210, -t1215, t1209 * t1216)))
-        + (mul_add(t1222, -t262, t1221 * t170) + mul_add(t1219, -t1224, t1218 * t1225));
-    bias[1][1] = ((((mul_add(t113, -t1141, t1121 * t1137) + mul_add(t1138, -t1188, t1140 * t1186))
+                + (mul_add(t1204, -t1094, t1203 * t141) + mul_add(t1201, -t1206, t1200 * t1207)))
+            + (mul_add(t1118, -t1213, t167 * t1212) + mul_add(t1210, -t1215, t1209 * t1216)))
+        + (mul_add(t1222, -t1115, t1221 * t170) + mul_add(t1219, -t1224, t1218 * t1225));
+    bias[1][1] = ((((mul_add(t113, -t1141, t1079 * t1137) + mul_add(t1138, -t1188, t1140 * t1186))
                     + (mul_add(t135, -t1193, t1195 * t123) + mul_add(t1190, -t1198, t1192 * t1196)))
-                + (mul_add(t1202, -t141, t1204 * t216) + mul_add(t1199, -t1207, t1201 * t1205)))
-            + (mul_add(t167, -t1211, t1129 * t1213) + mul_add(t1208, -t1216, t1210 * t1214)))
-        + (mul_add(t1220, -t170, t1222 * t219) + mul_add(t1217, -t1225, t1219 * t1223));
-    bias[1][2] = ((((mul_add(t1121, -t1142, t1122 * t1141) + mul_add(t1139, -t1186, t1138 * t1187))
+                + (mul_add(t1202, -t141, t1204 * t1088) + mul_add(t1199, -t1207, t1201 * t1205)))
+            + (mul_add(t167, -t1211, t1117 * t1213) + mul_add(t1208, -t1216, t1210 * t1214)))
+        + (mul_add(t1220, -t170, t1222 * t1110) + mul_add(t1217, -t1225, t1219 * t1223));
+    bias[1][2] = ((((mul_add(t1079, -t1142, t1080 * t1141) + mul_add(t1139, -t1186, t1138 * t1187))
                     + (mul_add(t1194, -t123, t1193 * t124) + mul_add(t1191, -t1196, t1190 * t1197)))
-                + (mul_add(t1203, -t216, t1202 * t259) + mul_add(t1200, -t1205, t1199 * t1206)))
-            + (mul_add(t1129, -t1212, t1130 * t1211) + mul_add(t1209, -t1214, t1208 * t1215)))
-        + (mul_add(t1221, -t219, t1220 * t262) + mul_add(t1218, -t1223, t1217 * t1224));
-    bias[1][3] = (t1220 + mul_add(t1219, -t269, t1218 * t177))
-        + mul_add(t1228, -t271, t1227 * t186);
-    bias[1][4] = (t1221 + mul_add(t1217, -t177, t1219 * t226))
-        + mul_add(t1226, -t186, t1228 * t228);
-    bias[1][5] = (t1222 + mul_add(t1218, -t226, t1217 * t269))
-        + mul_add(t1227, -t228, t1226 * t271);
+                + (mul_add(t1203, -t1088, t1202 * t1094) + mul_add(t1200, -t1205, t1199 * t1206)))
+            + (mul_add(t1117, -t1212, t1118 * t1211) + mul_add(t1209, -t1214, t1208 * t1215)))
+        + (mul_add(t1221, -t1110, t1220 * t1115) + mul_add(t1218, -t1223, t1217 * t1224));
+    bias[1][3] = (t1220 + mul_add(t1219, -t1128, t1218 * t177))
+        + mul_add(t1228, -t1134, t1227 * t186);
+    bias[1][4] = (t1221 + mul_add(t1217, -t177, t1219 * t1124))
+        + mul_add(t1226, -t186, t1228 * t1132);
+    bias[1][5] = (t1222 + mul_add(t1218, -t1124, t1217 * t1128))
+        + mul_add(t1227, -t1132, t1226 * t1134);
     bias[2][0] = 0.0;
     bias[2][1] = 0.0;
     bias[2][2] = 0.0;

@@ -8,7 +8,7 @@
 //   inverse_dynamics_derivatives  2744 add  3244 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  7071 add  8049 mul  12 div  18 sin/cos
 //   suspension_derivatives          94 add   129 mul   0 div   4 sin/cos
-// Content sha256: 1c2c98030ae63daa93549bcc7d5c52324fd6bd8459584b83eac3376aa899ac9c
+// Content sha256: 2cfd8fce806b422a0d4abdeba4eef099b0ef9c6b73b76a46942de59e214ae8d2
 
 //! The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR).
 
@@ -32,30 +32,30 @@ pub fn inverse_dynamics_derivatives(
 ) {
     let (
         pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, s_yaw, c_yaw,
-        s_roll, c_roll, t0, t1, s_pitch, c_pitch, t3, t4, t5, t6, t8, w_platform_x, w_platform_z,
-        w_platform_y, t10, t11, t12, t17, t18, t19, t20, t21, t22, t23, s_a1_q1, c_a1_q1, t24, t26,
-        w_a1_q1_x, t29, t31, w_a1_q1_y, t32, t33, t34, w_a1_q1_z, t35, t36, t37, t38, t39, t40, t41,
-        t42, s_a1_q2, c_a1_q2, t43, t44, t45, t46, w_a1_q2_x, t47, t48, w_a1_q2_z, w_a1_q2_y, t49,
-        t50, t51, s_a1_q3, c_a1_q3, t52, t53, t54, t55, t56, t57, w_a1_q3_x, t58, t59, t60, t61,
-        w_a1_q3_z, w_a1_q3_y, t63, t65, t66, t67, t68, t69, t70, t71, s_a2_q1, c_a2_q1, t72, t74,
-        w_a2_q1_x, t77, t79, w_a2_q1_y, t80, t82, w_a2_q1_z, t83, t84, t85, t86, t87, t88, t89, t90,
-        s_a2_q2, c_a2_q2, t91, t92, t93, t94, w_a2_q2_x, t95, t96, w_a2_q2_z, w_a2_q2_y, t97, t98,
-        t99, s_a2_q3, c_a2_q3, t100, t101, t102, t103, t104, t105, w_a2_q3_x, t106, t107, t108,
-        t109, w_a2_q3_z, w_a2_q3_y, t111, t113, t114, t115, t116, t117, t118, t123, t128, t129,
-        t130, t131, t134, t135, t140, t143, t144, t145, t146, t147, t150, t151, t152, t153, t154,
-        t155, t156, t157, t158, t159, t160, t161, t162, t163, t164, t165, t166, t168, t169, t172,
-        t184, t185, t188, t325, t327, t328, t330, t331, t333, t334, t336, t337, t338, t339, t340,
-        t341, t342, t343, t344, t351, t353, t366, t377, t378, t381, t382, t387, t388, t389, t390,
-        t391, t392, t397, t398, t403, t404, t407, t408, t413, t414, t415, t416, t417, t418, t423,
-        t424, t426, t436, t446, t447, t448, t449, t450, t457, t458, t460, t461, t462, t463, t464,
-        t465, t472, t473, t475, t476, t478, t479, t480, t481, t482, t483, t484, t485, t492, t493,
-        t495, t496, t497, t498, t499, t500, t507, t508, t510, t511, t513, t514, t515, t516, t523,
-        t524, t526, t527, t529, t530, t531, t532, t597, t598, t602, t612, t618, t625, t655, t679,
-        t693, t719, t766, t767, t768, t769, t796, t798, t802, t803, t804, t805, t806, t808, t810,
-        t811, t812, t813, t814, t816, t820, t828, t830, t834, t835, t836, t837, t838, t839, t842,
-        t846, t848, t849, t854, t855, t856, t857, t858, t859, t860, t861, t862, t863, t864, t865,
-        t867, t868, t869, t871, t872, t873, t874, t875, t876, t877, t878, t879, t880, t881, t882,
-        t883, t884, t885, t886, t887, t888, t889,
+        s_roll, c_roll, t0, t1, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, w_platform_x,
+        w_platform_z, w_platform_y, t10, t11, t12, t13, t17, t18, t19, t20, t21, t22, t23, s_a1_q1,
+        c_a1_q1, t24, t26, w_a1_q1_x, t29, t31, w_a1_q1_y, t32, t33, t34, w_a1_q1_z, t35, t36, t37,
+        t38, t39, t40, t41, t42, s_a1_q2, c_a1_q2, t43, t44, t45, t46, w_a1_q2_x, t47, t48,
+        w_a1_q2_z, w_a1_q2_y, t49, t50, t51, s_a1_q3, c_a1_q3, t52, t53, t54, t55, t56, t57,
+        w_a1_q3_x, t58, t59, t60, t61, w_a1_q3_z, w_a1_q3_y, t63, t65, t66, t67, t68, t69, t70, t71,
+        s_a2_q1, c_a2_q1, t72, t74, w_a2_q1_x, t77, t79, w_a2_q1_y, t80, t82, w_a2_q1_z, t83, t84,
+        t85, t86, t87, t88, t89, t90, s_a2_q2, c_a2_q2, t91, t92, t93, t94, w_a2_q2_x, t95, t96,
+        w_a2_q2_z, w_a2_q2_y, t97, t98, t99, s_a2_q3, c_a2_q3, t100, t101, t102, t103, t104, t105,
+        w_a2_q3_x, t106, t107, t108, t109, w_a2_q3_z, w_a2_q3_y, t111, t113, t114, t115, t116, t117,
+        t118, t123, t128, t129, t130, t131, t134, t135, t142, t147, t172, t177, t237, t241, t268,
+        t272, t297, t299, t300, t302, t303, t305, t306, t308, t309, t310, t311, t312, t313, t314,
+        t315, t316, t323, t325, t349, t350, t353, t354, t359, t360, t361, t362, t363, t364, t369,
+        t370, t375, t376, t379, t380, t385, t386, t387, t388, t389, t390, t395, t396, t398, t408,
+        t418, t419, t420, t421, t422, t429, t430, t432, t433, t434, t435, t436, t437, t444, t445,
+        t447, t448, t450, t451, t452, t453, t454, t455, t456, t457, t464, t465, t467, t468, t469,
+        t470, t471, t472, t479, t480, t482, t483, t485, t486, t487, t488, t495, t496, t498, t499,
+        t501, t502, t503, t504, t569, t570, t574, t584, t590, t597, t627, t651, t665, t691, t738,
+        t739, t740, t741, t768, t770, t774, t775, t776, t777, t778, t782, t783, t784, t785, t786,
+        t788, t792, t800, t802, t806, t807, t811, t814, t818, t820, t821, t826, t827, t828, t829,
+        t830, t831, t832, t833, t834, t835, t836, t837, t839, t840, t841, t843, t844, t845, t846,
+        t847, t848, t849, t850, t851, t852, t853, t854, t856, t857, t859, t861, t862, t865, t866,
+        t867, t870, t871, t872, t874, t876, t877, t881, t882, t883, t884, t885, t886, t887, t888,
+        t889,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         dtau_dq[0][0] = 0.0;
@@ -416,2205 +416,2205 @@ pub fn inverse_dynamics_derivatives(
         let t134 = roll_dot * t4;
         let t135 = pitch_dot * t5;
         let t136 = -0.1 * (t134 + t135);
-        let t137 = 50.0 * c_a2_q3;
-        dtau_dqdd[10][10] = t137 + 85.0;
-        let t138 = 50.0 * c_a1_q3;
-        dtau_dqdd[7][7] = t138 + 85.0;
-        let t139 = 0.25 * t7;
-        let t140 = -t13 + t139;
-        let t141 = 0.25 * t8;
-        let t142 = 0.1 * s_roll;
-        let t143 = t142 + t141;
-        let t144 = 0.1 * t7;
-        let t145 = mul_add(0.5, t8, t144);
-        let t146 = -t13 - t139;
-        let t147 = t142 - t141;
-        let t148 = t103;
-        let t149 = t55;
-        let t150 = t102;
-        let t151 = t54;
-        let t152 = mul_add(0.5, s_pitch, -0.1 * c_pitch);
-        let t153 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t72);
-        let t154 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t72);
-        let t155 = w_a2_q2_y * t154;
-        let t156 = mul_add(c_a2_q3, t153, s_a2_q3 * t154);
-        let t157 = w_a2_q3_x * t156;
-        let t158 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t24);
-        let t159 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t24);
-        let t160 = w_a1_q2_y * t159;
-        let t161 = mul_add(c_a1_q3, t158, s_a1_q3 * t159);
-        let t162 = w_a1_q3_x * t161;
-        let t163 = mul_add(c_a2_q3, t94, s_a2_q1 * t102);
-        let t164 = w_a2_q3_x * t163;
-        let t165 = mul_add(c_a1_q3, t46, s_a1_q1 * t54);
-        let t166 = w_a1_q3_x * t165;
-        let t167 = t52;
-        let t168 = -t149 + t167;
-        let t169 = w_a1_q3_x * t168;
-        let t170 = 25.0 * t149;
-        let t171 = mul_add(25.0, -t167, t170);
-        let t172 = t53;
-        let t173 = 25.0 * t151;
-        let t174 = mul_add(25.0, -t172, -t173);
-        let t175 = s_a1_q1 * t174;
-        let t176 = c_a1_q1 * t174;
-        let t177 = mul_add(t174, t24, s_pitch * t171);
-        let t178 = mul_add(s_pitch, -t176, c_pitch * t171);
-        let dtau_dqdd_2_8 = mul_add(s_roll, t175, c_roll * t178);
-        dtau_dqdd[2][8] = dtau_dqdd_2_8;
-        dtau_dqdd[8][2] = dtau_dqdd_2_8;
-        let t179 = mul_add(s_roll, -t178, c_roll * t175);
-        let dtau_dqdd_0_8 = mul_add(s_yaw, -t179, c_yaw * t177);
-        dtau_dqdd[0][8] = dtau_dqdd_0_8;
-        dtau_dqdd[8][0] = dtau_dqdd_0_8;
-        let dtau_dqdd_1_8 = mul_add(s_yaw, t177, c_yaw * t179);
-        dtau_dqdd[1][8] = dtau_dqdd_1_8;
-        dtau_dqdd[8][1] = dtau_dqdd_1_8;
-        let t180 = mul_add(0.5, t175, -0.25 * t176);
-        let t181 = 25.0 * c_a1_q3;
-        let dtau_dqdd_7_8 = t181 + 17.5;
-        dtau_dqdd[7][8] = dtau_dqdd_7_8;
-        dtau_dqdd[8][7] = dtau_dqdd_7_8;
-        let t182 = t174 + t181 + 17.5;
-        let t183 = t100;
-        let t184 = -t148 + t183;
-        let t185 = w_a2_q3_x * t184;
-        let t186 = 25.0 * t148;
-        let t187 = mul_add(25.0, -t183, t186);
-        let t188 = t101;
-        let t189 = 25.0 * t150;
-        let t190 = mul_add(25.0, -t188, -t189);
-        let t191 = s_a2_q1 * t190;
-        let t192 = c_a2_q1 * t190;
-        let t193 = mul_add(t190, t72, s_pitch * t187);
-        let t194 = mul_add(s_pitch, -t192, c_pitch * t187);
-        let dtau_dqdd_2_11 = mul_add(s_roll, t191, c_roll * t194);
-        dtau_dqdd[2][11] = dtau_dqdd_2_11;
-        dtau_dqdd[11][2] = dtau_dqdd_2_11;
-        let t195 = mul_add(s_roll, -t194, c_roll * t191);
-        let dtau_dqdd_0_11 = mul_add(s_yaw, -t195, c_yaw * t193);
-        dtau_dqdd[0][11] = dtau_dqdd_0_11;
-        dtau_dqdd[11][0] = dtau_dqdd_0_11;
-        let dtau_dqdd_1_11 = mul_add(s_yaw, t193, c_yaw * t195);
-        dtau_dqdd[1][11] = dtau_dqdd_1_11;
-        dtau_dqdd[11][1] = dtau_dqdd_1_11;
-        let t196 = mul_add(0.5, t191, 0.25 * t192);
-        let t197 = 25.0 * c_a2_q3;
-        let dtau_dqdd_10_11 = t197 + 17.5;
+        let t137 = 25.0 * c_a2_q3;
+        let dtau_dqdd_10_11 = t137 + 17.5;
         dtau_dqdd[10][11] = dtau_dqdd_10_11;
         dtau_dqdd[11][10] = dtau_dqdd_10_11;
-        let t198 = t190 + t197 + 17.5;
-        let t199 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
-        let t200 = mul_add(17.5 * c_a2_q3, c_a2_q3, t137) + 67.5;
-        let t201 = t197 + 75.0;
-        let t202 = mul_add(c_a2_q2, t201, -t186);
-        let t203 = c_a2_q1 * t202;
-        let t204 = s_a2_q1 * t202;
-        let t205 = mul_add(s_a2_q2, -t201, -t189);
-        let t206 = s_a2_q2 * t199;
-        let t207 = mul_add(17.5 * s_a2_q3, t102, t206);
-        let t208 = c_a2_q2 * t199;
-        let t209 = mul_add(s_a2_q2, t200, t208);
-        let t210 = mul_add(
+        let t138 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+        let t139 = 50.0 * c_a2_q3;
+        dtau_dqdd[10][10] = t139 + 85.0;
+        let t140 = mul_add(17.5 * c_a2_q3, c_a2_q3, t139) + 67.5;
+        let t141 = t137 + 75.0;
+        let t142 = t103;
+        let t143 = 25.0 * t142;
+        let t144 = mul_add(c_a2_q2, t141, -t143);
+        let t145 = c_a2_q1 * t144;
+        let t146 = s_a2_q1 * t144;
+        let t147 = t102;
+        let t148 = 25.0 * t147;
+        let t149 = mul_add(-s_a2_q2, t141, -t148);
+        let t150 = s_a2_q2 * t138;
+        let t151 = mul_add(17.5 * s_a2_q3, t102, t150);
+        let t152 = c_a2_q2 * t138;
+        let t153 = mul_add(s_a2_q2, t140, t152);
+        let t154 = mul_add(
             s_a2_q2,
-            -mul_add(17.5 * s_a2_q3, -t103, t208),
-            c_a2_q2 * mul_add(c_a2_q2, t200, -t206),
+            -mul_add(17.5 * s_a2_q3, -t103, t152),
+            c_a2_q2 * mul_add(c_a2_q2, t140, -t150),
         );
-        dtau_dqdd[9][9] = t210;
-        let t211 = 2.0 * t205;
-        let t212 = -t202 + mul_add(s_a2_q2, -t207, c_a2_q2 * t209);
-        let t213 = (t211 + mul_add(s_a2_q2, t209, c_a2_q2 * t207)) + 128.0;
-        let t214 = (t137 + t211) + 213.0;
-        let t215 = t205 + 140.0;
-        let t216 = t203;
-        let t217 = t204;
-        let t218 = mul_add(0.25, -t217, 0.5 * t216);
-        let t219 = 2.0 * mul_add(0.1, t215, t218);
-        let t220 = 0.5 * t217;
-        let t221 = mul_add(0.1, -t216, c_a2_q1 * t212);
-        let t222 = mul_add(0.1, -t217, s_a2_q1 * t212);
-        let t223 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
-        let t224 = mul_add(17.5 * c_a1_q3, c_a1_q3, t138) + 67.5;
-        let t225 = t181 + 75.0;
-        let t226 = mul_add(c_a1_q2, t225, -t170);
-        let t227 = c_a1_q1 * t226;
-        let t228 = s_a1_q1 * t226;
-        let t229 = mul_add(s_a1_q2, -t225, -t173);
-        let t230 = s_a1_q2 * t223;
-        let t231 = mul_add(17.5 * s_a1_q3, t54, t230);
-        let t232 = c_a1_q2 * t223;
-        let t233 = mul_add(s_a1_q2, t224, t232);
-        let t234 = mul_add(
+        dtau_dqdd[9][9] = t154;
+        let t155 = 2.0 * t149;
+        let t156 = -t144 + mul_add(s_a2_q2, -t151, c_a2_q2 * t153);
+        let t157 = (t155 + mul_add(s_a2_q2, t153, c_a2_q2 * t151)) + 128.0;
+        let t158 = (t139 + t155) + 213.0;
+        let t159 = t149 + 140.0;
+        let t160 = t145;
+        let t161 = t146;
+        let t162 = mul_add(0.25, -t161, 0.5 * t160);
+        let t163 = 2.0 * mul_add(0.1, t159, t162);
+        let t164 = 0.5 * t161;
+        let t165 = mul_add(0.1, -t160, c_a2_q1 * t156);
+        let t166 = mul_add(0.1, -t161, s_a2_q1 * t156);
+        let t167 = 25.0 * c_a1_q3;
+        let dtau_dqdd_7_8 = t167 + 17.5;
+        dtau_dqdd[7][8] = dtau_dqdd_7_8;
+        dtau_dqdd[8][7] = dtau_dqdd_7_8;
+        let t168 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+        let t169 = 50.0 * c_a1_q3;
+        dtau_dqdd[7][7] = t169 + 85.0;
+        let t170 = mul_add(17.5 * c_a1_q3, c_a1_q3, t169) + 67.5;
+        let t171 = t167 + 75.0;
+        let t172 = t55;
+        let t173 = 25.0 * t172;
+        let t174 = mul_add(c_a1_q2, t171, -t173);
+        let t175 = c_a1_q1 * t174;
+        let t176 = s_a1_q1 * t174;
+        let t177 = t54;
+        let t178 = 25.0 * t177;
+        let t179 = mul_add(-s_a1_q2, t171, -t178);
+        let t180 = s_a1_q2 * t168;
+        let t181 = mul_add(17.5 * s_a1_q3, t54, t180);
+        let t182 = c_a1_q2 * t168;
+        let t183 = mul_add(s_a1_q2, t170, t182);
+        let t184 = mul_add(
             s_a1_q2,
-            -mul_add(17.5 * s_a1_q3, -t55, t232),
-            c_a1_q2 * mul_add(c_a1_q2, t224, -t230),
+            -mul_add(17.5 * s_a1_q3, -t55, t182),
+            c_a1_q2 * mul_add(c_a1_q2, t170, -t180),
         );
-        dtau_dqdd[6][6] = t234;
-        let t235 = 2.0 * t229;
-        let t236 = -t226 + mul_add(s_a1_q2, -t231, c_a1_q2 * t233);
-        let t237 = (t235 + mul_add(s_a1_q2, t233, c_a1_q2 * t231)) + 128.0;
-        let t238 = (t138 + t235) + 213.0;
-        let t239 = t229 + 140.0;
-        let t240 = t227;
-        let t241 = t228;
-        let t242 = mul_add(0.25, t241, 0.5 * t240);
-        let t243 = 2.0 * mul_add(0.1, t239, t242);
-        let t244 = 0.5 * t241;
-        let t245 = mul_add(0.1, -t240, c_a1_q1 * t236);
-        let t246 = mul_add(0.1, -t241, s_a1_q1 * t236);
-        let t247 = (-t216 + mul_add(t214, t76, t213 * t73) + t219)
-            + (-t240 + mul_add(t238, t28, t237 * t25) + t243) + 296.1;
-        let t248 = (mul_add(0.25, t216, -t220) + mul_add(t214, -t75, t213 * t75))
-            + (mul_add(-0.25, t240, -t244) + mul_add(t238, -t27, t237 * t27));
-        let t249 = mul_add(-0.5, t215, t221) + mul_add(-0.5, t239, t245) - 18.0;
-        let t250 = (t220 + mul_add(t214, t73, t213 * t76) + t219)
-            + (-t244 + mul_add(t238, t25, t237 * t28) + t243) + 1143.6;
-        dtau_dqdd[5][5] = t250;
-        let t251 = mul_add(0.25, t215, t222) + mul_add(-0.25, t239, t246);
-        let t252 = (mul_add(0.2, -t215, t210) + t219) + (mul_add(0.2, -t239, t234) + t243) + 1412.5;
-        let t253 = t216 + t240 + 180.0;
-        let t254 = t217 + t241;
-        let t255 = t205 + t229 + 316.0;
-        let t256 = mul_add(s_pitch, t255, c_pitch * t253);
-        let t257 = mul_add(s_pitch, -t253, c_pitch * t255);
-        let t258 = s_pitch * t249;
-        let t259 = mul_add(c_pitch, t247, t258);
-        let t260 = mul_add(s_pitch, t251, c_pitch * t248);
-        dtau_dqdd[4][5] = t260;
-        dtau_dqdd[5][4] = t260;
-        let t261 = c_pitch * t249;
-        let t262 = mul_add(s_pitch, t252, t261);
-        let dtau_dqdd_3_4 = mul_add(c_roll, mul_add(s_pitch, -t259, c_pitch * t262), s_roll * t260);
+        dtau_dqdd[6][6] = t184;
+        let t185 = 2.0 * t179;
+        let t186 = -t174 + mul_add(s_a1_q2, -t181, c_a1_q2 * t183);
+        let t187 = (t185 + mul_add(s_a1_q2, t183, c_a1_q2 * t181)) + 128.0;
+        let t188 = (t169 + t185) + 213.0;
+        let t189 = t179 + 140.0;
+        let t190 = t175;
+        let t191 = t176;
+        let t192 = mul_add(0.25, t191, 0.5 * t190);
+        let t193 = 2.0 * mul_add(0.1, t189, t192);
+        let t194 = 0.5 * t191;
+        let t195 = mul_add(0.1, -t190, c_a1_q1 * t186);
+        let t196 = mul_add(0.1, -t191, s_a1_q1 * t186);
+        let t197 = (-t160 + mul_add(t158, t76, t157 * t73) + t163)
+            + (-t190 + mul_add(t188, t28, t187 * t25) + t193) + 296.1;
+        let t198 = (mul_add(0.25, t160, -t164) + mul_add(t158, -t75, t157 * t75))
+            + (mul_add(-0.25, t190, -t194) + mul_add(t188, -t27, t187 * t27));
+        let t199 = mul_add(-0.5, t159, t165) + mul_add(-0.5, t189, t195) - 18.0;
+        let t200 = (t164 + mul_add(t158, t73, t157 * t76) + t163)
+            + (-t194 + mul_add(t188, t25, t187 * t28) + t193) + 1143.6;
+        dtau_dqdd[5][5] = t200;
+        let t201 = mul_add(0.25, t159, t166) + mul_add(-0.25, t189, t196);
+        let t202 = (mul_add(0.2, -t159, t154) + t163) + (mul_add(0.2, -t189, t184) + t193) + 1412.5;
+        let t203 = t160 + t190 + 180.0;
+        let t204 = t161 + t191;
+        let t205 = t149 + t179 + 316.0;
+        let t206 = mul_add(s_pitch, t205, c_pitch * t203);
+        let t207 = mul_add(s_pitch, -t203, c_pitch * t205);
+        let t208 = s_pitch * t199;
+        let t209 = mul_add(c_pitch, t197, t208);
+        let t210 = mul_add(s_pitch, t201, c_pitch * t198);
+        dtau_dqdd[4][5] = t210;
+        dtau_dqdd[5][4] = t210;
+        let t211 = c_pitch * t199;
+        let t212 = mul_add(s_pitch, t202, t211);
+        let dtau_dqdd_3_4 = mul_add(c_roll, mul_add(s_pitch, -t209, c_pitch * t212), s_roll * t210);
         dtau_dqdd[3][4] = dtau_dqdd_3_4;
         dtau_dqdd[4][3] = dtau_dqdd_3_4;
-        dtau_dqdd[4][4] = mul_add(s_pitch, t262, c_pitch * t259);
-        let t263 = mul_add(s_pitch, -t248, c_pitch * t251);
-        let t264 = mul_add(s_roll, -t257, c_roll * t254);
-        let dtau_dqdd_0_3 = mul_add(c_yaw, -t264, -s_yaw * t256);
+        dtau_dqdd[4][4] = mul_add(s_pitch, t212, c_pitch * t209);
+        let t213 = mul_add(s_pitch, -t198, c_pitch * t201);
+        let t214 = mul_add(s_roll, -t207, c_roll * t204);
+        let dtau_dqdd_0_3 = mul_add(c_yaw, -t214, -s_yaw * t206);
         dtau_dqdd[0][3] = dtau_dqdd_0_3;
         dtau_dqdd[3][0] = dtau_dqdd_0_3;
-        let dtau_dqdd_1_3 = mul_add(s_yaw, -t264, c_yaw * t256);
+        let dtau_dqdd_1_3 = mul_add(s_yaw, -t214, c_yaw * t206);
         dtau_dqdd[1][3] = dtau_dqdd_1_3;
         dtau_dqdd[3][1] = dtau_dqdd_1_3;
-        dtau_dqdd[2][4] = t264;
-        dtau_dqdd[4][2] = t264;
-        let t265 = mul_add(s_roll, t250, c_roll * t263);
+        dtau_dqdd[2][4] = t214;
+        dtau_dqdd[4][2] = t214;
+        let t215 = mul_add(s_roll, t200, c_roll * t213);
         dtau_dqdd[3][3] = mul_add(
             c_roll,
             mul_add(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t247, t261),
-                    c_pitch * mul_add(c_pitch, t252, -t258),
+                    -mul_add(s_pitch, -t197, t211),
+                    c_pitch * mul_add(c_pitch, t202, -t208),
                 ),
-                s_roll * t263,
+                s_roll * t213,
             ),
-            s_roll * t265,
+            s_roll * t215,
         );
-        dtau_dqdd[3][5] = t265;
-        dtau_dqdd[5][3] = t265;
-        let t266 = mul_add(c_roll, -t257, -s_roll * t254);
-        let dtau_dqdd_0_4 = -s_yaw * t266;
+        dtau_dqdd[3][5] = t215;
+        dtau_dqdd[5][3] = t215;
+        let t216 = mul_add(c_roll, -t207, -s_roll * t204);
+        let dtau_dqdd_0_4 = -s_yaw * t216;
         dtau_dqdd[0][4] = dtau_dqdd_0_4;
         dtau_dqdd[4][0] = dtau_dqdd_0_4;
-        let dtau_dqdd_1_4 = c_yaw * t266;
+        let dtau_dqdd_1_4 = c_yaw * t216;
         dtau_dqdd[1][4] = dtau_dqdd_1_4;
         dtau_dqdd[4][1] = dtau_dqdd_1_4;
-        let t267 = -t256;
-        let dtau_dqdd_2_5 = c_roll * t267;
+        let t217 = -t206;
+        let dtau_dqdd_2_5 = c_roll * t217;
         dtau_dqdd[2][5] = dtau_dqdd_2_5;
         dtau_dqdd[5][2] = dtau_dqdd_2_5;
-        let t268 = s_roll * t267;
-        let dtau_dqdd_0_5 = mul_add(s_yaw, t268, c_yaw * t257);
+        let t218 = s_roll * t217;
+        let dtau_dqdd_0_5 = mul_add(s_yaw, t218, c_yaw * t207);
         dtau_dqdd[0][5] = dtau_dqdd_0_5;
         dtau_dqdd[5][0] = dtau_dqdd_0_5;
-        let dtau_dqdd_1_5 = mul_add(c_yaw, -t268, s_yaw * t257);
+        let dtau_dqdd_1_5 = mul_add(c_yaw, -t218, s_yaw * t207);
         dtau_dqdd[1][5] = dtau_dqdd_1_5;
         dtau_dqdd[5][1] = dtau_dqdd_1_5;
-        let t269 = t245;
-        let t270 = t246;
-        dtau_dqdd[5][6] = t270;
-        dtau_dqdd[6][5] = t270;
-        let t271 = t234 + (t242);
-        let dtau_dqdd_3_6 = mul_add(c_roll, mul_add(s_pitch, -t269, c_pitch * t271), s_roll * t270);
+        let t219 = t195;
+        let t220 = t196;
+        dtau_dqdd[5][6] = t220;
+        dtau_dqdd[6][5] = t220;
+        let t221 = t184 + (t192);
+        let dtau_dqdd_3_6 = mul_add(c_roll, mul_add(s_pitch, -t219, c_pitch * t221), s_roll * t220);
         dtau_dqdd[3][6] = dtau_dqdd_3_6;
         dtau_dqdd[6][3] = dtau_dqdd_3_6;
-        let dtau_dqdd_4_6 = mul_add(s_pitch, t271, c_pitch * t269);
+        let dtau_dqdd_4_6 = mul_add(s_pitch, t221, c_pitch * t219);
         dtau_dqdd[4][6] = dtau_dqdd_4_6;
         dtau_dqdd[6][4] = dtau_dqdd_4_6;
-        let t272 = t226 * t26;
-        let t273 = s_pitch * t228;
-        let dtau_dqdd_2_6 = mul_add(c_roll, t273, s_roll * t227);
+        let t222 = t174 * t26;
+        let t223 = s_pitch * t176;
+        let dtau_dqdd_2_6 = mul_add(c_roll, t223, s_roll * t175);
         dtau_dqdd[2][6] = dtau_dqdd_2_6;
         dtau_dqdd[6][2] = dtau_dqdd_2_6;
-        let t274 = mul_add(s_roll, -t273, c_roll * t227);
-        let dtau_dqdd_0_6 = mul_add(s_yaw, -t274, -c_yaw * t272);
+        let t224 = mul_add(s_roll, -t223, c_roll * t175);
+        let dtau_dqdd_0_6 = mul_add(s_yaw, -t224, -c_yaw * t222);
         dtau_dqdd[0][6] = dtau_dqdd_0_6;
         dtau_dqdd[6][0] = dtau_dqdd_0_6;
-        let dtau_dqdd_1_6 = mul_add(s_yaw, -t272, c_yaw * t274);
+        let dtau_dqdd_1_6 = mul_add(s_yaw, -t222, c_yaw * t224);
         dtau_dqdd[1][6] = dtau_dqdd_1_6;
         dtau_dqdd[6][1] = dtau_dqdd_1_6;
-        let t275 = -t225;
-        let t276 = mul_add(s_a1_q2, t275, -t173);
-        let t277 = s_a1_q1 * t276;
-        let t278 = c_a1_q1 * t276;
-        let t279 = mul_add(c_a1_q2, t275, t170);
-        let t280 = t138 + t276 + 85.0;
-        let t281 = mul_add(0.5, t277, -0.25 * t278);
-        let t282 = mul_add(-s_a1_q1, t280, mul_add(0.1, -t277, 0.25 * t279));
-        let dtau_dqdd_4_7 = mul_add(s_pitch, t281, c_pitch * t282);
+        let t225 = -t171;
+        let t226 = mul_add(s_a1_q2, t225, -t178);
+        let t227 = s_a1_q1 * t226;
+        let t228 = c_a1_q1 * t226;
+        let t229 = mul_add(c_a1_q2, t225, t173);
+        let t230 = t169 + t226 + 85.0;
+        let t231 = mul_add(0.5, t227, -0.25 * t228);
+        let t232 = mul_add(-s_a1_q1, t230, mul_add(0.1, -t227, 0.25 * t229));
+        let dtau_dqdd_4_7 = mul_add(s_pitch, t231, c_pitch * t232);
         dtau_dqdd[4][7] = dtau_dqdd_4_7;
         dtau_dqdd[7][4] = dtau_dqdd_4_7;
-        let t283 = mul_add(c_a1_q1, t280, mul_add(0.1, t278, -0.5 * t279));
-        let dtau_dqdd_3_7 = mul_add(c_roll, mul_add(s_pitch, -t282, c_pitch * t281), s_roll * t283);
+        let t233 = mul_add(c_a1_q1, t230, mul_add(0.1, t228, -0.5 * t229));
+        let dtau_dqdd_3_7 = mul_add(c_roll, mul_add(s_pitch, -t232, c_pitch * t231), s_roll * t233);
         dtau_dqdd[3][7] = dtau_dqdd_3_7;
         dtau_dqdd[7][3] = dtau_dqdd_3_7;
-        dtau_dqdd[5][7] = t283;
-        dtau_dqdd[7][5] = t283;
-        let t284 = mul_add(s_pitch, t279, t276 * t24);
-        let t285 = mul_add(s_pitch, -t278, c_pitch * t279);
-        let dtau_dqdd_2_7 = mul_add(c_roll, t285, s_roll * t277);
+        dtau_dqdd[5][7] = t233;
+        dtau_dqdd[7][5] = t233;
+        let t234 = mul_add(s_pitch, t229, t226 * t24);
+        let t235 = mul_add(s_pitch, -t228, c_pitch * t229);
+        let dtau_dqdd_2_7 = mul_add(c_roll, t235, s_roll * t227);
         dtau_dqdd[2][7] = dtau_dqdd_2_7;
         dtau_dqdd[7][2] = dtau_dqdd_2_7;
-        let t286 = mul_add(s_roll, -t285, c_roll * t277);
-        let dtau_dqdd_0_7 = mul_add(s_yaw, -t286, c_yaw * t284);
+        let t236 = mul_add(s_roll, -t235, c_roll * t227);
+        let dtau_dqdd_0_7 = mul_add(s_yaw, -t236, c_yaw * t234);
         dtau_dqdd[0][7] = dtau_dqdd_0_7;
         dtau_dqdd[7][0] = dtau_dqdd_0_7;
-        let dtau_dqdd_1_7 = mul_add(c_yaw, t286, s_yaw * t284);
+        let dtau_dqdd_1_7 = mul_add(c_yaw, t236, s_yaw * t234);
         dtau_dqdd[1][7] = dtau_dqdd_1_7;
         dtau_dqdd[7][1] = dtau_dqdd_1_7;
-        let t287 = mul_add(-s_a1_q1, t182, mul_add(0.1, -t175, 0.25 * t171));
-        let dtau_dqdd_4_8 = mul_add(c_pitch, t287, s_pitch * t180);
+        let t237 = t53;
+        let t238 = mul_add(25.0, -t237, -t178);
+        let t239 = s_a1_q1 * t238;
+        let t240 = c_a1_q1 * t238;
+        let t241 = t52;
+        let t242 = mul_add(25.0, -t241, t173);
+        let t243 = t167 + t238 + 17.5;
+        let t244 = mul_add(0.5, t239, -0.25 * t240);
+        let t245 = mul_add(-s_a1_q1, t243, mul_add(0.1, -t239, 0.25 * t242));
+        let dtau_dqdd_4_8 = mul_add(s_pitch, t244, c_pitch * t245);
         dtau_dqdd[4][8] = dtau_dqdd_4_8;
         dtau_dqdd[8][4] = dtau_dqdd_4_8;
-        let t288 = mul_add(c_a1_q1, t182, mul_add(0.1, t176, -0.5 * t171));
-        let dtau_dqdd_3_8 = mul_add(c_roll, mul_add(s_pitch, -t287, c_pitch * t180), s_roll * t288);
+        let t246 = mul_add(c_a1_q1, t243, mul_add(0.1, t240, -0.5 * t242));
+        let dtau_dqdd_3_8 = mul_add(c_roll, mul_add(s_pitch, -t245, c_pitch * t244), s_roll * t246);
         dtau_dqdd[3][8] = dtau_dqdd_3_8;
         dtau_dqdd[8][3] = dtau_dqdd_3_8;
-        dtau_dqdd[5][8] = t288;
-        dtau_dqdd[8][5] = t288;
-        let t289 = t221;
-        let t290 = t222;
-        dtau_dqdd[5][9] = t290;
-        dtau_dqdd[9][5] = t290;
-        let t291 = t210 + (t218);
-        let dtau_dqdd_3_9 = mul_add(c_roll, mul_add(s_pitch, -t289, c_pitch * t291), s_roll * t290);
+        dtau_dqdd[5][8] = t246;
+        dtau_dqdd[8][5] = t246;
+        let t247 = mul_add(s_pitch, t242, t238 * t24);
+        let t248 = mul_add(s_pitch, -t240, c_pitch * t242);
+        let dtau_dqdd_2_8 = mul_add(c_roll, t248, s_roll * t239);
+        dtau_dqdd[2][8] = dtau_dqdd_2_8;
+        dtau_dqdd[8][2] = dtau_dqdd_2_8;
+        let t249 = mul_add(s_roll, -t248, c_roll * t239);
+        let dtau_dqdd_0_8 = mul_add(s_yaw, -t249, c_yaw * t247);
+        dtau_dqdd[0][8] = dtau_dqdd_0_8;
+        dtau_dqdd[8][0] = dtau_dqdd_0_8;
+        let dtau_dqdd_1_8 = mul_add(c_yaw, t249, s_yaw * t247);
+        dtau_dqdd[1][8] = dtau_dqdd_1_8;
+        dtau_dqdd[8][1] = dtau_dqdd_1_8;
+        let t250 = t165;
+        let t251 = t166;
+        dtau_dqdd[5][9] = t251;
+        dtau_dqdd[9][5] = t251;
+        let t252 = t154 + (t162);
+        let dtau_dqdd_3_9 = mul_add(c_roll, mul_add(s_pitch, -t250, c_pitch * t252), s_roll * t251);
         dtau_dqdd[3][9] = dtau_dqdd_3_9;
         dtau_dqdd[9][3] = dtau_dqdd_3_9;
-        let dtau_dqdd_4_9 = mul_add(s_pitch, t291, c_pitch * t289);
+        let dtau_dqdd_4_9 = mul_add(s_pitch, t252, c_pitch * t250);
         dtau_dqdd[4][9] = dtau_dqdd_4_9;
         dtau_dqdd[9][4] = dtau_dqdd_4_9;
-        let t292 = t202 * t74;
-        let t293 = s_pitch * t204;
-        let dtau_dqdd_2_9 = mul_add(c_roll, t293, s_roll * t203);
+        let t253 = t144 * t74;
+        let t254 = s_pitch * t146;
+        let dtau_dqdd_2_9 = mul_add(c_roll, t254, s_roll * t145);
         dtau_dqdd[2][9] = dtau_dqdd_2_9;
         dtau_dqdd[9][2] = dtau_dqdd_2_9;
-        let t294 = mul_add(s_roll, -t293, c_roll * t203);
-        let dtau_dqdd_0_9 = mul_add(s_yaw, -t294, -c_yaw * t292);
+        let t255 = mul_add(s_roll, -t254, c_roll * t145);
+        let dtau_dqdd_0_9 = mul_add(s_yaw, -t255, -c_yaw * t253);
         dtau_dqdd[0][9] = dtau_dqdd_0_9;
         dtau_dqdd[9][0] = dtau_dqdd_0_9;
-        let dtau_dqdd_1_9 = mul_add(s_yaw, -t292, c_yaw * t294);
+        let dtau_dqdd_1_9 = mul_add(s_yaw, -t253, c_yaw * t255);
         dtau_dqdd[1][9] = dtau_dqdd_1_9;
         dtau_dqdd[9][1] = dtau_dqdd_1_9;
-        let t295 = -t201;
-        let t296 = mul_add(s_a2_q2, t295, -t189);
-        let t297 = s_a2_q1 * t296;
-        let t298 = c_a2_q1 * t296;
-        let t299 = mul_add(c_a2_q2, t295, t186);
-        let t300 = t137 + t296 + 85.0;
-        let t301 = mul_add(0.5, t297, 0.25 * t298);
-        let t302 = mul_add(-s_a2_q1, t300, mul_add(0.1, -t297, -0.25 * t299));
-        let dtau_dqdd_4_10 = mul_add(s_pitch, t301, c_pitch * t302);
+        let t256 = -t141;
+        let t257 = mul_add(s_a2_q2, t256, -t148);
+        let t258 = s_a2_q1 * t257;
+        let t259 = c_a2_q1 * t257;
+        let t260 = mul_add(c_a2_q2, t256, t143);
+        let t261 = t139 + t257 + 85.0;
+        let t262 = mul_add(0.5, t258, 0.25 * t259);
+        let t263 = mul_add(-s_a2_q1, t261, mul_add(0.1, -t258, -0.25 * t260));
+        let dtau_dqdd_4_10 = mul_add(s_pitch, t262, c_pitch * t263);
         dtau_dqdd[4][10] = dtau_dqdd_4_10;
         dtau_dqdd[10][4] = dtau_dqdd_4_10;
-        let t303 = mul_add(c_a2_q1, t300, mul_add(0.1, t298, -0.5 * t299));
+        let t264 = mul_add(c_a2_q1, t261, mul_add(0.1, t259, -0.5 * t260));
         let dtau_dqdd_3_10 = mul_add(
             c_roll,
-            mul_add(s_pitch, -t302, c_pitch * t301),
-            s_roll * t303,
+            mul_add(s_pitch, -t263, c_pitch * t262),
+            s_roll * t264,
         );
         dtau_dqdd[3][10] = dtau_dqdd_3_10;
         dtau_dqdd[10][3] = dtau_dqdd_3_10;
-        dtau_dqdd[5][10] = t303;
-        dtau_dqdd[10][5] = t303;
-        let t304 = mul_add(s_pitch, t299, t296 * t72);
-        let t305 = mul_add(s_pitch, -t298, c_pitch * t299);
-        let dtau_dqdd_2_10 = mul_add(c_roll, t305, s_roll * t297);
+        dtau_dqdd[5][10] = t264;
+        dtau_dqdd[10][5] = t264;
+        let t265 = mul_add(s_pitch, t260, t257 * t72);
+        let t266 = mul_add(s_pitch, -t259, c_pitch * t260);
+        let dtau_dqdd_2_10 = mul_add(c_roll, t266, s_roll * t258);
         dtau_dqdd[2][10] = dtau_dqdd_2_10;
         dtau_dqdd[10][2] = dtau_dqdd_2_10;
-        let t306 = mul_add(s_roll, -t305, c_roll * t297);
-        let dtau_dqdd_0_10 = mul_add(s_yaw, -t306, c_yaw * t304);
+        let t267 = mul_add(s_roll, -t266, c_roll * t258);
+        let dtau_dqdd_0_10 = mul_add(s_yaw, -t267, c_yaw * t265);
         dtau_dqdd[0][10] = dtau_dqdd_0_10;
         dtau_dqdd[10][0] = dtau_dqdd_0_10;
-        let dtau_dqdd_1_10 = mul_add(c_yaw, t306, s_yaw * t304);
+        let dtau_dqdd_1_10 = mul_add(c_yaw, t267, s_yaw * t265);
         dtau_dqdd[1][10] = dtau_dqdd_1_10;
         dtau_dqdd[10][1] = dtau_dqdd_1_10;
-        let t307 = mul_add(-s_a2_q1, t198, mul_add(0.1, -t191, -0.25 * t187));
-        let dtau_dqdd_4_11 = mul_add(c_pitch, t307, s_pitch * t196);
+        let t268 = t101;
+        let t269 = mul_add(25.0, -t268, -t148);
+        let t270 = s_a2_q1 * t269;
+        let t271 = c_a2_q1 * t269;
+        let t272 = t100;
+        let t273 = mul_add(25.0, -t272, t143);
+        let t274 = t137 + t269 + 17.5;
+        let t275 = mul_add(0.5, t270, 0.25 * t271);
+        let t276 = mul_add(-s_a2_q1, t274, mul_add(0.1, -t270, -0.25 * t273));
+        let dtau_dqdd_4_11 = mul_add(s_pitch, t275, c_pitch * t276);
         dtau_dqdd[4][11] = dtau_dqdd_4_11;
         dtau_dqdd[11][4] = dtau_dqdd_4_11;
-        let t308 = mul_add(c_a2_q1, t198, mul_add(0.1, t192, -0.5 * t187));
+        let t277 = mul_add(c_a2_q1, t274, mul_add(0.1, t271, -0.5 * t273));
         let dtau_dqdd_3_11 = mul_add(
             c_roll,
-            mul_add(s_pitch, -t307, c_pitch * t196),
-            s_roll * t308,
+            mul_add(s_pitch, -t276, c_pitch * t275),
+            s_roll * t277,
         );
         dtau_dqdd[3][11] = dtau_dqdd_3_11;
         dtau_dqdd[11][3] = dtau_dqdd_3_11;
-        dtau_dqdd[5][11] = t308;
-        dtau_dqdd[11][5] = t308;
-        let t309 = 9000.0 * (hd_rear_right - (z_dot + (-t136 - t133)));
-        let t310 = 9000.0 * (hd_rear_left - (z_dot + (-t136 + t132)));
-        let t311 = t309 + t310;
-        let t312 = 9000.0 * (hd_front_right - (z_dot + (-t136 - t132)));
-        let t313 = 9000.0 * (hd_front_left - (z_dot + (-t136 + t133)));
-        let t314 = t312 + t313;
-        let t315 = t311 + t314;
-        let t316 = -t311 + t314;
-        let t317 = t6;
-        let t318 = -t313 + t312 - t310 + t309;
-        let t319 = 0.5 * c_roll;
-        let t320 = t317 + t319;
-        let t321 = t317 - t319;
-        let t322 = pitch_dot * w_platform_x;
-        let t323 = w_platform_z * t20;
-        let t324 = w_platform_x * t20;
-        let t325 = a1_q1_dot * w_a1_q1_y;
-        let t326 = w_a1_q1_x * w_a1_q1_z;
-        let t327 = w_a1_q1_y * w_a1_q1_z;
-        let t328 = a1_q2_dot * w_a1_q2_x;
-        let t329 = w_a1_q2_x * w_a1_q2_y;
-        let t330 = w_a1_q2_x * w_a1_q2_z;
-        let t331 = a2_q1_dot * w_a2_q1_y;
-        let t332 = w_a2_q1_x * w_a2_q1_z;
-        let t333 = w_a2_q1_y * w_a2_q1_z;
-        let t334 = a2_q2_dot * w_a2_q2_x;
-        let t335 = w_a2_q2_x * w_a2_q2_y;
-        let t336 = w_a2_q2_x * w_a2_q2_z;
-        let t337 = 0.5 * t327;
-        let t338 = 8.0 * t327;
-        let t339 = w_a1_q1_x * w_a1_q1_y;
-        let t340 = t62;
-        let t341 = 0.5 * t333;
-        let t342 = 8.0 * t333;
-        let t343 = w_a2_q1_x * w_a2_q1_y;
-        let t344 = t110;
-        let t345 = 180000.0 * (-(z + (-t16 + t15)) + h_rear_right + 0.5);
-        let t346 = 180000.0 * (-(z + (-t16 + t14)) + h_rear_left + 0.5);
-        let t347 = t345 + t346;
-        let t348 = 180000.0 * (-(z + (-t16 - t14)) + h_front_right + 0.5);
-        let t349 = 180000.0 * (-(z + (-t16 - t15)) + h_front_left + 0.5);
-        let t350 = t348 + t349;
-        let t351 = t347 + t350;
-        let t352 = -t349 + t348 - t346 + t345;
-        let t353 = -t347 + t350;
-        let t354 = mul_add(0.1 * c_pitch, t351, s_pitch * t353);
-        let t355 = z_ddot + 9.81;
-        let t356 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-        let t357 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-        let t358 = mul_add(s_roll, yaw_ddot, roll_dot * t0);
-        let t359 = mul_add(c_roll, yaw_ddot, -roll_dot * t2);
-        let t360 = mul_add(s_roll, t355, c_roll * t357);
-        let t361 = mul_add(s_roll, -t357, c_roll * t355);
-        let t362 = mul_add(s_pitch, -t359, c_pitch * roll_ddot);
-        let t363 = mul_add(c_pitch, t359, s_pitch * roll_ddot);
-        let t364 = mul_add(-pitch_dot, w_platform_z, t362);
-        let t365 = t322 + t363;
-        let t366 = mul_add(s_pitch, -t361, c_pitch * t356);
-        let t367 = mul_add(c_pitch, t361, s_pitch * t356);
-        let t368 = t358 + pitch_ddot;
-        let t369 = 0.1 * t368;
-        let t370 = 0.25 * t365;
-        let t371 = 0.25 * t364;
-        let t372 = 0.5 * t368;
-        let t373 = t360 + mul_add(0.5, t365, -0.1 * t364);
-        let t374 = mul_add(w_platform_y, t23, -t323) + (t366 + (-t370 + t369));
-        let t375 = mul_add(w_platform_x, -t23, w_platform_z * t19) + t373;
-        let t376 = mul_add(w_platform_y, -t19, t324) + (t367 + (t371 - t372));
-        let t377 = mul_add(s_a1_q1, t368, c_a1_q1 * t364);
-        let t378 = mul_add(s_a1_q1, -t364, c_a1_q1 * t368);
-        let t379 = t325 + t377;
-        let t380 = mul_add(-a1_q1_dot, w_a1_q1_x, t378);
-        let t381 = mul_add(s_a1_q1, t375, c_a1_q1 * t374);
-        let t382 = mul_add(s_a1_q1, -t374, c_a1_q1 * t375);
-        let t383 = t365 + a1_q1_ddot;
-        let t384 = t326 + (t380 + t381);
-        let t385 = t327 + (-t379 + t382);
-        let t386 = (-t119 - t120) + t376;
-        let t387 = mul_add(s_a1_q2, -t383, c_a1_q2 * t379);
-        let t388 = mul_add(c_a1_q2, t383, s_a1_q2 * t379);
-        let t389 = mul_add(-a1_q2_dot, w_a1_q2_z, t387);
-        let t390 = t328 + t388;
-        let t391 = mul_add(s_a1_q2, -t386, c_a1_q2 * t384);
-        let t392 = mul_add(c_a1_q2, t386, s_a1_q2 * t384);
-        let t393 = t380 + a1_q2_ddot;
-        let t394 = (-t121 - t122) + t391;
-        let t395 = t330 + (t392 - t393);
-        let t396 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t390, s_a1_q3 * t389));
-        let t397 = mul_add(s_a1_q3, -t395, c_a1_q3 * t394);
-        let t398 = mul_add(c_a1_q3, t395, s_a1_q3 * t394);
-        let t399 = t393 + a1_q3_ddot;
-        let t400 = mul_add(w_platform_y, t71, -t323) + (t366 + (t370 + t369));
-        let t401 = mul_add(w_platform_x, -t71, w_platform_z * t70) + t373;
-        let t402 = mul_add(w_platform_y, -t70, t324) + (t367 + (-t371 - t372));
-        let t403 = mul_add(s_a2_q1, t368, c_a2_q1 * t364);
-        let t404 = mul_add(s_a2_q1, -t364, c_a2_q1 * t368);
-        let t405 = t331 + t403;
-        let t406 = mul_add(-a2_q1_dot, w_a2_q1_x, t404);
-        let t407 = mul_add(s_a2_q1, t401, c_a2_q1 * t400);
-        let t408 = mul_add(s_a2_q1, -t400, c_a2_q1 * t401);
-        let t409 = t365 + a2_q1_ddot;
-        let t410 = t332 + (t406 + t407);
-        let t411 = t333 + (-t405 + t408);
-        let t412 = (-t124 - t125) + t402;
-        let t413 = mul_add(s_a2_q2, -t409, c_a2_q2 * t405);
-        let t414 = mul_add(c_a2_q2, t409, s_a2_q2 * t405);
-        let t415 = mul_add(-a2_q2_dot, w_a2_q2_z, t413);
-        let t416 = t334 + t414;
-        let t417 = mul_add(s_a2_q2, -t412, c_a2_q2 * t410);
-        let t418 = mul_add(c_a2_q2, t412, s_a2_q2 * t410);
-        let t419 = t406 + a2_q2_ddot;
-        let t420 = (-t126 - t127) + t417;
-        let t421 = t336 + (t418 - t419);
-        let t422 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t416, s_a2_q3 * t415));
-        let t423 = mul_add(s_a2_q3, -t421, c_a2_q3 * t420);
-        let t424 = mul_add(c_a2_q3, t421, s_a2_q3 * t420);
-        let t425 = t419 + a2_q3_ddot;
-        let t426 = 3000.0 * t366;
-        let t427 = mul_add(0.5, t326, mul_add(0.5, t380, t381));
-        let t428 = t337 + mul_add(-0.5, t379, t382);
-        let t429 = mul_add(0.5, t329, mul_add(0.5, t390, t385));
-        let t430 = mul_add(0.5, t330, mul_add(0.5, -t393, t392));
-        let t431 = (-0.5 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y)) + t397;
-        let t432 = mul_add(0.5, t64, mul_add(0.5, t396, t329 + (t385 + t390)));
-        let t433 = mul_add(0.5, t62, mul_add(0.5, -t399, t398));
-        let t434 = 50.0 * t432;
-        let t435 = mul_add(-25.0, t433, -5.0 * (t340 - t399));
-        tau[8] = t435;
-        let t436 = mul_add(25.0, t432, 5.0 * (t64 + t396));
-        let t437 = mul_add(0.5, t332, mul_add(0.5, t406, t407));
-        let t438 = t341 + mul_add(-0.5, t405, t408);
-        let t439 = mul_add(0.5, t335, mul_add(0.5, t416, t411));
-        let t440 = mul_add(0.5, t336, mul_add(0.5, -t419, t418));
-        let t441 = (-0.5 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y)) + t423;
-        let t442 = mul_add(0.5, t112, mul_add(0.5, t422, t335 + (t411 + t416)));
-        let t443 = mul_add(0.5, t110, mul_add(0.5, -t425, t424));
-        let t444 = 50.0 * t442;
-        let t445 = mul_add(-25.0, t443, -5.0 * (t344 - t425));
-        tau[11] = t445;
-        let t446 = mul_add(25.0, t442, 5.0 * (t112 + t422));
-        let t447 = 50.0 * c_a2_q3 * t441;
-        let t448 = 50.0 * s_a2_q3 * t443;
-        let t449 = 50.0 * c_a2_q3 * t443;
-        let t450 = 50.0 * s_a2_q3 * t441;
-        let t451 = -t450 + t449;
-        let t452 = mul_add(50.0, (-0.5 * (t126 + t127)) + t417, t447 + t448);
-        let t453 = mul_add(50.0, t439, t444);
-        let t454 = mul_add(50.0, t440, t451);
-        let t455 = mul_add(-25.0, t440, -5.0 * (t336 - t419)) + (t445 - t451);
-        tau[10] = t455;
-        let t456 = mul_add(25.0, t439, 5.0 * (t335 + t416)) + mul_add(c_a2_q3, t446, t444);
-        let t457 = c_a2_q2 * t452;
-        let t458 = s_a2_q2 * t454;
-        let t459 = t457 + t458;
-        let t460 = c_a2_q2 * t454;
-        let t461 = s_a2_q2 * t452;
-        let t462 = t446 * t102;
-        let t463 = s_a2_q2 * t456;
-        let t464 = c_a2_q2 * t456;
-        let t465 = t446 * t103;
-        let t466 = t464 - t465;
-        tau[9] = t466;
-        let t467 = mul_add(80.0, t437, t459);
-        let t468 = mul_add(80.0, t438, t453);
-        let t469 = mul_add(80.0, (-0.5 * (t124 + t125)) + t402, t460 - t461);
-        let t470 = mul_add(-40.0, t438, mul_add(8.0, t405, -t342)) + (-t453 + (t462 + t463));
-        let t471 = mul_add(40.0, t437, 8.0 * (t332 + t406)) + (t455 + t459);
-        let t472 = c_a2_q1 * t467;
-        let t473 = s_a2_q1 * t468;
-        let t474 = t472 - t473;
-        let t475 = s_a2_q1 * t467;
-        let t476 = c_a2_q1 * t468;
-        let t477 = t475 + t476;
-        let t478 = c_a2_q1 * t470;
-        let t479 = s_a2_q1 * t471;
-        let t480 = s_a2_q1 * t470;
-        let t481 = c_a2_q1 * t471;
-        let t482 = 50.0 * c_a1_q3 * t431;
-        let t483 = 50.0 * s_a1_q3 * t433;
-        let t484 = 50.0 * c_a1_q3 * t433;
-        let t485 = 50.0 * s_a1_q3 * t431;
-        let t486 = -t485 + t484;
-        let t487 = mul_add(50.0, (-0.5 * (t121 + t122)) + t391, t482 + t483);
-        let t488 = mul_add(50.0, t429, t434);
-        let t489 = mul_add(50.0, t430, t486);
-        let t490 = mul_add(-25.0, t430, -5.0 * (t330 - t393)) + (t435 - t486);
-        tau[7] = t490;
-        let t491 = mul_add(25.0, t429, 5.0 * (t329 + t390)) + mul_add(c_a1_q3, t436, t434);
-        let t492 = c_a1_q2 * t487;
-        let t493 = s_a1_q2 * t489;
-        let t494 = t492 + t493;
-        let t495 = c_a1_q2 * t489;
-        let t496 = s_a1_q2 * t487;
-        let t497 = t436 * t54;
-        let t498 = s_a1_q2 * t491;
-        let t499 = c_a1_q2 * t491;
-        let t500 = t436 * t55;
-        let t501 = t499 - t500;
-        tau[6] = t501;
-        let t502 = mul_add(80.0, t427, t494);
-        let t503 = mul_add(80.0, t428, t488);
-        let t504 = mul_add(80.0, (-0.5 * (t119 + t120)) + t376, t495 - t496);
-        let t505 = mul_add(-40.0, t428, mul_add(8.0, t379, -t338)) + (-t488 + (t497 + t498));
-        let t506 = mul_add(40.0, t427, 8.0 * (t326 + t380)) + (t490 + t494);
-        let t507 = c_a1_q1 * t502;
-        let t508 = s_a1_q1 * t503;
-        let t509 = t507 - t508;
-        let t510 = s_a1_q1 * t502;
-        let t511 = c_a1_q1 * t503;
-        let t512 = t510 + t511;
-        let t513 = c_a1_q1 * t505;
-        let t514 = s_a1_q1 * t506;
-        let t515 = s_a1_q1 * t505;
-        let t516 = c_a1_q1 * t506;
-        let t517 = (t426 + t474) + t509;
-        let t518 = mul_add(3000.0, t360, t477) + t512;
-        let t519 = mul_add(3000.0, t367, t469) + t504;
-        let t520 = (mul_add(270.0, t364, 250.0 * w_platform_z * w_platform_y)
-                + ((t478 - t479) + mul_add(0.1, -t477, -0.25 * t469)))
-            + ((t513 - t514) + mul_add(0.1, -t512, 0.25 * t504));
-        let t521 = (mul_add(1050.0, t368, -1030.0 * t9)
-                + ((t480 + t481) + mul_add(0.1, t474, -0.5 * t469)))
-            + ((t515 + t516) + mul_add(0.1, t509, -0.5 * t504));
-        tau[5] = mul_add(0.1 * t315, -t5, t316 * t3) + mul_add(0.1 * t351, -t5, t353 * t3) + t521;
-        let t522 = (mul_add(1300.0, t365, 780.0 * t10) + (t466 + mul_add(0.5, t477, 0.25 * t474)))
-            + (t501 + mul_add(0.5, t512, -0.25 * t509));
-        let t523 = c_pitch * t517;
-        let t524 = s_pitch * t519;
-        let t525 = t523 + t524;
-        let t526 = c_pitch * t519;
-        let t527 = s_pitch * t517;
-        let t528 = t526 - t527;
-        let t529 = c_pitch * t520;
-        let t530 = s_pitch * t522;
-        tau[4] = mul_add(0.5 * c_roll, t318, mul_add(t316, -t6, -0.1 * t315 * t4))
-            + mul_add(s_roll, -t354, 0.5 * c_roll * t352) + (t529 + t530);
-        let t531 = c_pitch * t522;
-        let t532 = s_pitch * t520;
-        let t533 = t531 - t532;
-        tau[3] = mul_add(c_roll, t533, s_roll * t521);
-        let t534 = c_roll * t518;
-        let t535 = s_roll * t528;
-        let t536 = t534 - t535;
-        let t537 = s_roll * t518;
-        let t538 = c_roll * t528;
-        tau[2] = -t315 - t351 + (t537 + t538);
-        let t539 = c_yaw * t525;
-        let t540 = s_yaw * t536;
-        tau[0] = t539 - t540;
-        let t541 = s_yaw * t525;
-        let t542 = c_yaw * t536;
-        tau[1] = t541 + t542;
-        let t543 = -t356;
-        let t544 = c_roll * t543;
-        let t545 = mul_add(t543, t6, c_pitch * t357);
-        let t546 = mul_add(s_a2_q1, t544, c_a2_q1 * t545);
-        let t547 = mul_add(t543, -t4, s_pitch * t357);
-        let t548 = mul_add(s_a2_q2, -t547, c_a2_q2 * t546);
-        let t549 = mul_add(c_a2_q2, t547, s_a2_q2 * t546);
-        let t550 = mul_add(s_a2_q3, -t549, c_a2_q3 * t548);
-        let t551 = mul_add(c_a2_q3, t549, s_a2_q3 * t548);
-        dtau_dq[11][3] = -25.0 * t551;
-        let t552 = mul_add(50.0, t548, 50.0 * mul_add(s_a2_q3, t551, c_a2_q3 * t550));
-        let t553 = -50.0 * mul_add(c_a2_q3, -t551, s_a2_q3 * t550);
-        let t554 = mul_add(50.0, t549, t553);
-        let t555 = mul_add(s_a2_q2, t554, c_a2_q2 * t552);
-        let t556 = mul_add(80.0, t546, t555);
-        let t557 = mul_add(s_a2_q1, -t545, c_a2_q1 * t544);
-        let t558 = mul_add(180.0 * s_a2_q1, -t557, c_a2_q1 * t556);
-        let t559 = mul_add(s_a1_q1, t544, c_a1_q1 * t545);
-        let t560 = mul_add(s_a1_q2, -t547, c_a1_q2 * t559);
-        let t561 = mul_add(c_a1_q2, t547, s_a1_q2 * t559);
-        let t562 = mul_add(s_a1_q3, -t561, c_a1_q3 * t560);
-        let t563 = mul_add(c_a1_q3, t561, s_a1_q3 * t560);
-        dtau_dq[8][3] = -25.0 * t563;
-        let t564 = mul_add(50.0, t560, 50.0 * mul_add(s_a1_q3, t563, c_a1_q3 * t562));
-        let t565 = -50.0 * mul_add(c_a1_q3, -t563, s_a1_q3 * t562);
-        let t566 = mul_add(50.0, t561, t565);
-        let t567 = mul_add(s_a1_q2, t566, c_a1_q2 * t564);
-        let t568 = mul_add(80.0, t559, t567);
-        let t569 = mul_add(s_a1_q1, -t545, c_a1_q1 * t544);
-        let t570 = mul_add(180.0 * s_a1_q1, -t569, c_a1_q1 * t568);
-        let t571 = mul_add(3000.0, t545, t558) + t570;
-        let t572 = 80.0 * t547;
-        let t573 = t572 + mul_add(s_a2_q2, -t552, c_a2_q2 * t554);
-        let t574 = t572 + mul_add(s_a1_q2, -t564, c_a1_q2 * t566);
-        let t575 = mul_add(3000.0, t547, t573) + t574;
-        let t576 = mul_add(s_pitch, t575, c_pitch * t571);
-        let t577 = mul_add(180.0 * c_a2_q1, t557, s_a2_q1 * t556);
-        let t578 = mul_add(180.0 * c_a1_q1, t569, s_a1_q1 * t568);
-        let t579 = mul_add(3000.0, t544, t577) + t578;
-        let t580 = mul_add(s_pitch, -t571, c_pitch * t575);
-        dtau_dq[2][3] = mul_add(c_roll, t580, s_roll * t579);
-        let t581 = mul_add(s_roll, -t580, c_roll * t579);
-        dtau_dq[0][3] = mul_add(c_yaw, t576, -t541) - mul_add(s_yaw, t581, t542);
-        dtau_dq[1][3] = mul_add(s_yaw, t576, t539) + mul_add(c_yaw, t581, -t540);
-        let t582 = mul_add(25.0, t557, mul_add(25.0 * c_a2_q3, t557, 50.0 * t557));
-        let t583 = mul_add(
+        dtau_dqdd[5][11] = t277;
+        dtau_dqdd[11][5] = t277;
+        let t278 = mul_add(s_pitch, t273, t269 * t72);
+        let t279 = mul_add(s_pitch, -t271, c_pitch * t273);
+        let dtau_dqdd_2_11 = mul_add(c_roll, t279, s_roll * t270);
+        dtau_dqdd[2][11] = dtau_dqdd_2_11;
+        dtau_dqdd[11][2] = dtau_dqdd_2_11;
+        let t280 = mul_add(s_roll, -t279, c_roll * t270);
+        let dtau_dqdd_0_11 = mul_add(s_yaw, -t280, c_yaw * t278);
+        dtau_dqdd[0][11] = dtau_dqdd_0_11;
+        dtau_dqdd[11][0] = dtau_dqdd_0_11;
+        let dtau_dqdd_1_11 = mul_add(c_yaw, t280, s_yaw * t278);
+        dtau_dqdd[1][11] = dtau_dqdd_1_11;
+        dtau_dqdd[11][1] = dtau_dqdd_1_11;
+        let t281 = 9000.0 * (hd_rear_right - (z_dot + (-t136 - t133)));
+        let t282 = 9000.0 * (hd_rear_left - (z_dot + (-t136 + t132)));
+        let t283 = t281 + t282;
+        let t284 = 9000.0 * (hd_front_right - (z_dot + (-t136 - t132)));
+        let t285 = 9000.0 * (hd_front_left - (z_dot + (-t136 + t133)));
+        let t286 = t284 + t285;
+        let t287 = t283 + t286;
+        let t288 = -t283 + t286;
+        let t289 = t6;
+        let t290 = -t285 + t284 - t282 + t281;
+        let t291 = 0.5 * c_roll;
+        let t292 = t289 + t291;
+        let t293 = t289 - t291;
+        let t294 = pitch_dot * w_platform_x;
+        let t295 = w_platform_z * t20;
+        let t296 = w_platform_x * t20;
+        let t297 = a1_q1_dot * w_a1_q1_y;
+        let t298 = w_a1_q1_x * w_a1_q1_z;
+        let t299 = w_a1_q1_y * w_a1_q1_z;
+        let t300 = a1_q2_dot * w_a1_q2_x;
+        let t301 = w_a1_q2_x * w_a1_q2_y;
+        let t302 = w_a1_q2_x * w_a1_q2_z;
+        let t303 = a2_q1_dot * w_a2_q1_y;
+        let t304 = w_a2_q1_x * w_a2_q1_z;
+        let t305 = w_a2_q1_y * w_a2_q1_z;
+        let t306 = a2_q2_dot * w_a2_q2_x;
+        let t307 = w_a2_q2_x * w_a2_q2_y;
+        let t308 = w_a2_q2_x * w_a2_q2_z;
+        let t309 = 0.5 * t299;
+        let t310 = 8.0 * t299;
+        let t311 = w_a1_q1_x * w_a1_q1_y;
+        let t312 = t62;
+        let t313 = 0.5 * t305;
+        let t314 = 8.0 * t305;
+        let t315 = w_a2_q1_x * w_a2_q1_y;
+        let t316 = t110;
+        let t317 = 180000.0 * (-(z + (-t16 + t15)) + h_rear_right + 0.5);
+        let t318 = 180000.0 * (-(z + (-t16 + t14)) + h_rear_left + 0.5);
+        let t319 = t317 + t318;
+        let t320 = 180000.0 * (-(z + (-t16 - t14)) + h_front_right + 0.5);
+        let t321 = 180000.0 * (-(z + (-t16 - t15)) + h_front_left + 0.5);
+        let t322 = t320 + t321;
+        let t323 = t319 + t322;
+        let t324 = -t321 + t320 - t318 + t317;
+        let t325 = -t319 + t322;
+        let t326 = mul_add(0.1 * c_pitch, t323, s_pitch * t325);
+        let t327 = z_ddot + 9.81;
+        let t328 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+        let t329 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+        let t330 = mul_add(s_roll, yaw_ddot, roll_dot * t0);
+        let t331 = mul_add(c_roll, yaw_ddot, -roll_dot * t2);
+        let t332 = mul_add(s_roll, t327, c_roll * t329);
+        let t333 = mul_add(s_roll, -t329, c_roll * t327);
+        let t334 = mul_add(s_pitch, -t331, c_pitch * roll_ddot);
+        let t335 = mul_add(c_pitch, t331, s_pitch * roll_ddot);
+        let t336 = mul_add(-pitch_dot, w_platform_z, t334);
+        let t337 = t294 + t335;
+        let t338 = mul_add(s_pitch, -t333, c_pitch * t328);
+        let t339 = mul_add(c_pitch, t333, s_pitch * t328);
+        let t340 = t330 + pitch_ddot;
+        let t341 = 0.1 * t340;
+        let t342 = 0.25 * t337;
+        let t343 = 0.25 * t336;
+        let t344 = 0.5 * t340;
+        let t345 = t332 + mul_add(0.5, t337, -0.1 * t336);
+        let t346 = mul_add(w_platform_y, t23, -t295) + (t338 + (-t342 + t341));
+        let t347 = mul_add(w_platform_x, -t23, w_platform_z * t19) + t345;
+        let t348 = mul_add(w_platform_y, -t19, t296) + (t339 + (t343 - t344));
+        let t349 = mul_add(s_a1_q1, t340, c_a1_q1 * t336);
+        let t350 = mul_add(s_a1_q1, -t336, c_a1_q1 * t340);
+        let t351 = t297 + t349;
+        let t352 = mul_add(-a1_q1_dot, w_a1_q1_x, t350);
+        let t353 = mul_add(s_a1_q1, t347, c_a1_q1 * t346);
+        let t354 = mul_add(s_a1_q1, -t346, c_a1_q1 * t347);
+        let t355 = t337 + a1_q1_ddot;
+        let t356 = t298 + (t352 + t353);
+        let t357 = t299 + (-t351 + t354);
+        let t358 = (-t119 - t120) + t348;
+        let t359 = mul_add(s_a1_q2, -t355, c_a1_q2 * t351);
+        let t360 = mul_add(c_a1_q2, t355, s_a1_q2 * t351);
+        let t361 = mul_add(-a1_q2_dot, w_a1_q2_z, t359);
+        let t362 = t300 + t360;
+        let t363 = mul_add(s_a1_q2, -t358, c_a1_q2 * t356);
+        let t364 = mul_add(c_a1_q2, t358, s_a1_q2 * t356);
+        let t365 = t352 + a1_q2_ddot;
+        let t366 = (-t121 - t122) + t363;
+        let t367 = t302 + (t364 - t365);
+        let t368 = mul_add(a1_q3_dot, w_a1_q3_x, mul_add(c_a1_q3, t362, s_a1_q3 * t361));
+        let t369 = mul_add(s_a1_q3, -t367, c_a1_q3 * t366);
+        let t370 = mul_add(c_a1_q3, t367, s_a1_q3 * t366);
+        let t371 = t365 + a1_q3_ddot;
+        let t372 = mul_add(w_platform_y, t71, -t295) + (t338 + (t342 + t341));
+        let t373 = mul_add(w_platform_x, -t71, w_platform_z * t70) + t345;
+        let t374 = mul_add(w_platform_y, -t70, t296) + (t339 + (-t343 - t344));
+        let t375 = mul_add(s_a2_q1, t340, c_a2_q1 * t336);
+        let t376 = mul_add(s_a2_q1, -t336, c_a2_q1 * t340);
+        let t377 = t303 + t375;
+        let t378 = mul_add(-a2_q1_dot, w_a2_q1_x, t376);
+        let t379 = mul_add(s_a2_q1, t373, c_a2_q1 * t372);
+        let t380 = mul_add(s_a2_q1, -t372, c_a2_q1 * t373);
+        let t381 = t337 + a2_q1_ddot;
+        let t382 = t304 + (t378 + t379);
+        let t383 = t305 + (-t377 + t380);
+        let t384 = (-t124 - t125) + t374;
+        let t385 = mul_add(s_a2_q2, -t381, c_a2_q2 * t377);
+        let t386 = mul_add(c_a2_q2, t381, s_a2_q2 * t377);
+        let t387 = mul_add(-a2_q2_dot, w_a2_q2_z, t385);
+        let t388 = t306 + t386;
+        let t389 = mul_add(s_a2_q2, -t384, c_a2_q2 * t382);
+        let t390 = mul_add(c_a2_q2, t384, s_a2_q2 * t382);
+        let t391 = t378 + a2_q2_ddot;
+        let t392 = (-t126 - t127) + t389;
+        let t393 = t308 + (t390 - t391);
+        let t394 = mul_add(a2_q3_dot, w_a2_q3_x, mul_add(c_a2_q3, t388, s_a2_q3 * t387));
+        let t395 = mul_add(s_a2_q3, -t393, c_a2_q3 * t392);
+        let t396 = mul_add(c_a2_q3, t393, s_a2_q3 * t392);
+        let t397 = t391 + a2_q3_ddot;
+        let t398 = 3000.0 * t338;
+        let t399 = mul_add(0.5, t298, mul_add(0.5, t352, t353));
+        let t400 = t309 + mul_add(-0.5, t351, t354);
+        let t401 = mul_add(0.5, t301, mul_add(0.5, t362, t357));
+        let t402 = mul_add(0.5, t302, mul_add(0.5, -t365, t364));
+        let t403 = (-0.5 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y)) + t369;
+        let t404 = mul_add(0.5, t64, mul_add(0.5, t368, t301 + (t357 + t362)));
+        let t405 = mul_add(0.5, t62, mul_add(0.5, -t371, t370));
+        let t406 = 50.0 * t404;
+        let t407 = mul_add(-25.0, t405, -5.0 * (t312 - t371));
+        tau[8] = t407;
+        let t408 = mul_add(25.0, t404, 5.0 * (t64 + t368));
+        let t409 = mul_add(0.5, t304, mul_add(0.5, t378, t379));
+        let t410 = t313 + mul_add(-0.5, t377, t380);
+        let t411 = mul_add(0.5, t307, mul_add(0.5, t388, t383));
+        let t412 = mul_add(0.5, t308, mul_add(0.5, -t391, t390));
+        let t413 = (-0.5 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y)) + t395;
+        let t414 = mul_add(0.5, t112, mul_add(0.5, t394, t307 + (t383 + t388)));
+        let t415 = mul_add(0.5, t110, mul_add(0.5, -t397, t396));
+        let t416 = 50.0 * t414;
+        let t417 = mul_add(-25.0, t415, -5.0 * (t316 - t397));
+        tau[11] = t417;
+        let t418 = mul_add(25.0, t414, 5.0 * (t112 + t394));
+        let t419 = 50.0 * c_a2_q3 * t413;
+        let t420 = 50.0 * s_a2_q3 * t415;
+        let t421 = 50.0 * c_a2_q3 * t415;
+        let t422 = 50.0 * s_a2_q3 * t413;
+        let t423 = -t422 + t421;
+        let t424 = mul_add(50.0, (-0.5 * (t126 + t127)) + t389, t419 + t420);
+        let t425 = mul_add(50.0, t411, t416);
+        let t426 = mul_add(50.0, t412, t423);
+        let t427 = mul_add(-25.0, t412, -5.0 * (t308 - t391)) + (t417 - t423);
+        tau[10] = t427;
+        let t428 = mul_add(25.0, t411, 5.0 * (t307 + t388)) + mul_add(c_a2_q3, t418, t416);
+        let t429 = c_a2_q2 * t424;
+        let t430 = s_a2_q2 * t426;
+        let t431 = t429 + t430;
+        let t432 = c_a2_q2 * t426;
+        let t433 = s_a2_q2 * t424;
+        let t434 = t418 * t102;
+        let t435 = s_a2_q2 * t428;
+        let t436 = c_a2_q2 * t428;
+        let t437 = t418 * t103;
+        let t438 = t436 - t437;
+        tau[9] = t438;
+        let t439 = mul_add(80.0, t409, t431);
+        let t440 = mul_add(80.0, t410, t425);
+        let t441 = mul_add(80.0, (-0.5 * (t124 + t125)) + t374, t432 - t433);
+        let t442 = mul_add(-40.0, t410, mul_add(8.0, t377, -t314)) + (-t425 + (t434 + t435));
+        let t443 = mul_add(40.0, t409, 8.0 * (t304 + t378)) + (t427 + t431);
+        let t444 = c_a2_q1 * t439;
+        let t445 = s_a2_q1 * t440;
+        let t446 = t444 - t445;
+        let t447 = s_a2_q1 * t439;
+        let t448 = c_a2_q1 * t440;
+        let t449 = t447 + t448;
+        let t450 = c_a2_q1 * t442;
+        let t451 = s_a2_q1 * t443;
+        let t452 = s_a2_q1 * t442;
+        let t453 = c_a2_q1 * t443;
+        let t454 = 50.0 * c_a1_q3 * t403;
+        let t455 = 50.0 * s_a1_q3 * t405;
+        let t456 = 50.0 * c_a1_q3 * t405;
+        let t457 = 50.0 * s_a1_q3 * t403;
+        let t458 = -t457 + t456;
+        let t459 = mul_add(50.0, (-0.5 * (t121 + t122)) + t363, t454 + t455);
+        let t460 = mul_add(50.0, t401, t406);
+        let t461 = mul_add(50.0, t402, t458);
+        let t462 = mul_add(-25.0, t402, -5.0 * (t302 - t365)) + (t407 - t458);
+        tau[7] = t462;
+        let t463 = mul_add(25.0, t401, 5.0 * (t301 + t362)) + mul_add(c_a1_q3, t408, t406);
+        let t464 = c_a1_q2 * t459;
+        let t465 = s_a1_q2 * t461;
+        let t466 = t464 + t465;
+        let t467 = c_a1_q2 * t461;
+        let t468 = s_a1_q2 * t459;
+        let t469 = t408 * t54;
+        let t470 = s_a1_q2 * t463;
+        let t471 = c_a1_q2 * t463;
+        let t472 = t408 * t55;
+        let t473 = t471 - t472;
+        tau[6] = t473;
+        let t474 = mul_add(80.0, t399, t466);
+        let t475 = mul_add(80.0, t400, t460);
+        let t476 = mul_add(80.0, (-0.5 * (t119 + t120)) + t348, t467 - t468);
+        let t477 = mul_add(-40.0, t400, mul_add(8.0, t351, -t310)) + (-t460 + (t469 + t470));
+        let t478 = mul_add(40.0, t399, 8.0 * (t298 + t352)) + (t462 + t466);
+        let t479 = c_a1_q1 * t474;
+        let t480 = s_a1_q1 * t475;
+        let t481 = t479 - t480;
+        let t482 = s_a1_q1 * t474;
+        let t483 = c_a1_q1 * t475;
+        let t484 = t482 + t483;
+        let t485 = c_a1_q1 * t477;
+        let t486 = s_a1_q1 * t478;
+        let t487 = s_a1_q1 * t477;
+        let t488 = c_a1_q1 * t478;
+        let t489 = (t398 + t446) + t481;
+        let t490 = mul_add(3000.0, t332, t449) + t484;
+        let t491 = mul_add(3000.0, t339, t441) + t476;
+        let t492 = (mul_add(270.0, t336, 250.0 * w_platform_z * w_platform_y)
+                + ((t450 - t451) + mul_add(0.1, -t449, -0.25 * t441)))
+            + ((t485 - t486) + mul_add(0.1, -t484, 0.25 * t476));
+        let t493 = (mul_add(1050.0, t340, -1030.0 * t9)
+                + ((t452 + t453) + mul_add(0.1, t446, -0.5 * t441)))
+            + ((t487 + t488) + mul_add(0.1, t481, -0.5 * t476));
+        tau[5] = mul_add(0.1 * t287, -t5, t288 * t3) + mul_add(0.1 * t323, -t5, t325 * t3) + t493;
+        let t494 = (mul_add(1300.0, t337, 780.0 * t10) + (t438 + mul_add(0.5, t449, 0.25 * t446)))
+            + (t473 + mul_add(0.5, t484, -0.25 * t481));
+        let t495 = c_pitch * t489;
+        let t496 = s_pitch * t491;
+        let t497 = t495 + t496;
+        let t498 = c_pitch * t491;
+        let t499 = s_pitch * t489;
+        let t500 = t498 - t499;
+        let t501 = c_pitch * t492;
+        let t502 = s_pitch * t494;
+        tau[4] = mul_add(0.5 * c_roll, t290, mul_add(t288, -t6, -0.1 * t287 * t4))
+            + mul_add(s_roll, -t326, 0.5 * c_roll * t324) + (t501 + t502);
+        let t503 = c_pitch * t494;
+        let t504 = s_pitch * t492;
+        let t505 = t503 - t504;
+        tau[3] = mul_add(c_roll, t505, s_roll * t493);
+        let t506 = c_roll * t490;
+        let t507 = s_roll * t500;
+        let t508 = t506 - t507;
+        let t509 = s_roll * t490;
+        let t510 = c_roll * t500;
+        tau[2] = -t287 - t323 + (t509 + t510);
+        let t511 = c_yaw * t497;
+        let t512 = s_yaw * t508;
+        tau[0] = t511 - t512;
+        let t513 = s_yaw * t497;
+        let t514 = c_yaw * t508;
+        tau[1] = t513 + t514;
+        let t515 = -t328;
+        let t516 = c_roll * t515;
+        let t517 = mul_add(t515, t6, c_pitch * t329);
+        let t518 = mul_add(s_a2_q1, t516, c_a2_q1 * t517);
+        let t519 = mul_add(t515, -t4, s_pitch * t329);
+        let t520 = mul_add(s_a2_q2, -t519, c_a2_q2 * t518);
+        let t521 = mul_add(c_a2_q2, t519, s_a2_q2 * t518);
+        let t522 = mul_add(s_a2_q3, -t521, c_a2_q3 * t520);
+        let t523 = mul_add(c_a2_q3, t521, s_a2_q3 * t520);
+        dtau_dq[11][3] = -25.0 * t523;
+        let t524 = mul_add(50.0, t520, 50.0 * mul_add(s_a2_q3, t523, c_a2_q3 * t522));
+        let t525 = -50.0 * mul_add(c_a2_q3, -t523, s_a2_q3 * t522);
+        let t526 = mul_add(50.0, t521, t525);
+        let t527 = mul_add(s_a2_q2, t526, c_a2_q2 * t524);
+        let t528 = mul_add(80.0, t518, t527);
+        let t529 = mul_add(s_a2_q1, -t517, c_a2_q1 * t516);
+        let t530 = mul_add(180.0 * s_a2_q1, -t529, c_a2_q1 * t528);
+        let t531 = mul_add(s_a1_q1, t516, c_a1_q1 * t517);
+        let t532 = mul_add(s_a1_q2, -t519, c_a1_q2 * t531);
+        let t533 = mul_add(c_a1_q2, t519, s_a1_q2 * t531);
+        let t534 = mul_add(s_a1_q3, -t533, c_a1_q3 * t532);
+        let t535 = mul_add(c_a1_q3, t533, s_a1_q3 * t532);
+        dtau_dq[8][3] = -25.0 * t535;
+        let t536 = mul_add(50.0, t532, 50.0 * mul_add(s_a1_q3, t535, c_a1_q3 * t534));
+        let t537 = -50.0 * mul_add(c_a1_q3, -t535, s_a1_q3 * t534);
+        let t538 = mul_add(50.0, t533, t537);
+        let t539 = mul_add(s_a1_q2, t538, c_a1_q2 * t536);
+        let t540 = mul_add(80.0, t531, t539);
+        let t541 = mul_add(s_a1_q1, -t517, c_a1_q1 * t516);
+        let t542 = mul_add(180.0 * s_a1_q1, -t541, c_a1_q1 * t540);
+        let t543 = mul_add(3000.0, t517, t530) + t542;
+        let t544 = 80.0 * t519;
+        let t545 = t544 + mul_add(s_a2_q2, -t524, c_a2_q2 * t526);
+        let t546 = t544 + mul_add(s_a1_q2, -t536, c_a1_q2 * t538);
+        let t547 = mul_add(3000.0, t519, t545) + t546;
+        let t548 = mul_add(s_pitch, t547, c_pitch * t543);
+        let t549 = mul_add(180.0 * c_a2_q1, t529, s_a2_q1 * t528);
+        let t550 = mul_add(180.0 * c_a1_q1, t541, s_a1_q1 * t540);
+        let t551 = mul_add(3000.0, t516, t549) + t550;
+        let t552 = mul_add(s_pitch, -t543, c_pitch * t547);
+        dtau_dq[2][3] = mul_add(c_roll, t552, s_roll * t551);
+        let t553 = mul_add(s_roll, -t552, c_roll * t551);
+        dtau_dq[0][3] = mul_add(c_yaw, t548, -t513) - mul_add(s_yaw, t553, t514);
+        dtau_dq[1][3] = mul_add(s_yaw, t548, t511) + mul_add(c_yaw, t553, -t512);
+        let t554 = mul_add(25.0, t529, mul_add(25.0 * c_a2_q3, t529, 50.0 * t529));
+        let t555 = mul_add(
             -40.0,
-            t557,
-            mul_add(-100.0, t557, mul_add(s_a2_q2, t582, 25.0 * t557 * t102)),
+            t529,
+            mul_add(-100.0, t529, mul_add(s_a2_q2, t554, 25.0 * t529 * t102)),
         );
-        let t584 = mul_add(-25.0, t549, mul_add(-25.0, t551, -t553));
-        dtau_dq[10][3] = t584;
-        let t585 = mul_add(40.0, t546, t555 + t584);
-        let t586 = mul_add(25.0, t569, mul_add(25.0 * c_a1_q3, t569, 50.0 * t569));
-        let t587 = mul_add(
+        let t556 = mul_add(-25.0, t521, mul_add(-25.0, t523, -t525));
+        dtau_dq[10][3] = t556;
+        let t557 = mul_add(40.0, t518, t527 + t556);
+        let t558 = mul_add(25.0, t541, mul_add(25.0 * c_a1_q3, t541, 50.0 * t541));
+        let t559 = mul_add(
             -40.0,
-            t569,
-            mul_add(-100.0, t569, mul_add(s_a1_q2, t586, 25.0 * t569 * t54)),
+            t541,
+            mul_add(-100.0, t541, mul_add(s_a1_q2, t558, 25.0 * t541 * t54)),
         );
-        let t588 = mul_add(-25.0, t561, mul_add(-25.0, t563, -t565));
-        dtau_dq[7][3] = t588;
-        let t589 = mul_add(40.0, t559, t567 + t588);
-        let t590 = (mul_add(c_a2_q1, t585, s_a2_q1 * t583) + mul_add(0.5, -t573, 0.1 * t558))
-            + (mul_add(c_a1_q1, t589, s_a1_q1 * t587) + mul_add(0.5, -t574, 0.1 * t570));
-        dtau_dq[5][3] = t590;
-        let t591 = mul_add(25.0 * t557, -t103, c_a2_q2 * t582);
-        dtau_dq[9][3] = t591;
-        let t592 = mul_add(25.0 * t569, -t55, c_a1_q2 * t586);
-        dtau_dq[6][3] = t592;
-        let t593 = (t591 + mul_add(0.5, t577, 0.25 * t558))
-            + (t592 + mul_add(0.5, t578, -0.25 * t570));
-        let t594 = (mul_add(s_a2_q1, -t585, c_a2_q1 * t583) + mul_add(0.1, -t577, -0.25 * t573))
-            + (mul_add(s_a1_q1, -t589, c_a1_q1 * t587) + mul_add(0.1, -t578, 0.25 * t574));
-        dtau_dq[3][3] = mul_add(c_roll, mul_add(s_pitch, -t594, c_pitch * t593), s_roll * t590);
-        dtau_dq[4][3] = mul_add(s_pitch, t593, c_pitch * t594);
-        let t595 = -t360;
-        let t596 = s_pitch * t595;
-        let t597 = yaw_dot * t6;
-        let t598 = s_a2_q1 * t0;
-        let t599 = mul_add(c_a2_q1, t597, t598);
-        let t600 = w_a2_q1_x * t599;
-        let t601 = w_a2_q1_z * t599;
-        let t602 = yaw_dot * t4;
-        let t603 = t601;
-        let t604 = w_a2_q1_x * t602;
-        let t605 = -t358;
-        let t606 = mul_add(s_pitch, -t605, pitch_dot * t602);
-        let t607 = mul_add(-a2_q1_dot, t599, mul_add(s_a2_q1, -t606, c_a2_q1 * t359));
-        let t608 = 0.5 * t607;
-        let t609 = mul_add(0.5, -t602, -0.1 * t597);
-        let t610 = mul_add(t20, -t602, w_platform_z * t609);
-        let t611 = 0.25 * t597;
-        let t612 = 0.5 * t0;
-        let t613 = -t612 - t611;
-        let t614 = mul_add(c_pitch, t605, pitch_dot * t597);
-        let t615 = 0.25 * t614;
-        let t616 = 0.1 * t359;
-        let t617 = (-t610 + mul_add(w_platform_y, t613, t71 * t0)) + (-t596 + (t616 + t615));
-        let t618 = 0.1 * t0;
-        let t619 = 0.25 * t602;
-        let t620 = t618 - t619;
-        let t621 = t361 + mul_add(0.5, t614, -0.1 * t606);
-        let t622 = (mul_add(t70, -t602, w_platform_z * t620)
-                - mul_add(w_platform_x, t613, t71 * t597))
-            + t621;
-        let t623 = mul_add(s_a2_q1, t622, c_a2_q1 * t617);
-        let t624 = (0.5 * (t601 - t604)) + (t608 + t623);
-        let t625 = c_a2_q1 * t0;
-        let t626 = mul_add(s_a2_q1, -t597, t625);
-        let t627 = w_a2_q1_y * t626;
-        let t628 = w_a2_q1_z * t626;
-        let t629 = w_a2_q2_x * t626;
-        let t630 = w_a2_q3_x * t626;
-        let t631 = w_a2_q2_y * t626;
-        let t632 = mul_add(c_a2_q2, -t602, s_a2_q2 * t599);
-        let t633 = w_a2_q2_z * t632;
-        let t634 = (t603 - t604) + (t607 + t623);
-        let t635 = mul_add(w_platform_x, t609, t20 * t597);
-        let t636 = c_pitch * t595;
-        let t637 = 0.25 * t606;
-        let t638 = 0.5 * t359;
-        let t639 = (t635 - mul_add(w_platform_y, t620, t70 * t0)) + (t636 + (-t638 - t637));
-        let t640 = (-2.0 * (t600 + t627)) + t639;
-        let t641 = mul_add(s_a2_q2, -t640, c_a2_q2 * t634);
-        let t642 = mul_add(s_a2_q2, t602, c_a2_q2 * t599);
-        let t643 = w_a2_q2_y * t642;
-        let t644 = mul_add(c_a2_q3, t632, s_a2_q3 * t642);
-        let t645 = w_a2_q3_x * t644;
-        let t646 = t641 + (-2.0 * (t631 + t633));
-        let t647 = w_a2_q2_z * t642;
-        let t648 = w_a2_q2_x * t632;
-        let t649 = mul_add(c_a2_q2, t640, s_a2_q2 * t634);
-        let t650 = (t647 + t648) + (-t607 + t649);
-        let t651 = mul_add(w_a2_q3_z, -t644, -w_a2_q3_y * t626)
-            + mul_add(s_a2_q3, -t650, c_a2_q3 * t646);
-        let t652 = mul_add(s_a2_q3, -t632, c_a2_q3 * t642);
-        let t653 = w_a2_q3_z * t652;
-        let t654 = w_a2_q3_y * t652;
-        let t655 = 0.5 * w_a2_q3_x;
-        let t656 = (0.5 * (t653 + t645)) + (-t608 + mul_add(c_a2_q3, t650, s_a2_q3 * t646));
-        let t657 = mul_add(
+        let t560 = mul_add(-25.0, t533, mul_add(-25.0, t535, -t537));
+        dtau_dq[7][3] = t560;
+        let t561 = mul_add(40.0, t531, t539 + t560);
+        let t562 = (mul_add(c_a2_q1, t557, s_a2_q1 * t555) + mul_add(0.5, -t545, 0.1 * t530))
+            + (mul_add(c_a1_q1, t561, s_a1_q1 * t559) + mul_add(0.5, -t546, 0.1 * t542));
+        dtau_dq[5][3] = t562;
+        let t563 = mul_add(25.0 * t529, -t103, c_a2_q2 * t554);
+        dtau_dq[9][3] = t563;
+        let t564 = mul_add(25.0 * t541, -t55, c_a1_q2 * t558);
+        dtau_dq[6][3] = t564;
+        let t565 = (t563 + mul_add(0.5, t549, 0.25 * t530))
+            + (t564 + mul_add(0.5, t550, -0.25 * t542));
+        let t566 = (mul_add(s_a2_q1, -t557, c_a2_q1 * t555) + mul_add(0.1, -t549, -0.25 * t545))
+            + (mul_add(s_a1_q1, -t561, c_a1_q1 * t559) + mul_add(0.1, -t550, 0.25 * t546));
+        dtau_dq[3][3] = mul_add(c_roll, mul_add(s_pitch, -t566, c_pitch * t565), s_roll * t562);
+        dtau_dq[4][3] = mul_add(s_pitch, t565, c_pitch * t566);
+        let t567 = -t332;
+        let t568 = s_pitch * t567;
+        let t569 = yaw_dot * t6;
+        let t570 = s_a2_q1 * t0;
+        let t571 = mul_add(c_a2_q1, t569, t570);
+        let t572 = w_a2_q1_x * t571;
+        let t573 = w_a2_q1_z * t571;
+        let t574 = yaw_dot * t4;
+        let t575 = t573;
+        let t576 = w_a2_q1_x * t574;
+        let t577 = -t330;
+        let t578 = mul_add(s_pitch, -t577, pitch_dot * t574);
+        let t579 = mul_add(-a2_q1_dot, t571, mul_add(s_a2_q1, -t578, c_a2_q1 * t331));
+        let t580 = 0.5 * t579;
+        let t581 = mul_add(0.5, -t574, -0.1 * t569);
+        let t582 = mul_add(t20, -t574, w_platform_z * t581);
+        let t583 = 0.25 * t569;
+        let t584 = 0.5 * t0;
+        let t585 = -t584 - t583;
+        let t586 = mul_add(c_pitch, t577, pitch_dot * t569);
+        let t587 = 0.25 * t586;
+        let t588 = 0.1 * t331;
+        let t589 = (-t582 + mul_add(w_platform_y, t585, t71 * t0)) + (-t568 + (t588 + t587));
+        let t590 = 0.1 * t0;
+        let t591 = 0.25 * t574;
+        let t592 = t590 - t591;
+        let t593 = t333 + mul_add(0.5, t586, -0.1 * t578);
+        let t594 = (mul_add(t70, -t574, w_platform_z * t592)
+                - mul_add(w_platform_x, t585, t71 * t569))
+            + t593;
+        let t595 = mul_add(s_a2_q1, t594, c_a2_q1 * t589);
+        let t596 = (0.5 * (t573 - t576)) + (t580 + t595);
+        let t597 = c_a2_q1 * t0;
+        let t598 = mul_add(s_a2_q1, -t569, t597);
+        let t599 = w_a2_q1_y * t598;
+        let t600 = w_a2_q1_z * t598;
+        let t601 = w_a2_q2_x * t598;
+        let t602 = w_a2_q3_x * t598;
+        let t603 = w_a2_q2_y * t598;
+        let t604 = mul_add(c_a2_q2, -t574, s_a2_q2 * t571);
+        let t605 = w_a2_q2_z * t604;
+        let t606 = (t575 - t576) + (t579 + t595);
+        let t607 = mul_add(w_platform_x, t581, t20 * t569);
+        let t608 = c_pitch * t567;
+        let t609 = 0.25 * t578;
+        let t610 = 0.5 * t331;
+        let t611 = (t607 - mul_add(w_platform_y, t592, t70 * t0)) + (t608 + (-t610 - t609));
+        let t612 = (-2.0 * (t572 + t599)) + t611;
+        let t613 = mul_add(s_a2_q2, -t612, c_a2_q2 * t606);
+        let t614 = mul_add(s_a2_q2, t574, c_a2_q2 * t571);
+        let t615 = w_a2_q2_y * t614;
+        let t616 = mul_add(c_a2_q3, t604, s_a2_q3 * t614);
+        let t617 = w_a2_q3_x * t616;
+        let t618 = t613 + (-2.0 * (t603 + t605));
+        let t619 = w_a2_q2_z * t614;
+        let t620 = w_a2_q2_x * t604;
+        let t621 = mul_add(c_a2_q2, t612, s_a2_q2 * t606);
+        let t622 = (t619 + t620) + (-t579 + t621);
+        let t623 = mul_add(w_a2_q3_z, -t616, -w_a2_q3_y * t598)
+            + mul_add(s_a2_q3, -t622, c_a2_q3 * t618);
+        let t624 = mul_add(s_a2_q3, -t604, c_a2_q3 * t614);
+        let t625 = w_a2_q3_z * t624;
+        let t626 = w_a2_q3_y * t624;
+        let t627 = 0.5 * w_a2_q3_x;
+        let t628 = (0.5 * (t625 + t617)) + (-t580 + mul_add(c_a2_q3, t622, s_a2_q3 * t618));
+        let t629 = mul_add(
             50.0,
-            (-t631 - t633) + t641,
-            50.0 * mul_add(s_a2_q3, t656, c_a2_q3 * t651),
+            (-t603 - t605) + t613,
+            50.0 * mul_add(s_a2_q3, t628, c_a2_q3 * t623),
         );
-        let t658 = (0.5 * (t647 + t648)) + (-t608 + t649);
-        let t659 = -50.0 * mul_add(c_a2_q3, -t656, s_a2_q3 * t651);
-        let t660 = mul_add(50.0, t658, t659);
-        let t661 = mul_add(s_a2_q2, t660, c_a2_q2 * t657);
-        let t662 = mul_add(80.0, t624, t661);
-        let t663 = t628;
-        let t664 = w_a2_q1_y * t602;
-        let t665 = mul_add(a2_q1_dot, t626, mul_add(s_a2_q1, t359, c_a2_q1 * t606));
-        let t666 = mul_add(s_a2_q1, -t617, c_a2_q1 * t622);
-        let t667 = (0.5 * (t628 - t664)) + mul_add(-0.5, t665, t666);
-        let t668 = t643;
-        let t669 = t629;
-        let t670 = (t663 - t664) + (-t665 + t666);
-        let t671 = mul_add(a2_q2_dot, t642, mul_add(c_a2_q2, t614, s_a2_q2 * t665));
-        let t672 = (0.5 * (t643 + t629)) + mul_add(0.5, t671, t670);
-        let t673 = mul_add(
+        let t630 = (0.5 * (t619 + t620)) + (-t580 + t621);
+        let t631 = -50.0 * mul_add(c_a2_q3, -t628, s_a2_q3 * t623);
+        let t632 = mul_add(50.0, t630, t631);
+        let t633 = mul_add(s_a2_q2, t632, c_a2_q2 * t629);
+        let t634 = mul_add(80.0, t596, t633);
+        let t635 = t600;
+        let t636 = w_a2_q1_y * t574;
+        let t637 = mul_add(a2_q1_dot, t598, mul_add(s_a2_q1, t331, c_a2_q1 * t578));
+        let t638 = mul_add(s_a2_q1, -t589, c_a2_q1 * t594);
+        let t639 = (0.5 * (t600 - t636)) + mul_add(-0.5, t637, t638);
+        let t640 = t615;
+        let t641 = t601;
+        let t642 = (t635 - t636) + (-t637 + t638);
+        let t643 = mul_add(a2_q2_dot, t614, mul_add(c_a2_q2, t586, s_a2_q2 * t637));
+        let t644 = (0.5 * (t615 + t601)) + mul_add(0.5, t643, t642);
+        let t645 = mul_add(
             a2_q3_dot,
-            t652,
+            t624,
             mul_add(
                 c_a2_q3,
-                t671,
-                s_a2_q3 * mul_add(-a2_q2_dot, t632, mul_add(s_a2_q2, -t614, c_a2_q2 * t665)),
+                t643,
+                s_a2_q3 * mul_add(-a2_q2_dot, t604, mul_add(s_a2_q2, -t586, c_a2_q2 * t637)),
             ),
         );
-        let t674 = (0.5 * (t654 + t630)) + mul_add(0.5, t673, (t668 + t669) + (t670 + t671));
-        let t675 = 50.0 * t674;
-        let t676 = mul_add(50.0, t672, t675);
-        let t677 = mul_add(80.0, t667, t676);
-        let t678 = mul_add(s_a2_q1, -t677, c_a2_q1 * t662);
-        let t679 = s_a1_q1 * t0;
-        let t680 = mul_add(c_a1_q1, t597, t679);
-        let t681 = w_a1_q1_x * t680;
-        let t682 = w_a1_q1_z * t680;
-        let t683 = t682;
-        let t684 = w_a1_q1_x * t602;
-        let t685 = mul_add(-a1_q1_dot, t680, mul_add(s_a1_q1, -t606, c_a1_q1 * t359));
-        let t686 = 0.5 * t685;
-        let t687 = -t612 + t611;
-        let t688 = (-t610 + mul_add(w_platform_y, t687, t23 * t0)) + (-t596 + (t616 - t615));
-        let t689 = t618 + t619;
-        let t690 = t621
-            + (mul_add(t19, -t602, w_platform_z * t689) - mul_add(w_platform_x, t687, t23 * t597));
-        let t691 = mul_add(s_a1_q1, t690, c_a1_q1 * t688);
-        let t692 = (0.5 * (t682 - t684)) + (t686 + t691);
-        let t693 = c_a1_q1 * t0;
-        let t694 = mul_add(s_a1_q1, -t597, t693);
-        let t695 = w_a1_q1_y * t694;
-        let t696 = w_a1_q1_z * t694;
-        let t697 = w_a1_q2_x * t694;
-        let t698 = w_a1_q3_x * t694;
-        let t699 = w_a1_q2_y * t694;
-        let t700 = mul_add(c_a1_q2, -t602, s_a1_q2 * t680);
-        let t701 = w_a1_q2_z * t700;
-        let t702 = (t683 - t684) + (t685 + t691);
-        let t703 = (t635 - mul_add(w_platform_y, t689, t19 * t0)) + (t636 + (-t638 + t637));
-        let t704 = (-2.0 * (t681 + t695)) + t703;
-        let t705 = mul_add(s_a1_q2, -t704, c_a1_q2 * t702);
-        let t706 = mul_add(s_a1_q2, t602, c_a1_q2 * t680);
-        let t707 = w_a1_q2_y * t706;
-        let t708 = mul_add(c_a1_q3, t700, s_a1_q3 * t706);
-        let t709 = w_a1_q3_x * t708;
-        let t710 = t705 + (-2.0 * (t699 + t701));
-        let t711 = w_a1_q2_z * t706;
-        let t712 = w_a1_q2_x * t700;
-        let t713 = mul_add(c_a1_q2, t704, s_a1_q2 * t702);
-        let t714 = (t711 + t712) + (-t685 + t713);
-        let t715 = mul_add(w_a1_q3_z, -t708, -w_a1_q3_y * t694)
-            + mul_add(s_a1_q3, -t714, c_a1_q3 * t710);
-        let t716 = mul_add(s_a1_q3, -t700, c_a1_q3 * t706);
-        let t717 = w_a1_q3_z * t716;
-        let t718 = w_a1_q3_y * t716;
-        let t719 = 0.5 * w_a1_q3_x;
-        let t720 = (0.5 * (t717 + t709)) + (-t686 + mul_add(c_a1_q3, t714, s_a1_q3 * t710));
-        let t721 = mul_add(
+        let t646 = (0.5 * (t626 + t602)) + mul_add(0.5, t645, (t640 + t641) + (t642 + t643));
+        let t647 = 50.0 * t646;
+        let t648 = mul_add(50.0, t644, t647);
+        let t649 = mul_add(80.0, t639, t648);
+        let t650 = mul_add(s_a2_q1, -t649, c_a2_q1 * t634);
+        let t651 = s_a1_q1 * t0;
+        let t652 = mul_add(c_a1_q1, t569, t651);
+        let t653 = w_a1_q1_x * t652;
+        let t654 = w_a1_q1_z * t652;
+        let t655 = t654;
+        let t656 = w_a1_q1_x * t574;
+        let t657 = mul_add(-a1_q1_dot, t652, mul_add(s_a1_q1, -t578, c_a1_q1 * t331));
+        let t658 = 0.5 * t657;
+        let t659 = -t584 + t583;
+        let t660 = (-t582 + mul_add(w_platform_y, t659, t23 * t0)) + (-t568 + (t588 - t587));
+        let t661 = t590 + t591;
+        let t662 = t593
+            + (mul_add(t19, -t574, w_platform_z * t661) - mul_add(w_platform_x, t659, t23 * t569));
+        let t663 = mul_add(s_a1_q1, t662, c_a1_q1 * t660);
+        let t664 = (0.5 * (t654 - t656)) + (t658 + t663);
+        let t665 = c_a1_q1 * t0;
+        let t666 = mul_add(s_a1_q1, -t569, t665);
+        let t667 = w_a1_q1_y * t666;
+        let t668 = w_a1_q1_z * t666;
+        let t669 = w_a1_q2_x * t666;
+        let t670 = w_a1_q3_x * t666;
+        let t671 = w_a1_q2_y * t666;
+        let t672 = mul_add(c_a1_q2, -t574, s_a1_q2 * t652);
+        let t673 = w_a1_q2_z * t672;
+        let t674 = (t655 - t656) + (t657 + t663);
+        let t675 = (t607 - mul_add(w_platform_y, t661, t19 * t0)) + (t608 + (-t610 + t609));
+        let t676 = (-2.0 * (t653 + t667)) + t675;
+        let t677 = mul_add(s_a1_q2, -t676, c_a1_q2 * t674);
+        let t678 = mul_add(s_a1_q2, t574, c_a1_q2 * t652);
+        let t679 = w_a1_q2_y * t678;
+        let t680 = mul_add(c_a1_q3, t672, s_a1_q3 * t678);
+        let t681 = w_a1_q3_x * t680;
+        let t682 = t677 + (-2.0 * (t671 + t673));
+        let t683 = w_a1_q2_z * t678;
+        let t684 = w_a1_q2_x * t672;
+        let t685 = mul_add(c_a1_q2, t676, s_a1_q2 * t674);
+        let t686 = (t683 + t684) + (-t657 + t685);
+        let t687 = mul_add(w_a1_q3_z, -t680, -w_a1_q3_y * t666)
+            + mul_add(s_a1_q3, -t686, c_a1_q3 * t682);
+        let t688 = mul_add(s_a1_q3, -t672, c_a1_q3 * t678);
+        let t689 = w_a1_q3_z * t688;
+        let t690 = w_a1_q3_y * t688;
+        let t691 = 0.5 * w_a1_q3_x;
+        let t692 = (0.5 * (t689 + t681)) + (-t658 + mul_add(c_a1_q3, t686, s_a1_q3 * t682));
+        let t693 = mul_add(
             50.0,
-            (-t699 - t701) + t705,
-            50.0 * mul_add(s_a1_q3, t720, c_a1_q3 * t715),
+            (-t671 - t673) + t677,
+            50.0 * mul_add(s_a1_q3, t692, c_a1_q3 * t687),
         );
-        let t722 = (0.5 * (t711 + t712)) + (-t686 + t713);
-        let t723 = -50.0 * mul_add(c_a1_q3, -t720, s_a1_q3 * t715);
-        let t724 = mul_add(50.0, t722, t723);
-        let t725 = mul_add(s_a1_q2, t724, c_a1_q2 * t721);
-        let t726 = mul_add(80.0, t692, t725);
-        let t727 = t696;
-        let t728 = w_a1_q1_y * t602;
-        let t729 = mul_add(a1_q1_dot, t694, mul_add(s_a1_q1, t359, c_a1_q1 * t606));
-        let t730 = mul_add(s_a1_q1, -t688, c_a1_q1 * t690);
-        let t731 = (0.5 * (t696 - t728)) + mul_add(-0.5, t729, t730);
-        let t732 = t707;
-        let t733 = t697;
-        let t734 = (t727 - t728) + (-t729 + t730);
-        let t735 = mul_add(a1_q2_dot, t706, mul_add(c_a1_q2, t614, s_a1_q2 * t729));
-        let t736 = (0.5 * (t707 + t697)) + mul_add(0.5, t735, t734);
-        let t737 = mul_add(
+        let t694 = (0.5 * (t683 + t684)) + (-t658 + t685);
+        let t695 = -50.0 * mul_add(c_a1_q3, -t692, s_a1_q3 * t687);
+        let t696 = mul_add(50.0, t694, t695);
+        let t697 = mul_add(s_a1_q2, t696, c_a1_q2 * t693);
+        let t698 = mul_add(80.0, t664, t697);
+        let t699 = t668;
+        let t700 = w_a1_q1_y * t574;
+        let t701 = mul_add(a1_q1_dot, t666, mul_add(s_a1_q1, t331, c_a1_q1 * t578));
+        let t702 = mul_add(s_a1_q1, -t660, c_a1_q1 * t662);
+        let t703 = (0.5 * (t668 - t700)) + mul_add(-0.5, t701, t702);
+        let t704 = t679;
+        let t705 = t669;
+        let t706 = (t699 - t700) + (-t701 + t702);
+        let t707 = mul_add(a1_q2_dot, t678, mul_add(c_a1_q2, t586, s_a1_q2 * t701));
+        let t708 = (0.5 * (t679 + t669)) + mul_add(0.5, t707, t706);
+        let t709 = mul_add(
             a1_q3_dot,
-            t716,
+            t688,
             mul_add(
                 c_a1_q3,
-                t735,
-                s_a1_q3 * mul_add(-a1_q2_dot, t700, mul_add(s_a1_q2, -t614, c_a1_q2 * t729)),
+                t707,
+                s_a1_q3 * mul_add(-a1_q2_dot, t672, mul_add(s_a1_q2, -t586, c_a1_q2 * t701)),
             ),
         );
-        let t738 = (0.5 * (t718 + t698)) + mul_add(0.5, t737, (t732 + t733) + (t734 + t735));
-        let t739 = 50.0 * t738;
-        let t740 = mul_add(50.0, t736, t739);
-        let t741 = mul_add(80.0, t731, t740);
-        let t742 = mul_add(s_a1_q1, -t741, c_a1_q1 * t726);
-        let t743 = mul_add(-3000.0, t596, t678) + t742;
-        let t744 = mul_add(80.0, t639 + (-t600 - t627), mul_add(s_a2_q2, -t657, c_a2_q2 * t660));
-        let t745 = mul_add(80.0, t703 + (-t681 - t695), mul_add(s_a1_q2, -t721, c_a1_q2 * t724));
-        let t746 = mul_add(3000.0, t636, t744) + t745;
-        let t747 = mul_add(s_pitch, t746, c_pitch * t743);
-        let t748 = mul_add(c_a2_q1, t677, s_a2_q1 * t662);
-        let t749 = mul_add(c_a1_q1, t741, s_a1_q1 * t726);
-        let t750 = mul_add(3000.0, t361, t748) + t749;
-        let t751 = mul_add(s_pitch, -t743, c_pitch * t746);
-        let t752 = mul_add(c_roll, t750, -t537) - mul_add(s_roll, t751, t538);
-        dtau_dq[0][4] = mul_add(s_yaw, -t752, c_yaw * t747);
-        dtau_dq[1][4] = mul_add(c_yaw, t752, s_yaw * t747);
-        let t753 = mul_add(roll_dot, -t5, -pitch_dot * t4);
-        let t754 = -0.1 * mul_add(pitch_dot, -t6, roll_dot * t3);
-        let t755 = t753 + t754;
-        let t756 = t753 - t754;
-        let t757 = 0.5 * roll_dot * s_roll;
-        let t758 = 9000.0 * (-t757 - t755);
-        let t759 = 9000.0 * (t757 - t755);
-        let t760 = t758 + t759;
-        let t761 = 9000.0 * (-t757 + t756);
-        let t762 = 9000.0 * (t757 + t756);
-        let t763 = t761 + t762;
-        let t764 = t760 + t763;
-        let t765 = 0.1 * t4;
-        let t766 = t765 + t320;
-        let t767 = t765 + t321;
-        let t768 = t765 - t321;
-        let t769 = t765 - t320;
-        let t770 = 180000.0 * t766;
-        let t771 = 180000.0 * t767;
-        let t772 = t770 + t771;
-        let t773 = 180000.0 * t768;
-        let t774 = 180000.0 * t769;
-        let t775 = t773 + t774;
-        let t776 = t772 + t775;
-        dtau_dq[2][4] = t764 + t776 + (mul_add(s_roll, t750, t534) + mul_add(c_roll, t751, -t535));
-        let t777 = mul_add(25.0, t674, mul_add(5.0, t673, 5.0 * (t654 + t630)));
-        let t778 = mul_add(25.0, t672, mul_add(5.0, t671, 5.0 * (t668 + t669)))
-            + mul_add(c_a2_q3, t777, t675);
-        let t779 = mul_add(-40.0, t667, mul_add(8.0, t665, -(8.0 * (t663 - t664))))
-            + (-t676 + mul_add(s_a2_q2, t778, t777 * t102));
-        let t780 = 5.0 * t607;
-        let t781 = mul_add(-25.0, t656, t780 - (5.0 * (t653 + t645)));
-        dtau_dq[11][4] = t781;
-        let t782 = mul_add(-25.0, t658, t780 - (5.0 * (t647 + t648))) + (-t659 + t781);
-        dtau_dq[10][4] = t782;
-        let t783 = mul_add(40.0, t624, mul_add(8.0, t607, 8.0 * (t603 - t604))) + (t661 + t782);
-        let t784 = mul_add(25.0, t738, mul_add(5.0, t737, 5.0 * (t718 + t698)));
-        let t785 = mul_add(25.0, t736, mul_add(5.0, t735, 5.0 * (t732 + t733)))
-            + mul_add(c_a1_q3, t784, t739);
-        let t786 = mul_add(-40.0, t731, mul_add(8.0, t729, -(8.0 * (t727 - t728))))
-            + (-t740 + mul_add(s_a1_q2, t785, t784 * t54));
-        let t787 = 5.0 * t685;
-        let t788 = mul_add(-25.0, t720, t787 - (5.0 * (t717 + t709)));
-        dtau_dq[8][4] = t788;
-        let t789 = mul_add(-25.0, t722, t787 - (5.0 * (t711 + t712))) + (-t723 + t788);
-        dtau_dq[7][4] = t789;
-        let t790 = mul_add(40.0, t692, mul_add(8.0, t685, 8.0 * (t683 - t684))) + (t725 + t789);
-        let t791 = (mul_add(
+        let t710 = (0.5 * (t690 + t670)) + mul_add(0.5, t709, (t704 + t705) + (t706 + t707));
+        let t711 = 50.0 * t710;
+        let t712 = mul_add(50.0, t708, t711);
+        let t713 = mul_add(80.0, t703, t712);
+        let t714 = mul_add(s_a1_q1, -t713, c_a1_q1 * t698);
+        let t715 = mul_add(-3000.0, t568, t650) + t714;
+        let t716 = mul_add(80.0, t611 + (-t572 - t599), mul_add(s_a2_q2, -t629, c_a2_q2 * t632));
+        let t717 = mul_add(80.0, t675 + (-t653 - t667), mul_add(s_a1_q2, -t693, c_a1_q2 * t696));
+        let t718 = mul_add(3000.0, t608, t716) + t717;
+        let t719 = mul_add(s_pitch, t718, c_pitch * t715);
+        let t720 = mul_add(c_a2_q1, t649, s_a2_q1 * t634);
+        let t721 = mul_add(c_a1_q1, t713, s_a1_q1 * t698);
+        let t722 = mul_add(3000.0, t333, t720) + t721;
+        let t723 = mul_add(s_pitch, -t715, c_pitch * t718);
+        let t724 = mul_add(c_roll, t722, -t509) - mul_add(s_roll, t723, t510);
+        dtau_dq[0][4] = mul_add(s_yaw, -t724, c_yaw * t719);
+        dtau_dq[1][4] = mul_add(c_yaw, t724, s_yaw * t719);
+        let t725 = mul_add(roll_dot, -t5, -pitch_dot * t4);
+        let t726 = -0.1 * mul_add(pitch_dot, -t6, roll_dot * t3);
+        let t727 = t725 + t726;
+        let t728 = t725 - t726;
+        let t729 = 0.5 * roll_dot * s_roll;
+        let t730 = 9000.0 * (-t729 - t727);
+        let t731 = 9000.0 * (t729 - t727);
+        let t732 = t730 + t731;
+        let t733 = 9000.0 * (-t729 + t728);
+        let t734 = 9000.0 * (t729 + t728);
+        let t735 = t733 + t734;
+        let t736 = t732 + t735;
+        let t737 = 0.1 * t4;
+        let t738 = t737 + t292;
+        let t739 = t737 + t293;
+        let t740 = t737 - t293;
+        let t741 = t737 - t292;
+        let t742 = 180000.0 * t738;
+        let t743 = 180000.0 * t739;
+        let t744 = t742 + t743;
+        let t745 = 180000.0 * t740;
+        let t746 = 180000.0 * t741;
+        let t747 = t745 + t746;
+        let t748 = t744 + t747;
+        dtau_dq[2][4] = t736 + t748 + (mul_add(s_roll, t722, t506) + mul_add(c_roll, t723, -t507));
+        let t749 = mul_add(25.0, t646, mul_add(5.0, t645, 5.0 * (t626 + t602)));
+        let t750 = mul_add(25.0, t644, mul_add(5.0, t643, 5.0 * (t640 + t641)))
+            + mul_add(c_a2_q3, t749, t647);
+        let t751 = mul_add(-40.0, t639, mul_add(8.0, t637, -(8.0 * (t635 - t636))))
+            + (-t648 + mul_add(s_a2_q2, t750, t749 * t102));
+        let t752 = 5.0 * t579;
+        let t753 = mul_add(-25.0, t628, t752 - (5.0 * (t625 + t617)));
+        dtau_dq[11][4] = t753;
+        let t754 = mul_add(-25.0, t630, t752 - (5.0 * (t619 + t620))) + (-t631 + t753);
+        dtau_dq[10][4] = t754;
+        let t755 = mul_add(40.0, t596, mul_add(8.0, t579, 8.0 * (t575 - t576))) + (t633 + t754);
+        let t756 = mul_add(25.0, t710, mul_add(5.0, t709, 5.0 * (t690 + t670)));
+        let t757 = mul_add(25.0, t708, mul_add(5.0, t707, 5.0 * (t704 + t705)))
+            + mul_add(c_a1_q3, t756, t711);
+        let t758 = mul_add(-40.0, t703, mul_add(8.0, t701, -(8.0 * (t699 - t700))))
+            + (-t712 + mul_add(s_a1_q2, t757, t756 * t54));
+        let t759 = 5.0 * t657;
+        let t760 = mul_add(-25.0, t692, t759 - (5.0 * (t689 + t681)));
+        dtau_dq[8][4] = t760;
+        let t761 = mul_add(-25.0, t694, t759 - (5.0 * (t683 + t684))) + (-t695 + t760);
+        dtau_dq[7][4] = t761;
+        let t762 = mul_add(40.0, t664, mul_add(8.0, t657, 8.0 * (t655 - t656))) + (t697 + t761);
+        let t763 = (mul_add(
                 1050.0,
-                t359,
-                -(1030.0 * mul_add(w_platform_x, -t602, w_platform_z * t597)),
+                t331,
+                -(1030.0 * mul_add(w_platform_x, -t574, w_platform_z * t569)),
             )
-                + (mul_add(c_a2_q1, t783, s_a2_q1 * t779) + mul_add(0.5, -t744, 0.1 * t678)))
-            + (mul_add(c_a1_q1, t790, s_a1_q1 * t786) + mul_add(0.5, -t745, 0.1 * t742));
-        let t792 = mul_add(t777, -t103, c_a2_q2 * t778);
-        dtau_dq[9][4] = t792;
-        let t793 = mul_add(t784, -t55, c_a1_q2 * t785);
-        dtau_dq[6][4] = t793;
-        let t794 = (mul_add(1300.0, t614, 780.0 * mul_add(w_platform_x, t0, w_platform_y * t597))
-                + (t792 + mul_add(0.5, t748, 0.25 * t678)))
-            + (t793 + mul_add(0.5, t749, -0.25 * t742));
-        let t795 = (mul_add(270.0, t606, -250.0 * mul_add(w_platform_z, -t0, w_platform_y * t602))
-                + (mul_add(s_a2_q1, -t783, c_a2_q1 * t779) + mul_add(0.1, -t748, -0.25 * t744)))
-            + (mul_add(s_a1_q1, -t790, c_a1_q1 * t786) + mul_add(0.1, -t749, 0.25 * t745));
-        dtau_dq[3][4] = mul_add(s_roll, t791, c_roll * t521)
-            + mul_add(c_roll, mul_add(s_pitch, -t795, c_pitch * t794), -s_roll * t533);
-        let t796 = t315 * t3;
-        let t797 = -t764;
-        let t798 = t316 * t5;
-        let t799 = -t760 + t763;
-        let t800 = -t772 + t775;
-        let t801 = -t776;
-        dtau_dq[4][4] = (mul_add(-0.1, mul_add(t797, t4, t796), -mul_add(t799, t6, t798))
-                + (-0.5 * mul_add(c_roll, -(t758 - t759 + t761 - t762), s_roll * t318)))
-            + ((-0.5 * mul_add(c_roll, -(t770 - t771 + t773 - t774), s_roll * t352))
-                    - mul_add(s_roll, mul_add(0.1 * c_pitch, t801, s_pitch * t800), c_roll * t354))
-            + mul_add(s_pitch, t794, c_pitch * t795);
-        let t802 = t316 * t4;
-        let t803 = t315 * t6;
-        dtau_dq[5][4] = t791 + mul_add(0.1, -mul_add(t797, t5, -t803), mul_add(t799, t3, -t802))
-            + mul_add(0.1, -mul_add(t351, -t6, t801 * t5), mul_add(t353, -t4, t800 * t3));
-        let t804 = -t367;
-        let t805 = -w_platform_z;
-        let t806 = s_a1_q1 * t805;
-        let t807 = s_a2_q1 * t805;
-        let t808 = c_a1_q1 * t805;
-        let t809 = c_a2_q1 * t805;
-        let t810 = w_platform_y * t805;
-        let t811 = w_a2_q1_z * t809;
-        let t812 = t78;
-        let t813 = -t322 - t363;
-        let t814 = mul_add(s_a2_q1, -t813, -a2_q1_dot * t809);
-        let t815 = 0.5 * t814;
-        let t816 = 0.5 * w_platform_x;
-        let t817 = mul_add(0.1, -t805, t816);
-        let t818 = mul_add(w_platform_z, t817, t324);
-        let t819 = 0.25 * t810;
-        let t820 = mul_add(pitch_dot, t805, t362);
-        let t821 = 0.25 * t820;
-        let t822 = (-t818 - t819) + (t804 + t821);
-        let t823 = 0.25 * t9;
-        let t824 = 0.25 * w_platform_x * t805;
-        let t825 = mul_add(0.5, t820, -0.1 * t813);
-        let t826 = (mul_add(w_platform_x, t70, t823) - mul_add(t71, t805, -t824)) + t825;
-        let t827 = mul_add(s_a2_q1, t826, c_a2_q1 * t822);
-        let t828 = (0.5 * (t811 + t78)) + (t815 + t827);
-        let t829 = w_a2_q2_y * t807;
-        let t830 = w_platform_x * c_a2_q2;
-        let t831 = mul_add(s_a2_q2, t809, t830);
-        let t832 = w_a2_q2_z * t831;
-        let t833 = (t811 + t812) + (t814 + t827);
-        let t834 = w_a2_q1_x * t809;
-        let t835 = w_a2_q1_y * t807;
-        let t836 = mul_add(w_platform_x, t817, t20 * t805);
-        let t837 = 0.25 * t10;
-        let t838 = 0.25 * t813;
-        let t839 = (-t837 + t836) + (t366 - t838);
-        let t840 = (-2.0 * (t834 - t835)) + t839;
-        let t841 = mul_add(s_a2_q2, -t840, c_a2_q2 * t833);
-        let t842 = w_platform_x * s_a2_q2;
-        let t843 = mul_add(c_a2_q2, t809, -t842);
-        let t844 = w_a2_q2_y * t843;
-        let t845 = mul_add(c_a2_q3, t831, s_a2_q3 * t843);
-        let t846 = w_a2_q3_x * t845;
-        let t847 = t841 + (2.0 * (t829 - t832));
-        let t848 = w_a2_q2_z * t843;
-        let t849 = w_a2_q2_x * t831;
-        let t850 = mul_add(c_a2_q2, t840, s_a2_q2 * t833);
-        let t851 = (t848 + t849) + (-t814 + t850);
-        let t852 = mul_add(w_a2_q3_z, -t845, w_a2_q3_y * t807)
-            + mul_add(s_a2_q3, -t851, c_a2_q3 * t847);
-        let t853 = mul_add(s_a2_q3, -t831, c_a2_q3 * t843);
-        let t854 = w_a2_q3_z * t853;
-        let t855 = w_a2_q3_y * t853;
-        let t856 = (0.5 * (t854 + t846)) + (-t815 + mul_add(c_a2_q3, t851, s_a2_q3 * t847));
-        let t857 = mul_add(
+                + (mul_add(c_a2_q1, t755, s_a2_q1 * t751) + mul_add(0.5, -t716, 0.1 * t650)))
+            + (mul_add(c_a1_q1, t762, s_a1_q1 * t758) + mul_add(0.5, -t717, 0.1 * t714));
+        let t764 = mul_add(t749, -t103, c_a2_q2 * t750);
+        dtau_dq[9][4] = t764;
+        let t765 = mul_add(t756, -t55, c_a1_q2 * t757);
+        dtau_dq[6][4] = t765;
+        let t766 = (mul_add(1300.0, t586, 780.0 * mul_add(w_platform_x, t0, w_platform_y * t569))
+                + (t764 + mul_add(0.5, t720, 0.25 * t650)))
+            + (t765 + mul_add(0.5, t721, -0.25 * t714));
+        let t767 = (mul_add(270.0, t578, -250.0 * mul_add(w_platform_z, -t0, w_platform_y * t574))
+                + (mul_add(s_a2_q1, -t755, c_a2_q1 * t751) + mul_add(0.1, -t720, -0.25 * t716)))
+            + (mul_add(s_a1_q1, -t762, c_a1_q1 * t758) + mul_add(0.1, -t721, 0.25 * t717));
+        dtau_dq[3][4] = mul_add(s_roll, t763, c_roll * t493)
+            + mul_add(c_roll, mul_add(s_pitch, -t767, c_pitch * t766), -s_roll * t505);
+        let t768 = t287 * t3;
+        let t769 = -t736;
+        let t770 = t288 * t5;
+        let t771 = -t732 + t735;
+        let t772 = -t744 + t747;
+        let t773 = -t748;
+        dtau_dq[4][4] = (mul_add(-0.1, mul_add(t769, t4, t768), -mul_add(t771, t6, t770))
+                + (-0.5 * mul_add(c_roll, -(t730 - t731 + t733 - t734), s_roll * t290)))
+            + ((-0.5 * mul_add(c_roll, -(t742 - t743 + t745 - t746), s_roll * t324))
+                    - mul_add(s_roll, mul_add(0.1 * c_pitch, t773, s_pitch * t772), c_roll * t326))
+            + mul_add(s_pitch, t766, c_pitch * t767);
+        let t774 = t288 * t4;
+        let t775 = t287 * t6;
+        dtau_dq[5][4] = t763 + mul_add(0.1, -mul_add(t769, t5, -t775), mul_add(t771, t3, -t774))
+            + mul_add(0.1, -mul_add(t323, -t6, t773 * t5), mul_add(t325, -t4, t772 * t3));
+        let t776 = -t339;
+        let t777 = -w_platform_z;
+        let t778 = s_a1_q1 * t777;
+        let t779 = s_a2_q1 * t777;
+        let t780 = c_a1_q1 * t777;
+        let t781 = c_a2_q1 * t777;
+        let t782 = w_platform_y * t777;
+        let t783 = w_a2_q1_z * t781;
+        let t784 = t78;
+        let t785 = -t294 - t335;
+        let t786 = mul_add(s_a2_q1, -t785, -a2_q1_dot * t781);
+        let t787 = 0.5 * t786;
+        let t788 = 0.5 * w_platform_x;
+        let t789 = mul_add(0.1, -t777, t788);
+        let t790 = mul_add(w_platform_z, t789, t296);
+        let t791 = 0.25 * t782;
+        let t792 = mul_add(pitch_dot, t777, t334);
+        let t793 = 0.25 * t792;
+        let t794 = (-t790 - t791) + (t776 + t793);
+        let t795 = 0.25 * t9;
+        let t796 = 0.25 * w_platform_x * t777;
+        let t797 = mul_add(0.5, t792, -0.1 * t785);
+        let t798 = (mul_add(w_platform_x, t70, t795) - mul_add(t71, t777, -t796)) + t797;
+        let t799 = mul_add(s_a2_q1, t798, c_a2_q1 * t794);
+        let t800 = (0.5 * (t783 + t78)) + (t787 + t799);
+        let t801 = w_a2_q2_y * t779;
+        let t802 = w_platform_x * c_a2_q2;
+        let t803 = mul_add(s_a2_q2, t781, t802);
+        let t804 = w_a2_q2_z * t803;
+        let t805 = (t783 + t784) + (t786 + t799);
+        let t806 = w_a2_q1_x * t781;
+        let t807 = w_a2_q1_y * t779;
+        let t808 = mul_add(w_platform_x, t789, t20 * t777);
+        let t809 = 0.25 * t10;
+        let t810 = 0.25 * t785;
+        let t811 = (-t809 + t808) + (t338 - t810);
+        let t812 = (-2.0 * (t806 - t807)) + t811;
+        let t813 = mul_add(s_a2_q2, -t812, c_a2_q2 * t805);
+        let t814 = w_platform_x * s_a2_q2;
+        let t815 = mul_add(c_a2_q2, t781, -t814);
+        let t816 = w_a2_q2_y * t815;
+        let t817 = mul_add(c_a2_q3, t803, s_a2_q3 * t815);
+        let t818 = w_a2_q3_x * t817;
+        let t819 = t813 + (2.0 * (t801 - t804));
+        let t820 = w_a2_q2_z * t815;
+        let t821 = w_a2_q2_x * t803;
+        let t822 = mul_add(c_a2_q2, t812, s_a2_q2 * t805);
+        let t823 = (t820 + t821) + (-t786 + t822);
+        let t824 = mul_add(w_a2_q3_z, -t817, w_a2_q3_y * t779)
+            + mul_add(s_a2_q3, -t823, c_a2_q3 * t819);
+        let t825 = mul_add(s_a2_q3, -t803, c_a2_q3 * t815);
+        let t826 = w_a2_q3_z * t825;
+        let t827 = w_a2_q3_y * t825;
+        let t828 = (0.5 * (t826 + t818)) + (-t787 + mul_add(c_a2_q3, t823, s_a2_q3 * t819));
+        let t829 = mul_add(
             50.0,
-            (t829 - t832) + t841,
-            50.0 * mul_add(s_a2_q3, t856, c_a2_q3 * t852),
+            (t801 - t804) + t813,
+            50.0 * mul_add(s_a2_q3, t828, c_a2_q3 * t824),
         );
-        let t858 = (0.5 * (t848 + t849)) + (-t815 + t850);
-        let t859 = -50.0 * mul_add(c_a2_q3, -t856, s_a2_q3 * t852);
-        let t860 = mul_add(50.0, t858, t859);
-        let t861 = mul_add(s_a2_q2, t860, c_a2_q2 * t857);
-        let t862 = mul_add(80.0, t828, t861);
-        let t863 = w_a2_q1_z * t807;
-        let t864 = t81;
-        let t865 = mul_add(c_a2_q1, t813, -a2_q1_dot * t807);
-        let t866 = mul_add(s_a2_q1, -t822, c_a2_q1 * t826);
-        let t867 = (-0.5 * (t863 - t81)) + mul_add(-0.5, t865, t866);
-        let t868 = t844;
-        let t869 = w_a2_q2_x * t807;
-        let t870 = (-t863 + t864) + (-t865 + t866);
-        let t871 = mul_add(a2_q2_dot, t843, mul_add(c_a2_q2, t820, s_a2_q2 * t865));
-        let t872 = (0.5 * (t844 - t869)) + mul_add(0.5, t871, t870);
-        let t873 = w_a2_q3_x * t807;
-        let t874 = mul_add(
+        let t830 = (0.5 * (t820 + t821)) + (-t787 + t822);
+        let t831 = -50.0 * mul_add(c_a2_q3, -t828, s_a2_q3 * t824);
+        let t832 = mul_add(50.0, t830, t831);
+        let t833 = mul_add(s_a2_q2, t832, c_a2_q2 * t829);
+        let t834 = mul_add(80.0, t800, t833);
+        let t835 = w_a2_q1_z * t779;
+        let t836 = t81;
+        let t837 = mul_add(c_a2_q1, t785, -a2_q1_dot * t779);
+        let t838 = mul_add(s_a2_q1, -t794, c_a2_q1 * t798);
+        let t839 = (-0.5 * (t835 - t81)) + mul_add(-0.5, t837, t838);
+        let t840 = t816;
+        let t841 = w_a2_q2_x * t779;
+        let t842 = (-t835 + t836) + (-t837 + t838);
+        let t843 = mul_add(a2_q2_dot, t815, mul_add(c_a2_q2, t792, s_a2_q2 * t837));
+        let t844 = (0.5 * (t816 - t841)) + mul_add(0.5, t843, t842);
+        let t845 = w_a2_q3_x * t779;
+        let t846 = mul_add(
             a2_q3_dot,
-            t853,
+            t825,
             mul_add(
                 c_a2_q3,
-                t871,
-                s_a2_q3 * mul_add(-a2_q2_dot, t831, mul_add(s_a2_q2, -t820, c_a2_q2 * t865)),
+                t843,
+                s_a2_q3 * mul_add(-a2_q2_dot, t803, mul_add(s_a2_q2, -t792, c_a2_q2 * t837)),
             ),
         );
-        let t875 = (0.5 * (t855 - t873)) + mul_add(0.5, t874, (t868 - t869) + (t870 + t871));
-        let t876 = 50.0 * t875;
-        let t877 = mul_add(50.0, t872, t876);
-        let t878 = mul_add(80.0, t867, t877);
-        let t879 = mul_add(s_a2_q1, -t878, c_a2_q1 * t862);
-        let t880 = w_a1_q1_z * t808;
-        let t881 = t30;
-        let t882 = mul_add(s_a1_q1, -t813, -a1_q1_dot * t808);
-        let t883 = 0.5 * t882;
-        let t884 = (-t818 + t819) + (t804 - t821);
-        let t885 = t825 + (mul_add(w_platform_x, t19, -t823) - mul_add(t23, t805, t824));
-        let t886 = mul_add(s_a1_q1, t885, c_a1_q1 * t884);
-        let t887 = (0.5 * (t880 + t30)) + (t883 + t886);
-        let t888 = w_a1_q2_y * t806;
-        let t889 = w_platform_x * c_a1_q2;
+        let t847 = (0.5 * (t827 - t845)) + mul_add(0.5, t846, (t840 - t841) + (t842 + t843));
+        let t848 = 50.0 * t847;
+        let t849 = mul_add(50.0, t844, t848);
+        let t850 = mul_add(80.0, t839, t849);
+        let t851 = mul_add(s_a2_q1, -t850, c_a2_q1 * t834);
+        let t852 = w_a1_q1_z * t780;
+        let t853 = t30;
+        let t854 = mul_add(s_a1_q1, -t785, -a1_q1_dot * t780);
+        let t855 = 0.5 * t854;
+        let t856 = (-t790 + t791) + (t776 - t793);
+        let t857 = t797 + (mul_add(w_platform_x, t19, -t795) - mul_add(t23, t777, t796));
+        let t858 = mul_add(s_a1_q1, t857, c_a1_q1 * t856);
+        let t859 = (0.5 * (t852 + t30)) + (t855 + t858);
+        let t860 = w_a1_q2_y * t778;
+        let t861 = w_platform_x * c_a1_q2;
+        let t862 = mul_add(s_a1_q2, t780, t861);
+        let t863 = w_a1_q2_z * t862;
+        let t864 = (t852 + t853) + (t854 + t858);
+        let t865 = w_a1_q1_x * t780;
+        let t866 = w_a1_q1_y * t778;
+        let t867 = (t809 + t808) + (t338 + t810);
+        let t868 = (-2.0 * (t865 - t866)) + t867;
+        let t869 = mul_add(s_a1_q2, -t868, c_a1_q2 * t864);
+        let t870 = w_platform_x * s_a1_q2;
+        let t871 = mul_add(c_a1_q2, t780, -t870);
+        let t872 = w_a1_q2_y * t871;
+        let t873 = mul_add(c_a1_q3, t862, s_a1_q3 * t871);
+        let t874 = w_a1_q3_x * t873;
+        let t875 = t869 + (2.0 * (t860 - t863));
+        let t876 = w_a1_q2_z * t871;
+        let t877 = w_a1_q2_x * t862;
+        let t878 = mul_add(c_a1_q2, t868, s_a1_q2 * t864);
+        let t879 = (t876 + t877) + (-t854 + t878);
+        let t880 = mul_add(w_a1_q3_z, -t873, w_a1_q3_y * t778)
+            + mul_add(s_a1_q3, -t879, c_a1_q3 * t875);
+        let t881 = mul_add(s_a1_q3, -t862, c_a1_q3 * t871);
+        let t882 = w_a1_q3_z * t881;
+        let t883 = w_a1_q3_y * t881;
+        let t884 = (0.5 * (t882 + t874)) + (-t855 + mul_add(c_a1_q3, t879, s_a1_q3 * t875));
+        let t885 = mul_add(
+            50.0,
+            (t860 - t863) + t869,
+            50.0 * mul_add(s_a1_q3, t884, c_a1_q3 * t880),
+        );
+        let t886 = (0.5 * (t876 + t877)) + (-t855 + t878);
+        let t887 = -50.0 * mul_add(c_a1_q3, -t884, s_a1_q3 * t880);
+        let t888 = mul_add(50.0, t886, t887);
+        let t889 = mul_add(s_a1_q2, t888, c_a1_q2 * t885);
         (
             pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, s_yaw,
-            c_yaw, s_roll, c_roll, t0, t1, s_pitch, c_pitch, t3, t4, t5, t6, t8, w_platform_x,
-            w_platform_z, w_platform_y, t10, t11, t12, t17, t18, t19, t20, t21, t22, t23, s_a1_q1,
-            c_a1_q1, t24, t26, w_a1_q1_x, t29, t31, w_a1_q1_y, t32, t33, t34, w_a1_q1_z, t35, t36,
-            t37, t38, t39, t40, t41, t42, s_a1_q2, c_a1_q2, t43, t44, t45, t46, w_a1_q2_x, t47, t48,
-            w_a1_q2_z, w_a1_q2_y, t49, t50, t51, s_a1_q3, c_a1_q3, t52, t53, t54, t55, t56, t57,
-            w_a1_q3_x, t58, t59, t60, t61, w_a1_q3_z, w_a1_q3_y, t63, t65, t66, t67, t68, t69, t70,
-            t71, s_a2_q1, c_a2_q1, t72, t74, w_a2_q1_x, t77, t79, w_a2_q1_y, t80, t82, w_a2_q1_z,
-            t83, t84, t85, t86, t87, t88, t89, t90, s_a2_q2, c_a2_q2, t91, t92, t93, t94, w_a2_q2_x,
-            t95, t96, w_a2_q2_z, w_a2_q2_y, t97, t98, t99, s_a2_q3, c_a2_q3, t100, t101, t102, t103,
-            t104, t105, w_a2_q3_x, t106, t107, t108, t109, w_a2_q3_z, w_a2_q3_y, t111, t113, t114,
-            t115, t116, t117, t118, t123, t128, t129, t130, t131, t134, t135, t140, t143, t144,
-            t145, t146, t147, t150, t151, t152, t153, t154, t155, t156, t157, t158, t159, t160,
-            t161, t162, t163, t164, t165, t166, t168, t169, t172, t184, t185, t188, t325, t327,
-            t328, t330, t331, t333, t334, t336, t337, t338, t339, t340, t341, t342, t343, t344,
-            t351, t353, t366, t377, t378, t381, t382, t387, t388, t389, t390, t391, t392, t397,
-            t398, t403, t404, t407, t408, t413, t414, t415, t416, t417, t418, t423, t424, t426,
-            t436, t446, t447, t448, t449, t450, t457, t458, t460, t461, t462, t463, t464, t465,
-            t472, t473, t475, t476, t478, t479, t480, t481, t482, t483, t484, t485, t492, t493,
-            t495, t496, t497, t498, t499, t500, t507, t508, t510, t511, t513, t514, t515, t516,
-            t523, t524, t526, t527, t529, t530, t531, t532, t597, t598, t602, t612, t618, t625,
-            t655, t679, t693, t719, t766, t767, t768, t769, t796, t798, t802, t803, t804, t805,
-            t806, t808, t810, t811, t812, t813, t814, t816, t820, t828, t830, t834, t835, t836,
-            t837, t838, t839, t842, t846, t848, t849, t854, t855, t856, t857, t858, t859, t860,
-            t861, t862, t863, t864, t865, t867, t868, t869, t871, t872, t873, t874, t875, t876,
-            t877, t878, t879, t880, t881, t882, t883, t884, t885, t886, t887, t888, t889,
+            c_yaw, s_roll, c_roll, t0, t1, s_pitch, c_pitch, t3, t4, t5, t6, t7, t8, w_platform_x,
+            w_platform_z, w_platform_y, t10, t11, t12, t13, t17, t18, t19, t20, t21, t22, t23,
+            s_a1_q1, c_a1_q1, t24, t26, w_a1_q1_x, t29, t31, w_a1_q1_y, t32, t33, t34, w_a1_q1_z,
+            t35, t36, t37, t38, t39, t40, t41, t42, s_a1_q2, c_a1_q2, t43, t44, t45, t46, w_a1_q2_x,
+            t47, t48, w_a1_q2_z, w_a1_q2_y, t49, t50, t51, s_a1_q3, c_a1_q3, t52, t53, t54, t55,
+            t56, t57, w_a1_q3_x, t58, t59, t60, t61, w_a1_q3_z, w_a1_q3_y, t63, t65, t66, t67, t68,
+            t69, t70, t71, s_a2_q1, c_a2_q1, t72, t74, w_a2_q1_x, t77, t79, w_a2_q1_y, t80, t82,
+            w_a2_q1_z, t83, t84, t85, t86, t87, t88, t89, t90, s_a2_q2, c_a2_q2, t91, t92, t93, t94,
+            w_a2_q2_x, t95, t96, w_a2_q2_z, w_a2_q2_y, t97, t98, t99, s_a2_q3, c_a2_q3, t100, t101,
+            t102, t103, t104, t105, w_a2_q3_x, t106, t107, t108, t109, w_a2_q3_z, w_a2_q3_y, t111,
+            t113, t114, t115, t116, t117, t118, t123, t128, t129, t130, t131, t134, t135, t142,
+            t147, t172, t177, t237, t241, t268, t272, t297, t299, t300, t302, t303, t305, t306,
+            t308, t309, t310, t311, t312, t313, t314, t315, t316, t323, t325, t349, t350, t353,
+            t354, t359, t360, t361, t362, t363, t364, t369, t370, t375, t376, t379, t380, t385,
+            t386, t387, t388, t389, t390, t395, t396, t398, t408, t418, t419, t420, t421, t422,
+            t429, t430, t432, t433, t434, t435, t436, t437, t444, t445, t447, t448, t450, t451,
+            t452, t453, t454, t455, t456, t457, t464, t465, t467, t468, t469, t470, t471, t472,
+            t479, t480, t482, t483, t485, t486, t487, t488, t495, t496, t498, t499, t501, t502,
+            t503, t504, t569, t570, t574, t584, t590, t597, t627, t651, t665, t691, t738, t739,
+            t740, t741, t768, t770, t774, t775, t776, t777, t778, t782, t783, t784, t785, t786,
+            t788, t792, t800, t802, t806, t807, t811, t814, t818, t820, t821, t826, t827, t828,
+            t829, t830, t831, t832, t833, t834, t835, t836, t837, t839, t840, t841, t843, t844,
+            t845, t846, t847, t848, t849, t850, t851, t852, t853, t854, t856, t857, t859, t861,
+            t862, t865, t866, t867, t870, t871, t872, t874, t876, t877, t881, t882, t883, t884,
+            t885, t886, t887, t888, t889,
         )
     };
-    let t890 = mul_add(s_a1_q2, t808, t889);
-    let t891 = w_a1_q2_z * t890;
-    let t892 = (t880 + t881) + (t882 + t886);
-    let t893 = w_a1_q1_x * t808;
-    let t894 = w_a1_q1_y * t806;
-    let t895 = (t837 + t836) + (t366 + t838);
-    let t896 = (-2.0 * (t893 - t894)) + t895;
-    let t897 = mul_add(s_a1_q2, -t896, c_a1_q2 * t892);
-    let t898 = w_platform_x * s_a1_q2;
-    let t899 = mul_add(c_a1_q2, t808, -t898);
-    let t900 = w_a1_q2_y * t899;
-    let t901 = mul_add(c_a1_q3, t890, s_a1_q3 * t899);
-    let t902 = w_a1_q3_x * t901;
-    let t903 = t897 + (2.0 * (t888 - t891));
-    let t904 = w_a1_q2_z * t899;
-    let t905 = w_a1_q2_x * t890;
-    let t906 = mul_add(c_a1_q2, t896, s_a1_q2 * t892);
-    let t907 = (t904 + t905) + (-t882 + t906);
-    let t908 = mul_add(w_a1_q3_z, -t901, w_a1_q3_y * t806)
-        + mul_add(s_a1_q3, -t907, c_a1_q3 * t903);
-    let t909 = mul_add(s_a1_q3, -t890, c_a1_q3 * t899);
-    let t910 = w_a1_q3_z * t909;
-    let t911 = w_a1_q3_y * t909;
-    let t912 = (0.5 * (t910 + t902)) + (-t883 + mul_add(c_a1_q3, t907, s_a1_q3 * t903));
-    let t913 = mul_add(50.0, (t888 - t891) + t897, 50.0 * mul_add(s_a1_q3, t912, c_a1_q3 * t908));
-    let t914 = (0.5 * (t904 + t905)) + (-t883 + t906);
-    let t915 = -50.0 * mul_add(c_a1_q3, -t912, s_a1_q3 * t908);
-    let t916 = mul_add(50.0, t914, t915);
-    let t917 = mul_add(s_a1_q2, t916, c_a1_q2 * t913);
-    let t918 = mul_add(80.0, t887, t917);
-    let t919 = w_a1_q1_z * t806;
-    let t920 = t33;
-    let t921 = mul_add(c_a1_q1, t813, -a1_q1_dot * t806);
-    let t922 = mul_add(s_a1_q1, -t884, c_a1_q1 * t885);
-    let t923 = (-0.5 * (t919 - t33)) + mul_add(-0.5, t921, t922);
-    let t924 = t900;
-    let t925 = w_a1_q2_x * t806;
-    let t926 = (-t919 + t920) + (-t921 + t922);
-    let t927 = mul_add(a1_q2_dot, t899, mul_add(c_a1_q2, t820, s_a1_q2 * t921));
-    let t928 = (0.5 * (t900 - t925)) + mul_add(0.5, t927, t926);
-    let t929 = w_a1_q3_x * t806;
-    let t930 = mul_add(
+    let t890 = mul_add(80.0, t859, t889);
+    let t891 = w_a1_q1_z * t778;
+    let t892 = t33;
+    let t893 = mul_add(c_a1_q1, t785, -a1_q1_dot * t778);
+    let t894 = mul_add(s_a1_q1, -t856, c_a1_q1 * t857);
+    let t895 = (-0.5 * (t891 - t33)) + mul_add(-0.5, t893, t894);
+    let t896 = t872;
+    let t897 = w_a1_q2_x * t778;
+    let t898 = (-t891 + t892) + (-t893 + t894);
+    let t899 = mul_add(a1_q2_dot, t871, mul_add(c_a1_q2, t792, s_a1_q2 * t893));
+    let t900 = (0.5 * (t872 - t897)) + mul_add(0.5, t899, t898);
+    let t901 = w_a1_q3_x * t778;
+    let t902 = mul_add(
         a1_q3_dot,
-        t909,
+        t881,
         mul_add(
             c_a1_q3,
-            t927,
-            s_a1_q3 * mul_add(-a1_q2_dot, t890, mul_add(s_a1_q2, -t820, c_a1_q2 * t921)),
+            t899,
+            s_a1_q3 * mul_add(-a1_q2_dot, t862, mul_add(s_a1_q2, -t792, c_a1_q2 * t893)),
         ),
     );
-    let t931 = (0.5 * (t911 - t929)) + mul_add(0.5, t930, (t924 - t925) + (t926 + t927));
-    let t932 = 50.0 * t931;
-    let t933 = mul_add(50.0, t928, t932);
-    let t934 = mul_add(80.0, t923, t933);
-    let t935 = mul_add(s_a1_q1, -t934, c_a1_q1 * t918);
-    let t936 = mul_add(3000.0, t804, t879) + t935;
-    let t937 = mul_add(80.0, t839 + (-t834 + t835), mul_add(s_a2_q2, -t857, c_a2_q2 * t860));
-    let t938 = mul_add(80.0, t895 + (-t893 + t894), mul_add(s_a1_q2, -t913, c_a1_q2 * t916));
-    let t939 = (t426 + t937) + t938;
-    let t940 = mul_add(c_pitch, t936, -t527) + mul_add(s_pitch, t939, t526);
-    let t941 = mul_add(c_a2_q1, t878, s_a2_q1 * t862);
-    let t942 = mul_add(c_a1_q1, t934, s_a1_q1 * t918);
-    let t943 = t941 + t942;
-    let t944 = mul_add(c_pitch, t939, -t524) - mul_add(s_pitch, t936, t523);
-    let t945 = mul_add(s_roll, -t944, c_roll * t943);
-    dtau_dq[0][5] = mul_add(s_yaw, -t945, c_yaw * t940);
-    dtau_dq[1][5] = mul_add(c_yaw, t945, s_yaw * t940);
-    let t946 = -t134 - t135;
-    let t947 = -0.1 * (t129 - t130);
-    let t948 = 18000.0 * (-t946 - t947);
-    let t949 = 18000.0 * (t946 - t947);
-    let t950 = t948 + t949;
-    let t951 = t144 - t8;
-    let t952 = t144 + t8;
-    let t953 = 360000.0 * t951;
-    let t954 = 360000.0 * t952;
-    let t955 = t953 + t954;
-    dtau_dq[2][5] = t950 + t955 + mul_add(c_roll, t944, s_roll * t943);
-    let t956 = mul_add(25.0, t875, mul_add(5.0, t874, 5.0 * (t855 - t873)));
-    let t957 = mul_add(25.0, t872, mul_add(5.0, t871, 5.0 * (t868 - t869)))
-        + mul_add(c_a2_q3, t956, t876);
-    let t958 = mul_add(-40.0, t867, mul_add(8.0, t865, -(-8.0 * (t863 - t864))))
-        + (-t877 + mul_add(s_a2_q2, t957, t956 * t102));
-    let t959 = 5.0 * t814;
-    let t960 = mul_add(-25.0, t856, t959 - (5.0 * (t854 + t846)));
-    dtau_dq[11][5] = t960;
-    let t961 = mul_add(-25.0, t858, t959 - (5.0 * (t848 + t849))) + (-t859 + t960);
-    dtau_dq[10][5] = t961;
-    let t962 = mul_add(40.0, t828, mul_add(8.0, t814, 8.0 * (t811 + t812))) + (t861 + t961);
-    let t963 = mul_add(25.0, t931, mul_add(5.0, t930, 5.0 * (t911 - t929)));
-    let t964 = mul_add(25.0, t928, mul_add(5.0, t927, 5.0 * (t924 - t925)))
-        + mul_add(c_a1_q3, t963, t932);
-    let t965 = mul_add(-40.0, t923, mul_add(8.0, t921, -(-8.0 * (t919 - t920))))
-        + (-t933 + mul_add(s_a1_q2, t964, t963 * t54));
-    let t966 = 5.0 * t882;
-    let t967 = mul_add(-25.0, t912, t966 - (5.0 * (t910 + t902)));
-    dtau_dq[8][5] = t967;
-    let t968 = mul_add(-25.0, t914, t966 - (5.0 * (t904 + t905))) + (-t915 + t967);
-    dtau_dq[7][5] = t968;
-    let t969 = mul_add(40.0, t887, mul_add(8.0, t882, 8.0 * (t880 + t881))) + (t917 + t968);
-    let t970 = (-(1030.0 * mul_add(w_platform_z, t805, w_platform_x * w_platform_x))
-            + (mul_add(c_a2_q1, t962, s_a2_q1 * t958) + mul_add(0.5, -t937, 0.1 * t879)))
-        + (mul_add(c_a1_q1, t969, s_a1_q1 * t965) + mul_add(0.5, -t938, 0.1 * t935));
-    let t971 = mul_add(t956, -t103, c_a2_q2 * t957);
-    dtau_dq[9][5] = t971;
-    let t972 = mul_add(t963, -t55, c_a1_q2 * t964);
-    dtau_dq[6][5] = t972;
-    let t973 = (mul_add(1300.0, t820, 780.0 * t810) + (t971 + mul_add(0.5, t941, 0.25 * t879)))
-        + (t972 + mul_add(0.5, t942, -0.25 * t935));
-    let t974 = (mul_add(270.0, t813, 250.0 * t10)
-            + (mul_add(s_a2_q1, -t962, c_a2_q1 * t958) + mul_add(0.1, -t941, -0.25 * t937)))
-        + (mul_add(s_a1_q1, -t969, c_a1_q1 * t965) + mul_add(0.1, -t942, 0.25 * t938));
+    let t903 = (0.5 * (t883 - t901)) + mul_add(0.5, t902, (t896 - t897) + (t898 + t899));
+    let t904 = 50.0 * t903;
+    let t905 = mul_add(50.0, t900, t904);
+    let t906 = mul_add(80.0, t895, t905);
+    let t907 = mul_add(s_a1_q1, -t906, c_a1_q1 * t890);
+    let t908 = mul_add(3000.0, t776, t851) + t907;
+    let t909 = mul_add(80.0, t811 + (-t806 + t807), mul_add(s_a2_q2, -t829, c_a2_q2 * t832));
+    let t910 = mul_add(80.0, t867 + (-t865 + t866), mul_add(s_a1_q2, -t885, c_a1_q2 * t888));
+    let t911 = (t398 + t909) + t910;
+    let t912 = mul_add(c_pitch, t908, -t499) + mul_add(s_pitch, t911, t498);
+    let t913 = mul_add(c_a2_q1, t850, s_a2_q1 * t834);
+    let t914 = mul_add(c_a1_q1, t906, s_a1_q1 * t890);
+    let t915 = t913 + t914;
+    let t916 = mul_add(c_pitch, t911, -t496) - mul_add(s_pitch, t908, t495);
+    let t917 = mul_add(s_roll, -t916, c_roll * t915);
+    dtau_dq[0][5] = mul_add(s_yaw, -t917, c_yaw * t912);
+    dtau_dq[1][5] = mul_add(c_yaw, t917, s_yaw * t912);
+    let t918 = -t134 - t135;
+    let t919 = -0.1 * (t129 - t130);
+    let t920 = 18000.0 * (-t918 - t919);
+    let t921 = 18000.0 * (t918 - t919);
+    let t922 = t920 + t921;
+    let t923 = 0.1 * t7;
+    let t924 = t923 - t8;
+    let t925 = t923 + t8;
+    let t926 = 360000.0 * t924;
+    let t927 = 360000.0 * t925;
+    let t928 = t926 + t927;
+    dtau_dq[2][5] = t922 + t928 + mul_add(c_roll, t916, s_roll * t915);
+    let t929 = mul_add(25.0, t847, mul_add(5.0, t846, 5.0 * (t827 - t845)));
+    let t930 = mul_add(25.0, t844, mul_add(5.0, t843, 5.0 * (t840 - t841)))
+        + mul_add(c_a2_q3, t929, t848);
+    let t931 = mul_add(-40.0, t839, mul_add(8.0, t837, -(-8.0 * (t835 - t836))))
+        + (-t849 + mul_add(s_a2_q2, t930, t929 * t102));
+    let t932 = 5.0 * t786;
+    let t933 = mul_add(-25.0, t828, t932 - (5.0 * (t826 + t818)));
+    dtau_dq[11][5] = t933;
+    let t934 = mul_add(-25.0, t830, t932 - (5.0 * (t820 + t821))) + (-t831 + t933);
+    dtau_dq[10][5] = t934;
+    let t935 = mul_add(40.0, t800, mul_add(8.0, t786, 8.0 * (t783 + t784))) + (t833 + t934);
+    let t936 = mul_add(25.0, t903, mul_add(5.0, t902, 5.0 * (t883 - t901)));
+    let t937 = mul_add(25.0, t900, mul_add(5.0, t899, 5.0 * (t896 - t897)))
+        + mul_add(c_a1_q3, t936, t904);
+    let t938 = mul_add(-40.0, t895, mul_add(8.0, t893, -(-8.0 * (t891 - t892))))
+        + (-t905 + mul_add(s_a1_q2, t937, t936 * t54));
+    let t939 = 5.0 * t854;
+    let t940 = mul_add(-25.0, t884, t939 - (5.0 * (t882 + t874)));
+    dtau_dq[8][5] = t940;
+    let t941 = mul_add(-25.0, t886, t939 - (5.0 * (t876 + t877))) + (-t887 + t940);
+    dtau_dq[7][5] = t941;
+    let t942 = mul_add(40.0, t859, mul_add(8.0, t854, 8.0 * (t852 + t853))) + (t889 + t941);
+    let t943 = (-(1030.0 * mul_add(w_platform_z, t777, w_platform_x * w_platform_x))
+            + (mul_add(c_a2_q1, t935, s_a2_q1 * t931) + mul_add(0.5, -t909, 0.1 * t851)))
+        + (mul_add(c_a1_q1, t942, s_a1_q1 * t938) + mul_add(0.5, -t910, 0.1 * t907));
+    let t944 = mul_add(t929, -t103, c_a2_q2 * t930);
+    dtau_dq[9][5] = t944;
+    let t945 = mul_add(t936, -t55, c_a1_q2 * t937);
+    dtau_dq[6][5] = t945;
+    let t946 = (mul_add(1300.0, t792, 780.0 * t782) + (t944 + mul_add(0.5, t913, 0.25 * t851)))
+        + (t945 + mul_add(0.5, t914, -0.25 * t907));
+    let t947 = (mul_add(270.0, t785, 250.0 * t10)
+            + (mul_add(s_a2_q1, -t935, c_a2_q1 * t931) + mul_add(0.1, -t913, -0.25 * t909)))
+        + (mul_add(s_a1_q1, -t942, c_a1_q1 * t938) + mul_add(0.1, -t914, 0.25 * t910));
     dtau_dq[3][5] = mul_add(
         c_roll,
-        mul_add(c_pitch, t973, -t530) - mul_add(s_pitch, t974, t529),
-        s_roll * t970,
+        mul_add(c_pitch, t946, -t502) - mul_add(s_pitch, t947, t501),
+        s_roll * t943,
     );
-    let t975 = -t950;
-    let t976 = -t948 + t949;
-    let t977 = -t953 + t954;
-    let t978 = -t955;
+    let t948 = -t922;
+    let t949 = -t920 + t921;
+    let t950 = -t926 + t927;
+    let t951 = -t928;
     dtau_dq[4][5] = mul_add(
         s_roll,
-        -(mul_add(s_pitch, t977, c_pitch * t353)
-                + (-0.1 * mul_add(c_pitch, -t978, s_pitch * t351))),
-        mul_add(-0.1, mul_add(t975, t4, -t803), -mul_add(t976, t6, t802)),
+        -(mul_add(s_pitch, t950, c_pitch * t325)
+                + (-0.1 * mul_add(c_pitch, -t951, s_pitch * t323))),
+        mul_add(-0.1, mul_add(t948, t4, -t775), -mul_add(t949, t6, t774)),
     )
-        + (mul_add(c_pitch, t974, -t532) + mul_add(s_pitch, t973, t531));
-    dtau_dq[5][5] = t970 + mul_add(0.1, -mul_add(t975, t5, t796), mul_add(t976, t3, -t798))
-        + mul_add(0.1, -mul_add(t978, t5, t351 * t3), mul_add(t353, -t5, t977 * t3));
-    let t979 = -t325 - t377;
-    let t980 = 0.5 * t979;
-    let t981 = t337 + (t382 + t980);
-    let t982 = -w_a1_q1_x;
-    let t983 = w_a1_q1_y * t982;
-    let t984 = w_a1_q1_z * t982;
-    let t985 = w_a1_q2_x * t982;
-    let t986 = w_a1_q3_x * t982;
-    let t987 = w_a1_q2_y * t982;
-    let t988 = w_a1_q2_z * t45;
-    let t989 = t327 + (t382 + t979);
-    let t990 = -2.0 * (t339 + t983);
-    let t991 = mul_add(s_a1_q2, -t990, c_a1_q2 * t989);
-    let t992 = mul_add(c_a1_q3, t45, w_a1_q1_y * t54);
-    let t993 = w_a1_q3_x * t992;
-    let t994 = t991 + (-2.0 * (t987 + t988));
-    let t995 = w_a1_q2_z * t43;
-    let t996 = w_a1_q2_x * t45;
-    let t997 = mul_add(c_a1_q2, t990, s_a1_q2 * t989);
-    let t998 = (t995 + t996) + (-t979 + t997);
-    let t999 = mul_add(w_a1_q3_z, -t992, -w_a1_q3_y * t982)
-        + mul_add(s_a1_q3, -t998, c_a1_q3 * t994);
-    let t1000 = mul_add(w_a1_q1_y, -t55, w_a1_q1_y * t52);
-    let t1001 = w_a1_q3_z * t1000;
-    let t1002 = w_a1_q3_y * t1000;
-    let t1003 = (0.5 * (t1001 + t993)) + (-t980 + mul_add(c_a1_q3, t998, s_a1_q3 * t994));
-    let t1004 = mul_add(
-        50.0,
-        (-t987 - t988) + t991,
-        50.0 * mul_add(s_a1_q3, t1003, c_a1_q3 * t999),
-    );
-    let t1005 = (0.5 * (t995 + t996)) + (-t980 + t997);
-    let t1006 = -50.0 * mul_add(c_a1_q3, -t1003, s_a1_q3 * t999);
-    let t1007 = mul_add(50.0, t1005, t1006);
-    let t1008 = mul_add(s_a1_q2, t1007, c_a1_q2 * t1004);
-    let t1009 = mul_add(80.0, t981, t1008);
-    let t1010 = t984;
-    let t1011 = mul_add(a1_q1_dot, t982, t378);
-    let t1012 = -t381;
-    let t1013 = mul_add(0.5, t984, mul_add(-0.5, t1011, t1012));
-    let t1014 = w_a1_q2_y * t43;
-    let t1015 = t985;
-    let t1016 = t1010 + (-t1011 + t1012);
-    let t1017 = mul_add(s_a1_q2, t1011, a1_q2_dot * t43);
-    let t1018 = (0.5 * (t1014 + t985)) + mul_add(0.5, t1017, t1016);
-    let t1019 = mul_add(
+        + (mul_add(c_pitch, t947, -t504) + mul_add(s_pitch, t946, t503));
+    dtau_dq[5][5] = t943 + mul_add(0.1, -mul_add(t948, t5, t768), mul_add(t949, t3, -t770))
+        + mul_add(0.1, -mul_add(t951, t5, t323 * t3), mul_add(t325, -t5, t950 * t3));
+    let t952 = -t297 - t349;
+    let t953 = 0.5 * t952;
+    let t954 = t309 + (t354 + t953);
+    let t955 = -w_a1_q1_x;
+    let t956 = w_a1_q1_y * t955;
+    let t957 = w_a1_q1_z * t955;
+    let t958 = w_a1_q2_x * t955;
+    let t959 = w_a1_q3_x * t955;
+    let t960 = w_a1_q2_y * t955;
+    let t961 = w_a1_q2_z * t45;
+    let t962 = t299 + (t354 + t952);
+    let t963 = -2.0 * (t311 + t956);
+    let t964 = mul_add(s_a1_q2, -t963, c_a1_q2 * t962);
+    let t965 = mul_add(c_a1_q3, t45, w_a1_q1_y * t54);
+    let t966 = w_a1_q3_x * t965;
+    let t967 = t964 + (-2.0 * (t960 + t961));
+    let t968 = w_a1_q2_z * t43;
+    let t969 = w_a1_q2_x * t45;
+    let t970 = mul_add(c_a1_q2, t963, s_a1_q2 * t962);
+    let t971 = (t968 + t969) + (-t952 + t970);
+    let t972 = mul_add(w_a1_q3_z, -t965, -w_a1_q3_y * t955)
+        + mul_add(s_a1_q3, -t971, c_a1_q3 * t967);
+    let t973 = mul_add(w_a1_q1_y, -t55, w_a1_q1_y * t52);
+    let t974 = w_a1_q3_z * t973;
+    let t975 = w_a1_q3_y * t973;
+    let t976 = (0.5 * (t974 + t966)) + (-t953 + mul_add(c_a1_q3, t971, s_a1_q3 * t967));
+    let t977 = mul_add(50.0, (-t960 - t961) + t964, 50.0 * mul_add(s_a1_q3, t976, c_a1_q3 * t972));
+    let t978 = (0.5 * (t968 + t969)) + (-t953 + t970);
+    let t979 = -50.0 * mul_add(c_a1_q3, -t976, s_a1_q3 * t972);
+    let t980 = mul_add(50.0, t978, t979);
+    let t981 = mul_add(s_a1_q2, t980, c_a1_q2 * t977);
+    let t982 = mul_add(80.0, t954, t981);
+    let t983 = t957;
+    let t984 = mul_add(a1_q1_dot, t955, t350);
+    let t985 = -t353;
+    let t986 = mul_add(0.5, t957, mul_add(-0.5, t984, t985));
+    let t987 = w_a1_q2_y * t43;
+    let t988 = t958;
+    let t989 = t983 + (-t984 + t985);
+    let t990 = mul_add(s_a1_q2, t984, a1_q2_dot * t43);
+    let t991 = (0.5 * (t987 + t958)) + mul_add(0.5, t990, t989);
+    let t992 = mul_add(
         a1_q3_dot,
-        t1000,
-        mul_add(c_a1_q3, t1017, s_a1_q3 * mul_add(c_a1_q2, t1011, -a1_q2_dot * t45)),
+        t973,
+        mul_add(c_a1_q3, t990, s_a1_q3 * mul_add(c_a1_q2, t984, -a1_q2_dot * t45)),
     );
-    let t1020 = (0.5 * (t1002 + t986)) + mul_add(0.5, t1019, (t1014 + t1015) + (t1016 + t1017));
-    let t1021 = 50.0 * t1020;
-    let t1022 = mul_add(50.0, t1018, t1021);
-    let t1023 = mul_add(80.0, t1013, t1022);
-    let t1024 = mul_add(c_a1_q1, t1009, -t510) - mul_add(s_a1_q1, t1023, t511);
-    let t1025 = mul_add(80.0, -t339 - t983, mul_add(s_a1_q2, -t1004, c_a1_q2 * t1007));
-    let t1026 = mul_add(s_pitch, t1025, c_pitch * t1024);
-    let t1027 = mul_add(s_a1_q1, t1009, t507) + mul_add(c_a1_q1, t1023, -t508);
-    let t1028 = mul_add(s_pitch, -t1024, c_pitch * t1025);
-    dtau_dq[2][6] = mul_add(c_roll, t1028, s_roll * t1027);
-    let t1029 = mul_add(s_roll, -t1028, c_roll * t1027);
-    dtau_dq[0][6] = mul_add(s_yaw, -t1029, c_yaw * t1026);
-    dtau_dq[1][6] = mul_add(c_yaw, t1029, s_yaw * t1026);
-    let t1030 = mul_add(25.0, t1020, mul_add(5.0, t1019, 5.0 * (t1002 + t986)));
-    let t1031 = mul_add(25.0, t1018, mul_add(5.0, t1017, 5.0 * (t1014 + t1015)))
-        + mul_add(c_a1_q3, t1030, t1021);
-    let t1032 = mul_add(-40.0, t1013, -8.0 * (t1010 - t1011))
-        + (-t1022 + mul_add(s_a1_q2, t1031, t1030 * t54));
-    let t1033 = 5.0 * t979;
-    let t1034 = mul_add(-25.0, t1003, t1033 - (5.0 * (t1001 + t993)));
-    dtau_dq[8][6] = t1034;
-    let t1035 = mul_add(-25.0, t1005, t1033 - (5.0 * (t995 + t996))) + (-t1006 + t1034);
-    dtau_dq[7][6] = t1035;
-    let t1036 = mul_add(40.0, t981, mul_add(8.0, t979, t338)) + (t1008 + t1035);
-    let t1037 = (mul_add(s_a1_q1, t1032, t513) + mul_add(c_a1_q1, t1036, -t514))
-        + mul_add(0.5, -t1025, 0.1 * t1024);
-    dtau_dq[5][6] = t1037;
-    let t1038 = mul_add(t1030, -t55, c_a1_q2 * t1031);
-    dtau_dq[6][6] = t1038;
-    let t1039 = t1038 + mul_add(0.5, t1027, -0.25 * t1024);
-    let t1040 = (mul_add(c_a1_q1, t1032, -t515) - mul_add(s_a1_q1, t1036, t516))
-        + mul_add(0.1, -t1027, 0.25 * t1025);
-    dtau_dq[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1040, c_pitch * t1039), s_roll * t1037);
-    dtau_dq[4][6] = mul_add(s_pitch, t1039, c_pitch * t1040);
-    let t1041 = -t392;
-    let t1042 = -w_a1_q2_z;
-    let t1043 = w_a1_q2_y * t1042;
-    let t1044 = mul_add(s_a1_q3, t1042, t57);
-    let t1045 = w_a1_q3_x * t1044;
-    let t1046 = mul_add(-2.0, t330, t1041);
-    let t1047 = w_a1_q2_z * t1042;
-    let t1048 = w_a1_q2_x * w_a1_q2_x;
-    let t1049 = t391 + (t1047 + t1048);
-    let t1050 = mul_add(-w_a1_q3_z, t1044, mul_add(s_a1_q3, -t1049, c_a1_q3 * t1046));
-    let t1051 = mul_add(c_a1_q3, t1042, -t61);
-    let t1052 = w_a1_q3_z * t1051;
-    let t1053 = w_a1_q3_y * t1051;
-    let t1054 = (0.5 * (t1052 + t1045)) + mul_add(c_a1_q3, t1049, s_a1_q3 * t1046);
-    let t1055 = mul_add(50.0, -t330 + t1041, 50.0 * mul_add(s_a1_q3, t1054, c_a1_q3 * t1050));
-    let t1056 = t391 + (0.5 * (t1047 + t1048));
-    let t1057 = -50.0 * mul_add(c_a1_q3, -t1054, s_a1_q3 * t1050);
-    let t1058 = mul_add(50.0, t1056, t1057);
-    let t1059 = mul_add(c_a1_q2, t1055, -t496) + mul_add(s_a1_q2, t1058, t495);
-    let t1060 = t1043;
-    let t1061 = mul_add(a1_q2_dot, t1042, t387);
-    let t1062 = 0.5 * (t1043 + t1061);
-    let t1063 = mul_add(a1_q3_dot, t1051, mul_add(c_a1_q3, t1061, s_a1_q3 * (-t328 - t388)));
-    let t1064 = mul_add(0.5, t1053, mul_add(0.5, t1063, t1060 + t1061));
-    let t1065 = 50.0 * t1064;
-    let t1066 = mul_add(50.0, t1062, t1065);
-    let t1067 = mul_add(s_a1_q1, -t1066, c_a1_q1 * t1059);
-    let t1068 = mul_add(c_a1_q2, t1058, -t493) - mul_add(s_a1_q2, t1055, t492);
+    let t993 = (0.5 * (t975 + t959)) + mul_add(0.5, t992, (t987 + t988) + (t989 + t990));
+    let t994 = 50.0 * t993;
+    let t995 = mul_add(50.0, t991, t994);
+    let t996 = mul_add(80.0, t986, t995);
+    let t997 = mul_add(c_a1_q1, t982, -t482) - mul_add(s_a1_q1, t996, t483);
+    let t998 = mul_add(80.0, -t311 - t956, mul_add(s_a1_q2, -t977, c_a1_q2 * t980));
+    let t999 = mul_add(s_pitch, t998, c_pitch * t997);
+    let t1000 = mul_add(s_a1_q1, t982, t479) + mul_add(c_a1_q1, t996, -t480);
+    let t1001 = mul_add(s_pitch, -t997, c_pitch * t998);
+    dtau_dq[2][6] = mul_add(c_roll, t1001, s_roll * t1000);
+    let t1002 = mul_add(s_roll, -t1001, c_roll * t1000);
+    dtau_dq[0][6] = mul_add(s_yaw, -t1002, c_yaw * t999);
+    dtau_dq[1][6] = mul_add(c_yaw, t1002, s_yaw * t999);
+    let t1003 = mul_add(25.0, t993, mul_add(5.0, t992, 5.0 * (t975 + t959)));
+    let t1004 = mul_add(25.0, t991, mul_add(5.0, t990, 5.0 * (t987 + t988)))
+        + mul_add(c_a1_q3, t1003, t994);
+    let t1005 = mul_add(-40.0, t986, -8.0 * (t983 - t984))
+        + (-t995 + mul_add(s_a1_q2, t1004, t1003 * t54));
+    let t1006 = 5.0 * t952;
+    let t1007 = mul_add(-25.0, t976, t1006 - (5.0 * (t974 + t966)));
+    dtau_dq[8][6] = t1007;
+    let t1008 = mul_add(-25.0, t978, t1006 - (5.0 * (t968 + t969))) + (-t979 + t1007);
+    dtau_dq[7][6] = t1008;
+    let t1009 = mul_add(40.0, t954, mul_add(8.0, t952, t310)) + (t981 + t1008);
+    let t1010 = (mul_add(s_a1_q1, t1005, t485) + mul_add(c_a1_q1, t1009, -t486))
+        + mul_add(0.5, -t998, 0.1 * t997);
+    dtau_dq[5][6] = t1010;
+    let t1011 = mul_add(t1003, -t55, c_a1_q2 * t1004);
+    dtau_dq[6][6] = t1011;
+    let t1012 = t1011 + mul_add(0.5, t1000, -0.25 * t997);
+    let t1013 = (mul_add(c_a1_q1, t1005, -t487) - mul_add(s_a1_q1, t1009, t488))
+        + mul_add(0.1, -t1000, 0.25 * t998);
+    dtau_dq[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1013, c_pitch * t1012), s_roll * t1010);
+    dtau_dq[4][6] = mul_add(s_pitch, t1012, c_pitch * t1013);
+    let t1014 = -t364;
+    let t1015 = -w_a1_q2_z;
+    let t1016 = w_a1_q2_y * t1015;
+    let t1017 = mul_add(s_a1_q3, t1015, t57);
+    let t1018 = w_a1_q3_x * t1017;
+    let t1019 = mul_add(-2.0, t302, t1014);
+    let t1020 = w_a1_q2_z * t1015;
+    let t1021 = w_a1_q2_x * w_a1_q2_x;
+    let t1022 = t363 + (t1020 + t1021);
+    let t1023 = mul_add(-w_a1_q3_z, t1017, mul_add(s_a1_q3, -t1022, c_a1_q3 * t1019));
+    let t1024 = mul_add(c_a1_q3, t1015, -t61);
+    let t1025 = w_a1_q3_z * t1024;
+    let t1026 = w_a1_q3_y * t1024;
+    let t1027 = (0.5 * (t1025 + t1018)) + mul_add(c_a1_q3, t1022, s_a1_q3 * t1019);
+    let t1028 = mul_add(50.0, -t302 + t1014, 50.0 * mul_add(s_a1_q3, t1027, c_a1_q3 * t1023));
+    let t1029 = t363 + (0.5 * (t1020 + t1021));
+    let t1030 = -50.0 * mul_add(c_a1_q3, -t1027, s_a1_q3 * t1023);
+    let t1031 = mul_add(50.0, t1029, t1030);
+    let t1032 = mul_add(c_a1_q2, t1028, -t468) + mul_add(s_a1_q2, t1031, t467);
+    let t1033 = t1016;
+    let t1034 = mul_add(a1_q2_dot, t1015, t359);
+    let t1035 = 0.5 * (t1016 + t1034);
+    let t1036 = mul_add(a1_q3_dot, t1024, mul_add(c_a1_q3, t1034, s_a1_q3 * (-t300 - t360)));
+    let t1037 = mul_add(0.5, t1026, mul_add(0.5, t1036, t1033 + t1034));
+    let t1038 = 50.0 * t1037;
+    let t1039 = mul_add(50.0, t1035, t1038);
+    let t1040 = mul_add(s_a1_q1, -t1039, c_a1_q1 * t1032);
+    let t1041 = mul_add(c_a1_q2, t1031, -t465) - mul_add(s_a1_q2, t1028, t464);
+    let t1042 = mul_add(s_pitch, t1041, c_pitch * t1040);
+    let t1043 = mul_add(c_a1_q1, t1039, s_a1_q1 * t1032);
+    let t1044 = mul_add(s_pitch, -t1040, c_pitch * t1041);
+    dtau_dq[2][7] = mul_add(c_roll, t1044, s_roll * t1043);
+    let t1045 = mul_add(s_roll, -t1044, c_roll * t1043);
+    dtau_dq[0][7] = mul_add(s_yaw, -t1045, c_yaw * t1042);
+    dtau_dq[1][7] = mul_add(c_yaw, t1045, s_yaw * t1042);
+    let t1046 = mul_add(25.0, t1037, 5.0 * (t1026 + t1036));
+    let t1047 = mul_add(25.0, t1035, 5.0 * (t1033 + t1034)) + mul_add(c_a1_q3, t1046, t1038);
+    let t1048 = -t1039 + (mul_add(t1046, t54, -t472) + mul_add(s_a1_q2, t1047, t471));
+    let t1049 = mul_add(-25.0, t1027, -(5.0 * (t1025 + t1018)));
+    dtau_dq[8][7] = t1049;
+    let t1050 = mul_add(-25.0, t1029, -(5.0 * (t1020 + t1021))) + (-t1030 + t1049);
+    dtau_dq[7][7] = t1050;
+    let t1051 = t1032 + t1050;
+    let t1052 = mul_add(c_a1_q1, t1051, s_a1_q1 * t1048) + mul_add(0.5, -t1041, 0.1 * t1040);
+    dtau_dq[5][7] = t1052;
+    let t1053 = mul_add(c_a1_q2, t1047, -t470) - mul_add(t1046, t55, t469);
+    dtau_dq[6][7] = t1053;
+    let t1054 = t1053 + mul_add(0.5, t1043, -0.25 * t1040);
+    let t1055 = mul_add(s_a1_q1, -t1051, c_a1_q1 * t1048) + mul_add(0.1, -t1043, 0.25 * t1041);
+    dtau_dq[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1055, c_pitch * t1054), s_roll * t1052);
+    dtau_dq[4][7] = mul_add(s_pitch, t1054, c_pitch * t1055);
+    let t1056 = -t312 - t370;
+    let t1057 = -w_a1_q3_z;
+    let t1058 = w_a1_q3_z * t1057;
+    let t1059 = w_a1_q3_y * t1057;
+    let t1060 = t369 + (0.5 * (t1058 + t60));
+    let t1061 = mul_add(50.0 * c_a1_q3, t1056, -t457) + mul_add(50.0 * s_a1_q3, t1060, t456);
+    let t1062 = -mul_add(50.0 * s_a1_q3, t1056, t454) + mul_add(50.0 * c_a1_q3, t1060, -t455);
+    let t1063 = mul_add(s_a1_q2, t1062, c_a1_q2 * t1061);
+    let t1064 = mul_add(a1_q3_dot, t1057, mul_add(s_a1_q3, -t362, c_a1_q3 * t361));
+    let t1065 = 0.5 * (t1059 + t1064);
+    let t1066 = 50.0 * t1065;
+    let t1067 = mul_add(50.0 * s_a1_q1, -t1065, c_a1_q1 * t1063);
+    let t1068 = mul_add(s_a1_q2, -t1061, c_a1_q2 * t1062);
     let t1069 = mul_add(s_pitch, t1068, c_pitch * t1067);
-    let t1070 = mul_add(c_a1_q1, t1066, s_a1_q1 * t1059);
+    let t1070 = mul_add(50.0 * c_a1_q1, t1065, s_a1_q1 * t1063);
     let t1071 = mul_add(s_pitch, -t1067, c_pitch * t1068);
-    dtau_dq[2][7] = mul_add(c_roll, t1071, s_roll * t1070);
+    dtau_dq[2][8] = mul_add(c_roll, t1071, s_roll * t1070);
     let t1072 = mul_add(s_roll, -t1071, c_roll * t1070);
-    dtau_dq[0][7] = mul_add(s_yaw, -t1072, c_yaw * t1069);
-    dtau_dq[1][7] = mul_add(c_yaw, t1072, s_yaw * t1069);
-    let t1073 = mul_add(25.0, t1064, 5.0 * (t1053 + t1063));
-    let t1074 = mul_add(25.0, t1062, 5.0 * (t1060 + t1061)) + mul_add(c_a1_q3, t1073, t1065);
-    let t1075 = -t1066 + (mul_add(t1073, t54, -t500) + mul_add(s_a1_q2, t1074, t499));
-    let t1076 = mul_add(-25.0, t1054, -(5.0 * (t1052 + t1045)));
-    dtau_dq[8][7] = t1076;
-    let t1077 = mul_add(-25.0, t1056, -(5.0 * (t1047 + t1048))) + (-t1057 + t1076);
-    dtau_dq[7][7] = t1077;
-    let t1078 = t1059 + t1077;
+    dtau_dq[0][8] = mul_add(s_yaw, -t1072, c_yaw * t1069);
+    dtau_dq[1][8] = mul_add(c_yaw, t1072, s_yaw * t1069);
+    let t1073 = mul_add(25.0, t1065, 5.0 * (t1059 + t1064));
+    let t1074 = t1066 + mul_add(c_a1_q3, t1073, -s_a1_q3 * t408);
+    let t1075 = -t1066 + mul_add(s_a1_q2, t1074, mul_add(t1073, t54, t408 * t52));
+    let t1076 = mul_add(-25.0, t1060, -(5.0 * (t1058 + t60)));
+    dtau_dq[8][8] = t1076;
+    let t1077 = -t1062 + t1076;
+    dtau_dq[7][8] = t1077;
+    let t1078 = t1063 + t1077;
     let t1079 = mul_add(c_a1_q1, t1078, s_a1_q1 * t1075) + mul_add(0.5, -t1068, 0.1 * t1067);
-    dtau_dq[5][7] = t1079;
-    let t1080 = mul_add(c_a1_q2, t1074, -t498) - mul_add(t1073, t55, t497);
-    dtau_dq[6][7] = t1080;
+    dtau_dq[5][8] = t1079;
+    let t1080 = mul_add(c_a1_q2, t1074, -mul_add(t1073, t55, t408 * t53));
+    dtau_dq[6][8] = t1080;
     let t1081 = t1080 + mul_add(0.5, t1070, -0.25 * t1067);
     let t1082 = mul_add(s_a1_q1, -t1078, c_a1_q1 * t1075) + mul_add(0.1, -t1070, 0.25 * t1068);
-    dtau_dq[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1082, c_pitch * t1081), s_roll * t1079);
-    dtau_dq[4][7] = mul_add(s_pitch, t1081, c_pitch * t1082);
-    let t1083 = -t340 - t398;
-    let t1084 = -w_a1_q3_z;
-    let t1085 = w_a1_q3_z * t1084;
-    let t1086 = w_a1_q3_y * t1084;
-    let t1087 = t397 + (0.5 * (t1085 + t60));
-    let t1088 = mul_add(50.0 * c_a1_q3, t1083, -t485) + mul_add(50.0 * s_a1_q3, t1087, t484);
-    let t1089 = -mul_add(50.0 * s_a1_q3, t1083, t482) + mul_add(50.0 * c_a1_q3, t1087, -t483);
-    let t1090 = mul_add(s_a1_q2, t1089, c_a1_q2 * t1088);
-    let t1091 = mul_add(a1_q3_dot, t1084, mul_add(s_a1_q3, -t390, c_a1_q3 * t389));
-    let t1092 = 0.5 * (t1086 + t1091);
-    let t1093 = 50.0 * t1092;
-    let t1094 = mul_add(50.0 * s_a1_q1, -t1092, c_a1_q1 * t1090);
-    let t1095 = mul_add(s_a1_q2, -t1088, c_a1_q2 * t1089);
-    let t1096 = mul_add(s_pitch, t1095, c_pitch * t1094);
-    let t1097 = mul_add(50.0 * c_a1_q1, t1092, s_a1_q1 * t1090);
-    let t1098 = mul_add(s_pitch, -t1094, c_pitch * t1095);
-    dtau_dq[2][8] = mul_add(c_roll, t1098, s_roll * t1097);
-    let t1099 = mul_add(s_roll, -t1098, c_roll * t1097);
-    dtau_dq[0][8] = mul_add(s_yaw, -t1099, c_yaw * t1096);
-    dtau_dq[1][8] = mul_add(c_yaw, t1099, s_yaw * t1096);
-    let t1100 = mul_add(25.0, t1092, 5.0 * (t1086 + t1091));
-    let t1101 = t1093 + mul_add(c_a1_q3, t1100, -s_a1_q3 * t436);
-    let t1102 = -t1093 + mul_add(s_a1_q2, t1101, mul_add(t1100, t54, t436 * t52));
-    let t1103 = mul_add(-25.0, t1087, -(5.0 * (t1085 + t60)));
-    dtau_dq[8][8] = t1103;
-    let t1104 = -t1089 + t1103;
-    dtau_dq[7][8] = t1104;
-    let t1105 = t1090 + t1104;
-    let t1106 = mul_add(c_a1_q1, t1105, s_a1_q1 * t1102) + mul_add(0.5, -t1095, 0.1 * t1094);
-    dtau_dq[5][8] = t1106;
-    let t1107 = mul_add(c_a1_q2, t1101, -mul_add(t1100, t55, t436 * t53));
-    dtau_dq[6][8] = t1107;
-    let t1108 = t1107 + mul_add(0.5, t1097, -0.25 * t1094);
-    let t1109 = mul_add(s_a1_q1, -t1105, c_a1_q1 * t1102) + mul_add(0.1, -t1097, 0.25 * t1095);
-    dtau_dq[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1109, c_pitch * t1108), s_roll * t1106);
-    dtau_dq[4][8] = mul_add(s_pitch, t1108, c_pitch * t1109);
-    let t1110 = -t331 - t403;
-    let t1111 = 0.5 * t1110;
-    let t1112 = t341 + (t408 + t1111);
-    let t1113 = -w_a2_q1_x;
-    let t1114 = w_a2_q1_y * t1113;
-    let t1115 = w_a2_q1_z * t1113;
-    let t1116 = w_a2_q2_x * t1113;
-    let t1117 = w_a2_q3_x * t1113;
-    let t1118 = w_a2_q2_y * t1113;
-    let t1119 = w_a2_q2_z * t93;
-    let t1120 = t333 + (t408 + t1110);
-    let t1121 = -2.0 * (t343 + t1114);
-    let t1122 = mul_add(s_a2_q2, -t1121, c_a2_q2 * t1120);
-    let t1123 = mul_add(c_a2_q3, t93, w_a2_q1_y * t102);
-    let t1124 = w_a2_q3_x * t1123;
-    let t1125 = t1122 + (-2.0 * (t1118 + t1119));
-    let t1126 = w_a2_q2_z * t91;
-    let t1127 = w_a2_q2_x * t93;
-    let t1128 = mul_add(c_a2_q2, t1121, s_a2_q2 * t1120);
-    let t1129 = (t1126 + t1127) + (-t1110 + t1128);
-    let t1130 = mul_add(w_a2_q3_z, -t1123, -w_a2_q3_y * t1113)
-        + mul_add(s_a2_q3, -t1129, c_a2_q3 * t1125);
-    let t1131 = mul_add(w_a2_q1_y, -t103, w_a2_q1_y * t100);
-    let t1132 = w_a2_q3_z * t1131;
-    let t1133 = w_a2_q3_y * t1131;
-    let t1134 = (0.5 * (t1132 + t1124)) + (-t1111 + mul_add(c_a2_q3, t1129, s_a2_q3 * t1125));
-    let t1135 = mul_add(
+    dtau_dq[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1082, c_pitch * t1081), s_roll * t1079);
+    dtau_dq[4][8] = mul_add(s_pitch, t1081, c_pitch * t1082);
+    let t1083 = -t303 - t375;
+    let t1084 = 0.5 * t1083;
+    let t1085 = t313 + (t380 + t1084);
+    let t1086 = -w_a2_q1_x;
+    let t1087 = w_a2_q1_y * t1086;
+    let t1088 = w_a2_q1_z * t1086;
+    let t1089 = w_a2_q2_x * t1086;
+    let t1090 = w_a2_q3_x * t1086;
+    let t1091 = w_a2_q2_y * t1086;
+    let t1092 = w_a2_q2_z * t93;
+    let t1093 = t305 + (t380 + t1083);
+    let t1094 = -2.0 * (t315 + t1087);
+    let t1095 = mul_add(s_a2_q2, -t1094, c_a2_q2 * t1093);
+    let t1096 = mul_add(c_a2_q3, t93, w_a2_q1_y * t102);
+    let t1097 = w_a2_q3_x * t1096;
+    let t1098 = t1095 + (-2.0 * (t1091 + t1092));
+    let t1099 = w_a2_q2_z * t91;
+    let t1100 = w_a2_q2_x * t93;
+    let t1101 = mul_add(c_a2_q2, t1094, s_a2_q2 * t1093);
+    let t1102 = (t1099 + t1100) + (-t1083 + t1101);
+    let t1103 = mul_add(w_a2_q3_z, -t1096, -w_a2_q3_y * t1086)
+        + mul_add(s_a2_q3, -t1102, c_a2_q3 * t1098);
+    let t1104 = mul_add(w_a2_q1_y, -t103, w_a2_q1_y * t100);
+    let t1105 = w_a2_q3_z * t1104;
+    let t1106 = w_a2_q3_y * t1104;
+    let t1107 = (0.5 * (t1105 + t1097)) + (-t1084 + mul_add(c_a2_q3, t1102, s_a2_q3 * t1098));
+    let t1108 = mul_add(
         50.0,
-        (-t1118 - t1119) + t1122,
-        50.0 * mul_add(s_a2_q3, t1134, c_a2_q3 * t1130),
+        (-t1091 - t1092) + t1095,
+        50.0 * mul_add(s_a2_q3, t1107, c_a2_q3 * t1103),
     );
-    let t1136 = (0.5 * (t1126 + t1127)) + (-t1111 + t1128);
-    let t1137 = -50.0 * mul_add(c_a2_q3, -t1134, s_a2_q3 * t1130);
-    let t1138 = mul_add(50.0, t1136, t1137);
-    let t1139 = mul_add(s_a2_q2, t1138, c_a2_q2 * t1135);
-    let t1140 = mul_add(80.0, t1112, t1139);
-    let t1141 = t1115;
-    let t1142 = mul_add(a2_q1_dot, t1113, t404);
-    let t1143 = -t407;
-    let t1144 = mul_add(0.5, t1115, mul_add(-0.5, t1142, t1143));
-    let t1145 = w_a2_q2_y * t91;
-    let t1146 = t1116;
-    let t1147 = t1141 + (-t1142 + t1143);
-    let t1148 = mul_add(s_a2_q2, t1142, a2_q2_dot * t91);
-    let t1149 = (0.5 * (t1145 + t1116)) + mul_add(0.5, t1148, t1147);
-    let t1150 = mul_add(
+    let t1109 = (0.5 * (t1099 + t1100)) + (-t1084 + t1101);
+    let t1110 = -50.0 * mul_add(c_a2_q3, -t1107, s_a2_q3 * t1103);
+    let t1111 = mul_add(50.0, t1109, t1110);
+    let t1112 = mul_add(s_a2_q2, t1111, c_a2_q2 * t1108);
+    let t1113 = mul_add(80.0, t1085, t1112);
+    let t1114 = t1088;
+    let t1115 = mul_add(a2_q1_dot, t1086, t376);
+    let t1116 = -t379;
+    let t1117 = mul_add(0.5, t1088, mul_add(-0.5, t1115, t1116));
+    let t1118 = w_a2_q2_y * t91;
+    let t1119 = t1089;
+    let t1120 = t1114 + (-t1115 + t1116);
+    let t1121 = mul_add(s_a2_q2, t1115, a2_q2_dot * t91);
+    let t1122 = (0.5 * (t1118 + t1089)) + mul_add(0.5, t1121, t1120);
+    let t1123 = mul_add(
         a2_q3_dot,
-        t1131,
-        mul_add(c_a2_q3, t1148, s_a2_q3 * mul_add(c_a2_q2, t1142, -a2_q2_dot * t93)),
+        t1104,
+        mul_add(c_a2_q3, t1121, s_a2_q3 * mul_add(c_a2_q2, t1115, -a2_q2_dot * t93)),
     );
-    let t1151 = (0.5 * (t1133 + t1117)) + mul_add(0.5, t1150, (t1145 + t1146) + (t1147 + t1148));
-    let t1152 = 50.0 * t1151;
-    let t1153 = mul_add(50.0, t1149, t1152);
-    let t1154 = mul_add(80.0, t1144, t1153);
-    let t1155 = mul_add(c_a2_q1, t1140, -t475) - mul_add(s_a2_q1, t1154, t476);
-    let t1156 = mul_add(80.0, -t343 - t1114, mul_add(s_a2_q2, -t1135, c_a2_q2 * t1138));
-    let t1157 = mul_add(s_pitch, t1156, c_pitch * t1155);
-    let t1158 = mul_add(s_a2_q1, t1140, t472) + mul_add(c_a2_q1, t1154, -t473);
-    let t1159 = mul_add(s_pitch, -t1155, c_pitch * t1156);
-    dtau_dq[2][9] = mul_add(c_roll, t1159, s_roll * t1158);
-    let t1160 = mul_add(s_roll, -t1159, c_roll * t1158);
-    dtau_dq[0][9] = mul_add(s_yaw, -t1160, c_yaw * t1157);
-    dtau_dq[1][9] = mul_add(c_yaw, t1160, s_yaw * t1157);
-    let t1161 = mul_add(25.0, t1151, mul_add(5.0, t1150, 5.0 * (t1133 + t1117)));
-    let t1162 = mul_add(25.0, t1149, mul_add(5.0, t1148, 5.0 * (t1145 + t1146)))
-        + mul_add(c_a2_q3, t1161, t1152);
-    let t1163 = mul_add(-40.0, t1144, -8.0 * (t1141 - t1142))
-        + (-t1153 + mul_add(s_a2_q2, t1162, t1161 * t102));
-    let t1164 = 5.0 * t1110;
-    let t1165 = mul_add(-25.0, t1134, t1164 - (5.0 * (t1132 + t1124)));
-    dtau_dq[11][9] = t1165;
-    let t1166 = mul_add(-25.0, t1136, t1164 - (5.0 * (t1126 + t1127))) + (-t1137 + t1165);
-    dtau_dq[10][9] = t1166;
-    let t1167 = mul_add(40.0, t1112, mul_add(8.0, t1110, t342)) + (t1139 + t1166);
-    let t1168 = (mul_add(s_a2_q1, t1163, t478) + mul_add(c_a2_q1, t1167, -t479))
-        + mul_add(0.5, -t1156, 0.1 * t1155);
-    dtau_dq[5][9] = t1168;
-    let t1169 = mul_add(t1161, -t103, c_a2_q2 * t1162);
-    dtau_dq[9][9] = t1169;
-    let t1170 = t1169 + mul_add(0.5, t1158, 0.25 * t1155);
-    let t1171 = (mul_add(c_a2_q1, t1163, -t480) - mul_add(s_a2_q1, t1167, t481))
-        + mul_add(0.1, -t1158, -0.25 * t1156);
-    dtau_dq[3][9] = mul_add(c_roll, mul_add(s_pitch, -t1171, c_pitch * t1170), s_roll * t1168);
-    dtau_dq[4][9] = mul_add(s_pitch, t1170, c_pitch * t1171);
-    let t1172 = -t418;
-    let t1173 = -w_a2_q2_z;
-    let t1174 = w_a2_q2_y * t1173;
-    let t1175 = mul_add(s_a2_q3, t1173, t105);
-    let t1176 = w_a2_q3_x * t1175;
-    let t1177 = mul_add(-2.0, t336, t1172);
-    let t1178 = w_a2_q2_z * t1173;
-    let t1179 = w_a2_q2_x * w_a2_q2_x;
-    let t1180 = t417 + (t1178 + t1179);
-    let t1181 = mul_add(-w_a2_q3_z, t1175, mul_add(s_a2_q3, -t1180, c_a2_q3 * t1177));
-    let t1182 = mul_add(c_a2_q3, t1173, -t109);
-    let t1183 = w_a2_q3_z * t1182;
-    let t1184 = w_a2_q3_y * t1182;
-    let t1185 = (0.5 * (t1183 + t1176)) + mul_add(c_a2_q3, t1180, s_a2_q3 * t1177);
-    let t1186 = mul_add(50.0, -t336 + t1172, 50.0 * mul_add(s_a2_q3, t1185, c_a2_q3 * t1181));
-    let t1187 = t417 + (0.5 * (t1178 + t1179));
-    let t1188 = -50.0 * mul_add(c_a2_q3, -t1185, s_a2_q3 * t1181);
-    let t1189 = mul_add(50.0, t1187, t1188);
-    let t1190 = mul_add(c_a2_q2, t1186, -t461) + mul_add(s_a2_q2, t1189, t460);
-    let t1191 = t1174;
-    let t1192 = mul_add(a2_q2_dot, t1173, t413);
-    let t1193 = 0.5 * (t1174 + t1192);
-    let t1194 = mul_add(a2_q3_dot, t1182, mul_add(c_a2_q3, t1192, s_a2_q3 * (-t334 - t414)));
-    let t1195 = mul_add(0.5, t1184, mul_add(0.5, t1194, t1191 + t1192));
-    let t1196 = 50.0 * t1195;
-    let t1197 = mul_add(50.0, t1193, t1196);
-    let t1198 = mul_add(s_a2_q1, -t1197, c_a2_q1 * t1190);
-    let t1199 = mul_add(c_a2_q2, t1189, -t458) - mul_add(s_a2_q2, t1186, t457);
+    let t1124 = (0.5 * (t1106 + t1090)) + mul_add(0.5, t1123, (t1118 + t1119) + (t1120 + t1121));
+    let t1125 = 50.0 * t1124;
+    let t1126 = mul_add(50.0, t1122, t1125);
+    let t1127 = mul_add(80.0, t1117, t1126);
+    let t1128 = mul_add(c_a2_q1, t1113, -t447) - mul_add(s_a2_q1, t1127, t448);
+    let t1129 = mul_add(80.0, -t315 - t1087, mul_add(s_a2_q2, -t1108, c_a2_q2 * t1111));
+    let t1130 = mul_add(s_pitch, t1129, c_pitch * t1128);
+    let t1131 = mul_add(s_a2_q1, t1113, t444) + mul_add(c_a2_q1, t1127, -t445);
+    let t1132 = mul_add(s_pitch, -t1128, c_pitch * t1129);
+    dtau_dq[2][9] = mul_add(c_roll, t1132, s_roll * t1131);
+    let t1133 = mul_add(s_roll, -t1132, c_roll * t1131);
+    dtau_dq[0][9] = mul_add(s_yaw, -t1133, c_yaw * t1130);
+    dtau_dq[1][9] = mul_add(c_yaw, t1133, s_yaw * t1130);
+    let t1134 = mul_add(25.0, t1124, mul_add(5.0, t1123, 5.0 * (t1106 + t1090)));
+    let t1135 = mul_add(25.0, t1122, mul_add(5.0, t1121, 5.0 * (t1118 + t1119)))
+        + mul_add(c_a2_q3, t1134, t1125);
+    let t1136 = mul_add(-40.0, t1117, -8.0 * (t1114 - t1115))
+        + (-t1126 + mul_add(s_a2_q2, t1135, t1134 * t102));
+    let t1137 = 5.0 * t1083;
+    let t1138 = mul_add(-25.0, t1107, t1137 - (5.0 * (t1105 + t1097)));
+    dtau_dq[11][9] = t1138;
+    let t1139 = mul_add(-25.0, t1109, t1137 - (5.0 * (t1099 + t1100))) + (-t1110 + t1138);
+    dtau_dq[10][9] = t1139;
+    let t1140 = mul_add(40.0, t1085, mul_add(8.0, t1083, t314)) + (t1112 + t1139);
+    let t1141 = (mul_add(s_a2_q1, t1136, t450) + mul_add(c_a2_q1, t1140, -t451))
+        + mul_add(0.5, -t1129, 0.1 * t1128);
+    dtau_dq[5][9] = t1141;
+    let t1142 = mul_add(t1134, -t103, c_a2_q2 * t1135);
+    dtau_dq[9][9] = t1142;
+    let t1143 = t1142 + mul_add(0.5, t1131, 0.25 * t1128);
+    let t1144 = (mul_add(c_a2_q1, t1136, -t452) - mul_add(s_a2_q1, t1140, t453))
+        + mul_add(0.1, -t1131, -0.25 * t1129);
+    dtau_dq[3][9] = mul_add(c_roll, mul_add(s_pitch, -t1144, c_pitch * t1143), s_roll * t1141);
+    dtau_dq[4][9] = mul_add(s_pitch, t1143, c_pitch * t1144);
+    let t1145 = -t390;
+    let t1146 = -w_a2_q2_z;
+    let t1147 = w_a2_q2_y * t1146;
+    let t1148 = mul_add(s_a2_q3, t1146, t105);
+    let t1149 = w_a2_q3_x * t1148;
+    let t1150 = mul_add(-2.0, t308, t1145);
+    let t1151 = w_a2_q2_z * t1146;
+    let t1152 = w_a2_q2_x * w_a2_q2_x;
+    let t1153 = t389 + (t1151 + t1152);
+    let t1154 = mul_add(-w_a2_q3_z, t1148, mul_add(s_a2_q3, -t1153, c_a2_q3 * t1150));
+    let t1155 = mul_add(c_a2_q3, t1146, -t109);
+    let t1156 = w_a2_q3_z * t1155;
+    let t1157 = w_a2_q3_y * t1155;
+    let t1158 = (0.5 * (t1156 + t1149)) + mul_add(c_a2_q3, t1153, s_a2_q3 * t1150);
+    let t1159 = mul_add(50.0, -t308 + t1145, 50.0 * mul_add(s_a2_q3, t1158, c_a2_q3 * t1154));
+    let t1160 = t389 + (0.5 * (t1151 + t1152));
+    let t1161 = -50.0 * mul_add(c_a2_q3, -t1158, s_a2_q3 * t1154);
+    let t1162 = mul_add(50.0, t1160, t1161);
+    let t1163 = mul_add(c_a2_q2, t1159, -t433) + mul_add(s_a2_q2, t1162, t432);
+    let t1164 = t1147;
+    let t1165 = mul_add(a2_q2_dot, t1146, t385);
+    let t1166 = 0.5 * (t1147 + t1165);
+    let t1167 = mul_add(a2_q3_dot, t1155, mul_add(c_a2_q3, t1165, s_a2_q3 * (-t306 - t386)));
+    let t1168 = mul_add(0.5, t1157, mul_add(0.5, t1167, t1164 + t1165));
+    let t1169 = 50.0 * t1168;
+    let t1170 = mul_add(50.0, t1166, t1169);
+    let t1171 = mul_add(s_a2_q1, -t1170, c_a2_q1 * t1163);
+    let t1172 = mul_add(c_a2_q2, t1162, -t430) - mul_add(s_a2_q2, t1159, t429);
+    let t1173 = mul_add(s_pitch, t1172, c_pitch * t1171);
+    let t1174 = mul_add(c_a2_q1, t1170, s_a2_q1 * t1163);
+    let t1175 = mul_add(s_pitch, -t1171, c_pitch * t1172);
+    dtau_dq[2][10] = mul_add(c_roll, t1175, s_roll * t1174);
+    let t1176 = mul_add(s_roll, -t1175, c_roll * t1174);
+    dtau_dq[0][10] = mul_add(s_yaw, -t1176, c_yaw * t1173);
+    dtau_dq[1][10] = mul_add(c_yaw, t1176, s_yaw * t1173);
+    let t1177 = mul_add(25.0, t1168, 5.0 * (t1157 + t1167));
+    let t1178 = mul_add(25.0, t1166, 5.0 * (t1164 + t1165)) + mul_add(c_a2_q3, t1177, t1169);
+    let t1179 = -t1170 + (mul_add(t1177, t102, -t437) + mul_add(s_a2_q2, t1178, t436));
+    let t1180 = mul_add(-25.0, t1158, -(5.0 * (t1156 + t1149)));
+    dtau_dq[11][10] = t1180;
+    let t1181 = mul_add(-25.0, t1160, -(5.0 * (t1151 + t1152))) + (-t1161 + t1180);
+    dtau_dq[10][10] = t1181;
+    let t1182 = t1163 + t1181;
+    let t1183 = mul_add(c_a2_q1, t1182, s_a2_q1 * t1179) + mul_add(0.5, -t1172, 0.1 * t1171);
+    dtau_dq[5][10] = t1183;
+    let t1184 = mul_add(c_a2_q2, t1178, -t435) - mul_add(t1177, t103, t434);
+    dtau_dq[9][10] = t1184;
+    let t1185 = t1184 + mul_add(0.5, t1174, 0.25 * t1171);
+    let t1186 = mul_add(s_a2_q1, -t1182, c_a2_q1 * t1179) + mul_add(0.1, -t1174, -0.25 * t1172);
+    dtau_dq[3][10] = mul_add(c_roll, mul_add(s_pitch, -t1186, c_pitch * t1185), s_roll * t1183);
+    dtau_dq[4][10] = mul_add(s_pitch, t1185, c_pitch * t1186);
+    let t1187 = -t316 - t396;
+    let t1188 = -w_a2_q3_z;
+    let t1189 = w_a2_q3_z * t1188;
+    let t1190 = w_a2_q3_y * t1188;
+    let t1191 = t395 + (0.5 * (t1189 + t108));
+    let t1192 = mul_add(50.0 * c_a2_q3, t1187, -t422) + mul_add(50.0 * s_a2_q3, t1191, t421);
+    let t1193 = -mul_add(50.0 * s_a2_q3, t1187, t419) + mul_add(50.0 * c_a2_q3, t1191, -t420);
+    let t1194 = mul_add(s_a2_q2, t1193, c_a2_q2 * t1192);
+    let t1195 = mul_add(a2_q3_dot, t1188, mul_add(s_a2_q3, -t388, c_a2_q3 * t387));
+    let t1196 = 0.5 * (t1190 + t1195);
+    let t1197 = 50.0 * t1196;
+    let t1198 = mul_add(50.0 * s_a2_q1, -t1196, c_a2_q1 * t1194);
+    let t1199 = mul_add(s_a2_q2, -t1192, c_a2_q2 * t1193);
     let t1200 = mul_add(s_pitch, t1199, c_pitch * t1198);
-    let t1201 = mul_add(c_a2_q1, t1197, s_a2_q1 * t1190);
+    let t1201 = mul_add(50.0 * c_a2_q1, t1196, s_a2_q1 * t1194);
     let t1202 = mul_add(s_pitch, -t1198, c_pitch * t1199);
-    dtau_dq[2][10] = mul_add(c_roll, t1202, s_roll * t1201);
+    dtau_dq[2][11] = mul_add(c_roll, t1202, s_roll * t1201);
     let t1203 = mul_add(s_roll, -t1202, c_roll * t1201);
-    dtau_dq[0][10] = mul_add(s_yaw, -t1203, c_yaw * t1200);
-    dtau_dq[1][10] = mul_add(c_yaw, t1203, s_yaw * t1200);
-    let t1204 = mul_add(25.0, t1195, 5.0 * (t1184 + t1194));
-    let t1205 = mul_add(25.0, t1193, 5.0 * (t1191 + t1192)) + mul_add(c_a2_q3, t1204, t1196);
-    let t1206 = -t1197 + (mul_add(t1204, t102, -t465) + mul_add(s_a2_q2, t1205, t464));
-    let t1207 = mul_add(-25.0, t1185, -(5.0 * (t1183 + t1176)));
-    dtau_dq[11][10] = t1207;
-    let t1208 = mul_add(-25.0, t1187, -(5.0 * (t1178 + t1179))) + (-t1188 + t1207);
-    dtau_dq[10][10] = t1208;
-    let t1209 = t1190 + t1208;
+    dtau_dq[0][11] = mul_add(s_yaw, -t1203, c_yaw * t1200);
+    dtau_dq[1][11] = mul_add(c_yaw, t1203, s_yaw * t1200);
+    let t1204 = mul_add(25.0, t1196, 5.0 * (t1190 + t1195));
+    let t1205 = t1197 + mul_add(c_a2_q3, t1204, -s_a2_q3 * t418);
+    let t1206 = -t1197 + mul_add(s_a2_q2, t1205, mul_add(t1204, t102, t418 * t100));
+    let t1207 = mul_add(-25.0, t1191, -(5.0 * (t1189 + t108)));
+    dtau_dq[11][11] = t1207;
+    let t1208 = -t1193 + t1207;
+    dtau_dq[10][11] = t1208;
+    let t1209 = t1194 + t1208;
     let t1210 = mul_add(c_a2_q1, t1209, s_a2_q1 * t1206) + mul_add(0.5, -t1199, 0.1 * t1198);
-    dtau_dq[5][10] = t1210;
-    let t1211 = mul_add(c_a2_q2, t1205, -t463) - mul_add(t1204, t103, t462);
-    dtau_dq[9][10] = t1211;
+    dtau_dq[5][11] = t1210;
+    let t1211 = mul_add(c_a2_q2, t1205, -mul_add(t1204, t103, t418 * t101));
+    dtau_dq[9][11] = t1211;
     let t1212 = t1211 + mul_add(0.5, t1201, 0.25 * t1198);
     let t1213 = mul_add(s_a2_q1, -t1209, c_a2_q1 * t1206) + mul_add(0.1, -t1201, -0.25 * t1199);
-    dtau_dq[3][10] = mul_add(c_roll, mul_add(s_pitch, -t1213, c_pitch * t1212), s_roll * t1210);
-    dtau_dq[4][10] = mul_add(s_pitch, t1212, c_pitch * t1213);
-    let t1214 = -t344 - t424;
-    let t1215 = -w_a2_q3_z;
-    let t1216 = w_a2_q3_z * t1215;
-    let t1217 = w_a2_q3_y * t1215;
-    let t1218 = t423 + (0.5 * (t1216 + t108));
-    let t1219 = mul_add(50.0 * c_a2_q3, t1214, -t450) + mul_add(50.0 * s_a2_q3, t1218, t449);
-    let t1220 = -mul_add(50.0 * s_a2_q3, t1214, t447) + mul_add(50.0 * c_a2_q3, t1218, -t448);
-    let t1221 = mul_add(s_a2_q2, t1220, c_a2_q2 * t1219);
-    let t1222 = mul_add(a2_q3_dot, t1215, mul_add(s_a2_q3, -t416, c_a2_q3 * t415));
-    let t1223 = 0.5 * (t1217 + t1222);
-    let t1224 = 50.0 * t1223;
-    let t1225 = mul_add(50.0 * s_a2_q1, -t1223, c_a2_q1 * t1221);
-    let t1226 = mul_add(s_a2_q2, -t1219, c_a2_q2 * t1220);
-    let t1227 = mul_add(s_pitch, t1226, c_pitch * t1225);
-    let t1228 = mul_add(50.0 * c_a2_q1, t1223, s_a2_q1 * t1221);
-    let t1229 = mul_add(s_pitch, -t1225, c_pitch * t1226);
-    dtau_dq[2][11] = mul_add(c_roll, t1229, s_roll * t1228);
-    let t1230 = mul_add(s_roll, -t1229, c_roll * t1228);
-    dtau_dq[0][11] = mul_add(s_yaw, -t1230, c_yaw * t1227);
-    dtau_dq[1][11] = mul_add(c_yaw, t1230, s_yaw * t1227);
-    let t1231 = mul_add(25.0, t1223, 5.0 * (t1217 + t1222));
-    let t1232 = t1224 + mul_add(c_a2_q3, t1231, -s_a2_q3 * t446);
-    let t1233 = -t1224 + mul_add(s_a2_q2, t1232, mul_add(t1231, t102, t446 * t100));
-    let t1234 = mul_add(-25.0, t1218, -(5.0 * (t1216 + t108)));
-    dtau_dq[11][11] = t1234;
-    let t1235 = -t1220 + t1234;
-    dtau_dq[10][11] = t1235;
-    let t1236 = t1221 + t1235;
-    let t1237 = mul_add(c_a2_q1, t1236, s_a2_q1 * t1233) + mul_add(0.5, -t1226, 0.1 * t1225);
-    dtau_dq[5][11] = t1237;
-    let t1238 = mul_add(c_a2_q2, t1232, -mul_add(t1231, t103, t446 * t101));
-    dtau_dq[9][11] = t1238;
-    let t1239 = t1238 + mul_add(0.5, t1228, 0.25 * t1225);
-    let t1240 = mul_add(s_a2_q1, -t1236, c_a2_q1 * t1233) + mul_add(0.1, -t1228, -0.25 * t1226);
-    dtau_dq[3][11] = mul_add(c_roll, mul_add(s_pitch, -t1240, c_pitch * t1239), s_roll * t1237);
-    dtau_dq[4][11] = mul_add(s_pitch, t1239, c_pitch * t1240);
-    let t1241 = t87;
-    let t1242 = w_a2_q1_x * t3;
-    let t1243 = -t131;
-    let t1244 = mul_add(-a2_q1_dot, t85, mul_add(s_a2_q1, -t1243, c_a2_q1 * t1));
-    let t1245 = 0.5 * t1244;
-    let t1246 = mul_add(w_platform_z, t145, t20 * t3);
-    let t1247 = 0.25 * t946;
-    let t1248 = 0.1 * t1;
-    let t1249 = (-t1246 + mul_add(w_platform_y, t140, s_roll * t71)) + (t1248 + t1247);
-    let t1250 = mul_add(0.1, -t1243, 0.5 * t946);
-    let t1251 = (mul_add(w_platform_z, t143, t70 * t3) - mul_add(t71, -t5, w_platform_x * t140))
-        + t1250;
-    let t1252 = mul_add(s_a2_q1, t1251, c_a2_q1 * t1249);
-    let t1253 = (0.5 * (t87 + t1242)) + (t1245 + t1252);
-    let t1254 = t88 * w_a2_q2_y;
-    let t1255 = w_a2_q2_z * t99;
-    let t1256 = (t1241 + t1242) + (t1244 + t1252);
-    let t1257 = mul_add(t20, -t5, w_platform_x * t145);
-    let t1258 = 0.25 * t1243;
-    let t1259 = (t1257 - mul_add(w_platform_y, t143, s_roll * t70)) + (-t128 - t1258);
-    let t1260 = (-2.0 * (t86 + t89)) + t1259;
-    let t1261 = mul_add(s_a2_q2, -t1260, c_a2_q2 * t1256);
-    let t1262 = t1261 + (-2.0 * (t1254 + t1255));
-    let t1263 = w_a2_q2_z * t97;
-    let t1264 = w_a2_q2_x * t99;
-    let t1265 = mul_add(c_a2_q2, t1260, s_a2_q2 * t1256);
-    let t1266 = (t1263 + t1264) + (-t1244 + t1265);
-    let t1267 = mul_add(w_a2_q3_z, -t116, -t88 * w_a2_q3_y)
-        + mul_add(s_a2_q3, -t1266, c_a2_q3 * t1262);
-    let t1268 = (0.5 * (t114 + t117)) + (-t1245 + mul_add(c_a2_q3, t1266, s_a2_q3 * t1262));
-    let t1269 = mul_add(
+    dtau_dq[3][11] = mul_add(c_roll, mul_add(s_pitch, -t1213, c_pitch * t1212), s_roll * t1210);
+    dtau_dq[4][11] = mul_add(s_pitch, t1212, c_pitch * t1213);
+    let t1214 = t87;
+    let t1215 = w_a2_q1_x * t3;
+    let t1216 = -t131;
+    let t1217 = mul_add(-a2_q1_dot, t85, mul_add(s_a2_q1, -t1216, c_a2_q1 * t1));
+    let t1218 = 0.5 * t1217;
+    let t1219 = mul_add(0.5, t8, t923);
+    let t1220 = mul_add(w_platform_z, t1219, t20 * t3);
+    let t1221 = 0.25 * t7;
+    let t1222 = -t13 + t1221;
+    let t1223 = 0.25 * t918;
+    let t1224 = 0.1 * t1;
+    let t1225 = (-t1220 + mul_add(w_platform_y, t1222, s_roll * t71)) + (t1224 + t1223);
+    let t1226 = 0.25 * t8;
+    let t1227 = 0.1 * s_roll;
+    let t1228 = t1227 + t1226;
+    let t1229 = mul_add(0.1, -t1216, 0.5 * t918);
+    let t1230 = (mul_add(w_platform_z, t1228, t70 * t3) - mul_add(t71, -t5, w_platform_x * t1222))
+        + t1229;
+    let t1231 = mul_add(s_a2_q1, t1230, c_a2_q1 * t1225);
+    let t1232 = (0.5 * (t87 + t1215)) + (t1218 + t1231);
+    let t1233 = t88 * w_a2_q2_y;
+    let t1234 = w_a2_q2_z * t99;
+    let t1235 = (t1214 + t1215) + (t1217 + t1231);
+    let t1236 = mul_add(t20, -t5, w_platform_x * t1219);
+    let t1237 = 0.25 * t1216;
+    let t1238 = (t1236 - mul_add(w_platform_y, t1228, s_roll * t70)) + (-t128 - t1237);
+    let t1239 = (-2.0 * (t86 + t89)) + t1238;
+    let t1240 = mul_add(s_a2_q2, -t1239, c_a2_q2 * t1235);
+    let t1241 = t1240 + (-2.0 * (t1233 + t1234));
+    let t1242 = w_a2_q2_z * t97;
+    let t1243 = w_a2_q2_x * t99;
+    let t1244 = mul_add(c_a2_q2, t1239, s_a2_q2 * t1235);
+    let t1245 = (t1242 + t1243) + (-t1217 + t1244);
+    let t1246 = mul_add(w_a2_q3_z, -t116, -t88 * w_a2_q3_y)
+        + mul_add(s_a2_q3, -t1245, c_a2_q3 * t1241);
+    let t1247 = (0.5 * (t114 + t117)) + (-t1218 + mul_add(c_a2_q3, t1245, s_a2_q3 * t1241));
+    let t1248 = mul_add(
         50.0,
-        (-t1254 - t1255) + t1261,
-        50.0 * mul_add(s_a2_q3, t1268, c_a2_q3 * t1267),
+        (-t1233 - t1234) + t1240,
+        50.0 * mul_add(s_a2_q3, t1247, c_a2_q3 * t1246),
     );
-    let t1270 = (0.5 * (t1263 + t1264)) + (-t1245 + t1265);
-    let t1271 = -50.0 * mul_add(c_a2_q3, -t1268, s_a2_q3 * t1267);
-    let t1272 = mul_add(50.0, t1270, t1271);
-    let t1273 = mul_add(s_a2_q2, t1272, c_a2_q2 * t1269);
-    let t1274 = mul_add(80.0, t1253, t1273);
-    let t1275 = t90;
-    let t1276 = w_a2_q1_y * t3;
-    let t1277 = mul_add(a2_q1_dot, t88, mul_add(s_a2_q1, t1, c_a2_q1 * t1243));
-    let t1278 = mul_add(s_a2_q1, -t1249, c_a2_q1 * t1251);
-    let t1279 = (0.5 * (t90 + t1276)) + mul_add(-0.5, t1277, t1278);
-    let t1280 = t98;
-    let t1281 = t96;
-    let t1282 = (t1275 + t1276) + (-t1277 + t1278);
-    let t1283 = mul_add(a2_q2_dot, t97, mul_add(c_a2_q2, t946, s_a2_q2 * t1277));
-    let t1284 = (0.5 * (t98 + t96)) + mul_add(0.5, t1283, t1282);
-    let t1285 = mul_add(
+    let t1249 = (0.5 * (t1242 + t1243)) + (-t1218 + t1244);
+    let t1250 = -50.0 * mul_add(c_a2_q3, -t1247, s_a2_q3 * t1246);
+    let t1251 = mul_add(50.0, t1249, t1250);
+    let t1252 = mul_add(s_a2_q2, t1251, c_a2_q2 * t1248);
+    let t1253 = mul_add(80.0, t1232, t1252);
+    let t1254 = t90;
+    let t1255 = w_a2_q1_y * t3;
+    let t1256 = mul_add(a2_q1_dot, t88, mul_add(s_a2_q1, t1, c_a2_q1 * t1216));
+    let t1257 = mul_add(s_a2_q1, -t1225, c_a2_q1 * t1230);
+    let t1258 = (0.5 * (t90 + t1255)) + mul_add(-0.5, t1256, t1257);
+    let t1259 = t98;
+    let t1260 = t96;
+    let t1261 = (t1254 + t1255) + (-t1256 + t1257);
+    let t1262 = mul_add(a2_q2_dot, t97, mul_add(c_a2_q2, t918, s_a2_q2 * t1256));
+    let t1263 = (0.5 * (t98 + t96)) + mul_add(0.5, t1262, t1261);
+    let t1264 = mul_add(
         a2_q3_dot,
         t113,
         mul_add(
             c_a2_q3,
-            t1283,
-            s_a2_q3 * mul_add(-a2_q2_dot, t99, mul_add(s_a2_q2, -t946, c_a2_q2 * t1277)),
+            t1262,
+            s_a2_q3 * mul_add(-a2_q2_dot, t99, mul_add(s_a2_q2, -t918, c_a2_q2 * t1256)),
         ),
     );
-    let t1286 = (0.5 * (t115 + t107)) + mul_add(0.5, t1285, (t1280 + t1281) + (t1282 + t1283));
-    let t1287 = 50.0 * t1286;
-    let t1288 = mul_add(50.0, t1284, t1287);
-    let t1289 = mul_add(80.0, t1279, t1288);
-    let t1290 = mul_add(s_a2_q1, -t1289, c_a2_q1 * t1274);
-    let t1291 = t39;
-    let t1292 = w_a1_q1_x * t3;
-    let t1293 = mul_add(-a1_q1_dot, t37, mul_add(s_a1_q1, -t1243, c_a1_q1 * t1));
-    let t1294 = 0.5 * t1293;
-    let t1295 = (-t1246 + mul_add(w_platform_y, t146, s_roll * t23)) + (t1248 - t1247);
-    let t1296 = t1250
-        + (mul_add(w_platform_z, t147, t19 * t3) - mul_add(t23, -t5, w_platform_x * t146));
-    let t1297 = mul_add(s_a1_q1, t1296, c_a1_q1 * t1295);
-    let t1298 = (0.5 * (t39 + t1292)) + (t1294 + t1297);
-    let t1299 = t40 * w_a1_q2_y;
-    let t1300 = w_a1_q2_z * t51;
-    let t1301 = (t1291 + t1292) + (t1293 + t1297);
-    let t1302 = (t1257 - mul_add(w_platform_y, t147, s_roll * t19)) + (-t128 + t1258);
-    let t1303 = (-2.0 * (t38 + t41)) + t1302;
-    let t1304 = mul_add(s_a1_q2, -t1303, c_a1_q2 * t1301);
-    let t1305 = t1304 + (-2.0 * (t1299 + t1300));
-    let t1306 = w_a1_q2_z * t49;
-    let t1307 = w_a1_q2_x * t51;
-    let t1308 = mul_add(c_a1_q2, t1303, s_a1_q2 * t1301);
-    let t1309 = (t1306 + t1307) + (-t1293 + t1308);
-    let t1310 = mul_add(w_a1_q3_z, -t68, -t40 * w_a1_q3_y)
-        + mul_add(s_a1_q3, -t1309, c_a1_q3 * t1305);
-    let t1311 = (0.5 * (t66 + t69)) + (-t1294 + mul_add(c_a1_q3, t1309, s_a1_q3 * t1305));
-    let t1312 = mul_add(
+    let t1265 = (0.5 * (t115 + t107)) + mul_add(0.5, t1264, (t1259 + t1260) + (t1261 + t1262));
+    let t1266 = 50.0 * t1265;
+    let t1267 = mul_add(50.0, t1263, t1266);
+    let t1268 = mul_add(80.0, t1258, t1267);
+    let t1269 = mul_add(s_a2_q1, -t1268, c_a2_q1 * t1253);
+    let t1270 = t39;
+    let t1271 = w_a1_q1_x * t3;
+    let t1272 = mul_add(-a1_q1_dot, t37, mul_add(s_a1_q1, -t1216, c_a1_q1 * t1));
+    let t1273 = 0.5 * t1272;
+    let t1274 = -t13 - t1221;
+    let t1275 = (-t1220 + mul_add(w_platform_y, t1274, s_roll * t23)) + (t1224 - t1223);
+    let t1276 = t1227 - t1226;
+    let t1277 = t1229
+        + (mul_add(w_platform_z, t1276, t19 * t3) - mul_add(t23, -t5, w_platform_x * t1274));
+    let t1278 = mul_add(s_a1_q1, t1277, c_a1_q1 * t1275);
+    let t1279 = (0.5 * (t39 + t1271)) + (t1273 + t1278);
+    let t1280 = t40 * w_a1_q2_y;
+    let t1281 = w_a1_q2_z * t51;
+    let t1282 = (t1270 + t1271) + (t1272 + t1278);
+    let t1283 = (t1236 - mul_add(w_platform_y, t1276, s_roll * t19)) + (-t128 + t1237);
+    let t1284 = (-2.0 * (t38 + t41)) + t1283;
+    let t1285 = mul_add(s_a1_q2, -t1284, c_a1_q2 * t1282);
+    let t1286 = t1285 + (-2.0 * (t1280 + t1281));
+    let t1287 = w_a1_q2_z * t49;
+    let t1288 = w_a1_q2_x * t51;
+    let t1289 = mul_add(c_a1_q2, t1284, s_a1_q2 * t1282);
+    let t1290 = (t1287 + t1288) + (-t1272 + t1289);
+    let t1291 = mul_add(w_a1_q3_z, -t68, -t40 * w_a1_q3_y)
+        + mul_add(s_a1_q3, -t1290, c_a1_q3 * t1286);
+    let t1292 = (0.5 * (t66 + t69)) + (-t1273 + mul_add(c_a1_q3, t1290, s_a1_q3 * t1286));
+    let t1293 = mul_add(
         50.0,
-        (-t1299 - t1300) + t1304,
-        50.0 * mul_add(s_a1_q3, t1311, c_a1_q3 * t1310),
+        (-t1280 - t1281) + t1285,
+        50.0 * mul_add(s_a1_q3, t1292, c_a1_q3 * t1291),
     );
-    let t1313 = (0.5 * (t1306 + t1307)) + (-t1294 + t1308);
-    let t1314 = -50.0 * mul_add(c_a1_q3, -t1311, s_a1_q3 * t1310);
-    let t1315 = mul_add(50.0, t1313, t1314);
-    let t1316 = mul_add(s_a1_q2, t1315, c_a1_q2 * t1312);
-    let t1317 = mul_add(80.0, t1298, t1316);
-    let t1318 = t42;
-    let t1319 = w_a1_q1_y * t3;
-    let t1320 = mul_add(a1_q1_dot, t40, mul_add(s_a1_q1, t1, c_a1_q1 * t1243));
-    let t1321 = mul_add(s_a1_q1, -t1295, c_a1_q1 * t1296);
-    let t1322 = (0.5 * (t42 + t1319)) + mul_add(-0.5, t1320, t1321);
-    let t1323 = t50;
-    let t1324 = t48;
-    let t1325 = (t1318 + t1319) + (-t1320 + t1321);
-    let t1326 = mul_add(a1_q2_dot, t49, mul_add(c_a1_q2, t946, s_a1_q2 * t1320));
-    let t1327 = (0.5 * (t50 + t48)) + mul_add(0.5, t1326, t1325);
-    let t1328 = mul_add(
+    let t1294 = (0.5 * (t1287 + t1288)) + (-t1273 + t1289);
+    let t1295 = -50.0 * mul_add(c_a1_q3, -t1292, s_a1_q3 * t1291);
+    let t1296 = mul_add(50.0, t1294, t1295);
+    let t1297 = mul_add(s_a1_q2, t1296, c_a1_q2 * t1293);
+    let t1298 = mul_add(80.0, t1279, t1297);
+    let t1299 = t42;
+    let t1300 = w_a1_q1_y * t3;
+    let t1301 = mul_add(a1_q1_dot, t40, mul_add(s_a1_q1, t1, c_a1_q1 * t1216));
+    let t1302 = mul_add(s_a1_q1, -t1275, c_a1_q1 * t1277);
+    let t1303 = (0.5 * (t42 + t1300)) + mul_add(-0.5, t1301, t1302);
+    let t1304 = t50;
+    let t1305 = t48;
+    let t1306 = (t1299 + t1300) + (-t1301 + t1302);
+    let t1307 = mul_add(a1_q2_dot, t49, mul_add(c_a1_q2, t918, s_a1_q2 * t1301));
+    let t1308 = (0.5 * (t50 + t48)) + mul_add(0.5, t1307, t1306);
+    let t1309 = mul_add(
         a1_q3_dot,
         t65,
         mul_add(
             c_a1_q3,
-            t1326,
-            s_a1_q3 * mul_add(-a1_q2_dot, t51, mul_add(s_a1_q2, -t946, c_a1_q2 * t1320)),
+            t1307,
+            s_a1_q3 * mul_add(-a1_q2_dot, t51, mul_add(s_a1_q2, -t918, c_a1_q2 * t1301)),
         ),
     );
-    let t1329 = (0.5 * (t67 + t59)) + mul_add(0.5, t1328, (t1323 + t1324) + (t1325 + t1326));
-    let t1330 = 50.0 * t1329;
-    let t1331 = mul_add(50.0, t1327, t1330);
-    let t1332 = mul_add(80.0, t1322, t1331);
-    let t1333 = mul_add(s_a1_q1, -t1332, c_a1_q1 * t1317);
-    let t1334 = t1290 + t1333;
-    let t1335 = mul_add(80.0, t1259 + (-t86 - t89), mul_add(s_a2_q2, -t1269, c_a2_q2 * t1272));
-    let t1336 = mul_add(80.0, t1302 + (-t38 - t41), mul_add(s_a1_q2, -t1312, c_a1_q2 * t1315));
-    let t1337 = t1335 + t1336;
-    let t1338 = mul_add(s_pitch, t1337, c_pitch * t1334);
-    let t1339 = mul_add(c_a2_q1, t1289, s_a2_q1 * t1274);
-    let t1340 = mul_add(c_a1_q1, t1332, s_a1_q1 * t1317);
-    let t1341 = t1339 + t1340;
-    let t1342 = mul_add(s_pitch, -t1334, c_pitch * t1337);
-    dtau_dqd[2][3] = mul_add(c_roll, t1342, s_roll * t1341);
-    let t1343 = mul_add(s_roll, -t1342, c_roll * t1341);
-    dtau_dqd[0][3] = mul_add(s_yaw, -t1343, c_yaw * t1338);
-    dtau_dqd[1][3] = mul_add(c_yaw, t1343, s_yaw * t1338);
-    let t1344 = mul_add(25.0, t1286, mul_add(5.0, t1285, 5.0 * (t115 + t107)));
-    let t1345 = mul_add(25.0, t1284, mul_add(5.0, t1283, 5.0 * (t1280 + t1281)))
-        + mul_add(c_a2_q3, t1344, t1287);
-    let t1346 = mul_add(-40.0, t1279, mul_add(8.0, t1277, -(8.0 * (t1275 + t1276))))
-        + (-t1288 + mul_add(s_a2_q2, t1345, t1344 * t102));
-    let t1347 = 5.0 * t1244;
-    let t1348 = mul_add(-25.0, t1268, t1347 - (5.0 * (t114 + t117)));
-    dtau_dqd[11][3] = t1348;
-    let t1349 = mul_add(-25.0, t1270, t1347 - (5.0 * (t1263 + t1264))) + (-t1271 + t1348);
-    dtau_dqd[10][3] = t1349;
-    let t1350 = mul_add(40.0, t1253, mul_add(8.0, t1244, 8.0 * (t1241 + t1242))) + (t1273 + t1349);
-    let t1351 = mul_add(25.0, t1329, mul_add(5.0, t1328, 5.0 * (t67 + t59)));
-    let t1352 = mul_add(25.0, t1327, mul_add(5.0, t1326, 5.0 * (t1323 + t1324)))
-        + mul_add(c_a1_q3, t1351, t1330);
-    let t1353 = mul_add(-40.0, t1322, mul_add(8.0, t1320, -(8.0 * (t1318 + t1319))))
-        + (-t1331 + mul_add(s_a1_q2, t1352, t1351 * t54));
-    let t1354 = 5.0 * t1293;
-    let t1355 = mul_add(-25.0, t1311, t1354 - (5.0 * (t66 + t69)));
-    dtau_dqd[8][3] = t1355;
-    let t1356 = mul_add(-25.0, t1313, t1354 - (5.0 * (t1306 + t1307))) + (-t1314 + t1355);
-    dtau_dqd[7][3] = t1356;
-    let t1357 = mul_add(40.0, t1298, mul_add(8.0, t1293, 8.0 * (t1291 + t1292))) + (t1316 + t1356);
-    let t1358 = (mul_add(1050.0, t1, -(-1030.0 * mul_add(w_platform_x, -t3, w_platform_z * t5)))
-            + (mul_add(c_a2_q1, t1350, s_a2_q1 * t1346) + mul_add(0.5, -t1335, 0.1 * t1290)))
-        + (mul_add(c_a1_q1, t1357, s_a1_q1 * t1353) + mul_add(0.5, -t1336, 0.1 * t1333));
-    dtau_dqd[5][3] = t1358;
-    let t1359 = mul_add(t1344, -t103, c_a2_q2 * t1345);
-    dtau_dqd[9][3] = t1359;
-    let t1360 = mul_add(t1351, -t55, c_a1_q2 * t1352);
-    dtau_dqd[6][3] = t1360;
-    let t1361 = (mul_add(1300.0, t946, -780.0 * mul_add(s_roll, -w_platform_x, w_platform_y * t5))
-            + (t1359 + mul_add(0.5, t1339, 0.25 * t1290)))
-        + (t1360 + mul_add(0.5, t1340, -0.25 * t1333));
-    let t1362 = (mul_add(270.0, t1243, 250.0 * mul_add(s_roll, w_platform_z, w_platform_y * t3))
-            + (mul_add(s_a2_q1, -t1350, c_a2_q1 * t1346) + mul_add(0.1, -t1339, -0.25 * t1335)))
-        + (mul_add(s_a1_q1, -t1357, c_a1_q1 * t1353) + mul_add(0.1, -t1340, 0.25 * t1336));
-    dtau_dqd[3][3] = mul_add(c_roll, mul_add(s_pitch, -t1362, c_pitch * t1361), s_roll * t1358);
-    dtau_dqd[4][3] = mul_add(s_pitch, t1361, c_pitch * t1362);
-    let t1363 = w_a2_q1_z * t72;
-    let t1364 = t77;
-    let t1365 = mul_add(-pitch_dot, s_pitch, t597);
-    let t1366 = mul_add(-a2_q1_dot, t72, mul_add(s_a2_q1, -t1365, t625));
-    let t1367 = 0.5 * t1366;
-    let t1368 = mul_add(w_platform_z, t152, s_pitch * t20);
-    let t1369 = 0.25 * t11;
-    let t1370 = mul_add(pitch_dot, c_pitch, -t602);
-    let t1371 = 0.25 * t1370;
-    let t1372 = (-t1368 - t1369) + (t618 + t1371);
-    let t1373 = 0.25 * s_pitch * w_platform_z;
-    let t1374 = 0.25 * c_pitch * w_platform_x;
-    let t1375 = mul_add(0.5, t1370, -0.1 * t1365);
-    let t1376 = (mul_add(s_pitch, t70, t1373) - mul_add(c_pitch, t71, -t1374)) + t1375;
-    let t1377 = mul_add(s_a2_q1, t1376, c_a2_q1 * t1372);
-    let t1378 = (0.5 * (t1363 + t77)) + (t1367 + t1377);
-    let t1379 = w_a2_q2_y * t74;
-    let t1380 = w_a2_q2_z * t153;
-    let t1381 = (t1363 + t1364) + (t1366 + t1377);
-    let t1382 = w_a2_q1_x * t72;
-    let t1383 = w_a2_q1_y * t74;
-    let t1384 = mul_add(w_platform_x, t152, c_pitch * t20);
-    let t1385 = 0.25 * t12;
-    let t1386 = 0.25 * t1365;
-    let t1387 = (t1384 - t1385) + (-t612 - t1386);
-    let t1388 = (-2.0 * (t1382 - t1383)) + t1387;
-    let t1389 = mul_add(s_a2_q2, -t1388, c_a2_q2 * t1381);
-    let t1390 = t1389 + (2.0 * (t1379 - t1380));
-    let t1391 = w_a2_q2_z * t154;
-    let t1392 = w_a2_q2_x * t153;
-    let t1393 = mul_add(c_a2_q2, t1388, s_a2_q2 * t1381);
-    let t1394 = (t1391 + t1392) + (-t1366 + t1393);
-    let t1395 = mul_add(w_a2_q3_z, -t156, w_a2_q3_y * t74)
-        + mul_add(s_a2_q3, -t1394, c_a2_q3 * t1390);
-    let t1396 = mul_add(s_a2_q3, -t153, c_a2_q3 * t154);
-    let t1397 = w_a2_q3_z * t1396;
-    let t1398 = w_a2_q3_y * t1396;
-    let t1399 = (0.5 * (t1397 + t157)) + (-t1367 + mul_add(c_a2_q3, t1394, s_a2_q3 * t1390));
-    let t1400 = mul_add(
+    let t1310 = (0.5 * (t67 + t59)) + mul_add(0.5, t1309, (t1304 + t1305) + (t1306 + t1307));
+    let t1311 = 50.0 * t1310;
+    let t1312 = mul_add(50.0, t1308, t1311);
+    let t1313 = mul_add(80.0, t1303, t1312);
+    let t1314 = mul_add(s_a1_q1, -t1313, c_a1_q1 * t1298);
+    let t1315 = t1269 + t1314;
+    let t1316 = mul_add(80.0, t1238 + (-t86 - t89), mul_add(s_a2_q2, -t1248, c_a2_q2 * t1251));
+    let t1317 = mul_add(80.0, t1283 + (-t38 - t41), mul_add(s_a1_q2, -t1293, c_a1_q2 * t1296));
+    let t1318 = t1316 + t1317;
+    let t1319 = mul_add(s_pitch, t1318, c_pitch * t1315);
+    let t1320 = mul_add(c_a2_q1, t1268, s_a2_q1 * t1253);
+    let t1321 = mul_add(c_a1_q1, t1313, s_a1_q1 * t1298);
+    let t1322 = t1320 + t1321;
+    let t1323 = mul_add(s_pitch, -t1315, c_pitch * t1318);
+    dtau_dqd[2][3] = mul_add(c_roll, t1323, s_roll * t1322);
+    let t1324 = mul_add(s_roll, -t1323, c_roll * t1322);
+    dtau_dqd[0][3] = mul_add(s_yaw, -t1324, c_yaw * t1319);
+    dtau_dqd[1][3] = mul_add(c_yaw, t1324, s_yaw * t1319);
+    let t1325 = mul_add(25.0, t1265, mul_add(5.0, t1264, 5.0 * (t115 + t107)));
+    let t1326 = mul_add(25.0, t1263, mul_add(5.0, t1262, 5.0 * (t1259 + t1260)))
+        + mul_add(c_a2_q3, t1325, t1266);
+    let t1327 = mul_add(-40.0, t1258, mul_add(8.0, t1256, -(8.0 * (t1254 + t1255))))
+        + (-t1267 + mul_add(s_a2_q2, t1326, t1325 * t102));
+    let t1328 = 5.0 * t1217;
+    let t1329 = mul_add(-25.0, t1247, t1328 - (5.0 * (t114 + t117)));
+    dtau_dqd[11][3] = t1329;
+    let t1330 = mul_add(-25.0, t1249, t1328 - (5.0 * (t1242 + t1243))) + (-t1250 + t1329);
+    dtau_dqd[10][3] = t1330;
+    let t1331 = mul_add(40.0, t1232, mul_add(8.0, t1217, 8.0 * (t1214 + t1215))) + (t1252 + t1330);
+    let t1332 = mul_add(25.0, t1310, mul_add(5.0, t1309, 5.0 * (t67 + t59)));
+    let t1333 = mul_add(25.0, t1308, mul_add(5.0, t1307, 5.0 * (t1304 + t1305)))
+        + mul_add(c_a1_q3, t1332, t1311);
+    let t1334 = mul_add(-40.0, t1303, mul_add(8.0, t1301, -(8.0 * (t1299 + t1300))))
+        + (-t1312 + mul_add(s_a1_q2, t1333, t1332 * t54));
+    let t1335 = 5.0 * t1272;
+    let t1336 = mul_add(-25.0, t1292, t1335 - (5.0 * (t66 + t69)));
+    dtau_dqd[8][3] = t1336;
+    let t1337 = mul_add(-25.0, t1294, t1335 - (5.0 * (t1287 + t1288))) + (-t1295 + t1336);
+    dtau_dqd[7][3] = t1337;
+    let t1338 = mul_add(40.0, t1279, mul_add(8.0, t1272, 8.0 * (t1270 + t1271))) + (t1297 + t1337);
+    let t1339 = (mul_add(1050.0, t1, -(-1030.0 * mul_add(w_platform_x, -t3, w_platform_z * t5)))
+            + (mul_add(c_a2_q1, t1331, s_a2_q1 * t1327) + mul_add(0.5, -t1316, 0.1 * t1269)))
+        + (mul_add(c_a1_q1, t1338, s_a1_q1 * t1334) + mul_add(0.5, -t1317, 0.1 * t1314));
+    dtau_dqd[5][3] = t1339;
+    let t1340 = mul_add(t1325, -t103, c_a2_q2 * t1326);
+    dtau_dqd[9][3] = t1340;
+    let t1341 = mul_add(t1332, -t55, c_a1_q2 * t1333);
+    dtau_dqd[6][3] = t1341;
+    let t1342 = (mul_add(1300.0, t918, -780.0 * mul_add(s_roll, -w_platform_x, w_platform_y * t5))
+            + (t1340 + mul_add(0.5, t1320, 0.25 * t1269)))
+        + (t1341 + mul_add(0.5, t1321, -0.25 * t1314));
+    let t1343 = (mul_add(270.0, t1216, 250.0 * mul_add(s_roll, w_platform_z, w_platform_y * t3))
+            + (mul_add(s_a2_q1, -t1331, c_a2_q1 * t1327) + mul_add(0.1, -t1320, -0.25 * t1316)))
+        + (mul_add(s_a1_q1, -t1338, c_a1_q1 * t1334) + mul_add(0.1, -t1321, 0.25 * t1317));
+    dtau_dqd[3][3] = mul_add(c_roll, mul_add(s_pitch, -t1343, c_pitch * t1342), s_roll * t1339);
+    dtau_dqd[4][3] = mul_add(s_pitch, t1342, c_pitch * t1343);
+    let t1344 = w_a2_q1_z * t72;
+    let t1345 = t77;
+    let t1346 = mul_add(-pitch_dot, s_pitch, t569);
+    let t1347 = mul_add(-a2_q1_dot, t72, mul_add(s_a2_q1, -t1346, t597));
+    let t1348 = 0.5 * t1347;
+    let t1349 = mul_add(0.5, s_pitch, -0.1 * c_pitch);
+    let t1350 = mul_add(w_platform_z, t1349, s_pitch * t20);
+    let t1351 = 0.25 * t11;
+    let t1352 = mul_add(pitch_dot, c_pitch, -t574);
+    let t1353 = 0.25 * t1352;
+    let t1354 = (-t1350 - t1351) + (t590 + t1353);
+    let t1355 = 0.25 * s_pitch * w_platform_z;
+    let t1356 = 0.25 * c_pitch * w_platform_x;
+    let t1357 = mul_add(0.5, t1352, -0.1 * t1346);
+    let t1358 = (mul_add(s_pitch, t70, t1355) - mul_add(c_pitch, t71, -t1356)) + t1357;
+    let t1359 = mul_add(s_a2_q1, t1358, c_a2_q1 * t1354);
+    let t1360 = (0.5 * (t1344 + t77)) + (t1348 + t1359);
+    let t1361 = w_a2_q2_y * t74;
+    let t1362 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t72);
+    let t1363 = w_a2_q2_z * t1362;
+    let t1364 = (t1344 + t1345) + (t1347 + t1359);
+    let t1365 = w_a2_q1_x * t72;
+    let t1366 = w_a2_q1_y * t74;
+    let t1367 = mul_add(w_platform_x, t1349, c_pitch * t20);
+    let t1368 = 0.25 * t12;
+    let t1369 = 0.25 * t1346;
+    let t1370 = (t1367 - t1368) + (-t584 - t1369);
+    let t1371 = (-2.0 * (t1365 - t1366)) + t1370;
+    let t1372 = mul_add(s_a2_q2, -t1371, c_a2_q2 * t1364);
+    let t1373 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t72);
+    let t1374 = w_a2_q2_y * t1373;
+    let t1375 = mul_add(c_a2_q3, t1362, s_a2_q3 * t1373);
+    let t1376 = w_a2_q3_x * t1375;
+    let t1377 = t1372 + (2.0 * (t1361 - t1363));
+    let t1378 = w_a2_q2_z * t1373;
+    let t1379 = w_a2_q2_x * t1362;
+    let t1380 = mul_add(c_a2_q2, t1371, s_a2_q2 * t1364);
+    let t1381 = (t1378 + t1379) + (-t1347 + t1380);
+    let t1382 = mul_add(w_a2_q3_z, -t1375, w_a2_q3_y * t74)
+        + mul_add(s_a2_q3, -t1381, c_a2_q3 * t1377);
+    let t1383 = mul_add(s_a2_q3, -t1362, c_a2_q3 * t1373);
+    let t1384 = w_a2_q3_z * t1383;
+    let t1385 = w_a2_q3_y * t1383;
+    let t1386 = (0.5 * (t1384 + t1376)) + (-t1348 + mul_add(c_a2_q3, t1381, s_a2_q3 * t1377));
+    let t1387 = mul_add(
         50.0,
-        (t1379 - t1380) + t1389,
-        50.0 * mul_add(s_a2_q3, t1399, c_a2_q3 * t1395),
+        (t1361 - t1363) + t1372,
+        50.0 * mul_add(s_a2_q3, t1386, c_a2_q3 * t1382),
     );
-    let t1401 = (0.5 * (t1391 + t1392)) + (-t1367 + t1393);
-    let t1402 = -50.0 * mul_add(c_a2_q3, -t1399, s_a2_q3 * t1395);
-    let t1403 = mul_add(50.0, t1401, t1402);
-    let t1404 = mul_add(s_a2_q2, t1403, c_a2_q2 * t1400);
-    let t1405 = mul_add(80.0, t1378, t1404);
-    let t1406 = w_a2_q1_z * t74;
-    let t1407 = t80;
-    let t1408 = mul_add(-a2_q1_dot, t74, mul_add(c_a2_q1, t1365, t598));
-    let t1409 = mul_add(s_a2_q1, -t1372, c_a2_q1 * t1376);
-    let t1410 = (-0.5 * (t1406 - t80)) + mul_add(-0.5, t1408, t1409);
-    let t1411 = t155;
-    let t1412 = w_a2_q2_x * t74;
-    let t1413 = (-t1406 + t1407) + (-t1408 + t1409);
-    let t1414 = mul_add(a2_q2_dot, t154, mul_add(c_a2_q2, t1370, s_a2_q2 * t1408));
-    let t1415 = (0.5 * (t155 - t1412)) + mul_add(0.5, t1414, t1413);
-    let t1416 = w_a2_q3_x * t74;
-    let t1417 = mul_add(
+    let t1388 = (0.5 * (t1378 + t1379)) + (-t1348 + t1380);
+    let t1389 = -50.0 * mul_add(c_a2_q3, -t1386, s_a2_q3 * t1382);
+    let t1390 = mul_add(50.0, t1388, t1389);
+    let t1391 = mul_add(s_a2_q2, t1390, c_a2_q2 * t1387);
+    let t1392 = mul_add(80.0, t1360, t1391);
+    let t1393 = w_a2_q1_z * t74;
+    let t1394 = t80;
+    let t1395 = mul_add(-a2_q1_dot, t74, mul_add(c_a2_q1, t1346, t570));
+    let t1396 = mul_add(s_a2_q1, -t1354, c_a2_q1 * t1358);
+    let t1397 = (-0.5 * (t1393 - t80)) + mul_add(-0.5, t1395, t1396);
+    let t1398 = t1374;
+    let t1399 = w_a2_q2_x * t74;
+    let t1400 = (-t1393 + t1394) + (-t1395 + t1396);
+    let t1401 = mul_add(a2_q2_dot, t1373, mul_add(c_a2_q2, t1352, s_a2_q2 * t1395));
+    let t1402 = (0.5 * (t1374 - t1399)) + mul_add(0.5, t1401, t1400);
+    let t1403 = w_a2_q3_x * t74;
+    let t1404 = mul_add(
         a2_q3_dot,
-        t1396,
+        t1383,
         mul_add(
             c_a2_q3,
-            t1414,
-            s_a2_q3 * mul_add(-a2_q2_dot, t153, mul_add(s_a2_q2, -t1370, c_a2_q2 * t1408)),
+            t1401,
+            s_a2_q3 * mul_add(-a2_q2_dot, t1362, mul_add(s_a2_q2, -t1352, c_a2_q2 * t1395)),
         ),
     );
-    let t1418 = (0.5 * (t1398 - t1416)) + mul_add(0.5, t1417, (t1411 - t1412) + (t1413 + t1414));
-    let t1419 = 50.0 * t1418;
-    let t1420 = mul_add(50.0, t1415, t1419);
-    let t1421 = mul_add(80.0, t1410, t1420);
-    let t1422 = mul_add(s_a2_q1, -t1421, c_a2_q1 * t1405);
-    let t1423 = w_a1_q1_z * t24;
-    let t1424 = t29;
-    let t1425 = mul_add(-a1_q1_dot, t24, mul_add(s_a1_q1, -t1365, t693));
-    let t1426 = 0.5 * t1425;
-    let t1427 = (-t1368 + t1369) + (t618 - t1371);
-    let t1428 = t1375 + (mul_add(s_pitch, t19, -t1373) - mul_add(c_pitch, t23, t1374));
-    let t1429 = mul_add(s_a1_q1, t1428, c_a1_q1 * t1427);
-    let t1430 = (0.5 * (t1423 + t29)) + (t1426 + t1429);
-    let t1431 = w_a1_q2_y * t26;
-    let t1432 = w_a1_q2_z * t158;
-    let t1433 = (t1423 + t1424) + (t1425 + t1429);
-    let t1434 = w_a1_q1_x * t24;
-    let t1435 = w_a1_q1_y * t26;
-    let t1436 = (t1384 + t1385) + (-t612 + t1386);
-    let t1437 = (-2.0 * (t1434 - t1435)) + t1436;
-    let t1438 = mul_add(s_a1_q2, -t1437, c_a1_q2 * t1433);
-    let t1439 = t1438 + (2.0 * (t1431 - t1432));
-    let t1440 = w_a1_q2_z * t159;
-    let t1441 = w_a1_q2_x * t158;
-    let t1442 = mul_add(c_a1_q2, t1437, s_a1_q2 * t1433);
-    let t1443 = (t1440 + t1441) + (-t1425 + t1442);
-    let t1444 = mul_add(w_a1_q3_z, -t161, w_a1_q3_y * t26)
-        + mul_add(s_a1_q3, -t1443, c_a1_q3 * t1439);
-    let t1445 = mul_add(s_a1_q3, -t158, c_a1_q3 * t159);
-    let t1446 = w_a1_q3_z * t1445;
-    let t1447 = w_a1_q3_y * t1445;
-    let t1448 = (0.5 * (t1446 + t162)) + (-t1426 + mul_add(c_a1_q3, t1443, s_a1_q3 * t1439));
-    let t1449 = mul_add(
+    let t1405 = (0.5 * (t1385 - t1403)) + mul_add(0.5, t1404, (t1398 - t1399) + (t1400 + t1401));
+    let t1406 = 50.0 * t1405;
+    let t1407 = mul_add(50.0, t1402, t1406);
+    let t1408 = mul_add(80.0, t1397, t1407);
+    let t1409 = mul_add(s_a2_q1, -t1408, c_a2_q1 * t1392);
+    let t1410 = w_a1_q1_z * t24;
+    let t1411 = t29;
+    let t1412 = mul_add(-a1_q1_dot, t24, mul_add(s_a1_q1, -t1346, t665));
+    let t1413 = 0.5 * t1412;
+    let t1414 = (-t1350 + t1351) + (t590 - t1353);
+    let t1415 = t1357 + (mul_add(s_pitch, t19, -t1355) - mul_add(c_pitch, t23, t1356));
+    let t1416 = mul_add(s_a1_q1, t1415, c_a1_q1 * t1414);
+    let t1417 = (0.5 * (t1410 + t29)) + (t1413 + t1416);
+    let t1418 = w_a1_q2_y * t26;
+    let t1419 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t24);
+    let t1420 = w_a1_q2_z * t1419;
+    let t1421 = (t1410 + t1411) + (t1412 + t1416);
+    let t1422 = w_a1_q1_x * t24;
+    let t1423 = w_a1_q1_y * t26;
+    let t1424 = (t1367 + t1368) + (-t584 + t1369);
+    let t1425 = (-2.0 * (t1422 - t1423)) + t1424;
+    let t1426 = mul_add(s_a1_q2, -t1425, c_a1_q2 * t1421);
+    let t1427 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t24);
+    let t1428 = w_a1_q2_y * t1427;
+    let t1429 = mul_add(c_a1_q3, t1419, s_a1_q3 * t1427);
+    let t1430 = w_a1_q3_x * t1429;
+    let t1431 = t1426 + (2.0 * (t1418 - t1420));
+    let t1432 = w_a1_q2_z * t1427;
+    let t1433 = w_a1_q2_x * t1419;
+    let t1434 = mul_add(c_a1_q2, t1425, s_a1_q2 * t1421);
+    let t1435 = (t1432 + t1433) + (-t1412 + t1434);
+    let t1436 = mul_add(w_a1_q3_z, -t1429, w_a1_q3_y * t26)
+        + mul_add(s_a1_q3, -t1435, c_a1_q3 * t1431);
+    let t1437 = mul_add(s_a1_q3, -t1419, c_a1_q3 * t1427);
+    let t1438 = w_a1_q3_z * t1437;
+    let t1439 = w_a1_q3_y * t1437;
+    let t1440 = (0.5 * (t1438 + t1430)) + (-t1413 + mul_add(c_a1_q3, t1435, s_a1_q3 * t1431));
+    let t1441 = mul_add(
         50.0,
-        (t1431 - t1432) + t1438,
-        50.0 * mul_add(s_a1_q3, t1448, c_a1_q3 * t1444),
+        (t1418 - t1420) + t1426,
+        50.0 * mul_add(s_a1_q3, t1440, c_a1_q3 * t1436),
     );
-    let t1450 = (0.5 * (t1440 + t1441)) + (-t1426 + t1442);
-    let t1451 = -50.0 * mul_add(c_a1_q3, -t1448, s_a1_q3 * t1444);
-    let t1452 = mul_add(50.0, t1450, t1451);
-    let t1453 = mul_add(s_a1_q2, t1452, c_a1_q2 * t1449);
-    let t1454 = mul_add(80.0, t1430, t1453);
-    let t1455 = w_a1_q1_z * t26;
-    let t1456 = t32;
-    let t1457 = mul_add(-a1_q1_dot, t26, mul_add(c_a1_q1, t1365, t679));
-    let t1458 = mul_add(s_a1_q1, -t1427, c_a1_q1 * t1428);
-    let t1459 = (-0.5 * (t1455 - t32)) + mul_add(-0.5, t1457, t1458);
-    let t1460 = t160;
-    let t1461 = w_a1_q2_x * t26;
-    let t1462 = (-t1455 + t1456) + (-t1457 + t1458);
-    let t1463 = mul_add(a1_q2_dot, t159, mul_add(c_a1_q2, t1370, s_a1_q2 * t1457));
-    let t1464 = (0.5 * (t160 - t1461)) + mul_add(0.5, t1463, t1462);
-    let t1465 = w_a1_q3_x * t26;
-    let t1466 = mul_add(
+    let t1442 = (0.5 * (t1432 + t1433)) + (-t1413 + t1434);
+    let t1443 = -50.0 * mul_add(c_a1_q3, -t1440, s_a1_q3 * t1436);
+    let t1444 = mul_add(50.0, t1442, t1443);
+    let t1445 = mul_add(s_a1_q2, t1444, c_a1_q2 * t1441);
+    let t1446 = mul_add(80.0, t1417, t1445);
+    let t1447 = w_a1_q1_z * t26;
+    let t1448 = t32;
+    let t1449 = mul_add(-a1_q1_dot, t26, mul_add(c_a1_q1, t1346, t651));
+    let t1450 = mul_add(s_a1_q1, -t1414, c_a1_q1 * t1415);
+    let t1451 = (-0.5 * (t1447 - t32)) + mul_add(-0.5, t1449, t1450);
+    let t1452 = t1428;
+    let t1453 = w_a1_q2_x * t26;
+    let t1454 = (-t1447 + t1448) + (-t1449 + t1450);
+    let t1455 = mul_add(a1_q2_dot, t1427, mul_add(c_a1_q2, t1352, s_a1_q2 * t1449));
+    let t1456 = (0.5 * (t1428 - t1453)) + mul_add(0.5, t1455, t1454);
+    let t1457 = w_a1_q3_x * t26;
+    let t1458 = mul_add(
         a1_q3_dot,
-        t1445,
+        t1437,
         mul_add(
             c_a1_q3,
-            t1463,
-            s_a1_q3 * mul_add(-a1_q2_dot, t158, mul_add(s_a1_q2, -t1370, c_a1_q2 * t1457)),
+            t1455,
+            s_a1_q3 * mul_add(-a1_q2_dot, t1419, mul_add(s_a1_q2, -t1352, c_a1_q2 * t1449)),
         ),
     );
-    let t1467 = (0.5 * (t1447 - t1465)) + mul_add(0.5, t1466, (t1460 - t1461) + (t1462 + t1463));
-    let t1468 = 50.0 * t1467;
-    let t1469 = mul_add(50.0, t1464, t1468);
-    let t1470 = mul_add(80.0, t1459, t1469);
-    let t1471 = mul_add(s_a1_q1, -t1470, c_a1_q1 * t1454);
-    let t1472 = t1422 + t1471;
-    let t1473 = mul_add(80.0, t1387 + (-t1382 + t1383), mul_add(s_a2_q2, -t1400, c_a2_q2 * t1403));
-    let t1474 = mul_add(80.0, t1436 + (-t1434 + t1435), mul_add(s_a1_q2, -t1449, c_a1_q2 * t1452));
-    let t1475 = t1473 + t1474;
-    let t1476 = mul_add(s_pitch, t1475, c_pitch * t1472);
-    let t1477 = mul_add(c_a2_q1, t1421, s_a2_q1 * t1405);
-    let t1478 = mul_add(c_a1_q1, t1470, s_a1_q1 * t1454);
+    let t1459 = (0.5 * (t1439 - t1457)) + mul_add(0.5, t1458, (t1452 - t1453) + (t1454 + t1455));
+    let t1460 = 50.0 * t1459;
+    let t1461 = mul_add(50.0, t1456, t1460);
+    let t1462 = mul_add(80.0, t1451, t1461);
+    let t1463 = mul_add(s_a1_q1, -t1462, c_a1_q1 * t1446);
+    let t1464 = t1409 + t1463;
+    let t1465 = mul_add(80.0, t1370 + (-t1365 + t1366), mul_add(s_a2_q2, -t1387, c_a2_q2 * t1390));
+    let t1466 = mul_add(80.0, t1424 + (-t1422 + t1423), mul_add(s_a1_q2, -t1441, c_a1_q2 * t1444));
+    let t1467 = t1465 + t1466;
+    let t1468 = mul_add(s_pitch, t1467, c_pitch * t1464);
+    let t1469 = mul_add(c_a2_q1, t1408, s_a2_q1 * t1392);
+    let t1470 = mul_add(c_a1_q1, t1462, s_a1_q1 * t1446);
+    let t1471 = t1469 + t1470;
+    let t1472 = mul_add(s_pitch, -t1464, c_pitch * t1467);
+    let t1473 = mul_add(s_roll, -t1472, c_roll * t1471);
+    dtau_dqd[0][4] = mul_add(s_yaw, -t1473, c_yaw * t1468);
+    dtau_dqd[1][4] = mul_add(c_yaw, t1473, s_yaw * t1468);
+    let t1474 = 9000.0 * t738;
+    let t1475 = 9000.0 * t739;
+    let t1476 = t1474 + t1475;
+    let t1477 = 9000.0 * t740;
+    let t1478 = 9000.0 * t741;
     let t1479 = t1477 + t1478;
-    let t1480 = mul_add(s_pitch, -t1472, c_pitch * t1475);
-    let t1481 = mul_add(s_roll, -t1480, c_roll * t1479);
-    dtau_dqd[0][4] = mul_add(s_yaw, -t1481, c_yaw * t1476);
-    dtau_dqd[1][4] = mul_add(c_yaw, t1481, s_yaw * t1476);
-    let t1482 = 9000.0 * t766;
-    let t1483 = 9000.0 * t767;
-    let t1484 = t1482 + t1483;
-    let t1485 = 9000.0 * t768;
-    let t1486 = 9000.0 * t769;
-    let t1487 = t1485 + t1486;
-    let t1488 = t1484 + t1487;
-    dtau_dqd[2][4] = t1488 + mul_add(c_roll, t1480, s_roll * t1479);
-    let t1489 = mul_add(25.0, t1418, mul_add(5.0, t1417, 5.0 * (t1398 - t1416)));
-    let t1490 = mul_add(25.0, t1415, mul_add(5.0, t1414, 5.0 * (t1411 - t1412)))
-        + mul_add(c_a2_q3, t1489, t1419);
-    let t1491 = mul_add(-40.0, t1410, mul_add(8.0, t1408, -(-8.0 * (t1406 - t1407))))
-        + (-t1420 + mul_add(s_a2_q2, t1490, t1489 * t102));
-    let t1492 = 5.0 * t1366;
-    let t1493 = mul_add(-25.0, t1399, t1492 - (5.0 * (t1397 + t157)));
-    dtau_dqd[11][4] = t1493;
-    let t1494 = mul_add(-25.0, t1401, t1492 - (5.0 * (t1391 + t1392))) + (-t1402 + t1493);
-    dtau_dqd[10][4] = t1494;
-    let t1495 = mul_add(40.0, t1378, mul_add(8.0, t1366, 8.0 * (t1363 + t1364))) + (t1404 + t1494);
-    let t1496 = mul_add(25.0, t1467, mul_add(5.0, t1466, 5.0 * (t1447 - t1465)));
-    let t1497 = mul_add(25.0, t1464, mul_add(5.0, t1463, 5.0 * (t1460 - t1461)))
-        + mul_add(c_a1_q3, t1496, t1468);
-    let t1498 = mul_add(-40.0, t1459, mul_add(8.0, t1457, -(-8.0 * (t1455 - t1456))))
-        + (-t1469 + mul_add(s_a1_q2, t1497, t1496 * t54));
-    let t1499 = 5.0 * t1425;
-    let t1500 = mul_add(-25.0, t1448, t1499 - (5.0 * (t1446 + t162)));
-    dtau_dqd[8][4] = t1500;
-    let t1501 = mul_add(-25.0, t1450, t1499 - (5.0 * (t1440 + t1441))) + (-t1451 + t1500);
-    dtau_dqd[7][4] = t1501;
-    let t1502 = mul_add(40.0, t1430, mul_add(8.0, t1425, 8.0 * (t1423 + t1424))) + (t1453 + t1501);
-    let t1503 = (mul_add(
+    let t1480 = t1476 + t1479;
+    dtau_dqd[2][4] = t1480 + mul_add(c_roll, t1472, s_roll * t1471);
+    let t1481 = mul_add(25.0, t1405, mul_add(5.0, t1404, 5.0 * (t1385 - t1403)));
+    let t1482 = mul_add(25.0, t1402, mul_add(5.0, t1401, 5.0 * (t1398 - t1399)))
+        + mul_add(c_a2_q3, t1481, t1406);
+    let t1483 = mul_add(-40.0, t1397, mul_add(8.0, t1395, -(-8.0 * (t1393 - t1394))))
+        + (-t1407 + mul_add(s_a2_q2, t1482, t1481 * t102));
+    let t1484 = 5.0 * t1347;
+    let t1485 = mul_add(-25.0, t1386, t1484 - (5.0 * (t1384 + t1376)));
+    dtau_dqd[11][4] = t1485;
+    let t1486 = mul_add(-25.0, t1388, t1484 - (5.0 * (t1378 + t1379))) + (-t1389 + t1485);
+    dtau_dqd[10][4] = t1486;
+    let t1487 = mul_add(40.0, t1360, mul_add(8.0, t1347, 8.0 * (t1344 + t1345))) + (t1391 + t1486);
+    let t1488 = mul_add(25.0, t1459, mul_add(5.0, t1458, 5.0 * (t1439 - t1457)));
+    let t1489 = mul_add(25.0, t1456, mul_add(5.0, t1455, 5.0 * (t1452 - t1453)))
+        + mul_add(c_a1_q3, t1488, t1460);
+    let t1490 = mul_add(-40.0, t1451, mul_add(8.0, t1449, -(-8.0 * (t1447 - t1448))))
+        + (-t1461 + mul_add(s_a1_q2, t1489, t1488 * t54));
+    let t1491 = 5.0 * t1412;
+    let t1492 = mul_add(-25.0, t1440, t1491 - (5.0 * (t1438 + t1430)));
+    dtau_dqd[8][4] = t1492;
+    let t1493 = mul_add(-25.0, t1442, t1491 - (5.0 * (t1432 + t1433))) + (-t1443 + t1492);
+    dtau_dqd[7][4] = t1493;
+    let t1494 = mul_add(40.0, t1417, mul_add(8.0, t1412, 8.0 * (t1410 + t1411))) + (t1445 + t1493);
+    let t1495 = (mul_add(
             1050.0,
             t0,
             -(1030.0 * mul_add(s_pitch, w_platform_x, c_pitch * w_platform_z)),
         )
-            + (mul_add(c_a2_q1, t1495, s_a2_q1 * t1491) + mul_add(0.5, -t1473, 0.1 * t1422)))
-        + (mul_add(c_a1_q1, t1502, s_a1_q1 * t1498) + mul_add(0.5, -t1474, 0.1 * t1471));
-    let t1504 = mul_add(t1489, -t103, c_a2_q2 * t1490);
-    dtau_dqd[9][4] = t1504;
-    let t1505 = mul_add(t1496, -t55, c_a1_q2 * t1497);
-    dtau_dqd[6][4] = t1505;
-    let t1506 = (mul_add(1300.0, t1370, 780.0 * t11) + (t1504 + mul_add(0.5, t1477, 0.25 * t1422)))
-        + (t1505 + mul_add(0.5, t1478, -0.25 * t1471));
-    let t1507 = (mul_add(250.0, t12, 270.0 * t1365)
-            + (mul_add(s_a2_q1, -t1495, c_a2_q1 * t1491) + mul_add(0.1, -t1477, -0.25 * t1473)))
-        + (mul_add(s_a1_q1, -t1502, c_a1_q1 * t1498) + mul_add(0.1, -t1478, 0.25 * t1474));
-    dtau_dqd[3][4] = mul_add(c_roll, mul_add(s_pitch, -t1507, c_pitch * t1506), s_roll * t1503);
-    let t1508 = -t1488;
-    let t1509 = -t1484 + t1487;
+            + (mul_add(c_a2_q1, t1487, s_a2_q1 * t1483) + mul_add(0.5, -t1465, 0.1 * t1409)))
+        + (mul_add(c_a1_q1, t1494, s_a1_q1 * t1490) + mul_add(0.5, -t1466, 0.1 * t1463));
+    let t1496 = mul_add(t1481, -t103, c_a2_q2 * t1482);
+    dtau_dqd[9][4] = t1496;
+    let t1497 = mul_add(t1488, -t55, c_a1_q2 * t1489);
+    dtau_dqd[6][4] = t1497;
+    let t1498 = (mul_add(1300.0, t1352, 780.0 * t11) + (t1496 + mul_add(0.5, t1469, 0.25 * t1409)))
+        + (t1497 + mul_add(0.5, t1470, -0.25 * t1463));
+    let t1499 = (mul_add(250.0, t12, 270.0 * t1346)
+            + (mul_add(s_a2_q1, -t1487, c_a2_q1 * t1483) + mul_add(0.1, -t1469, -0.25 * t1465)))
+        + (mul_add(s_a1_q1, -t1494, c_a1_q1 * t1490) + mul_add(0.1, -t1470, 0.25 * t1466));
+    dtau_dqd[3][4] = mul_add(c_roll, mul_add(s_pitch, -t1499, c_pitch * t1498), s_roll * t1495);
+    let t1500 = -t1480;
+    let t1501 = -t1476 + t1479;
     dtau_dqd[4][4] = mul_add(
         0.5 * c_roll,
-        t1482 - t1483 + t1485 - t1486,
-        mul_add(t1509, -t6, -0.1 * t1508 * t4),
+        t1474 - t1475 + t1477 - t1478,
+        mul_add(t1501, -t6, -0.1 * t1500 * t4),
     )
-        + mul_add(s_pitch, t1506, c_pitch * t1507);
-    dtau_dqd[5][4] = t1503 + mul_add(0.1 * t1508, -t5, t1509 * t3);
-    let t1510 = t84;
-    let t1511 = mul_add(w_platform_z, s_a2_q1, -a2_q1_dot * s_a2_q1);
-    let t1512 = 0.5 * t1511;
-    let t1513 = t21 + (-t22 + t71);
-    let t1514 = mul_add(0.1, w_platform_z, t816);
-    let t1515 = mul_add(2.0 * s_a2_q1, t1514, c_a2_q1 * t1513);
-    let t1516 = mul_add(0.5, t84, t1512 + t1515);
-    let t1517 = c_a2_q1 * w_a2_q2_y;
-    let t1518 = w_a2_q2_z * t94;
-    let t1519 = t1510 + (t1511 + t1515);
-    let t1520 = t18 - (t17 + t70);
-    let t1521 = (-2.0 * (t79 + t82)) + t1520;
-    let t1522 = mul_add(s_a2_q2, -t1521, c_a2_q2 * t1519);
-    let t1523 = t1522 + (-2.0 * (t1517 + t1518));
-    let t1524 = w_a2_q2_z * t92;
-    let t1525 = w_a2_q2_x * t94;
-    let t1526 = mul_add(c_a2_q2, t1521, s_a2_q2 * t1519);
-    let t1527 = (t1524 + t1525) + (-t1511 + t1526);
-    let t1528 = mul_add(w_a2_q3_z, -t163, -c_a2_q1 * w_a2_q3_y)
-        + mul_add(s_a2_q3, -t1527, c_a2_q3 * t1523);
-    let t1529 = mul_add(s_a2_q1, -t103, s_a2_q1 * t100);
-    let t1530 = w_a2_q3_z * t1529;
-    let t1531 = w_a2_q3_y * t1529;
-    let t1532 = (0.5 * (t1530 + t164)) + (-t1512 + mul_add(c_a2_q3, t1527, s_a2_q3 * t1523));
-    let t1533 = mul_add(
+        + mul_add(s_pitch, t1498, c_pitch * t1499);
+    dtau_dqd[5][4] = t1495 + mul_add(0.1 * t1500, -t5, t1501 * t3);
+    let t1502 = t84;
+    let t1503 = mul_add(w_platform_z, s_a2_q1, -a2_q1_dot * s_a2_q1);
+    let t1504 = 0.5 * t1503;
+    let t1505 = t21 + (-t22 + t71);
+    let t1506 = mul_add(0.1, w_platform_z, t788);
+    let t1507 = mul_add(2.0 * s_a2_q1, t1506, c_a2_q1 * t1505);
+    let t1508 = mul_add(0.5, t84, t1504 + t1507);
+    let t1509 = c_a2_q1 * w_a2_q2_y;
+    let t1510 = w_a2_q2_z * t94;
+    let t1511 = t1502 + (t1503 + t1507);
+    let t1512 = t18 - (t17 + t70);
+    let t1513 = (-2.0 * (t79 + t82)) + t1512;
+    let t1514 = mul_add(s_a2_q2, -t1513, c_a2_q2 * t1511);
+    let t1515 = mul_add(c_a2_q3, t94, s_a2_q1 * t102);
+    let t1516 = w_a2_q3_x * t1515;
+    let t1517 = t1514 + (-2.0 * (t1509 + t1510));
+    let t1518 = w_a2_q2_z * t92;
+    let t1519 = w_a2_q2_x * t94;
+    let t1520 = mul_add(c_a2_q2, t1513, s_a2_q2 * t1511);
+    let t1521 = (t1518 + t1519) + (-t1503 + t1520);
+    let t1522 = mul_add(w_a2_q3_z, -t1515, -c_a2_q1 * w_a2_q3_y)
+        + mul_add(s_a2_q3, -t1521, c_a2_q3 * t1517);
+    let t1523 = mul_add(s_a2_q1, -t103, s_a2_q1 * t100);
+    let t1524 = w_a2_q3_z * t1523;
+    let t1525 = w_a2_q3_y * t1523;
+    let t1526 = (0.5 * (t1524 + t1516)) + (-t1504 + mul_add(c_a2_q3, t1521, s_a2_q3 * t1517));
+    let t1527 = mul_add(
         50.0,
-        (-t1517 - t1518) + t1522,
-        50.0 * mul_add(s_a2_q3, t1532, c_a2_q3 * t1528),
+        (-t1509 - t1510) + t1514,
+        50.0 * mul_add(s_a2_q3, t1526, c_a2_q3 * t1522),
     );
-    let t1534 = (0.5 * (t1524 + t1525)) + (-t1512 + t1526);
-    let t1535 = -50.0 * mul_add(c_a2_q3, -t1532, s_a2_q3 * t1528);
-    let t1536 = mul_add(50.0, t1534, t1535);
-    let t1537 = mul_add(s_a2_q2, t1536, c_a2_q2 * t1533);
-    let t1538 = mul_add(80.0, t1516, t1537);
-    let t1539 = t83;
-    let t1540 = mul_add(w_platform_z, -c_a2_q1, a2_q1_dot * c_a2_q1);
-    let t1541 = mul_add(s_a2_q1, -t1513, 2.0 * c_a2_q1 * t1514);
-    let t1542 = mul_add(0.5, t83, mul_add(-0.5, t1540, t1541));
-    let t1543 = w_a2_q2_y * t92;
-    let t1544 = t95;
-    let t1545 = t1539 + (-t1540 + t1541);
-    let t1546 = mul_add(a2_q2_dot, t92, mul_add(s_a2_q2, t1540, t830));
-    let t1547 = (0.5 * (t1543 + t95)) + mul_add(0.5, t1546, t1545);
-    let t1548 = mul_add(
+    let t1528 = (0.5 * (t1518 + t1519)) + (-t1504 + t1520);
+    let t1529 = -50.0 * mul_add(c_a2_q3, -t1526, s_a2_q3 * t1522);
+    let t1530 = mul_add(50.0, t1528, t1529);
+    let t1531 = mul_add(s_a2_q2, t1530, c_a2_q2 * t1527);
+    let t1532 = mul_add(80.0, t1508, t1531);
+    let t1533 = t83;
+    let t1534 = mul_add(w_platform_z, -c_a2_q1, a2_q1_dot * c_a2_q1);
+    let t1535 = mul_add(s_a2_q1, -t1505, 2.0 * c_a2_q1 * t1506);
+    let t1536 = mul_add(0.5, t83, mul_add(-0.5, t1534, t1535));
+    let t1537 = w_a2_q2_y * t92;
+    let t1538 = t95;
+    let t1539 = t1533 + (-t1534 + t1535);
+    let t1540 = mul_add(a2_q2_dot, t92, mul_add(s_a2_q2, t1534, t802));
+    let t1541 = (0.5 * (t1537 + t95)) + mul_add(0.5, t1540, t1539);
+    let t1542 = mul_add(
         a2_q3_dot,
-        t1529,
-        mul_add(c_a2_q3, t1546, s_a2_q3 * mul_add(-a2_q2_dot, t94, mul_add(c_a2_q2, t1540, -t842))),
+        t1523,
+        mul_add(c_a2_q3, t1540, s_a2_q3 * mul_add(-a2_q2_dot, t94, mul_add(c_a2_q2, t1534, -t814))),
     );
-    let t1549 = (0.5 * (t1531 + t106)) + mul_add(0.5, t1548, (t1543 + t1544) + (t1545 + t1546));
-    let t1550 = 50.0 * t1549;
-    let t1551 = mul_add(50.0, t1547, t1550);
-    let t1552 = mul_add(80.0, t1542, t1551);
-    let t1553 = mul_add(s_a2_q1, -t1552, c_a2_q1 * t1538);
-    let t1554 = t36;
-    let t1555 = mul_add(w_platform_z, s_a1_q1, -a1_q1_dot * s_a1_q1);
-    let t1556 = 0.5 * t1555;
-    let t1557 = -t21 + (-t22 + t23);
-    let t1558 = mul_add(2.0 * s_a1_q1, t1514, c_a1_q1 * t1557);
-    let t1559 = mul_add(0.5, t36, t1556 + t1558);
-    let t1560 = c_a1_q1 * w_a1_q2_y;
-    let t1561 = w_a1_q2_z * t46;
-    let t1562 = t1554 + (t1555 + t1558);
-    let t1563 = -t18 - (t17 + t19);
-    let t1564 = (-2.0 * (t31 + t34)) + t1563;
-    let t1565 = mul_add(s_a1_q2, -t1564, c_a1_q2 * t1562);
-    let t1566 = t1565 + (-2.0 * (t1560 + t1561));
-    let t1567 = w_a1_q2_z * t44;
-    let t1568 = w_a1_q2_x * t46;
-    let t1569 = mul_add(c_a1_q2, t1564, s_a1_q2 * t1562);
-    let t1570 = (t1567 + t1568) + (-t1555 + t1569);
-    let t1571 = mul_add(w_a1_q3_z, -t165, -c_a1_q1 * w_a1_q3_y)
-        + mul_add(s_a1_q3, -t1570, c_a1_q3 * t1566);
-    let t1572 = mul_add(s_a1_q1, -t55, s_a1_q1 * t52);
-    let t1573 = w_a1_q3_z * t1572;
-    let t1574 = w_a1_q3_y * t1572;
-    let t1575 = (0.5 * (t1573 + t166)) + (-t1556 + mul_add(c_a1_q3, t1570, s_a1_q3 * t1566));
-    let t1576 = mul_add(
+    let t1543 = (0.5 * (t1525 + t106)) + mul_add(0.5, t1542, (t1537 + t1538) + (t1539 + t1540));
+    let t1544 = 50.0 * t1543;
+    let t1545 = mul_add(50.0, t1541, t1544);
+    let t1546 = mul_add(80.0, t1536, t1545);
+    let t1547 = mul_add(s_a2_q1, -t1546, c_a2_q1 * t1532);
+    let t1548 = t36;
+    let t1549 = mul_add(w_platform_z, s_a1_q1, -a1_q1_dot * s_a1_q1);
+    let t1550 = 0.5 * t1549;
+    let t1551 = -t21 + (-t22 + t23);
+    let t1552 = mul_add(2.0 * s_a1_q1, t1506, c_a1_q1 * t1551);
+    let t1553 = mul_add(0.5, t36, t1550 + t1552);
+    let t1554 = c_a1_q1 * w_a1_q2_y;
+    let t1555 = w_a1_q2_z * t46;
+    let t1556 = t1548 + (t1549 + t1552);
+    let t1557 = -t18 - (t17 + t19);
+    let t1558 = (-2.0 * (t31 + t34)) + t1557;
+    let t1559 = mul_add(s_a1_q2, -t1558, c_a1_q2 * t1556);
+    let t1560 = mul_add(c_a1_q3, t46, s_a1_q1 * t54);
+    let t1561 = w_a1_q3_x * t1560;
+    let t1562 = t1559 + (-2.0 * (t1554 + t1555));
+    let t1563 = w_a1_q2_z * t44;
+    let t1564 = w_a1_q2_x * t46;
+    let t1565 = mul_add(c_a1_q2, t1558, s_a1_q2 * t1556);
+    let t1566 = (t1563 + t1564) + (-t1549 + t1565);
+    let t1567 = mul_add(w_a1_q3_z, -t1560, -c_a1_q1 * w_a1_q3_y)
+        + mul_add(s_a1_q3, -t1566, c_a1_q3 * t1562);
+    let t1568 = mul_add(s_a1_q1, -t55, s_a1_q1 * t52);
+    let t1569 = w_a1_q3_z * t1568;
+    let t1570 = w_a1_q3_y * t1568;
+    let t1571 = (0.5 * (t1569 + t1561)) + (-t1550 + mul_add(c_a1_q3, t1566, s_a1_q3 * t1562));
+    let t1572 = mul_add(
         50.0,
-        (-t1560 - t1561) + t1565,
-        50.0 * mul_add(s_a1_q3, t1575, c_a1_q3 * t1571),
+        (-t1554 - t1555) + t1559,
+        50.0 * mul_add(s_a1_q3, t1571, c_a1_q3 * t1567),
     );
-    let t1577 = (0.5 * (t1567 + t1568)) + (-t1556 + t1569);
-    let t1578 = -50.0 * mul_add(c_a1_q3, -t1575, s_a1_q3 * t1571);
-    let t1579 = mul_add(50.0, t1577, t1578);
-    let t1580 = mul_add(s_a1_q2, t1579, c_a1_q2 * t1576);
-    let t1581 = mul_add(80.0, t1559, t1580);
-    let t1582 = t35;
-    let t1583 = mul_add(w_platform_z, -c_a1_q1, a1_q1_dot * c_a1_q1);
-    let t1584 = mul_add(s_a1_q1, -t1557, 2.0 * c_a1_q1 * t1514);
-    let t1585 = mul_add(0.5, t35, mul_add(-0.5, t1583, t1584));
-    let t1586 = w_a1_q2_y * t44;
-    let t1587 = t47;
-    let t1588 = t1582 + (-t1583 + t1584);
-    let t1589 = mul_add(a1_q2_dot, t44, mul_add(s_a1_q2, t1583, t889));
-    let t1590 = (0.5 * (t1586 + t47)) + mul_add(0.5, t1589, t1588);
-    let t1591 = mul_add(
+    let t1573 = (0.5 * (t1563 + t1564)) + (-t1550 + t1565);
+    let t1574 = -50.0 * mul_add(c_a1_q3, -t1571, s_a1_q3 * t1567);
+    let t1575 = mul_add(50.0, t1573, t1574);
+    let t1576 = mul_add(s_a1_q2, t1575, c_a1_q2 * t1572);
+    let t1577 = mul_add(80.0, t1553, t1576);
+    let t1578 = t35;
+    let t1579 = mul_add(w_platform_z, -c_a1_q1, a1_q1_dot * c_a1_q1);
+    let t1580 = mul_add(s_a1_q1, -t1551, 2.0 * c_a1_q1 * t1506);
+    let t1581 = mul_add(0.5, t35, mul_add(-0.5, t1579, t1580));
+    let t1582 = w_a1_q2_y * t44;
+    let t1583 = t47;
+    let t1584 = t1578 + (-t1579 + t1580);
+    let t1585 = mul_add(a1_q2_dot, t44, mul_add(s_a1_q2, t1579, t861));
+    let t1586 = (0.5 * (t1582 + t47)) + mul_add(0.5, t1585, t1584);
+    let t1587 = mul_add(
         a1_q3_dot,
-        t1572,
-        mul_add(c_a1_q3, t1589, s_a1_q3 * mul_add(-a1_q2_dot, t46, mul_add(c_a1_q2, t1583, -t898))),
+        t1568,
+        mul_add(c_a1_q3, t1585, s_a1_q3 * mul_add(-a1_q2_dot, t46, mul_add(c_a1_q2, t1579, -t870))),
     );
-    let t1592 = (0.5 * (t1574 + t58)) + mul_add(0.5, t1591, (t1586 + t1587) + (t1588 + t1589));
-    let t1593 = 50.0 * t1592;
-    let t1594 = mul_add(50.0, t1590, t1593);
-    let t1595 = mul_add(80.0, t1585, t1594);
-    let t1596 = mul_add(s_a1_q1, -t1595, c_a1_q1 * t1581);
-    let t1597 = t1553 + t1596;
-    let t1598 = mul_add(80.0, t1520 + (-t79 - t82), mul_add(s_a2_q2, -t1533, c_a2_q2 * t1536));
-    let t1599 = mul_add(80.0, t1563 + (-t31 - t34), mul_add(s_a1_q2, -t1576, c_a1_q2 * t1579));
+    let t1588 = (0.5 * (t1570 + t58)) + mul_add(0.5, t1587, (t1582 + t1583) + (t1584 + t1585));
+    let t1589 = 50.0 * t1588;
+    let t1590 = mul_add(50.0, t1586, t1589);
+    let t1591 = mul_add(80.0, t1581, t1590);
+    let t1592 = mul_add(s_a1_q1, -t1591, c_a1_q1 * t1577);
+    let t1593 = t1547 + t1592;
+    let t1594 = mul_add(80.0, t1512 + (-t79 - t82), mul_add(s_a2_q2, -t1527, c_a2_q2 * t1530));
+    let t1595 = mul_add(80.0, t1557 + (-t31 - t34), mul_add(s_a1_q2, -t1572, c_a1_q2 * t1575));
+    let t1596 = t1594 + t1595;
+    let t1597 = mul_add(s_pitch, t1596, c_pitch * t1593);
+    let t1598 = mul_add(c_a2_q1, t1546, s_a2_q1 * t1532);
+    let t1599 = mul_add(c_a1_q1, t1591, s_a1_q1 * t1577);
     let t1600 = t1598 + t1599;
-    let t1601 = mul_add(s_pitch, t1600, c_pitch * t1597);
-    let t1602 = mul_add(c_a2_q1, t1552, s_a2_q1 * t1538);
-    let t1603 = mul_add(c_a1_q1, t1595, s_a1_q1 * t1581);
-    let t1604 = t1602 + t1603;
-    let t1605 = mul_add(s_pitch, -t1597, c_pitch * t1600);
-    let t1606 = mul_add(s_roll, -t1605, c_roll * t1604);
-    dtau_dqd[0][5] = mul_add(s_yaw, -t1606, c_yaw * t1601);
-    dtau_dqd[1][5] = mul_add(c_yaw, t1606, s_yaw * t1601);
-    let t1607 = 18000.0 * t951;
-    let t1608 = 18000.0 * t952;
-    let t1609 = t1607 + t1608;
-    dtau_dqd[2][5] = t1609 + mul_add(c_roll, t1605, s_roll * t1604);
-    let t1610 = mul_add(25.0, t1549, mul_add(5.0, t1548, 5.0 * (t1531 + t106)));
-    let t1611 = mul_add(25.0, t1547, mul_add(5.0, t1546, 5.0 * (t1543 + t1544)))
-        + mul_add(c_a2_q3, t1610, t1550);
-    let t1612 = mul_add(-40.0, t1542, -8.0 * (t1539 - t1540))
-        + (-t1551 + mul_add(s_a2_q2, t1611, t1610 * t102));
-    let t1613 = 5.0 * t1511;
-    let t1614 = mul_add(-25.0, t1532, t1613 - (5.0 * (t1530 + t164)));
-    dtau_dqd[11][5] = t1614;
-    let t1615 = mul_add(-25.0, t1534, t1613 - (5.0 * (t1524 + t1525))) + (-t1535 + t1614);
-    dtau_dqd[10][5] = t1615;
-    let t1616 = mul_add(40.0, t1516, 8.0 * (t1510 + t1511)) + (t1537 + t1615);
-    let t1617 = mul_add(25.0, t1592, mul_add(5.0, t1591, 5.0 * (t1574 + t58)));
-    let t1618 = mul_add(25.0, t1590, mul_add(5.0, t1589, 5.0 * (t1586 + t1587)))
-        + mul_add(c_a1_q3, t1617, t1593);
-    let t1619 = mul_add(-40.0, t1585, -8.0 * (t1582 - t1583))
-        + (-t1594 + mul_add(s_a1_q2, t1618, t1617 * t54));
-    let t1620 = 5.0 * t1555;
-    let t1621 = mul_add(-25.0, t1575, t1620 - (5.0 * (t1573 + t166)));
-    dtau_dqd[8][5] = t1621;
-    let t1622 = mul_add(-25.0, t1577, t1620 - (5.0 * (t1567 + t1568))) + (-t1578 + t1621);
-    dtau_dqd[7][5] = t1622;
-    let t1623 = mul_add(40.0, t1559, 8.0 * (t1554 + t1555)) + (t1580 + t1622);
-    let t1624 = (mul_add(c_a2_q1, t1616, s_a2_q1 * t1612) + mul_add(0.5, -t1598, 0.1 * t1553))
-        + (mul_add(c_a1_q1, t1623, s_a1_q1 * t1619) + mul_add(0.5, -t1599, 0.1 * t1596));
-    let t1625 = mul_add(t1610, -t103, c_a2_q2 * t1611);
-    dtau_dqd[9][5] = t1625;
-    let t1626 = mul_add(t1617, -t55, c_a1_q2 * t1618);
-    dtau_dqd[6][5] = t1626;
-    let t1627 = mul_add(2080.0, w_platform_x, t1625 + mul_add(0.5, t1602, 0.25 * t1553))
-        + (t1626 + mul_add(0.5, t1603, -0.25 * t1596));
-    let t1628 = mul_add(
+    let t1601 = mul_add(s_pitch, -t1593, c_pitch * t1596);
+    let t1602 = mul_add(s_roll, -t1601, c_roll * t1600);
+    dtau_dqd[0][5] = mul_add(s_yaw, -t1602, c_yaw * t1597);
+    dtau_dqd[1][5] = mul_add(c_yaw, t1602, s_yaw * t1597);
+    let t1603 = 18000.0 * t924;
+    let t1604 = 18000.0 * t925;
+    let t1605 = t1603 + t1604;
+    dtau_dqd[2][5] = t1605 + mul_add(c_roll, t1601, s_roll * t1600);
+    let t1606 = mul_add(25.0, t1543, mul_add(5.0, t1542, 5.0 * (t1525 + t106)));
+    let t1607 = mul_add(25.0, t1541, mul_add(5.0, t1540, 5.0 * (t1537 + t1538)))
+        + mul_add(c_a2_q3, t1606, t1544);
+    let t1608 = mul_add(-40.0, t1536, -8.0 * (t1533 - t1534))
+        + (-t1545 + mul_add(s_a2_q2, t1607, t1606 * t102));
+    let t1609 = 5.0 * t1503;
+    let t1610 = mul_add(-25.0, t1526, t1609 - (5.0 * (t1524 + t1516)));
+    dtau_dqd[11][5] = t1610;
+    let t1611 = mul_add(-25.0, t1528, t1609 - (5.0 * (t1518 + t1519))) + (-t1529 + t1610);
+    dtau_dqd[10][5] = t1611;
+    let t1612 = mul_add(40.0, t1508, 8.0 * (t1502 + t1503)) + (t1531 + t1611);
+    let t1613 = mul_add(25.0, t1588, mul_add(5.0, t1587, 5.0 * (t1570 + t58)));
+    let t1614 = mul_add(25.0, t1586, mul_add(5.0, t1585, 5.0 * (t1582 + t1583)))
+        + mul_add(c_a1_q3, t1613, t1589);
+    let t1615 = mul_add(-40.0, t1581, -8.0 * (t1578 - t1579))
+        + (-t1590 + mul_add(s_a1_q2, t1614, t1613 * t54));
+    let t1616 = 5.0 * t1549;
+    let t1617 = mul_add(-25.0, t1571, t1616 - (5.0 * (t1569 + t1561)));
+    dtau_dqd[8][5] = t1617;
+    let t1618 = mul_add(-25.0, t1573, t1616 - (5.0 * (t1563 + t1564))) + (-t1574 + t1617);
+    dtau_dqd[7][5] = t1618;
+    let t1619 = mul_add(40.0, t1553, 8.0 * (t1548 + t1549)) + (t1576 + t1618);
+    let t1620 = (mul_add(c_a2_q1, t1612, s_a2_q1 * t1608) + mul_add(0.5, -t1594, 0.1 * t1547))
+        + (mul_add(c_a1_q1, t1619, s_a1_q1 * t1615) + mul_add(0.5, -t1595, 0.1 * t1592));
+    let t1621 = mul_add(t1606, -t103, c_a2_q2 * t1607);
+    dtau_dqd[9][5] = t1621;
+    let t1622 = mul_add(t1613, -t55, c_a1_q2 * t1614);
+    dtau_dqd[6][5] = t1622;
+    let t1623 = mul_add(2080.0, w_platform_x, t1621 + mul_add(0.5, t1598, 0.25 * t1547))
+        + (t1622 + mul_add(0.5, t1599, -0.25 * t1592));
+    let t1624 = mul_add(
         -20.0,
         w_platform_z,
-        mul_add(s_a2_q1, -t1616, c_a2_q1 * t1612) + mul_add(0.1, -t1602, -0.25 * t1598),
+        mul_add(s_a2_q1, -t1612, c_a2_q1 * t1608) + mul_add(0.1, -t1598, -0.25 * t1594),
     )
-        + (mul_add(s_a1_q1, -t1623, c_a1_q1 * t1619) + mul_add(0.1, -t1603, 0.25 * t1599));
-    dtau_dqd[3][5] = mul_add(c_roll, mul_add(s_pitch, -t1628, c_pitch * t1627), s_roll * t1624);
-    let t1629 = -t1609;
-    let t1630 = -t1607 + t1608;
-    dtau_dqd[4][5] = mul_add(t1630, -t6, -0.1 * t1629 * t4)
-        + mul_add(s_pitch, t1627, c_pitch * t1628);
-    dtau_dqd[5][5] = t1624 + mul_add(0.1 * t1629, -t5, t1630 * t3);
-    let t1631 = c_a1_q2 * w_a1_q2_x;
-    let t1632 = s_a1_q2 * w_a1_q2_z;
-    let t1633 = w_a1_q1_x + (t1631 - t1632);
-    let t1634 = mul_add(-w_a1_q3_z, t168, mul_add(s_a1_q3, -t1633, -2.0 * w_a1_q2_z * t52));
-    let t1635 = -t151 - t172;
-    let t1636 = w_a1_q3_z * t1635;
-    let t1637 = w_a1_q3_y * t1635;
-    let t1638 = (0.5 * (t1636 + t169)) + (t118 + mul_add(c_a1_q3, t1633, -2.0 * w_a1_q2_z * t54));
-    let t1639 = mul_add(
+        + (mul_add(s_a1_q1, -t1619, c_a1_q1 * t1615) + mul_add(0.1, -t1599, 0.25 * t1595));
+    dtau_dqd[3][5] = mul_add(c_roll, mul_add(s_pitch, -t1624, c_pitch * t1623), s_roll * t1620);
+    let t1625 = -t1605;
+    let t1626 = -t1603 + t1604;
+    dtau_dqd[4][5] = mul_add(t1626, -t6, -0.1 * t1625 * t4)
+        + mul_add(s_pitch, t1623, c_pitch * t1624);
+    dtau_dqd[5][5] = t1620 + mul_add(0.1 * t1625, -t5, t1626 * t3);
+    let t1627 = -t172 + t241;
+    let t1628 = w_a1_q3_x * t1627;
+    let t1629 = c_a1_q2 * w_a1_q2_x;
+    let t1630 = s_a1_q2 * w_a1_q2_z;
+    let t1631 = w_a1_q1_x + (t1629 - t1630);
+    let t1632 = mul_add(-w_a1_q3_z, t1627, mul_add(s_a1_q3, -t1631, -2.0 * w_a1_q2_z * t52));
+    let t1633 = -t177 - t237;
+    let t1634 = w_a1_q3_z * t1633;
+    let t1635 = w_a1_q3_y * t1633;
+    let t1636 = (0.5 * (t1634 + t1628)) + (t118 + mul_add(c_a1_q3, t1631, -2.0 * w_a1_q2_z * t54));
+    let t1637 = mul_add(
         -50.0 * c_a1_q2,
         w_a1_q2_z,
-        50.0 * mul_add(s_a1_q3, t1638, c_a1_q3 * t1634),
+        50.0 * mul_add(s_a1_q3, t1636, c_a1_q3 * t1632),
     );
-    let t1640 = t118 + (0.5 * (t1631 - t1632));
-    let t1641 = -50.0 * mul_add(c_a1_q3, -t1638, s_a1_q3 * t1634);
-    let t1642 = mul_add(50.0, t1640, t1641);
-    let t1643 = mul_add(s_a1_q2, t1642, c_a1_q2 * t1639);
-    let t1644 = s_a1_q2 * w_a1_q2_y;
-    let t1645 = mul_add(a1_q2_dot, -s_a1_q2, t45);
-    let t1646 = -0.5 * (t1644 - t1645);
-    let t1647 = mul_add(
+    let t1638 = t118 + (0.5 * (t1629 - t1630));
+    let t1639 = -50.0 * mul_add(c_a1_q3, -t1636, s_a1_q3 * t1632);
+    let t1640 = mul_add(50.0, t1638, t1639);
+    let t1641 = mul_add(s_a1_q2, t1640, c_a1_q2 * t1637);
+    let t1642 = s_a1_q2 * w_a1_q2_y;
+    let t1643 = mul_add(a1_q2_dot, -s_a1_q2, t45);
+    let t1644 = -0.5 * (t1642 - t1643);
+    let t1645 = mul_add(
         a1_q3_dot,
-        t1635,
-        mul_add(c_a1_q3, t1645, s_a1_q3 * mul_add(-a1_q2_dot, c_a1_q2, t43)),
+        t1633,
+        mul_add(c_a1_q3, t1643, s_a1_q3 * mul_add(a1_q2_dot, -c_a1_q2, t43)),
     );
-    let t1648 = mul_add(0.5, t1637, mul_add(0.5, t1647, -t1644 + t1645));
-    let t1649 = 50.0 * t1648;
-    let t1650 = mul_add(50.0, t1646, t1649);
-    let t1651 = mul_add(s_a1_q1, -t1650, c_a1_q1 * t1643);
-    let t1652 = mul_add(s_a1_q2, -t1639, c_a1_q2 * t1642);
-    let t1653 = mul_add(s_pitch, t1652, c_pitch * t1651);
-    let t1654 = mul_add(c_a1_q1, t1650, s_a1_q1 * t1643);
-    let t1655 = mul_add(s_pitch, -t1651, c_pitch * t1652);
-    dtau_dqd[2][6] = mul_add(c_roll, t1655, s_roll * t1654);
-    let t1656 = mul_add(s_roll, -t1655, c_roll * t1654);
-    dtau_dqd[0][6] = mul_add(s_yaw, -t1656, c_yaw * t1653);
-    dtau_dqd[1][6] = mul_add(c_yaw, t1656, s_yaw * t1653);
-    let t1657 = mul_add(25.0, t1648, 5.0 * (t1637 + t1647));
-    let t1658 = mul_add(25.0, t1646, -5.0 * (t1644 - t1645)) + mul_add(c_a1_q3, t1657, t1649);
-    let t1659 = -t1650 + mul_add(s_a1_q2, t1658, t1657 * t54);
-    let t1660 = 5.0 * w_a1_q1_x;
-    let t1661 = mul_add(-25.0, t1638, -t1660 - (5.0 * (t1636 + t169)));
-    dtau_dqd[8][6] = t1661;
-    let t1662 = mul_add(-25.0, t1640, -t1660 - (5.0 * (t1631 - t1632))) + (-t1641 + t1661);
-    dtau_dqd[7][6] = t1662;
-    let t1663 = t1643 + t1662;
-    let t1664 = mul_add(c_a1_q1, t1663, s_a1_q1 * t1659) + mul_add(0.5, -t1652, 0.1 * t1651);
-    dtau_dqd[5][6] = t1664;
-    let t1665 = mul_add(t1657, -t55, c_a1_q2 * t1658);
-    dtau_dqd[6][6] = t1665;
-    let t1666 = t1665 + mul_add(0.5, t1654, -0.25 * t1651);
-    let t1667 = mul_add(s_a1_q1, -t1663, c_a1_q1 * t1659) + mul_add(0.1, -t1654, 0.25 * t1652);
-    dtau_dqd[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1667, c_pitch * t1666), s_roll * t1664);
-    dtau_dqd[4][6] = mul_add(s_pitch, t1666, c_pitch * t1667);
-    let t1668 = mul_add(2.0 * w_a1_q2_y, -c_a1_q3, -w_a1_q3_y);
-    let t1669 = mul_add(-50.0, w_a1_q2_y, mul_add(100.0 * s_a1_q3, -t56, 50.0 * c_a1_q3 * t1668));
-    let t1670 = mul_add(100.0 * c_a1_q3, -t56, -50.0 * s_a1_q3 * t1668);
-    let t1671 = mul_add(s_a1_q2, t1670, c_a1_q2 * t1669);
-    let t1672 = t719 + mul_add(2.0, w_a1_q2_x, t719);
-    let t1673 = 50.0 * t1672;
-    let t1674 = mul_add(50.0, w_a1_q2_x, t1673);
-    let t1675 = mul_add(s_a1_q1, -t1674, c_a1_q1 * t1671);
-    let t1676 = mul_add(s_a1_q2, -t1669, c_a1_q2 * t1670);
-    let t1677 = mul_add(s_pitch, t1676, c_pitch * t1675);
-    let t1678 = mul_add(c_a1_q1, t1674, s_a1_q1 * t1671);
-    let t1679 = mul_add(s_pitch, -t1675, c_pitch * t1676);
-    dtau_dqd[2][7] = mul_add(c_roll, t1679, s_roll * t1678);
-    let t1680 = mul_add(s_roll, -t1679, c_roll * t1678);
-    dtau_dqd[0][7] = mul_add(s_yaw, -t1680, c_yaw * t1677);
-    dtau_dqd[1][7] = mul_add(c_yaw, t1680, s_yaw * t1677);
-    let t1681 = mul_add(25.0, t1672, 10.0 * w_a1_q3_x);
-    let t1682 = mul_add(35.0, w_a1_q2_x, mul_add(c_a1_q3, t1681, t1673));
-    let t1683 = -t1674 + mul_add(s_a1_q2, t1682, t1681 * t54);
-    let t1684 = 50.0 * t56;
-    dtau_dqd[8][7] = t1684;
-    let t1685 = t1684 - t1670;
-    dtau_dqd[7][7] = t1685;
-    let t1686 = t1671 + t1685;
-    let t1687 = mul_add(c_a1_q1, t1686, s_a1_q1 * t1683) + mul_add(0.5, -t1676, 0.1 * t1675);
-    dtau_dqd[5][7] = t1687;
-    let t1688 = mul_add(t1681, -t55, c_a1_q2 * t1682);
-    dtau_dqd[6][7] = t1688;
-    let t1689 = t1688 + mul_add(0.5, t1678, -0.25 * t1675);
-    let t1690 = mul_add(s_a1_q1, -t1686, c_a1_q1 * t1683) + mul_add(0.1, -t1678, 0.25 * t1676);
-    dtau_dqd[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1690, c_pitch * t1689), s_roll * t1687);
-    dtau_dqd[4][7] = mul_add(s_pitch, t1689, c_pitch * t1690);
-    let t1691 = -50.0 * mul_add(w_a1_q3_y, -t55, w_a1_q3_y * t52);
-    let t1692 = 50.0 * w_a1_q3_x;
-    let t1693 = mul_add(50.0 * s_a1_q1, -w_a1_q3_x, c_a1_q1 * t1691);
-    let t1694 = 50.0 * mul_add(w_a1_q3_y, t53, w_a1_q3_y * t54);
-    let t1695 = mul_add(s_pitch, t1694, c_pitch * t1693);
-    let t1696 = mul_add(s_a1_q1, t1691, 50.0 * t58);
-    let t1697 = mul_add(s_pitch, -t1693, c_pitch * t1694);
-    dtau_dqd[2][8] = mul_add(c_roll, t1697, s_roll * t1696);
-    let t1698 = mul_add(s_roll, -t1697, c_roll * t1696);
-    dtau_dqd[0][8] = mul_add(s_yaw, -t1698, c_yaw * t1695);
-    dtau_dqd[1][8] = mul_add(c_yaw, t1698, s_yaw * t1695);
-    let t1699 = mul_add(35.0 * c_a1_q3, w_a1_q3_x, t1692);
-    let t1700 = -t1692 + mul_add(s_a1_q2, t1699, 35.0 * w_a1_q3_x * t54);
-    let t1701 = mul_add(-50.0, t63, t1691);
-    let t1702 = mul_add(c_a1_q1, t1701, s_a1_q1 * t1700) + mul_add(0.5, -t1694, 0.1 * t1693);
-    dtau_dqd[5][8] = t1702;
-    let t1703 = mul_add(35.0 * w_a1_q3_x, -t55, c_a1_q2 * t1699);
-    dtau_dqd[6][8] = t1703;
-    let t1704 = t1703 + mul_add(0.5, t1696, -0.25 * t1693);
-    let t1705 = mul_add(s_a1_q1, -t1701, c_a1_q1 * t1700) + mul_add(0.1, -t1696, 0.25 * t1694);
-    dtau_dqd[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1705, c_pitch * t1704), s_roll * t1702);
-    dtau_dqd[4][8] = mul_add(s_pitch, t1704, c_pitch * t1705);
+    let t1646 = mul_add(0.5, t1635, mul_add(0.5, t1645, -t1642 + t1643));
+    let t1647 = 50.0 * t1646;
+    let t1648 = mul_add(50.0, t1644, t1647);
+    let t1649 = mul_add(s_a1_q1, -t1648, c_a1_q1 * t1641);
+    let t1650 = mul_add(s_a1_q2, -t1637, c_a1_q2 * t1640);
+    let t1651 = mul_add(s_pitch, t1650, c_pitch * t1649);
+    let t1652 = mul_add(c_a1_q1, t1648, s_a1_q1 * t1641);
+    let t1653 = mul_add(s_pitch, -t1649, c_pitch * t1650);
+    dtau_dqd[2][6] = mul_add(c_roll, t1653, s_roll * t1652);
+    let t1654 = mul_add(s_roll, -t1653, c_roll * t1652);
+    dtau_dqd[0][6] = mul_add(s_yaw, -t1654, c_yaw * t1651);
+    dtau_dqd[1][6] = mul_add(c_yaw, t1654, s_yaw * t1651);
+    let t1655 = mul_add(25.0, t1646, 5.0 * (t1635 + t1645));
+    let t1656 = mul_add(25.0, t1644, -5.0 * (t1642 - t1643)) + mul_add(c_a1_q3, t1655, t1647);
+    let t1657 = -t1648 + mul_add(s_a1_q2, t1656, t1655 * t54);
+    let t1658 = 5.0 * w_a1_q1_x;
+    let t1659 = mul_add(-25.0, t1636, -t1658 - (5.0 * (t1634 + t1628)));
+    dtau_dqd[8][6] = t1659;
+    let t1660 = mul_add(-25.0, t1638, -t1658 - (5.0 * (t1629 - t1630))) + (-t1639 + t1659);
+    dtau_dqd[7][6] = t1660;
+    let t1661 = t1641 + t1660;
+    let t1662 = mul_add(c_a1_q1, t1661, s_a1_q1 * t1657) + mul_add(0.5, -t1650, 0.1 * t1649);
+    dtau_dqd[5][6] = t1662;
+    let t1663 = mul_add(t1655, -t55, c_a1_q2 * t1656);
+    dtau_dqd[6][6] = t1663;
+    let t1664 = t1663 + mul_add(0.5, t1652, -0.25 * t1649);
+    let t1665 = mul_add(s_a1_q1, -t1661, c_a1_q1 * t1657) + mul_add(0.1, -t1652, 0.25 * t1650);
+    dtau_dqd[3][6] = mul_add(c_roll, mul_add(s_pitch, -t1665, c_pitch * t1664), s_roll * t1662);
+    dtau_dqd[4][6] = mul_add(s_pitch, t1664, c_pitch * t1665);
+    let t1666 = mul_add(2.0 * w_a1_q2_y, -c_a1_q3, -w_a1_q3_y);
+    let t1667 = mul_add(-50.0, w_a1_q2_y, mul_add(100.0 * s_a1_q3, -t56, 50.0 * c_a1_q3 * t1666));
+    let t1668 = mul_add(100.0 * c_a1_q3, -t56, -50.0 * s_a1_q3 * t1666);
+    let t1669 = mul_add(s_a1_q2, t1668, c_a1_q2 * t1667);
+    let t1670 = t691 + mul_add(2.0, w_a1_q2_x, t691);
+    let t1671 = 50.0 * t1670;
+    let t1672 = mul_add(50.0, w_a1_q2_x, t1671);
+    let t1673 = mul_add(s_a1_q1, -t1672, c_a1_q1 * t1669);
+    let t1674 = mul_add(s_a1_q2, -t1667, c_a1_q2 * t1668);
+    let t1675 = mul_add(s_pitch, t1674, c_pitch * t1673);
+    let t1676 = mul_add(c_a1_q1, t1672, s_a1_q1 * t1669);
+    let t1677 = mul_add(s_pitch, -t1673, c_pitch * t1674);
+    dtau_dqd[2][7] = mul_add(c_roll, t1677, s_roll * t1676);
+    let t1678 = mul_add(s_roll, -t1677, c_roll * t1676);
+    dtau_dqd[0][7] = mul_add(s_yaw, -t1678, c_yaw * t1675);
+    dtau_dqd[1][7] = mul_add(c_yaw, t1678, s_yaw * t1675);
+    let t1679 = mul_add(25.0, t1670, 10.0 * w_a1_q3_x);
+    let t1680 = mul_add(35.0, w_a1_q2_x, mul_add(c_a1_q3, t1679, t1671));
+    let t1681 = -t1672 + mul_add(s_a1_q2, t1680, t1679 * t54);
+    let t1682 = 50.0 * t56;
+    dtau_dqd[8][7] = t1682;
+    let t1683 = t1682 - t1668;
+    dtau_dqd[7][7] = t1683;
+    let t1684 = t1669 + t1683;
+    let t1685 = mul_add(c_a1_q1, t1684, s_a1_q1 * t1681) + mul_add(0.5, -t1674, 0.1 * t1673);
+    dtau_dqd[5][7] = t1685;
+    let t1686 = mul_add(t1679, -t55, c_a1_q2 * t1680);
+    dtau_dqd[6][7] = t1686;
+    let t1687 = t1686 + mul_add(0.5, t1676, -0.25 * t1673);
+    let t1688 = mul_add(s_a1_q1, -t1684, c_a1_q1 * t1681) + mul_add(0.1, -t1676, 0.25 * t1674);
+    dtau_dqd[3][7] = mul_add(c_roll, mul_add(s_pitch, -t1688, c_pitch * t1687), s_roll * t1685);
+    dtau_dqd[4][7] = mul_add(s_pitch, t1687, c_pitch * t1688);
+    let t1689 = -50.0 * mul_add(w_a1_q3_y, -t55, w_a1_q3_y * t52);
+    let t1690 = 50.0 * w_a1_q3_x;
+    let t1691 = mul_add(50.0 * s_a1_q1, -w_a1_q3_x, c_a1_q1 * t1689);
+    let t1692 = 50.0 * mul_add(w_a1_q3_y, t53, w_a1_q3_y * t54);
+    let t1693 = mul_add(s_pitch, t1692, c_pitch * t1691);
+    let t1694 = mul_add(s_a1_q1, t1689, 50.0 * t58);
+    let t1695 = mul_add(s_pitch, -t1691, c_pitch * t1692);
+    dtau_dqd[2][8] = mul_add(c_roll, t1695, s_roll * t1694);
+    let t1696 = mul_add(s_roll, -t1695, c_roll * t1694);
+    dtau_dqd[0][8] = mul_add(s_yaw, -t1696, c_yaw * t1693);
+    dtau_dqd[1][8] = mul_add(c_yaw, t1696, s_yaw * t1693);
+    let t1697 = mul_add(35.0 * c_a1_q3, w_a1_q3_x, t1690);
+    let t1698 = -t1690 + mul_add(s_a1_q2, t1697, 35.0 * w_a1_q3_x * t54);
+    let t1699 = mul_add(-50.0, t63, t1689);
+    let t1700 = mul_add(c_a1_q1, t1699, s_a1_q1 * t1698) + mul_add(0.5, -t1692, 0.1 * t1691);
+    dtau_dqd[5][8] = t1700;
+    let t1701 = mul_add(35.0 * w_a1_q3_x, -t55, c_a1_q2 * t1697);
+    dtau_dqd[6][8] = t1701;
+    let t1702 = t1701 + mul_add(0.5, t1694, -0.25 * t1691);
+    let t1703 = mul_add(s_a1_q1, -t1699, c_a1_q1 * t1698) + mul_add(0.1, -t1694, 0.25 * t1692);
+    dtau_dqd[3][8] = mul_add(c_roll, mul_add(s_pitch, -t1703, c_pitch * t1702), s_roll * t1700);
+    dtau_dqd[4][8] = mul_add(s_pitch, t1702, c_pitch * t1703);
+    let t1704 = -t142 + t272;
+    let t1705 = w_a2_q3_x * t1704;
     let t1706 = c_a2_q2 * w_a2_q2_x;
     let t1707 = s_a2_q2 * w_a2_q2_z;
     let t1708 = w_a2_q1_x + (t1706 - t1707);
-    let t1709 = mul_add(-w_a2_q3_z, t184, mul_add(s_a2_q3, -t1708, -2.0 * w_a2_q2_z * t100));
-    let t1710 = -t150 - t188;
+    let t1709 = mul_add(-w_a2_q3_z, t1704, mul_add(s_a2_q3, -t1708, -2.0 * w_a2_q2_z * t100));
+    let t1710 = -t147 - t268;
     let t1711 = w_a2_q3_z * t1710;
     let t1712 = w_a2_q3_y * t1710;
-    let t1713 = (0.5 * (t1711 + t185)) + (t123 + mul_add(c_a2_q3, t1708, -2.0 * w_a2_q2_z * t102));
+    let t1713 = (0.5 * (t1711 + t1705)) + (t123 + mul_add(c_a2_q3, t1708, -2.0 * w_a2_q2_z * t102));
     let t1714 = mul_add(
         -50.0 * c_a2_q2,
         w_a2_q2_z,
@@ -2630,7 +2630,7 @@ pub fn inverse_dynamics_derivatives(
     let t1722 = mul_add(
         a2_q3_dot,
         t1710,
-        mul_add(c_a2_q3, t1720, s_a2_q3 * mul_add(-a2_q2_dot, c_a2_q2, t91)),
+        mul_add(c_a2_q3, t1720, s_a2_q3 * mul_add(a2_q2_dot, -c_a2_q2, t91)),
     );
     let t1723 = mul_add(0.5, t1712, mul_add(0.5, t1722, -t1719 + t1720));
     let t1724 = 50.0 * t1723;
@@ -2648,7 +2648,7 @@ pub fn inverse_dynamics_derivatives(
     let t1733 = mul_add(25.0, t1721, -5.0 * (t1719 - t1720)) + mul_add(c_a2_q3, t1732, t1724);
     let t1734 = -t1725 + mul_add(s_a2_q2, t1733, t1732 * t102);
     let t1735 = 5.0 * w_a2_q1_x;
-    let t1736 = mul_add(-25.0, t1713, -t1735 - (5.0 * (t1711 + t185)));
+    let t1736 = mul_add(-25.0, t1713, -t1735 - (5.0 * (t1711 + t1705)));
     dtau_dqd[11][9] = t1736;
     let t1737 = mul_add(-25.0, t1715, -t1735 - (5.0 * (t1706 - t1707))) + (-t1716 + t1736);
     dtau_dqd[10][9] = t1737;
@@ -2665,7 +2665,7 @@ pub fn inverse_dynamics_derivatives(
     let t1744 = mul_add(-50.0, w_a2_q2_y, mul_add(100.0 * s_a2_q3, -t104, 50.0 * c_a2_q3 * t1743));
     let t1745 = mul_add(100.0 * c_a2_q3, -t104, -50.0 * s_a2_q3 * t1743);
     let t1746 = mul_add(s_a2_q2, t1745, c_a2_q2 * t1744);
-    let t1747 = t655 + mul_add(2.0, w_a2_q2_x, t655);
+    let t1747 = t627 + mul_add(2.0, w_a2_q2_x, t627);
     let t1748 = 50.0 * t1747;
     let t1749 = mul_add(50.0, w_a2_q2_x, t1748);
     let t1750 = mul_add(s_a2_q1, -t1749, c_a2_q1 * t1746);
@@ -2741,41 +2741,41 @@ pub fn forward_dynamics_derivatives(
         s_a1_q1, c_a1_q1, t24, t26, w_a1_q1_x, t29, t30, t31, w_a1_q1_y, t32, t33, t34, w_a1_q1_z,
         t35, t36, t40, t41, s_a1_q2, c_a1_q2, t48, t49, t50, t51, w_a1_q2_x, t52, w_a1_q2_z,
         w_a1_q2_y, t56, s_a1_q3, c_a1_q3, t60, t61, t62, t63, t64, w_a1_q3_x, t66, t68, w_a1_q3_z,
-        w_a1_q3_y, t71, t73, t79, t80, s_a2_q1, c_a2_q1, t83, w_a2_q1_x, t87, t88, t89, t90, t91,
-        t92, t93, t97, t98, s_a2_q2, c_a2_q2, t105, t106, t107, t108, w_a2_q2_x, t109, w_a2_q2_z,
-        w_a2_q2_y, t113, s_a2_q3, c_a2_q3, t117, t118, t119, t120, t121, w_a2_q3_x, t123, t125,
-        w_a2_q3_z, w_a2_q3_y, t128, t130, t136, t141, t155, t156, t168, t169, t171, t172, t173,
-        t175, t176, t177, t178, t179, t180, t181, t182, t183, t184, t186, t187, t190, t193, t195,
-        t196, t197, t198, t199, t202, t203, t206, t209, t211, t212, t213, t214, t215, t219, t220,
-        t221, t228, t243, t244, t245, t252, t265, t268, t270, t271, t273, t274, t275, t276, t277,
-        t278, t279, t280, t281, t282, t283, t284, t285, t286, t287, t288, t289, t290, t291, t292,
-        t293, t294, t297, t301, t302, t303, t304, t305, t306, t307, t308, t309, t310, t311, t312,
-        t313, t314, t317, t321, t322, t323, t324, t325, t326, t327, t328, t335, t336, t338, t342,
-        t345, t346, t347, t354, t355, t357, t361, t362, t367, t368, t369, t373, t374, t378, t379,
-        t380, t383, t385, t386, t387, t391, t392, t397, t398, t399, t403, t404, t408, t409, t410,
-        t413, t415, t416, t417, t419, t420, t421, t424, t425, t426, t427, t428, t429, t433, t434,
-        t435, t436, t437, t438, t443, t444, t445, t448, t449, t450, t453, t454, t455, t456, t457,
-        t458, t462, t463, t464, t465, t466, t467, t472, t473, t474, t480, t483, t495, t498, t507,
-        t509, t510, t511, t512, t513, t514, t521, t522, t523, t524, t751, t752, t753, t754, t755,
-        t756, t757, t758, t764, t766, t767, t772, t774, t780, t781, t782, t783, t784, t785, t786,
-        t787, t789, t796, t797, t798, t799, t801, t802, t806, t807, t808, t809, t817, t818, t822,
-        t823, t833, t834, t835, t836, t837, t838, t841, t843, t847, t848, t849, t850, t851, t852,
-        t853, t854, t855, t860, t861, t862, t863, t865, t866, t870, t871, t872, t873, t881, t882,
-        t886, t887, t912, t913, t915, t916, t918, t920, t921, t922, t923, t924, t925, t927, t928,
-        t930, t950, t951, t952, t953, t954, t955, t956, t957, t959, t960, t961, t962, t963, t964,
-        t965, t966, t970, t972, t973, t977, t978, t983, t984, t985, t986, t988, t989, t990, t991,
-        t996, t997, t998, t999, t1000, t1002, t1003, t1007, t1008, t1009, t1017, t1018, t1022,
-        t1023, t1027, t1034, t1035, t1042, t1043, t1044, t1045, t1047, t1048, t1052, t1053, t1054,
-        t1055, t1056, t1058, t1059, t1063, t1064, t1065, t1073, t1074, t1078, t1079, t1083, t1104,
-        t1105, t1106, t1109, t1129, t1130, t1131, t1132, t1136, t1137, t1138, t1139, t1140, t1141,
-        t1142, t1144, t1146, t1147, t1149, t1150, t1154, t1155, t1156, t1164, t1168, t1169, t1196,
-        t1197, t1198, t1199, t1201, t1202, t1205, t1206, t1207, t1214, t1238, t1239, t1240, t1267,
-        t1268, t1269, t1270, t1271, t1272, t1273, t1275, t1277, t1278, t1280, t1281, t1285, t1286,
-        t1287, t1295, t1299, t1300, t1327, t1328, t1329, t1330, t1332, t1333, t1336, t1337, t1338,
-        t1345, t1369, t1370, t1371, t1492, t1495, t1496, t1497, t1502, t1503, t1509, t1510, t1512,
-        t1513, t1514, t1515, t1516, t1517, t1518, t1519, t1520, t1522, t1523, t1524, t1525, t1526,
-        t1527, t1528, t1529, t1530, t1532, t1536, t1537, t1538, t1539, t1540, t1541, t1545, t1546,
-        t1550, t1551, t1552, t1553, t1554, t1555, t1556, t1557, t1558, t1559, t1560,
+        w_a1_q3_y, t71, t73, t79, t80, s_a2_q1, c_a2_q1, w_a2_q1_x, t87, t88, t90, t91, t92, t93,
+        t97, t98, s_a2_q2, c_a2_q2, t105, t106, t107, t108, w_a2_q2_x, t109, w_a2_q2_z, w_a2_q2_y,
+        t113, s_a2_q3, c_a2_q3, t117, t118, t119, t120, t121, w_a2_q3_x, t123, t125, w_a2_q3_z,
+        w_a2_q3_y, t128, t130, t136, t141, t155, t157, t159, t160, t162, t163, t165, t172, t185,
+        t187, t189, t190, t192, t193, t195, t202, t215, t218, t220, t221, t223, t224, t225, t226,
+        t227, t228, t229, t230, t231, t232, t233, t234, t235, t236, t237, t238, t239, t240, t241,
+        t242, t243, t244, t247, t251, t252, t253, t254, t255, t256, t257, t259, t261, t264, t265,
+        t266, t267, t268, t269, t270, t271, t272, t273, t274, t275, t278, t282, t283, t284, t285,
+        t286, t287, t288, t290, t292, t295, t296, t297, t298, t299, t300, t307, t308, t310, t314,
+        t315, t316, t317, t326, t327, t329, t333, t334, t339, t340, t341, t345, t346, t350, t351,
+        t352, t355, t357, t358, t359, t363, t364, t369, t370, t371, t375, t376, t380, t381, t382,
+        t385, t387, t388, t389, t391, t392, t393, t396, t397, t398, t399, t400, t401, t405, t406,
+        t407, t408, t409, t410, t415, t416, t417, t420, t421, t422, t425, t426, t427, t428, t429,
+        t430, t434, t435, t436, t437, t438, t439, t444, t445, t446, t452, t455, t467, t470, t479,
+        t481, t482, t483, t484, t485, t486, t493, t494, t495, t496, t723, t725, t726, t727, t728,
+        t729, t730, t736, t738, t739, t744, t746, t752, t753, t754, t755, t756, t757, t758, t759,
+        t761, t768, t769, t770, t771, t773, t774, t778, t779, t780, t781, t789, t790, t794, t795,
+        t805, t806, t807, t808, t809, t810, t813, t815, t819, t820, t821, t822, t823, t824, t825,
+        t826, t827, t832, t833, t834, t835, t837, t838, t842, t843, t844, t845, t853, t854, t858,
+        t859, t884, t885, t887, t888, t890, t892, t893, t894, t895, t896, t897, t899, t900, t902,
+        t922, t923, t924, t925, t926, t927, t928, t929, t931, t932, t933, t934, t935, t936, t937,
+        t938, t942, t944, t945, t949, t950, t955, t956, t957, t958, t960, t961, t962, t963, t968,
+        t969, t970, t971, t972, t974, t975, t979, t980, t981, t989, t990, t994, t995, t999, t1006,
+        t1007, t1014, t1015, t1016, t1017, t1019, t1020, t1024, t1025, t1026, t1027, t1028, t1030,
+        t1031, t1035, t1036, t1037, t1045, t1046, t1050, t1051, t1055, t1076, t1078, t1079, t1082,
+        t1102, t1103, t1104, t1105, t1109, t1110, t1111, t1112, t1113, t1114, t1115, t1117, t1119,
+        t1120, t1122, t1123, t1127, t1128, t1129, t1137, t1141, t1142, t1169, t1170, t1171, t1172,
+        t1174, t1175, t1178, t1179, t1180, t1187, t1211, t1212, t1213, t1240, t1241, t1242, t1243,
+        t1244, t1245, t1246, t1248, t1250, t1251, t1253, t1254, t1258, t1259, t1260, t1268, t1272,
+        t1273, t1300, t1301, t1302, t1303, t1305, t1306, t1309, t1310, t1311, t1318, t1342, t1343,
+        t1344, t1473, t1476, t1477, t1478, t1483, t1484, t1490, t1491, t1493, t1494, t1495, t1496,
+        t1497, t1498, t1499, t1500, t1501, t1504, t1505, t1506, t1507, t1509, t1510, t1511, t1514,
+        t1519, t1520, t1521, t1522, t1523, t1524, t1530, t1532, t1533, t1538, t1539, t1540, t1541,
+        t1542, t1543, t1544, t1545, t1546, t1547, t1548, t1549, t1551, t1552, t1553, t1555, t1556,
+        t1557, t1558, t1559, t1560,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
         let z = q[2];
@@ -3003,862 +3003,872 @@ pub fn forward_dynamics_derivatives(
         let t152 = roll_dot * t4;
         let t153 = pitch_dot * t5;
         let t154 = -0.1 * (t152 + t153);
-        let t155 = 50.0 * c_a2_q3;
-        let t156 = 50.0 * c_a1_q3;
-        let t157 = 0.25 * t7;
-        let t158 = -t13 + t157;
-        let t159 = 0.25 * t8;
-        let t160 = 0.1 * s_roll;
-        let t161 = t160 + t159;
-        let t162 = 0.1 * t7;
-        let t163 = mul_add(0.5, t8, t162);
-        let t164 = -t13 - t157;
-        let t165 = t160 - t159;
-        let t166 = t120;
-        let t167 = t63;
-        let t168 = t119;
-        let t169 = t62;
-        let t170 = mul_add(0.5, s_pitch, -0.1 * c_pitch);
-        let t171 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t81);
-        let t172 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t81);
-        let t173 = w_a2_q2_y * t172;
-        let t174 = mul_add(c_a2_q3, t171, s_a2_q3 * t172);
-        let t175 = w_a2_q3_x * t174;
-        let t176 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t24);
-        let t177 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t24);
-        let t178 = w_a1_q2_y * t177;
-        let t179 = mul_add(c_a1_q3, t176, s_a1_q3 * t177);
-        let t180 = w_a1_q3_x * t179;
-        let t181 = mul_add(c_a2_q3, t108, s_a2_q1 * t119);
-        let t182 = w_a2_q3_x * t181;
-        let t183 = mul_add(c_a1_q3, t51, s_a1_q1 * t62);
-        let t184 = w_a1_q3_x * t183;
-        let t185 = t60;
-        let t186 = -t167 + t185;
-        let t187 = w_a1_q3_x * t186;
-        let t188 = 25.0 * t167;
-        let t189 = mul_add(25.0, -t185, t188);
-        let t190 = t61;
-        let t191 = 25.0 * t169;
-        let t192 = mul_add(25.0, -t190, -t191);
-        let t193 = s_a1_q1 * t192;
-        let t194 = c_a1_q1 * t192;
-        let t195 = mul_add(t192, t24, s_pitch * t189);
-        let t196 = mul_add(s_pitch, -t194, c_pitch * t189);
-        let t197 = mul_add(s_roll, -t196, c_roll * t193);
-        let t198 = mul_add(0.5, t193, -0.25 * t194);
-        let t199 = 25.0 * c_a1_q3;
-        let t200 = t192 + t199 + 17.5;
-        let t201 = t117;
-        let t202 = -t166 + t201;
-        let t203 = w_a2_q3_x * t202;
-        let t204 = 25.0 * t166;
-        let t205 = mul_add(25.0, -t201, t204);
-        let t206 = t118;
-        let t207 = 25.0 * t168;
-        let t208 = mul_add(25.0, -t206, -t207);
-        let t209 = s_a2_q1 * t208;
-        let t210 = c_a2_q1 * t208;
-        let t211 = mul_add(t208, t81, s_pitch * t205);
-        let t212 = mul_add(s_pitch, -t210, c_pitch * t205);
-        let t213 = mul_add(s_roll, -t212, c_roll * t209);
-        let t214 = mul_add(0.5, t209, 0.25 * t210);
-        let t215 = 25.0 * c_a2_q3;
-        let t216 = t208 + t215 + 17.5;
-        let t217 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
-        let t218 = mul_add(17.5 * c_a2_q3, c_a2_q3, t155) + 67.5;
-        let t219 = t215 + 75.0;
-        let t220 = mul_add(c_a2_q2, t219, -t204);
-        let t221 = c_a2_q1 * t220;
-        let t222 = s_a2_q1 * t220;
-        let t223 = mul_add(s_a2_q2, -t219, -t207);
-        let t224 = s_a2_q2 * t217;
-        let t225 = mul_add(17.5 * s_a2_q3, t119, t224);
-        let t226 = c_a2_q2 * t217;
-        let t227 = mul_add(s_a2_q2, t218, t226);
-        let t228 = mul_add(
+        let t155 = 25.0 * c_a2_q3;
+        let t156 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+        let t157 = 50.0 * c_a2_q3;
+        let t158 = mul_add(17.5 * c_a2_q3, c_a2_q3, t157) + 67.5;
+        let t159 = t155 + 75.0;
+        let t160 = t120;
+        let t161 = 25.0 * t160;
+        let t162 = mul_add(c_a2_q2, t159, -t161);
+        let t163 = c_a2_q1 * t162;
+        let t164 = s_a2_q1 * t162;
+        let t165 = t119;
+        let t166 = 25.0 * t165;
+        let t167 = mul_add(-s_a2_q2, t159, -t166);
+        let t168 = s_a2_q2 * t156;
+        let t169 = mul_add(17.5 * s_a2_q3, t119, t168);
+        let t170 = c_a2_q2 * t156;
+        let t171 = mul_add(s_a2_q2, t158, t170);
+        let t172 = mul_add(
             s_a2_q2,
-            -mul_add(17.5 * s_a2_q3, -t120, t226),
-            c_a2_q2 * mul_add(c_a2_q2, t218, -t224),
+            -mul_add(17.5 * s_a2_q3, -t120, t170),
+            c_a2_q2 * mul_add(c_a2_q2, t158, -t168),
         );
-        let t229 = 2.0 * t223;
-        let t230 = -t220 + mul_add(s_a2_q2, -t225, c_a2_q2 * t227);
-        let t231 = (t229 + mul_add(s_a2_q2, t227, c_a2_q2 * t225)) + 128.0;
-        let t232 = (t155 + t229) + 213.0;
-        let t233 = t223 + 140.0;
-        let t234 = t221;
-        let t235 = t222;
-        let t236 = mul_add(0.25, -t235, 0.5 * t234);
-        let t237 = 2.0 * mul_add(0.1, t233, t236);
-        let t238 = 0.5 * t235;
-        let t239 = mul_add(0.1, -t234, c_a2_q1 * t230);
-        let t240 = mul_add(0.1, -t235, s_a2_q1 * t230);
-        let t241 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
-        let t242 = mul_add(17.5 * c_a1_q3, c_a1_q3, t156) + 67.5;
-        let t243 = t199 + 75.0;
-        let t244 = mul_add(c_a1_q2, t243, -t188);
-        let t245 = c_a1_q1 * t244;
-        let t246 = s_a1_q1 * t244;
-        let t247 = mul_add(s_a1_q2, -t243, -t191);
-        let t248 = s_a1_q2 * t241;
-        let t249 = mul_add(17.5 * s_a1_q3, t62, t248);
-        let t250 = c_a1_q2 * t241;
-        let t251 = mul_add(s_a1_q2, t242, t250);
-        let t252 = mul_add(
+        let t173 = 2.0 * t167;
+        let t174 = -t162 + mul_add(s_a2_q2, -t169, c_a2_q2 * t171);
+        let t175 = (t173 + mul_add(s_a2_q2, t171, c_a2_q2 * t169)) + 128.0;
+        let t176 = (t157 + t173) + 213.0;
+        let t177 = t167 + 140.0;
+        let t178 = t163;
+        let t179 = t164;
+        let t180 = mul_add(0.25, -t179, 0.5 * t178);
+        let t181 = 2.0 * mul_add(0.1, t177, t180);
+        let t182 = 0.5 * t179;
+        let t183 = mul_add(0.1, -t178, c_a2_q1 * t174);
+        let t184 = mul_add(0.1, -t179, s_a2_q1 * t174);
+        let t185 = 25.0 * c_a1_q3;
+        let t186 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+        let t187 = 50.0 * c_a1_q3;
+        let t188 = mul_add(17.5 * c_a1_q3, c_a1_q3, t187) + 67.5;
+        let t189 = t185 + 75.0;
+        let t190 = t63;
+        let t191 = 25.0 * t190;
+        let t192 = mul_add(c_a1_q2, t189, -t191);
+        let t193 = c_a1_q1 * t192;
+        let t194 = s_a1_q1 * t192;
+        let t195 = t62;
+        let t196 = 25.0 * t195;
+        let t197 = mul_add(-s_a1_q2, t189, -t196);
+        let t198 = s_a1_q2 * t186;
+        let t199 = mul_add(17.5 * s_a1_q3, t62, t198);
+        let t200 = c_a1_q2 * t186;
+        let t201 = mul_add(s_a1_q2, t188, t200);
+        let t202 = mul_add(
             s_a1_q2,
-            -mul_add(17.5 * s_a1_q3, -t63, t250),
-            c_a1_q2 * mul_add(c_a1_q2, t242, -t248),
+            -mul_add(17.5 * s_a1_q3, -t63, t200),
+            c_a1_q2 * mul_add(c_a1_q2, t188, -t198),
         );
-        let t253 = 2.0 * t247;
-        let t254 = -t244 + mul_add(s_a1_q2, -t249, c_a1_q2 * t251);
-        let t255 = (t253 + mul_add(s_a1_q2, t251, c_a1_q2 * t249)) + 128.0;
-        let t256 = (t156 + t253) + 213.0;
-        let t257 = t247 + 140.0;
-        let t258 = t245;
-        let t259 = t246;
-        let t260 = mul_add(0.25, t259, 0.5 * t258);
-        let t261 = 2.0 * mul_add(0.1, t257, t260);
-        let t262 = 0.5 * t259;
-        let t263 = mul_add(0.1, -t258, c_a1_q1 * t254);
-        let t264 = mul_add(0.1, -t259, s_a1_q1 * t254);
-        let t265 = (-t234 + mul_add(t232, t85, t231 * t82) + t237)
-            + (-t258 + mul_add(t256, t28, t255 * t25) + t261) + 296.1;
-        let t266 = (mul_add(0.25, t234, -t238) + mul_add(t232, -t84, t231 * t84))
-            + (mul_add(-0.25, t258, -t262) + mul_add(t256, -t27, t255 * t27));
-        let t267 = mul_add(-0.5, t233, t239) + mul_add(-0.5, t257, t263) - 18.0;
-        let t268 = (t238 + mul_add(t232, t82, t231 * t85) + t237)
-            + (-t262 + mul_add(t256, t25, t255 * t28) + t261) + 1143.6;
-        let t269 = mul_add(0.25, t233, t240) + mul_add(-0.25, t257, t264);
-        let t270 = (mul_add(0.2, -t233, t228) + t237) + (mul_add(0.2, -t257, t252) + t261) + 1412.5;
-        let t271 = t234 + t258 + 180.0;
-        let t272 = t235 + t259;
-        let t273 = t223 + t247 + 316.0;
-        let t274 = mul_add(s_pitch, t273, c_pitch * t271);
-        let t275 = mul_add(s_pitch, -t271, c_pitch * t273);
-        let t276 = s_pitch * t267;
-        let t277 = mul_add(c_pitch, t265, t276);
-        let t278 = mul_add(s_pitch, t269, c_pitch * t266);
-        let t279 = c_pitch * t267;
-        let t280 = mul_add(s_pitch, t270, t279);
-        let t281 = mul_add(s_pitch, -t266, c_pitch * t269);
-        let t282 = c_roll * t272;
-        let t283 = s_roll * t275;
-        let t284 = t282 - t283;
-        let t285 = mul_add(s_roll, t268, c_roll * t281);
-        let t286 = mul_add(c_roll, -t275, -s_roll * t272);
-        let t287 = -t274;
-        let t288 = s_roll * t287;
-        let t289 = t263;
-        let t290 = t264;
-        let t291 = t252 + (t260);
-        let t292 = t244 * t26;
-        let t293 = s_pitch * t246;
-        let t294 = mul_add(s_roll, -t293, c_roll * t245);
-        let t295 = -t243;
-        let t296 = mul_add(s_a1_q2, t295, -t191);
-        let t297 = s_a1_q1 * t296;
-        let t298 = c_a1_q1 * t296;
-        let t299 = mul_add(c_a1_q2, t295, t188);
-        let t300 = t156 + t296 + 85.0;
-        let t301 = mul_add(0.5, t297, -0.25 * t298);
-        let t302 = mul_add(-s_a1_q1, t300, mul_add(0.1, -t297, 0.25 * t299));
-        let t303 = mul_add(c_a1_q1, t300, mul_add(0.1, t298, -0.5 * t299));
-        let t304 = mul_add(s_pitch, t299, t296 * t24);
-        let t305 = mul_add(s_pitch, -t298, c_pitch * t299);
-        let t306 = mul_add(s_roll, -t305, c_roll * t297);
-        let t307 = mul_add(-s_a1_q1, t200, mul_add(0.1, -t193, 0.25 * t189));
-        let t308 = mul_add(c_a1_q1, t200, mul_add(0.1, t194, -0.5 * t189));
-        let t309 = t239;
-        let t310 = t240;
-        let t311 = t228 + (t236);
-        let t312 = t220 * t83;
-        let t313 = s_pitch * t222;
-        let t314 = mul_add(s_roll, -t313, c_roll * t221);
-        let t315 = -t219;
-        let t316 = mul_add(s_a2_q2, t315, -t207);
-        let t317 = s_a2_q1 * t316;
-        let t318 = c_a2_q1 * t316;
-        let t319 = mul_add(c_a2_q2, t315, t204);
-        let t320 = t155 + t316 + 85.0;
-        let t321 = mul_add(0.5, t317, 0.25 * t318);
-        let t322 = mul_add(-s_a2_q1, t320, mul_add(0.1, -t317, -0.25 * t319));
-        let t323 = mul_add(c_a2_q1, t320, mul_add(0.1, t318, -0.5 * t319));
-        let t324 = mul_add(s_pitch, t319, t316 * t81);
-        let t325 = mul_add(s_pitch, -t318, c_pitch * t319);
-        let t326 = mul_add(s_roll, -t325, c_roll * t317);
-        let t327 = mul_add(-s_a2_q1, t216, mul_add(0.1, -t209, -0.25 * t205));
-        let t328 = mul_add(c_a2_q1, t216, mul_add(0.1, t210, -0.5 * t205));
-        let t329 = 9000.0 * (hd_rear_right - (z_dot + (-t154 - t151)));
-        let t330 = 9000.0 * (hd_rear_left - (z_dot + (-t154 + t150)));
-        let t331 = t329 + t330;
-        let t332 = 9000.0 * (hd_front_right - (z_dot + (-t154 - t150)));
-        let t333 = 9000.0 * (hd_front_left - (z_dot + (-t154 + t151)));
-        let t334 = t332 + t333;
-        let t335 = t331 + t334;
-        let t336 = -t331 + t334;
-        let t337 = t6;
-        let t338 = -t333 + t332 - t330 + t329;
-        let t339 = 0.5 * c_roll;
-        let t340 = t337 + t339;
-        let t341 = t337 - t339;
-        let t342 = roll_dot * t0;
-        let t343 = 0.5 * t342;
-        let t344 = 0.1 * t342;
-        let t345 = roll_dot * t2;
-        let t346 = pitch_dot * w_platform_z;
-        let t347 = pitch_dot * w_platform_x;
-        let t348 = mul_add(s_pitch, t345, -t346);
-        let t349 = mul_add(-c_pitch, t345, t347);
-        let t350 = 0.25 * t349;
-        let t351 = mul_add(0.5, t349, -0.1 * t348);
-        let t352 = 0.25 * t348;
-        let t353 = w_platform_z * t20;
-        let t354 = mul_add(w_platform_y, t23, -t353);
-        let t355 = mul_add(w_platform_x, -t23, w_platform_z * t19);
-        let t356 = w_platform_x * t20;
-        let t357 = mul_add(w_platform_y, -t19, t356);
-        let t358 = (t344 - t350) + t354;
-        let t359 = t351 + t355;
-        let t360 = (-t343 + t352) + t357;
-        let t361 = a1_q1_dot * w_a1_q1_y;
-        let t362 = a1_q1_dot * w_a1_q1_x;
-        let t363 = mul_add(c_a1_q1, t348, s_a1_q1 * t342) + t361;
-        let t364 = mul_add(s_a1_q1, -t348, c_a1_q1 * t342) - t362;
-        let t365 = mul_add(s_a1_q1, t359, c_a1_q1 * t358);
-        let t366 = mul_add(s_a1_q1, -t358, c_a1_q1 * t359);
-        let t367 = w_a1_q1_x * w_a1_q1_z;
-        let t368 = w_a1_q1_y * w_a1_q1_z;
-        let t369 = -t137 - t138;
-        let t370 = t367 + (t364 + t365);
-        let t371 = t368 + (-t363 + t366);
-        let t372 = t360 + t369;
-        let t373 = a1_q2_dot * w_a1_q2_z;
-        let t374 = a1_q2_dot * w_a1_q2_x;
-        let t375 = mul_add(c_a1_q2, t349, s_a1_q2 * t363) + t374;
-        let t376 = mul_add(s_a1_q2, -t372, c_a1_q2 * t370);
-        let t377 = mul_add(c_a1_q2, t372, s_a1_q2 * t370);
-        let t378 = -t139 - t140;
-        let t379 = w_a1_q2_x * w_a1_q2_y;
-        let t380 = w_a1_q2_x * w_a1_q2_z;
-        let t381 = t376 + t378;
-        let t382 = t380 + (-t364 + t377);
-        let t383 = a1_q3_dot * w_a1_q3_x;
-        let t384 = mul_add(
+        let t203 = 2.0 * t197;
+        let t204 = -t192 + mul_add(s_a1_q2, -t199, c_a1_q2 * t201);
+        let t205 = (t203 + mul_add(s_a1_q2, t201, c_a1_q2 * t199)) + 128.0;
+        let t206 = (t187 + t203) + 213.0;
+        let t207 = t197 + 140.0;
+        let t208 = t193;
+        let t209 = t194;
+        let t210 = mul_add(0.25, t209, 0.5 * t208);
+        let t211 = 2.0 * mul_add(0.1, t207, t210);
+        let t212 = 0.5 * t209;
+        let t213 = mul_add(0.1, -t208, c_a1_q1 * t204);
+        let t214 = mul_add(0.1, -t209, s_a1_q1 * t204);
+        let t215 = (-t178 + mul_add(t176, t85, t175 * t82) + t181)
+            + (-t208 + mul_add(t206, t28, t205 * t25) + t211) + 296.1;
+        let t216 = (mul_add(0.25, t178, -t182) + mul_add(t176, -t84, t175 * t84))
+            + (mul_add(-0.25, t208, -t212) + mul_add(t206, -t27, t205 * t27));
+        let t217 = mul_add(-0.5, t177, t183) + mul_add(-0.5, t207, t213) - 18.0;
+        let t218 = (t182 + mul_add(t176, t82, t175 * t85) + t181)
+            + (-t212 + mul_add(t206, t25, t205 * t28) + t211) + 1143.6;
+        let t219 = mul_add(0.25, t177, t184) + mul_add(-0.25, t207, t214);
+        let t220 = (mul_add(0.2, -t177, t172) + t181) + (mul_add(0.2, -t207, t202) + t211) + 1412.5;
+        let t221 = t178 + t208 + 180.0;
+        let t222 = t179 + t209;
+        let t223 = t167 + t197 + 316.0;
+        let t224 = mul_add(s_pitch, t223, c_pitch * t221);
+        let t225 = mul_add(s_pitch, -t221, c_pitch * t223);
+        let t226 = s_pitch * t217;
+        let t227 = mul_add(c_pitch, t215, t226);
+        let t228 = mul_add(s_pitch, t219, c_pitch * t216);
+        let t229 = c_pitch * t217;
+        let t230 = mul_add(s_pitch, t220, t229);
+        let t231 = mul_add(s_pitch, -t216, c_pitch * t219);
+        let t232 = c_roll * t222;
+        let t233 = s_roll * t225;
+        let t234 = t232 - t233;
+        let t235 = mul_add(s_roll, t218, c_roll * t231);
+        let t236 = mul_add(c_roll, -t225, -s_roll * t222);
+        let t237 = -t224;
+        let t238 = s_roll * t237;
+        let t239 = t213;
+        let t240 = t214;
+        let t241 = t202 + (t210);
+        let t242 = t192 * t26;
+        let t243 = s_pitch * t194;
+        let t244 = mul_add(s_roll, -t243, c_roll * t193);
+        let t245 = -t189;
+        let t246 = mul_add(s_a1_q2, t245, -t196);
+        let t247 = s_a1_q1 * t246;
+        let t248 = c_a1_q1 * t246;
+        let t249 = mul_add(c_a1_q2, t245, t191);
+        let t250 = t187 + t246 + 85.0;
+        let t251 = mul_add(0.5, t247, -0.25 * t248);
+        let t252 = mul_add(-s_a1_q1, t250, mul_add(0.1, -t247, 0.25 * t249));
+        let t253 = mul_add(c_a1_q1, t250, mul_add(0.1, t248, -0.5 * t249));
+        let t254 = mul_add(s_pitch, t249, t246 * t24);
+        let t255 = mul_add(s_pitch, -t248, c_pitch * t249);
+        let t256 = mul_add(s_roll, -t255, c_roll * t247);
+        let t257 = t61;
+        let t258 = mul_add(25.0, -t257, -t196);
+        let t259 = s_a1_q1 * t258;
+        let t260 = c_a1_q1 * t258;
+        let t261 = t60;
+        let t262 = mul_add(25.0, -t261, t191);
+        let t263 = t185 + t258 + 17.5;
+        let t264 = mul_add(0.5, t259, -0.25 * t260);
+        let t265 = mul_add(-s_a1_q1, t263, mul_add(0.1, -t259, 0.25 * t262));
+        let t266 = mul_add(c_a1_q1, t263, mul_add(0.1, t260, -0.5 * t262));
+        let t267 = mul_add(s_pitch, t262, t258 * t24);
+        let t268 = mul_add(s_pitch, -t260, c_pitch * t262);
+        let t269 = mul_add(s_roll, -t268, c_roll * t259);
+        let t270 = t183;
+        let t271 = t184;
+        let t272 = t172 + (t180);
+        let t273 = t162 * t83;
+        let t274 = s_pitch * t164;
+        let t275 = mul_add(s_roll, -t274, c_roll * t163);
+        let t276 = -t159;
+        let t277 = mul_add(s_a2_q2, t276, -t166);
+        let t278 = s_a2_q1 * t277;
+        let t279 = c_a2_q1 * t277;
+        let t280 = mul_add(c_a2_q2, t276, t161);
+        let t281 = t157 + t277 + 85.0;
+        let t282 = mul_add(0.5, t278, 0.25 * t279);
+        let t283 = mul_add(-s_a2_q1, t281, mul_add(0.1, -t278, -0.25 * t280));
+        let t284 = mul_add(c_a2_q1, t281, mul_add(0.1, t279, -0.5 * t280));
+        let t285 = mul_add(s_pitch, t280, t277 * t81);
+        let t286 = mul_add(s_pitch, -t279, c_pitch * t280);
+        let t287 = mul_add(s_roll, -t286, c_roll * t278);
+        let t288 = t118;
+        let t289 = mul_add(25.0, -t288, -t166);
+        let t290 = s_a2_q1 * t289;
+        let t291 = c_a2_q1 * t289;
+        let t292 = t117;
+        let t293 = mul_add(25.0, -t292, t161);
+        let t294 = t155 + t289 + 17.5;
+        let t295 = mul_add(0.5, t290, 0.25 * t291);
+        let t296 = mul_add(-s_a2_q1, t294, mul_add(0.1, -t290, -0.25 * t293));
+        let t297 = mul_add(c_a2_q1, t294, mul_add(0.1, t291, -0.5 * t293));
+        let t298 = mul_add(s_pitch, t293, t289 * t81);
+        let t299 = mul_add(s_pitch, -t291, c_pitch * t293);
+        let t300 = mul_add(s_roll, -t299, c_roll * t290);
+        let t301 = 9000.0 * (hd_rear_right - (z_dot + (-t154 - t151)));
+        let t302 = 9000.0 * (hd_rear_left - (z_dot + (-t154 + t150)));
+        let t303 = t301 + t302;
+        let t304 = 9000.0 * (hd_front_right - (z_dot + (-t154 - t150)));
+        let t305 = 9000.0 * (hd_front_left - (z_dot + (-t154 + t151)));
+        let t306 = t304 + t305;
+        let t307 = t303 + t306;
+        let t308 = -t303 + t306;
+        let t309 = t6;
+        let t310 = -t305 + t304 - t302 + t301;
+        let t311 = 0.5 * c_roll;
+        let t312 = t309 + t311;
+        let t313 = t309 - t311;
+        let t314 = roll_dot * t0;
+        let t315 = roll_dot * t2;
+        let t316 = pitch_dot * w_platform_z;
+        let t317 = pitch_dot * w_platform_x;
+        let t318 = mul_add(s_pitch, t315, -t316);
+        let t319 = mul_add(-c_pitch, t315, t317);
+        let t320 = 0.1 * t314;
+        let t321 = 0.25 * t319;
+        let t322 = mul_add(0.5, t319, -0.1 * t318);
+        let t323 = 0.25 * t318;
+        let t324 = 0.5 * t314;
+        let t325 = w_platform_z * t20;
+        let t326 = mul_add(w_platform_y, t23, -t325);
+        let t327 = mul_add(w_platform_x, -t23, w_platform_z * t19);
+        let t328 = w_platform_x * t20;
+        let t329 = mul_add(w_platform_y, -t19, t328);
+        let t330 = (t320 - t321) + t326;
+        let t331 = t322 + t327;
+        let t332 = (-t324 + t323) + t329;
+        let t333 = a1_q1_dot * w_a1_q1_y;
+        let t334 = a1_q1_dot * w_a1_q1_x;
+        let t335 = mul_add(s_a1_q1, t314, c_a1_q1 * t318) + t333;
+        let t336 = mul_add(s_a1_q1, -t318, c_a1_q1 * t314) - t334;
+        let t337 = mul_add(s_a1_q1, t331, c_a1_q1 * t330);
+        let t338 = mul_add(s_a1_q1, -t330, c_a1_q1 * t331);
+        let t339 = w_a1_q1_x * w_a1_q1_z;
+        let t340 = w_a1_q1_y * w_a1_q1_z;
+        let t341 = -t137 - t138;
+        let t342 = t339 + (t336 + t337);
+        let t343 = t340 + (-t335 + t338);
+        let t344 = t332 + t341;
+        let t345 = a1_q2_dot * w_a1_q2_z;
+        let t346 = a1_q2_dot * w_a1_q2_x;
+        let t347 = mul_add(c_a1_q2, t319, s_a1_q2 * t335) + t346;
+        let t348 = mul_add(s_a1_q2, -t344, c_a1_q2 * t342);
+        let t349 = mul_add(c_a1_q2, t344, s_a1_q2 * t342);
+        let t350 = -t139 - t140;
+        let t351 = w_a1_q2_x * w_a1_q2_y;
+        let t352 = w_a1_q2_x * w_a1_q2_z;
+        let t353 = t348 + t350;
+        let t354 = t352 + (-t336 + t349);
+        let t355 = a1_q3_dot * w_a1_q3_x;
+        let t356 = mul_add(
             c_a1_q3,
-            t375,
-            s_a1_q3 * (mul_add(s_a1_q2, -t349, c_a1_q2 * t363) - t373),
+            t347,
+            s_a1_q3 * (mul_add(s_a1_q2, -t319, c_a1_q2 * t335) - t345),
         )
-            + t383;
-        let t385 = mul_add(w_platform_y, t80, -t353);
-        let t386 = mul_add(w_platform_x, -t80, w_platform_z * t79);
-        let t387 = mul_add(w_platform_y, -t79, t356);
-        let t388 = (t344 + t350) + t385;
-        let t389 = t351 + t386;
-        let t390 = (-t343 - t352) + t387;
-        let t391 = a2_q1_dot * w_a2_q1_y;
-        let t392 = a2_q1_dot * w_a2_q1_x;
-        let t393 = mul_add(c_a2_q1, t348, s_a2_q1 * t342) + t391;
-        let t394 = mul_add(s_a2_q1, -t348, c_a2_q1 * t342) - t392;
-        let t395 = mul_add(s_a2_q1, t389, c_a2_q1 * t388);
-        let t396 = mul_add(s_a2_q1, -t388, c_a2_q1 * t389);
-        let t397 = w_a2_q1_x * w_a2_q1_z;
-        let t398 = w_a2_q1_y * w_a2_q1_z;
-        let t399 = -t142 - t143;
-        let t400 = t397 + (t394 + t395);
-        let t401 = t398 + (-t393 + t396);
-        let t402 = t390 + t399;
-        let t403 = a2_q2_dot * w_a2_q2_z;
-        let t404 = a2_q2_dot * w_a2_q2_x;
-        let t405 = mul_add(c_a2_q2, t349, s_a2_q2 * t393) + t404;
-        let t406 = mul_add(s_a2_q2, -t402, c_a2_q2 * t400);
-        let t407 = mul_add(c_a2_q2, t402, s_a2_q2 * t400);
-        let t408 = -t144 - t145;
-        let t409 = w_a2_q2_x * w_a2_q2_y;
-        let t410 = w_a2_q2_x * w_a2_q2_z;
-        let t411 = t406 + t408;
-        let t412 = t410 + (-t394 + t407);
-        let t413 = a2_q3_dot * w_a2_q3_x;
-        let t414 = mul_add(
+            + t355;
+        let t357 = mul_add(w_platform_y, t80, -t325);
+        let t358 = mul_add(w_platform_x, -t80, w_platform_z * t79);
+        let t359 = mul_add(w_platform_y, -t79, t328);
+        let t360 = (t320 + t321) + t357;
+        let t361 = t322 + t358;
+        let t362 = (-t324 - t323) + t359;
+        let t363 = a2_q1_dot * w_a2_q1_y;
+        let t364 = a2_q1_dot * w_a2_q1_x;
+        let t365 = mul_add(s_a2_q1, t314, c_a2_q1 * t318) + t363;
+        let t366 = mul_add(s_a2_q1, -t318, c_a2_q1 * t314) - t364;
+        let t367 = mul_add(s_a2_q1, t361, c_a2_q1 * t360);
+        let t368 = mul_add(s_a2_q1, -t360, c_a2_q1 * t361);
+        let t369 = w_a2_q1_x * w_a2_q1_z;
+        let t370 = w_a2_q1_y * w_a2_q1_z;
+        let t371 = -t142 - t143;
+        let t372 = t369 + (t366 + t367);
+        let t373 = t370 + (-t365 + t368);
+        let t374 = t362 + t371;
+        let t375 = a2_q2_dot * w_a2_q2_z;
+        let t376 = a2_q2_dot * w_a2_q2_x;
+        let t377 = mul_add(c_a2_q2, t319, s_a2_q2 * t365) + t376;
+        let t378 = mul_add(s_a2_q2, -t374, c_a2_q2 * t372);
+        let t379 = mul_add(c_a2_q2, t374, s_a2_q2 * t372);
+        let t380 = -t144 - t145;
+        let t381 = w_a2_q2_x * w_a2_q2_y;
+        let t382 = w_a2_q2_x * w_a2_q2_z;
+        let t383 = t378 + t380;
+        let t384 = t382 + (-t366 + t379);
+        let t385 = a2_q3_dot * w_a2_q3_x;
+        let t386 = mul_add(
             c_a2_q3,
-            t405,
-            s_a2_q3 * (mul_add(s_a2_q2, -t349, c_a2_q2 * t393) - t403),
+            t377,
+            s_a2_q3 * (mul_add(s_a2_q2, -t319, c_a2_q2 * t365) - t375),
         )
-            + t413;
-        let t415 = 250.0 * w_platform_z * w_platform_y;
-        let t416 = 780.0 * t10;
-        let t417 = 1030.0 * t9;
-        let t418 = 0.5 * t364;
-        let t419 = 0.5 * t367;
-        let t420 = 0.5 * t368;
-        let t421 = -0.5 * (t137 + t138);
-        let t422 = t419 + (t418 + t365);
-        let t423 = t420 + mul_add(-0.5, t363, t366);
-        let t424 = 8.0 * t368;
-        let t425 = 8.0 * t367;
-        let t426 = w_a1_q1_x * w_a1_q1_y;
-        let t427 = -0.5 * (t139 + t140);
-        let t428 = 0.5 * t379;
-        let t429 = 0.5 * t380;
-        let t430 = t428 + mul_add(0.5, t375, t371);
-        let t431 = t429 + (-t418 + t377);
-        let t432 = 5.0 * t364;
-        let t433 = 5.0 * t380;
-        let t434 = 5.0 * t379;
-        let t435 = -0.5 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y);
-        let t436 = 0.5 * t72;
-        let t437 = 0.5 * t70;
-        let t438 = t70;
-        let t439 = mul_add(s_a1_q3, -t382, c_a1_q3 * t381) + t435;
-        let t440 = t436 + mul_add(0.5, t384, t379 + (t371 + t375));
-        let t441 = t437 + (-t418 + mul_add(c_a1_q3, t382, s_a1_q3 * t381));
-        let t442 = 50.0 * t440;
-        let t443 = 5.0 * t438;
-        let t444 = 5.0 * t72;
-        let t445 = mul_add(-25.0, t441, t432 - t443);
-        let t446 = mul_add(25.0, t440, mul_add(5.0, t384, t444));
-        let t447 = 0.5 * t394;
-        let t448 = 0.5 * t397;
-        let t449 = 0.5 * t398;
-        let t450 = -0.5 * (t142 + t143);
-        let t451 = t448 + (t447 + t395);
-        let t452 = t449 + mul_add(-0.5, t393, t396);
-        let t453 = 8.0 * t398;
-        let t454 = 8.0 * t397;
-        let t455 = w_a2_q1_x * w_a2_q1_y;
-        let t456 = -0.5 * (t144 + t145);
-        let t457 = 0.5 * t409;
-        let t458 = 0.5 * t410;
-        let t459 = t457 + mul_add(0.5, t405, t401);
-        let t460 = t458 + (-t447 + t407);
-        let t461 = 5.0 * t394;
-        let t462 = 5.0 * t410;
-        let t463 = 5.0 * t409;
-        let t464 = -0.5 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y);
-        let t465 = 0.5 * t129;
-        let t466 = 0.5 * t127;
-        let t467 = t127;
-        let t468 = mul_add(s_a2_q3, -t412, c_a2_q3 * t411) + t464;
-        let t469 = t465 + mul_add(0.5, t414, t409 + (t401 + t405));
-        let t470 = t466 + (-t447 + mul_add(c_a2_q3, t412, s_a2_q3 * t411));
-        let t471 = 50.0 * t469;
-        let t472 = 5.0 * t467;
-        let t473 = 5.0 * t129;
-        let t474 = mul_add(-25.0, t470, t461 - t472);
-        let t475 = mul_add(25.0, t469, mul_add(5.0, t414, t473));
-        let t476 = -50.0 * mul_add(c_a2_q3, -t470, s_a2_q3 * t468);
-        let t477 = mul_add(50.0, t406 + t456, 50.0 * mul_add(s_a2_q3, t470, c_a2_q3 * t468));
-        let t478 = mul_add(50.0, t459, t471);
-        let t479 = mul_add(50.0, t460, t476);
-        let t480 = mul_add(-25.0, t460, t461 - t462) + (t474 - t476);
-        let t481 = mul_add(25.0, t459, mul_add(5.0, t405, t463)) + mul_add(c_a2_q3, t475, t471);
-        let t482 = mul_add(s_a2_q2, t479, c_a2_q2 * t477);
-        let t483 = mul_add(t475, -t120, c_a2_q2 * t481);
-        let t484 = mul_add(80.0, t451, t482);
-        let t485 = mul_add(80.0, t452, t478);
-        let t486 = mul_add(80.0, t390 + t450, mul_add(s_a2_q2, -t477, c_a2_q2 * t479));
-        let t487 = mul_add(-40.0, t452, mul_add(8.0, t393, -t453))
-            + (-t478 + mul_add(s_a2_q2, t481, t475 * t119));
-        let t488 = mul_add(40.0, t451, mul_add(8.0, t394, t454)) + (t480 + t482);
-        let t489 = mul_add(s_a2_q1, -t485, c_a2_q1 * t484);
-        let t490 = mul_add(c_a2_q1, t485, s_a2_q1 * t484);
-        let t491 = -50.0 * mul_add(c_a1_q3, -t441, s_a1_q3 * t439);
-        let t492 = mul_add(50.0, t376 + t427, 50.0 * mul_add(s_a1_q3, t441, c_a1_q3 * t439));
-        let t493 = mul_add(50.0, t430, t442);
-        let t494 = mul_add(50.0, t431, t491);
-        let t495 = mul_add(-25.0, t431, t432 - t433) + (t445 - t491);
-        let t496 = mul_add(25.0, t430, mul_add(5.0, t375, t434)) + mul_add(c_a1_q3, t446, t442);
-        let t497 = mul_add(s_a1_q2, t494, c_a1_q2 * t492);
-        let t498 = mul_add(t446, -t63, c_a1_q2 * t496);
-        let t499 = mul_add(80.0, t422, t497);
-        let t500 = mul_add(80.0, t423, t493);
-        let t501 = mul_add(80.0, t360 + t421, mul_add(s_a1_q2, -t492, c_a1_q2 * t494));
-        let t502 = mul_add(-40.0, t423, mul_add(8.0, t363, -t424))
-            + (-t493 + mul_add(s_a1_q2, t496, t446 * t62));
-        let t503 = mul_add(40.0, t422, mul_add(8.0, t364, t425)) + (t495 + t497);
-        let t504 = mul_add(s_a1_q1, -t500, c_a1_q1 * t499);
-        let t505 = mul_add(c_a1_q1, t500, s_a1_q1 * t499);
-        let t506 = t489 + t504;
-        let t507 = t490 + t505;
-        let t508 = t486 + t501;
-        let t509 = (mul_add(270.0, t348, t415)
-                + (mul_add(s_a2_q1, -t488, c_a2_q1 * t487) + mul_add(0.1, -t490, -0.25 * t486)))
-            + (mul_add(s_a1_q1, -t503, c_a1_q1 * t502) + mul_add(0.1, -t505, 0.25 * t501));
-        let t510 = (mul_add(1050.0, t342, -t417)
-                + (mul_add(c_a2_q1, t488, s_a2_q1 * t487) + mul_add(0.1, t489, -0.5 * t486)))
-            + (mul_add(c_a1_q1, t503, s_a1_q1 * t502) + mul_add(0.1, t504, -0.5 * t501));
-        let t511 = (mul_add(1300.0, t349, t416) + (t483 + mul_add(0.5, t490, 0.25 * t489)))
-            + (t498 + mul_add(0.5, t505, -0.25 * t504));
-        let t512 = mul_add(s_pitch, t508, c_pitch * t506);
-        let t513 = mul_add(s_pitch, -t506, c_pitch * t508);
-        let t514 = mul_add(s_roll, -t513, c_roll * t507);
-        let t515 = 180000.0 * (-(z + (-t16 + t15)) + h_rear_right + 0.5);
-        let t516 = 180000.0 * (-(z + (-t16 + t14)) + h_rear_left + 0.5);
-        let t517 = t515 + t516;
-        let t518 = 180000.0 * (-(z + (-t16 - t14)) + h_front_right + 0.5);
-        let t519 = 180000.0 * (-(z + (-t16 - t15)) + h_front_left + 0.5);
-        let t520 = t518 + t519;
-        let t521 = t517 + t520;
-        let t522 = -t519 + t518 - t516 + t515;
-        let t523 = -t517 + t520;
-        let t524 = mul_add(0.1 * c_pitch, t521, s_pitch * t523);
-        let t751 = yaw_dot * t6;
-        let t752 = s_a2_q1 * t0;
-        let t753 = mul_add(c_a2_q1, t751, t752);
-        let t754 = w_a2_q1_x * t753;
-        let t755 = w_a2_q1_z * t753;
-        let t756 = yaw_dot * t4;
-        let t757 = t755;
-        let t758 = w_a2_q1_x * t756;
-        let t763 = mul_add(0.5, -t756, -0.1 * t751);
-        let t764 = mul_add(t20, -t756, w_platform_z * t763);
-        let t765 = 0.25 * t751;
-        let t766 = 0.5 * t0;
-        let t767 = -t766 - t765;
-        let t772 = 0.1 * t0;
-        let t773 = 0.25 * t756;
-        let t774 = t772 - t773;
-        let t779 = c_a2_q1 * t0;
-        let t780 = mul_add(s_a2_q1, -t751, t779);
-        let t781 = w_a2_q1_y * t780;
-        let t782 = w_a2_q1_z * t780;
-        let t783 = w_a2_q2_x * t780;
-        let t784 = w_a2_q3_x * t780;
-        let t785 = w_a2_q2_y * t780;
-        let t786 = mul_add(c_a2_q2, -t756, s_a2_q2 * t753);
-        let t787 = w_a2_q2_z * t786;
-        let t789 = mul_add(w_platform_x, t763, t20 * t751);
-        let t796 = mul_add(s_a2_q2, t756, c_a2_q2 * t753);
-        let t797 = w_a2_q2_y * t796;
-        let t798 = mul_add(c_a2_q3, t786, s_a2_q3 * t796);
-        let t799 = w_a2_q3_x * t798;
-        let t801 = w_a2_q2_z * t796;
-        let t802 = w_a2_q2_x * t786;
-        let t806 = mul_add(s_a2_q3, -t786, c_a2_q3 * t796);
-        let t807 = w_a2_q3_z * t806;
-        let t808 = w_a2_q3_y * t806;
-        let t809 = 0.5 * w_a2_q3_x;
-        let t817 = t782;
-        let t818 = w_a2_q1_y * t756;
-        let t822 = t797;
-        let t823 = t783;
-        let t833 = s_a1_q1 * t0;
-        let t834 = mul_add(c_a1_q1, t751, t833);
-        let t835 = w_a1_q1_x * t834;
-        let t836 = w_a1_q1_z * t834;
-        let t837 = t836;
-        let t838 = w_a1_q1_x * t756;
-        let t841 = -t766 + t765;
-        let t843 = t772 + t773;
-        let t847 = c_a1_q1 * t0;
-        let t848 = mul_add(s_a1_q1, -t751, t847);
-        let t849 = w_a1_q1_y * t848;
-        let t850 = w_a1_q1_z * t848;
-        let t851 = w_a1_q2_x * t848;
-        let t852 = w_a1_q3_x * t848;
-        let t853 = w_a1_q2_y * t848;
-        let t854 = mul_add(c_a1_q2, -t756, s_a1_q2 * t834);
-        let t855 = w_a1_q2_z * t854;
-        let t860 = mul_add(s_a1_q2, t756, c_a1_q2 * t834);
-        let t861 = w_a1_q2_y * t860;
-        let t862 = mul_add(c_a1_q3, t854, s_a1_q3 * t860);
-        let t863 = w_a1_q3_x * t862;
-        let t865 = w_a1_q2_z * t860;
-        let t866 = w_a1_q2_x * t854;
-        let t870 = mul_add(s_a1_q3, -t854, c_a1_q3 * t860);
-        let t871 = w_a1_q3_z * t870;
-        let t872 = w_a1_q3_y * t870;
-        let t873 = 0.5 * w_a1_q3_x;
-        let t881 = t850;
-        let t882 = w_a1_q1_y * t756;
-        let t886 = t861;
-        let t887 = t851;
-        let t907 = mul_add(roll_dot, -t5, -pitch_dot * t4);
-        let t908 = -0.1 * mul_add(pitch_dot, -t6, roll_dot * t3);
-        let t909 = t907 + t908;
-        let t910 = t907 - t908;
-        let t911 = 0.5 * roll_dot * s_roll;
-        let t912 = 9000.0 * (-t911 - t909);
-        let t913 = 9000.0 * (t911 - t909);
-        let t914 = t912 + t913;
-        let t915 = 9000.0 * (-t911 + t910);
-        let t916 = 9000.0 * (t911 + t910);
-        let t917 = t915 + t916;
-        let t918 = t914 + t917;
-        let t919 = 0.1 * t4;
-        let t920 = t919 + t340;
-        let t921 = t919 + t341;
-        let t922 = t919 - t341;
-        let t923 = t919 - t340;
-        let t924 = 180000.0 * t920;
-        let t925 = 180000.0 * t921;
-        let t926 = t924 + t925;
-        let t927 = 180000.0 * t922;
-        let t928 = 180000.0 * t923;
-        let t929 = t927 + t928;
-        let t930 = t926 + t929;
-        let t950 = t335 * t3;
-        let t951 = -t918;
-        let t952 = t336 * t5;
-        let t953 = -t914 + t917;
-        let t954 = -t926 + t929;
-        let t955 = -t930;
-        let t956 = t336 * t4;
-        let t957 = t335 * t6;
-        let t959 = -w_platform_z;
-        let t960 = s_a1_q1 * t959;
-        let t961 = s_a2_q1 * t959;
-        let t962 = c_a1_q1 * t959;
-        let t963 = c_a2_q1 * t959;
-        let t964 = w_platform_y * t959;
-        let t965 = w_a2_q1_z * t963;
-        let t966 = t87;
-        let t970 = 0.5 * w_platform_x;
-        let t971 = mul_add(0.1, -t959, t970);
-        let t972 = mul_add(w_platform_z, t971, t356);
-        let t973 = 0.25 * t964;
-        let t977 = 0.25 * t9;
-        let t978 = 0.25 * w_platform_x * t959;
-        let t983 = w_a2_q2_y * t961;
-        let t984 = w_platform_x * c_a2_q2;
-        let t985 = mul_add(s_a2_q2, t963, t984);
-        let t986 = w_a2_q2_z * t985;
-        let t988 = w_a2_q1_x * t963;
-        let t989 = w_a2_q1_y * t961;
-        let t990 = mul_add(w_platform_x, t971, t20 * t959);
-        let t991 = 0.25 * t10;
-        let t996 = w_platform_x * s_a2_q2;
-        let t997 = mul_add(c_a2_q2, t963, -t996);
-        let t998 = w_a2_q2_y * t997;
-        let t999 = mul_add(c_a2_q3, t985, s_a2_q3 * t997);
-        let t1000 = w_a2_q3_x * t999;
-        let t1002 = w_a2_q2_z * t997;
-        let t1003 = w_a2_q2_x * t985;
-        let t1007 = mul_add(s_a2_q3, -t985, c_a2_q3 * t997);
-        let t1008 = w_a2_q3_z * t1007;
-        let t1009 = w_a2_q3_y * t1007;
-        let t1017 = w_a2_q1_z * t961;
-        let t1018 = t90;
-        let t1022 = t998;
-        let t1023 = w_a2_q2_x * t961;
-        let t1027 = w_a2_q3_x * t961;
-        let t1034 = w_a1_q1_z * t962;
-        let t1035 = t30;
-        let t1042 = w_a1_q2_y * t960;
-        let t1043 = w_platform_x * c_a1_q2;
-        let t1044 = mul_add(s_a1_q2, t962, t1043);
-        let t1045 = w_a1_q2_z * t1044;
-        let t1047 = w_a1_q1_x * t962;
-        let t1048 = w_a1_q1_y * t960;
-        let t1052 = w_platform_x * s_a1_q2;
-        let t1053 = mul_add(c_a1_q2, t962, -t1052);
-        let t1054 = w_a1_q2_y * t1053;
-        let t1055 = mul_add(c_a1_q3, t1044, s_a1_q3 * t1053);
-        let t1056 = w_a1_q3_x * t1055;
-        let t1058 = w_a1_q2_z * t1053;
-        let t1059 = w_a1_q2_x * t1044;
-        let t1063 = mul_add(s_a1_q3, -t1044, c_a1_q3 * t1053);
-        let t1064 = w_a1_q3_z * t1063;
-        let t1065 = w_a1_q3_y * t1063;
-        let t1073 = w_a1_q1_z * t960;
-        let t1074 = t33;
-        let t1078 = t1054;
-        let t1079 = w_a1_q2_x * t960;
-        let t1083 = w_a1_q3_x * t960;
-        let t1100 = -t152 - t153;
-        let t1101 = -0.1 * (t147 - t148);
-        let t1102 = 18000.0 * (-t1100 - t1101);
-        let t1103 = 18000.0 * (t1100 - t1101);
-        let t1104 = t1102 + t1103;
-        let t1105 = t162 - t8;
-        let t1106 = t162 + t8;
-        let t1107 = 360000.0 * t1105;
-        let t1108 = 360000.0 * t1106;
-        let t1109 = t1107 + t1108;
-        let t1129 = -t1104;
-        let t1130 = -t1102 + t1103;
-        let t1131 = -t1107 + t1108;
-        let t1132 = -t1109;
-        let t1136 = -w_a1_q1_x;
-        let t1137 = w_a1_q1_y * t1136;
-        let t1138 = w_a1_q1_z * t1136;
-        let t1139 = w_a1_q2_x * t1136;
-        let t1140 = w_a1_q3_x * t1136;
-        let t1141 = w_a1_q2_y * t1136;
-        let t1142 = w_a1_q2_z * t50;
-        let t1144 = -2.0 * (t426 + t1137);
-        let t1146 = mul_add(c_a1_q3, t50, w_a1_q1_y * t62);
-        let t1147 = w_a1_q3_x * t1146;
-        let t1149 = w_a1_q2_z * t48;
-        let t1150 = w_a1_q2_x * t50;
-        let t1154 = mul_add(w_a1_q1_y, -t63, w_a1_q1_y * t60);
-        let t1155 = w_a1_q3_z * t1154;
-        let t1156 = w_a1_q3_y * t1154;
-        let t1164 = t1138;
-        let t1168 = w_a1_q2_y * t48;
-        let t1169 = t1139;
-        let t1196 = -w_a1_q2_z;
-        let t1197 = w_a1_q2_y * t1196;
-        let t1198 = mul_add(s_a1_q3, t1196, t65);
-        let t1199 = w_a1_q3_x * t1198;
-        let t1201 = w_a1_q2_z * t1196;
-        let t1202 = w_a1_q2_x * w_a1_q2_x;
-        let t1205 = mul_add(c_a1_q3, t1196, -t69);
-        let t1206 = w_a1_q3_z * t1205;
-        let t1207 = w_a1_q3_y * t1205;
-        let t1214 = t1197;
-        let t1238 = -w_a1_q3_z;
-        let t1239 = w_a1_q3_z * t1238;
-        let t1240 = w_a1_q3_y * t1238;
-        let t1267 = -w_a2_q1_x;
-        let t1268 = w_a2_q1_y * t1267;
-        let t1269 = w_a2_q1_z * t1267;
-        let t1270 = w_a2_q2_x * t1267;
-        let t1271 = w_a2_q3_x * t1267;
-        let t1272 = w_a2_q2_y * t1267;
-        let t1273 = w_a2_q2_z * t107;
-        let t1275 = -2.0 * (t455 + t1268);
-        let t1277 = mul_add(c_a2_q3, t107, w_a2_q1_y * t119);
-        let t1278 = w_a2_q3_x * t1277;
-        let t1280 = w_a2_q2_z * t105;
-        let t1281 = w_a2_q2_x * t107;
-        let t1285 = mul_add(w_a2_q1_y, -t120, w_a2_q1_y * t117);
-        let t1286 = w_a2_q3_z * t1285;
-        let t1287 = w_a2_q3_y * t1285;
-        let t1295 = t1269;
-        let t1299 = w_a2_q2_y * t105;
-        let t1300 = t1270;
-        let t1327 = -w_a2_q2_z;
-        let t1328 = w_a2_q2_y * t1327;
-        let t1329 = mul_add(s_a2_q3, t1327, t122);
-        let t1330 = w_a2_q3_x * t1329;
-        let t1332 = w_a2_q2_z * t1327;
-        let t1333 = w_a2_q2_x * w_a2_q2_x;
-        let t1336 = mul_add(c_a2_q3, t1327, -t126);
-        let t1337 = w_a2_q3_z * t1336;
-        let t1338 = w_a2_q3_y * t1336;
-        let t1345 = t1328;
-        let t1369 = -w_a2_q3_z;
-        let t1370 = w_a2_q3_z * t1369;
-        let t1371 = w_a2_q3_y * t1369;
-        let t1395 = t101;
-        let t1396 = w_a2_q1_x * t3;
-        let t1397 = -t149;
-        let t1398 = mul_add(-a2_q1_dot, t99, mul_add(s_a2_q1, -t1397, c_a2_q1 * t1));
-        let t1399 = 0.5 * t1398;
-        let t1400 = mul_add(w_platform_z, t163, t20 * t3);
-        let t1401 = 0.25 * t1100;
-        let t1402 = 0.1 * t1;
-        let t1403 = (-t1400 + mul_add(w_platform_y, t158, s_roll * t80)) + (t1402 + t1401);
-        let t1404 = mul_add(0.1, -t1397, 0.5 * t1100);
-        let t1405 = (mul_add(w_platform_z, t161, t79 * t3) - mul_add(t80, -t5, w_platform_x * t158))
-            + t1404;
-        let t1406 = mul_add(s_a2_q1, t1405, c_a2_q1 * t1403);
-        let t1407 = (0.5 * (t101 + t1396)) + (t1399 + t1406);
-        let t1408 = t102 * w_a2_q2_y;
-        let t1409 = w_a2_q2_z * t116;
-        let t1410 = (t1395 + t1396) + (t1398 + t1406);
-        let t1411 = mul_add(t20, -t5, w_platform_x * t163);
-        let t1412 = 0.25 * t1397;
-        let t1413 = (t1411 - mul_add(w_platform_y, t161, s_roll * t79)) + (-t146 - t1412);
-        let t1414 = (-2.0 * (t100 + t103)) + t1413;
-        let t1415 = mul_add(s_a2_q2, -t1414, c_a2_q2 * t1410);
-        let t1416 = t1415 + (-2.0 * (t1408 + t1409));
-        let t1417 = w_a2_q2_z * t114;
-        let t1418 = w_a2_q2_x * t116;
-        let t1419 = mul_add(c_a2_q2, t1414, s_a2_q2 * t1410);
-        let t1420 = (t1417 + t1418) + (-t1398 + t1419);
-        let t1421 = mul_add(w_a2_q3_z, -t134, -t102 * w_a2_q3_y)
-            + mul_add(s_a2_q3, -t1420, c_a2_q3 * t1416);
-        let t1422 = (0.5 * (t132 + t135)) + (-t1399 + mul_add(c_a2_q3, t1420, s_a2_q3 * t1416));
-        let t1423 = mul_add(
+            + t385;
+        let t387 = 250.0 * w_platform_z * w_platform_y;
+        let t388 = 780.0 * t10;
+        let t389 = 1030.0 * t9;
+        let t390 = 0.5 * t336;
+        let t391 = 0.5 * t339;
+        let t392 = 0.5 * t340;
+        let t393 = -0.5 * (t137 + t138);
+        let t394 = t391 + (t390 + t337);
+        let t395 = t392 + mul_add(-0.5, t335, t338);
+        let t396 = 8.0 * t340;
+        let t397 = 8.0 * t339;
+        let t398 = w_a1_q1_x * w_a1_q1_y;
+        let t399 = -0.5 * (t139 + t140);
+        let t400 = 0.5 * t351;
+        let t401 = 0.5 * t352;
+        let t402 = t400 + mul_add(0.5, t347, t343);
+        let t403 = t401 + (-t390 + t349);
+        let t404 = 5.0 * t336;
+        let t405 = 5.0 * t352;
+        let t406 = 5.0 * t351;
+        let t407 = -0.5 * mul_add(w_a1_q3_z, w_a1_q3_z, w_a1_q3_y * w_a1_q3_y);
+        let t408 = 0.5 * t72;
+        let t409 = 0.5 * t70;
+        let t410 = t70;
+        let t411 = mul_add(s_a1_q3, -t354, c_a1_q3 * t353) + t407;
+        let t412 = t408 + mul_add(0.5, t356, t351 + (t343 + t347));
+        let t413 = t409 + (-t390 + mul_add(c_a1_q3, t354, s_a1_q3 * t353));
+        let t414 = 50.0 * t412;
+        let t415 = 5.0 * t410;
+        let t416 = 5.0 * t72;
+        let t417 = mul_add(-25.0, t413, t404 - t415);
+        let t418 = mul_add(25.0, t412, mul_add(5.0, t356, t416));
+        let t419 = 0.5 * t366;
+        let t420 = 0.5 * t369;
+        let t421 = 0.5 * t370;
+        let t422 = -0.5 * (t142 + t143);
+        let t423 = t420 + (t419 + t367);
+        let t424 = t421 + mul_add(-0.5, t365, t368);
+        let t425 = 8.0 * t370;
+        let t426 = 8.0 * t369;
+        let t427 = w_a2_q1_x * w_a2_q1_y;
+        let t428 = -0.5 * (t144 + t145);
+        let t429 = 0.5 * t381;
+        let t430 = 0.5 * t382;
+        let t431 = t429 + mul_add(0.5, t377, t373);
+        let t432 = t430 + (-t419 + t379);
+        let t433 = 5.0 * t366;
+        let t434 = 5.0 * t382;
+        let t435 = 5.0 * t381;
+        let t436 = -0.5 * mul_add(w_a2_q3_z, w_a2_q3_z, w_a2_q3_y * w_a2_q3_y);
+        let t437 = 0.5 * t129;
+        let t438 = 0.5 * t127;
+        let t439 = t127;
+        let t440 = mul_add(s_a2_q3, -t384, c_a2_q3 * t383) + t436;
+        let t441 = t437 + mul_add(0.5, t386, t381 + (t373 + t377));
+        let t442 = t438 + (-t419 + mul_add(c_a2_q3, t384, s_a2_q3 * t383));
+        let t443 = 50.0 * t441;
+        let t444 = 5.0 * t439;
+        let t445 = 5.0 * t129;
+        let t446 = mul_add(-25.0, t442, t433 - t444);
+        let t447 = mul_add(25.0, t441, mul_add(5.0, t386, t445));
+        let t448 = -50.0 * mul_add(c_a2_q3, -t442, s_a2_q3 * t440);
+        let t449 = mul_add(50.0, t378 + t428, 50.0 * mul_add(s_a2_q3, t442, c_a2_q3 * t440));
+        let t450 = mul_add(50.0, t431, t443);
+        let t451 = mul_add(50.0, t432, t448);
+        let t452 = mul_add(-25.0, t432, t433 - t434) + (t446 - t448);
+        let t453 = mul_add(25.0, t431, mul_add(5.0, t377, t435)) + mul_add(c_a2_q3, t447, t443);
+        let t454 = mul_add(s_a2_q2, t451, c_a2_q2 * t449);
+        let t455 = mul_add(t447, -t120, c_a2_q2 * t453);
+        let t456 = mul_add(80.0, t423, t454);
+        let t457 = mul_add(80.0, t424, t450);
+        let t458 = mul_add(80.0, t362 + t422, mul_add(s_a2_q2, -t449, c_a2_q2 * t451));
+        let t459 = mul_add(-40.0, t424, mul_add(8.0, t365, -t425))
+            + (-t450 + mul_add(s_a2_q2, t453, t447 * t119));
+        let t460 = mul_add(40.0, t423, mul_add(8.0, t366, t426)) + (t452 + t454);
+        let t461 = mul_add(s_a2_q1, -t457, c_a2_q1 * t456);
+        let t462 = mul_add(c_a2_q1, t457, s_a2_q1 * t456);
+        let t463 = -50.0 * mul_add(c_a1_q3, -t413, s_a1_q3 * t411);
+        let t464 = mul_add(50.0, t348 + t399, 50.0 * mul_add(s_a1_q3, t413, c_a1_q3 * t411));
+        let t465 = mul_add(50.0, t402, t414);
+        let t466 = mul_add(50.0, t403, t463);
+        let t467 = mul_add(-25.0, t403, t404 - t405) + (t417 - t463);
+        let t468 = mul_add(25.0, t402, mul_add(5.0, t347, t406)) + mul_add(c_a1_q3, t418, t414);
+        let t469 = mul_add(s_a1_q2, t466, c_a1_q2 * t464);
+        let t470 = mul_add(t418, -t63, c_a1_q2 * t468);
+        let t471 = mul_add(80.0, t394, t469);
+        let t472 = mul_add(80.0, t395, t465);
+        let t473 = mul_add(80.0, t332 + t393, mul_add(s_a1_q2, -t464, c_a1_q2 * t466));
+        let t474 = mul_add(-40.0, t395, mul_add(8.0, t335, -t396))
+            + (-t465 + mul_add(s_a1_q2, t468, t418 * t62));
+        let t475 = mul_add(40.0, t394, mul_add(8.0, t336, t397)) + (t467 + t469);
+        let t476 = mul_add(s_a1_q1, -t472, c_a1_q1 * t471);
+        let t477 = mul_add(c_a1_q1, t472, s_a1_q1 * t471);
+        let t478 = t461 + t476;
+        let t479 = t462 + t477;
+        let t480 = t458 + t473;
+        let t481 = (mul_add(270.0, t318, t387)
+                + (mul_add(s_a2_q1, -t460, c_a2_q1 * t459) + mul_add(0.1, -t462, -0.25 * t458)))
+            + (mul_add(s_a1_q1, -t475, c_a1_q1 * t474) + mul_add(0.1, -t477, 0.25 * t473));
+        let t482 = (mul_add(1050.0, t314, -t389)
+                + (mul_add(c_a2_q1, t460, s_a2_q1 * t459) + mul_add(0.1, t461, -0.5 * t458)))
+            + (mul_add(c_a1_q1, t475, s_a1_q1 * t474) + mul_add(0.1, t476, -0.5 * t473));
+        let t483 = (mul_add(1300.0, t319, t388) + (t455 + mul_add(0.5, t462, 0.25 * t461)))
+            + (t470 + mul_add(0.5, t477, -0.25 * t476));
+        let t484 = mul_add(s_pitch, t480, c_pitch * t478);
+        let t485 = mul_add(s_pitch, -t478, c_pitch * t480);
+        let t486 = mul_add(s_roll, -t485, c_roll * t479);
+        let t487 = 180000.0 * (-(z + (-t16 + t15)) + h_rear_right + 0.5);
+        let t488 = 180000.0 * (-(z + (-t16 + t14)) + h_rear_left + 0.5);
+        let t489 = t487 + t488;
+        let t490 = 180000.0 * (-(z + (-t16 - t14)) + h_front_right + 0.5);
+        let t491 = 180000.0 * (-(z + (-t16 - t15)) + h_front_left + 0.5);
+        let t492 = t490 + t491;
+        let t493 = t489 + t492;
+        let t494 = -t491 + t490 - t488 + t487;
+        let t495 = -t489 + t492;
+        let t496 = mul_add(0.1 * c_pitch, t493, s_pitch * t495);
+        let t723 = yaw_dot * t6;
+        let t724 = s_a2_q1 * t0;
+        let t725 = mul_add(c_a2_q1, t723, t724);
+        let t726 = w_a2_q1_x * t725;
+        let t727 = w_a2_q1_z * t725;
+        let t728 = yaw_dot * t4;
+        let t729 = t727;
+        let t730 = w_a2_q1_x * t728;
+        let t735 = mul_add(0.5, -t728, -0.1 * t723);
+        let t736 = mul_add(t20, -t728, w_platform_z * t735);
+        let t737 = 0.25 * t723;
+        let t738 = 0.5 * t0;
+        let t739 = -t738 - t737;
+        let t744 = 0.1 * t0;
+        let t745 = 0.25 * t728;
+        let t746 = t744 - t745;
+        let t751 = c_a2_q1 * t0;
+        let t752 = mul_add(s_a2_q1, -t723, t751);
+        let t753 = w_a2_q1_y * t752;
+        let t754 = w_a2_q1_z * t752;
+        let t755 = w_a2_q2_x * t752;
+        let t756 = w_a2_q3_x * t752;
+        let t757 = w_a2_q2_y * t752;
+        let t758 = mul_add(c_a2_q2, -t728, s_a2_q2 * t725);
+        let t759 = w_a2_q2_z * t758;
+        let t761 = mul_add(w_platform_x, t735, t20 * t723);
+        let t768 = mul_add(s_a2_q2, t728, c_a2_q2 * t725);
+        let t769 = w_a2_q2_y * t768;
+        let t770 = mul_add(c_a2_q3, t758, s_a2_q3 * t768);
+        let t771 = w_a2_q3_x * t770;
+        let t773 = w_a2_q2_z * t768;
+        let t774 = w_a2_q2_x * t758;
+        let t778 = mul_add(s_a2_q3, -t758, c_a2_q3 * t768);
+        let t779 = w_a2_q3_z * t778;
+        let t780 = w_a2_q3_y * t778;
+        let t781 = 0.5 * w_a2_q3_x;
+        let t789 = t754;
+        let t790 = w_a2_q1_y * t728;
+        let t794 = t769;
+        let t795 = t755;
+        let t805 = s_a1_q1 * t0;
+        let t806 = mul_add(c_a1_q1, t723, t805);
+        let t807 = w_a1_q1_x * t806;
+        let t808 = w_a1_q1_z * t806;
+        let t809 = t808;
+        let t810 = w_a1_q1_x * t728;
+        let t813 = -t738 + t737;
+        let t815 = t744 + t745;
+        let t819 = c_a1_q1 * t0;
+        let t820 = mul_add(s_a1_q1, -t723, t819);
+        let t821 = w_a1_q1_y * t820;
+        let t822 = w_a1_q1_z * t820;
+        let t823 = w_a1_q2_x * t820;
+        let t824 = w_a1_q3_x * t820;
+        let t825 = w_a1_q2_y * t820;
+        let t826 = mul_add(c_a1_q2, -t728, s_a1_q2 * t806);
+        let t827 = w_a1_q2_z * t826;
+        let t832 = mul_add(s_a1_q2, t728, c_a1_q2 * t806);
+        let t833 = w_a1_q2_y * t832;
+        let t834 = mul_add(c_a1_q3, t826, s_a1_q3 * t832);
+        let t835 = w_a1_q3_x * t834;
+        let t837 = w_a1_q2_z * t832;
+        let t838 = w_a1_q2_x * t826;
+        let t842 = mul_add(s_a1_q3, -t826, c_a1_q3 * t832);
+        let t843 = w_a1_q3_z * t842;
+        let t844 = w_a1_q3_y * t842;
+        let t845 = 0.5 * w_a1_q3_x;
+        let t853 = t822;
+        let t854 = w_a1_q1_y * t728;
+        let t858 = t833;
+        let t859 = t823;
+        let t879 = mul_add(roll_dot, -t5, -pitch_dot * t4);
+        let t880 = -0.1 * mul_add(pitch_dot, -t6, roll_dot * t3);
+        let t881 = t879 + t880;
+        let t882 = t879 - t880;
+        let t883 = 0.5 * roll_dot * s_roll;
+        let t884 = 9000.0 * (-t883 - t881);
+        let t885 = 9000.0 * (t883 - t881);
+        let t886 = t884 + t885;
+        let t887 = 9000.0 * (-t883 + t882);
+        let t888 = 9000.0 * (t883 + t882);
+        let t889 = t887 + t888;
+        let t890 = t886 + t889;
+        let t891 = 0.1 * t4;
+        let t892 = t891 + t312;
+        let t893 = t891 + t313;
+        let t894 = t891 - t313;
+        let t895 = t891 - t312;
+        let t896 = 180000.0 * t892;
+        let t897 = 180000.0 * t893;
+        let t898 = t896 + t897;
+        let t899 = 180000.0 * t894;
+        let t900 = 180000.0 * t895;
+        let t901 = t899 + t900;
+        let t902 = t898 + t901;
+        let t922 = t307 * t3;
+        let t923 = -t890;
+        let t924 = t308 * t5;
+        let t925 = -t886 + t889;
+        let t926 = -t898 + t901;
+        let t927 = -t902;
+        let t928 = t308 * t4;
+        let t929 = t307 * t6;
+        let t931 = -w_platform_z;
+        let t932 = s_a1_q1 * t931;
+        let t933 = s_a2_q1 * t931;
+        let t934 = c_a1_q1 * t931;
+        let t935 = c_a2_q1 * t931;
+        let t936 = w_platform_y * t931;
+        let t937 = w_a2_q1_z * t935;
+        let t938 = t87;
+        let t942 = 0.5 * w_platform_x;
+        let t943 = mul_add(0.1, -t931, t942);
+        let t944 = mul_add(w_platform_z, t943, t328);
+        let t945 = 0.25 * t936;
+        let t949 = 0.25 * t9;
+        let t950 = 0.25 * w_platform_x * t931;
+        let t955 = w_a2_q2_y * t933;
+        let t956 = w_platform_x * c_a2_q2;
+        let t957 = mul_add(s_a2_q2, t935, t956);
+        let t958 = w_a2_q2_z * t957;
+        let t960 = w_a2_q1_x * t935;
+        let t961 = w_a2_q1_y * t933;
+        let t962 = mul_add(w_platform_x, t943, t20 * t931);
+        let t963 = 0.25 * t10;
+        let t968 = w_platform_x * s_a2_q2;
+        let t969 = mul_add(c_a2_q2, t935, -t968);
+        let t970 = w_a2_q2_y * t969;
+        let t971 = mul_add(c_a2_q3, t957, s_a2_q3 * t969);
+        let t972 = w_a2_q3_x * t971;
+        let t974 = w_a2_q2_z * t969;
+        let t975 = w_a2_q2_x * t957;
+        let t979 = mul_add(s_a2_q3, -t957, c_a2_q3 * t969);
+        let t980 = w_a2_q3_z * t979;
+        let t981 = w_a2_q3_y * t979;
+        let t989 = w_a2_q1_z * t933;
+        let t990 = t90;
+        let t994 = t970;
+        let t995 = w_a2_q2_x * t933;
+        let t999 = w_a2_q3_x * t933;
+        let t1006 = w_a1_q1_z * t934;
+        let t1007 = t30;
+        let t1014 = w_a1_q2_y * t932;
+        let t1015 = w_platform_x * c_a1_q2;
+        let t1016 = mul_add(s_a1_q2, t934, t1015);
+        let t1017 = w_a1_q2_z * t1016;
+        let t1019 = w_a1_q1_x * t934;
+        let t1020 = w_a1_q1_y * t932;
+        let t1024 = w_platform_x * s_a1_q2;
+        let t1025 = mul_add(c_a1_q2, t934, -t1024);
+        let t1026 = w_a1_q2_y * t1025;
+        let t1027 = mul_add(c_a1_q3, t1016, s_a1_q3 * t1025);
+        let t1028 = w_a1_q3_x * t1027;
+        let t1030 = w_a1_q2_z * t1025;
+        let t1031 = w_a1_q2_x * t1016;
+        let t1035 = mul_add(s_a1_q3, -t1016, c_a1_q3 * t1025);
+        let t1036 = w_a1_q3_z * t1035;
+        let t1037 = w_a1_q3_y * t1035;
+        let t1045 = w_a1_q1_z * t932;
+        let t1046 = t33;
+        let t1050 = t1026;
+        let t1051 = w_a1_q2_x * t932;
+        let t1055 = w_a1_q3_x * t932;
+        let t1072 = -t152 - t153;
+        let t1073 = -0.1 * (t147 - t148);
+        let t1074 = 18000.0 * (-t1072 - t1073);
+        let t1075 = 18000.0 * (t1072 - t1073);
+        let t1076 = t1074 + t1075;
+        let t1077 = 0.1 * t7;
+        let t1078 = t1077 - t8;
+        let t1079 = t1077 + t8;
+        let t1080 = 360000.0 * t1078;
+        let t1081 = 360000.0 * t1079;
+        let t1082 = t1080 + t1081;
+        let t1102 = -t1076;
+        let t1103 = -t1074 + t1075;
+        let t1104 = -t1080 + t1081;
+        let t1105 = -t1082;
+        let t1109 = -w_a1_q1_x;
+        let t1110 = w_a1_q1_y * t1109;
+        let t1111 = w_a1_q1_z * t1109;
+        let t1112 = w_a1_q2_x * t1109;
+        let t1113 = w_a1_q3_x * t1109;
+        let t1114 = w_a1_q2_y * t1109;
+        let t1115 = w_a1_q2_z * t50;
+        let t1117 = -2.0 * (t398 + t1110);
+        let t1119 = mul_add(c_a1_q3, t50, w_a1_q1_y * t62);
+        let t1120 = w_a1_q3_x * t1119;
+        let t1122 = w_a1_q2_z * t48;
+        let t1123 = w_a1_q2_x * t50;
+        let t1127 = mul_add(w_a1_q1_y, -t63, w_a1_q1_y * t60);
+        let t1128 = w_a1_q3_z * t1127;
+        let t1129 = w_a1_q3_y * t1127;
+        let t1137 = t1111;
+        let t1141 = w_a1_q2_y * t48;
+        let t1142 = t1112;
+        let t1169 = -w_a1_q2_z;
+        let t1170 = w_a1_q2_y * t1169;
+        let t1171 = mul_add(s_a1_q3, t1169, t65);
+        let t1172 = w_a1_q3_x * t1171;
+        let t1174 = w_a1_q2_z * t1169;
+        let t1175 = w_a1_q2_x * w_a1_q2_x;
+        let t1178 = mul_add(c_a1_q3, t1169, -t69);
+        let t1179 = w_a1_q3_z * t1178;
+        let t1180 = w_a1_q3_y * t1178;
+        let t1187 = t1170;
+        let t1211 = -w_a1_q3_z;
+        let t1212 = w_a1_q3_z * t1211;
+        let t1213 = w_a1_q3_y * t1211;
+        let t1240 = -w_a2_q1_x;
+        let t1241 = w_a2_q1_y * t1240;
+        let t1242 = w_a2_q1_z * t1240;
+        let t1243 = w_a2_q2_x * t1240;
+        let t1244 = w_a2_q3_x * t1240;
+        let t1245 = w_a2_q2_y * t1240;
+        let t1246 = w_a2_q2_z * t107;
+        let t1248 = -2.0 * (t427 + t1241);
+        let t1250 = mul_add(c_a2_q3, t107, w_a2_q1_y * t119);
+        let t1251 = w_a2_q3_x * t1250;
+        let t1253 = w_a2_q2_z * t105;
+        let t1254 = w_a2_q2_x * t107;
+        let t1258 = mul_add(w_a2_q1_y, -t120, w_a2_q1_y * t117);
+        let t1259 = w_a2_q3_z * t1258;
+        let t1260 = w_a2_q3_y * t1258;
+        let t1268 = t1242;
+        let t1272 = w_a2_q2_y * t105;
+        let t1273 = t1243;
+        let t1300 = -w_a2_q2_z;
+        let t1301 = w_a2_q2_y * t1300;
+        let t1302 = mul_add(s_a2_q3, t1300, t122);
+        let t1303 = w_a2_q3_x * t1302;
+        let t1305 = w_a2_q2_z * t1300;
+        let t1306 = w_a2_q2_x * w_a2_q2_x;
+        let t1309 = mul_add(c_a2_q3, t1300, -t126);
+        let t1310 = w_a2_q3_z * t1309;
+        let t1311 = w_a2_q3_y * t1309;
+        let t1318 = t1301;
+        let t1342 = -w_a2_q3_z;
+        let t1343 = w_a2_q3_z * t1342;
+        let t1344 = w_a2_q3_y * t1342;
+        let t1368 = t101;
+        let t1369 = w_a2_q1_x * t3;
+        let t1370 = -t149;
+        let t1371 = mul_add(-a2_q1_dot, t99, mul_add(s_a2_q1, -t1370, c_a2_q1 * t1));
+        let t1372 = 0.5 * t1371;
+        let t1373 = mul_add(0.5, t8, t1077);
+        let t1374 = mul_add(w_platform_z, t1373, t20 * t3);
+        let t1375 = 0.25 * t7;
+        let t1376 = -t13 + t1375;
+        let t1377 = 0.25 * t1072;
+        let t1378 = 0.1 * t1;
+        let t1379 = (-t1374 + mul_add(w_platform_y, t1376, s_roll * t80)) + (t1378 + t1377);
+        let t1380 = 0.25 * t8;
+        let t1381 = 0.1 * s_roll;
+        let t1382 = t1381 + t1380;
+        let t1383 = mul_add(0.1, -t1370, 0.5 * t1072);
+        let t1384 = (mul_add(w_platform_z, t1382, t79 * t3)
+                - mul_add(t80, -t5, w_platform_x * t1376))
+            + t1383;
+        let t1385 = mul_add(s_a2_q1, t1384, c_a2_q1 * t1379);
+        let t1386 = (0.5 * (t101 + t1369)) + (t1372 + t1385);
+        let t1387 = t102 * w_a2_q2_y;
+        let t1388 = w_a2_q2_z * t116;
+        let t1389 = (t1368 + t1369) + (t1371 + t1385);
+        let t1390 = mul_add(t20, -t5, w_platform_x * t1373);
+        let t1391 = 0.25 * t1370;
+        let t1392 = (t1390 - mul_add(w_platform_y, t1382, s_roll * t79)) + (-t146 - t1391);
+        let t1393 = (-2.0 * (t100 + t103)) + t1392;
+        let t1394 = mul_add(s_a2_q2, -t1393, c_a2_q2 * t1389);
+        let t1395 = t1394 + (-2.0 * (t1387 + t1388));
+        let t1396 = w_a2_q2_z * t114;
+        let t1397 = w_a2_q2_x * t116;
+        let t1398 = mul_add(c_a2_q2, t1393, s_a2_q2 * t1389);
+        let t1399 = (t1396 + t1397) + (-t1371 + t1398);
+        let t1400 = mul_add(w_a2_q3_z, -t134, -t102 * w_a2_q3_y)
+            + mul_add(s_a2_q3, -t1399, c_a2_q3 * t1395);
+        let t1401 = (0.5 * (t132 + t135)) + (-t1372 + mul_add(c_a2_q3, t1399, s_a2_q3 * t1395));
+        let t1402 = mul_add(
             50.0,
-            (-t1408 - t1409) + t1415,
-            50.0 * mul_add(s_a2_q3, t1422, c_a2_q3 * t1421),
+            (-t1387 - t1388) + t1394,
+            50.0 * mul_add(s_a2_q3, t1401, c_a2_q3 * t1400),
         );
-        let t1424 = (0.5 * (t1417 + t1418)) + (-t1399 + t1419);
-        let t1425 = -50.0 * mul_add(c_a2_q3, -t1422, s_a2_q3 * t1421);
-        let t1426 = mul_add(50.0, t1424, t1425);
-        let t1427 = mul_add(s_a2_q2, t1426, c_a2_q2 * t1423);
-        let t1428 = mul_add(80.0, t1407, t1427);
-        let t1429 = t104;
-        let t1430 = w_a2_q1_y * t3;
-        let t1431 = mul_add(a2_q1_dot, t102, mul_add(s_a2_q1, t1, c_a2_q1 * t1397));
-        let t1432 = mul_add(s_a2_q1, -t1403, c_a2_q1 * t1405);
-        let t1433 = (0.5 * (t104 + t1430)) + mul_add(-0.5, t1431, t1432);
-        let t1434 = t115;
-        let t1435 = t110;
-        let t1436 = (t1429 + t1430) + (-t1431 + t1432);
-        let t1437 = mul_add(a2_q2_dot, t114, mul_add(c_a2_q2, t1100, s_a2_q2 * t1431));
-        let t1438 = (0.5 * (t115 + t110)) + mul_add(0.5, t1437, t1436);
-        let t1439 = mul_add(
+        let t1403 = (0.5 * (t1396 + t1397)) + (-t1372 + t1398);
+        let t1404 = -50.0 * mul_add(c_a2_q3, -t1401, s_a2_q3 * t1400);
+        let t1405 = mul_add(50.0, t1403, t1404);
+        let t1406 = mul_add(s_a2_q2, t1405, c_a2_q2 * t1402);
+        let t1407 = mul_add(80.0, t1386, t1406);
+        let t1408 = t104;
+        let t1409 = w_a2_q1_y * t3;
+        let t1410 = mul_add(a2_q1_dot, t102, mul_add(s_a2_q1, t1, c_a2_q1 * t1370));
+        let t1411 = mul_add(s_a2_q1, -t1379, c_a2_q1 * t1384);
+        let t1412 = (0.5 * (t104 + t1409)) + mul_add(-0.5, t1410, t1411);
+        let t1413 = t115;
+        let t1414 = t110;
+        let t1415 = (t1408 + t1409) + (-t1410 + t1411);
+        let t1416 = mul_add(a2_q2_dot, t114, mul_add(c_a2_q2, t1072, s_a2_q2 * t1410));
+        let t1417 = (0.5 * (t115 + t110)) + mul_add(0.5, t1416, t1415);
+        let t1418 = mul_add(
             a2_q3_dot,
             t131,
             mul_add(
                 c_a2_q3,
-                t1437,
-                s_a2_q3 * mul_add(-a2_q2_dot, t116, mul_add(s_a2_q2, -t1100, c_a2_q2 * t1431)),
+                t1416,
+                s_a2_q3 * mul_add(-a2_q2_dot, t116, mul_add(s_a2_q2, -t1072, c_a2_q2 * t1410)),
             ),
         );
-        let t1440 = (0.5 * (t133 + t124)) + mul_add(0.5, t1439, (t1434 + t1435) + (t1436 + t1437));
-        let t1441 = 50.0 * t1440;
-        let t1442 = mul_add(50.0, t1438, t1441);
-        let t1443 = mul_add(80.0, t1433, t1442);
-        let t1444 = mul_add(s_a2_q1, -t1443, c_a2_q1 * t1428);
-        let t1445 = t44;
-        let t1446 = w_a1_q1_x * t3;
-        let t1447 = mul_add(-a1_q1_dot, t42, mul_add(s_a1_q1, -t1397, c_a1_q1 * t1));
-        let t1448 = 0.5 * t1447;
-        let t1449 = (-t1400 + mul_add(w_platform_y, t164, s_roll * t23)) + (t1402 - t1401);
-        let t1450 = t1404
-            + (mul_add(w_platform_z, t165, t19 * t3) - mul_add(t23, -t5, w_platform_x * t164));
-        let t1451 = mul_add(s_a1_q1, t1450, c_a1_q1 * t1449);
-        let t1452 = (0.5 * (t44 + t1446)) + (t1448 + t1451);
-        let t1453 = t45 * w_a1_q2_y;
-        let t1454 = w_a1_q2_z * t59;
-        let t1455 = (t1445 + t1446) + (t1447 + t1451);
-        let t1456 = (t1411 - mul_add(w_platform_y, t165, s_roll * t19)) + (-t146 + t1412);
-        let t1457 = (-2.0 * (t43 + t46)) + t1456;
-        let t1458 = mul_add(s_a1_q2, -t1457, c_a1_q2 * t1455);
-        let t1459 = t1458 + (-2.0 * (t1453 + t1454));
-        let t1460 = w_a1_q2_z * t57;
-        let t1461 = w_a1_q2_x * t59;
-        let t1462 = mul_add(c_a1_q2, t1457, s_a1_q2 * t1455);
-        let t1463 = (t1460 + t1461) + (-t1447 + t1462);
-        let t1464 = mul_add(w_a1_q3_z, -t77, -t45 * w_a1_q3_y)
-            + mul_add(s_a1_q3, -t1463, c_a1_q3 * t1459);
-        let t1465 = (0.5 * (t75 + t78)) + (-t1448 + mul_add(c_a1_q3, t1463, s_a1_q3 * t1459));
-        let t1466 = mul_add(
+        let t1419 = (0.5 * (t133 + t124)) + mul_add(0.5, t1418, (t1413 + t1414) + (t1415 + t1416));
+        let t1420 = 50.0 * t1419;
+        let t1421 = mul_add(50.0, t1417, t1420);
+        let t1422 = mul_add(80.0, t1412, t1421);
+        let t1423 = mul_add(s_a2_q1, -t1422, c_a2_q1 * t1407);
+        let t1424 = t44;
+        let t1425 = w_a1_q1_x * t3;
+        let t1426 = mul_add(-a1_q1_dot, t42, mul_add(s_a1_q1, -t1370, c_a1_q1 * t1));
+        let t1427 = 0.5 * t1426;
+        let t1428 = -t13 - t1375;
+        let t1429 = (-t1374 + mul_add(w_platform_y, t1428, s_roll * t23)) + (t1378 - t1377);
+        let t1430 = t1381 - t1380;
+        let t1431 = t1383
+            + (mul_add(w_platform_z, t1430, t19 * t3) - mul_add(t23, -t5, w_platform_x * t1428));
+        let t1432 = mul_add(s_a1_q1, t1431, c_a1_q1 * t1429);
+        let t1433 = (0.5 * (t44 + t1425)) + (t1427 + t1432);
+        let t1434 = t45 * w_a1_q2_y;
+        let t1435 = w_a1_q2_z * t59;
+        let t1436 = (t1424 + t1425) + (t1426 + t1432);
+        let t1437 = (t1390 - mul_add(w_platform_y, t1430, s_roll * t19)) + (-t146 + t1391);
+        let t1438 = (-2.0 * (t43 + t46)) + t1437;
+        let t1439 = mul_add(s_a1_q2, -t1438, c_a1_q2 * t1436);
+        let t1440 = t1439 + (-2.0 * (t1434 + t1435));
+        let t1441 = w_a1_q2_z * t57;
+        let t1442 = w_a1_q2_x * t59;
+        let t1443 = mul_add(c_a1_q2, t1438, s_a1_q2 * t1436);
+        let t1444 = (t1441 + t1442) + (-t1426 + t1443);
+        let t1445 = mul_add(w_a1_q3_z, -t77, -t45 * w_a1_q3_y)
+            + mul_add(s_a1_q3, -t1444, c_a1_q3 * t1440);
+        let t1446 = (0.5 * (t75 + t78)) + (-t1427 + mul_add(c_a1_q3, t1444, s_a1_q3 * t1440));
+        let t1447 = mul_add(
             50.0,
-            (-t1453 - t1454) + t1458,
-            50.0 * mul_add(s_a1_q3, t1465, c_a1_q3 * t1464),
+            (-t1434 - t1435) + t1439,
+            50.0 * mul_add(s_a1_q3, t1446, c_a1_q3 * t1445),
         );
-        let t1467 = (0.5 * (t1460 + t1461)) + (-t1448 + t1462);
-        let t1468 = -50.0 * mul_add(c_a1_q3, -t1465, s_a1_q3 * t1464);
-        let t1469 = mul_add(50.0, t1467, t1468);
-        let t1470 = mul_add(s_a1_q2, t1469, c_a1_q2 * t1466);
-        let t1471 = mul_add(80.0, t1452, t1470);
-        let t1472 = t47;
-        let t1473 = w_a1_q1_y * t3;
-        let t1474 = mul_add(a1_q1_dot, t45, mul_add(s_a1_q1, t1, c_a1_q1 * t1397));
-        let t1475 = mul_add(s_a1_q1, -t1449, c_a1_q1 * t1450);
-        let t1476 = (0.5 * (t47 + t1473)) + mul_add(-0.5, t1474, t1475);
-        let t1477 = t58;
-        let t1478 = t53;
-        let t1479 = (t1472 + t1473) + (-t1474 + t1475);
-        let t1480 = mul_add(a1_q2_dot, t57, mul_add(c_a1_q2, t1100, s_a1_q2 * t1474));
-        let t1481 = (0.5 * (t58 + t53)) + mul_add(0.5, t1480, t1479);
-        let t1482 = mul_add(
+        let t1448 = (0.5 * (t1441 + t1442)) + (-t1427 + t1443);
+        let t1449 = -50.0 * mul_add(c_a1_q3, -t1446, s_a1_q3 * t1445);
+        let t1450 = mul_add(50.0, t1448, t1449);
+        let t1451 = mul_add(s_a1_q2, t1450, c_a1_q2 * t1447);
+        let t1452 = mul_add(80.0, t1433, t1451);
+        let t1453 = t47;
+        let t1454 = w_a1_q1_y * t3;
+        let t1455 = mul_add(a1_q1_dot, t45, mul_add(s_a1_q1, t1, c_a1_q1 * t1370));
+        let t1456 = mul_add(s_a1_q1, -t1429, c_a1_q1 * t1431);
+        let t1457 = (0.5 * (t47 + t1454)) + mul_add(-0.5, t1455, t1456);
+        let t1458 = t58;
+        let t1459 = t53;
+        let t1460 = (t1453 + t1454) + (-t1455 + t1456);
+        let t1461 = mul_add(a1_q2_dot, t57, mul_add(c_a1_q2, t1072, s_a1_q2 * t1455));
+        let t1462 = (0.5 * (t58 + t53)) + mul_add(0.5, t1461, t1460);
+        let t1463 = mul_add(
             a1_q3_dot,
             t74,
             mul_add(
                 c_a1_q3,
-                t1480,
-                s_a1_q3 * mul_add(-a1_q2_dot, t59, mul_add(s_a1_q2, -t1100, c_a1_q2 * t1474)),
+                t1461,
+                s_a1_q3 * mul_add(-a1_q2_dot, t59, mul_add(s_a1_q2, -t1072, c_a1_q2 * t1455)),
             ),
         );
-        let t1483 = (0.5 * (t76 + t67)) + mul_add(0.5, t1482, (t1477 + t1478) + (t1479 + t1480));
-        let t1484 = 50.0 * t1483;
-        let t1485 = mul_add(50.0, t1481, t1484);
-        let t1486 = mul_add(80.0, t1476, t1485);
-        let t1487 = mul_add(s_a1_q1, -t1486, c_a1_q1 * t1471);
-        let t1488 = t1444 + t1487;
-        let t1489 = mul_add(
+        let t1464 = (0.5 * (t76 + t67)) + mul_add(0.5, t1463, (t1458 + t1459) + (t1460 + t1461));
+        let t1465 = 50.0 * t1464;
+        let t1466 = mul_add(50.0, t1462, t1465);
+        let t1467 = mul_add(80.0, t1457, t1466);
+        let t1468 = mul_add(s_a1_q1, -t1467, c_a1_q1 * t1452);
+        let t1469 = t1423 + t1468;
+        let t1470 = mul_add(
             80.0,
-            t1413 + (-t100 - t103),
-            mul_add(s_a2_q2, -t1423, c_a2_q2 * t1426),
+            t1392 + (-t100 - t103),
+            mul_add(s_a2_q2, -t1402, c_a2_q2 * t1405),
         );
-        let t1490 = mul_add(80.0, t1456 + (-t43 - t46), mul_add(s_a1_q2, -t1466, c_a1_q2 * t1469));
-        let t1491 = t1489 + t1490;
-        let t1492 = mul_add(s_pitch, t1491, c_pitch * t1488);
-        let t1493 = mul_add(c_a2_q1, t1443, s_a2_q1 * t1428);
-        let t1494 = mul_add(c_a1_q1, t1486, s_a1_q1 * t1471);
-        let t1495 = t1493 + t1494;
-        let t1496 = mul_add(s_pitch, -t1488, c_pitch * t1491);
-        let t1497 = mul_add(s_roll, -t1496, c_roll * t1495);
-        let t1498 = mul_add(25.0, t1440, mul_add(5.0, t1439, 5.0 * (t133 + t124)));
-        let t1499 = mul_add(25.0, t1438, mul_add(5.0, t1437, 5.0 * (t1434 + t1435)))
-            + mul_add(c_a2_q3, t1498, t1441);
-        let t1500 = mul_add(-40.0, t1433, mul_add(8.0, t1431, -(8.0 * (t1429 + t1430))))
-            + (-t1442 + mul_add(s_a2_q2, t1499, t1498 * t119));
-        let t1501 = 5.0 * t1398;
-        let t1502 = mul_add(-25.0, t1422, t1501 - (5.0 * (t132 + t135)));
-        let t1503 = mul_add(-25.0, t1424, t1501 - (5.0 * (t1417 + t1418))) + (-t1425 + t1502);
-        let t1504 = mul_add(40.0, t1407, mul_add(8.0, t1398, 8.0 * (t1395 + t1396)))
-            + (t1427 + t1503);
-        let t1505 = mul_add(25.0, t1483, mul_add(5.0, t1482, 5.0 * (t76 + t67)));
-        let t1506 = mul_add(25.0, t1481, mul_add(5.0, t1480, 5.0 * (t1477 + t1478)))
-            + mul_add(c_a1_q3, t1505, t1484);
-        let t1507 = mul_add(-40.0, t1476, mul_add(8.0, t1474, -(8.0 * (t1472 + t1473))))
-            + (-t1485 + mul_add(s_a1_q2, t1506, t1505 * t62));
-        let t1508 = 5.0 * t1447;
-        let t1509 = mul_add(-25.0, t1465, t1508 - (5.0 * (t75 + t78)));
-        let t1510 = mul_add(-25.0, t1467, t1508 - (5.0 * (t1460 + t1461))) + (-t1468 + t1509);
-        let t1511 = mul_add(40.0, t1452, mul_add(8.0, t1447, 8.0 * (t1445 + t1446)))
-            + (t1470 + t1510);
-        let t1512 = (mul_add(1050.0, t1, -(-1030.0 * mul_add(w_platform_x, -t3, w_platform_z * t5)))
-                + (mul_add(c_a2_q1, t1504, s_a2_q1 * t1500) + mul_add(0.5, -t1489, 0.1 * t1444)))
-            + (mul_add(c_a1_q1, t1511, s_a1_q1 * t1507) + mul_add(0.5, -t1490, 0.1 * t1487));
-        let t1513 = mul_add(t1498, -t120, c_a2_q2 * t1499);
-        let t1514 = mul_add(t1505, -t63, c_a1_q2 * t1506);
-        let t1515 = (mul_add(
+        let t1471 = mul_add(80.0, t1437 + (-t43 - t46), mul_add(s_a1_q2, -t1447, c_a1_q2 * t1450));
+        let t1472 = t1470 + t1471;
+        let t1473 = mul_add(s_pitch, t1472, c_pitch * t1469);
+        let t1474 = mul_add(c_a2_q1, t1422, s_a2_q1 * t1407);
+        let t1475 = mul_add(c_a1_q1, t1467, s_a1_q1 * t1452);
+        let t1476 = t1474 + t1475;
+        let t1477 = mul_add(s_pitch, -t1469, c_pitch * t1472);
+        let t1478 = mul_add(s_roll, -t1477, c_roll * t1476);
+        let t1479 = mul_add(25.0, t1419, mul_add(5.0, t1418, 5.0 * (t133 + t124)));
+        let t1480 = mul_add(25.0, t1417, mul_add(5.0, t1416, 5.0 * (t1413 + t1414)))
+            + mul_add(c_a2_q3, t1479, t1420);
+        let t1481 = mul_add(-40.0, t1412, mul_add(8.0, t1410, -(8.0 * (t1408 + t1409))))
+            + (-t1421 + mul_add(s_a2_q2, t1480, t1479 * t119));
+        let t1482 = 5.0 * t1371;
+        let t1483 = mul_add(-25.0, t1401, t1482 - (5.0 * (t132 + t135)));
+        let t1484 = mul_add(-25.0, t1403, t1482 - (5.0 * (t1396 + t1397))) + (-t1404 + t1483);
+        let t1485 = mul_add(40.0, t1386, mul_add(8.0, t1371, 8.0 * (t1368 + t1369)))
+            + (t1406 + t1484);
+        let t1486 = mul_add(25.0, t1464, mul_add(5.0, t1463, 5.0 * (t76 + t67)));
+        let t1487 = mul_add(25.0, t1462, mul_add(5.0, t1461, 5.0 * (t1458 + t1459)))
+            + mul_add(c_a1_q3, t1486, t1465);
+        let t1488 = mul_add(-40.0, t1457, mul_add(8.0, t1455, -(8.0 * (t1453 + t1454))))
+            + (-t1466 + mul_add(s_a1_q2, t1487, t1486 * t62));
+        let t1489 = 5.0 * t1426;
+        let t1490 = mul_add(-25.0, t1446, t1489 - (5.0 * (t75 + t78)));
+        let t1491 = mul_add(-25.0, t1448, t1489 - (5.0 * (t1441 + t1442))) + (-t1449 + t1490);
+        let t1492 = mul_add(40.0, t1433, mul_add(8.0, t1426, 8.0 * (t1424 + t1425)))
+            + (t1451 + t1491);
+        let t1493 = (mul_add(1050.0, t1, -(-1030.0 * mul_add(w_platform_x, -t3, w_platform_z * t5)))
+                + (mul_add(c_a2_q1, t1485, s_a2_q1 * t1481) + mul_add(0.5, -t1470, 0.1 * t1423)))
+            + (mul_add(c_a1_q1, t1492, s_a1_q1 * t1488) + mul_add(0.5, -t1471, 0.1 * t1468));
+        let t1494 = mul_add(t1479, -t120, c_a2_q2 * t1480);
+        let t1495 = mul_add(t1486, -t63, c_a1_q2 * t1487);
+        let t1496 = (mul_add(
                 1300.0,
-                t1100,
+                t1072,
                 -780.0 * mul_add(s_roll, -w_platform_x, w_platform_y * t5),
             )
-                + (t1513 + mul_add(0.5, t1493, 0.25 * t1444)))
-            + (t1514 + mul_add(0.5, t1494, -0.25 * t1487));
-        let t1516 = (mul_add(270.0, t1397, 250.0 * mul_add(s_roll, w_platform_z, w_platform_y * t3))
-                + (mul_add(s_a2_q1, -t1504, c_a2_q1 * t1500) + mul_add(0.1, -t1493, -0.25 * t1489)))
-            + (mul_add(s_a1_q1, -t1511, c_a1_q1 * t1507) + mul_add(0.1, -t1494, 0.25 * t1490));
-        let t1517 = w_a2_q1_z * t81;
-        let t1518 = t86;
-        let t1519 = mul_add(-pitch_dot, s_pitch, t751);
-        let t1520 = mul_add(-a2_q1_dot, t81, mul_add(s_a2_q1, -t1519, t779));
-        let t1521 = 0.5 * t1520;
-        let t1522 = mul_add(w_platform_z, t170, s_pitch * t20);
-        let t1523 = 0.25 * t11;
-        let t1524 = mul_add(pitch_dot, c_pitch, -t756);
-        let t1525 = 0.25 * t1524;
-        let t1526 = (-t1522 - t1523) + (t772 + t1525);
-        let t1527 = 0.25 * s_pitch * w_platform_z;
-        let t1528 = 0.25 * c_pitch * w_platform_x;
-        let t1529 = mul_add(0.5, t1524, -0.1 * t1519);
-        let t1530 = (mul_add(s_pitch, t79, t1527) - mul_add(c_pitch, t80, -t1528)) + t1529;
-        let t1531 = mul_add(s_a2_q1, t1530, c_a2_q1 * t1526);
-        let t1532 = (0.5 * (t1517 + t86)) + (t1521 + t1531);
-        let t1533 = w_a2_q2_y * t83;
-        let t1534 = w_a2_q2_z * t171;
-        let t1535 = (t1517 + t1518) + (t1520 + t1531);
-        let t1536 = w_a2_q1_x * t81;
-        let t1537 = w_a2_q1_y * t83;
-        let t1538 = mul_add(w_platform_x, t170, c_pitch * t20);
-        let t1539 = 0.25 * t12;
-        let t1540 = 0.25 * t1519;
-        let t1541 = (t1538 - t1539) + (-t766 - t1540);
-        let t1542 = (-2.0 * (t1536 - t1537)) + t1541;
-        let t1543 = mul_add(s_a2_q2, -t1542, c_a2_q2 * t1535);
-        let t1544 = t1543 + (2.0 * (t1533 - t1534));
-        let t1545 = w_a2_q2_z * t172;
-        let t1546 = w_a2_q2_x * t171;
-        let t1547 = mul_add(c_a2_q2, t1542, s_a2_q2 * t1535);
-        let t1548 = (t1545 + t1546) + (-t1520 + t1547);
-        let t1549 = mul_add(w_a2_q3_z, -t174, w_a2_q3_y * t83)
-            + mul_add(s_a2_q3, -t1548, c_a2_q3 * t1544);
-        let t1550 = mul_add(s_a2_q3, -t171, c_a2_q3 * t172);
-        let t1551 = w_a2_q3_z * t1550;
-        let t1552 = w_a2_q3_y * t1550;
-        let t1553 = (0.5 * (t1551 + t175)) + (-t1521 + mul_add(c_a2_q3, t1548, s_a2_q3 * t1544));
-        let t1554 = mul_add(
+                + (t1494 + mul_add(0.5, t1474, 0.25 * t1423)))
+            + (t1495 + mul_add(0.5, t1475, -0.25 * t1468));
+        let t1497 = (mul_add(270.0, t1370, 250.0 * mul_add(s_roll, w_platform_z, w_platform_y * t3))
+                + (mul_add(s_a2_q1, -t1485, c_a2_q1 * t1481) + mul_add(0.1, -t1474, -0.25 * t1470)))
+            + (mul_add(s_a1_q1, -t1492, c_a1_q1 * t1488) + mul_add(0.1, -t1475, 0.25 * t1471));
+        let t1498 = w_a2_q1_z * t81;
+        let t1499 = t86;
+        let t1500 = mul_add(-pitch_dot, s_pitch, t723);
+        let t1501 = mul_add(-a2_q1_dot, t81, mul_add(s_a2_q1, -t1500, t751));
+        let t1502 = 0.5 * t1501;
+        let t1503 = mul_add(0.5, s_pitch, -0.1 * c_pitch);
+        let t1504 = mul_add(w_platform_z, t1503, s_pitch * t20);
+        let t1505 = 0.25 * t11;
+        let t1506 = mul_add(pitch_dot, c_pitch, -t728);
+        let t1507 = 0.25 * t1506;
+        let t1508 = (-t1504 - t1505) + (t744 + t1507);
+        let t1509 = 0.25 * s_pitch * w_platform_z;
+        let t1510 = 0.25 * c_pitch * w_platform_x;
+        let t1511 = mul_add(0.5, t1506, -0.1 * t1500);
+        let t1512 = (mul_add(s_pitch, t79, t1509) - mul_add(c_pitch, t80, -t1510)) + t1511;
+        let t1513 = mul_add(s_a2_q1, t1512, c_a2_q1 * t1508);
+        let t1514 = (0.5 * (t1498 + t86)) + (t1502 + t1513);
+        let t1515 = w_a2_q2_y * t83;
+        let t1516 = mul_add(s_pitch, c_a2_q2, s_a2_q2 * t81);
+        let t1517 = w_a2_q2_z * t1516;
+        let t1518 = (t1498 + t1499) + (t1501 + t1513);
+        let t1519 = w_a2_q1_x * t81;
+        let t1520 = w_a2_q1_y * t83;
+        let t1521 = mul_add(w_platform_x, t1503, c_pitch * t20);
+        let t1522 = 0.25 * t12;
+        let t1523 = 0.25 * t1500;
+        let t1524 = (t1521 - t1522) + (-t738 - t1523);
+        let t1525 = (-2.0 * (t1519 - t1520)) + t1524;
+        let t1526 = mul_add(s_a2_q2, -t1525, c_a2_q2 * t1518);
+        let t1527 = mul_add(s_pitch, -s_a2_q2, c_a2_q2 * t81);
+        let t1528 = w_a2_q2_y * t1527;
+        let t1529 = mul_add(c_a2_q3, t1516, s_a2_q3 * t1527);
+        let t1530 = w_a2_q3_x * t1529;
+        let t1531 = t1526 + (2.0 * (t1515 - t1517));
+        let t1532 = w_a2_q2_z * t1527;
+        let t1533 = w_a2_q2_x * t1516;
+        let t1534 = mul_add(c_a2_q2, t1525, s_a2_q2 * t1518);
+        let t1535 = (t1532 + t1533) + (-t1501 + t1534);
+        let t1536 = mul_add(w_a2_q3_z, -t1529, w_a2_q3_y * t83)
+            + mul_add(s_a2_q3, -t1535, c_a2_q3 * t1531);
+        let t1537 = mul_add(s_a2_q3, -t1516, c_a2_q3 * t1527);
+        let t1538 = w_a2_q3_z * t1537;
+        let t1539 = w_a2_q3_y * t1537;
+        let t1540 = (0.5 * (t1538 + t1530)) + (-t1502 + mul_add(c_a2_q3, t1535, s_a2_q3 * t1531));
+        let t1541 = mul_add(
             50.0,
-            (t1533 - t1534) + t1543,
-            50.0 * mul_add(s_a2_q3, t1553, c_a2_q3 * t1549),
+            (t1515 - t1517) + t1526,
+            50.0 * mul_add(s_a2_q3, t1540, c_a2_q3 * t1536),
         );
-        let t1555 = (0.5 * (t1545 + t1546)) + (-t1521 + t1547);
-        let t1556 = -50.0 * mul_add(c_a2_q3, -t1553, s_a2_q3 * t1549);
-        let t1557 = mul_add(50.0, t1555, t1556);
-        let t1558 = mul_add(s_a2_q2, t1557, c_a2_q2 * t1554);
-        let t1559 = mul_add(80.0, t1532, t1558);
-        let t1560 = w_a2_q1_z * t83;
+        let t1542 = (0.5 * (t1532 + t1533)) + (-t1502 + t1534);
+        let t1543 = -50.0 * mul_add(c_a2_q3, -t1540, s_a2_q3 * t1536);
+        let t1544 = mul_add(50.0, t1542, t1543);
+        let t1545 = mul_add(s_a2_q2, t1544, c_a2_q2 * t1541);
+        let t1546 = mul_add(80.0, t1514, t1545);
+        let t1547 = w_a2_q1_z * t83;
+        let t1548 = t89;
+        let t1549 = mul_add(-a2_q1_dot, t83, mul_add(c_a2_q1, t1500, t724));
+        let t1550 = mul_add(s_a2_q1, -t1508, c_a2_q1 * t1512);
+        let t1551 = (-0.5 * (t1547 - t89)) + mul_add(-0.5, t1549, t1550);
+        let t1552 = t1528;
+        let t1553 = w_a2_q2_x * t83;
+        let t1554 = (-t1547 + t1548) + (-t1549 + t1550);
+        let t1555 = mul_add(a2_q2_dot, t1527, mul_add(c_a2_q2, t1506, s_a2_q2 * t1549));
+        let t1556 = (0.5 * (t1528 - t1553)) + mul_add(0.5, t1555, t1554);
+        let t1557 = w_a2_q3_x * t83;
+        let t1558 = mul_add(
+            a2_q3_dot,
+            t1537,
+            mul_add(
+                c_a2_q3,
+                t1555,
+                s_a2_q3 * mul_add(-a2_q2_dot, t1516, mul_add(s_a2_q2, -t1506, c_a2_q2 * t1549)),
+            ),
+        );
+        let t1559 = (0.5 * (t1539 - t1557))
+            + mul_add(0.5, t1558, (t1552 - t1553) + (t1554 + t1555));
+        let t1560 = 50.0 * t1559;
         (
             pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, tau_x,
             tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3, tau_a2_q1,
@@ -3867,52 +3877,51 @@ pub fn forward_dynamics_derivatives(
             t22, t23, s_a1_q1, c_a1_q1, t24, t26, w_a1_q1_x, t29, t30, t31, w_a1_q1_y, t32, t33,
             t34, w_a1_q1_z, t35, t36, t40, t41, s_a1_q2, c_a1_q2, t48, t49, t50, t51, w_a1_q2_x,
             t52, w_a1_q2_z, w_a1_q2_y, t56, s_a1_q3, c_a1_q3, t60, t61, t62, t63, t64, w_a1_q3_x,
-            t66, t68, w_a1_q3_z, w_a1_q3_y, t71, t73, t79, t80, s_a2_q1, c_a2_q1, t83, w_a2_q1_x,
-            t87, t88, t89, t90, t91, t92, t93, t97, t98, s_a2_q2, c_a2_q2, t105, t106, t107, t108,
-            w_a2_q2_x, t109, w_a2_q2_z, w_a2_q2_y, t113, s_a2_q3, c_a2_q3, t117, t118, t119, t120,
-            t121, w_a2_q3_x, t123, t125, w_a2_q3_z, w_a2_q3_y, t128, t130, t136, t141, t155, t156,
-            t168, t169, t171, t172, t173, t175, t176, t177, t178, t179, t180, t181, t182, t183,
-            t184, t186, t187, t190, t193, t195, t196, t197, t198, t199, t202, t203, t206, t209,
-            t211, t212, t213, t214, t215, t219, t220, t221, t228, t243, t244, t245, t252, t265,
-            t268, t270, t271, t273, t274, t275, t276, t277, t278, t279, t280, t281, t282, t283,
-            t284, t285, t286, t287, t288, t289, t290, t291, t292, t293, t294, t297, t301, t302,
-            t303, t304, t305, t306, t307, t308, t309, t310, t311, t312, t313, t314, t317, t321,
-            t322, t323, t324, t325, t326, t327, t328, t335, t336, t338, t342, t345, t346, t347,
-            t354, t355, t357, t361, t362, t367, t368, t369, t373, t374, t378, t379, t380, t383,
-            t385, t386, t387, t391, t392, t397, t398, t399, t403, t404, t408, t409, t410, t413,
-            t415, t416, t417, t419, t420, t421, t424, t425, t426, t427, t428, t429, t433, t434,
-            t435, t436, t437, t438, t443, t444, t445, t448, t449, t450, t453, t454, t455, t456,
-            t457, t458, t462, t463, t464, t465, t466, t467, t472, t473, t474, t480, t483, t495,
-            t498, t507, t509, t510, t511, t512, t513, t514, t521, t522, t523, t524, t751, t752,
-            t753, t754, t755, t756, t757, t758, t764, t766, t767, t772, t774, t780, t781, t782,
-            t783, t784, t785, t786, t787, t789, t796, t797, t798, t799, t801, t802, t806, t807,
-            t808, t809, t817, t818, t822, t823, t833, t834, t835, t836, t837, t838, t841, t843,
-            t847, t848, t849, t850, t851, t852, t853, t854, t855, t860, t861, t862, t863, t865,
-            t866, t870, t871, t872, t873, t881, t882, t886, t887, t912, t913, t915, t916, t918,
-            t920, t921, t922, t923, t924, t925, t927, t928, t930, t950, t951, t952, t953, t954,
-            t955, t956, t957, t959, t960, t961, t962, t963, t964, t965, t966, t970, t972, t973,
-            t977, t978, t983, t984, t985, t986, t988, t989, t990, t991, t996, t997, t998, t999,
-            t1000, t1002, t1003, t1007, t1008, t1009, t1017, t1018, t1022, t1023, t1027, t1034,
-            t1035, t1042, t1043, t1044, t1045, t1047, t1048, t1052, t1053, t1054, t1055, t1056,
-            t1058, t1059, t1063, t1064, t1065, t1073, t1074, t1078, t1079, t1083, t1104, t1105,
-            t1106, t1109, t1129, t1130, t1131, t1132, t1136, t1137, t1138, t1139, t1140, t1141,
-            t1142, t1144, t1146, t1147, t1149, t1150, t1154, t1155, t1156, t1164, t1168, t1169,
-            t1196, t1197, t1198, t1199, t1201, t1202, t1205, t1206, t1207, t1214, t1238, t1239,
-            t1240, t1267, t1268, t1269, t1270, t1271, t1272, t1273, t1275, t1277, t1278, t1280,
-            t1281, t1285, t1286, t1287, t1295, t1299, t1300, t1327, t1328, t1329, t1330, t1332,
-            t1333, t1336, t1337, t1338, t1345, t1369, t1370, t1371, t1492, t1495, t1496, t1497,
-            t1502, t1503, t1509, t1510, t1512, t1513, t1514, t1515, t1516, t1517, t1518, t1519,
-            t1520, t1522, t1523, t1524, t1525, t1526, t1527, t1528, t1529, t1530, t1532, t1536,
-            t1537, t1538, t1539, t1540, t1541, t1545, t1546, t1550, t1551, t1552, t1553, t1554,
-            t1555, t1556, t1557, t1558, t1559, t1560,
+            t66, t68, w_a1_q3_z, w_a1_q3_y, t71, t73, t79, t80, s_a2_q1, c_a2_q1, w_a2_q1_x, t87,
+            t88, t90, t91, t92, t93, t97, t98, s_a2_q2, c_a2_q2, t105, t106, t107, t108, w_a2_q2_x,
+            t109, w_a2_q2_z, w_a2_q2_y, t113, s_a2_q3, c_a2_q3, t117, t118, t119, t120, t121,
+            w_a2_q3_x, t123, t125, w_a2_q3_z, w_a2_q3_y, t128, t130, t136, t141, t155, t157, t159,
+            t160, t162, t163, t165, t172, t185, t187, t189, t190, t192, t193, t195, t202, t215,
+            t218, t220, t221, t223, t224, t225, t226, t227, t228, t229, t230, t231, t232, t233,
+            t234, t235, t236, t237, t238, t239, t240, t241, t242, t243, t244, t247, t251, t252,
+            t253, t254, t255, t256, t257, t259, t261, t264, t265, t266, t267, t268, t269, t270,
+            t271, t272, t273, t274, t275, t278, t282, t283, t284, t285, t286, t287, t288, t290,
+            t292, t295, t296, t297, t298, t299, t300, t307, t308, t310, t314, t315, t316, t317,
+            t326, t327, t329, t333, t334, t339, t340, t341, t345, t346, t350, t351, t352, t355,
+            t357, t358, t359, t363, t364, t369, t370, t371, t375, t376, t380, t381, t382, t385,
+            t387, t388, t389, t391, t392, t393, t396, t397, t398, t399, t400, t401, t405, t406,
+            t407, t408, t409, t410, t415, t416, t417, t420, t421, t422, t425, t426, t427, t428,
+            t429, t430, t434, t435, t436, t437, t438, t439, t444, t445, t446, t452, t455, t467,
+            t470, t479, t481, t482, t483, t484, t485, t486, t493, t494, t495, t496, t723, t725,
+            t726, t727, t728, t729, t730, t736, t738, t739, t744, t746, t752, t753, t754, t755,
+            t756, t757, t758, t759, t761, t768, t769, t770, t771, t773, t774, t778, t779, t780,
+            t781, t789, t790, t794, t795, t805, t806, t807, t808, t809, t810, t813, t815, t819,
+            t820, t821, t822, t823, t824, t825, t826, t827, t832, t833, t834, t835, t837, t838,
+            t842, t843, t844, t845, t853, t854, t858, t859, t884, t885, t887, t888, t890, t892,
+            t893, t894, t895, t896, t897, t899, t900, t902, t922, t923, t924, t925, t926, t927,
+            t928, t929, t931, t932, t933, t934, t935, t936, t937, t938, t942, t944, t945, t949,
+            t950, t955, t956, t957, t958, t960, t961, t962, t963, t968, t969, t970, t971, t972,
+            t974, t975, t979, t980, t981, t989, t990, t994, t995, t999, t1006, t1007, t1014, t1015,
+            t1016, t1017, t1019, t1020, t1024, t1025, t1026, t1027, t1028, t1030, t1031, t1035,
+            t1036, t1037, t1045, t1046, t1050, t1051, t1055, t1076, t1078, t1079, t1082, t1102,
+            t1103, t1104, t1105, t1109, t1110, t1111, t1112, t1113, t1114, t1115, t1117, t1119,
+            t1120, t1122, t1123, t1127, t1128, t1129, t1137, t1141, t1142, t1169, t1170, t1171,
+            t1172, t1174, t1175, t1178, t1179, t1180, t1187, t1211, t1212, t1213, t1240, t1241,
+            t1242, t1243, t1244, t1245, t1246, t1248, t1250, t1251, t1253, t1254, t1258, t1259,
+            t1260, t1268, t1272, t1273, t1300, t1301, t1302, t1303, t1305, t1306, t1309, t1310,
+            t1311, t1318, t1342, t1343, t1344, t1473, t1476, t1477, t1478, t1483, t1484, t1490,
+            t1491, t1493, t1494, t1495, t1496, t1497, t1498, t1499, t1500, t1501, t1504, t1505,
+            t1506, t1507, t1509, t1510, t1511, t1514, t1519, t1520, t1521, t1522, t1523, t1524,
+            t1530, t1532, t1533, t1538, t1539, t1540, t1541, t1542, t1543, t1544, t1545, t1546,
+            t1547, t1548, t1549, t1551, t1552, t1553, t1555, t1556, t1557, t1558, t1559, t1560,
         )
     };
     let (
-        t1630, t1633, t1634, t1635, t1636, t1637, t1639, t1640, t1642, t1647, t1648, t1654, t1655,
-        t1657, t1658, t1659, t1660, t1661, t1662, t1663, t1755, t1758, t1759, t1760, t1763, t1768,
-        t1769, t1775, t1776, t1778, t1779, t1780, t1781, t1782, t1783, t1784, t1807, t1808, t1809,
-        t1810, t1815, t1816, t1818, t1819, t1820, t1821, t1831, t1832, t1833, t1834, t1838, t1839,
-        t1841, t1842, t1843, t1844, t1849, t1850, t1851, t1852, t1856, t1857, t1858, t1859, t1882,
+        t1622, t1625, t1626, t1627, t1628, t1629, t1631, t1632, t1634, t1639, t1640, t1646, t1647,
+        t1649, t1650, t1651, t1652, t1653, t1654, t1655, t1751, t1754, t1755, t1756, t1759, t1764,
+        t1765, t1771, t1772, t1774, t1775, t1776, t1777, t1778, t1779, t1780, t1805, t1806, t1807,
+        t1808, t1813, t1814, t1816, t1817, t1818, t1819, t1829, t1830, t1831, t1832, t1836, t1837,
+        t1839, t1840, t1841, t1842, t1847, t1848, t1849, t1850, t1854, t1855, t1856, t1857, t1882,
         t1883, t1884, t1885, t1890, t1891, t1893, t1894, t1895, t1896, t1906, t1907, t1908, t1909,
         t1913, t1914, t1916, t1917, t1918, t1919, t1924, t1925, t1926, t1927, t1931, t1932, t1933,
         t1934, inv_d_11, l_11_10, l_11_5, l_11_4, l_11_3, l_11_2, l_11_1, l_11_0, inv_d_10, l_10_5,
@@ -3920,421 +3929,412 @@ pub fn forward_dynamics_derivatives(
         inv_d_8, l_8_7, l_8_5, l_8_4, l_8_3, l_8_2, l_8_1, l_8_0, inv_d_7, l_7_5, l_7_4, l_7_3,
         l_7_2, l_7_1, l_7_0, inv_d_6, l_6_5, l_6_4, l_6_3, l_6_2, l_6_1, l_6_0, inv_d_5, l_5_4,
         l_5_3, l_5_2, l_5_1, l_5_0, inv_d_4, l_4_3, l_4_2, l_4_1, l_4_0, inv_d_3, l_3_2, l_3_1,
-        l_3_0, inv_d_2, l_2_1, l_2_0, inv_d_1, l_1_0, inv_d_0, t538, t557, t558, t559, t560, t561,
-        t562, t567, t568, t573, t574, t577, t578, t583, t584, t585, t586, t587, t588, t593, t594,
-        t605, t614, t615, t616, t617, t618, t624, t625, t627, t628, t629, t630, t631, t632, t635,
-        t638, t639, t640, t641, t642, t644, t645, t646, t647, t648, t649, t650, t651, t657, t658,
-        t660, t661, t662, t663, t664, t665, t668, t673, t679, t680, t684, t685, t688, t692, t693,
-        t694, t695, t696, t705, t717, t730, t733, t734, t735, t738, t742, t744, t745, t746, t747,
-        t748, t901, t904, t905, t906, t935, t936, t942, t943, t945, t946, t947, t948, t949, t1094,
-        t1097, t1098, t1099, t1114, t1115, t1121, t1122, t1124, t1125, t1126, t1127, t1128, t1178,
-        t1179, t1180, t1181, t1182, t1183, t1184, t1185, t1186, t1188, t1189, t1190, t1191,
+        l_3_0, inv_d_2, l_2_1, l_2_0, inv_d_1, l_1_0, inv_d_0, t510, t529, t530, t531, t532, t533,
+        t534, t539, t540, t545, t546, t549, t550, t555, t556, t557, t558, t559, t560, t565, t566,
+        t577, t586, t587, t588, t589, t590, t596, t597, t599, t600, t601, t602, t603, t604, t607,
+        t610, t611, t612, t613, t614, t616, t617, t618, t619, t620, t621, t622, t623, t629, t630,
+        t632, t633, t634, t635, t636, t637, t640, t645, t651, t652, t656, t657, t660, t664, t665,
+        t666, t667, t668, t677, t689, t702, t705, t706, t707, t710, t714, t716, t717, t718, t719,
+        t720, t873, t876, t877, t878, t907, t908, t914, t915, t917, t918, t919, t920, t921, t1066,
+        t1069, t1070, t1071, t1087, t1088, t1094, t1095, t1097, t1098, t1099, t1100, t1101, t1151,
+        t1152, t1153, t1154, t1155, t1156, t1157, t1158, t1159, t1161, t1162, t1163, t1164,
     ) = {
         // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
-        let t1561 = t89;
-        let t1562 = mul_add(-a2_q1_dot, t83, mul_add(c_a2_q1, t1519, t752));
-        let t1563 = mul_add(s_a2_q1, -t1526, c_a2_q1 * t1530);
-        let t1564 = (-0.5 * (t1560 - t89)) + mul_add(-0.5, t1562, t1563);
-        let t1565 = t173;
-        let t1566 = w_a2_q2_x * t83;
-        let t1567 = (-t1560 + t1561) + (-t1562 + t1563);
-        let t1568 = mul_add(a2_q2_dot, t172, mul_add(c_a2_q2, t1524, s_a2_q2 * t1562));
-        let t1569 = (0.5 * (t173 - t1566)) + mul_add(0.5, t1568, t1567);
-        let t1570 = w_a2_q3_x * t83;
-        let t1571 = mul_add(
-            a2_q3_dot,
-            t1550,
-            mul_add(
-                c_a2_q3,
-                t1568,
-                s_a2_q3 * mul_add(-a2_q2_dot, t171, mul_add(s_a2_q2, -t1524, c_a2_q2 * t1562)),
-            ),
-        );
-        let t1572 = (0.5 * (t1552 - t1570))
-            + mul_add(0.5, t1571, (t1565 - t1566) + (t1567 + t1568));
-        let t1573 = 50.0 * t1572;
-        let t1574 = mul_add(50.0, t1569, t1573);
-        let t1575 = mul_add(80.0, t1564, t1574);
-        let t1576 = mul_add(s_a2_q1, -t1575, c_a2_q1 * t1559);
-        let t1577 = w_a1_q1_z * t24;
-        let t1578 = t29;
-        let t1579 = mul_add(-a1_q1_dot, t24, mul_add(s_a1_q1, -t1519, t847));
-        let t1580 = 0.5 * t1579;
-        let t1581 = (-t1522 + t1523) + (t772 - t1525);
-        let t1582 = t1529 + (mul_add(s_pitch, t19, -t1527) - mul_add(c_pitch, t23, t1528));
-        let t1583 = mul_add(s_a1_q1, t1582, c_a1_q1 * t1581);
-        let t1584 = (0.5 * (t1577 + t29)) + (t1580 + t1583);
-        let t1585 = w_a1_q2_y * t26;
-        let t1586 = w_a1_q2_z * t176;
-        let t1587 = (t1577 + t1578) + (t1579 + t1583);
-        let t1588 = w_a1_q1_x * t24;
-        let t1589 = w_a1_q1_y * t26;
-        let t1590 = (t1538 + t1539) + (-t766 + t1540);
-        let t1591 = (-2.0 * (t1588 - t1589)) + t1590;
-        let t1592 = mul_add(s_a1_q2, -t1591, c_a1_q2 * t1587);
-        let t1593 = t1592 + (2.0 * (t1585 - t1586));
-        let t1594 = w_a1_q2_z * t177;
-        let t1595 = w_a1_q2_x * t176;
-        let t1596 = mul_add(c_a1_q2, t1591, s_a1_q2 * t1587);
-        let t1597 = (t1594 + t1595) + (-t1579 + t1596);
-        let t1598 = mul_add(w_a1_q3_z, -t179, w_a1_q3_y * t26)
-            + mul_add(s_a1_q3, -t1597, c_a1_q3 * t1593);
-        let t1599 = mul_add(s_a1_q3, -t176, c_a1_q3 * t177);
-        let t1600 = w_a1_q3_z * t1599;
-        let t1601 = w_a1_q3_y * t1599;
-        let t1602 = (0.5 * (t1600 + t180)) + (-t1580 + mul_add(c_a1_q3, t1597, s_a1_q3 * t1593));
-        let t1603 = mul_add(
+        let t1561 = mul_add(50.0, t1556, t1560);
+        let t1562 = mul_add(80.0, t1551, t1561);
+        let t1563 = mul_add(s_a2_q1, -t1562, c_a2_q1 * t1546);
+        let t1564 = w_a1_q1_z * t24;
+        let t1565 = t29;
+        let t1566 = mul_add(-a1_q1_dot, t24, mul_add(s_a1_q1, -t1500, t819));
+        let t1567 = 0.5 * t1566;
+        let t1568 = (-t1504 + t1505) + (t744 - t1507);
+        let t1569 = t1511 + (mul_add(s_pitch, t19, -t1509) - mul_add(c_pitch, t23, t1510));
+        let t1570 = mul_add(s_a1_q1, t1569, c_a1_q1 * t1568);
+        let t1571 = (0.5 * (t1564 + t29)) + (t1567 + t1570);
+        let t1572 = w_a1_q2_y * t26;
+        let t1573 = mul_add(s_pitch, c_a1_q2, s_a1_q2 * t24);
+        let t1574 = w_a1_q2_z * t1573;
+        let t1575 = (t1564 + t1565) + (t1566 + t1570);
+        let t1576 = w_a1_q1_x * t24;
+        let t1577 = w_a1_q1_y * t26;
+        let t1578 = (t1521 + t1522) + (-t738 + t1523);
+        let t1579 = (-2.0 * (t1576 - t1577)) + t1578;
+        let t1580 = mul_add(s_a1_q2, -t1579, c_a1_q2 * t1575);
+        let t1581 = mul_add(s_pitch, -s_a1_q2, c_a1_q2 * t24);
+        let t1582 = w_a1_q2_y * t1581;
+        let t1583 = mul_add(c_a1_q3, t1573, s_a1_q3 * t1581);
+        let t1584 = w_a1_q3_x * t1583;
+        let t1585 = t1580 + (2.0 * (t1572 - t1574));
+        let t1586 = w_a1_q2_z * t1581;
+        let t1587 = w_a1_q2_x * t1573;
+        let t1588 = mul_add(c_a1_q2, t1579, s_a1_q2 * t1575);
+        let t1589 = (t1586 + t1587) + (-t1566 + t1588);
+        let t1590 = mul_add(w_a1_q3_z, -t1583, w_a1_q3_y * t26)
+            + mul_add(s_a1_q3, -t1589, c_a1_q3 * t1585);
+        let t1591 = mul_add(s_a1_q3, -t1573, c_a1_q3 * t1581);
+        let t1592 = w_a1_q3_z * t1591;
+        let t1593 = w_a1_q3_y * t1591;
+        let t1594 = (0.5 * (t1592 + t1584)) + (-t1567 + mul_add(c_a1_q3, t1589, s_a1_q3 * t1585));
+        let t1595 = mul_add(
             50.0,
-            (t1585 - t1586) + t1592,
-            50.0 * mul_add(s_a1_q3, t1602, c_a1_q3 * t1598),
+            (t1572 - t1574) + t1580,
+            50.0 * mul_add(s_a1_q3, t1594, c_a1_q3 * t1590),
         );
-        let t1604 = (0.5 * (t1594 + t1595)) + (-t1580 + t1596);
-        let t1605 = -50.0 * mul_add(c_a1_q3, -t1602, s_a1_q3 * t1598);
-        let t1606 = mul_add(50.0, t1604, t1605);
-        let t1607 = mul_add(s_a1_q2, t1606, c_a1_q2 * t1603);
-        let t1608 = mul_add(80.0, t1584, t1607);
-        let t1609 = w_a1_q1_z * t26;
-        let t1610 = t32;
-        let t1611 = mul_add(-a1_q1_dot, t26, mul_add(c_a1_q1, t1519, t833));
-        let t1612 = mul_add(s_a1_q1, -t1581, c_a1_q1 * t1582);
-        let t1613 = (-0.5 * (t1609 - t32)) + mul_add(-0.5, t1611, t1612);
-        let t1614 = t178;
-        let t1615 = w_a1_q2_x * t26;
-        let t1616 = (-t1609 + t1610) + (-t1611 + t1612);
-        let t1617 = mul_add(a1_q2_dot, t177, mul_add(c_a1_q2, t1524, s_a1_q2 * t1611));
-        let t1618 = (0.5 * (t178 - t1615)) + mul_add(0.5, t1617, t1616);
-        let t1619 = w_a1_q3_x * t26;
-        let t1620 = mul_add(
+        let t1596 = (0.5 * (t1586 + t1587)) + (-t1567 + t1588);
+        let t1597 = -50.0 * mul_add(c_a1_q3, -t1594, s_a1_q3 * t1590);
+        let t1598 = mul_add(50.0, t1596, t1597);
+        let t1599 = mul_add(s_a1_q2, t1598, c_a1_q2 * t1595);
+        let t1600 = mul_add(80.0, t1571, t1599);
+        let t1601 = w_a1_q1_z * t26;
+        let t1602 = t32;
+        let t1603 = mul_add(-a1_q1_dot, t26, mul_add(c_a1_q1, t1500, t805));
+        let t1604 = mul_add(s_a1_q1, -t1568, c_a1_q1 * t1569);
+        let t1605 = (-0.5 * (t1601 - t32)) + mul_add(-0.5, t1603, t1604);
+        let t1606 = t1582;
+        let t1607 = w_a1_q2_x * t26;
+        let t1608 = (-t1601 + t1602) + (-t1603 + t1604);
+        let t1609 = mul_add(a1_q2_dot, t1581, mul_add(c_a1_q2, t1506, s_a1_q2 * t1603));
+        let t1610 = (0.5 * (t1582 - t1607)) + mul_add(0.5, t1609, t1608);
+        let t1611 = w_a1_q3_x * t26;
+        let t1612 = mul_add(
             a1_q3_dot,
-            t1599,
+            t1591,
             mul_add(
                 c_a1_q3,
-                t1617,
-                s_a1_q3 * mul_add(-a1_q2_dot, t176, mul_add(s_a1_q2, -t1524, c_a1_q2 * t1611)),
+                t1609,
+                s_a1_q3 * mul_add(-a1_q2_dot, t1573, mul_add(s_a1_q2, -t1506, c_a1_q2 * t1603)),
             ),
         );
-        let t1621 = (0.5 * (t1601 - t1619))
-            + mul_add(0.5, t1620, (t1614 - t1615) + (t1616 + t1617));
-        let t1622 = 50.0 * t1621;
-        let t1623 = mul_add(50.0, t1618, t1622);
-        let t1624 = mul_add(80.0, t1613, t1623);
-        let t1625 = mul_add(s_a1_q1, -t1624, c_a1_q1 * t1608);
-        let t1626 = t1576 + t1625;
-        let t1627 = mul_add(
+        let t1613 = (0.5 * (t1593 - t1611))
+            + mul_add(0.5, t1612, (t1606 - t1607) + (t1608 + t1609));
+        let t1614 = 50.0 * t1613;
+        let t1615 = mul_add(50.0, t1610, t1614);
+        let t1616 = mul_add(80.0, t1605, t1615);
+        let t1617 = mul_add(s_a1_q1, -t1616, c_a1_q1 * t1600);
+        let t1618 = t1563 + t1617;
+        let t1619 = mul_add(
             80.0,
-            t1541 + (-t1536 + t1537),
-            mul_add(s_a2_q2, -t1554, c_a2_q2 * t1557),
+            t1524 + (-t1519 + t1520),
+            mul_add(s_a2_q2, -t1541, c_a2_q2 * t1544),
         );
-        let t1628 = mul_add(
+        let t1620 = mul_add(
             80.0,
-            t1590 + (-t1588 + t1589),
-            mul_add(s_a1_q2, -t1603, c_a1_q2 * t1606),
+            t1578 + (-t1576 + t1577),
+            mul_add(s_a1_q2, -t1595, c_a1_q2 * t1598),
         );
-        let t1629 = t1627 + t1628;
-        let t1630 = mul_add(s_pitch, t1629, c_pitch * t1626);
-        let t1631 = mul_add(c_a2_q1, t1575, s_a2_q1 * t1559);
-        let t1632 = mul_add(c_a1_q1, t1624, s_a1_q1 * t1608);
+        let t1621 = t1619 + t1620;
+        let t1622 = mul_add(s_pitch, t1621, c_pitch * t1618);
+        let t1623 = mul_add(c_a2_q1, t1562, s_a2_q1 * t1546);
+        let t1624 = mul_add(c_a1_q1, t1616, s_a1_q1 * t1600);
+        let t1625 = t1623 + t1624;
+        let t1626 = mul_add(s_pitch, -t1618, c_pitch * t1621);
+        let t1627 = mul_add(s_roll, -t1626, c_roll * t1625);
+        let t1628 = 9000.0 * t892;
+        let t1629 = 9000.0 * t893;
+        let t1630 = t1628 + t1629;
+        let t1631 = 9000.0 * t894;
+        let t1632 = 9000.0 * t895;
         let t1633 = t1631 + t1632;
-        let t1634 = mul_add(s_pitch, -t1626, c_pitch * t1629);
-        let t1635 = mul_add(s_roll, -t1634, c_roll * t1633);
-        let t1636 = 9000.0 * t920;
-        let t1637 = 9000.0 * t921;
-        let t1638 = t1636 + t1637;
-        let t1639 = 9000.0 * t922;
-        let t1640 = 9000.0 * t923;
-        let t1641 = t1639 + t1640;
-        let t1642 = t1638 + t1641;
-        let t1643 = mul_add(25.0, t1572, mul_add(5.0, t1571, 5.0 * (t1552 - t1570)));
-        let t1644 = mul_add(25.0, t1569, mul_add(5.0, t1568, 5.0 * (t1565 - t1566)))
-            + mul_add(c_a2_q3, t1643, t1573);
-        let t1645 = mul_add(-40.0, t1564, mul_add(8.0, t1562, -(-8.0 * (t1560 - t1561))))
-            + (-t1574 + mul_add(s_a2_q2, t1644, t1643 * t119));
-        let t1646 = 5.0 * t1520;
-        let t1647 = mul_add(-25.0, t1553, t1646 - (5.0 * (t1551 + t175)));
-        let t1648 = mul_add(-25.0, t1555, t1646 - (5.0 * (t1545 + t1546))) + (-t1556 + t1647);
-        let t1649 = mul_add(40.0, t1532, mul_add(8.0, t1520, 8.0 * (t1517 + t1518)))
-            + (t1558 + t1648);
-        let t1650 = mul_add(25.0, t1621, mul_add(5.0, t1620, 5.0 * (t1601 - t1619)));
-        let t1651 = mul_add(25.0, t1618, mul_add(5.0, t1617, 5.0 * (t1614 - t1615)))
-            + mul_add(c_a1_q3, t1650, t1622);
-        let t1652 = mul_add(-40.0, t1613, mul_add(8.0, t1611, -(-8.0 * (t1609 - t1610))))
-            + (-t1623 + mul_add(s_a1_q2, t1651, t1650 * t62));
-        let t1653 = 5.0 * t1579;
-        let t1654 = mul_add(-25.0, t1602, t1653 - (5.0 * (t1600 + t180)));
-        let t1655 = mul_add(-25.0, t1604, t1653 - (5.0 * (t1594 + t1595))) + (-t1605 + t1654);
-        let t1656 = mul_add(40.0, t1584, mul_add(8.0, t1579, 8.0 * (t1577 + t1578)))
-            + (t1607 + t1655);
-        let t1657 = (mul_add(
+        let t1634 = t1630 + t1633;
+        let t1635 = mul_add(25.0, t1559, mul_add(5.0, t1558, 5.0 * (t1539 - t1557)));
+        let t1636 = mul_add(25.0, t1556, mul_add(5.0, t1555, 5.0 * (t1552 - t1553)))
+            + mul_add(c_a2_q3, t1635, t1560);
+        let t1637 = mul_add(-40.0, t1551, mul_add(8.0, t1549, -(-8.0 * (t1547 - t1548))))
+            + (-t1561 + mul_add(s_a2_q2, t1636, t1635 * t119));
+        let t1638 = 5.0 * t1501;
+        let t1639 = mul_add(-25.0, t1540, t1638 - (5.0 * (t1538 + t1530)));
+        let t1640 = mul_add(-25.0, t1542, t1638 - (5.0 * (t1532 + t1533))) + (-t1543 + t1639);
+        let t1641 = mul_add(40.0, t1514, mul_add(8.0, t1501, 8.0 * (t1498 + t1499)))
+            + (t1545 + t1640);
+        let t1642 = mul_add(25.0, t1613, mul_add(5.0, t1612, 5.0 * (t1593 - t1611)));
+        let t1643 = mul_add(25.0, t1610, mul_add(5.0, t1609, 5.0 * (t1606 - t1607)))
+            + mul_add(c_a1_q3, t1642, t1614);
+        let t1644 = mul_add(-40.0, t1605, mul_add(8.0, t1603, -(-8.0 * (t1601 - t1602))))
+            + (-t1615 + mul_add(s_a1_q2, t1643, t1642 * t62));
+        let t1645 = 5.0 * t1566;
+        let t1646 = mul_add(-25.0, t1594, t1645 - (5.0 * (t1592 + t1584)));
+        let t1647 = mul_add(-25.0, t1596, t1645 - (5.0 * (t1586 + t1587))) + (-t1597 + t1646);
+        let t1648 = mul_add(40.0, t1571, mul_add(8.0, t1566, 8.0 * (t1564 + t1565)))
+            + (t1599 + t1647);
+        let t1649 = (mul_add(
                 1050.0,
                 t0,
                 -(1030.0 * mul_add(s_pitch, w_platform_x, c_pitch * w_platform_z)),
             )
-                + (mul_add(c_a2_q1, t1649, s_a2_q1 * t1645) + mul_add(0.5, -t1627, 0.1 * t1576)))
-            + (mul_add(c_a1_q1, t1656, s_a1_q1 * t1652) + mul_add(0.5, -t1628, 0.1 * t1625));
-        let t1658 = mul_add(t1643, -t120, c_a2_q2 * t1644);
-        let t1659 = mul_add(t1650, -t63, c_a1_q2 * t1651);
-        let t1660 = (mul_add(1300.0, t1524, 780.0 * t11)
-                + (t1658 + mul_add(0.5, t1631, 0.25 * t1576)))
-            + (t1659 + mul_add(0.5, t1632, -0.25 * t1625));
-        let t1661 = (mul_add(250.0, t12, 270.0 * t1519)
-                + (mul_add(s_a2_q1, -t1649, c_a2_q1 * t1645) + mul_add(0.1, -t1631, -0.25 * t1627)))
-            + (mul_add(s_a1_q1, -t1656, c_a1_q1 * t1652) + mul_add(0.1, -t1632, 0.25 * t1628));
-        let t1662 = -t1642;
-        let t1663 = -t1638 + t1641;
-        let t1664 = t93;
-        let t1665 = mul_add(w_platform_z, s_a2_q1, -a2_q1_dot * s_a2_q1);
-        let t1666 = 0.5 * t1665;
-        let t1667 = t21 + (-t22 + t80);
-        let t1668 = mul_add(0.1, w_platform_z, t970);
-        let t1669 = mul_add(2.0 * s_a2_q1, t1668, c_a2_q1 * t1667);
-        let t1670 = mul_add(0.5, t93, t1666 + t1669);
-        let t1671 = c_a2_q1 * w_a2_q2_y;
-        let t1672 = w_a2_q2_z * t108;
-        let t1673 = t1664 + (t1665 + t1669);
-        let t1674 = t18 - (t17 + t79);
-        let t1675 = (-2.0 * (t88 + t91)) + t1674;
-        let t1676 = mul_add(s_a2_q2, -t1675, c_a2_q2 * t1673);
-        let t1677 = t1676 + (-2.0 * (t1671 + t1672));
-        let t1678 = w_a2_q2_z * t106;
-        let t1679 = w_a2_q2_x * t108;
-        let t1680 = mul_add(c_a2_q2, t1675, s_a2_q2 * t1673);
-        let t1681 = (t1678 + t1679) + (-t1665 + t1680);
-        let t1682 = mul_add(w_a2_q3_z, -t181, -c_a2_q1 * w_a2_q3_y)
-            + mul_add(s_a2_q3, -t1681, c_a2_q3 * t1677);
-        let t1683 = mul_add(s_a2_q1, -t120, s_a2_q1 * t117);
-        let t1684 = w_a2_q3_z * t1683;
-        let t1685 = w_a2_q3_y * t1683;
-        let t1686 = (0.5 * (t1684 + t182)) + (-t1666 + mul_add(c_a2_q3, t1681, s_a2_q3 * t1677));
-        let t1687 = mul_add(
+                + (mul_add(c_a2_q1, t1641, s_a2_q1 * t1637) + mul_add(0.5, -t1619, 0.1 * t1563)))
+            + (mul_add(c_a1_q1, t1648, s_a1_q1 * t1644) + mul_add(0.5, -t1620, 0.1 * t1617));
+        let t1650 = mul_add(t1635, -t120, c_a2_q2 * t1636);
+        let t1651 = mul_add(t1642, -t63, c_a1_q2 * t1643);
+        let t1652 = (mul_add(1300.0, t1506, 780.0 * t11)
+                + (t1650 + mul_add(0.5, t1623, 0.25 * t1563)))
+            + (t1651 + mul_add(0.5, t1624, -0.25 * t1617));
+        let t1653 = (mul_add(250.0, t12, 270.0 * t1500)
+                + (mul_add(s_a2_q1, -t1641, c_a2_q1 * t1637) + mul_add(0.1, -t1623, -0.25 * t1619)))
+            + (mul_add(s_a1_q1, -t1648, c_a1_q1 * t1644) + mul_add(0.1, -t1624, 0.25 * t1620));
+        let t1654 = -t1634;
+        let t1655 = -t1630 + t1633;
+        let t1656 = t93;
+        let t1657 = mul_add(w_platform_z, s_a2_q1, -a2_q1_dot * s_a2_q1);
+        let t1658 = 0.5 * t1657;
+        let t1659 = t21 + (-t22 + t80);
+        let t1660 = mul_add(0.1, w_platform_z, t942);
+        let t1661 = mul_add(2.0 * s_a2_q1, t1660, c_a2_q1 * t1659);
+        let t1662 = mul_add(0.5, t93, t1658 + t1661);
+        let t1663 = c_a2_q1 * w_a2_q2_y;
+        let t1664 = w_a2_q2_z * t108;
+        let t1665 = t1656 + (t1657 + t1661);
+        let t1666 = t18 - (t17 + t79);
+        let t1667 = (-2.0 * (t88 + t91)) + t1666;
+        let t1668 = mul_add(s_a2_q2, -t1667, c_a2_q2 * t1665);
+        let t1669 = mul_add(c_a2_q3, t108, s_a2_q1 * t119);
+        let t1670 = w_a2_q3_x * t1669;
+        let t1671 = t1668 + (-2.0 * (t1663 + t1664));
+        let t1672 = w_a2_q2_z * t106;
+        let t1673 = w_a2_q2_x * t108;
+        let t1674 = mul_add(c_a2_q2, t1667, s_a2_q2 * t1665);
+        let t1675 = (t1672 + t1673) + (-t1657 + t1674);
+        let t1676 = mul_add(w_a2_q3_z, -t1669, -c_a2_q1 * w_a2_q3_y)
+            + mul_add(s_a2_q3, -t1675, c_a2_q3 * t1671);
+        let t1677 = mul_add(s_a2_q1, -t120, s_a2_q1 * t117);
+        let t1678 = w_a2_q3_z * t1677;
+        let t1679 = w_a2_q3_y * t1677;
+        let t1680 = (0.5 * (t1678 + t1670)) + (-t1658 + mul_add(c_a2_q3, t1675, s_a2_q3 * t1671));
+        let t1681 = mul_add(
             50.0,
-            (-t1671 - t1672) + t1676,
-            50.0 * mul_add(s_a2_q3, t1686, c_a2_q3 * t1682),
+            (-t1663 - t1664) + t1668,
+            50.0 * mul_add(s_a2_q3, t1680, c_a2_q3 * t1676),
         );
-        let t1688 = (0.5 * (t1678 + t1679)) + (-t1666 + t1680);
-        let t1689 = -50.0 * mul_add(c_a2_q3, -t1686, s_a2_q3 * t1682);
-        let t1690 = mul_add(50.0, t1688, t1689);
-        let t1691 = mul_add(s_a2_q2, t1690, c_a2_q2 * t1687);
-        let t1692 = mul_add(80.0, t1670, t1691);
-        let t1693 = t92;
-        let t1694 = mul_add(w_platform_z, -c_a2_q1, a2_q1_dot * c_a2_q1);
-        let t1695 = mul_add(s_a2_q1, -t1667, 2.0 * c_a2_q1 * t1668);
-        let t1696 = mul_add(0.5, t92, mul_add(-0.5, t1694, t1695));
-        let t1697 = w_a2_q2_y * t106;
-        let t1698 = t109;
-        let t1699 = t1693 + (-t1694 + t1695);
-        let t1700 = mul_add(a2_q2_dot, t106, mul_add(s_a2_q2, t1694, t984));
-        let t1701 = (0.5 * (t1697 + t109)) + mul_add(0.5, t1700, t1699);
-        let t1702 = mul_add(
+        let t1682 = (0.5 * (t1672 + t1673)) + (-t1658 + t1674);
+        let t1683 = -50.0 * mul_add(c_a2_q3, -t1680, s_a2_q3 * t1676);
+        let t1684 = mul_add(50.0, t1682, t1683);
+        let t1685 = mul_add(s_a2_q2, t1684, c_a2_q2 * t1681);
+        let t1686 = mul_add(80.0, t1662, t1685);
+        let t1687 = t92;
+        let t1688 = mul_add(w_platform_z, -c_a2_q1, a2_q1_dot * c_a2_q1);
+        let t1689 = mul_add(s_a2_q1, -t1659, 2.0 * c_a2_q1 * t1660);
+        let t1690 = mul_add(0.5, t92, mul_add(-0.5, t1688, t1689));
+        let t1691 = w_a2_q2_y * t106;
+        let t1692 = t109;
+        let t1693 = t1687 + (-t1688 + t1689);
+        let t1694 = mul_add(a2_q2_dot, t106, mul_add(s_a2_q2, t1688, t956));
+        let t1695 = (0.5 * (t1691 + t109)) + mul_add(0.5, t1694, t1693);
+        let t1696 = mul_add(
             a2_q3_dot,
-            t1683,
+            t1677,
             mul_add(
                 c_a2_q3,
-                t1700,
-                s_a2_q3 * mul_add(-a2_q2_dot, t108, mul_add(c_a2_q2, t1694, -t996)),
+                t1694,
+                s_a2_q3 * mul_add(-a2_q2_dot, t108, mul_add(c_a2_q2, t1688, -t968)),
             ),
         );
-        let t1703 = (0.5 * (t1685 + t123)) + mul_add(0.5, t1702, (t1697 + t1698) + (t1699 + t1700));
-        let t1704 = 50.0 * t1703;
-        let t1705 = mul_add(50.0, t1701, t1704);
-        let t1706 = mul_add(80.0, t1696, t1705);
-        let t1707 = mul_add(s_a2_q1, -t1706, c_a2_q1 * t1692);
-        let t1708 = t36;
-        let t1709 = mul_add(w_platform_z, s_a1_q1, -a1_q1_dot * s_a1_q1);
-        let t1710 = 0.5 * t1709;
-        let t1711 = -t21 + (-t22 + t23);
-        let t1712 = mul_add(2.0 * s_a1_q1, t1668, c_a1_q1 * t1711);
-        let t1713 = mul_add(0.5, t36, t1710 + t1712);
-        let t1714 = c_a1_q1 * w_a1_q2_y;
-        let t1715 = w_a1_q2_z * t51;
-        let t1716 = t1708 + (t1709 + t1712);
-        let t1717 = -t18 - (t17 + t19);
-        let t1718 = (-2.0 * (t31 + t34)) + t1717;
-        let t1719 = mul_add(s_a1_q2, -t1718, c_a1_q2 * t1716);
-        let t1720 = t1719 + (-2.0 * (t1714 + t1715));
-        let t1721 = w_a1_q2_z * t49;
-        let t1722 = w_a1_q2_x * t51;
-        let t1723 = mul_add(c_a1_q2, t1718, s_a1_q2 * t1716);
-        let t1724 = (t1721 + t1722) + (-t1709 + t1723);
-        let t1725 = mul_add(w_a1_q3_z, -t183, -c_a1_q1 * w_a1_q3_y)
-            + mul_add(s_a1_q3, -t1724, c_a1_q3 * t1720);
-        let t1726 = mul_add(s_a1_q1, -t63, s_a1_q1 * t60);
-        let t1727 = w_a1_q3_z * t1726;
-        let t1728 = w_a1_q3_y * t1726;
-        let t1729 = (0.5 * (t1727 + t184)) + (-t1710 + mul_add(c_a1_q3, t1724, s_a1_q3 * t1720));
-        let t1730 = mul_add(
+        let t1697 = (0.5 * (t1679 + t123)) + mul_add(0.5, t1696, (t1691 + t1692) + (t1693 + t1694));
+        let t1698 = 50.0 * t1697;
+        let t1699 = mul_add(50.0, t1695, t1698);
+        let t1700 = mul_add(80.0, t1690, t1699);
+        let t1701 = mul_add(s_a2_q1, -t1700, c_a2_q1 * t1686);
+        let t1702 = t36;
+        let t1703 = mul_add(w_platform_z, s_a1_q1, -a1_q1_dot * s_a1_q1);
+        let t1704 = 0.5 * t1703;
+        let t1705 = -t21 + (-t22 + t23);
+        let t1706 = mul_add(2.0 * s_a1_q1, t1660, c_a1_q1 * t1705);
+        let t1707 = mul_add(0.5, t36, t1704 + t1706);
+        let t1708 = c_a1_q1 * w_a1_q2_y;
+        let t1709 = w_a1_q2_z * t51;
+        let t1710 = t1702 + (t1703 + t1706);
+        let t1711 = -t18 - (t17 + t19);
+        let t1712 = (-2.0 * (t31 + t34)) + t1711;
+        let t1713 = mul_add(s_a1_q2, -t1712, c_a1_q2 * t1710);
+        let t1714 = mul_add(c_a1_q3, t51, s_a1_q1 * t62);
+        let t1715 = w_a1_q3_x * t1714;
+        let t1716 = t1713 + (-2.0 * (t1708 + t1709));
+        let t1717 = w_a1_q2_z * t49;
+        let t1718 = w_a1_q2_x * t51;
+        let t1719 = mul_add(c_a1_q2, t1712, s_a1_q2 * t1710);
+        let t1720 = (t1717 + t1718) + (-t1703 + t1719);
+        let t1721 = mul_add(w_a1_q3_z, -t1714, -c_a1_q1 * w_a1_q3_y)
+            + mul_add(s_a1_q3, -t1720, c_a1_q3 * t1716);
+        let t1722 = mul_add(s_a1_q1, -t63, s_a1_q1 * t60);
+        let t1723 = w_a1_q3_z * t1722;
+        let t1724 = w_a1_q3_y * t1722;
+        let t1725 = (0.5 * (t1723 + t1715)) + (-t1704 + mul_add(c_a1_q3, t1720, s_a1_q3 * t1716));
+        let t1726 = mul_add(
             50.0,
-            (-t1714 - t1715) + t1719,
-            50.0 * mul_add(s_a1_q3, t1729, c_a1_q3 * t1725),
+            (-t1708 - t1709) + t1713,
+            50.0 * mul_add(s_a1_q3, t1725, c_a1_q3 * t1721),
         );
-        let t1731 = (0.5 * (t1721 + t1722)) + (-t1710 + t1723);
-        let t1732 = -50.0 * mul_add(c_a1_q3, -t1729, s_a1_q3 * t1725);
-        let t1733 = mul_add(50.0, t1731, t1732);
-        let t1734 = mul_add(s_a1_q2, t1733, c_a1_q2 * t1730);
-        let t1735 = mul_add(80.0, t1713, t1734);
-        let t1736 = t35;
-        let t1737 = mul_add(w_platform_z, -c_a1_q1, a1_q1_dot * c_a1_q1);
-        let t1738 = mul_add(s_a1_q1, -t1711, 2.0 * c_a1_q1 * t1668);
-        let t1739 = mul_add(0.5, t35, mul_add(-0.5, t1737, t1738));
-        let t1740 = w_a1_q2_y * t49;
-        let t1741 = t52;
-        let t1742 = t1736 + (-t1737 + t1738);
-        let t1743 = mul_add(a1_q2_dot, t49, mul_add(s_a1_q2, t1737, t1043));
-        let t1744 = (0.5 * (t1740 + t52)) + mul_add(0.5, t1743, t1742);
-        let t1745 = mul_add(
+        let t1727 = (0.5 * (t1717 + t1718)) + (-t1704 + t1719);
+        let t1728 = -50.0 * mul_add(c_a1_q3, -t1725, s_a1_q3 * t1721);
+        let t1729 = mul_add(50.0, t1727, t1728);
+        let t1730 = mul_add(s_a1_q2, t1729, c_a1_q2 * t1726);
+        let t1731 = mul_add(80.0, t1707, t1730);
+        let t1732 = t35;
+        let t1733 = mul_add(w_platform_z, -c_a1_q1, a1_q1_dot * c_a1_q1);
+        let t1734 = mul_add(s_a1_q1, -t1705, 2.0 * c_a1_q1 * t1660);
+        let t1735 = mul_add(0.5, t35, mul_add(-0.5, t1733, t1734));
+        let t1736 = w_a1_q2_y * t49;
+        let t1737 = t52;
+        let t1738 = t1732 + (-t1733 + t1734);
+        let t1739 = mul_add(a1_q2_dot, t49, mul_add(s_a1_q2, t1733, t1015));
+        let t1740 = (0.5 * (t1736 + t52)) + mul_add(0.5, t1739, t1738);
+        let t1741 = mul_add(
             a1_q3_dot,
-            t1726,
+            t1722,
             mul_add(
                 c_a1_q3,
-                t1743,
-                s_a1_q3 * mul_add(-a1_q2_dot, t51, mul_add(c_a1_q2, t1737, -t1052)),
+                t1739,
+                s_a1_q3 * mul_add(-a1_q2_dot, t51, mul_add(c_a1_q2, t1733, -t1024)),
             ),
         );
-        let t1746 = (0.5 * (t1728 + t66)) + mul_add(0.5, t1745, (t1740 + t1741) + (t1742 + t1743));
-        let t1747 = 50.0 * t1746;
-        let t1748 = mul_add(50.0, t1744, t1747);
-        let t1749 = mul_add(80.0, t1739, t1748);
-        let t1750 = mul_add(s_a1_q1, -t1749, c_a1_q1 * t1735);
-        let t1751 = t1707 + t1750;
-        let t1752 = mul_add(80.0, t1674 + (-t88 - t91), mul_add(s_a2_q2, -t1687, c_a2_q2 * t1690));
-        let t1753 = mul_add(80.0, t1717 + (-t31 - t34), mul_add(s_a1_q2, -t1730, c_a1_q2 * t1733));
+        let t1742 = (0.5 * (t1724 + t66)) + mul_add(0.5, t1741, (t1736 + t1737) + (t1738 + t1739));
+        let t1743 = 50.0 * t1742;
+        let t1744 = mul_add(50.0, t1740, t1743);
+        let t1745 = mul_add(80.0, t1735, t1744);
+        let t1746 = mul_add(s_a1_q1, -t1745, c_a1_q1 * t1731);
+        let t1747 = t1701 + t1746;
+        let t1748 = mul_add(80.0, t1666 + (-t88 - t91), mul_add(s_a2_q2, -t1681, c_a2_q2 * t1684));
+        let t1749 = mul_add(80.0, t1711 + (-t31 - t34), mul_add(s_a1_q2, -t1726, c_a1_q2 * t1729));
+        let t1750 = t1748 + t1749;
+        let t1751 = mul_add(s_pitch, t1750, c_pitch * t1747);
+        let t1752 = mul_add(c_a2_q1, t1700, s_a2_q1 * t1686);
+        let t1753 = mul_add(c_a1_q1, t1745, s_a1_q1 * t1731);
         let t1754 = t1752 + t1753;
-        let t1755 = mul_add(s_pitch, t1754, c_pitch * t1751);
-        let t1756 = mul_add(c_a2_q1, t1706, s_a2_q1 * t1692);
-        let t1757 = mul_add(c_a1_q1, t1749, s_a1_q1 * t1735);
-        let t1758 = t1756 + t1757;
-        let t1759 = mul_add(s_pitch, -t1751, c_pitch * t1754);
-        let t1760 = mul_add(s_roll, -t1759, c_roll * t1758);
-        let t1761 = 18000.0 * t1105;
-        let t1762 = 18000.0 * t1106;
-        let t1763 = t1761 + t1762;
-        let t1764 = mul_add(25.0, t1703, mul_add(5.0, t1702, 5.0 * (t1685 + t123)));
-        let t1765 = mul_add(25.0, t1701, mul_add(5.0, t1700, 5.0 * (t1697 + t1698)))
-            + mul_add(c_a2_q3, t1764, t1704);
-        let t1766 = mul_add(-40.0, t1696, -8.0 * (t1693 - t1694))
-            + (-t1705 + mul_add(s_a2_q2, t1765, t1764 * t119));
-        let t1767 = 5.0 * t1665;
-        let t1768 = mul_add(-25.0, t1686, t1767 - (5.0 * (t1684 + t182)));
-        let t1769 = mul_add(-25.0, t1688, t1767 - (5.0 * (t1678 + t1679))) + (-t1689 + t1768);
-        let t1770 = mul_add(40.0, t1670, 8.0 * (t1664 + t1665)) + (t1691 + t1769);
-        let t1771 = mul_add(25.0, t1746, mul_add(5.0, t1745, 5.0 * (t1728 + t66)));
-        let t1772 = mul_add(25.0, t1744, mul_add(5.0, t1743, 5.0 * (t1740 + t1741)))
-            + mul_add(c_a1_q3, t1771, t1747);
-        let t1773 = mul_add(-40.0, t1739, -8.0 * (t1736 - t1737))
-            + (-t1748 + mul_add(s_a1_q2, t1772, t1771 * t62));
-        let t1774 = 5.0 * t1709;
-        let t1775 = mul_add(-25.0, t1729, t1774 - (5.0 * (t1727 + t184)));
-        let t1776 = mul_add(-25.0, t1731, t1774 - (5.0 * (t1721 + t1722))) + (-t1732 + t1775);
-        let t1777 = mul_add(40.0, t1713, 8.0 * (t1708 + t1709)) + (t1734 + t1776);
-        let t1778 = (mul_add(c_a2_q1, t1770, s_a2_q1 * t1766) + mul_add(0.5, -t1752, 0.1 * t1707))
-            + (mul_add(c_a1_q1, t1777, s_a1_q1 * t1773) + mul_add(0.5, -t1753, 0.1 * t1750));
-        let t1779 = mul_add(t1764, -t120, c_a2_q2 * t1765);
-        let t1780 = mul_add(t1771, -t63, c_a1_q2 * t1772);
-        let t1781 = mul_add(2080.0, w_platform_x, t1779 + mul_add(0.5, t1756, 0.25 * t1707))
-            + (t1780 + mul_add(0.5, t1757, -0.25 * t1750));
-        let t1782 = mul_add(
+        let t1755 = mul_add(s_pitch, -t1747, c_pitch * t1750);
+        let t1756 = mul_add(s_roll, -t1755, c_roll * t1754);
+        let t1757 = 18000.0 * t1078;
+        let t1758 = 18000.0 * t1079;
+        let t1759 = t1757 + t1758;
+        let t1760 = mul_add(25.0, t1697, mul_add(5.0, t1696, 5.0 * (t1679 + t123)));
+        let t1761 = mul_add(25.0, t1695, mul_add(5.0, t1694, 5.0 * (t1691 + t1692)))
+            + mul_add(c_a2_q3, t1760, t1698);
+        let t1762 = mul_add(-40.0, t1690, -8.0 * (t1687 - t1688))
+            + (-t1699 + mul_add(s_a2_q2, t1761, t1760 * t119));
+        let t1763 = 5.0 * t1657;
+        let t1764 = mul_add(-25.0, t1680, t1763 - (5.0 * (t1678 + t1670)));
+        let t1765 = mul_add(-25.0, t1682, t1763 - (5.0 * (t1672 + t1673))) + (-t1683 + t1764);
+        let t1766 = mul_add(40.0, t1662, 8.0 * (t1656 + t1657)) + (t1685 + t1765);
+        let t1767 = mul_add(25.0, t1742, mul_add(5.0, t1741, 5.0 * (t1724 + t66)));
+        let t1768 = mul_add(25.0, t1740, mul_add(5.0, t1739, 5.0 * (t1736 + t1737)))
+            + mul_add(c_a1_q3, t1767, t1743);
+        let t1769 = mul_add(-40.0, t1735, -8.0 * (t1732 - t1733))
+            + (-t1744 + mul_add(s_a1_q2, t1768, t1767 * t62));
+        let t1770 = 5.0 * t1703;
+        let t1771 = mul_add(-25.0, t1725, t1770 - (5.0 * (t1723 + t1715)));
+        let t1772 = mul_add(-25.0, t1727, t1770 - (5.0 * (t1717 + t1718))) + (-t1728 + t1771);
+        let t1773 = mul_add(40.0, t1707, 8.0 * (t1702 + t1703)) + (t1730 + t1772);
+        let t1774 = (mul_add(c_a2_q1, t1766, s_a2_q1 * t1762) + mul_add(0.5, -t1748, 0.1 * t1701))
+            + (mul_add(c_a1_q1, t1773, s_a1_q1 * t1769) + mul_add(0.5, -t1749, 0.1 * t1746));
+        let t1775 = mul_add(t1760, -t120, c_a2_q2 * t1761);
+        let t1776 = mul_add(t1767, -t63, c_a1_q2 * t1768);
+        let t1777 = mul_add(2080.0, w_platform_x, t1775 + mul_add(0.5, t1752, 0.25 * t1701))
+            + (t1776 + mul_add(0.5, t1753, -0.25 * t1746));
+        let t1778 = mul_add(
             -20.0,
             w_platform_z,
-            mul_add(s_a2_q1, -t1770, c_a2_q1 * t1766) + mul_add(0.1, -t1756, -0.25 * t1752),
+            mul_add(s_a2_q1, -t1766, c_a2_q1 * t1762) + mul_add(0.1, -t1752, -0.25 * t1748),
         )
-            + (mul_add(s_a1_q1, -t1777, c_a1_q1 * t1773) + mul_add(0.1, -t1757, 0.25 * t1753));
-        let t1783 = -t1763;
-        let t1784 = -t1761 + t1762;
-        let t1785 = c_a1_q2 * w_a1_q2_x;
-        let t1786 = s_a1_q2 * w_a1_q2_z;
-        let t1787 = w_a1_q1_x + (t1785 - t1786);
-        let t1788 = mul_add(-w_a1_q3_z, t186, mul_add(s_a1_q3, -t1787, -2.0 * w_a1_q2_z * t60));
-        let t1789 = -t169 - t190;
-        let t1790 = w_a1_q3_z * t1789;
-        let t1791 = w_a1_q3_y * t1789;
-        let t1792 = (0.5 * (t1790 + t187))
-            + (t136 + mul_add(c_a1_q3, t1787, -2.0 * w_a1_q2_z * t62));
-        let t1793 = mul_add(
+            + (mul_add(s_a1_q1, -t1773, c_a1_q1 * t1769) + mul_add(0.1, -t1753, 0.25 * t1749));
+        let t1779 = -t1759;
+        let t1780 = -t1757 + t1758;
+        let t1781 = -t190 + t261;
+        let t1782 = w_a1_q3_x * t1781;
+        let t1783 = c_a1_q2 * w_a1_q2_x;
+        let t1784 = s_a1_q2 * w_a1_q2_z;
+        let t1785 = w_a1_q1_x + (t1783 - t1784);
+        let t1786 = mul_add(-w_a1_q3_z, t1781, mul_add(s_a1_q3, -t1785, -2.0 * w_a1_q2_z * t60));
+        let t1787 = -t195 - t257;
+        let t1788 = w_a1_q3_z * t1787;
+        let t1789 = w_a1_q3_y * t1787;
+        let t1790 = (0.5 * (t1788 + t1782))
+            + (t136 + mul_add(c_a1_q3, t1785, -2.0 * w_a1_q2_z * t62));
+        let t1791 = mul_add(
             -50.0 * c_a1_q2,
             w_a1_q2_z,
-            50.0 * mul_add(s_a1_q3, t1792, c_a1_q3 * t1788),
+            50.0 * mul_add(s_a1_q3, t1790, c_a1_q3 * t1786),
         );
-        let t1794 = t136 + (0.5 * (t1785 - t1786));
-        let t1795 = -50.0 * mul_add(c_a1_q3, -t1792, s_a1_q3 * t1788);
-        let t1796 = mul_add(50.0, t1794, t1795);
-        let t1797 = mul_add(s_a1_q2, t1796, c_a1_q2 * t1793);
-        let t1798 = s_a1_q2 * w_a1_q2_y;
-        let t1799 = mul_add(a1_q2_dot, -s_a1_q2, t50);
-        let t1800 = -0.5 * (t1798 - t1799);
-        let t1801 = mul_add(
+        let t1792 = t136 + (0.5 * (t1783 - t1784));
+        let t1793 = -50.0 * mul_add(c_a1_q3, -t1790, s_a1_q3 * t1786);
+        let t1794 = mul_add(50.0, t1792, t1793);
+        let t1795 = mul_add(s_a1_q2, t1794, c_a1_q2 * t1791);
+        let t1796 = s_a1_q2 * w_a1_q2_y;
+        let t1797 = mul_add(a1_q2_dot, -s_a1_q2, t50);
+        let t1798 = -0.5 * (t1796 - t1797);
+        let t1799 = mul_add(
             a1_q3_dot,
-            t1789,
-            mul_add(c_a1_q3, t1799, s_a1_q3 * mul_add(-a1_q2_dot, c_a1_q2, t48)),
+            t1787,
+            mul_add(c_a1_q3, t1797, s_a1_q3 * mul_add(a1_q2_dot, -c_a1_q2, t48)),
         );
-        let t1802 = mul_add(0.5, t1791, mul_add(0.5, t1801, -t1798 + t1799));
-        let t1803 = 50.0 * t1802;
-        let t1804 = mul_add(50.0, t1800, t1803);
-        let t1805 = mul_add(s_a1_q1, -t1804, c_a1_q1 * t1797);
-        let t1806 = mul_add(s_a1_q2, -t1793, c_a1_q2 * t1796);
-        let t1807 = mul_add(s_pitch, t1806, c_pitch * t1805);
-        let t1808 = mul_add(c_a1_q1, t1804, s_a1_q1 * t1797);
-        let t1809 = mul_add(s_pitch, -t1805, c_pitch * t1806);
-        let t1810 = mul_add(s_roll, -t1809, c_roll * t1808);
-        let t1811 = mul_add(25.0, t1802, 5.0 * (t1791 + t1801));
-        let t1812 = mul_add(25.0, t1800, -5.0 * (t1798 - t1799)) + mul_add(c_a1_q3, t1811, t1803);
-        let t1813 = -t1804 + mul_add(s_a1_q2, t1812, t1811 * t62);
-        let t1814 = 5.0 * w_a1_q1_x;
-        let t1815 = mul_add(-25.0, t1792, -t1814 - (5.0 * (t1790 + t187)));
-        let t1816 = mul_add(-25.0, t1794, -t1814 - (5.0 * (t1785 - t1786))) + (-t1795 + t1815);
-        let t1817 = t1797 + t1816;
-        let t1818 = mul_add(c_a1_q1, t1817, s_a1_q1 * t1813) + mul_add(0.5, -t1806, 0.1 * t1805);
-        let t1819 = mul_add(t1811, -t63, c_a1_q2 * t1812);
-        let t1820 = t1819 + mul_add(0.5, t1808, -0.25 * t1805);
-        let t1821 = mul_add(s_a1_q1, -t1817, c_a1_q1 * t1813) + mul_add(0.1, -t1808, 0.25 * t1806);
-        let t1822 = mul_add(2.0 * w_a1_q2_y, -c_a1_q3, -w_a1_q3_y);
-        let t1823 = mul_add(
+        let t1800 = mul_add(0.5, t1789, mul_add(0.5, t1799, -t1796 + t1797));
+        let t1801 = 50.0 * t1800;
+        let t1802 = mul_add(50.0, t1798, t1801);
+        let t1803 = mul_add(s_a1_q1, -t1802, c_a1_q1 * t1795);
+        let t1804 = mul_add(s_a1_q2, -t1791, c_a1_q2 * t1794);
+        let t1805 = mul_add(s_pitch, t1804, c_pitch * t1803);
+        let t1806 = mul_add(c_a1_q1, t1802, s_a1_q1 * t1795);
+        let t1807 = mul_add(s_pitch, -t1803, c_pitch * t1804);
+        let t1808 = mul_add(s_roll, -t1807, c_roll * t1806);
+        let t1809 = mul_add(25.0, t1800, 5.0 * (t1789 + t1799));
+        let t1810 = mul_add(25.0, t1798, -5.0 * (t1796 - t1797)) + mul_add(c_a1_q3, t1809, t1801);
+        let t1811 = -t1802 + mul_add(s_a1_q2, t1810, t1809 * t62);
+        let t1812 = 5.0 * w_a1_q1_x;
+        let t1813 = mul_add(-25.0, t1790, -t1812 - (5.0 * (t1788 + t1782)));
+        let t1814 = mul_add(-25.0, t1792, -t1812 - (5.0 * (t1783 - t1784))) + (-t1793 + t1813);
+        let t1815 = t1795 + t1814;
+        let t1816 = mul_add(c_a1_q1, t1815, s_a1_q1 * t1811) + mul_add(0.5, -t1804, 0.1 * t1803);
+        let t1817 = mul_add(t1809, -t63, c_a1_q2 * t1810);
+        let t1818 = t1817 + mul_add(0.5, t1806, -0.25 * t1803);
+        let t1819 = mul_add(s_a1_q1, -t1815, c_a1_q1 * t1811) + mul_add(0.1, -t1806, 0.25 * t1804);
+        let t1820 = mul_add(2.0 * w_a1_q2_y, -c_a1_q3, -w_a1_q3_y);
+        let t1821 = mul_add(
             -50.0,
             w_a1_q2_y,
-            mul_add(100.0 * s_a1_q3, -t64, 50.0 * c_a1_q3 * t1822),
+            mul_add(100.0 * s_a1_q3, -t64, 50.0 * c_a1_q3 * t1820),
         );
-        let t1824 = mul_add(100.0 * c_a1_q3, -t64, -50.0 * s_a1_q3 * t1822);
-        let t1825 = mul_add(s_a1_q2, t1824, c_a1_q2 * t1823);
-        let t1826 = t873 + mul_add(2.0, w_a1_q2_x, t873);
-        let t1827 = 50.0 * t1826;
-        let t1828 = mul_add(50.0, w_a1_q2_x, t1827);
-        let t1829 = mul_add(s_a1_q1, -t1828, c_a1_q1 * t1825);
-        let t1830 = mul_add(s_a1_q2, -t1823, c_a1_q2 * t1824);
-        let t1831 = mul_add(s_pitch, t1830, c_pitch * t1829);
-        let t1832 = mul_add(c_a1_q1, t1828, s_a1_q1 * t1825);
-        let t1833 = mul_add(s_pitch, -t1829, c_pitch * t1830);
-        let t1834 = mul_add(s_roll, -t1833, c_roll * t1832);
-        let t1835 = mul_add(25.0, t1826, 10.0 * w_a1_q3_x);
-        let t1836 = mul_add(35.0, w_a1_q2_x, mul_add(c_a1_q3, t1835, t1827));
-        let t1837 = -t1828 + mul_add(s_a1_q2, t1836, t1835 * t62);
-        let t1838 = 50.0 * t64;
-        let t1839 = t1838 - t1824;
-        let t1840 = t1825 + t1839;
-        let t1841 = mul_add(c_a1_q1, t1840, s_a1_q1 * t1837) + mul_add(0.5, -t1830, 0.1 * t1829);
-        let t1842 = mul_add(t1835, -t63, c_a1_q2 * t1836);
-        let t1843 = t1842 + mul_add(0.5, t1832, -0.25 * t1829);
-        let t1844 = mul_add(s_a1_q1, -t1840, c_a1_q1 * t1837) + mul_add(0.1, -t1832, 0.25 * t1830);
-        let t1845 = -50.0 * mul_add(w_a1_q3_y, -t63, w_a1_q3_y * t60);
-        let t1846 = 50.0 * w_a1_q3_x;
-        let t1847 = mul_add(50.0 * s_a1_q1, -w_a1_q3_x, c_a1_q1 * t1845);
-        let t1848 = 50.0 * mul_add(w_a1_q3_y, t61, w_a1_q3_y * t62);
-        let t1849 = mul_add(s_pitch, t1848, c_pitch * t1847);
-        let t1850 = mul_add(s_a1_q1, t1845, 50.0 * t66);
-        let t1851 = mul_add(s_pitch, -t1847, c_pitch * t1848);
-        let t1852 = mul_add(s_roll, -t1851, c_roll * t1850);
-        let t1853 = mul_add(35.0 * c_a1_q3, w_a1_q3_x, t1846);
-        let t1854 = -t1846 + mul_add(s_a1_q2, t1853, 35.0 * w_a1_q3_x * t62);
-        let t1855 = mul_add(-50.0, t71, t1845);
-        let t1856 = mul_add(c_a1_q1, t1855, s_a1_q1 * t1854) + mul_add(0.5, -t1848, 0.1 * t1847);
-        let t1857 = mul_add(35.0 * w_a1_q3_x, -t63, c_a1_q2 * t1853);
-        let t1858 = t1857 + mul_add(0.5, t1850, -0.25 * t1847);
-        let t1859 = mul_add(s_a1_q1, -t1855, c_a1_q1 * t1854) + mul_add(0.1, -t1850, 0.25 * t1848);
+        let t1822 = mul_add(100.0 * c_a1_q3, -t64, -50.0 * s_a1_q3 * t1820);
+        let t1823 = mul_add(s_a1_q2, t1822, c_a1_q2 * t1821);
+        let t1824 = t845 + mul_add(2.0, w_a1_q2_x, t845);
+        let t1825 = 50.0 * t1824;
+        let t1826 = mul_add(50.0, w_a1_q2_x, t1825);
+        let t1827 = mul_add(s_a1_q1, -t1826, c_a1_q1 * t1823);
+        let t1828 = mul_add(s_a1_q2, -t1821, c_a1_q2 * t1822);
+        let t1829 = mul_add(s_pitch, t1828, c_pitch * t1827);
+        let t1830 = mul_add(c_a1_q1, t1826, s_a1_q1 * t1823);
+        let t1831 = mul_add(s_pitch, -t1827, c_pitch * t1828);
+        let t1832 = mul_add(s_roll, -t1831, c_roll * t1830);
+        let t1833 = mul_add(25.0, t1824, 10.0 * w_a1_q3_x);
+        let t1834 = mul_add(35.0, w_a1_q2_x, mul_add(c_a1_q3, t1833, t1825));
+        let t1835 = -t1826 + mul_add(s_a1_q2, t1834, t1833 * t62);
+        let t1836 = 50.0 * t64;
+        let t1837 = t1836 - t1822;
+        let t1838 = t1823 + t1837;
+        let t1839 = mul_add(c_a1_q1, t1838, s_a1_q1 * t1835) + mul_add(0.5, -t1828, 0.1 * t1827);
+        let t1840 = mul_add(t1833, -t63, c_a1_q2 * t1834);
+        let t1841 = t1840 + mul_add(0.5, t1830, -0.25 * t1827);
+        let t1842 = mul_add(s_a1_q1, -t1838, c_a1_q1 * t1835) + mul_add(0.1, -t1830, 0.25 * t1828);
+        let t1843 = -50.0 * mul_add(w_a1_q3_y, -t63, w_a1_q3_y * t60);
+        let t1844 = 50.0 * w_a1_q3_x;
+        let t1845 = mul_add(50.0 * s_a1_q1, -w_a1_q3_x, c_a1_q1 * t1843);
+        let t1846 = 50.0 * mul_add(w_a1_q3_y, t61, w_a1_q3_y * t62);
+        let t1847 = mul_add(s_pitch, t1846, c_pitch * t1845);
+        let t1848 = mul_add(s_a1_q1, t1843, 50.0 * t66);
+        let t1849 = mul_add(s_pitch, -t1845, c_pitch * t1846);
+        let t1850 = mul_add(s_roll, -t1849, c_roll * t1848);
+        let t1851 = mul_add(35.0 * c_a1_q3, w_a1_q3_x, t1844);
+        let t1852 = -t1844 + mul_add(s_a1_q2, t1851, 35.0 * w_a1_q3_x * t62);
+        let t1853 = mul_add(-50.0, t71, t1843);
+        let t1854 = mul_add(c_a1_q1, t1853, s_a1_q1 * t1852) + mul_add(0.5, -t1846, 0.1 * t1845);
+        let t1855 = mul_add(35.0 * w_a1_q3_x, -t63, c_a1_q2 * t1851);
+        let t1856 = t1855 + mul_add(0.5, t1848, -0.25 * t1845);
+        let t1857 = mul_add(s_a1_q1, -t1853, c_a1_q1 * t1852) + mul_add(0.1, -t1848, 0.25 * t1846);
+        let t1858 = -t160 + t292;
+        let t1859 = w_a2_q3_x * t1858;
         let t1860 = c_a2_q2 * w_a2_q2_x;
         let t1861 = s_a2_q2 * w_a2_q2_z;
         let t1862 = w_a2_q1_x + (t1860 - t1861);
-        let t1863 = mul_add(-w_a2_q3_z, t202, mul_add(s_a2_q3, -t1862, -2.0 * w_a2_q2_z * t117));
-        let t1864 = -t168 - t206;
+        let t1863 = mul_add(-w_a2_q3_z, t1858, mul_add(s_a2_q3, -t1862, -2.0 * w_a2_q2_z * t117));
+        let t1864 = -t165 - t288;
         let t1865 = w_a2_q3_z * t1864;
         let t1866 = w_a2_q3_y * t1864;
-        let t1867 = (0.5 * (t1865 + t203))
+        let t1867 = (0.5 * (t1865 + t1859))
             + (t141 + mul_add(c_a2_q3, t1862, -2.0 * w_a2_q2_z * t119));
         let t1868 = mul_add(
             -50.0 * c_a2_q2,
@@ -4351,7 +4351,7 @@ pub fn forward_dynamics_derivatives(
         let t1876 = mul_add(
             a2_q3_dot,
             t1864,
-            mul_add(c_a2_q3, t1874, s_a2_q3 * mul_add(-a2_q2_dot, c_a2_q2, t105)),
+            mul_add(c_a2_q3, t1874, s_a2_q3 * mul_add(a2_q2_dot, -c_a2_q2, t105)),
         );
         let t1877 = mul_add(0.5, t1866, mul_add(0.5, t1876, -t1873 + t1874));
         let t1878 = 50.0 * t1877;
@@ -4366,7 +4366,7 @@ pub fn forward_dynamics_derivatives(
         let t1887 = mul_add(25.0, t1875, -5.0 * (t1873 - t1874)) + mul_add(c_a2_q3, t1886, t1878);
         let t1888 = -t1879 + mul_add(s_a2_q2, t1887, t1886 * t119);
         let t1889 = 5.0 * w_a2_q1_x;
-        let t1890 = mul_add(-25.0, t1867, -t1889 - (5.0 * (t1865 + t203)));
+        let t1890 = mul_add(-25.0, t1867, -t1889 - (5.0 * (t1865 + t1859)));
         let t1891 = mul_add(-25.0, t1869, -t1889 - (5.0 * (t1860 - t1861))) + (-t1870 + t1890);
         let t1892 = t1872 + t1891;
         let t1893 = mul_add(c_a2_q1, t1892, s_a2_q1 * t1888) + mul_add(0.5, -t1881, 0.1 * t1880);
@@ -4381,7 +4381,7 @@ pub fn forward_dynamics_derivatives(
         );
         let t1899 = mul_add(100.0 * c_a2_q3, -t121, -50.0 * s_a2_q3 * t1897);
         let t1900 = mul_add(s_a2_q2, t1899, c_a2_q2 * t1898);
-        let t1901 = t809 + mul_add(2.0, w_a2_q2_x, t809);
+        let t1901 = t781 + mul_add(2.0, w_a2_q2_x, t781);
         let t1902 = 50.0 * t1901;
         let t1903 = mul_add(50.0, w_a2_q2_x, t1902);
         let t1904 = mul_add(s_a2_q1, -t1903, c_a2_q1 * t1900);
@@ -4421,8 +4421,8 @@ pub fn forward_dynamics_derivatives(
         let mut h_2_0 = 0.0;
         let mut h_2_1 = 0.0;
         let mut h_2_2 = 3360.0;
-        let mut h_3_0 = mul_add(c_yaw, -t284, -s_yaw * t274);
-        let mut h_3_1 = mul_add(s_yaw, -t284, c_yaw * t274);
+        let mut h_3_0 = mul_add(c_yaw, -t234, -s_yaw * t224);
+        let mut h_3_1 = mul_add(s_yaw, -t234, c_yaw * t224);
         let mut h_3_2 = 0.0;
         let mut h_3_3 = mul_add(
             c_roll,
@@ -4430,67 +4430,67 @@ pub fn forward_dynamics_derivatives(
                 c_roll,
                 mul_add(
                     s_pitch,
-                    -mul_add(s_pitch, -t265, t279),
-                    c_pitch * mul_add(c_pitch, t270, -t276),
+                    -mul_add(s_pitch, -t215, t229),
+                    c_pitch * mul_add(c_pitch, t220, -t226),
                 ),
-                s_roll * t281,
+                s_roll * t231,
             ),
-            s_roll * t285,
+            s_roll * t235,
         );
-        let mut h_4_0 = -s_yaw * t286;
-        let mut h_4_1 = c_yaw * t286;
-        let mut h_4_2 = t284;
-        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t277, c_pitch * t280), s_roll * t278);
-        let mut h_4_4 = mul_add(s_pitch, t280, c_pitch * t277);
-        let mut h_5_0 = mul_add(s_yaw, t288, c_yaw * t275);
-        let mut h_5_1 = mul_add(c_yaw, -t288, s_yaw * t275);
-        let mut h_5_2 = c_roll * t287;
-        let mut h_5_3 = t285;
-        let mut h_5_4 = t278;
-        let mut h_5_5 = t268;
-        let h_6_0 = mul_add(s_yaw, -t294, -c_yaw * t292);
-        let h_6_1 = mul_add(s_yaw, -t292, c_yaw * t294);
-        let h_6_2 = mul_add(c_roll, t293, s_roll * t245);
-        let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t289, c_pitch * t291), s_roll * t290);
-        let h_6_4 = mul_add(s_pitch, t291, c_pitch * t289);
-        let h_6_5 = t290;
-        let h_6_6 = t252;
-        let mut h_7_0 = mul_add(s_yaw, -t306, c_yaw * t304);
-        let mut h_7_1 = mul_add(c_yaw, t306, s_yaw * t304);
-        let mut h_7_2 = mul_add(c_roll, t305, s_roll * t297);
-        let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t302, c_pitch * t301), s_roll * t303);
-        let mut h_7_4 = mul_add(s_pitch, t301, c_pitch * t302);
-        let mut h_7_5 = t303;
-        let mut h_7_7 = t156 + 85.0;
-        let h_8_0 = mul_add(s_yaw, -t197, c_yaw * t195);
-        let h_8_1 = mul_add(s_yaw, t195, c_yaw * t197);
-        let h_8_2 = mul_add(s_roll, t193, c_roll * t196);
-        let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t307, c_pitch * t198), s_roll * t308);
-        let h_8_4 = mul_add(c_pitch, t307, s_pitch * t198);
-        let h_8_5 = t308;
-        let h_8_7 = t199 + 17.5;
+        let mut h_4_0 = -s_yaw * t236;
+        let mut h_4_1 = c_yaw * t236;
+        let mut h_4_2 = t234;
+        let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t227, c_pitch * t230), s_roll * t228);
+        let mut h_4_4 = mul_add(s_pitch, t230, c_pitch * t227);
+        let mut h_5_0 = mul_add(s_yaw, t238, c_yaw * t225);
+        let mut h_5_1 = mul_add(c_yaw, -t238, s_yaw * t225);
+        let mut h_5_2 = c_roll * t237;
+        let mut h_5_3 = t235;
+        let mut h_5_4 = t228;
+        let mut h_5_5 = t218;
+        let h_6_0 = mul_add(s_yaw, -t244, -c_yaw * t242);
+        let h_6_1 = mul_add(s_yaw, -t242, c_yaw * t244);
+        let h_6_2 = mul_add(c_roll, t243, s_roll * t193);
+        let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t239, c_pitch * t241), s_roll * t240);
+        let h_6_4 = mul_add(s_pitch, t241, c_pitch * t239);
+        let h_6_5 = t240;
+        let h_6_6 = t202;
+        let mut h_7_0 = mul_add(s_yaw, -t256, c_yaw * t254);
+        let mut h_7_1 = mul_add(c_yaw, t256, s_yaw * t254);
+        let mut h_7_2 = mul_add(c_roll, t255, s_roll * t247);
+        let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t252, c_pitch * t251), s_roll * t253);
+        let mut h_7_4 = mul_add(s_pitch, t251, c_pitch * t252);
+        let mut h_7_5 = t253;
+        let mut h_7_7 = t187 + 85.0;
+        let h_8_0 = mul_add(s_yaw, -t269, c_yaw * t267);
+        let h_8_1 = mul_add(c_yaw, t269, s_yaw * t267);
+        let h_8_2 = mul_add(c_roll, t268, s_roll * t259);
+        let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t265, c_pitch * t264), s_roll * t266);
+        let h_8_4 = mul_add(s_pitch, t264, c_pitch * t265);
+        let h_8_5 = t266;
+        let h_8_7 = t185 + 17.5;
         let h_8_8 = 17.5;
-        let h_9_0 = mul_add(s_yaw, -t314, -c_yaw * t312);
-        let h_9_1 = mul_add(s_yaw, -t312, c_yaw * t314);
-        let h_9_2 = mul_add(c_roll, t313, s_roll * t221);
-        let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t309, c_pitch * t311), s_roll * t310);
-        let h_9_4 = mul_add(s_pitch, t311, c_pitch * t309);
-        let h_9_5 = t310;
-        let h_9_9 = t228;
-        let mut h_10_0 = mul_add(s_yaw, -t326, c_yaw * t324);
-        let mut h_10_1 = mul_add(c_yaw, t326, s_yaw * t324);
-        let mut h_10_2 = mul_add(c_roll, t325, s_roll * t317);
-        let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t322, c_pitch * t321), s_roll * t323);
-        let mut h_10_4 = mul_add(s_pitch, t321, c_pitch * t322);
-        let mut h_10_5 = t323;
-        let mut h_10_10 = t155 + 85.0;
-        let h_11_0 = mul_add(s_yaw, -t213, c_yaw * t211);
-        let h_11_1 = mul_add(s_yaw, t211, c_yaw * t213);
-        let h_11_2 = mul_add(s_roll, t209, c_roll * t212);
-        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t327, c_pitch * t214), s_roll * t328);
-        let h_11_4 = mul_add(c_pitch, t327, s_pitch * t214);
-        let h_11_5 = t328;
-        let h_11_10 = t215 + 17.5;
+        let h_9_0 = mul_add(s_yaw, -t275, -c_yaw * t273);
+        let h_9_1 = mul_add(s_yaw, -t273, c_yaw * t275);
+        let h_9_2 = mul_add(c_roll, t274, s_roll * t163);
+        let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t270, c_pitch * t272), s_roll * t271);
+        let h_9_4 = mul_add(s_pitch, t272, c_pitch * t270);
+        let h_9_5 = t271;
+        let h_9_9 = t172;
+        let mut h_10_0 = mul_add(s_yaw, -t287, c_yaw * t285);
+        let mut h_10_1 = mul_add(c_yaw, t287, s_yaw * t285);
+        let mut h_10_2 = mul_add(c_roll, t286, s_roll * t278);
+        let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t283, c_pitch * t282), s_roll * t284);
+        let mut h_10_4 = mul_add(s_pitch, t282, c_pitch * t283);
+        let mut h_10_5 = t284;
+        let mut h_10_10 = t157 + 85.0;
+        let h_11_0 = mul_add(s_yaw, -t300, c_yaw * t298);
+        let h_11_1 = mul_add(c_yaw, t300, s_yaw * t298);
+        let h_11_2 = mul_add(c_roll, t299, s_roll * t290);
+        let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t296, c_pitch * t295), s_roll * t297);
+        let h_11_4 = mul_add(s_pitch, t295, c_pitch * t296);
+        let h_11_5 = t297;
+        let h_11_10 = t155 + 17.5;
         let h_11_11 = 17.5;
         let inv_d_11 = 1.0 / h_11_11;
         let l_11_10 = h_11_10 * inv_d_11;
@@ -4732,23 +4732,23 @@ pub fn forward_dynamics_derivatives(
         let l_1_0 = h_1_0 * inv_d_1;
         h_0_0 = mul_add(l_1_0, -h_1_0, h_0_0);
         let inv_d_0 = 1.0 / h_0_0;
-        let mut x_0 = -mul_add(s_yaw, -t514, c_yaw * t512) + tau_x;
-        let mut x_1 = -mul_add(c_yaw, t514, s_yaw * t512) + tau_y;
-        let mut x_2 = -(-t335 + mul_add(c_roll, t513, s_roll * t507)) + t521 + tau_z - 32961.6;
-        let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t509, c_pitch * t511), s_roll * t510)
+        let mut x_0 = -mul_add(s_yaw, -t486, c_yaw * t484) + tau_x;
+        let mut x_1 = -mul_add(c_yaw, t486, s_yaw * t484) + tau_y;
+        let mut x_2 = -(-t307 + mul_add(c_roll, t485, s_roll * t479)) + t493 + tau_z - 32961.6;
+        let mut x_3 = -mul_add(c_roll, mul_add(s_pitch, -t481, c_pitch * t483), s_roll * t482)
             + tau_yaw;
-        let mut x_4 = -(mul_add(0.5 * c_roll, t338, mul_add(t336, -t6, -0.1 * t335 * t4))
-                + mul_add(s_pitch, t511, c_pitch * t509))
-            - (-(-9.81 * (t282 - t283)) + mul_add(s_roll, -t524, 0.5 * c_roll * t522)) + tau_roll;
-        let mut x_5 = -(mul_add(0.1 * t335, -t5, t336 * t3) + t510)
-            - (-(9.81 * mul_add(t271, t3, t273 * t5)) + mul_add(0.1 * t521, -t5, t523 * t3))
+        let mut x_4 = -(mul_add(0.5 * c_roll, t310, mul_add(t308, -t6, -0.1 * t307 * t4))
+                + mul_add(s_pitch, t483, c_pitch * t481))
+            - (-(-9.81 * (t232 - t233)) + mul_add(s_roll, -t496, 0.5 * c_roll * t494)) + tau_roll;
+        let mut x_5 = -(mul_add(0.1 * t307, -t5, t308 * t3) + t482)
+            - (-(9.81 * mul_add(t221, t3, t223 * t5)) + mul_add(0.1 * t493, -t5, t495 * t3))
             + tau_pitch;
-        let mut x_6 = mul_add(-9.81 * (t40 + t41), t244, -t498) + tau_a1_q1;
-        let mut x_7 = -t495 + mul_add(t56, -t243, -25.0 * t73) + tau_a1_q2;
-        let mut x_8 = mul_add(-25.0, mul_add(t56, c_a1_q3, t73), -t445) + tau_a1_q3;
-        let mut x_9 = mul_add(-9.81 * (t97 + t98), t220, -t483) + tau_a2_q1;
-        let mut x_10 = -t480 + mul_add(t113, -t219, -25.0 * t130) + tau_a2_q2;
-        let mut x_11 = mul_add(-25.0, mul_add(t113, c_a2_q3, t130), -t474) + tau_a2_q3;
+        let mut x_6 = mul_add(-9.81 * (t40 + t41), t192, -t470) + tau_a1_q1;
+        let mut x_7 = -t467 + mul_add(t56, -t189, -25.0 * t73) + tau_a1_q2;
+        let mut x_8 = mul_add(-25.0, mul_add(t56, c_a1_q3, t73), -t417) + tau_a1_q3;
+        let mut x_9 = mul_add(-9.81 * (t97 + t98), t162, -t455) + tau_a2_q1;
+        let mut x_10 = -t452 + mul_add(t113, -t159, -25.0 * t130) + tau_a2_q2;
+        let mut x_11 = mul_add(-25.0, mul_add(t113, c_a2_q3, t130), -t446) + tau_a2_q3;
         x_10 = mul_add(l_11_10, -x_11, x_10);
         x_5 = mul_add(l_11_5, -x_11, x_5);
         x_4 = mul_add(l_11_4, -x_11, x_4);
@@ -4891,603 +4891,602 @@ pub fn forward_dynamics_derivatives(
         let a2_q1_ddot = qdd[9];
         let a2_q2_ddot = qdd[10];
         let a2_q3_ddot = qdd[11];
-        let t525 = z_ddot + 9.81;
-        let t526 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
-        let t527 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
-        let t528 = mul_add(s_roll, yaw_ddot, t342);
-        let t529 = mul_add(c_roll, yaw_ddot, -t345);
-        let t530 = mul_add(s_roll, t525, c_roll * t527);
-        let t531 = mul_add(s_roll, -t527, c_roll * t525);
-        let t532 = mul_add(s_pitch, -t529, c_pitch * roll_ddot);
-        let t533 = mul_add(c_pitch, t529, s_pitch * roll_ddot);
-        let t534 = -t346 + t532;
-        let t535 = t347 + t533;
-        let t536 = mul_add(s_pitch, -t531, c_pitch * t526);
-        let t537 = mul_add(c_pitch, t531, s_pitch * t526);
-        let t538 = t528 + pitch_ddot;
-        let t539 = 0.1 * t538;
-        let t540 = 0.25 * t535;
-        let t541 = 0.25 * t534;
-        let t542 = 0.5 * t538;
-        let t543 = t530 + mul_add(0.5, t535, -0.1 * t534);
-        let t544 = t354 + (t536 + (-t540 + t539));
-        let t545 = t355 + t543;
-        let t546 = t357 + (t537 + (t541 - t542));
-        let t547 = mul_add(s_a1_q1, t538, c_a1_q1 * t534);
-        let t548 = mul_add(s_a1_q1, -t534, c_a1_q1 * t538);
-        let t549 = t361 + t547;
-        let t550 = -t362 + t548;
-        let t551 = mul_add(s_a1_q1, t545, c_a1_q1 * t544);
-        let t552 = mul_add(s_a1_q1, -t544, c_a1_q1 * t545);
-        let t553 = t535 + a1_q1_ddot;
-        let t554 = t367 + (t550 + t551);
-        let t555 = t368 + (-t549 + t552);
-        let t556 = t369 + t546;
-        let t557 = mul_add(s_a1_q2, -t553, c_a1_q2 * t549);
-        let t558 = mul_add(c_a1_q2, t553, s_a1_q2 * t549);
-        let t559 = -t373 + t557;
-        let t560 = t374 + t558;
-        let t561 = mul_add(s_a1_q2, -t556, c_a1_q2 * t554);
-        let t562 = mul_add(c_a1_q2, t556, s_a1_q2 * t554);
-        let t563 = t550 + a1_q2_ddot;
-        let t564 = t378 + t561;
-        let t565 = t380 + (t562 - t563);
-        let t566 = t383 + mul_add(c_a1_q3, t560, s_a1_q3 * t559);
-        let t567 = mul_add(s_a1_q3, -t565, c_a1_q3 * t564);
-        let t568 = mul_add(c_a1_q3, t565, s_a1_q3 * t564);
-        let t569 = t563 + a1_q3_ddot;
-        let t570 = t385 + (t536 + (t540 + t539));
-        let t571 = t386 + t543;
-        let t572 = t387 + (t537 + (-t541 - t542));
-        let t573 = mul_add(s_a2_q1, t538, c_a2_q1 * t534);
-        let t574 = mul_add(s_a2_q1, -t534, c_a2_q1 * t538);
-        let t575 = t391 + t573;
-        let t576 = -t392 + t574;
-        let t577 = mul_add(s_a2_q1, t571, c_a2_q1 * t570);
-        let t578 = mul_add(s_a2_q1, -t570, c_a2_q1 * t571);
-        let t579 = t535 + a2_q1_ddot;
-        let t580 = t397 + (t576 + t577);
-        let t581 = t398 + (-t575 + t578);
-        let t582 = t399 + t572;
-        let t583 = mul_add(s_a2_q2, -t579, c_a2_q2 * t575);
-        let t584 = mul_add(c_a2_q2, t579, s_a2_q2 * t575);
-        let t585 = -t403 + t583;
-        let t586 = t404 + t584;
-        let t587 = mul_add(s_a2_q2, -t582, c_a2_q2 * t580);
-        let t588 = mul_add(c_a2_q2, t582, s_a2_q2 * t580);
-        let t589 = t576 + a2_q2_ddot;
-        let t590 = t408 + t587;
-        let t591 = t410 + (t588 - t589);
-        let t592 = t413 + mul_add(c_a2_q3, t586, s_a2_q3 * t585);
-        let t593 = mul_add(s_a2_q3, -t591, c_a2_q3 * t590);
-        let t594 = mul_add(c_a2_q3, t591, s_a2_q3 * t590);
-        let t595 = t589 + a2_q3_ddot;
-        let t596 = 3000.0 * t536;
-        let t597 = t419 + mul_add(0.5, t550, t551);
-        let t598 = t420 + mul_add(-0.5, t549, t552);
-        let t599 = t428 + mul_add(0.5, t560, t555);
-        let t600 = t429 + mul_add(0.5, -t563, t562);
-        let t601 = t435 + t567;
-        let t602 = t436 + mul_add(0.5, t566, t379 + (t555 + t560));
-        let t603 = t437 + mul_add(0.5, -t569, t568);
-        let t604 = 50.0 * t602;
-        let t605 = mul_add(25.0, t602, mul_add(5.0, t566, t444));
-        let t606 = t448 + mul_add(0.5, t576, t577);
-        let t607 = t449 + mul_add(-0.5, t575, t578);
-        let t608 = t457 + mul_add(0.5, t586, t581);
-        let t609 = t458 + mul_add(0.5, -t589, t588);
-        let t610 = t464 + t593;
-        let t611 = t465 + mul_add(0.5, t592, t409 + (t581 + t586));
-        let t612 = t466 + mul_add(0.5, -t595, t594);
-        let t613 = 50.0 * t611;
-        let t614 = mul_add(25.0, t611, mul_add(5.0, t592, t473));
-        let t615 = 50.0 * c_a2_q3 * t610;
-        let t616 = 50.0 * s_a2_q3 * t612;
-        let t617 = 50.0 * c_a2_q3 * t612;
-        let t618 = 50.0 * s_a2_q3 * t610;
-        let t619 = -t618 + t617;
-        let t620 = mul_add(50.0, t456 + t587, t615 + t616);
-        let t621 = mul_add(50.0, t608, t613);
-        let t622 = mul_add(50.0, t609, t619);
-        let t623 = mul_add(25.0, t608, mul_add(5.0, t586, t463)) + mul_add(c_a2_q3, t614, t613);
-        let t624 = c_a2_q2 * t620;
-        let t625 = s_a2_q2 * t622;
-        let t626 = t624 + t625;
-        let t627 = c_a2_q2 * t622;
-        let t628 = s_a2_q2 * t620;
-        let t629 = t614 * t119;
-        let t630 = s_a2_q2 * t623;
-        let t631 = c_a2_q2 * t623;
-        let t632 = t614 * t120;
-        let t633 = mul_add(80.0, t606, t626);
-        let t634 = mul_add(80.0, t607, t621);
-        let t635 = mul_add(80.0, t450 + t572, t627 - t628);
-        let t636 = mul_add(-40.0, t607, mul_add(8.0, t575, -t453)) + (-t621 + (t629 + t630));
-        let t637 = mul_add(40.0, t606, mul_add(8.0, t576, t454))
-            + ((mul_add(-25.0, t609, mul_add(5.0, t589, -t462))
-                        + (mul_add(-25.0, t612, mul_add(5.0, t595, -t472)) - t619))
-                    + t626);
-        let t638 = c_a2_q1 * t633;
-        let t639 = s_a2_q1 * t634;
-        let t640 = t638 - t639;
-        let t641 = s_a2_q1 * t633;
-        let t642 = c_a2_q1 * t634;
-        let t643 = t641 + t642;
-        let t644 = c_a2_q1 * t636;
-        let t645 = s_a2_q1 * t637;
-        let t646 = s_a2_q1 * t636;
-        let t647 = c_a2_q1 * t637;
-        let t648 = 50.0 * c_a1_q3 * t601;
-        let t649 = 50.0 * s_a1_q3 * t603;
-        let t650 = 50.0 * c_a1_q3 * t603;
-        let t651 = 50.0 * s_a1_q3 * t601;
-        let t652 = -t651 + t650;
-        let t653 = mul_add(50.0, t427 + t561, t648 + t649);
-        let t654 = mul_add(50.0, t599, t604);
-        let t655 = mul_add(50.0, t600, t652);
-        let t656 = mul_add(25.0, t599, mul_add(5.0, t560, t434)) + mul_add(c_a1_q3, t605, t604);
-        let t657 = c_a1_q2 * t653;
-        let t658 = s_a1_q2 * t655;
-        let t659 = t657 + t658;
-        let t660 = c_a1_q2 * t655;
-        let t661 = s_a1_q2 * t653;
-        let t662 = t605 * t62;
-        let t663 = s_a1_q2 * t656;
-        let t664 = c_a1_q2 * t656;
-        let t665 = t605 * t63;
-        let t666 = mul_add(80.0, t597, t659);
-        let t667 = mul_add(80.0, t598, t654);
-        let t668 = mul_add(80.0, t421 + t546, t660 - t661);
-        let t669 = mul_add(-40.0, t598, mul_add(8.0, t549, -t424)) + (-t654 + (t662 + t663));
-        let t670 = mul_add(40.0, t597, mul_add(8.0, t550, t425))
-            + ((mul_add(-25.0, t600, mul_add(5.0, t563, -t433))
-                        + (mul_add(-25.0, t603, mul_add(5.0, t569, -t443)) - t652))
-                    + t659);
-        let t671 = c_a1_q1 * t666;
-        let t672 = s_a1_q1 * t667;
-        let t673 = t671 - t672;
-        let t674 = s_a1_q1 * t666;
-        let t675 = c_a1_q1 * t667;
-        let t676 = t674 + t675;
-        let t677 = c_a1_q1 * t669;
-        let t678 = s_a1_q1 * t670;
-        let t679 = s_a1_q1 * t669;
-        let t680 = c_a1_q1 * t670;
-        let t681 = (t596 + t640) + t673;
-        let t682 = mul_add(3000.0, t530, t643) + t676;
-        let t683 = mul_add(3000.0, t537, t635) + t668;
-        let t684 = (mul_add(270.0, t534, t415) + ((t644 - t645) + mul_add(0.1, -t643, -0.25 * t635)))
-            + ((t677 - t678) + mul_add(0.1, -t676, 0.25 * t668));
-        let t685 = (mul_add(1300.0, t535, t416) + ((t631 - t632) + mul_add(0.5, t643, 0.25 * t640)))
-            + ((t664 - t665) + mul_add(0.5, t676, -0.25 * t673));
-        let t686 = c_pitch * t681;
-        let t687 = s_pitch * t683;
-        let t688 = t686 + t687;
-        let t689 = c_pitch * t683;
-        let t690 = s_pitch * t681;
-        let t691 = t689 - t690;
-        let t692 = c_pitch * t685;
-        let t693 = s_pitch * t684;
-        let t694 = c_roll * t682;
-        let t695 = s_roll * t691;
-        let t696 = t694 - t695;
-        let t697 = -t526;
-        let t698 = c_roll * t697;
-        let t699 = mul_add(t697, t6, c_pitch * t527);
-        let t700 = mul_add(s_a2_q1, t698, c_a2_q1 * t699);
-        let t701 = mul_add(t697, -t4, s_pitch * t527);
-        let t702 = mul_add(s_a2_q2, -t701, c_a2_q2 * t700);
-        let t703 = mul_add(c_a2_q2, t701, s_a2_q2 * t700);
-        let t704 = mul_add(s_a2_q3, -t703, c_a2_q3 * t702);
-        let t705 = mul_add(c_a2_q3, t703, s_a2_q3 * t702);
-        let t706 = mul_add(50.0, t702, 50.0 * mul_add(s_a2_q3, t705, c_a2_q3 * t704));
-        let t707 = -50.0 * mul_add(c_a2_q3, -t705, s_a2_q3 * t704);
-        let t708 = mul_add(50.0, t703, t707);
-        let t709 = mul_add(s_a2_q2, t708, c_a2_q2 * t706);
-        let t710 = mul_add(80.0, t700, t709);
-        let t711 = mul_add(s_a2_q1, -t699, c_a2_q1 * t698);
-        let t712 = mul_add(180.0 * s_a2_q1, -t711, c_a2_q1 * t710);
-        let t713 = mul_add(s_a1_q1, t698, c_a1_q1 * t699);
-        let t714 = mul_add(s_a1_q2, -t701, c_a1_q2 * t713);
-        let t715 = mul_add(c_a1_q2, t701, s_a1_q2 * t713);
-        let t716 = mul_add(s_a1_q3, -t715, c_a1_q3 * t714);
-        let t717 = mul_add(c_a1_q3, t715, s_a1_q3 * t714);
-        let t718 = mul_add(50.0, t714, 50.0 * mul_add(s_a1_q3, t717, c_a1_q3 * t716));
-        let t719 = -50.0 * mul_add(c_a1_q3, -t717, s_a1_q3 * t716);
-        let t720 = mul_add(50.0, t715, t719);
-        let t721 = mul_add(s_a1_q2, t720, c_a1_q2 * t718);
-        let t722 = mul_add(80.0, t713, t721);
-        let t723 = mul_add(s_a1_q1, -t699, c_a1_q1 * t698);
-        let t724 = mul_add(180.0 * s_a1_q1, -t723, c_a1_q1 * t722);
-        let t725 = mul_add(3000.0, t699, t712) + t724;
-        let t726 = 80.0 * t701;
-        let t727 = t726 + mul_add(s_a2_q2, -t706, c_a2_q2 * t708);
-        let t728 = t726 + mul_add(s_a1_q2, -t718, c_a1_q2 * t720);
-        let t729 = mul_add(3000.0, t701, t727) + t728;
-        let t730 = mul_add(s_pitch, t729, c_pitch * t725);
-        let t731 = mul_add(180.0 * c_a2_q1, t711, s_a2_q1 * t710);
-        let t732 = mul_add(180.0 * c_a1_q1, t723, s_a1_q1 * t722);
-        let t733 = mul_add(3000.0, t698, t731) + t732;
-        let t734 = mul_add(s_pitch, -t725, c_pitch * t729);
-        let t735 = mul_add(s_roll, -t734, c_roll * t733);
-        let t736 = mul_add(25.0, t711, mul_add(25.0 * c_a2_q3, t711, 50.0 * t711));
-        let t737 = mul_add(
+        let t497 = z_ddot + 9.81;
+        let t498 = mul_add(s_yaw, y_ddot, c_yaw * x_ddot);
+        let t499 = mul_add(s_yaw, -x_ddot, c_yaw * y_ddot);
+        let t500 = mul_add(s_roll, yaw_ddot, t314);
+        let t501 = mul_add(c_roll, yaw_ddot, -t315);
+        let t502 = mul_add(s_roll, t497, c_roll * t499);
+        let t503 = mul_add(s_roll, -t499, c_roll * t497);
+        let t504 = mul_add(s_pitch, -t501, c_pitch * roll_ddot);
+        let t505 = mul_add(c_pitch, t501, s_pitch * roll_ddot);
+        let t506 = -t316 + t504;
+        let t507 = t317 + t505;
+        let t508 = mul_add(s_pitch, -t503, c_pitch * t498);
+        let t509 = mul_add(c_pitch, t503, s_pitch * t498);
+        let t510 = t500 + pitch_ddot;
+        let t511 = 0.1 * t510;
+        let t512 = 0.25 * t507;
+        let t513 = 0.25 * t506;
+        let t514 = 0.5 * t510;
+        let t515 = t502 + mul_add(0.5, t507, -0.1 * t506);
+        let t516 = t326 + (t508 + (-t512 + t511));
+        let t517 = t327 + t515;
+        let t518 = t329 + (t509 + (t513 - t514));
+        let t519 = mul_add(s_a1_q1, t510, c_a1_q1 * t506);
+        let t520 = mul_add(s_a1_q1, -t506, c_a1_q1 * t510);
+        let t521 = t333 + t519;
+        let t522 = -t334 + t520;
+        let t523 = mul_add(s_a1_q1, t517, c_a1_q1 * t516);
+        let t524 = mul_add(s_a1_q1, -t516, c_a1_q1 * t517);
+        let t525 = t507 + a1_q1_ddot;
+        let t526 = t339 + (t522 + t523);
+        let t527 = t340 + (-t521 + t524);
+        let t528 = t341 + t518;
+        let t529 = mul_add(s_a1_q2, -t525, c_a1_q2 * t521);
+        let t530 = mul_add(c_a1_q2, t525, s_a1_q2 * t521);
+        let t531 = -t345 + t529;
+        let t532 = t346 + t530;
+        let t533 = mul_add(s_a1_q2, -t528, c_a1_q2 * t526);
+        let t534 = mul_add(c_a1_q2, t528, s_a1_q2 * t526);
+        let t535 = t522 + a1_q2_ddot;
+        let t536 = t350 + t533;
+        let t537 = t352 + (t534 - t535);
+        let t538 = t355 + mul_add(c_a1_q3, t532, s_a1_q3 * t531);
+        let t539 = mul_add(s_a1_q3, -t537, c_a1_q3 * t536);
+        let t540 = mul_add(c_a1_q3, t537, s_a1_q3 * t536);
+        let t541 = t535 + a1_q3_ddot;
+        let t542 = t357 + (t508 + (t512 + t511));
+        let t543 = t358 + t515;
+        let t544 = t359 + (t509 + (-t513 - t514));
+        let t545 = mul_add(s_a2_q1, t510, c_a2_q1 * t506);
+        let t546 = mul_add(s_a2_q1, -t506, c_a2_q1 * t510);
+        let t547 = t363 + t545;
+        let t548 = -t364 + t546;
+        let t549 = mul_add(s_a2_q1, t543, c_a2_q1 * t542);
+        let t550 = mul_add(s_a2_q1, -t542, c_a2_q1 * t543);
+        let t551 = t507 + a2_q1_ddot;
+        let t552 = t369 + (t548 + t549);
+        let t553 = t370 + (-t547 + t550);
+        let t554 = t371 + t544;
+        let t555 = mul_add(s_a2_q2, -t551, c_a2_q2 * t547);
+        let t556 = mul_add(c_a2_q2, t551, s_a2_q2 * t547);
+        let t557 = -t375 + t555;
+        let t558 = t376 + t556;
+        let t559 = mul_add(s_a2_q2, -t554, c_a2_q2 * t552);
+        let t560 = mul_add(c_a2_q2, t554, s_a2_q2 * t552);
+        let t561 = t548 + a2_q2_ddot;
+        let t562 = t380 + t559;
+        let t563 = t382 + (t560 - t561);
+        let t564 = t385 + mul_add(c_a2_q3, t558, s_a2_q3 * t557);
+        let t565 = mul_add(s_a2_q3, -t563, c_a2_q3 * t562);
+        let t566 = mul_add(c_a2_q3, t563, s_a2_q3 * t562);
+        let t567 = t561 + a2_q3_ddot;
+        let t568 = 3000.0 * t508;
+        let t569 = t391 + mul_add(0.5, t522, t523);
+        let t570 = t392 + mul_add(-0.5, t521, t524);
+        let t571 = t400 + mul_add(0.5, t532, t527);
+        let t572 = t401 + mul_add(0.5, -t535, t534);
+        let t573 = t407 + t539;
+        let t574 = t408 + mul_add(0.5, t538, t351 + (t527 + t532));
+        let t575 = t409 + mul_add(0.5, -t541, t540);
+        let t576 = 50.0 * t574;
+        let t577 = mul_add(25.0, t574, mul_add(5.0, t538, t416));
+        let t578 = t420 + mul_add(0.5, t548, t549);
+        let t579 = t421 + mul_add(-0.5, t547, t550);
+        let t580 = t429 + mul_add(0.5, t558, t553);
+        let t581 = t430 + mul_add(0.5, -t561, t560);
+        let t582 = t436 + t565;
+        let t583 = t437 + mul_add(0.5, t564, t381 + (t553 + t558));
+        let t584 = t438 + mul_add(0.5, -t567, t566);
+        let t585 = 50.0 * t583;
+        let t586 = mul_add(25.0, t583, mul_add(5.0, t564, t445));
+        let t587 = 50.0 * c_a2_q3 * t582;
+        let t588 = 50.0 * s_a2_q3 * t584;
+        let t589 = 50.0 * c_a2_q3 * t584;
+        let t590 = 50.0 * s_a2_q3 * t582;
+        let t591 = -t590 + t589;
+        let t592 = mul_add(50.0, t428 + t559, t587 + t588);
+        let t593 = mul_add(50.0, t580, t585);
+        let t594 = mul_add(50.0, t581, t591);
+        let t595 = mul_add(25.0, t580, mul_add(5.0, t558, t435)) + mul_add(c_a2_q3, t586, t585);
+        let t596 = c_a2_q2 * t592;
+        let t597 = s_a2_q2 * t594;
+        let t598 = t596 + t597;
+        let t599 = c_a2_q2 * t594;
+        let t600 = s_a2_q2 * t592;
+        let t601 = t586 * t119;
+        let t602 = s_a2_q2 * t595;
+        let t603 = c_a2_q2 * t595;
+        let t604 = t586 * t120;
+        let t605 = mul_add(80.0, t578, t598);
+        let t606 = mul_add(80.0, t579, t593);
+        let t607 = mul_add(80.0, t422 + t544, t599 - t600);
+        let t608 = mul_add(-40.0, t579, mul_add(8.0, t547, -t425)) + (-t593 + (t601 + t602));
+        let t609 = mul_add(40.0, t578, mul_add(8.0, t548, t426))
+            + ((mul_add(-25.0, t581, mul_add(5.0, t561, -t434))
+                        + (mul_add(-25.0, t584, mul_add(5.0, t567, -t444)) - t591))
+                    + t598);
+        let t610 = c_a2_q1 * t605;
+        let t611 = s_a2_q1 * t606;
+        let t612 = t610 - t611;
+        let t613 = s_a2_q1 * t605;
+        let t614 = c_a2_q1 * t606;
+        let t615 = t613 + t614;
+        let t616 = c_a2_q1 * t608;
+        let t617 = s_a2_q1 * t609;
+        let t618 = s_a2_q1 * t608;
+        let t619 = c_a2_q1 * t609;
+        let t620 = 50.0 * c_a1_q3 * t573;
+        let t621 = 50.0 * s_a1_q3 * t575;
+        let t622 = 50.0 * c_a1_q3 * t575;
+        let t623 = 50.0 * s_a1_q3 * t573;
+        let t624 = -t623 + t622;
+        let t625 = mul_add(50.0, t399 + t533, t620 + t621);
+        let t626 = mul_add(50.0, t571, t576);
+        let t627 = mul_add(50.0, t572, t624);
+        let t628 = mul_add(25.0, t571, mul_add(5.0, t532, t406)) + mul_add(c_a1_q3, t577, t576);
+        let t629 = c_a1_q2 * t625;
+        let t630 = s_a1_q2 * t627;
+        let t631 = t629 + t630;
+        let t632 = c_a1_q2 * t627;
+        let t633 = s_a1_q2 * t625;
+        let t634 = t577 * t62;
+        let t635 = s_a1_q2 * t628;
+        let t636 = c_a1_q2 * t628;
+        let t637 = t577 * t63;
+        let t638 = mul_add(80.0, t569, t631);
+        let t639 = mul_add(80.0, t570, t626);
+        let t640 = mul_add(80.0, t393 + t518, t632 - t633);
+        let t641 = mul_add(-40.0, t570, mul_add(8.0, t521, -t396)) + (-t626 + (t634 + t635));
+        let t642 = mul_add(40.0, t569, mul_add(8.0, t522, t397))
+            + ((mul_add(-25.0, t572, mul_add(5.0, t535, -t405))
+                        + (mul_add(-25.0, t575, mul_add(5.0, t541, -t415)) - t624))
+                    + t631);
+        let t643 = c_a1_q1 * t638;
+        let t644 = s_a1_q1 * t639;
+        let t645 = t643 - t644;
+        let t646 = s_a1_q1 * t638;
+        let t647 = c_a1_q1 * t639;
+        let t648 = t646 + t647;
+        let t649 = c_a1_q1 * t641;
+        let t650 = s_a1_q1 * t642;
+        let t651 = s_a1_q1 * t641;
+        let t652 = c_a1_q1 * t642;
+        let t653 = (t568 + t612) + t645;
+        let t654 = mul_add(3000.0, t502, t615) + t648;
+        let t655 = mul_add(3000.0, t509, t607) + t640;
+        let t656 = (mul_add(270.0, t506, t387) + ((t616 - t617) + mul_add(0.1, -t615, -0.25 * t607)))
+            + ((t649 - t650) + mul_add(0.1, -t648, 0.25 * t640));
+        let t657 = (mul_add(1300.0, t507, t388) + ((t603 - t604) + mul_add(0.5, t615, 0.25 * t612)))
+            + ((t636 - t637) + mul_add(0.5, t648, -0.25 * t645));
+        let t658 = c_pitch * t653;
+        let t659 = s_pitch * t655;
+        let t660 = t658 + t659;
+        let t661 = c_pitch * t655;
+        let t662 = s_pitch * t653;
+        let t663 = t661 - t662;
+        let t664 = c_pitch * t657;
+        let t665 = s_pitch * t656;
+        let t666 = c_roll * t654;
+        let t667 = s_roll * t663;
+        let t668 = t666 - t667;
+        let t669 = -t498;
+        let t670 = c_roll * t669;
+        let t671 = mul_add(t669, t6, c_pitch * t499);
+        let t672 = mul_add(s_a2_q1, t670, c_a2_q1 * t671);
+        let t673 = mul_add(t669, -t4, s_pitch * t499);
+        let t674 = mul_add(s_a2_q2, -t673, c_a2_q2 * t672);
+        let t675 = mul_add(c_a2_q2, t673, s_a2_q2 * t672);
+        let t676 = mul_add(s_a2_q3, -t675, c_a2_q3 * t674);
+        let t677 = mul_add(c_a2_q3, t675, s_a2_q3 * t674);
+        let t678 = mul_add(50.0, t674, 50.0 * mul_add(s_a2_q3, t677, c_a2_q3 * t676));
+        let t679 = -50.0 * mul_add(c_a2_q3, -t677, s_a2_q3 * t676);
+        let t680 = mul_add(50.0, t675, t679);
+        let t681 = mul_add(s_a2_q2, t680, c_a2_q2 * t678);
+        let t682 = mul_add(80.0, t672, t681);
+        let t683 = mul_add(s_a2_q1, -t671, c_a2_q1 * t670);
+        let t684 = mul_add(180.0 * s_a2_q1, -t683, c_a2_q1 * t682);
+        let t685 = mul_add(s_a1_q1, t670, c_a1_q1 * t671);
+        let t686 = mul_add(s_a1_q2, -t673, c_a1_q2 * t685);
+        let t687 = mul_add(c_a1_q2, t673, s_a1_q2 * t685);
+        let t688 = mul_add(s_a1_q3, -t687, c_a1_q3 * t686);
+        let t689 = mul_add(c_a1_q3, t687, s_a1_q3 * t686);
+        let t690 = mul_add(50.0, t686, 50.0 * mul_add(s_a1_q3, t689, c_a1_q3 * t688));
+        let t691 = -50.0 * mul_add(c_a1_q3, -t689, s_a1_q3 * t688);
+        let t692 = mul_add(50.0, t687, t691);
+        let t693 = mul_add(s_a1_q2, t692, c_a1_q2 * t690);
+        let t694 = mul_add(80.0, t685, t693);
+        let t695 = mul_add(s_a1_q1, -t671, c_a1_q1 * t670);
+        let t696 = mul_add(180.0 * s_a1_q1, -t695, c_a1_q1 * t694);
+        let t697 = mul_add(3000.0, t671, t684) + t696;
+        let t698 = 80.0 * t673;
+        let t699 = t698 + mul_add(s_a2_q2, -t678, c_a2_q2 * t680);
+        let t700 = t698 + mul_add(s_a1_q2, -t690, c_a1_q2 * t692);
+        let t701 = mul_add(3000.0, t673, t699) + t700;
+        let t702 = mul_add(s_pitch, t701, c_pitch * t697);
+        let t703 = mul_add(180.0 * c_a2_q1, t683, s_a2_q1 * t682);
+        let t704 = mul_add(180.0 * c_a1_q1, t695, s_a1_q1 * t694);
+        let t705 = mul_add(3000.0, t670, t703) + t704;
+        let t706 = mul_add(s_pitch, -t697, c_pitch * t701);
+        let t707 = mul_add(s_roll, -t706, c_roll * t705);
+        let t708 = mul_add(25.0, t683, mul_add(25.0 * c_a2_q3, t683, 50.0 * t683));
+        let t709 = mul_add(
             -40.0,
-            t711,
-            mul_add(-100.0, t711, mul_add(s_a2_q2, t736, 25.0 * t711 * t119)),
+            t683,
+            mul_add(-100.0, t683, mul_add(s_a2_q2, t708, 25.0 * t683 * t119)),
         );
-        let t738 = mul_add(-25.0, t703, mul_add(-25.0, t705, -t707));
-        let t739 = mul_add(40.0, t700, t709 + t738);
-        let t740 = mul_add(25.0, t723, mul_add(25.0 * c_a1_q3, t723, 50.0 * t723));
-        let t741 = mul_add(
+        let t710 = mul_add(-25.0, t675, mul_add(-25.0, t677, -t679));
+        let t711 = mul_add(40.0, t672, t681 + t710);
+        let t712 = mul_add(25.0, t695, mul_add(25.0 * c_a1_q3, t695, 50.0 * t695));
+        let t713 = mul_add(
             -40.0,
-            t723,
-            mul_add(-100.0, t723, mul_add(s_a1_q2, t740, 25.0 * t723 * t62)),
+            t695,
+            mul_add(-100.0, t695, mul_add(s_a1_q2, t712, 25.0 * t695 * t62)),
         );
-        let t742 = mul_add(-25.0, t715, mul_add(-25.0, t717, -t719));
-        let t743 = mul_add(40.0, t713, t721 + t742);
-        let t744 = (mul_add(c_a2_q1, t739, s_a2_q1 * t737) + mul_add(0.5, -t727, 0.1 * t712))
-            + (mul_add(c_a1_q1, t743, s_a1_q1 * t741) + mul_add(0.5, -t728, 0.1 * t724));
-        let t745 = mul_add(25.0 * t711, -t120, c_a2_q2 * t736);
-        let t746 = mul_add(25.0 * t723, -t63, c_a1_q2 * t740);
-        let t747 = (t745 + mul_add(0.5, t731, 0.25 * t712))
-            + (t746 + mul_add(0.5, t732, -0.25 * t724));
-        let t748 = (mul_add(s_a2_q1, -t739, c_a2_q1 * t737) + mul_add(0.1, -t731, -0.25 * t727))
-            + (mul_add(s_a1_q1, -t743, c_a1_q1 * t741) + mul_add(0.1, -t732, 0.25 * t728));
-        let t749 = -t530;
-        let t750 = s_pitch * t749;
-        let t759 = -t528;
-        let t760 = mul_add(s_pitch, -t759, pitch_dot * t756);
-        let t761 = mul_add(-a2_q1_dot, t753, mul_add(s_a2_q1, -t760, c_a2_q1 * t529));
-        let t762 = 0.5 * t761;
-        let t768 = mul_add(c_pitch, t759, pitch_dot * t751);
-        let t769 = 0.25 * t768;
-        let t770 = 0.1 * t529;
-        let t771 = (-t764 + mul_add(w_platform_y, t767, t80 * t0)) + (-t750 + (t770 + t769));
-        let t775 = t531 + mul_add(0.5, t768, -0.1 * t760);
-        let t776 = (mul_add(t79, -t756, w_platform_z * t774)
-                - mul_add(w_platform_x, t767, t80 * t751))
-            + t775;
-        let t777 = mul_add(s_a2_q1, t776, c_a2_q1 * t771);
-        let t778 = (0.5 * (t755 - t758)) + (t762 + t777);
-        let t788 = (t757 - t758) + (t761 + t777);
-        let t790 = c_pitch * t749;
-        let t791 = 0.25 * t760;
-        let t792 = 0.5 * t529;
-        let t793 = (t789 - mul_add(w_platform_y, t774, t79 * t0)) + (t790 + (-t792 - t791));
-        let t794 = (-2.0 * (t754 + t781)) + t793;
-        let t795 = mul_add(s_a2_q2, -t794, c_a2_q2 * t788);
-        let t800 = t795 + (-2.0 * (t785 + t787));
-        let t803 = mul_add(c_a2_q2, t794, s_a2_q2 * t788);
-        let t804 = (t801 + t802) + (-t761 + t803);
-        let t805 = mul_add(w_a2_q3_z, -t798, -w_a2_q3_y * t780)
-            + mul_add(s_a2_q3, -t804, c_a2_q3 * t800);
-        let t810 = (0.5 * (t807 + t799)) + (-t762 + mul_add(c_a2_q3, t804, s_a2_q3 * t800));
-        let t811 = mul_add(
+        let t714 = mul_add(-25.0, t687, mul_add(-25.0, t689, -t691));
+        let t715 = mul_add(40.0, t685, t693 + t714);
+        let t716 = (mul_add(c_a2_q1, t711, s_a2_q1 * t709) + mul_add(0.5, -t699, 0.1 * t684))
+            + (mul_add(c_a1_q1, t715, s_a1_q1 * t713) + mul_add(0.5, -t700, 0.1 * t696));
+        let t717 = mul_add(25.0 * t683, -t120, c_a2_q2 * t708);
+        let t718 = mul_add(25.0 * t695, -t63, c_a1_q2 * t712);
+        let t719 = (t717 + mul_add(0.5, t703, 0.25 * t684))
+            + (t718 + mul_add(0.5, t704, -0.25 * t696));
+        let t720 = (mul_add(s_a2_q1, -t711, c_a2_q1 * t709) + mul_add(0.1, -t703, -0.25 * t699))
+            + (mul_add(s_a1_q1, -t715, c_a1_q1 * t713) + mul_add(0.1, -t704, 0.25 * t700));
+        let t721 = -t502;
+        let t722 = s_pitch * t721;
+        let t731 = -t500;
+        let t732 = mul_add(s_pitch, -t731, pitch_dot * t728);
+        let t733 = mul_add(-a2_q1_dot, t725, mul_add(s_a2_q1, -t732, c_a2_q1 * t501));
+        let t734 = 0.5 * t733;
+        let t740 = mul_add(c_pitch, t731, pitch_dot * t723);
+        let t741 = 0.25 * t740;
+        let t742 = 0.1 * t501;
+        let t743 = (-t736 + mul_add(w_platform_y, t739, t80 * t0)) + (-t722 + (t742 + t741));
+        let t747 = t503 + mul_add(0.5, t740, -0.1 * t732);
+        let t748 = (mul_add(t79, -t728, w_platform_z * t746)
+                - mul_add(w_platform_x, t739, t80 * t723))
+            + t747;
+        let t749 = mul_add(s_a2_q1, t748, c_a2_q1 * t743);
+        let t750 = (0.5 * (t727 - t730)) + (t734 + t749);
+        let t760 = (t729 - t730) + (t733 + t749);
+        let t762 = c_pitch * t721;
+        let t763 = 0.25 * t732;
+        let t764 = 0.5 * t501;
+        let t765 = (t761 - mul_add(w_platform_y, t746, t79 * t0)) + (t762 + (-t764 - t763));
+        let t766 = (-2.0 * (t726 + t753)) + t765;
+        let t767 = mul_add(s_a2_q2, -t766, c_a2_q2 * t760);
+        let t772 = t767 + (-2.0 * (t757 + t759));
+        let t775 = mul_add(c_a2_q2, t766, s_a2_q2 * t760);
+        let t776 = (t773 + t774) + (-t733 + t775);
+        let t777 = mul_add(w_a2_q3_z, -t770, -w_a2_q3_y * t752)
+            + mul_add(s_a2_q3, -t776, c_a2_q3 * t772);
+        let t782 = (0.5 * (t779 + t771)) + (-t734 + mul_add(c_a2_q3, t776, s_a2_q3 * t772));
+        let t783 = mul_add(
             50.0,
-            (-t785 - t787) + t795,
-            50.0 * mul_add(s_a2_q3, t810, c_a2_q3 * t805),
+            (-t757 - t759) + t767,
+            50.0 * mul_add(s_a2_q3, t782, c_a2_q3 * t777),
         );
-        let t812 = (0.5 * (t801 + t802)) + (-t762 + t803);
-        let t813 = -50.0 * mul_add(c_a2_q3, -t810, s_a2_q3 * t805);
-        let t814 = mul_add(50.0, t812, t813);
-        let t815 = mul_add(s_a2_q2, t814, c_a2_q2 * t811);
-        let t816 = mul_add(80.0, t778, t815);
-        let t819 = mul_add(a2_q1_dot, t780, mul_add(s_a2_q1, t529, c_a2_q1 * t760));
-        let t820 = mul_add(s_a2_q1, -t771, c_a2_q1 * t776);
-        let t821 = (0.5 * (t782 - t818)) + mul_add(-0.5, t819, t820);
-        let t824 = (t817 - t818) + (-t819 + t820);
-        let t825 = mul_add(a2_q2_dot, t796, mul_add(c_a2_q2, t768, s_a2_q2 * t819));
-        let t826 = (0.5 * (t797 + t783)) + mul_add(0.5, t825, t824);
-        let t827 = mul_add(
+        let t784 = (0.5 * (t773 + t774)) + (-t734 + t775);
+        let t785 = -50.0 * mul_add(c_a2_q3, -t782, s_a2_q3 * t777);
+        let t786 = mul_add(50.0, t784, t785);
+        let t787 = mul_add(s_a2_q2, t786, c_a2_q2 * t783);
+        let t788 = mul_add(80.0, t750, t787);
+        let t791 = mul_add(a2_q1_dot, t752, mul_add(s_a2_q1, t501, c_a2_q1 * t732));
+        let t792 = mul_add(s_a2_q1, -t743, c_a2_q1 * t748);
+        let t793 = (0.5 * (t754 - t790)) + mul_add(-0.5, t791, t792);
+        let t796 = (t789 - t790) + (-t791 + t792);
+        let t797 = mul_add(a2_q2_dot, t768, mul_add(c_a2_q2, t740, s_a2_q2 * t791));
+        let t798 = (0.5 * (t769 + t755)) + mul_add(0.5, t797, t796);
+        let t799 = mul_add(
             a2_q3_dot,
-            t806,
+            t778,
             mul_add(
                 c_a2_q3,
-                t825,
-                s_a2_q3 * mul_add(-a2_q2_dot, t786, mul_add(s_a2_q2, -t768, c_a2_q2 * t819)),
+                t797,
+                s_a2_q3 * mul_add(-a2_q2_dot, t758, mul_add(s_a2_q2, -t740, c_a2_q2 * t791)),
             ),
         );
-        let t828 = (0.5 * (t808 + t784)) + mul_add(0.5, t827, (t822 + t823) + (t824 + t825));
-        let t829 = 50.0 * t828;
-        let t830 = mul_add(50.0, t826, t829);
-        let t831 = mul_add(80.0, t821, t830);
-        let t832 = mul_add(s_a2_q1, -t831, c_a2_q1 * t816);
-        let t839 = mul_add(-a1_q1_dot, t834, mul_add(s_a1_q1, -t760, c_a1_q1 * t529));
-        let t840 = 0.5 * t839;
-        let t842 = (-t764 + mul_add(w_platform_y, t841, t23 * t0)) + (-t750 + (t770 - t769));
-        let t844 = t775
-            + (mul_add(t19, -t756, w_platform_z * t843) - mul_add(w_platform_x, t841, t23 * t751));
-        let t845 = mul_add(s_a1_q1, t844, c_a1_q1 * t842);
-        let t846 = (0.5 * (t836 - t838)) + (t840 + t845);
-        let t856 = (t837 - t838) + (t839 + t845);
-        let t857 = (t789 - mul_add(w_platform_y, t843, t19 * t0)) + (t790 + (-t792 + t791));
-        let t858 = (-2.0 * (t835 + t849)) + t857;
-        let t859 = mul_add(s_a1_q2, -t858, c_a1_q2 * t856);
-        let t864 = t859 + (-2.0 * (t853 + t855));
-        let t867 = mul_add(c_a1_q2, t858, s_a1_q2 * t856);
-        let t868 = (t865 + t866) + (-t839 + t867);
-        let t869 = mul_add(w_a1_q3_z, -t862, -w_a1_q3_y * t848)
-            + mul_add(s_a1_q3, -t868, c_a1_q3 * t864);
-        let t874 = (0.5 * (t871 + t863)) + (-t840 + mul_add(c_a1_q3, t868, s_a1_q3 * t864));
-        let t875 = mul_add(
+        let t800 = (0.5 * (t780 + t756)) + mul_add(0.5, t799, (t794 + t795) + (t796 + t797));
+        let t801 = 50.0 * t800;
+        let t802 = mul_add(50.0, t798, t801);
+        let t803 = mul_add(80.0, t793, t802);
+        let t804 = mul_add(s_a2_q1, -t803, c_a2_q1 * t788);
+        let t811 = mul_add(-a1_q1_dot, t806, mul_add(s_a1_q1, -t732, c_a1_q1 * t501));
+        let t812 = 0.5 * t811;
+        let t814 = (-t736 + mul_add(w_platform_y, t813, t23 * t0)) + (-t722 + (t742 - t741));
+        let t816 = t747
+            + (mul_add(t19, -t728, w_platform_z * t815) - mul_add(w_platform_x, t813, t23 * t723));
+        let t817 = mul_add(s_a1_q1, t816, c_a1_q1 * t814);
+        let t818 = (0.5 * (t808 - t810)) + (t812 + t817);
+        let t828 = (t809 - t810) + (t811 + t817);
+        let t829 = (t761 - mul_add(w_platform_y, t815, t19 * t0)) + (t762 + (-t764 + t763));
+        let t830 = (-2.0 * (t807 + t821)) + t829;
+        let t831 = mul_add(s_a1_q2, -t830, c_a1_q2 * t828);
+        let t836 = t831 + (-2.0 * (t825 + t827));
+        let t839 = mul_add(c_a1_q2, t830, s_a1_q2 * t828);
+        let t840 = (t837 + t838) + (-t811 + t839);
+        let t841 = mul_add(w_a1_q3_z, -t834, -w_a1_q3_y * t820)
+            + mul_add(s_a1_q3, -t840, c_a1_q3 * t836);
+        let t846 = (0.5 * (t843 + t835)) + (-t812 + mul_add(c_a1_q3, t840, s_a1_q3 * t836));
+        let t847 = mul_add(
             50.0,
-            (-t853 - t855) + t859,
-            50.0 * mul_add(s_a1_q3, t874, c_a1_q3 * t869),
+            (-t825 - t827) + t831,
+            50.0 * mul_add(s_a1_q3, t846, c_a1_q3 * t841),
         );
-        let t876 = (0.5 * (t865 + t866)) + (-t840 + t867);
-        let t877 = -50.0 * mul_add(c_a1_q3, -t874, s_a1_q3 * t869);
-        let t878 = mul_add(50.0, t876, t877);
-        let t879 = mul_add(s_a1_q2, t878, c_a1_q2 * t875);
-        let t880 = mul_add(80.0, t846, t879);
-        let t883 = mul_add(a1_q1_dot, t848, mul_add(s_a1_q1, t529, c_a1_q1 * t760));
-        let t884 = mul_add(s_a1_q1, -t842, c_a1_q1 * t844);
-        let t885 = (0.5 * (t850 - t882)) + mul_add(-0.5, t883, t884);
-        let t888 = (t881 - t882) + (-t883 + t884);
-        let t889 = mul_add(a1_q2_dot, t860, mul_add(c_a1_q2, t768, s_a1_q2 * t883));
-        let t890 = (0.5 * (t861 + t851)) + mul_add(0.5, t889, t888);
-        let t891 = mul_add(
+        let t848 = (0.5 * (t837 + t838)) + (-t812 + t839);
+        let t849 = -50.0 * mul_add(c_a1_q3, -t846, s_a1_q3 * t841);
+        let t850 = mul_add(50.0, t848, t849);
+        let t851 = mul_add(s_a1_q2, t850, c_a1_q2 * t847);
+        let t852 = mul_add(80.0, t818, t851);
+        let t855 = mul_add(a1_q1_dot, t820, mul_add(s_a1_q1, t501, c_a1_q1 * t732));
+        let t856 = mul_add(s_a1_q1, -t814, c_a1_q1 * t816);
+        let t857 = (0.5 * (t822 - t854)) + mul_add(-0.5, t855, t856);
+        let t860 = (t853 - t854) + (-t855 + t856);
+        let t861 = mul_add(a1_q2_dot, t832, mul_add(c_a1_q2, t740, s_a1_q2 * t855));
+        let t862 = (0.5 * (t833 + t823)) + mul_add(0.5, t861, t860);
+        let t863 = mul_add(
             a1_q3_dot,
-            t870,
+            t842,
             mul_add(
                 c_a1_q3,
-                t889,
-                s_a1_q3 * mul_add(-a1_q2_dot, t854, mul_add(s_a1_q2, -t768, c_a1_q2 * t883)),
+                t861,
+                s_a1_q3 * mul_add(-a1_q2_dot, t826, mul_add(s_a1_q2, -t740, c_a1_q2 * t855)),
             ),
         );
-        let t892 = (0.5 * (t872 + t852)) + mul_add(0.5, t891, (t886 + t887) + (t888 + t889));
-        let t893 = 50.0 * t892;
-        let t894 = mul_add(50.0, t890, t893);
-        let t895 = mul_add(80.0, t885, t894);
-        let t896 = mul_add(s_a1_q1, -t895, c_a1_q1 * t880);
-        let t897 = mul_add(-3000.0, t750, t832) + t896;
-        let t898 = mul_add(80.0, t793 + (-t754 - t781), mul_add(s_a2_q2, -t811, c_a2_q2 * t814));
-        let t899 = mul_add(80.0, t857 + (-t835 - t849), mul_add(s_a1_q2, -t875, c_a1_q2 * t878));
-        let t900 = mul_add(3000.0, t790, t898) + t899;
-        let t901 = mul_add(s_pitch, t900, c_pitch * t897);
-        let t902 = mul_add(c_a2_q1, t831, s_a2_q1 * t816);
-        let t903 = mul_add(c_a1_q1, t895, s_a1_q1 * t880);
-        let t904 = mul_add(3000.0, t531, t902) + t903;
-        let t905 = mul_add(s_pitch, -t897, c_pitch * t900);
-        let t906 = mul_add(c_roll, t904, -s_roll * t682) - mul_add(s_roll, t905, c_roll * t691);
-        let t931 = mul_add(25.0, t828, mul_add(5.0, t827, 5.0 * (t808 + t784)));
-        let t932 = mul_add(25.0, t826, mul_add(5.0, t825, 5.0 * (t822 + t823)))
-            + mul_add(c_a2_q3, t931, t829);
-        let t933 = mul_add(-40.0, t821, mul_add(8.0, t819, -(8.0 * (t817 - t818))))
-            + (-t830 + mul_add(s_a2_q2, t932, t931 * t119));
-        let t934 = 5.0 * t761;
-        let t935 = mul_add(-25.0, t810, t934 - (5.0 * (t807 + t799)));
-        let t936 = mul_add(-25.0, t812, t934 - (5.0 * (t801 + t802))) + (-t813 + t935);
-        let t937 = mul_add(40.0, t778, mul_add(8.0, t761, 8.0 * (t757 - t758))) + (t815 + t936);
-        let t938 = mul_add(25.0, t892, mul_add(5.0, t891, 5.0 * (t872 + t852)));
-        let t939 = mul_add(25.0, t890, mul_add(5.0, t889, 5.0 * (t886 + t887)))
-            + mul_add(c_a1_q3, t938, t893);
-        let t940 = mul_add(-40.0, t885, mul_add(8.0, t883, -(8.0 * (t881 - t882))))
-            + (-t894 + mul_add(s_a1_q2, t939, t938 * t62));
-        let t941 = 5.0 * t839;
-        let t942 = mul_add(-25.0, t874, t941 - (5.0 * (t871 + t863)));
-        let t943 = mul_add(-25.0, t876, t941 - (5.0 * (t865 + t866))) + (-t877 + t942);
-        let t944 = mul_add(40.0, t846, mul_add(8.0, t839, 8.0 * (t837 - t838))) + (t879 + t943);
-        let t945 = (mul_add(
+        let t864 = (0.5 * (t844 + t824)) + mul_add(0.5, t863, (t858 + t859) + (t860 + t861));
+        let t865 = 50.0 * t864;
+        let t866 = mul_add(50.0, t862, t865);
+        let t867 = mul_add(80.0, t857, t866);
+        let t868 = mul_add(s_a1_q1, -t867, c_a1_q1 * t852);
+        let t869 = mul_add(-3000.0, t722, t804) + t868;
+        let t870 = mul_add(80.0, t765 + (-t726 - t753), mul_add(s_a2_q2, -t783, c_a2_q2 * t786));
+        let t871 = mul_add(80.0, t829 + (-t807 - t821), mul_add(s_a1_q2, -t847, c_a1_q2 * t850));
+        let t872 = mul_add(3000.0, t762, t870) + t871;
+        let t873 = mul_add(s_pitch, t872, c_pitch * t869);
+        let t874 = mul_add(c_a2_q1, t803, s_a2_q1 * t788);
+        let t875 = mul_add(c_a1_q1, t867, s_a1_q1 * t852);
+        let t876 = mul_add(3000.0, t503, t874) + t875;
+        let t877 = mul_add(s_pitch, -t869, c_pitch * t872);
+        let t878 = mul_add(c_roll, t876, -s_roll * t654) - mul_add(s_roll, t877, c_roll * t663);
+        let t903 = mul_add(25.0, t800, mul_add(5.0, t799, 5.0 * (t780 + t756)));
+        let t904 = mul_add(25.0, t798, mul_add(5.0, t797, 5.0 * (t794 + t795)))
+            + mul_add(c_a2_q3, t903, t801);
+        let t905 = mul_add(-40.0, t793, mul_add(8.0, t791, -(8.0 * (t789 - t790))))
+            + (-t802 + mul_add(s_a2_q2, t904, t903 * t119));
+        let t906 = 5.0 * t733;
+        let t907 = mul_add(-25.0, t782, t906 - (5.0 * (t779 + t771)));
+        let t908 = mul_add(-25.0, t784, t906 - (5.0 * (t773 + t774))) + (-t785 + t907);
+        let t909 = mul_add(40.0, t750, mul_add(8.0, t733, 8.0 * (t729 - t730))) + (t787 + t908);
+        let t910 = mul_add(25.0, t864, mul_add(5.0, t863, 5.0 * (t844 + t824)));
+        let t911 = mul_add(25.0, t862, mul_add(5.0, t861, 5.0 * (t858 + t859)))
+            + mul_add(c_a1_q3, t910, t865);
+        let t912 = mul_add(-40.0, t857, mul_add(8.0, t855, -(8.0 * (t853 - t854))))
+            + (-t866 + mul_add(s_a1_q2, t911, t910 * t62));
+        let t913 = 5.0 * t811;
+        let t914 = mul_add(-25.0, t846, t913 - (5.0 * (t843 + t835)));
+        let t915 = mul_add(-25.0, t848, t913 - (5.0 * (t837 + t838))) + (-t849 + t914);
+        let t916 = mul_add(40.0, t818, mul_add(8.0, t811, 8.0 * (t809 - t810))) + (t851 + t915);
+        let t917 = (mul_add(
                 1050.0,
-                t529,
-                -(1030.0 * mul_add(w_platform_x, -t756, w_platform_z * t751)),
+                t501,
+                -(1030.0 * mul_add(w_platform_x, -t728, w_platform_z * t723)),
             )
-                + (mul_add(c_a2_q1, t937, s_a2_q1 * t933) + mul_add(0.5, -t898, 0.1 * t832)))
-            + (mul_add(c_a1_q1, t944, s_a1_q1 * t940) + mul_add(0.5, -t899, 0.1 * t896));
-        let t946 = mul_add(t931, -t120, c_a2_q2 * t932);
-        let t947 = mul_add(t938, -t63, c_a1_q2 * t939);
-        let t948 = (mul_add(1300.0, t768, 780.0 * mul_add(w_platform_x, t0, w_platform_y * t751))
-                + (t946 + mul_add(0.5, t902, 0.25 * t832)))
-            + (t947 + mul_add(0.5, t903, -0.25 * t896));
-        let t949 = (mul_add(270.0, t760, -250.0 * mul_add(w_platform_z, -t0, w_platform_y * t756))
-                + (mul_add(s_a2_q1, -t937, c_a2_q1 * t933) + mul_add(0.1, -t902, -0.25 * t898)))
-            + (mul_add(s_a1_q1, -t944, c_a1_q1 * t940) + mul_add(0.1, -t903, 0.25 * t899));
-        let t958 = -t537;
-        let t967 = -t347 - t533;
-        let t968 = mul_add(s_a2_q1, -t967, -a2_q1_dot * t963);
-        let t969 = 0.5 * t968;
-        let t974 = mul_add(pitch_dot, t959, t532);
-        let t975 = 0.25 * t974;
-        let t976 = (-t972 - t973) + (t958 + t975);
-        let t979 = mul_add(0.5, t974, -0.1 * t967);
-        let t980 = (mul_add(w_platform_x, t79, t977) - mul_add(t80, t959, -t978)) + t979;
-        let t981 = mul_add(s_a2_q1, t980, c_a2_q1 * t976);
-        let t982 = (0.5 * (t965 + t87)) + (t969 + t981);
-        let t987 = (t965 + t966) + (t968 + t981);
-        let t992 = 0.25 * t967;
-        let t993 = (-t991 + t990) + (t536 - t992);
-        let t994 = (-2.0 * (t988 - t989)) + t993;
-        let t995 = mul_add(s_a2_q2, -t994, c_a2_q2 * t987);
-        let t1001 = t995 + (2.0 * (t983 - t986));
-        let t1004 = mul_add(c_a2_q2, t994, s_a2_q2 * t987);
-        let t1005 = (t1002 + t1003) + (-t968 + t1004);
-        let t1006 = mul_add(w_a2_q3_z, -t999, w_a2_q3_y * t961)
-            + mul_add(s_a2_q3, -t1005, c_a2_q3 * t1001);
-        let t1010 = (0.5 * (t1008 + t1000)) + (-t969 + mul_add(c_a2_q3, t1005, s_a2_q3 * t1001));
-        let t1011 = mul_add(
+                + (mul_add(c_a2_q1, t909, s_a2_q1 * t905) + mul_add(0.5, -t870, 0.1 * t804)))
+            + (mul_add(c_a1_q1, t916, s_a1_q1 * t912) + mul_add(0.5, -t871, 0.1 * t868));
+        let t918 = mul_add(t903, -t120, c_a2_q2 * t904);
+        let t919 = mul_add(t910, -t63, c_a1_q2 * t911);
+        let t920 = (mul_add(1300.0, t740, 780.0 * mul_add(w_platform_x, t0, w_platform_y * t723))
+                + (t918 + mul_add(0.5, t874, 0.25 * t804)))
+            + (t919 + mul_add(0.5, t875, -0.25 * t868));
+        let t921 = (mul_add(270.0, t732, -250.0 * mul_add(w_platform_z, -t0, w_platform_y * t728))
+                + (mul_add(s_a2_q1, -t909, c_a2_q1 * t905) + mul_add(0.1, -t874, -0.25 * t870)))
+            + (mul_add(s_a1_q1, -t916, c_a1_q1 * t912) + mul_add(0.1, -t875, 0.25 * t871));
+        let t930 = -t509;
+        let t939 = -t317 - t505;
+        let t940 = mul_add(s_a2_q1, -t939, -a2_q1_dot * t935);
+        let t941 = 0.5 * t940;
+        let t946 = mul_add(pitch_dot, t931, t504);
+        let t947 = 0.25 * t946;
+        let t948 = (-t944 - t945) + (t930 + t947);
+        let t951 = mul_add(0.5, t946, -0.1 * t939);
+        let t952 = (mul_add(w_platform_x, t79, t949) - mul_add(t80, t931, -t950)) + t951;
+        let t953 = mul_add(s_a2_q1, t952, c_a2_q1 * t948);
+        let t954 = (0.5 * (t937 + t87)) + (t941 + t953);
+        let t959 = (t937 + t938) + (t940 + t953);
+        let t964 = 0.25 * t939;
+        let t965 = (-t963 + t962) + (t508 - t964);
+        let t966 = (-2.0 * (t960 - t961)) + t965;
+        let t967 = mul_add(s_a2_q2, -t966, c_a2_q2 * t959);
+        let t973 = t967 + (2.0 * (t955 - t958));
+        let t976 = mul_add(c_a2_q2, t966, s_a2_q2 * t959);
+        let t977 = (t974 + t975) + (-t940 + t976);
+        let t978 = mul_add(w_a2_q3_z, -t971, w_a2_q3_y * t933)
+            + mul_add(s_a2_q3, -t977, c_a2_q3 * t973);
+        let t982 = (0.5 * (t980 + t972)) + (-t941 + mul_add(c_a2_q3, t977, s_a2_q3 * t973));
+        let t983 = mul_add(
             50.0,
-            (t983 - t986) + t995,
-            50.0 * mul_add(s_a2_q3, t1010, c_a2_q3 * t1006),
+            (t955 - t958) + t967,
+            50.0 * mul_add(s_a2_q3, t982, c_a2_q3 * t978),
         );
-        let t1012 = (0.5 * (t1002 + t1003)) + (-t969 + t1004);
-        let t1013 = -50.0 * mul_add(c_a2_q3, -t1010, s_a2_q3 * t1006);
-        let t1014 = mul_add(50.0, t1012, t1013);
-        let t1015 = mul_add(s_a2_q2, t1014, c_a2_q2 * t1011);
-        let t1016 = mul_add(80.0, t982, t1015);
-        let t1019 = mul_add(c_a2_q1, t967, -a2_q1_dot * t961);
-        let t1020 = mul_add(s_a2_q1, -t976, c_a2_q1 * t980);
-        let t1021 = (-0.5 * (t1017 - t90)) + mul_add(-0.5, t1019, t1020);
-        let t1024 = (-t1017 + t1018) + (-t1019 + t1020);
-        let t1025 = mul_add(a2_q2_dot, t997, mul_add(c_a2_q2, t974, s_a2_q2 * t1019));
-        let t1026 = (0.5 * (t998 - t1023)) + mul_add(0.5, t1025, t1024);
-        let t1028 = mul_add(
+        let t984 = (0.5 * (t974 + t975)) + (-t941 + t976);
+        let t985 = -50.0 * mul_add(c_a2_q3, -t982, s_a2_q3 * t978);
+        let t986 = mul_add(50.0, t984, t985);
+        let t987 = mul_add(s_a2_q2, t986, c_a2_q2 * t983);
+        let t988 = mul_add(80.0, t954, t987);
+        let t991 = mul_add(c_a2_q1, t939, -a2_q1_dot * t933);
+        let t992 = mul_add(s_a2_q1, -t948, c_a2_q1 * t952);
+        let t993 = (-0.5 * (t989 - t90)) + mul_add(-0.5, t991, t992);
+        let t996 = (-t989 + t990) + (-t991 + t992);
+        let t997 = mul_add(a2_q2_dot, t969, mul_add(c_a2_q2, t946, s_a2_q2 * t991));
+        let t998 = (0.5 * (t970 - t995)) + mul_add(0.5, t997, t996);
+        let t1000 = mul_add(
             a2_q3_dot,
-            t1007,
+            t979,
             mul_add(
                 c_a2_q3,
-                t1025,
-                s_a2_q3 * mul_add(-a2_q2_dot, t985, mul_add(s_a2_q2, -t974, c_a2_q2 * t1019)),
+                t997,
+                s_a2_q3 * mul_add(-a2_q2_dot, t957, mul_add(s_a2_q2, -t946, c_a2_q2 * t991)),
             ),
         );
-        let t1029 = (0.5 * (t1009 - t1027))
-            + mul_add(0.5, t1028, (t1022 - t1023) + (t1024 + t1025));
-        let t1030 = 50.0 * t1029;
-        let t1031 = mul_add(50.0, t1026, t1030);
-        let t1032 = mul_add(80.0, t1021, t1031);
-        let t1033 = mul_add(s_a2_q1, -t1032, c_a2_q1 * t1016);
-        let t1036 = mul_add(s_a1_q1, -t967, -a1_q1_dot * t962);
-        let t1037 = 0.5 * t1036;
-        let t1038 = (-t972 + t973) + (t958 - t975);
-        let t1039 = t979 + (mul_add(w_platform_x, t19, -t977) - mul_add(t23, t959, t978));
-        let t1040 = mul_add(s_a1_q1, t1039, c_a1_q1 * t1038);
-        let t1041 = (0.5 * (t1034 + t30)) + (t1037 + t1040);
-        let t1046 = (t1034 + t1035) + (t1036 + t1040);
-        let t1049 = (t991 + t990) + (t536 + t992);
-        let t1050 = (-2.0 * (t1047 - t1048)) + t1049;
-        let t1051 = mul_add(s_a1_q2, -t1050, c_a1_q2 * t1046);
-        let t1057 = t1051 + (2.0 * (t1042 - t1045));
-        let t1060 = mul_add(c_a1_q2, t1050, s_a1_q2 * t1046);
-        let t1061 = (t1058 + t1059) + (-t1036 + t1060);
-        let t1062 = mul_add(w_a1_q3_z, -t1055, w_a1_q3_y * t960)
-            + mul_add(s_a1_q3, -t1061, c_a1_q3 * t1057);
-        let t1066 = (0.5 * (t1064 + t1056)) + (-t1037 + mul_add(c_a1_q3, t1061, s_a1_q3 * t1057));
-        let t1067 = mul_add(
+        let t1001 = (0.5 * (t981 - t999)) + mul_add(0.5, t1000, (t994 - t995) + (t996 + t997));
+        let t1002 = 50.0 * t1001;
+        let t1003 = mul_add(50.0, t998, t1002);
+        let t1004 = mul_add(80.0, t993, t1003);
+        let t1005 = mul_add(s_a2_q1, -t1004, c_a2_q1 * t988);
+        let t1008 = mul_add(s_a1_q1, -t939, -a1_q1_dot * t934);
+        let t1009 = 0.5 * t1008;
+        let t1010 = (-t944 + t945) + (t930 - t947);
+        let t1011 = t951 + (mul_add(w_platform_x, t19, -t949) - mul_add(t23, t931, t950));
+        let t1012 = mul_add(s_a1_q1, t1011, c_a1_q1 * t1010);
+        let t1013 = (0.5 * (t1006 + t30)) + (t1009 + t1012);
+        let t1018 = (t1006 + t1007) + (t1008 + t1012);
+        let t1021 = (t963 + t962) + (t508 + t964);
+        let t1022 = (-2.0 * (t1019 - t1020)) + t1021;
+        let t1023 = mul_add(s_a1_q2, -t1022, c_a1_q2 * t1018);
+        let t1029 = t1023 + (2.0 * (t1014 - t1017));
+        let t1032 = mul_add(c_a1_q2, t1022, s_a1_q2 * t1018);
+        let t1033 = (t1030 + t1031) + (-t1008 + t1032);
+        let t1034 = mul_add(w_a1_q3_z, -t1027, w_a1_q3_y * t932)
+            + mul_add(s_a1_q3, -t1033, c_a1_q3 * t1029);
+        let t1038 = (0.5 * (t1036 + t1028)) + (-t1009 + mul_add(c_a1_q3, t1033, s_a1_q3 * t1029));
+        let t1039 = mul_add(
             50.0,
-            (t1042 - t1045) + t1051,
-            50.0 * mul_add(s_a1_q3, t1066, c_a1_q3 * t1062),
+            (t1014 - t1017) + t1023,
+            50.0 * mul_add(s_a1_q3, t1038, c_a1_q3 * t1034),
         );
-        let t1068 = (0.5 * (t1058 + t1059)) + (-t1037 + t1060);
-        let t1069 = -50.0 * mul_add(c_a1_q3, -t1066, s_a1_q3 * t1062);
-        let t1070 = mul_add(50.0, t1068, t1069);
-        let t1071 = mul_add(s_a1_q2, t1070, c_a1_q2 * t1067);
-        let t1072 = mul_add(80.0, t1041, t1071);
-        let t1075 = mul_add(c_a1_q1, t967, -a1_q1_dot * t960);
-        let t1076 = mul_add(s_a1_q1, -t1038, c_a1_q1 * t1039);
-        let t1077 = (-0.5 * (t1073 - t33)) + mul_add(-0.5, t1075, t1076);
-        let t1080 = (-t1073 + t1074) + (-t1075 + t1076);
-        let t1081 = mul_add(a1_q2_dot, t1053, mul_add(c_a1_q2, t974, s_a1_q2 * t1075));
-        let t1082 = (0.5 * (t1054 - t1079)) + mul_add(0.5, t1081, t1080);
-        let t1084 = mul_add(
+        let t1040 = (0.5 * (t1030 + t1031)) + (-t1009 + t1032);
+        let t1041 = -50.0 * mul_add(c_a1_q3, -t1038, s_a1_q3 * t1034);
+        let t1042 = mul_add(50.0, t1040, t1041);
+        let t1043 = mul_add(s_a1_q2, t1042, c_a1_q2 * t1039);
+        let t1044 = mul_add(80.0, t1013, t1043);
+        let t1047 = mul_add(c_a1_q1, t939, -a1_q1_dot * t932);
+        let t1048 = mul_add(s_a1_q1, -t1010, c_a1_q1 * t1011);
+        let t1049 = (-0.5 * (t1045 - t33)) + mul_add(-0.5, t1047, t1048);
+        let t1052 = (-t1045 + t1046) + (-t1047 + t1048);
+        let t1053 = mul_add(a1_q2_dot, t1025, mul_add(c_a1_q2, t946, s_a1_q2 * t1047));
+        let t1054 = (0.5 * (t1026 - t1051)) + mul_add(0.5, t1053, t1052);
+        let t1056 = mul_add(
             a1_q3_dot,
-            t1063,
+            t1035,
             mul_add(
                 c_a1_q3,
-                t1081,
-                s_a1_q3 * mul_add(-a1_q2_dot, t1044, mul_add(s_a1_q2, -t974, c_a1_q2 * t1075)),
+                t1053,
+                s_a1_q3 * mul_add(-a1_q2_dot, t1016, mul_add(s_a1_q2, -t946, c_a1_q2 * t1047)),
             ),
         );
-        let t1085 = (0.5 * (t1065 - t1083))
-            + mul_add(0.5, t1084, (t1078 - t1079) + (t1080 + t1081));
-        let t1086 = 50.0 * t1085;
-        let t1087 = mul_add(50.0, t1082, t1086);
-        let t1088 = mul_add(80.0, t1077, t1087);
-        let t1089 = mul_add(s_a1_q1, -t1088, c_a1_q1 * t1072);
-        let t1090 = mul_add(3000.0, t958, t1033) + t1089;
-        let t1091 = mul_add(80.0, t993 + (-t988 + t989), mul_add(s_a2_q2, -t1011, c_a2_q2 * t1014));
-        let t1092 = mul_add(
+        let t1057 = (0.5 * (t1037 - t1055))
+            + mul_add(0.5, t1056, (t1050 - t1051) + (t1052 + t1053));
+        let t1058 = 50.0 * t1057;
+        let t1059 = mul_add(50.0, t1054, t1058);
+        let t1060 = mul_add(80.0, t1049, t1059);
+        let t1061 = mul_add(s_a1_q1, -t1060, c_a1_q1 * t1044);
+        let t1062 = mul_add(3000.0, t930, t1005) + t1061;
+        let t1063 = mul_add(80.0, t965 + (-t960 + t961), mul_add(s_a2_q2, -t983, c_a2_q2 * t986));
+        let t1064 = mul_add(
             80.0,
-            t1049 + (-t1047 + t1048),
-            mul_add(s_a1_q2, -t1067, c_a1_q2 * t1070),
+            t1021 + (-t1019 + t1020),
+            mul_add(s_a1_q2, -t1039, c_a1_q2 * t1042),
         );
-        let t1093 = (t596 + t1091) + t1092;
-        let t1094 = mul_add(c_pitch, t1090, -t690) + mul_add(s_pitch, t1093, t689);
-        let t1095 = mul_add(c_a2_q1, t1032, s_a2_q1 * t1016);
-        let t1096 = mul_add(c_a1_q1, t1088, s_a1_q1 * t1072);
-        let t1097 = t1095 + t1096;
-        let t1098 = mul_add(c_pitch, t1093, -t687) - mul_add(s_pitch, t1090, t686);
-        let t1099 = mul_add(s_roll, -t1098, c_roll * t1097);
-        let t1110 = mul_add(25.0, t1029, mul_add(5.0, t1028, 5.0 * (t1009 - t1027)));
-        let t1111 = mul_add(25.0, t1026, mul_add(5.0, t1025, 5.0 * (t1022 - t1023)))
-            + mul_add(c_a2_q3, t1110, t1030);
-        let t1112 = mul_add(-40.0, t1021, mul_add(8.0, t1019, -(-8.0 * (t1017 - t1018))))
-            + (-t1031 + mul_add(s_a2_q2, t1111, t1110 * t119));
-        let t1113 = 5.0 * t968;
-        let t1114 = mul_add(-25.0, t1010, t1113 - (5.0 * (t1008 + t1000)));
-        let t1115 = mul_add(-25.0, t1012, t1113 - (5.0 * (t1002 + t1003))) + (-t1013 + t1114);
-        let t1116 = mul_add(40.0, t982, mul_add(8.0, t968, 8.0 * (t965 + t966))) + (t1015 + t1115);
-        let t1117 = mul_add(25.0, t1085, mul_add(5.0, t1084, 5.0 * (t1065 - t1083)));
-        let t1118 = mul_add(25.0, t1082, mul_add(5.0, t1081, 5.0 * (t1078 - t1079)))
-            + mul_add(c_a1_q3, t1117, t1086);
-        let t1119 = mul_add(-40.0, t1077, mul_add(8.0, t1075, -(-8.0 * (t1073 - t1074))))
-            + (-t1087 + mul_add(s_a1_q2, t1118, t1117 * t62));
-        let t1120 = 5.0 * t1036;
-        let t1121 = mul_add(-25.0, t1066, t1120 - (5.0 * (t1064 + t1056)));
-        let t1122 = mul_add(-25.0, t1068, t1120 - (5.0 * (t1058 + t1059))) + (-t1069 + t1121);
-        let t1123 = mul_add(40.0, t1041, mul_add(8.0, t1036, 8.0 * (t1034 + t1035)))
-            + (t1071 + t1122);
-        let t1124 = (-(1030.0 * mul_add(w_platform_z, t959, w_platform_x * w_platform_x))
-                + (mul_add(c_a2_q1, t1116, s_a2_q1 * t1112) + mul_add(0.5, -t1091, 0.1 * t1033)))
-            + (mul_add(c_a1_q1, t1123, s_a1_q1 * t1119) + mul_add(0.5, -t1092, 0.1 * t1089));
-        let t1125 = mul_add(t1110, -t120, c_a2_q2 * t1111);
-        let t1126 = mul_add(t1117, -t63, c_a1_q2 * t1118);
-        let t1127 = (mul_add(1300.0, t974, 780.0 * t964)
-                + (t1125 + mul_add(0.5, t1095, 0.25 * t1033)))
-            + (t1126 + mul_add(0.5, t1096, -0.25 * t1089));
-        let t1128 = (mul_add(270.0, t967, 250.0 * t10)
-                + (mul_add(s_a2_q1, -t1116, c_a2_q1 * t1112) + mul_add(0.1, -t1095, -0.25 * t1091)))
-            + (mul_add(s_a1_q1, -t1123, c_a1_q1 * t1119) + mul_add(0.1, -t1096, 0.25 * t1092));
-        let t1133 = -t361 - t547;
-        let t1134 = 0.5 * t1133;
-        let t1135 = t420 + (t552 + t1134);
-        let t1143 = t368 + (t552 + t1133);
-        let t1145 = mul_add(s_a1_q2, -t1144, c_a1_q2 * t1143);
-        let t1148 = t1145 + (-2.0 * (t1141 + t1142));
-        let t1151 = mul_add(c_a1_q2, t1144, s_a1_q2 * t1143);
-        let t1152 = (t1149 + t1150) + (-t1133 + t1151);
-        let t1153 = mul_add(w_a1_q3_z, -t1146, -w_a1_q3_y * t1136)
-            + mul_add(s_a1_q3, -t1152, c_a1_q3 * t1148);
-        let t1157 = (0.5 * (t1155 + t1147)) + (-t1134 + mul_add(c_a1_q3, t1152, s_a1_q3 * t1148));
-        let t1158 = mul_add(
+        let t1065 = (t568 + t1063) + t1064;
+        let t1066 = mul_add(c_pitch, t1062, -t662) + mul_add(s_pitch, t1065, t661);
+        let t1067 = mul_add(c_a2_q1, t1004, s_a2_q1 * t988);
+        let t1068 = mul_add(c_a1_q1, t1060, s_a1_q1 * t1044);
+        let t1069 = t1067 + t1068;
+        let t1070 = mul_add(c_pitch, t1065, -t659) - mul_add(s_pitch, t1062, t658);
+        let t1071 = mul_add(s_roll, -t1070, c_roll * t1069);
+        let t1083 = mul_add(25.0, t1001, mul_add(5.0, t1000, 5.0 * (t981 - t999)));
+        let t1084 = mul_add(25.0, t998, mul_add(5.0, t997, 5.0 * (t994 - t995)))
+            + mul_add(c_a2_q3, t1083, t1002);
+        let t1085 = mul_add(-40.0, t993, mul_add(8.0, t991, -(-8.0 * (t989 - t990))))
+            + (-t1003 + mul_add(s_a2_q2, t1084, t1083 * t119));
+        let t1086 = 5.0 * t940;
+        let t1087 = mul_add(-25.0, t982, t1086 - (5.0 * (t980 + t972)));
+        let t1088 = mul_add(-25.0, t984, t1086 - (5.0 * (t974 + t975))) + (-t985 + t1087);
+        let t1089 = mul_add(40.0, t954, mul_add(8.0, t940, 8.0 * (t937 + t938))) + (t987 + t1088);
+        let t1090 = mul_add(25.0, t1057, mul_add(5.0, t1056, 5.0 * (t1037 - t1055)));
+        let t1091 = mul_add(25.0, t1054, mul_add(5.0, t1053, 5.0 * (t1050 - t1051)))
+            + mul_add(c_a1_q3, t1090, t1058);
+        let t1092 = mul_add(-40.0, t1049, mul_add(8.0, t1047, -(-8.0 * (t1045 - t1046))))
+            + (-t1059 + mul_add(s_a1_q2, t1091, t1090 * t62));
+        let t1093 = 5.0 * t1008;
+        let t1094 = mul_add(-25.0, t1038, t1093 - (5.0 * (t1036 + t1028)));
+        let t1095 = mul_add(-25.0, t1040, t1093 - (5.0 * (t1030 + t1031))) + (-t1041 + t1094);
+        let t1096 = mul_add(40.0, t1013, mul_add(8.0, t1008, 8.0 * (t1006 + t1007)))
+            + (t1043 + t1095);
+        let t1097 = (-(1030.0 * mul_add(w_platform_z, t931, w_platform_x * w_platform_x))
+                + (mul_add(c_a2_q1, t1089, s_a2_q1 * t1085) + mul_add(0.5, -t1063, 0.1 * t1005)))
+            + (mul_add(c_a1_q1, t1096, s_a1_q1 * t1092) + mul_add(0.5, -t1064, 0.1 * t1061));
+        let t1098 = mul_add(t1083, -t120, c_a2_q2 * t1084);
+        let t1099 = mul_add(t1090, -t63, c_a1_q2 * t1091);
+        let t1100 = (mul_add(1300.0, t946, 780.0 * t936)
+                + (t1098 + mul_add(0.5, t1067, 0.25 * t1005)))
+            + (t1099 + mul_add(0.5, t1068, -0.25 * t1061));
+        let t1101 = (mul_add(270.0, t939, 250.0 * t10)
+                + (mul_add(s_a2_q1, -t1089, c_a2_q1 * t1085) + mul_add(0.1, -t1067, -0.25 * t1063)))
+            + (mul_add(s_a1_q1, -t1096, c_a1_q1 * t1092) + mul_add(0.1, -t1068, 0.25 * t1064));
+        let t1106 = -t333 - t519;
+        let t1107 = 0.5 * t1106;
+        let t1108 = t392 + (t524 + t1107);
+        let t1116 = t340 + (t524 + t1106);
+        let t1118 = mul_add(s_a1_q2, -t1117, c_a1_q2 * t1116);
+        let t1121 = t1118 + (-2.0 * (t1114 + t1115));
+        let t1124 = mul_add(c_a1_q2, t1117, s_a1_q2 * t1116);
+        let t1125 = (t1122 + t1123) + (-t1106 + t1124);
+        let t1126 = mul_add(w_a1_q3_z, -t1119, -w_a1_q3_y * t1109)
+            + mul_add(s_a1_q3, -t1125, c_a1_q3 * t1121);
+        let t1130 = (0.5 * (t1128 + t1120)) + (-t1107 + mul_add(c_a1_q3, t1125, s_a1_q3 * t1121));
+        let t1131 = mul_add(
             50.0,
-            (-t1141 - t1142) + t1145,
-            50.0 * mul_add(s_a1_q3, t1157, c_a1_q3 * t1153),
+            (-t1114 - t1115) + t1118,
+            50.0 * mul_add(s_a1_q3, t1130, c_a1_q3 * t1126),
         );
-        let t1159 = (0.5 * (t1149 + t1150)) + (-t1134 + t1151);
-        let t1160 = -50.0 * mul_add(c_a1_q3, -t1157, s_a1_q3 * t1153);
-        let t1161 = mul_add(50.0, t1159, t1160);
-        let t1162 = mul_add(s_a1_q2, t1161, c_a1_q2 * t1158);
-        let t1163 = mul_add(80.0, t1135, t1162);
-        let t1165 = mul_add(a1_q1_dot, t1136, t548);
-        let t1166 = -t551;
-        let t1167 = mul_add(0.5, t1138, mul_add(-0.5, t1165, t1166));
-        let t1170 = t1164 + (-t1165 + t1166);
-        let t1171 = mul_add(s_a1_q2, t1165, a1_q2_dot * t48);
-        let t1172 = (0.5 * (t1168 + t1139)) + mul_add(0.5, t1171, t1170);
-        let t1173 = mul_add(
+        let t1132 = (0.5 * (t1122 + t1123)) + (-t1107 + t1124);
+        let t1133 = -50.0 * mul_add(c_a1_q3, -t1130, s_a1_q3 * t1126);
+        let t1134 = mul_add(50.0, t1132, t1133);
+        let t1135 = mul_add(s_a1_q2, t1134, c_a1_q2 * t1131);
+        let t1136 = mul_add(80.0, t1108, t1135);
+        let t1138 = mul_add(a1_q1_dot, t1109, t520);
+        let t1139 = -t523;
+        let t1140 = mul_add(0.5, t1111, mul_add(-0.5, t1138, t1139));
+        let t1143 = t1137 + (-t1138 + t1139);
+        let t1144 = mul_add(s_a1_q2, t1138, a1_q2_dot * t48);
+        let t1145 = (0.5 * (t1141 + t1112)) + mul_add(0.5, t1144, t1143);
+        let t1146 = mul_add(
             a1_q3_dot,
-            t1154,
-            mul_add(c_a1_q3, t1171, s_a1_q3 * mul_add(c_a1_q2, t1165, -a1_q2_dot * t50)),
+            t1127,
+            mul_add(c_a1_q3, t1144, s_a1_q3 * mul_add(c_a1_q2, t1138, -a1_q2_dot * t50)),
         );
-        let t1174 = (0.5 * (t1156 + t1140))
-            + mul_add(0.5, t1173, (t1168 + t1169) + (t1170 + t1171));
-        let t1175 = 50.0 * t1174;
-        let t1176 = mul_add(50.0, t1172, t1175);
-        let t1177 = mul_add(80.0, t1167, t1176);
-        let t1178 = mul_add(c_a1_q1, t1163, -t674) - mul_add(s_a1_q1, t1177, t675);
-        let t1179 = mul_add(80.0, -t426 - t1137, mul_add(s_a1_q2, -t1158, c_a1_q2 * t1161));
-        let t1180 = mul_add(s_pitch, t1179, c_pitch * t1178);
-        let t1181 = mul_add(s_a1_q1, t1163, t671) + mul_add(c_a1_q1, t1177, -t672);
-        let t1182 = mul_add(s_pitch, -t1178, c_pitch * t1179);
-        let t1183 = mul_add(s_roll, -t1182, c_roll * t1181);
-        let t1184 = mul_add(25.0, t1174, mul_add(5.0, t1173, 5.0 * (t1156 + t1140)));
-        let t1185 = mul_add(25.0, t1172, mul_add(5.0, t1171, 5.0 * (t1168 + t1169)))
-            + mul_add(c_a1_q3, t1184, t1175);
-        let t1186 = mul_add(-40.0, t1167, -8.0 * (t1164 - t1165))
-            + (-t1176 + mul_add(s_a1_q2, t1185, t1184 * t62));
-        let t1187 = 5.0 * t1133;
-        let t1188 = mul_add(-25.0, t1157, t1187 - (5.0 * (t1155 + t1147)));
-        let t1189 = mul_add(-25.0, t1159, t1187 - (5.0 * (t1149 + t1150))) + (-t1160 + t1188);
-        let t1190 = mul_add(40.0, t1135, mul_add(8.0, t1133, t424)) + (t1162 + t1189);
-        let t1191 = (mul_add(s_a1_q1, t1186, t677) + mul_add(c_a1_q1, t1190, -t678))
-            + mul_add(0.5, -t1179, 0.1 * t1178);
+        let t1147 = (0.5 * (t1129 + t1113))
+            + mul_add(0.5, t1146, (t1141 + t1142) + (t1143 + t1144));
+        let t1148 = 50.0 * t1147;
+        let t1149 = mul_add(50.0, t1145, t1148);
+        let t1150 = mul_add(80.0, t1140, t1149);
+        let t1151 = mul_add(c_a1_q1, t1136, -t646) - mul_add(s_a1_q1, t1150, t647);
+        let t1152 = mul_add(80.0, -t398 - t1110, mul_add(s_a1_q2, -t1131, c_a1_q2 * t1134));
+        let t1153 = mul_add(s_pitch, t1152, c_pitch * t1151);
+        let t1154 = mul_add(s_a1_q1, t1136, t643) + mul_add(c_a1_q1, t1150, -t644);
+        let t1155 = mul_add(s_pitch, -t1151, c_pitch * t1152);
+        let t1156 = mul_add(s_roll, -t1155, c_roll * t1154);
+        let t1157 = mul_add(25.0, t1147, mul_add(5.0, t1146, 5.0 * (t1129 + t1113)));
+        let t1158 = mul_add(25.0, t1145, mul_add(5.0, t1144, 5.0 * (t1141 + t1142)))
+            + mul_add(c_a1_q3, t1157, t1148);
+        let t1159 = mul_add(-40.0, t1140, -8.0 * (t1137 - t1138))
+            + (-t1149 + mul_add(s_a1_q2, t1158, t1157 * t62));
+        let t1160 = 5.0 * t1106;
+        let t1161 = mul_add(-25.0, t1130, t1160 - (5.0 * (t1128 + t1120)));
+        let t1162 = mul_add(-25.0, t1132, t1160 - (5.0 * (t1122 + t1123))) + (-t1133 + t1161);
+        let t1163 = mul_add(40.0, t1108, mul_add(8.0, t1106, t396)) + (t1135 + t1162);
+        let t1164 = (mul_add(s_a1_q1, t1159, t649) + mul_add(c_a1_q1, t1163, -t650))
+            + mul_add(0.5, -t1152, 0.1 * t1151);
         (
-            t1630, t1633, t1634, t1635, t1636, t1637, t1639, t1640, t1642, t1647, t1648, t1654,
-            t1655, t1657, t1658, t1659, t1660, t1661, t1662, t1663, t1755, t1758, t1759, t1760,
-            t1763, t1768, t1769, t1775, t1776, t1778, t1779, t1780, t1781, t1782, t1783, t1784,
-            t1807, t1808, t1809, t1810, t1815, t1816, t1818, t1819, t1820, t1821, t1831, t1832,
-            t1833, t1834, t1838, t1839, t1841, t1842, t1843, t1844, t1849, t1850, t1851, t1852,
-            t1856, t1857, t1858, t1859, t1882, t1883, t1884, t1885, t1890, t1891, t1893, t1894,
+            t1622, t1625, t1626, t1627, t1628, t1629, t1631, t1632, t1634, t1639, t1640, t1646,
+            t1647, t1649, t1650, t1651, t1652, t1653, t1654, t1655, t1751, t1754, t1755, t1756,
+            t1759, t1764, t1765, t1771, t1772, t1774, t1775, t1776, t1777, t1778, t1779, t1780,
+            t1805, t1806, t1807, t1808, t1813, t1814, t1816, t1817, t1818, t1819, t1829, t1830,
+            t1831, t1832, t1836, t1837, t1839, t1840, t1841, t1842, t1847, t1848, t1849, t1850,
+            t1854, t1855, t1856, t1857, t1882, t1883, t1884, t1885, t1890, t1891, t1893, t1894,
             t1895, t1896, t1906, t1907, t1908, t1909, t1913, t1914, t1916, t1917, t1918, t1919,
             t1924, t1925, t1926, t1927, t1931, t1932, t1933, t1934, inv_d_11, l_11_10, l_11_5,
             l_11_4, l_11_3, l_11_2, l_11_1, l_11_0, inv_d_10, l_10_5, l_10_4, l_10_3, l_10_2,
@@ -5495,358 +5494,358 @@ pub fn forward_dynamics_derivatives(
             l_8_5, l_8_4, l_8_3, l_8_2, l_8_1, l_8_0, inv_d_7, l_7_5, l_7_4, l_7_3, l_7_2, l_7_1,
             l_7_0, inv_d_6, l_6_5, l_6_4, l_6_3, l_6_2, l_6_1, l_6_0, inv_d_5, l_5_4, l_5_3, l_5_2,
             l_5_1, l_5_0, inv_d_4, l_4_3, l_4_2, l_4_1, l_4_0, inv_d_3, l_3_2, l_3_1, l_3_0,
-            inv_d_2, l_2_1, l_2_0, inv_d_1, l_1_0, inv_d_0, t538, t557, t558, t559, t560, t561,
-            t562, t567, t568, t573, t574, t577, t578, t583, t584, t585, t586, t587, t588, t593,
-            t594, t605, t614, t615, t616, t617, t618, t624, t625, t627, t628, t629, t630, t631,
-            t632, t635, t638, t639, t640, t641, t642, t644, t645, t646, t647, t648, t649, t650,
-            t651, t657, t658, t660, t661, t662, t663, t664, t665, t668, t673, t679, t680, t684,
-            t685, t688, t692, t693, t694, t695, t696, t705, t717, t730, t733, t734, t735, t738,
-            t742, t744, t745, t746, t747, t748, t901, t904, t905, t906, t935, t936, t942, t943,
-            t945, t946, t947, t948, t949, t1094, t1097, t1098, t1099, t1114, t1115, t1121, t1122,
-            t1124, t1125, t1126, t1127, t1128, t1178, t1179, t1180, t1181, t1182, t1183, t1184,
-            t1185, t1186, t1188, t1189, t1190, t1191,
+            inv_d_2, l_2_1, l_2_0, inv_d_1, l_1_0, inv_d_0, t510, t529, t530, t531, t532, t533,
+            t534, t539, t540, t545, t546, t549, t550, t555, t556, t557, t558, t559, t560, t565,
+            t566, t577, t586, t587, t588, t589, t590, t596, t597, t599, t600, t601, t602, t603,
+            t604, t607, t610, t611, t612, t613, t614, t616, t617, t618, t619, t620, t621, t622,
+            t623, t629, t630, t632, t633, t634, t635, t636, t637, t640, t645, t651, t652, t656,
+            t657, t660, t664, t665, t666, t667, t668, t677, t689, t702, t705, t706, t707, t710,
+            t714, t716, t717, t718, t719, t720, t873, t876, t877, t878, t907, t908, t914, t915,
+            t917, t918, t919, t920, t921, t1066, t1069, t1070, t1071, t1087, t1088, t1094, t1095,
+            t1097, t1098, t1099, t1100, t1101, t1151, t1152, t1153, t1154, t1155, t1156, t1157,
+            t1158, t1159, t1161, t1162, t1163, t1164,
         )
     };
-    let t1192 = mul_add(t1184, -t63, c_a1_q2 * t1185);
-    let t1193 = t1192 + mul_add(0.5, t1181, -0.25 * t1178);
-    let t1194 = (mul_add(c_a1_q1, t1186, -t679) - mul_add(s_a1_q1, t1190, t680))
-        + mul_add(0.1, -t1181, 0.25 * t1179);
-    let t1195 = -t562;
-    let t1200 = mul_add(-2.0, t380, t1195);
-    let t1203 = t561 + (t1201 + t1202);
-    let t1204 = mul_add(-w_a1_q3_z, t1198, mul_add(s_a1_q3, -t1203, c_a1_q3 * t1200));
-    let t1208 = (0.5 * (t1206 + t1199)) + mul_add(c_a1_q3, t1203, s_a1_q3 * t1200);
-    let t1209 = mul_add(50.0, -t380 + t1195, 50.0 * mul_add(s_a1_q3, t1208, c_a1_q3 * t1204));
-    let t1210 = t561 + (0.5 * (t1201 + t1202));
-    let t1211 = -50.0 * mul_add(c_a1_q3, -t1208, s_a1_q3 * t1204);
-    let t1212 = mul_add(50.0, t1210, t1211);
-    let t1213 = mul_add(c_a1_q2, t1209, -t661) + mul_add(s_a1_q2, t1212, t660);
-    let t1215 = mul_add(a1_q2_dot, t1196, t557);
-    let t1216 = 0.5 * (t1197 + t1215);
-    let t1217 = mul_add(a1_q3_dot, t1205, mul_add(c_a1_q3, t1215, s_a1_q3 * (-t374 - t558)));
-    let t1218 = mul_add(0.5, t1207, mul_add(0.5, t1217, t1214 + t1215));
-    let t1219 = 50.0 * t1218;
-    let t1220 = mul_add(50.0, t1216, t1219);
-    let t1221 = mul_add(s_a1_q1, -t1220, c_a1_q1 * t1213);
-    let t1222 = mul_add(c_a1_q2, t1212, -t658) - mul_add(s_a1_q2, t1209, t657);
+    let t1165 = mul_add(t1157, -t63, c_a1_q2 * t1158);
+    let t1166 = t1165 + mul_add(0.5, t1154, -0.25 * t1151);
+    let t1167 = (mul_add(c_a1_q1, t1159, -t651) - mul_add(s_a1_q1, t1163, t652))
+        + mul_add(0.1, -t1154, 0.25 * t1152);
+    let t1168 = -t534;
+    let t1173 = mul_add(-2.0, t352, t1168);
+    let t1176 = t533 + (t1174 + t1175);
+    let t1177 = mul_add(-w_a1_q3_z, t1171, mul_add(s_a1_q3, -t1176, c_a1_q3 * t1173));
+    let t1181 = (0.5 * (t1179 + t1172)) + mul_add(c_a1_q3, t1176, s_a1_q3 * t1173);
+    let t1182 = mul_add(50.0, -t352 + t1168, 50.0 * mul_add(s_a1_q3, t1181, c_a1_q3 * t1177));
+    let t1183 = t533 + (0.5 * (t1174 + t1175));
+    let t1184 = -50.0 * mul_add(c_a1_q3, -t1181, s_a1_q3 * t1177);
+    let t1185 = mul_add(50.0, t1183, t1184);
+    let t1186 = mul_add(c_a1_q2, t1182, -t633) + mul_add(s_a1_q2, t1185, t632);
+    let t1188 = mul_add(a1_q2_dot, t1169, t529);
+    let t1189 = 0.5 * (t1170 + t1188);
+    let t1190 = mul_add(a1_q3_dot, t1178, mul_add(c_a1_q3, t1188, s_a1_q3 * (-t346 - t530)));
+    let t1191 = mul_add(0.5, t1180, mul_add(0.5, t1190, t1187 + t1188));
+    let t1192 = 50.0 * t1191;
+    let t1193 = mul_add(50.0, t1189, t1192);
+    let t1194 = mul_add(s_a1_q1, -t1193, c_a1_q1 * t1186);
+    let t1195 = mul_add(c_a1_q2, t1185, -t630) - mul_add(s_a1_q2, t1182, t629);
+    let t1196 = mul_add(s_pitch, t1195, c_pitch * t1194);
+    let t1197 = mul_add(c_a1_q1, t1193, s_a1_q1 * t1186);
+    let t1198 = mul_add(s_pitch, -t1194, c_pitch * t1195);
+    let t1199 = mul_add(s_roll, -t1198, c_roll * t1197);
+    let t1200 = mul_add(25.0, t1191, 5.0 * (t1180 + t1190));
+    let t1201 = mul_add(25.0, t1189, 5.0 * (t1187 + t1188)) + mul_add(c_a1_q3, t1200, t1192);
+    let t1202 = -t1193 + (mul_add(t1200, t62, -t637) + mul_add(s_a1_q2, t1201, t636));
+    let t1203 = mul_add(-25.0, t1181, -(5.0 * (t1179 + t1172)));
+    let t1204 = mul_add(-25.0, t1183, -(5.0 * (t1174 + t1175))) + (-t1184 + t1203);
+    let t1205 = t1186 + t1204;
+    let t1206 = mul_add(c_a1_q1, t1205, s_a1_q1 * t1202) + mul_add(0.5, -t1195, 0.1 * t1194);
+    let t1207 = mul_add(c_a1_q2, t1201, -t635) - mul_add(t1200, t63, t634);
+    let t1208 = t1207 + mul_add(0.5, t1197, -0.25 * t1194);
+    let t1209 = mul_add(s_a1_q1, -t1205, c_a1_q1 * t1202) + mul_add(0.1, -t1197, 0.25 * t1195);
+    let t1210 = -t410 - t540;
+    let t1214 = t539 + (0.5 * (t1212 + t68));
+    let t1215 = mul_add(50.0 * c_a1_q3, t1210, -t623) + mul_add(50.0 * s_a1_q3, t1214, t622);
+    let t1216 = -mul_add(50.0 * s_a1_q3, t1210, t620) + mul_add(50.0 * c_a1_q3, t1214, -t621);
+    let t1217 = mul_add(s_a1_q2, t1216, c_a1_q2 * t1215);
+    let t1218 = mul_add(a1_q3_dot, t1211, mul_add(s_a1_q3, -t532, c_a1_q3 * t531));
+    let t1219 = 0.5 * (t1213 + t1218);
+    let t1220 = 50.0 * t1219;
+    let t1221 = mul_add(50.0 * s_a1_q1, -t1219, c_a1_q1 * t1217);
+    let t1222 = mul_add(s_a1_q2, -t1215, c_a1_q2 * t1216);
     let t1223 = mul_add(s_pitch, t1222, c_pitch * t1221);
-    let t1224 = mul_add(c_a1_q1, t1220, s_a1_q1 * t1213);
+    let t1224 = mul_add(50.0 * c_a1_q1, t1219, s_a1_q1 * t1217);
     let t1225 = mul_add(s_pitch, -t1221, c_pitch * t1222);
     let t1226 = mul_add(s_roll, -t1225, c_roll * t1224);
-    let t1227 = mul_add(25.0, t1218, 5.0 * (t1207 + t1217));
-    let t1228 = mul_add(25.0, t1216, 5.0 * (t1214 + t1215)) + mul_add(c_a1_q3, t1227, t1219);
-    let t1229 = -t1220 + (mul_add(t1227, t62, -t665) + mul_add(s_a1_q2, t1228, t664));
-    let t1230 = mul_add(-25.0, t1208, -(5.0 * (t1206 + t1199)));
-    let t1231 = mul_add(-25.0, t1210, -(5.0 * (t1201 + t1202))) + (-t1211 + t1230);
-    let t1232 = t1213 + t1231;
+    let t1227 = mul_add(25.0, t1219, 5.0 * (t1213 + t1218));
+    let t1228 = t1220 + mul_add(c_a1_q3, t1227, -s_a1_q3 * t577);
+    let t1229 = -t1220 + mul_add(s_a1_q2, t1228, mul_add(t1227, t62, t577 * t60));
+    let t1230 = mul_add(-25.0, t1214, -(5.0 * (t1212 + t68)));
+    let t1231 = -t1216 + t1230;
+    let t1232 = t1217 + t1231;
     let t1233 = mul_add(c_a1_q1, t1232, s_a1_q1 * t1229) + mul_add(0.5, -t1222, 0.1 * t1221);
-    let t1234 = mul_add(c_a1_q2, t1228, -t663) - mul_add(t1227, t63, t662);
+    let t1234 = mul_add(c_a1_q2, t1228, -mul_add(t1227, t63, t577 * t61));
     let t1235 = t1234 + mul_add(0.5, t1224, -0.25 * t1221);
     let t1236 = mul_add(s_a1_q1, -t1232, c_a1_q1 * t1229) + mul_add(0.1, -t1224, 0.25 * t1222);
-    let t1237 = -t438 - t568;
-    let t1241 = t567 + (0.5 * (t1239 + t68));
-    let t1242 = mul_add(50.0 * c_a1_q3, t1237, -t651) + mul_add(50.0 * s_a1_q3, t1241, t650);
-    let t1243 = -mul_add(50.0 * s_a1_q3, t1237, t648) + mul_add(50.0 * c_a1_q3, t1241, -t649);
-    let t1244 = mul_add(s_a1_q2, t1243, c_a1_q2 * t1242);
-    let t1245 = mul_add(a1_q3_dot, t1238, mul_add(s_a1_q3, -t560, c_a1_q3 * t559));
-    let t1246 = 0.5 * (t1240 + t1245);
-    let t1247 = 50.0 * t1246;
-    let t1248 = mul_add(50.0 * s_a1_q1, -t1246, c_a1_q1 * t1244);
-    let t1249 = mul_add(s_a1_q2, -t1242, c_a1_q2 * t1243);
-    let t1250 = mul_add(s_pitch, t1249, c_pitch * t1248);
-    let t1251 = mul_add(50.0 * c_a1_q1, t1246, s_a1_q1 * t1244);
-    let t1252 = mul_add(s_pitch, -t1248, c_pitch * t1249);
-    let t1253 = mul_add(s_roll, -t1252, c_roll * t1251);
-    let t1254 = mul_add(25.0, t1246, 5.0 * (t1240 + t1245));
-    let t1255 = t1247 + mul_add(c_a1_q3, t1254, -s_a1_q3 * t605);
-    let t1256 = -t1247 + mul_add(s_a1_q2, t1255, mul_add(t1254, t62, t605 * t60));
-    let t1257 = mul_add(-25.0, t1241, -(5.0 * (t1239 + t68)));
-    let t1258 = -t1243 + t1257;
-    let t1259 = t1244 + t1258;
-    let t1260 = mul_add(c_a1_q1, t1259, s_a1_q1 * t1256) + mul_add(0.5, -t1249, 0.1 * t1248);
-    let t1261 = mul_add(c_a1_q2, t1255, -mul_add(t1254, t63, t605 * t61));
-    let t1262 = t1261 + mul_add(0.5, t1251, -0.25 * t1248);
-    let t1263 = mul_add(s_a1_q1, -t1259, c_a1_q1 * t1256) + mul_add(0.1, -t1251, 0.25 * t1249);
-    let t1264 = -t391 - t573;
-    let t1265 = 0.5 * t1264;
-    let t1266 = t449 + (t578 + t1265);
-    let t1274 = t398 + (t578 + t1264);
-    let t1276 = mul_add(s_a2_q2, -t1275, c_a2_q2 * t1274);
-    let t1279 = t1276 + (-2.0 * (t1272 + t1273));
-    let t1282 = mul_add(c_a2_q2, t1275, s_a2_q2 * t1274);
-    let t1283 = (t1280 + t1281) + (-t1264 + t1282);
-    let t1284 = mul_add(w_a2_q3_z, -t1277, -w_a2_q3_y * t1267)
-        + mul_add(s_a2_q3, -t1283, c_a2_q3 * t1279);
-    let t1288 = (0.5 * (t1286 + t1278)) + (-t1265 + mul_add(c_a2_q3, t1283, s_a2_q3 * t1279));
-    let t1289 = mul_add(
+    let t1237 = -t363 - t545;
+    let t1238 = 0.5 * t1237;
+    let t1239 = t421 + (t550 + t1238);
+    let t1247 = t370 + (t550 + t1237);
+    let t1249 = mul_add(s_a2_q2, -t1248, c_a2_q2 * t1247);
+    let t1252 = t1249 + (-2.0 * (t1245 + t1246));
+    let t1255 = mul_add(c_a2_q2, t1248, s_a2_q2 * t1247);
+    let t1256 = (t1253 + t1254) + (-t1237 + t1255);
+    let t1257 = mul_add(w_a2_q3_z, -t1250, -w_a2_q3_y * t1240)
+        + mul_add(s_a2_q3, -t1256, c_a2_q3 * t1252);
+    let t1261 = (0.5 * (t1259 + t1251)) + (-t1238 + mul_add(c_a2_q3, t1256, s_a2_q3 * t1252));
+    let t1262 = mul_add(
         50.0,
-        (-t1272 - t1273) + t1276,
-        50.0 * mul_add(s_a2_q3, t1288, c_a2_q3 * t1284),
+        (-t1245 - t1246) + t1249,
+        50.0 * mul_add(s_a2_q3, t1261, c_a2_q3 * t1257),
     );
-    let t1290 = (0.5 * (t1280 + t1281)) + (-t1265 + t1282);
-    let t1291 = -50.0 * mul_add(c_a2_q3, -t1288, s_a2_q3 * t1284);
-    let t1292 = mul_add(50.0, t1290, t1291);
-    let t1293 = mul_add(s_a2_q2, t1292, c_a2_q2 * t1289);
-    let t1294 = mul_add(80.0, t1266, t1293);
-    let t1296 = mul_add(a2_q1_dot, t1267, t574);
-    let t1297 = -t577;
-    let t1298 = mul_add(0.5, t1269, mul_add(-0.5, t1296, t1297));
-    let t1301 = t1295 + (-t1296 + t1297);
-    let t1302 = mul_add(s_a2_q2, t1296, a2_q2_dot * t105);
-    let t1303 = (0.5 * (t1299 + t1270)) + mul_add(0.5, t1302, t1301);
-    let t1304 = mul_add(
+    let t1263 = (0.5 * (t1253 + t1254)) + (-t1238 + t1255);
+    let t1264 = -50.0 * mul_add(c_a2_q3, -t1261, s_a2_q3 * t1257);
+    let t1265 = mul_add(50.0, t1263, t1264);
+    let t1266 = mul_add(s_a2_q2, t1265, c_a2_q2 * t1262);
+    let t1267 = mul_add(80.0, t1239, t1266);
+    let t1269 = mul_add(a2_q1_dot, t1240, t546);
+    let t1270 = -t549;
+    let t1271 = mul_add(0.5, t1242, mul_add(-0.5, t1269, t1270));
+    let t1274 = t1268 + (-t1269 + t1270);
+    let t1275 = mul_add(s_a2_q2, t1269, a2_q2_dot * t105);
+    let t1276 = (0.5 * (t1272 + t1243)) + mul_add(0.5, t1275, t1274);
+    let t1277 = mul_add(
         a2_q3_dot,
-        t1285,
-        mul_add(c_a2_q3, t1302, s_a2_q3 * mul_add(c_a2_q2, t1296, -a2_q2_dot * t107)),
+        t1258,
+        mul_add(c_a2_q3, t1275, s_a2_q3 * mul_add(c_a2_q2, t1269, -a2_q2_dot * t107)),
     );
-    let t1305 = (0.5 * (t1287 + t1271)) + mul_add(0.5, t1304, (t1299 + t1300) + (t1301 + t1302));
-    let t1306 = 50.0 * t1305;
-    let t1307 = mul_add(50.0, t1303, t1306);
-    let t1308 = mul_add(80.0, t1298, t1307);
-    let t1309 = mul_add(c_a2_q1, t1294, -t641) - mul_add(s_a2_q1, t1308, t642);
-    let t1310 = mul_add(80.0, -t455 - t1268, mul_add(s_a2_q2, -t1289, c_a2_q2 * t1292));
-    let t1311 = mul_add(s_pitch, t1310, c_pitch * t1309);
-    let t1312 = mul_add(s_a2_q1, t1294, t638) + mul_add(c_a2_q1, t1308, -t639);
-    let t1313 = mul_add(s_pitch, -t1309, c_pitch * t1310);
-    let t1314 = mul_add(s_roll, -t1313, c_roll * t1312);
-    let t1315 = mul_add(25.0, t1305, mul_add(5.0, t1304, 5.0 * (t1287 + t1271)));
-    let t1316 = mul_add(25.0, t1303, mul_add(5.0, t1302, 5.0 * (t1299 + t1300)))
-        + mul_add(c_a2_q3, t1315, t1306);
-    let t1317 = mul_add(-40.0, t1298, -8.0 * (t1295 - t1296))
-        + (-t1307 + mul_add(s_a2_q2, t1316, t1315 * t119));
-    let t1318 = 5.0 * t1264;
-    let t1319 = mul_add(-25.0, t1288, t1318 - (5.0 * (t1286 + t1278)));
-    let t1320 = mul_add(-25.0, t1290, t1318 - (5.0 * (t1280 + t1281))) + (-t1291 + t1319);
-    let t1321 = mul_add(40.0, t1266, mul_add(8.0, t1264, t453)) + (t1293 + t1320);
-    let t1322 = (mul_add(s_a2_q1, t1317, t644) + mul_add(c_a2_q1, t1321, -t645))
-        + mul_add(0.5, -t1310, 0.1 * t1309);
-    let t1323 = mul_add(t1315, -t120, c_a2_q2 * t1316);
-    let t1324 = t1323 + mul_add(0.5, t1312, 0.25 * t1309);
-    let t1325 = (mul_add(c_a2_q1, t1317, -t646) - mul_add(s_a2_q1, t1321, t647))
-        + mul_add(0.1, -t1312, -0.25 * t1310);
-    let t1326 = -t588;
-    let t1331 = mul_add(-2.0, t410, t1326);
-    let t1334 = t587 + (t1332 + t1333);
-    let t1335 = mul_add(-w_a2_q3_z, t1329, mul_add(s_a2_q3, -t1334, c_a2_q3 * t1331));
-    let t1339 = (0.5 * (t1337 + t1330)) + mul_add(c_a2_q3, t1334, s_a2_q3 * t1331);
-    let t1340 = mul_add(50.0, -t410 + t1326, 50.0 * mul_add(s_a2_q3, t1339, c_a2_q3 * t1335));
-    let t1341 = t587 + (0.5 * (t1332 + t1333));
-    let t1342 = -50.0 * mul_add(c_a2_q3, -t1339, s_a2_q3 * t1335);
-    let t1343 = mul_add(50.0, t1341, t1342);
-    let t1344 = mul_add(c_a2_q2, t1340, -t628) + mul_add(s_a2_q2, t1343, t627);
-    let t1346 = mul_add(a2_q2_dot, t1327, t583);
-    let t1347 = 0.5 * (t1328 + t1346);
-    let t1348 = mul_add(a2_q3_dot, t1336, mul_add(c_a2_q3, t1346, s_a2_q3 * (-t404 - t584)));
-    let t1349 = mul_add(0.5, t1338, mul_add(0.5, t1348, t1345 + t1346));
-    let t1350 = 50.0 * t1349;
-    let t1351 = mul_add(50.0, t1347, t1350);
-    let t1352 = mul_add(s_a2_q1, -t1351, c_a2_q1 * t1344);
-    let t1353 = mul_add(c_a2_q2, t1343, -t625) - mul_add(s_a2_q2, t1340, t624);
+    let t1278 = (0.5 * (t1260 + t1244)) + mul_add(0.5, t1277, (t1272 + t1273) + (t1274 + t1275));
+    let t1279 = 50.0 * t1278;
+    let t1280 = mul_add(50.0, t1276, t1279);
+    let t1281 = mul_add(80.0, t1271, t1280);
+    let t1282 = mul_add(c_a2_q1, t1267, -t613) - mul_add(s_a2_q1, t1281, t614);
+    let t1283 = mul_add(80.0, -t427 - t1241, mul_add(s_a2_q2, -t1262, c_a2_q2 * t1265));
+    let t1284 = mul_add(s_pitch, t1283, c_pitch * t1282);
+    let t1285 = mul_add(s_a2_q1, t1267, t610) + mul_add(c_a2_q1, t1281, -t611);
+    let t1286 = mul_add(s_pitch, -t1282, c_pitch * t1283);
+    let t1287 = mul_add(s_roll, -t1286, c_roll * t1285);
+    let t1288 = mul_add(25.0, t1278, mul_add(5.0, t1277, 5.0 * (t1260 + t1244)));
+    let t1289 = mul_add(25.0, t1276, mul_add(5.0, t1275, 5.0 * (t1272 + t1273)))
+        + mul_add(c_a2_q3, t1288, t1279);
+    let t1290 = mul_add(-40.0, t1271, -8.0 * (t1268 - t1269))
+        + (-t1280 + mul_add(s_a2_q2, t1289, t1288 * t119));
+    let t1291 = 5.0 * t1237;
+    let t1292 = mul_add(-25.0, t1261, t1291 - (5.0 * (t1259 + t1251)));
+    let t1293 = mul_add(-25.0, t1263, t1291 - (5.0 * (t1253 + t1254))) + (-t1264 + t1292);
+    let t1294 = mul_add(40.0, t1239, mul_add(8.0, t1237, t425)) + (t1266 + t1293);
+    let t1295 = (mul_add(s_a2_q1, t1290, t616) + mul_add(c_a2_q1, t1294, -t617))
+        + mul_add(0.5, -t1283, 0.1 * t1282);
+    let t1296 = mul_add(t1288, -t120, c_a2_q2 * t1289);
+    let t1297 = t1296 + mul_add(0.5, t1285, 0.25 * t1282);
+    let t1298 = (mul_add(c_a2_q1, t1290, -t618) - mul_add(s_a2_q1, t1294, t619))
+        + mul_add(0.1, -t1285, -0.25 * t1283);
+    let t1299 = -t560;
+    let t1304 = mul_add(-2.0, t382, t1299);
+    let t1307 = t559 + (t1305 + t1306);
+    let t1308 = mul_add(-w_a2_q3_z, t1302, mul_add(s_a2_q3, -t1307, c_a2_q3 * t1304));
+    let t1312 = (0.5 * (t1310 + t1303)) + mul_add(c_a2_q3, t1307, s_a2_q3 * t1304);
+    let t1313 = mul_add(50.0, -t382 + t1299, 50.0 * mul_add(s_a2_q3, t1312, c_a2_q3 * t1308));
+    let t1314 = t559 + (0.5 * (t1305 + t1306));
+    let t1315 = -50.0 * mul_add(c_a2_q3, -t1312, s_a2_q3 * t1308);
+    let t1316 = mul_add(50.0, t1314, t1315);
+    let t1317 = mul_add(c_a2_q2, t1313, -t600) + mul_add(s_a2_q2, t1316, t599);
+    let t1319 = mul_add(a2_q2_dot, t1300, t555);
+    let t1320 = 0.5 * (t1301 + t1319);
+    let t1321 = mul_add(a2_q3_dot, t1309, mul_add(c_a2_q3, t1319, s_a2_q3 * (-t376 - t556)));
+    let t1322 = mul_add(0.5, t1311, mul_add(0.5, t1321, t1318 + t1319));
+    let t1323 = 50.0 * t1322;
+    let t1324 = mul_add(50.0, t1320, t1323);
+    let t1325 = mul_add(s_a2_q1, -t1324, c_a2_q1 * t1317);
+    let t1326 = mul_add(c_a2_q2, t1316, -t597) - mul_add(s_a2_q2, t1313, t596);
+    let t1327 = mul_add(s_pitch, t1326, c_pitch * t1325);
+    let t1328 = mul_add(c_a2_q1, t1324, s_a2_q1 * t1317);
+    let t1329 = mul_add(s_pitch, -t1325, c_pitch * t1326);
+    let t1330 = mul_add(s_roll, -t1329, c_roll * t1328);
+    let t1331 = mul_add(25.0, t1322, 5.0 * (t1311 + t1321));
+    let t1332 = mul_add(25.0, t1320, 5.0 * (t1318 + t1319)) + mul_add(c_a2_q3, t1331, t1323);
+    let t1333 = -t1324 + (mul_add(t1331, t119, -t604) + mul_add(s_a2_q2, t1332, t603));
+    let t1334 = mul_add(-25.0, t1312, -(5.0 * (t1310 + t1303)));
+    let t1335 = mul_add(-25.0, t1314, -(5.0 * (t1305 + t1306))) + (-t1315 + t1334);
+    let t1336 = t1317 + t1335;
+    let t1337 = mul_add(c_a2_q1, t1336, s_a2_q1 * t1333) + mul_add(0.5, -t1326, 0.1 * t1325);
+    let t1338 = mul_add(c_a2_q2, t1332, -t602) - mul_add(t1331, t120, t601);
+    let t1339 = t1338 + mul_add(0.5, t1328, 0.25 * t1325);
+    let t1340 = mul_add(s_a2_q1, -t1336, c_a2_q1 * t1333) + mul_add(0.1, -t1328, -0.25 * t1326);
+    let t1341 = -t439 - t566;
+    let t1345 = t565 + (0.5 * (t1343 + t125));
+    let t1346 = mul_add(50.0 * c_a2_q3, t1341, -t590) + mul_add(50.0 * s_a2_q3, t1345, t589);
+    let t1347 = -mul_add(50.0 * s_a2_q3, t1341, t587) + mul_add(50.0 * c_a2_q3, t1345, -t588);
+    let t1348 = mul_add(s_a2_q2, t1347, c_a2_q2 * t1346);
+    let t1349 = mul_add(a2_q3_dot, t1342, mul_add(s_a2_q3, -t558, c_a2_q3 * t557));
+    let t1350 = 0.5 * (t1344 + t1349);
+    let t1351 = 50.0 * t1350;
+    let t1352 = mul_add(50.0 * s_a2_q1, -t1350, c_a2_q1 * t1348);
+    let t1353 = mul_add(s_a2_q2, -t1346, c_a2_q2 * t1347);
     let t1354 = mul_add(s_pitch, t1353, c_pitch * t1352);
-    let t1355 = mul_add(c_a2_q1, t1351, s_a2_q1 * t1344);
+    let t1355 = mul_add(50.0 * c_a2_q1, t1350, s_a2_q1 * t1348);
     let t1356 = mul_add(s_pitch, -t1352, c_pitch * t1353);
     let t1357 = mul_add(s_roll, -t1356, c_roll * t1355);
-    let t1358 = mul_add(25.0, t1349, 5.0 * (t1338 + t1348));
-    let t1359 = mul_add(25.0, t1347, 5.0 * (t1345 + t1346)) + mul_add(c_a2_q3, t1358, t1350);
-    let t1360 = -t1351 + (mul_add(t1358, t119, -t632) + mul_add(s_a2_q2, t1359, t631));
-    let t1361 = mul_add(-25.0, t1339, -(5.0 * (t1337 + t1330)));
-    let t1362 = mul_add(-25.0, t1341, -(5.0 * (t1332 + t1333))) + (-t1342 + t1361);
-    let t1363 = t1344 + t1362;
+    let t1358 = mul_add(25.0, t1350, 5.0 * (t1344 + t1349));
+    let t1359 = t1351 + mul_add(c_a2_q3, t1358, -s_a2_q3 * t586);
+    let t1360 = -t1351 + mul_add(s_a2_q2, t1359, mul_add(t1358, t119, t586 * t117));
+    let t1361 = mul_add(-25.0, t1345, -(5.0 * (t1343 + t125)));
+    let t1362 = -t1347 + t1361;
+    let t1363 = t1348 + t1362;
     let t1364 = mul_add(c_a2_q1, t1363, s_a2_q1 * t1360) + mul_add(0.5, -t1353, 0.1 * t1352);
-    let t1365 = mul_add(c_a2_q2, t1359, -t630) - mul_add(t1358, t120, t629);
+    let t1365 = mul_add(c_a2_q2, t1359, -mul_add(t1358, t120, t586 * t118));
     let t1366 = t1365 + mul_add(0.5, t1355, 0.25 * t1352);
     let t1367 = mul_add(s_a2_q1, -t1363, c_a2_q1 * t1360) + mul_add(0.1, -t1355, -0.25 * t1353);
-    let t1368 = -t467 - t594;
-    let t1372 = t593 + (0.5 * (t1370 + t125));
-    let t1373 = mul_add(50.0 * c_a2_q3, t1368, -t618) + mul_add(50.0 * s_a2_q3, t1372, t617);
-    let t1374 = -mul_add(50.0 * s_a2_q3, t1368, t615) + mul_add(50.0 * c_a2_q3, t1372, -t616);
-    let t1375 = mul_add(s_a2_q2, t1374, c_a2_q2 * t1373);
-    let t1376 = mul_add(a2_q3_dot, t1369, mul_add(s_a2_q3, -t586, c_a2_q3 * t585));
-    let t1377 = 0.5 * (t1371 + t1376);
-    let t1378 = 50.0 * t1377;
-    let t1379 = mul_add(50.0 * s_a2_q1, -t1377, c_a2_q1 * t1375);
-    let t1380 = mul_add(s_a2_q2, -t1373, c_a2_q2 * t1374);
-    let t1381 = mul_add(s_pitch, t1380, c_pitch * t1379);
-    let t1382 = mul_add(50.0 * c_a2_q1, t1377, s_a2_q1 * t1375);
-    let t1383 = mul_add(s_pitch, -t1379, c_pitch * t1380);
-    let t1384 = mul_add(s_roll, -t1383, c_roll * t1382);
-    let t1385 = mul_add(25.0, t1377, 5.0 * (t1371 + t1376));
-    let t1386 = t1378 + mul_add(c_a2_q3, t1385, -s_a2_q3 * t614);
-    let t1387 = -t1378 + mul_add(s_a2_q2, t1386, mul_add(t1385, t119, t614 * t117));
-    let t1388 = mul_add(-25.0, t1372, -(5.0 * (t1370 + t125)));
-    let t1389 = -t1374 + t1388;
-    let t1390 = t1375 + t1389;
-    let t1391 = mul_add(c_a2_q1, t1390, s_a2_q1 * t1387) + mul_add(0.5, -t1380, 0.1 * t1379);
-    let t1392 = mul_add(c_a2_q2, t1386, -mul_add(t1385, t120, t614 * t118));
-    let t1393 = t1392 + mul_add(0.5, t1382, 0.25 * t1379);
-    let t1394 = mul_add(s_a2_q1, -t1390, c_a2_q1 * t1387) + mul_add(0.1, -t1382, -0.25 * t1380);
     dqdd_dq[0][0] = 0.0;
     dqdd_dq[0][1] = 0.0;
     dqdd_dq[0][2] = 0.0;
-    dqdd_dq[0][3] = -(mul_add(c_yaw, t730, -s_yaw * t688) - mul_add(s_yaw, t735, c_yaw * t696));
-    dqdd_dq[0][4] = -mul_add(s_yaw, -t906, c_yaw * t901);
-    dqdd_dq[0][5] = -mul_add(s_yaw, -t1099, c_yaw * t1094);
-    dqdd_dq[0][6] = -mul_add(s_yaw, -t1183, c_yaw * t1180);
-    dqdd_dq[0][7] = -mul_add(s_yaw, -t1226, c_yaw * t1223);
-    dqdd_dq[0][8] = -mul_add(s_yaw, -t1253, c_yaw * t1250);
-    dqdd_dq[0][9] = -mul_add(s_yaw, -t1314, c_yaw * t1311);
-    dqdd_dq[0][10] = -mul_add(s_yaw, -t1357, c_yaw * t1354);
-    dqdd_dq[0][11] = -mul_add(s_yaw, -t1384, c_yaw * t1381);
+    dqdd_dq[0][3] = -(mul_add(c_yaw, t702, -s_yaw * t660) - mul_add(s_yaw, t707, c_yaw * t668));
+    dqdd_dq[0][4] = -mul_add(s_yaw, -t878, c_yaw * t873);
+    dqdd_dq[0][5] = -mul_add(s_yaw, -t1071, c_yaw * t1066);
+    dqdd_dq[0][6] = -mul_add(s_yaw, -t1156, c_yaw * t1153);
+    dqdd_dq[0][7] = -mul_add(s_yaw, -t1199, c_yaw * t1196);
+    dqdd_dq[0][8] = -mul_add(s_yaw, -t1226, c_yaw * t1223);
+    dqdd_dq[0][9] = -mul_add(s_yaw, -t1287, c_yaw * t1284);
+    dqdd_dq[0][10] = -mul_add(s_yaw, -t1330, c_yaw * t1327);
+    dqdd_dq[0][11] = -mul_add(s_yaw, -t1357, c_yaw * t1354);
     dqdd_dq[1][0] = 0.0;
     dqdd_dq[1][1] = 0.0;
     dqdd_dq[1][2] = 0.0;
-    dqdd_dq[1][3] = -(mul_add(s_yaw, t730, c_yaw * t688) + mul_add(c_yaw, t735, -s_yaw * t696));
-    dqdd_dq[1][4] = -mul_add(c_yaw, t906, s_yaw * t901);
-    dqdd_dq[1][5] = -mul_add(c_yaw, t1099, s_yaw * t1094);
-    dqdd_dq[1][6] = -mul_add(c_yaw, t1183, s_yaw * t1180);
-    dqdd_dq[1][7] = -mul_add(c_yaw, t1226, s_yaw * t1223);
-    dqdd_dq[1][8] = -mul_add(c_yaw, t1253, s_yaw * t1250);
-    dqdd_dq[1][9] = -mul_add(c_yaw, t1314, s_yaw * t1311);
-    dqdd_dq[1][10] = -mul_add(c_yaw, t1357, s_yaw * t1354);
-    dqdd_dq[1][11] = -mul_add(c_yaw, t1384, s_yaw * t1381);
+    dqdd_dq[1][3] = -(mul_add(s_yaw, t702, c_yaw * t660) + mul_add(c_yaw, t707, -s_yaw * t668));
+    dqdd_dq[1][4] = -mul_add(c_yaw, t878, s_yaw * t873);
+    dqdd_dq[1][5] = -mul_add(c_yaw, t1071, s_yaw * t1066);
+    dqdd_dq[1][6] = -mul_add(c_yaw, t1156, s_yaw * t1153);
+    dqdd_dq[1][7] = -mul_add(c_yaw, t1199, s_yaw * t1196);
+    dqdd_dq[1][8] = -mul_add(c_yaw, t1226, s_yaw * t1223);
+    dqdd_dq[1][9] = -mul_add(c_yaw, t1287, s_yaw * t1284);
+    dqdd_dq[1][10] = -mul_add(c_yaw, t1330, s_yaw * t1327);
+    dqdd_dq[1][11] = -mul_add(c_yaw, t1357, s_yaw * t1354);
     dqdd_dq[2][0] = 0.0;
     dqdd_dq[2][1] = 0.0;
     dqdd_dq[2][2] = -(720000.0);
-    dqdd_dq[2][3] = -mul_add(c_roll, t734, s_roll * t733);
-    dqdd_dq[2][4] = -(t918 + t930 + (mul_add(s_roll, t904, t694) + mul_add(c_roll, t905, -t695)));
-    dqdd_dq[2][5] = -(t1104 + t1109 + mul_add(c_roll, t1098, s_roll * t1097));
-    dqdd_dq[2][6] = -mul_add(c_roll, t1182, s_roll * t1181);
-    dqdd_dq[2][7] = -mul_add(c_roll, t1225, s_roll * t1224);
-    dqdd_dq[2][8] = -mul_add(c_roll, t1252, s_roll * t1251);
-    dqdd_dq[2][9] = -mul_add(c_roll, t1313, s_roll * t1312);
-    dqdd_dq[2][10] = -mul_add(c_roll, t1356, s_roll * t1355);
-    dqdd_dq[2][11] = -mul_add(c_roll, t1383, s_roll * t1382);
+    dqdd_dq[2][3] = -mul_add(c_roll, t706, s_roll * t705);
+    dqdd_dq[2][4] = -(t890 + t902 + (mul_add(s_roll, t876, t666) + mul_add(c_roll, t877, -t667)));
+    dqdd_dq[2][5] = -(t1076 + t1082 + mul_add(c_roll, t1070, s_roll * t1069));
+    dqdd_dq[2][6] = -mul_add(c_roll, t1155, s_roll * t1154);
+    dqdd_dq[2][7] = -mul_add(c_roll, t1198, s_roll * t1197);
+    dqdd_dq[2][8] = -mul_add(c_roll, t1225, s_roll * t1224);
+    dqdd_dq[2][9] = -mul_add(c_roll, t1286, s_roll * t1285);
+    dqdd_dq[2][10] = -mul_add(c_roll, t1329, s_roll * t1328);
+    dqdd_dq[2][11] = -mul_add(c_roll, t1356, s_roll * t1355);
     dqdd_dq[3][0] = 0.0;
     dqdd_dq[3][1] = 0.0;
     dqdd_dq[3][2] = 0.0;
-    dqdd_dq[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t748, c_pitch * t747), s_roll * t744);
+    dqdd_dq[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t720, c_pitch * t719), s_roll * t716);
     dqdd_dq[3][4] = -(mul_add(
             s_roll,
-            t945,
-            c_roll * ((mul_add(1050.0, t538, -t417)
-                        + ((t646 + t647) + mul_add(0.1, t640, -0.5 * t635)))
-                    + ((t679 + t680) + mul_add(0.1, t673, -0.5 * t668))),
+            t917,
+            c_roll * ((mul_add(1050.0, t510, -t389)
+                        + ((t618 + t619) + mul_add(0.1, t612, -0.5 * t607)))
+                    + ((t651 + t652) + mul_add(0.1, t645, -0.5 * t640))),
         )
-            + mul_add(c_roll, mul_add(s_pitch, -t949, c_pitch * t948), -s_roll * (t692 - t693)));
+            + mul_add(c_roll, mul_add(s_pitch, -t921, c_pitch * t920), -s_roll * (t664 - t665)));
     dqdd_dq[3][5] = -mul_add(
         c_roll,
-        mul_add(c_pitch, t1127, -s_pitch * t685) - mul_add(s_pitch, t1128, c_pitch * t684),
-        s_roll * t1124,
+        mul_add(c_pitch, t1100, -s_pitch * t657) - mul_add(s_pitch, t1101, c_pitch * t656),
+        s_roll * t1097,
     );
-    dqdd_dq[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1194, c_pitch * t1193), s_roll * t1191);
-    dqdd_dq[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1236, c_pitch * t1235), s_roll * t1233);
-    dqdd_dq[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1263, c_pitch * t1262), s_roll * t1260);
-    dqdd_dq[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1325, c_pitch * t1324), s_roll * t1322);
-    dqdd_dq[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1367, c_pitch * t1366), s_roll * t1364);
-    dqdd_dq[3][11] = -mul_add(c_roll, mul_add(s_pitch, -t1394, c_pitch * t1393), s_roll * t1391);
+    dqdd_dq[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1167, c_pitch * t1166), s_roll * t1164);
+    dqdd_dq[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1209, c_pitch * t1208), s_roll * t1206);
+    dqdd_dq[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1236, c_pitch * t1235), s_roll * t1233);
+    dqdd_dq[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1298, c_pitch * t1297), s_roll * t1295);
+    dqdd_dq[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1340, c_pitch * t1339), s_roll * t1337);
+    dqdd_dq[3][11] = -mul_add(c_roll, mul_add(s_pitch, -t1367, c_pitch * t1366), s_roll * t1364);
     dqdd_dq[4][0] = 0.0;
     dqdd_dq[4][1] = 0.0;
     dqdd_dq[4][2] = -(72000.0 * t4);
-    dqdd_dq[4][3] = -mul_add(s_pitch, t747, c_pitch * t748);
-    dqdd_dq[4][4] = -((mul_add(-0.1, mul_add(t951, t4, t950), -mul_add(t953, t6, t952))
-                + (-0.5 * mul_add(c_roll, -(t912 - t913 + t915 - t916), s_roll * t338)))
-            + ((-0.5 * mul_add(c_roll, -(t924 - t925 + t927 - t928), s_roll * t522))
-                    - mul_add(s_roll, mul_add(0.1 * c_pitch, t955, s_pitch * t954), c_roll * t524))
-            + mul_add(s_pitch, t948, c_pitch * t949));
+    dqdd_dq[4][3] = -mul_add(s_pitch, t719, c_pitch * t720);
+    dqdd_dq[4][4] = -((mul_add(-0.1, mul_add(t923, t4, t922), -mul_add(t925, t6, t924))
+                + (-0.5 * mul_add(c_roll, -(t884 - t885 + t887 - t888), s_roll * t310)))
+            + ((-0.5 * mul_add(c_roll, -(t896 - t897 + t899 - t900), s_roll * t494))
+                    - mul_add(s_roll, mul_add(0.1 * c_pitch, t927, s_pitch * t926), c_roll * t496))
+            + mul_add(s_pitch, t920, c_pitch * t921));
     dqdd_dq[4][5] = -(mul_add(
             s_roll,
-            -(mul_add(s_pitch, t1131, c_pitch * t523)
-                    + (-0.1 * mul_add(c_pitch, -t1132, s_pitch * t521))),
-            mul_add(-0.1, mul_add(t1129, t4, -t957), -mul_add(t1130, t6, t956)),
+            -(mul_add(s_pitch, t1104, c_pitch * t495)
+                    + (-0.1 * mul_add(c_pitch, -t1105, s_pitch * t493))),
+            mul_add(-0.1, mul_add(t1102, t4, -t929), -mul_add(t1103, t6, t928)),
         )
-            + (mul_add(c_pitch, t1128, -t693) + mul_add(s_pitch, t1127, t692)));
-    dqdd_dq[4][6] = -mul_add(s_pitch, t1193, c_pitch * t1194);
-    dqdd_dq[4][7] = -mul_add(s_pitch, t1235, c_pitch * t1236);
-    dqdd_dq[4][8] = -mul_add(s_pitch, t1262, c_pitch * t1263);
-    dqdd_dq[4][9] = -mul_add(s_pitch, t1324, c_pitch * t1325);
-    dqdd_dq[4][10] = -mul_add(s_pitch, t1366, c_pitch * t1367);
-    dqdd_dq[4][11] = -mul_add(s_pitch, t1393, c_pitch * t1394);
+            + (mul_add(c_pitch, t1101, -t665) + mul_add(s_pitch, t1100, t664)));
+    dqdd_dq[4][6] = -mul_add(s_pitch, t1166, c_pitch * t1167);
+    dqdd_dq[4][7] = -mul_add(s_pitch, t1208, c_pitch * t1209);
+    dqdd_dq[4][8] = -mul_add(s_pitch, t1235, c_pitch * t1236);
+    dqdd_dq[4][9] = -mul_add(s_pitch, t1297, c_pitch * t1298);
+    dqdd_dq[4][10] = -mul_add(s_pitch, t1339, c_pitch * t1340);
+    dqdd_dq[4][11] = -mul_add(s_pitch, t1366, c_pitch * t1367);
     dqdd_dq[5][0] = 0.0;
     dqdd_dq[5][1] = 0.0;
     dqdd_dq[5][2] = -(72000.0 * t7);
-    dqdd_dq[5][3] = -(t744);
-    dqdd_dq[5][4] = -(t945 + mul_add(0.1, -mul_add(t951, t5, -t957), mul_add(t953, t3, -t956))
-            + mul_add(0.1, -mul_add(t521, -t6, t955 * t5), mul_add(t523, -t4, t954 * t3)));
-    dqdd_dq[5][5] = -(t1124 + mul_add(0.1, -mul_add(t1129, t5, t950), mul_add(t1130, t3, -t952))
-            + mul_add(0.1, -mul_add(t1132, t5, t521 * t3), mul_add(t523, -t5, t1131 * t3)));
-    dqdd_dq[5][6] = -(t1191);
-    dqdd_dq[5][7] = -(t1233);
-    dqdd_dq[5][8] = -(t1260);
-    dqdd_dq[5][9] = -(t1322);
-    dqdd_dq[5][10] = -(t1364);
-    dqdd_dq[5][11] = -(t1391);
+    dqdd_dq[5][3] = -(t716);
+    dqdd_dq[5][4] = -(t917 + mul_add(0.1, -mul_add(t923, t5, -t929), mul_add(t925, t3, -t928))
+            + mul_add(0.1, -mul_add(t493, -t6, t927 * t5), mul_add(t495, -t4, t926 * t3)));
+    dqdd_dq[5][5] = -(t1097 + mul_add(0.1, -mul_add(t1102, t5, t922), mul_add(t1103, t3, -t924))
+            + mul_add(0.1, -mul_add(t1105, t5, t493 * t3), mul_add(t495, -t5, t1104 * t3)));
+    dqdd_dq[5][6] = -(t1164);
+    dqdd_dq[5][7] = -(t1206);
+    dqdd_dq[5][8] = -(t1233);
+    dqdd_dq[5][9] = -(t1295);
+    dqdd_dq[5][10] = -(t1337);
+    dqdd_dq[5][11] = -(t1364);
     dqdd_dq[6][0] = 0.0;
     dqdd_dq[6][1] = 0.0;
     dqdd_dq[6][2] = 0.0;
-    dqdd_dq[6][3] = -(t746);
-    dqdd_dq[6][4] = -(t947);
-    dqdd_dq[6][5] = -(t1126);
-    dqdd_dq[6][6] = -(t1192);
-    dqdd_dq[6][7] = -(t1234);
-    dqdd_dq[6][8] = -(t1261);
+    dqdd_dq[6][3] = -(t718);
+    dqdd_dq[6][4] = -(t919);
+    dqdd_dq[6][5] = -(t1099);
+    dqdd_dq[6][6] = -(t1165);
+    dqdd_dq[6][7] = -(t1207);
+    dqdd_dq[6][8] = -(t1234);
     dqdd_dq[6][9] = 0.0;
     dqdd_dq[6][10] = 0.0;
     dqdd_dq[6][11] = 0.0;
     dqdd_dq[7][0] = 0.0;
     dqdd_dq[7][1] = 0.0;
     dqdd_dq[7][2] = 0.0;
-    dqdd_dq[7][3] = -(t742);
-    dqdd_dq[7][4] = -(t943);
-    dqdd_dq[7][5] = -(t1122);
-    dqdd_dq[7][6] = -(t1189);
-    dqdd_dq[7][7] = -(t1231);
-    dqdd_dq[7][8] = -(t1258);
+    dqdd_dq[7][3] = -(t714);
+    dqdd_dq[7][4] = -(t915);
+    dqdd_dq[7][5] = -(t1095);
+    dqdd_dq[7][6] = -(t1162);
+    dqdd_dq[7][7] = -(t1204);
+    dqdd_dq[7][8] = -(t1231);
     dqdd_dq[7][9] = 0.0;
     dqdd_dq[7][10] = 0.0;
     dqdd_dq[7][11] = 0.0;
     dqdd_dq[8][0] = 0.0;
     dqdd_dq[8][1] = 0.0;
     dqdd_dq[8][2] = 0.0;
-    dqdd_dq[8][3] = -(-25.0 * t717);
-    dqdd_dq[8][4] = -(t942);
-    dqdd_dq[8][5] = -(t1121);
-    dqdd_dq[8][6] = -(t1188);
-    dqdd_dq[8][7] = -(t1230);
-    dqdd_dq[8][8] = -(t1257);
+    dqdd_dq[8][3] = -(-25.0 * t689);
+    dqdd_dq[8][4] = -(t914);
+    dqdd_dq[8][5] = -(t1094);
+    dqdd_dq[8][6] = -(t1161);
+    dqdd_dq[8][7] = -(t1203);
+    dqdd_dq[8][8] = -(t1230);
     dqdd_dq[8][9] = 0.0;
     dqdd_dq[8][10] = 0.0;
     dqdd_dq[8][11] = 0.0;
     dqdd_dq[9][0] = 0.0;
     dqdd_dq[9][1] = 0.0;
     dqdd_dq[9][2] = 0.0;
-    dqdd_dq[9][3] = -(t745);
-    dqdd_dq[9][4] = -(t946);
-    dqdd_dq[9][5] = -(t1125);
+    dqdd_dq[9][3] = -(t717);
+    dqdd_dq[9][4] = -(t918);
+    dqdd_dq[9][5] = -(t1098);
     dqdd_dq[9][6] = 0.0;
     dqdd_dq[9][7] = 0.0;
     dqdd_dq[9][8] = 0.0;
-    dqdd_dq[9][9] = -(t1323);
-    dqdd_dq[9][10] = -(t1365);
-    dqdd_dq[9][11] = -(t1392);
+    dqdd_dq[9][9] = -(t1296);
+    dqdd_dq[9][10] = -(t1338);
+    dqdd_dq[9][11] = -(t1365);
     dqdd_dq[10][0] = 0.0;
     dqdd_dq[10][1] = 0.0;
     dqdd_dq[10][2] = 0.0;
-    dqdd_dq[10][3] = -(t738);
-    dqdd_dq[10][4] = -(t936);
-    dqdd_dq[10][5] = -(t1115);
+    dqdd_dq[10][3] = -(t710);
+    dqdd_dq[10][4] = -(t908);
+    dqdd_dq[10][5] = -(t1088);
     dqdd_dq[10][6] = 0.0;
     dqdd_dq[10][7] = 0.0;
     dqdd_dq[10][8] = 0.0;
-    dqdd_dq[10][9] = -(t1320);
-    dqdd_dq[10][10] = -(t1362);
-    dqdd_dq[10][11] = -(t1389);
+    dqdd_dq[10][9] = -(t1293);
+    dqdd_dq[10][10] = -(t1335);
+    dqdd_dq[10][11] = -(t1362);
     dqdd_dq[11][0] = 0.0;
     dqdd_dq[11][1] = 0.0;
     dqdd_dq[11][2] = 0.0;
-    dqdd_dq[11][3] = -(-25.0 * t705);
-    dqdd_dq[11][4] = -(t935);
-    dqdd_dq[11][5] = -(t1114);
+    dqdd_dq[11][3] = -(-25.0 * t677);
+    dqdd_dq[11][4] = -(t907);
+    dqdd_dq[11][5] = -(t1087);
     dqdd_dq[11][6] = 0.0;
     dqdd_dq[11][7] = 0.0;
     dqdd_dq[11][8] = 0.0;
-    dqdd_dq[11][9] = -(t1319);
-    dqdd_dq[11][10] = -(t1361);
-    dqdd_dq[11][11] = -(t1388);
+    dqdd_dq[11][9] = -(t1292);
+    dqdd_dq[11][10] = -(t1334);
+    dqdd_dq[11][11] = -(t1361);
     for j in 0..DOF {
         let mut x_0 = dqdd_dq[0][j];
         let mut x_1 = dqdd_dq[1][j];
@@ -5994,101 +5993,101 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[0][0] = 0.0;
     dqdd_dqd[0][1] = 0.0;
     dqdd_dqd[0][2] = 0.0;
-    dqdd_dqd[0][3] = -mul_add(s_yaw, -t1497, c_yaw * t1492);
-    dqdd_dqd[0][4] = -mul_add(s_yaw, -t1635, c_yaw * t1630);
-    dqdd_dqd[0][5] = -mul_add(s_yaw, -t1760, c_yaw * t1755);
-    dqdd_dqd[0][6] = -mul_add(s_yaw, -t1810, c_yaw * t1807);
-    dqdd_dqd[0][7] = -mul_add(s_yaw, -t1834, c_yaw * t1831);
-    dqdd_dqd[0][8] = -mul_add(s_yaw, -t1852, c_yaw * t1849);
+    dqdd_dqd[0][3] = -mul_add(s_yaw, -t1478, c_yaw * t1473);
+    dqdd_dqd[0][4] = -mul_add(s_yaw, -t1627, c_yaw * t1622);
+    dqdd_dqd[0][5] = -mul_add(s_yaw, -t1756, c_yaw * t1751);
+    dqdd_dqd[0][6] = -mul_add(s_yaw, -t1808, c_yaw * t1805);
+    dqdd_dqd[0][7] = -mul_add(s_yaw, -t1832, c_yaw * t1829);
+    dqdd_dqd[0][8] = -mul_add(s_yaw, -t1850, c_yaw * t1847);
     dqdd_dqd[0][9] = -mul_add(s_yaw, -t1885, c_yaw * t1882);
     dqdd_dqd[0][10] = -mul_add(s_yaw, -t1909, c_yaw * t1906);
     dqdd_dqd[0][11] = -mul_add(s_yaw, -t1927, c_yaw * t1924);
     dqdd_dqd[1][0] = 0.0;
     dqdd_dqd[1][1] = 0.0;
     dqdd_dqd[1][2] = 0.0;
-    dqdd_dqd[1][3] = -mul_add(c_yaw, t1497, s_yaw * t1492);
-    dqdd_dqd[1][4] = -mul_add(c_yaw, t1635, s_yaw * t1630);
-    dqdd_dqd[1][5] = -mul_add(c_yaw, t1760, s_yaw * t1755);
-    dqdd_dqd[1][6] = -mul_add(c_yaw, t1810, s_yaw * t1807);
-    dqdd_dqd[1][7] = -mul_add(c_yaw, t1834, s_yaw * t1831);
-    dqdd_dqd[1][8] = -mul_add(c_yaw, t1852, s_yaw * t1849);
+    dqdd_dqd[1][3] = -mul_add(c_yaw, t1478, s_yaw * t1473);
+    dqdd_dqd[1][4] = -mul_add(c_yaw, t1627, s_yaw * t1622);
+    dqdd_dqd[1][5] = -mul_add(c_yaw, t1756, s_yaw * t1751);
+    dqdd_dqd[1][6] = -mul_add(c_yaw, t1808, s_yaw * t1805);
+    dqdd_dqd[1][7] = -mul_add(c_yaw, t1832, s_yaw * t1829);
+    dqdd_dqd[1][8] = -mul_add(c_yaw, t1850, s_yaw * t1847);
     dqdd_dqd[1][9] = -mul_add(c_yaw, t1885, s_yaw * t1882);
     dqdd_dqd[1][10] = -mul_add(c_yaw, t1909, s_yaw * t1906);
     dqdd_dqd[1][11] = -mul_add(c_yaw, t1927, s_yaw * t1924);
     dqdd_dqd[2][0] = 0.0;
     dqdd_dqd[2][1] = 0.0;
     dqdd_dqd[2][2] = -(36000.0);
-    dqdd_dqd[2][3] = -mul_add(c_roll, t1496, s_roll * t1495);
-    dqdd_dqd[2][4] = -(t1642 + mul_add(c_roll, t1634, s_roll * t1633));
-    dqdd_dqd[2][5] = -(t1763 + mul_add(c_roll, t1759, s_roll * t1758));
-    dqdd_dqd[2][6] = -mul_add(c_roll, t1809, s_roll * t1808);
-    dqdd_dqd[2][7] = -mul_add(c_roll, t1833, s_roll * t1832);
-    dqdd_dqd[2][8] = -mul_add(c_roll, t1851, s_roll * t1850);
+    dqdd_dqd[2][3] = -mul_add(c_roll, t1477, s_roll * t1476);
+    dqdd_dqd[2][4] = -(t1634 + mul_add(c_roll, t1626, s_roll * t1625));
+    dqdd_dqd[2][5] = -(t1759 + mul_add(c_roll, t1755, s_roll * t1754));
+    dqdd_dqd[2][6] = -mul_add(c_roll, t1807, s_roll * t1806);
+    dqdd_dqd[2][7] = -mul_add(c_roll, t1831, s_roll * t1830);
+    dqdd_dqd[2][8] = -mul_add(c_roll, t1849, s_roll * t1848);
     dqdd_dqd[2][9] = -mul_add(c_roll, t1884, s_roll * t1883);
     dqdd_dqd[2][10] = -mul_add(c_roll, t1908, s_roll * t1907);
     dqdd_dqd[2][11] = -mul_add(c_roll, t1926, s_roll * t1925);
     dqdd_dqd[3][0] = 0.0;
     dqdd_dqd[3][1] = 0.0;
     dqdd_dqd[3][2] = 0.0;
-    dqdd_dqd[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t1516, c_pitch * t1515), s_roll * t1512);
-    dqdd_dqd[3][4] = -mul_add(c_roll, mul_add(s_pitch, -t1661, c_pitch * t1660), s_roll * t1657);
-    dqdd_dqd[3][5] = -mul_add(c_roll, mul_add(s_pitch, -t1782, c_pitch * t1781), s_roll * t1778);
-    dqdd_dqd[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1821, c_pitch * t1820), s_roll * t1818);
-    dqdd_dqd[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1844, c_pitch * t1843), s_roll * t1841);
-    dqdd_dqd[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1859, c_pitch * t1858), s_roll * t1856);
+    dqdd_dqd[3][3] = -mul_add(c_roll, mul_add(s_pitch, -t1497, c_pitch * t1496), s_roll * t1493);
+    dqdd_dqd[3][4] = -mul_add(c_roll, mul_add(s_pitch, -t1653, c_pitch * t1652), s_roll * t1649);
+    dqdd_dqd[3][5] = -mul_add(c_roll, mul_add(s_pitch, -t1778, c_pitch * t1777), s_roll * t1774);
+    dqdd_dqd[3][6] = -mul_add(c_roll, mul_add(s_pitch, -t1819, c_pitch * t1818), s_roll * t1816);
+    dqdd_dqd[3][7] = -mul_add(c_roll, mul_add(s_pitch, -t1842, c_pitch * t1841), s_roll * t1839);
+    dqdd_dqd[3][8] = -mul_add(c_roll, mul_add(s_pitch, -t1857, c_pitch * t1856), s_roll * t1854);
     dqdd_dqd[3][9] = -mul_add(c_roll, mul_add(s_pitch, -t1896, c_pitch * t1895), s_roll * t1893);
     dqdd_dqd[3][10] = -mul_add(c_roll, mul_add(s_pitch, -t1919, c_pitch * t1918), s_roll * t1916);
     dqdd_dqd[3][11] = -mul_add(c_roll, mul_add(s_pitch, -t1934, c_pitch * t1933), s_roll * t1931);
     dqdd_dqd[4][0] = 0.0;
     dqdd_dqd[4][1] = 0.0;
     dqdd_dqd[4][2] = -(3600.0 * t4);
-    dqdd_dqd[4][3] = -mul_add(s_pitch, t1515, c_pitch * t1516);
+    dqdd_dqd[4][3] = -mul_add(s_pitch, t1496, c_pitch * t1497);
     dqdd_dqd[4][4] = -(mul_add(
             0.5 * c_roll,
-            t1636 - t1637 + t1639 - t1640,
-            mul_add(t1663, -t6, -0.1 * t1662 * t4),
+            t1628 - t1629 + t1631 - t1632,
+            mul_add(t1655, -t6, -0.1 * t1654 * t4),
         )
-            + mul_add(s_pitch, t1660, c_pitch * t1661));
-    dqdd_dqd[4][5] = -(mul_add(t1784, -t6, -0.1 * t1783 * t4)
-            + mul_add(s_pitch, t1781, c_pitch * t1782));
-    dqdd_dqd[4][6] = -mul_add(s_pitch, t1820, c_pitch * t1821);
-    dqdd_dqd[4][7] = -mul_add(s_pitch, t1843, c_pitch * t1844);
-    dqdd_dqd[4][8] = -mul_add(s_pitch, t1858, c_pitch * t1859);
+            + mul_add(s_pitch, t1652, c_pitch * t1653));
+    dqdd_dqd[4][5] = -(mul_add(t1780, -t6, -0.1 * t1779 * t4)
+            + mul_add(s_pitch, t1777, c_pitch * t1778));
+    dqdd_dqd[4][6] = -mul_add(s_pitch, t1818, c_pitch * t1819);
+    dqdd_dqd[4][7] = -mul_add(s_pitch, t1841, c_pitch * t1842);
+    dqdd_dqd[4][8] = -mul_add(s_pitch, t1856, c_pitch * t1857);
     dqdd_dqd[4][9] = -mul_add(s_pitch, t1895, c_pitch * t1896);
     dqdd_dqd[4][10] = -mul_add(s_pitch, t1918, c_pitch * t1919);
     dqdd_dqd[4][11] = -mul_add(s_pitch, t1933, c_pitch * t1934);
     dqdd_dqd[5][0] = 0.0;
     dqdd_dqd[5][1] = 0.0;
     dqdd_dqd[5][2] = -(3600.0 * t7);
-    dqdd_dqd[5][3] = -(t1512);
-    dqdd_dqd[5][4] = -(t1657 + mul_add(0.1 * t1662, -t5, t1663 * t3));
-    dqdd_dqd[5][5] = -(t1778 + mul_add(0.1 * t1783, -t5, t1784 * t3));
-    dqdd_dqd[5][6] = -(t1818);
-    dqdd_dqd[5][7] = -(t1841);
-    dqdd_dqd[5][8] = -(t1856);
+    dqdd_dqd[5][3] = -(t1493);
+    dqdd_dqd[5][4] = -(t1649 + mul_add(0.1 * t1654, -t5, t1655 * t3));
+    dqdd_dqd[5][5] = -(t1774 + mul_add(0.1 * t1779, -t5, t1780 * t3));
+    dqdd_dqd[5][6] = -(t1816);
+    dqdd_dqd[5][7] = -(t1839);
+    dqdd_dqd[5][8] = -(t1854);
     dqdd_dqd[5][9] = -(t1893);
     dqdd_dqd[5][10] = -(t1916);
     dqdd_dqd[5][11] = -(t1931);
     dqdd_dqd[6][0] = 0.0;
     dqdd_dqd[6][1] = 0.0;
     dqdd_dqd[6][2] = 0.0;
-    dqdd_dqd[6][3] = -(t1514);
-    dqdd_dqd[6][4] = -(t1659);
-    dqdd_dqd[6][5] = -(t1780);
-    dqdd_dqd[6][6] = -(t1819);
-    dqdd_dqd[6][7] = -(t1842);
-    dqdd_dqd[6][8] = -(t1857);
+    dqdd_dqd[6][3] = -(t1495);
+    dqdd_dqd[6][4] = -(t1651);
+    dqdd_dqd[6][5] = -(t1776);
+    dqdd_dqd[6][6] = -(t1817);
+    dqdd_dqd[6][7] = -(t1840);
+    dqdd_dqd[6][8] = -(t1855);
     dqdd_dqd[6][9] = 0.0;
     dqdd_dqd[6][10] = 0.0;
     dqdd_dqd[6][11] = 0.0;
     dqdd_dqd[7][0] = 0.0;
     dqdd_dqd[7][1] = 0.0;
     dqdd_dqd[7][2] = 0.0;
-    dqdd_dqd[7][3] = -(t1510);
-    dqdd_dqd[7][4] = -(t1655);
-    dqdd_dqd[7][5] = -(t1776);
-    dqdd_dqd[7][6] = -(t1816);
-    dqdd_dqd[7][7] = -(t1839);
+    dqdd_dqd[7][3] = -(t1491);
+    dqdd_dqd[7][4] = -(t1647);
+    dqdd_dqd[7][5] = -(t1772);
+    dqdd_dqd[7][6] = -(t1814);
+    dqdd_dqd[7][7] = -(t1837);
     dqdd_dqd[7][8] = -(-50.0 * t71);
     dqdd_dqd[7][9] = 0.0;
     dqdd_dqd[7][10] = 0.0;
@@ -6096,11 +6095,11 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[8][0] = 0.0;
     dqdd_dqd[8][1] = 0.0;
     dqdd_dqd[8][2] = 0.0;
-    dqdd_dqd[8][3] = -(t1509);
-    dqdd_dqd[8][4] = -(t1654);
-    dqdd_dqd[8][5] = -(t1775);
-    dqdd_dqd[8][6] = -(t1815);
-    dqdd_dqd[8][7] = -(t1838);
+    dqdd_dqd[8][3] = -(t1490);
+    dqdd_dqd[8][4] = -(t1646);
+    dqdd_dqd[8][5] = -(t1771);
+    dqdd_dqd[8][6] = -(t1813);
+    dqdd_dqd[8][7] = -(t1836);
     dqdd_dqd[8][8] = 0.0;
     dqdd_dqd[8][9] = 0.0;
     dqdd_dqd[8][10] = 0.0;
@@ -6108,9 +6107,9 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[9][0] = 0.0;
     dqdd_dqd[9][1] = 0.0;
     dqdd_dqd[9][2] = 0.0;
-    dqdd_dqd[9][3] = -(t1513);
-    dqdd_dqd[9][4] = -(t1658);
-    dqdd_dqd[9][5] = -(t1779);
+    dqdd_dqd[9][3] = -(t1494);
+    dqdd_dqd[9][4] = -(t1650);
+    dqdd_dqd[9][5] = -(t1775);
     dqdd_dqd[9][6] = 0.0;
     dqdd_dqd[9][7] = 0.0;
     dqdd_dqd[9][8] = 0.0;
@@ -6120,9 +6119,9 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[10][0] = 0.0;
     dqdd_dqd[10][1] = 0.0;
     dqdd_dqd[10][2] = 0.0;
-    dqdd_dqd[10][3] = -(t1503);
-    dqdd_dqd[10][4] = -(t1648);
-    dqdd_dqd[10][5] = -(t1769);
+    dqdd_dqd[10][3] = -(t1484);
+    dqdd_dqd[10][4] = -(t1640);
+    dqdd_dqd[10][5] = -(t1765);
     dqdd_dqd[10][6] = 0.0;
     dqdd_dqd[10][7] = 0.0;
     dqdd_dqd[10][8] = 0.0;
@@ -6132,9 +6131,9 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd[11][0] = 0.0;
     dqdd_dqd[11][1] = 0.0;
     dqdd_dqd[11][2] = 0.0;
-    dqdd_dqd[11][3] = -(t1502);
-    dqdd_dqd[11][4] = -(t1647);
-    dqdd_dqd[11][5] = -(t1768);
+    dqdd_dqd[11][3] = -(t1483);
+    dqdd_dqd[11][4] = -(t1639);
+    dqdd_dqd[11][5] = -(t1764);
     dqdd_dqd[11][6] = 0.0;
     dqdd_dqd[11][7] = 0.0;
     dqdd_dqd[11][8] = 0.0;
@@ -7710,37 +7709,37 @@ pub fn suspension_derivatives(
     let t17 = c_pitch * t1;
     let t18 = s_pitch * t2;
     let t19 = -0.1 * (t17 + t18);
-    let t20 = 0.1 * t4;
-    let t21 = s_roll * c_pitch;
-    let t22 = s_roll * s_pitch;
-    let t23 = 0.5 * c_roll;
-    let t24 = t22 + t23;
-    let t25 = t22 - t23;
-    let t26 = mul_add(s_pitch, -t0, -c_pitch * t3);
-    let t27 = -0.1 * mul_add(s_pitch, -t3, c_pitch * t0);
-    let t28 = t26 + t27;
-    let t29 = t26 - t27;
-    let t30 = 0.5 * t1;
-    let t31 = 0.1 * t21;
-    let t32 = t31 + t24;
-    dqd[0][2][4] = -9000.0 * t32;
-    let t33 = t31 + t25;
-    dqd[1][2][4] = -9000.0 * t33;
-    let t34 = t31 - t25;
-    dqd[2][2][4] = -9000.0 * t34;
-    let t35 = t31 - t24;
-    dqd[3][2][4] = -9000.0 * t35;
-    let t36 = -t17 - t18;
-    let t37 = -0.1 * (t11 - t12);
-    let t38 = t20 - t5;
-    dqd[0][5][4] = -9000.0 * t32 * t38;
-    dqd[1][5][4] = -9000.0 * t33 * t38;
+    let t20 = s_roll * c_pitch;
+    let t21 = s_roll * s_pitch;
+    let t22 = 0.5 * c_roll;
+    let t23 = t21 + t22;
+    let t24 = t21 - t22;
+    let t25 = mul_add(s_pitch, -t0, -c_pitch * t3);
+    let t26 = -0.1 * mul_add(s_pitch, -t3, c_pitch * t0);
+    let t27 = t25 + t26;
+    let t28 = t25 - t26;
+    let t29 = 0.5 * t1;
+    let t30 = 0.1 * t20;
+    let t31 = t30 + t23;
+    dqd[0][2][4] = -9000.0 * t31;
+    let t32 = t30 + t24;
+    dqd[1][2][4] = -9000.0 * t32;
+    let t33 = t30 - t24;
+    dqd[2][2][4] = -9000.0 * t33;
+    let t34 = t30 - t23;
+    dqd[3][2][4] = -9000.0 * t34;
+    let t35 = -t17 - t18;
+    let t36 = -0.1 * (t11 - t12);
+    let t37 = 0.1 * t4;
+    let t38 = t37 - t5;
+    dqd[0][5][4] = -9000.0 * t31 * t38;
+    dqd[1][5][4] = -9000.0 * t32 * t38;
     let t39 = -180000.0 * t38;
     dq[0][5][2] = t39;
     dq[1][5][2] = t39;
-    let t40 = t20 + t5;
-    dqd[2][5][4] = -9000.0 * t34 * t40;
-    dqd[3][5][4] = -9000.0 * t35 * t40;
+    let t40 = t37 + t5;
+    dqd[2][5][4] = -9000.0 * t33 * t40;
+    dqd[3][5][4] = -9000.0 * t34 * t40;
     let t41 = -180000.0 * t40;
     dq[2][5][2] = t41;
     dq[3][5][2] = t41;
@@ -7776,37 +7775,37 @@ pub fn suspension_derivatives(
     );
     let t48 = -t16 - s_pitch;
     let t49 = s_roll * t48;
-    let t50 = t23 - t49;
+    let t50 = t22 - t49;
     dq[0][4][2] = -180000.0 * t50;
     dqd[0][4][2] = -9000.0 * t50;
-    dqd[0][4][4] = -9000.0 * t32 * t50;
+    dqd[0][4][4] = -9000.0 * t31 * t50;
     dqd[0][4][5] = -9000.0 * t38 * t50;
-    let t51 = -t23 - t49;
+    let t51 = -t22 - t49;
     dq[1][4][2] = -180000.0 * t51;
     dqd[1][4][2] = -9000.0 * t51;
-    dqd[1][4][4] = -9000.0 * t33 * t51;
+    dqd[1][4][4] = -9000.0 * t32 * t51;
     dqd[1][4][5] = -9000.0 * t38 * t51;
     let t52 = -t16 + s_pitch;
     let t53 = s_roll * t52;
-    let t54 = t23 - t53;
+    let t54 = t22 - t53;
     dq[2][4][2] = -180000.0 * t54;
     dqd[2][4][2] = -9000.0 * t54;
-    dqd[2][4][4] = -9000.0 * t34 * t54;
+    dqd[2][4][4] = -9000.0 * t33 * t54;
     dqd[2][4][5] = -9000.0 * t40 * t54;
-    let t55 = -t23 - t53;
+    let t55 = -t22 - t53;
     dq[3][4][2] = -180000.0 * t55;
     dqd[3][4][2] = -9000.0 * t55;
-    dqd[3][4][4] = -9000.0 * t35 * t55;
+    dqd[3][4][4] = -9000.0 * t34 * t55;
     dqd[3][4][5] = -9000.0 * t40 * t55;
-    let t56 = mul_add(180000.0, -t32, -9000.0 * (-t30 - t28));
+    let t56 = mul_add(180000.0, -t31, -9000.0 * (-t29 - t27));
     dq[0][2][4] = t56;
     let t57 = c_roll * t48;
     dq[0][4][4] = mul_add(t44, -t6 - t57, t50 * t56);
     let t58 = 0.1 * s_pitch;
-    let t59 = 0.1 * t22;
-    let t60 = t21 - t59;
+    let t59 = 0.1 * t21;
+    let t60 = t20 - t59;
     dq[0][5][4] = mul_add(t38, t56, t44 * t60);
-    let t61 = mul_add(180000.0, -t38, -9000.0 * (-t36 - t37));
+    let t61 = mul_add(180000.0, -t38, -9000.0 * (-t35 - t36));
     dq[0][2][5] = t61;
     dq[1][2][5] = t61;
     let t62 = s_roll * (-c_pitch + t58);
@@ -7819,17 +7818,17 @@ pub fn suspension_derivatives(
     let t65 = -9000.0 * t38 * t38;
     dqd[0][5][5] = t65;
     dqd[1][5][5] = t65;
-    let t66 = mul_add(180000.0, -t33, -9000.0 * (t30 - t28));
+    let t66 = mul_add(180000.0, -t32, -9000.0 * (t29 - t27));
     dq[1][2][4] = t66;
     dq[1][4][4] = mul_add(t45, t6 - t57, t51 * t66);
     dq[1][5][4] = mul_add(t38, t66, t45 * t60);
-    let t67 = mul_add(180000.0, -t34, -9000.0 * (-t30 + t29));
+    let t67 = mul_add(180000.0, -t33, -9000.0 * (-t29 + t28));
     dq[2][2][4] = t67;
     let t68 = c_roll * t52;
     dq[2][4][4] = mul_add(t46, -t6 - t68, t54 * t67);
-    let t69 = -t21 - t59;
+    let t69 = -t20 - t59;
     dq[2][5][4] = mul_add(t40, t67, t46 * t69);
-    let t70 = mul_add(180000.0, -t40, -9000.0 * (t36 - t37));
+    let t70 = mul_add(180000.0, -t40, -9000.0 * (t35 - t36));
     dq[2][2][5] = t70;
     dq[3][2][5] = t70;
     let t71 = s_roll * (c_pitch + t58);
@@ -7842,7 +7841,7 @@ pub fn suspension_derivatives(
     let t74 = -9000.0 * t40 * t40;
     dqd[2][5][5] = t74;
     dqd[3][5][5] = t74;
-    let t75 = mul_add(180000.0, -t35, -9000.0 * (t30 + t29));
+    let t75 = mul_add(180000.0, -t34, -9000.0 * (t29 + t28));
     dq[3][2][4] = t75;
     dq[3][4][4] = mul_add(t47, t6 - t68, t55 * t75);
     dq[3][5][4] = mul_add(t40, t75, t47 * t69);

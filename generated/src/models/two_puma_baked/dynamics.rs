@@ -17,7 +17,7 @@
 //   forward_dynamics              818 add  1015 mul  12 div  18 sin/cos
 //   forward_dynamics_and_factor   818 add  1015 mul  12 div  18 sin/cos
 //   suspension                     46 add    26 mul   0 div   4 sin/cos
-// Content sha256: 3f22ee9bd1651759e3af7d6b41e6e620ad37db6209721b7ed32ca7ecba52f9cf
+// Content sha256: 39f6589ab341ac26c06b2fadfce5616bd03143aa224ebd51cc72fd53dda1a049
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -94,306 +94,306 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t8 = c_a2_q2 * s_a2_q3;
     let t9 = s_a2_q2 * s_a2_q3;
-    let t10 = 50.0 * c_a2_q3;
-    h[10][10] = t10 + 85.0;
-    let t11 = 50.0 * c_a1_q3;
-    h[7][7] = t11 + 85.0;
-    let t12 = 25.0 * t4;
-    let t13 = mul_add(25.0 * c_a1_q2, -c_a1_q3, t12);
-    let t14 = 25.0 * t3;
-    let t15 = mul_add(25.0 * s_a1_q2, -c_a1_q3, -t14);
-    let t16 = c_a1_q1 * t15;
-    let t17 = s_a1_q1 * t15;
-    let t18 = mul_add(c_pitch, t16, s_pitch * t13);
-    let t19 = mul_add(s_pitch, -t16, c_pitch * t13);
-    let h_2_8 = mul_add(s_roll, t17, c_roll * t19);
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let t20 = mul_add(s_roll, -t19, c_roll * t17);
-    let h_0_8 = mul_add(s_yaw, -t20, c_yaw * t18);
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_1_8 = mul_add(s_yaw, t18, c_yaw * t20);
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let t21 = mul_add(0.5, t17, -0.25 * t16);
-    let t22 = 25.0 * c_a1_q3;
-    let h_7_8 = t22 + 17.5;
-    h[7][8] = h_7_8;
-    h[8][7] = h_7_8;
-    let t23 = t15 + t22 + 17.5;
-    let t24 = 25.0 * t9;
-    let t25 = mul_add(25.0 * c_a2_q2, -c_a2_q3, t24);
-    let t26 = 25.0 * t8;
-    let t27 = mul_add(25.0 * s_a2_q2, -c_a2_q3, -t26);
-    let t28 = c_a2_q1 * t27;
-    let t29 = s_a2_q1 * t27;
-    let t30 = mul_add(c_pitch, t28, s_pitch * t25);
-    let t31 = mul_add(s_pitch, -t28, c_pitch * t25);
-    let h_2_11 = mul_add(s_roll, t29, c_roll * t31);
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let t32 = mul_add(s_roll, -t31, c_roll * t29);
-    let h_0_11 = mul_add(s_yaw, -t32, c_yaw * t30);
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_1_11 = mul_add(s_yaw, t30, c_yaw * t32);
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let t33 = mul_add(0.5, t29, 0.25 * t28);
-    let t34 = 25.0 * c_a2_q3;
-    let h_10_11 = t34 + 17.5;
+    let t10 = 25.0 * c_a2_q3;
+    let h_10_11 = t10 + 17.5;
     h[10][11] = h_10_11;
     h[11][10] = h_10_11;
-    let t35 = t27 + t34 + 17.5;
-    let t36 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
-    let t37 = mul_add(17.5 * c_a2_q3, c_a2_q3, t10) + 67.5;
-    let t38 = t34 + 75.0;
-    let t39 = mul_add(c_a2_q2, t38, -t24);
-    let t40 = c_a2_q1 * t39;
-    let t41 = s_a2_q1 * t39;
-    let t42 = mul_add(s_a2_q2, -t38, -t26);
-    let t43 = s_a2_q2 * t36;
-    let t44 = mul_add(17.5 * s_a2_q3, t8, t43);
-    let t45 = c_a2_q2 * t36;
-    let t46 = mul_add(s_a2_q2, t37, t45);
-    let t47 = mul_add(
+    let t11 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+    let t12 = 50.0 * c_a2_q3;
+    h[10][10] = t12 + 85.0;
+    let t13 = mul_add(17.5 * c_a2_q3, c_a2_q3, t12) + 67.5;
+    let t14 = t10 + 75.0;
+    let t15 = 25.0 * t9;
+    let t16 = mul_add(c_a2_q2, t14, -t15);
+    let t17 = c_a2_q1 * t16;
+    let t18 = s_a2_q1 * t16;
+    let t19 = 25.0 * t8;
+    let t20 = mul_add(-s_a2_q2, t14, -t19);
+    let t21 = s_a2_q2 * t11;
+    let t22 = mul_add(17.5 * s_a2_q3, t8, t21);
+    let t23 = c_a2_q2 * t11;
+    let t24 = mul_add(s_a2_q2, t13, t23);
+    let t25 = mul_add(
         s_a2_q2,
-        -mul_add(17.5 * s_a2_q3, -t9, t45),
-        c_a2_q2 * mul_add(c_a2_q2, t37, -t43),
+        -mul_add(17.5 * s_a2_q3, -t9, t23),
+        c_a2_q2 * mul_add(c_a2_q2, t13, -t21),
     );
-    h[9][9] = t47;
-    let t48 = 2.0 * t42;
-    let t49 = -t39 + mul_add(s_a2_q2, -t44, c_a2_q2 * t46);
-    let t50 = (t48 + mul_add(s_a2_q2, t46, c_a2_q2 * t44)) + 128.0;
-    let t51 = (t10 + t48) + 213.0;
-    let t52 = t42 + 140.0;
-    let t53 = t40;
-    let t54 = t41;
-    let t55 = mul_add(0.25, -t54, 0.5 * t53);
-    let t56 = 2.0 * mul_add(0.1, t52, t55);
-    let t57 = 0.5 * t54;
-    let t58 = mul_add(0.1, -t53, c_a2_q1 * t49);
-    let t59 = mul_add(0.1, -t54, s_a2_q1 * t49);
-    let t60 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
-    let t61 = mul_add(17.5 * c_a1_q3, c_a1_q3, t11) + 67.5;
-    let t62 = t22 + 75.0;
-    let t63 = mul_add(c_a1_q2, t62, -t12);
-    let t64 = c_a1_q1 * t63;
-    let t65 = s_a1_q1 * t63;
-    let t66 = mul_add(s_a1_q2, -t62, -t14);
-    let t67 = s_a1_q2 * t60;
-    let t68 = mul_add(17.5 * s_a1_q3, t3, t67);
-    let t69 = c_a1_q2 * t60;
-    let t70 = mul_add(s_a1_q2, t61, t69);
-    let t71 = mul_add(
+    h[9][9] = t25;
+    let t26 = 2.0 * t20;
+    let t27 = -t16 + mul_add(s_a2_q2, -t22, c_a2_q2 * t24);
+    let t28 = (t26 + mul_add(s_a2_q2, t24, c_a2_q2 * t22)) + 128.0;
+    let t29 = (t12 + t26) + 213.0;
+    let t30 = t20 + 140.0;
+    let t31 = t17;
+    let t32 = t18;
+    let t33 = mul_add(0.25, -t32, 0.5 * t31);
+    let t34 = 2.0 * mul_add(0.1, t30, t33);
+    let t35 = 0.5 * t32;
+    let t36 = mul_add(0.1, -t31, c_a2_q1 * t27);
+    let t37 = mul_add(0.1, -t32, s_a2_q1 * t27);
+    let t38 = 25.0 * c_a1_q3;
+    let h_7_8 = t38 + 17.5;
+    h[7][8] = h_7_8;
+    h[8][7] = h_7_8;
+    let t39 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+    let t40 = 50.0 * c_a1_q3;
+    h[7][7] = t40 + 85.0;
+    let t41 = mul_add(17.5 * c_a1_q3, c_a1_q3, t40) + 67.5;
+    let t42 = t38 + 75.0;
+    let t43 = 25.0 * t4;
+    let t44 = mul_add(c_a1_q2, t42, -t43);
+    let t45 = c_a1_q1 * t44;
+    let t46 = s_a1_q1 * t44;
+    let t47 = 25.0 * t3;
+    let t48 = mul_add(-s_a1_q2, t42, -t47);
+    let t49 = s_a1_q2 * t39;
+    let t50 = mul_add(17.5 * s_a1_q3, t3, t49);
+    let t51 = c_a1_q2 * t39;
+    let t52 = mul_add(s_a1_q2, t41, t51);
+    let t53 = mul_add(
         s_a1_q2,
-        -mul_add(17.5 * s_a1_q3, -t4, t69),
-        c_a1_q2 * mul_add(c_a1_q2, t61, -t67),
+        -mul_add(17.5 * s_a1_q3, -t4, t51),
+        c_a1_q2 * mul_add(c_a1_q2, t41, -t49),
     );
-    h[6][6] = t71;
-    let t72 = 2.0 * t66;
-    let t73 = -t63 + mul_add(s_a1_q2, -t68, c_a1_q2 * t70);
-    let t74 = (t72 + mul_add(s_a1_q2, t70, c_a1_q2 * t68)) + 128.0;
-    let t75 = (t11 + t72) + 213.0;
-    let t76 = t66 + 140.0;
-    let t77 = t64;
-    let t78 = t65;
-    let t79 = mul_add(0.25, t78, 0.5 * t77);
-    let t80 = 2.0 * mul_add(0.1, t76, t79);
-    let t81 = 0.5 * t78;
-    let t82 = mul_add(0.1, -t77, c_a1_q1 * t73);
-    let t83 = mul_add(0.1, -t78, s_a1_q1 * t73);
-    let t84 = (-t53 + mul_add(t51, t7, t50 * t5) + t56) + (-t77 + mul_add(t75, t2, t74 * t0) + t80)
+    h[6][6] = t53;
+    let t54 = 2.0 * t48;
+    let t55 = -t44 + mul_add(s_a1_q2, -t50, c_a1_q2 * t52);
+    let t56 = (t54 + mul_add(s_a1_q2, t52, c_a1_q2 * t50)) + 128.0;
+    let t57 = (t40 + t54) + 213.0;
+    let t58 = t48 + 140.0;
+    let t59 = t45;
+    let t60 = t46;
+    let t61 = mul_add(0.25, t60, 0.5 * t59);
+    let t62 = 2.0 * mul_add(0.1, t58, t61);
+    let t63 = 0.5 * t60;
+    let t64 = mul_add(0.1, -t59, c_a1_q1 * t55);
+    let t65 = mul_add(0.1, -t60, s_a1_q1 * t55);
+    let t66 = (-t31 + mul_add(t29, t7, t28 * t5) + t34) + (-t59 + mul_add(t57, t2, t56 * t0) + t62)
         + 296.1;
-    let t85 = (mul_add(0.25, t53, -t57) + mul_add(t51, -t6, t50 * t6))
-        + (mul_add(-0.25, t77, -t81) + mul_add(t75, -t1, t74 * t1));
-    let t86 = mul_add(-0.5, t52, t58) + mul_add(-0.5, t76, t82) - 18.0;
-    let t87 = (t57 + mul_add(t51, t5, t50 * t7) + t56) + (-t81 + mul_add(t75, t0, t74 * t2) + t80)
+    let t67 = (mul_add(0.25, t31, -t35) + mul_add(t29, -t6, t28 * t6))
+        + (mul_add(-0.25, t59, -t63) + mul_add(t57, -t1, t56 * t1));
+    let t68 = mul_add(-0.5, t30, t36) + mul_add(-0.5, t58, t64) - 18.0;
+    let t69 = (t35 + mul_add(t29, t5, t28 * t7) + t34) + (-t63 + mul_add(t57, t0, t56 * t2) + t62)
         + 1143.6;
-    h[5][5] = t87;
-    let t88 = mul_add(0.25, t52, t59) + mul_add(-0.25, t76, t83);
-    let t89 = (mul_add(0.2, -t52, t47) + t56) + (mul_add(0.2, -t76, t71) + t80) + 1412.5;
-    let t90 = t53 + t77 + 180.0;
-    let t91 = t54 + t78;
-    let t92 = t42 + t66 + 316.0;
-    let t93 = mul_add(s_pitch, t92, c_pitch * t90);
-    let t94 = mul_add(s_pitch, -t90, c_pitch * t92);
-    let t95 = s_pitch * t86;
-    let t96 = mul_add(c_pitch, t84, t95);
-    let t97 = mul_add(s_pitch, t88, c_pitch * t85);
-    h[4][5] = t97;
-    h[5][4] = t97;
-    let t98 = c_pitch * t86;
-    let t99 = mul_add(s_pitch, t89, t98);
-    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t96, c_pitch * t99), s_roll * t97);
+    h[5][5] = t69;
+    let t70 = mul_add(0.25, t30, t37) + mul_add(-0.25, t58, t65);
+    let t71 = (mul_add(0.2, -t30, t25) + t34) + (mul_add(0.2, -t58, t53) + t62) + 1412.5;
+    let t72 = t31 + t59 + 180.0;
+    let t73 = t32 + t60;
+    let t74 = t20 + t48 + 316.0;
+    let t75 = mul_add(s_pitch, t74, c_pitch * t72);
+    let t76 = mul_add(s_pitch, -t72, c_pitch * t74);
+    let t77 = s_pitch * t68;
+    let t78 = mul_add(c_pitch, t66, t77);
+    let t79 = mul_add(s_pitch, t70, c_pitch * t67);
+    h[4][5] = t79;
+    h[5][4] = t79;
+    let t80 = c_pitch * t68;
+    let t81 = mul_add(s_pitch, t71, t80);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t78, c_pitch * t81), s_roll * t79);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_pitch, t99, c_pitch * t96);
-    let t100 = mul_add(s_pitch, -t85, c_pitch * t88);
-    let t101 = mul_add(s_roll, -t94, c_roll * t91);
-    let h_0_3 = mul_add(c_yaw, -t101, -s_yaw * t93);
+    h[4][4] = mul_add(s_pitch, t81, c_pitch * t78);
+    let t82 = mul_add(s_pitch, -t67, c_pitch * t70);
+    let t83 = mul_add(s_roll, -t76, c_roll * t73);
+    let h_0_3 = mul_add(c_yaw, -t83, -s_yaw * t75);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_yaw, -t101, c_yaw * t93);
+    let h_1_3 = mul_add(s_yaw, -t83, c_yaw * t75);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t101;
-    h[4][2] = t101;
-    let t102 = mul_add(s_roll, t87, c_roll * t100);
+    h[2][4] = t83;
+    h[4][2] = t83;
+    let t84 = mul_add(s_roll, t69, c_roll * t82);
     h[3][3] = mul_add(
         c_roll,
         mul_add(
             c_roll,
-            mul_add(s_pitch, -mul_add(s_pitch, -t84, t98), c_pitch * mul_add(c_pitch, t89, -t95)),
-            s_roll * t100,
+            mul_add(s_pitch, -mul_add(s_pitch, -t66, t80), c_pitch * mul_add(c_pitch, t71, -t77)),
+            s_roll * t82,
         ),
-        s_roll * t102,
+        s_roll * t84,
     );
-    h[3][5] = t102;
-    h[5][3] = t102;
-    let t103 = mul_add(c_roll, -t94, -s_roll * t91);
-    let h_0_4 = -s_yaw * t103;
+    h[3][5] = t84;
+    h[5][3] = t84;
+    let t85 = mul_add(c_roll, -t76, -s_roll * t73);
+    let h_0_4 = -s_yaw * t85;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_yaw * t103;
+    let h_1_4 = c_yaw * t85;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t104 = -t93;
-    let h_2_5 = c_roll * t104;
+    let t86 = -t75;
+    let h_2_5 = c_roll * t86;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
-    let t105 = s_roll * t104;
-    let h_0_5 = mul_add(s_yaw, t105, c_yaw * t94);
+    let t87 = s_roll * t86;
+    let h_0_5 = mul_add(s_yaw, t87, c_yaw * t76);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(c_yaw, -t105, s_yaw * t94);
+    let h_1_5 = mul_add(c_yaw, -t87, s_yaw * t76);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t106 = t82;
-    let t107 = t83;
-    h[5][6] = t107;
-    h[6][5] = t107;
-    let t108 = t71 + (t79);
-    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t106, c_pitch * t108), s_roll * t107);
+    let t88 = t64;
+    let t89 = t65;
+    h[5][6] = t89;
+    h[6][5] = t89;
+    let t90 = t53 + (t61);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t88, c_pitch * t90), s_roll * t89);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = mul_add(s_pitch, t108, c_pitch * t106);
+    let h_4_6 = mul_add(s_pitch, t90, c_pitch * t88);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t109 = c_pitch * t65;
-    let t110 = s_pitch * t65;
-    let h_2_6 = mul_add(c_roll, t110, s_roll * t64);
+    let t91 = c_pitch * t46;
+    let t92 = s_pitch * t46;
+    let h_2_6 = mul_add(c_roll, t92, s_roll * t45);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t111 = mul_add(s_roll, -t110, c_roll * t64);
-    let h_0_6 = mul_add(s_yaw, -t111, -c_yaw * t109);
+    let t93 = mul_add(s_roll, -t92, c_roll * t45);
+    let h_0_6 = mul_add(s_yaw, -t93, -c_yaw * t91);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = mul_add(s_yaw, -t109, c_yaw * t111);
+    let h_1_6 = mul_add(s_yaw, -t91, c_yaw * t93);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t112 = -t62;
-    let t113 = mul_add(s_a1_q2, t112, -t14);
-    let t114 = c_a1_q1 * t113;
-    let t115 = s_a1_q1 * t113;
-    let t116 = mul_add(c_a1_q2, t112, t12);
-    let t117 = t11 + t113 + 85.0;
-    let t118 = mul_add(0.5, t115, -0.25 * t114);
-    let t119 = mul_add(-s_a1_q1, t117, mul_add(0.1, -t115, 0.25 * t116));
-    let h_4_7 = mul_add(s_pitch, t118, c_pitch * t119);
+    let t94 = -t42;
+    let t95 = mul_add(s_a1_q2, t94, -t47);
+    let t96 = c_a1_q1 * t95;
+    let t97 = s_a1_q1 * t95;
+    let t98 = mul_add(c_a1_q2, t94, t43);
+    let t99 = t40 + t95 + 85.0;
+    let t100 = mul_add(0.5, t97, -0.25 * t96);
+    let t101 = mul_add(-s_a1_q1, t99, mul_add(0.1, -t97, 0.25 * t98));
+    let h_4_7 = mul_add(s_pitch, t100, c_pitch * t101);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t120 = mul_add(c_a1_q1, t117, mul_add(0.1, t114, -0.5 * t116));
-    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t119, c_pitch * t118), s_roll * t120);
+    let t102 = mul_add(c_a1_q1, t99, mul_add(0.1, t96, -0.5 * t98));
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t101, c_pitch * t100), s_roll * t102);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    h[5][7] = t120;
-    h[7][5] = t120;
-    let t121 = mul_add(s_pitch, t116, c_pitch * t114);
-    let t122 = mul_add(s_pitch, -t114, c_pitch * t116);
-    let h_2_7 = mul_add(c_roll, t122, s_roll * t115);
+    h[5][7] = t102;
+    h[7][5] = t102;
+    let t103 = mul_add(s_pitch, t98, c_pitch * t96);
+    let t104 = mul_add(s_pitch, -t96, c_pitch * t98);
+    let h_2_7 = mul_add(c_roll, t104, s_roll * t97);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t123 = mul_add(s_roll, -t122, c_roll * t115);
-    let h_0_7 = mul_add(s_yaw, -t123, c_yaw * t121);
+    let t105 = mul_add(s_roll, -t104, c_roll * t97);
+    let h_0_7 = mul_add(s_yaw, -t105, c_yaw * t103);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = mul_add(c_yaw, t123, s_yaw * t121);
+    let h_1_7 = mul_add(c_yaw, t105, s_yaw * t103);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t124 = mul_add(-s_a1_q1, t23, mul_add(0.1, -t17, 0.25 * t13));
-    let h_4_8 = mul_add(c_pitch, t124, s_pitch * t21);
+    let t106 = mul_add(25.0 * s_a1_q2, -c_a1_q3, -t47);
+    let t107 = c_a1_q1 * t106;
+    let t108 = s_a1_q1 * t106;
+    let t109 = mul_add(25.0 * c_a1_q2, -c_a1_q3, t43);
+    let t110 = t38 + t106 + 17.5;
+    let t111 = mul_add(0.5, t108, -0.25 * t107);
+    let t112 = mul_add(-s_a1_q1, t110, mul_add(0.1, -t108, 0.25 * t109));
+    let h_4_8 = mul_add(s_pitch, t111, c_pitch * t112);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t125 = mul_add(c_a1_q1, t23, mul_add(0.1, t16, -0.5 * t13));
-    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t124, c_pitch * t21), s_roll * t125);
+    let t113 = mul_add(c_a1_q1, t110, mul_add(0.1, t107, -0.5 * t109));
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t112, c_pitch * t111), s_roll * t113);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    h[5][8] = t125;
-    h[8][5] = t125;
-    let t126 = t58;
-    let t127 = t59;
-    h[5][9] = t127;
-    h[9][5] = t127;
-    let t128 = t47 + (t55);
-    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t126, c_pitch * t128), s_roll * t127);
+    h[5][8] = t113;
+    h[8][5] = t113;
+    let t114 = mul_add(s_pitch, t109, c_pitch * t107);
+    let t115 = mul_add(s_pitch, -t107, c_pitch * t109);
+    let h_2_8 = mul_add(c_roll, t115, s_roll * t108);
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
+    let t116 = mul_add(s_roll, -t115, c_roll * t108);
+    let h_0_8 = mul_add(s_yaw, -t116, c_yaw * t114);
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = mul_add(c_yaw, t116, s_yaw * t114);
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
+    let t117 = t36;
+    let t118 = t37;
+    h[5][9] = t118;
+    h[9][5] = t118;
+    let t119 = t25 + (t33);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t117, c_pitch * t119), s_roll * t118);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_pitch, t128, c_pitch * t126);
+    let h_4_9 = mul_add(s_pitch, t119, c_pitch * t117);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t129 = c_pitch * t41;
-    let t130 = s_pitch * t41;
-    let h_2_9 = mul_add(c_roll, t130, s_roll * t40);
+    let t120 = c_pitch * t18;
+    let t121 = s_pitch * t18;
+    let h_2_9 = mul_add(c_roll, t121, s_roll * t17);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t131 = mul_add(s_roll, -t130, c_roll * t40);
-    let h_0_9 = mul_add(s_yaw, -t131, -c_yaw * t129);
+    let t122 = mul_add(s_roll, -t121, c_roll * t17);
+    let h_0_9 = mul_add(s_yaw, -t122, -c_yaw * t120);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = mul_add(s_yaw, -t129, c_yaw * t131);
+    let h_1_9 = mul_add(s_yaw, -t120, c_yaw * t122);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t132 = -t38;
-    let t133 = mul_add(s_a2_q2, t132, -t26);
-    let t134 = c_a2_q1 * t133;
-    let t135 = s_a2_q1 * t133;
-    let t136 = mul_add(c_a2_q2, t132, t24);
-    let t137 = t10 + t133 + 85.0;
-    let t138 = mul_add(0.5, t135, 0.25 * t134);
-    let t139 = mul_add(-s_a2_q1, t137, mul_add(0.1, -t135, -0.25 * t136));
-    let h_4_10 = mul_add(s_pitch, t138, c_pitch * t139);
+    let t123 = -t14;
+    let t124 = mul_add(s_a2_q2, t123, -t19);
+    let t125 = c_a2_q1 * t124;
+    let t126 = s_a2_q1 * t124;
+    let t127 = mul_add(c_a2_q2, t123, t15);
+    let t128 = t12 + t124 + 85.0;
+    let t129 = mul_add(0.5, t126, 0.25 * t125);
+    let t130 = mul_add(-s_a2_q1, t128, mul_add(0.1, -t126, -0.25 * t127));
+    let h_4_10 = mul_add(s_pitch, t129, c_pitch * t130);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t140 = mul_add(c_a2_q1, t137, mul_add(0.1, t134, -0.5 * t136));
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t139, c_pitch * t138), s_roll * t140);
+    let t131 = mul_add(c_a2_q1, t128, mul_add(0.1, t125, -0.5 * t127));
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t130, c_pitch * t129), s_roll * t131);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    h[5][10] = t140;
-    h[10][5] = t140;
-    let t141 = mul_add(s_pitch, t136, c_pitch * t134);
-    let t142 = mul_add(s_pitch, -t134, c_pitch * t136);
-    let h_2_10 = mul_add(c_roll, t142, s_roll * t135);
+    h[5][10] = t131;
+    h[10][5] = t131;
+    let t132 = mul_add(s_pitch, t127, c_pitch * t125);
+    let t133 = mul_add(s_pitch, -t125, c_pitch * t127);
+    let h_2_10 = mul_add(c_roll, t133, s_roll * t126);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t143 = mul_add(s_roll, -t142, c_roll * t135);
-    let h_0_10 = mul_add(s_yaw, -t143, c_yaw * t141);
+    let t134 = mul_add(s_roll, -t133, c_roll * t126);
+    let h_0_10 = mul_add(s_yaw, -t134, c_yaw * t132);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = mul_add(c_yaw, t143, s_yaw * t141);
+    let h_1_10 = mul_add(c_yaw, t134, s_yaw * t132);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t144 = mul_add(-s_a2_q1, t35, mul_add(0.1, -t29, -0.25 * t25));
-    let h_4_11 = mul_add(c_pitch, t144, s_pitch * t33);
+    let t135 = mul_add(25.0 * s_a2_q2, -c_a2_q3, -t19);
+    let t136 = c_a2_q1 * t135;
+    let t137 = s_a2_q1 * t135;
+    let t138 = mul_add(25.0 * c_a2_q2, -c_a2_q3, t15);
+    let t139 = t10 + t135 + 17.5;
+    let t140 = mul_add(0.5, t137, 0.25 * t136);
+    let t141 = mul_add(-s_a2_q1, t139, mul_add(0.1, -t137, -0.25 * t138));
+    let h_4_11 = mul_add(s_pitch, t140, c_pitch * t141);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t145 = mul_add(c_a2_q1, t35, mul_add(0.1, t28, -0.5 * t25));
-    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t144, c_pitch * t33), s_roll * t145);
+    let t142 = mul_add(c_a2_q1, t139, mul_add(0.1, t136, -0.5 * t138));
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t141, c_pitch * t140), s_roll * t142);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    h[5][11] = t145;
-    h[11][5] = t145;
+    h[5][11] = t142;
+    h[11][5] = t142;
+    let t143 = mul_add(s_pitch, t138, c_pitch * t136);
+    let t144 = mul_add(s_pitch, -t136, c_pitch * t138);
+    let h_2_11 = mul_add(c_roll, t144, s_roll * t137);
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
+    let t145 = mul_add(s_roll, -t144, c_roll * t137);
+    let h_0_11 = mul_add(s_yaw, -t145, c_yaw * t143);
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = mul_add(c_yaw, t145, s_yaw * t143);
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -496,21 +496,21 @@ pub fn velocity_terms(
     let t35 = t31 + t34;
     let t36 = -t31 + t34;
     let t37 = roll_dot * t0;
-    let t38 = 0.5 * t37;
-    let t39 = 0.1 * t37;
-    let t40 = yaw_dot * t1;
-    let t41 = mul_add(pitch_dot, -w_platform_z, s_pitch * t40);
-    let t42 = mul_add(pitch_dot, w_platform_x, -c_pitch * t40);
-    let t43 = 0.25 * t42;
-    let t44 = mul_add(0.5, t42, -0.1 * t41);
-    let t45 = 0.25 * t41;
+    let t38 = yaw_dot * t1;
+    let t39 = mul_add(pitch_dot, -w_platform_z, s_pitch * t38);
+    let t40 = mul_add(pitch_dot, w_platform_x, -c_pitch * t38);
+    let t41 = 0.1 * t37;
+    let t42 = 0.25 * t40;
+    let t43 = mul_add(0.5, t40, -0.1 * t39);
+    let t44 = 0.25 * t39;
+    let t45 = 0.5 * t37;
     let t46 = w_platform_z * t6;
     let t47 = w_platform_x * t6;
-    let t48 = (t39 - t43) + mul_add(w_platform_y, t9, -t46);
-    let t49 = t44 + mul_add(w_platform_x, -t9, w_platform_z * t5);
-    let t50 = (-t38 + t45) + mul_add(w_platform_y, -t5, t47);
-    let t51 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t41, s_a1_q1 * t37));
-    let t52 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t41, c_a1_q1 * t37));
+    let t48 = (t41 - t42) + mul_add(w_platform_y, t9, -t46);
+    let t49 = t43 + mul_add(w_platform_x, -t9, w_platform_z * t5);
+    let t50 = (-t45 + t44) + mul_add(w_platform_y, -t5, t47);
+    let t51 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t37, c_a1_q1 * t39));
+    let t52 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t39, c_a1_q1 * t37));
     let t53 = mul_add(s_a1_q1, t49, c_a1_q1 * t48);
     let t54 = mul_add(s_a1_q1, -t48, c_a1_q1 * t49);
     let t55 = w_a1_q1_x * w_a1_q1_z;
@@ -518,7 +518,7 @@ pub fn velocity_terms(
     let t57 = t55 + (t52 + t53);
     let t58 = t56 + (-t51 + t54);
     let t59 = t50 + (-t16 - t17);
-    let t60 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t42, s_a1_q2 * t51));
+    let t60 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t40, s_a1_q2 * t51));
     let t61 = mul_add(s_a1_q2, -t59, c_a1_q2 * t57);
     let t62 = mul_add(c_a1_q2, t59, s_a1_q2 * t57);
     let t63 = w_a1_q2_x * w_a1_q2_y;
@@ -531,14 +531,14 @@ pub fn velocity_terms(
         mul_add(
             c_a1_q3,
             t60,
-            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t42, c_a1_q2 * t51)),
+            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t40, c_a1_q2 * t51)),
         ),
     );
-    let t68 = (t39 + t43) + mul_add(w_platform_y, t13, -t46);
-    let t69 = t44 + mul_add(w_platform_x, -t13, w_platform_z * t12);
-    let t70 = (-t38 - t45) + mul_add(w_platform_y, -t12, t47);
-    let t71 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t41, s_a2_q1 * t37));
-    let t72 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t41, c_a2_q1 * t37));
+    let t68 = (t41 + t42) + mul_add(w_platform_y, t13, -t46);
+    let t69 = t43 + mul_add(w_platform_x, -t13, w_platform_z * t12);
+    let t70 = (-t45 - t44) + mul_add(w_platform_y, -t12, t47);
+    let t71 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t37, c_a2_q1 * t39));
+    let t72 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t39, c_a2_q1 * t37));
     let t73 = mul_add(s_a2_q1, t69, c_a2_q1 * t68);
     let t74 = mul_add(s_a2_q1, -t68, c_a2_q1 * t69);
     let t75 = w_a2_q1_x * w_a2_q1_z;
@@ -546,7 +546,7 @@ pub fn velocity_terms(
     let t77 = t75 + (t72 + t73);
     let t78 = t76 + (-t71 + t74);
     let t79 = t70 + (-t20 - t21);
-    let t80 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t42, s_a2_q2 * t71));
+    let t80 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t40, s_a2_q2 * t71));
     let t81 = mul_add(s_a2_q2, -t79, c_a2_q2 * t77);
     let t82 = mul_add(c_a2_q2, t79, s_a2_q2 * t77);
     let t83 = w_a2_q2_x * w_a2_q2_y;
@@ -559,7 +559,7 @@ pub fn velocity_terms(
         mul_add(
             c_a2_q3,
             t80,
-            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t42, c_a2_q2 * t71)),
+            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t40, c_a2_q2 * t71)),
         ),
     );
     let t88 = 0.5 * t52;
@@ -639,14 +639,14 @@ pub fn velocity_terms(
     let t144 = t127 + t142;
     let t145 = t128 + t143;
     let t146 = t124 + t139;
-    let t147 = (mul_add(250.0 * w_platform_z, w_platform_y, 270.0 * t41)
+    let t147 = (mul_add(250.0 * w_platform_z, w_platform_y, 270.0 * t39)
             + (mul_add(s_a2_q1, -t126, c_a2_q1 * t125) + mul_add(0.1, -t128, -0.25 * t124)))
         + (mul_add(s_a1_q1, -t141, c_a1_q1 * t140) + mul_add(0.1, -t143, 0.25 * t139));
     let t148 = (mul_add(1030.0 * w_platform_x, -w_platform_z, 1050.0 * t37)
             + (mul_add(c_a2_q1, t126, s_a2_q1 * t125) + mul_add(0.1, t127, -0.5 * t124)))
         + (mul_add(c_a1_q1, t141, s_a1_q1 * t140) + mul_add(0.1, t142, -0.5 * t139));
     c[5] = mul_add(0.1 * c_roll * s_pitch, -t35, c_roll * c_pitch * t36) + t148;
-    let t149 = (mul_add(780.0 * w_platform_x, w_platform_y, 1300.0 * t42)
+    let t149 = (mul_add(780.0 * w_platform_x, w_platform_y, 1300.0 * t40)
             + (t121 + mul_add(0.5, t128, 0.25 * t127)))
         + (t136 + mul_add(0.5, t143, -0.25 * t142));
     c[3] = mul_add(c_roll, mul_add(s_pitch, -t147, c_pitch * t149), s_roll * t148);
@@ -708,15 +708,15 @@ pub fn gravity_terms(_p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut
     g[11] = 25.0 * mul_add(t11, c_a2_q3, t12);
     let t13 = mul_add(25.0, c_a2_q3, 75.0);
     g[10] = -mul_add(t11, -t13, -25.0 * t12);
-    let t14 = mul_add(c_a2_q2, t13, -25.0 * s_a2_q2 * s_a2_q3);
+    let t14 = mul_add(25.0 * s_a2_q2, -s_a2_q3, c_a2_q2 * t13);
     g[9] = -(-9.81 * mul_add(s_roll, c_a2_q1, s_a2_q1 * t1)) * t14;
     let t15 = mul_add(25.0, c_a1_q3, 75.0);
     g[7] = -mul_add(t8, -t15, -25.0 * t9);
-    let t16 = mul_add(c_a1_q2, t15, -25.0 * s_a1_q2 * s_a1_q3);
+    let t16 = mul_add(25.0 * s_a1_q2, -s_a1_q3, c_a1_q2 * t15);
     g[6] = -(-9.81 * mul_add(s_roll, c_a1_q1, s_a1_q1 * t1)) * t16;
     let t17 = mul_add(c_a1_q1, t16, mul_add(c_a2_q1, t14, 180.0));
-    let t18 = mul_add(s_a2_q2, -t13, -25.0 * c_a2_q2 * s_a2_q3)
-        + mul_add(s_a1_q2, -t15, -25.0 * c_a1_q2 * s_a1_q3) + 316.0;
+    let t18 = mul_add(25.0 * c_a2_q2, -s_a2_q3, -s_a2_q2 * t13)
+        + mul_add(25.0 * c_a1_q2, -s_a1_q3, -s_a1_q2 * t15) + 316.0;
     let t19 = 180000.0 * (-(z + (-t6 + t5)) + h_rear_right + 0.5);
     let t20 = 180000.0 * (-(z + (-t6 + t4)) + h_rear_left + 0.5);
     let t21 = t19 + t20;
@@ -1257,316 +1257,316 @@ pub fn dynamics_terms(
     let t48 = t46 + t47;
     let t49 = t46 - t47;
     let t50 = -0.1 * mul_add(pitch_dot, t3, c_pitch * t1);
-    let t51 = 50.0 * c_a2_q3;
-    h[10][10] = t51 + 85.0;
-    let t52 = 50.0 * c_a1_q3;
-    h[7][7] = t52 + 85.0;
-    let t53 = 25.0 * t22;
-    let t54 = mul_add(25.0 * c_a1_q2, -c_a1_q3, t53);
-    let t55 = 25.0 * t21;
-    let t56 = mul_add(25.0 * s_a1_q2, -c_a1_q3, -t55);
-    let t57 = c_a1_q1 * t56;
-    let t58 = s_a1_q1 * t56;
-    let t59 = mul_add(c_pitch, t57, s_pitch * t54);
-    let t60 = mul_add(s_pitch, -t57, c_pitch * t54);
-    let h_2_8 = mul_add(s_roll, t58, c_roll * t60);
-    h[2][8] = h_2_8;
-    h[8][2] = h_2_8;
-    let t61 = mul_add(s_roll, -t60, c_roll * t58);
-    let h_0_8 = mul_add(s_yaw, -t61, c_yaw * t59);
-    h[0][8] = h_0_8;
-    h[8][0] = h_0_8;
-    let h_1_8 = mul_add(s_yaw, t59, c_yaw * t61);
-    h[1][8] = h_1_8;
-    h[8][1] = h_1_8;
-    let t62 = mul_add(0.5, t58, -0.25 * t57);
-    let t63 = 25.0 * c_a1_q3;
-    let h_7_8 = t63 + 17.5;
-    h[7][8] = h_7_8;
-    h[8][7] = h_7_8;
-    let t64 = t56 + t63 + 17.5;
-    let t65 = 25.0 * t34;
-    let t66 = mul_add(25.0 * c_a2_q2, -c_a2_q3, t65);
-    let t67 = 25.0 * t33;
-    let t68 = mul_add(25.0 * s_a2_q2, -c_a2_q3, -t67);
-    let t69 = c_a2_q1 * t68;
-    let t70 = s_a2_q1 * t68;
-    let t71 = mul_add(c_pitch, t69, s_pitch * t66);
-    let t72 = mul_add(s_pitch, -t69, c_pitch * t66);
-    let h_2_11 = mul_add(s_roll, t70, c_roll * t72);
-    h[2][11] = h_2_11;
-    h[11][2] = h_2_11;
-    let t73 = mul_add(s_roll, -t72, c_roll * t70);
-    let h_0_11 = mul_add(s_yaw, -t73, c_yaw * t71);
-    h[0][11] = h_0_11;
-    h[11][0] = h_0_11;
-    let h_1_11 = mul_add(s_yaw, t71, c_yaw * t73);
-    h[1][11] = h_1_11;
-    h[11][1] = h_1_11;
-    let t74 = mul_add(0.5, t70, 0.25 * t69);
-    let t75 = 25.0 * c_a2_q3;
-    let h_10_11 = t75 + 17.5;
+    let t51 = 25.0 * c_a2_q3;
+    let h_10_11 = t51 + 17.5;
     h[10][11] = h_10_11;
     h[11][10] = h_10_11;
-    let t76 = t68 + t75 + 17.5;
-    let t77 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
-    let t78 = mul_add(17.5 * c_a2_q3, c_a2_q3, t51) + 67.5;
-    let t79 = t75 + 75.0;
-    g[10] = -mul_add(t32, -t79, -25.0 * t37);
-    let t80 = mul_add(c_a2_q2, t79, -t65);
-    g[9] = -(-9.81 * mul_add(s_roll, c_a2_q1, s_a2_q1 * t3)) * t80;
-    let t81 = c_a2_q1 * t80;
-    let t82 = s_a2_q1 * t80;
-    let t83 = mul_add(s_a2_q2, -t79, -t67);
-    let t84 = s_a2_q2 * t77;
-    let t85 = mul_add(17.5 * s_a2_q3, t33, t84);
-    let t86 = c_a2_q2 * t77;
-    let t87 = mul_add(s_a2_q2, t78, t86);
-    let t88 = mul_add(
+    let t52 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+    let t53 = 50.0 * c_a2_q3;
+    h[10][10] = t53 + 85.0;
+    let t54 = mul_add(17.5 * c_a2_q3, c_a2_q3, t53) + 67.5;
+    let t55 = t51 + 75.0;
+    g[10] = -mul_add(t32, -t55, -25.0 * t37);
+    let t56 = 25.0 * t34;
+    let t57 = mul_add(c_a2_q2, t55, -t56);
+    g[9] = -(-9.81 * mul_add(s_roll, c_a2_q1, s_a2_q1 * t3)) * t57;
+    let t58 = c_a2_q1 * t57;
+    let t59 = s_a2_q1 * t57;
+    let t60 = 25.0 * t33;
+    let t61 = mul_add(-s_a2_q2, t55, -t60);
+    let t62 = s_a2_q2 * t52;
+    let t63 = mul_add(17.5 * s_a2_q3, t33, t62);
+    let t64 = c_a2_q2 * t52;
+    let t65 = mul_add(s_a2_q2, t54, t64);
+    let t66 = mul_add(
         s_a2_q2,
-        -mul_add(17.5 * s_a2_q3, -t34, t86),
-        c_a2_q2 * mul_add(c_a2_q2, t78, -t84),
+        -mul_add(17.5 * s_a2_q3, -t34, t64),
+        c_a2_q2 * mul_add(c_a2_q2, t54, -t62),
     );
-    h[9][9] = t88;
-    let t89 = 2.0 * t83;
-    let t90 = -t80 + mul_add(s_a2_q2, -t85, c_a2_q2 * t87);
-    let t91 = (t89 + mul_add(s_a2_q2, t87, c_a2_q2 * t85)) + 128.0;
-    let t92 = (t51 + t89) + 213.0;
-    let t93 = t83 + 140.0;
-    let t94 = t81;
-    let t95 = t82;
-    let t96 = mul_add(0.25, -t95, 0.5 * t94);
-    let t97 = 2.0 * mul_add(0.1, t93, t96);
-    let t98 = 0.5 * t95;
-    let t99 = mul_add(0.1, -t94, c_a2_q1 * t90);
-    let t100 = mul_add(0.1, -t95, s_a2_q1 * t90);
-    let t101 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
-    let t102 = mul_add(17.5 * c_a1_q3, c_a1_q3, t52) + 67.5;
-    let t103 = t63 + 75.0;
-    g[7] = -mul_add(t20, -t103, -25.0 * t25);
-    let t104 = mul_add(c_a1_q2, t103, -t53);
-    g[6] = -(-9.81 * mul_add(s_roll, c_a1_q1, s_a1_q1 * t3)) * t104;
-    let t105 = c_a1_q1 * t104;
-    let t106 = s_a1_q1 * t104;
-    let t107 = mul_add(s_a1_q2, -t103, -t55);
-    let t108 = s_a1_q2 * t101;
-    let t109 = mul_add(17.5 * s_a1_q3, t21, t108);
-    let t110 = c_a1_q2 * t101;
-    let t111 = mul_add(s_a1_q2, t102, t110);
-    let t112 = mul_add(
+    h[9][9] = t66;
+    let t67 = 2.0 * t61;
+    let t68 = -t57 + mul_add(s_a2_q2, -t63, c_a2_q2 * t65);
+    let t69 = (t67 + mul_add(s_a2_q2, t65, c_a2_q2 * t63)) + 128.0;
+    let t70 = (t53 + t67) + 213.0;
+    let t71 = t61 + 140.0;
+    let t72 = t58;
+    let t73 = t59;
+    let t74 = mul_add(0.25, -t73, 0.5 * t72);
+    let t75 = 2.0 * mul_add(0.1, t71, t74);
+    let t76 = 0.5 * t73;
+    let t77 = mul_add(0.1, -t72, c_a2_q1 * t68);
+    let t78 = mul_add(0.1, -t73, s_a2_q1 * t68);
+    let t79 = 25.0 * c_a1_q3;
+    let h_7_8 = t79 + 17.5;
+    h[7][8] = h_7_8;
+    h[8][7] = h_7_8;
+    let t80 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+    let t81 = 50.0 * c_a1_q3;
+    h[7][7] = t81 + 85.0;
+    let t82 = mul_add(17.5 * c_a1_q3, c_a1_q3, t81) + 67.5;
+    let t83 = t79 + 75.0;
+    g[7] = -mul_add(t20, -t83, -25.0 * t25);
+    let t84 = 25.0 * t22;
+    let t85 = mul_add(c_a1_q2, t83, -t84);
+    g[6] = -(-9.81 * mul_add(s_roll, c_a1_q1, s_a1_q1 * t3)) * t85;
+    let t86 = c_a1_q1 * t85;
+    let t87 = s_a1_q1 * t85;
+    let t88 = 25.0 * t21;
+    let t89 = mul_add(-s_a1_q2, t83, -t88);
+    let t90 = s_a1_q2 * t80;
+    let t91 = mul_add(17.5 * s_a1_q3, t21, t90);
+    let t92 = c_a1_q2 * t80;
+    let t93 = mul_add(s_a1_q2, t82, t92);
+    let t94 = mul_add(
         s_a1_q2,
-        -mul_add(17.5 * s_a1_q3, -t22, t110),
-        c_a1_q2 * mul_add(c_a1_q2, t102, -t108),
+        -mul_add(17.5 * s_a1_q3, -t22, t92),
+        c_a1_q2 * mul_add(c_a1_q2, t82, -t90),
     );
-    h[6][6] = t112;
-    let t113 = 2.0 * t107;
-    let t114 = -t104 + mul_add(s_a1_q2, -t109, c_a1_q2 * t111);
-    let t115 = (t113 + mul_add(s_a1_q2, t111, c_a1_q2 * t109)) + 128.0;
-    let t116 = (t52 + t113) + 213.0;
-    let t117 = t107 + 140.0;
-    let t118 = t105;
-    let t119 = t106;
-    let t120 = mul_add(0.25, t119, 0.5 * t118);
-    let t121 = 2.0 * mul_add(0.1, t117, t120);
-    let t122 = 0.5 * t119;
-    let t123 = mul_add(0.1, -t118, c_a1_q1 * t114);
-    let t124 = mul_add(0.1, -t119, s_a1_q1 * t114);
-    let t125 = (-t94 + mul_add(t92, t30, t91 * t28) + t97)
-        + (-t118 + mul_add(t116, t18, t115 * t16) + t121) + 296.1;
-    let t126 = (mul_add(0.25, t94, -t98) + mul_add(t92, -t29, t91 * t29))
-        + (mul_add(-0.25, t118, -t122) + mul_add(t116, -t17, t115 * t17));
-    let t127 = mul_add(-0.5, t93, t99) + mul_add(-0.5, t117, t123) - 18.0;
-    let t128 = (t98 + mul_add(t92, t28, t91 * t30) + t97)
-        + (-t122 + mul_add(t116, t16, t115 * t18) + t121) + 1143.6;
-    h[5][5] = t128;
-    let t129 = mul_add(0.25, t93, t100) + mul_add(-0.25, t117, t124);
-    let t130 = (mul_add(0.2, -t93, t88) + t97) + (mul_add(0.2, -t117, t112) + t121) + 1412.5;
-    let t131 = t94 + t118 + 180.0;
-    let t132 = t95 + t119;
-    let t133 = t83 + t107 + 316.0;
-    let t134 = mul_add(s_pitch, t133, c_pitch * t131);
-    let t135 = mul_add(s_pitch, -t131, c_pitch * t133);
-    let t136 = s_pitch * t127;
-    let t137 = mul_add(c_pitch, t125, t136);
-    let t138 = mul_add(s_pitch, t129, c_pitch * t126);
-    h[4][5] = t138;
-    h[5][4] = t138;
-    let t139 = c_pitch * t127;
-    let t140 = mul_add(s_pitch, t130, t139);
-    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t137, c_pitch * t140), s_roll * t138);
+    h[6][6] = t94;
+    let t95 = 2.0 * t89;
+    let t96 = -t85 + mul_add(s_a1_q2, -t91, c_a1_q2 * t93);
+    let t97 = (t95 + mul_add(s_a1_q2, t93, c_a1_q2 * t91)) + 128.0;
+    let t98 = (t81 + t95) + 213.0;
+    let t99 = t89 + 140.0;
+    let t100 = t86;
+    let t101 = t87;
+    let t102 = mul_add(0.25, t101, 0.5 * t100);
+    let t103 = 2.0 * mul_add(0.1, t99, t102);
+    let t104 = 0.5 * t101;
+    let t105 = mul_add(0.1, -t100, c_a1_q1 * t96);
+    let t106 = mul_add(0.1, -t101, s_a1_q1 * t96);
+    let t107 = (-t72 + mul_add(t70, t30, t69 * t28) + t75)
+        + (-t100 + mul_add(t98, t18, t97 * t16) + t103) + 296.1;
+    let t108 = (mul_add(0.25, t72, -t76) + mul_add(t70, -t29, t69 * t29))
+        + (mul_add(-0.25, t100, -t104) + mul_add(t98, -t17, t97 * t17));
+    let t109 = mul_add(-0.5, t71, t77) + mul_add(-0.5, t99, t105) - 18.0;
+    let t110 = (t76 + mul_add(t70, t28, t69 * t30) + t75)
+        + (-t104 + mul_add(t98, t16, t97 * t18) + t103) + 1143.6;
+    h[5][5] = t110;
+    let t111 = mul_add(0.25, t71, t78) + mul_add(-0.25, t99, t106);
+    let t112 = (mul_add(0.2, -t71, t66) + t75) + (mul_add(0.2, -t99, t94) + t103) + 1412.5;
+    let t113 = t72 + t100 + 180.0;
+    let t114 = t73 + t101;
+    let t115 = t61 + t89 + 316.0;
+    let t116 = mul_add(s_pitch, t115, c_pitch * t113);
+    let t117 = mul_add(s_pitch, -t113, c_pitch * t115);
+    let t118 = s_pitch * t109;
+    let t119 = mul_add(c_pitch, t107, t118);
+    let t120 = mul_add(s_pitch, t111, c_pitch * t108);
+    h[4][5] = t120;
+    h[5][4] = t120;
+    let t121 = c_pitch * t109;
+    let t122 = mul_add(s_pitch, t112, t121);
+    let h_3_4 = mul_add(c_roll, mul_add(s_pitch, -t119, c_pitch * t122), s_roll * t120);
     h[3][4] = h_3_4;
     h[4][3] = h_3_4;
-    h[4][4] = mul_add(s_pitch, t140, c_pitch * t137);
-    let t141 = mul_add(s_pitch, -t126, c_pitch * t129);
-    let t142 = c_roll * t132;
-    let t143 = s_roll * t135;
-    let t144 = t142 - t143;
-    let h_0_3 = mul_add(c_yaw, -t144, -s_yaw * t134);
+    h[4][4] = mul_add(s_pitch, t122, c_pitch * t119);
+    let t123 = mul_add(s_pitch, -t108, c_pitch * t111);
+    let t124 = c_roll * t114;
+    let t125 = s_roll * t117;
+    let t126 = t124 - t125;
+    let h_0_3 = mul_add(c_yaw, -t126, -s_yaw * t116);
     h[0][3] = h_0_3;
     h[3][0] = h_0_3;
-    let h_1_3 = mul_add(s_yaw, -t144, c_yaw * t134);
+    let h_1_3 = mul_add(s_yaw, -t126, c_yaw * t116);
     h[1][3] = h_1_3;
     h[3][1] = h_1_3;
-    h[2][4] = t144;
-    h[4][2] = t144;
-    let t145 = mul_add(s_roll, t128, c_roll * t141);
+    h[2][4] = t126;
+    h[4][2] = t126;
+    let t127 = mul_add(s_roll, t110, c_roll * t123);
     h[3][3] = mul_add(
         c_roll,
         mul_add(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t125, t139),
-                c_pitch * mul_add(c_pitch, t130, -t136),
+                -mul_add(s_pitch, -t107, t121),
+                c_pitch * mul_add(c_pitch, t112, -t118),
             ),
-            s_roll * t141,
+            s_roll * t123,
         ),
-        s_roll * t145,
+        s_roll * t127,
     );
-    h[3][5] = t145;
-    h[5][3] = t145;
-    let t146 = mul_add(c_roll, -t135, -s_roll * t132);
-    let h_0_4 = -s_yaw * t146;
+    h[3][5] = t127;
+    h[5][3] = t127;
+    let t128 = mul_add(c_roll, -t117, -s_roll * t114);
+    let h_0_4 = -s_yaw * t128;
     h[0][4] = h_0_4;
     h[4][0] = h_0_4;
-    let h_1_4 = c_yaw * t146;
+    let h_1_4 = c_yaw * t128;
     h[1][4] = h_1_4;
     h[4][1] = h_1_4;
-    let t147 = -t134;
-    let h_2_5 = c_roll * t147;
+    let t129 = -t116;
+    let h_2_5 = c_roll * t129;
     h[2][5] = h_2_5;
     h[5][2] = h_2_5;
-    let t148 = s_roll * t147;
-    let h_0_5 = mul_add(s_yaw, t148, c_yaw * t135);
+    let t130 = s_roll * t129;
+    let h_0_5 = mul_add(s_yaw, t130, c_yaw * t117);
     h[0][5] = h_0_5;
     h[5][0] = h_0_5;
-    let h_1_5 = mul_add(c_yaw, -t148, s_yaw * t135);
+    let h_1_5 = mul_add(c_yaw, -t130, s_yaw * t117);
     h[1][5] = h_1_5;
     h[5][1] = h_1_5;
-    let t149 = t123;
-    let t150 = t124;
-    h[5][6] = t150;
-    h[6][5] = t150;
-    let t151 = t112 + (t120);
-    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t149, c_pitch * t151), s_roll * t150);
+    let t131 = t105;
+    let t132 = t106;
+    h[5][6] = t132;
+    h[6][5] = t132;
+    let t133 = t94 + (t102);
+    let h_3_6 = mul_add(c_roll, mul_add(s_pitch, -t131, c_pitch * t133), s_roll * t132);
     h[3][6] = h_3_6;
     h[6][3] = h_3_6;
-    let h_4_6 = mul_add(s_pitch, t151, c_pitch * t149);
+    let h_4_6 = mul_add(s_pitch, t133, c_pitch * t131);
     h[4][6] = h_4_6;
     h[6][4] = h_4_6;
-    let t152 = c_pitch * t106;
-    let t153 = s_pitch * t106;
-    let h_2_6 = mul_add(c_roll, t153, s_roll * t105);
+    let t134 = c_pitch * t87;
+    let t135 = s_pitch * t87;
+    let h_2_6 = mul_add(c_roll, t135, s_roll * t86);
     h[2][6] = h_2_6;
     h[6][2] = h_2_6;
-    let t154 = mul_add(s_roll, -t153, c_roll * t105);
-    let h_0_6 = mul_add(s_yaw, -t154, -c_yaw * t152);
+    let t136 = mul_add(s_roll, -t135, c_roll * t86);
+    let h_0_6 = mul_add(s_yaw, -t136, -c_yaw * t134);
     h[0][6] = h_0_6;
     h[6][0] = h_0_6;
-    let h_1_6 = mul_add(s_yaw, -t152, c_yaw * t154);
+    let h_1_6 = mul_add(s_yaw, -t134, c_yaw * t136);
     h[1][6] = h_1_6;
     h[6][1] = h_1_6;
-    let t155 = -t103;
-    let t156 = mul_add(s_a1_q2, t155, -t55);
-    let t157 = c_a1_q1 * t156;
-    let t158 = s_a1_q1 * t156;
-    let t159 = mul_add(c_a1_q2, t155, t53);
-    let t160 = t52 + t156 + 85.0;
-    let t161 = mul_add(0.5, t158, -0.25 * t157);
-    let t162 = mul_add(-s_a1_q1, t160, mul_add(0.1, -t158, 0.25 * t159));
-    let h_4_7 = mul_add(s_pitch, t161, c_pitch * t162);
+    let t137 = -t83;
+    let t138 = mul_add(s_a1_q2, t137, -t88);
+    let t139 = c_a1_q1 * t138;
+    let t140 = s_a1_q1 * t138;
+    let t141 = mul_add(c_a1_q2, t137, t84);
+    let t142 = t81 + t138 + 85.0;
+    let t143 = mul_add(0.5, t140, -0.25 * t139);
+    let t144 = mul_add(-s_a1_q1, t142, mul_add(0.1, -t140, 0.25 * t141));
+    let h_4_7 = mul_add(s_pitch, t143, c_pitch * t144);
     h[4][7] = h_4_7;
     h[7][4] = h_4_7;
-    let t163 = mul_add(c_a1_q1, t160, mul_add(0.1, t157, -0.5 * t159));
-    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t162, c_pitch * t161), s_roll * t163);
+    let t145 = mul_add(c_a1_q1, t142, mul_add(0.1, t139, -0.5 * t141));
+    let h_3_7 = mul_add(c_roll, mul_add(s_pitch, -t144, c_pitch * t143), s_roll * t145);
     h[3][7] = h_3_7;
     h[7][3] = h_3_7;
-    h[5][7] = t163;
-    h[7][5] = t163;
-    let t164 = mul_add(s_pitch, t159, c_pitch * t157);
-    let t165 = mul_add(s_pitch, -t157, c_pitch * t159);
-    let h_2_7 = mul_add(c_roll, t165, s_roll * t158);
+    h[5][7] = t145;
+    h[7][5] = t145;
+    let t146 = mul_add(s_pitch, t141, c_pitch * t139);
+    let t147 = mul_add(s_pitch, -t139, c_pitch * t141);
+    let h_2_7 = mul_add(c_roll, t147, s_roll * t140);
     h[2][7] = h_2_7;
     h[7][2] = h_2_7;
-    let t166 = mul_add(s_roll, -t165, c_roll * t158);
-    let h_0_7 = mul_add(s_yaw, -t166, c_yaw * t164);
+    let t148 = mul_add(s_roll, -t147, c_roll * t140);
+    let h_0_7 = mul_add(s_yaw, -t148, c_yaw * t146);
     h[0][7] = h_0_7;
     h[7][0] = h_0_7;
-    let h_1_7 = mul_add(c_yaw, t166, s_yaw * t164);
+    let h_1_7 = mul_add(c_yaw, t148, s_yaw * t146);
     h[1][7] = h_1_7;
     h[7][1] = h_1_7;
-    let t167 = mul_add(-s_a1_q1, t64, mul_add(0.1, -t58, 0.25 * t54));
-    let h_4_8 = mul_add(c_pitch, t167, s_pitch * t62);
+    let t149 = mul_add(25.0 * s_a1_q2, -c_a1_q3, -t88);
+    let t150 = c_a1_q1 * t149;
+    let t151 = s_a1_q1 * t149;
+    let t152 = mul_add(25.0 * c_a1_q2, -c_a1_q3, t84);
+    let t153 = t79 + t149 + 17.5;
+    let t154 = mul_add(0.5, t151, -0.25 * t150);
+    let t155 = mul_add(-s_a1_q1, t153, mul_add(0.1, -t151, 0.25 * t152));
+    let h_4_8 = mul_add(s_pitch, t154, c_pitch * t155);
     h[4][8] = h_4_8;
     h[8][4] = h_4_8;
-    let t168 = mul_add(c_a1_q1, t64, mul_add(0.1, t57, -0.5 * t54));
-    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t167, c_pitch * t62), s_roll * t168);
+    let t156 = mul_add(c_a1_q1, t153, mul_add(0.1, t150, -0.5 * t152));
+    let h_3_8 = mul_add(c_roll, mul_add(s_pitch, -t155, c_pitch * t154), s_roll * t156);
     h[3][8] = h_3_8;
     h[8][3] = h_3_8;
-    h[5][8] = t168;
-    h[8][5] = t168;
-    let t169 = t99;
-    let t170 = t100;
-    h[5][9] = t170;
-    h[9][5] = t170;
-    let t171 = t88 + (t96);
-    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t169, c_pitch * t171), s_roll * t170);
+    h[5][8] = t156;
+    h[8][5] = t156;
+    let t157 = mul_add(s_pitch, t152, c_pitch * t150);
+    let t158 = mul_add(s_pitch, -t150, c_pitch * t152);
+    let h_2_8 = mul_add(c_roll, t158, s_roll * t151);
+    h[2][8] = h_2_8;
+    h[8][2] = h_2_8;
+    let t159 = mul_add(s_roll, -t158, c_roll * t151);
+    let h_0_8 = mul_add(s_yaw, -t159, c_yaw * t157);
+    h[0][8] = h_0_8;
+    h[8][0] = h_0_8;
+    let h_1_8 = mul_add(c_yaw, t159, s_yaw * t157);
+    h[1][8] = h_1_8;
+    h[8][1] = h_1_8;
+    let t160 = t77;
+    let t161 = t78;
+    h[5][9] = t161;
+    h[9][5] = t161;
+    let t162 = t66 + (t74);
+    let h_3_9 = mul_add(c_roll, mul_add(s_pitch, -t160, c_pitch * t162), s_roll * t161);
     h[3][9] = h_3_9;
     h[9][3] = h_3_9;
-    let h_4_9 = mul_add(s_pitch, t171, c_pitch * t169);
+    let h_4_9 = mul_add(s_pitch, t162, c_pitch * t160);
     h[4][9] = h_4_9;
     h[9][4] = h_4_9;
-    let t172 = c_pitch * t82;
-    let t173 = s_pitch * t82;
-    let h_2_9 = mul_add(c_roll, t173, s_roll * t81);
+    let t163 = c_pitch * t59;
+    let t164 = s_pitch * t59;
+    let h_2_9 = mul_add(c_roll, t164, s_roll * t58);
     h[2][9] = h_2_9;
     h[9][2] = h_2_9;
-    let t174 = mul_add(s_roll, -t173, c_roll * t81);
-    let h_0_9 = mul_add(s_yaw, -t174, -c_yaw * t172);
+    let t165 = mul_add(s_roll, -t164, c_roll * t58);
+    let h_0_9 = mul_add(s_yaw, -t165, -c_yaw * t163);
     h[0][9] = h_0_9;
     h[9][0] = h_0_9;
-    let h_1_9 = mul_add(s_yaw, -t172, c_yaw * t174);
+    let h_1_9 = mul_add(s_yaw, -t163, c_yaw * t165);
     h[1][9] = h_1_9;
     h[9][1] = h_1_9;
-    let t175 = -t79;
-    let t176 = mul_add(s_a2_q2, t175, -t67);
-    let t177 = c_a2_q1 * t176;
-    let t178 = s_a2_q1 * t176;
-    let t179 = mul_add(c_a2_q2, t175, t65);
-    let t180 = t51 + t176 + 85.0;
-    let t181 = mul_add(0.5, t178, 0.25 * t177);
-    let t182 = mul_add(-s_a2_q1, t180, mul_add(0.1, -t178, -0.25 * t179));
-    let h_4_10 = mul_add(s_pitch, t181, c_pitch * t182);
+    let t166 = -t55;
+    let t167 = mul_add(s_a2_q2, t166, -t60);
+    let t168 = c_a2_q1 * t167;
+    let t169 = s_a2_q1 * t167;
+    let t170 = mul_add(c_a2_q2, t166, t56);
+    let t171 = t53 + t167 + 85.0;
+    let t172 = mul_add(0.5, t169, 0.25 * t168);
+    let t173 = mul_add(-s_a2_q1, t171, mul_add(0.1, -t169, -0.25 * t170));
+    let h_4_10 = mul_add(s_pitch, t172, c_pitch * t173);
     h[4][10] = h_4_10;
     h[10][4] = h_4_10;
-    let t183 = mul_add(c_a2_q1, t180, mul_add(0.1, t177, -0.5 * t179));
-    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t182, c_pitch * t181), s_roll * t183);
+    let t174 = mul_add(c_a2_q1, t171, mul_add(0.1, t168, -0.5 * t170));
+    let h_3_10 = mul_add(c_roll, mul_add(s_pitch, -t173, c_pitch * t172), s_roll * t174);
     h[3][10] = h_3_10;
     h[10][3] = h_3_10;
-    h[5][10] = t183;
-    h[10][5] = t183;
-    let t184 = mul_add(s_pitch, t179, c_pitch * t177);
-    let t185 = mul_add(s_pitch, -t177, c_pitch * t179);
-    let h_2_10 = mul_add(c_roll, t185, s_roll * t178);
+    h[5][10] = t174;
+    h[10][5] = t174;
+    let t175 = mul_add(s_pitch, t170, c_pitch * t168);
+    let t176 = mul_add(s_pitch, -t168, c_pitch * t170);
+    let h_2_10 = mul_add(c_roll, t176, s_roll * t169);
     h[2][10] = h_2_10;
     h[10][2] = h_2_10;
-    let t186 = mul_add(s_roll, -t185, c_roll * t178);
-    let h_0_10 = mul_add(s_yaw, -t186, c_yaw * t184);
+    let t177 = mul_add(s_roll, -t176, c_roll * t169);
+    let h_0_10 = mul_add(s_yaw, -t177, c_yaw * t175);
     h[0][10] = h_0_10;
     h[10][0] = h_0_10;
-    let h_1_10 = mul_add(c_yaw, t186, s_yaw * t184);
+    let h_1_10 = mul_add(c_yaw, t177, s_yaw * t175);
     h[1][10] = h_1_10;
     h[10][1] = h_1_10;
-    let t187 = mul_add(-s_a2_q1, t76, mul_add(0.1, -t70, -0.25 * t66));
-    let h_4_11 = mul_add(c_pitch, t187, s_pitch * t74);
+    let t178 = mul_add(25.0 * s_a2_q2, -c_a2_q3, -t60);
+    let t179 = c_a2_q1 * t178;
+    let t180 = s_a2_q1 * t178;
+    let t181 = mul_add(25.0 * c_a2_q2, -c_a2_q3, t56);
+    let t182 = t51 + t178 + 17.5;
+    let t183 = mul_add(0.5, t180, 0.25 * t179);
+    let t184 = mul_add(-s_a2_q1, t182, mul_add(0.1, -t180, -0.25 * t181));
+    let h_4_11 = mul_add(s_pitch, t183, c_pitch * t184);
     h[4][11] = h_4_11;
     h[11][4] = h_4_11;
-    let t188 = mul_add(c_a2_q1, t76, mul_add(0.1, t69, -0.5 * t66));
-    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t187, c_pitch * t74), s_roll * t188);
+    let t185 = mul_add(c_a2_q1, t182, mul_add(0.1, t179, -0.5 * t181));
+    let h_3_11 = mul_add(c_roll, mul_add(s_pitch, -t184, c_pitch * t183), s_roll * t185);
     h[3][11] = h_3_11;
     h[11][3] = h_3_11;
-    h[5][11] = t188;
-    h[11][5] = t188;
+    h[5][11] = t185;
+    h[11][5] = t185;
+    let t186 = mul_add(s_pitch, t181, c_pitch * t179);
+    let t187 = mul_add(s_pitch, -t179, c_pitch * t181);
+    let h_2_11 = mul_add(c_roll, t187, s_roll * t180);
+    h[2][11] = h_2_11;
+    h[11][2] = h_2_11;
+    let t188 = mul_add(s_roll, -t187, c_roll * t180);
+    let h_0_11 = mul_add(s_yaw, -t188, c_yaw * t186);
+    h[0][11] = h_0_11;
+    h[11][0] = h_0_11;
+    let h_1_11 = mul_add(c_yaw, t188, s_yaw * t186);
+    h[1][11] = h_1_11;
+    h[11][1] = h_1_11;
     let t189 = 9000.0 * (hd_rear_right - (z_dot + (-t50 - t49)));
     let t190 = 9000.0 * (hd_rear_left - (z_dot + (-t50 + t48)));
     let t191 = t189 + t190;
@@ -1576,21 +1576,21 @@ pub fn dynamics_terms(
     let t195 = t191 + t194;
     let t196 = -t191 + t194;
     let t197 = yaw_dot * t0;
-    let t198 = 0.5 * t197;
-    let t199 = 0.1 * t197;
-    let t200 = yaw_dot * t1;
-    let t201 = mul_add(pitch_dot, -w_platform_z, s_pitch * t200);
-    let t202 = mul_add(pitch_dot, w_platform_x, -c_pitch * t200);
-    let t203 = 0.25 * t202;
-    let t204 = mul_add(0.5, t202, -0.1 * t201);
-    let t205 = 0.25 * t201;
+    let t198 = yaw_dot * t1;
+    let t199 = mul_add(pitch_dot, -w_platform_z, s_pitch * t198);
+    let t200 = mul_add(pitch_dot, w_platform_x, -c_pitch * t198);
+    let t201 = 0.1 * t197;
+    let t202 = 0.25 * t200;
+    let t203 = mul_add(0.5, t200, -0.1 * t199);
+    let t204 = 0.25 * t199;
+    let t205 = 0.5 * t197;
     let t206 = w_platform_z * t12;
     let t207 = w_platform_x * t12;
-    let t208 = (t199 - t203) + mul_add(w_platform_y, t15, -t206);
-    let t209 = t204 + mul_add(w_platform_x, -t15, w_platform_z * t11);
-    let t210 = (-t198 + t205) + mul_add(w_platform_y, -t11, t207);
-    let t211 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t201, s_a1_q1 * t197));
-    let t212 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t201, c_a1_q1 * t197));
+    let t208 = (t201 - t202) + mul_add(w_platform_y, t15, -t206);
+    let t209 = t203 + mul_add(w_platform_x, -t15, w_platform_z * t11);
+    let t210 = (-t205 + t204) + mul_add(w_platform_y, -t11, t207);
+    let t211 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t197, c_a1_q1 * t199));
+    let t212 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t199, c_a1_q1 * t197));
     let t213 = mul_add(s_a1_q1, t209, c_a1_q1 * t208);
     let t214 = mul_add(s_a1_q1, -t208, c_a1_q1 * t209);
     let t215 = w_a1_q1_x * w_a1_q1_z;
@@ -1598,7 +1598,7 @@ pub fn dynamics_terms(
     let t217 = t215 + (t212 + t213);
     let t218 = t216 + (-t211 + t214);
     let t219 = t210 + (-t38 - t39);
-    let t220 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t202, s_a1_q2 * t211));
+    let t220 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t200, s_a1_q2 * t211));
     let t221 = mul_add(s_a1_q2, -t219, c_a1_q2 * t217);
     let t222 = mul_add(c_a1_q2, t219, s_a1_q2 * t217);
     let t223 = w_a1_q2_x * w_a1_q2_y;
@@ -1611,14 +1611,14 @@ pub fn dynamics_terms(
         mul_add(
             c_a1_q3,
             t220,
-            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t202, c_a1_q2 * t211)),
+            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t200, c_a1_q2 * t211)),
         ),
     );
-    let t228 = (t199 + t203) + mul_add(w_platform_y, t27, -t206);
-    let t229 = t204 + mul_add(w_platform_x, -t27, w_platform_z * t26);
-    let t230 = (-t198 - t205) + mul_add(w_platform_y, -t26, t207);
-    let t231 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t201, s_a2_q1 * t197));
-    let t232 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t201, c_a2_q1 * t197));
+    let t228 = (t201 + t202) + mul_add(w_platform_y, t27, -t206);
+    let t229 = t203 + mul_add(w_platform_x, -t27, w_platform_z * t26);
+    let t230 = (-t205 - t204) + mul_add(w_platform_y, -t26, t207);
+    let t231 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t197, c_a2_q1 * t199));
+    let t232 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t199, c_a2_q1 * t197));
     let t233 = mul_add(s_a2_q1, t229, c_a2_q1 * t228);
     let t234 = mul_add(s_a2_q1, -t228, c_a2_q1 * t229);
     let t235 = w_a2_q1_x * w_a2_q1_z;
@@ -1626,7 +1626,7 @@ pub fn dynamics_terms(
     let t237 = t235 + (t232 + t233);
     let t238 = t236 + (-t231 + t234);
     let t239 = t230 + (-t42 - t43);
-    let t240 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t202, s_a2_q2 * t231));
+    let t240 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t200, s_a2_q2 * t231));
     let t241 = mul_add(s_a2_q2, -t239, c_a2_q2 * t237);
     let t242 = mul_add(c_a2_q2, t239, s_a2_q2 * t237);
     let t243 = w_a2_q2_x * w_a2_q2_y;
@@ -1639,7 +1639,7 @@ pub fn dynamics_terms(
         mul_add(
             c_a2_q3,
             t240,
-            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t202, c_a2_q2 * t231)),
+            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t200, c_a2_q2 * t231)),
         ),
     );
     let t248 = 0.5 * t212;
@@ -1717,14 +1717,14 @@ pub fn dynamics_terms(
     let t302 = t285 + t300;
     let t303 = t286 + t301;
     let t304 = t282 + t297;
-    let t305 = (mul_add(250.0 * w_platform_z, w_platform_y, 270.0 * t201)
+    let t305 = (mul_add(250.0 * w_platform_z, w_platform_y, 270.0 * t199)
             + (mul_add(s_a2_q1, -t284, c_a2_q1 * t283) + mul_add(0.1, -t286, -0.25 * t282)))
         + (mul_add(s_a1_q1, -t299, c_a1_q1 * t298) + mul_add(0.1, -t301, 0.25 * t297));
     let t306 = (mul_add(1030.0 * w_platform_x, -w_platform_z, 1050.0 * t197)
             + (mul_add(c_a2_q1, t284, s_a2_q1 * t283) + mul_add(0.1, t285, -0.5 * t282)))
         + (mul_add(c_a1_q1, t299, s_a1_q1 * t298) + mul_add(0.1, t300, -0.5 * t297));
     c[5] = mul_add(0.1 * t195, -t3, t196 * t2) + t306;
-    let t307 = (mul_add(780.0 * w_platform_x, w_platform_y, 1300.0 * t202)
+    let t307 = (mul_add(780.0 * w_platform_x, w_platform_y, 1300.0 * t200)
             + (t279 + mul_add(0.5, t286, 0.25 * t285)))
         + (t294 + mul_add(0.5, t301, -0.25 * t300));
     c[3] = mul_add(c_roll, mul_add(s_pitch, -t305, c_pitch * t307), s_roll * t306);
@@ -1749,13 +1749,13 @@ pub fn dynamics_terms(
     let t317 = t313 + t316;
     g[2] = -t317 + 32961.6;
     let t318 = -t313 + t316;
-    g[4] = -(-9.81 * (t142 - t143))
+    g[4] = -(-9.81 * (t124 - t125))
         + mul_add(
             s_roll,
             -mul_add(0.1 * c_pitch, t317, s_pitch * t318),
             0.5 * c_roll * (-t315 + t314 - t312 + t311),
         );
-    g[5] = -(9.81 * mul_add(t131, t2, t133 * t3)) + mul_add(0.1 * t317, -t3, t318 * t2);
+    g[5] = -(9.81 * mul_add(t113, t2, t115 * t3)) + mul_add(0.1 * t317, -t3, t318 * t2);
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -2205,155 +2205,155 @@ pub fn forward_dynamics(
     let t48 = t46 + t47;
     let t49 = t46 - t47;
     let t50 = -0.1 * mul_add(pitch_dot, t3, c_pitch * t1);
-    let t51 = 50.0 * c_a2_q3;
-    let t52 = 50.0 * c_a1_q3;
-    let t53 = 25.0 * t22;
-    let t54 = mul_add(25.0 * c_a1_q2, -c_a1_q3, t53);
-    let t55 = 25.0 * t21;
-    let t56 = mul_add(25.0 * s_a1_q2, -c_a1_q3, -t55);
-    let t57 = c_a1_q1 * t56;
-    let t58 = s_a1_q1 * t56;
-    let t59 = mul_add(c_pitch, t57, s_pitch * t54);
-    let t60 = mul_add(s_pitch, -t57, c_pitch * t54);
-    let t61 = mul_add(s_roll, -t60, c_roll * t58);
-    let t62 = mul_add(0.5, t58, -0.25 * t57);
-    let t63 = 25.0 * c_a1_q3;
-    let t64 = t56 + t63 + 17.5;
-    let t65 = 25.0 * t34;
-    let t66 = mul_add(25.0 * c_a2_q2, -c_a2_q3, t65);
-    let t67 = 25.0 * t33;
-    let t68 = mul_add(25.0 * s_a2_q2, -c_a2_q3, -t67);
-    let t69 = c_a2_q1 * t68;
-    let t70 = s_a2_q1 * t68;
-    let t71 = mul_add(c_pitch, t69, s_pitch * t66);
-    let t72 = mul_add(s_pitch, -t69, c_pitch * t66);
-    let t73 = mul_add(s_roll, -t72, c_roll * t70);
-    let t74 = mul_add(0.5, t70, 0.25 * t69);
-    let t75 = 25.0 * c_a2_q3;
-    let t76 = t68 + t75 + 17.5;
-    let t77 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
-    let t78 = mul_add(17.5 * c_a2_q3, c_a2_q3, t51) + 67.5;
-    let t79 = t75 + 75.0;
-    let t80 = mul_add(c_a2_q2, t79, -t65);
-    let t81 = c_a2_q1 * t80;
-    let t82 = s_a2_q1 * t80;
-    let t83 = mul_add(s_a2_q2, -t79, -t67);
-    let t84 = s_a2_q2 * t77;
-    let t85 = mul_add(17.5 * s_a2_q3, t33, t84);
-    let t86 = c_a2_q2 * t77;
-    let t87 = mul_add(s_a2_q2, t78, t86);
-    let t88 = mul_add(
+    let t51 = 25.0 * c_a2_q3;
+    let t52 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+    let t53 = 50.0 * c_a2_q3;
+    let t54 = mul_add(17.5 * c_a2_q3, c_a2_q3, t53) + 67.5;
+    let t55 = t51 + 75.0;
+    let t56 = 25.0 * t34;
+    let t57 = mul_add(c_a2_q2, t55, -t56);
+    let t58 = c_a2_q1 * t57;
+    let t59 = s_a2_q1 * t57;
+    let t60 = 25.0 * t33;
+    let t61 = mul_add(-s_a2_q2, t55, -t60);
+    let t62 = s_a2_q2 * t52;
+    let t63 = mul_add(17.5 * s_a2_q3, t33, t62);
+    let t64 = c_a2_q2 * t52;
+    let t65 = mul_add(s_a2_q2, t54, t64);
+    let t66 = mul_add(
         s_a2_q2,
-        -mul_add(17.5 * s_a2_q3, -t34, t86),
-        c_a2_q2 * mul_add(c_a2_q2, t78, -t84),
+        -mul_add(17.5 * s_a2_q3, -t34, t64),
+        c_a2_q2 * mul_add(c_a2_q2, t54, -t62),
     );
-    let t89 = 2.0 * t83;
-    let t90 = -t80 + mul_add(s_a2_q2, -t85, c_a2_q2 * t87);
-    let t91 = (t89 + mul_add(s_a2_q2, t87, c_a2_q2 * t85)) + 128.0;
-    let t92 = (t51 + t89) + 213.0;
-    let t93 = t83 + 140.0;
-    let t94 = t81;
-    let t95 = t82;
-    let t96 = mul_add(0.25, -t95, 0.5 * t94);
-    let t97 = 2.0 * mul_add(0.1, t93, t96);
-    let t98 = 0.5 * t95;
-    let t99 = mul_add(0.1, -t94, c_a2_q1 * t90);
-    let t100 = mul_add(0.1, -t95, s_a2_q1 * t90);
-    let t101 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
-    let t102 = mul_add(17.5 * c_a1_q3, c_a1_q3, t52) + 67.5;
-    let t103 = t63 + 75.0;
-    let t104 = mul_add(c_a1_q2, t103, -t53);
-    let t105 = c_a1_q1 * t104;
-    let t106 = s_a1_q1 * t104;
-    let t107 = mul_add(s_a1_q2, -t103, -t55);
-    let t108 = s_a1_q2 * t101;
-    let t109 = mul_add(17.5 * s_a1_q3, t21, t108);
-    let t110 = c_a1_q2 * t101;
-    let t111 = mul_add(s_a1_q2, t102, t110);
-    let t112 = mul_add(
+    let t67 = 2.0 * t61;
+    let t68 = -t57 + mul_add(s_a2_q2, -t63, c_a2_q2 * t65);
+    let t69 = (t67 + mul_add(s_a2_q2, t65, c_a2_q2 * t63)) + 128.0;
+    let t70 = (t53 + t67) + 213.0;
+    let t71 = t61 + 140.0;
+    let t72 = t58;
+    let t73 = t59;
+    let t74 = mul_add(0.25, -t73, 0.5 * t72);
+    let t75 = 2.0 * mul_add(0.1, t71, t74);
+    let t76 = 0.5 * t73;
+    let t77 = mul_add(0.1, -t72, c_a2_q1 * t68);
+    let t78 = mul_add(0.1, -t73, s_a2_q1 * t68);
+    let t79 = 25.0 * c_a1_q3;
+    let t80 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+    let t81 = 50.0 * c_a1_q3;
+    let t82 = mul_add(17.5 * c_a1_q3, c_a1_q3, t81) + 67.5;
+    let t83 = t79 + 75.0;
+    let t84 = 25.0 * t22;
+    let t85 = mul_add(c_a1_q2, t83, -t84);
+    let t86 = c_a1_q1 * t85;
+    let t87 = s_a1_q1 * t85;
+    let t88 = 25.0 * t21;
+    let t89 = mul_add(-s_a1_q2, t83, -t88);
+    let t90 = s_a1_q2 * t80;
+    let t91 = mul_add(17.5 * s_a1_q3, t21, t90);
+    let t92 = c_a1_q2 * t80;
+    let t93 = mul_add(s_a1_q2, t82, t92);
+    let t94 = mul_add(
         s_a1_q2,
-        -mul_add(17.5 * s_a1_q3, -t22, t110),
-        c_a1_q2 * mul_add(c_a1_q2, t102, -t108),
+        -mul_add(17.5 * s_a1_q3, -t22, t92),
+        c_a1_q2 * mul_add(c_a1_q2, t82, -t90),
     );
-    let t113 = 2.0 * t107;
-    let t114 = -t104 + mul_add(s_a1_q2, -t109, c_a1_q2 * t111);
-    let t115 = (t113 + mul_add(s_a1_q2, t111, c_a1_q2 * t109)) + 128.0;
-    let t116 = (t52 + t113) + 213.0;
-    let t117 = t107 + 140.0;
-    let t118 = t105;
-    let t119 = t106;
-    let t120 = mul_add(0.25, t119, 0.5 * t118);
-    let t121 = 2.0 * mul_add(0.1, t117, t120);
-    let t122 = 0.5 * t119;
-    let t123 = mul_add(0.1, -t118, c_a1_q1 * t114);
-    let t124 = mul_add(0.1, -t119, s_a1_q1 * t114);
-    let t125 = (-t94 + mul_add(t92, t30, t91 * t28) + t97)
-        + (-t118 + mul_add(t116, t18, t115 * t16) + t121) + 296.1;
-    let t126 = (mul_add(0.25, t94, -t98) + mul_add(t92, -t29, t91 * t29))
-        + (mul_add(-0.25, t118, -t122) + mul_add(t116, -t17, t115 * t17));
-    let t127 = mul_add(-0.5, t93, t99) + mul_add(-0.5, t117, t123) - 18.0;
-    let t128 = (t98 + mul_add(t92, t28, t91 * t30) + t97)
-        + (-t122 + mul_add(t116, t16, t115 * t18) + t121) + 1143.6;
-    let t129 = mul_add(0.25, t93, t100) + mul_add(-0.25, t117, t124);
-    let t130 = (mul_add(0.2, -t93, t88) + t97) + (mul_add(0.2, -t117, t112) + t121) + 1412.5;
-    let t131 = t94 + t118 + 180.0;
-    let t132 = t95 + t119;
-    let t133 = t83 + t107 + 316.0;
-    let t134 = mul_add(s_pitch, t133, c_pitch * t131);
-    let t135 = mul_add(s_pitch, -t131, c_pitch * t133);
-    let t136 = s_pitch * t127;
-    let t137 = mul_add(c_pitch, t125, t136);
-    let t138 = mul_add(s_pitch, t129, c_pitch * t126);
-    let t139 = c_pitch * t127;
-    let t140 = mul_add(s_pitch, t130, t139);
-    let t141 = mul_add(s_pitch, -t126, c_pitch * t129);
-    let t142 = c_roll * t132;
-    let t143 = s_roll * t135;
-    let t144 = t142 - t143;
-    let t145 = mul_add(s_roll, t128, c_roll * t141);
-    let t146 = mul_add(c_roll, -t135, -s_roll * t132);
-    let t147 = -t134;
-    let t148 = s_roll * t147;
-    let t149 = t123;
-    let t150 = t124;
-    let t151 = t112 + (t120);
-    let t152 = c_pitch * t106;
-    let t153 = s_pitch * t106;
-    let t154 = mul_add(s_roll, -t153, c_roll * t105);
-    let t155 = -t103;
-    let t156 = mul_add(s_a1_q2, t155, -t55);
-    let t157 = c_a1_q1 * t156;
-    let t158 = s_a1_q1 * t156;
-    let t159 = mul_add(c_a1_q2, t155, t53);
-    let t160 = t52 + t156 + 85.0;
-    let t161 = mul_add(0.5, t158, -0.25 * t157);
-    let t162 = mul_add(-s_a1_q1, t160, mul_add(0.1, -t158, 0.25 * t159));
-    let t163 = mul_add(c_a1_q1, t160, mul_add(0.1, t157, -0.5 * t159));
-    let t164 = mul_add(s_pitch, t159, c_pitch * t157);
-    let t165 = mul_add(s_pitch, -t157, c_pitch * t159);
-    let t166 = mul_add(s_roll, -t165, c_roll * t158);
-    let t167 = mul_add(-s_a1_q1, t64, mul_add(0.1, -t58, 0.25 * t54));
-    let t168 = mul_add(c_a1_q1, t64, mul_add(0.1, t57, -0.5 * t54));
-    let t169 = t99;
-    let t170 = t100;
-    let t171 = t88 + (t96);
-    let t172 = c_pitch * t82;
-    let t173 = s_pitch * t82;
-    let t174 = mul_add(s_roll, -t173, c_roll * t81);
-    let t175 = -t79;
-    let t176 = mul_add(s_a2_q2, t175, -t67);
-    let t177 = c_a2_q1 * t176;
-    let t178 = s_a2_q1 * t176;
-    let t179 = mul_add(c_a2_q2, t175, t65);
-    let t180 = t51 + t176 + 85.0;
-    let t181 = mul_add(0.5, t178, 0.25 * t177);
-    let t182 = mul_add(-s_a2_q1, t180, mul_add(0.1, -t178, -0.25 * t179));
-    let t183 = mul_add(c_a2_q1, t180, mul_add(0.1, t177, -0.5 * t179));
-    let t184 = mul_add(s_pitch, t179, c_pitch * t177);
-    let t185 = mul_add(s_pitch, -t177, c_pitch * t179);
-    let t186 = mul_add(s_roll, -t185, c_roll * t178);
-    let t187 = mul_add(-s_a2_q1, t76, mul_add(0.1, -t70, -0.25 * t66));
-    let t188 = mul_add(c_a2_q1, t76, mul_add(0.1, t69, -0.5 * t66));
+    let t95 = 2.0 * t89;
+    let t96 = -t85 + mul_add(s_a1_q2, -t91, c_a1_q2 * t93);
+    let t97 = (t95 + mul_add(s_a1_q2, t93, c_a1_q2 * t91)) + 128.0;
+    let t98 = (t81 + t95) + 213.0;
+    let t99 = t89 + 140.0;
+    let t100 = t86;
+    let t101 = t87;
+    let t102 = mul_add(0.25, t101, 0.5 * t100);
+    let t103 = 2.0 * mul_add(0.1, t99, t102);
+    let t104 = 0.5 * t101;
+    let t105 = mul_add(0.1, -t100, c_a1_q1 * t96);
+    let t106 = mul_add(0.1, -t101, s_a1_q1 * t96);
+    let t107 = (-t72 + mul_add(t70, t30, t69 * t28) + t75)
+        + (-t100 + mul_add(t98, t18, t97 * t16) + t103) + 296.1;
+    let t108 = (mul_add(0.25, t72, -t76) + mul_add(t70, -t29, t69 * t29))
+        + (mul_add(-0.25, t100, -t104) + mul_add(t98, -t17, t97 * t17));
+    let t109 = mul_add(-0.5, t71, t77) + mul_add(-0.5, t99, t105) - 18.0;
+    let t110 = (t76 + mul_add(t70, t28, t69 * t30) + t75)
+        + (-t104 + mul_add(t98, t16, t97 * t18) + t103) + 1143.6;
+    let t111 = mul_add(0.25, t71, t78) + mul_add(-0.25, t99, t106);
+    let t112 = (mul_add(0.2, -t71, t66) + t75) + (mul_add(0.2, -t99, t94) + t103) + 1412.5;
+    let t113 = t72 + t100 + 180.0;
+    let t114 = t73 + t101;
+    let t115 = t61 + t89 + 316.0;
+    let t116 = mul_add(s_pitch, t115, c_pitch * t113);
+    let t117 = mul_add(s_pitch, -t113, c_pitch * t115);
+    let t118 = s_pitch * t109;
+    let t119 = mul_add(c_pitch, t107, t118);
+    let t120 = mul_add(s_pitch, t111, c_pitch * t108);
+    let t121 = c_pitch * t109;
+    let t122 = mul_add(s_pitch, t112, t121);
+    let t123 = mul_add(s_pitch, -t108, c_pitch * t111);
+    let t124 = c_roll * t114;
+    let t125 = s_roll * t117;
+    let t126 = t124 - t125;
+    let t127 = mul_add(s_roll, t110, c_roll * t123);
+    let t128 = mul_add(c_roll, -t117, -s_roll * t114);
+    let t129 = -t116;
+    let t130 = s_roll * t129;
+    let t131 = t105;
+    let t132 = t106;
+    let t133 = t94 + (t102);
+    let t134 = c_pitch * t87;
+    let t135 = s_pitch * t87;
+    let t136 = mul_add(s_roll, -t135, c_roll * t86);
+    let t137 = -t83;
+    let t138 = mul_add(s_a1_q2, t137, -t88);
+    let t139 = c_a1_q1 * t138;
+    let t140 = s_a1_q1 * t138;
+    let t141 = mul_add(c_a1_q2, t137, t84);
+    let t142 = t81 + t138 + 85.0;
+    let t143 = mul_add(0.5, t140, -0.25 * t139);
+    let t144 = mul_add(-s_a1_q1, t142, mul_add(0.1, -t140, 0.25 * t141));
+    let t145 = mul_add(c_a1_q1, t142, mul_add(0.1, t139, -0.5 * t141));
+    let t146 = mul_add(s_pitch, t141, c_pitch * t139);
+    let t147 = mul_add(s_pitch, -t139, c_pitch * t141);
+    let t148 = mul_add(s_roll, -t147, c_roll * t140);
+    let t149 = mul_add(25.0 * s_a1_q2, -c_a1_q3, -t88);
+    let t150 = c_a1_q1 * t149;
+    let t151 = s_a1_q1 * t149;
+    let t152 = mul_add(25.0 * c_a1_q2, -c_a1_q3, t84);
+    let t153 = t79 + t149 + 17.5;
+    let t154 = mul_add(0.5, t151, -0.25 * t150);
+    let t155 = mul_add(-s_a1_q1, t153, mul_add(0.1, -t151, 0.25 * t152));
+    let t156 = mul_add(c_a1_q1, t153, mul_add(0.1, t150, -0.5 * t152));
+    let t157 = mul_add(s_pitch, t152, c_pitch * t150);
+    let t158 = mul_add(s_pitch, -t150, c_pitch * t152);
+    let t159 = mul_add(s_roll, -t158, c_roll * t151);
+    let t160 = t77;
+    let t161 = t78;
+    let t162 = t66 + (t74);
+    let t163 = c_pitch * t59;
+    let t164 = s_pitch * t59;
+    let t165 = mul_add(s_roll, -t164, c_roll * t58);
+    let t166 = -t55;
+    let t167 = mul_add(s_a2_q2, t166, -t60);
+    let t168 = c_a2_q1 * t167;
+    let t169 = s_a2_q1 * t167;
+    let t170 = mul_add(c_a2_q2, t166, t56);
+    let t171 = t53 + t167 + 85.0;
+    let t172 = mul_add(0.5, t169, 0.25 * t168);
+    let t173 = mul_add(-s_a2_q1, t171, mul_add(0.1, -t169, -0.25 * t170));
+    let t174 = mul_add(c_a2_q1, t171, mul_add(0.1, t168, -0.5 * t170));
+    let t175 = mul_add(s_pitch, t170, c_pitch * t168);
+    let t176 = mul_add(s_pitch, -t168, c_pitch * t170);
+    let t177 = mul_add(s_roll, -t176, c_roll * t169);
+    let t178 = mul_add(25.0 * s_a2_q2, -c_a2_q3, -t60);
+    let t179 = c_a2_q1 * t178;
+    let t180 = s_a2_q1 * t178;
+    let t181 = mul_add(25.0 * c_a2_q2, -c_a2_q3, t56);
+    let t182 = t51 + t178 + 17.5;
+    let t183 = mul_add(0.5, t180, 0.25 * t179);
+    let t184 = mul_add(-s_a2_q1, t182, mul_add(0.1, -t180, -0.25 * t181));
+    let t185 = mul_add(c_a2_q1, t182, mul_add(0.1, t179, -0.5 * t181));
+    let t186 = mul_add(s_pitch, t181, c_pitch * t179);
+    let t187 = mul_add(s_pitch, -t179, c_pitch * t181);
+    let t188 = mul_add(s_roll, -t187, c_roll * t180);
     let t189 = 9000.0 * (hd_rear_right - (z_dot + (-t50 - t49)));
     let t190 = 9000.0 * (hd_rear_left - (z_dot + (-t50 + t48)));
     let t191 = t189 + t190;
@@ -2363,21 +2363,21 @@ pub fn forward_dynamics(
     let t195 = t191 + t194;
     let t196 = -t191 + t194;
     let t197 = yaw_dot * t0;
-    let t198 = 0.5 * t197;
-    let t199 = 0.1 * t197;
-    let t200 = yaw_dot * t1;
-    let t201 = mul_add(pitch_dot, -w_platform_z, s_pitch * t200);
-    let t202 = mul_add(pitch_dot, w_platform_x, -c_pitch * t200);
-    let t203 = 0.25 * t202;
-    let t204 = mul_add(0.5, t202, -0.1 * t201);
-    let t205 = 0.25 * t201;
+    let t198 = yaw_dot * t1;
+    let t199 = mul_add(pitch_dot, -w_platform_z, s_pitch * t198);
+    let t200 = mul_add(pitch_dot, w_platform_x, -c_pitch * t198);
+    let t201 = 0.1 * t197;
+    let t202 = 0.25 * t200;
+    let t203 = mul_add(0.5, t200, -0.1 * t199);
+    let t204 = 0.25 * t199;
+    let t205 = 0.5 * t197;
     let t206 = w_platform_z * t12;
     let t207 = w_platform_x * t12;
-    let t208 = (t199 - t203) + mul_add(w_platform_y, t15, -t206);
-    let t209 = t204 + mul_add(w_platform_x, -t15, w_platform_z * t11);
-    let t210 = (-t198 + t205) + mul_add(w_platform_y, -t11, t207);
-    let t211 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t201, s_a1_q1 * t197));
-    let t212 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t201, c_a1_q1 * t197));
+    let t208 = (t201 - t202) + mul_add(w_platform_y, t15, -t206);
+    let t209 = t203 + mul_add(w_platform_x, -t15, w_platform_z * t11);
+    let t210 = (-t205 + t204) + mul_add(w_platform_y, -t11, t207);
+    let t211 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t197, c_a1_q1 * t199));
+    let t212 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t199, c_a1_q1 * t197));
     let t213 = mul_add(s_a1_q1, t209, c_a1_q1 * t208);
     let t214 = mul_add(s_a1_q1, -t208, c_a1_q1 * t209);
     let t215 = w_a1_q1_x * w_a1_q1_z;
@@ -2385,7 +2385,7 @@ pub fn forward_dynamics(
     let t217 = t215 + (t212 + t213);
     let t218 = t216 + (-t211 + t214);
     let t219 = t210 + (-t38 - t39);
-    let t220 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t202, s_a1_q2 * t211));
+    let t220 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t200, s_a1_q2 * t211));
     let t221 = mul_add(s_a1_q2, -t219, c_a1_q2 * t217);
     let t222 = mul_add(c_a1_q2, t219, s_a1_q2 * t217);
     let t223 = w_a1_q2_x * w_a1_q2_y;
@@ -2398,14 +2398,14 @@ pub fn forward_dynamics(
         mul_add(
             c_a1_q3,
             t220,
-            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t202, c_a1_q2 * t211)),
+            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t200, c_a1_q2 * t211)),
         ),
     );
-    let t228 = (t199 + t203) + mul_add(w_platform_y, t27, -t206);
-    let t229 = t204 + mul_add(w_platform_x, -t27, w_platform_z * t26);
-    let t230 = (-t198 - t205) + mul_add(w_platform_y, -t26, t207);
-    let t231 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t201, s_a2_q1 * t197));
-    let t232 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t201, c_a2_q1 * t197));
+    let t228 = (t201 + t202) + mul_add(w_platform_y, t27, -t206);
+    let t229 = t203 + mul_add(w_platform_x, -t27, w_platform_z * t26);
+    let t230 = (-t205 - t204) + mul_add(w_platform_y, -t26, t207);
+    let t231 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t197, c_a2_q1 * t199));
+    let t232 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t199, c_a2_q1 * t197));
     let t233 = mul_add(s_a2_q1, t229, c_a2_q1 * t228);
     let t234 = mul_add(s_a2_q1, -t228, c_a2_q1 * t229);
     let t235 = w_a2_q1_x * w_a2_q1_z;
@@ -2413,7 +2413,7 @@ pub fn forward_dynamics(
     let t237 = t235 + (t232 + t233);
     let t238 = t236 + (-t231 + t234);
     let t239 = t230 + (-t42 - t43);
-    let t240 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t202, s_a2_q2 * t231));
+    let t240 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t200, s_a2_q2 * t231));
     let t241 = mul_add(s_a2_q2, -t239, c_a2_q2 * t237);
     let t242 = mul_add(c_a2_q2, t239, s_a2_q2 * t237);
     let t243 = w_a2_q2_x * w_a2_q2_y;
@@ -2426,7 +2426,7 @@ pub fn forward_dynamics(
         mul_add(
             c_a2_q3,
             t240,
-            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t202, c_a2_q2 * t231)),
+            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t200, c_a2_q2 * t231)),
         ),
     );
     let t248 = 0.5 * t212;
@@ -2498,13 +2498,13 @@ pub fn forward_dynamics(
     let t302 = t285 + t300;
     let t303 = t286 + t301;
     let t304 = t282 + t297;
-    let t305 = (mul_add(250.0 * w_platform_z, w_platform_y, 270.0 * t201)
+    let t305 = (mul_add(250.0 * w_platform_z, w_platform_y, 270.0 * t199)
             + (mul_add(s_a2_q1, -t284, c_a2_q1 * t283) + mul_add(0.1, -t286, -0.25 * t282)))
         + (mul_add(s_a1_q1, -t299, c_a1_q1 * t298) + mul_add(0.1, -t301, 0.25 * t297));
     let t306 = (mul_add(1030.0 * w_platform_x, -w_platform_z, 1050.0 * t197)
             + (mul_add(c_a2_q1, t284, s_a2_q1 * t283) + mul_add(0.1, t285, -0.5 * t282)))
         + (mul_add(c_a1_q1, t299, s_a1_q1 * t298) + mul_add(0.1, t300, -0.5 * t297));
-    let t307 = (mul_add(780.0 * w_platform_x, w_platform_y, 1300.0 * t202)
+    let t307 = (mul_add(780.0 * w_platform_x, w_platform_y, 1300.0 * t200)
             + (t279 + mul_add(0.5, t286, 0.25 * t285)))
         + (t294 + mul_add(0.5, t301, -0.25 * t300));
     let t308 = mul_add(s_pitch, t304, c_pitch * t302);
@@ -2524,8 +2524,8 @@ pub fn forward_dynamics(
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
     let mut h_2_2 = 3360.0;
-    let mut h_3_0 = mul_add(c_yaw, -t144, -s_yaw * t134);
-    let mut h_3_1 = mul_add(s_yaw, -t144, c_yaw * t134);
+    let mut h_3_0 = mul_add(c_yaw, -t126, -s_yaw * t116);
+    let mut h_3_1 = mul_add(s_yaw, -t126, c_yaw * t116);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -2533,67 +2533,67 @@ pub fn forward_dynamics(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t125, t139),
-                c_pitch * mul_add(c_pitch, t130, -t136),
+                -mul_add(s_pitch, -t107, t121),
+                c_pitch * mul_add(c_pitch, t112, -t118),
             ),
-            s_roll * t141,
+            s_roll * t123,
         ),
-        s_roll * t145,
+        s_roll * t127,
     );
-    let mut h_4_0 = -s_yaw * t146;
-    let mut h_4_1 = c_yaw * t146;
-    let mut h_4_2 = t144;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t137, c_pitch * t140), s_roll * t138);
-    let mut h_4_4 = mul_add(s_pitch, t140, c_pitch * t137);
-    let mut h_5_0 = mul_add(s_yaw, t148, c_yaw * t135);
-    let mut h_5_1 = mul_add(c_yaw, -t148, s_yaw * t135);
-    let mut h_5_2 = c_roll * t147;
-    let mut h_5_3 = t145;
-    let mut h_5_4 = t138;
-    let mut h_5_5 = t128;
-    let h_6_0 = mul_add(s_yaw, -t154, -c_yaw * t152);
-    let h_6_1 = mul_add(s_yaw, -t152, c_yaw * t154);
-    let h_6_2 = mul_add(c_roll, t153, s_roll * t105);
-    let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t149, c_pitch * t151), s_roll * t150);
-    let h_6_4 = mul_add(s_pitch, t151, c_pitch * t149);
-    let h_6_5 = t150;
-    let h_6_6 = t112;
-    let mut h_7_0 = mul_add(s_yaw, -t166, c_yaw * t164);
-    let mut h_7_1 = mul_add(c_yaw, t166, s_yaw * t164);
-    let mut h_7_2 = mul_add(c_roll, t165, s_roll * t158);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t162, c_pitch * t161), s_roll * t163);
-    let mut h_7_4 = mul_add(s_pitch, t161, c_pitch * t162);
-    let mut h_7_5 = t163;
-    let mut h_7_7 = t52 + 85.0;
-    let h_8_0 = mul_add(s_yaw, -t61, c_yaw * t59);
-    let h_8_1 = mul_add(s_yaw, t59, c_yaw * t61);
-    let h_8_2 = mul_add(s_roll, t58, c_roll * t60);
-    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t167, c_pitch * t62), s_roll * t168);
-    let h_8_4 = mul_add(c_pitch, t167, s_pitch * t62);
-    let h_8_5 = t168;
-    let h_8_7 = t63 + 17.5;
+    let mut h_4_0 = -s_yaw * t128;
+    let mut h_4_1 = c_yaw * t128;
+    let mut h_4_2 = t126;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t119, c_pitch * t122), s_roll * t120);
+    let mut h_4_4 = mul_add(s_pitch, t122, c_pitch * t119);
+    let mut h_5_0 = mul_add(s_yaw, t130, c_yaw * t117);
+    let mut h_5_1 = mul_add(c_yaw, -t130, s_yaw * t117);
+    let mut h_5_2 = c_roll * t129;
+    let mut h_5_3 = t127;
+    let mut h_5_4 = t120;
+    let mut h_5_5 = t110;
+    let h_6_0 = mul_add(s_yaw, -t136, -c_yaw * t134);
+    let h_6_1 = mul_add(s_yaw, -t134, c_yaw * t136);
+    let h_6_2 = mul_add(c_roll, t135, s_roll * t86);
+    let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t131, c_pitch * t133), s_roll * t132);
+    let h_6_4 = mul_add(s_pitch, t133, c_pitch * t131);
+    let h_6_5 = t132;
+    let h_6_6 = t94;
+    let mut h_7_0 = mul_add(s_yaw, -t148, c_yaw * t146);
+    let mut h_7_1 = mul_add(c_yaw, t148, s_yaw * t146);
+    let mut h_7_2 = mul_add(c_roll, t147, s_roll * t140);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t144, c_pitch * t143), s_roll * t145);
+    let mut h_7_4 = mul_add(s_pitch, t143, c_pitch * t144);
+    let mut h_7_5 = t145;
+    let mut h_7_7 = t81 + 85.0;
+    let h_8_0 = mul_add(s_yaw, -t159, c_yaw * t157);
+    let h_8_1 = mul_add(c_yaw, t159, s_yaw * t157);
+    let h_8_2 = mul_add(c_roll, t158, s_roll * t151);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t155, c_pitch * t154), s_roll * t156);
+    let h_8_4 = mul_add(s_pitch, t154, c_pitch * t155);
+    let h_8_5 = t156;
+    let h_8_7 = t79 + 17.5;
     let h_8_8 = 17.5;
-    let h_9_0 = mul_add(s_yaw, -t174, -c_yaw * t172);
-    let h_9_1 = mul_add(s_yaw, -t172, c_yaw * t174);
-    let h_9_2 = mul_add(c_roll, t173, s_roll * t81);
-    let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t169, c_pitch * t171), s_roll * t170);
-    let h_9_4 = mul_add(s_pitch, t171, c_pitch * t169);
-    let h_9_5 = t170;
-    let h_9_9 = t88;
-    let mut h_10_0 = mul_add(s_yaw, -t186, c_yaw * t184);
-    let mut h_10_1 = mul_add(c_yaw, t186, s_yaw * t184);
-    let mut h_10_2 = mul_add(c_roll, t185, s_roll * t178);
-    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t182, c_pitch * t181), s_roll * t183);
-    let mut h_10_4 = mul_add(s_pitch, t181, c_pitch * t182);
-    let mut h_10_5 = t183;
-    let mut h_10_10 = t51 + 85.0;
-    let h_11_0 = mul_add(s_yaw, -t73, c_yaw * t71);
-    let h_11_1 = mul_add(s_yaw, t71, c_yaw * t73);
-    let h_11_2 = mul_add(s_roll, t70, c_roll * t72);
-    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t187, c_pitch * t74), s_roll * t188);
-    let h_11_4 = mul_add(c_pitch, t187, s_pitch * t74);
-    let h_11_5 = t188;
-    let h_11_10 = t75 + 17.5;
+    let h_9_0 = mul_add(s_yaw, -t165, -c_yaw * t163);
+    let h_9_1 = mul_add(s_yaw, -t163, c_yaw * t165);
+    let h_9_2 = mul_add(c_roll, t164, s_roll * t58);
+    let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t160, c_pitch * t162), s_roll * t161);
+    let h_9_4 = mul_add(s_pitch, t162, c_pitch * t160);
+    let h_9_5 = t161;
+    let h_9_9 = t66;
+    let mut h_10_0 = mul_add(s_yaw, -t177, c_yaw * t175);
+    let mut h_10_1 = mul_add(c_yaw, t177, s_yaw * t175);
+    let mut h_10_2 = mul_add(c_roll, t176, s_roll * t169);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t173, c_pitch * t172), s_roll * t174);
+    let mut h_10_4 = mul_add(s_pitch, t172, c_pitch * t173);
+    let mut h_10_5 = t174;
+    let mut h_10_10 = t53 + 85.0;
+    let h_11_0 = mul_add(s_yaw, -t188, c_yaw * t186);
+    let h_11_1 = mul_add(c_yaw, t188, s_yaw * t186);
+    let h_11_2 = mul_add(c_roll, t187, s_roll * t180);
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t184, c_pitch * t183), s_roll * t185);
+    let h_11_4 = mul_add(s_pitch, t183, c_pitch * t184);
+    let h_11_5 = t185;
+    let h_11_10 = t51 + 17.5;
     let h_11_11 = 17.5;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
@@ -2846,7 +2846,7 @@ pub fn forward_dynamics(
             mul_add(s_roll * s_pitch, -t196, -0.1 * s_roll * c_pitch * t195),
         )
             + mul_add(s_pitch, t307, c_pitch * t305))
-        - (-(-9.81 * (t142 - t143))
+        - (-(-9.81 * (t124 - t125))
                 + mul_add(
                     s_roll,
                     -mul_add(0.1 * c_pitch, t317, s_pitch * t318),
@@ -2854,13 +2854,13 @@ pub fn forward_dynamics(
                 ))
         + tau_roll;
     let mut x_5 = -(mul_add(0.1 * t195, -t3, t196 * t2) + t306)
-        - (-(9.81 * mul_add(t131, t2, t133 * t3)) + mul_add(0.1 * t317, -t3, t318 * t2))
+        - (-(9.81 * mul_add(t113, t2, t115 * t3)) + mul_add(0.1 * t317, -t3, t318 * t2))
         + tau_pitch;
-    let mut x_6 = mul_add(-9.81 * mul_add(s_roll, c_a1_q1, s_a1_q1 * t3), t104, -t294) + tau_a1_q1;
-    let mut x_7 = -t291 + mul_add(t20, -t103, -25.0 * t25) + tau_a1_q2;
+    let mut x_6 = mul_add(-9.81 * mul_add(s_roll, c_a1_q1, s_a1_q1 * t3), t85, -t294) + tau_a1_q1;
+    let mut x_7 = -t291 + mul_add(t20, -t83, -25.0 * t25) + tau_a1_q2;
     let mut x_8 = mul_add(-25.0, mul_add(t20, c_a1_q3, t25), -t258) + tau_a1_q3;
-    let mut x_9 = mul_add(-9.81 * mul_add(s_roll, c_a2_q1, s_a2_q1 * t3), t80, -t279) + tau_a2_q1;
-    let mut x_10 = -t276 + mul_add(t32, -t79, -25.0 * t37) + tau_a2_q2;
+    let mut x_9 = mul_add(-9.81 * mul_add(s_roll, c_a2_q1, s_a2_q1 * t3), t57, -t279) + tau_a2_q1;
+    let mut x_10 = -t276 + mul_add(t32, -t55, -25.0 * t37) + tau_a2_q2;
     let mut x_11 = mul_add(-25.0, mul_add(t32, c_a2_q3, t37), -t270) + tau_a2_q3;
     x_10 = mul_add(l_11_10, -x_11, x_10);
     x_5 = mul_add(l_11_5, -x_11, x_5);
@@ -3128,155 +3128,155 @@ pub fn forward_dynamics_and_factor(
     let t48 = t46 + t47;
     let t49 = t46 - t47;
     let t50 = -0.1 * mul_add(pitch_dot, t3, c_pitch * t1);
-    let t51 = 50.0 * c_a2_q3;
-    let t52 = 50.0 * c_a1_q3;
-    let t53 = 25.0 * t22;
-    let t54 = mul_add(25.0 * c_a1_q2, -c_a1_q3, t53);
-    let t55 = 25.0 * t21;
-    let t56 = mul_add(25.0 * s_a1_q2, -c_a1_q3, -t55);
-    let t57 = c_a1_q1 * t56;
-    let t58 = s_a1_q1 * t56;
-    let t59 = mul_add(c_pitch, t57, s_pitch * t54);
-    let t60 = mul_add(s_pitch, -t57, c_pitch * t54);
-    let t61 = mul_add(s_roll, -t60, c_roll * t58);
-    let t62 = mul_add(0.5, t58, -0.25 * t57);
-    let t63 = 25.0 * c_a1_q3;
-    let t64 = t56 + t63 + 17.5;
-    let t65 = 25.0 * t34;
-    let t66 = mul_add(25.0 * c_a2_q2, -c_a2_q3, t65);
-    let t67 = 25.0 * t33;
-    let t68 = mul_add(25.0 * s_a2_q2, -c_a2_q3, -t67);
-    let t69 = c_a2_q1 * t68;
-    let t70 = s_a2_q1 * t68;
-    let t71 = mul_add(c_pitch, t69, s_pitch * t66);
-    let t72 = mul_add(s_pitch, -t69, c_pitch * t66);
-    let t73 = mul_add(s_roll, -t72, c_roll * t70);
-    let t74 = mul_add(0.5, t70, 0.25 * t69);
-    let t75 = 25.0 * c_a2_q3;
-    let t76 = t68 + t75 + 17.5;
-    let t77 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
-    let t78 = mul_add(17.5 * c_a2_q3, c_a2_q3, t51) + 67.5;
-    let t79 = t75 + 75.0;
-    let t80 = mul_add(c_a2_q2, t79, -t65);
-    let t81 = c_a2_q1 * t80;
-    let t82 = s_a2_q1 * t80;
-    let t83 = mul_add(s_a2_q2, -t79, -t67);
-    let t84 = s_a2_q2 * t77;
-    let t85 = mul_add(17.5 * s_a2_q3, t33, t84);
-    let t86 = c_a2_q2 * t77;
-    let t87 = mul_add(s_a2_q2, t78, t86);
-    let t88 = mul_add(
+    let t51 = 25.0 * c_a2_q3;
+    let t52 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+    let t53 = 50.0 * c_a2_q3;
+    let t54 = mul_add(17.5 * c_a2_q3, c_a2_q3, t53) + 67.5;
+    let t55 = t51 + 75.0;
+    let t56 = 25.0 * t34;
+    let t57 = mul_add(c_a2_q2, t55, -t56);
+    let t58 = c_a2_q1 * t57;
+    let t59 = s_a2_q1 * t57;
+    let t60 = 25.0 * t33;
+    let t61 = mul_add(-s_a2_q2, t55, -t60);
+    let t62 = s_a2_q2 * t52;
+    let t63 = mul_add(17.5 * s_a2_q3, t33, t62);
+    let t64 = c_a2_q2 * t52;
+    let t65 = mul_add(s_a2_q2, t54, t64);
+    let t66 = mul_add(
         s_a2_q2,
-        -mul_add(17.5 * s_a2_q3, -t34, t86),
-        c_a2_q2 * mul_add(c_a2_q2, t78, -t84),
+        -mul_add(17.5 * s_a2_q3, -t34, t64),
+        c_a2_q2 * mul_add(c_a2_q2, t54, -t62),
     );
-    let t89 = 2.0 * t83;
-    let t90 = -t80 + mul_add(s_a2_q2, -t85, c_a2_q2 * t87);
-    let t91 = (t89 + mul_add(s_a2_q2, t87, c_a2_q2 * t85)) + 128.0;
-    let t92 = (t51 + t89) + 213.0;
-    let t93 = t83 + 140.0;
-    let t94 = t81;
-    let t95 = t82;
-    let t96 = mul_add(0.25, -t95, 0.5 * t94);
-    let t97 = 2.0 * mul_add(0.1, t93, t96);
-    let t98 = 0.5 * t95;
-    let t99 = mul_add(0.1, -t94, c_a2_q1 * t90);
-    let t100 = mul_add(0.1, -t95, s_a2_q1 * t90);
-    let t101 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
-    let t102 = mul_add(17.5 * c_a1_q3, c_a1_q3, t52) + 67.5;
-    let t103 = t63 + 75.0;
-    let t104 = mul_add(c_a1_q2, t103, -t53);
-    let t105 = c_a1_q1 * t104;
-    let t106 = s_a1_q1 * t104;
-    let t107 = mul_add(s_a1_q2, -t103, -t55);
-    let t108 = s_a1_q2 * t101;
-    let t109 = mul_add(17.5 * s_a1_q3, t21, t108);
-    let t110 = c_a1_q2 * t101;
-    let t111 = mul_add(s_a1_q2, t102, t110);
-    let t112 = mul_add(
+    let t67 = 2.0 * t61;
+    let t68 = -t57 + mul_add(s_a2_q2, -t63, c_a2_q2 * t65);
+    let t69 = (t67 + mul_add(s_a2_q2, t65, c_a2_q2 * t63)) + 128.0;
+    let t70 = (t53 + t67) + 213.0;
+    let t71 = t61 + 140.0;
+    let t72 = t58;
+    let t73 = t59;
+    let t74 = mul_add(0.25, -t73, 0.5 * t72);
+    let t75 = 2.0 * mul_add(0.1, t71, t74);
+    let t76 = 0.5 * t73;
+    let t77 = mul_add(0.1, -t72, c_a2_q1 * t68);
+    let t78 = mul_add(0.1, -t73, s_a2_q1 * t68);
+    let t79 = 25.0 * c_a1_q3;
+    let t80 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+    let t81 = 50.0 * c_a1_q3;
+    let t82 = mul_add(17.5 * c_a1_q3, c_a1_q3, t81) + 67.5;
+    let t83 = t79 + 75.0;
+    let t84 = 25.0 * t22;
+    let t85 = mul_add(c_a1_q2, t83, -t84);
+    let t86 = c_a1_q1 * t85;
+    let t87 = s_a1_q1 * t85;
+    let t88 = 25.0 * t21;
+    let t89 = mul_add(-s_a1_q2, t83, -t88);
+    let t90 = s_a1_q2 * t80;
+    let t91 = mul_add(17.5 * s_a1_q3, t21, t90);
+    let t92 = c_a1_q2 * t80;
+    let t93 = mul_add(s_a1_q2, t82, t92);
+    let t94 = mul_add(
         s_a1_q2,
-        -mul_add(17.5 * s_a1_q3, -t22, t110),
-        c_a1_q2 * mul_add(c_a1_q2, t102, -t108),
+        -mul_add(17.5 * s_a1_q3, -t22, t92),
+        c_a1_q2 * mul_add(c_a1_q2, t82, -t90),
     );
-    let t113 = 2.0 * t107;
-    let t114 = -t104 + mul_add(s_a1_q2, -t109, c_a1_q2 * t111);
-    let t115 = (t113 + mul_add(s_a1_q2, t111, c_a1_q2 * t109)) + 128.0;
-    let t116 = (t52 + t113) + 213.0;
-    let t117 = t107 + 140.0;
-    let t118 = t105;
-    let t119 = t106;
-    let t120 = mul_add(0.25, t119, 0.5 * t118);
-    let t121 = 2.0 * mul_add(0.1, t117, t120);
-    let t122 = 0.5 * t119;
-    let t123 = mul_add(0.1, -t118, c_a1_q1 * t114);
-    let t124 = mul_add(0.1, -t119, s_a1_q1 * t114);
-    let t125 = (-t94 + mul_add(t92, t30, t91 * t28) + t97)
-        + (-t118 + mul_add(t116, t18, t115 * t16) + t121) + 296.1;
-    let t126 = (mul_add(0.25, t94, -t98) + mul_add(t92, -t29, t91 * t29))
-        + (mul_add(-0.25, t118, -t122) + mul_add(t116, -t17, t115 * t17));
-    let t127 = mul_add(-0.5, t93, t99) + mul_add(-0.5, t117, t123) - 18.0;
-    let t128 = (t98 + mul_add(t92, t28, t91 * t30) + t97)
-        + (-t122 + mul_add(t116, t16, t115 * t18) + t121) + 1143.6;
-    let t129 = mul_add(0.25, t93, t100) + mul_add(-0.25, t117, t124);
-    let t130 = (mul_add(0.2, -t93, t88) + t97) + (mul_add(0.2, -t117, t112) + t121) + 1412.5;
-    let t131 = t94 + t118 + 180.0;
-    let t132 = t95 + t119;
-    let t133 = t83 + t107 + 316.0;
-    let t134 = mul_add(s_pitch, t133, c_pitch * t131);
-    let t135 = mul_add(s_pitch, -t131, c_pitch * t133);
-    let t136 = s_pitch * t127;
-    let t137 = mul_add(c_pitch, t125, t136);
-    let t138 = mul_add(s_pitch, t129, c_pitch * t126);
-    let t139 = c_pitch * t127;
-    let t140 = mul_add(s_pitch, t130, t139);
-    let t141 = mul_add(s_pitch, -t126, c_pitch * t129);
-    let t142 = c_roll * t132;
-    let t143 = s_roll * t135;
-    let t144 = t142 - t143;
-    let t145 = mul_add(s_roll, t128, c_roll * t141);
-    let t146 = mul_add(c_roll, -t135, -s_roll * t132);
-    let t147 = -t134;
-    let t148 = s_roll * t147;
-    let t149 = t123;
-    let t150 = t124;
-    let t151 = t112 + (t120);
-    let t152 = c_pitch * t106;
-    let t153 = s_pitch * t106;
-    let t154 = mul_add(s_roll, -t153, c_roll * t105);
-    let t155 = -t103;
-    let t156 = mul_add(s_a1_q2, t155, -t55);
-    let t157 = c_a1_q1 * t156;
-    let t158 = s_a1_q1 * t156;
-    let t159 = mul_add(c_a1_q2, t155, t53);
-    let t160 = t52 + t156 + 85.0;
-    let t161 = mul_add(0.5, t158, -0.25 * t157);
-    let t162 = mul_add(-s_a1_q1, t160, mul_add(0.1, -t158, 0.25 * t159));
-    let t163 = mul_add(c_a1_q1, t160, mul_add(0.1, t157, -0.5 * t159));
-    let t164 = mul_add(s_pitch, t159, c_pitch * t157);
-    let t165 = mul_add(s_pitch, -t157, c_pitch * t159);
-    let t166 = mul_add(s_roll, -t165, c_roll * t158);
-    let t167 = mul_add(-s_a1_q1, t64, mul_add(0.1, -t58, 0.25 * t54));
-    let t168 = mul_add(c_a1_q1, t64, mul_add(0.1, t57, -0.5 * t54));
-    let t169 = t99;
-    let t170 = t100;
-    let t171 = t88 + (t96);
-    let t172 = c_pitch * t82;
-    let t173 = s_pitch * t82;
-    let t174 = mul_add(s_roll, -t173, c_roll * t81);
-    let t175 = -t79;
-    let t176 = mul_add(s_a2_q2, t175, -t67);
-    let t177 = c_a2_q1 * t176;
-    let t178 = s_a2_q1 * t176;
-    let t179 = mul_add(c_a2_q2, t175, t65);
-    let t180 = t51 + t176 + 85.0;
-    let t181 = mul_add(0.5, t178, 0.25 * t177);
-    let t182 = mul_add(-s_a2_q1, t180, mul_add(0.1, -t178, -0.25 * t179));
-    let t183 = mul_add(c_a2_q1, t180, mul_add(0.1, t177, -0.5 * t179));
-    let t184 = mul_add(s_pitch, t179, c_pitch * t177);
-    let t185 = mul_add(s_pitch, -t177, c_pitch * t179);
-    let t186 = mul_add(s_roll, -t185, c_roll * t178);
-    let t187 = mul_add(-s_a2_q1, t76, mul_add(0.1, -t70, -0.25 * t66));
-    let t188 = mul_add(c_a2_q1, t76, mul_add(0.1, t69, -0.5 * t66));
+    let t95 = 2.0 * t89;
+    let t96 = -t85 + mul_add(s_a1_q2, -t91, c_a1_q2 * t93);
+    let t97 = (t95 + mul_add(s_a1_q2, t93, c_a1_q2 * t91)) + 128.0;
+    let t98 = (t81 + t95) + 213.0;
+    let t99 = t89 + 140.0;
+    let t100 = t86;
+    let t101 = t87;
+    let t102 = mul_add(0.25, t101, 0.5 * t100);
+    let t103 = 2.0 * mul_add(0.1, t99, t102);
+    let t104 = 0.5 * t101;
+    let t105 = mul_add(0.1, -t100, c_a1_q1 * t96);
+    let t106 = mul_add(0.1, -t101, s_a1_q1 * t96);
+    let t107 = (-t72 + mul_add(t70, t30, t69 * t28) + t75)
+        + (-t100 + mul_add(t98, t18, t97 * t16) + t103) + 296.1;
+    let t108 = (mul_add(0.25, t72, -t76) + mul_add(t70, -t29, t69 * t29))
+        + (mul_add(-0.25, t100, -t104) + mul_add(t98, -t17, t97 * t17));
+    let t109 = mul_add(-0.5, t71, t77) + mul_add(-0.5, t99, t105) - 18.0;
+    let t110 = (t76 + mul_add(t70, t28, t69 * t30) + t75)
+        + (-t104 + mul_add(t98, t16, t97 * t18) + t103) + 1143.6;
+    let t111 = mul_add(0.25, t71, t78) + mul_add(-0.25, t99, t106);
+    let t112 = (mul_add(0.2, -t71, t66) + t75) + (mul_add(0.2, -t99, t94) + t103) + 1412.5;
+    let t113 = t72 + t100 + 180.0;
+    let t114 = t73 + t101;
+    let t115 = t61 + t89 + 316.0;
+    let t116 = mul_add(s_pitch, t115, c_pitch * t113);
+    let t117 = mul_add(s_pitch, -t113, c_pitch * t115);
+    let t118 = s_pitch * t109;
+    let t119 = mul_add(c_pitch, t107, t118);
+    let t120 = mul_add(s_pitch, t111, c_pitch * t108);
+    let t121 = c_pitch * t109;
+    let t122 = mul_add(s_pitch, t112, t121);
+    let t123 = mul_add(s_pitch, -t108, c_pitch * t111);
+    let t124 = c_roll * t114;
+    let t125 = s_roll * t117;
+    let t126 = t124 - t125;
+    let t127 = mul_add(s_roll, t110, c_roll * t123);
+    let t128 = mul_add(c_roll, -t117, -s_roll * t114);
+    let t129 = -t116;
+    let t130 = s_roll * t129;
+    let t131 = t105;
+    let t132 = t106;
+    let t133 = t94 + (t102);
+    let t134 = c_pitch * t87;
+    let t135 = s_pitch * t87;
+    let t136 = mul_add(s_roll, -t135, c_roll * t86);
+    let t137 = -t83;
+    let t138 = mul_add(s_a1_q2, t137, -t88);
+    let t139 = c_a1_q1 * t138;
+    let t140 = s_a1_q1 * t138;
+    let t141 = mul_add(c_a1_q2, t137, t84);
+    let t142 = t81 + t138 + 85.0;
+    let t143 = mul_add(0.5, t140, -0.25 * t139);
+    let t144 = mul_add(-s_a1_q1, t142, mul_add(0.1, -t140, 0.25 * t141));
+    let t145 = mul_add(c_a1_q1, t142, mul_add(0.1, t139, -0.5 * t141));
+    let t146 = mul_add(s_pitch, t141, c_pitch * t139);
+    let t147 = mul_add(s_pitch, -t139, c_pitch * t141);
+    let t148 = mul_add(s_roll, -t147, c_roll * t140);
+    let t149 = mul_add(25.0 * s_a1_q2, -c_a1_q3, -t88);
+    let t150 = c_a1_q1 * t149;
+    let t151 = s_a1_q1 * t149;
+    let t152 = mul_add(25.0 * c_a1_q2, -c_a1_q3, t84);
+    let t153 = t79 + t149 + 17.5;
+    let t154 = mul_add(0.5, t151, -0.25 * t150);
+    let t155 = mul_add(-s_a1_q1, t153, mul_add(0.1, -t151, 0.25 * t152));
+    let t156 = mul_add(c_a1_q1, t153, mul_add(0.1, t150, -0.5 * t152));
+    let t157 = mul_add(s_pitch, t152, c_pitch * t150);
+    let t158 = mul_add(s_pitch, -t150, c_pitch * t152);
+    let t159 = mul_add(s_roll, -t158, c_roll * t151);
+    let t160 = t77;
+    let t161 = t78;
+    let t162 = t66 + (t74);
+    let t163 = c_pitch * t59;
+    let t164 = s_pitch * t59;
+    let t165 = mul_add(s_roll, -t164, c_roll * t58);
+    let t166 = -t55;
+    let t167 = mul_add(s_a2_q2, t166, -t60);
+    let t168 = c_a2_q1 * t167;
+    let t169 = s_a2_q1 * t167;
+    let t170 = mul_add(c_a2_q2, t166, t56);
+    let t171 = t53 + t167 + 85.0;
+    let t172 = mul_add(0.5, t169, 0.25 * t168);
+    let t173 = mul_add(-s_a2_q1, t171, mul_add(0.1, -t169, -0.25 * t170));
+    let t174 = mul_add(c_a2_q1, t171, mul_add(0.1, t168, -0.5 * t170));
+    let t175 = mul_add(s_pitch, t170, c_pitch * t168);
+    let t176 = mul_add(s_pitch, -t168, c_pitch * t170);
+    let t177 = mul_add(s_roll, -t176, c_roll * t169);
+    let t178 = mul_add(25.0 * s_a2_q2, -c_a2_q3, -t60);
+    let t179 = c_a2_q1 * t178;
+    let t180 = s_a2_q1 * t178;
+    let t181 = mul_add(25.0 * c_a2_q2, -c_a2_q3, t56);
+    let t182 = t51 + t178 + 17.5;
+    let t183 = mul_add(0.5, t180, 0.25 * t179);
+    let t184 = mul_add(-s_a2_q1, t182, mul_add(0.1, -t180, -0.25 * t181));
+    let t185 = mul_add(c_a2_q1, t182, mul_add(0.1, t179, -0.5 * t181));
+    let t186 = mul_add(s_pitch, t181, c_pitch * t179);
+    let t187 = mul_add(s_pitch, -t179, c_pitch * t181);
+    let t188 = mul_add(s_roll, -t187, c_roll * t180);
     let t189 = 9000.0 * (hd_rear_right - (z_dot + (-t50 - t49)));
     let t190 = 9000.0 * (hd_rear_left - (z_dot + (-t50 + t48)));
     let t191 = t189 + t190;
@@ -3286,21 +3286,21 @@ pub fn forward_dynamics_and_factor(
     let t195 = t191 + t194;
     let t196 = -t191 + t194;
     let t197 = yaw_dot * t0;
-    let t198 = 0.5 * t197;
-    let t199 = 0.1 * t197;
-    let t200 = yaw_dot * t1;
-    let t201 = mul_add(pitch_dot, -w_platform_z, s_pitch * t200);
-    let t202 = mul_add(pitch_dot, w_platform_x, -c_pitch * t200);
-    let t203 = 0.25 * t202;
-    let t204 = mul_add(0.5, t202, -0.1 * t201);
-    let t205 = 0.25 * t201;
+    let t198 = yaw_dot * t1;
+    let t199 = mul_add(pitch_dot, -w_platform_z, s_pitch * t198);
+    let t200 = mul_add(pitch_dot, w_platform_x, -c_pitch * t198);
+    let t201 = 0.1 * t197;
+    let t202 = 0.25 * t200;
+    let t203 = mul_add(0.5, t200, -0.1 * t199);
+    let t204 = 0.25 * t199;
+    let t205 = 0.5 * t197;
     let t206 = w_platform_z * t12;
     let t207 = w_platform_x * t12;
-    let t208 = (t199 - t203) + mul_add(w_platform_y, t15, -t206);
-    let t209 = t204 + mul_add(w_platform_x, -t15, w_platform_z * t11);
-    let t210 = (-t198 + t205) + mul_add(w_platform_y, -t11, t207);
-    let t211 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(c_a1_q1, t201, s_a1_q1 * t197));
-    let t212 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t201, c_a1_q1 * t197));
+    let t208 = (t201 - t202) + mul_add(w_platform_y, t15, -t206);
+    let t209 = t203 + mul_add(w_platform_x, -t15, w_platform_z * t11);
+    let t210 = (-t205 + t204) + mul_add(w_platform_y, -t11, t207);
+    let t211 = mul_add(a1_q1_dot, w_a1_q1_y, mul_add(s_a1_q1, t197, c_a1_q1 * t199));
+    let t212 = mul_add(a1_q1_dot, -w_a1_q1_x, mul_add(s_a1_q1, -t199, c_a1_q1 * t197));
     let t213 = mul_add(s_a1_q1, t209, c_a1_q1 * t208);
     let t214 = mul_add(s_a1_q1, -t208, c_a1_q1 * t209);
     let t215 = w_a1_q1_x * w_a1_q1_z;
@@ -3308,7 +3308,7 @@ pub fn forward_dynamics_and_factor(
     let t217 = t215 + (t212 + t213);
     let t218 = t216 + (-t211 + t214);
     let t219 = t210 + (-t38 - t39);
-    let t220 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t202, s_a1_q2 * t211));
+    let t220 = mul_add(a1_q2_dot, w_a1_q2_x, mul_add(c_a1_q2, t200, s_a1_q2 * t211));
     let t221 = mul_add(s_a1_q2, -t219, c_a1_q2 * t217);
     let t222 = mul_add(c_a1_q2, t219, s_a1_q2 * t217);
     let t223 = w_a1_q2_x * w_a1_q2_y;
@@ -3321,14 +3321,14 @@ pub fn forward_dynamics_and_factor(
         mul_add(
             c_a1_q3,
             t220,
-            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t202, c_a1_q2 * t211)),
+            s_a1_q3 * mul_add(a1_q2_dot, -w_a1_q2_z, mul_add(s_a1_q2, -t200, c_a1_q2 * t211)),
         ),
     );
-    let t228 = (t199 + t203) + mul_add(w_platform_y, t27, -t206);
-    let t229 = t204 + mul_add(w_platform_x, -t27, w_platform_z * t26);
-    let t230 = (-t198 - t205) + mul_add(w_platform_y, -t26, t207);
-    let t231 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(c_a2_q1, t201, s_a2_q1 * t197));
-    let t232 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t201, c_a2_q1 * t197));
+    let t228 = (t201 + t202) + mul_add(w_platform_y, t27, -t206);
+    let t229 = t203 + mul_add(w_platform_x, -t27, w_platform_z * t26);
+    let t230 = (-t205 - t204) + mul_add(w_platform_y, -t26, t207);
+    let t231 = mul_add(a2_q1_dot, w_a2_q1_y, mul_add(s_a2_q1, t197, c_a2_q1 * t199));
+    let t232 = mul_add(a2_q1_dot, -w_a2_q1_x, mul_add(s_a2_q1, -t199, c_a2_q1 * t197));
     let t233 = mul_add(s_a2_q1, t229, c_a2_q1 * t228);
     let t234 = mul_add(s_a2_q1, -t228, c_a2_q1 * t229);
     let t235 = w_a2_q1_x * w_a2_q1_z;
@@ -3336,7 +3336,7 @@ pub fn forward_dynamics_and_factor(
     let t237 = t235 + (t232 + t233);
     let t238 = t236 + (-t231 + t234);
     let t239 = t230 + (-t42 - t43);
-    let t240 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t202, s_a2_q2 * t231));
+    let t240 = mul_add(a2_q2_dot, w_a2_q2_x, mul_add(c_a2_q2, t200, s_a2_q2 * t231));
     let t241 = mul_add(s_a2_q2, -t239, c_a2_q2 * t237);
     let t242 = mul_add(c_a2_q2, t239, s_a2_q2 * t237);
     let t243 = w_a2_q2_x * w_a2_q2_y;
@@ -3349,7 +3349,7 @@ pub fn forward_dynamics_and_factor(
         mul_add(
             c_a2_q3,
             t240,
-            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t202, c_a2_q2 * t231)),
+            s_a2_q3 * mul_add(a2_q2_dot, -w_a2_q2_z, mul_add(s_a2_q2, -t200, c_a2_q2 * t231)),
         ),
     );
     let t248 = 0.5 * t212;
@@ -3421,13 +3421,13 @@ pub fn forward_dynamics_and_factor(
     let t302 = t285 + t300;
     let t303 = t286 + t301;
     let t304 = t282 + t297;
-    let t305 = (mul_add(250.0 * w_platform_z, w_platform_y, 270.0 * t201)
+    let t305 = (mul_add(250.0 * w_platform_z, w_platform_y, 270.0 * t199)
             + (mul_add(s_a2_q1, -t284, c_a2_q1 * t283) + mul_add(0.1, -t286, -0.25 * t282)))
         + (mul_add(s_a1_q1, -t299, c_a1_q1 * t298) + mul_add(0.1, -t301, 0.25 * t297));
     let t306 = (mul_add(1030.0 * w_platform_x, -w_platform_z, 1050.0 * t197)
             + (mul_add(c_a2_q1, t284, s_a2_q1 * t283) + mul_add(0.1, t285, -0.5 * t282)))
         + (mul_add(c_a1_q1, t299, s_a1_q1 * t298) + mul_add(0.1, t300, -0.5 * t297));
-    let t307 = (mul_add(780.0 * w_platform_x, w_platform_y, 1300.0 * t202)
+    let t307 = (mul_add(780.0 * w_platform_x, w_platform_y, 1300.0 * t200)
             + (t279 + mul_add(0.5, t286, 0.25 * t285)))
         + (t294 + mul_add(0.5, t301, -0.25 * t300));
     let t308 = mul_add(s_pitch, t304, c_pitch * t302);
@@ -3447,8 +3447,8 @@ pub fn forward_dynamics_and_factor(
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
     let mut h_2_2 = 3360.0;
-    let mut h_3_0 = mul_add(c_yaw, -t144, -s_yaw * t134);
-    let mut h_3_1 = mul_add(s_yaw, -t144, c_yaw * t134);
+    let mut h_3_0 = mul_add(c_yaw, -t126, -s_yaw * t116);
+    let mut h_3_1 = mul_add(s_yaw, -t126, c_yaw * t116);
     let mut h_3_2 = 0.0;
     let mut h_3_3 = mul_add(
         c_roll,
@@ -3456,67 +3456,67 @@ pub fn forward_dynamics_and_factor(
             c_roll,
             mul_add(
                 s_pitch,
-                -mul_add(s_pitch, -t125, t139),
-                c_pitch * mul_add(c_pitch, t130, -t136),
+                -mul_add(s_pitch, -t107, t121),
+                c_pitch * mul_add(c_pitch, t112, -t118),
             ),
-            s_roll * t141,
+            s_roll * t123,
         ),
-        s_roll * t145,
+        s_roll * t127,
     );
-    let mut h_4_0 = -s_yaw * t146;
-    let mut h_4_1 = c_yaw * t146;
-    let mut h_4_2 = t144;
-    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t137, c_pitch * t140), s_roll * t138);
-    let mut h_4_4 = mul_add(s_pitch, t140, c_pitch * t137);
-    let mut h_5_0 = mul_add(s_yaw, t148, c_yaw * t135);
-    let mut h_5_1 = mul_add(c_yaw, -t148, s_yaw * t135);
-    let mut h_5_2 = c_roll * t147;
-    let mut h_5_3 = t145;
-    let mut h_5_4 = t138;
-    let mut h_5_5 = t128;
-    let h_6_0 = mul_add(s_yaw, -t154, -c_yaw * t152);
-    let h_6_1 = mul_add(s_yaw, -t152, c_yaw * t154);
-    let h_6_2 = mul_add(c_roll, t153, s_roll * t105);
-    let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t149, c_pitch * t151), s_roll * t150);
-    let h_6_4 = mul_add(s_pitch, t151, c_pitch * t149);
-    let h_6_5 = t150;
-    let h_6_6 = t112;
-    let mut h_7_0 = mul_add(s_yaw, -t166, c_yaw * t164);
-    let mut h_7_1 = mul_add(c_yaw, t166, s_yaw * t164);
-    let mut h_7_2 = mul_add(c_roll, t165, s_roll * t158);
-    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t162, c_pitch * t161), s_roll * t163);
-    let mut h_7_4 = mul_add(s_pitch, t161, c_pitch * t162);
-    let mut h_7_5 = t163;
-    let mut h_7_7 = t52 + 85.0;
-    let h_8_0 = mul_add(s_yaw, -t61, c_yaw * t59);
-    let h_8_1 = mul_add(s_yaw, t59, c_yaw * t61);
-    let h_8_2 = mul_add(s_roll, t58, c_roll * t60);
-    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t167, c_pitch * t62), s_roll * t168);
-    let h_8_4 = mul_add(c_pitch, t167, s_pitch * t62);
-    let h_8_5 = t168;
-    let h_8_7 = t63 + 17.5;
+    let mut h_4_0 = -s_yaw * t128;
+    let mut h_4_1 = c_yaw * t128;
+    let mut h_4_2 = t126;
+    let mut h_4_3 = mul_add(c_roll, mul_add(s_pitch, -t119, c_pitch * t122), s_roll * t120);
+    let mut h_4_4 = mul_add(s_pitch, t122, c_pitch * t119);
+    let mut h_5_0 = mul_add(s_yaw, t130, c_yaw * t117);
+    let mut h_5_1 = mul_add(c_yaw, -t130, s_yaw * t117);
+    let mut h_5_2 = c_roll * t129;
+    let mut h_5_3 = t127;
+    let mut h_5_4 = t120;
+    let mut h_5_5 = t110;
+    let h_6_0 = mul_add(s_yaw, -t136, -c_yaw * t134);
+    let h_6_1 = mul_add(s_yaw, -t134, c_yaw * t136);
+    let h_6_2 = mul_add(c_roll, t135, s_roll * t86);
+    let h_6_3 = mul_add(c_roll, mul_add(s_pitch, -t131, c_pitch * t133), s_roll * t132);
+    let h_6_4 = mul_add(s_pitch, t133, c_pitch * t131);
+    let h_6_5 = t132;
+    let h_6_6 = t94;
+    let mut h_7_0 = mul_add(s_yaw, -t148, c_yaw * t146);
+    let mut h_7_1 = mul_add(c_yaw, t148, s_yaw * t146);
+    let mut h_7_2 = mul_add(c_roll, t147, s_roll * t140);
+    let mut h_7_3 = mul_add(c_roll, mul_add(s_pitch, -t144, c_pitch * t143), s_roll * t145);
+    let mut h_7_4 = mul_add(s_pitch, t143, c_pitch * t144);
+    let mut h_7_5 = t145;
+    let mut h_7_7 = t81 + 85.0;
+    let h_8_0 = mul_add(s_yaw, -t159, c_yaw * t157);
+    let h_8_1 = mul_add(c_yaw, t159, s_yaw * t157);
+    let h_8_2 = mul_add(c_roll, t158, s_roll * t151);
+    let h_8_3 = mul_add(c_roll, mul_add(s_pitch, -t155, c_pitch * t154), s_roll * t156);
+    let h_8_4 = mul_add(s_pitch, t154, c_pitch * t155);
+    let h_8_5 = t156;
+    let h_8_7 = t79 + 17.5;
     let h_8_8 = 17.5;
-    let h_9_0 = mul_add(s_yaw, -t174, -c_yaw * t172);
-    let h_9_1 = mul_add(s_yaw, -t172, c_yaw * t174);
-    let h_9_2 = mul_add(c_roll, t173, s_roll * t81);
-    let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t169, c_pitch * t171), s_roll * t170);
-    let h_9_4 = mul_add(s_pitch, t171, c_pitch * t169);
-    let h_9_5 = t170;
-    let h_9_9 = t88;
-    let mut h_10_0 = mul_add(s_yaw, -t186, c_yaw * t184);
-    let mut h_10_1 = mul_add(c_yaw, t186, s_yaw * t184);
-    let mut h_10_2 = mul_add(c_roll, t185, s_roll * t178);
-    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t182, c_pitch * t181), s_roll * t183);
-    let mut h_10_4 = mul_add(s_pitch, t181, c_pitch * t182);
-    let mut h_10_5 = t183;
-    let mut h_10_10 = t51 + 85.0;
-    let h_11_0 = mul_add(s_yaw, -t73, c_yaw * t71);
-    let h_11_1 = mul_add(s_yaw, t71, c_yaw * t73);
-    let h_11_2 = mul_add(s_roll, t70, c_roll * t72);
-    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t187, c_pitch * t74), s_roll * t188);
-    let h_11_4 = mul_add(c_pitch, t187, s_pitch * t74);
-    let h_11_5 = t188;
-    let h_11_10 = t75 + 17.5;
+    let h_9_0 = mul_add(s_yaw, -t165, -c_yaw * t163);
+    let h_9_1 = mul_add(s_yaw, -t163, c_yaw * t165);
+    let h_9_2 = mul_add(c_roll, t164, s_roll * t58);
+    let h_9_3 = mul_add(c_roll, mul_add(s_pitch, -t160, c_pitch * t162), s_roll * t161);
+    let h_9_4 = mul_add(s_pitch, t162, c_pitch * t160);
+    let h_9_5 = t161;
+    let h_9_9 = t66;
+    let mut h_10_0 = mul_add(s_yaw, -t177, c_yaw * t175);
+    let mut h_10_1 = mul_add(c_yaw, t177, s_yaw * t175);
+    let mut h_10_2 = mul_add(c_roll, t176, s_roll * t169);
+    let mut h_10_3 = mul_add(c_roll, mul_add(s_pitch, -t173, c_pitch * t172), s_roll * t174);
+    let mut h_10_4 = mul_add(s_pitch, t172, c_pitch * t173);
+    let mut h_10_5 = t174;
+    let mut h_10_10 = t53 + 85.0;
+    let h_11_0 = mul_add(s_yaw, -t188, c_yaw * t186);
+    let h_11_1 = mul_add(c_yaw, t188, s_yaw * t186);
+    let h_11_2 = mul_add(c_roll, t187, s_roll * t180);
+    let h_11_3 = mul_add(c_roll, mul_add(s_pitch, -t184, c_pitch * t183), s_roll * t185);
+    let h_11_4 = mul_add(s_pitch, t183, c_pitch * t184);
+    let h_11_5 = t185;
+    let h_11_10 = t51 + 17.5;
     let h_11_11 = 17.5;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
@@ -3769,7 +3769,7 @@ pub fn forward_dynamics_and_factor(
             mul_add(s_roll * s_pitch, -t196, -0.1 * s_roll * c_pitch * t195),
         )
             + mul_add(s_pitch, t307, c_pitch * t305))
-        - (-(-9.81 * (t142 - t143))
+        - (-(-9.81 * (t124 - t125))
                 + mul_add(
                     s_roll,
                     -mul_add(0.1 * c_pitch, t317, s_pitch * t318),
@@ -3777,13 +3777,13 @@ pub fn forward_dynamics_and_factor(
                 ))
         + tau_roll;
     let mut x_5 = -(mul_add(0.1 * t195, -t3, t196 * t2) + t306)
-        - (-(9.81 * mul_add(t131, t2, t133 * t3)) + mul_add(0.1 * t317, -t3, t318 * t2))
+        - (-(9.81 * mul_add(t113, t2, t115 * t3)) + mul_add(0.1 * t317, -t3, t318 * t2))
         + tau_pitch;
-    let mut x_6 = mul_add(-9.81 * mul_add(s_roll, c_a1_q1, s_a1_q1 * t3), t104, -t294) + tau_a1_q1;
-    let mut x_7 = -t291 + mul_add(t20, -t103, -25.0 * t25) + tau_a1_q2;
+    let mut x_6 = mul_add(-9.81 * mul_add(s_roll, c_a1_q1, s_a1_q1 * t3), t85, -t294) + tau_a1_q1;
+    let mut x_7 = -t291 + mul_add(t20, -t83, -25.0 * t25) + tau_a1_q2;
     let mut x_8 = mul_add(-25.0, mul_add(t20, c_a1_q3, t25), -t258) + tau_a1_q3;
-    let mut x_9 = mul_add(-9.81 * mul_add(s_roll, c_a2_q1, s_a2_q1 * t3), t80, -t279) + tau_a2_q1;
-    let mut x_10 = -t276 + mul_add(t32, -t79, -25.0 * t37) + tau_a2_q2;
+    let mut x_9 = mul_add(-9.81 * mul_add(s_roll, c_a2_q1, s_a2_q1 * t3), t57, -t279) + tau_a2_q1;
+    let mut x_10 = -t276 + mul_add(t32, -t55, -25.0 * t37) + tau_a2_q2;
     let mut x_11 = mul_add(-25.0, mul_add(t32, c_a2_q3, t37), -t270) + tau_a2_q3;
     x_10 = mul_add(l_11_10, -x_11, x_10);
     x_5 = mul_add(l_11_5, -x_11, x_5);
@@ -4162,18 +4162,18 @@ pub fn suspension(
         hd_rear_right - (z_dot + (-t13 - t11)),
         180000.0 * (-(z + (-t7 + t6)) + h_rear_right + 0.5),
     );
-    let t14 = 0.1 * t2;
-    let t15 = 0.5 * c_roll;
-    let t16 = t14 - t3;
+    let t14 = 0.5 * c_roll;
+    let t15 = 0.1 * t2;
+    let t16 = t15 - t3;
     rows[0][5] = t16;
     rows[1][5] = t16;
-    let t17 = t14 + t3;
+    let t17 = t15 + t3;
     rows[2][5] = t17;
     rows[3][5] = t17;
     let t18 = s_roll * (-t12 - s_pitch);
-    rows[0][4] = t15 - t18;
-    rows[1][4] = -t15 - t18;
+    rows[0][4] = t14 - t18;
+    rows[1][4] = -t14 - t18;
     let t19 = s_roll * (-t12 + s_pitch);
-    rows[2][4] = t15 - t19;
-    rows[3][4] = -t15 - t19;
+    rows[2][4] = t14 - t19;
+    rows[3][4] = -t14 - t19;
 }

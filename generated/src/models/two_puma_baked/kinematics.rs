@@ -16,7 +16,7 @@
 //   balance_terms                 901 add  1153 mul   0 div  18 sin/cos
 //   total_mass                      0 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                    38 add    21 mul   0 div   4 sin/cos
-// Content sha256: 0b167fa2ff2f26247e3a06ca2444648e6f7edaabbee012d534e264696d1f5000
+// Content sha256: 392db405d7bc6e9f4bba23fcfce8815dc7b75dbaaa00aa2c4438294ee39f2369
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -60,7 +60,7 @@ pub fn frame_poses(
     let t11 = 0.25 * s_roll;
     let t12 = mul_add(0.5, -t5, 0.1 * t10);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    rotation[0][0][1] = mul_add(t6, -s_a1_q1, -c_a1_q1 * t1);
+    rotation[0][0][1] = mul_add(c_a1_q1, -t1, -t6 * s_a1_q1);
     rotation[0][1][1] = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
     rotation[0][2][1] = mul_add(s_roll, c_a1_q1, s_a1_q1 * t5);
     let t13 = mul_add(s_roll, s_a1_q1, -c_a1_q1 * t5);
@@ -73,7 +73,7 @@ pub fn frame_poses(
     position[0][2] = t16 + (t14 + (t10 + (z + (t11 + t12))));
     rotation[0][2][0] = t16;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    rotation[1][0][1] = mul_add(t6, -s_a2_q1, -c_a2_q1 * t1);
+    rotation[1][0][1] = mul_add(c_a2_q1, -t1, -t6 * s_a2_q1);
     rotation[1][1][1] = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
     rotation[1][2][1] = mul_add(s_roll, c_a2_q1, s_a2_q1 * t5);
     let t17 = mul_add(s_roll, s_a2_q1, -c_a2_q1 * t5);
@@ -85,38 +85,38 @@ pub fn frame_poses(
     let t20 = mul_add(t19, -s_a2_q3, t18 * c_a2_q3);
     position[1][2] = t20 + (t18 + (t10 + (z + (-t11 + t12))));
     rotation[1][2][0] = t20;
-    let t21 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
-    let t22 = mul_add(t7, c_a2_q2, s_a2_q2 * t21);
-    let t23 = mul_add(t7, -s_a2_q2, c_a2_q2 * t21);
-    rotation[1][0][2] = mul_add(c_a2_q3, t22, s_a2_q3 * t23);
-    let t24 = mul_add(s_a2_q3, -t22, c_a2_q3 * t23);
-    rotation[1][0][0] = t24;
+    let t21 = mul_add(0.1, t7, 0.5 * t6);
+    let t22 = 0.25 * t1;
+    let t23 = 0.25 * t0;
+    let t24 = mul_add(0.1, t9, 0.5 * t8);
     let t25 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
-    let t26 = mul_add(t7, c_a1_q2, s_a1_q2 * t25);
+    let t26 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
     let t27 = mul_add(t7, -s_a1_q2, c_a1_q2 * t25);
-    rotation[0][0][2] = mul_add(c_a1_q3, t26, s_a1_q3 * t27);
-    let t28 = mul_add(s_a1_q3, -t26, c_a1_q3 * t27);
-    rotation[0][0][0] = t28;
-    let t29 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
-    let t30 = mul_add(t9, c_a2_q2, s_a2_q2 * t29);
-    let t31 = mul_add(t9, -s_a2_q2, c_a2_q2 * t29);
-    rotation[1][1][2] = mul_add(c_a2_q3, t30, s_a2_q3 * t31);
-    let t32 = mul_add(s_a2_q3, -t30, c_a2_q3 * t31);
-    rotation[1][1][0] = t32;
-    let t33 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
-    let t34 = mul_add(t9, c_a1_q2, s_a1_q2 * t33);
-    let t35 = mul_add(t9, -s_a1_q2, c_a1_q2 * t33);
-    rotation[0][1][2] = mul_add(c_a1_q3, t34, s_a1_q3 * t35);
-    let t36 = mul_add(s_a1_q3, -t34, c_a1_q3 * t35);
-    rotation[0][1][0] = t36;
-    let t37 = mul_add(0.1, t7, 0.5 * t6);
-    let t38 = 0.25 * t1;
-    position[0][0] = t28 + (t27 + (t7 + (x + (-t38 + t37))));
-    position[1][0] = t24 + (t23 + (t7 + (x + (t38 + t37))));
-    let t39 = 0.25 * t0;
-    let t40 = mul_add(0.1, t9, 0.5 * t8);
-    position[0][1] = t36 + (t35 + (t9 + (y + (t39 + t40))));
-    position[1][1] = t32 + (t31 + (t9 + (y + (-t39 + t40))));
+    let t28 = mul_add(t7, c_a1_q2, s_a1_q2 * t25);
+    rotation[0][0][2] = mul_add(c_a1_q3, t28, s_a1_q3 * t27);
+    let t29 = mul_add(t9, -s_a1_q2, c_a1_q2 * t26);
+    let t30 = mul_add(t9, c_a1_q2, s_a1_q2 * t26);
+    rotation[0][1][2] = mul_add(c_a1_q3, t30, s_a1_q3 * t29);
+    let t31 = mul_add(s_a1_q3, -t28, c_a1_q3 * t27);
+    position[0][0] = t31 + (t27 + (t7 + (x + (-t22 + t21))));
+    rotation[0][0][0] = t31;
+    let t32 = mul_add(s_a1_q3, -t30, c_a1_q3 * t29);
+    position[0][1] = t32 + (t29 + (t9 + (y + (t23 + t24))));
+    rotation[0][1][0] = t32;
+    let t33 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t34 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t35 = mul_add(t7, -s_a2_q2, c_a2_q2 * t33);
+    let t36 = mul_add(t7, c_a2_q2, s_a2_q2 * t33);
+    rotation[1][0][2] = mul_add(c_a2_q3, t36, s_a2_q3 * t35);
+    let t37 = mul_add(t9, -s_a2_q2, c_a2_q2 * t34);
+    let t38 = mul_add(t9, c_a2_q2, s_a2_q2 * t34);
+    rotation[1][1][2] = mul_add(c_a2_q3, t38, s_a2_q3 * t37);
+    let t39 = mul_add(s_a2_q3, -t36, c_a2_q3 * t35);
+    position[1][0] = t39 + (t35 + (t7 + (x + (t22 + t21))));
+    rotation[1][0][0] = t39;
+    let t40 = mul_add(s_a2_q3, -t38, c_a2_q3 * t37);
+    position[1][1] = t40 + (t37 + (t9 + (y + (-t23 + t24))));
+    rotation[1][1][0] = t40;
 }
 
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
@@ -272,59 +272,59 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     let t25 = t12 + t21;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t26 = t24 + t25;
-    let t27 = mul_add(s_a2_q1, -t0, t8 * c_a2_q1);
-    let t28 = mul_add(t9, -s_a2_q2, c_a2_q2 * t27);
-    let t29 = mul_add(s_a1_q1, -t0, t8 * c_a1_q1);
-    let t30 = mul_add(t9, -s_a1_q2, c_a1_q2 * t29);
-    let t31 = mul_add(t8, -s_a2_q1, -c_a2_q1 * t0);
-    jacobian[1][3][10] = t31;
-    jacobian[1][3][11] = t31;
-    let t32 = mul_add(t8, -s_a1_q1, -c_a1_q1 * t0);
-    jacobian[0][3][7] = t32;
-    jacobian[0][3][8] = t32;
-    let t33 = mul_add(s_a2_q1, t1, t10 * c_a2_q1);
-    let t34 = mul_add(t11, -s_a2_q2, c_a2_q2 * t33);
+    let t27 = mul_add(0.1, t9, 0.5 * t8);
+    let t28 = 0.25 * t0;
+    let t29 = 0.25 * t5;
+    let t30 = mul_add(0.1, t11, 0.5 * t10);
+    let t31 = x + (-t28 + t27);
+    let t32 = y + (t29 + t30);
+    let t33 = mul_add(s_a1_q1, -t0, t8 * c_a1_q1);
+    let t34 = mul_add(c_a1_q1, -t0, -t8 * s_a1_q1);
+    jacobian[0][3][7] = t34;
+    jacobian[0][3][8] = t34;
     let t35 = mul_add(s_a1_q1, t1, t10 * c_a1_q1);
-    let t36 = mul_add(t11, -s_a1_q2, c_a1_q2 * t35);
-    let t37 = mul_add(t10, -s_a2_q1, c_a2_q1 * t1);
-    jacobian[1][4][10] = t37;
-    jacobian[1][4][11] = t37;
-    let t38 = mul_add(t10, -s_a1_q1, c_a1_q1 * t1);
-    jacobian[0][4][7] = t38;
-    jacobian[0][4][8] = t38;
-    let t39 = mul_add(0.1, t9, 0.5 * t8);
-    let t40 = 0.25 * t0;
-    let t41 = 0.25 * t5;
-    let t42 = mul_add(0.1, t11, 0.5 * t10);
-    let t43 = x + (-t40 + t39);
-    let t44 = y + (t41 + t42);
-    let t45 = t9 + t43;
-    let t46 = t11 + t44;
-    let t47 = t30 + t45;
-    let t48 = t36 + t46;
-    let t49 = x + (t40 + t39);
-    let t50 = y + (-t41 + t42);
-    let t51 = t9 + t49;
-    let t52 = t11 + t50;
-    let t53 = t28 + t51;
-    let t54 = t34 + t52;
-    let t55 = mul_add(s_a1_q3, -mul_add(t9, c_a1_q2, s_a1_q2 * t29), c_a1_q3 * t30) + t47;
-    let t56 = mul_add(s_a1_q3, -mul_add(t11, c_a1_q2, s_a1_q2 * t35), c_a1_q3 * t36) + t48;
+    let t36 = mul_add(t10, -s_a1_q1, c_a1_q1 * t1);
+    jacobian[0][4][7] = t36;
+    jacobian[0][4][8] = t36;
+    let t37 = mul_add(t9, -s_a1_q2, c_a1_q2 * t33);
+    let t38 = mul_add(t11, -s_a1_q2, c_a1_q2 * t35);
+    let t39 = t9 + t31;
+    let t40 = t11 + t32;
+    let t41 = t37 + t39;
+    let t42 = t38 + t40;
+    let t43 = x + (t28 + t27);
+    let t44 = y + (-t29 + t30);
+    let t45 = mul_add(s_a2_q1, -t0, t8 * c_a2_q1);
+    let t46 = mul_add(c_a2_q1, -t0, -t8 * s_a2_q1);
+    jacobian[1][3][10] = t46;
+    jacobian[1][3][11] = t46;
+    let t47 = mul_add(s_a2_q1, t1, t10 * c_a2_q1);
+    let t48 = mul_add(t10, -s_a2_q1, c_a2_q1 * t1);
+    jacobian[1][4][10] = t48;
+    jacobian[1][4][11] = t48;
+    let t49 = mul_add(t9, -s_a2_q2, c_a2_q2 * t45);
+    let t50 = mul_add(t11, -s_a2_q2, c_a2_q2 * t47);
+    let t51 = t9 + t43;
+    let t52 = t11 + t44;
+    let t53 = t49 + t51;
+    let t54 = t50 + t52;
+    let t55 = mul_add(s_a1_q3, -mul_add(t9, c_a1_q2, s_a1_q2 * t33), c_a1_q3 * t37) + t41;
+    let t56 = mul_add(s_a1_q3, -mul_add(t11, c_a1_q2, s_a1_q2 * t35), c_a1_q3 * t38) + t42;
     let t57 = mul_add(mul_add(t16, s_a1_q2, c_a1_q2 * t6), -s_a1_q3, t18 * c_a1_q3) + t20;
-    let t58 = -t47 + t55;
-    let t59 = -t48 + t56;
-    jacobian[0][2][8] = mul_add(t38, -t58, t32 * t59);
+    let t58 = -t41 + t55;
+    let t59 = -t42 + t56;
+    jacobian[0][2][8] = mul_add(t36, -t58, t34 * t59);
     let t60 = -t20 + t57;
-    jacobian[0][0][8] = mul_add(t17, -t59, t38 * t60);
-    jacobian[0][1][8] = mul_add(t32, -t60, t17 * t58);
-    let t61 = -t45 + t55;
-    let t62 = -t46 + t56;
-    jacobian[0][2][7] = mul_add(t38, -t61, t32 * t62);
+    jacobian[0][0][8] = mul_add(t17, -t59, t36 * t60);
+    jacobian[0][1][8] = mul_add(t34, -t60, t17 * t58);
+    let t61 = -t39 + t55;
+    let t62 = -t40 + t56;
+    jacobian[0][2][7] = mul_add(t36, -t61, t34 * t62);
     let t63 = -t19 + t57;
-    jacobian[0][0][7] = mul_add(t17, -t62, t38 * t63);
-    jacobian[0][1][7] = mul_add(t32, -t63, t17 * t61);
-    let t64 = -t43 + t55;
-    let t65 = -t44 + t56;
+    jacobian[0][0][7] = mul_add(t17, -t62, t36 * t63);
+    jacobian[0][1][7] = mul_add(t34, -t63, t17 * t61);
+    let t64 = -t31 + t55;
+    let t65 = -t32 + t56;
     jacobian[0][2][6] = mul_add(t11, -t64, t9 * t65);
     let t66 = -t15 + t57;
     jacobian[0][0][6] = mul_add(t65, -t6, t11 * t66);
@@ -340,23 +340,23 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     jacobian[0][0][5] = mul_add(s_roll, -t68, t69 * t1);
     jacobian[0][1][4] = -c_yaw * t69;
     jacobian[0][1][5] = mul_add(t69, t0, s_roll * t67);
-    let t70 = mul_add(s_a2_q3, -mul_add(t9, c_a2_q2, s_a2_q2 * t27), c_a2_q3 * t28) + t53;
-    let t71 = mul_add(s_a2_q3, -mul_add(t11, c_a2_q2, s_a2_q2 * t33), c_a2_q3 * t34) + t54;
+    let t70 = mul_add(s_a2_q3, -mul_add(t9, c_a2_q2, s_a2_q2 * t45), c_a2_q3 * t49) + t53;
+    let t71 = mul_add(s_a2_q3, -mul_add(t11, c_a2_q2, s_a2_q2 * t47), c_a2_q3 * t50) + t54;
     let t72 = mul_add(mul_add(t22, s_a2_q2, c_a2_q2 * t6), -s_a2_q3, t24 * c_a2_q3) + t26;
     let t73 = -t53 + t70;
     let t74 = -t54 + t71;
-    jacobian[1][2][11] = mul_add(t37, -t73, t31 * t74);
+    jacobian[1][2][11] = mul_add(t48, -t73, t46 * t74);
     let t75 = -t26 + t72;
-    jacobian[1][0][11] = mul_add(t23, -t74, t37 * t75);
-    jacobian[1][1][11] = mul_add(t31, -t75, t23 * t73);
+    jacobian[1][0][11] = mul_add(t23, -t74, t48 * t75);
+    jacobian[1][1][11] = mul_add(t46, -t75, t23 * t73);
     let t76 = -t51 + t70;
     let t77 = -t52 + t71;
-    jacobian[1][2][10] = mul_add(t37, -t76, t31 * t77);
+    jacobian[1][2][10] = mul_add(t48, -t76, t46 * t77);
     let t78 = -t25 + t72;
-    jacobian[1][0][10] = mul_add(t23, -t77, t37 * t78);
-    jacobian[1][1][10] = mul_add(t31, -t78, t23 * t76);
-    let t79 = -t49 + t70;
-    let t80 = -t50 + t71;
+    jacobian[1][0][10] = mul_add(t23, -t77, t48 * t78);
+    jacobian[1][1][10] = mul_add(t46, -t78, t23 * t76);
+    let t79 = -t43 + t70;
+    let t80 = -t44 + t71;
     jacobian[1][2][9] = mul_add(t11, -t79, t9 * t80);
     let t81 = -t21 + t72;
     jacobian[1][0][9] = mul_add(t80, -t6, t11 * t81);
@@ -434,30 +434,30 @@ pub fn frame_velocities(
     let t20 = mul_add(t18, c_a2_q2, -s_a2_q2 * t4);
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t21 = mul_add(mul_add(t18, s_a2_q2, c_a2_q2 * t4), -s_a2_q3, t20 * c_a2_q3);
-    let t22 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
-    let t23 = mul_add(t7, -s_a2_q2, c_a2_q2 * t22);
-    let t24 = mul_add(s_a2_q3, -mul_add(t7, c_a2_q2, s_a2_q2 * t22), c_a2_q3 * t23);
-    let t25 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
-    let t26 = mul_add(t7, -s_a1_q2, c_a1_q2 * t25);
-    let t27 = mul_add(s_a1_q3, -mul_add(t7, c_a1_q2, s_a1_q2 * t25), c_a1_q3 * t26);
-    let t28 = mul_add(t6, -s_a2_q1, -c_a2_q1 * t1);
-    let t29 = mul_add(t6, -s_a1_q1, -c_a1_q1 * t1);
-    let t30 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
-    let t31 = mul_add(t9, -s_a2_q2, c_a2_q2 * t30);
-    let t32 = mul_add(s_a2_q3, -mul_add(t9, c_a2_q2, s_a2_q2 * t30), c_a2_q3 * t31);
-    let t33 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
-    let t34 = mul_add(t9, -s_a1_q2, c_a1_q2 * t33);
-    let t35 = mul_add(s_a1_q3, -mul_add(t9, c_a1_q2, s_a1_q2 * t33), c_a1_q3 * t34);
-    let t36 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
-    let t37 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
-    let t38 = mul_add(0.1, t7, 0.5 * t6);
-    let t39 = 0.25 * t1;
-    let t40 = -t39 + t38;
-    let t41 = 0.25 * t0;
-    let t42 = mul_add(0.1, t9, 0.5 * t8);
-    let t43 = t41 + t42;
-    let t44 = t39 + t38;
-    let t45 = -t41 + t42;
+    let t22 = mul_add(0.1, t7, 0.5 * t6);
+    let t23 = 0.25 * t1;
+    let t24 = -t23 + t22;
+    let t25 = 0.25 * t0;
+    let t26 = mul_add(0.1, t9, 0.5 * t8);
+    let t27 = t25 + t26;
+    let t28 = mul_add(s_a1_q1, -t1, t6 * c_a1_q1);
+    let t29 = mul_add(c_a1_q1, -t1, -t6 * s_a1_q1);
+    let t30 = mul_add(s_a1_q1, t0, t8 * c_a1_q1);
+    let t31 = mul_add(t8, -s_a1_q1, c_a1_q1 * t0);
+    let t32 = mul_add(t7, -s_a1_q2, c_a1_q2 * t28);
+    let t33 = mul_add(t9, -s_a1_q2, c_a1_q2 * t30);
+    let t34 = mul_add(s_a1_q3, -mul_add(t7, c_a1_q2, s_a1_q2 * t28), c_a1_q3 * t32);
+    let t35 = mul_add(s_a1_q3, -mul_add(t9, c_a1_q2, s_a1_q2 * t30), c_a1_q3 * t33);
+    let t36 = t23 + t22;
+    let t37 = -t25 + t26;
+    let t38 = mul_add(s_a2_q1, -t1, t6 * c_a2_q1);
+    let t39 = mul_add(c_a2_q1, -t1, -t6 * s_a2_q1);
+    let t40 = mul_add(s_a2_q1, t0, t8 * c_a2_q1);
+    let t41 = mul_add(t8, -s_a2_q1, c_a2_q1 * t0);
+    let t42 = mul_add(t7, -s_a2_q2, c_a2_q2 * t38);
+    let t43 = mul_add(t9, -s_a2_q2, c_a2_q2 * t40);
+    let t44 = mul_add(s_a2_q3, -mul_add(t7, c_a2_q2, s_a2_q2 * t38), c_a2_q3 * t42);
+    let t45 = mul_add(s_a2_q3, -mul_add(t9, c_a2_q2, s_a2_q2 * t40), c_a2_q3 * t43);
     let t46 = mul_add(pitch_dot, -t1, c_yaw * roll_dot);
     let t47 = mul_add(pitch_dot, t0, s_yaw * roll_dot);
     let t48 = mul_add(s_roll, pitch_dot, yaw_dot);
@@ -465,43 +465,43 @@ pub fn frame_velocities(
     let t50 = mul_add(t9, a1_q1_dot, t47);
     let t51 = mul_add(a1_q1_dot, t4, t48);
     let t52 = mul_add(a1_q2_dot, t29, t49);
-    let t53 = mul_add(a1_q2_dot, t37, t50);
+    let t53 = mul_add(a1_q2_dot, t31, t50);
     let t54 = mul_add(t14, a1_q2_dot, t51);
     let t55 = mul_add(a1_q3_dot, t29, t52);
     velocity[0][3] = t55;
-    let t56 = mul_add(a1_q3_dot, t37, t53);
-    velocity[0][2] = (((z_dot + mul_add(t40, -t47, t43 * t46)) + mul_add(t7, -t50, t9 * t49))
-            + mul_add(t26, -t53, t34 * t52))
-        + mul_add(t27, -t56, t35 * t55);
+    let t56 = mul_add(a1_q3_dot, t31, t53);
+    velocity[0][2] = (((z_dot + mul_add(t24, -t47, t27 * t46)) + mul_add(t7, -t50, t9 * t49))
+            + mul_add(t32, -t53, t33 * t52))
+        + mul_add(t34, -t56, t35 * t55);
     velocity[0][4] = t56;
     let t57 = mul_add(t14, a1_q3_dot, t54);
-    velocity[0][0] = (((x_dot + mul_add(t43, -t48, t12 * t47)) + mul_add(t9, -t51, t50 * t4))
-            + mul_add(t34, -t54, t15 * t53))
+    velocity[0][0] = (((x_dot + mul_add(t27, -t48, t12 * t47)) + mul_add(t9, -t51, t50 * t4))
+            + mul_add(t33, -t54, t15 * t53))
         + mul_add(t35, -t57, t16 * t56);
-    velocity[0][1] = (((y_dot + mul_add(t12, -t46, t40 * t48)) + mul_add(t49, -t4, t7 * t51))
-            + mul_add(t15, -t52, t26 * t54))
-        + mul_add(t16, -t55, t27 * t57);
+    velocity[0][1] = (((y_dot + mul_add(t12, -t46, t24 * t48)) + mul_add(t49, -t4, t7 * t51))
+            + mul_add(t15, -t52, t32 * t54))
+        + mul_add(t16, -t55, t34 * t57);
     velocity[0][5] = t57;
     let t58 = mul_add(t7, a2_q1_dot, t46);
     let t59 = mul_add(t9, a2_q1_dot, t47);
     let t60 = mul_add(a2_q1_dot, t4, t48);
-    let t61 = mul_add(a2_q2_dot, t28, t58);
-    let t62 = mul_add(a2_q2_dot, t36, t59);
+    let t61 = mul_add(a2_q2_dot, t39, t58);
+    let t62 = mul_add(a2_q2_dot, t41, t59);
     let t63 = mul_add(t19, a2_q2_dot, t60);
-    let t64 = mul_add(a2_q3_dot, t28, t61);
+    let t64 = mul_add(a2_q3_dot, t39, t61);
     velocity[1][3] = t64;
-    let t65 = mul_add(a2_q3_dot, t36, t62);
-    velocity[1][2] = (((z_dot + mul_add(t44, -t47, t45 * t46)) + mul_add(t7, -t59, t9 * t58))
-            + mul_add(t23, -t62, t31 * t61))
-        + mul_add(t24, -t65, t32 * t64);
+    let t65 = mul_add(a2_q3_dot, t41, t62);
+    velocity[1][2] = (((z_dot + mul_add(t36, -t47, t37 * t46)) + mul_add(t7, -t59, t9 * t58))
+            + mul_add(t42, -t62, t43 * t61))
+        + mul_add(t44, -t65, t45 * t64);
     velocity[1][4] = t65;
     let t66 = mul_add(t19, a2_q3_dot, t63);
-    velocity[1][0] = (((x_dot + mul_add(t45, -t48, t17 * t47)) + mul_add(t9, -t60, t59 * t4))
-            + mul_add(t31, -t63, t20 * t62))
-        + mul_add(t32, -t66, t21 * t65);
-    velocity[1][1] = (((y_dot + mul_add(t17, -t46, t44 * t48)) + mul_add(t58, -t4, t7 * t60))
-            + mul_add(t20, -t61, t23 * t63))
-        + mul_add(t21, -t64, t24 * t66);
+    velocity[1][0] = (((x_dot + mul_add(t37, -t48, t17 * t47)) + mul_add(t9, -t60, t59 * t4))
+            + mul_add(t43, -t63, t20 * t62))
+        + mul_add(t45, -t66, t21 * t65);
+    velocity[1][1] = (((y_dot + mul_add(t17, -t46, t36 * t48)) + mul_add(t58, -t4, t7 * t60))
+            + mul_add(t20, -t61, t42 * t63))
+        + mul_add(t21, -t64, t44 * t66);
     velocity[1][5] = t66;
 }
 
@@ -573,38 +573,38 @@ pub fn frame_bias_accelerations(
     let t31 = t28 * a2_q3_dot;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t32 = mul_add(mul_add(t27, s_a2_q2, c_a2_q2 * t7), -s_a2_q3, t30 * c_a2_q3);
-    let t33 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-    let t34 = mul_add(t10, -s_a2_q2, c_a2_q2 * t33);
-    let t35 = mul_add(s_a2_q3, -mul_add(t10, c_a2_q2, s_a2_q2 * t33), c_a2_q3 * t34);
-    let t36 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-    let t37 = mul_add(t10, -s_a1_q2, c_a1_q2 * t36);
-    let t38 = mul_add(s_a1_q3, -mul_add(t10, c_a1_q2, s_a1_q2 * t36), c_a1_q3 * t37);
-    let t39 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
-    let t40 = a2_q2_dot * t39;
-    let t41 = a2_q3_dot * t39;
-    let t42 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
-    let t43 = a1_q2_dot * t42;
-    let t44 = a1_q3_dot * t42;
-    let t45 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-    let t46 = mul_add(t12, -s_a2_q2, c_a2_q2 * t45);
-    let t47 = mul_add(s_a2_q3, -mul_add(t12, c_a2_q2, s_a2_q2 * t45), c_a2_q3 * t46);
-    let t48 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-    let t49 = mul_add(t12, -s_a1_q2, c_a1_q2 * t48);
-    let t50 = mul_add(s_a1_q3, -mul_add(t12, c_a1_q2, s_a1_q2 * t48), c_a1_q3 * t49);
-    let t51 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-    let t52 = a2_q2_dot * t51;
-    let t53 = a2_q3_dot * t51;
-    let t54 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-    let t55 = a1_q2_dot * t54;
-    let t56 = a1_q3_dot * t54;
-    let t57 = mul_add(0.1, t10, 0.5 * t9);
-    let t58 = 0.25 * t3;
-    let t59 = -t58 + t57;
-    let t60 = 0.25 * t2;
-    let t61 = mul_add(0.1, t12, 0.5 * t11);
-    let t62 = t60 + t61;
-    let t63 = t58 + t57;
-    let t64 = -t60 + t61;
+    let t33 = mul_add(0.1, t10, 0.5 * t9);
+    let t34 = 0.25 * t3;
+    let t35 = -t34 + t33;
+    let t36 = 0.25 * t2;
+    let t37 = mul_add(0.1, t12, 0.5 * t11);
+    let t38 = t36 + t37;
+    let t39 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t40 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t41 = a1_q2_dot * t40;
+    let t42 = a1_q3_dot * t40;
+    let t43 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t44 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+    let t45 = a1_q2_dot * t44;
+    let t46 = a1_q3_dot * t44;
+    let t47 = mul_add(t10, -s_a1_q2, c_a1_q2 * t39);
+    let t48 = mul_add(t12, -s_a1_q2, c_a1_q2 * t43);
+    let t49 = mul_add(s_a1_q3, -mul_add(t10, c_a1_q2, s_a1_q2 * t39), c_a1_q3 * t47);
+    let t50 = mul_add(s_a1_q3, -mul_add(t12, c_a1_q2, s_a1_q2 * t43), c_a1_q3 * t48);
+    let t51 = t34 + t33;
+    let t52 = -t36 + t37;
+    let t53 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t54 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t55 = a2_q2_dot * t54;
+    let t56 = a2_q3_dot * t54;
+    let t57 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t58 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+    let t59 = a2_q2_dot * t58;
+    let t60 = a2_q3_dot * t58;
+    let t61 = mul_add(t10, -s_a2_q2, c_a2_q2 * t53);
+    let t62 = mul_add(t12, -s_a2_q2, c_a2_q2 * t57);
+    let t63 = mul_add(s_a2_q3, -mul_add(t10, c_a2_q2, s_a2_q2 * t53), c_a2_q3 * t61);
+    let t64 = mul_add(s_a2_q3, -mul_add(t12, c_a2_q2, s_a2_q2 * t57), c_a2_q3 * t62);
     let t65 = pitch_dot * t2;
     let t66 = pitch_dot * t3;
     let t67 = mul_add(t66, t1, t65 * t0);
@@ -613,9 +613,9 @@ pub fn frame_bias_accelerations(
     let t70 = yaw_dot + t6;
     let t71 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t65, t1 * t6));
     let t72 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t66, -t0 * t6));
-    let t73 = mul_add(t62, -t70, t15 * t69);
-    let t74 = mul_add(t15, -t68, t59 * t70);
-    let t75 = mul_add(t59, -t69, t62 * t68);
+    let t73 = mul_add(t38, -t70, t15 * t69);
+    let t74 = mul_add(t15, -t68, t35 * t70);
+    let t75 = mul_add(t35, -t69, t38 * t68);
     let t76 = a1_q1_dot * t7;
     let t77 = t68 + t16;
     let t78 = t69 + t17;
@@ -626,27 +626,27 @@ pub fn frame_bias_accelerations(
     let t83 = mul_add(t12, -t79, t78 * t7);
     let t84 = mul_add(t77, -t7, t10 * t79);
     let t85 = mul_add(t10, -t78, t12 * t77);
-    let t86 = t77 + t43;
-    let t87 = t78 + t55;
+    let t86 = t77 + t41;
+    let t87 = t78 + t45;
     let t88 = t79 + t20;
-    let t89 = t80 + mul_add(t79, -t55, t78 * t20);
-    let t90 = t81 + mul_add(t77, -t20, t79 * t43);
-    let t91 = t82 + mul_add(t78, -t43, t77 * t55);
-    let t92 = mul_add(t49, -t88, t21 * t87);
-    let t93 = mul_add(t21, -t86, t37 * t88);
-    let t94 = mul_add(t37, -t87, t49 * t86);
-    let t95 = t86 + t44;
-    let t96 = t87 + t56;
+    let t89 = t80 + mul_add(t79, -t45, t78 * t20);
+    let t90 = t81 + mul_add(t77, -t20, t79 * t41);
+    let t91 = t82 + mul_add(t78, -t41, t77 * t45);
+    let t92 = mul_add(t48, -t88, t21 * t87);
+    let t93 = mul_add(t21, -t86, t47 * t88);
+    let t94 = mul_add(t47, -t87, t48 * t86);
+    let t95 = t86 + t42;
+    let t96 = t87 + t46;
     let t97 = t88 + t22;
-    let t98 = t89 + mul_add(t88, -t56, t87 * t22);
+    let t98 = t89 + mul_add(t88, -t46, t87 * t22);
     bias[0][3] = t98;
-    let t99 = t90 + mul_add(t86, -t22, t88 * t44);
+    let t99 = t90 + mul_add(t86, -t22, t88 * t42);
     bias[0][4] = t99;
-    let t100 = t91 + mul_add(t87, -t44, t86 * t56);
+    let t100 = t91 + mul_add(t87, -t42, t86 * t46);
     bias[0][5] = t100;
-    let t101 = mul_add(t64, -t70, t24 * t69);
-    let t102 = mul_add(t24, -t68, t63 * t70);
-    let t103 = mul_add(t63, -t69, t64 * t68);
+    let t101 = mul_add(t52, -t70, t24 * t69);
+    let t102 = mul_add(t24, -t68, t51 * t70);
+    let t103 = mul_add(t51, -t69, t52 * t68);
     let t104 = a2_q1_dot * t7;
     let t105 = t68 + t25;
     let t106 = t69 + t26;
@@ -657,54 +657,54 @@ pub fn frame_bias_accelerations(
     let t111 = mul_add(t12, -t107, t106 * t7);
     let t112 = mul_add(t105, -t7, t10 * t107);
     let t113 = mul_add(t10, -t106, t12 * t105);
-    let t114 = t105 + t40;
-    let t115 = t106 + t52;
+    let t114 = t105 + t55;
+    let t115 = t106 + t59;
     let t116 = t107 + t29;
-    let t117 = t108 + mul_add(t107, -t52, t106 * t29);
-    let t118 = t109 + mul_add(t105, -t29, t107 * t40);
-    let t119 = t110 + mul_add(t106, -t40, t105 * t52);
-    let t120 = mul_add(t46, -t116, t30 * t115);
-    let t121 = mul_add(t30, -t114, t34 * t116);
-    let t122 = mul_add(t34, -t115, t46 * t114);
-    let t123 = t114 + t41;
-    let t124 = t115 + t53;
+    let t117 = t108 + mul_add(t107, -t59, t106 * t29);
+    let t118 = t109 + mul_add(t105, -t29, t107 * t55);
+    let t119 = t110 + mul_add(t106, -t55, t105 * t59);
+    let t120 = mul_add(t62, -t116, t30 * t115);
+    let t121 = mul_add(t30, -t114, t61 * t116);
+    let t122 = mul_add(t61, -t115, t62 * t114);
+    let t123 = t114 + t56;
+    let t124 = t115 + t60;
     let t125 = t116 + t31;
-    let t126 = t117 + mul_add(t116, -t53, t115 * t31);
+    let t126 = t117 + mul_add(t116, -t60, t115 * t31);
     bias[1][3] = t126;
-    let t127 = t118 + mul_add(t114, -t31, t116 * t41);
+    let t127 = t118 + mul_add(t114, -t31, t116 * t56);
     bias[1][4] = t127;
-    let t128 = t119 + mul_add(t115, -t41, t114 * t53);
+    let t128 = t119 + mul_add(t115, -t56, t114 * t60);
     bias[1][5] = t128;
     let t129 = mul_add(t50, -t97, t23 * t96);
-    let t130 = mul_add(t23, -t95, t38 * t97);
-    bias[0][2] = (((mul_add(t59, -t72, t62 * t71) + mul_add(t69, -t73, t68 * t74))
+    let t130 = mul_add(t23, -t95, t49 * t97);
+    bias[0][2] = (((mul_add(t35, -t72, t38 * t71) + mul_add(t69, -t73, t68 * t74))
                 + (mul_add(t10, -t81, t12 * t80) + mul_add(t78, -t83, t77 * t84)))
-            + (mul_add(t37, -t90, t49 * t89) + mul_add(t87, -t92, t86 * t93)))
-        + (mul_add(t38, -t99, t50 * t98) + mul_add(t96, -t129, t95 * t130));
-    let t131 = mul_add(t38, -t96, t50 * t95);
-    bias[0][0] = (((mul_add(t62, -t67, t15 * t72) + mul_add(t70, -t74, t69 * t75))
+            + (mul_add(t47, -t90, t48 * t89) + mul_add(t87, -t92, t86 * t93)))
+        + (mul_add(t49, -t99, t50 * t98) + mul_add(t96, -t129, t95 * t130));
+    let t131 = mul_add(t49, -t96, t50 * t95);
+    bias[0][0] = (((mul_add(t38, -t67, t15 * t72) + mul_add(t70, -t74, t69 * t75))
                 + (mul_add(t12, -t82, t81 * t7) + mul_add(t79, -t84, t78 * t85)))
-            + (mul_add(t49, -t91, t21 * t90) + mul_add(t88, -t93, t87 * t94)))
+            + (mul_add(t48, -t91, t21 * t90) + mul_add(t88, -t93, t87 * t94)))
         + (mul_add(t50, -t100, t23 * t99) + mul_add(t97, -t130, t96 * t131));
-    bias[0][1] = (((mul_add(t15, -t71, t59 * t67) + mul_add(t68, -t75, t70 * t73))
+    bias[0][1] = (((mul_add(t15, -t71, t35 * t67) + mul_add(t68, -t75, t70 * t73))
                 + (mul_add(t80, -t7, t10 * t82) + mul_add(t77, -t85, t79 * t83)))
-            + (mul_add(t21, -t89, t37 * t91) + mul_add(t86, -t94, t88 * t92)))
-        + (mul_add(t23, -t98, t38 * t100) + mul_add(t95, -t131, t97 * t129));
-    let t132 = mul_add(t47, -t125, t32 * t124);
-    let t133 = mul_add(t32, -t123, t35 * t125);
-    bias[1][2] = (((mul_add(t63, -t72, t64 * t71) + mul_add(t69, -t101, t68 * t102))
+            + (mul_add(t21, -t89, t47 * t91) + mul_add(t86, -t94, t88 * t92)))
+        + (mul_add(t23, -t98, t49 * t100) + mul_add(t95, -t131, t97 * t129));
+    let t132 = mul_add(t64, -t125, t32 * t124);
+    let t133 = mul_add(t32, -t123, t63 * t125);
+    bias[1][2] = (((mul_add(t51, -t72, t52 * t71) + mul_add(t69, -t101, t68 * t102))
                 + (mul_add(t10, -t109, t12 * t108) + mul_add(t106, -t111, t105 * t112)))
-            + (mul_add(t34, -t118, t46 * t117) + mul_add(t115, -t120, t114 * t121)))
-        + (mul_add(t35, -t127, t47 * t126) + mul_add(t124, -t132, t123 * t133));
-    let t134 = mul_add(t35, -t124, t47 * t123);
-    bias[1][0] = (((mul_add(t64, -t67, t24 * t72) + mul_add(t70, -t102, t69 * t103))
+            + (mul_add(t61, -t118, t62 * t117) + mul_add(t115, -t120, t114 * t121)))
+        + (mul_add(t63, -t127, t64 * t126) + mul_add(t124, -t132, t123 * t133));
+    let t134 = mul_add(t63, -t124, t64 * t123);
+    bias[1][0] = (((mul_add(t52, -t67, t24 * t72) + mul_add(t70, -t102, t69 * t103))
                 + (mul_add(t12, -t110, t109 * t7) + mul_add(t107, -t112, t106 * t113)))
-            + (mul_add(t46, -t119, t30 * t118) + mul_add(t116, -t121, t115 * t122)))
-        + (mul_add(t47, -t128, t32 * t127) + mul_add(t125, -t133, t124 * t134));
-    bias[1][1] = (((mul_add(t24, -t71, t63 * t67) + mul_add(t68, -t103, t70 * t101))
+            + (mul_add(t62, -t119, t30 * t118) + mul_add(t116, -t121, t115 * t122)))
+        + (mul_add(t64, -t128, t32 * t127) + mul_add(t125, -t133, t124 * t134));
+    bias[1][1] = (((mul_add(t24, -t71, t51 * t67) + mul_add(t68, -t103, t70 * t101))
                 + (mul_add(t108, -t7, t10 * t110) + mul_add(t105, -t113, t107 * t111)))
-            + (mul_add(t30, -t117, t34 * t119) + mul_add(t114, -t122, t116 * t120)))
-        + (mul_add(t32, -t126, t35 * t128) + mul_add(t123, -t134, t125 * t132));
+            + (mul_add(t30, -t117, t61 * t119) + mul_add(t114, -t122, t116 * t120)))
+        + (mul_add(t32, -t126, t63 * t128) + mul_add(t123, -t134, t125 * t132));
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -900,74 +900,74 @@ pub fn frame_kinematics(
     let t42 = mul_add(t39, -s_a2_q3, t38 * c_a2_q3);
     rotation[1][2][0] = t42;
     let t43 = t38 + t40;
-    let t44 = mul_add(s_a2_q1, -t2, t11 * c_a2_q1);
-    let t45 = mul_add(t12, c_a2_q2, s_a2_q2 * t44);
-    let t46 = mul_add(t12, -s_a2_q2, c_a2_q2 * t44);
-    rotation[1][0][2] = mul_add(c_a2_q3, t45, s_a2_q3 * t46);
-    let t47 = mul_add(s_a2_q3, -t45, c_a2_q3 * t46);
-    rotation[1][0][0] = t47;
-    let t48 = mul_add(s_a1_q1, -t2, t11 * c_a1_q1);
-    let t49 = mul_add(t12, c_a1_q2, s_a1_q2 * t48);
-    let t50 = mul_add(t12, -s_a1_q2, c_a1_q2 * t48);
-    rotation[0][0][2] = mul_add(c_a1_q3, t49, s_a1_q3 * t50);
-    let t51 = mul_add(s_a1_q3, -t49, c_a1_q3 * t50);
-    rotation[0][0][0] = t51;
-    let t52 = mul_add(t11, -s_a2_q1, -c_a2_q1 * t2);
-    rotation[1][0][1] = t52;
-    jacobian[1][3][10] = t52;
-    jacobian[1][3][11] = t52;
-    let t53 = a2_q2_dot * t52;
-    let t54 = a2_q3_dot * t52;
-    let t55 = mul_add(t11, -s_a1_q1, -c_a1_q1 * t2);
-    rotation[0][0][1] = t55;
-    jacobian[0][3][7] = t55;
-    jacobian[0][3][8] = t55;
-    let t56 = a1_q2_dot * t55;
-    let t57 = a1_q3_dot * t55;
-    let t58 = mul_add(s_a2_q1, t3, t13 * c_a2_q1);
-    let t59 = mul_add(t14, c_a2_q2, s_a2_q2 * t58);
-    let t60 = mul_add(t14, -s_a2_q2, c_a2_q2 * t58);
-    rotation[1][1][2] = mul_add(c_a2_q3, t59, s_a2_q3 * t60);
-    let t61 = mul_add(s_a2_q3, -t59, c_a2_q3 * t60);
-    rotation[1][1][0] = t61;
-    let t62 = mul_add(s_a1_q1, t3, t13 * c_a1_q1);
-    let t63 = mul_add(t14, c_a1_q2, s_a1_q2 * t62);
-    let t64 = mul_add(t14, -s_a1_q2, c_a1_q2 * t62);
-    rotation[0][1][2] = mul_add(c_a1_q3, t63, s_a1_q3 * t64);
-    let t65 = mul_add(s_a1_q3, -t63, c_a1_q3 * t64);
-    rotation[0][1][0] = t65;
-    let t66 = mul_add(t13, -s_a2_q1, c_a2_q1 * t3);
-    rotation[1][1][1] = t66;
-    jacobian[1][4][10] = t66;
-    jacobian[1][4][11] = t66;
-    let t67 = a2_q2_dot * t66;
-    let t68 = a2_q3_dot * t66;
-    let t69 = mul_add(t13, -s_a1_q1, c_a1_q1 * t3);
-    rotation[0][1][1] = t69;
-    jacobian[0][4][7] = t69;
-    jacobian[0][4][8] = t69;
-    let t70 = a1_q2_dot * t69;
-    let t71 = a1_q3_dot * t69;
-    let t72 = mul_add(0.1, t12, 0.5 * t11);
-    let t73 = 0.25 * t2;
-    let t74 = -t73 + t72;
-    let t75 = 0.25 * t7;
-    let t76 = mul_add(0.1, t14, 0.5 * t13);
-    let t77 = t75 + t76;
-    let t78 = x + t74;
-    let t79 = y + t77;
-    let t80 = t12 + t78;
-    let t81 = t14 + t79;
-    let t82 = t50 + t80;
-    let t83 = t64 + t81;
-    let t84 = t73 + t72;
-    let t85 = -t75 + t76;
-    let t86 = x + t84;
-    let t87 = y + t85;
-    let t88 = t12 + t86;
-    let t89 = t14 + t87;
-    let t90 = t46 + t88;
-    let t91 = t60 + t89;
+    let t44 = mul_add(0.1, t12, 0.5 * t11);
+    let t45 = 0.25 * t2;
+    let t46 = -t45 + t44;
+    let t47 = 0.25 * t7;
+    let t48 = mul_add(0.1, t14, 0.5 * t13);
+    let t49 = t47 + t48;
+    let t50 = x + t46;
+    let t51 = y + t49;
+    let t52 = mul_add(s_a1_q1, -t2, t11 * c_a1_q1);
+    let t53 = mul_add(c_a1_q1, -t2, -t11 * s_a1_q1);
+    rotation[0][0][1] = t53;
+    jacobian[0][3][7] = t53;
+    jacobian[0][3][8] = t53;
+    let t54 = a1_q2_dot * t53;
+    let t55 = a1_q3_dot * t53;
+    let t56 = mul_add(s_a1_q1, t3, t13 * c_a1_q1);
+    let t57 = mul_add(t13, -s_a1_q1, c_a1_q1 * t3);
+    rotation[0][1][1] = t57;
+    jacobian[0][4][7] = t57;
+    jacobian[0][4][8] = t57;
+    let t58 = a1_q2_dot * t57;
+    let t59 = a1_q3_dot * t57;
+    let t60 = mul_add(t12, -s_a1_q2, c_a1_q2 * t52);
+    let t61 = mul_add(t12, c_a1_q2, s_a1_q2 * t52);
+    rotation[0][0][2] = mul_add(c_a1_q3, t61, s_a1_q3 * t60);
+    let t62 = mul_add(t14, -s_a1_q2, c_a1_q2 * t56);
+    let t63 = mul_add(t14, c_a1_q2, s_a1_q2 * t56);
+    rotation[0][1][2] = mul_add(c_a1_q3, t63, s_a1_q3 * t62);
+    let t64 = t12 + t50;
+    let t65 = t14 + t51;
+    let t66 = mul_add(s_a1_q3, -t61, c_a1_q3 * t60);
+    rotation[0][0][0] = t66;
+    let t67 = mul_add(s_a1_q3, -t63, c_a1_q3 * t62);
+    rotation[0][1][0] = t67;
+    let t68 = t60 + t64;
+    let t69 = t62 + t65;
+    let t70 = t45 + t44;
+    let t71 = -t47 + t48;
+    let t72 = x + t70;
+    let t73 = y + t71;
+    let t74 = mul_add(s_a2_q1, -t2, t11 * c_a2_q1);
+    let t75 = mul_add(c_a2_q1, -t2, -t11 * s_a2_q1);
+    rotation[1][0][1] = t75;
+    jacobian[1][3][10] = t75;
+    jacobian[1][3][11] = t75;
+    let t76 = a2_q2_dot * t75;
+    let t77 = a2_q3_dot * t75;
+    let t78 = mul_add(s_a2_q1, t3, t13 * c_a2_q1);
+    let t79 = mul_add(t13, -s_a2_q1, c_a2_q1 * t3);
+    rotation[1][1][1] = t79;
+    jacobian[1][4][10] = t79;
+    jacobian[1][4][11] = t79;
+    let t80 = a2_q2_dot * t79;
+    let t81 = a2_q3_dot * t79;
+    let t82 = mul_add(t12, -s_a2_q2, c_a2_q2 * t74);
+    let t83 = mul_add(t12, c_a2_q2, s_a2_q2 * t74);
+    rotation[1][0][2] = mul_add(c_a2_q3, t83, s_a2_q3 * t82);
+    let t84 = mul_add(t14, -s_a2_q2, c_a2_q2 * t78);
+    let t85 = mul_add(t14, c_a2_q2, s_a2_q2 * t78);
+    rotation[1][1][2] = mul_add(c_a2_q3, t85, s_a2_q3 * t84);
+    let t86 = t12 + t72;
+    let t87 = t14 + t73;
+    let t88 = mul_add(s_a2_q3, -t83, c_a2_q3 * t82);
+    rotation[1][0][0] = t88;
+    let t89 = mul_add(s_a2_q3, -t85, c_a2_q3 * t84);
+    rotation[1][1][0] = t89;
+    let t90 = t82 + t86;
+    let t91 = t84 + t87;
     let t92 = pitch_dot * t3;
     let t93 = pitch_dot * t2;
     let t94 = mul_add(t93, t1, t92 * t0);
@@ -976,9 +976,9 @@ pub fn frame_kinematics(
     let t97 = yaw_dot + t8;
     let t98 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t92, t1 * t8));
     let t99 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t93, -t0 * t8));
-    let t100 = mul_add(t77, -t97, t18 * t96);
-    let t101 = mul_add(t18, -t95, t74 * t97);
-    let t102 = mul_add(t74, -t96, t77 * t95);
+    let t100 = mul_add(t49, -t97, t18 * t96);
+    let t101 = mul_add(t18, -t95, t46 * t97);
+    let t102 = mul_add(t46, -t96, t49 * t95);
     let t103 = a1_q1_dot * t9;
     let t104 = t95 + t20;
     let t105 = t96 + t21;
@@ -989,27 +989,27 @@ pub fn frame_kinematics(
     let t110 = mul_add(t14, -t106, t105 * t9);
     let t111 = mul_add(t104, -t9, t12 * t106);
     let t112 = mul_add(t12, -t105, t14 * t104);
-    let t113 = t104 + t56;
-    let t114 = t105 + t70;
+    let t113 = t104 + t54;
+    let t114 = t105 + t58;
     let t115 = t106 + t24;
-    let t116 = t107 + mul_add(t106, -t70, t105 * t24);
-    let t117 = t108 + mul_add(t104, -t24, t106 * t56);
-    let t118 = t109 + mul_add(t105, -t56, t104 * t70);
-    let t119 = mul_add(t64, -t115, t25 * t114);
-    let t120 = mul_add(t25, -t113, t50 * t115);
-    let t121 = mul_add(t50, -t114, t64 * t113);
-    let t122 = t113 + t57;
-    let t123 = t114 + t71;
+    let t116 = t107 + mul_add(t106, -t58, t105 * t24);
+    let t117 = t108 + mul_add(t104, -t24, t106 * t54);
+    let t118 = t109 + mul_add(t105, -t54, t104 * t58);
+    let t119 = mul_add(t62, -t115, t25 * t114);
+    let t120 = mul_add(t25, -t113, t60 * t115);
+    let t121 = mul_add(t60, -t114, t62 * t113);
+    let t122 = t113 + t55;
+    let t123 = t114 + t59;
     let t124 = t115 + t28;
-    let t125 = t116 + mul_add(t115, -t71, t114 * t28);
+    let t125 = t116 + mul_add(t115, -t59, t114 * t28);
     bias[0][3] = t125;
-    let t126 = t117 + mul_add(t113, -t28, t115 * t57);
+    let t126 = t117 + mul_add(t113, -t28, t115 * t55);
     bias[0][4] = t126;
-    let t127 = t118 + mul_add(t114, -t57, t113 * t71);
+    let t127 = t118 + mul_add(t114, -t55, t113 * t59);
     bias[0][5] = t127;
-    let t128 = mul_add(t85, -t97, t31 * t96);
-    let t129 = mul_add(t31, -t95, t84 * t97);
-    let t130 = mul_add(t84, -t96, t85 * t95);
+    let t128 = mul_add(t71, -t97, t31 * t96);
+    let t129 = mul_add(t31, -t95, t70 * t97);
+    let t130 = mul_add(t70, -t96, t71 * t95);
     let t131 = a2_q1_dot * t9;
     let t132 = t95 + t33;
     let t133 = t96 + t34;
@@ -1020,59 +1020,59 @@ pub fn frame_kinematics(
     let t138 = mul_add(t14, -t134, t133 * t9);
     let t139 = mul_add(t132, -t9, t12 * t134);
     let t140 = mul_add(t12, -t133, t14 * t132);
-    let t141 = t132 + t53;
-    let t142 = t133 + t67;
+    let t141 = t132 + t76;
+    let t142 = t133 + t80;
     let t143 = t134 + t37;
-    let t144 = t135 + mul_add(t134, -t67, t133 * t37);
-    let t145 = t136 + mul_add(t132, -t37, t134 * t53);
-    let t146 = t137 + mul_add(t133, -t53, t132 * t67);
-    let t147 = mul_add(t60, -t143, t38 * t142);
-    let t148 = mul_add(t38, -t141, t46 * t143);
-    let t149 = mul_add(t46, -t142, t60 * t141);
-    let t150 = t141 + t54;
-    let t151 = t142 + t68;
+    let t144 = t135 + mul_add(t134, -t80, t133 * t37);
+    let t145 = t136 + mul_add(t132, -t37, t134 * t76);
+    let t146 = t137 + mul_add(t133, -t76, t132 * t80);
+    let t147 = mul_add(t84, -t143, t38 * t142);
+    let t148 = mul_add(t38, -t141, t82 * t143);
+    let t149 = mul_add(t82, -t142, t84 * t141);
+    let t150 = t141 + t77;
+    let t151 = t142 + t81;
     let t152 = t143 + t41;
-    let t153 = t144 + mul_add(t143, -t68, t142 * t41);
+    let t153 = t144 + mul_add(t143, -t81, t142 * t41);
     bias[1][3] = t153;
-    let t154 = t145 + mul_add(t141, -t41, t143 * t54);
+    let t154 = t145 + mul_add(t141, -t41, t143 * t77);
     bias[1][4] = t154;
-    let t155 = t146 + mul_add(t142, -t54, t141 * t68);
+    let t155 = t146 + mul_add(t142, -t77, t141 * t81);
     bias[1][5] = t155;
-    let t156 = t51 + t82;
+    let t156 = t66 + t68;
     position[0][0] = t156;
-    let t157 = t65 + t83;
+    let t157 = t67 + t69;
     position[0][1] = t157;
     let t158 = t29 + t30;
     position[0][2] = t158;
-    let t159 = mul_add(t65, -t124, t29 * t123);
-    let t160 = mul_add(t29, -t122, t51 * t124);
-    bias[0][2] = (((mul_add(t74, -t99, t77 * t98) + mul_add(t96, -t100, t95 * t101))
+    let t159 = mul_add(t67, -t124, t29 * t123);
+    let t160 = mul_add(t29, -t122, t66 * t124);
+    bias[0][2] = (((mul_add(t46, -t99, t49 * t98) + mul_add(t96, -t100, t95 * t101))
                 + (mul_add(t12, -t108, t14 * t107) + mul_add(t105, -t110, t104 * t111)))
-            + (mul_add(t50, -t117, t64 * t116) + mul_add(t114, -t119, t113 * t120)))
-        + (mul_add(t51, -t126, t65 * t125) + mul_add(t123, -t159, t122 * t160));
-    let t161 = mul_add(t51, -t123, t65 * t122);
-    bias[0][0] = (((mul_add(t77, -t94, t18 * t99) + mul_add(t97, -t101, t96 * t102))
+            + (mul_add(t60, -t117, t62 * t116) + mul_add(t114, -t119, t113 * t120)))
+        + (mul_add(t66, -t126, t67 * t125) + mul_add(t123, -t159, t122 * t160));
+    let t161 = mul_add(t66, -t123, t67 * t122);
+    bias[0][0] = (((mul_add(t49, -t94, t18 * t99) + mul_add(t97, -t101, t96 * t102))
                 + (mul_add(t14, -t109, t108 * t9) + mul_add(t106, -t111, t105 * t112)))
-            + (mul_add(t64, -t118, t25 * t117) + mul_add(t115, -t120, t114 * t121)))
-        + (mul_add(t65, -t127, t29 * t126) + mul_add(t124, -t160, t123 * t161));
-    bias[0][1] = (((mul_add(t18, -t98, t74 * t94) + mul_add(t95, -t102, t97 * t100))
+            + (mul_add(t62, -t118, t25 * t117) + mul_add(t115, -t120, t114 * t121)))
+        + (mul_add(t67, -t127, t29 * t126) + mul_add(t124, -t160, t123 * t161));
+    bias[0][1] = (((mul_add(t18, -t98, t46 * t94) + mul_add(t95, -t102, t97 * t100))
                 + (mul_add(t107, -t9, t12 * t109) + mul_add(t104, -t112, t106 * t110)))
-            + (mul_add(t25, -t116, t50 * t118) + mul_add(t113, -t121, t115 * t119)))
-        + (mul_add(t29, -t125, t51 * t127) + mul_add(t122, -t161, t124 * t159));
-    let t162 = -t82 + t156;
-    let t163 = -t83 + t157;
-    jacobian[0][2][8] = mul_add(t69, -t162, t55 * t163);
+            + (mul_add(t25, -t116, t60 * t118) + mul_add(t113, -t121, t115 * t119)))
+        + (mul_add(t29, -t125, t66 * t127) + mul_add(t122, -t161, t124 * t159));
+    let t162 = -t68 + t156;
+    let t163 = -t69 + t157;
+    jacobian[0][2][8] = mul_add(t57, -t162, t53 * t163);
     let t164 = -t30 + t158;
-    jacobian[0][0][8] = mul_add(t23, -t163, t69 * t164);
-    jacobian[0][1][8] = mul_add(t55, -t164, t23 * t162);
-    let t165 = -t80 + t156;
-    let t166 = -t81 + t157;
-    jacobian[0][2][7] = mul_add(t69, -t165, t55 * t166);
+    jacobian[0][0][8] = mul_add(t23, -t163, t57 * t164);
+    jacobian[0][1][8] = mul_add(t53, -t164, t23 * t162);
+    let t165 = -t64 + t156;
+    let t166 = -t65 + t157;
+    jacobian[0][2][7] = mul_add(t57, -t165, t53 * t166);
     let t167 = -t27 + t158;
-    jacobian[0][0][7] = mul_add(t23, -t166, t69 * t167);
-    jacobian[0][1][7] = mul_add(t55, -t167, t23 * t165);
-    let t168 = -t78 + t156;
-    let t169 = -t79 + t157;
+    jacobian[0][0][7] = mul_add(t23, -t166, t57 * t167);
+    jacobian[0][1][7] = mul_add(t53, -t167, t23 * t165);
+    let t168 = -t50 + t156;
+    let t169 = -t51 + t157;
     jacobian[0][2][6] = mul_add(t14, -t168, t12 * t169);
     let t170 = -t19 + t158;
     jacobian[0][0][6] = mul_add(t169, -t9, t14 * t170);
@@ -1088,41 +1088,41 @@ pub fn frame_kinematics(
     jacobian[0][0][5] = mul_add(s_roll, -t172, t173 * t3);
     jacobian[0][1][4] = -c_yaw * t173;
     jacobian[0][1][5] = mul_add(t173, t2, s_roll * t171);
-    let t174 = t47 + t90;
+    let t174 = t88 + t90;
     position[1][0] = t174;
-    let t175 = t61 + t91;
+    let t175 = t89 + t91;
     position[1][1] = t175;
     let t176 = t42 + t43;
     position[1][2] = t176;
-    let t177 = mul_add(t61, -t152, t42 * t151);
-    let t178 = mul_add(t42, -t150, t47 * t152);
-    bias[1][2] = (((mul_add(t84, -t99, t85 * t98) + mul_add(t96, -t128, t95 * t129))
+    let t177 = mul_add(t89, -t152, t42 * t151);
+    let t178 = mul_add(t42, -t150, t88 * t152);
+    bias[1][2] = (((mul_add(t70, -t99, t71 * t98) + mul_add(t96, -t128, t95 * t129))
                 + (mul_add(t12, -t136, t14 * t135) + mul_add(t133, -t138, t132 * t139)))
-            + (mul_add(t46, -t145, t60 * t144) + mul_add(t142, -t147, t141 * t148)))
-        + (mul_add(t47, -t154, t61 * t153) + mul_add(t151, -t177, t150 * t178));
-    let t179 = mul_add(t47, -t151, t61 * t150);
-    bias[1][0] = (((mul_add(t85, -t94, t31 * t99) + mul_add(t97, -t129, t96 * t130))
+            + (mul_add(t82, -t145, t84 * t144) + mul_add(t142, -t147, t141 * t148)))
+        + (mul_add(t88, -t154, t89 * t153) + mul_add(t151, -t177, t150 * t178));
+    let t179 = mul_add(t88, -t151, t89 * t150);
+    bias[1][0] = (((mul_add(t71, -t94, t31 * t99) + mul_add(t97, -t129, t96 * t130))
                 + (mul_add(t14, -t137, t136 * t9) + mul_add(t134, -t139, t133 * t140)))
-            + (mul_add(t60, -t146, t38 * t145) + mul_add(t143, -t148, t142 * t149)))
-        + (mul_add(t61, -t155, t42 * t154) + mul_add(t152, -t178, t151 * t179));
-    bias[1][1] = (((mul_add(t31, -t98, t84 * t94) + mul_add(t95, -t130, t97 * t128))
+            + (mul_add(t84, -t146, t38 * t145) + mul_add(t143, -t148, t142 * t149)))
+        + (mul_add(t89, -t155, t42 * t154) + mul_add(t152, -t178, t151 * t179));
+    bias[1][1] = (((mul_add(t31, -t98, t70 * t94) + mul_add(t95, -t130, t97 * t128))
                 + (mul_add(t135, -t9, t12 * t137) + mul_add(t132, -t140, t134 * t138)))
-            + (mul_add(t38, -t144, t46 * t146) + mul_add(t141, -t149, t143 * t147)))
-        + (mul_add(t42, -t153, t47 * t155) + mul_add(t150, -t179, t152 * t177));
+            + (mul_add(t38, -t144, t82 * t146) + mul_add(t141, -t149, t143 * t147)))
+        + (mul_add(t42, -t153, t88 * t155) + mul_add(t150, -t179, t152 * t177));
     let t180 = -t90 + t174;
     let t181 = -t91 + t175;
-    jacobian[1][2][11] = mul_add(t66, -t180, t52 * t181);
+    jacobian[1][2][11] = mul_add(t79, -t180, t75 * t181);
     let t182 = -t43 + t176;
-    jacobian[1][0][11] = mul_add(t36, -t181, t66 * t182);
-    jacobian[1][1][11] = mul_add(t52, -t182, t36 * t180);
-    let t183 = -t88 + t174;
-    let t184 = -t89 + t175;
-    jacobian[1][2][10] = mul_add(t66, -t183, t52 * t184);
+    jacobian[1][0][11] = mul_add(t36, -t181, t79 * t182);
+    jacobian[1][1][11] = mul_add(t75, -t182, t36 * t180);
+    let t183 = -t86 + t174;
+    let t184 = -t87 + t175;
+    jacobian[1][2][10] = mul_add(t79, -t183, t75 * t184);
     let t185 = -t40 + t176;
-    jacobian[1][0][10] = mul_add(t36, -t184, t66 * t185);
-    jacobian[1][1][10] = mul_add(t52, -t185, t36 * t183);
-    let t186 = -t86 + t174;
-    let t187 = -t87 + t175;
+    jacobian[1][0][10] = mul_add(t36, -t184, t79 * t185);
+    jacobian[1][1][10] = mul_add(t75, -t185, t36 * t183);
+    let t186 = -t72 + t174;
+    let t187 = -t73 + t175;
     jacobian[1][2][9] = mul_add(t14, -t186, t12 * t187);
     let t188 = -t32 + t176;
     jacobian[1][0][9] = mul_add(t187, -t9, t14 * t188);
@@ -1230,51 +1230,51 @@ pub fn center_of_mass(
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let t38 = mul_add(mul_add(t32, s_a2_q2, c_a2_q2 * t7), -s_a2_q3, t35 * c_a2_q3);
     let t39 = t35 + t36;
-    let t40 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-    let t41 = mul_add(t10, -s_a2_q2, c_a2_q2 * t40);
-    let t42 = mul_add(s_a2_q3, -mul_add(t10, c_a2_q2, s_a2_q2 * t40), c_a2_q3 * t41);
-    let t43 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-    let t44 = mul_add(t10, -s_a1_q2, c_a1_q2 * t43);
-    let t45 = mul_add(s_a1_q3, -mul_add(t10, c_a1_q2, s_a1_q2 * t43), c_a1_q3 * t44);
-    let t46 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
-    let t47 = a2_q2_dot * t46;
-    let t48 = a2_q3_dot * t46;
-    let t49 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
-    let t50 = a1_q2_dot * t49;
-    let t51 = a1_q3_dot * t49;
-    let t52 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-    let t53 = mul_add(t12, -s_a2_q2, c_a2_q2 * t52);
-    let t54 = mul_add(s_a2_q3, -mul_add(t12, c_a2_q2, s_a2_q2 * t52), c_a2_q3 * t53);
-    let t55 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-    let t56 = mul_add(t12, -s_a1_q2, c_a1_q2 * t55);
-    let t57 = mul_add(s_a1_q3, -mul_add(t12, c_a1_q2, s_a1_q2 * t55), c_a1_q3 * t56);
-    let t58 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-    let t59 = a2_q2_dot * t58;
-    let t60 = a2_q3_dot * t58;
-    let t61 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-    let t62 = a1_q2_dot * t61;
-    let t63 = a1_q3_dot * t61;
-    let t64 = 0.5 * t13;
-    let t65 = mul_add(0.1, t10, 0.5 * t9);
-    let t66 = 0.25 * t3;
-    let t67 = -t66 + t65;
-    let t68 = 0.25 * t2;
-    let t69 = mul_add(0.1, t12, 0.5 * t11);
-    let t70 = t68 + t69;
-    let t71 = x + t67;
-    let t72 = y + t70;
-    let t73 = t10 + t71;
-    let t74 = t12 + t72;
-    let t75 = t44 + t73;
-    let t76 = t56 + t74;
-    let t77 = t66 + t65;
-    let t78 = -t68 + t69;
-    let t79 = x + t77;
-    let t80 = y + t78;
-    let t81 = t10 + t79;
-    let t82 = t12 + t80;
-    let t83 = t41 + t81;
-    let t84 = t53 + t82;
+    let t40 = 0.5 * t13;
+    let t41 = mul_add(0.1, t10, 0.5 * t9);
+    let t42 = 0.25 * t3;
+    let t43 = -t42 + t41;
+    let t44 = 0.25 * t2;
+    let t45 = mul_add(0.1, t12, 0.5 * t11);
+    let t46 = t44 + t45;
+    let t47 = x + t43;
+    let t48 = y + t46;
+    let t49 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t50 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t51 = a1_q2_dot * t50;
+    let t52 = a1_q3_dot * t50;
+    let t53 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t54 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+    let t55 = a1_q2_dot * t54;
+    let t56 = a1_q3_dot * t54;
+    let t57 = mul_add(t10, -s_a1_q2, c_a1_q2 * t49);
+    let t58 = mul_add(t12, -s_a1_q2, c_a1_q2 * t53);
+    let t59 = t10 + t47;
+    let t60 = t12 + t48;
+    let t61 = mul_add(s_a1_q3, -mul_add(t10, c_a1_q2, s_a1_q2 * t49), c_a1_q3 * t57);
+    let t62 = mul_add(s_a1_q3, -mul_add(t12, c_a1_q2, s_a1_q2 * t53), c_a1_q3 * t58);
+    let t63 = t57 + t59;
+    let t64 = t58 + t60;
+    let t65 = t42 + t41;
+    let t66 = -t44 + t45;
+    let t67 = x + t65;
+    let t68 = y + t66;
+    let t69 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t70 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t71 = a2_q2_dot * t70;
+    let t72 = a2_q3_dot * t70;
+    let t73 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t74 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+    let t75 = a2_q2_dot * t74;
+    let t76 = a2_q3_dot * t74;
+    let t77 = mul_add(t10, -s_a2_q2, c_a2_q2 * t69);
+    let t78 = mul_add(t12, -s_a2_q2, c_a2_q2 * t73);
+    let t79 = t10 + t67;
+    let t80 = t12 + t68;
+    let t81 = mul_add(s_a2_q3, -mul_add(t10, c_a2_q2, s_a2_q2 * t69), c_a2_q3 * t77);
+    let t82 = mul_add(s_a2_q3, -mul_add(t12, c_a2_q2, s_a2_q2 * t73), c_a2_q3 * t78);
+    let t83 = t77 + t79;
+    let t84 = t78 + t80;
     let t85 = pitch_dot * t2;
     let t86 = pitch_dot * t3;
     let t87 = mul_add(t86, t1, t85 * t0);
@@ -1283,12 +1283,12 @@ pub fn center_of_mass(
     let t90 = yaw_dot + t6;
     let t91 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t85, t1 * t6));
     let t92 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t86, -t0 * t6));
-    let t93 = mul_add(t70, -t90, t16 * t89);
-    let t94 = mul_add(t16, -t88, t67 * t90);
-    let t95 = mul_add(t67, -t89, t70 * t88);
-    let t96 = mul_add(t70, -t87, t16 * t92) + mul_add(t90, -t94, t89 * t95);
-    let t97 = mul_add(t16, -t91, t67 * t87) + mul_add(t88, -t95, t90 * t93);
-    let t98 = mul_add(t67, -t92, t70 * t91) + mul_add(t89, -t93, t88 * t94);
+    let t93 = mul_add(t46, -t90, t16 * t89);
+    let t94 = mul_add(t16, -t88, t43 * t90);
+    let t95 = mul_add(t43, -t89, t46 * t88);
+    let t96 = mul_add(t46, -t87, t16 * t92) + mul_add(t90, -t94, t89 * t95);
+    let t97 = mul_add(t16, -t91, t43 * t87) + mul_add(t88, -t95, t90 * t93);
+    let t98 = mul_add(t43, -t92, t46 * t91) + mul_add(t89, -t93, t88 * t94);
     let t99 = a1_q1_dot * t7;
     let t100 = t88 + t18;
     let t101 = t89 + t19;
@@ -1314,39 +1314,39 @@ pub fn center_of_mass(
     let t121 = t96 + ((t115 - t116) + mul_add(t102, -t111, t101 * t114));
     let t122 = t97 + ((t117 - t118) + mul_add(t100, -t114, t102 * t108));
     let t123 = t98 + ((t119 - t120) + mul_add(t101, -t108, t100 * t111));
-    let t124 = t100 + t50;
-    let t125 = t101 + t62;
+    let t124 = t100 + t51;
+    let t125 = t101 + t55;
     let t126 = t102 + t22;
-    let t127 = t103 + mul_add(t102, -t62, t101 * t22);
-    let t128 = t104 + mul_add(t100, -t22, t102 * t50);
-    let t129 = t105 + mul_add(t101, -t50, t100 * t62);
+    let t127 = t103 + mul_add(t102, -t55, t101 * t22);
+    let t128 = t104 + mul_add(t100, -t22, t102 * t51);
+    let t129 = t105 + mul_add(t101, -t51, t100 * t55);
     let t130 = t23 * t125;
-    let t131 = t56 * t126;
+    let t131 = t58 * t126;
     let t132 = t130 - t131;
-    let t133 = t44 * t126;
+    let t133 = t57 * t126;
     let t134 = t23 * t124;
     let t135 = t133 - t134;
-    let t136 = t56 * t124;
-    let t137 = t44 * t125;
+    let t136 = t58 * t124;
+    let t137 = t57 * t125;
     let t138 = t136 - t137;
     let t139 = t23 * t128;
-    let t140 = t56 * t129;
-    let t141 = t44 * t129;
+    let t140 = t58 * t129;
+    let t141 = t57 * t129;
     let t142 = t23 * t127;
-    let t143 = t56 * t127;
-    let t144 = t44 * t128;
-    let t145 = t124 + t51;
-    let t146 = t125 + t63;
+    let t143 = t58 * t127;
+    let t144 = t57 * t128;
+    let t145 = t124 + t52;
+    let t146 = t125 + t56;
     let t147 = t126 + t25;
-    let t148 = t127 + mul_add(t126, -t63, t125 * t25);
-    let t149 = t128 + mul_add(t124, -t25, t126 * t51);
-    let t150 = t129 + mul_add(t125, -t51, t124 * t63);
-    let t151 = mul_add(t78, -t90, t28 * t89);
-    let t152 = mul_add(t28, -t88, t77 * t90);
-    let t153 = mul_add(t77, -t89, t78 * t88);
-    let t154 = mul_add(t78, -t87, t28 * t92) + mul_add(t90, -t152, t89 * t153);
-    let t155 = mul_add(t28, -t91, t77 * t87) + mul_add(t88, -t153, t90 * t151);
-    let t156 = mul_add(t77, -t92, t78 * t91) + mul_add(t89, -t151, t88 * t152);
+    let t148 = t127 + mul_add(t126, -t56, t125 * t25);
+    let t149 = t128 + mul_add(t124, -t25, t126 * t52);
+    let t150 = t129 + mul_add(t125, -t52, t124 * t56);
+    let t151 = mul_add(t66, -t90, t28 * t89);
+    let t152 = mul_add(t28, -t88, t65 * t90);
+    let t153 = mul_add(t65, -t89, t66 * t88);
+    let t154 = mul_add(t66, -t87, t28 * t92) + mul_add(t90, -t152, t89 * t153);
+    let t155 = mul_add(t28, -t91, t65 * t87) + mul_add(t88, -t153, t90 * t151);
+    let t156 = mul_add(t65, -t92, t66 * t91) + mul_add(t89, -t151, t88 * t152);
     let t157 = a2_q1_dot * t7;
     let t158 = t88 + t30;
     let t159 = t89 + t31;
@@ -1372,90 +1372,90 @@ pub fn center_of_mass(
     let t179 = t154 + ((t173 - t174) + mul_add(t160, -t169, t159 * t172));
     let t180 = t155 + ((t175 - t176) + mul_add(t158, -t172, t160 * t166));
     let t181 = t156 + ((t177 - t178) + mul_add(t159, -t166, t158 * t169));
-    let t182 = t158 + t47;
-    let t183 = t159 + t59;
+    let t182 = t158 + t71;
+    let t183 = t159 + t75;
     let t184 = t160 + t34;
-    let t185 = t161 + mul_add(t160, -t59, t159 * t34);
-    let t186 = t162 + mul_add(t158, -t34, t160 * t47);
-    let t187 = t163 + mul_add(t159, -t47, t158 * t59);
+    let t185 = t161 + mul_add(t160, -t75, t159 * t34);
+    let t186 = t162 + mul_add(t158, -t34, t160 * t71);
+    let t187 = t163 + mul_add(t159, -t71, t158 * t75);
     let t188 = t35 * t183;
-    let t189 = t53 * t184;
+    let t189 = t78 * t184;
     let t190 = t188 - t189;
-    let t191 = t41 * t184;
+    let t191 = t77 * t184;
     let t192 = t35 * t182;
     let t193 = t191 - t192;
-    let t194 = t53 * t182;
-    let t195 = t41 * t183;
+    let t194 = t78 * t182;
+    let t195 = t77 * t183;
     let t196 = t194 - t195;
     let t197 = t35 * t186;
-    let t198 = t53 * t187;
-    let t199 = t41 * t187;
+    let t198 = t78 * t187;
+    let t199 = t77 * t187;
     let t200 = t35 * t185;
-    let t201 = t53 * t185;
-    let t202 = t41 * t186;
-    let t203 = t182 + t48;
-    let t204 = t183 + t60;
+    let t201 = t78 * t185;
+    let t202 = t77 * t186;
+    let t203 = t182 + t72;
+    let t204 = t183 + t76;
     let t205 = t184 + t37;
-    let t206 = t185 + mul_add(t184, -t60, t183 * t37);
-    let t207 = t186 + mul_add(t182, -t37, t184 * t48);
-    let t208 = t187 + mul_add(t183, -t48, t182 * t60);
+    let t206 = t185 + mul_add(t184, -t76, t183 * t37);
+    let t207 = t186 + mul_add(t182, -t37, t184 * t72);
+    let t208 = t187 + mul_add(t183, -t72, t182 * t76);
     let t209 = 0.5 * t10;
     let t210 = 0.5 * t12;
-    let t211 = 80.0 * (t209 + t71);
-    let t212 = 80.0 * (t210 + t72);
-    let t213 = 80.0 * (t64 + t17);
+    let t211 = 80.0 * (t209 + t47);
+    let t212 = 80.0 * (t210 + t48);
+    let t213 = 80.0 * (t40 + t17);
     let t214 = 0.5 * (t106 - t107);
     let t215 = 0.5 * (t109 - t110);
     let t216 = 0.5 * (t112 - t113);
     let t217 = 0.5 * (t130 - t131);
     let t218 = 0.5 * (t133 - t134);
     let t219 = 0.5 * (t136 - t137);
-    let t220 = 50.0 * mul_add(0.5, t45, t75);
-    let t221 = mul_add(50.0, mul_add(0.5, t44, t73), t220);
-    let t222 = 50.0 * mul_add(0.5, t57, t76);
-    let t223 = mul_add(50.0, mul_add(0.5, t56, t74), t222);
+    let t220 = 50.0 * mul_add(0.5, t61, t63);
+    let t221 = mul_add(50.0, mul_add(0.5, t57, t59), t220);
+    let t222 = 50.0 * mul_add(0.5, t62, t64);
+    let t223 = mul_add(50.0, mul_add(0.5, t58, t60), t222);
     let t224 = 50.0 * mul_add(0.5, t26, t27);
     let t225 = mul_add(50.0, mul_add(0.5, t23, t24), t224);
-    let t226 = 0.5 * mul_add(t57, -t147, t26 * t146);
-    let t227 = 0.5 * mul_add(t26, -t145, t45 * t147);
-    let t228 = 0.5 * mul_add(t45, -t146, t57 * t145);
-    let t229 = 80.0 * (t209 + t79);
-    let t230 = 80.0 * (t210 + t80);
-    let t231 = 80.0 * (t64 + t29);
+    let t226 = 0.5 * mul_add(t62, -t147, t26 * t146);
+    let t227 = 0.5 * mul_add(t26, -t145, t61 * t147);
+    let t228 = 0.5 * mul_add(t61, -t146, t62 * t145);
+    let t229 = 80.0 * (t209 + t67);
+    let t230 = 80.0 * (t210 + t68);
+    let t231 = 80.0 * (t40 + t29);
     let t232 = 0.5 * (t164 - t165);
     let t233 = 0.5 * (t167 - t168);
     let t234 = 0.5 * (t170 - t171);
     let t235 = 0.5 * (t188 - t189);
     let t236 = 0.5 * (t191 - t192);
     let t237 = 0.5 * (t194 - t195);
-    let t238 = 50.0 * mul_add(0.5, t42, t83);
-    let t239 = mul_add(50.0, mul_add(0.5, t41, t81), t238);
-    let t240 = 50.0 * mul_add(0.5, t54, t84);
-    let t241 = mul_add(50.0, mul_add(0.5, t53, t82), t240);
+    let t238 = 50.0 * mul_add(0.5, t81, t83);
+    let t239 = mul_add(50.0, mul_add(0.5, t77, t79), t238);
+    let t240 = 50.0 * mul_add(0.5, t82, t84);
+    let t241 = mul_add(50.0, mul_add(0.5, t78, t80), t240);
     let t242 = 50.0 * mul_add(0.5, t38, t39);
     let t243 = mul_add(50.0, mul_add(0.5, t35, t36), t242);
-    let t244 = 0.5 * mul_add(t54, -t205, t38 * t204);
-    let t245 = 0.5 * mul_add(t38, -t203, t42 * t205);
+    let t244 = 0.5 * mul_add(t82, -t205, t38 * t204);
+    let t245 = 0.5 * mul_add(t38, -t203, t81 * t205);
     com_bias[2] = 0.00029761904761904765 * mul_add(
         50.0,
         (t123 + ((0.5 * (t143 - t144)) + mul_add(t125, -t217, t124 * t218)))
             + ((t123 + ((t143 - t144) + mul_add(t125, -t132, t124 * t135)))
-                    + ((0.5 * mul_add(t45, -t149, t57 * t148)) + mul_add(t146, -t226, t145 * t227)))
+                    + ((0.5 * mul_add(t61, -t149, t62 * t148)) + mul_add(t146, -t226, t145 * t227)))
             + (t181 + ((0.5 * (t201 - t202)) + mul_add(t183, -t235, t182 * t236)))
             + ((t181 + ((t201 - t202) + mul_add(t183, -t190, t182 * t193)))
-                    + ((0.5 * mul_add(t42, -t207, t54 * t206)) + mul_add(t204, -t244, t203 * t245))),
+                    + ((0.5 * mul_add(t81, -t207, t82 * t206)) + mul_add(t204, -t244, t203 * t245))),
         80.0 * ((t98 + ((0.5 * (t119 - t120)) + mul_add(t101, -t214, t100 * t215)))
                 + (t156 + ((0.5 * (t177 - t178)) + mul_add(t159, -t232, t158 * t233)))),
     );
-    let t246 = 0.5 * mul_add(t42, -t204, t54 * t203);
+    let t246 = 0.5 * mul_add(t81, -t204, t82 * t203);
     com_bias[0] = 0.00029761904761904765 * mul_add(
         50.0,
         (t121 + ((0.5 * (t139 - t140)) + mul_add(t126, -t218, t125 * t219)))
             + ((t121 + ((t139 - t140) + mul_add(t126, -t135, t125 * t138)))
-                    + ((0.5 * mul_add(t57, -t150, t26 * t149)) + mul_add(t147, -t227, t146 * t228)))
+                    + ((0.5 * mul_add(t62, -t150, t26 * t149)) + mul_add(t147, -t227, t146 * t228)))
             + (t179 + ((0.5 * (t197 - t198)) + mul_add(t184, -t236, t183 * t237)))
             + ((t179 + ((t197 - t198) + mul_add(t184, -t193, t183 * t196)))
-                    + ((0.5 * mul_add(t54, -t208, t38 * t207)) + mul_add(t205, -t245, t204 * t246))),
+                    + ((0.5 * mul_add(t82, -t208, t38 * t207)) + mul_add(t205, -t245, t204 * t246))),
         80.0 * ((t96 + ((0.5 * (t115 - t116)) + mul_add(t102, -t215, t101 * t216)))
                 + (t154 + ((0.5 * (t173 - t174)) + mul_add(t160, -t233, t159 * t234)))),
     );
@@ -1463,10 +1463,10 @@ pub fn center_of_mass(
         50.0,
         (t122 + ((0.5 * (t141 - t142)) + mul_add(t124, -t219, t126 * t217)))
             + ((t122 + ((t141 - t142) + mul_add(t124, -t138, t126 * t132)))
-                    + ((0.5 * mul_add(t26, -t148, t45 * t150)) + mul_add(t145, -t228, t147 * t226)))
+                    + ((0.5 * mul_add(t26, -t148, t61 * t150)) + mul_add(t145, -t228, t147 * t226)))
             + (t180 + ((0.5 * (t199 - t200)) + mul_add(t182, -t237, t184 * t235)))
             + ((t180 + ((t199 - t200) + mul_add(t182, -t196, t184 * t190)))
-                    + ((0.5 * mul_add(t38, -t206, t42 * t208)) + mul_add(t203, -t246, t205 * t244))),
+                    + ((0.5 * mul_add(t38, -t206, t81 * t208)) + mul_add(t203, -t246, t205 * t244))),
         80.0 * ((t97 + ((0.5 * (t117 - t118)) + mul_add(t100, -t216, t102 * t214)))
                 + (t155 + ((0.5 * (t175 - t176)) + mul_add(t158, -t234, t160 * t232)))),
     );
@@ -1487,42 +1487,42 @@ pub fn center_of_mass(
     com_jacobian[0][5] = 0.00029761904761904765 * mul_add(s_roll, -t251, t252 * t2);
     com_jacobian[1][4] = -0.00029761904761904765 * c_yaw * t252;
     com_jacobian[1][5] = 0.00029761904761904765 * mul_add(t252, t3, s_roll * t250);
-    let t253 = mul_add(-180.0, t71, t211 + t221);
-    let t254 = mul_add(-180.0, t72, t212 + t223);
+    let t253 = mul_add(-180.0, t47, t211 + t221);
+    let t254 = mul_add(-180.0, t48, t212 + t223);
     com_jacobian[2][6] = 0.00029761904761904765 * mul_add(t12, -t253, t10 * t254);
     let t255 = mul_add(-180.0, t17, t213 + t225);
     com_jacobian[0][6] = 0.00029761904761904765 * mul_add(t254, -t7, t12 * t255);
     com_jacobian[1][6] = 0.00029761904761904765 * mul_add(t10, -t255, t253 * t7);
-    let t256 = mul_add(-100.0, t73, t221);
-    let t257 = mul_add(-100.0, t74, t223);
-    com_jacobian[2][7] = 0.00029761904761904765 * mul_add(t61, -t256, t49 * t257);
+    let t256 = mul_add(-100.0, t59, t221);
+    let t257 = mul_add(-100.0, t60, t223);
+    com_jacobian[2][7] = 0.00029761904761904765 * mul_add(t54, -t256, t50 * t257);
     let t258 = mul_add(-100.0, t24, t225);
-    com_jacobian[0][7] = 0.00029761904761904765 * mul_add(t21, -t257, t61 * t258);
-    com_jacobian[1][7] = 0.00029761904761904765 * mul_add(t49, -t258, t21 * t256);
-    let t259 = mul_add(-50.0, t75, t220);
-    let t260 = mul_add(-50.0, t76, t222);
-    com_jacobian[2][8] = 0.00029761904761904765 * mul_add(t61, -t259, t49 * t260);
+    com_jacobian[0][7] = 0.00029761904761904765 * mul_add(t21, -t257, t54 * t258);
+    com_jacobian[1][7] = 0.00029761904761904765 * mul_add(t50, -t258, t21 * t256);
+    let t259 = mul_add(-50.0, t63, t220);
+    let t260 = mul_add(-50.0, t64, t222);
+    com_jacobian[2][8] = 0.00029761904761904765 * mul_add(t54, -t259, t50 * t260);
     let t261 = mul_add(-50.0, t27, t224);
-    com_jacobian[0][8] = 0.00029761904761904765 * mul_add(t21, -t260, t61 * t261);
-    com_jacobian[1][8] = 0.00029761904761904765 * mul_add(t49, -t261, t21 * t259);
-    let t262 = mul_add(-180.0, t79, t229 + t239);
-    let t263 = mul_add(-180.0, t80, t230 + t241);
+    com_jacobian[0][8] = 0.00029761904761904765 * mul_add(t21, -t260, t54 * t261);
+    com_jacobian[1][8] = 0.00029761904761904765 * mul_add(t50, -t261, t21 * t259);
+    let t262 = mul_add(-180.0, t67, t229 + t239);
+    let t263 = mul_add(-180.0, t68, t230 + t241);
     com_jacobian[2][9] = 0.00029761904761904765 * mul_add(t12, -t262, t10 * t263);
     let t264 = mul_add(-180.0, t29, t231 + t243);
     com_jacobian[0][9] = 0.00029761904761904765 * mul_add(t263, -t7, t12 * t264);
     com_jacobian[1][9] = 0.00029761904761904765 * mul_add(t10, -t264, t262 * t7);
-    let t265 = mul_add(-100.0, t81, t239);
-    let t266 = mul_add(-100.0, t82, t241);
-    com_jacobian[2][10] = 0.00029761904761904765 * mul_add(t58, -t265, t46 * t266);
+    let t265 = mul_add(-100.0, t79, t239);
+    let t266 = mul_add(-100.0, t80, t241);
+    com_jacobian[2][10] = 0.00029761904761904765 * mul_add(t74, -t265, t70 * t266);
     let t267 = mul_add(-100.0, t36, t243);
-    com_jacobian[0][10] = 0.00029761904761904765 * mul_add(t33, -t266, t58 * t267);
-    com_jacobian[1][10] = 0.00029761904761904765 * mul_add(t46, -t267, t33 * t265);
+    com_jacobian[0][10] = 0.00029761904761904765 * mul_add(t33, -t266, t74 * t267);
+    com_jacobian[1][10] = 0.00029761904761904765 * mul_add(t70, -t267, t33 * t265);
     let t268 = mul_add(-50.0, t83, t238);
     let t269 = mul_add(-50.0, t84, t240);
-    com_jacobian[2][11] = 0.00029761904761904765 * mul_add(t58, -t268, t46 * t269);
+    com_jacobian[2][11] = 0.00029761904761904765 * mul_add(t74, -t268, t70 * t269);
     let t270 = mul_add(-50.0, t39, t242);
-    com_jacobian[0][11] = 0.00029761904761904765 * mul_add(t33, -t269, t58 * t270);
-    com_jacobian[1][11] = 0.00029761904761904765 * mul_add(t46, -t270, t33 * t268);
+    com_jacobian[0][11] = 0.00029761904761904765 * mul_add(t33, -t269, t74 * t270);
+    com_jacobian[1][11] = 0.00029761904761904765 * mul_add(t70, -t270, t33 * t268);
 }
 
 /// Angular momentum of the whole system about its centre of mass, inertial axes: `L_G = momentum_jacobian qd` (`A_G`, 3 x N, the angular rows of Pinocchio's centroidal momentum matrix) and `momentum_bias = Ȧ_G qd`, so that `L̇_G = A_G qdd + Ȧ_G qd`: with the centre of mass's acceleration, the net wrench on the system that the stability measures weigh.
@@ -1629,156 +1629,156 @@ pub fn centroidal_angular_momentum(
     let t53 = mul_add(t46, c_a2_q3, -t52);
     let t54 = mul_add(t47, c_a2_q3, t46 * s_a2_q3);
     let t55 = t46 + t48;
-    let t56 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-    let t57 = mul_add(t10, c_a2_q2, s_a2_q2 * t56);
-    let t58 = mul_add(t10, -s_a2_q2, c_a2_q2 * t56);
-    let t59 = mul_add(c_a2_q3, t57, s_a2_q3 * t58);
-    let t60 = 50.0 * c_a2_q3;
-    let t61 = s_a2_q3 * t57;
-    let t62 = mul_add(c_a2_q3, t58, -t61);
-    let t63 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-    let t64 = mul_add(t10, c_a1_q2, s_a1_q2 * t63);
-    let t65 = mul_add(t10, -s_a1_q2, c_a1_q2 * t63);
-    let t66 = mul_add(c_a1_q3, t64, s_a1_q3 * t65);
-    let t67 = 50.0 * c_a1_q3;
-    let t68 = s_a1_q3 * t64;
-    let t69 = mul_add(c_a1_q3, t65, -t68);
-    let t70 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
-    let t71 = a2_q2_dot * t70;
-    let t72 = a2_q3_dot * t70;
-    let t73 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
-    let t74 = a1_q2_dot * t73;
-    let t75 = a1_q3_dot * t73;
-    let t76 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-    let t77 = mul_add(t12, c_a2_q2, s_a2_q2 * t76);
-    let t78 = mul_add(t12, -s_a2_q2, c_a2_q2 * t76);
-    let t79 = mul_add(c_a2_q3, t77, s_a2_q3 * t78);
-    let t80 = s_a2_q3 * t77;
-    let t81 = mul_add(c_a2_q3, t78, -t80);
-    let t82 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-    let t83 = mul_add(t12, c_a1_q2, s_a1_q2 * t82);
-    let t84 = mul_add(t12, -s_a1_q2, c_a1_q2 * t82);
-    let t85 = mul_add(c_a1_q3, t83, s_a1_q3 * t84);
-    let t86 = s_a1_q3 * t83;
-    let t87 = mul_add(c_a1_q3, t84, -t86);
-    let t88 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-    let t89 = a2_q2_dot * t88;
-    let t90 = a2_q3_dot * t88;
-    let t91 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-    let t92 = a1_q2_dot * t91;
-    let t93 = a1_q3_dot * t91;
-    let t94 = 0.5 * t13;
-    let t95 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
-    let t96 = t60 + 85.0;
-    let t97 = mul_add(17.5 * c_a2_q3, c_a2_q3, t60) + 67.5;
-    let t98 = mul_add(25.0, c_a2_q3, 75.0);
-    let t99 = mul_add(c_a2_q2, t98, -25.0 * t51);
-    let t100 = mul_add(s_a2_q2, -t98, -25.0 * t50);
-    let t101 = s_a2_q2 * t95;
-    let t102 = mul_add(17.5 * s_a2_q3, t50, t101);
-    let t103 = c_a2_q2 * t95;
-    let t104 = mul_add(s_a2_q2, t97, t103);
-    let t105 = mul_add(
+    let t56 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+    let t57 = 50.0 * c_a2_q3;
+    let t58 = t57 + 85.0;
+    let t59 = mul_add(17.5 * c_a2_q3, c_a2_q3, t57) + 67.5;
+    let t60 = mul_add(25.0, c_a2_q3, 75.0);
+    let t61 = mul_add(25.0, -t51, c_a2_q2 * t60);
+    let t62 = mul_add(25.0, -t50, -s_a2_q2 * t60);
+    let t63 = s_a2_q2 * t56;
+    let t64 = mul_add(17.5 * s_a2_q3, t50, t63);
+    let t65 = c_a2_q2 * t56;
+    let t66 = mul_add(s_a2_q2, t59, t65);
+    let t67 = mul_add(
         s_a2_q2,
-        -mul_add(17.5 * s_a2_q3, -t51, t103),
-        c_a2_q2 * mul_add(c_a2_q2, t97, -t101),
+        -mul_add(17.5 * s_a2_q3, -t51, t65),
+        c_a2_q2 * mul_add(c_a2_q2, t59, -t63),
     );
-    let t106 = 2.0 * t100;
-    let t107 = -t99 + mul_add(s_a2_q2, -t102, c_a2_q2 * t104);
-    let t108 = (t106 + mul_add(s_a2_q2, t104, c_a2_q2 * t102)) + 128.0;
-    let t109 = (t60 + t106) + 213.0;
-    let t110 = t100 + 140.0;
-    let t111 = c_a2_q1 * t99;
-    let t112 = s_a2_q1 * t99;
-    let t113 = 2.0 * mul_add(0.25, -t112, mul_add(0.5, t111, 0.1 * t110));
-    let t114 = 0.5 * t112;
-    let t115 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
-    let t116 = t67 + 85.0;
-    let t117 = mul_add(17.5 * c_a1_q3, c_a1_q3, t67) + 67.5;
-    let t118 = mul_add(25.0, c_a1_q3, 75.0);
-    let t119 = mul_add(c_a1_q2, t118, -25.0 * t31);
-    let t120 = mul_add(s_a1_q2, -t118, -25.0 * t30);
-    let t121 = s_a1_q2 * t115;
-    let t122 = mul_add(17.5 * s_a1_q3, t30, t121);
-    let t123 = c_a1_q2 * t115;
-    let t124 = mul_add(s_a1_q2, t117, t123);
-    let t125 = mul_add(
+    let t68 = 2.0 * t62;
+    let t69 = -t61 + mul_add(s_a2_q2, -t64, c_a2_q2 * t66);
+    let t70 = (t68 + mul_add(s_a2_q2, t66, c_a2_q2 * t64)) + 128.0;
+    let t71 = (t57 + t68) + 213.0;
+    let t72 = t62 + 140.0;
+    let t73 = c_a2_q1 * t61;
+    let t74 = s_a2_q1 * t61;
+    let t75 = 2.0 * mul_add(0.25, -t74, mul_add(0.5, t73, 0.1 * t72));
+    let t76 = 0.5 * t74;
+    let t77 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+    let t78 = 50.0 * c_a1_q3;
+    let t79 = t78 + 85.0;
+    let t80 = mul_add(17.5 * c_a1_q3, c_a1_q3, t78) + 67.5;
+    let t81 = mul_add(25.0, c_a1_q3, 75.0);
+    let t82 = mul_add(25.0, -t31, c_a1_q2 * t81);
+    let t83 = mul_add(25.0, -t30, -s_a1_q2 * t81);
+    let t84 = s_a1_q2 * t77;
+    let t85 = mul_add(17.5 * s_a1_q3, t30, t84);
+    let t86 = c_a1_q2 * t77;
+    let t87 = mul_add(s_a1_q2, t80, t86);
+    let t88 = mul_add(
         s_a1_q2,
-        -mul_add(17.5 * s_a1_q3, -t31, t123),
-        c_a1_q2 * mul_add(c_a1_q2, t117, -t121),
+        -mul_add(17.5 * s_a1_q3, -t31, t86),
+        c_a1_q2 * mul_add(c_a1_q2, t80, -t84),
     );
-    let t126 = 2.0 * t120;
-    let t127 = -t119 + mul_add(s_a1_q2, -t122, c_a1_q2 * t124);
-    let t128 = (t126 + mul_add(s_a1_q2, t124, c_a1_q2 * t122)) + 128.0;
-    let t129 = (t67 + t126) + 213.0;
-    let t130 = t120 + 140.0;
-    let t131 = c_a1_q1 * t119;
-    let t132 = s_a1_q1 * t119;
-    let t133 = 2.0 * mul_add(0.25, t132, mul_add(0.5, t131, 0.1 * t130));
-    let t134 = 0.5 * t132;
-    let t135 = (-t111 + mul_add(t109, t42, t108 * t40) + t113)
-        + (-t131 + mul_add(t129, t22, t128 * t20) + t133) + 296.1;
-    let t136 = (mul_add(0.25, t111, -t114) + mul_add(t109, -t41, t108 * t41))
-        + (mul_add(-0.25, t131, -t134) + mul_add(t129, -t21, t128 * t21));
-    let t137 = mul_add(c_a2_q1, t107, mul_add(0.1, -t111, -0.5 * t110))
-        + mul_add(c_a1_q1, t127, mul_add(0.1, -t131, -0.5 * t130)) - 18.0;
-    let t138 = (t114 + mul_add(t109, t40, t108 * t42) + t113)
-        + (-t134 + mul_add(t129, t20, t128 * t22) + t133) + 1143.6;
-    let t139 = mul_add(s_a2_q1, t107, mul_add(0.1, -t112, 0.25 * t110))
-        + mul_add(s_a1_q1, t127, mul_add(0.1, -t132, -0.25 * t130));
-    let t140 = (mul_add(0.2, -t110, t105) + t113) + (mul_add(0.2, -t130, t125) + t133) + 1412.5;
-    let t141 = t111 + t131 + 180.0;
-    let t142 = t112 + t132;
-    let t143 = t100 + t120 + 316.0;
-    let t144 = mul_add(s_pitch, t143, c_pitch * t141);
-    let t145 = mul_add(s_pitch, -t141, c_pitch * t143);
-    let t146 = s_pitch * t137;
-    let t147 = mul_add(c_pitch, t135, t146);
-    let t148 = mul_add(s_pitch, t139, c_pitch * t136);
-    let t149 = c_pitch * t137;
-    let t150 = mul_add(s_pitch, t140, t149);
-    let t151 = mul_add(s_pitch, -t136, c_pitch * t139);
-    let t152 = mul_add(s_pitch, t150, c_pitch * t147);
-    let t153 = mul_add(s_pitch, -t147, c_pitch * t150);
-    let t154 = mul_add(
+    let t89 = 2.0 * t83;
+    let t90 = -t82 + mul_add(s_a1_q2, -t85, c_a1_q2 * t87);
+    let t91 = (t89 + mul_add(s_a1_q2, t87, c_a1_q2 * t85)) + 128.0;
+    let t92 = (t78 + t89) + 213.0;
+    let t93 = t83 + 140.0;
+    let t94 = c_a1_q1 * t82;
+    let t95 = s_a1_q1 * t82;
+    let t96 = 2.0 * mul_add(0.25, t95, mul_add(0.5, t94, 0.1 * t93));
+    let t97 = 0.5 * t95;
+    let t98 = (-t73 + mul_add(t71, t42, t70 * t40) + t75)
+        + (-t94 + mul_add(t92, t22, t91 * t20) + t96) + 296.1;
+    let t99 = (mul_add(0.25, t73, -t76) + mul_add(t71, -t41, t70 * t41))
+        + (mul_add(-0.25, t94, -t97) + mul_add(t92, -t21, t91 * t21));
+    let t100 = mul_add(c_a2_q1, t69, mul_add(0.1, -t73, -0.5 * t72))
+        + mul_add(c_a1_q1, t90, mul_add(0.1, -t94, -0.5 * t93)) - 18.0;
+    let t101 = (t76 + mul_add(t71, t40, t70 * t42) + t75)
+        + (-t97 + mul_add(t92, t20, t91 * t22) + t96) + 1143.6;
+    let t102 = mul_add(s_a2_q1, t69, mul_add(0.1, -t74, 0.25 * t72))
+        + mul_add(s_a1_q1, t90, mul_add(0.1, -t95, -0.25 * t93));
+    let t103 = (mul_add(0.2, -t72, t67) + t75) + (mul_add(0.2, -t93, t88) + t96) + 1412.5;
+    let t104 = t73 + t94 + 180.0;
+    let t105 = t74 + t95;
+    let t106 = t62 + t83 + 316.0;
+    let t107 = mul_add(s_pitch, t106, c_pitch * t104);
+    let t108 = mul_add(s_pitch, -t104, c_pitch * t106);
+    let t109 = s_pitch * t100;
+    let t110 = mul_add(c_pitch, t98, t109);
+    let t111 = mul_add(s_pitch, t102, c_pitch * t99);
+    let t112 = c_pitch * t100;
+    let t113 = mul_add(s_pitch, t103, t112);
+    let t114 = mul_add(s_pitch, -t99, c_pitch * t102);
+    let t115 = mul_add(s_pitch, t113, c_pitch * t110);
+    let t116 = mul_add(s_pitch, -t110, c_pitch * t113);
+    let t117 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t135, t149),
-        c_pitch * mul_add(c_pitch, t140, -t146),
+        -mul_add(s_pitch, -t98, t112),
+        c_pitch * mul_add(c_pitch, t103, -t109),
     );
-    let t155 = mul_add(s_roll, -t145, c_roll * t142);
-    let t156 = s_roll * t142;
-    let t157 = mul_add(c_roll, t145, t156);
-    let t158 = c_yaw * t157;
-    let t159 = s_yaw * t157;
-    let t160 = s_roll * t151;
-    let t161 = c_roll * t151;
-    let t162 = mul_add(c_roll, t153, s_roll * t148);
-    let t163 = s_roll * t138;
-    let t164 = mul_add(c_roll, mul_add(s_roll, -t154, t161), s_roll * mul_add(c_roll, t138, -t160));
-    let t165 = c_yaw * t144;
-    let t166 = mul_add(s_yaw, -t155, t165);
-    let t167 = s_yaw * t144;
-    let t168 = mul_add(c_yaw, t155, t167);
-    let t169 = mul_add(0.1, t10, 0.5 * t9);
-    let t170 = 0.25 * t3;
-    let t171 = -t170 + t169;
-    let t172 = 0.25 * t2;
-    let t173 = mul_add(0.1, t12, 0.5 * t11);
-    let t174 = t172 + t173;
-    let t175 = x + t171;
-    let t176 = y + t174;
-    let t177 = t10 + t175;
-    let t178 = t12 + t176;
-    let t179 = t65 + t177;
-    let t180 = t84 + t178;
-    let t181 = t170 + t169;
-    let t182 = -t172 + t173;
-    let t183 = x + t181;
-    let t184 = y + t182;
-    let t185 = t10 + t183;
-    let t186 = t12 + t184;
-    let t187 = t58 + t185;
-    let t188 = t78 + t186;
+    let t118 = mul_add(s_roll, -t108, c_roll * t105);
+    let t119 = s_roll * t105;
+    let t120 = mul_add(c_roll, t108, t119);
+    let t121 = c_yaw * t120;
+    let t122 = s_yaw * t120;
+    let t123 = s_roll * t114;
+    let t124 = c_roll * t114;
+    let t125 = mul_add(c_roll, t116, s_roll * t111);
+    let t126 = s_roll * t101;
+    let t127 = mul_add(c_roll, mul_add(s_roll, -t117, t124), s_roll * mul_add(c_roll, t101, -t123));
+    let t128 = c_yaw * t107;
+    let t129 = mul_add(s_yaw, -t118, t128);
+    let t130 = s_yaw * t107;
+    let t131 = mul_add(c_yaw, t118, t130);
+    let t132 = 0.5 * t13;
+    let t133 = mul_add(0.1, t10, 0.5 * t9);
+    let t134 = 0.25 * t3;
+    let t135 = -t134 + t133;
+    let t136 = 0.25 * t2;
+    let t137 = mul_add(0.1, t12, 0.5 * t11);
+    let t138 = t136 + t137;
+    let t139 = x + t135;
+    let t140 = y + t138;
+    let t141 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t142 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t143 = a1_q2_dot * t142;
+    let t144 = a1_q3_dot * t142;
+    let t145 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t146 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+    let t147 = a1_q2_dot * t146;
+    let t148 = a1_q3_dot * t146;
+    let t149 = mul_add(t10, -s_a1_q2, c_a1_q2 * t141);
+    let t150 = mul_add(t10, c_a1_q2, s_a1_q2 * t141);
+    let t151 = mul_add(t12, -s_a1_q2, c_a1_q2 * t145);
+    let t152 = mul_add(t12, c_a1_q2, s_a1_q2 * t145);
+    let t153 = t10 + t139;
+    let t154 = t12 + t140;
+    let t155 = s_a1_q3 * t150;
+    let t156 = mul_add(c_a1_q3, t149, -t155);
+    let t157 = mul_add(c_a1_q3, t150, s_a1_q3 * t149);
+    let t158 = s_a1_q3 * t152;
+    let t159 = mul_add(c_a1_q3, t151, -t158);
+    let t160 = mul_add(c_a1_q3, t152, s_a1_q3 * t151);
+    let t161 = t149 + t153;
+    let t162 = t151 + t154;
+    let t163 = t134 + t133;
+    let t164 = -t136 + t137;
+    let t165 = x + t163;
+    let t166 = y + t164;
+    let t167 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t168 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t169 = a2_q2_dot * t168;
+    let t170 = a2_q3_dot * t168;
+    let t171 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t172 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+    let t173 = a2_q2_dot * t172;
+    let t174 = a2_q3_dot * t172;
+    let t175 = mul_add(t10, -s_a2_q2, c_a2_q2 * t167);
+    let t176 = mul_add(t10, c_a2_q2, s_a2_q2 * t167);
+    let t177 = mul_add(t12, -s_a2_q2, c_a2_q2 * t171);
+    let t178 = mul_add(t12, c_a2_q2, s_a2_q2 * t171);
+    let t179 = t10 + t165;
+    let t180 = t12 + t166;
+    let t181 = s_a2_q3 * t176;
+    let t182 = mul_add(c_a2_q3, t175, -t181);
+    let t183 = mul_add(c_a2_q3, t176, s_a2_q3 * t175);
+    let t184 = s_a2_q3 * t178;
+    let t185 = mul_add(c_a2_q3, t177, -t184);
+    let t186 = mul_add(c_a2_q3, t178, s_a2_q3 * t177);
+    let t187 = t175 + t179;
+    let t188 = t177 + t180;
     let t189 = pitch_dot * t2;
     let t190 = pitch_dot * t3;
     let t191 = mul_add(t190, t1, t189 * t0);
@@ -1787,12 +1787,12 @@ pub fn centroidal_angular_momentum(
     let t194 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t195 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t189, t5 * t6));
     let t196 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t190, -t4 * t6));
-    let t197 = mul_add(t174, -t194, t16 * t193);
-    let t198 = mul_add(t16, -t192, t171 * t194);
-    let t199 = mul_add(t171, -t193, t174 * t192);
-    let t200 = mul_add(t174, -t191, t16 * t196) + mul_add(t194, -t198, t193 * t199);
-    let t201 = mul_add(t16, -t195, t171 * t191) + mul_add(t192, -t199, t194 * t197);
-    let t202 = mul_add(t171, -t196, t174 * t195) + mul_add(t193, -t197, t192 * t198);
+    let t197 = mul_add(t138, -t194, t16 * t193);
+    let t198 = mul_add(t16, -t192, t135 * t194);
+    let t199 = mul_add(t135, -t193, t138 * t192);
+    let t200 = mul_add(t138, -t191, t16 * t196) + mul_add(t194, -t198, t193 * t199);
+    let t201 = mul_add(t16, -t195, t135 * t191) + mul_add(t192, -t199, t194 * t197);
+    let t202 = mul_add(t135, -t196, t138 * t195) + mul_add(t193, -t197, t192 * t198);
     let t203 = a1_q1_dot * t7;
     let t204 = t192 + t18;
     let t205 = t193 + t19;
@@ -1818,39 +1818,39 @@ pub fn centroidal_angular_momentum(
     let t225 = t200 + ((t219 - t220) + mul_add(t206, -t215, t205 * t218));
     let t226 = t201 + ((t221 - t222) + mul_add(t204, -t218, t206 * t212));
     let t227 = t202 + ((t223 - t224) + mul_add(t205, -t212, t204 * t215));
-    let t228 = t204 + t74;
-    let t229 = t205 + t92;
+    let t228 = t204 + t143;
+    let t229 = t205 + t147;
     let t230 = t206 + t25;
-    let t231 = t207 + mul_add(t206, -t92, t205 * t25);
-    let t232 = t208 + mul_add(t204, -t25, t206 * t74);
-    let t233 = t209 + mul_add(t205, -t74, t204 * t92);
+    let t231 = t207 + mul_add(t206, -t147, t205 * t25);
+    let t232 = t208 + mul_add(t204, -t25, t206 * t143);
+    let t233 = t209 + mul_add(t205, -t143, t204 * t147);
     let t234 = t26 * t229;
-    let t235 = t84 * t230;
+    let t235 = t151 * t230;
     let t236 = t234 - t235;
-    let t237 = t65 * t230;
+    let t237 = t149 * t230;
     let t238 = t26 * t228;
     let t239 = t237 - t238;
-    let t240 = t84 * t228;
-    let t241 = t65 * t229;
+    let t240 = t151 * t228;
+    let t241 = t149 * t229;
     let t242 = t240 - t241;
     let t243 = t26 * t232;
-    let t244 = t84 * t233;
-    let t245 = t65 * t233;
+    let t244 = t151 * t233;
+    let t245 = t149 * t233;
     let t246 = t26 * t231;
-    let t247 = t84 * t231;
-    let t248 = t65 * t232;
-    let t249 = t228 + t75;
-    let t250 = t229 + t93;
+    let t247 = t151 * t231;
+    let t248 = t149 * t232;
+    let t249 = t228 + t144;
+    let t250 = t229 + t148;
     let t251 = t230 + t29;
-    let t252 = t231 + mul_add(t230, -t93, t229 * t29);
-    let t253 = t232 + mul_add(t228, -t29, t230 * t75);
-    let t254 = t233 + mul_add(t229, -t75, t228 * t93);
-    let t255 = mul_add(t182, -t194, t36 * t193);
-    let t256 = mul_add(t36, -t192, t181 * t194);
-    let t257 = mul_add(t181, -t193, t182 * t192);
-    let t258 = mul_add(t182, -t191, t36 * t196) + mul_add(t194, -t256, t193 * t257);
-    let t259 = mul_add(t36, -t195, t181 * t191) + mul_add(t192, -t257, t194 * t255);
-    let t260 = mul_add(t181, -t196, t182 * t195) + mul_add(t193, -t255, t192 * t256);
+    let t252 = t231 + mul_add(t230, -t148, t229 * t29);
+    let t253 = t232 + mul_add(t228, -t29, t230 * t144);
+    let t254 = t233 + mul_add(t229, -t144, t228 * t148);
+    let t255 = mul_add(t164, -t194, t36 * t193);
+    let t256 = mul_add(t36, -t192, t163 * t194);
+    let t257 = mul_add(t163, -t193, t164 * t192);
+    let t258 = mul_add(t164, -t191, t36 * t196) + mul_add(t194, -t256, t193 * t257);
+    let t259 = mul_add(t36, -t195, t163 * t191) + mul_add(t192, -t257, t194 * t255);
+    let t260 = mul_add(t163, -t196, t164 * t195) + mul_add(t193, -t255, t192 * t256);
     let t261 = a2_q1_dot * t7;
     let t262 = t192 + t38;
     let t263 = t193 + t39;
@@ -1876,46 +1876,46 @@ pub fn centroidal_angular_momentum(
     let t283 = t258 + ((t277 - t278) + mul_add(t264, -t273, t263 * t276));
     let t284 = t259 + ((t279 - t280) + mul_add(t262, -t276, t264 * t270));
     let t285 = t260 + ((t281 - t282) + mul_add(t263, -t270, t262 * t273));
-    let t286 = t262 + t71;
-    let t287 = t263 + t89;
+    let t286 = t262 + t169;
+    let t287 = t263 + t173;
     let t288 = t264 + t45;
-    let t289 = t265 + mul_add(t264, -t89, t263 * t45);
-    let t290 = t266 + mul_add(t262, -t45, t264 * t71);
-    let t291 = t267 + mul_add(t263, -t71, t262 * t89);
+    let t289 = t265 + mul_add(t264, -t173, t263 * t45);
+    let t290 = t266 + mul_add(t262, -t45, t264 * t169);
+    let t291 = t267 + mul_add(t263, -t169, t262 * t173);
     let t292 = t46 * t287;
-    let t293 = t78 * t288;
+    let t293 = t177 * t288;
     let t294 = t292 - t293;
-    let t295 = t58 * t288;
+    let t295 = t175 * t288;
     let t296 = t46 * t286;
     let t297 = t295 - t296;
-    let t298 = t78 * t286;
-    let t299 = t58 * t287;
+    let t298 = t177 * t286;
+    let t299 = t175 * t287;
     let t300 = t298 - t299;
     let t301 = t46 * t290;
-    let t302 = t78 * t291;
-    let t303 = t58 * t291;
+    let t302 = t177 * t291;
+    let t303 = t175 * t291;
     let t304 = t46 * t289;
-    let t305 = t78 * t289;
-    let t306 = t58 * t290;
-    let t307 = t286 + t72;
-    let t308 = t287 + t90;
+    let t305 = t177 * t289;
+    let t306 = t175 * t290;
+    let t307 = t286 + t170;
+    let t308 = t287 + t174;
     let t309 = t288 + t49;
-    let t310 = t289 + mul_add(t288, -t90, t287 * t49);
-    let t311 = t290 + mul_add(t286, -t49, t288 * t72);
-    let t312 = t291 + mul_add(t287, -t72, t286 * t90);
+    let t310 = t289 + mul_add(t288, -t174, t287 * t49);
+    let t311 = t290 + mul_add(t286, -t49, t288 * t170);
+    let t312 = t291 + mul_add(t287, -t170, t286 * t174);
     let t313 = 0.5 * t10;
     let t314 = 0.5 * t12;
-    let t315 = t313 + t175;
-    let t316 = t314 + t176;
-    let t317 = t94 + t17;
+    let t315 = t313 + t139;
+    let t316 = t314 + t140;
+    let t317 = t132 + t17;
     let t318 = 0.5 * (t210 - t211);
     let t319 = 0.5 * (t213 - t214);
     let t320 = 0.5 * (t216 - t217);
     let t321 = t200 + ((0.5 * (t219 - t220)) + mul_add(t206, -t319, t205 * t320));
     let t322 = t201 + ((0.5 * (t221 - t222)) + mul_add(t204, -t320, t206 * t318));
     let t323 = t202 + ((0.5 * (t223 - t224)) + mul_add(t205, -t318, t204 * t319));
-    let t324 = mul_add(0.5, t65, t177);
-    let t325 = mul_add(0.5, t84, t178);
+    let t324 = mul_add(0.5, t149, t153);
+    let t325 = mul_add(0.5, t151, t154);
     let t326 = mul_add(0.5, t26, t28);
     let t327 = 0.5 * (t234 - t235);
     let t328 = 0.5 * (t237 - t238);
@@ -1923,29 +1923,29 @@ pub fn centroidal_angular_momentum(
     let t330 = t225 + ((0.5 * (t243 - t244)) + mul_add(t230, -t328, t229 * t329));
     let t331 = t226 + ((0.5 * (t245 - t246)) + mul_add(t228, -t329, t230 * t327));
     let t332 = t227 + ((0.5 * (t247 - t248)) + mul_add(t229, -t327, t228 * t328));
-    let t333 = mul_add(0.5, t69, t179);
-    let t334 = mul_add(0.5, t87, t180);
+    let t333 = mul_add(0.5, t156, t161);
+    let t334 = mul_add(0.5, t159, t162);
     let t335 = mul_add(0.5, t33, t35);
-    let t336 = 0.5 * mul_add(t87, -t251, t33 * t250);
-    let t337 = 0.5 * mul_add(t33, -t249, t69 * t251);
-    let t338 = 0.5 * mul_add(t69, -t250, t87 * t249);
+    let t336 = 0.5 * mul_add(t159, -t251, t33 * t250);
+    let t337 = 0.5 * mul_add(t33, -t249, t156 * t251);
+    let t338 = 0.5 * mul_add(t156, -t250, t159 * t249);
     let t339 = (t225 + ((t243 - t244) + mul_add(t230, -t239, t229 * t242)))
-        + ((0.5 * mul_add(t87, -t254, t33 * t253)) + mul_add(t251, -t337, t250 * t338));
+        + ((0.5 * mul_add(t159, -t254, t33 * t253)) + mul_add(t251, -t337, t250 * t338));
     let t340 = (t226 + ((t245 - t246) + mul_add(t228, -t242, t230 * t236)))
-        + ((0.5 * mul_add(t33, -t252, t69 * t254)) + mul_add(t249, -t338, t251 * t336));
+        + ((0.5 * mul_add(t33, -t252, t156 * t254)) + mul_add(t249, -t338, t251 * t336));
     let t341 = (t227 + ((t247 - t248) + mul_add(t229, -t236, t228 * t239)))
-        + ((0.5 * mul_add(t69, -t253, t87 * t252)) + mul_add(t250, -t336, t249 * t337));
-    let t342 = t313 + t183;
-    let t343 = t314 + t184;
-    let t344 = t94 + t37;
+        + ((0.5 * mul_add(t156, -t253, t159 * t252)) + mul_add(t250, -t336, t249 * t337));
+    let t342 = t313 + t165;
+    let t343 = t314 + t166;
+    let t344 = t132 + t37;
     let t345 = 0.5 * (t268 - t269);
     let t346 = 0.5 * (t271 - t272);
     let t347 = 0.5 * (t274 - t275);
     let t348 = t258 + ((0.5 * (t277 - t278)) + mul_add(t264, -t346, t263 * t347));
     let t349 = t259 + ((0.5 * (t279 - t280)) + mul_add(t262, -t347, t264 * t345));
     let t350 = t260 + ((0.5 * (t281 - t282)) + mul_add(t263, -t345, t262 * t346));
-    let t351 = mul_add(0.5, t58, t185);
-    let t352 = mul_add(0.5, t78, t186);
+    let t351 = mul_add(0.5, t175, t179);
+    let t352 = mul_add(0.5, t177, t180);
     let t353 = mul_add(0.5, t46, t48);
     let t354 = 0.5 * (t292 - t293);
     let t355 = 0.5 * (t295 - t296);
@@ -1953,18 +1953,18 @@ pub fn centroidal_angular_momentum(
     let t357 = t283 + ((0.5 * (t301 - t302)) + mul_add(t288, -t355, t287 * t356));
     let t358 = t284 + ((0.5 * (t303 - t304)) + mul_add(t286, -t356, t288 * t354));
     let t359 = t285 + ((0.5 * (t305 - t306)) + mul_add(t287, -t354, t286 * t355));
-    let t360 = mul_add(0.5, t62, t187);
-    let t361 = mul_add(0.5, t81, t188);
+    let t360 = mul_add(0.5, t182, t187);
+    let t361 = mul_add(0.5, t185, t188);
     let t362 = mul_add(0.5, t53, t55);
-    let t363 = 0.5 * mul_add(t81, -t309, t53 * t308);
-    let t364 = 0.5 * mul_add(t53, -t307, t62 * t309);
-    let t365 = 0.5 * mul_add(t62, -t308, t81 * t307);
+    let t363 = 0.5 * mul_add(t185, -t309, t53 * t308);
+    let t364 = 0.5 * mul_add(t53, -t307, t182 * t309);
+    let t365 = 0.5 * mul_add(t182, -t308, t185 * t307);
     let t366 = (t283 + ((t301 - t302) + mul_add(t288, -t297, t287 * t300)))
-        + ((0.5 * mul_add(t81, -t312, t53 * t311)) + mul_add(t309, -t364, t308 * t365));
+        + ((0.5 * mul_add(t185, -t312, t53 * t311)) + mul_add(t309, -t364, t308 * t365));
     let t367 = (t284 + ((t303 - t304) + mul_add(t286, -t300, t288 * t294)))
-        + ((0.5 * mul_add(t53, -t310, t62 * t312)) + mul_add(t307, -t365, t309 * t363));
+        + ((0.5 * mul_add(t53, -t310, t182 * t312)) + mul_add(t307, -t365, t309 * t363));
     let t368 = (t285 + ((t305 - t306) + mul_add(t287, -t294, t286 * t297)))
-        + ((0.5 * mul_add(t62, -t311, t81 * t310)) + mul_add(t308, -t363, t307 * t364));
+        + ((0.5 * mul_add(t182, -t311, t185 * t310)) + mul_add(t308, -t363, t307 * t364));
     let t369 = 0.00029761904761904765 * mul_add(
         50.0,
         t324 + t333 + t351 + t360,
@@ -1991,69 +1991,69 @@ pub fn centroidal_angular_momentum(
     let t380 = mul_add(t191, t7, mul_add(t12, t196, t10 * t195));
     let t381 = x - t369;
     let t382 = y - t370;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t154, t160), s_roll * (t161 + t163))
-        + mul_add(t168, t382, t166 * t381);
-    momentum_jacobian[2][4] = t162 + mul_add(t381, -t158, -t382 * t159);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t117, t123), s_roll * (t124 + t126))
+        + mul_add(t131, t382, t129 * t381);
+    momentum_jacobian[2][4] = t125 + mul_add(t381, -t121, -t382 * t122);
     let t383 = z - t371;
-    momentum_jacobian[0][3] = mul_add(t166, -t383, mul_add(s_yaw, -t164, c_yaw * t162));
-    momentum_jacobian[1][3] = mul_add(t168, -t383, mul_add(c_yaw, t164, s_yaw * t162));
-    let t384 = mul_add(t23, t206, mul_add(t82, t205, t63 * t204));
-    let t385 = mul_add(t24, t206, mul_add(t91, t205, t73 * t204));
-    let t386 = 8.0 * mul_add(t73, t385, t63 * t384);
-    let t387 = 8.0 * mul_add(t91, t385, t82 * t384);
+    momentum_jacobian[0][3] = mul_add(t129, -t383, mul_add(s_yaw, -t127, c_yaw * t125));
+    momentum_jacobian[1][3] = mul_add(t131, -t383, mul_add(c_yaw, t127, s_yaw * t125));
+    let t384 = mul_add(t23, t206, mul_add(t145, t205, t141 * t204));
+    let t385 = mul_add(t24, t206, mul_add(t146, t205, t142 * t204));
+    let t386 = 8.0 * mul_add(t142, t385, t141 * t384);
+    let t387 = 8.0 * mul_add(t146, t385, t145 * t384);
     let t388 = 8.0 * mul_add(t24, t385, t23 * t384);
-    let t389 = mul_add(t23, t209, mul_add(t82, t208, t63 * t207));
-    let t390 = mul_add(t24, t209, mul_add(t91, t208, t73 * t207));
+    let t389 = mul_add(t23, t209, mul_add(t145, t208, t141 * t207));
+    let t390 = mul_add(t24, t209, mul_add(t146, t208, t142 * t207));
     let t391 = t315 - t369;
     let t392 = t316 - t370;
     let t393 = t317 - t371;
-    let t394 = mul_add(t24, t230, mul_add(t91, t229, t73 * t228));
-    let t395 = mul_add(t27, t230, mul_add(t83, t229, t64 * t228));
-    let t396 = 5.0 * mul_add(t64, t395, t73 * t394);
-    let t397 = 5.0 * mul_add(t83, t395, t91 * t394);
+    let t394 = mul_add(t24, t230, mul_add(t146, t229, t142 * t228));
+    let t395 = mul_add(t27, t230, mul_add(t152, t229, t150 * t228));
+    let t396 = 5.0 * mul_add(t150, t395, t142 * t394);
+    let t397 = 5.0 * mul_add(t152, t395, t146 * t394);
     let t398 = 5.0 * mul_add(t27, t395, t24 * t394);
-    let t399 = mul_add(t24, t233, mul_add(t91, t232, t73 * t231));
-    let t400 = mul_add(t27, t233, mul_add(t83, t232, t64 * t231));
+    let t399 = mul_add(t24, t233, mul_add(t146, t232, t142 * t231));
+    let t400 = mul_add(t27, t233, mul_add(t152, t232, t150 * t231));
     let t401 = t324 - t369;
     let t402 = t325 - t370;
     let t403 = t326 - t371;
-    let t404 = mul_add(t24, t251, mul_add(t91, t250, t73 * t249));
-    let t405 = mul_add(t34, t251, mul_add(t85, t250, t66 * t249));
-    let t406 = 5.0 * mul_add(t66, t405, t73 * t404);
-    let t407 = 5.0 * mul_add(t85, t405, t91 * t404);
+    let t404 = mul_add(t24, t251, mul_add(t146, t250, t142 * t249));
+    let t405 = mul_add(t34, t251, mul_add(t160, t250, t157 * t249));
+    let t406 = 5.0 * mul_add(t157, t405, t142 * t404);
+    let t407 = 5.0 * mul_add(t160, t405, t146 * t404);
     let t408 = 5.0 * mul_add(t34, t405, t24 * t404);
-    let t409 = mul_add(t24, t254, mul_add(t91, t253, t73 * t252));
-    let t410 = mul_add(t34, t254, mul_add(t85, t253, t66 * t252));
+    let t409 = mul_add(t24, t254, mul_add(t146, t253, t142 * t252));
+    let t410 = mul_add(t34, t254, mul_add(t160, t253, t157 * t252));
     let t411 = t333 - t369;
     let t412 = t334 - t370;
     let t413 = t335 - t371;
-    let t414 = mul_add(t43, t264, mul_add(t76, t263, t56 * t262));
-    let t415 = mul_add(t44, t264, mul_add(t88, t263, t70 * t262));
-    let t416 = 8.0 * mul_add(t70, t415, t56 * t414);
-    let t417 = 8.0 * mul_add(t88, t415, t76 * t414);
+    let t414 = mul_add(t43, t264, mul_add(t171, t263, t167 * t262));
+    let t415 = mul_add(t44, t264, mul_add(t172, t263, t168 * t262));
+    let t416 = 8.0 * mul_add(t168, t415, t167 * t414);
+    let t417 = 8.0 * mul_add(t172, t415, t171 * t414);
     let t418 = 8.0 * mul_add(t44, t415, t43 * t414);
-    let t419 = mul_add(t43, t267, mul_add(t76, t266, t56 * t265));
-    let t420 = mul_add(t44, t267, mul_add(t88, t266, t70 * t265));
+    let t419 = mul_add(t43, t267, mul_add(t171, t266, t167 * t265));
+    let t420 = mul_add(t44, t267, mul_add(t172, t266, t168 * t265));
     let t421 = t342 - t369;
     let t422 = t343 - t370;
     let t423 = t344 - t371;
-    let t424 = mul_add(t44, t288, mul_add(t88, t287, t70 * t286));
-    let t425 = mul_add(t47, t288, mul_add(t77, t287, t57 * t286));
-    let t426 = 5.0 * mul_add(t57, t425, t70 * t424);
-    let t427 = 5.0 * mul_add(t77, t425, t88 * t424);
+    let t424 = mul_add(t44, t288, mul_add(t172, t287, t168 * t286));
+    let t425 = mul_add(t47, t288, mul_add(t178, t287, t176 * t286));
+    let t426 = 5.0 * mul_add(t176, t425, t168 * t424);
+    let t427 = 5.0 * mul_add(t178, t425, t172 * t424);
     let t428 = 5.0 * mul_add(t47, t425, t44 * t424);
-    let t429 = mul_add(t44, t291, mul_add(t88, t290, t70 * t289));
-    let t430 = mul_add(t47, t291, mul_add(t77, t290, t57 * t289));
+    let t429 = mul_add(t44, t291, mul_add(t172, t290, t168 * t289));
+    let t430 = mul_add(t47, t291, mul_add(t178, t290, t176 * t289));
     let t431 = t351 - t369;
     let t432 = t352 - t370;
     let t433 = t353 - t371;
-    let t434 = mul_add(t44, t309, mul_add(t88, t308, t70 * t307));
-    let t435 = mul_add(t54, t309, mul_add(t79, t308, t59 * t307));
-    let t436 = 5.0 * mul_add(t59, t435, t70 * t434);
-    let t437 = 5.0 * mul_add(t79, t435, t88 * t434);
+    let t434 = mul_add(t44, t309, mul_add(t172, t308, t168 * t307));
+    let t435 = mul_add(t54, t309, mul_add(t186, t308, t183 * t307));
+    let t436 = 5.0 * mul_add(t183, t435, t168 * t434);
+    let t437 = 5.0 * mul_add(t186, t435, t172 * t434);
     let t438 = 5.0 * mul_add(t54, t435, t44 * t434);
-    let t439 = mul_add(t44, t312, mul_add(t88, t311, t70 * t310));
-    let t440 = mul_add(t54, t312, mul_add(t79, t311, t59 * t310));
+    let t439 = mul_add(t44, t312, mul_add(t172, t311, t168 * t310));
+    let t440 = mul_add(t54, t312, mul_add(t186, t311, t183 * t310));
     let t441 = t360 - t369;
     let t442 = t361 - t370;
     momentum_bias[2] = mul_add(
@@ -2079,12 +2079,12 @@ pub fn centroidal_angular_momentum(
         );
     let t443 = t362 - t371;
     momentum_bias[0] = mul_add(1300.0 * t10, t380, mul_add(1050.0 * t379, -t3, 270.0 * t9 * t378))
-        + mul_add(t194, -t376, t193 * t377) + (8.0 * mul_add(t73, t390, t63 * t389))
+        + mul_add(t194, -t376, t193 * t377) + (8.0 * mul_add(t142, t390, t141 * t389))
         + mul_add(t206, -t387, t205 * t388)
-        + ((5.0 * mul_add(t64, t400, t73 * t399)) + mul_add(t230, -t397, t229 * t398)
-                + (5.0 * mul_add(t66, t410, t73 * t409)) + mul_add(t251, -t407, t250 * t408))
-        + ((8.0 * mul_add(t70, t420, t56 * t419)) + mul_add(t264, -t417, t263 * t418)
-                + (5.0 * mul_add(t57, t430, t70 * t429)) + mul_add(t288, -t427, t287 * t428))
+        + ((5.0 * mul_add(t150, t400, t142 * t399)) + mul_add(t230, -t397, t229 * t398)
+                + (5.0 * mul_add(t157, t410, t142 * t409)) + mul_add(t251, -t407, t250 * t408))
+        + ((8.0 * mul_add(t168, t420, t167 * t419)) + mul_add(t264, -t417, t263 * t418)
+                + (5.0 * mul_add(t176, t430, t168 * t429)) + mul_add(t288, -t427, t287 * t428))
         + mul_add(
             50.0,
             mul_add(t331, -t403, t332 * t402) + mul_add(t340, -t413, t341 * t412)
@@ -2092,16 +2092,16 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 80.0,
                 mul_add(t322, -t393, t323 * t392) + mul_add(t349, -t423, t350 * t422),
-                (5.0 * mul_add(t59, t440, t70 * t439)) + mul_add(t309, -t437, t308 * t438),
+                (5.0 * mul_add(t183, t440, t168 * t439)) + mul_add(t309, -t437, t308 * t438),
             ),
         );
     momentum_bias[1] = mul_add(1300.0 * t12, t380, mul_add(1050.0 * t379, t2, 270.0 * t11 * t378))
-        + mul_add(t192, -t377, t194 * t375) + (8.0 * mul_add(t91, t390, t82 * t389))
+        + mul_add(t192, -t377, t194 * t375) + (8.0 * mul_add(t146, t390, t145 * t389))
         + mul_add(t204, -t388, t206 * t386)
-        + ((5.0 * mul_add(t83, t400, t91 * t399)) + mul_add(t228, -t398, t230 * t396)
-                + (5.0 * mul_add(t85, t410, t91 * t409)) + mul_add(t249, -t408, t251 * t406))
-        + ((8.0 * mul_add(t88, t420, t76 * t419)) + mul_add(t262, -t418, t264 * t416)
-                + (5.0 * mul_add(t77, t430, t88 * t429)) + mul_add(t286, -t428, t288 * t426))
+        + ((5.0 * mul_add(t152, t400, t146 * t399)) + mul_add(t228, -t398, t230 * t396)
+                + (5.0 * mul_add(t160, t410, t146 * t409)) + mul_add(t249, -t408, t251 * t406))
+        + ((8.0 * mul_add(t172, t420, t171 * t419)) + mul_add(t262, -t418, t264 * t416)
+                + (5.0 * mul_add(t178, t430, t172 * t429)) + mul_add(t286, -t428, t288 * t426))
         + mul_add(
             50.0,
             mul_add(t332, -t401, t330 * t403) + mul_add(t341, -t411, t339 * t413)
@@ -2109,98 +2109,98 @@ pub fn centroidal_angular_momentum(
             mul_add(
                 80.0,
                 mul_add(t323, -t391, t321 * t393) + mul_add(t350, -t421, t348 * t423),
-                (5.0 * mul_add(t79, t440, t88 * t439)) + mul_add(t307, -t438, t309 * t436),
+                (5.0 * mul_add(t186, t440, t172 * t439)) + mul_add(t307, -t438, t309 * t436),
             ),
         );
-    let t444 = t142 * t3;
-    let t445 = t142 * t2;
+    let t444 = t105 * t3;
+    let t445 = t105 * t2;
     let t446 = mul_add(
         s_yaw,
-        -(mul_add(t145, t5, t165) - t444),
-        c_yaw * mul_add(t145, -t4, t167 + t445),
+        -(mul_add(t108, t5, t128) - t444),
+        c_yaw * mul_add(t108, -t4, t130 + t445),
     );
-    momentum_jacobian[0][4] = mul_add(t148, -t3, mul_add(t153, t5, c_yaw * t152))
-        + mul_add(t383, t158, t382 * t446);
-    momentum_jacobian[1][4] = mul_add(t153, -t4, mul_add(t148, t2, s_yaw * t152))
-        + mul_add(t381, -t446, t383 * t159);
-    let t447 = mul_add(t10, t143, mul_add(t9, t141, -t444));
-    let t448 = mul_add(t12, t143, mul_add(t11, t141, t445));
-    let t449 = mul_add(t141, -t8, mul_add(t143, t7, t156));
+    momentum_jacobian[0][4] = mul_add(t111, -t3, mul_add(t116, t5, c_yaw * t115))
+        + mul_add(t383, t121, t382 * t446);
+    momentum_jacobian[1][4] = mul_add(t116, -t4, mul_add(t111, t2, s_yaw * t115))
+        + mul_add(t381, -t446, t383 * t122);
+    let t447 = mul_add(t10, t106, mul_add(t9, t104, -t444));
+    let t448 = mul_add(t12, t106, mul_add(t11, t104, t445));
+    let t449 = mul_add(t104, -t8, mul_add(t106, t7, t119));
     let t450 = mul_add(s_roll, -t448, t449 * t2);
     let t451 = mul_add(t449, t3, s_roll * t447);
-    momentum_jacobian[2][5] = mul_add(t136, -t8, mul_add(t139, t7, t163))
+    momentum_jacobian[2][5] = mul_add(t99, -t8, mul_add(t102, t7, t126))
         + mul_add(t382, -t450, t381 * t451);
     let t452 = mul_add(t448, -t3, -t447 * t2);
-    momentum_jacobian[0][5] = mul_add(t138, -t3, mul_add(t10, t139, t9 * t136))
+    momentum_jacobian[0][5] = mul_add(t101, -t3, mul_add(t10, t102, t9 * t99))
         + mul_add(t383, -t451, t382 * t452);
-    momentum_jacobian[1][5] = mul_add(t12, t139, mul_add(t138, t2, t11 * t136))
+    momentum_jacobian[1][5] = mul_add(t12, t102, mul_add(t101, t2, t11 * t99))
         + mul_add(t381, -t452, t383 * t450);
-    let t453 = mul_add(t10, t130, t63 * t119);
-    let t454 = mul_add(t12, t130, t82 * t119);
-    let t455 = mul_add(t130, t7, t23 * t119);
-    let t456 = t175 - t369;
-    let t457 = t176 - t370;
+    let t453 = mul_add(t10, t93, t82 * t141);
+    let t454 = mul_add(t12, t93, t82 * t145);
+    let t455 = mul_add(t93, t7, t23 * t82);
+    let t456 = t139 - t369;
+    let t457 = t140 - t370;
     let t458 = t17 - t371;
     let t459 = mul_add(t454, -t7, t12 * t455);
     let t460 = mul_add(t10, -t455, t453 * t7);
-    momentum_jacobian[2][6] = mul_add(t125, t7, t23 * t127) + mul_add(t457, -t459, t456 * t460);
+    momentum_jacobian[2][6] = mul_add(t88, t7, t23 * t90) + mul_add(t457, -t459, t456 * t460);
     let t461 = mul_add(t12, -t453, t10 * t454);
-    momentum_jacobian[0][6] = mul_add(t10, t125, t63 * t127) + mul_add(t458, -t460, t457 * t461);
-    momentum_jacobian[1][6] = mul_add(t12, t125, t82 * t127) + mul_add(t456, -t461, t458 * t459);
-    let t462 = mul_add(t65, t118, -25.0 * t68);
-    let t463 = mul_add(t84, t118, -25.0 * t86);
-    let t464 = mul_add(t26, t118, -25.0 * t32);
-    let t465 = t177 - t369;
-    let t466 = t178 - t370;
+    momentum_jacobian[0][6] = mul_add(t10, t88, t90 * t141) + mul_add(t458, -t460, t457 * t461);
+    momentum_jacobian[1][6] = mul_add(t12, t88, t90 * t145) + mul_add(t456, -t461, t458 * t459);
+    let t462 = mul_add(t81, t149, -25.0 * t155);
+    let t463 = mul_add(t81, t151, -25.0 * t158);
+    let t464 = mul_add(t26, t81, -25.0 * t32);
+    let t465 = t153 - t369;
+    let t466 = t154 - t370;
     let t467 = t28 - t371;
-    let t468 = mul_add(t24, -t463, t91 * t464);
-    let t469 = mul_add(t73, -t464, t24 * t462);
-    momentum_jacobian[2][7] = mul_add(t24, t116, mul_add(t466, -t468, t465 * t469));
-    let t470 = mul_add(t91, -t462, t73 * t463);
-    momentum_jacobian[0][7] = mul_add(t73, t116, mul_add(t467, -t469, t466 * t470));
-    momentum_jacobian[1][7] = mul_add(t91, t116, mul_add(t465, -t470, t467 * t468));
-    let t471 = t179 - t369;
-    let t472 = t180 - t370;
+    let t468 = mul_add(t24, -t463, t146 * t464);
+    let t469 = mul_add(t142, -t464, t24 * t462);
+    momentum_jacobian[2][7] = mul_add(t24, t79, mul_add(t466, -t468, t465 * t469));
+    let t470 = mul_add(t146, -t462, t142 * t463);
+    momentum_jacobian[0][7] = mul_add(t79, t142, mul_add(t467, -t469, t466 * t470));
+    momentum_jacobian[1][7] = mul_add(t79, t146, mul_add(t465, -t470, t467 * t468));
+    let t471 = t161 - t369;
+    let t472 = t162 - t370;
     let t473 = t35 - t371;
-    let t474 = 25.0 * mul_add(t24, -t87, t33 * t91);
-    let t475 = 25.0 * mul_add(t33, -t73, t24 * t69);
+    let t474 = 25.0 * mul_add(t24, -t159, t33 * t146);
+    let t475 = 25.0 * mul_add(t33, -t142, t24 * t156);
     momentum_jacobian[2][8] = mul_add(17.5, t24, mul_add(t472, -t474, t471 * t475));
-    let t476 = 25.0 * mul_add(t69, -t91, t73 * t87);
-    momentum_jacobian[0][8] = mul_add(17.5, t73, mul_add(t473, -t475, t472 * t476));
-    momentum_jacobian[1][8] = mul_add(17.5, t91, mul_add(t471, -t476, t473 * t474));
-    let t477 = mul_add(t10, t110, t56 * t99);
-    let t478 = mul_add(t12, t110, t76 * t99);
-    let t479 = mul_add(t110, t7, t43 * t99);
-    let t480 = t183 - t369;
-    let t481 = t184 - t370;
+    let t476 = 25.0 * mul_add(t146, -t156, t142 * t159);
+    momentum_jacobian[0][8] = mul_add(17.5, t142, mul_add(t473, -t475, t472 * t476));
+    momentum_jacobian[1][8] = mul_add(17.5, t146, mul_add(t471, -t476, t473 * t474));
+    let t477 = mul_add(t10, t72, t61 * t167);
+    let t478 = mul_add(t12, t72, t61 * t171);
+    let t479 = mul_add(t72, t7, t43 * t61);
+    let t480 = t165 - t369;
+    let t481 = t166 - t370;
     let t482 = t37 - t371;
     let t483 = mul_add(t478, -t7, t12 * t479);
     let t484 = mul_add(t10, -t479, t477 * t7);
-    momentum_jacobian[2][9] = mul_add(t105, t7, t43 * t107) + mul_add(t481, -t483, t480 * t484);
+    momentum_jacobian[2][9] = mul_add(t67, t7, t43 * t69) + mul_add(t481, -t483, t480 * t484);
     let t485 = mul_add(t12, -t477, t10 * t478);
-    momentum_jacobian[0][9] = mul_add(t10, t105, t56 * t107) + mul_add(t482, -t484, t481 * t485);
-    momentum_jacobian[1][9] = mul_add(t12, t105, t76 * t107) + mul_add(t480, -t485, t482 * t483);
-    let t486 = mul_add(t58, t98, -25.0 * t61);
-    let t487 = mul_add(t78, t98, -25.0 * t80);
-    let t488 = mul_add(t46, t98, -25.0 * t52);
-    let t489 = t185 - t369;
-    let t490 = t186 - t370;
+    momentum_jacobian[0][9] = mul_add(t10, t67, t69 * t167) + mul_add(t482, -t484, t481 * t485);
+    momentum_jacobian[1][9] = mul_add(t12, t67, t69 * t171) + mul_add(t480, -t485, t482 * t483);
+    let t486 = mul_add(t60, t175, -25.0 * t181);
+    let t487 = mul_add(t60, t177, -25.0 * t184);
+    let t488 = mul_add(t46, t60, -25.0 * t52);
+    let t489 = t179 - t369;
+    let t490 = t180 - t370;
     let t491 = t48 - t371;
-    let t492 = mul_add(t44, -t487, t88 * t488);
-    let t493 = mul_add(t70, -t488, t44 * t486);
-    momentum_jacobian[2][10] = mul_add(t44, t96, mul_add(t490, -t492, t489 * t493));
-    let t494 = mul_add(t88, -t486, t70 * t487);
-    momentum_jacobian[0][10] = mul_add(t70, t96, mul_add(t491, -t493, t490 * t494));
-    momentum_jacobian[1][10] = mul_add(t88, t96, mul_add(t489, -t494, t491 * t492));
+    let t492 = mul_add(t44, -t487, t172 * t488);
+    let t493 = mul_add(t168, -t488, t44 * t486);
+    momentum_jacobian[2][10] = mul_add(t44, t58, mul_add(t490, -t492, t489 * t493));
+    let t494 = mul_add(t172, -t486, t168 * t487);
+    momentum_jacobian[0][10] = mul_add(t58, t168, mul_add(t491, -t493, t490 * t494));
+    momentum_jacobian[1][10] = mul_add(t58, t172, mul_add(t489, -t494, t491 * t492));
     let t495 = t187 - t369;
     let t496 = t188 - t370;
     let t497 = t55 - t371;
-    let t498 = 25.0 * mul_add(t44, -t81, t53 * t88);
-    let t499 = 25.0 * mul_add(t53, -t70, t44 * t62);
+    let t498 = 25.0 * mul_add(t44, -t185, t53 * t172);
+    let t499 = 25.0 * mul_add(t53, -t168, t44 * t182);
     momentum_jacobian[2][11] = mul_add(17.5, t44, mul_add(t496, -t498, t495 * t499));
-    let t500 = 25.0 * mul_add(t62, -t88, t70 * t81);
-    momentum_jacobian[0][11] = mul_add(17.5, t70, mul_add(t497, -t499, t496 * t500));
-    momentum_jacobian[1][11] = mul_add(17.5, t88, mul_add(t495, -t500, t497 * t498));
+    let t500 = 25.0 * mul_add(t172, -t182, t168 * t185);
+    momentum_jacobian[0][11] = mul_add(17.5, t168, mul_add(t497, -t499, t496 * t500));
+    momentum_jacobian[1][11] = mul_add(17.5, t172, mul_add(t495, -t500, t497 * t498));
 }
 
 /// Each suspension corner's upper point in the inertial frame, m. Its spring-damper is vertical: the wheel touches the road straight below it, at the road's height.
@@ -2378,162 +2378,162 @@ pub fn balance_terms(
     let t58 = mul_add(t51, c_a2_q3, -t57);
     let t59 = mul_add(t52, c_a2_q3, t51 * s_a2_q3);
     let t60 = t51 + t53;
-    let t61 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
-    let t62 = mul_add(t10, c_a2_q2, s_a2_q2 * t61);
-    let t63 = mul_add(t10, -s_a2_q2, c_a2_q2 * t61);
-    let t64 = mul_add(c_a2_q3, t62, s_a2_q3 * t63);
-    let t65 = 50.0 * c_a2_q3;
-    let t66 = s_a2_q3 * t62;
-    let t67 = mul_add(c_a2_q3, t63, -t66);
-    let t68 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
-    let t69 = mul_add(t10, c_a1_q2, s_a1_q2 * t68);
-    let t70 = mul_add(t10, -s_a1_q2, c_a1_q2 * t68);
-    let t71 = mul_add(c_a1_q3, t69, s_a1_q3 * t70);
-    let t72 = 50.0 * c_a1_q3;
-    let t73 = s_a1_q3 * t69;
-    let t74 = mul_add(c_a1_q3, t70, -t73);
-    let t75 = mul_add(t9, -s_a2_q1, -c_a2_q1 * t3);
-    let t76 = a2_q2_dot * t75;
-    let t77 = a2_q3_dot * t75;
-    let t78 = mul_add(t9, -s_a1_q1, -c_a1_q1 * t3);
-    let t79 = a1_q2_dot * t78;
-    let t80 = a1_q3_dot * t78;
-    let t81 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
-    let t82 = mul_add(t12, c_a2_q2, s_a2_q2 * t81);
-    let t83 = mul_add(t12, -s_a2_q2, c_a2_q2 * t81);
-    let t84 = mul_add(c_a2_q3, t82, s_a2_q3 * t83);
-    let t85 = s_a2_q3 * t82;
-    let t86 = mul_add(c_a2_q3, t83, -t85);
-    let t87 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
-    let t88 = mul_add(t12, c_a1_q2, s_a1_q2 * t87);
-    let t89 = mul_add(t12, -s_a1_q2, c_a1_q2 * t87);
-    let t90 = mul_add(c_a1_q3, t88, s_a1_q3 * t89);
-    let t91 = s_a1_q3 * t88;
-    let t92 = mul_add(c_a1_q3, t89, -t91);
-    let t93 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
-    let t94 = a2_q2_dot * t93;
-    let t95 = a2_q3_dot * t93;
-    let t96 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
-    let t97 = a1_q2_dot * t96;
-    let t98 = a1_q3_dot * t96;
-    let t99 = 0.5 * t14;
-    let t100 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
-    let t101 = t65 + 85.0;
-    let t102 = mul_add(17.5 * c_a2_q3, c_a2_q3, t65) + 67.5;
-    let t103 = mul_add(25.0, c_a2_q3, 75.0);
-    let t104 = mul_add(c_a2_q2, t103, -25.0 * t56);
-    let t105 = mul_add(s_a2_q2, -t103, -25.0 * t55);
-    let t106 = s_a2_q2 * t100;
-    let t107 = mul_add(17.5 * s_a2_q3, t55, t106);
-    let t108 = c_a2_q2 * t100;
-    let t109 = mul_add(s_a2_q2, t102, t108);
-    let t110 = mul_add(
+    let t61 = mul_add(17.5 * c_a2_q3, s_a2_q3, 25.0 * s_a2_q3);
+    let t62 = 50.0 * c_a2_q3;
+    let t63 = t62 + 85.0;
+    let t64 = mul_add(17.5 * c_a2_q3, c_a2_q3, t62) + 67.5;
+    let t65 = mul_add(25.0, c_a2_q3, 75.0);
+    let t66 = mul_add(25.0, -t56, c_a2_q2 * t65);
+    let t67 = mul_add(25.0, -t55, -s_a2_q2 * t65);
+    let t68 = s_a2_q2 * t61;
+    let t69 = mul_add(17.5 * s_a2_q3, t55, t68);
+    let t70 = c_a2_q2 * t61;
+    let t71 = mul_add(s_a2_q2, t64, t70);
+    let t72 = mul_add(
         s_a2_q2,
-        -mul_add(17.5 * s_a2_q3, -t56, t108),
-        c_a2_q2 * mul_add(c_a2_q2, t102, -t106),
+        -mul_add(17.5 * s_a2_q3, -t56, t70),
+        c_a2_q2 * mul_add(c_a2_q2, t64, -t68),
     );
-    let t111 = 2.0 * t105;
-    let t112 = -t104 + mul_add(s_a2_q2, -t107, c_a2_q2 * t109);
-    let t113 = (t111 + mul_add(s_a2_q2, t109, c_a2_q2 * t107)) + 128.0;
-    let t114 = (t65 + t111) + 213.0;
-    let t115 = t105 + 140.0;
-    let t116 = c_a2_q1 * t104;
-    let t117 = s_a2_q1 * t104;
-    let t118 = 2.0 * mul_add(0.25, -t117, mul_add(0.5, t116, 0.1 * t115));
-    let t119 = 0.5 * t117;
-    let t120 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
-    let t121 = t72 + 85.0;
-    let t122 = mul_add(17.5 * c_a1_q3, c_a1_q3, t72) + 67.5;
-    let t123 = mul_add(25.0, c_a1_q3, 75.0);
-    let t124 = mul_add(c_a1_q2, t123, -25.0 * t36);
-    let t125 = mul_add(s_a1_q2, -t123, -25.0 * t35);
-    let t126 = s_a1_q2 * t120;
-    let t127 = mul_add(17.5 * s_a1_q3, t35, t126);
-    let t128 = c_a1_q2 * t120;
-    let t129 = mul_add(s_a1_q2, t122, t128);
-    let t130 = mul_add(
+    let t73 = 2.0 * t67;
+    let t74 = -t66 + mul_add(s_a2_q2, -t69, c_a2_q2 * t71);
+    let t75 = (t73 + mul_add(s_a2_q2, t71, c_a2_q2 * t69)) + 128.0;
+    let t76 = (t62 + t73) + 213.0;
+    let t77 = t67 + 140.0;
+    let t78 = c_a2_q1 * t66;
+    let t79 = s_a2_q1 * t66;
+    let t80 = 2.0 * mul_add(0.25, -t79, mul_add(0.5, t78, 0.1 * t77));
+    let t81 = 0.5 * t79;
+    let t82 = mul_add(17.5 * c_a1_q3, s_a1_q3, 25.0 * s_a1_q3);
+    let t83 = 50.0 * c_a1_q3;
+    let t84 = t83 + 85.0;
+    let t85 = mul_add(17.5 * c_a1_q3, c_a1_q3, t83) + 67.5;
+    let t86 = mul_add(25.0, c_a1_q3, 75.0);
+    let t87 = mul_add(25.0, -t36, c_a1_q2 * t86);
+    let t88 = mul_add(25.0, -t35, -s_a1_q2 * t86);
+    let t89 = s_a1_q2 * t82;
+    let t90 = mul_add(17.5 * s_a1_q3, t35, t89);
+    let t91 = c_a1_q2 * t82;
+    let t92 = mul_add(s_a1_q2, t85, t91);
+    let t93 = mul_add(
         s_a1_q2,
-        -mul_add(17.5 * s_a1_q3, -t36, t128),
-        c_a1_q2 * mul_add(c_a1_q2, t122, -t126),
+        -mul_add(17.5 * s_a1_q3, -t36, t91),
+        c_a1_q2 * mul_add(c_a1_q2, t85, -t89),
     );
-    let t131 = 2.0 * t125;
-    let t132 = -t124 + mul_add(s_a1_q2, -t127, c_a1_q2 * t129);
-    let t133 = (t131 + mul_add(s_a1_q2, t129, c_a1_q2 * t127)) + 128.0;
-    let t134 = (t72 + t131) + 213.0;
-    let t135 = t125 + 140.0;
-    let t136 = c_a1_q1 * t124;
-    let t137 = s_a1_q1 * t124;
-    let t138 = 2.0 * mul_add(0.25, t137, mul_add(0.5, t136, 0.1 * t135));
-    let t139 = 0.5 * t137;
-    let t140 = (-t116 + mul_add(t114, t47, t113 * t45) + t118)
-        + (-t136 + mul_add(t134, t27, t133 * t25) + t138) + 296.1;
-    let t141 = (mul_add(0.25, t116, -t119) + mul_add(t114, -t46, t113 * t46))
-        + (mul_add(-0.25, t136, -t139) + mul_add(t134, -t26, t133 * t26));
-    let t142 = mul_add(c_a2_q1, t112, mul_add(0.1, -t116, -0.5 * t115))
-        + mul_add(c_a1_q1, t132, mul_add(0.1, -t136, -0.5 * t135)) - 18.0;
-    let t143 = (t119 + mul_add(t114, t45, t113 * t47) + t118)
-        + (-t139 + mul_add(t134, t25, t133 * t27) + t138) + 1143.6;
-    let t144 = mul_add(s_a2_q1, t112, mul_add(0.1, -t117, 0.25 * t115))
-        + mul_add(s_a1_q1, t132, mul_add(0.1, -t137, -0.25 * t135));
-    let t145 = (mul_add(0.2, -t115, t110) + t118) + (mul_add(0.2, -t135, t130) + t138) + 1412.5;
-    let t146 = t116 + t136 + 180.0;
-    let t147 = t117 + t137;
-    let t148 = t105 + t125 + 316.0;
-    let t149 = mul_add(s_pitch, t148, c_pitch * t146);
-    let t150 = mul_add(s_pitch, -t146, c_pitch * t148);
-    let t151 = s_pitch * t142;
-    let t152 = mul_add(c_pitch, t140, t151);
-    let t153 = mul_add(s_pitch, t144, c_pitch * t141);
-    let t154 = c_pitch * t142;
-    let t155 = mul_add(s_pitch, t145, t154);
-    let t156 = mul_add(s_pitch, -t141, c_pitch * t144);
-    let t157 = mul_add(s_pitch, t155, c_pitch * t152);
-    let t158 = mul_add(s_pitch, -t152, c_pitch * t155);
-    let t159 = mul_add(
+    let t94 = 2.0 * t88;
+    let t95 = -t87 + mul_add(s_a1_q2, -t90, c_a1_q2 * t92);
+    let t96 = (t94 + mul_add(s_a1_q2, t92, c_a1_q2 * t90)) + 128.0;
+    let t97 = (t83 + t94) + 213.0;
+    let t98 = t88 + 140.0;
+    let t99 = c_a1_q1 * t87;
+    let t100 = s_a1_q1 * t87;
+    let t101 = 2.0 * mul_add(0.25, t100, mul_add(0.5, t99, 0.1 * t98));
+    let t102 = 0.5 * t100;
+    let t103 = (-t78 + mul_add(t76, t47, t75 * t45) + t80)
+        + (-t99 + mul_add(t97, t27, t96 * t25) + t101) + 296.1;
+    let t104 = (mul_add(0.25, t78, -t81) + mul_add(t76, -t46, t75 * t46))
+        + (mul_add(-0.25, t99, -t102) + mul_add(t97, -t26, t96 * t26));
+    let t105 = mul_add(c_a2_q1, t74, mul_add(0.1, -t78, -0.5 * t77))
+        + mul_add(c_a1_q1, t95, mul_add(0.1, -t99, -0.5 * t98)) - 18.0;
+    let t106 = (t81 + mul_add(t76, t45, t75 * t47) + t80)
+        + (-t102 + mul_add(t97, t25, t96 * t27) + t101) + 1143.6;
+    let t107 = mul_add(s_a2_q1, t74, mul_add(0.1, -t79, 0.25 * t77))
+        + mul_add(s_a1_q1, t95, mul_add(0.1, -t100, -0.25 * t98));
+    let t108 = (mul_add(0.2, -t77, t72) + t80) + (mul_add(0.2, -t98, t93) + t101) + 1412.5;
+    let t109 = t78 + t99 + 180.0;
+    let t110 = t79 + t100;
+    let t111 = t67 + t88 + 316.0;
+    let t112 = mul_add(s_pitch, t111, c_pitch * t109);
+    let t113 = mul_add(s_pitch, -t109, c_pitch * t111);
+    let t114 = s_pitch * t105;
+    let t115 = mul_add(c_pitch, t103, t114);
+    let t116 = mul_add(s_pitch, t107, c_pitch * t104);
+    let t117 = c_pitch * t105;
+    let t118 = mul_add(s_pitch, t108, t117);
+    let t119 = mul_add(s_pitch, -t104, c_pitch * t107);
+    let t120 = mul_add(s_pitch, t118, c_pitch * t115);
+    let t121 = mul_add(s_pitch, -t115, c_pitch * t118);
+    let t122 = mul_add(
         s_pitch,
-        -mul_add(s_pitch, -t140, t154),
-        c_pitch * mul_add(c_pitch, t145, -t151),
+        -mul_add(s_pitch, -t103, t117),
+        c_pitch * mul_add(c_pitch, t108, -t114),
     );
-    let t160 = mul_add(s_roll, -t150, c_roll * t147);
-    let t161 = s_roll * t147;
-    let t162 = mul_add(c_roll, t150, t161);
-    let t163 = c_yaw * t162;
-    let t164 = s_yaw * t162;
-    let t165 = s_roll * t156;
-    let t166 = c_roll * t156;
-    let t167 = mul_add(c_roll, t158, s_roll * t153);
-    let t168 = s_roll * t143;
-    let t169 = mul_add(c_roll, mul_add(s_roll, -t159, t166), s_roll * mul_add(c_roll, t143, -t165));
-    let t170 = c_yaw * t149;
-    let t171 = mul_add(s_yaw, -t160, t170);
-    let t172 = s_yaw * t149;
-    let t173 = mul_add(c_yaw, t160, t172);
-    let t174 = 0.1 * t10;
-    let t175 = t9 + t174;
-    let t176 = t9 - t174;
-    let t177 = mul_add(0.5, t9, t174);
-    let t178 = 0.25 * t3;
-    let t179 = -t178 + t177;
-    let t180 = 0.25 * t2;
-    let t181 = 0.1 * t12;
-    let t182 = t11 + t181;
-    let t183 = t11 - t181;
-    let t184 = mul_add(0.5, t11, t181);
-    let t185 = t180 + t184;
-    let t186 = x + t179;
-    let t187 = y + t185;
-    let t188 = t10 + t186;
-    let t189 = t12 + t187;
-    let t190 = t70 + t188;
-    let t191 = t89 + t189;
-    let t192 = t178 + t177;
-    let t193 = -t180 + t184;
-    let t194 = x + t192;
-    let t195 = y + t193;
-    let t196 = t10 + t194;
-    let t197 = t12 + t195;
-    let t198 = t63 + t196;
-    let t199 = t83 + t197;
+    let t123 = mul_add(s_roll, -t113, c_roll * t110);
+    let t124 = s_roll * t110;
+    let t125 = mul_add(c_roll, t113, t124);
+    let t126 = c_yaw * t125;
+    let t127 = s_yaw * t125;
+    let t128 = s_roll * t119;
+    let t129 = c_roll * t119;
+    let t130 = mul_add(c_roll, t121, s_roll * t116);
+    let t131 = s_roll * t106;
+    let t132 = mul_add(c_roll, mul_add(s_roll, -t122, t129), s_roll * mul_add(c_roll, t106, -t128));
+    let t133 = c_yaw * t112;
+    let t134 = mul_add(s_yaw, -t123, t133);
+    let t135 = s_yaw * t112;
+    let t136 = mul_add(c_yaw, t123, t135);
+    let t137 = 0.5 * t14;
+    let t138 = 0.1 * t10;
+    let t139 = t9 + t138;
+    let t140 = t9 - t138;
+    let t141 = mul_add(0.5, t9, t138);
+    let t142 = 0.25 * t3;
+    let t143 = -t142 + t141;
+    let t144 = 0.25 * t2;
+    let t145 = 0.1 * t12;
+    let t146 = t11 + t145;
+    let t147 = t11 - t145;
+    let t148 = mul_add(0.5, t11, t145);
+    let t149 = t144 + t148;
+    let t150 = x + t143;
+    let t151 = y + t149;
+    let t152 = mul_add(s_a1_q1, -t3, t9 * c_a1_q1);
+    let t153 = mul_add(c_a1_q1, -t3, -t9 * s_a1_q1);
+    let t154 = a1_q2_dot * t153;
+    let t155 = a1_q3_dot * t153;
+    let t156 = mul_add(s_a1_q1, t2, t11 * c_a1_q1);
+    let t157 = mul_add(t11, -s_a1_q1, c_a1_q1 * t2);
+    let t158 = a1_q2_dot * t157;
+    let t159 = a1_q3_dot * t157;
+    let t160 = mul_add(t10, -s_a1_q2, c_a1_q2 * t152);
+    let t161 = mul_add(t10, c_a1_q2, s_a1_q2 * t152);
+    let t162 = mul_add(t12, -s_a1_q2, c_a1_q2 * t156);
+    let t163 = mul_add(t12, c_a1_q2, s_a1_q2 * t156);
+    let t164 = t10 + t150;
+    let t165 = t12 + t151;
+    let t166 = s_a1_q3 * t161;
+    let t167 = mul_add(c_a1_q3, t160, -t166);
+    let t168 = mul_add(c_a1_q3, t161, s_a1_q3 * t160);
+    let t169 = s_a1_q3 * t163;
+    let t170 = mul_add(c_a1_q3, t162, -t169);
+    let t171 = mul_add(c_a1_q3, t163, s_a1_q3 * t162);
+    let t172 = t160 + t164;
+    let t173 = t162 + t165;
+    let t174 = t142 + t141;
+    let t175 = -t144 + t148;
+    let t176 = x + t174;
+    let t177 = y + t175;
+    let t178 = mul_add(s_a2_q1, -t3, t9 * c_a2_q1);
+    let t179 = mul_add(c_a2_q1, -t3, -t9 * s_a2_q1);
+    let t180 = a2_q2_dot * t179;
+    let t181 = a2_q3_dot * t179;
+    let t182 = mul_add(s_a2_q1, t2, t11 * c_a2_q1);
+    let t183 = mul_add(t11, -s_a2_q1, c_a2_q1 * t2);
+    let t184 = a2_q2_dot * t183;
+    let t185 = a2_q3_dot * t183;
+    let t186 = mul_add(t10, -s_a2_q2, c_a2_q2 * t178);
+    let t187 = mul_add(t10, c_a2_q2, s_a2_q2 * t178);
+    let t188 = mul_add(t12, -s_a2_q2, c_a2_q2 * t182);
+    let t189 = mul_add(t12, c_a2_q2, s_a2_q2 * t182);
+    let t190 = t10 + t176;
+    let t191 = t12 + t177;
+    let t192 = s_a2_q3 * t187;
+    let t193 = mul_add(c_a2_q3, t186, -t192);
+    let t194 = mul_add(c_a2_q3, t187, s_a2_q3 * t186);
+    let t195 = s_a2_q3 * t189;
+    let t196 = mul_add(c_a2_q3, t188, -t195);
+    let t197 = mul_add(c_a2_q3, t189, s_a2_q3 * t188);
+    let t198 = t186 + t190;
+    let t199 = t188 + t191;
     let t200 = pitch_dot * t2;
     let t201 = pitch_dot * t3;
     let t202 = mul_add(t201, t1, t200 * t0);
@@ -2542,12 +2542,12 @@ pub fn balance_terms(
     let t205 = mul_add(s_roll, pitch_dot, yaw_dot);
     let t206 = mul_add(-yaw_dot, t1, mul_add(yaw_dot, -t200, t5 * t6));
     let t207 = mul_add(yaw_dot, t0, mul_add(yaw_dot, -t201, -t4 * t6));
-    let t208 = mul_add(t185, -t205, t21 * t204);
-    let t209 = mul_add(t21, -t203, t179 * t205);
-    let t210 = mul_add(t179, -t204, t185 * t203);
-    let t211 = mul_add(t185, -t202, t21 * t207) + mul_add(t205, -t209, t204 * t210);
-    let t212 = mul_add(t21, -t206, t179 * t202) + mul_add(t203, -t210, t205 * t208);
-    let t213 = mul_add(t179, -t207, t185 * t206) + mul_add(t204, -t208, t203 * t209);
+    let t208 = mul_add(t149, -t205, t21 * t204);
+    let t209 = mul_add(t21, -t203, t143 * t205);
+    let t210 = mul_add(t143, -t204, t149 * t203);
+    let t211 = mul_add(t149, -t202, t21 * t207) + mul_add(t205, -t209, t204 * t210);
+    let t212 = mul_add(t21, -t206, t143 * t202) + mul_add(t203, -t210, t205 * t208);
+    let t213 = mul_add(t143, -t207, t149 * t206) + mul_add(t204, -t208, t203 * t209);
     let t214 = a1_q1_dot * t7;
     let t215 = t203 + t23;
     let t216 = t204 + t24;
@@ -2573,39 +2573,39 @@ pub fn balance_terms(
     let t236 = t211 + ((t230 - t231) + mul_add(t217, -t226, t216 * t229));
     let t237 = t212 + ((t232 - t233) + mul_add(t215, -t229, t217 * t223));
     let t238 = t213 + ((t234 - t235) + mul_add(t216, -t223, t215 * t226));
-    let t239 = t215 + t79;
-    let t240 = t216 + t97;
+    let t239 = t215 + t154;
+    let t240 = t216 + t158;
     let t241 = t217 + t30;
-    let t242 = t218 + mul_add(t217, -t97, t216 * t30);
-    let t243 = t219 + mul_add(t215, -t30, t217 * t79);
-    let t244 = t220 + mul_add(t216, -t79, t215 * t97);
+    let t242 = t218 + mul_add(t217, -t158, t216 * t30);
+    let t243 = t219 + mul_add(t215, -t30, t217 * t154);
+    let t244 = t220 + mul_add(t216, -t154, t215 * t158);
     let t245 = t31 * t240;
-    let t246 = t89 * t241;
+    let t246 = t162 * t241;
     let t247 = t245 - t246;
-    let t248 = t70 * t241;
+    let t248 = t160 * t241;
     let t249 = t31 * t239;
     let t250 = t248 - t249;
-    let t251 = t89 * t239;
-    let t252 = t70 * t240;
+    let t251 = t162 * t239;
+    let t252 = t160 * t240;
     let t253 = t251 - t252;
     let t254 = t31 * t243;
-    let t255 = t89 * t244;
-    let t256 = t70 * t244;
+    let t255 = t162 * t244;
+    let t256 = t160 * t244;
     let t257 = t31 * t242;
-    let t258 = t89 * t242;
-    let t259 = t70 * t243;
-    let t260 = t239 + t80;
-    let t261 = t240 + t98;
+    let t258 = t162 * t242;
+    let t259 = t160 * t243;
+    let t260 = t239 + t155;
+    let t261 = t240 + t159;
     let t262 = t241 + t34;
-    let t263 = t242 + mul_add(t241, -t98, t240 * t34);
-    let t264 = t243 + mul_add(t239, -t34, t241 * t80);
-    let t265 = t244 + mul_add(t240, -t80, t239 * t98);
-    let t266 = mul_add(t193, -t205, t41 * t204);
-    let t267 = mul_add(t41, -t203, t192 * t205);
-    let t268 = mul_add(t192, -t204, t193 * t203);
-    let t269 = mul_add(t193, -t202, t41 * t207) + mul_add(t205, -t267, t204 * t268);
-    let t270 = mul_add(t41, -t206, t192 * t202) + mul_add(t203, -t268, t205 * t266);
-    let t271 = mul_add(t192, -t207, t193 * t206) + mul_add(t204, -t266, t203 * t267);
+    let t263 = t242 + mul_add(t241, -t159, t240 * t34);
+    let t264 = t243 + mul_add(t239, -t34, t241 * t155);
+    let t265 = t244 + mul_add(t240, -t155, t239 * t159);
+    let t266 = mul_add(t175, -t205, t41 * t204);
+    let t267 = mul_add(t41, -t203, t174 * t205);
+    let t268 = mul_add(t174, -t204, t175 * t203);
+    let t269 = mul_add(t175, -t202, t41 * t207) + mul_add(t205, -t267, t204 * t268);
+    let t270 = mul_add(t41, -t206, t174 * t202) + mul_add(t203, -t268, t205 * t266);
+    let t271 = mul_add(t174, -t207, t175 * t206) + mul_add(t204, -t266, t203 * t267);
     let t272 = a2_q1_dot * t7;
     let t273 = t203 + t43;
     let t274 = t204 + t44;
@@ -2631,38 +2631,38 @@ pub fn balance_terms(
     let t294 = t269 + ((t288 - t289) + mul_add(t275, -t284, t274 * t287));
     let t295 = t270 + ((t290 - t291) + mul_add(t273, -t287, t275 * t281));
     let t296 = t271 + ((t292 - t293) + mul_add(t274, -t281, t273 * t284));
-    let t297 = t273 + t76;
-    let t298 = t274 + t94;
+    let t297 = t273 + t180;
+    let t298 = t274 + t184;
     let t299 = t275 + t50;
-    let t300 = t276 + mul_add(t275, -t94, t274 * t50);
-    let t301 = t277 + mul_add(t273, -t50, t275 * t76);
-    let t302 = t278 + mul_add(t274, -t76, t273 * t94);
+    let t300 = t276 + mul_add(t275, -t184, t274 * t50);
+    let t301 = t277 + mul_add(t273, -t50, t275 * t180);
+    let t302 = t278 + mul_add(t274, -t180, t273 * t184);
     let t303 = t51 * t298;
-    let t304 = t83 * t299;
+    let t304 = t188 * t299;
     let t305 = t303 - t304;
-    let t306 = t63 * t299;
+    let t306 = t186 * t299;
     let t307 = t51 * t297;
     let t308 = t306 - t307;
-    let t309 = t83 * t297;
-    let t310 = t63 * t298;
+    let t309 = t188 * t297;
+    let t310 = t186 * t298;
     let t311 = t309 - t310;
     let t312 = t51 * t301;
-    let t313 = t83 * t302;
-    let t314 = t63 * t302;
+    let t313 = t188 * t302;
+    let t314 = t186 * t302;
     let t315 = t51 * t300;
-    let t316 = t83 * t300;
-    let t317 = t63 * t301;
-    let t318 = t297 + t77;
-    let t319 = t298 + t95;
+    let t316 = t188 * t300;
+    let t317 = t186 * t301;
+    let t318 = t297 + t181;
+    let t319 = t298 + t185;
     let t320 = t299 + t54;
-    let t321 = t300 + mul_add(t299, -t95, t298 * t54);
-    let t322 = t301 + mul_add(t297, -t54, t299 * t77);
-    let t323 = t302 + mul_add(t298, -t77, t297 * t95);
+    let t321 = t300 + mul_add(t299, -t185, t298 * t54);
+    let t322 = t301 + mul_add(t297, -t54, t299 * t181);
+    let t323 = t302 + mul_add(t298, -t181, t297 * t185);
     let t324 = 0.5 * t10;
     let t325 = 0.5 * t12;
-    let t326 = t324 + t186;
-    let t327 = t325 + t187;
-    let t328 = t99 + t22;
+    let t326 = t324 + t150;
+    let t327 = t325 + t151;
+    let t328 = t137 + t22;
     let t329 = 80.0 * t326;
     let t330 = 80.0 * t327;
     let t331 = 80.0 * t328;
@@ -2672,8 +2672,8 @@ pub fn balance_terms(
     let t335 = t211 + ((0.5 * (t230 - t231)) + mul_add(t217, -t333, t216 * t334));
     let t336 = t212 + ((0.5 * (t232 - t233)) + mul_add(t215, -t334, t217 * t332));
     let t337 = t213 + ((0.5 * (t234 - t235)) + mul_add(t216, -t332, t215 * t333));
-    let t338 = mul_add(0.5, t70, t188);
-    let t339 = mul_add(0.5, t89, t189);
+    let t338 = mul_add(0.5, t160, t164);
+    let t339 = mul_add(0.5, t162, t165);
     let t340 = mul_add(0.5, t31, t33);
     let t341 = 0.5 * (t245 - t246);
     let t342 = 0.5 * (t248 - t249);
@@ -2681,8 +2681,8 @@ pub fn balance_terms(
     let t344 = t236 + ((0.5 * (t254 - t255)) + mul_add(t241, -t342, t240 * t343));
     let t345 = t237 + ((0.5 * (t256 - t257)) + mul_add(t239, -t343, t241 * t341));
     let t346 = t238 + ((0.5 * (t258 - t259)) + mul_add(t240, -t341, t239 * t342));
-    let t347 = mul_add(0.5, t74, t190);
-    let t348 = mul_add(0.5, t92, t191);
+    let t347 = mul_add(0.5, t167, t172);
+    let t348 = mul_add(0.5, t170, t173);
     let t349 = mul_add(0.5, t38, t40);
     let t350 = 50.0 * t347;
     let t351 = mul_add(50.0, t338, t350);
@@ -2690,18 +2690,18 @@ pub fn balance_terms(
     let t353 = mul_add(50.0, t339, t352);
     let t354 = 50.0 * t349;
     let t355 = mul_add(50.0, t340, t354);
-    let t356 = 0.5 * mul_add(t92, -t262, t38 * t261);
-    let t357 = 0.5 * mul_add(t38, -t260, t74 * t262);
-    let t358 = 0.5 * mul_add(t74, -t261, t92 * t260);
+    let t356 = 0.5 * mul_add(t170, -t262, t38 * t261);
+    let t357 = 0.5 * mul_add(t38, -t260, t167 * t262);
+    let t358 = 0.5 * mul_add(t167, -t261, t170 * t260);
     let t359 = (t236 + ((t254 - t255) + mul_add(t241, -t250, t240 * t253)))
-        + ((0.5 * mul_add(t92, -t265, t38 * t264)) + mul_add(t262, -t357, t261 * t358));
+        + ((0.5 * mul_add(t170, -t265, t38 * t264)) + mul_add(t262, -t357, t261 * t358));
     let t360 = (t237 + ((t256 - t257) + mul_add(t239, -t253, t241 * t247)))
-        + ((0.5 * mul_add(t38, -t263, t74 * t265)) + mul_add(t260, -t358, t262 * t356));
+        + ((0.5 * mul_add(t38, -t263, t167 * t265)) + mul_add(t260, -t358, t262 * t356));
     let t361 = (t238 + ((t258 - t259) + mul_add(t240, -t247, t239 * t250)))
-        + ((0.5 * mul_add(t74, -t264, t92 * t263)) + mul_add(t261, -t356, t260 * t357));
-    let t362 = t324 + t194;
-    let t363 = t325 + t195;
-    let t364 = t99 + t42;
+        + ((0.5 * mul_add(t167, -t264, t170 * t263)) + mul_add(t261, -t356, t260 * t357));
+    let t362 = t324 + t176;
+    let t363 = t325 + t177;
+    let t364 = t137 + t42;
     let t365 = 80.0 * t362;
     let t366 = 80.0 * t363;
     let t367 = 80.0 * t364;
@@ -2711,8 +2711,8 @@ pub fn balance_terms(
     let t371 = t269 + ((0.5 * (t288 - t289)) + mul_add(t275, -t369, t274 * t370));
     let t372 = t270 + ((0.5 * (t290 - t291)) + mul_add(t273, -t370, t275 * t368));
     let t373 = t271 + ((0.5 * (t292 - t293)) + mul_add(t274, -t368, t273 * t369));
-    let t374 = mul_add(0.5, t63, t196);
-    let t375 = mul_add(0.5, t83, t197);
+    let t374 = mul_add(0.5, t186, t190);
+    let t375 = mul_add(0.5, t188, t191);
     let t376 = mul_add(0.5, t51, t53);
     let t377 = 0.5 * (t303 - t304);
     let t378 = 0.5 * (t306 - t307);
@@ -2720,8 +2720,8 @@ pub fn balance_terms(
     let t380 = t294 + ((0.5 * (t312 - t313)) + mul_add(t299, -t378, t298 * t379));
     let t381 = t295 + ((0.5 * (t314 - t315)) + mul_add(t297, -t379, t299 * t377));
     let t382 = t296 + ((0.5 * (t316 - t317)) + mul_add(t298, -t377, t297 * t378));
-    let t383 = mul_add(0.5, t67, t198);
-    let t384 = mul_add(0.5, t86, t199);
+    let t383 = mul_add(0.5, t193, t198);
+    let t384 = mul_add(0.5, t196, t199);
     let t385 = mul_add(0.5, t58, t60);
     let t386 = 50.0 * t383;
     let t387 = mul_add(50.0, t374, t386);
@@ -2729,25 +2729,25 @@ pub fn balance_terms(
     let t389 = mul_add(50.0, t375, t388);
     let t390 = 50.0 * t385;
     let t391 = mul_add(50.0, t376, t390);
-    let t392 = 0.5 * mul_add(t86, -t320, t58 * t319);
-    let t393 = 0.5 * mul_add(t58, -t318, t67 * t320);
-    let t394 = 0.5 * mul_add(t67, -t319, t86 * t318);
+    let t392 = 0.5 * mul_add(t196, -t320, t58 * t319);
+    let t393 = 0.5 * mul_add(t58, -t318, t193 * t320);
+    let t394 = 0.5 * mul_add(t193, -t319, t196 * t318);
     let t395 = (t294 + ((t312 - t313) + mul_add(t299, -t308, t298 * t311)))
-        + ((0.5 * mul_add(t86, -t323, t58 * t322)) + mul_add(t320, -t393, t319 * t394));
+        + ((0.5 * mul_add(t196, -t323, t58 * t322)) + mul_add(t320, -t393, t319 * t394));
     com_bias[0] = 0.00029761904761904765 * mul_add(
         50.0,
         t344 + t359 + t380 + t395,
         80.0 * (t335 + t371),
     );
     let t396 = (t295 + ((t314 - t315) + mul_add(t297, -t311, t299 * t305)))
-        + ((0.5 * mul_add(t58, -t321, t67 * t323)) + mul_add(t318, -t394, t320 * t392));
+        + ((0.5 * mul_add(t58, -t321, t193 * t323)) + mul_add(t318, -t394, t320 * t392));
     com_bias[1] = 0.00029761904761904765 * mul_add(
         50.0,
         t345 + t360 + t381 + t396,
         80.0 * (t336 + t372),
     );
     let t397 = (t296 + ((t316 - t317) + mul_add(t298, -t305, t297 * t308)))
-        + ((0.5 * mul_add(t67, -t322, t86 * t321)) + mul_add(t319, -t392, t318 * t393));
+        + ((0.5 * mul_add(t193, -t322, t196 * t321)) + mul_add(t319, -t392, t318 * t393));
     com_bias[2] = 0.00029761904761904765 * mul_add(
         50.0,
         t346 + t361 + t382 + t397,
@@ -2773,42 +2773,42 @@ pub fn balance_terms(
     com_jacobian[0][5] = 0.00029761904761904765 * mul_add(s_roll, -t405, t406 * t2);
     com_jacobian[1][4] = -0.00029761904761904765 * c_yaw * t406;
     com_jacobian[1][5] = 0.00029761904761904765 * mul_add(t406, t3, s_roll * t404);
-    let t407 = mul_add(-180.0, t186, t329 + t351);
-    let t408 = mul_add(-180.0, t187, t330 + t353);
+    let t407 = mul_add(-180.0, t150, t329 + t351);
+    let t408 = mul_add(-180.0, t151, t330 + t353);
     com_jacobian[2][6] = 0.00029761904761904765 * mul_add(t12, -t407, t10 * t408);
     let t409 = mul_add(-180.0, t22, t331 + t355);
     com_jacobian[0][6] = 0.00029761904761904765 * mul_add(t408, -t7, t12 * t409);
     com_jacobian[1][6] = 0.00029761904761904765 * mul_add(t10, -t409, t407 * t7);
-    let t410 = mul_add(-100.0, t188, t351);
-    let t411 = mul_add(-100.0, t189, t353);
-    com_jacobian[2][7] = 0.00029761904761904765 * mul_add(t96, -t410, t78 * t411);
+    let t410 = mul_add(-100.0, t164, t351);
+    let t411 = mul_add(-100.0, t165, t353);
+    com_jacobian[2][7] = 0.00029761904761904765 * mul_add(t157, -t410, t153 * t411);
     let t412 = mul_add(-100.0, t33, t355);
-    com_jacobian[0][7] = 0.00029761904761904765 * mul_add(t29, -t411, t96 * t412);
-    com_jacobian[1][7] = 0.00029761904761904765 * mul_add(t78, -t412, t29 * t410);
-    let t413 = mul_add(-50.0, t190, t350);
-    let t414 = mul_add(-50.0, t191, t352);
-    com_jacobian[2][8] = 0.00029761904761904765 * mul_add(t96, -t413, t78 * t414);
+    com_jacobian[0][7] = 0.00029761904761904765 * mul_add(t29, -t411, t157 * t412);
+    com_jacobian[1][7] = 0.00029761904761904765 * mul_add(t153, -t412, t29 * t410);
+    let t413 = mul_add(-50.0, t172, t350);
+    let t414 = mul_add(-50.0, t173, t352);
+    com_jacobian[2][8] = 0.00029761904761904765 * mul_add(t157, -t413, t153 * t414);
     let t415 = mul_add(-50.0, t40, t354);
-    com_jacobian[0][8] = 0.00029761904761904765 * mul_add(t29, -t414, t96 * t415);
-    com_jacobian[1][8] = 0.00029761904761904765 * mul_add(t78, -t415, t29 * t413);
-    let t416 = mul_add(-180.0, t194, t365 + t387);
-    let t417 = mul_add(-180.0, t195, t366 + t389);
+    com_jacobian[0][8] = 0.00029761904761904765 * mul_add(t29, -t414, t157 * t415);
+    com_jacobian[1][8] = 0.00029761904761904765 * mul_add(t153, -t415, t29 * t413);
+    let t416 = mul_add(-180.0, t176, t365 + t387);
+    let t417 = mul_add(-180.0, t177, t366 + t389);
     com_jacobian[2][9] = 0.00029761904761904765 * mul_add(t12, -t416, t10 * t417);
     let t418 = mul_add(-180.0, t42, t367 + t391);
     com_jacobian[0][9] = 0.00029761904761904765 * mul_add(t417, -t7, t12 * t418);
     com_jacobian[1][9] = 0.00029761904761904765 * mul_add(t10, -t418, t416 * t7);
-    let t419 = mul_add(-100.0, t196, t387);
-    let t420 = mul_add(-100.0, t197, t389);
-    com_jacobian[2][10] = 0.00029761904761904765 * mul_add(t93, -t419, t75 * t420);
+    let t419 = mul_add(-100.0, t190, t387);
+    let t420 = mul_add(-100.0, t191, t389);
+    com_jacobian[2][10] = 0.00029761904761904765 * mul_add(t183, -t419, t179 * t420);
     let t421 = mul_add(-100.0, t53, t391);
-    com_jacobian[0][10] = 0.00029761904761904765 * mul_add(t49, -t420, t93 * t421);
-    com_jacobian[1][10] = 0.00029761904761904765 * mul_add(t75, -t421, t49 * t419);
+    com_jacobian[0][10] = 0.00029761904761904765 * mul_add(t49, -t420, t183 * t421);
+    com_jacobian[1][10] = 0.00029761904761904765 * mul_add(t179, -t421, t49 * t419);
     let t422 = mul_add(-50.0, t198, t386);
     let t423 = mul_add(-50.0, t199, t388);
-    com_jacobian[2][11] = 0.00029761904761904765 * mul_add(t93, -t422, t75 * t423);
+    com_jacobian[2][11] = 0.00029761904761904765 * mul_add(t183, -t422, t179 * t423);
     let t424 = mul_add(-50.0, t60, t390);
-    com_jacobian[0][11] = 0.00029761904761904765 * mul_add(t49, -t423, t93 * t424);
-    com_jacobian[1][11] = 0.00029761904761904765 * mul_add(t75, -t424, t49 * t422);
+    com_jacobian[0][11] = 0.00029761904761904765 * mul_add(t49, -t423, t183 * t424);
+    com_jacobian[1][11] = 0.00029761904761904765 * mul_add(t179, -t424, t49 * t422);
     let t425 = mul_add(t205, -t8, mul_add(t11, t204, t9 * t203));
     let t426 = mul_add(t203, -t3, mul_add(s_roll, t205, t204 * t2));
     let t427 = mul_add(t205, t7, mul_add(t12, t204, t10 * t203));
@@ -2820,69 +2820,69 @@ pub fn balance_terms(
     let t433 = mul_add(t202, t7, mul_add(t12, t207, t10 * t206));
     let t434 = x - t401;
     let t435 = y - t402;
-    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t159, t165), s_roll * (t166 + t168))
-        + mul_add(t173, t435, t171 * t434);
-    momentum_jacobian[2][4] = t167 + mul_add(t434, -t163, -t435 * t164);
+    momentum_jacobian[2][3] = mul_add(c_roll, mul_add(c_roll, t122, t128), s_roll * (t129 + t131))
+        + mul_add(t136, t435, t134 * t434);
+    momentum_jacobian[2][4] = t130 + mul_add(t434, -t126, -t435 * t127);
     let t436 = z - t403;
-    momentum_jacobian[0][3] = mul_add(t171, -t436, mul_add(s_yaw, -t169, c_yaw * t167));
-    momentum_jacobian[1][3] = mul_add(t173, -t436, mul_add(c_yaw, t169, s_yaw * t167));
-    let t437 = mul_add(t28, t217, mul_add(t87, t216, t68 * t215));
-    let t438 = mul_add(t29, t217, mul_add(t96, t216, t78 * t215));
-    let t439 = 8.0 * mul_add(t78, t438, t68 * t437);
-    let t440 = 8.0 * mul_add(t96, t438, t87 * t437);
+    momentum_jacobian[0][3] = mul_add(t134, -t436, mul_add(s_yaw, -t132, c_yaw * t130));
+    momentum_jacobian[1][3] = mul_add(t136, -t436, mul_add(c_yaw, t132, s_yaw * t130));
+    let t437 = mul_add(t28, t217, mul_add(t156, t216, t152 * t215));
+    let t438 = mul_add(t29, t217, mul_add(t157, t216, t153 * t215));
+    let t439 = 8.0 * mul_add(t153, t438, t152 * t437);
+    let t440 = 8.0 * mul_add(t157, t438, t156 * t437);
     let t441 = 8.0 * mul_add(t29, t438, t28 * t437);
-    let t442 = mul_add(t28, t220, mul_add(t87, t219, t68 * t218));
-    let t443 = mul_add(t29, t220, mul_add(t96, t219, t78 * t218));
+    let t442 = mul_add(t28, t220, mul_add(t156, t219, t152 * t218));
+    let t443 = mul_add(t29, t220, mul_add(t157, t219, t153 * t218));
     let t444 = t326 - t401;
     let t445 = t327 - t402;
     let t446 = t328 - t403;
-    let t447 = mul_add(t29, t241, mul_add(t96, t240, t78 * t239));
-    let t448 = mul_add(t32, t241, mul_add(t88, t240, t69 * t239));
-    let t449 = 5.0 * mul_add(t69, t448, t78 * t447);
-    let t450 = 5.0 * mul_add(t88, t448, t96 * t447);
+    let t447 = mul_add(t29, t241, mul_add(t157, t240, t153 * t239));
+    let t448 = mul_add(t32, t241, mul_add(t163, t240, t161 * t239));
+    let t449 = 5.0 * mul_add(t161, t448, t153 * t447);
+    let t450 = 5.0 * mul_add(t163, t448, t157 * t447);
     let t451 = 5.0 * mul_add(t32, t448, t29 * t447);
-    let t452 = mul_add(t29, t244, mul_add(t96, t243, t78 * t242));
-    let t453 = mul_add(t32, t244, mul_add(t88, t243, t69 * t242));
+    let t452 = mul_add(t29, t244, mul_add(t157, t243, t153 * t242));
+    let t453 = mul_add(t32, t244, mul_add(t163, t243, t161 * t242));
     let t454 = t338 - t401;
     let t455 = t339 - t402;
     let t456 = t340 - t403;
-    let t457 = mul_add(t29, t262, mul_add(t96, t261, t78 * t260));
-    let t458 = mul_add(t39, t262, mul_add(t90, t261, t71 * t260));
-    let t459 = 5.0 * mul_add(t71, t458, t78 * t457);
-    let t460 = 5.0 * mul_add(t90, t458, t96 * t457);
+    let t457 = mul_add(t29, t262, mul_add(t157, t261, t153 * t260));
+    let t458 = mul_add(t39, t262, mul_add(t171, t261, t168 * t260));
+    let t459 = 5.0 * mul_add(t168, t458, t153 * t457);
+    let t460 = 5.0 * mul_add(t171, t458, t157 * t457);
     let t461 = 5.0 * mul_add(t39, t458, t29 * t457);
-    let t462 = mul_add(t29, t265, mul_add(t96, t264, t78 * t263));
-    let t463 = mul_add(t39, t265, mul_add(t90, t264, t71 * t263));
+    let t462 = mul_add(t29, t265, mul_add(t157, t264, t153 * t263));
+    let t463 = mul_add(t39, t265, mul_add(t171, t264, t168 * t263));
     let t464 = t347 - t401;
     let t465 = t348 - t402;
     let t466 = t349 - t403;
-    let t467 = mul_add(t48, t275, mul_add(t81, t274, t61 * t273));
-    let t468 = mul_add(t49, t275, mul_add(t93, t274, t75 * t273));
-    let t469 = 8.0 * mul_add(t75, t468, t61 * t467);
-    let t470 = 8.0 * mul_add(t93, t468, t81 * t467);
+    let t467 = mul_add(t48, t275, mul_add(t182, t274, t178 * t273));
+    let t468 = mul_add(t49, t275, mul_add(t183, t274, t179 * t273));
+    let t469 = 8.0 * mul_add(t179, t468, t178 * t467);
+    let t470 = 8.0 * mul_add(t183, t468, t182 * t467);
     let t471 = 8.0 * mul_add(t49, t468, t48 * t467);
-    let t472 = mul_add(t48, t278, mul_add(t81, t277, t61 * t276));
-    let t473 = mul_add(t49, t278, mul_add(t93, t277, t75 * t276));
+    let t472 = mul_add(t48, t278, mul_add(t182, t277, t178 * t276));
+    let t473 = mul_add(t49, t278, mul_add(t183, t277, t179 * t276));
     let t474 = t362 - t401;
     let t475 = t363 - t402;
     let t476 = t364 - t403;
-    let t477 = mul_add(t49, t299, mul_add(t93, t298, t75 * t297));
-    let t478 = mul_add(t52, t299, mul_add(t82, t298, t62 * t297));
-    let t479 = 5.0 * mul_add(t62, t478, t75 * t477);
-    let t480 = 5.0 * mul_add(t82, t478, t93 * t477);
+    let t477 = mul_add(t49, t299, mul_add(t183, t298, t179 * t297));
+    let t478 = mul_add(t52, t299, mul_add(t189, t298, t187 * t297));
+    let t479 = 5.0 * mul_add(t187, t478, t179 * t477);
+    let t480 = 5.0 * mul_add(t189, t478, t183 * t477);
     let t481 = 5.0 * mul_add(t52, t478, t49 * t477);
-    let t482 = mul_add(t49, t302, mul_add(t93, t301, t75 * t300));
-    let t483 = mul_add(t52, t302, mul_add(t82, t301, t62 * t300));
+    let t482 = mul_add(t49, t302, mul_add(t183, t301, t179 * t300));
+    let t483 = mul_add(t52, t302, mul_add(t189, t301, t187 * t300));
     let t484 = t374 - t401;
     let t485 = t375 - t402;
     let t486 = t376 - t403;
-    let t487 = mul_add(t49, t320, mul_add(t93, t319, t75 * t318));
-    let t488 = mul_add(t59, t320, mul_add(t84, t319, t64 * t318));
-    let t489 = 5.0 * mul_add(t64, t488, t75 * t487);
-    let t490 = 5.0 * mul_add(t84, t488, t93 * t487);
+    let t487 = mul_add(t49, t320, mul_add(t183, t319, t179 * t318));
+    let t488 = mul_add(t59, t320, mul_add(t197, t319, t194 * t318));
+    let t489 = 5.0 * mul_add(t194, t488, t179 * t487);
+    let t490 = 5.0 * mul_add(t197, t488, t183 * t487);
     let t491 = 5.0 * mul_add(t59, t488, t49 * t487);
-    let t492 = mul_add(t49, t323, mul_add(t93, t322, t75 * t321));
-    let t493 = mul_add(t59, t323, mul_add(t84, t322, t64 * t321));
+    let t492 = mul_add(t49, t323, mul_add(t183, t322, t179 * t321));
+    let t493 = mul_add(t59, t323, mul_add(t197, t322, t194 * t321));
     let t494 = t383 - t401;
     let t495 = t384 - t402;
     momentum_bias[2] = mul_add(
@@ -2908,12 +2908,12 @@ pub fn balance_terms(
         );
     let t496 = t385 - t403;
     momentum_bias[0] = mul_add(1300.0 * t10, t433, mul_add(1050.0 * t432, -t3, 270.0 * t9 * t431))
-        + mul_add(t205, -t429, t204 * t430) + (8.0 * mul_add(t78, t443, t68 * t442))
+        + mul_add(t205, -t429, t204 * t430) + (8.0 * mul_add(t153, t443, t152 * t442))
         + mul_add(t217, -t440, t216 * t441)
-        + ((5.0 * mul_add(t69, t453, t78 * t452)) + mul_add(t241, -t450, t240 * t451)
-                + (5.0 * mul_add(t71, t463, t78 * t462)) + mul_add(t262, -t460, t261 * t461))
-        + ((8.0 * mul_add(t75, t473, t61 * t472)) + mul_add(t275, -t470, t274 * t471)
-                + (5.0 * mul_add(t62, t483, t75 * t482)) + mul_add(t299, -t480, t298 * t481))
+        + ((5.0 * mul_add(t161, t453, t153 * t452)) + mul_add(t241, -t450, t240 * t451)
+                + (5.0 * mul_add(t168, t463, t153 * t462)) + mul_add(t262, -t460, t261 * t461))
+        + ((8.0 * mul_add(t179, t473, t178 * t472)) + mul_add(t275, -t470, t274 * t471)
+                + (5.0 * mul_add(t187, t483, t179 * t482)) + mul_add(t299, -t480, t298 * t481))
         + mul_add(
             50.0,
             mul_add(t345, -t456, t346 * t455) + mul_add(t360, -t466, t361 * t465)
@@ -2921,16 +2921,16 @@ pub fn balance_terms(
             mul_add(
                 80.0,
                 mul_add(t336, -t446, t337 * t445) + mul_add(t372, -t476, t373 * t475),
-                (5.0 * mul_add(t64, t493, t75 * t492)) + mul_add(t320, -t490, t319 * t491),
+                (5.0 * mul_add(t194, t493, t179 * t492)) + mul_add(t320, -t490, t319 * t491),
             ),
         );
     momentum_bias[1] = mul_add(1300.0 * t12, t433, mul_add(1050.0 * t432, t2, 270.0 * t11 * t431))
-        + mul_add(t203, -t430, t205 * t428) + (8.0 * mul_add(t96, t443, t87 * t442))
+        + mul_add(t203, -t430, t205 * t428) + (8.0 * mul_add(t157, t443, t156 * t442))
         + mul_add(t215, -t441, t217 * t439)
-        + ((5.0 * mul_add(t88, t453, t96 * t452)) + mul_add(t239, -t451, t241 * t449)
-                + (5.0 * mul_add(t90, t463, t96 * t462)) + mul_add(t260, -t461, t262 * t459))
-        + ((8.0 * mul_add(t93, t473, t81 * t472)) + mul_add(t273, -t471, t275 * t469)
-                + (5.0 * mul_add(t82, t483, t93 * t482)) + mul_add(t297, -t481, t299 * t479))
+        + ((5.0 * mul_add(t163, t453, t157 * t452)) + mul_add(t239, -t451, t241 * t449)
+                + (5.0 * mul_add(t171, t463, t157 * t462)) + mul_add(t260, -t461, t262 * t459))
+        + ((8.0 * mul_add(t183, t473, t182 * t472)) + mul_add(t273, -t471, t275 * t469)
+                + (5.0 * mul_add(t189, t483, t183 * t482)) + mul_add(t297, -t481, t299 * t479))
         + mul_add(
             50.0,
             mul_add(t346, -t454, t344 * t456) + mul_add(t361, -t464, t359 * t466)
@@ -2938,108 +2938,108 @@ pub fn balance_terms(
             mul_add(
                 80.0,
                 mul_add(t337, -t444, t335 * t446) + mul_add(t373, -t474, t371 * t476),
-                (5.0 * mul_add(t84, t493, t93 * t492)) + mul_add(t318, -t491, t320 * t489),
+                (5.0 * mul_add(t197, t493, t183 * t492)) + mul_add(t318, -t491, t320 * t489),
             ),
         );
-    let t497 = t147 * t3;
-    let t498 = t147 * t2;
+    let t497 = t110 * t3;
+    let t498 = t110 * t2;
     let t499 = mul_add(
         s_yaw,
-        -(mul_add(t150, t5, t170) - t497),
-        c_yaw * mul_add(t150, -t4, t172 + t498),
+        -(mul_add(t113, t5, t133) - t497),
+        c_yaw * mul_add(t113, -t4, t135 + t498),
     );
-    momentum_jacobian[0][4] = mul_add(t153, -t3, mul_add(t158, t5, c_yaw * t157))
-        + mul_add(t436, t163, t435 * t499);
-    momentum_jacobian[1][4] = mul_add(t158, -t4, mul_add(t153, t2, s_yaw * t157))
-        + mul_add(t434, -t499, t436 * t164);
-    let t500 = mul_add(t10, t148, mul_add(t9, t146, -t497));
-    let t501 = mul_add(t12, t148, mul_add(t11, t146, t498));
-    let t502 = mul_add(t146, -t8, mul_add(t148, t7, t161));
+    momentum_jacobian[0][4] = mul_add(t116, -t3, mul_add(t121, t5, c_yaw * t120))
+        + mul_add(t436, t126, t435 * t499);
+    momentum_jacobian[1][4] = mul_add(t121, -t4, mul_add(t116, t2, s_yaw * t120))
+        + mul_add(t434, -t499, t436 * t127);
+    let t500 = mul_add(t10, t111, mul_add(t9, t109, -t497));
+    let t501 = mul_add(t12, t111, mul_add(t11, t109, t498));
+    let t502 = mul_add(t109, -t8, mul_add(t111, t7, t124));
     let t503 = mul_add(s_roll, -t501, t502 * t2);
     let t504 = mul_add(t502, t3, s_roll * t500);
-    momentum_jacobian[2][5] = mul_add(t141, -t8, mul_add(t144, t7, t168))
+    momentum_jacobian[2][5] = mul_add(t104, -t8, mul_add(t107, t7, t131))
         + mul_add(t435, -t503, t434 * t504);
     let t505 = mul_add(t501, -t3, -t500 * t2);
-    momentum_jacobian[0][5] = mul_add(t143, -t3, mul_add(t10, t144, t9 * t141))
+    momentum_jacobian[0][5] = mul_add(t106, -t3, mul_add(t10, t107, t9 * t104))
         + mul_add(t436, -t504, t435 * t505);
-    momentum_jacobian[1][5] = mul_add(t12, t144, mul_add(t143, t2, t11 * t141))
+    momentum_jacobian[1][5] = mul_add(t12, t107, mul_add(t106, t2, t11 * t104))
         + mul_add(t434, -t505, t436 * t503);
-    let t506 = mul_add(t10, t135, t68 * t124);
-    let t507 = mul_add(t12, t135, t87 * t124);
-    let t508 = mul_add(t135, t7, t28 * t124);
-    let t509 = t186 - t401;
-    let t510 = t187 - t402;
+    let t506 = mul_add(t10, t98, t87 * t152);
+    let t507 = mul_add(t12, t98, t87 * t156);
+    let t508 = mul_add(t98, t7, t28 * t87);
+    let t509 = t150 - t401;
+    let t510 = t151 - t402;
     let t511 = t22 - t403;
     let t512 = mul_add(t507, -t7, t12 * t508);
     let t513 = mul_add(t10, -t508, t506 * t7);
-    momentum_jacobian[2][6] = mul_add(t130, t7, t28 * t132) + mul_add(t510, -t512, t509 * t513);
+    momentum_jacobian[2][6] = mul_add(t93, t7, t28 * t95) + mul_add(t510, -t512, t509 * t513);
     let t514 = mul_add(t12, -t506, t10 * t507);
-    momentum_jacobian[0][6] = mul_add(t10, t130, t68 * t132) + mul_add(t511, -t513, t510 * t514);
-    momentum_jacobian[1][6] = mul_add(t12, t130, t87 * t132) + mul_add(t509, -t514, t511 * t512);
-    let t515 = mul_add(t70, t123, -25.0 * t73);
-    let t516 = mul_add(t89, t123, -25.0 * t91);
-    let t517 = mul_add(t31, t123, -25.0 * t37);
-    let t518 = t188 - t401;
-    let t519 = t189 - t402;
+    momentum_jacobian[0][6] = mul_add(t10, t93, t95 * t152) + mul_add(t511, -t513, t510 * t514);
+    momentum_jacobian[1][6] = mul_add(t12, t93, t95 * t156) + mul_add(t509, -t514, t511 * t512);
+    let t515 = mul_add(t86, t160, -25.0 * t166);
+    let t516 = mul_add(t86, t162, -25.0 * t169);
+    let t517 = mul_add(t31, t86, -25.0 * t37);
+    let t518 = t164 - t401;
+    let t519 = t165 - t402;
     let t520 = t33 - t403;
-    let t521 = mul_add(t29, -t516, t96 * t517);
-    let t522 = mul_add(t78, -t517, t29 * t515);
-    momentum_jacobian[2][7] = mul_add(t29, t121, mul_add(t519, -t521, t518 * t522));
-    let t523 = mul_add(t96, -t515, t78 * t516);
-    momentum_jacobian[0][7] = mul_add(t78, t121, mul_add(t520, -t522, t519 * t523));
-    momentum_jacobian[1][7] = mul_add(t96, t121, mul_add(t518, -t523, t520 * t521));
-    let t524 = t190 - t401;
-    let t525 = t191 - t402;
+    let t521 = mul_add(t29, -t516, t157 * t517);
+    let t522 = mul_add(t153, -t517, t29 * t515);
+    momentum_jacobian[2][7] = mul_add(t29, t84, mul_add(t519, -t521, t518 * t522));
+    let t523 = mul_add(t157, -t515, t153 * t516);
+    momentum_jacobian[0][7] = mul_add(t84, t153, mul_add(t520, -t522, t519 * t523));
+    momentum_jacobian[1][7] = mul_add(t84, t157, mul_add(t518, -t523, t520 * t521));
+    let t524 = t172 - t401;
+    let t525 = t173 - t402;
     let t526 = t40 - t403;
-    let t527 = 25.0 * mul_add(t29, -t92, t38 * t96);
-    let t528 = 25.0 * mul_add(t38, -t78, t29 * t74);
+    let t527 = 25.0 * mul_add(t29, -t170, t38 * t157);
+    let t528 = 25.0 * mul_add(t38, -t153, t29 * t167);
     momentum_jacobian[2][8] = mul_add(17.5, t29, mul_add(t525, -t527, t524 * t528));
-    let t529 = 25.0 * mul_add(t74, -t96, t78 * t92);
-    momentum_jacobian[0][8] = mul_add(17.5, t78, mul_add(t526, -t528, t525 * t529));
-    momentum_jacobian[1][8] = mul_add(17.5, t96, mul_add(t524, -t529, t526 * t527));
-    let t530 = mul_add(t10, t115, t61 * t104);
-    let t531 = mul_add(t12, t115, t81 * t104);
-    let t532 = mul_add(t115, t7, t48 * t104);
-    let t533 = t194 - t401;
-    let t534 = t195 - t402;
+    let t529 = 25.0 * mul_add(t157, -t167, t153 * t170);
+    momentum_jacobian[0][8] = mul_add(17.5, t153, mul_add(t526, -t528, t525 * t529));
+    momentum_jacobian[1][8] = mul_add(17.5, t157, mul_add(t524, -t529, t526 * t527));
+    let t530 = mul_add(t10, t77, t66 * t178);
+    let t531 = mul_add(t12, t77, t66 * t182);
+    let t532 = mul_add(t77, t7, t48 * t66);
+    let t533 = t176 - t401;
+    let t534 = t177 - t402;
     let t535 = t42 - t403;
     let t536 = mul_add(t531, -t7, t12 * t532);
     let t537 = mul_add(t10, -t532, t530 * t7);
-    momentum_jacobian[2][9] = mul_add(t110, t7, t48 * t112) + mul_add(t534, -t536, t533 * t537);
+    momentum_jacobian[2][9] = mul_add(t72, t7, t48 * t74) + mul_add(t534, -t536, t533 * t537);
     let t538 = mul_add(t12, -t530, t10 * t531);
-    momentum_jacobian[0][9] = mul_add(t10, t110, t61 * t112) + mul_add(t535, -t537, t534 * t538);
-    momentum_jacobian[1][9] = mul_add(t12, t110, t81 * t112) + mul_add(t533, -t538, t535 * t536);
-    let t539 = mul_add(t63, t103, -25.0 * t66);
-    let t540 = mul_add(t83, t103, -25.0 * t85);
-    let t541 = mul_add(t51, t103, -25.0 * t57);
-    let t542 = t196 - t401;
-    let t543 = t197 - t402;
+    momentum_jacobian[0][9] = mul_add(t10, t72, t74 * t178) + mul_add(t535, -t537, t534 * t538);
+    momentum_jacobian[1][9] = mul_add(t12, t72, t74 * t182) + mul_add(t533, -t538, t535 * t536);
+    let t539 = mul_add(t65, t186, -25.0 * t192);
+    let t540 = mul_add(t65, t188, -25.0 * t195);
+    let t541 = mul_add(t51, t65, -25.0 * t57);
+    let t542 = t190 - t401;
+    let t543 = t191 - t402;
     let t544 = t53 - t403;
-    let t545 = mul_add(t49, -t540, t93 * t541);
-    let t546 = mul_add(t75, -t541, t49 * t539);
-    momentum_jacobian[2][10] = mul_add(t49, t101, mul_add(t543, -t545, t542 * t546));
-    let t547 = mul_add(t93, -t539, t75 * t540);
-    momentum_jacobian[0][10] = mul_add(t75, t101, mul_add(t544, -t546, t543 * t547));
-    momentum_jacobian[1][10] = mul_add(t93, t101, mul_add(t542, -t547, t544 * t545));
+    let t545 = mul_add(t49, -t540, t183 * t541);
+    let t546 = mul_add(t179, -t541, t49 * t539);
+    momentum_jacobian[2][10] = mul_add(t49, t63, mul_add(t543, -t545, t542 * t546));
+    let t547 = mul_add(t183, -t539, t179 * t540);
+    momentum_jacobian[0][10] = mul_add(t63, t179, mul_add(t544, -t546, t543 * t547));
+    momentum_jacobian[1][10] = mul_add(t63, t183, mul_add(t542, -t547, t544 * t545));
     let t548 = t198 - t401;
     let t549 = t199 - t402;
     let t550 = t60 - t403;
-    let t551 = 25.0 * mul_add(t49, -t86, t58 * t93);
-    let t552 = 25.0 * mul_add(t58, -t75, t49 * t67);
+    let t551 = 25.0 * mul_add(t49, -t196, t58 * t183);
+    let t552 = 25.0 * mul_add(t58, -t179, t49 * t193);
     momentum_jacobian[2][11] = mul_add(17.5, t49, mul_add(t549, -t551, t548 * t552));
-    let t553 = 25.0 * mul_add(t67, -t93, t75 * t86);
-    momentum_jacobian[0][11] = mul_add(17.5, t75, mul_add(t550, -t552, t549 * t553));
-    momentum_jacobian[1][11] = mul_add(17.5, t93, mul_add(t548, -t553, t550 * t551));
+    let t553 = 25.0 * mul_add(t183, -t193, t179 * t196);
+    momentum_jacobian[0][11] = mul_add(17.5, t179, mul_add(t550, -t552, t549 * t553));
+    momentum_jacobian[1][11] = mul_add(17.5, t183, mul_add(t548, -t553, t550 * t551));
     let t554 = 0.5 * t3;
-    points[0][0] = x + (-t554 + t176);
-    points[1][0] = x + (t554 + t176);
-    points[2][0] = x + (-t554 - t175);
-    points[3][0] = x + (t554 - t175);
+    points[0][0] = x + (-t554 + t140);
+    points[1][0] = x + (t554 + t140);
+    points[2][0] = x + (-t554 - t139);
+    points[3][0] = x + (t554 - t139);
     let t555 = 0.5 * t2;
-    points[0][1] = y + (t555 + t183);
-    points[1][1] = y + (-t555 + t183);
-    points[2][1] = y + (t555 - t182);
-    points[3][1] = y + (-t555 - t182);
+    points[0][1] = y + (t555 + t147);
+    points[1][1] = y + (-t555 + t147);
+    points[2][1] = y + (t555 - t146);
+    points[3][1] = y + (-t555 - t146);
 }
 
 /// Total mass of the platform and every link, kg.
